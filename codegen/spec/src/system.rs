@@ -1,0 +1,197 @@
+//! The validated system: the checker's output and the geometry layer's only input.
+//!
+//! Everything here has been resolved and checked: names are indices, `let`s are inlined, the metric
+//! is square and symmetric, constraints are linear in the frame velocities, and so on. Spans are kept
+//! so that later stages (the geometry's numeric checks) can point diagnostics at the spec text.
+
+use crate::span::Span;
+
+/// A checked system spec.
+#[derive(Clone, Debug, PartialEq)]
+pub struct System {
+    /// The system's name (`system NAME { ... }`), a Rust type name.
+    pub name: String,
+    pub name_span: Span,
+    /// Factors of the configuration space, in frame order.
+    pub factors: Vec<Factor>,
+    /// Named parameters with their defaults, in declaration order.
+    pub params: Vec<Param>,
+    /// The metric in the frame, `n × n`.
+    pub metric: Metric,
+    /// Constraint one-forms, each linear in the frame velocities (`Expr::Vel`).
+    pub constraints: Vec<Spanned<Expr>>,
+    /// The Morse (error) function, a function of the configuration and parameters.
+    pub morse: Spanned<Expr>,
+    /// Optional plant potential energy.
+    pub potential: Option<Spanned<Expr>>,
+    pub gains: Gains,
+    /// Initial state, with the spec's defaults filled in (coordinates 0, rotations identity,
+    /// velocities 0), evaluated with the parameter defaults.
+    pub initial: Initial,
+    /// Constant disturbance covector on the plant, one entry per frame velocity (0 when unset).
+    pub disturbance: Vec<f64>,
+}
+
+/// A value with the span of the spec text it came from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Spanned<T> {
+    pub value: T,
+    pub span: Span,
+}
+
+/// One factor of the configuration space.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Factor {
+    /// The coordinate or group-element name (`x`, `theta`, `Q`).
+    pub name: String,
+    pub kind: FactorKind,
+    /// Names of this factor's frame velocities (`dx`; or the three body rates of an SO3).
+    pub velocities: Vec<String>,
+    /// Index of this factor's first frame velocity in the whole frame.
+    pub frame_offset: usize,
+    pub span: Span,
+}
+
+/// The kinds of factor the language knows. Each is one row of [`crate::factors::FACTOR_TABLE`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FactorKind {
+    /// The real line: a scalar coordinate, frame `∂/∂s`.
+    R,
+    /// The circle: a scalar angle, frame `∂/∂θ`; its symbol is an angle (trig atoms apply).
+    S1,
+    /// The rotation group: a 3×3 rotation matrix, body frame `X_a(Q) = Q·hat(e_a)`.
+    SO3,
+}
+
+impl FactorKind {
+    /// Number of frame velocities this factor contributes.
+    pub fn frame_dim(self) -> usize {
+        match self {
+            FactorKind::R | FactorKind::S1 => 1,
+            FactorKind::SO3 => 3,
+        }
+    }
+}
+
+/// A named parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Param {
+    pub name: String,
+    /// The default, exactly as written.
+    pub default: Number,
+    pub span: Span,
+}
+
+/// An exact rational number `num / den` with `den > 0` and `gcd(num, den) = 1`.
+/// Decimal literals are exact: `0.5` is `1/2`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Number {
+    pub num: i128,
+    pub den: i128,
+}
+
+impl Number {
+    pub fn to_f64(self) -> f64 {
+        self.num as f64 / self.den as f64
+    }
+}
+
+/// The metric as written: an explicit `n × n` matrix (from `diag(...)` or `[[...], ...]`), or a
+/// kinetic energy from which the geometry layer reads the metric off.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Metric {
+    /// Row-major, `n × n`, symmetric (checked structurally).
+    Matrix { entries: Vec<Vec<Expr>>, span: Span },
+    /// `kinetic EXPR;`: quadratic in the frame velocities (checked). `Expr::Dot` may occur.
+    Kinetic(Spanned<Expr>),
+}
+
+impl Metric {
+    pub fn span(&self) -> Span {
+        match self {
+            Metric::Matrix { span, .. } => *span,
+            Metric::Kinetic(e) => e.span,
+        }
+    }
+}
+
+/// Controller gains.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Gains {
+    pub kp: Number,
+    pub kd: Number,
+    pub ki: Number,
+    pub span: Span,
+}
+
+/// Initial state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Initial {
+    /// One value per factor, in factor order.
+    pub config: Vec<InitialValue>,
+    /// Frame velocities, length `n`.
+    pub velocity: Vec<f64>,
+}
+
+/// The initial value of one factor.
+#[derive(Clone, Debug, PartialEq)]
+pub enum InitialValue {
+    Scalar(f64),
+    /// Row-major rotation matrix.
+    Rotation([[f64; 3]; 3]),
+}
+
+/// A resolved expression: names are indices into the [`System`]'s tables, `let`s are inlined.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Expr {
+    Num(Number),
+    /// The scalar coordinate of factor `.0` (an `R` or `S1` factor).
+    Coord(usize),
+    /// Entry `[i][j]` of the rotation matrix of factor `factor` (an `SO3` factor).
+    RotEntry { factor: usize, i: u8, j: u8 },
+    /// Frame velocity `.0` (index into the whole frame).
+    Vel(usize),
+    /// Parameter `.0` (index into [`System::params`]).
+    Param(usize),
+    Neg(Box<Expr>),
+    Binary(BinOp, Box<Expr>, Box<Expr>),
+    Call(Func, Box<Expr>),
+    /// Time derivative along the frame: `Σ_a X_a(e)·v_a`.
+    Dot(Box<Expr>),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum BinOp {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Pow,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Func {
+    Sin,
+    Cos,
+    Tan,
+    Exp,
+    Ln,
+    Sqrt,
+}
+
+impl System {
+    /// Dimension `n` of the configuration space (length of the frame).
+    pub fn dim(&self) -> usize {
+        self.factors.iter().map(|f| f.kind.frame_dim()).sum()
+    }
+
+    /// Number `m` of constraint one-forms.
+    pub fn constraint_count(&self) -> usize {
+        self.constraints.len()
+    }
+
+    /// Frame velocity names in frame order.
+    pub fn frame_names(&self) -> Vec<&str> {
+        self.factors.iter().flat_map(|f| f.velocities.iter().map(String::as_str)).collect()
+    }
+}

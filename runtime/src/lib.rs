@@ -1,0 +1,2 @@
+//! nhpid runtime (under construction).
+pub mod system;

@@ -1,0 +1,198 @@
+//! The contract between a closed-loop system and the integrators.
+//!
+//! Both kinds of system implement [`System`]: the code that `nhpid generate` / `nhpid::system!`
+//! emits for one spec (fixed sizes, no allocation on the right-hand-side path), and the
+//! tape-backed interpreter that runs any spec without a compile step. Every integrator, diagnostic
+//! and output format is written once, against this trait.
+//!
+//! # State layout
+//!
+//! A configuration `q` is a flat slice laid out by [`Layout`]: one slot for each scalar factor
+//! (`R`, `S1`), nine slots (row-major) for each rotation factor (`SO3`). Velocities `v` and the
+//! integral error `z` are frame components, length [`Layout::dim`]; the configuration moves by
+//! `q̇ = Σ_a v_a X_a(q)`, i.e. scalars by `ṡ = v_a` and rotations by `Q̇ = Q·hat(ω)`.
+
+use thiserror::Error;
+
+/// The kind of one factor of the configuration space, as the runtime sees it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum FactorKind {
+    /// A real coordinate: one config slot, one frame velocity, additive update.
+    R,
+    /// An angle: one config slot, one frame velocity, additive update (not wrapped).
+    S1,
+    /// A rotation matrix: nine config slots, three body rates, update `Q ← Q·exp(hat(h·ω))`.
+    SO3,
+}
+
+impl FactorKind {
+    /// Number of configuration slots.
+    pub const fn config_len(self) -> usize {
+        match self {
+            FactorKind::R | FactorKind::S1 => 1,
+            FactorKind::SO3 => 9,
+        }
+    }
+
+    /// Number of frame velocities.
+    pub const fn frame_dim(self) -> usize {
+        match self {
+            FactorKind::R | FactorKind::S1 => 1,
+            FactorKind::SO3 => 3,
+        }
+    }
+
+    /// Whether the factor is a vector space (so plain Runge–Kutta methods apply to it).
+    pub const fn is_vector_space(self) -> bool {
+        !matches!(self, FactorKind::SO3)
+    }
+}
+
+/// One factor: its name (`x`, `theta`, `Q`), kind and frame velocity names.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct FactorLayout {
+    pub name: String,
+    pub kind: FactorKind,
+    pub velocities: Vec<String>,
+}
+
+/// The shape of a system's state: factors in frame order and the number of constraints.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Layout {
+    factors: Vec<FactorLayout>,
+    constraints: usize,
+    dim: usize,
+    config_len: usize,
+}
+
+impl Layout {
+    /// A layout from its factors (in frame order) and the number `m` of constraint one-forms.
+    pub fn new(factors: Vec<FactorLayout>, constraints: usize) -> Self {
+        let dim = factors.iter().map(|f| f.kind.frame_dim()).sum();
+        let config_len = factors.iter().map(|f| f.kind.config_len()).sum();
+        Layout { factors, constraints, dim, config_len }
+    }
+
+    pub fn factors(&self) -> &[FactorLayout] {
+        &self.factors
+    }
+
+    /// Dimension `n` of the configuration space (length of `v` and `z`).
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Number `m` of constraint one-forms.
+    pub fn constraints(&self) -> usize {
+        self.constraints
+    }
+
+    /// Length of the flat configuration slice.
+    pub fn config_len(&self) -> usize {
+        self.config_len
+    }
+
+    /// Offsets `(config_offset, frame_offset)` of each factor, in order.
+    pub fn offsets(&self) -> impl Iterator<Item = (usize, usize, &FactorLayout)> + '_ {
+        let mut c = 0;
+        let mut f = 0;
+        self.factors.iter().map(move |fac| {
+            let out = (c, f, fac);
+            c += fac.kind.config_len();
+            f += fac.kind.frame_dim();
+            out
+        })
+    }
+
+    /// Frame velocity names in frame order.
+    pub fn frame_names(&self) -> Vec<&str> {
+        self.factors.iter().flat_map(|f| f.velocities.iter().map(String::as_str)).collect()
+    }
+
+    /// Whether every factor is a vector space.
+    pub fn is_vector_space(&self) -> bool {
+        self.factors.iter().all(|f| f.kind.is_vector_space())
+    }
+}
+
+/// What a system can fail with at one state. Integrators wrap it with the time and the state.
+#[derive(Clone, Debug, PartialEq, Error)]
+pub enum SystemError {
+    /// The KKT matrix `[[G, Aᵀ], [A, 0]]` (or the metric, where a block needs `G⁻¹`) is singular.
+    #[error("singular {what} matrix (metric not positive definite on D, or constraints rank deficient)")]
+    Singular { what: &'static str },
+    /// A right-hand side evaluated to NaN or infinity.
+    #[error("non-finite value in {what}")]
+    NonFinite { what: &'static str },
+    /// `set_param` was given a name the system does not have.
+    #[error("unknown parameter `{name}`; the system has: {known}")]
+    UnknownParam { name: String, known: String },
+}
+
+/// Quantities observed at one state, for diagnostics and output.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Observation {
+    /// The Morse function `V(q)`.
+    pub morse: f64,
+    /// Kinetic energy `½⟨v, v⟩`.
+    pub kinetic_energy: f64,
+    /// The control covector `γ` of the PID law, frame components.
+    pub control: Vec<f64>,
+    /// `|A(q) v|`.
+    pub constraint_residual: f64,
+    /// `|A(q) z|`.
+    pub integral_residual: f64,
+}
+
+/// Constants `α, β, γ, σ` of the paper's Lyapunov function `W` (eq. `Wdef`).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LyapunovConstants {
+    pub alpha: f64,
+    pub beta: f64,
+    pub gamma: f64,
+    pub sigma: f64,
+}
+
+/// A closed-loop geometric PID system: plant, constraint forces, PID law and integral dynamics.
+pub trait System {
+    /// The shape of the state.
+    fn layout(&self) -> &Layout;
+
+    /// Parameter names and current values: the spec's `param`s, then `kp`, `kd`, `ki`.
+    fn params(&self) -> Vec<(String, f64)>;
+
+    /// Set a parameter or gain by name.
+    fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError>;
+
+    /// Current constant disturbance covector on the plant (frame components, length `n`).
+    fn disturbance(&self) -> Vec<f64>;
+
+    /// Set one component of the constant disturbance covector.
+    fn set_disturbance(&mut self, frame_index: usize, value: f64);
+
+    /// The closed-loop right-hand side: `v̇` (plant under the PID law plus constraint force) and
+    /// `ż` (integral error dynamics, eq. `interrorcons`), both frame components.
+    fn rhs(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        z: &[f64],
+        v_dot: &mut [f64],
+        z_dot: &mut [f64],
+    ) -> Result<(), SystemError>;
+
+    /// Diagnostics at one state.
+    fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError>;
+
+    /// The paper's Lyapunov function `W` (eq. `Wdef`) at one state.
+    fn lyapunov(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        z: &[f64],
+        c: &LyapunovConstants,
+    ) -> Result<f64, SystemError>;
+
+    /// `A(q) w` for a frame vector `w`, length `m` (admissibility checks).
+    fn constraint_apply(&self, q: &[f64], w: &[f64], out: &mut [f64]);
+}
