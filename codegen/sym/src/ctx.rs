@@ -1,0 +1,620 @@
+//! The arena, hash-consing and construction-time canonicalisation.
+
+use std::collections::HashMap;
+
+use crate::node::NodeData;
+use crate::{Func, Id, Node, Rational, SymError, SymbolKind};
+
+/// Name of the symbol returned by constructors after an arithmetic error. It evaluates to NaN
+/// and makes [`Program::new`](crate::Program::new) fail, so an ignored error can never turn
+/// into a plausible wrong number.
+pub(crate) const POISON: &str = "<overflow>";
+
+/// An expression context: arena of hash-consed nodes, memo tables and the sticky error.
+///
+/// Every constructor returns the canonical form of what it builds: sums and products are
+/// flattened and sorted, constants folded, like terms collected (`2x + 3x → 5x`), powers of a
+/// base merged (`x·x² → x³`), `x^0 → 1`, `0·x → 0`, `(x^a)^n → x^(a·n)` for integer `n`,
+/// numeric powers evaluated when exact. Products of sums are *not* expanded (that is
+/// [`Ctx::simplify`]'s job), so derivatives stay small.
+///
+/// ```
+/// use nhpid_sym::{Ctx, SymbolKind};
+/// let mut cx = Ctx::new();
+/// let x = cx.symbol("x", SymbolKind::Coordinate);
+/// let two_x = cx.add2(x, x);
+/// let three_x = cx.add(&[x, x, x]);
+/// let e = cx.add2(two_x, three_x);
+/// assert_eq!(cx.display(e), "5*x");
+/// let x2 = cx.mul2(x, x);
+/// let x3 = cx.mul2(x, x2);
+/// assert_eq!(cx.display(x3), "x^3");
+/// ```
+pub struct Ctx {
+    pub(crate) nodes: Vec<NodeData>,
+    pub(crate) hashes: Vec<u64>,
+    pub(crate) has_sym: Vec<bool>,
+    intern: HashMap<NodeData, Id>,
+    symbols: HashMap<Box<str>, Id>,
+    pub(crate) diff_memo: HashMap<(Id, Id), Id>,
+    pub(crate) simp_memo: HashMap<Id, Id>,
+    error: Option<SymError>,
+}
+
+impl Default for Ctx {
+    fn default() -> Ctx {
+        Ctx::new()
+    }
+}
+
+impl Ctx {
+    /// An empty context.
+    pub fn new() -> Ctx {
+        Ctx {
+            nodes: Vec::new(),
+            hashes: Vec::new(),
+            has_sym: Vec::new(),
+            intern: HashMap::new(),
+            symbols: HashMap::new(),
+            diff_memo: HashMap::new(),
+            simp_memo: HashMap::new(),
+            error: None,
+        }
+    }
+
+    pub(crate) fn data(&self, id: Id) -> &NodeData {
+        &self.nodes[id.index()]
+    }
+
+    fn intern(&mut self, d: NodeData) -> Id {
+        if let Some(&id) = self.intern.get(&d) {
+            return id;
+        }
+        let hash = self.hash_data(&d);
+        let has_sym = match &d {
+            NodeData::Num(_) => false,
+            NodeData::Sym(..) => true,
+            NodeData::Add(c) | NodeData::Mul(c) => c.iter().any(|x| self.has_sym[x.index()]),
+            NodeData::Pow(b, _) => self.has_sym[b.index()],
+            NodeData::Func(_, a) => self.has_sym[a.index()],
+        };
+        let id = Id(u32::try_from(self.nodes.len()).expect("more than 2^32 nodes"));
+        self.nodes.push(d.clone());
+        self.hashes.push(hash);
+        self.has_sym.push(has_sym);
+        self.intern.insert(d, id);
+        id
+    }
+
+    /// Records `e` in the sticky slot (the first error wins) and returns the poison symbol.
+    pub(crate) fn fail(&mut self, e: SymError) -> Id {
+        if self.error.is_none() {
+            self.error = Some(e);
+        }
+        self.symbol(POISON, SymbolKind::Auxiliary)
+    }
+
+    /// The sticky error (overflow etc.) recorded by any constructor since the last take.
+    ///
+    /// After an error, the ids returned by constructors are meaningless (they contain a poison
+    /// symbol that evaluates to NaN); check this after building a batch of expressions.
+    ///
+    /// ```
+    /// use nhpid_sym::{Ctx, SymError};
+    /// let mut cx = Ctx::new();
+    /// let two = cx.int(2);
+    /// let big = cx.powi(two, 100);
+    /// let _ = cx.mul2(big, big); // 2^200 does not fit in i128
+    /// assert_eq!(cx.take_error(), Some(SymError::Overflow));
+    /// assert_eq!(cx.take_error(), None);
+    /// ```
+    pub fn take_error(&mut self) -> Option<SymError> {
+        self.error.take()
+    }
+
+    /// The symbol called `name`. The same name always gives the same `Id`; the kind given at the
+    /// first call wins.
+    pub fn symbol(&mut self, name: &str, kind: SymbolKind) -> Id {
+        if let Some(&id) = self.symbols.get(name) {
+            return id;
+        }
+        let id = self.intern(NodeData::Sym(name.into(), kind));
+        self.symbols.insert(name.into(), id);
+        id
+    }
+
+    /// An exact constant.
+    pub fn num(&mut self, r: Rational) -> Id {
+        self.intern(NodeData::Num(r))
+    }
+
+    /// An integer constant.
+    pub fn int(&mut self, i: i64) -> Id {
+        self.num(Rational::from(i))
+    }
+
+    /// The constant 0.
+    pub fn zero(&mut self) -> Id {
+        self.num(Rational::ZERO)
+    }
+
+    /// The constant 1.
+    pub fn one(&mut self) -> Id {
+        self.num(Rational::ONE)
+    }
+
+    /// `e` as a coefficient and the rest: `3*x*y → (3, x*y)`, `x → (1, x)`.
+    pub(crate) fn split_coeff(&mut self, e: Id) -> (Rational, Id) {
+        if let NodeData::Mul(f) = self.data(e)
+            && let NodeData::Num(c) = self.data(f[0])
+        {
+            let c = *c;
+            let rest: Vec<Id> = f[1..].to_vec();
+            let r = if rest.len() == 1 {
+                rest[0]
+            } else {
+                // Already canonical: sorted, flat, no number.
+                self.intern(NodeData::Mul(rest.into()))
+            };
+            return (c, r);
+        }
+        (Rational::ONE, e)
+    }
+
+    /// `c * rest` for a non-numeric `rest` known to be in canonical form.
+    fn scale_term(&mut self, c: Rational, rest: Id) -> Id {
+        if c.is_one() {
+            return rest;
+        }
+        let c_id = self.num(c);
+        let mut f = vec![c_id];
+        match self.data(rest) {
+            NodeData::Mul(r) => f.extend_from_slice(r),
+            _ => f.push(rest),
+        }
+        self.intern(NodeData::Mul(f.into()))
+    }
+
+    /// The canonical sum of `terms` (like terms collected; empty sum is 0).
+    pub fn add(&mut self, terms: &[Id]) -> Id {
+        let mut constant = Rational::ZERO;
+        let mut coeffs: HashMap<Id, Rational> = HashMap::new();
+        let mut order: Vec<Id> = Vec::new();
+        let mut stack: Vec<Id> = terms.iter().rev().copied().collect();
+        while let Some(t) = stack.pop() {
+            match self.data(t) {
+                NodeData::Num(r) => match constant.checked_add(*r) {
+                    Ok(s) => constant = s,
+                    Err(e) => return self.fail(e),
+                },
+                NodeData::Add(c) => stack.extend(c.iter().rev()),
+                _ => {
+                    let (c, rest) = self.split_coeff(t);
+                    match coeffs.get_mut(&rest) {
+                        Some(acc) => match acc.checked_add(c) {
+                            Ok(s) => *acc = s,
+                            Err(e) => return self.fail(e),
+                        },
+                        None => {
+                            coeffs.insert(rest, c);
+                            order.push(rest);
+                        }
+                    }
+                }
+            }
+        }
+        let mut out: Vec<Id> = Vec::with_capacity(order.len() + 1);
+        for rest in order {
+            let c = coeffs[&rest];
+            if !c.is_zero() {
+                out.push(self.scale_term(c, rest));
+            }
+        }
+        self.sort_canonical(&mut out);
+        if !constant.is_zero() {
+            out.insert(0, self.num(constant));
+        }
+        match out.len() {
+            0 => self.zero(),
+            1 => out[0],
+            _ => self.intern(NodeData::Add(out.into())),
+        }
+    }
+
+    /// `a + b`.
+    pub fn add2(&mut self, a: Id, b: Id) -> Id {
+        self.add(&[a, b])
+    }
+
+    /// `a - b`.
+    pub fn sub(&mut self, a: Id, b: Id) -> Id {
+        let nb = self.neg(b);
+        self.add(&[a, nb])
+    }
+
+    /// `-a`.
+    pub fn neg(&mut self, a: Id) -> Id {
+        let m1 = self.int(-1);
+        self.mul(&[m1, a])
+    }
+
+    /// The canonical product of `factors` (powers of equal bases merged; empty product is 1).
+    pub fn mul(&mut self, factors: &[Id]) -> Id {
+        let mut coeff = Rational::ONE;
+        let mut exps: HashMap<Id, Rational> = HashMap::new();
+        let mut order: Vec<Id> = Vec::new();
+        let mut stack: Vec<Id> = factors.iter().rev().copied().collect();
+        while let Some(f) = stack.pop() {
+            let (base, e) = match self.data(f) {
+                NodeData::Num(r) => {
+                    if r.is_zero() {
+                        return self.zero();
+                    }
+                    match coeff.checked_mul(*r) {
+                        Ok(p) => coeff = p,
+                        Err(e) => return self.fail(e),
+                    }
+                    continue;
+                }
+                NodeData::Mul(c) => {
+                    stack.extend(c.iter().rev());
+                    continue;
+                }
+                NodeData::Pow(b, e) => (*b, *e),
+                _ => (f, Rational::ONE),
+            };
+            match exps.get_mut(&base) {
+                Some(acc) => match acc.checked_add(e) {
+                    Ok(s) => *acc = s,
+                    Err(e) => return self.fail(e),
+                },
+                None => {
+                    exps.insert(base, e);
+                    order.push(base);
+                }
+            }
+        }
+        let mut out: Vec<Id> = Vec::with_capacity(order.len() + 1);
+        let mut again = false;
+        for base in order {
+            let e = exps[&base];
+            if e.is_zero() {
+                continue;
+            }
+            let p = self.pow(base, e);
+            match self.data(p) {
+                NodeData::Num(r) => match coeff.checked_mul(*r) {
+                    Ok(c) => coeff = c,
+                    Err(e) => return self.fail(e),
+                },
+                // A power that distributed or split (e.g. `(x^(1/2)*y)^2`) may now merge with
+                // other factors: go round once more.
+                NodeData::Mul(_) => {
+                    again = true;
+                    out.push(p);
+                }
+                _ => out.push(p),
+            }
+        }
+        if coeff.is_zero() {
+            return self.zero();
+        }
+        if again {
+            let c = self.num(coeff);
+            out.push(c);
+            return self.mul(&out);
+        }
+        self.sort_canonical(&mut out);
+        if !coeff.is_one() {
+            out.insert(0, self.num(coeff));
+        }
+        match out.len() {
+            0 => self.one(),
+            1 => out[0],
+            _ => self.intern(NodeData::Mul(out.into())),
+        }
+    }
+
+    /// `a * b`.
+    pub fn mul2(&mut self, a: Id, b: Id) -> Id {
+        self.mul(&[a, b])
+    }
+
+    /// `a / b`, i.e. `a * b^-1`.
+    pub fn div(&mut self, a: Id, b: Id) -> Id {
+        let ib = self.powi(b, -1);
+        self.mul(&[a, ib])
+    }
+
+    /// `base^exp` for an integer exponent.
+    pub fn powi(&mut self, base: Id, exp: i64) -> Id {
+        self.pow(base, Rational::from(exp))
+    }
+
+    /// `base^exp` with an exact exponent: numeric powers are evaluated when exact,
+    /// `(x^a)^n → x^(a·n)` for integer `n` (or non-integer `a`, where `x ≥ 0` anyway),
+    /// integer powers of products distribute.
+    pub fn pow(&mut self, base: Id, exp: Rational) -> Id {
+        if exp.is_zero() {
+            return self.one();
+        }
+        if exp.is_one() {
+            return base;
+        }
+        match self.data(base).clone() {
+            NodeData::Num(r) => self.pow_num(r, exp),
+            NodeData::Pow(b, a) if exp.is_integer() || !a.is_integer() => {
+                match a.checked_mul(exp) {
+                    Ok(e) => self.pow(b, e),
+                    Err(e) => self.fail(e),
+                }
+            }
+            NodeData::Mul(f) if exp.is_integer() => {
+                let parts: Vec<Id> = f.iter().map(|&x| self.pow(x, exp)).collect();
+                self.mul(&parts)
+            }
+            _ => self.intern(NodeData::Pow(base, exp)),
+        }
+    }
+
+    fn pow_num(&mut self, r: Rational, exp: Rational) -> Id {
+        if exp.is_integer() {
+            let Ok(k) = i64::try_from(exp.num()) else {
+                return self.fail(SymError::Overflow);
+            };
+            return match r.checked_powi(k) {
+                Ok(v) => self.num(v),
+                Err(e) => self.fail(e),
+            };
+        }
+        if r.is_zero() {
+            return if exp.is_negative() {
+                self.fail(SymError::DivisionByZero)
+            } else {
+                self.zero()
+            };
+        }
+        if let Some(v) = r.exact_pow(exp) {
+            return self.num(v);
+        }
+        if r.is_negative() || r.is_one() {
+            let b = self.num(r);
+            return self.intern(NodeData::Pow(b, exp));
+        }
+        // r^(p/q) = r^k · r^(s/q) with 0 < s < q, so equal values get one form.
+        let (p, q) = (exp.num(), exp.den());
+        let k = p.div_euclid(q);
+        let s = p.rem_euclid(q);
+        let b = self.num(r);
+        let Ok(frac) = Rational::new(s, q) else {
+            return self.fail(SymError::Overflow);
+        };
+        let root = self.intern(NodeData::Pow(b, frac));
+        if k == 0 {
+            return root;
+        }
+        let Ok(k) = i64::try_from(k) else {
+            return self.fail(SymError::Overflow);
+        };
+        match r.checked_powi(k) {
+            Ok(v) => {
+                let c = self.num(v);
+                self.intern_mul_coeff(c, root)
+            }
+            Err(e) => self.fail(e),
+        }
+    }
+
+    fn intern_mul_coeff(&mut self, c: Id, f: Id) -> Id {
+        if let NodeData::Num(r) = self.data(c)
+            && r.is_one()
+        {
+            return f;
+        }
+        self.intern(NodeData::Mul(vec![c, f].into()))
+    }
+
+    /// `base^exp` where `exp` must be a constant expression, else
+    /// [`SymError::NonConstantExponent`].
+    pub fn pow_expr(&mut self, base: Id, exp: Id) -> Result<Id, SymError> {
+        match self.as_rational(exp) {
+            Some(r) => Ok(self.pow(base, r)),
+            None => Err(SymError::NonConstantExponent),
+        }
+    }
+
+    /// Whether `e` is a negative number or a product with a negative coefficient.
+    pub(crate) fn is_negative_form(&self, e: Id) -> bool {
+        match self.data(e) {
+            NodeData::Num(r) => r.is_negative(),
+            NodeData::Mul(f) => matches!(self.data(f[0]), NodeData::Num(r) if r.is_negative()),
+            _ => false,
+        }
+    }
+
+    /// `f(a)`, with `sqrt(x) = x^(1/2)`, exact values at 0 (and `ln 1 = 0`), odd/even symmetry
+    /// for sin, tan, cos of negated arguments, and `exp∘ln`, `ln∘exp` cancelled.
+    pub fn func(&mut self, f: Func, a: Id) -> Id {
+        if f == Func::Sqrt {
+            return self.pow(a, Rational::new(1, 2).expect("1/2"));
+        }
+        if let NodeData::Num(r) = self.data(a) {
+            let r = *r;
+            match f {
+                Func::Sin | Func::Tan if r.is_zero() => return self.zero(),
+                Func::Cos | Func::Exp if r.is_zero() => return self.one(),
+                Func::Ln if r.is_one() => return self.zero(),
+                _ => {}
+            }
+        }
+        match (f, self.data(a)) {
+            (Func::Exp, NodeData::Func(Func::Ln, x)) | (Func::Ln, NodeData::Func(Func::Exp, x)) => {
+                return *x;
+            }
+            _ => {}
+        }
+        if matches!(f, Func::Sin | Func::Tan | Func::Cos) && self.is_negative_form(a) {
+            let na = self.neg(a);
+            let v = self.func(f, na);
+            return if f == Func::Cos { v } else { self.neg(v) };
+        }
+        self.intern(NodeData::Func(f, a))
+    }
+
+    /// `sin(a)`.
+    pub fn sin(&mut self, a: Id) -> Id {
+        self.func(Func::Sin, a)
+    }
+    /// `cos(a)`.
+    pub fn cos(&mut self, a: Id) -> Id {
+        self.func(Func::Cos, a)
+    }
+    /// `tan(a)`.
+    pub fn tan(&mut self, a: Id) -> Id {
+        self.func(Func::Tan, a)
+    }
+    /// `exp(a)`.
+    pub fn exp(&mut self, a: Id) -> Id {
+        self.func(Func::Exp, a)
+    }
+    /// `ln(a)`.
+    pub fn ln(&mut self, a: Id) -> Id {
+        self.func(Func::Ln, a)
+    }
+    /// `sqrt(a)`, stored as `a^(1/2)`.
+    pub fn sqrt(&mut self, a: Id) -> Id {
+        self.func(Func::Sqrt, a)
+    }
+
+    /// Read-only view of a node.
+    pub fn node(&self, id: Id) -> Node<'_> {
+        self.data(id).view()
+    }
+
+    /// The value of a numeric node.
+    pub fn as_rational(&self, id: Id) -> Option<Rational> {
+        match self.data(id) {
+            NodeData::Num(r) => Some(*r),
+            _ => None,
+        }
+    }
+
+    /// No symbols inside (`sin(1/2)` is constant but not a number).
+    pub fn is_const(&self, id: Id) -> bool {
+        !self.has_sym[id.index()]
+    }
+
+    /// Whether the symbol `sym` occurs in `e`.
+    pub fn depends_on(&self, e: Id, sym: Id) -> bool {
+        self.symbols_in(e).contains(&sym)
+    }
+
+    /// The symbols occurring in `e`, sorted by name (deterministic).
+    pub fn symbols_in(&self, e: Id) -> Vec<Id> {
+        let mut seen = std::collections::HashSet::new();
+        let mut out = Vec::new();
+        let mut stack = vec![e];
+        while let Some(x) = stack.pop() {
+            if !self.has_sym[x.index()] || !seen.insert(x) {
+                continue;
+            }
+            match self.data(x) {
+                NodeData::Sym(..) => out.push(x),
+                NodeData::Add(c) | NodeData::Mul(c) => stack.extend(c.iter()),
+                NodeData::Pow(b, _) => stack.push(*b),
+                NodeData::Func(_, a) => stack.push(*a),
+                NodeData::Num(_) => {}
+            }
+        }
+        self.sort_canonical(&mut out);
+        out
+    }
+
+    /// Deterministic structural hash: depends only on the expression's structure and symbol
+    /// names, never on Id numbering, insertion order or a random seed (FNV-1a over the node
+    /// tag, symbol names, exact numbers and the children's hashes in canonical order).
+    /// Emitters name temporaries from it.
+    pub fn content_hash(&self, id: Id) -> u64 {
+        self.hashes[id.index()]
+    }
+
+    /// Number of distinct nodes reachable from `roots`.
+    pub fn dag_size(&self, roots: &[Id]) -> usize {
+        let mut seen = vec![false; self.nodes.len()];
+        let mut stack: Vec<Id> = roots.to_vec();
+        let mut n = 0;
+        while let Some(x) = stack.pop() {
+            if std::mem::replace(&mut seen[x.index()], true) {
+                continue;
+            }
+            n += 1;
+            match self.data(x) {
+                NodeData::Add(c) | NodeData::Mul(c) => stack.extend(c.iter()),
+                NodeData::Pow(b, _) => stack.push(*b),
+                NodeData::Func(_, a) => stack.push(*a),
+                _ => {}
+            }
+        }
+        n
+    }
+
+    /// Total number of nodes in the arena.
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Whether the arena is empty.
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    /// Tree evaluation, the reference semantics (shared subexpressions are evaluated once).
+    /// `env` gives the value of each symbol; the poison symbol is NaN.
+    ///
+    /// ```
+    /// use nhpid_sym::{Ctx, SymbolKind};
+    /// let mut cx = Ctx::new();
+    /// let x = cx.symbol("x", SymbolKind::Coordinate);
+    /// let s = cx.sin(x);
+    /// let e = cx.powi(s, 2);
+    /// let v = cx.eval(e, &|_| 0.5);
+    /// assert!((v - 0.5f64.sin().powi(2)).abs() < 1e-15);
+    /// ```
+    pub fn eval(&self, e: Id, env: &dyn Fn(Id) -> f64) -> f64 {
+        let mut memo: HashMap<Id, f64> = HashMap::new();
+        self.eval_memo(e, env, &mut memo)
+    }
+
+    fn eval_memo(&self, e: Id, env: &dyn Fn(Id) -> f64, memo: &mut HashMap<Id, f64>) -> f64 {
+        if let Some(&v) = memo.get(&e) {
+            return v;
+        }
+        let v = match self.data(e) {
+            NodeData::Num(r) => r.to_f64(),
+            NodeData::Sym(name, _) if &**name == POISON => f64::NAN,
+            NodeData::Sym(..) => env(e),
+            NodeData::Add(c) => c.iter().map(|&t| self.eval_memo(t, env, memo)).sum(),
+            NodeData::Mul(c) => c.iter().map(|&t| self.eval_memo(t, env, memo)).product(),
+            NodeData::Pow(b, ex) => {
+                let x = self.eval_memo(*b, env, memo);
+                pow_f64(x, *ex)
+            }
+            NodeData::Func(f, a) => f.apply(self.eval_memo(*a, env, memo)),
+        };
+        memo.insert(e, v);
+        v
+    }
+}
+
+/// `x^e` in floating point: `powi` for integers, `sqrt` for halves, else `powf`.
+pub(crate) fn pow_f64(x: f64, e: Rational) -> f64 {
+    if e.is_integer() {
+        x.powi(e.num() as i32)
+    } else if e.den() == 2 && e.num() == 1 {
+        x.sqrt()
+    } else if e.den() == 2 && e.num() == -1 {
+        1.0 / x.sqrt()
+    } else {
+        x.powf(e.to_f64())
+    }
+}
