@@ -1,10 +1,43 @@
-//! nhpid spec language (under construction).
+//! The nhpid spec language: a `.nhpid` file describing a nonholonomic mechanical system is
+//! [`parse`]d into an [`ast::SpecFile`] (surface syntax with spans), [`check`]ed into a validated
+//! [`System`] (names resolved, `let`s inlined, structure verified), and every problem on the way
+//! is a [`Diagnostic`] that [`render`] prints rustc-style. The language is documented in
+//! `docs/spec-language.md`.
+//!
+//! ```
+//! let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../specs/unicycle.nhpid")).unwrap();
+//! let checked = nhpid_spec::load(&src).unwrap();
+//! assert_eq!((checked.system.dim(), checked.system.constraint_count()), (3, 1));
+//! ```
+
+pub mod ast;
+mod check;
+pub mod codes;
+mod degree;
+mod diagnostic;
+mod eval;
+pub mod factors;
+mod lexer;
+pub mod ntrailer;
+mod parser;
+mod printer;
+pub mod span;
+mod suggest;
 pub mod system;
-pub mod span {
-    /// A byte range in the spec source.
-    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
-    pub struct Span {
-        pub start: usize,
-        pub end: usize,
-    }
+pub mod vocab;
+
+pub use check::{Checked, check};
+pub use diagnostic::{Diagnostic, Severity, render};
+pub use eval::{EvalEnv, rotvec};
+pub use parser::parse;
+pub use printer::print;
+pub use span::Span;
+pub use system::{
+    BinOp, Expr, Factor, FactorKind, Func, Gains, Initial, InitialValue, Metric, Number, Options,
+    Param, ProjectionRoute, Spanned, System,
+};
+
+/// Parses and checks: the usual entry point.
+pub fn load(src: &str) -> Result<Checked, Vec<Diagnostic>> {
+    check(&parse(src)?)
 }

@@ -30,6 +30,39 @@ pub struct System {
     pub initial: Initial,
     /// Constant disturbance covector on the plant, one entry per frame velocity (0 when unset).
     pub disturbance: Vec<f64>,
+    /// `option` items, with defaults for those not set.
+    pub options: Options,
+}
+
+/// Choices the spec makes for later stages (`option NAME = VALUE;`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Options {
+    /// `option projection = auto | closed | kkt;` (default `auto`).
+    pub projection: ProjectionRoute,
+    /// `option compensate_potential = true | false;` (default `true`): whether the controller
+    /// cancels the plant potential's force.
+    pub compensate_potential: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            projection: ProjectionRoute::Auto,
+            compensate_potential: true,
+        }
+    }
+}
+
+/// How the geometry layer computes the projections `P_D`, `P_{D*}`, `P_{D*⊥}`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum ProjectionRoute {
+    /// The geometry layer chooses (closed form where `G` is invertible and small enough).
+    #[default]
+    Auto,
+    /// Closed-form symbolic `Aᵀ (A G⁻¹ Aᵀ)⁻¹ A G⁻¹`; needs an invertible metric.
+    Closed,
+    /// A numeric solve of the KKT system `[[G, Aᵀ], [A, 0]]`; works for a degenerate metric.
+    Kkt,
 }
 
 /// A value with the span of the spec text it came from.
@@ -91,8 +124,85 @@ pub struct Number {
 }
 
 impl Number {
+    pub const ZERO: Number = Number { num: 0, den: 1 };
+    pub const ONE: Number = Number { num: 1, den: 1 };
+
+    /// `num / den` reduced to lowest terms with a positive denominator. Panics if `den == 0`.
+    pub fn new(num: i128, den: i128) -> Number {
+        assert!(den != 0, "Number with zero denominator");
+        let g = gcd(num.unsigned_abs(), den.unsigned_abs()).max(1) as i128;
+        let (num, den) = (num / g, den / g);
+        if den < 0 {
+            Number {
+                num: -num,
+                den: -den,
+            }
+        } else {
+            Number { num, den }
+        }
+    }
+
+    /// An integer.
+    pub fn int(n: i128) -> Number {
+        Number { num: n, den: 1 }
+    }
+
+    pub fn is_zero(self) -> bool {
+        self.num == 0
+    }
+
+    /// `-self` (`None` on overflow of `i128::MIN`).
+    pub fn checked_neg(self) -> Option<Number> {
+        Some(Number {
+            num: self.num.checked_neg()?,
+            den: self.den,
+        })
+    }
+
     pub fn to_f64(self) -> f64 {
         self.num as f64 / self.den as f64
+    }
+}
+
+fn gcd(mut a: u128, mut b: u128) -> u128 {
+    while b != 0 {
+        (a, b) = (b, a % b);
+    }
+    a
+}
+
+impl std::fmt::Display for Number {
+    /// Exact decimal when the denominator divides a power of ten (always so for parsed literals),
+    /// else `num/den`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.den == 1 {
+            return write!(f, "{}", self.num);
+        }
+        let (mut d, mut k, mut scale) = (self.den, 0u32, 1i128);
+        while d % 10 == 0 {
+            d /= 10;
+            k += 1;
+        }
+        while d % 2 == 0 || d % 5 == 0 {
+            let p = if d % 2 == 0 { 2 } else { 5 };
+            d /= p;
+            k += 1;
+            scale *= 10 / p;
+        }
+        match (d, self.num.checked_mul(scale)) {
+            (1, Some(n)) => {
+                let digits = n.unsigned_abs().to_string();
+                let k = k as usize;
+                let digits = if digits.len() <= k {
+                    format!("{}{digits}", "0".repeat(k + 1 - digits.len()))
+                } else {
+                    digits
+                };
+                let (a, b) = digits.split_at(digits.len() - k);
+                write!(f, "{}{a}.{b}", if n < 0 { "-" } else { "" })
+            }
+            _ => write!(f, "{}/{}", self.num, self.den),
+        }
     }
 }
 
@@ -148,7 +258,11 @@ pub enum Expr {
     /// The scalar coordinate of factor `.0` (an `R` or `S1` factor).
     Coord(usize),
     /// Entry `[i][j]` of the rotation matrix of factor `factor` (an `SO3` factor).
-    RotEntry { factor: usize, i: u8, j: u8 },
+    RotEntry {
+        factor: usize,
+        i: u8,
+        j: u8,
+    },
     /// Frame velocity `.0` (index into the whole frame).
     Vel(usize),
     /// Parameter `.0` (index into [`System::params`]).
@@ -192,6 +306,9 @@ impl System {
 
     /// Frame velocity names in frame order.
     pub fn frame_names(&self) -> Vec<&str> {
-        self.factors.iter().flat_map(|f| f.velocities.iter().map(String::as_str)).collect()
+        self.factors
+            .iter()
+            .flat_map(|f| f.velocities.iter().map(String::as_str))
+            .collect()
     }
 }

@@ -1,0 +1,157 @@
+//! Diagnostic codes. Each code names one kind of problem; `docs/spec-language.md` lists them all.
+//!
+//! `E00xx` come from the parser, `E01xx`–`E04xx` from the checker, `W0xxx` are warnings, and
+//! `E09xx`/`W09xx` are reserved for the geometry layer's numeric checks, which it emits with
+//! spans taken from [`crate::System`] through the constructors at the bottom of this module.
+
+use crate::diagnostic::Diagnostic;
+use crate::span::Span;
+
+// ---- lexical and syntax errors ----
+/// A character that starts no token.
+pub const UNEXPECTED_CHAR: &str = "E0001";
+/// A token other than the one the grammar needs here.
+pub const EXPECTED: &str = "E0002";
+/// A name used but not defined (in scope).
+pub const UNKNOWN_NAME: &str = "E0003";
+/// An opening `(`, `[` or `{` without its closing partner.
+pub const UNCLOSED: &str = "E0004";
+/// A number literal that cannot be represented exactly (too many digits).
+pub const BAD_NUMBER: &str = "E0005";
+/// A word at the start of an item that is not an item keyword.
+pub const UNKNOWN_ITEM: &str = "E0006";
+/// Text after the closing `}` of the system.
+pub const TRAILING: &str = "E0007";
+
+// ---- names ----
+/// A name defined twice.
+pub const DUPLICATE_NAME: &str = "E0101";
+/// A keyword, function or factor name used as a user name.
+pub const RESERVED_NAME: &str = "E0102";
+/// `NAME: KIND` with an unknown factor kind.
+pub const UNKNOWN_FACTOR: &str = "E0103";
+/// A factor given the wrong number of velocity names.
+pub const FACTOR_ARITY: &str = "E0104";
+/// `Q[i,j]` with an index outside the matrix.
+pub const INDEX_RANGE: &str = "E0105";
+/// `x[i,j]` on a name that is not a matrix factor.
+pub const NOT_A_MATRIX: &str = "E0106";
+/// A matrix factor used as a scalar (`Q` instead of `Q[i,j]`).
+pub const MATRIX_AS_SCALAR: &str = "E0107";
+/// A call of something that is not a function.
+pub const UNKNOWN_FUNCTION: &str = "E0108";
+/// A function called with the wrong number of arguments.
+pub const ARITY: &str = "E0109";
+/// A `let` used before its definition.
+pub const USE_BEFORE_DEF: &str = "E0110";
+/// Division by the literal zero.
+pub const DIV_BY_ZERO: &str = "E0111";
+/// `diag`, `rotvec` or `dot` where they are not allowed.
+pub const MISPLACED_FORM: &str = "E0112";
+
+// ---- items ----
+/// A required item (`space`, `metric`/`kinetic`, `morse`, `gains`) is missing.
+pub const MISSING_ITEM: &str = "E0201";
+/// An item that may appear once appears twice (or `metric` together with `kinetic`).
+pub const DUPLICATE_ITEM: &str = "E0202";
+/// `space` is not the first item.
+pub const SPACE_NOT_FIRST: &str = "E0203";
+/// An unknown `option` name.
+pub const UNKNOWN_OPTION: &str = "E0204";
+/// An `option` value outside its allowed set.
+pub const BAD_OPTION_VALUE: &str = "E0205";
+/// `gains` with an unknown, missing or non-positive gain.
+pub const BAD_GAINS: &str = "E0206";
+
+// ---- velocity structure ----
+/// A metric that is not `n × n`, `n` the frame dimension.
+pub const METRIC_SIZE: &str = "E0301";
+/// A metric matrix that is not (structurally) symmetric.
+pub const METRIC_ASYMMETRIC: &str = "E0302";
+/// A constraint that is not linear (homogeneous degree 1) in the frame velocities.
+pub const NOT_LINEAR: &str = "E0303";
+/// A constraint that names no velocity.
+pub const NO_VELOCITY: &str = "E0304";
+/// A kinetic energy that is not quadratic in the frame velocities.
+pub const NOT_QUADRATIC: &str = "E0305";
+/// A frame velocity where only the configuration may appear (metric, morse, potential, `dot`'s argument).
+pub const VELOCITY_NOT_ALLOWED: &str = "E0306";
+
+// ---- initial state and disturbance ----
+/// `initial`/`disturbance` names something that is not a coordinate, rotation or velocity.
+pub const BAD_TARGET: &str = "E0401";
+/// An initial value that is not constant (uses coordinates or velocities).
+pub const NOT_CONSTANT: &str = "E0402";
+/// An initial value that evaluates to NaN or infinity.
+pub const NOT_FINITE: &str = "E0403";
+/// The initial velocities violate a constraint.
+pub const INADMISSIBLE_INITIAL: &str = "E0404";
+/// A name given a value twice in `initial` / `disturbance`.
+pub const DUPLICATE_VALUE: &str = "E0405";
+
+// ---- warnings ----
+/// A parameter that is never used.
+pub const UNUSED_PARAM: &str = "W0501";
+/// A `let` that is never used.
+pub const UNUSED_LET: &str = "W0502";
+
+// ---- reserved for the geometry layer (numeric checks on a System) ----
+/// The metric is not positive definite on the constraint distribution `D`
+/// (the KKT matrix is singular although `A` has full rank).
+pub const METRIC_NOT_PD_ON_D: &str = "E0901";
+/// The constraint one-forms are not linearly independent (rank of `A` below `m`).
+pub const CONSTRAINTS_RANK: &str = "E0902";
+/// The differential of the Morse function is not zero at the identity / origin, so the set point
+/// is not a critical point.
+pub const MORSE_NOT_CRITICAL: &str = "W0903";
+/// The metric is degenerate but a quantity needing `G⁻¹` (closed-form projection) was requested.
+pub const DEGENERATE_METRIC: &str = "E0904";
+
+/// [`METRIC_NOT_PD_ON_D`], pointing at the metric (or kinetic) item.
+pub fn metric_not_pd_on_d(metric: Span, detail: &str) -> Diagnostic {
+    Diagnostic::error(
+        METRIC_NOT_PD_ON_D,
+        "the metric is not positive definite on the constraint distribution",
+        metric,
+    )
+    .with_label("this metric")
+    .with_note(detail)
+    .with_help("every admissible velocity needs positive kinetic energy: check the inertia entries")
+}
+
+/// [`CONSTRAINTS_RANK`], pointing at the constraint that is dependent on the others.
+pub fn constraints_rank(constraint: Span, detail: &str) -> Diagnostic {
+    Diagnostic::error(
+        CONSTRAINTS_RANK,
+        "the constraints are not of full rank",
+        constraint,
+    )
+    .with_label("this constraint depends on the others")
+    .with_note(detail)
+    .with_help("remove the redundant constraint or fix its coefficients")
+}
+
+/// [`MORSE_NOT_CRITICAL`], a warning pointing at the morse item.
+pub fn morse_not_critical(morse: Span, detail: &str) -> Diagnostic {
+    Diagnostic::warning(
+        MORSE_NOT_CRITICAL,
+        "the Morse function's differential is not zero at the set point",
+        morse,
+    )
+    .with_label("dV ≠ 0 at the identity")
+    .with_note(detail)
+    .with_help(
+        "the controller drives to a critical point of this function; shift it so the target is one",
+    )
+}
+
+/// [`DEGENERATE_METRIC`], pointing at the metric; `what` names the quantity that needed `G⁻¹`.
+pub fn degenerate_metric(metric: Span, what: &str) -> Diagnostic {
+    Diagnostic::error(
+        DEGENERATE_METRIC,
+        format!("the metric is degenerate, but {what} needs its inverse"),
+        metric,
+    )
+    .with_label("this metric is singular")
+    .with_help("use `option projection = kkt;`, which needs the metric to be definite only on D")
+}

@@ -1,0 +1,151 @@
+//! Diagnostics with spans, and their rustc-style plain-text rendering.
+
+use crate::span::Span;
+use codespan_reporting::diagnostic as cs;
+use codespan_reporting::files::SimpleFile;
+use codespan_reporting::term::{self, Chars, Config};
+
+/// How bad a diagnostic is. Errors make [`crate::check`] fail; warnings ride along in
+/// [`crate::Checked::warnings`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Severity {
+    Error,
+    Warning,
+}
+
+/// One message about the spec text: a code from [`crate::codes`], a primary span with a label,
+/// optional secondary spans, notes and a help line. Built with the `with_*` methods:
+///
+/// ```
+/// use nhpid_spec::{Diagnostic, Span, codes};
+/// let d = Diagnostic::error(codes::UNKNOWN_NAME, "unknown name `thetta`", Span::new(3, 9))
+///     .with_label("not defined")
+///     .with_help("did you mean `theta`?");
+/// assert_eq!(d.code, "E0003");
+/// ```
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Diagnostic {
+    pub severity: Severity,
+    pub code: &'static str,
+    pub message: String,
+    pub primary: Span,
+    pub label: String,
+    pub secondary: Vec<(Span, String)>,
+    pub notes: Vec<String>,
+    pub help: Option<String>,
+}
+
+impl Diagnostic {
+    pub fn new(
+        severity: Severity,
+        code: &'static str,
+        message: impl Into<String>,
+        span: Span,
+    ) -> Self {
+        Diagnostic {
+            severity,
+            code,
+            message: message.into(),
+            primary: span,
+            label: String::new(),
+            secondary: Vec::new(),
+            notes: Vec::new(),
+            help: None,
+        }
+    }
+
+    pub fn error(code: &'static str, message: impl Into<String>, span: Span) -> Self {
+        Self::new(Severity::Error, code, message, span)
+    }
+
+    pub fn warning(code: &'static str, message: impl Into<String>, span: Span) -> Self {
+        Self::new(Severity::Warning, code, message, span)
+    }
+
+    /// The text under the primary carets.
+    pub fn with_label(mut self, label: &str) -> Self {
+        self.label = label.to_string();
+        self
+    }
+
+    /// Another span to underline (with `-`), e.g. the first definition of a duplicate.
+    pub fn with_secondary(mut self, span: Span, label: &str) -> Self {
+        self.secondary.push((span, label.to_string()));
+        self
+    }
+
+    pub fn with_note(mut self, note: &str) -> Self {
+        self.notes.push(note.to_string());
+        self
+    }
+
+    /// What to do about it; rendered as `= help: ...`.
+    pub fn with_help(mut self, help: &str) -> Self {
+        self.help = Some(help.to_string());
+        self
+    }
+
+    pub fn is_error(&self) -> bool {
+        self.severity == Severity::Error
+    }
+}
+
+/// Renders diagnostics rustc-style as plain text (ASCII, no colour), one after another, each
+/// followed by a blank line. Deterministic: the same input gives the same bytes.
+///
+/// ```
+/// use nhpid_spec::{Diagnostic, Span, render};
+/// let src = "system S {\n    morse thetta;\n}\n";
+/// let d = Diagnostic::error("E0003", "unknown name `thetta`", Span::new(21, 27)).with_label("not defined");
+/// let text = render(&[d], "s.nhpid", src);
+/// assert!(text.starts_with("error[E0003]: unknown name `thetta`\n  --> s.nhpid:2:11\n"));
+/// ```
+pub fn render(diags: &[Diagnostic], file_name: &str, src: &str) -> String {
+    let file = SimpleFile::new(file_name, src);
+    let config = Config {
+        chars: Chars::ascii(),
+        ..Config::default()
+    };
+    let mut out = String::new();
+    for d in diags {
+        let clamp = |s: Span| {
+            let end = s.end.min(src.len());
+            let start = s.start.min(end);
+            start..end
+        };
+        let mut labels = vec![cs::Label::primary((), clamp(d.primary)).with_message(&d.label)];
+        for (span, label) in &d.secondary {
+            labels.push(cs::Label::secondary((), clamp(*span)).with_message(label));
+        }
+        let mut notes = d.notes.clone();
+        if let Some(h) = &d.help {
+            notes.push(format!("help: {h}"));
+        }
+        let severity = match d.severity {
+            Severity::Error => cs::Severity::Error,
+            Severity::Warning => cs::Severity::Warning,
+        };
+        let diag = cs::Diagnostic::new(severity)
+            .with_code(d.code)
+            .with_message(&d.message)
+            .with_labels(labels)
+            .with_notes(notes);
+        match term::emit_into_string(&config, &file, &diag) {
+            Ok(s) => out.push_str(&s),
+            Err(e) => out.push_str(&format!(
+                "{}[{}]: {} (could not render: {e})\n",
+                sev_word(d.severity),
+                d.code,
+                d.message
+            )),
+        }
+    }
+    out
+}
+
+fn sev_word(s: Severity) -> &'static str {
+    match s {
+        Severity::Error => "error",
+        Severity::Warning => "warning",
+    }
+}

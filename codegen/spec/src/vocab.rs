@@ -1,0 +1,168 @@
+//! The language's fixed vocabulary: item keywords, functions, gains and options. The parser, the
+//! checker, the reserved-name check and the docs test all read these tables.
+
+use crate::factors::FACTOR_TABLE;
+use crate::system::{Func, ProjectionRoute};
+
+/// Item keywords, in the order the docs describe them.
+pub const ITEM_KEYWORDS: &[&str] = &[
+    "space",
+    "param",
+    "let",
+    "metric",
+    "kinetic",
+    "constraint",
+    "morse",
+    "potential",
+    "gains",
+    "initial",
+    "disturbance",
+    "option",
+];
+
+/// What a function-call form means.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FuncKind {
+    /// An elementary function of one argument, valid anywhere.
+    Math(Func),
+    /// `dot(e)`: time derivative along the frame; only in `kinetic` and `constraint`.
+    Dot,
+    /// `rotvec(a, b, c)`: a rotation from a rotation vector; only as an SO3 factor's `initial`.
+    Rotvec,
+    /// `diag(...)`: only as the whole `metric`.
+    Diag,
+}
+
+/// One callable name.
+#[derive(Clone, Copy, Debug)]
+pub struct FunctionInfo {
+    pub name: &'static str,
+    /// Number of arguments; `None` for variadic (`diag`).
+    pub arity: Option<usize>,
+    pub kind: FuncKind,
+    pub description: &'static str,
+}
+
+pub const FUNCTIONS: &[FunctionInfo] = &[
+    FunctionInfo {
+        name: "sin",
+        arity: Some(1),
+        kind: FuncKind::Math(Func::Sin),
+        description: "sine",
+    },
+    FunctionInfo {
+        name: "cos",
+        arity: Some(1),
+        kind: FuncKind::Math(Func::Cos),
+        description: "cosine",
+    },
+    FunctionInfo {
+        name: "tan",
+        arity: Some(1),
+        kind: FuncKind::Math(Func::Tan),
+        description: "tangent",
+    },
+    FunctionInfo {
+        name: "exp",
+        arity: Some(1),
+        kind: FuncKind::Math(Func::Exp),
+        description: "exponential",
+    },
+    FunctionInfo {
+        name: "ln",
+        arity: Some(1),
+        kind: FuncKind::Math(Func::Ln),
+        description: "natural logarithm",
+    },
+    FunctionInfo {
+        name: "sqrt",
+        arity: Some(1),
+        kind: FuncKind::Math(Func::Sqrt),
+        description: "square root",
+    },
+    FunctionInfo {
+        name: "dot",
+        arity: Some(1),
+        kind: FuncKind::Dot,
+        description: "time derivative along the frame, Σ_a X_a(e)·v_a",
+    },
+    FunctionInfo {
+        name: "rotvec",
+        arity: Some(3),
+        kind: FuncKind::Rotvec,
+        description: "the rotation exp(hat(a, b, c)) (Rodrigues)",
+    },
+    FunctionInfo {
+        name: "diag",
+        arity: None,
+        kind: FuncKind::Diag,
+        description: "a diagonal metric",
+    },
+];
+
+pub fn function(name: &str) -> Option<&'static FunctionInfo> {
+    FUNCTIONS.iter().find(|f| f.name == name)
+}
+
+/// The spelling of an elementary function.
+pub fn func_name(f: Func) -> &'static str {
+    FUNCTIONS
+        .iter()
+        .find(|i| i.kind == FuncKind::Math(f))
+        .map(|i| i.name)
+        .expect("every Func has a FUNCTIONS row")
+}
+
+/// The names `gains` must set, each exactly once.
+pub const GAIN_NAMES: &[&str] = &["kp", "kd", "ki"];
+
+/// One `option NAME = VALUE;` the language knows.
+#[derive(Clone, Copy, Debug)]
+pub struct OptionInfo {
+    pub name: &'static str,
+    /// Allowed values, the default first.
+    pub values: &'static [&'static str],
+    pub description: &'static str,
+}
+
+pub const OPTIONS: &[OptionInfo] = &[
+    OptionInfo {
+        name: "projection",
+        values: &["auto", "closed", "kkt"],
+        description: "how the geometry computes projections: closed-form symbolic, a numeric KKT solve, or its own choice",
+    },
+    OptionInfo {
+        name: "compensate_potential",
+        values: &["true", "false"],
+        description: "whether the controller cancels the plant potential's force",
+    },
+];
+
+pub fn option(name: &str) -> Option<&'static OptionInfo> {
+    OPTIONS.iter().find(|o| o.name == name)
+}
+
+/// Parses a `projection` option value.
+pub fn projection_route(value: &str) -> Option<ProjectionRoute> {
+    match value {
+        "auto" => Some(ProjectionRoute::Auto),
+        "closed" => Some(ProjectionRoute::Closed),
+        "kkt" => Some(ProjectionRoute::Kkt),
+        _ => None,
+    }
+}
+
+/// Whether a name is reserved (cannot be a coordinate, velocity, parameter or `let`), and why.
+pub fn reserved(name: &str) -> Option<&'static str> {
+    if name == "system" || ITEM_KEYWORDS.contains(&name) {
+        Some("a keyword")
+    } else if function(name).is_some() {
+        Some("a function")
+    } else if GAIN_NAMES.contains(&name) {
+        Some("a gain name")
+    } else if FACTOR_TABLE.iter().any(|f| f.keyword == name) {
+        Some("a factor kind")
+    } else {
+        None
+    }
+}
