@@ -38,6 +38,7 @@ pub struct Ctx {
     symbols: HashMap<Box<str>, Id>,
     pub(crate) diff_memo: HashMap<(Id, Id), Id>,
     pub(crate) simp_memo: HashMap<Id, Id>,
+    pub(crate) simp_state: crate::simplify::SimpState,
     error: Option<SymError>,
 }
 
@@ -58,6 +59,7 @@ impl Ctx {
             symbols: HashMap::new(),
             diff_memo: HashMap::new(),
             simp_memo: HashMap::new(),
+            simp_state: Default::default(),
             error: None,
         }
     }

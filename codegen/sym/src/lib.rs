@@ -11,6 +11,7 @@ mod error;
 mod flops;
 mod node;
 mod order;
+mod poly;
 mod program;
 mod rational;
 mod simplify;
