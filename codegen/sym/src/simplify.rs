@@ -67,7 +67,7 @@ impl Ctx {
     /// let s2 = cx.powi(s, 2);
     /// let c2 = cx.powi(c, 2);
     /// let one = cx.add2(s2, c2);
-    /// assert_eq!(cx.display(one), "cos(t)^2 + sin(t)^2");
+    /// assert_eq!(cx.display(one), "sin(t)^2 + cos(t)^2"); // order by content hash
     /// let r = cx.simplify(one);
     /// assert_eq!(cx.display(r), "1");
     /// let r = cx.simplify(s2);
