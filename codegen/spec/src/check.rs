@@ -93,6 +93,9 @@ struct Cx {
     lets: Vec<LetInfo>,
     /// Every `let` in the file, for "used before its definition".
     all_lets: HashMap<String, Span>,
+    /// Set when `space` is missing or has an error: then unknown names and the metric size are
+    /// not reported, since they would only echo the broken declaration.
+    space_broken: bool,
 }
 
 impl Cx {
@@ -182,9 +185,14 @@ impl Cx {
                     self.duplicate_item(extra, first);
                 }
                 if let ItemKind::Space(decls) = &first.kind {
+                    let before = self.diags.len();
                     self.space(decls);
+                    self.space_broken |= self.diags.len() > before;
                 }
             }
+        }
+        if spaces.is_empty() {
+            self.space_broken = true;
         }
         // ---- params (visible everywhere) ----
         for item in &file.items {
@@ -493,6 +501,9 @@ impl Cx {
     // ---- expressions ----
 
     fn unknown_name(&mut self, id: &Ident, use_span: Span) {
+        if self.space_broken {
+            return;
+        }
         if let Some(&def) = self.all_lets.get(&id.name) {
             self.err(
                 Diagnostic::error(
@@ -771,6 +782,9 @@ impl Cx {
         match m {
             MetricExpr::Diag(es, span) => {
                 let entries: Vec<Option<Expr>> = es.iter().map(|e| self.resolve(e, ctx)).collect();
+                if self.space_broken {
+                    return None;
+                }
                 if es.len() != n {
                     self.err(
                         Diagnostic::error(
@@ -807,6 +821,9 @@ impl Cx {
                     .iter()
                     .map(|(r, _)| r.iter().map(|e| self.resolve(e, ctx)).collect())
                     .collect();
+                if self.space_broken {
+                    return None;
+                }
                 let mut ok = true;
                 if rows.len() != n {
                     ok = false;
@@ -1182,6 +1199,7 @@ impl Cx {
                         );
                     }
                 },
+                None if self.space_broken => ok = false,
                 other => {
                     ok = false;
                     let what = match other {
@@ -1237,6 +1255,7 @@ impl Cx {
             seen.insert(&a.name.name, a.name.span);
             match self.names.get(&a.name.name).map(|d| d.binding) {
                 Some(Binding::Vel(k)) if k < out.len() => out[k] = a.value.to_f64(),
+                None if self.space_broken => {}
                 _ => {
                     let vels: Vec<String> = self
                         .factors

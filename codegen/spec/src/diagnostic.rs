@@ -117,7 +117,7 @@ pub fn render(diags: &[Diagnostic], file_name: &str, src: &str) -> String {
         for (span, label) in &d.secondary {
             labels.push(cs::Label::secondary((), clamp(*span)).with_message(label));
         }
-        let mut notes = d.notes.clone();
+        let mut notes: Vec<String> = d.notes.iter().map(|n| format!("note: {n}")).collect();
         if let Some(h) = &d.help {
             notes.push(format!("help: {h}"));
         }

@@ -184,9 +184,9 @@ impl Parser {
                     let d = Diagnostic::error(
                         codes::UNCLOSED,
                         "expected `}`, found end of file",
-                        self.span(),
+                        self.prev_span().after(),
                     )
-                    .with_label("the system is not closed")
+                    .with_label("expected `}` to close the system")
                     .with_secondary(open, "unclosed `{` opened here");
                     self.diags.push(d);
                     return Err(Reported);
@@ -199,7 +199,8 @@ impl Parser {
         }
         let close = self.bump().span;
         if *self.peek() != Tok::Eof {
-            let rest = Span::new(self.span().start, self.toks.last().expect("eof").span.start);
+            let last = self.toks.len().saturating_sub(2);
+            let rest = Span::new(self.span().start, self.toks[last].span.end);
             let d = Diagnostic::error(codes::TRAILING, "unexpected text after the system", rest)
                 .with_label("after the closing `}`")
                 .with_secondary(close, "the system ends here")
