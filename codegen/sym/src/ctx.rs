@@ -8,7 +8,7 @@ use crate::{Func, Id, Node, Rational, SymError, SymbolKind};
 /// Name of the symbol returned by constructors after an arithmetic error. It evaluates to NaN
 /// and makes [`Program::new`](crate::Program::new) fail, so an ignored error can never turn
 /// into a plausible wrong number.
-pub(crate) const POISON: &str = "<overflow>";
+pub(crate) const POISON: &str = "<error>";
 
 /// An expression context: arena of hash-consed nodes, memo tables and the sticky error.
 ///

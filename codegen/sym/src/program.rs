@@ -185,6 +185,37 @@ impl Program {
             .fold(FlopCount::default(), |acc, t| acc + t.op.flops())
     }
 
+    /// A readable listing (`t3 = t1*x - 2` style, with each temp's key), for diagnostics and
+    /// golden files: byte-identical for the same expressions however they were built.
+    pub fn to_text(&self, ctx: &Ctx) -> String {
+        use std::fmt::Write;
+        let name = |o: &Operand| match o {
+            Operand::Input(i) => ctx.display(self.inputs[*i]),
+            Operand::Temp(i) => format!("t{i}"),
+            Operand::Const(r) => format!("{r}"),
+        };
+        let join = |v: &[Operand], sep: &str| v.iter().map(name).collect::<Vec<_>>().join(sep);
+        let mut s = String::new();
+        for (i, t) in self.temps.iter().enumerate() {
+            let rhs = match &t.op {
+                Op::Add(v) => join(v, " + "),
+                Op::Mul(v) => join(v, " * "),
+                Op::Neg(a) => format!("-{}", name(a)),
+                Op::Sub(a, b) => format!("{} - {}", name(a), name(b)),
+                Op::Div(a, b) => format!("{} / {}", name(a), name(b)),
+                Op::Powi(a, n) => format!("{}^{n}", name(a)),
+                Op::Sqrt(a) => format!("sqrt({})", name(a)),
+                Op::Pow(a, e) => format!("{}^{e:?}", name(a)),
+                Op::Func(f, a) => format!("{}({})", f.name(), name(a)),
+            };
+            let _ = writeln!(s, "t{i} = {rhs}  # {:016x}", t.key);
+        }
+        for (i, o) in self.outputs.iter().enumerate() {
+            let _ = writeln!(s, "out{i} = {}", name(o));
+        }
+        s
+    }
+
     /// How many times each temp is referenced (by other temps and by the outputs).
     pub fn use_counts(&self) -> Vec<u32> {
         let mut n = vec![0u32; self.temps.len()];
