@@ -1,1 +1,34 @@
-//! placeholder
+//! Geometry: from a checked spec to the closed-loop model of the geometric PID paper.
+//!
+//! The [`Model`] turns a validated [`nhpid_spec::System`] into every quantity of the paper as a
+//! named [`Block`]: a small [`Plan`] of symbolic computations (over the `nhpid-sym` DAG) and, where
+//! a closed form would swell, fixed-size numeric solves of the KKT system
+//! `[[G, Aᵀ], [A, 0]]`. The same plan is evaluated here through tapes (the reference the generated
+//! code is tested against, and the interpreter behind `nhpid simulate`) and turned into Rust by
+//! `nhpid-emit`. No Rust syntax lives in this crate.
+//!
+//! Conventions (see `DESIGN.md` §2): frame components everywhere, lowered Christoffel symbols by the
+//! Koszul formula, `(G∇_v w)_k = Σ_j g_kj ẇ_j + Σ_ij Γ_ijk v_i w_j`.
+
+mod blocks;
+mod checks;
+mod christoffel;
+mod error;
+mod eval;
+mod frame;
+mod lower;
+mod matrix;
+mod model;
+mod plan;
+mod route;
+mod symbols;
+
+pub use blocks::Geometry;
+pub use error::ModelError;
+pub use eval::{BlockInputs, EvalError, Evaluator, Workspace};
+pub use frame::Frame;
+pub use matrix::Mat;
+pub use model::{Model, ModelOptions, RouteCost};
+pub use plan::{Block, BlockKind, FactorId, InputGroup, Output, Plan, SolveCost, Step};
+pub use route::RouteKind;
+pub use symbols::StateSymbols;

@@ -1,0 +1,536 @@
+//! Builders of the model's blocks, one function per paper quantity.
+
+use crate::christoffel;
+use crate::frame::Frame;
+use crate::matrix::{self, Mat, vadd, vscale, vsub};
+use crate::plan::{Block, BlockKind, InputGroup, Output, Plan};
+use crate::route::{ClosedForms, PlanBuilder, Solver, metric_inverse};
+use crate::symbols::StateSymbols;
+use nhpid_sym::{Ctx, Id};
+
+/// The geometric data of a system, as expressions over the configuration and parameters.
+#[derive(Clone, Debug)]
+pub struct Geometry {
+    pub g: Mat,
+    pub a: Mat,
+    pub morse: Id,
+    pub dv: Vec<Id>,
+    pub potential: Option<Id>,
+    pub du: Option<Vec<Id>>,
+    pub compensate_potential: bool,
+    /// Closed forms, when the model uses the closed route.
+    pub closed: Option<ClosedForms>,
+    /// Whether `G` itself is invertible (blocks that need `G⁻¹` exist only then).
+    pub metric_invertible: bool,
+}
+
+/// Builds blocks for one model.
+pub struct Builder<'a> {
+    pub ctx: &'a mut Ctx,
+    pub geo: &'a Geometry,
+    pub frame: &'a Frame,
+    pub syms: &'a StateSymbols,
+}
+
+use InputGroup::*;
+
+fn out(name: &str, rows: usize, cols: usize, exprs: Vec<Id>) -> Output {
+    assert_eq!(exprs.len(), rows * cols);
+    Output {
+        name: name.to_string(),
+        rows,
+        cols,
+        exprs,
+    }
+}
+
+fn unit(ctx: &mut Ctx, n: usize, k: usize) -> Vec<Id> {
+    (0..n)
+        .map(|i| if i == k { ctx.one() } else { ctx.zero() })
+        .collect()
+}
+
+impl<'a> Builder<'a> {
+    fn n(&self) -> usize {
+        self.geo.g.rows
+    }
+
+    fn m(&self) -> usize {
+        self.geo.a.rows
+    }
+
+    fn solver(&self) -> Solver<'a> {
+        let geo: &'a Geometry = self.geo;
+        match &geo.closed {
+            Some(forms) => Solver::Closed { forms, a: &geo.a },
+            None => Solver::Kkt {
+                g: &geo.g,
+                a: &geo.a,
+                factor: None,
+            },
+        }
+    }
+
+    fn block(
+        kind: BlockKind,
+        inputs: Vec<InputGroup>,
+        pb: PlanBuilder,
+        outputs: Vec<Output>,
+    ) -> Block {
+        Block {
+            kind,
+            inputs,
+            plan: Plan { steps: pb.steps },
+            outputs,
+        }
+    }
+
+    /// Build every block this system supports, in [`BlockKind::ALL`] order.
+    pub fn all(&mut self) -> Vec<Block> {
+        let mut blocks = vec![
+            self.metric(),
+            self.christoffel(),
+            self.coriolis(),
+            self.constraints(),
+            self.constraint_rate(),
+            self.morse_differential(),
+            self.projections(),
+            self.projected_gradient(),
+        ];
+        if self.geo.metric_invertible {
+            blocks.push(self.nabla_projection());
+        }
+        blocks.extend([
+            self.constraint_force(),
+            self.pid(),
+            self.integral(),
+            self.rhs(),
+            self.energy(),
+            self.morse(),
+            self.lyapunov(),
+            self.observe(),
+        ]);
+        blocks
+    }
+
+    pub fn metric(&mut self) -> Block {
+        let n = self.n();
+        let g = self.geo.g.data.clone();
+        Self::block(
+            BlockKind::Metric,
+            vec![Config, Params],
+            PlanBuilder::new("metric"),
+            vec![out("G", n, n, g)],
+        )
+    }
+
+    pub fn christoffel(&mut self) -> Block {
+        let n = self.n();
+        let gam = christoffel::christoffel_symbols(self.ctx, self.frame, &self.geo.g);
+        Self::block(
+            BlockKind::Christoffel,
+            vec![Config, Params],
+            PlanBuilder::new("christoffel"),
+            vec![out("Gamma", n * n, n, gam)],
+        )
+    }
+
+    pub fn coriolis(&mut self) -> Block {
+        let n = self.n();
+        let v = &self.syms.velocity;
+        let c = christoffel::contraction(self.ctx, self.frame, &self.geo.g, v, v);
+        Self::block(
+            BlockKind::Coriolis,
+            vec![Config, Velocity, Params],
+            PlanBuilder::new("coriolis"),
+            vec![out("Gamma_vv", n, 1, c)],
+        )
+    }
+
+    pub fn constraints(&mut self) -> Block {
+        let (n, m) = (self.n(), self.m());
+        Self::block(
+            BlockKind::Constraints,
+            vec![Config, Params],
+            PlanBuilder::new("constraints"),
+            vec![out("A", m, n, self.geo.a.data.clone())],
+        )
+    }
+
+    fn rate(&mut self) -> Mat {
+        let v = &self.syms.velocity;
+        self.geo.a.clone().map(|e| self.frame.along(self.ctx, e, v))
+    }
+
+    pub fn constraint_rate(&mut self) -> Block {
+        let (n, m) = (self.n(), self.m());
+        let r = self.rate();
+        Self::block(
+            BlockKind::ConstraintRate,
+            vec![Config, Velocity, Params],
+            PlanBuilder::new("constraint_rate"),
+            vec![out("XvA", m, n, r.data)],
+        )
+    }
+
+    pub fn morse_differential(&mut self) -> Block {
+        let n = self.n();
+        Self::block(
+            BlockKind::MorseDifferential,
+            vec![Config, Params],
+            PlanBuilder::new("morse_differential"),
+            vec![out("dV", n, 1, self.geo.dv.clone())],
+        )
+    }
+
+    /// `U` and `W` with `K [U; W] = [I; 0]`: `P_D = U G`, `P_{D*} = G U`, `P_{D*⊥} = I − G U`.
+    fn kkt_inverse_blocks(&mut self, pb: &mut PlanBuilder) -> (Mat, Mat) {
+        let (n, m) = (self.n(), self.m());
+        let mut solver = self.solver();
+        let mut ucols = Vec::new();
+        let mut wcols = Vec::new();
+        for l in 0..n {
+            let e = unit(self.ctx, n, l);
+            let (u, w) = solver.kkt(self.ctx, pb, "kinv", &e, None);
+            ucols.push(u);
+            wcols.push(w);
+        }
+        let u = Mat::from_fn(n, n, |i, j| ucols[j][i]);
+        let w = Mat::from_fn(m, n, |i, j| wcols[j][i]);
+        (u, w)
+    }
+
+    /// `P_{D*⊥}` in the closed route: `Aᵀ S⁻¹ A G⁻¹` (reads like the paper's matrices).
+    fn closed_perp(&mut self, forms: &ClosedForms) -> Mat {
+        let a = &self.geo.a;
+        let at = a.transpose();
+        let t = at.mul(self.ctx, &forms.sinv);
+        let t = t.mul(self.ctx, a);
+        t.mul(self.ctx, &forms.ginv)
+    }
+
+    pub fn projections(&mut self) -> Block {
+        let n = self.n();
+        let mut pb = PlanBuilder::new("projections");
+        let id = Mat::identity(self.ctx, n);
+        let (pd, pds, perp) = match self.geo.closed.clone() {
+            Some(forms) => {
+                let perp = self.closed_perp(&forms);
+                let pds = id.sub(self.ctx, &perp);
+                // P_D = I − G⁻¹ Aᵀ S⁻¹ A
+                let gat = forms.ginv.mul(self.ctx, &self.geo.a.transpose());
+                let t = gat.mul(self.ctx, &forms.sinv).mul(self.ctx, &self.geo.a);
+                let pd = id.sub(self.ctx, &t);
+                (pd, pds, perp)
+            }
+            None => {
+                let (u, _) = self.kkt_inverse_blocks(&mut pb);
+                let pd = u.mul(self.ctx, &self.geo.g);
+                let pds = self.geo.g.mul(self.ctx, &u);
+                let perp = id.sub(self.ctx, &pds);
+                (pd, pds, perp)
+            }
+        };
+        Self::block(
+            BlockKind::Projections,
+            vec![Config, Params],
+            pb,
+            vec![
+                out("P_D", n, n, pd.data),
+                out("P_Dstar", n, n, pds.data),
+                out("P_Dstar_perp", n, n, perp.data),
+            ],
+        )
+    }
+
+    /// `(P_D grad V, P_{D*} dV)`.
+    fn projected(
+        &mut self,
+        pb: &mut PlanBuilder,
+        solver: &mut Solver,
+        g: &[Id],
+        label: &str,
+    ) -> (Vec<Id>, Vec<Id>) {
+        let (u, _) = solver.kkt(self.ctx, pb, label, g, None);
+        let gu = self.geo.g.mul_vec(self.ctx, &u);
+        (u, gu)
+    }
+
+    pub fn projected_gradient(&mut self) -> Block {
+        let n = self.n();
+        let mut pb = PlanBuilder::new("projected_gradient");
+        let mut solver = self.solver();
+        let dv = self.geo.dv.clone();
+        let (u, gu) = self.projected(&mut pb, &mut solver, &dv, "grad");
+        Self::block(
+            BlockKind::ProjectedGradient,
+            vec![Config, Params],
+            pb,
+            vec![out("P_D_grad_V", n, 1, u), out("P_Dstar_dV", n, 1, gu)],
+        )
+    }
+
+    /// `∇_v P_{D*⊥} = Ṫ − (C G⁻¹) T + T (C G⁻¹)` with `C[k] = Γ(v, e_k)`, `T = P_{D*⊥}`.
+    fn nabla_perp(&mut self, pb: &mut PlanBuilder) -> (Mat, Mat) {
+        let n = self.n();
+        let v = self.syms.velocity.clone();
+        let (t, tdot) = match self.geo.closed.clone() {
+            Some(forms) => {
+                let t = self.closed_perp(&forms);
+                let tdot = t.map(|e| self.frame.along(self.ctx, e, &v));
+                (t, tdot)
+            }
+            None => {
+                let (u, w) = self.kkt_inverse_blocks(pb);
+                let g = self.geo.g.clone();
+                let gdot = g.map(|e| self.frame.along(self.ctx, e, &v));
+                let adot = self.rate();
+                // U̇ = −(U Ġ U + U Ȧᵀ W + Wᵀ Ȧ U), from d(K⁻¹) = −K⁻¹ K̇ K⁻¹.
+                let ugu = u.mul(self.ctx, &gdot).mul(self.ctx, &u);
+                let uaw = u.mul(self.ctx, &adot.transpose()).mul(self.ctx, &w);
+                let wau = w.transpose().mul(self.ctx, &adot).mul(self.ctx, &u);
+                let s = ugu.add(self.ctx, &uaw).add(self.ctx, &wau);
+                let udot = s.map(|e| self.ctx.neg(e));
+                let id = Mat::identity(self.ctx, n);
+                let gu = g.mul(self.ctx, &u);
+                let t = id.sub(self.ctx, &gu);
+                // Ṫ = −Ġ U − G U̇
+                let a1 = gdot.mul(self.ctx, &u);
+                let a2 = g.mul(self.ctx, &udot);
+                let sum = a1.add(self.ctx, &a2);
+                let tdot = sum.map(|e| self.ctx.neg(e));
+                (t, tdot)
+            }
+        };
+        let ginv = metric_inverse(self.ctx, pb, &self.geo.g, self.geo.closed.as_ref());
+        let c = christoffel::contraction_matrix(self.ctx, self.frame, &self.geo.g, &v);
+        let cg = c.mul(self.ctx, &ginv);
+        let left = cg.mul(self.ctx, &t);
+        let right = t.mul(self.ctx, &cg);
+        let nab = tdot.sub(self.ctx, &left).add(self.ctx, &right);
+        (t, nab)
+    }
+
+    pub fn nabla_projection(&mut self) -> Block {
+        let n = self.n();
+        let mut pb = PlanBuilder::new("nabla_projection");
+        let (_, nab) = self.nabla_perp(&mut pb);
+        Self::block(
+            BlockKind::NablaProjection,
+            vec![Config, Velocity, Params],
+            pb,
+            vec![out("nabla_P_Dstar_perp", n, n, nab.data)],
+        )
+    }
+
+    pub fn constraint_force(&mut self) -> Block {
+        let n = self.n();
+        let mut pb = PlanBuilder::new("constraint_force");
+        let v = self.syms.velocity.clone();
+        let gamma = self.syms.covector.clone();
+        let mut outputs = Vec::new();
+        // Multiplier form: K [v̇; μ] = [γ − Γ(v,v); −(X_v A) v], γ_λ = −Aᵀμ.
+        let cor = christoffel::contraction(self.ctx, self.frame, &self.geo.g, &v, &v);
+        let rhs = vsub(self.ctx, &gamma, &cor);
+        let rate = self.rate();
+        let av = rate.mul_vec(self.ctx, &v);
+        let h: Vec<Id> = av.iter().map(|&e| self.ctx.neg(e)).collect();
+        let mut solver = self.solver();
+        let (_, mu) = solver.kkt(self.ctx, &mut pb, "force", &rhs, Some(&h));
+        let atmu = self.geo.a.tr_mul_vec(self.ctx, &mu);
+        let mult: Vec<Id> = atmu.iter().map(|&e| self.ctx.neg(e)).collect();
+        if self.geo.metric_invertible {
+            // Paper form (eq. cf): γ_λ = −P_{D*⊥}γ − (∇_v P_{D*⊥}) G v.
+            let (t, nab) = self.nabla_perp(&mut pb);
+            let tg = t.mul_vec(self.ctx, &gamma);
+            let gv = self.geo.g.mul_vec(self.ctx, &v);
+            let ngv = nab.mul_vec(self.ctx, &gv);
+            let s = vadd(self.ctx, &tg, &ngv);
+            let paper: Vec<Id> = s.iter().map(|&e| self.ctx.neg(e)).collect();
+            outputs.push(out("paper", n, 1, paper));
+        }
+        outputs.push(out("multiplier", n, 1, mult));
+        Self::block(
+            BlockKind::ConstraintForce,
+            vec![Config, Velocity, Params, Covector],
+            pb,
+            outputs,
+        )
+    }
+
+    /// The PID covector `γ` (with potential compensation), given `P_{D*}(k_p dV − dU)` solved in `pb`.
+    fn pid_law(&mut self, pb: &mut PlanBuilder, solver: &mut Solver) -> (Vec<Id>, Vec<Id>) {
+        let [kp, kd, ki] = self.syms.gains;
+        let v = self.syms.velocity.clone();
+        let z = self.syms.integral.clone();
+        let dv = self.geo.dv.clone();
+        let (_, pdv) = self.projected(pb, solver, &dv, "grad");
+        let mut gamma = vscale(self.ctx, kp, &pdv);
+        if let (Some(du), true) = (self.geo.du.clone(), self.geo.compensate_potential) {
+            let (_, pdu) = self.projected(pb, solver, &du, "gradu");
+            gamma = vsub(self.ctx, &gamma, &pdu);
+        }
+        let gv = self.geo.g.mul_vec(self.ctx, &v);
+        let gz = self.geo.g.mul_vec(self.ctx, &z);
+        let kgv = vscale(self.ctx, kd, &gv);
+        let kgz = vscale(self.ctx, ki, &gz);
+        let s = vadd(self.ctx, &gamma, &kgv);
+        let s = vadd(self.ctx, &s, &kgz);
+        let gamma = s.iter().map(|&e| self.ctx.neg(e)).collect();
+        (gamma, pdv)
+    }
+
+    pub fn pid(&mut self) -> Block {
+        let n = self.n();
+        let mut pb = PlanBuilder::new("pid");
+        let mut solver = self.solver();
+        let (gamma, _) = self.pid_law(&mut pb, &mut solver);
+        Self::block(
+            BlockKind::Pid,
+            vec![Config, Velocity, Integral, Params, Gains],
+            pb,
+            vec![out("gamma", n, 1, gamma)],
+        )
+    }
+
+    /// `ż` from `K [ż; μ] = [P_{D*}dV − Γ(v, z); −(X_v A) z]`.
+    fn integral_rate(&mut self, pb: &mut PlanBuilder, solver: &mut Solver, pdv: &[Id]) -> Vec<Id> {
+        let v = self.syms.velocity.clone();
+        let z = self.syms.integral.clone();
+        let cor = christoffel::contraction(self.ctx, self.frame, &self.geo.g, &v, &z);
+        let rhs = vsub(self.ctx, pdv, &cor);
+        let rate = self.rate();
+        let az = rate.mul_vec(self.ctx, &z);
+        let h: Vec<Id> = az.iter().map(|&e| self.ctx.neg(e)).collect();
+        let (zdot, _) = solver.kkt(self.ctx, pb, "zdot", &rhs, Some(&h));
+        zdot
+    }
+
+    pub fn integral(&mut self) -> Block {
+        let n = self.n();
+        let mut pb = PlanBuilder::new("integral");
+        let mut solver = self.solver();
+        let dv = self.geo.dv.clone();
+        let (_, pdv) = self.projected(&mut pb, &mut solver, &dv, "grad");
+        let zdot = self.integral_rate(&mut pb, &mut solver, &pdv);
+        Self::block(
+            BlockKind::Integral,
+            vec![Config, Velocity, Integral, Params],
+            pb,
+            vec![out("z_dot", n, 1, zdot)],
+        )
+    }
+
+    pub fn rhs(&mut self) -> Block {
+        let n = self.n();
+        let mut pb = PlanBuilder::new("rhs");
+        let mut solver = self.solver();
+        let v = self.syms.velocity.clone();
+        let (gamma, pdv) = self.pid_law(&mut pb, &mut solver);
+        // Plant: G v̇ + Γ(v,v) = γ − dU + d + Aᵀλ with A v̇ + (X_v A) v = 0.
+        let cor = christoffel::contraction(self.ctx, self.frame, &self.geo.g, &v, &v);
+        let mut f = vadd(self.ctx, &gamma, &self.syms.disturbance);
+        if let Some(du) = self.geo.du.clone() {
+            f = vsub(self.ctx, &f, &du);
+        }
+        let f = vsub(self.ctx, &f, &cor);
+        let rate = self.rate();
+        let av = rate.mul_vec(self.ctx, &v);
+        let h: Vec<Id> = av.iter().map(|&e| self.ctx.neg(e)).collect();
+        let (vdot, _) = solver.kkt(self.ctx, &mut pb, "vdot", &f, Some(&h));
+        let zdot = self.integral_rate(&mut pb, &mut solver, &pdv);
+        Self::block(
+            BlockKind::Rhs,
+            vec![Config, Velocity, Integral, Params, Gains, Disturbance],
+            pb,
+            vec![out("v_dot", n, 1, vdot), out("z_dot", n, 1, zdot)],
+        )
+    }
+
+    fn kinetic(&mut self) -> Id {
+        let v = self.syms.velocity.clone();
+        let gv = self.geo.g.mul_vec(self.ctx, &v);
+        let vgv = matrix::dot(self.ctx, &v, &gv);
+        let h = matrix::half(self.ctx);
+        self.ctx.mul2(h, vgv)
+    }
+
+    pub fn energy(&mut self) -> Block {
+        let k = self.kinetic();
+        let p = self.geo.potential.unwrap_or_else(|| self.ctx.zero());
+        Self::block(
+            BlockKind::Energy,
+            vec![Config, Velocity, Params],
+            PlanBuilder::new("energy"),
+            vec![
+                out("kinetic", 1, 1, vec![k]),
+                out("potential", 1, 1, vec![p]),
+            ],
+        )
+    }
+
+    pub fn morse(&mut self) -> Block {
+        Self::block(
+            BlockKind::Morse,
+            vec![Config, Params],
+            PlanBuilder::new("morse"),
+            vec![out("V", 1, 1, vec![self.geo.morse])],
+        )
+    }
+
+    pub fn lyapunov(&mut self) -> Block {
+        let mut pb = PlanBuilder::new("lyapunov");
+        let mut solver = self.solver();
+        let v = self.syms.velocity.clone();
+        let z = self.syms.integral.clone();
+        let [kp, _, _] = self.syms.gains;
+        let [alpha, beta, gamma, sigma] = self.syms.lyapunov;
+        let dv = self.geo.dv.clone();
+        let (_, pdv) = self.projected(&mut pb, &mut solver, &dv, "grad");
+        let g = self.geo.g.clone();
+        let gv = g.mul_vec(self.ctx, &v);
+        let gz = g.mul_vec(self.ctx, &z);
+        let vv = matrix::dot(self.ctx, &v, &gv);
+        let zz = matrix::dot(self.ctx, &z, &gz);
+        let gradv = matrix::dot(self.ctx, &pdv, &v); // ⟨P_D grad V, v⟩ = (P_{D*} dV)·v
+        let zv = matrix::dot(self.ctx, &z, &gv);
+        let gradz = matrix::dot(self.ctx, &pdv, &z);
+        let h = matrix::half(self.ctx);
+        let t1 = self.ctx.mul2(kp, self.geo.morse);
+        let t2 = self.ctx.mul2(h, vv);
+        let t3 = self.ctx.mul(&[h, gamma, zz]);
+        let t4 = self.ctx.mul2(alpha, gradv);
+        let t5 = self.ctx.mul2(beta, zv);
+        let t6 = self.ctx.mul2(sigma, gradz);
+        let w = self.ctx.add(&[t1, t2, t3, t4, t5, t6]);
+        Self::block(
+            BlockKind::Lyapunov,
+            vec![Config, Velocity, Integral, Params, Gains, Lyapunov],
+            pb,
+            vec![out("W", 1, 1, vec![w])],
+        )
+    }
+
+    pub fn observe(&mut self) -> Block {
+        let (n, m) = (self.n(), self.m());
+        let mut pb = PlanBuilder::new("observe");
+        let mut solver = self.solver();
+        let (gamma, _) = self.pid_law(&mut pb, &mut solver);
+        let k = self.kinetic();
+        let a = self.geo.a.clone();
+        let av = a.mul_vec(self.ctx, &self.syms.velocity);
+        let az = a.mul_vec(self.ctx, &self.syms.integral);
+        Self::block(
+            BlockKind::Observe,
+            vec![Config, Velocity, Integral, Params, Gains],
+            pb,
+            vec![
+                out("V", 1, 1, vec![self.geo.morse]),
+                out("kinetic", 1, 1, vec![k]),
+                out("gamma", n, 1, gamma),
+                out("Av", m, 1, av),
+                out("Az", m, 1, az),
+            ],
+        )
+    }
+}

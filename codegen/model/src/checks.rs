@@ -1,0 +1,270 @@
+//! Numeric sanity of a model at sample configurations (deterministic), as spec diagnostics.
+//!
+//! The checker of the spec crate sees only syntax and structure; whether the metric is positive
+//! definite on `D` or the constraints have full rank depends on values, so it is checked here on
+//! a fixed set of configurations: the origin / identity, the spec's initial configuration, and
+//! pseudo-random ones from a fixed seed.
+
+use crate::blocks::Geometry;
+use crate::symbols::{FactorSymbols, StateSymbols};
+use nalgebra::{DMatrix, SymmetricEigen};
+use nhpid_spec::{Diagnostic, InitialValue, System, codes};
+use nhpid_sym::{Ctx, Id};
+use std::collections::HashMap;
+
+/// What the checks found out.
+pub struct Report {
+    pub metric_invertible: bool,
+    pub warnings: Vec<Diagnostic>,
+}
+
+const SAMPLES: usize = 24;
+const SEED: u64 = 0x6e68_7069_645f_6368;
+
+/// SplitMix64: a tiny fixed-seed generator, so checks do not depend on an RNG crate's versioning.
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next_f64(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next_f64()
+    }
+}
+
+/// Rodrigues' formula `exp(hat(w))`, row-major.
+pub(crate) fn rotvec(w: [f64; 3]) -> [f64; 9] {
+    let th = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+    let (a, b) = if th < 1e-8 {
+        (1.0 - th * th / 6.0, 0.5 - th * th / 24.0)
+    } else {
+        (th.sin() / th, (1.0 - th.cos()) / (th * th))
+    };
+    let k = [[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]];
+    let mut r = [0.0; 9];
+    for i in 0..3 {
+        for j in 0..3 {
+            let mut k2 = 0.0;
+            for l in 0..3 {
+                k2 += k[i][l] * k[l][j];
+            }
+            r[3 * i + j] = if i == j { 1.0 } else { 0.0 } + a * k[i][j] + b * k2;
+        }
+    }
+    r
+}
+
+/// Sample configurations as symbol values (origin, initial, then pseudo-random).
+pub(crate) fn sample_configs(
+    sys: &System,
+    syms: &StateSymbols,
+    count: usize,
+    seed: u64,
+) -> Vec<Vec<(Id, f64)>> {
+    let mut rng = SplitMix(seed);
+    let mut out = Vec::with_capacity(count);
+    for k in 0..count {
+        let mut vals = Vec::new();
+        for (f, fs) in sys.factors.iter().zip(&syms.factors) {
+            match (fs, k) {
+                (FactorSymbols::Scalar(s), 0) => vals.push((*s, 0.0)),
+                (FactorSymbols::Rotation(q), 0) => {
+                    vals.extend(q.iter().zip(rotvec([0.0; 3])).map(|(a, b)| (*a, b)))
+                }
+                (fs, 1) => {
+                    let idx = sys
+                        .factors
+                        .iter()
+                        .position(|g| g.name == f.name)
+                        .expect("factor");
+                    match (fs, &sys.initial.config[idx]) {
+                        (FactorSymbols::Scalar(s), InitialValue::Scalar(x)) => vals.push((*s, *x)),
+                        (FactorSymbols::Rotation(q), InitialValue::Rotation(r)) => {
+                            vals.extend(q.iter().zip(r.iter().flatten()).map(|(a, b)| (*a, *b)))
+                        }
+                        (FactorSymbols::Scalar(s), _) => vals.push((*s, 0.0)),
+                        (FactorSymbols::Rotation(q), _) => {
+                            vals.extend(q.iter().zip(rotvec([0.0; 3])).map(|(a, b)| (*a, b)))
+                        }
+                    }
+                }
+                (FactorSymbols::Scalar(s), _) => {
+                    let x = match f.kind {
+                        nhpid_spec::FactorKind::S1 => {
+                            rng.uniform(-std::f64::consts::PI, std::f64::consts::PI)
+                        }
+                        _ => rng.uniform(-2.0, 2.0),
+                    };
+                    vals.push((*s, x));
+                }
+                (FactorSymbols::Rotation(q), _) => {
+                    let w = [
+                        rng.uniform(-1.8, 1.8),
+                        rng.uniform(-1.8, 1.8),
+                        rng.uniform(-1.8, 1.8),
+                    ];
+                    vals.extend(q.iter().zip(rotvec(w)).map(|(a, b)| (*a, b)));
+                }
+            }
+        }
+        out.push(vals);
+    }
+    out
+}
+
+fn describe(sys: &System, syms: &StateSymbols, vals: &HashMap<Id, f64>) -> String {
+    let mut parts = Vec::new();
+    for (f, fs) in sys.factors.iter().zip(&syms.factors) {
+        match fs {
+            FactorSymbols::Scalar(s) => parts.push(format!("{} = {:.4}", f.name, vals[s])),
+            FactorSymbols::Rotation(q) => {
+                let r: Vec<String> = q.iter().map(|s| format!("{:.3}", vals[s])).collect();
+                parts.push(format!("{} = [{}]", f.name, r.join(", ")))
+            }
+        }
+    }
+    parts.join(", ")
+}
+
+pub fn run(
+    ctx: &mut Ctx,
+    sys: &System,
+    syms: &StateSymbols,
+    geo: &Geometry,
+) -> Result<Report, Vec<Diagnostic>> {
+    let n = geo.g.rows;
+    let m = geo.a.rows;
+    let mut errors = Vec::new();
+    let mut warnings = Vec::new();
+    let mut metric_invertible = true;
+    let params: Vec<(Id, f64)> = syms
+        .params
+        .iter()
+        .zip(&sys.params)
+        .map(|(s, p)| (*s, p.default.to_f64()))
+        .collect();
+    let constraint_span = sys
+        .constraints
+        .first()
+        .map(|c| c.span)
+        .unwrap_or(sys.name_span);
+    for (k, sample) in sample_configs(sys, syms, SAMPLES, SEED)
+        .into_iter()
+        .enumerate()
+    {
+        let vals: HashMap<Id, f64> = sample.into_iter().chain(params.iter().copied()).collect();
+        let env = |s: Id| vals.get(&s).copied().unwrap_or(0.0);
+        let g = DMatrix::from_fn(n, n, |i, j| ctx.eval(geo.g.get(i, j), &env));
+        let a = DMatrix::from_fn(m, n, |i, j| ctx.eval(geo.a.get(i, j), &env));
+        if k == 0 {
+            let dv: Vec<f64> = geo.dv.iter().map(|&e| ctx.eval(e, &env)).collect();
+            let norm = dv.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if norm > 1e-9 {
+                warnings.push(
+                    Diagnostic::warning(codes::MORSE_NOT_CRITICAL, "the Morse function's differential is not zero at the origin / identity", sys.morse.span)
+                        .with_label("dV ≠ 0 here at q = 0")
+                        .with_note(&format!("|dV| = {norm:.3e} at {}; the closed loop regulates to where P_D* dV = 0, which may not contain the origin", describe(sys, syms, &vals))),
+                );
+            }
+        }
+        if !g.iter().chain(a.iter()).all(|x| x.is_finite()) {
+            errors.push(
+                Diagnostic::error(
+                    codes::METRIC_NOT_PD_ON_D,
+                    "the metric or the constraints are not finite at a sample configuration",
+                    sys.metric.span(),
+                )
+                .with_note(&format!("at {}", describe(sys, syms, &vals))),
+            );
+            break;
+        }
+        if m > 0 {
+            let sv = a.clone().singular_values();
+            let smax = sv.max();
+            let smin = if m > n { 0.0 } else { sv.min() };
+            if m > n || smin <= 1e-10 * smax.max(1.0) {
+                let mut d = Diagnostic::error(
+                    codes::CONSTRAINTS_RANK,
+                    "the constraints are not of full rank",
+                    constraint_span,
+                )
+                .with_label("these constraint one-forms are linearly dependent")
+                .with_note(&format!(
+                    "at {} the smallest singular value of A is {smin:.3e}",
+                    describe(sys, syms, &vals)
+                ))
+                .with_help("remove a dependent constraint, or check its coefficients");
+                for c in sys.constraints.iter().skip(1) {
+                    d = d.with_secondary(c.span, "");
+                }
+                errors.push(d);
+                break;
+            }
+        }
+        // Euclidean projector onto D = ker A; the non-zero spectrum of P G P is that of G on D.
+        let p = if m > 0 {
+            let aat = &a * a.transpose();
+            match aat.try_inverse() {
+                Some(inv) => DMatrix::identity(n, n) - a.transpose() * inv * &a,
+                None => DMatrix::identity(n, n),
+            }
+        } else {
+            DMatrix::identity(n, n)
+        };
+        let gd = &p * &g * &p;
+        let gd = (&gd + gd.transpose()) * 0.5;
+        let mut ev: Vec<f64> = SymmetricEigen::new(gd)
+            .eigenvalues
+            .iter()
+            .copied()
+            .collect();
+        ev.sort_by(|x, y| y.total_cmp(x));
+        let scale = g.amax().max(1e-300);
+        let on_d = ev.get(n - m - 1).copied().unwrap_or(f64::INFINITY);
+        if n > m && on_d <= 1e-10 * scale {
+            errors.push(
+                Diagnostic::error(
+                    codes::METRIC_NOT_PD_ON_D,
+                    "the metric is not positive definite on the constraint distribution D",
+                    sys.metric.span(),
+                )
+                .with_label("singular on D")
+                .with_note(&format!(
+                    "at {} the smallest eigenvalue of G restricted to D is {on_d:.3e}",
+                    describe(sys, syms, &vals)
+                ))
+                .with_help(
+                    "every admissible velocity needs positive kinetic energy: check the inertias",
+                ),
+            );
+            break;
+        }
+        let gs = (&g + g.transpose()) * 0.5;
+        let gmin = SymmetricEigen::new(gs).eigenvalues.min();
+        if gmin <= 1e-10 * scale {
+            metric_invertible = false;
+        }
+    }
+    if !metric_invertible {
+        warnings.push(
+            Diagnostic::warning(codes::DEGENERATE_METRIC, "the metric is degenerate (positive semi-definite)", sys.metric.span())
+                .with_label("not invertible at some configurations")
+                .with_note("the explicit ∇_v P_D*⊥ block and the paper's form of the constraint force need G⁻¹ and are not generated; projections, the PID law and the closed loop use the KKT route, which needs only G positive on D"),
+        );
+    }
+    if errors.is_empty() {
+        Ok(Report {
+            metric_invertible,
+            warnings,
+        })
+    } else {
+        Err(errors)
+    }
+}

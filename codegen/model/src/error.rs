@@ -1,0 +1,43 @@
+//! What can go wrong while building a model.
+
+use nhpid_spec::{Diagnostic, Span};
+use thiserror::Error;
+
+/// An error while deriving the model; converts to a spec diagnostic pointing at the cause.
+#[derive(Clone, Debug, PartialEq, Error)]
+pub enum ModelError {
+    /// The symbolic core reported an exact-arithmetic failure (overflow, division by zero).
+    #[error("symbolic arithmetic failed in {what}: {message}")]
+    Symbolic {
+        what: String,
+        message: String,
+        span: Span,
+    },
+    /// An exponent that is not a constant.
+    #[error("exponent in {what} is not a constant number")]
+    NonConstantExponent { what: String, span: Span },
+    /// Forcing the closed-form route on a system where it is not available.
+    #[error("the closed-form projection route needs a diagonal metric and at most 3 constraints")]
+    ClosedFormUnavailable { span: Span },
+}
+
+impl ModelError {
+    /// The error as a diagnostic on the spec text.
+    pub fn to_diagnostic(&self) -> Diagnostic {
+        let (span, code) = match self {
+            ModelError::Symbolic { span, .. } => (*span, "E0400"),
+            ModelError::NonConstantExponent { span, .. } => (*span, "E0401"),
+            ModelError::ClosedFormUnavailable { span } => (*span, "E0402"),
+        };
+        let d = Diagnostic::error(code, &self.to_string(), span);
+        match self {
+            ModelError::NonConstantExponent { .. } => {
+                d.with_help("write the power with a numeric exponent, e.g. `x^2`")
+            }
+            ModelError::ClosedFormUnavailable { .. } => {
+                d.with_help("use `option projection = kkt;` or `auto`")
+            }
+            ModelError::Symbolic { .. } => d,
+        }
+    }
+}

@@ -1,0 +1,392 @@
+//! Numeric evaluation of a model's blocks through tapes: the interpreter behind `nhpid simulate`
+//! and the reference the generated code is tested against.
+//!
+//! Each block is compiled once: a register file holds its inputs followed by its auxiliary
+//! symbols in creation order, so every compute step reads a prefix of the file and writes the next
+//! slots. Factorisations are an in-place LU with partial pivoting; evaluation does not allocate.
+
+use crate::model::{Model, block_symbols};
+use crate::plan::{Block, BlockKind, FactorId, InputGroup, Step};
+use nhpid_sym::{Ctx, Id, Program, SymError, Tape};
+use std::collections::HashMap;
+
+/// Numeric inputs of a block; groups a block does not read may be empty.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct BlockInputs<'a> {
+    pub config: &'a [f64],
+    pub velocity: &'a [f64],
+    pub integral: &'a [f64],
+    pub params: &'a [f64],
+    pub gains: &'a [f64],
+    pub disturbance: &'a [f64],
+    pub covector: &'a [f64],
+    pub lyapunov: &'a [f64],
+}
+
+impl<'a> BlockInputs<'a> {
+    fn group(&self, g: InputGroup) -> &'a [f64] {
+        match g {
+            InputGroup::Config => self.config,
+            InputGroup::Velocity => self.velocity,
+            InputGroup::Integral => self.integral,
+            InputGroup::Params => self.params,
+            InputGroup::Gains => self.gains,
+            InputGroup::Disturbance => self.disturbance,
+            InputGroup::Covector => self.covector,
+            InputGroup::Lyapunov => self.lyapunov,
+        }
+    }
+}
+
+/// A numeric failure while evaluating a block.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum EvalError {
+    #[error("singular {what} matrix")]
+    Singular { what: &'static str },
+    #[error("block `{0}` is not part of this model")]
+    MissingBlock(&'static str),
+    #[error("input group {group:?} has length {got}, expected {expected}")]
+    InputLength {
+        group: InputGroup,
+        got: usize,
+        expected: usize,
+    },
+}
+
+enum Op {
+    Tape {
+        tape: Tape,
+        avail: usize,
+        first: usize,
+    },
+    Factor {
+        id: usize,
+        dim: usize,
+        entries: Vec<Source>,
+        what: &'static str,
+    },
+    Solve {
+        id: usize,
+        rhs: Vec<Source>,
+        first: usize,
+    },
+}
+
+#[derive(Clone, Copy)]
+enum Source {
+    Slot(usize),
+    Const(f64),
+}
+
+struct Compiled {
+    kind: BlockKind,
+    inputs: Vec<(InputGroup, usize)>,
+    slots: usize,
+    ops: Vec<Op>,
+    factor_dims: Vec<usize>,
+    outputs: Tape,
+    output_len: usize,
+}
+
+/// Per-thread scratch space for an [`Evaluator`].
+pub struct Workspace {
+    slots: Vec<f64>,
+    scratch: Vec<f64>,
+    tmp: Vec<f64>,
+    lu: Vec<(Vec<f64>, Vec<usize>)>,
+}
+
+/// Compiled tapes of every block of a model.
+pub struct Evaluator {
+    blocks: Vec<Compiled>,
+    max_slots: usize,
+    max_scratch: usize,
+    max_factor: usize,
+    max_factors: usize,
+}
+
+fn source(ctx: &Ctx, slot_of: &HashMap<Id, usize>, e: Id) -> Source {
+    match slot_of.get(&e) {
+        Some(&s) => Source::Slot(s),
+        None => Source::Const(
+            ctx.as_rational(e)
+                .map(|r| r.to_f64())
+                .expect("plan operands are symbols or constants"),
+        ),
+    }
+}
+
+fn compile(ctx: &Ctx, model: &Model, block: &Block) -> Result<Compiled, SymError> {
+    let symbols = block_symbols(&model.syms, block);
+    let slot_of: HashMap<Id, usize> = symbols.iter().enumerate().map(|(i, &s)| (s, i)).collect();
+    let inputs = block
+        .inputs
+        .iter()
+        .map(|&g| (g, model.input_symbols(g).len()))
+        .collect();
+    let mut avail: usize = block
+        .inputs
+        .iter()
+        .map(|&g| model.input_symbols(g).len())
+        .sum();
+    let mut ops = Vec::new();
+    let mut factor_dims = Vec::new();
+    for step in &block.plan.steps {
+        match step {
+            Step::Compute { targets, exprs, .. } => {
+                let p = Program::new(ctx, &symbols[..avail], exprs)?;
+                ops.push(Op::Tape {
+                    tape: Tape::from_program(&p),
+                    avail,
+                    first: avail,
+                });
+                avail += targets.len();
+            }
+            Step::Factor {
+                id: FactorId(id),
+                dim,
+                matrix,
+                what,
+                ..
+            } => {
+                if factor_dims.len() <= *id {
+                    factor_dims.resize(id + 1, 0);
+                }
+                factor_dims[*id] = *dim;
+                let entries = matrix.iter().map(|&e| source(ctx, &slot_of, e)).collect();
+                ops.push(Op::Factor {
+                    id: *id,
+                    dim: *dim,
+                    entries,
+                    what,
+                });
+            }
+            Step::Solve {
+                factor: FactorId(id),
+                rhs,
+                results,
+            } => {
+                let rhs = rhs.iter().map(|&e| source(ctx, &slot_of, e)).collect();
+                ops.push(Op::Solve {
+                    id: *id,
+                    rhs,
+                    first: avail,
+                });
+                avail += results.len();
+            }
+        }
+    }
+    let outs = block.output_exprs();
+    let p = Program::new(ctx, &symbols[..avail], &outs)?;
+    Ok(Compiled {
+        kind: block.kind,
+        inputs,
+        slots: avail,
+        ops,
+        factor_dims,
+        outputs: Tape::from_program(&p),
+        output_len: outs.len(),
+    })
+}
+
+/// In-place LU with partial pivoting of a row-major `k × k` matrix; `false` when singular.
+fn lu_factor(a: &mut [f64], piv: &mut [usize], k: usize) -> bool {
+    let scale = a
+        .iter()
+        .fold(0.0f64, |m, x| m.max(x.abs()))
+        .max(f64::MIN_POSITIVE);
+    for (i, p) in piv.iter_mut().enumerate() {
+        *p = i;
+    }
+    for c in 0..k {
+        let mut best = c;
+        for r in c + 1..k {
+            if a[r * k + c].abs() > a[best * k + c].abs() {
+                best = r;
+            }
+        }
+        if !(a[best * k + c].abs() > 1e-13 * scale) {
+            return false;
+        }
+        if best != c {
+            for j in 0..k {
+                a.swap(c * k + j, best * k + j);
+            }
+            piv.swap(c, best);
+        }
+        let d = a[c * k + c];
+        for r in c + 1..k {
+            let f = a[r * k + c] / d;
+            a[r * k + c] = f;
+            if f != 0.0 {
+                for j in c + 1..k {
+                    a[r * k + j] -= f * a[c * k + j];
+                }
+            }
+        }
+    }
+    true
+}
+
+fn lu_solve(a: &[f64], piv: &[usize], k: usize, b: &[f64], x: &mut [f64]) {
+    for i in 0..k {
+        x[i] = b[piv[i]];
+    }
+    for i in 0..k {
+        for j in 0..i {
+            x[i] -= a[i * k + j] * x[j];
+        }
+    }
+    for i in (0..k).rev() {
+        for j in i + 1..k {
+            x[i] -= a[i * k + j] * x[j];
+        }
+        x[i] /= a[i * k + i];
+    }
+}
+
+impl Evaluator {
+    /// Compile every block of the model.
+    pub fn new(model: &Model) -> Result<Evaluator, SymError> {
+        let blocks: Vec<Compiled> = model
+            .blocks
+            .iter()
+            .map(|b| compile(&model.ctx, model, b))
+            .collect::<Result<_, _>>()?;
+        let max_slots = blocks.iter().map(|b| b.slots).max().unwrap_or(0);
+        let max_scratch = blocks
+            .iter()
+            .flat_map(|b| {
+                b.ops
+                    .iter()
+                    .filter_map(|o| {
+                        if let Op::Tape { tape, .. } = o {
+                            Some(tape.scratch().len())
+                        } else {
+                            None
+                        }
+                    })
+                    .chain([b.outputs.scratch().len(), b.output_len])
+            })
+            .max()
+            .unwrap_or(0);
+        let max_factor = blocks
+            .iter()
+            .flat_map(|b| b.factor_dims.iter().copied())
+            .max()
+            .unwrap_or(0);
+        let max_factors = blocks
+            .iter()
+            .map(|b| b.factor_dims.len())
+            .max()
+            .unwrap_or(0);
+        Ok(Evaluator {
+            blocks,
+            max_slots,
+            max_scratch,
+            max_factor,
+            max_factors,
+        })
+    }
+
+    /// Scratch space sized for every block.
+    pub fn workspace(&self) -> Workspace {
+        let k = self.max_factor;
+        Workspace {
+            slots: vec![0.0; self.max_slots],
+            scratch: vec![0.0; self.max_scratch.max(1)],
+            tmp: vec![0.0; 2 * k.max(self.max_scratch).max(1)],
+            lu: (0..self.max_factors)
+                .map(|_| (vec![0.0; k * k], vec![0; k]))
+                .collect(),
+        }
+    }
+
+    pub fn has_block(&self, kind: BlockKind) -> bool {
+        self.blocks.iter().any(|b| b.kind == kind)
+    }
+
+    /// Number of output scalars of a block.
+    pub fn output_len(&self, kind: BlockKind) -> Option<usize> {
+        self.blocks
+            .iter()
+            .find(|b| b.kind == kind)
+            .map(|b| b.output_len)
+    }
+
+    /// Evaluate one block into `out` (length [`Self::output_len`]).
+    pub fn eval(
+        &self,
+        kind: BlockKind,
+        inputs: &BlockInputs,
+        ws: &mut Workspace,
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
+        let b = self
+            .blocks
+            .iter()
+            .find(|b| b.kind == kind)
+            .ok_or(EvalError::MissingBlock(kind.name()))?;
+        let mut at = 0;
+        for &(g, len) in &b.inputs {
+            let src = inputs.group(g);
+            if src.len() != len {
+                return Err(EvalError::InputLength {
+                    group: g,
+                    got: src.len(),
+                    expected: len,
+                });
+            }
+            ws.slots[at..at + len].copy_from_slice(src);
+            at += len;
+        }
+        let Workspace {
+            slots,
+            scratch,
+            tmp,
+            lu,
+        } = ws;
+        for op in &b.ops {
+            match op {
+                Op::Tape { tape, avail, first } => {
+                    let n = tape.output_len();
+                    let (head, tail) = slots.split_at_mut(*first);
+                    tape.eval(&head[..*avail], &mut tail[..n], scratch);
+                }
+                Op::Factor {
+                    id,
+                    dim,
+                    entries,
+                    what,
+                } => {
+                    let (a, piv) = &mut lu[*id];
+                    for (dst, s) in a.iter_mut().zip(entries) {
+                        *dst = match *s {
+                            Source::Slot(i) => slots[i],
+                            Source::Const(c) => c,
+                        };
+                    }
+                    if !lu_factor(&mut a[..dim * dim], &mut piv[..*dim], *dim) {
+                        return Err(EvalError::Singular { what });
+                    }
+                }
+                Op::Solve { id, rhs, first } => {
+                    let k = b.factor_dims[*id];
+                    let (rb, xb) = tmp.split_at_mut(k);
+                    for (dst, s) in rb.iter_mut().zip(rhs) {
+                        *dst = match *s {
+                            Source::Slot(i) => slots[i],
+                            Source::Const(c) => c,
+                        };
+                    }
+                    let (a, piv) = &lu[*id];
+                    lu_solve(&a[..k * k], &piv[..k], k, rb, &mut xb[..k]);
+                    slots[*first..*first + k].copy_from_slice(&xb[..k]);
+                }
+            }
+        }
+        b.outputs
+            .eval(&slots[..b.slots], &mut out[..b.output_len], scratch);
+        Ok(())
+    }
+}

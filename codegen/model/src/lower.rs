@@ -1,0 +1,85 @@
+//! Lowering checked spec expressions into the symbolic core.
+
+use crate::error::ModelError;
+use crate::frame::Frame;
+use crate::symbols::{FactorSymbols, StateSymbols};
+use nhpid_spec::{BinOp, Expr, Func, Span};
+use nhpid_sym::{Ctx, Func as SymFunc, Id, Rational};
+
+/// Lowers [`Expr`]s with the model's symbols; `what`/`span` locate errors.
+pub struct Lowerer<'a> {
+    pub syms: &'a StateSymbols,
+    pub frame: &'a Frame,
+    pub what: &'a str,
+    pub span: Span,
+}
+
+impl Lowerer<'_> {
+    pub fn lower(&self, ctx: &mut Ctx, e: &Expr) -> Result<Id, ModelError> {
+        Ok(match e {
+            Expr::Num(n) => {
+                let r = Rational::new(n.num, n.den).map_err(|err| self.sym_err(err))?;
+                ctx.num(r)
+            }
+            Expr::Coord(f) => match &self.syms.factors[*f] {
+                FactorSymbols::Scalar(s) => *s,
+                FactorSymbols::Rotation(_) => unreachable!("checker resolves coordinates"),
+            },
+            Expr::RotEntry { factor, i, j } => match &self.syms.factors[*factor] {
+                FactorSymbols::Rotation(q) => q[3 * *i as usize + *j as usize],
+                FactorSymbols::Scalar(_) => unreachable!("checker resolves rotation entries"),
+            },
+            Expr::Vel(a) => self.syms.velocity[*a],
+            Expr::Param(p) => self.syms.params[*p],
+            Expr::Neg(a) => {
+                let a = self.lower(ctx, a)?;
+                ctx.neg(a)
+            }
+            Expr::Binary(op, a, b) => {
+                let a = self.lower(ctx, a)?;
+                let b = self.lower(ctx, b)?;
+                match op {
+                    BinOp::Add => ctx.add2(a, b),
+                    BinOp::Sub => ctx.sub(a, b),
+                    BinOp::Mul => ctx.mul2(a, b),
+                    BinOp::Div => ctx.div(a, b),
+                    BinOp::Pow => {
+                        ctx.pow_expr(a, b)
+                            .map_err(|_| ModelError::NonConstantExponent {
+                                what: self.what.to_string(),
+                                span: self.span,
+                            })?
+                    }
+                }
+            }
+            Expr::Call(f, a) => {
+                let a = self.lower(ctx, a)?;
+                let f = match f {
+                    Func::Sin => SymFunc::Sin,
+                    Func::Cos => SymFunc::Cos,
+                    Func::Tan => SymFunc::Tan,
+                    Func::Exp => SymFunc::Exp,
+                    Func::Ln => SymFunc::Ln,
+                    Func::Sqrt => SymFunc::Sqrt,
+                };
+                ctx.func(f, a)
+            }
+            Expr::Dot(a) => {
+                let a = self.lower(ctx, a)?;
+                self.frame.along(ctx, a, &self.syms.velocity)
+            }
+        })
+        .and_then(|id| match ctx.take_error() {
+            Some(err) => Err(self.sym_err(err)),
+            None => Ok(id),
+        })
+    }
+
+    fn sym_err(&self, err: nhpid_sym::SymError) -> ModelError {
+        ModelError::Symbolic {
+            what: self.what.to_string(),
+            message: err.to_string(),
+            span: self.span,
+        }
+    }
+}

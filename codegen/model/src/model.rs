@@ -1,0 +1,298 @@
+//! The model: a checked system's geometry, its blocks, and the projection route chosen by flops.
+
+use crate::blocks::{Builder, Geometry};
+use crate::checks;
+use crate::error::ModelError;
+use crate::frame::Frame;
+use crate::lower::Lowerer;
+use crate::matrix::Mat;
+use crate::plan::{Block, BlockKind, Step};
+use crate::route::{ClosedForms, RouteKind};
+use crate::symbols::StateSymbols;
+use nhpid_spec::{Diagnostic, Metric, ProjectionRoute, System};
+use nhpid_sym::{Ctx, Id, Program};
+
+/// Options that override the spec's.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ModelOptions {
+    /// Force a projection route (`None`: the spec's `option projection`, which defaults to auto).
+    pub route: Option<RouteKind>,
+    /// Skip the numeric checks at sample configurations.
+    pub skip_checks: bool,
+}
+
+/// Counted cost of the closed-loop right-hand side under one route.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RouteCost {
+    pub route: RouteKind,
+    /// Flops of the straight-line program after CSE (the sym cost model).
+    pub program_flops: u64,
+    /// Flops of numeric factorisations and solves.
+    pub solve_flops: u64,
+}
+
+impl RouteCost {
+    pub fn total(&self) -> u64 {
+        self.program_flops + self.solve_flops
+    }
+}
+
+/// The closed-loop model of one system.
+pub struct Model {
+    pub system: System,
+    pub ctx: Ctx,
+    pub syms: StateSymbols,
+    pub frame: Frame,
+    pub geometry: Geometry,
+    pub route: RouteKind,
+    /// The right-hand side's cost under each route that was built (the chosen one included).
+    pub route_costs: Vec<RouteCost>,
+    pub blocks: Vec<Block>,
+    /// Warnings from the numeric checks (errors abort construction).
+    pub warnings: Vec<Diagnostic>,
+}
+
+impl Model {
+    /// Derive the model of a checked system. Errors are spec diagnostics.
+    pub fn new(system: &System, options: &ModelOptions) -> Result<Model, Vec<Diagnostic>> {
+        Self::build(system, options)
+    }
+
+    fn build(system: &System, options: &ModelOptions) -> Result<Model, Vec<Diagnostic>> {
+        let mut ctx = Ctx::new();
+        let syms = StateSymbols::new(&mut ctx, system);
+        let frame = Frame::new(&mut ctx, &syms);
+        let mut geometry =
+            lower_geometry(&mut ctx, system, &syms, &frame).map_err(|e| vec![e.to_diagnostic()])?;
+        let mut warnings = Vec::new();
+        if !options.skip_checks {
+            let report = checks::run(&mut ctx, system, &syms, &geometry)?;
+            geometry.metric_invertible = report.metric_invertible;
+            warnings = report.warnings;
+        }
+        let requested = options.route.or(match system.options.projection {
+            ProjectionRoute::Auto => None,
+            ProjectionRoute::Closed => Some(RouteKind::Closed),
+            ProjectionRoute::Kkt => Some(RouteKind::Kkt),
+        });
+        let closed = if geometry.metric_invertible {
+            ClosedForms::try_new(&mut ctx, &geometry.g, &geometry.a)
+        } else {
+            None
+        };
+        if requested == Some(RouteKind::Closed) && closed.is_none() {
+            let span = system.metric.span();
+            let mut d = ModelError::ClosedFormUnavailable { span }.to_diagnostic();
+            if !geometry.metric_invertible {
+                d = d.with_note("the metric is degenerate: the closed form needs G⁻¹");
+            }
+            return Err(vec![d]);
+        }
+        let mut route_costs = Vec::new();
+        let mut candidates = Vec::new();
+        if requested != Some(RouteKind::Kkt) {
+            if let Some(c) = &closed {
+                candidates.push((RouteKind::Closed, Some(c.clone())));
+            }
+        }
+        if requested != Some(RouteKind::Closed) {
+            candidates.push((RouteKind::Kkt, None));
+        }
+        for (route, forms) in &candidates {
+            geometry.closed = forms.clone();
+            let rhs = Builder {
+                ctx: &mut ctx,
+                geo: &geometry,
+                frame: &frame,
+                syms: &syms,
+            }
+            .rhs();
+            let cost = block_cost(&ctx, &syms, &rhs);
+            route_costs.push(RouteCost {
+                route: *route,
+                program_flops: cost.0,
+                solve_flops: cost.1,
+            });
+        }
+        let best = route_costs
+            .iter()
+            .min_by_key(|c| (c.total(), c.route != RouteKind::Closed))
+            .expect("a route");
+        let route = best.route;
+        geometry.closed = if route == RouteKind::Closed {
+            closed
+        } else {
+            None
+        };
+        let blocks = Builder {
+            ctx: &mut ctx,
+            geo: &geometry,
+            frame: &frame,
+            syms: &syms,
+        }
+        .all();
+        if let Some(err) = ctx.take_error() {
+            let d = ModelError::Symbolic {
+                what: "the model".into(),
+                message: err.to_string(),
+                span: system.name_span,
+            };
+            return Err(vec![d.to_diagnostic()]);
+        }
+        Ok(Model {
+            system: system.clone(),
+            ctx,
+            syms,
+            frame,
+            geometry,
+            route,
+            route_costs,
+            blocks,
+            warnings,
+        })
+    }
+
+    pub fn block(&self, kind: BlockKind) -> Option<&Block> {
+        self.blocks.iter().find(|b| b.kind == kind)
+    }
+
+    /// Frame dimension `n`.
+    pub fn dim(&self) -> usize {
+        self.syms.dim()
+    }
+
+    /// Number of constraints `m`.
+    pub fn constraint_count(&self) -> usize {
+        self.geometry.a.rows
+    }
+
+    /// The symbols of an input group, in evaluation order.
+    pub fn input_symbols(&self, group: crate::plan::InputGroup) -> &[Id] {
+        input_symbols(&self.syms, group)
+    }
+
+    /// Counted flops of a block: `(straight-line program after CSE, numeric solves)`.
+    pub fn block_cost(&self, block: &Block) -> (u64, u64) {
+        block_cost(&self.ctx, &self.syms, block)
+    }
+}
+
+pub(crate) fn input_symbols(syms: &StateSymbols, group: crate::plan::InputGroup) -> &[Id] {
+    use crate::plan::InputGroup::*;
+    match group {
+        Config => &syms.config,
+        Velocity => &syms.velocity,
+        Integral => &syms.integral,
+        Params => &syms.params,
+        Gains => &syms.gains,
+        Disturbance => &syms.disturbance,
+        Covector => &syms.covector,
+        Lyapunov => &syms.lyapunov,
+    }
+}
+
+/// Every symbol a block's expressions may read: its inputs, then auxiliaries in creation order.
+pub(crate) fn block_symbols(syms: &StateSymbols, block: &Block) -> Vec<Id> {
+    let mut all: Vec<Id> = block
+        .inputs
+        .iter()
+        .flat_map(|g| input_symbols(syms, *g).iter().copied())
+        .collect();
+    for s in &block.plan.steps {
+        match s {
+            Step::Compute { targets, .. } => all.extend_from_slice(targets),
+            Step::Solve { results, .. } => all.extend_from_slice(results),
+            Step::Factor { .. } => {}
+        }
+    }
+    all
+}
+
+fn block_cost(ctx: &Ctx, syms: &StateSymbols, block: &Block) -> (u64, u64) {
+    let inputs = block_symbols(syms, block);
+    let mut outs: Vec<Id> = Vec::new();
+    for s in &block.plan.steps {
+        if let Step::Compute { exprs, .. } = s {
+            outs.extend_from_slice(exprs);
+        }
+    }
+    outs.extend(block.output_exprs());
+    let flops = Program::new(ctx, &inputs, &outs)
+        .map(|p| p.flops().total() as u64)
+        .unwrap_or(u64::MAX / 4);
+    (flops, block.solve_cost().total())
+}
+
+fn lower_geometry(
+    ctx: &mut Ctx,
+    sys: &System,
+    syms: &StateSymbols,
+    frame: &Frame,
+) -> Result<Geometry, ModelError> {
+    let n = syms.dim();
+    let low = |what: &'static str, span| Lowerer {
+        syms,
+        frame,
+        what,
+        span,
+    };
+    let g = match &sys.metric {
+        Metric::Matrix { entries, span } => {
+            let l = low("the metric", *span);
+            let mut data = Vec::with_capacity(n * n);
+            for row in entries {
+                for e in row {
+                    data.push(l.lower(ctx, e)?);
+                }
+            }
+            Mat::new(n, n, data)
+        }
+        Metric::Kinetic(t) => {
+            let l = low("the kinetic energy", t.span);
+            let t = l.lower(ctx, &t.value)?;
+            // g_ab = ∂²T/∂v_a∂v_b: the metric read off the quadratic form.
+            let mut g = Mat::zeros(ctx, n, n);
+            for a in 0..n {
+                let ta = ctx.diff(t, syms.velocity[a]);
+                for b in a..n {
+                    let tab = ctx.diff(ta, syms.velocity[b]);
+                    let tab = ctx.simplify(tab);
+                    g.data[a * n + b] = tab;
+                    g.data[b * n + a] = tab;
+                }
+            }
+            g
+        }
+    };
+    let m = sys.constraints.len();
+    let mut a = Mat::zeros(ctx, m, n);
+    for (r, c) in sys.constraints.iter().enumerate() {
+        let l = low("a constraint", c.span);
+        let e = l.lower(ctx, &c.value)?;
+        for (k, &v) in syms.velocity.iter().enumerate() {
+            let d = ctx.diff(e, v);
+            a.data[r * n + k] = d;
+        }
+    }
+    let morse = low("the Morse function", sys.morse.span).lower(ctx, &sys.morse.value)?;
+    let dv: Vec<Id> = (0..n).map(|k| frame.derivative(ctx, morse, k)).collect();
+    let (potential, du) = match &sys.potential {
+        Some(p) => {
+            let u = low("the potential", p.span).lower(ctx, &p.value)?;
+            let du = (0..n).map(|k| frame.derivative(ctx, u, k)).collect();
+            (Some(u), Some(du))
+        }
+        None => (None, None),
+    };
+    Ok(Geometry {
+        g,
+        a,
+        morse,
+        dv,
+        potential,
+        du,
+        compensate_potential: sys.options.compensate_potential,
+        closed: None,
+        metric_invertible: true,
+    })
+}

@@ -1,0 +1,264 @@
+//! Blocks and plans: what the model hands to evaluators and emitters.
+//!
+//! A [`Block`] computes one paper quantity (the metric, a projection, the closed-loop right-hand
+//! side, ...) from groups of inputs. Its [`Plan`] is a short sequence of [`Step`]s: symbolic
+//! computations into auxiliary symbols, and fixed-size numeric factorisations and solves where a
+//! closed form would swell. Outputs are expressions over the inputs and the auxiliary symbols.
+
+use nhpid_sym::Id;
+
+/// The groups of inputs a block may read, in the order evaluators pass them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum InputGroup {
+    /// The configuration, in the runtime's layout (scalars, then 9 entries per rotation).
+    Config,
+    /// Frame velocities `v`.
+    Velocity,
+    /// Integral error `z`.
+    Integral,
+    /// The spec's parameters.
+    Params,
+    /// `kp, kd, ki`.
+    Gains,
+    /// Constant disturbance covector.
+    Disturbance,
+    /// An applied covector `γ` (for the constraint-force block).
+    Covector,
+    /// `α, β, γ, σ` of the Lyapunov function.
+    Lyapunov,
+}
+
+/// Names a factorisation within one plan.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct FactorId(pub usize);
+
+/// One step of a plan.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Step {
+    /// Evaluate `exprs` into the auxiliary symbols `targets` (same length).
+    Compute {
+        label: String,
+        targets: Vec<Id>,
+        exprs: Vec<Id>,
+    },
+    /// LU-factorise the `dim × dim` matrix whose row-major entries are the (already computed)
+    /// auxiliary symbols or constants `matrix`.
+    Factor {
+        id: FactorId,
+        label: String,
+        what: &'static str,
+        dim: usize,
+        matrix: Vec<Id>,
+    },
+    /// Solve with a factorisation: `results = M⁻¹ rhs`.
+    Solve {
+        factor: FactorId,
+        rhs: Vec<Id>,
+        results: Vec<Id>,
+    },
+}
+
+/// A sequence of steps.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Plan {
+    pub steps: Vec<Step>,
+}
+
+/// One named output of a block: a scalar, vector or matrix (row-major), as expressions.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Output {
+    pub name: String,
+    pub rows: usize,
+    pub cols: usize,
+    pub exprs: Vec<Id>,
+}
+
+/// Which paper quantity a block computes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum BlockKind {
+    Metric,
+    Christoffel,
+    Coriolis,
+    Constraints,
+    ConstraintRate,
+    MorseDifferential,
+    Projections,
+    ProjectedGradient,
+    NablaProjection,
+    ConstraintForce,
+    Pid,
+    Integral,
+    Rhs,
+    Energy,
+    Morse,
+    Lyapunov,
+    Observe,
+}
+
+impl BlockKind {
+    /// All kinds, in the fixed order blocks appear in generated code.
+    pub const ALL: [BlockKind; 17] = [
+        BlockKind::Metric,
+        BlockKind::Christoffel,
+        BlockKind::Coriolis,
+        BlockKind::Constraints,
+        BlockKind::ConstraintRate,
+        BlockKind::MorseDifferential,
+        BlockKind::Projections,
+        BlockKind::ProjectedGradient,
+        BlockKind::NablaProjection,
+        BlockKind::ConstraintForce,
+        BlockKind::Pid,
+        BlockKind::Integral,
+        BlockKind::Rhs,
+        BlockKind::Energy,
+        BlockKind::Morse,
+        BlockKind::Lyapunov,
+        BlockKind::Observe,
+    ];
+
+    /// The method name emitters use.
+    pub fn name(self) -> &'static str {
+        match self {
+            BlockKind::Metric => "metric",
+            BlockKind::Christoffel => "christoffel",
+            BlockKind::Coriolis => "coriolis",
+            BlockKind::Constraints => "constraints",
+            BlockKind::ConstraintRate => "constraint_rate",
+            BlockKind::MorseDifferential => "morse_differential",
+            BlockKind::Projections => "projections",
+            BlockKind::ProjectedGradient => "projected_gradient",
+            BlockKind::NablaProjection => "nabla_projection",
+            BlockKind::ConstraintForce => "constraint_force",
+            BlockKind::Pid => "pid",
+            BlockKind::Integral => "integral",
+            BlockKind::Rhs => "rhs",
+            BlockKind::Energy => "energy",
+            BlockKind::Morse => "morse",
+            BlockKind::Lyapunov => "lyapunov",
+            BlockKind::Observe => "observe",
+        }
+    }
+
+    /// The paper quantity, with the equation label of the paper's source where it has one.
+    pub fn doc(self) -> &'static str {
+        match self {
+            BlockKind::Metric => "The metric `G(q)` (the inertia tensor 𝕀) in the frame.",
+            BlockKind::Christoffel => {
+                "Lowered Christoffel symbols `Γ_ijk` of the metric in the frame (Koszul formula), indexed `(i·n + j)·n + k`."
+            }
+            BlockKind::Coriolis => {
+                "The Christoffel contraction `Γ(v, v)_k = Σ_ij Γ_ijk v_i v_j`, so that `G∇_v v = G v̇ + Γ(v, v)`."
+            }
+            BlockKind::Constraints => {
+                "The constraint matrix `A(q)`: its rows are the constraint one-forms, `D = {v : A v = 0}`."
+            }
+            BlockKind::ConstraintRate => {
+                "The derivative of the constraint matrix along the motion, `(X_v A)`."
+            }
+            BlockKind::MorseDifferential => {
+                "The differential `dV` of the Morse function in the coframe, `dV_a = X_a(V)`."
+            }
+            BlockKind::Projections => {
+                "The projections `P_D` (vectors), `P_{D*}` and `P_{D*⊥}` (covectors) at `q` (eqs. `eqnmechD`, `eqnmechDperp`)."
+            }
+            BlockKind::ProjectedGradient => {
+                "`P_D grad V` (tangent) and `P_{D*} dV` (cotangent); the D-critical set is where the residual `P_{D*} dV` vanishes."
+            }
+            BlockKind::NablaProjection => {
+                "The covariant derivative `∇_v P_{D*⊥}` of the (1,1) tensor `P_{D*⊥}` along `v` (needs `G⁻¹`)."
+            }
+            BlockKind::ConstraintForce => {
+                "The constraint force for an applied covector `γ`: the paper's form `γ_λ = −P_{D*⊥}γ − (∇_v P_{D*⊥}) G v` (eq. `cf`) and the multiplier form `Aᵀλ` that enforces `A v̇ + (X_v A) v = 0`."
+            }
+            BlockKind::Pid => {
+                "The PID law `γ = −k_p P_{D*} dV − k_d G v − k_i G z` (eq. `PID`, regulation to a constant set point)."
+            }
+            BlockKind::Integral => {
+                "The integral-error dynamics `G∇_v z = P_{D*} dV − (∇_v P_{D*⊥}) G z` (eq. `interrorcons`), keeping `z` in D."
+            }
+            BlockKind::Rhs => {
+                "The closed-loop right-hand side `(v̇, ż)`: the plant `G∇_v v = γ + γ_λ (+ disturbance)` under the PID law (eqs. `clrest`, `clrestt`)."
+            }
+            BlockKind::Energy => {
+                "The kinetic energy `½⟨v, v⟩` (and the potential energy, when the spec has one)."
+            }
+            BlockKind::Morse => "The Morse (error) function `V(q)`.",
+            BlockKind::Lyapunov => {
+                "The Lyapunov function `W = k_p V + ½⟨v,v⟩ + (γ/2)⟨z,z⟩ + α⟨P_D grad V, v⟩ + β⟨z, v⟩ + σ⟨z, P_D grad V⟩` (eq. `Wdef`)."
+            }
+            BlockKind::Observe => {
+                "Diagnostics at one state: `V`, kinetic energy, the control `γ`, and the residuals `A v`, `A z`."
+            }
+        }
+    }
+}
+
+/// One block of the model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Block {
+    pub kind: BlockKind,
+    pub inputs: Vec<InputGroup>,
+    pub plan: Plan,
+    pub outputs: Vec<Output>,
+}
+
+impl Block {
+    pub fn name(&self) -> &'static str {
+        self.kind.name()
+    }
+
+    pub fn output(&self, name: &str) -> Option<&Output> {
+        self.outputs.iter().find(|o| o.name == name)
+    }
+
+    /// Total number of output scalars.
+    pub fn output_len(&self) -> usize {
+        self.outputs.iter().map(|o| o.exprs.len()).sum()
+    }
+
+    /// All output expressions, flattened in order.
+    pub fn output_exprs(&self) -> Vec<Id> {
+        self.outputs
+            .iter()
+            .flat_map(|o| o.exprs.iter().copied())
+            .collect()
+    }
+
+    /// Counted flops of the numeric steps (LU: `⅔k³`, each solve: `2k²`, multiply-add as 2).
+    pub fn solve_cost(&self) -> SolveCost {
+        let mut c = SolveCost::default();
+        let mut dims = std::collections::HashMap::new();
+        for s in &self.plan.steps {
+            match s {
+                Step::Factor { id, dim, .. } => {
+                    dims.insert(*id, *dim);
+                    c.factor_flops += (2 * dim * dim * dim) as u64 / 3;
+                    c.factors += 1;
+                }
+                Step::Solve { factor, .. } => {
+                    let k = dims[factor];
+                    c.solve_flops += (2 * k * k) as u64;
+                    c.solves += 1;
+                }
+                Step::Compute { .. } => {}
+            }
+        }
+        c
+    }
+}
+
+/// Flops of a block's numeric factorisations and solves.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SolveCost {
+    pub factors: u32,
+    pub solves: u32,
+    pub factor_flops: u64,
+    pub solve_flops: u64,
+}
+
+impl SolveCost {
+    pub fn total(&self) -> u64 {
+        self.factor_flops + self.solve_flops
+    }
+}

@@ -1,0 +1,109 @@
+//! The symbols of a system's state, parameters and inputs, created once per model.
+//!
+//! Names are namespaced (`q:x`, `Q:Q[0,1]`, `v:dx`, `z:dx`, `p:m`, `g:kp`, `d:dx`, `in:gamma0`) so
+//! user names never collide with internal ones; emitters map them to identifiers of their own.
+
+use nhpid_spec::{FactorKind, System};
+use nhpid_sym::{Ctx, Id, SymbolKind};
+
+/// The symbols of one factor's configuration.
+#[derive(Clone, Debug)]
+pub enum FactorSymbols {
+    /// A scalar coordinate (`R` or `S1`).
+    Scalar(Id),
+    /// The nine entries of a rotation matrix, row-major.
+    Rotation([Id; 9]),
+}
+
+/// All symbols a model's blocks may take as inputs.
+#[derive(Clone, Debug)]
+pub struct StateSymbols {
+    pub factors: Vec<FactorSymbols>,
+    /// Configuration symbols flattened in the runtime's layout order.
+    pub config: Vec<Id>,
+    pub velocity: Vec<Id>,
+    pub integral: Vec<Id>,
+    pub params: Vec<Id>,
+    /// `kp, kd, ki`.
+    pub gains: [Id; 3],
+    pub disturbance: Vec<Id>,
+    /// An applied covector `γ` (input of the constraint-force block).
+    pub covector: Vec<Id>,
+    /// `α, β, γ, σ` of the Lyapunov function.
+    pub lyapunov: [Id; 4],
+}
+
+impl StateSymbols {
+    pub fn new(ctx: &mut Ctx, sys: &System) -> Self {
+        let mut factors = Vec::new();
+        let mut config = Vec::new();
+        for f in &sys.factors {
+            match f.kind {
+                FactorKind::R | FactorKind::S1 => {
+                    let kind = if f.kind == FactorKind::S1 {
+                        SymbolKind::Angle
+                    } else {
+                        SymbolKind::Coordinate
+                    };
+                    let s = ctx.symbol(&format!("q:{}", f.name), kind);
+                    config.push(s);
+                    factors.push(FactorSymbols::Scalar(s));
+                }
+                FactorKind::SO3 => {
+                    let mut e = [ctx.zero(); 9];
+                    for i in 0..3 {
+                        for j in 0..3 {
+                            e[3 * i + j] = ctx.symbol(
+                                &format!("Q:{}[{i},{j}]", f.name),
+                                SymbolKind::RotationEntry,
+                            );
+                        }
+                    }
+                    config.extend_from_slice(&e);
+                    factors.push(FactorSymbols::Rotation(e));
+                }
+            }
+        }
+        let names = sys.frame_names();
+        let velocity = names
+            .iter()
+            .map(|n| ctx.symbol(&format!("v:{n}"), SymbolKind::Velocity))
+            .collect();
+        let integral = names
+            .iter()
+            .map(|n| ctx.symbol(&format!("z:{n}"), SymbolKind::Velocity))
+            .collect();
+        let disturbance = names
+            .iter()
+            .map(|n| ctx.symbol(&format!("d:{n}"), SymbolKind::Parameter))
+            .collect();
+        let covector = (0..names.len())
+            .map(|i| ctx.symbol(&format!("in:gamma{i}"), SymbolKind::Auxiliary))
+            .collect();
+        let params = sys
+            .params
+            .iter()
+            .map(|p| ctx.symbol(&format!("p:{}", p.name), SymbolKind::Parameter))
+            .collect();
+        let gains =
+            ["kp", "kd", "ki"].map(|g| ctx.symbol(&format!("g:{g}"), SymbolKind::Parameter));
+        let lyapunov = ["alpha", "beta", "gamma", "sigma"]
+            .map(|g| ctx.symbol(&format!("w:{g}"), SymbolKind::Parameter));
+        StateSymbols {
+            factors,
+            config,
+            velocity,
+            integral,
+            params,
+            gains,
+            disturbance,
+            covector,
+            lyapunov,
+        }
+    }
+
+    /// Frame dimension `n`.
+    pub fn dim(&self) -> usize {
+        self.velocity.len()
+    }
+}

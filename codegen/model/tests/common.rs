@@ -1,0 +1,111 @@
+//! Shared helpers for the model tests.
+#![allow(dead_code)]
+
+use nhpid_model::{BlockInputs, BlockKind, Evaluator, Model, ModelOptions, RouteKind};
+use nhpid_spec::System;
+
+pub fn spec_path(rel: &str) -> String {
+    format!("{}/../../specs/{rel}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[track_caller]
+pub fn load_src(src: &str) -> System {
+    match nhpid_spec::load(src) {
+        Ok(c) => c.system,
+        Err(d) => panic!("{}", nhpid_spec::render(&d, "<test>", src)),
+    }
+}
+
+#[track_caller]
+pub fn load(rel: &str) -> System {
+    let src = std::fs::read_to_string(spec_path(rel)).expect("spec file");
+    load_src(&src)
+}
+
+#[track_caller]
+pub fn model(sys: &System, route: Option<RouteKind>) -> Model {
+    match Model::new(
+        sys,
+        &ModelOptions {
+            route,
+            ..Default::default()
+        },
+    ) {
+        Ok(m) => m,
+        Err(d) => panic!("{d:?}"),
+    }
+}
+
+/// Deterministic pseudo-random numbers for tests.
+pub struct Lcg(pub u64);
+
+impl Lcg {
+    pub fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+
+    pub fn vec(&mut self, n: usize) -> Vec<f64> {
+        (0..n).map(|_| self.next()).collect()
+    }
+}
+
+pub fn rotvec(w: [f64; 3]) -> Vec<f64> {
+    let r = nhpid_spec::rotvec(w);
+    r.iter().flatten().copied().collect()
+}
+
+/// A random configuration in the model's layout.
+pub fn random_config(m: &Model, rng: &mut Lcg) -> Vec<f64> {
+    let mut q = Vec::new();
+    for f in &m.system.factors {
+        match f.kind {
+            nhpid_spec::FactorKind::SO3 => q.extend(rotvec([
+                2.0 * rng.next(),
+                2.0 * rng.next(),
+                2.0 * rng.next(),
+            ])),
+            _ => q.push(2.0 * rng.next()),
+        }
+    }
+    q
+}
+
+pub fn defaults(m: &Model) -> (Vec<f64>, Vec<f64>) {
+    let p = m.system.params.iter().map(|p| p.default.to_f64()).collect();
+    let g = &m.system.gains;
+    (p, vec![g.kp.to_f64(), g.kd.to_f64(), g.ki.to_f64()])
+}
+
+/// Evaluate a block.
+pub fn eval(ev: &Evaluator, kind: BlockKind, inputs: &BlockInputs) -> Vec<f64> {
+    let mut ws = ev.workspace();
+    let mut out = vec![0.0; ev.output_len(kind).expect("block")];
+    ev.eval(kind, inputs, &mut ws, &mut out).expect("eval");
+    out
+}
+
+/// Project a frame vector onto D with the projections block (`P_D w`).
+pub fn project(ev: &Evaluator, q: &[f64], p: &[f64], w: &[f64]) -> Vec<f64> {
+    let n = w.len();
+    let out = eval(
+        ev,
+        BlockKind::Projections,
+        &BlockInputs {
+            config: q,
+            params: p,
+            ..Default::default()
+        },
+    );
+    (0..n)
+        .map(|i| (0..n).map(|j| out[i * n + j] * w[j]).sum())
+        .collect()
+}
+
+pub fn rel_close(a: &[f64], b: &[f64], tol: f64) -> bool {
+    let scale = a.iter().chain(b).fold(1.0f64, |m, x| m.max(x.abs()));
+    a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol * scale)
+}
