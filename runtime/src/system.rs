@@ -70,7 +70,12 @@ impl Layout {
     pub fn new(factors: Vec<FactorLayout>, constraints: usize) -> Self {
         let dim = factors.iter().map(|f| f.kind.frame_dim()).sum();
         let config_len = factors.iter().map(|f| f.kind.config_len()).sum();
-        Layout { factors, constraints, dim, config_len }
+        Layout {
+            factors,
+            constraints,
+            dim,
+            config_len,
+        }
     }
 
     pub fn factors(&self) -> &[FactorLayout] {
@@ -106,7 +111,10 @@ impl Layout {
 
     /// Frame velocity names in frame order.
     pub fn frame_names(&self) -> Vec<&str> {
-        self.factors.iter().flat_map(|f| f.velocities.iter().map(String::as_str)).collect()
+        self.factors
+            .iter()
+            .flat_map(|f| f.velocities.iter().map(String::as_str))
+            .collect()
     }
 
     /// Whether every factor is a vector space.
@@ -119,7 +127,9 @@ impl Layout {
 #[derive(Clone, Debug, PartialEq, Error)]
 pub enum SystemError {
     /// The KKT matrix `[[G, Aᵀ], [A, 0]]` (or the metric, where a block needs `G⁻¹`) is singular.
-    #[error("singular {what} matrix (metric not positive definite on D, or constraints rank deficient)")]
+    #[error(
+        "singular {what} matrix (metric not positive definite on D, or constraints rank deficient)"
+    )]
     Singular { what: &'static str },
     /// A right-hand side evaluated to NaN or infinity.
     #[error("non-finite value in {what}")]
@@ -155,6 +165,13 @@ pub struct LyapunovConstants {
 
 /// A closed-loop geometric PID system: plant, constraint forces, PID law and integral dynamics.
 pub trait System {
+    /// A short name for output (`"system"` in JSON), e.g. the spec's system name.
+    ///
+    /// Provided: `"system"`. Generated code overrides it with the spec's name.
+    fn name(&self) -> &str {
+        "system"
+    }
+
     /// The shape of the state.
     fn layout(&self) -> &Layout;
 

@@ -1,0 +1,166 @@
+//! The closed-loop state `(q, v, z)` on the product manifold, and its two ways of moving:
+//! the retraction (exact on every factor) and the embedding derivative (`q̇` in the flat slots).
+
+use std::fmt;
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::so3;
+use crate::system::{FactorKind, Layout};
+
+/// A point of the closed-loop state space: configuration `q` (flat, laid out by [`Layout`]:
+/// one slot per scalar factor, nine row-major slots per `SO3` factor), frame velocity `v` and
+/// integral error `z` (frame components, length [`Layout::dim`]).
+///
+/// ```
+/// use nhpid_runtime::{State, reference::HandUnicycle, System};
+/// let sys = HandUnicycle::default();
+/// let s = State::zeros(sys.layout()).with_scalar(sys.layout(), "x", 1.0).unwrap();
+/// assert_eq!(s.q, vec![1.0, 0.0, 0.0]);
+/// ```
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct State {
+    pub q: Vec<f64>,
+    pub v: Vec<f64>,
+    pub z: Vec<f64>,
+}
+
+impl State {
+    /// The state at the identity of every factor (scalars 0, rotations `I`), at rest, `z = 0`.
+    pub fn zeros(layout: &Layout) -> Self {
+        let mut q = vec![0.0; layout.config_len()];
+        for (c, _, f) in layout.offsets() {
+            if f.kind == FactorKind::SO3 {
+                so3::write_row_major(&Matrix3::identity(), &mut q[c..]);
+            }
+        }
+        State {
+            q,
+            v: vec![0.0; layout.dim()],
+            z: vec![0.0; layout.dim()],
+        }
+    }
+
+    /// A state from its three parts; `None` if a length does not match the layout.
+    pub fn try_new(layout: &Layout, q: Vec<f64>, v: Vec<f64>, z: Vec<f64>) -> Option<Self> {
+        (q.len() == layout.config_len() && v.len() == layout.dim() && z.len() == layout.dim())
+            .then_some(State { q, v, z })
+    }
+
+    /// Set the scalar factor `name`; `None` if there is no scalar factor of that name.
+    pub fn with_scalar(mut self, layout: &Layout, name: &str, value: f64) -> Option<Self> {
+        let (c, _, _) = find(layout, name, false)?;
+        self.q[c] = value;
+        Some(self)
+    }
+
+    /// Set the rotation factor `name`; `None` if there is no `SO3` factor of that name.
+    pub fn with_rotation(mut self, layout: &Layout, name: &str, r: &Matrix3<f64>) -> Option<Self> {
+        let (c, _, _) = find(layout, name, true)?;
+        so3::write_row_major(r, &mut self.q[c..]);
+        Some(self)
+    }
+
+    /// Set the frame velocity `v`; `None` on a length mismatch.
+    pub fn with_velocity(mut self, v: &[f64]) -> Option<Self> {
+        (v.len() == self.v.len()).then(|| {
+            self.v.copy_from_slice(v);
+            self
+        })
+    }
+
+    /// The value of the scalar factor `name`.
+    pub fn scalar(&self, layout: &Layout, name: &str) -> Option<f64> {
+        find(layout, name, false).map(|(c, _, _)| self.q[c])
+    }
+
+    /// The rotation factor `name`.
+    pub fn rotation(&self, layout: &Layout, name: &str) -> Option<Matrix3<f64>> {
+        find(layout, name, true).map(|(c, _, _)| so3::from_row_slice(&self.q[c..]))
+    }
+
+    /// Whether every component is finite.
+    pub fn is_finite(&self) -> bool {
+        self.q
+            .iter()
+            .chain(&self.v)
+            .chain(&self.z)
+            .all(|x| x.is_finite())
+    }
+
+    /// The largest `|QᵀQ − I|_F` over the `SO3` factors (0 without rotations).
+    pub fn orthogonality_error(&self, layout: &Layout) -> f64 {
+        layout
+            .offsets()
+            .filter(|(_, _, f)| f.kind == FactorKind::SO3)
+            .map(|(c, _, _)| so3::orthogonality_error(&so3::from_row_slice(&self.q[c..])))
+            .fold(0.0, f64::max)
+    }
+}
+
+/// `(config offset, frame offset, kind)` of the factor `name` of the wanted kind.
+fn find(layout: &Layout, name: &str, rotation: bool) -> Option<(usize, usize, FactorKind)> {
+    layout
+        .offsets()
+        .find(|(_, _, f)| f.name == name && (f.kind == FactorKind::SO3) == rotation)
+        .map(|(c, o, f)| (c, o, f.kind))
+}
+
+/// Compact, one-line: `q=[…] v=[…] z=[…]`, each number with 6 significant digits.
+impl fmt::Display for State {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let list = |f: &mut fmt::Formatter<'_>, name: &str, xs: &[f64]| {
+            write!(f, "{name}=[")?;
+            for (i, x) in xs.iter().enumerate() {
+                if i > 0 {
+                    f.write_str(", ")?;
+                }
+                write!(f, "{x:.6}")?;
+            }
+            f.write_str("]")
+        };
+        list(f, "q", &self.q)?;
+        list(f, " v", &self.v)?;
+        list(f, " z", &self.z)
+    }
+}
+
+/// Move a configuration along the frame velocity `xi` for time `h` by each factor's retraction:
+/// `s ← s + h·ξ` for scalars, `Q ← Q·exp(hat(h·ω))` for rotations (so `Q` stays on SO(3)).
+///
+/// ```
+/// use nhpid_runtime::{state::retract, reference::HandSphere, so3, System};
+/// let sys = HandSphere::default();
+/// let mut q = nhpid_runtime::State::zeros(sys.layout()).q;
+/// retract(sys.layout(), &mut q, &[0.0, 0.0, 1.0, 2.0, 0.0], 0.5);
+/// approx::assert_relative_eq!(so3::from_row_slice(&q), so3::rotvec(0.0, 0.0, 0.5));
+/// assert_eq!(q[9], 1.0);
+/// ```
+pub fn retract(layout: &Layout, q: &mut [f64], xi: &[f64], h: f64) {
+    for (c, o, f) in layout.offsets() {
+        match f.kind {
+            FactorKind::R | FactorKind::S1 => q[c] += h * xi[o],
+            FactorKind::SO3 => {
+                let w = Vector3::new(xi[o], xi[o + 1], xi[o + 2]) * h;
+                let r = so3::from_row_slice(&q[c..]) * so3::exp(&w);
+                so3::write_row_major(&r, &mut q[c..]);
+            }
+        }
+    }
+}
+
+/// The kinematics in the flat embedding: `q̇ = Σ_a v_a X_a(q)`, i.e. `ṡ = v_a` for scalars and
+/// `Q̇ = Q·hat(ω)` (nine slots, row-major) for rotations. Used by the Runge–Kutta methods,
+/// which integrate rotations in R⁹.
+pub fn config_rate(layout: &Layout, q: &[f64], v: &[f64], q_dot: &mut [f64]) {
+    for (c, o, f) in layout.offsets() {
+        match f.kind {
+            FactorKind::R | FactorKind::S1 => q_dot[c] = v[o],
+            FactorKind::SO3 => {
+                let w = Vector3::new(v[o], v[o + 1], v[o + 2]);
+                let r = so3::from_row_slice(&q[c..]) * so3::hat(&w);
+                so3::write_row_major(&r, &mut q_dot[c..]);
+            }
+        }
+    }
+}

@@ -1,0 +1,83 @@
+//! CSV output of a trajectory: one row per sample.
+//!
+//! Columns, in order: `t`; each scalar factor by name; each SO3 factor `Q` as `Q_00 … Q_22`
+//! (row-major); `v` by frame name; `z` as `z_<frame name>`; `V`; `W` (only when monitored);
+//! `control_norm` (`|γ|`); `constraint_residual` (`|A v|`); `integral_residual` (`|A z|`);
+//! `orthogonality_error`; `kinetic_energy`.
+
+use crate::system::FactorKind;
+use crate::trajectory::Trajectory;
+
+/// The column names (see the [module documentation](self)).
+///
+/// ```
+/// use nhpid_runtime::{simulate, table, SimOptions, State, System, reference::HandSphere};
+/// let sys = HandSphere::default();
+/// let traj = simulate(&sys, &State::zeros(sys.layout()), &SimOptions::new(0.1).with_samples(2)).unwrap();
+/// let h = table::header(&traj);
+/// assert_eq!(&h[..3], ["t", "Q_00", "Q_01"]);
+/// assert!(h.contains(&"z_omega2".to_string()));
+/// ```
+pub fn header(traj: &Trajectory) -> Vec<String> {
+    let layout = &traj.layout;
+    let mut h = vec!["t".to_string()];
+    for f in layout.factors() {
+        match f.kind {
+            FactorKind::R | FactorKind::S1 => h.push(f.name.clone()),
+            FactorKind::SO3 => {
+                h.extend((0..9).map(|k| format!("{}_{}{}", f.name, k / 3, k % 3)));
+            }
+        }
+    }
+    let frame = layout.frame_names();
+    h.extend(frame.iter().map(|n| n.to_string()));
+    h.extend(frame.iter().map(|n| format!("z_{n}")));
+    h.push("V".into());
+    if traj.samples.first().is_some_and(|s| s.lyapunov.is_some()) {
+        h.push("W".into());
+    }
+    for c in [
+        "control_norm",
+        "constraint_residual",
+        "integral_residual",
+        "orthogonality_error",
+        "kinetic_energy",
+    ] {
+        h.push(c.into());
+    }
+    h
+}
+
+/// Write the trajectory as CSV.
+pub fn write<W: std::io::Write>(traj: &Trajectory, w: W) -> csv::Result<()> {
+    let mut out = csv::Writer::from_writer(w);
+    out.write_record(header(traj))?;
+    let mut row: Vec<String> = Vec::new();
+    for s in &traj.samples {
+        row.clear();
+        let nums = std::iter::once(s.t)
+            .chain(s.state.q.iter().copied())
+            .chain(s.state.v.iter().copied())
+            .chain(s.state.z.iter().copied())
+            .chain(std::iter::once(s.morse))
+            .chain(s.lyapunov)
+            .chain([
+                s.control_norm,
+                s.constraint_residual,
+                s.integral_residual,
+                s.orthogonality_error,
+                s.kinetic_energy,
+            ]);
+        row.extend(nums.map(|x| x.to_string()));
+        out.write_record(&row)?;
+    }
+    out.flush()?;
+    Ok(())
+}
+
+/// The trajectory as a CSV string.
+pub fn to_string(traj: &Trajectory) -> String {
+    let mut buf = Vec::new();
+    write(traj, &mut buf).expect("writing CSV to memory cannot fail");
+    String::from_utf8(buf).expect("CSV of numbers and names is UTF-8")
+}
