@@ -1,0 +1,385 @@
+//! Numeric cross-checks of the model: two forms of the constraint force, both projection
+//! routes, the integral dynamics, Euler's equations, Christoffel symbols against finite
+//! differences, and degenerate metrics.
+
+mod common;
+use common::*;
+use nhpid_model::{BlockInputs, BlockKind, Evaluator, RouteKind};
+
+fn specs() -> Vec<&'static str> {
+    vec![
+        "unicycle.nhpid",
+        "spherical_robot.nhpid",
+        "ntrailer/ntrailer_3.nhpid",
+    ]
+}
+
+#[test]
+fn both_constraint_force_forms_agree_at_admissible_states() {
+    for spec in specs() {
+        let sys = load(spec);
+        let m = model(&sys, None);
+        let ev = Evaluator::new(&m).unwrap();
+        let (p, _) = defaults(&m);
+        let mut rng = Lcg(7);
+        let n = m.dim();
+        for _ in 0..200 {
+            let q = random_config(&m, &mut rng);
+            let v = project(&ev, &q, &p, &rng.vec(n));
+            let gamma = rng.vec(n);
+            let out = eval(
+                &ev,
+                BlockKind::ConstraintForce,
+                &BlockInputs {
+                    config: &q,
+                    velocity: &v,
+                    params: &p,
+                    covector: &gamma,
+                    ..Default::default()
+                },
+            );
+            let (paper, mult) = out.split_at(n);
+            assert!(
+                rel_close(paper, mult, 1e-12),
+                "{spec}: paper {paper:?} vs multiplier {mult:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn closed_and_kkt_routes_give_the_same_numbers() {
+    for spec in ["unicycle.nhpid", "spherical_robot.nhpid"] {
+        let sys = load(spec);
+        let closed = model(&sys, Some(RouteKind::Closed));
+        let kkt = model(&sys, Some(RouteKind::Kkt));
+        let (ec, ek) = (
+            Evaluator::new(&closed).unwrap(),
+            Evaluator::new(&kkt).unwrap(),
+        );
+        let (p, g) = defaults(&closed);
+        let n = closed.dim();
+        let mut rng = Lcg(11);
+        for _ in 0..100 {
+            let q = random_config(&closed, &mut rng);
+            let v = project(&ec, &q, &p, &rng.vec(n));
+            let z = project(&ec, &q, &p, &rng.vec(n));
+            let d = rng.vec(n);
+            let gam = rng.vec(n);
+            let l = [0.1, 0.2, 0.3, 0.4];
+            let inputs = BlockInputs {
+                config: &q,
+                velocity: &v,
+                integral: &z,
+                params: &p,
+                gains: &g,
+                disturbance: &d,
+                covector: &gam,
+                lyapunov: &l,
+            };
+            for kind in BlockKind::ALL {
+                if !ec.has_block(kind) {
+                    continue;
+                }
+                let a = eval(&ec, kind, &inputs);
+                let b = eval(&ek, kind, &inputs);
+                assert!(
+                    rel_close(&a, &b, 1e-11),
+                    "{spec} {kind:?}: closed {a:?} vs kkt {b:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn integral_dynamics_keep_z_in_d_to_first_order() {
+    // d/dt (A z) = (X_v A) z + A ż must vanish for z ∈ D.
+    for spec in specs() {
+        let sys = load(spec);
+        let m = model(&sys, None);
+        let ev = Evaluator::new(&m).unwrap();
+        let (p, g) = defaults(&m);
+        let (n, k) = (m.dim(), m.constraint_count());
+        let mut rng = Lcg(3);
+        for _ in 0..100 {
+            let q = random_config(&m, &mut rng);
+            let v = project(&ev, &q, &p, &rng.vec(n));
+            let z = project(&ev, &q, &p, &rng.vec(n));
+            let inputs = BlockInputs {
+                config: &q,
+                velocity: &v,
+                integral: &z,
+                params: &p,
+                gains: &g,
+                ..Default::default()
+            };
+            let zdot = eval(&ev, BlockKind::Integral, &inputs);
+            let a = eval(&ev, BlockKind::Constraints, &inputs);
+            let xa = eval(&ev, BlockKind::ConstraintRate, &inputs);
+            for r in 0..k {
+                let s: f64 = (0..n)
+                    .map(|c| xa[r * n + c] * z[c] + a[r * n + c] * zdot[c])
+                    .sum();
+                assert!(s.abs() < 1e-10, "{spec}: d/dt(Az)[{r}] = {s:e}");
+            }
+            // And the plant keeps A v = 0 the same way.
+            let d = vec![0.0; n];
+            let rhs = eval(
+                &ev,
+                BlockKind::Rhs,
+                &BlockInputs {
+                    disturbance: &d,
+                    ..inputs
+                },
+            );
+            for r in 0..k {
+                let s: f64 = (0..n)
+                    .map(|c| xa[r * n + c] * v[c] + a[r * n + c] * rhs[c])
+                    .sum();
+                assert!(s.abs() < 1e-10, "{spec}: d/dt(Av)[{r}] = {s:e}");
+            }
+        }
+    }
+}
+
+#[test]
+fn integral_dynamics_match_the_papers_form() {
+    // G ż + Γ(v, z) = P_D* dV − (∇_v P_D*⊥) G z   (eq. interrorcons)
+    for spec in specs() {
+        let sys = load(spec);
+        let m = model(&sys, None);
+        let ev = Evaluator::new(&m).unwrap();
+        let (p, g) = defaults(&m);
+        let n = m.dim();
+        let mut rng = Lcg(5);
+        for _ in 0..50 {
+            let q = random_config(&m, &mut rng);
+            let v = project(&ev, &q, &p, &rng.vec(n));
+            let z = project(&ev, &q, &p, &rng.vec(n));
+            let inputs = BlockInputs {
+                config: &q,
+                velocity: &v,
+                integral: &z,
+                params: &p,
+                gains: &g,
+                ..Default::default()
+            };
+            let zdot = eval(&ev, BlockKind::Integral, &inputs);
+            let gm = eval(&ev, BlockKind::Metric, &inputs);
+            let gam = eval(&ev, BlockKind::Christoffel, &inputs);
+            let nab = eval(&ev, BlockKind::NablaProjection, &inputs);
+            let pdv = eval(&ev, BlockKind::ProjectedGradient, &inputs);
+            let gz: Vec<f64> = (0..n)
+                .map(|i| (0..n).map(|j| gm[i * n + j] * z[j]).sum())
+                .collect();
+            let lhs: Vec<f64> = (0..n)
+                .map(|k| {
+                    let gzd: f64 = (0..n).map(|j| gm[k * n + j] * zdot[j]).sum();
+                    let c: f64 = (0..n)
+                        .flat_map(|i| (0..n).map(move |j| (i, j)))
+                        .map(|(i, j)| gam[(i * n + j) * n + k] * v[i] * z[j])
+                        .sum();
+                    gzd + c
+                })
+                .collect();
+            let rhs: Vec<f64> = (0..n)
+                .map(|k| pdv[n + k] - (0..n).map(|l| nab[k * n + l] * gz[l]).sum::<f64>())
+                .collect();
+            assert!(rel_close(&lhs, &rhs, 1e-10), "{spec}: {lhs:?} vs {rhs:?}");
+        }
+    }
+}
+
+#[test]
+fn so3_with_constant_inertia_gives_eulers_equations() {
+    let sys = load_src(
+        "system Top {\n space R0: SO3(w0, w1, w2);\n param J0 = 1, J1 = 2, J2 = 3.5;\n metric diag(J0, J1, J2);\n morse 3 - R0[0,0] - R0[1,1] - R0[2,2];\n gains kp = 1, kd = 1, ki = 0;\n}\n",
+    );
+    let m = model(&sys, None);
+    let ev = Evaluator::new(&m).unwrap();
+    let p = [1.0, 2.0, 3.5];
+    let mut rng = Lcg(9);
+    for _ in 0..50 {
+        let q = rotvec([rng.next(), rng.next(), rng.next()]);
+        let w = rng.vec(3);
+        let c = eval(
+            &ev,
+            BlockKind::Coriolis,
+            &BlockInputs {
+                config: &q,
+                velocity: &w,
+                params: &p,
+                ..Default::default()
+            },
+        );
+        let jw = [p[0] * w[0], p[1] * w[1], p[2] * w[2]];
+        let cross = [
+            w[1] * jw[2] - w[2] * jw[1],
+            w[2] * jw[0] - w[0] * jw[2],
+            w[0] * jw[1] - w[1] * jw[0],
+        ];
+        assert!(
+            rel_close(&c, &cross, 1e-13),
+            "Γ(ω,ω) = {c:?}, ω × Jω = {cross:?}"
+        );
+    }
+}
+
+#[test]
+fn ntrailer_christoffel_symbols_match_finite_differences_of_the_metric() {
+    let sys = load("ntrailer/ntrailer_3.nhpid");
+    let m = model(&sys, None);
+    assert_eq!(m.route, RouteKind::Kkt);
+    let ev = Evaluator::new(&m).unwrap();
+    let (p, _) = defaults(&m);
+    let n = m.dim();
+    let mut rng = Lcg(13);
+    let metric = |q: &[f64]| {
+        eval(
+            &ev,
+            BlockKind::Metric,
+            &BlockInputs {
+                config: q,
+                params: &p,
+                ..Default::default()
+            },
+        )
+    };
+    for _ in 0..10 {
+        let q = random_config(&m, &mut rng);
+        let gam = eval(
+            &ev,
+            BlockKind::Christoffel,
+            &BlockInputs {
+                config: &q,
+                params: &p,
+                ..Default::default()
+            },
+        );
+        // ∂_a g_bc by central differences (coordinate frame: no structure constants).
+        let h = 1e-5;
+        let dg: Vec<Vec<f64>> = (0..n)
+            .map(|a| {
+                let mut qp = q.clone();
+                let mut qm = q.clone();
+                qp[a] += h;
+                qm[a] -= h;
+                metric(&qp)
+                    .iter()
+                    .zip(metric(&qm))
+                    .map(|(x, y)| (x - y) / (2.0 * h))
+                    .collect()
+            })
+            .collect();
+        for i in 0..n {
+            for j in 0..n {
+                for k in 0..n {
+                    let fd = 0.5 * (dg[i][j * n + k] + dg[j][i * n + k] - dg[k][i * n + j]);
+                    let got = gam[(i * n + j) * n + k];
+                    assert!(
+                        (fd - got).abs() < 1e-7,
+                        "Γ_{i}{j}{k} = {got} vs finite difference {fd}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+const DEGENERATE: &str = "// A unicycle carrying a massless slider that its second constraint locks.\nsystem Slider {\n    space x: R, y: R, theta: S1, s: R;\n    metric diag(1, 1, 1, 0);\n    constraint sin(theta) * dx - cos(theta) * dy;\n    constraint ds;\n    morse 0.5 * (x^2 + y^2) + (1 - cos(theta)) + 0.5 * s^2;\n    gains kp = 20, kd = 2, ki = 0.5;\n}\n";
+
+#[test]
+fn degenerate_metric_positive_on_d_works_through_kkt() {
+    let sys = load_src(DEGENERATE);
+    let m = model(&sys, None);
+    assert_eq!(m.route, RouteKind::Kkt);
+    assert!(!m.geometry.metric_invertible);
+    assert!(
+        m.warnings.iter().any(|w| w.message.contains("degenerate")),
+        "{:?}",
+        m.warnings
+    );
+    assert!(m.block(BlockKind::NablaProjection).is_none(), "needs G⁻¹");
+    let ev = Evaluator::new(&m).unwrap();
+    let mut rng = Lcg(17);
+    for _ in 0..50 {
+        let q = rng.vec(4);
+        let out = eval(
+            &ev,
+            BlockKind::Projections,
+            &BlockInputs {
+                config: &q,
+                ..Default::default()
+            },
+        );
+        let (s, c) = (q[2].sin(), q[2].cos());
+        // D = span{(c, s, 0, 0), (0, 0, 1, 0)}; P_D is the G-orthogonal projector onto it.
+        let w = rng.vec(4);
+        let pd: Vec<f64> = (0..4)
+            .map(|i| (0..4).map(|j| out[i * 4 + j] * w[j]).sum())
+            .collect();
+        let fwd = c * w[0] + s * w[1];
+        let want = [fwd * c, fwd * s, w[2], 0.0];
+        assert!(
+            rel_close(&pd, &want, 1e-12),
+            "P_D w = {pd:?}, want {want:?}"
+        );
+    }
+}
+
+#[test]
+fn metric_singular_on_d_is_rejected_with_a_clear_message() {
+    let src = DEGENERATE.replace("constraint ds;", "constraint dtheta;");
+    let sys = load_src(&src);
+    let err = nhpid_model::Model::new(&sys, &Default::default())
+        .err()
+        .expect("rejected");
+    let text = nhpid_spec::render(&err, "slider.nhpid", &src);
+    assert!(
+        text.contains("not positive definite on the constraint distribution"),
+        "{text}"
+    );
+    assert!(
+        text.contains("slider.nhpid:4:"),
+        "points at the metric: {text}"
+    );
+}
+
+#[test]
+fn rank_deficient_constraints_are_rejected() {
+    let src = "system Twice {\n    space x: R, y: R, theta: S1;\n    metric diag(1, 1, 1);\n    constraint sin(theta) * dx - cos(theta) * dy;\n    constraint 2 * sin(theta) * dx - 2 * cos(theta) * dy;\n    morse 0.5 * (x^2 + y^2);\n    gains kp = 1, kd = 1, ki = 0;\n}\n";
+    let sys = load_src(src);
+    let err = nhpid_model::Model::new(&sys, &Default::default())
+        .err()
+        .expect("rejected");
+    let text = nhpid_spec::render(&err, "twice.nhpid", src);
+    assert!(text.contains("not of full rank"), "{text}");
+}
+
+#[test]
+fn morse_not_critical_at_the_origin_warns() {
+    let src = "system Offset {\n    space x: R, y: R, theta: S1;\n    metric diag(1, 1, 1);\n    constraint sin(theta) * dx - cos(theta) * dy;\n    morse 0.5 * ((x - 1)^2 + y^2);\n    gains kp = 1, kd = 1, ki = 0;\n}\n";
+    let m = model(&load_src(src), None);
+    assert!(
+        m.warnings
+            .iter()
+            .any(|w| w.message.contains("not zero at the origin")),
+        "{:?}",
+        m.warnings
+    );
+}
+
+#[test]
+fn forcing_the_closed_route_on_a_trailer_is_an_error() {
+    let sys = load("ntrailer/ntrailer_3.nhpid");
+    let err = nhpid_model::Model::new(
+        &sys,
+        &nhpid_model::ModelOptions {
+            route: Some(RouteKind::Closed),
+            ..Default::default()
+        },
+    )
+    .err();
+    assert!(err.is_some());
+}
