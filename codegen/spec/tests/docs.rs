@@ -1,0 +1,52 @@
+//! The language doc keeps in step with the parser's and checker's tables.
+
+const DOC: &str = include_str!("../../../docs/spec-language.md");
+
+#[track_caller]
+fn documented(word: &str, what: &str) {
+    assert!(
+        DOC.contains(&format!("`{word}`")),
+        "{what} `{word}` is missing from docs/spec-language.md"
+    );
+}
+
+#[test]
+fn every_keyword_function_factor_option_and_code_is_documented() {
+    for k in nhpid_spec::vocab::ITEM_KEYWORDS {
+        documented(k, "item keyword");
+    }
+    for f in nhpid_spec::vocab::FUNCTIONS {
+        documented(f.name, "function");
+    }
+    for f in nhpid_spec::factors::FACTOR_TABLE {
+        documented(f.keyword, "factor kind");
+    }
+    for o in nhpid_spec::vocab::OPTIONS {
+        documented(o.name, "option");
+        for v in o.values {
+            documented(v, "option value");
+        }
+    }
+}
+
+#[test]
+fn every_diagnostic_code_is_documented() {
+    let src = include_str!("../src/codes.rs");
+    let codes: Vec<&str> = src
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("pub const ")?.split('"').nth(1))
+        .collect();
+    assert!(codes.len() > 30);
+    for c in codes {
+        assert!(
+            DOC.contains(&format!("| {c} |")),
+            "diagnostic code {c} is missing from docs/spec-language.md"
+        );
+    }
+}
+
+#[test]
+fn the_docs_examples_are_the_shipped_specs() {
+    assert!(DOC.contains(include_str!("../../../specs/unicycle.nhpid")));
+    assert!(DOC.contains(include_str!("../../../specs/spherical_robot.nhpid")));
+}
