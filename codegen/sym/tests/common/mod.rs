@@ -1,5 +1,7 @@
-//! Test-only helpers: a tiny infix parser and numeric environments.
+//! Test-only helpers: a tiny infix parser, numeric environments, the N-trailer.
 #![allow(dead_code)]
+
+pub mod trailer;
 
 use nhpid_sym::{Ctx, Id, Node, SymbolKind};
 
