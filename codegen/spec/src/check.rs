@@ -648,7 +648,7 @@ impl Cx {
                                 );
                             }
                         }
-                        ok.then(|| Expr::RotEntry {
+                        ok.then_some(Expr::RotEntry {
                             factor,
                             i: i.0 as u8,
                             j: j.0 as u8,

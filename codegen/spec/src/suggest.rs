@@ -23,21 +23,6 @@ pub fn edit_distance(a: &str, b: &str) -> usize {
     d[a.len() * w + b.len()]
 }
 
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn distances() {
-        for (a, b, k) in [
-            ("cos", "cso", 1),
-            ("theta", "thetta", 1),
-            ("", "ab", 2),
-            ("kitten", "sitting", 3),
-        ] {
-            assert_eq!(super::edit_distance(a, b), k, "{a} {b}");
-        }
-    }
-}
-
 /// The closest candidate within a distance of about a third of the name's length (at least 1),
 /// ties going to the earliest candidate; `None` when nothing is close.
 pub fn closest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
@@ -53,4 +38,19 @@ pub fn closest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) ->
         }
     }
     best.map(|(_, c)| c)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn distances() {
+        for (a, b, k) in [
+            ("cos", "cso", 1),
+            ("theta", "thetta", 1),
+            ("", "ab", 2),
+            ("kitten", "sitting", 3),
+        ] {
+            assert_eq!(super::edit_distance(a, b), k, "{a} {b}");
+        }
+    }
 }
