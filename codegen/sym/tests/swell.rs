@@ -51,14 +51,15 @@ fn hessian_size(n: usize) -> (usize, usize, Vec<Id>, Ctx) {
 #[test]
 fn n_trailer_hessian_stays_linear() {
     let (t12, h12, h, mut cx) = hessian_size(12);
-    let (t6, h6, _, _) = hessian_size(6);
+    let (_, h6, _, _) = hessian_size(6);
     // T has O(N) distinct nodes (p_i are flat sums of N+2 terms, ṗ_i share the per-angle
     // terms d·sin th_j·dth_j). Each Hessian entry ∂²T/∂th_a∂th_b is a sum over the i ≥ max(a,b)
     // trailers of a fixed number of products of shared nodes, so the 3×3 Hessian is at most a
-    // constant times N nodes. Measured at N = 12: T ≈ 130 nodes and H ≈ 200; the bounds leave 2×
-    // headroom, and doubling N must not more than (a bit over) double the size.
-    assert!(t12 <= 20 * 12, "T: {t12} nodes");
-    assert!(h12 <= 35 * 12, "H: {h12} nodes");
+    // constant times N nodes. Measured at N = 12: T = 180 nodes (15 N), H = 215 (18 N, H at
+    // N = 6: 130); the bounds leave about 2× headroom, and doubling N must not more than (a bit
+    // over) double the size.
+    assert!(t12 <= 30 * 12, "T: {t12} nodes");
+    assert!(h12 <= 36 * 12, "H: {h12} nodes");
     assert!(
         h12 as f64 <= 2.5 * h6 as f64,
         "H grows superlinearly: {h6} -> {h12}"
