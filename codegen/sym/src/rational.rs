@@ -197,7 +197,7 @@ impl Rational {
 /// Exact integer `q`-th root of `x`, if there is one.
 fn iroot(x: i128, q: u32) -> Option<i128> {
     if x < 0 {
-        if q % 2 == 0 {
+        if q.is_multiple_of(2) {
             return None;
         }
         return iroot(x.checked_neg()?, q).map(|r| -r);

@@ -120,7 +120,7 @@ impl Simp<'_> {
 
     fn expr_of(&mut self, e: Id) -> Result<Id, SymError> {
         let f = self.convert(e)?;
-        self.to_expr(&f)
+        self.frac_expr(&f)
     }
 
     fn convert(&mut self, e: Id) -> Result<Rc<Frac>, SymError> {
@@ -464,7 +464,7 @@ impl Simp<'_> {
         self.cx.add(&terms)
     }
 
-    fn to_expr(&mut self, f: &Frac) -> Result<Id, SymError> {
+    fn frac_expr(&mut self, f: &Frac) -> Result<Id, SymError> {
         let n = self.poly_expr(&f.num);
         if f.den.is_one() {
             return Ok(n);
