@@ -1,6 +1,6 @@
 //! Directional derivatives on rotation entries agree with finite differences along
-#![allow(clippy::needless_range_loop)] // index loops mirror the matrix formulas
 //! `Q·exp(t·hat(e_a))`.
+#![allow(clippy::needless_range_loop)] // index loops mirror the matrix formulas
 
 use nhpid_sym::{Ctx, Id, SymbolKind};
 use proptest::prelude::*;
