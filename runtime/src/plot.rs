@@ -52,6 +52,17 @@ const COLOURS: [RGBColor; 12] = [
     RGBColor(214, 39, 40),
 ];
 
+/// Tick labels without `-0` and without float noise (`0.30000000000000004`).
+fn tick(v: &f64) -> String {
+    let scale = 10f64
+        .powi(6 - v.abs().max(1e-300).log10().ceil() as i32)
+        .min(1e12);
+    let r = (v * scale).round() / scale;
+    if r == 0.0 { "0".into() } else { format!("{r}") }
+}
+
+const GRID: RGBColor = RGBColor(242, 242, 242);
+
 fn colour(i: usize) -> RGBColor {
     COLOURS[i % COLOURS.len()]
 }
@@ -134,7 +145,12 @@ fn lines(
         .configure_mesh()
         .x_desc("time t")
         .y_desc(y_label)
-        .light_line_style(RGBColor(235, 235, 235))
+        .light_line_style(GRID)
+        .max_light_lines(1)
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 16))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .draw()
         .map_err(draw_err)?;
     for (i, (name, pts)) in series.iter().enumerate() {
@@ -150,6 +166,7 @@ fn lines(
         .position(SeriesLabelPosition::UpperRight)
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
+        .label_font(("sans-serif", 14))
         .draw()
         .map_err(draw_err)?;
     Ok(())
@@ -241,7 +258,12 @@ pub fn path(traj: &Trajectory) -> Result<String, PlotError> {
             .configure_mesh()
             .x_desc("x")
             .y_desc("y")
-            .light_line_style(RGBColor(235, 235, 235))
+            .light_line_style(GRID)
+            .max_light_lines(1)
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
             .draw()
             .map_err(draw_err)?;
         let c = colour(0);
@@ -268,6 +290,7 @@ pub fn path(traj: &Trajectory) -> Result<String, PlotError> {
             .position(SeriesLabelPosition::UpperRight)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
+            .label_font(("sans-serif", 14))
             .draw()
             .map_err(draw_err)?;
         root.present().map_err(draw_err)?;
@@ -275,8 +298,8 @@ pub fn path(traj: &Trajectory) -> Result<String, PlotError> {
     Ok(svg)
 }
 
-/// Values below this are drawn at this floor on the logarithmic axis (exact zeros included).
-const LOG_FLOOR: f64 = 1e-18;
+/// Residuals below this count as zero: they are drawn on the bottom of the logarithmic axis.
+const LOG_FLOOR: f64 = 1e-300;
 
 /// The constraint residual `|A v|`, integral residual `|A z|` and, with rotations, the
 /// orthogonality error `|QᵀQ − I|`, on a logarithmic scale.
@@ -334,7 +357,11 @@ pub fn residuals(traj: &Trajectory) -> Result<String, PlotError> {
             .x_desc("time t")
             .y_desc("residual (log scale)")
             .y_label_formatter(&|y| format!("{y:.0e}"))
-            .light_line_style(RGBColor(235, 235, 235))
+            .light_line_style(GRID)
+            .max_light_lines(1)
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
+            .x_label_formatter(&tick)
             .draw()
             .map_err(draw_err)?;
         for (i, (name, pts)) in series.iter().enumerate() {
@@ -352,6 +379,7 @@ pub fn residuals(traj: &Trajectory) -> Result<String, PlotError> {
             .position(SeriesLabelPosition::LowerRight)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
+            .label_font(("sans-serif", 14))
             .draw()
             .map_err(draw_err)?;
         root.present().map_err(draw_err)?;

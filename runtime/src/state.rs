@@ -106,7 +106,27 @@ fn find(layout: &Layout, name: &str, rotation: bool) -> Option<(usize, usize, Fa
         .map(|(c, o, f)| (c, o, f.kind))
 }
 
-/// Compact, one-line: `q=[…] v=[…] z=[…]`, each number with 6 significant digits.
+/// A number with 6 significant digits, positional when moderate, scientific otherwise.
+fn g6(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    if (1e-4..1e6).contains(&a) {
+        let decimals = (5 - a.log10().floor() as i32).max(0) as usize;
+        let s = format!("{x:.decimals$}");
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else {
+        format!("{x:.5e}")
+    }
+}
+
+/// Compact, one-line: `q=[…] v=[…] z=[…]`, each number with 6 significant digits
+/// (`q=[1, -0.1, 0.6] v=[1.5e-7, …]`).
 impl fmt::Display for State {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let list = |f: &mut fmt::Formatter<'_>, name: &str, xs: &[f64]| {
@@ -115,7 +135,7 @@ impl fmt::Display for State {
                 if i > 0 {
                     f.write_str(", ")?;
                 }
-                write!(f, "{x:.6}")?;
+                f.write_str(&g6(*x))?;
             }
             f.write_str("]")
         };

@@ -61,7 +61,7 @@ fn log_near_pi() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn exp_is_orthogonal_and_log_inverts(a in -3.0..3.0f64, b in -3.0..3.0f64, c in -3.0..3.0f64) {

@@ -16,7 +16,11 @@ pub struct Toy {
 impl Toy {
     pub fn scalar(f: fn(&[f64], &[f64], &mut [f64])) -> Self {
         let layout = Layout::new(
-            vec![FactorLayout { name: "x".into(), kind: FactorKind::R, velocities: vec!["xdot".into()] }],
+            vec![FactorLayout {
+                name: "x".into(),
+                kind: FactorKind::R,
+                velocities: vec!["xdot".into()],
+            }],
             0,
         );
         Toy { layout, f }
@@ -43,7 +47,10 @@ impl System for Toy {
         Vec::new()
     }
     fn set_param(&mut self, name: &str, _: f64) -> Result<(), SystemError> {
-        Err(SystemError::UnknownParam { name: name.into(), known: String::new() })
+        Err(SystemError::UnknownParam {
+            name: name.into(),
+            known: String::new(),
+        })
     }
     fn disturbance(&self) -> Vec<f64> {
         vec![0.0; self.layout.dim()]
@@ -70,7 +77,13 @@ impl System for Toy {
             integral_residual: 0.0,
         })
     }
-    fn lyapunov(&self, _: &[f64], _: &[f64], _: &[f64], _: &LyapunovConstants) -> Result<f64, SystemError> {
+    fn lyapunov(
+        &self,
+        _: &[f64],
+        _: &[f64],
+        _: &[f64],
+        _: &LyapunovConstants,
+    ) -> Result<f64, SystemError> {
         Ok(0.0)
     }
     fn constraint_apply(&self, _: &[f64], _: &[f64], _: &mut [f64]) {}
