@@ -7,6 +7,9 @@
 //! shrink ≥ 0.2; no growth right after a rejection). Rotations are integrated in R⁹ and drift off
 //! SO(3) by about the tolerance.
 
+// Index loops over several stage vectors at once read better than zipped iterators here.
+#![allow(clippy::needless_range_loop)]
+
 use crate::rhs::Rhs;
 use crate::system::{System, SystemError};
 

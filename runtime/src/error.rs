@@ -6,7 +6,7 @@ use thiserror::Error;
 use crate::state::State;
 use crate::system::SystemError;
 
-/// A failed simulation.
+/// A failed simulation. (The state is boxed to keep `Result<_, SimError>` small.)
 #[derive(Clone, Debug, PartialEq, Error)]
 pub enum SimError {
     /// The options or the initial state do not fit the system.
@@ -29,23 +29,23 @@ pub enum SimError {
     NonFinite {
         what: &'static str,
         t: f64,
-        state: State,
+        state: Box<State>,
     },
     /// The adaptive step size fell below what the time resolution allows.
     #[error("step size underflow (h = {h:.3e}) at t = {t}: {state}")]
-    StepSizeUnderflow { t: f64, h: f64, state: State },
+    StepSizeUnderflow { t: f64, h: f64, state: Box<State> },
     /// The step budget `max_steps` ran out before `t_end`.
     #[error("maximum number of steps ({max_steps}) reached at t = {t}: {state}")]
     MaxSteps {
         max_steps: u64,
         t: f64,
-        state: State,
+        state: Box<State>,
     },
     /// The system could not evaluate its right-hand side or diagnostics.
     #[error("system error at t = {t}: {source}; state {state}")]
     System {
         source: SystemError,
         t: f64,
-        state: State,
+        state: Box<State>,
     },
 }

@@ -54,6 +54,11 @@ impl<'s, S: System + ?Sized> Rhs<'s, S> {
         self.sys.rhs(q, v, z, v_dot, z_dot)
     }
 
+    /// The state in `y`, boxed for an error.
+    pub fn boxed_state(&self, y: &[f64]) -> Box<State> {
+        Box::new(self.state(y))
+    }
+
     pub fn state(&self, y: &[f64]) -> State {
         let (n, nq) = (self.n, self.nq);
         State {

@@ -125,7 +125,7 @@ fn check_input<S: System + ?Sized>(
             let residual = norm(&out);
             let norm = norm(w);
             let tol = opts.admissibility_tol;
-            if !(residual <= tol * (1.0 + norm)) {
+            if residual.is_nan() || residual > tol * (1.0 + norm) {
                 return Err(SimError::NotAdmissible {
                     what,
                     residual,
@@ -155,7 +155,7 @@ impl<S: System + ?Sized> Run<'_, '_, S> {
         SimError::System {
             source,
             t,
-            state: self.rhs.state(y),
+            state: self.rhs.boxed_state(y),
         }
     }
 
@@ -164,7 +164,7 @@ impl<S: System + ?Sized> Run<'_, '_, S> {
             return Err(SimError::MaxSteps {
                 max_steps: self.opts.max_steps,
                 t,
-                state: self.rhs.state(y),
+                state: self.rhs.boxed_state(y),
             });
         }
         Ok(())
@@ -222,7 +222,7 @@ impl<S: System + ?Sized> Run<'_, '_, S> {
             return Err(SimError::NonFinite {
                 what,
                 t,
-                state: sample.state,
+                state: Box::new(sample.state),
             });
         }
         self.samples.push(sample);
@@ -263,7 +263,7 @@ impl<S: System + ?Sized> Run<'_, '_, S> {
                     return Err(SimError::NonFinite {
                         what: "state after the next step (last finite state shown)",
                         t,
-                        state: self.rhs.state(&prev),
+                        state: self.rhs.boxed_state(&prev),
                     });
                 }
                 t = if i + 1 == n { target } else { t + h };
@@ -294,11 +294,11 @@ impl<S: System + ?Sized> Run<'_, '_, S> {
             if t + 1.01 * h >= t_end {
                 h = t_end - t;
             }
-            if !(h > 16.0 * f64::EPSILON * t.abs().max(1.0)) {
+            if h.is_nan() || h <= 16.0 * f64::EPSILON * t.abs().max(1.0) {
                 return Err(SimError::StepSizeUnderflow {
                     t,
                     h,
-                    state: self.rhs.state(y),
+                    state: self.rhs.boxed_state(y),
                 });
             }
             let err = dp

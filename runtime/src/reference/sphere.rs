@@ -119,22 +119,36 @@ impl HandSphere {
         Vector3::from(self.j)
     }
 
-    /// The Schur complement `S = A G⁻¹ Aᵀ` and its inverse, with rows `Q[1,·]`, `Q[0,·]`.
-    fn schur(&self, qm: &Matrix3<f64>) -> Result<Matrix2<f64>, SystemError> {
-        let ij = self.jv().map(|x| 1.0 / x);
+    /// The inverse of the Schur complement `S = A G⁻¹ Aᵀ` (rows of `A` from `Q[1,·]`, `Q[0,·]`),
+    /// given `ij = J⁻¹` and `im = 1/m`.
+    fn schur_inverse(
+        &self,
+        qm: &Matrix3<f64>,
+        ij: &Vector3<f64>,
+        im: f64,
+    ) -> Result<Matrix2<f64>, SystemError> {
         let (r0, r1) = (qm.row(0).transpose(), qm.row(1).transpose());
         let r2 = self.r * self.r;
-        let im = 1.0 / self.m;
-        let s00 = r2 * r1.component_mul(&ij).dot(&r1) + im;
-        let s01 = -r2 * r1.component_mul(&ij).dot(&r0);
-        let s11 = r2 * r0.component_mul(&ij).dot(&r0) + im;
-        let s = Matrix2::new(s00, s01, s01, s11);
-        match s.try_inverse() {
-            Some(inv) if inv.iter().all(|x| x.is_finite()) && s.determinant() > 0.0 => Ok(inv),
-            _ => Err(SystemError::Singular {
+        let (a0, a1) = (r0.component_mul(ij), r1.component_mul(ij));
+        let s00 = r2 * a1.dot(&r1) + im;
+        let s01 = -r2 * a1.dot(&r0);
+        let s11 = r2 * a0.dot(&r0) + im;
+        let det = s00 * s11 - s01 * s01;
+        if !(det > 0.0 && det.is_finite()) {
+            return Err(SystemError::Singular {
                 what: "KKT (Schur complement A G⁻¹ Aᵀ)",
-            }),
+            });
         }
+        let id = 1.0 / det;
+        Ok(Matrix2::new(s11 * id, -s01 * id, -s01 * id, s00 * id))
+    }
+
+    /// `(J⁻¹, 1/m)`.
+    fn inverse_metric(&self) -> (Vector3<f64>, f64) {
+        (
+            Vector3::new(1.0 / self.j[0], 1.0 / self.j[1], 1.0 / self.j[2]),
+            1.0 / self.m,
+        )
     }
 
     /// `A w` for `w = (w_ω, w_x, w_y)`.
@@ -146,40 +160,50 @@ impl HandSphere {
     }
 
     /// Solve `G ẇ = f + Aᵀλ`, `A ẇ = b` for `ẇ` (given `f` split as rotation/plane parts).
+    #[allow(clippy::too_many_arguments)]
     fn constrained(
         &self,
         qm: &Matrix3<f64>,
+        (ij, im): (&Vector3<f64>, f64),
         sinv: &Matrix2<f64>,
         f_rot: Vector3<f64>,
         f_xy: Vector2<f64>,
         b: Vector2<f64>,
         out: &mut [f64],
     ) -> Vector2<f64> {
-        let ur = f_rot.component_div(&self.jv());
-        let uxy = f_xy / self.m;
+        let ur = f_rot.component_mul(ij);
+        let uxy = f_xy * im;
         let lam = sinv * (b - self.apply_a(qm, &ur, uxy[0], uxy[1]));
         // Aᵀλ: rotation part r(−λ₀ Q[1,·] + λ₁ Q[0,·]), plane part λ.
         let at_rot = (qm.row(0).transpose() * lam[1] - qm.row(1).transpose() * lam[0]) * self.r;
-        let wr = ur + at_rot.component_div(&self.jv());
+        let wr = ur + at_rot.component_mul(ij);
         out[0] = wr[0];
         out[1] = wr[1];
         out[2] = wr[2];
-        out[3] = uxy[0] + lam[0] / self.m;
-        out[4] = uxy[1] + lam[1] / self.m;
+        out[3] = uxy[0] + lam[0] * im;
+        out[4] = uxy[1] + lam[1] * im;
         lam
     }
 
     /// `P_{D*} dV` and `P_D grad V` (frame components).
     fn projections(&self, q: &[f64]) -> Result<([f64; 5], [f64; 5]), SystemError> {
         let qm = so3::from_row_slice(q);
-        let sinv = self.schur(&qm)?;
+        let (ij, im) = self.inverse_metric();
+        let sinv = self.schur_inverse(&qm, &ij, im)?;
         let dv = Vector2::new(self.kx * q[9], self.kx * q[10]);
         let mut u = [0.0; 5];
-        let lam = self.constrained(&qm, &sinv, Vector3::zeros(), dv, Vector2::zeros(), &mut u);
+        self.constrained(
+            &qm,
+            (&ij, im),
+            &sinv,
+            Vector3::zeros(),
+            dv,
+            Vector2::zeros(),
+            &mut u,
+        );
         // P_{D*} dV = G u.
         let g = self.metric();
         let p: [f64; 5] = std::array::from_fn(|i| g[i] * u[i]);
-        let _ = lam;
         Ok((p, u))
     }
 
@@ -243,7 +267,8 @@ impl System for HandSphere {
         z_dot: &mut [f64],
     ) -> Result<(), SystemError> {
         let qm = so3::from_row_slice(q);
-        let sinv = self.schur(&qm)?;
+        let (ij, im) = self.inverse_metric();
+        let sinv = self.schur_inverse(&qm, &ij, im)?;
         let j = self.jv();
         let om = Vector3::new(v[0], v[1], v[2]);
         let zr = Vector3::new(z[0], z[1], z[2]);
@@ -257,7 +282,7 @@ impl System for HandSphere {
             d[3] - kp * self.kx * q[9] - self.m * (kd * v[3] + ki * z[3]),
             d[4] - kp * self.kx * q[10] - self.m * (kd * v[4] + ki * z[4]),
         );
-        self.constrained(&qm, &sinv, f_rot, f_xy, Vector2::zeros(), v_dot);
+        self.constrained(&qm, (&ij, im), &sinv, f_rot, f_xy, Vector2::zeros(), v_dot);
         // Integral error: f = dV − Γ(v, z), b = −(X_v A) z.
         let oz = om.cross(&zr);
         let b = Vector2::new(
@@ -266,7 +291,7 @@ impl System for HandSphere {
         );
         let g_rot = -christoffel_so3(&j, &om, &zr);
         let g_xy = Vector2::new(self.kx * q[9], self.kx * q[10]);
-        self.constrained(&qm, &sinv, g_rot, g_xy, b, z_dot);
+        self.constrained(&qm, (&ij, im), &sinv, g_rot, g_xy, b, z_dot);
         Ok(())
     }
 
