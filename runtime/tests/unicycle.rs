@@ -186,3 +186,52 @@ fn state_accessors() {
     assert!(State::zeros(l).with_scalar(l, "nope", 1.0).is_none());
     assert!(State::try_new(l, vec![0.0; 2], vec![0.0; 3], vec![0.0; 3]).is_none());
 }
+
+/// General `m`, `J` against the dense KKT system `[[G, aᵀ], [a, 0]]` with `ȧ` by finite
+/// differences.
+#[test]
+fn general_metric_matches_the_dense_kkt_evaluation() {
+    use nalgebra::{Matrix4, Vector3, Vector4};
+    let mut sys = HandUnicycle::new(20.0, 2.0, 0.5);
+    sys.m = 2.5;
+    sys.j = 0.3;
+    sys.disturbance = [0.2, -0.1, 0.05];
+    for (q, speed, thd, zs, zt) in [
+        ([0.3f64, -0.8, 1.1], 0.9, -0.4, -0.2, 0.6),
+        ([-1.0, 0.5, -2.9], -0.3, 1.7, 0.4, 0.0),
+    ] {
+        let (s, c) = q[2].sin_cos();
+        let v = [speed * c, speed * s, thd];
+        let z = [zs * c, zs * s, zt];
+        let a_of = |th: f64| Vector3::new(th.sin(), -th.cos(), 0.0);
+        let a = a_of(q[2]);
+        let a_dot = (a_of(q[2] + 1e-6 * thd) - a_of(q[2] - 1e-6 * thd)) / 2e-6;
+        let g = Vector3::new(sys.m, sys.m, sys.j);
+        let solve = |f: Vector3<f64>, b: f64| {
+            let mut k = Matrix4::zeros();
+            for i in 0..3 {
+                k[(i, i)] = g[i];
+                k[(i, 3)] = a[i];
+                k[(3, i)] = a[i];
+            }
+            let x = k.lu().solve(&Vector4::new(f[0], f[1], f[2], b)).unwrap();
+            Vector3::new(x[0], x[1], x[2])
+        };
+        let dv = Vector3::new(q[0], q[1], s);
+        let pdv = g.component_mul(&solve(dv, 0.0));
+        let (vv, zz) = (Vector3::from(v), Vector3::from(z));
+        let gamma = -pdv * 20.0 - g.component_mul(&vv) * 2.0 - g.component_mul(&zz) * 0.5;
+        let v_dot = solve(gamma + Vector3::from(sys.disturbance), -a_dot.dot(&vv));
+        let z_dot = solve(pdv, -a_dot.dot(&zz));
+        let (mut vd, mut zd) = ([0.0; 3], [0.0; 3]);
+        sys.rhs(&q, &v, &z, &mut vd, &mut zd).unwrap();
+        for i in 0..3 {
+            approx::assert_relative_eq!(vd[i], v_dot[i], epsilon = 1e-8);
+            approx::assert_relative_eq!(zd[i], z_dot[i], epsilon = 1e-8);
+        }
+        let obs = sys.observe(&q, &v, &z).unwrap();
+        for i in 0..3 {
+            approx::assert_relative_eq!(obs.control[i], gamma[i], epsilon = 1e-12);
+        }
+    }
+}
