@@ -1,0 +1,48 @@
+//! `nhpid generate SPEC [-o FILE] [--check]`: the generated Rust of a spec.
+
+use super::CliError;
+use std::io::Write as _;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The spec file (`.nhpid`).
+    pub spec: PathBuf,
+    /// Write to FILE (only if its contents change) instead of stdout.
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// Do not write: exit 1 when FILE is missing or stale.
+    #[arg(long, requires = "output")]
+    pub check: bool,
+}
+
+pub fn run(args: Args) -> Result<ExitCode, CliError> {
+    let label = args.spec.display().to_string();
+    let source = std::fs::read_to_string(&args.spec).map_err(|e| CliError::new(format!("cannot read `{label}`: {e}")))?;
+    let generated = nhpid_emit::generate(&source, &label).map_err(|d| CliError::new(nhpid_spec::render(&d, &label, &source)))?;
+    if !generated.warnings.is_empty() {
+        eprint!("{}", nhpid_spec::render(&generated.warnings, &label, &source));
+    }
+    match (&args.output, args.check) {
+        (None, _) => {
+            std::io::stdout().write_all(generated.code.as_bytes()).map_err(|e| CliError::new(e.to_string()))?;
+        }
+        (Some(path), true) => {
+            if !nhpid_emit::is_current(path, &generated.code) {
+                return Err(CliError::new(format!(
+                    "{} is stale: regenerate it with `nhpid generate {} -o {}`",
+                    path.display(),
+                    label,
+                    path.display()
+                )));
+            }
+            eprintln!("{} is current", path.display());
+        }
+        (Some(path), false) => {
+            let changed = nhpid_emit::write_if_changed(path, &generated.code).map_err(|e| CliError::new(format!("cannot write {}: {e}", path.display())))?;
+            eprintln!("{} {}", if changed { "wrote" } else { "unchanged:" }, path.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

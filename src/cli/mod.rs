@@ -1,0 +1,102 @@
+//! The `nhpid` command line: one module per subcommand, each a thin layer over the library.
+
+mod check;
+// EMIT-PENDING mod generate;
+mod overrides;
+mod simulate;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use std::process::ExitCode;
+
+pub use overrides::{Override, apply_overrides, parse_override};
+
+/// Geometric PID controllers for nonholonomic mechanical systems, generated as Rust.
+#[derive(Debug, Parser)]
+#[command(name = "nhpid", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Parse and check a spec, build its model, and print a summary.
+    Check(check::Args),
+    /// Write the specialised Rust code of a spec (the same code `nhpid::system!` expands to).
+    // EMIT-PENDING Generate(generate::Args),
+    /// Simulate the closed loop of a spec (tape-backed: no compile step).
+    Simulate(simulate::Args),
+}
+
+/// How projections are computed (overrides the spec's `option projection`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Route {
+    /// Choose by counted flops.
+    Auto,
+    /// Closed symbolic forms (diagonal metrics, at most three constraints).
+    Closed,
+    /// A numeric KKT factorisation.
+    Kkt,
+}
+
+impl Route {
+    pub fn to_model(self) -> Option<nhpid_model::RouteKind> {
+        match self {
+            Route::Auto => None,
+            Route::Closed => Some(nhpid_model::RouteKind::Closed),
+            Route::Kkt => Some(nhpid_model::RouteKind::Kkt),
+        }
+    }
+}
+
+/// A failure of a subcommand: its message goes to stderr and the process exits with `code`.
+#[derive(Debug)]
+pub struct CliError {
+    pub message: String,
+    pub code: u8,
+}
+
+impl CliError {
+    pub fn new(message: impl Into<String>) -> Self {
+        CliError {
+            message: message.into(),
+            code: 1,
+        }
+    }
+}
+
+impl From<crate::load::LoadError> for CliError {
+    fn from(e: crate::load::LoadError) -> Self {
+        CliError::new(e.to_string())
+    }
+}
+
+/// Run the CLI on the process arguments.
+pub fn main() -> ExitCode {
+    run(Cli::parse())
+}
+
+/// Run a parsed command line; prints errors and returns the exit code.
+pub fn run(cli: Cli) -> ExitCode {
+    let result = match cli.command {
+        Command::Check(a) => check::run(a),
+        // EMIT-PENDING Command::Generate(a) => generate::run(a),
+        Command::Simulate(a) => simulate::run(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            let msg = e.message.trim_end();
+            if !msg.is_empty() {
+                eprintln!("{msg}");
+            }
+            ExitCode::from(e.code)
+        }
+    }
+}
+
+fn print_warnings(loaded: &crate::load::Loaded) {
+    if !loaded.warnings.is_empty() {
+        eprint!("{}", loaded.warnings);
+    }
+}

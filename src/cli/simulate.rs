@@ -1,0 +1,248 @@
+//! `nhpid simulate SPEC`: run the closed loop from the model's tapes and report, write, plot.
+
+use super::overrides::{apply_disturbances, apply_overrides, parse_override};
+use super::{CliError, Override, Route, print_warnings};
+use crate::interp::{TapeSystem, initial_state};
+use crate::load::model_from_path_with;
+use nhpid_model::{BlockInputs, BlockKind, ModelOptions};
+use nhpid_runtime::{
+    FactorKind, LyapunovConstants, Method, SimOptions, System, Trajectory, json, plot, table,
+};
+use std::fmt::Write as _;
+use std::io::{IsTerminal, Write as _};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MethodArg {
+    Rk4,
+    Dopri5,
+    Lie4,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The spec file (`.nhpid`).
+    pub spec: PathBuf,
+    /// Final time.
+    #[arg(long, default_value_t = 30.0)]
+    pub t_end: f64,
+    /// Report times, comma-separated (default: 201 evenly spaced).
+    #[arg(long, value_delimiter = ',')]
+    pub at: Vec<f64>,
+    /// Override a parameter, gain, initial coordinate or velocity: NAME=VALUE, Q=rotvec(a,b,c).
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_override)]
+    pub set: Vec<Override>,
+    /// Constant disturbance covector on the plant, by frame velocity: NAME=VALUE.
+    #[arg(long = "disturbance", value_name = "NAME=VALUE", value_parser = parse_override)]
+    pub disturbance: Vec<Override>,
+    /// PD control only (k_i = 0), for comparison.
+    #[arg(long)]
+    pub no_integral: bool,
+    /// Integrator (default: dopri5 on vector spaces, lie4 with a rotation factor).
+    #[arg(long, value_enum)]
+    pub method: Option<MethodArg>,
+    /// Step of the fixed-step methods.
+    #[arg(long, default_value_t = 1e-3)]
+    pub dt: f64,
+    /// Relative tolerance of dopri5.
+    #[arg(long, default_value_t = 1e-10)]
+    pub rtol: f64,
+    /// Absolute tolerance of dopri5.
+    #[arg(long, default_value_t = 1e-12)]
+    pub atol: f64,
+    /// Monitor the Lyapunov function W with constants ALPHA,BETA,GAMMA,SIGMA.
+    #[arg(long, value_delimiter = ',', num_args = 4, value_name = "A,B,G,S")]
+    pub lyapunov: Vec<f64>,
+    /// Write the trajectory as JSON to FILE (`-` for stdout).
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Write the trajectory as CSV to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Write the time-response plot to FILE.svg (and the path and residual plots beside it).
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
+    /// Projection route of the model.
+    #[arg(long, value_enum)]
+    pub route: Option<Route>,
+}
+
+pub fn run(args: Args) -> Result<ExitCode, CliError> {
+    let options = ModelOptions {
+        route: args.route.and_then(Route::to_model),
+        ..Default::default()
+    };
+    let loaded = model_from_path_with(&args.spec, &options)?;
+    print_warnings(&loaded);
+    let model = &loaded.model;
+    let mut sys = TapeSystem::new(model)
+        .map_err(|e| CliError::new(format!("cannot compile the model's tapes: {e}")))?;
+    let mut x0 = initial_state(&model.system);
+    apply_overrides(&mut sys, &mut x0, &args.set).map_err(CliError::new)?;
+    apply_disturbances(&mut sys, &args.disturbance).map_err(CliError::new)?;
+    if args.no_integral {
+        sys.set_param("ki", 0.0)
+            .map_err(|e| CliError::new(e.to_string()))?;
+    }
+    let mut opts = SimOptions::new(args.t_end)
+        .with_dt(args.dt)
+        .with_tolerances(args.rtol, args.atol);
+    if !args.at.is_empty() {
+        opts = opts.with_at(args.at.clone());
+    }
+    if let Some(m) = args.method {
+        opts = opts.with_method(match m {
+            MethodArg::Rk4 => Method::Rk4,
+            MethodArg::Dopri5 => Method::Dopri5,
+            MethodArg::Lie4 => Method::Lie4,
+        });
+    }
+    if let [alpha, beta, gamma, sigma] = args.lyapunov[..] {
+        opts = opts.with_lyapunov(LyapunovConstants {
+            alpha,
+            beta,
+            gamma,
+            sigma,
+        });
+    }
+    let bar = progress_bar(args.t_end);
+    let tick = |t: f64| {
+        if let Some(b) = &bar {
+            b.set_position((t / args.t_end * 1000.0) as u64);
+        }
+    };
+    if bar.is_some() {
+        opts = opts.with_progress(&tick);
+    }
+    let started = std::time::Instant::now();
+    let traj = nhpid_runtime::simulate(&sys, &x0, &opts)
+        .map_err(|e| CliError::new(format!("error: the simulation failed: {e}")))?;
+    let elapsed = started.elapsed();
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    write_outputs(&args, &traj)?;
+    if args.json.as_deref() != Some(Path::new("-")) {
+        print!("{}", report(&sys, &traj, elapsed));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn progress_bar(t_end: f64) -> Option<indicatif::ProgressBar> {
+    if !std::io::stderr().is_terminal() || std::env::var_os("CI").is_some() {
+        return None;
+    }
+    let b = indicatif::ProgressBar::new(1000);
+    if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:40} {msg}") {
+        b.set_style(style);
+    }
+    b.set_message(format!("simulating to t = {t_end}"));
+    Some(b)
+}
+
+fn write_outputs(args: &Args, traj: &Trajectory) -> Result<(), CliError> {
+    let io = |p: &Path, e: &dyn std::fmt::Display| {
+        CliError::new(format!("cannot write {}: {e}", p.display()))
+    };
+    if let Some(p) = &args.json {
+        if p == Path::new("-") {
+            let mut out = std::io::stdout().lock();
+            json::write(traj, &mut out).map_err(|e| io(p, &e))?;
+            let _ = writeln!(out);
+        } else {
+            create_parent(p)?;
+            let f = std::fs::File::create(p).map_err(|e| io(p, &e))?;
+            json::write(traj, std::io::BufWriter::new(f)).map_err(|e| io(p, &e))?;
+        }
+    }
+    if let Some(p) = &args.csv {
+        create_parent(p)?;
+        let f = std::fs::File::create(p).map_err(|e| io(p, &e))?;
+        table::write(traj, std::io::BufWriter::new(f)).map_err(|e| io(p, &e))?;
+    }
+    if let Some(p) = &args.plot {
+        create_parent(p)?;
+        let svg = plot::time_response(traj).map_err(|e| io(p, &e))?;
+        std::fs::write(p, svg).map_err(|e| io(p, &e))?;
+        let mut written = vec![p.clone()];
+        let stem = p.with_extension("");
+        if let Ok(svg) = plot::path(traj) {
+            let q = PathBuf::from(format!("{}-path.svg", stem.display()));
+            std::fs::write(&q, svg).map_err(|e| io(&q, &e))?;
+            written.push(q);
+        }
+        let r = PathBuf::from(format!("{}-residuals.svg", stem.display()));
+        let svg = plot::residuals(traj).map_err(|e| io(&r, &e))?;
+        std::fs::write(&r, svg).map_err(|e| io(&r, &e))?;
+        written.push(r);
+        for w in written {
+            eprintln!("plot: {}", w.display());
+        }
+    }
+    Ok(())
+}
+
+fn create_parent(p: &Path) -> Result<(), CliError> {
+    if let Some(dir) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::new(format!("cannot create {}: {e}", dir.display())))?;
+    }
+    Ok(())
+}
+
+/// The text summary of a run: final state, V, residuals, where it came to rest.
+pub fn report(sys: &TapeSystem, traj: &Trajectory, elapsed: std::time::Duration) -> String {
+    let last = traj.last();
+    let layout = sys.layout();
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{}: t = {} after {} steps, {} rhs evaluations ({:.1} ms)",
+        sys.name(),
+        last.t,
+        traj.stats.steps,
+        traj.stats.rhs_evals,
+        elapsed.as_secs_f64() * 1e3
+    );
+    let mut coords = Vec::new();
+    for (c, _, f) in layout.offsets() {
+        match f.kind {
+            FactorKind::SO3 => {
+                let q = &last.state.q[c..c + 9];
+                coords.push(format!(
+                    "{} = [[{:.4}, {:.4}, {:.4}], [{:.4}, {:.4}, {:.4}], [{:.4}, {:.4}, {:.4}]]",
+                    f.name, q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8]
+                ));
+            }
+            _ => coords.push(format!("{} = {:.6e}", f.name, last.state.q[c])),
+        }
+    }
+    let _ = writeln!(out, "  final q      {}", coords.join(", "));
+    let vn = last.state.v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let zn = last.state.z.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let _ = writeln!(out, "  final |v|    {vn:.3e}   |z| {zn:.3e}");
+    let _ = writeln!(out, "  final V      {:.6e}", last.morse);
+    let _ = writeln!(
+        out,
+        "  max |A v|    {:.3e}   max |A z| {:.3e}",
+        traj.max_constraint_residual(),
+        traj.max_integral_residual()
+    );
+    if !layout.is_vector_space() {
+        let _ = writeln!(out, "  max |QᵀQ−I|  {:.3e}", traj.max_orthogonality_error());
+    }
+    let inputs = BlockInputs {
+        config: &last.state.q,
+        ..Default::default()
+    };
+    if let Ok(r) = sys.eval_block(BlockKind::ProjectedGradient, inputs) {
+        let n = layout.dim();
+        let res = r[n..].iter().map(|x| x * x).sum::<f64>().sqrt();
+        let _ = writeln!(
+            out,
+            "  |P_D* dV|    {res:.3e}   (the D-critical residual: 0 on the set the closed loop converges to)"
+        );
+    }
+    out
+}

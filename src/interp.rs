@@ -1,0 +1,293 @@
+//! A [`System`] backed by the model's evaluation tapes: runs any spec with no compile step.
+//!
+//! `nhpid simulate` uses it; the generated code implements the same trait, so both share every
+//! integrator and diagnostic, and the tests compare the two sample by sample.
+
+use nhpid_model::{BlockInputs, BlockKind, Evaluator, Model};
+use nhpid_runtime::{
+    FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, State, System, SystemError,
+};
+use nhpid_spec::InitialValue;
+use std::cell::RefCell;
+use std::sync::Arc;
+
+/// The tape-backed closed loop of one spec.
+pub struct TapeSystem {
+    name: String,
+    eval: Arc<Evaluator>,
+    layout: Layout,
+    param_names: Vec<String>,
+    params: Vec<f64>,
+    gains: [f64; 3],
+    disturbance: Vec<f64>,
+    scratch: RefCell<(nhpid_model::Workspace, Vec<f64>)>,
+}
+
+impl Clone for TapeSystem {
+    fn clone(&self) -> Self {
+        TapeSystem {
+            name: self.name.clone(),
+            eval: self.eval.clone(),
+            layout: self.layout.clone(),
+            param_names: self.param_names.clone(),
+            params: self.params.clone(),
+            gains: self.gains,
+            disturbance: self.disturbance.clone(),
+            scratch: RefCell::new((
+                self.eval.workspace(),
+                vec![0.0; self.scratch.borrow().1.len()],
+            )),
+        }
+    }
+}
+
+/// The runtime layout of a checked system.
+pub fn layout_of(sys: &nhpid_spec::System) -> Layout {
+    let factors = sys
+        .factors
+        .iter()
+        .map(|f| FactorLayout {
+            name: f.name.clone(),
+            kind: match f.kind {
+                nhpid_spec::FactorKind::R => FactorKind::R,
+                nhpid_spec::FactorKind::S1 => FactorKind::S1,
+                nhpid_spec::FactorKind::SO3 => FactorKind::SO3,
+            },
+            velocities: f.velocities.clone(),
+        })
+        .collect();
+    Layout::new(factors, sys.constraints.len())
+}
+
+/// The spec's initial state (`z = 0`).
+pub fn initial_state(sys: &nhpid_spec::System) -> State {
+    let layout = layout_of(sys);
+    let mut q = Vec::with_capacity(layout.config_len());
+    for v in &sys.initial.config {
+        match v {
+            InitialValue::Scalar(x) => q.push(*x),
+            InitialValue::Rotation(r) => q.extend(r.iter().flatten()),
+        }
+    }
+    let n = layout.dim();
+    State {
+        q,
+        v: sys.initial.velocity.clone(),
+        z: vec![0.0; n],
+    }
+}
+
+impl TapeSystem {
+    /// Compile a model's tapes. Fails only on a symbolic error the model did not catch.
+    pub fn new(model: &Model) -> Result<TapeSystem, nhpid_sym::SymError> {
+        let eval = Evaluator::new(model)?;
+        let sys = &model.system;
+        let n = model.dim();
+        let longest = nhpid_model::BlockKind::ALL
+            .iter()
+            .filter_map(|k| eval.output_len(*k))
+            .max()
+            .unwrap_or(0);
+        let gains = [
+            sys.gains.kp.to_f64(),
+            sys.gains.kd.to_f64(),
+            sys.gains.ki.to_f64(),
+        ];
+        Ok(TapeSystem {
+            name: sys.name.clone(),
+            layout: layout_of(sys),
+            param_names: sys.params.iter().map(|p| p.name.clone()).collect(),
+            params: sys.params.iter().map(|p| p.default.to_f64()).collect(),
+            gains,
+            disturbance: if sys.disturbance.len() == n {
+                sys.disturbance.clone()
+            } else {
+                vec![0.0; n]
+            },
+            scratch: RefCell::new((eval.workspace(), vec![0.0; longest])),
+            eval: Arc::new(eval),
+        })
+    }
+
+    /// The shared evaluator (for analysis tools that need other blocks).
+    pub fn evaluator(&self) -> &Evaluator {
+        &self.eval
+    }
+
+    fn inputs<'a>(&'a self, q: &'a [f64], v: &'a [f64], z: &'a [f64]) -> BlockInputs<'a> {
+        BlockInputs {
+            config: q,
+            velocity: v,
+            integral: z,
+            params: &self.params,
+            gains: &self.gains,
+            disturbance: &self.disturbance,
+            covector: &[],
+            lyapunov: &[],
+        }
+    }
+
+    /// Evaluate any block at a state, with the system's current parameters.
+    pub fn eval_block(
+        &self,
+        kind: BlockKind,
+        inputs: BlockInputs,
+    ) -> Result<Vec<f64>, SystemError> {
+        let len = self
+            .eval
+            .output_len(kind)
+            .ok_or(SystemError::NonFinite { what: kind.name() })?;
+        let mut out = vec![0.0; len];
+        let inputs = BlockInputs {
+            params: &self.params,
+            gains: &self.gains,
+            disturbance: &self.disturbance,
+            ..inputs
+        };
+        let mut s = self.scratch.borrow_mut();
+        self.eval
+            .eval(kind, &inputs, &mut s.0, &mut out)
+            .map_err(to_system_error)?;
+        Ok(out)
+    }
+
+    fn run(
+        &self,
+        kind: BlockKind,
+        inputs: &BlockInputs,
+        f: impl FnOnce(&[f64]),
+    ) -> Result<(), SystemError> {
+        let mut s = self.scratch.borrow_mut();
+        let (ws, out) = &mut *s;
+        self.eval
+            .eval(kind, inputs, ws, out)
+            .map_err(to_system_error)?;
+        let len = self.eval.output_len(kind).unwrap_or(0);
+        if !out[..len].iter().all(|x| x.is_finite()) {
+            return Err(SystemError::NonFinite { what: kind.name() });
+        }
+        f(&out[..len]);
+        Ok(())
+    }
+}
+
+fn to_system_error(e: nhpid_model::EvalError) -> SystemError {
+    match e {
+        nhpid_model::EvalError::Singular { what } => SystemError::Singular { what },
+        _ => SystemError::NonFinite {
+            what: "block inputs",
+        },
+    }
+}
+
+fn norm(x: &[f64]) -> f64 {
+    x.iter().map(|a| a * a).sum::<f64>().sqrt()
+}
+
+impl System for TapeSystem {
+    fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn params(&self) -> Vec<(String, f64)> {
+        let mut p: Vec<(String, f64)> = self
+            .param_names
+            .iter()
+            .cloned()
+            .zip(self.params.iter().copied())
+            .collect();
+        p.extend(
+            ["kp", "kd", "ki"]
+                .iter()
+                .map(|s| s.to_string())
+                .zip(self.gains),
+        );
+        p
+    }
+
+    fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
+        if let Some(i) = self.param_names.iter().position(|p| p == name) {
+            self.params[i] = value;
+            return Ok(());
+        }
+        if let Some(i) = ["kp", "kd", "ki"].iter().position(|g| *g == name) {
+            self.gains[i] = value;
+            return Ok(());
+        }
+        let known: Vec<String> = self.params().into_iter().map(|(n, _)| n).collect();
+        Err(SystemError::UnknownParam {
+            name: name.to_string(),
+            known: known.join(", "),
+        })
+    }
+
+    fn disturbance(&self) -> Vec<f64> {
+        self.disturbance.clone()
+    }
+
+    fn set_disturbance(&mut self, frame_index: usize, value: f64) {
+        self.disturbance[frame_index] = value;
+    }
+
+    fn rhs(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        z: &[f64],
+        v_dot: &mut [f64],
+        z_dot: &mut [f64],
+    ) -> Result<(), SystemError> {
+        let n = v.len();
+        self.run(BlockKind::Rhs, &self.inputs(q, v, z), |out| {
+            v_dot.copy_from_slice(&out[..n]);
+            z_dot.copy_from_slice(&out[n..2 * n]);
+        })
+    }
+
+    fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
+        let n = v.len();
+        let m = self.layout.constraints();
+        let mut obs = None;
+        self.run(BlockKind::Observe, &self.inputs(q, v, z), |out| {
+            obs = Some(Observation {
+                morse: out[0],
+                kinetic_energy: out[1],
+                control: out[2..2 + n].to_vec(),
+                constraint_residual: norm(&out[2 + n..2 + n + m]),
+                integral_residual: norm(&out[2 + n + m..2 + n + 2 * m]),
+            });
+        })?;
+        Ok(obs.expect("observe block ran"))
+    }
+
+    fn lyapunov(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        z: &[f64],
+        c: &LyapunovConstants,
+    ) -> Result<f64, SystemError> {
+        let l = [c.alpha, c.beta, c.gamma, c.sigma];
+        let inputs = BlockInputs {
+            lyapunov: &l,
+            ..self.inputs(q, v, z)
+        };
+        let mut w = 0.0;
+        self.run(BlockKind::Lyapunov, &inputs, |out| w = out[0])?;
+        Ok(w)
+    }
+
+    fn constraint_apply(&self, q: &[f64], w: &[f64], out: &mut [f64]) {
+        let n = w.len();
+        let inputs = self.inputs(q, &[], &[]);
+        let _ = self.run(BlockKind::Constraints, &inputs, |a| {
+            for (r, o) in out.iter_mut().enumerate() {
+                *o = (0..n).map(|k| a[r * n + k] * w[k]).sum();
+            }
+        });
+    }
+}

@@ -1,0 +1,70 @@
+//! Reading a spec file and building its model, with diagnostics rendered for a terminal.
+
+use nhpid_model::{Model, ModelOptions};
+use nhpid_spec::{Diagnostic, render};
+use std::path::Path;
+
+/// A loaded spec: its text, the label used in diagnostics, and its model.
+pub struct Loaded {
+    pub label: String,
+    pub source: String,
+    pub model: Model,
+    /// Rendered warnings (spec and geometry), empty when there are none.
+    pub warnings: String,
+}
+
+/// Why a spec could not be loaded: an unreadable file, or rendered diagnostics.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    #[error("cannot read `{path}`: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    /// The spec has errors; the text is the rendered diagnostics (file:line:col, carets).
+    #[error("{0}")]
+    Spec(String),
+}
+
+/// Parse, check and derive the model of a spec's text.
+pub fn model_from_source(
+    label: &str,
+    source: &str,
+    options: &ModelOptions,
+) -> Result<Loaded, LoadError> {
+    let fail = |d: Vec<Diagnostic>| LoadError::Spec(render(&d, label, source));
+    let checked = nhpid_spec::load(source).map_err(fail)?;
+    let model = Model::new(&checked.system, options).map_err(fail)?;
+    let mut warnings: Vec<Diagnostic> = checked.warnings;
+    warnings.extend(model.warnings.iter().cloned());
+    let warnings = if warnings.is_empty() {
+        String::new()
+    } else {
+        render(&warnings, label, source)
+    };
+    Ok(Loaded {
+        label: label.to_string(),
+        source: source.to_string(),
+        model,
+        warnings,
+    })
+}
+
+/// [`model_from_source`] on a file, with default options.
+pub fn model_from_path(path: impl AsRef<Path>) -> Result<Loaded, LoadError> {
+    model_from_path_with(path, &ModelOptions::default())
+}
+
+/// [`model_from_source`] on a file.
+pub fn model_from_path_with(
+    path: impl AsRef<Path>,
+    options: &ModelOptions,
+) -> Result<Loaded, LoadError> {
+    let path = path.as_ref();
+    let label = path.display().to_string();
+    let source = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
+        path: label.clone(),
+        source,
+    })?;
+    model_from_source(&label, &source, options)
+}
