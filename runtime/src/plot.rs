@@ -305,10 +305,7 @@ const LOG_FLOOR: f64 = 1e-300;
 /// orthogonality error `|QᵀQ − I|`, on a logarithmic scale.
 pub fn residuals(traj: &Trajectory) -> Result<String, PlotError> {
     let get = |f: fn(&crate::trajectory::Sample) -> f64| -> Vec<(f64, f64)> {
-        traj.samples
-            .iter()
-            .map(|s| (s.t, f(s).max(LOG_FLOOR)))
-            .collect()
+        traj.samples.iter().map(|s| (s.t, f(s))).collect()
     };
     let mut series: Vec<Series> = vec![
         ("|A v|  (constraint)".into(), get(|s| s.constraint_residual)),
@@ -328,15 +325,20 @@ pub fn residuals(traj: &Trajectory) -> Result<String, PlotError> {
             get(|s| s.orthogonality_error),
         ));
     }
-    let hi = series
+    // The axis spans the positive values; zeros (exact at t = 0, say) sit on its bottom edge.
+    let positive: Vec<f64> = series
         .iter()
         .flat_map(|(_, s)| s.iter().map(|p| p.1))
-        .fold(LOG_FLOOR, f64::max);
-    let lo = series
-        .iter()
-        .flat_map(|(_, s)| s.iter().map(|p| p.1))
-        .fold(hi, f64::min);
+        .filter(|&r| r > LOG_FLOOR)
+        .collect();
+    let hi = positive.iter().copied().fold(1e-16, f64::max);
+    let lo = positive.iter().copied().fold(hi, f64::min);
     let (lo, hi) = (lo / 3.0, (hi * 10.0).max(lo * 100.0));
+    for (_, pts) in &mut series {
+        for p in pts.iter_mut() {
+            p.1 = p.1.max(lo);
+        }
+    }
     let t = t_range(traj);
     let mut svg = String::new();
     {
