@@ -42,12 +42,18 @@ fn rhs_ns<S: System>(sys: &S, x: &State) -> f64 {
     .as_nanos() as f64
 }
 
+/// Accepted steps per second (best of 5 runs) and the evaluations of one run.
 fn steps_per_second<S: System>(sys: &S, x: &State, method: Method, opts: SimOptions) -> (f64, u64) {
     let opts = opts.with_method(method).with_samples(2);
-    let t = Instant::now();
-    let traj = simulate(sys, x, &opts).unwrap();
-    let e = t.elapsed().as_secs_f64();
-    (traj.stats.steps as f64 / e, traj.stats.rhs_evals)
+    let mut best = 0.0f64;
+    let mut evals = 0;
+    for _ in 0..5 {
+        let t = Instant::now();
+        let traj = simulate(sys, x, &opts).unwrap();
+        best = best.max(traj.stats.steps as f64 / t.elapsed().as_secs_f64());
+        evals = traj.stats.rhs_evals;
+    }
+    (best, evals)
 }
 
 fn main() {
