@@ -1,8 +1,30 @@
 //! nhpid runtime: the [`System`] contract, Lie-group integrators, closed-loop simulation with
 //! diagnostics, and output (JSON, CSV, SVG plots).
 //!
-//! Generated controllers implement [`System`]; [`simulate`] runs them. The crate re-exports
-//! [`nalgebra`] so that generated code can name it through the runtime.
+//! Generated controllers (and the tape interpreter) implement [`System`]; [`simulate()`] runs
+//! them. The crate re-exports [`nalgebra`] so that generated code can name it through the
+//! runtime.
+//!
+//! | module | purpose |
+//! |---|---|
+//! | [`system`] | the contract: [`System`], [`Layout`], [`Observation`], [`SystemError`] |
+//! | [`state`] | [`State`] `(q, v, z)`, the retraction and the kinematics `q̇ = Σ v_a X_a(q)` |
+//! | [`so3`] | `hat`, `vee`, `exp` (Rodrigues), `log`, `rotvec`, `orthogonality_error` |
+//! | [`method`] | [`Method`]: `Rk4`, `Dopri5` (adaptive, dense output), `Lie4` (CF4 on SO(3)) |
+//! | [`options`], [`mod@simulate`] | [`SimOptions`] and the entry point [`simulate()`] |
+//! | [`trajectory`], [`error`] | results ([`Trajectory`], [`Sample`], [`Stats`]) and [`SimError`] |
+//! | [`json`], [`table`], [`plot`] | JSON (schema in [`json`]), CSV, SVG plots |
+//! | [`reference`](mod@reference) | hand-written [`HandUnicycle`](crate::reference::HandUnicycle) and [`HandSphere`](crate::reference::HandSphere) |
+//!
+//! ```
+//! use nhpid_runtime::{simulate, SimOptions, State, System, reference::HandUnicycle};
+//! let sys = HandUnicycle::default();
+//! let l = sys.layout();
+//! let x0 = State::zeros(l).with_scalar(l, "x", 1.0).unwrap().with_scalar(l, "theta", 0.6).unwrap();
+//! let traj = simulate(&sys, &x0, &SimOptions::new(30.0)).unwrap();
+//! assert!(traj.last().state.q[0].abs() < 1e-2);
+//! let _json = nhpid_runtime::json::to_string(&traj);
+//! ```
 
 pub mod error;
 pub mod json;
