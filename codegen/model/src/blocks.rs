@@ -6,6 +6,7 @@ use crate::matrix::{self, Mat, vadd, vscale, vsub};
 use crate::plan::{Block, BlockKind, InputGroup, Output, Plan};
 use crate::route::{ClosedForms, PlanBuilder, Solver, metric_inverse};
 use crate::symbols::StateSymbols;
+use crate::tangent;
 use nhpid_sym::{Ctx, Id};
 
 /// The geometric data of a system, as expressions over the configuration and parameters.
@@ -108,6 +109,7 @@ impl<'a> Builder<'a> {
             self.energy(),
             self.morse(),
             self.lyapunov(),
+            self.lyapunov_rate(),
             self.observe(),
         ]);
         blocks
@@ -421,12 +423,14 @@ impl<'a> Builder<'a> {
         )
     }
 
-    pub fn rhs(&mut self) -> Block {
-        let n = self.n();
-        let mut pb = PlanBuilder::new("rhs");
-        let mut solver = self.solver();
+    /// The closed loop inside a plan: `(v̇, ż, P_{D*} dV)`.
+    fn closed_loop(
+        &mut self,
+        pb: &mut PlanBuilder,
+        solver: &mut Solver,
+    ) -> (Vec<Id>, Vec<Id>, Vec<Id>) {
         let v = self.syms.velocity.clone();
-        let (gamma, pdv) = self.pid_law(&mut pb, &mut solver);
+        let (gamma, pdv) = self.pid_law(pb, solver);
         // Plant: G v̇ + Γ(v,v) = γ − dU + d + Aᵀλ with A v̇ + (X_v A) v = 0.
         let cor = christoffel::contraction(self.ctx, self.frame, &self.geo.g, &v, &v);
         let mut f = vadd(self.ctx, &gamma, &self.syms.disturbance);
@@ -437,8 +441,16 @@ impl<'a> Builder<'a> {
         let rate = self.rate();
         let av = rate.mul_vec(self.ctx, &v);
         let h: Vec<Id> = av.iter().map(|&e| self.ctx.neg(e)).collect();
-        let (vdot, _) = solver.kkt(self.ctx, &mut pb, "vdot", &f, Some(&h));
-        let zdot = self.integral_rate(&mut pb, &mut solver, &pdv);
+        let (vdot, _) = solver.kkt(self.ctx, pb, "vdot", &f, Some(&h));
+        let zdot = self.integral_rate(pb, solver, &pdv);
+        (vdot, zdot, pdv)
+    }
+
+    pub fn rhs(&mut self) -> Block {
+        let n = self.n();
+        let mut pb = PlanBuilder::new("rhs");
+        let mut solver = self.solver();
+        let (vdot, zdot, _) = self.closed_loop(&mut pb, &mut solver);
         Self::block(
             BlockKind::Rhs,
             vec![Config, Velocity, Integral, Params, Gains, Disturbance],
@@ -478,23 +490,20 @@ impl<'a> Builder<'a> {
         )
     }
 
-    pub fn lyapunov(&mut self) -> Block {
-        let mut pb = PlanBuilder::new("lyapunov");
-        let mut solver = self.solver();
+    /// `W` (eq. `Wdef`) from `P_{D*} dV`.
+    fn lyapunov_from(&mut self, pdv: &[Id]) -> Id {
         let v = self.syms.velocity.clone();
         let z = self.syms.integral.clone();
         let [kp, _, _] = self.syms.gains;
         let [alpha, beta, gamma, sigma] = self.syms.lyapunov;
-        let dv = self.geo.dv.clone();
-        let (_, pdv) = self.projected(&mut pb, &mut solver, &dv, "grad");
         let g = self.geo.g.clone();
         let gv = g.mul_vec(self.ctx, &v);
         let gz = g.mul_vec(self.ctx, &z);
         let vv = matrix::dot(self.ctx, &v, &gv);
         let zz = matrix::dot(self.ctx, &z, &gz);
-        let gradv = matrix::dot(self.ctx, &pdv, &v); // ⟨P_D grad V, v⟩ = (P_{D*} dV)·v
+        let gradv = matrix::dot(self.ctx, pdv, &v); // ⟨P_D grad V, v⟩ = (P_{D*} dV)·v
         let zv = matrix::dot(self.ctx, &z, &gv);
-        let gradz = matrix::dot(self.ctx, &pdv, &z);
+        let gradz = matrix::dot(self.ctx, pdv, &z);
         let h = matrix::half(self.ctx);
         let t1 = self.ctx.mul2(kp, self.geo.morse);
         let t2 = self.ctx.mul2(h, vv);
@@ -502,12 +511,47 @@ impl<'a> Builder<'a> {
         let t4 = self.ctx.mul2(alpha, gradv);
         let t5 = self.ctx.mul2(beta, zv);
         let t6 = self.ctx.mul2(sigma, gradz);
-        let w = self.ctx.add(&[t1, t2, t3, t4, t5, t6]);
+        self.ctx.add(&[t1, t2, t3, t4, t5, t6])
+    }
+
+    pub fn lyapunov(&mut self) -> Block {
+        let mut pb = PlanBuilder::new("lyapunov");
+        let mut solver = self.solver();
+        let dv = self.geo.dv.clone();
+        let (_, pdv) = self.projected(&mut pb, &mut solver, &dv, "grad");
+        let w = self.lyapunov_from(&pdv);
         Self::block(
             BlockKind::Lyapunov,
             vec![Config, Velocity, Integral, Params, Gains, Lyapunov],
             pb,
             vec![out("W", 1, 1, vec![w])],
+        )
+    }
+
+    /// `dW/dt` along the closed loop, exactly: forward-mode through the plan's solves.
+    pub fn lyapunov_rate(&mut self) -> Block {
+        let mut pb = PlanBuilder::new("lyapunov_rate");
+        let mut solver = self.solver();
+        let (vdot, zdot, pdv) = self.closed_loop(&mut pb, &mut solver);
+        let w = self.lyapunov_from(&pdv);
+        let v = self.syms.velocity.clone();
+        let mut field = self.frame.field_of(self.ctx, &v);
+        field.extend(v.iter().copied().zip(vdot));
+        field.extend(self.syms.integral.iter().copied().zip(zdot));
+        let wdot = tangent::time_derivative(self.ctx, &mut pb, w, &field);
+        Self::block(
+            BlockKind::LyapunovRate,
+            vec![
+                Config,
+                Velocity,
+                Integral,
+                Params,
+                Gains,
+                Disturbance,
+                Lyapunov,
+            ],
+            pb,
+            vec![out("W_dot", 1, 1, vec![wdot]), out("W", 1, 1, vec![w])],
         )
     }
 

@@ -22,6 +22,7 @@ mod model;
 mod plan;
 mod route;
 mod symbols;
+mod tangent;
 
 pub use blocks::Geometry;
 pub use error::ModelError;

@@ -92,12 +92,13 @@ pub enum BlockKind {
     Energy,
     Morse,
     Lyapunov,
+    LyapunovRate,
     Observe,
 }
 
 impl BlockKind {
     /// All kinds, in the fixed order blocks appear in generated code.
-    pub const ALL: [BlockKind; 17] = [
+    pub const ALL: [BlockKind; 18] = [
         BlockKind::Metric,
         BlockKind::Christoffel,
         BlockKind::Coriolis,
@@ -114,6 +115,7 @@ impl BlockKind {
         BlockKind::Energy,
         BlockKind::Morse,
         BlockKind::Lyapunov,
+        BlockKind::LyapunovRate,
         BlockKind::Observe,
     ];
 
@@ -136,6 +138,7 @@ impl BlockKind {
             BlockKind::Energy => "energy",
             BlockKind::Morse => "morse",
             BlockKind::Lyapunov => "lyapunov",
+            BlockKind::LyapunovRate => "lyapunov_rate",
             BlockKind::Observe => "observe",
         }
     }
@@ -186,6 +189,9 @@ impl BlockKind {
             BlockKind::Morse => "The Morse (error) function `V(q)`.",
             BlockKind::Lyapunov => {
                 "The Lyapunov function `W = k_p V + ½⟨v,v⟩ + (γ/2)⟨z,z⟩ + α⟨P_D grad V, v⟩ + β⟨z, v⟩ + σ⟨z, P_D grad V⟩` (eq. `Wdef`)."
+            }
+            BlockKind::LyapunovRate => {
+                "The exact time derivative `dW/dt` of the Lyapunov function along the closed loop (eq. `wdot`), with `W` itself."
             }
             BlockKind::Observe => {
                 "Diagnostics at one state: `V`, kinetic energy, the control `γ`, and the residuals `A v`, `A z`."

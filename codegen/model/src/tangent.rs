@@ -1,0 +1,98 @@
+//! Forward-mode time derivatives through a plan (exact, including numeric solves).
+//!
+//! To differentiate an expression that reads auxiliary symbols, each auxiliary it depends on gets
+//! a tangent: a computed auxiliary `t = e` has `ṫ = Σ_s ∂e/∂s · ṡ`; a solve result `K x = b` has
+//! `ẋ = K⁻¹ (ḃ − K̇ x)`, one more solve with the same factorisation. Only the auxiliaries the
+//! expression actually depends on are differentiated.
+
+use crate::plan::{FactorId, Step};
+use crate::route::PlanBuilder;
+use nhpid_sym::{Ctx, Id};
+use std::collections::{HashMap, HashSet};
+
+/// `d/dt e` given the rates of the plan's input symbols (`field`: symbol ↦ rate), appending the
+/// solves it needs to `pb`.
+pub fn time_derivative(ctx: &mut Ctx, pb: &mut PlanBuilder, e: Id, field: &[(Id, Id)]) -> Id {
+    let steps = pb.steps.clone();
+    // Backward pass: which auxiliaries does `e` depend on?
+    let mut needed: HashSet<Id> = ctx.symbols_in(e).into_iter().collect();
+    for step in steps.iter().rev() {
+        match step {
+            Step::Compute { targets, exprs, .. } => {
+                for (t, x) in targets.iter().zip(exprs) {
+                    if needed.contains(t) {
+                        needed.extend(ctx.symbols_in(*x));
+                    }
+                }
+            }
+            Step::Solve {
+                factor,
+                rhs,
+                results,
+            } => {
+                if results.iter().any(|r| needed.contains(r)) {
+                    needed.extend(rhs.iter().copied());
+                    needed.extend(results.iter().copied());
+                    if let Some(m) = factor_matrix(&steps, *factor) {
+                        needed.extend(m.iter().copied());
+                    }
+                }
+            }
+            Step::Factor { .. } => {}
+        }
+    }
+    // Forward pass: tangents of the needed auxiliaries, in step order.
+    let mut rates: Vec<(Id, Id)> = field.to_vec();
+    let mut rate_of: HashMap<Id, Id> = field.iter().copied().collect();
+    for step in &steps {
+        match step {
+            Step::Compute { targets, exprs, .. } => {
+                for (t, x) in targets.iter().zip(exprs) {
+                    if needed.contains(t) {
+                        let r = ctx.directional(*x, &rates);
+                        rates.push((*t, r));
+                        rate_of.insert(*t, r);
+                    }
+                }
+            }
+            Step::Solve {
+                factor,
+                rhs,
+                results,
+            } => {
+                if !results.iter().any(|r| needed.contains(r)) {
+                    continue;
+                }
+                let k = results.len();
+                let m = factor_matrix(&steps, *factor).expect("solve follows its factorisation");
+                let rate =
+                    |ctx: &mut Ctx, s: Id| rate_of.get(&s).copied().unwrap_or_else(|| ctx.zero());
+                let r: Vec<Id> = (0..k)
+                    .map(|i| {
+                        let mut terms = vec![rate(ctx, rhs[i])];
+                        for j in 0..k {
+                            let kd = rate(ctx, m[i * k + j]);
+                            let t = ctx.mul2(kd, results[j]);
+                            terms.push(ctx.neg(t));
+                        }
+                        ctx.add(&terms)
+                    })
+                    .collect();
+                let xdot = pb.solve(ctx, *factor, "tangent", &r);
+                for (x, xd) in results.iter().zip(xdot) {
+                    rates.push((*x, xd));
+                    rate_of.insert(*x, xd);
+                }
+            }
+            Step::Factor { .. } => {}
+        }
+    }
+    ctx.directional(e, &rates)
+}
+
+fn factor_matrix(steps: &[Step], id: FactorId) -> Option<Vec<Id>> {
+    steps.iter().find_map(|s| match s {
+        Step::Factor { id: f, matrix, .. } if *f == id => Some(matrix.clone()),
+        _ => None,
+    })
+}
