@@ -37,6 +37,8 @@ pub enum Route {
     Closed,
     /// A numeric KKT factorisation.
     Kkt,
+    /// Constraints with constant pivots eliminated symbolically, then a small numeric KKT solve.
+    Reduced,
 }
 
 impl Route {
@@ -45,6 +47,7 @@ impl Route {
             Route::Auto => None,
             Route::Closed => Some(nhpid_model::RouteKind::Closed),
             Route::Kkt => Some(nhpid_model::RouteKind::Kkt),
+            Route::Reduced => Some(nhpid_model::RouteKind::Reduced),
         }
     }
 }

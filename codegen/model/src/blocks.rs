@@ -21,6 +21,8 @@ pub struct Geometry {
     pub compensate_potential: bool,
     /// Closed forms, when the model uses the closed route.
     pub closed: Option<ClosedForms>,
+    /// Symbolic elimination, when the model uses the reduced route.
+    pub elimination: Option<crate::route::Elimination>,
     /// Whether `G` itself is invertible (blocks that need `G⁻¹` exist only then).
     pub metric_invertible: bool,
 }
@@ -61,6 +63,20 @@ impl<'a> Builder<'a> {
     }
 
     fn solver(&self) -> Solver<'a> {
+        let geo: &'a Geometry = self.geo;
+        if let (None, Some(elim)) = (&geo.closed, &geo.elimination) {
+            return Solver::Reduced {
+                elim,
+                g: &geo.g,
+                a: &geo.a,
+                factor: None,
+            };
+        }
+        self.full_solver()
+    }
+
+    /// A solver that also returns multipliers (closed forms or the full KKT system).
+    fn full_solver(&self) -> Solver<'a> {
         let geo: &'a Geometry = self.geo;
         match &geo.closed {
             Some(forms) => Solver::Closed { forms, a: &geo.a },
@@ -188,7 +204,7 @@ impl<'a> Builder<'a> {
     /// `U` and `W` with `K [U; W] = [I; 0]`: `P_D = U G`, `P_{D*} = G U`, `P_{D*⊥} = I − G U`.
     fn kkt_inverse_blocks(&mut self, pb: &mut PlanBuilder) -> (Mat, Mat) {
         let (n, m) = (self.n(), self.m());
-        let mut solver = self.solver();
+        let mut solver = self.full_solver();
         let mut ucols = Vec::new();
         let mut wcols = Vec::new();
         for l in 0..n {
@@ -253,7 +269,7 @@ impl<'a> Builder<'a> {
         g: &[Id],
         label: &str,
     ) -> (Vec<Id>, Vec<Id>) {
-        let (u, _) = solver.kkt(self.ctx, pb, label, g, None);
+        let u = solver.primal(self.ctx, pb, label, g, None);
         let gu = self.geo.g.mul_vec(self.ctx, &u);
         (u, gu)
     }
@@ -338,9 +354,10 @@ impl<'a> Builder<'a> {
         let av = rate.mul_vec(self.ctx, &v);
         let h: Vec<Id> = av.iter().map(|&e| self.ctx.neg(e)).collect();
         let mut solver = self.solver();
-        let (_, mu) = solver.kkt(self.ctx, &mut pb, "force", &rhs, Some(&h));
-        let atmu = self.geo.a.tr_mul_vec(self.ctx, &mu);
-        let mult: Vec<Id> = atmu.iter().map(|&e| self.ctx.neg(e)).collect();
+        let vdot = solver.primal(self.ctx, &mut pb, "force", &rhs, Some(&h));
+        // G v̇ + Aᵀμ = γ − Γ(v, v), so the multiplier force is γ_λ = −Aᵀμ = G v̇ − (γ − Γ(v, v)).
+        let gvd = self.geo.g.mul_vec(self.ctx, &vdot);
+        let mult = vsub(self.ctx, &gvd, &rhs);
         if self.geo.metric_invertible {
             // Paper form (eq. cf): γ_λ = −P_{D*⊥}γ − (∇_v P_{D*⊥}) G v.
             let (t, nab) = self.nabla_perp(&mut pb);
@@ -404,7 +421,7 @@ impl<'a> Builder<'a> {
         let rate = self.rate();
         let az = rate.mul_vec(self.ctx, &z);
         let h: Vec<Id> = az.iter().map(|&e| self.ctx.neg(e)).collect();
-        let (zdot, _) = solver.kkt(self.ctx, pb, "zdot", &rhs, Some(&h));
+        let zdot = solver.primal(self.ctx, pb, "zdot", &rhs, Some(&h));
         zdot
     }
 
@@ -441,7 +458,7 @@ impl<'a> Builder<'a> {
         let rate = self.rate();
         let av = rate.mul_vec(self.ctx, &v);
         let h: Vec<Id> = av.iter().map(|&e| self.ctx.neg(e)).collect();
-        let (vdot, _) = solver.kkt(self.ctx, pb, "vdot", &f, Some(&h));
+        let vdot = solver.primal(self.ctx, pb, "vdot", &f, Some(&h));
         let zdot = self.integral_rate(pb, solver, &pdv);
         (vdot, zdot, pdv)
     }

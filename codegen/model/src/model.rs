@@ -7,7 +7,7 @@ use crate::frame::Frame;
 use crate::lower::Lowerer;
 use crate::matrix::Mat;
 use crate::plan::{Block, BlockKind, Step};
-use crate::route::{ClosedForms, RouteKind};
+use crate::route::{ClosedForms, Elimination, RouteKind};
 use crate::symbols::StateSymbols;
 use nhpid_spec::{Diagnostic, Metric, ProjectionRoute, System};
 use nhpid_sym::{Ctx, Id, Program};
@@ -88,18 +88,47 @@ impl Model {
             }
             return Err(vec![d]);
         }
+        let defaults: Vec<(Id, f64)> = syms
+            .params
+            .iter()
+            .zip(&system.params)
+            .map(|(s, p)| (*s, p.default.to_f64()))
+            .collect();
+        let nonzero = |ctx: &Ctx, e: Id| {
+            let x = ctx.eval(e, &|s| {
+                defaults
+                    .iter()
+                    .find(|(t, _)| *t == s)
+                    .map_or(f64::NAN, |(_, x)| *x)
+            });
+            x.is_finite() && x != 0.0
+        };
+        let elimination = Elimination::try_new(&mut ctx, &geometry.a, &nonzero);
+        if requested == Some(RouteKind::Reduced) && elimination.is_none() {
+            let d = Diagnostic::error("E0403", "the reduced projection route needs a constraint with a constant pivot", system.name_span)
+                .with_note("no constraint has a coefficient that is a nonzero constant (or a parameter) on a velocity")
+                .with_help("use `--route kkt` or `auto`");
+            return Err(vec![d]);
+        }
         let mut route_costs = Vec::new();
         let mut candidates = Vec::new();
-        if requested != Some(RouteKind::Kkt) {
+        let allowed = |r: RouteKind| requested.is_none() || requested == Some(r);
+        if allowed(RouteKind::Closed) {
             if let Some(c) = &closed {
-                candidates.push((RouteKind::Closed, Some(c.clone())));
+                candidates.push((RouteKind::Closed, Some(c.clone()), None));
             }
         }
-        if requested != Some(RouteKind::Closed) {
-            candidates.push((RouteKind::Kkt, None));
+        if allowed(RouteKind::Kkt) {
+            candidates.push((RouteKind::Kkt, None, None));
         }
-        for (route, forms) in &candidates {
+        if allowed(RouteKind::Reduced) {
+            if let Some(e) = &elimination {
+                candidates.push((RouteKind::Reduced, None, Some(e.clone())));
+            }
+        }
+        for (route, forms, elim) in &candidates {
             geometry.closed = forms.clone();
+            geometry.elimination = elim.clone();
             let rhs = Builder {
                 ctx: &mut ctx,
                 geo: &geometry,
@@ -293,6 +322,7 @@ fn lower_geometry(
         du,
         compensate_potential: sys.options.compensate_potential,
         closed: None,
+        elimination: None,
         metric_invertible: true,
     })
 }

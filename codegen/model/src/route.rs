@@ -17,6 +17,9 @@ pub enum RouteKind {
     Closed,
     /// A numeric LU factorisation of the KKT matrix in each block that needs it.
     Kkt,
+    /// Constraints with constant pivots eliminated symbolically (`u = E w + F h`), then a small
+    /// numeric KKT solve of the reduced system for the rest.
+    Reduced,
 }
 
 impl RouteKind {
@@ -24,6 +27,7 @@ impl RouteKind {
         match self {
             RouteKind::Closed => "closed",
             RouteKind::Kkt => "kkt",
+            RouteKind::Reduced => "reduced",
         }
     }
 }
@@ -163,6 +167,128 @@ impl ClosedForms {
     }
 }
 
+/// Symbolic elimination of the constraints that have a constant pivot.
+///
+/// Row `i` of `A u = h` with a coefficient `a_ip` that is a nonzero constant (or depends on
+/// parameters only), on a variable `u_p` no earlier elimination touched, gives
+/// `u_p = (h_i − Σ_{j≠p} a_ij u_j) / a_ip`. After all such rows, `u = E w + F h_R` over the free
+/// variables `w`, and the KKT system shrinks to `[[EᵀGE, (A_S E)ᵀ], [A_S E, 0]]` for the remaining
+/// rows `S` — for the N-trailer, from `2N + 4` unknowns to 4 (every hitch row has pivot `d`).
+#[derive(Clone, Debug)]
+pub struct Elimination {
+    /// `n × k`: the free variables' contribution.
+    pub e: Mat,
+    /// `n × r`: the eliminated rows' right-hand sides' contribution.
+    pub f: Mat,
+    /// Eliminated rows `R`, in the order of `f`'s columns.
+    pub eliminated: Vec<usize>,
+    /// Remaining rows `S`.
+    pub remaining: Vec<usize>,
+}
+
+impl Elimination {
+    /// Eliminate what can be eliminated; `None` when no row has a constant pivot.
+    /// `nonzero` decides whether a parameter-only pivot is safe to divide by (at the defaults).
+    pub fn try_new(
+        ctx: &mut Ctx,
+        a: &Mat,
+        nonzero: &dyn Fn(&Ctx, Id) -> bool,
+    ) -> Option<Elimination> {
+        let (m, n) = (a.rows, a.cols);
+        let zero = ctx.zero();
+        let one = ctx.one();
+        // Row k of E and F: u_k = Σ_j e[k][j] w_j + Σ_l f[k][l] h_l.
+        let mut e: Vec<Vec<Id>> = (0..n)
+            .map(|k| (0..n).map(|j| if j == k { one } else { zero }).collect())
+            .collect();
+        let mut f: Vec<Vec<Id>> = vec![Vec::new(); n];
+        let mut free = vec![true; n];
+        let mut touched = vec![false; n];
+        let mut eliminated = Vec::new();
+        let mut remaining: Vec<usize> = (0..m).collect();
+        loop {
+            let mut progress = false;
+            for idx in 0..remaining.len() {
+                let i = remaining[idx];
+                let pivot = (0..n).filter(|&p| free[p] && !touched[p]).find_map(|p| {
+                    let c = ctx.simplify(a.get(i, p));
+                    let param_only = ctx.symbols_in(c).iter().all(|&s| {
+                        matches!(
+                            ctx.node(s),
+                            nhpid_sym::Node::Sym {
+                                kind: SymbolKind::Parameter,
+                                ..
+                            }
+                        )
+                    });
+                    (param_only && nonzero(ctx, c)).then_some((p, c))
+                });
+                let Some((p, c)) = pivot else { continue };
+                let inv = ctx.div(one, c);
+                let minv = ctx.neg(inv);
+                let mut row_e = vec![zero; n];
+                for j in 0..n {
+                    if free[j] && j != p {
+                        let terms: Vec<Id> =
+                            (0..n).map(|k| ctx.mul2(a.get(i, k), e[k][j])).collect();
+                        let cj = ctx.add(&terms);
+                        row_e[j] = ctx.mul2(minv, cj);
+                    }
+                }
+                let r = eliminated.len();
+                let mut row_f = Vec::with_capacity(r + 1);
+                for l in 0..r {
+                    let terms: Vec<Id> = (0..n).map(|k| ctx.mul2(a.get(i, k), f[k][l])).collect();
+                    let dl = ctx.add(&terms);
+                    row_f.push(ctx.mul2(minv, dl));
+                }
+                row_f.push(inv);
+                for row in f.iter_mut() {
+                    row.push(zero);
+                }
+                e[p] = row_e;
+                f[p] = row_f;
+                free[p] = false;
+                for j in 0..n {
+                    if free[j] && !ctx.as_rational(e[p][j]).is_some_and(|x| x.is_zero()) {
+                        touched[j] = true;
+                    }
+                }
+                eliminated.push(i);
+                remaining.remove(idx);
+                progress = true;
+                break;
+            }
+            if !progress {
+                break;
+            }
+        }
+        if eliminated.is_empty() {
+            return None;
+        }
+        let cols: Vec<usize> = (0..n).filter(|&j| free[j]).collect();
+        let e = Mat::from_fn(n, cols.len(), |k, j| e[k][cols[j]]);
+        let r = eliminated.len();
+        let f = Mat::from_fn(n, r, |k, l| f[k][l]);
+        Some(Elimination {
+            e,
+            f,
+            eliminated,
+            remaining,
+        })
+    }
+
+    /// Number of free variables `k`.
+    pub fn free(&self) -> usize {
+        self.e.cols
+    }
+
+    /// Size of the reduced KKT system.
+    pub fn reduced_dim(&self) -> usize {
+        self.e.cols + self.remaining.len()
+    }
+}
+
 /// The KKT solver of one block: closed forms, or a lazily created factorisation in the plan.
 pub enum Solver<'a> {
     Closed {
@@ -174,9 +300,91 @@ pub enum Solver<'a> {
         a: &'a Mat,
         factor: Option<FactorId>,
     },
+    /// Reduced after symbolic elimination; the reduced factorisation is created lazily.
+    Reduced {
+        elim: &'a Elimination,
+        g: &'a Mat,
+        a: &'a Mat,
+        factor: Option<(FactorId, Mat, Mat)>,
+    },
 }
 
 impl Solver<'_> {
+    /// The primal part `u` of the KKT solve (all that most blocks need).
+    pub fn primal(
+        &mut self,
+        ctx: &mut Ctx,
+        pb: &mut PlanBuilder,
+        label: &str,
+        g: &[Id],
+        h: Option<&[Id]>,
+    ) -> Vec<Id> {
+        let Solver::Reduced {
+            elim,
+            g: gm,
+            a,
+            factor,
+        } = self
+        else {
+            return self.kkt(ctx, pb, label, g, h).0;
+        };
+        let k = elim.free();
+        let (f, ehat, ahat) = match factor {
+            Some((f, e, ah)) => (*f, e.clone(), ah.clone()),
+            None => {
+                // Ĝ = EᵀGE, Â = A_S E, reduced K = [[Ĝ, Âᵀ], [Â, 0]].
+                let ge = gm.mul(ctx, &elim.e);
+                let ghat = elim.e.transpose().mul(ctx, &ge);
+                let s = elim.remaining.len();
+                let a_s = Mat::from_fn(s, a.cols, |i, j| a.get(elim.remaining[i], j));
+                let ahat = a_s.mul(ctx, &elim.e);
+                let dim = k + s;
+                let mut entries = Vec::with_capacity(dim * dim);
+                for i in 0..dim {
+                    for j in 0..dim {
+                        entries.push(match (i < k, j < k) {
+                            (true, true) => ghat.get(i, j),
+                            (true, false) => ahat.get(j - k, i),
+                            (false, true) => ahat.get(i - k, j),
+                            (false, false) => ctx.zero(),
+                        });
+                    }
+                }
+                let f = pb.factor(ctx, "rkkt", "reduced KKT", dim, &entries);
+                *factor = Some((f, elim.e.clone(), a_s));
+                (
+                    f,
+                    elim.e.clone(),
+                    factor.as_ref().expect("just set").2.clone(),
+                )
+            }
+        };
+        let a_s = ahat;
+        // e0 = F h_R; ĝ = Eᵀ(g − G e0); reduced rhs [ĝ; h_S − A_S e0]; u = E w + e0.
+        let n = gm.rows;
+        let e0: Vec<Id> = match h {
+            Some(h) => {
+                let hr: Vec<Id> = elim.eliminated.iter().map(|&i| h[i]).collect();
+                elim.f.mul_vec(ctx, &hr)
+            }
+            None => (0..n).map(|_| ctx.zero()).collect(),
+        };
+        let ge0 = gm.mul_vec(ctx, &e0);
+        let gr = crate::matrix::vsub(ctx, g, &ge0);
+        let mut rhs = ehat.tr_mul_vec(ctx, &gr);
+        let ae0 = a_s.mul_vec(ctx, &e0);
+        for (r, &i) in elim.remaining.iter().enumerate() {
+            let hs = match h {
+                Some(h) => h[i],
+                None => ctx.zero(),
+            };
+            rhs.push(ctx.sub(hs, ae0[r]));
+        }
+        let x = pb.solve(ctx, f, label, &rhs);
+        let ew = ehat.mul_vec(ctx, &x[..k]);
+        crate::matrix::vadd(ctx, &ew, &e0)
+    }
+
     /// Solve `[[G, Aᵀ], [A, 0]] [u; μ] = [g; h]`; `h = None` means zero.
     pub fn kkt(
         &mut self,
@@ -198,6 +406,16 @@ impl Solver<'_> {
                 let diff = crate::matrix::vsub(ctx, g, &atmu);
                 let u = forms.ginv.mul_vec(ctx, &diff);
                 (u, mu)
+            }
+            Solver::Reduced { g: gm, a, .. } => {
+                // Multipliers are not available from the reduced system: solve the full one
+                // (blocks that need multipliers ask for a full solver up front).
+                let mut full = Solver::Kkt {
+                    g: gm,
+                    a,
+                    factor: None,
+                };
+                full.kkt(ctx, pb, label, g, h)
             }
             Solver::Kkt { g: gm, a, factor } => {
                 let n = gm.rows;

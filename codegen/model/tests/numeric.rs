@@ -93,6 +93,66 @@ fn closed_and_kkt_routes_give_the_same_numbers() {
 }
 
 #[test]
+fn reduced_and_full_kkt_routes_give_the_same_numbers() {
+    for spec in [
+        "spherical_robot.nhpid",
+        "ntrailer/ntrailer_1.nhpid",
+        "ntrailer/ntrailer_5.nhpid",
+    ] {
+        let sys = load(spec);
+        let red = model(&sys, Some(RouteKind::Reduced));
+        let kkt = model(&sys, Some(RouteKind::Kkt));
+        let (er, ek) = (Evaluator::new(&red).unwrap(), Evaluator::new(&kkt).unwrap());
+        let (p, g) = defaults(&red);
+        let n = red.dim();
+        let mut rng = Lcg(19);
+        for _ in 0..50 {
+            let q = random_config(&red, &mut rng);
+            let v = project(&ek, &q, &p, &rng.vec(n));
+            let z = project(&ek, &q, &p, &rng.vec(n));
+            let d = rng.vec(n);
+            let gam = rng.vec(n);
+            let l = [0.1, 0.2, 0.3, 0.4];
+            let inputs = BlockInputs {
+                config: &q,
+                velocity: &v,
+                integral: &z,
+                params: &p,
+                gains: &g,
+                disturbance: &d,
+                covector: &gam,
+                lyapunov: &l,
+            };
+            for kind in BlockKind::ALL {
+                if !ek.has_block(kind) {
+                    continue;
+                }
+                let a = eval(&er, kind, &inputs);
+                let b = eval(&ek, kind, &inputs);
+                assert!(
+                    rel_close(&a, &b, 1e-10),
+                    "{spec} {kind:?}: reduced {a:?} vs kkt {b:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_reduced_route_is_chosen_for_trailers_and_is_cheaper() {
+    for n in [1, 3, 12] {
+        let m = model(&load(&format!("ntrailer/ntrailer_{n}.nhpid")), None);
+        assert_eq!(m.route, RouteKind::Reduced, "N = {n}: {:?}", m.route_costs);
+        let cost = |r| m.route_costs.iter().find(|c| c.route == r).unwrap().total();
+        assert!(
+            cost(RouteKind::Reduced) < cost(RouteKind::Kkt),
+            "N = {n}: {:?}",
+            m.route_costs
+        );
+    }
+}
+
+#[test]
 fn integral_dynamics_keep_z_in_d_to_first_order() {
     // d/dt (A z) = (X_v A) z + A ż must vanish for z ∈ D.
     for spec in specs() {
@@ -230,7 +290,6 @@ fn so3_with_constant_inertia_gives_eulers_equations() {
 fn ntrailer_christoffel_symbols_match_finite_differences_of_the_metric() {
     let sys = load("ntrailer/ntrailer_3.nhpid");
     let m = model(&sys, None);
-    assert_eq!(m.route, RouteKind::Kkt);
     let ev = Evaluator::new(&m).unwrap();
     let (p, _) = defaults(&m);
     let n = m.dim();
@@ -292,39 +351,41 @@ const DEGENERATE: &str = "// A unicycle carrying a massless slider that its seco
 #[test]
 fn degenerate_metric_positive_on_d_works_through_kkt() {
     let sys = load_src(DEGENERATE);
-    let m = model(&sys, None);
-    assert_eq!(m.route, RouteKind::Kkt);
-    assert!(!m.geometry.metric_invertible);
-    assert!(
-        m.warnings.iter().any(|w| w.message.contains("degenerate")),
-        "{:?}",
-        m.warnings
-    );
-    assert!(m.block(BlockKind::NablaProjection).is_none(), "needs G⁻¹");
-    let ev = Evaluator::new(&m).unwrap();
-    let mut rng = Lcg(17);
-    for _ in 0..50 {
-        let q = rng.vec(4);
-        let out = eval(
-            &ev,
-            BlockKind::Projections,
-            &BlockInputs {
-                config: &q,
-                ..Default::default()
-            },
-        );
-        let (s, c) = (q[2].sin(), q[2].cos());
-        // D = span{(c, s, 0, 0), (0, 0, 1, 0)}; P_D is the G-orthogonal projector onto it.
-        let w = rng.vec(4);
-        let pd: Vec<f64> = (0..4)
-            .map(|i| (0..4).map(|j| out[i * 4 + j] * w[j]).sum())
-            .collect();
-        let fwd = c * w[0] + s * w[1];
-        let want = [fwd * c, fwd * s, w[2], 0.0];
+    for route in [None, Some(RouteKind::Kkt), Some(RouteKind::Reduced)] {
+        let m = model(&sys, route);
+        assert_ne!(m.route, RouteKind::Closed, "the closed form needs G⁻¹");
+        assert!(!m.geometry.metric_invertible);
         assert!(
-            rel_close(&pd, &want, 1e-12),
-            "P_D w = {pd:?}, want {want:?}"
+            m.warnings.iter().any(|w| w.message.contains("degenerate")),
+            "{:?}",
+            m.warnings
         );
+        assert!(m.block(BlockKind::NablaProjection).is_none(), "needs G⁻¹");
+        let ev = Evaluator::new(&m).unwrap();
+        let mut rng = Lcg(17);
+        for _ in 0..50 {
+            let q = rng.vec(4);
+            let out = eval(
+                &ev,
+                BlockKind::Projections,
+                &BlockInputs {
+                    config: &q,
+                    ..Default::default()
+                },
+            );
+            let (s, c) = (q[2].sin(), q[2].cos());
+            // D = span{(c, s, 0, 0), (0, 0, 1, 0)}; P_D is the G-orthogonal projector onto it.
+            let w = rng.vec(4);
+            let pd: Vec<f64> = (0..4)
+                .map(|i| (0..4).map(|j| out[i * 4 + j] * w[j]).sum())
+                .collect();
+            let fwd = c * w[0] + s * w[1];
+            let want = [fwd * c, fwd * s, w[2], 0.0];
+            assert!(
+                rel_close(&pd, &want, 1e-12),
+                "{route:?}: P_D w = {pd:?}, want {want:?}"
+            );
+        }
     }
 }
 
