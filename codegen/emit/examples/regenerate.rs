@@ -1,0 +1,70 @@
+//! Regenerates the committed files in `examples/generated/` from the shipped specs:
+//! `cargo run -p nhpid-emit --example regenerate` (add `--check` to only report stale files).
+
+use std::path::Path;
+use std::process::ExitCode;
+
+/// `(spec, generated file)` pairs, relative to the workspace root.
+pub const SHIPPED: &[(&str, &str)] = &[
+    ("specs/unicycle.nhpid", "examples/generated/unicycle.rs"),
+    (
+        "specs/spherical_robot.nhpid",
+        "examples/generated/spherical_robot.rs",
+    ),
+    (
+        "specs/ntrailer/ntrailer_1.nhpid",
+        "examples/generated/ntrailer_1.rs",
+    ),
+    (
+        "specs/ntrailer/ntrailer_2.nhpid",
+        "examples/generated/ntrailer_2.rs",
+    ),
+    (
+        "specs/ntrailer/ntrailer_3.nhpid",
+        "examples/generated/ntrailer_3.rs",
+    ),
+    (
+        "specs/ntrailer/ntrailer_5.nhpid",
+        "examples/generated/ntrailer_5.rs",
+    ),
+    (
+        "specs/ntrailer/ntrailer_8.nhpid",
+        "examples/generated/ntrailer_8.rs",
+    ),
+    (
+        "specs/ntrailer/ntrailer_12.nhpid",
+        "examples/generated/ntrailer_12.rs",
+    ),
+];
+
+fn main() -> ExitCode {
+    let check = std::env::args().any(|a| a == "--check");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mut stale = 0;
+    for (spec, out) in SHIPPED {
+        let src = std::fs::read_to_string(root.join(spec)).expect("shipped spec");
+        let g = match nhpid_emit::generate(&src, spec) {
+            Ok(g) => g,
+            Err(d) => {
+                eprintln!("{}", nhpid_spec::render(&d, spec, &src));
+                return ExitCode::FAILURE;
+            }
+        };
+        let path = root.join(out);
+        if check {
+            if !nhpid_emit::is_current(&path, &g.code).expect("read") {
+                println!("stale: {out}");
+                stale += 1;
+            }
+        } else if nhpid_emit::write_if_changed(&path, &g.code).expect("write") {
+            println!("wrote {out} ({} lines)", g.stats.lines);
+        } else {
+            println!("unchanged {out}");
+        }
+    }
+    if stale > 0 {
+        ExitCode::FAILURE
+    } else {
+        ExitCode::SUCCESS
+    }
+}

@@ -1,0 +1,504 @@
+//! One model block as one inherent method: a single [`Program`] over all its compute steps and
+//! outputs (so common subexpressions are shared across steps), with the factorisations and solves
+//! interleaved where their inputs are ready.
+
+use crate::expr::{InputRef, Printer, ident};
+use crate::layout::SystemNames;
+use crate::names::{Scope, snake_case};
+use nhpid_model::{Block, InputGroup, Model, SolveCost, Step};
+use nhpid_sym::{FlopCount, Id, Operand, Program, SymError};
+use proc_macro2::{Literal, TokenStream};
+use quote::quote;
+use std::collections::HashMap;
+
+/// A comment line inside a function body: printed as a statement, turned into `// text` after
+/// pretty-printing (syn has no tokens for comments).
+pub fn comment(text: &str) -> TokenStream {
+    quote!(__nhpid_comment!(#text);)
+}
+
+/// An empty line inside a function body (see [`comment`]).
+pub fn blank() -> TokenStream {
+    quote!(__nhpid_blank!();)
+}
+
+/// The emitted method of one block, with what the rest of the file needs to know about it.
+pub struct BlockCode {
+    pub method: TokenStream,
+    /// Whether the method returns `Result` (it has a numeric solve).
+    pub fallible: bool,
+    pub flops: FlopCount,
+    pub solve: SolveCost,
+}
+
+/// Parameter names of the generated methods (and helper functions), reserved in every body.
+pub const RESERVED: &[&str] = &[
+    "q", "v", "z", "gamma", "c", "lu", "solve", "finite", "fixed", "rows", "SMatrix", "SVector",
+];
+
+fn shape_ty(rows: usize, cols: usize) -> TokenStream {
+    let (r, c) = (
+        Literal::usize_unsuffixed(rows),
+        Literal::usize_unsuffixed(cols),
+    );
+    match (rows, cols) {
+        (1, 1) => quote!(f64),
+        (_, 1) => quote!(SVector<f64, #r>),
+        _ => quote!(SMatrix<f64, #r, #c>),
+    }
+}
+
+/// Doc attributes, one per line.
+pub fn doc_lines(lines: &[String]) -> TokenStream {
+    let attrs = lines.iter().map(|l| {
+        let l = if l.is_empty() {
+            String::new()
+        } else {
+            format!(" {l}")
+        };
+        quote!(#[doc = #l])
+    });
+    quote!(#(#attrs)*)
+}
+
+/// A one-line description of a flop count.
+pub fn flops_text(f: &FlopCount, solve: &SolveCost) -> String {
+    let mut parts = Vec::new();
+    for (n, what) in [
+        (f.add, "add"),
+        (f.mul, "mul"),
+        (f.div, "div"),
+        (f.sqrt, "sqrt"),
+        (f.trig, "trig"),
+        (f.exp_ln, "exp/ln"),
+        (f.pow, "pow"),
+    ] {
+        if n > 0 {
+            parts.push(format!("{n} {what}"));
+        }
+    }
+    let mut s = if parts.is_empty() {
+        "no arithmetic".to_string()
+    } else {
+        format!("{} ({})", parts.join(", "), f.total())
+    };
+    if solve.factors + solve.solves > 0 {
+        s.push_str(&format!(
+            "; {} LU factorisation(s) and {} solve(s), {} flops",
+            solve.factors,
+            solve.solves,
+            solve.total()
+        ));
+    }
+    s
+}
+
+/// Emit one block. `names` gives the system's identifiers.
+pub fn emit_block(
+    model: &Model,
+    names: &SystemNames,
+    block: &Block,
+) -> Result<BlockCode, SymError> {
+    let ctx = &model.ctx;
+    let n = model.dim();
+    // Program inputs: the block's input groups, then auxiliaries in creation order.
+    let mut symbols: Vec<Id> = Vec::new();
+    let mut group_of: Vec<(InputGroup, usize)> = Vec::new();
+    for &g in &block.inputs {
+        for (i, &s) in model.input_symbols(g).iter().enumerate() {
+            symbols.push(s);
+            group_of.push((g, i));
+        }
+    }
+    let group_inputs = symbols.len();
+    let mut outs: Vec<Id> = Vec::new();
+    // aux symbol index → what it is
+    enum Aux {
+        Computed {
+            output: usize,
+            label: String,
+            i: usize,
+        },
+        Solved {
+            step: usize,
+            i: usize,
+        },
+    }
+    let mut aux: Vec<Aux> = Vec::new();
+    for (si, s) in block.plan.steps.iter().enumerate() {
+        match s {
+            Step::Compute {
+                label,
+                targets,
+                exprs,
+            } => {
+                for (i, (&t, &e)) in targets.iter().zip(exprs).enumerate() {
+                    symbols.push(t);
+                    aux.push(Aux::Computed {
+                        output: outs.len(),
+                        label: label.clone(),
+                        i,
+                    });
+                    outs.push(e);
+                }
+            }
+            Step::Solve { results, .. } => {
+                for (i, &r) in results.iter().enumerate() {
+                    symbols.push(r);
+                    aux.push(Aux::Solved { step: si, i });
+                }
+            }
+            Step::Factor { .. } => {}
+        }
+    }
+    let first_output = outs.len();
+    outs.extend(block.output_exprs());
+    let prog = Program::new(ctx, &symbols, &outs)?;
+    let slot: HashMap<Id, usize> = symbols.iter().enumerate().map(|(i, &s)| (s, i)).collect();
+
+    // How often the program reads each input.
+    let mut input_uses = vec![0u32; symbols.len()];
+    for t in &prog.temps {
+        for o in t.op.operands() {
+            if let Operand::Input(k) = o {
+                input_uses[k] += 1;
+            }
+        }
+    }
+    for o in &prog.outputs {
+        if let Operand::Input(k) = o {
+            input_uses[*k] += 1;
+        }
+    }
+
+    let mut scope = Scope::new(RESERVED);
+    let mut inputs: Vec<InputRef> = Vec::with_capacity(symbols.len());
+    let mut bindings: Vec<TokenStream> = Vec::new();
+    let mut group_used: HashMap<InputGroup, bool> = HashMap::new();
+    for (k, &(g, i)) in group_of.iter().enumerate() {
+        let used = input_uses[k] > 0;
+        *group_used.entry(g).or_default() |= used;
+        let (want, source) = input_source(names, g, i);
+        if used {
+            let name = scope.claim(&want);
+            let id = ident(&name);
+            bindings.push(quote!(let #id = #source;));
+            inputs.push(InputRef::Local(name));
+        } else {
+            inputs.push(InputRef::Local(want));
+        }
+    }
+    // Names of factorisations and solve results, in step order.
+    let mut step_names: HashMap<usize, String> = HashMap::new();
+    for (si, s) in block.plan.steps.iter().enumerate() {
+        match s {
+            Step::Factor { label, .. } => {
+                step_names.insert(si, scope.claim(&snake_case(label)));
+            }
+            Step::Solve { results, .. } => {
+                let label = aux_label(ctx, results[0]);
+                step_names.insert(si, scope.claim(&snake_case(&label)));
+            }
+            Step::Compute { .. } => {}
+        }
+    }
+    for (j, a) in aux.iter().enumerate() {
+        let k = group_inputs + j;
+        inputs.push(match a {
+            Aux::Computed { output, label, i } => {
+                // A computed auxiliary read by the program itself gets its own `let`.
+                if program_reads(&prog, k) {
+                    InputRef::ComputedLocal(scope.claim(&format!("{}_{i}", snake_case(label))))
+                } else {
+                    InputRef::Computed(*output)
+                }
+            }
+            Aux::Solved { step, i } => InputRef::Solved(step_names[step].clone(), *i),
+        });
+    }
+
+    let mut printer = Printer::new(ctx, &prog, inputs, &mut scope);
+    let mut body: Vec<TokenStream> = bindings;
+    if !body.is_empty() {
+        body.push(blank());
+    }
+    let entry = |id: Id| -> Operand {
+        match slot.get(&id) {
+            Some(&k) => Operand::Input(k),
+            None => Operand::Const(
+                ctx.as_rational(id)
+                    .expect("plan operands are symbols or constants"),
+            ),
+        }
+    };
+    let mut whats: HashMap<usize, &'static str> = HashMap::new();
+    let mut fallible = false;
+    for (si, s) in block.plan.steps.iter().enumerate() {
+        match s {
+            Step::Compute { targets, .. } => {
+                for &t in targets {
+                    let k = slot[&t];
+                    if let InputRef::ComputedLocal(name) = printer.inputs[k].clone() {
+                        let Aux::Computed { output, .. } = &aux[k - group_inputs] else {
+                            unreachable!()
+                        };
+                        let o = prog.outputs[*output];
+                        printer.emit_needed(&[o], &mut body);
+                        let (e, _) = printer.operand(&o);
+                        let id = ident(&name);
+                        body.push(quote!(let #id = #e;));
+                    }
+                }
+            }
+            Step::Factor {
+                id,
+                what,
+                dim,
+                matrix,
+                ..
+            } => {
+                fallible = true;
+                whats.insert(id.0, what);
+                let ops: Vec<Operand> = matrix.iter().map(|&e| entry(e)).collect();
+                printer.emit_needed(&ops, &mut body);
+                let entries = ops.iter().map(|o| printer.operand(o).0);
+                let name = ident(&step_names[&si]);
+                let d = Literal::usize_unsuffixed(*dim);
+                body.push(blank());
+                body.push(comment(&format!(
+                    "The {what} matrix, LU-factorised (singular: `SystemError::Singular`)."
+                )));
+                let _ = d;
+                let entries: Vec<TokenStream> = entries.collect();
+                let rows = entries.chunks(*dim).map(|r| quote!([#(#r),*]));
+                body.push(quote!(
+                    let #name = lu(rows([#(#rows),*]), #what)?;
+                ));
+            }
+            Step::Solve { factor, rhs, .. } => {
+                let ops: Vec<Operand> = rhs.iter().map(|&e| entry(e)).collect();
+                printer.emit_needed(&ops, &mut body);
+                let entries = ops.iter().map(|o| printer.operand(o).0);
+                let name = ident(&step_names[&si]);
+                let fsi = block
+                    .plan
+                    .steps
+                    .iter()
+                    .position(|s| matches!(s, Step::Factor { id, .. } if id == factor))
+                    .expect("factor before solve");
+                let f = ident(&step_names[&fsi]);
+                let what = whats[&factor.0];
+                body.push(quote!(let #name = solve(&#f, [#(#entries),*], #what)?;));
+            }
+        }
+    }
+    if fallible {
+        body.push(blank());
+    }
+    let out_ops: Vec<Operand> = prog.outputs[first_output..].to_vec();
+    printer.emit_needed(&out_ops, &mut body);
+    let mut at = 0;
+    let mut out_values = Vec::new();
+    let mut out_tys = Vec::new();
+    let mut out_names = Vec::new();
+    let mut slices = Vec::new();
+    for o in &block.outputs {
+        let ops = &out_ops[at..at + o.exprs.len()];
+        at += o.exprs.len();
+        let es: Vec<TokenStream> = ops.iter().map(|op| printer.operand(op).0).collect();
+        let (r, c) = (
+            Literal::usize_unsuffixed(o.rows),
+            Literal::usize_unsuffixed(o.cols),
+        );
+        let _ = (r, c);
+        let value = match (o.rows, o.cols) {
+            (1, 1) => es[0].clone(),
+            (_, 1) => quote!(SVector::from([#(#es),*])),
+            _ => {
+                let rows = es.chunks(o.cols).map(|r| quote!([#(#r),*]));
+                quote!(rows([#(#rows),*]))
+            }
+        };
+        let name = scope.claim(&snake_case(&o.name));
+        let id = ident(&name);
+        slices.push(if o.rows * o.cols == 1 {
+            quote!(&[#id])
+        } else {
+            quote!(#id.as_slice())
+        });
+        out_values.push(value);
+        out_tys.push(shape_ty(o.rows, o.cols));
+        out_names.push(id);
+    }
+    let single = block.outputs.len() == 1;
+    let ret_ty = if single {
+        out_tys[0].clone()
+    } else {
+        quote!((#(#out_tys),*))
+    };
+    let ret_value = if single {
+        let id = &out_names[0];
+        quote!(#id)
+    } else {
+        quote!((#(#out_names),*))
+    };
+    if fallible {
+        for (id, v) in out_names.iter().zip(&out_values) {
+            body.push(quote!(let #id = #v;));
+        }
+        let what = block.kind.name();
+        body.push(quote!(finite(#what, &[#(#slices),*])?;));
+        body.push(quote!(Ok(#ret_value)));
+    } else if single {
+        let v = &out_values[0];
+        body.push(quote!(#v));
+    } else {
+        for (id, v) in out_names.iter().zip(&out_values) {
+            body.push(quote!(let #id = #v;));
+        }
+        body.push(ret_value);
+    }
+
+    // Signature.
+    let mut args = Vec::new();
+    for &g in &block.inputs {
+        let used = group_used.get(&g).copied().unwrap_or(false);
+        let (name, ty) = match g {
+            InputGroup::Config => ("q", {
+                let l = Literal::usize_unsuffixed(model.syms.config.len());
+                quote!(&[f64; #l])
+            }),
+            InputGroup::Velocity => ("v", dim_array(n)),
+            InputGroup::Integral => ("z", dim_array(n)),
+            InputGroup::Covector => ("gamma", dim_array(n)),
+            InputGroup::Lyapunov => ("c", quote!(&LyapunovConstants)),
+            InputGroup::Params | InputGroup::Gains | InputGroup::Disturbance => continue,
+        };
+        let name = ident(&if used {
+            name.to_string()
+        } else {
+            format!("_{name}")
+        });
+        args.push(quote!(#name: #ty));
+    }
+    let ret_ty = if fallible {
+        quote!(Result<#ret_ty, SystemError>)
+    } else {
+        ret_ty
+    };
+    let flops = prog.flops();
+    let solve = block.solve_cost();
+    let mut doc: Vec<String> = vec![block.kind.doc().to_string(), String::new()];
+    let outs_text: Vec<String> = block
+        .outputs
+        .iter()
+        .map(|o| format!("`{}` ({})", o.name, shape_text(o.rows, o.cols)))
+        .collect();
+    doc.push(if single {
+        format!("Returns {}.", outs_text[0])
+    } else {
+        format!(
+            "Returns `({})`: {}.",
+            names_list(block),
+            outs_text.join(", ")
+        )
+    });
+    doc.push(String::new());
+    doc.push(format!("Cost: {}.", flops_text(&flops, &solve)));
+    if fallible {
+        doc.push(String::new());
+        doc.push("# Errors".into());
+        doc.push(String::new());
+        doc.push(
+            "`SystemError::Singular` when a factorised matrix is singular, \
+             `SystemError::NonFinite` when a result is not finite."
+                .into(),
+        );
+    }
+    let docs = doc_lines(&doc);
+    let method = ident(block.kind.name());
+    let tokens = quote! {
+        #docs
+        pub fn #method(&self, #(#args),*) -> #ret_ty {
+            #(#body)*
+        }
+    };
+    Ok(BlockCode {
+        method: tokens,
+        fallible,
+        flops,
+        solve,
+    })
+}
+
+fn names_list(block: &Block) -> String {
+    block
+        .outputs
+        .iter()
+        .map(|o| o.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn shape_text(rows: usize, cols: usize) -> String {
+    match (rows, cols) {
+        (1, 1) => "scalar".into(),
+        (r, 1) => format!("{r}-vector"),
+        (r, c) => format!("{r}×{c}"),
+    }
+}
+
+fn dim_array(n: usize) -> TokenStream {
+    let l = Literal::usize_unsuffixed(n);
+    quote!(&[f64; #l])
+}
+
+/// Whether any temp or output of `prog` reads input `k` (beyond the plan step it feeds).
+fn program_reads(prog: &Program, k: usize) -> bool {
+    prog.temps
+        .iter()
+        .any(|t| t.op.operands().contains(&Operand::Input(k)))
+        || prog.outputs.contains(&Operand::Input(k))
+}
+
+/// The label of an auxiliary symbol `aux:BLOCK:LABEL_i`.
+fn aux_label(ctx: &nhpid_sym::Ctx, s: Id) -> String {
+    let name = match ctx.node(s) {
+        nhpid_sym::Node::Sym { name, .. } => name.to_string(),
+        _ => "aux_0".into(),
+    };
+    let last = name.rsplit(':').next().unwrap_or(&name);
+    match last.rfind('_') {
+        Some(p) => last[..p].to_string(),
+        None => last.to_string(),
+    }
+}
+
+/// The local name an input wants and the expression that reads it.
+fn input_source(names: &SystemNames, g: InputGroup, i: usize) -> (String, TokenStream) {
+    let idx = Literal::usize_unsuffixed(i);
+    match g {
+        InputGroup::Config => (names.config_locals[i].clone(), quote!(q[#idx])),
+        InputGroup::Velocity => (names.frame[i].clone(), quote!(v[#idx])),
+        InputGroup::Integral => (format!("z_{}", names.frame[i]), quote!(z[#idx])),
+        InputGroup::Params => {
+            let f = ident(&names.param_fields[i]);
+            (names.param_fields[i].clone(), quote!(self.#f))
+        }
+        InputGroup::Gains => {
+            let g = ["kp", "kd", "ki"][i];
+            let f = ident(g);
+            (g.to_string(), quote!(self.#f))
+        }
+        InputGroup::Disturbance => (
+            format!("d_{}", names.frame[i]),
+            quote!(self.disturbance[#idx]),
+        ),
+        InputGroup::Covector => (format!("gamma_{}", names.frame[i]), quote!(gamma[#idx])),
+        InputGroup::Lyapunov => {
+            let c = ["alpha", "beta", "gamma", "sigma"][i];
+            let f = ident(c);
+            (format!("w_{c}"), quote!(c.#f))
+        }
+    }
+}

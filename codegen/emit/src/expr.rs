@@ -1,0 +1,303 @@
+//! Printing one scheduled [`Program`] as Rust expressions: which temporaries get a `let`, their
+//! names, and arithmetic with the parentheses the evaluation order needs.
+
+use crate::names::Scope;
+use nhpid_sym::{Ctx, Func, Op, Operand, Program, Rational};
+use proc_macro2::{Ident, Literal, Span, TokenStream};
+use quote::quote;
+
+/// Binding strength of a printed expression.
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Debug)]
+pub enum Prec {
+    Sum,
+    Prod,
+    Unary,
+    Atom,
+}
+
+/// How an input of the program is referred to.
+#[derive(Clone, Debug)]
+pub enum InputRef {
+    /// A local bound at the top of the body (`let theta = q[2];`).
+    Local(String),
+    /// Entry `index` of a solve result (`vdot[3]`).
+    Solved(String, usize),
+    /// An auxiliary computed by the program itself: its output `output`.
+    Computed(usize),
+    /// A computed auxiliary bound by its own `let` (used more than once).
+    ComputedLocal(String),
+}
+
+pub fn ident(name: &str) -> Ident {
+    Ident::new(name, Span::call_site())
+}
+
+/// An `f64` literal that parses to exactly `r.to_f64()` (the tape's value).
+pub fn float_lit(x: f64) -> TokenStream {
+    let lit = Literal::f64_unsuffixed(x.abs());
+    if x.is_sign_negative() {
+        quote!(-#lit)
+    } else {
+        quote!(#lit)
+    }
+}
+
+fn const_expr(r: Rational) -> (TokenStream, Prec) {
+    let x = r.to_f64();
+    let p = if x < 0.0 { Prec::Unary } else { Prec::Atom };
+    (float_lit(x), p)
+}
+
+/// The temporaries of one program and how each is printed.
+pub struct Printer<'a> {
+    pub prog: &'a Program,
+    pub inputs: Vec<InputRef>,
+    /// For each temp: its `let` name, when it is bound rather than inlined.
+    pub bound: Vec<Option<String>>,
+    pub emitted: Vec<bool>,
+}
+
+impl<'a> Printer<'a> {
+    /// Decide bindings: a temp is `let`-bound when used more than once, when it is an atom
+    /// worth a name (`sin`, `cos`, `sqrt`, ...), or when it is the base of a power (printed as a
+    /// product of its name). Names are claimed in schedule order.
+    pub fn new(
+        ctx: &Ctx,
+        prog: &'a Program,
+        inputs: Vec<InputRef>,
+        scope: &mut Scope,
+    ) -> Printer<'a> {
+        let _ = ctx;
+        let uses = prog.use_counts();
+        let n = prog.temps.len();
+        let mut must = vec![false; n];
+        for (i, t) in prog.temps.iter().enumerate() {
+            match &t.op {
+                Op::Func(..) | Op::Sqrt(_) | Op::Pow(..) => must[i] = true,
+                _ => {}
+            }
+            if let Op::Powi(Operand::Temp(b), _) = &t.op {
+                must[*b] = true;
+            }
+            if uses[i] >= 2 {
+                must[i] = true;
+            }
+        }
+        // Small multi-use expressions (a product or difference of two atoms) read better
+        // inlined, and cost nothing: the compiler's value numbering shares them again.
+        let mut weight = vec![0u32; n];
+        for (i, t) in prog.temps.iter().enumerate() {
+            let w: u32 = 1 + t
+                .op
+                .operands()
+                .iter()
+                .map(|o| match o {
+                    Operand::Temp(j) if !must[*j] => weight[*j],
+                    _ => 0,
+                })
+                .sum::<u32>();
+            weight[i] = w;
+            let atom = matches!(t.op, Op::Func(..) | Op::Sqrt(_) | Op::Pow(..));
+            let base = prog
+                .temps
+                .iter()
+                .any(|u| matches!(&u.op, Op::Powi(Operand::Temp(b), _) if *b == i));
+            if must[i] && !atom && !base && w <= 2 && t.op.operands().len() <= 2 {
+                must[i] = false;
+            }
+        }
+        let mut bound: Vec<Option<String>> = vec![None; n];
+        for i in 0..n {
+            if !must[i] {
+                continue;
+            }
+            let t = &prog.temps[i];
+            let meaning = |o: &Operand, bound: &[Option<String>]| -> Option<String> {
+                match o {
+                    Operand::Input(k) => match &inputs[*k] {
+                        InputRef::Local(s) | InputRef::ComputedLocal(s) => Some(s.clone()),
+                        InputRef::Solved(s, j) => Some(format!("{s}{j}")),
+                        InputRef::Computed(_) => None,
+                    },
+                    Operand::Temp(j) => bound[*j].clone().filter(|s| !s.starts_with("t_")),
+                    Operand::Const(_) => None,
+                }
+            };
+            let want = match &t.op {
+                Op::Func(f, a) => {
+                    let p = match f {
+                        Func::Sin => "s",
+                        Func::Cos => "c",
+                        Func::Tan => "tan",
+                        Func::Exp => "exp",
+                        Func::Ln => "ln",
+                        Func::Sqrt => "sqrt",
+                    };
+                    meaning(a, &bound).map(|m| format!("{p}_{m}")).ok_or(p)
+                }
+                Op::Sqrt(a) => meaning(a, &bound)
+                    .map(|m| format!("sqrt_{m}"))
+                    .ok_or("sqrt"),
+                Op::Powi(a, k) => meaning(a, &bound)
+                    .map(|m| match k {
+                        2 => format!("{m}_sq"),
+                        3 => format!("{m}_cu"),
+                        k => format!("{m}_pow{k}"),
+                    })
+                    .ok_or("t"),
+                _ => Err("t"),
+            };
+            bound[i] = Some(match want {
+                Ok(name) if !scope.is_taken(&name) => scope.claim(&name),
+                Ok(_) => scope.claim_hashed("t", t.key),
+                Err(prefix) => scope.claim_hashed(prefix, t.key),
+            });
+        }
+        Printer {
+            prog,
+            inputs,
+            bound,
+            emitted: vec![false; n],
+        }
+    }
+
+    /// `let` statements for every bound temp `roots` need that is not yet emitted, in schedule
+    /// order.
+    pub fn emit_needed(&mut self, roots: &[Operand], out: &mut Vec<TokenStream>) {
+        let mut need = vec![false; self.prog.temps.len()];
+        let mut stack: Vec<usize> = Vec::new();
+        let push = |o: &Operand, stack: &mut Vec<usize>, inputs: &[InputRef]| match o {
+            Operand::Temp(i) => stack.push(*i),
+            Operand::Input(k) => {
+                if let InputRef::Computed(j) = &inputs[*k] {
+                    if let Operand::Temp(i) = self.prog.outputs[*j] {
+                        stack.push(i);
+                    }
+                }
+            }
+            Operand::Const(_) => {}
+        };
+        for r in roots {
+            push(r, &mut stack, &self.inputs);
+        }
+        while let Some(i) = stack.pop() {
+            if need[i] || self.emitted[i] {
+                continue;
+            }
+            need[i] = true;
+            for o in self.prog.temps[i].op.operands() {
+                push(&o, &mut stack, &self.inputs);
+            }
+        }
+        for i in 0..need.len() {
+            if need[i] {
+                if let Some(name) = &self.bound[i] {
+                    let name = ident(name);
+                    let (e, _) = self.op(i);
+                    out.push(quote!(let #name = #e;));
+                }
+                self.emitted[i] = true;
+            }
+        }
+    }
+
+    /// An operand as an expression.
+    pub fn operand(&self, o: &Operand) -> (TokenStream, Prec) {
+        match o {
+            Operand::Const(r) => const_expr(*r),
+            Operand::Input(k) => match &self.inputs[*k] {
+                InputRef::Local(s) | InputRef::ComputedLocal(s) => {
+                    let s = ident(s);
+                    (quote!(#s), Prec::Atom)
+                }
+                InputRef::Solved(s, j) => {
+                    let s = ident(s);
+                    let j = Literal::usize_unsuffixed(*j);
+                    (quote!(#s[#j]), Prec::Atom)
+                }
+                InputRef::Computed(j) => self.operand(&self.prog.outputs[*j]),
+            },
+            Operand::Temp(i) => match &self.bound[*i] {
+                Some(name) => {
+                    let name = ident(name);
+                    (quote!(#name), Prec::Atom)
+                }
+                None => self.op(*i),
+            },
+        }
+    }
+
+    /// An operand printed with at least binding strength `min` (parenthesised otherwise).
+    fn at(&self, o: &Operand, min: Prec) -> TokenStream {
+        let (e, p) = self.operand(o);
+        if p >= min { e } else { quote!((#e)) }
+    }
+
+    /// A method receiver: an atom, with constants typed so the call resolves.
+    fn receiver(&self, o: &Operand) -> TokenStream {
+        if let Operand::Const(r) = o {
+            let lit = Literal::f64_suffixed(r.to_f64().abs());
+            return if r.is_negative() {
+                quote!((-#lit))
+            } else {
+                quote!(#lit)
+            };
+        }
+        self.at(o, Prec::Atom)
+    }
+
+    /// The expression of temp `i` (its operation, operands printed by reference).
+    pub fn op(&self, i: usize) -> (TokenStream, Prec) {
+        match &self.prog.temps[i].op {
+            Op::Add(v) => {
+                let first = self.at(&v[0], Prec::Sum);
+                let rest = v[1..].iter().map(|o| self.at(o, Prec::Prod));
+                (quote!(#first #(+ #rest)*), Prec::Sum)
+            }
+            Op::Sub(a, b) => {
+                let a = self.at(a, Prec::Sum);
+                let b = self.at(b, Prec::Prod);
+                (quote!(#a - #b), Prec::Sum)
+            }
+            Op::Mul(v) => {
+                let first = self.at(&v[0], Prec::Prod);
+                let rest = v[1..].iter().map(|o| self.at(o, Prec::Unary));
+                (quote!(#first #(* #rest)*), Prec::Prod)
+            }
+            Op::Div(a, b) => {
+                let a = self.at(a, Prec::Prod);
+                let b = self.at(b, Prec::Unary);
+                (quote!(#a / #b), Prec::Prod)
+            }
+            Op::Neg(a) => {
+                let a = self.at(a, Prec::Unary);
+                (quote!(-#a), Prec::Unary)
+            }
+            Op::Powi(a, n) => {
+                let a = self.receiver(a);
+                match n {
+                    2 => (quote!(#a * #a), Prec::Prod),
+                    3 => (quote!(#a * #a * #a), Prec::Prod),
+                    n => {
+                        let n = Literal::i32_unsuffixed(*n);
+                        (quote!(#a.powi(#n)), Prec::Atom)
+                    }
+                }
+            }
+            Op::Sqrt(a) => {
+                let a = self.receiver(a);
+                (quote!(#a.sqrt()), Prec::Atom)
+            }
+            Op::Pow(a, e) => {
+                let a = self.receiver(a);
+                let e = float_lit(*e);
+                (quote!(#a.powf(#e)), Prec::Atom)
+            }
+            Op::Func(f, a) => {
+                let a = self.receiver(a);
+                let m = ident(f.name());
+                (quote!(#a.#m()), Prec::Atom)
+            }
+        }
+    }
+}

@@ -1,0 +1,61 @@
+//! The identifiers a generated system uses for its state, parameters and module.
+
+use crate::names::{Scope, snake_case};
+use nhpid_model::Model;
+use nhpid_spec::FactorKind;
+
+/// Names shared by the struct, its methods and the `System` impl.
+pub struct SystemNames {
+    /// The spec's system name, the struct's name.
+    pub type_name: String,
+    /// The module holding the generated items (`unicycle`).
+    pub module: String,
+    /// One local per configuration slot (`x`, `theta`, `q01`).
+    pub config_locals: Vec<String>,
+    /// Frame velocity locals (`dx`, `w0`).
+    pub frame: Vec<String>,
+    /// Struct fields of the spec's parameters (`m`, `j0`), in declaration order.
+    pub param_fields: Vec<String>,
+    /// The spec's parameter names (`m`, `J0`).
+    pub param_names: Vec<String>,
+}
+
+impl SystemNames {
+    pub fn new(model: &Model) -> SystemNames {
+        let sys = &model.system;
+        let mut config_locals = Vec::new();
+        let mut scope = Scope::new(crate::block::RESERVED);
+        for f in &sys.factors {
+            let base = snake_case(&f.name);
+            match f.kind {
+                FactorKind::R | FactorKind::S1 => config_locals.push(scope.claim(&base)),
+                FactorKind::SO3 => {
+                    for i in 0..3 {
+                        for j in 0..3 {
+                            config_locals.push(scope.claim(&format!("{base}{i}{j}")));
+                        }
+                    }
+                }
+            }
+        }
+        let frame = sys
+            .frame_names()
+            .iter()
+            .map(|v| scope.claim(&snake_case(v)))
+            .collect();
+        let mut fields = Scope::new(&["kp", "kd", "ki", "disturbance"]);
+        let param_fields = sys
+            .params
+            .iter()
+            .map(|p| fields.claim(&snake_case(&p.name)))
+            .collect();
+        SystemNames {
+            type_name: sys.name.clone(),
+            module: snake_case(&sys.name),
+            config_locals,
+            frame,
+            param_fields,
+            param_names: sys.params.iter().map(|p| p.name.clone()).collect(),
+        }
+    }
+}

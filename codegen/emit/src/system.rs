@@ -1,0 +1,448 @@
+//! The items of one generated system: the struct with its parameters, the block methods, the
+//! `System` impl and the private helpers, all inside one module.
+
+use crate::block::{BlockCode, doc_lines, emit_block};
+use crate::expr::{float_lit, ident};
+use crate::layout::SystemNames;
+use nhpid_model::{BlockKind, Model};
+use nhpid_spec::FactorKind;
+use nhpid_sym::SymError;
+use proc_macro2::{Literal, TokenStream};
+use quote::quote;
+
+/// Tokens of the whole module, and the per-block code (for statistics).
+pub struct SystemCode {
+    pub tokens: TokenStream,
+    pub blocks: Vec<(BlockKind, BlockCode)>,
+}
+
+pub fn emit_system(model: &Model, spec_label: &str) -> Result<SystemCode, SymError> {
+    let names = SystemNames::new(model);
+    let sys = &model.system;
+    let n = model.dim();
+    let m = model.constraint_count();
+    let cl = model.syms.config.len();
+    let ty = ident(&names.type_name);
+    let module = ident(&names.module);
+
+    let mut blocks = Vec::new();
+    for kind in BlockKind::ALL {
+        if kind == BlockKind::Christoffel {
+            continue; // n³ entries: for tests, through the model's evaluator
+        }
+        if let Some(b) = model.block(kind) {
+            blocks.push((kind, emit_block(model, &names, b)?));
+        }
+    }
+    let fallible = |k: BlockKind| blocks.iter().any(|(b, c)| *b == k && c.fallible);
+    let any_factor = blocks.iter().any(|(_, c)| c.fallible);
+
+    // The struct.
+    let fields = names.param_fields.iter().map(|f| ident(f));
+    let field_docs = sys.params.iter().map(|p| {
+        let d = format!(
+            " Parameter `{}` (spec default `{}`).",
+            p.name,
+            p.default.to_f64()
+        );
+        quote!(#[doc = #d])
+    });
+    let gains = &sys.gains;
+    let (kp, kd, ki) = (
+        float_lit(gains.kp.to_f64()),
+        float_lit(gains.kd.to_f64()),
+        float_lit(gains.ki.to_f64()),
+    );
+    let defaults = sys.params.iter().map(|p| float_lit(p.default.to_f64()));
+    let dist: Vec<f64> = if sys.disturbance.len() == n {
+        sys.disturbance.clone()
+    } else {
+        vec![0.0; n]
+    };
+    let dist_default = if dist.iter().all(|&x| x == 0.0) {
+        let nl = Literal::usize_unsuffixed(n);
+        quote!([0.0; #nl])
+    } else {
+        let d = dist.iter().map(|&x| float_lit(x));
+        quote!([#(#d),*])
+    };
+    let fields2 = names.param_fields.iter().map(|f| ident(f));
+    let nl = Literal::usize_unsuffixed(n);
+    let ml = Literal::usize_unsuffixed(m);
+    let cll = Literal::usize_unsuffixed(cl);
+    let name_str = &names.type_name;
+
+    let struct_doc = doc_lines(&[
+        format!(
+            "The `{}` closed loop of `{spec_label}`: a geometric PID controller for a \
+             nonholonomic system, with its parameters, gains and constant disturbance.",
+            names.type_name
+        ),
+        String::new(),
+        format!(
+            "Configuration space {}; {n} frame velocities, {m} constraint{}; projections by the {} route.",
+            sys.factors
+                .iter()
+                .map(|f| format!(
+                    "`{}: {}`",
+                    f.name,
+                    match f.kind {
+                        FactorKind::R => "R",
+                        FactorKind::S1 => "S1",
+                        FactorKind::SO3 => "SO3",
+                    }
+                ))
+                .collect::<Vec<_>>()
+                .join(" × "),
+            if m == 1 { "" } else { "s" },
+            model.route.name()
+        ),
+        "`Default` takes the spec's values; the `with_*` methods change one.".to_string(),
+    ]);
+
+    // Setters.
+    let mut setters = Vec::new();
+    for (f, p) in names.param_fields.iter().zip(&sys.params) {
+        let fi = ident(f);
+        let with = ident(&format!("with_{f}"));
+        let d = format!(" With parameter `{}` set to `{f}`.", p.name);
+        setters.push(quote! {
+            #[doc = #d]
+            pub fn #with(self, #fi: f64) -> Self {
+                #ty { #fi, ..self }
+            }
+        });
+    }
+    for (g, what) in [
+        ("kp", "proportional gain `k_p`"),
+        ("kd", "derivative gain `k_d`"),
+        ("ki", "integral gain `k_i`"),
+    ] {
+        let fi = ident(g);
+        let with = ident(&format!("with_{g}"));
+        let d = format!(" With the {what} set to `{g}`.");
+        setters.push(quote! {
+            #[doc = #d]
+            pub fn #with(self, #fi: f64) -> Self {
+                #ty { #fi, ..self }
+            }
+        });
+    }
+    setters.push(quote! {
+        /// With the constant disturbance covector (frame components) set to `disturbance`.
+        pub fn with_disturbance(self, disturbance: [f64; #nl]) -> Self {
+            #ty { disturbance, ..self }
+        }
+    });
+
+    let all_names: Vec<String> = names
+        .param_names
+        .iter()
+        .cloned()
+        .chain(["kp", "kd", "ki"].map(String::from))
+        .collect();
+    let np = Literal::usize_unsuffixed(all_names.len());
+    let all_fields: Vec<TokenStream> = names
+        .param_fields
+        .iter()
+        .map(|f| {
+            let f = ident(f);
+            quote!(self.#f)
+        })
+        .chain(["kp", "kd", "ki"].map(|g| {
+            let g = ident(g);
+            quote!(self.#g)
+        }))
+        .collect();
+    let set_arms = all_names
+        .iter()
+        .zip(&all_fields)
+        .map(|(n, f)| quote!(#n => &mut #f,));
+
+    let methods = blocks.iter().map(|(_, c)| &c.method);
+
+    // Layout.
+    let factor_layouts = sys.factors.iter().map(|f| {
+        let name = &f.name;
+        let kind = ident(match f.kind {
+            FactorKind::R => "R",
+            FactorKind::S1 => "S1",
+            FactorKind::SO3 => "SO3",
+        });
+        let vels = f.velocities.iter();
+        quote!(FactorLayout {
+            name: #name.into(),
+            kind: FactorKind::#kind,
+            velocities: vec![#(#vels.into()),*],
+        })
+    });
+
+    let q_ = quote!(fixed(q)?);
+    let v_ = quote!(fixed(v)?);
+    let z_ = quote!(fixed(z)?);
+    let try_ = |k: BlockKind| if fallible(k) { quote!(?) } else { quote!() };
+    let rhs_try = try_(BlockKind::Rhs);
+    let rhs_check = if fallible(BlockKind::Rhs) {
+        quote!()
+    } else {
+        quote!(finite("rhs", &[v_dot_.as_slice(), z_dot_.as_slice()])?;)
+    };
+    let obs = model.block(BlockKind::Observe).expect("observe block");
+    let shape = |name: &str| {
+        let o = obs.output(name).expect("observe output");
+        o.rows * o.cols
+    };
+    let obs_try = try_(BlockKind::Observe);
+    let slice = |id: TokenStream, len: usize| {
+        if len == 1 {
+            quote!(&[#id])
+        } else {
+            quote!(#id.as_slice())
+        }
+    };
+    let (gl, al) = (shape("gamma"), shape("Av"));
+    let obs_parts = [
+        quote!(&[morse]),
+        quote!(&[kinetic]),
+        slice(quote!(gamma), gl),
+        slice(quote!(av), al),
+        slice(quote!(az), al),
+    ];
+    let obs_check = if fallible(BlockKind::Observe) {
+        quote!()
+    } else {
+        quote!(finite("observe", &[#(#obs_parts),*])?;)
+    };
+    let control = if gl == 1 {
+        quote!(vec![gamma])
+    } else {
+        quote!(gamma.as_slice().to_vec())
+    };
+    let (res_v, res_z) = if al == 1 {
+        (quote!(av.abs()), quote!(az.abs()))
+    } else {
+        (quote!(av.norm()), quote!(az.norm()))
+    };
+    let lyap_try = try_(BlockKind::Lyapunov);
+    let lyap_check = if fallible(BlockKind::Lyapunov) {
+        quote!()
+    } else {
+        quote!(finite("lyapunov", &[&[w]])?;)
+    };
+    let cons = model
+        .block(BlockKind::Constraints)
+        .expect("constraints block");
+    let a_len = cons.output_len();
+    let cons_try = if fallible(BlockKind::Constraints) {
+        quote!(else { return })
+    } else {
+        quote!()
+    };
+    let apply = if a_len == 1 {
+        quote!(out[0] = a * w[0];)
+    } else {
+        quote!(out.copy_from_slice((a * SVector::from(*w)).as_slice());)
+    };
+    let cons_call = if fallible(BlockKind::Constraints) {
+        quote!(let Ok(a) = Self::constraints(self, q) #cons_try;)
+    } else {
+        quote!(let a = Self::constraints(self, q);)
+    };
+
+    let lu_helpers = if any_factor {
+        quote! {
+            /// An LU factorisation of a `K × K` matrix.
+            type Lu<const K: usize> = LU<f64, Const<K>, Const<K>>;
+
+            /// LU with partial pivoting; a pivot below `1e-13` of the largest entry means singular
+            /// (the test of the model's tape evaluator).
+            fn lu<const K: usize>(m: SMatrix<f64, K, K>, what: &'static str) -> Result<Lu<K>, SystemError>
+            where
+                Const<K>: DimMin<Const<K>, Output = Const<K>>,
+            {
+                let scale = m.amax().max(f64::MIN_POSITIVE);
+                let lu = m.lu();
+                if lu.u().diagonal().iter().all(|p| p.abs() > 1e-13 * scale) {
+                    Ok(lu)
+                } else {
+                    Err(SystemError::Singular { what })
+                }
+            }
+
+            /// `M⁻¹ b` with a factorisation from [`lu`].
+            fn solve<const K: usize>(lu: &Lu<K>, b: [f64; K], what: &'static str) -> Result<SVector<f64, K>, SystemError>
+            where
+                Const<K>: DimMin<Const<K>, Output = Const<K>>,
+            {
+                lu.solve(&SVector::from(b)).ok_or(SystemError::Singular { what })
+            }
+        }
+    } else {
+        quote!()
+    };
+    let lu_use = if any_factor {
+        quote!(
+            use ::nhpid::runtime::nalgebra::{Const, DimMin, linalg::LU};
+        )
+    } else {
+        quote!()
+    };
+
+    let body = quote! {
+        #struct_doc
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct #ty {
+            #(#field_docs pub #fields: f64,)*
+            /// Proportional gain `k_p`.
+            pub kp: f64,
+            /// Derivative gain `k_d`.
+            pub kd: f64,
+            /// Integral gain `k_i`.
+            pub ki: f64,
+            /// Constant disturbance covector on the plant, frame components.
+            pub disturbance: [f64; #nl],
+        }
+
+        impl Default for #ty {
+            /// The spec's parameter defaults and gains, no disturbance unless the spec sets one.
+            fn default() -> Self {
+                #ty {
+                    #(#fields2: #defaults,)*
+                    kp: #kp,
+                    kd: #kd,
+                    ki: #ki,
+                    disturbance: #dist_default,
+                }
+            }
+        }
+
+        impl #ty {
+            /// Dimension `n` of the configuration space (length of `v` and `z`).
+            pub const DIM: usize = #nl;
+            /// Number `m` of constraint one-forms.
+            pub const CONSTRAINTS: usize = #ml;
+            /// Length of the configuration array: scalars, then 9 row-major entries per rotation.
+            pub const CONFIG_LEN: usize = #cll;
+            /// Parameter names as `System::set_param` knows them: the spec's, then the gains.
+            pub const PARAMS: [&'static str; #np] = [#(#all_names),*];
+
+            #(#setters)*
+
+            #(#methods)*
+        }
+
+        impl System for #ty {
+            fn name(&self) -> &str {
+                #name_str
+            }
+
+            fn layout(&self) -> &Layout {
+                static LAYOUT: LazyLock<Layout> = LazyLock::new(|| Layout::new(vec![#(#factor_layouts),*], #ml));
+                &LAYOUT
+            }
+
+            fn params(&self) -> Vec<(String, f64)> {
+                let values = [#(#all_fields),*];
+                Self::PARAMS.iter().zip(values).map(|(n, x)| (n.to_string(), x)).collect()
+            }
+
+            fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
+                let slot = match name {
+                    #(#set_arms)*
+                    _ => {
+                        return Err(SystemError::UnknownParam {
+                            name: name.to_string(),
+                            known: Self::PARAMS.join(", "),
+                        });
+                    }
+                };
+                *slot = value;
+                Ok(())
+            }
+
+            fn disturbance(&self) -> Vec<f64> {
+                self.disturbance.to_vec()
+            }
+
+            fn set_disturbance(&mut self, frame_index: usize, value: f64) {
+                self.disturbance[frame_index] = value;
+            }
+
+            fn rhs(&self, q: &[f64], v: &[f64], z: &[f64], v_dot: &mut [f64], z_dot: &mut [f64]) -> Result<(), SystemError> {
+                let (v_dot_, z_dot_) = Self::rhs(self, #q_, #v_, #z_) #rhs_try;
+                #rhs_check
+                v_dot.copy_from_slice(v_dot_.as_slice());
+                z_dot.copy_from_slice(z_dot_.as_slice());
+                Ok(())
+            }
+
+            fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
+                let (morse, kinetic, gamma, av, az) = Self::observe(self, #q_, #v_, #z_) #obs_try;
+                #obs_check
+                Ok(Observation {
+                    morse,
+                    kinetic_energy: kinetic,
+                    control: #control,
+                    constraint_residual: #res_v,
+                    integral_residual: #res_z,
+                })
+            }
+
+            fn lyapunov(&self, q: &[f64], v: &[f64], z: &[f64], c: &LyapunovConstants) -> Result<f64, SystemError> {
+                let w = Self::lyapunov(self, #q_, #v_, #z_, c) #lyap_try;
+                #lyap_check
+                Ok(w)
+            }
+
+            fn constraint_apply(&self, q: &[f64], w: &[f64], out: &mut [f64]) {
+                let (Ok(q), Ok(w)) = (fixed(q), fixed::<#nl>(w)) else {
+                    return;
+                };
+                #cons_call
+                #apply
+            }
+        }
+
+        /// A slice as a fixed-size array; a wrong length is reported as the interpreter does.
+        fn fixed<const K: usize>(x: &[f64]) -> Result<&[f64; K], SystemError> {
+            x.try_into().map_err(|_| SystemError::NonFinite { what: "block inputs" })
+        }
+
+        /// A matrix from its rows (reads like the matrix it builds).
+        fn rows<const R: usize, const C: usize>(rows: [[f64; C]; R]) -> SMatrix<f64, R, C> {
+            SMatrix::from_fn(|i, j| rows[i][j])
+        }
+
+        /// `SystemError::NonFinite` unless every value is finite.
+        fn finite(what: &'static str, parts: &[&[f64]]) -> Result<(), SystemError> {
+            if parts.iter().all(|p| p.iter().all(|x| x.is_finite())) {
+                Ok(())
+            } else {
+                Err(SystemError::NonFinite { what })
+            }
+        }
+
+        #lu_helpers
+    };
+    let text = body.to_string();
+    let smatrix = if text.contains("SMatrix") {
+        quote!(SMatrix,)
+    } else {
+        quote!()
+    };
+    let mod_doc = format!(" The `{}` system of `{spec_label}`.", names.type_name);
+    let tokens = quote! {
+        #[doc = #mod_doc]
+        pub mod #module {
+            use ::nhpid::runtime::nalgebra::{#smatrix SVector};
+            #lu_use
+            use ::nhpid::runtime::{FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System, SystemError};
+            use std::sync::LazyLock;
+
+            #body
+        }
+
+        pub use #module::#ty;
+    };
+    Ok(SystemCode { tokens, blocks })
+}
