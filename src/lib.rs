@@ -21,6 +21,7 @@
 //! assert!(run.max_constraint_residual() < 1e-10);
 //! ```
 
+pub mod analysis;
 pub mod cli;
 pub mod interp;
 pub mod load;

@@ -1,9 +1,12 @@
 //! The `nhpid` command line: one module per subcommand, each a thin layer over the library.
 
+mod certify;
 mod check;
+mod critical;
 // EMIT-PENDING mod generate;
 mod overrides;
 mod simulate;
+mod sweep;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;
@@ -26,6 +29,12 @@ pub enum Command {
     // EMIT-PENDING Generate(generate::Args),
     /// Simulate the closed loop of a spec (tape-backed: no compile step).
     Simulate(simulate::Args),
+    /// Check the gains against the paper's theorem (λ, μ over a box) and its Lyapunov function.
+    Certify(certify::Args),
+    /// Find the D-critical set {P_D* dV = 0}: points, local dimension, minima of V on it.
+    Critical(critical::Args),
+    /// Monte Carlo sweep of initial conditions (and gains): basin of attraction, in shards.
+    Sweep(sweep::Args),
 }
 
 /// How projections are computed (overrides the spec's `option projection`).
@@ -85,6 +94,9 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Check(a) => check::run(a),
         // EMIT-PENDING Command::Generate(a) => generate::run(a),
         Command::Simulate(a) => simulate::run(a),
+        Command::Certify(a) => certify::run(a),
+        Command::Critical(a) => critical::run(a),
+        Command::Sweep(a) => sweep::run(a),
     };
     match result {
         Ok(code) => code,

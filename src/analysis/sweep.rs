@@ -1,0 +1,598 @@
+//! Monte Carlo sweeps of the basin of attraction: sample initial conditions (and gains), simulate,
+//! classify, in parallel and reproducibly, in mergeable shards.
+//!
+//! Sample `i` draws from its own generator, `ChaCha8Rng::seed_from_u64(seed)` on stream `i`, so
+//! the results do not depend on the thread count, the shard split or the order of evaluation;
+//! shard `I/N` runs the samples with `i ≡ I (mod N)`, and [`merge`] puts shards back together
+//! into exactly the report of one unsharded run.
+
+use super::AnalysisError;
+use super::certify::{CertifyOptions, default_constants, lambda_at, mu_at};
+use super::domain::{Domain, Range};
+use super::probe::Probe;
+use nhpid_runtime::{LyapunovConstants, Method, SimOptions, State, System, simulate};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use std::fmt::Write as _;
+
+/// The JSON format tag of sweep reports.
+pub const FORMAT: &str = "nhpid-sweep/1";
+
+/// How one sweep runs. Everything here (and the spec) identifies the sweep; shards of one sweep
+/// agree on all of it.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SweepOptions {
+    pub domain: Domain,
+    /// Parameters or gains sampled per run (`kp=LO:HI`).
+    pub gain_box: Vec<(String, Range)>,
+    pub samples: usize,
+    pub seed: u64,
+    pub t_end: f64,
+    /// Converged: `|P_{D*} dV| ≤ tol` and `|v| ≤ tol` at `t_end`.
+    pub tol: f64,
+    pub method: Option<Method>,
+    pub dt: f64,
+    pub rtol: f64,
+    pub atol: f64,
+    /// Report times per run (where `W` is monitored).
+    pub report_points: usize,
+    /// Constants of `W`; `None` derives them per sample from `λ`, `μ` and the sample's gains.
+    pub lyapunov: Option<LyapunovConstants>,
+    /// The `--set` overrides applied to the spec, as given (part of the sweep's identity).
+    pub sets: Vec<String>,
+}
+
+impl SweepOptions {
+    /// `samples` runs to `t = 20` over `domain`, seed 0, `tol = 1e-2`, default method with
+    /// `dt = 1e-2`, `rtol = 1e-6`, `atol = 1e-9`, 41 report times.
+    pub fn new(domain: Domain, samples: usize) -> SweepOptions {
+        SweepOptions {
+            domain,
+            gain_box: Vec::new(),
+            samples,
+            seed: 0,
+            t_end: 20.0,
+            tol: 1e-2,
+            method: None,
+            dt: 1e-2,
+            rtol: 1e-6,
+            atol: 1e-9,
+            report_points: 41,
+            lyapunov: None,
+            sets: Vec::new(),
+        }
+    }
+}
+
+/// Which samples a job runs: `i ≡ index (mod count)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    /// Parse `I/N` with `I < N`.
+    pub fn parse(s: &str) -> Result<Shard, String> {
+        let (i, n) = s
+            .split_once('/')
+            .ok_or_else(|| format!("`{s}`: expected I/N"))?;
+        let (index, count): (usize, usize) = (
+            i.trim()
+                .parse()
+                .map_err(|_| format!("`{s}`: I is not a number"))?,
+            n.trim()
+                .parse()
+                .map_err(|_| format!("`{s}`: N is not a number"))?,
+        );
+        if count == 0 || index >= count {
+            return Err(format!("`{s}`: need 0 ≤ I < N"));
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// On the D-critical set (within `tol`) and at rest at `t_end`.
+    Converged,
+    /// Not there by `t_end`.
+    NotConverged,
+    /// The integrator or the system failed.
+    Failed,
+}
+
+/// One sample's result.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SampleResult {
+    pub index: usize,
+    /// The sampled values, by [`SweepReport::dims`].
+    pub coords: Vec<f64>,
+    /// The sampled gains/parameters, in `gain_box` order.
+    pub gains: Vec<f64>,
+    pub outcome: Outcome,
+    /// `|P_{D*} dV|` at `t_end`.
+    pub residual: Option<f64>,
+    /// `|v|` at `t_end`.
+    pub speed: Option<f64>,
+    /// Whether `W` decreased monotonically over the report times.
+    pub w_monotone: Option<bool>,
+    pub error: Option<String>,
+}
+
+/// Counts of a sweep.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Summary {
+    pub total: usize,
+    pub converged: usize,
+    pub not_converged: usize,
+    pub failed: usize,
+    /// Runs (not failed) along which `W` decreased monotonically.
+    pub w_monotone: usize,
+}
+
+/// A sweep's (or one shard's) report: identity, summary, per-sample results.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SweepReport {
+    pub format: String,
+    pub spec: String,
+    /// FNV-1a 64 of the spec's text.
+    pub spec_hash: String,
+    pub system: String,
+    pub options: SweepOptions,
+    /// `λ` and `μ` (operator norm) over the configuration box, used for the derived `W`.
+    pub lambda_mu: (f64, f64),
+    /// Names of the sampled dimensions.
+    pub dims: Vec<String>,
+    /// `None` for a complete sweep.
+    pub shard: Option<Shard>,
+    pub summary: Summary,
+    pub results: Vec<SampleResult>,
+}
+
+/// FNV-1a 64 of a text, as 16 hex digits.
+pub fn spec_hash(source: &str) -> String {
+    let mut h: u64 = 0xcbf29ce484222325;
+    for b in source.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    format!("{h:016x}")
+}
+
+fn summarize(results: &[SampleResult]) -> Summary {
+    let mut s = Summary {
+        total: results.len(),
+        ..Default::default()
+    };
+    for r in results {
+        match r.outcome {
+            Outcome::Converged => s.converged += 1,
+            Outcome::NotConverged => s.not_converged += 1,
+            Outcome::Failed => s.failed += 1,
+        }
+        if r.w_monotone == Some(true) {
+            s.w_monotone += 1;
+        }
+    }
+    s
+}
+
+/// `(λ, μ_op)` over the configuration box, from a small deterministic search (100 samples, two
+/// refinements).
+pub fn quick_constants(probe: &Probe, domain: &Domain) -> (f64, f64) {
+    let mut o = CertifyOptions::new(domain.clone());
+    o.samples = 100;
+    o.refine = 2;
+    o.refine_iters = 100;
+    let l = super::certify::sup_of(probe, &o, 1, &|q| lambda_at(probe, q));
+    let m = super::certify::sup_of(probe, &o, 2, &|q| mu_at(probe, q).1);
+    (l.value, m.value)
+}
+
+/// Run a sweep (or the shard `shard` of it) on the current rayon pool (the probe is cloned for
+/// each worker). `progress` is called
+/// once per finished sample, from worker threads.
+pub fn sweep(
+    probe: Probe,
+    label: &str,
+    source: &str,
+    opts: &SweepOptions,
+    shard: Option<Shard>,
+    progress: Option<&(dyn Fn() + Sync)>,
+) -> Result<SweepReport, AnalysisError> {
+    let lambda_mu = quick_constants(&probe, &opts.domain);
+    let system = probe.system().name().to_string();
+    let mut base = probe;
+    for (name, r) in &opts.gain_box {
+        base.system_mut()
+            .set_param(name, r.lo)
+            .map_err(|e| AnalysisError::Invalid(format!("--gain-box: {e}")))?;
+    }
+    let indices: Vec<usize> = match shard {
+        Some(s) => (s.index..opts.samples).step_by(s.count).collect(),
+        None => (0..opts.samples).collect(),
+    };
+    // The tape system keeps its scratch in a `RefCell`: each worker gets its own clone.
+    let base = std::sync::Mutex::new(base);
+    let results: Vec<SampleResult> = indices
+        .par_iter()
+        .map_init(
+            || {
+                base.lock()
+                    .map(|b| b.clone())
+                    .unwrap_or_else(|e| e.into_inner().clone())
+            },
+            |p, &i| {
+                let r = run_sample(p, opts, lambda_mu, i);
+                if let Some(f) = progress {
+                    f();
+                }
+                r
+            },
+        )
+        .collect();
+    Ok(SweepReport {
+        format: FORMAT.to_string(),
+        spec: label.to_string(),
+        spec_hash: spec_hash(source),
+        system,
+        options: opts.clone(),
+        lambda_mu,
+        dims: opts.domain.dim_names(),
+        shard,
+        summary: summarize(&results),
+        results,
+    })
+}
+
+fn norm(x: &[f64]) -> f64 {
+    x.iter().map(|a| a * a).sum::<f64>().sqrt()
+}
+
+/// Simulate sample `index` of a sweep.
+pub fn run_sample(
+    probe: &mut Probe,
+    opts: &SweepOptions,
+    lambda_mu: (f64, f64),
+    index: usize,
+) -> SampleResult {
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+    rng.set_stream(index as u64);
+    let layout = probe.layout().clone();
+    let (q, vraw, coords) = opts.domain.sample(&layout, &mut rng);
+    let gains: Vec<f64> = opts
+        .gain_box
+        .iter()
+        .map(|(_, r)| r.lo + r.width() * rng.random::<f64>())
+        .collect();
+    let mut result = SampleResult {
+        index,
+        coords,
+        gains: gains.clone(),
+        outcome: Outcome::Failed,
+        residual: None,
+        speed: None,
+        w_monotone: None,
+        error: None,
+    };
+    for ((name, _), g) in opts.gain_box.iter().zip(&gains) {
+        if let Err(e) = probe.system_mut().set_param(name, *g) {
+            result.error = Some(e.to_string());
+            return result;
+        }
+    }
+    let v = if vraw.iter().any(|x| *x != 0.0) {
+        match probe.project(&q, &vraw) {
+            Ok(v) => v,
+            Err(e) => {
+                result.error = Some(e.to_string());
+                return result;
+            }
+        }
+    } else {
+        vraw
+    };
+    let n = layout.dim();
+    let x0 = State {
+        q,
+        v,
+        z: vec![0.0; n],
+    };
+    let [kp, kd, ki] = probe.gains();
+    let c = opts.lyapunov.unwrap_or_else(|| {
+        default_constants(
+            super::certify::Gains { kp, kd, ki },
+            lambda_mu.0,
+            lambda_mu.1,
+        )
+    });
+    let mut sim = SimOptions::new(opts.t_end)
+        .with_samples(opts.report_points.max(2))
+        .with_dt(opts.dt)
+        .with_tolerances(opts.rtol, opts.atol)
+        .with_max_steps(2_000_000)
+        .with_lyapunov(c);
+    if let Some(m) = opts.method {
+        sim = sim.with_method(m);
+    }
+    let traj = match simulate(probe.system(), &x0, &sim) {
+        Ok(t) => t,
+        Err(e) => {
+            result.error = Some(e.to_string());
+            return result;
+        }
+    };
+    let last = traj.last();
+    let residual = match probe.projected_gradient(&last.state.q) {
+        Ok((_, p)) => norm(&p),
+        Err(e) => {
+            result.error = Some(e.to_string());
+            return result;
+        }
+    };
+    let speed = norm(&last.state.v);
+    let ws: Vec<f64> = traj.samples.iter().filter_map(|s| s.lyapunov).collect();
+    result.w_monotone = Some(
+        ws.windows(2)
+            .all(|p| p[1] <= p[0] + 1e-9 * (1.0 + p[0].abs())),
+    );
+    result.residual = Some(residual);
+    result.speed = Some(speed);
+    result.outcome = if residual <= opts.tol && speed <= opts.tol {
+        Outcome::Converged
+    } else {
+        Outcome::NotConverged
+    };
+    result
+}
+
+/// Merge shard reports of one sweep into the report of the whole sweep. Fails unless they agree
+/// on the spec (hash), the options (seed, box, samples, …), and together cover every sample
+/// exactly once (a sample present twice must have the same result).
+pub fn merge(parts: Vec<SweepReport>) -> Result<SweepReport, AnalysisError> {
+    let mut it = parts.into_iter();
+    let mut first = it
+        .next()
+        .ok_or_else(|| AnalysisError::Merge("no reports given".into()))?;
+    let mut all = std::mem::take(&mut first.results);
+    for (k, p) in it.enumerate() {
+        let what = if p.format != first.format {
+            Some("format")
+        } else if p.spec_hash != first.spec_hash {
+            Some("spec (hash)")
+        } else if p.options.seed != first.options.seed {
+            Some("seed")
+        } else if p.options.samples != first.options.samples {
+            Some("sample count")
+        } else if p.options.domain != first.options.domain
+            || p.options.gain_box != first.options.gain_box
+        {
+            Some("box")
+        } else if p.options != first.options
+            || p.lambda_mu != first.lambda_mu
+            || p.dims != first.dims
+        {
+            Some("options")
+        } else {
+            None
+        };
+        if let Some(w) = what {
+            return Err(AnalysisError::Merge(format!(
+                "report {} differs from the first in its {w}: not the same sweep",
+                k + 2
+            )));
+        }
+        all.extend(p.results);
+    }
+    all.sort_by_key(|r| r.index);
+    let mut results: Vec<SampleResult> = Vec::with_capacity(all.len());
+    for r in all {
+        match results.last() {
+            Some(prev) if prev.index == r.index => {
+                if *prev != r {
+                    return Err(AnalysisError::Merge(format!(
+                        "sample {} appears twice with different results",
+                        r.index
+                    )));
+                }
+            }
+            _ => results.push(r),
+        }
+    }
+    let n = first.options.samples;
+    if results.len() != n || results.iter().enumerate().any(|(i, r)| r.index != i) {
+        let have: std::collections::HashSet<usize> = results.iter().map(|r| r.index).collect();
+        let missing: Vec<usize> = (0..n).filter(|i| !have.contains(i)).take(5).collect();
+        return Err(AnalysisError::Merge(format!(
+            "the reports cover {} of {n} samples (missing e.g. {missing:?})",
+            have.len()
+        )));
+    }
+    first.shard = None;
+    first.summary = summarize(&results);
+    first.results = results;
+    Ok(first)
+}
+
+/// The text summary of a report.
+pub fn report(r: &SweepReport, elapsed: Option<std::time::Duration>) -> String {
+    let s = &r.summary;
+    let mut out = String::new();
+    let pct = |k: usize| 100.0 * k as f64 / s.total.max(1) as f64;
+    let _ = writeln!(
+        out,
+        "sweep {} ({}): {} samples{}, seed {}, t_end {}",
+        r.system,
+        r.spec,
+        s.total,
+        match r.shard {
+            Some(sh) => format!(
+                " (shard {}/{} of {})",
+                sh.index, sh.count, r.options.samples
+            ),
+            None => String::new(),
+        },
+        r.options.seed,
+        r.options.t_end
+    );
+    let _ = writeln!(out, "  box: {}", r.options.domain.describe().join(", "));
+    for (name, g) in &r.options.gain_box {
+        let _ = writeln!(out, "  gain box: {name} ∈ [{}, {}]", g.lo, g.hi);
+    }
+    let _ = writeln!(
+        out,
+        "  converged      {:>8}  ({:.1}%)   |P_D* dV| ≤ {} and |v| ≤ {} at t_end",
+        s.converged,
+        pct(s.converged),
+        r.options.tol,
+        r.options.tol
+    );
+    let _ = writeln!(
+        out,
+        "  not converged  {:>8}  ({:.1}%)",
+        s.not_converged,
+        pct(s.not_converged)
+    );
+    let _ = writeln!(
+        out,
+        "  failed         {:>8}  ({:.1}%)",
+        s.failed,
+        pct(s.failed)
+    );
+    let runs = s.total - s.failed;
+    let _ = writeln!(
+        out,
+        "  W monotonically decreasing along {} of {} runs ({:.1}%)",
+        s.w_monotone,
+        runs,
+        100.0 * s.w_monotone as f64 / runs.max(1) as f64
+    );
+    if let Some(e) = elapsed {
+        let _ = writeln!(
+            out,
+            "  {:.2} s, {:.0} samples/s",
+            e.as_secs_f64(),
+            s.total as f64 / e.as_secs_f64().max(1e-9)
+        );
+    }
+    out
+}
+
+/// An SVG scatter plot of the sampled initial values of two dimensions, coloured by outcome.
+pub fn svg(r: &SweepReport, x: usize, y: usize) -> String {
+    let (w, h, m) = (560.0, 520.0, 60.0);
+    let range = |d: usize| {
+        let (lo, hi) = r
+            .results
+            .iter()
+            .filter_map(|s| s.coords.get(d))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(*v), b.max(*v))
+            });
+        if lo.is_finite() && hi > lo {
+            (lo, hi)
+        } else {
+            (lo.min(0.0) - 1.0, hi.max(0.0) + 1.0)
+        }
+    };
+    let (x0, x1) = range(x);
+    let (y0, y1) = range(y);
+    let px = |v: f64| m + (v - x0) / (x1 - x0) * (w - 2.0 * m);
+    let py = |v: f64| h - m - (v - y0) / (y1 - y0) * (h - 2.0 * m);
+    let name = |d: usize| r.dims.get(d).cloned().unwrap_or_else(|| format!("dim {d}"));
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">"#
+    );
+    let _ = writeln!(s, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
+    let _ = writeln!(
+        s,
+        r#"<text x="{}" y="24" text-anchor="middle" font-size="14">{}: outcome by initial condition ({} samples)</text>"#,
+        w / 2.0,
+        escape(&r.system),
+        r.results.len()
+    );
+    let _ = writeln!(
+        s,
+        r#"<rect x="{m}" y="{m}" width="{}" height="{}" fill="none" stroke="black"/>"#,
+        w - 2.0 * m,
+        h - 2.0 * m
+    );
+    for (v, anchor, xx) in [(x0, "start", m), (x1, "end", w - m)] {
+        let _ = writeln!(
+            s,
+            r#"<text x="{xx}" y="{}" text-anchor="{anchor}">{v:.3}</text>"#,
+            h - m + 16.0
+        );
+    }
+    for (v, yy) in [(y0, h - m), (y1, m + 10.0)] {
+        let _ = writeln!(
+            s,
+            r#"<text x="{}" y="{yy}" text-anchor="end">{v:.3}</text>"#,
+            m - 4.0
+        );
+    }
+    let _ = writeln!(
+        s,
+        r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
+        w / 2.0,
+        h - m + 34.0,
+        escape(&name(x))
+    );
+    let _ = writeln!(
+        s,
+        r#"<text x="18" y="{}" text-anchor="middle" transform="rotate(-90 18 {})">{}</text>"#,
+        h / 2.0,
+        h / 2.0,
+        escape(&name(y))
+    );
+    let colour = |o: Outcome| match o {
+        Outcome::Converged => "#2a9d3a",
+        Outcome::NotConverged => "#e08a00",
+        Outcome::Failed => "#c0202a",
+    };
+    for res in &r.results {
+        if let (Some(a), Some(b)) = (res.coords.get(x), res.coords.get(y)) {
+            let _ = writeln!(
+                s,
+                r#"<circle cx="{:.2}" cy="{:.2}" r="2.5" fill="{}" fill-opacity="0.8"/>"#,
+                px(*a),
+                py(*b),
+                colour(res.outcome)
+            );
+        }
+    }
+    let sm = &r.summary;
+    for (k, (o, label)) in [
+        (Outcome::Converged, format!("converged ({})", sm.converged)),
+        (
+            Outcome::NotConverged,
+            format!("not converged ({})", sm.not_converged),
+        ),
+        (Outcome::Failed, format!("failed ({})", sm.failed)),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let xx = m + 10.0 + 160.0 * k as f64;
+        let _ = writeln!(
+            s,
+            r#"<circle cx="{xx}" cy="44" r="4" fill="{}"/>"#,
+            colour(o)
+        );
+        let _ = writeln!(s, r#"<text x="{}" y="48">{}</text>"#, xx + 8.0, label);
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}

@@ -1,0 +1,143 @@
+//! `nhpid certify SPEC`: the paper's gain certificate (λ, μ, theorem `thmcldinv`) and a direct
+//! check of its Lyapunov function.
+
+use super::overrides::{apply_overrides, parse_override};
+use super::{CliError, Override, Route, print_warnings};
+use crate::analysis::certify::{self, CertifyOptions};
+use crate::analysis::domain::{Range, parse_range};
+use crate::analysis::{Domain, Probe};
+use crate::interp::{TapeSystem, initial_state};
+use crate::load::{Loaded, model_from_path_with};
+use nhpid_model::ModelOptions;
+use nhpid_runtime::{LyapunovConstants, State, System};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The spec file (`.nhpid`).
+    pub spec: PathBuf,
+    /// Range of a coordinate in χ₀: NAME=LO:HI (default ±2 for R, [-π, π] for S1; a rotation
+    /// Q=0:ANGLE samples a ball of that angle instead of the whole group).
+    #[arg(long = "box", value_name = "NAME=LO:HI", value_parser = parse_range)]
+    pub boxes: Vec<(String, Range)>,
+    /// Override a parameter, gain or initial value: NAME=VALUE.
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_override)]
+    pub set: Vec<Override>,
+    /// Deterministic samples of χ₀ for each supremum.
+    #[arg(long, default_value_t = 300)]
+    pub samples: usize,
+    /// Nelder–Mead refinements from the best samples.
+    #[arg(long, default_value_t = 4)]
+    pub refine: usize,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Constants of W for the direct check (default: derived from the proof).
+    #[arg(long, value_delimiter = ',', value_name = "A,B,G,S")]
+    pub lyapunov: Vec<f64>,
+    /// Also check the theorem with claimed constants LAMBDA,MU (the paper's unicycle: 4,1).
+    #[arg(long, value_delimiter = ',', value_name = "LAMBDA,MU")]
+    pub compare: Vec<f64>,
+    /// Samples of χ₀ × D × D for the direct check.
+    #[arg(long, default_value_t = 200)]
+    pub direct_samples: usize,
+    /// Largest metric norm of the sampled velocities and integral errors.
+    #[arg(long, default_value_t = 1.0)]
+    pub radius: f64,
+    /// Simulated runs for the direct check.
+    #[arg(long, default_value_t = 3)]
+    pub runs: usize,
+    /// Final time of those runs.
+    #[arg(long, default_value_t = 10.0)]
+    pub t_end: f64,
+    /// Print the certificate as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Projection route of the model.
+    #[arg(long, value_enum)]
+    pub route: Option<Route>,
+}
+
+/// Load a spec, compile its tapes and apply `--set` overrides (shared by the analysis commands).
+pub(super) fn setup(
+    spec: &Path,
+    route: Option<Route>,
+    set: &[Override],
+) -> Result<(Loaded, Probe, State), CliError> {
+    let options = ModelOptions {
+        route: route.and_then(Route::to_model),
+        ..Default::default()
+    };
+    let loaded = model_from_path_with(spec, &options)?;
+    print_warnings(&loaded);
+    let mut sys = TapeSystem::new(&loaded.model)
+        .map_err(|e| CliError::new(format!("cannot compile the model's tapes: {e}")))?;
+    let mut x0 = initial_state(&loaded.model.system);
+    apply_overrides(&mut sys, &mut x0, set).map_err(CliError::new)?;
+    Ok((loaded, Probe::from_system(sys), x0))
+}
+
+pub(super) fn domain(
+    probe: &Probe,
+    boxes: &[(String, Range)],
+    velocities: bool,
+) -> Result<Domain, CliError> {
+    Domain::with_ranges(probe.system().layout(), boxes, velocities)
+        .map_err(|e| CliError::new(e.to_string()))
+}
+
+/// The options `run` derives from the arguments.
+pub fn options(args: &Args, probe: &Probe) -> Result<CertifyOptions, CliError> {
+    count("--lyapunov", &args.lyapunov, 4)?;
+    count("--compare", &args.compare, 2)?;
+    let mut o = CertifyOptions::new(domain(probe, &args.boxes, false)?);
+    o.samples = args.samples.max(1);
+    o.refine = args.refine;
+    o.seed = args.seed;
+    o.direct_samples = args.direct_samples;
+    o.radius = args.radius;
+    o.runs = args.runs;
+    o.t_end = args.t_end;
+    if let [alpha, beta, gamma, sigma] = args.lyapunov[..] {
+        o.lyapunov = Some(LyapunovConstants {
+            alpha,
+            beta,
+            gamma,
+            sigma,
+        });
+    }
+    if let [l, m] = args.compare[..] {
+        o.compare = Some((l, m));
+    }
+    Ok(o)
+}
+
+/// A comma-separated option must have exactly `k` values when given.
+pub(super) fn count<T>(what: &str, xs: &[T], k: usize) -> Result<(), CliError> {
+    if xs.is_empty() || xs.len() == k {
+        Ok(())
+    } else {
+        Err(CliError::new(format!(
+            "{what} takes {k} comma-separated values, got {}",
+            xs.len()
+        )))
+    }
+}
+
+pub fn run(args: Args) -> Result<ExitCode, CliError> {
+    let (_, probe, x0) = setup(&args.spec, args.route, &args.set)?;
+    let opts = options(&args, &probe)?;
+    let cert = certify::certify(&probe, &x0, &opts).map_err(|e| CliError::new(e.to_string()))?;
+    if args.json {
+        let s = serde_json::to_string_pretty(&cert).map_err(|e| CliError::new(e.to_string()))?;
+        println!("{s}");
+    } else {
+        print!("{}", certify::report(&cert));
+    }
+    // Exit status 2: the spec's gains do not satisfy the theorem (with μ = μ_op).
+    Ok(if cert.check.pass {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(2)
+    })
+}

@@ -1,0 +1,205 @@
+//! `nhpid sweep SPEC --samples N`: Monte Carlo over initial conditions (and gains), in parallel,
+//! reproducible from the seed, in mergeable shards (`--shard I/N`, then `--merge FILES...`).
+
+use super::certify::{count, domain, setup};
+use super::overrides::parse_override;
+use super::simulate::MethodArg;
+use super::{CliError, Override, Route};
+use crate::analysis::domain::{Range, parse_range};
+use crate::analysis::sweep::{self, Shard, SweepOptions, SweepReport};
+use nhpid_runtime::{LyapunovConstants, Method};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The spec file (`.nhpid`); not needed with `--merge`.
+    #[arg(required_unless_present = "merge")]
+    pub spec: Option<PathBuf>,
+    /// Number of samples of the whole sweep (a shard runs its share).
+    #[arg(long, default_value_t = 100)]
+    pub samples: usize,
+    /// Range of a coordinate or frame velocity: NAME=LO:HI (velocities are projected onto D).
+    #[arg(long = "box", value_name = "NAME=LO:HI", value_parser = parse_range)]
+    pub boxes: Vec<(String, Range)>,
+    /// Range of a gain or parameter sampled per run: NAME=LO:HI (e.g. kp=5:40).
+    #[arg(long = "gain-box", value_name = "NAME=LO:HI", value_parser = parse_range)]
+    pub gain_box: Vec<(String, Range)>,
+    /// Override a parameter or gain: NAME=VALUE.
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_override)]
+    pub set: Vec<Override>,
+    #[arg(long, default_value_t = 20.0)]
+    pub t_end: f64,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Run only the samples with index ≡ I (mod N).
+    #[arg(long, value_name = "I/N", value_parser = Shard::parse)]
+    pub shard: Option<Shard>,
+    /// Converged: |P_D* dV| ≤ TOL and |v| ≤ TOL at t_end.
+    #[arg(long, default_value_t = 1e-2)]
+    pub tol: f64,
+    /// Integrator (default: dopri5 on vector spaces, lie4 with a rotation factor).
+    #[arg(long, value_enum)]
+    pub method: Option<MethodArg>,
+    #[arg(long, default_value_t = 1e-2)]
+    pub dt: f64,
+    #[arg(long, default_value_t = 1e-6)]
+    pub rtol: f64,
+    #[arg(long, default_value_t = 1e-9)]
+    pub atol: f64,
+    /// Constants of the monitored W (default: derived from λ, μ and each sample's gains).
+    #[arg(long, value_delimiter = ',', value_name = "A,B,G,S")]
+    pub lyapunov: Vec<f64>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Write the report (summary and per-sample results) as JSON.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Write a scatter plot of the sampled initial conditions, coloured by outcome.
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
+    /// The two sampled dimensions plotted (default: the first two).
+    #[arg(long, value_delimiter = ',', value_name = "X,Y")]
+    pub axes: Vec<String>,
+    /// Merge shard reports (JSON files of one sweep) instead of running.
+    #[arg(long, num_args = 1.., value_name = "FILES")]
+    pub merge: Vec<PathBuf>,
+}
+
+fn method(m: MethodArg) -> Method {
+    match m {
+        MethodArg::Rk4 => Method::Rk4,
+        MethodArg::Dopri5 => Method::Dopri5,
+        MethodArg::Lie4 => Method::Lie4,
+    }
+}
+
+/// The sweep options the arguments describe, for a loaded probe.
+pub fn options(args: &Args, probe: &crate::analysis::Probe) -> Result<SweepOptions, CliError> {
+    count("--lyapunov", &args.lyapunov, 4)?;
+    count("--axes", &args.axes, 2)?;
+    let mut o = SweepOptions::new(domain(probe, &args.boxes, true)?, args.samples);
+    o.gain_box = args.gain_box.clone();
+    o.seed = args.seed;
+    o.t_end = args.t_end;
+    o.tol = args.tol;
+    o.method = args.method.map(method);
+    o.dt = args.dt;
+    o.rtol = args.rtol;
+    o.atol = args.atol;
+    if let [alpha, beta, gamma, sigma] = args.lyapunov[..] {
+        o.lyapunov = Some(LyapunovConstants {
+            alpha,
+            beta,
+            gamma,
+            sigma,
+        });
+    }
+    o.sets = args.set.iter().map(|s| format!("{s:?}")).collect();
+    Ok(o)
+}
+
+pub fn run(args: Args) -> Result<ExitCode, CliError> {
+    let started = std::time::Instant::now();
+    let (report, elapsed) = if !args.merge.is_empty() {
+        let parts = args
+            .merge
+            .iter()
+            .map(|p| read_report(p))
+            .collect::<Result<Vec<_>, _>>()?;
+        (
+            sweep::merge(parts).map_err(|e| CliError::new(e.to_string()))?,
+            None,
+        )
+    } else {
+        let spec = args
+            .spec
+            .as_deref()
+            .expect("clap requires SPEC without --merge");
+        let (loaded, probe, _) = setup(spec, None::<Route>, &args.set)?;
+        let opts = options(&args, &probe)?;
+        let count = match args.shard {
+            Some(s) => (s.index..opts.samples).step_by(s.count).count(),
+            None => opts.samples,
+        };
+        let bar = progress_bar(count as u64);
+        let tick = || {
+            if let Some(b) = &bar {
+                b.inc(1);
+            }
+        };
+        let run = move || {
+            sweep::sweep(
+                probe,
+                &loaded.label,
+                &loaded.source,
+                &opts,
+                args.shard,
+                Some(&tick),
+            )
+        };
+        let report = match args.threads {
+            Some(n) => rayon::ThreadPoolBuilder::new()
+                .num_threads(n.max(1))
+                .build()
+                .map_err(|e| CliError::new(format!("cannot start {n} threads: {e}")))?
+                .install(run),
+            None => run(),
+        }
+        .map_err(|e| CliError::new(e.to_string()))?;
+        if let Some(b) = &bar {
+            b.finish_and_clear();
+        }
+        (report, Some(started.elapsed()))
+    };
+    if let Some(p) = &args.json {
+        let s = serde_json::to_string(&report).map_err(|e| CliError::new(e.to_string()))?;
+        write(p, &(s + "\n"))?;
+    }
+    if let Some(p) = &args.svg {
+        let index = |name: &str| {
+            report.dims.iter().position(|d| d == name).ok_or_else(|| {
+                CliError::new(format!(
+                    "--axes {name}: not a sampled dimension; have {}",
+                    report.dims.join(", ")
+                ))
+            })
+        };
+        let (x, y) = match &args.axes[..] {
+            [a, b] => (index(a)?, index(b)?),
+            _ => (0, 1.min(report.dims.len().saturating_sub(1))),
+        };
+        write(p, &sweep::svg(&report, x, y))?;
+    }
+    print!("{}", sweep::report(&report, elapsed));
+    Ok(ExitCode::SUCCESS)
+}
+
+fn read_report(p: &Path) -> Result<SweepReport, CliError> {
+    let text = std::fs::read_to_string(p)
+        .map_err(|e| CliError::new(format!("cannot read {}: {e}", p.display())))?;
+    serde_json::from_str(&text)
+        .map_err(|e| CliError::new(format!("{}: not a sweep report: {e}", p.display())))
+}
+
+fn write(p: &Path, s: &str) -> Result<(), CliError> {
+    if let Some(dir) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::new(format!("cannot create {}: {e}", dir.display())))?;
+    }
+    std::fs::write(p, s).map_err(|e| CliError::new(format!("cannot write {}: {e}", p.display())))
+}
+
+fn progress_bar(n: u64) -> Option<indicatif::ProgressBar> {
+    if !std::io::stderr().is_terminal() || std::env::var_os("CI").is_some() {
+        return None;
+    }
+    let b = indicatif::ProgressBar::new(n);
+    if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} samples {eta}")
+    {
+        b.set_style(style);
+    }
+    Some(b)
+}
