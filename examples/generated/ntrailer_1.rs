@@ -2,11 +2,10 @@
 
 /// The `Ntrailer1` system of `specs/ntrailer/ntrailer_1.nhpid`.
 pub mod ntrailer1 {
-    use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::nalgebra::{Const, DimMin, linalg::LU};
+    use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::{
-        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System,
-        SystemError,
+        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System, SystemError,
     };
     use std::sync::LazyLock;
 
@@ -92,7 +91,10 @@ pub mod ntrailer1 {
 
         /// With the constant disturbance covector (frame components) set to `disturbance`.
         pub fn with_disturbance(self, disturbance: [f64; 4]) -> Self {
-            Ntrailer1 { disturbance, ..self }
+            Ntrailer1 {
+                disturbance,
+                ..self
+            }
         }
 
         /// The metric `G(q)` (the inertia tensor 𝕀) in the frame.
@@ -136,10 +138,10 @@ pub mod ntrailer1 {
                 d * m * (dth1 * dth1) * c_th1,
                 d * m * (dth1 * dth1) * s_th1,
                 0.0,
-                0.5
-                    * (2.0 * d * m * dth1 * dx * c_th1 + 2.0 * d * m * dth1 * dy * s_th1
-                        - (d * m * dth1 * dy * s_th1 + d * m * dth1 * dx * c_th1
-                            + dth1 * (d * m * dx * c_th1 + d * m * dy * s_th1))),
+                0.5 * (2.0 * d * m * dth1 * dx * c_th1 + 2.0 * d * m * dth1 * dy * s_th1
+                    - (d * m * dth1 * dy * s_th1
+                        + d * m * dth1 * dx * c_th1
+                        + dth1 * (d * m * dx * c_th1 + d * m * dy * s_th1))),
             ])
         }
 
@@ -159,7 +161,12 @@ pub mod ntrailer1 {
             let c_th1 = th1.cos();
             rows([
                 [s_th0, -c_th0, 0.0, 0.0],
-                [s_th1, -c_th1, 0.0, d * (s_th1 * s_th1) + d * (c_th1 * c_th1)],
+                [
+                    s_th1,
+                    -c_th1,
+                    0.0,
+                    d * (s_th1 * s_th1) + d * (c_th1 * c_th1),
+                ],
             ])
         }
 
@@ -212,10 +219,8 @@ pub mod ntrailer1 {
         pub fn projections(
             &self,
             q: &[f64; 4],
-        ) -> Result<
-            (SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>),
-            SystemError,
-        > {
+        ) -> Result<(SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>), SystemError>
+        {
             let th0 = q[2];
             let th1 = q[3];
             let d = self.d;
@@ -263,8 +268,8 @@ pub mod ntrailer1 {
             let t_c21dd1 = 2.0 * kinv3[1] * m - kinv3[3] * d * m * c_th1;
             let t_cc97f1 = t_87c30c + kinv[3] * t_6154fb - kinv[1] * d * m * c_th1;
             let t_403aa2 = kinv2[3] * t_6154fb + kinv2[0] * d * m * s_th1 - t_f31174;
-            let t_ce3979 = kinv3[3] * t_6154fb + kinv3[0] * d * m * s_th1
-                - kinv3[1] * d * m * c_th1;
+            let t_ce3979 =
+                kinv3[3] * t_6154fb + kinv3[0] * d * m * s_th1 - kinv3[1] * d * m * c_th1;
             let t_52ac51 = kinv4[3] * t_6154fb + t_728955 - t_2cbb3e;
             let p_d = rows([
                 [
@@ -283,8 +288,7 @@ pub mod ntrailer1 {
                     2.0 * kinv[2] * m + kinv4[2] * d * m * s_th1,
                     2.0 * kinv2[2] * m - kinv4[2] * d * m * c_th1,
                     kinv3[2] * j,
-                    kinv[2] * d * m * s_th1 + kinv4[2] * t_6154fb
-                        - kinv2[2] * d * m * c_th1,
+                    kinv[2] * d * m * s_th1 + kinv4[2] * t_6154fb - kinv2[2] * d * m * c_th1,
                 ],
                 [
                     2.0 * kinv[3] * m + t_f75478,
@@ -322,7 +326,12 @@ pub mod ntrailer1 {
                     -t_c21dd1,
                     -(2.0 * kinv4[1] * m - t_19d60b),
                 ],
-                [-(kinv[2] * j), -(kinv2[2] * j), 1.0 - kinv3[2] * j, -(kinv4[2] * j)],
+                [
+                    -(kinv[2] * j),
+                    -(kinv2[2] * j),
+                    1.0 - kinv3[2] * j,
+                    -(kinv4[2] * j),
+                ],
                 [-t_cc97f1, -t_403aa2, -t_ce3979, 1.0 - t_52ac51],
             ]);
             finite(
@@ -473,43 +482,60 @@ pub mod ntrailer1 {
             let t_6622ae = kinv4[5] * dth1 * s_th1 + kinv4[4] * dth0 * s_th0;
             let t_1dc214 = kinv[3] * dth0 * c_th0 + kinv2[3] * dth0 * s_th0;
             let t_09b896 = kinv2[3] * dth1 * s_th1 + kinv[3] * dth1 * c_th1;
-            let t_8638e1 = kinv4[3] * kinv[0] * d * m * dth1 * c_th1 + kinv[0] * t_204e95
+            let t_8638e1 = kinv4[3] * kinv[0] * d * m * dth1 * c_th1
+                + kinv[0] * t_204e95
                 + kinv[3] * (t_b28f19 + t_eae854)
-                + kinv4[3] * kinv[1] * d * m * dth1 * s_th1 + kinv[1] * t_6622ae
-                + kinv[4] * t_1dc214 + kinv[5] * t_09b896;
+                + kinv4[3] * kinv[1] * d * m * dth1 * s_th1
+                + kinv[1] * t_6622ae
+                + kinv[4] * t_1dc214
+                + kinv[5] * t_09b896;
             let t_936f79 = kinv[0] * dth1 * c_th1 + kinv2[0] * dth1 * s_th1;
             let t_07aae6 = kinv[4] * dth0 * c_th0 + kinv[5] * dth1 * c_th1;
             let t_aa94c6 = kinv[4] * dth0 * s_th0 + kinv[5] * dth1 * s_th1;
             let t_cbf119 = kinv[0] * d * m * dth1 * c_th1;
             let t_5b6e22 = kinv2[0] * dth0 * s_th0 + kinv[0] * dth0 * c_th0;
-            let t_54f72a = kinv4[0] * kinv[1] * d * m * dth1 * s_th1 + kinv[5] * t_936f79
-                + kinv[0] * t_07aae6 + kinv[1] * t_aa94c6
+            let t_54f72a = kinv4[0] * kinv[1] * d * m * dth1 * s_th1
+                + kinv[5] * t_936f79
+                + kinv[0] * t_07aae6
+                + kinv[1] * t_aa94c6
                 + kinv[3] * (t_cbf119 + kinv2[0] * d * m * dth1 * s_th1)
-                + kinv4[0] * kinv[0] * d * m * dth1 * c_th1 + kinv[4] * t_5b6e22;
+                + kinv4[0] * kinv[0] * d * m * dth1 * c_th1
+                + kinv[4] * t_5b6e22;
             let t_6bccc3 = d * m * dx * c_th1 + d * m * dy * s_th1;
             let t_d2916b = ginv[1] * d * m * dth1 * s_th1
-                + ginv[0] * d * m * dth1 * c_th1 + 0.5 * ginv[3] * (t_6bccc3 - t_6bccc3);
+                + ginv[0] * d * m * dth1 * c_th1
+                + 0.5 * ginv[3] * (t_6bccc3 - t_6bccc3);
             let t_8a1db8 = kinv4[3] * d * m * s_th1 + 2.0 * kinv4[0] * m;
-            let t_0b4bbd = kinv2[1] * t_6622ae + kinv2[0] * t_204e95
+            let t_0b4bbd = kinv2[1] * t_6622ae
+                + kinv2[0] * t_204e95
                 + kinv2[0] * kinv4[3] * d * m * dth1 * c_th1
                 + kinv2[1] * kinv4[3] * d * m * dth1 * s_th1
-                + kinv2[3] * (t_b28f19 + t_eae854) + kinv2[5] * t_09b896
+                + kinv2[3] * (t_b28f19 + t_eae854)
+                + kinv2[5] * t_09b896
                 + kinv2[4] * t_1dc214;
-            let t_ed9c56 = kinv2[4] * t_5b6e22 + kinv2[5] * t_936f79
+            let t_ed9c56 = kinv2[4] * t_5b6e22
+                + kinv2[5] * t_936f79
                 + kinv2[0] * kinv4[0] * d * m * dth1 * c_th1
                 + kinv2[1] * kinv4[0] * d * m * dth1 * s_th1
                 + kinv2[3] * (t_cbf119 + kinv2[0] * d * m * dth1 * s_th1)
-                + kinv2[0] * t_07aae6 + kinv2[1] * t_aa94c6;
+                + kinv2[0] * t_07aae6
+                + kinv2[1] * t_aa94c6;
             let t_b98355 = ginv2[1] * d * m * dth1 * s_th1
                 + ginv2[0] * d * m * dth1 * c_th1
                 + 0.5 * ginv2[3] * (t_6bccc3 - t_6bccc3);
             let t_bd780c = kinv3[3] * (t_cbf119 + kinv2[0] * d * m * dth1 * s_th1)
-                + kinv3[1] * kinv4[0] * d * m * dth1 * s_th1 + kinv3[5] * t_936f79
-                + kinv3[1] * t_aa94c6 + kinv3[4] * t_5b6e22 + kinv3[0] * t_07aae6
+                + kinv3[1] * kinv4[0] * d * m * dth1 * s_th1
+                + kinv3[5] * t_936f79
+                + kinv3[1] * t_aa94c6
+                + kinv3[4] * t_5b6e22
+                + kinv3[0] * t_07aae6
                 + kinv3[0] * kinv4[0] * d * m * dth1 * c_th1;
-            let t_d3dcfc = kinv3[0] * t_204e95 + kinv3[3] * (t_b28f19 + t_eae854)
-                + kinv3[1] * t_6622ae + kinv3[4] * t_1dc214
-                + kinv3[0] * kinv4[3] * d * m * dth1 * c_th1 + kinv3[5] * t_09b896
+            let t_d3dcfc = kinv3[0] * t_204e95
+                + kinv3[3] * (t_b28f19 + t_eae854)
+                + kinv3[1] * t_6622ae
+                + kinv3[4] * t_1dc214
+                + kinv3[0] * kinv4[3] * d * m * dth1 * c_th1
+                + kinv3[5] * t_09b896
                 + kinv3[1] * kinv4[3] * d * m * dth1 * s_th1;
             let t_04039a = ginv3[1] * d * m * dth1 * s_th1
                 + 0.5 * ginv3[3] * (t_6bccc3 - t_6bccc3)
@@ -517,50 +543,62 @@ pub mod ntrailer1 {
             let t_b72209 = ginv4[0] * d * m * dth1 * c_th1
                 + ginv4[1] * d * m * dth1 * s_th1
                 + 0.5 * ginv4[3] * (t_6bccc3 - t_6bccc3);
-            let t_a0e3d9 = kinv4[5] * t_09b896 + kinv4[3] * (t_b28f19 + t_eae854)
+            let t_a0e3d9 = kinv4[5] * t_09b896
+                + kinv4[3] * (t_b28f19 + t_eae854)
                 + kinv4[1] * kinv4[3] * d * m * dth1 * s_th1
-                + kinv4[0] * kinv4[3] * d * m * dth1 * c_th1 + kinv4[4] * t_1dc214
-                + kinv4[0] * t_204e95 + kinv4[1] * t_6622ae;
+                + kinv4[0] * kinv4[3] * d * m * dth1 * c_th1
+                + kinv4[4] * t_1dc214
+                + kinv4[0] * t_204e95
+                + kinv4[1] * t_6622ae;
             let t_50647a = kinv4[0] * t_07aae6
                 + kinv4[3] * (t_cbf119 + kinv2[0] * d * m * dth1 * s_th1)
-                + kinv4[5] * t_936f79 + kinv4[0] * kinv4[1] * d * m * dth1 * s_th1
-                + d * m * dth1 * (kinv4[0] * kinv4[0]) * c_th1 + kinv4[1] * t_aa94c6
+                + kinv4[5] * t_936f79
+                + kinv4[0] * kinv4[1] * d * m * dth1 * s_th1
+                + d * m * dth1 * (kinv4[0] * kinv4[0]) * c_th1
+                + kinv4[1] * t_aa94c6
                 + kinv4[4] * t_5b6e22;
             let t_7faf1f = kinv2[4] * dth0 * c_th0 + kinv2[5] * dth1 * c_th1;
             let t_0ccfb3 = kinv2[5] * dth1 * s_th1 + kinv2[4] * dth0 * s_th0;
             let t_3872ad = kinv[1] * dth0 * c_th0 + kinv2[1] * dth0 * s_th0;
             let t_064bf6 = kinv2[1] * d * m * dth1 * s_th1;
             let t_e56cd7 = kinv2[1] * dth1 * s_th1 + kinv[1] * dth1 * c_th1;
-            let t_e701da = kinv[0] * t_7faf1f + kinv[1] * t_0ccfb3
-                + kinv4[1] * kinv[1] * d * m * dth1 * s_th1 + kinv[4] * t_3872ad
+            let t_e701da = kinv[0] * t_7faf1f
+                + kinv[1] * t_0ccfb3
+                + kinv4[1] * kinv[1] * d * m * dth1 * s_th1
+                + kinv[4] * t_3872ad
                 + kinv[3] * (t_064bf6 + kinv[1] * d * m * dth1 * c_th1)
-                + kinv4[1] * kinv[0] * d * m * dth1 * c_th1 + kinv[5] * t_e56cd7;
+                + kinv4[1] * kinv[0] * d * m * dth1 * c_th1
+                + kinv[5] * t_e56cd7;
             let t_d4b58c = 2.0 * kinv4[1] * m - kinv4[3] * d * m * c_th1;
-            let t_bba0ff = kinv2[0] * t_7faf1f + kinv2[4] * t_3872ad
+            let t_bba0ff = kinv2[0] * t_7faf1f
+                + kinv2[4] * t_3872ad
                 + kinv2[1] * kinv4[1] * d * m * dth1 * s_th1
                 + kinv2[0] * kinv4[1] * d * m * dth1 * c_th1
                 + kinv2[3] * (t_064bf6 + kinv[1] * d * m * dth1 * c_th1)
-                + kinv2[1] * t_0ccfb3 + kinv2[5] * t_e56cd7;
+                + kinv2[1] * t_0ccfb3
+                + kinv2[5] * t_e56cd7;
             let t_907b89 = kinv3[4] * t_3872ad
-                + kinv3[1] * kinv4[1] * d * m * dth1 * s_th1 + kinv3[1] * t_0ccfb3
-                + kinv3[5] * t_e56cd7 + kinv3[0] * kinv4[1] * d * m * dth1 * c_th1
+                + kinv3[1] * kinv4[1] * d * m * dth1 * s_th1
+                + kinv3[1] * t_0ccfb3
+                + kinv3[5] * t_e56cd7
+                + kinv3[0] * kinv4[1] * d * m * dth1 * c_th1
                 + kinv3[3] * (t_064bf6 + kinv[1] * d * m * dth1 * c_th1)
                 + kinv3[0] * t_7faf1f;
-            let t_1b2bc8 = kinv4[0] * t_7faf1f + kinv4[4] * t_3872ad
-                + kinv4[1] * t_0ccfb3 + d * m * dth1 * (kinv4[1] * kinv4[1]) * s_th1
+            let t_1b2bc8 = kinv4[0] * t_7faf1f
+                + kinv4[4] * t_3872ad
+                + kinv4[1] * t_0ccfb3
+                + d * m * dth1 * (kinv4[1] * kinv4[1]) * s_th1
                 + kinv4[5] * t_e56cd7
                 + kinv4[3] * (t_064bf6 + kinv[1] * d * m * dth1 * c_th1)
                 + kinv4[0] * kinv4[1] * d * m * dth1 * c_th1;
             let t_f4fcdb = kinv3[5] * dth1 * s_th1 + kinv3[4] * dth0 * s_th0;
             let t_4a00c5 = kinv[2] * dth0 * c_th0 + kinv2[2] * dth0 * s_th0;
             let t_61f638 = kinv2[2] * dth1 * s_th1 + kinv[2] * dth1 * c_th1;
-            let t_9371fa = kinv2[2] * d * m * dth1 * s_th1
-                + kinv[2] * d * m * dth1 * c_th1;
+            let t_9371fa = kinv2[2] * d * m * dth1 * s_th1 + kinv[2] * d * m * dth1 * c_th1;
             let t_4aa245 = kinv3[4] * dth0 * c_th0 + kinv3[5] * dth1 * c_th1;
             let t_632029 = kinv4[2] * j * t_04039a;
-            let t_8161ed = 1.0
-                - (kinv4[3] * t_6154fb + kinv4[0] * d * m * s_th1
-                    - kinv4[1] * d * m * c_th1);
+            let t_8161ed =
+                1.0 - (kinv4[3] * t_6154fb + kinv4[0] * d * m * s_th1 - kinv4[1] * d * m * c_th1);
             let nabla_p_dstar_perp = rows([
                 [
                     -(t_eae854 - (d * m * s_th1 * t_8638e1 + 2.0 * m * t_54f72a)
@@ -577,79 +615,88 @@ pub mod ntrailer1 {
                 ],
                 [
                     -(kinv[3] * d * m * dth1 * s_th1 + d * m * c_th1 * t_8638e1
-                        - 2.0 * m * t_e701da + t_d2916b * t_d4b58c),
+                        - 2.0 * m * t_e701da
+                        + t_d2916b * t_d4b58c),
                     -(t_b98355 * t_d4b58c
                         + (d * m * c_th1 * t_0b4bbd + t_b28f19 - 2.0 * m * t_bba0ff)),
                     -(t_04039a * t_d4b58c
                         + (d * m * c_th1 * t_d3dcfc + kinv3[3] * d * m * dth1 * s_th1
                             - 2.0 * m * t_907b89)),
                     -(d * m * c_th1 * t_a0e3d9 + kinv4[3] * d * m * dth1 * s_th1
-                        - 2.0 * m * t_1b2bc8 + t_b72209 * t_d4b58c),
+                        - 2.0 * m * t_1b2bc8
+                        + t_b72209 * t_d4b58c),
                 ],
                 [
-                    j
-                        * (kinv4[2] * kinv[0] * d * m * dth1 * c_th1 + kinv[1] * t_f4fcdb
-                            + kinv[4] * t_4a00c5 + kinv[5] * t_61f638
-                            + kinv[3] * t_9371fa + kinv[0] * t_4aa245
-                            + kinv4[2] * kinv[1] * d * m * dth1 * s_th1)
+                    j * (kinv4[2] * kinv[0] * d * m * dth1 * c_th1
+                        + kinv[1] * t_f4fcdb
+                        + kinv[4] * t_4a00c5
+                        + kinv[5] * t_61f638
+                        + kinv[3] * t_9371fa
+                        + kinv[0] * t_4aa245
+                        + kinv4[2] * kinv[1] * d * m * dth1 * s_th1)
                         - kinv4[2] * j * t_d2916b,
-                    j
-                        * (kinv2[3] * t_9371fa + kinv2[4] * t_4a00c5
-                            + kinv2[0] * t_4aa245
-                            + kinv2[1] * kinv4[2] * d * m * dth1 * s_th1
-                            + kinv2[0] * kinv4[2] * d * m * dth1 * c_th1
-                            + kinv2[5] * t_61f638 + kinv2[1] * t_f4fcdb)
+                    j * (kinv2[3] * t_9371fa
+                        + kinv2[4] * t_4a00c5
+                        + kinv2[0] * t_4aa245
+                        + kinv2[1] * kinv4[2] * d * m * dth1 * s_th1
+                        + kinv2[0] * kinv4[2] * d * m * dth1 * c_th1
+                        + kinv2[5] * t_61f638
+                        + kinv2[1] * t_f4fcdb)
                         - kinv4[2] * j * t_b98355,
-                    j
-                        * (kinv3[4] * t_4a00c5
-                            + kinv3[0] * kinv4[2] * d * m * dth1 * c_th1
-                            + kinv3[3] * t_9371fa + kinv3[5] * t_61f638
-                            + kinv3[0] * t_4aa245 + kinv3[1] * t_f4fcdb
-                            + kinv3[1] * kinv4[2] * d * m * dth1 * s_th1) - t_632029,
-                    j
-                        * (kinv4[4] * t_4a00c5 + kinv4[1] * t_f4fcdb
-                            + kinv4[3] * t_9371fa + kinv4[0] * t_4aa245
-                            + kinv4[5] * t_61f638
-                            + kinv4[0] * kinv4[2] * d * m * dth1 * c_th1
-                            + kinv4[1] * kinv4[2] * d * m * dth1 * s_th1)
+                    j * (kinv3[4] * t_4a00c5
+                        + kinv3[0] * kinv4[2] * d * m * dth1 * c_th1
+                        + kinv3[3] * t_9371fa
+                        + kinv3[5] * t_61f638
+                        + kinv3[0] * t_4aa245
+                        + kinv3[1] * t_f4fcdb
+                        + kinv3[1] * kinv4[2] * d * m * dth1 * s_th1)
+                        - t_632029,
+                    j * (kinv4[4] * t_4a00c5
+                        + kinv4[1] * t_f4fcdb
+                        + kinv4[3] * t_9371fa
+                        + kinv4[0] * t_4aa245
+                        + kinv4[5] * t_61f638
+                        + kinv4[0] * kinv4[2] * d * m * dth1 * c_th1
+                        + kinv4[1] * kinv4[2] * d * m * dth1 * s_th1)
                         - kinv4[2] * j * t_b72209,
                 ],
                 [
                     t_d2916b * t_8161ed
-                        - (d * m * c_th1 * t_e701da + kinv[1] * d * m * dth1 * s_th1
-                            + t_cbf119 - (d * m * s_th1 * t_54f72a + t_6154fb * t_8638e1)
-                            + (t_d2916b
-                                * (1.0 - (kinv[3] * d * m * s_th1 + 2.0 * kinv[0] * m))
+                        - (d * m * c_th1 * t_e701da + kinv[1] * d * m * dth1 * s_th1 + t_cbf119
+                            - (d * m * s_th1 * t_54f72a + t_6154fb * t_8638e1)
+                            + (t_d2916b * (1.0 - (kinv[3] * d * m * s_th1 + 2.0 * kinv[0] * m))
                                 - (kinv[2] * j * t_04039a
                                     + t_b72209
                                         * (kinv[0] * d * m * s_th1 + kinv[3] * t_6154fb
                                             - kinv[1] * d * m * c_th1)
-                                    + t_b98355
-                                        * (2.0 * kinv[1] * m - kinv[3] * d * m * c_th1)))),
+                                    + t_b98355 * (2.0 * kinv[1] * m - kinv[3] * d * m * c_th1)))),
                     t_b98355 * t_8161ed
-                        - (t_b98355
-                            * (1.0 - (2.0 * kinv2[1] * m - kinv2[3] * d * m * c_th1))
+                        - (t_b98355 * (1.0 - (2.0 * kinv2[1] * m - kinv2[3] * d * m * c_th1))
                             - (kinv2[2] * j * t_04039a
                                 + t_d2916b * (2.0 * kinv2[0] * m + kinv2[3] * d * m * s_th1)
                                 + (kinv2[3] * t_6154fb + kinv2[0] * d * m * s_th1
-                                    - kinv2[1] * d * m * c_th1) * t_b72209)
-                            + (t_064bf6 + d * m * c_th1 * t_bba0ff
+                                    - kinv2[1] * d * m * c_th1)
+                                    * t_b72209)
+                            + (t_064bf6
+                                + d * m * c_th1 * t_bba0ff
                                 + kinv2[0] * d * m * dth1 * c_th1
                                 - (t_6154fb * t_0b4bbd + d * m * s_th1 * t_ed9c56))),
                     t_04039a * t_8161ed
                         - ((1.0 - kinv3[2] * j) * t_04039a
                             - (t_b98355 * (2.0 * kinv3[1] * m - kinv3[3] * d * m * c_th1)
                                 + (kinv3[0] * d * m * s_th1 + kinv3[3] * t_6154fb
-                                    - kinv3[1] * d * m * c_th1) * t_b72209
-                                + (kinv3[3] * d * m * s_th1 + 2.0 * kinv3[0] * m)
-                                    * t_d2916b)
-                            + (kinv3[1] * d * m * dth1 * s_th1 + d * m * c_th1 * t_907b89
+                                    - kinv3[1] * d * m * c_th1)
+                                    * t_b72209
+                                + (kinv3[3] * d * m * s_th1 + 2.0 * kinv3[0] * m) * t_d2916b)
+                            + (kinv3[1] * d * m * dth1 * s_th1
+                                + d * m * c_th1 * t_907b89
                                 + kinv3[0] * d * m * dth1 * c_th1
                                 - (d * m * s_th1 * t_bd780c + t_6154fb * t_d3dcfc))),
                     t_8161ed * t_b72209
                         - (t_8161ed * t_b72209
                             - (t_b98355 * t_d4b58c + t_632029 + t_d2916b * t_8a1db8)
-                            + (d * m * c_th1 * t_1b2bc8 + kinv4[0] * d * m * dth1 * c_th1
+                            + (d * m * c_th1 * t_1b2bc8
+                                + kinv4[0] * d * m * dth1 * c_th1
                                 + kinv4[1] * d * m * dth1 * s_th1
                                 - (d * m * s_th1 * t_50647a + t_6154fb * t_a0e3d9))),
                 ],
@@ -722,8 +769,7 @@ pub mod ntrailer1 {
             let t_6bccc3 = d * m * dx * c_th1 + d * m * dy * s_th1;
             let t_4fdcf4 = 0.5
                 * (2.0 * d * m * dth1 * dx * c_th1 + 2.0 * d * m * dth1 * dy * s_th1
-                    - (d * m * dth1 * dy * s_th1 + d * m * dth1 * dx * c_th1
-                        + dth1 * t_6bccc3));
+                    - (d * m * dth1 * dy * s_th1 + d * m * dth1 * dx * c_th1 + dth1 * t_6bccc3));
             let t_0d1fa8 = gamma_dth1 + t_6154fb * t_d216b2 / d - t_4fdcf4;
             let t_a62c16 = d * m * (dth1 * dth1) * c_th1;
             let t_35b109 = d * m * (dth1 * dth1) * s_th1;
@@ -783,8 +829,10 @@ pub mod ntrailer1 {
             let t_8653e9 = kinv3[1] * kinv4[0] * d * m * dth1 * s_th1
                 + kinv3[4] * t_b61db9
                 + kinv3[3] * (kinv2[0] * d * m * dth1 * s_th1 + t_d09c45)
-                + kinv3[0] * kinv4[0] * d * m * dth1 * c_th1 + kinv3[1] * t_11899f
-                + kinv3[0] * t_27fa70 + kinv3[5] * t_e7c2d6;
+                + kinv3[0] * kinv4[0] * d * m * dth1 * c_th1
+                + kinv3[1] * t_11899f
+                + kinv3[0] * t_27fa70
+                + kinv3[5] * t_e7c2d6;
             let t_abaa8c = kinv4[5] * dth1 * s_th1 + kinv4[4] * dth0 * s_th0;
             let t_b39c0c = kinv[3] * dth0 * c_th0 + kinv2[3] * dth0 * s_th0;
             let t_b28232 = kinv2[3] * dth1 * s_th1 + kinv[3] * dth1 * c_th1;
@@ -792,48 +840,69 @@ pub mod ntrailer1 {
             let t_7d3a44 = kinv2[3] * d * m * dth1 * s_th1;
             let t_958321 = kinv[3] * d * m * dth1 * c_th1;
             let t_f91ea4 = kinv3[0] * kinv4[3] * d * m * dth1 * c_th1
-                + kinv3[1] * t_abaa8c + kinv3[1] * kinv4[3] * d * m * dth1 * s_th1
-                + kinv3[4] * t_b39c0c + kinv3[5] * t_b28232 + kinv3[0] * t_9c37c3
+                + kinv3[1] * t_abaa8c
+                + kinv3[1] * kinv4[3] * d * m * dth1 * s_th1
+                + kinv3[4] * t_b39c0c
+                + kinv3[5] * t_b28232
+                + kinv3[0] * t_9c37c3
                 + kinv3[3] * (t_7d3a44 + t_958321);
             let t_ed6485 = 1.0 - (2.0 * kinv[0] * m + kinv[3] * d * m * s_th1);
             let t_5088e3 = 2.0 * kinv3[0] * m + kinv3[3] * d * m * s_th1;
             let t_59edb6 = ginv2[0] * d * m * dth1 * c_th1
                 + 0.5 * ginv2[3] * (t_6bccc3 - t_6bccc3)
                 + ginv2[1] * d * m * dth1 * s_th1;
-            let t_394326 = kinv2[4] * t_b61db9 + kinv2[5] * t_e7c2d6
-                + kinv2[0] * t_27fa70 + kinv2[1] * t_11899f
+            let t_394326 = kinv2[4] * t_b61db9
+                + kinv2[5] * t_e7c2d6
+                + kinv2[0] * t_27fa70
+                + kinv2[1] * t_11899f
                 + kinv2[1] * kinv4[0] * d * m * dth1 * s_th1
                 + kinv2[0] * kinv4[0] * d * m * dth1 * c_th1
                 + kinv2[3] * (kinv2[0] * d * m * dth1 * s_th1 + t_d09c45);
             let t_7eb230 = kinv2[0] * kinv4[3] * d * m * dth1 * c_th1
-                + kinv2[1] * kinv4[3] * d * m * dth1 * s_th1 + kinv2[4] * t_b39c0c
-                + kinv2[3] * (t_7d3a44 + t_958321) + kinv2[5] * t_b28232
-                + kinv2[0] * t_9c37c3 + kinv2[1] * t_abaa8c;
+                + kinv2[1] * kinv4[3] * d * m * dth1 * s_th1
+                + kinv2[4] * t_b39c0c
+                + kinv2[3] * (t_7d3a44 + t_958321)
+                + kinv2[5] * t_b28232
+                + kinv2[0] * t_9c37c3
+                + kinv2[1] * t_abaa8c;
             let t_d62e64 = 2.0 * m * dy - d * m * dth1 * c_th1;
             let t_a5f8c4 = 2.0 * kinv2[0] * m + kinv2[3] * d * m * s_th1;
             let t_0c9254 = 0.5 * ginv4[3] * (t_6bccc3 - t_6bccc3)
-                + ginv4[1] * d * m * dth1 * s_th1 + ginv4[0] * d * m * dth1 * c_th1;
-            let t_c23ad7 = kinv4[0] * t_27fa70 + kinv4[4] * t_b61db9
-                + kinv4[5] * t_e7c2d6 + d * m * dth1 * (kinv4[0] * kinv4[0]) * c_th1
+                + ginv4[1] * d * m * dth1 * s_th1
+                + ginv4[0] * d * m * dth1 * c_th1;
+            let t_c23ad7 = kinv4[0] * t_27fa70
+                + kinv4[4] * t_b61db9
+                + kinv4[5] * t_e7c2d6
+                + d * m * dth1 * (kinv4[0] * kinv4[0]) * c_th1
                 + kinv4[3] * (kinv2[0] * d * m * dth1 * s_th1 + t_d09c45)
-                + kinv4[1] * t_11899f + kinv4[0] * kinv4[1] * d * m * dth1 * s_th1;
-            let t_dfd9bf = kinv4[5] * t_b28232 + kinv4[4] * t_b39c0c
+                + kinv4[1] * t_11899f
+                + kinv4[0] * kinv4[1] * d * m * dth1 * s_th1;
+            let t_dfd9bf = kinv4[5] * t_b28232
+                + kinv4[4] * t_b39c0c
                 + kinv4[0] * kinv4[3] * d * m * dth1 * c_th1
                 + kinv4[3] * (t_7d3a44 + t_958321)
-                + kinv4[1] * kinv4[3] * d * m * dth1 * s_th1 + kinv4[0] * t_9c37c3
+                + kinv4[1] * kinv4[3] * d * m * dth1 * s_th1
+                + kinv4[0] * t_9c37c3
                 + kinv4[1] * t_abaa8c;
             let t_59b8db = d * m * dx * s_th1 + dth1 * t_6154fb - d * m * dy * c_th1;
             let t_8c8411 = 2.0 * m * dx + d * m * dth1 * s_th1;
             let t_593c09 = kinv[3] * (kinv2[0] * d * m * dth1 * s_th1 + t_d09c45)
-                + kinv[1] * t_11899f + kinv4[0] * kinv[1] * d * m * dth1 * s_th1
-                + kinv[0] * t_27fa70 + kinv[4] * t_b61db9 + kinv[5] * t_e7c2d6
+                + kinv[1] * t_11899f
+                + kinv4[0] * kinv[1] * d * m * dth1 * s_th1
+                + kinv[0] * t_27fa70
+                + kinv[4] * t_b61db9
+                + kinv[5] * t_e7c2d6
                 + kinv4[0] * kinv[0] * d * m * dth1 * c_th1;
-            let t_d76d1e = kinv[5] * t_b28232 + kinv[1] * t_abaa8c
+            let t_d76d1e = kinv[5] * t_b28232
+                + kinv[1] * t_abaa8c
                 + kinv4[3] * kinv[1] * d * m * dth1 * s_th1
-                + kinv4[3] * kinv[0] * d * m * dth1 * c_th1 + kinv[0] * t_9c37c3
-                + kinv[4] * t_b39c0c + kinv[3] * (t_7d3a44 + t_958321);
+                + kinv4[3] * kinv[0] * d * m * dth1 * c_th1
+                + kinv[0] * t_9c37c3
+                + kinv[4] * t_b39c0c
+                + kinv[3] * (t_7d3a44 + t_958321);
             let t_eaa1aa = 0.5 * ginv[3] * (t_6bccc3 - t_6bccc3)
-                + ginv[1] * d * m * dth1 * s_th1 + ginv[0] * d * m * dth1 * c_th1;
+                + ginv[1] * d * m * dth1 * s_th1
+                + ginv[0] * d * m * dth1 * c_th1;
             let t_2c4407 = 2.0 * kinv[1] * m - kinv[3] * d * m * c_th1;
             let t_1da085 = kinv2[1] * d * m * dth1 * s_th1;
             let t_a1d7b9 = kinv[1] * dth1 * c_th1 + kinv2[1] * dth1 * s_th1;
@@ -843,21 +912,31 @@ pub mod ntrailer1 {
             let t_860484 = kinv2[1] * kinv4[1] * d * m * dth1 * s_th1
                 + kinv2[0] * kinv4[1] * d * m * dth1 * c_th1
                 + kinv2[3] * (t_1da085 + kinv[1] * d * m * dth1 * c_th1)
-                + kinv2[5] * t_a1d7b9 + kinv2[4] * t_a99fbb + kinv2[1] * t_9a744b
+                + kinv2[5] * t_a1d7b9
+                + kinv2[4] * t_a99fbb
+                + kinv2[1] * t_9a744b
                 + kinv2[0] * t_3fc426;
             let t_ce9bdf = 2.0 * kinv4[1] * m - kinv4[3] * d * m * c_th1;
-            let t_46b74d = kinv4[1] * kinv[1] * d * m * dth1 * s_th1 + kinv[4] * t_a99fbb
+            let t_46b74d = kinv4[1] * kinv[1] * d * m * dth1 * s_th1
+                + kinv[4] * t_a99fbb
                 + kinv[3] * (t_1da085 + kinv[1] * d * m * dth1 * c_th1)
-                + kinv[1] * t_9a744b + kinv[0] * t_3fc426 + kinv[5] * t_a1d7b9
+                + kinv[1] * t_9a744b
+                + kinv[0] * t_3fc426
+                + kinv[5] * t_a1d7b9
                 + kinv4[1] * kinv[0] * d * m * dth1 * c_th1;
             let t_a80ee8 = d * m * dth1 * (kinv4[1] * kinv4[1]) * s_th1
                 + kinv4[0] * t_3fc426
                 + kinv4[3] * (t_1da085 + kinv[1] * d * m * dth1 * c_th1)
-                + kinv4[5] * t_a1d7b9 + kinv4[0] * kinv4[1] * d * m * dth1 * c_th1
-                + kinv4[4] * t_a99fbb + kinv4[1] * t_9a744b;
+                + kinv4[5] * t_a1d7b9
+                + kinv4[0] * kinv4[1] * d * m * dth1 * c_th1
+                + kinv4[4] * t_a99fbb
+                + kinv4[1] * t_9a744b;
             let t_c8dcbb = kinv3[3] * (t_1da085 + kinv[1] * d * m * dth1 * c_th1)
-                + kinv3[4] * t_a99fbb + kinv3[0] * kinv4[1] * d * m * dth1 * c_th1
-                + kinv3[5] * t_a1d7b9 + kinv3[0] * t_3fc426 + kinv3[1] * t_9a744b
+                + kinv3[4] * t_a99fbb
+                + kinv3[0] * kinv4[1] * d * m * dth1 * c_th1
+                + kinv3[5] * t_a1d7b9
+                + kinv3[0] * t_3fc426
+                + kinv3[1] * t_9a744b
                 + kinv3[1] * kinv4[1] * d * m * dth1 * s_th1;
             let t_c368d5 = 1.0 - (2.0 * kinv2[1] * m - kinv2[3] * d * m * c_th1);
             let t_b6dca7 = 2.0 * kinv3[1] * m - kinv3[3] * d * m * c_th1;
@@ -865,18 +944,15 @@ pub mod ntrailer1 {
             let t_dbf33f = kinv2[2] * dth1 * s_th1 + kinv[2] * dth1 * c_th1;
             let t_095001 = kinv3[4] * dth0 * c_th0 + kinv3[5] * dth1 * c_th1;
             let t_e7098f = kinv[2] * dth0 * c_th0 + kinv2[2] * dth0 * s_th0;
-            let t_07b6cc = kinv[2] * d * m * dth1 * c_th1
-                + kinv2[2] * d * m * dth1 * s_th1;
+            let t_07b6cc = kinv[2] * d * m * dth1 * c_th1 + kinv2[2] * d * m * dth1 * s_th1;
             let t_a3eab3 = kinv4[2] * j * t_f6a0a2;
-            let t_35c1b3 = kinv3[0] * d * m * s_th1 + kinv3[3] * t_6154fb
-                - kinv3[1] * d * m * c_th1;
-            let t_89dcc4 = 1.0
-                - (kinv4[3] * t_6154fb + kinv4[0] * d * m * s_th1
-                    - kinv4[1] * d * m * c_th1);
-            let t_dcf200 = kinv[3] * t_6154fb + kinv[0] * d * m * s_th1
-                - kinv[1] * d * m * c_th1;
-            let t_b52f24 = kinv2[3] * t_6154fb + kinv2[0] * d * m * s_th1
-                - kinv2[1] * d * m * c_th1;
+            let t_35c1b3 =
+                kinv3[0] * d * m * s_th1 + kinv3[3] * t_6154fb - kinv3[1] * d * m * c_th1;
+            let t_89dcc4 =
+                1.0 - (kinv4[3] * t_6154fb + kinv4[0] * d * m * s_th1 - kinv4[1] * d * m * c_th1);
+            let t_dcf200 = kinv[3] * t_6154fb + kinv[0] * d * m * s_th1 - kinv[1] * d * m * c_th1;
+            let t_b52f24 =
+                kinv2[3] * t_6154fb + kinv2[0] * d * m * s_th1 - kinv2[1] * d * m * c_th1;
             let t_f45a2d = force[1] * c_th1 / d - (force[0] * s_th1 / d + t_d216b2 / d);
             let paper = SVector::from([
                 -(j * dth0
@@ -895,84 +971,102 @@ pub mod ntrailer1 {
                     + t_8c8411
                         * -(t_958321 - (2.0 * m * t_593c09 + d * m * s_th1 * t_d76d1e)
                             + t_dfb8a6 * t_eaa1aa)
-                    - (gamma_dth0 * t_5088e3 + gamma_dth1 * t_dfb8a6
-                        + gamma_dy * t_a5f8c4)),
+                    - (gamma_dth0 * t_5088e3 + gamma_dth1 * t_dfb8a6 + gamma_dy * t_a5f8c4)),
                 -(-(t_7d3a44 + d * m * c_th1 * t_7eb230 - 2.0 * m * t_860484
-                    + t_ce9bdf * t_59edb6) * t_d62e64
+                    + t_ce9bdf * t_59edb6)
+                    * t_d62e64
                     + -(d * m * c_th1 * t_d76d1e + kinv[3] * d * m * dth1 * s_th1
-                        - 2.0 * m * t_46b74d + t_ce9bdf * t_eaa1aa) * t_8c8411
+                        - 2.0 * m * t_46b74d
+                        + t_ce9bdf * t_eaa1aa)
+                        * t_8c8411
                     + t_59b8db
                         * -(d * m * c_th1 * t_dfd9bf + kinv4[3] * d * m * dth1 * s_th1
-                            - 2.0 * m * t_a80ee8 + t_ce9bdf * t_0c9254)
+                            - 2.0 * m * t_a80ee8
+                            + t_ce9bdf * t_0c9254)
                     + j * dth0
                         * -(d * m * c_th1 * t_f91ea4 + kinv3[3] * d * m * dth1 * s_th1
-                            - 2.0 * m * t_c8dcbb + t_ce9bdf * t_f6a0a2)
+                            - 2.0 * m * t_c8dcbb
+                            + t_ce9bdf * t_f6a0a2)
                     + gamma_dy * t_c368d5
-                    - (gamma_dx * t_2c4407 + gamma_dth1 * t_ce9bdf
-                        + gamma_dth0 * t_b6dca7)),
-                -((j
-                    * (kinv[1] * t_181ced + kinv4[2] * kinv[0] * d * m * dth1 * c_th1
-                        + kinv[5] * t_dbf33f + kinv4[2] * kinv[1] * d * m * dth1 * s_th1
-                        + kinv[0] * t_095001 + kinv[4] * t_e7098f + kinv[3] * t_07b6cc)
-                    - kinv4[2] * j * t_eaa1aa) * t_8c8411
+                    - (gamma_dx * t_2c4407 + gamma_dth1 * t_ce9bdf + gamma_dth0 * t_b6dca7)),
+                -((j * (kinv[1] * t_181ced
+                    + kinv4[2] * kinv[0] * d * m * dth1 * c_th1
+                    + kinv[5] * t_dbf33f
+                    + kinv4[2] * kinv[1] * d * m * dth1 * s_th1
+                    + kinv[0] * t_095001
+                    + kinv[4] * t_e7098f
+                    + kinv[3] * t_07b6cc)
+                    - kinv4[2] * j * t_eaa1aa)
+                    * t_8c8411
                     + j * dth0
-                        * (j
-                            * (kinv3[5] * t_dbf33f + kinv3[3] * t_07b6cc
-                                + kinv3[0] * t_095001
-                                + kinv3[1] * kinv4[2] * d * m * dth1 * s_th1
-                                + kinv3[0] * kinv4[2] * d * m * dth1 * c_th1
-                                + kinv3[4] * t_e7098f + kinv3[1] * t_181ced) - t_a3eab3)
+                        * (j * (kinv3[5] * t_dbf33f
+                            + kinv3[3] * t_07b6cc
+                            + kinv3[0] * t_095001
+                            + kinv3[1] * kinv4[2] * d * m * dth1 * s_th1
+                            + kinv3[0] * kinv4[2] * d * m * dth1 * c_th1
+                            + kinv3[4] * t_e7098f
+                            + kinv3[1] * t_181ced)
+                            - t_a3eab3)
                     + t_d62e64
-                        * (j
-                            * (kinv2[1] * kinv4[2] * d * m * dth1 * s_th1
-                                + kinv2[1] * t_181ced + kinv2[4] * t_e7098f
-                                + kinv2[0] * kinv4[2] * d * m * dth1 * c_th1
-                                + kinv2[5] * t_dbf33f + kinv2[0] * t_095001
-                                + kinv2[3] * t_07b6cc) - kinv4[2] * j * t_59edb6)
+                        * (j * (kinv2[1] * kinv4[2] * d * m * dth1 * s_th1
+                            + kinv2[1] * t_181ced
+                            + kinv2[4] * t_e7098f
+                            + kinv2[0] * kinv4[2] * d * m * dth1 * c_th1
+                            + kinv2[5] * t_dbf33f
+                            + kinv2[0] * t_095001
+                            + kinv2[3] * t_07b6cc)
+                            - kinv4[2] * j * t_59edb6)
                     + t_59b8db
-                        * (j
-                            * (kinv4[1] * t_181ced + kinv4[5] * t_dbf33f
-                                + kinv4[0] * t_095001 + kinv4[4] * t_e7098f
-                                + kinv4[0] * kinv4[2] * d * m * dth1 * c_th1
-                                + kinv4[3] * t_07b6cc
-                                + kinv4[1] * kinv4[2] * d * m * dth1 * s_th1)
+                        * (j * (kinv4[1] * t_181ced
+                            + kinv4[5] * t_dbf33f
+                            + kinv4[0] * t_095001
+                            + kinv4[4] * t_e7098f
+                            + kinv4[0] * kinv4[2] * d * m * dth1 * c_th1
+                            + kinv4[3] * t_07b6cc
+                            + kinv4[1] * kinv4[2] * d * m * dth1 * s_th1)
                             - kinv4[2] * j * t_0c9254)
                     + gamma_dth0 * (1.0 - kinv3[2] * j)
-                    - (kinv2[2] * gamma_dy * j + kinv4[2] * gamma_dth1 * j
+                    - (kinv2[2] * gamma_dy * j
+                        + kinv4[2] * gamma_dth1 * j
                         + kinv[2] * gamma_dx * j)),
                 -(gamma_dth1 * t_89dcc4
                     + (t_89dcc4 * t_eaa1aa
                         - (t_eaa1aa * t_ed6485
-                            - (t_0c9254 * t_dcf200 + t_59edb6 * t_2c4407
+                            - (t_0c9254 * t_dcf200
+                                + t_59edb6 * t_2c4407
                                 + kinv[2] * j * t_f6a0a2)
-                            + (t_d09c45 + d * m * c_th1 * t_46b74d
+                            + (t_d09c45
+                                + d * m * c_th1 * t_46b74d
                                 + kinv[1] * d * m * dth1 * s_th1
                                 - (t_6154fb * t_d76d1e + d * m * s_th1 * t_593c09))))
                         * t_8c8411
                     + j * dth0
                         * (t_89dcc4 * t_f6a0a2
                             - (t_f6a0a2 * (1.0 - kinv3[2] * j)
-                                - (t_eaa1aa * t_5088e3 + t_b6dca7 * t_59edb6
+                                - (t_eaa1aa * t_5088e3
+                                    + t_b6dca7 * t_59edb6
                                     + t_0c9254 * t_35c1b3)
                                 + (kinv3[0] * d * m * dth1 * c_th1
-                                    + d * m * c_th1 * t_c8dcbb + kinv3[1] * d * m * dth1 * s_th1
+                                    + d * m * c_th1 * t_c8dcbb
+                                    + kinv3[1] * d * m * dth1 * s_th1
                                     - (t_6154fb * t_f91ea4 + d * m * s_th1 * t_8653e9))))
                     + (t_89dcc4 * t_59edb6
-                        - (t_1da085 + kinv2[0] * d * m * dth1 * c_th1
-                            + d * m * c_th1 * t_860484
+                        - (t_1da085 + kinv2[0] * d * m * dth1 * c_th1 + d * m * c_th1 * t_860484
                             - (t_7eb230 * t_6154fb + d * m * s_th1 * t_394326)
                             + (t_c368d5 * t_59edb6
-                                - (t_a5f8c4 * t_eaa1aa + t_b52f24 * t_0c9254
-                                    + kinv2[2] * j * t_f6a0a2)))) * t_d62e64
+                                - (t_a5f8c4 * t_eaa1aa
+                                    + t_b52f24 * t_0c9254
+                                    + kinv2[2] * j * t_f6a0a2))))
+                        * t_d62e64
                     + (t_0c9254 * t_89dcc4
                         - (t_0c9254 * t_89dcc4
                             - (t_dfb8a6 * t_eaa1aa + t_ce9bdf * t_59edb6 + t_a3eab3)
-                            + (kinv4[0] * d * m * dth1 * c_th1 + d * m * c_th1 * t_a80ee8
+                            + (kinv4[0] * d * m * dth1 * c_th1
+                                + d * m * c_th1 * t_a80ee8
                                 + kinv4[1] * d * m * dth1 * s_th1
                                 - (d * m * s_th1 * t_c23ad7 + t_6154fb * t_dfd9bf))))
                         * t_59b8db
-                    - (gamma_dth0 * t_35c1b3 + gamma_dx * t_dcf200
-                        + gamma_dy * t_b52f24)),
+                    - (gamma_dth0 * t_35c1b3 + gamma_dx * t_dcf200 + gamma_dy * t_b52f24)),
             ]);
             let multiplier = SVector::from([
                 2.0 * force[0] * m + d * m * s_th1 * t_f45a2d - (gamma_dx - t_a62c16),
@@ -981,7 +1075,10 @@ pub mod ntrailer1 {
                 force[0] * d * m * s_th1 + t_6154fb * t_f45a2d
                     - (gamma_dth1 - t_4fdcf4 + force[1] * d * m * c_th1),
             ]);
-            finite("constraint_force", &[paper.as_slice(), multiplier.as_slice()])?;
+            finite(
+                "constraint_force",
+                &[paper.as_slice(), multiplier.as_slice()],
+            )?;
             Ok((paper, multiplier))
         }
 
@@ -1064,12 +1161,9 @@ pub mod ntrailer1 {
                     + kd * (2.0 * m * dy - d * m * dth1 * c_th1)),
                 -(ki * j * z_dth0 + kd * j * dth0 + grad[2] * kp * j),
                 -(kd * (d * m * dx * s_th1 + dth1 * t_6154fb - d * m * dy * c_th1)
-                    + ki
-                        * (d * m * z_dx * s_th1 + z_dth1 * t_6154fb
-                            - d * m * z_dy * c_th1)
-                    + kp
-                        * (t_6154fb * t_3ecd2d + grad[0] * d * m * s_th1
-                            - grad[1] * d * m * c_th1)),
+                    + ki * (d * m * z_dx * s_th1 + z_dth1 * t_6154fb - d * m * z_dy * c_th1)
+                    + kp * (t_6154fb * t_3ecd2d + grad[0] * d * m * s_th1
+                        - grad[1] * d * m * c_th1)),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
             Ok(gamma_2)
@@ -1143,21 +1237,24 @@ pub mod ntrailer1 {
             let t_ce060e = d * m * dy * z_dth1 * s_th1;
             let t_e9912b = d * m * dx * z_dth1 * c_th1;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_87a49f = t_238296 * t_6154fb + grad[0] * d * m * s_th1
-                + t_6154fb * t_275619 / d
+            let t_87a49f = t_238296 * t_6154fb + grad[0] * d * m * s_th1 + t_6154fb * t_275619 / d
                 - (0.5
-                    * (t_ce060e + t_e9912b + d * m * dth1 * z_dx * c_th1
+                    * (t_ce060e
+                        + t_e9912b
+                        + d * m * dth1 * z_dx * c_th1
                         + d * m * dth1 * z_dy * s_th1
                         - (t_ce060e
                             + dth1 * (d * m * z_dx * c_th1 + d * m * z_dy * s_th1)
-                            + t_e9912b)) + grad[1] * d * m * c_th1);
+                            + t_e9912b))
+                    + grad[1] * d * m * c_th1);
             let zdot = solve(
                 &rkkt_lu,
                 [
                     d * m * s_th1 * t_238296 + 2.0 * grad[0] * m + m * s_th1 * t_275619
                         - (s_th1 * t_87a49f / d + d * m * dth1 * z_dth1 * c_th1),
                     c_th1 * t_87a49f / d + 2.0 * grad[1] * m
-                        - (d * m * c_th1 * t_238296 + d * m * dth1 * z_dth1 * s_th1
+                        - (d * m * c_th1 * t_238296
+                            + d * m * dth1 * z_dth1 * s_th1
                             + m * c_th1 * t_275619),
                     grad[2] * j,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
@@ -1254,12 +1351,11 @@ pub mod ntrailer1 {
             let t_468ca6 = d_dth1 + t_6154fb * t_d216b2 / d
                 - (0.5
                     * (2.0 * d * m * dth1 * dx * c_th1 + 2.0 * d * m * dth1 * dy * s_th1
-                        - (d * m * dth1 * dy * s_th1 + d * m * dth1 * dx * c_th1
+                        - (d * m * dth1 * dy * s_th1
+                            + d * m * dth1 * dx * c_th1
                             + dth1 * (d * m * dx * c_th1 + d * m * dy * s_th1)))
                     + (kd * (d * m * dx * s_th1 + dth1 * t_6154fb - d * m * dy * c_th1)
-                        + ki
-                            * (d * m * z_dx * s_th1 + z_dth1 * t_6154fb
-                                - d * m * z_dy * c_th1)
+                        + ki * (d * m * z_dx * s_th1 + z_dth1 * t_6154fb - d * m * z_dy * c_th1)
                         + kp * (t_6154fb * t_ba580d + t_1a0a49 - t_d56d76)));
             let t_6f4e0e = d * m * s_th1 * t_ba580d;
             let t_179e65 = 2.0 * grad[0] * m;
@@ -1278,7 +1374,8 @@ pub mod ntrailer1 {
                         - (ki * (2.0 * m * z_dy - d * m * z_dth1 * c_th1)
                             + kp * (t_744e0e - t_6211b2)
                             + kd * (2.0 * m * dy - d * m * dth1 * c_th1)
-                            + m * c_th1 * t_d216b2 + d * m * (dth1 * dth1) * s_th1),
+                            + m * c_th1 * t_d216b2
+                            + d * m * (dth1 * dth1) * s_th1),
                     d_dth0 - (ki * j * z_dth0 + grad[2] * kp * j + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
                 ],
@@ -1289,19 +1386,21 @@ pub mod ntrailer1 {
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
             let t_32c14b = t_6154fb * t_ba580d + t_1a0a49 + t_6154fb * t_275619 / d
                 - (0.5
-                    * (t_ce060e + t_e9912b + d * m * dth1 * z_dx * c_th1
+                    * (t_ce060e
+                        + t_e9912b
+                        + d * m * dth1 * z_dx * c_th1
                         + d * m * dth1 * z_dy * s_th1
                         - (t_ce060e
                             + dth1 * (d * m * z_dx * c_th1 + d * m * z_dy * s_th1)
-                            + t_e9912b)) + t_d56d76);
+                            + t_e9912b))
+                    + t_d56d76);
             let zdot = solve(
                 &rkkt_lu,
                 [
                     t_6f4e0e + t_179e65 + m * s_th1 * t_275619
                         - (s_th1 * t_32c14b / d + d * m * dth1 * z_dth1 * c_th1),
                     t_744e0e + c_th1 * t_32c14b / d
-                        - (d * m * dth1 * z_dth1 * s_th1 + t_6211b2
-                            + m * c_th1 * t_275619),
+                        - (d * m * dth1 * z_dth1 * s_th1 + t_6211b2 + m * c_th1 * t_275619),
                     grad[2] * j,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
@@ -1342,11 +1441,10 @@ pub mod ntrailer1 {
             let s_th1 = th1.sin();
             let c_th1 = th1.cos();
             let kinetic = 0.5
-                * (dth1
-                    * (d * m * dx * s_th1 + dth1 * (j + m * (d * d))
-                        - d * m * dy * c_th1)
+                * (dth1 * (d * m * dx * s_th1 + dth1 * (j + m * (d * d)) - d * m * dy * c_th1)
                     + dx * (2.0 * m * dx + d * m * dth1 * s_th1)
-                    + dy * (2.0 * m * dy - d * m * dth1 * c_th1) + j * (dth0 * dth0));
+                    + dy * (2.0 * m * dy - d * m * dth1 * c_th1)
+                    + j * (dth0 * dth0));
             let potential = 0.0;
             (kinetic, potential)
         }
@@ -1443,27 +1541,25 @@ pub mod ntrailer1 {
             let t_8c8411 = 2.0 * m * dx + d * m * dth1 * s_th1;
             let t_d62e64 = 2.0 * m * dy - d * m * dth1 * c_th1;
             let t_a20e5a = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_95b549 = t_6154fb * t_a20e5a + grad[0] * d * m * s_th1
-                - grad[1] * d * m * c_th1;
+            let t_95b549 = t_6154fb * t_a20e5a + grad[0] * d * m * s_th1 - grad[1] * d * m * c_th1;
             let t_02f37a = d * m * s_th1 * t_a20e5a + 2.0 * grad[0] * m;
             let t_d00522 = 2.0 * grad[1] * m - d * m * c_th1 * t_a20e5a;
-            let w = 0.5
-                * (dth1 * t_59b8db + dx * t_8c8411 + dy * t_d62e64 + j * (dth0 * dth0))
+            let w = 0.5 * (dth1 * t_59b8db + dx * t_8c8411 + dy * t_d62e64 + j * (dth0 * dth0))
                 + w_beta
-                    * (z_dx * t_8c8411 + z_dth1 * t_59b8db + j * dth0 * z_dth0
-                        + z_dy * t_d62e64)
+                    * (z_dx * t_8c8411 + z_dth1 * t_59b8db + j * dth0 * z_dth0 + z_dy * t_d62e64)
                 + kp * (2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1))
-                + w_alpha
-                    * (dth1 * t_95b549 + grad[2] * j * dth0 + dx * t_02f37a
-                        + dy * t_d00522)
-                + 0.5 * w_gamma
+                + w_alpha * (dth1 * t_95b549 + grad[2] * j * dth0 + dx * t_02f37a + dy * t_d00522)
+                + 0.5
+                    * w_gamma
                     * (z_dy * (2.0 * m * z_dy - d * m * z_dth1 * c_th1)
                         + z_dth1
-                            * (d * m * z_dx * s_th1 + z_dth1 * t_6154fb
-                                - d * m * z_dy * c_th1) + j * (z_dth0 * z_dth0)
+                            * (d * m * z_dx * s_th1 + z_dth1 * t_6154fb - d * m * z_dy * c_th1)
+                        + j * (z_dth0 * z_dth0)
                         + z_dx * (2.0 * m * z_dx + d * m * z_dth1 * s_th1))
                 + w_sigma
-                    * (z_dx * t_02f37a + z_dy * t_d00522 + grad[2] * j * z_dth0
+                    * (z_dx * t_02f37a
+                        + z_dy * t_d00522
+                        + grad[2] * j * z_dth0
                         + z_dth1 * t_95b549);
             finite("lyapunov", &[&[w]])?;
             Ok(w)
@@ -1526,7 +1622,12 @@ pub mod ntrailer1 {
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
-                    [2.0 * m - t_229df5, t_ccc861 - s_th1 * t_ca6072 / d, 0.0, s_th0],
+                    [
+                        2.0 * m - t_229df5,
+                        t_ccc861 - s_th1 * t_ca6072 / d,
+                        0.0,
+                        s_th0,
+                    ],
                     [
                         c_th1 * t_289ea3 / d + t_ccc861,
                         c_th1 * t_ca6072 / d + 2.0 * m - m * (c_th1 * c_th1),
@@ -1550,18 +1651,17 @@ pub mod ntrailer1 {
             let t_dc1100 = 2.0 * m * z_dx + d * m * z_dth1 * s_th1;
             let t_8c8411 = 2.0 * m * dx + d * m * dth1 * s_th1;
             let t_6bccc3 = d * m * dx * c_th1 + d * m * dy * s_th1;
-            let t_030424 = d * m * dth1 * dy * s_th1 + d * m * dth1 * dx * c_th1
-                + dth1 * t_6bccc3;
+            let t_030424 = d * m * dth1 * dy * s_th1 + d * m * dth1 * dx * c_th1 + dth1 * t_6bccc3;
             let t_cc0321 = grad[1] * d * m * c_th1;
             let t_9b8e2f = grad[0] * d * m * s_th1;
             let t_8a5c7e = t_6154fb * t_e54203 + t_9b8e2f - t_cc0321;
             let t_59b8db = d * m * dx * s_th1 + dth1 * t_6154fb - d * m * dy * c_th1;
-            let t_46c925 = d * m * z_dx * s_th1 + z_dth1 * t_6154fb
-                - d * m * z_dy * c_th1;
+            let t_46c925 = d * m * z_dx * s_th1 + z_dth1 * t_6154fb - d * m * z_dy * c_th1;
             let t_85421f = d_dth1 + t_6154fb * t_d216b2 / d
                 - (0.5
                     * (2.0 * d * m * dth1 * dx * c_th1 + 2.0 * d * m * dth1 * dy * s_th1
-                        - t_030424) + (kp * t_8a5c7e + kd * t_59b8db + ki * t_46c925));
+                        - t_030424)
+                    + (kp * t_8a5c7e + kd * t_59b8db + ki * t_46c925));
             let t_5fa696 = 2.0 * m * z_dy - d * m * z_dth1 * c_th1;
             let t_431639 = d * m * c_th1 * t_e54203;
             let t_d5a439 = 2.0 * grad[1] * m;
@@ -1570,11 +1670,17 @@ pub mod ntrailer1 {
                 &rkkt_lu,
                 [
                     d_dx + m * s_th1 * t_d216b2
-                        - (kp * (t_25cf9d + t_b4f68c) + ki * t_dc1100 + kd * t_8c8411
-                            + s_th1 * t_85421f / d + d * m * (dth1 * dth1) * c_th1),
+                        - (kp * (t_25cf9d + t_b4f68c)
+                            + ki * t_dc1100
+                            + kd * t_8c8411
+                            + s_th1 * t_85421f / d
+                            + d * m * (dth1 * dth1) * c_th1),
                     d_dy + c_th1 * t_85421f / d
-                        - (ki * t_5fa696 + kp * (t_d5a439 - t_431639) + kd * t_d62e64
-                            + m * c_th1 * t_d216b2 + d * m * (dth1 * dth1) * s_th1),
+                        - (ki * t_5fa696
+                            + kp * (t_d5a439 - t_431639)
+                            + kd * t_d62e64
+                            + m * c_th1 * t_d216b2
+                            + d * m * (dth1 * dth1) * s_th1),
                     d_dth0 - (grad[2] * kp * j + ki * j * z_dth0 + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
                 ],
@@ -1589,15 +1695,15 @@ pub mod ntrailer1 {
             let t_8c1d6f = t_6154fb * t_e54203 + t_6154fb * t_275619 / d + t_9b8e2f
                 - (0.5
                     * (t_ce060e + t_e9912b + t_fb455a + t_388fd3
-                        - (t_ce060e + dth1 * t_b5bdcd + t_e9912b)) + t_cc0321);
+                        - (t_ce060e + dth1 * t_b5bdcd + t_e9912b))
+                    + t_cc0321);
             let zdot = solve(
                 &rkkt_lu,
                 [
                     t_25cf9d + t_b4f68c + m * s_th1 * t_275619
                         - (s_th1 * t_8c1d6f / d + d * m * dth1 * z_dth1 * c_th1),
                     c_th1 * t_8c1d6f / d + t_d5a439
-                        - (d * m * dth1 * z_dth1 * s_th1 + t_431639
-                            + m * c_th1 * t_275619),
+                        - (d * m * dth1 * z_dth1 * s_th1 + t_431639 + m * c_th1 * t_275619),
                     grad[2] * j,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
@@ -1608,19 +1714,22 @@ pub mod ntrailer1 {
             let tangent = solve(
                 &rkkt_lu,
                 [
-                    dx
-                        - (grad[1] * dth1
-                            * (m * (c_th1 * c_th1)
-                                - (m * (s_th1 * s_th1) + c_th1 * t_ca6072 / d
-                                    + s_th1 * t_289ea3 / d)) + grad[3] * dth0 * c_th0
-                            + grad[0] * dth1
-                                * -(c_th1 * t_289ea3 / d + t_5728d4 + s_th1 * t_55afd0 / d)
-                            + 2.0 * dth1 * s_th1 * c_th1 / d),
+                    dx - (grad[1]
+                        * dth1
+                        * (m * (c_th1 * c_th1)
+                            - (m * (s_th1 * s_th1) + c_th1 * t_ca6072 / d + s_th1 * t_289ea3 / d))
+                        + grad[3] * dth0 * c_th0
+                        + grad[0]
+                            * dth1
+                            * -(c_th1 * t_289ea3 / d + t_5728d4 + s_th1 * t_55afd0 / d)
+                        + 2.0 * dth1 * s_th1 * c_th1 / d),
                     dy + dth1 * (c_th1 * c_th1 / d - s_th1 * s_th1 / d)
                         - (grad[3] * dth0 * s_th0
-                            + grad[1] * dth1
+                            + grad[1]
+                                * dth1
                                 * (t_5728d4 + c_th1 * t_289ea3 / d - s_th1 * t_ca6072 / d)
-                            + grad[0] * dth1
+                            + grad[0]
+                                * dth1
                                 * (m * (c_th1 * c_th1) + c_th1 * t_55afd0 / d - t_229df5)),
                     dth0 * c_th0,
                     -(grad[1] * dth0 * s_th0 + grad[0] * dth0 * c_th0),
@@ -1629,13 +1738,14 @@ pub mod ntrailer1 {
             )?;
 
             let t_406f1d = -(grad[1] * s_th1 / d + grad[0] * c_th1 / d);
-            let t_3ad216 = grad[0] * d * m * c_th1 + t_6154fb * t_406f1d
-                + grad[1] * d * m * s_th1;
+            let t_3ad216 = grad[0] * d * m * c_th1 + t_6154fb * t_406f1d + grad[1] * d * m * s_th1;
             let t_8cc99e = 2.0 * m - m * (s_th1 * s_th1);
             let t_9e102c = 2.0 * m - m * (c_th1 * c_th1);
             let w_dot = zdot[0]
                 * (0.5 * w_gamma * (2.0 * d * m * z_dth1 * s_th1 + 4.0 * m * z_dx)
-                    + w_beta * t_8c8411 + w_sigma * (t_25cf9d + t_b4f68c)) + kp * y * dy
+                    + w_beta * t_8c8411
+                    + w_sigma * (t_25cf9d + t_b4f68c))
+                + kp * y * dy
                 + tangent[2] * (j * dth0 * w_alpha + j * w_sigma * z_dth0)
                 + vdot[0]
                     * (w_alpha * (t_25cf9d + t_b4f68c)
@@ -1643,63 +1753,72 @@ pub mod ntrailer1 {
                         + w_beta * t_dc1100)
                 + dth1
                     * (w_alpha
-                        * (dx * (d * m * s_th1 * t_406f1d + t_431639) + dth1 * t_3ad216
-                            + dy * (t_25cf9d - d * m * c_th1 * t_406f1d)) + kp * s_th1
+                        * (dx * (d * m * s_th1 * t_406f1d + t_431639)
+                            + dth1 * t_3ad216
+                            + dy * (t_25cf9d - d * m * c_th1 * t_406f1d))
+                        + kp * s_th1
                         + w_beta * (z_dth1 * t_6bccc3 + t_fb455a + t_388fd3)
                         + w_sigma
                             * (z_dy * (t_25cf9d - d * m * c_th1 * t_406f1d)
                                 + z_dth1 * t_3ad216
                                 + z_dx * (d * m * s_th1 * t_406f1d + t_431639))
-                        + 0.5 * w_gamma
-                            * (z_dth1 * t_b5bdcd + d * m * z_dth1 * z_dx * c_th1
-                                + d * m * z_dth1 * z_dy * s_th1) + 0.5 * t_030424)
+                        + 0.5
+                            * w_gamma
+                            * (z_dth1 * t_b5bdcd
+                                + d * m * z_dth1 * z_dx * c_th1
+                                + d * m * z_dth1 * z_dy * s_th1)
+                        + 0.5 * t_030424)
                 + tangent[0]
-                    * (w_alpha
-                        * (dx * t_8cc99e + dth1 * t_289ea3 + m * dy * s_th1 * c_th1)
+                    * (w_alpha * (dx * t_8cc99e + dth1 * t_289ea3 + m * dy * s_th1 * c_th1)
                         + w_sigma
-                            * (z_dth1 * t_289ea3 + z_dx * t_8cc99e
-                                + m * z_dy * s_th1 * c_th1))
+                            * (z_dth1 * t_289ea3 + z_dx * t_8cc99e + m * z_dy * s_th1 * c_th1))
                 + (w_sigma * t_8a5c7e
-                    + 0.5 * w_gamma
+                    + 0.5
+                        * w_gamma
                         * (2.0 * d * m * z_dx * s_th1 + 2.0 * z_dth1 * t_6154fb
-                            - 2.0 * d * m * z_dy * c_th1) + w_beta * t_59b8db)
+                            - 2.0 * d * m * z_dy * c_th1)
+                    + w_beta * t_59b8db)
                     * (zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d))
                 + vdot[2] * (j * dth0 + grad[2] * j * w_alpha + j * w_beta * z_dth0)
                 + tangent[1]
-                    * (w_sigma
-                        * (z_dth1 * t_ca6072 + m * z_dx * s_th1 * c_th1
-                            + z_dy * t_9e102c)
-                        + w_alpha
-                            * (dy * t_9e102c + m * dx * s_th1 * c_th1 + dth1 * t_ca6072))
+                    * (w_sigma * (z_dth1 * t_ca6072 + m * z_dx * s_th1 * c_th1 + z_dy * t_9e102c)
+                        + w_alpha * (dy * t_9e102c + m * dx * s_th1 * c_th1 + dth1 * t_ca6072))
                 + kp * dth0 * s_th0
                 + vdot[1]
                     * (0.5 * (4.0 * m * dy - 2.0 * d * m * dth1 * c_th1)
-                        + w_alpha * (t_d5a439 - t_431639) + w_beta * t_5fa696)
+                        + w_alpha * (t_d5a439 - t_431639)
+                        + w_beta * t_5fa696)
                 + zdot[1]
                     * (w_sigma * (t_d5a439 - t_431639)
                         + 0.5 * w_gamma * (4.0 * m * z_dy - 2.0 * d * m * z_dth1 * c_th1)
                         + w_beta * t_d62e64)
-                + zdot[2]
-                    * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
+                + zdot[2] * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
                 + (vdot[1] * c_th1 / d - (vdot[0] * s_th1 / d + t_d216b2 / d))
-                    * (w_beta * t_46c925 + w_alpha * t_8a5c7e
+                    * (w_beta * t_46c925
+                        + w_alpha * t_8a5c7e
                         + 0.5
                             * (2.0 * dth1 * t_6154fb + 2.0 * d * m * dx * s_th1
-                                - 2.0 * d * m * dy * c_th1)) + kp * x * dx;
-            let w = 0.5
-                * (dth1 * t_59b8db + dx * t_8c8411 + dy * t_d62e64 + j * (dth0 * dth0))
+                                - 2.0 * d * m * dy * c_th1))
+                + kp * x * dx;
+            let w = 0.5 * (dth1 * t_59b8db + dx * t_8c8411 + dy * t_d62e64 + j * (dth0 * dth0))
                 + w_sigma
-                    * (z_dth1 * t_8a5c7e + z_dx * (t_25cf9d + t_b4f68c)
-                        + grad[2] * j * z_dth0 + z_dy * (t_d5a439 - t_431639))
+                    * (z_dth1 * t_8a5c7e
+                        + z_dx * (t_25cf9d + t_b4f68c)
+                        + grad[2] * j * z_dth0
+                        + z_dy * (t_d5a439 - t_431639))
                 + w_beta
-                    * (z_dx * t_8c8411 + z_dth1 * t_59b8db + j * dth0 * z_dth0
-                        + z_dy * t_d62e64)
+                    * (z_dx * t_8c8411 + z_dth1 * t_59b8db + j * dth0 * z_dth0 + z_dy * t_d62e64)
                 + kp * (2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1))
                 + w_alpha
-                    * (dy * (t_d5a439 - t_431639) + grad[2] * j * dth0
-                        + dx * (t_25cf9d + t_b4f68c) + dth1 * t_8a5c7e)
-                + 0.5 * w_gamma
-                    * (z_dy * t_5fa696 + z_dth1 * t_46c925 + j * (z_dth0 * z_dth0)
+                    * (dy * (t_d5a439 - t_431639)
+                        + grad[2] * j * dth0
+                        + dx * (t_25cf9d + t_b4f68c)
+                        + dth1 * t_8a5c7e)
+                + 0.5
+                    * w_gamma
+                    * (z_dy * t_5fa696
+                        + z_dth1 * t_46c925
+                        + j * (z_dth0 * z_dth0)
                         + z_dx * t_dc1100);
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
             Ok((w_dot, w))
@@ -1719,10 +1838,8 @@ pub mod ntrailer1 {
             q: &[f64; 4],
             v: &[f64; 4],
             z: &[f64; 4],
-        ) -> Result<
-            (f64, f64, SVector<f64, 4>, SVector<f64, 2>, SVector<f64, 2>),
-            SystemError,
-        > {
+        ) -> Result<(f64, f64, SVector<f64, 4>, SVector<f64, 2>, SVector<f64, 2>), SystemError>
+        {
             let x = q[0];
             let y = q[1];
             let th0 = q[2];
@@ -1783,21 +1900,19 @@ pub mod ntrailer1 {
             let t_072d9b = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
             let v_2 = 2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1);
-            let kinetic = 0.5
-                * (dth1 * t_59b8db + dx * t_8c8411 + dy * t_d62e64 + j * (dth0 * dth0));
+            let kinetic =
+                0.5 * (dth1 * t_59b8db + dx * t_8c8411 + dy * t_d62e64 + j * (dth0 * dth0));
             let gamma_2 = SVector::from([
                 -(kp * (2.0 * grad[0] * m + d * m * s_th1 * t_072d9b)
-                    + ki * (2.0 * m * z_dx + d * m * z_dth1 * s_th1) + kd * t_8c8411),
+                    + ki * (2.0 * m * z_dx + d * m * z_dth1 * s_th1)
+                    + kd * t_8c8411),
                 -(ki * (2.0 * m * z_dy - d * m * z_dth1 * c_th1)
                     + kp * (2.0 * grad[1] * m - d * m * c_th1 * t_072d9b)
                     + kd * t_d62e64),
                 -(grad[2] * kp * j + ki * j * z_dth0 + kd * j * dth0),
-                -(kp
-                    * (grad[0] * d * m * s_th1 + t_072d9b * t_6154fb
-                        - grad[1] * d * m * c_th1) + kd * t_59b8db
-                    + ki
-                        * (d * m * z_dx * s_th1 + z_dth1 * t_6154fb
-                            - d * m * z_dy * c_th1)),
+                -(kp * (grad[0] * d * m * s_th1 + t_072d9b * t_6154fb - grad[1] * d * m * c_th1)
+                    + kd * t_59b8db
+                    + ki * (d * m * z_dx * s_th1 + z_dth1 * t_6154fb - d * m * z_dy * c_th1)),
             ]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
@@ -1809,7 +1924,13 @@ pub mod ntrailer1 {
             ]);
             finite(
                 "observe",
-                &[&[v_2], &[kinetic], gamma_2.as_slice(), av.as_slice(), az.as_slice()],
+                &[
+                    &[v_2],
+                    &[kinetic],
+                    gamma_2.as_slice(),
+                    av.as_slice(),
+                    az.as_slice(),
+                ],
             )?;
             Ok((v_2, kinetic, gamma_2, av, az))
         }
@@ -1821,23 +1942,17 @@ pub mod ntrailer1 {
         }
 
         fn layout(&self) -> &Layout {
-            static LAYOUT: LazyLock<Layout> = LazyLock::new(|| Layout::new(
-                vec![
-                    FactorLayout { name : "x".into(), kind : FactorKind::R, velocities :
-                    vec!["dx".into()], }, FactorLayout { name : "y".into(), kind :
-                    FactorKind::R, velocities : vec!["dy".into()], }, FactorLayout { name
-                    : "th0".into(), kind : FactorKind::S1, velocities : vec!["dth0"
-                    .into()], }, FactorLayout { name : "th1".into(), kind :
-                    FactorKind::S1, velocities : vec!["dth1".into()], }
-                ],
-                2,
-            ));
+            static LAYOUT: LazyLock<Layout> = LazyLock::new(state_layout);
             &LAYOUT
         }
 
         fn params(&self) -> Vec<(String, f64)> {
             let values = [self.d, self.m, self.j, self.kp, self.kd, self.ki];
-            Self::PARAMS.iter().zip(values).map(|(n, x)| (n.to_string(), x)).collect()
+            Self::PARAMS
+                .iter()
+                .zip(values)
+                .map(|(n, x)| (n.to_string(), x))
+                .collect()
         }
 
         fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
@@ -1881,18 +1996,9 @@ pub mod ntrailer1 {
             Ok(())
         }
 
-        fn observe(
-            &self,
-            q: &[f64],
-            v: &[f64],
-            z: &[f64],
-        ) -> Result<Observation, SystemError> {
-            let (morse, kinetic, gamma, av, az) = Self::observe(
-                self,
-                fixed(q)?,
-                fixed(v)?,
-                fixed(z)?,
-            )?;
+        fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
+            let (morse, kinetic, gamma, av, az) =
+                Self::observe(self, fixed(q)?, fixed(v)?, fixed(z)?)?;
             Ok(Observation {
                 morse,
                 kinetic_energy: kinetic,
@@ -1922,12 +2028,40 @@ pub mod ntrailer1 {
         }
     }
 
+    /// The factors (in frame order) and the number of constraints.
+    fn state_layout() -> Layout {
+        Layout::new(
+            vec![
+                FactorLayout {
+                    name: "x".into(),
+                    kind: FactorKind::R,
+                    velocities: vec!["dx".into()],
+                },
+                FactorLayout {
+                    name: "y".into(),
+                    kind: FactorKind::R,
+                    velocities: vec!["dy".into()],
+                },
+                FactorLayout {
+                    name: "th0".into(),
+                    kind: FactorKind::S1,
+                    velocities: vec!["dth0".into()],
+                },
+                FactorLayout {
+                    name: "th1".into(),
+                    kind: FactorKind::S1,
+                    velocities: vec!["dth1".into()],
+                },
+            ],
+            2,
+        )
+    }
+
     /// A slice as a fixed-size array; a wrong length is reported as the interpreter does.
     fn fixed<const K: usize>(x: &[f64]) -> Result<&[f64; K], SystemError> {
-        x.try_into()
-            .map_err(|_| SystemError::NonFinite {
-                what: "block inputs",
-            })
+        x.try_into().map_err(|_| SystemError::NonFinite {
+            what: "block inputs",
+        })
     }
 
     /// A matrix from its rows (reads like the matrix it builds).
@@ -1949,10 +2083,7 @@ pub mod ntrailer1 {
 
     /// LU with partial pivoting; a pivot below `1e-13` of the largest entry means singular
     /// (the test of the model's tape evaluator).
-    fn lu<const K: usize>(
-        m: SMatrix<f64, K, K>,
-        what: &'static str,
-    ) -> Result<Lu<K>, SystemError>
+    fn lu<const K: usize>(m: SMatrix<f64, K, K>, what: &'static str) -> Result<Lu<K>, SystemError>
     where
         Const<K>: DimMin<Const<K>, Output = Const<K>>,
     {
@@ -1974,7 +2105,8 @@ pub mod ntrailer1 {
     where
         Const<K>: DimMin<Const<K>, Output = Const<K>>,
     {
-        lu.solve(&SVector::from(b)).ok_or(SystemError::Singular { what })
+        lu.solve(&SVector::from(b))
+            .ok_or(SystemError::Singular { what })
     }
 }
 

@@ -2,11 +2,10 @@
 
 /// The `Ntrailer2` system of `specs/ntrailer/ntrailer_2.nhpid`.
 pub mod ntrailer2 {
-    use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::nalgebra::{Const, DimMin, linalg::LU};
+    use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::{
-        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System,
-        SystemError,
+        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System, SystemError,
     };
     use std::sync::LazyLock;
 
@@ -92,7 +91,10 @@ pub mod ntrailer2 {
 
         /// With the constant disturbance covector (frame components) set to `disturbance`.
         pub fn with_disturbance(self, disturbance: [f64; 5]) -> Self {
-            Ntrailer2 { disturbance, ..self }
+            Ntrailer2 {
+                disturbance,
+                ..self
+            }
         }
 
         /// The metric `G(q)` (the inertia tensor 𝕀) in the frame.
@@ -118,7 +120,13 @@ pub mod ntrailer2 {
                 [3.0 * m, 0.0, 0.0, t_bfda62, t_95bc9e],
                 [0.0, 3.0 * m, 0.0, -(2.0 * d * m * c_th1), -(d * m * c_th2)],
                 [0.0, 0.0, j, 0.0, 0.0],
-                [t_bfda62, -(2.0 * d * m * c_th1), 0.0, j + 2.0 * m * (d * d), t_247a15],
+                [
+                    t_bfda62,
+                    -(2.0 * d * m * c_th1),
+                    0.0,
+                    j + 2.0 * m * (d * d),
+                    t_247a15,
+                ],
                 [t_95bc9e, -(d * m * c_th2), 0.0, t_247a15, j + m * (d * d)],
             ])
         }
@@ -146,30 +154,29 @@ pub mod ntrailer2 {
             let t_861bae = m * (d * d) * s_th2 * c_th1;
             let t_680e85 = dth2 * (t_8b4157 - t_861bae) + dth1 * (t_861bae - t_8b4157);
             SVector::from([
-                0.5
-                    * (4.0 * d * m * (dth1 * dth1) * c_th1
-                        + 2.0 * d * m * (dth2 * dth2) * c_th2),
-                0.5
-                    * (4.0 * d * m * (dth1 * dth1) * s_th1
-                        + 2.0 * d * m * (dth2 * dth2) * s_th2),
+                0.5 * (4.0 * d * m * (dth1 * dth1) * c_th1 + 2.0 * d * m * (dth2 * dth2) * c_th2),
+                0.5 * (4.0 * d * m * (dth1 * dth1) * s_th1 + 2.0 * d * m * (dth2 * dth2) * s_th2),
                 0.0,
-                0.5
-                    * (4.0 * d * m * dth1 * dy * s_th1 + 4.0 * d * m * dth1 * dx * c_th1
-                        + 2.0 * dth2 * t_680e85
-                        - (2.0 * d * m * dth1 * dx * c_th1
-                            + 2.0 * d * m * dth1 * dy * s_th1
-                            + dth1
-                                * (dth2 * (t_861bae - t_8b4157) + 2.0 * d * m * dx * c_th1
-                                    + 2.0 * d * m * dy * s_th1)
-                            + dth1 * dth2 * (t_861bae - t_8b4157))),
-                0.5
-                    * (2.0 * dth1 * t_680e85 + 2.0 * d * m * dth2 * dx * c_th2
-                        + 2.0 * d * m * dth2 * dy * s_th2
-                        - (dth2
-                            * (d * m * dy * s_th2 + dth1 * (t_8b4157 - t_861bae)
-                                + d * m * dx * c_th2) + d * m * dth2 * dx * c_th2
-                            + d * m * dth2 * dy * s_th2
-                            + dth1 * dth2 * (t_8b4157 - t_861bae))),
+                0.5 * (4.0 * d * m * dth1 * dy * s_th1
+                    + 4.0 * d * m * dth1 * dx * c_th1
+                    + 2.0 * dth2 * t_680e85
+                    - (2.0 * d * m * dth1 * dx * c_th1
+                        + 2.0 * d * m * dth1 * dy * s_th1
+                        + dth1
+                            * (dth2 * (t_861bae - t_8b4157)
+                                + 2.0 * d * m * dx * c_th1
+                                + 2.0 * d * m * dy * s_th1)
+                        + dth1 * dth2 * (t_861bae - t_8b4157))),
+                0.5 * (2.0 * dth1 * t_680e85
+                    + 2.0 * d * m * dth2 * dx * c_th2
+                    + 2.0 * d * m * dth2 * dy * s_th2
+                    - (dth2
+                        * (d * m * dy * s_th2
+                            + dth1 * (t_8b4157 - t_861bae)
+                            + d * m * dx * c_th2)
+                        + d * m * dth2 * dx * c_th2
+                        + d * m * dth2 * dy * s_th2
+                        + dth1 * dth2 * (t_8b4157 - t_861bae))),
             ])
         }
 
@@ -192,7 +199,13 @@ pub mod ntrailer2 {
             let c_th2 = th2.cos();
             rows([
                 [s_th0, -c_th0, 0.0, 0.0, 0.0],
-                [s_th1, -c_th1, 0.0, d * (s_th1 * s_th1) + d * (c_th1 * c_th1), 0.0],
+                [
+                    s_th1,
+                    -c_th1,
+                    0.0,
+                    d * (s_th1 * s_th1) + d * (c_th1 * c_th1),
+                    0.0,
+                ],
                 [
                     s_th2,
                     -c_th2,
@@ -268,10 +281,8 @@ pub mod ntrailer2 {
         pub fn projections(
             &self,
             q: &[f64; 5],
-        ) -> Result<
-            (SMatrix<f64, 5, 5>, SMatrix<f64, 5, 5>, SMatrix<f64, 5, 5>),
-            SystemError,
-        > {
+        ) -> Result<(SMatrix<f64, 5, 5>, SMatrix<f64, 5, 5>, SMatrix<f64, 5, 5>), SystemError>
+        {
             let th0 = q[2];
             let th1 = q[3];
             let th2 = q[4];
@@ -362,68 +373,61 @@ pub mod ntrailer2 {
             let t_10756a = kinv2[4] * d * m * c_th2;
             let t_0793a3 = kinv[4] * d * m * s_th2;
             let t_565172 = t_f517b5 + t_0793a3 + t_5b7184;
-            let t_f42aba = t_71ca74 + 2.0 * kinv2[3] * d * m * s_th1
-                + kinv2[4] * d * m * s_th2;
-            let t_edb746 = 3.0 * kinv3[0] * m + kinv3[4] * d * m * s_th2
-                + 2.0 * kinv3[3] * d * m * s_th1;
+            let t_f42aba = t_71ca74 + 2.0 * kinv2[3] * d * m * s_th1 + kinv2[4] * d * m * s_th2;
+            let t_edb746 =
+                3.0 * kinv3[0] * m + kinv3[4] * d * m * s_th2 + 2.0 * kinv3[3] * d * m * s_th1;
             let t_672151 = 3.0 * kinv4[0] * m + kinv4[4] * d * m * s_th2 + t_cba791;
-            let t_bcc8ab = 3.0 * kinv5[0] * m + t_d0d196
-                + 2.0 * kinv5[3] * d * m * s_th1;
-            let t_e115ce = t_0f0546
-                - (kinv[4] * d * m * c_th2 + 2.0 * kinv[3] * d * m * c_th1);
-            let t_9d1824 = 3.0 * kinv3[1] * m
-                - (2.0 * kinv3[3] * d * m * c_th1 + kinv3[4] * d * m * c_th2);
+            let t_bcc8ab = 3.0 * kinv5[0] * m + t_d0d196 + 2.0 * kinv5[3] * d * m * s_th1;
+            let t_e115ce = t_0f0546 - (kinv[4] * d * m * c_th2 + 2.0 * kinv[3] * d * m * c_th1);
+            let t_9d1824 =
+                3.0 * kinv3[1] * m - (2.0 * kinv3[3] * d * m * c_th1 + kinv3[4] * d * m * c_th2);
             let t_41e6eb = 3.0 * kinv4[1] * m - (t_dd16d9 + kinv4[4] * d * m * c_th2);
-            let t_7183a1 = 3.0 * kinv5[1] * m
-                - (2.0 * kinv5[3] * d * m * c_th1 + t_205fb5);
-            let t_61c9be = kinv[3] * t_5a72ba + t_1f6239 + kinv[4] * t_247a15
-                - 2.0 * kinv[1] * d * m * c_th1;
-            let t_e7a4c0 = kinv2[4] * t_247a15 + 2.0 * kinv2[0] * d * m * s_th1
-                + kinv2[3] * t_5a72ba - t_4ca3d5;
-            let t_3f5059 = 2.0 * kinv3[0] * d * m * s_th1 + kinv3[3] * t_5a72ba
-                + kinv3[4] * t_247a15 - 2.0 * kinv3[1] * d * m * c_th1;
-            let t_3d1fcb = kinv4[3] * t_5a72ba + kinv4[4] * t_247a15 + t_612f82
-                - t_f97a53;
-            let t_4c6829 = 2.0 * kinv5[0] * d * m * s_th1 + kinv5[3] * t_5a72ba
-                + kinv5[4] * t_247a15 - 2.0 * kinv5[1] * d * m * c_th1;
-            let t_24f32b = t_09ac4c + kinv[4] * t_6154fb + kinv[3] * t_247a15
-                - kinv[1] * d * m * c_th2;
-            let t_caf591 = kinv2[0] * d * m * s_th2 + kinv2[4] * t_6154fb
-                + kinv2[3] * t_247a15 - t_b40e98;
-            let t_6e0253 = kinv3[3] * t_247a15 + kinv3[0] * d * m * s_th2
-                + kinv3[4] * t_6154fb - kinv3[1] * d * m * c_th2;
-            let t_073316 = kinv4[0] * d * m * s_th2 + kinv4[4] * t_6154fb
-                + kinv4[3] * t_247a15 - kinv4[1] * d * m * c_th2;
-            let t_514145 = kinv5[3] * t_247a15 + kinv5[4] * t_6154fb + t_32e772
-                - t_7fc949;
+            let t_7183a1 = 3.0 * kinv5[1] * m - (2.0 * kinv5[3] * d * m * c_th1 + t_205fb5);
+            let t_61c9be =
+                kinv[3] * t_5a72ba + t_1f6239 + kinv[4] * t_247a15 - 2.0 * kinv[1] * d * m * c_th1;
+            let t_e7a4c0 =
+                kinv2[4] * t_247a15 + 2.0 * kinv2[0] * d * m * s_th1 + kinv2[3] * t_5a72ba
+                    - t_4ca3d5;
+            let t_3f5059 =
+                2.0 * kinv3[0] * d * m * s_th1 + kinv3[3] * t_5a72ba + kinv3[4] * t_247a15
+                    - 2.0 * kinv3[1] * d * m * c_th1;
+            let t_3d1fcb = kinv4[3] * t_5a72ba + kinv4[4] * t_247a15 + t_612f82 - t_f97a53;
+            let t_4c6829 =
+                2.0 * kinv5[0] * d * m * s_th1 + kinv5[3] * t_5a72ba + kinv5[4] * t_247a15
+                    - 2.0 * kinv5[1] * d * m * c_th1;
+            let t_24f32b =
+                t_09ac4c + kinv[4] * t_6154fb + kinv[3] * t_247a15 - kinv[1] * d * m * c_th2;
+            let t_caf591 =
+                kinv2[0] * d * m * s_th2 + kinv2[4] * t_6154fb + kinv2[3] * t_247a15 - t_b40e98;
+            let t_6e0253 = kinv3[3] * t_247a15 + kinv3[0] * d * m * s_th2 + kinv3[4] * t_6154fb
+                - kinv3[1] * d * m * c_th2;
+            let t_073316 = kinv4[0] * d * m * s_th2 + kinv4[4] * t_6154fb + kinv4[3] * t_247a15
+                - kinv4[1] * d * m * c_th2;
+            let t_514145 = kinv5[3] * t_247a15 + kinv5[4] * t_6154fb + t_32e772 - t_7fc949;
             let p_d = rows([
                 [
                     t_f517b5 + t_612f82 + t_32e772,
-                    t_71ca74
-                        - (kinv5[0] * d * m * c_th2 + 2.0 * kinv4[0] * d * m * c_th1),
+                    t_71ca74 - (kinv5[0] * d * m * c_th2 + 2.0 * kinv4[0] * d * m * c_th1),
                     kinv3[0] * j,
                     t_1f6239 + kinv5[0] * t_247a15 + kinv4[0] * t_5a72ba
                         - 2.0 * kinv2[0] * d * m * c_th1,
-                    t_09ac4c + kinv5[0] * t_6154fb + kinv4[0] * t_247a15
-                        - kinv2[0] * d * m * c_th2,
+                    t_09ac4c + kinv5[0] * t_6154fb + kinv4[0] * t_247a15 - kinv2[0] * d * m * c_th2,
                 ],
                 [
                     t_0f0546 + kinv5[1] * d * m * s_th2 + 2.0 * kinv4[1] * d * m * s_th1,
                     t_c6bca9 - (t_f97a53 + t_7fc949),
                     kinv3[1] * j,
-                    2.0 * kinv[1] * d * m * s_th1 + kinv5[1] * t_247a15
-                        + kinv4[1] * t_5a72ba - t_4ca3d5,
-                    kinv4[1] * t_247a15 + kinv5[1] * t_6154fb + kinv[1] * d * m * s_th2
-                        - t_b40e98,
+                    2.0 * kinv[1] * d * m * s_th1 + kinv5[1] * t_247a15 + kinv4[1] * t_5a72ba
+                        - t_4ca3d5,
+                    kinv4[1] * t_247a15 + kinv5[1] * t_6154fb + kinv[1] * d * m * s_th2 - t_b40e98,
                 ],
                 [
-                    kinv5[2] * d * m * s_th2 + 2.0 * kinv4[2] * d * m * s_th1
-                        + 3.0 * kinv[2] * m,
+                    kinv5[2] * d * m * s_th2 + 2.0 * kinv4[2] * d * m * s_th1 + 3.0 * kinv[2] * m,
                     3.0 * kinv2[2] * m
                         - (2.0 * kinv4[2] * d * m * c_th1 + kinv5[2] * d * m * c_th2),
                     kinv3[2] * j,
-                    kinv4[2] * t_5a72ba + 2.0 * kinv[2] * d * m * s_th1
-                        + kinv5[2] * t_247a15 - 2.0 * kinv2[2] * d * m * c_th1,
+                    kinv4[2] * t_5a72ba + 2.0 * kinv[2] * d * m * s_th1 + kinv5[2] * t_247a15
+                        - 2.0 * kinv2[2] * d * m * c_th1,
                     kinv5[2] * t_6154fb + kinv[2] * d * m * s_th2 + kinv4[2] * t_247a15
                         - kinv2[2] * d * m * c_th2,
                 ],
@@ -439,8 +443,8 @@ pub mod ntrailer2 {
                     t_d0d196 + 3.0 * kinv[4] * m + 2.0 * kinv4[4] * d * m * s_th1,
                     3.0 * kinv2[4] * m - (t_205fb5 + 2.0 * kinv4[4] * d * m * c_th1),
                     kinv3[4] * j,
-                    kinv4[4] * t_5a72ba + kinv5[4] * t_247a15
-                        + 2.0 * kinv[4] * d * m * s_th1 - 2.0 * kinv2[4] * d * m * c_th1,
+                    kinv4[4] * t_5a72ba + kinv5[4] * t_247a15 + 2.0 * kinv[4] * d * m * s_th1
+                        - 2.0 * kinv2[4] * d * m * c_th1,
                     kinv4[4] * t_247a15 + kinv5[4] * t_6154fb + t_0793a3 - t_10756a,
                 ],
             ]);
@@ -453,7 +457,13 @@ pub mod ntrailer2 {
                     t_41e6eb,
                     t_7183a1,
                 ],
-                [kinv[2] * j, kinv2[2] * j, kinv3[2] * j, kinv4[2] * j, kinv5[2] * j],
+                [
+                    kinv[2] * j,
+                    kinv2[2] * j,
+                    kinv3[2] * j,
+                    kinv4[2] * j,
+                    kinv5[2] * j,
+                ],
                 [t_61c9be, t_e7a4c0, t_3f5059, t_3d1fcb, t_4c6829],
                 [t_24f32b, t_caf591, t_6e0253, t_073316, t_514145],
             ]);
@@ -513,17 +523,13 @@ pub mod ntrailer2 {
             let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 = 2.0 * d * m * s_th1
-                - (t_247a15 * t_3e2f4a / d + s_th1 * t_5a72ba / d);
+            let t_42ee07 = 2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a / d + s_th1 * t_5a72ba / d);
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = d * m * s_th2
-                - (s_th1 * t_247a15 / d + t_6154fb * t_3e2f4a / d);
+            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 / d + t_6154fb * t_3e2f4a / d);
             let t_5728d4 = 2.0 * m * s_th1 * c_th1;
             let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_938108 = c_th1 * t_5a72ba / d
-                - (t_247a15 * t_8a3e25 / d + 2.0 * d * m * c_th1);
-            let t_d26e85 = c_th1 * t_247a15 / d
-                - (t_6154fb * t_8a3e25 / d + d * m * c_th2);
+            let t_938108 = c_th1 * t_5a72ba / d - (t_247a15 * t_8a3e25 / d + 2.0 * d * m * c_th1);
+            let t_d26e85 = c_th1 * t_247a15 / d - (t_6154fb * t_8a3e25 / d + d * m * c_th2);
             let s_th0 = th0.sin();
             let c_th0 = th0.cos();
 
@@ -532,10 +538,13 @@ pub mod ntrailer2 {
                 rows([
                     [
                         3.0 * m
-                            - (m * s_th2 * t_3e2f4a + s_th1 * t_42ee07 / d
-                                + t_d09792 * t_3e2f4a / d + 2.0 * m * (s_th1 * s_th1)),
+                            - (m * s_th2 * t_3e2f4a
+                                + s_th1 * t_42ee07 / d
+                                + t_d09792 * t_3e2f4a / d
+                                + 2.0 * m * (s_th1 * s_th1)),
                         t_5728d4
-                            - (s_th1 * t_938108 / d + t_d26e85 * t_3e2f4a / d
+                            - (s_th1 * t_938108 / d
+                                + t_d26e85 * t_3e2f4a / d
                                 + m * s_th2 * t_8a3e25),
                         0.0,
                         s_th0,
@@ -566,18 +575,10 @@ pub mod ntrailer2 {
 
             let t_847be8 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
             let t_8c063c = -(grad[1] * t_8a3e25 / d + grad[0] * t_3e2f4a / d);
-            let p_d_grad_v = SVector::from([
-                grad[0],
-                grad[1],
-                grad[2],
-                t_847be8,
-                t_8c063c,
-            ]);
+            let p_d_grad_v = SVector::from([grad[0], grad[1], grad[2], t_847be8, t_8c063c]);
             let p_dstar_d_v = SVector::from([
-                3.0 * grad[0] * m + d * m * s_th2 * t_8c063c
-                    + 2.0 * d * m * s_th1 * t_847be8,
-                3.0 * grad[1] * m
-                    - (2.0 * d * m * c_th1 * t_847be8 + d * m * c_th2 * t_8c063c),
+                3.0 * grad[0] * m + d * m * s_th2 * t_8c063c + 2.0 * d * m * s_th1 * t_847be8,
+                3.0 * grad[1] * m - (2.0 * d * m * c_th1 * t_847be8 + d * m * c_th2 * t_8c063c),
                 grad[2] * j,
                 t_5a72ba * t_847be8 + t_247a15 * t_8c063c + 2.0 * grad[0] * d * m * s_th1
                     - 2.0 * grad[1] * d * m * c_th1,
@@ -696,86 +697,95 @@ pub mod ntrailer2 {
             let ginv4 = solve(&metric_lu, [0.0, 0.0, 0.0, 1.0, 0.0], "metric")?;
             let ginv5 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 1.0], "metric")?;
 
-            let t_2d1cf3 = 2.0 * kinv5[3] * d * m * s_th1 + kinv5[4] * d * m * s_th2
-                + 3.0 * kinv5[0] * m;
+            let t_2d1cf3 =
+                2.0 * kinv5[3] * d * m * s_th1 + kinv5[4] * d * m * s_th2 + 3.0 * kinv5[0] * m;
             let t_861bae = m * (d * d) * s_th2 * c_th1;
             let t_8b4157 = m * (d * d) * s_th1 * c_th2;
-            let t_a17f0d = d * m * dy * s_th2 + dth1 * (t_8b4157 - t_861bae)
-                + d * m * dx * c_th2;
+            let t_a17f0d = d * m * dy * s_th2 + dth1 * (t_8b4157 - t_861bae) + d * m * dx * c_th2;
             let t_2e1abb = ginv[3] * dth2 * (t_8b4157 - t_861bae)
-                + 0.5 * ginv[4] * (t_a17f0d - t_a17f0d) + ginv[0] * d * m * dth2 * c_th2
+                + 0.5 * ginv[4] * (t_a17f0d - t_a17f0d)
+                + ginv[0] * d * m * dth2 * c_th2
                 + ginv[1] * d * m * dth2 * s_th2;
-            let t_78cb2c = kinv5[7] * dth2 * c_th2 + kinv5[6] * dth1 * c_th1
-                + kinv5[5] * dth0 * c_th0;
+            let t_78cb2c =
+                kinv5[7] * dth2 * c_th2 + kinv5[6] * dth1 * c_th1 + kinv5[5] * dth0 * c_th0;
             let t_680e85 = dth2 * (t_8b4157 - t_861bae) + dth1 * (t_861bae - t_8b4157);
             let t_9d97bf = kinv2[4] * d * m * dth2 * s_th2;
             let t_89810f = kinv[4] * d * m * dth2 * c_th2;
             let t_2b79d6 = kinv4[4] * t_680e85 + t_9d97bf + t_89810f;
-            let t_543089 = kinv5[6] * dth1 * s_th1 + kinv5[5] * dth0 * s_th0
-                + kinv5[7] * dth2 * s_th2;
+            let t_543089 =
+                kinv5[6] * dth1 * s_th1 + kinv5[5] * dth0 * s_th0 + kinv5[7] * dth2 * s_th2;
             let t_ba55b6 = kinv5[4] * d * m * dth2 * c_th2;
-            let t_4bf12d = 2.0 * kinv2[4] * d * m * dth1 * s_th1 + kinv5[4] * t_680e85
+            let t_4bf12d = 2.0 * kinv2[4] * d * m * dth1 * s_th1
+                + kinv5[4] * t_680e85
                 + 2.0 * kinv[4] * d * m * dth1 * c_th1;
             let t_8bd8e2 = kinv[4] * dth1 * c_th1 + kinv2[4] * dth1 * s_th1;
             let t_8a6949 = kinv2[4] * dth0 * s_th0 + kinv[4] * dth0 * c_th0;
             let t_b6564d = d * s_th2 * c_th1;
             let t_0806e4 = d * s_th1 * c_th2;
             let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_daf305 = kinv[4] * dth2 * c_th2 + kinv2[4] * dth2 * s_th2
-                + kinv4[4] * t_9c1276;
+            let t_daf305 = kinv[4] * dth2 * c_th2 + kinv2[4] * dth2 * s_th2 + kinv4[4] * t_9c1276;
             let t_ea1d7d = kinv5[4] * d * m * dth2 * s_th2;
-            let t_f6fcc5 = kinv[0] * t_78cb2c + kinv[4] * t_2b79d6 + kinv[1] * t_543089
+            let t_f6fcc5 = kinv[0] * t_78cb2c
+                + kinv[4] * t_2b79d6
+                + kinv[1] * t_543089
                 + kinv[0] * (t_ba55b6 + 2.0 * kinv4[4] * d * m * dth1 * c_th1)
-                + kinv[3] * t_4bf12d + kinv[6] * t_8bd8e2 + kinv[5] * t_8a6949
+                + kinv[3] * t_4bf12d
+                + kinv[6] * t_8bd8e2
+                + kinv[5] * t_8a6949
                 + kinv[7] * t_daf305
                 + kinv[1] * (2.0 * kinv4[4] * d * m * dth1 * s_th1 + t_ea1d7d)
                 + kinv5[7] * kinv[3] * t_9c1276;
             let t_e7e851 = 2.0 * kinv[3] * d * m * dth1 * c_th1;
             let t_c11ebe = 2.0 * kinv[0] * d * m * dth1 * c_th1;
-            let t_728073 = t_c11ebe + 2.0 * kinv2[0] * d * m * dth1 * s_th1
-                + kinv5[0] * t_680e85;
-            let t_bcd91d = kinv[6] * dth1 * s_th1 + kinv[7] * dth2 * s_th2
-                + kinv[5] * dth0 * s_th0;
+            let t_728073 = t_c11ebe + 2.0 * kinv2[0] * d * m * dth1 * s_th1 + kinv5[0] * t_680e85;
+            let t_bcd91d = kinv[6] * dth1 * s_th1 + kinv[7] * dth2 * s_th2 + kinv[5] * dth0 * s_th0;
             let t_936f79 = kinv[0] * dth1 * c_th1 + kinv2[0] * dth1 * s_th1;
-            let t_c2c373 = kinv4[0] * t_9c1276 + kinv[0] * dth2 * c_th2
-                + kinv2[0] * dth2 * s_th2;
-            let t_8ccb56 = kinv[7] * dth2 * c_th2 + kinv[5] * dth0 * c_th0
-                + kinv[6] * dth1 * c_th1;
+            let t_c2c373 = kinv4[0] * t_9c1276 + kinv[0] * dth2 * c_th2 + kinv2[0] * dth2 * s_th2;
+            let t_8ccb56 = kinv[7] * dth2 * c_th2 + kinv[5] * dth0 * c_th0 + kinv[6] * dth1 * c_th1;
             let t_5b6e22 = kinv2[0] * dth0 * s_th0 + kinv[0] * dth0 * c_th0;
             let t_ddaffe = kinv5[0] * d * m * dth2 * c_th2;
             let t_32ac82 = 2.0 * kinv4[0] * d * m * dth1 * c_th1;
             let t_5cba8a = kinv[0] * d * m * dth2 * c_th2;
-            let t_05e4bd = kinv2[0] * d * m * dth2 * s_th2 + t_5cba8a
-                + kinv4[0] * t_680e85;
-            let t_aa2309 = 2.0 * kinv4[0] * d * m * dth1 * s_th1
-                + kinv5[0] * d * m * dth2 * s_th2;
-            let t_a81fca = kinv[3] * t_728073 + kinv[1] * t_bcd91d + kinv[6] * t_936f79
-                + kinv[7] * t_c2c373 + kinv[0] * t_8ccb56 + kinv[5] * t_5b6e22
-                + kinv[0] * (t_ddaffe + t_32ac82) + kinv[4] * t_05e4bd
-                + kinv[1] * t_aa2309 + kinv[3] * kinv[7] * t_9c1276;
-            let t_c759ac = kinv4[5] * dth0 * s_th0 + kinv4[6] * dth1 * s_th1
-                + kinv4[7] * dth2 * s_th2;
-            let t_6b59db = kinv4[6] * dth1 * c_th1 + kinv4[5] * dth0 * c_th0
-                + kinv4[7] * dth2 * c_th2;
+            let t_05e4bd = kinv2[0] * d * m * dth2 * s_th2 + t_5cba8a + kinv4[0] * t_680e85;
+            let t_aa2309 = 2.0 * kinv4[0] * d * m * dth1 * s_th1 + kinv5[0] * d * m * dth2 * s_th2;
+            let t_a81fca = kinv[3] * t_728073
+                + kinv[1] * t_bcd91d
+                + kinv[6] * t_936f79
+                + kinv[7] * t_c2c373
+                + kinv[0] * t_8ccb56
+                + kinv[5] * t_5b6e22
+                + kinv[0] * (t_ddaffe + t_32ac82)
+                + kinv[4] * t_05e4bd
+                + kinv[1] * t_aa2309
+                + kinv[3] * kinv[7] * t_9c1276;
+            let t_c759ac =
+                kinv4[5] * dth0 * s_th0 + kinv4[6] * dth1 * s_th1 + kinv4[7] * dth2 * s_th2;
+            let t_6b59db =
+                kinv4[6] * dth1 * c_th1 + kinv4[5] * dth0 * c_th0 + kinv4[7] * dth2 * c_th2;
             let t_8c16d8 = kinv2[3] * d * m * dth2 * s_th2
-                + kinv[3] * d * m * dth2 * c_th2 + kinv4[3] * t_680e85;
+                + kinv[3] * d * m * dth2 * c_th2
+                + kinv4[3] * t_680e85;
             let t_8e379b = 2.0 * kinv2[3] * d * m * dth1 * s_th1;
             let t_9e03fe = t_e7e851 + t_8e379b + kinv5[3] * t_680e85;
             let t_82900d = 2.0 * kinv4[3] * d * m * dth1 * s_th1;
             let t_b2454a = 2.0 * kinv4[3] * d * m * dth1 * c_th1;
             let t_1dc214 = kinv[3] * dth0 * c_th0 + kinv2[3] * dth0 * s_th0;
-            let t_66ca80 = kinv[3] * dth2 * c_th2 + kinv4[3] * t_9c1276
-                + kinv2[3] * dth2 * s_th2;
+            let t_66ca80 = kinv[3] * dth2 * c_th2 + kinv4[3] * t_9c1276 + kinv2[3] * dth2 * s_th2;
             let t_09b896 = kinv2[3] * dth1 * s_th1 + kinv[3] * dth1 * c_th1;
-            let t_d32243 = kinv[1] * t_c759ac + kinv[0] * t_6b59db + kinv[4] * t_8c16d8
-                + kinv4[7] * kinv[3] * t_9c1276 + kinv[3] * t_9e03fe
+            let t_d32243 = kinv[1] * t_c759ac
+                + kinv[0] * t_6b59db
+                + kinv[4] * t_8c16d8
+                + kinv4[7] * kinv[3] * t_9c1276
+                + kinv[3] * t_9e03fe
                 + kinv[1] * (t_82900d + kinv5[3] * d * m * dth2 * s_th2)
                 + kinv[0] * (t_b2454a + kinv5[3] * d * m * dth2 * c_th2)
-                + kinv[5] * t_1dc214 + kinv[7] * t_66ca80 + kinv[6] * t_09b896;
-            let t_560c30 = 3.0 * kinv4[0] * m + kinv4[4] * d * m * s_th2
-                + 2.0 * kinv4[3] * d * m * s_th1;
-            let t_26916c = dth2 * (t_861bae - t_8b4157) + 2.0 * d * m * dx * c_th1
-                + 2.0 * d * m * dy * s_th1;
+                + kinv[5] * t_1dc214
+                + kinv[7] * t_66ca80
+                + kinv[6] * t_09b896;
+            let t_560c30 =
+                3.0 * kinv4[0] * m + kinv4[4] * d * m * s_th2 + 2.0 * kinv4[3] * d * m * s_th1;
+            let t_26916c =
+                dth2 * (t_861bae - t_8b4157) + 2.0 * d * m * dx * c_th1 + 2.0 * d * m * dy * s_th1;
             let t_788f9f = 2.0 * ginv[0] * d * m * dth1 * c_th1
                 + 2.0 * ginv[1] * d * m * dth1 * s_th1
                 + ginv[4] * dth1 * (t_861bae - t_8b4157)
@@ -788,41 +798,66 @@ pub mod ntrailer2 {
                 + ginv2[1] * d * m * dth2 * s_th2
                 + 0.5 * ginv2[4] * (t_a17f0d - t_a17f0d)
                 + ginv2[3] * dth2 * (t_8b4157 - t_861bae);
-            let t_5f76b5 = kinv2[6] * t_09b896 + kinv2[3] * kinv4[7] * t_9c1276
-                + kinv2[5] * t_1dc214 + kinv2[7] * t_66ca80 + kinv2[4] * t_8c16d8
+            let t_5f76b5 = kinv2[6] * t_09b896
+                + kinv2[3] * kinv4[7] * t_9c1276
+                + kinv2[5] * t_1dc214
+                + kinv2[7] * t_66ca80
+                + kinv2[4] * t_8c16d8
                 + kinv2[3] * t_9e03fe
                 + kinv2[0] * (t_b2454a + kinv5[3] * d * m * dth2 * c_th2)
                 + kinv2[0] * t_6b59db
                 + kinv2[1] * (t_82900d + kinv5[3] * d * m * dth2 * s_th2)
                 + kinv2[1] * t_c759ac;
-            let t_58036e = kinv2[0] * (t_ddaffe + t_32ac82) + kinv2[4] * t_05e4bd
-                + kinv2[5] * t_5b6e22 + kinv2[3] * t_728073 + kinv2[7] * t_c2c373
-                + kinv2[0] * t_8ccb56 + kinv2[1] * t_bcd91d
-                + kinv2[3] * kinv[7] * t_9c1276 + kinv2[6] * t_936f79
+            let t_58036e = kinv2[0] * (t_ddaffe + t_32ac82)
+                + kinv2[4] * t_05e4bd
+                + kinv2[5] * t_5b6e22
+                + kinv2[3] * t_728073
+                + kinv2[7] * t_c2c373
+                + kinv2[0] * t_8ccb56
+                + kinv2[1] * t_bcd91d
+                + kinv2[3] * kinv[7] * t_9c1276
+                + kinv2[6] * t_936f79
                 + kinv2[1] * t_aa2309;
             let t_56bd66 = kinv2[4] * t_2b79d6
                 + kinv2[1] * (2.0 * kinv4[4] * d * m * dth1 * s_th1 + t_ea1d7d)
-                + kinv2[7] * t_daf305 + kinv2[3] * t_4bf12d + kinv2[5] * t_8a6949
-                + kinv2[0] * t_78cb2c + kinv2[1] * t_543089
+                + kinv2[7] * t_daf305
+                + kinv2[3] * t_4bf12d
+                + kinv2[5] * t_8a6949
+                + kinv2[0] * t_78cb2c
+                + kinv2[1] * t_543089
                 + kinv2[0] * (t_ba55b6 + 2.0 * kinv4[4] * d * m * dth1 * c_th1)
-                + kinv2[3] * kinv5[7] * t_9c1276 + kinv2[6] * t_8bd8e2;
-            let t_4a61d6 = kinv3[1] * t_c759ac + kinv3[7] * t_66ca80
-                + kinv3[3] * t_9e03fe + kinv3[0] * t_6b59db + kinv3[5] * t_1dc214
+                + kinv2[3] * kinv5[7] * t_9c1276
+                + kinv2[6] * t_8bd8e2;
+            let t_4a61d6 = kinv3[1] * t_c759ac
+                + kinv3[7] * t_66ca80
+                + kinv3[3] * t_9e03fe
+                + kinv3[0] * t_6b59db
+                + kinv3[5] * t_1dc214
                 + kinv3[3] * kinv4[7] * t_9c1276
                 + kinv3[0] * (t_b2454a + kinv5[3] * d * m * dth2 * c_th2)
                 + kinv3[6] * t_09b896
                 + kinv3[1] * (t_82900d + kinv5[3] * d * m * dth2 * s_th2)
                 + kinv3[4] * t_8c16d8;
-            let t_e00fae = kinv3[0] * t_8ccb56 + kinv3[1] * t_bcd91d
-                + kinv3[3] * kinv[7] * t_9c1276 + kinv3[0] * (t_ddaffe + t_32ac82)
-                + kinv3[3] * t_728073 + kinv3[7] * t_c2c373 + kinv3[5] * t_5b6e22
-                + kinv3[6] * t_936f79 + kinv3[4] * t_05e4bd + kinv3[1] * t_aa2309;
+            let t_e00fae = kinv3[0] * t_8ccb56
+                + kinv3[1] * t_bcd91d
+                + kinv3[3] * kinv[7] * t_9c1276
+                + kinv3[0] * (t_ddaffe + t_32ac82)
+                + kinv3[3] * t_728073
+                + kinv3[7] * t_c2c373
+                + kinv3[5] * t_5b6e22
+                + kinv3[6] * t_936f79
+                + kinv3[4] * t_05e4bd
+                + kinv3[1] * t_aa2309;
             let t_0ee7b0 = kinv3[1] * t_543089
                 + kinv3[0] * (t_ba55b6 + 2.0 * kinv4[4] * d * m * dth1 * c_th1)
-                + kinv3[7] * t_daf305 + kinv3[3] * t_4bf12d
+                + kinv3[7] * t_daf305
+                + kinv3[3] * t_4bf12d
                 + kinv3[1] * (2.0 * kinv4[4] * d * m * dth1 * s_th1 + t_ea1d7d)
-                + kinv3[4] * t_2b79d6 + kinv3[0] * t_78cb2c + kinv3[5] * t_8a6949
-                + kinv3[3] * kinv5[7] * t_9c1276 + kinv3[6] * t_8bd8e2;
+                + kinv3[4] * t_2b79d6
+                + kinv3[0] * t_78cb2c
+                + kinv3[5] * t_8a6949
+                + kinv3[3] * kinv5[7] * t_9c1276
+                + kinv3[6] * t_8bd8e2;
             let t_757da8 = ginv3[0] * d * m * dth2 * c_th2
                 + ginv3[1] * d * m * dth2 * s_th2
                 + ginv3[3] * dth2 * (t_8b4157 - t_861bae)
@@ -831,44 +866,73 @@ pub mod ntrailer2 {
                 + ginv3[4] * dth1 * (t_861bae - t_8b4157)
                 + 2.0 * ginv3[0] * d * m * dth1 * c_th1
                 + 2.0 * ginv3[1] * d * m * dth1 * s_th1;
-            let t_2e79c9 = kinv4[3] * t_728073 + kinv4[1] * t_aa2309
-                + kinv4[0] * t_8ccb56 + kinv4[6] * t_936f79 + kinv4[4] * t_05e4bd
-                + kinv4[5] * t_5b6e22 + kinv4[1] * t_bcd91d + kinv4[7] * t_c2c373
-                + kinv4[3] * kinv[7] * t_9c1276 + kinv4[0] * (t_ddaffe + t_32ac82);
-            let t_437cc8 = kinv4[4] * t_8c16d8 + kinv4[6] * t_09b896
-                + kinv4[3] * kinv4[7] * t_9c1276 + kinv4[1] * t_c759ac
+            let t_2e79c9 = kinv4[3] * t_728073
+                + kinv4[1] * t_aa2309
+                + kinv4[0] * t_8ccb56
+                + kinv4[6] * t_936f79
+                + kinv4[4] * t_05e4bd
+                + kinv4[5] * t_5b6e22
+                + kinv4[1] * t_bcd91d
+                + kinv4[7] * t_c2c373
+                + kinv4[3] * kinv[7] * t_9c1276
+                + kinv4[0] * (t_ddaffe + t_32ac82);
+            let t_437cc8 = kinv4[4] * t_8c16d8
+                + kinv4[6] * t_09b896
+                + kinv4[3] * kinv4[7] * t_9c1276
+                + kinv4[1] * t_c759ac
                 + kinv4[7] * t_66ca80
                 + kinv4[1] * (t_82900d + kinv5[3] * d * m * dth2 * s_th2)
                 + kinv4[0] * (t_b2454a + kinv5[3] * d * m * dth2 * c_th2)
-                + kinv4[0] * t_6b59db + kinv4[3] * t_9e03fe + kinv4[5] * t_1dc214;
+                + kinv4[0] * t_6b59db
+                + kinv4[3] * t_9e03fe
+                + kinv4[5] * t_1dc214;
             let t_ae611c = kinv4[1] * (2.0 * kinv4[4] * d * m * dth1 * s_th1 + t_ea1d7d)
-                + kinv4[0] * t_78cb2c + kinv4[7] * t_daf305 + kinv4[5] * t_8a6949
+                + kinv4[0] * t_78cb2c
+                + kinv4[7] * t_daf305
+                + kinv4[5] * t_8a6949
                 + kinv4[3] * t_4bf12d
                 + kinv4[0] * (t_ba55b6 + 2.0 * kinv4[4] * d * m * dth1 * c_th1)
-                + kinv4[3] * kinv5[7] * t_9c1276 + kinv4[4] * t_2b79d6
-                + kinv4[6] * t_8bd8e2 + kinv4[1] * t_543089;
+                + kinv4[3] * kinv5[7] * t_9c1276
+                + kinv4[4] * t_2b79d6
+                + kinv4[6] * t_8bd8e2
+                + kinv4[1] * t_543089;
             let t_264fc2 = 0.5 * ginv4[4] * (t_a17f0d - t_a17f0d)
-                + ginv4[1] * d * m * dth2 * s_th2 + ginv4[0] * d * m * dth2 * c_th2
+                + ginv4[1] * d * m * dth2 * s_th2
+                + ginv4[0] * d * m * dth2 * c_th2
                 + ginv4[3] * dth2 * (t_8b4157 - t_861bae);
             let t_8919cd = ginv4[4] * dth1 * (t_861bae - t_8b4157)
                 + 2.0 * ginv4[1] * d * m * dth1 * s_th1
                 + 0.5 * ginv4[3] * (t_26916c - t_26916c)
                 + 2.0 * ginv4[0] * d * m * dth1 * c_th1;
             let t_e35d8f = kinv5[0] * (t_b2454a + kinv5[3] * d * m * dth2 * c_th2)
-                + kinv5[1] * t_c759ac + kinv4[7] * kinv5[3] * t_9c1276
-                + kinv5[7] * t_66ca80 + kinv5[6] * t_09b896 + kinv5[0] * t_6b59db
+                + kinv5[1] * t_c759ac
+                + kinv4[7] * kinv5[3] * t_9c1276
+                + kinv5[7] * t_66ca80
+                + kinv5[6] * t_09b896
+                + kinv5[0] * t_6b59db
                 + kinv5[5] * t_1dc214
                 + kinv5[1] * (t_82900d + kinv5[3] * d * m * dth2 * s_th2)
-                + kinv5[3] * t_9e03fe + kinv5[4] * t_8c16d8;
+                + kinv5[3] * t_9e03fe
+                + kinv5[4] * t_8c16d8;
             let t_43ca44 = kinv5[0] * (t_ba55b6 + 2.0 * kinv4[4] * d * m * dth1 * c_th1)
-                + kinv5[4] * t_2b79d6 + kinv5[0] * t_78cb2c + kinv5[3] * t_4bf12d
+                + kinv5[4] * t_2b79d6
+                + kinv5[0] * t_78cb2c
+                + kinv5[3] * t_4bf12d
                 + kinv5[1] * (2.0 * kinv4[4] * d * m * dth1 * s_th1 + t_ea1d7d)
-                + kinv5[5] * t_8a6949 + kinv5[1] * t_543089 + kinv5[7] * t_daf305
-                + kinv5[6] * t_8bd8e2 + kinv5[3] * kinv5[7] * t_9c1276;
-            let t_482923 = kinv5[1] * t_bcd91d + kinv5[0] * (t_ddaffe + t_32ac82)
-                + kinv5[7] * t_c2c373 + kinv5[3] * t_728073 + kinv5[4] * t_05e4bd
-                + kinv5[0] * t_8ccb56 + kinv5[1] * t_aa2309
-                + kinv5[3] * kinv[7] * t_9c1276 + kinv5[6] * t_936f79
+                + kinv5[5] * t_8a6949
+                + kinv5[1] * t_543089
+                + kinv5[7] * t_daf305
+                + kinv5[6] * t_8bd8e2
+                + kinv5[3] * kinv5[7] * t_9c1276;
+            let t_482923 = kinv5[1] * t_bcd91d
+                + kinv5[0] * (t_ddaffe + t_32ac82)
+                + kinv5[7] * t_c2c373
+                + kinv5[3] * t_728073
+                + kinv5[4] * t_05e4bd
+                + kinv5[0] * t_8ccb56
+                + kinv5[1] * t_aa2309
+                + kinv5[3] * kinv[7] * t_9c1276
+                + kinv5[6] * t_936f79
                 + kinv5[5] * t_5b6e22;
             let t_bc229f = 0.5 * ginv5[3] * (t_26916c - t_26916c)
                 + 2.0 * ginv5[0] * d * m * dth1 * c_th1
@@ -876,104 +940,128 @@ pub mod ntrailer2 {
                 + ginv5[4] * dth1 * (t_861bae - t_8b4157);
             let t_28f4db = 0.5 * ginv5[4] * (t_a17f0d - t_a17f0d)
                 + ginv5[3] * dth2 * (t_8b4157 - t_861bae)
-                + ginv5[0] * d * m * dth2 * c_th2 + ginv5[1] * d * m * dth2 * s_th2;
-            let t_10a1bd = 3.0 * kinv4[1] * m
-                - (2.0 * kinv4[3] * d * m * c_th1 + kinv4[4] * d * m * c_th2);
-            let t_290b9f = 3.0 * kinv5[1] * m
-                - (2.0 * kinv5[3] * d * m * c_th1 + kinv5[4] * d * m * c_th2);
+                + ginv5[0] * d * m * dth2 * c_th2
+                + ginv5[1] * d * m * dth2 * s_th2;
+            let t_10a1bd =
+                3.0 * kinv4[1] * m - (2.0 * kinv4[3] * d * m * c_th1 + kinv4[4] * d * m * c_th2);
+            let t_290b9f =
+                3.0 * kinv5[1] * m - (2.0 * kinv5[3] * d * m * c_th1 + kinv5[4] * d * m * c_th2);
             let t_7df333 = kinv5[1] * d * m * dth2 * s_th2;
             let t_060422 = 2.0 * kinv4[1] * d * m * dth1 * s_th1;
             let t_d1ed34 = kinv2[1] * d * m * dth2 * s_th2;
-            let t_7a4454 = kinv[1] * d * m * dth2 * c_th2 + t_d1ed34
-                + kinv4[1] * t_680e85;
-            let t_fe15d3 = kinv2[1] * dth2 * s_th2 + kinv[1] * dth2 * c_th2
-                + kinv4[1] * t_9c1276;
+            let t_7a4454 = kinv[1] * d * m * dth2 * c_th2 + t_d1ed34 + kinv4[1] * t_680e85;
+            let t_fe15d3 = kinv2[1] * dth2 * s_th2 + kinv[1] * dth2 * c_th2 + kinv4[1] * t_9c1276;
             let t_ffa283 = 2.0 * kinv2[1] * d * m * dth1 * s_th1;
-            let t_f19513 = kinv5[1] * t_680e85 + t_ffa283
-                + 2.0 * kinv[1] * d * m * dth1 * c_th1;
-            let t_de3476 = 2.0 * kinv4[1] * d * m * dth1 * c_th1
-                + kinv5[1] * d * m * dth2 * c_th2;
+            let t_f19513 = kinv5[1] * t_680e85 + t_ffa283 + 2.0 * kinv[1] * d * m * dth1 * c_th1;
+            let t_de3476 = 2.0 * kinv4[1] * d * m * dth1 * c_th1 + kinv5[1] * d * m * dth2 * c_th2;
             let t_e56cd7 = kinv2[1] * dth1 * s_th1 + kinv[1] * dth1 * c_th1;
             let t_3872ad = kinv[1] * dth0 * c_th0 + kinv2[1] * dth0 * s_th0;
-            let t_fbfa77 = kinv2[6] * dth1 * s_th1 + kinv2[5] * dth0 * s_th0
-                + kinv2[7] * dth2 * s_th2;
-            let t_bc3fd2 = kinv2[6] * dth1 * c_th1 + kinv2[7] * dth2 * c_th2
-                + kinv2[5] * dth0 * c_th0;
-            let t_188128 = kinv[1] * (t_7df333 + t_060422) + kinv[4] * t_7a4454
-                + kinv[7] * t_fe15d3 + kinv[3] * t_f19513 + kinv[0] * t_de3476
-                + kinv2[7] * kinv[3] * t_9c1276 + kinv[6] * t_e56cd7 + kinv[5] * t_3872ad
-                + kinv[1] * t_fbfa77 + kinv[0] * t_bc3fd2;
-            let t_78b6cf = kinv2[6] * t_e56cd7 + kinv2[3] * kinv2[7] * t_9c1276
-                + kinv2[0] * t_bc3fd2 + kinv2[1] * t_fbfa77
-                + kinv2[1] * (t_7df333 + t_060422) + kinv2[0] * t_de3476
-                + kinv2[4] * t_7a4454 + kinv2[7] * t_fe15d3 + kinv2[3] * t_f19513
+            let t_fbfa77 =
+                kinv2[6] * dth1 * s_th1 + kinv2[5] * dth0 * s_th0 + kinv2[7] * dth2 * s_th2;
+            let t_bc3fd2 =
+                kinv2[6] * dth1 * c_th1 + kinv2[7] * dth2 * c_th2 + kinv2[5] * dth0 * c_th0;
+            let t_188128 = kinv[1] * (t_7df333 + t_060422)
+                + kinv[4] * t_7a4454
+                + kinv[7] * t_fe15d3
+                + kinv[3] * t_f19513
+                + kinv[0] * t_de3476
+                + kinv2[7] * kinv[3] * t_9c1276
+                + kinv[6] * t_e56cd7
+                + kinv[5] * t_3872ad
+                + kinv[1] * t_fbfa77
+                + kinv[0] * t_bc3fd2;
+            let t_78b6cf = kinv2[6] * t_e56cd7
+                + kinv2[3] * kinv2[7] * t_9c1276
+                + kinv2[0] * t_bc3fd2
+                + kinv2[1] * t_fbfa77
+                + kinv2[1] * (t_7df333 + t_060422)
+                + kinv2[0] * t_de3476
+                + kinv2[4] * t_7a4454
+                + kinv2[7] * t_fe15d3
+                + kinv2[3] * t_f19513
                 + kinv2[5] * t_3872ad;
             let t_2858be = kinv2[7] * kinv3[3] * t_9c1276
-                + kinv3[1] * (t_7df333 + t_060422) + kinv3[4] * t_7a4454
-                + kinv3[5] * t_3872ad + kinv3[0] * t_de3476 + kinv3[6] * t_e56cd7
-                + kinv3[1] * t_fbfa77 + kinv3[7] * t_fe15d3 + kinv3[3] * t_f19513
+                + kinv3[1] * (t_7df333 + t_060422)
+                + kinv3[4] * t_7a4454
+                + kinv3[5] * t_3872ad
+                + kinv3[0] * t_de3476
+                + kinv3[6] * t_e56cd7
+                + kinv3[1] * t_fbfa77
+                + kinv3[7] * t_fe15d3
+                + kinv3[3] * t_f19513
                 + kinv3[0] * t_bc3fd2;
-            let t_71cdf5 = kinv4[7] * t_fe15d3 + kinv4[0] * t_de3476
-                + kinv4[1] * t_fbfa77 + kinv2[7] * kinv4[3] * t_9c1276
-                + kinv4[1] * (t_7df333 + t_060422) + kinv4[5] * t_3872ad
-                + kinv4[6] * t_e56cd7 + kinv4[3] * t_f19513 + kinv4[0] * t_bc3fd2
+            let t_71cdf5 = kinv4[7] * t_fe15d3
+                + kinv4[0] * t_de3476
+                + kinv4[1] * t_fbfa77
+                + kinv2[7] * kinv4[3] * t_9c1276
+                + kinv4[1] * (t_7df333 + t_060422)
+                + kinv4[5] * t_3872ad
+                + kinv4[6] * t_e56cd7
+                + kinv4[3] * t_f19513
+                + kinv4[0] * t_bc3fd2
                 + kinv4[4] * t_7a4454;
-            let t_dfa6d8 = kinv5[7] * t_fe15d3 + kinv5[1] * t_fbfa77
-                + kinv5[0] * t_de3476 + kinv2[7] * kinv5[3] * t_9c1276
-                + kinv5[5] * t_3872ad + kinv5[3] * t_f19513 + kinv5[4] * t_7a4454
-                + kinv5[1] * (t_7df333 + t_060422) + kinv5[6] * t_e56cd7
+            let t_dfa6d8 = kinv5[7] * t_fe15d3
+                + kinv5[1] * t_fbfa77
+                + kinv5[0] * t_de3476
+                + kinv2[7] * kinv5[3] * t_9c1276
+                + kinv5[5] * t_3872ad
+                + kinv5[3] * t_f19513
+                + kinv5[4] * t_7a4454
+                + kinv5[1] * (t_7df333 + t_060422)
+                + kinv5[6] * t_e56cd7
                 + kinv5[0] * t_bc3fd2;
-            let t_dff4f7 = kinv4[2] * t_9c1276 + kinv[2] * dth2 * c_th2
-                + kinv2[2] * dth2 * s_th2;
-            let t_11cfb7 = kinv3[6] * dth1 * s_th1 + kinv3[7] * dth2 * s_th2
-                + kinv3[5] * dth0 * s_th0;
-            let t_a1ba0a = 2.0 * kinv4[2] * d * m * dth1 * c_th1
-                + kinv5[2] * d * m * dth2 * c_th2;
-            let t_ed1b49 = kinv4[2] * t_680e85 + kinv2[2] * d * m * dth2 * s_th2
+            let t_dff4f7 = kinv4[2] * t_9c1276 + kinv[2] * dth2 * c_th2 + kinv2[2] * dth2 * s_th2;
+            let t_11cfb7 =
+                kinv3[6] * dth1 * s_th1 + kinv3[7] * dth2 * s_th2 + kinv3[5] * dth0 * s_th0;
+            let t_a1ba0a = 2.0 * kinv4[2] * d * m * dth1 * c_th1 + kinv5[2] * d * m * dth2 * c_th2;
+            let t_ed1b49 = kinv4[2] * t_680e85
+                + kinv2[2] * d * m * dth2 * s_th2
                 + kinv[2] * d * m * dth2 * c_th2;
-            let t_d2a0e4 = kinv3[6] * dth1 * c_th1 + kinv3[5] * dth0 * c_th0
-                + kinv3[7] * dth2 * c_th2;
+            let t_d2a0e4 =
+                kinv3[6] * dth1 * c_th1 + kinv3[5] * dth0 * c_th0 + kinv3[7] * dth2 * c_th2;
             let t_323db7 = 2.0 * kinv2[2] * d * m * dth1 * s_th1
-                + 2.0 * kinv[2] * d * m * dth1 * c_th1 + kinv5[2] * t_680e85;
+                + 2.0 * kinv[2] * d * m * dth1 * c_th1
+                + kinv5[2] * t_680e85;
             let t_4a00c5 = kinv[2] * dth0 * c_th0 + kinv2[2] * dth0 * s_th0;
             let t_61f638 = kinv2[2] * dth1 * s_th1 + kinv[2] * dth1 * c_th1;
-            let t_ed719a = 2.0 * kinv4[2] * d * m * dth1 * s_th1
-                + kinv5[2] * d * m * dth2 * s_th2;
+            let t_ed719a = 2.0 * kinv4[2] * d * m * dth1 * s_th1 + kinv5[2] * d * m * dth2 * s_th2;
             let t_6e7c35 = kinv4[2] * j * t_cf6c46;
             let t_96a8ed = kinv5[2] * j * t_757da8;
-            let t_e937d7 = 1.0
-                - (3.0 * kinv[0] * m + kinv[4] * d * m * s_th2
-                    + 2.0 * kinv[3] * d * m * s_th1);
-            let t_53e4ea = kinv[3] * t_247a15 + kinv[0] * d * m * s_th2
-                + kinv[4] * t_6154fb - kinv[1] * d * m * c_th2;
-            let t_3785a1 = 3.0 * kinv[1] * m
-                - (kinv[4] * d * m * c_th2 + 2.0 * kinv[3] * d * m * c_th1);
-            let t_00192c = kinv[4] * t_247a15 + 2.0 * kinv[0] * d * m * s_th1
-                + kinv[3] * t_5a72ba - 2.0 * kinv[1] * d * m * c_th1;
+            let t_e937d7 =
+                1.0 - (3.0 * kinv[0] * m + kinv[4] * d * m * s_th2 + 2.0 * kinv[3] * d * m * s_th1);
+            let t_53e4ea = kinv[3] * t_247a15 + kinv[0] * d * m * s_th2 + kinv[4] * t_6154fb
+                - kinv[1] * d * m * c_th2;
+            let t_3785a1 =
+                3.0 * kinv[1] * m - (kinv[4] * d * m * c_th2 + 2.0 * kinv[3] * d * m * c_th1);
+            let t_00192c = kinv[4] * t_247a15 + 2.0 * kinv[0] * d * m * s_th1 + kinv[3] * t_5a72ba
+                - 2.0 * kinv[1] * d * m * c_th1;
             let t_98f773 = 1.0
-                - (kinv4[3] * t_5a72ba + kinv4[4] * t_247a15
-                    + 2.0 * kinv4[0] * d * m * s_th1 - 2.0 * kinv4[1] * d * m * c_th1);
-            let t_6fbcf7 = kinv5[4] * t_247a15 + 2.0 * kinv5[0] * d * m * s_th1
-                + kinv5[3] * t_5a72ba - 2.0 * kinv5[1] * d * m * c_th1;
+                - (kinv4[3] * t_5a72ba + kinv4[4] * t_247a15 + 2.0 * kinv4[0] * d * m * s_th1
+                    - 2.0 * kinv4[1] * d * m * c_th1);
+            let t_6fbcf7 =
+                kinv5[4] * t_247a15 + 2.0 * kinv5[0] * d * m * s_th1 + kinv5[3] * t_5a72ba
+                    - 2.0 * kinv5[1] * d * m * c_th1;
             let t_58cdfb = 1.0
                 - (3.0 * kinv2[1] * m
                     - (2.0 * kinv2[3] * d * m * c_th1 + kinv2[4] * d * m * c_th2));
-            let t_907f8d = kinv2[4] * d * m * s_th2 + 2.0 * kinv2[3] * d * m * s_th1
-                + 3.0 * kinv2[0] * m;
-            let t_4e0955 = kinv2[3] * t_5a72ba + kinv2[4] * t_247a15
-                + 2.0 * kinv2[0] * d * m * s_th1 - 2.0 * kinv2[1] * d * m * c_th1;
-            let t_e62fd2 = kinv2[3] * t_247a15 + kinv2[4] * t_6154fb
-                + kinv2[0] * d * m * s_th2 - kinv2[1] * d * m * c_th2;
-            let t_274ea5 = kinv3[4] * t_6154fb + kinv3[3] * t_247a15
-                + kinv3[0] * d * m * s_th2 - kinv3[1] * d * m * c_th2;
-            let t_5d6fb1 = kinv3[4] * d * m * s_th2 + 2.0 * kinv3[3] * d * m * s_th1
-                + 3.0 * kinv3[0] * m;
-            let t_c1eada = 2.0 * kinv3[0] * d * m * s_th1 + kinv3[3] * t_5a72ba
-                + kinv3[4] * t_247a15 - 2.0 * kinv3[1] * d * m * c_th1;
-            let t_def158 = 3.0 * kinv3[1] * m
-                - (2.0 * kinv3[3] * d * m * c_th1 + kinv3[4] * d * m * c_th2);
-            let t_a0b79f = kinv4[0] * d * m * s_th2 + kinv4[3] * t_247a15
-                + kinv4[4] * t_6154fb - kinv4[1] * d * m * c_th2;
+            let t_907f8d =
+                kinv2[4] * d * m * s_th2 + 2.0 * kinv2[3] * d * m * s_th1 + 3.0 * kinv2[0] * m;
+            let t_4e0955 =
+                kinv2[3] * t_5a72ba + kinv2[4] * t_247a15 + 2.0 * kinv2[0] * d * m * s_th1
+                    - 2.0 * kinv2[1] * d * m * c_th1;
+            let t_e62fd2 = kinv2[3] * t_247a15 + kinv2[4] * t_6154fb + kinv2[0] * d * m * s_th2
+                - kinv2[1] * d * m * c_th2;
+            let t_274ea5 = kinv3[4] * t_6154fb + kinv3[3] * t_247a15 + kinv3[0] * d * m * s_th2
+                - kinv3[1] * d * m * c_th2;
+            let t_5d6fb1 =
+                kinv3[4] * d * m * s_th2 + 2.0 * kinv3[3] * d * m * s_th1 + 3.0 * kinv3[0] * m;
+            let t_c1eada =
+                2.0 * kinv3[0] * d * m * s_th1 + kinv3[3] * t_5a72ba + kinv3[4] * t_247a15
+                    - 2.0 * kinv3[1] * d * m * c_th1;
+            let t_def158 =
+                3.0 * kinv3[1] * m - (2.0 * kinv3[3] * d * m * c_th1 + kinv3[4] * d * m * c_th2);
+            let t_a0b79f = kinv4[0] * d * m * s_th2 + kinv4[3] * t_247a15 + kinv4[4] * t_6154fb
+                - kinv4[1] * d * m * c_th2;
             let t_183895 = 1.0
                 - (kinv5[3] * t_247a15 + kinv5[4] * t_6154fb + kinv5[0] * d * m * s_th2
                     - kinv5[1] * d * m * c_th2);
@@ -981,174 +1069,272 @@ pub mod ntrailer2 {
                 [
                     -(t_2d1cf3 * t_2e1abb
                         + (t_e7e851 + t_89810f
-                            - (d * m * s_th2 * t_f6fcc5 + 3.0 * m * t_a81fca
-                                + 2.0 * d * m * s_th1 * t_d32243)) + t_560c30 * t_788f9f),
-                    -(t_560c30 * t_f30d84 + t_57082b * t_2d1cf3
+                            - (d * m * s_th2 * t_f6fcc5
+                                + 3.0 * m * t_a81fca
+                                + 2.0 * d * m * s_th1 * t_d32243))
+                        + t_560c30 * t_788f9f),
+                    -(t_560c30 * t_f30d84
+                        + t_57082b * t_2d1cf3
                         + (2.0 * kinv2[3] * d * m * dth1 * c_th1
                             + kinv2[4] * d * m * dth2 * c_th2
-                            - (2.0 * d * m * s_th1 * t_5f76b5 + 3.0 * m * t_58036e
+                            - (2.0 * d * m * s_th1 * t_5f76b5
+                                + 3.0 * m * t_58036e
                                 + d * m * s_th2 * t_56bd66))),
-                    -(kinv3[4] * d * m * dth2 * c_th2
-                        + 2.0 * kinv3[3] * d * m * dth1 * c_th1
-                        - (2.0 * d * m * s_th1 * t_4a61d6 + 3.0 * m * t_e00fae
-                            + d * m * s_th2 * t_0ee7b0) + t_757da8 * t_2d1cf3
+                    -(kinv3[4] * d * m * dth2 * c_th2 + 2.0 * kinv3[3] * d * m * dth1 * c_th1
+                        - (2.0 * d * m * s_th1 * t_4a61d6
+                            + 3.0 * m * t_e00fae
+                            + d * m * s_th2 * t_0ee7b0)
+                        + t_757da8 * t_2d1cf3
                         + t_560c30 * t_cf6c46),
                     -(t_b2454a + kinv4[4] * d * m * dth2 * c_th2
-                        - (3.0 * m * t_2e79c9 + 2.0 * d * m * s_th1 * t_437cc8
-                            + d * m * s_th2 * t_ae611c) + t_264fc2 * t_2d1cf3
+                        - (3.0 * m * t_2e79c9
+                            + 2.0 * d * m * s_th1 * t_437cc8
+                            + d * m * s_th2 * t_ae611c)
+                        + t_264fc2 * t_2d1cf3
                         + t_560c30 * t_8919cd),
                     -(t_ba55b6 + 2.0 * kinv5[3] * d * m * dth1 * c_th1
-                        - (2.0 * d * m * s_th1 * t_e35d8f + d * m * s_th2 * t_43ca44
-                            + 3.0 * m * t_482923) + t_560c30 * t_bc229f
+                        - (2.0 * d * m * s_th1 * t_e35d8f
+                            + d * m * s_th2 * t_43ca44
+                            + 3.0 * m * t_482923)
+                        + t_560c30 * t_bc229f
                         + t_28f4db * t_2d1cf3),
                 ],
                 [
-                    -(t_788f9f * t_10a1bd + t_290b9f * t_2e1abb
-                        + (2.0 * d * m * c_th1 * t_d32243 + d * m * c_th2 * t_f6fcc5
+                    -(t_788f9f * t_10a1bd
+                        + t_290b9f * t_2e1abb
+                        + (2.0 * d * m * c_th1 * t_d32243
+                            + d * m * c_th2 * t_f6fcc5
                             + 2.0 * kinv[3] * d * m * dth1 * s_th1
-                            + kinv[4] * d * m * dth2 * s_th2 - 3.0 * m * t_188128)),
-                    -(t_10a1bd * t_f30d84 + t_290b9f * t_57082b
-                        + (t_9d97bf + 2.0 * d * m * c_th1 * t_5f76b5 + t_8e379b
-                            + d * m * c_th2 * t_56bd66 - 3.0 * m * t_78b6cf)),
-                    -(2.0 * kinv3[3] * d * m * dth1 * s_th1 + d * m * c_th2 * t_0ee7b0
+                            + kinv[4] * d * m * dth2 * s_th2
+                            - 3.0 * m * t_188128)),
+                    -(t_10a1bd * t_f30d84
+                        + t_290b9f * t_57082b
+                        + (t_9d97bf
+                            + 2.0 * d * m * c_th1 * t_5f76b5
+                            + t_8e379b
+                            + d * m * c_th2 * t_56bd66
+                            - 3.0 * m * t_78b6cf)),
+                    -(2.0 * kinv3[3] * d * m * dth1 * s_th1
+                        + d * m * c_th2 * t_0ee7b0
                         + 2.0 * d * m * c_th1 * t_4a61d6
-                        + kinv3[4] * d * m * dth2 * s_th2 - 3.0 * m * t_2858be
-                        + t_cf6c46 * t_10a1bd + t_290b9f * t_757da8),
-                    -(d * m * c_th2 * t_ae611c + 2.0 * d * m * c_th1 * t_437cc8
-                        + t_82900d + kinv4[4] * d * m * dth2 * s_th2 - 3.0 * m * t_71cdf5
-                        + t_264fc2 * t_290b9f + t_10a1bd * t_8919cd),
-                    -(d * m * c_th2 * t_43ca44 + 2.0 * d * m * c_th1 * t_e35d8f
-                        + t_ea1d7d + 2.0 * kinv5[3] * d * m * dth1 * s_th1
-                        - 3.0 * m * t_dfa6d8 + t_10a1bd * t_bc229f + t_290b9f * t_28f4db),
+                        + kinv3[4] * d * m * dth2 * s_th2
+                        - 3.0 * m * t_2858be
+                        + t_cf6c46 * t_10a1bd
+                        + t_290b9f * t_757da8),
+                    -(d * m * c_th2 * t_ae611c
+                        + 2.0 * d * m * c_th1 * t_437cc8
+                        + t_82900d
+                        + kinv4[4] * d * m * dth2 * s_th2
+                        - 3.0 * m * t_71cdf5
+                        + t_264fc2 * t_290b9f
+                        + t_10a1bd * t_8919cd),
+                    -(d * m * c_th2 * t_43ca44
+                        + 2.0 * d * m * c_th1 * t_e35d8f
+                        + t_ea1d7d
+                        + 2.0 * kinv5[3] * d * m * dth1 * s_th1
+                        - 3.0 * m * t_dfa6d8
+                        + t_10a1bd * t_bc229f
+                        + t_290b9f * t_28f4db),
                 ],
                 [
-                    j
-                        * (kinv[7] * t_dff4f7 + kinv[1] * t_11cfb7 + kinv[0] * t_a1ba0a
-                            + kinv[4] * t_ed1b49 + kinv3[7] * kinv[3] * t_9c1276
-                            + kinv[0] * t_d2a0e4 + kinv[3] * t_323db7
-                            + kinv[5] * t_4a00c5 + kinv[6] * t_61f638
-                            + kinv[1] * t_ed719a)
+                    j * (kinv[7] * t_dff4f7
+                        + kinv[1] * t_11cfb7
+                        + kinv[0] * t_a1ba0a
+                        + kinv[4] * t_ed1b49
+                        + kinv3[7] * kinv[3] * t_9c1276
+                        + kinv[0] * t_d2a0e4
+                        + kinv[3] * t_323db7
+                        + kinv[5] * t_4a00c5
+                        + kinv[6] * t_61f638
+                        + kinv[1] * t_ed719a)
                         - (kinv5[2] * j * t_2e1abb + kinv4[2] * j * t_788f9f),
-                    j
-                        * (kinv2[3] * t_323db7 + kinv2[1] * t_11cfb7
-                            + kinv2[3] * kinv3[7] * t_9c1276 + kinv2[6] * t_61f638
-                            + kinv2[1] * t_ed719a + kinv2[0] * t_d2a0e4
-                            + kinv2[0] * t_a1ba0a + kinv2[4] * t_ed1b49
-                            + kinv2[5] * t_4a00c5 + kinv2[7] * t_dff4f7)
+                    j * (kinv2[3] * t_323db7
+                        + kinv2[1] * t_11cfb7
+                        + kinv2[3] * kinv3[7] * t_9c1276
+                        + kinv2[6] * t_61f638
+                        + kinv2[1] * t_ed719a
+                        + kinv2[0] * t_d2a0e4
+                        + kinv2[0] * t_a1ba0a
+                        + kinv2[4] * t_ed1b49
+                        + kinv2[5] * t_4a00c5
+                        + kinv2[7] * t_dff4f7)
                         - (kinv4[2] * j * t_f30d84 + kinv5[2] * j * t_57082b),
-                    j
-                        * (kinv3[3] * kinv3[7] * t_9c1276 + kinv3[3] * t_323db7
-                            + kinv3[6] * t_61f638 + kinv3[7] * t_dff4f7
-                            + kinv3[0] * t_d2a0e4 + kinv3[1] * t_ed719a
-                            + kinv3[0] * t_a1ba0a + kinv3[5] * t_4a00c5
-                            + kinv3[4] * t_ed1b49 + kinv3[1] * t_11cfb7)
+                    j * (kinv3[3] * kinv3[7] * t_9c1276
+                        + kinv3[3] * t_323db7
+                        + kinv3[6] * t_61f638
+                        + kinv3[7] * t_dff4f7
+                        + kinv3[0] * t_d2a0e4
+                        + kinv3[1] * t_ed719a
+                        + kinv3[0] * t_a1ba0a
+                        + kinv3[5] * t_4a00c5
+                        + kinv3[4] * t_ed1b49
+                        + kinv3[1] * t_11cfb7)
                         - (t_6e7c35 + t_96a8ed),
-                    j
-                        * (kinv4[3] * t_323db7 + kinv4[0] * t_d2a0e4
-                            + kinv4[1] * t_ed719a + kinv3[7] * kinv4[3] * t_9c1276
-                            + kinv4[7] * t_dff4f7 + kinv4[5] * t_4a00c5
-                            + kinv4[6] * t_61f638 + kinv4[1] * t_11cfb7
-                            + kinv4[4] * t_ed1b49 + kinv4[0] * t_a1ba0a)
+                    j * (kinv4[3] * t_323db7
+                        + kinv4[0] * t_d2a0e4
+                        + kinv4[1] * t_ed719a
+                        + kinv3[7] * kinv4[3] * t_9c1276
+                        + kinv4[7] * t_dff4f7
+                        + kinv4[5] * t_4a00c5
+                        + kinv4[6] * t_61f638
+                        + kinv4[1] * t_11cfb7
+                        + kinv4[4] * t_ed1b49
+                        + kinv4[0] * t_a1ba0a)
                         - (kinv4[2] * j * t_8919cd + kinv5[2] * j * t_264fc2),
-                    j
-                        * (kinv5[1] * t_11cfb7 + kinv5[3] * t_323db7
-                            + kinv5[0] * t_d2a0e4 + kinv5[0] * t_a1ba0a
-                            + kinv5[6] * t_61f638 + kinv3[7] * kinv5[3] * t_9c1276
-                            + kinv5[4] * t_ed1b49 + kinv5[1] * t_ed719a
-                            + kinv5[5] * t_4a00c5 + kinv5[7] * t_dff4f7)
+                    j * (kinv5[1] * t_11cfb7
+                        + kinv5[3] * t_323db7
+                        + kinv5[0] * t_d2a0e4
+                        + kinv5[0] * t_a1ba0a
+                        + kinv5[6] * t_61f638
+                        + kinv3[7] * kinv5[3] * t_9c1276
+                        + kinv5[4] * t_ed1b49
+                        + kinv5[1] * t_ed719a
+                        + kinv5[5] * t_4a00c5
+                        + kinv5[7] * t_dff4f7)
                         - (kinv5[2] * j * t_28f4db + kinv4[2] * j * t_bc229f),
                 ],
                 [
                     t_788f9f * t_98f773
                         - (t_e937d7 * t_788f9f
-                            - (t_bc229f * t_53e4ea + kinv[2] * j * t_cf6c46
-                                + t_3785a1 * t_f30d84 + t_00192c * t_8919cd)
-                            + (t_c11ebe + kinv[4] * t_680e85
+                            - (t_bc229f * t_53e4ea
+                                + kinv[2] * j * t_cf6c46
+                                + t_3785a1 * t_f30d84
+                                + t_00192c * t_8919cd)
+                            + (t_c11ebe
+                                + kinv[4] * t_680e85
                                 + 2.0 * kinv[1] * d * m * dth1 * s_th1
                                 + 2.0 * d * m * c_th1 * t_188128
-                                - (2.0 * d * m * s_th1 * t_a81fca + t_247a15 * t_f6fcc5
-                                    + t_d32243 * t_5a72ba)) + t_6fbcf7 * t_2e1abb),
+                                - (2.0 * d * m * s_th1 * t_a81fca
+                                    + t_247a15 * t_f6fcc5
+                                    + t_d32243 * t_5a72ba))
+                            + t_6fbcf7 * t_2e1abb),
                     t_98f773 * t_f30d84
                         - (t_57082b * t_6fbcf7
-                            + (2.0 * d * m * c_th1 * t_78b6cf + kinv2[4] * t_680e85
-                                + t_ffa283 + 2.0 * kinv2[0] * d * m * dth1 * c_th1
-                                - (t_247a15 * t_56bd66 + t_5a72ba * t_5f76b5
+                            + (2.0 * d * m * c_th1 * t_78b6cf
+                                + kinv2[4] * t_680e85
+                                + t_ffa283
+                                + 2.0 * kinv2[0] * d * m * dth1 * c_th1
+                                - (t_247a15 * t_56bd66
+                                    + t_5a72ba * t_5f76b5
                                     + 2.0 * d * m * s_th1 * t_58036e))
                             + (t_58cdfb * t_f30d84
-                                - (t_788f9f * t_907f8d + t_8919cd * t_4e0955
-                                    + t_e62fd2 * t_bc229f + kinv2[2] * j * t_cf6c46))),
+                                - (t_788f9f * t_907f8d
+                                    + t_8919cd * t_4e0955
+                                    + t_e62fd2 * t_bc229f
+                                    + kinv2[2] * j * t_cf6c46))),
                     t_cf6c46 * t_98f773
                         - (t_757da8 * t_6fbcf7
                             + ((1.0 - kinv3[2] * j) * t_cf6c46
-                                - (t_bc229f * t_274ea5 + t_788f9f * t_5d6fb1
-                                    + t_8919cd * t_c1eada + t_def158 * t_f30d84))
+                                - (t_bc229f * t_274ea5
+                                    + t_788f9f * t_5d6fb1
+                                    + t_8919cd * t_c1eada
+                                    + t_def158 * t_f30d84))
                             + (2.0 * kinv3[1] * d * m * dth1 * s_th1
-                                + 2.0 * d * m * c_th1 * t_2858be + kinv3[4] * t_680e85
+                                + 2.0 * d * m * c_th1 * t_2858be
+                                + kinv3[4] * t_680e85
                                 + 2.0 * kinv3[0] * d * m * dth1 * c_th1
-                                - (t_247a15 * t_0ee7b0 + t_4a61d6 * t_5a72ba
+                                - (t_247a15 * t_0ee7b0
+                                    + t_4a61d6 * t_5a72ba
                                     + 2.0 * d * m * s_th1 * t_e00fae))),
                     t_98f773 * t_8919cd
                         - (t_264fc2 * t_6fbcf7
                             + (t_98f773 * t_8919cd
-                                - (t_10a1bd * t_f30d84 + t_bc229f * t_a0b79f + t_6e7c35
+                                - (t_10a1bd * t_f30d84
+                                    + t_bc229f * t_a0b79f
+                                    + t_6e7c35
                                     + t_560c30 * t_788f9f))
-                            + (kinv4[4] * t_680e85 + 2.0 * d * m * c_th1 * t_71cdf5
-                                + t_32ac82 + t_060422
-                                - (t_437cc8 * t_5a72ba + 2.0 * d * m * s_th1 * t_2e79c9
+                            + (kinv4[4] * t_680e85
+                                + 2.0 * d * m * c_th1 * t_71cdf5
+                                + t_32ac82
+                                + t_060422
+                                - (t_437cc8 * t_5a72ba
+                                    + 2.0 * d * m * s_th1 * t_2e79c9
                                     + t_247a15 * t_ae611c))),
                     t_98f773 * t_bc229f
                         - (2.0 * d * m * c_th1 * t_dfa6d8
                             + 2.0 * kinv5[0] * d * m * dth1 * c_th1
-                            + 2.0 * kinv5[1] * d * m * dth1 * s_th1 + kinv5[4] * t_680e85
-                            - (t_247a15 * t_43ca44 + 2.0 * d * m * s_th1 * t_482923
+                            + 2.0 * kinv5[1] * d * m * dth1 * s_th1
+                            + kinv5[4] * t_680e85
+                            - (t_247a15 * t_43ca44
+                                + 2.0 * d * m * s_th1 * t_482923
                                 + t_e35d8f * t_5a72ba)
                             + (t_183895 * t_bc229f
-                                - (t_8919cd * t_6fbcf7 + t_290b9f * t_f30d84
-                                    + t_788f9f * t_2d1cf3 + kinv5[2] * j * t_cf6c46))
+                                - (t_8919cd * t_6fbcf7
+                                    + t_290b9f * t_f30d84
+                                    + t_788f9f * t_2d1cf3
+                                    + kinv5[2] * j * t_cf6c46))
                             + t_28f4db * t_6fbcf7),
                 ],
                 [
                     t_183895 * t_2e1abb
                         - (t_e937d7 * t_2e1abb
-                            - (kinv[2] * j * t_757da8 + t_53e4ea * t_28f4db
-                                + t_264fc2 * t_00192c + t_3785a1 * t_57082b)
-                            + (kinv[1] * d * m * dth2 * s_th2 + d * m * c_th2 * t_188128
-                                + t_5cba8a + kinv[3] * t_680e85
-                                - (d * m * s_th2 * t_a81fca + t_d32243 * t_247a15
-                                    + t_6154fb * t_f6fcc5)) + t_788f9f * t_a0b79f),
+                            - (kinv[2] * j * t_757da8
+                                + t_53e4ea * t_28f4db
+                                + t_264fc2 * t_00192c
+                                + t_3785a1 * t_57082b)
+                            + (kinv[1] * d * m * dth2 * s_th2
+                                + d * m * c_th2 * t_188128
+                                + t_5cba8a
+                                + kinv[3] * t_680e85
+                                - (d * m * s_th2 * t_a81fca
+                                    + t_d32243 * t_247a15
+                                    + t_6154fb * t_f6fcc5))
+                            + t_788f9f * t_a0b79f),
                     t_183895 * t_57082b
                         - (t_a0b79f * t_f30d84
-                            + (kinv2[0] * d * m * dth2 * c_th2 + t_d1ed34
-                                + d * m * c_th2 * t_78b6cf + kinv2[3] * t_680e85
-                                - (t_247a15 * t_5f76b5 + d * m * s_th2 * t_58036e
+                            + (kinv2[0] * d * m * dth2 * c_th2
+                                + t_d1ed34
+                                + d * m * c_th2 * t_78b6cf
+                                + kinv2[3] * t_680e85
+                                - (t_247a15 * t_5f76b5
+                                    + d * m * s_th2 * t_58036e
                                     + t_6154fb * t_56bd66))
                             + (t_57082b * t_58cdfb
-                                - (t_907f8d * t_2e1abb + t_e62fd2 * t_28f4db
-                                    + kinv2[2] * j * t_757da8 + t_264fc2 * t_4e0955))),
+                                - (t_907f8d * t_2e1abb
+                                    + t_e62fd2 * t_28f4db
+                                    + kinv2[2] * j * t_757da8
+                                    + t_264fc2 * t_4e0955))),
                     t_183895 * t_757da8
-                        - (d * m * c_th2 * t_2858be + kinv3[0] * d * m * dth2 * c_th2
-                            + kinv3[3] * t_680e85 + kinv3[1] * d * m * dth2 * s_th2
-                            - (t_4a61d6 * t_247a15 + d * m * s_th2 * t_e00fae
+                        - (d * m * c_th2 * t_2858be
+                            + kinv3[0] * d * m * dth2 * c_th2
+                            + kinv3[3] * t_680e85
+                            + kinv3[1] * d * m * dth2 * s_th2
+                            - (t_4a61d6 * t_247a15
+                                + d * m * s_th2 * t_e00fae
                                 + t_6154fb * t_0ee7b0)
                             + ((1.0 - kinv3[2] * j) * t_757da8
-                                - (t_274ea5 * t_28f4db + t_2e1abb * t_5d6fb1
-                                    + t_def158 * t_57082b + t_264fc2 * t_c1eada))
+                                - (t_274ea5 * t_28f4db
+                                    + t_2e1abb * t_5d6fb1
+                                    + t_def158 * t_57082b
+                                    + t_264fc2 * t_c1eada))
                             + t_cf6c46 * t_a0b79f),
                     t_183895 * t_264fc2
-                        - (d * m * c_th2 * t_71cdf5 + kinv4[1] * d * m * dth2 * s_th2
-                            + kinv4[0] * d * m * dth2 * c_th2 + kinv4[3] * t_680e85
-                            - (d * m * s_th2 * t_2e79c9 + t_6154fb * t_ae611c
-                                + t_437cc8 * t_247a15) + t_a0b79f * t_8919cd
+                        - (d * m * c_th2 * t_71cdf5
+                            + kinv4[1] * d * m * dth2 * s_th2
+                            + kinv4[0] * d * m * dth2 * c_th2
+                            + kinv4[3] * t_680e85
+                            - (d * m * s_th2 * t_2e79c9
+                                + t_6154fb * t_ae611c
+                                + t_437cc8 * t_247a15)
+                            + t_a0b79f * t_8919cd
                             + (t_264fc2 * t_98f773
-                                - (t_560c30 * t_2e1abb + t_a0b79f * t_28f4db
-                                    + t_10a1bd * t_57082b + kinv4[2] * j * t_757da8))),
+                                - (t_560c30 * t_2e1abb
+                                    + t_a0b79f * t_28f4db
+                                    + t_10a1bd * t_57082b
+                                    + kinv4[2] * j * t_757da8))),
                     t_183895 * t_28f4db
                         - (t_183895 * t_28f4db
-                            - (t_2d1cf3 * t_2e1abb + t_264fc2 * t_6fbcf7 + t_96a8ed
-                                + t_290b9f * t_57082b) + t_bc229f * t_a0b79f
-                            + (t_ddaffe + t_7df333 + d * m * c_th2 * t_dfa6d8
+                            - (t_2d1cf3 * t_2e1abb
+                                + t_264fc2 * t_6fbcf7
+                                + t_96a8ed
+                                + t_290b9f * t_57082b)
+                            + t_bc229f * t_a0b79f
+                            + (t_ddaffe
+                                + t_7df333
+                                + d * m * c_th2 * t_dfa6d8
                                 + kinv5[3] * t_680e85
-                                - (t_e35d8f * t_247a15 + t_6154fb * t_43ca44
+                                - (t_e35d8f * t_247a15
+                                    + t_6154fb * t_43ca44
                                     + d * m * s_th2 * t_482923))),
                 ],
             ]);
@@ -1215,10 +1401,13 @@ pub mod ntrailer2 {
                 rows([
                     [
                         3.0 * m
-                            - (m * s_th2 * t_3e2f4a + s_th1 * t_42ee07 / d
-                                + t_d09792 * t_3e2f4a / d + 2.0 * m * (s_th1 * s_th1)),
+                            - (m * s_th2 * t_3e2f4a
+                                + s_th1 * t_42ee07 / d
+                                + t_d09792 * t_3e2f4a / d
+                                + 2.0 * m * (s_th1 * s_th1)),
                         t_5728d4
-                            - (s_th1 * t_938108 / d + t_d26e85 * t_3e2f4a / d
+                            - (s_th1 * t_938108 / d
+                                + t_d26e85 * t_3e2f4a / d
                                 + m * s_th2 * t_8a3e25),
                         0.0,
                         s_th0,
@@ -1239,12 +1428,13 @@ pub mod ntrailer2 {
             let t_861bae = m * (d * d) * s_th2 * c_th1;
             let t_8b4157 = m * (d * d) * s_th1 * c_th2;
             let t_680e85 = dth2 * (t_8b4157 - t_861bae) + dth1 * (t_861bae - t_8b4157);
-            let t_a17f0d = d * m * dy * s_th2 + dth1 * (t_8b4157 - t_861bae)
-                + d * m * dx * c_th2;
+            let t_a17f0d = d * m * dy * s_th2 + dth1 * (t_8b4157 - t_861bae) + d * m * dx * c_th2;
             let t_2c8ed5 = 0.5
-                * (2.0 * dth1 * t_680e85 + 2.0 * d * m * dth2 * dx * c_th2
+                * (2.0 * dth1 * t_680e85
+                    + 2.0 * d * m * dth2 * dx * c_th2
                     + 2.0 * d * m * dth2 * dy * s_th2
-                    - (dth2 * t_a17f0d + d * m * dth2 * dx * c_th2
+                    - (dth2 * t_a17f0d
+                        + d * m * dth2 * dx * c_th2
                         + d * m * dth2 * dy * s_th2
                         + dth1 * dth2 * (t_8b4157 - t_861bae)));
             let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
@@ -1254,35 +1444,35 @@ pub mod ntrailer2 {
             let t_f9b136 = (dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2) / d;
             let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
             let t_bab012 = gamma_dth2
-                - (t_2c8ed5
-                    + (t_6154fb * (t_a9e62d - t_f9b136) - t_247a15 * t_d216b2 / d));
-            let t_26916c = dth2 * (t_861bae - t_8b4157) + 2.0 * d * m * dx * c_th1
-                + 2.0 * d * m * dy * s_th1;
+                - (t_2c8ed5 + (t_6154fb * (t_a9e62d - t_f9b136) - t_247a15 * t_d216b2 / d));
+            let t_26916c =
+                dth2 * (t_861bae - t_8b4157) + 2.0 * d * m * dx * c_th1 + 2.0 * d * m * dy * s_th1;
             let t_16d2dd = 0.5
-                * (4.0 * d * m * dth1 * dy * s_th1 + 4.0 * d * m * dth1 * dx * c_th1
+                * (4.0 * d * m * dth1 * dy * s_th1
+                    + 4.0 * d * m * dth1 * dx * c_th1
                     + 2.0 * dth2 * t_680e85
-                    - (2.0 * d * m * dth1 * dx * c_th1 + 2.0 * d * m * dth1 * dy * s_th1
-                        + dth1 * t_26916c + dth1 * dth2 * (t_861bae - t_8b4157)));
+                    - (2.0 * d * m * dth1 * dx * c_th1
+                        + 2.0 * d * m * dth1 * dy * s_th1
+                        + dth1 * t_26916c
+                        + dth1 * dth2 * (t_861bae - t_8b4157)));
             let t_f540b7 = gamma_dth1
-                - (t_16d2dd
-                    + (t_247a15 * (t_a9e62d - t_f9b136) - t_5a72ba * t_d216b2 / d));
-            let t_fbc805 = 0.5
-                * (4.0 * d * m * (dth1 * dth1) * c_th1
-                    + 2.0 * d * m * (dth2 * dth2) * c_th2);
-            let t_70fd22 = 0.5
-                * (4.0 * d * m * (dth1 * dth1) * s_th1
-                    + 2.0 * d * m * (dth2 * dth2) * s_th2);
+                - (t_16d2dd + (t_247a15 * (t_a9e62d - t_f9b136) - t_5a72ba * t_d216b2 / d));
+            let t_fbc805 =
+                0.5 * (4.0 * d * m * (dth1 * dth1) * c_th1 + 2.0 * d * m * (dth2 * dth2) * c_th2);
+            let t_70fd22 =
+                0.5 * (4.0 * d * m * (dth1 * dth1) * s_th1 + 2.0 * d * m * (dth2 * dth2) * s_th2);
             let force = solve(
                 &rkkt_lu,
                 [
                     gamma_dx
-                        - (t_bab012 * t_3e2f4a / d + s_th1 * t_f540b7 / d
-                            + (d * m * s_th2 * (t_a9e62d - t_f9b136)
-                                - 2.0 * m * s_th1 * t_d216b2) + t_fbc805),
+                        - (t_bab012 * t_3e2f4a / d
+                            + s_th1 * t_f540b7 / d
+                            + (d * m * s_th2 * (t_a9e62d - t_f9b136) - 2.0 * m * s_th1 * t_d216b2)
+                            + t_fbc805),
                     gamma_dy + c_th1 * t_f540b7 / d
-                        - (2.0 * m * c_th1 * t_d216b2
-                            - d * m * c_th2 * (t_a9e62d - t_f9b136)
-                            + t_bab012 * t_8a3e25 / d + t_70fd22),
+                        - (2.0 * m * c_th1 * t_d216b2 - d * m * c_th2 * (t_a9e62d - t_f9b136)
+                            + t_bab012 * t_8a3e25 / d
+                            + t_70fd22),
                     gamma_dth0,
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
                 ],
@@ -1295,19 +1485,23 @@ pub mod ntrailer2 {
             let kkt_lu = lu(
                 rows([
                     [3.0 * m, 0.0, 0.0, t_bfda62, t_95bc9e, s_th0, s_th1, s_th2],
-                    [0.0, 3.0 * m, 0.0, -t_e25bf5, -t_6b077a, -c_th0, -c_th1, -c_th2],
+                    [
+                        0.0,
+                        3.0 * m,
+                        0.0,
+                        -t_e25bf5,
+                        -t_6b077a,
+                        -c_th0,
+                        -c_th1,
+                        -c_th2,
+                    ],
                     [0.0, 0.0, j, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [
-                        t_bfda62,
-                        -t_e25bf5,
-                        0.0,
-                        t_5a72ba,
-                        t_247a15,
-                        0.0,
-                        t_6e457c,
-                        t_58fe85,
+                        t_bfda62, -t_e25bf5, 0.0, t_5a72ba, t_247a15, 0.0, t_6e457c, t_58fe85,
                     ],
-                    [t_95bc9e, -t_6b077a, 0.0, t_247a15, t_6154fb, 0.0, 0.0, t_a597d2],
+                    [
+                        t_95bc9e, -t_6b077a, 0.0, t_247a15, t_6154fb, 0.0, 0.0, t_a597d2,
+                    ],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0, 0.0, 0.0],
                     [s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0],
@@ -1337,89 +1531,96 @@ pub mod ntrailer2 {
             let ginv4 = solve(&metric_lu, [0.0, 0.0, 0.0, 1.0, 0.0], "metric")?;
             let ginv5 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 1.0], "metric")?;
 
-            let t_0ab9b1 = dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb
-                - d * m * dy * c_th2;
+            let t_0ab9b1 =
+                dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb - d * m * dy * c_th2;
             let t_e7c2d6 = kinv[0] * dth1 * c_th1 + kinv2[0] * dth1 * s_th1;
             let t_edeceb = 2.0 * kinv4[0] * d * m * dth1 * c_th1;
             let t_223807 = kinv5[0] * d * m * dth2 * c_th2;
             let t_b61db9 = kinv[0] * dth0 * c_th0 + kinv2[0] * dth0 * s_th0;
-            let t_391cc1 = kinv5[0] * d * m * dth2 * s_th2
-                + 2.0 * kinv4[0] * d * m * dth1 * s_th1;
-            let t_f90bd3 = kinv2[0] * dth2 * s_th2 + kinv4[0] * t_9c1276
-                + kinv[0] * dth2 * c_th2;
+            let t_391cc1 = kinv5[0] * d * m * dth2 * s_th2 + 2.0 * kinv4[0] * d * m * dth1 * s_th1;
+            let t_f90bd3 = kinv2[0] * dth2 * s_th2 + kinv4[0] * t_9c1276 + kinv[0] * dth2 * c_th2;
             let t_25e761 = kinv[0] * d * m * dth2 * c_th2;
-            let t_0afe87 = kinv4[0] * t_680e85 + t_25e761
-                + kinv2[0] * d * m * dth2 * s_th2;
-            let t_34d0dd = kinv[6] * dth1 * c_th1 + kinv[7] * dth2 * c_th2
-                + kinv[5] * dth0 * c_th0;
+            let t_0afe87 = kinv4[0] * t_680e85 + t_25e761 + kinv2[0] * d * m * dth2 * s_th2;
+            let t_34d0dd = kinv[6] * dth1 * c_th1 + kinv[7] * dth2 * c_th2 + kinv[5] * dth0 * c_th0;
             let t_a885a8 = 2.0 * kinv[0] * d * m * dth1 * c_th1;
-            let t_791acc = kinv5[0] * t_680e85 + t_a885a8
-                + 2.0 * kinv2[0] * d * m * dth1 * s_th1;
-            let t_a3f19e = kinv[5] * dth0 * s_th0 + kinv[7] * dth2 * s_th2
-                + kinv[6] * dth1 * s_th1;
-            let t_131049 = kinv5[6] * t_e7c2d6 + kinv5[0] * (t_edeceb + t_223807)
-                + kinv5[5] * t_b61db9 + kinv5[1] * t_391cc1
-                + kinv5[3] * kinv[7] * t_9c1276 + kinv5[7] * t_f90bd3
-                + kinv5[4] * t_0afe87 + kinv5[0] * t_34d0dd + kinv5[3] * t_791acc
+            let t_791acc = kinv5[0] * t_680e85 + t_a885a8 + 2.0 * kinv2[0] * d * m * dth1 * s_th1;
+            let t_a3f19e = kinv[5] * dth0 * s_th0 + kinv[7] * dth2 * s_th2 + kinv[6] * dth1 * s_th1;
+            let t_131049 = kinv5[6] * t_e7c2d6
+                + kinv5[0] * (t_edeceb + t_223807)
+                + kinv5[5] * t_b61db9
+                + kinv5[1] * t_391cc1
+                + kinv5[3] * kinv[7] * t_9c1276
+                + kinv5[7] * t_f90bd3
+                + kinv5[4] * t_0afe87
+                + kinv5[0] * t_34d0dd
+                + kinv5[3] * t_791acc
                 + kinv5[1] * t_a3f19e;
             let t_ac623f = kinv5[4] * d * m * dth2 * c_th2;
-            let t_3c941f = 2.0 * kinv2[4] * d * m * dth1 * s_th1 + kinv5[4] * t_680e85
+            let t_3c941f = 2.0 * kinv2[4] * d * m * dth1 * s_th1
+                + kinv5[4] * t_680e85
                 + 2.0 * kinv[4] * d * m * dth1 * c_th1;
             let t_1026e4 = kinv[4] * dth0 * c_th0 + kinv2[4] * dth0 * s_th0;
             let t_2d933d = kinv5[4] * d * m * dth2 * s_th2;
             let t_616618 = kinv[4] * d * m * dth2 * c_th2;
             let t_d45446 = kinv2[4] * d * m * dth2 * s_th2;
             let t_1b4268 = t_616618 + kinv4[4] * t_680e85 + t_d45446;
-            let t_38294c = kinv5[6] * dth1 * c_th1 + kinv5[7] * dth2 * c_th2
-                + kinv5[5] * dth0 * c_th0;
+            let t_38294c =
+                kinv5[6] * dth1 * c_th1 + kinv5[7] * dth2 * c_th2 + kinv5[5] * dth0 * c_th0;
             let t_8e3031 = kinv[4] * dth1 * c_th1 + kinv2[4] * dth1 * s_th1;
-            let t_5d36c0 = kinv4[4] * t_9c1276 + kinv[4] * dth2 * c_th2
-                + kinv2[4] * dth2 * s_th2;
-            let t_8b3d24 = kinv5[7] * dth2 * s_th2 + kinv5[6] * dth1 * s_th1
-                + kinv5[5] * dth0 * s_th0;
-            let t_baba63 = kinv5[3] * t_3c941f + kinv5[5] * t_1026e4
+            let t_5d36c0 = kinv4[4] * t_9c1276 + kinv[4] * dth2 * c_th2 + kinv2[4] * dth2 * s_th2;
+            let t_8b3d24 =
+                kinv5[7] * dth2 * s_th2 + kinv5[6] * dth1 * s_th1 + kinv5[5] * dth0 * s_th0;
+            let t_baba63 = kinv5[3] * t_3c941f
+                + kinv5[5] * t_1026e4
                 + kinv5[1] * (2.0 * kinv4[4] * d * m * dth1 * s_th1 + t_2d933d)
-                + kinv5[4] * t_1b4268 + kinv5[0] * t_38294c + kinv5[6] * t_8e3031
+                + kinv5[4] * t_1b4268
+                + kinv5[0] * t_38294c
+                + kinv5[6] * t_8e3031
                 + kinv5[7] * t_5d36c0
                 + kinv5[0] * (t_ac623f + 2.0 * kinv4[4] * d * m * dth1 * c_th1)
-                + kinv5[1] * t_8b3d24 + kinv5[3] * kinv5[7] * t_9c1276;
-            let t_331c63 = kinv[3] * dth2 * c_th2 + kinv4[3] * t_9c1276
-                + kinv2[3] * dth2 * s_th2;
+                + kinv5[1] * t_8b3d24
+                + kinv5[3] * kinv5[7] * t_9c1276;
+            let t_331c63 = kinv[3] * dth2 * c_th2 + kinv4[3] * t_9c1276 + kinv2[3] * dth2 * s_th2;
             let t_37d9c6 = 2.0 * kinv4[3] * d * m * dth1 * s_th1;
             let t_b39c0c = kinv[3] * dth0 * c_th0 + kinv2[3] * dth0 * s_th0;
-            let t_a3928f = kinv[3] * d * m * dth2 * c_th2 + kinv4[3] * t_680e85
+            let t_a3928f = kinv[3] * d * m * dth2 * c_th2
+                + kinv4[3] * t_680e85
                 + kinv2[3] * d * m * dth2 * s_th2;
             let t_864411 = 2.0 * kinv[3] * d * m * dth1 * c_th1;
             let t_edd111 = 2.0 * kinv2[3] * d * m * dth1 * s_th1;
             let t_73604c = t_864411 + t_edd111 + kinv5[3] * t_680e85;
-            let t_30e58d = kinv4[6] * dth1 * s_th1 + kinv4[5] * dth0 * s_th0
-                + kinv4[7] * dth2 * s_th2;
+            let t_30e58d =
+                kinv4[6] * dth1 * s_th1 + kinv4[5] * dth0 * s_th0 + kinv4[7] * dth2 * s_th2;
             let t_5c8c88 = 2.0 * kinv4[3] * d * m * dth1 * c_th1;
-            let t_11efb9 = kinv4[6] * dth1 * c_th1 + kinv4[5] * dth0 * c_th0
-                + kinv4[7] * dth2 * c_th2;
+            let t_11efb9 =
+                kinv4[6] * dth1 * c_th1 + kinv4[5] * dth0 * c_th0 + kinv4[7] * dth2 * c_th2;
             let t_b28232 = kinv2[3] * dth1 * s_th1 + kinv[3] * dth1 * c_th1;
             let t_b392f5 = kinv5[7] * t_331c63
                 + kinv5[1] * (t_37d9c6 + kinv5[3] * d * m * dth2 * s_th2)
-                + kinv5[5] * t_b39c0c + kinv5[4] * t_a3928f + kinv5[3] * t_73604c
-                + kinv4[7] * kinv5[3] * t_9c1276 + kinv5[1] * t_30e58d
+                + kinv5[5] * t_b39c0c
+                + kinv5[4] * t_a3928f
+                + kinv5[3] * t_73604c
+                + kinv4[7] * kinv5[3] * t_9c1276
+                + kinv5[1] * t_30e58d
                 + kinv5[0] * (t_5c8c88 + kinv5[3] * d * m * dth2 * c_th2)
-                + kinv5[0] * t_11efb9 + kinv5[6] * t_b28232;
-            let t_b46905 = kinv5[4] * d * m * s_th2 + 3.0 * kinv5[0] * m
-                + 2.0 * kinv5[3] * d * m * s_th1;
+                + kinv5[0] * t_11efb9
+                + kinv5[6] * t_b28232;
+            let t_b46905 =
+                kinv5[4] * d * m * s_th2 + 3.0 * kinv5[0] * m + 2.0 * kinv5[3] * d * m * s_th1;
             let t_13fb2d = ginv5[0] * d * m * dth2 * c_th2
                 + 0.5 * ginv5[4] * (t_a17f0d - t_a17f0d)
                 + ginv5[1] * d * m * dth2 * s_th2
                 + ginv5[3] * dth2 * (t_8b4157 - t_861bae);
-            let t_789518 = 3.0 * kinv4[0] * m + 2.0 * kinv4[3] * d * m * s_th1
-                + kinv4[4] * d * m * s_th2;
+            let t_789518 =
+                3.0 * kinv4[0] * m + 2.0 * kinv4[3] * d * m * s_th1 + kinv4[4] * d * m * s_th2;
             let t_e7af92 = 2.0 * ginv5[0] * d * m * dth1 * c_th1
                 + 0.5 * ginv5[3] * (t_26916c - t_26916c)
                 + 2.0 * ginv5[1] * d * m * dth1 * s_th1
                 + ginv5[4] * dth1 * (t_861bae - t_8b4157);
-            let t_421c8c = 3.0 * m * dy
-                - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2);
+            let t_421c8c = 3.0 * m * dy - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2);
             let t_cc77d9 = 0.5 * ginv2[4] * (t_a17f0d - t_a17f0d)
-                + ginv2[1] * d * m * dth2 * s_th2 + ginv2[0] * d * m * dth2 * c_th2
+                + ginv2[1] * d * m * dth2 * s_th2
+                + ginv2[0] * d * m * dth2 * c_th2
                 + ginv2[3] * dth2 * (t_8b4157 - t_861bae);
             let t_7d882f = 2.0 * ginv2[0] * d * m * dth1 * c_th1
                 + ginv2[4] * dth1 * (t_861bae - t_8b4157)
@@ -1428,41 +1629,67 @@ pub mod ntrailer2 {
             let t_ad18e5 = kinv2[4] * t_1b4268
                 + kinv2[0] * (t_ac623f + 2.0 * kinv4[4] * d * m * dth1 * c_th1)
                 + kinv2[1] * (2.0 * kinv4[4] * d * m * dth1 * s_th1 + t_2d933d)
-                + kinv2[5] * t_1026e4 + kinv2[3] * kinv5[7] * t_9c1276
-                + kinv2[6] * t_8e3031 + kinv2[3] * t_3c941f + kinv2[1] * t_8b3d24
-                + kinv2[7] * t_5d36c0 + kinv2[0] * t_38294c;
-            let t_65266b = kinv2[3] * kinv4[7] * t_9c1276 + kinv2[4] * t_a3928f
+                + kinv2[5] * t_1026e4
+                + kinv2[3] * kinv5[7] * t_9c1276
+                + kinv2[6] * t_8e3031
+                + kinv2[3] * t_3c941f
+                + kinv2[1] * t_8b3d24
+                + kinv2[7] * t_5d36c0
+                + kinv2[0] * t_38294c;
+            let t_65266b = kinv2[3] * kinv4[7] * t_9c1276
+                + kinv2[4] * t_a3928f
                 + kinv2[6] * t_b28232
                 + kinv2[0] * (t_5c8c88 + kinv5[3] * d * m * dth2 * c_th2)
                 + kinv2[3] * t_73604c
                 + kinv2[1] * (t_37d9c6 + kinv5[3] * d * m * dth2 * s_th2)
-                + kinv2[0] * t_11efb9 + kinv2[1] * t_30e58d + kinv2[7] * t_331c63
+                + kinv2[0] * t_11efb9
+                + kinv2[1] * t_30e58d
+                + kinv2[7] * t_331c63
                 + kinv2[5] * t_b39c0c;
-            let t_490531 = kinv2[3] * t_791acc + kinv2[0] * (t_edeceb + t_223807)
-                + kinv2[1] * t_a3f19e + kinv2[4] * t_0afe87
-                + kinv2[3] * kinv[7] * t_9c1276 + kinv2[0] * t_34d0dd
-                + kinv2[6] * t_e7c2d6 + kinv2[5] * t_b61db9 + kinv2[7] * t_f90bd3
+            let t_490531 = kinv2[3] * t_791acc
+                + kinv2[0] * (t_edeceb + t_223807)
+                + kinv2[1] * t_a3f19e
+                + kinv2[4] * t_0afe87
+                + kinv2[3] * kinv[7] * t_9c1276
+                + kinv2[0] * t_34d0dd
+                + kinv2[6] * t_e7c2d6
+                + kinv2[5] * t_b61db9
+                + kinv2[7] * t_f90bd3
                 + kinv2[1] * t_391cc1;
-            let t_97f2dd = 3.0 * m * dx + d * m * dth2 * s_th2
-                + 2.0 * d * m * dth1 * s_th1;
-            let t_7d3834 = kinv[5] * t_b61db9 + kinv[0] * t_34d0dd + kinv[7] * t_f90bd3
-                + kinv[3] * t_791acc + kinv[4] * t_0afe87 + kinv[1] * t_a3f19e
-                + kinv[1] * t_391cc1 + kinv[6] * t_e7c2d6
-                + kinv[0] * (t_edeceb + t_223807) + kinv[3] * kinv[7] * t_9c1276;
-            let t_e69c10 = kinv5[7] * kinv[3] * t_9c1276 + kinv[6] * t_8e3031
+            let t_97f2dd = 3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1;
+            let t_7d3834 = kinv[5] * t_b61db9
+                + kinv[0] * t_34d0dd
+                + kinv[7] * t_f90bd3
+                + kinv[3] * t_791acc
+                + kinv[4] * t_0afe87
+                + kinv[1] * t_a3f19e
+                + kinv[1] * t_391cc1
+                + kinv[6] * t_e7c2d6
+                + kinv[0] * (t_edeceb + t_223807)
+                + kinv[3] * kinv[7] * t_9c1276;
+            let t_e69c10 = kinv5[7] * kinv[3] * t_9c1276
+                + kinv[6] * t_8e3031
                 + kinv[0] * (t_ac623f + 2.0 * kinv4[4] * d * m * dth1 * c_th1)
-                + kinv[5] * t_1026e4 + kinv[4] * t_1b4268 + kinv[7] * t_5d36c0
+                + kinv[5] * t_1026e4
+                + kinv[4] * t_1b4268
+                + kinv[7] * t_5d36c0
                 + kinv[1] * (2.0 * kinv4[4] * d * m * dth1 * s_th1 + t_2d933d)
-                + kinv[1] * t_8b3d24 + kinv[0] * t_38294c + kinv[3] * t_3c941f;
+                + kinv[1] * t_8b3d24
+                + kinv[0] * t_38294c
+                + kinv[3] * t_3c941f;
             let t_2d0cb3 = kinv[0] * t_11efb9
                 + kinv[1] * (t_37d9c6 + kinv5[3] * d * m * dth2 * s_th2)
                 + kinv[7] * t_331c63
                 + kinv[0] * (t_5c8c88 + kinv5[3] * d * m * dth2 * c_th2)
-                + kinv[4] * t_a3928f + kinv[5] * t_b39c0c + kinv[6] * t_b28232
-                + kinv4[7] * kinv[3] * t_9c1276 + kinv[1] * t_30e58d
+                + kinv[4] * t_a3928f
+                + kinv[5] * t_b39c0c
+                + kinv[6] * t_b28232
+                + kinv4[7] * kinv[3] * t_9c1276
+                + kinv[1] * t_30e58d
                 + kinv[3] * t_73604c;
             let t_75995e = 0.5 * ginv[4] * (t_a17f0d - t_a17f0d)
-                + ginv[0] * d * m * dth2 * c_th2 + ginv[3] * dth2 * (t_8b4157 - t_861bae)
+                + ginv[0] * d * m * dth2 * c_th2
+                + ginv[3] * dth2 * (t_8b4157 - t_861bae)
                 + ginv[1] * d * m * dth2 * s_th2;
             let t_6eb9c2 = 0.5 * ginv[3] * (t_26916c - t_26916c)
                 + 2.0 * ginv[0] * d * m * dth1 * c_th1
@@ -1476,23 +1703,35 @@ pub mod ntrailer2 {
                 + 0.5 * ginv3[4] * (t_a17f0d - t_a17f0d)
                 + ginv3[1] * d * m * dth2 * s_th2
                 + ginv3[3] * dth2 * (t_8b4157 - t_861bae);
-            let t_45176d = kinv3[4] * t_1b4268 + kinv3[0] * t_38294c
-                + kinv3[5] * t_1026e4 + kinv3[7] * t_5d36c0
+            let t_45176d = kinv3[4] * t_1b4268
+                + kinv3[0] * t_38294c
+                + kinv3[5] * t_1026e4
+                + kinv3[7] * t_5d36c0
                 + kinv3[0] * (t_ac623f + 2.0 * kinv4[4] * d * m * dth1 * c_th1)
                 + kinv3[6] * t_8e3031
                 + kinv3[1] * (2.0 * kinv4[4] * d * m * dth1 * s_th1 + t_2d933d)
-                + kinv3[3] * t_3c941f + kinv3[1] * t_8b3d24
+                + kinv3[3] * t_3c941f
+                + kinv3[1] * t_8b3d24
                 + kinv3[3] * kinv5[7] * t_9c1276;
-            let t_c6ee4b = kinv3[4] * t_a3928f + kinv3[3] * kinv4[7] * t_9c1276
+            let t_c6ee4b = kinv3[4] * t_a3928f
+                + kinv3[3] * kinv4[7] * t_9c1276
                 + kinv3[1] * (t_37d9c6 + kinv5[3] * d * m * dth2 * s_th2)
-                + kinv3[5] * t_b39c0c + kinv3[0] * t_11efb9
+                + kinv3[5] * t_b39c0c
+                + kinv3[0] * t_11efb9
                 + kinv3[0] * (t_5c8c88 + kinv5[3] * d * m * dth2 * c_th2)
-                + kinv3[7] * t_331c63 + kinv3[6] * t_b28232 + kinv3[1] * t_30e58d
+                + kinv3[7] * t_331c63
+                + kinv3[6] * t_b28232
+                + kinv3[1] * t_30e58d
                 + kinv3[3] * t_73604c;
-            let t_a257a0 = kinv3[1] * t_391cc1 + kinv3[0] * t_34d0dd
-                + kinv3[3] * t_791acc + kinv3[4] * t_0afe87 + kinv3[1] * t_a3f19e
-                + kinv3[5] * t_b61db9 + kinv3[0] * (t_edeceb + t_223807)
-                + kinv3[6] * t_e7c2d6 + kinv3[7] * t_f90bd3
+            let t_a257a0 = kinv3[1] * t_391cc1
+                + kinv3[0] * t_34d0dd
+                + kinv3[3] * t_791acc
+                + kinv3[4] * t_0afe87
+                + kinv3[1] * t_a3f19e
+                + kinv3[5] * t_b61db9
+                + kinv3[0] * (t_edeceb + t_223807)
+                + kinv3[6] * t_e7c2d6
+                + kinv3[7] * t_f90bd3
                 + kinv3[3] * kinv[7] * t_9c1276;
             let t_1dcf2b = dth2 * t_247a15 + dth1 * t_5a72ba + 2.0 * d * m * dx * s_th1
                 - 2.0 * d * m * dy * c_th1;
@@ -1501,248 +1740,347 @@ pub mod ntrailer2 {
                 + 0.5 * ginv4[4] * (t_a17f0d - t_a17f0d)
                 + ginv4[3] * dth2 * (t_8b4157 - t_861bae);
             let t_f6a865 = kinv4[0] * (t_5c8c88 + kinv5[3] * d * m * dth2 * c_th2)
-                + kinv4[6] * t_b28232 + kinv4[0] * t_11efb9 + kinv4[7] * t_331c63
-                + kinv4[3] * t_73604c + kinv4[4] * t_a3928f
+                + kinv4[6] * t_b28232
+                + kinv4[0] * t_11efb9
+                + kinv4[7] * t_331c63
+                + kinv4[3] * t_73604c
+                + kinv4[4] * t_a3928f
                 + kinv4[1] * (t_37d9c6 + kinv5[3] * d * m * dth2 * s_th2)
-                + kinv4[1] * t_30e58d + kinv4[5] * t_b39c0c
+                + kinv4[1] * t_30e58d
+                + kinv4[5] * t_b39c0c
                 + kinv4[3] * kinv4[7] * t_9c1276;
-            let t_cfc6ee = kinv4[1] * t_391cc1 + kinv4[3] * kinv[7] * t_9c1276
-                + kinv4[6] * t_e7c2d6 + kinv4[4] * t_0afe87
-                + kinv4[0] * (t_edeceb + t_223807) + kinv4[7] * t_f90bd3
-                + kinv4[0] * t_34d0dd + kinv4[3] * t_791acc + kinv4[1] * t_a3f19e
+            let t_cfc6ee = kinv4[1] * t_391cc1
+                + kinv4[3] * kinv[7] * t_9c1276
+                + kinv4[6] * t_e7c2d6
+                + kinv4[4] * t_0afe87
+                + kinv4[0] * (t_edeceb + t_223807)
+                + kinv4[7] * t_f90bd3
+                + kinv4[0] * t_34d0dd
+                + kinv4[3] * t_791acc
+                + kinv4[1] * t_a3f19e
                 + kinv4[5] * t_b61db9;
-            let t_57a98a = kinv4[7] * t_5d36c0 + kinv4[3] * t_3c941f
+            let t_57a98a = kinv4[7] * t_5d36c0
+                + kinv4[3] * t_3c941f
                 + kinv4[5] * t_1026e4
                 + kinv4[0] * (t_ac623f + 2.0 * kinv4[4] * d * m * dth1 * c_th1)
                 + kinv4[4] * t_1b4268
                 + kinv4[1] * (2.0 * kinv4[4] * d * m * dth1 * s_th1 + t_2d933d)
-                + kinv4[6] * t_8e3031 + kinv4[0] * t_38294c + kinv4[1] * t_8b3d24
+                + kinv4[6] * t_8e3031
+                + kinv4[0] * t_38294c
+                + kinv4[1] * t_8b3d24
                 + kinv4[3] * kinv5[7] * t_9c1276;
             let t_990fe1 = 2.0 * ginv4[0] * d * m * dth1 * c_th1
                 + ginv4[4] * dth1 * (t_861bae - t_8b4157)
                 + 0.5 * ginv4[3] * (t_26916c - t_26916c)
                 + 2.0 * ginv4[1] * d * m * dth1 * s_th1;
-            let t_c43f52 = 1.0
-                - (3.0 * kinv[0] * m + kinv[4] * d * m * s_th2
-                    + 2.0 * kinv[3] * d * m * s_th1);
-            let t_914b65 = 3.0 * kinv2[0] * m + kinv2[4] * d * m * s_th2
-                + 2.0 * kinv2[3] * d * m * s_th1;
-            let t_d6df50 = 2.0 * kinv3[3] * d * m * s_th1 + kinv3[4] * d * m * s_th2
-                + 3.0 * kinv3[0] * m;
+            let t_c43f52 =
+                1.0 - (3.0 * kinv[0] * m + kinv[4] * d * m * s_th2 + 2.0 * kinv[3] * d * m * s_th1);
+            let t_914b65 =
+                3.0 * kinv2[0] * m + kinv2[4] * d * m * s_th2 + 2.0 * kinv2[3] * d * m * s_th1;
+            let t_d6df50 =
+                2.0 * kinv3[3] * d * m * s_th1 + kinv3[4] * d * m * s_th2 + 3.0 * kinv3[0] * m;
             let t_95b37b = 2.0 * kinv2[1] * d * m * dth1 * s_th1;
-            let t_aaba43 = t_95b37b + kinv5[1] * t_680e85
-                + 2.0 * kinv[1] * d * m * dth1 * c_th1;
+            let t_aaba43 = t_95b37b + kinv5[1] * t_680e85 + 2.0 * kinv[1] * d * m * dth1 * c_th1;
             let t_635ae0 = kinv2[1] * d * m * dth2 * s_th2;
-            let t_ee0a7b = t_635ae0 + kinv[1] * d * m * dth2 * c_th2
-                + kinv4[1] * t_680e85;
-            let t_db1101 = kinv2[7] * dth2 * c_th2 + kinv2[6] * dth1 * c_th1
-                + kinv2[5] * dth0 * c_th0;
+            let t_ee0a7b = t_635ae0 + kinv[1] * d * m * dth2 * c_th2 + kinv4[1] * t_680e85;
+            let t_db1101 =
+                kinv2[7] * dth2 * c_th2 + kinv2[6] * dth1 * c_th1 + kinv2[5] * dth0 * c_th0;
             let t_a99fbb = kinv[1] * dth0 * c_th0 + kinv2[1] * dth0 * s_th0;
             let t_a88f9e = 2.0 * kinv4[1] * d * m * dth1 * s_th1;
             let t_d988dd = kinv5[1] * d * m * dth2 * s_th2;
-            let t_5ffe9e = kinv2[6] * dth1 * s_th1 + kinv2[5] * dth0 * s_th0
-                + kinv2[7] * dth2 * s_th2;
-            let t_34881b = 2.0 * kinv4[1] * d * m * dth1 * c_th1
-                + kinv5[1] * d * m * dth2 * c_th2;
+            let t_5ffe9e =
+                kinv2[6] * dth1 * s_th1 + kinv2[5] * dth0 * s_th0 + kinv2[7] * dth2 * s_th2;
+            let t_34881b = 2.0 * kinv4[1] * d * m * dth1 * c_th1 + kinv5[1] * d * m * dth2 * c_th2;
             let t_a1d7b9 = kinv[1] * dth1 * c_th1 + kinv2[1] * dth1 * s_th1;
-            let t_7d71c4 = kinv2[1] * dth2 * s_th2 + kinv[1] * dth2 * c_th2
-                + kinv4[1] * t_9c1276;
-            let t_ede187 = kinv2[3] * t_aaba43 + kinv2[4] * t_ee0a7b
-                + kinv2[0] * t_db1101 + kinv2[5] * t_a99fbb
-                + kinv2[1] * (t_a88f9e + t_d988dd) + kinv2[1] * t_5ffe9e
-                + kinv2[3] * kinv2[7] * t_9c1276 + kinv2[0] * t_34881b
-                + kinv2[6] * t_a1d7b9 + kinv2[7] * t_7d71c4;
-            let t_4a5bd6 = 3.0 * kinv4[1] * m
-                - (2.0 * kinv4[3] * d * m * c_th1 + kinv4[4] * d * m * c_th2);
-            let t_9498a9 = 3.0 * kinv5[1] * m
-                - (2.0 * kinv5[3] * d * m * c_th1 + kinv5[4] * d * m * c_th2);
-            let t_cfaf07 = kinv5[0] * t_34881b + kinv2[7] * kinv5[3] * t_9c1276
-                + kinv5[3] * t_aaba43 + kinv5[1] * t_5ffe9e
-                + kinv5[1] * (t_a88f9e + t_d988dd) + kinv5[7] * t_7d71c4
-                + kinv5[6] * t_a1d7b9 + kinv5[0] * t_db1101 + kinv5[5] * t_a99fbb
+            let t_7d71c4 = kinv2[1] * dth2 * s_th2 + kinv[1] * dth2 * c_th2 + kinv4[1] * t_9c1276;
+            let t_ede187 = kinv2[3] * t_aaba43
+                + kinv2[4] * t_ee0a7b
+                + kinv2[0] * t_db1101
+                + kinv2[5] * t_a99fbb
+                + kinv2[1] * (t_a88f9e + t_d988dd)
+                + kinv2[1] * t_5ffe9e
+                + kinv2[3] * kinv2[7] * t_9c1276
+                + kinv2[0] * t_34881b
+                + kinv2[6] * t_a1d7b9
+                + kinv2[7] * t_7d71c4;
+            let t_4a5bd6 =
+                3.0 * kinv4[1] * m - (2.0 * kinv4[3] * d * m * c_th1 + kinv4[4] * d * m * c_th2);
+            let t_9498a9 =
+                3.0 * kinv5[1] * m - (2.0 * kinv5[3] * d * m * c_th1 + kinv5[4] * d * m * c_th2);
+            let t_cfaf07 = kinv5[0] * t_34881b
+                + kinv2[7] * kinv5[3] * t_9c1276
+                + kinv5[3] * t_aaba43
+                + kinv5[1] * t_5ffe9e
+                + kinv5[1] * (t_a88f9e + t_d988dd)
+                + kinv5[7] * t_7d71c4
+                + kinv5[6] * t_a1d7b9
+                + kinv5[0] * t_db1101
+                + kinv5[5] * t_a99fbb
                 + kinv5[4] * t_ee0a7b;
-            let t_4db5b7 = 3.0 * kinv[1] * m
-                - (kinv[4] * d * m * c_th2 + 2.0 * kinv[3] * d * m * c_th1);
+            let t_4db5b7 =
+                3.0 * kinv[1] * m - (kinv[4] * d * m * c_th2 + 2.0 * kinv[3] * d * m * c_th1);
             let t_c358d4 = 1.0
                 - (3.0 * kinv2[1] * m
                     - (kinv2[4] * d * m * c_th2 + 2.0 * kinv2[3] * d * m * c_th1));
-            let t_08b805 = kinv[1] * (t_a88f9e + t_d988dd) + kinv[3] * t_aaba43
-                + kinv[7] * t_7d71c4 + kinv[0] * t_34881b + kinv2[7] * kinv[3] * t_9c1276
-                + kinv[0] * t_db1101 + kinv[6] * t_a1d7b9 + kinv[1] * t_5ffe9e
-                + kinv[5] * t_a99fbb + kinv[4] * t_ee0a7b;
-            let t_a24a08 = 3.0 * kinv3[1] * m
-                - (2.0 * kinv3[3] * d * m * c_th1 + kinv3[4] * d * m * c_th2);
-            let t_e4759f = kinv3[5] * t_a99fbb + kinv3[7] * t_7d71c4
-                + kinv3[6] * t_a1d7b9 + kinv3[1] * t_5ffe9e
-                + kinv3[1] * (t_a88f9e + t_d988dd) + kinv2[7] * kinv3[3] * t_9c1276
-                + kinv3[0] * t_db1101 + kinv3[4] * t_ee0a7b + kinv3[0] * t_34881b
+            let t_08b805 = kinv[1] * (t_a88f9e + t_d988dd)
+                + kinv[3] * t_aaba43
+                + kinv[7] * t_7d71c4
+                + kinv[0] * t_34881b
+                + kinv2[7] * kinv[3] * t_9c1276
+                + kinv[0] * t_db1101
+                + kinv[6] * t_a1d7b9
+                + kinv[1] * t_5ffe9e
+                + kinv[5] * t_a99fbb
+                + kinv[4] * t_ee0a7b;
+            let t_a24a08 =
+                3.0 * kinv3[1] * m - (2.0 * kinv3[3] * d * m * c_th1 + kinv3[4] * d * m * c_th2);
+            let t_e4759f = kinv3[5] * t_a99fbb
+                + kinv3[7] * t_7d71c4
+                + kinv3[6] * t_a1d7b9
+                + kinv3[1] * t_5ffe9e
+                + kinv3[1] * (t_a88f9e + t_d988dd)
+                + kinv2[7] * kinv3[3] * t_9c1276
+                + kinv3[0] * t_db1101
+                + kinv3[4] * t_ee0a7b
+                + kinv3[0] * t_34881b
                 + kinv3[3] * t_aaba43;
-            let t_9c8e94 = kinv4[7] * t_7d71c4 + kinv4[1] * (t_a88f9e + t_d988dd)
-                + kinv4[3] * t_aaba43 + kinv4[0] * t_34881b + kinv4[1] * t_5ffe9e
-                + kinv4[6] * t_a1d7b9 + kinv4[5] * t_a99fbb
-                + kinv2[7] * kinv4[3] * t_9c1276 + kinv4[4] * t_ee0a7b
+            let t_9c8e94 = kinv4[7] * t_7d71c4
+                + kinv4[1] * (t_a88f9e + t_d988dd)
+                + kinv4[3] * t_aaba43
+                + kinv4[0] * t_34881b
+                + kinv4[1] * t_5ffe9e
+                + kinv4[6] * t_a1d7b9
+                + kinv4[5] * t_a99fbb
+                + kinv2[7] * kinv4[3] * t_9c1276
+                + kinv4[4] * t_ee0a7b
                 + kinv4[0] * t_db1101;
-            let t_a4fa5e = 2.0 * kinv[2] * d * m * dth1 * c_th1 + kinv5[2] * t_680e85
+            let t_a4fa5e = 2.0 * kinv[2] * d * m * dth1 * c_th1
+                + kinv5[2] * t_680e85
                 + 2.0 * kinv2[2] * d * m * dth1 * s_th1;
             let t_e7098f = kinv[2] * dth0 * c_th0 + kinv2[2] * dth0 * s_th0;
-            let t_6c84bc = kinv3[6] * dth1 * c_th1 + kinv3[5] * dth0 * c_th0
-                + kinv3[7] * dth2 * c_th2;
-            let t_86fcab = kinv5[2] * d * m * dth2 * s_th2
-                + 2.0 * kinv4[2] * d * m * dth1 * s_th1;
-            let t_b2e971 = kinv[2] * dth2 * c_th2 + kinv4[2] * t_9c1276
-                + kinv2[2] * dth2 * s_th2;
+            let t_6c84bc =
+                kinv3[6] * dth1 * c_th1 + kinv3[5] * dth0 * c_th0 + kinv3[7] * dth2 * c_th2;
+            let t_86fcab = kinv5[2] * d * m * dth2 * s_th2 + 2.0 * kinv4[2] * d * m * dth1 * s_th1;
+            let t_b2e971 = kinv[2] * dth2 * c_th2 + kinv4[2] * t_9c1276 + kinv2[2] * dth2 * s_th2;
             let t_dbf33f = kinv2[2] * dth1 * s_th1 + kinv[2] * dth1 * c_th1;
-            let t_6f8f0f = kinv2[2] * d * m * dth2 * s_th2 + kinv4[2] * t_680e85
+            let t_6f8f0f = kinv2[2] * d * m * dth2 * s_th2
+                + kinv4[2] * t_680e85
                 + kinv[2] * d * m * dth2 * c_th2;
-            let t_82f51d = kinv5[2] * d * m * dth2 * c_th2
-                + 2.0 * kinv4[2] * d * m * dth1 * c_th1;
-            let t_3160f4 = kinv3[6] * dth1 * s_th1 + kinv3[5] * dth0 * s_th0
-                + kinv3[7] * dth2 * s_th2;
+            let t_82f51d = kinv5[2] * d * m * dth2 * c_th2 + 2.0 * kinv4[2] * d * m * dth1 * c_th1;
+            let t_3160f4 =
+                kinv3[6] * dth1 * s_th1 + kinv3[5] * dth0 * s_th0 + kinv3[7] * dth2 * s_th2;
             let t_beaa6c = kinv5[2] * j * t_89a2fb;
             let t_c2aca4 = kinv4[2] * j * t_7471e9;
-            let t_5c6ff7 = kinv3[4] * t_247a15 + 2.0 * kinv3[0] * d * m * s_th1
-                + kinv3[3] * t_5a72ba - 2.0 * kinv3[1] * d * m * c_th1;
-            let t_191a46 = kinv5[4] * t_247a15 + 2.0 * kinv5[0] * d * m * s_th1
-                + kinv5[3] * t_5a72ba - 2.0 * kinv5[1] * d * m * c_th1;
-            let t_c60346 = kinv[4] * t_247a15 + 2.0 * kinv[0] * d * m * s_th1
-                + kinv[3] * t_5a72ba - 2.0 * kinv[1] * d * m * c_th1;
-            let t_e22fd5 = kinv[0] * d * m * s_th2 + kinv[3] * t_247a15
-                + kinv[4] * t_6154fb - kinv[1] * d * m * c_th2;
+            let t_5c6ff7 =
+                kinv3[4] * t_247a15 + 2.0 * kinv3[0] * d * m * s_th1 + kinv3[3] * t_5a72ba
+                    - 2.0 * kinv3[1] * d * m * c_th1;
+            let t_191a46 =
+                kinv5[4] * t_247a15 + 2.0 * kinv5[0] * d * m * s_th1 + kinv5[3] * t_5a72ba
+                    - 2.0 * kinv5[1] * d * m * c_th1;
+            let t_c60346 = kinv[4] * t_247a15 + 2.0 * kinv[0] * d * m * s_th1 + kinv[3] * t_5a72ba
+                - 2.0 * kinv[1] * d * m * c_th1;
+            let t_e22fd5 = kinv[0] * d * m * s_th2 + kinv[3] * t_247a15 + kinv[4] * t_6154fb
+                - kinv[1] * d * m * c_th2;
             let t_7c4f6b = 1.0
-                - (kinv4[4] * t_247a15 + kinv4[3] * t_5a72ba
-                    + 2.0 * kinv4[0] * d * m * s_th1 - 2.0 * kinv4[1] * d * m * c_th1);
-            let t_dfde94 = kinv2[3] * t_5a72ba + 2.0 * kinv2[0] * d * m * s_th1
-                + kinv2[4] * t_247a15 - 2.0 * kinv2[1] * d * m * c_th1;
-            let t_380ba1 = kinv3[3] * t_247a15 + kinv3[4] * t_6154fb
-                + kinv3[0] * d * m * s_th2 - kinv3[1] * d * m * c_th2;
+                - (kinv4[4] * t_247a15 + kinv4[3] * t_5a72ba + 2.0 * kinv4[0] * d * m * s_th1
+                    - 2.0 * kinv4[1] * d * m * c_th1);
+            let t_dfde94 =
+                kinv2[3] * t_5a72ba + 2.0 * kinv2[0] * d * m * s_th1 + kinv2[4] * t_247a15
+                    - 2.0 * kinv2[1] * d * m * c_th1;
+            let t_380ba1 = kinv3[3] * t_247a15 + kinv3[4] * t_6154fb + kinv3[0] * d * m * s_th2
+                - kinv3[1] * d * m * c_th2;
             let t_9241a3 = 1.0
                 - (kinv5[3] * t_247a15 + kinv5[0] * d * m * s_th2 + kinv5[4] * t_6154fb
                     - kinv5[1] * d * m * c_th2);
-            let t_bdb632 = kinv2[0] * d * m * s_th2 + kinv2[3] * t_247a15
-                + kinv2[4] * t_6154fb - kinv2[1] * d * m * c_th2;
-            let t_eef058 = kinv4[0] * d * m * s_th2 + kinv4[3] * t_247a15
-                + kinv4[4] * t_6154fb - kinv4[1] * d * m * c_th2;
+            let t_bdb632 = kinv2[0] * d * m * s_th2 + kinv2[3] * t_247a15 + kinv2[4] * t_6154fb
+                - kinv2[1] * d * m * c_th2;
+            let t_eef058 = kinv4[0] * d * m * s_th2 + kinv4[3] * t_247a15 + kinv4[4] * t_6154fb
+                - kinv4[1] * d * m * c_th2;
             let t_f45a2d = force[1] * c_th1 / d - (force[0] * s_th1 / d + t_d216b2 / d);
-            let t_05b22c = t_a9e62d
-                - (t_f9b136 + force[1] * t_8a3e25 / d + force[0] * t_3e2f4a / d);
+            let t_05b22c =
+                t_a9e62d - (t_f9b136 + force[1] * t_8a3e25 / d + force[0] * t_3e2f4a / d);
             let paper = SVector::from([
                 -(t_0ab9b1
                     * -(t_ac623f + 2.0 * kinv5[3] * d * m * dth1 * c_th1
-                        - (3.0 * m * t_131049 + d * m * s_th2 * t_baba63
-                            + 2.0 * d * m * s_th1 * t_b392f5) + t_b46905 * t_13fb2d
+                        - (3.0 * m * t_131049
+                            + d * m * s_th2 * t_baba63
+                            + 2.0 * d * m * s_th1 * t_b392f5)
+                        + t_b46905 * t_13fb2d
                         + t_789518 * t_e7af92)
                     + t_421c8c
-                        * -(t_cc77d9 * t_b46905 + t_789518 * t_7d882f
+                        * -(t_cc77d9 * t_b46905
+                            + t_789518 * t_7d882f
                             + (kinv2[4] * d * m * dth2 * c_th2
                                 + 2.0 * kinv2[3] * d * m * dth1 * c_th1
-                                - (d * m * s_th2 * t_ad18e5 + 2.0 * d * m * s_th1 * t_65266b
+                                - (d * m * s_th2 * t_ad18e5
+                                    + 2.0 * d * m * s_th1 * t_65266b
                                     + 3.0 * m * t_490531)))
                     + t_97f2dd
                         * -(t_864411 + t_616618
-                            - (3.0 * m * t_7d3834 + d * m * s_th2 * t_e69c10
-                                + 2.0 * d * m * s_th1 * t_2d0cb3) + t_75995e * t_b46905
+                            - (3.0 * m * t_7d3834
+                                + d * m * s_th2 * t_e69c10
+                                + 2.0 * d * m * s_th1 * t_2d0cb3)
+                            + t_75995e * t_b46905
                             + t_789518 * t_6eb9c2)
                     + j * dth0
-                        * -(t_789518 * t_7471e9 + t_b46905 * t_89a2fb
+                        * -(t_789518 * t_7471e9
+                            + t_b46905 * t_89a2fb
                             + (2.0 * kinv3[3] * d * m * dth1 * c_th1
                                 + kinv3[4] * d * m * dth2 * c_th2
-                                - (d * m * s_th2 * t_45176d + 2.0 * d * m * s_th1 * t_c6ee4b
+                                - (d * m * s_th2 * t_45176d
+                                    + 2.0 * d * m * s_th1 * t_c6ee4b
                                     + 3.0 * m * t_a257a0)))
                     + t_1dcf2b
                         * -(t_111a86 * t_b46905
                             + (kinv4[4] * d * m * dth2 * c_th2 + t_5c8c88
-                                - (2.0 * d * m * s_th1 * t_f6a865 + 3.0 * m * t_cfc6ee
-                                    + d * m * s_th2 * t_57a98a)) + t_789518 * t_990fe1)
+                                - (2.0 * d * m * s_th1 * t_f6a865
+                                    + 3.0 * m * t_cfc6ee
+                                    + d * m * s_th2 * t_57a98a))
+                            + t_789518 * t_990fe1)
                     + gamma_dx * t_c43f52
-                    - (gamma_dth1 * t_789518 + gamma_dy * t_914b65
-                        + gamma_dth2 * t_b46905 + gamma_dth0 * t_d6df50)),
+                    - (gamma_dth1 * t_789518
+                        + gamma_dy * t_914b65
+                        + gamma_dth2 * t_b46905
+                        + gamma_dth0 * t_d6df50)),
                 -(t_421c8c
-                    * -(d * m * c_th2 * t_ad18e5 + t_edd111
-                        + 2.0 * d * m * c_th1 * t_65266b + t_d45446 - 3.0 * m * t_ede187
-                        + t_4a5bd6 * t_7d882f + t_9498a9 * t_cc77d9)
-                    + -(d * m * c_th2 * t_baba63 + 2.0 * kinv5[3] * d * m * dth1 * s_th1
-                        + 2.0 * d * m * c_th1 * t_b392f5 + t_2d933d - 3.0 * m * t_cfaf07
-                        + t_9498a9 * t_13fb2d + t_4a5bd6 * t_e7af92) * t_0ab9b1
+                    * -(d * m * c_th2 * t_ad18e5
+                        + t_edd111
+                        + 2.0 * d * m * c_th1 * t_65266b
+                        + t_d45446
+                        - 3.0 * m * t_ede187
+                        + t_4a5bd6 * t_7d882f
+                        + t_9498a9 * t_cc77d9)
+                    + -(d * m * c_th2 * t_baba63
+                        + 2.0 * kinv5[3] * d * m * dth1 * s_th1
+                        + 2.0 * d * m * c_th1 * t_b392f5
+                        + t_2d933d
+                        - 3.0 * m * t_cfaf07
+                        + t_9498a9 * t_13fb2d
+                        + t_4a5bd6 * t_e7af92)
+                        * t_0ab9b1
                     + gamma_dy * t_c358d4
                     + t_97f2dd
                         * -(t_6eb9c2 * t_4a5bd6
                             + (kinv[4] * d * m * dth2 * s_th2
-                                + 2.0 * d * m * c_th1 * t_2d0cb3 + d * m * c_th2 * t_e69c10
-                                + 2.0 * kinv[3] * d * m * dth1 * s_th1 - 3.0 * m * t_08b805)
+                                + 2.0 * d * m * c_th1 * t_2d0cb3
+                                + d * m * c_th2 * t_e69c10
+                                + 2.0 * kinv[3] * d * m * dth1 * s_th1
+                                - 3.0 * m * t_08b805)
                             + t_75995e * t_9498a9)
                     + j * dth0
                         * -(kinv3[4] * d * m * dth2 * s_th2
                             + 2.0 * kinv3[3] * d * m * dth1 * s_th1
-                            + d * m * c_th2 * t_45176d + 2.0 * d * m * c_th1 * t_c6ee4b
-                            - 3.0 * m * t_e4759f + t_7471e9 * t_4a5bd6
+                            + d * m * c_th2 * t_45176d
+                            + 2.0 * d * m * c_th1 * t_c6ee4b
+                            - 3.0 * m * t_e4759f
+                            + t_7471e9 * t_4a5bd6
                             + t_9498a9 * t_89a2fb)
                     + t_1dcf2b
                         * -(t_4a5bd6 * t_990fe1
-                            + (t_37d9c6 + kinv4[4] * d * m * dth2 * s_th2
-                                + 2.0 * d * m * c_th1 * t_f6a865 + d * m * c_th2 * t_57a98a
-                                - 3.0 * m * t_9c8e94) + t_111a86 * t_9498a9)
-                    - (gamma_dth1 * t_4a5bd6 + gamma_dx * t_4db5b7
-                        + gamma_dth2 * t_9498a9 + gamma_dth0 * t_a24a08)),
+                            + (t_37d9c6
+                                + kinv4[4] * d * m * dth2 * s_th2
+                                + 2.0 * d * m * c_th1 * t_f6a865
+                                + d * m * c_th2 * t_57a98a
+                                - 3.0 * m * t_9c8e94)
+                            + t_111a86 * t_9498a9)
+                    - (gamma_dth1 * t_4a5bd6
+                        + gamma_dx * t_4db5b7
+                        + gamma_dth2 * t_9498a9
+                        + gamma_dth0 * t_a24a08)),
                 -(t_1dcf2b
-                    * (j
-                        * (kinv4[3] * t_a4fa5e + kinv4[5] * t_e7098f
-                            + kinv4[0] * t_6c84bc + kinv3[7] * kinv4[3] * t_9c1276
-                            + kinv4[1] * t_86fcab + kinv4[7] * t_b2e971
-                            + kinv4[6] * t_dbf33f + kinv4[4] * t_6f8f0f
-                            + kinv4[0] * t_82f51d + kinv4[1] * t_3160f4)
+                    * (j * (kinv4[3] * t_a4fa5e
+                        + kinv4[5] * t_e7098f
+                        + kinv4[0] * t_6c84bc
+                        + kinv3[7] * kinv4[3] * t_9c1276
+                        + kinv4[1] * t_86fcab
+                        + kinv4[7] * t_b2e971
+                        + kinv4[6] * t_dbf33f
+                        + kinv4[4] * t_6f8f0f
+                        + kinv4[0] * t_82f51d
+                        + kinv4[1] * t_3160f4)
                         - (kinv5[2] * j * t_111a86 + kinv4[2] * j * t_990fe1))
                     + t_97f2dd
-                        * (j
-                            * (kinv[4] * t_6f8f0f + kinv[6] * t_dbf33f
-                                + kinv3[7] * kinv[3] * t_9c1276 + kinv[7] * t_b2e971
-                                + kinv[5] * t_e7098f + kinv[3] * t_a4fa5e
-                                + kinv[1] * t_86fcab + kinv[0] * t_6c84bc
-                                + kinv[1] * t_3160f4 + kinv[0] * t_82f51d)
+                        * (j * (kinv[4] * t_6f8f0f
+                            + kinv[6] * t_dbf33f
+                            + kinv3[7] * kinv[3] * t_9c1276
+                            + kinv[7] * t_b2e971
+                            + kinv[5] * t_e7098f
+                            + kinv[3] * t_a4fa5e
+                            + kinv[1] * t_86fcab
+                            + kinv[0] * t_6c84bc
+                            + kinv[1] * t_3160f4
+                            + kinv[0] * t_82f51d)
                             - (kinv5[2] * j * t_75995e + kinv4[2] * j * t_6eb9c2))
                     + j * dth0
-                        * (j
-                            * (kinv3[3] * kinv3[7] * t_9c1276 + kinv3[5] * t_e7098f
-                                + kinv3[1] * t_86fcab + kinv3[6] * t_dbf33f
-                                + kinv3[7] * t_b2e971 + kinv3[0] * t_6c84bc
-                                + kinv3[4] * t_6f8f0f + kinv3[1] * t_3160f4
-                                + kinv3[3] * t_a4fa5e + kinv3[0] * t_82f51d)
+                        * (j * (kinv3[3] * kinv3[7] * t_9c1276
+                            + kinv3[5] * t_e7098f
+                            + kinv3[1] * t_86fcab
+                            + kinv3[6] * t_dbf33f
+                            + kinv3[7] * t_b2e971
+                            + kinv3[0] * t_6c84bc
+                            + kinv3[4] * t_6f8f0f
+                            + kinv3[1] * t_3160f4
+                            + kinv3[3] * t_a4fa5e
+                            + kinv3[0] * t_82f51d)
                             - (t_beaa6c + t_c2aca4))
-                    + (j
-                        * (kinv2[4] * t_6f8f0f + kinv2[3] * kinv3[7] * t_9c1276
-                            + kinv2[6] * t_dbf33f + kinv2[1] * t_86fcab
-                            + kinv2[1] * t_3160f4 + kinv2[3] * t_a4fa5e
-                            + kinv2[7] * t_b2e971 + kinv2[0] * t_82f51d
-                            + kinv2[5] * t_e7098f + kinv2[0] * t_6c84bc)
-                        - (kinv4[2] * j * t_7d882f + kinv5[2] * j * t_cc77d9)) * t_421c8c
+                    + (j * (kinv2[4] * t_6f8f0f
+                        + kinv2[3] * kinv3[7] * t_9c1276
+                        + kinv2[6] * t_dbf33f
+                        + kinv2[1] * t_86fcab
+                        + kinv2[1] * t_3160f4
+                        + kinv2[3] * t_a4fa5e
+                        + kinv2[7] * t_b2e971
+                        + kinv2[0] * t_82f51d
+                        + kinv2[5] * t_e7098f
+                        + kinv2[0] * t_6c84bc)
+                        - (kinv4[2] * j * t_7d882f + kinv5[2] * j * t_cc77d9))
+                        * t_421c8c
                     + gamma_dth0 * (1.0 - kinv3[2] * j)
-                    + (j
-                        * (kinv5[7] * t_b2e971 + kinv5[1] * t_3160f4
-                            + kinv5[1] * t_86fcab + kinv5[0] * t_6c84bc
-                            + kinv5[5] * t_e7098f + kinv3[7] * kinv5[3] * t_9c1276
-                            + kinv5[4] * t_6f8f0f + kinv5[3] * t_a4fa5e
-                            + kinv5[0] * t_82f51d + kinv5[6] * t_dbf33f)
-                        - (kinv5[2] * j * t_13fb2d + kinv4[2] * j * t_e7af92)) * t_0ab9b1
-                    - (kinv5[2] * gamma_dth2 * j + kinv2[2] * gamma_dy * j
-                        + kinv4[2] * gamma_dth1 * j + kinv[2] * gamma_dx * j)),
+                    + (j * (kinv5[7] * t_b2e971
+                        + kinv5[1] * t_3160f4
+                        + kinv5[1] * t_86fcab
+                        + kinv5[0] * t_6c84bc
+                        + kinv5[5] * t_e7098f
+                        + kinv3[7] * kinv5[3] * t_9c1276
+                        + kinv5[4] * t_6f8f0f
+                        + kinv5[3] * t_a4fa5e
+                        + kinv5[0] * t_82f51d
+                        + kinv5[6] * t_dbf33f)
+                        - (kinv5[2] * j * t_13fb2d + kinv4[2] * j * t_e7af92))
+                        * t_0ab9b1
+                    - (kinv5[2] * gamma_dth2 * j
+                        + kinv2[2] * gamma_dy * j
+                        + kinv4[2] * gamma_dth1 * j
+                        + kinv[2] * gamma_dx * j)),
                 -((t_7c4f6b * t_6eb9c2
                     - (t_6eb9c2 * t_c43f52
-                        - (kinv[2] * j * t_7471e9 + t_c60346 * t_990fe1
-                            + t_e22fd5 * t_e7af92 + t_4db5b7 * t_7d882f)
+                        - (kinv[2] * j * t_7471e9
+                            + t_c60346 * t_990fe1
+                            + t_e22fd5 * t_e7af92
+                            + t_4db5b7 * t_7d882f)
                         + t_191a46 * t_75995e
-                        + (2.0 * d * m * c_th1 * t_08b805 + t_a885a8
-                            + 2.0 * kinv[1] * d * m * dth1 * s_th1 + kinv[4] * t_680e85
-                            - (2.0 * d * m * s_th1 * t_7d3834 + t_247a15 * t_e69c10
-                                + t_2d0cb3 * t_5a72ba)))) * t_97f2dd
+                        + (2.0 * d * m * c_th1 * t_08b805
+                            + t_a885a8
+                            + 2.0 * kinv[1] * d * m * dth1 * s_th1
+                            + kinv[4] * t_680e85
+                            - (2.0 * d * m * s_th1 * t_7d3834
+                                + t_247a15 * t_e69c10
+                                + t_2d0cb3 * t_5a72ba))))
+                    * t_97f2dd
                     + j * dth0
                         * (t_7c4f6b * t_7471e9
                             - (t_7471e9 * (1.0 - kinv3[2] * j)
-                                - (t_6eb9c2 * t_d6df50 + t_380ba1 * t_e7af92
-                                    + t_a24a08 * t_7d882f + t_990fe1 * t_5c6ff7)
+                                - (t_6eb9c2 * t_d6df50
+                                    + t_380ba1 * t_e7af92
+                                    + t_a24a08 * t_7d882f
+                                    + t_990fe1 * t_5c6ff7)
                                 + t_191a46 * t_89a2fb
                                 + (2.0 * kinv3[0] * d * m * dth1 * c_th1
                                     + 2.0 * kinv3[1] * d * m * dth1 * s_th1
-                                    + kinv3[4] * t_680e85 + 2.0 * d * m * c_th1 * t_e4759f
-                                    - (t_5a72ba * t_c6ee4b + t_247a15 * t_45176d
+                                    + kinv3[4] * t_680e85
+                                    + 2.0 * d * m * c_th1 * t_e4759f
+                                    - (t_5a72ba * t_c6ee4b
+                                        + t_247a15 * t_45176d
                                         + 2.0 * d * m * s_th1 * t_a257a0))))
                     + t_0ab9b1
                         * (t_7c4f6b * t_e7af92
@@ -1751,95 +2089,147 @@ pub mod ntrailer2 {
                                     + 2.0 * kinv5[0] * d * m * dth1 * c_th1
                                     + kinv5[4] * t_680e85
                                     + 2.0 * kinv5[1] * d * m * dth1 * s_th1
-                                    - (2.0 * d * m * s_th1 * t_131049 + t_baba63 * t_247a15
+                                    - (2.0 * d * m * s_th1 * t_131049
+                                        + t_baba63 * t_247a15
                                         + t_5a72ba * t_b392f5))
                                 + (t_9241a3 * t_e7af92
-                                    - (t_6eb9c2 * t_b46905 + kinv5[2] * j * t_7471e9
-                                        + t_191a46 * t_990fe1 + t_9498a9 * t_7d882f))))
+                                    - (t_6eb9c2 * t_b46905
+                                        + kinv5[2] * j * t_7471e9
+                                        + t_191a46 * t_990fe1
+                                        + t_9498a9 * t_7d882f))))
                     + (t_7c4f6b * t_7d882f
-                        - (t_95b37b + 2.0 * kinv2[0] * d * m * dth1 * c_th1
-                            + kinv2[4] * t_680e85 + 2.0 * d * m * c_th1 * t_ede187
-                            - (t_247a15 * t_ad18e5 + t_5a72ba * t_65266b
-                                + 2.0 * d * m * s_th1 * t_490531) + t_191a46 * t_cc77d9
+                        - (t_95b37b
+                            + 2.0 * kinv2[0] * d * m * dth1 * c_th1
+                            + kinv2[4] * t_680e85
+                            + 2.0 * d * m * c_th1 * t_ede187
+                            - (t_247a15 * t_ad18e5
+                                + t_5a72ba * t_65266b
+                                + 2.0 * d * m * s_th1 * t_490531)
+                            + t_191a46 * t_cc77d9
                             + (t_c358d4 * t_7d882f
-                                - (t_6eb9c2 * t_914b65 + t_dfde94 * t_990fe1
-                                    + t_bdb632 * t_e7af92 + kinv2[2] * j * t_7471e9))))
-                        * t_421c8c + gamma_dth1 * t_7c4f6b
+                                - (t_6eb9c2 * t_914b65
+                                    + t_dfde94 * t_990fe1
+                                    + t_bdb632 * t_e7af92
+                                    + kinv2[2] * j * t_7471e9))))
+                        * t_421c8c
+                    + gamma_dth1 * t_7c4f6b
                     + t_1dcf2b
                         * (t_7c4f6b * t_990fe1
-                            - (2.0 * d * m * c_th1 * t_9c8e94 + t_edeceb
-                                + kinv4[4] * t_680e85 + t_a88f9e
-                                - (t_247a15 * t_57a98a + t_5a72ba * t_f6a865
-                                    + 2.0 * d * m * s_th1 * t_cfc6ee) + t_111a86 * t_191a46
+                            - (2.0 * d * m * c_th1 * t_9c8e94
+                                + t_edeceb
+                                + kinv4[4] * t_680e85
+                                + t_a88f9e
+                                - (t_247a15 * t_57a98a
+                                    + t_5a72ba * t_f6a865
+                                    + 2.0 * d * m * s_th1 * t_cfc6ee)
+                                + t_111a86 * t_191a46
                                 + (t_7c4f6b * t_990fe1
-                                    - (t_4a5bd6 * t_7d882f + t_789518 * t_6eb9c2 + t_c2aca4
+                                    - (t_4a5bd6 * t_7d882f
+                                        + t_789518 * t_6eb9c2
+                                        + t_c2aca4
                                         + t_eef058 * t_e7af92))))
-                    - (gamma_dth0 * t_5c6ff7 + gamma_dth2 * t_191a46
-                        + gamma_dy * t_dfde94 + gamma_dx * t_c60346)),
+                    - (gamma_dth0 * t_5c6ff7
+                        + gamma_dth2 * t_191a46
+                        + gamma_dy * t_dfde94
+                        + gamma_dx * t_c60346)),
                 -(j * dth0
                     * (t_9241a3 * t_89a2fb
-                        - (d * m * c_th2 * t_e4759f + kinv3[0] * d * m * dth2 * c_th2
-                            + kinv3[1] * d * m * dth2 * s_th2 + kinv3[3] * t_680e85
-                            - (d * m * s_th2 * t_a257a0 + t_6154fb * t_45176d
+                        - (d * m * c_th2 * t_e4759f
+                            + kinv3[0] * d * m * dth2 * c_th2
+                            + kinv3[1] * d * m * dth2 * s_th2
+                            + kinv3[3] * t_680e85
+                            - (d * m * s_th2 * t_a257a0
+                                + t_6154fb * t_45176d
                                 + t_247a15 * t_c6ee4b)
                             + ((1.0 - kinv3[2] * j) * t_89a2fb
-                                - (t_75995e * t_d6df50 + t_380ba1 * t_13fb2d
-                                    + t_111a86 * t_5c6ff7 + t_cc77d9 * t_a24a08))
+                                - (t_75995e * t_d6df50
+                                    + t_380ba1 * t_13fb2d
+                                    + t_111a86 * t_5c6ff7
+                                    + t_cc77d9 * t_a24a08))
                             + t_7471e9 * t_eef058))
                     + t_421c8c
                         * (t_9241a3 * t_cc77d9
                             - (t_eef058 * t_7d882f
                                 + (t_c358d4 * t_cc77d9
-                                    - (t_75995e * t_914b65 + t_bdb632 * t_13fb2d
-                                        + kinv2[2] * j * t_89a2fb + t_111a86 * t_dfde94))
-                                + (t_635ae0 + kinv2[0] * d * m * dth2 * c_th2
-                                    + kinv2[3] * t_680e85 + d * m * c_th2 * t_ede187
-                                    - (t_247a15 * t_65266b + d * m * s_th2 * t_490531
-                                        + t_6154fb * t_ad18e5)))) + gamma_dth2 * t_9241a3
+                                    - (t_75995e * t_914b65
+                                        + t_bdb632 * t_13fb2d
+                                        + kinv2[2] * j * t_89a2fb
+                                        + t_111a86 * t_dfde94))
+                                + (t_635ae0
+                                    + kinv2[0] * d * m * dth2 * c_th2
+                                    + kinv2[3] * t_680e85
+                                    + d * m * c_th2 * t_ede187
+                                    - (t_247a15 * t_65266b
+                                        + d * m * s_th2 * t_490531
+                                        + t_6154fb * t_ad18e5))))
+                    + gamma_dth2 * t_9241a3
                     + t_97f2dd
                         * (t_9241a3 * t_75995e
                             - (t_6eb9c2 * t_eef058
-                                + (kinv[1] * d * m * dth2 * s_th2 + d * m * c_th2 * t_08b805
-                                    + kinv[3] * t_680e85 + t_25e761
-                                    - (t_2d0cb3 * t_247a15 + d * m * s_th2 * t_7d3834
+                                + (kinv[1] * d * m * dth2 * s_th2
+                                    + d * m * c_th2 * t_08b805
+                                    + kinv[3] * t_680e85
+                                    + t_25e761
+                                    - (t_2d0cb3 * t_247a15
+                                        + d * m * s_th2 * t_7d3834
                                         + t_6154fb * t_e69c10))
                                 + (t_75995e * t_c43f52
-                                    - (t_4db5b7 * t_cc77d9 + t_e22fd5 * t_13fb2d
-                                        + t_111a86 * t_c60346 + kinv[2] * j * t_89a2fb))))
+                                    - (t_4db5b7 * t_cc77d9
+                                        + t_e22fd5 * t_13fb2d
+                                        + t_111a86 * t_c60346
+                                        + kinv[2] * j * t_89a2fb))))
                     + (t_111a86 * t_9241a3
-                        - (kinv4[1] * d * m * dth2 * s_th2 + kinv4[3] * t_680e85
-                            + kinv4[0] * d * m * dth2 * c_th2 + d * m * c_th2 * t_9c8e94
-                            - (t_6154fb * t_57a98a + d * m * s_th2 * t_cfc6ee
-                                + t_247a15 * t_f6a865) + t_eef058 * t_990fe1
+                        - (kinv4[1] * d * m * dth2 * s_th2
+                            + kinv4[3] * t_680e85
+                            + kinv4[0] * d * m * dth2 * c_th2
+                            + d * m * c_th2 * t_9c8e94
+                            - (t_6154fb * t_57a98a
+                                + d * m * s_th2 * t_cfc6ee
+                                + t_247a15 * t_f6a865)
+                            + t_eef058 * t_990fe1
                             + (t_111a86 * t_7c4f6b
-                                - (t_eef058 * t_13fb2d + kinv4[2] * j * t_89a2fb
-                                    + t_789518 * t_75995e + t_4a5bd6 * t_cc77d9)))) * t_1dcf2b
+                                - (t_eef058 * t_13fb2d
+                                    + kinv4[2] * j * t_89a2fb
+                                    + t_789518 * t_75995e
+                                    + t_4a5bd6 * t_cc77d9))))
+                        * t_1dcf2b
                     + t_0ab9b1
                         * (t_9241a3 * t_13fb2d
                             - (t_9241a3 * t_13fb2d
-                                - (t_75995e * t_b46905 + t_beaa6c + t_111a86 * t_191a46
+                                - (t_75995e * t_b46905
+                                    + t_beaa6c
+                                    + t_111a86 * t_191a46
                                     + t_9498a9 * t_cc77d9)
-                                + (kinv5[3] * t_680e85 + d * m * c_th2 * t_cfaf07 + t_223807
+                                + (kinv5[3] * t_680e85
+                                    + d * m * c_th2 * t_cfaf07
+                                    + t_223807
                                     + t_d988dd
-                                    - (d * m * s_th2 * t_131049 + t_247a15 * t_b392f5
-                                        + t_baba63 * t_6154fb)) + t_eef058 * t_e7af92))
-                    - (gamma_dx * t_e22fd5 + gamma_dth1 * t_eef058 + gamma_dy * t_bdb632
+                                    - (d * m * s_th2 * t_131049
+                                        + t_247a15 * t_b392f5
+                                        + t_baba63 * t_6154fb))
+                                + t_eef058 * t_e7af92))
+                    - (gamma_dx * t_e22fd5
+                        + gamma_dth1 * t_eef058
+                        + gamma_dy * t_bdb632
                         + gamma_dth0 * t_380ba1)),
             ]);
             let multiplier = SVector::from([
-                2.0 * d * m * s_th1 * t_f45a2d + 3.0 * force[0] * m
-                    + d * m * s_th2 * t_05b22c - (gamma_dx - t_fbc805),
+                2.0 * d * m * s_th1 * t_f45a2d + 3.0 * force[0] * m + d * m * s_th2 * t_05b22c
+                    - (gamma_dx - t_fbc805),
                 3.0 * force[1] * m
-                    - (2.0 * d * m * c_th1 * t_f45a2d + (gamma_dy - t_70fd22)
+                    - (2.0 * d * m * c_th1 * t_f45a2d
+                        + (gamma_dy - t_70fd22)
                         + d * m * c_th2 * t_05b22c),
                 force[2] * j - gamma_dth0,
-                2.0 * force[0] * d * m * s_th1 + t_5a72ba * t_f45a2d
-                    + t_247a15 * t_05b22c
+                2.0 * force[0] * d * m * s_th1 + t_5a72ba * t_f45a2d + t_247a15 * t_05b22c
                     - (2.0 * force[1] * d * m * c_th1 + (gamma_dth1 - t_16d2dd)),
                 t_6154fb * t_05b22c + force[0] * d * m * s_th2 + t_247a15 * t_f45a2d
                     - (force[1] * d * m * c_th2 + (gamma_dth2 - t_2c8ed5)),
             ]);
-            finite("constraint_force", &[paper.as_slice(), multiplier.as_slice()])?;
+            finite(
+                "constraint_force",
+                &[paper.as_slice(), multiplier.as_slice()],
+            )?;
             Ok((paper, multiplier))
         }
 
@@ -1888,17 +2278,13 @@ pub mod ntrailer2 {
             let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 = 2.0 * d * m * s_th1
-                - (t_247a15 * t_3e2f4a / d + s_th1 * t_5a72ba / d);
+            let t_42ee07 = 2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a / d + s_th1 * t_5a72ba / d);
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = d * m * s_th2
-                - (s_th1 * t_247a15 / d + t_6154fb * t_3e2f4a / d);
+            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 / d + t_6154fb * t_3e2f4a / d);
             let t_5728d4 = 2.0 * m * s_th1 * c_th1;
             let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_938108 = c_th1 * t_5a72ba / d
-                - (t_247a15 * t_8a3e25 / d + 2.0 * d * m * c_th1);
-            let t_d26e85 = c_th1 * t_247a15 / d
-                - (t_6154fb * t_8a3e25 / d + d * m * c_th2);
+            let t_938108 = c_th1 * t_5a72ba / d - (t_247a15 * t_8a3e25 / d + 2.0 * d * m * c_th1);
+            let t_d26e85 = c_th1 * t_247a15 / d - (t_6154fb * t_8a3e25 / d + d * m * c_th2);
             let s_th0 = th0.sin();
             let c_th0 = th0.cos();
 
@@ -1907,10 +2293,13 @@ pub mod ntrailer2 {
                 rows([
                     [
                         3.0 * m
-                            - (m * s_th2 * t_3e2f4a + s_th1 * t_42ee07 / d
-                                + t_d09792 * t_3e2f4a / d + 2.0 * m * (s_th1 * s_th1)),
+                            - (m * s_th2 * t_3e2f4a
+                                + s_th1 * t_42ee07 / d
+                                + t_d09792 * t_3e2f4a / d
+                                + 2.0 * m * (s_th1 * s_th1)),
                         t_5728d4
-                            - (s_th1 * t_938108 / d + t_d26e85 * t_3e2f4a / d
+                            - (s_th1 * t_938108 / d
+                                + t_d26e85 * t_3e2f4a / d
                                 + m * s_th2 * t_8a3e25),
                         0.0,
                         s_th0,
@@ -1943,40 +2332,32 @@ pub mod ntrailer2 {
             let t_3ecd2d = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
             let gamma_2 = SVector::from([
                 -(kd * (3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1)
-                    + kp
-                        * (d * m * s_th2 * t_f002d7 + 3.0 * grad[0] * m
-                            + 2.0 * d * m * s_th1 * t_3ecd2d)
-                    + ki
-                        * (d * m * z_dth2 * s_th2 + 3.0 * m * z_dx
-                            + 2.0 * d * m * z_dth1 * s_th1)),
-                -(kp
-                    * (3.0 * grad[1] * m
-                        - (2.0 * d * m * c_th1 * t_3ecd2d + d * m * c_th2 * t_f002d7))
-                    + ki
-                        * (3.0 * m * z_dy
-                            - (d * m * z_dth2 * c_th2 + 2.0 * d * m * z_dth1 * c_th1))
-                    + kd
-                        * (3.0 * m * dy
-                            - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2))),
+                    + kp * (d * m * s_th2 * t_f002d7
+                        + 3.0 * grad[0] * m
+                        + 2.0 * d * m * s_th1 * t_3ecd2d)
+                    + ki * (d * m * z_dth2 * s_th2
+                        + 3.0 * m * z_dx
+                        + 2.0 * d * m * z_dth1 * s_th1)),
+                -(kp * (3.0 * grad[1] * m
+                    - (2.0 * d * m * c_th1 * t_3ecd2d + d * m * c_th2 * t_f002d7))
+                    + ki * (3.0 * m * z_dy
+                        - (d * m * z_dth2 * c_th2 + 2.0 * d * m * z_dth1 * c_th1))
+                    + kd * (3.0 * m * dy - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2))),
                 -(ki * j * z_dth0 + kd * j * dth0 + grad[2] * kp * j),
-                -(ki
-                    * (2.0 * d * m * z_dx * s_th1 + z_dth2 * t_247a15 + z_dth1 * t_5a72ba
-                        - 2.0 * d * m * z_dy * c_th1)
-                    + kd
-                        * (dth2 * t_247a15 + dth1 * t_5a72ba + 2.0 * d * m * dx * s_th1
-                            - 2.0 * d * m * dy * c_th1)
-                    + kp
-                        * (t_5a72ba * t_3ecd2d + 2.0 * grad[0] * d * m * s_th1
-                            + t_247a15 * t_f002d7 - 2.0 * grad[1] * d * m * c_th1)),
-                -(kd
-                    * (dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb
-                        - d * m * dy * c_th2)
-                    + ki
-                        * (z_dth1 * t_247a15 + z_dth2 * t_6154fb + d * m * z_dx * s_th2
-                            - d * m * z_dy * c_th2)
-                    + kp
-                        * (t_247a15 * t_3ecd2d + grad[0] * d * m * s_th2
-                            + t_6154fb * t_f002d7 - grad[1] * d * m * c_th2)),
+                -(ki * (2.0 * d * m * z_dx * s_th1 + z_dth2 * t_247a15 + z_dth1 * t_5a72ba
+                    - 2.0 * d * m * z_dy * c_th1)
+                    + kd * (dth2 * t_247a15 + dth1 * t_5a72ba + 2.0 * d * m * dx * s_th1
+                        - 2.0 * d * m * dy * c_th1)
+                    + kp * (t_5a72ba * t_3ecd2d
+                        + 2.0 * grad[0] * d * m * s_th1
+                        + t_247a15 * t_f002d7
+                        - 2.0 * grad[1] * d * m * c_th1)),
+                -(kd * (dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb
+                    - d * m * dy * c_th2)
+                    + ki * (z_dth1 * t_247a15 + z_dth2 * t_6154fb + d * m * z_dx * s_th2
+                        - d * m * z_dy * c_th2)
+                    + kp * (t_247a15 * t_3ecd2d + grad[0] * d * m * s_th2 + t_6154fb * t_f002d7
+                        - grad[1] * d * m * c_th2)),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
             Ok(gamma_2)
@@ -2023,17 +2404,13 @@ pub mod ntrailer2 {
             let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 = 2.0 * d * m * s_th1
-                - (t_247a15 * t_3e2f4a / d + s_th1 * t_5a72ba / d);
+            let t_42ee07 = 2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a / d + s_th1 * t_5a72ba / d);
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = d * m * s_th2
-                - (s_th1 * t_247a15 / d + t_6154fb * t_3e2f4a / d);
+            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 / d + t_6154fb * t_3e2f4a / d);
             let t_5728d4 = 2.0 * m * s_th1 * c_th1;
             let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_938108 = c_th1 * t_5a72ba / d
-                - (t_247a15 * t_8a3e25 / d + 2.0 * d * m * c_th1);
-            let t_d26e85 = c_th1 * t_247a15 / d
-                - (t_6154fb * t_8a3e25 / d + d * m * c_th2);
+            let t_938108 = c_th1 * t_5a72ba / d - (t_247a15 * t_8a3e25 / d + 2.0 * d * m * c_th1);
+            let t_d26e85 = c_th1 * t_247a15 / d - (t_6154fb * t_8a3e25 / d + d * m * c_th2);
             let s_th0 = th0.sin();
             let c_th0 = th0.cos();
 
@@ -2042,10 +2419,13 @@ pub mod ntrailer2 {
                 rows([
                     [
                         3.0 * m
-                            - (m * s_th2 * t_3e2f4a + s_th1 * t_42ee07 / d
-                                + t_d09792 * t_3e2f4a / d + 2.0 * m * (s_th1 * s_th1)),
+                            - (m * s_th2 * t_3e2f4a
+                                + s_th1 * t_42ee07 / d
+                                + t_d09792 * t_3e2f4a / d
+                                + 2.0 * m * (s_th1 * s_th1)),
                         t_5728d4
-                            - (s_th1 * t_938108 / d + t_d26e85 * t_3e2f4a / d
+                            - (s_th1 * t_938108 / d
+                                + t_d26e85 * t_3e2f4a / d
                                 + m * s_th2 * t_8a3e25),
                         0.0,
                         s_th0,
@@ -2078,62 +2458,72 @@ pub mod ntrailer2 {
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
             let t_b6564d = d * s_th2 * c_th1;
             let t_0806e4 = d * s_th1 * c_th2;
-            let t_201ec8 = (z_dth1
-                * (dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4))
-                + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2) / d;
+            let t_201ec8 = (z_dth1 * (dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4))
+                + dth2 * z_dy * s_th2
+                + dth2 * z_dx * c_th2)
+                / d;
             let t_861bae = m * (d * d) * s_th2 * c_th1;
             let t_8b4157 = m * (d * d) * s_th1 * c_th2;
-            let t_4ff980 = z_dth2 * (t_8b4157 - t_861bae)
-                + z_dth1 * (t_861bae - t_8b4157);
+            let t_4ff980 = z_dth2 * (t_8b4157 - t_861bae) + z_dth1 * (t_861bae - t_8b4157);
             let t_062196 = 2.0 * d * m * dx * z_dth1 * c_th1;
             let t_21dafb = 2.0 * d * m * dy * z_dth1 * s_th1;
             let t_680e85 = dth2 * (t_8b4157 - t_861bae) + dth1 * (t_861bae - t_8b4157);
             let t_238296 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_7929ce = t_238296 * t_5a72ba + 2.0 * grad[0] * d * m * s_th1
-                + t_247a15 * t_fc71e0
-                - (2.0 * grad[1] * d * m * c_th1
-                    + 0.5
-                        * (dth2 * t_4ff980 + t_062196 + 2.0 * d * m * dth1 * z_dy * s_th1
-                            + 2.0 * d * m * dth1 * z_dx * c_th1 + t_21dafb
-                            + z_dth2 * t_680e85
-                            - (dth1
-                                * (2.0 * d * m * z_dy * s_th1 + 2.0 * d * m * z_dx * c_th1
-                                    + z_dth2 * (t_861bae - t_8b4157)) + t_062196
-                                + dth2 * z_dth1 * (t_861bae - t_8b4157) + t_21dafb))
-                    + (t_247a15 * (t_6727ba - t_201ec8) - t_5a72ba * t_275619 / d));
+            let t_7929ce =
+                t_238296 * t_5a72ba + 2.0 * grad[0] * d * m * s_th1 + t_247a15 * t_fc71e0
+                    - (2.0 * grad[1] * d * m * c_th1
+                        + 0.5
+                            * (dth2 * t_4ff980
+                                + t_062196
+                                + 2.0 * d * m * dth1 * z_dy * s_th1
+                                + 2.0 * d * m * dth1 * z_dx * c_th1
+                                + t_21dafb
+                                + z_dth2 * t_680e85
+                                - (dth1
+                                    * (2.0 * d * m * z_dy * s_th1
+                                        + 2.0 * d * m * z_dx * c_th1
+                                        + z_dth2 * (t_861bae - t_8b4157))
+                                    + t_062196
+                                    + dth2 * z_dth1 * (t_861bae - t_8b4157)
+                                    + t_21dafb))
+                        + (t_247a15 * (t_6727ba - t_201ec8) - t_5a72ba * t_275619 / d));
             let t_5ff15d = d * m * dy * z_dth2 * s_th2;
             let t_983cf3 = d * m * dx * z_dth2 * c_th2;
-            let t_13b086 = grad[0] * d * m * s_th2 + t_6154fb * t_fc71e0
-                + t_238296 * t_247a15
+            let t_13b086 = grad[0] * d * m * s_th2 + t_6154fb * t_fc71e0 + t_238296 * t_247a15
                 - (grad[1] * d * m * c_th2
                     + 0.5
-                        * (d * m * dth2 * z_dy * s_th2 + d * m * dth2 * z_dx * c_th2
-                            + z_dth1 * t_680e85 + t_5ff15d + t_983cf3 + dth1 * t_4ff980
-                            - (t_5ff15d + t_983cf3
+                        * (d * m * dth2 * z_dy * s_th2
+                            + d * m * dth2 * z_dx * c_th2
+                            + z_dth1 * t_680e85
+                            + t_5ff15d
+                            + t_983cf3
+                            + dth1 * t_4ff980
+                            - (t_5ff15d
+                                + t_983cf3
                                 + dth2
-                                    * (d * m * z_dx * c_th2 + z_dth1 * (t_8b4157 - t_861bae)
+                                    * (d * m * z_dx * c_th2
+                                        + z_dth1 * (t_8b4157 - t_861bae)
                                         + d * m * z_dy * s_th2)
                                 + dth1 * z_dth2 * (t_8b4157 - t_861bae)))
                     + (t_6154fb * (t_6727ba - t_201ec8) - t_247a15 * t_275619 / d));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    d * m * s_th2 * t_fc71e0 + 2.0 * d * m * s_th1 * t_238296
-                        + 3.0 * grad[0] * m
+                    d * m * s_th2 * t_fc71e0 + 2.0 * d * m * s_th1 * t_238296 + 3.0 * grad[0] * m
                         - (0.5
                             * (4.0 * d * m * dth1 * z_dth1 * c_th1
                                 + 2.0 * d * m * dth2 * z_dth2 * c_th2)
-                            + (d * m * s_th2 * (t_6727ba - t_201ec8)
-                                - 2.0 * m * s_th1 * t_275619) + s_th1 * t_7929ce / d
+                            + (d * m * s_th2 * (t_6727ba - t_201ec8) - 2.0 * m * s_th1 * t_275619)
+                            + s_th1 * t_7929ce / d
                             + t_13b086 * t_3e2f4a / d),
                     3.0 * grad[1] * m + c_th1 * t_7929ce / d
                         - (d * m * c_th2 * t_fc71e0
                             + 0.5
                                 * (4.0 * d * m * dth1 * z_dth1 * s_th1
                                     + 2.0 * d * m * dth2 * z_dth2 * s_th2)
-                            + (2.0 * m * c_th1 * t_275619
-                                - d * m * c_th2 * (t_6727ba - t_201ec8))
-                            + t_13b086 * t_8a3e25 / d + 2.0 * d * m * c_th1 * t_238296),
+                            + (2.0 * m * c_th1 * t_275619 - d * m * c_th2 * (t_6727ba - t_201ec8))
+                            + t_13b086 * t_8a3e25 / d
+                            + 2.0 * d * m * c_th1 * t_238296),
                     grad[2] * j,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
@@ -2201,17 +2591,13 @@ pub mod ntrailer2 {
             let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 = 2.0 * d * m * s_th1
-                - (t_247a15 * t_3e2f4a / d + s_th1 * t_5a72ba / d);
+            let t_42ee07 = 2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a / d + s_th1 * t_5a72ba / d);
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = d * m * s_th2
-                - (s_th1 * t_247a15 / d + t_6154fb * t_3e2f4a / d);
+            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 / d + t_6154fb * t_3e2f4a / d);
             let t_5728d4 = 2.0 * m * s_th1 * c_th1;
             let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_938108 = c_th1 * t_5a72ba / d
-                - (t_247a15 * t_8a3e25 / d + 2.0 * d * m * c_th1);
-            let t_d26e85 = c_th1 * t_247a15 / d
-                - (t_6154fb * t_8a3e25 / d + d * m * c_th2);
+            let t_938108 = c_th1 * t_5a72ba / d - (t_247a15 * t_8a3e25 / d + 2.0 * d * m * c_th1);
+            let t_d26e85 = c_th1 * t_247a15 / d - (t_6154fb * t_8a3e25 / d + d * m * c_th2);
             let s_th0 = th0.sin();
             let c_th0 = th0.cos();
 
@@ -2220,10 +2606,13 @@ pub mod ntrailer2 {
                 rows([
                     [
                         3.0 * m
-                            - (m * s_th2 * t_3e2f4a + s_th1 * t_42ee07 / d
-                                + t_d09792 * t_3e2f4a / d + 2.0 * m * (s_th1 * s_th1)),
+                            - (m * s_th2 * t_3e2f4a
+                                + s_th1 * t_42ee07 / d
+                                + t_d09792 * t_3e2f4a / d
+                                + 2.0 * m * (s_th1 * s_th1)),
                         t_5728d4
-                            - (s_th1 * t_938108 / d + t_d26e85 * t_3e2f4a / d
+                            - (s_th1 * t_938108 / d
+                                + t_d26e85 * t_3e2f4a / d
                                 + m * s_th2 * t_8a3e25),
                         0.0,
                         s_th0,
@@ -2257,8 +2646,8 @@ pub mod ntrailer2 {
             let t_49a94b = 2.0 * grad[1] * d * m * c_th1;
             let t_efb797 = -(grad[1] * t_8a3e25 / d + grad[0] * t_3e2f4a / d);
             let t_ba580d = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_4ff9eb = t_247a15 * t_efb797 + 2.0 * grad[0] * d * m * s_th1
-                + t_5a72ba * t_ba580d;
+            let t_4ff9eb =
+                t_247a15 * t_efb797 + 2.0 * grad[0] * d * m * s_th1 + t_5a72ba * t_ba580d;
             let t_b6564d = d * s_th2 * c_th1;
             let t_0806e4 = d * s_th1 * c_th2;
             let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
@@ -2267,67 +2656,66 @@ pub mod ntrailer2 {
             let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
             let t_cc1e39 = d_dth1
                 - (0.5
-                    * (4.0 * d * m * dth1 * dy * s_th1 + 4.0 * d * m * dth1 * dx * c_th1
+                    * (4.0 * d * m * dth1 * dy * s_th1
+                        + 4.0 * d * m * dth1 * dx * c_th1
                         + 2.0 * dth2 * t_680e85
                         - (2.0 * d * m * dth1 * dx * c_th1
                             + 2.0 * d * m * dth1 * dy * s_th1
                             + dth1
-                                * (dth2 * (t_861bae - t_8b4157) + 2.0 * d * m * dx * c_th1
+                                * (dth2 * (t_861bae - t_8b4157)
+                                    + 2.0 * d * m * dx * c_th1
                                     + 2.0 * d * m * dy * s_th1)
                             + dth1 * dth2 * (t_861bae - t_8b4157)))
                     + (ki
-                        * (2.0 * d * m * z_dx * s_th1 + z_dth2 * t_247a15
-                            + z_dth1 * t_5a72ba - 2.0 * d * m * z_dy * c_th1)
-                        + kd
-                            * (dth2 * t_247a15 + dth1 * t_5a72ba
-                                + 2.0 * d * m * dx * s_th1 - 2.0 * d * m * dy * c_th1)
+                        * (2.0 * d * m * z_dx * s_th1 + z_dth2 * t_247a15 + z_dth1 * t_5a72ba
+                            - 2.0 * d * m * z_dy * c_th1)
+                        + kd * (dth2 * t_247a15 + dth1 * t_5a72ba + 2.0 * d * m * dx * s_th1
+                            - 2.0 * d * m * dy * c_th1)
                         + kp * (t_4ff9eb - t_49a94b))
                     + (t_247a15 * (t_a9e62d - t_f9b136) - t_5a72ba * t_d216b2 / d));
             let t_fde596 = grad[1] * d * m * c_th2;
-            let t_58b0de = t_247a15 * t_ba580d + t_6154fb * t_efb797
-                + grad[0] * d * m * s_th2;
+            let t_58b0de = t_247a15 * t_ba580d + t_6154fb * t_efb797 + grad[0] * d * m * s_th2;
             let t_d73b3a = d_dth2
                 - (0.5
-                    * (2.0 * dth1 * t_680e85 + 2.0 * d * m * dth2 * dx * c_th2
+                    * (2.0 * dth1 * t_680e85
+                        + 2.0 * d * m * dth2 * dx * c_th2
                         + 2.0 * d * m * dth2 * dy * s_th2
                         - (dth2
-                            * (d * m * dy * s_th2 + dth1 * (t_8b4157 - t_861bae)
-                                + d * m * dx * c_th2) + d * m * dth2 * dx * c_th2
+                            * (d * m * dy * s_th2
+                                + dth1 * (t_8b4157 - t_861bae)
+                                + d * m * dx * c_th2)
+                            + d * m * dth2 * dx * c_th2
                             + d * m * dth2 * dy * s_th2
                             + dth1 * dth2 * (t_8b4157 - t_861bae)))
                     + (kd
                         * (dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb
                             - d * m * dy * c_th2)
-                        + ki
-                            * (z_dth1 * t_247a15 + z_dth2 * t_6154fb
-                                + d * m * z_dx * s_th2 - d * m * z_dy * c_th2)
+                        + ki * (z_dth1 * t_247a15 + z_dth2 * t_6154fb + d * m * z_dx * s_th2
+                            - d * m * z_dy * c_th2)
                         + kp * (t_58b0de - t_fde596))
                     + (t_6154fb * (t_a9e62d - t_f9b136) - t_247a15 * t_d216b2 / d));
-            let t_689eff = 3.0 * grad[0] * m + 2.0 * d * m * s_th1 * t_ba580d
-                + d * m * s_th2 * t_efb797;
+            let t_689eff =
+                3.0 * grad[0] * m + 2.0 * d * m * s_th1 * t_ba580d + d * m * s_th2 * t_efb797;
             let t_a82295 = d * m * c_th2 * t_efb797;
             let t_9c6ad0 = 2.0 * d * m * c_th1 * t_ba580d;
             let t_38233b = 3.0 * grad[1] * m;
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx
-                        - (s_th1 * t_cc1e39 / d
-                            + (d * m * s_th2 * (t_a9e62d - t_f9b136)
-                                - 2.0 * m * s_th1 * t_d216b2)
-                            + 0.5
-                                * (4.0 * d * m * (dth1 * dth1) * c_th1
-                                    + 2.0 * d * m * (dth2 * dth2) * c_th2)
-                            + t_d73b3a * t_3e2f4a / d
-                            + (kd
-                                * (3.0 * m * dx + d * m * dth2 * s_th2
-                                    + 2.0 * d * m * dth1 * s_th1) + kp * t_689eff
-                                + ki
-                                    * (d * m * z_dth2 * s_th2 + 3.0 * m * z_dx
-                                        + 2.0 * d * m * z_dth1 * s_th1))),
+                    d_dx - (s_th1 * t_cc1e39 / d
+                        + (d * m * s_th2 * (t_a9e62d - t_f9b136) - 2.0 * m * s_th1 * t_d216b2)
+                        + 0.5
+                            * (4.0 * d * m * (dth1 * dth1) * c_th1
+                                + 2.0 * d * m * (dth2 * dth2) * c_th2)
+                        + t_d73b3a * t_3e2f4a / d
+                        + (kd
+                            * (3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1)
+                            + kp * t_689eff
+                            + ki * (d * m * z_dth2 * s_th2
+                                + 3.0 * m * z_dx
+                                + 2.0 * d * m * z_dth1 * s_th1))),
                     d_dy + c_th1 * t_cc1e39 / d
-                        - (2.0 * m * c_th1 * t_d216b2
-                            - d * m * c_th2 * (t_a9e62d - t_f9b136)
+                        - (2.0 * m * c_th1 * t_d216b2 - d * m * c_th2 * (t_a9e62d - t_f9b136)
                             + 0.5
                                 * (4.0 * d * m * (dth1 * dth1) * s_th1
                                     + 2.0 * d * m * (dth2 * dth2) * s_th2)
@@ -2335,9 +2723,8 @@ pub mod ntrailer2 {
                                 * (3.0 * m * z_dy
                                     - (d * m * z_dth2 * c_th2 + 2.0 * d * m * z_dth1 * c_th1))
                                 + kp * (t_38233b - (t_a82295 + t_9c6ad0))
-                                + kd
-                                    * (3.0 * m * dy
-                                        - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2)))
+                                + kd * (3.0 * m * dy
+                                    - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2)))
                             + t_d73b3a * t_8a3e25 / d),
                     d_dth0 - (ki * j * z_dth0 + grad[2] * kp * j + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
@@ -2346,20 +2733,24 @@ pub mod ntrailer2 {
             )?;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_201ec8 = (z_dth1 * t_9c1276 + dth2 * z_dy * s_th2
-                + dth2 * z_dx * c_th2) / d;
+            let t_201ec8 = (z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2) / d;
             let t_5ff15d = d * m * dy * z_dth2 * s_th2;
             let t_983cf3 = d * m * dx * z_dth2 * c_th2;
-            let t_4ff980 = z_dth2 * (t_8b4157 - t_861bae)
-                + z_dth1 * (t_861bae - t_8b4157);
+            let t_4ff980 = z_dth2 * (t_8b4157 - t_861bae) + z_dth1 * (t_861bae - t_8b4157);
             let t_7714a8 = t_58b0de
                 - (t_fde596
                     + 0.5
-                        * (d * m * dth2 * z_dy * s_th2 + d * m * dth2 * z_dx * c_th2
-                            + z_dth1 * t_680e85 + t_5ff15d + t_983cf3 + dth1 * t_4ff980
-                            - (t_5ff15d + t_983cf3
+                        * (d * m * dth2 * z_dy * s_th2
+                            + d * m * dth2 * z_dx * c_th2
+                            + z_dth1 * t_680e85
+                            + t_5ff15d
+                            + t_983cf3
+                            + dth1 * t_4ff980
+                            - (t_5ff15d
+                                + t_983cf3
                                 + dth2
-                                    * (d * m * z_dx * c_th2 + z_dth1 * (t_8b4157 - t_861bae)
+                                    * (d * m * z_dx * c_th2
+                                        + z_dth1 * (t_8b4157 - t_861bae)
                                         + d * m * z_dy * s_th2)
                                 + dth1 * z_dth2 * (t_8b4157 - t_861bae)))
                     + (t_6154fb * (t_6727ba - t_201ec8) - t_247a15 * t_275619 / d));
@@ -2368,13 +2759,19 @@ pub mod ntrailer2 {
             let t_761681 = t_4ff9eb
                 - (t_49a94b
                     + 0.5
-                        * (dth2 * t_4ff980 + t_062196 + 2.0 * d * m * dth1 * z_dy * s_th1
-                            + 2.0 * d * m * dth1 * z_dx * c_th1 + t_21dafb
+                        * (dth2 * t_4ff980
+                            + t_062196
+                            + 2.0 * d * m * dth1 * z_dy * s_th1
+                            + 2.0 * d * m * dth1 * z_dx * c_th1
+                            + t_21dafb
                             + z_dth2 * t_680e85
                             - (dth1
-                                * (2.0 * d * m * z_dy * s_th1 + 2.0 * d * m * z_dx * c_th1
-                                    + z_dth2 * (t_861bae - t_8b4157)) + t_062196
-                                + dth2 * z_dth1 * (t_861bae - t_8b4157) + t_21dafb))
+                                * (2.0 * d * m * z_dy * s_th1
+                                    + 2.0 * d * m * z_dx * c_th1
+                                    + z_dth2 * (t_861bae - t_8b4157))
+                                + t_062196
+                                + dth2 * z_dth1 * (t_861bae - t_8b4157)
+                                + t_21dafb))
                     + (t_247a15 * (t_6727ba - t_201ec8) - t_5a72ba * t_275619 / d));
             let zdot = solve(
                 &rkkt_lu,
@@ -2383,16 +2780,16 @@ pub mod ntrailer2 {
                         - (0.5
                             * (4.0 * d * m * dth1 * z_dth1 * c_th1
                                 + 2.0 * d * m * dth2 * z_dth2 * c_th2)
-                            + (d * m * s_th2 * (t_6727ba - t_201ec8)
-                                - 2.0 * m * s_th1 * t_275619) + t_7714a8 * t_3e2f4a / d
+                            + (d * m * s_th2 * (t_6727ba - t_201ec8) - 2.0 * m * s_th1 * t_275619)
+                            + t_7714a8 * t_3e2f4a / d
                             + s_th1 * t_761681 / d),
                     c_th1 * t_761681 / d + t_38233b
                         - (t_a82295
                             + 0.5
                                 * (4.0 * d * m * dth1 * z_dth1 * s_th1
-                                    + 2.0 * d * m * dth2 * z_dth2 * s_th2) + t_9c6ad0
-                            + (2.0 * m * c_th1 * t_275619
-                                - d * m * c_th2 * (t_6727ba - t_201ec8))
+                                    + 2.0 * d * m * dth2 * z_dth2 * s_th2)
+                            + t_9c6ad0
+                            + (2.0 * m * c_th1 * t_275619 - d * m * c_th2 * (t_6727ba - t_201ec8))
                             + t_7714a8 * t_8a3e25 / d),
                     grad[2] * j,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
@@ -2444,16 +2841,14 @@ pub mod ntrailer2 {
                 * (dth2
                     * (dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * (j + m * (d * d))
                         - d * m * dy * c_th2)
-                    + dy
-                        * (3.0 * m * dy
-                            - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2))
+                    + dy * (3.0 * m * dy - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2))
                     + j * (dth0 * dth0)
-                    + dx
-                        * (3.0 * m * dx + d * m * dth2 * s_th2
-                            + 2.0 * d * m * dth1 * s_th1)
+                    + dx * (3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1)
                     + dth1
-                        * (dth2 * t_247a15 + dth1 * (j + 2.0 * m * (d * d))
-                            + 2.0 * d * m * dx * s_th1 - 2.0 * d * m * dy * c_th1));
+                        * (dth2 * t_247a15
+                            + dth1 * (j + 2.0 * m * (d * d))
+                            + 2.0 * d * m * dx * s_th1
+                            - 2.0 * d * m * dy * c_th1));
             let potential = 0.0;
             (kinetic, potential)
         }
@@ -2524,17 +2919,13 @@ pub mod ntrailer2 {
             let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 = 2.0 * d * m * s_th1
-                - (t_247a15 * t_3e2f4a / d + s_th1 * t_5a72ba / d);
+            let t_42ee07 = 2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a / d + s_th1 * t_5a72ba / d);
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = d * m * s_th2
-                - (s_th1 * t_247a15 / d + t_6154fb * t_3e2f4a / d);
+            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 / d + t_6154fb * t_3e2f4a / d);
             let t_5728d4 = 2.0 * m * s_th1 * c_th1;
             let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_938108 = c_th1 * t_5a72ba / d
-                - (t_247a15 * t_8a3e25 / d + 2.0 * d * m * c_th1);
-            let t_d26e85 = c_th1 * t_247a15 / d
-                - (t_6154fb * t_8a3e25 / d + d * m * c_th2);
+            let t_938108 = c_th1 * t_5a72ba / d - (t_247a15 * t_8a3e25 / d + 2.0 * d * m * c_th1);
+            let t_d26e85 = c_th1 * t_247a15 / d - (t_6154fb * t_8a3e25 / d + d * m * c_th2);
             let s_th0 = th0.sin();
             let c_th0 = th0.cos();
 
@@ -2543,10 +2934,13 @@ pub mod ntrailer2 {
                 rows([
                     [
                         3.0 * m
-                            - (m * s_th2 * t_3e2f4a + s_th1 * t_42ee07 / d
-                                + t_d09792 * t_3e2f4a / d + 2.0 * m * (s_th1 * s_th1)),
+                            - (m * s_th2 * t_3e2f4a
+                                + s_th1 * t_42ee07 / d
+                                + t_d09792 * t_3e2f4a / d
+                                + 2.0 * m * (s_th1 * s_th1)),
                         t_5728d4
-                            - (s_th1 * t_938108 / d + t_d26e85 * t_3e2f4a / d
+                            - (s_th1 * t_938108 / d
+                                + t_d26e85 * t_3e2f4a / d
                                 + m * s_th2 * t_8a3e25),
                         0.0,
                         s_th0,
@@ -2575,50 +2969,64 @@ pub mod ntrailer2 {
                 "reduced KKT",
             )?;
 
-            let t_0ab9b1 = dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb
-                - d * m * dy * c_th2;
+            let t_0ab9b1 =
+                dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb - d * m * dy * c_th2;
             let t_1dcf2b = dth2 * t_247a15 + dth1 * t_5a72ba + 2.0 * d * m * dx * s_th1
                 - 2.0 * d * m * dy * c_th1;
-            let t_97f2dd = 3.0 * m * dx + d * m * dth2 * s_th2
-                + 2.0 * d * m * dth1 * s_th1;
-            let t_421c8c = 3.0 * m * dy
-                - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2);
+            let t_97f2dd = 3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1;
+            let t_421c8c = 3.0 * m * dy - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2);
             let t_a20e5a = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
             let t_27cd7d = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
-            let t_a3a0cd = 3.0 * grad[1] * m
-                - (2.0 * d * m * c_th1 * t_a20e5a + d * m * c_th2 * t_27cd7d);
-            let t_e8c3ed = 3.0 * grad[0] * m + d * m * s_th2 * t_27cd7d
-                + 2.0 * d * m * s_th1 * t_a20e5a;
-            let t_aaa0a0 = t_27cd7d * t_6154fb + grad[0] * d * m * s_th2
-                + t_247a15 * t_a20e5a - grad[1] * d * m * c_th2;
-            let t_02a314 = 2.0 * grad[0] * d * m * s_th1 + t_a20e5a * t_5a72ba
-                + t_27cd7d * t_247a15 - 2.0 * grad[1] * d * m * c_th1;
+            let t_a3a0cd =
+                3.0 * grad[1] * m - (2.0 * d * m * c_th1 * t_a20e5a + d * m * c_th2 * t_27cd7d);
+            let t_e8c3ed =
+                3.0 * grad[0] * m + d * m * s_th2 * t_27cd7d + 2.0 * d * m * s_th1 * t_a20e5a;
+            let t_aaa0a0 = t_27cd7d * t_6154fb + grad[0] * d * m * s_th2 + t_247a15 * t_a20e5a
+                - grad[1] * d * m * c_th2;
+            let t_02a314 =
+                2.0 * grad[0] * d * m * s_th1 + t_a20e5a * t_5a72ba + t_27cd7d * t_247a15
+                    - 2.0 * grad[1] * d * m * c_th1;
             let w = w_beta
-                * (z_dth2 * t_0ab9b1 + z_dth1 * t_1dcf2b + z_dx * t_97f2dd
-                    + j * dth0 * z_dth0 + z_dy * t_421c8c)
+                * (z_dth2 * t_0ab9b1
+                    + z_dth1 * t_1dcf2b
+                    + z_dx * t_97f2dd
+                    + j * dth0 * z_dth0
+                    + z_dy * t_421c8c)
                 + w_sigma
-                    * (z_dy * t_a3a0cd + z_dx * t_e8c3ed + z_dth2 * t_aaa0a0
-                        + grad[2] * j * z_dth0 + z_dth1 * t_02a314)
-                + 0.5 * w_gamma
+                    * (z_dy * t_a3a0cd
+                        + z_dx * t_e8c3ed
+                        + z_dth2 * t_aaa0a0
+                        + grad[2] * j * z_dth0
+                        + z_dth1 * t_02a314)
+                + 0.5
+                    * w_gamma
                     * (z_dth2
                         * (z_dth1 * t_247a15 + z_dth2 * t_6154fb + d * m * z_dx * s_th2
                             - d * m * z_dy * c_th2)
                         + z_dx
-                            * (d * m * z_dth2 * s_th2 + 3.0 * m * z_dx
-                                + 2.0 * d * m * z_dth1 * s_th1) + j * (z_dth0 * z_dth0)
+                            * (d * m * z_dth2 * s_th2
+                                + 3.0 * m * z_dx
+                                + 2.0 * d * m * z_dth1 * s_th1)
+                        + j * (z_dth0 * z_dth0)
                         + z_dth1
-                            * (2.0 * d * m * z_dx * s_th1 + z_dth2 * t_247a15
-                                + z_dth1 * t_5a72ba - 2.0 * d * m * z_dy * c_th1)
+                            * (2.0 * d * m * z_dx * s_th1 + z_dth2 * t_247a15 + z_dth1 * t_5a72ba
+                                - 2.0 * d * m * z_dy * c_th1)
                         + z_dy
                             * (3.0 * m * z_dy
                                 - (d * m * z_dth2 * c_th2 + 2.0 * d * m * z_dth1 * c_th1)))
                 + kp * (3.0 + 0.5 * (x * x + y * y) - (c_th2 + c_th0 + c_th1))
                 + w_alpha
-                    * (grad[2] * j * dth0 + dth1 * t_02a314 + dth2 * t_aaa0a0
-                        + dx * t_e8c3ed + dy * t_a3a0cd)
+                    * (grad[2] * j * dth0
+                        + dth1 * t_02a314
+                        + dth2 * t_aaa0a0
+                        + dx * t_e8c3ed
+                        + dy * t_a3a0cd)
                 + 0.5
-                    * (dth2 * t_0ab9b1 + dy * t_421c8c + j * (dth0 * dth0)
-                        + dx * t_97f2dd + dth1 * t_1dcf2b);
+                    * (dth2 * t_0ab9b1
+                        + dy * t_421c8c
+                        + j * (dth0 * dth0)
+                        + dx * t_97f2dd
+                        + dth1 * t_1dcf2b);
             finite("lyapunov", &[&[w]])?;
             Ok(w)
         }
@@ -2703,17 +3111,16 @@ pub mod ntrailer2 {
                 rows([
                     [
                         3.0 * m
-                            - (t_8201d2 + s_th1 * t_42ee07 / d + t_d09792 * t_3e2f4a / d
+                            - (t_8201d2
+                                + s_th1 * t_42ee07 / d
+                                + t_d09792 * t_3e2f4a / d
                                 + t_d331d2),
-                        t_5728d4
-                            - (s_th1 * t_938108 / d + t_d26e85 * t_3e2f4a / d
-                                + t_d0a977),
+                        t_5728d4 - (s_th1 * t_938108 / d + t_d26e85 * t_3e2f4a / d + t_d0a977),
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_42ee07 / d + t_5728d4 + t_0a4580
-                            - t_d09792 * t_8a3e25 / d,
+                        c_th1 * t_42ee07 / d + t_5728d4 + t_0a4580 - t_d09792 * t_8a3e25 / d,
                         c_th1 * t_938108 / d + 3.0 * m + t_7e3fb5
                             - (t_e209da + t_d26e85 * t_8a3e25 / d),
                         0.0,
@@ -2734,15 +3141,13 @@ pub mod ntrailer2 {
                 ],
                 "reduced KKT",
             )?;
-            let t_97f2dd = 3.0 * m * dx + d * m * dth2 * s_th2
-                + 2.0 * d * m * dth1 * s_th1;
+            let t_97f2dd = 3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1;
             let t_892ab3 = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
             let t_7e56c6 = d * m * s_th2 * t_892ab3;
             let t_e54203 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
             let t_ca63a0 = 2.0 * d * m * s_th1 * t_e54203;
             let t_db2c15 = t_7e56c6 + 3.0 * grad[0] * m + t_ca63a0;
-            let t_4fddd8 = d * m * z_dth2 * s_th2 + 3.0 * m * z_dx
-                + 2.0 * d * m * z_dth1 * s_th1;
+            let t_4fddd8 = d * m * z_dth2 * s_th2 + 3.0 * m * z_dx + 2.0 * d * m * z_dth1 * s_th1;
             let t_b6564d = d * s_th2 * c_th1;
             let t_0806e4 = d * s_th1 * c_th2;
             let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
@@ -2752,63 +3157,67 @@ pub mod ntrailer2 {
             let t_861bae = m * (d * d) * s_th2 * c_th1;
             let t_8b4157 = m * (d * d) * s_th1 * c_th2;
             let t_680e85 = dth2 * (t_8b4157 - t_861bae) + dth1 * (t_861bae - t_8b4157);
-            let t_a17f0d = d * m * dy * s_th2 + dth1 * (t_8b4157 - t_861bae)
-                + d * m * dx * c_th2;
-            let t_09bebd = dth2 * t_a17f0d + d * m * dth2 * dx * c_th2
-                + d * m * dth2 * dy * s_th2 + dth1 * dth2 * (t_8b4157 - t_861bae);
+            let t_a17f0d = d * m * dy * s_th2 + dth1 * (t_8b4157 - t_861bae) + d * m * dx * c_th2;
+            let t_09bebd = dth2 * t_a17f0d
+                + d * m * dth2 * dx * c_th2
+                + d * m * dth2 * dy * s_th2
+                + dth1 * dth2 * (t_8b4157 - t_861bae);
             let t_5926dc = grad[1] * d * m * c_th2;
-            let t_e39b62 = t_247a15 * t_e54203 + grad[0] * d * m * s_th2
-                + t_6154fb * t_892ab3;
-            let t_0ab9b1 = dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb
-                - d * m * dy * c_th2;
-            let t_9996f1 = z_dth1 * t_247a15 + z_dth2 * t_6154fb + d * m * z_dx * s_th2
-                - d * m * z_dy * c_th2;
+            let t_e39b62 = t_247a15 * t_e54203 + grad[0] * d * m * s_th2 + t_6154fb * t_892ab3;
+            let t_0ab9b1 =
+                dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb - d * m * dy * c_th2;
+            let t_9996f1 =
+                z_dth1 * t_247a15 + z_dth2 * t_6154fb + d * m * z_dx * s_th2 - d * m * z_dy * c_th2;
             let t_d35a67 = d_dth2
                 - (0.5
-                    * (2.0 * dth1 * t_680e85 + 2.0 * d * m * dth2 * dx * c_th2
-                        + 2.0 * d * m * dth2 * dy * s_th2 - t_09bebd)
+                    * (2.0 * dth1 * t_680e85
+                        + 2.0 * d * m * dth2 * dx * c_th2
+                        + 2.0 * d * m * dth2 * dy * s_th2
+                        - t_09bebd)
                     + (t_6154fb * (t_a9e62d - t_f9b136) - t_247a15 * t_d216b2 / d)
                     + (kp * (t_e39b62 - t_5926dc) + kd * t_0ab9b1 + ki * t_9996f1));
-            let t_26916c = dth2 * (t_861bae - t_8b4157) + 2.0 * d * m * dx * c_th1
-                + 2.0 * d * m * dy * s_th1;
+            let t_26916c =
+                dth2 * (t_861bae - t_8b4157) + 2.0 * d * m * dx * c_th1 + 2.0 * d * m * dy * s_th1;
             let t_81e720 = 2.0 * d * m * dth1 * dx * c_th1
-                + 2.0 * d * m * dth1 * dy * s_th1 + dth1 * t_26916c
+                + 2.0 * d * m * dth1 * dy * s_th1
+                + dth1 * t_26916c
                 + dth1 * dth2 * (t_861bae - t_8b4157);
-            let t_644068 = 2.0 * d * m * z_dx * s_th1 + z_dth2 * t_247a15
-                + z_dth1 * t_5a72ba - 2.0 * d * m * z_dy * c_th1;
+            let t_644068 = 2.0 * d * m * z_dx * s_th1 + z_dth2 * t_247a15 + z_dth1 * t_5a72ba
+                - 2.0 * d * m * z_dy * c_th1;
             let t_1dcf2b = dth2 * t_247a15 + dth1 * t_5a72ba + 2.0 * d * m * dx * s_th1
                 - 2.0 * d * m * dy * c_th1;
             let t_a59c7a = 2.0 * grad[1] * d * m * c_th1;
-            let t_7f33ba = t_247a15 * t_892ab3 + 2.0 * grad[0] * d * m * s_th1
-                + t_5a72ba * t_e54203;
+            let t_7f33ba =
+                t_247a15 * t_892ab3 + 2.0 * grad[0] * d * m * s_th1 + t_5a72ba * t_e54203;
             let t_0d9f05 = d_dth1
                 - (0.5
-                    * (4.0 * d * m * dth1 * dy * s_th1 + 4.0 * d * m * dth1 * dx * c_th1
-                        + 2.0 * dth2 * t_680e85 - t_81e720)
+                    * (4.0 * d * m * dth1 * dy * s_th1
+                        + 4.0 * d * m * dth1 * dx * c_th1
+                        + 2.0 * dth2 * t_680e85
+                        - t_81e720)
                     + (t_247a15 * (t_a9e62d - t_f9b136) - t_5a72ba * t_d216b2 / d)
                     + (ki * t_644068 + kd * t_1dcf2b + kp * (t_7f33ba - t_a59c7a)));
             let t_83ab77 = 2.0 * d * m * c_th1 * t_e54203;
             let t_47b0e8 = d * m * c_th2 * t_892ab3;
             let t_bcc7d2 = 3.0 * grad[1] * m;
-            let t_a1ef7e = 3.0 * m * z_dy
-                - (d * m * z_dth2 * c_th2 + 2.0 * d * m * z_dth1 * c_th1);
-            let t_421c8c = 3.0 * m * dy
-                - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2);
+            let t_a1ef7e = 3.0 * m * z_dy - (d * m * z_dth2 * c_th2 + 2.0 * d * m * z_dth1 * c_th1);
+            let t_421c8c = 3.0 * m * dy - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2);
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx
-                        - (kd * t_97f2dd + kp * t_db2c15 + ki * t_4fddd8
-                            + (d * m * s_th2 * (t_a9e62d - t_f9b136)
-                                - 2.0 * m * s_th1 * t_d216b2) + t_3e2f4a * t_d35a67 / d
-                            + 0.5
-                                * (4.0 * d * m * (dth1 * dth1) * c_th1
-                                    + 2.0 * d * m * (dth2 * dth2) * c_th2)
-                            + s_th1 * t_0d9f05 / d),
+                    d_dx - (kd * t_97f2dd
+                        + kp * t_db2c15
+                        + ki * t_4fddd8
+                        + (d * m * s_th2 * (t_a9e62d - t_f9b136) - 2.0 * m * s_th1 * t_d216b2)
+                        + t_3e2f4a * t_d35a67 / d
+                        + 0.5
+                            * (4.0 * d * m * (dth1 * dth1) * c_th1
+                                + 2.0 * d * m * (dth2 * dth2) * c_th2)
+                        + s_th1 * t_0d9f05 / d),
                     d_dy + c_th1 * t_0d9f05 / d
-                        - (2.0 * m * c_th1 * t_d216b2
-                            - d * m * c_th2 * (t_a9e62d - t_f9b136)
-                            + (kp * (t_bcc7d2 - (t_83ab77 + t_47b0e8)) + ki * t_a1ef7e
+                        - (2.0 * m * c_th1 * t_d216b2 - d * m * c_th2 * (t_a9e62d - t_f9b136)
+                            + (kp * (t_bcc7d2 - (t_83ab77 + t_47b0e8))
+                                + ki * t_a1ef7e
                                 + kd * t_421c8c)
                             + 0.5
                                 * (4.0 * d * m * (dth1 * dth1) * s_th1
@@ -2823,23 +3232,28 @@ pub mod ntrailer2 {
             let t_72a3e7 = d * m * dth2 * z_dx * c_th2;
             let t_5ff15d = d * m * dy * z_dth2 * s_th2;
             let t_983cf3 = d * m * dx * z_dth2 * c_th2;
-            let t_bedca8 = d * m * z_dx * c_th2 + z_dth1 * (t_8b4157 - t_861bae)
-                + d * m * z_dy * s_th2;
-            let t_4ff980 = z_dth2 * (t_8b4157 - t_861bae)
-                + z_dth1 * (t_861bae - t_8b4157);
+            let t_bedca8 =
+                d * m * z_dx * c_th2 + z_dth1 * (t_8b4157 - t_861bae) + d * m * z_dy * s_th2;
+            let t_4ff980 = z_dth2 * (t_8b4157 - t_861bae) + z_dth1 * (t_861bae - t_8b4157);
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_201ec8 = (z_dth1 * t_9c1276 + dth2 * z_dy * s_th2
-                + dth2 * z_dx * c_th2) / d;
+            let t_201ec8 = (z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2) / d;
             let t_e3752d = t_e39b62
                 - (t_5926dc
                     + 0.5
-                        * (t_de7314 + t_72a3e7 + z_dth1 * t_680e85 + t_5ff15d + t_983cf3
+                        * (t_de7314
+                            + t_72a3e7
+                            + z_dth1 * t_680e85
+                            + t_5ff15d
+                            + t_983cf3
                             + dth1 * t_4ff980
-                            - (t_5ff15d + t_983cf3 + dth2 * t_bedca8
+                            - (t_5ff15d
+                                + t_983cf3
+                                + dth2 * t_bedca8
                                 + dth1 * z_dth2 * (t_8b4157 - t_861bae)))
                     + (t_6154fb * (t_6727ba - t_201ec8) - t_247a15 * t_275619 / d));
-            let t_c25e3c = 2.0 * d * m * z_dy * s_th1 + 2.0 * d * m * z_dx * c_th1
+            let t_c25e3c = 2.0 * d * m * z_dy * s_th1
+                + 2.0 * d * m * z_dx * c_th1
                 + z_dth2 * (t_861bae - t_8b4157);
             let t_062196 = 2.0 * d * m * dx * z_dth1 * c_th1;
             let t_21dafb = 2.0 * d * m * dy * z_dth1 * s_th1;
@@ -2847,10 +3261,16 @@ pub mod ntrailer2 {
             let t_265c79 = 2.0 * d * m * dth1 * z_dx * c_th1;
             let t_f28777 = t_7f33ba
                 - (0.5
-                    * (dth2 * t_4ff980 + t_062196 + t_0f11eb + t_265c79 + t_21dafb
+                    * (dth2 * t_4ff980
+                        + t_062196
+                        + t_0f11eb
+                        + t_265c79
+                        + t_21dafb
                         + z_dth2 * t_680e85
-                        - (dth1 * t_c25e3c + t_062196
-                            + dth2 * z_dth1 * (t_861bae - t_8b4157) + t_21dafb))
+                        - (dth1 * t_c25e3c
+                            + t_062196
+                            + dth2 * z_dth1 * (t_861bae - t_8b4157)
+                            + t_21dafb))
                     + (t_247a15 * (t_6727ba - t_201ec8) - t_5a72ba * t_275619 / d)
                     + t_a59c7a);
             let zdot = solve(
@@ -2861,14 +3281,15 @@ pub mod ntrailer2 {
                             * (4.0 * d * m * dth1 * z_dth1 * c_th1
                                 + 2.0 * d * m * dth2 * z_dth2 * c_th2)
                             + t_e3752d * t_3e2f4a / d
-                            + (d * m * s_th2 * (t_6727ba - t_201ec8)
-                                - 2.0 * m * s_th1 * t_275619) + s_th1 * t_f28777 / d),
+                            + (d * m * s_th2 * (t_6727ba - t_201ec8) - 2.0 * m * s_th1 * t_275619)
+                            + s_th1 * t_f28777 / d),
                     c_th1 * t_f28777 / d + t_bcc7d2
                         - (0.5
                             * (4.0 * d * m * dth1 * z_dth1 * s_th1
-                                + 2.0 * d * m * dth2 * z_dth2 * s_th2) + t_83ab77
-                            + (2.0 * m * c_th1 * t_275619
-                                - d * m * c_th2 * (t_6727ba - t_201ec8)) + t_47b0e8
+                                + 2.0 * d * m * dth2 * z_dth2 * s_th2)
+                            + t_83ab77
+                            + (2.0 * m * c_th1 * t_275619 - d * m * c_th2 * (t_6727ba - t_201ec8))
+                            + t_47b0e8
                             + t_e3752d * t_8a3e25 / d),
                     grad[2] * j,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
@@ -2877,26 +3298,25 @@ pub mod ntrailer2 {
             )?;
             let t_209d86 = -(c_th1 * t_58fe85 / d + s_th1 * (t_b6564d - t_0806e4) / d);
             let t_726ce7 = c_th2 - s_th1 * (t_0806e4 - t_b6564d) / d;
-            let t_f59b66 = -(t_3e2f4a * (t_8b4157 - t_861bae) / d
-                + t_247a15 * t_726ce7 / d);
-            let t_f950a9 = t_6b077a
-                - (t_6154fb * t_726ce7 / d + s_th1 * (t_8b4157 - t_861bae) / d);
-            let t_ac59f1 = -(t_209d86 * t_6154fb / d + c_th1 * t_247a15 / d
+            let t_f59b66 = -(t_3e2f4a * (t_8b4157 - t_861bae) / d + t_247a15 * t_726ce7 / d);
+            let t_f950a9 = t_6b077a - (t_6154fb * t_726ce7 / d + s_th1 * (t_8b4157 - t_861bae) / d);
+            let t_ac59f1 = -(t_209d86 * t_6154fb / d
+                + c_th1 * t_247a15 / d
                 + s_th1 * (t_861bae - t_8b4157) / d);
             let t_6a847a = t_e25bf5
-                - (t_3e2f4a * (t_861bae - t_8b4157) / d + c_th1 * t_5a72ba / d
+                - (t_3e2f4a * (t_861bae - t_8b4157) / d
+                    + c_th1 * t_5a72ba / d
                     + t_209d86 * t_247a15 / d);
             let t_1e7789 = 4.0 * m * s_th1 * c_th1;
             let t_de6264 = c_th1 * (t_0806e4 - t_b6564d) / d + s_th2;
-            let t_21dc1d = t_95bc9e + c_th1 * (t_8b4157 - t_861bae) / d
-                - t_de6264 * t_6154fb / d;
-            let t_dab18b = -((t_8b4157 - t_861bae) * t_8a3e25 / d
-                + t_de6264 * t_247a15 / d);
+            let t_21dc1d = t_95bc9e + c_th1 * (t_8b4157 - t_861bae) / d - t_de6264 * t_6154fb / d;
+            let t_dab18b = -((t_8b4157 - t_861bae) * t_8a3e25 / d + t_de6264 * t_247a15 / d);
             let t_a9930d = c_th1 * (t_b6564d - t_0806e4) / d - s_th1 * t_58fe85 / d;
             let t_2dfc9a = c_th1 * (t_861bae - t_8b4157) / d
                 - (t_6154fb * t_a9930d / d + s_th1 * t_247a15 / d);
             let t_899d3f = t_bfda62
-                - ((t_861bae - t_8b4157) * t_8a3e25 / d + s_th1 * t_5a72ba / d
+                - ((t_861bae - t_8b4157) * t_8a3e25 / d
+                    + s_th1 * t_5a72ba / d
                     + t_247a15 * t_a9930d / d);
             let tangent = solve(
                 &rkkt_lu,
@@ -2906,44 +3326,63 @@ pub mod ntrailer2 {
                         - (grad[3] * dth0 * c_th0
                             + grad[0]
                                 * (dth2
-                                    * -(m * s_th2 * t_726ce7 + t_0a4580 + s_th1 * t_f59b66 / d
-                                        + t_3e2f4a * t_f950a9 / d + t_726ce7 * t_d09792 / d)
+                                    * -(m * s_th2 * t_726ce7
+                                        + t_0a4580
+                                        + s_th1 * t_f59b66 / d
+                                        + t_3e2f4a * t_f950a9 / d
+                                        + t_726ce7 * t_d09792 / d)
                                     + dth1
-                                        * -(t_ac59f1 * t_3e2f4a / d + s_th1 * t_6a847a / d
-                                            + c_th1 * t_42ee07 / d + t_209d86 * t_d09792 / d + t_1e7789
+                                        * -(t_ac59f1 * t_3e2f4a / d
+                                            + s_th1 * t_6a847a / d
+                                            + c_th1 * t_42ee07 / d
+                                            + t_209d86 * t_d09792 / d
+                                            + t_1e7789
                                             + m * s_th2 * t_209d86))
                             + grad[1]
                                 * (dth2
-                                    * -(m * s_th2 * t_de6264 + t_3e2f4a * t_21dc1d / d
-                                        + s_th1 * t_dab18b / d + t_d26e85 * t_726ce7 / d + t_7e3fb5)
+                                    * -(m * s_th2 * t_de6264
+                                        + t_3e2f4a * t_21dc1d / d
+                                        + s_th1 * t_dab18b / d
+                                        + t_d26e85 * t_726ce7 / d
+                                        + t_7e3fb5)
                                     + dth1
                                         * (t_e209da
-                                            - (t_3e2f4a * t_2dfc9a / d + s_th1 * t_899d3f / d
-                                                + m * s_th2 * t_a9930d + c_th1 * t_938108 / d
-                                                + t_209d86 * t_d26e85 / d + t_d331d2)))),
+                                            - (t_3e2f4a * t_2dfc9a / d
+                                                + s_th1 * t_899d3f / d
+                                                + m * s_th2 * t_a9930d
+                                                + c_th1 * t_938108 / d
+                                                + t_209d86 * t_d26e85 / d
+                                                + t_d331d2)))),
                     dy + dth2 * -(s_th2 * t_de6264 / d + c_th2 * t_8a3e25 / d)
-                        + dth1
-                            * (c_th1 * c_th1 / d
-                                - (s_th1 * s_th1 / d + s_th2 * t_a9930d / d))
+                        + dth1 * (c_th1 * c_th1 / d - (s_th1 * s_th1 / d + s_th2 * t_a9930d / d))
                         - (grad[3] * dth0 * s_th0
                             + grad[1]
                                 * (dth2
                                     * (m * c_th2 * t_de6264 + c_th1 * t_dab18b / d
-                                        - (t_de6264 * t_d26e85 / d + t_8a3e25 * t_21dc1d / d
+                                        - (t_de6264 * t_d26e85 / d
+                                            + t_8a3e25 * t_21dc1d / d
                                             + t_d0a977))
                                     + dth1
-                                        * (m * c_th2 * t_a9930d + c_th1 * t_899d3f / d + t_1e7789
-                                            - (s_th1 * t_938108 / d + t_d26e85 * t_a9930d / d
+                                        * (m * c_th2 * t_a9930d
+                                            + c_th1 * t_899d3f / d
+                                            + t_1e7789
+                                            - (s_th1 * t_938108 / d
+                                                + t_d26e85 * t_a9930d / d
                                                 + t_8a3e25 * t_2dfc9a / d)))
                             + grad[0]
                                 * (dth2
                                     * (m * c_th2 * t_726ce7 + c_th1 * t_f59b66 / d
-                                        - (t_8201d2 + t_de6264 * t_d09792 / d
+                                        - (t_8201d2
+                                            + t_de6264 * t_d09792 / d
                                             + t_8a3e25 * t_f950a9 / d))
                                     + dth1
-                                        * (c_th1 * t_6a847a / d + m * c_th2 * t_209d86 + t_e209da
-                                            - (t_ac59f1 * t_8a3e25 / d + t_d09792 * t_a9930d / d
-                                                + s_th1 * t_42ee07 / d + t_d331d2)))),
+                                        * (c_th1 * t_6a847a / d
+                                            + m * c_th2 * t_209d86
+                                            + t_e209da
+                                            - (t_ac59f1 * t_8a3e25 / d
+                                                + t_d09792 * t_a9930d / d
+                                                + s_th1 * t_42ee07 / d
+                                                + t_d331d2)))),
                     dth0 * c_th0,
                     -(grad[1] * dth0 * s_th0 + grad[0] * dth0 * c_th0),
                 ],
@@ -2952,136 +3391,186 @@ pub mod ntrailer2 {
 
             let t_863afe = -(grad[1] * t_de6264 / d + grad[0] * t_726ce7 / d);
             let t_5e723c = t_863afe * t_247a15 + t_892ab3 * (t_8b4157 - t_861bae);
-            let t_f446ed = (t_8b4157 - t_861bae) * t_e54203 + t_6154fb * t_863afe
-                + grad[1] * d * m * s_th2 + grad[0] * d * m * c_th2;
+            let t_f446ed = (t_8b4157 - t_861bae) * t_e54203
+                + t_6154fb * t_863afe
+                + grad[1] * d * m * s_th2
+                + grad[0] * d * m * c_th2;
             let t_991140 = -(grad[1] * t_a9930d / d + grad[0] * t_209d86 / d);
             let t_406f1d = -(grad[1] * s_th1 / d + grad[0] * c_th1 / d);
-            let t_2d0111 = (t_861bae - t_8b4157) * t_e54203 + t_6154fb * t_991140
-                + t_247a15 * t_406f1d;
-            let t_f2018f = t_ca63a0
-                - (2.0 * d * m * c_th1 * t_406f1d + d * m * c_th2 * t_991140);
-            let t_7f2a54 = t_247a15 * t_991140 + t_5a72ba * t_406f1d
-                + 2.0 * grad[0] * d * m * c_th1 + 2.0 * grad[1] * d * m * s_th1
+            let t_2d0111 =
+                (t_861bae - t_8b4157) * t_e54203 + t_6154fb * t_991140 + t_247a15 * t_406f1d;
+            let t_f2018f = t_ca63a0 - (2.0 * d * m * c_th1 * t_406f1d + d * m * c_th2 * t_991140);
+            let t_7f2a54 = t_247a15 * t_991140
+                + t_5a72ba * t_406f1d
+                + 2.0 * grad[0] * d * m * c_th1
+                + 2.0 * grad[1] * d * m * s_th1
                 + t_892ab3 * (t_861bae - t_8b4157);
-            let t_3456d2 = 2.0 * d * m * s_th1 * t_406f1d + t_83ab77
-                + d * m * s_th2 * t_991140;
+            let t_3456d2 = 2.0 * d * m * s_th1 * t_406f1d + t_83ab77 + d * m * s_th2 * t_991140;
             let t_8e7fc8 = 3.0 * m - (t_8201d2 + t_d331d2);
             let t_0e844a = 3.0 * m + t_7e3fb5 - t_e209da;
             let w_dot = (w_alpha * (t_e39b62 - t_5926dc)
                 + 0.5
-                    * (2.0 * dth2 * t_6154fb + 2.0 * d * m * dx * s_th2
-                        + 2.0 * dth1 * t_247a15 - 2.0 * d * m * dy * c_th2)
+                    * (2.0 * dth2 * t_6154fb + 2.0 * d * m * dx * s_th2 + 2.0 * dth1 * t_247a15
+                        - 2.0 * d * m * dy * c_th2)
                 + w_beta * t_9996f1)
-                * (t_a9e62d
-                    - (t_f9b136 + vdot[0] * t_3e2f4a / d + vdot[1] * t_8a3e25 / d))
+                * (t_a9e62d - (t_f9b136 + vdot[0] * t_3e2f4a / d + vdot[1] * t_8a3e25 / d))
                 + kp * y * dy
                 + vdot[1]
-                    * (w_alpha * (t_bcc7d2 - (t_83ab77 + t_47b0e8)) + w_beta * t_a1ef7e
+                    * (w_alpha * (t_bcc7d2 - (t_83ab77 + t_47b0e8))
+                        + w_beta * t_a1ef7e
                         + 0.5
                             * (6.0 * m * dy
-                                - (2.0 * d * m * dth2 * c_th2
-                                    + 4.0 * d * m * dth1 * c_th1)))
+                                - (2.0 * d * m * dth2 * c_th2 + 4.0 * d * m * dth1 * c_th1)))
                 + tangent[2] * (j * dth0 * w_alpha + j * w_sigma * z_dth0)
                 + dth2
                     * (w_sigma
-                        * (z_dth1 * t_5e723c + z_dth2 * t_f446ed
+                        * (z_dth1 * t_5e723c
+                            + z_dth2 * t_f446ed
                             + z_dx * (d * m * s_th2 * t_863afe + t_47b0e8)
                             + z_dy * (t_7e56c6 - d * m * c_th2 * t_863afe))
                         + 0.5 * t_09bebd
                         + w_alpha
                             * (dx * (d * m * s_th2 * t_863afe + t_47b0e8)
                                 + dy * (t_7e56c6 - d * m * c_th2 * t_863afe)
-                                + dth1 * t_5e723c + dth2 * t_f446ed)
+                                + dth1 * t_5e723c
+                                + dth2 * t_f446ed)
                         + w_beta
-                            * (t_de7314 + t_72a3e7 + z_dth2 * t_a17f0d
+                            * (t_de7314
+                                + t_72a3e7
+                                + z_dth2 * t_a17f0d
                                 + dth2 * z_dth1 * (t_8b4157 - t_861bae))
-                        + 0.5 * w_gamma
+                        + 0.5
+                            * w_gamma
                             * (d * m * z_dth2 * z_dy * s_th2
-                                + d * m * z_dth2 * z_dx * c_th2 + z_dth2 * t_bedca8
-                                + z_dth1 * z_dth2 * (t_8b4157 - t_861bae)) + kp * s_th2)
+                                + d * m * z_dth2 * z_dx * c_th2
+                                + z_dth2 * t_bedca8
+                                + z_dth1 * z_dth2 * (t_8b4157 - t_861bae))
+                        + kp * s_th2)
                 + dth1
                     * (w_beta
-                        * (z_dth1 * t_26916c + dth1 * z_dth2 * (t_861bae - t_8b4157)
-                            + t_0f11eb + t_265c79) + kp * s_th1
+                        * (z_dth1 * t_26916c
+                            + dth1 * z_dth2 * (t_861bae - t_8b4157)
+                            + t_0f11eb
+                            + t_265c79)
+                        + kp * s_th1
                         + w_alpha
-                            * (dth2 * t_2d0111 + dy * t_f2018f + dth1 * t_7f2a54
-                                + dx * t_3456d2)
-                        + 0.5 * w_gamma
+                            * (dth2 * t_2d0111 + dy * t_f2018f + dth1 * t_7f2a54 + dx * t_3456d2)
+                        + 0.5
+                            * w_gamma
                             * (z_dth1 * z_dth2 * (t_861bae - t_8b4157)
-                                + z_dth1 * t_c25e3c + 2.0 * d * m * z_dth1 * z_dx * c_th1
+                                + z_dth1 * t_c25e3c
+                                + 2.0 * d * m * z_dth1 * z_dx * c_th1
                                 + 2.0 * d * m * z_dth1 * z_dy * s_th1)
                         + w_sigma
-                            * (z_dth2 * t_2d0111 + z_dx * t_3456d2 + z_dy * t_f2018f
-                                + z_dth1 * t_7f2a54) + 0.5 * t_81e720)
-                + (0.5 * w_gamma
-                    * (2.0 * z_dth1 * t_247a15 + 2.0 * d * m * z_dx * s_th2
-                        + 2.0 * z_dth2 * t_6154fb - 2.0 * d * m * z_dy * c_th2)
-                    + w_sigma * (t_e39b62 - t_5926dc) + w_beta * t_0ab9b1)
-                    * (t_6727ba
-                        - (zdot[1] * t_8a3e25 / d + t_201ec8 + zdot[0] * t_3e2f4a / d))
+                            * (z_dth2 * t_2d0111
+                                + z_dx * t_3456d2
+                                + z_dy * t_f2018f
+                                + z_dth1 * t_7f2a54)
+                        + 0.5 * t_81e720)
+                + (0.5
+                    * w_gamma
+                    * (2.0 * z_dth1 * t_247a15
+                        + 2.0 * d * m * z_dx * s_th2
+                        + 2.0 * z_dth2 * t_6154fb
+                        - 2.0 * d * m * z_dy * c_th2)
+                    + w_sigma * (t_e39b62 - t_5926dc)
+                    + w_beta * t_0ab9b1)
+                    * (t_6727ba - (zdot[1] * t_8a3e25 / d + t_201ec8 + zdot[0] * t_3e2f4a / d))
                 + vdot[2] * (j * dth0 + grad[2] * j * w_alpha + j * w_beta * z_dth0)
                 + vdot[0]
                     * (0.5
-                        * (4.0 * d * m * dth1 * s_th1 + 6.0 * m * dx
-                            + 2.0 * d * m * dth2 * s_th2) + w_alpha * t_db2c15
-                        + w_beta * t_4fddd8) + kp * dth0 * s_th0
+                        * (4.0 * d * m * dth1 * s_th1 + 6.0 * m * dx + 2.0 * d * m * dth2 * s_th2)
+                        + w_alpha * t_db2c15
+                        + w_beta * t_4fddd8)
+                + kp * dth0 * s_th0
                 + (vdot[1] * c_th1 / d - (vdot[0] * s_th1 / d + t_d216b2 / d))
                     * (w_beta * t_644068
                         + 0.5
-                            * (2.0 * dth1 * t_5a72ba + 2.0 * dth2 * t_247a15
-                                + 4.0 * d * m * dx * s_th1 - 4.0 * d * m * dy * c_th1)
+                            * (2.0 * dth1 * t_5a72ba
+                                + 2.0 * dth2 * t_247a15
+                                + 4.0 * d * m * dx * s_th1
+                                - 4.0 * d * m * dy * c_th1)
                         + w_alpha * (t_7f33ba - t_a59c7a))
-                + zdot[2]
-                    * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
+                + zdot[2] * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
                 + zdot[1]
                     * (w_beta * t_421c8c
-                        + 0.5 * w_gamma
+                        + 0.5
+                            * w_gamma
                             * (6.0 * m * z_dy
-                                - (2.0 * d * m * z_dth2 * c_th2
-                                    + 4.0 * d * m * z_dth1 * c_th1))
-                        + w_sigma * (t_bcc7d2 - (t_83ab77 + t_47b0e8))) + kp * x * dx
-                + (w_beta * t_1dcf2b + w_sigma * (t_7f33ba - t_a59c7a)
-                    + 0.5 * w_gamma
-                        * (2.0 * z_dth2 * t_247a15 + 4.0 * d * m * z_dx * s_th1
-                            + 2.0 * z_dth1 * t_5a72ba - 4.0 * d * m * z_dy * c_th1))
+                                - (2.0 * d * m * z_dth2 * c_th2 + 4.0 * d * m * z_dth1 * c_th1))
+                        + w_sigma * (t_bcc7d2 - (t_83ab77 + t_47b0e8)))
+                + kp * x * dx
+                + (w_beta * t_1dcf2b
+                    + w_sigma * (t_7f33ba - t_a59c7a)
+                    + 0.5
+                        * w_gamma
+                        * (2.0 * z_dth2 * t_247a15
+                            + 4.0 * d * m * z_dx * s_th1
+                            + 2.0 * z_dth1 * t_5a72ba
+                            - 4.0 * d * m * z_dy * c_th1))
                     * (zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d))
                 + zdot[0]
-                    * (0.5 * w_gamma
-                        * (2.0 * d * m * z_dth2 * s_th2 + 6.0 * m * z_dx
-                            + 4.0 * d * m * z_dth1 * s_th1) + w_beta * t_97f2dd
+                    * (0.5
+                        * w_gamma
+                        * (2.0 * d * m * z_dth2 * s_th2
+                            + 6.0 * m * z_dx
+                            + 4.0 * d * m * z_dth1 * s_th1)
+                        + w_beta * t_97f2dd
                         + w_sigma * t_db2c15)
                 + tangent[0]
                     * (w_alpha
-                        * (dy * (t_5728d4 + t_0a4580) + dth2 * t_d09792 + dx * t_8e7fc8
+                        * (dy * (t_5728d4 + t_0a4580)
+                            + dth2 * t_d09792
+                            + dx * t_8e7fc8
                             + dth1 * t_42ee07)
                         + w_sigma
-                            * (z_dth1 * t_42ee07 + z_dy * (t_5728d4 + t_0a4580)
-                                + z_dth2 * t_d09792 + z_dx * t_8e7fc8))
+                            * (z_dth1 * t_42ee07
+                                + z_dy * (t_5728d4 + t_0a4580)
+                                + z_dth2 * t_d09792
+                                + z_dx * t_8e7fc8))
                 + tangent[1]
                     * (w_sigma
-                        * (z_dth1 * t_938108 + z_dth2 * t_d26e85
-                            + z_dx * (t_5728d4 - t_d0a977) + z_dy * t_0e844a)
+                        * (z_dth1 * t_938108
+                            + z_dth2 * t_d26e85
+                            + z_dx * (t_5728d4 - t_d0a977)
+                            + z_dy * t_0e844a)
                         + w_alpha
-                            * (dth2 * t_d26e85 + dth1 * t_938108 + dy * t_0e844a
+                            * (dth2 * t_d26e85
+                                + dth1 * t_938108
+                                + dy * t_0e844a
                                 + dx * (t_5728d4 - t_d0a977)));
             let w = w_beta
-                * (z_dth2 * t_0ab9b1 + z_dth1 * t_1dcf2b + z_dx * t_97f2dd
-                    + j * dth0 * z_dth0 + z_dy * t_421c8c)
+                * (z_dth2 * t_0ab9b1
+                    + z_dth1 * t_1dcf2b
+                    + z_dx * t_97f2dd
+                    + j * dth0 * z_dth0
+                    + z_dy * t_421c8c)
                 + w_sigma
-                    * (z_dx * t_db2c15 + z_dth1 * (t_7f33ba - t_a59c7a)
+                    * (z_dx * t_db2c15
+                        + z_dth1 * (t_7f33ba - t_a59c7a)
                         + z_dy * (t_bcc7d2 - (t_83ab77 + t_47b0e8))
-                        + grad[2] * j * z_dth0 + z_dth2 * (t_e39b62 - t_5926dc))
-                + 0.5 * w_gamma
-                    * (z_dth2 * t_9996f1 + z_dx * t_4fddd8 + j * (z_dth0 * z_dth0)
-                        + z_dth1 * t_644068 + z_dy * t_a1ef7e)
+                        + grad[2] * j * z_dth0
+                        + z_dth2 * (t_e39b62 - t_5926dc))
+                + 0.5
+                    * w_gamma
+                    * (z_dth2 * t_9996f1
+                        + z_dx * t_4fddd8
+                        + j * (z_dth0 * z_dth0)
+                        + z_dth1 * t_644068
+                        + z_dy * t_a1ef7e)
                 + kp * (3.0 + 0.5 * (x * x + y * y) - (c_th2 + c_th0 + c_th1))
                 + w_alpha
-                    * (dy * (t_bcc7d2 - (t_83ab77 + t_47b0e8)) + grad[2] * j * dth0
-                        + dth1 * (t_7f33ba - t_a59c7a) + dth2 * (t_e39b62 - t_5926dc)
+                    * (dy * (t_bcc7d2 - (t_83ab77 + t_47b0e8))
+                        + grad[2] * j * dth0
+                        + dth1 * (t_7f33ba - t_a59c7a)
+                        + dth2 * (t_e39b62 - t_5926dc)
                         + dx * t_db2c15)
                 + 0.5
-                    * (dth2 * t_0ab9b1 + dy * t_421c8c + j * (dth0 * dth0)
-                        + dx * t_97f2dd + dth1 * t_1dcf2b);
+                    * (dth2 * t_0ab9b1
+                        + dy * t_421c8c
+                        + j * (dth0 * dth0)
+                        + dx * t_97f2dd
+                        + dth1 * t_1dcf2b);
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
             Ok((w_dot, w))
         }
@@ -3100,10 +3589,8 @@ pub mod ntrailer2 {
             q: &[f64; 5],
             v: &[f64; 5],
             z: &[f64; 5],
-        ) -> Result<
-            (f64, f64, SVector<f64, 5>, SVector<f64, 3>, SVector<f64, 3>),
-            SystemError,
-        > {
+        ) -> Result<(f64, f64, SVector<f64, 5>, SVector<f64, 3>, SVector<f64, 3>), SystemError>
+        {
             let x = q[0];
             let y = q[1];
             let th0 = q[2];
@@ -3134,17 +3621,13 @@ pub mod ntrailer2 {
             let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 = 2.0 * d * m * s_th1
-                - (t_247a15 * t_3e2f4a / d + s_th1 * t_5a72ba / d);
+            let t_42ee07 = 2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a / d + s_th1 * t_5a72ba / d);
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = d * m * s_th2
-                - (s_th1 * t_247a15 / d + t_6154fb * t_3e2f4a / d);
+            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 / d + t_6154fb * t_3e2f4a / d);
             let t_5728d4 = 2.0 * m * s_th1 * c_th1;
             let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_938108 = c_th1 * t_5a72ba / d
-                - (t_247a15 * t_8a3e25 / d + 2.0 * d * m * c_th1);
-            let t_d26e85 = c_th1 * t_247a15 / d
-                - (t_6154fb * t_8a3e25 / d + d * m * c_th2);
+            let t_938108 = c_th1 * t_5a72ba / d - (t_247a15 * t_8a3e25 / d + 2.0 * d * m * c_th1);
+            let t_d26e85 = c_th1 * t_247a15 / d - (t_6154fb * t_8a3e25 / d + d * m * c_th2);
             let s_th0 = th0.sin();
             let c_th0 = th0.cos();
 
@@ -3153,10 +3636,13 @@ pub mod ntrailer2 {
                 rows([
                     [
                         3.0 * m
-                            - (m * s_th2 * t_3e2f4a + s_th1 * t_42ee07 / d
-                                + t_d09792 * t_3e2f4a / d + 2.0 * m * (s_th1 * s_th1)),
+                            - (m * s_th2 * t_3e2f4a
+                                + s_th1 * t_42ee07 / d
+                                + t_d09792 * t_3e2f4a / d
+                                + 2.0 * m * (s_th1 * s_th1)),
                         t_5728d4
-                            - (s_th1 * t_938108 / d + t_d26e85 * t_3e2f4a / d
+                            - (s_th1 * t_938108 / d
+                                + t_d26e85 * t_3e2f4a / d
                                 + m * s_th2 * t_8a3e25),
                         0.0,
                         s_th0,
@@ -3185,12 +3671,10 @@ pub mod ntrailer2 {
                 "reduced KKT",
             )?;
 
-            let t_0ab9b1 = dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb
-                - d * m * dy * c_th2;
-            let t_421c8c = 3.0 * m * dy
-                - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2);
-            let t_97f2dd = 3.0 * m * dx + d * m * dth2 * s_th2
-                + 2.0 * d * m * dth1 * s_th1;
+            let t_0ab9b1 =
+                dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb - d * m * dy * c_th2;
+            let t_421c8c = 3.0 * m * dy - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2);
+            let t_97f2dd = 3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1;
             let t_1dcf2b = dth2 * t_247a15 + dth1 * t_5a72ba + 2.0 * d * m * dx * s_th1
                 - 2.0 * d * m * dy * c_th1;
             let t_9ce6df = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
@@ -3199,37 +3683,37 @@ pub mod ntrailer2 {
             let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
             let v_2 = 3.0 + 0.5 * (x * x + y * y) - (c_th2 + c_th0 + c_th1);
             let kinetic = 0.5
-                * (dth2 * t_0ab9b1 + dy * t_421c8c + j * (dth0 * dth0) + dx * t_97f2dd
+                * (dth2 * t_0ab9b1
+                    + dy * t_421c8c
+                    + j * (dth0 * dth0)
+                    + dx * t_97f2dd
                     + dth1 * t_1dcf2b);
             let gamma_2 = SVector::from([
                 -(kd * t_97f2dd
-                    + kp
-                        * (d * m * s_th2 * t_9ce6df + 2.0 * d * m * s_th1 * t_072d9b
-                            + 3.0 * grad[0] * m)
-                    + ki
-                        * (d * m * z_dth2 * s_th2 + 3.0 * m * z_dx
-                            + 2.0 * d * m * z_dth1 * s_th1)),
-                -(kp
-                    * (3.0 * grad[1] * m
-                        - (d * m * c_th2 * t_9ce6df + 2.0 * d * m * c_th1 * t_072d9b))
-                    + ki
-                        * (3.0 * m * z_dy
-                            - (d * m * z_dth2 * c_th2 + 2.0 * d * m * z_dth1 * c_th1))
+                    + kp * (d * m * s_th2 * t_9ce6df
+                        + 2.0 * d * m * s_th1 * t_072d9b
+                        + 3.0 * grad[0] * m)
+                    + ki * (d * m * z_dth2 * s_th2
+                        + 3.0 * m * z_dx
+                        + 2.0 * d * m * z_dth1 * s_th1)),
+                -(kp * (3.0 * grad[1] * m
+                    - (d * m * c_th2 * t_9ce6df + 2.0 * d * m * c_th1 * t_072d9b))
+                    + ki * (3.0 * m * z_dy
+                        - (d * m * z_dth2 * c_th2 + 2.0 * d * m * z_dth1 * c_th1))
                     + kd * t_421c8c),
                 -(grad[2] * kp * j + ki * j * z_dth0 + kd * j * dth0),
-                -(ki
-                    * (2.0 * d * m * z_dx * s_th1 + z_dth2 * t_247a15 + z_dth1 * t_5a72ba
-                        - 2.0 * d * m * z_dy * c_th1)
-                    + kp
-                        * (t_072d9b * t_5a72ba + t_247a15 * t_9ce6df
-                            + 2.0 * grad[0] * d * m * s_th1
-                            - 2.0 * grad[1] * d * m * c_th1) + kd * t_1dcf2b),
-                -(kp
-                    * (t_072d9b * t_247a15 + grad[0] * d * m * s_th2
-                        + t_6154fb * t_9ce6df - grad[1] * d * m * c_th2) + kd * t_0ab9b1
-                    + ki
-                        * (z_dth1 * t_247a15 + z_dth2 * t_6154fb + d * m * z_dx * s_th2
-                            - d * m * z_dy * c_th2)),
+                -(ki * (2.0 * d * m * z_dx * s_th1 + z_dth2 * t_247a15 + z_dth1 * t_5a72ba
+                    - 2.0 * d * m * z_dy * c_th1)
+                    + kp * (t_072d9b * t_5a72ba
+                        + t_247a15 * t_9ce6df
+                        + 2.0 * grad[0] * d * m * s_th1
+                        - 2.0 * grad[1] * d * m * c_th1)
+                    + kd * t_1dcf2b),
+                -(kp * (t_072d9b * t_247a15 + grad[0] * d * m * s_th2 + t_6154fb * t_9ce6df
+                    - grad[1] * d * m * c_th2)
+                    + kd * t_0ab9b1
+                    + ki * (z_dth1 * t_247a15 + z_dth2 * t_6154fb + d * m * z_dx * s_th2
+                        - d * m * z_dy * c_th2)),
             ]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
@@ -3243,7 +3727,13 @@ pub mod ntrailer2 {
             ]);
             finite(
                 "observe",
-                &[&[v_2], &[kinetic], gamma_2.as_slice(), av.as_slice(), az.as_slice()],
+                &[
+                    &[v_2],
+                    &[kinetic],
+                    gamma_2.as_slice(),
+                    av.as_slice(),
+                    az.as_slice(),
+                ],
             )?;
             Ok((v_2, kinetic, gamma_2, av, az))
         }
@@ -3255,25 +3745,17 @@ pub mod ntrailer2 {
         }
 
         fn layout(&self) -> &Layout {
-            static LAYOUT: LazyLock<Layout> = LazyLock::new(|| Layout::new(
-                vec![
-                    FactorLayout { name : "x".into(), kind : FactorKind::R, velocities :
-                    vec!["dx".into()], }, FactorLayout { name : "y".into(), kind :
-                    FactorKind::R, velocities : vec!["dy".into()], }, FactorLayout { name
-                    : "th0".into(), kind : FactorKind::S1, velocities : vec!["dth0"
-                    .into()], }, FactorLayout { name : "th1".into(), kind :
-                    FactorKind::S1, velocities : vec!["dth1".into()], }, FactorLayout {
-                    name : "th2".into(), kind : FactorKind::S1, velocities : vec!["dth2"
-                    .into()], }
-                ],
-                3,
-            ));
+            static LAYOUT: LazyLock<Layout> = LazyLock::new(state_layout);
             &LAYOUT
         }
 
         fn params(&self) -> Vec<(String, f64)> {
             let values = [self.d, self.m, self.j, self.kp, self.kd, self.ki];
-            Self::PARAMS.iter().zip(values).map(|(n, x)| (n.to_string(), x)).collect()
+            Self::PARAMS
+                .iter()
+                .zip(values)
+                .map(|(n, x)| (n.to_string(), x))
+                .collect()
         }
 
         fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
@@ -3317,18 +3799,9 @@ pub mod ntrailer2 {
             Ok(())
         }
 
-        fn observe(
-            &self,
-            q: &[f64],
-            v: &[f64],
-            z: &[f64],
-        ) -> Result<Observation, SystemError> {
-            let (morse, kinetic, gamma, av, az) = Self::observe(
-                self,
-                fixed(q)?,
-                fixed(v)?,
-                fixed(z)?,
-            )?;
+        fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
+            let (morse, kinetic, gamma, av, az) =
+                Self::observe(self, fixed(q)?, fixed(v)?, fixed(z)?)?;
             Ok(Observation {
                 morse,
                 kinetic_energy: kinetic,
@@ -3358,12 +3831,45 @@ pub mod ntrailer2 {
         }
     }
 
+    /// The factors (in frame order) and the number of constraints.
+    fn state_layout() -> Layout {
+        Layout::new(
+            vec![
+                FactorLayout {
+                    name: "x".into(),
+                    kind: FactorKind::R,
+                    velocities: vec!["dx".into()],
+                },
+                FactorLayout {
+                    name: "y".into(),
+                    kind: FactorKind::R,
+                    velocities: vec!["dy".into()],
+                },
+                FactorLayout {
+                    name: "th0".into(),
+                    kind: FactorKind::S1,
+                    velocities: vec!["dth0".into()],
+                },
+                FactorLayout {
+                    name: "th1".into(),
+                    kind: FactorKind::S1,
+                    velocities: vec!["dth1".into()],
+                },
+                FactorLayout {
+                    name: "th2".into(),
+                    kind: FactorKind::S1,
+                    velocities: vec!["dth2".into()],
+                },
+            ],
+            3,
+        )
+    }
+
     /// A slice as a fixed-size array; a wrong length is reported as the interpreter does.
     fn fixed<const K: usize>(x: &[f64]) -> Result<&[f64; K], SystemError> {
-        x.try_into()
-            .map_err(|_| SystemError::NonFinite {
-                what: "block inputs",
-            })
+        x.try_into().map_err(|_| SystemError::NonFinite {
+            what: "block inputs",
+        })
     }
 
     /// A matrix from its rows (reads like the matrix it builds).
@@ -3385,10 +3891,7 @@ pub mod ntrailer2 {
 
     /// LU with partial pivoting; a pivot below `1e-13` of the largest entry means singular
     /// (the test of the model's tape evaluator).
-    fn lu<const K: usize>(
-        m: SMatrix<f64, K, K>,
-        what: &'static str,
-    ) -> Result<Lu<K>, SystemError>
+    fn lu<const K: usize>(m: SMatrix<f64, K, K>, what: &'static str) -> Result<Lu<K>, SystemError>
     where
         Const<K>: DimMin<Const<K>, Output = Const<K>>,
     {
@@ -3410,7 +3913,8 @@ pub mod ntrailer2 {
     where
         Const<K>: DimMin<Const<K>, Output = Const<K>>,
     {
-        lu.solve(&SVector::from(b)).ok_or(SystemError::Singular { what })
+        lu.solve(&SVector::from(b))
+            .ok_or(SystemError::Singular { what })
     }
 }
 

@@ -2,11 +2,10 @@
 
 /// The `Ntrailer3` system of `specs/ntrailer/ntrailer_3.nhpid`.
 pub mod ntrailer3 {
-    use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::nalgebra::{Const, DimMin, linalg::LU};
+    use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::{
-        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System,
-        SystemError,
+        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System, SystemError,
     };
     use std::sync::LazyLock;
 
@@ -92,7 +91,10 @@ pub mod ntrailer3 {
 
         /// With the constant disturbance covector (frame components) set to `disturbance`.
         pub fn with_disturbance(self, disturbance: [f64; 6]) -> Self {
-            Ntrailer3 { disturbance, ..self }
+            Ntrailer3 {
+                disturbance,
+                ..self
+            }
         }
 
         /// The metric `G(q)` (the inertia tensor 𝕀) in the frame.
@@ -117,8 +119,7 @@ pub mod ntrailer3 {
             let c_th1 = th1.cos();
             let c_th2 = th2.cos();
             let c_th3 = th3.cos();
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1
-                + 2.0 * m * (d * d) * c_th2 * c_th1;
+            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
             rows([
@@ -148,7 +149,14 @@ pub mod ntrailer3 {
                     j + 2.0 * m * (d * d),
                     t_26c4c3,
                 ],
-                [t_f4bf88, -(d * m * c_th3), 0.0, t_4429ad, t_26c4c3, j + m * (d * d)],
+                [
+                    t_f4bf88,
+                    -(d * m * c_th3),
+                    0.0,
+                    t_4429ad,
+                    t_26c4c3,
+                    j + m * (d * d),
+                ],
             ])
         }
 
@@ -185,48 +193,52 @@ pub mod ntrailer3 {
             let t_029d97 = m * (d * d) * s_th2 * c_th3;
             let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
             SVector::from([
-                0.5
-                    * (4.0 * d * m * (dth2 * dth2) * c_th2
-                        + 6.0 * d * m * (dth1 * dth1) * c_th1
-                        + 2.0 * d * m * (dth3 * dth3) * c_th3),
-                0.5
-                    * (2.0 * d * m * (dth3 * dth3) * s_th3
-                        + 4.0 * d * m * (dth2 * dth2) * s_th2
-                        + 6.0 * d * m * (dth1 * dth1) * s_th1),
+                0.5 * (4.0 * d * m * (dth2 * dth2) * c_th2
+                    + 6.0 * d * m * (dth1 * dth1) * c_th1
+                    + 2.0 * d * m * (dth3 * dth3) * c_th3),
+                0.5 * (2.0 * d * m * (dth3 * dth3) * s_th3
+                    + 4.0 * d * m * (dth2 * dth2) * s_th2
+                    + 6.0 * d * m * (dth1 * dth1) * s_th1),
                 0.0,
-                0.5
-                    * (6.0 * d * m * dth1 * dy * s_th1 + 2.0 * dth3 * t_07c679
-                        + 2.0 * dth2 * t_d99cc2 + 6.0 * d * m * dth1 * dx * c_th1
-                        - (3.0 * d * m * dth1 * dy * s_th1
-                            + dth1 * dth3 * (t_1f9eb7 - t_58bffc)
-                            + dth1
-                                * (3.0 * d * m * dy * s_th1 + dth3 * (t_1f9eb7 - t_58bffc)
-                                    + dth2 * (t_24fb88 - t_0cda1d) + 3.0 * d * m * dx * c_th1)
-                            + 3.0 * d * m * dth1 * dx * c_th1
-                            + dth1 * dth2 * (t_24fb88 - t_0cda1d))),
-                0.5
-                    * (2.0 * dth1 * t_d99cc2 + 2.0 * dth3 * t_7e4733
-                        + 4.0 * d * m * dth2 * dy * s_th2
-                        + 4.0 * d * m * dth2 * dx * c_th2
-                        - (dth2
-                            * (2.0 * d * m * dy * s_th2 + 2.0 * d * m * dx * c_th2
-                                + dth3 * (t_a9aadf - t_029d97)
-                                + dth1 * (t_0cda1d - t_24fb88))
-                            + dth1 * dth2 * (t_0cda1d - t_24fb88)
-                            + 2.0 * d * m * dth2 * dx * c_th2
-                            + 2.0 * d * m * dth2 * dy * s_th2
-                            + dth2 * dth3 * (t_a9aadf - t_029d97))),
-                0.5
-                    * (2.0 * dth2 * t_7e4733 + 2.0 * dth1 * t_07c679
-                        + 2.0 * d * m * dth3 * dy * s_th3
-                        + 2.0 * d * m * dth3 * dx * c_th3
-                        - (dth1 * dth3 * (t_58bffc - t_1f9eb7)
-                            + dth3
-                                * (d * m * dx * c_th3 + dth2 * (t_029d97 - t_a9aadf)
-                                    + dth1 * (t_58bffc - t_1f9eb7) + d * m * dy * s_th3)
-                            + d * m * dth3 * dx * c_th3
-                            + dth2 * dth3 * (t_029d97 - t_a9aadf)
-                            + d * m * dth3 * dy * s_th3)),
+                0.5 * (6.0 * d * m * dth1 * dy * s_th1
+                    + 2.0 * dth3 * t_07c679
+                    + 2.0 * dth2 * t_d99cc2
+                    + 6.0 * d * m * dth1 * dx * c_th1
+                    - (3.0 * d * m * dth1 * dy * s_th1
+                        + dth1 * dth3 * (t_1f9eb7 - t_58bffc)
+                        + dth1
+                            * (3.0 * d * m * dy * s_th1
+                                + dth3 * (t_1f9eb7 - t_58bffc)
+                                + dth2 * (t_24fb88 - t_0cda1d)
+                                + 3.0 * d * m * dx * c_th1)
+                        + 3.0 * d * m * dth1 * dx * c_th1
+                        + dth1 * dth2 * (t_24fb88 - t_0cda1d))),
+                0.5 * (2.0 * dth1 * t_d99cc2
+                    + 2.0 * dth3 * t_7e4733
+                    + 4.0 * d * m * dth2 * dy * s_th2
+                    + 4.0 * d * m * dth2 * dx * c_th2
+                    - (dth2
+                        * (2.0 * d * m * dy * s_th2
+                            + 2.0 * d * m * dx * c_th2
+                            + dth3 * (t_a9aadf - t_029d97)
+                            + dth1 * (t_0cda1d - t_24fb88))
+                        + dth1 * dth2 * (t_0cda1d - t_24fb88)
+                        + 2.0 * d * m * dth2 * dx * c_th2
+                        + 2.0 * d * m * dth2 * dy * s_th2
+                        + dth2 * dth3 * (t_a9aadf - t_029d97))),
+                0.5 * (2.0 * dth2 * t_7e4733
+                    + 2.0 * dth1 * t_07c679
+                    + 2.0 * d * m * dth3 * dy * s_th3
+                    + 2.0 * d * m * dth3 * dx * c_th3
+                    - (dth1 * dth3 * (t_58bffc - t_1f9eb7)
+                        + dth3
+                            * (d * m * dx * c_th3
+                                + dth2 * (t_029d97 - t_a9aadf)
+                                + dth1 * (t_58bffc - t_1f9eb7)
+                                + d * m * dy * s_th3)
+                        + d * m * dth3 * dx * c_th3
+                        + dth2 * dth3 * (t_029d97 - t_a9aadf)
+                        + d * m * dth3 * dy * s_th3)),
             ])
         }
 
@@ -363,10 +375,8 @@ pub mod ntrailer3 {
         pub fn projections(
             &self,
             q: &[f64; 6],
-        ) -> Result<
-            (SMatrix<f64, 6, 6>, SMatrix<f64, 6, 6>, SMatrix<f64, 6, 6>),
-            SystemError,
-        > {
+        ) -> Result<(SMatrix<f64, 6, 6>, SMatrix<f64, 6, 6>, SMatrix<f64, 6, 6>), SystemError>
+        {
             let th0 = q[2];
             let th1 = q[3];
             let th2 = q[4];
@@ -387,8 +397,7 @@ pub mod ntrailer3 {
             let c_th3 = th3.cos();
             let c_th0 = th0.cos();
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1
-                + 2.0 * m * (d * d) * c_th2 * c_th1;
+            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
@@ -466,18 +475,11 @@ pub mod ntrailer3 {
                     ],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                    [s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [
-                        s_th3,
-                        -c_th3,
-                        0.0,
-                        t_4769e0,
-                        t_640e53,
-                        t_4d84ee,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
+                        s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0, 0.0, 0.0,
+                    ],
+                    [
+                        s_th3, -c_th3, 0.0, t_4769e0, t_640e53, t_4d84ee, 0.0, 0.0, 0.0, 0.0,
                     ],
                 ]),
                 "KKT",
@@ -542,159 +544,243 @@ pub mod ntrailer3 {
             let t_d55463 = kinv[5] * d * m * s_th3;
             let t_1beeae = kinv2[5] * d * m * c_th3;
             let t_29b93a = t_d55463 + t_b2836c + t_7e77af + t_641a07;
-            let t_090d6e = 2.0 * kinv2[4] * d * m * s_th2 + kinv2[5] * d * m * s_th3
-                + 3.0 * kinv2[3] * d * m * s_th1 + t_546550;
-            let t_0ecf40 = 3.0 * kinv3[3] * d * m * s_th1 + 4.0 * kinv3[0] * m
-                + kinv3[5] * d * m * s_th3 + 2.0 * kinv3[4] * d * m * s_th2;
-            let t_3a94fc = 2.0 * kinv4[4] * d * m * s_th2 + 4.0 * kinv4[0] * m + t_fe86f0
+            let t_090d6e = 2.0 * kinv2[4] * d * m * s_th2
+                + kinv2[5] * d * m * s_th3
+                + 3.0 * kinv2[3] * d * m * s_th1
+                + t_546550;
+            let t_0ecf40 = 3.0 * kinv3[3] * d * m * s_th1
+                + 4.0 * kinv3[0] * m
+                + kinv3[5] * d * m * s_th3
+                + 2.0 * kinv3[4] * d * m * s_th2;
+            let t_3a94fc = 2.0 * kinv4[4] * d * m * s_th2
+                + 4.0 * kinv4[0] * m
+                + t_fe86f0
                 + kinv4[5] * d * m * s_th3;
-            let t_261392 = kinv5[5] * d * m * s_th3 + t_94c7bd
-                + 3.0 * kinv5[3] * d * m * s_th1 + 4.0 * kinv5[0] * m;
+            let t_261392 = kinv5[5] * d * m * s_th3
+                + t_94c7bd
+                + 3.0 * kinv5[3] * d * m * s_th1
+                + 4.0 * kinv5[0] * m;
             let t_94793c = 2.0 * kinv6[4] * d * m * s_th2
-                + 3.0 * kinv6[3] * d * m * s_th1 + 4.0 * kinv6[0] * m + t_d22ec3;
+                + 3.0 * kinv6[3] * d * m * s_th1
+                + 4.0 * kinv6[0] * m
+                + t_d22ec3;
             let t_4620b5 = t_743a9f
-                - (3.0 * kinv[3] * d * m * c_th1 + kinv[5] * d * m * c_th3
+                - (3.0 * kinv[3] * d * m * c_th1
+                    + kinv[5] * d * m * c_th3
                     + 2.0 * kinv[4] * d * m * c_th2);
             let t_5b6456 = 4.0 * kinv3[1] * m
-                - (kinv3[5] * d * m * c_th3 + 3.0 * kinv3[3] * d * m * c_th1
+                - (kinv3[5] * d * m * c_th3
+                    + 3.0 * kinv3[3] * d * m * c_th1
                     + 2.0 * kinv3[4] * d * m * c_th2);
             let t_e30d48 = 4.0 * kinv4[1] * m
                 - (2.0 * kinv4[4] * d * m * c_th2 + t_517b61 + kinv4[5] * d * m * c_th3);
             let t_34c5db = 4.0 * kinv5[1] * m
                 - (kinv5[5] * d * m * c_th3 + t_3fc03a + 3.0 * kinv5[3] * d * m * c_th1);
             let t_1df537 = 4.0 * kinv6[1] * m
-                - (t_666c27 + 3.0 * kinv6[3] * d * m * c_th1
-                    + 2.0 * kinv6[4] * d * m * c_th2);
-            let t_a4f1f1 = kinv[3] * t_7dea4c + kinv[5] * t_4429ad + kinv[4] * t_4fe439
-                + t_7c1f6f - 3.0 * kinv[1] * d * m * c_th1;
-            let t_8013f6 = 3.0 * kinv2[0] * d * m * s_th1 + kinv2[3] * t_7dea4c
-                + kinv2[5] * t_4429ad + kinv2[4] * t_4fe439 - t_cf6650;
-            let t_0f0686 = kinv3[4] * t_4fe439 + kinv3[5] * t_4429ad
-                + 3.0 * kinv3[0] * d * m * s_th1 + kinv3[3] * t_7dea4c
+                - (t_666c27 + 3.0 * kinv6[3] * d * m * c_th1 + 2.0 * kinv6[4] * d * m * c_th2);
+            let t_a4f1f1 = kinv[3] * t_7dea4c + kinv[5] * t_4429ad + kinv[4] * t_4fe439 + t_7c1f6f
+                - 3.0 * kinv[1] * d * m * c_th1;
+            let t_8013f6 = 3.0 * kinv2[0] * d * m * s_th1
+                + kinv2[3] * t_7dea4c
+                + kinv2[5] * t_4429ad
+                + kinv2[4] * t_4fe439
+                - t_cf6650;
+            let t_0f0686 = kinv3[4] * t_4fe439
+                + kinv3[5] * t_4429ad
+                + 3.0 * kinv3[0] * d * m * s_th1
+                + kinv3[3] * t_7dea4c
                 - 3.0 * kinv3[1] * d * m * c_th1;
-            let t_a24362 = kinv4[4] * t_4fe439 + kinv4[3] * t_7dea4c + t_2d1987
-                + kinv4[5] * t_4429ad - t_6333c7;
-            let t_2fa976 = kinv5[4] * t_4fe439 + kinv5[5] * t_4429ad
-                + 3.0 * kinv5[0] * d * m * s_th1 + kinv5[3] * t_7dea4c
+            let t_a24362 =
+                kinv4[4] * t_4fe439 + kinv4[3] * t_7dea4c + t_2d1987 + kinv4[5] * t_4429ad
+                    - t_6333c7;
+            let t_2fa976 = kinv5[4] * t_4fe439
+                + kinv5[5] * t_4429ad
+                + 3.0 * kinv5[0] * d * m * s_th1
+                + kinv5[3] * t_7dea4c
                 - 3.0 * kinv5[1] * d * m * c_th1;
-            let t_ab5bc1 = kinv6[5] * t_4429ad + 3.0 * kinv6[0] * d * m * s_th1
-                + kinv6[3] * t_7dea4c + kinv6[4] * t_4fe439
+            let t_ab5bc1 = kinv6[5] * t_4429ad
+                + 3.0 * kinv6[0] * d * m * s_th1
+                + kinv6[3] * t_7dea4c
+                + kinv6[4] * t_4fe439
                 - 3.0 * kinv6[1] * d * m * c_th1;
-            let t_99a5b6 = t_486b2f + kinv[4] * t_5a72ba + kinv[5] * t_26c4c3
-                + kinv[3] * t_4fe439 - 2.0 * kinv[1] * d * m * c_th2;
-            let t_48ddaa = kinv2[4] * t_5a72ba + kinv2[5] * t_26c4c3
-                + 2.0 * kinv2[0] * d * m * s_th2 + kinv2[3] * t_4fe439 - t_8203b4;
-            let t_67721b = kinv3[3] * t_4fe439 + 2.0 * kinv3[0] * d * m * s_th2
-                + kinv3[5] * t_26c4c3 + kinv3[4] * t_5a72ba
+            let t_99a5b6 = t_486b2f + kinv[4] * t_5a72ba + kinv[5] * t_26c4c3 + kinv[3] * t_4fe439
+                - 2.0 * kinv[1] * d * m * c_th2;
+            let t_48ddaa = kinv2[4] * t_5a72ba
+                + kinv2[5] * t_26c4c3
+                + 2.0 * kinv2[0] * d * m * s_th2
+                + kinv2[3] * t_4fe439
+                - t_8203b4;
+            let t_67721b = kinv3[3] * t_4fe439
+                + 2.0 * kinv3[0] * d * m * s_th2
+                + kinv3[5] * t_26c4c3
+                + kinv3[4] * t_5a72ba
                 - 2.0 * kinv3[1] * d * m * c_th2;
-            let t_604b10 = kinv4[3] * t_4fe439 + kinv4[4] * t_5a72ba
-                + kinv4[5] * t_26c4c3 + 2.0 * kinv4[0] * d * m * s_th2
+            let t_604b10 = kinv4[3] * t_4fe439
+                + kinv4[4] * t_5a72ba
+                + kinv4[5] * t_26c4c3
+                + 2.0 * kinv4[0] * d * m * s_th2
                 - 2.0 * kinv4[1] * d * m * c_th2;
-            let t_d6ff66 = kinv5[4] * t_5a72ba + t_7f1d4a + kinv5[3] * t_4fe439
-                + kinv5[5] * t_26c4c3 - t_b70d38;
-            let t_6d2a3f = 2.0 * kinv6[0] * d * m * s_th2 + kinv6[3] * t_4fe439
-                + kinv6[4] * t_5a72ba + kinv6[5] * t_26c4c3
+            let t_d6ff66 =
+                kinv5[4] * t_5a72ba + t_7f1d4a + kinv5[3] * t_4fe439 + kinv5[5] * t_26c4c3
+                    - t_b70d38;
+            let t_6d2a3f = 2.0 * kinv6[0] * d * m * s_th2
+                + kinv6[3] * t_4fe439
+                + kinv6[4] * t_5a72ba
+                + kinv6[5] * t_26c4c3
                 - 2.0 * kinv6[1] * d * m * c_th2;
-            let t_733306 = kinv[4] * t_26c4c3 + kinv[5] * t_6154fb + kinv[3] * t_4429ad
-                + t_b49d55 - kinv[1] * d * m * c_th3;
-            let t_c78c85 = kinv2[4] * t_26c4c3 + kinv2[0] * d * m * s_th3
-                + kinv2[5] * t_6154fb + kinv2[3] * t_4429ad - t_fae3a6;
-            let t_d7b5ff = kinv3[5] * t_6154fb + kinv3[3] * t_4429ad
-                + kinv3[0] * d * m * s_th3 + kinv3[4] * t_26c4c3
+            let t_733306 = kinv[4] * t_26c4c3 + kinv[5] * t_6154fb + kinv[3] * t_4429ad + t_b49d55
+                - kinv[1] * d * m * c_th3;
+            let t_c78c85 = kinv2[4] * t_26c4c3
+                + kinv2[0] * d * m * s_th3
+                + kinv2[5] * t_6154fb
+                + kinv2[3] * t_4429ad
+                - t_fae3a6;
+            let t_d7b5ff = kinv3[5] * t_6154fb
+                + kinv3[3] * t_4429ad
+                + kinv3[0] * d * m * s_th3
+                + kinv3[4] * t_26c4c3
                 - kinv3[1] * d * m * c_th3;
-            let t_c91fe6 = kinv4[3] * t_4429ad + kinv4[4] * t_26c4c3
-                + kinv4[0] * d * m * s_th3 + kinv4[5] * t_6154fb
+            let t_c91fe6 = kinv4[3] * t_4429ad
+                + kinv4[4] * t_26c4c3
+                + kinv4[0] * d * m * s_th3
+                + kinv4[5] * t_6154fb
                 - kinv4[1] * d * m * c_th3;
-            let t_4845a1 = kinv5[0] * d * m * s_th3 + kinv5[4] * t_26c4c3
-                + kinv5[5] * t_6154fb + kinv5[3] * t_4429ad - kinv5[1] * d * m * c_th3;
-            let t_305ffb = kinv6[3] * t_4429ad + t_6f7917 + kinv6[5] * t_6154fb
-                + kinv6[4] * t_26c4c3 - t_7381f5;
+            let t_4845a1 = kinv5[0] * d * m * s_th3
+                + kinv5[4] * t_26c4c3
+                + kinv5[5] * t_6154fb
+                + kinv5[3] * t_4429ad
+                - kinv5[1] * d * m * c_th3;
+            let t_305ffb =
+                kinv6[3] * t_4429ad + t_6f7917 + kinv6[5] * t_6154fb + kinv6[4] * t_26c4c3
+                    - t_7381f5;
             let p_d = rows([
                 [
                     t_6f7917 + t_2d1987 + t_7f1d4a + t_7e77af,
                     t_546550
                         - (2.0 * kinv5[0] * d * m * c_th2
-                            + 3.0 * kinv4[0] * d * m * c_th1 + kinv6[0] * d * m * c_th3),
+                            + 3.0 * kinv4[0] * d * m * c_th1
+                            + kinv6[0] * d * m * c_th3),
                     kinv3[0] * j,
-                    kinv5[0] * t_4fe439 + kinv6[0] * t_4429ad + kinv4[0] * t_7dea4c
-                        + t_7c1f6f - 3.0 * kinv2[0] * d * m * c_th1,
-                    kinv5[0] * t_5a72ba + kinv4[0] * t_4fe439 + t_486b2f
-                        + kinv6[0] * t_26c4c3 - 2.0 * kinv2[0] * d * m * c_th2,
-                    kinv5[0] * t_26c4c3 + kinv6[0] * t_6154fb + kinv4[0] * t_4429ad
-                        + t_b49d55 - kinv2[0] * d * m * c_th3,
+                    kinv5[0] * t_4fe439 + kinv6[0] * t_4429ad + kinv4[0] * t_7dea4c + t_7c1f6f
+                        - 3.0 * kinv2[0] * d * m * c_th1,
+                    kinv5[0] * t_5a72ba + kinv4[0] * t_4fe439 + t_486b2f + kinv6[0] * t_26c4c3
+                        - 2.0 * kinv2[0] * d * m * c_th2,
+                    kinv5[0] * t_26c4c3 + kinv6[0] * t_6154fb + kinv4[0] * t_4429ad + t_b49d55
+                        - kinv2[0] * d * m * c_th3,
                 ],
                 [
-                    t_743a9f + 3.0 * kinv4[1] * d * m * s_th1 + kinv6[1] * d * m * s_th3
+                    t_743a9f
+                        + 3.0 * kinv4[1] * d * m * s_th1
+                        + kinv6[1] * d * m * s_th3
                         + 2.0 * kinv5[1] * d * m * s_th2,
                     t_5d35a6 - (t_b70d38 + t_6333c7 + t_7381f5),
                     kinv3[1] * j,
-                    3.0 * kinv[1] * d * m * s_th1 + kinv4[1] * t_7dea4c
-                        + kinv5[1] * t_4fe439 + kinv6[1] * t_4429ad - t_cf6650,
-                    kinv4[1] * t_4fe439 + kinv6[1] * t_26c4c3
-                        + 2.0 * kinv[1] * d * m * s_th2 + kinv5[1] * t_5a72ba - t_8203b4,
-                    kinv5[1] * t_26c4c3 + kinv6[1] * t_6154fb + kinv[1] * d * m * s_th3
-                        + kinv4[1] * t_4429ad - t_fae3a6,
+                    3.0 * kinv[1] * d * m * s_th1
+                        + kinv4[1] * t_7dea4c
+                        + kinv5[1] * t_4fe439
+                        + kinv6[1] * t_4429ad
+                        - t_cf6650,
+                    kinv4[1] * t_4fe439
+                        + kinv6[1] * t_26c4c3
+                        + 2.0 * kinv[1] * d * m * s_th2
+                        + kinv5[1] * t_5a72ba
+                        - t_8203b4,
+                    kinv5[1] * t_26c4c3
+                        + kinv6[1] * t_6154fb
+                        + kinv[1] * d * m * s_th3
+                        + kinv4[1] * t_4429ad
+                        - t_fae3a6,
                 ],
                 [
-                    3.0 * kinv4[2] * d * m * s_th1 + 4.0 * kinv[2] * m
-                        + 2.0 * kinv5[2] * d * m * s_th2 + kinv6[2] * d * m * s_th3,
+                    3.0 * kinv4[2] * d * m * s_th1
+                        + 4.0 * kinv[2] * m
+                        + 2.0 * kinv5[2] * d * m * s_th2
+                        + kinv6[2] * d * m * s_th3,
                     4.0 * kinv2[2] * m
                         - (3.0 * kinv4[2] * d * m * c_th1
-                            + 2.0 * kinv5[2] * d * m * c_th2 + kinv6[2] * d * m * c_th3),
+                            + 2.0 * kinv5[2] * d * m * c_th2
+                            + kinv6[2] * d * m * c_th3),
                     kinv3[2] * j,
-                    kinv6[2] * t_4429ad + 3.0 * kinv[2] * d * m * s_th1
-                        + kinv5[2] * t_4fe439 + kinv4[2] * t_7dea4c
+                    kinv6[2] * t_4429ad
+                        + 3.0 * kinv[2] * d * m * s_th1
+                        + kinv5[2] * t_4fe439
+                        + kinv4[2] * t_7dea4c
                         - 3.0 * kinv2[2] * d * m * c_th1,
-                    kinv4[2] * t_4fe439 + 2.0 * kinv[2] * d * m * s_th2
-                        + kinv6[2] * t_26c4c3 + kinv5[2] * t_5a72ba
+                    kinv4[2] * t_4fe439
+                        + 2.0 * kinv[2] * d * m * s_th2
+                        + kinv6[2] * t_26c4c3
+                        + kinv5[2] * t_5a72ba
                         - 2.0 * kinv2[2] * d * m * c_th2,
-                    kinv[2] * d * m * s_th3 + kinv6[2] * t_6154fb + kinv5[2] * t_26c4c3
-                        + kinv4[2] * t_4429ad - kinv2[2] * d * m * c_th3,
+                    kinv[2] * d * m * s_th3
+                        + kinv6[2] * t_6154fb
+                        + kinv5[2] * t_26c4c3
+                        + kinv4[2] * t_4429ad
+                        - kinv2[2] * d * m * c_th3,
                 ],
                 [
-                    4.0 * kinv[3] * m + kinv6[3] * d * m * s_th3
-                        + 2.0 * kinv5[3] * d * m * s_th2 + t_fe86f0,
+                    4.0 * kinv[3] * m
+                        + kinv6[3] * d * m * s_th3
+                        + 2.0 * kinv5[3] * d * m * s_th2
+                        + t_fe86f0,
                     4.0 * kinv2[3] * m
-                        - (2.0 * kinv5[3] * d * m * c_th2 + kinv6[3] * d * m * c_th3
-                            + t_517b61),
+                        - (2.0 * kinv5[3] * d * m * c_th2 + kinv6[3] * d * m * c_th3 + t_517b61),
                     kinv3[3] * j,
-                    kinv6[3] * t_4429ad + kinv4[3] * t_7dea4c + kinv5[3] * t_4fe439
-                        + t_641a07 - t_a99aa7,
-                    kinv4[3] * t_4fe439 + 2.0 * kinv[3] * d * m * s_th2
-                        + kinv6[3] * t_26c4c3 + kinv5[3] * t_5a72ba
+                    kinv6[3] * t_4429ad + kinv4[3] * t_7dea4c + kinv5[3] * t_4fe439 + t_641a07
+                        - t_a99aa7,
+                    kinv4[3] * t_4fe439
+                        + 2.0 * kinv[3] * d * m * s_th2
+                        + kinv6[3] * t_26c4c3
+                        + kinv5[3] * t_5a72ba
                         - 2.0 * kinv2[3] * d * m * c_th2,
-                    kinv4[3] * t_4429ad + kinv5[3] * t_26c4c3 + kinv[3] * d * m * s_th3
-                        + kinv6[3] * t_6154fb - kinv2[3] * d * m * c_th3,
+                    kinv4[3] * t_4429ad
+                        + kinv5[3] * t_26c4c3
+                        + kinv[3] * d * m * s_th3
+                        + kinv6[3] * t_6154fb
+                        - kinv2[3] * d * m * c_th3,
                 ],
                 [
-                    t_94c7bd + kinv6[4] * d * m * s_th3 + 3.0 * kinv4[4] * d * m * s_th1
+                    t_94c7bd
+                        + kinv6[4] * d * m * s_th3
+                        + 3.0 * kinv4[4] * d * m * s_th1
                         + 4.0 * kinv[4] * m,
                     4.0 * kinv2[4] * m
-                        - (t_3fc03a + kinv6[4] * d * m * c_th3
-                            + 3.0 * kinv4[4] * d * m * c_th1),
+                        - (t_3fc03a + kinv6[4] * d * m * c_th3 + 3.0 * kinv4[4] * d * m * c_th1),
                     kinv3[4] * j,
-                    kinv6[4] * t_4429ad + kinv5[4] * t_4fe439 + kinv4[4] * t_7dea4c
-                        + 3.0 * kinv[4] * d * m * s_th1 - 3.0 * kinv2[4] * d * m * c_th1,
-                    kinv5[4] * t_5a72ba + kinv4[4] * t_4fe439 + kinv6[4] * t_26c4c3
-                        + t_b2836c - t_0aa547,
-                    kinv6[4] * t_6154fb + kinv4[4] * t_4429ad + kinv5[4] * t_26c4c3
-                        + kinv[4] * d * m * s_th3 - kinv2[4] * d * m * c_th3,
+                    kinv6[4] * t_4429ad
+                        + kinv5[4] * t_4fe439
+                        + kinv4[4] * t_7dea4c
+                        + 3.0 * kinv[4] * d * m * s_th1
+                        - 3.0 * kinv2[4] * d * m * c_th1,
+                    kinv5[4] * t_5a72ba + kinv4[4] * t_4fe439 + kinv6[4] * t_26c4c3 + t_b2836c
+                        - t_0aa547,
+                    kinv6[4] * t_6154fb
+                        + kinv4[4] * t_4429ad
+                        + kinv5[4] * t_26c4c3
+                        + kinv[4] * d * m * s_th3
+                        - kinv2[4] * d * m * c_th3,
                 ],
                 [
-                    3.0 * kinv4[5] * d * m * s_th1 + 4.0 * kinv[5] * m + t_d22ec3
+                    3.0 * kinv4[5] * d * m * s_th1
+                        + 4.0 * kinv[5] * m
+                        + t_d22ec3
                         + 2.0 * kinv5[5] * d * m * s_th2,
                     4.0 * kinv2[5] * m
-                        - (t_666c27 + 3.0 * kinv4[5] * d * m * c_th1
+                        - (t_666c27
+                            + 3.0 * kinv4[5] * d * m * c_th1
                             + 2.0 * kinv5[5] * d * m * c_th2),
                     kinv3[5] * j,
-                    kinv6[5] * t_4429ad + 3.0 * kinv[5] * d * m * s_th1
-                        + kinv4[5] * t_7dea4c + kinv5[5] * t_4fe439
+                    kinv6[5] * t_4429ad
+                        + 3.0 * kinv[5] * d * m * s_th1
+                        + kinv4[5] * t_7dea4c
+                        + kinv5[5] * t_4fe439
                         - 3.0 * kinv2[5] * d * m * c_th1,
-                    2.0 * kinv[5] * d * m * s_th2 + kinv4[5] * t_4fe439
-                        + kinv6[5] * t_26c4c3 + kinv5[5] * t_5a72ba
+                    2.0 * kinv[5] * d * m * s_th2
+                        + kinv4[5] * t_4fe439
+                        + kinv6[5] * t_26c4c3
+                        + kinv5[5] * t_5a72ba
                         - 2.0 * kinv2[5] * d * m * c_th2,
-                    t_d55463 + kinv6[5] * t_6154fb + kinv5[5] * t_26c4c3
-                        + kinv4[5] * t_4429ad - t_1beeae,
+                    t_d55463 + kinv6[5] * t_6154fb + kinv5[5] * t_26c4c3 + kinv4[5] * t_4429ad
+                        - t_1beeae,
                 ],
             ]);
             let p_dstar = rows([
@@ -720,7 +806,14 @@ pub mod ntrailer3 {
                 [t_733306, t_c78c85, t_d7b5ff, t_c91fe6, t_4845a1, t_305ffb],
             ]);
             let p_dstar_perp = rows([
-                [1.0 - t_29b93a, -t_090d6e, -t_0ecf40, -t_3a94fc, -t_261392, -t_94793c],
+                [
+                    1.0 - t_29b93a,
+                    -t_090d6e,
+                    -t_0ecf40,
+                    -t_3a94fc,
+                    -t_261392,
+                    -t_94793c,
+                ],
                 [
                     -t_4620b5,
                     1.0 - (t_5d35a6 - (t_a99aa7 + t_0aa547 + t_1beeae)),
@@ -737,9 +830,30 @@ pub mod ntrailer3 {
                     -(kinv5[2] * j),
                     -(kinv6[2] * j),
                 ],
-                [-t_a4f1f1, -t_8013f6, -t_0f0686, 1.0 - t_a24362, -t_2fa976, -t_ab5bc1],
-                [-t_99a5b6, -t_48ddaa, -t_67721b, -t_604b10, 1.0 - t_d6ff66, -t_6d2a3f],
-                [-t_733306, -t_c78c85, -t_d7b5ff, -t_c91fe6, -t_4845a1, 1.0 - t_305ffb],
+                [
+                    -t_a4f1f1,
+                    -t_8013f6,
+                    -t_0f0686,
+                    1.0 - t_a24362,
+                    -t_2fa976,
+                    -t_ab5bc1,
+                ],
+                [
+                    -t_99a5b6,
+                    -t_48ddaa,
+                    -t_67721b,
+                    -t_604b10,
+                    1.0 - t_d6ff66,
+                    -t_6d2a3f,
+                ],
+                [
+                    -t_733306,
+                    -t_c78c85,
+                    -t_d7b5ff,
+                    -t_c91fe6,
+                    -t_4845a1,
+                    1.0 - t_305ffb,
+                ],
             ]);
             finite(
                 "projections",
@@ -775,8 +889,7 @@ pub mod ntrailer3 {
             let s_th2 = th2.sin();
             let c_th2 = th2.cos();
             let c_th1 = th1.cos();
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1
-                + 2.0 * m * (d * d) * c_th2 * c_th1;
+            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let c_th3 = th3.cos();
             let s_th3 = th3.sin();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
@@ -787,27 +900,22 @@ pub mod ntrailer3 {
             let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_48c1c1 = 2.0 * d * m * s_th2
-                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d
-                    + t_5a72ba * t_3e2f4a / d);
+                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d + t_5a72ba * t_3e2f4a / d);
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_164e76 = 3.0 * d * m * s_th1
-                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d
-                    + s_th1 * t_7dea4c / d);
+                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d + s_th1 * t_7dea4c / d);
             let t_6154fb = j + m * (d * d);
             let t_83fdd4 = d * m * s_th3
-                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d
-                    + t_34285d * t_6154fb / d);
+                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d + t_34285d * t_6154fb / d);
             let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
             let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
             let t_c00ed4 = c_th1 * t_7dea4c / d
-                - (t_4429ad * t_05b94c / d + 3.0 * d * m * c_th1
-                    + t_8a3e25 * t_4fe439 / d);
+                - (t_4429ad * t_05b94c / d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 / d);
             let t_af700c = c_th1 * t_4429ad / d
                 - (t_6154fb * t_05b94c / d + d * m * c_th3 + t_26c4c3 * t_8a3e25 / d);
             let t_3b10d0 = c_th1 * t_4fe439 / d
-                - (t_5a72ba * t_8a3e25 / d + t_26c4c3 * t_05b94c / d
-                    + 2.0 * d * m * c_th2);
+                - (t_5a72ba * t_8a3e25 / d + t_26c4c3 * t_05b94c / d + 2.0 * d * m * c_th2);
             let t_120c3c = 3.0 * m * s_th1 * c_th1;
             let s_th0 = th0.sin();
             let c_th0 = th0.cos();
@@ -817,23 +925,33 @@ pub mod ntrailer3 {
                 rows([
                     [
                         4.0 * m
-                            - (3.0 * m * (s_th1 * s_th1) + t_48c1c1 * t_3e2f4a / d
-                                + s_th1 * t_164e76 / d + m * s_th3 * t_34285d
-                                + 2.0 * m * s_th2 * t_3e2f4a + t_34285d * t_83fdd4 / d),
+                            - (3.0 * m * (s_th1 * s_th1)
+                                + t_48c1c1 * t_3e2f4a / d
+                                + s_th1 * t_164e76 / d
+                                + m * s_th3 * t_34285d
+                                + 2.0 * m * s_th2 * t_3e2f4a
+                                + t_34285d * t_83fdd4 / d),
                         t_120c3c
-                            - (s_th1 * t_c00ed4 / d + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c / d + m * s_th3 * t_05b94c
+                            - (s_th1 * t_c00ed4 / d
+                                + 2.0 * m * s_th2 * t_8a3e25
+                                + t_34285d * t_af700c / d
+                                + m * s_th3 * t_05b94c
                                 + t_3b10d0 * t_3e2f4a / d),
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th3 * t_34285d + 2.0 * m * c_th2 * t_3e2f4a + t_120c3c
+                        m * c_th3 * t_34285d
+                            + 2.0 * m * c_th2 * t_3e2f4a
+                            + t_120c3c
                             + c_th1 * t_164e76 / d
                             - (t_48c1c1 * t_8a3e25 / d + t_83fdd4 * t_05b94c / d),
-                        2.0 * m * c_th2 * t_8a3e25 + c_th1 * t_c00ed4 / d + 4.0 * m
+                        2.0 * m * c_th2 * t_8a3e25
+                            + c_th1 * t_c00ed4 / d
+                            + 4.0 * m
                             + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 / d + 3.0 * m * (c_th1 * c_th1)
+                            - (t_3b10d0 * t_8a3e25 / d
+                                + 3.0 * m * (c_th1 * c_th1)
                                 + t_af700c * t_05b94c / d),
                         0.0,
                         -c_th0,
@@ -846,11 +964,8 @@ pub mod ntrailer3 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x
-                        - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d
-                            + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d + s_th3 * t_34285d / d),
+                    y + s_th1 * c_th1 / d - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
                     s_th0,
                     0.0,
                 ],
@@ -860,27 +975,33 @@ pub mod ntrailer3 {
             let t_847be8 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
             let t_8c063c = -(grad[1] * t_8a3e25 / d + grad[0] * t_3e2f4a / d);
             let t_94bf51 = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
-            let p_d_grad_v = SVector::from([
-                grad[0],
-                grad[1],
-                grad[2],
-                t_847be8,
-                t_8c063c,
-                t_94bf51,
-            ]);
+            let p_d_grad_v =
+                SVector::from([grad[0], grad[1], grad[2], t_847be8, t_8c063c, t_94bf51]);
             let p_dstar_d_v = SVector::from([
-                4.0 * grad[0] * m + 3.0 * d * m * s_th1 * t_847be8
-                    + d * m * s_th3 * t_94bf51 + 2.0 * d * m * s_th2 * t_8c063c,
+                4.0 * grad[0] * m
+                    + 3.0 * d * m * s_th1 * t_847be8
+                    + d * m * s_th3 * t_94bf51
+                    + 2.0 * d * m * s_th2 * t_8c063c,
                 4.0 * grad[1] * m
-                    - (2.0 * d * m * c_th2 * t_8c063c + 3.0 * d * m * c_th1 * t_847be8
+                    - (2.0 * d * m * c_th2 * t_8c063c
+                        + 3.0 * d * m * c_th1 * t_847be8
                         + d * m * c_th3 * t_94bf51),
                 grad[2] * j,
-                t_4429ad * t_94bf51 + t_847be8 * t_7dea4c + 3.0 * grad[0] * d * m * s_th1
-                    + t_8c063c * t_4fe439 - 3.0 * grad[1] * d * m * c_th1,
-                t_5a72ba * t_8c063c + t_94bf51 * t_26c4c3 + t_847be8 * t_4fe439
-                    + 2.0 * grad[0] * d * m * s_th2 - 2.0 * grad[1] * d * m * c_th2,
-                t_4429ad * t_847be8 + t_26c4c3 * t_8c063c + grad[0] * d * m * s_th3
-                    + t_6154fb * t_94bf51 - grad[1] * d * m * c_th3,
+                t_4429ad * t_94bf51
+                    + t_847be8 * t_7dea4c
+                    + 3.0 * grad[0] * d * m * s_th1
+                    + t_8c063c * t_4fe439
+                    - 3.0 * grad[1] * d * m * c_th1,
+                t_5a72ba * t_8c063c
+                    + t_94bf51 * t_26c4c3
+                    + t_847be8 * t_4fe439
+                    + 2.0 * grad[0] * d * m * s_th2
+                    - 2.0 * grad[1] * d * m * c_th2,
+                t_4429ad * t_847be8
+                    + t_26c4c3 * t_8c063c
+                    + grad[0] * d * m * s_th3
+                    + t_6154fb * t_94bf51
+                    - grad[1] * d * m * c_th3,
             ]);
             finite(
                 "projected_gradient",
@@ -929,8 +1050,7 @@ pub mod ntrailer3 {
             let c_th3 = th3.cos();
             let c_th0 = th0.cos();
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1
-                + 2.0 * m * (d * d) * c_th2 * c_th1;
+            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
@@ -1008,18 +1128,11 @@ pub mod ntrailer3 {
                     ],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                    [s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [
-                        s_th3,
-                        -c_th3,
-                        0.0,
-                        t_4769e0,
-                        t_640e53,
-                        t_4d84ee,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
+                        s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0, 0.0, 0.0,
+                    ],
+                    [
+                        s_th3, -c_th3, 0.0, t_4769e0, t_640e53, t_4d84ee, 0.0, 0.0, 0.0, 0.0,
                     ],
                 ]),
                 "KKT",
@@ -1084,7 +1197,14 @@ pub mod ntrailer3 {
                         t_5a72ba,
                         t_26c4c3,
                     ],
-                    [t_f4bf88, -(d * m * c_th3), 0.0, t_4429ad, t_26c4c3, t_6154fb],
+                    [
+                        t_f4bf88,
+                        -(d * m * c_th3),
+                        0.0,
+                        t_4429ad,
+                        t_26c4c3,
+                        t_6154fb,
+                    ],
                 ]),
                 "metric",
             )?;
@@ -1095,14 +1215,18 @@ pub mod ntrailer3 {
             let ginv5 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 1.0, 0.0], "metric")?;
             let ginv6 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 0.0, 1.0], "metric")?;
 
-            let t_81ffbb = kinv4[5] * d * m * s_th3 + 2.0 * kinv4[4] * d * m * s_th2
-                + 4.0 * kinv4[0] * m + 3.0 * kinv4[3] * d * m * s_th1;
+            let t_81ffbb = kinv4[5] * d * m * s_th3
+                + 2.0 * kinv4[4] * d * m * s_th2
+                + 4.0 * kinv4[0] * m
+                + 3.0 * kinv4[3] * d * m * s_th1;
             let t_1f9eb7 = m * (d * d) * s_th3 * c_th1;
             let t_58bffc = m * (d * d) * c_th3 * s_th1;
             let t_0cda1d = 2.0 * m * (d * d) * s_th1 * c_th2;
             let t_24fb88 = 2.0 * m * (d * d) * s_th2 * c_th1;
-            let t_92e696 = 3.0 * d * m * dy * s_th1 + dth3 * (t_1f9eb7 - t_58bffc)
-                + dth2 * (t_24fb88 - t_0cda1d) + 3.0 * d * m * dx * c_th1;
+            let t_92e696 = 3.0 * d * m * dy * s_th1
+                + dth3 * (t_1f9eb7 - t_58bffc)
+                + dth2 * (t_24fb88 - t_0cda1d)
+                + 3.0 * d * m * dx * c_th1;
             let t_52ec40 = 3.0 * ginv[0] * d * m * dth1 * c_th1
                 + 3.0 * ginv[1] * d * m * dth1 * s_th1
                 + ginv[5] * dth1 * (t_1f9eb7 - t_58bffc)
@@ -1110,25 +1234,36 @@ pub mod ntrailer3 {
                 + ginv[4] * dth1 * (t_24fb88 - t_0cda1d);
             let t_029d97 = m * (d * d) * s_th2 * c_th3;
             let t_a9aadf = m * (d * d) * s_th3 * c_th2;
-            let t_fcf813 = d * m * dx * c_th3 + dth2 * (t_029d97 - t_a9aadf)
-                + dth1 * (t_58bffc - t_1f9eb7) + d * m * dy * s_th3;
+            let t_fcf813 = d * m * dx * c_th3
+                + dth2 * (t_029d97 - t_a9aadf)
+                + dth1 * (t_58bffc - t_1f9eb7)
+                + d * m * dy * s_th3;
             let t_31224e = 0.5 * ginv[5] * (t_fcf813 - t_fcf813)
-                + ginv[1] * d * m * dth3 * s_th3 + ginv[0] * d * m * dth3 * c_th3
+                + ginv[1] * d * m * dth3 * s_th3
+                + ginv[0] * d * m * dth3 * c_th3
                 + ginv[3] * dth3 * (t_58bffc - t_1f9eb7)
                 + ginv[4] * dth3 * (t_029d97 - t_a9aadf);
-            let t_62133f = kinv6[5] * d * m * s_th3 + 3.0 * kinv6[3] * d * m * s_th1
-                + 2.0 * kinv6[4] * d * m * s_th2 + 4.0 * kinv6[0] * m;
-            let t_bfdbca = 2.0 * d * m * dy * s_th2 + 2.0 * d * m * dx * c_th2
-                + dth3 * (t_a9aadf - t_029d97) + dth1 * (t_0cda1d - t_24fb88);
+            let t_62133f = kinv6[5] * d * m * s_th3
+                + 3.0 * kinv6[3] * d * m * s_th1
+                + 2.0 * kinv6[4] * d * m * s_th2
+                + 4.0 * kinv6[0] * m;
+            let t_bfdbca = 2.0 * d * m * dy * s_th2
+                + 2.0 * d * m * dx * c_th2
+                + dth3 * (t_a9aadf - t_029d97)
+                + dth1 * (t_0cda1d - t_24fb88);
             let t_566820 = ginv[3] * dth2 * (t_0cda1d - t_24fb88)
                 + 2.0 * ginv[1] * d * m * dth2 * s_th2
                 + 0.5 * ginv[4] * (t_bfdbca - t_bfdbca)
                 + 2.0 * ginv[0] * d * m * dth2 * c_th2
                 + ginv[5] * dth2 * (t_a9aadf - t_029d97);
-            let t_e79b0c = kinv5[5] * d * m * s_th3 + 2.0 * kinv5[4] * d * m * s_th2
-                + 4.0 * kinv5[0] * m + 3.0 * kinv5[3] * d * m * s_th1;
-            let t_2909ba = kinv5[7] * dth1 * c_th1 + kinv5[9] * dth3 * c_th3
-                + kinv5[8] * dth2 * c_th2 + kinv5[6] * dth0 * c_th0;
+            let t_e79b0c = kinv5[5] * d * m * s_th3
+                + 2.0 * kinv5[4] * d * m * s_th2
+                + 4.0 * kinv5[0] * m
+                + 3.0 * kinv5[3] * d * m * s_th1;
+            let t_2909ba = kinv5[7] * dth1 * c_th1
+                + kinv5[9] * dth3 * c_th3
+                + kinv5[8] * dth2 * c_th2
+                + kinv5[6] * dth0 * c_th0;
             let t_606f6c = d * c_th3 * s_th1;
             let t_51278f = d * s_th3 * c_th1;
             let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
@@ -1140,153 +1275,251 @@ pub mod ntrailer3 {
             let t_818504 = d * s_th3 * c_th2;
             let t_c58a11 = d * s_th2 * c_th3;
             let t_2e4019 = dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11);
-            let t_5803ed = kinv5[4] * t_2e4019 + kinv4[4] * t_9b409f
-                + kinv[4] * dth3 * c_th3 + kinv2[4] * dth3 * s_th3;
+            let t_5803ed = kinv5[4] * t_2e4019
+                + kinv4[4] * t_9b409f
+                + kinv[4] * dth3 * c_th3
+                + kinv2[4] * dth3 * s_th3;
             let t_07c679 = dth3 * (t_58bffc - t_1f9eb7) + dth1 * (t_1f9eb7 - t_58bffc);
             let t_d99cc2 = dth2 * (t_0cda1d - t_24fb88) + dth1 * (t_24fb88 - t_0cda1d);
-            let t_f214fd = 3.0 * kinv[4] * d * m * dth1 * c_th1 + kinv6[4] * t_07c679
-                + kinv5[4] * t_d99cc2 + 3.0 * kinv2[4] * d * m * dth1 * s_th1;
+            let t_f214fd = 3.0 * kinv[4] * d * m * dth1 * c_th1
+                + kinv6[4] * t_07c679
+                + kinv5[4] * t_d99cc2
+                + 3.0 * kinv2[4] * d * m * dth1 * s_th1;
             let t_8a6949 = kinv2[4] * dth0 * s_th0 + kinv[4] * dth0 * c_th0;
             let t_be8a80 = 2.0 * kinv2[4] * d * m * dth2 * s_th2;
             let t_01cf70 = 2.0 * kinv[4] * d * m * dth2 * c_th2;
             let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
-            let t_273e4c = t_be8a80 + kinv4[4] * t_d99cc2 + t_01cf70
-                + kinv6[4] * t_7e4733;
+            let t_273e4c = t_be8a80 + kinv4[4] * t_d99cc2 + t_01cf70 + kinv6[4] * t_7e4733;
             let t_f4962f = 2.0 * kinv5[4] * d * m * dth2 * s_th2;
-            let t_07ef77 = t_f4962f + 3.0 * kinv4[4] * d * m * dth1 * s_th1
-                + kinv6[4] * d * m * dth3 * s_th3;
-            let t_125b85 = kinv5[8] * dth2 * s_th2 + kinv5[9] * dth3 * s_th3
-                + kinv5[6] * dth0 * s_th0 + kinv5[7] * dth1 * s_th1;
+            let t_07ef77 =
+                t_f4962f + 3.0 * kinv4[4] * d * m * dth1 * s_th1 + kinv6[4] * d * m * dth3 * s_th3;
+            let t_125b85 = kinv5[8] * dth2 * s_th2
+                + kinv5[9] * dth3 * s_th3
+                + kinv5[6] * dth0 * s_th0
+                + kinv5[7] * dth1 * s_th1;
             let t_af9f17 = 2.0 * kinv5[4] * d * m * dth2 * c_th2;
-            let t_a752d0 = kinv6[4] * d * m * dth3 * c_th3 + t_af9f17
-                + 3.0 * kinv4[4] * d * m * dth1 * c_th1;
-            let t_daf305 = kinv[4] * dth2 * c_th2 + kinv2[4] * dth2 * s_th2
-                + kinv4[4] * t_9c1276;
-            let t_bc56af = kinv4[4] * t_07c679 + kinv2[4] * d * m * dth3 * s_th3
-                + kinv5[4] * t_7e4733 + kinv[4] * d * m * dth3 * c_th3;
-            let t_b83ed8 = kinv[0] * t_2909ba + kinv[3] * t_120334 + kinv[7] * t_8bd8e2
-                + kinv[9] * t_5803ed + kinv[3] * t_f214fd + kinv[6] * t_8a6949
-                + kinv[4] * t_273e4c + kinv5[9] * kinv[4] * t_2e4019 + kinv[1] * t_07ef77
-                + kinv[1] * t_125b85 + kinv[0] * t_a752d0 + kinv[8] * t_daf305
+            let t_a752d0 =
+                kinv6[4] * d * m * dth3 * c_th3 + t_af9f17 + 3.0 * kinv4[4] * d * m * dth1 * c_th1;
+            let t_daf305 = kinv[4] * dth2 * c_th2 + kinv2[4] * dth2 * s_th2 + kinv4[4] * t_9c1276;
+            let t_bc56af = kinv4[4] * t_07c679
+                + kinv2[4] * d * m * dth3 * s_th3
+                + kinv5[4] * t_7e4733
+                + kinv[4] * d * m * dth3 * c_th3;
+            let t_b83ed8 = kinv[0] * t_2909ba
+                + kinv[3] * t_120334
+                + kinv[7] * t_8bd8e2
+                + kinv[9] * t_5803ed
+                + kinv[3] * t_f214fd
+                + kinv[6] * t_8a6949
+                + kinv[4] * t_273e4c
+                + kinv5[9] * kinv[4] * t_2e4019
+                + kinv[1] * t_07ef77
+                + kinv[1] * t_125b85
+                + kinv[0] * t_a752d0
+                + kinv[8] * t_daf305
                 + kinv[5] * t_bc56af;
             let t_5b6e22 = kinv2[0] * dth0 * s_th0 + kinv[0] * dth0 * c_th0;
-            let t_266642 = kinv[8] * dth2 * c_th2 + kinv[6] * dth0 * c_th0
-                + kinv[7] * dth1 * c_th1 + kinv[9] * dth3 * c_th3;
+            let t_266642 = kinv[8] * dth2 * c_th2
+                + kinv[6] * dth0 * c_th0
+                + kinv[7] * dth1 * c_th1
+                + kinv[9] * dth3 * c_th3;
             let t_cb63ea = kinv[0] * d * m * dth3 * c_th3;
-            let t_f52df8 = kinv5[0] * t_7e4733 + kinv2[0] * d * m * dth3 * s_th3
-                + kinv4[0] * t_07c679 + t_cb63ea;
-            let t_bbe190 = kinv[7] * dth1 * s_th1 + kinv[6] * dth0 * s_th0
-                + kinv[9] * dth3 * s_th3 + kinv[8] * dth2 * s_th2;
-            let t_c2c373 = kinv4[0] * t_9c1276 + kinv[0] * dth2 * c_th2
-                + kinv2[0] * dth2 * s_th2;
+            let t_f52df8 = kinv5[0] * t_7e4733
+                + kinv2[0] * d * m * dth3 * s_th3
+                + kinv4[0] * t_07c679
+                + t_cb63ea;
+            let t_bbe190 = kinv[7] * dth1 * s_th1
+                + kinv[6] * dth0 * s_th0
+                + kinv[9] * dth3 * s_th3
+                + kinv[8] * dth2 * s_th2;
+            let t_c2c373 = kinv4[0] * t_9c1276 + kinv[0] * dth2 * c_th2 + kinv2[0] * dth2 * s_th2;
             let t_a49563 = 2.0 * kinv[0] * d * m * dth2 * c_th2;
-            let t_d4b656 = t_a49563 + kinv4[0] * t_d99cc2
-                + 2.0 * kinv2[0] * d * m * dth2 * s_th2 + kinv6[0] * t_7e4733;
+            let t_d4b656 = t_a49563
+                + kinv4[0] * t_d99cc2
+                + 2.0 * kinv2[0] * d * m * dth2 * s_th2
+                + kinv6[0] * t_7e4733;
             let t_52daaf = 3.0 * kinv[0] * d * m * dth1 * c_th1;
-            let t_10f598 = kinv5[0] * t_d99cc2 + kinv6[0] * t_07c679 + t_52daaf
+            let t_10f598 = kinv5[0] * t_d99cc2
+                + kinv6[0] * t_07c679
+                + t_52daaf
                 + 3.0 * kinv2[0] * d * m * dth1 * s_th1;
             let t_ae3ce8 = 3.0 * kinv4[0] * d * m * dth1 * s_th1
                 + kinv6[0] * d * m * dth3 * s_th3
                 + 2.0 * kinv5[0] * d * m * dth2 * s_th2;
-            let t_db0bb9 = kinv2[0] * dth3 * s_th3 + kinv4[0] * t_9b409f
-                + kinv[0] * dth3 * c_th3 + kinv5[0] * t_2e4019;
+            let t_db0bb9 = kinv2[0] * dth3 * s_th3
+                + kinv4[0] * t_9b409f
+                + kinv[0] * dth3 * c_th3
+                + kinv5[0] * t_2e4019;
             let t_936f79 = kinv[0] * dth1 * c_th1 + kinv2[0] * dth1 * s_th1;
             let t_012008 = kinv[9] * t_9b409f + kinv[8] * t_9c1276;
             let t_9e535f = 3.0 * kinv4[0] * d * m * dth1 * c_th1;
             let t_1c1314 = kinv6[0] * d * m * dth3 * c_th3;
             let t_8c33d7 = 2.0 * kinv5[0] * d * m * dth2 * c_th2;
             let t_b99b28 = t_9e535f + t_1c1314 + t_8c33d7;
-            let t_a8bca5 = kinv[6] * t_5b6e22 + kinv[0] * t_266642 + kinv[5] * t_f52df8
-                + kinv[1] * t_bbe190 + kinv[8] * t_c2c373 + kinv[4] * t_d4b656
-                + kinv[3] * t_10f598 + kinv[4] * kinv[9] * t_2e4019 + kinv[1] * t_ae3ce8
-                + kinv[9] * t_db0bb9 + kinv[7] * t_936f79 + kinv[3] * t_012008
+            let t_a8bca5 = kinv[6] * t_5b6e22
+                + kinv[0] * t_266642
+                + kinv[5] * t_f52df8
+                + kinv[1] * t_bbe190
+                + kinv[8] * t_c2c373
+                + kinv[4] * t_d4b656
+                + kinv[3] * t_10f598
+                + kinv[4] * kinv[9] * t_2e4019
+                + kinv[1] * t_ae3ce8
+                + kinv[9] * t_db0bb9
+                + kinv[7] * t_936f79
+                + kinv[3] * t_012008
                 + kinv[0] * t_b99b28;
-            let t_723519 = kinv4[9] * dth3 * c_th3 + kinv4[7] * dth1 * c_th1
-                + kinv4[8] * dth2 * c_th2 + kinv4[6] * dth0 * c_th0;
+            let t_723519 = kinv4[9] * dth3 * c_th3
+                + kinv4[7] * dth1 * c_th1
+                + kinv4[8] * dth2 * c_th2
+                + kinv4[6] * dth0 * c_th0;
             let t_09b896 = kinv2[3] * dth1 * s_th1 + kinv[3] * dth1 * c_th1;
-            let t_66ca80 = kinv[3] * dth2 * c_th2 + kinv4[3] * t_9c1276
-                + kinv2[3] * dth2 * s_th2;
-            let t_3edb16 = kinv4[7] * dth1 * s_th1 + kinv4[9] * dth3 * s_th3
-                + kinv4[8] * dth2 * s_th2 + kinv4[6] * dth0 * s_th0;
+            let t_66ca80 = kinv[3] * dth2 * c_th2 + kinv4[3] * t_9c1276 + kinv2[3] * dth2 * s_th2;
+            let t_3edb16 = kinv4[7] * dth1 * s_th1
+                + kinv4[9] * dth3 * s_th3
+                + kinv4[8] * dth2 * s_th2
+                + kinv4[6] * dth0 * s_th0;
             let t_f63fd6 = kinv4[9] * t_9b409f + kinv4[8] * t_9c1276;
             let t_9df882 = 3.0 * kinv4[3] * d * m * dth1 * c_th1;
-            let t_dd54c6 = 2.0 * kinv5[3] * d * m * dth2 * c_th2
-                + kinv6[3] * d * m * dth3 * c_th3 + t_9df882;
+            let t_dd54c6 =
+                2.0 * kinv5[3] * d * m * dth2 * c_th2 + kinv6[3] * d * m * dth3 * c_th3 + t_9df882;
             let t_935c5e = 3.0 * kinv2[3] * d * m * dth1 * s_th1;
             let t_6209f6 = 3.0 * kinv[3] * d * m * dth1 * c_th1;
-            let t_9326de = kinv5[3] * t_d99cc2 + t_935c5e + t_6209f6
-                + kinv6[3] * t_07c679;
-            let t_8aa27e = kinv5[3] * t_2e4019 + kinv2[3] * dth3 * s_th3
-                + kinv4[3] * t_9b409f + kinv[3] * dth3 * c_th3;
-            let t_1f9117 = kinv2[3] * d * m * dth3 * s_th3 + kinv4[3] * t_07c679
-                + kinv[3] * d * m * dth3 * c_th3 + kinv5[3] * t_7e4733;
+            let t_9326de = kinv5[3] * t_d99cc2 + t_935c5e + t_6209f6 + kinv6[3] * t_07c679;
+            let t_8aa27e = kinv5[3] * t_2e4019
+                + kinv2[3] * dth3 * s_th3
+                + kinv4[3] * t_9b409f
+                + kinv[3] * dth3 * c_th3;
+            let t_1f9117 = kinv2[3] * d * m * dth3 * s_th3
+                + kinv4[3] * t_07c679
+                + kinv[3] * d * m * dth3 * c_th3
+                + kinv5[3] * t_7e4733;
             let t_28cfaa = 3.0 * kinv4[3] * d * m * dth1 * s_th1;
-            let t_7a9471 = t_28cfaa + 2.0 * kinv5[3] * d * m * dth2 * s_th2
-                + kinv6[3] * d * m * dth3 * s_th3;
-            let t_ecaad6 = kinv6[3] * t_7e4733 + 2.0 * kinv2[3] * d * m * dth2 * s_th2
-                + 2.0 * kinv[3] * d * m * dth2 * c_th2 + kinv4[3] * t_d99cc2;
+            let t_7a9471 =
+                t_28cfaa + 2.0 * kinv5[3] * d * m * dth2 * s_th2 + kinv6[3] * d * m * dth3 * s_th3;
+            let t_ecaad6 = kinv6[3] * t_7e4733
+                + 2.0 * kinv2[3] * d * m * dth2 * s_th2
+                + 2.0 * kinv[3] * d * m * dth2 * c_th2
+                + kinv4[3] * t_d99cc2;
             let t_1dc214 = kinv[3] * dth0 * c_th0 + kinv2[3] * dth0 * s_th0;
-            let t_b063c5 = kinv4[9] * kinv[4] * t_2e4019 + kinv[0] * t_723519
-                + kinv[7] * t_09b896 + kinv[8] * t_66ca80 + kinv[1] * t_3edb16
-                + kinv[3] * t_f63fd6 + kinv[0] * t_dd54c6 + kinv[3] * t_9326de
-                + kinv[9] * t_8aa27e + kinv[5] * t_1f9117 + kinv[1] * t_7a9471
-                + kinv[4] * t_ecaad6 + kinv[6] * t_1dc214;
+            let t_b063c5 = kinv4[9] * kinv[4] * t_2e4019
+                + kinv[0] * t_723519
+                + kinv[7] * t_09b896
+                + kinv[8] * t_66ca80
+                + kinv[1] * t_3edb16
+                + kinv[3] * t_f63fd6
+                + kinv[0] * t_dd54c6
+                + kinv[3] * t_9326de
+                + kinv[9] * t_8aa27e
+                + kinv[5] * t_1f9117
+                + kinv[1] * t_7a9471
+                + kinv[4] * t_ecaad6
+                + kinv[6] * t_1dc214;
             let t_68a29d = kinv2[5] * dth1 * s_th1 + kinv[5] * dth1 * c_th1;
             let t_1e2d59 = 2.0 * kinv[5] * d * m * dth2 * c_th2
-                + 2.0 * kinv2[5] * d * m * dth2 * s_th2 + kinv4[5] * t_d99cc2
+                + 2.0 * kinv2[5] * d * m * dth2 * s_th2
+                + kinv4[5] * t_d99cc2
                 + kinv6[5] * t_7e4733;
             let t_94a8e4 = kinv2[5] * d * m * dth3 * s_th3;
             let t_816823 = kinv[5] * d * m * dth3 * c_th3;
-            let t_2f9de5 = kinv5[5] * t_7e4733 + t_94a8e4 + kinv4[5] * t_07c679
-                + t_816823;
-            let t_83e772 = kinv6[9] * dth3 * c_th3 + kinv6[8] * dth2 * c_th2
-                + kinv6[7] * dth1 * c_th1 + kinv6[6] * dth0 * c_th0;
+            let t_2f9de5 = kinv5[5] * t_7e4733 + t_94a8e4 + kinv4[5] * t_07c679 + t_816823;
+            let t_83e772 = kinv6[9] * dth3 * c_th3
+                + kinv6[8] * dth2 * c_th2
+                + kinv6[7] * dth1 * c_th1
+                + kinv6[6] * dth0 * c_th0;
             let t_c821c4 = kinv6[5] * d * m * dth3 * c_th3;
             let t_7ba6df = 2.0 * kinv5[5] * d * m * dth2 * c_th2
-                + 3.0 * kinv4[5] * d * m * dth1 * c_th1 + t_c821c4;
-            let t_68e539 = kinv5[5] * t_2e4019 + kinv4[5] * t_9b409f
-                + kinv2[5] * dth3 * s_th3 + kinv[5] * dth3 * c_th3;
+                + 3.0 * kinv4[5] * d * m * dth1 * c_th1
+                + t_c821c4;
+            let t_68e539 = kinv5[5] * t_2e4019
+                + kinv4[5] * t_9b409f
+                + kinv2[5] * dth3 * s_th3
+                + kinv[5] * dth3 * c_th3;
             let t_7780c6 = kinv6[8] * t_9c1276 + kinv6[9] * t_9b409f;
-            let t_67e526 = 3.0 * kinv2[5] * d * m * dth1 * s_th1 + kinv5[5] * t_d99cc2
-                + kinv6[5] * t_07c679 + 3.0 * kinv[5] * d * m * dth1 * c_th1;
+            let t_67e526 = 3.0 * kinv2[5] * d * m * dth1 * s_th1
+                + kinv5[5] * t_d99cc2
+                + kinv6[5] * t_07c679
+                + 3.0 * kinv[5] * d * m * dth1 * c_th1;
             let t_7c5a25 = kinv2[5] * dth0 * s_th0 + kinv[5] * dth0 * c_th0;
             let t_273e51 = kinv6[5] * d * m * dth3 * s_th3;
-            let t_dc23d1 = t_273e51 + 2.0 * kinv5[5] * d * m * dth2 * s_th2
+            let t_dc23d1 = t_273e51
+                + 2.0 * kinv5[5] * d * m * dth2 * s_th2
                 + 3.0 * kinv4[5] * d * m * dth1 * s_th1;
-            let t_1369a8 = kinv6[7] * dth1 * s_th1 + kinv6[6] * dth0 * s_th0
-                + kinv6[9] * dth3 * s_th3 + kinv6[8] * dth2 * s_th2;
-            let t_c78561 = kinv[5] * dth2 * c_th2 + kinv2[5] * dth2 * s_th2
-                + kinv4[5] * t_9c1276;
-            let t_b60b39 = kinv6[9] * kinv[4] * t_2e4019 + kinv[7] * t_68a29d
-                + kinv[4] * t_1e2d59 + kinv[5] * t_2f9de5 + kinv[0] * t_83e772
-                + kinv[0] * t_7ba6df + kinv[9] * t_68e539 + kinv[3] * t_7780c6
-                + kinv[3] * t_67e526 + kinv[6] * t_7c5a25 + kinv[1] * t_dc23d1
-                + kinv[1] * t_1369a8 + kinv[8] * t_c78561;
+            let t_1369a8 = kinv6[7] * dth1 * s_th1
+                + kinv6[6] * dth0 * s_th0
+                + kinv6[9] * dth3 * s_th3
+                + kinv6[8] * dth2 * s_th2;
+            let t_c78561 = kinv[5] * dth2 * c_th2 + kinv2[5] * dth2 * s_th2 + kinv4[5] * t_9c1276;
+            let t_b60b39 = kinv6[9] * kinv[4] * t_2e4019
+                + kinv[7] * t_68a29d
+                + kinv[4] * t_1e2d59
+                + kinv[5] * t_2f9de5
+                + kinv[0] * t_83e772
+                + kinv[0] * t_7ba6df
+                + kinv[9] * t_68e539
+                + kinv[3] * t_7780c6
+                + kinv[3] * t_67e526
+                + kinv[6] * t_7c5a25
+                + kinv[1] * t_dc23d1
+                + kinv[1] * t_1369a8
+                + kinv[8] * t_c78561;
             let t_42e407 = ginv2[1] * d * m * dth3 * s_th3
                 + ginv2[3] * dth3 * (t_58bffc - t_1f9eb7)
                 + 0.5 * ginv2[5] * (t_fcf813 - t_fcf813)
                 + ginv2[0] * d * m * dth3 * c_th3
                 + ginv2[4] * dth3 * (t_029d97 - t_a9aadf);
-            let t_f19e96 = kinv2[4] * kinv5[9] * t_2e4019 + kinv2[0] * t_a752d0
-                + kinv2[3] * t_f214fd + kinv2[9] * t_5803ed + kinv2[8] * t_daf305
-                + kinv2[7] * t_8bd8e2 + kinv2[1] * t_125b85 + kinv2[3] * t_120334
-                + kinv2[0] * t_2909ba + kinv2[4] * t_273e4c + kinv2[1] * t_07ef77
-                + kinv2[6] * t_8a6949 + kinv2[5] * t_bc56af;
-            let t_dcb654 = kinv2[4] * kinv[9] * t_2e4019 + kinv2[3] * t_012008
-                + kinv2[9] * t_db0bb9 + kinv2[3] * t_10f598 + kinv2[1] * t_bbe190
-                + kinv2[6] * t_5b6e22 + kinv2[0] * t_b99b28 + kinv2[4] * t_d4b656
-                + kinv2[5] * t_f52df8 + kinv2[8] * t_c2c373 + kinv2[1] * t_ae3ce8
-                + kinv2[0] * t_266642 + kinv2[7] * t_936f79;
-            let t_7c0035 = kinv2[4] * kinv4[9] * t_2e4019 + kinv2[1] * t_7a9471
-                + kinv2[6] * t_1dc214 + kinv2[4] * t_ecaad6 + kinv2[7] * t_09b896
-                + kinv2[0] * t_723519 + kinv2[3] * t_f63fd6 + kinv2[0] * t_dd54c6
-                + kinv2[1] * t_3edb16 + kinv2[5] * t_1f9117 + kinv2[9] * t_8aa27e
-                + kinv2[3] * t_9326de + kinv2[8] * t_66ca80;
-            let t_f75dc2 = kinv2[4] * t_1e2d59 + kinv2[0] * t_83e772
-                + kinv2[6] * t_7c5a25 + kinv2[5] * t_2f9de5 + kinv2[3] * t_7780c6
-                + kinv2[8] * t_c78561 + kinv2[7] * t_68a29d + kinv2[1] * t_dc23d1
-                + kinv2[3] * t_67e526 + kinv2[9] * t_68e539 + kinv2[1] * t_1369a8
-                + kinv2[0] * t_7ba6df + kinv2[4] * kinv6[9] * t_2e4019;
+            let t_f19e96 = kinv2[4] * kinv5[9] * t_2e4019
+                + kinv2[0] * t_a752d0
+                + kinv2[3] * t_f214fd
+                + kinv2[9] * t_5803ed
+                + kinv2[8] * t_daf305
+                + kinv2[7] * t_8bd8e2
+                + kinv2[1] * t_125b85
+                + kinv2[3] * t_120334
+                + kinv2[0] * t_2909ba
+                + kinv2[4] * t_273e4c
+                + kinv2[1] * t_07ef77
+                + kinv2[6] * t_8a6949
+                + kinv2[5] * t_bc56af;
+            let t_dcb654 = kinv2[4] * kinv[9] * t_2e4019
+                + kinv2[3] * t_012008
+                + kinv2[9] * t_db0bb9
+                + kinv2[3] * t_10f598
+                + kinv2[1] * t_bbe190
+                + kinv2[6] * t_5b6e22
+                + kinv2[0] * t_b99b28
+                + kinv2[4] * t_d4b656
+                + kinv2[5] * t_f52df8
+                + kinv2[8] * t_c2c373
+                + kinv2[1] * t_ae3ce8
+                + kinv2[0] * t_266642
+                + kinv2[7] * t_936f79;
+            let t_7c0035 = kinv2[4] * kinv4[9] * t_2e4019
+                + kinv2[1] * t_7a9471
+                + kinv2[6] * t_1dc214
+                + kinv2[4] * t_ecaad6
+                + kinv2[7] * t_09b896
+                + kinv2[0] * t_723519
+                + kinv2[3] * t_f63fd6
+                + kinv2[0] * t_dd54c6
+                + kinv2[1] * t_3edb16
+                + kinv2[5] * t_1f9117
+                + kinv2[9] * t_8aa27e
+                + kinv2[3] * t_9326de
+                + kinv2[8] * t_66ca80;
+            let t_f75dc2 = kinv2[4] * t_1e2d59
+                + kinv2[0] * t_83e772
+                + kinv2[6] * t_7c5a25
+                + kinv2[5] * t_2f9de5
+                + kinv2[3] * t_7780c6
+                + kinv2[8] * t_c78561
+                + kinv2[7] * t_68a29d
+                + kinv2[1] * t_dc23d1
+                + kinv2[3] * t_67e526
+                + kinv2[9] * t_68e539
+                + kinv2[1] * t_1369a8
+                + kinv2[0] * t_7ba6df
+                + kinv2[4] * kinv6[9] * t_2e4019;
             let t_d0ef01 = ginv2[4] * dth1 * (t_24fb88 - t_0cda1d)
                 + 0.5 * ginv2[3] * (t_92e696 - t_92e696)
                 + ginv2[5] * dth1 * (t_1f9eb7 - t_58bffc)
@@ -1297,26 +1530,58 @@ pub mod ntrailer3 {
                 + ginv2[3] * dth2 * (t_0cda1d - t_24fb88)
                 + 2.0 * ginv2[1] * d * m * dth2 * s_th2
                 + ginv2[5] * dth2 * (t_a9aadf - t_029d97);
-            let t_28e16a = kinv3[0] * t_dd54c6 + kinv3[3] * t_9326de
-                + kinv3[4] * t_ecaad6 + kinv3[8] * t_66ca80 + kinv3[0] * t_723519
-                + kinv3[7] * t_09b896 + kinv3[9] * t_8aa27e + kinv3[5] * t_1f9117
-                + kinv3[3] * t_f63fd6 + kinv3[4] * kinv4[9] * t_2e4019
-                + kinv3[1] * t_7a9471 + kinv3[1] * t_3edb16 + kinv3[6] * t_1dc214;
-            let t_85493e = kinv3[5] * t_2f9de5 + kinv3[1] * t_1369a8
-                + kinv3[6] * t_7c5a25 + kinv3[4] * kinv6[9] * t_2e4019
-                + kinv3[0] * t_83e772 + kinv3[0] * t_7ba6df + kinv3[7] * t_68a29d
-                + kinv3[9] * t_68e539 + kinv3[3] * t_7780c6 + kinv3[4] * t_1e2d59
-                + kinv3[8] * t_c78561 + kinv3[1] * t_dc23d1 + kinv3[3] * t_67e526;
-            let t_29936d = kinv3[3] * t_120334 + kinv3[4] * kinv5[9] * t_2e4019
-                + kinv3[8] * t_daf305 + kinv3[0] * t_2909ba + kinv3[1] * t_125b85
-                + kinv3[6] * t_8a6949 + kinv3[1] * t_07ef77 + kinv3[9] * t_5803ed
-                + kinv3[3] * t_f214fd + kinv3[4] * t_273e4c + kinv3[5] * t_bc56af
-                + kinv3[7] * t_8bd8e2 + kinv3[0] * t_a752d0;
-            let t_dcc942 = kinv3[3] * t_012008 + kinv3[7] * t_936f79
-                + kinv3[1] * t_ae3ce8 + kinv3[0] * t_b99b28 + kinv3[4] * t_d4b656
-                + kinv3[9] * t_db0bb9 + kinv3[5] * t_f52df8 + kinv3[8] * t_c2c373
-                + kinv3[4] * kinv[9] * t_2e4019 + kinv3[3] * t_10f598
-                + kinv3[6] * t_5b6e22 + kinv3[1] * t_bbe190 + kinv3[0] * t_266642;
+            let t_28e16a = kinv3[0] * t_dd54c6
+                + kinv3[3] * t_9326de
+                + kinv3[4] * t_ecaad6
+                + kinv3[8] * t_66ca80
+                + kinv3[0] * t_723519
+                + kinv3[7] * t_09b896
+                + kinv3[9] * t_8aa27e
+                + kinv3[5] * t_1f9117
+                + kinv3[3] * t_f63fd6
+                + kinv3[4] * kinv4[9] * t_2e4019
+                + kinv3[1] * t_7a9471
+                + kinv3[1] * t_3edb16
+                + kinv3[6] * t_1dc214;
+            let t_85493e = kinv3[5] * t_2f9de5
+                + kinv3[1] * t_1369a8
+                + kinv3[6] * t_7c5a25
+                + kinv3[4] * kinv6[9] * t_2e4019
+                + kinv3[0] * t_83e772
+                + kinv3[0] * t_7ba6df
+                + kinv3[7] * t_68a29d
+                + kinv3[9] * t_68e539
+                + kinv3[3] * t_7780c6
+                + kinv3[4] * t_1e2d59
+                + kinv3[8] * t_c78561
+                + kinv3[1] * t_dc23d1
+                + kinv3[3] * t_67e526;
+            let t_29936d = kinv3[3] * t_120334
+                + kinv3[4] * kinv5[9] * t_2e4019
+                + kinv3[8] * t_daf305
+                + kinv3[0] * t_2909ba
+                + kinv3[1] * t_125b85
+                + kinv3[6] * t_8a6949
+                + kinv3[1] * t_07ef77
+                + kinv3[9] * t_5803ed
+                + kinv3[3] * t_f214fd
+                + kinv3[4] * t_273e4c
+                + kinv3[5] * t_bc56af
+                + kinv3[7] * t_8bd8e2
+                + kinv3[0] * t_a752d0;
+            let t_dcc942 = kinv3[3] * t_012008
+                + kinv3[7] * t_936f79
+                + kinv3[1] * t_ae3ce8
+                + kinv3[0] * t_b99b28
+                + kinv3[4] * t_d4b656
+                + kinv3[9] * t_db0bb9
+                + kinv3[5] * t_f52df8
+                + kinv3[8] * t_c2c373
+                + kinv3[4] * kinv[9] * t_2e4019
+                + kinv3[3] * t_10f598
+                + kinv3[6] * t_5b6e22
+                + kinv3[1] * t_bbe190
+                + kinv3[0] * t_266642;
             let t_629a43 = 2.0 * ginv3[1] * d * m * dth2 * s_th2
                 + ginv3[5] * dth2 * (t_a9aadf - t_029d97)
                 + 0.5 * ginv3[4] * (t_bfdbca - t_bfdbca)
@@ -1325,7 +1590,8 @@ pub mod ntrailer3 {
             let t_38c409 = ginv3[4] * dth3 * (t_029d97 - t_a9aadf)
                 + 0.5 * ginv3[5] * (t_fcf813 - t_fcf813)
                 + ginv3[3] * dth3 * (t_58bffc - t_1f9eb7)
-                + ginv3[0] * d * m * dth3 * c_th3 + ginv3[1] * d * m * dth3 * s_th3;
+                + ginv3[0] * d * m * dth3 * c_th3
+                + ginv3[1] * d * m * dth3 * s_th3;
             let t_3ae1e9 = 0.5 * ginv3[3] * (t_92e696 - t_92e696)
                 + 3.0 * ginv3[1] * d * m * dth1 * s_th1
                 + ginv3[4] * dth1 * (t_24fb88 - t_0cda1d)
@@ -1346,47 +1612,110 @@ pub mod ntrailer3 {
                 + 0.5 * ginv4[4] * (t_bfdbca - t_bfdbca)
                 + 2.0 * ginv4[0] * d * m * dth2 * c_th2
                 + ginv4[5] * dth2 * (t_a9aadf - t_029d97);
-            let t_df550c = kinv4[1] * t_07ef77 + kinv4[8] * t_daf305
-                + kinv4[6] * t_8a6949 + kinv4[3] * t_f214fd + kinv4[0] * t_2909ba
-                + kinv4[4] * t_273e4c + kinv4[5] * t_bc56af + kinv4[1] * t_125b85
-                + kinv4[0] * t_a752d0 + kinv4[3] * t_120334 + kinv4[9] * t_5803ed
-                + kinv4[4] * kinv5[9] * t_2e4019 + kinv4[7] * t_8bd8e2;
-            let t_46179a = kinv4[5] * t_2f9de5 + kinv4[3] * t_67e526
-                + kinv4[6] * t_7c5a25 + kinv4[3] * t_7780c6
-                + kinv4[4] * kinv6[9] * t_2e4019 + kinv4[0] * t_83e772
-                + kinv4[0] * t_7ba6df + kinv4[9] * t_68e539 + kinv4[1] * t_dc23d1
-                + kinv4[7] * t_68a29d + kinv4[1] * t_1369a8 + kinv4[4] * t_1e2d59
+            let t_df550c = kinv4[1] * t_07ef77
+                + kinv4[8] * t_daf305
+                + kinv4[6] * t_8a6949
+                + kinv4[3] * t_f214fd
+                + kinv4[0] * t_2909ba
+                + kinv4[4] * t_273e4c
+                + kinv4[5] * t_bc56af
+                + kinv4[1] * t_125b85
+                + kinv4[0] * t_a752d0
+                + kinv4[3] * t_120334
+                + kinv4[9] * t_5803ed
+                + kinv4[4] * kinv5[9] * t_2e4019
+                + kinv4[7] * t_8bd8e2;
+            let t_46179a = kinv4[5] * t_2f9de5
+                + kinv4[3] * t_67e526
+                + kinv4[6] * t_7c5a25
+                + kinv4[3] * t_7780c6
+                + kinv4[4] * kinv6[9] * t_2e4019
+                + kinv4[0] * t_83e772
+                + kinv4[0] * t_7ba6df
+                + kinv4[9] * t_68e539
+                + kinv4[1] * t_dc23d1
+                + kinv4[7] * t_68a29d
+                + kinv4[1] * t_1369a8
+                + kinv4[4] * t_1e2d59
                 + kinv4[8] * t_c78561;
-            let t_c38dd9 = kinv4[1] * t_bbe190 + kinv4[9] * t_db0bb9
-                + kinv4[4] * t_d4b656 + kinv4[0] * t_b99b28 + kinv4[3] * t_012008
-                + kinv4[0] * t_266642 + kinv4[4] * kinv[9] * t_2e4019
-                + kinv4[1] * t_ae3ce8 + kinv4[5] * t_f52df8 + kinv4[7] * t_936f79
-                + kinv4[8] * t_c2c373 + kinv4[3] * t_10f598 + kinv4[6] * t_5b6e22;
-            let t_4672a6 = kinv4[3] * t_f63fd6 + kinv4[4] * kinv4[9] * t_2e4019
-                + kinv4[1] * t_7a9471 + kinv4[5] * t_1f9117 + kinv4[9] * t_8aa27e
-                + kinv4[0] * t_dd54c6 + kinv4[7] * t_09b896 + kinv4[6] * t_1dc214
-                + kinv4[0] * t_723519 + kinv4[3] * t_9326de + kinv4[8] * t_66ca80
-                + kinv4[1] * t_3edb16 + kinv4[4] * t_ecaad6;
-            let t_f3007c = kinv5[7] * t_09b896 + kinv5[4] * t_ecaad6
-                + kinv5[8] * t_66ca80 + kinv4[9] * kinv5[4] * t_2e4019
-                + kinv5[0] * t_dd54c6 + kinv5[3] * t_9326de + kinv5[5] * t_1f9117
-                + kinv5[6] * t_1dc214 + kinv5[1] * t_7a9471 + kinv5[9] * t_8aa27e
-                + kinv5[3] * t_f63fd6 + kinv5[1] * t_3edb16 + kinv5[0] * t_723519;
-            let t_e150d5 = kinv5[0] * t_266642 + kinv5[3] * t_012008
-                + kinv5[7] * t_936f79 + kinv5[3] * t_10f598 + kinv5[9] * t_db0bb9
-                + kinv5[0] * t_b99b28 + kinv5[4] * t_d4b656 + kinv5[1] * t_bbe190
-                + kinv5[5] * t_f52df8 + kinv5[8] * t_c2c373 + kinv5[6] * t_5b6e22
-                + kinv5[1] * t_ae3ce8 + kinv5[4] * kinv[9] * t_2e4019;
-            let t_17bd8d = kinv5[6] * t_7c5a25 + kinv5[0] * t_7ba6df
-                + kinv5[1] * t_1369a8 + kinv5[4] * kinv6[9] * t_2e4019
-                + kinv5[7] * t_68a29d + kinv5[3] * t_67e526 + kinv5[5] * t_2f9de5
-                + kinv5[1] * t_dc23d1 + kinv5[0] * t_83e772 + kinv5[8] * t_c78561
-                + kinv5[4] * t_1e2d59 + kinv5[9] * t_68e539 + kinv5[3] * t_7780c6;
-            let t_6a339a = kinv5[3] * t_120334 + kinv5[1] * t_125b85
-                + kinv5[3] * t_f214fd + kinv5[1] * t_07ef77 + kinv5[6] * t_8a6949
-                + kinv5[0] * t_2909ba + kinv5[7] * t_8bd8e2 + kinv5[5] * t_bc56af
-                + kinv5[4] * kinv5[9] * t_2e4019 + kinv5[9] * t_5803ed
-                + kinv5[0] * t_a752d0 + kinv5[4] * t_273e4c + kinv5[8] * t_daf305;
+            let t_c38dd9 = kinv4[1] * t_bbe190
+                + kinv4[9] * t_db0bb9
+                + kinv4[4] * t_d4b656
+                + kinv4[0] * t_b99b28
+                + kinv4[3] * t_012008
+                + kinv4[0] * t_266642
+                + kinv4[4] * kinv[9] * t_2e4019
+                + kinv4[1] * t_ae3ce8
+                + kinv4[5] * t_f52df8
+                + kinv4[7] * t_936f79
+                + kinv4[8] * t_c2c373
+                + kinv4[3] * t_10f598
+                + kinv4[6] * t_5b6e22;
+            let t_4672a6 = kinv4[3] * t_f63fd6
+                + kinv4[4] * kinv4[9] * t_2e4019
+                + kinv4[1] * t_7a9471
+                + kinv4[5] * t_1f9117
+                + kinv4[9] * t_8aa27e
+                + kinv4[0] * t_dd54c6
+                + kinv4[7] * t_09b896
+                + kinv4[6] * t_1dc214
+                + kinv4[0] * t_723519
+                + kinv4[3] * t_9326de
+                + kinv4[8] * t_66ca80
+                + kinv4[1] * t_3edb16
+                + kinv4[4] * t_ecaad6;
+            let t_f3007c = kinv5[7] * t_09b896
+                + kinv5[4] * t_ecaad6
+                + kinv5[8] * t_66ca80
+                + kinv4[9] * kinv5[4] * t_2e4019
+                + kinv5[0] * t_dd54c6
+                + kinv5[3] * t_9326de
+                + kinv5[5] * t_1f9117
+                + kinv5[6] * t_1dc214
+                + kinv5[1] * t_7a9471
+                + kinv5[9] * t_8aa27e
+                + kinv5[3] * t_f63fd6
+                + kinv5[1] * t_3edb16
+                + kinv5[0] * t_723519;
+            let t_e150d5 = kinv5[0] * t_266642
+                + kinv5[3] * t_012008
+                + kinv5[7] * t_936f79
+                + kinv5[3] * t_10f598
+                + kinv5[9] * t_db0bb9
+                + kinv5[0] * t_b99b28
+                + kinv5[4] * t_d4b656
+                + kinv5[1] * t_bbe190
+                + kinv5[5] * t_f52df8
+                + kinv5[8] * t_c2c373
+                + kinv5[6] * t_5b6e22
+                + kinv5[1] * t_ae3ce8
+                + kinv5[4] * kinv[9] * t_2e4019;
+            let t_17bd8d = kinv5[6] * t_7c5a25
+                + kinv5[0] * t_7ba6df
+                + kinv5[1] * t_1369a8
+                + kinv5[4] * kinv6[9] * t_2e4019
+                + kinv5[7] * t_68a29d
+                + kinv5[3] * t_67e526
+                + kinv5[5] * t_2f9de5
+                + kinv5[1] * t_dc23d1
+                + kinv5[0] * t_83e772
+                + kinv5[8] * t_c78561
+                + kinv5[4] * t_1e2d59
+                + kinv5[9] * t_68e539
+                + kinv5[3] * t_7780c6;
+            let t_6a339a = kinv5[3] * t_120334
+                + kinv5[1] * t_125b85
+                + kinv5[3] * t_f214fd
+                + kinv5[1] * t_07ef77
+                + kinv5[6] * t_8a6949
+                + kinv5[0] * t_2909ba
+                + kinv5[7] * t_8bd8e2
+                + kinv5[5] * t_bc56af
+                + kinv5[4] * kinv5[9] * t_2e4019
+                + kinv5[9] * t_5803ed
+                + kinv5[0] * t_a752d0
+                + kinv5[4] * t_273e4c
+                + kinv5[8] * t_daf305;
             let t_61da39 = 0.5 * ginv5[4] * (t_bfdbca - t_bfdbca)
                 + ginv5[3] * dth2 * (t_0cda1d - t_24fb88)
                 + ginv5[5] * dth2 * (t_a9aadf - t_029d97)
@@ -1407,60 +1736,108 @@ pub mod ntrailer3 {
                 + 2.0 * ginv6[0] * d * m * dth2 * c_th2
                 + ginv6[5] * dth2 * (t_a9aadf - t_029d97)
                 + 0.5 * ginv6[4] * (t_bfdbca - t_bfdbca);
-            let t_0683fe = kinv6[7] * t_09b896 + kinv6[1] * t_7a9471
-                + kinv6[8] * t_66ca80 + kinv6[3] * t_f63fd6 + kinv6[1] * t_3edb16
-                + kinv6[4] * t_ecaad6 + kinv6[5] * t_1f9117 + kinv6[0] * t_dd54c6
-                + kinv4[9] * kinv6[4] * t_2e4019 + kinv6[0] * t_723519
-                + kinv6[6] * t_1dc214 + kinv6[9] * t_8aa27e + kinv6[3] * t_9326de;
-            let t_2a6603 = kinv5[9] * kinv6[4] * t_2e4019 + kinv6[6] * t_8a6949
-                + kinv6[9] * t_5803ed + kinv6[1] * t_125b85 + kinv6[3] * t_f214fd
-                + kinv6[0] * t_a752d0 + kinv6[3] * t_120334 + kinv6[8] * t_daf305
-                + kinv6[0] * t_2909ba + kinv6[1] * t_07ef77 + kinv6[7] * t_8bd8e2
-                + kinv6[4] * t_273e4c + kinv6[5] * t_bc56af;
-            let t_5147b9 = kinv6[3] * t_012008 + kinv6[8] * t_c2c373
-                + kinv6[1] * t_bbe190 + kinv6[0] * t_266642 + kinv6[5] * t_f52df8
-                + kinv6[3] * t_10f598 + kinv6[6] * t_5b6e22 + kinv6[0] * t_b99b28
-                + kinv6[9] * t_db0bb9 + kinv6[1] * t_ae3ce8 + kinv6[7] * t_936f79
-                + kinv6[4] * kinv[9] * t_2e4019 + kinv6[4] * t_d4b656;
-            let t_7493bf = kinv6[4] * kinv6[9] * t_2e4019 + kinv6[1] * t_1369a8
-                + kinv6[7] * t_68a29d + kinv6[3] * t_7780c6 + kinv6[0] * t_83e772
-                + kinv6[3] * t_67e526 + kinv6[1] * t_dc23d1 + kinv6[5] * t_2f9de5
-                + kinv6[6] * t_7c5a25 + kinv6[0] * t_7ba6df + kinv6[8] * t_c78561
-                + kinv6[4] * t_1e2d59 + kinv6[9] * t_68e539;
+            let t_0683fe = kinv6[7] * t_09b896
+                + kinv6[1] * t_7a9471
+                + kinv6[8] * t_66ca80
+                + kinv6[3] * t_f63fd6
+                + kinv6[1] * t_3edb16
+                + kinv6[4] * t_ecaad6
+                + kinv6[5] * t_1f9117
+                + kinv6[0] * t_dd54c6
+                + kinv4[9] * kinv6[4] * t_2e4019
+                + kinv6[0] * t_723519
+                + kinv6[6] * t_1dc214
+                + kinv6[9] * t_8aa27e
+                + kinv6[3] * t_9326de;
+            let t_2a6603 = kinv5[9] * kinv6[4] * t_2e4019
+                + kinv6[6] * t_8a6949
+                + kinv6[9] * t_5803ed
+                + kinv6[1] * t_125b85
+                + kinv6[3] * t_f214fd
+                + kinv6[0] * t_a752d0
+                + kinv6[3] * t_120334
+                + kinv6[8] * t_daf305
+                + kinv6[0] * t_2909ba
+                + kinv6[1] * t_07ef77
+                + kinv6[7] * t_8bd8e2
+                + kinv6[4] * t_273e4c
+                + kinv6[5] * t_bc56af;
+            let t_5147b9 = kinv6[3] * t_012008
+                + kinv6[8] * t_c2c373
+                + kinv6[1] * t_bbe190
+                + kinv6[0] * t_266642
+                + kinv6[5] * t_f52df8
+                + kinv6[3] * t_10f598
+                + kinv6[6] * t_5b6e22
+                + kinv6[0] * t_b99b28
+                + kinv6[9] * t_db0bb9
+                + kinv6[1] * t_ae3ce8
+                + kinv6[7] * t_936f79
+                + kinv6[4] * kinv[9] * t_2e4019
+                + kinv6[4] * t_d4b656;
+            let t_7493bf = kinv6[4] * kinv6[9] * t_2e4019
+                + kinv6[1] * t_1369a8
+                + kinv6[7] * t_68a29d
+                + kinv6[3] * t_7780c6
+                + kinv6[0] * t_83e772
+                + kinv6[3] * t_67e526
+                + kinv6[1] * t_dc23d1
+                + kinv6[5] * t_2f9de5
+                + kinv6[6] * t_7c5a25
+                + kinv6[0] * t_7ba6df
+                + kinv6[8] * t_c78561
+                + kinv6[4] * t_1e2d59
+                + kinv6[9] * t_68e539;
             let t_5f506d = ginv6[3] * dth3 * (t_58bffc - t_1f9eb7)
                 + ginv6[4] * dth3 * (t_029d97 - t_a9aadf)
                 + 0.5 * ginv6[5] * (t_fcf813 - t_fcf813)
-                + ginv6[1] * d * m * dth3 * s_th3 + ginv6[0] * d * m * dth3 * c_th3;
+                + ginv6[1] * d * m * dth3 * s_th3
+                + ginv6[0] * d * m * dth3 * c_th3;
             let t_313d92 = ginv6[5] * dth1 * (t_1f9eb7 - t_58bffc)
                 + 3.0 * ginv6[1] * d * m * dth1 * s_th1
                 + ginv6[4] * dth1 * (t_24fb88 - t_0cda1d)
                 + 3.0 * ginv6[0] * d * m * dth1 * c_th1
                 + 0.5 * ginv6[3] * (t_92e696 - t_92e696);
             let t_32cb2f = 4.0 * kinv4[1] * m
-                - (3.0 * kinv4[3] * d * m * c_th1 + 2.0 * kinv4[4] * d * m * c_th2
+                - (3.0 * kinv4[3] * d * m * c_th1
+                    + 2.0 * kinv4[4] * d * m * c_th2
                     + kinv4[5] * d * m * c_th3);
             let t_32f049 = 4.0 * kinv5[1] * m
-                - (kinv5[5] * d * m * c_th3 + 2.0 * kinv5[4] * d * m * c_th2
+                - (kinv5[5] * d * m * c_th3
+                    + 2.0 * kinv5[4] * d * m * c_th2
                     + 3.0 * kinv5[3] * d * m * c_th1);
             let t_dc240f = 4.0 * kinv6[1] * m
-                - (2.0 * kinv6[4] * d * m * c_th2 + kinv6[5] * d * m * c_th3
+                - (2.0 * kinv6[4] * d * m * c_th2
+                    + kinv6[5] * d * m * c_th3
                     + 3.0 * kinv6[3] * d * m * c_th1);
-            let t_b01286 = kinv2[1] * dth3 * s_th3 + kinv4[1] * t_9b409f
-                + kinv[1] * dth3 * c_th3 + kinv5[1] * t_2e4019;
+            let t_b01286 = kinv2[1] * dth3 * s_th3
+                + kinv4[1] * t_9b409f
+                + kinv[1] * dth3 * c_th3
+                + kinv5[1] * t_2e4019;
             let t_f13ed7 = kinv2[1] * d * m * dth3 * s_th3;
-            let t_982292 = kinv5[1] * t_7e4733 + t_f13ed7
-                + kinv[1] * d * m * dth3 * c_th3 + kinv4[1] * t_07c679;
+            let t_982292 = kinv5[1] * t_7e4733
+                + t_f13ed7
+                + kinv[1] * d * m * dth3 * c_th3
+                + kinv4[1] * t_07c679;
             let t_e7cd83 = 2.0 * kinv2[1] * d * m * dth2 * s_th2;
-            let t_98620f = kinv4[1] * t_d99cc2 + t_e7cd83 + kinv6[1] * t_7e4733
+            let t_98620f = kinv4[1] * t_d99cc2
+                + t_e7cd83
+                + kinv6[1] * t_7e4733
                 + 2.0 * kinv[1] * d * m * dth2 * c_th2;
-            let t_e00520 = kinv2[9] * dth3 * s_th3 + kinv2[6] * dth0 * s_th0
-                + kinv2[8] * dth2 * s_th2 + kinv2[7] * dth1 * s_th1;
+            let t_e00520 = kinv2[9] * dth3 * s_th3
+                + kinv2[6] * dth0 * s_th0
+                + kinv2[8] * dth2 * s_th2
+                + kinv2[7] * dth1 * s_th1;
             let t_3872ad = kinv[1] * dth0 * c_th0 + kinv2[1] * dth0 * s_th0;
-            let t_a9b2d6 = kinv2[8] * dth2 * c_th2 + kinv2[7] * dth1 * c_th1
-                + kinv2[9] * dth3 * c_th3 + kinv2[6] * dth0 * c_th0;
+            let t_a9b2d6 = kinv2[8] * dth2 * c_th2
+                + kinv2[7] * dth1 * c_th1
+                + kinv2[9] * dth3 * c_th3
+                + kinv2[6] * dth0 * c_th0;
             let t_57defd = 3.0 * kinv2[1] * d * m * dth1 * s_th1;
-            let t_1e73de = t_57defd + 3.0 * kinv[1] * d * m * dth1 * c_th1
-                + kinv6[1] * t_07c679 + kinv5[1] * t_d99cc2;
+            let t_1e73de = t_57defd
+                + 3.0 * kinv[1] * d * m * dth1 * c_th1
+                + kinv6[1] * t_07c679
+                + kinv5[1] * t_d99cc2;
             let t_383fd7 = kinv6[1] * d * m * dth3 * s_th3;
             let t_38af44 = 3.0 * kinv4[1] * d * m * dth1 * s_th1;
             let t_2481d5 = 2.0 * kinv5[1] * d * m * dth2 * s_th2;
@@ -1469,479 +1846,789 @@ pub mod ntrailer3 {
                 + kinv6[1] * d * m * dth3 * c_th3
                 + 3.0 * kinv4[1] * d * m * dth1 * c_th1;
             let t_590935 = kinv2[9] * t_9b409f + kinv2[8] * t_9c1276;
-            let t_fe15d3 = kinv2[1] * dth2 * s_th2 + kinv[1] * dth2 * c_th2
-                + kinv4[1] * t_9c1276;
+            let t_fe15d3 = kinv2[1] * dth2 * s_th2 + kinv[1] * dth2 * c_th2 + kinv4[1] * t_9c1276;
             let t_e56cd7 = kinv2[1] * dth1 * s_th1 + kinv[1] * dth1 * c_th1;
-            let t_b6907d = kinv[9] * t_b01286 + kinv[5] * t_982292 + kinv[4] * t_98620f
-                + kinv[1] * t_e00520 + kinv2[9] * kinv[4] * t_2e4019 + kinv[6] * t_3872ad
-                + kinv[0] * t_a9b2d6 + kinv[3] * t_1e73de + kinv[1] * t_b9051d
-                + kinv[0] * t_be14b4 + kinv[3] * t_590935 + kinv[8] * t_fe15d3
+            let t_b6907d = kinv[9] * t_b01286
+                + kinv[5] * t_982292
+                + kinv[4] * t_98620f
+                + kinv[1] * t_e00520
+                + kinv2[9] * kinv[4] * t_2e4019
+                + kinv[6] * t_3872ad
+                + kinv[0] * t_a9b2d6
+                + kinv[3] * t_1e73de
+                + kinv[1] * t_b9051d
+                + kinv[0] * t_be14b4
+                + kinv[3] * t_590935
+                + kinv[8] * t_fe15d3
                 + kinv[7] * t_e56cd7;
-            let t_be797d = kinv2[5] * t_982292 + kinv2[3] * t_1e73de
-                + kinv2[0] * t_be14b4 + kinv2[1] * t_e00520 + kinv2[4] * t_98620f
-                + kinv2[0] * t_a9b2d6 + kinv2[8] * t_fe15d3 + kinv2[7] * t_e56cd7
-                + kinv2[3] * t_590935 + kinv2[9] * t_b01286 + kinv2[6] * t_3872ad
-                + kinv2[1] * t_b9051d + kinv2[4] * kinv2[9] * t_2e4019;
-            let t_4015e8 = kinv3[1] * t_b9051d + kinv3[8] * t_fe15d3
-                + kinv2[9] * kinv3[4] * t_2e4019 + kinv3[5] * t_982292
-                + kinv3[9] * t_b01286 + kinv3[4] * t_98620f + kinv3[0] * t_be14b4
-                + kinv3[6] * t_3872ad + kinv3[7] * t_e56cd7 + kinv3[0] * t_a9b2d6
-                + kinv3[3] * t_1e73de + kinv3[1] * t_e00520 + kinv3[3] * t_590935;
-            let t_30594c = kinv2[9] * kinv4[4] * t_2e4019 + kinv4[0] * t_be14b4
-                + kinv4[6] * t_3872ad + kinv4[5] * t_982292 + kinv4[7] * t_e56cd7
-                + kinv4[1] * t_e00520 + kinv4[9] * t_b01286 + kinv4[4] * t_98620f
-                + kinv4[0] * t_a9b2d6 + kinv4[3] * t_590935 + kinv4[1] * t_b9051d
-                + kinv4[3] * t_1e73de + kinv4[8] * t_fe15d3;
-            let t_166880 = kinv5[1] * t_b9051d + kinv5[6] * t_3872ad
-                + kinv5[0] * t_be14b4 + kinv5[5] * t_982292 + kinv5[3] * t_590935
-                + kinv5[3] * t_1e73de + kinv5[8] * t_fe15d3 + kinv5[9] * t_b01286
-                + kinv2[9] * kinv5[4] * t_2e4019 + kinv5[7] * t_e56cd7
-                + kinv5[1] * t_e00520 + kinv5[0] * t_a9b2d6 + kinv5[4] * t_98620f;
-            let t_b81a63 = kinv6[0] * t_a9b2d6 + kinv6[4] * t_98620f
-                + kinv6[6] * t_3872ad + kinv6[0] * t_be14b4 + kinv6[5] * t_982292
-                + kinv6[3] * t_1e73de + kinv6[3] * t_590935
-                + kinv2[9] * kinv6[4] * t_2e4019 + kinv6[1] * t_b9051d
-                + kinv6[7] * t_e56cd7 + kinv6[8] * t_fe15d3 + kinv6[9] * t_b01286
+            let t_be797d = kinv2[5] * t_982292
+                + kinv2[3] * t_1e73de
+                + kinv2[0] * t_be14b4
+                + kinv2[1] * t_e00520
+                + kinv2[4] * t_98620f
+                + kinv2[0] * t_a9b2d6
+                + kinv2[8] * t_fe15d3
+                + kinv2[7] * t_e56cd7
+                + kinv2[3] * t_590935
+                + kinv2[9] * t_b01286
+                + kinv2[6] * t_3872ad
+                + kinv2[1] * t_b9051d
+                + kinv2[4] * kinv2[9] * t_2e4019;
+            let t_4015e8 = kinv3[1] * t_b9051d
+                + kinv3[8] * t_fe15d3
+                + kinv2[9] * kinv3[4] * t_2e4019
+                + kinv3[5] * t_982292
+                + kinv3[9] * t_b01286
+                + kinv3[4] * t_98620f
+                + kinv3[0] * t_be14b4
+                + kinv3[6] * t_3872ad
+                + kinv3[7] * t_e56cd7
+                + kinv3[0] * t_a9b2d6
+                + kinv3[3] * t_1e73de
+                + kinv3[1] * t_e00520
+                + kinv3[3] * t_590935;
+            let t_30594c = kinv2[9] * kinv4[4] * t_2e4019
+                + kinv4[0] * t_be14b4
+                + kinv4[6] * t_3872ad
+                + kinv4[5] * t_982292
+                + kinv4[7] * t_e56cd7
+                + kinv4[1] * t_e00520
+                + kinv4[9] * t_b01286
+                + kinv4[4] * t_98620f
+                + kinv4[0] * t_a9b2d6
+                + kinv4[3] * t_590935
+                + kinv4[1] * t_b9051d
+                + kinv4[3] * t_1e73de
+                + kinv4[8] * t_fe15d3;
+            let t_166880 = kinv5[1] * t_b9051d
+                + kinv5[6] * t_3872ad
+                + kinv5[0] * t_be14b4
+                + kinv5[5] * t_982292
+                + kinv5[3] * t_590935
+                + kinv5[3] * t_1e73de
+                + kinv5[8] * t_fe15d3
+                + kinv5[9] * t_b01286
+                + kinv2[9] * kinv5[4] * t_2e4019
+                + kinv5[7] * t_e56cd7
+                + kinv5[1] * t_e00520
+                + kinv5[0] * t_a9b2d6
+                + kinv5[4] * t_98620f;
+            let t_b81a63 = kinv6[0] * t_a9b2d6
+                + kinv6[4] * t_98620f
+                + kinv6[6] * t_3872ad
+                + kinv6[0] * t_be14b4
+                + kinv6[5] * t_982292
+                + kinv6[3] * t_1e73de
+                + kinv6[3] * t_590935
+                + kinv2[9] * kinv6[4] * t_2e4019
+                + kinv6[1] * t_b9051d
+                + kinv6[7] * t_e56cd7
+                + kinv6[8] * t_fe15d3
+                + kinv6[9] * t_b01286
                 + kinv6[1] * t_e00520;
             let t_ff11da = kinv6[2] * d * m * dth3 * s_th3
                 + 3.0 * kinv4[2] * d * m * dth1 * s_th1
                 + 2.0 * kinv5[2] * d * m * dth2 * s_th2;
-            let t_48c570 = kinv3[6] * dth0 * c_th0 + kinv3[8] * dth2 * c_th2
-                + kinv3[7] * dth1 * c_th1 + kinv3[9] * dth3 * c_th3;
-            let t_2d6819 = kinv2[2] * dth3 * s_th3 + kinv4[2] * t_9b409f
-                + kinv5[2] * t_2e4019 + kinv[2] * dth3 * c_th3;
+            let t_48c570 = kinv3[6] * dth0 * c_th0
+                + kinv3[8] * dth2 * c_th2
+                + kinv3[7] * dth1 * c_th1
+                + kinv3[9] * dth3 * c_th3;
+            let t_2d6819 = kinv2[2] * dth3 * s_th3
+                + kinv4[2] * t_9b409f
+                + kinv5[2] * t_2e4019
+                + kinv[2] * dth3 * c_th3;
             let t_1157aa = 3.0 * kinv2[2] * d * m * dth1 * s_th1
-                + 3.0 * kinv[2] * d * m * dth1 * c_th1 + kinv5[2] * t_d99cc2
+                + 3.0 * kinv[2] * d * m * dth1 * c_th1
+                + kinv5[2] * t_d99cc2
                 + kinv6[2] * t_07c679;
             let t_61f638 = kinv2[2] * dth1 * s_th1 + kinv[2] * dth1 * c_th1;
             let t_34d6f3 = 3.0 * kinv4[2] * d * m * dth1 * c_th1
                 + 2.0 * kinv5[2] * d * m * dth2 * c_th2
                 + kinv6[2] * d * m * dth3 * c_th3;
-            let t_f57665 = kinv6[2] * t_7e4733 + 2.0 * kinv[2] * d * m * dth2 * c_th2
-                + kinv4[2] * t_d99cc2 + 2.0 * kinv2[2] * d * m * dth2 * s_th2;
-            let t_f0690e = kinv4[2] * t_07c679 + kinv5[2] * t_7e4733
-                + kinv2[2] * d * m * dth3 * s_th3 + kinv[2] * d * m * dth3 * c_th3;
+            let t_f57665 = kinv6[2] * t_7e4733
+                + 2.0 * kinv[2] * d * m * dth2 * c_th2
+                + kinv4[2] * t_d99cc2
+                + 2.0 * kinv2[2] * d * m * dth2 * s_th2;
+            let t_f0690e = kinv4[2] * t_07c679
+                + kinv5[2] * t_7e4733
+                + kinv2[2] * d * m * dth3 * s_th3
+                + kinv[2] * d * m * dth3 * c_th3;
             let t_4a00c5 = kinv[2] * dth0 * c_th0 + kinv2[2] * dth0 * s_th0;
             let t_f6b78c = kinv3[8] * t_9c1276 + kinv3[9] * t_9b409f;
-            let t_dff4f7 = kinv4[2] * t_9c1276 + kinv[2] * dth2 * c_th2
-                + kinv2[2] * dth2 * s_th2;
-            let t_32a4bf = kinv3[9] * dth3 * s_th3 + kinv3[7] * dth1 * s_th1
-                + kinv3[8] * dth2 * s_th2 + kinv3[6] * dth0 * s_th0;
+            let t_dff4f7 = kinv4[2] * t_9c1276 + kinv[2] * dth2 * c_th2 + kinv2[2] * dth2 * s_th2;
+            let t_32a4bf = kinv3[9] * dth3 * s_th3
+                + kinv3[7] * dth1 * s_th1
+                + kinv3[8] * dth2 * s_th2
+                + kinv3[6] * dth0 * s_th0;
             let t_fac372 = kinv5[2] * j * t_629a43;
             let t_aeadc7 = kinv6[2] * j * t_38c409;
             let t_690368 = kinv4[2] * j * t_3ae1e9;
             let t_8a91a0 = 1.0
-                - (kinv4[4] * t_4fe439 + 3.0 * kinv4[0] * d * m * s_th1
-                    + kinv4[5] * t_4429ad + kinv4[3] * t_7dea4c
+                - (kinv4[4] * t_4fe439
+                    + 3.0 * kinv4[0] * d * m * s_th1
+                    + kinv4[5] * t_4429ad
+                    + kinv4[3] * t_7dea4c
                     - 3.0 * kinv4[1] * d * m * c_th1);
-            let t_33be50 = kinv5[5] * t_4429ad + 3.0 * kinv5[0] * d * m * s_th1
-                + kinv5[3] * t_7dea4c + kinv5[4] * t_4fe439
+            let t_33be50 = kinv5[5] * t_4429ad
+                + 3.0 * kinv5[0] * d * m * s_th1
+                + kinv5[3] * t_7dea4c
+                + kinv5[4] * t_4fe439
                 - 3.0 * kinv5[1] * d * m * c_th1;
-            let t_b207e2 = kinv6[4] * t_4fe439 + kinv6[5] * t_4429ad
-                + 3.0 * kinv6[0] * d * m * s_th1 + kinv6[3] * t_7dea4c
+            let t_b207e2 = kinv6[4] * t_4fe439
+                + kinv6[5] * t_4429ad
+                + 3.0 * kinv6[0] * d * m * s_th1
+                + kinv6[3] * t_7dea4c
                 - 3.0 * kinv6[1] * d * m * c_th1;
-            let t_a9c089 = kinv[3] * t_7dea4c + kinv[5] * t_4429ad
-                + 3.0 * kinv[0] * d * m * s_th1 + kinv[4] * t_4fe439
+            let t_a9c089 = kinv[3] * t_7dea4c
+                + kinv[5] * t_4429ad
+                + 3.0 * kinv[0] * d * m * s_th1
+                + kinv[4] * t_4fe439
                 - 3.0 * kinv[1] * d * m * c_th1;
-            let t_7a9391 = kinv[0] * d * m * s_th3 + kinv[4] * t_26c4c3
-                + kinv[5] * t_6154fb + kinv[3] * t_4429ad - kinv[1] * d * m * c_th3;
-            let t_1aa1ec = 2.0 * kinv[0] * d * m * s_th2 + kinv[3] * t_4fe439
-                + kinv[4] * t_5a72ba + kinv[5] * t_26c4c3
+            let t_7a9391 = kinv[0] * d * m * s_th3
+                + kinv[4] * t_26c4c3
+                + kinv[5] * t_6154fb
+                + kinv[3] * t_4429ad
+                - kinv[1] * d * m * c_th3;
+            let t_1aa1ec = 2.0 * kinv[0] * d * m * s_th2
+                + kinv[3] * t_4fe439
+                + kinv[4] * t_5a72ba
+                + kinv[5] * t_26c4c3
                 - 2.0 * kinv[1] * d * m * c_th2;
             let t_d72f61 = 4.0 * kinv[1] * m
-                - (kinv[5] * d * m * c_th3 + 3.0 * kinv[3] * d * m * c_th1
+                - (kinv[5] * d * m * c_th3
+                    + 3.0 * kinv[3] * d * m * c_th1
                     + 2.0 * kinv[4] * d * m * c_th2);
             let t_6a957b = 1.0
-                - (2.0 * kinv[4] * d * m * s_th2 + kinv[5] * d * m * s_th3
-                    + 4.0 * kinv[0] * m + 3.0 * kinv[3] * d * m * s_th1);
-            let t_53e0d4 = kinv2[4] * t_4fe439 + kinv2[5] * t_4429ad
-                + kinv2[3] * t_7dea4c + 3.0 * kinv2[0] * d * m * s_th1
+                - (2.0 * kinv[4] * d * m * s_th2
+                    + kinv[5] * d * m * s_th3
+                    + 4.0 * kinv[0] * m
+                    + 3.0 * kinv[3] * d * m * s_th1);
+            let t_53e0d4 = kinv2[4] * t_4fe439
+                + kinv2[5] * t_4429ad
+                + kinv2[3] * t_7dea4c
+                + 3.0 * kinv2[0] * d * m * s_th1
                 - 3.0 * kinv2[1] * d * m * c_th1;
-            let t_11780e = 2.0 * kinv2[0] * d * m * s_th2 + kinv2[3] * t_4fe439
-                + kinv2[5] * t_26c4c3 + kinv2[4] * t_5a72ba
+            let t_11780e = 2.0 * kinv2[0] * d * m * s_th2
+                + kinv2[3] * t_4fe439
+                + kinv2[5] * t_26c4c3
+                + kinv2[4] * t_5a72ba
                 - 2.0 * kinv2[1] * d * m * c_th2;
-            let t_c59504 = kinv2[5] * d * m * s_th3 + 2.0 * kinv2[4] * d * m * s_th2
-                + 4.0 * kinv2[0] * m + 3.0 * kinv2[3] * d * m * s_th1;
+            let t_c59504 = kinv2[5] * d * m * s_th3
+                + 2.0 * kinv2[4] * d * m * s_th2
+                + 4.0 * kinv2[0] * m
+                + 3.0 * kinv2[3] * d * m * s_th1;
             let t_25b405 = 1.0
                 - (4.0 * kinv2[1] * m
-                    - (3.0 * kinv2[3] * d * m * c_th1 + kinv2[5] * d * m * c_th3
+                    - (3.0 * kinv2[3] * d * m * c_th1
+                        + kinv2[5] * d * m * c_th3
                         + 2.0 * kinv2[4] * d * m * c_th2));
-            let t_891f11 = kinv2[5] * t_6154fb + kinv2[4] * t_26c4c3
-                + kinv2[0] * d * m * s_th3 + kinv2[3] * t_4429ad
+            let t_891f11 = kinv2[5] * t_6154fb
+                + kinv2[4] * t_26c4c3
+                + kinv2[0] * d * m * s_th3
+                + kinv2[3] * t_4429ad
                 - kinv2[1] * d * m * c_th3;
-            let t_8c0c01 = 2.0 * kinv3[0] * d * m * s_th2 + kinv3[5] * t_26c4c3
-                + kinv3[4] * t_5a72ba + kinv3[3] * t_4fe439
+            let t_8c0c01 = 2.0 * kinv3[0] * d * m * s_th2
+                + kinv3[5] * t_26c4c3
+                + kinv3[4] * t_5a72ba
+                + kinv3[3] * t_4fe439
                 - 2.0 * kinv3[1] * d * m * c_th2;
             let t_683187 = 4.0 * kinv3[1] * m
-                - (2.0 * kinv3[4] * d * m * c_th2 + 3.0 * kinv3[3] * d * m * c_th1
+                - (2.0 * kinv3[4] * d * m * c_th2
+                    + 3.0 * kinv3[3] * d * m * c_th1
                     + kinv3[5] * d * m * c_th3);
-            let t_b23344 = 4.0 * kinv3[0] * m + 2.0 * kinv3[4] * d * m * s_th2
-                + kinv3[5] * d * m * s_th3 + 3.0 * kinv3[3] * d * m * s_th1;
-            let t_496d57 = kinv3[3] * t_4429ad + kinv3[4] * t_26c4c3
-                + kinv3[0] * d * m * s_th3 + kinv3[5] * t_6154fb
+            let t_b23344 = 4.0 * kinv3[0] * m
+                + 2.0 * kinv3[4] * d * m * s_th2
+                + kinv3[5] * d * m * s_th3
+                + 3.0 * kinv3[3] * d * m * s_th1;
+            let t_496d57 = kinv3[3] * t_4429ad
+                + kinv3[4] * t_26c4c3
+                + kinv3[0] * d * m * s_th3
+                + kinv3[5] * t_6154fb
                 - kinv3[1] * d * m * c_th3;
-            let t_b54e0f = kinv3[5] * t_4429ad + kinv3[4] * t_4fe439
-                + kinv3[3] * t_7dea4c + 3.0 * kinv3[0] * d * m * s_th1
+            let t_b54e0f = kinv3[5] * t_4429ad
+                + kinv3[4] * t_4fe439
+                + kinv3[3] * t_7dea4c
+                + 3.0 * kinv3[0] * d * m * s_th1
                 - 3.0 * kinv3[1] * d * m * c_th1;
-            let t_21c77f = 2.0 * kinv4[0] * d * m * s_th2 + kinv4[5] * t_26c4c3
-                + kinv4[3] * t_4fe439 + kinv4[4] * t_5a72ba
+            let t_21c77f = 2.0 * kinv4[0] * d * m * s_th2
+                + kinv4[5] * t_26c4c3
+                + kinv4[3] * t_4fe439
+                + kinv4[4] * t_5a72ba
                 - 2.0 * kinv4[1] * d * m * c_th2;
-            let t_03086b = kinv4[5] * t_6154fb + kinv4[4] * t_26c4c3
-                + kinv4[3] * t_4429ad + kinv4[0] * d * m * s_th3
+            let t_03086b = kinv4[5] * t_6154fb
+                + kinv4[4] * t_26c4c3
+                + kinv4[3] * t_4429ad
+                + kinv4[0] * d * m * s_th3
                 - kinv4[1] * d * m * c_th3;
             let t_56f943 = 1.0
-                - (kinv5[4] * t_5a72ba + kinv5[3] * t_4fe439 + kinv5[5] * t_26c4c3
-                    + 2.0 * kinv5[0] * d * m * s_th2 - 2.0 * kinv5[1] * d * m * c_th2);
-            let t_26b0d3 = kinv5[0] * d * m * s_th3 + kinv5[3] * t_4429ad
-                + kinv5[4] * t_26c4c3 + kinv5[5] * t_6154fb - kinv5[1] * d * m * c_th3;
-            let t_91c85d = kinv6[4] * t_5a72ba + kinv6[5] * t_26c4c3
-                + kinv6[3] * t_4fe439 + 2.0 * kinv6[0] * d * m * s_th2
+                - (kinv5[4] * t_5a72ba
+                    + kinv5[3] * t_4fe439
+                    + kinv5[5] * t_26c4c3
+                    + 2.0 * kinv5[0] * d * m * s_th2
+                    - 2.0 * kinv5[1] * d * m * c_th2);
+            let t_26b0d3 = kinv5[0] * d * m * s_th3
+                + kinv5[3] * t_4429ad
+                + kinv5[4] * t_26c4c3
+                + kinv5[5] * t_6154fb
+                - kinv5[1] * d * m * c_th3;
+            let t_91c85d = kinv6[4] * t_5a72ba
+                + kinv6[5] * t_26c4c3
+                + kinv6[3] * t_4fe439
+                + 2.0 * kinv6[0] * d * m * s_th2
                 - 2.0 * kinv6[1] * d * m * c_th2;
             let t_28d8ec = 1.0
-                - (kinv6[0] * d * m * s_th3 + kinv6[3] * t_4429ad + kinv6[4] * t_26c4c3
-                    + kinv6[5] * t_6154fb - kinv6[1] * d * m * c_th3);
+                - (kinv6[0] * d * m * s_th3
+                    + kinv6[3] * t_4429ad
+                    + kinv6[4] * t_26c4c3
+                    + kinv6[5] * t_6154fb
+                    - kinv6[1] * d * m * c_th3);
             let nabla_p_dstar_perp = rows([
                 [
-                    -(t_81ffbb * t_52ec40 + t_31224e * t_62133f + t_566820 * t_e79b0c
+                    -(t_81ffbb * t_52ec40
+                        + t_31224e * t_62133f
+                        + t_566820 * t_e79b0c
                         + (t_6209f6 + t_01cf70 + t_816823
-                            - (2.0 * d * m * s_th2 * t_b83ed8 + 4.0 * m * t_a8bca5
+                            - (2.0 * d * m * s_th2 * t_b83ed8
+                                + 4.0 * m * t_a8bca5
                                 + 3.0 * d * m * s_th1 * t_b063c5
                                 + d * m * s_th3 * t_b60b39))),
                     -(t_62133f * t_42e407
                         + (3.0 * kinv2[3] * d * m * dth1 * c_th1
                             + kinv2[5] * d * m * dth3 * c_th3
                             + 2.0 * kinv2[4] * d * m * dth2 * c_th2
-                            - (2.0 * d * m * s_th2 * t_f19e96 + 4.0 * m * t_dcb654
+                            - (2.0 * d * m * s_th2 * t_f19e96
+                                + 4.0 * m * t_dcb654
                                 + 3.0 * d * m * s_th1 * t_7c0035
-                                + d * m * s_th3 * t_f75dc2)) + t_d0ef01 * t_81ffbb
+                                + d * m * s_th3 * t_f75dc2))
+                        + t_d0ef01 * t_81ffbb
                         + t_e79b0c * t_f32eeb),
                     -(3.0 * kinv3[3] * d * m * dth1 * c_th1
                         + kinv3[5] * d * m * dth3 * c_th3
                         + 2.0 * kinv3[4] * d * m * dth2 * c_th2
-                        - (3.0 * d * m * s_th1 * t_28e16a + d * m * s_th3 * t_85493e
-                            + 2.0 * d * m * s_th2 * t_29936d + 4.0 * m * t_dcc942)
-                        + t_e79b0c * t_629a43 + t_38c409 * t_62133f
+                        - (3.0 * d * m * s_th1 * t_28e16a
+                            + d * m * s_th3 * t_85493e
+                            + 2.0 * d * m * s_th2 * t_29936d
+                            + 4.0 * m * t_dcc942)
+                        + t_e79b0c * t_629a43
+                        + t_38c409 * t_62133f
                         + t_3ae1e9 * t_81ffbb),
-                    -(t_b11ce8 * t_62133f + t_5dcec5 * t_81ffbb + t_118488 * t_e79b0c
-                        + (kinv4[5] * d * m * dth3 * c_th3 + t_9df882
+                    -(t_b11ce8 * t_62133f
+                        + t_5dcec5 * t_81ffbb
+                        + t_118488 * t_e79b0c
+                        + (kinv4[5] * d * m * dth3 * c_th3
+                            + t_9df882
                             + 2.0 * kinv4[4] * d * m * dth2 * c_th2
-                            - (2.0 * d * m * s_th2 * t_df550c + d * m * s_th3 * t_46179a
-                                + 4.0 * m * t_c38dd9 + 3.0 * d * m * s_th1 * t_4672a6))),
-                    -(kinv5[5] * d * m * dth3 * c_th3 + t_af9f17
+                            - (2.0 * d * m * s_th2 * t_df550c
+                                + d * m * s_th3 * t_46179a
+                                + 4.0 * m * t_c38dd9
+                                + 3.0 * d * m * s_th1 * t_4672a6))),
+                    -(kinv5[5] * d * m * dth3 * c_th3
+                        + t_af9f17
                         + 3.0 * kinv5[3] * d * m * dth1 * c_th1
-                        - (3.0 * d * m * s_th1 * t_f3007c + 4.0 * m * t_e150d5
-                            + d * m * s_th3 * t_17bd8d + 2.0 * d * m * s_th2 * t_6a339a)
-                        + t_e79b0c * t_61da39 + t_81ffbb * t_2b4e7e
+                        - (3.0 * d * m * s_th1 * t_f3007c
+                            + 4.0 * m * t_e150d5
+                            + d * m * s_th3 * t_17bd8d
+                            + 2.0 * d * m * s_th2 * t_6a339a)
+                        + t_e79b0c * t_61da39
+                        + t_81ffbb * t_2b4e7e
                         + t_8fbe47 * t_62133f),
                     -(t_e79b0c * t_f116b6
-                        + (2.0 * kinv6[4] * d * m * dth2 * c_th2 + t_c821c4
+                        + (2.0 * kinv6[4] * d * m * dth2 * c_th2
+                            + t_c821c4
                             + 3.0 * kinv6[3] * d * m * dth1 * c_th1
                             - (3.0 * d * m * s_th1 * t_0683fe
-                                + 2.0 * d * m * s_th2 * t_2a6603 + 4.0 * m * t_5147b9
-                                + d * m * s_th3 * t_7493bf)) + t_5f506d * t_62133f
+                                + 2.0 * d * m * s_th2 * t_2a6603
+                                + 4.0 * m * t_5147b9
+                                + d * m * s_th3 * t_7493bf))
+                        + t_5f506d * t_62133f
                         + t_81ffbb * t_313d92),
                 ],
                 [
-                    -(t_32cb2f * t_52ec40 + t_566820 * t_32f049 + t_31224e * t_dc240f
+                    -(t_32cb2f * t_52ec40
+                        + t_566820 * t_32f049
+                        + t_31224e * t_dc240f
                         + (kinv[5] * d * m * dth3 * s_th3
-                            + 2.0 * d * m * c_th2 * t_b83ed8 + d * m * c_th3 * t_b60b39
+                            + 2.0 * d * m * c_th2 * t_b83ed8
+                            + d * m * c_th3 * t_b60b39
                             + 2.0 * kinv[4] * d * m * dth2 * s_th2
                             + 3.0 * kinv[3] * d * m * dth1 * s_th1
-                            + 3.0 * d * m * c_th1 * t_b063c5 - 4.0 * m * t_b6907d)),
-                    -(t_dc240f * t_42e407 + t_32f049 * t_f32eeb + t_d0ef01 * t_32cb2f
-                        + (t_be8a80 + 3.0 * d * m * c_th1 * t_7c0035
-                            + 2.0 * d * m * c_th2 * t_f19e96 + d * m * c_th3 * t_f75dc2
-                            + t_935c5e + t_94a8e4 - 4.0 * m * t_be797d)),
+                            + 3.0 * d * m * c_th1 * t_b063c5
+                            - 4.0 * m * t_b6907d)),
+                    -(t_dc240f * t_42e407
+                        + t_32f049 * t_f32eeb
+                        + t_d0ef01 * t_32cb2f
+                        + (t_be8a80
+                            + 3.0 * d * m * c_th1 * t_7c0035
+                            + 2.0 * d * m * c_th2 * t_f19e96
+                            + d * m * c_th3 * t_f75dc2
+                            + t_935c5e
+                            + t_94a8e4
+                            - 4.0 * m * t_be797d)),
                     -(2.0 * d * m * c_th2 * t_29936d
                         + 3.0 * kinv3[3] * d * m * dth1 * s_th1
-                        + 3.0 * d * m * c_th1 * t_28e16a + d * m * c_th3 * t_85493e
+                        + 3.0 * d * m * c_th1 * t_28e16a
+                        + d * m * c_th3 * t_85493e
                         + kinv3[5] * d * m * dth3 * s_th3
-                        + 2.0 * kinv3[4] * d * m * dth2 * s_th2 - 4.0 * m * t_4015e8
-                        + t_32f049 * t_629a43 + t_3ae1e9 * t_32cb2f
+                        + 2.0 * kinv3[4] * d * m * dth2 * s_th2
+                        - 4.0 * m * t_4015e8
+                        + t_32f049 * t_629a43
+                        + t_3ae1e9 * t_32cb2f
                         + t_38c409 * t_dc240f),
-                    -(t_118488 * t_32f049 + t_5dcec5 * t_32cb2f
+                    -(t_118488 * t_32f049
+                        + t_5dcec5 * t_32cb2f
                         + (3.0 * d * m * c_th1 * t_4672a6
                             + 2.0 * kinv4[4] * d * m * dth2 * s_th2
                             + kinv4[5] * d * m * dth3 * s_th3
-                            + 2.0 * d * m * c_th2 * t_df550c + t_28cfaa
-                            + d * m * c_th3 * t_46179a - 4.0 * m * t_30594c)
+                            + 2.0 * d * m * c_th2 * t_df550c
+                            + t_28cfaa
+                            + d * m * c_th3 * t_46179a
+                            - 4.0 * m * t_30594c)
                         + t_b11ce8 * t_dc240f),
-                    -(t_2b4e7e * t_32cb2f + t_32f049 * t_61da39 + t_8fbe47 * t_dc240f
-                        + (kinv5[5] * d * m * dth3 * s_th3 + t_f4962f
+                    -(t_2b4e7e * t_32cb2f
+                        + t_32f049 * t_61da39
+                        + t_8fbe47 * t_dc240f
+                        + (kinv5[5] * d * m * dth3 * s_th3
+                            + t_f4962f
                             + 3.0 * kinv5[3] * d * m * dth1 * s_th1
-                            + 2.0 * d * m * c_th2 * t_6a339a + d * m * c_th3 * t_17bd8d
-                            + 3.0 * d * m * c_th1 * t_f3007c - 4.0 * m * t_166880)),
+                            + 2.0 * d * m * c_th2 * t_6a339a
+                            + d * m * c_th3 * t_17bd8d
+                            + 3.0 * d * m * c_th1 * t_f3007c
+                            - 4.0 * m * t_166880)),
                     -(t_5f506d * t_dc240f
-                        + (d * m * c_th3 * t_7493bf + t_273e51
+                        + (d * m * c_th3 * t_7493bf
+                            + t_273e51
                             + 2.0 * kinv6[4] * d * m * dth2 * s_th2
                             + 2.0 * d * m * c_th2 * t_2a6603
                             + 3.0 * d * m * c_th1 * t_0683fe
-                            + 3.0 * kinv6[3] * d * m * dth1 * s_th1 - 4.0 * m * t_b81a63)
-                        + t_32f049 * t_f116b6 + t_32cb2f * t_313d92),
+                            + 3.0 * kinv6[3] * d * m * dth1 * s_th1
+                            - 4.0 * m * t_b81a63)
+                        + t_32f049 * t_f116b6
+                        + t_32cb2f * t_313d92),
                 ],
                 [
-                    j
-                        * (kinv[1] * t_ff11da + kinv[0] * t_48c570 + kinv[9] * t_2d6819
-                            + kinv[3] * t_1157aa + kinv[7] * t_61f638
-                            + kinv[0] * t_34d6f3 + kinv[4] * t_f57665
-                            + kinv[5] * t_f0690e + kinv[6] * t_4a00c5
-                            + kinv[3] * t_f6b78c + kinv3[9] * kinv[4] * t_2e4019
-                            + kinv[8] * t_dff4f7 + kinv[1] * t_32a4bf)
-                        - (kinv6[2] * j * t_31224e + kinv5[2] * j * t_566820
+                    j * (kinv[1] * t_ff11da
+                        + kinv[0] * t_48c570
+                        + kinv[9] * t_2d6819
+                        + kinv[3] * t_1157aa
+                        + kinv[7] * t_61f638
+                        + kinv[0] * t_34d6f3
+                        + kinv[4] * t_f57665
+                        + kinv[5] * t_f0690e
+                        + kinv[6] * t_4a00c5
+                        + kinv[3] * t_f6b78c
+                        + kinv3[9] * kinv[4] * t_2e4019
+                        + kinv[8] * t_dff4f7
+                        + kinv[1] * t_32a4bf)
+                        - (kinv6[2] * j * t_31224e
+                            + kinv5[2] * j * t_566820
                             + kinv4[2] * j * t_52ec40),
-                    j
-                        * (kinv2[3] * t_f6b78c + kinv2[6] * t_4a00c5
-                            + kinv2[4] * t_f57665 + kinv2[5] * t_f0690e
-                            + kinv2[0] * t_34d6f3 + kinv2[0] * t_48c570
-                            + kinv2[4] * kinv3[9] * t_2e4019 + kinv2[3] * t_1157aa
-                            + kinv2[8] * t_dff4f7 + kinv2[9] * t_2d6819
-                            + kinv2[7] * t_61f638 + kinv2[1] * t_32a4bf
-                            + kinv2[1] * t_ff11da)
-                        - (kinv6[2] * j * t_42e407 + kinv4[2] * j * t_d0ef01
+                    j * (kinv2[3] * t_f6b78c
+                        + kinv2[6] * t_4a00c5
+                        + kinv2[4] * t_f57665
+                        + kinv2[5] * t_f0690e
+                        + kinv2[0] * t_34d6f3
+                        + kinv2[0] * t_48c570
+                        + kinv2[4] * kinv3[9] * t_2e4019
+                        + kinv2[3] * t_1157aa
+                        + kinv2[8] * t_dff4f7
+                        + kinv2[9] * t_2d6819
+                        + kinv2[7] * t_61f638
+                        + kinv2[1] * t_32a4bf
+                        + kinv2[1] * t_ff11da)
+                        - (kinv6[2] * j * t_42e407
+                            + kinv4[2] * j * t_d0ef01
                             + kinv5[2] * j * t_f32eeb),
-                    j
-                        * (kinv3[1] * t_32a4bf + kinv3[6] * t_4a00c5
-                            + kinv3[3] * t_f6b78c + kinv3[4] * t_f57665
-                            + kinv3[3] * t_1157aa + kinv3[0] * t_48c570
-                            + kinv3[5] * t_f0690e + kinv3[9] * t_2d6819
-                            + kinv3[4] * kinv3[9] * t_2e4019 + kinv3[8] * t_dff4f7
-                            + kinv3[7] * t_61f638 + kinv3[1] * t_ff11da
-                            + kinv3[0] * t_34d6f3) - (t_fac372 + t_aeadc7 + t_690368),
-                    j
-                        * (kinv4[5] * t_f0690e + kinv3[9] * kinv4[4] * t_2e4019
-                            + kinv4[1] * t_32a4bf + kinv4[9] * t_2d6819
-                            + kinv4[4] * t_f57665 + kinv4[3] * t_f6b78c
-                            + kinv4[3] * t_1157aa + kinv4[6] * t_4a00c5
-                            + kinv4[0] * t_34d6f3 + kinv4[0] * t_48c570
-                            + kinv4[1] * t_ff11da + kinv4[8] * t_dff4f7
-                            + kinv4[7] * t_61f638)
-                        - (kinv4[2] * j * t_5dcec5 + kinv5[2] * j * t_118488
+                    j * (kinv3[1] * t_32a4bf
+                        + kinv3[6] * t_4a00c5
+                        + kinv3[3] * t_f6b78c
+                        + kinv3[4] * t_f57665
+                        + kinv3[3] * t_1157aa
+                        + kinv3[0] * t_48c570
+                        + kinv3[5] * t_f0690e
+                        + kinv3[9] * t_2d6819
+                        + kinv3[4] * kinv3[9] * t_2e4019
+                        + kinv3[8] * t_dff4f7
+                        + kinv3[7] * t_61f638
+                        + kinv3[1] * t_ff11da
+                        + kinv3[0] * t_34d6f3)
+                        - (t_fac372 + t_aeadc7 + t_690368),
+                    j * (kinv4[5] * t_f0690e
+                        + kinv3[9] * kinv4[4] * t_2e4019
+                        + kinv4[1] * t_32a4bf
+                        + kinv4[9] * t_2d6819
+                        + kinv4[4] * t_f57665
+                        + kinv4[3] * t_f6b78c
+                        + kinv4[3] * t_1157aa
+                        + kinv4[6] * t_4a00c5
+                        + kinv4[0] * t_34d6f3
+                        + kinv4[0] * t_48c570
+                        + kinv4[1] * t_ff11da
+                        + kinv4[8] * t_dff4f7
+                        + kinv4[7] * t_61f638)
+                        - (kinv4[2] * j * t_5dcec5
+                            + kinv5[2] * j * t_118488
                             + kinv6[2] * j * t_b11ce8),
-                    j
-                        * (kinv3[9] * kinv5[4] * t_2e4019 + kinv5[7] * t_61f638
-                            + kinv5[8] * t_dff4f7 + kinv5[1] * t_32a4bf
-                            + kinv5[1] * t_ff11da + kinv5[0] * t_48c570
-                            + kinv5[3] * t_1157aa + kinv5[5] * t_f0690e
-                            + kinv5[9] * t_2d6819 + kinv5[6] * t_4a00c5
-                            + kinv5[4] * t_f57665 + kinv5[0] * t_34d6f3
-                            + kinv5[3] * t_f6b78c)
-                        - (kinv5[2] * j * t_61da39 + kinv4[2] * j * t_2b4e7e
+                    j * (kinv3[9] * kinv5[4] * t_2e4019
+                        + kinv5[7] * t_61f638
+                        + kinv5[8] * t_dff4f7
+                        + kinv5[1] * t_32a4bf
+                        + kinv5[1] * t_ff11da
+                        + kinv5[0] * t_48c570
+                        + kinv5[3] * t_1157aa
+                        + kinv5[5] * t_f0690e
+                        + kinv5[9] * t_2d6819
+                        + kinv5[6] * t_4a00c5
+                        + kinv5[4] * t_f57665
+                        + kinv5[0] * t_34d6f3
+                        + kinv5[3] * t_f6b78c)
+                        - (kinv5[2] * j * t_61da39
+                            + kinv4[2] * j * t_2b4e7e
                             + kinv6[2] * j * t_8fbe47),
-                    j
-                        * (kinv6[5] * t_f0690e + kinv6[4] * t_f57665
-                            + kinv6[3] * t_1157aa + kinv6[0] * t_34d6f3
-                            + kinv3[9] * kinv6[4] * t_2e4019 + kinv6[7] * t_61f638
-                            + kinv6[8] * t_dff4f7 + kinv6[1] * t_32a4bf
-                            + kinv6[0] * t_48c570 + kinv6[3] * t_f6b78c
-                            + kinv6[1] * t_ff11da + kinv6[9] * t_2d6819
-                            + kinv6[6] * t_4a00c5)
-                        - (kinv4[2] * j * t_313d92 + kinv5[2] * j * t_f116b6
+                    j * (kinv6[5] * t_f0690e
+                        + kinv6[4] * t_f57665
+                        + kinv6[3] * t_1157aa
+                        + kinv6[0] * t_34d6f3
+                        + kinv3[9] * kinv6[4] * t_2e4019
+                        + kinv6[7] * t_61f638
+                        + kinv6[8] * t_dff4f7
+                        + kinv6[1] * t_32a4bf
+                        + kinv6[0] * t_48c570
+                        + kinv6[3] * t_f6b78c
+                        + kinv6[1] * t_ff11da
+                        + kinv6[9] * t_2d6819
+                        + kinv6[6] * t_4a00c5)
+                        - (kinv4[2] * j * t_313d92
+                            + kinv5[2] * j * t_f116b6
                             + kinv6[2] * j * t_5f506d),
                 ],
                 [
                     t_8a91a0 * t_52ec40
-                        - (3.0 * d * m * c_th1 * t_b6907d + kinv[4] * t_d99cc2 + t_52daaf
-                            + 3.0 * kinv[1] * d * m * dth1 * s_th1 + kinv[5] * t_07c679
-                            - (t_b83ed8 * t_4fe439 + t_4429ad * t_b60b39
-                                + 3.0 * d * m * s_th1 * t_a8bca5 + t_7dea4c * t_b063c5)
-                            + t_566820 * t_33be50 + t_b207e2 * t_31224e
+                        - (3.0 * d * m * c_th1 * t_b6907d
+                            + kinv[4] * t_d99cc2
+                            + t_52daaf
+                            + 3.0 * kinv[1] * d * m * dth1 * s_th1
+                            + kinv[5] * t_07c679
+                            - (t_b83ed8 * t_4fe439
+                                + t_4429ad * t_b60b39
+                                + 3.0 * d * m * s_th1 * t_a8bca5
+                                + t_7dea4c * t_b063c5)
+                            + t_566820 * t_33be50
+                            + t_b207e2 * t_31224e
                             + (t_6a957b * t_52ec40
-                                - (t_a9c089 * t_5dcec5 + t_313d92 * t_7a9391
-                                    + t_1aa1ec * t_2b4e7e + kinv[2] * j * t_3ae1e9
+                                - (t_a9c089 * t_5dcec5
+                                    + t_313d92 * t_7a9391
+                                    + t_1aa1ec * t_2b4e7e
+                                    + kinv[2] * j * t_3ae1e9
                                     + t_d0ef01 * t_d72f61))),
                     t_d0ef01 * t_8a91a0
                         - (t_b207e2 * t_42e407
-                            + (3.0 * d * m * c_th1 * t_be797d + t_57defd
-                                + kinv2[4] * t_d99cc2 + kinv2[5] * t_07c679
+                            + (3.0 * d * m * c_th1 * t_be797d
+                                + t_57defd
+                                + kinv2[4] * t_d99cc2
+                                + kinv2[5] * t_07c679
                                 + 3.0 * kinv2[0] * d * m * dth1 * c_th1
-                                - (t_7c0035 * t_7dea4c + t_4429ad * t_f75dc2
-                                    + 3.0 * d * m * s_th1 * t_dcb654 + t_f19e96 * t_4fe439))
+                                - (t_7c0035 * t_7dea4c
+                                    + t_4429ad * t_f75dc2
+                                    + 3.0 * d * m * s_th1 * t_dcb654
+                                    + t_f19e96 * t_4fe439))
                             + t_33be50 * t_f32eeb
                             + (t_d0ef01 * t_25b405
-                                - (t_53e0d4 * t_5dcec5 + kinv2[2] * j * t_3ae1e9
-                                    + t_11780e * t_2b4e7e + t_c59504 * t_52ec40
+                                - (t_53e0d4 * t_5dcec5
+                                    + kinv2[2] * j * t_3ae1e9
+                                    + t_11780e * t_2b4e7e
+                                    + t_c59504 * t_52ec40
                                     + t_891f11 * t_313d92))),
                     t_3ae1e9 * t_8a91a0
                         - ((1.0 - kinv3[2] * j) * t_3ae1e9
-                            - (t_2b4e7e * t_8c0c01 + t_d0ef01 * t_683187
-                                + t_b23344 * t_52ec40 + t_313d92 * t_496d57
+                            - (t_2b4e7e * t_8c0c01
+                                + t_d0ef01 * t_683187
+                                + t_b23344 * t_52ec40
+                                + t_313d92 * t_496d57
                                 + t_5dcec5 * t_b54e0f)
                             + (3.0 * kinv3[0] * d * m * dth1 * c_th1
-                                + kinv3[4] * t_d99cc2 + 3.0 * d * m * c_th1 * t_4015e8
+                                + kinv3[4] * t_d99cc2
+                                + 3.0 * d * m * c_th1 * t_4015e8
                                 + 3.0 * kinv3[1] * d * m * dth1 * s_th1
                                 + kinv3[5] * t_07c679
-                                - (t_28e16a * t_7dea4c + t_29936d * t_4fe439
-                                    + 3.0 * d * m * s_th1 * t_dcc942 + t_4429ad * t_85493e))
-                            + t_33be50 * t_629a43 + t_b207e2 * t_38c409),
+                                - (t_28e16a * t_7dea4c
+                                    + t_29936d * t_4fe439
+                                    + 3.0 * d * m * s_th1 * t_dcc942
+                                    + t_4429ad * t_85493e))
+                            + t_33be50 * t_629a43
+                            + t_b207e2 * t_38c409),
                     t_5dcec5 * t_8a91a0
-                        - (t_b207e2 * t_b11ce8 + t_118488 * t_33be50
+                        - (t_b207e2 * t_b11ce8
+                            + t_118488 * t_33be50
                             + (t_5dcec5 * t_8a91a0
-                                - (t_81ffbb * t_52ec40 + t_690368 + t_2b4e7e * t_21c77f
-                                    + t_03086b * t_313d92 + t_d0ef01 * t_32cb2f))
-                            + (t_9e535f + t_38af44 + kinv4[4] * t_d99cc2
-                                + 3.0 * d * m * c_th1 * t_30594c + kinv4[5] * t_07c679
-                                - (3.0 * d * m * s_th1 * t_c38dd9 + t_df550c * t_4fe439
-                                    + t_46179a * t_4429ad + t_4672a6 * t_7dea4c))),
+                                - (t_81ffbb * t_52ec40
+                                    + t_690368
+                                    + t_2b4e7e * t_21c77f
+                                    + t_03086b * t_313d92
+                                    + t_d0ef01 * t_32cb2f))
+                            + (t_9e535f
+                                + t_38af44
+                                + kinv4[4] * t_d99cc2
+                                + 3.0 * d * m * c_th1 * t_30594c
+                                + kinv4[5] * t_07c679
+                                - (3.0 * d * m * s_th1 * t_c38dd9
+                                    + t_df550c * t_4fe439
+                                    + t_46179a * t_4429ad
+                                    + t_4672a6 * t_7dea4c))),
                     t_8a91a0 * t_2b4e7e
                         - (t_b207e2 * t_8fbe47
                             + (kinv5[5] * t_07c679
                                 + 3.0 * kinv5[1] * d * m * dth1 * s_th1
-                                + 3.0 * d * m * c_th1 * t_166880 + kinv5[4] * t_d99cc2
+                                + 3.0 * d * m * c_th1 * t_166880
+                                + kinv5[4] * t_d99cc2
                                 + 3.0 * kinv5[0] * d * m * dth1 * c_th1
-                                - (t_17bd8d * t_4429ad + t_6a339a * t_4fe439
-                                    + 3.0 * d * m * s_th1 * t_e150d5 + t_f3007c * t_7dea4c))
+                                - (t_17bd8d * t_4429ad
+                                    + t_6a339a * t_4fe439
+                                    + 3.0 * d * m * s_th1 * t_e150d5
+                                    + t_f3007c * t_7dea4c))
                             + (t_56f943 * t_2b4e7e
-                                - (t_e79b0c * t_52ec40 + t_d0ef01 * t_32f049
-                                    + kinv5[2] * j * t_3ae1e9 + t_5dcec5 * t_33be50
-                                    + t_26b0d3 * t_313d92)) + t_33be50 * t_61da39),
+                                - (t_e79b0c * t_52ec40
+                                    + t_d0ef01 * t_32f049
+                                    + kinv5[2] * j * t_3ae1e9
+                                    + t_5dcec5 * t_33be50
+                                    + t_26b0d3 * t_313d92))
+                            + t_33be50 * t_61da39),
                     t_8a91a0 * t_313d92
                         - (t_313d92 * t_28d8ec
-                            - (t_91c85d * t_2b4e7e + t_62133f * t_52ec40
-                                + t_5dcec5 * t_b207e2 + t_d0ef01 * t_dc240f
-                                + kinv6[2] * j * t_3ae1e9) + t_b207e2 * t_5f506d
+                            - (t_91c85d * t_2b4e7e
+                                + t_62133f * t_52ec40
+                                + t_5dcec5 * t_b207e2
+                                + t_d0ef01 * t_dc240f
+                                + kinv6[2] * j * t_3ae1e9)
+                            + t_b207e2 * t_5f506d
                             + t_33be50 * t_f116b6
-                            + (kinv6[5] * t_07c679 + kinv6[4] * t_d99cc2
+                            + (kinv6[5] * t_07c679
+                                + kinv6[4] * t_d99cc2
                                 + 3.0 * kinv6[1] * d * m * dth1 * s_th1
                                 + 3.0 * d * m * c_th1 * t_b81a63
                                 + 3.0 * kinv6[0] * d * m * dth1 * c_th1
-                                - (t_4429ad * t_7493bf + t_2a6603 * t_4fe439
-                                    + 3.0 * d * m * s_th1 * t_5147b9 + t_0683fe * t_7dea4c))),
+                                - (t_4429ad * t_7493bf
+                                    + t_2a6603 * t_4fe439
+                                    + 3.0 * d * m * s_th1 * t_5147b9
+                                    + t_0683fe * t_7dea4c))),
                 ],
                 [
                     t_56f943 * t_566820
                         - (t_566820 * t_6a957b
-                            - (t_f116b6 * t_7a9391 + t_a9c089 * t_118488
-                                + t_f32eeb * t_d72f61 + t_1aa1ec * t_61da39
-                                + kinv[2] * j * t_629a43) + t_21c77f * t_52ec40
+                            - (t_f116b6 * t_7a9391
+                                + t_a9c089 * t_118488
+                                + t_f32eeb * t_d72f61
+                                + t_1aa1ec * t_61da39
+                                + kinv[2] * j * t_629a43)
+                            + t_21c77f * t_52ec40
                             + t_91c85d * t_31224e
-                            + (2.0 * kinv[1] * d * m * dth2 * s_th2 + t_a49563
-                                + kinv[3] * t_d99cc2 + 2.0 * d * m * c_th2 * t_b6907d
+                            + (2.0 * kinv[1] * d * m * dth2 * s_th2
+                                + t_a49563
+                                + kinv[3] * t_d99cc2
+                                + 2.0 * d * m * c_th2 * t_b6907d
                                 + kinv[5] * t_7e4733
-                                - (t_26c4c3 * t_b60b39 + 2.0 * d * m * s_th2 * t_a8bca5
-                                    + t_b063c5 * t_4fe439 + t_5a72ba * t_b83ed8))),
+                                - (t_26c4c3 * t_b60b39
+                                    + 2.0 * d * m * s_th2 * t_a8bca5
+                                    + t_b063c5 * t_4fe439
+                                    + t_5a72ba * t_b83ed8))),
                     t_56f943 * t_f32eeb
                         - (t_25b405 * t_f32eeb
-                            - (kinv2[2] * j * t_629a43 + t_11780e * t_61da39
-                                + t_891f11 * t_f116b6 + t_566820 * t_c59504
+                            - (kinv2[2] * j * t_629a43
+                                + t_11780e * t_61da39
+                                + t_891f11 * t_f116b6
+                                + t_566820 * t_c59504
                                 + t_53e0d4 * t_118488)
-                            + (2.0 * kinv2[0] * d * m * dth2 * c_th2 + t_e7cd83
-                                + kinv2[3] * t_d99cc2 + 2.0 * d * m * c_th2 * t_be797d
+                            + (2.0 * kinv2[0] * d * m * dth2 * c_th2
+                                + t_e7cd83
+                                + kinv2[3] * t_d99cc2
+                                + 2.0 * d * m * c_th2 * t_be797d
                                 + kinv2[5] * t_7e4733
-                                - (t_7c0035 * t_4fe439 + t_5a72ba * t_f19e96
-                                    + 2.0 * d * m * s_th2 * t_dcb654 + t_26c4c3 * t_f75dc2))
-                            + t_91c85d * t_42e407 + t_d0ef01 * t_21c77f),
+                                - (t_7c0035 * t_4fe439
+                                    + t_5a72ba * t_f19e96
+                                    + 2.0 * d * m * s_th2 * t_dcb654
+                                    + t_26c4c3 * t_f75dc2))
+                            + t_91c85d * t_42e407
+                            + t_d0ef01 * t_21c77f),
                     t_56f943 * t_629a43
-                        - (t_91c85d * t_38c409 + t_3ae1e9 * t_21c77f
+                        - (t_91c85d * t_38c409
+                            + t_3ae1e9 * t_21c77f
                             + (2.0 * kinv3[0] * d * m * dth2 * c_th2
-                                + kinv3[5] * t_7e4733 + kinv3[3] * t_d99cc2
+                                + kinv3[5] * t_7e4733
+                                + kinv3[3] * t_d99cc2
                                 + 2.0 * d * m * c_th2 * t_4015e8
                                 + 2.0 * kinv3[1] * d * m * dth2 * s_th2
-                                - (t_5a72ba * t_29936d + 2.0 * d * m * s_th2 * t_dcc942
-                                    + t_28e16a * t_4fe439 + t_85493e * t_26c4c3))
+                                - (t_5a72ba * t_29936d
+                                    + 2.0 * d * m * s_th2 * t_dcc942
+                                    + t_28e16a * t_4fe439
+                                    + t_85493e * t_26c4c3))
                             + ((1.0 - kinv3[2] * j) * t_629a43
-                                - (t_f116b6 * t_496d57 + t_683187 * t_f32eeb
-                                    + t_118488 * t_b54e0f + t_566820 * t_b23344
+                                - (t_f116b6 * t_496d57
+                                    + t_683187 * t_f32eeb
+                                    + t_118488 * t_b54e0f
+                                    + t_566820 * t_b23344
                                     + t_8c0c01 * t_61da39))),
                     t_56f943 * t_118488
                         - (t_8a91a0 * t_118488
-                            - (kinv4[2] * j * t_629a43 + t_566820 * t_81ffbb
-                                + t_32cb2f * t_f32eeb + t_21c77f * t_61da39
+                            - (kinv4[2] * j * t_629a43
+                                + t_566820 * t_81ffbb
+                                + t_32cb2f * t_f32eeb
+                                + t_21c77f * t_61da39
                                 + t_03086b * t_f116b6)
                             + (2.0 * kinv4[0] * d * m * dth2 * c_th2
-                                + kinv4[5] * t_7e4733 + 2.0 * d * m * c_th2 * t_30594c
+                                + kinv4[5] * t_7e4733
+                                + 2.0 * d * m * c_th2 * t_30594c
                                 + kinv4[3] * t_d99cc2
                                 + 2.0 * kinv4[1] * d * m * dth2 * s_th2
-                                - (t_df550c * t_5a72ba + t_46179a * t_26c4c3
-                                    + 2.0 * d * m * s_th2 * t_c38dd9 + t_4672a6 * t_4fe439))
-                            + t_91c85d * t_b11ce8 + t_5dcec5 * t_21c77f),
+                                - (t_df550c * t_5a72ba
+                                    + t_46179a * t_26c4c3
+                                    + 2.0 * d * m * s_th2 * t_c38dd9
+                                    + t_4672a6 * t_4fe439))
+                            + t_91c85d * t_b11ce8
+                            + t_5dcec5 * t_21c77f),
                     t_56f943 * t_61da39
                         - (t_56f943 * t_61da39
-                            - (t_26b0d3 * t_f116b6 + t_fac372 + t_118488 * t_33be50
-                                + t_32f049 * t_f32eeb + t_566820 * t_e79b0c)
+                            - (t_26b0d3 * t_f116b6
+                                + t_fac372
+                                + t_118488 * t_33be50
+                                + t_32f049 * t_f32eeb
+                                + t_566820 * t_e79b0c)
                             + t_2b4e7e * t_21c77f
-                            + (kinv5[3] * t_d99cc2 + kinv5[5] * t_7e4733 + t_2481d5
-                                + 2.0 * d * m * c_th2 * t_166880 + t_8c33d7
-                                - (2.0 * d * m * s_th2 * t_e150d5 + t_17bd8d * t_26c4c3
-                                    + t_f3007c * t_4fe439 + t_6a339a * t_5a72ba))
+                            + (kinv5[3] * t_d99cc2
+                                + kinv5[5] * t_7e4733
+                                + t_2481d5
+                                + 2.0 * d * m * c_th2 * t_166880
+                                + t_8c33d7
+                                - (2.0 * d * m * s_th2 * t_e150d5
+                                    + t_17bd8d * t_26c4c3
+                                    + t_f3007c * t_4fe439
+                                    + t_6a339a * t_5a72ba))
                             + t_91c85d * t_8fbe47),
                     t_56f943 * t_f116b6
                         - (t_91c85d * t_5f506d
                             + (2.0 * d * m * c_th2 * t_b81a63
                                 + 2.0 * kinv6[1] * d * m * dth2 * s_th2
-                                + kinv6[5] * t_7e4733 + kinv6[3] * t_d99cc2
+                                + kinv6[5] * t_7e4733
+                                + kinv6[3] * t_d99cc2
                                 + 2.0 * kinv6[0] * d * m * dth2 * c_th2
-                                - (t_7493bf * t_26c4c3 + 2.0 * d * m * s_th2 * t_5147b9
-                                    + t_5a72ba * t_2a6603 + t_0683fe * t_4fe439))
+                                - (t_7493bf * t_26c4c3
+                                    + 2.0 * d * m * s_th2 * t_5147b9
+                                    + t_5a72ba * t_2a6603
+                                    + t_0683fe * t_4fe439))
                             + (t_f116b6 * t_28d8ec
-                                - (t_566820 * t_62133f + t_91c85d * t_61da39
-                                    + t_118488 * t_b207e2 + kinv6[2] * j * t_629a43
-                                    + t_dc240f * t_f32eeb)) + t_21c77f * t_313d92),
+                                - (t_566820 * t_62133f
+                                    + t_91c85d * t_61da39
+                                    + t_118488 * t_b207e2
+                                    + kinv6[2] * j * t_629a43
+                                    + t_dc240f * t_f32eeb))
+                            + t_21c77f * t_313d92),
                 ],
                 [
                     t_31224e * t_28d8ec
                         - (t_566820 * t_26b0d3
-                            + (d * m * c_th3 * t_b6907d + kinv[3] * t_07c679
-                                + kinv[1] * d * m * dth3 * s_th3 + kinv[4] * t_7e4733
+                            + (d * m * c_th3 * t_b6907d
+                                + kinv[3] * t_07c679
+                                + kinv[1] * d * m * dth3 * s_th3
+                                + kinv[4] * t_7e4733
                                 + t_cb63ea
-                                - (t_4429ad * t_b063c5 + t_6154fb * t_b60b39
-                                    + d * m * s_th3 * t_a8bca5 + t_26c4c3 * t_b83ed8))
+                                - (t_4429ad * t_b063c5
+                                    + t_6154fb * t_b60b39
+                                    + d * m * s_th3 * t_a8bca5
+                                    + t_26c4c3 * t_b83ed8))
                             + t_03086b * t_52ec40
                             + (t_31224e * t_6a957b
-                                - (t_5f506d * t_7a9391 + kinv[2] * j * t_38c409
-                                    + t_42e407 * t_d72f61 + t_a9c089 * t_b11ce8
+                                - (t_5f506d * t_7a9391
+                                    + kinv[2] * j * t_38c409
+                                    + t_42e407 * t_d72f61
+                                    + t_a9c089 * t_b11ce8
                                     + t_1aa1ec * t_8fbe47))),
                     t_42e407 * t_28d8ec
-                        - (t_f13ed7 + kinv2[4] * t_7e4733 + kinv2[3] * t_07c679
-                            + d * m * c_th3 * t_be797d + kinv2[0] * d * m * dth3 * c_th3
-                            - (d * m * s_th3 * t_dcb654 + t_7c0035 * t_4429ad
-                                + t_6154fb * t_f75dc2 + t_26c4c3 * t_f19e96)
-                            + t_d0ef01 * t_03086b + t_26b0d3 * t_f32eeb
+                        - (t_f13ed7
+                            + kinv2[4] * t_7e4733
+                            + kinv2[3] * t_07c679
+                            + d * m * c_th3 * t_be797d
+                            + kinv2[0] * d * m * dth3 * c_th3
+                            - (d * m * s_th3 * t_dcb654
+                                + t_7c0035 * t_4429ad
+                                + t_6154fb * t_f75dc2
+                                + t_26c4c3 * t_f19e96)
+                            + t_d0ef01 * t_03086b
+                            + t_26b0d3 * t_f32eeb
                             + (t_25b405 * t_42e407
-                                - (t_c59504 * t_31224e + t_11780e * t_8fbe47
-                                    + kinv2[2] * j * t_38c409 + t_53e0d4 * t_b11ce8
+                                - (t_c59504 * t_31224e
+                                    + t_11780e * t_8fbe47
+                                    + kinv2[2] * j * t_38c409
+                                    + t_53e0d4 * t_b11ce8
                                     + t_891f11 * t_5f506d))),
                     t_38c409 * t_28d8ec
-                        - (kinv3[3] * t_07c679 + kinv3[4] * t_7e4733
-                            + d * m * c_th3 * t_4015e8 + kinv3[1] * d * m * dth3 * s_th3
+                        - (kinv3[3] * t_07c679
+                            + kinv3[4] * t_7e4733
+                            + d * m * c_th3 * t_4015e8
+                            + kinv3[1] * d * m * dth3 * s_th3
                             + kinv3[0] * d * m * dth3 * c_th3
-                            - (t_6154fb * t_85493e + t_4429ad * t_28e16a
-                                + t_29936d * t_26c4c3 + d * m * s_th3 * t_dcc942)
+                            - (t_6154fb * t_85493e
+                                + t_4429ad * t_28e16a
+                                + t_29936d * t_26c4c3
+                                + d * m * s_th3 * t_dcc942)
                             + ((1.0 - kinv3[2] * j) * t_38c409
-                                - (t_b11ce8 * t_b54e0f + t_5f506d * t_496d57
-                                    + t_8fbe47 * t_8c0c01 + t_683187 * t_42e407
-                                    + t_b23344 * t_31224e)) + t_26b0d3 * t_629a43
+                                - (t_b11ce8 * t_b54e0f
+                                    + t_5f506d * t_496d57
+                                    + t_8fbe47 * t_8c0c01
+                                    + t_683187 * t_42e407
+                                    + t_b23344 * t_31224e))
+                            + t_26b0d3 * t_629a43
                             + t_3ae1e9 * t_03086b),
                     t_b11ce8 * t_28d8ec
                         - (t_8a91a0 * t_b11ce8
-                            - (t_03086b * t_5f506d + t_81ffbb * t_31224e
-                                + t_32cb2f * t_42e407 + kinv4[2] * j * t_38c409
+                            - (t_03086b * t_5f506d
+                                + t_81ffbb * t_31224e
+                                + t_32cb2f * t_42e407
+                                + kinv4[2] * j * t_38c409
                                 + t_21c77f * t_8fbe47)
-                            + (kinv4[1] * d * m * dth3 * s_th3 + kinv4[3] * t_07c679
-                                + kinv4[4] * t_7e4733 + kinv4[0] * d * m * dth3 * c_th3
+                            + (kinv4[1] * d * m * dth3 * s_th3
+                                + kinv4[3] * t_07c679
+                                + kinv4[4] * t_7e4733
+                                + kinv4[0] * d * m * dth3 * c_th3
                                 + d * m * c_th3 * t_30594c
-                                - (d * m * s_th3 * t_c38dd9 + t_46179a * t_6154fb
-                                    + t_4429ad * t_4672a6 + t_df550c * t_26c4c3))
-                            + t_118488 * t_26b0d3 + t_5dcec5 * t_03086b),
+                                - (d * m * s_th3 * t_c38dd9
+                                    + t_46179a * t_6154fb
+                                    + t_4429ad * t_4672a6
+                                    + t_df550c * t_26c4c3))
+                            + t_118488 * t_26b0d3
+                            + t_5dcec5 * t_03086b),
                     t_8fbe47 * t_28d8ec
                         - (t_56f943 * t_8fbe47
-                            - (t_26b0d3 * t_5f506d + t_32f049 * t_42e407
-                                + t_33be50 * t_b11ce8 + t_e79b0c * t_31224e
-                                + kinv5[2] * j * t_38c409) + t_26b0d3 * t_61da39
-                            + (kinv5[3] * t_07c679 + kinv5[0] * d * m * dth3 * c_th3
-                                + kinv5[1] * d * m * dth3 * s_th3 + kinv5[4] * t_7e4733
+                            - (t_26b0d3 * t_5f506d
+                                + t_32f049 * t_42e407
+                                + t_33be50 * t_b11ce8
+                                + t_e79b0c * t_31224e
+                                + kinv5[2] * j * t_38c409)
+                            + t_26b0d3 * t_61da39
+                            + (kinv5[3] * t_07c679
+                                + kinv5[0] * d * m * dth3 * c_th3
+                                + kinv5[1] * d * m * dth3 * s_th3
+                                + kinv5[4] * t_7e4733
                                 + d * m * c_th3 * t_166880
-                                - (d * m * s_th3 * t_e150d5 + t_6154fb * t_17bd8d
-                                    + t_4429ad * t_f3007c + t_6a339a * t_26c4c3))
+                                - (d * m * s_th3 * t_e150d5
+                                    + t_6154fb * t_17bd8d
+                                    + t_4429ad * t_f3007c
+                                    + t_6a339a * t_26c4c3))
                             + t_03086b * t_2b4e7e),
                     t_5f506d * t_28d8ec
                         - (t_5f506d * t_28d8ec
-                            - (t_b207e2 * t_b11ce8 + t_aeadc7 + t_dc240f * t_42e407
-                                + t_31224e * t_62133f + t_91c85d * t_8fbe47)
+                            - (t_b207e2 * t_b11ce8
+                                + t_aeadc7
+                                + t_dc240f * t_42e407
+                                + t_31224e * t_62133f
+                                + t_91c85d * t_8fbe47)
                             + t_26b0d3 * t_f116b6
-                            + (t_383fd7 + d * m * c_th3 * t_b81a63 + t_1c1314
-                                + kinv6[3] * t_07c679 + kinv6[4] * t_7e4733
-                                - (t_4429ad * t_0683fe + d * m * s_th3 * t_5147b9
-                                    + t_6154fb * t_7493bf + t_26c4c3 * t_2a6603))
+                            + (t_383fd7
+                                + d * m * c_th3 * t_b81a63
+                                + t_1c1314
+                                + kinv6[3] * t_07c679
+                                + kinv6[4] * t_7e4733
+                                - (t_4429ad * t_0683fe
+                                    + d * m * s_th3 * t_5147b9
+                                    + t_6154fb * t_7493bf
+                                    + t_26c4c3 * t_2a6603))
                             + t_03086b * t_313d92),
                 ],
             ]);
@@ -1988,8 +2675,7 @@ pub mod ntrailer3 {
             let s_th2 = th2.sin();
             let c_th2 = th2.cos();
             let c_th1 = th1.cos();
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1
-                + 2.0 * m * (d * d) * c_th2 * c_th1;
+            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let t_83c073 = 2.0 * d * m * s_th2;
             let c_th3 = th3.cos();
             let s_th3 = th3.sin();
@@ -2001,19 +2687,16 @@ pub mod ntrailer3 {
             let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_48c1c1 = t_83c073
-                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d
-                    + t_5a72ba * t_3e2f4a / d);
+                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d + t_5a72ba * t_3e2f4a / d);
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_008ae4 = 3.0 * d * m * s_th1;
             let t_164e76 = t_008ae4
-                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d
-                    + s_th1 * t_7dea4c / d);
+                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d + s_th1 * t_7dea4c / d);
             let t_f4bf88 = d * m * s_th3;
             let t_6154fb = j + m * (d * d);
             let t_83fdd4 = t_f4bf88
-                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d
-                    + t_34285d * t_6154fb / d);
+                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d + t_34285d * t_6154fb / d);
             let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
             let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
             let t_403fa6 = 3.0 * d * m * c_th1;
@@ -2034,23 +2717,33 @@ pub mod ntrailer3 {
                 rows([
                     [
                         4.0 * m
-                            - (3.0 * m * (s_th1 * s_th1) + t_48c1c1 * t_3e2f4a / d
-                                + s_th1 * t_164e76 / d + m * s_th3 * t_34285d
-                                + 2.0 * m * s_th2 * t_3e2f4a + t_34285d * t_83fdd4 / d),
+                            - (3.0 * m * (s_th1 * s_th1)
+                                + t_48c1c1 * t_3e2f4a / d
+                                + s_th1 * t_164e76 / d
+                                + m * s_th3 * t_34285d
+                                + 2.0 * m * s_th2 * t_3e2f4a
+                                + t_34285d * t_83fdd4 / d),
                         t_120c3c
-                            - (s_th1 * t_c00ed4 / d + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c / d + m * s_th3 * t_05b94c
+                            - (s_th1 * t_c00ed4 / d
+                                + 2.0 * m * s_th2 * t_8a3e25
+                                + t_34285d * t_af700c / d
+                                + m * s_th3 * t_05b94c
                                 + t_3b10d0 * t_3e2f4a / d),
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th3 * t_34285d + 2.0 * m * c_th2 * t_3e2f4a + t_120c3c
+                        m * c_th3 * t_34285d
+                            + 2.0 * m * c_th2 * t_3e2f4a
+                            + t_120c3c
                             + c_th1 * t_164e76 / d
                             - (t_48c1c1 * t_8a3e25 / d + t_83fdd4 * t_05b94c / d),
-                        2.0 * m * c_th2 * t_8a3e25 + c_th1 * t_c00ed4 / d + 4.0 * m
+                        2.0 * m * c_th2 * t_8a3e25
+                            + c_th1 * t_c00ed4 / d
+                            + 4.0 * m
                             + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 / d + 3.0 * m * (c_th1 * c_th1)
+                            - (t_3b10d0 * t_8a3e25 / d
+                                + 3.0 * m * (c_th1 * c_th1)
                                 + t_af700c * t_05b94c / d),
                         0.0,
                         -c_th0,
@@ -2065,14 +2758,19 @@ pub mod ntrailer3 {
             let t_07c679 = dth3 * (t_58bffc - t_1f9eb7) + dth1 * (t_1f9eb7 - t_58bffc);
             let t_0cda1d = 2.0 * m * (d * d) * s_th1 * c_th2;
             let t_24fb88 = 2.0 * m * (d * d) * s_th2 * c_th1;
-            let t_92e696 = 3.0 * d * m * dy * s_th1 + dth3 * (t_1f9eb7 - t_58bffc)
-                + dth2 * (t_24fb88 - t_0cda1d) + 3.0 * d * m * dx * c_th1;
+            let t_92e696 = 3.0 * d * m * dy * s_th1
+                + dth3 * (t_1f9eb7 - t_58bffc)
+                + dth2 * (t_24fb88 - t_0cda1d)
+                + 3.0 * d * m * dx * c_th1;
             let t_d99cc2 = dth2 * (t_0cda1d - t_24fb88) + dth1 * (t_24fb88 - t_0cda1d);
             let t_b84ea0 = 0.5
-                * (6.0 * d * m * dth1 * dy * s_th1 + 2.0 * dth3 * t_07c679
-                    + 2.0 * dth2 * t_d99cc2 + 6.0 * d * m * dth1 * dx * c_th1
+                * (6.0 * d * m * dth1 * dy * s_th1
+                    + 2.0 * dth3 * t_07c679
+                    + 2.0 * dth2 * t_d99cc2
+                    + 6.0 * d * m * dth1 * dx * c_th1
                     - (3.0 * d * m * dth1 * dy * s_th1
-                        + dth1 * dth3 * (t_1f9eb7 - t_58bffc) + dth1 * t_92e696
+                        + dth1 * dth3 * (t_1f9eb7 - t_58bffc)
+                        + dth1 * t_92e696
                         + 3.0 * d * m * dth1 * dx * c_th1
                         + dth1 * dth2 * (t_24fb88 - t_0cda1d)));
             let t_b6564d = d * s_th2 * c_th1;
@@ -2087,42 +2785,52 @@ pub mod ntrailer3 {
             let t_606f6c = d * c_th3 * s_th1;
             let t_51278f = d * s_th3 * c_th1;
             let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
-            let t_11d724 = (dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3
-                + dth1 * t_9b409f) / d;
+            let t_11d724 =
+                (dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f) / d;
             let t_82ac3a = t_d216b2 * (t_4769e0 / d - t_640e53 * t_58fe85 / (d * d)) / d
                 + t_f9db98 * t_640e53 / (d * d);
             let t_202165 = gamma_dth1
                 - (t_b84ea0
-                    + ((t_a9e62d - t_f9db98 / d) * t_4fe439
-                        + (t_82ac3a - t_11d724) * t_4429ad - t_d216b2 * t_7dea4c / d));
+                    + ((t_a9e62d - t_f9db98 / d) * t_4fe439 + (t_82ac3a - t_11d724) * t_4429ad
+                        - t_d216b2 * t_7dea4c / d));
             let t_a9aadf = m * (d * d) * s_th3 * c_th2;
             let t_029d97 = m * (d * d) * s_th2 * c_th3;
             let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
-            let t_fcf813 = d * m * dx * c_th3 + dth2 * (t_029d97 - t_a9aadf)
-                + dth1 * (t_58bffc - t_1f9eb7) + d * m * dy * s_th3;
+            let t_fcf813 = d * m * dx * c_th3
+                + dth2 * (t_029d97 - t_a9aadf)
+                + dth1 * (t_58bffc - t_1f9eb7)
+                + d * m * dy * s_th3;
             let t_9a42ba = 0.5
-                * (2.0 * dth2 * t_7e4733 + 2.0 * dth1 * t_07c679
-                    + 2.0 * d * m * dth3 * dy * s_th3 + 2.0 * d * m * dth3 * dx * c_th3
-                    - (dth1 * dth3 * (t_58bffc - t_1f9eb7) + dth3 * t_fcf813
-                        + d * m * dth3 * dx * c_th3 + dth2 * dth3 * (t_029d97 - t_a9aadf)
+                * (2.0 * dth2 * t_7e4733
+                    + 2.0 * dth1 * t_07c679
+                    + 2.0 * d * m * dth3 * dy * s_th3
+                    + 2.0 * d * m * dth3 * dx * c_th3
+                    - (dth1 * dth3 * (t_58bffc - t_1f9eb7)
+                        + dth3 * t_fcf813
+                        + d * m * dth3 * dx * c_th3
+                        + dth2 * dth3 * (t_029d97 - t_a9aadf)
                         + d * m * dth3 * dy * s_th3));
             let t_7ea3d3 = gamma_dth3
-                - ((t_82ac3a - t_11d724) * t_6154fb
-                    + (t_a9e62d - t_f9db98 / d) * t_26c4c3 - t_4429ad * t_d216b2 / d
+                - ((t_82ac3a - t_11d724) * t_6154fb + (t_a9e62d - t_f9db98 / d) * t_26c4c3
+                    - t_4429ad * t_d216b2 / d
                     + t_9a42ba);
-            let t_bfdbca = 2.0 * d * m * dy * s_th2 + 2.0 * d * m * dx * c_th2
-                + dth3 * (t_a9aadf - t_029d97) + dth1 * (t_0cda1d - t_24fb88);
+            let t_bfdbca = 2.0 * d * m * dy * s_th2
+                + 2.0 * d * m * dx * c_th2
+                + dth3 * (t_a9aadf - t_029d97)
+                + dth1 * (t_0cda1d - t_24fb88);
             let t_7bf1eb = 0.5
-                * (2.0 * dth1 * t_d99cc2 + 2.0 * dth3 * t_7e4733
-                    + 4.0 * d * m * dth2 * dy * s_th2 + 4.0 * d * m * dth2 * dx * c_th2
-                    - (dth2 * t_bfdbca + dth1 * dth2 * (t_0cda1d - t_24fb88)
+                * (2.0 * dth1 * t_d99cc2
+                    + 2.0 * dth3 * t_7e4733
+                    + 4.0 * d * m * dth2 * dy * s_th2
+                    + 4.0 * d * m * dth2 * dx * c_th2
+                    - (dth2 * t_bfdbca
+                        + dth1 * dth2 * (t_0cda1d - t_24fb88)
                         + 2.0 * d * m * dth2 * dx * c_th2
                         + 2.0 * d * m * dth2 * dy * s_th2
                         + dth2 * dth3 * (t_a9aadf - t_029d97)));
             let t_59943a = gamma_dth2
                 - (t_7bf1eb
-                    + ((t_82ac3a - t_11d724) * t_26c4c3
-                        + t_5a72ba * (t_a9e62d - t_f9db98 / d)
+                    + ((t_82ac3a - t_11d724) * t_26c4c3 + t_5a72ba * (t_a9e62d - t_f9db98 / d)
                         - t_d216b2 * t_4fe439 / d));
             let t_9048be = 0.5
                 * (4.0 * d * m * (dth2 * dth2) * c_th2
@@ -2136,16 +2844,19 @@ pub mod ntrailer3 {
                 &rkkt_lu,
                 [
                     gamma_dx
-                        - (s_th1 * t_202165 / d + t_34285d * t_7ea3d3 / d
+                        - (s_th1 * t_202165 / d
+                            + t_34285d * t_7ea3d3 / d
                             + (2.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 / d)
                                 + d * m * s_th3 * (t_82ac3a - t_11d724)
-                                - 3.0 * m * s_th1 * t_d216b2) + t_59943a * t_3e2f4a / d
+                                - 3.0 * m * s_th1 * t_d216b2)
+                            + t_59943a * t_3e2f4a / d
                             + t_9048be),
                     gamma_dy + c_th1 * t_202165 / d
                         - (t_59943a * t_8a3e25 / d
                             + (3.0 * m * c_th1 * t_d216b2
                                 - (2.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 / d)
-                                    + d * m * c_th3 * (t_82ac3a - t_11d724))) + t_8452a7
+                                    + d * m * c_th3 * (t_82ac3a - t_11d724)))
+                            + t_8452a7
                             + t_7ea3d3 * t_05b94c / d),
                     gamma_dth0,
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
@@ -2185,55 +2896,24 @@ pub mod ntrailer3 {
                     ],
                     [0.0, 0.0, j, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [
-                        t_008ae4,
-                        -t_403fa6,
-                        0.0,
-                        t_7dea4c,
-                        t_4fe439,
-                        t_4429ad,
-                        0.0,
-                        t_6e457c,
-                        t_58fe85,
-                        t_4769e0,
+                        t_008ae4, -t_403fa6, 0.0, t_7dea4c, t_4fe439, t_4429ad, 0.0, t_6e457c,
+                        t_58fe85, t_4769e0,
                     ],
                     [
-                        t_83c073,
-                        -t_8b9bcd,
-                        0.0,
-                        t_4fe439,
-                        t_5a72ba,
-                        t_26c4c3,
-                        0.0,
-                        0.0,
-                        t_a597d2,
+                        t_83c073, -t_8b9bcd, 0.0, t_4fe439, t_5a72ba, t_26c4c3, 0.0, 0.0, t_a597d2,
                         t_640e53,
                     ],
                     [
-                        t_f4bf88,
-                        -t_fc37a5,
-                        0.0,
-                        t_4429ad,
-                        t_26c4c3,
-                        t_6154fb,
-                        0.0,
-                        0.0,
-                        0.0,
+                        t_f4bf88, -t_fc37a5, 0.0, t_4429ad, t_26c4c3, t_6154fb, 0.0, 0.0, 0.0,
                         t_4d84ee,
                     ],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                    [s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [
-                        s_th3,
-                        -c_th3,
-                        0.0,
-                        t_4769e0,
-                        t_640e53,
-                        t_4d84ee,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
+                        s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0, 0.0, 0.0,
+                    ],
+                    [
+                        s_th3, -c_th3, 0.0, t_4769e0, t_640e53, t_4d84ee, 0.0, 0.0, 0.0, 0.0,
                     ],
                 ]),
                 "KKT",
@@ -2288,43 +2968,61 @@ pub mod ntrailer3 {
             let ginv5 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 1.0, 0.0], "metric")?;
             let ginv6 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 0.0, 1.0], "metric")?;
 
-            let t_a9bda9 = kinv6[5] * d * m * s_th3 + 2.0 * kinv6[4] * d * m * s_th2
-                + 4.0 * kinv6[0] * m + 3.0 * kinv6[3] * d * m * s_th1;
+            let t_a9bda9 = kinv6[5] * d * m * s_th3
+                + 2.0 * kinv6[4] * d * m * s_th2
+                + 4.0 * kinv6[0] * m
+                + 3.0 * kinv6[3] * d * m * s_th1;
             let t_29bc07 = ginv4[4] * dth1 * (t_24fb88 - t_0cda1d)
                 + 3.0 * ginv4[1] * d * m * dth1 * s_th1
                 + 3.0 * ginv4[0] * d * m * dth1 * c_th1
                 + ginv4[5] * dth1 * (t_1f9eb7 - t_58bffc)
                 + 0.5 * ginv4[3] * (t_92e696 - t_92e696);
-            let t_7ddc6b = 4.0 * kinv4[0] * m + kinv4[5] * d * m * s_th3
-                + 3.0 * kinv4[3] * d * m * s_th1 + 2.0 * kinv4[4] * d * m * s_th2;
+            let t_7ddc6b = 4.0 * kinv4[0] * m
+                + kinv4[5] * d * m * s_th3
+                + 3.0 * kinv4[3] * d * m * s_th1
+                + 2.0 * kinv4[4] * d * m * s_th2;
             let t_1bba80 = 2.0 * ginv4[0] * d * m * dth2 * c_th2
                 + ginv4[5] * dth2 * (t_a9aadf - t_029d97)
                 + ginv4[3] * dth2 * (t_0cda1d - t_24fb88)
                 + 2.0 * ginv4[1] * d * m * dth2 * s_th2
                 + 0.5 * ginv4[4] * (t_bfdbca - t_bfdbca);
-            let t_44c8ca = 4.0 * kinv5[0] * m + kinv5[5] * d * m * s_th3
-                + 3.0 * kinv5[3] * d * m * s_th1 + 2.0 * kinv5[4] * d * m * s_th2;
+            let t_44c8ca = 4.0 * kinv5[0] * m
+                + kinv5[5] * d * m * s_th3
+                + 3.0 * kinv5[3] * d * m * s_th1
+                + 2.0 * kinv5[4] * d * m * s_th2;
             let t_7ae1a3 = ginv4[4] * dth3 * (t_029d97 - t_a9aadf)
                 + 0.5 * ginv4[5] * (t_fcf813 - t_fcf813)
                 + ginv4[3] * dth3 * (t_58bffc - t_1f9eb7)
-                + ginv4[1] * d * m * dth3 * s_th3 + ginv4[0] * d * m * dth3 * c_th3;
-            let t_f90bd3 = kinv2[0] * dth2 * s_th2 + kinv4[0] * t_9c1276
-                + kinv[0] * dth2 * c_th2;
+                + ginv4[1] * d * m * dth3 * s_th3
+                + ginv4[0] * d * m * dth3 * c_th3;
+            let t_f90bd3 = kinv2[0] * dth2 * s_th2 + kinv4[0] * t_9c1276 + kinv[0] * dth2 * c_th2;
             let t_7dcd28 = 3.0 * kinv[0] * d * m * dth1 * c_th1;
-            let t_7b570b = kinv5[0] * t_d99cc2 + 3.0 * kinv2[0] * d * m * dth1 * s_th1
-                + kinv6[0] * t_07c679 + t_7dcd28;
+            let t_7b570b = kinv5[0] * t_d99cc2
+                + 3.0 * kinv2[0] * d * m * dth1 * s_th1
+                + kinv6[0] * t_07c679
+                + t_7dcd28;
             let t_7e8fe5 = kinv[0] * d * m * dth3 * c_th3;
-            let t_eecae0 = kinv4[0] * t_07c679 + kinv2[0] * d * m * dth3 * s_th3
-                + t_7e8fe5 + kinv5[0] * t_7e4733;
-            let t_549496 = kinv4[0] * t_9b409f + kinv2[0] * dth3 * s_th3
-                + kinv5[0] * t_2e4019 + kinv[0] * dth3 * c_th3;
-            let t_cd9b6c = kinv[9] * dth3 * s_th3 + kinv[7] * dth1 * s_th1
-                + kinv[8] * dth2 * s_th2 + kinv[6] * dth0 * s_th0;
-            let t_2417a9 = kinv[7] * dth1 * c_th1 + kinv[9] * dth3 * c_th3
-                + kinv[6] * dth0 * c_th0 + kinv[8] * dth2 * c_th2;
+            let t_eecae0 = kinv4[0] * t_07c679
+                + kinv2[0] * d * m * dth3 * s_th3
+                + t_7e8fe5
+                + kinv5[0] * t_7e4733;
+            let t_549496 = kinv4[0] * t_9b409f
+                + kinv2[0] * dth3 * s_th3
+                + kinv5[0] * t_2e4019
+                + kinv[0] * dth3 * c_th3;
+            let t_cd9b6c = kinv[9] * dth3 * s_th3
+                + kinv[7] * dth1 * s_th1
+                + kinv[8] * dth2 * s_th2
+                + kinv[6] * dth0 * s_th0;
+            let t_2417a9 = kinv[7] * dth1 * c_th1
+                + kinv[9] * dth3 * c_th3
+                + kinv[6] * dth0 * c_th0
+                + kinv[8] * dth2 * c_th2;
             let t_f33b84 = 2.0 * kinv[0] * d * m * dth2 * c_th2;
-            let t_fa8d28 = t_f33b84 + 2.0 * kinv2[0] * d * m * dth2 * s_th2
-                + kinv6[0] * t_7e4733 + kinv4[0] * t_d99cc2;
+            let t_fa8d28 = t_f33b84
+                + 2.0 * kinv2[0] * d * m * dth2 * s_th2
+                + kinv6[0] * t_7e4733
+                + kinv4[0] * t_d99cc2;
             let t_55bd20 = 3.0 * kinv4[0] * d * m * dth1 * s_th1
                 + kinv6[0] * d * m * dth3 * s_th3
                 + 2.0 * kinv5[0] * d * m * dth2 * s_th2;
@@ -2335,133 +3033,218 @@ pub mod ntrailer3 {
             let t_b61db9 = kinv[0] * dth0 * c_th0 + kinv2[0] * dth0 * s_th0;
             let t_e7c2d6 = kinv[0] * dth1 * c_th1 + kinv2[0] * dth1 * s_th1;
             let t_367ad8 = kinv[8] * t_9c1276 + kinv[9] * t_9b409f;
-            let t_fff9c8 = kinv4[8] * t_f90bd3 + kinv4[3] * t_7b570b
-                + kinv4[4] * kinv[9] * t_2e4019 + kinv4[5] * t_eecae0
-                + kinv4[9] * t_549496 + kinv4[1] * t_cd9b6c + kinv4[0] * t_2417a9
-                + kinv4[4] * t_fa8d28 + kinv4[1] * t_55bd20 + kinv4[0] * t_f3d9ec
-                + kinv4[6] * t_b61db9 + kinv4[7] * t_e7c2d6 + kinv4[3] * t_367ad8;
+            let t_fff9c8 = kinv4[8] * t_f90bd3
+                + kinv4[3] * t_7b570b
+                + kinv4[4] * kinv[9] * t_2e4019
+                + kinv4[5] * t_eecae0
+                + kinv4[9] * t_549496
+                + kinv4[1] * t_cd9b6c
+                + kinv4[0] * t_2417a9
+                + kinv4[4] * t_fa8d28
+                + kinv4[1] * t_55bd20
+                + kinv4[0] * t_f3d9ec
+                + kinv4[6] * t_b61db9
+                + kinv4[7] * t_e7c2d6
+                + kinv4[3] * t_367ad8;
             let t_b28232 = kinv2[3] * dth1 * s_th1 + kinv[3] * dth1 * c_th1;
-            let t_1f88ec = kinv4[8] * dth2 * c_th2 + kinv4[9] * dth3 * c_th3
-                + kinv4[7] * dth1 * c_th1 + kinv4[6] * dth0 * c_th0;
+            let t_1f88ec = kinv4[8] * dth2 * c_th2
+                + kinv4[9] * dth3 * c_th3
+                + kinv4[7] * dth1 * c_th1
+                + kinv4[6] * dth0 * c_th0;
             let t_ce177c = kinv4[9] * t_9b409f + kinv4[8] * t_9c1276;
             let t_29c6c9 = 3.0 * kinv4[3] * d * m * dth1 * s_th1;
-            let t_9e785d = 2.0 * kinv5[3] * d * m * dth2 * s_th2
-                + kinv6[3] * d * m * dth3 * s_th3 + t_29c6c9;
-            let t_7e5771 = kinv5[3] * t_7e4733 + kinv2[3] * d * m * dth3 * s_th3
-                + kinv[3] * d * m * dth3 * c_th3 + kinv4[3] * t_07c679;
+            let t_9e785d =
+                2.0 * kinv5[3] * d * m * dth2 * s_th2 + kinv6[3] * d * m * dth3 * s_th3 + t_29c6c9;
+            let t_7e5771 = kinv5[3] * t_7e4733
+                + kinv2[3] * d * m * dth3 * s_th3
+                + kinv[3] * d * m * dth3 * c_th3
+                + kinv4[3] * t_07c679;
             let t_186603 = 3.0 * kinv[3] * d * m * dth1 * c_th1;
             let t_910d8d = 3.0 * kinv2[3] * d * m * dth1 * s_th1;
-            let t_6be781 = kinv6[3] * t_07c679 + t_186603 + kinv5[3] * t_d99cc2
-                + t_910d8d;
-            let t_fc6744 = kinv6[3] * t_7e4733 + 2.0 * kinv[3] * d * m * dth2 * c_th2
-                + kinv4[3] * t_d99cc2 + 2.0 * kinv2[3] * d * m * dth2 * s_th2;
-            let t_e9acc0 = kinv4[6] * dth0 * s_th0 + kinv4[7] * dth1 * s_th1
-                + kinv4[8] * dth2 * s_th2 + kinv4[9] * dth3 * s_th3;
-            let t_8b09b4 = kinv2[3] * dth3 * s_th3 + kinv[3] * dth3 * c_th3
-                + kinv5[3] * t_2e4019 + kinv4[3] * t_9b409f;
+            let t_6be781 = kinv6[3] * t_07c679 + t_186603 + kinv5[3] * t_d99cc2 + t_910d8d;
+            let t_fc6744 = kinv6[3] * t_7e4733
+                + 2.0 * kinv[3] * d * m * dth2 * c_th2
+                + kinv4[3] * t_d99cc2
+                + 2.0 * kinv2[3] * d * m * dth2 * s_th2;
+            let t_e9acc0 = kinv4[6] * dth0 * s_th0
+                + kinv4[7] * dth1 * s_th1
+                + kinv4[8] * dth2 * s_th2
+                + kinv4[9] * dth3 * s_th3;
+            let t_8b09b4 = kinv2[3] * dth3 * s_th3
+                + kinv[3] * dth3 * c_th3
+                + kinv5[3] * t_2e4019
+                + kinv4[3] * t_9b409f;
             let t_8395d6 = 3.0 * kinv4[3] * d * m * dth1 * c_th1;
-            let t_2e0331 = kinv6[3] * d * m * dth3 * c_th3 + t_8395d6
-                + 2.0 * kinv5[3] * d * m * dth2 * c_th2;
+            let t_2e0331 =
+                kinv6[3] * d * m * dth3 * c_th3 + t_8395d6 + 2.0 * kinv5[3] * d * m * dth2 * c_th2;
             let t_b39c0c = kinv[3] * dth0 * c_th0 + kinv2[3] * dth0 * s_th0;
-            let t_331c63 = kinv[3] * dth2 * c_th2 + kinv4[3] * t_9c1276
-                + kinv2[3] * dth2 * s_th2;
-            let t_17d542 = kinv4[7] * t_b28232 + kinv4[0] * t_1f88ec
-                + kinv4[3] * t_ce177c + kinv4[1] * t_9e785d + kinv4[5] * t_7e5771
-                + kinv4[4] * kinv4[9] * t_2e4019 + kinv4[3] * t_6be781
-                + kinv4[4] * t_fc6744 + kinv4[1] * t_e9acc0 + kinv4[9] * t_8b09b4
-                + kinv4[0] * t_2e0331 + kinv4[6] * t_b39c0c + kinv4[8] * t_331c63;
-            let t_0ce442 = kinv2[4] * d * m * dth3 * s_th3 + kinv5[4] * t_7e4733
-                + kinv[4] * d * m * dth3 * c_th3 + kinv4[4] * t_07c679;
+            let t_331c63 = kinv[3] * dth2 * c_th2 + kinv4[3] * t_9c1276 + kinv2[3] * dth2 * s_th2;
+            let t_17d542 = kinv4[7] * t_b28232
+                + kinv4[0] * t_1f88ec
+                + kinv4[3] * t_ce177c
+                + kinv4[1] * t_9e785d
+                + kinv4[5] * t_7e5771
+                + kinv4[4] * kinv4[9] * t_2e4019
+                + kinv4[3] * t_6be781
+                + kinv4[4] * t_fc6744
+                + kinv4[1] * t_e9acc0
+                + kinv4[9] * t_8b09b4
+                + kinv4[0] * t_2e0331
+                + kinv4[6] * t_b39c0c
+                + kinv4[8] * t_331c63;
+            let t_0ce442 = kinv2[4] * d * m * dth3 * s_th3
+                + kinv5[4] * t_7e4733
+                + kinv[4] * d * m * dth3 * c_th3
+                + kinv4[4] * t_07c679;
             let t_ac0138 = 2.0 * kinv5[4] * d * m * dth2 * s_th2;
-            let t_0a184b = 3.0 * kinv4[4] * d * m * dth1 * s_th1
-                + kinv6[4] * d * m * dth3 * s_th3 + t_ac0138;
-            let t_bdd018 = kinv[4] * dth3 * c_th3 + kinv2[4] * dth3 * s_th3
-                + kinv4[4] * t_9b409f + kinv5[4] * t_2e4019;
-            let t_d481b8 = kinv6[4] * t_07c679 + kinv5[4] * t_d99cc2
+            let t_0a184b =
+                3.0 * kinv4[4] * d * m * dth1 * s_th1 + kinv6[4] * d * m * dth3 * s_th3 + t_ac0138;
+            let t_bdd018 = kinv[4] * dth3 * c_th3
+                + kinv2[4] * dth3 * s_th3
+                + kinv4[4] * t_9b409f
+                + kinv5[4] * t_2e4019;
+            let t_d481b8 = kinv6[4] * t_07c679
+                + kinv5[4] * t_d99cc2
                 + 3.0 * kinv[4] * d * m * dth1 * c_th1
                 + 3.0 * kinv2[4] * d * m * dth1 * s_th1;
             let t_8e3031 = kinv[4] * dth1 * c_th1 + kinv2[4] * dth1 * s_th1;
-            let t_b7d296 = kinv5[7] * dth1 * s_th1 + kinv5[6] * dth0 * s_th0
-                + kinv5[9] * dth3 * s_th3 + kinv5[8] * dth2 * s_th2;
+            let t_b7d296 = kinv5[7] * dth1 * s_th1
+                + kinv5[6] * dth0 * s_th0
+                + kinv5[9] * dth3 * s_th3
+                + kinv5[8] * dth2 * s_th2;
             let t_044d79 = 2.0 * kinv[4] * d * m * dth2 * c_th2;
             let t_9c5002 = 2.0 * kinv2[4] * d * m * dth2 * s_th2;
-            let t_752e10 = kinv6[4] * t_7e4733 + t_044d79 + t_9c5002
-                + kinv4[4] * t_d99cc2;
-            let t_120df2 = kinv5[7] * dth1 * c_th1 + kinv5[6] * dth0 * c_th0
-                + kinv5[9] * dth3 * c_th3 + kinv5[8] * dth2 * c_th2;
-            let t_5d36c0 = kinv4[4] * t_9c1276 + kinv[4] * dth2 * c_th2
-                + kinv2[4] * dth2 * s_th2;
+            let t_752e10 = kinv6[4] * t_7e4733 + t_044d79 + t_9c5002 + kinv4[4] * t_d99cc2;
+            let t_120df2 = kinv5[7] * dth1 * c_th1
+                + kinv5[6] * dth0 * c_th0
+                + kinv5[9] * dth3 * c_th3
+                + kinv5[8] * dth2 * c_th2;
+            let t_5d36c0 = kinv4[4] * t_9c1276 + kinv[4] * dth2 * c_th2 + kinv2[4] * dth2 * s_th2;
             let t_1026e4 = kinv[4] * dth0 * c_th0 + kinv2[4] * dth0 * s_th0;
             let t_9862be = 2.0 * kinv5[4] * d * m * dth2 * c_th2;
-            let t_8b311e = kinv6[4] * d * m * dth3 * c_th3
-                + 3.0 * kinv4[4] * d * m * dth1 * c_th1 + t_9862be;
+            let t_8b311e =
+                kinv6[4] * d * m * dth3 * c_th3 + 3.0 * kinv4[4] * d * m * dth1 * c_th1 + t_9862be;
             let t_3e3a69 = kinv5[8] * t_9c1276 + kinv5[9] * t_9b409f;
-            let t_42bc20 = kinv4[5] * t_0ce442 + kinv4[1] * t_0a184b
-                + kinv4[9] * t_bdd018 + kinv4[3] * t_d481b8
-                + kinv4[4] * kinv5[9] * t_2e4019 + kinv4[7] * t_8e3031
-                + kinv4[1] * t_b7d296 + kinv4[4] * t_752e10 + kinv4[0] * t_120df2
-                + kinv4[8] * t_5d36c0 + kinv4[6] * t_1026e4 + kinv4[0] * t_8b311e
+            let t_42bc20 = kinv4[5] * t_0ce442
+                + kinv4[1] * t_0a184b
+                + kinv4[9] * t_bdd018
+                + kinv4[3] * t_d481b8
+                + kinv4[4] * kinv5[9] * t_2e4019
+                + kinv4[7] * t_8e3031
+                + kinv4[1] * t_b7d296
+                + kinv4[4] * t_752e10
+                + kinv4[0] * t_120df2
+                + kinv4[8] * t_5d36c0
+                + kinv4[6] * t_1026e4
+                + kinv4[0] * t_8b311e
                 + kinv4[3] * t_3e3a69;
             let t_f9df4f = kinv6[5] * d * m * dth3 * s_th3;
-            let t_88d9b5 = 2.0 * kinv5[5] * d * m * dth2 * s_th2 + t_f9df4f
+            let t_88d9b5 = 2.0 * kinv5[5] * d * m * dth2 * s_th2
+                + t_f9df4f
                 + 3.0 * kinv4[5] * d * m * dth1 * s_th1;
-            let t_6178a9 = kinv6[8] * dth2 * c_th2 + kinv6[9] * dth3 * c_th3
-                + kinv6[6] * dth0 * c_th0 + kinv6[7] * dth1 * c_th1;
-            let t_1cca4e = kinv5[5] * t_d99cc2 + 3.0 * kinv2[5] * d * m * dth1 * s_th1
-                + kinv6[5] * t_07c679 + 3.0 * kinv[5] * d * m * dth1 * c_th1;
+            let t_6178a9 = kinv6[8] * dth2 * c_th2
+                + kinv6[9] * dth3 * c_th3
+                + kinv6[6] * dth0 * c_th0
+                + kinv6[7] * dth1 * c_th1;
+            let t_1cca4e = kinv5[5] * t_d99cc2
+                + 3.0 * kinv2[5] * d * m * dth1 * s_th1
+                + kinv6[5] * t_07c679
+                + 3.0 * kinv[5] * d * m * dth1 * c_th1;
             let t_a95650 = kinv6[9] * t_9b409f + kinv6[8] * t_9c1276;
-            let t_71e799 = kinv2[5] * dth2 * s_th2 + kinv[5] * dth2 * c_th2
-                + kinv4[5] * t_9c1276;
-            let t_87f226 = kinv6[5] * t_7e4733 + kinv4[5] * t_d99cc2
+            let t_71e799 = kinv2[5] * dth2 * s_th2 + kinv[5] * dth2 * c_th2 + kinv4[5] * t_9c1276;
+            let t_87f226 = kinv6[5] * t_7e4733
+                + kinv4[5] * t_d99cc2
                 + 2.0 * kinv2[5] * d * m * dth2 * s_th2
                 + 2.0 * kinv[5] * d * m * dth2 * c_th2;
             let t_753250 = kinv6[5] * d * m * dth3 * c_th3;
-            let t_061c7f = t_753250 + 2.0 * kinv5[5] * d * m * dth2 * c_th2
+            let t_061c7f = t_753250
+                + 2.0 * kinv5[5] * d * m * dth2 * c_th2
                 + 3.0 * kinv4[5] * d * m * dth1 * c_th1;
             let t_f31528 = kinv2[5] * d * m * dth3 * s_th3;
             let t_b3523a = kinv[5] * d * m * dth3 * c_th3;
-            let t_f00ae1 = kinv5[5] * t_7e4733 + t_f31528 + t_b3523a
-                + kinv4[5] * t_07c679;
+            let t_f00ae1 = kinv5[5] * t_7e4733 + t_f31528 + t_b3523a + kinv4[5] * t_07c679;
             let t_7cb3b7 = kinv2[5] * dth0 * s_th0 + kinv[5] * dth0 * c_th0;
-            let t_18d1c1 = kinv6[8] * dth2 * s_th2 + kinv6[9] * dth3 * s_th3
-                + kinv6[6] * dth0 * s_th0 + kinv6[7] * dth1 * s_th1;
+            let t_18d1c1 = kinv6[8] * dth2 * s_th2
+                + kinv6[9] * dth3 * s_th3
+                + kinv6[6] * dth0 * s_th0
+                + kinv6[7] * dth1 * s_th1;
             let t_b8edad = kinv2[5] * dth1 * s_th1 + kinv[5] * dth1 * c_th1;
-            let t_7e9708 = kinv4[5] * t_9b409f + kinv5[5] * t_2e4019
-                + kinv[5] * dth3 * c_th3 + kinv2[5] * dth3 * s_th3;
-            let t_768794 = kinv4[1] * t_88d9b5 + kinv4[0] * t_6178a9
-                + kinv4[3] * t_1cca4e + kinv4[3] * t_a95650 + kinv4[8] * t_71e799
-                + kinv4[4] * t_87f226 + kinv4[0] * t_061c7f + kinv4[5] * t_f00ae1
-                + kinv4[6] * t_7cb3b7 + kinv4[1] * t_18d1c1
-                + kinv4[4] * kinv6[9] * t_2e4019 + kinv4[7] * t_b8edad
+            let t_7e9708 = kinv4[5] * t_9b409f
+                + kinv5[5] * t_2e4019
+                + kinv[5] * dth3 * c_th3
+                + kinv2[5] * dth3 * s_th3;
+            let t_768794 = kinv4[1] * t_88d9b5
+                + kinv4[0] * t_6178a9
+                + kinv4[3] * t_1cca4e
+                + kinv4[3] * t_a95650
+                + kinv4[8] * t_71e799
+                + kinv4[4] * t_87f226
+                + kinv4[0] * t_061c7f
+                + kinv4[5] * t_f00ae1
+                + kinv4[6] * t_7cb3b7
+                + kinv4[1] * t_18d1c1
+                + kinv4[4] * kinv6[9] * t_2e4019
+                + kinv4[7] * t_b8edad
                 + kinv4[9] * t_7e9708;
-            let t_30f183 = dth2 * t_4fe439 + 3.0 * d * m * dx * s_th1 + dth1 * t_7dea4c
-                + dth3 * t_4429ad - 3.0 * d * m * dy * c_th1;
+            let t_30f183 =
+                dth2 * t_4fe439 + 3.0 * d * m * dx * s_th1 + dth1 * t_7dea4c + dth3 * t_4429ad
+                    - 3.0 * d * m * dy * c_th1;
             let t_64d5ac = 3.0 * ginv3[1] * d * m * dth1 * s_th1
                 + ginv3[5] * dth1 * (t_1f9eb7 - t_58bffc)
                 + 0.5 * ginv3[3] * (t_92e696 - t_92e696)
                 + 3.0 * ginv3[0] * d * m * dth1 * c_th1
                 + ginv3[4] * dth1 * (t_24fb88 - t_0cda1d);
-            let t_9219c2 = kinv3[8] * t_f90bd3 + kinv3[1] * t_cd9b6c
-                + kinv3[7] * t_e7c2d6 + kinv3[5] * t_eecae0 + kinv3[1] * t_55bd20
-                + kinv3[9] * t_549496 + kinv3[3] * t_367ad8 + kinv3[3] * t_7b570b
-                + kinv3[0] * t_f3d9ec + kinv3[0] * t_2417a9
-                + kinv3[4] * kinv[9] * t_2e4019 + kinv3[4] * t_fa8d28
+            let t_9219c2 = kinv3[8] * t_f90bd3
+                + kinv3[1] * t_cd9b6c
+                + kinv3[7] * t_e7c2d6
+                + kinv3[5] * t_eecae0
+                + kinv3[1] * t_55bd20
+                + kinv3[9] * t_549496
+                + kinv3[3] * t_367ad8
+                + kinv3[3] * t_7b570b
+                + kinv3[0] * t_f3d9ec
+                + kinv3[0] * t_2417a9
+                + kinv3[4] * kinv[9] * t_2e4019
+                + kinv3[4] * t_fa8d28
                 + kinv3[6] * t_b61db9;
-            let t_3a5e9f = kinv3[5] * t_0ce442 + kinv3[0] * t_8b311e
-                + kinv3[7] * t_8e3031 + kinv3[3] * t_3e3a69 + kinv3[1] * t_0a184b
-                + kinv3[9] * t_bdd018 + kinv3[4] * t_752e10 + kinv3[0] * t_120df2
-                + kinv3[4] * kinv5[9] * t_2e4019 + kinv3[8] * t_5d36c0
-                + kinv3[6] * t_1026e4 + kinv3[1] * t_b7d296 + kinv3[3] * t_d481b8;
-            let t_1ebe00 = kinv3[8] * t_331c63 + kinv3[3] * t_6be781
-                + kinv3[1] * t_e9acc0 + kinv3[6] * t_b39c0c + kinv3[9] * t_8b09b4
-                + kinv3[1] * t_9e785d + kinv3[7] * t_b28232 + kinv3[3] * t_ce177c
-                + kinv3[4] * t_fc6744 + kinv3[4] * kinv4[9] * t_2e4019
-                + kinv3[0] * t_2e0331 + kinv3[0] * t_1f88ec + kinv3[5] * t_7e5771;
-            let t_9fb6a2 = kinv3[5] * t_f00ae1 + kinv3[9] * t_7e9708
-                + kinv3[6] * t_7cb3b7 + kinv3[1] * t_18d1c1 + kinv3[7] * t_b8edad
-                + kinv3[1] * t_88d9b5 + kinv3[4] * t_87f226
-                + kinv3[4] * kinv6[9] * t_2e4019 + kinv3[3] * t_1cca4e
-                + kinv3[0] * t_6178a9 + kinv3[8] * t_71e799 + kinv3[3] * t_a95650
+            let t_3a5e9f = kinv3[5] * t_0ce442
+                + kinv3[0] * t_8b311e
+                + kinv3[7] * t_8e3031
+                + kinv3[3] * t_3e3a69
+                + kinv3[1] * t_0a184b
+                + kinv3[9] * t_bdd018
+                + kinv3[4] * t_752e10
+                + kinv3[0] * t_120df2
+                + kinv3[4] * kinv5[9] * t_2e4019
+                + kinv3[8] * t_5d36c0
+                + kinv3[6] * t_1026e4
+                + kinv3[1] * t_b7d296
+                + kinv3[3] * t_d481b8;
+            let t_1ebe00 = kinv3[8] * t_331c63
+                + kinv3[3] * t_6be781
+                + kinv3[1] * t_e9acc0
+                + kinv3[6] * t_b39c0c
+                + kinv3[9] * t_8b09b4
+                + kinv3[1] * t_9e785d
+                + kinv3[7] * t_b28232
+                + kinv3[3] * t_ce177c
+                + kinv3[4] * t_fc6744
+                + kinv3[4] * kinv4[9] * t_2e4019
+                + kinv3[0] * t_2e0331
+                + kinv3[0] * t_1f88ec
+                + kinv3[5] * t_7e5771;
+            let t_9fb6a2 = kinv3[5] * t_f00ae1
+                + kinv3[9] * t_7e9708
+                + kinv3[6] * t_7cb3b7
+                + kinv3[1] * t_18d1c1
+                + kinv3[7] * t_b8edad
+                + kinv3[1] * t_88d9b5
+                + kinv3[4] * t_87f226
+                + kinv3[4] * kinv6[9] * t_2e4019
+                + kinv3[3] * t_1cca4e
+                + kinv3[0] * t_6178a9
+                + kinv3[8] * t_71e799
+                + kinv3[3] * t_a95650
                 + kinv3[0] * t_061c7f;
             let t_a1ad02 = ginv3[0] * d * m * dth3 * c_th3
                 + ginv3[1] * d * m * dth3 * s_th3
@@ -2474,7 +3257,8 @@ pub mod ntrailer3 {
                 + 2.0 * ginv3[1] * d * m * dth2 * s_th2
                 + 2.0 * ginv3[0] * d * m * dth2 * c_th2;
             let t_4a5275 = ginv[4] * dth3 * (t_029d97 - t_a9aadf)
-                + ginv[1] * d * m * dth3 * s_th3 + ginv[0] * d * m * dth3 * c_th3
+                + ginv[1] * d * m * dth3 * s_th3
+                + ginv[0] * d * m * dth3 * c_th3
                 + ginv[3] * dth3 * (t_58bffc - t_1f9eb7)
                 + 0.5 * ginv[5] * (t_fcf813 - t_fcf813);
             let t_4985e0 = ginv[3] * dth2 * (t_0cda1d - t_24fb88)
@@ -2482,60 +3266,124 @@ pub mod ntrailer3 {
                 + 0.5 * ginv[4] * (t_bfdbca - t_bfdbca)
                 + 2.0 * ginv[1] * d * m * dth2 * s_th2
                 + 2.0 * ginv[0] * d * m * dth2 * c_th2;
-            let t_5de82a = kinv[7] * t_8e3031 + kinv[6] * t_1026e4 + kinv[3] * t_3e3a69
-                + kinv[0] * t_120df2 + kinv[8] * t_5d36c0 + kinv[4] * t_752e10
-                + kinv[1] * t_b7d296 + kinv[0] * t_8b311e + kinv5[9] * kinv[4] * t_2e4019
-                + kinv[1] * t_0a184b + kinv[3] * t_d481b8 + kinv[5] * t_0ce442
+            let t_5de82a = kinv[7] * t_8e3031
+                + kinv[6] * t_1026e4
+                + kinv[3] * t_3e3a69
+                + kinv[0] * t_120df2
+                + kinv[8] * t_5d36c0
+                + kinv[4] * t_752e10
+                + kinv[1] * t_b7d296
+                + kinv[0] * t_8b311e
+                + kinv5[9] * kinv[4] * t_2e4019
+                + kinv[1] * t_0a184b
+                + kinv[3] * t_d481b8
+                + kinv[5] * t_0ce442
                 + kinv[9] * t_bdd018;
-            let t_58865e = kinv[3] * t_6be781 + kinv[6] * t_b39c0c + kinv[8] * t_331c63
-                + kinv[4] * t_fc6744 + kinv[0] * t_2e0331 + kinv[0] * t_1f88ec
-                + kinv[1] * t_e9acc0 + kinv[9] * t_8b09b4 + kinv[1] * t_9e785d
-                + kinv[5] * t_7e5771 + kinv[7] * t_b28232 + kinv4[9] * kinv[4] * t_2e4019
+            let t_58865e = kinv[3] * t_6be781
+                + kinv[6] * t_b39c0c
+                + kinv[8] * t_331c63
+                + kinv[4] * t_fc6744
+                + kinv[0] * t_2e0331
+                + kinv[0] * t_1f88ec
+                + kinv[1] * t_e9acc0
+                + kinv[9] * t_8b09b4
+                + kinv[1] * t_9e785d
+                + kinv[5] * t_7e5771
+                + kinv[7] * t_b28232
+                + kinv4[9] * kinv[4] * t_2e4019
                 + kinv[3] * t_ce177c;
-            let t_fef319 = kinv[9] * t_7e9708 + kinv[4] * t_87f226 + kinv[7] * t_b8edad
-                + kinv[6] * t_7cb3b7 + kinv[1] * t_88d9b5 + kinv[1] * t_18d1c1
-                + kinv[8] * t_71e799 + kinv[3] * t_1cca4e + kinv[0] * t_6178a9
-                + kinv6[9] * kinv[4] * t_2e4019 + kinv[5] * t_f00ae1 + kinv[0] * t_061c7f
+            let t_fef319 = kinv[9] * t_7e9708
+                + kinv[4] * t_87f226
+                + kinv[7] * t_b8edad
+                + kinv[6] * t_7cb3b7
+                + kinv[1] * t_88d9b5
+                + kinv[1] * t_18d1c1
+                + kinv[8] * t_71e799
+                + kinv[3] * t_1cca4e
+                + kinv[0] * t_6178a9
+                + kinv6[9] * kinv[4] * t_2e4019
+                + kinv[5] * t_f00ae1
+                + kinv[0] * t_061c7f
                 + kinv[3] * t_a95650;
-            let t_75d32d = kinv[0] * t_2417a9 + kinv[3] * t_367ad8 + kinv[3] * t_7b570b
-                + kinv[0] * t_f3d9ec + kinv[4] * kinv[9] * t_2e4019 + kinv[1] * t_cd9b6c
-                + kinv[8] * t_f90bd3 + kinv[9] * t_549496 + kinv[4] * t_fa8d28
-                + kinv[7] * t_e7c2d6 + kinv[5] * t_eecae0 + kinv[6] * t_b61db9
+            let t_75d32d = kinv[0] * t_2417a9
+                + kinv[3] * t_367ad8
+                + kinv[3] * t_7b570b
+                + kinv[0] * t_f3d9ec
+                + kinv[4] * kinv[9] * t_2e4019
+                + kinv[1] * t_cd9b6c
+                + kinv[8] * t_f90bd3
+                + kinv[9] * t_549496
+                + kinv[4] * t_fa8d28
+                + kinv[7] * t_e7c2d6
+                + kinv[5] * t_eecae0
+                + kinv[6] * t_b61db9
                 + kinv[1] * t_55bd20;
             let t_71c65d = 0.5 * ginv[3] * (t_92e696 - t_92e696)
                 + ginv[5] * dth1 * (t_1f9eb7 - t_58bffc)
                 + 3.0 * ginv[1] * d * m * dth1 * s_th1
                 + ginv[4] * dth1 * (t_24fb88 - t_0cda1d)
                 + 3.0 * ginv[0] * d * m * dth1 * c_th1;
-            let t_0e9be0 = d * m * dth3 * s_th3 + 3.0 * d * m * dth1 * s_th1
-                + 2.0 * d * m * dth2 * s_th2 + 4.0 * m * dx;
+            let t_0e9be0 = d * m * dth3 * s_th3
+                + 3.0 * d * m * dth1 * s_th1
+                + 2.0 * d * m * dth2 * s_th2
+                + 4.0 * m * dx;
             let t_0ebec9 = ginv5[5] * dth2 * (t_a9aadf - t_029d97)
                 + 0.5 * ginv5[4] * (t_bfdbca - t_bfdbca)
                 + 2.0 * ginv5[0] * d * m * dth2 * c_th2
                 + ginv5[3] * dth2 * (t_0cda1d - t_24fb88)
                 + 2.0 * ginv5[1] * d * m * dth2 * s_th2;
-            let t_478ae8 = kinv5[1] * t_88d9b5 + kinv5[3] * t_1cca4e
-                + kinv5[9] * t_7e9708 + kinv5[0] * t_061c7f + kinv5[1] * t_18d1c1
-                + kinv5[5] * t_f00ae1 + kinv5[3] * t_a95650
-                + kinv5[4] * kinv6[9] * t_2e4019 + kinv5[7] * t_b8edad
-                + kinv5[0] * t_6178a9 + kinv5[4] * t_87f226 + kinv5[6] * t_7cb3b7
+            let t_478ae8 = kinv5[1] * t_88d9b5
+                + kinv5[3] * t_1cca4e
+                + kinv5[9] * t_7e9708
+                + kinv5[0] * t_061c7f
+                + kinv5[1] * t_18d1c1
+                + kinv5[5] * t_f00ae1
+                + kinv5[3] * t_a95650
+                + kinv5[4] * kinv6[9] * t_2e4019
+                + kinv5[7] * t_b8edad
+                + kinv5[0] * t_6178a9
+                + kinv5[4] * t_87f226
+                + kinv5[6] * t_7cb3b7
                 + kinv5[8] * t_71e799;
-            let t_6f2ab9 = kinv5[4] * t_fa8d28 + kinv5[1] * t_cd9b6c
-                + kinv5[3] * t_367ad8 + kinv5[3] * t_7b570b + kinv5[1] * t_55bd20
-                + kinv5[9] * t_549496 + kinv5[0] * t_2417a9 + kinv5[0] * t_f3d9ec
-                + kinv5[5] * t_eecae0 + kinv5[8] * t_f90bd3
-                + kinv5[4] * kinv[9] * t_2e4019 + kinv5[6] * t_b61db9
+            let t_6f2ab9 = kinv5[4] * t_fa8d28
+                + kinv5[1] * t_cd9b6c
+                + kinv5[3] * t_367ad8
+                + kinv5[3] * t_7b570b
+                + kinv5[1] * t_55bd20
+                + kinv5[9] * t_549496
+                + kinv5[0] * t_2417a9
+                + kinv5[0] * t_f3d9ec
+                + kinv5[5] * t_eecae0
+                + kinv5[8] * t_f90bd3
+                + kinv5[4] * kinv[9] * t_2e4019
+                + kinv5[6] * t_b61db9
                 + kinv5[7] * t_e7c2d6;
-            let t_8c011c = kinv5[1] * t_b7d296 + kinv5[4] * kinv5[9] * t_2e4019
-                + kinv5[9] * t_bdd018 + kinv5[3] * t_3e3a69 + kinv5[0] * t_120df2
-                + kinv5[0] * t_8b311e + kinv5[6] * t_1026e4 + kinv5[8] * t_5d36c0
-                + kinv5[4] * t_752e10 + kinv5[3] * t_d481b8 + kinv5[5] * t_0ce442
-                + kinv5[1] * t_0a184b + kinv5[7] * t_8e3031;
-            let t_05998d = kinv4[9] * kinv5[4] * t_2e4019 + kinv5[6] * t_b39c0c
-                + kinv5[3] * t_ce177c + kinv5[1] * t_9e785d + kinv5[7] * t_b28232
-                + kinv5[5] * t_7e5771 + kinv5[4] * t_fc6744 + kinv5[0] * t_2e0331
-                + kinv5[3] * t_6be781 + kinv5[8] * t_331c63 + kinv5[0] * t_1f88ec
-                + kinv5[9] * t_8b09b4 + kinv5[1] * t_e9acc0;
+            let t_8c011c = kinv5[1] * t_b7d296
+                + kinv5[4] * kinv5[9] * t_2e4019
+                + kinv5[9] * t_bdd018
+                + kinv5[3] * t_3e3a69
+                + kinv5[0] * t_120df2
+                + kinv5[0] * t_8b311e
+                + kinv5[6] * t_1026e4
+                + kinv5[8] * t_5d36c0
+                + kinv5[4] * t_752e10
+                + kinv5[3] * t_d481b8
+                + kinv5[5] * t_0ce442
+                + kinv5[1] * t_0a184b
+                + kinv5[7] * t_8e3031;
+            let t_05998d = kinv4[9] * kinv5[4] * t_2e4019
+                + kinv5[6] * t_b39c0c
+                + kinv5[3] * t_ce177c
+                + kinv5[1] * t_9e785d
+                + kinv5[7] * t_b28232
+                + kinv5[5] * t_7e5771
+                + kinv5[4] * t_fc6744
+                + kinv5[0] * t_2e0331
+                + kinv5[3] * t_6be781
+                + kinv5[8] * t_331c63
+                + kinv5[0] * t_1f88ec
+                + kinv5[9] * t_8b09b4
+                + kinv5[1] * t_e9acc0;
             let t_a17521 = 3.0 * ginv5[1] * d * m * dth1 * s_th1
                 + ginv5[4] * dth1 * (t_24fb88 - t_0cda1d)
                 + 3.0 * ginv5[0] * d * m * dth1 * c_th1
@@ -2544,9 +3392,11 @@ pub mod ntrailer3 {
             let t_3b6d2f = ginv5[3] * dth3 * (t_58bffc - t_1f9eb7)
                 + ginv5[4] * dth3 * (t_029d97 - t_a9aadf)
                 + 0.5 * ginv5[5] * (t_fcf813 - t_fcf813)
-                + ginv5[1] * d * m * dth3 * s_th3 + ginv5[0] * d * m * dth3 * c_th3;
-            let t_123c79 = dth1 * t_4fe439 + dth2 * t_5a72ba + dth3 * t_26c4c3
-                + 2.0 * d * m * dx * s_th2 - 2.0 * d * m * dy * c_th2;
+                + ginv5[1] * d * m * dth3 * s_th3
+                + ginv5[0] * d * m * dth3 * c_th3;
+            let t_123c79 =
+                dth1 * t_4fe439 + dth2 * t_5a72ba + dth3 * t_26c4c3 + 2.0 * d * m * dx * s_th2
+                    - 2.0 * d * m * dy * c_th2;
             let t_b8ac89 = 3.0 * ginv2[1] * d * m * dth1 * s_th1
                 + ginv2[4] * dth1 * (t_24fb88 - t_0cda1d)
                 + ginv2[5] * dth1 * (t_1f9eb7 - t_58bffc)
@@ -2562,55 +3412,115 @@ pub mod ntrailer3 {
                 + ginv2[0] * d * m * dth3 * c_th3
                 + ginv2[4] * dth3 * (t_029d97 - t_a9aadf)
                 + ginv2[1] * d * m * dth3 * s_th3;
-            let t_99c015 = kinv2[1] * t_55bd20 + kinv2[4] * kinv[9] * t_2e4019
-                + kinv2[6] * t_b61db9 + kinv2[4] * t_fa8d28 + kinv2[3] * t_7b570b
-                + kinv2[9] * t_549496 + kinv2[7] * t_e7c2d6 + kinv2[3] * t_367ad8
-                + kinv2[0] * t_f3d9ec + kinv2[8] * t_f90bd3 + kinv2[1] * t_cd9b6c
-                + kinv2[5] * t_eecae0 + kinv2[0] * t_2417a9;
-            let t_894582 = kinv2[9] * t_8b09b4 + kinv2[8] * t_331c63
-                + kinv2[6] * t_b39c0c + kinv2[3] * t_6be781 + kinv2[7] * t_b28232
-                + kinv2[3] * t_ce177c + kinv2[0] * t_2e0331 + kinv2[1] * t_e9acc0
-                + kinv2[4] * kinv4[9] * t_2e4019 + kinv2[4] * t_fc6744
-                + kinv2[1] * t_9e785d + kinv2[0] * t_1f88ec + kinv2[5] * t_7e5771;
-            let t_3fe925 = kinv2[3] * t_3e3a69 + kinv2[0] * t_120df2
-                + kinv2[3] * t_d481b8 + kinv2[6] * t_1026e4 + kinv2[5] * t_0ce442
-                + kinv2[9] * t_bdd018 + kinv2[0] * t_8b311e + kinv2[8] * t_5d36c0
-                + kinv2[1] * t_0a184b + kinv2[4] * t_752e10
-                + kinv2[4] * kinv5[9] * t_2e4019 + kinv2[7] * t_8e3031
+            let t_99c015 = kinv2[1] * t_55bd20
+                + kinv2[4] * kinv[9] * t_2e4019
+                + kinv2[6] * t_b61db9
+                + kinv2[4] * t_fa8d28
+                + kinv2[3] * t_7b570b
+                + kinv2[9] * t_549496
+                + kinv2[7] * t_e7c2d6
+                + kinv2[3] * t_367ad8
+                + kinv2[0] * t_f3d9ec
+                + kinv2[8] * t_f90bd3
+                + kinv2[1] * t_cd9b6c
+                + kinv2[5] * t_eecae0
+                + kinv2[0] * t_2417a9;
+            let t_894582 = kinv2[9] * t_8b09b4
+                + kinv2[8] * t_331c63
+                + kinv2[6] * t_b39c0c
+                + kinv2[3] * t_6be781
+                + kinv2[7] * t_b28232
+                + kinv2[3] * t_ce177c
+                + kinv2[0] * t_2e0331
+                + kinv2[1] * t_e9acc0
+                + kinv2[4] * kinv4[9] * t_2e4019
+                + kinv2[4] * t_fc6744
+                + kinv2[1] * t_9e785d
+                + kinv2[0] * t_1f88ec
+                + kinv2[5] * t_7e5771;
+            let t_3fe925 = kinv2[3] * t_3e3a69
+                + kinv2[0] * t_120df2
+                + kinv2[3] * t_d481b8
+                + kinv2[6] * t_1026e4
+                + kinv2[5] * t_0ce442
+                + kinv2[9] * t_bdd018
+                + kinv2[0] * t_8b311e
+                + kinv2[8] * t_5d36c0
+                + kinv2[1] * t_0a184b
+                + kinv2[4] * t_752e10
+                + kinv2[4] * kinv5[9] * t_2e4019
+                + kinv2[7] * t_8e3031
                 + kinv2[1] * t_b7d296;
-            let t_7cf32d = kinv2[6] * t_7cb3b7 + kinv2[1] * t_18d1c1
-                + kinv2[9] * t_7e9708 + kinv2[7] * t_b8edad + kinv2[4] * t_87f226
-                + kinv2[8] * t_71e799 + kinv2[1] * t_88d9b5 + kinv2[0] * t_6178a9
-                + kinv2[5] * t_f00ae1 + kinv2[3] * t_1cca4e
-                + kinv2[4] * kinv6[9] * t_2e4019 + kinv2[3] * t_a95650
+            let t_7cf32d = kinv2[6] * t_7cb3b7
+                + kinv2[1] * t_18d1c1
+                + kinv2[9] * t_7e9708
+                + kinv2[7] * t_b8edad
+                + kinv2[4] * t_87f226
+                + kinv2[8] * t_71e799
+                + kinv2[1] * t_88d9b5
+                + kinv2[0] * t_6178a9
+                + kinv2[5] * t_f00ae1
+                + kinv2[3] * t_1cca4e
+                + kinv2[4] * kinv6[9] * t_2e4019
+                + kinv2[3] * t_a95650
                 + kinv2[0] * t_061c7f;
             let t_8abc9f = 4.0 * m * dy
-                - (2.0 * d * m * dth2 * c_th2 + 3.0 * d * m * dth1 * c_th1
-                    + d * m * dth3 * c_th3);
+                - (2.0 * d * m * dth2 * c_th2 + 3.0 * d * m * dth1 * c_th1 + d * m * dth3 * c_th3);
             let t_bd1f4a = 2.0 * kinv3[4] * d * m * s_th2
-                + 3.0 * kinv3[3] * d * m * s_th1 + kinv3[5] * d * m * s_th3
+                + 3.0 * kinv3[3] * d * m * s_th1
+                + kinv3[5] * d * m * s_th3
                 + 4.0 * kinv3[0] * m;
-            let t_a3605a = kinv6[1] * t_b7d296 + kinv5[9] * kinv6[4] * t_2e4019
-                + kinv6[7] * t_8e3031 + kinv6[5] * t_0ce442 + kinv6[8] * t_5d36c0
-                + kinv6[4] * t_752e10 + kinv6[0] * t_120df2 + kinv6[1] * t_0a184b
-                + kinv6[6] * t_1026e4 + kinv6[9] * t_bdd018 + kinv6[0] * t_8b311e
-                + kinv6[3] * t_3e3a69 + kinv6[3] * t_d481b8;
-            let t_61ef0f = kinv4[9] * kinv6[4] * t_2e4019 + kinv6[3] * t_ce177c
-                + kinv6[4] * t_fc6744 + kinv6[0] * t_1f88ec + kinv6[6] * t_b39c0c
-                + kinv6[0] * t_2e0331 + kinv6[7] * t_b28232 + kinv6[5] * t_7e5771
-                + kinv6[1] * t_9e785d + kinv6[8] * t_331c63 + kinv6[9] * t_8b09b4
-                + kinv6[1] * t_e9acc0 + kinv6[3] * t_6be781;
-            let t_f37621 = kinv6[1] * t_18d1c1 + kinv6[3] * t_1cca4e
-                + kinv6[5] * t_f00ae1 + kinv6[7] * t_b8edad + kinv6[0] * t_061c7f
-                + kinv6[0] * t_6178a9 + kinv6[1] * t_88d9b5 + kinv6[9] * t_7e9708
-                + kinv6[8] * t_71e799 + kinv6[4] * t_87f226
-                + kinv6[4] * kinv6[9] * t_2e4019 + kinv6[6] * t_7cb3b7
+            let t_a3605a = kinv6[1] * t_b7d296
+                + kinv5[9] * kinv6[4] * t_2e4019
+                + kinv6[7] * t_8e3031
+                + kinv6[5] * t_0ce442
+                + kinv6[8] * t_5d36c0
+                + kinv6[4] * t_752e10
+                + kinv6[0] * t_120df2
+                + kinv6[1] * t_0a184b
+                + kinv6[6] * t_1026e4
+                + kinv6[9] * t_bdd018
+                + kinv6[0] * t_8b311e
+                + kinv6[3] * t_3e3a69
+                + kinv6[3] * t_d481b8;
+            let t_61ef0f = kinv4[9] * kinv6[4] * t_2e4019
+                + kinv6[3] * t_ce177c
+                + kinv6[4] * t_fc6744
+                + kinv6[0] * t_1f88ec
+                + kinv6[6] * t_b39c0c
+                + kinv6[0] * t_2e0331
+                + kinv6[7] * t_b28232
+                + kinv6[5] * t_7e5771
+                + kinv6[1] * t_9e785d
+                + kinv6[8] * t_331c63
+                + kinv6[9] * t_8b09b4
+                + kinv6[1] * t_e9acc0
+                + kinv6[3] * t_6be781;
+            let t_f37621 = kinv6[1] * t_18d1c1
+                + kinv6[3] * t_1cca4e
+                + kinv6[5] * t_f00ae1
+                + kinv6[7] * t_b8edad
+                + kinv6[0] * t_061c7f
+                + kinv6[0] * t_6178a9
+                + kinv6[1] * t_88d9b5
+                + kinv6[9] * t_7e9708
+                + kinv6[8] * t_71e799
+                + kinv6[4] * t_87f226
+                + kinv6[4] * kinv6[9] * t_2e4019
+                + kinv6[6] * t_7cb3b7
                 + kinv6[3] * t_a95650;
-            let t_264110 = kinv6[3] * t_7b570b + kinv6[8] * t_f90bd3
-                + kinv6[4] * t_fa8d28 + kinv6[0] * t_f3d9ec + kinv6[6] * t_b61db9
-                + kinv6[9] * t_549496 + kinv6[3] * t_367ad8
-                + kinv6[4] * kinv[9] * t_2e4019 + kinv6[0] * t_2417a9
-                + kinv6[1] * t_55bd20 + kinv6[5] * t_eecae0 + kinv6[1] * t_cd9b6c
+            let t_264110 = kinv6[3] * t_7b570b
+                + kinv6[8] * t_f90bd3
+                + kinv6[4] * t_fa8d28
+                + kinv6[0] * t_f3d9ec
+                + kinv6[6] * t_b61db9
+                + kinv6[9] * t_549496
+                + kinv6[3] * t_367ad8
+                + kinv6[4] * kinv[9] * t_2e4019
+                + kinv6[0] * t_2417a9
+                + kinv6[1] * t_55bd20
+                + kinv6[5] * t_eecae0
+                + kinv6[1] * t_cd9b6c
                 + kinv6[7] * t_e7c2d6;
             let t_354534 = ginv6[1] * d * m * dth3 * s_th3
                 + ginv6[0] * d * m * dth3 * c_th3
@@ -2627,111 +3537,189 @@ pub mod ntrailer3 {
                 + 3.0 * ginv6[1] * d * m * dth1 * s_th1
                 + ginv6[5] * dth1 * (t_1f9eb7 - t_58bffc)
                 + 3.0 * ginv6[0] * d * m * dth1 * c_th1;
-            let t_01da42 = dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3
-                + dth3 * t_6154fb - d * m * dy * c_th3;
-            let t_c27475 = kinv2[5] * d * m * s_th3 + 4.0 * kinv2[0] * m
-                + 3.0 * kinv2[3] * d * m * s_th1 + 2.0 * kinv2[4] * d * m * s_th2;
+            let t_01da42 = dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3 + dth3 * t_6154fb
+                - d * m * dy * c_th3;
+            let t_c27475 = kinv2[5] * d * m * s_th3
+                + 4.0 * kinv2[0] * m
+                + 3.0 * kinv2[3] * d * m * s_th1
+                + 2.0 * kinv2[4] * d * m * s_th2;
             let t_ae9b48 = 1.0
-                - (2.0 * kinv[4] * d * m * s_th2 + 3.0 * kinv[3] * d * m * s_th1
-                    + kinv[5] * d * m * s_th3 + 4.0 * kinv[0] * m);
+                - (2.0 * kinv[4] * d * m * s_th2
+                    + 3.0 * kinv[3] * d * m * s_th1
+                    + kinv[5] * d * m * s_th3
+                    + 4.0 * kinv[0] * m);
             let t_169e33 = 4.0 * kinv4[1] * m
-                - (kinv4[5] * d * m * c_th3 + 2.0 * kinv4[4] * d * m * c_th2
+                - (kinv4[5] * d * m * c_th3
+                    + 2.0 * kinv4[4] * d * m * c_th2
                     + 3.0 * kinv4[3] * d * m * c_th1);
             let t_6d6e2a = 4.0 * kinv6[1] * m
-                - (2.0 * kinv6[4] * d * m * c_th2 + kinv6[5] * d * m * c_th3
+                - (2.0 * kinv6[4] * d * m * c_th2
+                    + kinv6[5] * d * m * c_th3
                     + 3.0 * kinv6[3] * d * m * c_th1);
             let t_f92ed2 = 4.0 * kinv5[1] * m
-                - (2.0 * kinv5[4] * d * m * c_th2 + 3.0 * kinv5[3] * d * m * c_th1
+                - (2.0 * kinv5[4] * d * m * c_th2
+                    + 3.0 * kinv5[3] * d * m * c_th1
                     + kinv5[5] * d * m * c_th3);
             let t_195dfd = 2.0 * kinv2[1] * d * m * dth2 * s_th2;
-            let t_82508e = kinv6[1] * t_7e4733 + kinv4[1] * t_d99cc2 + t_195dfd
+            let t_82508e = kinv6[1] * t_7e4733
+                + kinv4[1] * t_d99cc2
+                + t_195dfd
                 + 2.0 * kinv[1] * d * m * dth2 * c_th2;
-            let t_b2c8a6 = kinv2[6] * dth0 * s_th0 + kinv2[7] * dth1 * s_th1
-                + kinv2[8] * dth2 * s_th2 + kinv2[9] * dth3 * s_th3;
-            let t_7d71c4 = kinv2[1] * dth2 * s_th2 + kinv[1] * dth2 * c_th2
-                + kinv4[1] * t_9c1276;
+            let t_b2c8a6 = kinv2[6] * dth0 * s_th0
+                + kinv2[7] * dth1 * s_th1
+                + kinv2[8] * dth2 * s_th2
+                + kinv2[9] * dth3 * s_th3;
+            let t_7d71c4 = kinv2[1] * dth2 * s_th2 + kinv[1] * dth2 * c_th2 + kinv4[1] * t_9c1276;
             let t_a99fbb = kinv[1] * dth0 * c_th0 + kinv2[1] * dth0 * s_th0;
             let t_74dda7 = kinv2[9] * t_9b409f + kinv2[8] * t_9c1276;
             let t_9b4004 = kinv6[1] * d * m * dth3 * s_th3;
             let t_95fab6 = 2.0 * kinv5[1] * d * m * dth2 * s_th2;
             let t_89b527 = 3.0 * kinv4[1] * d * m * dth1 * s_th1;
             let t_b4480f = t_9b4004 + t_95fab6 + t_89b527;
-            let t_3623d9 = kinv4[1] * t_9b409f + kinv2[1] * dth3 * s_th3
-                + kinv5[1] * t_2e4019 + kinv[1] * dth3 * c_th3;
+            let t_3623d9 = kinv4[1] * t_9b409f
+                + kinv2[1] * dth3 * s_th3
+                + kinv5[1] * t_2e4019
+                + kinv[1] * dth3 * c_th3;
             let t_a1d7b9 = kinv[1] * dth1 * c_th1 + kinv2[1] * dth1 * s_th1;
             let t_afc6ba = kinv2[1] * d * m * dth3 * s_th3;
-            let t_ff7ed5 = kinv4[1] * t_07c679 + t_afc6ba
-                + kinv[1] * d * m * dth3 * c_th3 + kinv5[1] * t_7e4733;
+            let t_ff7ed5 = kinv4[1] * t_07c679
+                + t_afc6ba
+                + kinv[1] * d * m * dth3 * c_th3
+                + kinv5[1] * t_7e4733;
             let t_cb0bde = kinv6[1] * d * m * dth3 * c_th3
                 + 3.0 * kinv4[1] * d * m * dth1 * c_th1
                 + 2.0 * kinv5[1] * d * m * dth2 * c_th2;
             let t_fc0021 = 3.0 * kinv2[1] * d * m * dth1 * s_th1;
-            let t_672f22 = 3.0 * kinv[1] * d * m * dth1 * c_th1 + t_fc0021
-                + kinv6[1] * t_07c679 + kinv5[1] * t_d99cc2;
-            let t_0467d8 = kinv2[8] * dth2 * c_th2 + kinv2[6] * dth0 * c_th0
-                + kinv2[9] * dth3 * c_th3 + kinv2[7] * dth1 * c_th1;
-            let t_105c01 = kinv[4] * t_82508e + kinv[1] * t_b2c8a6 + kinv[8] * t_7d71c4
-                + kinv[6] * t_a99fbb + kinv2[9] * kinv[4] * t_2e4019 + kinv[3] * t_74dda7
-                + kinv[1] * t_b4480f + kinv[9] * t_3623d9 + kinv[7] * t_a1d7b9
-                + kinv[5] * t_ff7ed5 + kinv[0] * t_cb0bde + kinv[3] * t_672f22
+            let t_672f22 = 3.0 * kinv[1] * d * m * dth1 * c_th1
+                + t_fc0021
+                + kinv6[1] * t_07c679
+                + kinv5[1] * t_d99cc2;
+            let t_0467d8 = kinv2[8] * dth2 * c_th2
+                + kinv2[6] * dth0 * c_th0
+                + kinv2[9] * dth3 * c_th3
+                + kinv2[7] * dth1 * c_th1;
+            let t_105c01 = kinv[4] * t_82508e
+                + kinv[1] * t_b2c8a6
+                + kinv[8] * t_7d71c4
+                + kinv[6] * t_a99fbb
+                + kinv2[9] * kinv[4] * t_2e4019
+                + kinv[3] * t_74dda7
+                + kinv[1] * t_b4480f
+                + kinv[9] * t_3623d9
+                + kinv[7] * t_a1d7b9
+                + kinv[5] * t_ff7ed5
+                + kinv[0] * t_cb0bde
+                + kinv[3] * t_672f22
                 + kinv[0] * t_0467d8;
-            let t_7b2a9f = kinv2[4] * kinv2[9] * t_2e4019 + kinv2[1] * t_b2c8a6
-                + kinv2[3] * t_74dda7 + kinv2[5] * t_ff7ed5 + kinv2[4] * t_82508e
-                + kinv2[8] * t_7d71c4 + kinv2[1] * t_b4480f + kinv2[3] * t_672f22
-                + kinv2[0] * t_cb0bde + kinv2[7] * t_a1d7b9 + kinv2[0] * t_0467d8
-                + kinv2[6] * t_a99fbb + kinv2[9] * t_3623d9;
-            let t_d59f68 = kinv6[1] * t_b2c8a6 + kinv6[8] * t_7d71c4
-                + kinv6[3] * t_672f22 + kinv6[7] * t_a1d7b9 + kinv6[6] * t_a99fbb
-                + kinv6[0] * t_0467d8 + kinv6[4] * t_82508e + kinv6[5] * t_ff7ed5
-                + kinv6[0] * t_cb0bde + kinv2[9] * kinv6[4] * t_2e4019
-                + kinv6[1] * t_b4480f + kinv6[3] * t_74dda7 + kinv6[9] * t_3623d9;
+            let t_7b2a9f = kinv2[4] * kinv2[9] * t_2e4019
+                + kinv2[1] * t_b2c8a6
+                + kinv2[3] * t_74dda7
+                + kinv2[5] * t_ff7ed5
+                + kinv2[4] * t_82508e
+                + kinv2[8] * t_7d71c4
+                + kinv2[1] * t_b4480f
+                + kinv2[3] * t_672f22
+                + kinv2[0] * t_cb0bde
+                + kinv2[7] * t_a1d7b9
+                + kinv2[0] * t_0467d8
+                + kinv2[6] * t_a99fbb
+                + kinv2[9] * t_3623d9;
+            let t_d59f68 = kinv6[1] * t_b2c8a6
+                + kinv6[8] * t_7d71c4
+                + kinv6[3] * t_672f22
+                + kinv6[7] * t_a1d7b9
+                + kinv6[6] * t_a99fbb
+                + kinv6[0] * t_0467d8
+                + kinv6[4] * t_82508e
+                + kinv6[5] * t_ff7ed5
+                + kinv6[0] * t_cb0bde
+                + kinv2[9] * kinv6[4] * t_2e4019
+                + kinv6[1] * t_b4480f
+                + kinv6[3] * t_74dda7
+                + kinv6[9] * t_3623d9;
             let t_8afd22 = 4.0 * kinv3[1] * m
-                - (2.0 * kinv3[4] * d * m * c_th2 + kinv3[5] * d * m * c_th3
+                - (2.0 * kinv3[4] * d * m * c_th2
+                    + kinv3[5] * d * m * c_th3
                     + 3.0 * kinv3[3] * d * m * c_th1);
             let t_e7fa00 = 1.0
                 - (4.0 * kinv2[1] * m
-                    - (3.0 * kinv2[3] * d * m * c_th1 + 2.0 * kinv2[4] * d * m * c_th2
+                    - (3.0 * kinv2[3] * d * m * c_th1
+                        + 2.0 * kinv2[4] * d * m * c_th2
                         + kinv2[5] * d * m * c_th3));
             let t_a5fb01 = 4.0 * kinv[1] * m
-                - (2.0 * kinv[4] * d * m * c_th2 + kinv[5] * d * m * c_th3
+                - (2.0 * kinv[4] * d * m * c_th2
+                    + kinv[5] * d * m * c_th3
                     + 3.0 * kinv[3] * d * m * c_th1);
-            let t_31176a = kinv5[6] * t_a99fbb + kinv5[8] * t_7d71c4
-                + kinv5[4] * t_82508e + kinv5[1] * t_b2c8a6 + kinv5[0] * t_0467d8
-                + kinv5[3] * t_74dda7 + kinv5[3] * t_672f22 + kinv5[5] * t_ff7ed5
-                + kinv5[0] * t_cb0bde + kinv2[9] * kinv5[4] * t_2e4019
-                + kinv5[7] * t_a1d7b9 + kinv5[1] * t_b4480f + kinv5[9] * t_3623d9;
-            let t_9c98d0 = kinv4[0] * t_cb0bde + kinv4[1] * t_b4480f
-                + kinv4[4] * t_82508e + kinv4[8] * t_7d71c4 + kinv4[7] * t_a1d7b9
-                + kinv4[3] * t_672f22 + kinv2[9] * kinv4[4] * t_2e4019
-                + kinv4[3] * t_74dda7 + kinv4[0] * t_0467d8 + kinv4[5] * t_ff7ed5
-                + kinv4[9] * t_3623d9 + kinv4[1] * t_b2c8a6 + kinv4[6] * t_a99fbb;
-            let t_d8a261 = kinv3[9] * t_3623d9 + kinv3[3] * t_74dda7
-                + kinv3[4] * t_82508e + kinv3[1] * t_b2c8a6 + kinv3[8] * t_7d71c4
-                + kinv3[5] * t_ff7ed5 + kinv3[6] * t_a99fbb + kinv3[1] * t_b4480f
-                + kinv3[0] * t_cb0bde + kinv2[9] * kinv3[4] * t_2e4019
-                + kinv3[7] * t_a1d7b9 + kinv3[0] * t_0467d8 + kinv3[3] * t_672f22;
+            let t_31176a = kinv5[6] * t_a99fbb
+                + kinv5[8] * t_7d71c4
+                + kinv5[4] * t_82508e
+                + kinv5[1] * t_b2c8a6
+                + kinv5[0] * t_0467d8
+                + kinv5[3] * t_74dda7
+                + kinv5[3] * t_672f22
+                + kinv5[5] * t_ff7ed5
+                + kinv5[0] * t_cb0bde
+                + kinv2[9] * kinv5[4] * t_2e4019
+                + kinv5[7] * t_a1d7b9
+                + kinv5[1] * t_b4480f
+                + kinv5[9] * t_3623d9;
+            let t_9c98d0 = kinv4[0] * t_cb0bde
+                + kinv4[1] * t_b4480f
+                + kinv4[4] * t_82508e
+                + kinv4[8] * t_7d71c4
+                + kinv4[7] * t_a1d7b9
+                + kinv4[3] * t_672f22
+                + kinv2[9] * kinv4[4] * t_2e4019
+                + kinv4[3] * t_74dda7
+                + kinv4[0] * t_0467d8
+                + kinv4[5] * t_ff7ed5
+                + kinv4[9] * t_3623d9
+                + kinv4[1] * t_b2c8a6
+                + kinv4[6] * t_a99fbb;
+            let t_d8a261 = kinv3[9] * t_3623d9
+                + kinv3[3] * t_74dda7
+                + kinv3[4] * t_82508e
+                + kinv3[1] * t_b2c8a6
+                + kinv3[8] * t_7d71c4
+                + kinv3[5] * t_ff7ed5
+                + kinv3[6] * t_a99fbb
+                + kinv3[1] * t_b4480f
+                + kinv3[0] * t_cb0bde
+                + kinv2[9] * kinv3[4] * t_2e4019
+                + kinv3[7] * t_a1d7b9
+                + kinv3[0] * t_0467d8
+                + kinv3[3] * t_672f22;
             let t_dbf33f = kinv2[2] * dth1 * s_th1 + kinv[2] * dth1 * c_th1;
-            let t_d5bafe = kinv6[2] * t_07c679 + 3.0 * kinv[2] * d * m * dth1 * c_th1
-                + kinv5[2] * t_d99cc2 + 3.0 * kinv2[2] * d * m * dth1 * s_th1;
+            let t_d5bafe = kinv6[2] * t_07c679
+                + 3.0 * kinv[2] * d * m * dth1 * c_th1
+                + kinv5[2] * t_d99cc2
+                + 3.0 * kinv2[2] * d * m * dth1 * s_th1;
             let t_d97095 = 3.0 * kinv4[2] * d * m * dth1 * s_th1
                 + kinv6[2] * d * m * dth3 * s_th3
                 + 2.0 * kinv5[2] * d * m * dth2 * s_th2;
             let t_a2a5ac = kinv3[9] * t_9b409f + kinv3[8] * t_9c1276;
             let t_e7098f = kinv[2] * dth0 * c_th0 + kinv2[2] * dth0 * s_th0;
-            let t_be4b64 = kinv4[2] * t_d99cc2 + kinv6[2] * t_7e4733
+            let t_be4b64 = kinv4[2] * t_d99cc2
+                + kinv6[2] * t_7e4733
                 + 2.0 * kinv2[2] * d * m * dth2 * s_th2
                 + 2.0 * kinv[2] * d * m * dth2 * c_th2;
-            let t_aaf19c = kinv[2] * dth3 * c_th3 + kinv2[2] * dth3 * s_th3
-                + kinv4[2] * t_9b409f + kinv5[2] * t_2e4019;
+            let t_aaf19c = kinv[2] * dth3 * c_th3
+                + kinv2[2] * dth3 * s_th3
+                + kinv4[2] * t_9b409f
+                + kinv5[2] * t_2e4019;
             let t_8d03f0 = kinv[2] * d * m * dth3 * c_th3
-                + kinv2[2] * d * m * dth3 * s_th3 + kinv5[2] * t_7e4733
+                + kinv2[2] * d * m * dth3 * s_th3
+                + kinv5[2] * t_7e4733
                 + kinv4[2] * t_07c679;
-            let t_64a2e1 = kinv3[9] * dth3 * c_th3 + kinv3[6] * dth0 * c_th0
-                + kinv3[8] * dth2 * c_th2 + kinv3[7] * dth1 * c_th1;
-            let t_a9852a = kinv3[8] * dth2 * s_th2 + kinv3[7] * dth1 * s_th1
-                + kinv3[6] * dth0 * s_th0 + kinv3[9] * dth3 * s_th3;
-            let t_b2e971 = kinv[2] * dth2 * c_th2 + kinv4[2] * t_9c1276
-                + kinv2[2] * dth2 * s_th2;
+            let t_64a2e1 = kinv3[9] * dth3 * c_th3
+                + kinv3[6] * dth0 * c_th0
+                + kinv3[8] * dth2 * c_th2
+                + kinv3[7] * dth1 * c_th1;
+            let t_a9852a = kinv3[8] * dth2 * s_th2
+                + kinv3[7] * dth1 * s_th1
+                + kinv3[6] * dth0 * s_th0
+                + kinv3[9] * dth3 * s_th3;
+            let t_b2e971 = kinv[2] * dth2 * c_th2 + kinv4[2] * t_9c1276 + kinv2[2] * dth2 * s_th2;
             let t_c65176 = kinv6[2] * d * m * dth3 * c_th3
                 + 2.0 * kinv5[2] * d * m * dth2 * c_th2
                 + 3.0 * kinv4[2] * d * m * dth1 * c_th1;
@@ -2739,452 +3727,745 @@ pub mod ntrailer3 {
             let t_72d228 = kinv6[2] * j * t_a1ad02;
             let t_367bc9 = kinv5[2] * j * t_84e763;
             let t_a2afe8 = 1.0
-                - (kinv4[4] * t_4fe439 + 3.0 * kinv4[0] * d * m * s_th1
-                    + kinv4[3] * t_7dea4c + kinv4[5] * t_4429ad
+                - (kinv4[4] * t_4fe439
+                    + 3.0 * kinv4[0] * d * m * s_th1
+                    + kinv4[3] * t_7dea4c
+                    + kinv4[5] * t_4429ad
                     - 3.0 * kinv4[1] * d * m * c_th1);
-            let t_62fa2d = kinv6[4] * t_4fe439 + kinv6[5] * t_4429ad
-                + kinv6[3] * t_7dea4c + 3.0 * kinv6[0] * d * m * s_th1
+            let t_62fa2d = kinv6[4] * t_4fe439
+                + kinv6[5] * t_4429ad
+                + kinv6[3] * t_7dea4c
+                + 3.0 * kinv6[0] * d * m * s_th1
                 - 3.0 * kinv6[1] * d * m * c_th1;
-            let t_80b762 = 3.0 * kinv5[0] * d * m * s_th1 + kinv5[3] * t_7dea4c
-                + kinv5[5] * t_4429ad + kinv5[4] * t_4fe439
+            let t_80b762 = 3.0 * kinv5[0] * d * m * s_th1
+                + kinv5[3] * t_7dea4c
+                + kinv5[5] * t_4429ad
+                + kinv5[4] * t_4fe439
                 - 3.0 * kinv5[1] * d * m * c_th1;
-            let t_6a0054 = kinv[5] * t_6154fb + kinv[3] * t_4429ad + kinv[4] * t_26c4c3
-                + kinv[0] * d * m * s_th3 - kinv[1] * d * m * c_th3;
-            let t_b6e88c = 3.0 * kinv[0] * d * m * s_th1 + kinv[5] * t_4429ad
-                + kinv[3] * t_7dea4c + kinv[4] * t_4fe439
+            let t_6a0054 = kinv[5] * t_6154fb
+                + kinv[3] * t_4429ad
+                + kinv[4] * t_26c4c3
+                + kinv[0] * d * m * s_th3
+                - kinv[1] * d * m * c_th3;
+            let t_b6e88c = 3.0 * kinv[0] * d * m * s_th1
+                + kinv[5] * t_4429ad
+                + kinv[3] * t_7dea4c
+                + kinv[4] * t_4fe439
                 - 3.0 * kinv[1] * d * m * c_th1;
-            let t_c28fcb = kinv[5] * t_26c4c3 + 2.0 * kinv[0] * d * m * s_th2
-                + kinv[3] * t_4fe439 + kinv[4] * t_5a72ba
+            let t_c28fcb = kinv[5] * t_26c4c3
+                + 2.0 * kinv[0] * d * m * s_th2
+                + kinv[3] * t_4fe439
+                + kinv[4] * t_5a72ba
                 - 2.0 * kinv[1] * d * m * c_th2;
-            let t_39e739 = kinv2[4] * t_4fe439 + 3.0 * kinv2[0] * d * m * s_th1
-                + kinv2[5] * t_4429ad + kinv2[3] * t_7dea4c
+            let t_39e739 = kinv2[4] * t_4fe439
+                + 3.0 * kinv2[0] * d * m * s_th1
+                + kinv2[5] * t_4429ad
+                + kinv2[3] * t_7dea4c
                 - 3.0 * kinv2[1] * d * m * c_th1;
             let t_68f78b = 1.0
-                - (kinv6[0] * d * m * s_th3 + kinv6[5] * t_6154fb + kinv6[4] * t_26c4c3
-                    + kinv6[3] * t_4429ad - kinv6[1] * d * m * c_th3);
-            let t_e1652f = kinv6[4] * t_5a72ba + kinv6[5] * t_26c4c3
-                + 2.0 * kinv6[0] * d * m * s_th2 + kinv6[3] * t_4fe439
+                - (kinv6[0] * d * m * s_th3
+                    + kinv6[5] * t_6154fb
+                    + kinv6[4] * t_26c4c3
+                    + kinv6[3] * t_4429ad
+                    - kinv6[1] * d * m * c_th3);
+            let t_e1652f = kinv6[4] * t_5a72ba
+                + kinv6[5] * t_26c4c3
+                + 2.0 * kinv6[0] * d * m * s_th2
+                + kinv6[3] * t_4fe439
                 - 2.0 * kinv6[1] * d * m * c_th2;
-            let t_00e998 = kinv2[4] * t_26c4c3 + kinv2[3] * t_4429ad
-                + kinv2[5] * t_6154fb + kinv2[0] * d * m * s_th3
+            let t_00e998 = kinv2[4] * t_26c4c3
+                + kinv2[3] * t_4429ad
+                + kinv2[5] * t_6154fb
+                + kinv2[0] * d * m * s_th3
                 - kinv2[1] * d * m * c_th3;
-            let t_566906 = kinv2[5] * t_26c4c3 + kinv2[3] * t_4fe439
-                + 2.0 * kinv2[0] * d * m * s_th2 + kinv2[4] * t_5a72ba
+            let t_566906 = kinv2[5] * t_26c4c3
+                + kinv2[3] * t_4fe439
+                + 2.0 * kinv2[0] * d * m * s_th2
+                + kinv2[4] * t_5a72ba
                 - 2.0 * kinv2[1] * d * m * c_th2;
-            let t_1ae12f = kinv4[3] * t_4429ad + kinv4[5] * t_6154fb
-                + kinv4[0] * d * m * s_th3 + kinv4[4] * t_26c4c3
+            let t_1ae12f = kinv4[3] * t_4429ad
+                + kinv4[5] * t_6154fb
+                + kinv4[0] * d * m * s_th3
+                + kinv4[4] * t_26c4c3
                 - kinv4[1] * d * m * c_th3;
-            let t_55ad61 = kinv4[5] * t_26c4c3 + kinv4[3] * t_4fe439
-                + kinv4[4] * t_5a72ba + 2.0 * kinv4[0] * d * m * s_th2
+            let t_55ad61 = kinv4[5] * t_26c4c3
+                + kinv4[3] * t_4fe439
+                + kinv4[4] * t_5a72ba
+                + 2.0 * kinv4[0] * d * m * s_th2
                 - 2.0 * kinv4[1] * d * m * c_th2;
-            let t_47b75a = kinv3[3] * t_7dea4c + kinv3[5] * t_4429ad
-                + kinv3[4] * t_4fe439 + 3.0 * kinv3[0] * d * m * s_th1
+            let t_47b75a = kinv3[3] * t_7dea4c
+                + kinv3[5] * t_4429ad
+                + kinv3[4] * t_4fe439
+                + 3.0 * kinv3[0] * d * m * s_th1
                 - 3.0 * kinv3[1] * d * m * c_th1;
-            let t_1b5b34 = kinv3[5] * t_26c4c3 + 2.0 * kinv3[0] * d * m * s_th2
-                + kinv3[3] * t_4fe439 + kinv3[4] * t_5a72ba
+            let t_1b5b34 = kinv3[5] * t_26c4c3
+                + 2.0 * kinv3[0] * d * m * s_th2
+                + kinv3[3] * t_4fe439
+                + kinv3[4] * t_5a72ba
                 - 2.0 * kinv3[1] * d * m * c_th2;
-            let t_2972d9 = kinv3[0] * d * m * s_th3 + kinv3[5] * t_6154fb
-                + kinv3[3] * t_4429ad + kinv3[4] * t_26c4c3 - kinv3[1] * d * m * c_th3;
+            let t_2972d9 = kinv3[0] * d * m * s_th3
+                + kinv3[5] * t_6154fb
+                + kinv3[3] * t_4429ad
+                + kinv3[4] * t_26c4c3
+                - kinv3[1] * d * m * c_th3;
             let t_7cba37 = 1.0
-                - (2.0 * kinv5[0] * d * m * s_th2 + kinv5[4] * t_5a72ba
-                    + kinv5[5] * t_26c4c3 + kinv5[3] * t_4fe439
+                - (2.0 * kinv5[0] * d * m * s_th2
+                    + kinv5[4] * t_5a72ba
+                    + kinv5[5] * t_26c4c3
+                    + kinv5[3] * t_4fe439
                     - 2.0 * kinv5[1] * d * m * c_th2);
-            let t_0eb1ec = kinv5[4] * t_26c4c3 + kinv5[5] * t_6154fb
-                + kinv5[3] * t_4429ad + kinv5[0] * d * m * s_th3
+            let t_0eb1ec = kinv5[4] * t_26c4c3
+                + kinv5[5] * t_6154fb
+                + kinv5[3] * t_4429ad
+                + kinv5[0] * d * m * s_th3
                 - kinv5[1] * d * m * c_th3;
-            let t_399709 = t_82ac3a
-                - (t_11d724 + force[0] * t_34285d / d + force[1] * t_05b94c / d);
+            let t_399709 =
+                t_82ac3a - (t_11d724 + force[0] * t_34285d / d + force[1] * t_05b94c / d);
             let t_f45a2d = force[1] * c_th1 / d - (force[0] * s_th1 / d + t_d216b2 / d);
-            let t_05b22c = t_a9e62d
-                - (t_f9db98 / d + force[1] * t_8a3e25 / d + force[0] * t_3e2f4a / d);
+            let t_05b22c =
+                t_a9e62d - (t_f9db98 / d + force[1] * t_8a3e25 / d + force[0] * t_3e2f4a / d);
             let paper = SVector::from([
-                -(-(t_29bc07 * t_7ddc6b + t_1bba80 * t_44c8ca + t_a9bda9 * t_7ae1a3
-                    + (t_8395d6 + kinv4[5] * d * m * dth3 * c_th3
+                -(-(t_29bc07 * t_7ddc6b
+                    + t_1bba80 * t_44c8ca
+                    + t_a9bda9 * t_7ae1a3
+                    + (t_8395d6
+                        + kinv4[5] * d * m * dth3 * c_th3
                         + 2.0 * kinv4[4] * d * m * dth2 * c_th2
-                        - (4.0 * m * t_fff9c8 + 3.0 * d * m * s_th1 * t_17d542
+                        - (4.0 * m * t_fff9c8
+                            + 3.0 * d * m * s_th1 * t_17d542
                             + 2.0 * d * m * s_th2 * t_42bc20
-                            + d * m * s_th3 * t_768794))) * t_30f183
+                            + d * m * s_th3 * t_768794)))
+                    * t_30f183
                     + j * dth0
                         * -(t_64d5ac * t_7ddc6b
                             + (2.0 * kinv3[4] * d * m * dth2 * c_th2
                                 + kinv3[5] * d * m * dth3 * c_th3
                                 + 3.0 * kinv3[3] * d * m * dth1 * c_th1
-                                - (4.0 * m * t_9219c2 + 2.0 * d * m * s_th2 * t_3a5e9f
+                                - (4.0 * m * t_9219c2
+                                    + 2.0 * d * m * s_th2 * t_3a5e9f
                                     + 3.0 * d * m * s_th1 * t_1ebe00
-                                    + d * m * s_th3 * t_9fb6a2)) + t_a1ad02 * t_a9bda9
+                                    + d * m * s_th3 * t_9fb6a2))
+                            + t_a1ad02 * t_a9bda9
                             + t_44c8ca * t_84e763)
-                    + -(t_a9bda9 * t_4a5275 + t_44c8ca * t_4985e0
+                    + -(t_a9bda9 * t_4a5275
+                        + t_44c8ca * t_4985e0
                         + (t_044d79 + t_186603 + t_b3523a
                             - (2.0 * d * m * s_th2 * t_5de82a
-                                + 3.0 * d * m * s_th1 * t_58865e + d * m * s_th3 * t_fef319
-                                + 4.0 * m * t_75d32d)) + t_71c65d * t_7ddc6b) * t_0e9be0
+                                + 3.0 * d * m * s_th1 * t_58865e
+                                + d * m * s_th3 * t_fef319
+                                + 4.0 * m * t_75d32d))
+                        + t_71c65d * t_7ddc6b)
+                        * t_0e9be0
                     + -(t_44c8ca * t_0ebec9
-                        + (kinv5[5] * d * m * dth3 * c_th3 + t_9862be
+                        + (kinv5[5] * d * m * dth3 * c_th3
+                            + t_9862be
                             + 3.0 * kinv5[3] * d * m * dth1 * c_th1
-                            - (d * m * s_th3 * t_478ae8 + 4.0 * m * t_6f2ab9
+                            - (d * m * s_th3 * t_478ae8
+                                + 4.0 * m * t_6f2ab9
                                 + 2.0 * d * m * s_th2 * t_8c011c
-                                + 3.0 * d * m * s_th1 * t_05998d)) + t_a17521 * t_7ddc6b
-                        + t_a9bda9 * t_3b6d2f) * t_123c79
-                    + -(t_b8ac89 * t_7ddc6b + t_f86407 * t_44c8ca + t_1f5f38 * t_a9bda9
+                                + 3.0 * d * m * s_th1 * t_05998d))
+                        + t_a17521 * t_7ddc6b
+                        + t_a9bda9 * t_3b6d2f)
+                        * t_123c79
+                    + -(t_b8ac89 * t_7ddc6b
+                        + t_f86407 * t_44c8ca
+                        + t_1f5f38 * t_a9bda9
                         + (kinv2[5] * d * m * dth3 * c_th3
                             + 3.0 * kinv2[3] * d * m * dth1 * c_th1
                             + 2.0 * kinv2[4] * d * m * dth2 * c_th2
-                            - (4.0 * m * t_99c015 + 3.0 * d * m * s_th1 * t_894582
+                            - (4.0 * m * t_99c015
+                                + 3.0 * d * m * s_th1 * t_894582
                                 + 2.0 * d * m * s_th2 * t_3fe925
-                                + d * m * s_th3 * t_7cf32d))) * t_8abc9f
-                    + -(t_753250 + 3.0 * kinv6[3] * d * m * dth1 * c_th1
+                                + d * m * s_th3 * t_7cf32d)))
+                        * t_8abc9f
+                    + -(t_753250
+                        + 3.0 * kinv6[3] * d * m * dth1 * c_th1
                         + 2.0 * kinv6[4] * d * m * dth2 * c_th2
                         - (2.0 * d * m * s_th2 * t_a3605a
-                            + 3.0 * d * m * s_th1 * t_61ef0f + d * m * s_th3 * t_f37621
-                            + 4.0 * m * t_264110) + t_a9bda9 * t_354534
-                        + t_6718ab * t_44c8ca + t_5c4adc * t_7ddc6b) * t_01da42
+                            + 3.0 * d * m * s_th1 * t_61ef0f
+                            + d * m * s_th3 * t_f37621
+                            + 4.0 * m * t_264110)
+                        + t_a9bda9 * t_354534
+                        + t_6718ab * t_44c8ca
+                        + t_5c4adc * t_7ddc6b)
+                        * t_01da42
                     + gamma_dx * t_ae9b48
-                    - (gamma_dth3 * t_a9bda9 + gamma_dth1 * t_7ddc6b
-                        + gamma_dth0 * t_bd1f4a + gamma_dy * t_c27475
+                    - (gamma_dth3 * t_a9bda9
+                        + gamma_dth1 * t_7ddc6b
+                        + gamma_dth0 * t_bd1f4a
+                        + gamma_dy * t_c27475
                         + gamma_dth2 * t_44c8ca)),
-                -(-(t_71c65d * t_169e33 + t_4a5275 * t_6d6e2a + t_f92ed2 * t_4985e0
+                -(-(t_71c65d * t_169e33
+                    + t_4a5275 * t_6d6e2a
+                    + t_f92ed2 * t_4985e0
                     + (3.0 * kinv[3] * d * m * dth1 * s_th1
-                        + kinv[5] * d * m * dth3 * s_th3 + 2.0 * d * m * c_th2 * t_5de82a
-                        + d * m * c_th3 * t_fef319 + 3.0 * d * m * c_th1 * t_58865e
-                        + 2.0 * kinv[4] * d * m * dth2 * s_th2 - 4.0 * m * t_105c01))
+                        + kinv[5] * d * m * dth3 * s_th3
+                        + 2.0 * d * m * c_th2 * t_5de82a
+                        + d * m * c_th3 * t_fef319
+                        + 3.0 * d * m * c_th1 * t_58865e
+                        + 2.0 * kinv[4] * d * m * dth2 * s_th2
+                        - 4.0 * m * t_105c01))
                     * t_0e9be0
                     + -(t_b8ac89 * t_169e33
-                        + (d * m * c_th3 * t_7cf32d + t_f31528
-                            + 3.0 * d * m * c_th1 * t_894582 + t_9c5002
-                            + 2.0 * d * m * c_th2 * t_3fe925 + t_910d8d
-                            - 4.0 * m * t_7b2a9f) + t_f92ed2 * t_f86407
-                        + t_1f5f38 * t_6d6e2a) * t_8abc9f
-                    + -(t_354534 * t_6d6e2a + t_5c4adc * t_169e33 + t_f92ed2 * t_6718ab
-                        + (t_f9df4f + 3.0 * kinv6[3] * d * m * dth1 * s_th1
-                            + d * m * c_th3 * t_f37621 + 2.0 * d * m * c_th2 * t_a3605a
+                        + (d * m * c_th3 * t_7cf32d
+                            + t_f31528
+                            + 3.0 * d * m * c_th1 * t_894582
+                            + t_9c5002
+                            + 2.0 * d * m * c_th2 * t_3fe925
+                            + t_910d8d
+                            - 4.0 * m * t_7b2a9f)
+                        + t_f92ed2 * t_f86407
+                        + t_1f5f38 * t_6d6e2a)
+                        * t_8abc9f
+                    + -(t_354534 * t_6d6e2a
+                        + t_5c4adc * t_169e33
+                        + t_f92ed2 * t_6718ab
+                        + (t_f9df4f
+                            + 3.0 * kinv6[3] * d * m * dth1 * s_th1
+                            + d * m * c_th3 * t_f37621
+                            + 2.0 * d * m * c_th2 * t_a3605a
                             + 2.0 * kinv6[4] * d * m * dth2 * s_th2
-                            + 3.0 * d * m * c_th1 * t_61ef0f - 4.0 * m * t_d59f68))
-                        * t_01da42 + gamma_dy * t_e7fa00
+                            + 3.0 * d * m * c_th1 * t_61ef0f
+                            - 4.0 * m * t_d59f68))
+                        * t_01da42
+                    + gamma_dy * t_e7fa00
                     + t_123c79
-                        * -(t_3b6d2f * t_6d6e2a + t_a17521 * t_169e33
+                        * -(t_3b6d2f * t_6d6e2a
+                            + t_a17521 * t_169e33
                             + (3.0 * d * m * c_th1 * t_05998d
                                 + 3.0 * kinv5[3] * d * m * dth1 * s_th1
-                                + d * m * c_th3 * t_478ae8 + kinv5[5] * d * m * dth3 * s_th3
-                                + 2.0 * d * m * c_th2 * t_8c011c + t_ac0138
-                                - 4.0 * m * t_31176a) + t_f92ed2 * t_0ebec9)
+                                + d * m * c_th3 * t_478ae8
+                                + kinv5[5] * d * m * dth3 * s_th3
+                                + 2.0 * d * m * c_th2 * t_8c011c
+                                + t_ac0138
+                                - 4.0 * m * t_31176a)
+                            + t_f92ed2 * t_0ebec9)
                     + -(t_1bba80 * t_f92ed2
-                        + (2.0 * d * m * c_th2 * t_42bc20 + d * m * c_th3 * t_768794
-                            + kinv4[5] * d * m * dth3 * s_th3 + t_29c6c9
+                        + (2.0 * d * m * c_th2 * t_42bc20
+                            + d * m * c_th3 * t_768794
+                            + kinv4[5] * d * m * dth3 * s_th3
+                            + t_29c6c9
                             + 3.0 * d * m * c_th1 * t_17d542
-                            + 2.0 * kinv4[4] * d * m * dth2 * s_th2 - 4.0 * m * t_9c98d0)
-                        + t_29bc07 * t_169e33 + t_7ae1a3 * t_6d6e2a) * t_30f183
+                            + 2.0 * kinv4[4] * d * m * dth2 * s_th2
+                            - 4.0 * m * t_9c98d0)
+                        + t_29bc07 * t_169e33
+                        + t_7ae1a3 * t_6d6e2a)
+                        * t_30f183
                     + j * dth0
-                        * -(t_f92ed2 * t_84e763 + t_a1ad02 * t_6d6e2a
-                            + (kinv3[5] * d * m * dth3 * s_th3 + d * m * c_th3 * t_9fb6a2
+                        * -(t_f92ed2 * t_84e763
+                            + t_a1ad02 * t_6d6e2a
+                            + (kinv3[5] * d * m * dth3 * s_th3
+                                + d * m * c_th3 * t_9fb6a2
                                 + 3.0 * kinv3[3] * d * m * dth1 * s_th1
                                 + 3.0 * d * m * c_th1 * t_1ebe00
                                 + 2.0 * kinv3[4] * d * m * dth2 * s_th2
-                                + 2.0 * d * m * c_th2 * t_3a5e9f - 4.0 * m * t_d8a261)
+                                + 2.0 * d * m * c_th2 * t_3a5e9f
+                                - 4.0 * m * t_d8a261)
                             + t_64d5ac * t_169e33)
-                    - (gamma_dth1 * t_169e33 + gamma_dth3 * t_6d6e2a
-                        + gamma_dth0 * t_8afd22 + gamma_dth2 * t_f92ed2
+                    - (gamma_dth1 * t_169e33
+                        + gamma_dth3 * t_6d6e2a
+                        + gamma_dth0 * t_8afd22
+                        + gamma_dth2 * t_f92ed2
                         + gamma_dx * t_a5fb01)),
                 -(t_123c79
-                    * (j
-                        * (kinv5[7] * t_dbf33f + kinv5[3] * t_d5bafe
-                            + kinv5[1] * t_d97095 + kinv5[3] * t_a2a5ac
-                            + kinv5[6] * t_e7098f + kinv5[4] * t_be4b64
-                            + kinv5[9] * t_aaf19c + kinv5[5] * t_8d03f0
-                            + kinv3[9] * kinv5[4] * t_2e4019 + kinv5[0] * t_64a2e1
-                            + kinv5[1] * t_a9852a + kinv5[8] * t_b2e971
-                            + kinv5[0] * t_c65176)
-                        - (kinv4[2] * j * t_a17521 + kinv6[2] * j * t_3b6d2f
+                    * (j * (kinv5[7] * t_dbf33f
+                        + kinv5[3] * t_d5bafe
+                        + kinv5[1] * t_d97095
+                        + kinv5[3] * t_a2a5ac
+                        + kinv5[6] * t_e7098f
+                        + kinv5[4] * t_be4b64
+                        + kinv5[9] * t_aaf19c
+                        + kinv5[5] * t_8d03f0
+                        + kinv3[9] * kinv5[4] * t_2e4019
+                        + kinv5[0] * t_64a2e1
+                        + kinv5[1] * t_a9852a
+                        + kinv5[8] * t_b2e971
+                        + kinv5[0] * t_c65176)
+                        - (kinv4[2] * j * t_a17521
+                            + kinv6[2] * j * t_3b6d2f
                             + kinv5[2] * j * t_0ebec9))
-                    + (j
-                        * (kinv[6] * t_e7098f + kinv[7] * t_dbf33f + kinv[4] * t_be4b64
-                            + kinv[5] * t_8d03f0 + kinv[3] * t_a2a5ac
-                            + kinv[0] * t_64a2e1 + kinv[3] * t_d5bafe
-                            + kinv[8] * t_b2e971 + kinv3[9] * kinv[4] * t_2e4019
-                            + kinv[1] * t_a9852a + kinv[1] * t_d97095
-                            + kinv[0] * t_c65176 + kinv[9] * t_aaf19c)
-                        - (kinv6[2] * j * t_4a5275 + kinv5[2] * j * t_4985e0
-                            + kinv4[2] * j * t_71c65d)) * t_0e9be0
-                    + (j
-                        * (kinv6[4] * t_be4b64 + kinv6[8] * t_b2e971
-                            + kinv3[9] * kinv6[4] * t_2e4019 + kinv6[0] * t_c65176
-                            + kinv6[5] * t_8d03f0 + kinv6[1] * t_a9852a
-                            + kinv6[7] * t_dbf33f + kinv6[3] * t_d5bafe
-                            + kinv6[1] * t_d97095 + kinv6[0] * t_64a2e1
-                            + kinv6[3] * t_a2a5ac + kinv6[6] * t_e7098f
-                            + kinv6[9] * t_aaf19c)
-                        - (kinv6[2] * j * t_354534 + kinv4[2] * j * t_5c4adc
-                            + kinv5[2] * j * t_6718ab)) * t_01da42
+                    + (j * (kinv[6] * t_e7098f
+                        + kinv[7] * t_dbf33f
+                        + kinv[4] * t_be4b64
+                        + kinv[5] * t_8d03f0
+                        + kinv[3] * t_a2a5ac
+                        + kinv[0] * t_64a2e1
+                        + kinv[3] * t_d5bafe
+                        + kinv[8] * t_b2e971
+                        + kinv3[9] * kinv[4] * t_2e4019
+                        + kinv[1] * t_a9852a
+                        + kinv[1] * t_d97095
+                        + kinv[0] * t_c65176
+                        + kinv[9] * t_aaf19c)
+                        - (kinv6[2] * j * t_4a5275
+                            + kinv5[2] * j * t_4985e0
+                            + kinv4[2] * j * t_71c65d))
+                        * t_0e9be0
+                    + (j * (kinv6[4] * t_be4b64
+                        + kinv6[8] * t_b2e971
+                        + kinv3[9] * kinv6[4] * t_2e4019
+                        + kinv6[0] * t_c65176
+                        + kinv6[5] * t_8d03f0
+                        + kinv6[1] * t_a9852a
+                        + kinv6[7] * t_dbf33f
+                        + kinv6[3] * t_d5bafe
+                        + kinv6[1] * t_d97095
+                        + kinv6[0] * t_64a2e1
+                        + kinv6[3] * t_a2a5ac
+                        + kinv6[6] * t_e7098f
+                        + kinv6[9] * t_aaf19c)
+                        - (kinv6[2] * j * t_354534
+                            + kinv4[2] * j * t_5c4adc
+                            + kinv5[2] * j * t_6718ab))
+                        * t_01da42
                     + t_8abc9f
-                        * (j
-                            * (kinv2[7] * t_dbf33f + kinv2[1] * t_a9852a
-                                + kinv2[3] * t_d5bafe + kinv2[1] * t_d97095
-                                + kinv2[0] * t_64a2e1 + kinv2[0] * t_c65176
-                                + kinv2[3] * t_a2a5ac + kinv2[5] * t_8d03f0
-                                + kinv2[8] * t_b2e971 + kinv2[4] * kinv3[9] * t_2e4019
-                                + kinv2[6] * t_e7098f + kinv2[4] * t_be4b64
-                                + kinv2[9] * t_aaf19c)
-                            - (kinv6[2] * j * t_1f5f38 + kinv4[2] * j * t_b8ac89
+                        * (j * (kinv2[7] * t_dbf33f
+                            + kinv2[1] * t_a9852a
+                            + kinv2[3] * t_d5bafe
+                            + kinv2[1] * t_d97095
+                            + kinv2[0] * t_64a2e1
+                            + kinv2[0] * t_c65176
+                            + kinv2[3] * t_a2a5ac
+                            + kinv2[5] * t_8d03f0
+                            + kinv2[8] * t_b2e971
+                            + kinv2[4] * kinv3[9] * t_2e4019
+                            + kinv2[6] * t_e7098f
+                            + kinv2[4] * t_be4b64
+                            + kinv2[9] * t_aaf19c)
+                            - (kinv6[2] * j * t_1f5f38
+                                + kinv4[2] * j * t_b8ac89
                                 + kinv5[2] * j * t_f86407))
-                    + (j
-                        * (kinv4[8] * t_b2e971 + kinv4[6] * t_e7098f
-                            + kinv4[0] * t_c65176 + kinv4[3] * t_a2a5ac
-                            + kinv4[7] * t_dbf33f + kinv3[9] * kinv4[4] * t_2e4019
-                            + kinv4[5] * t_8d03f0 + kinv4[3] * t_d5bafe
-                            + kinv4[4] * t_be4b64 + kinv4[0] * t_64a2e1
-                            + kinv4[1] * t_d97095 + kinv4[1] * t_a9852a
-                            + kinv4[9] * t_aaf19c)
-                        - (kinv6[2] * j * t_7ae1a3 + kinv5[2] * j * t_1bba80
-                            + kinv4[2] * j * t_29bc07)) * t_30f183
+                    + (j * (kinv4[8] * t_b2e971
+                        + kinv4[6] * t_e7098f
+                        + kinv4[0] * t_c65176
+                        + kinv4[3] * t_a2a5ac
+                        + kinv4[7] * t_dbf33f
+                        + kinv3[9] * kinv4[4] * t_2e4019
+                        + kinv4[5] * t_8d03f0
+                        + kinv4[3] * t_d5bafe
+                        + kinv4[4] * t_be4b64
+                        + kinv4[0] * t_64a2e1
+                        + kinv4[1] * t_d97095
+                        + kinv4[1] * t_a9852a
+                        + kinv4[9] * t_aaf19c)
+                        - (kinv6[2] * j * t_7ae1a3
+                            + kinv5[2] * j * t_1bba80
+                            + kinv4[2] * j * t_29bc07))
+                        * t_30f183
                     + j * dth0
-                        * (j
-                            * (kinv3[3] * t_d5bafe + kinv3[1] * t_d97095
-                                + kinv3[4] * kinv3[9] * t_2e4019 + kinv3[6] * t_e7098f
-                                + kinv3[1] * t_a9852a + kinv3[4] * t_be4b64
-                                + kinv3[0] * t_c65176 + kinv3[3] * t_a2a5ac
-                                + kinv3[0] * t_64a2e1 + kinv3[7] * t_dbf33f
-                                + kinv3[5] * t_8d03f0 + kinv3[8] * t_b2e971
-                                + kinv3[9] * t_aaf19c) - (t_bdb4f7 + t_72d228 + t_367bc9))
+                        * (j * (kinv3[3] * t_d5bafe
+                            + kinv3[1] * t_d97095
+                            + kinv3[4] * kinv3[9] * t_2e4019
+                            + kinv3[6] * t_e7098f
+                            + kinv3[1] * t_a9852a
+                            + kinv3[4] * t_be4b64
+                            + kinv3[0] * t_c65176
+                            + kinv3[3] * t_a2a5ac
+                            + kinv3[0] * t_64a2e1
+                            + kinv3[7] * t_dbf33f
+                            + kinv3[5] * t_8d03f0
+                            + kinv3[8] * t_b2e971
+                            + kinv3[9] * t_aaf19c)
+                            - (t_bdb4f7 + t_72d228 + t_367bc9))
                     + gamma_dth0 * (1.0 - kinv3[2] * j)
-                    - (kinv6[2] * gamma_dth3 * j + kinv5[2] * gamma_dth2 * j
-                        + kinv2[2] * gamma_dy * j + kinv4[2] * gamma_dth1 * j
+                    - (kinv6[2] * gamma_dth3 * j
+                        + kinv5[2] * gamma_dth2 * j
+                        + kinv2[2] * gamma_dy * j
+                        + kinv4[2] * gamma_dth1 * j
                         + kinv[2] * gamma_dx * j)),
                 -((t_71c65d * t_a2afe8
                     - (t_4a5275 * t_62fa2d
-                        + (kinv[5] * t_07c679 + 3.0 * d * m * c_th1 * t_105c01
-                            + 3.0 * kinv[1] * d * m * dth1 * s_th1 + kinv[4] * t_d99cc2
+                        + (kinv[5] * t_07c679
+                            + 3.0 * d * m * c_th1 * t_105c01
+                            + 3.0 * kinv[1] * d * m * dth1 * s_th1
+                            + kinv[4] * t_d99cc2
                             + t_7dcd28
-                            - (t_58865e * t_7dea4c + 3.0 * d * m * s_th1 * t_75d32d
-                                + t_fef319 * t_4429ad + t_5de82a * t_4fe439))
+                            - (t_58865e * t_7dea4c
+                                + 3.0 * d * m * s_th1 * t_75d32d
+                                + t_fef319 * t_4429ad
+                                + t_5de82a * t_4fe439))
                         + t_80b762 * t_4985e0
                         + (t_71c65d * t_ae9b48
-                            - (kinv[2] * j * t_64d5ac + t_a5fb01 * t_b8ac89
-                                + t_5c4adc * t_6a0054 + t_29bc07 * t_b6e88c
-                                + t_c28fcb * t_a17521)))) * t_0e9be0
+                            - (kinv[2] * j * t_64d5ac
+                                + t_a5fb01 * t_b8ac89
+                                + t_5c4adc * t_6a0054
+                                + t_29bc07 * t_b6e88c
+                                + t_c28fcb * t_a17521))))
+                    * t_0e9be0
                     + (t_5c4adc * t_a2afe8
-                        - (t_6718ab * t_80b762 + t_62fa2d * t_354534
+                        - (t_6718ab * t_80b762
+                            + t_62fa2d * t_354534
                             + (t_5c4adc * t_68f78b
-                                - (t_71c65d * t_a9bda9 + kinv6[2] * j * t_64d5ac
-                                    + t_29bc07 * t_62fa2d + t_a17521 * t_e1652f
+                                - (t_71c65d * t_a9bda9
+                                    + kinv6[2] * j * t_64d5ac
+                                    + t_29bc07 * t_62fa2d
+                                    + t_a17521 * t_e1652f
                                     + t_b8ac89 * t_6d6e2a))
                             + (3.0 * d * m * c_th1 * t_d59f68
                                 + 3.0 * kinv6[0] * d * m * dth1 * c_th1
-                                + kinv6[4] * t_d99cc2 + kinv6[5] * t_07c679
+                                + kinv6[4] * t_d99cc2
+                                + kinv6[5] * t_07c679
                                 + 3.0 * kinv6[1] * d * m * dth1 * s_th1
-                                - (3.0 * d * m * s_th1 * t_264110 + t_61ef0f * t_7dea4c
-                                    + t_4429ad * t_f37621 + t_a3605a * t_4fe439)))) * t_01da42
+                                - (3.0 * d * m * s_th1 * t_264110
+                                    + t_61ef0f * t_7dea4c
+                                    + t_4429ad * t_f37621
+                                    + t_a3605a * t_4fe439))))
+                        * t_01da42
                     + gamma_dth1 * t_a2afe8
                     + t_8abc9f
                         * (t_b8ac89 * t_a2afe8
-                            - (t_1f5f38 * t_62fa2d + t_f86407 * t_80b762
+                            - (t_1f5f38 * t_62fa2d
+                                + t_f86407 * t_80b762
                                 + (t_b8ac89 * t_e7fa00
-                                    - (t_5c4adc * t_00e998 + t_a17521 * t_566906
-                                        + t_29bc07 * t_39e739 + kinv2[2] * j * t_64d5ac
+                                    - (t_5c4adc * t_00e998
+                                        + t_a17521 * t_566906
+                                        + t_29bc07 * t_39e739
+                                        + kinv2[2] * j * t_64d5ac
                                         + t_71c65d * t_c27475))
-                                + (t_fc0021 + kinv2[4] * t_d99cc2 + kinv2[5] * t_07c679
+                                + (t_fc0021
+                                    + kinv2[4] * t_d99cc2
+                                    + kinv2[5] * t_07c679
                                     + 3.0 * kinv2[0] * d * m * dth1 * c_th1
                                     + 3.0 * d * m * c_th1 * t_7b2a9f
-                                    - (t_894582 * t_7dea4c + 3.0 * d * m * s_th1 * t_99c015
-                                        + t_3fe925 * t_4fe439 + t_7cf32d * t_4429ad))))
+                                    - (t_894582 * t_7dea4c
+                                        + 3.0 * d * m * s_th1 * t_99c015
+                                        + t_3fe925 * t_4fe439
+                                        + t_7cf32d * t_4429ad))))
                     + (t_29bc07 * t_a2afe8
                         - (t_29bc07 * t_a2afe8
-                            - (t_bdb4f7 + t_5c4adc * t_1ae12f + t_b8ac89 * t_169e33
-                                + t_71c65d * t_7ddc6b + t_a17521 * t_55ad61)
-                            + (3.0 * d * m * c_th1 * t_9c98d0 + t_e77d2b
-                                + kinv4[5] * t_07c679 + kinv4[4] * t_d99cc2 + t_89b527
-                                - (t_17d542 * t_7dea4c + t_42bc20 * t_4fe439
-                                    + t_768794 * t_4429ad + 3.0 * d * m * s_th1 * t_fff9c8))
-                            + t_62fa2d * t_7ae1a3 + t_1bba80 * t_80b762)) * t_30f183
+                            - (t_bdb4f7
+                                + t_5c4adc * t_1ae12f
+                                + t_b8ac89 * t_169e33
+                                + t_71c65d * t_7ddc6b
+                                + t_a17521 * t_55ad61)
+                            + (3.0 * d * m * c_th1 * t_9c98d0
+                                + t_e77d2b
+                                + kinv4[5] * t_07c679
+                                + kinv4[4] * t_d99cc2
+                                + t_89b527
+                                - (t_17d542 * t_7dea4c
+                                    + t_42bc20 * t_4fe439
+                                    + t_768794 * t_4429ad
+                                    + 3.0 * d * m * s_th1 * t_fff9c8))
+                            + t_62fa2d * t_7ae1a3
+                            + t_1bba80 * t_80b762))
+                        * t_30f183
                     + j * dth0
                         * (t_64d5ac * t_a2afe8
                             - (3.0 * kinv3[0] * d * m * dth1 * c_th1
                                 + 3.0 * d * m * c_th1 * t_d8a261
                                 + 3.0 * kinv3[1] * d * m * dth1 * s_th1
-                                + kinv3[5] * t_07c679 + kinv3[4] * t_d99cc2
-                                - (t_4429ad * t_9fb6a2 + t_7dea4c * t_1ebe00
-                                    + 3.0 * d * m * s_th1 * t_9219c2 + t_3a5e9f * t_4fe439)
+                                + kinv3[5] * t_07c679
+                                + kinv3[4] * t_d99cc2
+                                - (t_4429ad * t_9fb6a2
+                                    + t_7dea4c * t_1ebe00
+                                    + 3.0 * d * m * s_th1 * t_9219c2
+                                    + t_3a5e9f * t_4fe439)
                                 + (t_64d5ac * (1.0 - kinv3[2] * j)
-                                    - (t_b8ac89 * t_8afd22 + t_1b5b34 * t_a17521
-                                        + t_29bc07 * t_47b75a + t_5c4adc * t_2972d9
-                                        + t_71c65d * t_bd1f4a)) + t_a1ad02 * t_62fa2d
+                                    - (t_b8ac89 * t_8afd22
+                                        + t_1b5b34 * t_a17521
+                                        + t_29bc07 * t_47b75a
+                                        + t_5c4adc * t_2972d9
+                                        + t_71c65d * t_bd1f4a))
+                                + t_a1ad02 * t_62fa2d
                                 + t_80b762 * t_84e763))
                     + t_123c79
                         * (t_a17521 * t_a2afe8
                             - (t_80b762 * t_0ebec9
                                 + (t_7cba37 * t_a17521
-                                    - (t_29bc07 * t_80b762 + t_f92ed2 * t_b8ac89
-                                        + t_71c65d * t_44c8ca + t_5c4adc * t_0eb1ec
-                                        + kinv5[2] * j * t_64d5ac)) + t_62fa2d * t_3b6d2f
+                                    - (t_29bc07 * t_80b762
+                                        + t_f92ed2 * t_b8ac89
+                                        + t_71c65d * t_44c8ca
+                                        + t_5c4adc * t_0eb1ec
+                                        + kinv5[2] * j * t_64d5ac))
+                                + t_62fa2d * t_3b6d2f
                                 + (kinv5[5] * t_07c679
                                     + 3.0 * kinv5[1] * d * m * dth1 * s_th1
                                     + 3.0 * kinv5[0] * d * m * dth1 * c_th1
-                                    + kinv5[4] * t_d99cc2 + 3.0 * d * m * c_th1 * t_31176a
-                                    - (3.0 * d * m * s_th1 * t_6f2ab9 + t_478ae8 * t_4429ad
-                                        + t_8c011c * t_4fe439 + t_05998d * t_7dea4c))))
-                    - (gamma_dy * t_39e739 + gamma_dth3 * t_62fa2d + gamma_dx * t_b6e88c
-                        + gamma_dth0 * t_47b75a + gamma_dth2 * t_80b762)),
+                                    + kinv5[4] * t_d99cc2
+                                    + 3.0 * d * m * c_th1 * t_31176a
+                                    - (3.0 * d * m * s_th1 * t_6f2ab9
+                                        + t_478ae8 * t_4429ad
+                                        + t_8c011c * t_4fe439
+                                        + t_05998d * t_7dea4c))))
+                    - (gamma_dy * t_39e739
+                        + gamma_dth3 * t_62fa2d
+                        + gamma_dx * t_b6e88c
+                        + gamma_dth0 * t_47b75a
+                        + gamma_dth2 * t_80b762)),
                 -((t_7cba37 * t_4985e0
-                    - (t_f33b84 + 2.0 * d * m * c_th2 * t_105c01
-                        + 2.0 * kinv[1] * d * m * dth2 * s_th2 + kinv[5] * t_7e4733
+                    - (t_f33b84
+                        + 2.0 * d * m * c_th2 * t_105c01
+                        + 2.0 * kinv[1] * d * m * dth2 * s_th2
+                        + kinv[5] * t_7e4733
                         + kinv[3] * t_d99cc2
-                        - (t_fef319 * t_26c4c3 + 2.0 * d * m * s_th2 * t_75d32d
-                            + t_58865e * t_4fe439 + t_5a72ba * t_5de82a)
-                        + t_71c65d * t_55ad61 + t_4a5275 * t_e1652f
+                        - (t_fef319 * t_26c4c3
+                            + 2.0 * d * m * s_th2 * t_75d32d
+                            + t_58865e * t_4fe439
+                            + t_5a72ba * t_5de82a)
+                        + t_71c65d * t_55ad61
+                        + t_4a5275 * t_e1652f
                         + (t_ae9b48 * t_4985e0
-                            - (t_6718ab * t_6a0054 + kinv[2] * j * t_84e763
-                                + t_c28fcb * t_0ebec9 + t_a5fb01 * t_f86407
-                                + t_1bba80 * t_b6e88c)))) * t_0e9be0
+                            - (t_6718ab * t_6a0054
+                                + kinv[2] * j * t_84e763
+                                + t_c28fcb * t_0ebec9
+                                + t_a5fb01 * t_f86407
+                                + t_1bba80 * t_b6e88c))))
+                    * t_0e9be0
                     + (t_7cba37 * t_1bba80
                         - (t_1bba80 * t_a2afe8
-                            - (kinv4[2] * j * t_84e763 + t_f86407 * t_169e33
-                                + t_6718ab * t_1ae12f + t_7ddc6b * t_4985e0
-                                + t_0ebec9 * t_55ad61) + t_29bc07 * t_55ad61
+                            - (kinv4[2] * j * t_84e763
+                                + t_f86407 * t_169e33
+                                + t_6718ab * t_1ae12f
+                                + t_7ddc6b * t_4985e0
+                                + t_0ebec9 * t_55ad61)
+                            + t_29bc07 * t_55ad61
                             + (2.0 * kinv4[1] * d * m * dth2 * s_th2
                                 + kinv4[5] * t_7e4733
                                 + 2.0 * kinv4[0] * d * m * dth2 * c_th2
-                                + kinv4[3] * t_d99cc2 + 2.0 * d * m * c_th2 * t_9c98d0
-                                - (t_768794 * t_26c4c3 + t_5a72ba * t_42bc20
-                                    + 2.0 * d * m * s_th2 * t_fff9c8 + t_17d542 * t_4fe439))
-                            + t_e1652f * t_7ae1a3)) * t_30f183
+                                + kinv4[3] * t_d99cc2
+                                + 2.0 * d * m * c_th2 * t_9c98d0
+                                - (t_768794 * t_26c4c3
+                                    + t_5a72ba * t_42bc20
+                                    + 2.0 * d * m * s_th2 * t_fff9c8
+                                    + t_17d542 * t_4fe439))
+                            + t_e1652f * t_7ae1a3))
+                        * t_30f183
                     + t_8abc9f
                         * (t_7cba37 * t_f86407
-                            - (kinv2[3] * t_d99cc2 + 2.0 * d * m * c_th2 * t_7b2a9f
-                                + t_195dfd + kinv2[5] * t_7e4733
+                            - (kinv2[3] * t_d99cc2
+                                + 2.0 * d * m * c_th2 * t_7b2a9f
+                                + t_195dfd
+                                + kinv2[5] * t_7e4733
                                 + 2.0 * kinv2[0] * d * m * dth2 * c_th2
-                                - (t_894582 * t_4fe439 + 2.0 * d * m * s_th2 * t_99c015
-                                    + t_7cf32d * t_26c4c3 + t_3fe925 * t_5a72ba)
-                                + t_b8ac89 * t_55ad61 + t_1f5f38 * t_e1652f
+                                - (t_894582 * t_4fe439
+                                    + 2.0 * d * m * s_th2 * t_99c015
+                                    + t_7cf32d * t_26c4c3
+                                    + t_3fe925 * t_5a72ba)
+                                + t_b8ac89 * t_55ad61
+                                + t_1f5f38 * t_e1652f
                                 + (t_e7fa00 * t_f86407
-                                    - (t_4985e0 * t_c27475 + t_1bba80 * t_39e739
-                                        + t_566906 * t_0ebec9 + t_6718ab * t_00e998
-                                        + kinv2[2] * j * t_84e763)))) + gamma_dth2 * t_7cba37
+                                    - (t_4985e0 * t_c27475
+                                        + t_1bba80 * t_39e739
+                                        + t_566906 * t_0ebec9
+                                        + t_6718ab * t_00e998
+                                        + kinv2[2] * j * t_84e763))))
+                    + gamma_dth2 * t_7cba37
                     + (t_7cba37 * t_6718ab
                         - (t_5c4adc * t_55ad61
                             + (t_6718ab * t_68f78b
-                                - (t_e1652f * t_0ebec9 + t_1bba80 * t_62fa2d
-                                    + t_a9bda9 * t_4985e0 + kinv6[2] * j * t_84e763
-                                    + t_f86407 * t_6d6e2a)) + t_e1652f * t_354534
+                                - (t_e1652f * t_0ebec9
+                                    + t_1bba80 * t_62fa2d
+                                    + t_a9bda9 * t_4985e0
+                                    + kinv6[2] * j * t_84e763
+                                    + t_f86407 * t_6d6e2a))
+                            + t_e1652f * t_354534
                             + (2.0 * kinv6[0] * d * m * dth2 * c_th2
-                                + kinv6[5] * t_7e4733 + kinv6[3] * t_d99cc2
+                                + kinv6[5] * t_7e4733
+                                + kinv6[3] * t_d99cc2
                                 + 2.0 * d * m * c_th2 * t_d59f68
                                 + 2.0 * kinv6[1] * d * m * dth2 * s_th2
-                                - (t_61ef0f * t_4fe439 + t_26c4c3 * t_f37621
-                                    + 2.0 * d * m * s_th2 * t_264110 + t_5a72ba * t_a3605a))))
+                                - (t_61ef0f * t_4fe439
+                                    + t_26c4c3 * t_f37621
+                                    + 2.0 * d * m * s_th2 * t_264110
+                                    + t_5a72ba * t_a3605a))))
                         * t_01da42
                     + t_123c79
                         * (t_7cba37 * t_0ebec9
-                            - (t_80ac81 + kinv5[5] * t_7e4733 + kinv5[3] * t_d99cc2
-                                + t_95fab6 + 2.0 * d * m * c_th2 * t_31176a
-                                - (t_478ae8 * t_26c4c3 + t_5a72ba * t_8c011c
-                                    + t_05998d * t_4fe439 + 2.0 * d * m * s_th2 * t_6f2ab9)
-                                + t_e1652f * t_3b6d2f + t_a17521 * t_55ad61
+                            - (t_80ac81
+                                + kinv5[5] * t_7e4733
+                                + kinv5[3] * t_d99cc2
+                                + t_95fab6
+                                + 2.0 * d * m * c_th2 * t_31176a
+                                - (t_478ae8 * t_26c4c3
+                                    + t_5a72ba * t_8c011c
+                                    + t_05998d * t_4fe439
+                                    + 2.0 * d * m * s_th2 * t_6f2ab9)
+                                + t_e1652f * t_3b6d2f
+                                + t_a17521 * t_55ad61
                                 + (t_7cba37 * t_0ebec9
-                                    - (t_44c8ca * t_4985e0 + t_6718ab * t_0eb1ec
-                                        + t_f92ed2 * t_f86407 + t_367bc9 + t_1bba80 * t_80b762))))
+                                    - (t_44c8ca * t_4985e0
+                                        + t_6718ab * t_0eb1ec
+                                        + t_f92ed2 * t_f86407
+                                        + t_367bc9
+                                        + t_1bba80 * t_80b762))))
                     + j * dth0
                         * (t_7cba37 * t_84e763
                             - (t_64d5ac * t_55ad61
                                 + (t_84e763 * (1.0 - kinv3[2] * j)
-                                    - (t_4985e0 * t_bd1f4a + t_1b5b34 * t_0ebec9
-                                        + t_2972d9 * t_6718ab + t_1bba80 * t_47b75a
-                                        + t_f86407 * t_8afd22)) + t_a1ad02 * t_e1652f
+                                    - (t_4985e0 * t_bd1f4a
+                                        + t_1b5b34 * t_0ebec9
+                                        + t_2972d9 * t_6718ab
+                                        + t_1bba80 * t_47b75a
+                                        + t_f86407 * t_8afd22))
+                                + t_a1ad02 * t_e1652f
                                 + (kinv3[3] * t_d99cc2
                                     + 2.0 * kinv3[0] * d * m * dth2 * c_th2
-                                    + kinv3[5] * t_7e4733 + 2.0 * d * m * c_th2 * t_d8a261
+                                    + kinv3[5] * t_7e4733
+                                    + 2.0 * d * m * c_th2 * t_d8a261
                                     + 2.0 * kinv3[1] * d * m * dth2 * s_th2
-                                    - (t_5a72ba * t_3a5e9f + t_1ebe00 * t_4fe439
-                                        + t_9fb6a2 * t_26c4c3 + 2.0 * d * m * s_th2 * t_9219c2))))
-                    - (gamma_dy * t_566906 + gamma_dx * t_c28fcb + gamma_dth3 * t_e1652f
-                        + gamma_dth0 * t_1b5b34 + gamma_dth1 * t_55ad61)),
+                                    - (t_5a72ba * t_3a5e9f
+                                        + t_1ebe00 * t_4fe439
+                                        + t_9fb6a2 * t_26c4c3
+                                        + 2.0 * d * m * s_th2 * t_9219c2))))
+                    - (gamma_dy * t_566906
+                        + gamma_dx * t_c28fcb
+                        + gamma_dth3 * t_e1652f
+                        + gamma_dth0 * t_1b5b34
+                        + gamma_dth1 * t_55ad61)),
                 -((t_354534 * t_68f78b
                     - (t_5c4adc * t_1ae12f
                         + (t_354534 * t_68f78b
-                            - (t_a9bda9 * t_4a5275 + t_72d228 + t_62fa2d * t_7ae1a3
-                                + t_e1652f * t_3b6d2f + t_1f5f38 * t_6d6e2a))
+                            - (t_a9bda9 * t_4a5275
+                                + t_72d228
+                                + t_62fa2d * t_7ae1a3
+                                + t_e1652f * t_3b6d2f
+                                + t_1f5f38 * t_6d6e2a))
                         + t_6718ab * t_0eb1ec
-                        + (kinv6[3] * t_07c679 + kinv6[4] * t_7e4733
-                            + d * m * c_th3 * t_d59f68 + t_9b4004 + t_60f666
-                            - (t_6154fb * t_f37621 + d * m * s_th3 * t_264110
-                                + t_26c4c3 * t_a3605a + t_4429ad * t_61ef0f)))) * t_01da42
+                        + (kinv6[3] * t_07c679
+                            + kinv6[4] * t_7e4733
+                            + d * m * c_th3 * t_d59f68
+                            + t_9b4004
+                            + t_60f666
+                            - (t_6154fb * t_f37621
+                                + d * m * s_th3 * t_264110
+                                + t_26c4c3 * t_a3605a
+                                + t_4429ad * t_61ef0f))))
+                    * t_01da42
                     + t_123c79
                         * (t_3b6d2f * t_68f78b
-                            - (t_a17521 * t_1ae12f + t_0eb1ec * t_0ebec9
+                            - (t_a17521 * t_1ae12f
+                                + t_0eb1ec * t_0ebec9
                                 + (t_7cba37 * t_3b6d2f
-                                    - (t_4a5275 * t_44c8ca + t_1f5f38 * t_f92ed2
-                                        + t_0eb1ec * t_354534 + t_80b762 * t_7ae1a3
+                                    - (t_4a5275 * t_44c8ca
+                                        + t_1f5f38 * t_f92ed2
+                                        + t_0eb1ec * t_354534
+                                        + t_80b762 * t_7ae1a3
                                         + kinv5[2] * j * t_a1ad02))
                                 + (d * m * c_th3 * t_31176a
-                                    + kinv5[0] * d * m * dth3 * c_th3 + kinv5[4] * t_7e4733
-                                    + kinv5[1] * d * m * dth3 * s_th3 + kinv5[3] * t_07c679
-                                    - (t_8c011c * t_26c4c3 + d * m * s_th3 * t_6f2ab9
-                                        + t_05998d * t_4429ad + t_6154fb * t_478ae8))))
+                                    + kinv5[0] * d * m * dth3 * c_th3
+                                    + kinv5[4] * t_7e4733
+                                    + kinv5[1] * d * m * dth3 * s_th3
+                                    + kinv5[3] * t_07c679
+                                    - (t_8c011c * t_26c4c3
+                                        + d * m * s_th3 * t_6f2ab9
+                                        + t_05998d * t_4429ad
+                                        + t_6154fb * t_478ae8))))
                     + j * dth0
                         * (t_a1ad02 * t_68f78b
                             - (t_64d5ac * t_1ae12f
                                 + (t_a1ad02 * (1.0 - kinv3[2] * j)
-                                    - (t_2972d9 * t_354534 + t_4a5275 * t_bd1f4a
-                                        + t_47b75a * t_7ae1a3 + t_1b5b34 * t_3b6d2f
-                                        + t_1f5f38 * t_8afd22)) + t_0eb1ec * t_84e763
-                                + (kinv3[1] * d * m * dth3 * s_th3 + kinv3[3] * t_07c679
-                                    + kinv3[4] * t_7e4733 + d * m * c_th3 * t_d8a261
+                                    - (t_2972d9 * t_354534
+                                        + t_4a5275 * t_bd1f4a
+                                        + t_47b75a * t_7ae1a3
+                                        + t_1b5b34 * t_3b6d2f
+                                        + t_1f5f38 * t_8afd22))
+                                + t_0eb1ec * t_84e763
+                                + (kinv3[1] * d * m * dth3 * s_th3
+                                    + kinv3[3] * t_07c679
+                                    + kinv3[4] * t_7e4733
+                                    + d * m * c_th3 * t_d8a261
                                     + kinv3[0] * d * m * dth3 * c_th3
-                                    - (t_4429ad * t_1ebe00 + t_6154fb * t_9fb6a2
-                                        + d * m * s_th3 * t_9219c2 + t_26c4c3 * t_3a5e9f))))
+                                    - (t_4429ad * t_1ebe00
+                                        + t_6154fb * t_9fb6a2
+                                        + d * m * s_th3 * t_9219c2
+                                        + t_26c4c3 * t_3a5e9f))))
                     + (t_1f5f38 * t_68f78b
                         - (t_b8ac89 * t_1ae12f
-                            + (d * m * c_th3 * t_7b2a9f + kinv2[3] * t_07c679 + t_afc6ba
-                                + kinv2[0] * d * m * dth3 * c_th3 + kinv2[4] * t_7e4733
-                                - (t_3fe925 * t_26c4c3 + t_7cf32d * t_6154fb
-                                    + d * m * s_th3 * t_99c015 + t_4429ad * t_894582))
+                            + (d * m * c_th3 * t_7b2a9f
+                                + kinv2[3] * t_07c679
+                                + t_afc6ba
+                                + kinv2[0] * d * m * dth3 * c_th3
+                                + kinv2[4] * t_7e4733
+                                - (t_3fe925 * t_26c4c3
+                                    + t_7cf32d * t_6154fb
+                                    + d * m * s_th3 * t_99c015
+                                    + t_4429ad * t_894582))
                             + t_f86407 * t_0eb1ec
                             + (t_1f5f38 * t_e7fa00
-                                - (t_566906 * t_3b6d2f + t_354534 * t_00e998
-                                    + t_39e739 * t_7ae1a3 + kinv2[2] * j * t_a1ad02
-                                    + t_4a5275 * t_c27475)))) * t_8abc9f + gamma_dth3 * t_68f78b
+                                - (t_566906 * t_3b6d2f
+                                    + t_354534 * t_00e998
+                                    + t_39e739 * t_7ae1a3
+                                    + kinv2[2] * j * t_a1ad02
+                                    + t_4a5275 * t_c27475))))
+                        * t_8abc9f
+                    + gamma_dth3 * t_68f78b
                     + (t_68f78b * t_7ae1a3
                         - (t_1bba80 * t_0eb1ec
                             + (t_7ae1a3 * t_a2afe8
-                                - (t_354534 * t_1ae12f + t_3b6d2f * t_55ad61
-                                    + t_1f5f38 * t_169e33 + kinv4[2] * j * t_a1ad02
+                                - (t_354534 * t_1ae12f
+                                    + t_3b6d2f * t_55ad61
+                                    + t_1f5f38 * t_169e33
+                                    + kinv4[2] * j * t_a1ad02
                                     + t_4a5275 * t_7ddc6b))
-                            + (d * m * c_th3 * t_9c98d0 + kinv4[1] * d * m * dth3 * s_th3
-                                + kinv4[4] * t_7e4733 + kinv4[3] * t_07c679
+                            + (d * m * c_th3 * t_9c98d0
+                                + kinv4[1] * d * m * dth3 * s_th3
+                                + kinv4[4] * t_7e4733
+                                + kinv4[3] * t_07c679
                                 + kinv4[0] * d * m * dth3 * c_th3
-                                - (t_768794 * t_6154fb + d * m * s_th3 * t_fff9c8
-                                    + t_26c4c3 * t_42bc20 + t_4429ad * t_17d542))
-                            + t_29bc07 * t_1ae12f)) * t_30f183
+                                - (t_768794 * t_6154fb
+                                    + d * m * s_th3 * t_fff9c8
+                                    + t_26c4c3 * t_42bc20
+                                    + t_4429ad * t_17d542))
+                            + t_29bc07 * t_1ae12f))
+                        * t_30f183
                     + (t_4a5275 * t_68f78b
                         - (t_ae9b48 * t_4a5275
-                            - (t_354534 * t_6a0054 + kinv[2] * j * t_a1ad02
-                                + t_c28fcb * t_3b6d2f + t_b6e88c * t_7ae1a3
+                            - (t_354534 * t_6a0054
+                                + kinv[2] * j * t_a1ad02
+                                + t_c28fcb * t_3b6d2f
+                                + t_b6e88c * t_7ae1a3
                                 + t_1f5f38 * t_a5fb01)
-                            + (d * m * c_th3 * t_105c01 + t_7e8fe5 + kinv[4] * t_7e4733
-                                + kinv[3] * t_07c679 + kinv[1] * d * m * dth3 * s_th3
-                                - (t_fef319 * t_6154fb + d * m * s_th3 * t_75d32d
-                                    + t_4429ad * t_58865e + t_5de82a * t_26c4c3))
-                            + t_4985e0 * t_0eb1ec + t_71c65d * t_1ae12f)) * t_0e9be0
-                    - (gamma_dth2 * t_0eb1ec + gamma_dth1 * t_1ae12f
-                        + gamma_dy * t_00e998 + gamma_dx * t_6a0054
+                            + (d * m * c_th3 * t_105c01
+                                + t_7e8fe5
+                                + kinv[4] * t_7e4733
+                                + kinv[3] * t_07c679
+                                + kinv[1] * d * m * dth3 * s_th3
+                                - (t_fef319 * t_6154fb
+                                    + d * m * s_th3 * t_75d32d
+                                    + t_4429ad * t_58865e
+                                    + t_5de82a * t_26c4c3))
+                            + t_4985e0 * t_0eb1ec
+                            + t_71c65d * t_1ae12f))
+                        * t_0e9be0
+                    - (gamma_dth2 * t_0eb1ec
+                        + gamma_dth1 * t_1ae12f
+                        + gamma_dy * t_00e998
+                        + gamma_dx * t_6a0054
                         + gamma_dth0 * t_2972d9)),
             ]);
             let multiplier = SVector::from([
-                d * m * s_th3 * t_399709 + 3.0 * d * m * s_th1 * t_f45a2d
-                    + 4.0 * force[0] * m + 2.0 * d * m * s_th2 * t_05b22c
+                d * m * s_th3 * t_399709
+                    + 3.0 * d * m * s_th1 * t_f45a2d
+                    + 4.0 * force[0] * m
+                    + 2.0 * d * m * s_th2 * t_05b22c
                     - (gamma_dx - t_9048be),
                 4.0 * force[1] * m
-                    - (3.0 * d * m * c_th1 * t_f45a2d + (gamma_dy - t_8452a7)
-                        + 2.0 * d * m * c_th2 * t_05b22c + d * m * c_th3 * t_399709),
+                    - (3.0 * d * m * c_th1 * t_f45a2d
+                        + (gamma_dy - t_8452a7)
+                        + 2.0 * d * m * c_th2 * t_05b22c
+                        + d * m * c_th3 * t_399709),
                 force[2] * j - gamma_dth0,
-                t_7dea4c * t_f45a2d + 3.0 * force[0] * d * m * s_th1
-                    + t_4429ad * t_399709 + t_05b22c * t_4fe439
+                t_7dea4c * t_f45a2d
+                    + 3.0 * force[0] * d * m * s_th1
+                    + t_4429ad * t_399709
+                    + t_05b22c * t_4fe439
                     - (gamma_dth1 - t_b84ea0 + 3.0 * force[1] * d * m * c_th1),
-                t_26c4c3 * t_399709 + t_5a72ba * t_05b22c
-                    + 2.0 * force[0] * d * m * s_th2 + t_f45a2d * t_4fe439
+                t_26c4c3 * t_399709
+                    + t_5a72ba * t_05b22c
+                    + 2.0 * force[0] * d * m * s_th2
+                    + t_f45a2d * t_4fe439
                     - (gamma_dth2 - t_7bf1eb + 2.0 * force[1] * d * m * c_th2),
-                t_4429ad * t_f45a2d + force[0] * d * m * s_th3 + t_05b22c * t_26c4c3
+                t_4429ad * t_f45a2d
+                    + force[0] * d * m * s_th3
+                    + t_05b22c * t_26c4c3
                     + t_6154fb * t_399709
                     - (gamma_dth3 - t_9a42ba + force[1] * d * m * c_th3),
             ]);
-            finite("constraint_force", &[paper.as_slice(), multiplier.as_slice()])?;
+            finite(
+                "constraint_force",
+                &[paper.as_slice(), multiplier.as_slice()],
+            )?;
             Ok((paper, multiplier))
         }
 
@@ -3232,8 +4513,7 @@ pub mod ntrailer3 {
             let s_th2 = th2.sin();
             let c_th2 = th2.cos();
             let c_th1 = th1.cos();
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1
-                + 2.0 * m * (d * d) * c_th2 * c_th1;
+            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let c_th3 = th3.cos();
             let s_th3 = th3.sin();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
@@ -3244,27 +4524,22 @@ pub mod ntrailer3 {
             let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_48c1c1 = 2.0 * d * m * s_th2
-                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d
-                    + t_5a72ba * t_3e2f4a / d);
+                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d + t_5a72ba * t_3e2f4a / d);
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_164e76 = 3.0 * d * m * s_th1
-                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d
-                    + s_th1 * t_7dea4c / d);
+                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d + s_th1 * t_7dea4c / d);
             let t_6154fb = j + m * (d * d);
             let t_83fdd4 = d * m * s_th3
-                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d
-                    + t_34285d * t_6154fb / d);
+                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d + t_34285d * t_6154fb / d);
             let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
             let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
             let t_c00ed4 = c_th1 * t_7dea4c / d
-                - (t_4429ad * t_05b94c / d + 3.0 * d * m * c_th1
-                    + t_8a3e25 * t_4fe439 / d);
+                - (t_4429ad * t_05b94c / d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 / d);
             let t_af700c = c_th1 * t_4429ad / d
                 - (t_6154fb * t_05b94c / d + d * m * c_th3 + t_26c4c3 * t_8a3e25 / d);
             let t_3b10d0 = c_th1 * t_4fe439 / d
-                - (t_5a72ba * t_8a3e25 / d + t_26c4c3 * t_05b94c / d
-                    + 2.0 * d * m * c_th2);
+                - (t_5a72ba * t_8a3e25 / d + t_26c4c3 * t_05b94c / d + 2.0 * d * m * c_th2);
             let t_120c3c = 3.0 * m * s_th1 * c_th1;
             let s_th0 = th0.sin();
             let c_th0 = th0.cos();
@@ -3274,23 +4549,33 @@ pub mod ntrailer3 {
                 rows([
                     [
                         4.0 * m
-                            - (3.0 * m * (s_th1 * s_th1) + t_48c1c1 * t_3e2f4a / d
-                                + s_th1 * t_164e76 / d + m * s_th3 * t_34285d
-                                + 2.0 * m * s_th2 * t_3e2f4a + t_34285d * t_83fdd4 / d),
+                            - (3.0 * m * (s_th1 * s_th1)
+                                + t_48c1c1 * t_3e2f4a / d
+                                + s_th1 * t_164e76 / d
+                                + m * s_th3 * t_34285d
+                                + 2.0 * m * s_th2 * t_3e2f4a
+                                + t_34285d * t_83fdd4 / d),
                         t_120c3c
-                            - (s_th1 * t_c00ed4 / d + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c / d + m * s_th3 * t_05b94c
+                            - (s_th1 * t_c00ed4 / d
+                                + 2.0 * m * s_th2 * t_8a3e25
+                                + t_34285d * t_af700c / d
+                                + m * s_th3 * t_05b94c
                                 + t_3b10d0 * t_3e2f4a / d),
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th3 * t_34285d + 2.0 * m * c_th2 * t_3e2f4a + t_120c3c
+                        m * c_th3 * t_34285d
+                            + 2.0 * m * c_th2 * t_3e2f4a
+                            + t_120c3c
                             + c_th1 * t_164e76 / d
                             - (t_48c1c1 * t_8a3e25 / d + t_83fdd4 * t_05b94c / d),
-                        2.0 * m * c_th2 * t_8a3e25 + c_th1 * t_c00ed4 / d + 4.0 * m
+                        2.0 * m * c_th2 * t_8a3e25
+                            + c_th1 * t_c00ed4 / d
+                            + 4.0 * m
                             + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 / d + 3.0 * m * (c_th1 * c_th1)
+                            - (t_3b10d0 * t_8a3e25 / d
+                                + 3.0 * m * (c_th1 * c_th1)
                                 + t_af700c * t_05b94c / d),
                         0.0,
                         -c_th0,
@@ -3303,11 +4588,8 @@ pub mod ntrailer3 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x
-                        - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d
-                            + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d + s_th3 * t_34285d / d),
+                    y + s_th1 * c_th1 / d - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
                     s_th0,
                     0.0,
                 ],
@@ -3318,59 +4600,73 @@ pub mod ntrailer3 {
             let t_3ecd2d = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
             let t_5c71c5 = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
             let gamma_2 = SVector::from([
-                -(ki
-                    * (2.0 * d * m * z_dth2 * s_th2 + 3.0 * d * m * z_dth1 * s_th1
-                        + d * m * z_dth3 * s_th3 + 4.0 * m * z_dx)
-                    + kd
-                        * (d * m * dth3 * s_th3 + 3.0 * d * m * dth1 * s_th1
-                            + 2.0 * d * m * dth2 * s_th2 + 4.0 * m * dx)
-                    + kp
-                        * (2.0 * d * m * s_th2 * t_f002d7
-                            + 3.0 * d * m * s_th1 * t_3ecd2d + d * m * s_th3 * t_5c71c5
-                            + 4.0 * grad[0] * m)),
-                -(ki
-                    * (4.0 * m * z_dy
-                        - (3.0 * d * m * z_dth1 * c_th1 + 2.0 * d * m * z_dth2 * c_th2
-                            + d * m * z_dth3 * c_th3))
-                    + kd
-                        * (4.0 * m * dy
-                            - (2.0 * d * m * dth2 * c_th2 + 3.0 * d * m * dth1 * c_th1
-                                + d * m * dth3 * c_th3))
-                    + kp
-                        * (4.0 * grad[1] * m
-                            - (2.0 * d * m * c_th2 * t_f002d7 + d * m * c_th3 * t_5c71c5
-                                + 3.0 * d * m * c_th1 * t_3ecd2d))),
+                -(ki * (2.0 * d * m * z_dth2 * s_th2
+                    + 3.0 * d * m * z_dth1 * s_th1
+                    + d * m * z_dth3 * s_th3
+                    + 4.0 * m * z_dx)
+                    + kd * (d * m * dth3 * s_th3
+                        + 3.0 * d * m * dth1 * s_th1
+                        + 2.0 * d * m * dth2 * s_th2
+                        + 4.0 * m * dx)
+                    + kp * (2.0 * d * m * s_th2 * t_f002d7
+                        + 3.0 * d * m * s_th1 * t_3ecd2d
+                        + d * m * s_th3 * t_5c71c5
+                        + 4.0 * grad[0] * m)),
+                -(ki * (4.0 * m * z_dy
+                    - (3.0 * d * m * z_dth1 * c_th1
+                        + 2.0 * d * m * z_dth2 * c_th2
+                        + d * m * z_dth3 * c_th3))
+                    + kd * (4.0 * m * dy
+                        - (2.0 * d * m * dth2 * c_th2
+                            + 3.0 * d * m * dth1 * c_th1
+                            + d * m * dth3 * c_th3))
+                    + kp * (4.0 * grad[1] * m
+                        - (2.0 * d * m * c_th2 * t_f002d7
+                            + d * m * c_th3 * t_5c71c5
+                            + 3.0 * d * m * c_th1 * t_3ecd2d))),
                 -(ki * j * z_dth0 + kd * j * dth0 + grad[2] * kp * j),
-                -(kd
-                    * (dth2 * t_4fe439 + 3.0 * d * m * dx * s_th1 + dth1 * t_7dea4c
-                        + dth3 * t_4429ad - 3.0 * d * m * dy * c_th1)
-                    + ki
-                        * (z_dth3 * t_4429ad + 3.0 * d * m * z_dx * s_th1
-                            + z_dth1 * t_7dea4c + z_dth2 * t_4fe439
-                            - 3.0 * d * m * z_dy * c_th1)
-                    + kp
-                        * (t_f002d7 * t_4fe439 + 3.0 * grad[0] * d * m * s_th1
-                            + t_3ecd2d * t_7dea4c + t_4429ad * t_5c71c5
-                            - 3.0 * grad[1] * d * m * c_th1)),
-                -(kp
-                    * (t_f002d7 * t_5a72ba + t_3ecd2d * t_4fe439 + t_5c71c5 * t_26c4c3
-                        + 2.0 * grad[0] * d * m * s_th2 - 2.0 * grad[1] * d * m * c_th2)
-                    + ki
-                        * (z_dth1 * t_4fe439 + z_dth3 * t_26c4c3 + z_dth2 * t_5a72ba
-                            + 2.0 * d * m * z_dx * s_th2 - 2.0 * d * m * z_dy * c_th2)
-                    + kd
-                        * (dth1 * t_4fe439 + dth2 * t_5a72ba + dth3 * t_26c4c3
-                            + 2.0 * d * m * dx * s_th2 - 2.0 * d * m * dy * c_th2)),
-                -(kd
-                    * (dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3
-                        + dth3 * t_6154fb - d * m * dy * c_th3)
-                    + ki
-                        * (d * m * z_dx * s_th3 + z_dth1 * t_4429ad + z_dth2 * t_26c4c3
-                            + z_dth3 * t_6154fb - d * m * z_dy * c_th3)
-                    + kp
-                        * (grad[0] * d * m * s_th3 + t_f002d7 * t_26c4c3
-                            + t_3ecd2d * t_4429ad + t_6154fb * t_5c71c5
-                            - grad[1] * d * m * c_th3)),
+                -(kd * (dth2 * t_4fe439
+                    + 3.0 * d * m * dx * s_th1
+                    + dth1 * t_7dea4c
+                    + dth3 * t_4429ad
+                    - 3.0 * d * m * dy * c_th1)
+                    + ki * (z_dth3 * t_4429ad
+                        + 3.0 * d * m * z_dx * s_th1
+                        + z_dth1 * t_7dea4c
+                        + z_dth2 * t_4fe439
+                        - 3.0 * d * m * z_dy * c_th1)
+                    + kp * (t_f002d7 * t_4fe439
+                        + 3.0 * grad[0] * d * m * s_th1
+                        + t_3ecd2d * t_7dea4c
+                        + t_4429ad * t_5c71c5
+                        - 3.0 * grad[1] * d * m * c_th1)),
+                -(kp * (t_f002d7 * t_5a72ba
+                    + t_3ecd2d * t_4fe439
+                    + t_5c71c5 * t_26c4c3
+                    + 2.0 * grad[0] * d * m * s_th2
+                    - 2.0 * grad[1] * d * m * c_th2)
+                    + ki * (z_dth1 * t_4fe439
+                        + z_dth3 * t_26c4c3
+                        + z_dth2 * t_5a72ba
+                        + 2.0 * d * m * z_dx * s_th2
+                        - 2.0 * d * m * z_dy * c_th2)
+                    + kd * (dth1 * t_4fe439
+                        + dth2 * t_5a72ba
+                        + dth3 * t_26c4c3
+                        + 2.0 * d * m * dx * s_th2
+                        - 2.0 * d * m * dy * c_th2)),
+                -(kd * (dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3 + dth3 * t_6154fb
+                    - d * m * dy * c_th3)
+                    + ki * (d * m * z_dx * s_th3
+                        + z_dth1 * t_4429ad
+                        + z_dth2 * t_26c4c3
+                        + z_dth3 * t_6154fb
+                        - d * m * z_dy * c_th3)
+                    + kp * (grad[0] * d * m * s_th3
+                        + t_f002d7 * t_26c4c3
+                        + t_3ecd2d * t_4429ad
+                        + t_6154fb * t_5c71c5
+                        - grad[1] * d * m * c_th3)),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
             Ok(gamma_2)
@@ -3416,8 +4712,7 @@ pub mod ntrailer3 {
             let s_th2 = th2.sin();
             let c_th2 = th2.cos();
             let c_th1 = th1.cos();
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1
-                + 2.0 * m * (d * d) * c_th2 * c_th1;
+            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let c_th3 = th3.cos();
             let s_th3 = th3.sin();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
@@ -3428,27 +4723,22 @@ pub mod ntrailer3 {
             let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_48c1c1 = 2.0 * d * m * s_th2
-                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d
-                    + t_5a72ba * t_3e2f4a / d);
+                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d + t_5a72ba * t_3e2f4a / d);
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_164e76 = 3.0 * d * m * s_th1
-                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d
-                    + s_th1 * t_7dea4c / d);
+                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d + s_th1 * t_7dea4c / d);
             let t_6154fb = j + m * (d * d);
             let t_83fdd4 = d * m * s_th3
-                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d
-                    + t_34285d * t_6154fb / d);
+                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d + t_34285d * t_6154fb / d);
             let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
             let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
             let t_c00ed4 = c_th1 * t_7dea4c / d
-                - (t_4429ad * t_05b94c / d + 3.0 * d * m * c_th1
-                    + t_8a3e25 * t_4fe439 / d);
+                - (t_4429ad * t_05b94c / d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 / d);
             let t_af700c = c_th1 * t_4429ad / d
                 - (t_6154fb * t_05b94c / d + d * m * c_th3 + t_26c4c3 * t_8a3e25 / d);
             let t_3b10d0 = c_th1 * t_4fe439 / d
-                - (t_5a72ba * t_8a3e25 / d + t_26c4c3 * t_05b94c / d
-                    + 2.0 * d * m * c_th2);
+                - (t_5a72ba * t_8a3e25 / d + t_26c4c3 * t_05b94c / d + 2.0 * d * m * c_th2);
             let t_120c3c = 3.0 * m * s_th1 * c_th1;
             let s_th0 = th0.sin();
             let c_th0 = th0.cos();
@@ -3458,23 +4748,33 @@ pub mod ntrailer3 {
                 rows([
                     [
                         4.0 * m
-                            - (3.0 * m * (s_th1 * s_th1) + t_48c1c1 * t_3e2f4a / d
-                                + s_th1 * t_164e76 / d + m * s_th3 * t_34285d
-                                + 2.0 * m * s_th2 * t_3e2f4a + t_34285d * t_83fdd4 / d),
+                            - (3.0 * m * (s_th1 * s_th1)
+                                + t_48c1c1 * t_3e2f4a / d
+                                + s_th1 * t_164e76 / d
+                                + m * s_th3 * t_34285d
+                                + 2.0 * m * s_th2 * t_3e2f4a
+                                + t_34285d * t_83fdd4 / d),
                         t_120c3c
-                            - (s_th1 * t_c00ed4 / d + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c / d + m * s_th3 * t_05b94c
+                            - (s_th1 * t_c00ed4 / d
+                                + 2.0 * m * s_th2 * t_8a3e25
+                                + t_34285d * t_af700c / d
+                                + m * s_th3 * t_05b94c
                                 + t_3b10d0 * t_3e2f4a / d),
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th3 * t_34285d + 2.0 * m * c_th2 * t_3e2f4a + t_120c3c
+                        m * c_th3 * t_34285d
+                            + 2.0 * m * c_th2 * t_3e2f4a
+                            + t_120c3c
                             + c_th1 * t_164e76 / d
                             - (t_48c1c1 * t_8a3e25 / d + t_83fdd4 * t_05b94c / d),
-                        2.0 * m * c_th2 * t_8a3e25 + c_th1 * t_c00ed4 / d + 4.0 * m
+                        2.0 * m * c_th2 * t_8a3e25
+                            + c_th1 * t_c00ed4 / d
+                            + 4.0 * m
                             + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 / d + 3.0 * m * (c_th1 * c_th1)
+                            - (t_3b10d0 * t_8a3e25 / d
+                                + 3.0 * m * (c_th1 * c_th1)
                                 + t_af700c * t_05b94c / d),
                         0.0,
                         -c_th0,
@@ -3487,11 +4787,8 @@ pub mod ntrailer3 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x
-                        - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d
-                            + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d + s_th3 * t_34285d / d),
+                    y + s_th1 * c_th1 / d - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
                     s_th0,
                     0.0,
                 ],
@@ -3502,16 +4799,17 @@ pub mod ntrailer3 {
             let t_c58a11 = d * s_th2 * c_th3;
             let t_606f6c = d * c_th3 * s_th1;
             let t_51278f = d * s_th3 * c_th1;
-            let t_070ed2 = (z_dth2
-                * (dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11))
+            let t_070ed2 = (z_dth2 * (dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11))
                 + z_dth1 * (dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f))
-                + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3) / d;
+                + dth3 * z_dy * s_th3
+                + dth3 * z_dx * c_th3)
+                / d;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
             let t_b6564d = d * s_th2 * c_th1;
             let t_0806e4 = d * s_th1 * c_th2;
-            let t_b5e8f6 = z_dth1
-                * (dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4))
-                + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
+            let t_b5e8f6 = z_dth1 * (dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4))
+                + dth2 * z_dy * s_th2
+                + dth2 * z_dx * c_th2;
             let t_6e5d7a = (t_4769e0 / d - t_640e53 * t_58fe85 / (d * d)) * t_275619 / d
                 + t_b5e8f6 * t_640e53 / (d * d);
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
@@ -3525,22 +4823,28 @@ pub mod ntrailer3 {
             let t_0cda1d = 2.0 * m * (d * d) * s_th1 * c_th2;
             let t_d99cc2 = dth2 * (t_0cda1d - t_24fb88) + dth1 * (t_24fb88 - t_0cda1d);
             let t_dfe2f3 = 3.0 * d * m * dx * z_dth1 * c_th1;
-            let t_9eee69 = z_dth1 * (t_24fb88 - t_0cda1d)
-                + z_dth2 * (t_0cda1d - t_24fb88);
-            let t_db5e4e = z_dth1 * (t_1f9eb7 - t_58bffc)
-                + z_dth3 * (t_58bffc - t_1f9eb7);
-            let t_c6218e = t_238296 * t_7dea4c + 3.0 * grad[0] * d * m * s_th1
-                + t_4429ad * t_05f1b3 + t_fc71e0 * t_4fe439
+            let t_9eee69 = z_dth1 * (t_24fb88 - t_0cda1d) + z_dth2 * (t_0cda1d - t_24fb88);
+            let t_db5e4e = z_dth1 * (t_1f9eb7 - t_58bffc) + z_dth3 * (t_58bffc - t_1f9eb7);
+            let t_c6218e = t_238296 * t_7dea4c
+                + 3.0 * grad[0] * d * m * s_th1
+                + t_4429ad * t_05f1b3
+                + t_fc71e0 * t_4fe439
                 - (3.0 * grad[1] * d * m * c_th1
-                    + ((t_6e5d7a - t_070ed2) * t_4429ad
-                        + (t_6727ba - t_b5e8f6 / d) * t_4fe439 - t_7dea4c * t_275619 / d)
+                    + ((t_6e5d7a - t_070ed2) * t_4429ad + (t_6727ba - t_b5e8f6 / d) * t_4fe439
+                        - t_7dea4c * t_275619 / d)
                     + 0.5
-                        * (z_dth3 * t_07c679 + t_5ae466 + z_dth2 * t_d99cc2 + t_dfe2f3
-                            + dth2 * t_9eee69 + dth3 * t_db5e4e
+                        * (z_dth3 * t_07c679
+                            + t_5ae466
+                            + z_dth2 * t_d99cc2
+                            + t_dfe2f3
+                            + dth2 * t_9eee69
+                            + dth3 * t_db5e4e
                             + 3.0 * d * m * dth1 * z_dy * s_th1
                             + 3.0 * d * m * dth1 * z_dx * c_th1
-                            - (t_5ae466 + dth3 * z_dth1 * (t_1f9eb7 - t_58bffc)
-                                + dth2 * z_dth1 * (t_24fb88 - t_0cda1d) + t_dfe2f3
+                            - (t_5ae466
+                                + dth3 * z_dth1 * (t_1f9eb7 - t_58bffc)
+                                + dth2 * z_dth1 * (t_24fb88 - t_0cda1d)
+                                + t_dfe2f3
                                 + dth1
                                     * (3.0 * d * m * z_dx * c_th1
                                         + z_dth2 * (t_24fb88 - t_0cda1d)
@@ -3551,49 +4855,68 @@ pub mod ntrailer3 {
             let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
             let t_9ab107 = 2.0 * d * m * dx * z_dth2 * c_th2;
             let t_295445 = 2.0 * d * m * dy * z_dth2 * s_th2;
-            let t_5df7c8 = z_dth3 * (t_029d97 - t_a9aadf)
-                + z_dth2 * (t_a9aadf - t_029d97);
-            let t_f17d4a = t_05f1b3 * t_26c4c3 + 2.0 * grad[0] * d * m * s_th2
-                + t_238296 * t_4fe439 + t_5a72ba * t_fc71e0
+            let t_5df7c8 = z_dth3 * (t_029d97 - t_a9aadf) + z_dth2 * (t_a9aadf - t_029d97);
+            let t_f17d4a = t_05f1b3 * t_26c4c3
+                + 2.0 * grad[0] * d * m * s_th2
+                + t_238296 * t_4fe439
+                + t_5a72ba * t_fc71e0
                 - (2.0 * grad[1] * d * m * c_th2
                     + 0.5
-                        * (dth1 * t_9eee69 + z_dth1 * t_d99cc2 + z_dth3 * t_7e4733
-                            + t_9ab107 + 2.0 * d * m * dth2 * z_dy * s_th2
-                            + 2.0 * d * m * dth2 * z_dx * c_th2 + t_295445
+                        * (dth1 * t_9eee69
+                            + z_dth1 * t_d99cc2
+                            + z_dth3 * t_7e4733
+                            + t_9ab107
+                            + 2.0 * d * m * dth2 * z_dy * s_th2
+                            + 2.0 * d * m * dth2 * z_dx * c_th2
+                            + t_295445
                             + dth3 * t_5df7c8
                             - (dth1 * z_dth2 * (t_0cda1d - t_24fb88)
                                 + dth2
                                     * (2.0 * d * m * z_dy * s_th2
                                         + z_dth1 * (t_0cda1d - t_24fb88)
                                         + z_dth3 * (t_a9aadf - t_029d97)
-                                        + 2.0 * d * m * z_dx * c_th2) + t_9ab107 + t_295445
+                                        + 2.0 * d * m * z_dx * c_th2)
+                                + t_9ab107
+                                + t_295445
                                 + dth3 * z_dth2 * (t_a9aadf - t_029d97)))
-                    + (t_5a72ba * (t_6727ba - t_b5e8f6 / d)
-                        + (t_6e5d7a - t_070ed2) * t_26c4c3 - t_4fe439 * t_275619 / d));
+                    + (t_5a72ba * (t_6727ba - t_b5e8f6 / d) + (t_6e5d7a - t_070ed2) * t_26c4c3
+                        - t_4fe439 * t_275619 / d));
             let t_6b6344 = d * m * dx * z_dth3 * c_th3;
             let t_759589 = d * m * dy * z_dth3 * s_th3;
-            let t_c904ae = grad[0] * d * m * s_th3 + t_26c4c3 * t_fc71e0
-                + t_238296 * t_4429ad + t_6154fb * t_05f1b3
+            let t_c904ae = grad[0] * d * m * s_th3
+                + t_26c4c3 * t_fc71e0
+                + t_238296 * t_4429ad
+                + t_6154fb * t_05f1b3
                 - (grad[1] * d * m * c_th3
                     + 0.5
-                        * (d * m * dth3 * z_dy * s_th3 + z_dth1 * t_07c679
-                            + z_dth2 * t_7e4733 + t_6b6344 + t_759589 + dth2 * t_5df7c8
-                            + dth1 * t_db5e4e + d * m * dth3 * z_dx * c_th3
+                        * (d * m * dth3 * z_dy * s_th3
+                            + z_dth1 * t_07c679
+                            + z_dth2 * t_7e4733
+                            + t_6b6344
+                            + t_759589
+                            + dth2 * t_5df7c8
+                            + dth1 * t_db5e4e
+                            + d * m * dth3 * z_dx * c_th3
                             - (dth2 * z_dth3 * (t_029d97 - t_a9aadf)
                                 + dth3
-                                    * (d * m * z_dy * s_th3 + z_dth1 * (t_58bffc - t_1f9eb7)
-                                        + z_dth2 * (t_029d97 - t_a9aadf) + d * m * z_dx * c_th3)
-                                + t_6b6344 + t_759589
+                                    * (d * m * z_dy * s_th3
+                                        + z_dth1 * (t_58bffc - t_1f9eb7)
+                                        + z_dth2 * (t_029d97 - t_a9aadf)
+                                        + d * m * z_dx * c_th3)
+                                + t_6b6344
+                                + t_759589
                                 + dth1 * z_dth3 * (t_58bffc - t_1f9eb7)))
-                    + ((t_6e5d7a - t_070ed2) * t_6154fb
-                        + (t_6727ba - t_b5e8f6 / d) * t_26c4c3
+                    + ((t_6e5d7a - t_070ed2) * t_6154fb + (t_6727ba - t_b5e8f6 / d) * t_26c4c3
                         - t_4429ad * t_275619 / d));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    2.0 * d * m * s_th2 * t_fc71e0 + 3.0 * d * m * s_th1 * t_238296
-                        + d * m * s_th3 * t_05f1b3 + 4.0 * grad[0] * m
-                        - (s_th1 * t_c6218e / d + t_3e2f4a * t_f17d4a / d
+                    2.0 * d * m * s_th2 * t_fc71e0
+                        + 3.0 * d * m * s_th1 * t_238296
+                        + d * m * s_th3 * t_05f1b3
+                        + 4.0 * grad[0] * m
+                        - (s_th1 * t_c6218e / d
+                            + t_3e2f4a * t_f17d4a / d
                             + 0.5
                                 * (4.0 * d * m * dth2 * z_dth2 * c_th2
                                     + 6.0 * d * m * dth1 * z_dth1 * c_th1
@@ -3607,12 +4930,14 @@ pub mod ntrailer3 {
                             * (6.0 * d * m * dth1 * z_dth1 * s_th1
                                 + 2.0 * d * m * dth3 * z_dth3 * s_th3
                                 + 4.0 * d * m * dth2 * z_dth2 * s_th2)
-                            + d * m * c_th3 * t_05f1b3 + 2.0 * d * m * c_th2 * t_fc71e0
+                            + d * m * c_th3 * t_05f1b3
+                            + 2.0 * d * m * c_th2 * t_fc71e0
                             + t_c904ae * t_05b94c / d
                             + (3.0 * m * c_th1 * t_275619
                                 - (d * m * c_th3 * (t_6e5d7a - t_070ed2)
                                     + 2.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)))
-                            + t_f17d4a * t_8a3e25 / d + 3.0 * d * m * c_th1 * t_238296),
+                            + t_f17d4a * t_8a3e25 / d
+                            + 3.0 * d * m * c_th1 * t_238296),
                     grad[2] * j,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
@@ -3624,8 +4949,7 @@ pub mod ntrailer3 {
                 zdot[1],
                 zdot[2],
                 zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d),
-                t_6727ba
-                    - (zdot[0] * t_3e2f4a / d + zdot[1] * t_8a3e25 / d + t_b5e8f6 / d),
+                t_6727ba - (zdot[0] * t_3e2f4a / d + zdot[1] * t_8a3e25 / d + t_b5e8f6 / d),
                 t_6e5d7a - (zdot[0] * t_34285d / d + t_070ed2 + zdot[1] * t_05b94c / d),
             ]);
             finite("integral", &[z_dot.as_slice()])?;
@@ -3682,8 +5006,7 @@ pub mod ntrailer3 {
             let s_th2 = th2.sin();
             let c_th2 = th2.cos();
             let c_th1 = th1.cos();
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1
-                + 2.0 * m * (d * d) * c_th2 * c_th1;
+            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let c_th3 = th3.cos();
             let s_th3 = th3.sin();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
@@ -3694,27 +5017,22 @@ pub mod ntrailer3 {
             let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_48c1c1 = 2.0 * d * m * s_th2
-                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d
-                    + t_5a72ba * t_3e2f4a / d);
+                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d + t_5a72ba * t_3e2f4a / d);
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_164e76 = 3.0 * d * m * s_th1
-                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d
-                    + s_th1 * t_7dea4c / d);
+                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d + s_th1 * t_7dea4c / d);
             let t_6154fb = j + m * (d * d);
             let t_83fdd4 = d * m * s_th3
-                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d
-                    + t_34285d * t_6154fb / d);
+                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d + t_34285d * t_6154fb / d);
             let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
             let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
             let t_c00ed4 = c_th1 * t_7dea4c / d
-                - (t_4429ad * t_05b94c / d + 3.0 * d * m * c_th1
-                    + t_8a3e25 * t_4fe439 / d);
+                - (t_4429ad * t_05b94c / d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 / d);
             let t_af700c = c_th1 * t_4429ad / d
                 - (t_6154fb * t_05b94c / d + d * m * c_th3 + t_26c4c3 * t_8a3e25 / d);
             let t_3b10d0 = c_th1 * t_4fe439 / d
-                - (t_5a72ba * t_8a3e25 / d + t_26c4c3 * t_05b94c / d
-                    + 2.0 * d * m * c_th2);
+                - (t_5a72ba * t_8a3e25 / d + t_26c4c3 * t_05b94c / d + 2.0 * d * m * c_th2);
             let t_120c3c = 3.0 * m * s_th1 * c_th1;
             let s_th0 = th0.sin();
             let c_th0 = th0.cos();
@@ -3724,23 +5042,33 @@ pub mod ntrailer3 {
                 rows([
                     [
                         4.0 * m
-                            - (3.0 * m * (s_th1 * s_th1) + t_48c1c1 * t_3e2f4a / d
-                                + s_th1 * t_164e76 / d + m * s_th3 * t_34285d
-                                + 2.0 * m * s_th2 * t_3e2f4a + t_34285d * t_83fdd4 / d),
+                            - (3.0 * m * (s_th1 * s_th1)
+                                + t_48c1c1 * t_3e2f4a / d
+                                + s_th1 * t_164e76 / d
+                                + m * s_th3 * t_34285d
+                                + 2.0 * m * s_th2 * t_3e2f4a
+                                + t_34285d * t_83fdd4 / d),
                         t_120c3c
-                            - (s_th1 * t_c00ed4 / d + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c / d + m * s_th3 * t_05b94c
+                            - (s_th1 * t_c00ed4 / d
+                                + 2.0 * m * s_th2 * t_8a3e25
+                                + t_34285d * t_af700c / d
+                                + m * s_th3 * t_05b94c
                                 + t_3b10d0 * t_3e2f4a / d),
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th3 * t_34285d + 2.0 * m * c_th2 * t_3e2f4a + t_120c3c
+                        m * c_th3 * t_34285d
+                            + 2.0 * m * c_th2 * t_3e2f4a
+                            + t_120c3c
                             + c_th1 * t_164e76 / d
                             - (t_48c1c1 * t_8a3e25 / d + t_83fdd4 * t_05b94c / d),
-                        2.0 * m * c_th2 * t_8a3e25 + c_th1 * t_c00ed4 / d + 4.0 * m
+                        2.0 * m * c_th2 * t_8a3e25
+                            + c_th1 * t_c00ed4 / d
+                            + 4.0 * m
                             + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 / d + 3.0 * m * (c_th1 * c_th1)
+                            - (t_3b10d0 * t_8a3e25 / d
+                                + 3.0 * m * (c_th1 * c_th1)
                                 + t_af700c * t_05b94c / d),
                         0.0,
                         -c_th0,
@@ -3753,11 +5081,8 @@ pub mod ntrailer3 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x
-                        - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d
-                            + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d + s_th3 * t_34285d / d),
+                    y + s_th1 * c_th1 / d - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
                     s_th0,
                     0.0,
                 ],
@@ -3773,8 +5098,10 @@ pub mod ntrailer3 {
             let t_efb797 = -(grad[1] * t_8a3e25 / d + grad[0] * t_3e2f4a / d);
             let t_fd3089 = 3.0 * grad[1] * d * m * c_th1;
             let t_2c3169 = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
-            let t_8e0111 = t_ba580d * t_7dea4c + t_efb797 * t_4fe439
-                + t_4429ad * t_2c3169 + 3.0 * grad[0] * d * m * s_th1;
+            let t_8e0111 = t_ba580d * t_7dea4c
+                + t_efb797 * t_4fe439
+                + t_4429ad * t_2c3169
+                + 3.0 * grad[0] * d * m * s_th1;
             let t_b6564d = d * s_th2 * c_th1;
             let t_0806e4 = d * s_th1 * c_th2;
             let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
@@ -3787,86 +5114,112 @@ pub mod ntrailer3 {
             let t_606f6c = d * c_th3 * s_th1;
             let t_51278f = d * s_th3 * c_th1;
             let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
-            let t_11d724 = (dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3
-                + dth1 * t_9b409f) / d;
+            let t_11d724 =
+                (dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f) / d;
             let t_74aec1 = t_4769e0 / d - t_640e53 * t_58fe85 / (d * d);
             let t_82ac3a = t_d216b2 * t_74aec1 / d + t_f9db98 * t_640e53 / (d * d);
             let t_7ea039 = d_dth1
                 - (0.5
-                    * (6.0 * d * m * dth1 * dy * s_th1 + 2.0 * dth3 * t_07c679
-                        + 2.0 * dth2 * t_d99cc2 + 6.0 * d * m * dth1 * dx * c_th1
+                    * (6.0 * d * m * dth1 * dy * s_th1
+                        + 2.0 * dth3 * t_07c679
+                        + 2.0 * dth2 * t_d99cc2
+                        + 6.0 * d * m * dth1 * dx * c_th1
                         - (3.0 * d * m * dth1 * dy * s_th1
                             + dth1 * dth3 * (t_1f9eb7 - t_58bffc)
                             + dth1
-                                * (3.0 * d * m * dy * s_th1 + dth3 * (t_1f9eb7 - t_58bffc)
-                                    + dth2 * (t_24fb88 - t_0cda1d) + 3.0 * d * m * dx * c_th1)
+                                * (3.0 * d * m * dy * s_th1
+                                    + dth3 * (t_1f9eb7 - t_58bffc)
+                                    + dth2 * (t_24fb88 - t_0cda1d)
+                                    + 3.0 * d * m * dx * c_th1)
                             + 3.0 * d * m * dth1 * dx * c_th1
                             + dth1 * dth2 * (t_24fb88 - t_0cda1d)))
                     + (kp * (t_8e0111 - t_fd3089)
-                        + kd
-                            * (dth2 * t_4fe439 + 3.0 * d * m * dx * s_th1
-                                + dth1 * t_7dea4c + dth3 * t_4429ad
-                                - 3.0 * d * m * dy * c_th1)
-                        + ki
-                            * (z_dth3 * t_4429ad + 3.0 * d * m * z_dx * s_th1
-                                + z_dth1 * t_7dea4c + z_dth2 * t_4fe439
-                                - 3.0 * d * m * z_dy * c_th1))
-                    + ((t_a9e62d - t_f9db98 / d) * t_4fe439
-                        + (t_82ac3a - t_11d724) * t_4429ad - t_d216b2 * t_7dea4c / d));
+                        + kd * (dth2 * t_4fe439
+                            + 3.0 * d * m * dx * s_th1
+                            + dth1 * t_7dea4c
+                            + dth3 * t_4429ad
+                            - 3.0 * d * m * dy * c_th1)
+                        + ki * (z_dth3 * t_4429ad
+                            + 3.0 * d * m * z_dx * s_th1
+                            + z_dth1 * t_7dea4c
+                            + z_dth2 * t_4fe439
+                            - 3.0 * d * m * z_dy * c_th1))
+                    + ((t_a9e62d - t_f9db98 / d) * t_4fe439 + (t_82ac3a - t_11d724) * t_4429ad
+                        - t_d216b2 * t_7dea4c / d));
             let t_18a7b2 = grad[1] * d * m * c_th3;
-            let t_68f130 = t_6154fb * t_2c3169 + t_4429ad * t_ba580d
-                + grad[0] * d * m * s_th3 + t_efb797 * t_26c4c3;
+            let t_68f130 = t_6154fb * t_2c3169
+                + t_4429ad * t_ba580d
+                + grad[0] * d * m * s_th3
+                + t_efb797 * t_26c4c3;
             let t_a9aadf = m * (d * d) * s_th3 * c_th2;
             let t_029d97 = m * (d * d) * s_th2 * c_th3;
             let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
             let t_8d138e = d_dth3
-                - ((t_82ac3a - t_11d724) * t_6154fb
-                    + (t_a9e62d - t_f9db98 / d) * t_26c4c3 - t_4429ad * t_d216b2 / d
+                - ((t_82ac3a - t_11d724) * t_6154fb + (t_a9e62d - t_f9db98 / d) * t_26c4c3
+                    - t_4429ad * t_d216b2 / d
                     + (kd
-                        * (dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3
-                            + dth3 * t_6154fb - d * m * dy * c_th3)
-                        + ki
-                            * (d * m * z_dx * s_th3 + z_dth1 * t_4429ad
-                                + z_dth2 * t_26c4c3 + z_dth3 * t_6154fb
-                                - d * m * z_dy * c_th3) + kp * (t_68f130 - t_18a7b2))
+                        * (dth1 * t_4429ad
+                            + d * m * dx * s_th3
+                            + dth2 * t_26c4c3
+                            + dth3 * t_6154fb
+                            - d * m * dy * c_th3)
+                        + ki * (d * m * z_dx * s_th3
+                            + z_dth1 * t_4429ad
+                            + z_dth2 * t_26c4c3
+                            + z_dth3 * t_6154fb
+                            - d * m * z_dy * c_th3)
+                        + kp * (t_68f130 - t_18a7b2))
                     + 0.5
-                        * (2.0 * dth2 * t_7e4733 + 2.0 * dth1 * t_07c679
+                        * (2.0 * dth2 * t_7e4733
+                            + 2.0 * dth1 * t_07c679
                             + 2.0 * d * m * dth3 * dy * s_th3
                             + 2.0 * d * m * dth3 * dx * c_th3
                             - (dth1 * dth3 * (t_58bffc - t_1f9eb7)
                                 + dth3
-                                    * (d * m * dx * c_th3 + dth2 * (t_029d97 - t_a9aadf)
-                                        + dth1 * (t_58bffc - t_1f9eb7) + d * m * dy * s_th3)
+                                    * (d * m * dx * c_th3
+                                        + dth2 * (t_029d97 - t_a9aadf)
+                                        + dth1 * (t_58bffc - t_1f9eb7)
+                                        + d * m * dy * s_th3)
                                 + d * m * dth3 * dx * c_th3
                                 + dth2 * dth3 * (t_029d97 - t_a9aadf)
                                 + d * m * dth3 * dy * s_th3)));
             let t_e33d05 = 2.0 * grad[1] * d * m * c_th2;
-            let t_5982b0 = t_ba580d * t_4fe439 + t_26c4c3 * t_2c3169
-                + t_5a72ba * t_efb797 + 2.0 * grad[0] * d * m * s_th2;
+            let t_5982b0 = t_ba580d * t_4fe439
+                + t_26c4c3 * t_2c3169
+                + t_5a72ba * t_efb797
+                + 2.0 * grad[0] * d * m * s_th2;
             let t_58d00f = d_dth2
                 - (0.5
-                    * (2.0 * dth1 * t_d99cc2 + 2.0 * dth3 * t_7e4733
+                    * (2.0 * dth1 * t_d99cc2
+                        + 2.0 * dth3 * t_7e4733
                         + 4.0 * d * m * dth2 * dy * s_th2
                         + 4.0 * d * m * dth2 * dx * c_th2
                         - (dth2
-                            * (2.0 * d * m * dy * s_th2 + 2.0 * d * m * dx * c_th2
+                            * (2.0 * d * m * dy * s_th2
+                                + 2.0 * d * m * dx * c_th2
                                 + dth3 * (t_a9aadf - t_029d97)
                                 + dth1 * (t_0cda1d - t_24fb88))
                             + dth1 * dth2 * (t_0cda1d - t_24fb88)
                             + 2.0 * d * m * dth2 * dx * c_th2
                             + 2.0 * d * m * dth2 * dy * s_th2
                             + dth2 * dth3 * (t_a9aadf - t_029d97)))
-                    + ((t_82ac3a - t_11d724) * t_26c4c3
-                        + t_5a72ba * (t_a9e62d - t_f9db98 / d) - t_d216b2 * t_4fe439 / d)
+                    + ((t_82ac3a - t_11d724) * t_26c4c3 + t_5a72ba * (t_a9e62d - t_f9db98 / d)
+                        - t_d216b2 * t_4fe439 / d)
                     + (kp * (t_5982b0 - t_e33d05)
-                        + ki
-                            * (z_dth1 * t_4fe439 + z_dth3 * t_26c4c3 + z_dth2 * t_5a72ba
-                                + 2.0 * d * m * z_dx * s_th2 - 2.0 * d * m * z_dy * c_th2)
-                        + kd
-                            * (dth1 * t_4fe439 + dth2 * t_5a72ba + dth3 * t_26c4c3
-                                + 2.0 * d * m * dx * s_th2 - 2.0 * d * m * dy * c_th2)));
-            let t_98230c = d * m * s_th3 * t_2c3169 + 4.0 * grad[0] * m
-                + 2.0 * d * m * s_th2 * t_efb797 + 3.0 * d * m * s_th1 * t_ba580d;
+                        + ki * (z_dth1 * t_4fe439
+                            + z_dth3 * t_26c4c3
+                            + z_dth2 * t_5a72ba
+                            + 2.0 * d * m * z_dx * s_th2
+                            - 2.0 * d * m * z_dy * c_th2)
+                        + kd * (dth1 * t_4fe439
+                            + dth2 * t_5a72ba
+                            + dth3 * t_26c4c3
+                            + 2.0 * d * m * dx * s_th2
+                            - 2.0 * d * m * dy * c_th2)));
+            let t_98230c = d * m * s_th3 * t_2c3169
+                + 4.0 * grad[0] * m
+                + 2.0 * d * m * s_th2 * t_efb797
+                + 3.0 * d * m * s_th1 * t_ba580d;
             let t_78689d = 3.0 * d * m * c_th1 * t_ba580d;
             let t_450088 = 2.0 * d * m * c_th2 * t_efb797;
             let t_0b1777 = d * m * c_th3 * t_2c3169;
@@ -3874,26 +5227,29 @@ pub mod ntrailer3 {
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx
-                        - (s_th1 * t_7ea039 / d + t_8d138e * t_34285d / d
-                            + t_58d00f * t_3e2f4a / d
-                            + (2.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 / d)
-                                + d * m * s_th3 * (t_82ac3a - t_11d724)
-                                - 3.0 * m * s_th1 * t_d216b2)
-                            + (ki
-                                * (2.0 * d * m * z_dth2 * s_th2
-                                    + 3.0 * d * m * z_dth1 * s_th1 + d * m * z_dth3 * s_th3
-                                    + 4.0 * m * z_dx)
-                                + kd
-                                    * (d * m * dth3 * s_th3 + 3.0 * d * m * dth1 * s_th1
-                                        + 2.0 * d * m * dth2 * s_th2 + 4.0 * m * dx)
-                                + kp * t_98230c)
-                            + 0.5
-                                * (4.0 * d * m * (dth2 * dth2) * c_th2
-                                    + 6.0 * d * m * (dth1 * dth1) * c_th1
-                                    + 2.0 * d * m * (dth3 * dth3) * c_th3)),
+                    d_dx - (s_th1 * t_7ea039 / d
+                        + t_8d138e * t_34285d / d
+                        + t_58d00f * t_3e2f4a / d
+                        + (2.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 / d)
+                            + d * m * s_th3 * (t_82ac3a - t_11d724)
+                            - 3.0 * m * s_th1 * t_d216b2)
+                        + (ki
+                            * (2.0 * d * m * z_dth2 * s_th2
+                                + 3.0 * d * m * z_dth1 * s_th1
+                                + d * m * z_dth3 * s_th3
+                                + 4.0 * m * z_dx)
+                            + kd * (d * m * dth3 * s_th3
+                                + 3.0 * d * m * dth1 * s_th1
+                                + 2.0 * d * m * dth2 * s_th2
+                                + 4.0 * m * dx)
+                            + kp * t_98230c)
+                        + 0.5
+                            * (4.0 * d * m * (dth2 * dth2) * c_th2
+                                + 6.0 * d * m * (dth1 * dth1) * c_th1
+                                + 2.0 * d * m * (dth3 * dth3) * c_th3)),
                     d_dy + c_th1 * t_7ea039 / d
-                        - (t_58d00f * t_8a3e25 / d + t_8d138e * t_05b94c / d
+                        - (t_58d00f * t_8a3e25 / d
+                            + t_8d138e * t_05b94c / d
                             + (3.0 * m * c_th1 * t_d216b2
                                 - (2.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 / d)
                                     + d * m * c_th3 * (t_82ac3a - t_11d724)))
@@ -3904,11 +5260,12 @@ pub mod ntrailer3 {
                             + (ki
                                 * (4.0 * m * z_dy
                                     - (3.0 * d * m * z_dth1 * c_th1
-                                        + 2.0 * d * m * z_dth2 * c_th2 + d * m * z_dth3 * c_th3))
-                                + kd
-                                    * (4.0 * m * dy
-                                        - (2.0 * d * m * dth2 * c_th2 + 3.0 * d * m * dth1 * c_th1
-                                            + d * m * dth3 * c_th3))
+                                        + 2.0 * d * m * z_dth2 * c_th2
+                                        + d * m * z_dth3 * c_th3))
+                                + kd * (4.0 * m * dy
+                                    - (2.0 * d * m * dth2 * c_th2
+                                        + 3.0 * d * m * dth1 * c_th1
+                                        + d * m * dth3 * c_th3))
                                 + kp * (t_507b9e - (t_78689d + t_450088 + t_0b1777)))),
                     d_dth0 - (ki * j * z_dth0 + grad[2] * kp * j + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
@@ -3917,61 +5274,81 @@ pub mod ntrailer3 {
             )?;
             let t_6b6344 = d * m * dx * z_dth3 * c_th3;
             let t_759589 = d * m * dy * z_dth3 * s_th3;
-            let t_5df7c8 = z_dth3 * (t_029d97 - t_a9aadf)
-                + z_dth2 * (t_a9aadf - t_029d97);
-            let t_db5e4e = z_dth1 * (t_1f9eb7 - t_58bffc)
-                + z_dth3 * (t_58bffc - t_1f9eb7);
-            let t_070ed2 = (z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3
-                + dth3 * z_dx * c_th3) / d;
+            let t_5df7c8 = z_dth3 * (t_029d97 - t_a9aadf) + z_dth2 * (t_a9aadf - t_029d97);
+            let t_db5e4e = z_dth1 * (t_1f9eb7 - t_58bffc) + z_dth3 * (t_58bffc - t_1f9eb7);
+            let t_070ed2 =
+                (z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3)
+                    / d;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
             let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
             let t_6e5d7a = t_74aec1 * t_275619 / d + t_b5e8f6 * t_640e53 / (d * d);
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
             let t_51a6a0 = t_68f130
                 - (0.5
-                    * (d * m * dth3 * z_dy * s_th3 + z_dth1 * t_07c679
-                        + z_dth2 * t_7e4733 + t_6b6344 + t_759589 + dth2 * t_5df7c8
-                        + dth1 * t_db5e4e + d * m * dth3 * z_dx * c_th3
+                    * (d * m * dth3 * z_dy * s_th3
+                        + z_dth1 * t_07c679
+                        + z_dth2 * t_7e4733
+                        + t_6b6344
+                        + t_759589
+                        + dth2 * t_5df7c8
+                        + dth1 * t_db5e4e
+                        + d * m * dth3 * z_dx * c_th3
                         - (dth2 * z_dth3 * (t_029d97 - t_a9aadf)
                             + dth3
-                                * (d * m * z_dy * s_th3 + z_dth1 * (t_58bffc - t_1f9eb7)
-                                    + z_dth2 * (t_029d97 - t_a9aadf) + d * m * z_dx * c_th3)
-                            + t_6b6344 + t_759589
-                            + dth1 * z_dth3 * (t_58bffc - t_1f9eb7))) + t_18a7b2
-                    + ((t_6e5d7a - t_070ed2) * t_6154fb
-                        + (t_6727ba - t_b5e8f6 / d) * t_26c4c3
+                                * (d * m * z_dy * s_th3
+                                    + z_dth1 * (t_58bffc - t_1f9eb7)
+                                    + z_dth2 * (t_029d97 - t_a9aadf)
+                                    + d * m * z_dx * c_th3)
+                            + t_6b6344
+                            + t_759589
+                            + dth1 * z_dth3 * (t_58bffc - t_1f9eb7)))
+                    + t_18a7b2
+                    + ((t_6e5d7a - t_070ed2) * t_6154fb + (t_6727ba - t_b5e8f6 / d) * t_26c4c3
                         - t_4429ad * t_275619 / d));
-            let t_9eee69 = z_dth1 * (t_24fb88 - t_0cda1d)
-                + z_dth2 * (t_0cda1d - t_24fb88);
+            let t_9eee69 = z_dth1 * (t_24fb88 - t_0cda1d) + z_dth2 * (t_0cda1d - t_24fb88);
             let t_9ab107 = 2.0 * d * m * dx * z_dth2 * c_th2;
             let t_295445 = 2.0 * d * m * dy * z_dth2 * s_th2;
             let t_c8ed2b = t_5982b0
                 - (0.5
-                    * (dth1 * t_9eee69 + z_dth1 * t_d99cc2 + z_dth3 * t_7e4733 + t_9ab107
+                    * (dth1 * t_9eee69
+                        + z_dth1 * t_d99cc2
+                        + z_dth3 * t_7e4733
+                        + t_9ab107
                         + 2.0 * d * m * dth2 * z_dy * s_th2
-                        + 2.0 * d * m * dth2 * z_dx * c_th2 + t_295445 + dth3 * t_5df7c8
+                        + 2.0 * d * m * dth2 * z_dx * c_th2
+                        + t_295445
+                        + dth3 * t_5df7c8
                         - (dth1 * z_dth2 * (t_0cda1d - t_24fb88)
                             + dth2
                                 * (2.0 * d * m * z_dy * s_th2
                                     + z_dth1 * (t_0cda1d - t_24fb88)
                                     + z_dth3 * (t_a9aadf - t_029d97)
-                                    + 2.0 * d * m * z_dx * c_th2) + t_9ab107 + t_295445
-                            + dth3 * z_dth2 * (t_a9aadf - t_029d97))) + t_e33d05
-                    + (t_5a72ba * (t_6727ba - t_b5e8f6 / d)
-                        + (t_6e5d7a - t_070ed2) * t_26c4c3 - t_4fe439 * t_275619 / d));
+                                    + 2.0 * d * m * z_dx * c_th2)
+                            + t_9ab107
+                            + t_295445
+                            + dth3 * z_dth2 * (t_a9aadf - t_029d97)))
+                    + t_e33d05
+                    + (t_5a72ba * (t_6727ba - t_b5e8f6 / d) + (t_6e5d7a - t_070ed2) * t_26c4c3
+                        - t_4fe439 * t_275619 / d));
             let t_5ae466 = 3.0 * d * m * dy * z_dth1 * s_th1;
             let t_dfe2f3 = 3.0 * d * m * dx * z_dth1 * c_th1;
             let t_7d532f = t_8e0111
-                - ((t_6e5d7a - t_070ed2) * t_4429ad
-                    + (t_6727ba - t_b5e8f6 / d) * t_4fe439 - t_7dea4c * t_275619 / d
+                - ((t_6e5d7a - t_070ed2) * t_4429ad + (t_6727ba - t_b5e8f6 / d) * t_4fe439
+                    - t_7dea4c * t_275619 / d
                     + t_fd3089
                     + 0.5
-                        * (z_dth3 * t_07c679 + t_5ae466 + z_dth2 * t_d99cc2 + t_dfe2f3
-                            + dth2 * t_9eee69 + dth3 * t_db5e4e
+                        * (z_dth3 * t_07c679
+                            + t_5ae466
+                            + z_dth2 * t_d99cc2
+                            + t_dfe2f3
+                            + dth2 * t_9eee69
+                            + dth3 * t_db5e4e
                             + 3.0 * d * m * dth1 * z_dy * s_th1
                             + 3.0 * d * m * dth1 * z_dx * c_th1
-                            - (t_5ae466 + dth3 * z_dth1 * (t_1f9eb7 - t_58bffc)
-                                + dth2 * z_dth1 * (t_24fb88 - t_0cda1d) + t_dfe2f3
+                            - (t_5ae466
+                                + dth3 * z_dth1 * (t_1f9eb7 - t_58bffc)
+                                + dth2 * z_dth1 * (t_24fb88 - t_0cda1d)
+                                + t_dfe2f3
                                 + dth1
                                     * (3.0 * d * m * z_dx * c_th1
                                         + z_dth2 * (t_24fb88 - t_0cda1d)
@@ -3989,14 +5366,18 @@ pub mod ntrailer3 {
                             + t_c8ed2b * t_3e2f4a / d
                             + (2.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
                                 + d * m * s_th3 * (t_6e5d7a - t_070ed2)
-                                - 3.0 * m * s_th1 * t_275619) + s_th1 * t_7d532f / d),
+                                - 3.0 * m * s_th1 * t_275619)
+                            + s_th1 * t_7d532f / d),
                     c_th1 * t_7d532f / d + t_507b9e
                         - (t_c8ed2b * t_8a3e25 / d
                             + 0.5
                                 * (6.0 * d * m * dth1 * z_dth1 * s_th1
                                     + 2.0 * d * m * dth3 * z_dth3 * s_th3
-                                    + 4.0 * d * m * dth2 * z_dth2 * s_th2) + t_78689d + t_450088
-                            + t_0b1777 + t_51a6a0 * t_05b94c / d
+                                    + 4.0 * d * m * dth2 * z_dth2 * s_th2)
+                            + t_78689d
+                            + t_450088
+                            + t_0b1777
+                            + t_51a6a0 * t_05b94c / d
                             + (3.0 * m * c_th1 * t_275619
                                 - (d * m * c_th3 * (t_6e5d7a - t_070ed2)
                                     + 2.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)))),
@@ -4011,8 +5392,7 @@ pub mod ntrailer3 {
                 vdot[1],
                 vdot[2],
                 vdot[1] * c_th1 / d - (vdot[0] * s_th1 / d + t_d216b2 / d),
-                t_a9e62d
-                    - (t_f9db98 / d + vdot[1] * t_8a3e25 / d + vdot[0] * t_3e2f4a / d),
+                t_a9e62d - (t_f9db98 / d + vdot[1] * t_8a3e25 / d + vdot[0] * t_3e2f4a / d),
                 t_82ac3a - (t_11d724 + vdot[1] * t_05b94c / d + vdot[0] * t_34285d / d),
             ]);
             let z_dot = SVector::from([
@@ -4020,8 +5400,7 @@ pub mod ntrailer3 {
                 zdot[1],
                 zdot[2],
                 zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d),
-                t_6727ba
-                    - (zdot[1] * t_8a3e25 / d + zdot[0] * t_3e2f4a / d + t_b5e8f6 / d),
+                t_6727ba - (zdot[1] * t_8a3e25 / d + zdot[0] * t_3e2f4a / d + t_b5e8f6 / d),
                 t_6e5d7a - (t_070ed2 + zdot[1] * t_05b94c / d + zdot[0] * t_34285d / d),
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
@@ -4055,26 +5434,34 @@ pub mod ntrailer3 {
             let s_th2 = th2.sin();
             let c_th2 = th2.cos();
             let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1
-                + 2.0 * m * (d * d) * c_th2 * c_th1;
+            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let kinetic = 0.5
                 * (dth3
-                    * (dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3
-                        + dth3 * (j + m * (d * d)) - d * m * dy * c_th3)
+                    * (dth1 * t_4429ad
+                        + d * m * dx * s_th3
+                        + dth2 * t_26c4c3
+                        + dth3 * (j + m * (d * d))
+                        - d * m * dy * c_th3)
                     + dth1
-                        * (dth2 * t_4fe439 + 3.0 * d * m * dx * s_th1
-                            + dth1 * (j + 3.0 * m * (d * d)) + dth3 * t_4429ad
-                            - 3.0 * d * m * dy * c_th1) + j * (dth0 * dth0)
-                    + dx
-                        * (d * m * dth3 * s_th3 + 3.0 * d * m * dth1 * s_th1
-                            + 2.0 * d * m * dth2 * s_th2 + 4.0 * m * dx)
-                    + dy
-                        * (4.0 * m * dy
-                            - (2.0 * d * m * dth2 * c_th2 + 3.0 * d * m * dth1 * c_th1
-                                + d * m * dth3 * c_th3))
+                        * (dth2 * t_4fe439
+                            + 3.0 * d * m * dx * s_th1
+                            + dth1 * (j + 3.0 * m * (d * d))
+                            + dth3 * t_4429ad
+                            - 3.0 * d * m * dy * c_th1)
+                    + j * (dth0 * dth0)
+                    + dx * (d * m * dth3 * s_th3
+                        + 3.0 * d * m * dth1 * s_th1
+                        + 2.0 * d * m * dth2 * s_th2
+                        + 4.0 * m * dx)
+                    + dy * (4.0 * m * dy
+                        - (2.0 * d * m * dth2 * c_th2
+                            + 3.0 * d * m * dth1 * c_th1
+                            + d * m * dth3 * c_th3))
                     + dth2
-                        * (dth1 * t_4fe439 + dth2 * (j + 2.0 * m * (d * d))
-                            + dth3 * t_26c4c3 + 2.0 * d * m * dx * s_th2
+                        * (dth1 * t_4fe439
+                            + dth2 * (j + 2.0 * m * (d * d))
+                            + dth3 * t_26c4c3
+                            + 2.0 * d * m * dx * s_th2
                             - 2.0 * d * m * dy * c_th2));
             let potential = 0.0;
             (kinetic, potential)
@@ -4147,8 +5534,7 @@ pub mod ntrailer3 {
             let s_th2 = th2.sin();
             let c_th2 = th2.cos();
             let c_th1 = th1.cos();
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1
-                + 2.0 * m * (d * d) * c_th2 * c_th1;
+            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let c_th3 = th3.cos();
             let s_th3 = th3.sin();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
@@ -4159,27 +5545,22 @@ pub mod ntrailer3 {
             let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_48c1c1 = 2.0 * d * m * s_th2
-                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d
-                    + t_5a72ba * t_3e2f4a / d);
+                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d + t_5a72ba * t_3e2f4a / d);
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_164e76 = 3.0 * d * m * s_th1
-                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d
-                    + s_th1 * t_7dea4c / d);
+                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d + s_th1 * t_7dea4c / d);
             let t_6154fb = j + m * (d * d);
             let t_83fdd4 = d * m * s_th3
-                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d
-                    + t_34285d * t_6154fb / d);
+                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d + t_34285d * t_6154fb / d);
             let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
             let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
             let t_c00ed4 = c_th1 * t_7dea4c / d
-                - (t_4429ad * t_05b94c / d + 3.0 * d * m * c_th1
-                    + t_8a3e25 * t_4fe439 / d);
+                - (t_4429ad * t_05b94c / d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 / d);
             let t_af700c = c_th1 * t_4429ad / d
                 - (t_6154fb * t_05b94c / d + d * m * c_th3 + t_26c4c3 * t_8a3e25 / d);
             let t_3b10d0 = c_th1 * t_4fe439 / d
-                - (t_5a72ba * t_8a3e25 / d + t_26c4c3 * t_05b94c / d
-                    + 2.0 * d * m * c_th2);
+                - (t_5a72ba * t_8a3e25 / d + t_26c4c3 * t_05b94c / d + 2.0 * d * m * c_th2);
             let t_120c3c = 3.0 * m * s_th1 * c_th1;
             let s_th0 = th0.sin();
             let c_th0 = th0.cos();
@@ -4189,23 +5570,33 @@ pub mod ntrailer3 {
                 rows([
                     [
                         4.0 * m
-                            - (3.0 * m * (s_th1 * s_th1) + t_48c1c1 * t_3e2f4a / d
-                                + s_th1 * t_164e76 / d + m * s_th3 * t_34285d
-                                + 2.0 * m * s_th2 * t_3e2f4a + t_34285d * t_83fdd4 / d),
+                            - (3.0 * m * (s_th1 * s_th1)
+                                + t_48c1c1 * t_3e2f4a / d
+                                + s_th1 * t_164e76 / d
+                                + m * s_th3 * t_34285d
+                                + 2.0 * m * s_th2 * t_3e2f4a
+                                + t_34285d * t_83fdd4 / d),
                         t_120c3c
-                            - (s_th1 * t_c00ed4 / d + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c / d + m * s_th3 * t_05b94c
+                            - (s_th1 * t_c00ed4 / d
+                                + 2.0 * m * s_th2 * t_8a3e25
+                                + t_34285d * t_af700c / d
+                                + m * s_th3 * t_05b94c
                                 + t_3b10d0 * t_3e2f4a / d),
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th3 * t_34285d + 2.0 * m * c_th2 * t_3e2f4a + t_120c3c
+                        m * c_th3 * t_34285d
+                            + 2.0 * m * c_th2 * t_3e2f4a
+                            + t_120c3c
                             + c_th1 * t_164e76 / d
                             - (t_48c1c1 * t_8a3e25 / d + t_83fdd4 * t_05b94c / d),
-                        2.0 * m * c_th2 * t_8a3e25 + c_th1 * t_c00ed4 / d + 4.0 * m
+                        2.0 * m * c_th2 * t_8a3e25
+                            + c_th1 * t_c00ed4 / d
+                            + 4.0 * m
                             + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 / d + 3.0 * m * (c_th1 * c_th1)
+                            - (t_3b10d0 * t_8a3e25 / d
+                                + 3.0 * m * (c_th1 * c_th1)
                                 + t_af700c * t_05b94c / d),
                         0.0,
                         -c_th0,
@@ -4218,11 +5609,8 @@ pub mod ntrailer3 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x
-                        - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d
-                            + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d + s_th3 * t_34285d / d),
+                    y + s_th1 * c_th1 / d - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
                     s_th0,
                     0.0,
                 ],
@@ -4232,63 +5620,102 @@ pub mod ntrailer3 {
             let t_763137 = -(grad[1] * t_05b94c / d + grad[0] * t_34285d / d);
             let t_a20e5a = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
             let t_27cd7d = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
-            let t_e3a532 = t_4429ad * t_763137 + 3.0 * grad[0] * d * m * s_th1
-                + t_a20e5a * t_7dea4c + t_27cd7d * t_4fe439
+            let t_e3a532 = t_4429ad * t_763137
+                + 3.0 * grad[0] * d * m * s_th1
+                + t_a20e5a * t_7dea4c
+                + t_27cd7d * t_4fe439
                 - 3.0 * grad[1] * d * m * c_th1;
-            let t_a493c1 = d * m * s_th3 * t_763137 + 4.0 * grad[0] * m
-                + 3.0 * d * m * s_th1 * t_a20e5a + 2.0 * d * m * s_th2 * t_27cd7d;
-            let t_3f7d36 = 2.0 * grad[0] * d * m * s_th2 + t_a20e5a * t_4fe439
-                + t_26c4c3 * t_763137 + t_27cd7d * t_5a72ba
+            let t_a493c1 = d * m * s_th3 * t_763137
+                + 4.0 * grad[0] * m
+                + 3.0 * d * m * s_th1 * t_a20e5a
+                + 2.0 * d * m * s_th2 * t_27cd7d;
+            let t_3f7d36 = 2.0 * grad[0] * d * m * s_th2
+                + t_a20e5a * t_4fe439
+                + t_26c4c3 * t_763137
+                + t_27cd7d * t_5a72ba
                 - 2.0 * grad[1] * d * m * c_th2;
             let t_542b88 = 4.0 * grad[1] * m
-                - (d * m * c_th3 * t_763137 + 3.0 * d * m * c_th1 * t_a20e5a
+                - (d * m * c_th3 * t_763137
+                    + 3.0 * d * m * c_th1 * t_a20e5a
                     + 2.0 * d * m * c_th2 * t_27cd7d);
-            let t_d4e1d0 = t_27cd7d * t_26c4c3 + grad[0] * d * m * s_th3
-                + t_a20e5a * t_4429ad + t_6154fb * t_763137 - grad[1] * d * m * c_th3;
-            let t_01da42 = dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3
-                + dth3 * t_6154fb - d * m * dy * c_th3;
-            let t_30f183 = dth2 * t_4fe439 + 3.0 * d * m * dx * s_th1 + dth1 * t_7dea4c
-                + dth3 * t_4429ad - 3.0 * d * m * dy * c_th1;
-            let t_0e9be0 = d * m * dth3 * s_th3 + 3.0 * d * m * dth1 * s_th1
-                + 2.0 * d * m * dth2 * s_th2 + 4.0 * m * dx;
+            let t_d4e1d0 = t_27cd7d * t_26c4c3
+                + grad[0] * d * m * s_th3
+                + t_a20e5a * t_4429ad
+                + t_6154fb * t_763137
+                - grad[1] * d * m * c_th3;
+            let t_01da42 = dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3 + dth3 * t_6154fb
+                - d * m * dy * c_th3;
+            let t_30f183 =
+                dth2 * t_4fe439 + 3.0 * d * m * dx * s_th1 + dth1 * t_7dea4c + dth3 * t_4429ad
+                    - 3.0 * d * m * dy * c_th1;
+            let t_0e9be0 = d * m * dth3 * s_th3
+                + 3.0 * d * m * dth1 * s_th1
+                + 2.0 * d * m * dth2 * s_th2
+                + 4.0 * m * dx;
             let t_8abc9f = 4.0 * m * dy
-                - (2.0 * d * m * dth2 * c_th2 + 3.0 * d * m * dth1 * c_th1
-                    + d * m * dth3 * c_th3);
-            let t_123c79 = dth1 * t_4fe439 + dth2 * t_5a72ba + dth3 * t_26c4c3
-                + 2.0 * d * m * dx * s_th2 - 2.0 * d * m * dy * c_th2;
+                - (2.0 * d * m * dth2 * c_th2 + 3.0 * d * m * dth1 * c_th1 + d * m * dth3 * c_th3);
+            let t_123c79 =
+                dth1 * t_4fe439 + dth2 * t_5a72ba + dth3 * t_26c4c3 + 2.0 * d * m * dx * s_th2
+                    - 2.0 * d * m * dy * c_th2;
             let w = w_sigma
-                * (z_dth1 * t_e3a532 + z_dx * t_a493c1 + z_dth2 * t_3f7d36
-                    + grad[2] * j * z_dth0 + z_dy * t_542b88 + z_dth3 * t_d4e1d0)
+                * (z_dth1 * t_e3a532
+                    + z_dx * t_a493c1
+                    + z_dth2 * t_3f7d36
+                    + grad[2] * j * z_dth0
+                    + z_dy * t_542b88
+                    + z_dth3 * t_d4e1d0)
                 + 0.5
-                    * (dth3 * t_01da42 + dth1 * t_30f183 + j * (dth0 * dth0)
-                        + dx * t_0e9be0 + dy * t_8abc9f + dth2 * t_123c79)
+                    * (dth3 * t_01da42
+                        + dth1 * t_30f183
+                        + j * (dth0 * dth0)
+                        + dx * t_0e9be0
+                        + dy * t_8abc9f
+                        + dth2 * t_123c79)
                 + w_beta
-                    * (z_dth3 * t_01da42 + z_dx * t_0e9be0 + z_dy * t_8abc9f
-                        + z_dth1 * t_30f183 + j * dth0 * z_dth0 + z_dth2 * t_123c79)
-                + 0.5 * w_gamma
+                    * (z_dth3 * t_01da42
+                        + z_dx * t_0e9be0
+                        + z_dy * t_8abc9f
+                        + z_dth1 * t_30f183
+                        + j * dth0 * z_dth0
+                        + z_dth2 * t_123c79)
+                + 0.5
+                    * w_gamma
                     * (j * (z_dth0 * z_dth0)
                         + z_dy
                             * (4.0 * m * z_dy
                                 - (3.0 * d * m * z_dth1 * c_th1
-                                    + 2.0 * d * m * z_dth2 * c_th2 + d * m * z_dth3 * c_th3))
+                                    + 2.0 * d * m * z_dth2 * c_th2
+                                    + d * m * z_dth3 * c_th3))
                         + z_dth1
-                            * (z_dth3 * t_4429ad + 3.0 * d * m * z_dx * s_th1
-                                + z_dth1 * t_7dea4c + z_dth2 * t_4fe439
+                            * (z_dth3 * t_4429ad
+                                + 3.0 * d * m * z_dx * s_th1
+                                + z_dth1 * t_7dea4c
+                                + z_dth2 * t_4fe439
                                 - 3.0 * d * m * z_dy * c_th1)
                         + z_dth3
-                            * (d * m * z_dx * s_th3 + z_dth1 * t_4429ad
-                                + z_dth2 * t_26c4c3 + z_dth3 * t_6154fb
+                            * (d * m * z_dx * s_th3
+                                + z_dth1 * t_4429ad
+                                + z_dth2 * t_26c4c3
+                                + z_dth3 * t_6154fb
                                 - d * m * z_dy * c_th3)
                         + z_dx
                             * (2.0 * d * m * z_dth2 * s_th2
-                                + 3.0 * d * m * z_dth1 * s_th1 + d * m * z_dth3 * s_th3
+                                + 3.0 * d * m * z_dth1 * s_th1
+                                + d * m * z_dth3 * s_th3
                                 + 4.0 * m * z_dx)
                         + z_dth2
-                            * (z_dth1 * t_4fe439 + z_dth3 * t_26c4c3 + z_dth2 * t_5a72ba
-                                + 2.0 * d * m * z_dx * s_th2 - 2.0 * d * m * z_dy * c_th2))
+                            * (z_dth1 * t_4fe439
+                                + z_dth3 * t_26c4c3
+                                + z_dth2 * t_5a72ba
+                                + 2.0 * d * m * z_dx * s_th2
+                                - 2.0 * d * m * z_dy * c_th2))
                 + w_alpha
-                    * (grad[2] * j * dth0 + dy * t_542b88 + dth2 * t_3f7d36
-                        + dth3 * t_d4e1d0 + dx * t_a493c1 + dth1 * t_e3a532)
+                    * (grad[2] * j * dth0
+                        + dy * t_542b88
+                        + dth2 * t_3f7d36
+                        + dth3 * t_d4e1d0
+                        + dx * t_a493c1
+                        + dth1 * t_e3a532)
                 + kp * (4.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th0 + c_th1));
             finite("lyapunov", &[&[w]])?;
             Ok(w)
@@ -4350,8 +5777,7 @@ pub mod ntrailer3 {
             let s_th2 = th2.sin();
             let c_th2 = th2.cos();
             let c_th1 = th1.cos();
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1
-                + 2.0 * m * (d * d) * c_th2 * c_th1;
+            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let t_83c073 = 2.0 * d * m * s_th2;
             let c_th3 = th3.cos();
             let s_th3 = th3.sin();
@@ -4363,21 +5789,18 @@ pub mod ntrailer3 {
             let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_48c1c1 = t_83c073
-                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d
-                    + t_5a72ba * t_3e2f4a / d);
+                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d + t_5a72ba * t_3e2f4a / d);
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_008ae4 = 3.0 * d * m * s_th1;
             let t_164e76 = t_008ae4
-                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d
-                    + s_th1 * t_7dea4c / d);
+                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d + s_th1 * t_7dea4c / d);
             let t_f9fd46 = m * s_th3 * t_34285d;
             let t_ca0954 = 2.0 * m * s_th2 * t_3e2f4a;
             let t_f4bf88 = d * m * s_th3;
             let t_6154fb = j + m * (d * d);
             let t_83fdd4 = t_f4bf88
-                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d
-                    + t_34285d * t_6154fb / d);
+                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d + t_34285d * t_6154fb / d);
             let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
             let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
             let t_403fa6 = 3.0 * d * m * c_th1;
@@ -4405,11 +5828,18 @@ pub mod ntrailer3 {
                 rows([
                     [
                         4.0 * m
-                            - (t_84f660 + t_48c1c1 * t_3e2f4a / d + s_th1 * t_164e76 / d
-                                + t_f9fd46 + t_ca0954 + t_34285d * t_83fdd4 / d),
+                            - (t_84f660
+                                + t_48c1c1 * t_3e2f4a / d
+                                + s_th1 * t_164e76 / d
+                                + t_f9fd46
+                                + t_ca0954
+                                + t_34285d * t_83fdd4 / d),
                         t_120c3c
-                            - (s_th1 * t_c00ed4 / d + t_e82bec + t_34285d * t_af700c / d
-                                + t_07d110 + t_3b10d0 * t_3e2f4a / d),
+                            - (s_th1 * t_c00ed4 / d
+                                + t_e82bec
+                                + t_34285d * t_af700c / d
+                                + t_07d110
+                                + t_3b10d0 * t_3e2f4a / d),
                         0.0,
                         s_th0,
                     ],
@@ -4417,8 +5847,7 @@ pub mod ntrailer3 {
                         t_37f3f2 + t_f7a7d8 + t_120c3c + c_th1 * t_164e76 / d
                             - (t_48c1c1 * t_8a3e25 / d + t_83fdd4 * t_05b94c / d),
                         t_bdb425 + c_th1 * t_c00ed4 / d + 4.0 * m + t_dff0fa
-                            - (t_3b10d0 * t_8a3e25 / d + t_f7f6e6
-                                + t_af700c * t_05b94c / d),
+                            - (t_3b10d0 * t_8a3e25 / d + t_f7f6e6 + t_af700c * t_05b94c / d),
                         0.0,
                         -c_th0,
                     ],
@@ -4430,11 +5859,8 @@ pub mod ntrailer3 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x
-                        - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d
-                            + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d + s_th3 * t_34285d / d),
+                    y + s_th1 * c_th1 / d - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
                     s_th0,
                     0.0,
                 ],
@@ -4445,11 +5871,15 @@ pub mod ntrailer3 {
             let t_07c679 = dth3 * (t_58bffc - t_1f9eb7) + dth1 * (t_1f9eb7 - t_58bffc);
             let t_0cda1d = 2.0 * m * (d * d) * s_th1 * c_th2;
             let t_24fb88 = 2.0 * m * (d * d) * s_th2 * c_th1;
-            let t_92e696 = 3.0 * d * m * dy * s_th1 + dth3 * (t_1f9eb7 - t_58bffc)
-                + dth2 * (t_24fb88 - t_0cda1d) + 3.0 * d * m * dx * c_th1;
+            let t_92e696 = 3.0 * d * m * dy * s_th1
+                + dth3 * (t_1f9eb7 - t_58bffc)
+                + dth2 * (t_24fb88 - t_0cda1d)
+                + 3.0 * d * m * dx * c_th1;
             let t_9a2aef = 3.0 * d * m * dth1 * dy * s_th1
-                + dth1 * dth3 * (t_1f9eb7 - t_58bffc) + dth1 * t_92e696
-                + 3.0 * d * m * dth1 * dx * c_th1 + dth1 * dth2 * (t_24fb88 - t_0cda1d);
+                + dth1 * dth3 * (t_1f9eb7 - t_58bffc)
+                + dth1 * t_92e696
+                + 3.0 * d * m * dth1 * dx * c_th1
+                + dth1 * dth2 * (t_24fb88 - t_0cda1d);
             let t_d99cc2 = dth2 * (t_0cda1d - t_24fb88) + dth1 * (t_24fb88 - t_0cda1d);
             let t_b6564d = d * s_th2 * c_th1;
             let t_0806e4 = d * s_th1 * c_th2;
@@ -4463,107 +5893,141 @@ pub mod ntrailer3 {
             let t_606f6c = d * c_th3 * s_th1;
             let t_51278f = d * s_th3 * c_th1;
             let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
-            let t_11d724 = (dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3
-                + dth1 * t_9b409f) / d;
+            let t_11d724 =
+                (dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f) / d;
             let t_74aec1 = t_4769e0 / d - t_640e53 * t_58fe85 / (d * d);
             let t_82ac3a = t_d216b2 * t_74aec1 / d + t_f9db98 * t_640e53 / (d * d);
-            let t_30f183 = dth2 * t_4fe439 + 3.0 * d * m * dx * s_th1 + dth1 * t_7dea4c
-                + dth3 * t_4429ad - 3.0 * d * m * dy * c_th1;
-            let t_373776 = z_dth3 * t_4429ad + 3.0 * d * m * z_dx * s_th1
-                + z_dth1 * t_7dea4c + z_dth2 * t_4fe439 - 3.0 * d * m * z_dy * c_th1;
+            let t_30f183 =
+                dth2 * t_4fe439 + 3.0 * d * m * dx * s_th1 + dth1 * t_7dea4c + dth3 * t_4429ad
+                    - 3.0 * d * m * dy * c_th1;
+            let t_373776 = z_dth3 * t_4429ad
+                + 3.0 * d * m * z_dx * s_th1
+                + z_dth1 * t_7dea4c
+                + z_dth2 * t_4fe439
+                - 3.0 * d * m * z_dy * c_th1;
             let t_75b9c6 = 3.0 * grad[1] * d * m * c_th1;
             let t_892ab3 = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
             let t_f07d1b = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
             let t_e54203 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_b32888 = 3.0 * grad[0] * d * m * s_th1 + t_892ab3 * t_4fe439
-                + t_4429ad * t_f07d1b + t_7dea4c * t_e54203;
+            let t_b32888 = 3.0 * grad[0] * d * m * s_th1
+                + t_892ab3 * t_4fe439
+                + t_4429ad * t_f07d1b
+                + t_7dea4c * t_e54203;
             let t_825f01 = d_dth1
                 - (0.5
-                    * (6.0 * d * m * dth1 * dy * s_th1 + 2.0 * dth3 * t_07c679
-                        + 2.0 * dth2 * t_d99cc2 + 6.0 * d * m * dth1 * dx * c_th1
+                    * (6.0 * d * m * dth1 * dy * s_th1
+                        + 2.0 * dth3 * t_07c679
+                        + 2.0 * dth2 * t_d99cc2
+                        + 6.0 * d * m * dth1 * dx * c_th1
                         - t_9a2aef)
-                    + ((t_a9e62d - t_f9db98 / d) * t_4fe439
-                        + (t_82ac3a - t_11d724) * t_4429ad - t_d216b2 * t_7dea4c / d)
+                    + ((t_a9e62d - t_f9db98 / d) * t_4fe439 + (t_82ac3a - t_11d724) * t_4429ad
+                        - t_d216b2 * t_7dea4c / d)
                     + (kd * t_30f183 + ki * t_373776 + kp * (t_b32888 - t_75b9c6)));
             let t_80d6ce = grad[1] * d * m * c_th3;
-            let t_1b6df2 = t_892ab3 * t_26c4c3 + t_6154fb * t_f07d1b
-                + grad[0] * d * m * s_th3 + t_4429ad * t_e54203;
-            let t_01da42 = dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3
-                + dth3 * t_6154fb - d * m * dy * c_th3;
-            let t_62676b = d * m * z_dx * s_th3 + z_dth1 * t_4429ad + z_dth2 * t_26c4c3
-                + z_dth3 * t_6154fb - d * m * z_dy * c_th3;
+            let t_1b6df2 = t_892ab3 * t_26c4c3
+                + t_6154fb * t_f07d1b
+                + grad[0] * d * m * s_th3
+                + t_4429ad * t_e54203;
+            let t_01da42 = dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3 + dth3 * t_6154fb
+                - d * m * dy * c_th3;
+            let t_62676b =
+                d * m * z_dx * s_th3 + z_dth1 * t_4429ad + z_dth2 * t_26c4c3 + z_dth3 * t_6154fb
+                    - d * m * z_dy * c_th3;
             let t_a9aadf = m * (d * d) * s_th3 * c_th2;
             let t_029d97 = m * (d * d) * s_th2 * c_th3;
             let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
-            let t_fcf813 = d * m * dx * c_th3 + dth2 * (t_029d97 - t_a9aadf)
-                + dth1 * (t_58bffc - t_1f9eb7) + d * m * dy * s_th3;
-            let t_5f0fc4 = dth1 * dth3 * (t_58bffc - t_1f9eb7) + dth3 * t_fcf813
-                + d * m * dth3 * dx * c_th3 + dth2 * dth3 * (t_029d97 - t_a9aadf)
+            let t_fcf813 = d * m * dx * c_th3
+                + dth2 * (t_029d97 - t_a9aadf)
+                + dth1 * (t_58bffc - t_1f9eb7)
+                + d * m * dy * s_th3;
+            let t_5f0fc4 = dth1 * dth3 * (t_58bffc - t_1f9eb7)
+                + dth3 * t_fcf813
+                + d * m * dth3 * dx * c_th3
+                + dth2 * dth3 * (t_029d97 - t_a9aadf)
                 + d * m * dth3 * dy * s_th3;
             let t_28fc59 = d_dth3
-                - ((t_82ac3a - t_11d724) * t_6154fb
-                    + (t_a9e62d - t_f9db98 / d) * t_26c4c3 - t_4429ad * t_d216b2 / d
+                - ((t_82ac3a - t_11d724) * t_6154fb + (t_a9e62d - t_f9db98 / d) * t_26c4c3
+                    - t_4429ad * t_d216b2 / d
                     + (kp * (t_1b6df2 - t_80d6ce) + kd * t_01da42 + ki * t_62676b)
                     + 0.5
-                        * (2.0 * dth2 * t_7e4733 + 2.0 * dth1 * t_07c679
+                        * (2.0 * dth2 * t_7e4733
+                            + 2.0 * dth1 * t_07c679
                             + 2.0 * d * m * dth3 * dy * s_th3
-                            + 2.0 * d * m * dth3 * dx * c_th3 - t_5f0fc4));
-            let t_ae563a = 2.0 * d * m * z_dth2 * s_th2 + 3.0 * d * m * z_dth1 * s_th1
-                + d * m * z_dth3 * s_th3 + 4.0 * m * z_dx;
-            let t_0e9be0 = d * m * dth3 * s_th3 + 3.0 * d * m * dth1 * s_th1
-                + 2.0 * d * m * dth2 * s_th2 + 4.0 * m * dx;
+                            + 2.0 * d * m * dth3 * dx * c_th3
+                            - t_5f0fc4));
+            let t_ae563a = 2.0 * d * m * z_dth2 * s_th2
+                + 3.0 * d * m * z_dth1 * s_th1
+                + d * m * z_dth3 * s_th3
+                + 4.0 * m * z_dx;
+            let t_0e9be0 = d * m * dth3 * s_th3
+                + 3.0 * d * m * dth1 * s_th1
+                + 2.0 * d * m * dth2 * s_th2
+                + 4.0 * m * dx;
             let t_a3bbc1 = 3.0 * d * m * s_th1 * t_e54203;
             let t_bba6ad = d * m * s_th3 * t_f07d1b;
             let t_08384f = 2.0 * d * m * s_th2 * t_892ab3;
             let t_f3f1b1 = 4.0 * grad[0] * m + t_a3bbc1 + t_bba6ad + t_08384f;
-            let t_bfdbca = 2.0 * d * m * dy * s_th2 + 2.0 * d * m * dx * c_th2
-                + dth3 * (t_a9aadf - t_029d97) + dth1 * (t_0cda1d - t_24fb88);
-            let t_1d6e1c = dth2 * t_bfdbca + dth1 * dth2 * (t_0cda1d - t_24fb88)
-                + 2.0 * d * m * dth2 * dx * c_th2 + 2.0 * d * m * dth2 * dy * s_th2
+            let t_bfdbca = 2.0 * d * m * dy * s_th2
+                + 2.0 * d * m * dx * c_th2
+                + dth3 * (t_a9aadf - t_029d97)
+                + dth1 * (t_0cda1d - t_24fb88);
+            let t_1d6e1c = dth2 * t_bfdbca
+                + dth1 * dth2 * (t_0cda1d - t_24fb88)
+                + 2.0 * d * m * dth2 * dx * c_th2
+                + 2.0 * d * m * dth2 * dy * s_th2
                 + dth2 * dth3 * (t_a9aadf - t_029d97);
-            let t_f6978a = z_dth1 * t_4fe439 + z_dth3 * t_26c4c3 + z_dth2 * t_5a72ba
-                + 2.0 * d * m * z_dx * s_th2 - 2.0 * d * m * z_dy * c_th2;
+            let t_f6978a = z_dth1 * t_4fe439
+                + z_dth3 * t_26c4c3
+                + z_dth2 * t_5a72ba
+                + 2.0 * d * m * z_dx * s_th2
+                - 2.0 * d * m * z_dy * c_th2;
             let t_1e5d8f = 2.0 * grad[1] * d * m * c_th2;
-            let t_b401af = t_e54203 * t_4fe439 + t_26c4c3 * t_f07d1b
-                + 2.0 * grad[0] * d * m * s_th2 + t_5a72ba * t_892ab3;
-            let t_123c79 = dth1 * t_4fe439 + dth2 * t_5a72ba + dth3 * t_26c4c3
-                + 2.0 * d * m * dx * s_th2 - 2.0 * d * m * dy * c_th2;
+            let t_b401af = t_e54203 * t_4fe439
+                + t_26c4c3 * t_f07d1b
+                + 2.0 * grad[0] * d * m * s_th2
+                + t_5a72ba * t_892ab3;
+            let t_123c79 =
+                dth1 * t_4fe439 + dth2 * t_5a72ba + dth3 * t_26c4c3 + 2.0 * d * m * dx * s_th2
+                    - 2.0 * d * m * dy * c_th2;
             let t_b6a11f = d_dth2
                 - (0.5
-                    * (2.0 * dth1 * t_d99cc2 + 2.0 * dth3 * t_7e4733
+                    * (2.0 * dth1 * t_d99cc2
+                        + 2.0 * dth3 * t_7e4733
                         + 4.0 * d * m * dth2 * dy * s_th2
-                        + 4.0 * d * m * dth2 * dx * c_th2 - t_1d6e1c)
-                    + ((t_82ac3a - t_11d724) * t_26c4c3
-                        + t_5a72ba * (t_a9e62d - t_f9db98 / d) - t_d216b2 * t_4fe439 / d)
+                        + 4.0 * d * m * dth2 * dx * c_th2
+                        - t_1d6e1c)
+                    + ((t_82ac3a - t_11d724) * t_26c4c3 + t_5a72ba * (t_a9e62d - t_f9db98 / d)
+                        - t_d216b2 * t_4fe439 / d)
                     + (ki * t_f6978a + kp * (t_b401af - t_1e5d8f) + kd * t_123c79));
             let t_fe10c2 = 4.0 * m * z_dy
-                - (3.0 * d * m * z_dth1 * c_th1 + 2.0 * d * m * z_dth2 * c_th2
+                - (3.0 * d * m * z_dth1 * c_th1
+                    + 2.0 * d * m * z_dth2 * c_th2
                     + d * m * z_dth3 * c_th3);
             let t_0e462c = d * m * c_th3 * t_f07d1b;
             let t_c7ae84 = 3.0 * d * m * c_th1 * t_e54203;
             let t_2654f8 = 2.0 * d * m * c_th2 * t_892ab3;
             let t_553fd2 = 4.0 * grad[1] * m;
             let t_8abc9f = 4.0 * m * dy
-                - (2.0 * d * m * dth2 * c_th2 + 3.0 * d * m * dth1 * c_th1
-                    + d * m * dth3 * c_th3);
+                - (2.0 * d * m * dth2 * c_th2 + 3.0 * d * m * dth1 * c_th1 + d * m * dth3 * c_th3);
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx
-                        - (s_th1 * t_825f01 / d + t_34285d * t_28fc59 / d
-                            + (2.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 / d)
-                                + d * m * s_th3 * (t_82ac3a - t_11d724)
-                                - 3.0 * m * s_th1 * t_d216b2)
-                            + (ki * t_ae563a + kd * t_0e9be0 + kp * t_f3f1b1)
-                            + t_b6a11f * t_3e2f4a / d
-                            + 0.5
-                                * (4.0 * d * m * (dth2 * dth2) * c_th2
-                                    + 6.0 * d * m * (dth1 * dth1) * c_th1
-                                    + 2.0 * d * m * (dth3 * dth3) * c_th3)),
+                    d_dx - (s_th1 * t_825f01 / d
+                        + t_34285d * t_28fc59 / d
+                        + (2.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 / d)
+                            + d * m * s_th3 * (t_82ac3a - t_11d724)
+                            - 3.0 * m * s_th1 * t_d216b2)
+                        + (ki * t_ae563a + kd * t_0e9be0 + kp * t_f3f1b1)
+                        + t_b6a11f * t_3e2f4a / d
+                        + 0.5
+                            * (4.0 * d * m * (dth2 * dth2) * c_th2
+                                + 6.0 * d * m * (dth1 * dth1) * c_th1
+                                + 2.0 * d * m * (dth3 * dth3) * c_th3)),
                     d_dy + c_th1 * t_825f01 / d
                         - (ki * t_fe10c2
                             + kp * (t_553fd2 - (t_0e462c + t_c7ae84 + t_2654f8))
-                            + kd * t_8abc9f + t_b6a11f * t_8a3e25 / d
+                            + kd * t_8abc9f
+                            + t_b6a11f * t_8a3e25 / d
                             + (3.0 * m * c_th1 * t_d216b2
                                 - (2.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 / d)
                                     + d * m * c_th3 * (t_82ac3a - t_11d724)))
@@ -4577,51 +6041,72 @@ pub mod ntrailer3 {
                 ],
                 "reduced KKT",
             )?;
-            let t_9eee69 = z_dth1 * (t_24fb88 - t_0cda1d)
-                + z_dth2 * (t_0cda1d - t_24fb88);
+            let t_9eee69 = z_dth1 * (t_24fb88 - t_0cda1d) + z_dth2 * (t_0cda1d - t_24fb88);
             let t_9ab107 = 2.0 * d * m * dx * z_dth2 * c_th2;
             let t_39af45 = 2.0 * d * m * dth2 * z_dy * s_th2;
             let t_916f86 = 2.0 * d * m * dth2 * z_dx * c_th2;
-            let t_b6be9f = 2.0 * d * m * z_dy * s_th2 + z_dth1 * (t_0cda1d - t_24fb88)
-                + z_dth3 * (t_a9aadf - t_029d97) + 2.0 * d * m * z_dx * c_th2;
+            let t_b6be9f = 2.0 * d * m * z_dy * s_th2
+                + z_dth1 * (t_0cda1d - t_24fb88)
+                + z_dth3 * (t_a9aadf - t_029d97)
+                + 2.0 * d * m * z_dx * c_th2;
             let t_295445 = 2.0 * d * m * dy * z_dth2 * s_th2;
-            let t_5df7c8 = z_dth3 * (t_029d97 - t_a9aadf)
-                + z_dth2 * (t_a9aadf - t_029d97);
+            let t_5df7c8 = z_dth3 * (t_029d97 - t_a9aadf) + z_dth2 * (t_a9aadf - t_029d97);
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
             let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
-            let t_070ed2 = (z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3
-                + dth3 * z_dx * c_th3) / d;
+            let t_070ed2 =
+                (z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3)
+                    / d;
             let t_6e5d7a = t_74aec1 * t_275619 / d + t_b5e8f6 * t_640e53 / (d * d);
             let t_ca8a59 = t_b401af
                 - (0.5
-                    * (dth1 * t_9eee69 + z_dth1 * t_d99cc2 + z_dth3 * t_7e4733 + t_9ab107
-                        + t_39af45 + t_916f86 + t_295445 + dth3 * t_5df7c8
-                        - (dth1 * z_dth2 * (t_0cda1d - t_24fb88) + dth2 * t_b6be9f
-                            + t_9ab107 + t_295445
-                            + dth3 * z_dth2 * (t_a9aadf - t_029d97))) + t_1e5d8f
-                    + (t_5a72ba * (t_6727ba - t_b5e8f6 / d)
-                        + (t_6e5d7a - t_070ed2) * t_26c4c3 - t_4fe439 * t_275619 / d));
+                    * (dth1 * t_9eee69
+                        + z_dth1 * t_d99cc2
+                        + z_dth3 * t_7e4733
+                        + t_9ab107
+                        + t_39af45
+                        + t_916f86
+                        + t_295445
+                        + dth3 * t_5df7c8
+                        - (dth1 * z_dth2 * (t_0cda1d - t_24fb88)
+                            + dth2 * t_b6be9f
+                            + t_9ab107
+                            + t_295445
+                            + dth3 * z_dth2 * (t_a9aadf - t_029d97)))
+                    + t_1e5d8f
+                    + (t_5a72ba * (t_6727ba - t_b5e8f6 / d) + (t_6e5d7a - t_070ed2) * t_26c4c3
+                        - t_4fe439 * t_275619 / d));
             let t_5ae466 = 3.0 * d * m * dy * z_dth1 * s_th1;
             let t_dfe2f3 = 3.0 * d * m * dx * z_dth1 * c_th1;
-            let t_23d5d1 = 3.0 * d * m * z_dx * c_th1 + z_dth2 * (t_24fb88 - t_0cda1d)
-                + 3.0 * d * m * z_dy * s_th1 + z_dth3 * (t_1f9eb7 - t_58bffc);
-            let t_db5e4e = z_dth1 * (t_1f9eb7 - t_58bffc)
-                + z_dth3 * (t_58bffc - t_1f9eb7);
+            let t_23d5d1 = 3.0 * d * m * z_dx * c_th1
+                + z_dth2 * (t_24fb88 - t_0cda1d)
+                + 3.0 * d * m * z_dy * s_th1
+                + z_dth3 * (t_1f9eb7 - t_58bffc);
+            let t_db5e4e = z_dth1 * (t_1f9eb7 - t_58bffc) + z_dth3 * (t_58bffc - t_1f9eb7);
             let t_eff5a5 = 3.0 * d * m * dth1 * z_dy * s_th1;
             let t_ba113a = 3.0 * d * m * dth1 * z_dx * c_th1;
             let t_f61626 = t_b32888
                 - (t_75b9c6
-                    + ((t_6e5d7a - t_070ed2) * t_4429ad
-                        + (t_6727ba - t_b5e8f6 / d) * t_4fe439 - t_7dea4c * t_275619 / d)
+                    + ((t_6e5d7a - t_070ed2) * t_4429ad + (t_6727ba - t_b5e8f6 / d) * t_4fe439
+                        - t_7dea4c * t_275619 / d)
                     + 0.5
-                        * (z_dth3 * t_07c679 + t_5ae466 + z_dth2 * t_d99cc2 + t_dfe2f3
-                            + dth2 * t_9eee69 + dth3 * t_db5e4e + t_eff5a5 + t_ba113a
-                            - (t_5ae466 + dth3 * z_dth1 * (t_1f9eb7 - t_58bffc)
-                                + dth2 * z_dth1 * (t_24fb88 - t_0cda1d) + t_dfe2f3
+                        * (z_dth3 * t_07c679
+                            + t_5ae466
+                            + z_dth2 * t_d99cc2
+                            + t_dfe2f3
+                            + dth2 * t_9eee69
+                            + dth3 * t_db5e4e
+                            + t_eff5a5
+                            + t_ba113a
+                            - (t_5ae466
+                                + dth3 * z_dth1 * (t_1f9eb7 - t_58bffc)
+                                + dth2 * z_dth1 * (t_24fb88 - t_0cda1d)
+                                + t_dfe2f3
                                 + dth1 * t_23d5d1)));
-            let t_00c808 = d * m * z_dy * s_th3 + z_dth1 * (t_58bffc - t_1f9eb7)
-                + z_dth2 * (t_029d97 - t_a9aadf) + d * m * z_dx * c_th3;
+            let t_00c808 = d * m * z_dy * s_th3
+                + z_dth1 * (t_58bffc - t_1f9eb7)
+                + z_dth2 * (t_029d97 - t_a9aadf)
+                + d * m * z_dx * c_th3;
             let t_6b6344 = d * m * dx * z_dth3 * c_th3;
             let t_759589 = d * m * dy * z_dth3 * s_th3;
             let t_b08658 = d * m * dth3 * z_dy * s_th3;
@@ -4629,13 +6114,20 @@ pub mod ntrailer3 {
             let t_ce3e5d = t_1b6df2
                 - (t_80d6ce
                     + 0.5
-                        * (t_b08658 + z_dth1 * t_07c679 + z_dth2 * t_7e4733 + t_6b6344
-                            + t_759589 + dth2 * t_5df7c8 + dth1 * t_db5e4e + t_7d2987
-                            - (dth2 * z_dth3 * (t_029d97 - t_a9aadf) + dth3 * t_00c808
-                                + t_6b6344 + t_759589
+                        * (t_b08658
+                            + z_dth1 * t_07c679
+                            + z_dth2 * t_7e4733
+                            + t_6b6344
+                            + t_759589
+                            + dth2 * t_5df7c8
+                            + dth1 * t_db5e4e
+                            + t_7d2987
+                            - (dth2 * z_dth3 * (t_029d97 - t_a9aadf)
+                                + dth3 * t_00c808
+                                + t_6b6344
+                                + t_759589
                                 + dth1 * z_dth3 * (t_58bffc - t_1f9eb7)))
-                    + ((t_6e5d7a - t_070ed2) * t_6154fb
-                        + (t_6727ba - t_b5e8f6 / d) * t_26c4c3
+                    + ((t_6e5d7a - t_070ed2) * t_6154fb + (t_6727ba - t_b5e8f6 / d) * t_26c4c3
                         - t_4429ad * t_275619 / d));
             let zdot = solve(
                 &rkkt_lu,
@@ -4649,13 +6141,17 @@ pub mod ntrailer3 {
                             + s_th1 * t_f61626 / d
                             + (2.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
                                 + d * m * s_th3 * (t_6e5d7a - t_070ed2)
-                                - 3.0 * m * s_th1 * t_275619) + t_34285d * t_ce3e5d / d),
+                                - 3.0 * m * s_th1 * t_275619)
+                            + t_34285d * t_ce3e5d / d),
                     c_th1 * t_f61626 / d + t_553fd2
-                        - (t_ca8a59 * t_8a3e25 / d + t_0e462c + t_c7ae84
+                        - (t_ca8a59 * t_8a3e25 / d
+                            + t_0e462c
+                            + t_c7ae84
                             + 0.5
                                 * (6.0 * d * m * dth1 * z_dth1 * s_th1
                                     + 2.0 * d * m * dth3 * z_dth3 * s_th3
-                                    + 4.0 * d * m * dth2 * z_dth2 * s_th2) + t_2654f8
+                                    + 4.0 * d * m * dth2 * z_dth2 * s_th2)
+                            + t_2654f8
                             + t_ce3e5d * t_05b94c / d
                             + (3.0 * m * c_th1 * t_275619
                                 - (d * m * c_th3 * (t_6e5d7a - t_070ed2)
@@ -4670,151 +6166,200 @@ pub mod ntrailer3 {
             let t_e96d23 = c_th1 * (t_51278f - t_606f6c) / d
                 - (s_th1 * t_4769e0 / d + t_640e53 * t_a9930d / d);
             let t_af0926 = c_th1 * (t_24fb88 - t_0cda1d) / d
-                - (s_th1 * t_4fe439 / d + t_5a72ba * t_a9930d / d
-                    + t_26c4c3 * t_e96d23 / d);
+                - (s_th1 * t_4fe439 / d + t_5a72ba * t_a9930d / d + t_26c4c3 * t_e96d23 / d);
             let t_7f0d4b = t_008ae4
-                - ((t_1f9eb7 - t_58bffc) * t_05b94c / d + t_4429ad * t_e96d23 / d
-                    + s_th1 * t_7dea4c / d + (t_24fb88 - t_0cda1d) * t_8a3e25 / d
+                - ((t_1f9eb7 - t_58bffc) * t_05b94c / d
+                    + t_4429ad * t_e96d23 / d
+                    + s_th1 * t_7dea4c / d
+                    + (t_24fb88 - t_0cda1d) * t_8a3e25 / d
                     + t_a9930d * t_4fe439 / d);
-            let t_95cf5f = -(t_209d86 * t_640e53 / d + c_th1 * t_4769e0 / d
+            let t_95cf5f = -(t_209d86 * t_640e53 / d
+                + c_th1 * t_4769e0 / d
                 + s_th1 * (t_51278f - t_606f6c) / d);
             let t_36feee = c_th1 * (t_1f9eb7 - t_58bffc) / d
-                - (t_26c4c3 * t_a9930d / d + t_6154fb * t_e96d23 / d
-                    + s_th1 * t_4429ad / d);
-            let t_991559 = c_th1 * (t_606f6c - t_51278f) / d + s_th3
-                - (t_c58a11 - t_818504) * t_8a3e25 / d;
-            let t_24512c = -(t_991559 * t_26c4c3 / d
-                + (t_029d97 - t_a9aadf) * t_05b94c / d);
-            let t_12e1e9 = c_th3
-                - (s_th1 * (t_606f6c - t_51278f) / d
-                    + t_3e2f4a * (t_c58a11 - t_818504) / d);
+                - (t_26c4c3 * t_a9930d / d + t_6154fb * t_e96d23 / d + s_th1 * t_4429ad / d);
+            let t_991559 =
+                c_th1 * (t_606f6c - t_51278f) / d + s_th3 - (t_c58a11 - t_818504) * t_8a3e25 / d;
+            let t_24512c = -(t_991559 * t_26c4c3 / d + (t_029d97 - t_a9aadf) * t_05b94c / d);
+            let t_12e1e9 =
+                c_th3 - (s_th1 * (t_606f6c - t_51278f) / d + t_3e2f4a * (t_c58a11 - t_818504) / d);
             let t_5a86b0 = c_th1 * (t_58bffc - t_1f9eb7) / d + t_f4bf88
                 - ((t_029d97 - t_a9aadf) * t_8a3e25 / d + t_6154fb * t_991559 / d);
-            let t_db11a6 = -((t_58bffc - t_1f9eb7) * t_05b94c / d
-                + t_991559 * t_4429ad / d);
+            let t_db11a6 = -((t_58bffc - t_1f9eb7) * t_05b94c / d + t_991559 * t_4429ad / d);
             let t_726ce7 = c_th2 - s_th1 * (t_0806e4 - t_b6564d) / d;
-            let t_9a1ab9 = -(t_726ce7 * t_640e53 / d
-                + t_3e2f4a * (t_818504 - t_c58a11) / d);
+            let t_9a1ab9 = -(t_726ce7 * t_640e53 / d + t_3e2f4a * (t_818504 - t_c58a11) / d);
             let t_de6264 = c_th1 * (t_0806e4 - t_b6564d) / d + s_th2;
-            let t_e2bc8f = -((t_818504 - t_c58a11) * t_8a3e25 / d
-                + t_de6264 * t_640e53 / d);
+            let t_e2bc8f = -((t_818504 - t_c58a11) * t_8a3e25 / d + t_de6264 * t_640e53 / d);
             let t_2f732d = -(t_4429ad * t_e2bc8f / d
-                + t_8a3e25 * (t_0cda1d - t_24fb88) / d + t_de6264 * t_4fe439 / d);
+                + t_8a3e25 * (t_0cda1d - t_24fb88) / d
+                + t_de6264 * t_4fe439 / d);
             let t_ef9c33 = t_83c073 + c_th1 * (t_0cda1d - t_24fb88) / d
-                - (t_e2bc8f * t_26c4c3 / d + t_05b94c * (t_a9aadf - t_029d97) / d
+                - (t_e2bc8f * t_26c4c3 / d
+                    + t_05b94c * (t_a9aadf - t_029d97) / d
                     + t_de6264 * t_5a72ba / d);
             let t_f352e3 = -(t_8a3e25 * (t_a9aadf - t_029d97) / d
-                + t_6154fb * t_e2bc8f / d + t_de6264 * t_26c4c3 / d);
-            let t_37d95b = -(t_4429ad * t_9a1ab9 / d + t_726ce7 * t_4fe439 / d
+                + t_6154fb * t_e2bc8f / d
+                + t_de6264 * t_26c4c3 / d);
+            let t_37d95b = -(t_4429ad * t_9a1ab9 / d
+                + t_726ce7 * t_4fe439 / d
                 + t_3e2f4a * (t_0cda1d - t_24fb88) / d);
             let t_43a8b0 = t_8b9bcd
-                - (t_9a1ab9 * t_26c4c3 / d + t_34285d * (t_a9aadf - t_029d97) / d
-                    + t_5a72ba * t_726ce7 / d + s_th1 * (t_0cda1d - t_24fb88) / d);
-            let t_48926e = -(t_6154fb * t_9a1ab9 / d + t_726ce7 * t_26c4c3 / d
+                - (t_9a1ab9 * t_26c4c3 / d
+                    + t_34285d * (t_a9aadf - t_029d97) / d
+                    + t_5a72ba * t_726ce7 / d
+                    + s_th1 * (t_0cda1d - t_24fb88) / d);
+            let t_48926e = -(t_6154fb * t_9a1ab9 / d
+                + t_726ce7 * t_26c4c3 / d
                 + t_3e2f4a * (t_a9aadf - t_029d97) / d);
-            let t_5897c6 = -(t_4429ad * t_12e1e9 / d
-                + t_34285d * (t_58bffc - t_1f9eb7) / d);
-            let t_0fcb63 = -(t_34285d * (t_029d97 - t_a9aadf) / d
-                + t_12e1e9 * t_26c4c3 / d);
+            let t_5897c6 = -(t_4429ad * t_12e1e9 / d + t_34285d * (t_58bffc - t_1f9eb7) / d);
+            let t_0fcb63 = -(t_34285d * (t_029d97 - t_a9aadf) / d + t_12e1e9 * t_26c4c3 / d);
             let t_81a939 = t_fc37a5
                 - (s_th1 * (t_58bffc - t_1f9eb7) / d
-                    + (t_029d97 - t_a9aadf) * t_3e2f4a / d + t_6154fb * t_12e1e9 / d);
-            let t_10b5b0 = -(t_209d86 * t_26c4c3 / d + c_th1 * t_4429ad / d
-                + s_th1 * (t_1f9eb7 - t_58bffc) / d + t_6154fb * t_95cf5f / d);
-            let t_08d78b = -(t_209d86 * t_5a72ba / d + s_th1 * (t_24fb88 - t_0cda1d) / d
-                + c_th1 * t_4fe439 / d + t_95cf5f * t_26c4c3 / d);
+                    + (t_029d97 - t_a9aadf) * t_3e2f4a / d
+                    + t_6154fb * t_12e1e9 / d);
+            let t_10b5b0 = -(t_209d86 * t_26c4c3 / d
+                + c_th1 * t_4429ad / d
+                + s_th1 * (t_1f9eb7 - t_58bffc) / d
+                + t_6154fb * t_95cf5f / d);
+            let t_08d78b = -(t_209d86 * t_5a72ba / d
+                + s_th1 * (t_24fb88 - t_0cda1d) / d
+                + c_th1 * t_4fe439 / d
+                + t_95cf5f * t_26c4c3 / d);
             let t_838f55 = 6.0 * m * s_th1 * c_th1;
             let t_54a0d4 = t_403fa6
                 - ((t_24fb88 - t_0cda1d) * t_3e2f4a / d
-                    + t_34285d * (t_1f9eb7 - t_58bffc) / d + t_4429ad * t_95cf5f / d
-                    + t_209d86 * t_4fe439 / d + c_th1 * t_7dea4c / d);
+                    + t_34285d * (t_1f9eb7 - t_58bffc) / d
+                    + t_4429ad * t_95cf5f / d
+                    + t_209d86 * t_4fe439 / d
+                    + c_th1 * t_7dea4c / d);
             let tangent = solve(
                 &rkkt_lu,
                 [
                     dx + dth3 * -(c_th3 * t_34285d / d + s_th3 * t_12e1e9 / d)
                         + dth2
-                            * -(s_th2 * t_726ce7 / d + s_th3 * t_9a1ab9 / d
-                                + c_th2 * t_3e2f4a / d)
+                            * -(s_th2 * t_726ce7 / d + s_th3 * t_9a1ab9 / d + c_th2 * t_3e2f4a / d)
                         + dth1
-                            * -(2.0 * s_th1 * c_th1 / d + s_th2 * t_209d86 / d
+                            * -(2.0 * s_th1 * c_th1 / d
+                                + s_th2 * t_209d86 / d
                                 + s_th3 * t_95cf5f / d)
                         - (grad[3] * dth0 * c_th0
                             + grad[1]
                                 * (dth1
                                     * (t_f7f6e6
-                                        - (t_84f660 + t_209d86 * t_3b10d0 / d
-                                            + t_3e2f4a * t_af0926 / d + s_th1 * t_7f0d4b / d
-                                            + c_th1 * t_c00ed4 / d + 2.0 * m * s_th2 * t_a9930d
-                                            + m * s_th3 * t_e96d23 + t_af700c * t_95cf5f / d
+                                        - (t_84f660
+                                            + t_209d86 * t_3b10d0 / d
+                                            + t_3e2f4a * t_af0926 / d
+                                            + s_th1 * t_7f0d4b / d
+                                            + c_th1 * t_c00ed4 / d
+                                            + 2.0 * m * s_th2 * t_a9930d
+                                            + m * s_th3 * t_e96d23
+                                            + t_af700c * t_95cf5f / d
                                             + t_34285d * t_36feee / d))
                                     + dth3
-                                        * -(m * s_th3 * t_991559 + t_24512c * t_3e2f4a / d
-                                            + t_12e1e9 * t_af700c / d + t_34285d * t_5a86b0 / d
-                                            + s_th1 * t_db11a6 / d + t_dff0fa)
+                                        * -(m * s_th3 * t_991559
+                                            + t_24512c * t_3e2f4a / d
+                                            + t_12e1e9 * t_af700c / d
+                                            + t_34285d * t_5a86b0 / d
+                                            + s_th1 * t_db11a6 / d
+                                            + t_dff0fa)
                                     + dth2
-                                        * -(t_bdb425 + t_af700c * t_9a1ab9 / d
-                                            + 2.0 * m * s_th2 * t_de6264 + s_th1 * t_2f732d / d
-                                            + m * s_th3 * t_e2bc8f + t_726ce7 * t_3b10d0 / d
-                                            + t_ef9c33 * t_3e2f4a / d + t_34285d * t_f352e3 / d))
+                                        * -(t_bdb425
+                                            + t_af700c * t_9a1ab9 / d
+                                            + 2.0 * m * s_th2 * t_de6264
+                                            + s_th1 * t_2f732d / d
+                                            + m * s_th3 * t_e2bc8f
+                                            + t_726ce7 * t_3b10d0 / d
+                                            + t_ef9c33 * t_3e2f4a / d
+                                            + t_34285d * t_f352e3 / d))
                             + grad[0]
                                 * (dth2
-                                    * -(t_f7a7d8 + s_th1 * t_37d95b / d
-                                        + 2.0 * m * s_th2 * t_726ce7 + t_43a8b0 * t_3e2f4a / d
-                                        + t_726ce7 * t_48c1c1 / d + t_9a1ab9 * t_83fdd4 / d
-                                        + m * s_th3 * t_9a1ab9 + t_34285d * t_48926e / d)
+                                    * -(t_f7a7d8
+                                        + s_th1 * t_37d95b / d
+                                        + 2.0 * m * s_th2 * t_726ce7
+                                        + t_43a8b0 * t_3e2f4a / d
+                                        + t_726ce7 * t_48c1c1 / d
+                                        + t_9a1ab9 * t_83fdd4 / d
+                                        + m * s_th3 * t_9a1ab9
+                                        + t_34285d * t_48926e / d)
                                     + dth3
-                                        * -(s_th1 * t_5897c6 / d + t_12e1e9 * t_83fdd4 / d
-                                            + t_37f3f2 + t_3e2f4a * t_0fcb63 / d
-                                            + t_34285d * t_81a939 / d + m * s_th3 * t_12e1e9)
+                                        * -(s_th1 * t_5897c6 / d
+                                            + t_12e1e9 * t_83fdd4 / d
+                                            + t_37f3f2
+                                            + t_3e2f4a * t_0fcb63 / d
+                                            + t_34285d * t_81a939 / d
+                                            + m * s_th3 * t_12e1e9)
                                     + dth1
-                                        * -(m * s_th3 * t_95cf5f + t_34285d * t_10b5b0 / d
-                                            + t_209d86 * t_48c1c1 / d + t_3e2f4a * t_08d78b / d
-                                            + t_838f55 + c_th1 * t_164e76 / d + t_95cf5f * t_83fdd4 / d
-                                            + s_th1 * t_54a0d4 / d + 2.0 * m * s_th2 * t_209d86))),
-                    dy
-                        + dth2
-                            * -(s_th2 * t_de6264 / d + s_th3 * t_e2bc8f / d
-                                + c_th2 * t_8a3e25 / d)
+                                        * -(m * s_th3 * t_95cf5f
+                                            + t_34285d * t_10b5b0 / d
+                                            + t_209d86 * t_48c1c1 / d
+                                            + t_3e2f4a * t_08d78b / d
+                                            + t_838f55
+                                            + c_th1 * t_164e76 / d
+                                            + t_95cf5f * t_83fdd4 / d
+                                            + s_th1 * t_54a0d4 / d
+                                            + 2.0 * m * s_th2 * t_209d86))),
+                    dy + dth2
+                        * -(s_th2 * t_de6264 / d + s_th3 * t_e2bc8f / d + c_th2 * t_8a3e25 / d)
                         + dth3 * -(s_th3 * t_991559 / d + c_th3 * t_05b94c / d)
                         + dth1
                             * (c_th1 * c_th1 / d
-                                - (s_th1 * s_th1 / d + s_th2 * t_a9930d / d
+                                - (s_th1 * s_th1 / d
+                                    + s_th2 * t_a9930d / d
                                     + s_th3 * t_e96d23 / d))
                         - (grad[3] * dth0 * s_th0
                             + grad[1]
                                 * (dth2
-                                    * (m * c_th3 * t_e2bc8f + 2.0 * m * c_th2 * t_de6264
+                                    * (m * c_th3 * t_e2bc8f
+                                        + 2.0 * m * c_th2 * t_de6264
                                         + c_th1 * t_2f732d / d
-                                        - (t_ef9c33 * t_8a3e25 / d + t_e82bec
-                                            + t_f352e3 * t_05b94c / d + t_af700c * t_e2bc8f / d
+                                        - (t_ef9c33 * t_8a3e25 / d
+                                            + t_e82bec
+                                            + t_f352e3 * t_05b94c / d
+                                            + t_af700c * t_e2bc8f / d
                                             + t_de6264 * t_3b10d0 / d))
                                     + dth1
-                                        * (c_th1 * t_7f0d4b / d + 2.0 * m * c_th2 * t_a9930d
-                                            + t_838f55 + m * c_th3 * t_e96d23
-                                            - (s_th1 * t_c00ed4 / d + t_8a3e25 * t_af0926 / d
-                                                + t_af700c * t_e96d23 / d + t_3b10d0 * t_a9930d / d
+                                        * (c_th1 * t_7f0d4b / d
+                                            + 2.0 * m * c_th2 * t_a9930d
+                                            + t_838f55
+                                            + m * c_th3 * t_e96d23
+                                            - (s_th1 * t_c00ed4 / d
+                                                + t_8a3e25 * t_af0926 / d
+                                                + t_af700c * t_e96d23 / d
+                                                + t_3b10d0 * t_a9930d / d
                                                 + t_36feee * t_05b94c / d))
                                     + dth3
                                         * (c_th1 * t_db11a6 / d + m * c_th3 * t_991559
-                                            - (t_5a86b0 * t_05b94c / d + t_991559 * t_af700c / d
-                                                + t_24512c * t_8a3e25 / d + t_07d110)))
+                                            - (t_5a86b0 * t_05b94c / d
+                                                + t_991559 * t_af700c / d
+                                                + t_24512c * t_8a3e25 / d
+                                                + t_07d110)))
                             + grad[0]
                                 * (dth2
-                                    * (m * c_th3 * t_9a1ab9 + c_th1 * t_37d95b / d
+                                    * (m * c_th3 * t_9a1ab9
+                                        + c_th1 * t_37d95b / d
                                         + 2.0 * m * c_th2 * t_726ce7
-                                        - (t_de6264 * t_48c1c1 / d + t_ca0954
-                                            + t_43a8b0 * t_8a3e25 / d + t_e2bc8f * t_83fdd4 / d
+                                        - (t_de6264 * t_48c1c1 / d
+                                            + t_ca0954
+                                            + t_43a8b0 * t_8a3e25 / d
+                                            + t_e2bc8f * t_83fdd4 / d
                                             + t_48926e * t_05b94c / d))
                                     + dth1
-                                        * (t_f7f6e6 + m * c_th3 * t_95cf5f + c_th1 * t_54a0d4 / d
+                                        * (t_f7f6e6
+                                            + m * c_th3 * t_95cf5f
+                                            + c_th1 * t_54a0d4 / d
                                             + 2.0 * m * c_th2 * t_209d86
-                                            - (t_84f660 + t_48c1c1 * t_a9930d / d
-                                                + t_8a3e25 * t_08d78b / d + s_th1 * t_164e76 / d
-                                                + t_83fdd4 * t_e96d23 / d + t_10b5b0 * t_05b94c / d))
+                                            - (t_84f660
+                                                + t_48c1c1 * t_a9930d / d
+                                                + t_8a3e25 * t_08d78b / d
+                                                + s_th1 * t_164e76 / d
+                                                + t_83fdd4 * t_e96d23 / d
+                                                + t_10b5b0 * t_05b94c / d))
                                     + dth3
                                         * (m * c_th3 * t_12e1e9 + c_th1 * t_5897c6 / d
-                                            - (t_f9fd46 + t_991559 * t_83fdd4 / d
-                                                + t_05b94c * t_81a939 / d + t_8a3e25 * t_0fcb63 / d)))),
+                                            - (t_f9fd46
+                                                + t_991559 * t_83fdd4 / d
+                                                + t_05b94c * t_81a939 / d
+                                                + t_8a3e25 * t_0fcb63 / d)))),
                     dth0 * c_th0,
                     -(grad[1] * dth0 * s_th0 + grad[0] * dth0 * c_th0),
                 ],
@@ -4824,53 +6369,71 @@ pub mod ntrailer3 {
             let t_2b3b3b = t_bdb425 + 4.0 * m + t_dff0fa - t_f7f6e6;
             let t_2d87b9 = -(grad[0] * t_9a1ab9 / d + grad[1] * t_e2bc8f / d);
             let t_863afe = -(grad[1] * t_de6264 / d + grad[0] * t_726ce7 / d);
-            let t_c75b20 = t_4429ad * t_2d87b9 + t_892ab3 * (t_0cda1d - t_24fb88)
-                + t_863afe * t_4fe439;
-            let t_b098a2 = t_08384f
-                - (2.0 * d * m * c_th2 * t_863afe + d * m * c_th3 * t_2d87b9);
-            let t_107e44 = t_6154fb * t_2d87b9 + t_863afe * t_26c4c3
-                + t_892ab3 * (t_a9aadf - t_029d97);
-            let t_f313a5 = d * m * s_th3 * t_2d87b9 + t_2654f8
-                + 2.0 * d * m * s_th2 * t_863afe;
+            let t_c75b20 =
+                t_4429ad * t_2d87b9 + t_892ab3 * (t_0cda1d - t_24fb88) + t_863afe * t_4fe439;
+            let t_b098a2 = t_08384f - (2.0 * d * m * c_th2 * t_863afe + d * m * c_th3 * t_2d87b9);
+            let t_107e44 =
+                t_6154fb * t_2d87b9 + t_863afe * t_26c4c3 + t_892ab3 * (t_a9aadf - t_029d97);
+            let t_f313a5 = d * m * s_th3 * t_2d87b9 + t_2654f8 + 2.0 * d * m * s_th2 * t_863afe;
             let t_43ba47 = t_f07d1b * (t_a9aadf - t_029d97)
-                + 2.0 * grad[0] * d * m * c_th2 + t_2d87b9 * t_26c4c3
-                + 2.0 * grad[1] * d * m * s_th2 + t_863afe * t_5a72ba
+                + 2.0 * grad[0] * d * m * c_th2
+                + t_2d87b9 * t_26c4c3
+                + 2.0 * grad[1] * d * m * s_th2
+                + t_863afe * t_5a72ba
                 + t_e54203 * (t_0cda1d - t_24fb88);
             let t_b6f9a3 = t_37f3f2 + t_f7a7d8 + t_120c3c;
             let t_794e59 = 4.0 * m - (t_84f660 + t_f9fd46 + t_ca0954);
             let t_991140 = -(grad[1] * t_a9930d / d + grad[0] * t_209d86 / d);
             let t_406f1d = -(grad[1] * s_th1 / d + grad[0] * c_th1 / d);
             let t_c0cae5 = -(grad[0] * t_95cf5f / d + grad[1] * t_e96d23 / d);
-            let t_0ad9b5 = 3.0 * grad[0] * d * m * c_th1 + t_991140 * t_4fe439
-                + t_7dea4c * t_406f1d + t_4429ad * t_c0cae5
-                + 3.0 * grad[1] * d * m * s_th1 + (t_24fb88 - t_0cda1d) * t_892ab3
+            let t_0ad9b5 = 3.0 * grad[0] * d * m * c_th1
+                + t_991140 * t_4fe439
+                + t_7dea4c * t_406f1d
+                + t_4429ad * t_c0cae5
+                + 3.0 * grad[1] * d * m * s_th1
+                + (t_24fb88 - t_0cda1d) * t_892ab3
                 + (t_1f9eb7 - t_58bffc) * t_f07d1b;
-            let t_836351 = (t_24fb88 - t_0cda1d) * t_e54203 + t_406f1d * t_4fe439
-                + t_26c4c3 * t_c0cae5 + t_5a72ba * t_991140;
-            let t_841708 = t_991140 * t_26c4c3 + t_4429ad * t_406f1d
-                + (t_1f9eb7 - t_58bffc) * t_e54203 + t_6154fb * t_c0cae5;
+            let t_836351 = (t_24fb88 - t_0cda1d) * t_e54203
+                + t_406f1d * t_4fe439
+                + t_26c4c3 * t_c0cae5
+                + t_5a72ba * t_991140;
+            let t_841708 = t_991140 * t_26c4c3
+                + t_4429ad * t_406f1d
+                + (t_1f9eb7 - t_58bffc) * t_e54203
+                + t_6154fb * t_c0cae5;
             let t_aca061 = t_a3bbc1
-                - (3.0 * d * m * c_th1 * t_406f1d + 2.0 * d * m * c_th2 * t_991140
+                - (3.0 * d * m * c_th1 * t_406f1d
+                    + 2.0 * d * m * c_th2 * t_991140
                     + d * m * c_th3 * t_c0cae5);
-            let t_700746 = 3.0 * d * m * s_th1 * t_406f1d + d * m * s_th3 * t_c0cae5
-                + t_c7ae84 + 2.0 * d * m * s_th2 * t_991140;
+            let t_700746 = 3.0 * d * m * s_th1 * t_406f1d
+                + d * m * s_th3 * t_c0cae5
+                + t_c7ae84
+                + 2.0 * d * m * s_th2 * t_991140;
             let t_e383ca = -(grad[1] * t_991559 / d + grad[0] * t_12e1e9 / d);
-            let t_a9ab5a = t_892ab3 * (t_029d97 - t_a9aadf) + grad[0] * d * m * c_th3
-                + (t_58bffc - t_1f9eb7) * t_e54203 + grad[1] * d * m * s_th3
+            let t_a9ab5a = t_892ab3 * (t_029d97 - t_a9aadf)
+                + grad[0] * d * m * c_th3
+                + (t_58bffc - t_1f9eb7) * t_e54203
+                + grad[1] * d * m * s_th3
                 + t_e383ca * t_6154fb;
             let t_e918a6 = t_e383ca * t_26c4c3 + (t_029d97 - t_a9aadf) * t_f07d1b;
             let t_4c5d61 = (t_58bffc - t_1f9eb7) * t_f07d1b + t_e383ca * t_4429ad;
             let w_dot = kp * y * dy
                 + tangent[1]
                     * (w_sigma
-                        * (z_dth1 * t_c00ed4 + z_dx * (t_120c3c - (t_e82bec + t_07d110))
-                            + z_dth3 * t_af700c + z_dy * t_2b3b3b + z_dth2 * t_3b10d0)
+                        * (z_dth1 * t_c00ed4
+                            + z_dx * (t_120c3c - (t_e82bec + t_07d110))
+                            + z_dth3 * t_af700c
+                            + z_dy * t_2b3b3b
+                            + z_dth2 * t_3b10d0)
                         + w_alpha
-                            * (dy * t_2b3b3b + dth3 * t_af700c + dth1 * t_c00ed4
+                            * (dy * t_2b3b3b
+                                + dth3 * t_af700c
+                                + dth1 * t_c00ed4
                                 + dth2 * t_3b10d0
                                 + dx * (t_120c3c - (t_e82bec + t_07d110))))
                 + zdot[1]
-                    * (0.5 * w_gamma
+                    * (0.5
+                        * w_gamma
                         * (8.0 * m * z_dy
                             - (6.0 * d * m * z_dth1 * c_th1
                                 + 4.0 * d * m * z_dth2 * c_th2
@@ -4880,107 +6443,157 @@ pub mod ntrailer3 {
                 + vdot[1]
                     * (0.5
                         * (8.0 * m * dy
-                            - (6.0 * d * m * dth1 * c_th1 + 2.0 * d * m * dth3 * c_th3
+                            - (6.0 * d * m * dth1 * c_th1
+                                + 2.0 * d * m * dth3 * c_th3
                                 + 4.0 * d * m * dth2 * c_th2))
                         + w_alpha * (t_553fd2 - (t_0e462c + t_c7ae84 + t_2654f8))
                         + w_beta * t_fe10c2)
                 + tangent[2] * (j * dth0 * w_alpha + j * w_sigma * z_dth0)
                 + dth2
                     * (w_sigma
-                        * (z_dth1 * t_c75b20 + z_dy * t_b098a2 + z_dth3 * t_107e44
-                            + z_dx * t_f313a5 + z_dth2 * t_43ba47)
+                        * (z_dth1 * t_c75b20
+                            + z_dy * t_b098a2
+                            + z_dth3 * t_107e44
+                            + z_dx * t_f313a5
+                            + z_dth2 * t_43ba47)
                         + w_alpha
-                            * (dth3 * t_107e44 + dy * t_b098a2 + dx * t_f313a5
-                                + dth2 * t_43ba47 + dth1 * t_c75b20)
+                            * (dth3 * t_107e44
+                                + dy * t_b098a2
+                                + dx * t_f313a5
+                                + dth2 * t_43ba47
+                                + dth1 * t_c75b20)
                         + w_beta
-                            * (z_dth2 * t_bfdbca + t_39af45 + t_916f86
+                            * (z_dth2 * t_bfdbca
+                                + t_39af45
+                                + t_916f86
                                 + dth2 * z_dth3 * (t_a9aadf - t_029d97)
-                                + dth2 * z_dth1 * (t_0cda1d - t_24fb88)) + 0.5 * t_1d6e1c
-                        + 0.5 * w_gamma
+                                + dth2 * z_dth1 * (t_0cda1d - t_24fb88))
+                        + 0.5 * t_1d6e1c
+                        + 0.5
+                            * w_gamma
                             * (z_dth2 * z_dth3 * (t_a9aadf - t_029d97)
-                                + z_dth2 * t_b6be9f + 2.0 * d * m * z_dth2 * z_dy * s_th2
+                                + z_dth2 * t_b6be9f
+                                + 2.0 * d * m * z_dth2 * z_dy * s_th2
                                 + z_dth1 * z_dth2 * (t_0cda1d - t_24fb88)
-                                + 2.0 * d * m * z_dth2 * z_dx * c_th2) + kp * s_th2)
+                                + 2.0 * d * m * z_dth2 * z_dx * c_th2)
+                        + kp * s_th2)
                 + (w_sigma * (t_b32888 - t_75b9c6)
-                    + 0.5 * w_gamma
-                        * (6.0 * d * m * z_dx * s_th1 + 2.0 * z_dth3 * t_4429ad
-                            + 2.0 * z_dth2 * t_4fe439 + 2.0 * z_dth1 * t_7dea4c
-                            - 6.0 * d * m * z_dy * c_th1) + w_beta * t_30f183)
+                    + 0.5
+                        * w_gamma
+                        * (6.0 * d * m * z_dx * s_th1
+                            + 2.0 * z_dth3 * t_4429ad
+                            + 2.0 * z_dth2 * t_4fe439
+                            + 2.0 * z_dth1 * t_7dea4c
+                            - 6.0 * d * m * z_dy * c_th1)
+                    + w_beta * t_30f183)
                     * (zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d))
                 + tangent[0]
                     * (w_alpha
-                        * (dth2 * t_48c1c1 + dth3 * t_83fdd4 + dy * t_b6f9a3
-                            + dx * t_794e59 + dth1 * t_164e76)
+                        * (dth2 * t_48c1c1
+                            + dth3 * t_83fdd4
+                            + dy * t_b6f9a3
+                            + dx * t_794e59
+                            + dth1 * t_164e76)
                         + w_sigma
-                            * (z_dth2 * t_48c1c1 + z_dx * t_794e59 + z_dy * t_b6f9a3
-                                + z_dth1 * t_164e76 + z_dth3 * t_83fdd4))
+                            * (z_dth2 * t_48c1c1
+                                + z_dx * t_794e59
+                                + z_dy * t_b6f9a3
+                                + z_dth1 * t_164e76
+                                + z_dth3 * t_83fdd4))
                 + vdot[2] * (j * dth0 + grad[2] * j * w_alpha + j * w_beta * z_dth0)
                 + (0.5
-                    * (2.0 * dth2 * t_5a72ba + 2.0 * dth3 * t_26c4c3
-                        + 4.0 * d * m * dx * s_th2 + 2.0 * dth1 * t_4fe439
-                        - 4.0 * d * m * dy * c_th2) + w_alpha * (t_b401af - t_1e5d8f)
+                    * (2.0 * dth2 * t_5a72ba
+                        + 2.0 * dth3 * t_26c4c3
+                        + 4.0 * d * m * dx * s_th2
+                        + 2.0 * dth1 * t_4fe439
+                        - 4.0 * d * m * dy * c_th2)
+                    + w_alpha * (t_b401af - t_1e5d8f)
                     + w_beta * t_f6978a)
-                    * (t_a9e62d
-                        - (t_f9db98 / d + vdot[0] * t_3e2f4a / d
-                            + vdot[1] * t_8a3e25 / d))
+                    * (t_a9e62d - (t_f9db98 / d + vdot[0] * t_3e2f4a / d + vdot[1] * t_8a3e25 / d))
                 + vdot[0]
                     * (w_beta * t_ae563a
                         + 0.5
-                            * (8.0 * m * dx + 4.0 * d * m * dth2 * s_th2
-                                + 6.0 * d * m * dth1 * s_th1 + 2.0 * d * m * dth3 * s_th3)
+                            * (8.0 * m * dx
+                                + 4.0 * d * m * dth2 * s_th2
+                                + 6.0 * d * m * dth1 * s_th1
+                                + 2.0 * d * m * dth3 * s_th3)
                         + w_alpha * t_f3f1b1)
                 + dth1
-                    * (0.5 * t_9a2aef + kp * s_th1
+                    * (0.5 * t_9a2aef
+                        + kp * s_th1
                         + w_alpha
-                            * (dth1 * t_0ad9b5 + dth2 * t_836351 + dth3 * t_841708
-                                + dy * t_aca061 + dx * t_700746)
+                            * (dth1 * t_0ad9b5
+                                + dth2 * t_836351
+                                + dth3 * t_841708
+                                + dy * t_aca061
+                                + dx * t_700746)
                         + w_sigma
-                            * (z_dth3 * t_841708 + z_dy * t_aca061 + z_dth2 * t_836351
-                                + z_dx * t_700746 + z_dth1 * t_0ad9b5)
+                            * (z_dth3 * t_841708
+                                + z_dy * t_aca061
+                                + z_dth2 * t_836351
+                                + z_dx * t_700746
+                                + z_dth1 * t_0ad9b5)
                         + w_beta
-                            * (dth1 * z_dth2 * (t_24fb88 - t_0cda1d) + t_eff5a5
-                                + dth1 * z_dth3 * (t_1f9eb7 - t_58bffc) + t_ba113a
+                            * (dth1 * z_dth2 * (t_24fb88 - t_0cda1d)
+                                + t_eff5a5
+                                + dth1 * z_dth3 * (t_1f9eb7 - t_58bffc)
+                                + t_ba113a
                                 + z_dth1 * t_92e696)
-                        + 0.5 * w_gamma
+                        + 0.5
+                            * w_gamma
                             * (z_dth1 * z_dth2 * (t_24fb88 - t_0cda1d)
                                 + z_dth1 * z_dth3 * (t_1f9eb7 - t_58bffc)
                                 + 3.0 * d * m * z_dth1 * z_dy * s_th1
-                                + 3.0 * d * m * z_dth1 * z_dx * c_th1 + z_dth1 * t_23d5d1))
-                + (t_6727ba
-                    - (zdot[1] * t_8a3e25 / d + t_b5e8f6 / d + zdot[0] * t_3e2f4a / d))
-                    * (w_beta * t_123c79 + w_sigma * (t_b401af - t_1e5d8f)
-                        + 0.5 * w_gamma
-                            * (4.0 * d * m * z_dx * s_th2 + 2.0 * z_dth3 * t_26c4c3
-                                + 2.0 * z_dth1 * t_4fe439 + 2.0 * z_dth2 * t_5a72ba
+                                + 3.0 * d * m * z_dth1 * z_dx * c_th1
+                                + z_dth1 * t_23d5d1))
+                + (t_6727ba - (zdot[1] * t_8a3e25 / d + t_b5e8f6 / d + zdot[0] * t_3e2f4a / d))
+                    * (w_beta * t_123c79
+                        + w_sigma * (t_b401af - t_1e5d8f)
+                        + 0.5
+                            * w_gamma
+                            * (4.0 * d * m * z_dx * s_th2
+                                + 2.0 * z_dth3 * t_26c4c3
+                                + 2.0 * z_dth1 * t_4fe439
+                                + 2.0 * z_dth2 * t_5a72ba
                                 - 4.0 * d * m * z_dy * c_th2))
-                + (t_82ac3a
-                    - (t_11d724 + vdot[0] * t_34285d / d + vdot[1] * t_05b94c / d))
+                + (t_82ac3a - (t_11d724 + vdot[0] * t_34285d / d + vdot[1] * t_05b94c / d))
                     * (0.5
-                        * (2.0 * dth1 * t_4429ad + 2.0 * d * m * dx * s_th3
-                            + 2.0 * dth3 * t_6154fb + 2.0 * dth2 * t_26c4c3
-                            - 2.0 * d * m * dy * c_th3) + w_beta * t_62676b
-                        + w_alpha * (t_1b6df2 - t_80d6ce)) + kp * dth0 * s_th0
-                + (w_beta * t_01da42 + w_sigma * (t_1b6df2 - t_80d6ce)
-                    + 0.5 * w_gamma
-                        * (2.0 * d * m * z_dx * s_th3 + 2.0 * z_dth2 * t_26c4c3
-                            + 2.0 * z_dth1 * t_4429ad + 2.0 * z_dth3 * t_6154fb
+                        * (2.0 * dth1 * t_4429ad
+                            + 2.0 * d * m * dx * s_th3
+                            + 2.0 * dth3 * t_6154fb
+                            + 2.0 * dth2 * t_26c4c3
+                            - 2.0 * d * m * dy * c_th3)
+                        + w_beta * t_62676b
+                        + w_alpha * (t_1b6df2 - t_80d6ce))
+                + kp * dth0 * s_th0
+                + (w_beta * t_01da42
+                    + w_sigma * (t_1b6df2 - t_80d6ce)
+                    + 0.5
+                        * w_gamma
+                        * (2.0 * d * m * z_dx * s_th3
+                            + 2.0 * z_dth2 * t_26c4c3
+                            + 2.0 * z_dth1 * t_4429ad
+                            + 2.0 * z_dth3 * t_6154fb
                             - 2.0 * d * m * z_dy * c_th3))
-                    * (t_6e5d7a
-                        - (t_070ed2 + zdot[1] * t_05b94c / d + zdot[0] * t_34285d / d))
+                    * (t_6e5d7a - (t_070ed2 + zdot[1] * t_05b94c / d + zdot[0] * t_34285d / d))
                 + zdot[0]
-                    * (0.5 * w_gamma
-                        * (8.0 * m * z_dx + 2.0 * d * m * z_dth3 * s_th3
+                    * (0.5
+                        * w_gamma
+                        * (8.0 * m * z_dx
+                            + 2.0 * d * m * z_dth3 * s_th3
                             + 4.0 * d * m * z_dth2 * s_th2
-                            + 6.0 * d * m * z_dth1 * s_th1) + w_beta * t_0e9be0
+                            + 6.0 * d * m * z_dth1 * s_th1)
+                        + w_beta * t_0e9be0
                         + w_sigma * t_f3f1b1)
-                + zdot[2]
-                    * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
+                + zdot[2] * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
                 + kp * x * dx
                 + (vdot[1] * c_th1 / d - (vdot[0] * s_th1 / d + t_d216b2 / d))
                     * (w_beta * t_373776
                         + 0.5
-                            * (2.0 * dth1 * t_7dea4c + 2.0 * dth2 * t_4fe439
-                                + 2.0 * dth3 * t_4429ad + 6.0 * d * m * dx * s_th1
+                            * (2.0 * dth1 * t_7dea4c
+                                + 2.0 * dth2 * t_4fe439
+                                + 2.0 * dth3 * t_4429ad
+                                + 6.0 * d * m * dx * s_th1
                                 - 6.0 * d * m * dy * c_th1)
                         + w_alpha * (t_b32888 - t_75b9c6))
                 + dth3
@@ -4988,40 +6601,65 @@ pub mod ntrailer3 {
                         * (z_dy * (t_bba6ad - d * m * c_th3 * t_e383ca)
                             + z_dth3 * t_a9ab5a
                             + z_dx * (t_0e462c + d * m * s_th3 * t_e383ca)
-                            + z_dth2 * t_e918a6 + z_dth1 * t_4c5d61) + kp * s_th3
+                            + z_dth2 * t_e918a6
+                            + z_dth1 * t_4c5d61)
+                        + kp * s_th3
                         + w_beta
-                            * (t_b08658 + z_dth3 * t_fcf813
+                            * (t_b08658
+                                + z_dth3 * t_fcf813
                                 + dth3 * z_dth1 * (t_58bffc - t_1f9eb7)
-                                + dth3 * z_dth2 * (t_029d97 - t_a9aadf) + t_7d2987)
-                        + 0.5 * w_gamma
+                                + dth3 * z_dth2 * (t_029d97 - t_a9aadf)
+                                + t_7d2987)
+                        + 0.5
+                            * w_gamma
                             * (d * m * z_dth3 * z_dx * c_th3
-                                + d * m * z_dth3 * z_dy * s_th3 + z_dth3 * t_00c808
+                                + d * m * z_dth3 * z_dy * s_th3
+                                + z_dth3 * t_00c808
                                 + z_dth1 * z_dth3 * (t_58bffc - t_1f9eb7)
                                 + z_dth2 * z_dth3 * (t_029d97 - t_a9aadf))
                         + w_alpha
                             * (dx * (t_0e462c + d * m * s_th3 * t_e383ca)
-                                + dth3 * t_a9ab5a + dth1 * t_4c5d61
+                                + dth3 * t_a9ab5a
+                                + dth1 * t_4c5d61
                                 + dy * (t_bba6ad - d * m * c_th3 * t_e383ca)
-                                + dth2 * t_e918a6) + 0.5 * t_5f0fc4);
+                                + dth2 * t_e918a6)
+                        + 0.5 * t_5f0fc4);
             let w = w_sigma
-                * (z_dth2 * (t_b401af - t_1e5d8f) + z_dth1 * (t_b32888 - t_75b9c6)
+                * (z_dth2 * (t_b401af - t_1e5d8f)
+                    + z_dth1 * (t_b32888 - t_75b9c6)
                     + grad[2] * j * z_dth0
                     + z_dy * (t_553fd2 - (t_0e462c + t_c7ae84 + t_2654f8))
-                    + z_dth3 * (t_1b6df2 - t_80d6ce) + z_dx * t_f3f1b1)
+                    + z_dth3 * (t_1b6df2 - t_80d6ce)
+                    + z_dx * t_f3f1b1)
                 + 0.5
-                    * (dth3 * t_01da42 + dth1 * t_30f183 + j * (dth0 * dth0)
-                        + dx * t_0e9be0 + dy * t_8abc9f + dth2 * t_123c79)
+                    * (dth3 * t_01da42
+                        + dth1 * t_30f183
+                        + j * (dth0 * dth0)
+                        + dx * t_0e9be0
+                        + dy * t_8abc9f
+                        + dth2 * t_123c79)
                 + w_alpha
-                    * (dth1 * (t_b32888 - t_75b9c6) + dx * t_f3f1b1
-                        + dth3 * (t_1b6df2 - t_80d6ce) + grad[2] * j * dth0
+                    * (dth1 * (t_b32888 - t_75b9c6)
+                        + dx * t_f3f1b1
+                        + dth3 * (t_1b6df2 - t_80d6ce)
+                        + grad[2] * j * dth0
                         + dy * (t_553fd2 - (t_0e462c + t_c7ae84 + t_2654f8))
                         + dth2 * (t_b401af - t_1e5d8f))
                 + w_beta
-                    * (z_dth3 * t_01da42 + z_dx * t_0e9be0 + z_dy * t_8abc9f
-                        + z_dth1 * t_30f183 + j * dth0 * z_dth0 + z_dth2 * t_123c79)
-                + 0.5 * w_gamma
-                    * (j * (z_dth0 * z_dth0) + z_dy * t_fe10c2 + z_dth1 * t_373776
-                        + z_dth3 * t_62676b + z_dx * t_ae563a + z_dth2 * t_f6978a)
+                    * (z_dth3 * t_01da42
+                        + z_dx * t_0e9be0
+                        + z_dy * t_8abc9f
+                        + z_dth1 * t_30f183
+                        + j * dth0 * z_dth0
+                        + z_dth2 * t_123c79)
+                + 0.5
+                    * w_gamma
+                    * (j * (z_dth0 * z_dth0)
+                        + z_dy * t_fe10c2
+                        + z_dth1 * t_373776
+                        + z_dth3 * t_62676b
+                        + z_dx * t_ae563a
+                        + z_dth2 * t_f6978a)
                 + kp * (4.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th0 + c_th1));
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
             Ok((w_dot, w))
@@ -5041,10 +6679,8 @@ pub mod ntrailer3 {
             q: &[f64; 6],
             v: &[f64; 6],
             z: &[f64; 6],
-        ) -> Result<
-            (f64, f64, SVector<f64, 6>, SVector<f64, 4>, SVector<f64, 4>),
-            SystemError,
-        > {
+        ) -> Result<(f64, f64, SVector<f64, 6>, SVector<f64, 4>, SVector<f64, 4>), SystemError>
+        {
             let x = q[0];
             let y = q[1];
             let th0 = q[2];
@@ -5074,8 +6710,7 @@ pub mod ntrailer3 {
             let s_th2 = th2.sin();
             let c_th2 = th2.cos();
             let c_th1 = th1.cos();
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1
-                + 2.0 * m * (d * d) * c_th2 * c_th1;
+            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let c_th3 = th3.cos();
             let s_th3 = th3.sin();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
@@ -5086,27 +6721,22 @@ pub mod ntrailer3 {
             let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_48c1c1 = 2.0 * d * m * s_th2
-                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d
-                    + t_5a72ba * t_3e2f4a / d);
+                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d + t_5a72ba * t_3e2f4a / d);
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_164e76 = 3.0 * d * m * s_th1
-                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d
-                    + s_th1 * t_7dea4c / d);
+                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d + s_th1 * t_7dea4c / d);
             let t_6154fb = j + m * (d * d);
             let t_83fdd4 = d * m * s_th3
-                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d
-                    + t_34285d * t_6154fb / d);
+                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d + t_34285d * t_6154fb / d);
             let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
             let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
             let t_c00ed4 = c_th1 * t_7dea4c / d
-                - (t_4429ad * t_05b94c / d + 3.0 * d * m * c_th1
-                    + t_8a3e25 * t_4fe439 / d);
+                - (t_4429ad * t_05b94c / d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 / d);
             let t_af700c = c_th1 * t_4429ad / d
                 - (t_6154fb * t_05b94c / d + d * m * c_th3 + t_26c4c3 * t_8a3e25 / d);
             let t_3b10d0 = c_th1 * t_4fe439 / d
-                - (t_5a72ba * t_8a3e25 / d + t_26c4c3 * t_05b94c / d
-                    + 2.0 * d * m * c_th2);
+                - (t_5a72ba * t_8a3e25 / d + t_26c4c3 * t_05b94c / d + 2.0 * d * m * c_th2);
             let t_120c3c = 3.0 * m * s_th1 * c_th1;
             let s_th0 = th0.sin();
             let c_th0 = th0.cos();
@@ -5116,23 +6746,33 @@ pub mod ntrailer3 {
                 rows([
                     [
                         4.0 * m
-                            - (3.0 * m * (s_th1 * s_th1) + t_48c1c1 * t_3e2f4a / d
-                                + s_th1 * t_164e76 / d + m * s_th3 * t_34285d
-                                + 2.0 * m * s_th2 * t_3e2f4a + t_34285d * t_83fdd4 / d),
+                            - (3.0 * m * (s_th1 * s_th1)
+                                + t_48c1c1 * t_3e2f4a / d
+                                + s_th1 * t_164e76 / d
+                                + m * s_th3 * t_34285d
+                                + 2.0 * m * s_th2 * t_3e2f4a
+                                + t_34285d * t_83fdd4 / d),
                         t_120c3c
-                            - (s_th1 * t_c00ed4 / d + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c / d + m * s_th3 * t_05b94c
+                            - (s_th1 * t_c00ed4 / d
+                                + 2.0 * m * s_th2 * t_8a3e25
+                                + t_34285d * t_af700c / d
+                                + m * s_th3 * t_05b94c
                                 + t_3b10d0 * t_3e2f4a / d),
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th3 * t_34285d + 2.0 * m * c_th2 * t_3e2f4a + t_120c3c
+                        m * c_th3 * t_34285d
+                            + 2.0 * m * c_th2 * t_3e2f4a
+                            + t_120c3c
                             + c_th1 * t_164e76 / d
                             - (t_48c1c1 * t_8a3e25 / d + t_83fdd4 * t_05b94c / d),
-                        2.0 * m * c_th2 * t_8a3e25 + c_th1 * t_c00ed4 / d + 4.0 * m
+                        2.0 * m * c_th2 * t_8a3e25
+                            + c_th1 * t_c00ed4 / d
+                            + 4.0 * m
                             + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 / d + 3.0 * m * (c_th1 * c_th1)
+                            - (t_3b10d0 * t_8a3e25 / d
+                                + 3.0 * m * (c_th1 * c_th1)
                                 + t_af700c * t_05b94c / d),
                         0.0,
                         -c_th0,
@@ -5145,28 +6785,28 @@ pub mod ntrailer3 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x
-                        - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d
-                            + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d + s_th3 * t_34285d / d),
+                    y + s_th1 * c_th1 / d - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_01da42 = dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3
-                + dth3 * t_6154fb - d * m * dy * c_th3;
-            let t_30f183 = dth2 * t_4fe439 + 3.0 * d * m * dx * s_th1 + dth1 * t_7dea4c
-                + dth3 * t_4429ad - 3.0 * d * m * dy * c_th1;
-            let t_0e9be0 = d * m * dth3 * s_th3 + 3.0 * d * m * dth1 * s_th1
-                + 2.0 * d * m * dth2 * s_th2 + 4.0 * m * dx;
+            let t_01da42 = dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3 + dth3 * t_6154fb
+                - d * m * dy * c_th3;
+            let t_30f183 =
+                dth2 * t_4fe439 + 3.0 * d * m * dx * s_th1 + dth1 * t_7dea4c + dth3 * t_4429ad
+                    - 3.0 * d * m * dy * c_th1;
+            let t_0e9be0 = d * m * dth3 * s_th3
+                + 3.0 * d * m * dth1 * s_th1
+                + 2.0 * d * m * dth2 * s_th2
+                + 4.0 * m * dx;
             let t_8abc9f = 4.0 * m * dy
-                - (2.0 * d * m * dth2 * c_th2 + 3.0 * d * m * dth1 * c_th1
-                    + d * m * dth3 * c_th3);
-            let t_123c79 = dth1 * t_4fe439 + dth2 * t_5a72ba + dth3 * t_26c4c3
-                + 2.0 * d * m * dx * s_th2 - 2.0 * d * m * dy * c_th2;
+                - (2.0 * d * m * dth2 * c_th2 + 3.0 * d * m * dth1 * c_th1 + d * m * dth3 * c_th3);
+            let t_123c79 =
+                dth1 * t_4fe439 + dth2 * t_5a72ba + dth3 * t_26c4c3 + 2.0 * d * m * dx * s_th2
+                    - 2.0 * d * m * dy * c_th2;
             let t_1146c1 = -(grad[1] * t_05b94c / d + grad[0] * t_34285d / d);
             let t_9ce6df = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
             let t_072d9b = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
@@ -5175,56 +6815,71 @@ pub mod ntrailer3 {
             let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);
             let v_2 = 4.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th0 + c_th1);
             let kinetic = 0.5
-                * (dth3 * t_01da42 + dth1 * t_30f183 + j * (dth0 * dth0) + dx * t_0e9be0
-                    + dy * t_8abc9f + dth2 * t_123c79);
+                * (dth3 * t_01da42
+                    + dth1 * t_30f183
+                    + j * (dth0 * dth0)
+                    + dx * t_0e9be0
+                    + dy * t_8abc9f
+                    + dth2 * t_123c79);
             let gamma_2 = SVector::from([
-                -(ki
-                    * (2.0 * d * m * z_dth2 * s_th2 + 3.0 * d * m * z_dth1 * s_th1
-                        + d * m * z_dth3 * s_th3 + 4.0 * m * z_dx) + kd * t_0e9be0
-                    + kp
-                        * (4.0 * grad[0] * m + d * m * s_th3 * t_1146c1
-                            + 2.0 * d * m * s_th2 * t_9ce6df
-                            + 3.0 * d * m * s_th1 * t_072d9b)),
-                -(ki
-                    * (4.0 * m * z_dy
-                        - (3.0 * d * m * z_dth1 * c_th1 + 2.0 * d * m * z_dth2 * c_th2
-                            + d * m * z_dth3 * c_th3))
-                    + kp
-                        * (4.0 * grad[1] * m
-                            - (d * m * c_th3 * t_1146c1 + 3.0 * d * m * c_th1 * t_072d9b
-                                + 2.0 * d * m * c_th2 * t_9ce6df)) + kd * t_8abc9f),
+                -(ki * (2.0 * d * m * z_dth2 * s_th2
+                    + 3.0 * d * m * z_dth1 * s_th1
+                    + d * m * z_dth3 * s_th3
+                    + 4.0 * m * z_dx)
+                    + kd * t_0e9be0
+                    + kp * (4.0 * grad[0] * m
+                        + d * m * s_th3 * t_1146c1
+                        + 2.0 * d * m * s_th2 * t_9ce6df
+                        + 3.0 * d * m * s_th1 * t_072d9b)),
+                -(ki * (4.0 * m * z_dy
+                    - (3.0 * d * m * z_dth1 * c_th1
+                        + 2.0 * d * m * z_dth2 * c_th2
+                        + d * m * z_dth3 * c_th3))
+                    + kp * (4.0 * grad[1] * m
+                        - (d * m * c_th3 * t_1146c1
+                            + 3.0 * d * m * c_th1 * t_072d9b
+                            + 2.0 * d * m * c_th2 * t_9ce6df))
+                    + kd * t_8abc9f),
                 -(grad[2] * kp * j + ki * j * z_dth0 + kd * j * dth0),
                 -(kd * t_30f183
-                    + ki
-                        * (z_dth3 * t_4429ad + 3.0 * d * m * z_dx * s_th1
-                            + z_dth1 * t_7dea4c + z_dth2 * t_4fe439
-                            - 3.0 * d * m * z_dy * c_th1)
-                    + kp
-                        * (3.0 * grad[0] * d * m * s_th1 + t_4429ad * t_1146c1
-                            + t_072d9b * t_7dea4c + t_9ce6df * t_4fe439
-                            - 3.0 * grad[1] * d * m * c_th1)),
-                -(kp
-                    * (t_26c4c3 * t_1146c1 + t_072d9b * t_4fe439
-                        + 2.0 * grad[0] * d * m * s_th2 + t_5a72ba * t_9ce6df
-                        - 2.0 * grad[1] * d * m * c_th2)
-                    + ki
-                        * (z_dth1 * t_4fe439 + z_dth3 * t_26c4c3 + z_dth2 * t_5a72ba
-                            + 2.0 * d * m * z_dx * s_th2 - 2.0 * d * m * z_dy * c_th2)
+                    + ki * (z_dth3 * t_4429ad
+                        + 3.0 * d * m * z_dx * s_th1
+                        + z_dth1 * t_7dea4c
+                        + z_dth2 * t_4fe439
+                        - 3.0 * d * m * z_dy * c_th1)
+                    + kp * (3.0 * grad[0] * d * m * s_th1
+                        + t_4429ad * t_1146c1
+                        + t_072d9b * t_7dea4c
+                        + t_9ce6df * t_4fe439
+                        - 3.0 * grad[1] * d * m * c_th1)),
+                -(kp * (t_26c4c3 * t_1146c1
+                    + t_072d9b * t_4fe439
+                    + 2.0 * grad[0] * d * m * s_th2
+                    + t_5a72ba * t_9ce6df
+                    - 2.0 * grad[1] * d * m * c_th2)
+                    + ki * (z_dth1 * t_4fe439
+                        + z_dth3 * t_26c4c3
+                        + z_dth2 * t_5a72ba
+                        + 2.0 * d * m * z_dx * s_th2
+                        - 2.0 * d * m * z_dy * c_th2)
                     + kd * t_123c79),
-                -(kp
-                    * (t_072d9b * t_4429ad + t_6154fb * t_1146c1 + t_9ce6df * t_26c4c3
-                        + grad[0] * d * m * s_th3 - grad[1] * d * m * c_th3)
+                -(kp * (t_072d9b * t_4429ad
+                    + t_6154fb * t_1146c1
+                    + t_9ce6df * t_26c4c3
+                    + grad[0] * d * m * s_th3
+                    - grad[1] * d * m * c_th3)
                     + kd * t_01da42
-                    + ki
-                        * (d * m * z_dx * s_th3 + z_dth1 * t_4429ad + z_dth2 * t_26c4c3
-                            + z_dth3 * t_6154fb - d * m * z_dy * c_th3)),
+                    + ki * (d * m * z_dx * s_th3
+                        + z_dth1 * t_4429ad
+                        + z_dth2 * t_26c4c3
+                        + z_dth3 * t_6154fb
+                        - d * m * z_dy * c_th3)),
             ]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
                 dx * s_th1 + dth1 * t_6e457c - dy * c_th1,
                 dth2 * t_a597d2 + dth1 * t_58fe85 + dx * s_th2 - dy * c_th2,
-                dx * s_th3 + dth1 * t_4769e0 + dth2 * t_640e53 + dth3 * t_4d84ee
-                    - dy * c_th3,
+                dx * s_th3 + dth1 * t_4769e0 + dth2 * t_640e53 + dth3 * t_4d84ee - dy * c_th3,
             ]);
             let az = SVector::from([
                 z_dx * s_th0 - z_dy * c_th0,
@@ -5235,7 +6890,13 @@ pub mod ntrailer3 {
             ]);
             finite(
                 "observe",
-                &[&[v_2], &[kinetic], gamma_2.as_slice(), av.as_slice(), az.as_slice()],
+                &[
+                    &[v_2],
+                    &[kinetic],
+                    gamma_2.as_slice(),
+                    av.as_slice(),
+                    az.as_slice(),
+                ],
             )?;
             Ok((v_2, kinetic, gamma_2, av, az))
         }
@@ -5247,26 +6908,17 @@ pub mod ntrailer3 {
         }
 
         fn layout(&self) -> &Layout {
-            static LAYOUT: LazyLock<Layout> = LazyLock::new(|| Layout::new(
-                vec![
-                    FactorLayout { name : "x".into(), kind : FactorKind::R, velocities :
-                    vec!["dx".into()], }, FactorLayout { name : "y".into(), kind :
-                    FactorKind::R, velocities : vec!["dy".into()], }, FactorLayout { name
-                    : "th0".into(), kind : FactorKind::S1, velocities : vec!["dth0"
-                    .into()], }, FactorLayout { name : "th1".into(), kind :
-                    FactorKind::S1, velocities : vec!["dth1".into()], }, FactorLayout {
-                    name : "th2".into(), kind : FactorKind::S1, velocities : vec!["dth2"
-                    .into()], }, FactorLayout { name : "th3".into(), kind :
-                    FactorKind::S1, velocities : vec!["dth3".into()], }
-                ],
-                4,
-            ));
+            static LAYOUT: LazyLock<Layout> = LazyLock::new(state_layout);
             &LAYOUT
         }
 
         fn params(&self) -> Vec<(String, f64)> {
             let values = [self.d, self.m, self.j, self.kp, self.kd, self.ki];
-            Self::PARAMS.iter().zip(values).map(|(n, x)| (n.to_string(), x)).collect()
+            Self::PARAMS
+                .iter()
+                .zip(values)
+                .map(|(n, x)| (n.to_string(), x))
+                .collect()
         }
 
         fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
@@ -5310,18 +6962,9 @@ pub mod ntrailer3 {
             Ok(())
         }
 
-        fn observe(
-            &self,
-            q: &[f64],
-            v: &[f64],
-            z: &[f64],
-        ) -> Result<Observation, SystemError> {
-            let (morse, kinetic, gamma, av, az) = Self::observe(
-                self,
-                fixed(q)?,
-                fixed(v)?,
-                fixed(z)?,
-            )?;
+        fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
+            let (morse, kinetic, gamma, av, az) =
+                Self::observe(self, fixed(q)?, fixed(v)?, fixed(z)?)?;
             Ok(Observation {
                 morse,
                 kinetic_energy: kinetic,
@@ -5351,12 +6994,50 @@ pub mod ntrailer3 {
         }
     }
 
+    /// The factors (in frame order) and the number of constraints.
+    fn state_layout() -> Layout {
+        Layout::new(
+            vec![
+                FactorLayout {
+                    name: "x".into(),
+                    kind: FactorKind::R,
+                    velocities: vec!["dx".into()],
+                },
+                FactorLayout {
+                    name: "y".into(),
+                    kind: FactorKind::R,
+                    velocities: vec!["dy".into()],
+                },
+                FactorLayout {
+                    name: "th0".into(),
+                    kind: FactorKind::S1,
+                    velocities: vec!["dth0".into()],
+                },
+                FactorLayout {
+                    name: "th1".into(),
+                    kind: FactorKind::S1,
+                    velocities: vec!["dth1".into()],
+                },
+                FactorLayout {
+                    name: "th2".into(),
+                    kind: FactorKind::S1,
+                    velocities: vec!["dth2".into()],
+                },
+                FactorLayout {
+                    name: "th3".into(),
+                    kind: FactorKind::S1,
+                    velocities: vec!["dth3".into()],
+                },
+            ],
+            4,
+        )
+    }
+
     /// A slice as a fixed-size array; a wrong length is reported as the interpreter does.
     fn fixed<const K: usize>(x: &[f64]) -> Result<&[f64; K], SystemError> {
-        x.try_into()
-            .map_err(|_| SystemError::NonFinite {
-                what: "block inputs",
-            })
+        x.try_into().map_err(|_| SystemError::NonFinite {
+            what: "block inputs",
+        })
     }
 
     /// A matrix from its rows (reads like the matrix it builds).
@@ -5378,10 +7059,7 @@ pub mod ntrailer3 {
 
     /// LU with partial pivoting; a pivot below `1e-13` of the largest entry means singular
     /// (the test of the model's tape evaluator).
-    fn lu<const K: usize>(
-        m: SMatrix<f64, K, K>,
-        what: &'static str,
-    ) -> Result<Lu<K>, SystemError>
+    fn lu<const K: usize>(m: SMatrix<f64, K, K>, what: &'static str) -> Result<Lu<K>, SystemError>
     where
         Const<K>: DimMin<Const<K>, Output = Const<K>>,
     {
@@ -5403,7 +7081,8 @@ pub mod ntrailer3 {
     where
         Const<K>: DimMin<Const<K>, Output = Const<K>>,
     {
-        lu.solve(&SVector::from(b)).ok_or(SystemError::Singular { what })
+        lu.solve(&SVector::from(b))
+            .ok_or(SystemError::Singular { what })
     }
 }
 

@@ -4,8 +4,7 @@
 pub mod unicycle {
     use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::{
-        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System,
-        SystemError,
+        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System, SystemError,
     };
     use std::sync::LazyLock;
 
@@ -83,7 +82,10 @@ pub mod unicycle {
 
         /// With the constant disturbance covector (frame components) set to `disturbance`.
         pub fn with_disturbance(self, disturbance: [f64; 3]) -> Self {
-            Unicycle { disturbance, ..self }
+            Unicycle {
+                disturbance,
+                ..self
+            }
         }
 
         /// The metric `G(q)` (the inertia tensor 𝕀) in the frame.
@@ -184,10 +186,7 @@ pub mod unicycle {
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (3-vector), `P_Dstar_dV` (3-vector).
         ///
         /// Cost: 3 add, 6 mul, 5 div, 2 trig (69).
-        pub fn projected_gradient(
-            &self,
-            q: &[f64; 3],
-        ) -> (SVector<f64, 3>, SVector<f64, 3>) {
+        pub fn projected_gradient(&self, q: &[f64; 3]) -> (SVector<f64, 3>, SVector<f64, 3>) {
             let x = q[0];
             let y = q[1];
             let theta = q[2];
@@ -215,11 +214,7 @@ pub mod unicycle {
         /// Returns `nabla_P_Dstar_perp` (3×3).
         ///
         /// Cost: 2 add, 6 mul, 2 trig (48).
-        pub fn nabla_projection(
-            &self,
-            q: &[f64; 3],
-            v: &[f64; 3],
-        ) -> SMatrix<f64, 3, 3> {
+        pub fn nabla_projection(&self, q: &[f64; 3], v: &[f64; 3]) -> SMatrix<f64, 3, 3> {
             let theta = q[2];
             let dtheta = v[2];
 
@@ -256,21 +251,19 @@ pub mod unicycle {
             let s_theta = theta.sin();
             let c_theta = theta.cos();
             let t_0a87b3 = s_theta * s_theta - c_theta * c_theta;
-            let t_676338 = dtheta * dx * c_theta + dtheta * dy * s_theta
-                + gamma_dx * s_theta / m - gamma_dy * c_theta / m;
+            let t_676338 = dtheta * dx * c_theta + dtheta * dy * s_theta + gamma_dx * s_theta / m
+                - gamma_dy * c_theta / m;
             let paper = SVector::from([
-                -(m * dtheta * dy * t_0a87b3 + 2.0 * m * dtheta * dx * s_theta * c_theta
-                    + gamma_dx * (s_theta * s_theta) - gamma_dy * s_theta * c_theta),
+                -(m * dtheta * dy * t_0a87b3
+                    + 2.0 * m * dtheta * dx * s_theta * c_theta
+                    + gamma_dx * (s_theta * s_theta)
+                    - gamma_dy * s_theta * c_theta),
                 -(gamma_dy * (c_theta * c_theta) + m * dtheta * dx * t_0a87b3
-                    - (2.0 * m * dtheta * dy * s_theta * c_theta
-                        + gamma_dx * s_theta * c_theta)),
+                    - (2.0 * m * dtheta * dy * s_theta * c_theta + gamma_dx * s_theta * c_theta)),
                 0.0,
             ]);
-            let multiplier = SVector::from([
-                -(m * s_theta * t_676338),
-                m * c_theta * t_676338,
-                0.0,
-            ]);
+            let multiplier =
+                SVector::from([-(m * s_theta * t_676338), m * c_theta * t_676338, 0.0]);
             (paper, multiplier)
         }
 
@@ -310,12 +303,7 @@ pub mod unicycle {
         /// Returns `z_dot` (3-vector).
         ///
         /// Cost: 10 add, 16 mul, 7 div, 2 trig (94).
-        pub fn integral(
-            &self,
-            q: &[f64; 3],
-            v: &[f64; 3],
-            z: &[f64; 3],
-        ) -> SVector<f64, 3> {
+        pub fn integral(&self, q: &[f64; 3], v: &[f64; 3], z: &[f64; 3]) -> SVector<f64, 3> {
             let x = q[0];
             let y = q[1];
             let theta = q[2];
@@ -330,8 +318,9 @@ pub mod unicycle {
             let t_a773c5 = x * s_theta / m - y * c_theta / m;
             let t_688f07 = m * s_theta * t_a773c5;
             let t_c5436a = m * c_theta * t_a773c5;
-            let t_fdb594 = s_theta * (x - t_688f07) / m + dtheta * z_dy * s_theta
-                + dtheta * z_dx * c_theta - c_theta * (y + t_c5436a) / m;
+            let t_fdb594 =
+                s_theta * (x - t_688f07) / m + dtheta * z_dy * s_theta + dtheta * z_dx * c_theta
+                    - c_theta * (y + t_c5436a) / m;
             SVector::from([
                 (x - (t_688f07 + m * s_theta * t_fdb594)) / m,
                 (y + t_c5436a + m * c_theta * t_fdb594) / m,
@@ -375,10 +364,12 @@ pub mod unicycle {
             let t_d061c6 = kd * m * dx + ki * m * z_dx + kp * (x - t_688f07);
             let t_c5436a = m * c_theta * t_a773c5;
             let t_a982e6 = kd * m * dy + ki * m * z_dy + kp * (y + t_c5436a);
-            let t_378de4 = s_theta * (d_dx - t_d061c6) / m + dtheta * dx * c_theta
-                + dtheta * dy * s_theta - c_theta * (d_dy - t_a982e6) / m;
-            let t_fdb594 = s_theta * (x - t_688f07) / m + dtheta * z_dy * s_theta
-                + dtheta * z_dx * c_theta - c_theta * (y + t_c5436a) / m;
+            let t_378de4 =
+                s_theta * (d_dx - t_d061c6) / m + dtheta * dx * c_theta + dtheta * dy * s_theta
+                    - c_theta * (d_dy - t_a982e6) / m;
+            let t_fdb594 =
+                s_theta * (x - t_688f07) / m + dtheta * z_dy * s_theta + dtheta * z_dx * c_theta
+                    - c_theta * (y + t_c5436a) / m;
             let v_dot = SVector::from([
                 (d_dx - (m * s_theta * t_378de4 + t_d061c6)) / m,
                 (d_dy + m * c_theta * t_378de4 - t_a982e6) / m,
@@ -457,14 +448,17 @@ pub mod unicycle {
             let t_a773c5 = x * s_theta / m - y * c_theta / m;
             kp * (1.0 + 0.5 * (x * x + y * y) - c_theta)
                 + w_alpha
-                    * (dy * (y + m * c_theta * t_a773c5) + dtheta * s_theta
+                    * (dy * (y + m * c_theta * t_a773c5)
+                        + dtheta * s_theta
                         + dx * (x - m * s_theta * t_a773c5))
                 + 0.5 * (j * (dtheta * dtheta) + m * (dy * dy) + m * (dx * dx))
                 + w_sigma
-                    * (z_dx * (x - m * s_theta * t_a773c5) + z_dtheta * s_theta
+                    * (z_dx * (x - m * s_theta * t_a773c5)
+                        + z_dtheta * s_theta
                         + z_dy * (y + m * c_theta * t_a773c5))
                 + w_beta * (m * dy * z_dy + j * dtheta * z_dtheta + m * dx * z_dx)
-                + 0.5 * w_gamma
+                + 0.5
+                    * w_gamma
                     * (m * (z_dx * z_dx) + m * (z_dy * z_dy) + j * (z_dtheta * z_dtheta))
         }
 
@@ -507,59 +501,57 @@ pub mod unicycle {
             let t_a773c5 = x * s_theta / m - y * c_theta / m;
             let t_c5436a = m * c_theta * t_a773c5;
             let t_688f07 = m * s_theta * t_a773c5;
-            let t_fdb594 = s_theta * (x - t_688f07) / m + dtheta * z_dy * s_theta
-                + dtheta * z_dx * c_theta - c_theta * (y + t_c5436a) / m;
+            let t_fdb594 =
+                s_theta * (x - t_688f07) / m + dtheta * z_dy * s_theta + dtheta * z_dx * c_theta
+                    - c_theta * (y + t_c5436a) / m;
             let t_d061c6 = kd * m * dx + ki * m * z_dx + kp * (x - t_688f07);
             let t_a982e6 = kd * m * dy + ki * m * z_dy + kp * (y + t_c5436a);
-            let t_378de4 = s_theta * (d_dx - t_d061c6) / m + dtheta * dx * c_theta
-                + dtheta * dy * s_theta - c_theta * (d_dy - t_a982e6) / m;
+            let t_378de4 =
+                s_theta * (d_dx - t_d061c6) / m + dtheta * dx * c_theta + dtheta * dy * s_theta
+                    - c_theta * (d_dy - t_a982e6) / m;
             let t_cb5a42 = x * c_theta / m + y * s_theta / m;
             let t_fc29b4 = -(m * s_theta * t_cb5a42 + t_c5436a);
             let w_dot = dy
                 * (w_alpha * (dx * s_theta * c_theta + dy * (1.0 - c_theta * c_theta))
                     + kp * y
-                    + w_sigma
-                        * (z_dy * (1.0 - c_theta * c_theta) + z_dx * s_theta * c_theta))
+                    + w_sigma * (z_dy * (1.0 - c_theta * c_theta) + z_dx * s_theta * c_theta))
                 + (w_sigma * (y + t_c5436a) + m * w_gamma * z_dy + m * dy * w_beta)
-                    * (y + t_c5436a + m * c_theta * t_fdb594) / m
+                    * (y + t_c5436a + m * c_theta * t_fdb594)
+                    / m
                 + (m * w_beta * z_dy + w_alpha * (y + t_c5436a) + m * dy)
-                    * (d_dy + m * c_theta * t_378de4 - t_a982e6) / m
-                + dx
-                    * (w_alpha
-                        * (dx * (1.0 - s_theta * s_theta) + dy * s_theta * c_theta)
-                        + kp * x
-                        + w_sigma
-                            * (z_dy * s_theta * c_theta
-                                + z_dx * (1.0 - s_theta * s_theta)))
+                    * (d_dy + m * c_theta * t_378de4 - t_a982e6)
+                    / m
+                + dx * (w_alpha * (dx * (1.0 - s_theta * s_theta) + dy * s_theta * c_theta)
+                    + kp * x
+                    + w_sigma * (z_dy * s_theta * c_theta + z_dx * (1.0 - s_theta * s_theta)))
                 + (m * w_beta * z_dx + m * dx + w_alpha * (x - t_688f07))
-                    * (d_dx - (m * s_theta * t_378de4 + t_d061c6)) / m
+                    * (d_dx - (m * s_theta * t_378de4 + t_d061c6))
+                    / m
                 + (j * dtheta + w_alpha * s_theta + j * w_beta * z_dtheta)
                     * (d_dtheta - (kd * j * dtheta + ki * j * z_dtheta + kp * s_theta))
                     / j
                 + (m * dx * w_beta + m * w_gamma * z_dx + w_sigma * (x - t_688f07))
-                    * (x - (t_688f07 + m * s_theta * t_fdb594)) / m
-                + s_theta
-                    * (j * dtheta * w_beta + w_sigma * s_theta + j * w_gamma * z_dtheta)
-                    / j
+                    * (x - (t_688f07 + m * s_theta * t_fdb594))
+                    / m
+                + s_theta * (j * dtheta * w_beta + w_sigma * s_theta + j * w_gamma * z_dtheta) / j
                 + dtheta
                     * (w_alpha
-                        * (dx * t_fc29b4 + dtheta * c_theta
+                        * (dx * t_fc29b4
+                            + dtheta * c_theta
                             + dy * (m * c_theta * t_cb5a42 - t_688f07))
                         + w_sigma
                             * (z_dtheta * c_theta
                                 + z_dy * (m * c_theta * t_cb5a42 - t_688f07)
-                                + z_dx * t_fc29b4) + kp * s_theta);
+                                + z_dx * t_fc29b4)
+                        + kp * s_theta);
             let w = kp * (1.0 + 0.5 * (x * x + y * y) - c_theta)
-                + w_alpha
-                    * (dy * (y + t_c5436a) + dtheta * s_theta + dx * (x - t_688f07))
+                + w_alpha * (dy * (y + t_c5436a) + dtheta * s_theta + dx * (x - t_688f07))
                 + 0.5 * (j * (dtheta * dtheta) + m * (dy * dy) + m * (dx * dx))
-                + w_sigma
-                    * (z_dx * (x - t_688f07) + z_dtheta * s_theta
-                        + z_dy * (y + t_c5436a))
+                + w_sigma * (z_dx * (x - t_688f07) + z_dtheta * s_theta + z_dy * (y + t_c5436a))
                 + w_beta * (m * dy * z_dy + j * dtheta * z_dtheta + m * dx * z_dx)
-                + 0.5 * w_gamma
-                    * (m * (z_dx * z_dx) + m * (z_dy * z_dy)
-                        + j * (z_dtheta * z_dtheta));
+                + 0.5
+                    * w_gamma
+                    * (m * (z_dx * z_dx) + m * (z_dy * z_dy) + j * (z_dtheta * z_dtheta));
             (w_dot, w)
         }
 
@@ -611,22 +603,17 @@ pub mod unicycle {
         }
 
         fn layout(&self) -> &Layout {
-            static LAYOUT: LazyLock<Layout> = LazyLock::new(|| Layout::new(
-                vec![
-                    FactorLayout { name : "x".into(), kind : FactorKind::R, velocities :
-                    vec!["dx".into()], }, FactorLayout { name : "y".into(), kind :
-                    FactorKind::R, velocities : vec!["dy".into()], }, FactorLayout { name
-                    : "theta".into(), kind : FactorKind::S1, velocities : vec!["dtheta"
-                    .into()], }
-                ],
-                1,
-            ));
+            static LAYOUT: LazyLock<Layout> = LazyLock::new(state_layout);
             &LAYOUT
         }
 
         fn params(&self) -> Vec<(String, f64)> {
             let values = [self.m, self.j, self.kp, self.kd, self.ki];
-            Self::PARAMS.iter().zip(values).map(|(n, x)| (n.to_string(), x)).collect()
+            Self::PARAMS
+                .iter()
+                .zip(values)
+                .map(|(n, x)| (n.to_string(), x))
+                .collect()
         }
 
         fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
@@ -670,19 +657,13 @@ pub mod unicycle {
             Ok(())
         }
 
-        fn observe(
-            &self,
-            q: &[f64],
-            v: &[f64],
-            z: &[f64],
-        ) -> Result<Observation, SystemError> {
-            let (morse, kinetic, gamma, av, az) = Self::observe(
-                self,
-                fixed(q)?,
-                fixed(v)?,
-                fixed(z)?,
-            );
-            finite("observe", &[&[morse], &[kinetic], gamma.as_slice(), &[av], &[az]])?;
+        fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
+            let (morse, kinetic, gamma, av, az) =
+                Self::observe(self, fixed(q)?, fixed(v)?, fixed(z)?);
+            finite(
+                "observe",
+                &[&[morse], &[kinetic], gamma.as_slice(), &[av], &[az]],
+            )?;
             Ok(Observation {
                 morse,
                 kinetic_energy: kinetic,
@@ -713,12 +694,35 @@ pub mod unicycle {
         }
     }
 
+    /// The factors (in frame order) and the number of constraints.
+    fn state_layout() -> Layout {
+        Layout::new(
+            vec![
+                FactorLayout {
+                    name: "x".into(),
+                    kind: FactorKind::R,
+                    velocities: vec!["dx".into()],
+                },
+                FactorLayout {
+                    name: "y".into(),
+                    kind: FactorKind::R,
+                    velocities: vec!["dy".into()],
+                },
+                FactorLayout {
+                    name: "theta".into(),
+                    kind: FactorKind::S1,
+                    velocities: vec!["dtheta".into()],
+                },
+            ],
+            1,
+        )
+    }
+
     /// A slice as a fixed-size array; a wrong length is reported as the interpreter does.
     fn fixed<const K: usize>(x: &[f64]) -> Result<&[f64; K], SystemError> {
-        x.try_into()
-            .map_err(|_| SystemError::NonFinite {
-                what: "block inputs",
-            })
+        x.try_into().map_err(|_| SystemError::NonFinite {
+            what: "block inputs",
+        })
     }
 
     /// A matrix from its rows (reads like the matrix it builds).

@@ -35,7 +35,7 @@ mod names;
 mod print;
 mod system;
 
-pub use file::{is_current, write_if_changed};
+pub use file::{is_current, is_current_code, rustfmt, same_code, write_if_changed};
 pub use generate::{
     BlockStats, Generated, Stats, VERSION, generate, generate_model, generate_with,
 };

@@ -337,7 +337,7 @@ pub fn emit_system(model: &Model, spec_label: &str) -> Result<SystemCode, SymErr
             }
 
             fn layout(&self) -> &Layout {
-                static LAYOUT: LazyLock<Layout> = LazyLock::new(|| Layout::new(vec![#(#factor_layouts),*], #ml));
+                static LAYOUT: LazyLock<Layout> = LazyLock::new(state_layout);
                 &LAYOUT
             }
 
@@ -403,6 +403,11 @@ pub fn emit_system(model: &Model, spec_label: &str) -> Result<SystemCode, SymErr
             }
         }
 
+        /// The factors (in frame order) and the number of constraints.
+        fn state_layout() -> Layout {
+            Layout::new(vec![#(#factor_layouts),*], #ml)
+        }
+
         /// A slice as a fixed-size array; a wrong length is reported as the interpreter does.
         fn fixed<const K: usize>(x: &[f64]) -> Result<&[f64; K], SystemError> {
             x.try_into().map_err(|_| SystemError::NonFinite { what: "block inputs" })
@@ -434,8 +439,8 @@ pub fn emit_system(model: &Model, spec_label: &str) -> Result<SystemCode, SymErr
     let tokens = quote! {
         #[doc = #mod_doc]
         pub mod #module {
-            use ::nhpid::runtime::nalgebra::{#smatrix SVector};
             #lu_use
+            use ::nhpid::runtime::nalgebra::{#smatrix SVector};
             use ::nhpid::runtime::{FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System, SystemError};
             use std::sync::LazyLock;
 

@@ -1,0 +1,93 @@
+//! Diff review: generation is deterministic (same spec, same bytes) and local (a one-number
+//! edit of a spec touches a small, stated fraction of the generated file's lines).
+
+fn spec(rel: &str) -> String {
+    std::fs::read_to_string(format!("{}/../../specs/{rel}", env!("CARGO_MANIFEST_DIR")))
+        .expect("shipped spec")
+}
+
+#[track_caller]
+fn generate(src: &str, label: &str) -> String {
+    match nhpid_emit::generate(src, label) {
+        Ok(g) => g.code,
+        Err(d) => panic!("{}", nhpid_spec::render(&d, label, src)),
+    }
+}
+
+#[test]
+fn same_spec_same_bytes() {
+    let (u, s) = (spec("unicycle.nhpid"), spec("spherical_robot.nhpid"));
+    let first = [generate(&u, "u"), generate(&s, "s")];
+    // Interleaved, in fresh contexts, in the other order.
+    let second = [generate(&s, "s"), generate(&u, "u")];
+    assert_eq!(first[0], second[1]);
+    assert_eq!(first[1], second[0]);
+    let t = nhpid_spec::ntrailer::spec(2);
+    assert_eq!(generate(&t, "t"), generate(&t, "t"));
+}
+
+/// Lines of `a` and `b` not in their longest common subsequence: `(removed, added)`.
+fn line_diff(a: &str, b: &str) -> (usize, usize) {
+    let (a, b): (Vec<&str>, Vec<&str>) = (a.lines().collect(), b.lines().collect());
+    let (n, m) = (a.len(), b.len());
+    let mut prev = vec![0u32; m + 1];
+    let mut cur = vec![0u32; m + 1];
+    for i in 1..=n {
+        for j in 1..=m {
+            cur[j] = if a[i - 1] == b[j - 1] {
+                prev[j - 1] + 1
+            } else {
+                cur[j - 1].max(prev[j])
+            };
+        }
+        std::mem::swap(&mut prev, &mut cur);
+    }
+    let lcs = prev[m] as usize;
+    (n - lcs, m - lcs)
+}
+
+#[track_caller]
+fn edit(src: &str, from: &str, to: &str) -> String {
+    assert!(src.contains(from), "`{from}` not in the spec");
+    src.replacen(from, to, 1)
+}
+
+/// Asserts that changing `from` to `to` in `rel` changes at most `max_fraction` of the lines.
+#[track_caller]
+fn local(rel: &str, from: &str, to: &str, max_fraction: f64) {
+    let src = spec(rel);
+    let before = generate(&src, rel);
+    let after = generate(&edit(&src, from, to), rel);
+    let (removed, added) = line_diff(&before, &after);
+    let lines = before.lines().count();
+    let fraction = (removed + added) as f64 / (2 * lines) as f64;
+    eprintln!("{rel}: `{from}` → `{to}`: -{removed} +{added} of {lines} lines ({fraction:.3})");
+    assert!(removed + added > 0, "the edit changed nothing");
+    assert!(
+        fraction <= max_fraction,
+        "{rel}: `{from}` → `{to}` touched {fraction:.3} of the lines (limit {max_fraction})"
+    );
+}
+
+#[test]
+fn a_parameter_default_changes_two_lines() {
+    // Default and the field's doc comment.
+    local("spherical_robot.nhpid", "r = 0.1", "r = 0.12", 0.002);
+    local("unicycle.nhpid", "J = 1", "J = 2", 0.005);
+}
+
+#[test]
+fn a_constraint_coefficient_changes_few_lines() {
+    local(
+        "unicycle.nhpid",
+        "sin(theta) * dx",
+        "2 * sin(theta) * dx",
+        0.35,
+    );
+    local(
+        "spherical_robot.nhpid",
+        "dy + r * (Q[0,0]*w0",
+        "dy + r * (2*Q[0,0]*w0",
+        0.35,
+    );
+}
