@@ -23,7 +23,7 @@ pub use certify::{Certificate, CertifyOptions, GainCheck, Gains, certify, check_
 pub use critical::{CriticalOptions, CriticalSet, critical_set};
 pub use domain::{Domain, Range};
 pub use probe::Probe;
-pub use sweep::{SweepOptions, SweepReport, merge, sweep};
+pub use sweep::{SweepOptions, SweepReport, merge, sweep, sweep_with};
 
 /// What an analysis can fail with.
 #[derive(Debug, thiserror::Error)]

@@ -193,9 +193,7 @@ pub fn quick_constants(probe: &Probe, domain: &Domain) -> (f64, f64) {
     (l.value, m.value)
 }
 
-/// Run a sweep (or the shard `shard` of it) on the current rayon pool (the probe is cloned for
-/// each worker). `progress` is called
-/// once per finished sample, from worker threads.
+/// Run a sweep (or the shard `shard` of it) of the tape-backed system on the current rayon pool.
 pub fn sweep(
     probe: Probe,
     label: &str,
@@ -204,20 +202,36 @@ pub fn sweep(
     shard: Option<Shard>,
     progress: Option<&(dyn Fn() + Sync)>,
 ) -> Result<SweepReport, AnalysisError> {
+    let system = probe.system().clone();
+    sweep_with(system, probe, label, source, opts, shard, progress)
+}
+
+/// Run a sweep of any implementation of the closed loop (e.g. generated code) on the current
+/// rayon pool: `system` is simulated; `probe` (the same spec, tape-backed) projects sampled
+/// velocities onto `D` and evaluates the final residual `|P_{D*} dV|`. Each worker clones both.
+/// `progress` is called once per finished sample, from worker threads.
+pub fn sweep_with<S: System + Clone + Send>(
+    mut system: S,
+    probe: Probe,
+    label: &str,
+    source: &str,
+    opts: &SweepOptions,
+    shard: Option<Shard>,
+    progress: Option<&(dyn Fn() + Sync)>,
+) -> Result<SweepReport, AnalysisError> {
     let lambda_mu = quick_constants(&probe, &opts.domain);
-    let system = probe.system().name().to_string();
-    let mut base = probe;
-    for (name, r) in &opts.gain_box {
-        base.system_mut()
-            .set_param(name, r.lo)
+    let name = probe.system().name().to_string();
+    for (p, r) in &opts.gain_box {
+        system
+            .set_param(p, r.lo)
             .map_err(|e| AnalysisError::Invalid(format!("--gain-box: {e}")))?;
     }
     let indices: Vec<usize> = match shard {
         Some(s) => (s.index..opts.samples).step_by(s.count).collect(),
         None => (0..opts.samples).collect(),
     };
-    // The tape system keeps its scratch in a `RefCell`: each worker gets its own clone.
-    let base = std::sync::Mutex::new(base);
+    // The tape system keeps its scratch in a `RefCell`: each worker gets its own clones.
+    let base = std::sync::Mutex::new((system, probe));
     let results: Vec<SampleResult> = indices
         .par_iter()
         .map_init(
@@ -226,8 +240,8 @@ pub fn sweep(
                     .map(|b| b.clone())
                     .unwrap_or_else(|e| e.into_inner().clone())
             },
-            |p, &i| {
-                let r = run_sample(p, opts, lambda_mu, i);
+            |(s, p), &i| {
+                let r = run_sample(s, p, opts, lambda_mu, i);
                 if let Some(f) = progress {
                     f();
                 }
@@ -239,7 +253,7 @@ pub fn sweep(
         format: FORMAT.to_string(),
         spec: label.to_string(),
         spec_hash: spec_hash(source),
-        system,
+        system: name,
         options: opts.clone(),
         lambda_mu,
         dims: opts.domain.dim_names(),
@@ -254,8 +268,9 @@ fn norm(x: &[f64]) -> f64 {
 }
 
 /// Simulate sample `index` of a sweep.
-pub fn run_sample(
-    probe: &mut Probe,
+pub fn run_sample<S: System>(
+    sys: &mut S,
+    probe: &Probe,
     opts: &SweepOptions,
     lambda_mu: (f64, f64),
     index: usize,
@@ -280,7 +295,7 @@ pub fn run_sample(
         error: None,
     };
     for ((name, _), g) in opts.gain_box.iter().zip(&gains) {
-        if let Err(e) = probe.system_mut().set_param(name, *g) {
+        if let Err(e) = sys.set_param(name, *g) {
             result.error = Some(e.to_string());
             return result;
         }
@@ -302,7 +317,15 @@ pub fn run_sample(
         v,
         z: vec![0.0; n],
     };
-    let [kp, kd, ki] = probe.gains();
+    let params = sys.params();
+    let gain = |g: &str| {
+        params
+            .iter()
+            .rev()
+            .find(|(n, _)| n == g)
+            .map_or(0.0, |(_, v)| *v)
+    };
+    let (kp, kd, ki) = (gain("kp"), gain("kd"), gain("ki"));
     let c = opts.lyapunov.unwrap_or_else(|| {
         default_constants(
             super::certify::Gains { kp, kd, ki },
@@ -319,7 +342,7 @@ pub fn run_sample(
     if let Some(m) = opts.method {
         sim = sim.with_method(m);
     }
-    let traj = match simulate(probe.system(), &x0, &sim) {
+    let traj = match simulate(&*sys, &x0, &sim) {
         Ok(t) => t,
         Err(e) => {
             result.error = Some(e.to_string());
