@@ -74,6 +74,7 @@ impl Model {
             ProjectionRoute::Auto => None,
             ProjectionRoute::Closed => Some(RouteKind::Closed),
             ProjectionRoute::Kkt => Some(RouteKind::Kkt),
+            ProjectionRoute::Reduced => Some(RouteKind::Reduced),
         });
         let closed = if geometry.metric_invertible {
             ClosedForms::try_new(&mut ctx, &geometry.g, &geometry.a)

@@ -22,6 +22,8 @@ pub const BAD_NUMBER: &str = "E0005";
 pub const UNKNOWN_ITEM: &str = "E0006";
 /// Text after the closing `}` of the system.
 pub const TRAILING: &str = "E0007";
+/// An expression nested more than [`crate::MAX_NESTING`] levels deep.
+pub const TOO_DEEP: &str = "E0008";
 
 // ---- names ----
 /// A name defined twice.

@@ -29,7 +29,7 @@ pub mod vocab;
 pub use check::{Checked, check};
 pub use diagnostic::{Diagnostic, Severity, render};
 pub use eval::{EvalEnv, rotvec};
-pub use parser::parse;
+pub use parser::{MAX_NESTING, parse};
 pub use printer::print;
 pub use span::Span;
 pub use system::{

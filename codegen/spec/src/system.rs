@@ -37,7 +37,7 @@ pub struct System {
 /// Choices the spec makes for later stages (`option NAME = VALUE;`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Options {
-    /// `option projection = auto | closed | kkt;` (default `auto`).
+    /// `option projection = auto | closed | kkt | reduced;` (default `auto`).
     pub projection: ProjectionRoute,
     /// `option compensate_potential = true | false;` (default `true`): whether the controller
     /// cancels the plant potential's force.
@@ -63,6 +63,10 @@ pub enum ProjectionRoute {
     Closed,
     /// A numeric solve of the KKT system `[[G, Aᵀ], [A, 0]]`; works for a degenerate metric.
     Kkt,
+    /// Constraints with a constant (or parameter-only) coefficient on a velocity eliminated
+    /// symbolically, then a numeric solve of the small KKT system that remains; needs at least
+    /// one such constraint.
+    Reduced,
 }
 
 /// A value with the span of the spec text it came from.

@@ -128,8 +128,8 @@ pub struct OptionInfo {
 pub const OPTIONS: &[OptionInfo] = &[
     OptionInfo {
         name: "projection",
-        values: &["auto", "closed", "kkt"],
-        description: "how the geometry computes projections: closed-form symbolic, a numeric KKT solve, or its own choice",
+        values: &["auto", "closed", "kkt", "reduced"],
+        description: "how the geometry computes projections: closed-form symbolic, a numeric KKT solve, symbolic elimination of constant-pivot constraints then a small KKT solve, or its own choice",
     },
     OptionInfo {
         name: "compensate_potential",
@@ -148,6 +148,7 @@ pub fn projection_route(value: &str) -> Option<ProjectionRoute> {
         "auto" => Some(ProjectionRoute::Auto),
         "closed" => Some(ProjectionRoute::Closed),
         "kkt" => Some(ProjectionRoute::Kkt),
+        "reduced" => Some(ProjectionRoute::Reduced),
         _ => None,
     }
 }

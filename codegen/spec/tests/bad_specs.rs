@@ -29,6 +29,12 @@ fn sph(edits: &[(&str, &str)]) -> String {
     edit(SPHERE, edits)
 }
 
+/// `e` inside `MAX_NESTING` pairs of parentheses.
+fn nested(e: &str) -> String {
+    let n = nhpid_spec::MAX_NESTING as usize;
+    format!("{}{e}{}", "(".repeat(n), ")".repeat(n))
+}
+
 fn cases() -> Vec<(&'static str, String)> {
     vec![
         // ---- lexical and syntax errors ----
@@ -81,6 +87,11 @@ fn cases() -> Vec<(&'static str, String)> {
             u(&[("metric diag(m, m, J);", "metric m;")]),
         ),
         ("factor_missing_kind", u(&[("theta: S1", "theta")])),
+        (
+            // the spec's own `(` becomes the level past the limit
+            "nesting_too_deep",
+            u(&[("(1 - cos(theta))", &nested("(1 - cos(theta))"))]),
+        ),
         // ---- names ----
         (
             "unknown_name",

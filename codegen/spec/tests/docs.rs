@@ -46,6 +46,15 @@ fn every_diagnostic_code_is_documented() {
 }
 
 #[test]
+fn the_nesting_limit_is_documented() {
+    let limit = nhpid_spec::MAX_NESTING;
+    assert!(DOC.contains(&format!("at most {limit} levels deep")));
+    assert!(DOC.contains(&format!(
+        "| E0008 | an expression nested more than {limit} levels deep |"
+    )));
+}
+
+#[test]
 fn the_docs_examples_are_the_shipped_specs() {
     assert!(DOC.contains(include_str!("../../../specs/unicycle.nhpid")));
     assert!(DOC.contains(include_str!("../../../specs/spherical_robot.nhpid")));

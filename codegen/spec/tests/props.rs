@@ -2,7 +2,7 @@
 //! Fixed, modest case budgets keep the whole file well under a second or two.
 
 use nhpid_spec::ast::*;
-use nhpid_spec::{Number, Span, load, parse, print, render};
+use nhpid_spec::{Number, Span, codes, load, parse, print, render};
 use proptest::prelude::*;
 
 const SHIPPED: &[&str] = &[
@@ -25,6 +25,47 @@ fn front_end(src: &str) {
         Err(d) => {
             assert!(!d.is_empty());
             let _ = render(&d, "p.nhpid", src);
+        }
+    }
+}
+
+/// Runs [`front_end`] on a thread with a 2 MiB stack (the default for spawned threads, set
+/// explicitly so `RUST_MIN_STACK` cannot raise it) and returns the diagnostic codes. An overflow
+/// would abort the whole test binary, so merely finishing is half the assertion.
+fn codes_on_a_small_stack(src: String) -> Vec<&'static str> {
+    std::thread::Builder::new()
+        .stack_size(2 << 20)
+        .spawn(move || {
+            front_end(&src);
+            load(&src)
+                .err()
+                .unwrap_or_default()
+                .iter()
+                .map(|d| d.code)
+                .collect()
+        })
+        .expect("spawn")
+        .join()
+        .expect("the front end does not panic")
+}
+
+#[test]
+fn ten_thousand_levels_are_a_diagnostic_not_a_crash() {
+    let deep = [
+        "(".repeat(10_000),
+        "-".repeat(10_000),
+        "sin(".repeat(10_000),
+        "x^".repeat(10_000),
+    ];
+    for d in deep {
+        // outside a system: only "expected `system`", but it must get that far
+        assert!(!codes_on_a_small_stack(d.clone()).is_empty());
+        for src in [
+            format!("system S {{ space x: R; morse {d}x; }}"),
+            format!("system S {{ space x: R; metric diag({d}; morse x; }}"),
+        ] {
+            let found = codes_on_a_small_stack(src);
+            assert!(found.contains(&codes::TOO_DEEP), "{found:?}");
         }
     }
 }

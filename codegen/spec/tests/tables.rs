@@ -146,6 +146,22 @@ fn options_reach_the_system() {
         (o.projection, o.compensate_potential),
         (nhpid_spec::ProjectionRoute::Kkt, false)
     );
+    for (value, route) in [
+        ("auto", nhpid_spec::ProjectionRoute::Auto),
+        ("closed", nhpid_spec::ProjectionRoute::Closed),
+        ("kkt", nhpid_spec::ProjectionRoute::Kkt),
+        ("reduced", nhpid_spec::ProjectionRoute::Reduced),
+    ] {
+        let src = base.replace(
+            "    gains",
+            &format!("    option projection = {value};\n    gains"),
+        );
+        assert_eq!(
+            nhpid_spec::load(&src).unwrap().system.options.projection,
+            route,
+            "{value}"
+        );
+    }
 }
 
 #[test]

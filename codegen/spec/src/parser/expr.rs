@@ -1,28 +1,68 @@
 //! Expressions, one nom parser per precedence level: sum > product > unary minus > power
 //! (right-associative, its exponent a unary so `2^-x` works) > atom. Spans cover the whole
 //! written form, parentheses included, so carets sit under what the user wrote.
+//!
+//! Every parser carries the nesting level it runs at: each `(` (grouping or a call's arguments),
+//! unary `-` and exponent `^` recurses one level deeper, and past [`MAX_NESTING`] the opener is
+//! reported (E0008) instead, so no input can run the recursion off the stack. A matrix
+//! metric's `[`s count too: its entries start at [`nested_expr`]'s level.
 
 use nom::branch::alt;
-use nom::combinator::{cut, map, opt, value};
+use nom::combinator::{cut, opt, value};
 use nom::multi::many0;
-use nom::sequence::{pair, preceded};
+use nom::sequence::pair;
 use nom::{Err, Parser};
 
+use super::MAX_NESTING;
 use super::tokens::token_if;
-use super::tokens::{PResult, Tokens, close, expected, is_item_keyword, punct, rest_of_list};
+use super::tokens::{
+    PResult, SyntaxError, Tokens, close, describe, expected, is_item_keyword, punct, rest_of_list,
+};
 use crate::ast::{Expr, ExprKind, Ident};
+use crate::codes;
+use crate::diagnostic::Diagnostic;
 use crate::lexer::Tok;
 use crate::span::Span;
 use crate::system::BinOp;
 
+/// An expression at the top of an item.
 pub(super) fn expr(i: Tokens) -> PResult<Expr> {
-    left_assoc(i, term, |i| {
+    sum(i, 0)
+}
+
+/// An expression already `depth` levels inside brackets of the item (a metric's entries).
+pub(super) fn nested_expr<'a>(depth: u32) -> impl Fn(Tokens<'a>) -> PResult<'a, Expr> {
+    move |i| sum(i, depth)
+}
+
+/// The level inside the opener that `at` starts with (met at level `depth`): one deeper, or a
+/// failure pointing at the opener when that passes [`MAX_NESTING`].
+fn deeper(at: Tokens, depth: u32) -> Result<u32, Err<SyntaxError>> {
+    let level = depth + 1;
+    if level <= MAX_NESTING {
+        return Ok(level);
+    }
+    let t = at.peek();
+    let diag = Diagnostic::error(codes::TOO_DEEP, "expression nested too deeply", t.span)
+        .with_label(&format!("{} opens nesting level {level}", describe(&t.tok)))
+        .with_note(&format!(
+            "expressions nest at most {MAX_NESTING} levels: each `(`, `[`, unary `-` and `^` opens one"
+        ))
+        .with_help("remove redundant parentheses, or name inner parts with `let`");
+    Err(Err::Failure(SyntaxError {
+        diag: Box::new(diag),
+        resume: at,
+    }))
+}
+
+fn sum(i: Tokens, depth: u32) -> PResult<Expr> {
+    left_assoc(i, depth, term, |i| {
         alt((value(BinOp::Add, punct('+')), value(BinOp::Sub, punct('-')))).parse(i)
     })
 }
 
-fn term(i: Tokens) -> PResult<Expr> {
-    left_assoc(i, unary, |i| {
+fn term(i: Tokens, depth: u32) -> PResult<Expr> {
+    left_assoc(i, depth, unary, |i| {
         alt((value(BinOp::Mul, punct('*')), value(BinOp::Div, punct('/')))).parse(i)
     })
 }
@@ -31,11 +71,12 @@ fn term(i: Tokens) -> PResult<Expr> {
 /// `x + ;` reports the missing operand rather than ending the sum at `+`.
 fn left_assoc<'a>(
     i: Tokens<'a>,
-    operand: fn(Tokens<'a>) -> PResult<'a, Expr>,
+    depth: u32,
+    operand: fn(Tokens<'a>, u32) -> PResult<'a, Expr>,
     op: impl Fn(Tokens<'a>) -> PResult<'a, BinOp>,
 ) -> PResult<'a, Expr> {
-    let (i, first) = operand(i)?;
-    let (i, rest) = many0(pair(op, cut(operand))).parse(i)?;
+    let (i, first) = operand(i, depth)?;
+    let (i, rest) = many0(pair(op, cut(|i| operand(i, depth)))).parse(i)?;
     let folded = rest
         .into_iter()
         .fold(first, |lhs, (op, rhs)| binary(op, lhs, rhs));
@@ -47,17 +88,21 @@ fn binary(op: BinOp, lhs: Expr, rhs: Expr) -> Expr {
     Expr::new(ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)), span)
 }
 
-fn unary(i: Tokens) -> PResult<Expr> {
-    let neg = map(pair(punct('-'), cut(unary)), |(minus, e)| {
-        let span = minus.to(e.span);
-        Expr::new(ExprKind::Neg(Box::new(e)), span)
-    });
-    alt((neg, power)).parse(i)
+fn unary(i: Tokens, depth: u32) -> PResult<Expr> {
+    alt((|i| negation(i, depth), |i| power(i, depth))).parse(i)
 }
 
-fn power(i: Tokens) -> PResult<Expr> {
-    let (i, base) = atom(i)?;
-    let (i, exp) = opt(preceded(punct('^'), cut(unary))).parse(i)?;
+fn negation(i: Tokens, depth: u32) -> PResult<Expr> {
+    let (rest, minus) = punct('-')(i)?;
+    let inner = deeper(i, depth)?;
+    let (rest, e) = cut(|i| unary(i, inner)).parse(rest)?;
+    let span = minus.to(e.span);
+    Ok((rest, Expr::new(ExprKind::Neg(Box::new(e)), span)))
+}
+
+fn power(i: Tokens, depth: u32) -> PResult<Expr> {
+    let (i, base) = atom(i, depth)?;
+    let (i, exp) = opt(|i| exponent(i, depth)).parse(i)?;
     let e = match exp {
         Some(exp) => binary(BinOp::Pow, base, exp),
         None => base,
@@ -65,10 +110,20 @@ fn power(i: Tokens) -> PResult<Expr> {
     Ok((i, e))
 }
 
-fn atom(i: Tokens) -> PResult<Expr> {
-    alt((number, parenthesised, name_call_or_index, |i| {
-        Err(Err::Error(expected(i, "an expression")))
-    }))
+/// `^ unary`, the exponent one level deeper.
+fn exponent(i: Tokens, depth: u32) -> PResult<Expr> {
+    let (rest, _) = punct('^')(i)?;
+    let inner = deeper(i, depth)?;
+    cut(|i| unary(i, inner)).parse(rest)
+}
+
+fn atom(i: Tokens, depth: u32) -> PResult<Expr> {
+    alt((
+        number,
+        |i| parenthesised(i, depth),
+        |i| name_call_or_index(i, depth),
+        |i| Err(Err::Error(expected(i, "an expression"))),
+    ))
     .parse(i)
 }
 
@@ -83,9 +138,10 @@ fn number(i: Tokens) -> PResult<Expr> {
     )
 }
 
-fn parenthesised(i: Tokens) -> PResult<Expr> {
-    let (i, open) = punct('(')(i)?;
-    let (i, (inner, close)) = cut(pair(expr, close('(', open, ""))).parse(i)?;
+fn parenthesised(i: Tokens, depth: u32) -> PResult<Expr> {
+    let (rest, open) = punct('(')(i)?;
+    let level = deeper(i, depth)?;
+    let (i, (inner, close)) = cut(pair(|i| sum(i, level), close('(', open, ""))).parse(rest)?;
     // the parentheses belong to the span, so carets cover them
     Ok((
         i,
@@ -98,7 +154,7 @@ fn parenthesised(i: Tokens) -> PResult<Expr> {
 
 /// `x`, `f(args)` or `Q[i, j]`. Item keywords are not names, so a missing `;` before the next
 /// item reads as "expected an expression, found keyword `...`".
-fn name_call_or_index(i: Tokens) -> PResult<Expr> {
+fn name_call_or_index(i: Tokens, depth: u32) -> PResult<Expr> {
     let (i, id) = token_if(
         i,
         |t| match &t.tok {
@@ -110,7 +166,7 @@ fn name_call_or_index(i: Tokens) -> PResult<Expr> {
         },
         |i| expected(i, "a name"),
     )?;
-    if let (i, Some((args, close))) = opt(call_args).parse(i)? {
+    if let (i, Some((args, close))) = opt(|i| call_args(i, depth)).parse(i)? {
         let span = id.span.to(close);
         return Ok((i, Expr::new(ExprKind::Call(id, args), span)));
     }
@@ -127,9 +183,11 @@ fn name_call_or_index(i: Tokens) -> PResult<Expr> {
     Ok((i, Expr::new(ExprKind::Name(id), span)))
 }
 
-fn call_args(i: Tokens) -> PResult<(Vec<Expr>, Span)> {
-    let (i, open) = punct('(')(i)?;
-    cut(rest_of_list('(', open, expr)).parse(i)
+/// `(args)`, the arguments one level deeper.
+fn call_args(i: Tokens, depth: u32) -> PResult<(Vec<Expr>, Span)> {
+    let (rest, open) = punct('(')(i)?;
+    let level = deeper(i, depth)?;
+    cut(rest_of_list('(', open, nested_expr(level))).parse(rest)
 }
 
 /// A matrix index as written, with its span.

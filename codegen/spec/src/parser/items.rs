@@ -5,7 +5,7 @@ use nom::branch::alt;
 use nom::combinator::{consumed, cut, map, opt};
 use nom::{Err, Input, Parser};
 
-use super::expr::expr;
+use super::expr::{expr, nested_expr};
 use super::tokens::{
     PResult, SyntaxError, Tokens, close, describe, expected, expected_with_help, ident, keyword,
     list, punct, rest_of_list, token_if,
@@ -227,15 +227,15 @@ fn metric(i: Tokens) -> PResult<MetricExpr> {
     .parse(i)
 }
 
-/// `diag(e, ...)`. Both tokens are matched before committing, so a `diag` without `(` falls
-/// through to the metric error.
+/// `diag(e, ...)`, its entries one level deep. Both tokens are matched before committing, so a
+/// `diag` without `(` falls through to the metric error.
 fn diag_metric(i: Tokens) -> PResult<MetricExpr> {
     let (i, (start, open)) = (keyword("diag"), punct('(')).parse(i)?;
-    let (i, (entries, close)) = cut(rest_of_list('(', open, expr)).parse(i)?;
+    let (i, (entries, close)) = cut(rest_of_list('(', open, nested_expr(1))).parse(i)?;
     Ok((i, MetricExpr::Diag(entries, start.to(close))))
 }
 
-/// `[[e, ...], ...]`.
+/// `[[e, ...], ...]`, its entries two levels deep.
 fn matrix_metric(i: Tokens) -> PResult<MetricExpr> {
     let (i, open) = punct('[')(i)?;
     let (i, (rows, close)) = cut((list(matrix_row), close('[', open, "`,` or "))).parse(i)?;
@@ -244,6 +244,6 @@ fn matrix_metric(i: Tokens) -> PResult<MetricExpr> {
 
 fn matrix_row(i: Tokens) -> PResult<(Vec<Expr>, Span)> {
     let (i, open) = punct('[')(i)?;
-    let (i, (entries, close)) = cut(rest_of_list('[', open, expr)).parse(i)?;
+    let (i, (entries, close)) = cut(rest_of_list('[', open, nested_expr(2))).parse(i)?;
     Ok((i, (entries, open.to(close))))
 }

@@ -20,6 +20,12 @@ use crate::lexer::{Tok, lex};
 use crate::span::Span;
 use tokens::{SyntaxError, Tokens, expected_with_help, ident, keyword, punct};
 
+/// How many levels deep an expression may nest: each `(` (grouping or a call's arguments), `[`
+/// of a matrix metric, unary `-` and exponent `^` opens one, and an opener past the limit is an
+/// error ([`codes::TOO_DEEP`]). The parser recurses once per level, and a debug build survives
+/// only about 90 levels on a 2 MB thread, so the limit leaves the stack mostly to the caller.
+pub const MAX_NESTING: u32 = 32;
+
 /// Parses one spec file. On failure returns every syntax error found (lexical errors included).
 ///
 /// ```
