@@ -557,7 +557,7 @@ pub mod unicycle {
 
         /// Diagnostics at one state: `V`, kinetic energy, the control `γ`, and the residuals `A v`, `A z`.
         ///
-        /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (3-vector), `Av` (scalar), `Az` (scalar).
+        /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (3-vector), `Av` (1-vector), `Az` (1-vector).
         ///
         /// Cost: 19 add, 35 mul, 2 div, 2 trig (102).
         pub fn observe(
@@ -565,7 +565,7 @@ pub mod unicycle {
             q: &[f64; 3],
             v: &[f64; 3],
             z: &[f64; 3],
-        ) -> (f64, f64, SVector<f64, 3>, f64, f64) {
+        ) -> (f64, f64, SVector<f64, 3>, SVector<f64, 1>, SVector<f64, 1>) {
             let x = q[0];
             let y = q[1];
             let theta = q[2];
@@ -591,8 +591,8 @@ pub mod unicycle {
                 -(kd * m * dy + ki * m * z_dy + kp * (y + m * c_theta * t_a773c5)),
                 -(kd * j * dtheta + ki * j * z_dtheta + kp * s_theta),
             ]);
-            let av = dx * s_theta - dy * c_theta;
-            let az = z_dx * s_theta - z_dy * c_theta;
+            let av = SVector::from([dx * s_theta - dy * c_theta]);
+            let az = SVector::from([z_dx * s_theta - z_dy * c_theta]);
             (v_2, kinetic, gamma_2, av, az)
         }
     }
@@ -662,14 +662,20 @@ pub mod unicycle {
                 Self::observe(self, fixed(q)?, fixed(v)?, fixed(z)?);
             finite(
                 "observe",
-                &[&[morse], &[kinetic], gamma.as_slice(), &[av], &[az]],
+                &[
+                    &[morse],
+                    &[kinetic],
+                    gamma.as_slice(),
+                    av.as_slice(),
+                    az.as_slice(),
+                ],
             )?;
             Ok(Observation {
                 morse,
                 kinetic_energy: kinetic,
                 control: gamma.as_slice().to_vec(),
-                constraint_residual: av.abs(),
-                integral_residual: az.abs(),
+                constraint_residual: av.norm(),
+                integral_residual: az.norm(),
             })
         }
 

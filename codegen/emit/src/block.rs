@@ -36,13 +36,22 @@ pub const RESERVED: &[&str] = &[
     "q", "v", "z", "gamma", "c", "lu", "solve", "finite", "fixed", "rows", "SMatrix", "SVector",
 ];
 
-fn shape_ty(rows: usize, cols: usize) -> TokenStream {
+/// Outputs that are scalars whatever the dimensions (a 1×1 output is otherwise a vector or
+/// matrix of a one-dimensional system).
+const SCALARS: &[&str] = &["V", "kinetic", "potential", "W", "W_dot"];
+
+/// Whether an output is printed as an `f64`.
+pub fn is_scalar(o: &nhpid_model::Output) -> bool {
+    o.rows * o.cols == 1 && SCALARS.contains(&o.name.as_str())
+}
+
+fn shape_ty(scalar: bool, rows: usize, cols: usize) -> TokenStream {
     let (r, c) = (
         Literal::usize_unsuffixed(rows),
         Literal::usize_unsuffixed(cols),
     );
     match (rows, cols) {
-        (1, 1) => quote!(f64),
+        _ if scalar => quote!(f64),
         (_, 1) => quote!(SVector<f64, #r>),
         _ => quote!(SMatrix<f64, #r, #c>),
     }
@@ -311,8 +320,9 @@ pub fn emit_block(
             Literal::usize_unsuffixed(o.cols),
         );
         let _ = (r, c);
+        let scalar = is_scalar(o);
         let value = match (o.rows, o.cols) {
-            (1, 1) => es[0].clone(),
+            _ if scalar => es[0].clone(),
             (_, 1) => quote!(SVector::from([#(#es),*])),
             _ => {
                 let rows = es.chunks(o.cols).map(|r| quote!([#(#r),*]));
@@ -321,13 +331,13 @@ pub fn emit_block(
         };
         let name = scope.claim(&snake_case(&o.name));
         let id = ident(&name);
-        slices.push(if o.rows * o.cols == 1 {
+        slices.push(if scalar {
             quote!(&[#id])
         } else {
             quote!(#id.as_slice())
         });
         out_values.push(value);
-        out_tys.push(shape_ty(o.rows, o.cols));
+        out_tys.push(shape_ty(scalar, o.rows, o.cols));
         out_names.push(id);
     }
     let single = block.outputs.len() == 1;
@@ -392,7 +402,13 @@ pub fn emit_block(
     let outs_text: Vec<String> = block
         .outputs
         .iter()
-        .map(|o| format!("`{}` ({})", o.name, shape_text(o.rows, o.cols)))
+        .map(|o| {
+            format!(
+                "`{}` ({})",
+                o.name,
+                shape_text(is_scalar(o), o.rows, o.cols)
+            )
+        })
         .collect();
     doc.push(if single {
         format!("Returns {}.", outs_text[0])
@@ -440,9 +456,9 @@ fn names_list(block: &Block) -> String {
         .join(", ")
 }
 
-fn shape_text(rows: usize, cols: usize) -> String {
+fn shape_text(scalar: bool, rows: usize, cols: usize) -> String {
     match (rows, cols) {
-        (1, 1) => "scalar".into(),
+        _ if scalar => "scalar".into(),
         (r, 1) => format!("{r}-vector"),
         (r, c) => format!("{r}×{c}"),
     }

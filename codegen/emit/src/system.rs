@@ -188,9 +188,10 @@ pub fn emit_system(model: &Model, spec_label: &str) -> Result<SystemCode, SymErr
         quote!(finite("rhs", &[v_dot_.as_slice(), z_dot_.as_slice()])?;)
     };
     let obs = model.block(BlockKind::Observe).expect("observe block");
+    // Vectors here (`γ`, `A v`, `A z`) are never printed as scalars.
     let shape = |name: &str| {
         let o = obs.output(name).expect("observe output");
-        o.rows * o.cols
+        if crate::block::is_scalar(o) { 1 } else { 2 }
     };
     let obs_try = try_(BlockKind::Observe);
     let slice = |id: TokenStream, len: usize| {
@@ -232,7 +233,11 @@ pub fn emit_system(model: &Model, spec_label: &str) -> Result<SystemCode, SymErr
     let cons = model
         .block(BlockKind::Constraints)
         .expect("constraints block");
-    let a_len = cons.output_len();
+    let a_len = if cons.outputs.iter().all(crate::block::is_scalar) {
+        1
+    } else {
+        2
+    };
     let cons_try = if fallible(BlockKind::Constraints) {
         quote!(else { return })
     } else {

@@ -1,1 +1,58 @@
-//! placeholder
+//! The `nhpid::system!` proc-macro: a shim over [`nhpid_emit::generate`] (as sqlx's macros are
+//! over sqlx-core). It reads the spec, calls the generator, and parses the generated source into
+//! tokens, so the expansion and the `nhpid generate` file are the same code by construction.
+//!
+//! * `nhpid::system!("specs/unicycle.nhpid")` — a path relative to `CARGO_MANIFEST_DIR`; the
+//!   expansion ends with `const _: &str = include_str!("<absolute path>");` so editing the spec
+//!   rebuilds the crate.
+//! * `nhpid::system! { system Foo { ... } }` — an inline spec. Its text is the token stream's
+//!   `to_string()` (the compiler hands macros tokens, not source text), so diagnostics point into
+//!   that normalised text, labelled `<inline>`.
+//!
+//! Spec errors become `compile_error!` with the CLI's rendered diagnostics, on the macro's span.
+
+use proc_macro::TokenStream;
+use proc_macro2::{Span, TokenStream as TokenStream2};
+use quote::quote;
+
+/// Generates a geometric PID controller from a spec file or an inline spec; see the crate docs.
+#[proc_macro]
+pub fn system(input: TokenStream) -> TokenStream {
+    let input = TokenStream2::from(input);
+    let (src, label, path) = match syn::parse2::<syn::LitStr>(input.clone()) {
+        Ok(lit) => {
+            let dir = std::env::var("CARGO_MANIFEST_DIR").unwrap_or_else(|_| ".".into());
+            let path = std::path::Path::new(&dir).join(lit.value());
+            match std::fs::read_to_string(&path) {
+                Ok(src) => (src, lit.value(), Some(path)),
+                Err(e) => {
+                    let msg = format!("cannot read spec `{}`: {e}", path.display());
+                    return syn::Error::new(lit.span(), msg).to_compile_error().into();
+                }
+            }
+        }
+        Err(_) => (input.to_string(), "<inline>".to_string(), None),
+    };
+    let span = Span::call_site();
+    let generated = match nhpid_emit::generate(&src, &label) {
+        Ok(g) => g,
+        Err(diags) => {
+            let text = nhpid_spec::render(&diags, &label, &src);
+            return syn::Error::new(span, text).to_compile_error().into();
+        }
+    };
+    let code: TokenStream2 = match generated.code.parse() {
+        Ok(t) => t,
+        Err(e) => {
+            let msg = format!("nhpid-emit produced code that does not lex: {e}");
+            return syn::Error::new(span, msg).to_compile_error().into();
+        }
+    };
+    let track = path.map(|p| {
+        let p = p.to_string_lossy().into_owned();
+        quote!(
+            const _: &str = include_str!(#p);
+        )
+    });
+    quote!(#code #track).into()
+}
