@@ -7,7 +7,7 @@ use crate::plan::{Block, BlockKind, InputGroup, Output, Plan};
 use crate::route::{ClosedForms, PlanBuilder, Solver, metric_inverse};
 use crate::symbols::StateSymbols;
 use crate::tangent;
-use nhpid_sym::{Ctx, Id};
+use nhpid_sym::{Ctx, Id, Program};
 
 /// The geometric data of a system, as expressions over the configuration and parameters.
 #[derive(Clone, Debug)]
@@ -429,9 +429,9 @@ impl<'a> Builder<'a> {
         let n = self.n();
         let mut pb = PlanBuilder::new("integral");
         let mut solver = self.solver();
+        // P_{D*} dV and dV differ by a covector in D*⊥, which the multiplier absorbs.
         let dv = self.geo.dv.clone();
-        let (_, pdv) = self.projected(&mut pb, &mut solver, &dv, "grad");
-        let zdot = self.integral_rate(&mut pb, &mut solver, &pdv);
+        let zdot = self.integral_rate(&mut pb, &mut solver, &dv);
         Self::block(
             BlockKind::Integral,
             vec![Config, Velocity, Integral, Params],
@@ -440,34 +440,77 @@ impl<'a> Builder<'a> {
         )
     }
 
-    /// The closed loop inside a plan: `(v̇, ż, P_{D*} dV)`.
-    fn closed_loop(
-        &mut self,
-        pb: &mut PlanBuilder,
-        solver: &mut Solver,
-    ) -> (Vec<Id>, Vec<Id>, Vec<Id>) {
+    /// The closed loop inside a plan: `(v̇, ż)`.
+    ///
+    /// `v̇` and `ż` are the primal parts of KKT solves, which do not change when a covector in
+    /// `D*⊥ = range Aᵀ` is added to the right-hand side (the multiplier absorbs it). So the
+    /// projections `P_{D*}` in the PID law and in the integral law are left out here — exactly
+    /// the same `v̇`, `ż`, one solve fewer: the plant sees `−k_p dV − k_d G v − k_i G z + d − dU`
+    /// (`+ dU` back when the controller compensates the potential), the integrator `dV`.
+    fn closed_loop(&mut self, pb: &mut PlanBuilder, solver: &mut Solver) -> (Vec<Id>, Vec<Id>) {
+        let [kp, kd, ki] = self.syms.gains;
         let v = self.syms.velocity.clone();
-        let (gamma, pdv) = self.pid_law(pb, solver);
-        // Plant: G v̇ + Γ(v,v) = γ − dU + d + Aᵀλ with A v̇ + (X_v A) v = 0.
-        let cor = christoffel::contraction(self.ctx, self.frame, &self.geo.g, &v, &v);
-        let mut f = vadd(self.ctx, &gamma, &self.syms.disturbance);
-        if let Some(du) = self.geo.du.clone() {
+        let z = self.syms.integral.clone();
+        let dv = self.geo.dv.clone();
+        let gv = self.geo.g.mul_vec(self.ctx, &v);
+        let gz = self.geo.g.mul_vec(self.ctx, &z);
+        let mut f: Vec<Id> = (0..self.n())
+            .map(|k| {
+                // One flat sum, so a diagonal G⁻¹ distributes over its terms.
+                let m1 = self.ctx.int(-1);
+                let t = [
+                    self.syms.disturbance[k],
+                    self.ctx.mul(&[m1, kp, dv[k]]),
+                    self.ctx.mul(&[m1, kd, gv[k]]),
+                    self.ctx.mul(&[m1, ki, gz[k]]),
+                ];
+                self.ctx.add(&t)
+            })
+            .collect();
+        if let (Some(du), false) = (self.geo.du.clone(), self.geo.compensate_potential) {
             f = vsub(self.ctx, &f, &du);
         }
+        // Plant: G v̇ + Γ(v,v) = f + Aᵀλ with A v̇ + (X_v A) v = 0.
+        let cor = christoffel::contraction(self.ctx, self.frame, &self.geo.g, &v, &v);
         let f = vsub(self.ctx, &f, &cor);
         let rate = self.rate();
         let av = rate.mul_vec(self.ctx, &v);
         let h: Vec<Id> = av.iter().map(|&e| self.ctx.neg(e)).collect();
         let vdot = solver.primal(self.ctx, pb, "vdot", &f, Some(&h));
-        let zdot = self.integral_rate(pb, solver, &pdv);
-        (vdot, zdot, pdv)
+        let zdot = self.integral_rate(pb, solver, &dv);
+        (vdot, zdot)
     }
 
     pub fn rhs(&mut self) -> Block {
         let n = self.n();
         let mut pb = PlanBuilder::new("rhs");
         let mut solver = self.solver();
-        let (vdot, zdot, _) = self.closed_loop(&mut pb, &mut solver);
+        let (vdot, zdot) = self.closed_loop(&mut pb, &mut solver);
+        let (vdot, zdot) = if pb.steps.is_empty() {
+            // A purely symbolic right-hand side (closed route): keep the simplified normal form
+            // when it costs fewer flops (it cancels the `m·(…/m)` the closed forms leave).
+            let inputs = [Config, Velocity, Integral, Params, Gains, Disturbance];
+            let syms: Vec<Id> = inputs
+                .iter()
+                .flat_map(|g| crate::model::input_symbols(self.syms, *g).iter().copied())
+                .collect();
+            let both: Vec<Id> = vdot.iter().chain(&zdot).copied().collect();
+            let simple: Vec<Id> = both.iter().map(|&e| self.ctx.simplify(e)).collect();
+            let cost = |ctx: &Ctx, e: &[Id]| {
+                Program::new(ctx, &syms, e)
+                    .map(|p| p.flops().total())
+                    .unwrap_or(u32::MAX)
+            };
+            let chosen = if cost(self.ctx, &simple) < cost(self.ctx, &both) {
+                simple
+            } else {
+                both
+            };
+            let n = vdot.len();
+            (chosen[..n].to_vec(), chosen[n..].to_vec())
+        } else {
+            (vdot, zdot)
+        };
         Self::block(
             BlockKind::Rhs,
             vec![Config, Velocity, Integral, Params, Gains, Disturbance],
@@ -549,7 +592,9 @@ impl<'a> Builder<'a> {
     pub fn lyapunov_rate(&mut self) -> Block {
         let mut pb = PlanBuilder::new("lyapunov_rate");
         let mut solver = self.solver();
-        let (vdot, zdot, pdv) = self.closed_loop(&mut pb, &mut solver);
+        let (vdot, zdot) = self.closed_loop(&mut pb, &mut solver);
+        let dv = self.geo.dv.clone();
+        let (_, pdv) = self.projected(&mut pb, &mut solver, &dv, "grad");
         let w = self.lyapunov_from(&pdv);
         let v = self.syms.velocity.clone();
         let mut field = self.frame.field_of(self.ctx, &v);

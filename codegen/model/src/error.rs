@@ -25,9 +25,9 @@ impl ModelError {
     /// The error as a diagnostic on the spec text.
     pub fn to_diagnostic(&self) -> Diagnostic {
         let (span, code) = match self {
-            ModelError::Symbolic { span, .. } => (*span, "E0400"),
-            ModelError::NonConstantExponent { span, .. } => (*span, "E0401"),
-            ModelError::ClosedFormUnavailable { span } => (*span, "E0402"),
+            ModelError::Symbolic { span, .. } => (*span, "E0910"),
+            ModelError::NonConstantExponent { span, .. } => (*span, "E0911"),
+            ModelError::ClosedFormUnavailable { span } => (*span, "E0912"),
         };
         let d = Diagnostic::error(code, &self.to_string(), span);
         match self {
@@ -35,7 +35,7 @@ impl ModelError {
                 d.with_help("write the power with a numeric exponent, e.g. `x^2`")
             }
             ModelError::ClosedFormUnavailable { .. } => {
-                d.with_help("use `option projection = kkt;` or `auto`")
+                d.with_help("choose the `kkt`, `reduced` or `auto` route (`option projection` in the spec, `--route` on the command line)")
             }
             ModelError::Symbolic { .. } => d,
         }

@@ -396,15 +396,28 @@ impl Solver<'_> {
     ) -> (Vec<Id>, Vec<Id>) {
         match self {
             Solver::Closed { forms, a } => {
-                let gi = forms.ginv.mul_vec(ctx, g);
+                // G⁻¹ is diagonal here. Distributing it over the terms of g and multiplying it
+                // into each Aᵀμ term as one product lets the canonical forms cancel `m⁻¹·m`
+                // (`G⁻¹(k_d G v) = k_d v`), which is what a hand derivation does.
+                let n = g.len();
+                let gi: Vec<Id> = (0..n)
+                    .map(|k| distribute(ctx, forms.ginv.get(k, k), g[k]))
+                    .collect();
                 let mut r = a.mul_vec(ctx, &gi);
                 if let Some(h) = h {
                     r = crate::matrix::vsub(ctx, &r, h);
                 }
                 let mu = forms.sinv.mul_vec(ctx, &r);
-                let atmu = a.tr_mul_vec(ctx, &mu);
-                let diff = crate::matrix::vsub(ctx, g, &atmu);
-                let u = forms.ginv.mul_vec(ctx, &diff);
+                let u = (0..n)
+                    .map(|k| {
+                        let mut terms = vec![gi[k]];
+                        for (i, &mi) in mu.iter().enumerate() {
+                            let t = ctx.mul(&[forms.ginv.get(k, k), a.get(i, k), mi]);
+                            terms.push(ctx.neg(t));
+                        }
+                        ctx.add(&terms)
+                    })
+                    .collect();
                 (u, mu)
             }
             Solver::Reduced { g: gm, a, .. } => {
@@ -472,4 +485,19 @@ pub fn metric_inverse(
         cols.push(pb.solve(ctx, f, "ginv", &e));
     }
     Mat::from_fn(n, n, |i, j| cols[j][i])
+}
+
+/// `s·e`, with `s` multiplied into each term when `e` is a sum.
+fn distribute(ctx: &mut Ctx, s: Id, e: Id) -> Id {
+    let terms: Option<Vec<Id>> = match ctx.node(e) {
+        nhpid_sym::Node::Add(ts) => Some(ts.to_vec()),
+        _ => None,
+    };
+    match terms {
+        Some(ts) => {
+            let scaled: Vec<Id> = ts.into_iter().map(|t| ctx.mul2(s, t)).collect();
+            ctx.add(&scaled)
+        }
+        None => ctx.mul2(s, e),
+    }
 }
