@@ -47,48 +47,49 @@ fn both_constraint_force_forms_agree_at_admissible_states() {
     }
 }
 
+/// Every block of route `a` equals route `b` at `count` random admissible states.
+#[track_caller]
+fn assert_routes_agree(spec: &str, a: RouteKind, b: RouteKind, count: usize, tol: f64) {
+    let sys = load(spec);
+    let (ma, mb) = (model(&sys, Some(a)), model(&sys, Some(b)));
+    let (ea, eb) = (Evaluator::new(&ma).unwrap(), Evaluator::new(&mb).unwrap());
+    let (p, g) = defaults(&ma);
+    let n = ma.dim();
+    let mut rng = Lcg(11);
+    for _ in 0..count {
+        let q = random_config(&ma, &mut rng);
+        let v = project(&eb, &q, &p, &rng.vec(n));
+        let z = project(&eb, &q, &p, &rng.vec(n));
+        let d = rng.vec(n);
+        let gam = rng.vec(n);
+        let l = [0.1, 0.2, 0.3, 0.4];
+        let inputs = BlockInputs {
+            config: &q,
+            velocity: &v,
+            integral: &z,
+            params: &p,
+            gains: &g,
+            disturbance: &d,
+            covector: &gam,
+            lyapunov: &l,
+        };
+        for kind in BlockKind::ALL {
+            if !ea.has_block(kind) || !eb.has_block(kind) {
+                continue;
+            }
+            let (x, y) = (eval(&ea, kind, &inputs), eval(&eb, kind, &inputs));
+            assert!(
+                rel_close(&x, &y, tol),
+                "{spec} {kind:?}: {a:?} {x:?} vs {b:?} {y:?}"
+            );
+        }
+    }
+}
+
 #[test]
 fn closed_and_kkt_routes_give_the_same_numbers() {
     for spec in ["unicycle.nhpid", "spherical_robot.nhpid"] {
-        let sys = load(spec);
-        let closed = model(&sys, Some(RouteKind::Closed));
-        let kkt = model(&sys, Some(RouteKind::Kkt));
-        let (ec, ek) = (
-            Evaluator::new(&closed).unwrap(),
-            Evaluator::new(&kkt).unwrap(),
-        );
-        let (p, g) = defaults(&closed);
-        let n = closed.dim();
-        let mut rng = Lcg(11);
-        for _ in 0..100 {
-            let q = random_config(&closed, &mut rng);
-            let v = project(&ec, &q, &p, &rng.vec(n));
-            let z = project(&ec, &q, &p, &rng.vec(n));
-            let d = rng.vec(n);
-            let gam = rng.vec(n);
-            let l = [0.1, 0.2, 0.3, 0.4];
-            let inputs = BlockInputs {
-                config: &q,
-                velocity: &v,
-                integral: &z,
-                params: &p,
-                gains: &g,
-                disturbance: &d,
-                covector: &gam,
-                lyapunov: &l,
-            };
-            for kind in BlockKind::ALL {
-                if !ec.has_block(kind) {
-                    continue;
-                }
-                let a = eval(&ec, kind, &inputs);
-                let b = eval(&ek, kind, &inputs);
-                assert!(
-                    rel_close(&a, &b, 1e-11),
-                    "{spec} {kind:?}: closed {a:?} vs kkt {b:?}"
-                );
-            }
-        }
+        assert_routes_agree(spec, RouteKind::Closed, RouteKind::Kkt, 100, 1e-11);
     }
 }
 
@@ -99,42 +100,7 @@ fn reduced_and_full_kkt_routes_give_the_same_numbers() {
         "ntrailer/ntrailer_1.nhpid",
         "ntrailer/ntrailer_5.nhpid",
     ] {
-        let sys = load(spec);
-        let red = model(&sys, Some(RouteKind::Reduced));
-        let kkt = model(&sys, Some(RouteKind::Kkt));
-        let (er, ek) = (Evaluator::new(&red).unwrap(), Evaluator::new(&kkt).unwrap());
-        let (p, g) = defaults(&red);
-        let n = red.dim();
-        let mut rng = Lcg(19);
-        for _ in 0..50 {
-            let q = random_config(&red, &mut rng);
-            let v = project(&ek, &q, &p, &rng.vec(n));
-            let z = project(&ek, &q, &p, &rng.vec(n));
-            let d = rng.vec(n);
-            let gam = rng.vec(n);
-            let l = [0.1, 0.2, 0.3, 0.4];
-            let inputs = BlockInputs {
-                config: &q,
-                velocity: &v,
-                integral: &z,
-                params: &p,
-                gains: &g,
-                disturbance: &d,
-                covector: &gam,
-                lyapunov: &l,
-            };
-            for kind in BlockKind::ALL {
-                if !ek.has_block(kind) {
-                    continue;
-                }
-                let a = eval(&er, kind, &inputs);
-                let b = eval(&ek, kind, &inputs);
-                assert!(
-                    rel_close(&a, &b, 1e-10),
-                    "{spec} {kind:?}: reduced {a:?} vs kkt {b:?}"
-                );
-            }
-        }
+        assert_routes_agree(spec, RouteKind::Reduced, RouteKind::Kkt, 50, 1e-10);
     }
 }
 
