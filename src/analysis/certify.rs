@@ -222,7 +222,7 @@ fn check_at(g: &Gains, lambda: f64, mu: f64, kappa: f64) -> GainCheck {
 /// assert!(!c.pass && c.kp_margin < 0.0);
 /// ```
 pub fn check_gains(g: Gains, lambda: f64, mu: f64) -> GainCheck {
-    if !(g.kd > 0.0) {
+    if g.kd.is_nan() || g.kd <= 0.0 {
         return check_at(&g, lambda, mu, 1.0 / mu.max(1e-12));
     }
     kappa_grid(mu)
