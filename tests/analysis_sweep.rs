@@ -71,3 +71,26 @@ fn outcomes_and_plot() {
     let svg = nhpid::analysis::sweep::svg(&r, 0, 1);
     assert!(svg.starts_with("<svg") && svg.matches("<circle").count() == 12 + 3);
 }
+
+#[test]
+fn gain_box_and_velocity_box() {
+    use nhpid::analysis::domain::Range;
+    let (p, src) = setup();
+    let layout = p.system().layout().clone();
+    let vname = layout.frame_names()[2].to_string();
+    let domain =
+        Domain::with_ranges(&layout, &[(vname.clone(), Range::new(-1.0, 1.0))], true).unwrap();
+    let mut o = SweepOptions::new(domain, 4);
+    o.t_end = 1.0;
+    o.report_points = 5;
+    o.gain_box = vec![("kp".into(), Range::new(5.0, 40.0))];
+    let r = sweep(p, "unicycle", &src, &o, None, None).unwrap();
+    assert_eq!(r.dims.last(), Some(&vname));
+    for s in &r.results {
+        assert!(s.outcome != Outcome::Failed, "{:?}", s.error);
+        assert!((5.0..=40.0).contains(&s.gains[0]));
+        assert!((-1.0..=1.0).contains(&s.coords[3]));
+    }
+    // Velocities only with `velocities = true`.
+    assert!(Domain::with_ranges(&layout, &[(vname, Range::new(-1.0, 1.0))], false).is_err());
+}
