@@ -212,3 +212,26 @@ fn integral_action_rejects_a_constant_disturbance_that_pd_does_not() {
     );
     assert!(pid.sin().abs() < 1e-4, "PID: sin θ = {}", pid.sin());
 }
+
+#[test]
+fn simulate_monitors_the_lyapunov_function_when_asked() {
+    let o = nhpid(&[
+        "simulate",
+        "specs/unicycle.nhpid",
+        "--t-end",
+        "1",
+        "--lyapunov",
+        "0.1,0.2,3,0.3",
+        "--json",
+        "-",
+    ]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(
+        v["samples"][0]["W"].as_f64().is_some(),
+        "W is in each sample"
+    );
+    let o = nhpid(&["simulate", "specs/unicycle.nhpid", "--lyapunov", "0.1,0.2"]);
+    assert_eq!(o.status.code(), Some(2));
+}

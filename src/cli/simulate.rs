@@ -52,7 +52,7 @@ pub struct Args {
     #[arg(long, default_value_t = 1e-12)]
     pub atol: f64,
     /// Monitor the Lyapunov function W with constants ALPHA,BETA,GAMMA,SIGMA.
-    #[arg(long, value_delimiter = ',', num_args = 4, value_name = "A,B,G,S")]
+    #[arg(long, value_delimiter = ',', value_name = "A,B,G,S")]
     pub lyapunov: Vec<f64>,
     /// Write the trajectory as JSON to FILE (`-` for stdout).
     #[arg(long, value_name = "FILE")]
@@ -98,13 +98,23 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             MethodArg::Lie4 => Method::Lie4,
         });
     }
-    if let [alpha, beta, gamma, sigma] = args.lyapunov[..] {
-        opts = opts.with_lyapunov(LyapunovConstants {
-            alpha,
-            beta,
-            gamma,
-            sigma,
-        });
+    match args.lyapunov[..] {
+        [] => {}
+        [alpha, beta, gamma, sigma] => {
+            opts = opts.with_lyapunov(LyapunovConstants {
+                alpha,
+                beta,
+                gamma,
+                sigma,
+            });
+        }
+        _ => {
+            let message = format!(
+                "--lyapunov takes four numbers ALPHA,BETA,GAMMA,SIGMA, got {}",
+                args.lyapunov.len()
+            );
+            return Err(CliError { message, code: 2 });
+        }
     }
     let bar = progress_bar(args.t_end);
     let tick = |t: f64| {
