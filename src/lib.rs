@@ -26,5 +26,5 @@ pub mod cli;
 pub mod interp;
 pub mod load;
 
-// EMIT-PENDING pub use nhpid_macros::system;
+pub use nhpid_macros::system;
 pub use nhpid_runtime as runtime;

@@ -19,17 +19,29 @@ pub struct Args {
 
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let label = args.spec.display().to_string();
-    let source = std::fs::read_to_string(&args.spec).map_err(|e| CliError::new(format!("cannot read `{label}`: {e}")))?;
-    let generated = nhpid_emit::generate(&source, &label).map_err(|d| CliError::new(nhpid_spec::render(&d, &label, &source)))?;
+    let source = std::fs::read_to_string(&args.spec)
+        .map_err(|e| CliError::new(format!("cannot read `{label}`: {e}")))?;
+    let generated = nhpid_emit::generate(&source, &label)
+        .map_err(|d| CliError::new(nhpid_spec::render(&d, &label, &source)))?;
     if !generated.warnings.is_empty() {
-        eprint!("{}", nhpid_spec::render(&generated.warnings, &label, &source));
+        eprint!(
+            "{}",
+            nhpid_spec::render(&generated.warnings, &label, &source)
+        );
     }
+    // Files meant for review go through rustfmt when it is installed (layout only: the code is
+    // the macro's expansion token for token); the staleness check ignores layout.
+    let formatted = nhpid_emit::rustfmt(&generated.code).unwrap_or_else(|_| generated.code.clone());
     match (&args.output, args.check) {
         (None, _) => {
-            std::io::stdout().write_all(generated.code.as_bytes()).map_err(|e| CliError::new(e.to_string()))?;
+            std::io::stdout()
+                .write_all(formatted.as_bytes())
+                .map_err(|e| CliError::new(e.to_string()))?;
         }
         (Some(path), true) => {
-            if !nhpid_emit::is_current(path, &generated.code) {
+            let current = nhpid_emit::is_current_code(path, &generated.code)
+                .map_err(|e| CliError::new(format!("cannot read {}: {e}", path.display())))?;
+            if !current {
                 return Err(CliError::new(format!(
                     "{} is stale: regenerate it with `nhpid generate {} -o {}`",
                     path.display(),
@@ -40,8 +52,13 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             eprintln!("{} is current", path.display());
         }
         (Some(path), false) => {
-            let changed = nhpid_emit::write_if_changed(path, &generated.code).map_err(|e| CliError::new(format!("cannot write {}: {e}", path.display())))?;
-            eprintln!("{} {}", if changed { "wrote" } else { "unchanged:" }, path.display());
+            let changed = nhpid_emit::write_if_changed(path, &formatted)
+                .map_err(|e| CliError::new(format!("cannot write {}: {e}", path.display())))?;
+            eprintln!(
+                "{} {}",
+                if changed { "wrote" } else { "unchanged:" },
+                path.display()
+            );
         }
     }
     Ok(ExitCode::SUCCESS)

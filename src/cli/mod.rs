@@ -3,7 +3,7 @@
 mod certify;
 mod check;
 mod critical;
-// EMIT-PENDING mod generate;
+mod generate;
 mod overrides;
 mod simulate;
 mod sweep;
@@ -26,7 +26,7 @@ pub enum Command {
     /// Parse and check a spec, build its model, and print a summary.
     Check(check::Args),
     /// Write the specialised Rust code of a spec (the same code `nhpid::system!` expands to).
-    // EMIT-PENDING Generate(generate::Args),
+    Generate(generate::Args),
     /// Simulate the closed loop of a spec (tape-backed: no compile step).
     Simulate(simulate::Args),
     /// Check the gains against the paper's theorem (λ, μ over a box) and its Lyapunov function.
@@ -92,7 +92,7 @@ pub fn main() -> ExitCode {
 pub fn run(cli: Cli) -> ExitCode {
     let result = match cli.command {
         Command::Check(a) => check::run(a),
-        // EMIT-PENDING Command::Generate(a) => generate::run(a),
+        Command::Generate(a) => generate::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Certify(a) => certify::run(a),
         Command::Critical(a) => critical::run(a),
