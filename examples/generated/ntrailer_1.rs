@@ -1173,7 +1173,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `z_dot` (4-vector).
         ///
-        /// Cost: 37 add, 89 mul, 16 div, 4 trig (270); 1 LU factorisation(s) and 2 solve(s), 106 flops.
+        /// Cost: 30 add, 68 mul, 12 div, 4 trig (226); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -1228,35 +1228,26 @@ pub mod ntrailer1 {
                 ]),
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [x - s_th1 * s_th1 / d, y + s_th1 * c_th1 / d, s_th0, 0.0],
-                "reduced KKT",
-            )?;
-            let t_238296 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
             let t_ce060e = d * m * dy * z_dth1 * s_th1;
             let t_e9912b = d * m * dx * z_dth1 * c_th1;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_87a49f = t_238296 * t_6154fb + grad[0] * d * m * s_th1 + t_6154fb * t_275619 / d
-                - (0.5
+            let t_154912 = t_6154fb * t_275619 / d + s_th1
+                - 0.5
                     * (t_ce060e
                         + t_e9912b
                         + d * m * dth1 * z_dx * c_th1
                         + d * m * dth1 * z_dy * s_th1
                         - (t_ce060e
                             + dth1 * (d * m * z_dx * c_th1 + d * m * z_dy * s_th1)
-                            + t_e9912b))
-                    + grad[1] * d * m * c_th1);
+                            + t_e9912b));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    d * m * s_th1 * t_238296 + 2.0 * grad[0] * m + m * s_th1 * t_275619
-                        - (s_th1 * t_87a49f / d + d * m * dth1 * z_dth1 * c_th1),
-                    c_th1 * t_87a49f / d + 2.0 * grad[1] * m
-                        - (d * m * c_th1 * t_238296
-                            + d * m * dth1 * z_dth1 * s_th1
-                            + m * c_th1 * t_275619),
-                    grad[2] * j,
+                    x + m * s_th1 * t_275619
+                        - (d * m * dth1 * z_dth1 * c_th1 + s_th1 * t_154912 / d),
+                    y + c_th1 * t_154912 / d
+                        - (d * m * dth1 * z_dth1 * s_th1 + m * c_th1 * t_275619),
+                    s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
                 "reduced KKT",
@@ -1276,7 +1267,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (4-vector), `z_dot` (4-vector).
         ///
-        /// Cost: 79 add, 188 mul, 22 div, 4 trig (435); 1 LU factorisation(s) and 3 solve(s), 138 flops.
+        /// Cost: 68 add, 166 mul, 18 div, 4 trig (386); 1 LU factorisation(s) and 2 solve(s), 106 flops.
         ///
         /// # Errors
         ///
@@ -1339,44 +1330,32 @@ pub mod ntrailer1 {
                 ]),
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [x - s_th1 * s_th1 / d, y + s_th1 * c_th1 / d, s_th0, 0.0],
-                "reduced KKT",
-            )?;
-            let t_ba580d = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_d56d76 = grad[1] * d * m * c_th1;
-            let t_1a0a49 = grad[0] * d * m * s_th1;
             let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_468ca6 = d_dth1 + t_6154fb * t_d216b2 / d
+            let t_c44ed6 = d_dth1 + t_6154fb * t_d216b2 / d
                 - (0.5
                     * (2.0 * d * m * dth1 * dx * c_th1 + 2.0 * d * m * dth1 * dy * s_th1
                         - (d * m * dth1 * dy * s_th1
                             + d * m * dth1 * dx * c_th1
                             + dth1 * (d * m * dx * c_th1 + d * m * dy * s_th1)))
-                    + (kd * (d * m * dx * s_th1 + dth1 * t_6154fb - d * m * dy * c_th1)
-                        + ki * (d * m * z_dx * s_th1 + z_dth1 * t_6154fb - d * m * z_dy * c_th1)
-                        + kp * (t_6154fb * t_ba580d + t_1a0a49 - t_d56d76)));
-            let t_6f4e0e = d * m * s_th1 * t_ba580d;
-            let t_179e65 = 2.0 * grad[0] * m;
-            let t_744e0e = 2.0 * grad[1] * m;
-            let t_6211b2 = d * m * c_th1 * t_ba580d;
+                    + ki * (d * m * z_dx * s_th1 + z_dth1 * t_6154fb - d * m * z_dy * c_th1)
+                    + kp * s_th1
+                    + kd * (d * m * dx * s_th1 + dth1 * t_6154fb - d * m * dy * c_th1));
             let vdot = solve(
                 &rkkt_lu,
                 [
                     d_dx + m * s_th1 * t_d216b2
-                        - (s_th1 * t_468ca6 / d
-                            + (ki * (2.0 * m * z_dx + d * m * z_dth1 * s_th1)
-                                + kd * (2.0 * m * dx + d * m * dth1 * s_th1)
-                                + kp * (t_6f4e0e + t_179e65))
+                        - (kd * (2.0 * m * dx + d * m * dth1 * s_th1)
+                            + ki * (2.0 * m * z_dx + d * m * z_dth1 * s_th1)
+                            + s_th1 * t_c44ed6 / d
+                            + kp * x
                             + d * m * (dth1 * dth1) * c_th1),
-                    d_dy + c_th1 * t_468ca6 / d
+                    d_dy + c_th1 * t_c44ed6 / d
                         - (ki * (2.0 * m * z_dy - d * m * z_dth1 * c_th1)
-                            + kp * (t_744e0e - t_6211b2)
-                            + kd * (2.0 * m * dy - d * m * dth1 * c_th1)
                             + m * c_th1 * t_d216b2
-                            + d * m * (dth1 * dth1) * s_th1),
-                    d_dth0 - (ki * j * z_dth0 + grad[2] * kp * j + kd * j * dth0),
+                            + kd * (2.0 * m * dy - d * m * dth1 * c_th1)
+                            + d * m * (dth1 * dth1) * s_th1
+                            + kp * y),
+                    d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
                 ],
                 "reduced KKT",
@@ -1384,24 +1363,23 @@ pub mod ntrailer1 {
             let t_ce060e = d * m * dy * z_dth1 * s_th1;
             let t_e9912b = d * m * dx * z_dth1 * c_th1;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_32c14b = t_6154fb * t_ba580d + t_1a0a49 + t_6154fb * t_275619 / d
-                - (0.5
+            let t_154912 = t_6154fb * t_275619 / d + s_th1
+                - 0.5
                     * (t_ce060e
                         + t_e9912b
                         + d * m * dth1 * z_dx * c_th1
                         + d * m * dth1 * z_dy * s_th1
                         - (t_ce060e
                             + dth1 * (d * m * z_dx * c_th1 + d * m * z_dy * s_th1)
-                            + t_e9912b))
-                    + t_d56d76);
+                            + t_e9912b));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    t_6f4e0e + t_179e65 + m * s_th1 * t_275619
-                        - (s_th1 * t_32c14b / d + d * m * dth1 * z_dth1 * c_th1),
-                    t_744e0e + c_th1 * t_32c14b / d
-                        - (d * m * dth1 * z_dth1 * s_th1 + t_6211b2 + m * c_th1 * t_275619),
-                    grad[2] * j,
+                    x + m * s_th1 * t_275619
+                        - (d * m * dth1 * z_dth1 * c_th1 + s_th1 * t_154912 / d),
+                    y + c_th1 * t_154912 / d
+                        - (d * m * dth1 * z_dth1 * s_th1 + m * c_th1 * t_275619),
+                    s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
                 "reduced KKT",
@@ -1569,7 +1547,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 195 add, 409 mul, 28 div, 4 trig (796); 1 LU factorisation(s) and 4 solve(s), 170 flops.
+        /// Cost: 191 add, 406 mul, 28 div, 4 trig (789); 1 LU factorisation(s) and 4 solve(s), 170 flops.
         ///
         /// # Errors
         ///
@@ -1639,49 +1617,38 @@ pub mod ntrailer1 {
                 ]),
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [x - s_th1 * s_th1 / d, y + s_th1 * c_th1 / d, s_th0, 0.0],
-                "reduced KKT",
-            )?;
             let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_e54203 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_25cf9d = d * m * s_th1 * t_e54203;
-            let t_b4f68c = 2.0 * grad[0] * m;
-            let t_dc1100 = 2.0 * m * z_dx + d * m * z_dth1 * s_th1;
             let t_8c8411 = 2.0 * m * dx + d * m * dth1 * s_th1;
+            let t_dc1100 = 2.0 * m * z_dx + d * m * z_dth1 * s_th1;
             let t_6bccc3 = d * m * dx * c_th1 + d * m * dy * s_th1;
             let t_030424 = d * m * dth1 * dy * s_th1 + d * m * dth1 * dx * c_th1 + dth1 * t_6bccc3;
-            let t_cc0321 = grad[1] * d * m * c_th1;
-            let t_9b8e2f = grad[0] * d * m * s_th1;
-            let t_8a5c7e = t_6154fb * t_e54203 + t_9b8e2f - t_cc0321;
-            let t_59b8db = d * m * dx * s_th1 + dth1 * t_6154fb - d * m * dy * c_th1;
             let t_46c925 = d * m * z_dx * s_th1 + z_dth1 * t_6154fb - d * m * z_dy * c_th1;
-            let t_85421f = d_dth1 + t_6154fb * t_d216b2 / d
+            let t_59b8db = d * m * dx * s_th1 + dth1 * t_6154fb - d * m * dy * c_th1;
+            let t_c44ed6 = d_dth1 + t_6154fb * t_d216b2 / d
                 - (0.5
                     * (2.0 * d * m * dth1 * dx * c_th1 + 2.0 * d * m * dth1 * dy * s_th1
                         - t_030424)
-                    + (kp * t_8a5c7e + kd * t_59b8db + ki * t_46c925));
+                    + ki * t_46c925
+                    + kp * s_th1
+                    + kd * t_59b8db);
             let t_5fa696 = 2.0 * m * z_dy - d * m * z_dth1 * c_th1;
-            let t_431639 = d * m * c_th1 * t_e54203;
-            let t_d5a439 = 2.0 * grad[1] * m;
             let t_d62e64 = 2.0 * m * dy - d * m * dth1 * c_th1;
             let vdot = solve(
                 &rkkt_lu,
                 [
                     d_dx + m * s_th1 * t_d216b2
-                        - (kp * (t_25cf9d + t_b4f68c)
+                        - (kd * t_8c8411
                             + ki * t_dc1100
-                            + kd * t_8c8411
-                            + s_th1 * t_85421f / d
+                            + s_th1 * t_c44ed6 / d
+                            + kp * x
                             + d * m * (dth1 * dth1) * c_th1),
-                    d_dy + c_th1 * t_85421f / d
+                    d_dy + c_th1 * t_c44ed6 / d
                         - (ki * t_5fa696
-                            + kp * (t_d5a439 - t_431639)
-                            + kd * t_d62e64
                             + m * c_th1 * t_d216b2
-                            + d * m * (dth1 * dth1) * s_th1),
-                    d_dth0 - (grad[2] * kp * j + ki * j * z_dth0 + kd * j * dth0),
+                            + kd * t_d62e64
+                            + d * m * (dth1 * dth1) * s_th1
+                            + kp * y),
+                    d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
                 ],
                 "reduced KKT",
@@ -1692,21 +1659,25 @@ pub mod ntrailer1 {
             let t_388fd3 = d * m * dth1 * z_dy * s_th1;
             let t_b5bdcd = d * m * z_dx * c_th1 + d * m * z_dy * s_th1;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_8c1d6f = t_6154fb * t_e54203 + t_6154fb * t_275619 / d + t_9b8e2f
-                - (0.5
+            let t_154912 = t_6154fb * t_275619 / d + s_th1
+                - 0.5
                     * (t_ce060e + t_e9912b + t_fb455a + t_388fd3
-                        - (t_ce060e + dth1 * t_b5bdcd + t_e9912b))
-                    + t_cc0321);
+                        - (t_ce060e + dth1 * t_b5bdcd + t_e9912b));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    t_25cf9d + t_b4f68c + m * s_th1 * t_275619
-                        - (s_th1 * t_8c1d6f / d + d * m * dth1 * z_dth1 * c_th1),
-                    c_th1 * t_8c1d6f / d + t_d5a439
-                        - (d * m * dth1 * z_dth1 * s_th1 + t_431639 + m * c_th1 * t_275619),
-                    grad[2] * j,
+                    x + m * s_th1 * t_275619
+                        - (d * m * dth1 * z_dth1 * c_th1 + s_th1 * t_154912 / d),
+                    y + c_th1 * t_154912 / d
+                        - (d * m * dth1 * z_dth1 * s_th1 + m * c_th1 * t_275619),
+                    s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
+                "reduced KKT",
+            )?;
+            let grad = solve(
+                &rkkt_lu,
+                [x - s_th1 * s_th1 / d, y + s_th1 * c_th1 / d, s_th0, 0.0],
                 "reduced KKT",
             )?;
             let t_5728d4 = 2.0 * m * s_th1 * c_th1;
@@ -1737,18 +1708,22 @@ pub mod ntrailer1 {
                 "reduced KKT",
             )?;
 
+            let t_e54203 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
+            let t_25cf9d = d * m * s_th1 * t_e54203;
             let t_406f1d = -(grad[1] * s_th1 / d + grad[0] * c_th1 / d);
+            let t_431639 = d * m * c_th1 * t_e54203;
             let t_3ad216 = grad[0] * d * m * c_th1 + t_6154fb * t_406f1d + grad[1] * d * m * s_th1;
             let t_8cc99e = 2.0 * m - m * (s_th1 * s_th1);
+            let t_8a5c7e = t_6154fb * t_e54203 + grad[0] * d * m * s_th1 - grad[1] * d * m * c_th1;
             let t_9e102c = 2.0 * m - m * (c_th1 * c_th1);
             let w_dot = zdot[0]
                 * (0.5 * w_gamma * (2.0 * d * m * z_dth1 * s_th1 + 4.0 * m * z_dx)
                     + w_beta * t_8c8411
-                    + w_sigma * (t_25cf9d + t_b4f68c))
+                    + w_sigma * (t_25cf9d + 2.0 * grad[0] * m))
                 + kp * y * dy
                 + tangent[2] * (j * dth0 * w_alpha + j * w_sigma * z_dth0)
                 + vdot[0]
-                    * (w_alpha * (t_25cf9d + t_b4f68c)
+                    * (w_alpha * (t_25cf9d + 2.0 * grad[0] * m)
                         + 0.5 * (4.0 * m * dx + 2.0 * d * m * dth1 * s_th1)
                         + w_beta * t_dc1100)
                 + dth1
@@ -1786,10 +1761,10 @@ pub mod ntrailer1 {
                 + kp * dth0 * s_th0
                 + vdot[1]
                     * (0.5 * (4.0 * m * dy - 2.0 * d * m * dth1 * c_th1)
-                        + w_alpha * (t_d5a439 - t_431639)
+                        + w_alpha * (2.0 * grad[1] * m - t_431639)
                         + w_beta * t_5fa696)
                 + zdot[1]
-                    * (w_sigma * (t_d5a439 - t_431639)
+                    * (w_sigma * (2.0 * grad[1] * m - t_431639)
                         + 0.5 * w_gamma * (4.0 * m * z_dy - 2.0 * d * m * z_dth1 * c_th1)
                         + w_beta * t_d62e64)
                 + zdot[2] * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
@@ -1803,16 +1778,16 @@ pub mod ntrailer1 {
             let w = 0.5 * (dth1 * t_59b8db + dx * t_8c8411 + dy * t_d62e64 + j * (dth0 * dth0))
                 + w_sigma
                     * (z_dth1 * t_8a5c7e
-                        + z_dx * (t_25cf9d + t_b4f68c)
+                        + z_dx * (t_25cf9d + 2.0 * grad[0] * m)
                         + grad[2] * j * z_dth0
-                        + z_dy * (t_d5a439 - t_431639))
+                        + z_dy * (2.0 * grad[1] * m - t_431639))
                 + w_beta
                     * (z_dx * t_8c8411 + z_dth1 * t_59b8db + j * dth0 * z_dth0 + z_dy * t_d62e64)
                 + kp * (2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1))
                 + w_alpha
-                    * (dy * (t_d5a439 - t_431639)
+                    * (dy * (2.0 * grad[1] * m - t_431639)
                         + grad[2] * j * dth0
-                        + dx * (t_25cf9d + t_b4f68c)
+                        + dx * (t_25cf9d + 2.0 * grad[0] * m)
                         + dth1 * t_8a5c7e)
                 + 0.5
                     * w_gamma

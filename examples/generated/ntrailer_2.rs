@@ -2367,7 +2367,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `z_dot` (5-vector).
         ///
-        /// Cost: 104 add, 244 mul, 39 div, 6 trig (624); 1 LU factorisation(s) and 2 solve(s), 106 flops.
+        /// Cost: 87 add, 200 mul, 31 div, 6 trig (531); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -2443,17 +2443,12 @@ pub mod ntrailer2 {
                 ]),
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d),
-                    y + s_th1 * c_th1 / d - s_th2 * t_8a3e25 / d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-            let t_fc71e0 = -(grad[1] * t_8a3e25 / d + grad[0] * t_3e2f4a / d);
+            let t_861bae = m * (d * d) * s_th2 * c_th1;
+            let t_8b4157 = m * (d * d) * s_th1 * c_th2;
+            let t_4ff980 = z_dth2 * (t_8b4157 - t_861bae) + z_dth1 * (t_861bae - t_8b4157);
+            let t_062196 = 2.0 * d * m * dx * z_dth1 * c_th1;
+            let t_21dafb = 2.0 * d * m * dy * z_dth1 * s_th1;
+            let t_680e85 = dth2 * (t_8b4157 - t_861bae) + dth1 * (t_861bae - t_8b4157);
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
             let t_b6564d = d * s_th2 * c_th1;
@@ -2462,69 +2457,56 @@ pub mod ntrailer2 {
                 + dth2 * z_dy * s_th2
                 + dth2 * z_dx * c_th2)
                 / d;
-            let t_861bae = m * (d * d) * s_th2 * c_th1;
-            let t_8b4157 = m * (d * d) * s_th1 * c_th2;
-            let t_4ff980 = z_dth2 * (t_8b4157 - t_861bae) + z_dth1 * (t_861bae - t_8b4157);
-            let t_062196 = 2.0 * d * m * dx * z_dth1 * c_th1;
-            let t_21dafb = 2.0 * d * m * dy * z_dth1 * s_th1;
-            let t_680e85 = dth2 * (t_8b4157 - t_861bae) + dth1 * (t_861bae - t_8b4157);
-            let t_238296 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_7929ce =
-                t_238296 * t_5a72ba + 2.0 * grad[0] * d * m * s_th1 + t_247a15 * t_fc71e0
-                    - (2.0 * grad[1] * d * m * c_th1
-                        + 0.5
-                            * (dth2 * t_4ff980
-                                + t_062196
-                                + 2.0 * d * m * dth1 * z_dy * s_th1
-                                + 2.0 * d * m * dth1 * z_dx * c_th1
-                                + t_21dafb
-                                + z_dth2 * t_680e85
-                                - (dth1
-                                    * (2.0 * d * m * z_dy * s_th1
-                                        + 2.0 * d * m * z_dx * c_th1
-                                        + z_dth2 * (t_861bae - t_8b4157))
-                                    + t_062196
-                                    + dth2 * z_dth1 * (t_861bae - t_8b4157)
-                                    + t_21dafb))
-                        + (t_247a15 * (t_6727ba - t_201ec8) - t_5a72ba * t_275619 / d));
+            let t_45d511 = s_th1
+                - (0.5
+                    * (dth2 * t_4ff980
+                        + t_062196
+                        + 2.0 * d * m * dth1 * z_dy * s_th1
+                        + 2.0 * d * m * dth1 * z_dx * c_th1
+                        + t_21dafb
+                        + z_dth2 * t_680e85
+                        - (dth1
+                            * (2.0 * d * m * z_dy * s_th1
+                                + 2.0 * d * m * z_dx * c_th1
+                                + z_dth2 * (t_861bae - t_8b4157))
+                            + t_062196
+                            + dth2 * z_dth1 * (t_861bae - t_8b4157)
+                            + t_21dafb))
+                    + (t_247a15 * (t_6727ba - t_201ec8) - t_5a72ba * t_275619 / d));
             let t_5ff15d = d * m * dy * z_dth2 * s_th2;
             let t_983cf3 = d * m * dx * z_dth2 * c_th2;
-            let t_13b086 = grad[0] * d * m * s_th2 + t_6154fb * t_fc71e0 + t_238296 * t_247a15
-                - (grad[1] * d * m * c_th2
-                    + 0.5
-                        * (d * m * dth2 * z_dy * s_th2
-                            + d * m * dth2 * z_dx * c_th2
-                            + z_dth1 * t_680e85
-                            + t_5ff15d
+            let t_dc68aa = s_th2
+                - (0.5
+                    * (d * m * dth2 * z_dy * s_th2
+                        + d * m * dth2 * z_dx * c_th2
+                        + z_dth1 * t_680e85
+                        + t_5ff15d
+                        + t_983cf3
+                        + dth1 * t_4ff980
+                        - (t_5ff15d
                             + t_983cf3
-                            + dth1 * t_4ff980
-                            - (t_5ff15d
-                                + t_983cf3
-                                + dth2
-                                    * (d * m * z_dx * c_th2
-                                        + z_dth1 * (t_8b4157 - t_861bae)
-                                        + d * m * z_dy * s_th2)
-                                + dth1 * z_dth2 * (t_8b4157 - t_861bae)))
+                            + dth2
+                                * (d * m * z_dx * c_th2
+                                    + z_dth1 * (t_8b4157 - t_861bae)
+                                    + d * m * z_dy * s_th2)
+                            + dth1 * z_dth2 * (t_8b4157 - t_861bae)))
                     + (t_6154fb * (t_6727ba - t_201ec8) - t_247a15 * t_275619 / d));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    d * m * s_th2 * t_fc71e0 + 2.0 * d * m * s_th1 * t_238296 + 3.0 * grad[0] * m
-                        - (0.5
+                    x - (s_th1 * t_45d511 / d
+                        + t_3e2f4a * t_dc68aa / d
+                        + 0.5
                             * (4.0 * d * m * dth1 * z_dth1 * c_th1
                                 + 2.0 * d * m * dth2 * z_dth2 * c_th2)
-                            + (d * m * s_th2 * (t_6727ba - t_201ec8) - 2.0 * m * s_th1 * t_275619)
-                            + s_th1 * t_7929ce / d
-                            + t_13b086 * t_3e2f4a / d),
-                    3.0 * grad[1] * m + c_th1 * t_7929ce / d
-                        - (d * m * c_th2 * t_fc71e0
-                            + 0.5
-                                * (4.0 * d * m * dth1 * z_dth1 * s_th1
-                                    + 2.0 * d * m * dth2 * z_dth2 * s_th2)
+                        + (d * m * s_th2 * (t_6727ba - t_201ec8) - 2.0 * m * s_th1 * t_275619)),
+                    y + c_th1 * t_45d511 / d
+                        - (0.5
+                            * (4.0 * d * m * dth1 * z_dth1 * s_th1
+                                + 2.0 * d * m * dth2 * z_dth2 * s_th2)
                             + (2.0 * m * c_th1 * t_275619 - d * m * c_th2 * (t_6727ba - t_201ec8))
-                            + t_13b086 * t_8a3e25 / d
-                            + 2.0 * d * m * c_th1 * t_238296),
-                    grad[2] * j,
+                            + t_8a3e25 * t_dc68aa / d),
+                    s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
                 "reduced KKT",
@@ -2545,7 +2527,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (5-vector), `z_dot` (5-vector).
         ///
-        /// Cost: 188 add, 458 mul, 52 div, 6 trig (974); 1 LU factorisation(s) and 3 solve(s), 138 flops.
+        /// Cost: 167 add, 413 mul, 44 div, 6 trig (876); 1 LU factorisation(s) and 2 solve(s), 106 flops.
         ///
         /// # Errors
         ///
@@ -2630,31 +2612,35 @@ pub mod ntrailer2 {
                 ]),
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d),
-                    y + s_th1 * c_th1 / d - s_th2 * t_8a3e25 / d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-            let t_8b4157 = m * (d * d) * s_th1 * c_th2;
             let t_861bae = m * (d * d) * s_th2 * c_th1;
+            let t_8b4157 = m * (d * d) * s_th1 * c_th2;
             let t_680e85 = dth2 * (t_8b4157 - t_861bae) + dth1 * (t_861bae - t_8b4157);
-            let t_49a94b = 2.0 * grad[1] * d * m * c_th1;
-            let t_efb797 = -(grad[1] * t_8a3e25 / d + grad[0] * t_3e2f4a / d);
-            let t_ba580d = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_4ff9eb =
-                t_247a15 * t_efb797 + 2.0 * grad[0] * d * m * s_th1 + t_5a72ba * t_ba580d;
+            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
             let t_b6564d = d * s_th2 * c_th1;
             let t_0806e4 = d * s_th1 * c_th2;
             let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
             let t_f9b136 = (dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2) / d;
-            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
             let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
-            let t_cc1e39 = d_dth1
+            let t_da89c4 = d_dth2
+                - (kd
+                    * (dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb
+                        - d * m * dy * c_th2)
+                    + kp * s_th2
+                    + 0.5
+                        * (2.0 * dth1 * t_680e85
+                            + 2.0 * d * m * dth2 * dx * c_th2
+                            + 2.0 * d * m * dth2 * dy * s_th2
+                            - (dth2
+                                * (d * m * dy * s_th2
+                                    + dth1 * (t_8b4157 - t_861bae)
+                                    + d * m * dx * c_th2)
+                                + d * m * dth2 * dx * c_th2
+                                + d * m * dth2 * dy * s_th2
+                                + dth1 * dth2 * (t_8b4157 - t_861bae)))
+                    + ki * (z_dth1 * t_247a15 + z_dth2 * t_6154fb + d * m * z_dx * s_th2
+                        - d * m * z_dy * c_th2)
+                    + (t_6154fb * (t_a9e62d - t_f9b136) - t_247a15 * t_d216b2 / d));
+            let t_672ae9 = d_dth1
                 - (0.5
                     * (4.0 * d * m * dth1 * dy * s_th1
                         + 4.0 * d * m * dth1 * dx * c_th1
@@ -2666,132 +2652,98 @@ pub mod ntrailer2 {
                                     + 2.0 * d * m * dx * c_th1
                                     + 2.0 * d * m * dy * s_th1)
                             + dth1 * dth2 * (t_861bae - t_8b4157)))
-                    + (ki
-                        * (2.0 * d * m * z_dx * s_th1 + z_dth2 * t_247a15 + z_dth1 * t_5a72ba
-                            - 2.0 * d * m * z_dy * c_th1)
-                        + kd * (dth2 * t_247a15 + dth1 * t_5a72ba + 2.0 * d * m * dx * s_th1
-                            - 2.0 * d * m * dy * c_th1)
-                        + kp * (t_4ff9eb - t_49a94b))
-                    + (t_247a15 * (t_a9e62d - t_f9b136) - t_5a72ba * t_d216b2 / d));
-            let t_fde596 = grad[1] * d * m * c_th2;
-            let t_58b0de = t_247a15 * t_ba580d + t_6154fb * t_efb797 + grad[0] * d * m * s_th2;
-            let t_d73b3a = d_dth2
-                - (0.5
-                    * (2.0 * dth1 * t_680e85
-                        + 2.0 * d * m * dth2 * dx * c_th2
-                        + 2.0 * d * m * dth2 * dy * s_th2
-                        - (dth2
-                            * (d * m * dy * s_th2
-                                + dth1 * (t_8b4157 - t_861bae)
-                                + d * m * dx * c_th2)
-                            + d * m * dth2 * dx * c_th2
-                            + d * m * dth2 * dy * s_th2
-                            + dth1 * dth2 * (t_8b4157 - t_861bae)))
-                    + (kd
-                        * (dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb
-                            - d * m * dy * c_th2)
-                        + ki * (z_dth1 * t_247a15 + z_dth2 * t_6154fb + d * m * z_dx * s_th2
-                            - d * m * z_dy * c_th2)
-                        + kp * (t_58b0de - t_fde596))
-                    + (t_6154fb * (t_a9e62d - t_f9b136) - t_247a15 * t_d216b2 / d));
-            let t_689eff =
-                3.0 * grad[0] * m + 2.0 * d * m * s_th1 * t_ba580d + d * m * s_th2 * t_efb797;
-            let t_a82295 = d * m * c_th2 * t_efb797;
-            let t_9c6ad0 = 2.0 * d * m * c_th1 * t_ba580d;
-            let t_38233b = 3.0 * grad[1] * m;
+                    + ki * (2.0 * d * m * z_dx * s_th1 + z_dth2 * t_247a15 + z_dth1 * t_5a72ba
+                        - 2.0 * d * m * z_dy * c_th1)
+                    + (t_247a15 * (t_a9e62d - t_f9b136) - t_5a72ba * t_d216b2 / d)
+                    + kd * (dth2 * t_247a15 + dth1 * t_5a72ba + 2.0 * d * m * dx * s_th1
+                        - 2.0 * d * m * dy * c_th1)
+                    + kp * s_th1);
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx - (s_th1 * t_cc1e39 / d
+                    d_dx - (t_da89c4 * t_3e2f4a / d
+                        + ki * (d * m * z_dth2 * s_th2
+                            + 3.0 * m * z_dx
+                            + 2.0 * d * m * z_dth1 * s_th1)
                         + (d * m * s_th2 * (t_a9e62d - t_f9b136) - 2.0 * m * s_th1 * t_d216b2)
+                        + kd * (3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1)
                         + 0.5
                             * (4.0 * d * m * (dth1 * dth1) * c_th1
                                 + 2.0 * d * m * (dth2 * dth2) * c_th2)
-                        + t_d73b3a * t_3e2f4a / d
-                        + (kd
-                            * (3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1)
-                            + kp * t_689eff
-                            + ki * (d * m * z_dth2 * s_th2
-                                + 3.0 * m * z_dx
-                                + 2.0 * d * m * z_dth1 * s_th1))),
-                    d_dy + c_th1 * t_cc1e39 / d
-                        - (2.0 * m * c_th1 * t_d216b2 - d * m * c_th2 * (t_a9e62d - t_f9b136)
+                        + kp * x
+                        + s_th1 * t_672ae9 / d),
+                    d_dy + c_th1 * t_672ae9 / d
+                        - (kd
+                            * (3.0 * m * dy - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2))
+                            + (2.0 * m * c_th1 * t_d216b2 - d * m * c_th2 * (t_a9e62d - t_f9b136))
                             + 0.5
                                 * (4.0 * d * m * (dth1 * dth1) * s_th1
                                     + 2.0 * d * m * (dth2 * dth2) * s_th2)
-                            + (ki
-                                * (3.0 * m * z_dy
-                                    - (d * m * z_dth2 * c_th2 + 2.0 * d * m * z_dth1 * c_th1))
-                                + kp * (t_38233b - (t_a82295 + t_9c6ad0))
-                                + kd * (3.0 * m * dy
-                                    - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2)))
-                            + t_d73b3a * t_8a3e25 / d),
-                    d_dth0 - (ki * j * z_dth0 + grad[2] * kp * j + kd * j * dth0),
+                            + ki * (3.0 * m * z_dy
+                                - (d * m * z_dth2 * c_th2 + 2.0 * d * m * z_dth1 * c_th1))
+                            + t_da89c4 * t_8a3e25 / d
+                            + kp * y),
+                    d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
                 ],
                 "reduced KKT",
             )?;
+            let t_4ff980 = z_dth2 * (t_8b4157 - t_861bae) + z_dth1 * (t_861bae - t_8b4157);
+            let t_062196 = 2.0 * d * m * dx * z_dth1 * c_th1;
+            let t_21dafb = 2.0 * d * m * dy * z_dth1 * s_th1;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
             let t_201ec8 = (z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2) / d;
+            let t_45d511 = s_th1
+                - (0.5
+                    * (dth2 * t_4ff980
+                        + t_062196
+                        + 2.0 * d * m * dth1 * z_dy * s_th1
+                        + 2.0 * d * m * dth1 * z_dx * c_th1
+                        + t_21dafb
+                        + z_dth2 * t_680e85
+                        - (dth1
+                            * (2.0 * d * m * z_dy * s_th1
+                                + 2.0 * d * m * z_dx * c_th1
+                                + z_dth2 * (t_861bae - t_8b4157))
+                            + t_062196
+                            + dth2 * z_dth1 * (t_861bae - t_8b4157)
+                            + t_21dafb))
+                    + (t_247a15 * (t_6727ba - t_201ec8) - t_5a72ba * t_275619 / d));
             let t_5ff15d = d * m * dy * z_dth2 * s_th2;
             let t_983cf3 = d * m * dx * z_dth2 * c_th2;
-            let t_4ff980 = z_dth2 * (t_8b4157 - t_861bae) + z_dth1 * (t_861bae - t_8b4157);
-            let t_7714a8 = t_58b0de
-                - (t_fde596
-                    + 0.5
-                        * (d * m * dth2 * z_dy * s_th2
-                            + d * m * dth2 * z_dx * c_th2
-                            + z_dth1 * t_680e85
-                            + t_5ff15d
+            let t_dc68aa = s_th2
+                - (0.5
+                    * (d * m * dth2 * z_dy * s_th2
+                        + d * m * dth2 * z_dx * c_th2
+                        + z_dth1 * t_680e85
+                        + t_5ff15d
+                        + t_983cf3
+                        + dth1 * t_4ff980
+                        - (t_5ff15d
                             + t_983cf3
-                            + dth1 * t_4ff980
-                            - (t_5ff15d
-                                + t_983cf3
-                                + dth2
-                                    * (d * m * z_dx * c_th2
-                                        + z_dth1 * (t_8b4157 - t_861bae)
-                                        + d * m * z_dy * s_th2)
-                                + dth1 * z_dth2 * (t_8b4157 - t_861bae)))
+                            + dth2
+                                * (d * m * z_dx * c_th2
+                                    + z_dth1 * (t_8b4157 - t_861bae)
+                                    + d * m * z_dy * s_th2)
+                            + dth1 * z_dth2 * (t_8b4157 - t_861bae)))
                     + (t_6154fb * (t_6727ba - t_201ec8) - t_247a15 * t_275619 / d));
-            let t_062196 = 2.0 * d * m * dx * z_dth1 * c_th1;
-            let t_21dafb = 2.0 * d * m * dy * z_dth1 * s_th1;
-            let t_761681 = t_4ff9eb
-                - (t_49a94b
-                    + 0.5
-                        * (dth2 * t_4ff980
-                            + t_062196
-                            + 2.0 * d * m * dth1 * z_dy * s_th1
-                            + 2.0 * d * m * dth1 * z_dx * c_th1
-                            + t_21dafb
-                            + z_dth2 * t_680e85
-                            - (dth1
-                                * (2.0 * d * m * z_dy * s_th1
-                                    + 2.0 * d * m * z_dx * c_th1
-                                    + z_dth2 * (t_861bae - t_8b4157))
-                                + t_062196
-                                + dth2 * z_dth1 * (t_861bae - t_8b4157)
-                                + t_21dafb))
-                    + (t_247a15 * (t_6727ba - t_201ec8) - t_5a72ba * t_275619 / d));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    t_689eff
-                        - (0.5
+                    x - (s_th1 * t_45d511 / d
+                        + t_3e2f4a * t_dc68aa / d
+                        + 0.5
                             * (4.0 * d * m * dth1 * z_dth1 * c_th1
                                 + 2.0 * d * m * dth2 * z_dth2 * c_th2)
-                            + (d * m * s_th2 * (t_6727ba - t_201ec8) - 2.0 * m * s_th1 * t_275619)
-                            + t_7714a8 * t_3e2f4a / d
-                            + s_th1 * t_761681 / d),
-                    c_th1 * t_761681 / d + t_38233b
-                        - (t_a82295
-                            + 0.5
-                                * (4.0 * d * m * dth1 * z_dth1 * s_th1
-                                    + 2.0 * d * m * dth2 * z_dth2 * s_th2)
-                            + t_9c6ad0
+                        + (d * m * s_th2 * (t_6727ba - t_201ec8) - 2.0 * m * s_th1 * t_275619)),
+                    y + c_th1 * t_45d511 / d
+                        - (0.5
+                            * (4.0 * d * m * dth1 * z_dth1 * s_th1
+                                + 2.0 * d * m * dth2 * z_dth2 * s_th2)
                             + (2.0 * m * c_th1 * t_275619 - d * m * c_th2 * (t_6727ba - t_201ec8))
-                            + t_7714a8 * t_8a3e25 / d),
-                    grad[2] * j,
+                            + t_8a3e25 * t_dc68aa / d),
+                    s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
                 "reduced KKT",
@@ -3035,7 +2987,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 441 add, 876 mul, 110 div, 6 trig (1877); 1 LU factorisation(s) and 4 solve(s), 170 flops.
+        /// Cost: 437 add, 872 mul, 110 div, 6 trig (1869); 1 LU factorisation(s) and 4 solve(s), 170 flops.
         ///
         /// # Errors
         ///
@@ -3131,29 +3083,8 @@ pub mod ntrailer2 {
                 ]),
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d),
-                    y + s_th1 * c_th1 / d - s_th2 * t_8a3e25 / d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-            let t_97f2dd = 3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1;
-            let t_892ab3 = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
-            let t_7e56c6 = d * m * s_th2 * t_892ab3;
-            let t_e54203 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_ca63a0 = 2.0 * d * m * s_th1 * t_e54203;
-            let t_db2c15 = t_7e56c6 + 3.0 * grad[0] * m + t_ca63a0;
-            let t_4fddd8 = d * m * z_dth2 * s_th2 + 3.0 * m * z_dx + 2.0 * d * m * z_dth1 * s_th1;
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_f9b136 = (dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2) / d;
-            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
+            let t_0ab9b1 =
+                dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb - d * m * dy * c_th2;
             let t_861bae = m * (d * d) * s_th2 * c_th1;
             let t_8b4157 = m * (d * d) * s_th1 * c_th2;
             let t_680e85 = dth2 * (t_8b4157 - t_861bae) + dth1 * (t_861bae - t_8b4157);
@@ -3162,20 +3093,26 @@ pub mod ntrailer2 {
                 + d * m * dth2 * dx * c_th2
                 + d * m * dth2 * dy * s_th2
                 + dth1 * dth2 * (t_8b4157 - t_861bae);
-            let t_5926dc = grad[1] * d * m * c_th2;
-            let t_e39b62 = t_247a15 * t_e54203 + grad[0] * d * m * s_th2 + t_6154fb * t_892ab3;
-            let t_0ab9b1 =
-                dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb - d * m * dy * c_th2;
             let t_9996f1 =
                 z_dth1 * t_247a15 + z_dth2 * t_6154fb + d * m * z_dx * s_th2 - d * m * z_dy * c_th2;
-            let t_d35a67 = d_dth2
-                - (0.5
-                    * (2.0 * dth1 * t_680e85
-                        + 2.0 * d * m * dth2 * dx * c_th2
-                        + 2.0 * d * m * dth2 * dy * s_th2
-                        - t_09bebd)
-                    + (t_6154fb * (t_a9e62d - t_f9b136) - t_247a15 * t_d216b2 / d)
-                    + (kp * (t_e39b62 - t_5926dc) + kd * t_0ab9b1 + ki * t_9996f1));
+            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
+            let t_b6564d = d * s_th2 * c_th1;
+            let t_0806e4 = d * s_th1 * c_th2;
+            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
+            let t_f9b136 = (dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2) / d;
+            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
+            let t_da89c4 = d_dth2
+                - (kd * t_0ab9b1
+                    + kp * s_th2
+                    + 0.5
+                        * (2.0 * dth1 * t_680e85
+                            + 2.0 * d * m * dth2 * dx * c_th2
+                            + 2.0 * d * m * dth2 * dy * s_th2
+                            - t_09bebd)
+                    + ki * t_9996f1
+                    + (t_6154fb * (t_a9e62d - t_f9b136) - t_247a15 * t_d216b2 / d));
+            let t_4fddd8 = d * m * z_dth2 * s_th2 + 3.0 * m * z_dx + 2.0 * d * m * z_dth1 * s_th1;
+            let t_97f2dd = 3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1;
             let t_26916c =
                 dth2 * (t_861bae - t_8b4157) + 2.0 * d * m * dx * c_th1 + 2.0 * d * m * dy * s_th1;
             let t_81e720 = 2.0 * d * m * dth1 * dx * c_th1
@@ -3186,72 +3123,45 @@ pub mod ntrailer2 {
                 - 2.0 * d * m * z_dy * c_th1;
             let t_1dcf2b = dth2 * t_247a15 + dth1 * t_5a72ba + 2.0 * d * m * dx * s_th1
                 - 2.0 * d * m * dy * c_th1;
-            let t_a59c7a = 2.0 * grad[1] * d * m * c_th1;
-            let t_7f33ba =
-                t_247a15 * t_892ab3 + 2.0 * grad[0] * d * m * s_th1 + t_5a72ba * t_e54203;
-            let t_0d9f05 = d_dth1
+            let t_672ae9 = d_dth1
                 - (0.5
                     * (4.0 * d * m * dth1 * dy * s_th1
                         + 4.0 * d * m * dth1 * dx * c_th1
                         + 2.0 * dth2 * t_680e85
                         - t_81e720)
+                    + ki * t_644068
                     + (t_247a15 * (t_a9e62d - t_f9b136) - t_5a72ba * t_d216b2 / d)
-                    + (ki * t_644068 + kd * t_1dcf2b + kp * (t_7f33ba - t_a59c7a)));
-            let t_83ab77 = 2.0 * d * m * c_th1 * t_e54203;
-            let t_47b0e8 = d * m * c_th2 * t_892ab3;
-            let t_bcc7d2 = 3.0 * grad[1] * m;
-            let t_a1ef7e = 3.0 * m * z_dy - (d * m * z_dth2 * c_th2 + 2.0 * d * m * z_dth1 * c_th1);
+                    + kd * t_1dcf2b
+                    + kp * s_th1);
             let t_421c8c = 3.0 * m * dy - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2);
+            let t_a1ef7e = 3.0 * m * z_dy - (d * m * z_dth2 * c_th2 + 2.0 * d * m * z_dth1 * c_th1);
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx - (kd * t_97f2dd
-                        + kp * t_db2c15
+                    d_dx - (t_da89c4 * t_3e2f4a / d
                         + ki * t_4fddd8
                         + (d * m * s_th2 * (t_a9e62d - t_f9b136) - 2.0 * m * s_th1 * t_d216b2)
-                        + t_3e2f4a * t_d35a67 / d
+                        + kd * t_97f2dd
                         + 0.5
                             * (4.0 * d * m * (dth1 * dth1) * c_th1
                                 + 2.0 * d * m * (dth2 * dth2) * c_th2)
-                        + s_th1 * t_0d9f05 / d),
-                    d_dy + c_th1 * t_0d9f05 / d
-                        - (2.0 * m * c_th1 * t_d216b2 - d * m * c_th2 * (t_a9e62d - t_f9b136)
-                            + (kp * (t_bcc7d2 - (t_83ab77 + t_47b0e8))
-                                + ki * t_a1ef7e
-                                + kd * t_421c8c)
+                        + kp * x
+                        + s_th1 * t_672ae9 / d),
+                    d_dy + c_th1 * t_672ae9 / d
+                        - (kd * t_421c8c
+                            + (2.0 * m * c_th1 * t_d216b2 - d * m * c_th2 * (t_a9e62d - t_f9b136))
                             + 0.5
                                 * (4.0 * d * m * (dth1 * dth1) * s_th1
                                     + 2.0 * d * m * (dth2 * dth2) * s_th2)
-                            + t_8a3e25 * t_d35a67 / d),
-                    d_dth0 - (grad[2] * kp * j + ki * j * z_dth0 + kd * j * dth0),
+                            + ki * t_a1ef7e
+                            + t_da89c4 * t_8a3e25 / d
+                            + kp * y),
+                    d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
                 ],
                 "reduced KKT",
             )?;
-            let t_de7314 = d * m * dth2 * z_dy * s_th2;
-            let t_72a3e7 = d * m * dth2 * z_dx * c_th2;
-            let t_5ff15d = d * m * dy * z_dth2 * s_th2;
-            let t_983cf3 = d * m * dx * z_dth2 * c_th2;
-            let t_bedca8 =
-                d * m * z_dx * c_th2 + z_dth1 * (t_8b4157 - t_861bae) + d * m * z_dy * s_th2;
             let t_4ff980 = z_dth2 * (t_8b4157 - t_861bae) + z_dth1 * (t_861bae - t_8b4157);
-            let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_201ec8 = (z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2) / d;
-            let t_e3752d = t_e39b62
-                - (t_5926dc
-                    + 0.5
-                        * (t_de7314
-                            + t_72a3e7
-                            + z_dth1 * t_680e85
-                            + t_5ff15d
-                            + t_983cf3
-                            + dth1 * t_4ff980
-                            - (t_5ff15d
-                                + t_983cf3
-                                + dth2 * t_bedca8
-                                + dth1 * z_dth2 * (t_8b4157 - t_861bae)))
-                    + (t_6154fb * (t_6727ba - t_201ec8) - t_247a15 * t_275619 / d));
             let t_c25e3c = 2.0 * d * m * z_dy * s_th1
                 + 2.0 * d * m * z_dx * c_th1
                 + z_dth2 * (t_861bae - t_8b4157);
@@ -3259,7 +3169,10 @@ pub mod ntrailer2 {
             let t_21dafb = 2.0 * d * m * dy * z_dth1 * s_th1;
             let t_0f11eb = 2.0 * d * m * dth1 * z_dy * s_th1;
             let t_265c79 = 2.0 * d * m * dth1 * z_dx * c_th1;
-            let t_f28777 = t_7f33ba
+            let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
+            let t_6727ba = t_58fe85 * t_275619 / (d * d);
+            let t_201ec8 = (z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2) / d;
+            let t_45d511 = s_th1
                 - (0.5
                     * (dth2 * t_4ff980
                         + t_062196
@@ -3271,28 +3184,53 @@ pub mod ntrailer2 {
                             + t_062196
                             + dth2 * z_dth1 * (t_861bae - t_8b4157)
                             + t_21dafb))
-                    + (t_247a15 * (t_6727ba - t_201ec8) - t_5a72ba * t_275619 / d)
-                    + t_a59c7a);
+                    + (t_247a15 * (t_6727ba - t_201ec8) - t_5a72ba * t_275619 / d));
+            let t_de7314 = d * m * dth2 * z_dy * s_th2;
+            let t_72a3e7 = d * m * dth2 * z_dx * c_th2;
+            let t_5ff15d = d * m * dy * z_dth2 * s_th2;
+            let t_983cf3 = d * m * dx * z_dth2 * c_th2;
+            let t_bedca8 =
+                d * m * z_dx * c_th2 + z_dth1 * (t_8b4157 - t_861bae) + d * m * z_dy * s_th2;
+            let t_dc68aa = s_th2
+                - (0.5
+                    * (t_de7314
+                        + t_72a3e7
+                        + z_dth1 * t_680e85
+                        + t_5ff15d
+                        + t_983cf3
+                        + dth1 * t_4ff980
+                        - (t_5ff15d
+                            + t_983cf3
+                            + dth2 * t_bedca8
+                            + dth1 * z_dth2 * (t_8b4157 - t_861bae)))
+                    + (t_6154fb * (t_6727ba - t_201ec8) - t_247a15 * t_275619 / d));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    t_db2c15
-                        - (0.5
+                    x - (s_th1 * t_45d511 / d
+                        + t_3e2f4a * t_dc68aa / d
+                        + 0.5
                             * (4.0 * d * m * dth1 * z_dth1 * c_th1
                                 + 2.0 * d * m * dth2 * z_dth2 * c_th2)
-                            + t_e3752d * t_3e2f4a / d
-                            + (d * m * s_th2 * (t_6727ba - t_201ec8) - 2.0 * m * s_th1 * t_275619)
-                            + s_th1 * t_f28777 / d),
-                    c_th1 * t_f28777 / d + t_bcc7d2
+                        + (d * m * s_th2 * (t_6727ba - t_201ec8) - 2.0 * m * s_th1 * t_275619)),
+                    y + c_th1 * t_45d511 / d
                         - (0.5
                             * (4.0 * d * m * dth1 * z_dth1 * s_th1
                                 + 2.0 * d * m * dth2 * z_dth2 * s_th2)
-                            + t_83ab77
                             + (2.0 * m * c_th1 * t_275619 - d * m * c_th2 * (t_6727ba - t_201ec8))
-                            + t_47b0e8
-                            + t_e3752d * t_8a3e25 / d),
-                    grad[2] * j,
+                            + t_8a3e25 * t_dc68aa / d),
+                    s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
+                ],
+                "reduced KKT",
+            )?;
+            let grad = solve(
+                &rkkt_lu,
+                [
+                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d),
+                    y + s_th1 * c_th1 / d - s_th2 * t_8a3e25 / d,
+                    s_th0,
+                    0.0,
                 ],
                 "reduced KKT",
             )?;
@@ -3389,16 +3327,25 @@ pub mod ntrailer2 {
                 "reduced KKT",
             )?;
 
+            let t_e54203 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
+            let t_892ab3 = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
+            let t_93a901 = t_247a15 * t_e54203 + grad[0] * d * m * s_th2 + t_6154fb * t_892ab3
+                - grad[1] * d * m * c_th2;
+            let t_83ab77 = 2.0 * d * m * c_th1 * t_e54203;
+            let t_47b0e8 = d * m * c_th2 * t_892ab3;
+            let t_ec8e2a = 3.0 * grad[1] * m - (t_83ab77 + t_47b0e8);
             let t_863afe = -(grad[1] * t_de6264 / d + grad[0] * t_726ce7 / d);
             let t_5e723c = t_863afe * t_247a15 + t_892ab3 * (t_8b4157 - t_861bae);
             let t_f446ed = (t_8b4157 - t_861bae) * t_e54203
                 + t_6154fb * t_863afe
                 + grad[1] * d * m * s_th2
                 + grad[0] * d * m * c_th2;
+            let t_7e56c6 = d * m * s_th2 * t_892ab3;
             let t_991140 = -(grad[1] * t_a9930d / d + grad[0] * t_209d86 / d);
             let t_406f1d = -(grad[1] * s_th1 / d + grad[0] * c_th1 / d);
             let t_2d0111 =
                 (t_861bae - t_8b4157) * t_e54203 + t_6154fb * t_991140 + t_247a15 * t_406f1d;
+            let t_ca63a0 = 2.0 * d * m * s_th1 * t_e54203;
             let t_f2018f = t_ca63a0 - (2.0 * d * m * c_th1 * t_406f1d + d * m * c_th2 * t_991140);
             let t_7f2a54 = t_247a15 * t_991140
                 + t_5a72ba * t_406f1d
@@ -3406,9 +3353,13 @@ pub mod ntrailer2 {
                 + 2.0 * grad[1] * d * m * s_th1
                 + t_892ab3 * (t_861bae - t_8b4157);
             let t_3456d2 = 2.0 * d * m * s_th1 * t_406f1d + t_83ab77 + d * m * s_th2 * t_991140;
+            let t_db2c15 = t_7e56c6 + 3.0 * grad[0] * m + t_ca63a0;
+            let t_04d24c =
+                t_247a15 * t_892ab3 + 2.0 * grad[0] * d * m * s_th1 + t_5a72ba * t_e54203
+                    - 2.0 * grad[1] * d * m * c_th1;
             let t_8e7fc8 = 3.0 * m - (t_8201d2 + t_d331d2);
             let t_0e844a = 3.0 * m + t_7e3fb5 - t_e209da;
-            let w_dot = (w_alpha * (t_e39b62 - t_5926dc)
+            let w_dot = (w_alpha * t_93a901
                 + 0.5
                     * (2.0 * dth2 * t_6154fb + 2.0 * d * m * dx * s_th2 + 2.0 * dth1 * t_247a15
                         - 2.0 * d * m * dy * c_th2)
@@ -3416,7 +3367,7 @@ pub mod ntrailer2 {
                 * (t_a9e62d - (t_f9b136 + vdot[0] * t_3e2f4a / d + vdot[1] * t_8a3e25 / d))
                 + kp * y * dy
                 + vdot[1]
-                    * (w_alpha * (t_bcc7d2 - (t_83ab77 + t_47b0e8))
+                    * (w_alpha * t_ec8e2a
                         + w_beta * t_a1ef7e
                         + 0.5
                             * (6.0 * m * dy
@@ -3473,7 +3424,7 @@ pub mod ntrailer2 {
                         + 2.0 * d * m * z_dx * s_th2
                         + 2.0 * z_dth2 * t_6154fb
                         - 2.0 * d * m * z_dy * c_th2)
-                    + w_sigma * (t_e39b62 - t_5926dc)
+                    + w_sigma * t_93a901
                     + w_beta * t_0ab9b1)
                     * (t_6727ba - (zdot[1] * t_8a3e25 / d + t_201ec8 + zdot[0] * t_3e2f4a / d))
                 + vdot[2] * (j * dth0 + grad[2] * j * w_alpha + j * w_beta * z_dth0)
@@ -3490,7 +3441,7 @@ pub mod ntrailer2 {
                                 + 2.0 * dth2 * t_247a15
                                 + 4.0 * d * m * dx * s_th1
                                 - 4.0 * d * m * dy * c_th1)
-                        + w_alpha * (t_7f33ba - t_a59c7a))
+                        + w_alpha * t_04d24c)
                 + zdot[2] * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
                 + zdot[1]
                     * (w_beta * t_421c8c
@@ -3498,10 +3449,10 @@ pub mod ntrailer2 {
                             * w_gamma
                             * (6.0 * m * z_dy
                                 - (2.0 * d * m * z_dth2 * c_th2 + 4.0 * d * m * z_dth1 * c_th1))
-                        + w_sigma * (t_bcc7d2 - (t_83ab77 + t_47b0e8)))
+                        + w_sigma * t_ec8e2a)
                 + kp * x * dx
                 + (w_beta * t_1dcf2b
-                    + w_sigma * (t_7f33ba - t_a59c7a)
+                    + w_sigma * t_04d24c
                     + 0.5
                         * w_gamma
                         * (2.0 * z_dth2 * t_247a15
@@ -3547,10 +3498,10 @@ pub mod ntrailer2 {
                     + z_dy * t_421c8c)
                 + w_sigma
                     * (z_dx * t_db2c15
-                        + z_dth1 * (t_7f33ba - t_a59c7a)
-                        + z_dy * (t_bcc7d2 - (t_83ab77 + t_47b0e8))
+                        + z_dth1 * t_04d24c
+                        + z_dy * t_ec8e2a
                         + grad[2] * j * z_dth0
-                        + z_dth2 * (t_e39b62 - t_5926dc))
+                        + z_dth2 * t_93a901)
                 + 0.5
                     * w_gamma
                     * (z_dth2 * t_9996f1
@@ -3560,10 +3511,10 @@ pub mod ntrailer2 {
                         + z_dy * t_a1ef7e)
                 + kp * (3.0 + 0.5 * (x * x + y * y) - (c_th2 + c_th0 + c_th1))
                 + w_alpha
-                    * (dy * (t_bcc7d2 - (t_83ab77 + t_47b0e8))
+                    * (dy * t_ec8e2a
                         + grad[2] * j * dth0
-                        + dth1 * (t_7f33ba - t_a59c7a)
-                        + dth2 * (t_e39b62 - t_5926dc)
+                        + dth1 * t_04d24c
+                        + dth2 * t_93a901
                         + dx * t_db2c15)
                 + 0.5
                     * (dth2 * t_0ab9b1

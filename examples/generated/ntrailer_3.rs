@@ -4676,7 +4676,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `z_dot` (6-vector).
         ///
-        /// Cost: 201 add, 449 mul, 71 div, 8 trig (1094); 1 LU factorisation(s) and 2 solve(s), 106 flops.
+        /// Cost: 172 add, 380 mul, 59 div, 8 trig (948); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -4784,17 +4784,16 @@ pub mod ntrailer3 {
                 ]),
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-            let t_238296 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
+            let t_029d97 = m * (d * d) * s_th2 * c_th3;
+            let t_a9aadf = m * (d * d) * s_th3 * c_th2;
+            let t_58bffc = m * (d * d) * c_th3 * s_th1;
+            let t_1f9eb7 = m * (d * d) * s_th3 * c_th1;
+            let t_6b6344 = d * m * dx * z_dth3 * c_th3;
+            let t_759589 = d * m * dy * z_dth3 * s_th3;
+            let t_07c679 = dth3 * (t_58bffc - t_1f9eb7) + dth1 * (t_1f9eb7 - t_58bffc);
+            let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
+            let t_5df7c8 = z_dth3 * (t_029d97 - t_a9aadf) + z_dth2 * (t_a9aadf - t_029d97);
+            let t_db5e4e = z_dth1 * (t_1f9eb7 - t_58bffc) + z_dth3 * (t_58bffc - t_1f9eb7);
             let t_818504 = d * s_th3 * c_th2;
             let t_c58a11 = d * s_th2 * c_th3;
             let t_606f6c = d * c_th3 * s_th1;
@@ -4813,25 +4812,59 @@ pub mod ntrailer3 {
             let t_6e5d7a = (t_4769e0 / d - t_640e53 * t_58fe85 / (d * d)) * t_275619 / d
                 + t_b5e8f6 * t_640e53 / (d * d);
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_05f1b3 = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
-            let t_fc71e0 = -(grad[1] * t_8a3e25 / d + grad[0] * t_3e2f4a / d);
-            let t_58bffc = m * (d * d) * c_th3 * s_th1;
-            let t_1f9eb7 = m * (d * d) * s_th3 * c_th1;
-            let t_07c679 = dth3 * (t_58bffc - t_1f9eb7) + dth1 * (t_1f9eb7 - t_58bffc);
-            let t_5ae466 = 3.0 * d * m * dy * z_dth1 * s_th1;
-            let t_24fb88 = 2.0 * m * (d * d) * s_th2 * c_th1;
+            let t_d31b32 = s_th3
+                - (0.5
+                    * (d * m * dth3 * z_dy * s_th3
+                        + z_dth1 * t_07c679
+                        + z_dth2 * t_7e4733
+                        + t_6b6344
+                        + t_759589
+                        + dth2 * t_5df7c8
+                        + dth1 * t_db5e4e
+                        + d * m * dth3 * z_dx * c_th3
+                        - (dth2 * z_dth3 * (t_029d97 - t_a9aadf)
+                            + dth3
+                                * (d * m * z_dy * s_th3
+                                    + z_dth1 * (t_58bffc - t_1f9eb7)
+                                    + z_dth2 * (t_029d97 - t_a9aadf)
+                                    + d * m * z_dx * c_th3)
+                            + t_6b6344
+                            + t_759589
+                            + dth1 * z_dth3 * (t_58bffc - t_1f9eb7)))
+                    + ((t_6e5d7a - t_070ed2) * t_6154fb + (t_6727ba - t_b5e8f6 / d) * t_26c4c3
+                        - t_4429ad * t_275619 / d));
             let t_0cda1d = 2.0 * m * (d * d) * s_th1 * c_th2;
-            let t_d99cc2 = dth2 * (t_0cda1d - t_24fb88) + dth1 * (t_24fb88 - t_0cda1d);
-            let t_dfe2f3 = 3.0 * d * m * dx * z_dth1 * c_th1;
+            let t_24fb88 = 2.0 * m * (d * d) * s_th2 * c_th1;
             let t_9eee69 = z_dth1 * (t_24fb88 - t_0cda1d) + z_dth2 * (t_0cda1d - t_24fb88);
-            let t_db5e4e = z_dth1 * (t_1f9eb7 - t_58bffc) + z_dth3 * (t_58bffc - t_1f9eb7);
-            let t_c6218e = t_238296 * t_7dea4c
-                + 3.0 * grad[0] * d * m * s_th1
-                + t_4429ad * t_05f1b3
-                + t_fc71e0 * t_4fe439
-                - (3.0 * grad[1] * d * m * c_th1
-                    + ((t_6e5d7a - t_070ed2) * t_4429ad + (t_6727ba - t_b5e8f6 / d) * t_4fe439
-                        - t_7dea4c * t_275619 / d)
+            let t_d99cc2 = dth2 * (t_0cda1d - t_24fb88) + dth1 * (t_24fb88 - t_0cda1d);
+            let t_9ab107 = 2.0 * d * m * dx * z_dth2 * c_th2;
+            let t_295445 = 2.0 * d * m * dy * z_dth2 * s_th2;
+            let t_452c0f = s_th2
+                - (0.5
+                    * (dth1 * t_9eee69
+                        + z_dth1 * t_d99cc2
+                        + z_dth3 * t_7e4733
+                        + t_9ab107
+                        + 2.0 * d * m * dth2 * z_dy * s_th2
+                        + 2.0 * d * m * dth2 * z_dx * c_th2
+                        + t_295445
+                        + dth3 * t_5df7c8
+                        - (dth1 * z_dth2 * (t_0cda1d - t_24fb88)
+                            + dth2
+                                * (2.0 * d * m * z_dy * s_th2
+                                    + z_dth1 * (t_0cda1d - t_24fb88)
+                                    + z_dth3 * (t_a9aadf - t_029d97)
+                                    + 2.0 * d * m * z_dx * c_th2)
+                            + t_9ab107
+                            + t_295445
+                            + dth3 * z_dth2 * (t_a9aadf - t_029d97)))
+                    + (t_5a72ba * (t_6727ba - t_b5e8f6 / d) + (t_6e5d7a - t_070ed2) * t_26c4c3
+                        - t_4fe439 * t_275619 / d));
+            let t_5ae466 = 3.0 * d * m * dy * z_dth1 * s_th1;
+            let t_dfe2f3 = 3.0 * d * m * dx * z_dth1 * c_th1;
+            let t_e63ac8 = s_th1
+                - ((t_6e5d7a - t_070ed2) * t_4429ad + (t_6727ba - t_b5e8f6 / d) * t_4fe439
+                    - t_7dea4c * t_275619 / d
                     + 0.5
                         * (z_dth3 * t_07c679
                             + t_5ae466
@@ -4850,95 +4883,30 @@ pub mod ntrailer3 {
                                         + z_dth2 * (t_24fb88 - t_0cda1d)
                                         + 3.0 * d * m * z_dy * s_th1
                                         + z_dth3 * (t_1f9eb7 - t_58bffc)))));
-            let t_a9aadf = m * (d * d) * s_th3 * c_th2;
-            let t_029d97 = m * (d * d) * s_th2 * c_th3;
-            let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
-            let t_9ab107 = 2.0 * d * m * dx * z_dth2 * c_th2;
-            let t_295445 = 2.0 * d * m * dy * z_dth2 * s_th2;
-            let t_5df7c8 = z_dth3 * (t_029d97 - t_a9aadf) + z_dth2 * (t_a9aadf - t_029d97);
-            let t_f17d4a = t_05f1b3 * t_26c4c3
-                + 2.0 * grad[0] * d * m * s_th2
-                + t_238296 * t_4fe439
-                + t_5a72ba * t_fc71e0
-                - (2.0 * grad[1] * d * m * c_th2
-                    + 0.5
-                        * (dth1 * t_9eee69
-                            + z_dth1 * t_d99cc2
-                            + z_dth3 * t_7e4733
-                            + t_9ab107
-                            + 2.0 * d * m * dth2 * z_dy * s_th2
-                            + 2.0 * d * m * dth2 * z_dx * c_th2
-                            + t_295445
-                            + dth3 * t_5df7c8
-                            - (dth1 * z_dth2 * (t_0cda1d - t_24fb88)
-                                + dth2
-                                    * (2.0 * d * m * z_dy * s_th2
-                                        + z_dth1 * (t_0cda1d - t_24fb88)
-                                        + z_dth3 * (t_a9aadf - t_029d97)
-                                        + 2.0 * d * m * z_dx * c_th2)
-                                + t_9ab107
-                                + t_295445
-                                + dth3 * z_dth2 * (t_a9aadf - t_029d97)))
-                    + (t_5a72ba * (t_6727ba - t_b5e8f6 / d) + (t_6e5d7a - t_070ed2) * t_26c4c3
-                        - t_4fe439 * t_275619 / d));
-            let t_6b6344 = d * m * dx * z_dth3 * c_th3;
-            let t_759589 = d * m * dy * z_dth3 * s_th3;
-            let t_c904ae = grad[0] * d * m * s_th3
-                + t_26c4c3 * t_fc71e0
-                + t_238296 * t_4429ad
-                + t_6154fb * t_05f1b3
-                - (grad[1] * d * m * c_th3
-                    + 0.5
-                        * (d * m * dth3 * z_dy * s_th3
-                            + z_dth1 * t_07c679
-                            + z_dth2 * t_7e4733
-                            + t_6b6344
-                            + t_759589
-                            + dth2 * t_5df7c8
-                            + dth1 * t_db5e4e
-                            + d * m * dth3 * z_dx * c_th3
-                            - (dth2 * z_dth3 * (t_029d97 - t_a9aadf)
-                                + dth3
-                                    * (d * m * z_dy * s_th3
-                                        + z_dth1 * (t_58bffc - t_1f9eb7)
-                                        + z_dth2 * (t_029d97 - t_a9aadf)
-                                        + d * m * z_dx * c_th3)
-                                + t_6b6344
-                                + t_759589
-                                + dth1 * z_dth3 * (t_58bffc - t_1f9eb7)))
-                    + ((t_6e5d7a - t_070ed2) * t_6154fb + (t_6727ba - t_b5e8f6 / d) * t_26c4c3
-                        - t_4429ad * t_275619 / d));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    2.0 * d * m * s_th2 * t_fc71e0
-                        + 3.0 * d * m * s_th1 * t_238296
-                        + d * m * s_th3 * t_05f1b3
-                        + 4.0 * grad[0] * m
-                        - (s_th1 * t_c6218e / d
-                            + t_3e2f4a * t_f17d4a / d
-                            + 0.5
-                                * (4.0 * d * m * dth2 * z_dth2 * c_th2
-                                    + 6.0 * d * m * dth1 * z_dth1 * c_th1
-                                    + 2.0 * d * m * dth3 * z_dth3 * c_th3)
-                            + t_c904ae * t_34285d / d
-                            + (2.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
-                                + d * m * s_th3 * (t_6e5d7a - t_070ed2)
-                                - 3.0 * m * s_th1 * t_275619)),
-                    c_th1 * t_c6218e / d + 4.0 * grad[1] * m
+                    x - (0.5
+                        * (4.0 * d * m * dth2 * z_dth2 * c_th2
+                            + 6.0 * d * m * dth1 * z_dth1 * c_th1
+                            + 2.0 * d * m * dth3 * z_dth3 * c_th3)
+                        + t_34285d * t_d31b32 / d
+                        + t_3e2f4a * t_452c0f / d
+                        + s_th1 * t_e63ac8 / d
+                        + (2.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
+                            + d * m * s_th3 * (t_6e5d7a - t_070ed2)
+                            - 3.0 * m * s_th1 * t_275619)),
+                    y + c_th1 * t_e63ac8 / d
                         - (0.5
                             * (6.0 * d * m * dth1 * z_dth1 * s_th1
                                 + 2.0 * d * m * dth3 * z_dth3 * s_th3
                                 + 4.0 * d * m * dth2 * z_dth2 * s_th2)
-                            + d * m * c_th3 * t_05f1b3
-                            + 2.0 * d * m * c_th2 * t_fc71e0
-                            + t_c904ae * t_05b94c / d
+                            + t_8a3e25 * t_452c0f / d
+                            + t_d31b32 * t_05b94c / d
                             + (3.0 * m * c_th1 * t_275619
                                 - (d * m * c_th3 * (t_6e5d7a - t_070ed2)
-                                    + 2.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)))
-                            + t_f17d4a * t_8a3e25 / d
-                            + 3.0 * d * m * c_th1 * t_238296),
-                    grad[2] * j,
+                                    + 2.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)))),
+                    s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
                 "reduced KKT",
@@ -4960,7 +4928,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (6-vector), `z_dot` (6-vector).
         ///
-        /// Cost: 343 add, 792 mul, 92 div, 8 trig (1663); 1 LU factorisation(s) and 3 solve(s), 138 flops.
+        /// Cost: 308 add, 722 mul, 80 div, 8 trig (1510); 1 LU factorisation(s) and 2 solve(s), 106 flops.
         ///
         /// # Errors
         ///
@@ -5078,36 +5046,12 @@ pub mod ntrailer3 {
                 ]),
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-            let t_58bffc = m * (d * d) * c_th3 * s_th1;
-            let t_1f9eb7 = m * (d * d) * s_th3 * c_th1;
-            let t_07c679 = dth3 * (t_58bffc - t_1f9eb7) + dth1 * (t_1f9eb7 - t_58bffc);
-            let t_0cda1d = 2.0 * m * (d * d) * s_th1 * c_th2;
             let t_24fb88 = 2.0 * m * (d * d) * s_th2 * c_th1;
+            let t_0cda1d = 2.0 * m * (d * d) * s_th1 * c_th2;
             let t_d99cc2 = dth2 * (t_0cda1d - t_24fb88) + dth1 * (t_24fb88 - t_0cda1d);
-            let t_ba580d = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_efb797 = -(grad[1] * t_8a3e25 / d + grad[0] * t_3e2f4a / d);
-            let t_fd3089 = 3.0 * grad[1] * d * m * c_th1;
-            let t_2c3169 = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
-            let t_8e0111 = t_ba580d * t_7dea4c
-                + t_efb797 * t_4fe439
-                + t_4429ad * t_2c3169
-                + 3.0 * grad[0] * d * m * s_th1;
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
-            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
+            let t_a9aadf = m * (d * d) * s_th3 * c_th2;
+            let t_029d97 = m * (d * d) * s_th2 * c_th3;
+            let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
             let t_818504 = d * s_th3 * c_th2;
             let t_c58a11 = d * s_th2 * c_th3;
             let t_2e4019 = dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11);
@@ -5116,79 +5060,15 @@ pub mod ntrailer3 {
             let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
             let t_11d724 =
                 (dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f) / d;
+            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
             let t_74aec1 = t_4769e0 / d - t_640e53 * t_58fe85 / (d * d);
+            let t_b6564d = d * s_th2 * c_th1;
+            let t_0806e4 = d * s_th1 * c_th2;
+            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
+            let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
             let t_82ac3a = t_d216b2 * t_74aec1 / d + t_f9db98 * t_640e53 / (d * d);
-            let t_7ea039 = d_dth1
-                - (0.5
-                    * (6.0 * d * m * dth1 * dy * s_th1
-                        + 2.0 * dth3 * t_07c679
-                        + 2.0 * dth2 * t_d99cc2
-                        + 6.0 * d * m * dth1 * dx * c_th1
-                        - (3.0 * d * m * dth1 * dy * s_th1
-                            + dth1 * dth3 * (t_1f9eb7 - t_58bffc)
-                            + dth1
-                                * (3.0 * d * m * dy * s_th1
-                                    + dth3 * (t_1f9eb7 - t_58bffc)
-                                    + dth2 * (t_24fb88 - t_0cda1d)
-                                    + 3.0 * d * m * dx * c_th1)
-                            + 3.0 * d * m * dth1 * dx * c_th1
-                            + dth1 * dth2 * (t_24fb88 - t_0cda1d)))
-                    + (kp * (t_8e0111 - t_fd3089)
-                        + kd * (dth2 * t_4fe439
-                            + 3.0 * d * m * dx * s_th1
-                            + dth1 * t_7dea4c
-                            + dth3 * t_4429ad
-                            - 3.0 * d * m * dy * c_th1)
-                        + ki * (z_dth3 * t_4429ad
-                            + 3.0 * d * m * z_dx * s_th1
-                            + z_dth1 * t_7dea4c
-                            + z_dth2 * t_4fe439
-                            - 3.0 * d * m * z_dy * c_th1))
-                    + ((t_a9e62d - t_f9db98 / d) * t_4fe439 + (t_82ac3a - t_11d724) * t_4429ad
-                        - t_d216b2 * t_7dea4c / d));
-            let t_18a7b2 = grad[1] * d * m * c_th3;
-            let t_68f130 = t_6154fb * t_2c3169
-                + t_4429ad * t_ba580d
-                + grad[0] * d * m * s_th3
-                + t_efb797 * t_26c4c3;
-            let t_a9aadf = m * (d * d) * s_th3 * c_th2;
-            let t_029d97 = m * (d * d) * s_th2 * c_th3;
-            let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
-            let t_8d138e = d_dth3
-                - ((t_82ac3a - t_11d724) * t_6154fb + (t_a9e62d - t_f9db98 / d) * t_26c4c3
-                    - t_4429ad * t_d216b2 / d
-                    + (kd
-                        * (dth1 * t_4429ad
-                            + d * m * dx * s_th3
-                            + dth2 * t_26c4c3
-                            + dth3 * t_6154fb
-                            - d * m * dy * c_th3)
-                        + ki * (d * m * z_dx * s_th3
-                            + z_dth1 * t_4429ad
-                            + z_dth2 * t_26c4c3
-                            + z_dth3 * t_6154fb
-                            - d * m * z_dy * c_th3)
-                        + kp * (t_68f130 - t_18a7b2))
-                    + 0.5
-                        * (2.0 * dth2 * t_7e4733
-                            + 2.0 * dth1 * t_07c679
-                            + 2.0 * d * m * dth3 * dy * s_th3
-                            + 2.0 * d * m * dth3 * dx * c_th3
-                            - (dth1 * dth3 * (t_58bffc - t_1f9eb7)
-                                + dth3
-                                    * (d * m * dx * c_th3
-                                        + dth2 * (t_029d97 - t_a9aadf)
-                                        + dth1 * (t_58bffc - t_1f9eb7)
-                                        + d * m * dy * s_th3)
-                                + d * m * dth3 * dx * c_th3
-                                + dth2 * dth3 * (t_029d97 - t_a9aadf)
-                                + d * m * dth3 * dy * s_th3)));
-            let t_e33d05 = 2.0 * grad[1] * d * m * c_th2;
-            let t_5982b0 = t_ba580d * t_4fe439
-                + t_26c4c3 * t_2c3169
-                + t_5a72ba * t_efb797
-                + 2.0 * grad[0] * d * m * s_th2;
-            let t_58d00f = d_dth2
+            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
+            let t_cdd2ba = d_dth2
                 - (0.5
                     * (2.0 * dth1 * t_d99cc2
                         + 2.0 * dth3 * t_7e4733
@@ -5205,51 +5085,105 @@ pub mod ntrailer3 {
                             + dth2 * dth3 * (t_a9aadf - t_029d97)))
                     + ((t_82ac3a - t_11d724) * t_26c4c3 + t_5a72ba * (t_a9e62d - t_f9db98 / d)
                         - t_d216b2 * t_4fe439 / d)
-                    + (kp * (t_5982b0 - t_e33d05)
-                        + ki * (z_dth1 * t_4fe439
-                            + z_dth3 * t_26c4c3
-                            + z_dth2 * t_5a72ba
-                            + 2.0 * d * m * z_dx * s_th2
-                            - 2.0 * d * m * z_dy * c_th2)
-                        + kd * (dth1 * t_4fe439
-                            + dth2 * t_5a72ba
-                            + dth3 * t_26c4c3
-                            + 2.0 * d * m * dx * s_th2
-                            - 2.0 * d * m * dy * c_th2)));
-            let t_98230c = d * m * s_th3 * t_2c3169
-                + 4.0 * grad[0] * m
-                + 2.0 * d * m * s_th2 * t_efb797
-                + 3.0 * d * m * s_th1 * t_ba580d;
-            let t_78689d = 3.0 * d * m * c_th1 * t_ba580d;
-            let t_450088 = 2.0 * d * m * c_th2 * t_efb797;
-            let t_0b1777 = d * m * c_th3 * t_2c3169;
-            let t_507b9e = 4.0 * grad[1] * m;
+                    + kp * s_th2
+                    + ki * (z_dth1 * t_4fe439
+                        + z_dth3 * t_26c4c3
+                        + z_dth2 * t_5a72ba
+                        + 2.0 * d * m * z_dx * s_th2
+                        - 2.0 * d * m * z_dy * c_th2)
+                    + kd * (dth1 * t_4fe439
+                        + dth2 * t_5a72ba
+                        + dth3 * t_26c4c3
+                        + 2.0 * d * m * dx * s_th2
+                        - 2.0 * d * m * dy * c_th2));
+            let t_58bffc = m * (d * d) * c_th3 * s_th1;
+            let t_1f9eb7 = m * (d * d) * s_th3 * c_th1;
+            let t_07c679 = dth3 * (t_58bffc - t_1f9eb7) + dth1 * (t_1f9eb7 - t_58bffc);
+            let t_ba5a92 = d_dth3
+                - (kd
+                    * (dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3 + dth3 * t_6154fb
+                        - d * m * dy * c_th3)
+                    + ((t_82ac3a - t_11d724) * t_6154fb + (t_a9e62d - t_f9db98 / d) * t_26c4c3
+                        - t_4429ad * t_d216b2 / d)
+                    + kp * s_th3
+                    + 0.5
+                        * (2.0 * dth2 * t_7e4733
+                            + 2.0 * dth1 * t_07c679
+                            + 2.0 * d * m * dth3 * dy * s_th3
+                            + 2.0 * d * m * dth3 * dx * c_th3
+                            - (dth1 * dth3 * (t_58bffc - t_1f9eb7)
+                                + dth3
+                                    * (d * m * dx * c_th3
+                                        + dth2 * (t_029d97 - t_a9aadf)
+                                        + dth1 * (t_58bffc - t_1f9eb7)
+                                        + d * m * dy * s_th3)
+                                + d * m * dth3 * dx * c_th3
+                                + dth2 * dth3 * (t_029d97 - t_a9aadf)
+                                + d * m * dth3 * dy * s_th3))
+                    + ki * (d * m * z_dx * s_th3
+                        + z_dth1 * t_4429ad
+                        + z_dth2 * t_26c4c3
+                        + z_dth3 * t_6154fb
+                        - d * m * z_dy * c_th3));
+            let t_087564 = d_dth1
+                - (ki
+                    * (z_dth3 * t_4429ad
+                        + 3.0 * d * m * z_dx * s_th1
+                        + z_dth1 * t_7dea4c
+                        + z_dth2 * t_4fe439
+                        - 3.0 * d * m * z_dy * c_th1)
+                    + 0.5
+                        * (6.0 * d * m * dth1 * dy * s_th1
+                            + 2.0 * dth3 * t_07c679
+                            + 2.0 * dth2 * t_d99cc2
+                            + 6.0 * d * m * dth1 * dx * c_th1
+                            - (3.0 * d * m * dth1 * dy * s_th1
+                                + dth1 * dth3 * (t_1f9eb7 - t_58bffc)
+                                + dth1
+                                    * (3.0 * d * m * dy * s_th1
+                                        + dth3 * (t_1f9eb7 - t_58bffc)
+                                        + dth2 * (t_24fb88 - t_0cda1d)
+                                        + 3.0 * d * m * dx * c_th1)
+                                + 3.0 * d * m * dth1 * dx * c_th1
+                                + dth1 * dth2 * (t_24fb88 - t_0cda1d)))
+                    + kd * (dth2 * t_4fe439
+                        + 3.0 * d * m * dx * s_th1
+                        + dth1 * t_7dea4c
+                        + dth3 * t_4429ad
+                        - 3.0 * d * m * dy * c_th1)
+                    + kp * s_th1
+                    + ((t_a9e62d - t_f9db98 / d) * t_4fe439 + (t_82ac3a - t_11d724) * t_4429ad
+                        - t_d216b2 * t_7dea4c / d));
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx - (s_th1 * t_7ea039 / d
-                        + t_8d138e * t_34285d / d
-                        + t_58d00f * t_3e2f4a / d
+                    d_dx - (ki
+                        * (2.0 * d * m * z_dth2 * s_th2
+                            + 3.0 * d * m * z_dth1 * s_th1
+                            + d * m * z_dth3 * s_th3
+                            + 4.0 * m * z_dx)
+                        + t_cdd2ba * t_3e2f4a / d
                         + (2.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 / d)
                             + d * m * s_th3 * (t_82ac3a - t_11d724)
                             - 3.0 * m * s_th1 * t_d216b2)
-                        + (ki
-                            * (2.0 * d * m * z_dth2 * s_th2
-                                + 3.0 * d * m * z_dth1 * s_th1
-                                + d * m * z_dth3 * s_th3
-                                + 4.0 * m * z_dx)
-                            + kd * (d * m * dth3 * s_th3
-                                + 3.0 * d * m * dth1 * s_th1
-                                + 2.0 * d * m * dth2 * s_th2
-                                + 4.0 * m * dx)
-                            + kp * t_98230c)
+                        + kd * (d * m * dth3 * s_th3
+                            + 3.0 * d * m * dth1 * s_th1
+                            + 2.0 * d * m * dth2 * s_th2
+                            + 4.0 * m * dx)
+                        + t_ba5a92 * t_34285d / d
+                        + kp * x
                         + 0.5
                             * (4.0 * d * m * (dth2 * dth2) * c_th2
                                 + 6.0 * d * m * (dth1 * dth1) * c_th1
-                                + 2.0 * d * m * (dth3 * dth3) * c_th3)),
-                    d_dy + c_th1 * t_7ea039 / d
-                        - (t_58d00f * t_8a3e25 / d
-                            + t_8d138e * t_05b94c / d
+                                + 2.0 * d * m * (dth3 * dth3) * c_th3)
+                        + s_th1 * t_087564 / d),
+                    d_dy + c_th1 * t_087564 / d
+                        - (kd
+                            * (4.0 * m * dy
+                                - (2.0 * d * m * dth2 * c_th2
+                                    + 3.0 * d * m * dth1 * c_th1
+                                    + d * m * dth3 * c_th3))
+                            + t_cdd2ba * t_8a3e25 / d
                             + (3.0 * m * c_th1 * t_d216b2
                                 - (2.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 / d)
                                     + d * m * c_th3 * (t_82ac3a - t_11d724)))
@@ -5257,17 +5191,13 @@ pub mod ntrailer3 {
                                 * (2.0 * d * m * (dth3 * dth3) * s_th3
                                     + 4.0 * d * m * (dth2 * dth2) * s_th2
                                     + 6.0 * d * m * (dth1 * dth1) * s_th1)
-                            + (ki
-                                * (4.0 * m * z_dy
-                                    - (3.0 * d * m * z_dth1 * c_th1
-                                        + 2.0 * d * m * z_dth2 * c_th2
-                                        + d * m * z_dth3 * c_th3))
-                                + kd * (4.0 * m * dy
-                                    - (2.0 * d * m * dth2 * c_th2
-                                        + 3.0 * d * m * dth1 * c_th1
-                                        + d * m * dth3 * c_th3))
-                                + kp * (t_507b9e - (t_78689d + t_450088 + t_0b1777)))),
-                    d_dth0 - (ki * j * z_dth0 + grad[2] * kp * j + kd * j * dth0),
+                            + ki * (4.0 * m * z_dy
+                                - (3.0 * d * m * z_dth1 * c_th1
+                                    + 2.0 * d * m * z_dth2 * c_th2
+                                    + d * m * z_dth3 * c_th3))
+                            + kp * y
+                            + t_ba5a92 * t_05b94c / d),
+                    d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
                 ],
                 "reduced KKT",
@@ -5283,7 +5213,7 @@ pub mod ntrailer3 {
             let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
             let t_6e5d7a = t_74aec1 * t_275619 / d + t_b5e8f6 * t_640e53 / (d * d);
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_51a6a0 = t_68f130
+            let t_d31b32 = s_th3
                 - (0.5
                     * (d * m * dth3 * z_dy * s_th3
                         + z_dth1 * t_07c679
@@ -5302,13 +5232,12 @@ pub mod ntrailer3 {
                             + t_6b6344
                             + t_759589
                             + dth1 * z_dth3 * (t_58bffc - t_1f9eb7)))
-                    + t_18a7b2
                     + ((t_6e5d7a - t_070ed2) * t_6154fb + (t_6727ba - t_b5e8f6 / d) * t_26c4c3
                         - t_4429ad * t_275619 / d));
             let t_9eee69 = z_dth1 * (t_24fb88 - t_0cda1d) + z_dth2 * (t_0cda1d - t_24fb88);
             let t_9ab107 = 2.0 * d * m * dx * z_dth2 * c_th2;
             let t_295445 = 2.0 * d * m * dy * z_dth2 * s_th2;
-            let t_c8ed2b = t_5982b0
+            let t_452c0f = s_th2
                 - (0.5
                     * (dth1 * t_9eee69
                         + z_dth1 * t_d99cc2
@@ -5327,15 +5256,13 @@ pub mod ntrailer3 {
                             + t_9ab107
                             + t_295445
                             + dth3 * z_dth2 * (t_a9aadf - t_029d97)))
-                    + t_e33d05
                     + (t_5a72ba * (t_6727ba - t_b5e8f6 / d) + (t_6e5d7a - t_070ed2) * t_26c4c3
                         - t_4fe439 * t_275619 / d));
             let t_5ae466 = 3.0 * d * m * dy * z_dth1 * s_th1;
             let t_dfe2f3 = 3.0 * d * m * dx * z_dth1 * c_th1;
-            let t_7d532f = t_8e0111
+            let t_e63ac8 = s_th1
                 - ((t_6e5d7a - t_070ed2) * t_4429ad + (t_6727ba - t_b5e8f6 / d) * t_4fe439
                     - t_7dea4c * t_275619 / d
-                    + t_fd3089
                     + 0.5
                         * (z_dth3 * t_07c679
                             + t_5ae466
@@ -5357,31 +5284,27 @@ pub mod ntrailer3 {
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    t_98230c
-                        - (t_51a6a0 * t_34285d / d
-                            + 0.5
-                                * (4.0 * d * m * dth2 * z_dth2 * c_th2
-                                    + 6.0 * d * m * dth1 * z_dth1 * c_th1
-                                    + 2.0 * d * m * dth3 * z_dth3 * c_th3)
-                            + t_c8ed2b * t_3e2f4a / d
-                            + (2.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
-                                + d * m * s_th3 * (t_6e5d7a - t_070ed2)
-                                - 3.0 * m * s_th1 * t_275619)
-                            + s_th1 * t_7d532f / d),
-                    c_th1 * t_7d532f / d + t_507b9e
-                        - (t_c8ed2b * t_8a3e25 / d
-                            + 0.5
-                                * (6.0 * d * m * dth1 * z_dth1 * s_th1
-                                    + 2.0 * d * m * dth3 * z_dth3 * s_th3
-                                    + 4.0 * d * m * dth2 * z_dth2 * s_th2)
-                            + t_78689d
-                            + t_450088
-                            + t_0b1777
-                            + t_51a6a0 * t_05b94c / d
+                    x - (0.5
+                        * (4.0 * d * m * dth2 * z_dth2 * c_th2
+                            + 6.0 * d * m * dth1 * z_dth1 * c_th1
+                            + 2.0 * d * m * dth3 * z_dth3 * c_th3)
+                        + t_34285d * t_d31b32 / d
+                        + t_3e2f4a * t_452c0f / d
+                        + s_th1 * t_e63ac8 / d
+                        + (2.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
+                            + d * m * s_th3 * (t_6e5d7a - t_070ed2)
+                            - 3.0 * m * s_th1 * t_275619)),
+                    y + c_th1 * t_e63ac8 / d
+                        - (0.5
+                            * (6.0 * d * m * dth1 * z_dth1 * s_th1
+                                + 2.0 * d * m * dth3 * z_dth3 * s_th3
+                                + 4.0 * d * m * dth2 * z_dth2 * s_th2)
+                            + t_8a3e25 * t_452c0f / d
+                            + t_d31b32 * t_05b94c / d
                             + (3.0 * m * c_th1 * t_275619
                                 - (d * m * c_th3 * (t_6e5d7a - t_070ed2)
                                     + 2.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)))),
-                    grad[2] * j,
+                    s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
                 "reduced KKT",
@@ -5725,7 +5648,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 803 add, 1514 mul, 246 div, 8 trig (3461); 1 LU factorisation(s) and 4 solve(s), 170 flops.
+        /// Cost: 797 add, 1509 mul, 246 div, 8 trig (3450); 1 LU factorisation(s) and 4 solve(s), 170 flops.
         ///
         /// # Errors
         ///
@@ -5856,117 +5779,16 @@ pub mod ntrailer3 {
                 ]),
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-            let t_58bffc = m * (d * d) * c_th3 * s_th1;
-            let t_1f9eb7 = m * (d * d) * s_th3 * c_th1;
-            let t_07c679 = dth3 * (t_58bffc - t_1f9eb7) + dth1 * (t_1f9eb7 - t_58bffc);
-            let t_0cda1d = 2.0 * m * (d * d) * s_th1 * c_th2;
-            let t_24fb88 = 2.0 * m * (d * d) * s_th2 * c_th1;
-            let t_92e696 = 3.0 * d * m * dy * s_th1
-                + dth3 * (t_1f9eb7 - t_58bffc)
-                + dth2 * (t_24fb88 - t_0cda1d)
-                + 3.0 * d * m * dx * c_th1;
-            let t_9a2aef = 3.0 * d * m * dth1 * dy * s_th1
-                + dth1 * dth3 * (t_1f9eb7 - t_58bffc)
-                + dth1 * t_92e696
-                + 3.0 * d * m * dth1 * dx * c_th1
-                + dth1 * dth2 * (t_24fb88 - t_0cda1d);
-            let t_d99cc2 = dth2 * (t_0cda1d - t_24fb88) + dth1 * (t_24fb88 - t_0cda1d);
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
-            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
-            let t_818504 = d * s_th3 * c_th2;
-            let t_c58a11 = d * s_th2 * c_th3;
-            let t_2e4019 = dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11);
-            let t_606f6c = d * c_th3 * s_th1;
-            let t_51278f = d * s_th3 * c_th1;
-            let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
-            let t_11d724 =
-                (dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f) / d;
-            let t_74aec1 = t_4769e0 / d - t_640e53 * t_58fe85 / (d * d);
-            let t_82ac3a = t_d216b2 * t_74aec1 / d + t_f9db98 * t_640e53 / (d * d);
-            let t_30f183 =
-                dth2 * t_4fe439 + 3.0 * d * m * dx * s_th1 + dth1 * t_7dea4c + dth3 * t_4429ad
-                    - 3.0 * d * m * dy * c_th1;
-            let t_373776 = z_dth3 * t_4429ad
-                + 3.0 * d * m * z_dx * s_th1
-                + z_dth1 * t_7dea4c
-                + z_dth2 * t_4fe439
-                - 3.0 * d * m * z_dy * c_th1;
-            let t_75b9c6 = 3.0 * grad[1] * d * m * c_th1;
-            let t_892ab3 = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
-            let t_f07d1b = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
-            let t_e54203 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_b32888 = 3.0 * grad[0] * d * m * s_th1
-                + t_892ab3 * t_4fe439
-                + t_4429ad * t_f07d1b
-                + t_7dea4c * t_e54203;
-            let t_825f01 = d_dth1
-                - (0.5
-                    * (6.0 * d * m * dth1 * dy * s_th1
-                        + 2.0 * dth3 * t_07c679
-                        + 2.0 * dth2 * t_d99cc2
-                        + 6.0 * d * m * dth1 * dx * c_th1
-                        - t_9a2aef)
-                    + ((t_a9e62d - t_f9db98 / d) * t_4fe439 + (t_82ac3a - t_11d724) * t_4429ad
-                        - t_d216b2 * t_7dea4c / d)
-                    + (kd * t_30f183 + ki * t_373776 + kp * (t_b32888 - t_75b9c6)));
-            let t_80d6ce = grad[1] * d * m * c_th3;
-            let t_1b6df2 = t_892ab3 * t_26c4c3
-                + t_6154fb * t_f07d1b
-                + grad[0] * d * m * s_th3
-                + t_4429ad * t_e54203;
-            let t_01da42 = dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3 + dth3 * t_6154fb
-                - d * m * dy * c_th3;
-            let t_62676b =
-                d * m * z_dx * s_th3 + z_dth1 * t_4429ad + z_dth2 * t_26c4c3 + z_dth3 * t_6154fb
-                    - d * m * z_dy * c_th3;
-            let t_a9aadf = m * (d * d) * s_th3 * c_th2;
-            let t_029d97 = m * (d * d) * s_th2 * c_th3;
-            let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
-            let t_fcf813 = d * m * dx * c_th3
-                + dth2 * (t_029d97 - t_a9aadf)
-                + dth1 * (t_58bffc - t_1f9eb7)
-                + d * m * dy * s_th3;
-            let t_5f0fc4 = dth1 * dth3 * (t_58bffc - t_1f9eb7)
-                + dth3 * t_fcf813
-                + d * m * dth3 * dx * c_th3
-                + dth2 * dth3 * (t_029d97 - t_a9aadf)
-                + d * m * dth3 * dy * s_th3;
-            let t_28fc59 = d_dth3
-                - ((t_82ac3a - t_11d724) * t_6154fb + (t_a9e62d - t_f9db98 / d) * t_26c4c3
-                    - t_4429ad * t_d216b2 / d
-                    + (kp * (t_1b6df2 - t_80d6ce) + kd * t_01da42 + ki * t_62676b)
-                    + 0.5
-                        * (2.0 * dth2 * t_7e4733
-                            + 2.0 * dth1 * t_07c679
-                            + 2.0 * d * m * dth3 * dy * s_th3
-                            + 2.0 * d * m * dth3 * dx * c_th3
-                            - t_5f0fc4));
             let t_ae563a = 2.0 * d * m * z_dth2 * s_th2
                 + 3.0 * d * m * z_dth1 * s_th1
                 + d * m * z_dth3 * s_th3
                 + 4.0 * m * z_dx;
-            let t_0e9be0 = d * m * dth3 * s_th3
-                + 3.0 * d * m * dth1 * s_th1
-                + 2.0 * d * m * dth2 * s_th2
-                + 4.0 * m * dx;
-            let t_a3bbc1 = 3.0 * d * m * s_th1 * t_e54203;
-            let t_bba6ad = d * m * s_th3 * t_f07d1b;
-            let t_08384f = 2.0 * d * m * s_th2 * t_892ab3;
-            let t_f3f1b1 = 4.0 * grad[0] * m + t_a3bbc1 + t_bba6ad + t_08384f;
+            let t_24fb88 = 2.0 * m * (d * d) * s_th2 * c_th1;
+            let t_0cda1d = 2.0 * m * (d * d) * s_th1 * c_th2;
+            let t_d99cc2 = dth2 * (t_0cda1d - t_24fb88) + dth1 * (t_24fb88 - t_0cda1d);
+            let t_a9aadf = m * (d * d) * s_th3 * c_th2;
+            let t_029d97 = m * (d * d) * s_th2 * c_th3;
+            let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
             let t_bfdbca = 2.0 * d * m * dy * s_th2
                 + 2.0 * d * m * dx * c_th2
                 + dth3 * (t_a9aadf - t_029d97)
@@ -5976,20 +5798,31 @@ pub mod ntrailer3 {
                 + 2.0 * d * m * dth2 * dx * c_th2
                 + 2.0 * d * m * dth2 * dy * s_th2
                 + dth2 * dth3 * (t_a9aadf - t_029d97);
+            let t_818504 = d * s_th3 * c_th2;
+            let t_c58a11 = d * s_th2 * c_th3;
+            let t_2e4019 = dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11);
+            let t_606f6c = d * c_th3 * s_th1;
+            let t_51278f = d * s_th3 * c_th1;
+            let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
+            let t_11d724 =
+                (dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f) / d;
+            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
+            let t_74aec1 = t_4769e0 / d - t_640e53 * t_58fe85 / (d * d);
+            let t_b6564d = d * s_th2 * c_th1;
+            let t_0806e4 = d * s_th1 * c_th2;
+            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
+            let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
+            let t_82ac3a = t_d216b2 * t_74aec1 / d + t_f9db98 * t_640e53 / (d * d);
+            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
             let t_f6978a = z_dth1 * t_4fe439
                 + z_dth3 * t_26c4c3
                 + z_dth2 * t_5a72ba
                 + 2.0 * d * m * z_dx * s_th2
                 - 2.0 * d * m * z_dy * c_th2;
-            let t_1e5d8f = 2.0 * grad[1] * d * m * c_th2;
-            let t_b401af = t_e54203 * t_4fe439
-                + t_26c4c3 * t_f07d1b
-                + 2.0 * grad[0] * d * m * s_th2
-                + t_5a72ba * t_892ab3;
             let t_123c79 =
                 dth1 * t_4fe439 + dth2 * t_5a72ba + dth3 * t_26c4c3 + 2.0 * d * m * dx * s_th2
                     - 2.0 * d * m * dy * c_th2;
-            let t_b6a11f = d_dth2
+            let t_cdd2ba = d_dth2
                 - (0.5
                     * (2.0 * dth1 * t_d99cc2
                         + 2.0 * dth3 * t_7e4733
@@ -5998,36 +5831,96 @@ pub mod ntrailer3 {
                         - t_1d6e1c)
                     + ((t_82ac3a - t_11d724) * t_26c4c3 + t_5a72ba * (t_a9e62d - t_f9db98 / d)
                         - t_d216b2 * t_4fe439 / d)
-                    + (ki * t_f6978a + kp * (t_b401af - t_1e5d8f) + kd * t_123c79));
+                    + kp * s_th2
+                    + ki * t_f6978a
+                    + kd * t_123c79);
+            let t_0e9be0 = d * m * dth3 * s_th3
+                + 3.0 * d * m * dth1 * s_th1
+                + 2.0 * d * m * dth2 * s_th2
+                + 4.0 * m * dx;
+            let t_01da42 = dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3 + dth3 * t_6154fb
+                - d * m * dy * c_th3;
+            let t_58bffc = m * (d * d) * c_th3 * s_th1;
+            let t_1f9eb7 = m * (d * d) * s_th3 * c_th1;
+            let t_07c679 = dth3 * (t_58bffc - t_1f9eb7) + dth1 * (t_1f9eb7 - t_58bffc);
+            let t_fcf813 = d * m * dx * c_th3
+                + dth2 * (t_029d97 - t_a9aadf)
+                + dth1 * (t_58bffc - t_1f9eb7)
+                + d * m * dy * s_th3;
+            let t_5f0fc4 = dth1 * dth3 * (t_58bffc - t_1f9eb7)
+                + dth3 * t_fcf813
+                + d * m * dth3 * dx * c_th3
+                + dth2 * dth3 * (t_029d97 - t_a9aadf)
+                + d * m * dth3 * dy * s_th3;
+            let t_62676b =
+                d * m * z_dx * s_th3 + z_dth1 * t_4429ad + z_dth2 * t_26c4c3 + z_dth3 * t_6154fb
+                    - d * m * z_dy * c_th3;
+            let t_ba5a92 = d_dth3
+                - (kd * t_01da42
+                    + ((t_82ac3a - t_11d724) * t_6154fb + (t_a9e62d - t_f9db98 / d) * t_26c4c3
+                        - t_4429ad * t_d216b2 / d)
+                    + kp * s_th3
+                    + 0.5
+                        * (2.0 * dth2 * t_7e4733
+                            + 2.0 * dth1 * t_07c679
+                            + 2.0 * d * m * dth3 * dy * s_th3
+                            + 2.0 * d * m * dth3 * dx * c_th3
+                            - t_5f0fc4)
+                    + ki * t_62676b);
+            let t_373776 = z_dth3 * t_4429ad
+                + 3.0 * d * m * z_dx * s_th1
+                + z_dth1 * t_7dea4c
+                + z_dth2 * t_4fe439
+                - 3.0 * d * m * z_dy * c_th1;
+            let t_92e696 = 3.0 * d * m * dy * s_th1
+                + dth3 * (t_1f9eb7 - t_58bffc)
+                + dth2 * (t_24fb88 - t_0cda1d)
+                + 3.0 * d * m * dx * c_th1;
+            let t_9a2aef = 3.0 * d * m * dth1 * dy * s_th1
+                + dth1 * dth3 * (t_1f9eb7 - t_58bffc)
+                + dth1 * t_92e696
+                + 3.0 * d * m * dth1 * dx * c_th1
+                + dth1 * dth2 * (t_24fb88 - t_0cda1d);
+            let t_30f183 =
+                dth2 * t_4fe439 + 3.0 * d * m * dx * s_th1 + dth1 * t_7dea4c + dth3 * t_4429ad
+                    - 3.0 * d * m * dy * c_th1;
+            let t_087564 = d_dth1
+                - (ki * t_373776
+                    + 0.5
+                        * (6.0 * d * m * dth1 * dy * s_th1
+                            + 2.0 * dth3 * t_07c679
+                            + 2.0 * dth2 * t_d99cc2
+                            + 6.0 * d * m * dth1 * dx * c_th1
+                            - t_9a2aef)
+                    + kd * t_30f183
+                    + kp * s_th1
+                    + ((t_a9e62d - t_f9db98 / d) * t_4fe439 + (t_82ac3a - t_11d724) * t_4429ad
+                        - t_d216b2 * t_7dea4c / d));
+            let t_8abc9f = 4.0 * m * dy
+                - (2.0 * d * m * dth2 * c_th2 + 3.0 * d * m * dth1 * c_th1 + d * m * dth3 * c_th3);
             let t_fe10c2 = 4.0 * m * z_dy
                 - (3.0 * d * m * z_dth1 * c_th1
                     + 2.0 * d * m * z_dth2 * c_th2
                     + d * m * z_dth3 * c_th3);
-            let t_0e462c = d * m * c_th3 * t_f07d1b;
-            let t_c7ae84 = 3.0 * d * m * c_th1 * t_e54203;
-            let t_2654f8 = 2.0 * d * m * c_th2 * t_892ab3;
-            let t_553fd2 = 4.0 * grad[1] * m;
-            let t_8abc9f = 4.0 * m * dy
-                - (2.0 * d * m * dth2 * c_th2 + 3.0 * d * m * dth1 * c_th1 + d * m * dth3 * c_th3);
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx - (s_th1 * t_825f01 / d
-                        + t_34285d * t_28fc59 / d
+                    d_dx - (ki * t_ae563a
+                        + t_cdd2ba * t_3e2f4a / d
                         + (2.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 / d)
                             + d * m * s_th3 * (t_82ac3a - t_11d724)
                             - 3.0 * m * s_th1 * t_d216b2)
-                        + (ki * t_ae563a + kd * t_0e9be0 + kp * t_f3f1b1)
-                        + t_b6a11f * t_3e2f4a / d
+                        + kd * t_0e9be0
+                        + t_ba5a92 * t_34285d / d
+                        + kp * x
                         + 0.5
                             * (4.0 * d * m * (dth2 * dth2) * c_th2
                                 + 6.0 * d * m * (dth1 * dth1) * c_th1
-                                + 2.0 * d * m * (dth3 * dth3) * c_th3)),
-                    d_dy + c_th1 * t_825f01 / d
-                        - (ki * t_fe10c2
-                            + kp * (t_553fd2 - (t_0e462c + t_c7ae84 + t_2654f8))
-                            + kd * t_8abc9f
-                            + t_b6a11f * t_8a3e25 / d
+                                + 2.0 * d * m * (dth3 * dth3) * c_th3)
+                        + s_th1 * t_087564 / d),
+                    d_dy + c_th1 * t_087564 / d
+                        - (kd * t_8abc9f
+                            + t_cdd2ba * t_8a3e25 / d
                             + (3.0 * m * c_th1 * t_d216b2
                                 - (2.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 / d)
                                     + d * m * c_th3 * (t_82ac3a - t_11d724)))
@@ -6035,12 +5928,48 @@ pub mod ntrailer3 {
                                 * (2.0 * d * m * (dth3 * dth3) * s_th3
                                     + 4.0 * d * m * (dth2 * dth2) * s_th2
                                     + 6.0 * d * m * (dth1 * dth1) * s_th1)
-                            + t_28fc59 * t_05b94c / d),
-                    d_dth0 - (grad[2] * kp * j + ki * j * z_dth0 + kd * j * dth0),
+                            + ki * t_fe10c2
+                            + kp * y
+                            + t_ba5a92 * t_05b94c / d),
+                    d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
                 ],
                 "reduced KKT",
             )?;
+            let t_00c808 = d * m * z_dy * s_th3
+                + z_dth1 * (t_58bffc - t_1f9eb7)
+                + z_dth2 * (t_029d97 - t_a9aadf)
+                + d * m * z_dx * c_th3;
+            let t_6b6344 = d * m * dx * z_dth3 * c_th3;
+            let t_759589 = d * m * dy * z_dth3 * s_th3;
+            let t_b08658 = d * m * dth3 * z_dy * s_th3;
+            let t_5df7c8 = z_dth3 * (t_029d97 - t_a9aadf) + z_dth2 * (t_a9aadf - t_029d97);
+            let t_db5e4e = z_dth1 * (t_1f9eb7 - t_58bffc) + z_dth3 * (t_58bffc - t_1f9eb7);
+            let t_7d2987 = d * m * dth3 * z_dx * c_th3;
+            let t_070ed2 =
+                (z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3)
+                    / d;
+            let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
+            let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
+            let t_6e5d7a = t_74aec1 * t_275619 / d + t_b5e8f6 * t_640e53 / (d * d);
+            let t_6727ba = t_58fe85 * t_275619 / (d * d);
+            let t_d31b32 = s_th3
+                - (0.5
+                    * (t_b08658
+                        + z_dth1 * t_07c679
+                        + z_dth2 * t_7e4733
+                        + t_6b6344
+                        + t_759589
+                        + dth2 * t_5df7c8
+                        + dth1 * t_db5e4e
+                        + t_7d2987
+                        - (dth2 * z_dth3 * (t_029d97 - t_a9aadf)
+                            + dth3 * t_00c808
+                            + t_6b6344
+                            + t_759589
+                            + dth1 * z_dth3 * (t_58bffc - t_1f9eb7)))
+                    + ((t_6e5d7a - t_070ed2) * t_6154fb + (t_6727ba - t_b5e8f6 / d) * t_26c4c3
+                        - t_4429ad * t_275619 / d));
             let t_9eee69 = z_dth1 * (t_24fb88 - t_0cda1d) + z_dth2 * (t_0cda1d - t_24fb88);
             let t_9ab107 = 2.0 * d * m * dx * z_dth2 * c_th2;
             let t_39af45 = 2.0 * d * m * dth2 * z_dy * s_th2;
@@ -6050,15 +5979,7 @@ pub mod ntrailer3 {
                 + z_dth3 * (t_a9aadf - t_029d97)
                 + 2.0 * d * m * z_dx * c_th2;
             let t_295445 = 2.0 * d * m * dy * z_dth2 * s_th2;
-            let t_5df7c8 = z_dth3 * (t_029d97 - t_a9aadf) + z_dth2 * (t_a9aadf - t_029d97);
-            let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
-            let t_070ed2 =
-                (z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3)
-                    / d;
-            let t_6e5d7a = t_74aec1 * t_275619 / d + t_b5e8f6 * t_640e53 / (d * d);
-            let t_ca8a59 = t_b401af
+            let t_452c0f = s_th2
                 - (0.5
                     * (dth1 * t_9eee69
                         + z_dth1 * t_d99cc2
@@ -6073,7 +5994,6 @@ pub mod ntrailer3 {
                             + t_9ab107
                             + t_295445
                             + dth3 * z_dth2 * (t_a9aadf - t_029d97)))
-                    + t_1e5d8f
                     + (t_5a72ba * (t_6727ba - t_b5e8f6 / d) + (t_6e5d7a - t_070ed2) * t_26c4c3
                         - t_4fe439 * t_275619 / d));
             let t_5ae466 = 3.0 * d * m * dy * z_dth1 * s_th1;
@@ -6082,13 +6002,11 @@ pub mod ntrailer3 {
                 + z_dth2 * (t_24fb88 - t_0cda1d)
                 + 3.0 * d * m * z_dy * s_th1
                 + z_dth3 * (t_1f9eb7 - t_58bffc);
-            let t_db5e4e = z_dth1 * (t_1f9eb7 - t_58bffc) + z_dth3 * (t_58bffc - t_1f9eb7);
             let t_eff5a5 = 3.0 * d * m * dth1 * z_dy * s_th1;
             let t_ba113a = 3.0 * d * m * dth1 * z_dx * c_th1;
-            let t_f61626 = t_b32888
-                - (t_75b9c6
-                    + ((t_6e5d7a - t_070ed2) * t_4429ad + (t_6727ba - t_b5e8f6 / d) * t_4fe439
-                        - t_7dea4c * t_275619 / d)
+            let t_e63ac8 = s_th1
+                - ((t_6e5d7a - t_070ed2) * t_4429ad + (t_6727ba - t_b5e8f6 / d) * t_4fe439
+                    - t_7dea4c * t_275619 / d
                     + 0.5
                         * (z_dth3 * t_07c679
                             + t_5ae466
@@ -6103,61 +6021,41 @@ pub mod ntrailer3 {
                                 + dth2 * z_dth1 * (t_24fb88 - t_0cda1d)
                                 + t_dfe2f3
                                 + dth1 * t_23d5d1)));
-            let t_00c808 = d * m * z_dy * s_th3
-                + z_dth1 * (t_58bffc - t_1f9eb7)
-                + z_dth2 * (t_029d97 - t_a9aadf)
-                + d * m * z_dx * c_th3;
-            let t_6b6344 = d * m * dx * z_dth3 * c_th3;
-            let t_759589 = d * m * dy * z_dth3 * s_th3;
-            let t_b08658 = d * m * dth3 * z_dy * s_th3;
-            let t_7d2987 = d * m * dth3 * z_dx * c_th3;
-            let t_ce3e5d = t_1b6df2
-                - (t_80d6ce
-                    + 0.5
-                        * (t_b08658
-                            + z_dth1 * t_07c679
-                            + z_dth2 * t_7e4733
-                            + t_6b6344
-                            + t_759589
-                            + dth2 * t_5df7c8
-                            + dth1 * t_db5e4e
-                            + t_7d2987
-                            - (dth2 * z_dth3 * (t_029d97 - t_a9aadf)
-                                + dth3 * t_00c808
-                                + t_6b6344
-                                + t_759589
-                                + dth1 * z_dth3 * (t_58bffc - t_1f9eb7)))
-                    + ((t_6e5d7a - t_070ed2) * t_6154fb + (t_6727ba - t_b5e8f6 / d) * t_26c4c3
-                        - t_4429ad * t_275619 / d));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    t_f3f1b1
-                        - (t_ca8a59 * t_3e2f4a / d
-                            + 0.5
-                                * (4.0 * d * m * dth2 * z_dth2 * c_th2
-                                    + 6.0 * d * m * dth1 * z_dth1 * c_th1
-                                    + 2.0 * d * m * dth3 * z_dth3 * c_th3)
-                            + s_th1 * t_f61626 / d
-                            + (2.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
-                                + d * m * s_th3 * (t_6e5d7a - t_070ed2)
-                                - 3.0 * m * s_th1 * t_275619)
-                            + t_34285d * t_ce3e5d / d),
-                    c_th1 * t_f61626 / d + t_553fd2
-                        - (t_ca8a59 * t_8a3e25 / d
-                            + t_0e462c
-                            + t_c7ae84
-                            + 0.5
-                                * (6.0 * d * m * dth1 * z_dth1 * s_th1
-                                    + 2.0 * d * m * dth3 * z_dth3 * s_th3
-                                    + 4.0 * d * m * dth2 * z_dth2 * s_th2)
-                            + t_2654f8
-                            + t_ce3e5d * t_05b94c / d
+                    x - (0.5
+                        * (4.0 * d * m * dth2 * z_dth2 * c_th2
+                            + 6.0 * d * m * dth1 * z_dth1 * c_th1
+                            + 2.0 * d * m * dth3 * z_dth3 * c_th3)
+                        + t_34285d * t_d31b32 / d
+                        + t_3e2f4a * t_452c0f / d
+                        + s_th1 * t_e63ac8 / d
+                        + (2.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
+                            + d * m * s_th3 * (t_6e5d7a - t_070ed2)
+                            - 3.0 * m * s_th1 * t_275619)),
+                    y + c_th1 * t_e63ac8 / d
+                        - (0.5
+                            * (6.0 * d * m * dth1 * z_dth1 * s_th1
+                                + 2.0 * d * m * dth3 * z_dth3 * s_th3
+                                + 4.0 * d * m * dth2 * z_dth2 * s_th2)
+                            + t_8a3e25 * t_452c0f / d
+                            + t_d31b32 * t_05b94c / d
                             + (3.0 * m * c_th1 * t_275619
                                 - (d * m * c_th3 * (t_6e5d7a - t_070ed2)
                                     + 2.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)))),
-                    grad[2] * j,
+                    s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
+                ],
+                "reduced KKT",
+            )?;
+            let grad = solve(
+                &rkkt_lu,
+                [
+                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d + s_th3 * t_34285d / d),
+                    y + s_th1 * c_th1 / d - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
+                    s_th0,
+                    0.0,
                 ],
                 "reduced KKT",
             )?;
@@ -6367,10 +6265,18 @@ pub mod ntrailer3 {
             )?;
 
             let t_2b3b3b = t_bdb425 + 4.0 * m + t_dff0fa - t_f7f6e6;
+            let t_f07d1b = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
+            let t_0e462c = d * m * c_th3 * t_f07d1b;
+            let t_e54203 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
+            let t_c7ae84 = 3.0 * d * m * c_th1 * t_e54203;
+            let t_892ab3 = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
+            let t_2654f8 = 2.0 * d * m * c_th2 * t_892ab3;
+            let t_ff857c = 4.0 * grad[1] * m - (t_0e462c + t_c7ae84 + t_2654f8);
             let t_2d87b9 = -(grad[0] * t_9a1ab9 / d + grad[1] * t_e2bc8f / d);
             let t_863afe = -(grad[1] * t_de6264 / d + grad[0] * t_726ce7 / d);
             let t_c75b20 =
                 t_4429ad * t_2d87b9 + t_892ab3 * (t_0cda1d - t_24fb88) + t_863afe * t_4fe439;
+            let t_08384f = 2.0 * d * m * s_th2 * t_892ab3;
             let t_b098a2 = t_08384f - (2.0 * d * m * c_th2 * t_863afe + d * m * c_th3 * t_2d87b9);
             let t_107e44 =
                 t_6154fb * t_2d87b9 + t_863afe * t_26c4c3 + t_892ab3 * (t_a9aadf - t_029d97);
@@ -6381,8 +6287,21 @@ pub mod ntrailer3 {
                 + 2.0 * grad[1] * d * m * s_th2
                 + t_863afe * t_5a72ba
                 + t_e54203 * (t_0cda1d - t_24fb88);
+            let t_4f14c8 = 3.0 * grad[0] * d * m * s_th1
+                + t_892ab3 * t_4fe439
+                + t_4429ad * t_f07d1b
+                + t_7dea4c * t_e54203
+                - 3.0 * grad[1] * d * m * c_th1;
             let t_b6f9a3 = t_37f3f2 + t_f7a7d8 + t_120c3c;
             let t_794e59 = 4.0 * m - (t_84f660 + t_f9fd46 + t_ca0954);
+            let t_c2317a = t_e54203 * t_4fe439
+                + t_26c4c3 * t_f07d1b
+                + 2.0 * grad[0] * d * m * s_th2
+                + t_5a72ba * t_892ab3
+                - 2.0 * grad[1] * d * m * c_th2;
+            let t_a3bbc1 = 3.0 * d * m * s_th1 * t_e54203;
+            let t_bba6ad = d * m * s_th3 * t_f07d1b;
+            let t_f3f1b1 = 4.0 * grad[0] * m + t_a3bbc1 + t_bba6ad + t_08384f;
             let t_991140 = -(grad[1] * t_a9930d / d + grad[0] * t_209d86 / d);
             let t_406f1d = -(grad[1] * s_th1 / d + grad[0] * c_th1 / d);
             let t_c0cae5 = -(grad[0] * t_95cf5f / d + grad[1] * t_e96d23 / d);
@@ -6409,6 +6328,11 @@ pub mod ntrailer3 {
                 + d * m * s_th3 * t_c0cae5
                 + t_c7ae84
                 + 2.0 * d * m * s_th2 * t_991140;
+            let t_cf95ff = t_892ab3 * t_26c4c3
+                + t_6154fb * t_f07d1b
+                + grad[0] * d * m * s_th3
+                + t_4429ad * t_e54203
+                - grad[1] * d * m * c_th3;
             let t_e383ca = -(grad[1] * t_991559 / d + grad[0] * t_12e1e9 / d);
             let t_a9ab5a = t_892ab3 * (t_029d97 - t_a9aadf)
                 + grad[0] * d * m * c_th3
@@ -6438,7 +6362,7 @@ pub mod ntrailer3 {
                             - (6.0 * d * m * z_dth1 * c_th1
                                 + 4.0 * d * m * z_dth2 * c_th2
                                 + 2.0 * d * m * z_dth3 * c_th3))
-                        + w_sigma * (t_553fd2 - (t_0e462c + t_c7ae84 + t_2654f8))
+                        + w_sigma * t_ff857c
                         + w_beta * t_8abc9f)
                 + vdot[1]
                     * (0.5
@@ -6446,7 +6370,7 @@ pub mod ntrailer3 {
                             - (6.0 * d * m * dth1 * c_th1
                                 + 2.0 * d * m * dth3 * c_th3
                                 + 4.0 * d * m * dth2 * c_th2))
-                        + w_alpha * (t_553fd2 - (t_0e462c + t_c7ae84 + t_2654f8))
+                        + w_alpha * t_ff857c
                         + w_beta * t_fe10c2)
                 + tangent[2] * (j * dth0 * w_alpha + j * w_sigma * z_dth0)
                 + dth2
@@ -6477,7 +6401,7 @@ pub mod ntrailer3 {
                                 + z_dth1 * z_dth2 * (t_0cda1d - t_24fb88)
                                 + 2.0 * d * m * z_dth2 * z_dx * c_th2)
                         + kp * s_th2)
-                + (w_sigma * (t_b32888 - t_75b9c6)
+                + (w_sigma * t_4f14c8
                     + 0.5
                         * w_gamma
                         * (6.0 * d * m * z_dx * s_th1
@@ -6507,7 +6431,7 @@ pub mod ntrailer3 {
                         + 4.0 * d * m * dx * s_th2
                         + 2.0 * dth1 * t_4fe439
                         - 4.0 * d * m * dy * c_th2)
-                    + w_alpha * (t_b401af - t_1e5d8f)
+                    + w_alpha * t_c2317a
                     + w_beta * t_f6978a)
                     * (t_a9e62d - (t_f9db98 / d + vdot[0] * t_3e2f4a / d + vdot[1] * t_8a3e25 / d))
                 + vdot[0]
@@ -6548,7 +6472,7 @@ pub mod ntrailer3 {
                                 + z_dth1 * t_23d5d1))
                 + (t_6727ba - (zdot[1] * t_8a3e25 / d + t_b5e8f6 / d + zdot[0] * t_3e2f4a / d))
                     * (w_beta * t_123c79
-                        + w_sigma * (t_b401af - t_1e5d8f)
+                        + w_sigma * t_c2317a
                         + 0.5
                             * w_gamma
                             * (4.0 * d * m * z_dx * s_th2
@@ -6564,10 +6488,10 @@ pub mod ntrailer3 {
                             + 2.0 * dth2 * t_26c4c3
                             - 2.0 * d * m * dy * c_th3)
                         + w_beta * t_62676b
-                        + w_alpha * (t_1b6df2 - t_80d6ce))
+                        + w_alpha * t_cf95ff)
                 + kp * dth0 * s_th0
                 + (w_beta * t_01da42
-                    + w_sigma * (t_1b6df2 - t_80d6ce)
+                    + w_sigma * t_cf95ff
                     + 0.5
                         * w_gamma
                         * (2.0 * d * m * z_dx * s_th3
@@ -6595,7 +6519,7 @@ pub mod ntrailer3 {
                                 + 2.0 * dth3 * t_4429ad
                                 + 6.0 * d * m * dx * s_th1
                                 - 6.0 * d * m * dy * c_th1)
-                        + w_alpha * (t_b32888 - t_75b9c6))
+                        + w_alpha * t_4f14c8)
                 + dth3
                     * (w_sigma
                         * (z_dy * (t_bba6ad - d * m * c_th3 * t_e383ca)
@@ -6625,11 +6549,11 @@ pub mod ntrailer3 {
                                 + dth2 * t_e918a6)
                         + 0.5 * t_5f0fc4);
             let w = w_sigma
-                * (z_dth2 * (t_b401af - t_1e5d8f)
-                    + z_dth1 * (t_b32888 - t_75b9c6)
+                * (z_dth2 * t_c2317a
+                    + z_dth1 * t_4f14c8
                     + grad[2] * j * z_dth0
-                    + z_dy * (t_553fd2 - (t_0e462c + t_c7ae84 + t_2654f8))
-                    + z_dth3 * (t_1b6df2 - t_80d6ce)
+                    + z_dy * t_ff857c
+                    + z_dth3 * t_cf95ff
                     + z_dx * t_f3f1b1)
                 + 0.5
                     * (dth3 * t_01da42
@@ -6639,12 +6563,12 @@ pub mod ntrailer3 {
                         + dy * t_8abc9f
                         + dth2 * t_123c79)
                 + w_alpha
-                    * (dth1 * (t_b32888 - t_75b9c6)
+                    * (dth1 * t_4f14c8
                         + dx * t_f3f1b1
-                        + dth3 * (t_1b6df2 - t_80d6ce)
+                        + dth3 * t_cf95ff
                         + grad[2] * j * dth0
-                        + dy * (t_553fd2 - (t_0e462c + t_c7ae84 + t_2654f8))
-                        + dth2 * (t_b401af - t_1e5d8f))
+                        + dy * t_ff857c
+                        + dth2 * t_c2317a)
                 + w_beta
                     * (z_dth3 * t_01da42
                         + z_dx * t_0e9be0

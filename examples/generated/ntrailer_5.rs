@@ -11658,7 +11658,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `z_dot` (8-vector).
         ///
-        /// Cost: 489 add, 1022 mul, 166 div, 12 trig (2415); 1 LU factorisation(s) and 2 solve(s), 106 flops.
+        /// Cost: 430 add, 897 mul, 146 div, 12 trig (2151); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -11871,27 +11871,6 @@ pub mod ntrailer5 {
                 ]),
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x - (s_th2 * t_3e2f4a / d
-                        + s_th1 * s_th1 / d
-                        + s_th5 * t_05f82b / d
-                        + s_th4 * t_56dd09 / d
-                        + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th5 * t_a84bb0 / d
-                            + s_th3 * t_05b94c / d
-                            + s_th4 * t_515e5f / d
-                            + s_th2 * t_8a3e25 / d),
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-            let t_238296 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_05f1b3 = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
-            let t_fc71e0 = -(grad[1] * t_8a3e25 / d + grad[0] * t_3e2f4a / d);
             let t_0062a5 = d * c_th4 * s_th1;
             let t_f3b542 = d * s_th4 * c_th1;
             let t_ce034a = d * s_th4 * c_th3;
@@ -11950,7 +11929,6 @@ pub mod ntrailer5 {
                     * (t_31a8b1 / d - (t_0a2580 * t_b1f571 / d + t_640e53 * t_4acb9f / (d * d)))
                     / d
                 + t_0a2580 * t_e86597 / (d * d);
-            let t_377756 = -(grad[1] * t_515e5f / d + grad[0] * t_56dd09 / d);
             let t_f78b8e = 2.0 * m * (d * d) * s_th4 * c_th2;
             let t_1a2fd3 = 2.0 * m * (d * d) * s_th2 * c_th4;
             let t_57688b = dth4 * (t_1a2fd3 - t_f78b8e) + dth2 * (t_f78b8e - t_1a2fd3);
@@ -11969,13 +11947,7 @@ pub mod ntrailer5 {
             let t_f5e6e0 = dth4 * (t_aba66f - t_8efd48) + dth5 * (t_8efd48 - t_aba66f);
             let t_1d7718 = z_dth4 * (t_aba66f - t_8efd48) + z_dth5 * (t_8efd48 - t_aba66f);
             let t_f5458e = dth4 * (t_ea7b0f - t_6c3a8a) + dth1 * (t_6c3a8a - t_ea7b0f);
-            let t_827a22 = -(grad[0] * t_05f82b / d + grad[1] * t_a84bb0 / d);
-            let t_24e541 = t_238296 * t_737b8f
-                + t_05f1b3 * t_f5b38b
-                + t_371989 * t_fc71e0
-                + t_5a72ba * t_377756
-                + 2.0 * grad[0] * d * m * s_th4
-                + t_827a22 * t_18606d
+            let t_e8576d = s_th4
                 - (t_5a72ba * (t_d603f1 - t_e86597 / d)
                     + (t_6727ba - t_b5e8f6 / d) * t_371989
                     + (t_6e5d7a - t_1cf01b / d) * t_f5b38b
@@ -12006,28 +11978,64 @@ pub mod ntrailer5 {
                                 + dth5 * z_dth4 * (t_aba66f - t_8efd48)
                                 + dth3 * z_dth4 * (t_45d4f2 - t_193946)
                                 + dth1 * z_dth4 * (t_ea7b0f - t_6c3a8a)
-                                + dth2 * z_dth4 * (t_1a2fd3 - t_f78b8e)))
-                    + 2.0 * grad[1] * d * m * c_th4);
+                                + dth2 * z_dth4 * (t_1a2fd3 - t_f78b8e))));
+            let t_f8a7d6 = 5.0 * d * m * dy * z_dth1 * s_th1;
+            let t_15e81d = m * (d * d) * c_th5 * s_th1;
+            let t_3fefdc = m * (d * d) * s_th5 * c_th1;
+            let t_f1bf98 = z_dth1 * (t_3fefdc - t_15e81d) + z_dth5 * (t_15e81d - t_3fefdc);
+            let t_2294f7 = 5.0 * d * m * dx * z_dth1 * c_th1;
+            let t_d09b75 = dth1 * (t_3fefdc - t_15e81d) + dth5 * (t_15e81d - t_3fefdc);
+            let t_740575 = 3.0 * m * (d * d) * c_th3 * s_th1;
+            let t_4b7f0d = 3.0 * m * (d * d) * s_th3 * c_th1;
+            let t_7f47b6 = z_dth3 * (t_740575 - t_4b7f0d) + z_dth1 * (t_4b7f0d - t_740575);
+            let t_e5e5f6 = 4.0 * m * (d * d) * s_th1 * c_th2;
+            let t_2bba1a = 4.0 * m * (d * d) * s_th2 * c_th1;
+            let t_e828c3 = dth2 * (t_e5e5f6 - t_2bba1a) + dth1 * (t_2bba1a - t_e5e5f6);
+            let t_031862 = dth1 * (t_4b7f0d - t_740575) + dth3 * (t_740575 - t_4b7f0d);
+            let t_e03bba = z_dth2 * (t_e5e5f6 - t_2bba1a) + z_dth1 * (t_2bba1a - t_e5e5f6);
+            let t_59a0d8 = s_th1
+                - (t_f49380 * (t_6727ba - t_b5e8f6 / d)
+                    + t_737b8f * (t_d603f1 - t_e86597 / d)
+                    + (t_6e5d7a - t_1cf01b / d) * t_aabb0e
+                    + t_db889f * (t_9a90b9 - t_148c60)
+                    - t_b966cf * t_275619 / d
+                    + 0.5
+                        * (t_f8a7d6
+                            + dth5 * t_f1bf98
+                            + z_dth4 * t_f5458e
+                            + t_2294f7
+                            + z_dth5 * t_d09b75
+                            + dth4 * t_acea72
+                            + dth3 * t_7f47b6
+                            + 5.0 * d * m * dth1 * z_dx * c_th1
+                            + z_dth2 * t_e828c3
+                            + z_dth3 * t_031862
+                            + dth2 * t_e03bba
+                            + 5.0 * d * m * dth1 * z_dy * s_th1
+                            - (t_f8a7d6
+                                + dth1
+                                    * (z_dth5 * (t_3fefdc - t_15e81d)
+                                        + 5.0 * d * m * z_dy * s_th1
+                                        + z_dth4 * (t_6c3a8a - t_ea7b0f)
+                                        + z_dth3 * (t_4b7f0d - t_740575)
+                                        + z_dth2 * (t_2bba1a - t_e5e5f6)
+                                        + 5.0 * d * m * z_dx * c_th1)
+                                + dth2 * z_dth1 * (t_2bba1a - t_e5e5f6)
+                                + t_2294f7
+                                + dth4 * z_dth1 * (t_6c3a8a - t_ea7b0f)
+                                + dth3 * z_dth1 * (t_4b7f0d - t_740575)
+                                + dth5 * z_dth1 * (t_3fefdc - t_15e81d))));
             let t_330377 = m * (d * d) * c_th5 * s_th3;
             let t_ba0385 = m * (d * d) * c_th3 * s_th5;
             let t_3260b4 = dth3 * (t_ba0385 - t_330377) + dth5 * (t_330377 - t_ba0385);
             let t_084750 = z_dth5 * (t_330377 - t_ba0385) + z_dth3 * (t_ba0385 - t_330377);
-            let t_15e81d = m * (d * d) * c_th5 * s_th1;
-            let t_3fefdc = m * (d * d) * s_th5 * c_th1;
-            let t_d09b75 = dth1 * (t_3fefdc - t_15e81d) + dth5 * (t_15e81d - t_3fefdc);
             let t_714ad9 = m * (d * d) * s_th5 * c_th2;
             let t_8b12b4 = m * (d * d) * s_th2 * c_th5;
             let t_1ec92d = dth2 * (t_714ad9 - t_8b12b4) + dth5 * (t_8b12b4 - t_714ad9);
             let t_554664 = z_dth5 * (t_8b12b4 - t_714ad9) + z_dth2 * (t_714ad9 - t_8b12b4);
             let t_e213dc = d * m * dx * z_dth5 * c_th5;
             let t_740992 = d * m * dy * z_dth5 * s_th5;
-            let t_f1bf98 = z_dth1 * (t_3fefdc - t_15e81d) + z_dth5 * (t_15e81d - t_3fefdc);
-            let t_d7d86c = t_7ed03a * t_fc71e0
-                + grad[0] * d * m * s_th5
-                + t_238296 * t_db889f
-                + t_05f1b3 * t_17f952
-                + t_377756 * t_18606d
-                + t_6154fb * t_827a22
+            let t_fbf793 = s_th5
                 - ((t_6e5d7a - t_1cf01b / d) * t_17f952
                     + t_7ed03a * (t_6727ba - t_b5e8f6 / d)
                     + (t_d603f1 - t_e86597 / d) * t_18606d
@@ -12058,30 +12066,19 @@ pub mod ntrailer5 {
                                 + dth3 * z_dth5 * (t_330377 - t_ba0385)
                                 + dth4 * z_dth5 * (t_8efd48 - t_aba66f)
                                 + t_e213dc
-                                + t_740992))
-                    + grad[1] * d * m * c_th5);
+                                + t_740992)));
             let t_48364b = 3.0 * m * (d * d) * s_th2 * c_th3;
             let t_ad2976 = 3.0 * m * (d * d) * s_th3 * c_th2;
             let t_506e67 = 4.0 * d * m * dx * z_dth2 * c_th2;
-            let t_e5e5f6 = 4.0 * m * (d * d) * s_th1 * c_th2;
-            let t_2bba1a = 4.0 * m * (d * d) * s_th2 * c_th1;
             let t_27395b = 4.0 * d * m * dy * z_dth2 * s_th2;
             let t_497a60 = z_dth3 * (t_48364b - t_ad2976) + z_dth2 * (t_ad2976 - t_48364b);
-            let t_e828c3 = dth2 * (t_e5e5f6 - t_2bba1a) + dth1 * (t_2bba1a - t_e5e5f6);
             let t_8e06cb = dth3 * (t_48364b - t_ad2976) + dth2 * (t_ad2976 - t_48364b);
-            let t_e03bba = z_dth2 * (t_e5e5f6 - t_2bba1a) + z_dth1 * (t_2bba1a - t_e5e5f6);
-            let t_826341 = t_05f1b3 * t_f6eef1
-                + t_238296 * t_f49380
-                + t_827a22 * t_7ed03a
-                + 4.0 * grad[0] * d * m * s_th2
-                + t_377756 * t_371989
-                + t_684649 * t_fc71e0
-                - (4.0 * grad[1] * d * m * c_th2
-                    + (t_7ed03a * (t_9a90b9 - t_148c60)
-                        + (t_d603f1 - t_e86597 / d) * t_371989
-                        + t_684649 * (t_6727ba - t_b5e8f6 / d)
-                        + (t_6e5d7a - t_1cf01b / d) * t_f6eef1
-                        - t_f49380 * t_275619 / d)
+            let t_a9dba1 = s_th2
+                - (t_7ed03a * (t_9a90b9 - t_148c60)
+                    + (t_d603f1 - t_e86597 / d) * t_371989
+                    + t_684649 * (t_6727ba - t_b5e8f6 / d)
+                    + (t_6e5d7a - t_1cf01b / d) * t_f6eef1
+                    - t_f49380 * t_275619 / d
                     + 0.5
                         * (4.0 * d * m * dth2 * z_dx * c_th2
                             + dth3 * t_497a60
@@ -12108,64 +12105,14 @@ pub mod ntrailer5 {
                                         + z_dth1 * (t_e5e5f6 - t_2bba1a)
                                         + z_dth5 * (t_714ad9 - t_8b12b4))
                                 + t_27395b)));
-            let t_f8a7d6 = 5.0 * d * m * dy * z_dth1 * s_th1;
-            let t_2294f7 = 5.0 * d * m * dx * z_dth1 * c_th1;
-            let t_740575 = 3.0 * m * (d * d) * c_th3 * s_th1;
-            let t_4b7f0d = 3.0 * m * (d * d) * s_th3 * c_th1;
-            let t_7f47b6 = z_dth3 * (t_740575 - t_4b7f0d) + z_dth1 * (t_4b7f0d - t_740575);
-            let t_031862 = dth1 * (t_4b7f0d - t_740575) + dth3 * (t_740575 - t_4b7f0d);
-            let t_76a7f3 = t_827a22 * t_db889f
-                + t_f49380 * t_fc71e0
-                + t_05f1b3 * t_aabb0e
-                + t_238296 * t_b966cf
-                + t_737b8f * t_377756
-                + 5.0 * grad[0] * d * m * s_th1
-                - (t_f49380 * (t_6727ba - t_b5e8f6 / d)
-                    + t_737b8f * (t_d603f1 - t_e86597 / d)
-                    + (t_6e5d7a - t_1cf01b / d) * t_aabb0e
-                    + t_db889f * (t_9a90b9 - t_148c60)
-                    - t_b966cf * t_275619 / d
-                    + 5.0 * grad[1] * d * m * c_th1
-                    + 0.5
-                        * (t_f8a7d6
-                            + dth5 * t_f1bf98
-                            + z_dth4 * t_f5458e
-                            + t_2294f7
-                            + z_dth5 * t_d09b75
-                            + dth4 * t_acea72
-                            + dth3 * t_7f47b6
-                            + 5.0 * d * m * dth1 * z_dx * c_th1
-                            + z_dth2 * t_e828c3
-                            + z_dth3 * t_031862
-                            + dth2 * t_e03bba
-                            + 5.0 * d * m * dth1 * z_dy * s_th1
-                            - (t_f8a7d6
-                                + dth1
-                                    * (z_dth5 * (t_3fefdc - t_15e81d)
-                                        + 5.0 * d * m * z_dy * s_th1
-                                        + z_dth4 * (t_6c3a8a - t_ea7b0f)
-                                        + z_dth3 * (t_4b7f0d - t_740575)
-                                        + z_dth2 * (t_2bba1a - t_e5e5f6)
-                                        + 5.0 * d * m * z_dx * c_th1)
-                                + dth2 * z_dth1 * (t_2bba1a - t_e5e5f6)
-                                + t_2294f7
-                                + dth4 * z_dth1 * (t_6c3a8a - t_ea7b0f)
-                                + dth3 * z_dth1 * (t_4b7f0d - t_740575)
-                                + dth5 * z_dth1 * (t_3fefdc - t_15e81d))));
             let t_0689bc = 3.0 * d * m * dx * z_dth3 * c_th3;
             let t_d32a17 = 3.0 * d * m * dy * z_dth3 * s_th3;
-            let t_47ec3c = t_05f1b3 * t_7dea4c
-                + t_fc71e0 * t_f6eef1
-                + t_827a22 * t_17f952
-                + t_f5b38b * t_377756
-                + 3.0 * grad[0] * d * m * s_th3
-                + t_238296 * t_aabb0e
+            let t_590fe0 = s_th3
                 - (t_17f952 * (t_9a90b9 - t_148c60)
                     + (t_6727ba - t_b5e8f6 / d) * t_f6eef1
                     + (t_6e5d7a - t_1cf01b / d) * t_7dea4c
                     + t_f5b38b * (t_d603f1 - t_e86597 / d)
                     - t_aabb0e * t_275619 / d
-                    + 3.0 * grad[1] * d * m * c_th3
                     + 0.5
                         * (dth1 * t_7f47b6
                             + dth2 * t_497a60
@@ -12195,50 +12142,39 @@ pub mod ntrailer5 {
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    4.0 * d * m * s_th2 * t_fc71e0
-                        + 2.0 * d * m * s_th4 * t_377756
-                        + 6.0 * grad[0] * m
-                        + d * m * s_th5 * t_827a22
-                        + 5.0 * d * m * s_th1 * t_238296
-                        + 3.0 * d * m * s_th3 * t_05f1b3
-                        - (t_56dd09 * t_24e541 / d
-                            + t_05f82b * t_d7d86c / d
-                            + t_826341 * t_3e2f4a / d
-                            + s_th1 * t_76a7f3 / d
-                            + (3.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b / d)
-                                + 2.0 * d * m * s_th4 * (t_d603f1 - t_e86597 / d)
-                                + d * m * s_th5 * (t_9a90b9 - t_148c60)
-                                + 4.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
-                                - 5.0 * m * s_th1 * t_275619)
-                            + t_34285d * t_47ec3c / d
-                            + 0.5
-                                * (8.0 * d * m * dth2 * z_dth2 * c_th2
-                                    + 10.0 * d * m * dth1 * z_dth1 * c_th1
-                                    + 6.0 * d * m * dth3 * z_dth3 * c_th3
-                                    + 2.0 * d * m * dth5 * z_dth5 * c_th5
-                                    + 4.0 * d * m * dth4 * z_dth4 * c_th4)),
-                    c_th1 * t_76a7f3 / d + 6.0 * grad[1] * m
-                        - (5.0 * d * m * c_th1 * t_238296
-                            + t_826341 * t_8a3e25 / d
-                            + 4.0 * d * m * c_th2 * t_fc71e0
-                            + 2.0 * d * m * c_th4 * t_377756
-                            + d * m * c_th5 * t_827a22
-                            + t_a84bb0 * t_d7d86c / d
-                            + t_24e541 * t_515e5f / d
-                            + 3.0 * d * m * c_th3 * t_05f1b3
+                    x - (t_56dd09 * t_e8576d / d
+                        + s_th1 * t_59a0d8 / d
+                        + t_05f82b * t_fbf793 / d
+                        + t_3e2f4a * t_a9dba1 / d
+                        + (3.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b / d)
+                            + 2.0 * d * m * s_th4 * (t_d603f1 - t_e86597 / d)
+                            + d * m * s_th5 * (t_9a90b9 - t_148c60)
+                            + 4.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
+                            - 5.0 * m * s_th1 * t_275619)
+                        + t_34285d * t_590fe0 / d
+                        + 0.5
+                            * (8.0 * d * m * dth2 * z_dth2 * c_th2
+                                + 10.0 * d * m * dth1 * z_dth1 * c_th1
+                                + 6.0 * d * m * dth3 * z_dth3 * c_th3
+                                + 2.0 * d * m * dth5 * z_dth5 * c_th5
+                                + 4.0 * d * m * dth4 * z_dth4 * c_th4)),
+                    y + c_th1 * t_59a0d8 / d
+                        - (t_fbf793 * t_a84bb0 / d
                             + 0.5
                                 * (10.0 * d * m * dth1 * z_dth1 * s_th1
                                     + 8.0 * d * m * dth2 * z_dth2 * s_th2
                                     + 2.0 * d * m * dth5 * z_dth5 * s_th5
                                     + 4.0 * d * m * dth4 * z_dth4 * s_th4
                                     + 6.0 * d * m * dth3 * z_dth3 * s_th3)
-                            + t_47ec3c * t_05b94c / d
+                            + t_e8576d * t_515e5f / d
                             + (5.0 * m * c_th1 * t_275619
                                 - (4.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)
                                     + 2.0 * d * m * c_th4 * (t_d603f1 - t_e86597 / d)
                                     + 3.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b / d)
-                                    + d * m * c_th5 * (t_9a90b9 - t_148c60)))),
-                    grad[2] * j,
+                                    + d * m * c_th5 * (t_9a90b9 - t_148c60)))
+                            + t_a9dba1 * t_8a3e25 / d
+                            + t_590fe0 * t_05b94c / d),
+                    s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
                 "reduced KKT",
@@ -12262,7 +12198,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (8-vector), `z_dot` (8-vector).
         ///
-        /// Cost: 789 add, 1677 mul, 206 div, 12 trig (3530); 1 LU factorisation(s) and 3 solve(s), 138 flops.
+        /// Cost: 720 add, 1551 mul, 186 div, 12 trig (3255); 1 LU factorisation(s) and 2 solve(s), 106 flops.
         ///
         /// # Errors
         ///
@@ -12487,49 +12423,12 @@ pub mod ntrailer5 {
                 ]),
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x - (s_th2 * t_3e2f4a / d
-                        + s_th1 * s_th1 / d
-                        + s_th5 * t_05f82b / d
-                        + s_th4 * t_56dd09 / d
-                        + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th5 * t_a84bb0 / d
-                            + s_th3 * t_05b94c / d
-                            + s_th4 * t_515e5f / d
-                            + s_th2 * t_8a3e25 / d),
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-            let t_48364b = 3.0 * m * (d * d) * s_th2 * c_th3;
-            let t_ad2976 = 3.0 * m * (d * d) * s_th3 * c_th2;
-            let t_8e06cb = dth3 * (t_48364b - t_ad2976) + dth2 * (t_ad2976 - t_48364b);
-            let t_4b7f0d = 3.0 * m * (d * d) * s_th3 * c_th1;
-            let t_740575 = 3.0 * m * (d * d) * c_th3 * s_th1;
-            let t_031862 = dth1 * (t_4b7f0d - t_740575) + dth3 * (t_740575 - t_4b7f0d);
-            let t_193946 = 2.0 * m * (d * d) * s_th4 * c_th3;
-            let t_45d4f2 = 2.0 * m * (d * d) * c_th4 * s_th3;
-            let t_7e33ee = dth4 * (t_45d4f2 - t_193946) + dth3 * (t_193946 - t_45d4f2);
-            let t_330377 = m * (d * d) * c_th5 * s_th3;
-            let t_ba0385 = m * (d * d) * c_th3 * s_th5;
-            let t_3260b4 = dth3 * (t_ba0385 - t_330377) + dth5 * (t_330377 - t_ba0385);
-            let t_f6af9c = -(grad[0] * t_56dd09 / d + grad[1] * t_515e5f / d);
-            let t_f31730 = -(grad[1] * t_a84bb0 / d + grad[0] * t_05f82b / d);
-            let t_143274 = 3.0 * grad[1] * d * m * c_th3;
-            let t_efb797 = -(grad[1] * t_8a3e25 / d + grad[0] * t_3e2f4a / d);
-            let t_2c3169 = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
-            let t_ba580d = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_c58a77 = 3.0 * grad[0] * d * m * s_th3
-                + t_f6af9c * t_f5b38b
-                + t_17f952 * t_f31730
-                + t_efb797 * t_f6eef1
-                + t_7dea4c * t_2c3169
-                + t_aabb0e * t_ba580d;
+            let t_b6564d = d * s_th2 * c_th1;
+            let t_0806e4 = d * s_th1 * c_th2;
+            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
+            let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
             let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
+            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
             let t_74aec1 = t_4769e0 / d - t_640e53 * t_58fe85 / (d * d);
             let t_228eba = t_efd564 / d - (t_dc19ce * t_74aec1 / d + t_9c0f63 * t_58fe85 / (d * d));
             let t_0062a5 = d * c_th4 * s_th1;
@@ -12546,10 +12445,6 @@ pub mod ntrailer5 {
                 + dth3 * t_b445e4
                 + dth4 * dx * c_th4
                 + dth2 * t_3b3709;
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
             let t_b1f571 = t_9c0f63 / d - t_dc19ce * t_640e53 / (d * d);
             let t_818504 = d * s_th3 * c_th2;
             let t_c58a11 = d * s_th2 * c_th3;
@@ -12561,7 +12456,6 @@ pub mod ntrailer5 {
                 dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f;
             let t_265d4a =
                 t_228eba * t_d216b2 / d + t_f9db98 * t_b1f571 / d + t_dc19ce * t_17f4fc / (d * d);
-            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
             let t_82ac3a = t_d216b2 * t_74aec1 / d + t_f9db98 * t_640e53 / (d * d);
             let t_ff216f = d * c_th3 * s_th5;
             let t_ff0f02 = d * c_th5 * s_th3;
@@ -12592,7 +12486,69 @@ pub mod ntrailer5 {
                 + t_d95da2 * t_17f4fc / d
                 + t_d216b2 * t_79a591 / d
                 + t_f9db98 * t_07ac2b / d;
-            let t_790c24 = d_dth3
+            let t_6c3a8a = 2.0 * m * (d * d) * s_th4 * c_th1;
+            let t_ea7b0f = 2.0 * m * (d * d) * c_th4 * s_th1;
+            let t_f5458e = dth4 * (t_ea7b0f - t_6c3a8a) + dth1 * (t_6c3a8a - t_ea7b0f);
+            let t_aba66f = m * (d * d) * c_th4 * s_th5;
+            let t_8efd48 = m * (d * d) * s_th4 * c_th5;
+            let t_f5e6e0 = dth4 * (t_aba66f - t_8efd48) + dth5 * (t_8efd48 - t_aba66f);
+            let t_193946 = 2.0 * m * (d * d) * s_th4 * c_th3;
+            let t_45d4f2 = 2.0 * m * (d * d) * c_th4 * s_th3;
+            let t_7e33ee = dth4 * (t_45d4f2 - t_193946) + dth3 * (t_193946 - t_45d4f2);
+            let t_f78b8e = 2.0 * m * (d * d) * s_th4 * c_th2;
+            let t_1a2fd3 = 2.0 * m * (d * d) * s_th2 * c_th4;
+            let t_57688b = dth4 * (t_1a2fd3 - t_f78b8e) + dth2 * (t_f78b8e - t_1a2fd3);
+            let t_1fe53a = d_dth4
+                - ((t_a9e62d - t_f9db98 / d) * t_371989
+                    + t_5a72ba * (t_265d4a - t_26f3e1 / d)
+                    + (t_82ac3a - t_17f4fc / d) * t_f5b38b
+                    + (t_845cd0 - t_026724) * t_18606d
+                    - t_737b8f * t_d216b2 / d
+                    + ki * (z_dth3 * t_f5b38b
+                        + 2.0 * d * m * z_dx * s_th4
+                        + z_dth5 * t_18606d
+                        + z_dth4 * t_5a72ba
+                        + z_dth2 * t_371989
+                        + z_dth1 * t_737b8f
+                        - 2.0 * d * m * z_dy * c_th4)
+                    + kd * (dth3 * t_f5b38b
+                        + dth2 * t_371989
+                        + 2.0 * d * m * dx * s_th4
+                        + dth5 * t_18606d
+                        + dth1 * t_737b8f
+                        + dth4 * t_5a72ba
+                        - 2.0 * d * m * dy * c_th4)
+                    + 0.5
+                        * (4.0 * d * m * dth4 * dx * c_th4
+                            + 2.0 * dth1 * t_f5458e
+                            + 2.0 * dth5 * t_f5e6e0
+                            + 2.0 * dth3 * t_7e33ee
+                            + 4.0 * d * m * dth4 * dy * s_th4
+                            + 2.0 * dth2 * t_57688b
+                            - (2.0 * d * m * dth4 * dy * s_th4
+                                + dth4
+                                    * (dth1 * (t_ea7b0f - t_6c3a8a)
+                                        + 2.0 * d * m * dy * s_th4
+                                        + dth3 * (t_45d4f2 - t_193946)
+                                        + dth2 * (t_1a2fd3 - t_f78b8e)
+                                        + dth5 * (t_aba66f - t_8efd48)
+                                        + 2.0 * d * m * dx * c_th4)
+                                + dth3 * dth4 * (t_45d4f2 - t_193946)
+                                + dth1 * dth4 * (t_ea7b0f - t_6c3a8a)
+                                + dth2 * dth4 * (t_1a2fd3 - t_f78b8e)
+                                + 2.0 * d * m * dth4 * dx * c_th4
+                                + dth4 * dth5 * (t_aba66f - t_8efd48)))
+                    + kp * s_th4);
+            let t_48364b = 3.0 * m * (d * d) * s_th2 * c_th3;
+            let t_ad2976 = 3.0 * m * (d * d) * s_th3 * c_th2;
+            let t_8e06cb = dth3 * (t_48364b - t_ad2976) + dth2 * (t_ad2976 - t_48364b);
+            let t_4b7f0d = 3.0 * m * (d * d) * s_th3 * c_th1;
+            let t_740575 = 3.0 * m * (d * d) * c_th3 * s_th1;
+            let t_031862 = dth1 * (t_4b7f0d - t_740575) + dth3 * (t_740575 - t_4b7f0d);
+            let t_330377 = m * (d * d) * c_th5 * s_th3;
+            let t_ba0385 = m * (d * d) * c_th3 * s_th5;
+            let t_3260b4 = dth3 * (t_ba0385 - t_330377) + dth5 * (t_330377 - t_ba0385);
+            let t_898056 = d_dth3
                 - (0.5
                     * (2.0 * dth2 * t_8e06cb
                         + 6.0 * d * m * dth3 * dy * s_th3
@@ -12613,54 +12569,35 @@ pub mod ntrailer5 {
                                     + 3.0 * d * m * dy * s_th3
                                     + dth1 * (t_740575 - t_4b7f0d)
                                     + 3.0 * d * m * dx * c_th3)))
-                    + (ki
-                        * (z_dth4 * t_f5b38b
-                            + z_dth5 * t_17f952
-                            + z_dth2 * t_f6eef1
-                            + z_dth3 * t_7dea4c
-                            + 3.0 * d * m * z_dx * s_th3
-                            + z_dth1 * t_aabb0e
-                            - 3.0 * d * m * z_dy * c_th3)
-                        + kd * (dth1 * t_aabb0e
-                            + dth5 * t_17f952
-                            + dth4 * t_f5b38b
-                            + dth3 * t_7dea4c
-                            + 3.0 * d * m * dx * s_th3
-                            + dth2 * t_f6eef1
-                            - 3.0 * d * m * dy * c_th3)
-                        + kp * (t_c58a77 - t_143274))
+                    + kp * s_th3
+                    + kd * (dth1 * t_aabb0e
+                        + dth5 * t_17f952
+                        + dth4 * t_f5b38b
+                        + dth3 * t_7dea4c
+                        + 3.0 * d * m * dx * s_th3
+                        + dth2 * t_f6eef1
+                        - 3.0 * d * m * dy * c_th3)
+                    + ki * (z_dth4 * t_f5b38b
+                        + z_dth5 * t_17f952
+                        + z_dth2 * t_f6eef1
+                        + z_dth3 * t_7dea4c
+                        + 3.0 * d * m * z_dx * s_th3
+                        + z_dth1 * t_aabb0e
+                        - 3.0 * d * m * z_dy * c_th3)
                     + ((t_265d4a - t_26f3e1 / d) * t_f5b38b
                         + (t_a9e62d - t_f9db98 / d) * t_f6eef1
                         + (t_82ac3a - t_17f4fc / d) * t_7dea4c
                         + (t_845cd0 - t_026724) * t_17f952
                         - t_d216b2 * t_aabb0e / d));
-            let t_4aa984 = grad[1] * d * m * c_th5;
-            let t_330861 = t_f6af9c * t_18606d
-                + t_6154fb * t_f31730
-                + t_17f952 * t_2c3169
-                + t_db889f * t_ba580d
-                + t_7ed03a * t_efb797
-                + grad[0] * d * m * s_th5;
-            let t_aba66f = m * (d * d) * c_th4 * s_th5;
-            let t_8efd48 = m * (d * d) * s_th4 * c_th5;
-            let t_f5e6e0 = dth4 * (t_aba66f - t_8efd48) + dth5 * (t_8efd48 - t_aba66f);
             let t_714ad9 = m * (d * d) * s_th5 * c_th2;
             let t_8b12b4 = m * (d * d) * s_th2 * c_th5;
             let t_1ec92d = dth2 * (t_714ad9 - t_8b12b4) + dth5 * (t_8b12b4 - t_714ad9);
             let t_15e81d = m * (d * d) * c_th5 * s_th1;
             let t_3fefdc = m * (d * d) * s_th5 * c_th1;
             let t_d09b75 = dth1 * (t_3fefdc - t_15e81d) + dth5 * (t_15e81d - t_3fefdc);
-            let t_0e2c01 = d_dth5
-                - (ki
-                    * (z_dth3 * t_17f952
-                        + z_dth4 * t_18606d
-                        + z_dth1 * t_db889f
-                        + z_dth2 * t_7ed03a
-                        + z_dth5 * t_6154fb
-                        + d * m * z_dx * s_th5
-                        - d * m * z_dy * c_th5)
-                    + kp * (t_330861 - t_4aa984)
-                    + kd * (d * m * dx * s_th5
+            let t_2ca0cd = d_dth5
+                - (kd
+                    * (d * m * dx * s_th5
                         + dth2 * t_7ed03a
                         + dth3 * t_17f952
                         + dth5 * t_6154fb
@@ -12687,82 +12624,36 @@ pub mod ntrailer5 {
                                         + d * m * dy * s_th5
                                         + dth3 * (t_330377 - t_ba0385)
                                         + d * m * dx * c_th5)))
+                    + kp * s_th5
+                    + ki * (z_dth3 * t_17f952
+                        + z_dth4 * t_18606d
+                        + z_dth1 * t_db889f
+                        + z_dth2 * t_7ed03a
+                        + z_dth5 * t_6154fb
+                        + d * m * z_dx * s_th5
+                        - d * m * z_dy * c_th5)
                     + ((t_265d4a - t_26f3e1 / d) * t_18606d
                         + t_7ed03a * (t_a9e62d - t_f9db98 / d)
                         + t_6154fb * (t_845cd0 - t_026724)
                         + (t_82ac3a - t_17f4fc / d) * t_17f952
                         - t_d216b2 * t_db889f / d));
-            let t_6c3a8a = 2.0 * m * (d * d) * s_th4 * c_th1;
-            let t_ea7b0f = 2.0 * m * (d * d) * c_th4 * s_th1;
-            let t_f5458e = dth4 * (t_ea7b0f - t_6c3a8a) + dth1 * (t_6c3a8a - t_ea7b0f);
-            let t_f78b8e = 2.0 * m * (d * d) * s_th4 * c_th2;
-            let t_1a2fd3 = 2.0 * m * (d * d) * s_th2 * c_th4;
-            let t_57688b = dth4 * (t_1a2fd3 - t_f78b8e) + dth2 * (t_f78b8e - t_1a2fd3);
-            let t_286265 = 2.0 * grad[1] * d * m * c_th4;
-            let t_dbe890 = t_5a72ba * t_f6af9c
-                + t_efb797 * t_371989
-                + t_f31730 * t_18606d
-                + t_737b8f * t_ba580d
-                + t_f5b38b * t_2c3169
-                + 2.0 * grad[0] * d * m * s_th4;
-            let t_5ff1c3 = d_dth4
-                - ((t_a9e62d - t_f9db98 / d) * t_371989
-                    + t_5a72ba * (t_265d4a - t_26f3e1 / d)
-                    + (t_82ac3a - t_17f4fc / d) * t_f5b38b
-                    + (t_845cd0 - t_026724) * t_18606d
-                    - t_737b8f * t_d216b2 / d
-                    + 0.5
-                        * (4.0 * d * m * dth4 * dx * c_th4
-                            + 2.0 * dth1 * t_f5458e
-                            + 2.0 * dth5 * t_f5e6e0
-                            + 2.0 * dth3 * t_7e33ee
-                            + 4.0 * d * m * dth4 * dy * s_th4
-                            + 2.0 * dth2 * t_57688b
-                            - (2.0 * d * m * dth4 * dy * s_th4
-                                + dth4
-                                    * (dth1 * (t_ea7b0f - t_6c3a8a)
-                                        + 2.0 * d * m * dy * s_th4
-                                        + dth3 * (t_45d4f2 - t_193946)
-                                        + dth2 * (t_1a2fd3 - t_f78b8e)
-                                        + dth5 * (t_aba66f - t_8efd48)
-                                        + 2.0 * d * m * dx * c_th4)
-                                + dth3 * dth4 * (t_45d4f2 - t_193946)
-                                + dth1 * dth4 * (t_ea7b0f - t_6c3a8a)
-                                + dth2 * dth4 * (t_1a2fd3 - t_f78b8e)
-                                + 2.0 * d * m * dth4 * dx * c_th4
-                                + dth4 * dth5 * (t_aba66f - t_8efd48)))
-                    + (kd
-                        * (dth3 * t_f5b38b
-                            + dth2 * t_371989
-                            + 2.0 * d * m * dx * s_th4
-                            + dth5 * t_18606d
-                            + dth1 * t_737b8f
-                            + dth4 * t_5a72ba
-                            - 2.0 * d * m * dy * c_th4)
-                        + kp * (t_dbe890 - t_286265)
-                        + ki * (z_dth3 * t_f5b38b
-                            + 2.0 * d * m * z_dx * s_th4
-                            + z_dth5 * t_18606d
-                            + z_dth4 * t_5a72ba
-                            + z_dth2 * t_371989
-                            + z_dth1 * t_737b8f
-                            - 2.0 * d * m * z_dy * c_th4)));
             let t_e5e5f6 = 4.0 * m * (d * d) * s_th1 * c_th2;
             let t_2bba1a = 4.0 * m * (d * d) * s_th2 * c_th1;
             let t_e828c3 = dth2 * (t_e5e5f6 - t_2bba1a) + dth1 * (t_2bba1a - t_e5e5f6);
-            let t_52ae82 = 4.0 * grad[1] * d * m * c_th2;
-            let t_e31ac9 = t_2c3169 * t_f6eef1
-                + t_f6af9c * t_371989
-                + 4.0 * grad[0] * d * m * s_th2
-                + t_f49380 * t_ba580d
-                + t_684649 * t_efb797
-                + t_7ed03a * t_f31730;
-            let t_33ece6 = d_dth2
+            let t_577ab0 = d_dth2
                 - ((t_265d4a - t_26f3e1 / d) * t_371989
                     + t_684649 * (t_a9e62d - t_f9db98 / d)
                     + (t_845cd0 - t_026724) * t_7ed03a
                     + (t_82ac3a - t_17f4fc / d) * t_f6eef1
                     - t_f49380 * t_d216b2 / d
+                    + ki * (z_dth3 * t_f6eef1
+                        + z_dth1 * t_f49380
+                        + 4.0 * d * m * z_dx * s_th2
+                        + z_dth5 * t_7ed03a
+                        + z_dth2 * t_684649
+                        + z_dth4 * t_371989
+                        - 4.0 * d * m * z_dy * c_th2)
+                    + kp * s_th2
                     + 0.5
                         * (2.0 * dth3 * t_8e06cb
                             + 2.0 * dth1 * t_e828c3
@@ -12783,51 +12674,34 @@ pub mod ntrailer5 {
                                 + 4.0 * d * m * dth2 * dx * c_th2
                                 + dth2 * dth3 * (t_ad2976 - t_48364b)
                                 + dth1 * dth2 * (t_e5e5f6 - t_2bba1a)))
-                    + (kd
-                        * (4.0 * d * m * dx * s_th2
-                            + dth5 * t_7ed03a
-                            + dth3 * t_f6eef1
-                            + dth2 * t_684649
-                            + dth1 * t_f49380
-                            + dth4 * t_371989
-                            - 4.0 * d * m * dy * c_th2)
-                        + kp * (t_e31ac9 - t_52ae82)
-                        + ki * (z_dth3 * t_f6eef1
-                            + z_dth1 * t_f49380
-                            + 4.0 * d * m * z_dx * s_th2
-                            + z_dth5 * t_7ed03a
-                            + z_dth2 * t_684649
-                            + z_dth4 * t_371989
-                            - 4.0 * d * m * z_dy * c_th2)));
-            let t_e45cb2 = 5.0 * grad[1] * d * m * c_th1;
-            let t_824e7f = t_f49380 * t_efb797
-                + t_737b8f * t_f6af9c
-                + 5.0 * grad[0] * d * m * s_th1
-                + t_ba580d * t_b966cf
-                + t_aabb0e * t_2c3169
-                + t_db889f * t_f31730;
-            let t_43f7f8 = d_dth1
+                    + kd * (4.0 * d * m * dx * s_th2
+                        + dth5 * t_7ed03a
+                        + dth3 * t_f6eef1
+                        + dth2 * t_684649
+                        + dth1 * t_f49380
+                        + dth4 * t_371989
+                        - 4.0 * d * m * dy * c_th2));
+            let t_9418dc = d_dth1
                 - (t_737b8f * (t_265d4a - t_26f3e1 / d)
                     + (t_82ac3a - t_17f4fc / d) * t_aabb0e
                     + (t_845cd0 - t_026724) * t_db889f
                     + t_f49380 * (t_a9e62d - t_f9db98 / d)
                     - t_d216b2 * t_b966cf / d
-                    + (ki
-                        * (z_dth1 * t_b966cf
-                            + z_dth4 * t_737b8f
-                            + z_dth2 * t_f49380
-                            + z_dth5 * t_db889f
-                            + z_dth3 * t_aabb0e
-                            + 5.0 * d * m * z_dx * s_th1
-                            - 5.0 * d * m * z_dy * c_th1)
-                        + kd * (dth2 * t_f49380
-                            + dth4 * t_737b8f
-                            + dth5 * t_db889f
-                            + 5.0 * d * m * dx * s_th1
-                            + dth1 * t_b966cf
-                            + dth3 * t_aabb0e
-                            - 5.0 * d * m * dy * c_th1)
-                        + kp * (t_824e7f - t_e45cb2))
+                    + ki * (z_dth1 * t_b966cf
+                        + z_dth4 * t_737b8f
+                        + z_dth2 * t_f49380
+                        + z_dth5 * t_db889f
+                        + z_dth3 * t_aabb0e
+                        + 5.0 * d * m * z_dx * s_th1
+                        - 5.0 * d * m * z_dy * c_th1)
+                    + kd * (dth2 * t_f49380
+                        + dth4 * t_737b8f
+                        + dth5 * t_db889f
+                        + 5.0 * d * m * dx * s_th1
+                        + dth1 * t_b966cf
+                        + dth3 * t_aabb0e
+                        - 5.0 * d * m * dy * c_th1)
+                    + kp * s_th1
                     + 0.5
                         * (10.0 * d * m * dth1 * dy * s_th1
                             + 2.0 * dth5 * t_d09b75
@@ -12848,88 +12722,86 @@ pub mod ntrailer5 {
                                         + 5.0 * d * m * dx * c_th1
                                         + dth4 * (t_6c3a8a - t_ea7b0f))
                                 + dth1 * dth3 * (t_4b7f0d - t_740575))));
-            let t_c3f623 = 2.0 * d * m * s_th4 * t_f6af9c
-                + d * m * s_th5 * t_f31730
-                + 4.0 * d * m * s_th2 * t_efb797
-                + 3.0 * d * m * s_th3 * t_2c3169
-                + 6.0 * grad[0] * m
-                + 5.0 * d * m * s_th1 * t_ba580d;
-            let t_e6e8cb = d * m * c_th5 * t_f31730;
-            let t_1eaec7 = 2.0 * d * m * c_th4 * t_f6af9c;
-            let t_65c2a5 = 6.0 * grad[1] * m;
-            let t_c075a3 = 3.0 * d * m * c_th3 * t_2c3169;
-            let t_be4408 = 4.0 * d * m * c_th2 * t_efb797;
-            let t_739c56 = 5.0 * d * m * c_th1 * t_ba580d;
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx - (t_34285d * t_790c24 / d
-                        + t_05f82b * t_0e2c01 / d
+                    d_dx - (kd
+                        * (4.0 * d * m * dth2 * s_th2
+                            + 3.0 * d * m * dth3 * s_th3
+                            + d * m * dth5 * s_th5
+                            + 2.0 * d * m * dth4 * s_th4
+                            + 5.0 * d * m * dth1 * s_th1
+                            + 6.0 * m * dx)
+                        + t_1fe53a * t_56dd09 / d
                         + 0.5
                             * (8.0 * d * m * (dth2 * dth2) * c_th2
                                 + 6.0 * d * m * (dth3 * dth3) * c_th3
                                 + 10.0 * d * m * (dth1 * dth1) * c_th1
                                 + 4.0 * d * m * (dth4 * dth4) * c_th4
                                 + 2.0 * d * m * (dth5 * dth5) * c_th5)
-                        + t_5ff1c3 * t_56dd09 / d
-                        + t_33ece6 * t_3e2f4a / d
+                        + t_34285d * t_898056 / d
                         + (3.0 * d * m * s_th3 * (t_82ac3a - t_17f4fc / d)
                             + 4.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 / d)
                             + d * m * s_th5 * (t_845cd0 - t_026724)
                             + 2.0 * d * m * s_th4 * (t_265d4a - t_26f3e1 / d)
                             - 5.0 * m * s_th1 * t_d216b2)
-                        + s_th1 * t_43f7f8 / d
-                        + (kd
-                            * (4.0 * d * m * dth2 * s_th2
-                                + 3.0 * d * m * dth3 * s_th3
-                                + d * m * dth5 * s_th5
-                                + 2.0 * d * m * dth4 * s_th4
-                                + 5.0 * d * m * dth1 * s_th1
-                                + 6.0 * m * dx)
-                            + kp * t_c3f623
-                            + ki * (5.0 * d * m * z_dth1 * s_th1
-                                + d * m * z_dth5 * s_th5
-                                + 2.0 * d * m * z_dth4 * s_th4
-                                + 6.0 * m * z_dx
-                                + 3.0 * d * m * z_dth3 * s_th3
-                                + 4.0 * d * m * z_dth2 * s_th2))),
-                    d_dy + c_th1 * t_43f7f8 / d
-                        - (0.5
-                            * (8.0 * d * m * (dth2 * dth2) * s_th2
-                                + 4.0 * d * m * (dth4 * dth4) * s_th4
-                                + 2.0 * d * m * (dth5 * dth5) * s_th5
-                                + 10.0 * d * m * (dth1 * dth1) * s_th1
-                                + 6.0 * d * m * (dth3 * dth3) * s_th3)
-                            + t_5ff1c3 * t_515e5f / d
-                            + t_a84bb0 * t_0e2c01 / d
+                        + ki * (5.0 * d * m * z_dth1 * s_th1
+                            + d * m * z_dth5 * s_th5
+                            + 2.0 * d * m * z_dth4 * s_th4
+                            + 6.0 * m * z_dx
+                            + 3.0 * d * m * z_dth3 * s_th3
+                            + 4.0 * d * m * z_dth2 * s_th2)
+                        + t_05f82b * t_2ca0cd / d
+                        + t_3e2f4a * t_577ab0 / d
+                        + kp * x
+                        + s_th1 * t_9418dc / d),
+                    d_dy + c_th1 * t_9418dc / d
+                        - (t_2ca0cd * t_a84bb0 / d
+                            + 0.5
+                                * (8.0 * d * m * (dth2 * dth2) * s_th2
+                                    + 4.0 * d * m * (dth4 * dth4) * s_th4
+                                    + 2.0 * d * m * (dth5 * dth5) * s_th5
+                                    + 10.0 * d * m * (dth1 * dth1) * s_th1
+                                    + 6.0 * d * m * (dth3 * dth3) * s_th3)
+                            + kd * (6.0 * m * dy
+                                - (2.0 * d * m * dth4 * c_th4
+                                    + d * m * dth5 * c_th5
+                                    + 5.0 * d * m * dth1 * c_th1
+                                    + 3.0 * d * m * dth3 * c_th3
+                                    + 4.0 * d * m * dth2 * c_th2))
+                            + ki * (6.0 * m * z_dy
+                                - (5.0 * d * m * z_dth1 * c_th1
+                                    + 2.0 * d * m * z_dth4 * c_th4
+                                    + d * m * z_dth5 * c_th5
+                                    + 4.0 * d * m * z_dth2 * c_th2
+                                    + 3.0 * d * m * z_dth3 * c_th3))
+                            + t_8a3e25 * t_577ab0 / d
+                            + t_1fe53a * t_515e5f / d
                             + (5.0 * m * c_th1 * t_d216b2
                                 - (d * m * c_th5 * (t_845cd0 - t_026724)
                                     + 4.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 / d)
                                     + 2.0 * d * m * c_th4 * (t_265d4a - t_26f3e1 / d)
                                     + 3.0 * d * m * c_th3 * (t_82ac3a - t_17f4fc / d)))
-                            + (kp
-                                * (t_65c2a5
-                                    - (t_e6e8cb + t_1eaec7 + t_c075a3 + t_be4408 + t_739c56))
-                                + kd * (6.0 * m * dy
-                                    - (2.0 * d * m * dth4 * c_th4
-                                        + d * m * dth5 * c_th5
-                                        + 5.0 * d * m * dth1 * c_th1
-                                        + 3.0 * d * m * dth3 * c_th3
-                                        + 4.0 * d * m * dth2 * c_th2))
-                                + ki * (6.0 * m * z_dy
-                                    - (5.0 * d * m * z_dth1 * c_th1
-                                        + 2.0 * d * m * z_dth4 * c_th4
-                                        + d * m * z_dth5 * c_th5
-                                        + 4.0 * d * m * z_dth2 * c_th2
-                                        + 3.0 * d * m * z_dth3 * c_th3)))
-                            + t_790c24 * t_05b94c / d
-                            + t_33ece6 * t_8a3e25 / d),
-                    d_dth0 - (ki * j * z_dth0 + grad[2] * kp * j + kd * j * dth0),
+                            + t_898056 * t_05b94c / d
+                            + kp * y),
+                    d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
                 ],
                 "reduced KKT",
             )?;
+            let t_e86597 = z_dth1 * t_2c10e3
+                + z_dth3 * t_b445e4
+                + z_dth2 * t_3b3709
+                + dth4 * z_dy * s_th4
+                + dth4 * z_dx * c_th4;
+            let t_1cf01b =
+                z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3;
+            let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
+            let t_d603f1 =
+                t_dc19ce * t_1cf01b / (d * d) + t_b5e8f6 * t_b1f571 / d + t_228eba * t_275619 / d;
+            let t_6727ba = t_58fe85 * t_275619 / (d * d);
+            let t_6e5d7a = t_74aec1 * t_275619 / d + t_b5e8f6 * t_640e53 / (d * d);
             let t_148c60 = (dth5 * z_dx * c_th5
                 + dth5 * z_dy * s_th5
                 + z_dth2 * t_087ebe
@@ -12937,104 +12809,54 @@ pub mod ntrailer5 {
                 + z_dth1 * t_498015
                 + z_dth3 * t_6bf4bb)
                 / d;
-            let t_1cf01b =
-                z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3;
-            let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
-            let t_e86597 = z_dth1 * t_2c10e3
-                + z_dth3 * t_b445e4
-                + z_dth2 * t_3b3709
-                + dth4 * z_dy * s_th4
-                + dth4 * z_dx * c_th4;
             let t_9a90b9 = t_275619 * t_79a591 / d
                 + t_d95da2 * t_1cf01b / d
                 + t_b5e8f6 * t_07ac2b / d
                 + t_0a2580 * t_e86597 / (d * d);
-            let t_d603f1 =
-                t_dc19ce * t_1cf01b / (d * d) + t_b5e8f6 * t_b1f571 / d + t_228eba * t_275619 / d;
-            let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_6e5d7a = t_74aec1 * t_275619 / d + t_b5e8f6 * t_640e53 / (d * d);
-            let t_506e67 = 4.0 * d * m * dx * z_dth2 * c_th2;
-            let t_27395b = 4.0 * d * m * dy * z_dth2 * s_th2;
-            let t_497a60 = z_dth3 * (t_48364b - t_ad2976) + z_dth2 * (t_ad2976 - t_48364b);
-            let t_de7a96 = z_dth2 * (t_f78b8e - t_1a2fd3) + z_dth4 * (t_1a2fd3 - t_f78b8e);
-            let t_554664 = z_dth5 * (t_8b12b4 - t_714ad9) + z_dth2 * (t_714ad9 - t_8b12b4);
-            let t_e03bba = z_dth2 * (t_e5e5f6 - t_2bba1a) + z_dth1 * (t_2bba1a - t_e5e5f6);
-            let t_b64bc7 = t_e31ac9
-                - (t_7ed03a * (t_9a90b9 - t_148c60)
-                    + (t_d603f1 - t_e86597 / d) * t_371989
-                    + t_684649 * (t_6727ba - t_b5e8f6 / d)
-                    + (t_6e5d7a - t_1cf01b / d) * t_f6eef1
-                    - t_f49380 * t_275619 / d
-                    + t_52ae82
-                    + 0.5
-                        * (4.0 * d * m * dth2 * z_dx * c_th2
-                            + dth3 * t_497a60
-                            + z_dth1 * t_e828c3
-                            + dth4 * t_de7a96
-                            + z_dth5 * t_1ec92d
-                            + z_dth4 * t_57688b
-                            + t_506e67
-                            + z_dth3 * t_8e06cb
-                            + 4.0 * d * m * dth2 * z_dy * s_th2
-                            + dth5 * t_554664
-                            + dth1 * t_e03bba
-                            + t_27395b
-                            - (dth3 * z_dth2 * (t_ad2976 - t_48364b)
-                                + dth4 * z_dth2 * (t_f78b8e - t_1a2fd3)
-                                + dth5 * z_dth2 * (t_714ad9 - t_8b12b4)
-                                + t_506e67
-                                + dth1 * z_dth2 * (t_e5e5f6 - t_2bba1a)
-                                + dth2
-                                    * (4.0 * d * m * z_dy * s_th2
-                                        + 4.0 * d * m * z_dx * c_th2
-                                        + z_dth3 * (t_ad2976 - t_48364b)
-                                        + z_dth4 * (t_f78b8e - t_1a2fd3)
-                                        + z_dth1 * (t_e5e5f6 - t_2bba1a)
-                                        + z_dth5 * (t_714ad9 - t_8b12b4))
-                                + t_27395b)));
-            let t_084750 = z_dth5 * (t_330377 - t_ba0385) + z_dth3 * (t_ba0385 - t_330377);
-            let t_e213dc = d * m * dx * z_dth5 * c_th5;
-            let t_740992 = d * m * dy * z_dth5 * s_th5;
-            let t_f1bf98 = z_dth1 * (t_3fefdc - t_15e81d) + z_dth5 * (t_15e81d - t_3fefdc);
-            let t_1d7718 = z_dth4 * (t_aba66f - t_8efd48) + z_dth5 * (t_8efd48 - t_aba66f);
-            let t_c3db1b = t_330861
-                - ((t_6e5d7a - t_1cf01b / d) * t_17f952
-                    + t_7ed03a * (t_6727ba - t_b5e8f6 / d)
-                    + (t_d603f1 - t_e86597 / d) * t_18606d
-                    + t_6154fb * (t_9a90b9 - t_148c60)
-                    - t_db889f * t_275619 / d
-                    + 0.5
-                        * (d * m * dth5 * z_dx * c_th5
-                            + d * m * dth5 * z_dy * s_th5
-                            + z_dth3 * t_3260b4
-                            + dth3 * t_084750
-                            + z_dth1 * t_d09b75
-                            + z_dth2 * t_1ec92d
-                            + dth2 * t_554664
-                            + t_e213dc
-                            + dth1 * t_f1bf98
-                            + t_740992
-                            + dth4 * t_1d7718
-                            + z_dth4 * t_f5e6e0
-                            - (dth5
-                                * (z_dth4 * (t_8efd48 - t_aba66f)
-                                    + z_dth2 * (t_8b12b4 - t_714ad9)
-                                    + d * m * z_dy * s_th5
-                                    + z_dth3 * (t_330377 - t_ba0385)
-                                    + d * m * z_dx * c_th5
-                                    + z_dth1 * (t_15e81d - t_3fefdc))
-                                + dth2 * z_dth5 * (t_8b12b4 - t_714ad9)
-                                + dth1 * z_dth5 * (t_15e81d - t_3fefdc)
-                                + dth3 * z_dth5 * (t_330377 - t_ba0385)
-                                + dth4 * z_dth5 * (t_8efd48 - t_aba66f)
-                                + t_e213dc
-                                + t_740992))
-                    + t_4aa984);
-            let t_f8a7d6 = 5.0 * d * m * dy * z_dth1 * s_th1;
-            let t_2294f7 = 5.0 * d * m * dx * z_dth1 * c_th1;
+            let t_66350a = 2.0 * d * m * dy * z_dth4 * s_th4;
+            let t_8653ea = 2.0 * d * m * dx * z_dth4 * c_th4;
             let t_acea72 = z_dth1 * (t_6c3a8a - t_ea7b0f) + z_dth4 * (t_ea7b0f - t_6c3a8a);
+            let t_d4cca4 = z_dth3 * (t_193946 - t_45d4f2) + z_dth4 * (t_45d4f2 - t_193946);
+            let t_de7a96 = z_dth2 * (t_f78b8e - t_1a2fd3) + z_dth4 * (t_1a2fd3 - t_f78b8e);
+            let t_1d7718 = z_dth4 * (t_aba66f - t_8efd48) + z_dth5 * (t_8efd48 - t_aba66f);
+            let t_e8576d = s_th4
+                - (t_5a72ba * (t_d603f1 - t_e86597 / d)
+                    + (t_6727ba - t_b5e8f6 / d) * t_371989
+                    + (t_6e5d7a - t_1cf01b / d) * t_f5b38b
+                    + (t_9a90b9 - t_148c60) * t_18606d
+                    - t_737b8f * t_275619 / d
+                    + 0.5
+                        * (z_dth2 * t_57688b
+                            + dth1 * t_acea72
+                            + dth3 * t_d4cca4
+                            + dth2 * t_de7a96
+                            + t_66350a
+                            + t_8653ea
+                            + z_dth3 * t_7e33ee
+                            + 2.0 * d * m * dth4 * z_dy * s_th4
+                            + z_dth5 * t_f5e6e0
+                            + dth5 * t_1d7718
+                            + z_dth1 * t_f5458e
+                            + 2.0 * d * m * dth4 * z_dx * c_th4
+                            - (t_66350a
+                                + t_8653ea
+                                + dth4
+                                    * (z_dth2 * (t_1a2fd3 - t_f78b8e)
+                                        + 2.0 * d * m * z_dx * c_th4
+                                        + 2.0 * d * m * z_dy * s_th4
+                                        + z_dth3 * (t_45d4f2 - t_193946)
+                                        + z_dth1 * (t_ea7b0f - t_6c3a8a)
+                                        + z_dth5 * (t_aba66f - t_8efd48))
+                                + dth5 * z_dth4 * (t_aba66f - t_8efd48)
+                                + dth3 * z_dth4 * (t_45d4f2 - t_193946)
+                                + dth1 * z_dth4 * (t_ea7b0f - t_6c3a8a)
+                                + dth2 * z_dth4 * (t_1a2fd3 - t_f78b8e))));
+            let t_f8a7d6 = 5.0 * d * m * dy * z_dth1 * s_th1;
+            let t_f1bf98 = z_dth1 * (t_3fefdc - t_15e81d) + z_dth5 * (t_15e81d - t_3fefdc);
+            let t_2294f7 = 5.0 * d * m * dx * z_dth1 * c_th1;
             let t_7f47b6 = z_dth3 * (t_740575 - t_4b7f0d) + z_dth1 * (t_4b7f0d - t_740575);
-            let t_7231db = t_824e7f
+            let t_e03bba = z_dth2 * (t_e5e5f6 - t_2bba1a) + z_dth1 * (t_2bba1a - t_e5e5f6);
+            let t_59a0d8 = s_th1
                 - (t_f49380 * (t_6727ba - t_b5e8f6 / d)
                     + t_737b8f * (t_d603f1 - t_e86597 / d)
                     + (t_6e5d7a - t_1cf01b / d) * t_aabb0e
@@ -13065,53 +12887,86 @@ pub mod ntrailer5 {
                                 + t_2294f7
                                 + dth4 * z_dth1 * (t_6c3a8a - t_ea7b0f)
                                 + dth3 * z_dth1 * (t_4b7f0d - t_740575)
-                                + dth5 * z_dth1 * (t_3fefdc - t_15e81d)))
-                    + t_e45cb2);
-            let t_66350a = 2.0 * d * m * dy * z_dth4 * s_th4;
-            let t_8653ea = 2.0 * d * m * dx * z_dth4 * c_th4;
-            let t_d4cca4 = z_dth3 * (t_193946 - t_45d4f2) + z_dth4 * (t_45d4f2 - t_193946);
-            let t_0eafbd = t_dbe890
-                - (t_286265
-                    + (t_5a72ba * (t_d603f1 - t_e86597 / d)
-                        + (t_6727ba - t_b5e8f6 / d) * t_371989
-                        + (t_6e5d7a - t_1cf01b / d) * t_f5b38b
-                        + (t_9a90b9 - t_148c60) * t_18606d
-                        - t_737b8f * t_275619 / d)
+                                + dth5 * z_dth1 * (t_3fefdc - t_15e81d))));
+            let t_084750 = z_dth5 * (t_330377 - t_ba0385) + z_dth3 * (t_ba0385 - t_330377);
+            let t_554664 = z_dth5 * (t_8b12b4 - t_714ad9) + z_dth2 * (t_714ad9 - t_8b12b4);
+            let t_e213dc = d * m * dx * z_dth5 * c_th5;
+            let t_740992 = d * m * dy * z_dth5 * s_th5;
+            let t_fbf793 = s_th5
+                - ((t_6e5d7a - t_1cf01b / d) * t_17f952
+                    + t_7ed03a * (t_6727ba - t_b5e8f6 / d)
+                    + (t_d603f1 - t_e86597 / d) * t_18606d
+                    + t_6154fb * (t_9a90b9 - t_148c60)
+                    - t_db889f * t_275619 / d
                     + 0.5
-                        * (z_dth2 * t_57688b
-                            + dth1 * t_acea72
-                            + dth3 * t_d4cca4
-                            + dth2 * t_de7a96
-                            + t_66350a
-                            + t_8653ea
-                            + z_dth3 * t_7e33ee
-                            + 2.0 * d * m * dth4 * z_dy * s_th4
-                            + z_dth5 * t_f5e6e0
-                            + dth5 * t_1d7718
-                            + z_dth1 * t_f5458e
-                            + 2.0 * d * m * dth4 * z_dx * c_th4
-                            - (t_66350a
-                                + t_8653ea
-                                + dth4
-                                    * (z_dth2 * (t_1a2fd3 - t_f78b8e)
-                                        + 2.0 * d * m * z_dx * c_th4
-                                        + 2.0 * d * m * z_dy * s_th4
-                                        + z_dth3 * (t_45d4f2 - t_193946)
-                                        + z_dth1 * (t_ea7b0f - t_6c3a8a)
-                                        + z_dth5 * (t_aba66f - t_8efd48))
-                                + dth5 * z_dth4 * (t_aba66f - t_8efd48)
-                                + dth3 * z_dth4 * (t_45d4f2 - t_193946)
-                                + dth1 * z_dth4 * (t_ea7b0f - t_6c3a8a)
-                                + dth2 * z_dth4 * (t_1a2fd3 - t_f78b8e))));
+                        * (d * m * dth5 * z_dx * c_th5
+                            + d * m * dth5 * z_dy * s_th5
+                            + z_dth3 * t_3260b4
+                            + dth3 * t_084750
+                            + z_dth1 * t_d09b75
+                            + z_dth2 * t_1ec92d
+                            + dth2 * t_554664
+                            + t_e213dc
+                            + dth1 * t_f1bf98
+                            + t_740992
+                            + dth4 * t_1d7718
+                            + z_dth4 * t_f5e6e0
+                            - (dth5
+                                * (z_dth4 * (t_8efd48 - t_aba66f)
+                                    + z_dth2 * (t_8b12b4 - t_714ad9)
+                                    + d * m * z_dy * s_th5
+                                    + z_dth3 * (t_330377 - t_ba0385)
+                                    + d * m * z_dx * c_th5
+                                    + z_dth1 * (t_15e81d - t_3fefdc))
+                                + dth2 * z_dth5 * (t_8b12b4 - t_714ad9)
+                                + dth1 * z_dth5 * (t_15e81d - t_3fefdc)
+                                + dth3 * z_dth5 * (t_330377 - t_ba0385)
+                                + dth4 * z_dth5 * (t_8efd48 - t_aba66f)
+                                + t_e213dc
+                                + t_740992)));
+            let t_506e67 = 4.0 * d * m * dx * z_dth2 * c_th2;
+            let t_27395b = 4.0 * d * m * dy * z_dth2 * s_th2;
+            let t_497a60 = z_dth3 * (t_48364b - t_ad2976) + z_dth2 * (t_ad2976 - t_48364b);
+            let t_a9dba1 = s_th2
+                - (t_7ed03a * (t_9a90b9 - t_148c60)
+                    + (t_d603f1 - t_e86597 / d) * t_371989
+                    + t_684649 * (t_6727ba - t_b5e8f6 / d)
+                    + (t_6e5d7a - t_1cf01b / d) * t_f6eef1
+                    - t_f49380 * t_275619 / d
+                    + 0.5
+                        * (4.0 * d * m * dth2 * z_dx * c_th2
+                            + dth3 * t_497a60
+                            + z_dth1 * t_e828c3
+                            + dth4 * t_de7a96
+                            + z_dth5 * t_1ec92d
+                            + z_dth4 * t_57688b
+                            + t_506e67
+                            + z_dth3 * t_8e06cb
+                            + 4.0 * d * m * dth2 * z_dy * s_th2
+                            + dth5 * t_554664
+                            + dth1 * t_e03bba
+                            + t_27395b
+                            - (dth3 * z_dth2 * (t_ad2976 - t_48364b)
+                                + dth4 * z_dth2 * (t_f78b8e - t_1a2fd3)
+                                + dth5 * z_dth2 * (t_714ad9 - t_8b12b4)
+                                + t_506e67
+                                + dth1 * z_dth2 * (t_e5e5f6 - t_2bba1a)
+                                + dth2
+                                    * (4.0 * d * m * z_dy * s_th2
+                                        + 4.0 * d * m * z_dx * c_th2
+                                        + z_dth3 * (t_ad2976 - t_48364b)
+                                        + z_dth4 * (t_f78b8e - t_1a2fd3)
+                                        + z_dth1 * (t_e5e5f6 - t_2bba1a)
+                                        + z_dth5 * (t_714ad9 - t_8b12b4))
+                                + t_27395b)));
             let t_0689bc = 3.0 * d * m * dx * z_dth3 * c_th3;
             let t_d32a17 = 3.0 * d * m * dy * z_dth3 * s_th3;
-            let t_6b0363 = t_c58a77
+            let t_590fe0 = s_th3
                 - (t_17f952 * (t_9a90b9 - t_148c60)
                     + (t_6727ba - t_b5e8f6 / d) * t_f6eef1
                     + (t_6e5d7a - t_1cf01b / d) * t_7dea4c
                     + t_f5b38b * (t_d603f1 - t_e86597 / d)
                     - t_aabb0e * t_275619 / d
-                    + t_143274
                     + 0.5
                         * (dth1 * t_7f47b6
                             + dth2 * t_497a60
@@ -13141,45 +12996,39 @@ pub mod ntrailer5 {
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    t_c3f623
-                        - (t_b64bc7 * t_3e2f4a / d
-                            + t_05f82b * t_c3db1b / d
-                            + s_th1 * t_7231db / d
-                            + t_0eafbd * t_56dd09 / d
-                            + (3.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b / d)
-                                + 2.0 * d * m * s_th4 * (t_d603f1 - t_e86597 / d)
-                                + d * m * s_th5 * (t_9a90b9 - t_148c60)
-                                + 4.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
-                                - 5.0 * m * s_th1 * t_275619)
-                            + t_34285d * t_6b0363 / d
-                            + 0.5
-                                * (8.0 * d * m * dth2 * z_dth2 * c_th2
-                                    + 10.0 * d * m * dth1 * z_dth1 * c_th1
-                                    + 6.0 * d * m * dth3 * z_dth3 * c_th3
-                                    + 2.0 * d * m * dth5 * z_dth5 * c_th5
-                                    + 4.0 * d * m * dth4 * z_dth4 * c_th4)),
-                    t_65c2a5 + c_th1 * t_7231db / d
-                        - (t_e6e8cb
-                            + t_c3db1b * t_a84bb0 / d
-                            + t_b64bc7 * t_8a3e25 / d
-                            + t_1eaec7
-                            + t_0eafbd * t_515e5f / d
-                            + t_c075a3
+                    x - (t_56dd09 * t_e8576d / d
+                        + s_th1 * t_59a0d8 / d
+                        + t_05f82b * t_fbf793 / d
+                        + t_3e2f4a * t_a9dba1 / d
+                        + (3.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b / d)
+                            + 2.0 * d * m * s_th4 * (t_d603f1 - t_e86597 / d)
+                            + d * m * s_th5 * (t_9a90b9 - t_148c60)
+                            + 4.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
+                            - 5.0 * m * s_th1 * t_275619)
+                        + t_34285d * t_590fe0 / d
+                        + 0.5
+                            * (8.0 * d * m * dth2 * z_dth2 * c_th2
+                                + 10.0 * d * m * dth1 * z_dth1 * c_th1
+                                + 6.0 * d * m * dth3 * z_dth3 * c_th3
+                                + 2.0 * d * m * dth5 * z_dth5 * c_th5
+                                + 4.0 * d * m * dth4 * z_dth4 * c_th4)),
+                    y + c_th1 * t_59a0d8 / d
+                        - (t_fbf793 * t_a84bb0 / d
                             + 0.5
                                 * (10.0 * d * m * dth1 * z_dth1 * s_th1
                                     + 8.0 * d * m * dth2 * z_dth2 * s_th2
                                     + 2.0 * d * m * dth5 * z_dth5 * s_th5
                                     + 4.0 * d * m * dth4 * z_dth4 * s_th4
                                     + 6.0 * d * m * dth3 * z_dth3 * s_th3)
-                            + t_be4408
+                            + t_e8576d * t_515e5f / d
                             + (5.0 * m * c_th1 * t_275619
                                 - (4.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)
                                     + 2.0 * d * m * c_th4 * (t_d603f1 - t_e86597 / d)
                                     + 3.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b / d)
                                     + d * m * c_th5 * (t_9a90b9 - t_148c60)))
-                            + t_739c56
-                            + t_6b0363 * t_05b94c / d),
-                    grad[2] * j,
+                            + t_a9dba1 * t_8a3e25 / d
+                            + t_590fe0 * t_05b94c / d),
+                    s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
                 "reduced KKT",
@@ -13779,7 +13628,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 1926 add, 3342 mul, 722 div, 12 trig (8396); 1 LU factorisation(s) and 4 solve(s), 170 flops.
+        /// Cost: 1916 add, 3335 mul, 722 div, 12 trig (8379); 1 LU factorisation(s) and 4 solve(s), 170 flops.
         ///
         /// # Errors
         ///
@@ -14027,27 +13876,20 @@ pub mod ntrailer5 {
                 ]),
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x - (s_th2 * t_3e2f4a / d
-                        + s_th1 * s_th1 / d
-                        + s_th5 * t_05f82b / d
-                        + s_th4 * t_56dd09 / d
-                        + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th5 * t_a84bb0 / d
-                            + s_th3 * t_05b94c / d
-                            + s_th4 * t_515e5f / d
-                            + s_th2 * t_8a3e25 / d),
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
+            let t_72710c = 4.0 * d * m * dth2 * s_th2
+                + 3.0 * d * m * dth3 * s_th3
+                + d * m * dth5 * s_th5
+                + 2.0 * d * m * dth4 * s_th4
+                + 5.0 * d * m * dth1 * s_th1
+                + 6.0 * m * dx;
+            let t_b6564d = d * s_th2 * c_th1;
+            let t_0806e4 = d * s_th1 * c_th2;
+            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
+            let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
+            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
+            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
             let t_74aec1 = t_4769e0 / d - t_640e53 * t_58fe85 / (d * d);
             let t_228eba = t_efd564 / d - (t_dc19ce * t_74aec1 / d + t_9c0f63 * t_58fe85 / (d * d));
-            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
             let t_0062a5 = d * c_th4 * s_th1;
             let t_f3b542 = d * s_th4 * c_th1;
             let t_2c10e3 = dth1 * (t_f3b542 - t_0062a5) + dth4 * (t_0062a5 - t_f3b542);
@@ -14062,10 +13904,6 @@ pub mod ntrailer5 {
                 + dth3 * t_b445e4
                 + dth4 * dx * c_th4
                 + dth2 * t_3b3709;
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
             let t_b1f571 = t_9c0f63 / d - t_dc19ce * t_640e53 / (d * d);
             let t_818504 = d * s_th3 * c_th2;
             let t_c58a11 = d * s_th2 * c_th3;
@@ -14077,7 +13915,7 @@ pub mod ntrailer5 {
                 dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f;
             let t_265d4a =
                 t_228eba * t_d216b2 / d + t_f9db98 * t_b1f571 / d + t_dc19ce * t_17f4fc / (d * d);
-            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
+            let t_82ac3a = t_d216b2 * t_74aec1 / d + t_f9db98 * t_640e53 / (d * d);
             let t_ff216f = d * c_th3 * s_th5;
             let t_ff0f02 = d * c_th5 * s_th3;
             let t_6bf4bb = dth3 * (t_ff216f - t_ff0f02) + dth5 * (t_ff0f02 - t_ff216f);
@@ -14107,100 +13945,68 @@ pub mod ntrailer5 {
                 + t_d95da2 * t_17f4fc / d
                 + t_d216b2 * t_79a591 / d
                 + t_f9db98 * t_07ac2b / d;
-            let t_82ac3a = t_d216b2 * t_74aec1 / d + t_f9db98 * t_640e53 / (d * d);
-            let t_5aeb88 = -(grad[1] * t_515e5f / d + grad[0] * t_56dd09 / d);
-            let t_e54203 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_7ae557 = -(grad[1] * t_a84bb0 / d + grad[0] * t_05f82b / d);
-            let t_55e766 = 4.0 * grad[1] * d * m * c_th2;
-            let t_f07d1b = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
-            let t_892ab3 = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
-            let t_89876f = t_5aeb88 * t_371989
-                + t_f49380 * t_e54203
-                + t_7ae557 * t_7ed03a
-                + t_f07d1b * t_f6eef1
-                + 4.0 * grad[0] * d * m * s_th2
-                + t_684649 * t_892ab3;
-            let t_18b16d = 4.0 * d * m * dx * s_th2
-                + dth5 * t_7ed03a
-                + dth3 * t_f6eef1
-                + dth2 * t_684649
-                + dth1 * t_f49380
-                + dth4 * t_371989
-                - 4.0 * d * m * dy * c_th2;
-            let t_8596fe = z_dth3 * t_f6eef1
-                + z_dth1 * t_f49380
-                + 4.0 * d * m * z_dx * s_th2
-                + z_dth5 * t_7ed03a
-                + z_dth2 * t_684649
-                + z_dth4 * t_371989
-                - 4.0 * d * m * z_dy * c_th2;
-            let t_48364b = 3.0 * m * (d * d) * s_th2 * c_th3;
-            let t_ad2976 = 3.0 * m * (d * d) * s_th3 * c_th2;
-            let t_8e06cb = dth3 * (t_48364b - t_ad2976) + dth2 * (t_ad2976 - t_48364b);
-            let t_e5e5f6 = 4.0 * m * (d * d) * s_th1 * c_th2;
-            let t_2bba1a = 4.0 * m * (d * d) * s_th2 * c_th1;
-            let t_e828c3 = dth2 * (t_e5e5f6 - t_2bba1a) + dth1 * (t_2bba1a - t_e5e5f6);
-            let t_714ad9 = m * (d * d) * s_th5 * c_th2;
-            let t_8b12b4 = m * (d * d) * s_th2 * c_th5;
-            let t_1ec92d = dth2 * (t_714ad9 - t_8b12b4) + dth5 * (t_8b12b4 - t_714ad9);
-            let t_f78b8e = 2.0 * m * (d * d) * s_th4 * c_th2;
-            let t_1a2fd3 = 2.0 * m * (d * d) * s_th2 * c_th4;
-            let t_4e8912 = dth1 * (t_e5e5f6 - t_2bba1a)
-                + 4.0 * d * m * dy * s_th2
-                + dth3 * (t_ad2976 - t_48364b)
-                + dth4 * (t_f78b8e - t_1a2fd3)
-                + 4.0 * d * m * dx * c_th2
-                + dth5 * (t_714ad9 - t_8b12b4);
-            let t_77b574 = dth2 * dth5 * (t_714ad9 - t_8b12b4)
-                + 4.0 * d * m * dth2 * dy * s_th2
-                + dth2 * t_4e8912
-                + dth2 * dth4 * (t_f78b8e - t_1a2fd3)
-                + 4.0 * d * m * dth2 * dx * c_th2
-                + dth2 * dth3 * (t_ad2976 - t_48364b)
-                + dth1 * dth2 * (t_e5e5f6 - t_2bba1a);
-            let t_57688b = dth4 * (t_1a2fd3 - t_f78b8e) + dth2 * (t_f78b8e - t_1a2fd3);
-            let t_b38731 = d_dth2
-                - ((t_265d4a - t_26f3e1 / d) * t_371989
-                    + t_684649 * (t_a9e62d - t_f9db98 / d)
-                    + (t_845cd0 - t_026724) * t_7ed03a
-                    + (t_82ac3a - t_17f4fc / d) * t_f6eef1
-                    - t_f49380 * t_d216b2 / d
-                    + (kp * (t_89876f - t_55e766) + kd * t_18b16d + ki * t_8596fe)
-                    + 0.5
-                        * (2.0 * dth3 * t_8e06cb
-                            + 2.0 * dth1 * t_e828c3
-                            + 8.0 * d * m * dth2 * dx * c_th2
-                            + 8.0 * d * m * dth2 * dy * s_th2
-                            + 2.0 * dth5 * t_1ec92d
-                            + 2.0 * dth4 * t_57688b
-                            - t_77b574));
-            let t_d502ed = z_dth4 * t_f5b38b
-                + z_dth5 * t_17f952
-                + z_dth2 * t_f6eef1
-                + z_dth3 * t_7dea4c
-                + 3.0 * d * m * z_dx * s_th3
-                + z_dth1 * t_aabb0e
-                - 3.0 * d * m * z_dy * c_th3;
-            let t_68f4c3 = 3.0 * grad[1] * d * m * c_th3;
-            let t_7dbb6a = t_7dea4c * t_f07d1b
-                + 3.0 * grad[0] * d * m * s_th3
-                + t_892ab3 * t_f6eef1
-                + t_5aeb88 * t_f5b38b
-                + t_aabb0e * t_e54203
-                + t_7ae557 * t_17f952;
-            let t_bb9b4f = dth1 * t_aabb0e
-                + dth5 * t_17f952
-                + dth4 * t_f5b38b
-                + dth3 * t_7dea4c
-                + 3.0 * d * m * dx * s_th3
-                + dth2 * t_f6eef1
-                - 3.0 * d * m * dy * c_th3;
-            let t_4b7f0d = 3.0 * m * (d * d) * s_th3 * c_th1;
-            let t_740575 = 3.0 * m * (d * d) * c_th3 * s_th1;
-            let t_031862 = dth1 * (t_4b7f0d - t_740575) + dth3 * (t_740575 - t_4b7f0d);
+            let t_d826a4 = z_dth3 * t_f5b38b
+                + 2.0 * d * m * z_dx * s_th4
+                + z_dth5 * t_18606d
+                + z_dth4 * t_5a72ba
+                + z_dth2 * t_371989
+                + z_dth1 * t_737b8f
+                - 2.0 * d * m * z_dy * c_th4;
+            let t_86d8ca = dth3 * t_f5b38b
+                + dth2 * t_371989
+                + 2.0 * d * m * dx * s_th4
+                + dth5 * t_18606d
+                + dth1 * t_737b8f
+                + dth4 * t_5a72ba
+                - 2.0 * d * m * dy * c_th4;
+            let t_6c3a8a = 2.0 * m * (d * d) * s_th4 * c_th1;
+            let t_ea7b0f = 2.0 * m * (d * d) * c_th4 * s_th1;
+            let t_f5458e = dth4 * (t_ea7b0f - t_6c3a8a) + dth1 * (t_6c3a8a - t_ea7b0f);
+            let t_aba66f = m * (d * d) * c_th4 * s_th5;
+            let t_8efd48 = m * (d * d) * s_th4 * c_th5;
+            let t_f5e6e0 = dth4 * (t_aba66f - t_8efd48) + dth5 * (t_8efd48 - t_aba66f);
             let t_193946 = 2.0 * m * (d * d) * s_th4 * c_th3;
             let t_45d4f2 = 2.0 * m * (d * d) * c_th4 * s_th3;
             let t_7e33ee = dth4 * (t_45d4f2 - t_193946) + dth3 * (t_193946 - t_45d4f2);
+            let t_f78b8e = 2.0 * m * (d * d) * s_th4 * c_th2;
+            let t_1a2fd3 = 2.0 * m * (d * d) * s_th2 * c_th4;
+            let t_57688b = dth4 * (t_1a2fd3 - t_f78b8e) + dth2 * (t_f78b8e - t_1a2fd3);
+            let t_836f10 = dth1 * (t_ea7b0f - t_6c3a8a)
+                + 2.0 * d * m * dy * s_th4
+                + dth3 * (t_45d4f2 - t_193946)
+                + dth2 * (t_1a2fd3 - t_f78b8e)
+                + dth5 * (t_aba66f - t_8efd48)
+                + 2.0 * d * m * dx * c_th4;
+            let t_5cfd41 = 2.0 * d * m * dth4 * dy * s_th4
+                + dth4 * t_836f10
+                + dth3 * dth4 * (t_45d4f2 - t_193946)
+                + dth1 * dth4 * (t_ea7b0f - t_6c3a8a)
+                + dth2 * dth4 * (t_1a2fd3 - t_f78b8e)
+                + 2.0 * d * m * dth4 * dx * c_th4
+                + dth4 * dth5 * (t_aba66f - t_8efd48);
+            let t_1fe53a = d_dth4
+                - ((t_a9e62d - t_f9db98 / d) * t_371989
+                    + t_5a72ba * (t_265d4a - t_26f3e1 / d)
+                    + (t_82ac3a - t_17f4fc / d) * t_f5b38b
+                    + (t_845cd0 - t_026724) * t_18606d
+                    - t_737b8f * t_d216b2 / d
+                    + ki * t_d826a4
+                    + kd * t_86d8ca
+                    + 0.5
+                        * (4.0 * d * m * dth4 * dx * c_th4
+                            + 2.0 * dth1 * t_f5458e
+                            + 2.0 * dth5 * t_f5e6e0
+                            + 2.0 * dth3 * t_7e33ee
+                            + 4.0 * d * m * dth4 * dy * s_th4
+                            + 2.0 * dth2 * t_57688b
+                            - t_5cfd41)
+                    + kp * s_th4);
+            let t_48364b = 3.0 * m * (d * d) * s_th2 * c_th3;
+            let t_ad2976 = 3.0 * m * (d * d) * s_th3 * c_th2;
+            let t_8e06cb = dth3 * (t_48364b - t_ad2976) + dth2 * (t_ad2976 - t_48364b);
+            let t_4b7f0d = 3.0 * m * (d * d) * s_th3 * c_th1;
+            let t_740575 = 3.0 * m * (d * d) * c_th3 * s_th1;
+            let t_031862 = dth1 * (t_4b7f0d - t_740575) + dth3 * (t_740575 - t_4b7f0d);
             let t_330377 = m * (d * d) * c_th5 * s_th3;
             let t_ba0385 = m * (d * d) * c_th3 * s_th5;
             let t_2a853c = dth5 * (t_ba0385 - t_330377)
@@ -14217,37 +14023,43 @@ pub mod ntrailer5 {
                 + dth1 * dth3 * (t_740575 - t_4b7f0d)
                 + dth3 * t_2a853c;
             let t_3260b4 = dth3 * (t_ba0385 - t_330377) + dth5 * (t_330377 - t_ba0385);
-            let t_5d9cd7 = d_dth3
-                - (ki * t_d502ed
-                    + kp * (t_7dbb6a - t_68f4c3)
+            let t_bb9b4f = dth1 * t_aabb0e
+                + dth5 * t_17f952
+                + dth4 * t_f5b38b
+                + dth3 * t_7dea4c
+                + 3.0 * d * m * dx * s_th3
+                + dth2 * t_f6eef1
+                - 3.0 * d * m * dy * c_th3;
+            let t_d502ed = z_dth4 * t_f5b38b
+                + z_dth5 * t_17f952
+                + z_dth2 * t_f6eef1
+                + z_dth3 * t_7dea4c
+                + 3.0 * d * m * z_dx * s_th3
+                + z_dth1 * t_aabb0e
+                - 3.0 * d * m * z_dy * c_th3;
+            let t_898056 = d_dth3
+                - (0.5
+                    * (2.0 * dth2 * t_8e06cb
+                        + 6.0 * d * m * dth3 * dy * s_th3
+                        + 2.0 * dth1 * t_031862
+                        + 2.0 * dth4 * t_7e33ee
+                        + 6.0 * d * m * dth3 * dx * c_th3
+                        + 2.0 * dth5 * t_3260b4
+                        - t_aa59a8)
+                    + kp * s_th3
                     + kd * t_bb9b4f
-                    + 0.5
-                        * (2.0 * dth2 * t_8e06cb
-                            + 6.0 * d * m * dth3 * dy * s_th3
-                            + 2.0 * dth1 * t_031862
-                            + 2.0 * dth4 * t_7e33ee
-                            + 6.0 * d * m * dth3 * dx * c_th3
-                            + 2.0 * dth5 * t_3260b4
-                            - t_aa59a8)
+                    + ki * t_d502ed
                     + ((t_265d4a - t_26f3e1 / d) * t_f5b38b
                         + (t_a9e62d - t_f9db98 / d) * t_f6eef1
                         + (t_82ac3a - t_17f4fc / d) * t_7dea4c
                         + (t_845cd0 - t_026724) * t_17f952
                         - t_d216b2 * t_aabb0e / d));
-            let t_a3352a = z_dth3 * t_17f952
-                + z_dth4 * t_18606d
-                + z_dth1 * t_db889f
-                + z_dth2 * t_7ed03a
-                + z_dth5 * t_6154fb
-                + d * m * z_dx * s_th5
-                - d * m * z_dy * c_th5;
-            let t_a90bea = grad[1] * d * m * c_th5;
-            let t_d7ace5 = t_7ae557 * t_6154fb
-                + t_7ed03a * t_892ab3
-                + grad[0] * d * m * s_th5
-                + t_db889f * t_e54203
-                + t_5aeb88 * t_18606d
-                + t_17f952 * t_f07d1b;
+            let t_6b14fa = 5.0 * d * m * z_dth1 * s_th1
+                + d * m * z_dth5 * s_th5
+                + 2.0 * d * m * z_dth4 * s_th4
+                + 6.0 * m * z_dx
+                + 3.0 * d * m * z_dth3 * s_th3
+                + 4.0 * d * m * z_dth2 * s_th2;
             let t_dfac48 = d * m * dx * s_th5
                 + dth2 * t_7ed03a
                 + dth3 * t_17f952
@@ -14255,9 +14067,9 @@ pub mod ntrailer5 {
                 + dth1 * t_db889f
                 + dth4 * t_18606d
                 - d * m * dy * c_th5;
-            let t_aba66f = m * (d * d) * c_th4 * s_th5;
-            let t_8efd48 = m * (d * d) * s_th4 * c_th5;
-            let t_f5e6e0 = dth4 * (t_aba66f - t_8efd48) + dth5 * (t_8efd48 - t_aba66f);
+            let t_714ad9 = m * (d * d) * s_th5 * c_th2;
+            let t_8b12b4 = m * (d * d) * s_th2 * c_th5;
+            let t_1ec92d = dth2 * (t_714ad9 - t_8b12b4) + dth5 * (t_8b12b4 - t_714ad9);
             let t_15e81d = m * (d * d) * c_th5 * s_th1;
             let t_3fefdc = m * (d * d) * s_th5 * c_th1;
             let t_d09b75 = dth1 * (t_3fefdc - t_15e81d) + dth5 * (t_15e81d - t_3fefdc);
@@ -14274,10 +14086,15 @@ pub mod ntrailer5 {
                 + dth3 * dth5 * (t_330377 - t_ba0385)
                 + d * m * dth5 * dy * s_th5
                 + dth5 * t_4efc56;
-            let t_66252a = d_dth5
-                - (ki * t_a3352a
-                    + kp * (t_d7ace5 - t_a90bea)
-                    + kd * t_dfac48
+            let t_a3352a = z_dth3 * t_17f952
+                + z_dth4 * t_18606d
+                + z_dth1 * t_db889f
+                + z_dth2 * t_7ed03a
+                + z_dth5 * t_6154fb
+                + d * m * z_dx * s_th5
+                - d * m * z_dy * c_th5;
+            let t_2ca0cd = d_dth5
+                - (kd * t_dfac48
                     + 0.5
                         * (2.0 * dth3 * t_3260b4
                             + 2.0 * dth4 * t_f5e6e0
@@ -14286,18 +14103,60 @@ pub mod ntrailer5 {
                             + 2.0 * dth1 * t_d09b75
                             + 2.0 * d * m * dth5 * dx * c_th5
                             - t_3b02c2)
+                    + kp * s_th5
+                    + ki * t_a3352a
                     + ((t_265d4a - t_26f3e1 / d) * t_18606d
                         + t_7ed03a * (t_a9e62d - t_f9db98 / d)
                         + t_6154fb * (t_845cd0 - t_026724)
                         + (t_82ac3a - t_17f4fc / d) * t_17f952
                         - t_d216b2 * t_db889f / d));
-            let t_ba75d8 = 5.0 * grad[1] * d * m * c_th1;
-            let t_f99dfd = t_aabb0e * t_f07d1b
-                + t_b966cf * t_e54203
-                + t_7ae557 * t_db889f
-                + t_f49380 * t_892ab3
-                + t_737b8f * t_5aeb88
-                + 5.0 * grad[0] * d * m * s_th1;
+            let t_8596fe = z_dth3 * t_f6eef1
+                + z_dth1 * t_f49380
+                + 4.0 * d * m * z_dx * s_th2
+                + z_dth5 * t_7ed03a
+                + z_dth2 * t_684649
+                + z_dth4 * t_371989
+                - 4.0 * d * m * z_dy * c_th2;
+            let t_e5e5f6 = 4.0 * m * (d * d) * s_th1 * c_th2;
+            let t_2bba1a = 4.0 * m * (d * d) * s_th2 * c_th1;
+            let t_e828c3 = dth2 * (t_e5e5f6 - t_2bba1a) + dth1 * (t_2bba1a - t_e5e5f6);
+            let t_4e8912 = dth1 * (t_e5e5f6 - t_2bba1a)
+                + 4.0 * d * m * dy * s_th2
+                + dth3 * (t_ad2976 - t_48364b)
+                + dth4 * (t_f78b8e - t_1a2fd3)
+                + 4.0 * d * m * dx * c_th2
+                + dth5 * (t_714ad9 - t_8b12b4);
+            let t_77b574 = dth2 * dth5 * (t_714ad9 - t_8b12b4)
+                + 4.0 * d * m * dth2 * dy * s_th2
+                + dth2 * t_4e8912
+                + dth2 * dth4 * (t_f78b8e - t_1a2fd3)
+                + 4.0 * d * m * dth2 * dx * c_th2
+                + dth2 * dth3 * (t_ad2976 - t_48364b)
+                + dth1 * dth2 * (t_e5e5f6 - t_2bba1a);
+            let t_18b16d = 4.0 * d * m * dx * s_th2
+                + dth5 * t_7ed03a
+                + dth3 * t_f6eef1
+                + dth2 * t_684649
+                + dth1 * t_f49380
+                + dth4 * t_371989
+                - 4.0 * d * m * dy * c_th2;
+            let t_577ab0 = d_dth2
+                - ((t_265d4a - t_26f3e1 / d) * t_371989
+                    + t_684649 * (t_a9e62d - t_f9db98 / d)
+                    + (t_845cd0 - t_026724) * t_7ed03a
+                    + (t_82ac3a - t_17f4fc / d) * t_f6eef1
+                    - t_f49380 * t_d216b2 / d
+                    + ki * t_8596fe
+                    + kp * s_th2
+                    + 0.5
+                        * (2.0 * dth3 * t_8e06cb
+                            + 2.0 * dth1 * t_e828c3
+                            + 8.0 * d * m * dth2 * dx * c_th2
+                            + 8.0 * d * m * dth2 * dy * s_th2
+                            + 2.0 * dth5 * t_1ec92d
+                            + 2.0 * dth4 * t_57688b
+                            - t_77b574)
+                    + kd * t_18b16d);
             let t_18ef9f = z_dth1 * t_b966cf
                 + z_dth4 * t_737b8f
                 + z_dth2 * t_f49380
@@ -14312,9 +14171,6 @@ pub mod ntrailer5 {
                 + dth1 * t_b966cf
                 + dth3 * t_aabb0e
                 - 5.0 * d * m * dy * c_th1;
-            let t_6c3a8a = 2.0 * m * (d * d) * s_th4 * c_th1;
-            let t_ea7b0f = 2.0 * m * (d * d) * c_th4 * s_th1;
-            let t_f5458e = dth4 * (t_ea7b0f - t_6c3a8a) + dth1 * (t_6c3a8a - t_ea7b0f);
             let t_555738 = dth2 * (t_2bba1a - t_e5e5f6)
                 + dth3 * (t_4b7f0d - t_740575)
                 + 5.0 * d * m * dy * s_th1
@@ -14328,13 +14184,15 @@ pub mod ntrailer5 {
                 + dth1 * dth4 * (t_6c3a8a - t_ea7b0f)
                 + dth1 * t_555738
                 + dth1 * dth3 * (t_4b7f0d - t_740575);
-            let t_ede8a1 = d_dth1
+            let t_9418dc = d_dth1
                 - (t_737b8f * (t_265d4a - t_26f3e1 / d)
                     + (t_82ac3a - t_17f4fc / d) * t_aabb0e
                     + (t_845cd0 - t_026724) * t_db889f
                     + t_f49380 * (t_a9e62d - t_f9db98 / d)
                     - t_d216b2 * t_b966cf / d
-                    + (kp * (t_f99dfd - t_ba75d8) + ki * t_18ef9f + kd * t_eb7658)
+                    + ki * t_18ef9f
+                    + kd * t_eb7658
+                    + kp * s_th1
                     + 0.5
                         * (10.0 * d * m * dth1 * dy * s_th1
                             + 2.0 * dth5 * t_d09b75
@@ -14343,85 +14201,12 @@ pub mod ntrailer5 {
                             + 10.0 * d * m * dth1 * dx * c_th1
                             + 2.0 * dth4 * t_f5458e
                             - t_a5590d));
-            let t_d9bcf7 = 2.0 * grad[1] * d * m * c_th4;
-            let t_2bc2a7 = 2.0 * grad[0] * d * m * s_th4
-                + t_7ae557 * t_18606d
-                + t_737b8f * t_e54203
-                + t_892ab3 * t_371989
-                + t_5a72ba * t_5aeb88
-                + t_f5b38b * t_f07d1b;
-            let t_86d8ca = dth3 * t_f5b38b
-                + dth2 * t_371989
-                + 2.0 * d * m * dx * s_th4
-                + dth5 * t_18606d
-                + dth1 * t_737b8f
-                + dth4 * t_5a72ba
-                - 2.0 * d * m * dy * c_th4;
-            let t_d826a4 = z_dth3 * t_f5b38b
-                + 2.0 * d * m * z_dx * s_th4
-                + z_dth5 * t_18606d
-                + z_dth4 * t_5a72ba
-                + z_dth2 * t_371989
-                + z_dth1 * t_737b8f
-                - 2.0 * d * m * z_dy * c_th4;
-            let t_836f10 = dth1 * (t_ea7b0f - t_6c3a8a)
-                + 2.0 * d * m * dy * s_th4
-                + dth3 * (t_45d4f2 - t_193946)
-                + dth2 * (t_1a2fd3 - t_f78b8e)
-                + dth5 * (t_aba66f - t_8efd48)
-                + 2.0 * d * m * dx * c_th4;
-            let t_5cfd41 = 2.0 * d * m * dth4 * dy * s_th4
-                + dth4 * t_836f10
-                + dth3 * dth4 * (t_45d4f2 - t_193946)
-                + dth1 * dth4 * (t_ea7b0f - t_6c3a8a)
-                + dth2 * dth4 * (t_1a2fd3 - t_f78b8e)
-                + 2.0 * d * m * dth4 * dx * c_th4
-                + dth4 * dth5 * (t_aba66f - t_8efd48);
-            let t_f25436 = d_dth4
-                - ((t_a9e62d - t_f9db98 / d) * t_371989
-                    + t_5a72ba * (t_265d4a - t_26f3e1 / d)
-                    + (t_82ac3a - t_17f4fc / d) * t_f5b38b
-                    + (t_845cd0 - t_026724) * t_18606d
-                    - t_737b8f * t_d216b2 / d
-                    + (kp * (t_2bc2a7 - t_d9bcf7) + kd * t_86d8ca + ki * t_d826a4)
-                    + 0.5
-                        * (4.0 * d * m * dth4 * dx * c_th4
-                            + 2.0 * dth1 * t_f5458e
-                            + 2.0 * dth5 * t_f5e6e0
-                            + 2.0 * dth3 * t_7e33ee
-                            + 4.0 * d * m * dth4 * dy * s_th4
-                            + 2.0 * dth2 * t_57688b
-                            - t_5cfd41));
-            let t_72710c = 4.0 * d * m * dth2 * s_th2
-                + 3.0 * d * m * dth3 * s_th3
-                + d * m * dth5 * s_th5
-                + 2.0 * d * m * dth4 * s_th4
-                + 5.0 * d * m * dth1 * s_th1
-                + 6.0 * m * dx;
-            let t_6b14fa = 5.0 * d * m * z_dth1 * s_th1
-                + d * m * z_dth5 * s_th5
-                + 2.0 * d * m * z_dth4 * s_th4
-                + 6.0 * m * z_dx
-                + 3.0 * d * m * z_dth3 * s_th3
-                + 4.0 * d * m * z_dth2 * s_th2;
-            let t_6b36eb = 5.0 * d * m * s_th1 * t_e54203;
-            let t_6f0674 = 2.0 * d * m * s_th4 * t_5aeb88;
-            let t_cfc2d4 = 4.0 * d * m * s_th2 * t_892ab3;
-            let t_a70650 = 3.0 * d * m * s_th3 * t_f07d1b;
-            let t_1fa0d8 = d * m * s_th5 * t_7ae557;
-            let t_1e5380 = t_6b36eb + t_6f0674 + t_cfc2d4 + 6.0 * grad[0] * m + t_a70650 + t_1fa0d8;
             let t_ac4cd4 = 6.0 * m * dy
                 - (2.0 * d * m * dth4 * c_th4
                     + d * m * dth5 * c_th5
                     + 5.0 * d * m * dth1 * c_th1
                     + 3.0 * d * m * dth3 * c_th3
                     + 4.0 * d * m * dth2 * c_th2);
-            let t_0db554 = d * m * c_th5 * t_7ae557;
-            let t_7bc1dd = 2.0 * d * m * c_th4 * t_5aeb88;
-            let t_703bbb = 5.0 * d * m * c_th1 * t_e54203;
-            let t_deb8ca = 6.0 * grad[1] * m;
-            let t_9e770a = 3.0 * d * m * c_th3 * t_f07d1b;
-            let t_8951ff = 4.0 * d * m * c_th2 * t_892ab3;
             let t_455d22 = 6.0 * m * z_dy
                 - (5.0 * d * m * z_dth1 * c_th1
                     + 2.0 * d * m * z_dth4 * c_th4
@@ -14431,49 +14216,62 @@ pub mod ntrailer5 {
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx - (t_b38731 * t_3e2f4a / d
-                        + t_5d9cd7 * t_34285d / d
+                    d_dx - (kd * t_72710c
+                        + t_1fe53a * t_56dd09 / d
                         + 0.5
                             * (8.0 * d * m * (dth2 * dth2) * c_th2
                                 + 6.0 * d * m * (dth3 * dth3) * c_th3
                                 + 10.0 * d * m * (dth1 * dth1) * c_th1
                                 + 4.0 * d * m * (dth4 * dth4) * c_th4
                                 + 2.0 * d * m * (dth5 * dth5) * c_th5)
-                        + t_05f82b * t_66252a / d
-                        + s_th1 * t_ede8a1 / d
-                        + t_f25436 * t_56dd09 / d
+                        + t_34285d * t_898056 / d
                         + (3.0 * d * m * s_th3 * (t_82ac3a - t_17f4fc / d)
                             + 4.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 / d)
                             + d * m * s_th5 * (t_845cd0 - t_026724)
                             + 2.0 * d * m * s_th4 * (t_265d4a - t_26f3e1 / d)
                             - 5.0 * m * s_th1 * t_d216b2)
-                        + (kd * t_72710c + ki * t_6b14fa + kp * t_1e5380)),
-                    d_dy + c_th1 * t_ede8a1 / d
-                        - (0.5
-                            * (8.0 * d * m * (dth2 * dth2) * s_th2
-                                + 4.0 * d * m * (dth4 * dth4) * s_th4
-                                + 2.0 * d * m * (dth5 * dth5) * s_th5
-                                + 10.0 * d * m * (dth1 * dth1) * s_th1
-                                + 6.0 * d * m * (dth3 * dth3) * s_th3)
-                            + t_f25436 * t_515e5f / d
-                            + t_a84bb0 * t_66252a / d
-                            + (kd * t_ac4cd4
-                                + kp * (t_deb8ca
-                                    - (t_0db554 + t_7bc1dd + t_703bbb + t_9e770a + t_8951ff))
-                                + ki * t_455d22)
-                            + t_5d9cd7 * t_05b94c / d
-                            + t_b38731 * t_8a3e25 / d
+                        + ki * t_6b14fa
+                        + t_05f82b * t_2ca0cd / d
+                        + t_3e2f4a * t_577ab0 / d
+                        + kp * x
+                        + s_th1 * t_9418dc / d),
+                    d_dy + c_th1 * t_9418dc / d
+                        - (t_2ca0cd * t_a84bb0 / d
+                            + 0.5
+                                * (8.0 * d * m * (dth2 * dth2) * s_th2
+                                    + 4.0 * d * m * (dth4 * dth4) * s_th4
+                                    + 2.0 * d * m * (dth5 * dth5) * s_th5
+                                    + 10.0 * d * m * (dth1 * dth1) * s_th1
+                                    + 6.0 * d * m * (dth3 * dth3) * s_th3)
+                            + kd * t_ac4cd4
+                            + ki * t_455d22
+                            + t_8a3e25 * t_577ab0 / d
+                            + t_1fe53a * t_515e5f / d
                             + (5.0 * m * c_th1 * t_d216b2
                                 - (d * m * c_th5 * (t_845cd0 - t_026724)
                                     + 4.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 / d)
                                     + 2.0 * d * m * c_th4 * (t_265d4a - t_26f3e1 / d)
-                                    + 3.0 * d * m * c_th3 * (t_82ac3a - t_17f4fc / d)))),
-                    d_dth0 - (grad[2] * kp * j + ki * j * z_dth0 + kd * j * dth0),
+                                    + 3.0 * d * m * c_th3 * (t_82ac3a - t_17f4fc / d)))
+                            + t_898056 * t_05b94c / d
+                            + kp * y),
+                    d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
                 ],
                 "reduced KKT",
             )?;
+            let t_e86597 = z_dth1 * t_2c10e3
+                + z_dth3 * t_b445e4
+                + z_dth2 * t_3b3709
+                + dth4 * z_dy * s_th4
+                + dth4 * z_dx * c_th4;
+            let t_1cf01b =
+                z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3;
+            let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
+            let t_d603f1 =
+                t_dc19ce * t_1cf01b / (d * d) + t_b5e8f6 * t_b1f571 / d + t_228eba * t_275619 / d;
+            let t_6727ba = t_58fe85 * t_275619 / (d * d);
+            let t_6e5d7a = t_74aec1 * t_275619 / d + t_b5e8f6 * t_640e53 / (d * d);
             let t_148c60 = (dth5 * z_dx * c_th5
                 + dth5 * z_dy * s_th5
                 + z_dth2 * t_087ebe
@@ -14481,145 +14279,54 @@ pub mod ntrailer5 {
                 + z_dth1 * t_498015
                 + z_dth3 * t_6bf4bb)
                 / d;
-            let t_1cf01b =
-                z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3;
-            let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
-            let t_e86597 = z_dth1 * t_2c10e3
-                + z_dth3 * t_b445e4
-                + z_dth2 * t_3b3709
-                + dth4 * z_dy * s_th4
-                + dth4 * z_dx * c_th4;
             let t_9a90b9 = t_275619 * t_79a591 / d
                 + t_d95da2 * t_1cf01b / d
                 + t_b5e8f6 * t_07ac2b / d
                 + t_0a2580 * t_e86597 / (d * d);
-            let t_d603f1 =
-                t_dc19ce * t_1cf01b / (d * d) + t_b5e8f6 * t_b1f571 / d + t_228eba * t_275619 / d;
-            let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_6e5d7a = t_74aec1 * t_275619 / d + t_b5e8f6 * t_640e53 / (d * d);
-            let t_506e67 = 4.0 * d * m * dx * z_dth2 * c_th2;
-            let t_d26edd = 4.0 * d * m * z_dy * s_th2
-                + 4.0 * d * m * z_dx * c_th2
-                + z_dth3 * (t_ad2976 - t_48364b)
-                + z_dth4 * (t_f78b8e - t_1a2fd3)
-                + z_dth1 * (t_e5e5f6 - t_2bba1a)
-                + z_dth5 * (t_714ad9 - t_8b12b4);
-            let t_27395b = 4.0 * d * m * dy * z_dth2 * s_th2;
-            let t_02b242 = 4.0 * d * m * dth2 * z_dx * c_th2;
-            let t_497a60 = z_dth3 * (t_48364b - t_ad2976) + z_dth2 * (t_ad2976 - t_48364b);
-            let t_de7a96 = z_dth2 * (t_f78b8e - t_1a2fd3) + z_dth4 * (t_1a2fd3 - t_f78b8e);
-            let t_d8c71c = 4.0 * d * m * dth2 * z_dy * s_th2;
-            let t_554664 = z_dth5 * (t_8b12b4 - t_714ad9) + z_dth2 * (t_714ad9 - t_8b12b4);
-            let t_e03bba = z_dth2 * (t_e5e5f6 - t_2bba1a) + z_dth1 * (t_2bba1a - t_e5e5f6);
-            let t_4b06f7 = t_89876f
-                - (t_7ed03a * (t_9a90b9 - t_148c60)
-                    + (t_d603f1 - t_e86597 / d) * t_371989
-                    + t_684649 * (t_6727ba - t_b5e8f6 / d)
-                    + (t_6e5d7a - t_1cf01b / d) * t_f6eef1
-                    - t_f49380 * t_275619 / d
-                    + t_55e766
-                    + 0.5
-                        * (t_02b242
-                            + dth3 * t_497a60
-                            + z_dth1 * t_e828c3
-                            + dth4 * t_de7a96
-                            + z_dth5 * t_1ec92d
-                            + z_dth4 * t_57688b
-                            + t_506e67
-                            + z_dth3 * t_8e06cb
-                            + t_d8c71c
-                            + dth5 * t_554664
-                            + dth1 * t_e03bba
-                            + t_27395b
-                            - (dth3 * z_dth2 * (t_ad2976 - t_48364b)
-                                + dth4 * z_dth2 * (t_f78b8e - t_1a2fd3)
-                                + dth5 * z_dth2 * (t_714ad9 - t_8b12b4)
-                                + t_506e67
-                                + dth1 * z_dth2 * (t_e5e5f6 - t_2bba1a)
-                                + dth2 * t_d26edd
-                                + t_27395b)));
-            let t_433289 = d * m * dth5 * z_dx * c_th5;
-            let t_5d1ff1 = d * m * dth5 * z_dy * s_th5;
-            let t_084750 = z_dth5 * (t_330377 - t_ba0385) + z_dth3 * (t_ba0385 - t_330377);
-            let t_e2c0b8 = z_dth4 * (t_8efd48 - t_aba66f)
-                + z_dth2 * (t_8b12b4 - t_714ad9)
-                + d * m * z_dy * s_th5
-                + z_dth3 * (t_330377 - t_ba0385)
-                + d * m * z_dx * c_th5
-                + z_dth1 * (t_15e81d - t_3fefdc);
-            let t_e213dc = d * m * dx * z_dth5 * c_th5;
-            let t_740992 = d * m * dy * z_dth5 * s_th5;
-            let t_f1bf98 = z_dth1 * (t_3fefdc - t_15e81d) + z_dth5 * (t_15e81d - t_3fefdc);
-            let t_1d7718 = z_dth4 * (t_aba66f - t_8efd48) + z_dth5 * (t_8efd48 - t_aba66f);
-            let t_cfa2bd = t_d7ace5
-                - ((t_6e5d7a - t_1cf01b / d) * t_17f952
-                    + t_7ed03a * (t_6727ba - t_b5e8f6 / d)
-                    + (t_d603f1 - t_e86597 / d) * t_18606d
-                    + t_6154fb * (t_9a90b9 - t_148c60)
-                    - t_db889f * t_275619 / d
-                    + t_a90bea
-                    + 0.5
-                        * (t_433289
-                            + t_5d1ff1
-                            + z_dth3 * t_3260b4
-                            + dth3 * t_084750
-                            + z_dth1 * t_d09b75
-                            + z_dth2 * t_1ec92d
-                            + dth2 * t_554664
-                            + t_e213dc
-                            + dth1 * t_f1bf98
-                            + t_740992
-                            + dth4 * t_1d7718
-                            + z_dth4 * t_f5e6e0
-                            - (dth5 * t_e2c0b8
-                                + dth2 * z_dth5 * (t_8b12b4 - t_714ad9)
-                                + dth1 * z_dth5 * (t_15e81d - t_3fefdc)
-                                + dth3 * z_dth5 * (t_330377 - t_ba0385)
-                                + dth4 * z_dth5 * (t_8efd48 - t_aba66f)
-                                + t_e213dc
-                                + t_740992)));
-            let t_7f47b6 = z_dth3 * (t_740575 - t_4b7f0d) + z_dth1 * (t_4b7f0d - t_740575);
-            let t_5df488 = 3.0 * d * m * dth3 * z_dx * c_th3;
-            let t_c038ac = 3.0 * d * m * dth3 * z_dy * s_th3;
-            let t_535e90 = z_dth1 * (t_740575 - t_4b7f0d)
-                + z_dth4 * (t_193946 - t_45d4f2)
-                + 3.0 * d * m * z_dx * c_th3
-                + 3.0 * d * m * z_dy * s_th3
-                + z_dth5 * (t_ba0385 - t_330377)
-                + z_dth2 * (t_48364b - t_ad2976);
-            let t_0689bc = 3.0 * d * m * dx * z_dth3 * c_th3;
-            let t_d32a17 = 3.0 * d * m * dy * z_dth3 * s_th3;
-            let t_d4cca4 = z_dth3 * (t_193946 - t_45d4f2) + z_dth4 * (t_45d4f2 - t_193946);
-            let t_c08bf2 = t_7dbb6a
-                - (t_68f4c3
-                    + (t_17f952 * (t_9a90b9 - t_148c60)
-                        + (t_6727ba - t_b5e8f6 / d) * t_f6eef1
-                        + (t_6e5d7a - t_1cf01b / d) * t_7dea4c
-                        + t_f5b38b * (t_d603f1 - t_e86597 / d)
-                        - t_aabb0e * t_275619 / d)
-                    + 0.5
-                        * (dth1 * t_7f47b6
-                            + dth2 * t_497a60
-                            + z_dth4 * t_7e33ee
-                            + t_5df488
-                            + dth5 * t_084750
-                            + t_c038ac
-                            + z_dth2 * t_8e06cb
-                            + dth4 * t_d4cca4
-                            + z_dth5 * t_3260b4
-                            + t_0689bc
-                            + z_dth1 * t_031862
-                            + t_d32a17
-                            - (dth4 * z_dth3 * (t_193946 - t_45d4f2)
-                                + dth1 * z_dth3 * (t_740575 - t_4b7f0d)
-                                + dth3 * t_535e90
-                                + dth2 * z_dth3 * (t_48364b - t_ad2976)
-                                + t_0689bc
-                                + dth5 * z_dth3 * (t_ba0385 - t_330377)
-                                + t_d32a17)));
-            let t_f8a7d6 = 5.0 * d * m * dy * z_dth1 * s_th1;
-            let t_2294f7 = 5.0 * d * m * dx * z_dth1 * c_th1;
+            let t_66350a = 2.0 * d * m * dy * z_dth4 * s_th4;
+            let t_8653ea = 2.0 * d * m * dx * z_dth4 * c_th4;
+            let t_220c6d = z_dth2 * (t_1a2fd3 - t_f78b8e)
+                + 2.0 * d * m * z_dx * c_th4
+                + 2.0 * d * m * z_dy * s_th4
+                + z_dth3 * (t_45d4f2 - t_193946)
+                + z_dth1 * (t_ea7b0f - t_6c3a8a)
+                + z_dth5 * (t_aba66f - t_8efd48);
             let t_acea72 = z_dth1 * (t_6c3a8a - t_ea7b0f) + z_dth4 * (t_ea7b0f - t_6c3a8a);
+            let t_d4cca4 = z_dth3 * (t_193946 - t_45d4f2) + z_dth4 * (t_45d4f2 - t_193946);
+            let t_de7a96 = z_dth2 * (t_f78b8e - t_1a2fd3) + z_dth4 * (t_1a2fd3 - t_f78b8e);
+            let t_7e957d = 2.0 * d * m * dth4 * z_dy * s_th4;
+            let t_1d7718 = z_dth4 * (t_aba66f - t_8efd48) + z_dth5 * (t_8efd48 - t_aba66f);
+            let t_5562d9 = 2.0 * d * m * dth4 * z_dx * c_th4;
+            let t_e8576d = s_th4
+                - (t_5a72ba * (t_d603f1 - t_e86597 / d)
+                    + (t_6727ba - t_b5e8f6 / d) * t_371989
+                    + (t_6e5d7a - t_1cf01b / d) * t_f5b38b
+                    + (t_9a90b9 - t_148c60) * t_18606d
+                    - t_737b8f * t_275619 / d
+                    + 0.5
+                        * (z_dth2 * t_57688b
+                            + dth1 * t_acea72
+                            + dth3 * t_d4cca4
+                            + dth2 * t_de7a96
+                            + t_66350a
+                            + t_8653ea
+                            + z_dth3 * t_7e33ee
+                            + t_7e957d
+                            + z_dth5 * t_f5e6e0
+                            + dth5 * t_1d7718
+                            + z_dth1 * t_f5458e
+                            + t_5562d9
+                            - (t_66350a
+                                + t_8653ea
+                                + dth4 * t_220c6d
+                                + dth5 * z_dth4 * (t_aba66f - t_8efd48)
+                                + dth3 * z_dth4 * (t_45d4f2 - t_193946)
+                                + dth1 * z_dth4 * (t_ea7b0f - t_6c3a8a)
+                                + dth2 * z_dth4 * (t_1a2fd3 - t_f78b8e))));
+            let t_f8a7d6 = 5.0 * d * m * dy * z_dth1 * s_th1;
+            let t_f1bf98 = z_dth1 * (t_3fefdc - t_15e81d) + z_dth5 * (t_15e81d - t_3fefdc);
+            let t_2294f7 = 5.0 * d * m * dx * z_dth1 * c_th1;
+            let t_7f47b6 = z_dth3 * (t_740575 - t_4b7f0d) + z_dth1 * (t_4b7f0d - t_740575);
             let t_08515c = 5.0 * d * m * dth1 * z_dx * c_th1;
             let t_b12688 = z_dth5 * (t_3fefdc - t_15e81d)
                 + 5.0 * d * m * z_dy * s_th1
@@ -14627,8 +14334,9 @@ pub mod ntrailer5 {
                 + z_dth3 * (t_4b7f0d - t_740575)
                 + z_dth2 * (t_2bba1a - t_e5e5f6)
                 + 5.0 * d * m * z_dx * c_th1;
+            let t_e03bba = z_dth2 * (t_e5e5f6 - t_2bba1a) + z_dth1 * (t_2bba1a - t_e5e5f6);
             let t_72b689 = 5.0 * d * m * dth1 * z_dy * s_th1;
-            let t_98cc00 = t_f99dfd
+            let t_59a0d8 = s_th1
                 - (t_f49380 * (t_6727ba - t_b5e8f6 / d)
                     + t_737b8f * (t_d603f1 - t_e86597 / d)
                     + (t_6e5d7a - t_1cf01b / d) * t_aabb0e
@@ -14653,88 +14361,173 @@ pub mod ntrailer5 {
                                 + t_2294f7
                                 + dth4 * z_dth1 * (t_6c3a8a - t_ea7b0f)
                                 + dth3 * z_dth1 * (t_4b7f0d - t_740575)
-                                + dth5 * z_dth1 * (t_3fefdc - t_15e81d)))
-                    + t_ba75d8);
-            let t_66350a = 2.0 * d * m * dy * z_dth4 * s_th4;
-            let t_8653ea = 2.0 * d * m * dx * z_dth4 * c_th4;
-            let t_220c6d = z_dth2 * (t_1a2fd3 - t_f78b8e)
-                + 2.0 * d * m * z_dx * c_th4
-                + 2.0 * d * m * z_dy * s_th4
-                + z_dth3 * (t_45d4f2 - t_193946)
-                + z_dth1 * (t_ea7b0f - t_6c3a8a)
-                + z_dth5 * (t_aba66f - t_8efd48);
-            let t_7e957d = 2.0 * d * m * dth4 * z_dy * s_th4;
-            let t_5562d9 = 2.0 * d * m * dth4 * z_dx * c_th4;
-            let t_08855b = t_2bc2a7
-                - (t_5a72ba * (t_d603f1 - t_e86597 / d)
-                    + (t_6727ba - t_b5e8f6 / d) * t_371989
-                    + (t_6e5d7a - t_1cf01b / d) * t_f5b38b
-                    + (t_9a90b9 - t_148c60) * t_18606d
-                    - t_737b8f * t_275619 / d
-                    + t_d9bcf7
+                                + dth5 * z_dth1 * (t_3fefdc - t_15e81d))));
+            let t_433289 = d * m * dth5 * z_dx * c_th5;
+            let t_5d1ff1 = d * m * dth5 * z_dy * s_th5;
+            let t_084750 = z_dth5 * (t_330377 - t_ba0385) + z_dth3 * (t_ba0385 - t_330377);
+            let t_554664 = z_dth5 * (t_8b12b4 - t_714ad9) + z_dth2 * (t_714ad9 - t_8b12b4);
+            let t_e2c0b8 = z_dth4 * (t_8efd48 - t_aba66f)
+                + z_dth2 * (t_8b12b4 - t_714ad9)
+                + d * m * z_dy * s_th5
+                + z_dth3 * (t_330377 - t_ba0385)
+                + d * m * z_dx * c_th5
+                + z_dth1 * (t_15e81d - t_3fefdc);
+            let t_e213dc = d * m * dx * z_dth5 * c_th5;
+            let t_740992 = d * m * dy * z_dth5 * s_th5;
+            let t_fbf793 = s_th5
+                - ((t_6e5d7a - t_1cf01b / d) * t_17f952
+                    + t_7ed03a * (t_6727ba - t_b5e8f6 / d)
+                    + (t_d603f1 - t_e86597 / d) * t_18606d
+                    + t_6154fb * (t_9a90b9 - t_148c60)
+                    - t_db889f * t_275619 / d
                     + 0.5
-                        * (z_dth2 * t_57688b
-                            + dth1 * t_acea72
-                            + dth3 * t_d4cca4
-                            + dth2 * t_de7a96
-                            + t_66350a
-                            + t_8653ea
-                            + z_dth3 * t_7e33ee
-                            + t_7e957d
-                            + z_dth5 * t_f5e6e0
-                            + dth5 * t_1d7718
-                            + z_dth1 * t_f5458e
-                            + t_5562d9
-                            - (t_66350a
-                                + t_8653ea
-                                + dth4 * t_220c6d
-                                + dth5 * z_dth4 * (t_aba66f - t_8efd48)
-                                + dth3 * z_dth4 * (t_45d4f2 - t_193946)
-                                + dth1 * z_dth4 * (t_ea7b0f - t_6c3a8a)
-                                + dth2 * z_dth4 * (t_1a2fd3 - t_f78b8e))));
+                        * (t_433289
+                            + t_5d1ff1
+                            + z_dth3 * t_3260b4
+                            + dth3 * t_084750
+                            + z_dth1 * t_d09b75
+                            + z_dth2 * t_1ec92d
+                            + dth2 * t_554664
+                            + t_e213dc
+                            + dth1 * t_f1bf98
+                            + t_740992
+                            + dth4 * t_1d7718
+                            + z_dth4 * t_f5e6e0
+                            - (dth5 * t_e2c0b8
+                                + dth2 * z_dth5 * (t_8b12b4 - t_714ad9)
+                                + dth1 * z_dth5 * (t_15e81d - t_3fefdc)
+                                + dth3 * z_dth5 * (t_330377 - t_ba0385)
+                                + dth4 * z_dth5 * (t_8efd48 - t_aba66f)
+                                + t_e213dc
+                                + t_740992)));
+            let t_506e67 = 4.0 * d * m * dx * z_dth2 * c_th2;
+            let t_d26edd = 4.0 * d * m * z_dy * s_th2
+                + 4.0 * d * m * z_dx * c_th2
+                + z_dth3 * (t_ad2976 - t_48364b)
+                + z_dth4 * (t_f78b8e - t_1a2fd3)
+                + z_dth1 * (t_e5e5f6 - t_2bba1a)
+                + z_dth5 * (t_714ad9 - t_8b12b4);
+            let t_27395b = 4.0 * d * m * dy * z_dth2 * s_th2;
+            let t_02b242 = 4.0 * d * m * dth2 * z_dx * c_th2;
+            let t_497a60 = z_dth3 * (t_48364b - t_ad2976) + z_dth2 * (t_ad2976 - t_48364b);
+            let t_d8c71c = 4.0 * d * m * dth2 * z_dy * s_th2;
+            let t_a9dba1 = s_th2
+                - (t_7ed03a * (t_9a90b9 - t_148c60)
+                    + (t_d603f1 - t_e86597 / d) * t_371989
+                    + t_684649 * (t_6727ba - t_b5e8f6 / d)
+                    + (t_6e5d7a - t_1cf01b / d) * t_f6eef1
+                    - t_f49380 * t_275619 / d
+                    + 0.5
+                        * (t_02b242
+                            + dth3 * t_497a60
+                            + z_dth1 * t_e828c3
+                            + dth4 * t_de7a96
+                            + z_dth5 * t_1ec92d
+                            + z_dth4 * t_57688b
+                            + t_506e67
+                            + z_dth3 * t_8e06cb
+                            + t_d8c71c
+                            + dth5 * t_554664
+                            + dth1 * t_e03bba
+                            + t_27395b
+                            - (dth3 * z_dth2 * (t_ad2976 - t_48364b)
+                                + dth4 * z_dth2 * (t_f78b8e - t_1a2fd3)
+                                + dth5 * z_dth2 * (t_714ad9 - t_8b12b4)
+                                + t_506e67
+                                + dth1 * z_dth2 * (t_e5e5f6 - t_2bba1a)
+                                + dth2 * t_d26edd
+                                + t_27395b)));
+            let t_5df488 = 3.0 * d * m * dth3 * z_dx * c_th3;
+            let t_c038ac = 3.0 * d * m * dth3 * z_dy * s_th3;
+            let t_535e90 = z_dth1 * (t_740575 - t_4b7f0d)
+                + z_dth4 * (t_193946 - t_45d4f2)
+                + 3.0 * d * m * z_dx * c_th3
+                + 3.0 * d * m * z_dy * s_th3
+                + z_dth5 * (t_ba0385 - t_330377)
+                + z_dth2 * (t_48364b - t_ad2976);
+            let t_0689bc = 3.0 * d * m * dx * z_dth3 * c_th3;
+            let t_d32a17 = 3.0 * d * m * dy * z_dth3 * s_th3;
+            let t_590fe0 = s_th3
+                - (t_17f952 * (t_9a90b9 - t_148c60)
+                    + (t_6727ba - t_b5e8f6 / d) * t_f6eef1
+                    + (t_6e5d7a - t_1cf01b / d) * t_7dea4c
+                    + t_f5b38b * (t_d603f1 - t_e86597 / d)
+                    - t_aabb0e * t_275619 / d
+                    + 0.5
+                        * (dth1 * t_7f47b6
+                            + dth2 * t_497a60
+                            + z_dth4 * t_7e33ee
+                            + t_5df488
+                            + dth5 * t_084750
+                            + t_c038ac
+                            + z_dth2 * t_8e06cb
+                            + dth4 * t_d4cca4
+                            + z_dth5 * t_3260b4
+                            + t_0689bc
+                            + z_dth1 * t_031862
+                            + t_d32a17
+                            - (dth4 * z_dth3 * (t_193946 - t_45d4f2)
+                                + dth1 * z_dth3 * (t_740575 - t_4b7f0d)
+                                + dth3 * t_535e90
+                                + dth2 * z_dth3 * (t_48364b - t_ad2976)
+                                + t_0689bc
+                                + dth5 * z_dth3 * (t_ba0385 - t_330377)
+                                + t_d32a17)));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    t_1e5380
-                        - (t_4b06f7 * t_3e2f4a / d
-                            + t_05f82b * t_cfa2bd / d
-                            + (3.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b / d)
-                                + 2.0 * d * m * s_th4 * (t_d603f1 - t_e86597 / d)
-                                + d * m * s_th5 * (t_9a90b9 - t_148c60)
-                                + 4.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
-                                - 5.0 * m * s_th1 * t_275619)
-                            + t_34285d * t_c08bf2 / d
-                            + s_th1 * t_98cc00 / d
-                            + t_56dd09 * t_08855b / d
-                            + 0.5
-                                * (8.0 * d * m * dth2 * z_dth2 * c_th2
-                                    + 10.0 * d * m * dth1 * z_dth1 * c_th1
-                                    + 6.0 * d * m * dth3 * z_dth3 * c_th3
-                                    + 2.0 * d * m * dth5 * z_dth5 * c_th5
-                                    + 4.0 * d * m * dth4 * z_dth4 * c_th4)),
-                    c_th1 * t_98cc00 / d + t_deb8ca
-                        - (t_0db554
-                            + t_a84bb0 * t_cfa2bd / d
-                            + t_7bc1dd
-                            + t_4b06f7 * t_8a3e25 / d
-                            + t_703bbb
-                            + t_515e5f * t_08855b / d
+                    x - (t_56dd09 * t_e8576d / d
+                        + s_th1 * t_59a0d8 / d
+                        + t_05f82b * t_fbf793 / d
+                        + t_3e2f4a * t_a9dba1 / d
+                        + (3.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b / d)
+                            + 2.0 * d * m * s_th4 * (t_d603f1 - t_e86597 / d)
+                            + d * m * s_th5 * (t_9a90b9 - t_148c60)
+                            + 4.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
+                            - 5.0 * m * s_th1 * t_275619)
+                        + t_34285d * t_590fe0 / d
+                        + 0.5
+                            * (8.0 * d * m * dth2 * z_dth2 * c_th2
+                                + 10.0 * d * m * dth1 * z_dth1 * c_th1
+                                + 6.0 * d * m * dth3 * z_dth3 * c_th3
+                                + 2.0 * d * m * dth5 * z_dth5 * c_th5
+                                + 4.0 * d * m * dth4 * z_dth4 * c_th4)),
+                    y + c_th1 * t_59a0d8 / d
+                        - (t_fbf793 * t_a84bb0 / d
                             + 0.5
                                 * (10.0 * d * m * dth1 * z_dth1 * s_th1
                                     + 8.0 * d * m * dth2 * z_dth2 * s_th2
                                     + 2.0 * d * m * dth5 * z_dth5 * s_th5
                                     + 4.0 * d * m * dth4 * z_dth4 * s_th4
                                     + 6.0 * d * m * dth3 * z_dth3 * s_th3)
+                            + t_e8576d * t_515e5f / d
                             + (5.0 * m * c_th1 * t_275619
                                 - (4.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)
                                     + 2.0 * d * m * c_th4 * (t_d603f1 - t_e86597 / d)
                                     + 3.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b / d)
                                     + d * m * c_th5 * (t_9a90b9 - t_148c60)))
-                            + t_c08bf2 * t_05b94c / d
-                            + t_9e770a
-                            + t_8951ff),
-                    grad[2] * j,
+                            + t_a9dba1 * t_8a3e25 / d
+                            + t_590fe0 * t_05b94c / d),
+                    s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
+                ],
+                "reduced KKT",
+            )?;
+            let grad = solve(
+                &rkkt_lu,
+                [
+                    x - (s_th2 * t_3e2f4a / d
+                        + s_th1 * s_th1 / d
+                        + s_th5 * t_05f82b / d
+                        + s_th4 * t_56dd09 / d
+                        + s_th3 * t_34285d / d),
+                    y + s_th1 * c_th1 / d
+                        - (s_th5 * t_a84bb0 / d
+                            + s_th3 * t_05b94c / d
+                            + s_th4 * t_515e5f / d
+                            + s_th2 * t_8a3e25 / d),
+                    s_th0,
+                    0.0,
                 ],
                 "reduced KKT",
             )?;
@@ -15349,6 +15142,39 @@ pub mod ntrailer5 {
                 "reduced KKT",
             )?;
 
+            let t_5aeb88 = -(grad[1] * t_515e5f / d + grad[0] * t_56dd09 / d);
+            let t_e54203 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
+            let t_7ae557 = -(grad[1] * t_a84bb0 / d + grad[0] * t_05f82b / d);
+            let t_f07d1b = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
+            let t_892ab3 = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
+            let t_d82d0e = t_5aeb88 * t_371989
+                + t_f49380 * t_e54203
+                + t_7ae557 * t_7ed03a
+                + t_f07d1b * t_f6eef1
+                + 4.0 * grad[0] * d * m * s_th2
+                + t_684649 * t_892ab3
+                - 4.0 * grad[1] * d * m * c_th2;
+            let t_f91b2b = 2.0 * grad[0] * d * m * s_th4
+                + t_7ae557 * t_18606d
+                + t_737b8f * t_e54203
+                + t_892ab3 * t_371989
+                + t_5a72ba * t_5aeb88
+                + t_f5b38b * t_f07d1b
+                - 2.0 * grad[1] * d * m * c_th4;
+            let t_0db554 = d * m * c_th5 * t_7ae557;
+            let t_7bc1dd = 2.0 * d * m * c_th4 * t_5aeb88;
+            let t_703bbb = 5.0 * d * m * c_th1 * t_e54203;
+            let t_9e770a = 3.0 * d * m * c_th3 * t_f07d1b;
+            let t_8951ff = 4.0 * d * m * c_th2 * t_892ab3;
+            let t_2a77ab =
+                6.0 * grad[1] * m - (t_0db554 + t_7bc1dd + t_703bbb + t_9e770a + t_8951ff);
+            let t_26f89d = t_aabb0e * t_f07d1b
+                + t_b966cf * t_e54203
+                + t_7ae557 * t_db889f
+                + t_f49380 * t_892ab3
+                + t_737b8f * t_5aeb88
+                + 5.0 * grad[0] * d * m * s_th1
+                - 5.0 * grad[1] * d * m * c_th1;
             let t_406f1d = -(grad[1] * s_th1 / d + grad[0] * c_th1 / d);
             let t_7f3696 = -(grad[0] * t_6656a9 / d + grad[1] * t_9d290f / d);
             let t_ca3c96 = -(grad[1] * t_3ac578 / d + grad[0] * t_323583 / d);
@@ -15360,6 +15186,7 @@ pub mod ntrailer5 {
                 + t_c0cae5 * t_f6eef1
                 + t_684649 * t_991140
                 + (t_2bba1a - t_e5e5f6) * t_e54203;
+            let t_6b36eb = 5.0 * d * m * s_th1 * t_e54203;
             let t_ad4bfc = t_6b36eb
                 - (d * m * c_th5 * t_7f3696
                     + 3.0 * d * m * c_th3 * t_c0cae5
@@ -15401,6 +15228,20 @@ pub mod ntrailer5 {
                 + t_18606d * t_7f3696
                 + (t_6c3a8a - t_ea7b0f) * t_e54203
                 + t_5a72ba * t_ca3c96;
+            let t_c8261f = t_7dea4c * t_f07d1b
+                + 3.0 * grad[0] * d * m * s_th3
+                + t_892ab3 * t_f6eef1
+                + t_5aeb88 * t_f5b38b
+                + t_aabb0e * t_e54203
+                + t_7ae557 * t_17f952
+                - 3.0 * grad[1] * d * m * c_th3;
+            let t_75dd36 = t_7ae557 * t_6154fb
+                + t_7ed03a * t_892ab3
+                + grad[0] * d * m * s_th5
+                + t_db889f * t_e54203
+                + t_5aeb88 * t_18606d
+                + t_17f952 * t_f07d1b
+                - grad[1] * d * m * c_th5;
             let t_29acc2 = -(grad[1] * t_6ff3fd / d + grad[0] * t_4cbc7f / d);
             let t_4d23c0 = -(grad[1] * t_5d60ce / d + grad[0] * t_2edc78 / d);
             let t_c335d9 =
@@ -15420,6 +15261,7 @@ pub mod ntrailer5 {
             let t_6ca351 =
                 t_6154fb * t_29acc2 + t_5aeb88 * (t_aba66f - t_8efd48) + t_18606d * t_4d23c0;
             let t_564418 = t_7bc1dd + d * m * s_th5 * t_29acc2 + 2.0 * d * m * s_th4 * t_4d23c0;
+            let t_6f0674 = 2.0 * d * m * s_th4 * t_5aeb88;
             let t_ebc874 = t_6f0674 - (2.0 * d * m * c_th4 * t_4d23c0 + d * m * c_th5 * t_29acc2);
             let t_882924 = t_eb2363 + t_45d38e + t_c5f55e + t_2538d5 + 6.0 * m - t_a8a8d1;
             let t_3e3738 = -(grad[0] * t_de8885 / d + grad[1] * t_7496ad / d);
@@ -15427,6 +15269,7 @@ pub mod ntrailer5 {
             let t_a08438 = t_3e3738 * t_db889f + t_7ae557 * (t_15e81d - t_3fefdc);
             let t_851dd5 = t_3e3738 * t_7ed03a + (t_8b12b4 - t_714ad9) * t_7ae557;
             let t_05b3db = t_3e3738 * t_18606d + t_7ae557 * (t_8efd48 - t_aba66f);
+            let t_1fa0d8 = d * m * s_th5 * t_7ae557;
             let t_bc113e = t_3e3738 * t_6154fb
                 + (t_330377 - t_ba0385) * t_f07d1b
                 + grad[1] * d * m * s_th5
@@ -15453,6 +15296,7 @@ pub mod ntrailer5 {
                 + t_f07d1b * (t_ba0385 - t_330377)
                 + t_63a6ac * t_18606d
                 + t_e383ca * t_17f952;
+            let t_a70650 = 3.0 * d * m * s_th3 * t_f07d1b;
             let t_f9de50 = t_a70650
                 - (3.0 * d * m * c_th3 * t_e383ca
                     + 2.0 * d * m * c_th4 * t_63a6ac
@@ -15481,6 +15325,7 @@ pub mod ntrailer5 {
                 + t_863afe * t_f49380
                 + t_737b8f * t_5fd213
                 + (t_e5e5f6 - t_2bba1a) * t_892ab3;
+            let t_cfc2d4 = 4.0 * d * m * s_th2 * t_892ab3;
             let t_b554a3 = t_cfc2d4
                 - (2.0 * d * m * c_th4 * t_5fd213
                     + 3.0 * d * m * c_th3 * t_2d87b9
@@ -15516,6 +15361,7 @@ pub mod ntrailer5 {
                 + t_17f952 * t_41b22f
                 + (t_ad2976 - t_48364b) * t_892ab3
                 + t_2d87b9 * t_7dea4c;
+            let t_1e5380 = t_6b36eb + t_6f0674 + t_cfc2d4 + 6.0 * grad[0] * m + t_a70650 + t_1fa0d8;
             let w_dot = (0.5
                 * (2.0 * dth5 * t_7ed03a
                     + 2.0 * dth2 * t_684649
@@ -15524,7 +15370,7 @@ pub mod ntrailer5 {
                     + 8.0 * d * m * dx * s_th2
                     + 2.0 * dth3 * t_f6eef1
                     - 8.0 * d * m * dy * c_th2)
-                + w_alpha * (t_89876f - t_55e766)
+                + w_alpha * t_d82d0e
                 + w_beta * t_8596fe)
                 * (t_a9e62d - (t_f9db98 / d + vdot[0] * t_3e2f4a / d + vdot[1] * t_8a3e25 / d))
                 + (0.5
@@ -15537,7 +15383,7 @@ pub mod ntrailer5 {
                         + 2.0 * z_dth4 * t_5a72ba
                         - 4.0 * d * m * z_dy * c_th4)
                     + w_beta * t_86d8ca
-                    + w_sigma * (t_2bc2a7 - t_d9bcf7))
+                    + w_sigma * t_f91b2b)
                     * (t_d603f1 - (t_e86597 / d + zdot[0] * t_56dd09 / d + zdot[1] * t_515e5f / d))
                 + zdot[1]
                     * (w_beta * t_ac4cd4
@@ -15549,12 +15395,11 @@ pub mod ntrailer5 {
                                     + 2.0 * d * m * z_dth5 * c_th5
                                     + 8.0 * d * m * z_dth2 * c_th2
                                     + 10.0 * d * m * z_dth1 * c_th1))
-                        + w_sigma
-                            * (t_deb8ca - (t_0db554 + t_7bc1dd + t_703bbb + t_9e770a + t_8951ff)))
+                        + w_sigma * t_2a77ab)
                 + kp * y * dy
                 + tangent[2] * (j * dth0 * w_alpha + j * w_sigma * z_dth0)
                 + (t_265d4a - (t_26f3e1 / d + vdot[1] * t_515e5f / d + vdot[0] * t_56dd09 / d))
-                    * (w_alpha * (t_2bc2a7 - t_d9bcf7)
+                    * (w_alpha * t_f91b2b
                         + 0.5
                             * (4.0 * d * m * dx * s_th4
                                 + 2.0 * dth3 * t_f5b38b
@@ -15574,7 +15419,7 @@ pub mod ntrailer5 {
                                 + 2.0 * dth2 * t_f49380
                                 + 2.0 * dth1 * t_b966cf
                                 - 10.0 * d * m * dy * c_th1)
-                        + w_alpha * (t_f99dfd - t_ba75d8))
+                        + w_alpha * t_26f89d)
                 + dth1
                     * (kp * s_th1
                         + 0.5 * t_a5590d
@@ -15612,7 +15457,7 @@ pub mod ntrailer5 {
                                 + z_dx * t_91af50
                                 + z_dth4 * t_5d58b4))
                 + (t_6e5d7a - (t_1cf01b / d + zdot[1] * t_05b94c / d + zdot[0] * t_34285d / d))
-                    * (w_sigma * (t_7dbb6a - t_68f4c3)
+                    * (w_sigma * t_c8261f
                         + w_beta * t_bb9b4f
                         + 0.5
                             * w_gamma
@@ -15634,7 +15479,7 @@ pub mod ntrailer5 {
                             + 2.0 * z_dth1 * t_db889f
                             + 2.0 * z_dth5 * t_6154fb
                             - 2.0 * d * m * z_dy * c_th5)
-                    + w_sigma * (t_d7ace5 - t_a90bea))
+                    + w_sigma * t_75dd36)
                     * (t_9a90b9 - (zdot[1] * t_a84bb0 / d + t_148c60 + zdot[0] * t_05f82b / d))
                 + (0.5
                     * w_gamma
@@ -15646,7 +15491,7 @@ pub mod ntrailer5 {
                         + 2.0 * z_dth3 * t_aabb0e
                         - 10.0 * d * m * z_dy * c_th1)
                     + w_beta * t_eb7658
-                    + w_sigma * (t_f99dfd - t_ba75d8))
+                    + w_sigma * t_26f89d)
                     * (zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d))
                 + dth4
                     * (0.5 * t_5cfd41
@@ -15776,7 +15621,7 @@ pub mod ntrailer5 {
                                 + 3.0 * d * m * z_dth3 * z_dx * c_th3))
                 + (t_82ac3a - (t_17f4fc / d + vdot[0] * t_34285d / d + vdot[1] * t_05b94c / d))
                     * (w_beta * t_d502ed
-                        + w_alpha * (t_7dbb6a - t_68f4c3)
+                        + w_alpha * t_c8261f
                         + 0.5
                             * (2.0 * dth2 * t_f6eef1
                                 + 2.0 * dth4 * t_f5b38b
@@ -15788,7 +15633,7 @@ pub mod ntrailer5 {
                 + zdot[2] * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
                 + (t_6727ba - (zdot[1] * t_8a3e25 / d + t_b5e8f6 / d + zdot[0] * t_3e2f4a / d))
                     * (w_beta * t_18b16d
-                        + w_sigma * (t_89876f - t_55e766)
+                        + w_sigma * t_d82d0e
                         + 0.5
                             * w_gamma
                             * (2.0 * z_dth4 * t_371989
@@ -15824,7 +15669,7 @@ pub mod ntrailer5 {
                         + 2.0 * d * m * dx * s_th5
                         - 2.0 * d * m * dy * c_th5)
                     + w_beta * t_a3352a
-                    + w_alpha * (t_d7ace5 - t_a90bea))
+                    + w_alpha * t_75dd36)
                     * (t_845cd0 - (t_026724 + vdot[0] * t_05f82b / d + vdot[1] * t_a84bb0 / d))
                 + vdot[1]
                     * (0.5
@@ -15835,8 +15680,7 @@ pub mod ntrailer5 {
                                 + 10.0 * d * m * dth1 * c_th1
                                 + 8.0 * d * m * dth2 * c_th2))
                         + w_beta * t_455d22
-                        + w_alpha
-                            * (t_deb8ca - (t_0db554 + t_7bc1dd + t_703bbb + t_9e770a + t_8951ff)))
+                        + w_alpha * t_2a77ab)
                 + kp * x * dx
                 + dth2
                     * (w_alpha
@@ -15907,24 +15751,23 @@ pub mod ntrailer5 {
                         + z_dx * t_72710c
                         + z_dth2 * t_18b16d)
                 + w_sigma
-                    * (z_dth4 * (t_2bc2a7 - t_d9bcf7)
+                    * (z_dth4 * t_f91b2b
                         + z_dx * t_1e5380
-                        + z_dth2 * (t_89876f - t_55e766)
-                        + z_dth5 * (t_d7ace5 - t_a90bea)
-                        + z_dy
-                            * (t_deb8ca - (t_0db554 + t_7bc1dd + t_703bbb + t_9e770a + t_8951ff))
+                        + z_dth2 * t_d82d0e
+                        + z_dth5 * t_75dd36
+                        + z_dy * t_2a77ab
                         + grad[2] * j * z_dth0
-                        + z_dth1 * (t_f99dfd - t_ba75d8)
-                        + z_dth3 * (t_7dbb6a - t_68f4c3))
+                        + z_dth1 * t_26f89d
+                        + z_dth3 * t_c8261f)
                 + w_alpha
-                    * (dy * (t_deb8ca - (t_0db554 + t_7bc1dd + t_703bbb + t_9e770a + t_8951ff))
-                        + dth1 * (t_f99dfd - t_ba75d8)
+                    * (dy * t_2a77ab
+                        + dth1 * t_26f89d
                         + grad[2] * j * dth0
-                        + dth5 * (t_d7ace5 - t_a90bea)
+                        + dth5 * t_75dd36
                         + dx * t_1e5380
-                        + dth2 * (t_89876f - t_55e766)
-                        + dth3 * (t_7dbb6a - t_68f4c3)
-                        + dth4 * (t_2bc2a7 - t_d9bcf7))
+                        + dth2 * t_d82d0e
+                        + dth3 * t_c8261f
+                        + dth4 * t_f91b2b)
                 + 0.5
                     * w_gamma
                     * (z_dth1 * t_18ef9f

@@ -30829,7 +30829,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `z_dot` (11-vector).
         ///
-        /// Cost: 1171 add, 2304 mul, 401 div, 18 trig (5439); 1 LU factorisation(s) and 2 solve(s), 106 flops.
+        /// Cost: 1052 add, 2080 mul, 369 div, 18 trig (4968); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -31246,68 +31246,6 @@ pub mod ntrailer8 {
                 ]),
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x - (s_th2 * t_3e2f4a / d
-                        + s_th1 * s_th1 / d
-                        + s_th8 * t_6beaba / d
-                        + s_th5 * t_05f82b / d
-                        + s_th4 * t_56dd09 / d
-                        + s_th7 * t_929c74 / d
-                        + s_th3 * t_34285d / d
-                        + s_th6 * t_339f21 / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th7 * t_ae8b42 / d
-                            + s_th6 * t_0d56b2 / d
-                            + s_th5 * t_a84bb0 / d
-                            + s_th8 * t_9e0a48 / d
-                            + s_th3 * t_05b94c / d
-                            + s_th4 * t_515e5f / d
-                            + s_th2 * t_8a3e25 / d),
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-            let t_827a22 = -(grad[0] * t_05f82b / d + grad[1] * t_a84bb0 / d);
-            let t_238296 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_bd266f = -(grad[1] * t_9e0a48 / d + grad[0] * t_6beaba / d);
-            let t_c00cef = -(grad[0] * t_339f21 / d + grad[1] * t_0d56b2 / d);
-            let t_88839a = -(grad[0] * t_929c74 / d + grad[1] * t_ae8b42 / d);
-            let t_377756 = -(grad[1] * t_515e5f / d + grad[0] * t_56dd09 / d);
-            let t_837355 = 2.0 * m * (d * d) * s_th1 * c_th7;
-            let t_7986fe = 2.0 * m * (d * d) * s_th7 * c_th1;
-            let t_c4c239 = dth7 * (t_837355 - t_7986fe) + dth1 * (t_7986fe - t_837355);
-            let t_edded7 = 2.0 * m * (d * d) * s_th7 * c_th4;
-            let t_de0fdd = 2.0 * m * (d * d) * s_th4 * c_th7;
-            let t_77adf1 = dth7 * (t_de0fdd - t_edded7) + dth4 * (t_edded7 - t_de0fdd);
-            let t_9e20d5 = 2.0 * m * (d * d) * c_th7 * s_th5;
-            let t_09d4a7 = 2.0 * m * (d * d) * s_th7 * c_th5;
-            let t_32e8f7 = z_dth5 * (t_09d4a7 - t_9e20d5) + z_dth7 * (t_9e20d5 - t_09d4a7);
-            let t_b0af0f = 2.0 * m * (d * d) * s_th2 * c_th7;
-            let t_f4cbdd = 2.0 * m * (d * d) * s_th7 * c_th2;
-            let t_66c326 = z_dth2 * (t_f4cbdd - t_b0af0f) + z_dth7 * (t_b0af0f - t_f4cbdd);
-            let t_23895e = 2.0 * m * (d * d) * s_th3 * c_th7;
-            let t_dcfe70 = 2.0 * m * (d * d) * s_th7 * c_th3;
-            let t_c21872 = dth7 * (t_23895e - t_dcfe70) + dth3 * (t_dcfe70 - t_23895e);
-            let t_94e3b8 = m * (d * d) * c_th7 * s_th8;
-            let t_75ce70 = m * (d * d) * c_th8 * s_th7;
-            let t_6afc0b = z_dth7 * (t_94e3b8 - t_75ce70) + z_dth8 * (t_75ce70 - t_94e3b8);
-            let t_4bddb6 = 2.0 * m * (d * d) * s_th7 * c_th6;
-            let t_07d02c = 2.0 * m * (d * d) * s_th6 * c_th7;
-            let t_8f9ad6 = z_dth7 * (t_07d02c - t_4bddb6) + z_dth6 * (t_4bddb6 - t_07d02c);
-            let t_b85892 = z_dth4 * (t_edded7 - t_de0fdd) + z_dth7 * (t_de0fdd - t_edded7);
-            let t_e4afcc = z_dth1 * (t_7986fe - t_837355) + z_dth7 * (t_837355 - t_7986fe);
-            let t_33c9e9 = z_dth3 * (t_dcfe70 - t_23895e) + z_dth7 * (t_23895e - t_dcfe70);
-            let t_81c32c = dth7 * (t_9e20d5 - t_09d4a7) + dth5 * (t_09d4a7 - t_9e20d5);
-            let t_5006dc = 2.0 * d * m * dx * z_dth7 * c_th7;
-            let t_5510fe = dth8 * (t_75ce70 - t_94e3b8) + dth7 * (t_94e3b8 - t_75ce70);
-            let t_151aa8 = 2.0 * d * m * dy * z_dth7 * s_th7;
-            let t_fffa12 = dth7 * (t_b0af0f - t_f4cbdd) + dth2 * (t_f4cbdd - t_b0af0f);
-            let t_7b1f40 = dth6 * (t_4bddb6 - t_07d02c) + dth7 * (t_07d02c - t_4bddb6);
-            let t_05f1b3 = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
-            let t_fc71e0 = -(grad[1] * t_8a3e25 / d + grad[0] * t_3e2f4a / d);
             let t_818504 = d * s_th3 * c_th2;
             let t_c58a11 = d * s_th2 * c_th3;
             let t_606f6c = d * c_th3 * s_th1;
@@ -31428,6 +31366,12 @@ pub mod ntrailer8 {
                 + t_e336b6 * t_cae755 / (d * d)
                 + t_fa8887 * t_275619 / d
                 + t_c5bb18 * t_1cf01b / d;
+            let t_d4ff2f = t_b5e8f6 * t_dfc7f3 / d
+                + t_b78e80 * t_275619 / d
+                + t_51ca5d * t_e86597 / d
+                + t_1cf01b * t_9ee567 / d
+                + t_981fc5 * t_d467f3 / (d * d);
+            let t_6727ba = t_58fe85 * t_275619 / (d * d);
             let t_d603f1 =
                 t_dc19ce * t_1cf01b / (d * d) + t_b5e8f6 * t_b1f571 / d + t_228eba * t_275619 / d;
             let t_ca76d8 = d * c_th7 * s_th8;
@@ -31489,395 +31433,114 @@ pub mod ntrailer8 {
                         + t_747e11 * t_c5bb18 / d))
                     * t_1cf01b
                     / d;
-            let t_6727ba = t_58fe85 * t_275619 / (d * d);
             let t_9a90b9 = t_275619 * t_79a591 / d
                 + t_d95da2 * t_1cf01b / d
                 + t_b5e8f6 * t_07ac2b / d
                 + t_0a2580 * t_e86597 / (d * d);
-            let t_d4ff2f = t_b5e8f6 * t_dfc7f3 / d
-                + t_b78e80 * t_275619 / d
-                + t_51ca5d * t_e86597 / d
-                + t_1cf01b * t_9ee567 / d
-                + t_981fc5 * t_d467f3 / (d * d);
-            let t_eb24bc = 2.0 * grad[0] * d * m * s_th7
-                + t_827a22 * t_ce0b5b
-                + t_238296 * t_6f2dc9
-                + t_bd266f * t_2c5fb4
-                + t_fcf6de * t_c00cef
-                + t_5a72ba * t_88839a
-                + t_377756 * t_1661c5
-                + t_05f1b3 * t_fa97d7
-                + t_fd0bd5 * t_fc71e0
-                - (0.5
-                    * (z_dth1 * t_c4c239
-                        + z_dth4 * t_77adf1
-                        + dth5 * t_32e8f7
-                        + dth2 * t_66c326
-                        + z_dth3 * t_c21872
-                        + 2.0 * d * m * dth7 * z_dy * s_th7
-                        + 2.0 * d * m * dth7 * z_dx * c_th7
-                        + dth8 * t_6afc0b
-                        + dth6 * t_8f9ad6
-                        + dth4 * t_b85892
-                        + dth1 * t_e4afcc
-                        + dth3 * t_33c9e9
-                        + z_dth5 * t_81c32c
-                        + t_5006dc
-                        + z_dth8 * t_5510fe
-                        + t_151aa8
-                        + z_dth2 * t_fffa12
-                        + z_dth6 * t_7b1f40
-                        - (dth8 * z_dth7 * (t_94e3b8 - t_75ce70)
-                            + dth6 * z_dth7 * (t_07d02c - t_4bddb6)
-                            + dth2 * z_dth7 * (t_b0af0f - t_f4cbdd)
-                            + dth7
-                                * (z_dth3 * (t_23895e - t_dcfe70)
-                                    + z_dth4 * (t_de0fdd - t_edded7)
-                                    + z_dth1 * (t_837355 - t_7986fe)
-                                    + z_dth2 * (t_b0af0f - t_f4cbdd)
-                                    + z_dth5 * (t_9e20d5 - t_09d4a7)
-                                    + z_dth8 * (t_94e3b8 - t_75ce70)
-                                    + 2.0 * d * m * z_dx * c_th7
-                                    + z_dth6 * (t_07d02c - t_4bddb6)
-                                    + 2.0 * d * m * z_dy * s_th7)
-                            + dth3 * z_dth7 * (t_23895e - t_dcfe70)
-                            + dth1 * z_dth7 * (t_837355 - t_7986fe)
-                            + dth4 * z_dth7 * (t_de0fdd - t_edded7)
-                            + t_5006dc
-                            + t_151aa8
-                            + dth5 * z_dth7 * (t_9e20d5 - t_09d4a7)))
-                    + 2.0 * grad[1] * d * m * c_th7
-                    + ((t_6e5d7a - t_1cf01b / d) * t_fa97d7
-                        + t_5a72ba * (t_0374e6 - t_89986e / d)
-                        + (t_d603f1 - t_e86597 / d) * t_1661c5
-                        + (t_2f7ff9 - t_282fc8) * t_2c5fb4
-                        + t_fd0bd5 * (t_6727ba - t_b5e8f6 / d)
-                        + (t_9a90b9 - t_981fc5 / d) * t_ce0b5b
-                        + (t_d4ff2f - t_cae755 / d) * t_fcf6de
-                        - t_6f2dc9 * t_275619 / d));
+            let t_f53994 = 3.0 * d * m * dx * z_dth6 * c_th6;
+            let t_07d02c = 2.0 * m * (d * d) * s_th6 * c_th7;
+            let t_4bddb6 = 2.0 * m * (d * d) * s_th7 * c_th6;
+            let t_7b1f40 = dth6 * (t_4bddb6 - t_07d02c) + dth7 * (t_07d02c - t_4bddb6);
             let t_bb18a1 = 3.0 * m * (d * d) * s_th6 * c_th5;
             let t_72c73f = 3.0 * m * (d * d) * c_th6 * s_th5;
-            let t_1e85f6 = z_dth5 * (t_bb18a1 - t_72c73f) + z_dth6 * (t_72c73f - t_bb18a1);
-            let t_29d941 = 4.0 * m * (d * d) * c_th5 * s_th1;
-            let t_8d987b = 4.0 * m * (d * d) * s_th5 * c_th1;
-            let t_8a8485 = dth1 * (t_8d987b - t_29d941) + dth5 * (t_29d941 - t_8d987b);
-            let t_6bbb94 = 4.0 * m * (d * d) * c_th3 * s_th5;
-            let t_6f2db5 = 4.0 * m * (d * d) * c_th5 * s_th3;
-            let t_520336 = z_dth3 * (t_6bbb94 - t_6f2db5) + z_dth5 * (t_6f2db5 - t_6bbb94);
-            let t_065990 = 4.0 * m * (d * d) * s_th5 * c_th2;
-            let t_bb25fb = 4.0 * m * (d * d) * s_th2 * c_th5;
-            let t_61d7f4 = dth2 * (t_065990 - t_bb25fb) + dth5 * (t_bb25fb - t_065990);
-            let t_bde30b = 4.0 * m * (d * d) * s_th4 * c_th5;
-            let t_ac447e = 4.0 * m * (d * d) * c_th4 * s_th5;
-            let t_9fc177 = z_dth5 * (t_bde30b - t_ac447e) + z_dth4 * (t_ac447e - t_bde30b);
-            let t_21db7a = z_dth1 * (t_8d987b - t_29d941) + z_dth5 * (t_29d941 - t_8d987b);
-            let t_ab0080 = 4.0 * d * m * dx * z_dth5 * c_th5;
-            let t_e21b2a = m * (d * d) * c_th5 * s_th8;
-            let t_08f4d2 = m * (d * d) * c_th8 * s_th5;
-            let t_b3329c = z_dth5 * (t_e21b2a - t_08f4d2) + z_dth8 * (t_08f4d2 - t_e21b2a);
-            let t_9aaf07 = 4.0 * d * m * dy * z_dth5 * s_th5;
             let t_50f6c3 = dth5 * (t_bb18a1 - t_72c73f) + dth6 * (t_72c73f - t_bb18a1);
-            let t_5a09a0 = dth5 * (t_6f2db5 - t_6bbb94) + dth3 * (t_6bbb94 - t_6f2db5);
-            let t_7271bd = dth5 * (t_bde30b - t_ac447e) + dth4 * (t_ac447e - t_bde30b);
-            let t_674a74 = dth8 * (t_08f4d2 - t_e21b2a) + dth5 * (t_e21b2a - t_08f4d2);
-            let t_2d88a4 = z_dth2 * (t_065990 - t_bb25fb) + z_dth5 * (t_bb25fb - t_065990);
-            let t_9d2973 = t_684649 * t_827a22
-                + t_d16b94 * t_c00cef
-                + t_238296 * t_01c802
-                + t_98549d * t_377756
-                + t_5f0c78 * t_fc71e0
-                + t_bd266f * t_ee8a89
-                + t_ce0b5b * t_88839a
-                + 4.0 * grad[0] * d * m * s_th5
-                + t_dfa380 * t_05f1b3
-                - (t_ce0b5b * (t_0374e6 - t_89986e / d)
-                    + t_5f0c78 * (t_6727ba - t_b5e8f6 / d)
-                    + t_98549d * (t_d603f1 - t_e86597 / d)
-                    + (t_6e5d7a - t_1cf01b / d) * t_dfa380
-                    + (t_d4ff2f - t_cae755 / d) * t_d16b94
-                    + (t_2f7ff9 - t_282fc8) * t_ee8a89
-                    + t_684649 * (t_9a90b9 - t_981fc5 / d)
-                    - t_01c802 * t_275619 / d
-                    + 4.0 * grad[1] * d * m * c_th5
-                    + 0.5
-                        * (dth6 * t_1e85f6
-                            + z_dth1 * t_8a8485
-                            + dth7 * t_32e8f7
-                            + dth3 * t_520336
-                            + z_dth7 * t_81c32c
-                            + z_dth2 * t_61d7f4
-                            + dth4 * t_9fc177
-                            + dth1 * t_21db7a
-                            + 4.0 * d * m * dth5 * z_dx * c_th5
-                            + t_ab0080
-                            + dth8 * t_b3329c
-                            + t_9aaf07
-                            + z_dth6 * t_50f6c3
-                            + z_dth3 * t_5a09a0
-                            + z_dth4 * t_7271bd
-                            + 4.0 * d * m * dth5 * z_dy * s_th5
-                            + z_dth8 * t_674a74
-                            + dth2 * t_2d88a4
-                            - (dth1 * z_dth5 * (t_29d941 - t_8d987b)
-                                + dth3 * z_dth5 * (t_6f2db5 - t_6bbb94)
-                                + t_ab0080
-                                + t_9aaf07
-                                + dth4 * z_dth5 * (t_bde30b - t_ac447e)
-                                + dth2 * z_dth5 * (t_bb25fb - t_065990)
-                                + dth8 * z_dth5 * (t_e21b2a - t_08f4d2)
-                                + dth5
-                                    * (z_dth6 * (t_bb18a1 - t_72c73f)
-                                        + 4.0 * d * m * z_dy * s_th5
-                                        + z_dth1 * (t_29d941 - t_8d987b)
-                                        + z_dth3 * (t_6f2db5 - t_6bbb94)
-                                        + z_dth4 * (t_bde30b - t_ac447e)
-                                        + 4.0 * d * m * z_dx * c_th5
-                                        + z_dth8 * (t_e21b2a - t_08f4d2)
-                                        + z_dth7 * (t_09d4a7 - t_9e20d5)
-                                        + z_dth2 * (t_bb25fb - t_065990))
-                                + dth6 * z_dth5 * (t_bb18a1 - t_72c73f)
-                                + dth7 * z_dth5 * (t_09d4a7 - t_9e20d5))));
-            let t_e0ea9e = 3.0 * m * (d * d) * s_th6 * c_th1;
-            let t_a9a0e6 = 3.0 * m * (d * d) * s_th1 * c_th6;
-            let t_b6a1c0 = z_dth1 * (t_e0ea9e - t_a9a0e6) + z_dth6 * (t_a9a0e6 - t_e0ea9e);
-            let t_52ccbe = 6.0 * m * (d * d) * s_th3 * c_th1;
-            let t_80c552 = 6.0 * m * (d * d) * c_th3 * s_th1;
-            let t_f78042 = z_dth3 * (t_80c552 - t_52ccbe) + z_dth1 * (t_52ccbe - t_80c552);
-            let t_421288 = m * (d * d) * c_th8 * s_th1;
-            let t_6971c4 = m * (d * d) * s_th8 * c_th1;
-            let t_540198 = z_dth1 * (t_6971c4 - t_421288) + z_dth8 * (t_421288 - t_6971c4);
-            let t_75446b = dth1 * (t_52ccbe - t_80c552) + dth3 * (t_80c552 - t_52ccbe);
-            let t_5a95e0 = dth8 * (t_421288 - t_6971c4) + dth1 * (t_6971c4 - t_421288);
-            let t_dd28ce = 8.0 * d * m * dx * z_dth1 * c_th1;
-            let t_eded26 = 5.0 * m * (d * d) * s_th4 * c_th1;
-            let t_0d2f96 = 5.0 * m * (d * d) * c_th4 * s_th1;
-            let t_6a3261 = z_dth4 * (t_0d2f96 - t_eded26) + z_dth1 * (t_eded26 - t_0d2f96);
-            let t_8140b6 = dth4 * (t_0d2f96 - t_eded26) + dth1 * (t_eded26 - t_0d2f96);
-            let t_ed39af = dth6 * (t_a9a0e6 - t_e0ea9e) + dth1 * (t_e0ea9e - t_a9a0e6);
-            let t_c6de2f = 7.0 * m * (d * d) * s_th1 * c_th2;
-            let t_dbf565 = 7.0 * m * (d * d) * s_th2 * c_th1;
-            let t_d6e55d = z_dth2 * (t_c6de2f - t_dbf565) + z_dth1 * (t_dbf565 - t_c6de2f);
-            let t_71810f = 8.0 * d * m * dy * z_dth1 * s_th1;
-            let t_548591 = dth2 * (t_c6de2f - t_dbf565) + dth1 * (t_dbf565 - t_c6de2f);
-            let t_c7cfba = 8.0 * grad[0] * d * m * s_th1
-                + t_6f2dc9 * t_88839a
-                + t_bd266f * t_213c49
-                + t_05f1b3 * t_70af9d
-                + t_238296 * t_b9a110
-                + t_12e04d * t_fc71e0
-                + t_827a22 * t_01c802
-                + t_4ea584 * t_c00cef
-                + t_686a80 * t_377756
-                - (8.0 * grad[1] * d * m * c_th1
-                    + ((t_2f7ff9 - t_282fc8) * t_213c49
-                        + t_6f2dc9 * (t_0374e6 - t_89986e / d)
-                        + t_12e04d * (t_6727ba - t_b5e8f6 / d)
-                        + t_686a80 * (t_d603f1 - t_e86597 / d)
-                        + (t_9a90b9 - t_981fc5 / d) * t_01c802
-                        + (t_6e5d7a - t_1cf01b / d) * t_70af9d
-                        + (t_d4ff2f - t_cae755 / d) * t_4ea584
-                        - t_b9a110 * t_275619 / d)
-                    + 0.5
-                        * (dth6 * t_b6a1c0
-                            + dth3 * t_f78042
-                            + 8.0 * d * m * dth1 * z_dy * s_th1
-                            + 8.0 * d * m * dth1 * z_dx * c_th1
-                            + dth8 * t_540198
-                            + z_dth3 * t_75446b
-                            + dth5 * t_21db7a
-                            + z_dth8 * t_5a95e0
-                            + t_dd28ce
-                            + dth4 * t_6a3261
-                            + z_dth4 * t_8140b6
-                            + z_dth6 * t_ed39af
-                            + dth2 * t_d6e55d
-                            + z_dth7 * t_c4c239
-                            + t_71810f
-                            + z_dth5 * t_8a8485
-                            + dth7 * t_e4afcc
-                            + z_dth2 * t_548591
-                            - (dth7 * z_dth1 * (t_7986fe - t_837355)
-                                + dth6 * z_dth1 * (t_e0ea9e - t_a9a0e6)
-                                + dth1
-                                    * (z_dth2 * (t_dbf565 - t_c6de2f)
-                                        + 8.0 * d * m * z_dy * s_th1
-                                        + z_dth5 * (t_8d987b - t_29d941)
-                                        + z_dth4 * (t_eded26 - t_0d2f96)
-                                        + z_dth3 * (t_52ccbe - t_80c552)
-                                        + z_dth6 * (t_e0ea9e - t_a9a0e6)
-                                        + z_dth8 * (t_6971c4 - t_421288)
-                                        + z_dth7 * (t_7986fe - t_837355)
-                                        + 8.0 * d * m * z_dx * c_th1)
-                                + t_dd28ce
-                                + t_71810f
-                                + dth8 * z_dth1 * (t_6971c4 - t_421288)
-                                + dth3 * z_dth1 * (t_52ccbe - t_80c552)
-                                + dth5 * z_dth1 * (t_8d987b - t_29d941)
-                                + dth2 * z_dth1 * (t_dbf565 - t_c6de2f)
-                                + dth4 * z_dth1 * (t_eded26 - t_0d2f96))));
-            let t_cb3975 = m * (d * d) * c_th3 * s_th8;
-            let t_c07270 = m * (d * d) * c_th8 * s_th3;
-            let t_4f38d3 = dth3 * (t_cb3975 - t_c07270) + dth8 * (t_c07270 - t_cb3975);
-            let t_08af33 = m * (d * d) * c_th8 * s_th6;
-            let t_b956dc = m * (d * d) * c_th6 * s_th8;
-            let t_d05c68 = z_dth8 * (t_08af33 - t_b956dc) + z_dth6 * (t_b956dc - t_08af33);
-            let t_75c43c = d * m * dx * z_dth8 * c_th8;
-            let t_94bec5 = m * (d * d) * c_th2 * s_th8;
-            let t_c2771b = m * (d * d) * c_th8 * s_th2;
-            let t_00617d = dth2 * (t_94bec5 - t_c2771b) + dth8 * (t_c2771b - t_94bec5);
-            let t_d8af01 = z_dth2 * (t_94bec5 - t_c2771b) + z_dth8 * (t_c2771b - t_94bec5);
-            let t_9c10d8 = z_dth3 * (t_cb3975 - t_c07270) + z_dth8 * (t_c07270 - t_cb3975);
-            let t_132cce = m * (d * d) * s_th4 * c_th8;
-            let t_381f57 = m * (d * d) * c_th4 * s_th8;
-            let t_58b58d = d * m * dy * z_dth8 * s_th8;
-            let t_519491 = dth4 * (t_381f57 - t_132cce) + dth8 * (t_132cce - t_381f57);
-            let t_faf592 = z_dth8 * (t_132cce - t_381f57) + z_dth4 * (t_381f57 - t_132cce);
-            let t_bbfe9c = dth8 * (t_08af33 - t_b956dc) + dth6 * (t_b956dc - t_08af33);
-            let t_69f2c4 = grad[0] * d * m * s_th8
-                + t_bd266f * t_6154fb
-                + t_05f1b3 * t_e2d43a
-                + t_827a22 * t_ee8a89
-                + t_238296 * t_213c49
-                + t_fc71e0 * t_6e8e31
-                + t_377756 * t_903c4f
-                + t_2c5fb4 * t_88839a
-                + t_8b5d94 * t_c00cef
-                - (0.5
-                    * (z_dth3 * t_4f38d3
-                        + dth6 * t_d05c68
-                        + dth1 * t_540198
-                        + d * m * dth8 * z_dy * s_th8
-                        + t_75c43c
-                        + z_dth2 * t_00617d
-                        + dth2 * t_d8af01
-                        + dth3 * t_9c10d8
-                        + t_58b58d
-                        + z_dth1 * t_5a95e0
-                        + z_dth4 * t_519491
-                        + z_dth5 * t_674a74
-                        + d * m * dth8 * z_dx * c_th8
-                        + dth7 * t_6afc0b
-                        + dth4 * t_faf592
-                        + dth5 * t_b3329c
-                        + z_dth6 * t_bbfe9c
-                        + z_dth7 * t_5510fe
-                        - (dth8
-                            * (d * m * z_dy * s_th8
-                                + z_dth3 * (t_c07270 - t_cb3975)
-                                + z_dth2 * (t_c2771b - t_94bec5)
-                                + z_dth1 * (t_421288 - t_6971c4)
-                                + z_dth6 * (t_08af33 - t_b956dc)
-                                + z_dth4 * (t_132cce - t_381f57)
-                                + z_dth5 * (t_08f4d2 - t_e21b2a)
-                                + z_dth7 * (t_75ce70 - t_94e3b8)
-                                + d * m * z_dx * c_th8)
-                            + dth3 * z_dth8 * (t_c07270 - t_cb3975)
-                            + t_75c43c
-                            + t_58b58d
-                            + dth1 * z_dth8 * (t_421288 - t_6971c4)
-                            + dth2 * z_dth8 * (t_c2771b - t_94bec5)
-                            + dth5 * z_dth8 * (t_08f4d2 - t_e21b2a)
-                            + dth4 * z_dth8 * (t_132cce - t_381f57)
-                            + dth6 * z_dth8 * (t_08af33 - t_b956dc)
-                            + dth7 * z_dth8 * (t_75ce70 - t_94e3b8)))
-                    + ((t_2f7ff9 - t_282fc8) * t_6154fb
-                        + (t_9a90b9 - t_981fc5 / d) * t_ee8a89
-                        + (t_d4ff2f - t_cae755 / d) * t_8b5d94
-                        + (t_6e5d7a - t_1cf01b / d) * t_e2d43a
-                        + (t_d603f1 - t_e86597 / d) * t_903c4f
-                        + (t_6727ba - t_b5e8f6 / d) * t_6e8e31
-                        + t_2c5fb4 * (t_0374e6 - t_89986e / d)
-                        - t_213c49 * t_275619 / d)
-                    + grad[1] * d * m * c_th8);
-            let t_bba999 = 6.0 * d * m * dy * z_dth3 * s_th3;
-            let t_262cda = 6.0 * d * m * dx * z_dth3 * c_th3;
-            let t_666dcc = 3.0 * m * (d * d) * s_th6 * c_th3;
-            let t_98d895 = 3.0 * m * (d * d) * s_th3 * c_th6;
-            let t_a06961 = 5.0 * m * (d * d) * s_th4 * c_th3;
-            let t_bfec93 = 5.0 * m * (d * d) * c_th4 * s_th3;
-            let t_1d771f = 6.0 * m * (d * d) * s_th3 * c_th2;
-            let t_503e7a = 6.0 * m * (d * d) * s_th2 * c_th3;
-            let t_ed0b59 = z_dth4 * (t_bfec93 - t_a06961) + z_dth3 * (t_a06961 - t_bfec93);
-            let t_260cbd = z_dth3 * (t_503e7a - t_1d771f) + z_dth2 * (t_1d771f - t_503e7a);
-            let t_cefb56 = z_dth3 * (t_666dcc - t_98d895) + z_dth6 * (t_98d895 - t_666dcc);
-            let t_f55b77 = dth6 * (t_98d895 - t_666dcc) + dth3 * (t_666dcc - t_98d895);
-            let t_ca6998 = dth2 * (t_1d771f - t_503e7a) + dth3 * (t_503e7a - t_1d771f);
-            let t_0c76f7 = dth4 * (t_bfec93 - t_a06961) + dth3 * (t_a06961 - t_bfec93);
-            let t_3b0cdb = t_377756 * t_30a7b0
-                + t_238296 * t_70af9d
-                + 6.0 * grad[0] * d * m * s_th3
-                + t_bd266f * t_e2d43a
-                + t_dfa380 * t_827a22
-                + t_fa97d7 * t_88839a
-                + t_56ef55 * t_c00cef
-                + t_05f1b3 * t_847670
-                + t_9114c2 * t_fc71e0
-                - ((t_6e5d7a - t_1cf01b / d) * t_847670
-                    + (t_0374e6 - t_89986e / d) * t_fa97d7
-                    + (t_6727ba - t_b5e8f6 / d) * t_9114c2
-                    + (t_2f7ff9 - t_282fc8) * t_e2d43a
-                    + (t_d4ff2f - t_cae755 / d) * t_56ef55
-                    + (t_d603f1 - t_e86597 / d) * t_30a7b0
-                    + t_dfa380 * (t_9a90b9 - t_981fc5 / d)
-                    - t_70af9d * t_275619 / d
-                    + 0.5
-                        * (dth4 * t_ed0b59
-                            + dth5 * t_520336
-                            + t_bba999
-                            + t_262cda
-                            + dth2 * t_260cbd
-                            + dth6 * t_cefb56
-                            + dth7 * t_33c9e9
-                            + z_dth6 * t_f55b77
-                            + dth8 * t_9c10d8
-                            + 6.0 * d * m * dth3 * z_dy * s_th3
-                            + z_dth8 * t_4f38d3
-                            + z_dth2 * t_ca6998
-                            + dth1 * t_f78042
-                            + z_dth7 * t_c21872
-                            + z_dth4 * t_0c76f7
-                            + z_dth1 * t_75446b
-                            + 6.0 * d * m * dth3 * z_dx * c_th3
-                            + z_dth5 * t_5a09a0
-                            - (dth7 * z_dth3 * (t_dcfe70 - t_23895e)
-                                + t_bba999
-                                + t_262cda
-                                + dth1 * z_dth3 * (t_80c552 - t_52ccbe)
-                                + dth5 * z_dth3 * (t_6bbb94 - t_6f2db5)
-                                + dth6 * z_dth3 * (t_666dcc - t_98d895)
-                                + dth8 * z_dth3 * (t_cb3975 - t_c07270)
-                                + dth4 * z_dth3 * (t_a06961 - t_bfec93)
-                                + dth2 * z_dth3 * (t_503e7a - t_1d771f)
-                                + dth3
-                                    * (z_dth4 * (t_a06961 - t_bfec93)
-                                        + z_dth2 * (t_503e7a - t_1d771f)
-                                        + z_dth6 * (t_666dcc - t_98d895)
-                                        + z_dth1 * (t_80c552 - t_52ccbe)
-                                        + 6.0 * d * m * z_dy * s_th3
-                                        + z_dth5 * (t_6bbb94 - t_6f2db5)
-                                        + 6.0 * d * m * z_dx * c_th3
-                                        + z_dth8 * (t_cb3975 - t_c07270)
-                                        + z_dth7 * (t_dcfe70 - t_23895e))))
-                    + 6.0 * grad[1] * d * m * c_th3);
-            let t_59b71d = 5.0 * d * m * dy * z_dth4 * s_th4;
             let t_d05705 = 3.0 * m * (d * d) * s_th6 * c_th4;
             let t_1dd6ca = 3.0 * m * (d * d) * s_th4 * c_th6;
             let t_994f63 = z_dth6 * (t_1dd6ca - t_d05705) + z_dth4 * (t_d05705 - t_1dd6ca);
+            let t_08af33 = m * (d * d) * c_th8 * s_th6;
+            let t_b956dc = m * (d * d) * c_th6 * s_th8;
+            let t_d05c68 = z_dth8 * (t_08af33 - t_b956dc) + z_dth6 * (t_b956dc - t_08af33);
+            let t_a9a0e6 = 3.0 * m * (d * d) * s_th1 * c_th6;
+            let t_e0ea9e = 3.0 * m * (d * d) * s_th6 * c_th1;
+            let t_ed39af = dth6 * (t_a9a0e6 - t_e0ea9e) + dth1 * (t_e0ea9e - t_a9a0e6);
+            let t_b6a1c0 = z_dth1 * (t_e0ea9e - t_a9a0e6) + z_dth6 * (t_a9a0e6 - t_e0ea9e);
+            let t_7cc055 = 3.0 * m * (d * d) * s_th2 * c_th6;
+            let t_2bda28 = 3.0 * m * (d * d) * s_th6 * c_th2;
+            let t_c05b3e = dth2 * (t_2bda28 - t_7cc055) + dth6 * (t_7cc055 - t_2bda28);
+            let t_d03a3f = z_dth2 * (t_2bda28 - t_7cc055) + z_dth6 * (t_7cc055 - t_2bda28);
+            let t_9139aa = 3.0 * d * m * dy * z_dth6 * s_th6;
             let t_097b07 = dth4 * (t_d05705 - t_1dd6ca) + dth6 * (t_1dd6ca - t_d05705);
+            let t_1e85f6 = z_dth5 * (t_bb18a1 - t_72c73f) + z_dth6 * (t_72c73f - t_bb18a1);
+            let t_666dcc = 3.0 * m * (d * d) * s_th6 * c_th3;
+            let t_98d895 = 3.0 * m * (d * d) * s_th3 * c_th6;
+            let t_cefb56 = z_dth3 * (t_666dcc - t_98d895) + z_dth6 * (t_98d895 - t_666dcc);
+            let t_f55b77 = dth6 * (t_98d895 - t_666dcc) + dth3 * (t_666dcc - t_98d895);
+            let t_bbfe9c = dth8 * (t_08af33 - t_b956dc) + dth6 * (t_b956dc - t_08af33);
+            let t_8f9ad6 = z_dth7 * (t_07d02c - t_4bddb6) + z_dth6 * (t_4bddb6 - t_07d02c);
+            let t_8ea63f = s_th6
+                - ((t_6e5d7a - t_1cf01b / d) * t_56ef55
+                    + t_fcf6de * (t_0374e6 - t_89986e / d)
+                    + (t_d4ff2f - t_cae755 / d) * t_7dea4c
+                    + t_a307aa * (t_6727ba - t_b5e8f6 / d)
+                    + (t_d603f1 - t_e86597 / d) * t_ebd973
+                    + (t_2f7ff9 - t_282fc8) * t_8b5d94
+                    + (t_9a90b9 - t_981fc5 / d) * t_d16b94
+                    - t_4ea584 * t_275619 / d
+                    + 0.5
+                        * (t_f53994
+                            + z_dth7 * t_7b1f40
+                            + z_dth5 * t_50f6c3
+                            + dth4 * t_994f63
+                            + dth8 * t_d05c68
+                            + z_dth1 * t_ed39af
+                            + 3.0 * d * m * dth6 * z_dy * s_th6
+                            + dth1 * t_b6a1c0
+                            + z_dth2 * t_c05b3e
+                            + dth2 * t_d03a3f
+                            + t_9139aa
+                            + z_dth4 * t_097b07
+                            + dth5 * t_1e85f6
+                            + dth3 * t_cefb56
+                            + z_dth3 * t_f55b77
+                            + z_dth8 * t_bbfe9c
+                            + 3.0 * d * m * dth6 * z_dx * c_th6
+                            + dth7 * t_8f9ad6
+                            - (dth1 * z_dth6 * (t_a9a0e6 - t_e0ea9e)
+                                + t_f53994
+                                + dth7 * z_dth6 * (t_4bddb6 - t_07d02c)
+                                + dth2 * z_dth6 * (t_7cc055 - t_2bda28)
+                                + dth8 * z_dth6 * (t_b956dc - t_08af33)
+                                + dth4 * z_dth6 * (t_1dd6ca - t_d05705)
+                                + dth5 * z_dth6 * (t_72c73f - t_bb18a1)
+                                + dth3 * z_dth6 * (t_98d895 - t_666dcc)
+                                + t_9139aa
+                                + dth6
+                                    * (z_dth3 * (t_98d895 - t_666dcc)
+                                        + z_dth4 * (t_1dd6ca - t_d05705)
+                                        + z_dth7 * (t_4bddb6 - t_07d02c)
+                                        + 3.0 * d * m * z_dx * c_th6
+                                        + z_dth1 * (t_a9a0e6 - t_e0ea9e)
+                                        + 3.0 * d * m * z_dy * s_th6
+                                        + z_dth8 * (t_b956dc - t_08af33)
+                                        + z_dth2 * (t_7cc055 - t_2bda28)
+                                        + z_dth5 * (t_72c73f - t_bb18a1)))));
+            let t_bfec93 = 5.0 * m * (d * d) * c_th4 * s_th3;
+            let t_a06961 = 5.0 * m * (d * d) * s_th4 * c_th3;
+            let t_0c76f7 = dth4 * (t_bfec93 - t_a06961) + dth3 * (t_a06961 - t_bfec93);
+            let t_bde30b = 4.0 * m * (d * d) * s_th4 * c_th5;
+            let t_ac447e = 4.0 * m * (d * d) * c_th4 * s_th5;
+            let t_9fc177 = z_dth5 * (t_bde30b - t_ac447e) + z_dth4 * (t_ac447e - t_bde30b);
+            let t_edded7 = 2.0 * m * (d * d) * s_th7 * c_th4;
+            let t_de0fdd = 2.0 * m * (d * d) * s_th4 * c_th7;
+            let t_b85892 = z_dth4 * (t_edded7 - t_de0fdd) + z_dth7 * (t_de0fdd - t_edded7);
+            let t_59b71d = 5.0 * d * m * dy * z_dth4 * s_th4;
+            let t_77adf1 = dth7 * (t_de0fdd - t_edded7) + dth4 * (t_edded7 - t_de0fdd);
+            let t_132cce = m * (d * d) * s_th4 * c_th8;
+            let t_381f57 = m * (d * d) * c_th4 * s_th8;
+            let t_519491 = dth4 * (t_381f57 - t_132cce) + dth8 * (t_132cce - t_381f57);
+            let t_7271bd = dth5 * (t_bde30b - t_ac447e) + dth4 * (t_ac447e - t_bde30b);
+            let t_ed0b59 = z_dth4 * (t_bfec93 - t_a06961) + z_dth3 * (t_a06961 - t_bfec93);
             let t_fac159 = 5.0 * m * (d * d) * s_th4 * c_th2;
             let t_c40c49 = 5.0 * m * (d * d) * s_th2 * c_th4;
+            let t_eded26 = 5.0 * m * (d * d) * s_th4 * c_th1;
+            let t_0d2f96 = 5.0 * m * (d * d) * c_th4 * s_th1;
             let t_84f2cd = 5.0 * d * m * dx * z_dth4 * c_th4;
             let t_9deebc = dth2 * (t_fac159 - t_c40c49) + dth4 * (t_c40c49 - t_fac159);
+            let t_8140b6 = dth4 * (t_0d2f96 - t_eded26) + dth1 * (t_eded26 - t_0d2f96);
             let t_57e965 = z_dth4 * (t_c40c49 - t_fac159) + z_dth2 * (t_fac159 - t_c40c49);
-            let t_842808 = 5.0 * grad[0] * d * m * s_th4
-                + t_f1c16e * t_fc71e0
-                + t_05f1b3 * t_30a7b0
-                + t_ebd973 * t_c00cef
-                + t_88839a * t_1661c5
-                + t_238296 * t_686a80
-                + t_827a22 * t_98549d
-                + t_377756 * t_b966cf
-                + t_bd266f * t_903c4f
+            let t_6a3261 = z_dth4 * (t_0d2f96 - t_eded26) + z_dth1 * (t_eded26 - t_0d2f96);
+            let t_faf592 = z_dth8 * (t_132cce - t_381f57) + z_dth4 * (t_381f57 - t_132cce);
+            let t_5797cd = s_th4
                 - (0.5
                     * (z_dth3 * t_0c76f7
                         + dth5 * t_9fc177
@@ -31923,81 +31586,156 @@ pub mod ntrailer8 {
                         + (t_6e5d7a - t_1cf01b / d) * t_30a7b0
                         + t_98549d * (t_9a90b9 - t_981fc5 / d)
                         + (t_0374e6 - t_89986e / d) * t_1661c5
-                        - t_686a80 * t_275619 / d)
-                    + 5.0 * grad[1] * d * m * c_th4);
-            let t_f53994 = 3.0 * d * m * dx * z_dth6 * c_th6;
-            let t_7cc055 = 3.0 * m * (d * d) * s_th2 * c_th6;
-            let t_2bda28 = 3.0 * m * (d * d) * s_th6 * c_th2;
-            let t_c05b3e = dth2 * (t_2bda28 - t_7cc055) + dth6 * (t_7cc055 - t_2bda28);
-            let t_d03a3f = z_dth2 * (t_2bda28 - t_7cc055) + z_dth6 * (t_7cc055 - t_2bda28);
-            let t_9139aa = 3.0 * d * m * dy * z_dth6 * s_th6;
-            let t_2d7657 = t_a307aa * t_fc71e0
-                + t_377756 * t_ebd973
-                + 3.0 * grad[0] * d * m * s_th6
-                + t_827a22 * t_d16b94
-                + t_bd266f * t_8b5d94
-                + t_238296 * t_4ea584
-                + t_7dea4c * t_c00cef
-                + t_56ef55 * t_05f1b3
-                + t_fcf6de * t_88839a
-                - (3.0 * grad[1] * d * m * c_th6
-                    + ((t_6e5d7a - t_1cf01b / d) * t_56ef55
-                        + t_fcf6de * (t_0374e6 - t_89986e / d)
-                        + (t_d4ff2f - t_cae755 / d) * t_7dea4c
-                        + t_a307aa * (t_6727ba - t_b5e8f6 / d)
-                        + (t_d603f1 - t_e86597 / d) * t_ebd973
-                        + (t_2f7ff9 - t_282fc8) * t_8b5d94
-                        + (t_9a90b9 - t_981fc5 / d) * t_d16b94
-                        - t_4ea584 * t_275619 / d)
+                        - t_686a80 * t_275619 / d));
+            let t_837355 = 2.0 * m * (d * d) * s_th1 * c_th7;
+            let t_7986fe = 2.0 * m * (d * d) * s_th7 * c_th1;
+            let t_c4c239 = dth7 * (t_837355 - t_7986fe) + dth1 * (t_7986fe - t_837355);
+            let t_9e20d5 = 2.0 * m * (d * d) * c_th7 * s_th5;
+            let t_09d4a7 = 2.0 * m * (d * d) * s_th7 * c_th5;
+            let t_32e8f7 = z_dth5 * (t_09d4a7 - t_9e20d5) + z_dth7 * (t_9e20d5 - t_09d4a7);
+            let t_b0af0f = 2.0 * m * (d * d) * s_th2 * c_th7;
+            let t_f4cbdd = 2.0 * m * (d * d) * s_th7 * c_th2;
+            let t_66c326 = z_dth2 * (t_f4cbdd - t_b0af0f) + z_dth7 * (t_b0af0f - t_f4cbdd);
+            let t_23895e = 2.0 * m * (d * d) * s_th3 * c_th7;
+            let t_dcfe70 = 2.0 * m * (d * d) * s_th7 * c_th3;
+            let t_c21872 = dth7 * (t_23895e - t_dcfe70) + dth3 * (t_dcfe70 - t_23895e);
+            let t_94e3b8 = m * (d * d) * c_th7 * s_th8;
+            let t_75ce70 = m * (d * d) * c_th8 * s_th7;
+            let t_6afc0b = z_dth7 * (t_94e3b8 - t_75ce70) + z_dth8 * (t_75ce70 - t_94e3b8);
+            let t_e4afcc = z_dth1 * (t_7986fe - t_837355) + z_dth7 * (t_837355 - t_7986fe);
+            let t_33c9e9 = z_dth3 * (t_dcfe70 - t_23895e) + z_dth7 * (t_23895e - t_dcfe70);
+            let t_81c32c = dth7 * (t_9e20d5 - t_09d4a7) + dth5 * (t_09d4a7 - t_9e20d5);
+            let t_5006dc = 2.0 * d * m * dx * z_dth7 * c_th7;
+            let t_5510fe = dth8 * (t_75ce70 - t_94e3b8) + dth7 * (t_94e3b8 - t_75ce70);
+            let t_151aa8 = 2.0 * d * m * dy * z_dth7 * s_th7;
+            let t_fffa12 = dth7 * (t_b0af0f - t_f4cbdd) + dth2 * (t_f4cbdd - t_b0af0f);
+            let t_3010ac = s_th7
+                - (0.5
+                    * (z_dth1 * t_c4c239
+                        + z_dth4 * t_77adf1
+                        + dth5 * t_32e8f7
+                        + dth2 * t_66c326
+                        + z_dth3 * t_c21872
+                        + 2.0 * d * m * dth7 * z_dy * s_th7
+                        + 2.0 * d * m * dth7 * z_dx * c_th7
+                        + dth8 * t_6afc0b
+                        + dth6 * t_8f9ad6
+                        + dth4 * t_b85892
+                        + dth1 * t_e4afcc
+                        + dth3 * t_33c9e9
+                        + z_dth5 * t_81c32c
+                        + t_5006dc
+                        + z_dth8 * t_5510fe
+                        + t_151aa8
+                        + z_dth2 * t_fffa12
+                        + z_dth6 * t_7b1f40
+                        - (dth8 * z_dth7 * (t_94e3b8 - t_75ce70)
+                            + dth6 * z_dth7 * (t_07d02c - t_4bddb6)
+                            + dth2 * z_dth7 * (t_b0af0f - t_f4cbdd)
+                            + dth7
+                                * (z_dth3 * (t_23895e - t_dcfe70)
+                                    + z_dth4 * (t_de0fdd - t_edded7)
+                                    + z_dth1 * (t_837355 - t_7986fe)
+                                    + z_dth2 * (t_b0af0f - t_f4cbdd)
+                                    + z_dth5 * (t_9e20d5 - t_09d4a7)
+                                    + z_dth8 * (t_94e3b8 - t_75ce70)
+                                    + 2.0 * d * m * z_dx * c_th7
+                                    + z_dth6 * (t_07d02c - t_4bddb6)
+                                    + 2.0 * d * m * z_dy * s_th7)
+                            + dth3 * z_dth7 * (t_23895e - t_dcfe70)
+                            + dth1 * z_dth7 * (t_837355 - t_7986fe)
+                            + dth4 * z_dth7 * (t_de0fdd - t_edded7)
+                            + t_5006dc
+                            + t_151aa8
+                            + dth5 * z_dth7 * (t_9e20d5 - t_09d4a7)))
+                    + ((t_6e5d7a - t_1cf01b / d) * t_fa97d7
+                        + t_5a72ba * (t_0374e6 - t_89986e / d)
+                        + (t_d603f1 - t_e86597 / d) * t_1661c5
+                        + (t_2f7ff9 - t_282fc8) * t_2c5fb4
+                        + t_fd0bd5 * (t_6727ba - t_b5e8f6 / d)
+                        + (t_9a90b9 - t_981fc5 / d) * t_ce0b5b
+                        + (t_d4ff2f - t_cae755 / d) * t_fcf6de
+                        - t_6f2dc9 * t_275619 / d));
+            let t_52ccbe = 6.0 * m * (d * d) * s_th3 * c_th1;
+            let t_80c552 = 6.0 * m * (d * d) * c_th3 * s_th1;
+            let t_f78042 = z_dth3 * (t_80c552 - t_52ccbe) + z_dth1 * (t_52ccbe - t_80c552);
+            let t_421288 = m * (d * d) * c_th8 * s_th1;
+            let t_6971c4 = m * (d * d) * s_th8 * c_th1;
+            let t_540198 = z_dth1 * (t_6971c4 - t_421288) + z_dth8 * (t_421288 - t_6971c4);
+            let t_75446b = dth1 * (t_52ccbe - t_80c552) + dth3 * (t_80c552 - t_52ccbe);
+            let t_29d941 = 4.0 * m * (d * d) * c_th5 * s_th1;
+            let t_8d987b = 4.0 * m * (d * d) * s_th5 * c_th1;
+            let t_21db7a = z_dth1 * (t_8d987b - t_29d941) + z_dth5 * (t_29d941 - t_8d987b);
+            let t_5a95e0 = dth8 * (t_421288 - t_6971c4) + dth1 * (t_6971c4 - t_421288);
+            let t_dd28ce = 8.0 * d * m * dx * z_dth1 * c_th1;
+            let t_c6de2f = 7.0 * m * (d * d) * s_th1 * c_th2;
+            let t_dbf565 = 7.0 * m * (d * d) * s_th2 * c_th1;
+            let t_d6e55d = z_dth2 * (t_c6de2f - t_dbf565) + z_dth1 * (t_dbf565 - t_c6de2f);
+            let t_71810f = 8.0 * d * m * dy * z_dth1 * s_th1;
+            let t_8a8485 = dth1 * (t_8d987b - t_29d941) + dth5 * (t_29d941 - t_8d987b);
+            let t_548591 = dth2 * (t_c6de2f - t_dbf565) + dth1 * (t_dbf565 - t_c6de2f);
+            let t_ac88bb = s_th1
+                - ((t_2f7ff9 - t_282fc8) * t_213c49
+                    + t_6f2dc9 * (t_0374e6 - t_89986e / d)
+                    + t_12e04d * (t_6727ba - t_b5e8f6 / d)
+                    + t_686a80 * (t_d603f1 - t_e86597 / d)
+                    + (t_9a90b9 - t_981fc5 / d) * t_01c802
+                    + (t_6e5d7a - t_1cf01b / d) * t_70af9d
+                    + (t_d4ff2f - t_cae755 / d) * t_4ea584
+                    - t_b9a110 * t_275619 / d
                     + 0.5
-                        * (t_f53994
-                            + z_dth7 * t_7b1f40
-                            + z_dth5 * t_50f6c3
-                            + dth4 * t_994f63
-                            + dth8 * t_d05c68
-                            + z_dth1 * t_ed39af
-                            + 3.0 * d * m * dth6 * z_dy * s_th6
-                            + dth1 * t_b6a1c0
-                            + z_dth2 * t_c05b3e
-                            + dth2 * t_d03a3f
-                            + t_9139aa
-                            + z_dth4 * t_097b07
-                            + dth5 * t_1e85f6
-                            + dth3 * t_cefb56
-                            + z_dth3 * t_f55b77
-                            + z_dth8 * t_bbfe9c
-                            + 3.0 * d * m * dth6 * z_dx * c_th6
-                            + dth7 * t_8f9ad6
-                            - (dth1 * z_dth6 * (t_a9a0e6 - t_e0ea9e)
-                                + t_f53994
-                                + dth7 * z_dth6 * (t_4bddb6 - t_07d02c)
-                                + dth2 * z_dth6 * (t_7cc055 - t_2bda28)
-                                + dth8 * z_dth6 * (t_b956dc - t_08af33)
-                                + dth4 * z_dth6 * (t_1dd6ca - t_d05705)
-                                + dth5 * z_dth6 * (t_72c73f - t_bb18a1)
-                                + dth3 * z_dth6 * (t_98d895 - t_666dcc)
-                                + t_9139aa
-                                + dth6
-                                    * (z_dth3 * (t_98d895 - t_666dcc)
-                                        + z_dth4 * (t_1dd6ca - t_d05705)
-                                        + z_dth7 * (t_4bddb6 - t_07d02c)
-                                        + 3.0 * d * m * z_dx * c_th6
-                                        + z_dth1 * (t_a9a0e6 - t_e0ea9e)
-                                        + 3.0 * d * m * z_dy * s_th6
-                                        + z_dth8 * (t_b956dc - t_08af33)
-                                        + z_dth2 * (t_7cc055 - t_2bda28)
-                                        + z_dth5 * (t_72c73f - t_bb18a1)))));
+                        * (dth6 * t_b6a1c0
+                            + dth3 * t_f78042
+                            + 8.0 * d * m * dth1 * z_dy * s_th1
+                            + 8.0 * d * m * dth1 * z_dx * c_th1
+                            + dth8 * t_540198
+                            + z_dth3 * t_75446b
+                            + dth5 * t_21db7a
+                            + z_dth8 * t_5a95e0
+                            + t_dd28ce
+                            + dth4 * t_6a3261
+                            + z_dth4 * t_8140b6
+                            + z_dth6 * t_ed39af
+                            + dth2 * t_d6e55d
+                            + z_dth7 * t_c4c239
+                            + t_71810f
+                            + z_dth5 * t_8a8485
+                            + dth7 * t_e4afcc
+                            + z_dth2 * t_548591
+                            - (dth7 * z_dth1 * (t_7986fe - t_837355)
+                                + dth6 * z_dth1 * (t_e0ea9e - t_a9a0e6)
+                                + dth1
+                                    * (z_dth2 * (t_dbf565 - t_c6de2f)
+                                        + 8.0 * d * m * z_dy * s_th1
+                                        + z_dth5 * (t_8d987b - t_29d941)
+                                        + z_dth4 * (t_eded26 - t_0d2f96)
+                                        + z_dth3 * (t_52ccbe - t_80c552)
+                                        + z_dth6 * (t_e0ea9e - t_a9a0e6)
+                                        + z_dth8 * (t_6971c4 - t_421288)
+                                        + z_dth7 * (t_7986fe - t_837355)
+                                        + 8.0 * d * m * z_dx * c_th1)
+                                + t_dd28ce
+                                + t_71810f
+                                + dth8 * z_dth1 * (t_6971c4 - t_421288)
+                                + dth3 * z_dth1 * (t_52ccbe - t_80c552)
+                                + dth5 * z_dth1 * (t_8d987b - t_29d941)
+                                + dth2 * z_dth1 * (t_dbf565 - t_c6de2f)
+                                + dth4 * z_dth1 * (t_eded26 - t_0d2f96))));
+            let t_94bec5 = m * (d * d) * c_th2 * s_th8;
+            let t_c2771b = m * (d * d) * c_th8 * s_th2;
+            let t_d8af01 = z_dth2 * (t_94bec5 - t_c2771b) + z_dth8 * (t_c2771b - t_94bec5);
+            let t_00617d = dth2 * (t_94bec5 - t_c2771b) + dth8 * (t_c2771b - t_94bec5);
             let t_88380a = 7.0 * d * m * dx * z_dth2 * c_th2;
+            let t_1d771f = 6.0 * m * (d * d) * s_th3 * c_th2;
+            let t_503e7a = 6.0 * m * (d * d) * s_th2 * c_th3;
+            let t_065990 = 4.0 * m * (d * d) * s_th5 * c_th2;
+            let t_bb25fb = 4.0 * m * (d * d) * s_th2 * c_th5;
             let t_0b6972 = 7.0 * d * m * dy * z_dth2 * s_th2;
-            let t_4f2baa = t_a307aa * t_c00cef
-                + t_bd266f * t_6e8e31
-                + t_377756 * t_f1c16e
-                + t_238296 * t_12e04d
-                + t_49ee1d * t_fc71e0
-                + 7.0 * grad[0] * d * m * s_th2
-                + t_05f1b3 * t_9114c2
-                + t_fd0bd5 * t_88839a
-                + t_5f0c78 * t_827a22
+            let t_61d7f4 = dth2 * (t_065990 - t_bb25fb) + dth5 * (t_bb25fb - t_065990);
+            let t_ca6998 = dth2 * (t_1d771f - t_503e7a) + dth3 * (t_503e7a - t_1d771f);
+            let t_260cbd = z_dth3 * (t_503e7a - t_1d771f) + z_dth2 * (t_1d771f - t_503e7a);
+            let t_2d88a4 = z_dth2 * (t_065990 - t_bb25fb) + z_dth5 * (t_bb25fb - t_065990);
+            let t_b2c1d5 = s_th2
                 - (t_5f0c78 * (t_9a90b9 - t_981fc5 / d)
                     + t_fd0bd5 * (t_0374e6 - t_89986e / d)
                     + (t_2f7ff9 - t_282fc8) * t_6e8e31
@@ -32006,7 +31744,6 @@ pub mod ntrailer8 {
                     + (t_d4ff2f - t_cae755 / d) * t_a307aa
                     + t_49ee1d * (t_6727ba - t_b5e8f6 / d)
                     - t_12e04d * t_275619 / d
-                    + 7.0 * grad[1] * d * m * c_th2
                     + 0.5
                         * (7.0 * d * m * dth2 * z_dx * c_th2
                             + dth8 * t_d8af01
@@ -32045,53 +31782,197 @@ pub mod ntrailer8 {
                                 + t_0b6972
                                 + dth4 * z_dth2 * (t_fac159 - t_c40c49)
                                 + dth5 * z_dth2 * (t_065990 - t_bb25fb))));
+            let t_cb3975 = m * (d * d) * c_th3 * s_th8;
+            let t_c07270 = m * (d * d) * c_th8 * s_th3;
+            let t_4f38d3 = dth3 * (t_cb3975 - t_c07270) + dth8 * (t_c07270 - t_cb3975);
+            let t_75c43c = d * m * dx * z_dth8 * c_th8;
+            let t_9c10d8 = z_dth3 * (t_cb3975 - t_c07270) + z_dth8 * (t_c07270 - t_cb3975);
+            let t_08f4d2 = m * (d * d) * c_th8 * s_th5;
+            let t_e21b2a = m * (d * d) * c_th5 * s_th8;
+            let t_58b58d = d * m * dy * z_dth8 * s_th8;
+            let t_674a74 = dth8 * (t_08f4d2 - t_e21b2a) + dth5 * (t_e21b2a - t_08f4d2);
+            let t_b3329c = z_dth5 * (t_e21b2a - t_08f4d2) + z_dth8 * (t_08f4d2 - t_e21b2a);
+            let t_3c32dc = s_th8
+                - (0.5
+                    * (z_dth3 * t_4f38d3
+                        + dth6 * t_d05c68
+                        + dth1 * t_540198
+                        + d * m * dth8 * z_dy * s_th8
+                        + t_75c43c
+                        + z_dth2 * t_00617d
+                        + dth2 * t_d8af01
+                        + dth3 * t_9c10d8
+                        + t_58b58d
+                        + z_dth1 * t_5a95e0
+                        + z_dth4 * t_519491
+                        + z_dth5 * t_674a74
+                        + d * m * dth8 * z_dx * c_th8
+                        + dth7 * t_6afc0b
+                        + dth4 * t_faf592
+                        + dth5 * t_b3329c
+                        + z_dth6 * t_bbfe9c
+                        + z_dth7 * t_5510fe
+                        - (dth8
+                            * (d * m * z_dy * s_th8
+                                + z_dth3 * (t_c07270 - t_cb3975)
+                                + z_dth2 * (t_c2771b - t_94bec5)
+                                + z_dth1 * (t_421288 - t_6971c4)
+                                + z_dth6 * (t_08af33 - t_b956dc)
+                                + z_dth4 * (t_132cce - t_381f57)
+                                + z_dth5 * (t_08f4d2 - t_e21b2a)
+                                + z_dth7 * (t_75ce70 - t_94e3b8)
+                                + d * m * z_dx * c_th8)
+                            + dth3 * z_dth8 * (t_c07270 - t_cb3975)
+                            + t_75c43c
+                            + t_58b58d
+                            + dth1 * z_dth8 * (t_421288 - t_6971c4)
+                            + dth2 * z_dth8 * (t_c2771b - t_94bec5)
+                            + dth5 * z_dth8 * (t_08f4d2 - t_e21b2a)
+                            + dth4 * z_dth8 * (t_132cce - t_381f57)
+                            + dth6 * z_dth8 * (t_08af33 - t_b956dc)
+                            + dth7 * z_dth8 * (t_75ce70 - t_94e3b8)))
+                    + ((t_2f7ff9 - t_282fc8) * t_6154fb
+                        + (t_9a90b9 - t_981fc5 / d) * t_ee8a89
+                        + (t_d4ff2f - t_cae755 / d) * t_8b5d94
+                        + (t_6e5d7a - t_1cf01b / d) * t_e2d43a
+                        + (t_d603f1 - t_e86597 / d) * t_903c4f
+                        + (t_6727ba - t_b5e8f6 / d) * t_6e8e31
+                        + t_2c5fb4 * (t_0374e6 - t_89986e / d)
+                        - t_213c49 * t_275619 / d));
+            let t_bba999 = 6.0 * d * m * dy * z_dth3 * s_th3;
+            let t_262cda = 6.0 * d * m * dx * z_dth3 * c_th3;
+            let t_6bbb94 = 4.0 * m * (d * d) * c_th3 * s_th5;
+            let t_6f2db5 = 4.0 * m * (d * d) * c_th5 * s_th3;
+            let t_520336 = z_dth3 * (t_6bbb94 - t_6f2db5) + z_dth5 * (t_6f2db5 - t_6bbb94);
+            let t_5a09a0 = dth5 * (t_6f2db5 - t_6bbb94) + dth3 * (t_6bbb94 - t_6f2db5);
+            let t_985e57 = s_th3
+                - ((t_6e5d7a - t_1cf01b / d) * t_847670
+                    + (t_0374e6 - t_89986e / d) * t_fa97d7
+                    + (t_6727ba - t_b5e8f6 / d) * t_9114c2
+                    + (t_2f7ff9 - t_282fc8) * t_e2d43a
+                    + (t_d4ff2f - t_cae755 / d) * t_56ef55
+                    + (t_d603f1 - t_e86597 / d) * t_30a7b0
+                    + t_dfa380 * (t_9a90b9 - t_981fc5 / d)
+                    - t_70af9d * t_275619 / d
+                    + 0.5
+                        * (dth4 * t_ed0b59
+                            + dth5 * t_520336
+                            + t_bba999
+                            + t_262cda
+                            + dth2 * t_260cbd
+                            + dth6 * t_cefb56
+                            + dth7 * t_33c9e9
+                            + z_dth6 * t_f55b77
+                            + dth8 * t_9c10d8
+                            + 6.0 * d * m * dth3 * z_dy * s_th3
+                            + z_dth8 * t_4f38d3
+                            + z_dth2 * t_ca6998
+                            + dth1 * t_f78042
+                            + z_dth7 * t_c21872
+                            + z_dth4 * t_0c76f7
+                            + z_dth1 * t_75446b
+                            + 6.0 * d * m * dth3 * z_dx * c_th3
+                            + z_dth5 * t_5a09a0
+                            - (dth7 * z_dth3 * (t_dcfe70 - t_23895e)
+                                + t_bba999
+                                + t_262cda
+                                + dth1 * z_dth3 * (t_80c552 - t_52ccbe)
+                                + dth5 * z_dth3 * (t_6bbb94 - t_6f2db5)
+                                + dth6 * z_dth3 * (t_666dcc - t_98d895)
+                                + dth8 * z_dth3 * (t_cb3975 - t_c07270)
+                                + dth4 * z_dth3 * (t_a06961 - t_bfec93)
+                                + dth2 * z_dth3 * (t_503e7a - t_1d771f)
+                                + dth3
+                                    * (z_dth4 * (t_a06961 - t_bfec93)
+                                        + z_dth2 * (t_503e7a - t_1d771f)
+                                        + z_dth6 * (t_666dcc - t_98d895)
+                                        + z_dth1 * (t_80c552 - t_52ccbe)
+                                        + 6.0 * d * m * z_dy * s_th3
+                                        + z_dth5 * (t_6bbb94 - t_6f2db5)
+                                        + 6.0 * d * m * z_dx * c_th3
+                                        + z_dth8 * (t_cb3975 - t_c07270)
+                                        + z_dth7 * (t_dcfe70 - t_23895e)))));
+            let t_ab0080 = 4.0 * d * m * dx * z_dth5 * c_th5;
+            let t_9aaf07 = 4.0 * d * m * dy * z_dth5 * s_th5;
+            let t_122daf = s_th5
+                - (t_ce0b5b * (t_0374e6 - t_89986e / d)
+                    + t_5f0c78 * (t_6727ba - t_b5e8f6 / d)
+                    + t_98549d * (t_d603f1 - t_e86597 / d)
+                    + (t_6e5d7a - t_1cf01b / d) * t_dfa380
+                    + (t_d4ff2f - t_cae755 / d) * t_d16b94
+                    + (t_2f7ff9 - t_282fc8) * t_ee8a89
+                    + t_684649 * (t_9a90b9 - t_981fc5 / d)
+                    - t_01c802 * t_275619 / d
+                    + 0.5
+                        * (dth6 * t_1e85f6
+                            + z_dth1 * t_8a8485
+                            + dth7 * t_32e8f7
+                            + dth3 * t_520336
+                            + z_dth7 * t_81c32c
+                            + z_dth2 * t_61d7f4
+                            + dth4 * t_9fc177
+                            + dth1 * t_21db7a
+                            + 4.0 * d * m * dth5 * z_dx * c_th5
+                            + t_ab0080
+                            + dth8 * t_b3329c
+                            + t_9aaf07
+                            + z_dth6 * t_50f6c3
+                            + z_dth3 * t_5a09a0
+                            + z_dth4 * t_7271bd
+                            + 4.0 * d * m * dth5 * z_dy * s_th5
+                            + z_dth8 * t_674a74
+                            + dth2 * t_2d88a4
+                            - (dth1 * z_dth5 * (t_29d941 - t_8d987b)
+                                + dth3 * z_dth5 * (t_6f2db5 - t_6bbb94)
+                                + t_ab0080
+                                + t_9aaf07
+                                + dth4 * z_dth5 * (t_bde30b - t_ac447e)
+                                + dth2 * z_dth5 * (t_bb25fb - t_065990)
+                                + dth8 * z_dth5 * (t_e21b2a - t_08f4d2)
+                                + dth5
+                                    * (z_dth6 * (t_bb18a1 - t_72c73f)
+                                        + 4.0 * d * m * z_dy * s_th5
+                                        + z_dth1 * (t_29d941 - t_8d987b)
+                                        + z_dth3 * (t_6f2db5 - t_6bbb94)
+                                        + z_dth4 * (t_bde30b - t_ac447e)
+                                        + 4.0 * d * m * z_dx * c_th5
+                                        + z_dth8 * (t_e21b2a - t_08f4d2)
+                                        + z_dth7 * (t_09d4a7 - t_9e20d5)
+                                        + z_dth2 * (t_bb25fb - t_065990))
+                                + dth6 * z_dth5 * (t_bb18a1 - t_72c73f)
+                                + dth7 * z_dth5 * (t_09d4a7 - t_9e20d5))));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    4.0 * d * m * s_th5 * t_827a22
-                        + 2.0 * d * m * s_th7 * t_88839a
-                        + 6.0 * d * m * s_th3 * t_05f1b3
-                        + d * m * s_th8 * t_bd266f
-                        + 9.0 * grad[0] * m
-                        + 3.0 * d * m * s_th6 * t_c00cef
-                        + 7.0 * d * m * s_th2 * t_fc71e0
-                        + 8.0 * d * m * s_th1 * t_238296
-                        + 5.0 * d * m * s_th4 * t_377756
-                        - (t_eb24bc * t_929c74 / d
-                            + (d * m * s_th8 * (t_2f7ff9 - t_282fc8)
-                                + 5.0 * d * m * s_th4 * (t_d603f1 - t_e86597 / d)
-                                + 7.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
-                                + 4.0 * d * m * s_th5 * (t_9a90b9 - t_981fc5 / d)
-                                + 2.0 * d * m * s_th7 * (t_0374e6 - t_89986e / d)
-                                + 3.0 * d * m * s_th6 * (t_d4ff2f - t_cae755 / d)
-                                + 6.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b / d)
-                                - 8.0 * m * s_th1 * t_275619)
-                            + t_05f82b * t_9d2973 / d
-                            + s_th1 * t_c7cfba / d
-                            + t_6beaba * t_69f2c4 / d
-                            + 0.5
-                                * (4.0 * d * m * dth7 * z_dth7 * c_th7
-                                    + 2.0 * d * m * dth8 * z_dth8 * c_th8
-                                    + 14.0 * d * m * dth2 * z_dth2 * c_th2
-                                    + 8.0 * d * m * dth5 * z_dth5 * c_th5
-                                    + 12.0 * d * m * dth3 * z_dth3 * c_th3
-                                    + 6.0 * d * m * dth6 * z_dth6 * c_th6
-                                    + 16.0 * d * m * dth1 * z_dth1 * c_th1
-                                    + 10.0 * d * m * dth4 * z_dth4 * c_th4)
-                            + t_34285d * t_3b0cdb / d
-                            + t_842808 * t_56dd09 / d
-                            + t_2d7657 * t_339f21 / d
-                            + t_4f2baa * t_3e2f4a / d),
-                    c_th1 * t_c7cfba / d + 9.0 * grad[1] * m
-                        - (t_9d2973 * t_a84bb0 / d
-                            + 5.0 * d * m * c_th4 * t_377756
-                            + t_05b94c * t_3b0cdb / d
-                            + 6.0 * d * m * c_th3 * t_05f1b3
-                            + 4.0 * d * m * c_th5 * t_827a22
-                            + d * m * c_th8 * t_bd266f
-                            + t_842808 * t_515e5f / d
-                            + 8.0 * d * m * c_th1 * t_238296
-                            + t_4f2baa * t_8a3e25 / d
+                    x - (t_339f21 * t_8ea63f / d
+                        + (d * m * s_th8 * (t_2f7ff9 - t_282fc8)
+                            + 5.0 * d * m * s_th4 * (t_d603f1 - t_e86597 / d)
+                            + 7.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
+                            + 4.0 * d * m * s_th5 * (t_9a90b9 - t_981fc5 / d)
+                            + 2.0 * d * m * s_th7 * (t_0374e6 - t_89986e / d)
+                            + 3.0 * d * m * s_th6 * (t_d4ff2f - t_cae755 / d)
+                            + 6.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b / d)
+                            - 8.0 * m * s_th1 * t_275619)
+                        + t_5797cd * t_56dd09 / d
+                        + 0.5
+                            * (4.0 * d * m * dth7 * z_dth7 * c_th7
+                                + 2.0 * d * m * dth8 * z_dth8 * c_th8
+                                + 14.0 * d * m * dth2 * z_dth2 * c_th2
+                                + 8.0 * d * m * dth5 * z_dth5 * c_th5
+                                + 12.0 * d * m * dth3 * z_dth3 * c_th3
+                                + 6.0 * d * m * dth6 * z_dth6 * c_th6
+                                + 16.0 * d * m * dth1 * z_dth1 * c_th1
+                                + 10.0 * d * m * dth4 * z_dth4 * c_th4)
+                        + t_3010ac * t_929c74 / d
+                        + s_th1 * t_ac88bb / d
+                        + t_3e2f4a * t_b2c1d5 / d
+                        + t_6beaba * t_3c32dc / d
+                        + t_34285d * t_985e57 / d
+                        + t_05f82b * t_122daf / d),
+                    y + c_th1 * t_ac88bb / d
+                        - (t_0d56b2 * t_8ea63f / d
+                            + t_8a3e25 * t_b2c1d5 / d
+                            + t_5797cd * t_515e5f / d
                             + (8.0 * m * c_th1 * t_275619
                                 - (4.0 * d * m * c_th5 * (t_9a90b9 - t_981fc5 / d)
                                     + 6.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b / d)
@@ -32100,8 +31981,6 @@ pub mod ntrailer8 {
                                     + 7.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)
                                     + 5.0 * d * m * c_th4 * (t_d603f1 - t_e86597 / d)
                                     + d * m * c_th8 * (t_2f7ff9 - t_282fc8)))
-                            + 2.0 * d * m * c_th7 * t_88839a
-                            + t_0d56b2 * t_2d7657 / d
                             + 0.5
                                 * (14.0 * d * m * dth2 * z_dth2 * s_th2
                                     + 4.0 * d * m * dth7 * z_dth7 * s_th7
@@ -32111,11 +31990,11 @@ pub mod ntrailer8 {
                                     + 10.0 * d * m * dth4 * z_dth4 * s_th4
                                     + 12.0 * d * m * dth3 * z_dth3 * s_th3
                                     + 16.0 * d * m * dth1 * z_dth1 * s_th1)
-                            + 3.0 * d * m * c_th6 * t_c00cef
-                            + t_ae8b42 * t_eb24bc / d
-                            + 7.0 * d * m * c_th2 * t_fc71e0
-                            + t_69f2c4 * t_9e0a48 / d),
-                    grad[2] * j,
+                            + t_3c32dc * t_9e0a48 / d
+                            + t_122daf * t_a84bb0 / d
+                            + t_05b94c * t_985e57 / d
+                            + t_3010ac * t_ae8b42 / d),
+                    s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
                 "reduced KKT",
@@ -32142,7 +32021,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (11-vector), `z_dot` (11-vector).
         ///
-        /// Cost: 1813 add, 3562 mul, 477 div, 18 trig (7643); 1 LU factorisation(s) and 3 solve(s), 138 flops.
+        /// Cost: 1678 add, 3337 mul, 445 div, 18 trig (7155); 1 LU factorisation(s) and 2 solve(s), 106 flops.
         ///
         /// # Errors
         ///
@@ -32574,30 +32453,27 @@ pub mod ntrailer8 {
                 ]),
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x - (s_th2 * t_3e2f4a / d
-                        + s_th1 * s_th1 / d
-                        + s_th8 * t_6beaba / d
-                        + s_th5 * t_05f82b / d
-                        + s_th4 * t_56dd09 / d
-                        + s_th7 * t_929c74 / d
-                        + s_th3 * t_34285d / d
-                        + s_th6 * t_339f21 / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th7 * t_ae8b42 / d
-                            + s_th6 * t_0d56b2 / d
-                            + s_th5 * t_a84bb0 / d
-                            + s_th8 * t_9e0a48 / d
-                            + s_th3 * t_05b94c / d
-                            + s_th4 * t_515e5f / d
-                            + s_th2 * t_8a3e25 / d),
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
+            let t_837355 = 2.0 * m * (d * d) * s_th1 * c_th7;
+            let t_7986fe = 2.0 * m * (d * d) * s_th7 * c_th1;
+            let t_c4c239 = dth7 * (t_837355 - t_7986fe) + dth1 * (t_7986fe - t_837355);
+            let t_b0af0f = 2.0 * m * (d * d) * s_th2 * c_th7;
+            let t_f4cbdd = 2.0 * m * (d * d) * s_th7 * c_th2;
+            let t_fffa12 = dth7 * (t_b0af0f - t_f4cbdd) + dth2 * (t_f4cbdd - t_b0af0f);
+            let t_edded7 = 2.0 * m * (d * d) * s_th7 * c_th4;
+            let t_de0fdd = 2.0 * m * (d * d) * s_th4 * c_th7;
+            let t_77adf1 = dth7 * (t_de0fdd - t_edded7) + dth4 * (t_edded7 - t_de0fdd);
+            let t_09d4a7 = 2.0 * m * (d * d) * s_th7 * c_th5;
+            let t_9e20d5 = 2.0 * m * (d * d) * c_th7 * s_th5;
+            let t_81c32c = dth7 * (t_9e20d5 - t_09d4a7) + dth5 * (t_09d4a7 - t_9e20d5);
+            let t_07d02c = 2.0 * m * (d * d) * s_th6 * c_th7;
+            let t_4bddb6 = 2.0 * m * (d * d) * s_th7 * c_th6;
+            let t_7b1f40 = dth6 * (t_4bddb6 - t_07d02c) + dth7 * (t_07d02c - t_4bddb6);
+            let t_23895e = 2.0 * m * (d * d) * s_th3 * c_th7;
+            let t_dcfe70 = 2.0 * m * (d * d) * s_th7 * c_th3;
+            let t_94e3b8 = m * (d * d) * c_th7 * s_th8;
+            let t_75ce70 = m * (d * d) * c_th8 * s_th7;
+            let t_c21872 = dth7 * (t_23895e - t_dcfe70) + dth3 * (t_dcfe70 - t_23895e);
+            let t_5510fe = dth8 * (t_75ce70 - t_94e3b8) + dth7 * (t_94e3b8 - t_75ce70);
             let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
             let t_80e9cf = d * c_th7 * s_th5;
             let t_0e4a04 = d * s_th7 * c_th5;
@@ -32790,12 +32666,6 @@ pub mod ntrailer8 {
                 + t_d216b2 * t_714564 / d
                 + t_529f6a * t_26f3e1 / d
                 + t_f9db98 * t_bcff77 / d;
-            let t_2d7f98 = t_e336b6 * t_ac7ba9 / (d * d)
-                + t_25b0f5 * t_26f3e1 / d
-                + t_aa0c88 * t_e69f00 / d
-                + t_c5bb18 * t_17f4fc / d
-                + t_d216b2 * t_fa8887 / d
-                + t_0df1d3 * t_f9db98 / d;
             let t_8cfd42 = t_17f4fc * t_9ee567 / d
                 + t_b78e80 * t_d216b2 / d
                 + t_51ca5d * t_26f3e1 / d
@@ -32805,235 +32675,97 @@ pub mod ntrailer8 {
                 + t_d95da2 * t_17f4fc / d
                 + t_d216b2 * t_79a591 / d
                 + t_f9db98 * t_07ac2b / d;
-            let t_265d4a =
-                t_228eba * t_d216b2 / d + t_f9db98 * t_b1f571 / d + t_dc19ce * t_17f4fc / (d * d);
             let t_82ac3a = t_d216b2 * t_74aec1 / d + t_f9db98 * t_640e53 / (d * d);
             let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
-            let t_efb797 = -(grad[1] * t_8a3e25 / d + grad[0] * t_3e2f4a / d);
-            let t_f31730 = -(grad[1] * t_a84bb0 / d + grad[0] * t_05f82b / d);
-            let t_df1f95 = -(grad[0] * t_339f21 / d + grad[1] * t_0d56b2 / d);
-            let t_f6af9c = -(grad[0] * t_56dd09 / d + grad[1] * t_515e5f / d);
-            let t_07b6be = -(grad[0] * t_929c74 / d + grad[1] * t_ae8b42 / d);
-            let t_30c852 = -(grad[1] * t_9e0a48 / d + grad[0] * t_6beaba / d);
-            let t_ba580d = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_2c3169 = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
-            let t_0ef379 = 5.0 * grad[1] * d * m * c_th4;
-            let t_d05bd9 = t_efb797 * t_f1c16e
-                + t_98549d * t_f31730
-                + t_ebd973 * t_df1f95
-                + t_f6af9c * t_b966cf
-                + 5.0 * grad[0] * d * m * s_th4
-                + t_07b6be * t_1661c5
-                + t_30c852 * t_903c4f
-                + t_686a80 * t_ba580d
-                + t_30a7b0 * t_2c3169;
-            let t_bfec93 = 5.0 * m * (d * d) * c_th4 * s_th3;
-            let t_a06961 = 5.0 * m * (d * d) * s_th4 * c_th3;
-            let t_0c76f7 = dth4 * (t_bfec93 - t_a06961) + dth3 * (t_a06961 - t_bfec93);
-            let t_eded26 = 5.0 * m * (d * d) * s_th4 * c_th1;
-            let t_0d2f96 = 5.0 * m * (d * d) * c_th4 * s_th1;
-            let t_8140b6 = dth4 * (t_0d2f96 - t_eded26) + dth1 * (t_eded26 - t_0d2f96);
-            let t_fac159 = 5.0 * m * (d * d) * s_th4 * c_th2;
-            let t_c40c49 = 5.0 * m * (d * d) * s_th2 * c_th4;
-            let t_d05705 = 3.0 * m * (d * d) * s_th6 * c_th4;
-            let t_1dd6ca = 3.0 * m * (d * d) * s_th4 * c_th6;
-            let t_132cce = m * (d * d) * s_th4 * c_th8;
-            let t_381f57 = m * (d * d) * c_th4 * s_th8;
-            let t_ac447e = 4.0 * m * (d * d) * c_th4 * s_th5;
-            let t_bde30b = 4.0 * m * (d * d) * s_th4 * c_th5;
-            let t_edded7 = 2.0 * m * (d * d) * s_th7 * c_th4;
-            let t_de0fdd = 2.0 * m * (d * d) * s_th4 * c_th7;
-            let t_77adf1 = dth7 * (t_de0fdd - t_edded7) + dth4 * (t_edded7 - t_de0fdd);
-            let t_097b07 = dth4 * (t_d05705 - t_1dd6ca) + dth6 * (t_1dd6ca - t_d05705);
-            let t_7271bd = dth5 * (t_bde30b - t_ac447e) + dth4 * (t_ac447e - t_bde30b);
-            let t_9deebc = dth2 * (t_fac159 - t_c40c49) + dth4 * (t_c40c49 - t_fac159);
-            let t_519491 = dth4 * (t_381f57 - t_132cce) + dth8 * (t_132cce - t_381f57);
-            let t_f17c93 = d_dth4
-                - ((t_acedd8 - t_e3dfd9) * t_903c4f
-                    + (t_2d7f98 - t_f5321a / d) * t_1661c5
-                    + (t_8cfd42 - t_ac7ba9 / d) * t_ebd973
-                    + (t_845cd0 - t_aa0c88 / d) * t_98549d
-                    + (t_265d4a - t_26f3e1 / d) * t_b966cf
-                    + (t_82ac3a - t_17f4fc / d) * t_30a7b0
-                    + (t_a9e62d - t_f9db98 / d) * t_f1c16e
-                    - t_686a80 * t_d216b2 / d
-                    + (ki
-                        * (5.0 * d * m * z_dx * s_th4
-                            + z_dth6 * t_ebd973
-                            + z_dth5 * t_98549d
-                            + z_dth8 * t_903c4f
-                            + z_dth4 * t_b966cf
-                            + z_dth2 * t_f1c16e
-                            + z_dth3 * t_30a7b0
-                            + z_dth7 * t_1661c5
-                            + z_dth1 * t_686a80
-                            - 5.0 * d * m * z_dy * c_th4)
-                        + kd * (dth5 * t_98549d
-                            + dth7 * t_1661c5
-                            + 5.0 * d * m * dx * s_th4
-                            + dth2 * t_f1c16e
-                            + dth6 * t_ebd973
-                            + dth1 * t_686a80
-                            + dth3 * t_30a7b0
-                            + dth4 * t_b966cf
-                            + dth8 * t_903c4f
-                            - 5.0 * d * m * dy * c_th4)
-                        + kp * (t_d05bd9 - t_0ef379))
+            let t_265d4a =
+                t_228eba * t_d216b2 / d + t_f9db98 * t_b1f571 / d + t_dc19ce * t_17f4fc / (d * d);
+            let t_2d7f98 = t_e336b6 * t_ac7ba9 / (d * d)
+                + t_25b0f5 * t_26f3e1 / d
+                + t_aa0c88 * t_e69f00 / d
+                + t_c5bb18 * t_17f4fc / d
+                + t_d216b2 * t_fa8887 / d
+                + t_0df1d3 * t_f9db98 / d;
+            let t_68b779 = d_dth7
+                - (ki
+                    * (z_dth3 * t_fa97d7
+                        + z_dth1 * t_6f2dc9
+                        + z_dth2 * t_fd0bd5
+                        + z_dth6 * t_fcf6de
+                        + z_dth7 * t_5a72ba
+                        + z_dth5 * t_ce0b5b
+                        + z_dth4 * t_1661c5
+                        + z_dth8 * t_2c5fb4
+                        + 2.0 * d * m * z_dx * s_th7
+                        - 2.0 * d * m * z_dy * c_th7)
                     + 0.5
-                        * (10.0 * d * m * dth4 * dx * c_th4
-                            + 2.0 * dth3 * t_0c76f7
-                            + 2.0 * dth1 * t_8140b6
-                            + 2.0 * dth7 * t_77adf1
-                            + 2.0 * dth6 * t_097b07
-                            + 2.0 * dth5 * t_7271bd
-                            + 2.0 * dth2 * t_9deebc
-                            + 2.0 * dth8 * t_519491
-                            + 10.0 * d * m * dth4 * dy * s_th4
-                            - (5.0 * d * m * dth4 * dx * c_th4
-                                + dth4
-                                    * (dth3 * (t_bfec93 - t_a06961)
-                                        + 5.0 * d * m * dy * s_th4
-                                        + dth2 * (t_c40c49 - t_fac159)
-                                        + dth6 * (t_d05705 - t_1dd6ca)
-                                        + dth8 * (t_381f57 - t_132cce)
-                                        + 5.0 * d * m * dx * c_th4
-                                        + dth5 * (t_ac447e - t_bde30b)
-                                        + dth7 * (t_edded7 - t_de0fdd)
-                                        + dth1 * (t_0d2f96 - t_eded26))
-                                + dth4 * dth5 * (t_ac447e - t_bde30b)
-                                + 5.0 * d * m * dth4 * dy * s_th4
-                                + dth1 * dth4 * (t_0d2f96 - t_eded26)
-                                + dth4 * dth7 * (t_edded7 - t_de0fdd)
-                                + dth3 * dth4 * (t_bfec93 - t_a06961)
-                                + dth2 * dth4 * (t_c40c49 - t_fac159)
-                                + dth4 * dth6 * (t_d05705 - t_1dd6ca)
-                                + dth4 * dth8 * (t_381f57 - t_132cce))));
-            let t_08af33 = m * (d * d) * c_th8 * s_th6;
-            let t_b956dc = m * (d * d) * c_th6 * s_th8;
-            let t_bbfe9c = dth8 * (t_08af33 - t_b956dc) + dth6 * (t_b956dc - t_08af33);
-            let t_94e3b8 = m * (d * d) * c_th7 * s_th8;
-            let t_75ce70 = m * (d * d) * c_th8 * s_th7;
-            let t_5510fe = dth8 * (t_75ce70 - t_94e3b8) + dth7 * (t_94e3b8 - t_75ce70);
-            let t_421288 = m * (d * d) * c_th8 * s_th1;
-            let t_6971c4 = m * (d * d) * s_th8 * c_th1;
-            let t_5a95e0 = dth8 * (t_421288 - t_6971c4) + dth1 * (t_6971c4 - t_421288);
-            let t_cb3975 = m * (d * d) * c_th3 * s_th8;
-            let t_c07270 = m * (d * d) * c_th8 * s_th3;
-            let t_4f38d3 = dth3 * (t_cb3975 - t_c07270) + dth8 * (t_c07270 - t_cb3975);
-            let t_08f4d2 = m * (d * d) * c_th8 * s_th5;
-            let t_e21b2a = m * (d * d) * c_th5 * s_th8;
-            let t_94bec5 = m * (d * d) * c_th2 * s_th8;
-            let t_c2771b = m * (d * d) * c_th8 * s_th2;
-            let t_00617d = dth2 * (t_94bec5 - t_c2771b) + dth8 * (t_c2771b - t_94bec5);
-            let t_674a74 = dth8 * (t_08f4d2 - t_e21b2a) + dth5 * (t_e21b2a - t_08f4d2);
-            let t_c139e7 = grad[1] * d * m * c_th8;
-            let t_169ed1 = t_213c49 * t_ba580d
-                + t_f31730 * t_ee8a89
-                + t_8b5d94 * t_df1f95
-                + t_f6af9c * t_903c4f
-                + grad[0] * d * m * s_th8
-                + t_2c5fb4 * t_07b6be
-                + t_6154fb * t_30c852
-                + t_efb797 * t_6e8e31
-                + t_e2d43a * t_2c3169;
-            let t_167996 = d_dth8
-                - ((t_845cd0 - t_aa0c88 / d) * t_ee8a89
-                    + (t_2d7f98 - t_f5321a / d) * t_2c5fb4
-                    + t_6154fb * (t_acedd8 - t_e3dfd9)
-                    + (t_a9e62d - t_f9db98 / d) * t_6e8e31
-                    + (t_82ac3a - t_17f4fc / d) * t_e2d43a
-                    + (t_265d4a - t_26f3e1 / d) * t_903c4f
-                    + (t_8cfd42 - t_ac7ba9 / d) * t_8b5d94
-                    - t_d216b2 * t_213c49 / d
-                    + 0.5
-                        * (2.0 * dth6 * t_bbfe9c
-                            + 2.0 * dth7 * t_5510fe
-                            + 2.0 * d * m * dth8 * dy * s_th8
-                            + 2.0 * dth4 * t_519491
-                            + 2.0 * d * m * dth8 * dx * c_th8
-                            + 2.0 * dth1 * t_5a95e0
-                            + 2.0 * dth3 * t_4f38d3
-                            + 2.0 * dth2 * t_00617d
-                            + 2.0 * dth5 * t_674a74
-                            - (dth1 * dth8 * (t_421288 - t_6971c4)
-                                + dth6 * dth8 * (t_08af33 - t_b956dc)
-                                + d * m * dth8 * dx * c_th8
-                                + dth4 * dth8 * (t_132cce - t_381f57)
-                                + dth7 * dth8 * (t_75ce70 - t_94e3b8)
-                                + dth5 * dth8 * (t_08f4d2 - t_e21b2a)
-                                + dth8
-                                    * (dth6 * (t_08af33 - t_b956dc)
-                                        + d * m * dx * c_th8
-                                        + dth3 * (t_c07270 - t_cb3975)
-                                        + dth1 * (t_421288 - t_6971c4)
-                                        + dth7 * (t_75ce70 - t_94e3b8)
-                                        + dth2 * (t_c2771b - t_94bec5)
-                                        + dth4 * (t_132cce - t_381f57)
-                                        + dth5 * (t_08f4d2 - t_e21b2a)
-                                        + d * m * dy * s_th8)
-                                + dth3 * dth8 * (t_c07270 - t_cb3975)
-                                + dth2 * dth8 * (t_c2771b - t_94bec5)
-                                + d * m * dth8 * dy * s_th8))
-                    + (kp * (t_169ed1 - t_c139e7)
-                        + ki * (z_dth5 * t_ee8a89
-                            + z_dth7 * t_2c5fb4
-                            + z_dth4 * t_903c4f
-                            + d * m * z_dx * s_th8
-                            + z_dth2 * t_6e8e31
-                            + z_dth3 * t_e2d43a
-                            + z_dth1 * t_213c49
-                            + z_dth6 * t_8b5d94
-                            + z_dth8 * t_6154fb
-                            - d * m * z_dy * c_th8)
-                        + kd * (dth4 * t_903c4f
-                            + dth3 * t_e2d43a
-                            + dth6 * t_8b5d94
-                            + dth1 * t_213c49
-                            + dth7 * t_2c5fb4
-                            + dth8 * t_6154fb
-                            + dth2 * t_6e8e31
-                            + dth5 * t_ee8a89
-                            + d * m * dx * s_th8
-                            - d * m * dy * c_th8)));
-            let t_ab7bba = 4.0 * grad[1] * d * m * c_th5;
-            let t_116de0 = t_07b6be * t_ce0b5b
-                + t_df1f95 * t_d16b94
-                + 4.0 * grad[0] * d * m * s_th5
-                + t_684649 * t_f31730
-                + t_dfa380 * t_2c3169
-                + t_5f0c78 * t_efb797
-                + t_30c852 * t_ee8a89
-                + t_01c802 * t_ba580d
-                + t_f6af9c * t_98549d;
+                        * (4.0 * d * m * dth7 * dy * s_th7
+                            + 4.0 * d * m * dth7 * dx * c_th7
+                            + 2.0 * dth1 * t_c4c239
+                            + 2.0 * dth2 * t_fffa12
+                            + 2.0 * dth4 * t_77adf1
+                            + 2.0 * dth5 * t_81c32c
+                            + 2.0 * dth6 * t_7b1f40
+                            + 2.0 * dth3 * t_c21872
+                            + 2.0 * dth8 * t_5510fe
+                            - (dth4 * dth7 * (t_de0fdd - t_edded7)
+                                + dth3 * dth7 * (t_23895e - t_dcfe70)
+                                + 2.0 * d * m * dth7 * dx * c_th7
+                                + dth2 * dth7 * (t_b0af0f - t_f4cbdd)
+                                + dth6 * dth7 * (t_07d02c - t_4bddb6)
+                                + 2.0 * d * m * dth7 * dy * s_th7
+                                + dth7 * dth8 * (t_94e3b8 - t_75ce70)
+                                + dth5 * dth7 * (t_9e20d5 - t_09d4a7)
+                                + dth1 * dth7 * (t_837355 - t_7986fe)
+                                + dth7
+                                    * (dth2 * (t_b0af0f - t_f4cbdd)
+                                        + dth1 * (t_837355 - t_7986fe)
+                                        + 2.0 * d * m * dy * s_th7
+                                        + dth3 * (t_23895e - t_dcfe70)
+                                        + 2.0 * d * m * dx * c_th7
+                                        + dth6 * (t_07d02c - t_4bddb6)
+                                        + dth5 * (t_9e20d5 - t_09d4a7)
+                                        + dth4 * (t_de0fdd - t_edded7)
+                                        + dth8 * (t_94e3b8 - t_75ce70))))
+                    + ((t_acedd8 - t_e3dfd9) * t_2c5fb4
+                        + (t_8cfd42 - t_ac7ba9 / d) * t_fcf6de
+                        + (t_845cd0 - t_aa0c88 / d) * t_ce0b5b
+                        + (t_82ac3a - t_17f4fc / d) * t_fa97d7
+                        + t_fd0bd5 * (t_a9e62d - t_f9db98 / d)
+                        + (t_265d4a - t_26f3e1 / d) * t_1661c5
+                        + (t_2d7f98 - t_f5321a / d) * t_5a72ba
+                        - t_d216b2 * t_6f2dc9 / d)
+                    + kd * (dth7 * t_5a72ba
+                        + dth1 * t_6f2dc9
+                        + dth8 * t_2c5fb4
+                        + dth6 * t_fcf6de
+                        + 2.0 * d * m * dx * s_th7
+                        + dth2 * t_fd0bd5
+                        + dth4 * t_1661c5
+                        + dth5 * t_ce0b5b
+                        + dth3 * t_fa97d7
+                        - 2.0 * d * m * dy * c_th7)
+                    + kp * s_th7);
             let t_6f2db5 = 4.0 * m * (d * d) * c_th5 * s_th3;
             let t_6bbb94 = 4.0 * m * (d * d) * c_th3 * s_th5;
             let t_5a09a0 = dth5 * (t_6f2db5 - t_6bbb94) + dth3 * (t_6bbb94 - t_6f2db5);
             let t_29d941 = 4.0 * m * (d * d) * c_th5 * s_th1;
             let t_8d987b = 4.0 * m * (d * d) * s_th5 * c_th1;
             let t_8a8485 = dth1 * (t_8d987b - t_29d941) + dth5 * (t_29d941 - t_8d987b);
-            let t_9e20d5 = 2.0 * m * (d * d) * c_th7 * s_th5;
-            let t_09d4a7 = 2.0 * m * (d * d) * s_th7 * c_th5;
             let t_bb18a1 = 3.0 * m * (d * d) * s_th6 * c_th5;
             let t_72c73f = 3.0 * m * (d * d) * c_th6 * s_th5;
+            let t_e21b2a = m * (d * d) * c_th5 * s_th8;
+            let t_08f4d2 = m * (d * d) * c_th8 * s_th5;
+            let t_bde30b = 4.0 * m * (d * d) * s_th4 * c_th5;
+            let t_ac447e = 4.0 * m * (d * d) * c_th4 * s_th5;
             let t_bb25fb = 4.0 * m * (d * d) * s_th2 * c_th5;
             let t_065990 = 4.0 * m * (d * d) * s_th5 * c_th2;
-            let t_81c32c = dth7 * (t_9e20d5 - t_09d4a7) + dth5 * (t_09d4a7 - t_9e20d5);
             let t_61d7f4 = dth2 * (t_065990 - t_bb25fb) + dth5 * (t_bb25fb - t_065990);
+            let t_674a74 = dth8 * (t_08f4d2 - t_e21b2a) + dth5 * (t_e21b2a - t_08f4d2);
             let t_50f6c3 = dth5 * (t_bb18a1 - t_72c73f) + dth6 * (t_72c73f - t_bb18a1);
-            let t_cb64ed = d_dth5
-                - (kd
-                    * (dth1 * t_01c802
-                        + dth6 * t_d16b94
-                        + dth2 * t_5f0c78
-                        + 4.0 * d * m * dx * s_th5
-                        + dth8 * t_ee8a89
-                        + dth4 * t_98549d
-                        + dth5 * t_684649
-                        + dth7 * t_ce0b5b
-                        + dth3 * t_dfa380
-                        - 4.0 * d * m * dy * c_th5)
-                    + kp * (t_116de0 - t_ab7bba)
-                    + ki * (z_dth3 * t_dfa380
+            let t_7271bd = dth5 * (t_bde30b - t_ac447e) + dth4 * (t_ac447e - t_bde30b);
+            let t_1283a4 = d_dth5
+                - (ki
+                    * (z_dth3 * t_dfa380
                         + z_dth7 * t_ce0b5b
                         + z_dth6 * t_d16b94
                         + 4.0 * d * m * z_dx * s_th5
@@ -33043,6 +32775,7 @@ pub mod ntrailer8 {
                         + z_dth4 * t_98549d
                         + z_dth1 * t_01c802
                         - 4.0 * d * m * z_dy * c_th5)
+                    + kp * s_th5
                     + 0.5
                         * (2.0 * dth3 * t_5a09a0
                             + 8.0 * d * m * dth5 * dy * s_th5
@@ -33079,9 +32812,22 @@ pub mod ntrailer8 {
                         + (t_8cfd42 - t_ac7ba9 / d) * t_d16b94
                         + (t_2d7f98 - t_f5321a / d) * t_ce0b5b
                         + (t_845cd0 - t_aa0c88 / d) * t_684649
-                        - t_d216b2 * t_01c802 / d));
-            let t_b0af0f = 2.0 * m * (d * d) * s_th2 * c_th7;
-            let t_f4cbdd = 2.0 * m * (d * d) * s_th7 * c_th2;
+                        - t_d216b2 * t_01c802 / d)
+                    + kd * (dth1 * t_01c802
+                        + dth6 * t_d16b94
+                        + dth2 * t_5f0c78
+                        + 4.0 * d * m * dx * s_th5
+                        + dth8 * t_ee8a89
+                        + dth4 * t_98549d
+                        + dth5 * t_684649
+                        + dth7 * t_ce0b5b
+                        + dth3 * t_dfa380
+                        - 4.0 * d * m * dy * c_th5));
+            let t_94bec5 = m * (d * d) * c_th2 * s_th8;
+            let t_c2771b = m * (d * d) * c_th8 * s_th2;
+            let t_00617d = dth2 * (t_94bec5 - t_c2771b) + dth8 * (t_c2771b - t_94bec5);
+            let t_c40c49 = 5.0 * m * (d * d) * s_th2 * c_th4;
+            let t_fac159 = 5.0 * m * (d * d) * s_th4 * c_th2;
             let t_7cc055 = 3.0 * m * (d * d) * s_th2 * c_th6;
             let t_2bda28 = 3.0 * m * (d * d) * s_th6 * c_th2;
             let t_1d771f = 6.0 * m * (d * d) * s_th3 * c_th2;
@@ -33091,18 +32837,8 @@ pub mod ntrailer8 {
             let t_c05b3e = dth2 * (t_2bda28 - t_7cc055) + dth6 * (t_7cc055 - t_2bda28);
             let t_ca6998 = dth2 * (t_1d771f - t_503e7a) + dth3 * (t_503e7a - t_1d771f);
             let t_548591 = dth2 * (t_c6de2f - t_dbf565) + dth1 * (t_dbf565 - t_c6de2f);
-            let t_fffa12 = dth7 * (t_b0af0f - t_f4cbdd) + dth2 * (t_f4cbdd - t_b0af0f);
-            let t_11349c = 7.0 * grad[1] * d * m * c_th2;
-            let t_76402f = t_30c852 * t_6e8e31
-                + t_f6af9c * t_f1c16e
-                + t_5f0c78 * t_f31730
-                + t_12e04d * t_ba580d
-                + t_9114c2 * t_2c3169
-                + t_49ee1d * t_efb797
-                + 7.0 * grad[0] * d * m * s_th2
-                + t_a307aa * t_df1f95
-                + t_fd0bd5 * t_07b6be;
-            let t_2d2285 = d_dth2
+            let t_9deebc = dth2 * (t_fac159 - t_c40c49) + dth4 * (t_c40c49 - t_fac159);
+            let t_c4db44 = d_dth2
                 - (0.5
                     * (2.0 * dth8 * t_00617d
                         + 14.0 * d * m * dth2 * dx * c_th2
@@ -33140,184 +32876,90 @@ pub mod ntrailer8 {
                         + (t_2d7f98 - t_f5321a / d) * t_fd0bd5
                         + (t_acedd8 - t_e3dfd9) * t_6e8e31
                         - t_12e04d * t_d216b2 / d)
-                    + (ki
-                        * (z_dth4 * t_f1c16e
-                            + z_dth5 * t_5f0c78
-                            + z_dth8 * t_6e8e31
-                            + z_dth7 * t_fd0bd5
-                            + z_dth1 * t_12e04d
-                            + z_dth2 * t_49ee1d
-                            + 7.0 * d * m * z_dx * s_th2
-                            + z_dth6 * t_a307aa
-                            + z_dth3 * t_9114c2
-                            - 7.0 * d * m * z_dy * c_th2)
-                        + kp * (t_76402f - t_11349c)
-                        + kd * (dth1 * t_12e04d
-                            + dth8 * t_6e8e31
-                            + dth7 * t_fd0bd5
-                            + dth5 * t_5f0c78
-                            + 7.0 * d * m * dx * s_th2
-                            + dth2 * t_49ee1d
-                            + dth3 * t_9114c2
-                            + dth4 * t_f1c16e
-                            + dth6 * t_a307aa
-                            - 7.0 * d * m * dy * c_th2)));
-            let t_54391f = 2.0 * grad[1] * d * m * c_th7;
-            let t_2c2dfc = t_2c3169 * t_fa97d7
-                + t_5a72ba * t_07b6be
-                + t_fcf6de * t_df1f95
-                + 2.0 * grad[0] * d * m * s_th7
-                + t_f6af9c * t_1661c5
-                + t_6f2dc9 * t_ba580d
-                + t_2c5fb4 * t_30c852
-                + t_ce0b5b * t_f31730
-                + t_fd0bd5 * t_efb797;
-            let t_837355 = 2.0 * m * (d * d) * s_th1 * c_th7;
-            let t_7986fe = 2.0 * m * (d * d) * s_th7 * c_th1;
-            let t_c4c239 = dth7 * (t_837355 - t_7986fe) + dth1 * (t_7986fe - t_837355);
-            let t_07d02c = 2.0 * m * (d * d) * s_th6 * c_th7;
-            let t_4bddb6 = 2.0 * m * (d * d) * s_th7 * c_th6;
-            let t_7b1f40 = dth6 * (t_4bddb6 - t_07d02c) + dth7 * (t_07d02c - t_4bddb6);
-            let t_23895e = 2.0 * m * (d * d) * s_th3 * c_th7;
-            let t_dcfe70 = 2.0 * m * (d * d) * s_th7 * c_th3;
-            let t_c21872 = dth7 * (t_23895e - t_dcfe70) + dth3 * (t_dcfe70 - t_23895e);
-            let t_3962c8 = d_dth7
-                - (ki
-                    * (z_dth3 * t_fa97d7
-                        + z_dth1 * t_6f2dc9
-                        + z_dth2 * t_fd0bd5
-                        + z_dth6 * t_fcf6de
-                        + z_dth7 * t_5a72ba
-                        + z_dth5 * t_ce0b5b
-                        + z_dth4 * t_1661c5
-                        + z_dth8 * t_2c5fb4
-                        + 2.0 * d * m * z_dx * s_th7
-                        - 2.0 * d * m * z_dy * c_th7)
-                    + kd * (dth7 * t_5a72ba
-                        + dth1 * t_6f2dc9
-                        + dth8 * t_2c5fb4
-                        + dth6 * t_fcf6de
-                        + 2.0 * d * m * dx * s_th7
-                        + dth2 * t_fd0bd5
-                        + dth4 * t_1661c5
-                        + dth5 * t_ce0b5b
-                        + dth3 * t_fa97d7
-                        - 2.0 * d * m * dy * c_th7)
-                    + kp * (t_2c2dfc - t_54391f)
-                    + 0.5
-                        * (4.0 * d * m * dth7 * dy * s_th7
-                            + 4.0 * d * m * dth7 * dx * c_th7
-                            + 2.0 * dth1 * t_c4c239
-                            + 2.0 * dth2 * t_fffa12
-                            + 2.0 * dth4 * t_77adf1
-                            + 2.0 * dth5 * t_81c32c
-                            + 2.0 * dth6 * t_7b1f40
-                            + 2.0 * dth3 * t_c21872
-                            + 2.0 * dth8 * t_5510fe
-                            - (dth4 * dth7 * (t_de0fdd - t_edded7)
-                                + dth3 * dth7 * (t_23895e - t_dcfe70)
-                                + 2.0 * d * m * dth7 * dx * c_th7
-                                + dth2 * dth7 * (t_b0af0f - t_f4cbdd)
-                                + dth6 * dth7 * (t_07d02c - t_4bddb6)
-                                + 2.0 * d * m * dth7 * dy * s_th7
-                                + dth7 * dth8 * (t_94e3b8 - t_75ce70)
-                                + dth5 * dth7 * (t_9e20d5 - t_09d4a7)
-                                + dth1 * dth7 * (t_837355 - t_7986fe)
-                                + dth7
-                                    * (dth2 * (t_b0af0f - t_f4cbdd)
-                                        + dth1 * (t_837355 - t_7986fe)
-                                        + 2.0 * d * m * dy * s_th7
-                                        + dth3 * (t_23895e - t_dcfe70)
-                                        + 2.0 * d * m * dx * c_th7
-                                        + dth6 * (t_07d02c - t_4bddb6)
-                                        + dth5 * (t_9e20d5 - t_09d4a7)
-                                        + dth4 * (t_de0fdd - t_edded7)
-                                        + dth8 * (t_94e3b8 - t_75ce70))))
-                    + ((t_acedd8 - t_e3dfd9) * t_2c5fb4
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_fcf6de
-                        + (t_845cd0 - t_aa0c88 / d) * t_ce0b5b
-                        + (t_82ac3a - t_17f4fc / d) * t_fa97d7
-                        + t_fd0bd5 * (t_a9e62d - t_f9db98 / d)
-                        + (t_265d4a - t_26f3e1 / d) * t_1661c5
-                        + (t_2d7f98 - t_f5321a / d) * t_5a72ba
-                        - t_d216b2 * t_6f2dc9 / d));
-            let t_343c9c = 2.0 * d * m * s_th7 * t_07b6be
-                + 6.0 * d * m * s_th3 * t_2c3169
-                + 9.0 * grad[0] * m
-                + 8.0 * d * m * s_th1 * t_ba580d
-                + 3.0 * d * m * s_th6 * t_df1f95
-                + d * m * s_th8 * t_30c852
-                + 4.0 * d * m * s_th5 * t_f31730
-                + 7.0 * d * m * s_th2 * t_efb797
-                + 5.0 * d * m * s_th4 * t_f6af9c;
+                    + kd * (dth1 * t_12e04d
+                        + dth8 * t_6e8e31
+                        + dth7 * t_fd0bd5
+                        + dth5 * t_5f0c78
+                        + 7.0 * d * m * dx * s_th2
+                        + dth2 * t_49ee1d
+                        + dth3 * t_9114c2
+                        + dth4 * t_f1c16e
+                        + dth6 * t_a307aa
+                        - 7.0 * d * m * dy * c_th2)
+                    + kp * s_th2
+                    + ki * (z_dth4 * t_f1c16e
+                        + z_dth5 * t_5f0c78
+                        + z_dth8 * t_6e8e31
+                        + z_dth7 * t_fd0bd5
+                        + z_dth1 * t_12e04d
+                        + z_dth2 * t_49ee1d
+                        + 7.0 * d * m * z_dx * s_th2
+                        + z_dth6 * t_a307aa
+                        + z_dth3 * t_9114c2
+                        - 7.0 * d * m * z_dy * c_th2));
             let t_52ccbe = 6.0 * m * (d * d) * s_th3 * c_th1;
             let t_80c552 = 6.0 * m * (d * d) * c_th3 * s_th1;
             let t_75446b = dth1 * (t_52ccbe - t_80c552) + dth3 * (t_80c552 - t_52ccbe);
             let t_666dcc = 3.0 * m * (d * d) * s_th6 * c_th3;
             let t_98d895 = 3.0 * m * (d * d) * s_th3 * c_th6;
             let t_f55b77 = dth6 * (t_98d895 - t_666dcc) + dth3 * (t_666dcc - t_98d895);
-            let t_4ca35c = 6.0 * grad[1] * d * m * c_th3;
-            let t_3b7e97 = t_07b6be * t_fa97d7
-                + t_847670 * t_2c3169
-                + t_dfa380 * t_f31730
-                + 6.0 * grad[0] * d * m * s_th3
-                + t_56ef55 * t_df1f95
-                + t_30c852 * t_e2d43a
-                + t_efb797 * t_9114c2
-                + t_70af9d * t_ba580d
-                + t_f6af9c * t_30a7b0;
-            let t_952d1b = d_dth3
-                - (0.5
-                    * (2.0 * dth1 * t_75446b
-                        + 12.0 * d * m * dth3 * dx * c_th3
-                        + 2.0 * dth6 * t_f55b77
-                        + 2.0 * dth2 * t_ca6998
-                        + 2.0 * dth5 * t_5a09a0
-                        + 2.0 * dth4 * t_0c76f7
-                        + 2.0 * dth7 * t_c21872
-                        + 2.0 * dth8 * t_4f38d3
-                        + 12.0 * d * m * dth3 * dy * s_th3
-                        - (6.0 * d * m * dth3 * dy * s_th3
-                            + dth1 * dth3 * (t_80c552 - t_52ccbe)
-                            + dth3 * dth7 * (t_dcfe70 - t_23895e)
-                            + dth2 * dth3 * (t_503e7a - t_1d771f)
-                            + dth3 * dth8 * (t_cb3975 - t_c07270)
-                            + dth3 * dth5 * (t_6bbb94 - t_6f2db5)
-                            + dth3 * dth4 * (t_a06961 - t_bfec93)
-                            + 6.0 * d * m * dth3 * dx * c_th3
-                            + dth3 * dth6 * (t_666dcc - t_98d895)
-                            + dth3
-                                * (dth1 * (t_80c552 - t_52ccbe)
-                                    + 6.0 * d * m * dx * c_th3
-                                    + 6.0 * d * m * dy * s_th3
-                                    + dth7 * (t_dcfe70 - t_23895e)
-                                    + dth4 * (t_a06961 - t_bfec93)
-                                    + dth6 * (t_666dcc - t_98d895)
-                                    + dth2 * (t_503e7a - t_1d771f)
-                                    + dth5 * (t_6bbb94 - t_6f2db5)
-                                    + dth8 * (t_cb3975 - t_c07270))))
-                    + (kd
-                        * (dth5 * t_dfa380
-                            + dth1 * t_70af9d
-                            + dth2 * t_9114c2
-                            + dth6 * t_56ef55
-                            + 6.0 * d * m * dx * s_th3
-                            + dth4 * t_30a7b0
-                            + dth8 * t_e2d43a
-                            + dth7 * t_fa97d7
-                            + dth3 * t_847670
-                            - 6.0 * d * m * dy * c_th3)
-                        + ki * (z_dth4 * t_30a7b0
-                            + z_dth2 * t_9114c2
-                            + z_dth7 * t_fa97d7
-                            + 6.0 * d * m * z_dx * s_th3
-                            + z_dth8 * t_e2d43a
-                            + z_dth1 * t_70af9d
-                            + z_dth5 * t_dfa380
-                            + z_dth6 * t_56ef55
-                            + z_dth3 * t_847670
-                            - 6.0 * d * m * z_dy * c_th3)
-                        + kp * (t_3b7e97 - t_4ca35c))
+            let t_cb3975 = m * (d * d) * c_th3 * s_th8;
+            let t_c07270 = m * (d * d) * c_th8 * s_th3;
+            let t_a06961 = 5.0 * m * (d * d) * s_th4 * c_th3;
+            let t_bfec93 = 5.0 * m * (d * d) * c_th4 * s_th3;
+            let t_0c76f7 = dth4 * (t_bfec93 - t_a06961) + dth3 * (t_a06961 - t_bfec93);
+            let t_4f38d3 = dth3 * (t_cb3975 - t_c07270) + dth8 * (t_c07270 - t_cb3975);
+            let t_97b6a1 = d_dth3
+                - (kp * s_th3
+                    + 0.5
+                        * (2.0 * dth1 * t_75446b
+                            + 12.0 * d * m * dth3 * dx * c_th3
+                            + 2.0 * dth6 * t_f55b77
+                            + 2.0 * dth2 * t_ca6998
+                            + 2.0 * dth5 * t_5a09a0
+                            + 2.0 * dth4 * t_0c76f7
+                            + 2.0 * dth7 * t_c21872
+                            + 2.0 * dth8 * t_4f38d3
+                            + 12.0 * d * m * dth3 * dy * s_th3
+                            - (6.0 * d * m * dth3 * dy * s_th3
+                                + dth1 * dth3 * (t_80c552 - t_52ccbe)
+                                + dth3 * dth7 * (t_dcfe70 - t_23895e)
+                                + dth2 * dth3 * (t_503e7a - t_1d771f)
+                                + dth3 * dth8 * (t_cb3975 - t_c07270)
+                                + dth3 * dth5 * (t_6bbb94 - t_6f2db5)
+                                + dth3 * dth4 * (t_a06961 - t_bfec93)
+                                + 6.0 * d * m * dth3 * dx * c_th3
+                                + dth3 * dth6 * (t_666dcc - t_98d895)
+                                + dth3
+                                    * (dth1 * (t_80c552 - t_52ccbe)
+                                        + 6.0 * d * m * dx * c_th3
+                                        + 6.0 * d * m * dy * s_th3
+                                        + dth7 * (t_dcfe70 - t_23895e)
+                                        + dth4 * (t_a06961 - t_bfec93)
+                                        + dth6 * (t_666dcc - t_98d895)
+                                        + dth2 * (t_503e7a - t_1d771f)
+                                        + dth5 * (t_6bbb94 - t_6f2db5)
+                                        + dth8 * (t_cb3975 - t_c07270))))
+                    + kd * (dth5 * t_dfa380
+                        + dth1 * t_70af9d
+                        + dth2 * t_9114c2
+                        + dth6 * t_56ef55
+                        + 6.0 * d * m * dx * s_th3
+                        + dth4 * t_30a7b0
+                        + dth8 * t_e2d43a
+                        + dth7 * t_fa97d7
+                        + dth3 * t_847670
+                        - 6.0 * d * m * dy * c_th3)
+                    + ki * (z_dth4 * t_30a7b0
+                        + z_dth2 * t_9114c2
+                        + z_dth7 * t_fa97d7
+                        + 6.0 * d * m * z_dx * s_th3
+                        + z_dth8 * t_e2d43a
+                        + z_dth1 * t_70af9d
+                        + z_dth5 * t_dfa380
+                        + z_dth6 * t_56ef55
+                        + z_dth3 * t_847670
+                        - 6.0 * d * m * z_dy * c_th3)
                     + ((t_2d7f98 - t_f5321a / d) * t_fa97d7
                         + (t_265d4a - t_26f3e1 / d) * t_30a7b0
                         + (t_a9e62d - t_f9db98 / d) * t_9114c2
@@ -33326,101 +32968,83 @@ pub mod ntrailer8 {
                         + (t_8cfd42 - t_ac7ba9 / d) * t_56ef55
                         + (t_82ac3a - t_17f4fc / d) * t_847670
                         - t_d216b2 * t_70af9d / d));
+            let t_eded26 = 5.0 * m * (d * d) * s_th4 * c_th1;
+            let t_0d2f96 = 5.0 * m * (d * d) * c_th4 * s_th1;
+            let t_8140b6 = dth4 * (t_0d2f96 - t_eded26) + dth1 * (t_eded26 - t_0d2f96);
+            let t_d05705 = 3.0 * m * (d * d) * s_th6 * c_th4;
+            let t_1dd6ca = 3.0 * m * (d * d) * s_th4 * c_th6;
+            let t_132cce = m * (d * d) * s_th4 * c_th8;
+            let t_381f57 = m * (d * d) * c_th4 * s_th8;
+            let t_097b07 = dth4 * (t_d05705 - t_1dd6ca) + dth6 * (t_1dd6ca - t_d05705);
+            let t_519491 = dth4 * (t_381f57 - t_132cce) + dth8 * (t_132cce - t_381f57);
+            let t_36e34e = d_dth4
+                - ((t_acedd8 - t_e3dfd9) * t_903c4f
+                    + (t_2d7f98 - t_f5321a / d) * t_1661c5
+                    + (t_8cfd42 - t_ac7ba9 / d) * t_ebd973
+                    + (t_845cd0 - t_aa0c88 / d) * t_98549d
+                    + (t_265d4a - t_26f3e1 / d) * t_b966cf
+                    + (t_82ac3a - t_17f4fc / d) * t_30a7b0
+                    + (t_a9e62d - t_f9db98 / d) * t_f1c16e
+                    - t_686a80 * t_d216b2 / d
+                    + kd * (dth5 * t_98549d
+                        + dth7 * t_1661c5
+                        + 5.0 * d * m * dx * s_th4
+                        + dth2 * t_f1c16e
+                        + dth6 * t_ebd973
+                        + dth1 * t_686a80
+                        + dth3 * t_30a7b0
+                        + dth4 * t_b966cf
+                        + dth8 * t_903c4f
+                        - 5.0 * d * m * dy * c_th4)
+                    + ki * (5.0 * d * m * z_dx * s_th4
+                        + z_dth6 * t_ebd973
+                        + z_dth5 * t_98549d
+                        + z_dth8 * t_903c4f
+                        + z_dth4 * t_b966cf
+                        + z_dth2 * t_f1c16e
+                        + z_dth3 * t_30a7b0
+                        + z_dth7 * t_1661c5
+                        + z_dth1 * t_686a80
+                        - 5.0 * d * m * z_dy * c_th4)
+                    + 0.5
+                        * (10.0 * d * m * dth4 * dx * c_th4
+                            + 2.0 * dth3 * t_0c76f7
+                            + 2.0 * dth1 * t_8140b6
+                            + 2.0 * dth7 * t_77adf1
+                            + 2.0 * dth6 * t_097b07
+                            + 2.0 * dth5 * t_7271bd
+                            + 2.0 * dth2 * t_9deebc
+                            + 2.0 * dth8 * t_519491
+                            + 10.0 * d * m * dth4 * dy * s_th4
+                            - (5.0 * d * m * dth4 * dx * c_th4
+                                + dth4
+                                    * (dth3 * (t_bfec93 - t_a06961)
+                                        + 5.0 * d * m * dy * s_th4
+                                        + dth2 * (t_c40c49 - t_fac159)
+                                        + dth6 * (t_d05705 - t_1dd6ca)
+                                        + dth8 * (t_381f57 - t_132cce)
+                                        + 5.0 * d * m * dx * c_th4
+                                        + dth5 * (t_ac447e - t_bde30b)
+                                        + dth7 * (t_edded7 - t_de0fdd)
+                                        + dth1 * (t_0d2f96 - t_eded26))
+                                + dth4 * dth5 * (t_ac447e - t_bde30b)
+                                + 5.0 * d * m * dth4 * dy * s_th4
+                                + dth1 * dth4 * (t_0d2f96 - t_eded26)
+                                + dth4 * dth7 * (t_edded7 - t_de0fdd)
+                                + dth3 * dth4 * (t_bfec93 - t_a06961)
+                                + dth2 * dth4 * (t_c40c49 - t_fac159)
+                                + dth4 * dth6 * (t_d05705 - t_1dd6ca)
+                                + dth4 * dth8 * (t_381f57 - t_132cce)))
+                    + kp * s_th4);
+            let t_421288 = m * (d * d) * c_th8 * s_th1;
+            let t_6971c4 = m * (d * d) * s_th8 * c_th1;
+            let t_5a95e0 = dth8 * (t_421288 - t_6971c4) + dth1 * (t_6971c4 - t_421288);
             let t_a9a0e6 = 3.0 * m * (d * d) * s_th1 * c_th6;
             let t_e0ea9e = 3.0 * m * (d * d) * s_th6 * c_th1;
             let t_ed39af = dth6 * (t_a9a0e6 - t_e0ea9e) + dth1 * (t_e0ea9e - t_a9a0e6);
-            let t_ac7aa2 = 3.0 * grad[1] * d * m * c_th6;
-            let t_3d8b25 = 3.0 * grad[0] * d * m * s_th6
-                + t_07b6be * t_fcf6de
-                + t_7dea4c * t_df1f95
-                + t_a307aa * t_efb797
-                + t_f31730 * t_d16b94
-                + t_f6af9c * t_ebd973
-                + t_8b5d94 * t_30c852
-                + t_4ea584 * t_ba580d
-                + t_56ef55 * t_2c3169;
-            let t_b3a6dc = d_dth6
-                - (0.5
-                    * (2.0 * dth8 * t_bbfe9c
-                        + 2.0 * dth5 * t_50f6c3
-                        + 2.0 * dth4 * t_097b07
-                        + 6.0 * d * m * dth6 * dy * s_th6
-                        + 2.0 * dth2 * t_c05b3e
-                        + 6.0 * d * m * dth6 * dx * c_th6
-                        + 2.0 * dth1 * t_ed39af
-                        + 2.0 * dth3 * t_f55b77
-                        + 2.0 * dth7 * t_7b1f40
-                        - (3.0 * d * m * dth6 * dx * c_th6
-                            + dth4 * dth6 * (t_1dd6ca - t_d05705)
-                            + dth1 * dth6 * (t_a9a0e6 - t_e0ea9e)
-                            + 3.0 * d * m * dth6 * dy * s_th6
-                            + dth6 * dth8 * (t_b956dc - t_08af33)
-                            + dth3 * dth6 * (t_98d895 - t_666dcc)
-                            + dth6
-                                * (dth1 * (t_a9a0e6 - t_e0ea9e)
-                                    + dth3 * (t_98d895 - t_666dcc)
-                                    + dth4 * (t_1dd6ca - t_d05705)
-                                    + dth5 * (t_72c73f - t_bb18a1)
-                                    + dth7 * (t_4bddb6 - t_07d02c)
-                                    + 3.0 * d * m * dx * c_th6
-                                    + dth8 * (t_b956dc - t_08af33)
-                                    + dth2 * (t_7cc055 - t_2bda28)
-                                    + 3.0 * d * m * dy * s_th6)
-                            + dth2 * dth6 * (t_7cc055 - t_2bda28)
-                            + dth6 * dth7 * (t_4bddb6 - t_07d02c)
-                            + dth5 * dth6 * (t_72c73f - t_bb18a1)))
-                    + (kp * (t_3d8b25 - t_ac7aa2)
-                        + ki * (z_dth6 * t_7dea4c
-                            + z_dth5 * t_d16b94
-                            + z_dth1 * t_4ea584
-                            + z_dth4 * t_ebd973
-                            + z_dth2 * t_a307aa
-                            + z_dth3 * t_56ef55
-                            + z_dth7 * t_fcf6de
-                            + 3.0 * d * m * z_dx * s_th6
-                            + z_dth8 * t_8b5d94
-                            - 3.0 * d * m * z_dy * c_th6)
-                        + kd * (dth7 * t_fcf6de
-                            + dth4 * t_ebd973
-                            + dth1 * t_4ea584
-                            + dth3 * t_56ef55
-                            + dth5 * t_d16b94
-                            + 3.0 * d * m * dx * s_th6
-                            + dth6 * t_7dea4c
-                            + dth2 * t_a307aa
-                            + dth8 * t_8b5d94
-                            - 3.0 * d * m * dy * c_th6))
-                    + ((t_2d7f98 - t_f5321a / d) * t_fcf6de
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_7dea4c
-                        + (t_acedd8 - t_e3dfd9) * t_8b5d94
-                        + (t_845cd0 - t_aa0c88 / d) * t_d16b94
-                        + (t_82ac3a - t_17f4fc / d) * t_56ef55
-                        + t_a307aa * (t_a9e62d - t_f9db98 / d)
-                        + (t_265d4a - t_26f3e1 / d) * t_ebd973
-                        - t_4ea584 * t_d216b2 / d));
-            let t_ee3ce1 = 8.0 * grad[1] * d * m * c_th1;
-            let t_5aaad4 = t_30c852 * t_213c49
-                + t_f31730 * t_01c802
-                + t_12e04d * t_efb797
-                + 8.0 * grad[0] * d * m * s_th1
-                + t_686a80 * t_f6af9c
-                + t_70af9d * t_2c3169
-                + t_07b6be * t_6f2dc9
-                + t_ba580d * t_b9a110
-                + t_4ea584 * t_df1f95;
-            let t_6ac289 = d_dth1
-                - (kp * (t_5aaad4 - t_ee3ce1)
-                    + kd * (dth4 * t_686a80
-                        + dth6 * t_4ea584
-                        + dth1 * t_b9a110
-                        + 8.0 * d * m * dx * s_th1
-                        + dth8 * t_213c49
-                        + dth2 * t_12e04d
-                        + dth3 * t_70af9d
-                        + dth7 * t_6f2dc9
-                        + dth5 * t_01c802
-                        - 8.0 * d * m * dy * c_th1)
-                    + ki * (z_dth1 * t_b9a110
+            let t_4433f0 = d_dth1
+                - (ki
+                    * (z_dth1 * t_b9a110
                         + z_dth8 * t_213c49
                         + 8.0 * d * m * z_dx * s_th1
                         + z_dth2 * t_12e04d
@@ -33438,6 +33062,16 @@ pub mod ntrailer8 {
                         + (t_82ac3a - t_17f4fc / d) * t_70af9d
                         + t_12e04d * (t_a9e62d - t_f9db98 / d)
                         - t_d216b2 * t_b9a110 / d)
+                    + kd * (dth4 * t_686a80
+                        + dth6 * t_4ea584
+                        + dth1 * t_b9a110
+                        + 8.0 * d * m * dx * s_th1
+                        + dth8 * t_213c49
+                        + dth2 * t_12e04d
+                        + dth3 * t_70af9d
+                        + dth7 * t_6f2dc9
+                        + dth5 * t_01c802
+                        - 8.0 * d * m * dy * c_th1)
                     + 0.5
                         * (2.0 * dth4 * t_8140b6
                             + 2.0 * dth8 * t_5a95e0
@@ -33466,24 +33100,147 @@ pub mod ntrailer8 {
                                 + dth1 * dth6 * (t_e0ea9e - t_a9a0e6)
                                 + dth1 * dth3 * (t_52ccbe - t_80c552)
                                 + dth1 * dth5 * (t_8d987b - t_29d941)
-                                + 8.0 * d * m * dth1 * dy * s_th1)));
-            let t_02d8d5 = 8.0 * d * m * c_th1 * t_ba580d;
-            let t_5799aa = d * m * c_th8 * t_30c852;
-            let t_c601d1 = 3.0 * d * m * c_th6 * t_df1f95;
-            let t_71ffd1 = 2.0 * d * m * c_th7 * t_07b6be;
-            let t_80b0db = 7.0 * d * m * c_th2 * t_efb797;
-            let t_c3c384 = 9.0 * grad[1] * m;
-            let t_f5c864 = 5.0 * d * m * c_th4 * t_f6af9c;
-            let t_baadb4 = 4.0 * d * m * c_th5 * t_f31730;
-            let t_ceb229 = 6.0 * d * m * c_th3 * t_2c3169;
+                                + 8.0 * d * m * dth1 * dy * s_th1))
+                    + kp * s_th1);
+            let t_08af33 = m * (d * d) * c_th8 * s_th6;
+            let t_b956dc = m * (d * d) * c_th6 * s_th8;
+            let t_bbfe9c = dth8 * (t_08af33 - t_b956dc) + dth6 * (t_b956dc - t_08af33);
+            let t_7b378e = d_dth6
+                - (kp * s_th6
+                    + 0.5
+                        * (2.0 * dth8 * t_bbfe9c
+                            + 2.0 * dth5 * t_50f6c3
+                            + 2.0 * dth4 * t_097b07
+                            + 6.0 * d * m * dth6 * dy * s_th6
+                            + 2.0 * dth2 * t_c05b3e
+                            + 6.0 * d * m * dth6 * dx * c_th6
+                            + 2.0 * dth1 * t_ed39af
+                            + 2.0 * dth3 * t_f55b77
+                            + 2.0 * dth7 * t_7b1f40
+                            - (3.0 * d * m * dth6 * dx * c_th6
+                                + dth4 * dth6 * (t_1dd6ca - t_d05705)
+                                + dth1 * dth6 * (t_a9a0e6 - t_e0ea9e)
+                                + 3.0 * d * m * dth6 * dy * s_th6
+                                + dth6 * dth8 * (t_b956dc - t_08af33)
+                                + dth3 * dth6 * (t_98d895 - t_666dcc)
+                                + dth6
+                                    * (dth1 * (t_a9a0e6 - t_e0ea9e)
+                                        + dth3 * (t_98d895 - t_666dcc)
+                                        + dth4 * (t_1dd6ca - t_d05705)
+                                        + dth5 * (t_72c73f - t_bb18a1)
+                                        + dth7 * (t_4bddb6 - t_07d02c)
+                                        + 3.0 * d * m * dx * c_th6
+                                        + dth8 * (t_b956dc - t_08af33)
+                                        + dth2 * (t_7cc055 - t_2bda28)
+                                        + 3.0 * d * m * dy * s_th6)
+                                + dth2 * dth6 * (t_7cc055 - t_2bda28)
+                                + dth6 * dth7 * (t_4bddb6 - t_07d02c)
+                                + dth5 * dth6 * (t_72c73f - t_bb18a1)))
+                    + ((t_2d7f98 - t_f5321a / d) * t_fcf6de
+                        + (t_8cfd42 - t_ac7ba9 / d) * t_7dea4c
+                        + (t_acedd8 - t_e3dfd9) * t_8b5d94
+                        + (t_845cd0 - t_aa0c88 / d) * t_d16b94
+                        + (t_82ac3a - t_17f4fc / d) * t_56ef55
+                        + t_a307aa * (t_a9e62d - t_f9db98 / d)
+                        + (t_265d4a - t_26f3e1 / d) * t_ebd973
+                        - t_4ea584 * t_d216b2 / d)
+                    + ki * (z_dth6 * t_7dea4c
+                        + z_dth5 * t_d16b94
+                        + z_dth1 * t_4ea584
+                        + z_dth4 * t_ebd973
+                        + z_dth2 * t_a307aa
+                        + z_dth3 * t_56ef55
+                        + z_dth7 * t_fcf6de
+                        + 3.0 * d * m * z_dx * s_th6
+                        + z_dth8 * t_8b5d94
+                        - 3.0 * d * m * z_dy * c_th6)
+                    + kd * (dth7 * t_fcf6de
+                        + dth4 * t_ebd973
+                        + dth1 * t_4ea584
+                        + dth3 * t_56ef55
+                        + dth5 * t_d16b94
+                        + 3.0 * d * m * dx * s_th6
+                        + dth6 * t_7dea4c
+                        + dth2 * t_a307aa
+                        + dth8 * t_8b5d94
+                        - 3.0 * d * m * dy * c_th6));
+            let t_232bc5 = d_dth8
+                - (ki
+                    * (z_dth5 * t_ee8a89
+                        + z_dth7 * t_2c5fb4
+                        + z_dth4 * t_903c4f
+                        + d * m * z_dx * s_th8
+                        + z_dth2 * t_6e8e31
+                        + z_dth3 * t_e2d43a
+                        + z_dth1 * t_213c49
+                        + z_dth6 * t_8b5d94
+                        + z_dth8 * t_6154fb
+                        - d * m * z_dy * c_th8)
+                    + kd * (dth4 * t_903c4f
+                        + dth3 * t_e2d43a
+                        + dth6 * t_8b5d94
+                        + dth1 * t_213c49
+                        + dth7 * t_2c5fb4
+                        + dth8 * t_6154fb
+                        + dth2 * t_6e8e31
+                        + dth5 * t_ee8a89
+                        + d * m * dx * s_th8
+                        - d * m * dy * c_th8)
+                    + ((t_845cd0 - t_aa0c88 / d) * t_ee8a89
+                        + (t_2d7f98 - t_f5321a / d) * t_2c5fb4
+                        + t_6154fb * (t_acedd8 - t_e3dfd9)
+                        + (t_a9e62d - t_f9db98 / d) * t_6e8e31
+                        + (t_82ac3a - t_17f4fc / d) * t_e2d43a
+                        + (t_265d4a - t_26f3e1 / d) * t_903c4f
+                        + (t_8cfd42 - t_ac7ba9 / d) * t_8b5d94
+                        - t_d216b2 * t_213c49 / d)
+                    + 0.5
+                        * (2.0 * dth6 * t_bbfe9c
+                            + 2.0 * dth7 * t_5510fe
+                            + 2.0 * d * m * dth8 * dy * s_th8
+                            + 2.0 * dth4 * t_519491
+                            + 2.0 * d * m * dth8 * dx * c_th8
+                            + 2.0 * dth1 * t_5a95e0
+                            + 2.0 * dth3 * t_4f38d3
+                            + 2.0 * dth2 * t_00617d
+                            + 2.0 * dth5 * t_674a74
+                            - (dth1 * dth8 * (t_421288 - t_6971c4)
+                                + dth6 * dth8 * (t_08af33 - t_b956dc)
+                                + d * m * dth8 * dx * c_th8
+                                + dth4 * dth8 * (t_132cce - t_381f57)
+                                + dth7 * dth8 * (t_75ce70 - t_94e3b8)
+                                + dth5 * dth8 * (t_08f4d2 - t_e21b2a)
+                                + dth8
+                                    * (dth6 * (t_08af33 - t_b956dc)
+                                        + d * m * dx * c_th8
+                                        + dth3 * (t_c07270 - t_cb3975)
+                                        + dth1 * (t_421288 - t_6971c4)
+                                        + dth7 * (t_75ce70 - t_94e3b8)
+                                        + dth2 * (t_c2771b - t_94bec5)
+                                        + dth4 * (t_132cce - t_381f57)
+                                        + dth5 * (t_08f4d2 - t_e21b2a)
+                                        + d * m * dy * s_th8)
+                                + dth3 * dth8 * (t_c07270 - t_cb3975)
+                                + dth2 * dth8 * (t_c2771b - t_94bec5)
+                                + d * m * dth8 * dy * s_th8))
+                    + kp * s_th8);
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx - (t_f17c93 * t_56dd09 / d
-                        + t_6beaba * t_167996 / d
-                        + t_05f82b * t_cb64ed / d
-                        + t_2d2285 * t_3e2f4a / d
-                        + t_929c74 * t_3962c8 / d
+                    d_dx - (t_68b779 * t_929c74 / d
+                        + t_05f82b * t_1283a4 / d
+                        + t_c4db44 * t_3e2f4a / d
+                        + ki * (9.0 * m * z_dx
+                            + 2.0 * d * m * z_dth7 * s_th7
+                            + d * m * z_dth8 * s_th8
+                            + 4.0 * d * m * z_dth5 * s_th5
+                            + 8.0 * d * m * z_dth1 * s_th1
+                            + 3.0 * d * m * z_dth6 * s_th6
+                            + 5.0 * d * m * z_dth4 * s_th4
+                            + 6.0 * d * m * z_dth3 * s_th3
+                            + 7.0 * d * m * z_dth2 * s_th2)
+                        + t_34285d * t_97b6a1 / d
+                        + t_36e34e * t_56dd09 / d
                         + (d * m * s_th8 * (t_acedd8 - t_e3dfd9)
                             + 4.0 * d * m * s_th5 * (t_845cd0 - t_aa0c88 / d)
                             + 7.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 / d)
@@ -33492,26 +33249,7 @@ pub mod ntrailer8 {
                             + 2.0 * d * m * s_th7 * (t_2d7f98 - t_f5321a / d)
                             + 5.0 * d * m * s_th4 * (t_265d4a - t_26f3e1 / d)
                             - 8.0 * m * s_th1 * t_d216b2)
-                        + (ki
-                            * (9.0 * m * z_dx
-                                + 2.0 * d * m * z_dth7 * s_th7
-                                + d * m * z_dth8 * s_th8
-                                + 4.0 * d * m * z_dth5 * s_th5
-                                + 8.0 * d * m * z_dth1 * s_th1
-                                + 3.0 * d * m * z_dth6 * s_th6
-                                + 5.0 * d * m * z_dth4 * s_th4
-                                + 6.0 * d * m * z_dth3 * s_th3
-                                + 7.0 * d * m * z_dth2 * s_th2)
-                            + kd * (2.0 * d * m * dth7 * s_th7
-                                + 6.0 * d * m * dth3 * s_th3
-                                + 7.0 * d * m * dth2 * s_th2
-                                + 5.0 * d * m * dth4 * s_th4
-                                + 9.0 * m * dx
-                                + 3.0 * d * m * dth6 * s_th6
-                                + 4.0 * d * m * dth5 * s_th5
-                                + 8.0 * d * m * dth1 * s_th1
-                                + d * m * dth8 * s_th8)
-                            + kp * t_343c9c)
+                        + s_th1 * t_4433f0 / d
                         + 0.5
                             * (16.0 * d * m * (dth1 * dth1) * c_th1
                                 + 8.0 * d * m * (dth5 * dth5) * c_th5
@@ -33521,10 +33259,19 @@ pub mod ntrailer8 {
                                 + 10.0 * d * m * (dth4 * dth4) * c_th4
                                 + 4.0 * d * m * (dth7 * dth7) * c_th7
                                 + 2.0 * d * m * (dth8 * dth8) * c_th8)
-                        + t_34285d * t_952d1b / d
-                        + t_b3a6dc * t_339f21 / d
-                        + s_th1 * t_6ac289 / d),
-                    d_dy + c_th1 * t_6ac289 / d
+                        + t_339f21 * t_7b378e / d
+                        + kp * x
+                        + kd * (2.0 * d * m * dth7 * s_th7
+                            + 6.0 * d * m * dth3 * s_th3
+                            + 7.0 * d * m * dth2 * s_th2
+                            + 5.0 * d * m * dth4 * s_th4
+                            + 9.0 * m * dx
+                            + 3.0 * d * m * dth6 * s_th6
+                            + 4.0 * d * m * dth5 * s_th5
+                            + 8.0 * d * m * dth1 * s_th1
+                            + d * m * dth8 * s_th8)
+                        + t_6beaba * t_232bc5 / d),
+                    d_dy + c_th1 * t_4433f0 / d
                         - (kd
                             * (9.0 * m * dy
                                 - (7.0 * d * m * dth2 * c_th2
@@ -33535,26 +33282,7 @@ pub mod ntrailer8 {
                                     + 2.0 * d * m * dth7 * c_th7
                                     + 5.0 * d * m * dth4 * c_th4
                                     + 4.0 * d * m * dth5 * c_th5))
-                            + ki * (9.0 * m * z_dy
-                                - (7.0 * d * m * z_dth2 * c_th2
-                                    + 8.0 * d * m * z_dth1 * c_th1
-                                    + 2.0 * d * m * z_dth7 * c_th7
-                                    + 3.0 * d * m * z_dth6 * c_th6
-                                    + 6.0 * d * m * z_dth3 * c_th3
-                                    + d * m * z_dth8 * c_th8
-                                    + 4.0 * d * m * z_dth5 * c_th5
-                                    + 5.0 * d * m * z_dth4 * c_th4))
-                            + kp * (t_c3c384
-                                - (t_02d8d5
-                                    + t_5799aa
-                                    + t_c601d1
-                                    + t_71ffd1
-                                    + t_80b0db
-                                    + t_f5c864
-                                    + t_baadb4
-                                    + t_ceb229))
-                            + t_0d56b2 * t_b3a6dc / d
-                            + t_a84bb0 * t_cb64ed / d
+                            + t_68b779 * t_ae8b42 / d
                             + 0.5
                                 * (16.0 * d * m * (dth1 * dth1) * s_th1
                                     + 14.0 * d * m * (dth2 * dth2) * s_th2
@@ -33564,8 +33292,18 @@ pub mod ntrailer8 {
                                     + 8.0 * d * m * (dth5 * dth5) * s_th5
                                     + 10.0 * d * m * (dth4 * dth4) * s_th4
                                     + 6.0 * d * m * (dth6 * dth6) * s_th6)
-                            + t_167996 * t_9e0a48 / d
-                            + t_952d1b * t_05b94c / d
+                            + ki * (9.0 * m * z_dy
+                                - (7.0 * d * m * z_dth2 * c_th2
+                                    + 8.0 * d * m * z_dth1 * c_th1
+                                    + 2.0 * d * m * z_dth7 * c_th7
+                                    + 3.0 * d * m * z_dth6 * c_th6
+                                    + 6.0 * d * m * z_dth3 * c_th3
+                                    + d * m * z_dth8 * c_th8
+                                    + 4.0 * d * m * z_dth5 * c_th5
+                                    + 5.0 * d * m * z_dth4 * c_th4))
+                            + t_232bc5 * t_9e0a48 / d
+                            + t_97b6a1 * t_05b94c / d
+                            + t_36e34e * t_515e5f / d
                             + (8.0 * m * c_th1 * t_d216b2
                                 - (6.0 * d * m * c_th3 * (t_82ac3a - t_17f4fc / d)
                                     + 4.0 * d * m * c_th5 * (t_845cd0 - t_aa0c88 / d)
@@ -33574,14 +33312,26 @@ pub mod ntrailer8 {
                                     + 5.0 * d * m * c_th4 * (t_265d4a - t_26f3e1 / d)
                                     + 2.0 * d * m * c_th7 * (t_2d7f98 - t_f5321a / d)
                                     + 3.0 * d * m * c_th6 * (t_8cfd42 - t_ac7ba9 / d)))
-                            + t_2d2285 * t_8a3e25 / d
-                            + t_ae8b42 * t_3962c8 / d
-                            + t_f17c93 * t_515e5f / d),
-                    d_dth0 - (ki * j * z_dth0 + grad[2] * kp * j + kd * j * dth0),
+                            + t_0d56b2 * t_7b378e / d
+                            + t_c4db44 * t_8a3e25 / d
+                            + t_a84bb0 * t_1283a4 / d
+                            + kp * y),
+                    d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
                 ],
                 "reduced KKT",
             )?;
+            let t_1cf01b =
+                z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3;
+            let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
+            let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
+            let t_6e5d7a = t_74aec1 * t_275619 / d + t_b5e8f6 * t_640e53 / (d * d);
+            let t_981fc5 = dth5 * z_dx * c_th5
+                + dth5 * z_dy * s_th5
+                + z_dth2 * t_087ebe
+                + z_dth4 * t_24b605
+                + z_dth1 * t_498015
+                + z_dth3 * t_6bf4bb;
             let t_89986e = z_dth5 * t_bdb794
                 + z_dth3 * t_7d7132
                 + z_dth1 * t_695c05
@@ -33590,14 +33340,11 @@ pub mod ntrailer8 {
                 + z_dth4 * t_bab308
                 + z_dth2 * t_784e27
                 + dth7 * z_dy * s_th7;
-            let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
-            let t_981fc5 = dth5 * z_dx * c_th5
-                + dth5 * z_dy * s_th5
-                + z_dth2 * t_087ebe
-                + z_dth4 * t_24b605
-                + z_dth1 * t_498015
-                + z_dth3 * t_6bf4bb;
+            let t_e86597 = z_dth1 * t_2c10e3
+                + z_dth3 * t_b445e4
+                + z_dth2 * t_3b3709
+                + dth4 * z_dy * s_th4
+                + dth4 * z_dx * c_th4;
             let t_cae755 = z_dth5 * t_25472f
                 + dth6 * z_dx * c_th6
                 + z_dth4 * t_8dfa7d
@@ -33605,6 +33352,20 @@ pub mod ntrailer8 {
                 + z_dth2 * t_0e9ecc
                 + dth6 * z_dy * s_th6
                 + z_dth1 * t_a3e55f;
+            let t_0374e6 = t_b5e8f6 * t_0df1d3 / d
+                + t_981fc5 * t_e69f00 / d
+                + t_25b0f5 * t_e86597 / d
+                + t_e336b6 * t_cae755 / (d * d)
+                + t_fa8887 * t_275619 / d
+                + t_c5bb18 * t_1cf01b / d;
+            let t_d4ff2f = t_b5e8f6 * t_dfc7f3 / d
+                + t_b78e80 * t_275619 / d
+                + t_51ca5d * t_e86597 / d
+                + t_1cf01b * t_9ee567 / d
+                + t_981fc5 * t_d467f3 / (d * d);
+            let t_6727ba = t_58fe85 * t_275619 / (d * d);
+            let t_d603f1 =
+                t_dc19ce * t_1cf01b / (d * d) + t_b5e8f6 * t_b1f571 / d + t_228eba * t_275619 / d;
             let t_282fc8 = (z_dth7 * t_d86c2c
                 + z_dth1 * t_b5c193
                 + z_dth6 * t_df2c8a
@@ -33615,13 +33376,6 @@ pub mod ntrailer8 {
                 + dth8 * z_dy * s_th8
                 + z_dth5 * t_71682a)
                 / d;
-            let t_e86597 = z_dth1 * t_2c10e3
-                + z_dth3 * t_b445e4
-                + z_dth2 * t_3b3709
-                + dth4 * z_dy * s_th4
-                + dth4 * z_dx * c_th4;
-            let t_1cf01b =
-                z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3;
             let t_2f7ff9 = t_747e11 * t_89986e / (d * d)
                 + t_714564 * t_275619 / d
                 + t_b5e8f6 * t_bcff77 / d
@@ -33629,200 +33383,75 @@ pub mod ntrailer8 {
                 + t_cae755 * t_d52b65 / d
                 + t_529f6a * t_e86597 / d
                 + t_28bade * t_1cf01b / d;
-            let t_0374e6 = t_b5e8f6 * t_0df1d3 / d
-                + t_981fc5 * t_e69f00 / d
-                + t_25b0f5 * t_e86597 / d
-                + t_e336b6 * t_cae755 / (d * d)
-                + t_fa8887 * t_275619 / d
-                + t_c5bb18 * t_1cf01b / d;
-            let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_d603f1 =
-                t_dc19ce * t_1cf01b / (d * d) + t_b5e8f6 * t_b1f571 / d + t_228eba * t_275619 / d;
             let t_9a90b9 = t_275619 * t_79a591 / d
                 + t_d95da2 * t_1cf01b / d
                 + t_b5e8f6 * t_07ac2b / d
                 + t_0a2580 * t_e86597 / (d * d);
-            let t_6e5d7a = t_74aec1 * t_275619 / d + t_b5e8f6 * t_640e53 / (d * d);
-            let t_d4ff2f = t_b5e8f6 * t_dfc7f3 / d
-                + t_b78e80 * t_275619 / d
-                + t_51ca5d * t_e86597 / d
-                + t_1cf01b * t_9ee567 / d
-                + t_981fc5 * t_d467f3 / (d * d);
-            let t_b6a1c0 = z_dth1 * (t_e0ea9e - t_a9a0e6) + z_dth6 * (t_a9a0e6 - t_e0ea9e);
-            let t_f78042 = z_dth3 * (t_80c552 - t_52ccbe) + z_dth1 * (t_52ccbe - t_80c552);
-            let t_540198 = z_dth1 * (t_6971c4 - t_421288) + z_dth8 * (t_421288 - t_6971c4);
-            let t_21db7a = z_dth1 * (t_8d987b - t_29d941) + z_dth5 * (t_29d941 - t_8d987b);
-            let t_dd28ce = 8.0 * d * m * dx * z_dth1 * c_th1;
-            let t_6a3261 = z_dth4 * (t_0d2f96 - t_eded26) + z_dth1 * (t_eded26 - t_0d2f96);
-            let t_d6e55d = z_dth2 * (t_c6de2f - t_dbf565) + z_dth1 * (t_dbf565 - t_c6de2f);
-            let t_71810f = 8.0 * d * m * dy * z_dth1 * s_th1;
-            let t_e4afcc = z_dth1 * (t_7986fe - t_837355) + z_dth7 * (t_837355 - t_7986fe);
-            let t_8bcb0e = t_5aaad4
-                - (t_ee3ce1
-                    + ((t_2f7ff9 - t_282fc8) * t_213c49
-                        + t_6f2dc9 * (t_0374e6 - t_89986e / d)
-                        + t_12e04d * (t_6727ba - t_b5e8f6 / d)
-                        + t_686a80 * (t_d603f1 - t_e86597 / d)
-                        + (t_9a90b9 - t_981fc5 / d) * t_01c802
-                        + (t_6e5d7a - t_1cf01b / d) * t_70af9d
-                        + (t_d4ff2f - t_cae755 / d) * t_4ea584
-                        - t_b9a110 * t_275619 / d)
-                    + 0.5
-                        * (dth6 * t_b6a1c0
-                            + dth3 * t_f78042
-                            + 8.0 * d * m * dth1 * z_dy * s_th1
-                            + 8.0 * d * m * dth1 * z_dx * c_th1
-                            + dth8 * t_540198
-                            + z_dth3 * t_75446b
-                            + dth5 * t_21db7a
-                            + z_dth8 * t_5a95e0
-                            + t_dd28ce
-                            + dth4 * t_6a3261
-                            + z_dth4 * t_8140b6
-                            + z_dth6 * t_ed39af
-                            + dth2 * t_d6e55d
-                            + z_dth7 * t_c4c239
-                            + t_71810f
-                            + z_dth5 * t_8a8485
-                            + dth7 * t_e4afcc
-                            + z_dth2 * t_548591
-                            - (dth7 * z_dth1 * (t_7986fe - t_837355)
-                                + dth6 * z_dth1 * (t_e0ea9e - t_a9a0e6)
-                                + dth1
-                                    * (z_dth2 * (t_dbf565 - t_c6de2f)
-                                        + 8.0 * d * m * z_dy * s_th1
-                                        + z_dth5 * (t_8d987b - t_29d941)
-                                        + z_dth4 * (t_eded26 - t_0d2f96)
-                                        + z_dth3 * (t_52ccbe - t_80c552)
-                                        + z_dth6 * (t_e0ea9e - t_a9a0e6)
-                                        + z_dth8 * (t_6971c4 - t_421288)
-                                        + z_dth7 * (t_7986fe - t_837355)
-                                        + 8.0 * d * m * z_dx * c_th1)
-                                + t_dd28ce
-                                + t_71810f
-                                + dth8 * z_dth1 * (t_6971c4 - t_421288)
-                                + dth3 * z_dth1 * (t_52ccbe - t_80c552)
-                                + dth5 * z_dth1 * (t_8d987b - t_29d941)
-                                + dth2 * z_dth1 * (t_dbf565 - t_c6de2f)
-                                + dth4 * z_dth1 * (t_eded26 - t_0d2f96))));
-            let t_d8af01 = z_dth2 * (t_94bec5 - t_c2771b) + z_dth8 * (t_c2771b - t_94bec5);
-            let t_88380a = 7.0 * d * m * dx * z_dth2 * c_th2;
-            let t_0b6972 = 7.0 * d * m * dy * z_dth2 * s_th2;
-            let t_57e965 = z_dth4 * (t_c40c49 - t_fac159) + z_dth2 * (t_fac159 - t_c40c49);
-            let t_260cbd = z_dth3 * (t_503e7a - t_1d771f) + z_dth2 * (t_1d771f - t_503e7a);
-            let t_d03a3f = z_dth2 * (t_2bda28 - t_7cc055) + z_dth6 * (t_7cc055 - t_2bda28);
-            let t_2d88a4 = z_dth2 * (t_065990 - t_bb25fb) + z_dth5 * (t_bb25fb - t_065990);
-            let t_66c326 = z_dth2 * (t_f4cbdd - t_b0af0f) + z_dth7 * (t_b0af0f - t_f4cbdd);
-            let t_a3bde9 = t_76402f
-                - (t_5f0c78 * (t_9a90b9 - t_981fc5 / d)
-                    + t_fd0bd5 * (t_0374e6 - t_89986e / d)
-                    + (t_2f7ff9 - t_282fc8) * t_6e8e31
-                    + (t_d603f1 - t_e86597 / d) * t_f1c16e
-                    + (t_6e5d7a - t_1cf01b / d) * t_9114c2
-                    + (t_d4ff2f - t_cae755 / d) * t_a307aa
-                    + t_49ee1d * (t_6727ba - t_b5e8f6 / d)
-                    - t_12e04d * t_275619 / d
-                    + 0.5
-                        * (7.0 * d * m * dth2 * z_dx * c_th2
-                            + dth8 * t_d8af01
-                            + z_dth8 * t_00617d
-                            + t_88380a
-                            + 7.0 * d * m * dth2 * z_dy * s_th2
-                            + z_dth4 * t_9deebc
-                            + dth4 * t_57e965
-                            + t_0b6972
-                            + z_dth5 * t_61d7f4
-                            + z_dth3 * t_ca6998
-                            + dth3 * t_260cbd
-                            + z_dth6 * t_c05b3e
-                            + dth6 * t_d03a3f
-                            + dth1 * t_d6e55d
-                            + dth5 * t_2d88a4
-                            + z_dth7 * t_fffa12
-                            + dth7 * t_66c326
-                            + z_dth1 * t_548591
-                            - (dth2
-                                * (z_dth4 * (t_fac159 - t_c40c49)
-                                    + z_dth7 * (t_f4cbdd - t_b0af0f)
-                                    + 7.0 * d * m * z_dx * c_th2
-                                    + z_dth1 * (t_c6de2f - t_dbf565)
-                                    + z_dth3 * (t_1d771f - t_503e7a)
-                                    + 7.0 * d * m * z_dy * s_th2
-                                    + z_dth8 * (t_94bec5 - t_c2771b)
-                                    + z_dth5 * (t_065990 - t_bb25fb)
-                                    + z_dth6 * (t_2bda28 - t_7cc055))
-                                + dth1 * z_dth2 * (t_c6de2f - t_dbf565)
-                                + t_88380a
-                                + dth6 * z_dth2 * (t_2bda28 - t_7cc055)
-                                + dth7 * z_dth2 * (t_f4cbdd - t_b0af0f)
-                                + dth3 * z_dth2 * (t_1d771f - t_503e7a)
-                                + dth8 * z_dth2 * (t_94bec5 - t_c2771b)
-                                + t_0b6972
-                                + dth4 * z_dth2 * (t_fac159 - t_c40c49)
-                                + dth5 * z_dth2 * (t_065990 - t_bb25fb)))
-                    + t_11349c);
-            let t_32e8f7 = z_dth5 * (t_09d4a7 - t_9e20d5) + z_dth7 * (t_9e20d5 - t_09d4a7);
-            let t_6afc0b = z_dth7 * (t_94e3b8 - t_75ce70) + z_dth8 * (t_75ce70 - t_94e3b8);
-            let t_8f9ad6 = z_dth7 * (t_07d02c - t_4bddb6) + z_dth6 * (t_4bddb6 - t_07d02c);
-            let t_b85892 = z_dth4 * (t_edded7 - t_de0fdd) + z_dth7 * (t_de0fdd - t_edded7);
-            let t_33c9e9 = z_dth3 * (t_dcfe70 - t_23895e) + z_dth7 * (t_23895e - t_dcfe70);
-            let t_5006dc = 2.0 * d * m * dx * z_dth7 * c_th7;
-            let t_151aa8 = 2.0 * d * m * dy * z_dth7 * s_th7;
-            let t_1c72b8 = t_2c2dfc
-                - (t_54391f
-                    + 0.5
-                        * (z_dth1 * t_c4c239
-                            + z_dth4 * t_77adf1
-                            + dth5 * t_32e8f7
-                            + dth2 * t_66c326
-                            + z_dth3 * t_c21872
-                            + 2.0 * d * m * dth7 * z_dy * s_th7
-                            + 2.0 * d * m * dth7 * z_dx * c_th7
-                            + dth8 * t_6afc0b
-                            + dth6 * t_8f9ad6
-                            + dth4 * t_b85892
-                            + dth1 * t_e4afcc
-                            + dth3 * t_33c9e9
-                            + z_dth5 * t_81c32c
-                            + t_5006dc
-                            + z_dth8 * t_5510fe
-                            + t_151aa8
-                            + z_dth2 * t_fffa12
-                            + z_dth6 * t_7b1f40
-                            - (dth8 * z_dth7 * (t_94e3b8 - t_75ce70)
-                                + dth6 * z_dth7 * (t_07d02c - t_4bddb6)
-                                + dth2 * z_dth7 * (t_b0af0f - t_f4cbdd)
-                                + dth7
-                                    * (z_dth3 * (t_23895e - t_dcfe70)
-                                        + z_dth4 * (t_de0fdd - t_edded7)
-                                        + z_dth1 * (t_837355 - t_7986fe)
-                                        + z_dth2 * (t_b0af0f - t_f4cbdd)
-                                        + z_dth5 * (t_9e20d5 - t_09d4a7)
-                                        + z_dth8 * (t_94e3b8 - t_75ce70)
-                                        + 2.0 * d * m * z_dx * c_th7
-                                        + z_dth6 * (t_07d02c - t_4bddb6)
-                                        + 2.0 * d * m * z_dy * s_th7)
-                                + dth3 * z_dth7 * (t_23895e - t_dcfe70)
-                                + dth1 * z_dth7 * (t_837355 - t_7986fe)
-                                + dth4 * z_dth7 * (t_de0fdd - t_edded7)
-                                + t_5006dc
-                                + t_151aa8
-                                + dth5 * z_dth7 * (t_9e20d5 - t_09d4a7)))
-                    + ((t_6e5d7a - t_1cf01b / d) * t_fa97d7
-                        + t_5a72ba * (t_0374e6 - t_89986e / d)
-                        + (t_d603f1 - t_e86597 / d) * t_1661c5
-                        + (t_2f7ff9 - t_282fc8) * t_2c5fb4
-                        + t_fd0bd5 * (t_6727ba - t_b5e8f6 / d)
-                        + (t_9a90b9 - t_981fc5 / d) * t_ce0b5b
-                        + (t_d4ff2f - t_cae755 / d) * t_fcf6de
-                        - t_6f2dc9 * t_275619 / d));
-            let t_9fc177 = z_dth5 * (t_bde30b - t_ac447e) + z_dth4 * (t_ac447e - t_bde30b);
-            let t_59b71d = 5.0 * d * m * dy * z_dth4 * s_th4;
+            let t_f53994 = 3.0 * d * m * dx * z_dth6 * c_th6;
             let t_994f63 = z_dth6 * (t_1dd6ca - t_d05705) + z_dth4 * (t_d05705 - t_1dd6ca);
+            let t_d05c68 = z_dth8 * (t_08af33 - t_b956dc) + z_dth6 * (t_b956dc - t_08af33);
+            let t_b6a1c0 = z_dth1 * (t_e0ea9e - t_a9a0e6) + z_dth6 * (t_a9a0e6 - t_e0ea9e);
+            let t_d03a3f = z_dth2 * (t_2bda28 - t_7cc055) + z_dth6 * (t_7cc055 - t_2bda28);
+            let t_9139aa = 3.0 * d * m * dy * z_dth6 * s_th6;
+            let t_1e85f6 = z_dth5 * (t_bb18a1 - t_72c73f) + z_dth6 * (t_72c73f - t_bb18a1);
+            let t_cefb56 = z_dth3 * (t_666dcc - t_98d895) + z_dth6 * (t_98d895 - t_666dcc);
+            let t_8f9ad6 = z_dth7 * (t_07d02c - t_4bddb6) + z_dth6 * (t_4bddb6 - t_07d02c);
+            let t_8ea63f = s_th6
+                - ((t_6e5d7a - t_1cf01b / d) * t_56ef55
+                    + t_fcf6de * (t_0374e6 - t_89986e / d)
+                    + (t_d4ff2f - t_cae755 / d) * t_7dea4c
+                    + t_a307aa * (t_6727ba - t_b5e8f6 / d)
+                    + (t_d603f1 - t_e86597 / d) * t_ebd973
+                    + (t_2f7ff9 - t_282fc8) * t_8b5d94
+                    + (t_9a90b9 - t_981fc5 / d) * t_d16b94
+                    - t_4ea584 * t_275619 / d
+                    + 0.5
+                        * (t_f53994
+                            + z_dth7 * t_7b1f40
+                            + z_dth5 * t_50f6c3
+                            + dth4 * t_994f63
+                            + dth8 * t_d05c68
+                            + z_dth1 * t_ed39af
+                            + 3.0 * d * m * dth6 * z_dy * s_th6
+                            + dth1 * t_b6a1c0
+                            + z_dth2 * t_c05b3e
+                            + dth2 * t_d03a3f
+                            + t_9139aa
+                            + z_dth4 * t_097b07
+                            + dth5 * t_1e85f6
+                            + dth3 * t_cefb56
+                            + z_dth3 * t_f55b77
+                            + z_dth8 * t_bbfe9c
+                            + 3.0 * d * m * dth6 * z_dx * c_th6
+                            + dth7 * t_8f9ad6
+                            - (dth1 * z_dth6 * (t_a9a0e6 - t_e0ea9e)
+                                + t_f53994
+                                + dth7 * z_dth6 * (t_4bddb6 - t_07d02c)
+                                + dth2 * z_dth6 * (t_7cc055 - t_2bda28)
+                                + dth8 * z_dth6 * (t_b956dc - t_08af33)
+                                + dth4 * z_dth6 * (t_1dd6ca - t_d05705)
+                                + dth5 * z_dth6 * (t_72c73f - t_bb18a1)
+                                + dth3 * z_dth6 * (t_98d895 - t_666dcc)
+                                + t_9139aa
+                                + dth6
+                                    * (z_dth3 * (t_98d895 - t_666dcc)
+                                        + z_dth4 * (t_1dd6ca - t_d05705)
+                                        + z_dth7 * (t_4bddb6 - t_07d02c)
+                                        + 3.0 * d * m * z_dx * c_th6
+                                        + z_dth1 * (t_a9a0e6 - t_e0ea9e)
+                                        + 3.0 * d * m * z_dy * s_th6
+                                        + z_dth8 * (t_b956dc - t_08af33)
+                                        + z_dth2 * (t_7cc055 - t_2bda28)
+                                        + z_dth5 * (t_72c73f - t_bb18a1)))));
+            let t_9fc177 = z_dth5 * (t_bde30b - t_ac447e) + z_dth4 * (t_ac447e - t_bde30b);
+            let t_b85892 = z_dth4 * (t_edded7 - t_de0fdd) + z_dth7 * (t_de0fdd - t_edded7);
+            let t_59b71d = 5.0 * d * m * dy * z_dth4 * s_th4;
             let t_ed0b59 = z_dth4 * (t_bfec93 - t_a06961) + z_dth3 * (t_a06961 - t_bfec93);
             let t_84f2cd = 5.0 * d * m * dx * z_dth4 * c_th4;
+            let t_57e965 = z_dth4 * (t_c40c49 - t_fac159) + z_dth2 * (t_fac159 - t_c40c49);
+            let t_6a3261 = z_dth4 * (t_0d2f96 - t_eded26) + z_dth1 * (t_eded26 - t_0d2f96);
             let t_faf592 = z_dth8 * (t_132cce - t_381f57) + z_dth4 * (t_381f57 - t_132cce);
-            let t_48714b = t_d05bd9
+            let t_5797cd = s_th4
                 - (0.5
                     * (z_dth3 * t_0c76f7
                         + dth5 * t_9fc177
@@ -33868,117 +33497,171 @@ pub mod ntrailer8 {
                         + (t_6e5d7a - t_1cf01b / d) * t_30a7b0
                         + t_98549d * (t_9a90b9 - t_981fc5 / d)
                         + (t_0374e6 - t_89986e / d) * t_1661c5
-                        - t_686a80 * t_275619 / d)
-                    + t_0ef379);
-            let t_1e85f6 = z_dth5 * (t_bb18a1 - t_72c73f) + z_dth6 * (t_72c73f - t_bb18a1);
-            let t_520336 = z_dth3 * (t_6bbb94 - t_6f2db5) + z_dth5 * (t_6f2db5 - t_6bbb94);
-            let t_ab0080 = 4.0 * d * m * dx * z_dth5 * c_th5;
-            let t_b3329c = z_dth5 * (t_e21b2a - t_08f4d2) + z_dth8 * (t_08f4d2 - t_e21b2a);
-            let t_9aaf07 = 4.0 * d * m * dy * z_dth5 * s_th5;
-            let t_77fcd6 = t_116de0
-                - (t_ab7bba
-                    + (t_ce0b5b * (t_0374e6 - t_89986e / d)
-                        + t_5f0c78 * (t_6727ba - t_b5e8f6 / d)
-                        + t_98549d * (t_d603f1 - t_e86597 / d)
-                        + (t_6e5d7a - t_1cf01b / d) * t_dfa380
-                        + (t_d4ff2f - t_cae755 / d) * t_d16b94
-                        + (t_2f7ff9 - t_282fc8) * t_ee8a89
-                        + t_684649 * (t_9a90b9 - t_981fc5 / d)
-                        - t_01c802 * t_275619 / d)
+                        - t_686a80 * t_275619 / d));
+            let t_32e8f7 = z_dth5 * (t_09d4a7 - t_9e20d5) + z_dth7 * (t_9e20d5 - t_09d4a7);
+            let t_66c326 = z_dth2 * (t_f4cbdd - t_b0af0f) + z_dth7 * (t_b0af0f - t_f4cbdd);
+            let t_6afc0b = z_dth7 * (t_94e3b8 - t_75ce70) + z_dth8 * (t_75ce70 - t_94e3b8);
+            let t_e4afcc = z_dth1 * (t_7986fe - t_837355) + z_dth7 * (t_837355 - t_7986fe);
+            let t_33c9e9 = z_dth3 * (t_dcfe70 - t_23895e) + z_dth7 * (t_23895e - t_dcfe70);
+            let t_5006dc = 2.0 * d * m * dx * z_dth7 * c_th7;
+            let t_151aa8 = 2.0 * d * m * dy * z_dth7 * s_th7;
+            let t_3010ac = s_th7
+                - (0.5
+                    * (z_dth1 * t_c4c239
+                        + z_dth4 * t_77adf1
+                        + dth5 * t_32e8f7
+                        + dth2 * t_66c326
+                        + z_dth3 * t_c21872
+                        + 2.0 * d * m * dth7 * z_dy * s_th7
+                        + 2.0 * d * m * dth7 * z_dx * c_th7
+                        + dth8 * t_6afc0b
+                        + dth6 * t_8f9ad6
+                        + dth4 * t_b85892
+                        + dth1 * t_e4afcc
+                        + dth3 * t_33c9e9
+                        + z_dth5 * t_81c32c
+                        + t_5006dc
+                        + z_dth8 * t_5510fe
+                        + t_151aa8
+                        + z_dth2 * t_fffa12
+                        + z_dth6 * t_7b1f40
+                        - (dth8 * z_dth7 * (t_94e3b8 - t_75ce70)
+                            + dth6 * z_dth7 * (t_07d02c - t_4bddb6)
+                            + dth2 * z_dth7 * (t_b0af0f - t_f4cbdd)
+                            + dth7
+                                * (z_dth3 * (t_23895e - t_dcfe70)
+                                    + z_dth4 * (t_de0fdd - t_edded7)
+                                    + z_dth1 * (t_837355 - t_7986fe)
+                                    + z_dth2 * (t_b0af0f - t_f4cbdd)
+                                    + z_dth5 * (t_9e20d5 - t_09d4a7)
+                                    + z_dth8 * (t_94e3b8 - t_75ce70)
+                                    + 2.0 * d * m * z_dx * c_th7
+                                    + z_dth6 * (t_07d02c - t_4bddb6)
+                                    + 2.0 * d * m * z_dy * s_th7)
+                            + dth3 * z_dth7 * (t_23895e - t_dcfe70)
+                            + dth1 * z_dth7 * (t_837355 - t_7986fe)
+                            + dth4 * z_dth7 * (t_de0fdd - t_edded7)
+                            + t_5006dc
+                            + t_151aa8
+                            + dth5 * z_dth7 * (t_9e20d5 - t_09d4a7)))
+                    + ((t_6e5d7a - t_1cf01b / d) * t_fa97d7
+                        + t_5a72ba * (t_0374e6 - t_89986e / d)
+                        + (t_d603f1 - t_e86597 / d) * t_1661c5
+                        + (t_2f7ff9 - t_282fc8) * t_2c5fb4
+                        + t_fd0bd5 * (t_6727ba - t_b5e8f6 / d)
+                        + (t_9a90b9 - t_981fc5 / d) * t_ce0b5b
+                        + (t_d4ff2f - t_cae755 / d) * t_fcf6de
+                        - t_6f2dc9 * t_275619 / d));
+            let t_f78042 = z_dth3 * (t_80c552 - t_52ccbe) + z_dth1 * (t_52ccbe - t_80c552);
+            let t_540198 = z_dth1 * (t_6971c4 - t_421288) + z_dth8 * (t_421288 - t_6971c4);
+            let t_21db7a = z_dth1 * (t_8d987b - t_29d941) + z_dth5 * (t_29d941 - t_8d987b);
+            let t_dd28ce = 8.0 * d * m * dx * z_dth1 * c_th1;
+            let t_d6e55d = z_dth2 * (t_c6de2f - t_dbf565) + z_dth1 * (t_dbf565 - t_c6de2f);
+            let t_71810f = 8.0 * d * m * dy * z_dth1 * s_th1;
+            let t_ac88bb = s_th1
+                - ((t_2f7ff9 - t_282fc8) * t_213c49
+                    + t_6f2dc9 * (t_0374e6 - t_89986e / d)
+                    + t_12e04d * (t_6727ba - t_b5e8f6 / d)
+                    + t_686a80 * (t_d603f1 - t_e86597 / d)
+                    + (t_9a90b9 - t_981fc5 / d) * t_01c802
+                    + (t_6e5d7a - t_1cf01b / d) * t_70af9d
+                    + (t_d4ff2f - t_cae755 / d) * t_4ea584
+                    - t_b9a110 * t_275619 / d
                     + 0.5
-                        * (dth6 * t_1e85f6
-                            + z_dth1 * t_8a8485
-                            + dth7 * t_32e8f7
-                            + dth3 * t_520336
-                            + z_dth7 * t_81c32c
-                            + z_dth2 * t_61d7f4
-                            + dth4 * t_9fc177
-                            + dth1 * t_21db7a
-                            + 4.0 * d * m * dth5 * z_dx * c_th5
-                            + t_ab0080
-                            + dth8 * t_b3329c
-                            + t_9aaf07
-                            + z_dth6 * t_50f6c3
-                            + z_dth3 * t_5a09a0
-                            + z_dth4 * t_7271bd
-                            + 4.0 * d * m * dth5 * z_dy * s_th5
-                            + z_dth8 * t_674a74
-                            + dth2 * t_2d88a4
-                            - (dth1 * z_dth5 * (t_29d941 - t_8d987b)
-                                + dth3 * z_dth5 * (t_6f2db5 - t_6bbb94)
-                                + t_ab0080
-                                + t_9aaf07
-                                + dth4 * z_dth5 * (t_bde30b - t_ac447e)
-                                + dth2 * z_dth5 * (t_bb25fb - t_065990)
-                                + dth8 * z_dth5 * (t_e21b2a - t_08f4d2)
-                                + dth5
-                                    * (z_dth6 * (t_bb18a1 - t_72c73f)
-                                        + 4.0 * d * m * z_dy * s_th5
-                                        + z_dth1 * (t_29d941 - t_8d987b)
-                                        + z_dth3 * (t_6f2db5 - t_6bbb94)
-                                        + z_dth4 * (t_bde30b - t_ac447e)
-                                        + 4.0 * d * m * z_dx * c_th5
-                                        + z_dth8 * (t_e21b2a - t_08f4d2)
-                                        + z_dth7 * (t_09d4a7 - t_9e20d5)
-                                        + z_dth2 * (t_bb25fb - t_065990))
-                                + dth6 * z_dth5 * (t_bb18a1 - t_72c73f)
-                                + dth7 * z_dth5 * (t_09d4a7 - t_9e20d5))));
-            let t_bba999 = 6.0 * d * m * dy * z_dth3 * s_th3;
-            let t_262cda = 6.0 * d * m * dx * z_dth3 * c_th3;
-            let t_cefb56 = z_dth3 * (t_666dcc - t_98d895) + z_dth6 * (t_98d895 - t_666dcc);
-            let t_9c10d8 = z_dth3 * (t_cb3975 - t_c07270) + z_dth8 * (t_c07270 - t_cb3975);
-            let t_5af420 = t_3b7e97
-                - (t_4ca35c
-                    + ((t_6e5d7a - t_1cf01b / d) * t_847670
-                        + (t_0374e6 - t_89986e / d) * t_fa97d7
-                        + (t_6727ba - t_b5e8f6 / d) * t_9114c2
-                        + (t_2f7ff9 - t_282fc8) * t_e2d43a
-                        + (t_d4ff2f - t_cae755 / d) * t_56ef55
-                        + (t_d603f1 - t_e86597 / d) * t_30a7b0
-                        + t_dfa380 * (t_9a90b9 - t_981fc5 / d)
-                        - t_70af9d * t_275619 / d)
+                        * (dth6 * t_b6a1c0
+                            + dth3 * t_f78042
+                            + 8.0 * d * m * dth1 * z_dy * s_th1
+                            + 8.0 * d * m * dth1 * z_dx * c_th1
+                            + dth8 * t_540198
+                            + z_dth3 * t_75446b
+                            + dth5 * t_21db7a
+                            + z_dth8 * t_5a95e0
+                            + t_dd28ce
+                            + dth4 * t_6a3261
+                            + z_dth4 * t_8140b6
+                            + z_dth6 * t_ed39af
+                            + dth2 * t_d6e55d
+                            + z_dth7 * t_c4c239
+                            + t_71810f
+                            + z_dth5 * t_8a8485
+                            + dth7 * t_e4afcc
+                            + z_dth2 * t_548591
+                            - (dth7 * z_dth1 * (t_7986fe - t_837355)
+                                + dth6 * z_dth1 * (t_e0ea9e - t_a9a0e6)
+                                + dth1
+                                    * (z_dth2 * (t_dbf565 - t_c6de2f)
+                                        + 8.0 * d * m * z_dy * s_th1
+                                        + z_dth5 * (t_8d987b - t_29d941)
+                                        + z_dth4 * (t_eded26 - t_0d2f96)
+                                        + z_dth3 * (t_52ccbe - t_80c552)
+                                        + z_dth6 * (t_e0ea9e - t_a9a0e6)
+                                        + z_dth8 * (t_6971c4 - t_421288)
+                                        + z_dth7 * (t_7986fe - t_837355)
+                                        + 8.0 * d * m * z_dx * c_th1)
+                                + t_dd28ce
+                                + t_71810f
+                                + dth8 * z_dth1 * (t_6971c4 - t_421288)
+                                + dth3 * z_dth1 * (t_52ccbe - t_80c552)
+                                + dth5 * z_dth1 * (t_8d987b - t_29d941)
+                                + dth2 * z_dth1 * (t_dbf565 - t_c6de2f)
+                                + dth4 * z_dth1 * (t_eded26 - t_0d2f96))));
+            let t_d8af01 = z_dth2 * (t_94bec5 - t_c2771b) + z_dth8 * (t_c2771b - t_94bec5);
+            let t_88380a = 7.0 * d * m * dx * z_dth2 * c_th2;
+            let t_0b6972 = 7.0 * d * m * dy * z_dth2 * s_th2;
+            let t_260cbd = z_dth3 * (t_503e7a - t_1d771f) + z_dth2 * (t_1d771f - t_503e7a);
+            let t_2d88a4 = z_dth2 * (t_065990 - t_bb25fb) + z_dth5 * (t_bb25fb - t_065990);
+            let t_b2c1d5 = s_th2
+                - (t_5f0c78 * (t_9a90b9 - t_981fc5 / d)
+                    + t_fd0bd5 * (t_0374e6 - t_89986e / d)
+                    + (t_2f7ff9 - t_282fc8) * t_6e8e31
+                    + (t_d603f1 - t_e86597 / d) * t_f1c16e
+                    + (t_6e5d7a - t_1cf01b / d) * t_9114c2
+                    + (t_d4ff2f - t_cae755 / d) * t_a307aa
+                    + t_49ee1d * (t_6727ba - t_b5e8f6 / d)
+                    - t_12e04d * t_275619 / d
                     + 0.5
-                        * (dth4 * t_ed0b59
-                            + dth5 * t_520336
-                            + t_bba999
-                            + t_262cda
-                            + dth2 * t_260cbd
-                            + dth6 * t_cefb56
-                            + dth7 * t_33c9e9
-                            + z_dth6 * t_f55b77
-                            + dth8 * t_9c10d8
-                            + 6.0 * d * m * dth3 * z_dy * s_th3
-                            + z_dth8 * t_4f38d3
-                            + z_dth2 * t_ca6998
-                            + dth1 * t_f78042
-                            + z_dth7 * t_c21872
-                            + z_dth4 * t_0c76f7
-                            + z_dth1 * t_75446b
-                            + 6.0 * d * m * dth3 * z_dx * c_th3
-                            + z_dth5 * t_5a09a0
-                            - (dth7 * z_dth3 * (t_dcfe70 - t_23895e)
-                                + t_bba999
-                                + t_262cda
-                                + dth1 * z_dth3 * (t_80c552 - t_52ccbe)
-                                + dth5 * z_dth3 * (t_6bbb94 - t_6f2db5)
-                                + dth6 * z_dth3 * (t_666dcc - t_98d895)
-                                + dth8 * z_dth3 * (t_cb3975 - t_c07270)
-                                + dth4 * z_dth3 * (t_a06961 - t_bfec93)
-                                + dth2 * z_dth3 * (t_503e7a - t_1d771f)
-                                + dth3
-                                    * (z_dth4 * (t_a06961 - t_bfec93)
-                                        + z_dth2 * (t_503e7a - t_1d771f)
-                                        + z_dth6 * (t_666dcc - t_98d895)
-                                        + z_dth1 * (t_80c552 - t_52ccbe)
-                                        + 6.0 * d * m * z_dy * s_th3
-                                        + z_dth5 * (t_6bbb94 - t_6f2db5)
-                                        + 6.0 * d * m * z_dx * c_th3
-                                        + z_dth8 * (t_cb3975 - t_c07270)
-                                        + z_dth7 * (t_dcfe70 - t_23895e)))));
-            let t_d05c68 = z_dth8 * (t_08af33 - t_b956dc) + z_dth6 * (t_b956dc - t_08af33);
+                        * (7.0 * d * m * dth2 * z_dx * c_th2
+                            + dth8 * t_d8af01
+                            + z_dth8 * t_00617d
+                            + t_88380a
+                            + 7.0 * d * m * dth2 * z_dy * s_th2
+                            + z_dth4 * t_9deebc
+                            + dth4 * t_57e965
+                            + t_0b6972
+                            + z_dth5 * t_61d7f4
+                            + z_dth3 * t_ca6998
+                            + dth3 * t_260cbd
+                            + z_dth6 * t_c05b3e
+                            + dth6 * t_d03a3f
+                            + dth1 * t_d6e55d
+                            + dth5 * t_2d88a4
+                            + z_dth7 * t_fffa12
+                            + dth7 * t_66c326
+                            + z_dth1 * t_548591
+                            - (dth2
+                                * (z_dth4 * (t_fac159 - t_c40c49)
+                                    + z_dth7 * (t_f4cbdd - t_b0af0f)
+                                    + 7.0 * d * m * z_dx * c_th2
+                                    + z_dth1 * (t_c6de2f - t_dbf565)
+                                    + z_dth3 * (t_1d771f - t_503e7a)
+                                    + 7.0 * d * m * z_dy * s_th2
+                                    + z_dth8 * (t_94bec5 - t_c2771b)
+                                    + z_dth5 * (t_065990 - t_bb25fb)
+                                    + z_dth6 * (t_2bda28 - t_7cc055))
+                                + dth1 * z_dth2 * (t_c6de2f - t_dbf565)
+                                + t_88380a
+                                + dth6 * z_dth2 * (t_2bda28 - t_7cc055)
+                                + dth7 * z_dth2 * (t_f4cbdd - t_b0af0f)
+                                + dth3 * z_dth2 * (t_1d771f - t_503e7a)
+                                + dth8 * z_dth2 * (t_94bec5 - t_c2771b)
+                                + t_0b6972
+                                + dth4 * z_dth2 * (t_fac159 - t_c40c49)
+                                + dth5 * z_dth2 * (t_065990 - t_bb25fb))));
             let t_75c43c = d * m * dx * z_dth8 * c_th8;
+            let t_9c10d8 = z_dth3 * (t_cb3975 - t_c07270) + z_dth8 * (t_c07270 - t_cb3975);
             let t_58b58d = d * m * dy * z_dth8 * s_th8;
-            let t_ecf036 = t_169ed1
+            let t_b3329c = z_dth5 * (t_e21b2a - t_08f4d2) + z_dth8 * (t_08f4d2 - t_e21b2a);
+            let t_3c32dc = s_th8
                 - (0.5
                     * (z_dth3 * t_4f38d3
                         + dth6 * t_d05c68
@@ -34017,7 +33700,6 @@ pub mod ntrailer8 {
                             + dth4 * z_dth8 * (t_132cce - t_381f57)
                             + dth6 * z_dth8 * (t_08af33 - t_b956dc)
                             + dth7 * z_dth8 * (t_75ce70 - t_94e3b8)))
-                    + t_c139e7
                     + ((t_2f7ff9 - t_282fc8) * t_6154fb
                         + (t_9a90b9 - t_981fc5 / d) * t_ee8a89
                         + (t_d4ff2f - t_cae755 / d) * t_8b5d94
@@ -34026,89 +33708,137 @@ pub mod ntrailer8 {
                         + (t_6727ba - t_b5e8f6 / d) * t_6e8e31
                         + t_2c5fb4 * (t_0374e6 - t_89986e / d)
                         - t_213c49 * t_275619 / d));
-            let t_f53994 = 3.0 * d * m * dx * z_dth6 * c_th6;
-            let t_9139aa = 3.0 * d * m * dy * z_dth6 * s_th6;
-            let t_c81c78 = t_3d8b25
-                - (t_ac7aa2
-                    + ((t_6e5d7a - t_1cf01b / d) * t_56ef55
-                        + t_fcf6de * (t_0374e6 - t_89986e / d)
-                        + (t_d4ff2f - t_cae755 / d) * t_7dea4c
-                        + t_a307aa * (t_6727ba - t_b5e8f6 / d)
-                        + (t_d603f1 - t_e86597 / d) * t_ebd973
-                        + (t_2f7ff9 - t_282fc8) * t_8b5d94
-                        + (t_9a90b9 - t_981fc5 / d) * t_d16b94
-                        - t_4ea584 * t_275619 / d)
+            let t_bba999 = 6.0 * d * m * dy * z_dth3 * s_th3;
+            let t_262cda = 6.0 * d * m * dx * z_dth3 * c_th3;
+            let t_520336 = z_dth3 * (t_6bbb94 - t_6f2db5) + z_dth5 * (t_6f2db5 - t_6bbb94);
+            let t_985e57 = s_th3
+                - ((t_6e5d7a - t_1cf01b / d) * t_847670
+                    + (t_0374e6 - t_89986e / d) * t_fa97d7
+                    + (t_6727ba - t_b5e8f6 / d) * t_9114c2
+                    + (t_2f7ff9 - t_282fc8) * t_e2d43a
+                    + (t_d4ff2f - t_cae755 / d) * t_56ef55
+                    + (t_d603f1 - t_e86597 / d) * t_30a7b0
+                    + t_dfa380 * (t_9a90b9 - t_981fc5 / d)
+                    - t_70af9d * t_275619 / d
                     + 0.5
-                        * (t_f53994
-                            + z_dth7 * t_7b1f40
-                            + z_dth5 * t_50f6c3
-                            + dth4 * t_994f63
-                            + dth8 * t_d05c68
-                            + z_dth1 * t_ed39af
-                            + 3.0 * d * m * dth6 * z_dy * s_th6
-                            + dth1 * t_b6a1c0
-                            + z_dth2 * t_c05b3e
-                            + dth2 * t_d03a3f
-                            + t_9139aa
-                            + z_dth4 * t_097b07
-                            + dth5 * t_1e85f6
-                            + dth3 * t_cefb56
-                            + z_dth3 * t_f55b77
-                            + z_dth8 * t_bbfe9c
-                            + 3.0 * d * m * dth6 * z_dx * c_th6
-                            + dth7 * t_8f9ad6
-                            - (dth1 * z_dth6 * (t_a9a0e6 - t_e0ea9e)
-                                + t_f53994
-                                + dth7 * z_dth6 * (t_4bddb6 - t_07d02c)
-                                + dth2 * z_dth6 * (t_7cc055 - t_2bda28)
-                                + dth8 * z_dth6 * (t_b956dc - t_08af33)
-                                + dth4 * z_dth6 * (t_1dd6ca - t_d05705)
-                                + dth5 * z_dth6 * (t_72c73f - t_bb18a1)
-                                + dth3 * z_dth6 * (t_98d895 - t_666dcc)
-                                + t_9139aa
-                                + dth6
-                                    * (z_dth3 * (t_98d895 - t_666dcc)
-                                        + z_dth4 * (t_1dd6ca - t_d05705)
-                                        + z_dth7 * (t_4bddb6 - t_07d02c)
-                                        + 3.0 * d * m * z_dx * c_th6
-                                        + z_dth1 * (t_a9a0e6 - t_e0ea9e)
-                                        + 3.0 * d * m * z_dy * s_th6
-                                        + z_dth8 * (t_b956dc - t_08af33)
-                                        + z_dth2 * (t_7cc055 - t_2bda28)
-                                        + z_dth5 * (t_72c73f - t_bb18a1)))));
+                        * (dth4 * t_ed0b59
+                            + dth5 * t_520336
+                            + t_bba999
+                            + t_262cda
+                            + dth2 * t_260cbd
+                            + dth6 * t_cefb56
+                            + dth7 * t_33c9e9
+                            + z_dth6 * t_f55b77
+                            + dth8 * t_9c10d8
+                            + 6.0 * d * m * dth3 * z_dy * s_th3
+                            + z_dth8 * t_4f38d3
+                            + z_dth2 * t_ca6998
+                            + dth1 * t_f78042
+                            + z_dth7 * t_c21872
+                            + z_dth4 * t_0c76f7
+                            + z_dth1 * t_75446b
+                            + 6.0 * d * m * dth3 * z_dx * c_th3
+                            + z_dth5 * t_5a09a0
+                            - (dth7 * z_dth3 * (t_dcfe70 - t_23895e)
+                                + t_bba999
+                                + t_262cda
+                                + dth1 * z_dth3 * (t_80c552 - t_52ccbe)
+                                + dth5 * z_dth3 * (t_6bbb94 - t_6f2db5)
+                                + dth6 * z_dth3 * (t_666dcc - t_98d895)
+                                + dth8 * z_dth3 * (t_cb3975 - t_c07270)
+                                + dth4 * z_dth3 * (t_a06961 - t_bfec93)
+                                + dth2 * z_dth3 * (t_503e7a - t_1d771f)
+                                + dth3
+                                    * (z_dth4 * (t_a06961 - t_bfec93)
+                                        + z_dth2 * (t_503e7a - t_1d771f)
+                                        + z_dth6 * (t_666dcc - t_98d895)
+                                        + z_dth1 * (t_80c552 - t_52ccbe)
+                                        + 6.0 * d * m * z_dy * s_th3
+                                        + z_dth5 * (t_6bbb94 - t_6f2db5)
+                                        + 6.0 * d * m * z_dx * c_th3
+                                        + z_dth8 * (t_cb3975 - t_c07270)
+                                        + z_dth7 * (t_dcfe70 - t_23895e)))));
+            let t_ab0080 = 4.0 * d * m * dx * z_dth5 * c_th5;
+            let t_9aaf07 = 4.0 * d * m * dy * z_dth5 * s_th5;
+            let t_122daf = s_th5
+                - (t_ce0b5b * (t_0374e6 - t_89986e / d)
+                    + t_5f0c78 * (t_6727ba - t_b5e8f6 / d)
+                    + t_98549d * (t_d603f1 - t_e86597 / d)
+                    + (t_6e5d7a - t_1cf01b / d) * t_dfa380
+                    + (t_d4ff2f - t_cae755 / d) * t_d16b94
+                    + (t_2f7ff9 - t_282fc8) * t_ee8a89
+                    + t_684649 * (t_9a90b9 - t_981fc5 / d)
+                    - t_01c802 * t_275619 / d
+                    + 0.5
+                        * (dth6 * t_1e85f6
+                            + z_dth1 * t_8a8485
+                            + dth7 * t_32e8f7
+                            + dth3 * t_520336
+                            + z_dth7 * t_81c32c
+                            + z_dth2 * t_61d7f4
+                            + dth4 * t_9fc177
+                            + dth1 * t_21db7a
+                            + 4.0 * d * m * dth5 * z_dx * c_th5
+                            + t_ab0080
+                            + dth8 * t_b3329c
+                            + t_9aaf07
+                            + z_dth6 * t_50f6c3
+                            + z_dth3 * t_5a09a0
+                            + z_dth4 * t_7271bd
+                            + 4.0 * d * m * dth5 * z_dy * s_th5
+                            + z_dth8 * t_674a74
+                            + dth2 * t_2d88a4
+                            - (dth1 * z_dth5 * (t_29d941 - t_8d987b)
+                                + dth3 * z_dth5 * (t_6f2db5 - t_6bbb94)
+                                + t_ab0080
+                                + t_9aaf07
+                                + dth4 * z_dth5 * (t_bde30b - t_ac447e)
+                                + dth2 * z_dth5 * (t_bb25fb - t_065990)
+                                + dth8 * z_dth5 * (t_e21b2a - t_08f4d2)
+                                + dth5
+                                    * (z_dth6 * (t_bb18a1 - t_72c73f)
+                                        + 4.0 * d * m * z_dy * s_th5
+                                        + z_dth1 * (t_29d941 - t_8d987b)
+                                        + z_dth3 * (t_6f2db5 - t_6bbb94)
+                                        + z_dth4 * (t_bde30b - t_ac447e)
+                                        + 4.0 * d * m * z_dx * c_th5
+                                        + z_dth8 * (t_e21b2a - t_08f4d2)
+                                        + z_dth7 * (t_09d4a7 - t_9e20d5)
+                                        + z_dth2 * (t_bb25fb - t_065990))
+                                + dth6 * z_dth5 * (t_bb18a1 - t_72c73f)
+                                + dth7 * z_dth5 * (t_09d4a7 - t_9e20d5))));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    t_343c9c
-                        - (s_th1 * t_8bcb0e / d
-                            + t_a3bde9 * t_3e2f4a / d
-                            + (d * m * s_th8 * (t_2f7ff9 - t_282fc8)
-                                + 5.0 * d * m * s_th4 * (t_d603f1 - t_e86597 / d)
-                                + 7.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
-                                + 4.0 * d * m * s_th5 * (t_9a90b9 - t_981fc5 / d)
-                                + 2.0 * d * m * s_th7 * (t_0374e6 - t_89986e / d)
-                                + 3.0 * d * m * s_th6 * (t_d4ff2f - t_cae755 / d)
-                                + 6.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b / d)
-                                - 8.0 * m * s_th1 * t_275619)
-                            + t_1c72b8 * t_929c74 / d
-                            + t_48714b * t_56dd09 / d
-                            + 0.5
-                                * (4.0 * d * m * dth7 * z_dth7 * c_th7
-                                    + 2.0 * d * m * dth8 * z_dth8 * c_th8
-                                    + 14.0 * d * m * dth2 * z_dth2 * c_th2
-                                    + 8.0 * d * m * dth5 * z_dth5 * c_th5
-                                    + 12.0 * d * m * dth3 * z_dth3 * c_th3
-                                    + 6.0 * d * m * dth6 * z_dth6 * c_th6
-                                    + 16.0 * d * m * dth1 * z_dth1 * c_th1
-                                    + 10.0 * d * m * dth4 * z_dth4 * c_th4)
-                            + t_05f82b * t_77fcd6 / d
-                            + t_34285d * t_5af420 / d
-                            + t_6beaba * t_ecf036 / d
-                            + t_c81c78 * t_339f21 / d),
-                    c_th1 * t_8bcb0e / d + t_c3c384
-                        - (t_02d8d5
-                            + t_5799aa
-                            + t_ae8b42 * t_1c72b8 / d
+                    x - (t_339f21 * t_8ea63f / d
+                        + (d * m * s_th8 * (t_2f7ff9 - t_282fc8)
+                            + 5.0 * d * m * s_th4 * (t_d603f1 - t_e86597 / d)
+                            + 7.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
+                            + 4.0 * d * m * s_th5 * (t_9a90b9 - t_981fc5 / d)
+                            + 2.0 * d * m * s_th7 * (t_0374e6 - t_89986e / d)
+                            + 3.0 * d * m * s_th6 * (t_d4ff2f - t_cae755 / d)
+                            + 6.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b / d)
+                            - 8.0 * m * s_th1 * t_275619)
+                        + t_5797cd * t_56dd09 / d
+                        + 0.5
+                            * (4.0 * d * m * dth7 * z_dth7 * c_th7
+                                + 2.0 * d * m * dth8 * z_dth8 * c_th8
+                                + 14.0 * d * m * dth2 * z_dth2 * c_th2
+                                + 8.0 * d * m * dth5 * z_dth5 * c_th5
+                                + 12.0 * d * m * dth3 * z_dth3 * c_th3
+                                + 6.0 * d * m * dth6 * z_dth6 * c_th6
+                                + 16.0 * d * m * dth1 * z_dth1 * c_th1
+                                + 10.0 * d * m * dth4 * z_dth4 * c_th4)
+                        + t_3010ac * t_929c74 / d
+                        + s_th1 * t_ac88bb / d
+                        + t_3e2f4a * t_b2c1d5 / d
+                        + t_6beaba * t_3c32dc / d
+                        + t_34285d * t_985e57 / d
+                        + t_05f82b * t_122daf / d),
+                    y + c_th1 * t_ac88bb / d
+                        - (t_0d56b2 * t_8ea63f / d
+                            + t_8a3e25 * t_b2c1d5 / d
+                            + t_5797cd * t_515e5f / d
                             + (8.0 * m * c_th1 * t_275619
                                 - (4.0 * d * m * c_th5 * (t_9a90b9 - t_981fc5 / d)
                                     + 6.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b / d)
@@ -34117,11 +33847,6 @@ pub mod ntrailer8 {
                                     + 7.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)
                                     + 5.0 * d * m * c_th4 * (t_d603f1 - t_e86597 / d)
                                     + d * m * c_th8 * (t_2f7ff9 - t_282fc8)))
-                            + t_ecf036 * t_9e0a48 / d
-                            + t_c601d1
-                            + t_71ffd1
-                            + t_a3bde9 * t_8a3e25 / d
-                            + t_80b0db
                             + 0.5
                                 * (14.0 * d * m * dth2 * z_dth2 * s_th2
                                     + 4.0 * d * m * dth7 * z_dth7 * s_th7
@@ -34131,14 +33856,11 @@ pub mod ntrailer8 {
                                     + 10.0 * d * m * dth4 * z_dth4 * s_th4
                                     + 12.0 * d * m * dth3 * z_dth3 * s_th3
                                     + 16.0 * d * m * dth1 * z_dth1 * s_th1)
-                            + t_f5c864
-                            + t_77fcd6 * t_a84bb0 / d
-                            + t_baadb4
-                            + t_48714b * t_515e5f / d
-                            + t_5af420 * t_05b94c / d
-                            + t_ceb229
-                            + t_c81c78 * t_0d56b2 / d),
-                    grad[2] * j,
+                            + t_3c32dc * t_9e0a48 / d
+                            + t_122daf * t_a84bb0 / d
+                            + t_05b94c * t_985e57 / d
+                            + t_3010ac * t_ae8b42 / d),
+                    s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
                 "reduced KKT",
@@ -35216,7 +34938,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 4788 add, 7644 mul, 2081 div, 18 trig (21116); 1 LU factorisation(s) and 4 solve(s), 170 flops.
+        /// Cost: 4772 add, 7634 mul, 2081 div, 18 trig (21090); 1 LU factorisation(s) and 4 solve(s), 170 flops.
         ///
         /// # Errors
         ///
@@ -35699,73 +35421,57 @@ pub mod ntrailer8 {
                 ]),
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x - (s_th2 * t_3e2f4a / d
-                        + s_th1 * s_th1 / d
-                        + s_th8 * t_6beaba / d
-                        + s_th5 * t_05f82b / d
-                        + s_th4 * t_56dd09 / d
-                        + s_th7 * t_929c74 / d
-                        + s_th3 * t_34285d / d
-                        + s_th6 * t_339f21 / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th7 * t_ae8b42 / d
-                            + s_th6 * t_0d56b2 / d
-                            + s_th5 * t_a84bb0 / d
-                            + s_th8 * t_9e0a48 / d
-                            + s_th3 * t_05b94c / d
-                            + s_th4 * t_515e5f / d
-                            + s_th2 * t_8a3e25 / d),
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-            let t_fa82a7 = -(grad[0] * t_6beaba / d + grad[1] * t_9e0a48 / d);
-            let t_56a7a8 = d * m * s_th8 * t_fa82a7;
-            let t_f07d1b = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
-            let t_832a7a = 6.0 * d * m * s_th3 * t_f07d1b;
-            let t_5aeb88 = -(grad[1] * t_515e5f / d + grad[0] * t_56dd09 / d);
-            let t_d84c83 = 5.0 * d * m * s_th4 * t_5aeb88;
-            let t_7ae557 = -(grad[1] * t_a84bb0 / d + grad[0] * t_05f82b / d);
-            let t_da0a5a = 4.0 * d * m * s_th5 * t_7ae557;
-            let t_921941 = -(grad[1] * t_ae8b42 / d + grad[0] * t_929c74 / d);
-            let t_8d7b59 = 2.0 * d * m * s_th7 * t_921941;
-            let t_082e0a = -(grad[1] * t_0d56b2 / d + grad[0] * t_339f21 / d);
-            let t_b32e4b = 3.0 * d * m * s_th6 * t_082e0a;
-            let t_e54203 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_6e2d4f = 8.0 * d * m * s_th1 * t_e54203;
-            let t_892ab3 = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
-            let t_a84133 = 7.0 * d * m * s_th2 * t_892ab3;
-            let t_22b0e3 = t_56a7a8
-                + t_832a7a
-                + 9.0 * grad[0] * m
-                + t_d84c83
-                + t_da0a5a
-                + t_8d7b59
-                + t_b32e4b
-                + t_6e2d4f
-                + t_a84133;
-            let t_789cf5 = 9.0 * m * z_dx
-                + 2.0 * d * m * z_dth7 * s_th7
-                + d * m * z_dth8 * s_th8
-                + 4.0 * d * m * z_dth5 * s_th5
-                + 8.0 * d * m * z_dth1 * s_th1
-                + 3.0 * d * m * z_dth6 * s_th6
-                + 5.0 * d * m * z_dth4 * s_th4
-                + 6.0 * d * m * z_dth3 * s_th3
-                + 7.0 * d * m * z_dth2 * s_th2;
-            let t_ce4e63 = 2.0 * d * m * dth7 * s_th7
-                + 6.0 * d * m * dth3 * s_th3
-                + 7.0 * d * m * dth2 * s_th2
-                + 5.0 * d * m * dth4 * s_th4
-                + 9.0 * m * dx
-                + 3.0 * d * m * dth6 * s_th6
-                + 4.0 * d * m * dth5 * s_th5
-                + 8.0 * d * m * dth1 * s_th1
-                + d * m * dth8 * s_th8;
+            let t_cba1c8 = z_dth3 * t_fa97d7
+                + z_dth1 * t_6f2dc9
+                + z_dth2 * t_fd0bd5
+                + z_dth6 * t_fcf6de
+                + z_dth7 * t_5a72ba
+                + z_dth5 * t_ce0b5b
+                + z_dth4 * t_1661c5
+                + z_dth8 * t_2c5fb4
+                + 2.0 * d * m * z_dx * s_th7
+                - 2.0 * d * m * z_dy * c_th7;
+            let t_837355 = 2.0 * m * (d * d) * s_th1 * c_th7;
+            let t_7986fe = 2.0 * m * (d * d) * s_th7 * c_th1;
+            let t_c4c239 = dth7 * (t_837355 - t_7986fe) + dth1 * (t_7986fe - t_837355);
+            let t_b0af0f = 2.0 * m * (d * d) * s_th2 * c_th7;
+            let t_f4cbdd = 2.0 * m * (d * d) * s_th7 * c_th2;
+            let t_fffa12 = dth7 * (t_b0af0f - t_f4cbdd) + dth2 * (t_f4cbdd - t_b0af0f);
+            let t_edded7 = 2.0 * m * (d * d) * s_th7 * c_th4;
+            let t_de0fdd = 2.0 * m * (d * d) * s_th4 * c_th7;
+            let t_77adf1 = dth7 * (t_de0fdd - t_edded7) + dth4 * (t_edded7 - t_de0fdd);
+            let t_09d4a7 = 2.0 * m * (d * d) * s_th7 * c_th5;
+            let t_9e20d5 = 2.0 * m * (d * d) * c_th7 * s_th5;
+            let t_81c32c = dth7 * (t_9e20d5 - t_09d4a7) + dth5 * (t_09d4a7 - t_9e20d5);
+            let t_07d02c = 2.0 * m * (d * d) * s_th6 * c_th7;
+            let t_4bddb6 = 2.0 * m * (d * d) * s_th7 * c_th6;
+            let t_7b1f40 = dth6 * (t_4bddb6 - t_07d02c) + dth7 * (t_07d02c - t_4bddb6);
+            let t_23895e = 2.0 * m * (d * d) * s_th3 * c_th7;
+            let t_dcfe70 = 2.0 * m * (d * d) * s_th7 * c_th3;
+            let t_94e3b8 = m * (d * d) * c_th7 * s_th8;
+            let t_75ce70 = m * (d * d) * c_th8 * s_th7;
+            let t_9e0007 = dth2 * (t_b0af0f - t_f4cbdd)
+                + dth1 * (t_837355 - t_7986fe)
+                + 2.0 * d * m * dy * s_th7
+                + dth3 * (t_23895e - t_dcfe70)
+                + 2.0 * d * m * dx * c_th7
+                + dth6 * (t_07d02c - t_4bddb6)
+                + dth5 * (t_9e20d5 - t_09d4a7)
+                + dth4 * (t_de0fdd - t_edded7)
+                + dth8 * (t_94e3b8 - t_75ce70);
+            let t_7a3cbc = dth4 * dth7 * (t_de0fdd - t_edded7)
+                + dth3 * dth7 * (t_23895e - t_dcfe70)
+                + 2.0 * d * m * dth7 * dx * c_th7
+                + dth2 * dth7 * (t_b0af0f - t_f4cbdd)
+                + dth6 * dth7 * (t_07d02c - t_4bddb6)
+                + 2.0 * d * m * dth7 * dy * s_th7
+                + dth7 * dth8 * (t_94e3b8 - t_75ce70)
+                + dth5 * dth7 * (t_9e20d5 - t_09d4a7)
+                + dth1 * dth7 * (t_837355 - t_7986fe)
+                + dth7 * t_9e0007;
+            let t_c21872 = dth7 * (t_23895e - t_dcfe70) + dth3 * (t_dcfe70 - t_23895e);
+            let t_5510fe = dth8 * (t_75ce70 - t_94e3b8) + dth7 * (t_94e3b8 - t_75ce70);
+            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
             let t_80e9cf = d * c_th7 * s_th5;
             let t_0e4a04 = d * s_th7 * c_th5;
             let t_bdb794 = dth7 * (t_80e9cf - t_0e4a04) + dth5 * (t_0e4a04 - t_80e9cf);
@@ -35854,7 +35560,6 @@ pub mod ntrailer8 {
             let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
             let t_17f4fc =
                 dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f;
-            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
             let t_74aec1 = t_4769e0 / d - t_640e53 * t_58fe85 / (d * d);
             let t_228eba = t_efd564 / d - (t_dc19ce * t_74aec1 / d + t_9c0f63 * t_58fe85 / (d * d));
             let t_79a591 = t_bc1bb2 / d
@@ -35958,43 +35663,392 @@ pub mod ntrailer8 {
                 + t_d216b2 * t_714564 / d
                 + t_529f6a * t_26f3e1 / d
                 + t_f9db98 * t_bcff77 / d;
-            let t_845cd0 = t_0a2580 * t_26f3e1 / (d * d)
-                + t_d95da2 * t_17f4fc / d
-                + t_d216b2 * t_79a591 / d
-                + t_f9db98 * t_07ac2b / d;
-            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
             let t_8cfd42 = t_17f4fc * t_9ee567 / d
                 + t_b78e80 * t_d216b2 / d
                 + t_51ca5d * t_26f3e1 / d
                 + t_dfc7f3 * t_f9db98 / d
                 + t_d467f3 * t_aa0c88 / (d * d);
+            let t_845cd0 = t_0a2580 * t_26f3e1 / (d * d)
+                + t_d95da2 * t_17f4fc / d
+                + t_d216b2 * t_79a591 / d
+                + t_f9db98 * t_07ac2b / d;
             let t_82ac3a = t_d216b2 * t_74aec1 / d + t_f9db98 * t_640e53 / (d * d);
+            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
+            let t_265d4a =
+                t_228eba * t_d216b2 / d + t_f9db98 * t_b1f571 / d + t_dc19ce * t_17f4fc / (d * d);
             let t_2d7f98 = t_e336b6 * t_ac7ba9 / (d * d)
                 + t_25b0f5 * t_26f3e1 / d
                 + t_aa0c88 * t_e69f00 / d
                 + t_c5bb18 * t_17f4fc / d
                 + t_d216b2 * t_fa8887 / d
                 + t_0df1d3 * t_f9db98 / d;
-            let t_265d4a =
-                t_228eba * t_d216b2 / d + t_f9db98 * t_b1f571 / d + t_dc19ce * t_17f4fc / (d * d);
-            let t_eded26 = 5.0 * m * (d * d) * s_th4 * c_th1;
-            let t_0d2f96 = 5.0 * m * (d * d) * c_th4 * s_th1;
-            let t_8140b6 = dth4 * (t_0d2f96 - t_eded26) + dth1 * (t_eded26 - t_0d2f96);
-            let t_421288 = m * (d * d) * c_th8 * s_th1;
-            let t_6971c4 = m * (d * d) * s_th8 * c_th1;
-            let t_5a95e0 = dth8 * (t_421288 - t_6971c4) + dth1 * (t_6971c4 - t_421288);
-            let t_52ccbe = 6.0 * m * (d * d) * s_th3 * c_th1;
-            let t_80c552 = 6.0 * m * (d * d) * c_th3 * s_th1;
-            let t_75446b = dth1 * (t_52ccbe - t_80c552) + dth3 * (t_80c552 - t_52ccbe);
-            let t_c6de2f = 7.0 * m * (d * d) * s_th1 * c_th2;
-            let t_dbf565 = 7.0 * m * (d * d) * s_th2 * c_th1;
-            let t_548591 = dth2 * (t_c6de2f - t_dbf565) + dth1 * (t_dbf565 - t_c6de2f);
+            let t_cb81c1 = dth7 * t_5a72ba
+                + dth1 * t_6f2dc9
+                + dth8 * t_2c5fb4
+                + dth6 * t_fcf6de
+                + 2.0 * d * m * dx * s_th7
+                + dth2 * t_fd0bd5
+                + dth4 * t_1661c5
+                + dth5 * t_ce0b5b
+                + dth3 * t_fa97d7
+                - 2.0 * d * m * dy * c_th7;
+            let t_68b779 = d_dth7
+                - (ki * t_cba1c8
+                    + 0.5
+                        * (4.0 * d * m * dth7 * dy * s_th7
+                            + 4.0 * d * m * dth7 * dx * c_th7
+                            + 2.0 * dth1 * t_c4c239
+                            + 2.0 * dth2 * t_fffa12
+                            + 2.0 * dth4 * t_77adf1
+                            + 2.0 * dth5 * t_81c32c
+                            + 2.0 * dth6 * t_7b1f40
+                            + 2.0 * dth3 * t_c21872
+                            + 2.0 * dth8 * t_5510fe
+                            - t_7a3cbc)
+                    + ((t_acedd8 - t_e3dfd9) * t_2c5fb4
+                        + (t_8cfd42 - t_ac7ba9 / d) * t_fcf6de
+                        + (t_845cd0 - t_aa0c88 / d) * t_ce0b5b
+                        + (t_82ac3a - t_17f4fc / d) * t_fa97d7
+                        + t_fd0bd5 * (t_a9e62d - t_f9db98 / d)
+                        + (t_265d4a - t_26f3e1 / d) * t_1661c5
+                        + (t_2d7f98 - t_f5321a / d) * t_5a72ba
+                        - t_d216b2 * t_6f2dc9 / d)
+                    + kd * t_cb81c1
+                    + kp * s_th7);
+            let t_8661f6 = z_dth3 * t_dfa380
+                + z_dth7 * t_ce0b5b
+                + z_dth6 * t_d16b94
+                + 4.0 * d * m * z_dx * s_th5
+                + z_dth8 * t_ee8a89
+                + z_dth2 * t_5f0c78
+                + z_dth5 * t_684649
+                + z_dth4 * t_98549d
+                + z_dth1 * t_01c802
+                - 4.0 * d * m * z_dy * c_th5;
+            let t_6f2db5 = 4.0 * m * (d * d) * c_th5 * s_th3;
+            let t_6bbb94 = 4.0 * m * (d * d) * c_th3 * s_th5;
+            let t_5a09a0 = dth5 * (t_6f2db5 - t_6bbb94) + dth3 * (t_6bbb94 - t_6f2db5);
             let t_29d941 = 4.0 * m * (d * d) * c_th5 * s_th1;
             let t_8d987b = 4.0 * m * (d * d) * s_th5 * c_th1;
             let t_8a8485 = dth1 * (t_8d987b - t_29d941) + dth5 * (t_29d941 - t_8d987b);
-            let t_837355 = 2.0 * m * (d * d) * s_th1 * c_th7;
-            let t_7986fe = 2.0 * m * (d * d) * s_th7 * c_th1;
-            let t_c4c239 = dth7 * (t_837355 - t_7986fe) + dth1 * (t_7986fe - t_837355);
+            let t_bb18a1 = 3.0 * m * (d * d) * s_th6 * c_th5;
+            let t_72c73f = 3.0 * m * (d * d) * c_th6 * s_th5;
+            let t_e21b2a = m * (d * d) * c_th5 * s_th8;
+            let t_08f4d2 = m * (d * d) * c_th8 * s_th5;
+            let t_bde30b = 4.0 * m * (d * d) * s_th4 * c_th5;
+            let t_ac447e = 4.0 * m * (d * d) * c_th4 * s_th5;
+            let t_bb25fb = 4.0 * m * (d * d) * s_th2 * c_th5;
+            let t_065990 = 4.0 * m * (d * d) * s_th5 * c_th2;
+            let t_baf93a = dth3 * (t_6f2db5 - t_6bbb94)
+                + 4.0 * d * m * dx * c_th5
+                + dth2 * (t_bb25fb - t_065990)
+                + 4.0 * d * m * dy * s_th5
+                + dth7 * (t_09d4a7 - t_9e20d5)
+                + dth4 * (t_bde30b - t_ac447e)
+                + dth8 * (t_e21b2a - t_08f4d2)
+                + dth6 * (t_bb18a1 - t_72c73f)
+                + dth1 * (t_29d941 - t_8d987b);
+            let t_ea290e = dth5 * dth7 * (t_09d4a7 - t_9e20d5)
+                + dth5 * dth6 * (t_bb18a1 - t_72c73f)
+                + dth3 * dth5 * (t_6f2db5 - t_6bbb94)
+                + 4.0 * d * m * dth5 * dy * s_th5
+                + dth5 * dth8 * (t_e21b2a - t_08f4d2)
+                + dth4 * dth5 * (t_bde30b - t_ac447e)
+                + 4.0 * d * m * dth5 * dx * c_th5
+                + dth2 * dth5 * (t_bb25fb - t_065990)
+                + dth5 * t_baf93a
+                + dth1 * dth5 * (t_29d941 - t_8d987b);
+            let t_61d7f4 = dth2 * (t_065990 - t_bb25fb) + dth5 * (t_bb25fb - t_065990);
+            let t_674a74 = dth8 * (t_08f4d2 - t_e21b2a) + dth5 * (t_e21b2a - t_08f4d2);
+            let t_50f6c3 = dth5 * (t_bb18a1 - t_72c73f) + dth6 * (t_72c73f - t_bb18a1);
+            let t_7271bd = dth5 * (t_bde30b - t_ac447e) + dth4 * (t_ac447e - t_bde30b);
+            let t_bca986 = dth1 * t_01c802
+                + dth6 * t_d16b94
+                + dth2 * t_5f0c78
+                + 4.0 * d * m * dx * s_th5
+                + dth8 * t_ee8a89
+                + dth4 * t_98549d
+                + dth5 * t_684649
+                + dth7 * t_ce0b5b
+                + dth3 * t_dfa380
+                - 4.0 * d * m * dy * c_th5;
+            let t_1283a4 = d_dth5
+                - (ki * t_8661f6
+                    + kp * s_th5
+                    + 0.5
+                        * (2.0 * dth3 * t_5a09a0
+                            + 8.0 * d * m * dth5 * dy * s_th5
+                            + 2.0 * dth1 * t_8a8485
+                            + 2.0 * dth7 * t_81c32c
+                            + 2.0 * dth2 * t_61d7f4
+                            + 2.0 * dth8 * t_674a74
+                            + 2.0 * dth6 * t_50f6c3
+                            + 8.0 * d * m * dth5 * dx * c_th5
+                            + 2.0 * dth4 * t_7271bd
+                            - t_ea290e)
+                    + ((t_265d4a - t_26f3e1 / d) * t_98549d
+                        + (t_82ac3a - t_17f4fc / d) * t_dfa380
+                        + (t_acedd8 - t_e3dfd9) * t_ee8a89
+                        + t_5f0c78 * (t_a9e62d - t_f9db98 / d)
+                        + (t_8cfd42 - t_ac7ba9 / d) * t_d16b94
+                        + (t_2d7f98 - t_f5321a / d) * t_ce0b5b
+                        + (t_845cd0 - t_aa0c88 / d) * t_684649
+                        - t_d216b2 * t_01c802 / d)
+                    + kd * t_bca986);
+            let t_94bec5 = m * (d * d) * c_th2 * s_th8;
+            let t_c2771b = m * (d * d) * c_th8 * s_th2;
+            let t_00617d = dth2 * (t_94bec5 - t_c2771b) + dth8 * (t_c2771b - t_94bec5);
+            let t_c40c49 = 5.0 * m * (d * d) * s_th2 * c_th4;
+            let t_fac159 = 5.0 * m * (d * d) * s_th4 * c_th2;
+            let t_7cc055 = 3.0 * m * (d * d) * s_th2 * c_th6;
+            let t_2bda28 = 3.0 * m * (d * d) * s_th6 * c_th2;
+            let t_1d771f = 6.0 * m * (d * d) * s_th3 * c_th2;
+            let t_503e7a = 6.0 * m * (d * d) * s_th2 * c_th3;
+            let t_c6de2f = 7.0 * m * (d * d) * s_th1 * c_th2;
+            let t_dbf565 = 7.0 * m * (d * d) * s_th2 * c_th1;
+            let t_7f313a = dth5 * (t_065990 - t_bb25fb)
+                + dth3 * (t_1d771f - t_503e7a)
+                + dth1 * (t_c6de2f - t_dbf565)
+                + 7.0 * d * m * dy * s_th2
+                + dth8 * (t_94bec5 - t_c2771b)
+                + dth4 * (t_fac159 - t_c40c49)
+                + 7.0 * d * m * dx * c_th2
+                + dth6 * (t_2bda28 - t_7cc055)
+                + dth7 * (t_f4cbdd - t_b0af0f);
+            let t_6dee33 = 7.0 * d * m * dth2 * dx * c_th2
+                + dth2 * dth8 * (t_94bec5 - t_c2771b)
+                + dth2 * dth7 * (t_f4cbdd - t_b0af0f)
+                + dth2 * dth4 * (t_fac159 - t_c40c49)
+                + 7.0 * d * m * dth2 * dy * s_th2
+                + dth2 * dth6 * (t_2bda28 - t_7cc055)
+                + dth2 * t_7f313a
+                + dth2 * dth3 * (t_1d771f - t_503e7a)
+                + dth2 * dth5 * (t_065990 - t_bb25fb)
+                + dth1 * dth2 * (t_c6de2f - t_dbf565);
+            let t_c05b3e = dth2 * (t_2bda28 - t_7cc055) + dth6 * (t_7cc055 - t_2bda28);
+            let t_ca6998 = dth2 * (t_1d771f - t_503e7a) + dth3 * (t_503e7a - t_1d771f);
+            let t_548591 = dth2 * (t_c6de2f - t_dbf565) + dth1 * (t_dbf565 - t_c6de2f);
+            let t_9deebc = dth2 * (t_fac159 - t_c40c49) + dth4 * (t_c40c49 - t_fac159);
+            let t_b4daf6 = dth1 * t_12e04d
+                + dth8 * t_6e8e31
+                + dth7 * t_fd0bd5
+                + dth5 * t_5f0c78
+                + 7.0 * d * m * dx * s_th2
+                + dth2 * t_49ee1d
+                + dth3 * t_9114c2
+                + dth4 * t_f1c16e
+                + dth6 * t_a307aa
+                - 7.0 * d * m * dy * c_th2;
+            let t_0ecdd2 = z_dth4 * t_f1c16e
+                + z_dth5 * t_5f0c78
+                + z_dth8 * t_6e8e31
+                + z_dth7 * t_fd0bd5
+                + z_dth1 * t_12e04d
+                + z_dth2 * t_49ee1d
+                + 7.0 * d * m * z_dx * s_th2
+                + z_dth6 * t_a307aa
+                + z_dth3 * t_9114c2
+                - 7.0 * d * m * z_dy * c_th2;
+            let t_c4db44 = d_dth2
+                - (0.5
+                    * (2.0 * dth8 * t_00617d
+                        + 14.0 * d * m * dth2 * dx * c_th2
+                        + 2.0 * dth5 * t_61d7f4
+                        + 2.0 * dth6 * t_c05b3e
+                        + 2.0 * dth3 * t_ca6998
+                        + 2.0 * dth1 * t_548591
+                        + 2.0 * dth7 * t_fffa12
+                        + 2.0 * dth4 * t_9deebc
+                        + 14.0 * d * m * dth2 * dy * s_th2
+                        - t_6dee33)
+                    + (t_5f0c78 * (t_845cd0 - t_aa0c88 / d)
+                        + (t_82ac3a - t_17f4fc / d) * t_9114c2
+                        + (t_265d4a - t_26f3e1 / d) * t_f1c16e
+                        + (t_8cfd42 - t_ac7ba9 / d) * t_a307aa
+                        + t_49ee1d * (t_a9e62d - t_f9db98 / d)
+                        + (t_2d7f98 - t_f5321a / d) * t_fd0bd5
+                        + (t_acedd8 - t_e3dfd9) * t_6e8e31
+                        - t_12e04d * t_d216b2 / d)
+                    + kd * t_b4daf6
+                    + kp * s_th2
+                    + ki * t_0ecdd2);
+            let t_789cf5 = 9.0 * m * z_dx
+                + 2.0 * d * m * z_dth7 * s_th7
+                + d * m * z_dth8 * s_th8
+                + 4.0 * d * m * z_dth5 * s_th5
+                + 8.0 * d * m * z_dth1 * s_th1
+                + 3.0 * d * m * z_dth6 * s_th6
+                + 5.0 * d * m * z_dth4 * s_th4
+                + 6.0 * d * m * z_dth3 * s_th3
+                + 7.0 * d * m * z_dth2 * s_th2;
+            let t_52ccbe = 6.0 * m * (d * d) * s_th3 * c_th1;
+            let t_80c552 = 6.0 * m * (d * d) * c_th3 * s_th1;
+            let t_75446b = dth1 * (t_52ccbe - t_80c552) + dth3 * (t_80c552 - t_52ccbe);
+            let t_666dcc = 3.0 * m * (d * d) * s_th6 * c_th3;
+            let t_98d895 = 3.0 * m * (d * d) * s_th3 * c_th6;
+            let t_f55b77 = dth6 * (t_98d895 - t_666dcc) + dth3 * (t_666dcc - t_98d895);
+            let t_cb3975 = m * (d * d) * c_th3 * s_th8;
+            let t_c07270 = m * (d * d) * c_th8 * s_th3;
+            let t_a06961 = 5.0 * m * (d * d) * s_th4 * c_th3;
+            let t_bfec93 = 5.0 * m * (d * d) * c_th4 * s_th3;
+            let t_71c71b = dth1 * (t_80c552 - t_52ccbe)
+                + 6.0 * d * m * dx * c_th3
+                + 6.0 * d * m * dy * s_th3
+                + dth7 * (t_dcfe70 - t_23895e)
+                + dth4 * (t_a06961 - t_bfec93)
+                + dth6 * (t_666dcc - t_98d895)
+                + dth2 * (t_503e7a - t_1d771f)
+                + dth5 * (t_6bbb94 - t_6f2db5)
+                + dth8 * (t_cb3975 - t_c07270);
+            let t_369b47 = 6.0 * d * m * dth3 * dy * s_th3
+                + dth1 * dth3 * (t_80c552 - t_52ccbe)
+                + dth3 * dth7 * (t_dcfe70 - t_23895e)
+                + dth2 * dth3 * (t_503e7a - t_1d771f)
+                + dth3 * dth8 * (t_cb3975 - t_c07270)
+                + dth3 * dth5 * (t_6bbb94 - t_6f2db5)
+                + dth3 * dth4 * (t_a06961 - t_bfec93)
+                + 6.0 * d * m * dth3 * dx * c_th3
+                + dth3 * dth6 * (t_666dcc - t_98d895)
+                + dth3 * t_71c71b;
+            let t_0c76f7 = dth4 * (t_bfec93 - t_a06961) + dth3 * (t_a06961 - t_bfec93);
+            let t_4f38d3 = dth3 * (t_cb3975 - t_c07270) + dth8 * (t_c07270 - t_cb3975);
+            let t_117548 = dth5 * t_dfa380
+                + dth1 * t_70af9d
+                + dth2 * t_9114c2
+                + dth6 * t_56ef55
+                + 6.0 * d * m * dx * s_th3
+                + dth4 * t_30a7b0
+                + dth8 * t_e2d43a
+                + dth7 * t_fa97d7
+                + dth3 * t_847670
+                - 6.0 * d * m * dy * c_th3;
+            let t_abfa99 = z_dth4 * t_30a7b0
+                + z_dth2 * t_9114c2
+                + z_dth7 * t_fa97d7
+                + 6.0 * d * m * z_dx * s_th3
+                + z_dth8 * t_e2d43a
+                + z_dth1 * t_70af9d
+                + z_dth5 * t_dfa380
+                + z_dth6 * t_56ef55
+                + z_dth3 * t_847670
+                - 6.0 * d * m * z_dy * c_th3;
+            let t_97b6a1 = d_dth3
+                - (kp * s_th3
+                    + 0.5
+                        * (2.0 * dth1 * t_75446b
+                            + 12.0 * d * m * dth3 * dx * c_th3
+                            + 2.0 * dth6 * t_f55b77
+                            + 2.0 * dth2 * t_ca6998
+                            + 2.0 * dth5 * t_5a09a0
+                            + 2.0 * dth4 * t_0c76f7
+                            + 2.0 * dth7 * t_c21872
+                            + 2.0 * dth8 * t_4f38d3
+                            + 12.0 * d * m * dth3 * dy * s_th3
+                            - t_369b47)
+                    + kd * t_117548
+                    + ki * t_abfa99
+                    + ((t_2d7f98 - t_f5321a / d) * t_fa97d7
+                        + (t_265d4a - t_26f3e1 / d) * t_30a7b0
+                        + (t_a9e62d - t_f9db98 / d) * t_9114c2
+                        + (t_acedd8 - t_e3dfd9) * t_e2d43a
+                        + t_dfa380 * (t_845cd0 - t_aa0c88 / d)
+                        + (t_8cfd42 - t_ac7ba9 / d) * t_56ef55
+                        + (t_82ac3a - t_17f4fc / d) * t_847670
+                        - t_d216b2 * t_70af9d / d));
+            let t_3d73a4 = dth5 * t_98549d
+                + dth7 * t_1661c5
+                + 5.0 * d * m * dx * s_th4
+                + dth2 * t_f1c16e
+                + dth6 * t_ebd973
+                + dth1 * t_686a80
+                + dth3 * t_30a7b0
+                + dth4 * t_b966cf
+                + dth8 * t_903c4f
+                - 5.0 * d * m * dy * c_th4;
+            let t_7b8782 = 5.0 * d * m * z_dx * s_th4
+                + z_dth6 * t_ebd973
+                + z_dth5 * t_98549d
+                + z_dth8 * t_903c4f
+                + z_dth4 * t_b966cf
+                + z_dth2 * t_f1c16e
+                + z_dth3 * t_30a7b0
+                + z_dth7 * t_1661c5
+                + z_dth1 * t_686a80
+                - 5.0 * d * m * z_dy * c_th4;
+            let t_eded26 = 5.0 * m * (d * d) * s_th4 * c_th1;
+            let t_0d2f96 = 5.0 * m * (d * d) * c_th4 * s_th1;
+            let t_8140b6 = dth4 * (t_0d2f96 - t_eded26) + dth1 * (t_eded26 - t_0d2f96);
+            let t_d05705 = 3.0 * m * (d * d) * s_th6 * c_th4;
+            let t_1dd6ca = 3.0 * m * (d * d) * s_th4 * c_th6;
+            let t_132cce = m * (d * d) * s_th4 * c_th8;
+            let t_381f57 = m * (d * d) * c_th4 * s_th8;
+            let t_8c4402 = dth3 * (t_bfec93 - t_a06961)
+                + 5.0 * d * m * dy * s_th4
+                + dth2 * (t_c40c49 - t_fac159)
+                + dth6 * (t_d05705 - t_1dd6ca)
+                + dth8 * (t_381f57 - t_132cce)
+                + 5.0 * d * m * dx * c_th4
+                + dth5 * (t_ac447e - t_bde30b)
+                + dth7 * (t_edded7 - t_de0fdd)
+                + dth1 * (t_0d2f96 - t_eded26);
+            let t_46c68e = 5.0 * d * m * dth4 * dx * c_th4
+                + dth4 * t_8c4402
+                + dth4 * dth5 * (t_ac447e - t_bde30b)
+                + 5.0 * d * m * dth4 * dy * s_th4
+                + dth1 * dth4 * (t_0d2f96 - t_eded26)
+                + dth4 * dth7 * (t_edded7 - t_de0fdd)
+                + dth3 * dth4 * (t_bfec93 - t_a06961)
+                + dth2 * dth4 * (t_c40c49 - t_fac159)
+                + dth4 * dth6 * (t_d05705 - t_1dd6ca)
+                + dth4 * dth8 * (t_381f57 - t_132cce);
+            let t_097b07 = dth4 * (t_d05705 - t_1dd6ca) + dth6 * (t_1dd6ca - t_d05705);
+            let t_519491 = dth4 * (t_381f57 - t_132cce) + dth8 * (t_132cce - t_381f57);
+            let t_36e34e = d_dth4
+                - ((t_acedd8 - t_e3dfd9) * t_903c4f
+                    + (t_2d7f98 - t_f5321a / d) * t_1661c5
+                    + (t_8cfd42 - t_ac7ba9 / d) * t_ebd973
+                    + (t_845cd0 - t_aa0c88 / d) * t_98549d
+                    + (t_265d4a - t_26f3e1 / d) * t_b966cf
+                    + (t_82ac3a - t_17f4fc / d) * t_30a7b0
+                    + (t_a9e62d - t_f9db98 / d) * t_f1c16e
+                    - t_686a80 * t_d216b2 / d
+                    + kd * t_3d73a4
+                    + ki * t_7b8782
+                    + 0.5
+                        * (10.0 * d * m * dth4 * dx * c_th4
+                            + 2.0 * dth3 * t_0c76f7
+                            + 2.0 * dth1 * t_8140b6
+                            + 2.0 * dth7 * t_77adf1
+                            + 2.0 * dth6 * t_097b07
+                            + 2.0 * dth5 * t_7271bd
+                            + 2.0 * dth2 * t_9deebc
+                            + 2.0 * dth8 * t_519491
+                            + 10.0 * d * m * dth4 * dy * s_th4
+                            - t_46c68e)
+                    + kp * s_th4);
+            let t_4765cc = z_dth1 * t_b9a110
+                + z_dth8 * t_213c49
+                + 8.0 * d * m * z_dx * s_th1
+                + z_dth2 * t_12e04d
+                + z_dth3 * t_70af9d
+                + z_dth6 * t_4ea584
+                + z_dth7 * t_6f2dc9
+                + z_dth4 * t_686a80
+                + z_dth5 * t_01c802
+                - 8.0 * d * m * z_dy * c_th1;
+            let t_85ac5b = dth4 * t_686a80
+                + dth6 * t_4ea584
+                + dth1 * t_b9a110
+                + 8.0 * d * m * dx * s_th1
+                + dth8 * t_213c49
+                + dth2 * t_12e04d
+                + dth3 * t_70af9d
+                + dth7 * t_6f2dc9
+                + dth5 * t_01c802
+                - 8.0 * d * m * dy * c_th1;
+            let t_421288 = m * (d * d) * c_th8 * s_th1;
+            let t_6971c4 = m * (d * d) * s_th8 * c_th1;
+            let t_5a95e0 = dth8 * (t_421288 - t_6971c4) + dth1 * (t_6971c4 - t_421288);
             let t_a9a0e6 = 3.0 * m * (d * d) * s_th1 * c_th6;
             let t_e0ea9e = 3.0 * m * (d * d) * s_th6 * c_th1;
             let t_ed39af = dth6 * (t_a9a0e6 - t_e0ea9e) + dth1 * (t_e0ea9e - t_a9a0e6);
@@ -36017,45 +36071,17 @@ pub mod ntrailer8 {
                 + dth1 * dth3 * (t_52ccbe - t_80c552)
                 + dth1 * dth5 * (t_8d987b - t_29d941)
                 + 8.0 * d * m * dth1 * dy * s_th1;
-            let t_fed7a5 = 8.0 * grad[1] * d * m * c_th1;
-            let t_285329 = t_686a80 * t_5aeb88
-                + t_e54203 * t_b9a110
-                + t_213c49 * t_fa82a7
-                + t_12e04d * t_892ab3
-                + t_6f2dc9 * t_921941
-                + 8.0 * grad[0] * d * m * s_th1
-                + t_70af9d * t_f07d1b
-                + t_7ae557 * t_01c802
-                + t_4ea584 * t_082e0a;
-            let t_85ac5b = dth4 * t_686a80
-                + dth6 * t_4ea584
-                + dth1 * t_b9a110
-                + 8.0 * d * m * dx * s_th1
-                + dth8 * t_213c49
-                + dth2 * t_12e04d
-                + dth3 * t_70af9d
-                + dth7 * t_6f2dc9
-                + dth5 * t_01c802
-                - 8.0 * d * m * dy * c_th1;
-            let t_4765cc = z_dth1 * t_b9a110
-                + z_dth8 * t_213c49
-                + 8.0 * d * m * z_dx * s_th1
-                + z_dth2 * t_12e04d
-                + z_dth3 * t_70af9d
-                + z_dth6 * t_4ea584
-                + z_dth7 * t_6f2dc9
-                + z_dth4 * t_686a80
-                + z_dth5 * t_01c802
-                - 8.0 * d * m * z_dy * c_th1;
-            let t_2370aa = d_dth1
-                - ((t_2d7f98 - t_f5321a / d) * t_6f2dc9
-                    + t_686a80 * (t_265d4a - t_26f3e1 / d)
-                    + (t_8cfd42 - t_ac7ba9 / d) * t_4ea584
-                    + (t_845cd0 - t_aa0c88 / d) * t_01c802
-                    + (t_acedd8 - t_e3dfd9) * t_213c49
-                    + (t_82ac3a - t_17f4fc / d) * t_70af9d
-                    + t_12e04d * (t_a9e62d - t_f9db98 / d)
-                    - t_d216b2 * t_b9a110 / d
+            let t_4433f0 = d_dth1
+                - (ki * t_4765cc
+                    + ((t_2d7f98 - t_f5321a / d) * t_6f2dc9
+                        + t_686a80 * (t_265d4a - t_26f3e1 / d)
+                        + (t_8cfd42 - t_ac7ba9 / d) * t_4ea584
+                        + (t_845cd0 - t_aa0c88 / d) * t_01c802
+                        + (t_acedd8 - t_e3dfd9) * t_213c49
+                        + (t_82ac3a - t_17f4fc / d) * t_70af9d
+                        + t_12e04d * (t_a9e62d - t_f9db98 / d)
+                        - t_d216b2 * t_b9a110 / d)
+                    + kd * t_85ac5b
                     + 0.5
                         * (2.0 * dth4 * t_8140b6
                             + 2.0 * dth8 * t_5a95e0
@@ -36067,24 +36093,10 @@ pub mod ntrailer8 {
                             + 2.0 * dth7 * t_c4c239
                             + 2.0 * dth6 * t_ed39af
                             - t_d733a9)
-                    + (kp * (t_285329 - t_fed7a5) + kd * t_85ac5b + ki * t_4765cc));
+                    + kp * s_th1);
             let t_08af33 = m * (d * d) * c_th8 * s_th6;
             let t_b956dc = m * (d * d) * c_th6 * s_th8;
             let t_bbfe9c = dth8 * (t_08af33 - t_b956dc) + dth6 * (t_b956dc - t_08af33);
-            let t_bb18a1 = 3.0 * m * (d * d) * s_th6 * c_th5;
-            let t_72c73f = 3.0 * m * (d * d) * c_th6 * s_th5;
-            let t_50f6c3 = dth5 * (t_bb18a1 - t_72c73f) + dth6 * (t_72c73f - t_bb18a1);
-            let t_d05705 = 3.0 * m * (d * d) * s_th6 * c_th4;
-            let t_1dd6ca = 3.0 * m * (d * d) * s_th4 * c_th6;
-            let t_097b07 = dth4 * (t_d05705 - t_1dd6ca) + dth6 * (t_1dd6ca - t_d05705);
-            let t_7cc055 = 3.0 * m * (d * d) * s_th2 * c_th6;
-            let t_2bda28 = 3.0 * m * (d * d) * s_th6 * c_th2;
-            let t_c05b3e = dth2 * (t_2bda28 - t_7cc055) + dth6 * (t_7cc055 - t_2bda28);
-            let t_666dcc = 3.0 * m * (d * d) * s_th6 * c_th3;
-            let t_98d895 = 3.0 * m * (d * d) * s_th3 * c_th6;
-            let t_f55b77 = dth6 * (t_98d895 - t_666dcc) + dth3 * (t_666dcc - t_98d895);
-            let t_07d02c = 2.0 * m * (d * d) * s_th6 * c_th7;
-            let t_4bddb6 = 2.0 * m * (d * d) * s_th7 * c_th6;
             let t_9b3177 = dth1 * (t_a9a0e6 - t_e0ea9e)
                 + dth3 * (t_98d895 - t_666dcc)
                 + dth4 * (t_1dd6ca - t_d05705)
@@ -36104,17 +36116,6 @@ pub mod ntrailer8 {
                 + dth2 * dth6 * (t_7cc055 - t_2bda28)
                 + dth6 * dth7 * (t_4bddb6 - t_07d02c)
                 + dth5 * dth6 * (t_72c73f - t_bb18a1);
-            let t_7b1f40 = dth6 * (t_4bddb6 - t_07d02c) + dth7 * (t_07d02c - t_4bddb6);
-            let t_f7e0c5 = 3.0 * grad[1] * d * m * c_th6;
-            let t_0d54d3 = t_082e0a * t_7dea4c
-                + t_7ae557 * t_d16b94
-                + t_fcf6de * t_921941
-                + t_4ea584 * t_e54203
-                + t_a307aa * t_892ab3
-                + t_8b5d94 * t_fa82a7
-                + 3.0 * grad[0] * d * m * s_th6
-                + t_5aeb88 * t_ebd973
-                + t_56ef55 * t_f07d1b;
             let t_c53d84 = z_dth6 * t_7dea4c
                 + z_dth5 * t_d16b94
                 + z_dth1 * t_4ea584
@@ -36135,19 +36136,19 @@ pub mod ntrailer8 {
                 + dth2 * t_a307aa
                 + dth8 * t_8b5d94
                 - 3.0 * d * m * dy * c_th6;
-            let t_5020af = d_dth6
-                - (0.5
-                    * (2.0 * dth8 * t_bbfe9c
-                        + 2.0 * dth5 * t_50f6c3
-                        + 2.0 * dth4 * t_097b07
-                        + 6.0 * d * m * dth6 * dy * s_th6
-                        + 2.0 * dth2 * t_c05b3e
-                        + 6.0 * d * m * dth6 * dx * c_th6
-                        + 2.0 * dth1 * t_ed39af
-                        + 2.0 * dth3 * t_f55b77
-                        + 2.0 * dth7 * t_7b1f40
-                        - t_160d7c)
-                    + (kp * (t_0d54d3 - t_f7e0c5) + ki * t_c53d84 + kd * t_dba4c3)
+            let t_7b378e = d_dth6
+                - (kp * s_th6
+                    + 0.5
+                        * (2.0 * dth8 * t_bbfe9c
+                            + 2.0 * dth5 * t_50f6c3
+                            + 2.0 * dth4 * t_097b07
+                            + 6.0 * d * m * dth6 * dy * s_th6
+                            + 2.0 * dth2 * t_c05b3e
+                            + 6.0 * d * m * dth6 * dx * c_th6
+                            + 2.0 * dth1 * t_ed39af
+                            + 2.0 * dth3 * t_f55b77
+                            + 2.0 * dth7 * t_7b1f40
+                            - t_160d7c)
                     + ((t_2d7f98 - t_f5321a / d) * t_fcf6de
                         + (t_8cfd42 - t_ac7ba9 / d) * t_7dea4c
                         + (t_acedd8 - t_e3dfd9) * t_8b5d94
@@ -36155,102 +36156,38 @@ pub mod ntrailer8 {
                         + (t_82ac3a - t_17f4fc / d) * t_56ef55
                         + t_a307aa * (t_a9e62d - t_f9db98 / d)
                         + (t_265d4a - t_26f3e1 / d) * t_ebd973
-                        - t_4ea584 * t_d216b2 / d));
-            let t_7b8782 = 5.0 * d * m * z_dx * s_th4
-                + z_dth6 * t_ebd973
-                + z_dth5 * t_98549d
-                + z_dth8 * t_903c4f
-                + z_dth4 * t_b966cf
-                + z_dth2 * t_f1c16e
-                + z_dth3 * t_30a7b0
-                + z_dth7 * t_1661c5
-                + z_dth1 * t_686a80
-                - 5.0 * d * m * z_dy * c_th4;
-            let t_3d73a4 = dth5 * t_98549d
-                + dth7 * t_1661c5
-                + 5.0 * d * m * dx * s_th4
-                + dth2 * t_f1c16e
-                + dth6 * t_ebd973
-                + dth1 * t_686a80
-                + dth3 * t_30a7b0
-                + dth4 * t_b966cf
-                + dth8 * t_903c4f
-                - 5.0 * d * m * dy * c_th4;
-            let t_011cc3 = 5.0 * grad[1] * d * m * c_th4;
-            let t_5be2a3 = t_fa82a7 * t_903c4f
-                + t_7ae557 * t_98549d
-                + t_082e0a * t_ebd973
-                + t_30a7b0 * t_f07d1b
-                + t_686a80 * t_e54203
-                + t_921941 * t_1661c5
-                + t_892ab3 * t_f1c16e
-                + t_5aeb88 * t_b966cf
-                + 5.0 * grad[0] * d * m * s_th4;
-            let t_bfec93 = 5.0 * m * (d * d) * c_th4 * s_th3;
-            let t_a06961 = 5.0 * m * (d * d) * s_th4 * c_th3;
-            let t_0c76f7 = dth4 * (t_bfec93 - t_a06961) + dth3 * (t_a06961 - t_bfec93);
-            let t_fac159 = 5.0 * m * (d * d) * s_th4 * c_th2;
-            let t_c40c49 = 5.0 * m * (d * d) * s_th2 * c_th4;
-            let t_132cce = m * (d * d) * s_th4 * c_th8;
-            let t_381f57 = m * (d * d) * c_th4 * s_th8;
-            let t_ac447e = 4.0 * m * (d * d) * c_th4 * s_th5;
-            let t_bde30b = 4.0 * m * (d * d) * s_th4 * c_th5;
-            let t_edded7 = 2.0 * m * (d * d) * s_th7 * c_th4;
-            let t_de0fdd = 2.0 * m * (d * d) * s_th4 * c_th7;
-            let t_8c4402 = dth3 * (t_bfec93 - t_a06961)
-                + 5.0 * d * m * dy * s_th4
-                + dth2 * (t_c40c49 - t_fac159)
-                + dth6 * (t_d05705 - t_1dd6ca)
-                + dth8 * (t_381f57 - t_132cce)
-                + 5.0 * d * m * dx * c_th4
-                + dth5 * (t_ac447e - t_bde30b)
-                + dth7 * (t_edded7 - t_de0fdd)
-                + dth1 * (t_0d2f96 - t_eded26);
-            let t_46c68e = 5.0 * d * m * dth4 * dx * c_th4
-                + dth4 * t_8c4402
-                + dth4 * dth5 * (t_ac447e - t_bde30b)
-                + 5.0 * d * m * dth4 * dy * s_th4
-                + dth1 * dth4 * (t_0d2f96 - t_eded26)
-                + dth4 * dth7 * (t_edded7 - t_de0fdd)
-                + dth3 * dth4 * (t_bfec93 - t_a06961)
-                + dth2 * dth4 * (t_c40c49 - t_fac159)
-                + dth4 * dth6 * (t_d05705 - t_1dd6ca)
-                + dth4 * dth8 * (t_381f57 - t_132cce);
-            let t_77adf1 = dth7 * (t_de0fdd - t_edded7) + dth4 * (t_edded7 - t_de0fdd);
-            let t_7271bd = dth5 * (t_bde30b - t_ac447e) + dth4 * (t_ac447e - t_bde30b);
-            let t_9deebc = dth2 * (t_fac159 - t_c40c49) + dth4 * (t_c40c49 - t_fac159);
-            let t_519491 = dth4 * (t_381f57 - t_132cce) + dth8 * (t_132cce - t_381f57);
-            let t_dd78aa = d_dth4
-                - ((t_acedd8 - t_e3dfd9) * t_903c4f
-                    + (t_2d7f98 - t_f5321a / d) * t_1661c5
-                    + (t_8cfd42 - t_ac7ba9 / d) * t_ebd973
-                    + (t_845cd0 - t_aa0c88 / d) * t_98549d
-                    + (t_265d4a - t_26f3e1 / d) * t_b966cf
-                    + (t_82ac3a - t_17f4fc / d) * t_30a7b0
-                    + (t_a9e62d - t_f9db98 / d) * t_f1c16e
-                    - t_686a80 * t_d216b2 / d
-                    + (ki * t_7b8782 + kd * t_3d73a4 + kp * (t_5be2a3 - t_011cc3))
-                    + 0.5
-                        * (10.0 * d * m * dth4 * dx * c_th4
-                            + 2.0 * dth3 * t_0c76f7
-                            + 2.0 * dth1 * t_8140b6
-                            + 2.0 * dth7 * t_77adf1
-                            + 2.0 * dth6 * t_097b07
-                            + 2.0 * dth5 * t_7271bd
-                            + 2.0 * dth2 * t_9deebc
-                            + 2.0 * dth8 * t_519491
-                            + 10.0 * d * m * dth4 * dy * s_th4
-                            - t_46c68e));
-            let t_94e3b8 = m * (d * d) * c_th7 * s_th8;
-            let t_75ce70 = m * (d * d) * c_th8 * s_th7;
-            let t_5510fe = dth8 * (t_75ce70 - t_94e3b8) + dth7 * (t_94e3b8 - t_75ce70);
-            let t_cb3975 = m * (d * d) * c_th3 * s_th8;
-            let t_c07270 = m * (d * d) * c_th8 * s_th3;
-            let t_4f38d3 = dth3 * (t_cb3975 - t_c07270) + dth8 * (t_c07270 - t_cb3975);
-            let t_08f4d2 = m * (d * d) * c_th8 * s_th5;
-            let t_e21b2a = m * (d * d) * c_th5 * s_th8;
-            let t_94bec5 = m * (d * d) * c_th2 * s_th8;
-            let t_c2771b = m * (d * d) * c_th8 * s_th2;
+                        - t_4ea584 * t_d216b2 / d)
+                    + ki * t_c53d84
+                    + kd * t_dba4c3);
+            let t_ce4e63 = 2.0 * d * m * dth7 * s_th7
+                + 6.0 * d * m * dth3 * s_th3
+                + 7.0 * d * m * dth2 * s_th2
+                + 5.0 * d * m * dth4 * s_th4
+                + 9.0 * m * dx
+                + 3.0 * d * m * dth6 * s_th6
+                + 4.0 * d * m * dth5 * s_th5
+                + 8.0 * d * m * dth1 * s_th1
+                + d * m * dth8 * s_th8;
+            let t_eea281 = z_dth5 * t_ee8a89
+                + z_dth7 * t_2c5fb4
+                + z_dth4 * t_903c4f
+                + d * m * z_dx * s_th8
+                + z_dth2 * t_6e8e31
+                + z_dth3 * t_e2d43a
+                + z_dth1 * t_213c49
+                + z_dth6 * t_8b5d94
+                + z_dth8 * t_6154fb
+                - d * m * z_dy * c_th8;
+            let t_685fff = dth4 * t_903c4f
+                + dth3 * t_e2d43a
+                + dth6 * t_8b5d94
+                + dth1 * t_213c49
+                + dth7 * t_2c5fb4
+                + dth8 * t_6154fb
+                + dth2 * t_6e8e31
+                + dth5 * t_ee8a89
+                + d * m * dx * s_th8
+                - d * m * dy * c_th8;
             let t_b7503c = dth6 * (t_08af33 - t_b956dc)
                 + d * m * dx * c_th8
                 + dth3 * (t_c07270 - t_cb3975)
@@ -36270,47 +36207,17 @@ pub mod ntrailer8 {
                 + dth3 * dth8 * (t_c07270 - t_cb3975)
                 + dth2 * dth8 * (t_c2771b - t_94bec5)
                 + d * m * dth8 * dy * s_th8;
-            let t_00617d = dth2 * (t_94bec5 - t_c2771b) + dth8 * (t_c2771b - t_94bec5);
-            let t_674a74 = dth8 * (t_08f4d2 - t_e21b2a) + dth5 * (t_e21b2a - t_08f4d2);
-            let t_eea281 = z_dth5 * t_ee8a89
-                + z_dth7 * t_2c5fb4
-                + z_dth4 * t_903c4f
-                + d * m * z_dx * s_th8
-                + z_dth2 * t_6e8e31
-                + z_dth3 * t_e2d43a
-                + z_dth1 * t_213c49
-                + z_dth6 * t_8b5d94
-                + z_dth8 * t_6154fb
-                - d * m * z_dy * c_th8;
-            let t_c4ac32 = grad[1] * d * m * c_th8;
-            let t_71c57b = t_6154fb * t_fa82a7
-                + t_e2d43a * t_f07d1b
-                + t_2c5fb4 * t_921941
-                + t_5aeb88 * t_903c4f
-                + t_8b5d94 * t_082e0a
-                + grad[0] * d * m * s_th8
-                + t_892ab3 * t_6e8e31
-                + t_7ae557 * t_ee8a89
-                + t_213c49 * t_e54203;
-            let t_685fff = dth4 * t_903c4f
-                + dth3 * t_e2d43a
-                + dth6 * t_8b5d94
-                + dth1 * t_213c49
-                + dth7 * t_2c5fb4
-                + dth8 * t_6154fb
-                + dth2 * t_6e8e31
-                + dth5 * t_ee8a89
-                + d * m * dx * s_th8
-                - d * m * dy * c_th8;
-            let t_af2338 = d_dth8
-                - ((t_845cd0 - t_aa0c88 / d) * t_ee8a89
-                    + (t_2d7f98 - t_f5321a / d) * t_2c5fb4
-                    + t_6154fb * (t_acedd8 - t_e3dfd9)
-                    + (t_a9e62d - t_f9db98 / d) * t_6e8e31
-                    + (t_82ac3a - t_17f4fc / d) * t_e2d43a
-                    + (t_265d4a - t_26f3e1 / d) * t_903c4f
-                    + (t_8cfd42 - t_ac7ba9 / d) * t_8b5d94
-                    - t_d216b2 * t_213c49 / d
+            let t_232bc5 = d_dth8
+                - (ki * t_eea281
+                    + kd * t_685fff
+                    + ((t_845cd0 - t_aa0c88 / d) * t_ee8a89
+                        + (t_2d7f98 - t_f5321a / d) * t_2c5fb4
+                        + t_6154fb * (t_acedd8 - t_e3dfd9)
+                        + (t_a9e62d - t_f9db98 / d) * t_6e8e31
+                        + (t_82ac3a - t_17f4fc / d) * t_e2d43a
+                        + (t_265d4a - t_26f3e1 / d) * t_903c4f
+                        + (t_8cfd42 - t_ac7ba9 / d) * t_8b5d94
+                        - t_d216b2 * t_213c49 / d)
                     + 0.5
                         * (2.0 * dth6 * t_bbfe9c
                             + 2.0 * dth7 * t_5510fe
@@ -36322,307 +36229,7 @@ pub mod ntrailer8 {
                             + 2.0 * dth2 * t_00617d
                             + 2.0 * dth5 * t_674a74
                             - t_14ef0e)
-                    + (ki * t_eea281 + kp * (t_71c57b - t_c4ac32) + kd * t_685fff));
-            let t_1d771f = 6.0 * m * (d * d) * s_th3 * c_th2;
-            let t_503e7a = 6.0 * m * (d * d) * s_th2 * c_th3;
-            let t_ca6998 = dth2 * (t_1d771f - t_503e7a) + dth3 * (t_503e7a - t_1d771f);
-            let t_6f2db5 = 4.0 * m * (d * d) * c_th5 * s_th3;
-            let t_6bbb94 = 4.0 * m * (d * d) * c_th3 * s_th5;
-            let t_5a09a0 = dth5 * (t_6f2db5 - t_6bbb94) + dth3 * (t_6bbb94 - t_6f2db5);
-            let t_23895e = 2.0 * m * (d * d) * s_th3 * c_th7;
-            let t_dcfe70 = 2.0 * m * (d * d) * s_th7 * c_th3;
-            let t_71c71b = dth1 * (t_80c552 - t_52ccbe)
-                + 6.0 * d * m * dx * c_th3
-                + 6.0 * d * m * dy * s_th3
-                + dth7 * (t_dcfe70 - t_23895e)
-                + dth4 * (t_a06961 - t_bfec93)
-                + dth6 * (t_666dcc - t_98d895)
-                + dth2 * (t_503e7a - t_1d771f)
-                + dth5 * (t_6bbb94 - t_6f2db5)
-                + dth8 * (t_cb3975 - t_c07270);
-            let t_369b47 = 6.0 * d * m * dth3 * dy * s_th3
-                + dth1 * dth3 * (t_80c552 - t_52ccbe)
-                + dth3 * dth7 * (t_dcfe70 - t_23895e)
-                + dth2 * dth3 * (t_503e7a - t_1d771f)
-                + dth3 * dth8 * (t_cb3975 - t_c07270)
-                + dth3 * dth5 * (t_6bbb94 - t_6f2db5)
-                + dth3 * dth4 * (t_a06961 - t_bfec93)
-                + 6.0 * d * m * dth3 * dx * c_th3
-                + dth3 * dth6 * (t_666dcc - t_98d895)
-                + dth3 * t_71c71b;
-            let t_c21872 = dth7 * (t_23895e - t_dcfe70) + dth3 * (t_dcfe70 - t_23895e);
-            let t_117548 = dth5 * t_dfa380
-                + dth1 * t_70af9d
-                + dth2 * t_9114c2
-                + dth6 * t_56ef55
-                + 6.0 * d * m * dx * s_th3
-                + dth4 * t_30a7b0
-                + dth8 * t_e2d43a
-                + dth7 * t_fa97d7
-                + dth3 * t_847670
-                - 6.0 * d * m * dy * c_th3;
-            let t_abfa99 = z_dth4 * t_30a7b0
-                + z_dth2 * t_9114c2
-                + z_dth7 * t_fa97d7
-                + 6.0 * d * m * z_dx * s_th3
-                + z_dth8 * t_e2d43a
-                + z_dth1 * t_70af9d
-                + z_dth5 * t_dfa380
-                + z_dth6 * t_56ef55
-                + z_dth3 * t_847670
-                - 6.0 * d * m * z_dy * c_th3;
-            let t_934643 = 6.0 * grad[1] * d * m * c_th3;
-            let t_f06527 = t_fa82a7 * t_e2d43a
-                + 6.0 * grad[0] * d * m * s_th3
-                + t_56ef55 * t_082e0a
-                + t_5aeb88 * t_30a7b0
-                + t_7ae557 * t_dfa380
-                + t_847670 * t_f07d1b
-                + t_70af9d * t_e54203
-                + t_892ab3 * t_9114c2
-                + t_fa97d7 * t_921941;
-            let t_8b07c5 = d_dth3
-                - (0.5
-                    * (2.0 * dth1 * t_75446b
-                        + 12.0 * d * m * dth3 * dx * c_th3
-                        + 2.0 * dth6 * t_f55b77
-                        + 2.0 * dth2 * t_ca6998
-                        + 2.0 * dth5 * t_5a09a0
-                        + 2.0 * dth4 * t_0c76f7
-                        + 2.0 * dth7 * t_c21872
-                        + 2.0 * dth8 * t_4f38d3
-                        + 12.0 * d * m * dth3 * dy * s_th3
-                        - t_369b47)
-                    + (kd * t_117548 + ki * t_abfa99 + kp * (t_f06527 - t_934643))
-                    + ((t_2d7f98 - t_f5321a / d) * t_fa97d7
-                        + (t_265d4a - t_26f3e1 / d) * t_30a7b0
-                        + (t_a9e62d - t_f9db98 / d) * t_9114c2
-                        + (t_acedd8 - t_e3dfd9) * t_e2d43a
-                        + t_dfa380 * (t_845cd0 - t_aa0c88 / d)
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_56ef55
-                        + (t_82ac3a - t_17f4fc / d) * t_847670
-                        - t_d216b2 * t_70af9d / d));
-            let t_9e20d5 = 2.0 * m * (d * d) * c_th7 * s_th5;
-            let t_09d4a7 = 2.0 * m * (d * d) * s_th7 * c_th5;
-            let t_bb25fb = 4.0 * m * (d * d) * s_th2 * c_th5;
-            let t_065990 = 4.0 * m * (d * d) * s_th5 * c_th2;
-            let t_baf93a = dth3 * (t_6f2db5 - t_6bbb94)
-                + 4.0 * d * m * dx * c_th5
-                + dth2 * (t_bb25fb - t_065990)
-                + 4.0 * d * m * dy * s_th5
-                + dth7 * (t_09d4a7 - t_9e20d5)
-                + dth4 * (t_bde30b - t_ac447e)
-                + dth8 * (t_e21b2a - t_08f4d2)
-                + dth6 * (t_bb18a1 - t_72c73f)
-                + dth1 * (t_29d941 - t_8d987b);
-            let t_ea290e = dth5 * dth7 * (t_09d4a7 - t_9e20d5)
-                + dth5 * dth6 * (t_bb18a1 - t_72c73f)
-                + dth3 * dth5 * (t_6f2db5 - t_6bbb94)
-                + 4.0 * d * m * dth5 * dy * s_th5
-                + dth5 * dth8 * (t_e21b2a - t_08f4d2)
-                + dth4 * dth5 * (t_bde30b - t_ac447e)
-                + 4.0 * d * m * dth5 * dx * c_th5
-                + dth2 * dth5 * (t_bb25fb - t_065990)
-                + dth5 * t_baf93a
-                + dth1 * dth5 * (t_29d941 - t_8d987b);
-            let t_81c32c = dth7 * (t_9e20d5 - t_09d4a7) + dth5 * (t_09d4a7 - t_9e20d5);
-            let t_61d7f4 = dth2 * (t_065990 - t_bb25fb) + dth5 * (t_bb25fb - t_065990);
-            let t_91cd61 = 4.0 * grad[1] * d * m * c_th5;
-            let t_9ddca6 = 4.0 * grad[0] * d * m * s_th5
-                + t_082e0a * t_d16b94
-                + t_5aeb88 * t_98549d
-                + t_ce0b5b * t_921941
-                + t_5f0c78 * t_892ab3
-                + t_7ae557 * t_684649
-                + t_fa82a7 * t_ee8a89
-                + t_01c802 * t_e54203
-                + t_dfa380 * t_f07d1b;
-            let t_bca986 = dth1 * t_01c802
-                + dth6 * t_d16b94
-                + dth2 * t_5f0c78
-                + 4.0 * d * m * dx * s_th5
-                + dth8 * t_ee8a89
-                + dth4 * t_98549d
-                + dth5 * t_684649
-                + dth7 * t_ce0b5b
-                + dth3 * t_dfa380
-                - 4.0 * d * m * dy * c_th5;
-            let t_8661f6 = z_dth3 * t_dfa380
-                + z_dth7 * t_ce0b5b
-                + z_dth6 * t_d16b94
-                + 4.0 * d * m * z_dx * s_th5
-                + z_dth8 * t_ee8a89
-                + z_dth2 * t_5f0c78
-                + z_dth5 * t_684649
-                + z_dth4 * t_98549d
-                + z_dth1 * t_01c802
-                - 4.0 * d * m * z_dy * c_th5;
-            let t_ee9cfa = d_dth5
-                - (0.5
-                    * (2.0 * dth3 * t_5a09a0
-                        + 8.0 * d * m * dth5 * dy * s_th5
-                        + 2.0 * dth1 * t_8a8485
-                        + 2.0 * dth7 * t_81c32c
-                        + 2.0 * dth2 * t_61d7f4
-                        + 2.0 * dth8 * t_674a74
-                        + 2.0 * dth6 * t_50f6c3
-                        + 8.0 * d * m * dth5 * dx * c_th5
-                        + 2.0 * dth4 * t_7271bd
-                        - t_ea290e)
-                    + ((t_265d4a - t_26f3e1 / d) * t_98549d
-                        + (t_82ac3a - t_17f4fc / d) * t_dfa380
-                        + (t_acedd8 - t_e3dfd9) * t_ee8a89
-                        + t_5f0c78 * (t_a9e62d - t_f9db98 / d)
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_d16b94
-                        + (t_2d7f98 - t_f5321a / d) * t_ce0b5b
-                        + (t_845cd0 - t_aa0c88 / d) * t_684649
-                        - t_d216b2 * t_01c802 / d)
-                    + (kp * (t_9ddca6 - t_91cd61) + kd * t_bca986 + ki * t_8661f6));
-            let t_cba1c8 = z_dth3 * t_fa97d7
-                + z_dth1 * t_6f2dc9
-                + z_dth2 * t_fd0bd5
-                + z_dth6 * t_fcf6de
-                + z_dth7 * t_5a72ba
-                + z_dth5 * t_ce0b5b
-                + z_dth4 * t_1661c5
-                + z_dth8 * t_2c5fb4
-                + 2.0 * d * m * z_dx * s_th7
-                - 2.0 * d * m * z_dy * c_th7;
-            let t_cb81c1 = dth7 * t_5a72ba
-                + dth1 * t_6f2dc9
-                + dth8 * t_2c5fb4
-                + dth6 * t_fcf6de
-                + 2.0 * d * m * dx * s_th7
-                + dth2 * t_fd0bd5
-                + dth4 * t_1661c5
-                + dth5 * t_ce0b5b
-                + dth3 * t_fa97d7
-                - 2.0 * d * m * dy * c_th7;
-            let t_77a58d = 2.0 * grad[1] * d * m * c_th7;
-            let t_15fc2b = t_082e0a * t_fcf6de
-                + 2.0 * grad[0] * d * m * s_th7
-                + t_fd0bd5 * t_892ab3
-                + t_6f2dc9 * t_e54203
-                + t_7ae557 * t_ce0b5b
-                + t_5a72ba * t_921941
-                + t_f07d1b * t_fa97d7
-                + t_5aeb88 * t_1661c5
-                + t_2c5fb4 * t_fa82a7;
-            let t_b0af0f = 2.0 * m * (d * d) * s_th2 * c_th7;
-            let t_f4cbdd = 2.0 * m * (d * d) * s_th7 * c_th2;
-            let t_fffa12 = dth7 * (t_b0af0f - t_f4cbdd) + dth2 * (t_f4cbdd - t_b0af0f);
-            let t_9e0007 = dth2 * (t_b0af0f - t_f4cbdd)
-                + dth1 * (t_837355 - t_7986fe)
-                + 2.0 * d * m * dy * s_th7
-                + dth3 * (t_23895e - t_dcfe70)
-                + 2.0 * d * m * dx * c_th7
-                + dth6 * (t_07d02c - t_4bddb6)
-                + dth5 * (t_9e20d5 - t_09d4a7)
-                + dth4 * (t_de0fdd - t_edded7)
-                + dth8 * (t_94e3b8 - t_75ce70);
-            let t_7a3cbc = dth4 * dth7 * (t_de0fdd - t_edded7)
-                + dth3 * dth7 * (t_23895e - t_dcfe70)
-                + 2.0 * d * m * dth7 * dx * c_th7
-                + dth2 * dth7 * (t_b0af0f - t_f4cbdd)
-                + dth6 * dth7 * (t_07d02c - t_4bddb6)
-                + 2.0 * d * m * dth7 * dy * s_th7
-                + dth7 * dth8 * (t_94e3b8 - t_75ce70)
-                + dth5 * dth7 * (t_9e20d5 - t_09d4a7)
-                + dth1 * dth7 * (t_837355 - t_7986fe)
-                + dth7 * t_9e0007;
-            let t_501482 = d_dth7
-                - (ki * t_cba1c8
-                    + kd * t_cb81c1
-                    + kp * (t_15fc2b - t_77a58d)
-                    + 0.5
-                        * (4.0 * d * m * dth7 * dy * s_th7
-                            + 4.0 * d * m * dth7 * dx * c_th7
-                            + 2.0 * dth1 * t_c4c239
-                            + 2.0 * dth2 * t_fffa12
-                            + 2.0 * dth4 * t_77adf1
-                            + 2.0 * dth5 * t_81c32c
-                            + 2.0 * dth6 * t_7b1f40
-                            + 2.0 * dth3 * t_c21872
-                            + 2.0 * dth8 * t_5510fe
-                            - t_7a3cbc)
-                    + ((t_acedd8 - t_e3dfd9) * t_2c5fb4
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_fcf6de
-                        + (t_845cd0 - t_aa0c88 / d) * t_ce0b5b
-                        + (t_82ac3a - t_17f4fc / d) * t_fa97d7
-                        + t_fd0bd5 * (t_a9e62d - t_f9db98 / d)
-                        + (t_265d4a - t_26f3e1 / d) * t_1661c5
-                        + (t_2d7f98 - t_f5321a / d) * t_5a72ba
-                        - t_d216b2 * t_6f2dc9 / d));
-            let t_7f313a = dth5 * (t_065990 - t_bb25fb)
-                + dth3 * (t_1d771f - t_503e7a)
-                + dth1 * (t_c6de2f - t_dbf565)
-                + 7.0 * d * m * dy * s_th2
-                + dth8 * (t_94bec5 - t_c2771b)
-                + dth4 * (t_fac159 - t_c40c49)
-                + 7.0 * d * m * dx * c_th2
-                + dth6 * (t_2bda28 - t_7cc055)
-                + dth7 * (t_f4cbdd - t_b0af0f);
-            let t_6dee33 = 7.0 * d * m * dth2 * dx * c_th2
-                + dth2 * dth8 * (t_94bec5 - t_c2771b)
-                + dth2 * dth7 * (t_f4cbdd - t_b0af0f)
-                + dth2 * dth4 * (t_fac159 - t_c40c49)
-                + 7.0 * d * m * dth2 * dy * s_th2
-                + dth2 * dth6 * (t_2bda28 - t_7cc055)
-                + dth2 * t_7f313a
-                + dth2 * dth3 * (t_1d771f - t_503e7a)
-                + dth2 * dth5 * (t_065990 - t_bb25fb)
-                + dth1 * dth2 * (t_c6de2f - t_dbf565);
-            let t_09505c = 7.0 * grad[1] * d * m * c_th2;
-            let t_815469 = t_a307aa * t_082e0a
-                + t_fd0bd5 * t_921941
-                + t_5aeb88 * t_f1c16e
-                + t_12e04d * t_e54203
-                + t_49ee1d * t_892ab3
-                + t_9114c2 * t_f07d1b
-                + t_5f0c78 * t_7ae557
-                + 7.0 * grad[0] * d * m * s_th2
-                + t_fa82a7 * t_6e8e31;
-            let t_0ecdd2 = z_dth4 * t_f1c16e
-                + z_dth5 * t_5f0c78
-                + z_dth8 * t_6e8e31
-                + z_dth7 * t_fd0bd5
-                + z_dth1 * t_12e04d
-                + z_dth2 * t_49ee1d
-                + 7.0 * d * m * z_dx * s_th2
-                + z_dth6 * t_a307aa
-                + z_dth3 * t_9114c2
-                - 7.0 * d * m * z_dy * c_th2;
-            let t_b4daf6 = dth1 * t_12e04d
-                + dth8 * t_6e8e31
-                + dth7 * t_fd0bd5
-                + dth5 * t_5f0c78
-                + 7.0 * d * m * dx * s_th2
-                + dth2 * t_49ee1d
-                + dth3 * t_9114c2
-                + dth4 * t_f1c16e
-                + dth6 * t_a307aa
-                - 7.0 * d * m * dy * c_th2;
-            let t_df3c93 = d_dth2
-                - (0.5
-                    * (2.0 * dth8 * t_00617d
-                        + 14.0 * d * m * dth2 * dx * c_th2
-                        + 2.0 * dth5 * t_61d7f4
-                        + 2.0 * dth6 * t_c05b3e
-                        + 2.0 * dth3 * t_ca6998
-                        + 2.0 * dth1 * t_548591
-                        + 2.0 * dth7 * t_fffa12
-                        + 2.0 * dth4 * t_9deebc
-                        + 14.0 * d * m * dth2 * dy * s_th2
-                        - t_6dee33)
-                    + (t_5f0c78 * (t_845cd0 - t_aa0c88 / d)
-                        + (t_82ac3a - t_17f4fc / d) * t_9114c2
-                        + (t_265d4a - t_26f3e1 / d) * t_f1c16e
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_a307aa
-                        + t_49ee1d * (t_a9e62d - t_f9db98 / d)
-                        + (t_2d7f98 - t_f5321a / d) * t_fd0bd5
-                        + (t_acedd8 - t_e3dfd9) * t_6e8e31
-                        - t_12e04d * t_d216b2 / d)
-                    + (kp * (t_815469 - t_09505c) + ki * t_0ecdd2 + kd * t_b4daf6));
+                    + kp * s_th8);
             let t_9c2d64 = 9.0 * m * dy
                 - (7.0 * d * m * dth2 * c_th2
                     + 8.0 * d * m * dth1 * c_th1
@@ -36641,21 +36248,15 @@ pub mod ntrailer8 {
                     + d * m * z_dth8 * c_th8
                     + 4.0 * d * m * z_dth5 * c_th5
                     + 5.0 * d * m * z_dth4 * c_th4);
-            let t_324aec = 8.0 * d * m * c_th1 * t_e54203;
-            let t_2c1a61 = 7.0 * d * m * c_th2 * t_892ab3;
-            let t_d7677f = 6.0 * d * m * c_th3 * t_f07d1b;
-            let t_4b8752 = 4.0 * d * m * c_th5 * t_7ae557;
-            let t_83c3fd = 9.0 * grad[1] * m;
-            let t_fe3ade = 2.0 * d * m * c_th7 * t_921941;
-            let t_886b53 = 3.0 * d * m * c_th6 * t_082e0a;
-            let t_bf9f02 = 5.0 * d * m * c_th4 * t_5aeb88;
-            let t_556bb6 = d * m * c_th8 * t_fa82a7;
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx - (kp * t_22b0e3
+                    d_dx - (t_68b779 * t_929c74 / d
+                        + t_05f82b * t_1283a4 / d
+                        + t_c4db44 * t_3e2f4a / d
                         + ki * t_789cf5
-                        + kd * t_ce4e63
+                        + t_34285d * t_97b6a1 / d
+                        + t_36e34e * t_56dd09 / d
                         + (d * m * s_th8 * (t_acedd8 - t_e3dfd9)
                             + 4.0 * d * m * s_th5 * (t_845cd0 - t_aa0c88 / d)
                             + 7.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 / d)
@@ -36664,7 +36265,7 @@ pub mod ntrailer8 {
                             + 2.0 * d * m * s_th7 * (t_2d7f98 - t_f5321a / d)
                             + 5.0 * d * m * s_th4 * (t_265d4a - t_26f3e1 / d)
                             - 8.0 * m * s_th1 * t_d216b2)
-                        + s_th1 * t_2370aa / d
+                        + s_th1 * t_4433f0 / d
                         + 0.5
                             * (16.0 * d * m * (dth1 * dth1) * c_th1
                                 + 8.0 * d * m * (dth5 * dth5) * c_th5
@@ -36674,17 +36275,13 @@ pub mod ntrailer8 {
                                 + 10.0 * d * m * (dth4 * dth4) * c_th4
                                 + 4.0 * d * m * (dth7 * dth7) * c_th7
                                 + 2.0 * d * m * (dth8 * dth8) * c_th8)
-                        + t_339f21 * t_5020af / d
-                        + t_56dd09 * t_dd78aa / d
-                        + t_6beaba * t_af2338 / d
-                        + t_8b07c5 * t_34285d / d
-                        + t_05f82b * t_ee9cfa / d
-                        + t_501482 * t_929c74 / d
-                        + t_df3c93 * t_3e2f4a / d),
-                    d_dy + c_th1 * t_2370aa / d
-                        - (t_af2338 * t_9e0a48 / d
-                            + t_a84bb0 * t_ee9cfa / d
-                            + t_0d56b2 * t_5020af / d
+                        + t_339f21 * t_7b378e / d
+                        + kp * x
+                        + kd * t_ce4e63
+                        + t_6beaba * t_232bc5 / d),
+                    d_dy + c_th1 * t_4433f0 / d
+                        - (kd * t_9c2d64
+                            + t_68b779 * t_ae8b42 / d
                             + 0.5
                                 * (16.0 * d * m * (dth1 * dth1) * s_th1
                                     + 14.0 * d * m * (dth2 * dth2) * s_th2
@@ -36694,8 +36291,10 @@ pub mod ntrailer8 {
                                     + 8.0 * d * m * (dth5 * dth5) * s_th5
                                     + 10.0 * d * m * (dth4 * dth4) * s_th4
                                     + 6.0 * d * m * (dth6 * dth6) * s_th6)
-                            + t_8b07c5 * t_05b94c / d
-                            + t_501482 * t_ae8b42 / d
+                            + ki * t_4b36d7
+                            + t_232bc5 * t_9e0a48 / d
+                            + t_97b6a1 * t_05b94c / d
+                            + t_36e34e * t_515e5f / d
                             + (8.0 * m * c_th1 * t_d216b2
                                 - (6.0 * d * m * c_th3 * (t_82ac3a - t_17f4fc / d)
                                     + 4.0 * d * m * c_th5 * (t_845cd0 - t_aa0c88 / d)
@@ -36704,44 +36303,15 @@ pub mod ntrailer8 {
                                     + 5.0 * d * m * c_th4 * (t_265d4a - t_26f3e1 / d)
                                     + 2.0 * d * m * c_th7 * (t_2d7f98 - t_f5321a / d)
                                     + 3.0 * d * m * c_th6 * (t_8cfd42 - t_ac7ba9 / d)))
-                            + (kd * t_9c2d64
-                                + ki * t_4b36d7
-                                + kp * (t_83c3fd
-                                    - (t_324aec
-                                        + t_2c1a61
-                                        + t_d7677f
-                                        + t_4b8752
-                                        + t_fe3ade
-                                        + t_886b53
-                                        + t_bf9f02
-                                        + t_556bb6)))
-                            + t_df3c93 * t_8a3e25 / d
-                            + t_515e5f * t_dd78aa / d),
-                    d_dth0 - (grad[2] * kp * j + ki * j * z_dth0 + kd * j * dth0),
+                            + t_0d56b2 * t_7b378e / d
+                            + t_c4db44 * t_8a3e25 / d
+                            + t_a84bb0 * t_1283a4 / d
+                            + kp * y),
+                    d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
                 ],
                 "reduced KKT",
             )?;
-            let t_32e8f7 = z_dth5 * (t_09d4a7 - t_9e20d5) + z_dth7 * (t_9e20d5 - t_09d4a7);
-            let t_66c326 = z_dth2 * (t_f4cbdd - t_b0af0f) + z_dth7 * (t_b0af0f - t_f4cbdd);
-            let t_e7c57b = 2.0 * d * m * dth7 * z_dy * s_th7;
-            let t_df2b99 = 2.0 * d * m * dth7 * z_dx * c_th7;
-            let t_6afc0b = z_dth7 * (t_94e3b8 - t_75ce70) + z_dth8 * (t_75ce70 - t_94e3b8);
-            let t_8f9ad6 = z_dth7 * (t_07d02c - t_4bddb6) + z_dth6 * (t_4bddb6 - t_07d02c);
-            let t_b85892 = z_dth4 * (t_edded7 - t_de0fdd) + z_dth7 * (t_de0fdd - t_edded7);
-            let t_e4afcc = z_dth1 * (t_7986fe - t_837355) + z_dth7 * (t_837355 - t_7986fe);
-            let t_33c9e9 = z_dth3 * (t_dcfe70 - t_23895e) + z_dth7 * (t_23895e - t_dcfe70);
-            let t_5006dc = 2.0 * d * m * dx * z_dth7 * c_th7;
-            let t_151aa8 = 2.0 * d * m * dy * z_dth7 * s_th7;
-            let t_bf69b5 = z_dth3 * (t_23895e - t_dcfe70)
-                + z_dth4 * (t_de0fdd - t_edded7)
-                + z_dth1 * (t_837355 - t_7986fe)
-                + z_dth2 * (t_b0af0f - t_f4cbdd)
-                + z_dth5 * (t_9e20d5 - t_09d4a7)
-                + z_dth8 * (t_94e3b8 - t_75ce70)
-                + 2.0 * d * m * z_dx * c_th7
-                + z_dth6 * (t_07d02c - t_4bddb6)
-                + 2.0 * d * m * z_dy * s_th7;
             let t_1cf01b =
                 z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
@@ -36779,6 +36349,12 @@ pub mod ntrailer8 {
                 + t_e336b6 * t_cae755 / (d * d)
                 + t_fa8887 * t_275619 / d
                 + t_c5bb18 * t_1cf01b / d;
+            let t_d4ff2f = t_b5e8f6 * t_dfc7f3 / d
+                + t_b78e80 * t_275619 / d
+                + t_51ca5d * t_e86597 / d
+                + t_1cf01b * t_9ee567 / d
+                + t_981fc5 * t_d467f3 / (d * d);
+            let t_6727ba = t_58fe85 * t_275619 / (d * d);
             let t_d603f1 =
                 t_dc19ce * t_1cf01b / (d * d) + t_b5e8f6 * t_b1f571 / d + t_228eba * t_275619 / d;
             let t_282fc8 = (z_dth7 * t_d86c2c
@@ -36798,116 +36374,71 @@ pub mod ntrailer8 {
                 + t_cae755 * t_d52b65 / d
                 + t_529f6a * t_e86597 / d
                 + t_28bade * t_1cf01b / d;
-            let t_6727ba = t_58fe85 * t_275619 / (d * d);
             let t_9a90b9 = t_275619 * t_79a591 / d
                 + t_d95da2 * t_1cf01b / d
                 + t_b5e8f6 * t_07ac2b / d
                 + t_0a2580 * t_e86597 / (d * d);
-            let t_d4ff2f = t_b5e8f6 * t_dfc7f3 / d
-                + t_b78e80 * t_275619 / d
-                + t_51ca5d * t_e86597 / d
-                + t_1cf01b * t_9ee567 / d
-                + t_981fc5 * t_d467f3 / (d * d);
-            let t_4d1fba = t_15fc2b
-                - (t_77a58d
-                    + 0.5
-                        * (z_dth1 * t_c4c239
-                            + z_dth4 * t_77adf1
-                            + dth5 * t_32e8f7
-                            + dth2 * t_66c326
-                            + z_dth3 * t_c21872
-                            + t_e7c57b
-                            + t_df2b99
-                            + dth8 * t_6afc0b
-                            + dth6 * t_8f9ad6
-                            + dth4 * t_b85892
-                            + dth1 * t_e4afcc
-                            + dth3 * t_33c9e9
-                            + z_dth5 * t_81c32c
-                            + t_5006dc
-                            + z_dth8 * t_5510fe
-                            + t_151aa8
-                            + z_dth2 * t_fffa12
-                            + z_dth6 * t_7b1f40
-                            - (dth8 * z_dth7 * (t_94e3b8 - t_75ce70)
-                                + dth6 * z_dth7 * (t_07d02c - t_4bddb6)
-                                + dth2 * z_dth7 * (t_b0af0f - t_f4cbdd)
-                                + dth7 * t_bf69b5
-                                + dth3 * z_dth7 * (t_23895e - t_dcfe70)
-                                + dth1 * z_dth7 * (t_837355 - t_7986fe)
-                                + dth4 * z_dth7 * (t_de0fdd - t_edded7)
-                                + t_5006dc
-                                + t_151aa8
-                                + dth5 * z_dth7 * (t_9e20d5 - t_09d4a7)))
-                    + ((t_6e5d7a - t_1cf01b / d) * t_fa97d7
-                        + t_5a72ba * (t_0374e6 - t_89986e / d)
-                        + (t_d603f1 - t_e86597 / d) * t_1661c5
-                        + (t_2f7ff9 - t_282fc8) * t_2c5fb4
-                        + t_fd0bd5 * (t_6727ba - t_b5e8f6 / d)
-                        + (t_9a90b9 - t_981fc5 / d) * t_ce0b5b
-                        + (t_d4ff2f - t_cae755 / d) * t_fcf6de
-                        - t_6f2dc9 * t_275619 / d));
-            let t_b6a1c0 = z_dth1 * (t_e0ea9e - t_a9a0e6) + z_dth6 * (t_a9a0e6 - t_e0ea9e);
-            let t_f78042 = z_dth3 * (t_80c552 - t_52ccbe) + z_dth1 * (t_52ccbe - t_80c552);
-            let t_770222 = 8.0 * d * m * dth1 * z_dy * s_th1;
-            let t_5bc0a2 = 8.0 * d * m * dth1 * z_dx * c_th1;
-            let t_540198 = z_dth1 * (t_6971c4 - t_421288) + z_dth8 * (t_421288 - t_6971c4);
-            let t_21db7a = z_dth1 * (t_8d987b - t_29d941) + z_dth5 * (t_29d941 - t_8d987b);
-            let t_dd28ce = 8.0 * d * m * dx * z_dth1 * c_th1;
-            let t_6a3261 = z_dth4 * (t_0d2f96 - t_eded26) + z_dth1 * (t_eded26 - t_0d2f96);
-            let t_d6e55d = z_dth2 * (t_c6de2f - t_dbf565) + z_dth1 * (t_dbf565 - t_c6de2f);
-            let t_b2529f = z_dth2 * (t_dbf565 - t_c6de2f)
-                + 8.0 * d * m * z_dy * s_th1
-                + z_dth5 * (t_8d987b - t_29d941)
-                + z_dth4 * (t_eded26 - t_0d2f96)
-                + z_dth3 * (t_52ccbe - t_80c552)
-                + z_dth6 * (t_e0ea9e - t_a9a0e6)
-                + z_dth8 * (t_6971c4 - t_421288)
-                + z_dth7 * (t_7986fe - t_837355)
-                + 8.0 * d * m * z_dx * c_th1;
-            let t_71810f = 8.0 * d * m * dy * z_dth1 * s_th1;
-            let t_1bd58e = t_285329
-                - (t_fed7a5
-                    + ((t_2f7ff9 - t_282fc8) * t_213c49
-                        + t_6f2dc9 * (t_0374e6 - t_89986e / d)
-                        + t_12e04d * (t_6727ba - t_b5e8f6 / d)
-                        + t_686a80 * (t_d603f1 - t_e86597 / d)
-                        + (t_9a90b9 - t_981fc5 / d) * t_01c802
-                        + (t_6e5d7a - t_1cf01b / d) * t_70af9d
-                        + (t_d4ff2f - t_cae755 / d) * t_4ea584
-                        - t_b9a110 * t_275619 / d)
-                    + 0.5
-                        * (dth6 * t_b6a1c0
-                            + dth3 * t_f78042
-                            + t_770222
-                            + t_5bc0a2
-                            + dth8 * t_540198
-                            + z_dth3 * t_75446b
-                            + dth5 * t_21db7a
-                            + z_dth8 * t_5a95e0
-                            + t_dd28ce
-                            + dth4 * t_6a3261
-                            + z_dth4 * t_8140b6
-                            + z_dth6 * t_ed39af
-                            + dth2 * t_d6e55d
-                            + z_dth7 * t_c4c239
-                            + t_71810f
-                            + z_dth5 * t_8a8485
-                            + dth7 * t_e4afcc
-                            + z_dth2 * t_548591
-                            - (dth7 * z_dth1 * (t_7986fe - t_837355)
-                                + dth6 * z_dth1 * (t_e0ea9e - t_a9a0e6)
-                                + dth1 * t_b2529f
-                                + t_dd28ce
-                                + t_71810f
-                                + dth8 * z_dth1 * (t_6971c4 - t_421288)
-                                + dth3 * z_dth1 * (t_52ccbe - t_80c552)
-                                + dth5 * z_dth1 * (t_8d987b - t_29d941)
-                                + dth2 * z_dth1 * (t_dbf565 - t_c6de2f)
-                                + dth4 * z_dth1 * (t_eded26 - t_0d2f96))));
-            let t_9fc177 = z_dth5 * (t_bde30b - t_ac447e) + z_dth4 * (t_ac447e - t_bde30b);
-            let t_59b71d = 5.0 * d * m * dy * z_dth4 * s_th4;
+            let t_f53994 = 3.0 * d * m * dx * z_dth6 * c_th6;
             let t_994f63 = z_dth6 * (t_1dd6ca - t_d05705) + z_dth4 * (t_d05705 - t_1dd6ca);
+            let t_d05c68 = z_dth8 * (t_08af33 - t_b956dc) + z_dth6 * (t_b956dc - t_08af33);
+            let t_45f49d = 3.0 * d * m * dth6 * z_dy * s_th6;
+            let t_b6a1c0 = z_dth1 * (t_e0ea9e - t_a9a0e6) + z_dth6 * (t_a9a0e6 - t_e0ea9e);
+            let t_d03a3f = z_dth2 * (t_2bda28 - t_7cc055) + z_dth6 * (t_7cc055 - t_2bda28);
+            let t_9139aa = 3.0 * d * m * dy * z_dth6 * s_th6;
+            let t_1e85f6 = z_dth5 * (t_bb18a1 - t_72c73f) + z_dth6 * (t_72c73f - t_bb18a1);
+            let t_6f0c43 = z_dth3 * (t_98d895 - t_666dcc)
+                + z_dth4 * (t_1dd6ca - t_d05705)
+                + z_dth7 * (t_4bddb6 - t_07d02c)
+                + 3.0 * d * m * z_dx * c_th6
+                + z_dth1 * (t_a9a0e6 - t_e0ea9e)
+                + 3.0 * d * m * z_dy * s_th6
+                + z_dth8 * (t_b956dc - t_08af33)
+                + z_dth2 * (t_7cc055 - t_2bda28)
+                + z_dth5 * (t_72c73f - t_bb18a1);
+            let t_cefb56 = z_dth3 * (t_666dcc - t_98d895) + z_dth6 * (t_98d895 - t_666dcc);
+            let t_6032aa = 3.0 * d * m * dth6 * z_dx * c_th6;
+            let t_8f9ad6 = z_dth7 * (t_07d02c - t_4bddb6) + z_dth6 * (t_4bddb6 - t_07d02c);
+            let t_8ea63f = s_th6
+                - ((t_6e5d7a - t_1cf01b / d) * t_56ef55
+                    + t_fcf6de * (t_0374e6 - t_89986e / d)
+                    + (t_d4ff2f - t_cae755 / d) * t_7dea4c
+                    + t_a307aa * (t_6727ba - t_b5e8f6 / d)
+                    + (t_d603f1 - t_e86597 / d) * t_ebd973
+                    + (t_2f7ff9 - t_282fc8) * t_8b5d94
+                    + (t_9a90b9 - t_981fc5 / d) * t_d16b94
+                    - t_4ea584 * t_275619 / d
+                    + 0.5
+                        * (t_f53994
+                            + z_dth7 * t_7b1f40
+                            + z_dth5 * t_50f6c3
+                            + dth4 * t_994f63
+                            + dth8 * t_d05c68
+                            + z_dth1 * t_ed39af
+                            + t_45f49d
+                            + dth1 * t_b6a1c0
+                            + z_dth2 * t_c05b3e
+                            + dth2 * t_d03a3f
+                            + t_9139aa
+                            + z_dth4 * t_097b07
+                            + dth5 * t_1e85f6
+                            + dth3 * t_cefb56
+                            + z_dth3 * t_f55b77
+                            + z_dth8 * t_bbfe9c
+                            + t_6032aa
+                            + dth7 * t_8f9ad6
+                            - (dth1 * z_dth6 * (t_a9a0e6 - t_e0ea9e)
+                                + t_f53994
+                                + dth7 * z_dth6 * (t_4bddb6 - t_07d02c)
+                                + dth2 * z_dth6 * (t_7cc055 - t_2bda28)
+                                + dth8 * z_dth6 * (t_b956dc - t_08af33)
+                                + dth4 * z_dth6 * (t_1dd6ca - t_d05705)
+                                + dth5 * z_dth6 * (t_72c73f - t_bb18a1)
+                                + dth3 * z_dth6 * (t_98d895 - t_666dcc)
+                                + t_9139aa
+                                + dth6 * t_6f0c43)));
+            let t_9fc177 = z_dth5 * (t_bde30b - t_ac447e) + z_dth4 * (t_ac447e - t_bde30b);
+            let t_b85892 = z_dth4 * (t_edded7 - t_de0fdd) + z_dth7 * (t_de0fdd - t_edded7);
+            let t_59b71d = 5.0 * d * m * dy * z_dth4 * s_th4;
             let t_ae10d1 = 5.0 * d * m * dth4 * z_dx * c_th4;
             let t_448257 = 5.0 * d * m * dth4 * z_dy * s_th4;
             let t_ed0b59 = z_dth4 * (t_bfec93 - t_a06961) + z_dth3 * (t_a06961 - t_bfec93);
@@ -36922,8 +36453,9 @@ pub mod ntrailer8 {
                 + z_dth1 * (t_0d2f96 - t_eded26);
             let t_84f2cd = 5.0 * d * m * dx * z_dth4 * c_th4;
             let t_57e965 = z_dth4 * (t_c40c49 - t_fac159) + z_dth2 * (t_fac159 - t_c40c49);
+            let t_6a3261 = z_dth4 * (t_0d2f96 - t_eded26) + z_dth1 * (t_eded26 - t_0d2f96);
             let t_faf592 = z_dth8 * (t_132cce - t_381f57) + z_dth4 * (t_381f57 - t_132cce);
-            let t_81a567 = t_5be2a3
+            let t_5797cd = s_th4
                 - (0.5
                     * (z_dth3 * t_0c76f7
                         + dth5 * t_9fc177
@@ -36960,8 +36492,118 @@ pub mod ntrailer8 {
                         + (t_6e5d7a - t_1cf01b / d) * t_30a7b0
                         + t_98549d * (t_9a90b9 - t_981fc5 / d)
                         + (t_0374e6 - t_89986e / d) * t_1661c5
-                        - t_686a80 * t_275619 / d)
-                    + t_011cc3);
+                        - t_686a80 * t_275619 / d));
+            let t_32e8f7 = z_dth5 * (t_09d4a7 - t_9e20d5) + z_dth7 * (t_9e20d5 - t_09d4a7);
+            let t_66c326 = z_dth2 * (t_f4cbdd - t_b0af0f) + z_dth7 * (t_b0af0f - t_f4cbdd);
+            let t_e7c57b = 2.0 * d * m * dth7 * z_dy * s_th7;
+            let t_df2b99 = 2.0 * d * m * dth7 * z_dx * c_th7;
+            let t_6afc0b = z_dth7 * (t_94e3b8 - t_75ce70) + z_dth8 * (t_75ce70 - t_94e3b8);
+            let t_e4afcc = z_dth1 * (t_7986fe - t_837355) + z_dth7 * (t_837355 - t_7986fe);
+            let t_33c9e9 = z_dth3 * (t_dcfe70 - t_23895e) + z_dth7 * (t_23895e - t_dcfe70);
+            let t_5006dc = 2.0 * d * m * dx * z_dth7 * c_th7;
+            let t_151aa8 = 2.0 * d * m * dy * z_dth7 * s_th7;
+            let t_bf69b5 = z_dth3 * (t_23895e - t_dcfe70)
+                + z_dth4 * (t_de0fdd - t_edded7)
+                + z_dth1 * (t_837355 - t_7986fe)
+                + z_dth2 * (t_b0af0f - t_f4cbdd)
+                + z_dth5 * (t_9e20d5 - t_09d4a7)
+                + z_dth8 * (t_94e3b8 - t_75ce70)
+                + 2.0 * d * m * z_dx * c_th7
+                + z_dth6 * (t_07d02c - t_4bddb6)
+                + 2.0 * d * m * z_dy * s_th7;
+            let t_3010ac = s_th7
+                - (0.5
+                    * (z_dth1 * t_c4c239
+                        + z_dth4 * t_77adf1
+                        + dth5 * t_32e8f7
+                        + dth2 * t_66c326
+                        + z_dth3 * t_c21872
+                        + t_e7c57b
+                        + t_df2b99
+                        + dth8 * t_6afc0b
+                        + dth6 * t_8f9ad6
+                        + dth4 * t_b85892
+                        + dth1 * t_e4afcc
+                        + dth3 * t_33c9e9
+                        + z_dth5 * t_81c32c
+                        + t_5006dc
+                        + z_dth8 * t_5510fe
+                        + t_151aa8
+                        + z_dth2 * t_fffa12
+                        + z_dth6 * t_7b1f40
+                        - (dth8 * z_dth7 * (t_94e3b8 - t_75ce70)
+                            + dth6 * z_dth7 * (t_07d02c - t_4bddb6)
+                            + dth2 * z_dth7 * (t_b0af0f - t_f4cbdd)
+                            + dth7 * t_bf69b5
+                            + dth3 * z_dth7 * (t_23895e - t_dcfe70)
+                            + dth1 * z_dth7 * (t_837355 - t_7986fe)
+                            + dth4 * z_dth7 * (t_de0fdd - t_edded7)
+                            + t_5006dc
+                            + t_151aa8
+                            + dth5 * z_dth7 * (t_9e20d5 - t_09d4a7)))
+                    + ((t_6e5d7a - t_1cf01b / d) * t_fa97d7
+                        + t_5a72ba * (t_0374e6 - t_89986e / d)
+                        + (t_d603f1 - t_e86597 / d) * t_1661c5
+                        + (t_2f7ff9 - t_282fc8) * t_2c5fb4
+                        + t_fd0bd5 * (t_6727ba - t_b5e8f6 / d)
+                        + (t_9a90b9 - t_981fc5 / d) * t_ce0b5b
+                        + (t_d4ff2f - t_cae755 / d) * t_fcf6de
+                        - t_6f2dc9 * t_275619 / d));
+            let t_f78042 = z_dth3 * (t_80c552 - t_52ccbe) + z_dth1 * (t_52ccbe - t_80c552);
+            let t_770222 = 8.0 * d * m * dth1 * z_dy * s_th1;
+            let t_5bc0a2 = 8.0 * d * m * dth1 * z_dx * c_th1;
+            let t_540198 = z_dth1 * (t_6971c4 - t_421288) + z_dth8 * (t_421288 - t_6971c4);
+            let t_21db7a = z_dth1 * (t_8d987b - t_29d941) + z_dth5 * (t_29d941 - t_8d987b);
+            let t_dd28ce = 8.0 * d * m * dx * z_dth1 * c_th1;
+            let t_d6e55d = z_dth2 * (t_c6de2f - t_dbf565) + z_dth1 * (t_dbf565 - t_c6de2f);
+            let t_b2529f = z_dth2 * (t_dbf565 - t_c6de2f)
+                + 8.0 * d * m * z_dy * s_th1
+                + z_dth5 * (t_8d987b - t_29d941)
+                + z_dth4 * (t_eded26 - t_0d2f96)
+                + z_dth3 * (t_52ccbe - t_80c552)
+                + z_dth6 * (t_e0ea9e - t_a9a0e6)
+                + z_dth8 * (t_6971c4 - t_421288)
+                + z_dth7 * (t_7986fe - t_837355)
+                + 8.0 * d * m * z_dx * c_th1;
+            let t_71810f = 8.0 * d * m * dy * z_dth1 * s_th1;
+            let t_ac88bb = s_th1
+                - ((t_2f7ff9 - t_282fc8) * t_213c49
+                    + t_6f2dc9 * (t_0374e6 - t_89986e / d)
+                    + t_12e04d * (t_6727ba - t_b5e8f6 / d)
+                    + t_686a80 * (t_d603f1 - t_e86597 / d)
+                    + (t_9a90b9 - t_981fc5 / d) * t_01c802
+                    + (t_6e5d7a - t_1cf01b / d) * t_70af9d
+                    + (t_d4ff2f - t_cae755 / d) * t_4ea584
+                    - t_b9a110 * t_275619 / d
+                    + 0.5
+                        * (dth6 * t_b6a1c0
+                            + dth3 * t_f78042
+                            + t_770222
+                            + t_5bc0a2
+                            + dth8 * t_540198
+                            + z_dth3 * t_75446b
+                            + dth5 * t_21db7a
+                            + z_dth8 * t_5a95e0
+                            + t_dd28ce
+                            + dth4 * t_6a3261
+                            + z_dth4 * t_8140b6
+                            + z_dth6 * t_ed39af
+                            + dth2 * t_d6e55d
+                            + z_dth7 * t_c4c239
+                            + t_71810f
+                            + z_dth5 * t_8a8485
+                            + dth7 * t_e4afcc
+                            + z_dth2 * t_548591
+                            - (dth7 * z_dth1 * (t_7986fe - t_837355)
+                                + dth6 * z_dth1 * (t_e0ea9e - t_a9a0e6)
+                                + dth1 * t_b2529f
+                                + t_dd28ce
+                                + t_71810f
+                                + dth8 * z_dth1 * (t_6971c4 - t_421288)
+                                + dth3 * z_dth1 * (t_52ccbe - t_80c552)
+                                + dth5 * z_dth1 * (t_8d987b - t_29d941)
+                                + dth2 * z_dth1 * (t_dbf565 - t_c6de2f)
+                                + dth4 * z_dth1 * (t_eded26 - t_0d2f96))));
             let t_585b86 = 7.0 * d * m * dth2 * z_dx * c_th2;
             let t_d8af01 = z_dth2 * (t_94bec5 - t_c2771b) + z_dth8 * (t_c2771b - t_94bec5);
             let t_88380a = 7.0 * d * m * dx * z_dth2 * c_th2;
@@ -36977,9 +36619,8 @@ pub mod ntrailer8 {
                 + z_dth6 * (t_2bda28 - t_7cc055);
             let t_0b6972 = 7.0 * d * m * dy * z_dth2 * s_th2;
             let t_260cbd = z_dth3 * (t_503e7a - t_1d771f) + z_dth2 * (t_1d771f - t_503e7a);
-            let t_d03a3f = z_dth2 * (t_2bda28 - t_7cc055) + z_dth6 * (t_7cc055 - t_2bda28);
             let t_2d88a4 = z_dth2 * (t_065990 - t_bb25fb) + z_dth5 * (t_bb25fb - t_065990);
-            let t_dc654a = t_815469
+            let t_b2c1d5 = s_th2
                 - (t_5f0c78 * (t_9a90b9 - t_981fc5 / d)
                     + t_fd0bd5 * (t_0374e6 - t_89986e / d)
                     + (t_2f7ff9 - t_282fc8) * t_6e8e31
@@ -37016,63 +36657,60 @@ pub mod ntrailer8 {
                                 + dth8 * z_dth2 * (t_94bec5 - t_c2771b)
                                 + t_0b6972
                                 + dth4 * z_dth2 * (t_fac159 - t_c40c49)
-                                + dth5 * z_dth2 * (t_065990 - t_bb25fb)))
-                    + t_09505c);
-            let t_1e85f6 = z_dth5 * (t_bb18a1 - t_72c73f) + z_dth6 * (t_72c73f - t_bb18a1);
-            let t_520336 = z_dth3 * (t_6bbb94 - t_6f2db5) + z_dth5 * (t_6f2db5 - t_6bbb94);
-            let t_8b618b = 4.0 * d * m * dth5 * z_dx * c_th5;
-            let t_ab0080 = 4.0 * d * m * dx * z_dth5 * c_th5;
+                                + dth5 * z_dth2 * (t_065990 - t_bb25fb))));
+            let t_fa7771 = d * m * dth8 * z_dy * s_th8;
+            let t_75c43c = d * m * dx * z_dth8 * c_th8;
+            let t_9c10d8 = z_dth3 * (t_cb3975 - t_c07270) + z_dth8 * (t_c07270 - t_cb3975);
+            let t_899621 = d * m * z_dy * s_th8
+                + z_dth3 * (t_c07270 - t_cb3975)
+                + z_dth2 * (t_c2771b - t_94bec5)
+                + z_dth1 * (t_421288 - t_6971c4)
+                + z_dth6 * (t_08af33 - t_b956dc)
+                + z_dth4 * (t_132cce - t_381f57)
+                + z_dth5 * (t_08f4d2 - t_e21b2a)
+                + z_dth7 * (t_75ce70 - t_94e3b8)
+                + d * m * z_dx * c_th8;
+            let t_58b58d = d * m * dy * z_dth8 * s_th8;
+            let t_58edf7 = d * m * dth8 * z_dx * c_th8;
             let t_b3329c = z_dth5 * (t_e21b2a - t_08f4d2) + z_dth8 * (t_08f4d2 - t_e21b2a);
-            let t_9aaf07 = 4.0 * d * m * dy * z_dth5 * s_th5;
-            let t_fcb168 = 4.0 * d * m * dth5 * z_dy * s_th5;
-            let t_732b27 = z_dth6 * (t_bb18a1 - t_72c73f)
-                + 4.0 * d * m * z_dy * s_th5
-                + z_dth1 * (t_29d941 - t_8d987b)
-                + z_dth3 * (t_6f2db5 - t_6bbb94)
-                + z_dth4 * (t_bde30b - t_ac447e)
-                + 4.0 * d * m * z_dx * c_th5
-                + z_dth8 * (t_e21b2a - t_08f4d2)
-                + z_dth7 * (t_09d4a7 - t_9e20d5)
-                + z_dth2 * (t_bb25fb - t_065990);
-            let t_25223b = t_9ddca6
-                - (t_ce0b5b * (t_0374e6 - t_89986e / d)
-                    + t_5f0c78 * (t_6727ba - t_b5e8f6 / d)
-                    + t_98549d * (t_d603f1 - t_e86597 / d)
-                    + (t_6e5d7a - t_1cf01b / d) * t_dfa380
-                    + (t_d4ff2f - t_cae755 / d) * t_d16b94
-                    + (t_2f7ff9 - t_282fc8) * t_ee8a89
-                    + t_684649 * (t_9a90b9 - t_981fc5 / d)
-                    - t_01c802 * t_275619 / d
-                    + t_91cd61
-                    + 0.5
-                        * (dth6 * t_1e85f6
-                            + z_dth1 * t_8a8485
-                            + dth7 * t_32e8f7
-                            + dth3 * t_520336
-                            + z_dth7 * t_81c32c
-                            + z_dth2 * t_61d7f4
-                            + dth4 * t_9fc177
-                            + dth1 * t_21db7a
-                            + t_8b618b
-                            + t_ab0080
-                            + dth8 * t_b3329c
-                            + t_9aaf07
-                            + z_dth6 * t_50f6c3
-                            + z_dth3 * t_5a09a0
-                            + z_dth4 * t_7271bd
-                            + t_fcb168
-                            + z_dth8 * t_674a74
-                            + dth2 * t_2d88a4
-                            - (dth1 * z_dth5 * (t_29d941 - t_8d987b)
-                                + dth3 * z_dth5 * (t_6f2db5 - t_6bbb94)
-                                + t_ab0080
-                                + t_9aaf07
-                                + dth4 * z_dth5 * (t_bde30b - t_ac447e)
-                                + dth2 * z_dth5 * (t_bb25fb - t_065990)
-                                + dth8 * z_dth5 * (t_e21b2a - t_08f4d2)
-                                + dth5 * t_732b27
-                                + dth6 * z_dth5 * (t_bb18a1 - t_72c73f)
-                                + dth7 * z_dth5 * (t_09d4a7 - t_9e20d5))));
+            let t_3c32dc = s_th8
+                - (0.5
+                    * (z_dth3 * t_4f38d3
+                        + dth6 * t_d05c68
+                        + dth1 * t_540198
+                        + t_fa7771
+                        + t_75c43c
+                        + z_dth2 * t_00617d
+                        + dth2 * t_d8af01
+                        + dth3 * t_9c10d8
+                        + t_58b58d
+                        + z_dth1 * t_5a95e0
+                        + z_dth4 * t_519491
+                        + z_dth5 * t_674a74
+                        + t_58edf7
+                        + dth7 * t_6afc0b
+                        + dth4 * t_faf592
+                        + dth5 * t_b3329c
+                        + z_dth6 * t_bbfe9c
+                        + z_dth7 * t_5510fe
+                        - (dth8 * t_899621
+                            + dth3 * z_dth8 * (t_c07270 - t_cb3975)
+                            + t_75c43c
+                            + t_58b58d
+                            + dth1 * z_dth8 * (t_421288 - t_6971c4)
+                            + dth2 * z_dth8 * (t_c2771b - t_94bec5)
+                            + dth5 * z_dth8 * (t_08f4d2 - t_e21b2a)
+                            + dth4 * z_dth8 * (t_132cce - t_381f57)
+                            + dth6 * z_dth8 * (t_08af33 - t_b956dc)
+                            + dth7 * z_dth8 * (t_75ce70 - t_94e3b8)))
+                    + ((t_2f7ff9 - t_282fc8) * t_6154fb
+                        + (t_9a90b9 - t_981fc5 / d) * t_ee8a89
+                        + (t_d4ff2f - t_cae755 / d) * t_8b5d94
+                        + (t_6e5d7a - t_1cf01b / d) * t_e2d43a
+                        + (t_d603f1 - t_e86597 / d) * t_903c4f
+                        + (t_6727ba - t_b5e8f6 / d) * t_6e8e31
+                        + t_2c5fb4 * (t_0374e6 - t_89986e / d)
+                        - t_213c49 * t_275619 / d));
             let t_bba999 = 6.0 * d * m * dy * z_dth3 * s_th3;
             let t_262cda = 6.0 * d * m * dx * z_dth3 * c_th3;
             let t_2d6305 = z_dth4 * (t_a06961 - t_bfec93)
@@ -37084,11 +36722,10 @@ pub mod ntrailer8 {
                 + 6.0 * d * m * z_dx * c_th3
                 + z_dth8 * (t_cb3975 - t_c07270)
                 + z_dth7 * (t_dcfe70 - t_23895e);
-            let t_cefb56 = z_dth3 * (t_666dcc - t_98d895) + z_dth6 * (t_98d895 - t_666dcc);
-            let t_9c10d8 = z_dth3 * (t_cb3975 - t_c07270) + z_dth8 * (t_c07270 - t_cb3975);
+            let t_520336 = z_dth3 * (t_6bbb94 - t_6f2db5) + z_dth5 * (t_6f2db5 - t_6bbb94);
             let t_5efab1 = 6.0 * d * m * dth3 * z_dy * s_th3;
             let t_d835ce = 6.0 * d * m * dth3 * z_dx * c_th3;
-            let t_14d377 = t_f06527
+            let t_985e57 = s_th3
                 - ((t_6e5d7a - t_1cf01b / d) * t_847670
                     + (t_0374e6 - t_89986e / d) * t_fa97d7
                     + (t_6727ba - t_b5e8f6 / d) * t_9114c2
@@ -37125,147 +36762,90 @@ pub mod ntrailer8 {
                                 + dth8 * z_dth3 * (t_cb3975 - t_c07270)
                                 + dth4 * z_dth3 * (t_a06961 - t_bfec93)
                                 + dth2 * z_dth3 * (t_503e7a - t_1d771f)
-                                + dth3 * t_2d6305))
-                    + t_934643);
-            let t_d05c68 = z_dth8 * (t_08af33 - t_b956dc) + z_dth6 * (t_b956dc - t_08af33);
-            let t_fa7771 = d * m * dth8 * z_dy * s_th8;
-            let t_75c43c = d * m * dx * z_dth8 * c_th8;
-            let t_899621 = d * m * z_dy * s_th8
-                + z_dth3 * (t_c07270 - t_cb3975)
-                + z_dth2 * (t_c2771b - t_94bec5)
-                + z_dth1 * (t_421288 - t_6971c4)
-                + z_dth6 * (t_08af33 - t_b956dc)
-                + z_dth4 * (t_132cce - t_381f57)
-                + z_dth5 * (t_08f4d2 - t_e21b2a)
-                + z_dth7 * (t_75ce70 - t_94e3b8)
-                + d * m * z_dx * c_th8;
-            let t_58b58d = d * m * dy * z_dth8 * s_th8;
-            let t_58edf7 = d * m * dth8 * z_dx * c_th8;
-            let t_f36bcd = t_71c57b
-                - (0.5
-                    * (z_dth3 * t_4f38d3
-                        + dth6 * t_d05c68
-                        + dth1 * t_540198
-                        + t_fa7771
-                        + t_75c43c
-                        + z_dth2 * t_00617d
-                        + dth2 * t_d8af01
-                        + dth3 * t_9c10d8
-                        + t_58b58d
-                        + z_dth1 * t_5a95e0
-                        + z_dth4 * t_519491
-                        + z_dth5 * t_674a74
-                        + t_58edf7
-                        + dth7 * t_6afc0b
-                        + dth4 * t_faf592
-                        + dth5 * t_b3329c
-                        + z_dth6 * t_bbfe9c
-                        + z_dth7 * t_5510fe
-                        - (dth8 * t_899621
-                            + dth3 * z_dth8 * (t_c07270 - t_cb3975)
-                            + t_75c43c
-                            + t_58b58d
-                            + dth1 * z_dth8 * (t_421288 - t_6971c4)
-                            + dth2 * z_dth8 * (t_c2771b - t_94bec5)
-                            + dth5 * z_dth8 * (t_08f4d2 - t_e21b2a)
-                            + dth4 * z_dth8 * (t_132cce - t_381f57)
-                            + dth6 * z_dth8 * (t_08af33 - t_b956dc)
-                            + dth7 * z_dth8 * (t_75ce70 - t_94e3b8)))
-                    + t_c4ac32
-                    + ((t_2f7ff9 - t_282fc8) * t_6154fb
-                        + (t_9a90b9 - t_981fc5 / d) * t_ee8a89
-                        + (t_d4ff2f - t_cae755 / d) * t_8b5d94
-                        + (t_6e5d7a - t_1cf01b / d) * t_e2d43a
-                        + (t_d603f1 - t_e86597 / d) * t_903c4f
-                        + (t_6727ba - t_b5e8f6 / d) * t_6e8e31
-                        + t_2c5fb4 * (t_0374e6 - t_89986e / d)
-                        - t_213c49 * t_275619 / d));
-            let t_f53994 = 3.0 * d * m * dx * z_dth6 * c_th6;
-            let t_45f49d = 3.0 * d * m * dth6 * z_dy * s_th6;
-            let t_9139aa = 3.0 * d * m * dy * z_dth6 * s_th6;
-            let t_6f0c43 = z_dth3 * (t_98d895 - t_666dcc)
-                + z_dth4 * (t_1dd6ca - t_d05705)
-                + z_dth7 * (t_4bddb6 - t_07d02c)
-                + 3.0 * d * m * z_dx * c_th6
-                + z_dth1 * (t_a9a0e6 - t_e0ea9e)
-                + 3.0 * d * m * z_dy * s_th6
-                + z_dth8 * (t_b956dc - t_08af33)
-                + z_dth2 * (t_7cc055 - t_2bda28)
-                + z_dth5 * (t_72c73f - t_bb18a1);
-            let t_6032aa = 3.0 * d * m * dth6 * z_dx * c_th6;
-            let t_6d9fd5 = t_0d54d3
-                - (t_f7e0c5
-                    + ((t_6e5d7a - t_1cf01b / d) * t_56ef55
-                        + t_fcf6de * (t_0374e6 - t_89986e / d)
-                        + (t_d4ff2f - t_cae755 / d) * t_7dea4c
-                        + t_a307aa * (t_6727ba - t_b5e8f6 / d)
-                        + (t_d603f1 - t_e86597 / d) * t_ebd973
-                        + (t_2f7ff9 - t_282fc8) * t_8b5d94
-                        + (t_9a90b9 - t_981fc5 / d) * t_d16b94
-                        - t_4ea584 * t_275619 / d)
+                                + dth3 * t_2d6305)));
+            let t_8b618b = 4.0 * d * m * dth5 * z_dx * c_th5;
+            let t_ab0080 = 4.0 * d * m * dx * z_dth5 * c_th5;
+            let t_9aaf07 = 4.0 * d * m * dy * z_dth5 * s_th5;
+            let t_fcb168 = 4.0 * d * m * dth5 * z_dy * s_th5;
+            let t_732b27 = z_dth6 * (t_bb18a1 - t_72c73f)
+                + 4.0 * d * m * z_dy * s_th5
+                + z_dth1 * (t_29d941 - t_8d987b)
+                + z_dth3 * (t_6f2db5 - t_6bbb94)
+                + z_dth4 * (t_bde30b - t_ac447e)
+                + 4.0 * d * m * z_dx * c_th5
+                + z_dth8 * (t_e21b2a - t_08f4d2)
+                + z_dth7 * (t_09d4a7 - t_9e20d5)
+                + z_dth2 * (t_bb25fb - t_065990);
+            let t_122daf = s_th5
+                - (t_ce0b5b * (t_0374e6 - t_89986e / d)
+                    + t_5f0c78 * (t_6727ba - t_b5e8f6 / d)
+                    + t_98549d * (t_d603f1 - t_e86597 / d)
+                    + (t_6e5d7a - t_1cf01b / d) * t_dfa380
+                    + (t_d4ff2f - t_cae755 / d) * t_d16b94
+                    + (t_2f7ff9 - t_282fc8) * t_ee8a89
+                    + t_684649 * (t_9a90b9 - t_981fc5 / d)
+                    - t_01c802 * t_275619 / d
                     + 0.5
-                        * (t_f53994
-                            + z_dth7 * t_7b1f40
-                            + z_dth5 * t_50f6c3
-                            + dth4 * t_994f63
-                            + dth8 * t_d05c68
-                            + z_dth1 * t_ed39af
-                            + t_45f49d
-                            + dth1 * t_b6a1c0
-                            + z_dth2 * t_c05b3e
-                            + dth2 * t_d03a3f
-                            + t_9139aa
-                            + z_dth4 * t_097b07
-                            + dth5 * t_1e85f6
-                            + dth3 * t_cefb56
-                            + z_dth3 * t_f55b77
-                            + z_dth8 * t_bbfe9c
-                            + t_6032aa
-                            + dth7 * t_8f9ad6
-                            - (dth1 * z_dth6 * (t_a9a0e6 - t_e0ea9e)
-                                + t_f53994
-                                + dth7 * z_dth6 * (t_4bddb6 - t_07d02c)
-                                + dth2 * z_dth6 * (t_7cc055 - t_2bda28)
-                                + dth8 * z_dth6 * (t_b956dc - t_08af33)
-                                + dth4 * z_dth6 * (t_1dd6ca - t_d05705)
-                                + dth5 * z_dth6 * (t_72c73f - t_bb18a1)
-                                + dth3 * z_dth6 * (t_98d895 - t_666dcc)
-                                + t_9139aa
-                                + dth6 * t_6f0c43)));
+                        * (dth6 * t_1e85f6
+                            + z_dth1 * t_8a8485
+                            + dth7 * t_32e8f7
+                            + dth3 * t_520336
+                            + z_dth7 * t_81c32c
+                            + z_dth2 * t_61d7f4
+                            + dth4 * t_9fc177
+                            + dth1 * t_21db7a
+                            + t_8b618b
+                            + t_ab0080
+                            + dth8 * t_b3329c
+                            + t_9aaf07
+                            + z_dth6 * t_50f6c3
+                            + z_dth3 * t_5a09a0
+                            + z_dth4 * t_7271bd
+                            + t_fcb168
+                            + z_dth8 * t_674a74
+                            + dth2 * t_2d88a4
+                            - (dth1 * z_dth5 * (t_29d941 - t_8d987b)
+                                + dth3 * z_dth5 * (t_6f2db5 - t_6bbb94)
+                                + t_ab0080
+                                + t_9aaf07
+                                + dth4 * z_dth5 * (t_bde30b - t_ac447e)
+                                + dth2 * z_dth5 * (t_bb25fb - t_065990)
+                                + dth8 * z_dth5 * (t_e21b2a - t_08f4d2)
+                                + dth5 * t_732b27
+                                + dth6 * z_dth5 * (t_bb18a1 - t_72c73f)
+                                + dth7 * z_dth5 * (t_09d4a7 - t_9e20d5))));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    t_22b0e3
-                        - (t_929c74 * t_4d1fba / d
-                            + (d * m * s_th8 * (t_2f7ff9 - t_282fc8)
-                                + 5.0 * d * m * s_th4 * (t_d603f1 - t_e86597 / d)
-                                + 7.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
-                                + 4.0 * d * m * s_th5 * (t_9a90b9 - t_981fc5 / d)
-                                + 2.0 * d * m * s_th7 * (t_0374e6 - t_89986e / d)
-                                + 3.0 * d * m * s_th6 * (t_d4ff2f - t_cae755 / d)
-                                + 6.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b / d)
-                                - 8.0 * m * s_th1 * t_275619)
-                            + s_th1 * t_1bd58e / d
-                            + t_81a567 * t_56dd09 / d
-                            + t_3e2f4a * t_dc654a / d
-                            + 0.5
-                                * (4.0 * d * m * dth7 * z_dth7 * c_th7
-                                    + 2.0 * d * m * dth8 * z_dth8 * c_th8
-                                    + 14.0 * d * m * dth2 * z_dth2 * c_th2
-                                    + 8.0 * d * m * dth5 * z_dth5 * c_th5
-                                    + 12.0 * d * m * dth3 * z_dth3 * c_th3
-                                    + 6.0 * d * m * dth6 * z_dth6 * c_th6
-                                    + 16.0 * d * m * dth1 * z_dth1 * c_th1
-                                    + 10.0 * d * m * dth4 * z_dth4 * c_th4)
-                            + t_05f82b * t_25223b / d
-                            + t_34285d * t_14d377 / d
-                            + t_6beaba * t_f36bcd / d
-                            + t_339f21 * t_6d9fd5 / d),
-                    c_th1 * t_1bd58e / d + t_83c3fd
-                        - (t_324aec
-                            + t_14d377 * t_05b94c / d
-                            + t_8a3e25 * t_dc654a / d
-                            + t_2c1a61
+                    x - (t_339f21 * t_8ea63f / d
+                        + (d * m * s_th8 * (t_2f7ff9 - t_282fc8)
+                            + 5.0 * d * m * s_th4 * (t_d603f1 - t_e86597 / d)
+                            + 7.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
+                            + 4.0 * d * m * s_th5 * (t_9a90b9 - t_981fc5 / d)
+                            + 2.0 * d * m * s_th7 * (t_0374e6 - t_89986e / d)
+                            + 3.0 * d * m * s_th6 * (t_d4ff2f - t_cae755 / d)
+                            + 6.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b / d)
+                            - 8.0 * m * s_th1 * t_275619)
+                        + t_5797cd * t_56dd09 / d
+                        + 0.5
+                            * (4.0 * d * m * dth7 * z_dth7 * c_th7
+                                + 2.0 * d * m * dth8 * z_dth8 * c_th8
+                                + 14.0 * d * m * dth2 * z_dth2 * c_th2
+                                + 8.0 * d * m * dth5 * z_dth5 * c_th5
+                                + 12.0 * d * m * dth3 * z_dth3 * c_th3
+                                + 6.0 * d * m * dth6 * z_dth6 * c_th6
+                                + 16.0 * d * m * dth1 * z_dth1 * c_th1
+                                + 10.0 * d * m * dth4 * z_dth4 * c_th4)
+                        + t_3010ac * t_929c74 / d
+                        + s_th1 * t_ac88bb / d
+                        + t_3e2f4a * t_b2c1d5 / d
+                        + t_6beaba * t_3c32dc / d
+                        + t_34285d * t_985e57 / d
+                        + t_05f82b * t_122daf / d),
+                    y + c_th1 * t_ac88bb / d
+                        - (t_0d56b2 * t_8ea63f / d
+                            + t_8a3e25 * t_b2c1d5 / d
+                            + t_5797cd * t_515e5f / d
                             + (8.0 * m * c_th1 * t_275619
                                 - (4.0 * d * m * c_th5 * (t_9a90b9 - t_981fc5 / d)
                                     + 6.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b / d)
@@ -37274,7 +36854,6 @@ pub mod ntrailer8 {
                                     + 7.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)
                                     + 5.0 * d * m * c_th4 * (t_d603f1 - t_e86597 / d)
                                     + d * m * c_th8 * (t_2f7ff9 - t_282fc8)))
-                            + t_d7677f
                             + 0.5
                                 * (14.0 * d * m * dth2 * z_dth2 * s_th2
                                     + 4.0 * d * m * dth7 * z_dth7 * s_th7
@@ -37284,18 +36863,36 @@ pub mod ntrailer8 {
                                     + 10.0 * d * m * dth4 * z_dth4 * s_th4
                                     + 12.0 * d * m * dth3 * z_dth3 * s_th3
                                     + 16.0 * d * m * dth1 * z_dth1 * s_th1)
-                            + t_4b8752
-                            + t_a84bb0 * t_25223b / d
-                            + t_81a567 * t_515e5f / d
-                            + t_fe3ade
-                            + t_ae8b42 * t_4d1fba / d
-                            + t_886b53
-                            + t_bf9f02
-                            + t_0d56b2 * t_6d9fd5 / d
-                            + t_556bb6
-                            + t_f36bcd * t_9e0a48 / d),
-                    grad[2] * j,
+                            + t_3c32dc * t_9e0a48 / d
+                            + t_122daf * t_a84bb0 / d
+                            + t_05b94c * t_985e57 / d
+                            + t_3010ac * t_ae8b42 / d),
+                    s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
+                ],
+                "reduced KKT",
+            )?;
+            let grad = solve(
+                &rkkt_lu,
+                [
+                    x - (s_th2 * t_3e2f4a / d
+                        + s_th1 * s_th1 / d
+                        + s_th8 * t_6beaba / d
+                        + s_th5 * t_05f82b / d
+                        + s_th4 * t_56dd09 / d
+                        + s_th7 * t_929c74 / d
+                        + s_th3 * t_34285d / d
+                        + s_th6 * t_339f21 / d),
+                    y + s_th1 * c_th1 / d
+                        - (s_th7 * t_ae8b42 / d
+                            + s_th6 * t_0d56b2 / d
+                            + s_th5 * t_a84bb0 / d
+                            + s_th8 * t_9e0a48 / d
+                            + s_th3 * t_05b94c / d
+                            + s_th4 * t_515e5f / d
+                            + s_th2 * t_8a3e25 / d),
+                    s_th0,
+                    0.0,
                 ],
                 "reduced KKT",
             )?;
@@ -39076,6 +38673,34 @@ pub mod ntrailer8 {
                 "reduced KKT",
             )?;
 
+            let t_fa82a7 = -(grad[0] * t_6beaba / d + grad[1] * t_9e0a48 / d);
+            let t_082e0a = -(grad[1] * t_0d56b2 / d + grad[0] * t_339f21 / d);
+            let t_5aeb88 = -(grad[1] * t_515e5f / d + grad[0] * t_56dd09 / d);
+            let t_7ae557 = -(grad[1] * t_a84bb0 / d + grad[0] * t_05f82b / d);
+            let t_f07d1b = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
+            let t_e54203 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
+            let t_892ab3 = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
+            let t_921941 = -(grad[1] * t_ae8b42 / d + grad[0] * t_929c74 / d);
+            let t_0cc1f5 = t_fa82a7 * t_e2d43a
+                + 6.0 * grad[0] * d * m * s_th3
+                + t_56ef55 * t_082e0a
+                + t_5aeb88 * t_30a7b0
+                + t_7ae557 * t_dfa380
+                + t_847670 * t_f07d1b
+                + t_70af9d * t_e54203
+                + t_892ab3 * t_9114c2
+                + t_fa97d7 * t_921941
+                - 6.0 * grad[1] * d * m * c_th3;
+            let t_4d969d = t_082e0a * t_7dea4c
+                + t_7ae557 * t_d16b94
+                + t_fcf6de * t_921941
+                + t_4ea584 * t_e54203
+                + t_a307aa * t_892ab3
+                + t_8b5d94 * t_fa82a7
+                + 3.0 * grad[0] * d * m * s_th6
+                + t_5aeb88 * t_ebd973
+                + t_56ef55 * t_f07d1b
+                - 3.0 * grad[1] * d * m * c_th6;
             let t_17c162 = 9.0 * m
                 - (t_241a65
                     + t_42f95a
@@ -39093,6 +38718,46 @@ pub mod ntrailer8 {
                 + t_c65994
                 + t_0de17f
                 + t_d35686;
+            let t_40d4f3 = t_6154fb * t_fa82a7
+                + t_e2d43a * t_f07d1b
+                + t_2c5fb4 * t_921941
+                + t_5aeb88 * t_903c4f
+                + t_8b5d94 * t_082e0a
+                + grad[0] * d * m * s_th8
+                + t_892ab3 * t_6e8e31
+                + t_7ae557 * t_ee8a89
+                + t_213c49 * t_e54203
+                - grad[1] * d * m * c_th8;
+            let t_b2cdbb = t_082e0a * t_fcf6de
+                + 2.0 * grad[0] * d * m * s_th7
+                + t_fd0bd5 * t_892ab3
+                + t_6f2dc9 * t_e54203
+                + t_7ae557 * t_ce0b5b
+                + t_5a72ba * t_921941
+                + t_f07d1b * t_fa97d7
+                + t_5aeb88 * t_1661c5
+                + t_2c5fb4 * t_fa82a7
+                - 2.0 * grad[1] * d * m * c_th7;
+            let t_4738b9 = t_686a80 * t_5aeb88
+                + t_e54203 * t_b9a110
+                + t_213c49 * t_fa82a7
+                + t_12e04d * t_892ab3
+                + t_6f2dc9 * t_921941
+                + 8.0 * grad[0] * d * m * s_th1
+                + t_70af9d * t_f07d1b
+                + t_7ae557 * t_01c802
+                + t_4ea584 * t_082e0a
+                - 8.0 * grad[1] * d * m * c_th1;
+            let t_975810 = t_fa82a7 * t_903c4f
+                + t_7ae557 * t_98549d
+                + t_082e0a * t_ebd973
+                + t_30a7b0 * t_f07d1b
+                + t_686a80 * t_e54203
+                + t_921941 * t_1661c5
+                + t_892ab3 * t_f1c16e
+                + t_5aeb88 * t_b966cf
+                + 5.0 * grad[0] * d * m * s_th4
+                - 5.0 * grad[1] * d * m * c_th4;
             let t_dcbca3 = -(grad[1] * t_17163f / d + grad[0] * t_f0fd6a / d);
             let t_c78d07 = -(grad[0] * t_1231bf / d + grad[1] * t_4fc2d7 / d);
             let t_29acc2 = -(grad[1] * t_6ff3fd / d + grad[0] * t_4cbc7f / d);
@@ -39112,6 +38777,7 @@ pub mod ntrailer8 {
                 + 5.0 * grad[1] * d * m * s_th4
                 + t_7ae557 * (t_ac447e - t_bde30b)
                 + t_b966cf * t_4d23c0;
+            let t_bf9f02 = 5.0 * d * m * c_th4 * t_5aeb88;
             let t_1dda45 = 4.0 * d * m * s_th5 * t_29acc2
                 + t_bf9f02
                 + 3.0 * d * m * s_th6 * t_c78d07
@@ -39154,6 +38820,7 @@ pub mod ntrailer8 {
                 + t_ba58f0 * t_fa97d7
                 + t_dfa380 * t_29acc2
                 + t_56ef55 * t_c78d07;
+            let t_d84c83 = 5.0 * d * m * s_th4 * t_5aeb88;
             let t_e9144f = t_d84c83
                 - (2.0 * d * m * c_th7 * t_ba58f0
                     + 5.0 * d * m * c_th4 * t_4d23c0
@@ -39166,6 +38833,22 @@ pub mod ntrailer8 {
                 + t_8b5d94 * t_dcbca3
                 + t_5aeb88 * (t_d05705 - t_1dd6ca)
                 + t_ba58f0 * t_fcf6de;
+            let t_324aec = 8.0 * d * m * c_th1 * t_e54203;
+            let t_2c1a61 = 7.0 * d * m * c_th2 * t_892ab3;
+            let t_d7677f = 6.0 * d * m * c_th3 * t_f07d1b;
+            let t_4b8752 = 4.0 * d * m * c_th5 * t_7ae557;
+            let t_fe3ade = 2.0 * d * m * c_th7 * t_921941;
+            let t_886b53 = 3.0 * d * m * c_th6 * t_082e0a;
+            let t_556bb6 = d * m * c_th8 * t_fa82a7;
+            let t_a7efbe = 9.0 * grad[1] * m
+                - (t_324aec
+                    + t_2c1a61
+                    + t_d7677f
+                    + t_4b8752
+                    + t_fe3ade
+                    + t_886b53
+                    + t_bf9f02
+                    + t_556bb6);
             let t_3fc905 = t_741735
                 + t_b76d00
                 + t_57e5e3
@@ -39175,6 +38858,22 @@ pub mod ntrailer8 {
                 + t_df7a19
                 + t_c49939
                 - t_4286c9;
+            let t_56a7a8 = d * m * s_th8 * t_fa82a7;
+            let t_832a7a = 6.0 * d * m * s_th3 * t_f07d1b;
+            let t_da0a5a = 4.0 * d * m * s_th5 * t_7ae557;
+            let t_8d7b59 = 2.0 * d * m * s_th7 * t_921941;
+            let t_b32e4b = 3.0 * d * m * s_th6 * t_082e0a;
+            let t_6e2d4f = 8.0 * d * m * s_th1 * t_e54203;
+            let t_a84133 = 7.0 * d * m * s_th2 * t_892ab3;
+            let t_22b0e3 = t_56a7a8
+                + t_832a7a
+                + 9.0 * grad[0] * m
+                + t_d84c83
+                + t_da0a5a
+                + t_8d7b59
+                + t_b32e4b
+                + t_6e2d4f
+                + t_a84133;
             let t_5fd213 = -(grad[0] * t_2b7330 / d + grad[1] * t_6e23b3 / d);
             let t_863afe = -(grad[1] * t_de6264 / d + grad[0] * t_726ce7 / d);
             let t_807a49 = -(grad[1] * t_1aeb0f / d + grad[0] * t_943b43 / d);
@@ -39270,6 +38969,26 @@ pub mod ntrailer8 {
                 + t_807a49 * t_7dea4c
                 + t_8b5d94 * t_035cdd
                 + t_a307aa * t_863afe;
+            let t_49fcd0 = t_a307aa * t_082e0a
+                + t_fd0bd5 * t_921941
+                + t_5aeb88 * t_f1c16e
+                + t_12e04d * t_e54203
+                + t_49ee1d * t_892ab3
+                + t_9114c2 * t_f07d1b
+                + t_5f0c78 * t_7ae557
+                + 7.0 * grad[0] * d * m * s_th2
+                + t_fa82a7 * t_6e8e31
+                - 7.0 * grad[1] * d * m * c_th2;
+            let t_ac0ec7 = 4.0 * grad[0] * d * m * s_th5
+                + t_082e0a * t_d16b94
+                + t_5aeb88 * t_98549d
+                + t_ce0b5b * t_921941
+                + t_5f0c78 * t_892ab3
+                + t_7ae557 * t_684649
+                + t_fa82a7 * t_ee8a89
+                + t_01c802 * t_e54203
+                + t_dfa380 * t_f07d1b
+                - 4.0 * grad[1] * d * m * c_th5;
             let t_ccbe3c = -(grad[1] * t_0150dc / d + grad[0] * t_291e7f / d);
             let t_a13515 = -(grad[0] * t_2a2a93 / d + grad[1] * t_6ad10f / d);
             let t_7edfce = -(grad[0] * t_5e5032 / d + grad[1] * t_bd4a2e / d);
@@ -39623,7 +39342,7 @@ pub mod ntrailer8 {
             let w_dot = (t_82ac3a
                 - (t_17f4fc / d + vdot[0] * t_34285d / d + vdot[1] * t_05b94c / d))
                 * (w_beta * t_abfa99
-                    + w_alpha * (t_f06527 - t_934643)
+                    + w_alpha * t_0cc1f5
                     + 0.5
                         * (12.0 * d * m * dx * s_th3
                             + 2.0 * dth5 * t_dfa380
@@ -39637,7 +39356,7 @@ pub mod ntrailer8 {
                             - 12.0 * d * m * dy * c_th3))
                 + kp * y * dy
                 + (w_beta * t_117548
-                    + w_sigma * (t_f06527 - t_934643)
+                    + w_sigma * t_0cc1f5
                     + 0.5
                         * w_gamma
                         * (2.0 * z_dth6 * t_56ef55
@@ -39651,7 +39370,7 @@ pub mod ntrailer8 {
                             + 12.0 * d * m * z_dx * s_th3
                             - 12.0 * d * m * z_dy * c_th3))
                     * (t_6e5d7a - (t_1cf01b / d + zdot[1] * t_05b94c / d + zdot[0] * t_34285d / d))
-                + (w_sigma * (t_0d54d3 - t_f7e0c5)
+                + (w_sigma * t_4d969d
                     + w_beta * t_dba4c3
                     + 0.5
                         * w_gamma
@@ -39702,12 +39421,12 @@ pub mod ntrailer8 {
                         + 2.0 * z_dth8 * t_6154fb
                         + 2.0 * d * m * z_dx * s_th8
                         - 2.0 * d * m * z_dy * c_th8)
-                    + w_sigma * (t_71c57b - t_c4ac32)
+                    + w_sigma * t_40d4f3
                     + w_beta * t_685fff)
                     * (t_2f7ff9 - (zdot[1] * t_9e0a48 / d + zdot[0] * t_6beaba / d + t_282fc8))
                 + (t_acedd8 - (vdot[0] * t_6beaba / d + vdot[1] * t_9e0a48 / d + t_e3dfd9))
                     * (w_beta * t_eea281
-                        + w_alpha * (t_71c57b - t_c4ac32)
+                        + w_alpha * t_40d4f3
                         + 0.5
                             * (2.0 * dth8 * t_6154fb
                                 + 2.0 * dth2 * t_6e8e31
@@ -39732,7 +39451,7 @@ pub mod ntrailer8 {
                                 + 2.0 * dth2 * t_fd0bd5
                                 + 2.0 * dth6 * t_fcf6de
                                 - 4.0 * d * m * dy * c_th7)
-                        + w_alpha * (t_15fc2b - t_77a58d))
+                        + w_alpha * t_b2cdbb)
                 + (vdot[1] * c_th1 / d - (vdot[0] * s_th1 / d + t_d216b2 / d))
                     * (0.5
                         * (2.0 * dth5 * t_01c802
@@ -39746,7 +39465,7 @@ pub mod ntrailer8 {
                             + 2.0 * dth2 * t_12e04d
                             - 16.0 * d * m * dy * c_th1)
                         + w_beta * t_4765cc
-                        + w_alpha * (t_285329 - t_fed7a5))
+                        + w_alpha * t_4738b9)
                 + (0.5
                     * w_gamma
                     * (2.0 * z_dth1 * t_686a80
@@ -39760,7 +39479,7 @@ pub mod ntrailer8 {
                         + 10.0 * d * m * z_dx * s_th4
                         - 10.0 * d * m * z_dy * c_th4)
                     + w_beta * t_3d73a4
-                    + w_sigma * (t_5be2a3 - t_011cc3))
+                    + w_sigma * t_975810)
                     * (t_d603f1 - (t_e86597 / d + zdot[0] * t_56dd09 / d + zdot[1] * t_515e5f / d))
                 + dth4
                     * (w_sigma
@@ -39810,7 +39529,7 @@ pub mod ntrailer8 {
                                 + t_448257
                                 + dth4 * z_dth2 * (t_c40c49 - t_fac159))
                         + 0.5 * t_46c68e)
-                + (w_sigma * (t_15fc2b - t_77a58d)
+                + (w_sigma * t_b2cdbb
                     + w_beta * t_cb81c1
                     + 0.5
                         * w_gamma
@@ -39836,16 +39555,7 @@ pub mod ntrailer8 {
                                 + 6.0 * d * m * dth6 * c_th6
                                 + 4.0 * d * m * dth7 * c_th7
                                 + 2.0 * d * m * dth8 * c_th8))
-                        + w_alpha
-                            * (t_83c3fd
-                                - (t_324aec
-                                    + t_2c1a61
-                                    + t_d7677f
-                                    + t_4b8752
-                                    + t_fe3ade
-                                    + t_886b53
-                                    + t_bf9f02
-                                    + t_556bb6))
+                        + w_alpha * t_a7efbe
                         + w_beta * t_4b36d7)
                 + vdot[2] * (j * dth0 + grad[2] * j * w_alpha + j * w_beta * z_dth0)
                 + tangent[1]
@@ -39949,7 +39659,7 @@ pub mod ntrailer8 {
                                 + z_dth2 * t_dff8ad)
                         + kp * s_th2)
                 + (w_beta * t_0ecdd2
-                    + w_alpha * (t_815469 - t_09505c)
+                    + w_alpha * t_49fcd0
                     + 0.5
                         * (2.0 * dth1 * t_12e04d
                             + 2.0 * dth4 * t_f1c16e
@@ -39962,7 +39672,7 @@ pub mod ntrailer8 {
                             + 2.0 * dth6 * t_a307aa
                             - 14.0 * d * m * dy * c_th2))
                     * (t_a9e62d - (t_f9db98 / d + vdot[0] * t_3e2f4a / d + vdot[1] * t_8a3e25 / d))
-                + (w_sigma * (t_9ddca6 - t_91cd61)
+                + (w_sigma * t_ac0ec7
                     + 0.5
                         * w_gamma
                         * (2.0 * z_dth7 * t_ce0b5b
@@ -39990,7 +39700,7 @@ pub mod ntrailer8 {
                         + 2.0 * z_dth5 * t_01c802
                         - 16.0 * d * m * z_dy * c_th1)
                     + w_beta * t_85ac5b
-                    + w_sigma * (t_285329 - t_fed7a5))
+                    + w_sigma * t_4738b9)
                     * (zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d))
                 + dth6
                     * (w_sigma
@@ -40042,16 +39752,7 @@ pub mod ntrailer8 {
                         + kp * s_th6)
                 + zdot[1]
                     * (w_beta * t_9c2d64
-                        + w_sigma
-                            * (t_83c3fd
-                                - (t_324aec
-                                    + t_2c1a61
-                                    + t_d7677f
-                                    + t_4b8752
-                                    + t_fe3ade
-                                    + t_886b53
-                                    + t_bf9f02
-                                    + t_556bb6))
+                        + w_sigma * t_a7efbe
                         + 0.5
                             * w_gamma
                             * (18.0 * m * z_dy
@@ -40074,7 +39775,7 @@ pub mod ntrailer8 {
                         + 2.0 * dth1 * t_01c802
                         + 2.0 * dth6 * t_d16b94
                         - 8.0 * d * m * dy * c_th5)
-                    + w_alpha * (t_9ddca6 - t_91cd61)
+                    + w_alpha * t_ac0ec7
                     + w_beta * t_8661f6)
                     * (t_845cd0 - (t_aa0c88 / d + vdot[0] * t_05f82b / d + vdot[1] * t_a84bb0 / d))
                 + (0.5
@@ -40090,7 +39791,7 @@ pub mod ntrailer8 {
                         + 2.0 * z_dth3 * t_9114c2
                         - 14.0 * d * m * z_dy * c_th2)
                     + w_beta * t_b4daf6
-                    + w_sigma * (t_815469 - t_09505c))
+                    + w_sigma * t_49fcd0)
                     * (t_6727ba - (zdot[1] * t_8a3e25 / d + t_b5e8f6 / d + zdot[0] * t_3e2f4a / d))
                 + dth3
                     * (w_sigma
@@ -40191,7 +39892,7 @@ pub mod ntrailer8 {
                                 + dth8 * z_dth3 * (t_c07270 - t_cb3975)))
                 + kp * x * dx
                 + (t_8cfd42 - (t_ac7ba9 / d + vdot[0] * t_339f21 / d + vdot[1] * t_0d56b2 / d))
-                    * (w_alpha * (t_0d54d3 - t_f7e0c5)
+                    * (w_alpha * t_4d969d
                         + w_beta * t_c53d84
                         + 0.5
                             * (2.0 * dth3 * t_56ef55
@@ -40279,7 +39980,7 @@ pub mod ntrailer8 {
                                 + 10.0 * d * m * dx * s_th4
                                 + 2.0 * dth5 * t_98549d
                                 - 10.0 * d * m * dy * c_th4)
-                        + w_alpha * (t_5be2a3 - t_011cc3))
+                        + w_alpha * t_975810)
                 + dth7
                     * (w_beta
                         * (dth7 * z_dth4 * (t_de0fdd - t_edded7)
@@ -40377,25 +40078,17 @@ pub mod ntrailer8 {
                         + 0.5 * t_ea290e
                         + kp * s_th5);
             let w = w_alpha
-                * (dth6 * (t_0d54d3 - t_f7e0c5)
+                * (dth6 * t_4d969d
                     + grad[2] * j * dth0
-                    + dth8 * (t_71c57b - t_c4ac32)
-                    + dth3 * (t_f06527 - t_934643)
-                    + dth2 * (t_815469 - t_09505c)
-                    + dth4 * (t_5be2a3 - t_011cc3)
-                    + dth7 * (t_15fc2b - t_77a58d)
+                    + dth8 * t_40d4f3
+                    + dth3 * t_0cc1f5
+                    + dth2 * t_49fcd0
+                    + dth4 * t_975810
+                    + dth7 * t_b2cdbb
                     + dx * t_22b0e3
-                    + dy * (t_83c3fd
-                        - (t_324aec
-                            + t_2c1a61
-                            + t_d7677f
-                            + t_4b8752
-                            + t_fe3ade
-                            + t_886b53
-                            + t_bf9f02
-                            + t_556bb6))
-                    + dth5 * (t_9ddca6 - t_91cd61)
-                    + dth1 * (t_285329 - t_fed7a5))
+                    + dy * t_a7efbe
+                    + dth5 * t_ac0ec7
+                    + dth1 * t_4738b9)
                 + w_beta
                     * (z_dx * t_ce4e63
                         + z_dth3 * t_117548
@@ -40437,25 +40130,16 @@ pub mod ntrailer8 {
                         + dth8 * t_685fff)
                 + w_sigma
                     * (z_dx * t_22b0e3
-                        + z_dth5 * (t_9ddca6 - t_91cd61)
-                        + z_dth2 * (t_815469 - t_09505c)
-                        + z_dth4 * (t_5be2a3 - t_011cc3)
-                        + z_dth7 * (t_15fc2b - t_77a58d)
-                        + z_dth1 * (t_285329 - t_fed7a5)
-                        + z_dth6 * (t_0d54d3 - t_f7e0c5)
-                        + z_dth8 * (t_71c57b - t_c4ac32)
+                        + z_dth5 * t_ac0ec7
+                        + z_dth2 * t_49fcd0
+                        + z_dth4 * t_975810
+                        + z_dth7 * t_b2cdbb
+                        + z_dth1 * t_4738b9
+                        + z_dth6 * t_4d969d
+                        + z_dth8 * t_40d4f3
                         + grad[2] * j * z_dth0
-                        + z_dth3 * (t_f06527 - t_934643)
-                        + z_dy
-                            * (t_83c3fd
-                                - (t_324aec
-                                    + t_2c1a61
-                                    + t_d7677f
-                                    + t_4b8752
-                                    + t_fe3ade
-                                    + t_886b53
-                                    + t_bf9f02
-                                    + t_556bb6)));
+                        + z_dth3 * t_0cc1f5
+                        + z_dy * t_a7efbe);
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
             Ok((w_dot, w))
         }

@@ -1540,7 +1540,7 @@ pub mod spherical_robot {
         ///
         /// Returns `z_dot` (5-vector).
         ///
-        /// Cost: 61 add, 158 mul (219); 1 LU factorisation(s) and 2 solve(s), 54 flops.
+        /// Cost: 50 add, 125 mul (175); 1 LU factorisation(s) and 1 solve(s), 36 flops.
         ///
         /// # Errors
         ///
@@ -1597,40 +1597,29 @@ pub mod spherical_robot {
                 ]),
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    q10 * kx * r * x - q00 * kx * r * y,
-                    q11 * kx * r * x - q01 * kx * r * y,
-                    q12 * kx * r * x - q02 * kx * r * y,
-                ],
-                "reduced KKT",
-            )?;
             let t_f02230 = -(r * z_w1 * (q12 * w0 - q10 * w2)
                 + r * z_w0 * (q11 * w2 - q12 * w1)
                 + r * z_w2 * (q10 * w1 - q11 * w0));
-            let t_83bb65 =
-                m * (q11 * grad[1] * r + q10 * grad[0] * r + q12 * grad[2] * r) + m * t_f02230;
+            let t_2f6483 = m * t_f02230 + kx * x;
             let t_6c7f56 = r * z_w1 * (q02 * w0 - q00 * w2)
                 + r * z_w0 * (q01 * w2 - q02 * w1)
                 + r * z_w2 * (q00 * w1 - q01 * w0);
-            let t_670914 =
-                m * t_6c7f56 + m * -(q02 * grad[2] * r + q01 * grad[1] * r + q00 * grad[0] * r);
+            let t_fc94a3 = kx * y + m * t_6c7f56;
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    q10 * r * t_83bb65 + grad[0] * j0
+                    q10 * r * t_2f6483
                         - (0.5
                             * (j0 * (w1 * z_w2 - w2 * z_w1) + j2 * w2 * z_w1 + j2 * w1 * z_w2
                                 - (j1 * w1 * z_w2 + j1 * w2 * z_w1))
-                            + q00 * r * t_670914),
-                    grad[1] * j1 + q11 * r * t_83bb65
-                        - (q01 * r * t_670914
-                            + 0.5
-                                * (j0 * w2 * z_w0 + j1 * (w2 * z_w0 - w0 * z_w2) + j0 * w0 * z_w2
-                                    - (j2 * w2 * z_w0 + j2 * w0 * z_w2))),
-                    grad[2] * j2 + q12 * r * t_83bb65
-                        - (q02 * r * t_670914
+                            + q00 * r * t_fc94a3),
+                    q11 * r * t_2f6483
+                        - (0.5
+                            * (j0 * w2 * z_w0 + j1 * (w2 * z_w0 - w0 * z_w2) + j0 * w0 * z_w2
+                                - (j2 * w2 * z_w0 + j2 * w0 * z_w2))
+                            + q01 * r * t_fc94a3),
+                    q12 * r * t_2f6483
+                        - (q02 * r * t_fc94a3
                             + 0.5
                                 * (j1 * w0 * z_w1 + j2 * (w0 * z_w1 - w1 * z_w0) + j1 * w1 * z_w0
                                     - (j0 * w1 * z_w0 + j0 * w0 * z_w1))),
@@ -1653,7 +1642,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (5-vector), `z_dot` (5-vector).
         ///
-        /// Cost: 102 add, 247 mul (349); 1 LU factorisation(s) and 3 solve(s), 72 flops.
+        /// Cost: 88 add, 208 mul (296); 1 LU factorisation(s) and 2 solve(s), 54 flops.
         ///
         /// # Errors
         ///
@@ -1722,64 +1711,56 @@ pub mod spherical_robot {
                 ]),
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    q10 * kx * r * x - q00 * kx * r * y,
-                    q11 * kx * r * x - q01 * kx * r * y,
-                    q12 * kx * r * x - q02 * kx * r * y,
-                ],
-                "reduced KKT",
-            )?;
-            let t_a63277 = -(q02 * grad[2] * r + q01 * grad[1] * r + q00 * grad[0] * r);
             let t_3aaf39 = q02 * w0 - q00 * w2;
             let t_93cf2f = q00 * w1 - q01 * w0;
             let t_5bf46d = q01 * w2 - q02 * w1;
             let t_1773f4 = r * w1 * t_3aaf39 + r * w2 * t_93cf2f + r * w0 * t_5bf46d;
-            let t_192665 = d_dy + m * t_1773f4 - (kd * m * dy + kp * m * t_a63277 + ki * m * z_dy);
-            let t_18038a = q11 * grad[1] * r + q10 * grad[0] * r + q12 * grad[2] * r;
+            let t_b18309 = d_dy + m * t_1773f4 - (ki * m * z_dy + kp * kx * y + kd * m * dy);
             let t_ac2b43 = q11 * w2 - q12 * w1;
             let t_9517ba = q12 * w0 - q10 * w2;
             let t_3212e7 = q10 * w1 - q11 * w0;
             let t_9c8a67 = -(r * w0 * t_ac2b43 + r * w1 * t_9517ba + r * w2 * t_3212e7);
-            let t_6c8253 = d_dx + m * t_9c8a67 - (kp * m * t_18038a + kd * m * dx + ki * m * z_dx);
+            let t_094eb7 = d_dx + m * t_9c8a67 - (kp * kx * x + kd * m * dx + ki * m * z_dx);
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_w0 + q10 * r * t_6c8253
-                        - (0.5 * (2.0 * j2 * w1 * w2 - 2.0 * j1 * w1 * w2)
-                            + q00 * r * t_192665
-                            + (grad[0] * kp * j0 + ki * j0 * z_w0 + kd * j0 * w0)),
-                    d_w1 + q11 * r * t_6c8253
-                        - (0.5 * (2.0 * j0 * w0 * w2 - 2.0 * j2 * w0 * w2)
-                            + q01 * r * t_192665
-                            + (grad[1] * kp * j1 + kd * j1 * w1 + ki * j1 * z_w1)),
-                    d_w2 + q12 * r * t_6c8253
-                        - (q02 * r * t_192665
-                            + (grad[2] * kp * j2 + kd * j2 * w2 + ki * j2 * z_w2)
-                            + 0.5 * (2.0 * j1 * w0 * w1 - 2.0 * j0 * w0 * w1)),
+                    d_w0 + q10 * r * t_094eb7
+                        - (q00 * r * t_b18309
+                            + 0.5 * (2.0 * j2 * w1 * w2 - 2.0 * j1 * w1 * w2)
+                            + kd * j0 * w0
+                            + ki * j0 * z_w0),
+                    d_w1 + q11 * r * t_094eb7
+                        - (kd * j1 * w1
+                            + ki * j1 * z_w1
+                            + 0.5 * (2.0 * j0 * w0 * w2 - 2.0 * j2 * w0 * w2)
+                            + q01 * r * t_b18309),
+                    d_w2 + q12 * r * t_094eb7
+                        - (q02 * r * t_b18309
+                            + 0.5 * (2.0 * j1 * w0 * w1 - 2.0 * j0 * w0 * w1)
+                            + ki * j2 * z_w2
+                            + kd * j2 * w2),
                 ],
                 "reduced KKT",
             )?;
             let t_f02230 = -(r * z_w1 * t_9517ba + r * z_w0 * t_ac2b43 + r * z_w2 * t_3212e7);
-            let t_f9fb97 = m * t_18038a + m * t_f02230;
+            let t_2f6483 = m * t_f02230 + kx * x;
             let t_6c7f56 = r * z_w1 * t_3aaf39 + r * z_w0 * t_5bf46d + r * z_w2 * t_93cf2f;
-            let t_61fc7f = m * t_a63277 + m * t_6c7f56;
+            let t_fc94a3 = kx * y + m * t_6c7f56;
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    q10 * r * t_f9fb97 + grad[0] * j0
+                    q10 * r * t_2f6483
                         - (0.5
                             * (j0 * (w1 * z_w2 - w2 * z_w1) + j2 * w2 * z_w1 + j2 * w1 * z_w2
                                 - (j1 * w1 * z_w2 + j1 * w2 * z_w1))
-                            + q00 * r * t_61fc7f),
-                    grad[1] * j1 + q11 * r * t_f9fb97
-                        - (q01 * r * t_61fc7f
-                            + 0.5
-                                * (j0 * w2 * z_w0 + j1 * (w2 * z_w0 - w0 * z_w2) + j0 * w0 * z_w2
-                                    - (j2 * w2 * z_w0 + j2 * w0 * z_w2))),
-                    q12 * r * t_f9fb97 + grad[2] * j2
-                        - (q02 * r * t_61fc7f
+                            + q00 * r * t_fc94a3),
+                    q11 * r * t_2f6483
+                        - (0.5
+                            * (j0 * w2 * z_w0 + j1 * (w2 * z_w0 - w0 * z_w2) + j0 * w0 * z_w2
+                                - (j2 * w2 * z_w0 + j2 * w0 * z_w2))
+                            + q01 * r * t_fc94a3),
+                    q12 * r * t_2f6483
+                        - (q02 * r * t_fc94a3
                             + 0.5
                                 * (j1 * w0 * z_w1 + j2 * (w0 * z_w1 - w1 * z_w0) + j1 * w1 * z_w0
                                     - (j0 * w1 * z_w0 + j0 * w0 * z_w1))),
@@ -1967,7 +1948,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 222 add, 586 mul (808); 1 LU factorisation(s) and 4 solve(s), 90 flops.
+        /// Cost: 216 add, 577 mul (793); 1 LU factorisation(s) and 4 solve(s), 90 flops.
         ///
         /// # Errors
         ///
@@ -2041,67 +2022,68 @@ pub mod spherical_robot {
                 ]),
                 "reduced KKT",
             )?;
+            let t_3aaf39 = q02 * w0 - q00 * w2;
+            let t_93cf2f = q00 * w1 - q01 * w0;
+            let t_5bf46d = q01 * w2 - q02 * w1;
+            let t_1773f4 = r * w1 * t_3aaf39 + r * w2 * t_93cf2f + r * w0 * t_5bf46d;
+            let t_b18309 = d_dy + m * t_1773f4 - (ki * m * z_dy + kp * kx * y + kd * m * dy);
+            let t_ac2b43 = q11 * w2 - q12 * w1;
+            let t_9517ba = q12 * w0 - q10 * w2;
+            let t_3212e7 = q10 * w1 - q11 * w0;
+            let t_9c8a67 = -(r * w0 * t_ac2b43 + r * w1 * t_9517ba + r * w2 * t_3212e7);
+            let t_094eb7 = d_dx + m * t_9c8a67 - (kp * kx * x + kd * m * dx + ki * m * z_dx);
+            let vdot = solve(
+                &rkkt_lu,
+                [
+                    d_w0 + q10 * r * t_094eb7
+                        - (q00 * r * t_b18309
+                            + 0.5 * (2.0 * j2 * w1 * w2 - 2.0 * j1 * w1 * w2)
+                            + kd * j0 * w0
+                            + ki * j0 * z_w0),
+                    d_w1 + q11 * r * t_094eb7
+                        - (kd * j1 * w1
+                            + ki * j1 * z_w1
+                            + 0.5 * (2.0 * j0 * w0 * w2 - 2.0 * j2 * w0 * w2)
+                            + q01 * r * t_b18309),
+                    d_w2 + q12 * r * t_094eb7
+                        - (q02 * r * t_b18309
+                            + 0.5 * (2.0 * j1 * w0 * w1 - 2.0 * j0 * w0 * w1)
+                            + ki * j2 * z_w2
+                            + kd * j2 * w2),
+                ],
+                "reduced KKT",
+            )?;
+            let t_f02230 = -(r * z_w1 * t_9517ba + r * z_w0 * t_ac2b43 + r * z_w2 * t_3212e7);
+            let t_2f6483 = m * t_f02230 + kx * x;
+            let t_6c7f56 = r * z_w1 * t_3aaf39 + r * z_w0 * t_5bf46d + r * z_w2 * t_93cf2f;
+            let t_fc94a3 = kx * y + m * t_6c7f56;
+            let zdot = solve(
+                &rkkt_lu,
+                [
+                    q10 * r * t_2f6483
+                        - (0.5
+                            * (j0 * (w1 * z_w2 - w2 * z_w1) + j2 * w2 * z_w1 + j2 * w1 * z_w2
+                                - (j1 * w1 * z_w2 + j1 * w2 * z_w1))
+                            + q00 * r * t_fc94a3),
+                    q11 * r * t_2f6483
+                        - (0.5
+                            * (j0 * w2 * z_w0 + j1 * (w2 * z_w0 - w0 * z_w2) + j0 * w0 * z_w2
+                                - (j2 * w2 * z_w0 + j2 * w0 * z_w2))
+                            + q01 * r * t_fc94a3),
+                    q12 * r * t_2f6483
+                        - (q02 * r * t_fc94a3
+                            + 0.5
+                                * (j1 * w0 * z_w1 + j2 * (w0 * z_w1 - w1 * z_w0) + j1 * w1 * z_w0
+                                    - (j0 * w1 * z_w0 + j0 * w0 * z_w1))),
+                ],
+                "reduced KKT",
+            )?;
             let grad = solve(
                 &rkkt_lu,
                 [
                     q10 * kx * r * x - q00 * kx * r * y,
                     q11 * kx * r * x - q01 * kx * r * y,
                     q12 * kx * r * x - q02 * kx * r * y,
-                ],
-                "reduced KKT",
-            )?;
-            let t_3aaf39 = q02 * w0 - q00 * w2;
-            let t_93cf2f = q00 * w1 - q01 * w0;
-            let t_5bf46d = q01 * w2 - q02 * w1;
-            let t_1773f4 = r * w1 * t_3aaf39 + r * w2 * t_93cf2f + r * w0 * t_5bf46d;
-            let t_4f88f7 = -(q02 * grad[2] * r + q00 * grad[0] * r + q01 * grad[1] * r);
-            let t_dd6b1c = d_dy + m * t_1773f4 - (kd * m * dy + ki * m * z_dy + kp * m * t_4f88f7);
-            let t_07d383 = q12 * grad[2] * r + q11 * grad[1] * r + q10 * grad[0] * r;
-            let t_ac2b43 = q11 * w2 - q12 * w1;
-            let t_9517ba = q12 * w0 - q10 * w2;
-            let t_3212e7 = q10 * w1 - q11 * w0;
-            let t_9c8a67 = -(r * w0 * t_ac2b43 + r * w1 * t_9517ba + r * w2 * t_3212e7);
-            let t_e7aebf = d_dx + m * t_9c8a67 - (kp * m * t_07d383 + kd * m * dx + ki * m * z_dx);
-            let vdot = solve(
-                &rkkt_lu,
-                [
-                    d_w0 + q10 * r * t_e7aebf
-                        - (q00 * r * t_dd6b1c
-                            + 0.5 * (2.0 * j2 * w1 * w2 - 2.0 * j1 * w1 * w2)
-                            + (ki * j0 * z_w0 + kd * j0 * w0 + grad[0] * kp * j0)),
-                    d_w1 + q11 * r * t_e7aebf
-                        - (0.5 * (2.0 * j0 * w0 * w2 - 2.0 * j2 * w0 * w2)
-                            + (grad[1] * kp * j1 + kd * j1 * w1 + ki * j1 * z_w1)
-                            + q01 * r * t_dd6b1c),
-                    d_w2 + q12 * r * t_e7aebf
-                        - (q02 * r * t_dd6b1c
-                            + (grad[2] * kp * j2 + kd * j2 * w2 + ki * j2 * z_w2)
-                            + 0.5 * (2.0 * j1 * w0 * w1 - 2.0 * j0 * w0 * w1)),
-                ],
-                "reduced KKT",
-            )?;
-            let t_6c7f56 = r * z_w1 * t_3aaf39 + r * z_w0 * t_5bf46d + r * z_w2 * t_93cf2f;
-            let t_1b02b6 = m * t_6c7f56 + m * t_4f88f7;
-            let t_f02230 = -(r * z_w1 * t_9517ba + r * z_w0 * t_ac2b43 + r * z_w2 * t_3212e7);
-            let t_218ba4 = m * t_07d383 + m * t_f02230;
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    q10 * r * t_218ba4 + grad[0] * j0
-                        - (0.5
-                            * (j0 * (w1 * z_w2 - w2 * z_w1) + j2 * w2 * z_w1 + j2 * w1 * z_w2
-                                - (j1 * w1 * z_w2 + j1 * w2 * z_w1))
-                            + q00 * r * t_1b02b6),
-                    grad[1] * j1 + q11 * r * t_218ba4
-                        - (q01 * r * t_1b02b6
-                            + 0.5
-                                * (j0 * w2 * z_w0 + j1 * (w2 * z_w0 - w0 * z_w2) + j0 * w0 * z_w2
-                                    - (j2 * w2 * z_w0 + j2 * w0 * z_w2))),
-                    grad[2] * j2 + q12 * r * t_218ba4
-                        - (q02 * r * t_1b02b6
-                            + 0.5
-                                * (j1 * w0 * z_w1 + j2 * (w0 * z_w1 - w1 * z_w0) + j1 * w1 * z_w0
-                                    - (j0 * w1 * z_w0 + j0 * w0 * z_w1))),
                 ],
                 "reduced KKT",
             )?;
@@ -2148,6 +2130,8 @@ pub mod spherical_robot {
                 "reduced KKT",
             )?;
 
+            let t_4f88f7 = -(q02 * grad[2] * r + q00 * grad[0] * r + q01 * grad[1] * r);
+            let t_07d383 = q12 * grad[2] * r + q11 * grad[1] * r + q10 * grad[0] * r;
             let w_dot = tangent[1]
                 * (w_alpha * (q11 * m * r * dx + j1 * w1 - q01 * m * r * dy)
                     + w_sigma * (q11 * m * r * z_dx + j1 * z_w1 - q01 * m * r * z_dy))

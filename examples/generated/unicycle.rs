@@ -196,16 +196,10 @@ pub mod unicycle {
             let s_theta = theta.sin();
             let c_theta = theta.cos();
             let t_a773c5 = x * s_theta / m - y * c_theta / m;
-            let p_d_grad_v = SVector::from([
-                (x - m * s_theta * t_a773c5) / m,
-                (y + m * c_theta * t_a773c5) / m,
-                s_theta / j,
-            ]);
-            let p_dstar_d_v = SVector::from([
-                x - m * s_theta * t_a773c5,
-                y + m * c_theta * t_a773c5,
-                s_theta,
-            ]);
+            let t_5b5df9 = x / m - s_theta * t_a773c5;
+            let t_45af50 = c_theta * t_a773c5 + y / m;
+            let p_d_grad_v = SVector::from([t_5b5df9, t_45af50, s_theta / j]);
+            let p_dstar_d_v = SVector::from([m * t_5b5df9, m * t_45af50, s_theta]);
             (p_d_grad_v, p_dstar_d_v)
         }
 
@@ -233,7 +227,7 @@ pub mod unicycle {
         ///
         /// Returns `(paper, multiplier)`: `paper` (3-vector), `multiplier` (3-vector).
         ///
-        /// Cost: 13 add, 34 mul, 2 div, 2 trig (95).
+        /// Cost: 16 add, 34 mul, 4 div, 2 trig (106).
         pub fn constraint_force(
             &self,
             q: &[f64; 3],
@@ -262,8 +256,11 @@ pub mod unicycle {
                     - (2.0 * m * dtheta * dy * s_theta * c_theta + gamma_dx * s_theta * c_theta)),
                 0.0,
             ]);
-            let multiplier =
-                SVector::from([-(m * s_theta * t_676338), m * c_theta * t_676338, 0.0]);
+            let multiplier = SVector::from([
+                m * (gamma_dx / m - s_theta * t_676338) - gamma_dx,
+                m * (c_theta * t_676338 + gamma_dy / m) - gamma_dy,
+                0.0,
+            ]);
             (paper, multiplier)
         }
 
@@ -271,7 +268,7 @@ pub mod unicycle {
         ///
         /// Returns `gamma` (3-vector).
         ///
-        /// Cost: 12 add, 21 mul, 2 div, 2 trig (81).
+        /// Cost: 12 add, 21 mul, 4 div, 2 trig (89).
         pub fn pid(&self, q: &[f64; 3], v: &[f64; 3], z: &[f64; 3]) -> SVector<f64, 3> {
             let x = q[0];
             let y = q[1];
@@ -292,8 +289,8 @@ pub mod unicycle {
             let c_theta = theta.cos();
             let t_a773c5 = x * s_theta / m - y * c_theta / m;
             SVector::from([
-                -(kd * m * dx + ki * m * z_dx + kp * (x - m * s_theta * t_a773c5)),
-                -(kd * m * dy + ki * m * z_dy + kp * (y + m * c_theta * t_a773c5)),
+                -(kp * m * (x / m - s_theta * t_a773c5) + kd * m * dx + ki * m * z_dx),
+                -(kd * m * dy + ki * m * z_dy + kp * m * (c_theta * t_a773c5 + y / m)),
                 -(kd * j * dtheta + ki * j * z_dtheta + kp * s_theta),
             ])
         }
@@ -302,7 +299,7 @@ pub mod unicycle {
         ///
         /// Returns `z_dot` (3-vector).
         ///
-        /// Cost: 10 add, 16 mul, 7 div, 2 trig (94).
+        /// Cost: 5 add, 8 mul, 5 div, 2 trig (73).
         pub fn integral(&self, q: &[f64; 3], v: &[f64; 3], z: &[f64; 3]) -> SVector<f64, 3> {
             let x = q[0];
             let y = q[1];
@@ -315,15 +312,11 @@ pub mod unicycle {
 
             let s_theta = theta.sin();
             let c_theta = theta.cos();
-            let t_a773c5 = x * s_theta / m - y * c_theta / m;
-            let t_688f07 = m * s_theta * t_a773c5;
-            let t_c5436a = m * c_theta * t_a773c5;
-            let t_fdb594 =
-                s_theta * (x - t_688f07) / m + dtheta * z_dy * s_theta + dtheta * z_dx * c_theta
-                    - c_theta * (y + t_c5436a) / m;
+            let t_ccc9c8 = dtheta * z_dy * s_theta + x * s_theta / m + dtheta * z_dx * c_theta
+                - y * c_theta / m;
             SVector::from([
-                (x - (t_688f07 + m * s_theta * t_fdb594)) / m,
-                (y + t_c5436a + m * c_theta * t_fdb594) / m,
+                x / m - s_theta * t_ccc9c8,
+                c_theta * t_ccc9c8 + y / m,
                 s_theta / j,
             ])
         }
@@ -332,7 +325,7 @@ pub mod unicycle {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (3-vector), `z_dot` (3-vector).
         ///
-        /// Cost: 26 add, 41 mul, 12 div, 2 trig (155).
+        /// Cost: 23 add, 25 mul, 11 div, 2 trig (132).
         pub fn rhs(
             &self,
             q: &[f64; 3],
@@ -359,25 +352,21 @@ pub mod unicycle {
 
             let s_theta = theta.sin();
             let c_theta = theta.cos();
-            let t_a773c5 = x * s_theta / m - y * c_theta / m;
-            let t_688f07 = m * s_theta * t_a773c5;
-            let t_d061c6 = kd * m * dx + ki * m * z_dx + kp * (x - t_688f07);
-            let t_c5436a = m * c_theta * t_a773c5;
-            let t_a982e6 = kd * m * dy + ki * m * z_dy + kp * (y + t_c5436a);
-            let t_378de4 =
-                s_theta * (d_dx - t_d061c6) / m + dtheta * dx * c_theta + dtheta * dy * s_theta
-                    - c_theta * (d_dy - t_a982e6) / m;
-            let t_fdb594 =
-                s_theta * (x - t_688f07) / m + dtheta * z_dy * s_theta + dtheta * z_dx * c_theta
-                    - c_theta * (y + t_c5436a) / m;
+            let t_179aef = ki * z_dy + kp * y / m + kd * dy;
+            let t_fdb7e5 = dtheta * dx * c_theta
+                + dtheta * dy * s_theta
+                + s_theta * (d_dx / m - (kp * x / m + kd * dx + ki * z_dx))
+                - c_theta * (d_dy / m - t_179aef);
+            let t_ccc9c8 = dtheta * z_dy * s_theta + x * s_theta / m + dtheta * z_dx * c_theta
+                - y * c_theta / m;
             let v_dot = SVector::from([
-                (d_dx - (m * s_theta * t_378de4 + t_d061c6)) / m,
-                (d_dy + m * c_theta * t_378de4 - t_a982e6) / m,
-                (d_dtheta - (kd * j * dtheta + ki * j * z_dtheta + kp * s_theta)) / j,
+                d_dx / m - (kp * x / m + kd * dx + ki * z_dx + s_theta * t_fdb7e5),
+                d_dy / m + c_theta * t_fdb7e5 - t_179aef,
+                d_dtheta / j - (kd * dtheta + kp * s_theta / j + ki * z_dtheta),
             ]);
             let z_dot = SVector::from([
-                (x - (t_688f07 + m * s_theta * t_fdb594)) / m,
-                (y + t_c5436a + m * c_theta * t_fdb594) / m,
+                x / m - s_theta * t_ccc9c8,
+                c_theta * t_ccc9c8 + y / m,
                 s_theta / j,
             ]);
             (v_dot, z_dot)
@@ -418,7 +407,7 @@ pub mod unicycle {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 21 add, 40 mul, 2 div, 2 trig (109).
+        /// Cost: 21 add, 42 mul, 4 div, 2 trig (119).
         pub fn lyapunov(
             &self,
             q: &[f64; 3],
@@ -446,27 +435,23 @@ pub mod unicycle {
             let c_theta = theta.cos();
             let s_theta = theta.sin();
             let t_a773c5 = x * s_theta / m - y * c_theta / m;
+            let t_45af50 = c_theta * t_a773c5 + y / m;
+            let t_5b5df9 = x / m - s_theta * t_a773c5;
             kp * (1.0 + 0.5 * (x * x + y * y) - c_theta)
-                + w_alpha
-                    * (dy * (y + m * c_theta * t_a773c5)
-                        + dtheta * s_theta
-                        + dx * (x - m * s_theta * t_a773c5))
                 + 0.5 * (j * (dtheta * dtheta) + m * (dy * dy) + m * (dx * dx))
-                + w_sigma
-                    * (z_dx * (x - m * s_theta * t_a773c5)
-                        + z_dtheta * s_theta
-                        + z_dy * (y + m * c_theta * t_a773c5))
                 + w_beta * (m * dy * z_dy + j * dtheta * z_dtheta + m * dx * z_dx)
+                + w_sigma * (m * z_dy * t_45af50 + z_dtheta * s_theta + m * z_dx * t_5b5df9)
                 + 0.5
                     * w_gamma
                     * (m * (z_dx * z_dx) + m * (z_dy * z_dy) + j * (z_dtheta * z_dtheta))
+                + w_alpha * (dtheta * s_theta + m * dx * t_5b5df9 + m * dy * t_45af50)
         }
 
         /// The exact time derivative `dW/dt` of the Lyapunov function along the closed loop (eq. `wdot`), with `W` itself.
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 84 add, 145 mul, 14 div, 2 trig (325).
+        /// Cost: 84 add, 143 mul, 16 div, 2 trig (331).
         pub fn lyapunov_rate(
             &self,
             q: &[f64; 3],
@@ -499,59 +484,50 @@ pub mod unicycle {
             let s_theta = theta.sin();
             let c_theta = theta.cos();
             let t_a773c5 = x * s_theta / m - y * c_theta / m;
-            let t_c5436a = m * c_theta * t_a773c5;
-            let t_688f07 = m * s_theta * t_a773c5;
-            let t_fdb594 =
-                s_theta * (x - t_688f07) / m + dtheta * z_dy * s_theta + dtheta * z_dx * c_theta
-                    - c_theta * (y + t_c5436a) / m;
-            let t_d061c6 = kd * m * dx + ki * m * z_dx + kp * (x - t_688f07);
-            let t_a982e6 = kd * m * dy + ki * m * z_dy + kp * (y + t_c5436a);
-            let t_378de4 =
-                s_theta * (d_dx - t_d061c6) / m + dtheta * dx * c_theta + dtheta * dy * s_theta
-                    - c_theta * (d_dy - t_a982e6) / m;
+            let t_5b5df9 = x / m - s_theta * t_a773c5;
+            let t_ccc9c8 = dtheta * z_dy * s_theta + x * s_theta / m + dtheta * z_dx * c_theta
+                - y * c_theta / m;
+            let t_d481e3 = 1.0 / m - s_theta * s_theta / m;
             let t_cb5a42 = x * c_theta / m + y * s_theta / m;
-            let t_fc29b4 = -(m * s_theta * t_cb5a42 + t_c5436a);
-            let w_dot = dy
-                * (w_alpha * (dx * s_theta * c_theta + dy * (1.0 - c_theta * c_theta))
-                    + kp * y
-                    + w_sigma * (z_dy * (1.0 - c_theta * c_theta) + z_dx * s_theta * c_theta))
-                + (w_sigma * (y + t_c5436a) + m * w_gamma * z_dy + m * dy * w_beta)
-                    * (y + t_c5436a + m * c_theta * t_fdb594)
-                    / m
-                + (m * w_beta * z_dy + w_alpha * (y + t_c5436a) + m * dy)
-                    * (d_dy + m * c_theta * t_378de4 - t_a982e6)
-                    / m
-                + dx * (w_alpha * (dx * (1.0 - s_theta * s_theta) + dy * s_theta * c_theta)
-                    + kp * x
-                    + w_sigma * (z_dy * s_theta * c_theta + z_dx * (1.0 - s_theta * s_theta)))
-                + (m * w_beta * z_dx + m * dx + w_alpha * (x - t_688f07))
-                    * (d_dx - (m * s_theta * t_378de4 + t_d061c6))
-                    / m
-                + (j * dtheta + w_alpha * s_theta + j * w_beta * z_dtheta)
-                    * (d_dtheta - (kd * j * dtheta + ki * j * z_dtheta + kp * s_theta))
-                    / j
-                + (m * dx * w_beta + m * w_gamma * z_dx + w_sigma * (x - t_688f07))
-                    * (x - (t_688f07 + m * s_theta * t_fdb594))
-                    / m
+            let t_c7318a = -(s_theta * t_cb5a42 + c_theta * t_a773c5);
+            let t_74da78 = c_theta * t_cb5a42 - s_theta * t_a773c5;
+            let t_b1c123 = 1.0 / m - c_theta * c_theta / m;
+            let t_179aef = ki * z_dy + kp * y / m + kd * dy;
+            let t_fdb7e5 = dtheta * dx * c_theta
+                + dtheta * dy * s_theta
+                + s_theta * (d_dx / m - (kp * x / m + kd * dx + ki * z_dx))
+                - c_theta * (d_dy / m - t_179aef);
+            let t_45af50 = c_theta * t_a773c5 + y / m;
+            let w_dot = (m * dx * w_beta + m * w_gamma * z_dx + m * w_sigma * t_5b5df9)
+                * (x / m - s_theta * t_ccc9c8)
                 + s_theta * (j * dtheta * w_beta + w_sigma * s_theta + j * w_gamma * z_dtheta) / j
+                + dx * (w_sigma * (z_dy * s_theta * c_theta + m * z_dx * t_d481e3)
+                    + w_alpha * (m * dx * t_d481e3 + dy * s_theta * c_theta)
+                    + kp * x)
                 + dtheta
-                    * (w_alpha
-                        * (dx * t_fc29b4
-                            + dtheta * c_theta
-                            + dy * (m * c_theta * t_cb5a42 - t_688f07))
+                    * (w_alpha * (m * dx * t_c7318a + dtheta * c_theta + m * dy * t_74da78)
                         + w_sigma
-                            * (z_dtheta * c_theta
-                                + z_dy * (m * c_theta * t_cb5a42 - t_688f07)
-                                + z_dx * t_fc29b4)
-                        + kp * s_theta);
+                            * (m * z_dy * t_74da78 + m * z_dx * t_c7318a + z_dtheta * c_theta)
+                        + kp * s_theta)
+                + dy * (kp * y
+                    + w_sigma * (m * z_dy * t_b1c123 + z_dx * s_theta * c_theta)
+                    + w_alpha * (m * dy * t_b1c123 + dx * s_theta * c_theta))
+                + (m * w_beta * z_dx + m * dx + m * w_alpha * t_5b5df9)
+                    * (d_dx / m - (kp * x / m + kd * dx + ki * z_dx + s_theta * t_fdb7e5))
+                + (m * w_beta * z_dy + m * w_alpha * t_45af50 + m * dy)
+                    * (d_dy / m + c_theta * t_fdb7e5 - t_179aef)
+                + (d_dtheta / j - (kd * dtheta + kp * s_theta / j + ki * z_dtheta))
+                    * (j * dtheta + w_alpha * s_theta + j * w_beta * z_dtheta)
+                + (m * w_sigma * t_45af50 + m * w_gamma * z_dy + m * dy * w_beta)
+                    * (c_theta * t_ccc9c8 + y / m);
             let w = kp * (1.0 + 0.5 * (x * x + y * y) - c_theta)
-                + w_alpha * (dy * (y + t_c5436a) + dtheta * s_theta + dx * (x - t_688f07))
                 + 0.5 * (j * (dtheta * dtheta) + m * (dy * dy) + m * (dx * dx))
-                + w_sigma * (z_dx * (x - t_688f07) + z_dtheta * s_theta + z_dy * (y + t_c5436a))
                 + w_beta * (m * dy * z_dy + j * dtheta * z_dtheta + m * dx * z_dx)
+                + w_sigma * (m * z_dy * t_45af50 + z_dtheta * s_theta + m * z_dx * t_5b5df9)
                 + 0.5
                     * w_gamma
-                    * (m * (z_dx * z_dx) + m * (z_dy * z_dy) + j * (z_dtheta * z_dtheta));
+                    * (m * (z_dx * z_dx) + m * (z_dy * z_dy) + j * (z_dtheta * z_dtheta))
+                + w_alpha * (dtheta * s_theta + m * dx * t_5b5df9 + m * dy * t_45af50);
             (w_dot, w)
         }
 
@@ -559,7 +535,7 @@ pub mod unicycle {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (3-vector), `Av` (1-vector), `Az` (1-vector).
         ///
-        /// Cost: 19 add, 35 mul, 2 div, 2 trig (102).
+        /// Cost: 19 add, 35 mul, 4 div, 2 trig (110).
         pub fn observe(
             &self,
             q: &[f64; 3],
@@ -587,8 +563,8 @@ pub mod unicycle {
             let v_2 = 1.0 + 0.5 * (x * x + y * y) - c_theta;
             let kinetic = 0.5 * (j * (dtheta * dtheta) + m * (dy * dy) + m * (dx * dx));
             let gamma_2 = SVector::from([
-                -(kd * m * dx + ki * m * z_dx + kp * (x - m * s_theta * t_a773c5)),
-                -(kd * m * dy + ki * m * z_dy + kp * (y + m * c_theta * t_a773c5)),
+                -(kp * m * (x / m - s_theta * t_a773c5) + kd * m * dx + ki * m * z_dx),
+                -(kd * m * dy + ki * m * z_dy + kp * m * (c_theta * t_a773c5 + y / m)),
                 -(kd * j * dtheta + ki * j * z_dtheta + kp * s_theta),
             ]);
             let av = SVector::from([dx * s_theta - dy * c_theta]);

@@ -216,7 +216,7 @@ pub fn emit_block(
         inputs.push(match a {
             Aux::Computed { output, label, i } => {
                 // A computed auxiliary read by the program itself gets its own `let`.
-                if program_reads(&prog, k) {
+                if input_uses[k] > 0 {
                     InputRef::ComputedLocal(scope.claim(&format!("{}_{i}", snake_case(label))))
                 } else {
                     InputRef::Computed(*output)
@@ -467,14 +467,6 @@ fn shape_text(scalar: bool, rows: usize, cols: usize) -> String {
 fn dim_array(n: usize) -> TokenStream {
     let l = Literal::usize_unsuffixed(n);
     quote!(&[f64; #l])
-}
-
-/// Whether any temp or output of `prog` reads input `k` (beyond the plan step it feeds).
-fn program_reads(prog: &Program, k: usize) -> bool {
-    prog.temps
-        .iter()
-        .any(|t| t.op.operands().contains(&Operand::Input(k)))
-        || prog.outputs.contains(&Operand::Input(k))
 }
 
 /// The label of an auxiliary symbol `aux:BLOCK:LABEL_i`.

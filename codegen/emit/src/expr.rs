@@ -85,6 +85,12 @@ impl<'a> Printer<'a> {
         }
         // Small multi-use expressions (a product or difference of two atoms) read better
         // inlined, and cost nothing: the compiler's value numbering shares them again.
+        let mut is_base = vec![false; n];
+        for t in &prog.temps {
+            if let Op::Powi(Operand::Temp(b), _) = &t.op {
+                is_base[*b] = true;
+            }
+        }
         let mut weight = vec![0u32; n];
         for (i, t) in prog.temps.iter().enumerate() {
             let w: u32 = 1 + t
@@ -98,10 +104,7 @@ impl<'a> Printer<'a> {
                 .sum::<u32>();
             weight[i] = w;
             let atom = matches!(t.op, Op::Func(..) | Op::Sqrt(_) | Op::Pow(..));
-            let base = prog
-                .temps
-                .iter()
-                .any(|u| matches!(&u.op, Op::Powi(Operand::Temp(b), _) if *b == i));
+            let base = is_base[i];
             if must[i] && !atom && !base && w <= 2 && t.op.operands().len() <= 2 {
                 must[i] = false;
             }

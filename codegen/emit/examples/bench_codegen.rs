@@ -1,0 +1,117 @@
+//! Code-generation benchmark (not in CI): `cargo run --release -p nhpid-emit --example bench_codegen`.
+//!
+//! For the unicycle, the spherical robot and the N-trailer (N = 1…12, specs from
+//! `nhpid_spec::ntrailer::spec`): generation time, generated lines, counted flops of the
+//! closed-loop RHS under each projection route. The committed generated unicycle and sphere are
+//! compiled in (`include!`) and timed per RHS call against the hand-written references of
+//! `nhpid_runtime::reference`; other systems print generation statistics only.
+
+mod unicycle {
+    #![allow(dead_code)]
+    include!("../../../examples/generated/unicycle.rs");
+}
+mod sphere {
+    #![allow(dead_code)]
+    include!("../../../examples/generated/spherical_robot.rs");
+}
+
+use nhpid_model::BlockKind;
+use nhpid_runtime::System;
+use std::hint::black_box;
+use std::time::Instant;
+
+fn spec(rel: &str) -> String {
+    std::fs::read_to_string(format!("{}/../../specs/{rel}", env!("CARGO_MANIFEST_DIR"))).unwrap()
+}
+
+/// Median ns per `rhs` call over a fixed batch of states.
+fn ns_per_rhs(sys: &dyn System, states: &[(Vec<f64>, Vec<f64>, Vec<f64>)]) -> f64 {
+    let n = states[0].1.len();
+    let (mut vd, mut zd) = (vec![0.0; n], vec![0.0; n]);
+    let mut samples = Vec::new();
+    for _ in 0..31 {
+        let t = Instant::now();
+        for _ in 0..200 {
+            for (q, v, z) in states {
+                sys.rhs(black_box(q), black_box(v), black_box(z), &mut vd, &mut zd)
+                    .unwrap();
+                black_box(&vd);
+            }
+        }
+        samples.push(t.elapsed().as_nanos() as f64 / (200 * states.len()) as f64);
+    }
+    samples.sort_by(f64::total_cmp);
+    samples[samples.len() / 2]
+}
+
+fn main() {
+    println!("| system | gen ms | lines | route | rhs flops (closed / kkt / chosen) |");
+    println!("|---|---|---|---|---|");
+    let mut cases = vec![
+        ("unicycle".to_string(), spec("unicycle.nhpid")),
+        ("spherical_robot".to_string(), spec("spherical_robot.nhpid")),
+    ];
+    for n in 1..=12 {
+        cases.push((format!("ntrailer_{n}"), nhpid_spec::ntrailer::spec(n)));
+    }
+    for (name, src) in &cases {
+        let t = Instant::now();
+        let g = nhpid_emit::generate(src, name).unwrap();
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        let cost = |r: &str| {
+            g.stats
+                .route_costs
+                .iter()
+                .find(|c| c.route.name() == r)
+                .map(|c| c.total().to_string())
+                .unwrap_or_else(|| "–".into())
+        };
+        let rhs = g.stats.block(BlockKind::Rhs).unwrap();
+        println!(
+            "| {name} | {ms:.1} | {} | {} | {} / {} / {} |",
+            g.stats.lines,
+            g.stats.route.name(),
+            cost("closed"),
+            cost("kkt"),
+            rhs.flops.total() as u64 + rhs.solve.total()
+        );
+    }
+    // Where the time goes for the largest system: the model (symbolic derivation, route choice)
+    // versus emission (CSE programs, tokens, pretty-printing).
+    let src = nhpid_spec::ntrailer::spec(12);
+    let sys = nhpid_spec::load(&src).unwrap().system;
+    let t = Instant::now();
+    let model = nhpid_model::Model::new(&sys, &Default::default()).unwrap();
+    let model_ms = t.elapsed().as_secs_f64() * 1e3;
+    let t = Instant::now();
+    let _ = nhpid_emit::generate_model(&model, "ntrailer_12").unwrap();
+    let emit_ms = t.elapsed().as_secs_f64() * 1e3;
+    println!();
+    println!("ntrailer_12: model {model_ms:.0} ms, emission {emit_ms:.0} ms");
+    // Closed-loop RHS timing.
+    let mut s = 0x1234_5678u64;
+    let mut r = move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let uni: Vec<_> = (0..64)
+        .map(|_| {
+            let q = vec![r(), r(), 2.0 * r()];
+            let (sn, c) = q[2].sin_cos();
+            let (a, w) = (r(), r());
+            (q, vec![a * c, a * sn, w], vec![0.1 * c, 0.1 * sn, 0.0])
+        })
+        .collect();
+    let gen_u = ns_per_rhs(&unicycle::Unicycle::default(), &uni);
+    let hand_u = ns_per_rhs(&nhpid_runtime::reference::HandUnicycle::default(), &uni);
+    println!();
+    println!("| system | generated ns/rhs | hand-written ns/rhs | ratio |");
+    println!("|---|---|---|---|");
+    println!(
+        "| unicycle | {gen_u:.1} | {hand_u:.1} | {:.2} |",
+        gen_u / hand_u
+    );
+    let _ = sphere::SphericalRobot::default();
+}
