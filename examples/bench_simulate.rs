@@ -28,7 +28,8 @@ fn rhs_ns(sys: &dyn System, x0: &State) -> f64 {
         let t = Instant::now();
         for _ in 0..reps {
             for s in &traj.samples {
-                sys.rhs(&s.state.q, &s.state.v, &s.state.z, &mut vd, &mut zd).expect("rhs");
+                sys.rhs(&s.state.q, &s.state.v, &s.state.z, &mut vd, &mut zd)
+                    .expect("rhs");
             }
         }
         samples.push(t.elapsed().as_secs_f64() * 1e9 / (reps * traj.samples.len()) as f64);
@@ -39,7 +40,10 @@ fn rhs_ns(sys: &dyn System, x0: &State) -> f64 {
 
 /// Steps per second of a fixed-step method over `t` seconds at `dt = 1e-3`, best of 5.
 fn steps_per_second(sys: &dyn System, x0: &State, method: Method, t: f64) -> f64 {
-    let opts = SimOptions::new(t).with_method(method).with_dt(1e-3).with_samples(11);
+    let opts = SimOptions::new(t)
+        .with_method(method)
+        .with_dt(1e-3)
+        .with_samples(11);
     (0..5)
         .map(|_| {
             let start = Instant::now();
@@ -51,7 +55,10 @@ fn steps_per_second(sys: &dyn System, x0: &State, method: Method, t: f64) -> f64
 
 fn load(path: &str) -> (TapeSystem, State) {
     let loaded = nhpid::load::model_from_path(path).expect("spec");
-    (TapeSystem::new(&loaded.model).expect("tapes"), initial_state(&loaded.model.system))
+    (
+        TapeSystem::new(&loaded.model).expect("tapes"),
+        initial_state(&loaded.model.system),
+    )
 }
 
 fn main() {
@@ -67,17 +74,33 @@ fn main() {
         ("unicycle", "hand-written", &hand_u, &x0u, Method::Rk4),
         ("spherical robot", "generated", &gen_s, &x0s, Method::Lie4),
         ("spherical robot", "tape", &tape_s, &x0s, Method::Lie4),
-        ("spherical robot", "hand-written", &hand_s, &x0s, Method::Lie4),
+        (
+            "spherical robot",
+            "hand-written",
+            &hand_s,
+            &x0s,
+            Method::Lie4,
+        ),
     ];
-    println!("| system | implementation | rhs ns/call | steps/s ({}) |", "rk4 / lie4, dt = 1e-3");
+    println!(
+        "| system | implementation | rhs ns/call | steps/s ({}) |",
+        "rk4 / lie4, dt = 1e-3"
+    );
     println!("|---|---|---|---|");
     for (name, kind, sys, x0, method) in rows {
         let ns = rhs_ns(sys, x0);
         let sps = steps_per_second(sys, x0, method, 10.0);
-        println!("| {name} | {kind} | {ns:.1} | {sps:.3e} ({}) |", method.name());
+        println!(
+            "| {name} | {kind} | {ns:.1} | {sps:.3e} ({}) |",
+            method.name()
+        );
     }
     println!();
-    for (kind, sys) in [("generated", &gen_u as &dyn System), ("tape", &tape_u), ("hand-written", &hand_u)] {
+    for (kind, sys) in [
+        ("generated", &gen_u as &dyn System),
+        ("tape", &tape_u),
+        ("hand-written", &hand_u),
+    ] {
         let walls: Vec<f64> = (0..9)
             .map(|_| {
                 let t = Instant::now();
@@ -85,6 +108,9 @@ fn main() {
                 t.elapsed().as_secs_f64() * 1e3
             })
             .collect();
-        println!("30 s unicycle run, default tolerance (dopri5, rtol 1e-10), {kind}: {:.3} ms median", median(walls));
+        println!(
+            "30 s unicycle run, default tolerance (dopri5, rtol 1e-10), {kind}: {:.3} ms median",
+            median(walls)
+        );
     }
 }
