@@ -18,34 +18,41 @@ use quote::quote;
 /// Generates a geometric PID controller from a spec file or an inline spec; see the crate docs.
 #[proc_macro]
 pub fn system(input: TokenStream) -> TokenStream {
-    let input = TokenStream2::from(input);
+    let dir = std::env::var("CARGO_MANIFEST_DIR").unwrap_or_else(|_| ".".into());
+    expand(TokenStream2::from(input), std::path::Path::new(&dir)).into()
+}
+
+/// The expansion of `system!` for a crate rooted at `manifest_dir`.
+fn expand(input: TokenStream2, manifest_dir: &std::path::Path) -> TokenStream2 {
+    let span = Span::call_site();
     let (src, label, path) = match syn::parse2::<syn::LitStr>(input.clone()) {
         Ok(lit) => {
-            let dir = std::env::var("CARGO_MANIFEST_DIR").unwrap_or_else(|_| ".".into());
-            let path = std::path::Path::new(&dir).join(lit.value());
+            let path = manifest_dir.join(lit.value());
             match std::fs::read_to_string(&path) {
                 Ok(src) => (src, lit.value(), Some(path)),
                 Err(e) => {
-                    let msg = format!("cannot read spec `{}`: {e}", path.display());
-                    return syn::Error::new(lit.span(), msg).to_compile_error().into();
+                    let msg = format!(
+                        "cannot read spec `{}` (paths are relative to the crate's CARGO_MANIFEST_DIR): {e}",
+                        lit.value()
+                    );
+                    return syn::Error::new(lit.span(), msg).to_compile_error();
                 }
             }
         }
         Err(_) => (input.to_string(), "<inline>".to_string(), None),
     };
-    let span = Span::call_site();
     let generated = match nhpid_emit::generate(&src, &label) {
         Ok(g) => g,
         Err(diags) => {
             let text = nhpid_spec::render(&diags, &label, &src);
-            return syn::Error::new(span, text).to_compile_error().into();
+            return syn::Error::new(span, text).to_compile_error();
         }
     };
     let code: TokenStream2 = match generated.code.parse() {
         Ok(t) => t,
         Err(e) => {
             let msg = format!("nhpid-emit produced code that does not lex: {e}");
-            return syn::Error::new(span, msg).to_compile_error().into();
+            return syn::Error::new(span, msg).to_compile_error();
         }
     };
     let track = path.map(|p| {
@@ -54,5 +61,33 @@ pub fn system(input: TokenStream) -> TokenStream {
             const _: &str = include_str!(#p);
         )
     });
-    quote!(#code #track).into()
+    quote!(#code #track)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn data_dir() -> std::path::PathBuf {
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data")
+    }
+
+    #[test]
+    fn a_bad_spec_file_is_a_compile_error_with_the_cli_diagnostic() {
+        let out = expand(quote!("bad_unknown_name.nhpid"), &data_dir()).to_string();
+        assert!(out.contains("compile_error"), "{out}");
+        assert!(out.contains("unknown name `thetta`"), "{out}");
+        assert!(
+            out.contains("bad_unknown_name.nhpid:6:20"),
+            "file:line:col: {out}"
+        );
+        assert!(out.contains("did you mean `theta`?"), "{out}");
+    }
+
+    #[test]
+    fn a_good_spec_file_expands_to_code_that_tracks_the_file() {
+        let out = expand(quote!("../../../../specs/unicycle.nhpid"), &data_dir()).to_string();
+        assert!(out.contains("pub struct Unicycle"), "{}", &out[..200]);
+        assert!(out.contains("include_str !"), "tracks the spec file");
+    }
 }

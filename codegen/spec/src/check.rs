@@ -792,7 +792,7 @@ impl Cx {
                             format!("the metric needs {n} diagonal entries, found {}", es.len()),
                             *span,
                         )
-                        .with_label(&format!("{} entries", es.len()))
+                        .with_label(&plural(es.len(), "entry", "entries"))
                         .with_note(&size_note),
                     );
                     return None;
@@ -846,7 +846,7 @@ impl Cx {
                                 format!("a metric row needs {n} entries, found {}", r.len()),
                                 *rspan,
                             )
-                            .with_label(&format!("{} entries", r.len()))
+                            .with_label(&plural(r.len(), "entry", "entries"))
                             .with_note(&size_note),
                         );
                     }
@@ -1402,4 +1402,9 @@ fn collect_terms<'a>(e: &'a ast::Expr, value: &'a Expr, out: &mut Vec<(&'a ast::
         (ExprKind::Neg(a), Expr::Neg(va)) => collect_terms(a, va, out),
         _ => out.push((e, value)),
     }
+}
+
+/// `"1 entry"`, `"3 entries"`.
+fn plural(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
 }
