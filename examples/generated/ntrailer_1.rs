@@ -108,9 +108,8 @@ pub mod ntrailer1 {
             let m = self.m;
             let j = self.j;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_53ac8b = d * m * s_th1;
-            let c_th1 = th1.cos();
             rows([
                 [2.0 * m, 0.0, 0.0, t_53ac8b],
                 [0.0, 2.0 * m, 0.0, -(d * m * c_th1)],
@@ -132,8 +131,7 @@ pub mod ntrailer1 {
             let d = self.d;
             let m = self.m;
 
-            let c_th1 = th1.cos();
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             SVector::from([
                 d * m * (dth1 * dth1) * c_th1,
                 d * m * (dth1 * dth1) * s_th1,
@@ -155,10 +153,8 @@ pub mod ntrailer1 {
             let th1 = q[3];
             let d = self.d;
 
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
-            let s_th1 = th1.sin();
-            let c_th1 = th1.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             rows([
                 [s_th0, -c_th0, 0.0, 0.0],
                 [
@@ -181,10 +177,8 @@ pub mod ntrailer1 {
             let dth0 = v[2];
             let dth1 = v[3];
 
-            let c_th0 = th0.cos();
-            let s_th0 = th0.sin();
-            let c_th1 = th1.cos();
-            let s_th1 = th1.sin();
+            let (s_th0, c_th0) = th0.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             rows([
                 [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0],
                 [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0],
@@ -227,11 +221,9 @@ pub mod ntrailer1 {
             let m = self.m;
             let j = self.j;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_53ac8b = d * m * s_th1;
-            let s_th0 = th0.sin();
-            let c_th1 = th1.cos();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
             let t_6154fb = j + m * (d * d);
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
 
@@ -361,28 +353,27 @@ pub mod ntrailer1 {
             let d = self.d;
             let m = self.m;
             let j = self.j;
+            let inv_d = 1.0 / d;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
-            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb / d;
-            let c_th1 = th1.cos();
-            let t_ca6072 = c_th1 * t_6154fb / d - d * m * c_th1;
+            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb * inv_d;
+            let t_ca6072 = c_th1 * t_6154fb * inv_d - d * m * c_th1;
             let t_ccc861 = m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 / d),
-                        t_ccc861 - s_th1 * t_ca6072 / d,
+                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 * inv_d),
+                        t_ccc861 - s_th1 * t_ca6072 * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_289ea3 / d + t_ccc861,
-                        c_th1 * t_ca6072 / d + 2.0 * m - m * (c_th1 * c_th1),
+                        c_th1 * t_289ea3 * inv_d + t_ccc861,
+                        c_th1 * t_ca6072 * inv_d + 2.0 * m - m * (c_th1 * c_th1),
                         0.0,
                         -c_th0,
                     ],
@@ -393,11 +384,16 @@ pub mod ntrailer1 {
             )?;
             let grad = solve(
                 &rkkt_lu,
-                [x - s_th1 * s_th1 / d, y + s_th1 * c_th1 / d, s_th0, 0.0],
+                [
+                    x - s_th1 * s_th1 * inv_d,
+                    y + s_th1 * c_th1 * inv_d,
+                    s_th0,
+                    0.0,
+                ],
                 "reduced KKT",
             )?;
 
-            let t_847be8 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
+            let t_847be8 = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
             let p_d_grad_v = SVector::from([grad[0], grad[1], grad[2], t_847be8]);
             let p_dstar_d_v = SVector::from([
                 d * m * s_th1 * t_847be8 + 2.0 * grad[0] * m,
@@ -436,11 +432,9 @@ pub mod ntrailer1 {
             let m = self.m;
             let j = self.j;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_53ac8b = d * m * s_th1;
-            let s_th0 = th0.sin();
-            let c_th1 = th1.cos();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
             let t_6154fb = j + m * (d * d);
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
 
@@ -733,30 +727,29 @@ pub mod ntrailer1 {
             let gamma_dy = gamma[1];
             let gamma_dth0 = gamma[2];
             let gamma_dth1 = gamma[3];
+            let inv_d = 1.0 / d;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_53ac8b = d * m * s_th1;
             let t_6154fb = j + m * (d * d);
-            let t_289ea3 = t_53ac8b - s_th1 * t_6154fb / d;
-            let c_th1 = th1.cos();
+            let t_289ea3 = t_53ac8b - s_th1 * t_6154fb * inv_d;
             let t_916c11 = d * m * c_th1;
-            let t_ca6072 = c_th1 * t_6154fb / d - t_916c11;
+            let t_ca6072 = c_th1 * t_6154fb * inv_d - t_916c11;
             let t_ccc861 = m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 / d),
-                        t_ccc861 - s_th1 * t_ca6072 / d,
+                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 * inv_d),
+                        t_ccc861 - s_th1 * t_ca6072 * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_289ea3 / d + t_ccc861,
-                        c_th1 * t_ca6072 / d + 2.0 * m - m * (c_th1 * c_th1),
+                        c_th1 * t_289ea3 * inv_d + t_ccc861,
+                        c_th1 * t_ca6072 * inv_d + 2.0 * m - m * (c_th1 * c_th1),
                         0.0,
                         -c_th0,
                     ],
@@ -770,14 +763,14 @@ pub mod ntrailer1 {
             let t_4fdcf4 = 0.5
                 * (2.0 * d * m * dth1 * dx * c_th1 + 2.0 * d * m * dth1 * dy * s_th1
                     - (d * m * dth1 * dy * s_th1 + d * m * dth1 * dx * c_th1 + dth1 * t_6bccc3));
-            let t_0d1fa8 = gamma_dth1 + t_6154fb * t_d216b2 / d - t_4fdcf4;
+            let t_0d1fa8 = gamma_dth1 + t_6154fb * t_d216b2 * inv_d - t_4fdcf4;
             let t_a62c16 = d * m * (dth1 * dth1) * c_th1;
             let t_35b109 = d * m * (dth1 * dth1) * s_th1;
             let force = solve(
                 &rkkt_lu,
                 [
-                    gamma_dx + m * s_th1 * t_d216b2 - (s_th1 * t_0d1fa8 / d + t_a62c16),
-                    gamma_dy + c_th1 * t_0d1fa8 / d - (m * c_th1 * t_d216b2 + t_35b109),
+                    gamma_dx + m * s_th1 * t_d216b2 - (s_th1 * t_0d1fa8 * inv_d + t_a62c16),
+                    gamma_dy + c_th1 * t_0d1fa8 * inv_d - (m * c_th1 * t_d216b2 + t_35b109),
                     gamma_dth0,
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
                 ],
@@ -953,7 +946,7 @@ pub mod ntrailer1 {
             let t_dcf200 = kinv[3] * t_6154fb + kinv[0] * d * m * s_th1 - kinv[1] * d * m * c_th1;
             let t_b52f24 =
                 kinv2[3] * t_6154fb + kinv2[0] * d * m * s_th1 - kinv2[1] * d * m * c_th1;
-            let t_f45a2d = force[1] * c_th1 / d - (force[0] * s_th1 / d + t_d216b2 / d);
+            let t_f45a2d = force[1] * c_th1 * inv_d - (force[0] * s_th1 * inv_d + t_d216b2 * inv_d);
             let paper = SVector::from([
                 -(j * dth0
                     * -(t_dfb8a6 * t_f6a0a2
@@ -1115,28 +1108,27 @@ pub mod ntrailer1 {
             let kp = self.kp;
             let kd = self.kd;
             let ki = self.ki;
+            let inv_d = 1.0 / d;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
-            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb / d;
-            let c_th1 = th1.cos();
-            let t_ca6072 = c_th1 * t_6154fb / d - d * m * c_th1;
+            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb * inv_d;
+            let t_ca6072 = c_th1 * t_6154fb * inv_d - d * m * c_th1;
             let t_ccc861 = m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 / d),
-                        t_ccc861 - s_th1 * t_ca6072 / d,
+                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 * inv_d),
+                        t_ccc861 - s_th1 * t_ca6072 * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_289ea3 / d + t_ccc861,
-                        c_th1 * t_ca6072 / d + 2.0 * m - m * (c_th1 * c_th1),
+                        c_th1 * t_289ea3 * inv_d + t_ccc861,
+                        c_th1 * t_ca6072 * inv_d + 2.0 * m - m * (c_th1 * c_th1),
                         0.0,
                         -c_th0,
                     ],
@@ -1147,11 +1139,16 @@ pub mod ntrailer1 {
             )?;
             let grad = solve(
                 &rkkt_lu,
-                [x - s_th1 * s_th1 / d, y + s_th1 * c_th1 / d, s_th0, 0.0],
+                [
+                    x - s_th1 * s_th1 * inv_d,
+                    y + s_th1 * c_th1 * inv_d,
+                    s_th0,
+                    0.0,
+                ],
                 "reduced KKT",
             )?;
 
-            let t_3ecd2d = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
+            let t_3ecd2d = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
             let gamma_2 = SVector::from([
                 -(ki * (2.0 * m * z_dx + d * m * z_dth1 * s_th1)
                     + kp * (d * m * s_th1 * t_3ecd2d + 2.0 * grad[0] * m)
@@ -1198,28 +1195,27 @@ pub mod ntrailer1 {
             let d = self.d;
             let m = self.m;
             let j = self.j;
+            let inv_d = 1.0 / d;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
-            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb / d;
-            let c_th1 = th1.cos();
-            let t_ca6072 = c_th1 * t_6154fb / d - d * m * c_th1;
+            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb * inv_d;
+            let t_ca6072 = c_th1 * t_6154fb * inv_d - d * m * c_th1;
             let t_ccc861 = m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 / d),
-                        t_ccc861 - s_th1 * t_ca6072 / d,
+                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 * inv_d),
+                        t_ccc861 - s_th1 * t_ca6072 * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_289ea3 / d + t_ccc861,
-                        c_th1 * t_ca6072 / d + 2.0 * m - m * (c_th1 * c_th1),
+                        c_th1 * t_289ea3 * inv_d + t_ccc861,
+                        c_th1 * t_ca6072 * inv_d + 2.0 * m - m * (c_th1 * c_th1),
                         0.0,
                         -c_th0,
                     ],
@@ -1231,7 +1227,7 @@ pub mod ntrailer1 {
             let t_ce060e = d * m * dy * z_dth1 * s_th1;
             let t_e9912b = d * m * dx * z_dth1 * c_th1;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_154912 = t_6154fb * t_275619 / d + s_th1
+            let t_154912 = t_6154fb * t_275619 * inv_d + s_th1
                 - 0.5
                     * (t_ce060e
                         + t_e9912b
@@ -1244,8 +1240,8 @@ pub mod ntrailer1 {
                 &rkkt_lu,
                 [
                     x + m * s_th1 * t_275619
-                        - (d * m * dth1 * z_dth1 * c_th1 + s_th1 * t_154912 / d),
-                    y + c_th1 * t_154912 / d
+                        - (d * m * dth1 * z_dth1 * c_th1 + s_th1 * t_154912 * inv_d),
+                    y + c_th1 * t_154912 * inv_d
                         - (d * m * dth1 * z_dth1 * s_th1 + m * c_th1 * t_275619),
                     s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
@@ -1257,7 +1253,7 @@ pub mod ntrailer1 {
                 zdot[0],
                 zdot[1],
                 zdot[2],
-                zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d),
+                zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d),
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -1300,28 +1296,27 @@ pub mod ntrailer1 {
             let d_dy = self.disturbance[1];
             let d_dth0 = self.disturbance[2];
             let d_dth1 = self.disturbance[3];
+            let inv_d = 1.0 / d;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
-            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb / d;
-            let c_th1 = th1.cos();
-            let t_ca6072 = c_th1 * t_6154fb / d - d * m * c_th1;
+            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb * inv_d;
+            let t_ca6072 = c_th1 * t_6154fb * inv_d - d * m * c_th1;
             let t_ccc861 = m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 / d),
-                        t_ccc861 - s_th1 * t_ca6072 / d,
+                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 * inv_d),
+                        t_ccc861 - s_th1 * t_ca6072 * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_289ea3 / d + t_ccc861,
-                        c_th1 * t_ca6072 / d + 2.0 * m - m * (c_th1 * c_th1),
+                        c_th1 * t_289ea3 * inv_d + t_ccc861,
+                        c_th1 * t_ca6072 * inv_d + 2.0 * m - m * (c_th1 * c_th1),
                         0.0,
                         -c_th0,
                     ],
@@ -1331,7 +1326,7 @@ pub mod ntrailer1 {
                 "reduced KKT",
             )?;
             let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_c44ed6 = d_dth1 + t_6154fb * t_d216b2 / d
+            let t_c44ed6 = d_dth1 + t_6154fb * t_d216b2 * inv_d
                 - (0.5
                     * (2.0 * d * m * dth1 * dx * c_th1 + 2.0 * d * m * dth1 * dy * s_th1
                         - (d * m * dth1 * dy * s_th1
@@ -1346,10 +1341,10 @@ pub mod ntrailer1 {
                     d_dx + m * s_th1 * t_d216b2
                         - (kd * (2.0 * m * dx + d * m * dth1 * s_th1)
                             + ki * (2.0 * m * z_dx + d * m * z_dth1 * s_th1)
-                            + s_th1 * t_c44ed6 / d
+                            + s_th1 * t_c44ed6 * inv_d
                             + kp * x
                             + d * m * (dth1 * dth1) * c_th1),
-                    d_dy + c_th1 * t_c44ed6 / d
+                    d_dy + c_th1 * t_c44ed6 * inv_d
                         - (ki * (2.0 * m * z_dy - d * m * z_dth1 * c_th1)
                             + m * c_th1 * t_d216b2
                             + kd * (2.0 * m * dy - d * m * dth1 * c_th1)
@@ -1363,7 +1358,7 @@ pub mod ntrailer1 {
             let t_ce060e = d * m * dy * z_dth1 * s_th1;
             let t_e9912b = d * m * dx * z_dth1 * c_th1;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_154912 = t_6154fb * t_275619 / d + s_th1
+            let t_154912 = t_6154fb * t_275619 * inv_d + s_th1
                 - 0.5
                     * (t_ce060e
                         + t_e9912b
@@ -1376,8 +1371,8 @@ pub mod ntrailer1 {
                 &rkkt_lu,
                 [
                     x + m * s_th1 * t_275619
-                        - (d * m * dth1 * z_dth1 * c_th1 + s_th1 * t_154912 / d),
-                    y + c_th1 * t_154912 / d
+                        - (d * m * dth1 * z_dth1 * c_th1 + s_th1 * t_154912 * inv_d),
+                    y + c_th1 * t_154912 * inv_d
                         - (d * m * dth1 * z_dth1 * s_th1 + m * c_th1 * t_275619),
                     s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
@@ -1389,13 +1384,13 @@ pub mod ntrailer1 {
                 vdot[0],
                 vdot[1],
                 vdot[2],
-                vdot[1] * c_th1 / d - (vdot[0] * s_th1 / d + t_d216b2 / d),
+                vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d),
             ]);
             let z_dot = SVector::from([
                 zdot[0],
                 zdot[1],
                 zdot[2],
-                zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d),
+                zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d),
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -1416,8 +1411,7 @@ pub mod ntrailer1 {
             let m = self.m;
             let j = self.j;
 
-            let s_th1 = th1.sin();
-            let c_th1 = th1.cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let kinetic = 0.5
                 * (dth1 * (d * m * dx * s_th1 + dth1 * (j + m * (d * d)) - d * m * dy * c_th1)
                     + dx * (2.0 * m * dx + d * m * dth1 * s_th1)
@@ -1479,28 +1473,27 @@ pub mod ntrailer1 {
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
+            let inv_d = 1.0 / d;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
-            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb / d;
-            let c_th1 = th1.cos();
-            let t_ca6072 = c_th1 * t_6154fb / d - d * m * c_th1;
+            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb * inv_d;
+            let t_ca6072 = c_th1 * t_6154fb * inv_d - d * m * c_th1;
             let t_ccc861 = m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 / d),
-                        t_ccc861 - s_th1 * t_ca6072 / d,
+                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 * inv_d),
+                        t_ccc861 - s_th1 * t_ca6072 * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_289ea3 / d + t_ccc861,
-                        c_th1 * t_ca6072 / d + 2.0 * m - m * (c_th1 * c_th1),
+                        c_th1 * t_289ea3 * inv_d + t_ccc861,
+                        c_th1 * t_ca6072 * inv_d + 2.0 * m - m * (c_th1 * c_th1),
                         0.0,
                         -c_th0,
                     ],
@@ -1511,14 +1504,19 @@ pub mod ntrailer1 {
             )?;
             let grad = solve(
                 &rkkt_lu,
-                [x - s_th1 * s_th1 / d, y + s_th1 * c_th1 / d, s_th0, 0.0],
+                [
+                    x - s_th1 * s_th1 * inv_d,
+                    y + s_th1 * c_th1 * inv_d,
+                    s_th0,
+                    0.0,
+                ],
                 "reduced KKT",
             )?;
 
             let t_59b8db = d * m * dx * s_th1 + dth1 * t_6154fb - d * m * dy * c_th1;
             let t_8c8411 = 2.0 * m * dx + d * m * dth1 * s_th1;
             let t_d62e64 = 2.0 * m * dy - d * m * dth1 * c_th1;
-            let t_a20e5a = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
+            let t_a20e5a = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
             let t_95b549 = t_6154fb * t_a20e5a + grad[0] * d * m * s_th1 - grad[1] * d * m * c_th1;
             let t_02f37a = d * m * s_th1 * t_a20e5a + 2.0 * grad[0] * m;
             let t_d00522 = 2.0 * grad[1] * m - d * m * c_th1 * t_a20e5a;
@@ -1585,30 +1583,29 @@ pub mod ntrailer1 {
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
+            let inv_d = 1.0 / d;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
-            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb / d;
-            let t_229df5 = m * (s_th1 * s_th1) + s_th1 * t_289ea3 / d;
-            let c_th1 = th1.cos();
+            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb * inv_d;
+            let t_229df5 = m * (s_th1 * s_th1) + s_th1 * t_289ea3 * inv_d;
             let t_916c11 = d * m * c_th1;
-            let t_ca6072 = c_th1 * t_6154fb / d - t_916c11;
+            let t_ca6072 = c_th1 * t_6154fb * inv_d - t_916c11;
             let t_ccc861 = m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
                         2.0 * m - t_229df5,
-                        t_ccc861 - s_th1 * t_ca6072 / d,
+                        t_ccc861 - s_th1 * t_ca6072 * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_289ea3 / d + t_ccc861,
-                        c_th1 * t_ca6072 / d + 2.0 * m - m * (c_th1 * c_th1),
+                        c_th1 * t_289ea3 * inv_d + t_ccc861,
+                        c_th1 * t_ca6072 * inv_d + 2.0 * m - m * (c_th1 * c_th1),
                         0.0,
                         -c_th0,
                     ],
@@ -1624,7 +1621,7 @@ pub mod ntrailer1 {
             let t_030424 = d * m * dth1 * dy * s_th1 + d * m * dth1 * dx * c_th1 + dth1 * t_6bccc3;
             let t_46c925 = d * m * z_dx * s_th1 + z_dth1 * t_6154fb - d * m * z_dy * c_th1;
             let t_59b8db = d * m * dx * s_th1 + dth1 * t_6154fb - d * m * dy * c_th1;
-            let t_c44ed6 = d_dth1 + t_6154fb * t_d216b2 / d
+            let t_c44ed6 = d_dth1 + t_6154fb * t_d216b2 * inv_d
                 - (0.5
                     * (2.0 * d * m * dth1 * dx * c_th1 + 2.0 * d * m * dth1 * dy * s_th1
                         - t_030424)
@@ -1639,10 +1636,10 @@ pub mod ntrailer1 {
                     d_dx + m * s_th1 * t_d216b2
                         - (kd * t_8c8411
                             + ki * t_dc1100
-                            + s_th1 * t_c44ed6 / d
+                            + s_th1 * t_c44ed6 * inv_d
                             + kp * x
                             + d * m * (dth1 * dth1) * c_th1),
-                    d_dy + c_th1 * t_c44ed6 / d
+                    d_dy + c_th1 * t_c44ed6 * inv_d
                         - (ki * t_5fa696
                             + m * c_th1 * t_d216b2
                             + kd * t_d62e64
@@ -1659,7 +1656,7 @@ pub mod ntrailer1 {
             let t_388fd3 = d * m * dth1 * z_dy * s_th1;
             let t_b5bdcd = d * m * z_dx * c_th1 + d * m * z_dy * s_th1;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_154912 = t_6154fb * t_275619 / d + s_th1
+            let t_154912 = t_6154fb * t_275619 * inv_d + s_th1
                 - 0.5
                     * (t_ce060e + t_e9912b + t_fb455a + t_388fd3
                         - (t_ce060e + dth1 * t_b5bdcd + t_e9912b));
@@ -1667,8 +1664,8 @@ pub mod ntrailer1 {
                 &rkkt_lu,
                 [
                     x + m * s_th1 * t_275619
-                        - (d * m * dth1 * z_dth1 * c_th1 + s_th1 * t_154912 / d),
-                    y + c_th1 * t_154912 / d
+                        - (d * m * dth1 * z_dth1 * c_th1 + s_th1 * t_154912 * inv_d),
+                    y + c_th1 * t_154912 * inv_d
                         - (d * m * dth1 * z_dth1 * s_th1 + m * c_th1 * t_275619),
                     s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
@@ -1677,40 +1674,47 @@ pub mod ntrailer1 {
             )?;
             let grad = solve(
                 &rkkt_lu,
-                [x - s_th1 * s_th1 / d, y + s_th1 * c_th1 / d, s_th0, 0.0],
+                [
+                    x - s_th1 * s_th1 * inv_d,
+                    y + s_th1 * c_th1 * inv_d,
+                    s_th0,
+                    0.0,
+                ],
                 "reduced KKT",
             )?;
             let t_5728d4 = 2.0 * m * s_th1 * c_th1;
-            let t_55afd0 = t_916c11 - c_th1 * t_6154fb / d;
+            let t_55afd0 = t_916c11 - c_th1 * t_6154fb * inv_d;
             let tangent = solve(
                 &rkkt_lu,
                 [
                     dx - (grad[1]
                         * dth1
                         * (m * (c_th1 * c_th1)
-                            - (m * (s_th1 * s_th1) + c_th1 * t_ca6072 / d + s_th1 * t_289ea3 / d))
+                            - (m * (s_th1 * s_th1)
+                                + c_th1 * t_ca6072 * inv_d
+                                + s_th1 * t_289ea3 * inv_d))
                         + grad[3] * dth0 * c_th0
                         + grad[0]
                             * dth1
-                            * -(c_th1 * t_289ea3 / d + t_5728d4 + s_th1 * t_55afd0 / d)
-                        + 2.0 * dth1 * s_th1 * c_th1 / d),
-                    dy + dth1 * (c_th1 * c_th1 / d - s_th1 * s_th1 / d)
+                            * -(c_th1 * t_289ea3 * inv_d + t_5728d4 + s_th1 * t_55afd0 * inv_d)
+                        + 2.0 * dth1 * s_th1 * c_th1 * inv_d),
+                    dy + dth1 * (c_th1 * c_th1 * inv_d - s_th1 * s_th1 * inv_d)
                         - (grad[3] * dth0 * s_th0
                             + grad[1]
                                 * dth1
-                                * (t_5728d4 + c_th1 * t_289ea3 / d - s_th1 * t_ca6072 / d)
+                                * (t_5728d4 + c_th1 * t_289ea3 * inv_d - s_th1 * t_ca6072 * inv_d)
                             + grad[0]
                                 * dth1
-                                * (m * (c_th1 * c_th1) + c_th1 * t_55afd0 / d - t_229df5)),
+                                * (m * (c_th1 * c_th1) + c_th1 * t_55afd0 * inv_d - t_229df5)),
                     dth0 * c_th0,
                     -(grad[1] * dth0 * s_th0 + grad[0] * dth0 * c_th0),
                 ],
                 "reduced KKT",
             )?;
 
-            let t_e54203 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
+            let t_e54203 = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
             let t_25cf9d = d * m * s_th1 * t_e54203;
-            let t_406f1d = -(grad[1] * s_th1 / d + grad[0] * c_th1 / d);
+            let t_406f1d = -(grad[1] * s_th1 * inv_d + grad[0] * c_th1 * inv_d);
             let t_431639 = d * m * c_th1 * t_e54203;
             let t_3ad216 = grad[0] * d * m * c_th1 + t_6154fb * t_406f1d + grad[1] * d * m * s_th1;
             let t_8cc99e = 2.0 * m - m * (s_th1 * s_th1);
@@ -1753,7 +1757,7 @@ pub mod ntrailer1 {
                         * (2.0 * d * m * z_dx * s_th1 + 2.0 * z_dth1 * t_6154fb
                             - 2.0 * d * m * z_dy * c_th1)
                     + w_beta * t_59b8db)
-                    * (zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d))
+                    * (zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d))
                 + vdot[2] * (j * dth0 + grad[2] * j * w_alpha + j * w_beta * z_dth0)
                 + tangent[1]
                     * (w_sigma * (z_dth1 * t_ca6072 + m * z_dx * s_th1 * c_th1 + z_dy * t_9e102c)
@@ -1768,7 +1772,7 @@ pub mod ntrailer1 {
                         + 0.5 * w_gamma * (4.0 * m * z_dy - 2.0 * d * m * z_dth1 * c_th1)
                         + w_beta * t_d62e64)
                 + zdot[2] * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
-                + (vdot[1] * c_th1 / d - (vdot[0] * s_th1 / d + t_d216b2 / d))
+                + (vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d))
                     * (w_beta * t_46c925
                         + w_alpha * t_8a5c7e
                         + 0.5
@@ -1833,28 +1837,27 @@ pub mod ntrailer1 {
             let kp = self.kp;
             let kd = self.kd;
             let ki = self.ki;
+            let inv_d = 1.0 / d;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
-            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb / d;
-            let c_th1 = th1.cos();
-            let t_ca6072 = c_th1 * t_6154fb / d - d * m * c_th1;
+            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb * inv_d;
+            let t_ca6072 = c_th1 * t_6154fb * inv_d - d * m * c_th1;
             let t_ccc861 = m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 / d),
-                        t_ccc861 - s_th1 * t_ca6072 / d,
+                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 * inv_d),
+                        t_ccc861 - s_th1 * t_ca6072 * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_289ea3 / d + t_ccc861,
-                        c_th1 * t_ca6072 / d + 2.0 * m - m * (c_th1 * c_th1),
+                        c_th1 * t_289ea3 * inv_d + t_ccc861,
+                        c_th1 * t_ca6072 * inv_d + 2.0 * m - m * (c_th1 * c_th1),
                         0.0,
                         -c_th0,
                     ],
@@ -1865,14 +1868,19 @@ pub mod ntrailer1 {
             )?;
             let grad = solve(
                 &rkkt_lu,
-                [x - s_th1 * s_th1 / d, y + s_th1 * c_th1 / d, s_th0, 0.0],
+                [
+                    x - s_th1 * s_th1 * inv_d,
+                    y + s_th1 * c_th1 * inv_d,
+                    s_th0,
+                    0.0,
+                ],
                 "reduced KKT",
             )?;
 
             let t_59b8db = d * m * dx * s_th1 + dth1 * t_6154fb - d * m * dy * c_th1;
             let t_8c8411 = 2.0 * m * dx + d * m * dth1 * s_th1;
             let t_d62e64 = 2.0 * m * dy - d * m * dth1 * c_th1;
-            let t_072d9b = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
+            let t_072d9b = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
             let v_2 = 2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1);
             let kinetic =

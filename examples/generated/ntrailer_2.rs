@@ -109,12 +109,10 @@ pub mod ntrailer2 {
             let m = self.m;
             let j = self.j;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_bfda62 = 2.0 * d * m * s_th1;
-            let s_th2 = th2.sin();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_95bc9e = d * m * s_th2;
-            let c_th1 = th1.cos();
-            let c_th2 = th2.cos();
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
             rows([
                 [3.0 * m, 0.0, 0.0, t_bfda62, t_95bc9e],
@@ -146,10 +144,8 @@ pub mod ntrailer2 {
             let d = self.d;
             let m = self.m;
 
-            let c_th1 = th1.cos();
-            let c_th2 = th2.cos();
-            let s_th1 = th1.sin();
-            let s_th2 = th2.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_8b4157 = m * (d * d) * s_th1 * c_th2;
             let t_861bae = m * (d * d) * s_th2 * c_th1;
             let t_680e85 = dth2 * (t_8b4157 - t_861bae) + dth1 * (t_861bae - t_8b4157);
@@ -191,12 +187,9 @@ pub mod ntrailer2 {
             let th2 = q[4];
             let d = self.d;
 
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
-            let s_th1 = th1.sin();
-            let c_th1 = th1.cos();
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             rows([
                 [s_th0, -c_th0, 0.0, 0.0, 0.0],
                 [
@@ -230,12 +223,9 @@ pub mod ntrailer2 {
             let dth2 = v[4];
             let d = self.d;
 
-            let c_th0 = th0.cos();
-            let s_th0 = th0.sin();
-            let c_th1 = th1.cos();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let s_th2 = th2.sin();
+            let (s_th0, c_th0) = th0.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_b6564d = d * s_th2 * c_th1;
             let t_0806e4 = d * s_th1 * c_th2;
             rows([
@@ -290,14 +280,11 @@ pub mod ntrailer2 {
             let m = self.m;
             let j = self.j;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_bfda62 = 2.0 * d * m * s_th1;
-            let s_th2 = th2.sin();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_95bc9e = d * m * s_th2;
-            let s_th0 = th0.sin();
-            let c_th1 = th1.cos();
-            let c_th2 = th2.cos();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
@@ -514,24 +501,24 @@ pub mod ntrailer2 {
             let d = self.d;
             let m = self.m;
             let j = self.j;
+            let inv_d = 1.0 / d;
 
-            let s_th2 = th2.sin();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 = 2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a / d + s_th1 * t_5a72ba / d);
+            let t_42ee07 =
+                2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a * inv_d + s_th1 * t_5a72ba * inv_d);
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 / d + t_6154fb * t_3e2f4a / d);
+            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 * inv_d + t_6154fb * t_3e2f4a * inv_d);
             let t_5728d4 = 2.0 * m * s_th1 * c_th1;
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_938108 = c_th1 * t_5a72ba / d - (t_247a15 * t_8a3e25 / d + 2.0 * d * m * c_th1);
-            let t_d26e85 = c_th1 * t_247a15 / d - (t_6154fb * t_8a3e25 / d + d * m * c_th2);
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_938108 =
+                c_th1 * t_5a72ba * inv_d - (t_247a15 * t_8a3e25 * inv_d + 2.0 * d * m * c_th1);
+            let t_d26e85 = c_th1 * t_247a15 * inv_d - (t_6154fb * t_8a3e25 * inv_d + d * m * c_th2);
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -539,21 +526,21 @@ pub mod ntrailer2 {
                     [
                         3.0 * m
                             - (m * s_th2 * t_3e2f4a
-                                + s_th1 * t_42ee07 / d
-                                + t_d09792 * t_3e2f4a / d
+                                + s_th1 * t_42ee07 * inv_d
+                                + t_d09792 * t_3e2f4a * inv_d
                                 + 2.0 * m * (s_th1 * s_th1)),
                         t_5728d4
-                            - (s_th1 * t_938108 / d
-                                + t_d26e85 * t_3e2f4a / d
+                            - (s_th1 * t_938108 * inv_d
+                                + t_d26e85 * t_3e2f4a * inv_d
                                 + m * s_th2 * t_8a3e25),
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_42ee07 / d + t_5728d4 + m * c_th2 * t_3e2f4a
-                            - t_d09792 * t_8a3e25 / d,
-                        c_th1 * t_938108 / d + 3.0 * m + m * c_th2 * t_8a3e25
-                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 / d),
+                        c_th1 * t_42ee07 * inv_d + t_5728d4 + m * c_th2 * t_3e2f4a
+                            - t_d09792 * t_8a3e25 * inv_d,
+                        c_th1 * t_938108 * inv_d + 3.0 * m + m * c_th2 * t_8a3e25
+                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 * inv_d),
                         0.0,
                         -c_th0,
                     ],
@@ -565,16 +552,16 @@ pub mod ntrailer2 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d),
-                    y + s_th1 * c_th1 / d - s_th2 * t_8a3e25 / d,
+                    x - (s_th2 * t_3e2f4a * inv_d + s_th1 * s_th1 * inv_d),
+                    y + s_th1 * c_th1 * inv_d - s_th2 * t_8a3e25 * inv_d,
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_847be8 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_8c063c = -(grad[1] * t_8a3e25 / d + grad[0] * t_3e2f4a / d);
+            let t_847be8 = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
+            let t_8c063c = -(grad[1] * t_8a3e25 * inv_d + grad[0] * t_3e2f4a * inv_d);
             let p_d_grad_v = SVector::from([grad[0], grad[1], grad[2], t_847be8, t_8c063c]);
             let p_dstar_d_v = SVector::from([
                 3.0 * grad[0] * m + d * m * s_th2 * t_8c063c + 2.0 * d * m * s_th1 * t_847be8,
@@ -618,14 +605,11 @@ pub mod ntrailer2 {
             let m = self.m;
             let j = self.j;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_bfda62 = 2.0 * d * m * s_th1;
-            let s_th2 = th2.sin();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_95bc9e = d * m * s_th2;
-            let s_th0 = th0.sin();
-            let c_th1 = th1.cos();
-            let c_th2 = th2.cos();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
@@ -1373,28 +1357,26 @@ pub mod ntrailer2 {
             let gamma_dth0 = gamma[2];
             let gamma_dth1 = gamma[3];
             let gamma_dth2 = gamma[4];
+            let inv_d = 1.0 / d;
 
-            let s_th2 = th2.sin();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_bfda62 = 2.0 * d * m * s_th1;
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 = t_bfda62 - (t_247a15 * t_3e2f4a / d + s_th1 * t_5a72ba / d);
+            let t_42ee07 = t_bfda62 - (t_247a15 * t_3e2f4a * inv_d + s_th1 * t_5a72ba * inv_d);
             let t_95bc9e = d * m * s_th2;
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = t_95bc9e - (s_th1 * t_247a15 / d + t_6154fb * t_3e2f4a / d);
+            let t_d09792 = t_95bc9e - (s_th1 * t_247a15 * inv_d + t_6154fb * t_3e2f4a * inv_d);
             let t_5728d4 = 2.0 * m * s_th1 * c_th1;
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
             let t_e25bf5 = 2.0 * d * m * c_th1;
-            let t_938108 = c_th1 * t_5a72ba / d - (t_247a15 * t_8a3e25 / d + t_e25bf5);
+            let t_938108 = c_th1 * t_5a72ba * inv_d - (t_247a15 * t_8a3e25 * inv_d + t_e25bf5);
             let t_6b077a = d * m * c_th2;
-            let t_d26e85 = c_th1 * t_247a15 / d - (t_6154fb * t_8a3e25 / d + t_6b077a);
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let t_d26e85 = c_th1 * t_247a15 * inv_d - (t_6154fb * t_8a3e25 * inv_d + t_6b077a);
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -1402,21 +1384,21 @@ pub mod ntrailer2 {
                     [
                         3.0 * m
                             - (m * s_th2 * t_3e2f4a
-                                + s_th1 * t_42ee07 / d
-                                + t_d09792 * t_3e2f4a / d
+                                + s_th1 * t_42ee07 * inv_d
+                                + t_d09792 * t_3e2f4a * inv_d
                                 + 2.0 * m * (s_th1 * s_th1)),
                         t_5728d4
-                            - (s_th1 * t_938108 / d
-                                + t_d26e85 * t_3e2f4a / d
+                            - (s_th1 * t_938108 * inv_d
+                                + t_d26e85 * t_3e2f4a * inv_d
                                 + m * s_th2 * t_8a3e25),
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_42ee07 / d + t_5728d4 + m * c_th2 * t_3e2f4a
-                            - t_d09792 * t_8a3e25 / d,
-                        c_th1 * t_938108 / d + 3.0 * m + m * c_th2 * t_8a3e25
-                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 / d),
+                        c_th1 * t_42ee07 * inv_d + t_5728d4 + m * c_th2 * t_3e2f4a
+                            - t_d09792 * t_8a3e25 * inv_d,
+                        c_th1 * t_938108 * inv_d + 3.0 * m + m * c_th2 * t_8a3e25
+                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 * inv_d),
                         0.0,
                         -c_th0,
                     ],
@@ -1441,10 +1423,10 @@ pub mod ntrailer2 {
             let t_b6564d = d * s_th2 * c_th1;
             let t_0806e4 = d * s_th1 * c_th2;
             let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_f9b136 = (dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2) / d;
+            let t_f9b136 = (dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2) * inv_d;
             let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
             let t_bab012 = gamma_dth2
-                - (t_2c8ed5 + (t_6154fb * (t_a9e62d - t_f9b136) - t_247a15 * t_d216b2 / d));
+                - (t_2c8ed5 + (t_6154fb * (t_a9e62d - t_f9b136) - t_247a15 * t_d216b2 * inv_d));
             let t_26916c =
                 dth2 * (t_861bae - t_8b4157) + 2.0 * d * m * dx * c_th1 + 2.0 * d * m * dy * s_th1;
             let t_16d2dd = 0.5
@@ -1456,7 +1438,7 @@ pub mod ntrailer2 {
                         + dth1 * t_26916c
                         + dth1 * dth2 * (t_861bae - t_8b4157)));
             let t_f540b7 = gamma_dth1
-                - (t_16d2dd + (t_247a15 * (t_a9e62d - t_f9b136) - t_5a72ba * t_d216b2 / d));
+                - (t_16d2dd + (t_247a15 * (t_a9e62d - t_f9b136) - t_5a72ba * t_d216b2 * inv_d));
             let t_fbc805 =
                 0.5 * (4.0 * d * m * (dth1 * dth1) * c_th1 + 2.0 * d * m * (dth2 * dth2) * c_th2);
             let t_70fd22 =
@@ -1465,13 +1447,13 @@ pub mod ntrailer2 {
                 &rkkt_lu,
                 [
                     gamma_dx
-                        - (t_bab012 * t_3e2f4a / d
-                            + s_th1 * t_f540b7 / d
+                        - (t_bab012 * t_3e2f4a * inv_d
+                            + s_th1 * t_f540b7 * inv_d
                             + (d * m * s_th2 * (t_a9e62d - t_f9b136) - 2.0 * m * s_th1 * t_d216b2)
                             + t_fbc805),
-                    gamma_dy + c_th1 * t_f540b7 / d
+                    gamma_dy + c_th1 * t_f540b7 * inv_d
                         - (2.0 * m * c_th1 * t_d216b2 - d * m * c_th2 * (t_a9e62d - t_f9b136)
-                            + t_bab012 * t_8a3e25 / d
+                            + t_bab012 * t_8a3e25 * inv_d
                             + t_70fd22),
                     gamma_dth0,
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
@@ -1896,9 +1878,9 @@ pub mod ntrailer2 {
                 - kinv2[1] * d * m * c_th2;
             let t_eef058 = kinv4[0] * d * m * s_th2 + kinv4[3] * t_247a15 + kinv4[4] * t_6154fb
                 - kinv4[1] * d * m * c_th2;
-            let t_f45a2d = force[1] * c_th1 / d - (force[0] * s_th1 / d + t_d216b2 / d);
+            let t_f45a2d = force[1] * c_th1 * inv_d - (force[0] * s_th1 * inv_d + t_d216b2 * inv_d);
             let t_05b22c =
-                t_a9e62d - (t_f9b136 + force[1] * t_8a3e25 / d + force[0] * t_3e2f4a / d);
+                t_a9e62d - (t_f9b136 + force[1] * t_8a3e25 * inv_d + force[0] * t_3e2f4a * inv_d);
             let paper = SVector::from([
                 -(t_0ab9b1
                     * -(t_ac623f + 2.0 * kinv5[3] * d * m * dth1 * c_th1
@@ -2269,24 +2251,24 @@ pub mod ntrailer2 {
             let kp = self.kp;
             let kd = self.kd;
             let ki = self.ki;
+            let inv_d = 1.0 / d;
 
-            let s_th2 = th2.sin();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 = 2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a / d + s_th1 * t_5a72ba / d);
+            let t_42ee07 =
+                2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a * inv_d + s_th1 * t_5a72ba * inv_d);
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 / d + t_6154fb * t_3e2f4a / d);
+            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 * inv_d + t_6154fb * t_3e2f4a * inv_d);
             let t_5728d4 = 2.0 * m * s_th1 * c_th1;
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_938108 = c_th1 * t_5a72ba / d - (t_247a15 * t_8a3e25 / d + 2.0 * d * m * c_th1);
-            let t_d26e85 = c_th1 * t_247a15 / d - (t_6154fb * t_8a3e25 / d + d * m * c_th2);
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_938108 =
+                c_th1 * t_5a72ba * inv_d - (t_247a15 * t_8a3e25 * inv_d + 2.0 * d * m * c_th1);
+            let t_d26e85 = c_th1 * t_247a15 * inv_d - (t_6154fb * t_8a3e25 * inv_d + d * m * c_th2);
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -2294,21 +2276,21 @@ pub mod ntrailer2 {
                     [
                         3.0 * m
                             - (m * s_th2 * t_3e2f4a
-                                + s_th1 * t_42ee07 / d
-                                + t_d09792 * t_3e2f4a / d
+                                + s_th1 * t_42ee07 * inv_d
+                                + t_d09792 * t_3e2f4a * inv_d
                                 + 2.0 * m * (s_th1 * s_th1)),
                         t_5728d4
-                            - (s_th1 * t_938108 / d
-                                + t_d26e85 * t_3e2f4a / d
+                            - (s_th1 * t_938108 * inv_d
+                                + t_d26e85 * t_3e2f4a * inv_d
                                 + m * s_th2 * t_8a3e25),
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_42ee07 / d + t_5728d4 + m * c_th2 * t_3e2f4a
-                            - t_d09792 * t_8a3e25 / d,
-                        c_th1 * t_938108 / d + 3.0 * m + m * c_th2 * t_8a3e25
-                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 / d),
+                        c_th1 * t_42ee07 * inv_d + t_5728d4 + m * c_th2 * t_3e2f4a
+                            - t_d09792 * t_8a3e25 * inv_d,
+                        c_th1 * t_938108 * inv_d + 3.0 * m + m * c_th2 * t_8a3e25
+                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 * inv_d),
                         0.0,
                         -c_th0,
                     ],
@@ -2320,16 +2302,16 @@ pub mod ntrailer2 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d),
-                    y + s_th1 * c_th1 / d - s_th2 * t_8a3e25 / d,
+                    x - (s_th2 * t_3e2f4a * inv_d + s_th1 * s_th1 * inv_d),
+                    y + s_th1 * c_th1 * inv_d - s_th2 * t_8a3e25 * inv_d,
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_f002d7 = -(grad[1] * t_8a3e25 / d + grad[0] * t_3e2f4a / d);
-            let t_3ecd2d = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
+            let t_f002d7 = -(grad[1] * t_8a3e25 * inv_d + grad[0] * t_3e2f4a * inv_d);
+            let t_3ecd2d = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
             let gamma_2 = SVector::from([
                 -(kd * (3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1)
                     + kp * (d * m * s_th2 * t_f002d7
@@ -2395,24 +2377,24 @@ pub mod ntrailer2 {
             let d = self.d;
             let m = self.m;
             let j = self.j;
+            let inv_d = 1.0 / d;
 
-            let s_th2 = th2.sin();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 = 2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a / d + s_th1 * t_5a72ba / d);
+            let t_42ee07 =
+                2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a * inv_d + s_th1 * t_5a72ba * inv_d);
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 / d + t_6154fb * t_3e2f4a / d);
+            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 * inv_d + t_6154fb * t_3e2f4a * inv_d);
             let t_5728d4 = 2.0 * m * s_th1 * c_th1;
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_938108 = c_th1 * t_5a72ba / d - (t_247a15 * t_8a3e25 / d + 2.0 * d * m * c_th1);
-            let t_d26e85 = c_th1 * t_247a15 / d - (t_6154fb * t_8a3e25 / d + d * m * c_th2);
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_938108 =
+                c_th1 * t_5a72ba * inv_d - (t_247a15 * t_8a3e25 * inv_d + 2.0 * d * m * c_th1);
+            let t_d26e85 = c_th1 * t_247a15 * inv_d - (t_6154fb * t_8a3e25 * inv_d + d * m * c_th2);
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -2420,21 +2402,21 @@ pub mod ntrailer2 {
                     [
                         3.0 * m
                             - (m * s_th2 * t_3e2f4a
-                                + s_th1 * t_42ee07 / d
-                                + t_d09792 * t_3e2f4a / d
+                                + s_th1 * t_42ee07 * inv_d
+                                + t_d09792 * t_3e2f4a * inv_d
                                 + 2.0 * m * (s_th1 * s_th1)),
                         t_5728d4
-                            - (s_th1 * t_938108 / d
-                                + t_d26e85 * t_3e2f4a / d
+                            - (s_th1 * t_938108 * inv_d
+                                + t_d26e85 * t_3e2f4a * inv_d
                                 + m * s_th2 * t_8a3e25),
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_42ee07 / d + t_5728d4 + m * c_th2 * t_3e2f4a
-                            - t_d09792 * t_8a3e25 / d,
-                        c_th1 * t_938108 / d + 3.0 * m + m * c_th2 * t_8a3e25
-                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 / d),
+                        c_th1 * t_42ee07 * inv_d + t_5728d4 + m * c_th2 * t_3e2f4a
+                            - t_d09792 * t_8a3e25 * inv_d,
+                        c_th1 * t_938108 * inv_d + 3.0 * m + m * c_th2 * t_8a3e25
+                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 * inv_d),
                         0.0,
                         -c_th0,
                     ],
@@ -2456,7 +2438,7 @@ pub mod ntrailer2 {
             let t_201ec8 = (z_dth1 * (dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4))
                 + dth2 * z_dy * s_th2
                 + dth2 * z_dx * c_th2)
-                / d;
+                * inv_d;
             let t_45d511 = s_th1
                 - (0.5
                     * (dth2 * t_4ff980
@@ -2472,7 +2454,7 @@ pub mod ntrailer2 {
                             + t_062196
                             + dth2 * z_dth1 * (t_861bae - t_8b4157)
                             + t_21dafb))
-                    + (t_247a15 * (t_6727ba - t_201ec8) - t_5a72ba * t_275619 / d));
+                    + (t_247a15 * (t_6727ba - t_201ec8) - t_5a72ba * t_275619 * inv_d));
             let t_5ff15d = d * m * dy * z_dth2 * s_th2;
             let t_983cf3 = d * m * dx * z_dth2 * c_th2;
             let t_dc68aa = s_th2
@@ -2490,22 +2472,22 @@ pub mod ntrailer2 {
                                     + z_dth1 * (t_8b4157 - t_861bae)
                                     + d * m * z_dy * s_th2)
                             + dth1 * z_dth2 * (t_8b4157 - t_861bae)))
-                    + (t_6154fb * (t_6727ba - t_201ec8) - t_247a15 * t_275619 / d));
+                    + (t_6154fb * (t_6727ba - t_201ec8) - t_247a15 * t_275619 * inv_d));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th1 * t_45d511 / d
-                        + t_3e2f4a * t_dc68aa / d
+                    x - (s_th1 * t_45d511 * inv_d
+                        + t_3e2f4a * t_dc68aa * inv_d
                         + 0.5
                             * (4.0 * d * m * dth1 * z_dth1 * c_th1
                                 + 2.0 * d * m * dth2 * z_dth2 * c_th2)
                         + (d * m * s_th2 * (t_6727ba - t_201ec8) - 2.0 * m * s_th1 * t_275619)),
-                    y + c_th1 * t_45d511 / d
+                    y + c_th1 * t_45d511 * inv_d
                         - (0.5
                             * (4.0 * d * m * dth1 * z_dth1 * s_th1
                                 + 2.0 * d * m * dth2 * z_dth2 * s_th2)
                             + (2.0 * m * c_th1 * t_275619 - d * m * c_th2 * (t_6727ba - t_201ec8))
-                            + t_8a3e25 * t_dc68aa / d),
+                            + t_8a3e25 * t_dc68aa * inv_d),
                     s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
@@ -2516,8 +2498,8 @@ pub mod ntrailer2 {
                 zdot[0],
                 zdot[1],
                 zdot[2],
-                zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d),
-                t_6727ba - (zdot[0] * t_3e2f4a / d + zdot[1] * t_8a3e25 / d + t_201ec8),
+                zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d),
+                t_6727ba - (zdot[0] * t_3e2f4a * inv_d + zdot[1] * t_8a3e25 * inv_d + t_201ec8),
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -2564,24 +2546,24 @@ pub mod ntrailer2 {
             let d_dth0 = self.disturbance[2];
             let d_dth1 = self.disturbance[3];
             let d_dth2 = self.disturbance[4];
+            let inv_d = 1.0 / d;
 
-            let s_th2 = th2.sin();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 = 2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a / d + s_th1 * t_5a72ba / d);
+            let t_42ee07 =
+                2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a * inv_d + s_th1 * t_5a72ba * inv_d);
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 / d + t_6154fb * t_3e2f4a / d);
+            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 * inv_d + t_6154fb * t_3e2f4a * inv_d);
             let t_5728d4 = 2.0 * m * s_th1 * c_th1;
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_938108 = c_th1 * t_5a72ba / d - (t_247a15 * t_8a3e25 / d + 2.0 * d * m * c_th1);
-            let t_d26e85 = c_th1 * t_247a15 / d - (t_6154fb * t_8a3e25 / d + d * m * c_th2);
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_938108 =
+                c_th1 * t_5a72ba * inv_d - (t_247a15 * t_8a3e25 * inv_d + 2.0 * d * m * c_th1);
+            let t_d26e85 = c_th1 * t_247a15 * inv_d - (t_6154fb * t_8a3e25 * inv_d + d * m * c_th2);
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -2589,21 +2571,21 @@ pub mod ntrailer2 {
                     [
                         3.0 * m
                             - (m * s_th2 * t_3e2f4a
-                                + s_th1 * t_42ee07 / d
-                                + t_d09792 * t_3e2f4a / d
+                                + s_th1 * t_42ee07 * inv_d
+                                + t_d09792 * t_3e2f4a * inv_d
                                 + 2.0 * m * (s_th1 * s_th1)),
                         t_5728d4
-                            - (s_th1 * t_938108 / d
-                                + t_d26e85 * t_3e2f4a / d
+                            - (s_th1 * t_938108 * inv_d
+                                + t_d26e85 * t_3e2f4a * inv_d
                                 + m * s_th2 * t_8a3e25),
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_42ee07 / d + t_5728d4 + m * c_th2 * t_3e2f4a
-                            - t_d09792 * t_8a3e25 / d,
-                        c_th1 * t_938108 / d + 3.0 * m + m * c_th2 * t_8a3e25
-                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 / d),
+                        c_th1 * t_42ee07 * inv_d + t_5728d4 + m * c_th2 * t_3e2f4a
+                            - t_d09792 * t_8a3e25 * inv_d,
+                        c_th1 * t_938108 * inv_d + 3.0 * m + m * c_th2 * t_8a3e25
+                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 * inv_d),
                         0.0,
                         -c_th0,
                     ],
@@ -2619,7 +2601,7 @@ pub mod ntrailer2 {
             let t_b6564d = d * s_th2 * c_th1;
             let t_0806e4 = d * s_th1 * c_th2;
             let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_f9b136 = (dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2) / d;
+            let t_f9b136 = (dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2) * inv_d;
             let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
             let t_da89c4 = d_dth2
                 - (kd
@@ -2639,7 +2621,7 @@ pub mod ntrailer2 {
                                 + dth1 * dth2 * (t_8b4157 - t_861bae)))
                     + ki * (z_dth1 * t_247a15 + z_dth2 * t_6154fb + d * m * z_dx * s_th2
                         - d * m * z_dy * c_th2)
-                    + (t_6154fb * (t_a9e62d - t_f9b136) - t_247a15 * t_d216b2 / d));
+                    + (t_6154fb * (t_a9e62d - t_f9b136) - t_247a15 * t_d216b2 * inv_d));
             let t_672ae9 = d_dth1
                 - (0.5
                     * (4.0 * d * m * dth1 * dy * s_th1
@@ -2654,14 +2636,14 @@ pub mod ntrailer2 {
                             + dth1 * dth2 * (t_861bae - t_8b4157)))
                     + ki * (2.0 * d * m * z_dx * s_th1 + z_dth2 * t_247a15 + z_dth1 * t_5a72ba
                         - 2.0 * d * m * z_dy * c_th1)
-                    + (t_247a15 * (t_a9e62d - t_f9b136) - t_5a72ba * t_d216b2 / d)
+                    + (t_247a15 * (t_a9e62d - t_f9b136) - t_5a72ba * t_d216b2 * inv_d)
                     + kd * (dth2 * t_247a15 + dth1 * t_5a72ba + 2.0 * d * m * dx * s_th1
                         - 2.0 * d * m * dy * c_th1)
                     + kp * s_th1);
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx - (t_da89c4 * t_3e2f4a / d
+                    d_dx - (t_da89c4 * t_3e2f4a * inv_d
                         + ki * (d * m * z_dth2 * s_th2
                             + 3.0 * m * z_dx
                             + 2.0 * d * m * z_dth1 * s_th1)
@@ -2671,8 +2653,8 @@ pub mod ntrailer2 {
                             * (4.0 * d * m * (dth1 * dth1) * c_th1
                                 + 2.0 * d * m * (dth2 * dth2) * c_th2)
                         + kp * x
-                        + s_th1 * t_672ae9 / d),
-                    d_dy + c_th1 * t_672ae9 / d
+                        + s_th1 * t_672ae9 * inv_d),
+                    d_dy + c_th1 * t_672ae9 * inv_d
                         - (kd
                             * (3.0 * m * dy - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2))
                             + (2.0 * m * c_th1 * t_d216b2 - d * m * c_th2 * (t_a9e62d - t_f9b136))
@@ -2681,7 +2663,7 @@ pub mod ntrailer2 {
                                     + 2.0 * d * m * (dth2 * dth2) * s_th2)
                             + ki * (3.0 * m * z_dy
                                 - (d * m * z_dth2 * c_th2 + 2.0 * d * m * z_dth1 * c_th1))
-                            + t_da89c4 * t_8a3e25 / d
+                            + t_da89c4 * t_8a3e25 * inv_d
                             + kp * y),
                     d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
@@ -2693,7 +2675,7 @@ pub mod ntrailer2 {
             let t_21dafb = 2.0 * d * m * dy * z_dth1 * s_th1;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_201ec8 = (z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2) / d;
+            let t_201ec8 = (z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2) * inv_d;
             let t_45d511 = s_th1
                 - (0.5
                     * (dth2 * t_4ff980
@@ -2709,7 +2691,7 @@ pub mod ntrailer2 {
                             + t_062196
                             + dth2 * z_dth1 * (t_861bae - t_8b4157)
                             + t_21dafb))
-                    + (t_247a15 * (t_6727ba - t_201ec8) - t_5a72ba * t_275619 / d));
+                    + (t_247a15 * (t_6727ba - t_201ec8) - t_5a72ba * t_275619 * inv_d));
             let t_5ff15d = d * m * dy * z_dth2 * s_th2;
             let t_983cf3 = d * m * dx * z_dth2 * c_th2;
             let t_dc68aa = s_th2
@@ -2727,22 +2709,22 @@ pub mod ntrailer2 {
                                     + z_dth1 * (t_8b4157 - t_861bae)
                                     + d * m * z_dy * s_th2)
                             + dth1 * z_dth2 * (t_8b4157 - t_861bae)))
-                    + (t_6154fb * (t_6727ba - t_201ec8) - t_247a15 * t_275619 / d));
+                    + (t_6154fb * (t_6727ba - t_201ec8) - t_247a15 * t_275619 * inv_d));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th1 * t_45d511 / d
-                        + t_3e2f4a * t_dc68aa / d
+                    x - (s_th1 * t_45d511 * inv_d
+                        + t_3e2f4a * t_dc68aa * inv_d
                         + 0.5
                             * (4.0 * d * m * dth1 * z_dth1 * c_th1
                                 + 2.0 * d * m * dth2 * z_dth2 * c_th2)
                         + (d * m * s_th2 * (t_6727ba - t_201ec8) - 2.0 * m * s_th1 * t_275619)),
-                    y + c_th1 * t_45d511 / d
+                    y + c_th1 * t_45d511 * inv_d
                         - (0.5
                             * (4.0 * d * m * dth1 * z_dth1 * s_th1
                                 + 2.0 * d * m * dth2 * z_dth2 * s_th2)
                             + (2.0 * m * c_th1 * t_275619 - d * m * c_th2 * (t_6727ba - t_201ec8))
-                            + t_8a3e25 * t_dc68aa / d),
+                            + t_8a3e25 * t_dc68aa * inv_d),
                     s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
@@ -2753,15 +2735,15 @@ pub mod ntrailer2 {
                 vdot[0],
                 vdot[1],
                 vdot[2],
-                vdot[1] * c_th1 / d - (vdot[0] * s_th1 / d + t_d216b2 / d),
-                t_a9e62d - (t_f9b136 + vdot[1] * t_8a3e25 / d + vdot[0] * t_3e2f4a / d),
+                vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d),
+                t_a9e62d - (t_f9b136 + vdot[1] * t_8a3e25 * inv_d + vdot[0] * t_3e2f4a * inv_d),
             ]);
             let z_dot = SVector::from([
                 zdot[0],
                 zdot[1],
                 zdot[2],
-                zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d),
-                t_6727ba - (zdot[1] * t_8a3e25 / d + zdot[0] * t_3e2f4a / d + t_201ec8),
+                zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d),
+                t_6727ba - (zdot[1] * t_8a3e25 * inv_d + zdot[0] * t_3e2f4a * inv_d + t_201ec8),
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -2784,10 +2766,8 @@ pub mod ntrailer2 {
             let m = self.m;
             let j = self.j;
 
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
-            let s_th2 = th2.sin();
-            let s_th1 = th1.sin();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
             let kinetic = 0.5
                 * (dth2
@@ -2862,24 +2842,24 @@ pub mod ntrailer2 {
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
+            let inv_d = 1.0 / d;
 
-            let s_th2 = th2.sin();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 = 2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a / d + s_th1 * t_5a72ba / d);
+            let t_42ee07 =
+                2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a * inv_d + s_th1 * t_5a72ba * inv_d);
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 / d + t_6154fb * t_3e2f4a / d);
+            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 * inv_d + t_6154fb * t_3e2f4a * inv_d);
             let t_5728d4 = 2.0 * m * s_th1 * c_th1;
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_938108 = c_th1 * t_5a72ba / d - (t_247a15 * t_8a3e25 / d + 2.0 * d * m * c_th1);
-            let t_d26e85 = c_th1 * t_247a15 / d - (t_6154fb * t_8a3e25 / d + d * m * c_th2);
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_938108 =
+                c_th1 * t_5a72ba * inv_d - (t_247a15 * t_8a3e25 * inv_d + 2.0 * d * m * c_th1);
+            let t_d26e85 = c_th1 * t_247a15 * inv_d - (t_6154fb * t_8a3e25 * inv_d + d * m * c_th2);
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -2887,21 +2867,21 @@ pub mod ntrailer2 {
                     [
                         3.0 * m
                             - (m * s_th2 * t_3e2f4a
-                                + s_th1 * t_42ee07 / d
-                                + t_d09792 * t_3e2f4a / d
+                                + s_th1 * t_42ee07 * inv_d
+                                + t_d09792 * t_3e2f4a * inv_d
                                 + 2.0 * m * (s_th1 * s_th1)),
                         t_5728d4
-                            - (s_th1 * t_938108 / d
-                                + t_d26e85 * t_3e2f4a / d
+                            - (s_th1 * t_938108 * inv_d
+                                + t_d26e85 * t_3e2f4a * inv_d
                                 + m * s_th2 * t_8a3e25),
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_42ee07 / d + t_5728d4 + m * c_th2 * t_3e2f4a
-                            - t_d09792 * t_8a3e25 / d,
-                        c_th1 * t_938108 / d + 3.0 * m + m * c_th2 * t_8a3e25
-                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 / d),
+                        c_th1 * t_42ee07 * inv_d + t_5728d4 + m * c_th2 * t_3e2f4a
+                            - t_d09792 * t_8a3e25 * inv_d,
+                        c_th1 * t_938108 * inv_d + 3.0 * m + m * c_th2 * t_8a3e25
+                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 * inv_d),
                         0.0,
                         -c_th0,
                     ],
@@ -2913,8 +2893,8 @@ pub mod ntrailer2 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d),
-                    y + s_th1 * c_th1 / d - s_th2 * t_8a3e25 / d,
+                    x - (s_th2 * t_3e2f4a * inv_d + s_th1 * s_th1 * inv_d),
+                    y + s_th1 * c_th1 * inv_d - s_th2 * t_8a3e25 * inv_d,
                     s_th0,
                     0.0,
                 ],
@@ -2927,8 +2907,8 @@ pub mod ntrailer2 {
                 - 2.0 * d * m * dy * c_th1;
             let t_97f2dd = 3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1;
             let t_421c8c = 3.0 * m * dy - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2);
-            let t_a20e5a = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_27cd7d = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
+            let t_a20e5a = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
+            let t_27cd7d = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
             let t_a3a0cd =
                 3.0 * grad[1] * m - (2.0 * d * m * c_th1 * t_a20e5a + d * m * c_th2 * t_27cd7d);
             let t_e8c3ed =
@@ -3029,34 +3009,32 @@ pub mod ntrailer2 {
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
+            let inv_d = 1.0 / d;
 
-            let s_th2 = th2.sin();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_8201d2 = m * s_th2 * t_3e2f4a;
             let t_bfda62 = 2.0 * d * m * s_th1;
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 = t_bfda62 - (t_247a15 * t_3e2f4a / d + s_th1 * t_5a72ba / d);
+            let t_42ee07 = t_bfda62 - (t_247a15 * t_3e2f4a * inv_d + s_th1 * t_5a72ba * inv_d);
             let t_95bc9e = d * m * s_th2;
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = t_95bc9e - (s_th1 * t_247a15 / d + t_6154fb * t_3e2f4a / d);
+            let t_d09792 = t_95bc9e - (s_th1 * t_247a15 * inv_d + t_6154fb * t_3e2f4a * inv_d);
             let t_d331d2 = 2.0 * m * (s_th1 * s_th1);
             let t_5728d4 = 2.0 * m * s_th1 * c_th1;
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
             let t_e25bf5 = 2.0 * d * m * c_th1;
-            let t_938108 = c_th1 * t_5a72ba / d - (t_247a15 * t_8a3e25 / d + t_e25bf5);
+            let t_938108 = c_th1 * t_5a72ba * inv_d - (t_247a15 * t_8a3e25 * inv_d + t_e25bf5);
             let t_6b077a = d * m * c_th2;
-            let t_d26e85 = c_th1 * t_247a15 / d - (t_6154fb * t_8a3e25 / d + t_6b077a);
+            let t_d26e85 = c_th1 * t_247a15 * inv_d - (t_6154fb * t_8a3e25 * inv_d + t_6b077a);
             let t_d0a977 = m * s_th2 * t_8a3e25;
-            let s_th0 = th0.sin();
+            let (s_th0, c_th0) = th0.sin_cos();
             let t_0a4580 = m * c_th2 * t_3e2f4a;
             let t_7e3fb5 = m * c_th2 * t_8a3e25;
             let t_e209da = 2.0 * m * (c_th1 * c_th1);
-            let c_th0 = th0.cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -3064,17 +3042,19 @@ pub mod ntrailer2 {
                     [
                         3.0 * m
                             - (t_8201d2
-                                + s_th1 * t_42ee07 / d
-                                + t_d09792 * t_3e2f4a / d
+                                + s_th1 * t_42ee07 * inv_d
+                                + t_d09792 * t_3e2f4a * inv_d
                                 + t_d331d2),
-                        t_5728d4 - (s_th1 * t_938108 / d + t_d26e85 * t_3e2f4a / d + t_d0a977),
+                        t_5728d4
+                            - (s_th1 * t_938108 * inv_d + t_d26e85 * t_3e2f4a * inv_d + t_d0a977),
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_42ee07 / d + t_5728d4 + t_0a4580 - t_d09792 * t_8a3e25 / d,
-                        c_th1 * t_938108 / d + 3.0 * m + t_7e3fb5
-                            - (t_e209da + t_d26e85 * t_8a3e25 / d),
+                        c_th1 * t_42ee07 * inv_d + t_5728d4 + t_0a4580
+                            - t_d09792 * t_8a3e25 * inv_d,
+                        c_th1 * t_938108 * inv_d + 3.0 * m + t_7e3fb5
+                            - (t_e209da + t_d26e85 * t_8a3e25 * inv_d),
                         0.0,
                         -c_th0,
                     ],
@@ -3099,7 +3079,7 @@ pub mod ntrailer2 {
             let t_b6564d = d * s_th2 * c_th1;
             let t_0806e4 = d * s_th1 * c_th2;
             let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_f9b136 = (dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2) / d;
+            let t_f9b136 = (dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2) * inv_d;
             let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
             let t_da89c4 = d_dth2
                 - (kd * t_0ab9b1
@@ -3110,7 +3090,7 @@ pub mod ntrailer2 {
                             + 2.0 * d * m * dth2 * dy * s_th2
                             - t_09bebd)
                     + ki * t_9996f1
-                    + (t_6154fb * (t_a9e62d - t_f9b136) - t_247a15 * t_d216b2 / d));
+                    + (t_6154fb * (t_a9e62d - t_f9b136) - t_247a15 * t_d216b2 * inv_d));
             let t_4fddd8 = d * m * z_dth2 * s_th2 + 3.0 * m * z_dx + 2.0 * d * m * z_dth1 * s_th1;
             let t_97f2dd = 3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1;
             let t_26916c =
@@ -3130,7 +3110,7 @@ pub mod ntrailer2 {
                         + 2.0 * dth2 * t_680e85
                         - t_81e720)
                     + ki * t_644068
-                    + (t_247a15 * (t_a9e62d - t_f9b136) - t_5a72ba * t_d216b2 / d)
+                    + (t_247a15 * (t_a9e62d - t_f9b136) - t_5a72ba * t_d216b2 * inv_d)
                     + kd * t_1dcf2b
                     + kp * s_th1);
             let t_421c8c = 3.0 * m * dy - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2);
@@ -3138,7 +3118,7 @@ pub mod ntrailer2 {
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx - (t_da89c4 * t_3e2f4a / d
+                    d_dx - (t_da89c4 * t_3e2f4a * inv_d
                         + ki * t_4fddd8
                         + (d * m * s_th2 * (t_a9e62d - t_f9b136) - 2.0 * m * s_th1 * t_d216b2)
                         + kd * t_97f2dd
@@ -3146,15 +3126,15 @@ pub mod ntrailer2 {
                             * (4.0 * d * m * (dth1 * dth1) * c_th1
                                 + 2.0 * d * m * (dth2 * dth2) * c_th2)
                         + kp * x
-                        + s_th1 * t_672ae9 / d),
-                    d_dy + c_th1 * t_672ae9 / d
+                        + s_th1 * t_672ae9 * inv_d),
+                    d_dy + c_th1 * t_672ae9 * inv_d
                         - (kd * t_421c8c
                             + (2.0 * m * c_th1 * t_d216b2 - d * m * c_th2 * (t_a9e62d - t_f9b136))
                             + 0.5
                                 * (4.0 * d * m * (dth1 * dth1) * s_th1
                                     + 2.0 * d * m * (dth2 * dth2) * s_th2)
                             + ki * t_a1ef7e
-                            + t_da89c4 * t_8a3e25 / d
+                            + t_da89c4 * t_8a3e25 * inv_d
                             + kp * y),
                     d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
@@ -3171,7 +3151,7 @@ pub mod ntrailer2 {
             let t_265c79 = 2.0 * d * m * dth1 * z_dx * c_th1;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_201ec8 = (z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2) / d;
+            let t_201ec8 = (z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2) * inv_d;
             let t_45d511 = s_th1
                 - (0.5
                     * (dth2 * t_4ff980
@@ -3184,7 +3164,7 @@ pub mod ntrailer2 {
                             + t_062196
                             + dth2 * z_dth1 * (t_861bae - t_8b4157)
                             + t_21dafb))
-                    + (t_247a15 * (t_6727ba - t_201ec8) - t_5a72ba * t_275619 / d));
+                    + (t_247a15 * (t_6727ba - t_201ec8) - t_5a72ba * t_275619 * inv_d));
             let t_de7314 = d * m * dth2 * z_dy * s_th2;
             let t_72a3e7 = d * m * dth2 * z_dx * c_th2;
             let t_5ff15d = d * m * dy * z_dth2 * s_th2;
@@ -3203,22 +3183,22 @@ pub mod ntrailer2 {
                             + t_983cf3
                             + dth2 * t_bedca8
                             + dth1 * z_dth2 * (t_8b4157 - t_861bae)))
-                    + (t_6154fb * (t_6727ba - t_201ec8) - t_247a15 * t_275619 / d));
+                    + (t_6154fb * (t_6727ba - t_201ec8) - t_247a15 * t_275619 * inv_d));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th1 * t_45d511 / d
-                        + t_3e2f4a * t_dc68aa / d
+                    x - (s_th1 * t_45d511 * inv_d
+                        + t_3e2f4a * t_dc68aa * inv_d
                         + 0.5
                             * (4.0 * d * m * dth1 * z_dth1 * c_th1
                                 + 2.0 * d * m * dth2 * z_dth2 * c_th2)
                         + (d * m * s_th2 * (t_6727ba - t_201ec8) - 2.0 * m * s_th1 * t_275619)),
-                    y + c_th1 * t_45d511 / d
+                    y + c_th1 * t_45d511 * inv_d
                         - (0.5
                             * (4.0 * d * m * dth1 * z_dth1 * s_th1
                                 + 2.0 * d * m * dth2 * z_dth2 * s_th2)
                             + (2.0 * m * c_th1 * t_275619 - d * m * c_th2 * (t_6727ba - t_201ec8))
-                            + t_8a3e25 * t_dc68aa / d),
+                            + t_8a3e25 * t_dc68aa * inv_d),
                     s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
@@ -3227,99 +3207,105 @@ pub mod ntrailer2 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d),
-                    y + s_th1 * c_th1 / d - s_th2 * t_8a3e25 / d,
+                    x - (s_th2 * t_3e2f4a * inv_d + s_th1 * s_th1 * inv_d),
+                    y + s_th1 * c_th1 * inv_d - s_th2 * t_8a3e25 * inv_d,
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
-            let t_209d86 = -(c_th1 * t_58fe85 / d + s_th1 * (t_b6564d - t_0806e4) / d);
-            let t_726ce7 = c_th2 - s_th1 * (t_0806e4 - t_b6564d) / d;
-            let t_f59b66 = -(t_3e2f4a * (t_8b4157 - t_861bae) / d + t_247a15 * t_726ce7 / d);
-            let t_f950a9 = t_6b077a - (t_6154fb * t_726ce7 / d + s_th1 * (t_8b4157 - t_861bae) / d);
-            let t_ac59f1 = -(t_209d86 * t_6154fb / d
-                + c_th1 * t_247a15 / d
-                + s_th1 * (t_861bae - t_8b4157) / d);
+            let t_209d86 = -(c_th1 * t_58fe85 * inv_d + s_th1 * (t_b6564d - t_0806e4) * inv_d);
+            let t_726ce7 = c_th2 - s_th1 * (t_0806e4 - t_b6564d) * inv_d;
+            let t_f59b66 =
+                -(t_3e2f4a * (t_8b4157 - t_861bae) * inv_d + t_247a15 * t_726ce7 * inv_d);
+            let t_f950a9 =
+                t_6b077a - (t_6154fb * t_726ce7 * inv_d + s_th1 * (t_8b4157 - t_861bae) * inv_d);
+            let t_ac59f1 = -(t_209d86 * t_6154fb * inv_d
+                + c_th1 * t_247a15 * inv_d
+                + s_th1 * (t_861bae - t_8b4157) * inv_d);
             let t_6a847a = t_e25bf5
-                - (t_3e2f4a * (t_861bae - t_8b4157) / d
-                    + c_th1 * t_5a72ba / d
-                    + t_209d86 * t_247a15 / d);
+                - (t_3e2f4a * (t_861bae - t_8b4157) * inv_d
+                    + c_th1 * t_5a72ba * inv_d
+                    + t_209d86 * t_247a15 * inv_d);
             let t_1e7789 = 4.0 * m * s_th1 * c_th1;
-            let t_de6264 = c_th1 * (t_0806e4 - t_b6564d) / d + s_th2;
-            let t_21dc1d = t_95bc9e + c_th1 * (t_8b4157 - t_861bae) / d - t_de6264 * t_6154fb / d;
-            let t_dab18b = -((t_8b4157 - t_861bae) * t_8a3e25 / d + t_de6264 * t_247a15 / d);
-            let t_a9930d = c_th1 * (t_b6564d - t_0806e4) / d - s_th1 * t_58fe85 / d;
-            let t_2dfc9a = c_th1 * (t_861bae - t_8b4157) / d
-                - (t_6154fb * t_a9930d / d + s_th1 * t_247a15 / d);
+            let t_de6264 = c_th1 * (t_0806e4 - t_b6564d) * inv_d + s_th2;
+            let t_21dc1d =
+                t_95bc9e + c_th1 * (t_8b4157 - t_861bae) * inv_d - t_de6264 * t_6154fb * inv_d;
+            let t_dab18b =
+                -((t_8b4157 - t_861bae) * t_8a3e25 * inv_d + t_de6264 * t_247a15 * inv_d);
+            let t_a9930d = c_th1 * (t_b6564d - t_0806e4) * inv_d - s_th1 * t_58fe85 * inv_d;
+            let t_2dfc9a = c_th1 * (t_861bae - t_8b4157) * inv_d
+                - (t_6154fb * t_a9930d * inv_d + s_th1 * t_247a15 * inv_d);
             let t_899d3f = t_bfda62
-                - ((t_861bae - t_8b4157) * t_8a3e25 / d
-                    + s_th1 * t_5a72ba / d
-                    + t_247a15 * t_a9930d / d);
+                - ((t_861bae - t_8b4157) * t_8a3e25 * inv_d
+                    + s_th1 * t_5a72ba * inv_d
+                    + t_247a15 * t_a9930d * inv_d);
             let tangent = solve(
                 &rkkt_lu,
                 [
-                    dx + dth1 * -(2.0 * s_th1 * c_th1 / d + s_th2 * t_209d86 / d)
-                        + dth2 * -(s_th2 * t_726ce7 / d + c_th2 * t_3e2f4a / d)
+                    dx + dth1 * -(2.0 * s_th1 * c_th1 * inv_d + s_th2 * t_209d86 * inv_d)
+                        + dth2 * -(s_th2 * t_726ce7 * inv_d + c_th2 * t_3e2f4a * inv_d)
                         - (grad[3] * dth0 * c_th0
                             + grad[0]
                                 * (dth2
                                     * -(m * s_th2 * t_726ce7
                                         + t_0a4580
-                                        + s_th1 * t_f59b66 / d
-                                        + t_3e2f4a * t_f950a9 / d
-                                        + t_726ce7 * t_d09792 / d)
+                                        + s_th1 * t_f59b66 * inv_d
+                                        + t_3e2f4a * t_f950a9 * inv_d
+                                        + t_726ce7 * t_d09792 * inv_d)
                                     + dth1
-                                        * -(t_ac59f1 * t_3e2f4a / d
-                                            + s_th1 * t_6a847a / d
-                                            + c_th1 * t_42ee07 / d
-                                            + t_209d86 * t_d09792 / d
+                                        * -(t_ac59f1 * t_3e2f4a * inv_d
+                                            + s_th1 * t_6a847a * inv_d
+                                            + c_th1 * t_42ee07 * inv_d
+                                            + t_209d86 * t_d09792 * inv_d
                                             + t_1e7789
                                             + m * s_th2 * t_209d86))
                             + grad[1]
                                 * (dth2
                                     * -(m * s_th2 * t_de6264
-                                        + t_3e2f4a * t_21dc1d / d
-                                        + s_th1 * t_dab18b / d
-                                        + t_d26e85 * t_726ce7 / d
+                                        + t_3e2f4a * t_21dc1d * inv_d
+                                        + s_th1 * t_dab18b * inv_d
+                                        + t_d26e85 * t_726ce7 * inv_d
                                         + t_7e3fb5)
                                     + dth1
                                         * (t_e209da
-                                            - (t_3e2f4a * t_2dfc9a / d
-                                                + s_th1 * t_899d3f / d
+                                            - (t_3e2f4a * t_2dfc9a * inv_d
+                                                + s_th1 * t_899d3f * inv_d
                                                 + m * s_th2 * t_a9930d
-                                                + c_th1 * t_938108 / d
-                                                + t_209d86 * t_d26e85 / d
+                                                + c_th1 * t_938108 * inv_d
+                                                + t_209d86 * t_d26e85 * inv_d
                                                 + t_d331d2)))),
-                    dy + dth2 * -(s_th2 * t_de6264 / d + c_th2 * t_8a3e25 / d)
-                        + dth1 * (c_th1 * c_th1 / d - (s_th1 * s_th1 / d + s_th2 * t_a9930d / d))
+                    dy + dth2 * -(s_th2 * t_de6264 * inv_d + c_th2 * t_8a3e25 * inv_d)
+                        + dth1
+                            * (c_th1 * c_th1 * inv_d
+                                - (s_th1 * s_th1 * inv_d + s_th2 * t_a9930d * inv_d))
                         - (grad[3] * dth0 * s_th0
                             + grad[1]
                                 * (dth2
-                                    * (m * c_th2 * t_de6264 + c_th1 * t_dab18b / d
-                                        - (t_de6264 * t_d26e85 / d
-                                            + t_8a3e25 * t_21dc1d / d
+                                    * (m * c_th2 * t_de6264 + c_th1 * t_dab18b * inv_d
+                                        - (t_de6264 * t_d26e85 * inv_d
+                                            + t_8a3e25 * t_21dc1d * inv_d
                                             + t_d0a977))
                                     + dth1
                                         * (m * c_th2 * t_a9930d
-                                            + c_th1 * t_899d3f / d
+                                            + c_th1 * t_899d3f * inv_d
                                             + t_1e7789
-                                            - (s_th1 * t_938108 / d
-                                                + t_d26e85 * t_a9930d / d
-                                                + t_8a3e25 * t_2dfc9a / d)))
+                                            - (s_th1 * t_938108 * inv_d
+                                                + t_d26e85 * t_a9930d * inv_d
+                                                + t_8a3e25 * t_2dfc9a * inv_d)))
                             + grad[0]
                                 * (dth2
-                                    * (m * c_th2 * t_726ce7 + c_th1 * t_f59b66 / d
+                                    * (m * c_th2 * t_726ce7 + c_th1 * t_f59b66 * inv_d
                                         - (t_8201d2
-                                            + t_de6264 * t_d09792 / d
-                                            + t_8a3e25 * t_f950a9 / d))
+                                            + t_de6264 * t_d09792 * inv_d
+                                            + t_8a3e25 * t_f950a9 * inv_d))
                                     + dth1
-                                        * (c_th1 * t_6a847a / d
+                                        * (c_th1 * t_6a847a * inv_d
                                             + m * c_th2 * t_209d86
                                             + t_e209da
-                                            - (t_ac59f1 * t_8a3e25 / d
-                                                + t_d09792 * t_a9930d / d
-                                                + s_th1 * t_42ee07 / d
+                                            - (t_ac59f1 * t_8a3e25 * inv_d
+                                                + t_d09792 * t_a9930d * inv_d
+                                                + s_th1 * t_42ee07 * inv_d
                                                 + t_d331d2)))),
                     dth0 * c_th0,
                     -(grad[1] * dth0 * s_th0 + grad[0] * dth0 * c_th0),
@@ -3327,22 +3313,22 @@ pub mod ntrailer2 {
                 "reduced KKT",
             )?;
 
-            let t_e54203 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_892ab3 = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
+            let t_e54203 = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
+            let t_892ab3 = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
             let t_93a901 = t_247a15 * t_e54203 + grad[0] * d * m * s_th2 + t_6154fb * t_892ab3
                 - grad[1] * d * m * c_th2;
             let t_83ab77 = 2.0 * d * m * c_th1 * t_e54203;
             let t_47b0e8 = d * m * c_th2 * t_892ab3;
             let t_ec8e2a = 3.0 * grad[1] * m - (t_83ab77 + t_47b0e8);
-            let t_863afe = -(grad[1] * t_de6264 / d + grad[0] * t_726ce7 / d);
+            let t_863afe = -(grad[1] * t_de6264 * inv_d + grad[0] * t_726ce7 * inv_d);
             let t_5e723c = t_863afe * t_247a15 + t_892ab3 * (t_8b4157 - t_861bae);
             let t_f446ed = (t_8b4157 - t_861bae) * t_e54203
                 + t_6154fb * t_863afe
                 + grad[1] * d * m * s_th2
                 + grad[0] * d * m * c_th2;
             let t_7e56c6 = d * m * s_th2 * t_892ab3;
-            let t_991140 = -(grad[1] * t_a9930d / d + grad[0] * t_209d86 / d);
-            let t_406f1d = -(grad[1] * s_th1 / d + grad[0] * c_th1 / d);
+            let t_991140 = -(grad[1] * t_a9930d * inv_d + grad[0] * t_209d86 * inv_d);
+            let t_406f1d = -(grad[1] * s_th1 * inv_d + grad[0] * c_th1 * inv_d);
             let t_2d0111 =
                 (t_861bae - t_8b4157) * t_e54203 + t_6154fb * t_991140 + t_247a15 * t_406f1d;
             let t_ca63a0 = 2.0 * d * m * s_th1 * t_e54203;
@@ -3364,7 +3350,7 @@ pub mod ntrailer2 {
                     * (2.0 * dth2 * t_6154fb + 2.0 * d * m * dx * s_th2 + 2.0 * dth1 * t_247a15
                         - 2.0 * d * m * dy * c_th2)
                 + w_beta * t_9996f1)
-                * (t_a9e62d - (t_f9b136 + vdot[0] * t_3e2f4a / d + vdot[1] * t_8a3e25 / d))
+                * (t_a9e62d - (t_f9b136 + vdot[0] * t_3e2f4a * inv_d + vdot[1] * t_8a3e25 * inv_d))
                 + kp * y * dy
                 + vdot[1]
                     * (w_alpha * t_ec8e2a
@@ -3426,7 +3412,8 @@ pub mod ntrailer2 {
                         - 2.0 * d * m * z_dy * c_th2)
                     + w_sigma * t_93a901
                     + w_beta * t_0ab9b1)
-                    * (t_6727ba - (zdot[1] * t_8a3e25 / d + t_201ec8 + zdot[0] * t_3e2f4a / d))
+                    * (t_6727ba
+                        - (zdot[1] * t_8a3e25 * inv_d + t_201ec8 + zdot[0] * t_3e2f4a * inv_d))
                 + vdot[2] * (j * dth0 + grad[2] * j * w_alpha + j * w_beta * z_dth0)
                 + vdot[0]
                     * (0.5
@@ -3434,7 +3421,7 @@ pub mod ntrailer2 {
                         + w_alpha * t_db2c15
                         + w_beta * t_4fddd8)
                 + kp * dth0 * s_th0
-                + (vdot[1] * c_th1 / d - (vdot[0] * s_th1 / d + t_d216b2 / d))
+                + (vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d))
                     * (w_beta * t_644068
                         + 0.5
                             * (2.0 * dth1 * t_5a72ba
@@ -3459,7 +3446,7 @@ pub mod ntrailer2 {
                             + 4.0 * d * m * z_dx * s_th1
                             + 2.0 * z_dth1 * t_5a72ba
                             - 4.0 * d * m * z_dy * c_th1))
-                    * (zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d))
+                    * (zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d))
                 + zdot[0]
                     * (0.5
                         * w_gamma
@@ -3563,24 +3550,24 @@ pub mod ntrailer2 {
             let kp = self.kp;
             let kd = self.kd;
             let ki = self.ki;
+            let inv_d = 1.0 / d;
 
-            let s_th2 = th2.sin();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 = 2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a / d + s_th1 * t_5a72ba / d);
+            let t_42ee07 =
+                2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a * inv_d + s_th1 * t_5a72ba * inv_d);
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 / d + t_6154fb * t_3e2f4a / d);
+            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 * inv_d + t_6154fb * t_3e2f4a * inv_d);
             let t_5728d4 = 2.0 * m * s_th1 * c_th1;
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_938108 = c_th1 * t_5a72ba / d - (t_247a15 * t_8a3e25 / d + 2.0 * d * m * c_th1);
-            let t_d26e85 = c_th1 * t_247a15 / d - (t_6154fb * t_8a3e25 / d + d * m * c_th2);
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_938108 =
+                c_th1 * t_5a72ba * inv_d - (t_247a15 * t_8a3e25 * inv_d + 2.0 * d * m * c_th1);
+            let t_d26e85 = c_th1 * t_247a15 * inv_d - (t_6154fb * t_8a3e25 * inv_d + d * m * c_th2);
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -3588,21 +3575,21 @@ pub mod ntrailer2 {
                     [
                         3.0 * m
                             - (m * s_th2 * t_3e2f4a
-                                + s_th1 * t_42ee07 / d
-                                + t_d09792 * t_3e2f4a / d
+                                + s_th1 * t_42ee07 * inv_d
+                                + t_d09792 * t_3e2f4a * inv_d
                                 + 2.0 * m * (s_th1 * s_th1)),
                         t_5728d4
-                            - (s_th1 * t_938108 / d
-                                + t_d26e85 * t_3e2f4a / d
+                            - (s_th1 * t_938108 * inv_d
+                                + t_d26e85 * t_3e2f4a * inv_d
                                 + m * s_th2 * t_8a3e25),
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_42ee07 / d + t_5728d4 + m * c_th2 * t_3e2f4a
-                            - t_d09792 * t_8a3e25 / d,
-                        c_th1 * t_938108 / d + 3.0 * m + m * c_th2 * t_8a3e25
-                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 / d),
+                        c_th1 * t_42ee07 * inv_d + t_5728d4 + m * c_th2 * t_3e2f4a
+                            - t_d09792 * t_8a3e25 * inv_d,
+                        c_th1 * t_938108 * inv_d + 3.0 * m + m * c_th2 * t_8a3e25
+                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 * inv_d),
                         0.0,
                         -c_th0,
                     ],
@@ -3614,8 +3601,8 @@ pub mod ntrailer2 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d),
-                    y + s_th1 * c_th1 / d - s_th2 * t_8a3e25 / d,
+                    x - (s_th2 * t_3e2f4a * inv_d + s_th1 * s_th1 * inv_d),
+                    y + s_th1 * c_th1 * inv_d - s_th2 * t_8a3e25 * inv_d,
                     s_th0,
                     0.0,
                 ],
@@ -3628,8 +3615,8 @@ pub mod ntrailer2 {
             let t_97f2dd = 3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1;
             let t_1dcf2b = dth2 * t_247a15 + dth1 * t_5a72ba + 2.0 * d * m * dx * s_th1
                 - 2.0 * d * m * dy * c_th1;
-            let t_9ce6df = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
-            let t_072d9b = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
+            let t_9ce6df = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
+            let t_072d9b = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
             let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
             let v_2 = 3.0 + 0.5 * (x * x + y * y) - (c_th2 + c_th0 + c_th1);

@@ -110,15 +110,12 @@ pub mod ntrailer3 {
             let m = self.m;
             let j = self.j;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_008ae4 = 3.0 * d * m * s_th1;
-            let s_th2 = th2.sin();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_83c073 = 2.0 * d * m * s_th2;
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_f4bf88 = d * m * s_th3;
-            let c_th1 = th1.cos();
-            let c_th2 = th2.cos();
-            let c_th3 = th3.cos();
             let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
@@ -177,12 +174,9 @@ pub mod ntrailer3 {
             let d = self.d;
             let m = self.m;
 
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
-            let s_th2 = th2.sin();
-            let s_th1 = th1.sin();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_58bffc = m * (d * d) * c_th3 * s_th1;
             let t_1f9eb7 = m * (d * d) * s_th3 * c_th1;
             let t_07c679 = dth3 * (t_58bffc - t_1f9eb7) + dth1 * (t_1f9eb7 - t_58bffc);
@@ -254,14 +248,10 @@ pub mod ntrailer3 {
             let th3 = q[5];
             let d = self.d;
 
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
-            let s_th1 = th1.sin();
-            let c_th1 = th1.cos();
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
-            let s_th3 = th3.sin();
-            let c_th3 = th3.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th3, c_th3) = th3.sin_cos();
             rows([
                 [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0],
                 [
@@ -307,16 +297,12 @@ pub mod ntrailer3 {
             let dth3 = v[5];
             let d = self.d;
 
-            let c_th0 = th0.cos();
-            let s_th0 = th0.sin();
-            let c_th1 = th1.cos();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let s_th2 = th2.sin();
+            let (s_th0, c_th0) = th0.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_b6564d = d * s_th2 * c_th1;
             let t_0806e4 = d * s_th1 * c_th2;
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_606f6c = d * c_th3 * s_th1;
             let t_51278f = d * s_th3 * c_th1;
             let t_818504 = d * s_th3 * c_th2;
@@ -385,17 +371,13 @@ pub mod ntrailer3 {
             let m = self.m;
             let j = self.j;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_008ae4 = 3.0 * d * m * s_th1;
-            let s_th2 = th2.sin();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_83c073 = 2.0 * d * m * s_th2;
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_f4bf88 = d * m * s_th3;
-            let s_th0 = th0.sin();
-            let c_th1 = th1.cos();
-            let c_th2 = th2.cos();
-            let c_th3 = th3.cos();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
@@ -884,41 +866,44 @@ pub mod ntrailer3 {
             let d = self.d;
             let m = self.m;
             let j = self.j;
+            let inv_d = 1.0 / d;
 
-            let s_th1 = th1.sin();
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
             let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_48c1c1 = 2.0 * d * m * s_th2
-                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d + t_5a72ba * t_3e2f4a / d);
+                - (s_th1 * t_4fe439 * inv_d
+                    + t_34285d * t_26c4c3 * inv_d
+                    + t_5a72ba * t_3e2f4a * inv_d);
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_164e76 = 3.0 * d * m * s_th1
-                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d + s_th1 * t_7dea4c / d);
+                - (t_3e2f4a * t_4fe439 * inv_d
+                    + t_34285d * t_4429ad * inv_d
+                    + s_th1 * t_7dea4c * inv_d);
             let t_6154fb = j + m * (d * d);
             let t_83fdd4 = d * m * s_th3
-                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d + t_34285d * t_6154fb / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
-            let t_c00ed4 = c_th1 * t_7dea4c / d
-                - (t_4429ad * t_05b94c / d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 / d);
-            let t_af700c = c_th1 * t_4429ad / d
-                - (t_6154fb * t_05b94c / d + d * m * c_th3 + t_26c4c3 * t_8a3e25 / d);
-            let t_3b10d0 = c_th1 * t_4fe439 / d
-                - (t_5a72ba * t_8a3e25 / d + t_26c4c3 * t_05b94c / d + 2.0 * d * m * c_th2);
+                - (s_th1 * t_4429ad * inv_d
+                    + t_3e2f4a * t_26c4c3 * inv_d
+                    + t_34285d * t_6154fb * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
+            let t_c00ed4 = c_th1 * t_7dea4c * inv_d
+                - (t_4429ad * t_05b94c * inv_d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 * inv_d);
+            let t_af700c = c_th1 * t_4429ad * inv_d
+                - (t_6154fb * t_05b94c * inv_d + d * m * c_th3 + t_26c4c3 * t_8a3e25 * inv_d);
+            let t_3b10d0 = c_th1 * t_4fe439 * inv_d
+                - (t_5a72ba * t_8a3e25 * inv_d + t_26c4c3 * t_05b94c * inv_d + 2.0 * d * m * c_th2);
             let t_120c3c = 3.0 * m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -926,17 +911,17 @@ pub mod ntrailer3 {
                     [
                         4.0 * m
                             - (3.0 * m * (s_th1 * s_th1)
-                                + t_48c1c1 * t_3e2f4a / d
-                                + s_th1 * t_164e76 / d
+                                + t_48c1c1 * t_3e2f4a * inv_d
+                                + s_th1 * t_164e76 * inv_d
                                 + m * s_th3 * t_34285d
                                 + 2.0 * m * s_th2 * t_3e2f4a
-                                + t_34285d * t_83fdd4 / d),
+                                + t_34285d * t_83fdd4 * inv_d),
                         t_120c3c
-                            - (s_th1 * t_c00ed4 / d
+                            - (s_th1 * t_c00ed4 * inv_d
                                 + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c / d
+                                + t_34285d * t_af700c * inv_d
                                 + m * s_th3 * t_05b94c
-                                + t_3b10d0 * t_3e2f4a / d),
+                                + t_3b10d0 * t_3e2f4a * inv_d),
                         0.0,
                         s_th0,
                     ],
@@ -944,15 +929,15 @@ pub mod ntrailer3 {
                         m * c_th3 * t_34285d
                             + 2.0 * m * c_th2 * t_3e2f4a
                             + t_120c3c
-                            + c_th1 * t_164e76 / d
-                            - (t_48c1c1 * t_8a3e25 / d + t_83fdd4 * t_05b94c / d),
+                            + c_th1 * t_164e76 * inv_d
+                            - (t_48c1c1 * t_8a3e25 * inv_d + t_83fdd4 * t_05b94c * inv_d),
                         2.0 * m * c_th2 * t_8a3e25
-                            + c_th1 * t_c00ed4 / d
+                            + c_th1 * t_c00ed4 * inv_d
                             + 4.0 * m
                             + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 / d
+                            - (t_3b10d0 * t_8a3e25 * inv_d
                                 + 3.0 * m * (c_th1 * c_th1)
-                                + t_af700c * t_05b94c / d),
+                                + t_af700c * t_05b94c * inv_d),
                         0.0,
                         -c_th0,
                     ],
@@ -964,17 +949,20 @@ pub mod ntrailer3 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a * inv_d
+                        + s_th1 * s_th1 * inv_d
+                        + s_th3 * t_34285d * inv_d),
+                    y + s_th1 * c_th1 * inv_d
+                        - (s_th3 * t_05b94c * inv_d + s_th2 * t_8a3e25 * inv_d),
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_847be8 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_8c063c = -(grad[1] * t_8a3e25 / d + grad[0] * t_3e2f4a / d);
-            let t_94bf51 = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
+            let t_847be8 = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
+            let t_8c063c = -(grad[1] * t_8a3e25 * inv_d + grad[0] * t_3e2f4a * inv_d);
+            let t_94bf51 = -(grad[0] * t_34285d * inv_d + grad[1] * t_05b94c * inv_d);
             let p_d_grad_v =
                 SVector::from([grad[0], grad[1], grad[2], t_847be8, t_8c063c, t_94bf51]);
             let p_dstar_d_v = SVector::from([
@@ -1038,17 +1026,13 @@ pub mod ntrailer3 {
             let m = self.m;
             let j = self.j;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_008ae4 = 3.0 * d * m * s_th1;
-            let s_th2 = th2.sin();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_83c073 = 2.0 * d * m * s_th2;
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_f4bf88 = d * m * s_th3;
-            let s_th0 = th0.sin();
-            let c_th1 = th1.cos();
-            let c_th2 = th2.cos();
-            let c_th3 = th3.cos();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
@@ -2670,47 +2654,50 @@ pub mod ntrailer3 {
             let gamma_dth1 = gamma[3];
             let gamma_dth2 = gamma[4];
             let gamma_dth3 = gamma[5];
+            let inv_d = 1.0 / d;
 
-            let s_th1 = th1.sin();
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let t_83c073 = 2.0 * d * m * s_th2;
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
             let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_48c1c1 = t_83c073
-                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d + t_5a72ba * t_3e2f4a / d);
+                - (s_th1 * t_4fe439 * inv_d
+                    + t_34285d * t_26c4c3 * inv_d
+                    + t_5a72ba * t_3e2f4a * inv_d);
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_008ae4 = 3.0 * d * m * s_th1;
             let t_164e76 = t_008ae4
-                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d + s_th1 * t_7dea4c / d);
+                - (t_3e2f4a * t_4fe439 * inv_d
+                    + t_34285d * t_4429ad * inv_d
+                    + s_th1 * t_7dea4c * inv_d);
             let t_f4bf88 = d * m * s_th3;
             let t_6154fb = j + m * (d * d);
             let t_83fdd4 = t_f4bf88
-                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d + t_34285d * t_6154fb / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
+                - (s_th1 * t_4429ad * inv_d
+                    + t_3e2f4a * t_26c4c3 * inv_d
+                    + t_34285d * t_6154fb * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
             let t_403fa6 = 3.0 * d * m * c_th1;
-            let t_c00ed4 = c_th1 * t_7dea4c / d
-                - (t_4429ad * t_05b94c / d + t_403fa6 + t_8a3e25 * t_4fe439 / d);
+            let t_c00ed4 = c_th1 * t_7dea4c * inv_d
+                - (t_4429ad * t_05b94c * inv_d + t_403fa6 + t_8a3e25 * t_4fe439 * inv_d);
             let t_fc37a5 = d * m * c_th3;
-            let t_af700c = c_th1 * t_4429ad / d
-                - (t_6154fb * t_05b94c / d + t_fc37a5 + t_26c4c3 * t_8a3e25 / d);
+            let t_af700c = c_th1 * t_4429ad * inv_d
+                - (t_6154fb * t_05b94c * inv_d + t_fc37a5 + t_26c4c3 * t_8a3e25 * inv_d);
             let t_8b9bcd = 2.0 * d * m * c_th2;
-            let t_3b10d0 = c_th1 * t_4fe439 / d
-                - (t_5a72ba * t_8a3e25 / d + t_26c4c3 * t_05b94c / d + t_8b9bcd);
+            let t_3b10d0 = c_th1 * t_4fe439 * inv_d
+                - (t_5a72ba * t_8a3e25 * inv_d + t_26c4c3 * t_05b94c * inv_d + t_8b9bcd);
             let t_120c3c = 3.0 * m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -2718,17 +2705,17 @@ pub mod ntrailer3 {
                     [
                         4.0 * m
                             - (3.0 * m * (s_th1 * s_th1)
-                                + t_48c1c1 * t_3e2f4a / d
-                                + s_th1 * t_164e76 / d
+                                + t_48c1c1 * t_3e2f4a * inv_d
+                                + s_th1 * t_164e76 * inv_d
                                 + m * s_th3 * t_34285d
                                 + 2.0 * m * s_th2 * t_3e2f4a
-                                + t_34285d * t_83fdd4 / d),
+                                + t_34285d * t_83fdd4 * inv_d),
                         t_120c3c
-                            - (s_th1 * t_c00ed4 / d
+                            - (s_th1 * t_c00ed4 * inv_d
                                 + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c / d
+                                + t_34285d * t_af700c * inv_d
                                 + m * s_th3 * t_05b94c
-                                + t_3b10d0 * t_3e2f4a / d),
+                                + t_3b10d0 * t_3e2f4a * inv_d),
                         0.0,
                         s_th0,
                     ],
@@ -2736,15 +2723,15 @@ pub mod ntrailer3 {
                         m * c_th3 * t_34285d
                             + 2.0 * m * c_th2 * t_3e2f4a
                             + t_120c3c
-                            + c_th1 * t_164e76 / d
-                            - (t_48c1c1 * t_8a3e25 / d + t_83fdd4 * t_05b94c / d),
+                            + c_th1 * t_164e76 * inv_d
+                            - (t_48c1c1 * t_8a3e25 * inv_d + t_83fdd4 * t_05b94c * inv_d),
                         2.0 * m * c_th2 * t_8a3e25
-                            + c_th1 * t_c00ed4 / d
+                            + c_th1 * t_c00ed4 * inv_d
                             + 4.0 * m
                             + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 / d
+                            - (t_3b10d0 * t_8a3e25 * inv_d
                                 + 3.0 * m * (c_th1 * c_th1)
-                                + t_af700c * t_05b94c / d),
+                                + t_af700c * t_05b94c * inv_d),
                         0.0,
                         -c_th0,
                     ],
@@ -2786,13 +2773,14 @@ pub mod ntrailer3 {
             let t_51278f = d * s_th3 * c_th1;
             let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
             let t_11d724 =
-                (dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f) / d;
-            let t_82ac3a = t_d216b2 * (t_4769e0 / d - t_640e53 * t_58fe85 / (d * d)) / d
+                (dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f) * inv_d;
+            let t_82ac3a = t_d216b2 * (t_4769e0 * inv_d - t_640e53 * t_58fe85 / (d * d)) * inv_d
                 + t_f9db98 * t_640e53 / (d * d);
             let t_202165 = gamma_dth1
                 - (t_b84ea0
-                    + ((t_a9e62d - t_f9db98 / d) * t_4fe439 + (t_82ac3a - t_11d724) * t_4429ad
-                        - t_d216b2 * t_7dea4c / d));
+                    + ((t_a9e62d - t_f9db98 * inv_d) * t_4fe439
+                        + (t_82ac3a - t_11d724) * t_4429ad
+                        - t_d216b2 * t_7dea4c * inv_d));
             let t_a9aadf = m * (d * d) * s_th3 * c_th2;
             let t_029d97 = m * (d * d) * s_th2 * c_th3;
             let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
@@ -2811,8 +2799,8 @@ pub mod ntrailer3 {
                         + dth2 * dth3 * (t_029d97 - t_a9aadf)
                         + d * m * dth3 * dy * s_th3));
             let t_7ea3d3 = gamma_dth3
-                - ((t_82ac3a - t_11d724) * t_6154fb + (t_a9e62d - t_f9db98 / d) * t_26c4c3
-                    - t_4429ad * t_d216b2 / d
+                - ((t_82ac3a - t_11d724) * t_6154fb + (t_a9e62d - t_f9db98 * inv_d) * t_26c4c3
+                    - t_4429ad * t_d216b2 * inv_d
                     + t_9a42ba);
             let t_bfdbca = 2.0 * d * m * dy * s_th2
                 + 2.0 * d * m * dx * c_th2
@@ -2830,8 +2818,9 @@ pub mod ntrailer3 {
                         + dth2 * dth3 * (t_a9aadf - t_029d97)));
             let t_59943a = gamma_dth2
                 - (t_7bf1eb
-                    + ((t_82ac3a - t_11d724) * t_26c4c3 + t_5a72ba * (t_a9e62d - t_f9db98 / d)
-                        - t_d216b2 * t_4fe439 / d));
+                    + ((t_82ac3a - t_11d724) * t_26c4c3
+                        + t_5a72ba * (t_a9e62d - t_f9db98 * inv_d)
+                        - t_d216b2 * t_4fe439 * inv_d));
             let t_9048be = 0.5
                 * (4.0 * d * m * (dth2 * dth2) * c_th2
                     + 6.0 * d * m * (dth1 * dth1) * c_th1
@@ -2844,20 +2833,20 @@ pub mod ntrailer3 {
                 &rkkt_lu,
                 [
                     gamma_dx
-                        - (s_th1 * t_202165 / d
-                            + t_34285d * t_7ea3d3 / d
-                            + (2.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 / d)
+                        - (s_th1 * t_202165 * inv_d
+                            + t_34285d * t_7ea3d3 * inv_d
+                            + (2.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 * inv_d)
                                 + d * m * s_th3 * (t_82ac3a - t_11d724)
                                 - 3.0 * m * s_th1 * t_d216b2)
-                            + t_59943a * t_3e2f4a / d
+                            + t_59943a * t_3e2f4a * inv_d
                             + t_9048be),
-                    gamma_dy + c_th1 * t_202165 / d
-                        - (t_59943a * t_8a3e25 / d
+                    gamma_dy + c_th1 * t_202165 * inv_d
+                        - (t_59943a * t_8a3e25 * inv_d
                             + (3.0 * m * c_th1 * t_d216b2
-                                - (2.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 / d)
+                                - (2.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 * inv_d)
                                     + d * m * c_th3 * (t_82ac3a - t_11d724)))
                             + t_8452a7
-                            + t_7ea3d3 * t_05b94c / d),
+                            + t_7ea3d3 * t_05b94c * inv_d),
                     gamma_dth0,
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
                 ],
@@ -3820,10 +3809,10 @@ pub mod ntrailer3 {
                 + kinv5[0] * d * m * s_th3
                 - kinv5[1] * d * m * c_th3;
             let t_399709 =
-                t_82ac3a - (t_11d724 + force[0] * t_34285d / d + force[1] * t_05b94c / d);
-            let t_f45a2d = force[1] * c_th1 / d - (force[0] * s_th1 / d + t_d216b2 / d);
-            let t_05b22c =
-                t_a9e62d - (t_f9db98 / d + force[1] * t_8a3e25 / d + force[0] * t_3e2f4a / d);
+                t_82ac3a - (t_11d724 + force[0] * t_34285d * inv_d + force[1] * t_05b94c * inv_d);
+            let t_f45a2d = force[1] * c_th1 * inv_d - (force[0] * s_th1 * inv_d + t_d216b2 * inv_d);
+            let t_05b22c = t_a9e62d
+                - (t_f9db98 * inv_d + force[1] * t_8a3e25 * inv_d + force[0] * t_3e2f4a * inv_d);
             let paper = SVector::from([
                 -(-(t_29bc07 * t_7ddc6b
                     + t_1bba80 * t_44c8ca
@@ -4508,41 +4497,44 @@ pub mod ntrailer3 {
             let kp = self.kp;
             let kd = self.kd;
             let ki = self.ki;
+            let inv_d = 1.0 / d;
 
-            let s_th1 = th1.sin();
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
             let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_48c1c1 = 2.0 * d * m * s_th2
-                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d + t_5a72ba * t_3e2f4a / d);
+                - (s_th1 * t_4fe439 * inv_d
+                    + t_34285d * t_26c4c3 * inv_d
+                    + t_5a72ba * t_3e2f4a * inv_d);
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_164e76 = 3.0 * d * m * s_th1
-                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d + s_th1 * t_7dea4c / d);
+                - (t_3e2f4a * t_4fe439 * inv_d
+                    + t_34285d * t_4429ad * inv_d
+                    + s_th1 * t_7dea4c * inv_d);
             let t_6154fb = j + m * (d * d);
             let t_83fdd4 = d * m * s_th3
-                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d + t_34285d * t_6154fb / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
-            let t_c00ed4 = c_th1 * t_7dea4c / d
-                - (t_4429ad * t_05b94c / d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 / d);
-            let t_af700c = c_th1 * t_4429ad / d
-                - (t_6154fb * t_05b94c / d + d * m * c_th3 + t_26c4c3 * t_8a3e25 / d);
-            let t_3b10d0 = c_th1 * t_4fe439 / d
-                - (t_5a72ba * t_8a3e25 / d + t_26c4c3 * t_05b94c / d + 2.0 * d * m * c_th2);
+                - (s_th1 * t_4429ad * inv_d
+                    + t_3e2f4a * t_26c4c3 * inv_d
+                    + t_34285d * t_6154fb * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
+            let t_c00ed4 = c_th1 * t_7dea4c * inv_d
+                - (t_4429ad * t_05b94c * inv_d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 * inv_d);
+            let t_af700c = c_th1 * t_4429ad * inv_d
+                - (t_6154fb * t_05b94c * inv_d + d * m * c_th3 + t_26c4c3 * t_8a3e25 * inv_d);
+            let t_3b10d0 = c_th1 * t_4fe439 * inv_d
+                - (t_5a72ba * t_8a3e25 * inv_d + t_26c4c3 * t_05b94c * inv_d + 2.0 * d * m * c_th2);
             let t_120c3c = 3.0 * m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -4550,17 +4542,17 @@ pub mod ntrailer3 {
                     [
                         4.0 * m
                             - (3.0 * m * (s_th1 * s_th1)
-                                + t_48c1c1 * t_3e2f4a / d
-                                + s_th1 * t_164e76 / d
+                                + t_48c1c1 * t_3e2f4a * inv_d
+                                + s_th1 * t_164e76 * inv_d
                                 + m * s_th3 * t_34285d
                                 + 2.0 * m * s_th2 * t_3e2f4a
-                                + t_34285d * t_83fdd4 / d),
+                                + t_34285d * t_83fdd4 * inv_d),
                         t_120c3c
-                            - (s_th1 * t_c00ed4 / d
+                            - (s_th1 * t_c00ed4 * inv_d
                                 + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c / d
+                                + t_34285d * t_af700c * inv_d
                                 + m * s_th3 * t_05b94c
-                                + t_3b10d0 * t_3e2f4a / d),
+                                + t_3b10d0 * t_3e2f4a * inv_d),
                         0.0,
                         s_th0,
                     ],
@@ -4568,15 +4560,15 @@ pub mod ntrailer3 {
                         m * c_th3 * t_34285d
                             + 2.0 * m * c_th2 * t_3e2f4a
                             + t_120c3c
-                            + c_th1 * t_164e76 / d
-                            - (t_48c1c1 * t_8a3e25 / d + t_83fdd4 * t_05b94c / d),
+                            + c_th1 * t_164e76 * inv_d
+                            - (t_48c1c1 * t_8a3e25 * inv_d + t_83fdd4 * t_05b94c * inv_d),
                         2.0 * m * c_th2 * t_8a3e25
-                            + c_th1 * t_c00ed4 / d
+                            + c_th1 * t_c00ed4 * inv_d
                             + 4.0 * m
                             + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 / d
+                            - (t_3b10d0 * t_8a3e25 * inv_d
                                 + 3.0 * m * (c_th1 * c_th1)
-                                + t_af700c * t_05b94c / d),
+                                + t_af700c * t_05b94c * inv_d),
                         0.0,
                         -c_th0,
                     ],
@@ -4588,17 +4580,20 @@ pub mod ntrailer3 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a * inv_d
+                        + s_th1 * s_th1 * inv_d
+                        + s_th3 * t_34285d * inv_d),
+                    y + s_th1 * c_th1 * inv_d
+                        - (s_th3 * t_05b94c * inv_d + s_th2 * t_8a3e25 * inv_d),
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_f002d7 = -(grad[1] * t_8a3e25 / d + grad[0] * t_3e2f4a / d);
-            let t_3ecd2d = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_5c71c5 = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
+            let t_f002d7 = -(grad[1] * t_8a3e25 * inv_d + grad[0] * t_3e2f4a * inv_d);
+            let t_3ecd2d = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
+            let t_5c71c5 = -(grad[0] * t_34285d * inv_d + grad[1] * t_05b94c * inv_d);
             let gamma_2 = SVector::from([
                 -(ki * (2.0 * d * m * z_dth2 * s_th2
                     + 3.0 * d * m * z_dth1 * s_th1
@@ -4707,41 +4702,44 @@ pub mod ntrailer3 {
             let d = self.d;
             let m = self.m;
             let j = self.j;
+            let inv_d = 1.0 / d;
 
-            let s_th1 = th1.sin();
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
             let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_48c1c1 = 2.0 * d * m * s_th2
-                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d + t_5a72ba * t_3e2f4a / d);
+                - (s_th1 * t_4fe439 * inv_d
+                    + t_34285d * t_26c4c3 * inv_d
+                    + t_5a72ba * t_3e2f4a * inv_d);
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_164e76 = 3.0 * d * m * s_th1
-                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d + s_th1 * t_7dea4c / d);
+                - (t_3e2f4a * t_4fe439 * inv_d
+                    + t_34285d * t_4429ad * inv_d
+                    + s_th1 * t_7dea4c * inv_d);
             let t_6154fb = j + m * (d * d);
             let t_83fdd4 = d * m * s_th3
-                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d + t_34285d * t_6154fb / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
-            let t_c00ed4 = c_th1 * t_7dea4c / d
-                - (t_4429ad * t_05b94c / d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 / d);
-            let t_af700c = c_th1 * t_4429ad / d
-                - (t_6154fb * t_05b94c / d + d * m * c_th3 + t_26c4c3 * t_8a3e25 / d);
-            let t_3b10d0 = c_th1 * t_4fe439 / d
-                - (t_5a72ba * t_8a3e25 / d + t_26c4c3 * t_05b94c / d + 2.0 * d * m * c_th2);
+                - (s_th1 * t_4429ad * inv_d
+                    + t_3e2f4a * t_26c4c3 * inv_d
+                    + t_34285d * t_6154fb * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
+            let t_c00ed4 = c_th1 * t_7dea4c * inv_d
+                - (t_4429ad * t_05b94c * inv_d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 * inv_d);
+            let t_af700c = c_th1 * t_4429ad * inv_d
+                - (t_6154fb * t_05b94c * inv_d + d * m * c_th3 + t_26c4c3 * t_8a3e25 * inv_d);
+            let t_3b10d0 = c_th1 * t_4fe439 * inv_d
+                - (t_5a72ba * t_8a3e25 * inv_d + t_26c4c3 * t_05b94c * inv_d + 2.0 * d * m * c_th2);
             let t_120c3c = 3.0 * m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -4749,17 +4747,17 @@ pub mod ntrailer3 {
                     [
                         4.0 * m
                             - (3.0 * m * (s_th1 * s_th1)
-                                + t_48c1c1 * t_3e2f4a / d
-                                + s_th1 * t_164e76 / d
+                                + t_48c1c1 * t_3e2f4a * inv_d
+                                + s_th1 * t_164e76 * inv_d
                                 + m * s_th3 * t_34285d
                                 + 2.0 * m * s_th2 * t_3e2f4a
-                                + t_34285d * t_83fdd4 / d),
+                                + t_34285d * t_83fdd4 * inv_d),
                         t_120c3c
-                            - (s_th1 * t_c00ed4 / d
+                            - (s_th1 * t_c00ed4 * inv_d
                                 + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c / d
+                                + t_34285d * t_af700c * inv_d
                                 + m * s_th3 * t_05b94c
-                                + t_3b10d0 * t_3e2f4a / d),
+                                + t_3b10d0 * t_3e2f4a * inv_d),
                         0.0,
                         s_th0,
                     ],
@@ -4767,15 +4765,15 @@ pub mod ntrailer3 {
                         m * c_th3 * t_34285d
                             + 2.0 * m * c_th2 * t_3e2f4a
                             + t_120c3c
-                            + c_th1 * t_164e76 / d
-                            - (t_48c1c1 * t_8a3e25 / d + t_83fdd4 * t_05b94c / d),
+                            + c_th1 * t_164e76 * inv_d
+                            - (t_48c1c1 * t_8a3e25 * inv_d + t_83fdd4 * t_05b94c * inv_d),
                         2.0 * m * c_th2 * t_8a3e25
-                            + c_th1 * t_c00ed4 / d
+                            + c_th1 * t_c00ed4 * inv_d
                             + 4.0 * m
                             + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 / d
+                            - (t_3b10d0 * t_8a3e25 * inv_d
                                 + 3.0 * m * (c_th1 * c_th1)
-                                + t_af700c * t_05b94c / d),
+                                + t_af700c * t_05b94c * inv_d),
                         0.0,
                         -c_th0,
                     ],
@@ -4802,14 +4800,14 @@ pub mod ntrailer3 {
                 + z_dth1 * (dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f))
                 + dth3 * z_dy * s_th3
                 + dth3 * z_dx * c_th3)
-                / d;
+                * inv_d;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
             let t_b6564d = d * s_th2 * c_th1;
             let t_0806e4 = d * s_th1 * c_th2;
             let t_b5e8f6 = z_dth1 * (dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4))
                 + dth2 * z_dy * s_th2
                 + dth2 * z_dx * c_th2;
-            let t_6e5d7a = (t_4769e0 / d - t_640e53 * t_58fe85 / (d * d)) * t_275619 / d
+            let t_6e5d7a = (t_4769e0 * inv_d - t_640e53 * t_58fe85 / (d * d)) * t_275619 * inv_d
                 + t_b5e8f6 * t_640e53 / (d * d);
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
             let t_d31b32 = s_th3
@@ -4831,8 +4829,9 @@ pub mod ntrailer3 {
                             + t_6b6344
                             + t_759589
                             + dth1 * z_dth3 * (t_58bffc - t_1f9eb7)))
-                    + ((t_6e5d7a - t_070ed2) * t_6154fb + (t_6727ba - t_b5e8f6 / d) * t_26c4c3
-                        - t_4429ad * t_275619 / d));
+                    + ((t_6e5d7a - t_070ed2) * t_6154fb
+                        + (t_6727ba - t_b5e8f6 * inv_d) * t_26c4c3
+                        - t_4429ad * t_275619 * inv_d));
             let t_0cda1d = 2.0 * m * (d * d) * s_th1 * c_th2;
             let t_24fb88 = 2.0 * m * (d * d) * s_th2 * c_th1;
             let t_9eee69 = z_dth1 * (t_24fb88 - t_0cda1d) + z_dth2 * (t_0cda1d - t_24fb88);
@@ -4858,13 +4857,14 @@ pub mod ntrailer3 {
                             + t_9ab107
                             + t_295445
                             + dth3 * z_dth2 * (t_a9aadf - t_029d97)))
-                    + (t_5a72ba * (t_6727ba - t_b5e8f6 / d) + (t_6e5d7a - t_070ed2) * t_26c4c3
-                        - t_4fe439 * t_275619 / d));
+                    + (t_5a72ba * (t_6727ba - t_b5e8f6 * inv_d)
+                        + (t_6e5d7a - t_070ed2) * t_26c4c3
+                        - t_4fe439 * t_275619 * inv_d));
             let t_5ae466 = 3.0 * d * m * dy * z_dth1 * s_th1;
             let t_dfe2f3 = 3.0 * d * m * dx * z_dth1 * c_th1;
             let t_e63ac8 = s_th1
-                - ((t_6e5d7a - t_070ed2) * t_4429ad + (t_6727ba - t_b5e8f6 / d) * t_4fe439
-                    - t_7dea4c * t_275619 / d
+                - ((t_6e5d7a - t_070ed2) * t_4429ad + (t_6727ba - t_b5e8f6 * inv_d) * t_4fe439
+                    - t_7dea4c * t_275619 * inv_d
                     + 0.5
                         * (z_dth3 * t_07c679
                             + t_5ae466
@@ -4890,22 +4890,22 @@ pub mod ntrailer3 {
                         * (4.0 * d * m * dth2 * z_dth2 * c_th2
                             + 6.0 * d * m * dth1 * z_dth1 * c_th1
                             + 2.0 * d * m * dth3 * z_dth3 * c_th3)
-                        + t_34285d * t_d31b32 / d
-                        + t_3e2f4a * t_452c0f / d
-                        + s_th1 * t_e63ac8 / d
-                        + (2.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
+                        + t_34285d * t_d31b32 * inv_d
+                        + t_3e2f4a * t_452c0f * inv_d
+                        + s_th1 * t_e63ac8 * inv_d
+                        + (2.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 * inv_d)
                             + d * m * s_th3 * (t_6e5d7a - t_070ed2)
                             - 3.0 * m * s_th1 * t_275619)),
-                    y + c_th1 * t_e63ac8 / d
+                    y + c_th1 * t_e63ac8 * inv_d
                         - (0.5
                             * (6.0 * d * m * dth1 * z_dth1 * s_th1
                                 + 2.0 * d * m * dth3 * z_dth3 * s_th3
                                 + 4.0 * d * m * dth2 * z_dth2 * s_th2)
-                            + t_8a3e25 * t_452c0f / d
-                            + t_d31b32 * t_05b94c / d
+                            + t_8a3e25 * t_452c0f * inv_d
+                            + t_d31b32 * t_05b94c * inv_d
                             + (3.0 * m * c_th1 * t_275619
                                 - (d * m * c_th3 * (t_6e5d7a - t_070ed2)
-                                    + 2.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)))),
+                                    + 2.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 * inv_d)))),
                     s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
@@ -4916,9 +4916,10 @@ pub mod ntrailer3 {
                 zdot[0],
                 zdot[1],
                 zdot[2],
-                zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d),
-                t_6727ba - (zdot[0] * t_3e2f4a / d + zdot[1] * t_8a3e25 / d + t_b5e8f6 / d),
-                t_6e5d7a - (zdot[0] * t_34285d / d + t_070ed2 + zdot[1] * t_05b94c / d),
+                zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d),
+                t_6727ba
+                    - (zdot[0] * t_3e2f4a * inv_d + zdot[1] * t_8a3e25 * inv_d + t_b5e8f6 * inv_d),
+                t_6e5d7a - (zdot[0] * t_34285d * inv_d + t_070ed2 + zdot[1] * t_05b94c * inv_d),
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -4969,41 +4970,44 @@ pub mod ntrailer3 {
             let d_dth1 = self.disturbance[3];
             let d_dth2 = self.disturbance[4];
             let d_dth3 = self.disturbance[5];
+            let inv_d = 1.0 / d;
 
-            let s_th1 = th1.sin();
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
             let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_48c1c1 = 2.0 * d * m * s_th2
-                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d + t_5a72ba * t_3e2f4a / d);
+                - (s_th1 * t_4fe439 * inv_d
+                    + t_34285d * t_26c4c3 * inv_d
+                    + t_5a72ba * t_3e2f4a * inv_d);
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_164e76 = 3.0 * d * m * s_th1
-                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d + s_th1 * t_7dea4c / d);
+                - (t_3e2f4a * t_4fe439 * inv_d
+                    + t_34285d * t_4429ad * inv_d
+                    + s_th1 * t_7dea4c * inv_d);
             let t_6154fb = j + m * (d * d);
             let t_83fdd4 = d * m * s_th3
-                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d + t_34285d * t_6154fb / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
-            let t_c00ed4 = c_th1 * t_7dea4c / d
-                - (t_4429ad * t_05b94c / d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 / d);
-            let t_af700c = c_th1 * t_4429ad / d
-                - (t_6154fb * t_05b94c / d + d * m * c_th3 + t_26c4c3 * t_8a3e25 / d);
-            let t_3b10d0 = c_th1 * t_4fe439 / d
-                - (t_5a72ba * t_8a3e25 / d + t_26c4c3 * t_05b94c / d + 2.0 * d * m * c_th2);
+                - (s_th1 * t_4429ad * inv_d
+                    + t_3e2f4a * t_26c4c3 * inv_d
+                    + t_34285d * t_6154fb * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
+            let t_c00ed4 = c_th1 * t_7dea4c * inv_d
+                - (t_4429ad * t_05b94c * inv_d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 * inv_d);
+            let t_af700c = c_th1 * t_4429ad * inv_d
+                - (t_6154fb * t_05b94c * inv_d + d * m * c_th3 + t_26c4c3 * t_8a3e25 * inv_d);
+            let t_3b10d0 = c_th1 * t_4fe439 * inv_d
+                - (t_5a72ba * t_8a3e25 * inv_d + t_26c4c3 * t_05b94c * inv_d + 2.0 * d * m * c_th2);
             let t_120c3c = 3.0 * m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -5011,17 +5015,17 @@ pub mod ntrailer3 {
                     [
                         4.0 * m
                             - (3.0 * m * (s_th1 * s_th1)
-                                + t_48c1c1 * t_3e2f4a / d
-                                + s_th1 * t_164e76 / d
+                                + t_48c1c1 * t_3e2f4a * inv_d
+                                + s_th1 * t_164e76 * inv_d
                                 + m * s_th3 * t_34285d
                                 + 2.0 * m * s_th2 * t_3e2f4a
-                                + t_34285d * t_83fdd4 / d),
+                                + t_34285d * t_83fdd4 * inv_d),
                         t_120c3c
-                            - (s_th1 * t_c00ed4 / d
+                            - (s_th1 * t_c00ed4 * inv_d
                                 + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c / d
+                                + t_34285d * t_af700c * inv_d
                                 + m * s_th3 * t_05b94c
-                                + t_3b10d0 * t_3e2f4a / d),
+                                + t_3b10d0 * t_3e2f4a * inv_d),
                         0.0,
                         s_th0,
                     ],
@@ -5029,15 +5033,15 @@ pub mod ntrailer3 {
                         m * c_th3 * t_34285d
                             + 2.0 * m * c_th2 * t_3e2f4a
                             + t_120c3c
-                            + c_th1 * t_164e76 / d
-                            - (t_48c1c1 * t_8a3e25 / d + t_83fdd4 * t_05b94c / d),
+                            + c_th1 * t_164e76 * inv_d
+                            - (t_48c1c1 * t_8a3e25 * inv_d + t_83fdd4 * t_05b94c * inv_d),
                         2.0 * m * c_th2 * t_8a3e25
-                            + c_th1 * t_c00ed4 / d
+                            + c_th1 * t_c00ed4 * inv_d
                             + 4.0 * m
                             + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 / d
+                            - (t_3b10d0 * t_8a3e25 * inv_d
                                 + 3.0 * m * (c_th1 * c_th1)
-                                + t_af700c * t_05b94c / d),
+                                + t_af700c * t_05b94c * inv_d),
                         0.0,
                         -c_th0,
                     ],
@@ -5059,14 +5063,14 @@ pub mod ntrailer3 {
             let t_51278f = d * s_th3 * c_th1;
             let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
             let t_11d724 =
-                (dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f) / d;
+                (dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f) * inv_d;
             let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_74aec1 = t_4769e0 / d - t_640e53 * t_58fe85 / (d * d);
+            let t_74aec1 = t_4769e0 * inv_d - t_640e53 * t_58fe85 / (d * d);
             let t_b6564d = d * s_th2 * c_th1;
             let t_0806e4 = d * s_th1 * c_th2;
             let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
             let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
-            let t_82ac3a = t_d216b2 * t_74aec1 / d + t_f9db98 * t_640e53 / (d * d);
+            let t_82ac3a = t_d216b2 * t_74aec1 * inv_d + t_f9db98 * t_640e53 / (d * d);
             let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
             let t_cdd2ba = d_dth2
                 - (0.5
@@ -5083,8 +5087,9 @@ pub mod ntrailer3 {
                             + 2.0 * d * m * dth2 * dx * c_th2
                             + 2.0 * d * m * dth2 * dy * s_th2
                             + dth2 * dth3 * (t_a9aadf - t_029d97)))
-                    + ((t_82ac3a - t_11d724) * t_26c4c3 + t_5a72ba * (t_a9e62d - t_f9db98 / d)
-                        - t_d216b2 * t_4fe439 / d)
+                    + ((t_82ac3a - t_11d724) * t_26c4c3
+                        + t_5a72ba * (t_a9e62d - t_f9db98 * inv_d)
+                        - t_d216b2 * t_4fe439 * inv_d)
                     + kp * s_th2
                     + ki * (z_dth1 * t_4fe439
                         + z_dth3 * t_26c4c3
@@ -5103,8 +5108,9 @@ pub mod ntrailer3 {
                 - (kd
                     * (dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3 + dth3 * t_6154fb
                         - d * m * dy * c_th3)
-                    + ((t_82ac3a - t_11d724) * t_6154fb + (t_a9e62d - t_f9db98 / d) * t_26c4c3
-                        - t_4429ad * t_d216b2 / d)
+                    + ((t_82ac3a - t_11d724) * t_6154fb
+                        + (t_a9e62d - t_f9db98 * inv_d) * t_26c4c3
+                        - t_4429ad * t_d216b2 * inv_d)
                     + kp * s_th3
                     + 0.5
                         * (2.0 * dth2 * t_7e4733
@@ -5152,8 +5158,9 @@ pub mod ntrailer3 {
                         + dth3 * t_4429ad
                         - 3.0 * d * m * dy * c_th1)
                     + kp * s_th1
-                    + ((t_a9e62d - t_f9db98 / d) * t_4fe439 + (t_82ac3a - t_11d724) * t_4429ad
-                        - t_d216b2 * t_7dea4c / d));
+                    + ((t_a9e62d - t_f9db98 * inv_d) * t_4fe439
+                        + (t_82ac3a - t_11d724) * t_4429ad
+                        - t_d216b2 * t_7dea4c * inv_d));
             let vdot = solve(
                 &rkkt_lu,
                 [
@@ -5162,30 +5169,30 @@ pub mod ntrailer3 {
                             + 3.0 * d * m * z_dth1 * s_th1
                             + d * m * z_dth3 * s_th3
                             + 4.0 * m * z_dx)
-                        + t_cdd2ba * t_3e2f4a / d
-                        + (2.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 / d)
+                        + t_cdd2ba * t_3e2f4a * inv_d
+                        + (2.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 * inv_d)
                             + d * m * s_th3 * (t_82ac3a - t_11d724)
                             - 3.0 * m * s_th1 * t_d216b2)
                         + kd * (d * m * dth3 * s_th3
                             + 3.0 * d * m * dth1 * s_th1
                             + 2.0 * d * m * dth2 * s_th2
                             + 4.0 * m * dx)
-                        + t_ba5a92 * t_34285d / d
+                        + t_ba5a92 * t_34285d * inv_d
                         + kp * x
                         + 0.5
                             * (4.0 * d * m * (dth2 * dth2) * c_th2
                                 + 6.0 * d * m * (dth1 * dth1) * c_th1
                                 + 2.0 * d * m * (dth3 * dth3) * c_th3)
-                        + s_th1 * t_087564 / d),
-                    d_dy + c_th1 * t_087564 / d
+                        + s_th1 * t_087564 * inv_d),
+                    d_dy + c_th1 * t_087564 * inv_d
                         - (kd
                             * (4.0 * m * dy
                                 - (2.0 * d * m * dth2 * c_th2
                                     + 3.0 * d * m * dth1 * c_th1
                                     + d * m * dth3 * c_th3))
-                            + t_cdd2ba * t_8a3e25 / d
+                            + t_cdd2ba * t_8a3e25 * inv_d
                             + (3.0 * m * c_th1 * t_d216b2
-                                - (2.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 / d)
+                                - (2.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 * inv_d)
                                     + d * m * c_th3 * (t_82ac3a - t_11d724)))
                             + 0.5
                                 * (2.0 * d * m * (dth3 * dth3) * s_th3
@@ -5196,7 +5203,7 @@ pub mod ntrailer3 {
                                     + 2.0 * d * m * z_dth2 * c_th2
                                     + d * m * z_dth3 * c_th3))
                             + kp * y
-                            + t_ba5a92 * t_05b94c / d),
+                            + t_ba5a92 * t_05b94c * inv_d),
                     d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
                 ],
@@ -5208,10 +5215,10 @@ pub mod ntrailer3 {
             let t_db5e4e = z_dth1 * (t_1f9eb7 - t_58bffc) + z_dth3 * (t_58bffc - t_1f9eb7);
             let t_070ed2 =
                 (z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3)
-                    / d;
+                    * inv_d;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
             let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
-            let t_6e5d7a = t_74aec1 * t_275619 / d + t_b5e8f6 * t_640e53 / (d * d);
+            let t_6e5d7a = t_74aec1 * t_275619 * inv_d + t_b5e8f6 * t_640e53 / (d * d);
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
             let t_d31b32 = s_th3
                 - (0.5
@@ -5232,8 +5239,9 @@ pub mod ntrailer3 {
                             + t_6b6344
                             + t_759589
                             + dth1 * z_dth3 * (t_58bffc - t_1f9eb7)))
-                    + ((t_6e5d7a - t_070ed2) * t_6154fb + (t_6727ba - t_b5e8f6 / d) * t_26c4c3
-                        - t_4429ad * t_275619 / d));
+                    + ((t_6e5d7a - t_070ed2) * t_6154fb
+                        + (t_6727ba - t_b5e8f6 * inv_d) * t_26c4c3
+                        - t_4429ad * t_275619 * inv_d));
             let t_9eee69 = z_dth1 * (t_24fb88 - t_0cda1d) + z_dth2 * (t_0cda1d - t_24fb88);
             let t_9ab107 = 2.0 * d * m * dx * z_dth2 * c_th2;
             let t_295445 = 2.0 * d * m * dy * z_dth2 * s_th2;
@@ -5256,13 +5264,14 @@ pub mod ntrailer3 {
                             + t_9ab107
                             + t_295445
                             + dth3 * z_dth2 * (t_a9aadf - t_029d97)))
-                    + (t_5a72ba * (t_6727ba - t_b5e8f6 / d) + (t_6e5d7a - t_070ed2) * t_26c4c3
-                        - t_4fe439 * t_275619 / d));
+                    + (t_5a72ba * (t_6727ba - t_b5e8f6 * inv_d)
+                        + (t_6e5d7a - t_070ed2) * t_26c4c3
+                        - t_4fe439 * t_275619 * inv_d));
             let t_5ae466 = 3.0 * d * m * dy * z_dth1 * s_th1;
             let t_dfe2f3 = 3.0 * d * m * dx * z_dth1 * c_th1;
             let t_e63ac8 = s_th1
-                - ((t_6e5d7a - t_070ed2) * t_4429ad + (t_6727ba - t_b5e8f6 / d) * t_4fe439
-                    - t_7dea4c * t_275619 / d
+                - ((t_6e5d7a - t_070ed2) * t_4429ad + (t_6727ba - t_b5e8f6 * inv_d) * t_4fe439
+                    - t_7dea4c * t_275619 * inv_d
                     + 0.5
                         * (z_dth3 * t_07c679
                             + t_5ae466
@@ -5288,22 +5297,22 @@ pub mod ntrailer3 {
                         * (4.0 * d * m * dth2 * z_dth2 * c_th2
                             + 6.0 * d * m * dth1 * z_dth1 * c_th1
                             + 2.0 * d * m * dth3 * z_dth3 * c_th3)
-                        + t_34285d * t_d31b32 / d
-                        + t_3e2f4a * t_452c0f / d
-                        + s_th1 * t_e63ac8 / d
-                        + (2.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
+                        + t_34285d * t_d31b32 * inv_d
+                        + t_3e2f4a * t_452c0f * inv_d
+                        + s_th1 * t_e63ac8 * inv_d
+                        + (2.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 * inv_d)
                             + d * m * s_th3 * (t_6e5d7a - t_070ed2)
                             - 3.0 * m * s_th1 * t_275619)),
-                    y + c_th1 * t_e63ac8 / d
+                    y + c_th1 * t_e63ac8 * inv_d
                         - (0.5
                             * (6.0 * d * m * dth1 * z_dth1 * s_th1
                                 + 2.0 * d * m * dth3 * z_dth3 * s_th3
                                 + 4.0 * d * m * dth2 * z_dth2 * s_th2)
-                            + t_8a3e25 * t_452c0f / d
-                            + t_d31b32 * t_05b94c / d
+                            + t_8a3e25 * t_452c0f * inv_d
+                            + t_d31b32 * t_05b94c * inv_d
                             + (3.0 * m * c_th1 * t_275619
                                 - (d * m * c_th3 * (t_6e5d7a - t_070ed2)
-                                    + 2.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)))),
+                                    + 2.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 * inv_d)))),
                     s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
@@ -5314,17 +5323,19 @@ pub mod ntrailer3 {
                 vdot[0],
                 vdot[1],
                 vdot[2],
-                vdot[1] * c_th1 / d - (vdot[0] * s_th1 / d + t_d216b2 / d),
-                t_a9e62d - (t_f9db98 / d + vdot[1] * t_8a3e25 / d + vdot[0] * t_3e2f4a / d),
-                t_82ac3a - (t_11d724 + vdot[1] * t_05b94c / d + vdot[0] * t_34285d / d),
+                vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d),
+                t_a9e62d
+                    - (t_f9db98 * inv_d + vdot[1] * t_8a3e25 * inv_d + vdot[0] * t_3e2f4a * inv_d),
+                t_82ac3a - (t_11d724 + vdot[1] * t_05b94c * inv_d + vdot[0] * t_34285d * inv_d),
             ]);
             let z_dot = SVector::from([
                 zdot[0],
                 zdot[1],
                 zdot[2],
-                zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d),
-                t_6727ba - (zdot[1] * t_8a3e25 / d + zdot[0] * t_3e2f4a / d + t_b5e8f6 / d),
-                t_6e5d7a - (t_070ed2 + zdot[1] * t_05b94c / d + zdot[0] * t_34285d / d),
+                zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d),
+                t_6727ba
+                    - (zdot[1] * t_8a3e25 * inv_d + zdot[0] * t_3e2f4a * inv_d + t_b5e8f6 * inv_d),
+                t_6e5d7a - (t_070ed2 + zdot[1] * t_05b94c * inv_d + zdot[0] * t_34285d * inv_d),
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -5349,13 +5360,10 @@ pub mod ntrailer3 {
             let m = self.m;
             let j = self.j;
 
-            let c_th3 = th3.cos();
-            let c_th1 = th1.cos();
-            let s_th1 = th1.sin();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
             let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let kinetic = 0.5
@@ -5452,41 +5460,44 @@ pub mod ntrailer3 {
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
+            let inv_d = 1.0 / d;
 
-            let s_th1 = th1.sin();
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
             let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_48c1c1 = 2.0 * d * m * s_th2
-                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d + t_5a72ba * t_3e2f4a / d);
+                - (s_th1 * t_4fe439 * inv_d
+                    + t_34285d * t_26c4c3 * inv_d
+                    + t_5a72ba * t_3e2f4a * inv_d);
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_164e76 = 3.0 * d * m * s_th1
-                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d + s_th1 * t_7dea4c / d);
+                - (t_3e2f4a * t_4fe439 * inv_d
+                    + t_34285d * t_4429ad * inv_d
+                    + s_th1 * t_7dea4c * inv_d);
             let t_6154fb = j + m * (d * d);
             let t_83fdd4 = d * m * s_th3
-                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d + t_34285d * t_6154fb / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
-            let t_c00ed4 = c_th1 * t_7dea4c / d
-                - (t_4429ad * t_05b94c / d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 / d);
-            let t_af700c = c_th1 * t_4429ad / d
-                - (t_6154fb * t_05b94c / d + d * m * c_th3 + t_26c4c3 * t_8a3e25 / d);
-            let t_3b10d0 = c_th1 * t_4fe439 / d
-                - (t_5a72ba * t_8a3e25 / d + t_26c4c3 * t_05b94c / d + 2.0 * d * m * c_th2);
+                - (s_th1 * t_4429ad * inv_d
+                    + t_3e2f4a * t_26c4c3 * inv_d
+                    + t_34285d * t_6154fb * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
+            let t_c00ed4 = c_th1 * t_7dea4c * inv_d
+                - (t_4429ad * t_05b94c * inv_d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 * inv_d);
+            let t_af700c = c_th1 * t_4429ad * inv_d
+                - (t_6154fb * t_05b94c * inv_d + d * m * c_th3 + t_26c4c3 * t_8a3e25 * inv_d);
+            let t_3b10d0 = c_th1 * t_4fe439 * inv_d
+                - (t_5a72ba * t_8a3e25 * inv_d + t_26c4c3 * t_05b94c * inv_d + 2.0 * d * m * c_th2);
             let t_120c3c = 3.0 * m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -5494,17 +5505,17 @@ pub mod ntrailer3 {
                     [
                         4.0 * m
                             - (3.0 * m * (s_th1 * s_th1)
-                                + t_48c1c1 * t_3e2f4a / d
-                                + s_th1 * t_164e76 / d
+                                + t_48c1c1 * t_3e2f4a * inv_d
+                                + s_th1 * t_164e76 * inv_d
                                 + m * s_th3 * t_34285d
                                 + 2.0 * m * s_th2 * t_3e2f4a
-                                + t_34285d * t_83fdd4 / d),
+                                + t_34285d * t_83fdd4 * inv_d),
                         t_120c3c
-                            - (s_th1 * t_c00ed4 / d
+                            - (s_th1 * t_c00ed4 * inv_d
                                 + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c / d
+                                + t_34285d * t_af700c * inv_d
                                 + m * s_th3 * t_05b94c
-                                + t_3b10d0 * t_3e2f4a / d),
+                                + t_3b10d0 * t_3e2f4a * inv_d),
                         0.0,
                         s_th0,
                     ],
@@ -5512,15 +5523,15 @@ pub mod ntrailer3 {
                         m * c_th3 * t_34285d
                             + 2.0 * m * c_th2 * t_3e2f4a
                             + t_120c3c
-                            + c_th1 * t_164e76 / d
-                            - (t_48c1c1 * t_8a3e25 / d + t_83fdd4 * t_05b94c / d),
+                            + c_th1 * t_164e76 * inv_d
+                            - (t_48c1c1 * t_8a3e25 * inv_d + t_83fdd4 * t_05b94c * inv_d),
                         2.0 * m * c_th2 * t_8a3e25
-                            + c_th1 * t_c00ed4 / d
+                            + c_th1 * t_c00ed4 * inv_d
                             + 4.0 * m
                             + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 / d
+                            - (t_3b10d0 * t_8a3e25 * inv_d
                                 + 3.0 * m * (c_th1 * c_th1)
-                                + t_af700c * t_05b94c / d),
+                                + t_af700c * t_05b94c * inv_d),
                         0.0,
                         -c_th0,
                     ],
@@ -5532,17 +5543,20 @@ pub mod ntrailer3 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a * inv_d
+                        + s_th1 * s_th1 * inv_d
+                        + s_th3 * t_34285d * inv_d),
+                    y + s_th1 * c_th1 * inv_d
+                        - (s_th3 * t_05b94c * inv_d + s_th2 * t_8a3e25 * inv_d),
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_763137 = -(grad[1] * t_05b94c / d + grad[0] * t_34285d / d);
-            let t_a20e5a = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_27cd7d = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
+            let t_763137 = -(grad[1] * t_05b94c * inv_d + grad[0] * t_34285d * inv_d);
+            let t_a20e5a = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
+            let t_27cd7d = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
             let t_e3a532 = t_4429ad * t_763137
                 + 3.0 * grad[0] * d * m * s_th1
                 + t_a20e5a * t_7dea4c
@@ -5694,57 +5708,60 @@ pub mod ntrailer3 {
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
+            let inv_d = 1.0 / d;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_84f660 = 3.0 * m * (s_th1 * s_th1);
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let t_83c073 = 2.0 * d * m * s_th2;
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
             let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_48c1c1 = t_83c073
-                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d + t_5a72ba * t_3e2f4a / d);
+                - (s_th1 * t_4fe439 * inv_d
+                    + t_34285d * t_26c4c3 * inv_d
+                    + t_5a72ba * t_3e2f4a * inv_d);
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_008ae4 = 3.0 * d * m * s_th1;
             let t_164e76 = t_008ae4
-                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d + s_th1 * t_7dea4c / d);
+                - (t_3e2f4a * t_4fe439 * inv_d
+                    + t_34285d * t_4429ad * inv_d
+                    + s_th1 * t_7dea4c * inv_d);
             let t_f9fd46 = m * s_th3 * t_34285d;
             let t_ca0954 = 2.0 * m * s_th2 * t_3e2f4a;
             let t_f4bf88 = d * m * s_th3;
             let t_6154fb = j + m * (d * d);
             let t_83fdd4 = t_f4bf88
-                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d + t_34285d * t_6154fb / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
+                - (s_th1 * t_4429ad * inv_d
+                    + t_3e2f4a * t_26c4c3 * inv_d
+                    + t_34285d * t_6154fb * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
             let t_403fa6 = 3.0 * d * m * c_th1;
-            let t_c00ed4 = c_th1 * t_7dea4c / d
-                - (t_4429ad * t_05b94c / d + t_403fa6 + t_8a3e25 * t_4fe439 / d);
+            let t_c00ed4 = c_th1 * t_7dea4c * inv_d
+                - (t_4429ad * t_05b94c * inv_d + t_403fa6 + t_8a3e25 * t_4fe439 * inv_d);
             let t_e82bec = 2.0 * m * s_th2 * t_8a3e25;
             let t_fc37a5 = d * m * c_th3;
-            let t_af700c = c_th1 * t_4429ad / d
-                - (t_6154fb * t_05b94c / d + t_fc37a5 + t_26c4c3 * t_8a3e25 / d);
+            let t_af700c = c_th1 * t_4429ad * inv_d
+                - (t_6154fb * t_05b94c * inv_d + t_fc37a5 + t_26c4c3 * t_8a3e25 * inv_d);
             let t_07d110 = m * s_th3 * t_05b94c;
             let t_8b9bcd = 2.0 * d * m * c_th2;
-            let t_3b10d0 = c_th1 * t_4fe439 / d
-                - (t_5a72ba * t_8a3e25 / d + t_26c4c3 * t_05b94c / d + t_8b9bcd);
+            let t_3b10d0 = c_th1 * t_4fe439 * inv_d
+                - (t_5a72ba * t_8a3e25 * inv_d + t_26c4c3 * t_05b94c * inv_d + t_8b9bcd);
             let t_120c3c = 3.0 * m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
+            let (s_th0, c_th0) = th0.sin_cos();
             let t_37f3f2 = m * c_th3 * t_34285d;
             let t_f7a7d8 = 2.0 * m * c_th2 * t_3e2f4a;
             let t_bdb425 = 2.0 * m * c_th2 * t_8a3e25;
             let t_f7f6e6 = 3.0 * m * (c_th1 * c_th1);
             let t_dff0fa = m * c_th3 * t_05b94c;
-            let c_th0 = th0.cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -5752,25 +5769,27 @@ pub mod ntrailer3 {
                     [
                         4.0 * m
                             - (t_84f660
-                                + t_48c1c1 * t_3e2f4a / d
-                                + s_th1 * t_164e76 / d
+                                + t_48c1c1 * t_3e2f4a * inv_d
+                                + s_th1 * t_164e76 * inv_d
                                 + t_f9fd46
                                 + t_ca0954
-                                + t_34285d * t_83fdd4 / d),
+                                + t_34285d * t_83fdd4 * inv_d),
                         t_120c3c
-                            - (s_th1 * t_c00ed4 / d
+                            - (s_th1 * t_c00ed4 * inv_d
                                 + t_e82bec
-                                + t_34285d * t_af700c / d
+                                + t_34285d * t_af700c * inv_d
                                 + t_07d110
-                                + t_3b10d0 * t_3e2f4a / d),
+                                + t_3b10d0 * t_3e2f4a * inv_d),
                         0.0,
                         s_th0,
                     ],
                     [
-                        t_37f3f2 + t_f7a7d8 + t_120c3c + c_th1 * t_164e76 / d
-                            - (t_48c1c1 * t_8a3e25 / d + t_83fdd4 * t_05b94c / d),
-                        t_bdb425 + c_th1 * t_c00ed4 / d + 4.0 * m + t_dff0fa
-                            - (t_3b10d0 * t_8a3e25 / d + t_f7f6e6 + t_af700c * t_05b94c / d),
+                        t_37f3f2 + t_f7a7d8 + t_120c3c + c_th1 * t_164e76 * inv_d
+                            - (t_48c1c1 * t_8a3e25 * inv_d + t_83fdd4 * t_05b94c * inv_d),
+                        t_bdb425 + c_th1 * t_c00ed4 * inv_d + 4.0 * m + t_dff0fa
+                            - (t_3b10d0 * t_8a3e25 * inv_d
+                                + t_f7f6e6
+                                + t_af700c * t_05b94c * inv_d),
                         0.0,
                         -c_th0,
                     ],
@@ -5805,14 +5824,14 @@ pub mod ntrailer3 {
             let t_51278f = d * s_th3 * c_th1;
             let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
             let t_11d724 =
-                (dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f) / d;
+                (dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f) * inv_d;
             let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_74aec1 = t_4769e0 / d - t_640e53 * t_58fe85 / (d * d);
+            let t_74aec1 = t_4769e0 * inv_d - t_640e53 * t_58fe85 / (d * d);
             let t_b6564d = d * s_th2 * c_th1;
             let t_0806e4 = d * s_th1 * c_th2;
             let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
             let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
-            let t_82ac3a = t_d216b2 * t_74aec1 / d + t_f9db98 * t_640e53 / (d * d);
+            let t_82ac3a = t_d216b2 * t_74aec1 * inv_d + t_f9db98 * t_640e53 / (d * d);
             let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
             let t_f6978a = z_dth1 * t_4fe439
                 + z_dth3 * t_26c4c3
@@ -5829,8 +5848,9 @@ pub mod ntrailer3 {
                         + 4.0 * d * m * dth2 * dy * s_th2
                         + 4.0 * d * m * dth2 * dx * c_th2
                         - t_1d6e1c)
-                    + ((t_82ac3a - t_11d724) * t_26c4c3 + t_5a72ba * (t_a9e62d - t_f9db98 / d)
-                        - t_d216b2 * t_4fe439 / d)
+                    + ((t_82ac3a - t_11d724) * t_26c4c3
+                        + t_5a72ba * (t_a9e62d - t_f9db98 * inv_d)
+                        - t_d216b2 * t_4fe439 * inv_d)
                     + kp * s_th2
                     + ki * t_f6978a
                     + kd * t_123c79);
@@ -5857,8 +5877,9 @@ pub mod ntrailer3 {
                     - d * m * z_dy * c_th3;
             let t_ba5a92 = d_dth3
                 - (kd * t_01da42
-                    + ((t_82ac3a - t_11d724) * t_6154fb + (t_a9e62d - t_f9db98 / d) * t_26c4c3
-                        - t_4429ad * t_d216b2 / d)
+                    + ((t_82ac3a - t_11d724) * t_6154fb
+                        + (t_a9e62d - t_f9db98 * inv_d) * t_26c4c3
+                        - t_4429ad * t_d216b2 * inv_d)
                     + kp * s_th3
                     + 0.5
                         * (2.0 * dth2 * t_7e4733
@@ -5894,8 +5915,9 @@ pub mod ntrailer3 {
                             - t_9a2aef)
                     + kd * t_30f183
                     + kp * s_th1
-                    + ((t_a9e62d - t_f9db98 / d) * t_4fe439 + (t_82ac3a - t_11d724) * t_4429ad
-                        - t_d216b2 * t_7dea4c / d));
+                    + ((t_a9e62d - t_f9db98 * inv_d) * t_4fe439
+                        + (t_82ac3a - t_11d724) * t_4429ad
+                        - t_d216b2 * t_7dea4c * inv_d));
             let t_8abc9f = 4.0 * m * dy
                 - (2.0 * d * m * dth2 * c_th2 + 3.0 * d * m * dth1 * c_th1 + d * m * dth3 * c_th3);
             let t_fe10c2 = 4.0 * m * z_dy
@@ -5906,23 +5928,23 @@ pub mod ntrailer3 {
                 &rkkt_lu,
                 [
                     d_dx - (ki * t_ae563a
-                        + t_cdd2ba * t_3e2f4a / d
-                        + (2.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 / d)
+                        + t_cdd2ba * t_3e2f4a * inv_d
+                        + (2.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 * inv_d)
                             + d * m * s_th3 * (t_82ac3a - t_11d724)
                             - 3.0 * m * s_th1 * t_d216b2)
                         + kd * t_0e9be0
-                        + t_ba5a92 * t_34285d / d
+                        + t_ba5a92 * t_34285d * inv_d
                         + kp * x
                         + 0.5
                             * (4.0 * d * m * (dth2 * dth2) * c_th2
                                 + 6.0 * d * m * (dth1 * dth1) * c_th1
                                 + 2.0 * d * m * (dth3 * dth3) * c_th3)
-                        + s_th1 * t_087564 / d),
-                    d_dy + c_th1 * t_087564 / d
+                        + s_th1 * t_087564 * inv_d),
+                    d_dy + c_th1 * t_087564 * inv_d
                         - (kd * t_8abc9f
-                            + t_cdd2ba * t_8a3e25 / d
+                            + t_cdd2ba * t_8a3e25 * inv_d
                             + (3.0 * m * c_th1 * t_d216b2
-                                - (2.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 / d)
+                                - (2.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 * inv_d)
                                     + d * m * c_th3 * (t_82ac3a - t_11d724)))
                             + 0.5
                                 * (2.0 * d * m * (dth3 * dth3) * s_th3
@@ -5930,7 +5952,7 @@ pub mod ntrailer3 {
                                     + 6.0 * d * m * (dth1 * dth1) * s_th1)
                             + ki * t_fe10c2
                             + kp * y
-                            + t_ba5a92 * t_05b94c / d),
+                            + t_ba5a92 * t_05b94c * inv_d),
                     d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
                 ],
@@ -5948,10 +5970,10 @@ pub mod ntrailer3 {
             let t_7d2987 = d * m * dth3 * z_dx * c_th3;
             let t_070ed2 =
                 (z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3)
-                    / d;
+                    * inv_d;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
             let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
-            let t_6e5d7a = t_74aec1 * t_275619 / d + t_b5e8f6 * t_640e53 / (d * d);
+            let t_6e5d7a = t_74aec1 * t_275619 * inv_d + t_b5e8f6 * t_640e53 / (d * d);
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
             let t_d31b32 = s_th3
                 - (0.5
@@ -5968,8 +5990,9 @@ pub mod ntrailer3 {
                             + t_6b6344
                             + t_759589
                             + dth1 * z_dth3 * (t_58bffc - t_1f9eb7)))
-                    + ((t_6e5d7a - t_070ed2) * t_6154fb + (t_6727ba - t_b5e8f6 / d) * t_26c4c3
-                        - t_4429ad * t_275619 / d));
+                    + ((t_6e5d7a - t_070ed2) * t_6154fb
+                        + (t_6727ba - t_b5e8f6 * inv_d) * t_26c4c3
+                        - t_4429ad * t_275619 * inv_d));
             let t_9eee69 = z_dth1 * (t_24fb88 - t_0cda1d) + z_dth2 * (t_0cda1d - t_24fb88);
             let t_9ab107 = 2.0 * d * m * dx * z_dth2 * c_th2;
             let t_39af45 = 2.0 * d * m * dth2 * z_dy * s_th2;
@@ -5994,8 +6017,9 @@ pub mod ntrailer3 {
                             + t_9ab107
                             + t_295445
                             + dth3 * z_dth2 * (t_a9aadf - t_029d97)))
-                    + (t_5a72ba * (t_6727ba - t_b5e8f6 / d) + (t_6e5d7a - t_070ed2) * t_26c4c3
-                        - t_4fe439 * t_275619 / d));
+                    + (t_5a72ba * (t_6727ba - t_b5e8f6 * inv_d)
+                        + (t_6e5d7a - t_070ed2) * t_26c4c3
+                        - t_4fe439 * t_275619 * inv_d));
             let t_5ae466 = 3.0 * d * m * dy * z_dth1 * s_th1;
             let t_dfe2f3 = 3.0 * d * m * dx * z_dth1 * c_th1;
             let t_23d5d1 = 3.0 * d * m * z_dx * c_th1
@@ -6005,8 +6029,8 @@ pub mod ntrailer3 {
             let t_eff5a5 = 3.0 * d * m * dth1 * z_dy * s_th1;
             let t_ba113a = 3.0 * d * m * dth1 * z_dx * c_th1;
             let t_e63ac8 = s_th1
-                - ((t_6e5d7a - t_070ed2) * t_4429ad + (t_6727ba - t_b5e8f6 / d) * t_4fe439
-                    - t_7dea4c * t_275619 / d
+                - ((t_6e5d7a - t_070ed2) * t_4429ad + (t_6727ba - t_b5e8f6 * inv_d) * t_4fe439
+                    - t_7dea4c * t_275619 * inv_d
                     + 0.5
                         * (z_dth3 * t_07c679
                             + t_5ae466
@@ -6028,22 +6052,22 @@ pub mod ntrailer3 {
                         * (4.0 * d * m * dth2 * z_dth2 * c_th2
                             + 6.0 * d * m * dth1 * z_dth1 * c_th1
                             + 2.0 * d * m * dth3 * z_dth3 * c_th3)
-                        + t_34285d * t_d31b32 / d
-                        + t_3e2f4a * t_452c0f / d
-                        + s_th1 * t_e63ac8 / d
-                        + (2.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
+                        + t_34285d * t_d31b32 * inv_d
+                        + t_3e2f4a * t_452c0f * inv_d
+                        + s_th1 * t_e63ac8 * inv_d
+                        + (2.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 * inv_d)
                             + d * m * s_th3 * (t_6e5d7a - t_070ed2)
                             - 3.0 * m * s_th1 * t_275619)),
-                    y + c_th1 * t_e63ac8 / d
+                    y + c_th1 * t_e63ac8 * inv_d
                         - (0.5
                             * (6.0 * d * m * dth1 * z_dth1 * s_th1
                                 + 2.0 * d * m * dth3 * z_dth3 * s_th3
                                 + 4.0 * d * m * dth2 * z_dth2 * s_th2)
-                            + t_8a3e25 * t_452c0f / d
-                            + t_d31b32 * t_05b94c / d
+                            + t_8a3e25 * t_452c0f * inv_d
+                            + t_d31b32 * t_05b94c * inv_d
                             + (3.0 * m * c_th1 * t_275619
                                 - (d * m * c_th3 * (t_6e5d7a - t_070ed2)
-                                    + 2.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)))),
+                                    + 2.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 * inv_d)))),
                     s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
@@ -6052,212 +6076,230 @@ pub mod ntrailer3 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a * inv_d
+                        + s_th1 * s_th1 * inv_d
+                        + s_th3 * t_34285d * inv_d),
+                    y + s_th1 * c_th1 * inv_d
+                        - (s_th3 * t_05b94c * inv_d + s_th2 * t_8a3e25 * inv_d),
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
-            let t_209d86 = -(c_th1 * t_58fe85 / d + s_th1 * (t_b6564d - t_0806e4) / d);
-            let t_a9930d = c_th1 * (t_b6564d - t_0806e4) / d - s_th1 * t_58fe85 / d;
-            let t_e96d23 = c_th1 * (t_51278f - t_606f6c) / d
-                - (s_th1 * t_4769e0 / d + t_640e53 * t_a9930d / d);
-            let t_af0926 = c_th1 * (t_24fb88 - t_0cda1d) / d
-                - (s_th1 * t_4fe439 / d + t_5a72ba * t_a9930d / d + t_26c4c3 * t_e96d23 / d);
+            let t_209d86 = -(c_th1 * t_58fe85 * inv_d + s_th1 * (t_b6564d - t_0806e4) * inv_d);
+            let t_a9930d = c_th1 * (t_b6564d - t_0806e4) * inv_d - s_th1 * t_58fe85 * inv_d;
+            let t_e96d23 = c_th1 * (t_51278f - t_606f6c) * inv_d
+                - (s_th1 * t_4769e0 * inv_d + t_640e53 * t_a9930d * inv_d);
+            let t_af0926 = c_th1 * (t_24fb88 - t_0cda1d) * inv_d
+                - (s_th1 * t_4fe439 * inv_d
+                    + t_5a72ba * t_a9930d * inv_d
+                    + t_26c4c3 * t_e96d23 * inv_d);
             let t_7f0d4b = t_008ae4
-                - ((t_1f9eb7 - t_58bffc) * t_05b94c / d
-                    + t_4429ad * t_e96d23 / d
-                    + s_th1 * t_7dea4c / d
-                    + (t_24fb88 - t_0cda1d) * t_8a3e25 / d
-                    + t_a9930d * t_4fe439 / d);
-            let t_95cf5f = -(t_209d86 * t_640e53 / d
-                + c_th1 * t_4769e0 / d
-                + s_th1 * (t_51278f - t_606f6c) / d);
-            let t_36feee = c_th1 * (t_1f9eb7 - t_58bffc) / d
-                - (t_26c4c3 * t_a9930d / d + t_6154fb * t_e96d23 / d + s_th1 * t_4429ad / d);
-            let t_991559 =
-                c_th1 * (t_606f6c - t_51278f) / d + s_th3 - (t_c58a11 - t_818504) * t_8a3e25 / d;
-            let t_24512c = -(t_991559 * t_26c4c3 / d + (t_029d97 - t_a9aadf) * t_05b94c / d);
-            let t_12e1e9 =
-                c_th3 - (s_th1 * (t_606f6c - t_51278f) / d + t_3e2f4a * (t_c58a11 - t_818504) / d);
-            let t_5a86b0 = c_th1 * (t_58bffc - t_1f9eb7) / d + t_f4bf88
-                - ((t_029d97 - t_a9aadf) * t_8a3e25 / d + t_6154fb * t_991559 / d);
-            let t_db11a6 = -((t_58bffc - t_1f9eb7) * t_05b94c / d + t_991559 * t_4429ad / d);
-            let t_726ce7 = c_th2 - s_th1 * (t_0806e4 - t_b6564d) / d;
-            let t_9a1ab9 = -(t_726ce7 * t_640e53 / d + t_3e2f4a * (t_818504 - t_c58a11) / d);
-            let t_de6264 = c_th1 * (t_0806e4 - t_b6564d) / d + s_th2;
-            let t_e2bc8f = -((t_818504 - t_c58a11) * t_8a3e25 / d + t_de6264 * t_640e53 / d);
-            let t_2f732d = -(t_4429ad * t_e2bc8f / d
-                + t_8a3e25 * (t_0cda1d - t_24fb88) / d
-                + t_de6264 * t_4fe439 / d);
-            let t_ef9c33 = t_83c073 + c_th1 * (t_0cda1d - t_24fb88) / d
-                - (t_e2bc8f * t_26c4c3 / d
-                    + t_05b94c * (t_a9aadf - t_029d97) / d
-                    + t_de6264 * t_5a72ba / d);
-            let t_f352e3 = -(t_8a3e25 * (t_a9aadf - t_029d97) / d
-                + t_6154fb * t_e2bc8f / d
-                + t_de6264 * t_26c4c3 / d);
-            let t_37d95b = -(t_4429ad * t_9a1ab9 / d
-                + t_726ce7 * t_4fe439 / d
-                + t_3e2f4a * (t_0cda1d - t_24fb88) / d);
+                - ((t_1f9eb7 - t_58bffc) * t_05b94c * inv_d
+                    + t_4429ad * t_e96d23 * inv_d
+                    + s_th1 * t_7dea4c * inv_d
+                    + (t_24fb88 - t_0cda1d) * t_8a3e25 * inv_d
+                    + t_a9930d * t_4fe439 * inv_d);
+            let t_95cf5f = -(t_209d86 * t_640e53 * inv_d
+                + c_th1 * t_4769e0 * inv_d
+                + s_th1 * (t_51278f - t_606f6c) * inv_d);
+            let t_36feee = c_th1 * (t_1f9eb7 - t_58bffc) * inv_d
+                - (t_26c4c3 * t_a9930d * inv_d
+                    + t_6154fb * t_e96d23 * inv_d
+                    + s_th1 * t_4429ad * inv_d);
+            let t_991559 = c_th1 * (t_606f6c - t_51278f) * inv_d + s_th3
+                - (t_c58a11 - t_818504) * t_8a3e25 * inv_d;
+            let t_24512c =
+                -(t_991559 * t_26c4c3 * inv_d + (t_029d97 - t_a9aadf) * t_05b94c * inv_d);
+            let t_12e1e9 = c_th3
+                - (s_th1 * (t_606f6c - t_51278f) * inv_d
+                    + t_3e2f4a * (t_c58a11 - t_818504) * inv_d);
+            let t_5a86b0 = c_th1 * (t_58bffc - t_1f9eb7) * inv_d + t_f4bf88
+                - ((t_029d97 - t_a9aadf) * t_8a3e25 * inv_d + t_6154fb * t_991559 * inv_d);
+            let t_db11a6 =
+                -((t_58bffc - t_1f9eb7) * t_05b94c * inv_d + t_991559 * t_4429ad * inv_d);
+            let t_726ce7 = c_th2 - s_th1 * (t_0806e4 - t_b6564d) * inv_d;
+            let t_9a1ab9 =
+                -(t_726ce7 * t_640e53 * inv_d + t_3e2f4a * (t_818504 - t_c58a11) * inv_d);
+            let t_de6264 = c_th1 * (t_0806e4 - t_b6564d) * inv_d + s_th2;
+            let t_e2bc8f =
+                -((t_818504 - t_c58a11) * t_8a3e25 * inv_d + t_de6264 * t_640e53 * inv_d);
+            let t_2f732d = -(t_4429ad * t_e2bc8f * inv_d
+                + t_8a3e25 * (t_0cda1d - t_24fb88) * inv_d
+                + t_de6264 * t_4fe439 * inv_d);
+            let t_ef9c33 = t_83c073 + c_th1 * (t_0cda1d - t_24fb88) * inv_d
+                - (t_e2bc8f * t_26c4c3 * inv_d
+                    + t_05b94c * (t_a9aadf - t_029d97) * inv_d
+                    + t_de6264 * t_5a72ba * inv_d);
+            let t_f352e3 = -(t_8a3e25 * (t_a9aadf - t_029d97) * inv_d
+                + t_6154fb * t_e2bc8f * inv_d
+                + t_de6264 * t_26c4c3 * inv_d);
+            let t_37d95b = -(t_4429ad * t_9a1ab9 * inv_d
+                + t_726ce7 * t_4fe439 * inv_d
+                + t_3e2f4a * (t_0cda1d - t_24fb88) * inv_d);
             let t_43a8b0 = t_8b9bcd
-                - (t_9a1ab9 * t_26c4c3 / d
-                    + t_34285d * (t_a9aadf - t_029d97) / d
-                    + t_5a72ba * t_726ce7 / d
-                    + s_th1 * (t_0cda1d - t_24fb88) / d);
-            let t_48926e = -(t_6154fb * t_9a1ab9 / d
-                + t_726ce7 * t_26c4c3 / d
-                + t_3e2f4a * (t_a9aadf - t_029d97) / d);
-            let t_5897c6 = -(t_4429ad * t_12e1e9 / d + t_34285d * (t_58bffc - t_1f9eb7) / d);
-            let t_0fcb63 = -(t_34285d * (t_029d97 - t_a9aadf) / d + t_12e1e9 * t_26c4c3 / d);
+                - (t_9a1ab9 * t_26c4c3 * inv_d
+                    + t_34285d * (t_a9aadf - t_029d97) * inv_d
+                    + t_5a72ba * t_726ce7 * inv_d
+                    + s_th1 * (t_0cda1d - t_24fb88) * inv_d);
+            let t_48926e = -(t_6154fb * t_9a1ab9 * inv_d
+                + t_726ce7 * t_26c4c3 * inv_d
+                + t_3e2f4a * (t_a9aadf - t_029d97) * inv_d);
+            let t_5897c6 =
+                -(t_4429ad * t_12e1e9 * inv_d + t_34285d * (t_58bffc - t_1f9eb7) * inv_d);
+            let t_0fcb63 =
+                -(t_34285d * (t_029d97 - t_a9aadf) * inv_d + t_12e1e9 * t_26c4c3 * inv_d);
             let t_81a939 = t_fc37a5
-                - (s_th1 * (t_58bffc - t_1f9eb7) / d
-                    + (t_029d97 - t_a9aadf) * t_3e2f4a / d
-                    + t_6154fb * t_12e1e9 / d);
-            let t_10b5b0 = -(t_209d86 * t_26c4c3 / d
-                + c_th1 * t_4429ad / d
-                + s_th1 * (t_1f9eb7 - t_58bffc) / d
-                + t_6154fb * t_95cf5f / d);
-            let t_08d78b = -(t_209d86 * t_5a72ba / d
-                + s_th1 * (t_24fb88 - t_0cda1d) / d
-                + c_th1 * t_4fe439 / d
-                + t_95cf5f * t_26c4c3 / d);
+                - (s_th1 * (t_58bffc - t_1f9eb7) * inv_d
+                    + (t_029d97 - t_a9aadf) * t_3e2f4a * inv_d
+                    + t_6154fb * t_12e1e9 * inv_d);
+            let t_10b5b0 = -(t_209d86 * t_26c4c3 * inv_d
+                + c_th1 * t_4429ad * inv_d
+                + s_th1 * (t_1f9eb7 - t_58bffc) * inv_d
+                + t_6154fb * t_95cf5f * inv_d);
+            let t_08d78b = -(t_209d86 * t_5a72ba * inv_d
+                + s_th1 * (t_24fb88 - t_0cda1d) * inv_d
+                + c_th1 * t_4fe439 * inv_d
+                + t_95cf5f * t_26c4c3 * inv_d);
             let t_838f55 = 6.0 * m * s_th1 * c_th1;
             let t_54a0d4 = t_403fa6
-                - ((t_24fb88 - t_0cda1d) * t_3e2f4a / d
-                    + t_34285d * (t_1f9eb7 - t_58bffc) / d
-                    + t_4429ad * t_95cf5f / d
-                    + t_209d86 * t_4fe439 / d
-                    + c_th1 * t_7dea4c / d);
+                - ((t_24fb88 - t_0cda1d) * t_3e2f4a * inv_d
+                    + t_34285d * (t_1f9eb7 - t_58bffc) * inv_d
+                    + t_4429ad * t_95cf5f * inv_d
+                    + t_209d86 * t_4fe439 * inv_d
+                    + c_th1 * t_7dea4c * inv_d);
             let tangent = solve(
                 &rkkt_lu,
                 [
-                    dx + dth3 * -(c_th3 * t_34285d / d + s_th3 * t_12e1e9 / d)
+                    dx + dth3 * -(c_th3 * t_34285d * inv_d + s_th3 * t_12e1e9 * inv_d)
                         + dth2
-                            * -(s_th2 * t_726ce7 / d + s_th3 * t_9a1ab9 / d + c_th2 * t_3e2f4a / d)
+                            * -(s_th2 * t_726ce7 * inv_d
+                                + s_th3 * t_9a1ab9 * inv_d
+                                + c_th2 * t_3e2f4a * inv_d)
                         + dth1
-                            * -(2.0 * s_th1 * c_th1 / d
-                                + s_th2 * t_209d86 / d
-                                + s_th3 * t_95cf5f / d)
+                            * -(2.0 * s_th1 * c_th1 * inv_d
+                                + s_th2 * t_209d86 * inv_d
+                                + s_th3 * t_95cf5f * inv_d)
                         - (grad[3] * dth0 * c_th0
                             + grad[1]
                                 * (dth1
                                     * (t_f7f6e6
                                         - (t_84f660
-                                            + t_209d86 * t_3b10d0 / d
-                                            + t_3e2f4a * t_af0926 / d
-                                            + s_th1 * t_7f0d4b / d
-                                            + c_th1 * t_c00ed4 / d
+                                            + t_209d86 * t_3b10d0 * inv_d
+                                            + t_3e2f4a * t_af0926 * inv_d
+                                            + s_th1 * t_7f0d4b * inv_d
+                                            + c_th1 * t_c00ed4 * inv_d
                                             + 2.0 * m * s_th2 * t_a9930d
                                             + m * s_th3 * t_e96d23
-                                            + t_af700c * t_95cf5f / d
-                                            + t_34285d * t_36feee / d))
+                                            + t_af700c * t_95cf5f * inv_d
+                                            + t_34285d * t_36feee * inv_d))
                                     + dth3
                                         * -(m * s_th3 * t_991559
-                                            + t_24512c * t_3e2f4a / d
-                                            + t_12e1e9 * t_af700c / d
-                                            + t_34285d * t_5a86b0 / d
-                                            + s_th1 * t_db11a6 / d
+                                            + t_24512c * t_3e2f4a * inv_d
+                                            + t_12e1e9 * t_af700c * inv_d
+                                            + t_34285d * t_5a86b0 * inv_d
+                                            + s_th1 * t_db11a6 * inv_d
                                             + t_dff0fa)
                                     + dth2
                                         * -(t_bdb425
-                                            + t_af700c * t_9a1ab9 / d
+                                            + t_af700c * t_9a1ab9 * inv_d
                                             + 2.0 * m * s_th2 * t_de6264
-                                            + s_th1 * t_2f732d / d
+                                            + s_th1 * t_2f732d * inv_d
                                             + m * s_th3 * t_e2bc8f
-                                            + t_726ce7 * t_3b10d0 / d
-                                            + t_ef9c33 * t_3e2f4a / d
-                                            + t_34285d * t_f352e3 / d))
+                                            + t_726ce7 * t_3b10d0 * inv_d
+                                            + t_ef9c33 * t_3e2f4a * inv_d
+                                            + t_34285d * t_f352e3 * inv_d))
                             + grad[0]
                                 * (dth2
                                     * -(t_f7a7d8
-                                        + s_th1 * t_37d95b / d
+                                        + s_th1 * t_37d95b * inv_d
                                         + 2.0 * m * s_th2 * t_726ce7
-                                        + t_43a8b0 * t_3e2f4a / d
-                                        + t_726ce7 * t_48c1c1 / d
-                                        + t_9a1ab9 * t_83fdd4 / d
+                                        + t_43a8b0 * t_3e2f4a * inv_d
+                                        + t_726ce7 * t_48c1c1 * inv_d
+                                        + t_9a1ab9 * t_83fdd4 * inv_d
                                         + m * s_th3 * t_9a1ab9
-                                        + t_34285d * t_48926e / d)
+                                        + t_34285d * t_48926e * inv_d)
                                     + dth3
-                                        * -(s_th1 * t_5897c6 / d
-                                            + t_12e1e9 * t_83fdd4 / d
+                                        * -(s_th1 * t_5897c6 * inv_d
+                                            + t_12e1e9 * t_83fdd4 * inv_d
                                             + t_37f3f2
-                                            + t_3e2f4a * t_0fcb63 / d
-                                            + t_34285d * t_81a939 / d
+                                            + t_3e2f4a * t_0fcb63 * inv_d
+                                            + t_34285d * t_81a939 * inv_d
                                             + m * s_th3 * t_12e1e9)
                                     + dth1
                                         * -(m * s_th3 * t_95cf5f
-                                            + t_34285d * t_10b5b0 / d
-                                            + t_209d86 * t_48c1c1 / d
-                                            + t_3e2f4a * t_08d78b / d
+                                            + t_34285d * t_10b5b0 * inv_d
+                                            + t_209d86 * t_48c1c1 * inv_d
+                                            + t_3e2f4a * t_08d78b * inv_d
                                             + t_838f55
-                                            + c_th1 * t_164e76 / d
-                                            + t_95cf5f * t_83fdd4 / d
-                                            + s_th1 * t_54a0d4 / d
+                                            + c_th1 * t_164e76 * inv_d
+                                            + t_95cf5f * t_83fdd4 * inv_d
+                                            + s_th1 * t_54a0d4 * inv_d
                                             + 2.0 * m * s_th2 * t_209d86))),
                     dy + dth2
-                        * -(s_th2 * t_de6264 / d + s_th3 * t_e2bc8f / d + c_th2 * t_8a3e25 / d)
-                        + dth3 * -(s_th3 * t_991559 / d + c_th3 * t_05b94c / d)
+                        * -(s_th2 * t_de6264 * inv_d
+                            + s_th3 * t_e2bc8f * inv_d
+                            + c_th2 * t_8a3e25 * inv_d)
+                        + dth3 * -(s_th3 * t_991559 * inv_d + c_th3 * t_05b94c * inv_d)
                         + dth1
-                            * (c_th1 * c_th1 / d
-                                - (s_th1 * s_th1 / d
-                                    + s_th2 * t_a9930d / d
-                                    + s_th3 * t_e96d23 / d))
+                            * (c_th1 * c_th1 * inv_d
+                                - (s_th1 * s_th1 * inv_d
+                                    + s_th2 * t_a9930d * inv_d
+                                    + s_th3 * t_e96d23 * inv_d))
                         - (grad[3] * dth0 * s_th0
                             + grad[1]
                                 * (dth2
                                     * (m * c_th3 * t_e2bc8f
                                         + 2.0 * m * c_th2 * t_de6264
-                                        + c_th1 * t_2f732d / d
-                                        - (t_ef9c33 * t_8a3e25 / d
+                                        + c_th1 * t_2f732d * inv_d
+                                        - (t_ef9c33 * t_8a3e25 * inv_d
                                             + t_e82bec
-                                            + t_f352e3 * t_05b94c / d
-                                            + t_af700c * t_e2bc8f / d
-                                            + t_de6264 * t_3b10d0 / d))
+                                            + t_f352e3 * t_05b94c * inv_d
+                                            + t_af700c * t_e2bc8f * inv_d
+                                            + t_de6264 * t_3b10d0 * inv_d))
                                     + dth1
-                                        * (c_th1 * t_7f0d4b / d
+                                        * (c_th1 * t_7f0d4b * inv_d
                                             + 2.0 * m * c_th2 * t_a9930d
                                             + t_838f55
                                             + m * c_th3 * t_e96d23
-                                            - (s_th1 * t_c00ed4 / d
-                                                + t_8a3e25 * t_af0926 / d
-                                                + t_af700c * t_e96d23 / d
-                                                + t_3b10d0 * t_a9930d / d
-                                                + t_36feee * t_05b94c / d))
+                                            - (s_th1 * t_c00ed4 * inv_d
+                                                + t_8a3e25 * t_af0926 * inv_d
+                                                + t_af700c * t_e96d23 * inv_d
+                                                + t_3b10d0 * t_a9930d * inv_d
+                                                + t_36feee * t_05b94c * inv_d))
                                     + dth3
-                                        * (c_th1 * t_db11a6 / d + m * c_th3 * t_991559
-                                            - (t_5a86b0 * t_05b94c / d
-                                                + t_991559 * t_af700c / d
-                                                + t_24512c * t_8a3e25 / d
+                                        * (c_th1 * t_db11a6 * inv_d + m * c_th3 * t_991559
+                                            - (t_5a86b0 * t_05b94c * inv_d
+                                                + t_991559 * t_af700c * inv_d
+                                                + t_24512c * t_8a3e25 * inv_d
                                                 + t_07d110)))
                             + grad[0]
                                 * (dth2
                                     * (m * c_th3 * t_9a1ab9
-                                        + c_th1 * t_37d95b / d
+                                        + c_th1 * t_37d95b * inv_d
                                         + 2.0 * m * c_th2 * t_726ce7
-                                        - (t_de6264 * t_48c1c1 / d
+                                        - (t_de6264 * t_48c1c1 * inv_d
                                             + t_ca0954
-                                            + t_43a8b0 * t_8a3e25 / d
-                                            + t_e2bc8f * t_83fdd4 / d
-                                            + t_48926e * t_05b94c / d))
+                                            + t_43a8b0 * t_8a3e25 * inv_d
+                                            + t_e2bc8f * t_83fdd4 * inv_d
+                                            + t_48926e * t_05b94c * inv_d))
                                     + dth1
                                         * (t_f7f6e6
                                             + m * c_th3 * t_95cf5f
-                                            + c_th1 * t_54a0d4 / d
+                                            + c_th1 * t_54a0d4 * inv_d
                                             + 2.0 * m * c_th2 * t_209d86
                                             - (t_84f660
-                                                + t_48c1c1 * t_a9930d / d
-                                                + t_8a3e25 * t_08d78b / d
-                                                + s_th1 * t_164e76 / d
-                                                + t_83fdd4 * t_e96d23 / d
-                                                + t_10b5b0 * t_05b94c / d))
+                                                + t_48c1c1 * t_a9930d * inv_d
+                                                + t_8a3e25 * t_08d78b * inv_d
+                                                + s_th1 * t_164e76 * inv_d
+                                                + t_83fdd4 * t_e96d23 * inv_d
+                                                + t_10b5b0 * t_05b94c * inv_d))
                                     + dth3
-                                        * (m * c_th3 * t_12e1e9 + c_th1 * t_5897c6 / d
+                                        * (m * c_th3 * t_12e1e9 + c_th1 * t_5897c6 * inv_d
                                             - (t_f9fd46
-                                                + t_991559 * t_83fdd4 / d
-                                                + t_05b94c * t_81a939 / d
-                                                + t_8a3e25 * t_0fcb63 / d)))),
+                                                + t_991559 * t_83fdd4 * inv_d
+                                                + t_05b94c * t_81a939 * inv_d
+                                                + t_8a3e25 * t_0fcb63 * inv_d)))),
                     dth0 * c_th0,
                     -(grad[1] * dth0 * s_th0 + grad[0] * dth0 * c_th0),
                 ],
@@ -6265,15 +6307,15 @@ pub mod ntrailer3 {
             )?;
 
             let t_2b3b3b = t_bdb425 + 4.0 * m + t_dff0fa - t_f7f6e6;
-            let t_f07d1b = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
+            let t_f07d1b = -(grad[0] * t_34285d * inv_d + grad[1] * t_05b94c * inv_d);
             let t_0e462c = d * m * c_th3 * t_f07d1b;
-            let t_e54203 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
+            let t_e54203 = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
             let t_c7ae84 = 3.0 * d * m * c_th1 * t_e54203;
-            let t_892ab3 = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
+            let t_892ab3 = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
             let t_2654f8 = 2.0 * d * m * c_th2 * t_892ab3;
             let t_ff857c = 4.0 * grad[1] * m - (t_0e462c + t_c7ae84 + t_2654f8);
-            let t_2d87b9 = -(grad[0] * t_9a1ab9 / d + grad[1] * t_e2bc8f / d);
-            let t_863afe = -(grad[1] * t_de6264 / d + grad[0] * t_726ce7 / d);
+            let t_2d87b9 = -(grad[0] * t_9a1ab9 * inv_d + grad[1] * t_e2bc8f * inv_d);
+            let t_863afe = -(grad[1] * t_de6264 * inv_d + grad[0] * t_726ce7 * inv_d);
             let t_c75b20 =
                 t_4429ad * t_2d87b9 + t_892ab3 * (t_0cda1d - t_24fb88) + t_863afe * t_4fe439;
             let t_08384f = 2.0 * d * m * s_th2 * t_892ab3;
@@ -6302,9 +6344,9 @@ pub mod ntrailer3 {
             let t_a3bbc1 = 3.0 * d * m * s_th1 * t_e54203;
             let t_bba6ad = d * m * s_th3 * t_f07d1b;
             let t_f3f1b1 = 4.0 * grad[0] * m + t_a3bbc1 + t_bba6ad + t_08384f;
-            let t_991140 = -(grad[1] * t_a9930d / d + grad[0] * t_209d86 / d);
-            let t_406f1d = -(grad[1] * s_th1 / d + grad[0] * c_th1 / d);
-            let t_c0cae5 = -(grad[0] * t_95cf5f / d + grad[1] * t_e96d23 / d);
+            let t_991140 = -(grad[1] * t_a9930d * inv_d + grad[0] * t_209d86 * inv_d);
+            let t_406f1d = -(grad[1] * s_th1 * inv_d + grad[0] * c_th1 * inv_d);
+            let t_c0cae5 = -(grad[0] * t_95cf5f * inv_d + grad[1] * t_e96d23 * inv_d);
             let t_0ad9b5 = 3.0 * grad[0] * d * m * c_th1
                 + t_991140 * t_4fe439
                 + t_7dea4c * t_406f1d
@@ -6333,7 +6375,7 @@ pub mod ntrailer3 {
                 + grad[0] * d * m * s_th3
                 + t_4429ad * t_e54203
                 - grad[1] * d * m * c_th3;
-            let t_e383ca = -(grad[1] * t_991559 / d + grad[0] * t_12e1e9 / d);
+            let t_e383ca = -(grad[1] * t_991559 * inv_d + grad[0] * t_12e1e9 * inv_d);
             let t_a9ab5a = t_892ab3 * (t_029d97 - t_a9aadf)
                 + grad[0] * d * m * c_th3
                 + (t_58bffc - t_1f9eb7) * t_e54203
@@ -6410,7 +6452,7 @@ pub mod ntrailer3 {
                             + 2.0 * z_dth1 * t_7dea4c
                             - 6.0 * d * m * z_dy * c_th1)
                     + w_beta * t_30f183)
-                    * (zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d))
+                    * (zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d))
                 + tangent[0]
                     * (w_alpha
                         * (dth2 * t_48c1c1
@@ -6433,7 +6475,10 @@ pub mod ntrailer3 {
                         - 4.0 * d * m * dy * c_th2)
                     + w_alpha * t_c2317a
                     + w_beta * t_f6978a)
-                    * (t_a9e62d - (t_f9db98 / d + vdot[0] * t_3e2f4a / d + vdot[1] * t_8a3e25 / d))
+                    * (t_a9e62d
+                        - (t_f9db98 * inv_d
+                            + vdot[0] * t_3e2f4a * inv_d
+                            + vdot[1] * t_8a3e25 * inv_d))
                 + vdot[0]
                     * (w_beta * t_ae563a
                         + 0.5
@@ -6470,7 +6515,8 @@ pub mod ntrailer3 {
                                 + 3.0 * d * m * z_dth1 * z_dy * s_th1
                                 + 3.0 * d * m * z_dth1 * z_dx * c_th1
                                 + z_dth1 * t_23d5d1))
-                + (t_6727ba - (zdot[1] * t_8a3e25 / d + t_b5e8f6 / d + zdot[0] * t_3e2f4a / d))
+                + (t_6727ba
+                    - (zdot[1] * t_8a3e25 * inv_d + t_b5e8f6 * inv_d + zdot[0] * t_3e2f4a * inv_d))
                     * (w_beta * t_123c79
                         + w_sigma * t_c2317a
                         + 0.5
@@ -6480,7 +6526,7 @@ pub mod ntrailer3 {
                                 + 2.0 * z_dth1 * t_4fe439
                                 + 2.0 * z_dth2 * t_5a72ba
                                 - 4.0 * d * m * z_dy * c_th2))
-                + (t_82ac3a - (t_11d724 + vdot[0] * t_34285d / d + vdot[1] * t_05b94c / d))
+                + (t_82ac3a - (t_11d724 + vdot[0] * t_34285d * inv_d + vdot[1] * t_05b94c * inv_d))
                     * (0.5
                         * (2.0 * dth1 * t_4429ad
                             + 2.0 * d * m * dx * s_th3
@@ -6499,7 +6545,8 @@ pub mod ntrailer3 {
                             + 2.0 * z_dth1 * t_4429ad
                             + 2.0 * z_dth3 * t_6154fb
                             - 2.0 * d * m * z_dy * c_th3))
-                    * (t_6e5d7a - (t_070ed2 + zdot[1] * t_05b94c / d + zdot[0] * t_34285d / d))
+                    * (t_6e5d7a
+                        - (t_070ed2 + zdot[1] * t_05b94c * inv_d + zdot[0] * t_34285d * inv_d))
                 + zdot[0]
                     * (0.5
                         * w_gamma
@@ -6511,7 +6558,7 @@ pub mod ntrailer3 {
                         + w_sigma * t_f3f1b1)
                 + zdot[2] * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
                 + kp * x * dx
-                + (vdot[1] * c_th1 / d - (vdot[0] * s_th1 / d + t_d216b2 / d))
+                + (vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d))
                     * (w_beta * t_373776
                         + 0.5
                             * (2.0 * dth1 * t_7dea4c
@@ -6629,41 +6676,44 @@ pub mod ntrailer3 {
             let kp = self.kp;
             let kd = self.kd;
             let ki = self.ki;
+            let inv_d = 1.0 / d;
 
-            let s_th1 = th1.sin();
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
             let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_48c1c1 = 2.0 * d * m * s_th2
-                - (s_th1 * t_4fe439 / d + t_34285d * t_26c4c3 / d + t_5a72ba * t_3e2f4a / d);
+                - (s_th1 * t_4fe439 * inv_d
+                    + t_34285d * t_26c4c3 * inv_d
+                    + t_5a72ba * t_3e2f4a * inv_d);
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_164e76 = 3.0 * d * m * s_th1
-                - (t_3e2f4a * t_4fe439 / d + t_34285d * t_4429ad / d + s_th1 * t_7dea4c / d);
+                - (t_3e2f4a * t_4fe439 * inv_d
+                    + t_34285d * t_4429ad * inv_d
+                    + s_th1 * t_7dea4c * inv_d);
             let t_6154fb = j + m * (d * d);
             let t_83fdd4 = d * m * s_th3
-                - (s_th1 * t_4429ad / d + t_3e2f4a * t_26c4c3 / d + t_34285d * t_6154fb / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
-            let t_c00ed4 = c_th1 * t_7dea4c / d
-                - (t_4429ad * t_05b94c / d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 / d);
-            let t_af700c = c_th1 * t_4429ad / d
-                - (t_6154fb * t_05b94c / d + d * m * c_th3 + t_26c4c3 * t_8a3e25 / d);
-            let t_3b10d0 = c_th1 * t_4fe439 / d
-                - (t_5a72ba * t_8a3e25 / d + t_26c4c3 * t_05b94c / d + 2.0 * d * m * c_th2);
+                - (s_th1 * t_4429ad * inv_d
+                    + t_3e2f4a * t_26c4c3 * inv_d
+                    + t_34285d * t_6154fb * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
+            let t_c00ed4 = c_th1 * t_7dea4c * inv_d
+                - (t_4429ad * t_05b94c * inv_d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 * inv_d);
+            let t_af700c = c_th1 * t_4429ad * inv_d
+                - (t_6154fb * t_05b94c * inv_d + d * m * c_th3 + t_26c4c3 * t_8a3e25 * inv_d);
+            let t_3b10d0 = c_th1 * t_4fe439 * inv_d
+                - (t_5a72ba * t_8a3e25 * inv_d + t_26c4c3 * t_05b94c * inv_d + 2.0 * d * m * c_th2);
             let t_120c3c = 3.0 * m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -6671,17 +6721,17 @@ pub mod ntrailer3 {
                     [
                         4.0 * m
                             - (3.0 * m * (s_th1 * s_th1)
-                                + t_48c1c1 * t_3e2f4a / d
-                                + s_th1 * t_164e76 / d
+                                + t_48c1c1 * t_3e2f4a * inv_d
+                                + s_th1 * t_164e76 * inv_d
                                 + m * s_th3 * t_34285d
                                 + 2.0 * m * s_th2 * t_3e2f4a
-                                + t_34285d * t_83fdd4 / d),
+                                + t_34285d * t_83fdd4 * inv_d),
                         t_120c3c
-                            - (s_th1 * t_c00ed4 / d
+                            - (s_th1 * t_c00ed4 * inv_d
                                 + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c / d
+                                + t_34285d * t_af700c * inv_d
                                 + m * s_th3 * t_05b94c
-                                + t_3b10d0 * t_3e2f4a / d),
+                                + t_3b10d0 * t_3e2f4a * inv_d),
                         0.0,
                         s_th0,
                     ],
@@ -6689,15 +6739,15 @@ pub mod ntrailer3 {
                         m * c_th3 * t_34285d
                             + 2.0 * m * c_th2 * t_3e2f4a
                             + t_120c3c
-                            + c_th1 * t_164e76 / d
-                            - (t_48c1c1 * t_8a3e25 / d + t_83fdd4 * t_05b94c / d),
+                            + c_th1 * t_164e76 * inv_d
+                            - (t_48c1c1 * t_8a3e25 * inv_d + t_83fdd4 * t_05b94c * inv_d),
                         2.0 * m * c_th2 * t_8a3e25
-                            + c_th1 * t_c00ed4 / d
+                            + c_th1 * t_c00ed4 * inv_d
                             + 4.0 * m
                             + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 / d
+                            - (t_3b10d0 * t_8a3e25 * inv_d
                                 + 3.0 * m * (c_th1 * c_th1)
-                                + t_af700c * t_05b94c / d),
+                                + t_af700c * t_05b94c * inv_d),
                         0.0,
                         -c_th0,
                     ],
@@ -6709,8 +6759,11 @@ pub mod ntrailer3 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a / d + s_th1 * s_th1 / d + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d - (s_th3 * t_05b94c / d + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a * inv_d
+                        + s_th1 * s_th1 * inv_d
+                        + s_th3 * t_34285d * inv_d),
+                    y + s_th1 * c_th1 * inv_d
+                        - (s_th3 * t_05b94c * inv_d + s_th2 * t_8a3e25 * inv_d),
                     s_th0,
                     0.0,
                 ],
@@ -6731,9 +6784,9 @@ pub mod ntrailer3 {
             let t_123c79 =
                 dth1 * t_4fe439 + dth2 * t_5a72ba + dth3 * t_26c4c3 + 2.0 * d * m * dx * s_th2
                     - 2.0 * d * m * dy * c_th2;
-            let t_1146c1 = -(grad[1] * t_05b94c / d + grad[0] * t_34285d / d);
-            let t_9ce6df = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
-            let t_072d9b = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
+            let t_1146c1 = -(grad[1] * t_05b94c * inv_d + grad[0] * t_34285d * inv_d);
+            let t_9ce6df = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
+            let t_072d9b = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
             let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
             let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);

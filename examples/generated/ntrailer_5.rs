@@ -112,21 +112,16 @@ pub mod ntrailer5 {
             let m = self.m;
             let j = self.j;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_51bbc7 = 5.0 * d * m * s_th1;
-            let s_th2 = th2.sin();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_a413a7 = 4.0 * d * m * s_th2;
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_17c60d = 3.0 * d * m * s_th3;
-            let s_th4 = th4.sin();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0291aa = 2.0 * d * m * s_th4;
-            let s_th5 = th5.sin();
+            let (s_th5, c_th5) = th5.sin_cos();
             let t_056494 = d * m * s_th5;
-            let c_th1 = th1.cos();
-            let c_th2 = th2.cos();
-            let c_th3 = th3.cos();
-            let c_th4 = th4.cos();
-            let c_th5 = th5.cos();
             let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
             let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
             let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
@@ -233,16 +228,11 @@ pub mod ntrailer5 {
             let d = self.d;
             let m = self.m;
 
-            let c_th2 = th2.cos();
-            let c_th3 = th3.cos();
-            let c_th1 = th1.cos();
-            let c_th4 = th4.cos();
-            let c_th5 = th5.cos();
-            let s_th2 = th2.sin();
-            let s_th4 = th4.sin();
-            let s_th5 = th5.sin();
-            let s_th1 = th1.sin();
-            let s_th3 = th3.sin();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
+            let (s_th5, c_th5) = th5.sin_cos();
             let t_15e81d = m * (d * d) * c_th5 * s_th1;
             let t_3fefdc = m * (d * d) * s_th5 * c_th1;
             let t_d09b75 = dth1 * (t_3fefdc - t_15e81d) + dth5 * (t_15e81d - t_3fefdc);
@@ -397,18 +387,12 @@ pub mod ntrailer5 {
             let th5 = q[7];
             let d = self.d;
 
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
-            let s_th1 = th1.sin();
-            let c_th1 = th1.cos();
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
-            let s_th3 = th3.sin();
-            let c_th3 = th3.cos();
-            let s_th4 = th4.sin();
-            let c_th4 = th4.cos();
-            let s_th5 = th5.sin();
-            let c_th5 = th5.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
+            let (s_th5, c_th5) = th5.sin_cos();
             rows([
                 [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [
@@ -484,30 +468,24 @@ pub mod ntrailer5 {
             let dth5 = v[7];
             let d = self.d;
 
-            let c_th0 = th0.cos();
-            let s_th0 = th0.sin();
-            let c_th1 = th1.cos();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let s_th2 = th2.sin();
+            let (s_th0, c_th0) = th0.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_b6564d = d * s_th2 * c_th1;
             let t_0806e4 = d * s_th1 * c_th2;
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_606f6c = d * c_th3 * s_th1;
             let t_51278f = d * s_th3 * c_th1;
             let t_818504 = d * s_th3 * c_th2;
             let t_c58a11 = d * s_th2 * c_th3;
-            let c_th4 = th4.cos();
-            let s_th4 = th4.sin();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0062a5 = d * c_th4 * s_th1;
             let t_f3b542 = d * s_th4 * c_th1;
             let t_d4bba1 = d * s_th4 * c_th2;
             let t_49a3a7 = d * s_th2 * c_th4;
             let t_ce034a = d * s_th4 * c_th3;
             let t_9a3139 = d * c_th4 * s_th3;
-            let c_th5 = th5.cos();
-            let s_th5 = th5.sin();
+            let (s_th5, c_th5) = th5.sin_cos();
             let t_13c6a7 = d * s_th5 * c_th1;
             let t_3b654f = d * c_th5 * s_th1;
             let t_900f9e = d * s_th2 * c_th5;
@@ -610,23 +588,17 @@ pub mod ntrailer5 {
             let m = self.m;
             let j = self.j;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_51bbc7 = 5.0 * d * m * s_th1;
-            let s_th2 = th2.sin();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_a413a7 = 4.0 * d * m * s_th2;
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_17c60d = 3.0 * d * m * s_th3;
-            let s_th4 = th4.sin();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0291aa = 2.0 * d * m * s_th4;
-            let s_th5 = th5.sin();
+            let (s_th5, c_th5) = th5.sin_cos();
             let t_056494 = d * m * s_th5;
-            let s_th0 = th0.sin();
-            let c_th1 = th1.cos();
-            let c_th2 = th2.cos();
-            let c_th3 = th3.cos();
-            let c_th4 = th4.cos();
-            let c_th5 = th5.cos();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
             let t_b966cf = j + 5.0 * m * (d * d);
             let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
             let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
@@ -1813,123 +1785,120 @@ pub mod ntrailer5 {
             let d = self.d;
             let m = self.m;
             let j = self.j;
+            let inv_d = 1.0 / d;
 
-            let s_th2 = th2.sin();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_684649 = j + 4.0 * m * (d * d);
             let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
-            let c_th5 = th5.cos();
-            let c_th4 = th4.cos();
-            let s_th4 = th4.sin();
-            let s_th5 = th5.sin();
+            let (s_th5, c_th5) = th5.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
             let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
             let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
             let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 =
-                s_th4 - (s_th1 * t_efd564 / d + t_9c0f63 * t_3e2f4a / d + t_34285d * t_dc19ce / d);
+            let t_56dd09 = s_th4
+                - (s_th1 * t_efd564 * inv_d
+                    + t_9c0f63 * t_3e2f4a * inv_d
+                    + t_34285d * t_dc19ce * inv_d);
             let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
             let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
             let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
             let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 / d
-                    + t_31a8b1 * t_3e2f4a / d
-                    + s_th1 * t_bc1bb2 / d
-                    + t_34285d * t_4acb9f / d);
+                - (t_0a2580 * t_56dd09 * inv_d
+                    + t_31a8b1 * t_3e2f4a * inv_d
+                    + s_th1 * t_bc1bb2 * inv_d
+                    + t_34285d * t_4acb9f * inv_d);
             let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
             let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
             let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
             let t_47de71 = 4.0 * d * m * s_th2
-                - (t_684649 * t_3e2f4a / d
-                    + s_th1 * t_f49380 / d
-                    + t_05f82b * t_7ed03a / d
-                    + t_371989 * t_56dd09 / d
-                    + t_34285d * t_f6eef1 / d);
+                - (t_684649 * t_3e2f4a * inv_d
+                    + s_th1 * t_f49380 * inv_d
+                    + t_05f82b * t_7ed03a * inv_d
+                    + t_371989 * t_56dd09 * inv_d
+                    + t_34285d * t_f6eef1 * inv_d);
             let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
             let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
             let t_6154fb = j + m * (d * d);
             let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
             let t_e1675c = d * m * s_th5
-                - (t_34285d * t_17f952 / d
-                    + t_18606d * t_56dd09 / d
-                    + t_05f82b * t_6154fb / d
-                    + t_7ed03a * t_3e2f4a / d
-                    + s_th1 * t_db889f / d);
+                - (t_34285d * t_17f952 * inv_d
+                    + t_18606d * t_56dd09 * inv_d
+                    + t_05f82b * t_6154fb * inv_d
+                    + t_7ed03a * t_3e2f4a * inv_d
+                    + s_th1 * t_db889f * inv_d);
             let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
             let t_e7cbe1 = 2.0 * d * m * s_th4
-                - (t_34285d * t_f5b38b / d
-                    + t_3e2f4a * t_371989 / d
-                    + t_5a72ba * t_56dd09 / d
-                    + t_05f82b * t_18606d / d
-                    + s_th1 * t_737b8f / d);
+                - (t_34285d * t_f5b38b * inv_d
+                    + t_3e2f4a * t_371989 * inv_d
+                    + t_5a72ba * t_56dd09 * inv_d
+                    + t_05f82b * t_18606d * inv_d
+                    + s_th1 * t_737b8f * inv_d);
             let t_b966cf = j + 5.0 * m * (d * d);
             let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
             let t_621a73 = 5.0 * d * m * s_th1
-                - (s_th1 * t_b966cf / d
-                    + t_f49380 * t_3e2f4a / d
-                    + t_34285d * t_aabb0e / d
-                    + t_05f82b * t_db889f / d
-                    + t_737b8f * t_56dd09 / d);
+                - (s_th1 * t_b966cf * inv_d
+                    + t_f49380 * t_3e2f4a * inv_d
+                    + t_34285d * t_aabb0e * inv_d
+                    + t_05f82b * t_db889f * inv_d
+                    + t_737b8f * t_56dd09 * inv_d);
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_d56709 = 3.0 * d * m * s_th3
-                - (t_f5b38b * t_56dd09 / d
-                    + t_3e2f4a * t_f6eef1 / d
-                    + t_05f82b * t_17f952 / d
-                    + t_34285d * t_7dea4c / d
-                    + s_th1 * t_aabb0e / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
-            let t_515e5f =
-                c_th1 * t_efd564 / d - (c_th4 + t_9c0f63 * t_8a3e25 / d + t_dc19ce * t_05b94c / d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 / d
-                - (t_4acb9f * t_05b94c / d
+                - (t_f5b38b * t_56dd09 * inv_d
+                    + t_3e2f4a * t_f6eef1 * inv_d
+                    + t_05f82b * t_17f952 * inv_d
+                    + t_34285d * t_7dea4c * inv_d
+                    + s_th1 * t_aabb0e * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
+            let t_515e5f = c_th1 * t_efd564 * inv_d
+                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
+            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
+                - (t_4acb9f * t_05b94c * inv_d
                     + c_th5
-                    + t_0a2580 * t_515e5f / d
-                    + t_31a8b1 * t_8a3e25 / d);
-            let t_9e7d0f = c_th1 * t_aabb0e / d
-                - (t_7dea4c * t_05b94c / d
+                    + t_0a2580 * t_515e5f * inv_d
+                    + t_31a8b1 * t_8a3e25 * inv_d);
+            let t_9e7d0f = c_th1 * t_aabb0e * inv_d
+                - (t_7dea4c * t_05b94c * inv_d
                     + 3.0 * d * m * c_th3
-                    + t_f5b38b * t_515e5f / d
-                    + t_17f952 * t_a84bb0 / d
-                    + t_8a3e25 * t_f6eef1 / d);
-            let t_98221d = c_th1 * t_737b8f / d
-                - (t_5a72ba * t_515e5f / d
-                    + t_a84bb0 * t_18606d / d
+                    + t_f5b38b * t_515e5f * inv_d
+                    + t_17f952 * t_a84bb0 * inv_d
+                    + t_8a3e25 * t_f6eef1 * inv_d);
+            let t_98221d = c_th1 * t_737b8f * inv_d
+                - (t_5a72ba * t_515e5f * inv_d
+                    + t_a84bb0 * t_18606d * inv_d
                     + 2.0 * d * m * c_th4
-                    + t_371989 * t_8a3e25 / d
-                    + t_f5b38b * t_05b94c / d);
-            let t_09080b = c_th1 * t_f49380 / d
-                - (t_7ed03a * t_a84bb0 / d
-                    + t_371989 * t_515e5f / d
-                    + t_684649 * t_8a3e25 / d
+                    + t_371989 * t_8a3e25 * inv_d
+                    + t_f5b38b * t_05b94c * inv_d);
+            let t_09080b = c_th1 * t_f49380 * inv_d
+                - (t_7ed03a * t_a84bb0 * inv_d
+                    + t_371989 * t_515e5f * inv_d
+                    + t_684649 * t_8a3e25 * inv_d
                     + 4.0 * d * m * c_th2
-                    + t_05b94c * t_f6eef1 / d);
-            let t_32178b = c_th1 * t_b966cf / d
-                - (t_aabb0e * t_05b94c / d
-                    + t_db889f * t_a84bb0 / d
-                    + t_737b8f * t_515e5f / d
-                    + t_f49380 * t_8a3e25 / d
+                    + t_05b94c * t_f6eef1 * inv_d);
+            let t_32178b = c_th1 * t_b966cf * inv_d
+                - (t_aabb0e * t_05b94c * inv_d
+                    + t_db889f * t_a84bb0 * inv_d
+                    + t_737b8f * t_515e5f * inv_d
+                    + t_f49380 * t_8a3e25 * inv_d
                     + 5.0 * d * m * c_th1);
-            let t_068d34 = c_th1 * t_db889f / d
-                - (t_17f952 * t_05b94c / d
-                    + t_6154fb * t_a84bb0 / d
+            let t_068d34 = c_th1 * t_db889f * inv_d
+                - (t_17f952 * t_05b94c * inv_d
+                    + t_6154fb * t_a84bb0 * inv_d
                     + d * m * c_th5
-                    + t_18606d * t_515e5f / d
-                    + t_7ed03a * t_8a3e25 / d);
+                    + t_18606d * t_515e5f * inv_d
+                    + t_7ed03a * t_8a3e25 * inv_d);
             let t_b200fb = 5.0 * m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -1937,24 +1906,24 @@ pub mod ntrailer5 {
                     [
                         6.0 * m
                             - (4.0 * m * s_th2 * t_3e2f4a
-                                + t_47de71 * t_3e2f4a / d
+                                + t_47de71 * t_3e2f4a * inv_d
                                 + 5.0 * m * (s_th1 * s_th1)
                                 + 3.0 * m * s_th3 * t_34285d
-                                + t_05f82b * t_e1675c / d
+                                + t_05f82b * t_e1675c * inv_d
                                 + 2.0 * m * s_th4 * t_56dd09
-                                + t_e7cbe1 * t_56dd09 / d
-                                + s_th1 * t_621a73 / d
+                                + t_e7cbe1 * t_56dd09 * inv_d
+                                + s_th1 * t_621a73 * inv_d
                                 + m * s_th5 * t_05f82b
-                                + t_34285d * t_d56709 / d),
+                                + t_34285d * t_d56709 * inv_d),
                         t_b200fb
-                            - (t_34285d * t_9e7d0f / d
+                            - (t_34285d * t_9e7d0f * inv_d
                                 + 2.0 * m * s_th4 * t_515e5f
-                                + t_98221d * t_56dd09 / d
+                                + t_98221d * t_56dd09 * inv_d
                                 + 4.0 * m * s_th2 * t_8a3e25
                                 + m * s_th5 * t_a84bb0
-                                + t_09080b * t_3e2f4a / d
-                                + s_th1 * t_32178b / d
-                                + t_05f82b * t_068d34 / d
+                                + t_09080b * t_3e2f4a * inv_d
+                                + s_th1 * t_32178b * inv_d
+                                + t_05f82b * t_068d34 * inv_d
                                 + 3.0 * m * s_th3 * t_05b94c),
                         0.0,
                         s_th0,
@@ -1964,22 +1933,22 @@ pub mod ntrailer5 {
                             + 4.0 * m * c_th2 * t_3e2f4a
                             + 2.0 * m * c_th4 * t_56dd09
                             + 3.0 * m * c_th3 * t_34285d
-                            + c_th1 * t_621a73 / d
+                            + c_th1 * t_621a73 * inv_d
                             + t_b200fb
-                            - (t_e7cbe1 * t_515e5f / d
-                                + t_d56709 * t_05b94c / d
-                                + t_a84bb0 * t_e1675c / d
-                                + t_47de71 * t_8a3e25 / d),
+                            - (t_e7cbe1 * t_515e5f * inv_d
+                                + t_d56709 * t_05b94c * inv_d
+                                + t_a84bb0 * t_e1675c * inv_d
+                                + t_47de71 * t_8a3e25 * inv_d),
                         3.0 * m * c_th3 * t_05b94c
                             + 4.0 * m * c_th2 * t_8a3e25
                             + 2.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_32178b / d
+                            + c_th1 * t_32178b * inv_d
                             + m * c_th5 * t_a84bb0
                             + 6.0 * m
-                            - (t_98221d * t_515e5f / d
-                                + t_068d34 * t_a84bb0 / d
-                                + t_9e7d0f * t_05b94c / d
-                                + t_09080b * t_8a3e25 / d
+                            - (t_98221d * t_515e5f * inv_d
+                                + t_068d34 * t_a84bb0 * inv_d
+                                + t_9e7d0f * t_05b94c * inv_d
+                                + t_09080b * t_8a3e25 * inv_d
                                 + 5.0 * m * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
@@ -1992,27 +1961,27 @@ pub mod ntrailer5 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a / d
-                        + s_th1 * s_th1 / d
-                        + s_th5 * t_05f82b / d
-                        + s_th4 * t_56dd09 / d
-                        + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th5 * t_a84bb0 / d
-                            + s_th3 * t_05b94c / d
-                            + s_th4 * t_515e5f / d
-                            + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a * inv_d
+                        + s_th1 * s_th1 * inv_d
+                        + s_th5 * t_05f82b * inv_d
+                        + s_th4 * t_56dd09 * inv_d
+                        + s_th3 * t_34285d * inv_d),
+                    y + s_th1 * c_th1 * inv_d
+                        - (s_th5 * t_a84bb0 * inv_d
+                            + s_th3 * t_05b94c * inv_d
+                            + s_th4 * t_515e5f * inv_d
+                            + s_th2 * t_8a3e25 * inv_d),
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_847be8 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_8c063c = -(grad[1] * t_8a3e25 / d + grad[0] * t_3e2f4a / d);
-            let t_94bf51 = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
-            let t_7a3437 = -(grad[0] * t_56dd09 / d + grad[1] * t_515e5f / d);
-            let t_5d2d6b = -(grad[0] * t_05f82b / d + grad[1] * t_a84bb0 / d);
+            let t_847be8 = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
+            let t_8c063c = -(grad[1] * t_8a3e25 * inv_d + grad[0] * t_3e2f4a * inv_d);
+            let t_94bf51 = -(grad[0] * t_34285d * inv_d + grad[1] * t_05b94c * inv_d);
+            let t_7a3437 = -(grad[0] * t_56dd09 * inv_d + grad[1] * t_515e5f * inv_d);
+            let t_5d2d6b = -(grad[0] * t_05f82b * inv_d + grad[1] * t_a84bb0 * inv_d);
             let p_d_grad_v = SVector::from([
                 grad[0], grad[1], grad[2], t_847be8, t_8c063c, t_94bf51, t_7a3437, t_5d2d6b,
             ]);
@@ -2105,23 +2074,17 @@ pub mod ntrailer5 {
             let m = self.m;
             let j = self.j;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_51bbc7 = 5.0 * d * m * s_th1;
-            let s_th2 = th2.sin();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_a413a7 = 4.0 * d * m * s_th2;
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_17c60d = 3.0 * d * m * s_th3;
-            let s_th4 = th4.sin();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0291aa = 2.0 * d * m * s_th4;
-            let s_th5 = th5.sin();
+            let (s_th5, c_th5) = th5.sin_cos();
             let t_056494 = d * m * s_th5;
-            let s_th0 = th0.sin();
-            let c_th1 = th1.cos();
-            let c_th2 = th2.cos();
-            let c_th3 = th3.cos();
-            let c_th4 = th4.cos();
-            let c_th5 = th5.cos();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
             let t_b966cf = j + 5.0 * m * (d * d);
             let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
             let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
@@ -6476,133 +6439,130 @@ pub mod ntrailer5 {
             let gamma_dth3 = gamma[5];
             let gamma_dth4 = gamma[6];
             let gamma_dth5 = gamma[7];
+            let inv_d = 1.0 / d;
 
-            let s_th2 = th2.sin();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_684649 = j + 4.0 * m * (d * d);
             let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
-            let c_th5 = th5.cos();
-            let c_th4 = th4.cos();
-            let s_th4 = th4.sin();
-            let s_th5 = th5.sin();
+            let (s_th5, c_th5) = th5.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
             let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
             let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
             let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 =
-                s_th4 - (s_th1 * t_efd564 / d + t_9c0f63 * t_3e2f4a / d + t_34285d * t_dc19ce / d);
+            let t_56dd09 = s_th4
+                - (s_th1 * t_efd564 * inv_d
+                    + t_9c0f63 * t_3e2f4a * inv_d
+                    + t_34285d * t_dc19ce * inv_d);
             let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
             let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
             let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
             let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 / d
-                    + t_31a8b1 * t_3e2f4a / d
-                    + s_th1 * t_bc1bb2 / d
-                    + t_34285d * t_4acb9f / d);
+                - (t_0a2580 * t_56dd09 * inv_d
+                    + t_31a8b1 * t_3e2f4a * inv_d
+                    + s_th1 * t_bc1bb2 * inv_d
+                    + t_34285d * t_4acb9f * inv_d);
             let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
             let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
             let t_a413a7 = 4.0 * d * m * s_th2;
             let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
             let t_47de71 = t_a413a7
-                - (t_684649 * t_3e2f4a / d
-                    + s_th1 * t_f49380 / d
-                    + t_05f82b * t_7ed03a / d
-                    + t_371989 * t_56dd09 / d
-                    + t_34285d * t_f6eef1 / d);
+                - (t_684649 * t_3e2f4a * inv_d
+                    + s_th1 * t_f49380 * inv_d
+                    + t_05f82b * t_7ed03a * inv_d
+                    + t_371989 * t_56dd09 * inv_d
+                    + t_34285d * t_f6eef1 * inv_d);
             let t_056494 = d * m * s_th5;
             let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
             let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
             let t_6154fb = j + m * (d * d);
             let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
             let t_e1675c = t_056494
-                - (t_34285d * t_17f952 / d
-                    + t_18606d * t_56dd09 / d
-                    + t_05f82b * t_6154fb / d
-                    + t_7ed03a * t_3e2f4a / d
-                    + s_th1 * t_db889f / d);
+                - (t_34285d * t_17f952 * inv_d
+                    + t_18606d * t_56dd09 * inv_d
+                    + t_05f82b * t_6154fb * inv_d
+                    + t_7ed03a * t_3e2f4a * inv_d
+                    + s_th1 * t_db889f * inv_d);
             let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
             let t_0291aa = 2.0 * d * m * s_th4;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
             let t_e7cbe1 = t_0291aa
-                - (t_34285d * t_f5b38b / d
-                    + t_3e2f4a * t_371989 / d
-                    + t_5a72ba * t_56dd09 / d
-                    + t_05f82b * t_18606d / d
-                    + s_th1 * t_737b8f / d);
+                - (t_34285d * t_f5b38b * inv_d
+                    + t_3e2f4a * t_371989 * inv_d
+                    + t_5a72ba * t_56dd09 * inv_d
+                    + t_05f82b * t_18606d * inv_d
+                    + s_th1 * t_737b8f * inv_d);
             let t_b966cf = j + 5.0 * m * (d * d);
             let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
             let t_51bbc7 = 5.0 * d * m * s_th1;
             let t_621a73 = t_51bbc7
-                - (s_th1 * t_b966cf / d
-                    + t_f49380 * t_3e2f4a / d
-                    + t_34285d * t_aabb0e / d
-                    + t_05f82b * t_db889f / d
-                    + t_737b8f * t_56dd09 / d);
+                - (s_th1 * t_b966cf * inv_d
+                    + t_f49380 * t_3e2f4a * inv_d
+                    + t_34285d * t_aabb0e * inv_d
+                    + t_05f82b * t_db889f * inv_d
+                    + t_737b8f * t_56dd09 * inv_d);
             let t_17c60d = 3.0 * d * m * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_d56709 = t_17c60d
-                - (t_f5b38b * t_56dd09 / d
-                    + t_3e2f4a * t_f6eef1 / d
-                    + t_05f82b * t_17f952 / d
-                    + t_34285d * t_7dea4c / d
-                    + s_th1 * t_aabb0e / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
+                - (t_f5b38b * t_56dd09 * inv_d
+                    + t_3e2f4a * t_f6eef1 * inv_d
+                    + t_05f82b * t_17f952 * inv_d
+                    + t_34285d * t_7dea4c * inv_d
+                    + s_th1 * t_aabb0e * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
             let t_2acaa2 = 3.0 * d * m * c_th3;
-            let t_515e5f =
-                c_th1 * t_efd564 / d - (c_th4 + t_9c0f63 * t_8a3e25 / d + t_dc19ce * t_05b94c / d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 / d
-                - (t_4acb9f * t_05b94c / d
+            let t_515e5f = c_th1 * t_efd564 * inv_d
+                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
+            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
+                - (t_4acb9f * t_05b94c * inv_d
                     + c_th5
-                    + t_0a2580 * t_515e5f / d
-                    + t_31a8b1 * t_8a3e25 / d);
-            let t_9e7d0f = c_th1 * t_aabb0e / d
-                - (t_7dea4c * t_05b94c / d
+                    + t_0a2580 * t_515e5f * inv_d
+                    + t_31a8b1 * t_8a3e25 * inv_d);
+            let t_9e7d0f = c_th1 * t_aabb0e * inv_d
+                - (t_7dea4c * t_05b94c * inv_d
                     + t_2acaa2
-                    + t_f5b38b * t_515e5f / d
-                    + t_17f952 * t_a84bb0 / d
-                    + t_8a3e25 * t_f6eef1 / d);
+                    + t_f5b38b * t_515e5f * inv_d
+                    + t_17f952 * t_a84bb0 * inv_d
+                    + t_8a3e25 * t_f6eef1 * inv_d);
             let t_de468f = 2.0 * d * m * c_th4;
-            let t_98221d = c_th1 * t_737b8f / d
-                - (t_5a72ba * t_515e5f / d
-                    + t_a84bb0 * t_18606d / d
+            let t_98221d = c_th1 * t_737b8f * inv_d
+                - (t_5a72ba * t_515e5f * inv_d
+                    + t_a84bb0 * t_18606d * inv_d
                     + t_de468f
-                    + t_371989 * t_8a3e25 / d
-                    + t_f5b38b * t_05b94c / d);
+                    + t_371989 * t_8a3e25 * inv_d
+                    + t_f5b38b * t_05b94c * inv_d);
             let t_d4a7a2 = 4.0 * d * m * c_th2;
-            let t_09080b = c_th1 * t_f49380 / d
-                - (t_7ed03a * t_a84bb0 / d
-                    + t_371989 * t_515e5f / d
-                    + t_684649 * t_8a3e25 / d
+            let t_09080b = c_th1 * t_f49380 * inv_d
+                - (t_7ed03a * t_a84bb0 * inv_d
+                    + t_371989 * t_515e5f * inv_d
+                    + t_684649 * t_8a3e25 * inv_d
                     + t_d4a7a2
-                    + t_05b94c * t_f6eef1 / d);
+                    + t_05b94c * t_f6eef1 * inv_d);
             let t_b31c38 = 5.0 * d * m * c_th1;
-            let t_32178b = c_th1 * t_b966cf / d
-                - (t_aabb0e * t_05b94c / d
-                    + t_db889f * t_a84bb0 / d
-                    + t_737b8f * t_515e5f / d
-                    + t_f49380 * t_8a3e25 / d
+            let t_32178b = c_th1 * t_b966cf * inv_d
+                - (t_aabb0e * t_05b94c * inv_d
+                    + t_db889f * t_a84bb0 * inv_d
+                    + t_737b8f * t_515e5f * inv_d
+                    + t_f49380 * t_8a3e25 * inv_d
                     + t_b31c38);
             let t_4704d3 = d * m * c_th5;
-            let t_068d34 = c_th1 * t_db889f / d
-                - (t_17f952 * t_05b94c / d
-                    + t_6154fb * t_a84bb0 / d
+            let t_068d34 = c_th1 * t_db889f * inv_d
+                - (t_17f952 * t_05b94c * inv_d
+                    + t_6154fb * t_a84bb0 * inv_d
                     + t_4704d3
-                    + t_18606d * t_515e5f / d
-                    + t_7ed03a * t_8a3e25 / d);
+                    + t_18606d * t_515e5f * inv_d
+                    + t_7ed03a * t_8a3e25 * inv_d);
             let t_b200fb = 5.0 * m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -6610,24 +6570,24 @@ pub mod ntrailer5 {
                     [
                         6.0 * m
                             - (4.0 * m * s_th2 * t_3e2f4a
-                                + t_47de71 * t_3e2f4a / d
+                                + t_47de71 * t_3e2f4a * inv_d
                                 + 5.0 * m * (s_th1 * s_th1)
                                 + 3.0 * m * s_th3 * t_34285d
-                                + t_05f82b * t_e1675c / d
+                                + t_05f82b * t_e1675c * inv_d
                                 + 2.0 * m * s_th4 * t_56dd09
-                                + t_e7cbe1 * t_56dd09 / d
-                                + s_th1 * t_621a73 / d
+                                + t_e7cbe1 * t_56dd09 * inv_d
+                                + s_th1 * t_621a73 * inv_d
                                 + m * s_th5 * t_05f82b
-                                + t_34285d * t_d56709 / d),
+                                + t_34285d * t_d56709 * inv_d),
                         t_b200fb
-                            - (t_34285d * t_9e7d0f / d
+                            - (t_34285d * t_9e7d0f * inv_d
                                 + 2.0 * m * s_th4 * t_515e5f
-                                + t_98221d * t_56dd09 / d
+                                + t_98221d * t_56dd09 * inv_d
                                 + 4.0 * m * s_th2 * t_8a3e25
                                 + m * s_th5 * t_a84bb0
-                                + t_09080b * t_3e2f4a / d
-                                + s_th1 * t_32178b / d
-                                + t_05f82b * t_068d34 / d
+                                + t_09080b * t_3e2f4a * inv_d
+                                + s_th1 * t_32178b * inv_d
+                                + t_05f82b * t_068d34 * inv_d
                                 + 3.0 * m * s_th3 * t_05b94c),
                         0.0,
                         s_th0,
@@ -6637,22 +6597,22 @@ pub mod ntrailer5 {
                             + 4.0 * m * c_th2 * t_3e2f4a
                             + 2.0 * m * c_th4 * t_56dd09
                             + 3.0 * m * c_th3 * t_34285d
-                            + c_th1 * t_621a73 / d
+                            + c_th1 * t_621a73 * inv_d
                             + t_b200fb
-                            - (t_e7cbe1 * t_515e5f / d
-                                + t_d56709 * t_05b94c / d
-                                + t_a84bb0 * t_e1675c / d
-                                + t_47de71 * t_8a3e25 / d),
+                            - (t_e7cbe1 * t_515e5f * inv_d
+                                + t_d56709 * t_05b94c * inv_d
+                                + t_a84bb0 * t_e1675c * inv_d
+                                + t_47de71 * t_8a3e25 * inv_d),
                         3.0 * m * c_th3 * t_05b94c
                             + 4.0 * m * c_th2 * t_8a3e25
                             + 2.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_32178b / d
+                            + c_th1 * t_32178b * inv_d
                             + m * c_th5 * t_a84bb0
                             + 6.0 * m
-                            - (t_98221d * t_515e5f / d
-                                + t_068d34 * t_a84bb0 / d
-                                + t_9e7d0f * t_05b94c / d
-                                + t_09080b * t_8a3e25 / d
+                            - (t_98221d * t_515e5f * inv_d
+                                + t_068d34 * t_a84bb0 * inv_d
+                                + t_9e7d0f * t_05b94c * inv_d
+                                + t_09080b * t_8a3e25 * inv_d
                                 + 5.0 * m * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
@@ -6701,8 +6661,9 @@ pub mod ntrailer5 {
                         + dth1 * dth3 * (t_740575 - t_4b7f0d)
                         + dth3 * t_2a853c));
             let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_74aec1 = t_4769e0 / d - t_640e53 * t_58fe85 / (d * d);
-            let t_228eba = t_efd564 / d - (t_dc19ce * t_74aec1 / d + t_9c0f63 * t_58fe85 / (d * d));
+            let t_74aec1 = t_4769e0 * inv_d - t_640e53 * t_58fe85 / (d * d);
+            let t_228eba =
+                t_efd564 * inv_d - (t_dc19ce * t_74aec1 * inv_d + t_9c0f63 * t_58fe85 / (d * d));
             let t_0062a5 = d * c_th4 * s_th1;
             let t_f3b542 = d * s_th4 * c_th1;
             let t_2c10e3 = dth1 * (t_f3b542 - t_0062a5) + dth4 * (t_0062a5 - t_f3b542);
@@ -6721,7 +6682,7 @@ pub mod ntrailer5 {
             let t_0806e4 = d * s_th1 * c_th2;
             let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
             let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
-            let t_b1f571 = t_9c0f63 / d - t_dc19ce * t_640e53 / (d * d);
+            let t_b1f571 = t_9c0f63 * inv_d - t_dc19ce * t_640e53 / (d * d);
             let t_818504 = d * s_th3 * c_th2;
             let t_c58a11 = d * s_th2 * c_th3;
             let t_2e4019 = dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11);
@@ -6730,10 +6691,11 @@ pub mod ntrailer5 {
             let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
             let t_17f4fc =
                 dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f;
-            let t_265d4a =
-                t_228eba * t_d216b2 / d + t_f9db98 * t_b1f571 / d + t_dc19ce * t_17f4fc / (d * d);
+            let t_265d4a = t_228eba * t_d216b2 * inv_d
+                + t_f9db98 * t_b1f571 * inv_d
+                + t_dc19ce * t_17f4fc / (d * d);
             let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
-            let t_82ac3a = t_d216b2 * t_74aec1 / d + t_f9db98 * t_640e53 / (d * d);
+            let t_82ac3a = t_d216b2 * t_74aec1 * inv_d + t_f9db98 * t_640e53 / (d * d);
             let t_ff216f = d * c_th3 * s_th5;
             let t_ff0f02 = d * c_th5 * s_th3;
             let t_6bf4bb = dth3 * (t_ff216f - t_ff0f02) + dth5 * (t_ff0f02 - t_ff216f);
@@ -6752,25 +6714,26 @@ pub mod ntrailer5 {
                 + dth4 * t_24b605
                 + dth1 * t_498015
                 + dth5 * dy * s_th5)
-                / d;
+                * inv_d;
             let t_845cd0 = t_0a2580 * t_26f3e1 / (d * d)
-                + (t_4acb9f / d - t_0a2580 * t_dc19ce / (d * d)) * t_17f4fc / d
+                + (t_4acb9f * inv_d - t_0a2580 * t_dc19ce / (d * d)) * t_17f4fc * inv_d
                 + t_d216b2
-                    * (t_bc1bb2 / d
-                        - (t_228eba * t_0a2580 / d
+                    * (t_bc1bb2 * inv_d
+                        - (t_228eba * t_0a2580 * inv_d
                             + t_31a8b1 * t_58fe85 / (d * d)
-                            + t_74aec1 * t_4acb9f / d))
-                    / d
+                            + t_74aec1 * t_4acb9f * inv_d))
+                    * inv_d
                 + t_f9db98
-                    * (t_31a8b1 / d - (t_0a2580 * t_b1f571 / d + t_640e53 * t_4acb9f / (d * d)))
-                    / d;
+                    * (t_31a8b1 * inv_d
+                        - (t_0a2580 * t_b1f571 * inv_d + t_640e53 * t_4acb9f / (d * d)))
+                    * inv_d;
             let t_015ada = gamma_dth3
                 - (t_bc00a5
-                    + ((t_265d4a - t_26f3e1 / d) * t_f5b38b
-                        + (t_a9e62d - t_f9db98 / d) * t_f6eef1
-                        + (t_82ac3a - t_17f4fc / d) * t_7dea4c
+                    + ((t_265d4a - t_26f3e1 * inv_d) * t_f5b38b
+                        + (t_a9e62d - t_f9db98 * inv_d) * t_f6eef1
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_7dea4c
                         + (t_845cd0 - t_026724) * t_17f952
-                        - t_d216b2 * t_aabb0e / d));
+                        - t_d216b2 * t_aabb0e * inv_d));
             let t_e5e5f6 = 4.0 * m * (d * d) * s_th1 * c_th2;
             let t_2bba1a = 4.0 * m * (d * d) * s_th2 * c_th1;
             let t_e828c3 = dth2 * (t_e5e5f6 - t_2bba1a) + dth1 * (t_2bba1a - t_e5e5f6);
@@ -6801,11 +6764,11 @@ pub mod ntrailer5 {
                         + dth2 * dth3 * (t_ad2976 - t_48364b)
                         + dth1 * dth2 * (t_e5e5f6 - t_2bba1a)));
             let t_52f20a = gamma_dth2
-                - ((t_265d4a - t_26f3e1 / d) * t_371989
-                    + t_684649 * (t_a9e62d - t_f9db98 / d)
+                - ((t_265d4a - t_26f3e1 * inv_d) * t_371989
+                    + t_684649 * (t_a9e62d - t_f9db98 * inv_d)
                     + (t_845cd0 - t_026724) * t_7ed03a
-                    + (t_82ac3a - t_17f4fc / d) * t_f6eef1
-                    - t_f49380 * t_d216b2 / d
+                    + (t_82ac3a - t_17f4fc * inv_d) * t_f6eef1
+                    - t_f49380 * t_d216b2 * inv_d
                     + t_42fe81);
             let t_6c3a8a = 2.0 * m * (d * d) * s_th4 * c_th1;
             let t_ea7b0f = 2.0 * m * (d * d) * c_th4 * s_th1;
@@ -6834,11 +6797,11 @@ pub mod ntrailer5 {
                         + 2.0 * d * m * dth4 * dx * c_th4
                         + dth4 * dth5 * (t_aba66f - t_8efd48)));
             let t_9bc3d3 = gamma_dth4
-                - ((t_a9e62d - t_f9db98 / d) * t_371989
-                    + t_5a72ba * (t_265d4a - t_26f3e1 / d)
-                    + (t_82ac3a - t_17f4fc / d) * t_f5b38b
+                - ((t_a9e62d - t_f9db98 * inv_d) * t_371989
+                    + t_5a72ba * (t_265d4a - t_26f3e1 * inv_d)
+                    + (t_82ac3a - t_17f4fc * inv_d) * t_f5b38b
                     + (t_845cd0 - t_026724) * t_18606d
-                    - t_737b8f * t_d216b2 / d
+                    - t_737b8f * t_d216b2 * inv_d
                     + t_e23e37);
             let t_15e81d = m * (d * d) * c_th5 * s_th1;
             let t_3fefdc = m * (d * d) * s_th5 * c_th1;
@@ -6864,11 +6827,11 @@ pub mod ntrailer5 {
                         + dth1 * t_555738
                         + dth1 * dth3 * (t_4b7f0d - t_740575)));
             let t_dee8c5 = gamma_dth1
-                - (t_737b8f * (t_265d4a - t_26f3e1 / d)
-                    + (t_82ac3a - t_17f4fc / d) * t_aabb0e
+                - (t_737b8f * (t_265d4a - t_26f3e1 * inv_d)
+                    + (t_82ac3a - t_17f4fc * inv_d) * t_aabb0e
                     + (t_845cd0 - t_026724) * t_db889f
-                    + t_f49380 * (t_a9e62d - t_f9db98 / d)
-                    - t_d216b2 * t_b966cf / d
+                    + t_f49380 * (t_a9e62d - t_f9db98 * inv_d)
+                    - t_d216b2 * t_b966cf * inv_d
                     + t_120bf2);
             let t_4efc56 = dth4 * (t_8efd48 - t_aba66f)
                 + dth1 * (t_15e81d - t_3fefdc)
@@ -6892,11 +6855,11 @@ pub mod ntrailer5 {
                         + dth5 * t_4efc56));
             let t_736571 = gamma_dth5
                 - (t_38390c
-                    + ((t_265d4a - t_26f3e1 / d) * t_18606d
-                        + t_7ed03a * (t_a9e62d - t_f9db98 / d)
+                    + ((t_265d4a - t_26f3e1 * inv_d) * t_18606d
+                        + t_7ed03a * (t_a9e62d - t_f9db98 * inv_d)
                         + t_6154fb * (t_845cd0 - t_026724)
-                        + (t_82ac3a - t_17f4fc / d) * t_17f952
-                        - t_d216b2 * t_db889f / d));
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_17f952
+                        - t_d216b2 * t_db889f * inv_d));
             let t_b37ea3 = 0.5
                 * (8.0 * d * m * (dth2 * dth2) * s_th2
                     + 4.0 * d * m * (dth4 * dth4) * s_th4
@@ -6908,27 +6871,27 @@ pub mod ntrailer5 {
                 [
                     gamma_dx
                         - (t_ac595c
-                            + t_34285d * t_015ada / d
-                            + t_52f20a * t_3e2f4a / d
-                            + (3.0 * d * m * s_th3 * (t_82ac3a - t_17f4fc / d)
-                                + 4.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 / d)
+                            + t_34285d * t_015ada * inv_d
+                            + t_52f20a * t_3e2f4a * inv_d
+                            + (3.0 * d * m * s_th3 * (t_82ac3a - t_17f4fc * inv_d)
+                                + 4.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 * inv_d)
                                 + d * m * s_th5 * (t_845cd0 - t_026724)
-                                + 2.0 * d * m * s_th4 * (t_265d4a - t_26f3e1 / d)
+                                + 2.0 * d * m * s_th4 * (t_265d4a - t_26f3e1 * inv_d)
                                 - 5.0 * m * s_th1 * t_d216b2)
-                            + t_9bc3d3 * t_56dd09 / d
-                            + s_th1 * t_dee8c5 / d
-                            + t_05f82b * t_736571 / d),
-                    gamma_dy + c_th1 * t_dee8c5 / d
-                        - (t_a84bb0 * t_736571 / d
-                            + t_52f20a * t_8a3e25 / d
+                            + t_9bc3d3 * t_56dd09 * inv_d
+                            + s_th1 * t_dee8c5 * inv_d
+                            + t_05f82b * t_736571 * inv_d),
+                    gamma_dy + c_th1 * t_dee8c5 * inv_d
+                        - (t_a84bb0 * t_736571 * inv_d
+                            + t_52f20a * t_8a3e25 * inv_d
                             + t_b37ea3
-                            + t_9bc3d3 * t_515e5f / d
+                            + t_9bc3d3 * t_515e5f * inv_d
                             + (5.0 * m * c_th1 * t_d216b2
                                 - (d * m * c_th5 * (t_845cd0 - t_026724)
-                                    + 4.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 / d)
-                                    + 2.0 * d * m * c_th4 * (t_265d4a - t_26f3e1 / d)
-                                    + 3.0 * d * m * c_th3 * (t_82ac3a - t_17f4fc / d)))
-                            + t_015ada * t_05b94c / d),
+                                    + 4.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 * inv_d)
+                                    + 2.0 * d * m * c_th4 * (t_265d4a - t_26f3e1 * inv_d)
+                                    + 3.0 * d * m * c_th3 * (t_82ac3a - t_17f4fc * inv_d)))
+                            + t_015ada * t_05b94c * inv_d),
                     gamma_dth0,
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
                 ],
@@ -9584,14 +9547,14 @@ pub mod ntrailer5 {
                 + 2.0 * kinv5[0] * d * m * s_th4
                 - 2.0 * kinv5[1] * d * m * c_th4;
             let t_a46c28 =
-                t_845cd0 - (force[0] * t_05f82b / d + t_026724 + force[1] * t_a84bb0 / d);
-            let t_f45a2d = force[1] * c_th1 / d - (force[0] * s_th1 / d + t_d216b2 / d);
-            let t_399709 =
-                t_82ac3a - (t_17f4fc / d + force[0] * t_34285d / d + force[1] * t_05b94c / d);
-            let t_be1e17 =
-                t_265d4a - (t_26f3e1 / d + force[0] * t_56dd09 / d + force[1] * t_515e5f / d);
-            let t_05b22c =
-                t_a9e62d - (t_f9db98 / d + force[1] * t_8a3e25 / d + force[0] * t_3e2f4a / d);
+                t_845cd0 - (force[0] * t_05f82b * inv_d + t_026724 + force[1] * t_a84bb0 * inv_d);
+            let t_f45a2d = force[1] * c_th1 * inv_d - (force[0] * s_th1 * inv_d + t_d216b2 * inv_d);
+            let t_399709 = t_82ac3a
+                - (t_17f4fc * inv_d + force[0] * t_34285d * inv_d + force[1] * t_05b94c * inv_d);
+            let t_be1e17 = t_265d4a
+                - (t_26f3e1 * inv_d + force[0] * t_56dd09 * inv_d + force[1] * t_515e5f * inv_d);
+            let t_05b22c = t_a9e62d
+                - (t_f9db98 * inv_d + force[1] * t_8a3e25 * inv_d + force[0] * t_3e2f4a * inv_d);
             let paper = SVector::from([
                 -(-(t_864afa * t_01fd04
                     + t_829156 * t_4f1528
@@ -11306,123 +11269,120 @@ pub mod ntrailer5 {
             let kp = self.kp;
             let kd = self.kd;
             let ki = self.ki;
+            let inv_d = 1.0 / d;
 
-            let s_th2 = th2.sin();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_684649 = j + 4.0 * m * (d * d);
             let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
-            let c_th5 = th5.cos();
-            let c_th4 = th4.cos();
-            let s_th4 = th4.sin();
-            let s_th5 = th5.sin();
+            let (s_th5, c_th5) = th5.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
             let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
             let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
             let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 =
-                s_th4 - (s_th1 * t_efd564 / d + t_9c0f63 * t_3e2f4a / d + t_34285d * t_dc19ce / d);
+            let t_56dd09 = s_th4
+                - (s_th1 * t_efd564 * inv_d
+                    + t_9c0f63 * t_3e2f4a * inv_d
+                    + t_34285d * t_dc19ce * inv_d);
             let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
             let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
             let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
             let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 / d
-                    + t_31a8b1 * t_3e2f4a / d
-                    + s_th1 * t_bc1bb2 / d
-                    + t_34285d * t_4acb9f / d);
+                - (t_0a2580 * t_56dd09 * inv_d
+                    + t_31a8b1 * t_3e2f4a * inv_d
+                    + s_th1 * t_bc1bb2 * inv_d
+                    + t_34285d * t_4acb9f * inv_d);
             let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
             let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
             let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
             let t_47de71 = 4.0 * d * m * s_th2
-                - (t_684649 * t_3e2f4a / d
-                    + s_th1 * t_f49380 / d
-                    + t_05f82b * t_7ed03a / d
-                    + t_371989 * t_56dd09 / d
-                    + t_34285d * t_f6eef1 / d);
+                - (t_684649 * t_3e2f4a * inv_d
+                    + s_th1 * t_f49380 * inv_d
+                    + t_05f82b * t_7ed03a * inv_d
+                    + t_371989 * t_56dd09 * inv_d
+                    + t_34285d * t_f6eef1 * inv_d);
             let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
             let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
             let t_6154fb = j + m * (d * d);
             let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
             let t_e1675c = d * m * s_th5
-                - (t_34285d * t_17f952 / d
-                    + t_18606d * t_56dd09 / d
-                    + t_05f82b * t_6154fb / d
-                    + t_7ed03a * t_3e2f4a / d
-                    + s_th1 * t_db889f / d);
+                - (t_34285d * t_17f952 * inv_d
+                    + t_18606d * t_56dd09 * inv_d
+                    + t_05f82b * t_6154fb * inv_d
+                    + t_7ed03a * t_3e2f4a * inv_d
+                    + s_th1 * t_db889f * inv_d);
             let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
             let t_e7cbe1 = 2.0 * d * m * s_th4
-                - (t_34285d * t_f5b38b / d
-                    + t_3e2f4a * t_371989 / d
-                    + t_5a72ba * t_56dd09 / d
-                    + t_05f82b * t_18606d / d
-                    + s_th1 * t_737b8f / d);
+                - (t_34285d * t_f5b38b * inv_d
+                    + t_3e2f4a * t_371989 * inv_d
+                    + t_5a72ba * t_56dd09 * inv_d
+                    + t_05f82b * t_18606d * inv_d
+                    + s_th1 * t_737b8f * inv_d);
             let t_b966cf = j + 5.0 * m * (d * d);
             let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
             let t_621a73 = 5.0 * d * m * s_th1
-                - (s_th1 * t_b966cf / d
-                    + t_f49380 * t_3e2f4a / d
-                    + t_34285d * t_aabb0e / d
-                    + t_05f82b * t_db889f / d
-                    + t_737b8f * t_56dd09 / d);
+                - (s_th1 * t_b966cf * inv_d
+                    + t_f49380 * t_3e2f4a * inv_d
+                    + t_34285d * t_aabb0e * inv_d
+                    + t_05f82b * t_db889f * inv_d
+                    + t_737b8f * t_56dd09 * inv_d);
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_d56709 = 3.0 * d * m * s_th3
-                - (t_f5b38b * t_56dd09 / d
-                    + t_3e2f4a * t_f6eef1 / d
-                    + t_05f82b * t_17f952 / d
-                    + t_34285d * t_7dea4c / d
-                    + s_th1 * t_aabb0e / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
-            let t_515e5f =
-                c_th1 * t_efd564 / d - (c_th4 + t_9c0f63 * t_8a3e25 / d + t_dc19ce * t_05b94c / d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 / d
-                - (t_4acb9f * t_05b94c / d
+                - (t_f5b38b * t_56dd09 * inv_d
+                    + t_3e2f4a * t_f6eef1 * inv_d
+                    + t_05f82b * t_17f952 * inv_d
+                    + t_34285d * t_7dea4c * inv_d
+                    + s_th1 * t_aabb0e * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
+            let t_515e5f = c_th1 * t_efd564 * inv_d
+                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
+            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
+                - (t_4acb9f * t_05b94c * inv_d
                     + c_th5
-                    + t_0a2580 * t_515e5f / d
-                    + t_31a8b1 * t_8a3e25 / d);
-            let t_9e7d0f = c_th1 * t_aabb0e / d
-                - (t_7dea4c * t_05b94c / d
+                    + t_0a2580 * t_515e5f * inv_d
+                    + t_31a8b1 * t_8a3e25 * inv_d);
+            let t_9e7d0f = c_th1 * t_aabb0e * inv_d
+                - (t_7dea4c * t_05b94c * inv_d
                     + 3.0 * d * m * c_th3
-                    + t_f5b38b * t_515e5f / d
-                    + t_17f952 * t_a84bb0 / d
-                    + t_8a3e25 * t_f6eef1 / d);
-            let t_98221d = c_th1 * t_737b8f / d
-                - (t_5a72ba * t_515e5f / d
-                    + t_a84bb0 * t_18606d / d
+                    + t_f5b38b * t_515e5f * inv_d
+                    + t_17f952 * t_a84bb0 * inv_d
+                    + t_8a3e25 * t_f6eef1 * inv_d);
+            let t_98221d = c_th1 * t_737b8f * inv_d
+                - (t_5a72ba * t_515e5f * inv_d
+                    + t_a84bb0 * t_18606d * inv_d
                     + 2.0 * d * m * c_th4
-                    + t_371989 * t_8a3e25 / d
-                    + t_f5b38b * t_05b94c / d);
-            let t_09080b = c_th1 * t_f49380 / d
-                - (t_7ed03a * t_a84bb0 / d
-                    + t_371989 * t_515e5f / d
-                    + t_684649 * t_8a3e25 / d
+                    + t_371989 * t_8a3e25 * inv_d
+                    + t_f5b38b * t_05b94c * inv_d);
+            let t_09080b = c_th1 * t_f49380 * inv_d
+                - (t_7ed03a * t_a84bb0 * inv_d
+                    + t_371989 * t_515e5f * inv_d
+                    + t_684649 * t_8a3e25 * inv_d
                     + 4.0 * d * m * c_th2
-                    + t_05b94c * t_f6eef1 / d);
-            let t_32178b = c_th1 * t_b966cf / d
-                - (t_aabb0e * t_05b94c / d
-                    + t_db889f * t_a84bb0 / d
-                    + t_737b8f * t_515e5f / d
-                    + t_f49380 * t_8a3e25 / d
+                    + t_05b94c * t_f6eef1 * inv_d);
+            let t_32178b = c_th1 * t_b966cf * inv_d
+                - (t_aabb0e * t_05b94c * inv_d
+                    + t_db889f * t_a84bb0 * inv_d
+                    + t_737b8f * t_515e5f * inv_d
+                    + t_f49380 * t_8a3e25 * inv_d
                     + 5.0 * d * m * c_th1);
-            let t_068d34 = c_th1 * t_db889f / d
-                - (t_17f952 * t_05b94c / d
-                    + t_6154fb * t_a84bb0 / d
+            let t_068d34 = c_th1 * t_db889f * inv_d
+                - (t_17f952 * t_05b94c * inv_d
+                    + t_6154fb * t_a84bb0 * inv_d
                     + d * m * c_th5
-                    + t_18606d * t_515e5f / d
-                    + t_7ed03a * t_8a3e25 / d);
+                    + t_18606d * t_515e5f * inv_d
+                    + t_7ed03a * t_8a3e25 * inv_d);
             let t_b200fb = 5.0 * m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -11430,24 +11390,24 @@ pub mod ntrailer5 {
                     [
                         6.0 * m
                             - (4.0 * m * s_th2 * t_3e2f4a
-                                + t_47de71 * t_3e2f4a / d
+                                + t_47de71 * t_3e2f4a * inv_d
                                 + 5.0 * m * (s_th1 * s_th1)
                                 + 3.0 * m * s_th3 * t_34285d
-                                + t_05f82b * t_e1675c / d
+                                + t_05f82b * t_e1675c * inv_d
                                 + 2.0 * m * s_th4 * t_56dd09
-                                + t_e7cbe1 * t_56dd09 / d
-                                + s_th1 * t_621a73 / d
+                                + t_e7cbe1 * t_56dd09 * inv_d
+                                + s_th1 * t_621a73 * inv_d
                                 + m * s_th5 * t_05f82b
-                                + t_34285d * t_d56709 / d),
+                                + t_34285d * t_d56709 * inv_d),
                         t_b200fb
-                            - (t_34285d * t_9e7d0f / d
+                            - (t_34285d * t_9e7d0f * inv_d
                                 + 2.0 * m * s_th4 * t_515e5f
-                                + t_98221d * t_56dd09 / d
+                                + t_98221d * t_56dd09 * inv_d
                                 + 4.0 * m * s_th2 * t_8a3e25
                                 + m * s_th5 * t_a84bb0
-                                + t_09080b * t_3e2f4a / d
-                                + s_th1 * t_32178b / d
-                                + t_05f82b * t_068d34 / d
+                                + t_09080b * t_3e2f4a * inv_d
+                                + s_th1 * t_32178b * inv_d
+                                + t_05f82b * t_068d34 * inv_d
                                 + 3.0 * m * s_th3 * t_05b94c),
                         0.0,
                         s_th0,
@@ -11457,22 +11417,22 @@ pub mod ntrailer5 {
                             + 4.0 * m * c_th2 * t_3e2f4a
                             + 2.0 * m * c_th4 * t_56dd09
                             + 3.0 * m * c_th3 * t_34285d
-                            + c_th1 * t_621a73 / d
+                            + c_th1 * t_621a73 * inv_d
                             + t_b200fb
-                            - (t_e7cbe1 * t_515e5f / d
-                                + t_d56709 * t_05b94c / d
-                                + t_a84bb0 * t_e1675c / d
-                                + t_47de71 * t_8a3e25 / d),
+                            - (t_e7cbe1 * t_515e5f * inv_d
+                                + t_d56709 * t_05b94c * inv_d
+                                + t_a84bb0 * t_e1675c * inv_d
+                                + t_47de71 * t_8a3e25 * inv_d),
                         3.0 * m * c_th3 * t_05b94c
                             + 4.0 * m * c_th2 * t_8a3e25
                             + 2.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_32178b / d
+                            + c_th1 * t_32178b * inv_d
                             + m * c_th5 * t_a84bb0
                             + 6.0 * m
-                            - (t_98221d * t_515e5f / d
-                                + t_068d34 * t_a84bb0 / d
-                                + t_9e7d0f * t_05b94c / d
-                                + t_09080b * t_8a3e25 / d
+                            - (t_98221d * t_515e5f * inv_d
+                                + t_068d34 * t_a84bb0 * inv_d
+                                + t_9e7d0f * t_05b94c * inv_d
+                                + t_09080b * t_8a3e25 * inv_d
                                 + 5.0 * m * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
@@ -11485,27 +11445,27 @@ pub mod ntrailer5 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a / d
-                        + s_th1 * s_th1 / d
-                        + s_th5 * t_05f82b / d
-                        + s_th4 * t_56dd09 / d
-                        + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th5 * t_a84bb0 / d
-                            + s_th3 * t_05b94c / d
-                            + s_th4 * t_515e5f / d
-                            + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a * inv_d
+                        + s_th1 * s_th1 * inv_d
+                        + s_th5 * t_05f82b * inv_d
+                        + s_th4 * t_56dd09 * inv_d
+                        + s_th3 * t_34285d * inv_d),
+                    y + s_th1 * c_th1 * inv_d
+                        - (s_th5 * t_a84bb0 * inv_d
+                            + s_th3 * t_05b94c * inv_d
+                            + s_th4 * t_515e5f * inv_d
+                            + s_th2 * t_8a3e25 * inv_d),
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_2cf61b = -(grad[0] * t_05f82b / d + grad[1] * t_a84bb0 / d);
-            let t_5c71c5 = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
-            let t_f002d7 = -(grad[1] * t_8a3e25 / d + grad[0] * t_3e2f4a / d);
-            let t_9dacd5 = -(grad[1] * t_515e5f / d + grad[0] * t_56dd09 / d);
-            let t_3ecd2d = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
+            let t_2cf61b = -(grad[0] * t_05f82b * inv_d + grad[1] * t_a84bb0 * inv_d);
+            let t_5c71c5 = -(grad[0] * t_34285d * inv_d + grad[1] * t_05b94c * inv_d);
+            let t_f002d7 = -(grad[1] * t_8a3e25 * inv_d + grad[0] * t_3e2f4a * inv_d);
+            let t_9dacd5 = -(grad[1] * t_515e5f * inv_d + grad[0] * t_56dd09 * inv_d);
+            let t_3ecd2d = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
             let gamma_2 = SVector::from([
                 -(kd * (4.0 * d * m * dth2 * s_th2
                     + 3.0 * d * m * dth3 * s_th3
@@ -11695,123 +11655,120 @@ pub mod ntrailer5 {
             let d = self.d;
             let m = self.m;
             let j = self.j;
+            let inv_d = 1.0 / d;
 
-            let s_th2 = th2.sin();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_684649 = j + 4.0 * m * (d * d);
             let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
-            let c_th5 = th5.cos();
-            let c_th4 = th4.cos();
-            let s_th4 = th4.sin();
-            let s_th5 = th5.sin();
+            let (s_th5, c_th5) = th5.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
             let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
             let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
             let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 =
-                s_th4 - (s_th1 * t_efd564 / d + t_9c0f63 * t_3e2f4a / d + t_34285d * t_dc19ce / d);
+            let t_56dd09 = s_th4
+                - (s_th1 * t_efd564 * inv_d
+                    + t_9c0f63 * t_3e2f4a * inv_d
+                    + t_34285d * t_dc19ce * inv_d);
             let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
             let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
             let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
             let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 / d
-                    + t_31a8b1 * t_3e2f4a / d
-                    + s_th1 * t_bc1bb2 / d
-                    + t_34285d * t_4acb9f / d);
+                - (t_0a2580 * t_56dd09 * inv_d
+                    + t_31a8b1 * t_3e2f4a * inv_d
+                    + s_th1 * t_bc1bb2 * inv_d
+                    + t_34285d * t_4acb9f * inv_d);
             let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
             let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
             let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
             let t_47de71 = 4.0 * d * m * s_th2
-                - (t_684649 * t_3e2f4a / d
-                    + s_th1 * t_f49380 / d
-                    + t_05f82b * t_7ed03a / d
-                    + t_371989 * t_56dd09 / d
-                    + t_34285d * t_f6eef1 / d);
+                - (t_684649 * t_3e2f4a * inv_d
+                    + s_th1 * t_f49380 * inv_d
+                    + t_05f82b * t_7ed03a * inv_d
+                    + t_371989 * t_56dd09 * inv_d
+                    + t_34285d * t_f6eef1 * inv_d);
             let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
             let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
             let t_6154fb = j + m * (d * d);
             let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
             let t_e1675c = d * m * s_th5
-                - (t_34285d * t_17f952 / d
-                    + t_18606d * t_56dd09 / d
-                    + t_05f82b * t_6154fb / d
-                    + t_7ed03a * t_3e2f4a / d
-                    + s_th1 * t_db889f / d);
+                - (t_34285d * t_17f952 * inv_d
+                    + t_18606d * t_56dd09 * inv_d
+                    + t_05f82b * t_6154fb * inv_d
+                    + t_7ed03a * t_3e2f4a * inv_d
+                    + s_th1 * t_db889f * inv_d);
             let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
             let t_e7cbe1 = 2.0 * d * m * s_th4
-                - (t_34285d * t_f5b38b / d
-                    + t_3e2f4a * t_371989 / d
-                    + t_5a72ba * t_56dd09 / d
-                    + t_05f82b * t_18606d / d
-                    + s_th1 * t_737b8f / d);
+                - (t_34285d * t_f5b38b * inv_d
+                    + t_3e2f4a * t_371989 * inv_d
+                    + t_5a72ba * t_56dd09 * inv_d
+                    + t_05f82b * t_18606d * inv_d
+                    + s_th1 * t_737b8f * inv_d);
             let t_b966cf = j + 5.0 * m * (d * d);
             let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
             let t_621a73 = 5.0 * d * m * s_th1
-                - (s_th1 * t_b966cf / d
-                    + t_f49380 * t_3e2f4a / d
-                    + t_34285d * t_aabb0e / d
-                    + t_05f82b * t_db889f / d
-                    + t_737b8f * t_56dd09 / d);
+                - (s_th1 * t_b966cf * inv_d
+                    + t_f49380 * t_3e2f4a * inv_d
+                    + t_34285d * t_aabb0e * inv_d
+                    + t_05f82b * t_db889f * inv_d
+                    + t_737b8f * t_56dd09 * inv_d);
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_d56709 = 3.0 * d * m * s_th3
-                - (t_f5b38b * t_56dd09 / d
-                    + t_3e2f4a * t_f6eef1 / d
-                    + t_05f82b * t_17f952 / d
-                    + t_34285d * t_7dea4c / d
-                    + s_th1 * t_aabb0e / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
-            let t_515e5f =
-                c_th1 * t_efd564 / d - (c_th4 + t_9c0f63 * t_8a3e25 / d + t_dc19ce * t_05b94c / d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 / d
-                - (t_4acb9f * t_05b94c / d
+                - (t_f5b38b * t_56dd09 * inv_d
+                    + t_3e2f4a * t_f6eef1 * inv_d
+                    + t_05f82b * t_17f952 * inv_d
+                    + t_34285d * t_7dea4c * inv_d
+                    + s_th1 * t_aabb0e * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
+            let t_515e5f = c_th1 * t_efd564 * inv_d
+                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
+            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
+                - (t_4acb9f * t_05b94c * inv_d
                     + c_th5
-                    + t_0a2580 * t_515e5f / d
-                    + t_31a8b1 * t_8a3e25 / d);
-            let t_9e7d0f = c_th1 * t_aabb0e / d
-                - (t_7dea4c * t_05b94c / d
+                    + t_0a2580 * t_515e5f * inv_d
+                    + t_31a8b1 * t_8a3e25 * inv_d);
+            let t_9e7d0f = c_th1 * t_aabb0e * inv_d
+                - (t_7dea4c * t_05b94c * inv_d
                     + 3.0 * d * m * c_th3
-                    + t_f5b38b * t_515e5f / d
-                    + t_17f952 * t_a84bb0 / d
-                    + t_8a3e25 * t_f6eef1 / d);
-            let t_98221d = c_th1 * t_737b8f / d
-                - (t_5a72ba * t_515e5f / d
-                    + t_a84bb0 * t_18606d / d
+                    + t_f5b38b * t_515e5f * inv_d
+                    + t_17f952 * t_a84bb0 * inv_d
+                    + t_8a3e25 * t_f6eef1 * inv_d);
+            let t_98221d = c_th1 * t_737b8f * inv_d
+                - (t_5a72ba * t_515e5f * inv_d
+                    + t_a84bb0 * t_18606d * inv_d
                     + 2.0 * d * m * c_th4
-                    + t_371989 * t_8a3e25 / d
-                    + t_f5b38b * t_05b94c / d);
-            let t_09080b = c_th1 * t_f49380 / d
-                - (t_7ed03a * t_a84bb0 / d
-                    + t_371989 * t_515e5f / d
-                    + t_684649 * t_8a3e25 / d
+                    + t_371989 * t_8a3e25 * inv_d
+                    + t_f5b38b * t_05b94c * inv_d);
+            let t_09080b = c_th1 * t_f49380 * inv_d
+                - (t_7ed03a * t_a84bb0 * inv_d
+                    + t_371989 * t_515e5f * inv_d
+                    + t_684649 * t_8a3e25 * inv_d
                     + 4.0 * d * m * c_th2
-                    + t_05b94c * t_f6eef1 / d);
-            let t_32178b = c_th1 * t_b966cf / d
-                - (t_aabb0e * t_05b94c / d
-                    + t_db889f * t_a84bb0 / d
-                    + t_737b8f * t_515e5f / d
-                    + t_f49380 * t_8a3e25 / d
+                    + t_05b94c * t_f6eef1 * inv_d);
+            let t_32178b = c_th1 * t_b966cf * inv_d
+                - (t_aabb0e * t_05b94c * inv_d
+                    + t_db889f * t_a84bb0 * inv_d
+                    + t_737b8f * t_515e5f * inv_d
+                    + t_f49380 * t_8a3e25 * inv_d
                     + 5.0 * d * m * c_th1);
-            let t_068d34 = c_th1 * t_db889f / d
-                - (t_17f952 * t_05b94c / d
-                    + t_6154fb * t_a84bb0 / d
+            let t_068d34 = c_th1 * t_db889f * inv_d
+                - (t_17f952 * t_05b94c * inv_d
+                    + t_6154fb * t_a84bb0 * inv_d
                     + d * m * c_th5
-                    + t_18606d * t_515e5f / d
-                    + t_7ed03a * t_8a3e25 / d);
+                    + t_18606d * t_515e5f * inv_d
+                    + t_7ed03a * t_8a3e25 * inv_d);
             let t_b200fb = 5.0 * m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -11819,24 +11776,24 @@ pub mod ntrailer5 {
                     [
                         6.0 * m
                             - (4.0 * m * s_th2 * t_3e2f4a
-                                + t_47de71 * t_3e2f4a / d
+                                + t_47de71 * t_3e2f4a * inv_d
                                 + 5.0 * m * (s_th1 * s_th1)
                                 + 3.0 * m * s_th3 * t_34285d
-                                + t_05f82b * t_e1675c / d
+                                + t_05f82b * t_e1675c * inv_d
                                 + 2.0 * m * s_th4 * t_56dd09
-                                + t_e7cbe1 * t_56dd09 / d
-                                + s_th1 * t_621a73 / d
+                                + t_e7cbe1 * t_56dd09 * inv_d
+                                + s_th1 * t_621a73 * inv_d
                                 + m * s_th5 * t_05f82b
-                                + t_34285d * t_d56709 / d),
+                                + t_34285d * t_d56709 * inv_d),
                         t_b200fb
-                            - (t_34285d * t_9e7d0f / d
+                            - (t_34285d * t_9e7d0f * inv_d
                                 + 2.0 * m * s_th4 * t_515e5f
-                                + t_98221d * t_56dd09 / d
+                                + t_98221d * t_56dd09 * inv_d
                                 + 4.0 * m * s_th2 * t_8a3e25
                                 + m * s_th5 * t_a84bb0
-                                + t_09080b * t_3e2f4a / d
-                                + s_th1 * t_32178b / d
-                                + t_05f82b * t_068d34 / d
+                                + t_09080b * t_3e2f4a * inv_d
+                                + s_th1 * t_32178b * inv_d
+                                + t_05f82b * t_068d34 * inv_d
                                 + 3.0 * m * s_th3 * t_05b94c),
                         0.0,
                         s_th0,
@@ -11846,22 +11803,22 @@ pub mod ntrailer5 {
                             + 4.0 * m * c_th2 * t_3e2f4a
                             + 2.0 * m * c_th4 * t_56dd09
                             + 3.0 * m * c_th3 * t_34285d
-                            + c_th1 * t_621a73 / d
+                            + c_th1 * t_621a73 * inv_d
                             + t_b200fb
-                            - (t_e7cbe1 * t_515e5f / d
-                                + t_d56709 * t_05b94c / d
-                                + t_a84bb0 * t_e1675c / d
-                                + t_47de71 * t_8a3e25 / d),
+                            - (t_e7cbe1 * t_515e5f * inv_d
+                                + t_d56709 * t_05b94c * inv_d
+                                + t_a84bb0 * t_e1675c * inv_d
+                                + t_47de71 * t_8a3e25 * inv_d),
                         3.0 * m * c_th3 * t_05b94c
                             + 4.0 * m * c_th2 * t_8a3e25
                             + 2.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_32178b / d
+                            + c_th1 * t_32178b * inv_d
                             + m * c_th5 * t_a84bb0
                             + 6.0 * m
-                            - (t_98221d * t_515e5f / d
-                                + t_068d34 * t_a84bb0 / d
-                                + t_9e7d0f * t_05b94c / d
-                                + t_09080b * t_8a3e25 / d
+                            - (t_98221d * t_515e5f * inv_d
+                                + t_068d34 * t_a84bb0 * inv_d
+                                + t_9e7d0f * t_05b94c * inv_d
+                                + t_09080b * t_8a3e25 * inv_d
                                 + 5.0 * m * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
@@ -11895,14 +11852,16 @@ pub mod ntrailer5 {
             let t_b5e8f6 = z_dth1 * (dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4))
                 + dth2 * z_dy * s_th2
                 + dth2 * z_dx * c_th2;
-            let t_b1f571 = t_9c0f63 / d - t_dc19ce * t_640e53 / (d * d);
-            let t_74aec1 = t_4769e0 / d - t_640e53 * t_58fe85 / (d * d);
-            let t_228eba = t_efd564 / d - (t_dc19ce * t_74aec1 / d + t_9c0f63 * t_58fe85 / (d * d));
+            let t_b1f571 = t_9c0f63 * inv_d - t_dc19ce * t_640e53 / (d * d);
+            let t_74aec1 = t_4769e0 * inv_d - t_640e53 * t_58fe85 / (d * d);
+            let t_228eba =
+                t_efd564 * inv_d - (t_dc19ce * t_74aec1 * inv_d + t_9c0f63 * t_58fe85 / (d * d));
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_d603f1 =
-                t_dc19ce * t_1cf01b / (d * d) + t_b5e8f6 * t_b1f571 / d + t_228eba * t_275619 / d;
+            let t_d603f1 = t_dc19ce * t_1cf01b / (d * d)
+                + t_b5e8f6 * t_b1f571 * inv_d
+                + t_228eba * t_275619 * inv_d;
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_6e5d7a = t_74aec1 * t_275619 / d + t_b5e8f6 * t_640e53 / (d * d);
+            let t_6e5d7a = t_74aec1 * t_275619 * inv_d + t_b5e8f6 * t_640e53 / (d * d);
             let t_900f9e = d * s_th2 * c_th5;
             let t_f1e804 = d * s_th5 * c_th2;
             let t_ea6cff = d * s_th4 * c_th5;
@@ -11917,17 +11876,18 @@ pub mod ntrailer5 {
                 + z_dth4 * (dth4 * (t_b09951 - t_ea6cff) + dth5 * (t_ea6cff - t_b09951))
                 + z_dth1 * (dth1 * (t_13c6a7 - t_3b654f) + dth5 * (t_3b654f - t_13c6a7))
                 + z_dth3 * (dth3 * (t_ff216f - t_ff0f02) + dth5 * (t_ff0f02 - t_ff216f)))
-                / d;
+                * inv_d;
             let t_9a90b9 = t_275619
-                * (t_bc1bb2 / d
-                    - (t_228eba * t_0a2580 / d
+                * (t_bc1bb2 * inv_d
+                    - (t_228eba * t_0a2580 * inv_d
                         + t_31a8b1 * t_58fe85 / (d * d)
-                        + t_74aec1 * t_4acb9f / d))
-                / d
-                + (t_4acb9f / d - t_0a2580 * t_dc19ce / (d * d)) * t_1cf01b / d
+                        + t_74aec1 * t_4acb9f * inv_d))
+                * inv_d
+                + (t_4acb9f * inv_d - t_0a2580 * t_dc19ce / (d * d)) * t_1cf01b * inv_d
                 + t_b5e8f6
-                    * (t_31a8b1 / d - (t_0a2580 * t_b1f571 / d + t_640e53 * t_4acb9f / (d * d)))
-                    / d
+                    * (t_31a8b1 * inv_d
+                        - (t_0a2580 * t_b1f571 * inv_d + t_640e53 * t_4acb9f / (d * d)))
+                    * inv_d
                 + t_0a2580 * t_e86597 / (d * d);
             let t_f78b8e = 2.0 * m * (d * d) * s_th4 * c_th2;
             let t_1a2fd3 = 2.0 * m * (d * d) * s_th2 * c_th4;
@@ -11948,11 +11908,11 @@ pub mod ntrailer5 {
             let t_1d7718 = z_dth4 * (t_aba66f - t_8efd48) + z_dth5 * (t_8efd48 - t_aba66f);
             let t_f5458e = dth4 * (t_ea7b0f - t_6c3a8a) + dth1 * (t_6c3a8a - t_ea7b0f);
             let t_e8576d = s_th4
-                - (t_5a72ba * (t_d603f1 - t_e86597 / d)
-                    + (t_6727ba - t_b5e8f6 / d) * t_371989
-                    + (t_6e5d7a - t_1cf01b / d) * t_f5b38b
+                - (t_5a72ba * (t_d603f1 - t_e86597 * inv_d)
+                    + (t_6727ba - t_b5e8f6 * inv_d) * t_371989
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_f5b38b
                     + (t_9a90b9 - t_148c60) * t_18606d
-                    - t_737b8f * t_275619 / d
+                    - t_737b8f * t_275619 * inv_d
                     + 0.5
                         * (z_dth2 * t_57688b
                             + dth1 * t_acea72
@@ -11994,11 +11954,11 @@ pub mod ntrailer5 {
             let t_031862 = dth1 * (t_4b7f0d - t_740575) + dth3 * (t_740575 - t_4b7f0d);
             let t_e03bba = z_dth2 * (t_e5e5f6 - t_2bba1a) + z_dth1 * (t_2bba1a - t_e5e5f6);
             let t_59a0d8 = s_th1
-                - (t_f49380 * (t_6727ba - t_b5e8f6 / d)
-                    + t_737b8f * (t_d603f1 - t_e86597 / d)
-                    + (t_6e5d7a - t_1cf01b / d) * t_aabb0e
+                - (t_f49380 * (t_6727ba - t_b5e8f6 * inv_d)
+                    + t_737b8f * (t_d603f1 - t_e86597 * inv_d)
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_aabb0e
                     + t_db889f * (t_9a90b9 - t_148c60)
-                    - t_b966cf * t_275619 / d
+                    - t_b966cf * t_275619 * inv_d
                     + 0.5
                         * (t_f8a7d6
                             + dth5 * t_f1bf98
@@ -12036,11 +11996,11 @@ pub mod ntrailer5 {
             let t_e213dc = d * m * dx * z_dth5 * c_th5;
             let t_740992 = d * m * dy * z_dth5 * s_th5;
             let t_fbf793 = s_th5
-                - ((t_6e5d7a - t_1cf01b / d) * t_17f952
-                    + t_7ed03a * (t_6727ba - t_b5e8f6 / d)
-                    + (t_d603f1 - t_e86597 / d) * t_18606d
+                - ((t_6e5d7a - t_1cf01b * inv_d) * t_17f952
+                    + t_7ed03a * (t_6727ba - t_b5e8f6 * inv_d)
+                    + (t_d603f1 - t_e86597 * inv_d) * t_18606d
                     + t_6154fb * (t_9a90b9 - t_148c60)
-                    - t_db889f * t_275619 / d
+                    - t_db889f * t_275619 * inv_d
                     + 0.5
                         * (d * m * dth5 * z_dx * c_th5
                             + d * m * dth5 * z_dy * s_th5
@@ -12075,10 +12035,10 @@ pub mod ntrailer5 {
             let t_8e06cb = dth3 * (t_48364b - t_ad2976) + dth2 * (t_ad2976 - t_48364b);
             let t_a9dba1 = s_th2
                 - (t_7ed03a * (t_9a90b9 - t_148c60)
-                    + (t_d603f1 - t_e86597 / d) * t_371989
-                    + t_684649 * (t_6727ba - t_b5e8f6 / d)
-                    + (t_6e5d7a - t_1cf01b / d) * t_f6eef1
-                    - t_f49380 * t_275619 / d
+                    + (t_d603f1 - t_e86597 * inv_d) * t_371989
+                    + t_684649 * (t_6727ba - t_b5e8f6 * inv_d)
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_f6eef1
+                    - t_f49380 * t_275619 * inv_d
                     + 0.5
                         * (4.0 * d * m * dth2 * z_dx * c_th2
                             + dth3 * t_497a60
@@ -12109,10 +12069,10 @@ pub mod ntrailer5 {
             let t_d32a17 = 3.0 * d * m * dy * z_dth3 * s_th3;
             let t_590fe0 = s_th3
                 - (t_17f952 * (t_9a90b9 - t_148c60)
-                    + (t_6727ba - t_b5e8f6 / d) * t_f6eef1
-                    + (t_6e5d7a - t_1cf01b / d) * t_7dea4c
-                    + t_f5b38b * (t_d603f1 - t_e86597 / d)
-                    - t_aabb0e * t_275619 / d
+                    + (t_6727ba - t_b5e8f6 * inv_d) * t_f6eef1
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_7dea4c
+                    + t_f5b38b * (t_d603f1 - t_e86597 * inv_d)
+                    - t_aabb0e * t_275619 * inv_d
                     + 0.5
                         * (dth1 * t_7f47b6
                             + dth2 * t_497a60
@@ -12142,38 +12102,38 @@ pub mod ntrailer5 {
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x - (t_56dd09 * t_e8576d / d
-                        + s_th1 * t_59a0d8 / d
-                        + t_05f82b * t_fbf793 / d
-                        + t_3e2f4a * t_a9dba1 / d
-                        + (3.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b / d)
-                            + 2.0 * d * m * s_th4 * (t_d603f1 - t_e86597 / d)
+                    x - (t_56dd09 * t_e8576d * inv_d
+                        + s_th1 * t_59a0d8 * inv_d
+                        + t_05f82b * t_fbf793 * inv_d
+                        + t_3e2f4a * t_a9dba1 * inv_d
+                        + (3.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b * inv_d)
+                            + 2.0 * d * m * s_th4 * (t_d603f1 - t_e86597 * inv_d)
                             + d * m * s_th5 * (t_9a90b9 - t_148c60)
-                            + 4.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
+                            + 4.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 * inv_d)
                             - 5.0 * m * s_th1 * t_275619)
-                        + t_34285d * t_590fe0 / d
+                        + t_34285d * t_590fe0 * inv_d
                         + 0.5
                             * (8.0 * d * m * dth2 * z_dth2 * c_th2
                                 + 10.0 * d * m * dth1 * z_dth1 * c_th1
                                 + 6.0 * d * m * dth3 * z_dth3 * c_th3
                                 + 2.0 * d * m * dth5 * z_dth5 * c_th5
                                 + 4.0 * d * m * dth4 * z_dth4 * c_th4)),
-                    y + c_th1 * t_59a0d8 / d
-                        - (t_fbf793 * t_a84bb0 / d
+                    y + c_th1 * t_59a0d8 * inv_d
+                        - (t_fbf793 * t_a84bb0 * inv_d
                             + 0.5
                                 * (10.0 * d * m * dth1 * z_dth1 * s_th1
                                     + 8.0 * d * m * dth2 * z_dth2 * s_th2
                                     + 2.0 * d * m * dth5 * z_dth5 * s_th5
                                     + 4.0 * d * m * dth4 * z_dth4 * s_th4
                                     + 6.0 * d * m * dth3 * z_dth3 * s_th3)
-                            + t_e8576d * t_515e5f / d
+                            + t_e8576d * t_515e5f * inv_d
                             + (5.0 * m * c_th1 * t_275619
-                                - (4.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)
-                                    + 2.0 * d * m * c_th4 * (t_d603f1 - t_e86597 / d)
-                                    + 3.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b / d)
+                                - (4.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 * inv_d)
+                                    + 2.0 * d * m * c_th4 * (t_d603f1 - t_e86597 * inv_d)
+                                    + 3.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b * inv_d)
                                     + d * m * c_th5 * (t_9a90b9 - t_148c60)))
-                            + t_a9dba1 * t_8a3e25 / d
-                            + t_590fe0 * t_05b94c / d),
+                            + t_a9dba1 * t_8a3e25 * inv_d
+                            + t_590fe0 * t_05b94c * inv_d),
                     s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
@@ -12184,11 +12144,14 @@ pub mod ntrailer5 {
                 zdot[0],
                 zdot[1],
                 zdot[2],
-                zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d),
-                t_6727ba - (zdot[0] * t_3e2f4a / d + zdot[1] * t_8a3e25 / d + t_b5e8f6 / d),
-                t_6e5d7a - (zdot[0] * t_34285d / d + t_1cf01b / d + zdot[1] * t_05b94c / d),
-                t_d603f1 - (t_e86597 / d + zdot[1] * t_515e5f / d + zdot[0] * t_56dd09 / d),
-                t_9a90b9 - (t_148c60 + zdot[0] * t_05f82b / d + zdot[1] * t_a84bb0 / d),
+                zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d),
+                t_6727ba
+                    - (zdot[0] * t_3e2f4a * inv_d + zdot[1] * t_8a3e25 * inv_d + t_b5e8f6 * inv_d),
+                t_6e5d7a
+                    - (zdot[0] * t_34285d * inv_d + t_1cf01b * inv_d + zdot[1] * t_05b94c * inv_d),
+                t_d603f1
+                    - (t_e86597 * inv_d + zdot[1] * t_515e5f * inv_d + zdot[0] * t_56dd09 * inv_d),
+                t_9a90b9 - (t_148c60 + zdot[0] * t_05f82b * inv_d + zdot[1] * t_a84bb0 * inv_d),
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -12247,123 +12210,120 @@ pub mod ntrailer5 {
             let d_dth3 = self.disturbance[5];
             let d_dth4 = self.disturbance[6];
             let d_dth5 = self.disturbance[7];
+            let inv_d = 1.0 / d;
 
-            let s_th2 = th2.sin();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_684649 = j + 4.0 * m * (d * d);
             let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
-            let c_th5 = th5.cos();
-            let c_th4 = th4.cos();
-            let s_th4 = th4.sin();
-            let s_th5 = th5.sin();
+            let (s_th5, c_th5) = th5.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
             let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
             let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
             let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 =
-                s_th4 - (s_th1 * t_efd564 / d + t_9c0f63 * t_3e2f4a / d + t_34285d * t_dc19ce / d);
+            let t_56dd09 = s_th4
+                - (s_th1 * t_efd564 * inv_d
+                    + t_9c0f63 * t_3e2f4a * inv_d
+                    + t_34285d * t_dc19ce * inv_d);
             let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
             let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
             let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
             let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 / d
-                    + t_31a8b1 * t_3e2f4a / d
-                    + s_th1 * t_bc1bb2 / d
-                    + t_34285d * t_4acb9f / d);
+                - (t_0a2580 * t_56dd09 * inv_d
+                    + t_31a8b1 * t_3e2f4a * inv_d
+                    + s_th1 * t_bc1bb2 * inv_d
+                    + t_34285d * t_4acb9f * inv_d);
             let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
             let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
             let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
             let t_47de71 = 4.0 * d * m * s_th2
-                - (t_684649 * t_3e2f4a / d
-                    + s_th1 * t_f49380 / d
-                    + t_05f82b * t_7ed03a / d
-                    + t_371989 * t_56dd09 / d
-                    + t_34285d * t_f6eef1 / d);
+                - (t_684649 * t_3e2f4a * inv_d
+                    + s_th1 * t_f49380 * inv_d
+                    + t_05f82b * t_7ed03a * inv_d
+                    + t_371989 * t_56dd09 * inv_d
+                    + t_34285d * t_f6eef1 * inv_d);
             let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
             let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
             let t_6154fb = j + m * (d * d);
             let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
             let t_e1675c = d * m * s_th5
-                - (t_34285d * t_17f952 / d
-                    + t_18606d * t_56dd09 / d
-                    + t_05f82b * t_6154fb / d
-                    + t_7ed03a * t_3e2f4a / d
-                    + s_th1 * t_db889f / d);
+                - (t_34285d * t_17f952 * inv_d
+                    + t_18606d * t_56dd09 * inv_d
+                    + t_05f82b * t_6154fb * inv_d
+                    + t_7ed03a * t_3e2f4a * inv_d
+                    + s_th1 * t_db889f * inv_d);
             let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
             let t_e7cbe1 = 2.0 * d * m * s_th4
-                - (t_34285d * t_f5b38b / d
-                    + t_3e2f4a * t_371989 / d
-                    + t_5a72ba * t_56dd09 / d
-                    + t_05f82b * t_18606d / d
-                    + s_th1 * t_737b8f / d);
+                - (t_34285d * t_f5b38b * inv_d
+                    + t_3e2f4a * t_371989 * inv_d
+                    + t_5a72ba * t_56dd09 * inv_d
+                    + t_05f82b * t_18606d * inv_d
+                    + s_th1 * t_737b8f * inv_d);
             let t_b966cf = j + 5.0 * m * (d * d);
             let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
             let t_621a73 = 5.0 * d * m * s_th1
-                - (s_th1 * t_b966cf / d
-                    + t_f49380 * t_3e2f4a / d
-                    + t_34285d * t_aabb0e / d
-                    + t_05f82b * t_db889f / d
-                    + t_737b8f * t_56dd09 / d);
+                - (s_th1 * t_b966cf * inv_d
+                    + t_f49380 * t_3e2f4a * inv_d
+                    + t_34285d * t_aabb0e * inv_d
+                    + t_05f82b * t_db889f * inv_d
+                    + t_737b8f * t_56dd09 * inv_d);
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_d56709 = 3.0 * d * m * s_th3
-                - (t_f5b38b * t_56dd09 / d
-                    + t_3e2f4a * t_f6eef1 / d
-                    + t_05f82b * t_17f952 / d
-                    + t_34285d * t_7dea4c / d
-                    + s_th1 * t_aabb0e / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
-            let t_515e5f =
-                c_th1 * t_efd564 / d - (c_th4 + t_9c0f63 * t_8a3e25 / d + t_dc19ce * t_05b94c / d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 / d
-                - (t_4acb9f * t_05b94c / d
+                - (t_f5b38b * t_56dd09 * inv_d
+                    + t_3e2f4a * t_f6eef1 * inv_d
+                    + t_05f82b * t_17f952 * inv_d
+                    + t_34285d * t_7dea4c * inv_d
+                    + s_th1 * t_aabb0e * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
+            let t_515e5f = c_th1 * t_efd564 * inv_d
+                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
+            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
+                - (t_4acb9f * t_05b94c * inv_d
                     + c_th5
-                    + t_0a2580 * t_515e5f / d
-                    + t_31a8b1 * t_8a3e25 / d);
-            let t_9e7d0f = c_th1 * t_aabb0e / d
-                - (t_7dea4c * t_05b94c / d
+                    + t_0a2580 * t_515e5f * inv_d
+                    + t_31a8b1 * t_8a3e25 * inv_d);
+            let t_9e7d0f = c_th1 * t_aabb0e * inv_d
+                - (t_7dea4c * t_05b94c * inv_d
                     + 3.0 * d * m * c_th3
-                    + t_f5b38b * t_515e5f / d
-                    + t_17f952 * t_a84bb0 / d
-                    + t_8a3e25 * t_f6eef1 / d);
-            let t_98221d = c_th1 * t_737b8f / d
-                - (t_5a72ba * t_515e5f / d
-                    + t_a84bb0 * t_18606d / d
+                    + t_f5b38b * t_515e5f * inv_d
+                    + t_17f952 * t_a84bb0 * inv_d
+                    + t_8a3e25 * t_f6eef1 * inv_d);
+            let t_98221d = c_th1 * t_737b8f * inv_d
+                - (t_5a72ba * t_515e5f * inv_d
+                    + t_a84bb0 * t_18606d * inv_d
                     + 2.0 * d * m * c_th4
-                    + t_371989 * t_8a3e25 / d
-                    + t_f5b38b * t_05b94c / d);
-            let t_09080b = c_th1 * t_f49380 / d
-                - (t_7ed03a * t_a84bb0 / d
-                    + t_371989 * t_515e5f / d
-                    + t_684649 * t_8a3e25 / d
+                    + t_371989 * t_8a3e25 * inv_d
+                    + t_f5b38b * t_05b94c * inv_d);
+            let t_09080b = c_th1 * t_f49380 * inv_d
+                - (t_7ed03a * t_a84bb0 * inv_d
+                    + t_371989 * t_515e5f * inv_d
+                    + t_684649 * t_8a3e25 * inv_d
                     + 4.0 * d * m * c_th2
-                    + t_05b94c * t_f6eef1 / d);
-            let t_32178b = c_th1 * t_b966cf / d
-                - (t_aabb0e * t_05b94c / d
-                    + t_db889f * t_a84bb0 / d
-                    + t_737b8f * t_515e5f / d
-                    + t_f49380 * t_8a3e25 / d
+                    + t_05b94c * t_f6eef1 * inv_d);
+            let t_32178b = c_th1 * t_b966cf * inv_d
+                - (t_aabb0e * t_05b94c * inv_d
+                    + t_db889f * t_a84bb0 * inv_d
+                    + t_737b8f * t_515e5f * inv_d
+                    + t_f49380 * t_8a3e25 * inv_d
                     + 5.0 * d * m * c_th1);
-            let t_068d34 = c_th1 * t_db889f / d
-                - (t_17f952 * t_05b94c / d
-                    + t_6154fb * t_a84bb0 / d
+            let t_068d34 = c_th1 * t_db889f * inv_d
+                - (t_17f952 * t_05b94c * inv_d
+                    + t_6154fb * t_a84bb0 * inv_d
                     + d * m * c_th5
-                    + t_18606d * t_515e5f / d
-                    + t_7ed03a * t_8a3e25 / d);
+                    + t_18606d * t_515e5f * inv_d
+                    + t_7ed03a * t_8a3e25 * inv_d);
             let t_b200fb = 5.0 * m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -12371,24 +12331,24 @@ pub mod ntrailer5 {
                     [
                         6.0 * m
                             - (4.0 * m * s_th2 * t_3e2f4a
-                                + t_47de71 * t_3e2f4a / d
+                                + t_47de71 * t_3e2f4a * inv_d
                                 + 5.0 * m * (s_th1 * s_th1)
                                 + 3.0 * m * s_th3 * t_34285d
-                                + t_05f82b * t_e1675c / d
+                                + t_05f82b * t_e1675c * inv_d
                                 + 2.0 * m * s_th4 * t_56dd09
-                                + t_e7cbe1 * t_56dd09 / d
-                                + s_th1 * t_621a73 / d
+                                + t_e7cbe1 * t_56dd09 * inv_d
+                                + s_th1 * t_621a73 * inv_d
                                 + m * s_th5 * t_05f82b
-                                + t_34285d * t_d56709 / d),
+                                + t_34285d * t_d56709 * inv_d),
                         t_b200fb
-                            - (t_34285d * t_9e7d0f / d
+                            - (t_34285d * t_9e7d0f * inv_d
                                 + 2.0 * m * s_th4 * t_515e5f
-                                + t_98221d * t_56dd09 / d
+                                + t_98221d * t_56dd09 * inv_d
                                 + 4.0 * m * s_th2 * t_8a3e25
                                 + m * s_th5 * t_a84bb0
-                                + t_09080b * t_3e2f4a / d
-                                + s_th1 * t_32178b / d
-                                + t_05f82b * t_068d34 / d
+                                + t_09080b * t_3e2f4a * inv_d
+                                + s_th1 * t_32178b * inv_d
+                                + t_05f82b * t_068d34 * inv_d
                                 + 3.0 * m * s_th3 * t_05b94c),
                         0.0,
                         s_th0,
@@ -12398,22 +12358,22 @@ pub mod ntrailer5 {
                             + 4.0 * m * c_th2 * t_3e2f4a
                             + 2.0 * m * c_th4 * t_56dd09
                             + 3.0 * m * c_th3 * t_34285d
-                            + c_th1 * t_621a73 / d
+                            + c_th1 * t_621a73 * inv_d
                             + t_b200fb
-                            - (t_e7cbe1 * t_515e5f / d
-                                + t_d56709 * t_05b94c / d
-                                + t_a84bb0 * t_e1675c / d
-                                + t_47de71 * t_8a3e25 / d),
+                            - (t_e7cbe1 * t_515e5f * inv_d
+                                + t_d56709 * t_05b94c * inv_d
+                                + t_a84bb0 * t_e1675c * inv_d
+                                + t_47de71 * t_8a3e25 * inv_d),
                         3.0 * m * c_th3 * t_05b94c
                             + 4.0 * m * c_th2 * t_8a3e25
                             + 2.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_32178b / d
+                            + c_th1 * t_32178b * inv_d
                             + m * c_th5 * t_a84bb0
                             + 6.0 * m
-                            - (t_98221d * t_515e5f / d
-                                + t_068d34 * t_a84bb0 / d
-                                + t_9e7d0f * t_05b94c / d
-                                + t_09080b * t_8a3e25 / d
+                            - (t_98221d * t_515e5f * inv_d
+                                + t_068d34 * t_a84bb0 * inv_d
+                                + t_9e7d0f * t_05b94c * inv_d
+                                + t_09080b * t_8a3e25 * inv_d
                                 + 5.0 * m * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
@@ -12429,8 +12389,9 @@ pub mod ntrailer5 {
             let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
             let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
             let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
-            let t_74aec1 = t_4769e0 / d - t_640e53 * t_58fe85 / (d * d);
-            let t_228eba = t_efd564 / d - (t_dc19ce * t_74aec1 / d + t_9c0f63 * t_58fe85 / (d * d));
+            let t_74aec1 = t_4769e0 * inv_d - t_640e53 * t_58fe85 / (d * d);
+            let t_228eba =
+                t_efd564 * inv_d - (t_dc19ce * t_74aec1 * inv_d + t_9c0f63 * t_58fe85 / (d * d));
             let t_0062a5 = d * c_th4 * s_th1;
             let t_f3b542 = d * s_th4 * c_th1;
             let t_2c10e3 = dth1 * (t_f3b542 - t_0062a5) + dth4 * (t_0062a5 - t_f3b542);
@@ -12445,7 +12406,7 @@ pub mod ntrailer5 {
                 + dth3 * t_b445e4
                 + dth4 * dx * c_th4
                 + dth2 * t_3b3709;
-            let t_b1f571 = t_9c0f63 / d - t_dc19ce * t_640e53 / (d * d);
+            let t_b1f571 = t_9c0f63 * inv_d - t_dc19ce * t_640e53 / (d * d);
             let t_818504 = d * s_th3 * c_th2;
             let t_c58a11 = d * s_th2 * c_th3;
             let t_2e4019 = dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11);
@@ -12454,9 +12415,10 @@ pub mod ntrailer5 {
             let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
             let t_17f4fc =
                 dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f;
-            let t_265d4a =
-                t_228eba * t_d216b2 / d + t_f9db98 * t_b1f571 / d + t_dc19ce * t_17f4fc / (d * d);
-            let t_82ac3a = t_d216b2 * t_74aec1 / d + t_f9db98 * t_640e53 / (d * d);
+            let t_265d4a = t_228eba * t_d216b2 * inv_d
+                + t_f9db98 * t_b1f571 * inv_d
+                + t_dc19ce * t_17f4fc / (d * d);
+            let t_82ac3a = t_d216b2 * t_74aec1 * inv_d + t_f9db98 * t_640e53 / (d * d);
             let t_ff216f = d * c_th3 * s_th5;
             let t_ff0f02 = d * c_th5 * s_th3;
             let t_6bf4bb = dth3 * (t_ff216f - t_ff0f02) + dth5 * (t_ff0f02 - t_ff216f);
@@ -12475,17 +12437,18 @@ pub mod ntrailer5 {
                 + dth4 * t_24b605
                 + dth1 * t_498015
                 + dth5 * dy * s_th5)
-                / d;
-            let t_d95da2 = t_4acb9f / d - t_0a2580 * t_dc19ce / (d * d);
-            let t_79a591 = t_bc1bb2 / d
-                - (t_228eba * t_0a2580 / d
+                * inv_d;
+            let t_d95da2 = t_4acb9f * inv_d - t_0a2580 * t_dc19ce / (d * d);
+            let t_79a591 = t_bc1bb2 * inv_d
+                - (t_228eba * t_0a2580 * inv_d
                     + t_31a8b1 * t_58fe85 / (d * d)
-                    + t_74aec1 * t_4acb9f / d);
-            let t_07ac2b = t_31a8b1 / d - (t_0a2580 * t_b1f571 / d + t_640e53 * t_4acb9f / (d * d));
+                    + t_74aec1 * t_4acb9f * inv_d);
+            let t_07ac2b =
+                t_31a8b1 * inv_d - (t_0a2580 * t_b1f571 * inv_d + t_640e53 * t_4acb9f / (d * d));
             let t_845cd0 = t_0a2580 * t_26f3e1 / (d * d)
-                + t_d95da2 * t_17f4fc / d
-                + t_d216b2 * t_79a591 / d
-                + t_f9db98 * t_07ac2b / d;
+                + t_d95da2 * t_17f4fc * inv_d
+                + t_d216b2 * t_79a591 * inv_d
+                + t_f9db98 * t_07ac2b * inv_d;
             let t_6c3a8a = 2.0 * m * (d * d) * s_th4 * c_th1;
             let t_ea7b0f = 2.0 * m * (d * d) * c_th4 * s_th1;
             let t_f5458e = dth4 * (t_ea7b0f - t_6c3a8a) + dth1 * (t_6c3a8a - t_ea7b0f);
@@ -12499,11 +12462,11 @@ pub mod ntrailer5 {
             let t_1a2fd3 = 2.0 * m * (d * d) * s_th2 * c_th4;
             let t_57688b = dth4 * (t_1a2fd3 - t_f78b8e) + dth2 * (t_f78b8e - t_1a2fd3);
             let t_1fe53a = d_dth4
-                - ((t_a9e62d - t_f9db98 / d) * t_371989
-                    + t_5a72ba * (t_265d4a - t_26f3e1 / d)
-                    + (t_82ac3a - t_17f4fc / d) * t_f5b38b
+                - ((t_a9e62d - t_f9db98 * inv_d) * t_371989
+                    + t_5a72ba * (t_265d4a - t_26f3e1 * inv_d)
+                    + (t_82ac3a - t_17f4fc * inv_d) * t_f5b38b
                     + (t_845cd0 - t_026724) * t_18606d
-                    - t_737b8f * t_d216b2 / d
+                    - t_737b8f * t_d216b2 * inv_d
                     + ki * (z_dth3 * t_f5b38b
                         + 2.0 * d * m * z_dx * s_th4
                         + z_dth5 * t_18606d
@@ -12584,11 +12547,11 @@ pub mod ntrailer5 {
                         + 3.0 * d * m * z_dx * s_th3
                         + z_dth1 * t_aabb0e
                         - 3.0 * d * m * z_dy * c_th3)
-                    + ((t_265d4a - t_26f3e1 / d) * t_f5b38b
-                        + (t_a9e62d - t_f9db98 / d) * t_f6eef1
-                        + (t_82ac3a - t_17f4fc / d) * t_7dea4c
+                    + ((t_265d4a - t_26f3e1 * inv_d) * t_f5b38b
+                        + (t_a9e62d - t_f9db98 * inv_d) * t_f6eef1
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_7dea4c
                         + (t_845cd0 - t_026724) * t_17f952
-                        - t_d216b2 * t_aabb0e / d));
+                        - t_d216b2 * t_aabb0e * inv_d));
             let t_714ad9 = m * (d * d) * s_th5 * c_th2;
             let t_8b12b4 = m * (d * d) * s_th2 * c_th5;
             let t_1ec92d = dth2 * (t_714ad9 - t_8b12b4) + dth5 * (t_8b12b4 - t_714ad9);
@@ -12632,20 +12595,20 @@ pub mod ntrailer5 {
                         + z_dth5 * t_6154fb
                         + d * m * z_dx * s_th5
                         - d * m * z_dy * c_th5)
-                    + ((t_265d4a - t_26f3e1 / d) * t_18606d
-                        + t_7ed03a * (t_a9e62d - t_f9db98 / d)
+                    + ((t_265d4a - t_26f3e1 * inv_d) * t_18606d
+                        + t_7ed03a * (t_a9e62d - t_f9db98 * inv_d)
                         + t_6154fb * (t_845cd0 - t_026724)
-                        + (t_82ac3a - t_17f4fc / d) * t_17f952
-                        - t_d216b2 * t_db889f / d));
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_17f952
+                        - t_d216b2 * t_db889f * inv_d));
             let t_e5e5f6 = 4.0 * m * (d * d) * s_th1 * c_th2;
             let t_2bba1a = 4.0 * m * (d * d) * s_th2 * c_th1;
             let t_e828c3 = dth2 * (t_e5e5f6 - t_2bba1a) + dth1 * (t_2bba1a - t_e5e5f6);
             let t_577ab0 = d_dth2
-                - ((t_265d4a - t_26f3e1 / d) * t_371989
-                    + t_684649 * (t_a9e62d - t_f9db98 / d)
+                - ((t_265d4a - t_26f3e1 * inv_d) * t_371989
+                    + t_684649 * (t_a9e62d - t_f9db98 * inv_d)
                     + (t_845cd0 - t_026724) * t_7ed03a
-                    + (t_82ac3a - t_17f4fc / d) * t_f6eef1
-                    - t_f49380 * t_d216b2 / d
+                    + (t_82ac3a - t_17f4fc * inv_d) * t_f6eef1
+                    - t_f49380 * t_d216b2 * inv_d
                     + ki * (z_dth3 * t_f6eef1
                         + z_dth1 * t_f49380
                         + 4.0 * d * m * z_dx * s_th2
@@ -12682,11 +12645,11 @@ pub mod ntrailer5 {
                         + dth4 * t_371989
                         - 4.0 * d * m * dy * c_th2));
             let t_9418dc = d_dth1
-                - (t_737b8f * (t_265d4a - t_26f3e1 / d)
-                    + (t_82ac3a - t_17f4fc / d) * t_aabb0e
+                - (t_737b8f * (t_265d4a - t_26f3e1 * inv_d)
+                    + (t_82ac3a - t_17f4fc * inv_d) * t_aabb0e
                     + (t_845cd0 - t_026724) * t_db889f
-                    + t_f49380 * (t_a9e62d - t_f9db98 / d)
-                    - t_d216b2 * t_b966cf / d
+                    + t_f49380 * (t_a9e62d - t_f9db98 * inv_d)
+                    - t_d216b2 * t_b966cf * inv_d
                     + ki * (z_dth1 * t_b966cf
                         + z_dth4 * t_737b8f
                         + z_dth2 * t_f49380
@@ -12732,18 +12695,18 @@ pub mod ntrailer5 {
                             + 2.0 * d * m * dth4 * s_th4
                             + 5.0 * d * m * dth1 * s_th1
                             + 6.0 * m * dx)
-                        + t_1fe53a * t_56dd09 / d
+                        + t_1fe53a * t_56dd09 * inv_d
                         + 0.5
                             * (8.0 * d * m * (dth2 * dth2) * c_th2
                                 + 6.0 * d * m * (dth3 * dth3) * c_th3
                                 + 10.0 * d * m * (dth1 * dth1) * c_th1
                                 + 4.0 * d * m * (dth4 * dth4) * c_th4
                                 + 2.0 * d * m * (dth5 * dth5) * c_th5)
-                        + t_34285d * t_898056 / d
-                        + (3.0 * d * m * s_th3 * (t_82ac3a - t_17f4fc / d)
-                            + 4.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 / d)
+                        + t_34285d * t_898056 * inv_d
+                        + (3.0 * d * m * s_th3 * (t_82ac3a - t_17f4fc * inv_d)
+                            + 4.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 * inv_d)
                             + d * m * s_th5 * (t_845cd0 - t_026724)
-                            + 2.0 * d * m * s_th4 * (t_265d4a - t_26f3e1 / d)
+                            + 2.0 * d * m * s_th4 * (t_265d4a - t_26f3e1 * inv_d)
                             - 5.0 * m * s_th1 * t_d216b2)
                         + ki * (5.0 * d * m * z_dth1 * s_th1
                             + d * m * z_dth5 * s_th5
@@ -12751,12 +12714,12 @@ pub mod ntrailer5 {
                             + 6.0 * m * z_dx
                             + 3.0 * d * m * z_dth3 * s_th3
                             + 4.0 * d * m * z_dth2 * s_th2)
-                        + t_05f82b * t_2ca0cd / d
-                        + t_3e2f4a * t_577ab0 / d
+                        + t_05f82b * t_2ca0cd * inv_d
+                        + t_3e2f4a * t_577ab0 * inv_d
                         + kp * x
-                        + s_th1 * t_9418dc / d),
-                    d_dy + c_th1 * t_9418dc / d
-                        - (t_2ca0cd * t_a84bb0 / d
+                        + s_th1 * t_9418dc * inv_d),
+                    d_dy + c_th1 * t_9418dc * inv_d
+                        - (t_2ca0cd * t_a84bb0 * inv_d
                             + 0.5
                                 * (8.0 * d * m * (dth2 * dth2) * s_th2
                                     + 4.0 * d * m * (dth4 * dth4) * s_th4
@@ -12775,14 +12738,14 @@ pub mod ntrailer5 {
                                     + d * m * z_dth5 * c_th5
                                     + 4.0 * d * m * z_dth2 * c_th2
                                     + 3.0 * d * m * z_dth3 * c_th3))
-                            + t_8a3e25 * t_577ab0 / d
-                            + t_1fe53a * t_515e5f / d
+                            + t_8a3e25 * t_577ab0 * inv_d
+                            + t_1fe53a * t_515e5f * inv_d
                             + (5.0 * m * c_th1 * t_d216b2
                                 - (d * m * c_th5 * (t_845cd0 - t_026724)
-                                    + 4.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 / d)
-                                    + 2.0 * d * m * c_th4 * (t_265d4a - t_26f3e1 / d)
-                                    + 3.0 * d * m * c_th3 * (t_82ac3a - t_17f4fc / d)))
-                            + t_898056 * t_05b94c / d
+                                    + 4.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 * inv_d)
+                                    + 2.0 * d * m * c_th4 * (t_265d4a - t_26f3e1 * inv_d)
+                                    + 3.0 * d * m * c_th3 * (t_82ac3a - t_17f4fc * inv_d)))
+                            + t_898056 * t_05b94c * inv_d
                             + kp * y),
                     d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
@@ -12798,20 +12761,21 @@ pub mod ntrailer5 {
                 z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3;
             let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_d603f1 =
-                t_dc19ce * t_1cf01b / (d * d) + t_b5e8f6 * t_b1f571 / d + t_228eba * t_275619 / d;
+            let t_d603f1 = t_dc19ce * t_1cf01b / (d * d)
+                + t_b5e8f6 * t_b1f571 * inv_d
+                + t_228eba * t_275619 * inv_d;
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_6e5d7a = t_74aec1 * t_275619 / d + t_b5e8f6 * t_640e53 / (d * d);
+            let t_6e5d7a = t_74aec1 * t_275619 * inv_d + t_b5e8f6 * t_640e53 / (d * d);
             let t_148c60 = (dth5 * z_dx * c_th5
                 + dth5 * z_dy * s_th5
                 + z_dth2 * t_087ebe
                 + z_dth4 * t_24b605
                 + z_dth1 * t_498015
                 + z_dth3 * t_6bf4bb)
-                / d;
-            let t_9a90b9 = t_275619 * t_79a591 / d
-                + t_d95da2 * t_1cf01b / d
-                + t_b5e8f6 * t_07ac2b / d
+                * inv_d;
+            let t_9a90b9 = t_275619 * t_79a591 * inv_d
+                + t_d95da2 * t_1cf01b * inv_d
+                + t_b5e8f6 * t_07ac2b * inv_d
                 + t_0a2580 * t_e86597 / (d * d);
             let t_66350a = 2.0 * d * m * dy * z_dth4 * s_th4;
             let t_8653ea = 2.0 * d * m * dx * z_dth4 * c_th4;
@@ -12820,11 +12784,11 @@ pub mod ntrailer5 {
             let t_de7a96 = z_dth2 * (t_f78b8e - t_1a2fd3) + z_dth4 * (t_1a2fd3 - t_f78b8e);
             let t_1d7718 = z_dth4 * (t_aba66f - t_8efd48) + z_dth5 * (t_8efd48 - t_aba66f);
             let t_e8576d = s_th4
-                - (t_5a72ba * (t_d603f1 - t_e86597 / d)
-                    + (t_6727ba - t_b5e8f6 / d) * t_371989
-                    + (t_6e5d7a - t_1cf01b / d) * t_f5b38b
+                - (t_5a72ba * (t_d603f1 - t_e86597 * inv_d)
+                    + (t_6727ba - t_b5e8f6 * inv_d) * t_371989
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_f5b38b
                     + (t_9a90b9 - t_148c60) * t_18606d
-                    - t_737b8f * t_275619 / d
+                    - t_737b8f * t_275619 * inv_d
                     + 0.5
                         * (z_dth2 * t_57688b
                             + dth1 * t_acea72
@@ -12857,11 +12821,11 @@ pub mod ntrailer5 {
             let t_7f47b6 = z_dth3 * (t_740575 - t_4b7f0d) + z_dth1 * (t_4b7f0d - t_740575);
             let t_e03bba = z_dth2 * (t_e5e5f6 - t_2bba1a) + z_dth1 * (t_2bba1a - t_e5e5f6);
             let t_59a0d8 = s_th1
-                - (t_f49380 * (t_6727ba - t_b5e8f6 / d)
-                    + t_737b8f * (t_d603f1 - t_e86597 / d)
-                    + (t_6e5d7a - t_1cf01b / d) * t_aabb0e
+                - (t_f49380 * (t_6727ba - t_b5e8f6 * inv_d)
+                    + t_737b8f * (t_d603f1 - t_e86597 * inv_d)
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_aabb0e
                     + t_db889f * (t_9a90b9 - t_148c60)
-                    - t_b966cf * t_275619 / d
+                    - t_b966cf * t_275619 * inv_d
                     + 0.5
                         * (t_f8a7d6
                             + dth5 * t_f1bf98
@@ -12893,11 +12857,11 @@ pub mod ntrailer5 {
             let t_e213dc = d * m * dx * z_dth5 * c_th5;
             let t_740992 = d * m * dy * z_dth5 * s_th5;
             let t_fbf793 = s_th5
-                - ((t_6e5d7a - t_1cf01b / d) * t_17f952
-                    + t_7ed03a * (t_6727ba - t_b5e8f6 / d)
-                    + (t_d603f1 - t_e86597 / d) * t_18606d
+                - ((t_6e5d7a - t_1cf01b * inv_d) * t_17f952
+                    + t_7ed03a * (t_6727ba - t_b5e8f6 * inv_d)
+                    + (t_d603f1 - t_e86597 * inv_d) * t_18606d
                     + t_6154fb * (t_9a90b9 - t_148c60)
-                    - t_db889f * t_275619 / d
+                    - t_db889f * t_275619 * inv_d
                     + 0.5
                         * (d * m * dth5 * z_dx * c_th5
                             + d * m * dth5 * z_dy * s_th5
@@ -12929,10 +12893,10 @@ pub mod ntrailer5 {
             let t_497a60 = z_dth3 * (t_48364b - t_ad2976) + z_dth2 * (t_ad2976 - t_48364b);
             let t_a9dba1 = s_th2
                 - (t_7ed03a * (t_9a90b9 - t_148c60)
-                    + (t_d603f1 - t_e86597 / d) * t_371989
-                    + t_684649 * (t_6727ba - t_b5e8f6 / d)
-                    + (t_6e5d7a - t_1cf01b / d) * t_f6eef1
-                    - t_f49380 * t_275619 / d
+                    + (t_d603f1 - t_e86597 * inv_d) * t_371989
+                    + t_684649 * (t_6727ba - t_b5e8f6 * inv_d)
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_f6eef1
+                    - t_f49380 * t_275619 * inv_d
                     + 0.5
                         * (4.0 * d * m * dth2 * z_dx * c_th2
                             + dth3 * t_497a60
@@ -12963,10 +12927,10 @@ pub mod ntrailer5 {
             let t_d32a17 = 3.0 * d * m * dy * z_dth3 * s_th3;
             let t_590fe0 = s_th3
                 - (t_17f952 * (t_9a90b9 - t_148c60)
-                    + (t_6727ba - t_b5e8f6 / d) * t_f6eef1
-                    + (t_6e5d7a - t_1cf01b / d) * t_7dea4c
-                    + t_f5b38b * (t_d603f1 - t_e86597 / d)
-                    - t_aabb0e * t_275619 / d
+                    + (t_6727ba - t_b5e8f6 * inv_d) * t_f6eef1
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_7dea4c
+                    + t_f5b38b * (t_d603f1 - t_e86597 * inv_d)
+                    - t_aabb0e * t_275619 * inv_d
                     + 0.5
                         * (dth1 * t_7f47b6
                             + dth2 * t_497a60
@@ -12996,38 +12960,38 @@ pub mod ntrailer5 {
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x - (t_56dd09 * t_e8576d / d
-                        + s_th1 * t_59a0d8 / d
-                        + t_05f82b * t_fbf793 / d
-                        + t_3e2f4a * t_a9dba1 / d
-                        + (3.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b / d)
-                            + 2.0 * d * m * s_th4 * (t_d603f1 - t_e86597 / d)
+                    x - (t_56dd09 * t_e8576d * inv_d
+                        + s_th1 * t_59a0d8 * inv_d
+                        + t_05f82b * t_fbf793 * inv_d
+                        + t_3e2f4a * t_a9dba1 * inv_d
+                        + (3.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b * inv_d)
+                            + 2.0 * d * m * s_th4 * (t_d603f1 - t_e86597 * inv_d)
                             + d * m * s_th5 * (t_9a90b9 - t_148c60)
-                            + 4.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
+                            + 4.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 * inv_d)
                             - 5.0 * m * s_th1 * t_275619)
-                        + t_34285d * t_590fe0 / d
+                        + t_34285d * t_590fe0 * inv_d
                         + 0.5
                             * (8.0 * d * m * dth2 * z_dth2 * c_th2
                                 + 10.0 * d * m * dth1 * z_dth1 * c_th1
                                 + 6.0 * d * m * dth3 * z_dth3 * c_th3
                                 + 2.0 * d * m * dth5 * z_dth5 * c_th5
                                 + 4.0 * d * m * dth4 * z_dth4 * c_th4)),
-                    y + c_th1 * t_59a0d8 / d
-                        - (t_fbf793 * t_a84bb0 / d
+                    y + c_th1 * t_59a0d8 * inv_d
+                        - (t_fbf793 * t_a84bb0 * inv_d
                             + 0.5
                                 * (10.0 * d * m * dth1 * z_dth1 * s_th1
                                     + 8.0 * d * m * dth2 * z_dth2 * s_th2
                                     + 2.0 * d * m * dth5 * z_dth5 * s_th5
                                     + 4.0 * d * m * dth4 * z_dth4 * s_th4
                                     + 6.0 * d * m * dth3 * z_dth3 * s_th3)
-                            + t_e8576d * t_515e5f / d
+                            + t_e8576d * t_515e5f * inv_d
                             + (5.0 * m * c_th1 * t_275619
-                                - (4.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)
-                                    + 2.0 * d * m * c_th4 * (t_d603f1 - t_e86597 / d)
-                                    + 3.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b / d)
+                                - (4.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 * inv_d)
+                                    + 2.0 * d * m * c_th4 * (t_d603f1 - t_e86597 * inv_d)
+                                    + 3.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b * inv_d)
                                     + d * m * c_th5 * (t_9a90b9 - t_148c60)))
-                            + t_a9dba1 * t_8a3e25 / d
-                            + t_590fe0 * t_05b94c / d),
+                            + t_a9dba1 * t_8a3e25 * inv_d
+                            + t_590fe0 * t_05b94c * inv_d),
                     s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
@@ -13038,21 +13002,27 @@ pub mod ntrailer5 {
                 vdot[0],
                 vdot[1],
                 vdot[2],
-                vdot[1] * c_th1 / d - (vdot[0] * s_th1 / d + t_d216b2 / d),
-                t_a9e62d - (t_f9db98 / d + vdot[1] * t_8a3e25 / d + vdot[0] * t_3e2f4a / d),
-                t_82ac3a - (t_17f4fc / d + vdot[1] * t_05b94c / d + vdot[0] * t_34285d / d),
-                t_265d4a - (vdot[1] * t_515e5f / d + t_26f3e1 / d + vdot[0] * t_56dd09 / d),
-                t_845cd0 - (t_026724 + vdot[1] * t_a84bb0 / d + vdot[0] * t_05f82b / d),
+                vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d),
+                t_a9e62d
+                    - (t_f9db98 * inv_d + vdot[1] * t_8a3e25 * inv_d + vdot[0] * t_3e2f4a * inv_d),
+                t_82ac3a
+                    - (t_17f4fc * inv_d + vdot[1] * t_05b94c * inv_d + vdot[0] * t_34285d * inv_d),
+                t_265d4a
+                    - (vdot[1] * t_515e5f * inv_d + t_26f3e1 * inv_d + vdot[0] * t_56dd09 * inv_d),
+                t_845cd0 - (t_026724 + vdot[1] * t_a84bb0 * inv_d + vdot[0] * t_05f82b * inv_d),
             ]);
             let z_dot = SVector::from([
                 zdot[0],
                 zdot[1],
                 zdot[2],
-                zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d),
-                t_6727ba - (zdot[1] * t_8a3e25 / d + zdot[0] * t_3e2f4a / d + t_b5e8f6 / d),
-                t_6e5d7a - (t_1cf01b / d + zdot[1] * t_05b94c / d + zdot[0] * t_34285d / d),
-                t_d603f1 - (zdot[0] * t_56dd09 / d + t_e86597 / d + zdot[1] * t_515e5f / d),
-                t_9a90b9 - (zdot[0] * t_05f82b / d + t_148c60 + zdot[1] * t_a84bb0 / d),
+                zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d),
+                t_6727ba
+                    - (zdot[1] * t_8a3e25 * inv_d + zdot[0] * t_3e2f4a * inv_d + t_b5e8f6 * inv_d),
+                t_6e5d7a
+                    - (t_1cf01b * inv_d + zdot[1] * t_05b94c * inv_d + zdot[0] * t_34285d * inv_d),
+                t_d603f1
+                    - (zdot[0] * t_56dd09 * inv_d + t_e86597 * inv_d + zdot[1] * t_515e5f * inv_d),
+                t_9a90b9 - (zdot[0] * t_05f82b * inv_d + t_148c60 + zdot[1] * t_a84bb0 * inv_d),
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -13081,19 +13051,14 @@ pub mod ntrailer5 {
             let m = self.m;
             let j = self.j;
 
-            let s_th2 = th2.sin();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
-            let c_th4 = th4.cos();
-            let s_th4 = th4.sin();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
-            let s_th5 = th5.sin();
-            let c_th5 = th5.cos();
+            let (s_th5, c_th5) = th5.sin_cos();
             let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
-            let s_th3 = th3.sin();
-            let c_th3 = th3.cos();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
             let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
             let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
@@ -13231,123 +13196,120 @@ pub mod ntrailer5 {
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
+            let inv_d = 1.0 / d;
 
-            let s_th2 = th2.sin();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_684649 = j + 4.0 * m * (d * d);
             let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
-            let c_th5 = th5.cos();
-            let c_th4 = th4.cos();
-            let s_th4 = th4.sin();
-            let s_th5 = th5.sin();
+            let (s_th5, c_th5) = th5.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
             let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
             let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
             let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 =
-                s_th4 - (s_th1 * t_efd564 / d + t_9c0f63 * t_3e2f4a / d + t_34285d * t_dc19ce / d);
+            let t_56dd09 = s_th4
+                - (s_th1 * t_efd564 * inv_d
+                    + t_9c0f63 * t_3e2f4a * inv_d
+                    + t_34285d * t_dc19ce * inv_d);
             let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
             let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
             let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
             let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 / d
-                    + t_31a8b1 * t_3e2f4a / d
-                    + s_th1 * t_bc1bb2 / d
-                    + t_34285d * t_4acb9f / d);
+                - (t_0a2580 * t_56dd09 * inv_d
+                    + t_31a8b1 * t_3e2f4a * inv_d
+                    + s_th1 * t_bc1bb2 * inv_d
+                    + t_34285d * t_4acb9f * inv_d);
             let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
             let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
             let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
             let t_47de71 = 4.0 * d * m * s_th2
-                - (t_684649 * t_3e2f4a / d
-                    + s_th1 * t_f49380 / d
-                    + t_05f82b * t_7ed03a / d
-                    + t_371989 * t_56dd09 / d
-                    + t_34285d * t_f6eef1 / d);
+                - (t_684649 * t_3e2f4a * inv_d
+                    + s_th1 * t_f49380 * inv_d
+                    + t_05f82b * t_7ed03a * inv_d
+                    + t_371989 * t_56dd09 * inv_d
+                    + t_34285d * t_f6eef1 * inv_d);
             let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
             let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
             let t_6154fb = j + m * (d * d);
             let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
             let t_e1675c = d * m * s_th5
-                - (t_34285d * t_17f952 / d
-                    + t_18606d * t_56dd09 / d
-                    + t_05f82b * t_6154fb / d
-                    + t_7ed03a * t_3e2f4a / d
-                    + s_th1 * t_db889f / d);
+                - (t_34285d * t_17f952 * inv_d
+                    + t_18606d * t_56dd09 * inv_d
+                    + t_05f82b * t_6154fb * inv_d
+                    + t_7ed03a * t_3e2f4a * inv_d
+                    + s_th1 * t_db889f * inv_d);
             let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
             let t_e7cbe1 = 2.0 * d * m * s_th4
-                - (t_34285d * t_f5b38b / d
-                    + t_3e2f4a * t_371989 / d
-                    + t_5a72ba * t_56dd09 / d
-                    + t_05f82b * t_18606d / d
-                    + s_th1 * t_737b8f / d);
+                - (t_34285d * t_f5b38b * inv_d
+                    + t_3e2f4a * t_371989 * inv_d
+                    + t_5a72ba * t_56dd09 * inv_d
+                    + t_05f82b * t_18606d * inv_d
+                    + s_th1 * t_737b8f * inv_d);
             let t_b966cf = j + 5.0 * m * (d * d);
             let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
             let t_621a73 = 5.0 * d * m * s_th1
-                - (s_th1 * t_b966cf / d
-                    + t_f49380 * t_3e2f4a / d
-                    + t_34285d * t_aabb0e / d
-                    + t_05f82b * t_db889f / d
-                    + t_737b8f * t_56dd09 / d);
+                - (s_th1 * t_b966cf * inv_d
+                    + t_f49380 * t_3e2f4a * inv_d
+                    + t_34285d * t_aabb0e * inv_d
+                    + t_05f82b * t_db889f * inv_d
+                    + t_737b8f * t_56dd09 * inv_d);
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_d56709 = 3.0 * d * m * s_th3
-                - (t_f5b38b * t_56dd09 / d
-                    + t_3e2f4a * t_f6eef1 / d
-                    + t_05f82b * t_17f952 / d
-                    + t_34285d * t_7dea4c / d
-                    + s_th1 * t_aabb0e / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
-            let t_515e5f =
-                c_th1 * t_efd564 / d - (c_th4 + t_9c0f63 * t_8a3e25 / d + t_dc19ce * t_05b94c / d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 / d
-                - (t_4acb9f * t_05b94c / d
+                - (t_f5b38b * t_56dd09 * inv_d
+                    + t_3e2f4a * t_f6eef1 * inv_d
+                    + t_05f82b * t_17f952 * inv_d
+                    + t_34285d * t_7dea4c * inv_d
+                    + s_th1 * t_aabb0e * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
+            let t_515e5f = c_th1 * t_efd564 * inv_d
+                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
+            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
+                - (t_4acb9f * t_05b94c * inv_d
                     + c_th5
-                    + t_0a2580 * t_515e5f / d
-                    + t_31a8b1 * t_8a3e25 / d);
-            let t_9e7d0f = c_th1 * t_aabb0e / d
-                - (t_7dea4c * t_05b94c / d
+                    + t_0a2580 * t_515e5f * inv_d
+                    + t_31a8b1 * t_8a3e25 * inv_d);
+            let t_9e7d0f = c_th1 * t_aabb0e * inv_d
+                - (t_7dea4c * t_05b94c * inv_d
                     + 3.0 * d * m * c_th3
-                    + t_f5b38b * t_515e5f / d
-                    + t_17f952 * t_a84bb0 / d
-                    + t_8a3e25 * t_f6eef1 / d);
-            let t_98221d = c_th1 * t_737b8f / d
-                - (t_5a72ba * t_515e5f / d
-                    + t_a84bb0 * t_18606d / d
+                    + t_f5b38b * t_515e5f * inv_d
+                    + t_17f952 * t_a84bb0 * inv_d
+                    + t_8a3e25 * t_f6eef1 * inv_d);
+            let t_98221d = c_th1 * t_737b8f * inv_d
+                - (t_5a72ba * t_515e5f * inv_d
+                    + t_a84bb0 * t_18606d * inv_d
                     + 2.0 * d * m * c_th4
-                    + t_371989 * t_8a3e25 / d
-                    + t_f5b38b * t_05b94c / d);
-            let t_09080b = c_th1 * t_f49380 / d
-                - (t_7ed03a * t_a84bb0 / d
-                    + t_371989 * t_515e5f / d
-                    + t_684649 * t_8a3e25 / d
+                    + t_371989 * t_8a3e25 * inv_d
+                    + t_f5b38b * t_05b94c * inv_d);
+            let t_09080b = c_th1 * t_f49380 * inv_d
+                - (t_7ed03a * t_a84bb0 * inv_d
+                    + t_371989 * t_515e5f * inv_d
+                    + t_684649 * t_8a3e25 * inv_d
                     + 4.0 * d * m * c_th2
-                    + t_05b94c * t_f6eef1 / d);
-            let t_32178b = c_th1 * t_b966cf / d
-                - (t_aabb0e * t_05b94c / d
-                    + t_db889f * t_a84bb0 / d
-                    + t_737b8f * t_515e5f / d
-                    + t_f49380 * t_8a3e25 / d
+                    + t_05b94c * t_f6eef1 * inv_d);
+            let t_32178b = c_th1 * t_b966cf * inv_d
+                - (t_aabb0e * t_05b94c * inv_d
+                    + t_db889f * t_a84bb0 * inv_d
+                    + t_737b8f * t_515e5f * inv_d
+                    + t_f49380 * t_8a3e25 * inv_d
                     + 5.0 * d * m * c_th1);
-            let t_068d34 = c_th1 * t_db889f / d
-                - (t_17f952 * t_05b94c / d
-                    + t_6154fb * t_a84bb0 / d
+            let t_068d34 = c_th1 * t_db889f * inv_d
+                - (t_17f952 * t_05b94c * inv_d
+                    + t_6154fb * t_a84bb0 * inv_d
                     + d * m * c_th5
-                    + t_18606d * t_515e5f / d
-                    + t_7ed03a * t_8a3e25 / d);
+                    + t_18606d * t_515e5f * inv_d
+                    + t_7ed03a * t_8a3e25 * inv_d);
             let t_b200fb = 5.0 * m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -13355,24 +13317,24 @@ pub mod ntrailer5 {
                     [
                         6.0 * m
                             - (4.0 * m * s_th2 * t_3e2f4a
-                                + t_47de71 * t_3e2f4a / d
+                                + t_47de71 * t_3e2f4a * inv_d
                                 + 5.0 * m * (s_th1 * s_th1)
                                 + 3.0 * m * s_th3 * t_34285d
-                                + t_05f82b * t_e1675c / d
+                                + t_05f82b * t_e1675c * inv_d
                                 + 2.0 * m * s_th4 * t_56dd09
-                                + t_e7cbe1 * t_56dd09 / d
-                                + s_th1 * t_621a73 / d
+                                + t_e7cbe1 * t_56dd09 * inv_d
+                                + s_th1 * t_621a73 * inv_d
                                 + m * s_th5 * t_05f82b
-                                + t_34285d * t_d56709 / d),
+                                + t_34285d * t_d56709 * inv_d),
                         t_b200fb
-                            - (t_34285d * t_9e7d0f / d
+                            - (t_34285d * t_9e7d0f * inv_d
                                 + 2.0 * m * s_th4 * t_515e5f
-                                + t_98221d * t_56dd09 / d
+                                + t_98221d * t_56dd09 * inv_d
                                 + 4.0 * m * s_th2 * t_8a3e25
                                 + m * s_th5 * t_a84bb0
-                                + t_09080b * t_3e2f4a / d
-                                + s_th1 * t_32178b / d
-                                + t_05f82b * t_068d34 / d
+                                + t_09080b * t_3e2f4a * inv_d
+                                + s_th1 * t_32178b * inv_d
+                                + t_05f82b * t_068d34 * inv_d
                                 + 3.0 * m * s_th3 * t_05b94c),
                         0.0,
                         s_th0,
@@ -13382,22 +13344,22 @@ pub mod ntrailer5 {
                             + 4.0 * m * c_th2 * t_3e2f4a
                             + 2.0 * m * c_th4 * t_56dd09
                             + 3.0 * m * c_th3 * t_34285d
-                            + c_th1 * t_621a73 / d
+                            + c_th1 * t_621a73 * inv_d
                             + t_b200fb
-                            - (t_e7cbe1 * t_515e5f / d
-                                + t_d56709 * t_05b94c / d
-                                + t_a84bb0 * t_e1675c / d
-                                + t_47de71 * t_8a3e25 / d),
+                            - (t_e7cbe1 * t_515e5f * inv_d
+                                + t_d56709 * t_05b94c * inv_d
+                                + t_a84bb0 * t_e1675c * inv_d
+                                + t_47de71 * t_8a3e25 * inv_d),
                         3.0 * m * c_th3 * t_05b94c
                             + 4.0 * m * c_th2 * t_8a3e25
                             + 2.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_32178b / d
+                            + c_th1 * t_32178b * inv_d
                             + m * c_th5 * t_a84bb0
                             + 6.0 * m
-                            - (t_98221d * t_515e5f / d
-                                + t_068d34 * t_a84bb0 / d
-                                + t_9e7d0f * t_05b94c / d
-                                + t_09080b * t_8a3e25 / d
+                            - (t_98221d * t_515e5f * inv_d
+                                + t_068d34 * t_a84bb0 * inv_d
+                                + t_9e7d0f * t_05b94c * inv_d
+                                + t_09080b * t_8a3e25 * inv_d
                                 + 5.0 * m * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
@@ -13410,16 +13372,16 @@ pub mod ntrailer5 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a / d
-                        + s_th1 * s_th1 / d
-                        + s_th5 * t_05f82b / d
-                        + s_th4 * t_56dd09 / d
-                        + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th5 * t_a84bb0 / d
-                            + s_th3 * t_05b94c / d
-                            + s_th4 * t_515e5f / d
-                            + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a * inv_d
+                        + s_th1 * s_th1 * inv_d
+                        + s_th5 * t_05f82b * inv_d
+                        + s_th4 * t_56dd09 * inv_d
+                        + s_th3 * t_34285d * inv_d),
+                    y + s_th1 * c_th1 * inv_d
+                        - (s_th5 * t_a84bb0 * inv_d
+                            + s_th3 * t_05b94c * inv_d
+                            + s_th4 * t_515e5f * inv_d
+                            + s_th2 * t_8a3e25 * inv_d),
                     s_th0,
                     0.0,
                 ],
@@ -13473,11 +13435,11 @@ pub mod ntrailer5 {
                 + dth1 * t_f49380
                 + dth4 * t_371989
                 - 4.0 * d * m * dy * c_th2;
-            let t_9e1801 = -(grad[0] * t_05f82b / d + grad[1] * t_a84bb0 / d);
-            let t_763137 = -(grad[1] * t_05b94c / d + grad[0] * t_34285d / d);
-            let t_063dbf = -(grad[0] * t_56dd09 / d + grad[1] * t_515e5f / d);
-            let t_a20e5a = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_27cd7d = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
+            let t_9e1801 = -(grad[0] * t_05f82b * inv_d + grad[1] * t_a84bb0 * inv_d);
+            let t_763137 = -(grad[1] * t_05b94c * inv_d + grad[0] * t_34285d * inv_d);
+            let t_063dbf = -(grad[0] * t_56dd09 * inv_d + grad[1] * t_515e5f * inv_d);
+            let t_a20e5a = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
+            let t_27cd7d = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
             let t_d6b4a9 = d * m * s_th5 * t_9e1801
                 + 3.0 * d * m * s_th3 * t_763137
                 + 2.0 * d * m * s_th4 * t_063dbf
@@ -13682,49 +13644,47 @@ pub mod ntrailer5 {
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
+            let inv_d = 1.0 / d;
 
-            let s_th2 = th2.sin();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_888015 = 4.0 * m * s_th2 * t_3e2f4a;
             let t_684649 = j + 4.0 * m * (d * d);
             let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
-            let c_th5 = th5.cos();
-            let c_th4 = th4.cos();
-            let s_th4 = th4.sin();
-            let s_th5 = th5.sin();
+            let (s_th5, c_th5) = th5.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
             let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
             let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
             let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 =
-                s_th4 - (s_th1 * t_efd564 / d + t_9c0f63 * t_3e2f4a / d + t_34285d * t_dc19ce / d);
+            let t_56dd09 = s_th4
+                - (s_th1 * t_efd564 * inv_d
+                    + t_9c0f63 * t_3e2f4a * inv_d
+                    + t_34285d * t_dc19ce * inv_d);
             let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
             let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
             let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
             let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 / d
-                    + t_31a8b1 * t_3e2f4a / d
-                    + s_th1 * t_bc1bb2 / d
-                    + t_34285d * t_4acb9f / d);
+                - (t_0a2580 * t_56dd09 * inv_d
+                    + t_31a8b1 * t_3e2f4a * inv_d
+                    + s_th1 * t_bc1bb2 * inv_d
+                    + t_34285d * t_4acb9f * inv_d);
             let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
             let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
             let t_a413a7 = 4.0 * d * m * s_th2;
             let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
             let t_47de71 = t_a413a7
-                - (t_684649 * t_3e2f4a / d
-                    + s_th1 * t_f49380 / d
-                    + t_05f82b * t_7ed03a / d
-                    + t_371989 * t_56dd09 / d
-                    + t_34285d * t_f6eef1 / d);
+                - (t_684649 * t_3e2f4a * inv_d
+                    + s_th1 * t_f49380 * inv_d
+                    + t_05f82b * t_7ed03a * inv_d
+                    + t_371989 * t_56dd09 * inv_d
+                    + t_34285d * t_f6eef1 * inv_d);
             let t_3ccf05 = 5.0 * m * (s_th1 * s_th1);
             let t_c51a6f = 3.0 * m * s_th3 * t_34285d;
             let t_056494 = d * m * s_th5;
@@ -13733,90 +13693,90 @@ pub mod ntrailer5 {
             let t_6154fb = j + m * (d * d);
             let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
             let t_e1675c = t_056494
-                - (t_34285d * t_17f952 / d
-                    + t_18606d * t_56dd09 / d
-                    + t_05f82b * t_6154fb / d
-                    + t_7ed03a * t_3e2f4a / d
-                    + s_th1 * t_db889f / d);
+                - (t_34285d * t_17f952 * inv_d
+                    + t_18606d * t_56dd09 * inv_d
+                    + t_05f82b * t_6154fb * inv_d
+                    + t_7ed03a * t_3e2f4a * inv_d
+                    + s_th1 * t_db889f * inv_d);
             let t_ee50df = 2.0 * m * s_th4 * t_56dd09;
             let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
             let t_0291aa = 2.0 * d * m * s_th4;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
             let t_e7cbe1 = t_0291aa
-                - (t_34285d * t_f5b38b / d
-                    + t_3e2f4a * t_371989 / d
-                    + t_5a72ba * t_56dd09 / d
-                    + t_05f82b * t_18606d / d
-                    + s_th1 * t_737b8f / d);
+                - (t_34285d * t_f5b38b * inv_d
+                    + t_3e2f4a * t_371989 * inv_d
+                    + t_5a72ba * t_56dd09 * inv_d
+                    + t_05f82b * t_18606d * inv_d
+                    + s_th1 * t_737b8f * inv_d);
             let t_b966cf = j + 5.0 * m * (d * d);
             let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
             let t_51bbc7 = 5.0 * d * m * s_th1;
             let t_621a73 = t_51bbc7
-                - (s_th1 * t_b966cf / d
-                    + t_f49380 * t_3e2f4a / d
-                    + t_34285d * t_aabb0e / d
-                    + t_05f82b * t_db889f / d
-                    + t_737b8f * t_56dd09 / d);
+                - (s_th1 * t_b966cf * inv_d
+                    + t_f49380 * t_3e2f4a * inv_d
+                    + t_34285d * t_aabb0e * inv_d
+                    + t_05f82b * t_db889f * inv_d
+                    + t_737b8f * t_56dd09 * inv_d);
             let t_92d489 = m * s_th5 * t_05f82b;
             let t_17c60d = 3.0 * d * m * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_d56709 = t_17c60d
-                - (t_f5b38b * t_56dd09 / d
-                    + t_3e2f4a * t_f6eef1 / d
-                    + t_05f82b * t_17f952 / d
-                    + t_34285d * t_7dea4c / d
-                    + s_th1 * t_aabb0e / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
+                - (t_f5b38b * t_56dd09 * inv_d
+                    + t_3e2f4a * t_f6eef1 * inv_d
+                    + t_05f82b * t_17f952 * inv_d
+                    + t_34285d * t_7dea4c * inv_d
+                    + s_th1 * t_aabb0e * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
             let t_2acaa2 = 3.0 * d * m * c_th3;
-            let t_515e5f =
-                c_th1 * t_efd564 / d - (c_th4 + t_9c0f63 * t_8a3e25 / d + t_dc19ce * t_05b94c / d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 / d
-                - (t_4acb9f * t_05b94c / d
+            let t_515e5f = c_th1 * t_efd564 * inv_d
+                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
+            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
+                - (t_4acb9f * t_05b94c * inv_d
                     + c_th5
-                    + t_0a2580 * t_515e5f / d
-                    + t_31a8b1 * t_8a3e25 / d);
-            let t_9e7d0f = c_th1 * t_aabb0e / d
-                - (t_7dea4c * t_05b94c / d
+                    + t_0a2580 * t_515e5f * inv_d
+                    + t_31a8b1 * t_8a3e25 * inv_d);
+            let t_9e7d0f = c_th1 * t_aabb0e * inv_d
+                - (t_7dea4c * t_05b94c * inv_d
                     + t_2acaa2
-                    + t_f5b38b * t_515e5f / d
-                    + t_17f952 * t_a84bb0 / d
-                    + t_8a3e25 * t_f6eef1 / d);
+                    + t_f5b38b * t_515e5f * inv_d
+                    + t_17f952 * t_a84bb0 * inv_d
+                    + t_8a3e25 * t_f6eef1 * inv_d);
             let t_ded923 = 2.0 * m * s_th4 * t_515e5f;
             let t_de468f = 2.0 * d * m * c_th4;
-            let t_98221d = c_th1 * t_737b8f / d
-                - (t_5a72ba * t_515e5f / d
-                    + t_a84bb0 * t_18606d / d
+            let t_98221d = c_th1 * t_737b8f * inv_d
+                - (t_5a72ba * t_515e5f * inv_d
+                    + t_a84bb0 * t_18606d * inv_d
                     + t_de468f
-                    + t_371989 * t_8a3e25 / d
-                    + t_f5b38b * t_05b94c / d);
+                    + t_371989 * t_8a3e25 * inv_d
+                    + t_f5b38b * t_05b94c * inv_d);
             let t_571063 = 4.0 * m * s_th2 * t_8a3e25;
             let t_40265a = m * s_th5 * t_a84bb0;
             let t_d4a7a2 = 4.0 * d * m * c_th2;
-            let t_09080b = c_th1 * t_f49380 / d
-                - (t_7ed03a * t_a84bb0 / d
-                    + t_371989 * t_515e5f / d
-                    + t_684649 * t_8a3e25 / d
+            let t_09080b = c_th1 * t_f49380 * inv_d
+                - (t_7ed03a * t_a84bb0 * inv_d
+                    + t_371989 * t_515e5f * inv_d
+                    + t_684649 * t_8a3e25 * inv_d
                     + t_d4a7a2
-                    + t_05b94c * t_f6eef1 / d);
+                    + t_05b94c * t_f6eef1 * inv_d);
             let t_b31c38 = 5.0 * d * m * c_th1;
-            let t_32178b = c_th1 * t_b966cf / d
-                - (t_aabb0e * t_05b94c / d
-                    + t_db889f * t_a84bb0 / d
-                    + t_737b8f * t_515e5f / d
-                    + t_f49380 * t_8a3e25 / d
+            let t_32178b = c_th1 * t_b966cf * inv_d
+                - (t_aabb0e * t_05b94c * inv_d
+                    + t_db889f * t_a84bb0 * inv_d
+                    + t_737b8f * t_515e5f * inv_d
+                    + t_f49380 * t_8a3e25 * inv_d
                     + t_b31c38);
             let t_4704d3 = d * m * c_th5;
-            let t_068d34 = c_th1 * t_db889f / d
-                - (t_17f952 * t_05b94c / d
-                    + t_6154fb * t_a84bb0 / d
+            let t_068d34 = c_th1 * t_db889f * inv_d
+                - (t_17f952 * t_05b94c * inv_d
+                    + t_6154fb * t_a84bb0 * inv_d
                     + t_4704d3
-                    + t_18606d * t_515e5f / d
-                    + t_7ed03a * t_8a3e25 / d);
+                    + t_18606d * t_515e5f * inv_d
+                    + t_7ed03a * t_8a3e25 * inv_d);
             let t_733968 = 3.0 * m * s_th3 * t_05b94c;
             let t_b200fb = 5.0 * m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
+            let (s_th0, c_th0) = th0.sin_cos();
             let t_cbe04b = m * c_th5 * t_05f82b;
             let t_e4f2c3 = 4.0 * m * c_th2 * t_3e2f4a;
             let t_bf88c7 = 2.0 * m * c_th4 * t_56dd09;
@@ -13826,7 +13786,6 @@ pub mod ntrailer5 {
             let t_c5f55e = 2.0 * m * c_th4 * t_515e5f;
             let t_2538d5 = m * c_th5 * t_a84bb0;
             let t_a8a8d1 = 5.0 * m * (c_th1 * c_th1);
-            let c_th0 = th0.cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -13834,39 +13793,49 @@ pub mod ntrailer5 {
                     [
                         6.0 * m
                             - (t_888015
-                                + t_47de71 * t_3e2f4a / d
+                                + t_47de71 * t_3e2f4a * inv_d
                                 + t_3ccf05
                                 + t_c51a6f
-                                + t_05f82b * t_e1675c / d
+                                + t_05f82b * t_e1675c * inv_d
                                 + t_ee50df
-                                + t_e7cbe1 * t_56dd09 / d
-                                + s_th1 * t_621a73 / d
+                                + t_e7cbe1 * t_56dd09 * inv_d
+                                + s_th1 * t_621a73 * inv_d
                                 + t_92d489
-                                + t_34285d * t_d56709 / d),
+                                + t_34285d * t_d56709 * inv_d),
                         t_b200fb
-                            - (t_34285d * t_9e7d0f / d
+                            - (t_34285d * t_9e7d0f * inv_d
                                 + t_ded923
-                                + t_98221d * t_56dd09 / d
+                                + t_98221d * t_56dd09 * inv_d
                                 + t_571063
                                 + t_40265a
-                                + t_09080b * t_3e2f4a / d
-                                + s_th1 * t_32178b / d
-                                + t_05f82b * t_068d34 / d
+                                + t_09080b * t_3e2f4a * inv_d
+                                + s_th1 * t_32178b * inv_d
+                                + t_05f82b * t_068d34 * inv_d
                                 + t_733968),
                         0.0,
                         s_th0,
                     ],
                     [
-                        t_cbe04b + t_e4f2c3 + t_bf88c7 + t_3c3c96 + c_th1 * t_621a73 / d + t_b200fb
-                            - (t_e7cbe1 * t_515e5f / d
-                                + t_d56709 * t_05b94c / d
-                                + t_a84bb0 * t_e1675c / d
-                                + t_47de71 * t_8a3e25 / d),
-                        t_eb2363 + t_45d38e + t_c5f55e + c_th1 * t_32178b / d + t_2538d5 + 6.0 * m
-                            - (t_98221d * t_515e5f / d
-                                + t_068d34 * t_a84bb0 / d
-                                + t_9e7d0f * t_05b94c / d
-                                + t_09080b * t_8a3e25 / d
+                        t_cbe04b
+                            + t_e4f2c3
+                            + t_bf88c7
+                            + t_3c3c96
+                            + c_th1 * t_621a73 * inv_d
+                            + t_b200fb
+                            - (t_e7cbe1 * t_515e5f * inv_d
+                                + t_d56709 * t_05b94c * inv_d
+                                + t_a84bb0 * t_e1675c * inv_d
+                                + t_47de71 * t_8a3e25 * inv_d),
+                        t_eb2363
+                            + t_45d38e
+                            + t_c5f55e
+                            + c_th1 * t_32178b * inv_d
+                            + t_2538d5
+                            + 6.0 * m
+                            - (t_98221d * t_515e5f * inv_d
+                                + t_068d34 * t_a84bb0 * inv_d
+                                + t_9e7d0f * t_05b94c * inv_d
+                                + t_09080b * t_8a3e25 * inv_d
                                 + t_a8a8d1),
                         0.0,
                         -c_th0,
@@ -13888,8 +13857,9 @@ pub mod ntrailer5 {
             let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
             let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
             let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
-            let t_74aec1 = t_4769e0 / d - t_640e53 * t_58fe85 / (d * d);
-            let t_228eba = t_efd564 / d - (t_dc19ce * t_74aec1 / d + t_9c0f63 * t_58fe85 / (d * d));
+            let t_74aec1 = t_4769e0 * inv_d - t_640e53 * t_58fe85 / (d * d);
+            let t_228eba =
+                t_efd564 * inv_d - (t_dc19ce * t_74aec1 * inv_d + t_9c0f63 * t_58fe85 / (d * d));
             let t_0062a5 = d * c_th4 * s_th1;
             let t_f3b542 = d * s_th4 * c_th1;
             let t_2c10e3 = dth1 * (t_f3b542 - t_0062a5) + dth4 * (t_0062a5 - t_f3b542);
@@ -13904,7 +13874,7 @@ pub mod ntrailer5 {
                 + dth3 * t_b445e4
                 + dth4 * dx * c_th4
                 + dth2 * t_3b3709;
-            let t_b1f571 = t_9c0f63 / d - t_dc19ce * t_640e53 / (d * d);
+            let t_b1f571 = t_9c0f63 * inv_d - t_dc19ce * t_640e53 / (d * d);
             let t_818504 = d * s_th3 * c_th2;
             let t_c58a11 = d * s_th2 * c_th3;
             let t_2e4019 = dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11);
@@ -13913,9 +13883,10 @@ pub mod ntrailer5 {
             let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
             let t_17f4fc =
                 dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f;
-            let t_265d4a =
-                t_228eba * t_d216b2 / d + t_f9db98 * t_b1f571 / d + t_dc19ce * t_17f4fc / (d * d);
-            let t_82ac3a = t_d216b2 * t_74aec1 / d + t_f9db98 * t_640e53 / (d * d);
+            let t_265d4a = t_228eba * t_d216b2 * inv_d
+                + t_f9db98 * t_b1f571 * inv_d
+                + t_dc19ce * t_17f4fc / (d * d);
+            let t_82ac3a = t_d216b2 * t_74aec1 * inv_d + t_f9db98 * t_640e53 / (d * d);
             let t_ff216f = d * c_th3 * s_th5;
             let t_ff0f02 = d * c_th5 * s_th3;
             let t_6bf4bb = dth3 * (t_ff216f - t_ff0f02) + dth5 * (t_ff0f02 - t_ff216f);
@@ -13934,17 +13905,18 @@ pub mod ntrailer5 {
                 + dth4 * t_24b605
                 + dth1 * t_498015
                 + dth5 * dy * s_th5)
-                / d;
-            let t_d95da2 = t_4acb9f / d - t_0a2580 * t_dc19ce / (d * d);
-            let t_79a591 = t_bc1bb2 / d
-                - (t_228eba * t_0a2580 / d
+                * inv_d;
+            let t_d95da2 = t_4acb9f * inv_d - t_0a2580 * t_dc19ce / (d * d);
+            let t_79a591 = t_bc1bb2 * inv_d
+                - (t_228eba * t_0a2580 * inv_d
                     + t_31a8b1 * t_58fe85 / (d * d)
-                    + t_74aec1 * t_4acb9f / d);
-            let t_07ac2b = t_31a8b1 / d - (t_0a2580 * t_b1f571 / d + t_640e53 * t_4acb9f / (d * d));
+                    + t_74aec1 * t_4acb9f * inv_d);
+            let t_07ac2b =
+                t_31a8b1 * inv_d - (t_0a2580 * t_b1f571 * inv_d + t_640e53 * t_4acb9f / (d * d));
             let t_845cd0 = t_0a2580 * t_26f3e1 / (d * d)
-                + t_d95da2 * t_17f4fc / d
-                + t_d216b2 * t_79a591 / d
-                + t_f9db98 * t_07ac2b / d;
+                + t_d95da2 * t_17f4fc * inv_d
+                + t_d216b2 * t_79a591 * inv_d
+                + t_f9db98 * t_07ac2b * inv_d;
             let t_d826a4 = z_dth3 * t_f5b38b
                 + 2.0 * d * m * z_dx * s_th4
                 + z_dth5 * t_18606d
@@ -13985,11 +13957,11 @@ pub mod ntrailer5 {
                 + 2.0 * d * m * dth4 * dx * c_th4
                 + dth4 * dth5 * (t_aba66f - t_8efd48);
             let t_1fe53a = d_dth4
-                - ((t_a9e62d - t_f9db98 / d) * t_371989
-                    + t_5a72ba * (t_265d4a - t_26f3e1 / d)
-                    + (t_82ac3a - t_17f4fc / d) * t_f5b38b
+                - ((t_a9e62d - t_f9db98 * inv_d) * t_371989
+                    + t_5a72ba * (t_265d4a - t_26f3e1 * inv_d)
+                    + (t_82ac3a - t_17f4fc * inv_d) * t_f5b38b
                     + (t_845cd0 - t_026724) * t_18606d
-                    - t_737b8f * t_d216b2 / d
+                    - t_737b8f * t_d216b2 * inv_d
                     + ki * t_d826a4
                     + kd * t_86d8ca
                     + 0.5
@@ -14049,11 +14021,11 @@ pub mod ntrailer5 {
                     + kp * s_th3
                     + kd * t_bb9b4f
                     + ki * t_d502ed
-                    + ((t_265d4a - t_26f3e1 / d) * t_f5b38b
-                        + (t_a9e62d - t_f9db98 / d) * t_f6eef1
-                        + (t_82ac3a - t_17f4fc / d) * t_7dea4c
+                    + ((t_265d4a - t_26f3e1 * inv_d) * t_f5b38b
+                        + (t_a9e62d - t_f9db98 * inv_d) * t_f6eef1
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_7dea4c
                         + (t_845cd0 - t_026724) * t_17f952
-                        - t_d216b2 * t_aabb0e / d));
+                        - t_d216b2 * t_aabb0e * inv_d));
             let t_6b14fa = 5.0 * d * m * z_dth1 * s_th1
                 + d * m * z_dth5 * s_th5
                 + 2.0 * d * m * z_dth4 * s_th4
@@ -14105,11 +14077,11 @@ pub mod ntrailer5 {
                             - t_3b02c2)
                     + kp * s_th5
                     + ki * t_a3352a
-                    + ((t_265d4a - t_26f3e1 / d) * t_18606d
-                        + t_7ed03a * (t_a9e62d - t_f9db98 / d)
+                    + ((t_265d4a - t_26f3e1 * inv_d) * t_18606d
+                        + t_7ed03a * (t_a9e62d - t_f9db98 * inv_d)
                         + t_6154fb * (t_845cd0 - t_026724)
-                        + (t_82ac3a - t_17f4fc / d) * t_17f952
-                        - t_d216b2 * t_db889f / d));
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_17f952
+                        - t_d216b2 * t_db889f * inv_d));
             let t_8596fe = z_dth3 * t_f6eef1
                 + z_dth1 * t_f49380
                 + 4.0 * d * m * z_dx * s_th2
@@ -14141,11 +14113,11 @@ pub mod ntrailer5 {
                 + dth4 * t_371989
                 - 4.0 * d * m * dy * c_th2;
             let t_577ab0 = d_dth2
-                - ((t_265d4a - t_26f3e1 / d) * t_371989
-                    + t_684649 * (t_a9e62d - t_f9db98 / d)
+                - ((t_265d4a - t_26f3e1 * inv_d) * t_371989
+                    + t_684649 * (t_a9e62d - t_f9db98 * inv_d)
                     + (t_845cd0 - t_026724) * t_7ed03a
-                    + (t_82ac3a - t_17f4fc / d) * t_f6eef1
-                    - t_f49380 * t_d216b2 / d
+                    + (t_82ac3a - t_17f4fc * inv_d) * t_f6eef1
+                    - t_f49380 * t_d216b2 * inv_d
                     + ki * t_8596fe
                     + kp * s_th2
                     + 0.5
@@ -14185,11 +14157,11 @@ pub mod ntrailer5 {
                 + dth1 * t_555738
                 + dth1 * dth3 * (t_4b7f0d - t_740575);
             let t_9418dc = d_dth1
-                - (t_737b8f * (t_265d4a - t_26f3e1 / d)
-                    + (t_82ac3a - t_17f4fc / d) * t_aabb0e
+                - (t_737b8f * (t_265d4a - t_26f3e1 * inv_d)
+                    + (t_82ac3a - t_17f4fc * inv_d) * t_aabb0e
                     + (t_845cd0 - t_026724) * t_db889f
-                    + t_f49380 * (t_a9e62d - t_f9db98 / d)
-                    - t_d216b2 * t_b966cf / d
+                    + t_f49380 * (t_a9e62d - t_f9db98 * inv_d)
+                    - t_d216b2 * t_b966cf * inv_d
                     + ki * t_18ef9f
                     + kd * t_eb7658
                     + kp * s_th1
@@ -14217,26 +14189,26 @@ pub mod ntrailer5 {
                 &rkkt_lu,
                 [
                     d_dx - (kd * t_72710c
-                        + t_1fe53a * t_56dd09 / d
+                        + t_1fe53a * t_56dd09 * inv_d
                         + 0.5
                             * (8.0 * d * m * (dth2 * dth2) * c_th2
                                 + 6.0 * d * m * (dth3 * dth3) * c_th3
                                 + 10.0 * d * m * (dth1 * dth1) * c_th1
                                 + 4.0 * d * m * (dth4 * dth4) * c_th4
                                 + 2.0 * d * m * (dth5 * dth5) * c_th5)
-                        + t_34285d * t_898056 / d
-                        + (3.0 * d * m * s_th3 * (t_82ac3a - t_17f4fc / d)
-                            + 4.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 / d)
+                        + t_34285d * t_898056 * inv_d
+                        + (3.0 * d * m * s_th3 * (t_82ac3a - t_17f4fc * inv_d)
+                            + 4.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 * inv_d)
                             + d * m * s_th5 * (t_845cd0 - t_026724)
-                            + 2.0 * d * m * s_th4 * (t_265d4a - t_26f3e1 / d)
+                            + 2.0 * d * m * s_th4 * (t_265d4a - t_26f3e1 * inv_d)
                             - 5.0 * m * s_th1 * t_d216b2)
                         + ki * t_6b14fa
-                        + t_05f82b * t_2ca0cd / d
-                        + t_3e2f4a * t_577ab0 / d
+                        + t_05f82b * t_2ca0cd * inv_d
+                        + t_3e2f4a * t_577ab0 * inv_d
                         + kp * x
-                        + s_th1 * t_9418dc / d),
-                    d_dy + c_th1 * t_9418dc / d
-                        - (t_2ca0cd * t_a84bb0 / d
+                        + s_th1 * t_9418dc * inv_d),
+                    d_dy + c_th1 * t_9418dc * inv_d
+                        - (t_2ca0cd * t_a84bb0 * inv_d
                             + 0.5
                                 * (8.0 * d * m * (dth2 * dth2) * s_th2
                                     + 4.0 * d * m * (dth4 * dth4) * s_th4
@@ -14245,14 +14217,14 @@ pub mod ntrailer5 {
                                     + 6.0 * d * m * (dth3 * dth3) * s_th3)
                             + kd * t_ac4cd4
                             + ki * t_455d22
-                            + t_8a3e25 * t_577ab0 / d
-                            + t_1fe53a * t_515e5f / d
+                            + t_8a3e25 * t_577ab0 * inv_d
+                            + t_1fe53a * t_515e5f * inv_d
                             + (5.0 * m * c_th1 * t_d216b2
                                 - (d * m * c_th5 * (t_845cd0 - t_026724)
-                                    + 4.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 / d)
-                                    + 2.0 * d * m * c_th4 * (t_265d4a - t_26f3e1 / d)
-                                    + 3.0 * d * m * c_th3 * (t_82ac3a - t_17f4fc / d)))
-                            + t_898056 * t_05b94c / d
+                                    + 4.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 * inv_d)
+                                    + 2.0 * d * m * c_th4 * (t_265d4a - t_26f3e1 * inv_d)
+                                    + 3.0 * d * m * c_th3 * (t_82ac3a - t_17f4fc * inv_d)))
+                            + t_898056 * t_05b94c * inv_d
                             + kp * y),
                     d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
@@ -14268,20 +14240,21 @@ pub mod ntrailer5 {
                 z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3;
             let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_d603f1 =
-                t_dc19ce * t_1cf01b / (d * d) + t_b5e8f6 * t_b1f571 / d + t_228eba * t_275619 / d;
+            let t_d603f1 = t_dc19ce * t_1cf01b / (d * d)
+                + t_b5e8f6 * t_b1f571 * inv_d
+                + t_228eba * t_275619 * inv_d;
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_6e5d7a = t_74aec1 * t_275619 / d + t_b5e8f6 * t_640e53 / (d * d);
+            let t_6e5d7a = t_74aec1 * t_275619 * inv_d + t_b5e8f6 * t_640e53 / (d * d);
             let t_148c60 = (dth5 * z_dx * c_th5
                 + dth5 * z_dy * s_th5
                 + z_dth2 * t_087ebe
                 + z_dth4 * t_24b605
                 + z_dth1 * t_498015
                 + z_dth3 * t_6bf4bb)
-                / d;
-            let t_9a90b9 = t_275619 * t_79a591 / d
-                + t_d95da2 * t_1cf01b / d
-                + t_b5e8f6 * t_07ac2b / d
+                * inv_d;
+            let t_9a90b9 = t_275619 * t_79a591 * inv_d
+                + t_d95da2 * t_1cf01b * inv_d
+                + t_b5e8f6 * t_07ac2b * inv_d
                 + t_0a2580 * t_e86597 / (d * d);
             let t_66350a = 2.0 * d * m * dy * z_dth4 * s_th4;
             let t_8653ea = 2.0 * d * m * dx * z_dth4 * c_th4;
@@ -14298,11 +14271,11 @@ pub mod ntrailer5 {
             let t_1d7718 = z_dth4 * (t_aba66f - t_8efd48) + z_dth5 * (t_8efd48 - t_aba66f);
             let t_5562d9 = 2.0 * d * m * dth4 * z_dx * c_th4;
             let t_e8576d = s_th4
-                - (t_5a72ba * (t_d603f1 - t_e86597 / d)
-                    + (t_6727ba - t_b5e8f6 / d) * t_371989
-                    + (t_6e5d7a - t_1cf01b / d) * t_f5b38b
+                - (t_5a72ba * (t_d603f1 - t_e86597 * inv_d)
+                    + (t_6727ba - t_b5e8f6 * inv_d) * t_371989
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_f5b38b
                     + (t_9a90b9 - t_148c60) * t_18606d
-                    - t_737b8f * t_275619 / d
+                    - t_737b8f * t_275619 * inv_d
                     + 0.5
                         * (z_dth2 * t_57688b
                             + dth1 * t_acea72
@@ -14337,11 +14310,11 @@ pub mod ntrailer5 {
             let t_e03bba = z_dth2 * (t_e5e5f6 - t_2bba1a) + z_dth1 * (t_2bba1a - t_e5e5f6);
             let t_72b689 = 5.0 * d * m * dth1 * z_dy * s_th1;
             let t_59a0d8 = s_th1
-                - (t_f49380 * (t_6727ba - t_b5e8f6 / d)
-                    + t_737b8f * (t_d603f1 - t_e86597 / d)
-                    + (t_6e5d7a - t_1cf01b / d) * t_aabb0e
+                - (t_f49380 * (t_6727ba - t_b5e8f6 * inv_d)
+                    + t_737b8f * (t_d603f1 - t_e86597 * inv_d)
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_aabb0e
                     + t_db889f * (t_9a90b9 - t_148c60)
-                    - t_b966cf * t_275619 / d
+                    - t_b966cf * t_275619 * inv_d
                     + 0.5
                         * (t_f8a7d6
                             + dth5 * t_f1bf98
@@ -14375,11 +14348,11 @@ pub mod ntrailer5 {
             let t_e213dc = d * m * dx * z_dth5 * c_th5;
             let t_740992 = d * m * dy * z_dth5 * s_th5;
             let t_fbf793 = s_th5
-                - ((t_6e5d7a - t_1cf01b / d) * t_17f952
-                    + t_7ed03a * (t_6727ba - t_b5e8f6 / d)
-                    + (t_d603f1 - t_e86597 / d) * t_18606d
+                - ((t_6e5d7a - t_1cf01b * inv_d) * t_17f952
+                    + t_7ed03a * (t_6727ba - t_b5e8f6 * inv_d)
+                    + (t_d603f1 - t_e86597 * inv_d) * t_18606d
                     + t_6154fb * (t_9a90b9 - t_148c60)
-                    - t_db889f * t_275619 / d
+                    - t_db889f * t_275619 * inv_d
                     + 0.5
                         * (t_433289
                             + t_5d1ff1
@@ -14413,10 +14386,10 @@ pub mod ntrailer5 {
             let t_d8c71c = 4.0 * d * m * dth2 * z_dy * s_th2;
             let t_a9dba1 = s_th2
                 - (t_7ed03a * (t_9a90b9 - t_148c60)
-                    + (t_d603f1 - t_e86597 / d) * t_371989
-                    + t_684649 * (t_6727ba - t_b5e8f6 / d)
-                    + (t_6e5d7a - t_1cf01b / d) * t_f6eef1
-                    - t_f49380 * t_275619 / d
+                    + (t_d603f1 - t_e86597 * inv_d) * t_371989
+                    + t_684649 * (t_6727ba - t_b5e8f6 * inv_d)
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_f6eef1
+                    - t_f49380 * t_275619 * inv_d
                     + 0.5
                         * (t_02b242
                             + dth3 * t_497a60
@@ -14449,10 +14422,10 @@ pub mod ntrailer5 {
             let t_d32a17 = 3.0 * d * m * dy * z_dth3 * s_th3;
             let t_590fe0 = s_th3
                 - (t_17f952 * (t_9a90b9 - t_148c60)
-                    + (t_6727ba - t_b5e8f6 / d) * t_f6eef1
-                    + (t_6e5d7a - t_1cf01b / d) * t_7dea4c
-                    + t_f5b38b * (t_d603f1 - t_e86597 / d)
-                    - t_aabb0e * t_275619 / d
+                    + (t_6727ba - t_b5e8f6 * inv_d) * t_f6eef1
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_7dea4c
+                    + t_f5b38b * (t_d603f1 - t_e86597 * inv_d)
+                    - t_aabb0e * t_275619 * inv_d
                     + 0.5
                         * (dth1 * t_7f47b6
                             + dth2 * t_497a60
@@ -14476,38 +14449,38 @@ pub mod ntrailer5 {
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x - (t_56dd09 * t_e8576d / d
-                        + s_th1 * t_59a0d8 / d
-                        + t_05f82b * t_fbf793 / d
-                        + t_3e2f4a * t_a9dba1 / d
-                        + (3.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b / d)
-                            + 2.0 * d * m * s_th4 * (t_d603f1 - t_e86597 / d)
+                    x - (t_56dd09 * t_e8576d * inv_d
+                        + s_th1 * t_59a0d8 * inv_d
+                        + t_05f82b * t_fbf793 * inv_d
+                        + t_3e2f4a * t_a9dba1 * inv_d
+                        + (3.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b * inv_d)
+                            + 2.0 * d * m * s_th4 * (t_d603f1 - t_e86597 * inv_d)
                             + d * m * s_th5 * (t_9a90b9 - t_148c60)
-                            + 4.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
+                            + 4.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 * inv_d)
                             - 5.0 * m * s_th1 * t_275619)
-                        + t_34285d * t_590fe0 / d
+                        + t_34285d * t_590fe0 * inv_d
                         + 0.5
                             * (8.0 * d * m * dth2 * z_dth2 * c_th2
                                 + 10.0 * d * m * dth1 * z_dth1 * c_th1
                                 + 6.0 * d * m * dth3 * z_dth3 * c_th3
                                 + 2.0 * d * m * dth5 * z_dth5 * c_th5
                                 + 4.0 * d * m * dth4 * z_dth4 * c_th4)),
-                    y + c_th1 * t_59a0d8 / d
-                        - (t_fbf793 * t_a84bb0 / d
+                    y + c_th1 * t_59a0d8 * inv_d
+                        - (t_fbf793 * t_a84bb0 * inv_d
                             + 0.5
                                 * (10.0 * d * m * dth1 * z_dth1 * s_th1
                                     + 8.0 * d * m * dth2 * z_dth2 * s_th2
                                     + 2.0 * d * m * dth5 * z_dth5 * s_th5
                                     + 4.0 * d * m * dth4 * z_dth4 * s_th4
                                     + 6.0 * d * m * dth3 * z_dth3 * s_th3)
-                            + t_e8576d * t_515e5f / d
+                            + t_e8576d * t_515e5f * inv_d
                             + (5.0 * m * c_th1 * t_275619
-                                - (4.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)
-                                    + 2.0 * d * m * c_th4 * (t_d603f1 - t_e86597 / d)
-                                    + 3.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b / d)
+                                - (4.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 * inv_d)
+                                    + 2.0 * d * m * c_th4 * (t_d603f1 - t_e86597 * inv_d)
+                                    + 3.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b * inv_d)
                                     + d * m * c_th5 * (t_9a90b9 - t_148c60)))
-                            + t_a9dba1 * t_8a3e25 / d
-                            + t_590fe0 * t_05b94c / d),
+                            + t_a9dba1 * t_8a3e25 * inv_d
+                            + t_590fe0 * t_05b94c * inv_d),
                     s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
@@ -14516,637 +14489,659 @@ pub mod ntrailer5 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a / d
-                        + s_th1 * s_th1 / d
-                        + s_th5 * t_05f82b / d
-                        + s_th4 * t_56dd09 / d
-                        + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th5 * t_a84bb0 / d
-                            + s_th3 * t_05b94c / d
-                            + s_th4 * t_515e5f / d
-                            + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a * inv_d
+                        + s_th1 * s_th1 * inv_d
+                        + s_th5 * t_05f82b * inv_d
+                        + s_th4 * t_56dd09 * inv_d
+                        + s_th3 * t_34285d * inv_d),
+                    y + s_th1 * c_th1 * inv_d
+                        - (s_th5 * t_a84bb0 * inv_d
+                            + s_th3 * t_05b94c * inv_d
+                            + s_th4 * t_515e5f * inv_d
+                            + s_th2 * t_8a3e25 * inv_d),
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
             let t_de8885 = c_th5
-                - ((t_ea6cff - t_b09951) * t_56dd09 / d
-                    + (t_900f9e - t_f1e804) * t_3e2f4a / d
-                    + t_34285d * (t_ff0f02 - t_ff216f) / d
-                    + s_th1 * (t_3b654f - t_13c6a7) / d);
-            let t_726ce7 = c_th2 - s_th1 * (t_0806e4 - t_b6564d) / d;
-            let t_9a1ab9 = -(t_726ce7 * t_640e53 / d + t_3e2f4a * (t_818504 - t_c58a11) / d);
-            let t_2b7330 = -(t_9a1ab9 * t_dc19ce / d
-                + t_9c0f63 * t_726ce7 / d
-                + (t_d4bba1 - t_49a3a7) * t_3e2f4a / d);
-            let t_9b4a2d = -(t_9a1ab9 * t_4acb9f / d
-                + t_31a8b1 * t_726ce7 / d
-                + t_0a2580 * t_2b7330 / d
-                + (t_f1e804 - t_900f9e) * t_3e2f4a / d);
-            let t_12e1e9 =
-                c_th3 - (s_th1 * (t_606f6c - t_51278f) / d + t_3e2f4a * (t_c58a11 - t_818504) / d);
-            let t_a7f7af = -(t_12e1e9 * t_dc19ce / d + t_34285d * (t_ce034a - t_9a3139) / d);
-            let t_047732 = -(t_12e1e9 * t_4acb9f / d
-                + t_34285d * (t_ff216f - t_ff0f02) / d
-                + t_0a2580 * t_a7f7af / d);
-            let t_209d86 = -(c_th1 * t_58fe85 / d + s_th1 * (t_b6564d - t_0806e4) / d);
-            let t_95cf5f = -(t_209d86 * t_640e53 / d
-                + c_th1 * t_4769e0 / d
-                + s_th1 * (t_51278f - t_606f6c) / d);
-            let t_323583 = -(t_9c0f63 * t_209d86 / d
-                + s_th1 * (t_f3b542 - t_0062a5) / d
-                + c_th1 * t_efd564 / d
-                + t_95cf5f * t_dc19ce / d);
-            let t_6656a9 = -(c_th1 * t_bc1bb2 / d
-                + t_0a2580 * t_323583 / d
-                + s_th1 * (t_13c6a7 - t_3b654f) / d
-                + t_95cf5f * t_4acb9f / d
-                + t_209d86 * t_31a8b1 / d);
-            let t_991559 =
-                c_th1 * (t_606f6c - t_51278f) / d + s_th3 - (t_c58a11 - t_818504) * t_8a3e25 / d;
-            let t_e82a64 = -((t_ce034a - t_9a3139) * t_05b94c / d + t_991559 * t_dc19ce / d);
-            let t_abb823 = -((t_ff216f - t_ff0f02) * t_05b94c / d
-                + t_991559 * t_4acb9f / d
-                + t_0a2580 * t_e82a64 / d);
-            let t_0273e9 = c_th1 * (t_740575 - t_4b7f0d) / d + t_17c60d
-                - (t_991559 * t_7dea4c / d
-                    + t_f5b38b * t_e82a64 / d
-                    + (t_48364b - t_ad2976) * t_8a3e25 / d
-                    + t_abb823 * t_17f952 / d
-                    + (t_193946 - t_45d4f2) * t_515e5f / d
-                    + t_a84bb0 * (t_ba0385 - t_330377) / d);
-            let t_5e526e = -((t_48364b - t_ad2976) * t_05b94c / d
-                + t_371989 * t_e82a64 / d
-                + t_abb823 * t_7ed03a / d
-                + t_991559 * t_f6eef1 / d);
-            let t_162ffc = -(t_5a72ba * t_e82a64 / d
-                + t_991559 * t_f5b38b / d
-                + t_05b94c * (t_193946 - t_45d4f2) / d
-                + t_abb823 * t_18606d / d);
-            let t_f74889 = -(t_991559 * t_aabb0e / d
-                + t_abb823 * t_db889f / d
-                + (t_740575 - t_4b7f0d) * t_05b94c / d
-                + t_737b8f * t_e82a64 / d);
-            let t_70795f = -(t_abb823 * t_6154fb / d
-                + t_05b94c * (t_ba0385 - t_330377) / d
-                + t_18606d * t_e82a64 / d
-                + t_991559 * t_17f952 / d);
-            let t_a9930d = c_th1 * (t_b6564d - t_0806e4) / d - s_th1 * t_58fe85 / d;
-            let t_e96d23 = c_th1 * (t_51278f - t_606f6c) / d
-                - (s_th1 * t_4769e0 / d + t_640e53 * t_a9930d / d);
-            let t_3ac578 = c_th1 * (t_f3b542 - t_0062a5) / d
-                - (s_th1 * t_efd564 / d + t_dc19ce * t_e96d23 / d + t_9c0f63 * t_a9930d / d);
-            let t_9d290f = c_th1 * (t_13c6a7 - t_3b654f) / d
-                - (t_31a8b1 * t_a9930d / d
-                    + t_4acb9f * t_e96d23 / d
-                    + t_0a2580 * t_3ac578 / d
-                    + s_th1 * t_bc1bb2 / d);
-            let t_9b358e = c_th1 * (t_4b7f0d - t_740575) / d
-                - (t_a9930d * t_f6eef1 / d
-                    + t_7dea4c * t_e96d23 / d
-                    + t_3ac578 * t_f5b38b / d
-                    + t_9d290f * t_17f952 / d
-                    + s_th1 * t_aabb0e / d);
-            let t_3d74a9 = c_th1 * (t_2bba1a - t_e5e5f6) / d
-                - (s_th1 * t_f49380 / d
-                    + t_9d290f * t_7ed03a / d
-                    + t_f6eef1 * t_e96d23 / d
-                    + t_684649 * t_a9930d / d
-                    + t_3ac578 * t_371989 / d);
+                - ((t_ea6cff - t_b09951) * t_56dd09 * inv_d
+                    + (t_900f9e - t_f1e804) * t_3e2f4a * inv_d
+                    + t_34285d * (t_ff0f02 - t_ff216f) * inv_d
+                    + s_th1 * (t_3b654f - t_13c6a7) * inv_d);
+            let t_726ce7 = c_th2 - s_th1 * (t_0806e4 - t_b6564d) * inv_d;
+            let t_9a1ab9 =
+                -(t_726ce7 * t_640e53 * inv_d + t_3e2f4a * (t_818504 - t_c58a11) * inv_d);
+            let t_2b7330 = -(t_9a1ab9 * t_dc19ce * inv_d
+                + t_9c0f63 * t_726ce7 * inv_d
+                + (t_d4bba1 - t_49a3a7) * t_3e2f4a * inv_d);
+            let t_9b4a2d = -(t_9a1ab9 * t_4acb9f * inv_d
+                + t_31a8b1 * t_726ce7 * inv_d
+                + t_0a2580 * t_2b7330 * inv_d
+                + (t_f1e804 - t_900f9e) * t_3e2f4a * inv_d);
+            let t_12e1e9 = c_th3
+                - (s_th1 * (t_606f6c - t_51278f) * inv_d
+                    + t_3e2f4a * (t_c58a11 - t_818504) * inv_d);
+            let t_a7f7af =
+                -(t_12e1e9 * t_dc19ce * inv_d + t_34285d * (t_ce034a - t_9a3139) * inv_d);
+            let t_047732 = -(t_12e1e9 * t_4acb9f * inv_d
+                + t_34285d * (t_ff216f - t_ff0f02) * inv_d
+                + t_0a2580 * t_a7f7af * inv_d);
+            let t_209d86 = -(c_th1 * t_58fe85 * inv_d + s_th1 * (t_b6564d - t_0806e4) * inv_d);
+            let t_95cf5f = -(t_209d86 * t_640e53 * inv_d
+                + c_th1 * t_4769e0 * inv_d
+                + s_th1 * (t_51278f - t_606f6c) * inv_d);
+            let t_323583 = -(t_9c0f63 * t_209d86 * inv_d
+                + s_th1 * (t_f3b542 - t_0062a5) * inv_d
+                + c_th1 * t_efd564 * inv_d
+                + t_95cf5f * t_dc19ce * inv_d);
+            let t_6656a9 = -(c_th1 * t_bc1bb2 * inv_d
+                + t_0a2580 * t_323583 * inv_d
+                + s_th1 * (t_13c6a7 - t_3b654f) * inv_d
+                + t_95cf5f * t_4acb9f * inv_d
+                + t_209d86 * t_31a8b1 * inv_d);
+            let t_991559 = c_th1 * (t_606f6c - t_51278f) * inv_d + s_th3
+                - (t_c58a11 - t_818504) * t_8a3e25 * inv_d;
+            let t_e82a64 =
+                -((t_ce034a - t_9a3139) * t_05b94c * inv_d + t_991559 * t_dc19ce * inv_d);
+            let t_abb823 = -((t_ff216f - t_ff0f02) * t_05b94c * inv_d
+                + t_991559 * t_4acb9f * inv_d
+                + t_0a2580 * t_e82a64 * inv_d);
+            let t_0273e9 = c_th1 * (t_740575 - t_4b7f0d) * inv_d + t_17c60d
+                - (t_991559 * t_7dea4c * inv_d
+                    + t_f5b38b * t_e82a64 * inv_d
+                    + (t_48364b - t_ad2976) * t_8a3e25 * inv_d
+                    + t_abb823 * t_17f952 * inv_d
+                    + (t_193946 - t_45d4f2) * t_515e5f * inv_d
+                    + t_a84bb0 * (t_ba0385 - t_330377) * inv_d);
+            let t_5e526e = -((t_48364b - t_ad2976) * t_05b94c * inv_d
+                + t_371989 * t_e82a64 * inv_d
+                + t_abb823 * t_7ed03a * inv_d
+                + t_991559 * t_f6eef1 * inv_d);
+            let t_162ffc = -(t_5a72ba * t_e82a64 * inv_d
+                + t_991559 * t_f5b38b * inv_d
+                + t_05b94c * (t_193946 - t_45d4f2) * inv_d
+                + t_abb823 * t_18606d * inv_d);
+            let t_f74889 = -(t_991559 * t_aabb0e * inv_d
+                + t_abb823 * t_db889f * inv_d
+                + (t_740575 - t_4b7f0d) * t_05b94c * inv_d
+                + t_737b8f * t_e82a64 * inv_d);
+            let t_70795f = -(t_abb823 * t_6154fb * inv_d
+                + t_05b94c * (t_ba0385 - t_330377) * inv_d
+                + t_18606d * t_e82a64 * inv_d
+                + t_991559 * t_17f952 * inv_d);
+            let t_a9930d = c_th1 * (t_b6564d - t_0806e4) * inv_d - s_th1 * t_58fe85 * inv_d;
+            let t_e96d23 = c_th1 * (t_51278f - t_606f6c) * inv_d
+                - (s_th1 * t_4769e0 * inv_d + t_640e53 * t_a9930d * inv_d);
+            let t_3ac578 = c_th1 * (t_f3b542 - t_0062a5) * inv_d
+                - (s_th1 * t_efd564 * inv_d
+                    + t_dc19ce * t_e96d23 * inv_d
+                    + t_9c0f63 * t_a9930d * inv_d);
+            let t_9d290f = c_th1 * (t_13c6a7 - t_3b654f) * inv_d
+                - (t_31a8b1 * t_a9930d * inv_d
+                    + t_4acb9f * t_e96d23 * inv_d
+                    + t_0a2580 * t_3ac578 * inv_d
+                    + s_th1 * t_bc1bb2 * inv_d);
+            let t_9b358e = c_th1 * (t_4b7f0d - t_740575) * inv_d
+                - (t_a9930d * t_f6eef1 * inv_d
+                    + t_7dea4c * t_e96d23 * inv_d
+                    + t_3ac578 * t_f5b38b * inv_d
+                    + t_9d290f * t_17f952 * inv_d
+                    + s_th1 * t_aabb0e * inv_d);
+            let t_3d74a9 = c_th1 * (t_2bba1a - t_e5e5f6) * inv_d
+                - (s_th1 * t_f49380 * inv_d
+                    + t_9d290f * t_7ed03a * inv_d
+                    + t_f6eef1 * t_e96d23 * inv_d
+                    + t_684649 * t_a9930d * inv_d
+                    + t_3ac578 * t_371989 * inv_d);
             let t_8b4ed6 = t_51bbc7
-                - ((t_6c3a8a - t_ea7b0f) * t_515e5f / d
-                    + t_3ac578 * t_737b8f / d
-                    + t_a84bb0 * (t_3fefdc - t_15e81d) / d
-                    + s_th1 * t_b966cf / d
-                    + t_f49380 * t_a9930d / d
-                    + (t_4b7f0d - t_740575) * t_05b94c / d
-                    + t_aabb0e * t_e96d23 / d
-                    + t_9d290f * t_db889f / d
-                    + (t_2bba1a - t_e5e5f6) * t_8a3e25 / d);
-            let t_861c6e = c_th1 * (t_3fefdc - t_15e81d) / d
-                - (t_3ac578 * t_18606d / d
-                    + t_9d290f * t_6154fb / d
-                    + t_7ed03a * t_a9930d / d
-                    + t_17f952 * t_e96d23 / d
-                    + s_th1 * t_db889f / d);
-            let t_814e97 = c_th1 * (t_6c3a8a - t_ea7b0f) / d
-                - (t_371989 * t_a9930d / d
-                    + t_f5b38b * t_e96d23 / d
-                    + t_9d290f * t_18606d / d
-                    + t_3ac578 * t_5a72ba / d
-                    + s_th1 * t_737b8f / d);
-            let t_7496ad = c_th1 * (t_3b654f - t_13c6a7) / d + s_th5
-                - ((t_ea6cff - t_b09951) * t_515e5f / d
-                    + (t_900f9e - t_f1e804) * t_8a3e25 / d
-                    + t_05b94c * (t_ff0f02 - t_ff216f) / d);
-            let t_5612f6 = -(t_a84bb0 * (t_15e81d - t_3fefdc) / d + t_db889f * t_7496ad / d);
-            let t_34187a = -((t_8b12b4 - t_714ad9) * t_a84bb0 / d + t_7ed03a * t_7496ad / d);
-            let t_79c142 = -(t_a84bb0 * (t_8efd48 - t_aba66f) / d + t_18606d * t_7496ad / d);
-            let t_32556b = -(t_17f952 * t_7496ad / d + (t_330377 - t_ba0385) * t_a84bb0 / d);
-            let t_dbb23c = t_056494 + c_th1 * (t_15e81d - t_3fefdc) / d
-                - ((t_8efd48 - t_aba66f) * t_515e5f / d
-                    + t_6154fb * t_7496ad / d
-                    + (t_8b12b4 - t_714ad9) * t_8a3e25 / d
-                    + (t_330377 - t_ba0385) * t_05b94c / d);
-            let t_5d60ce = c_th1 * (t_0062a5 - t_f3b542) / d + s_th4
-                - ((t_9a3139 - t_ce034a) * t_05b94c / d + t_8a3e25 * (t_49a3a7 - t_d4bba1) / d);
-            let t_6ff3fd = -((t_b09951 - t_ea6cff) * t_515e5f / d + t_0a2580 * t_5d60ce / d);
-            let t_bdba15 = -((t_ea7b0f - t_6c3a8a) * t_515e5f / d
-                + t_db889f * t_6ff3fd / d
-                + t_737b8f * t_5d60ce / d);
-            let t_6d4ad0 = t_0291aa + c_th1 * (t_ea7b0f - t_6c3a8a) / d
-                - (t_5a72ba * t_5d60ce / d
-                    + t_a84bb0 * (t_aba66f - t_8efd48) / d
-                    + (t_45d4f2 - t_193946) * t_05b94c / d
-                    + t_18606d * t_6ff3fd / d
-                    + t_8a3e25 * (t_1a2fd3 - t_f78b8e) / d);
-            let t_ab0847 = -((t_45d4f2 - t_193946) * t_515e5f / d
-                + t_f5b38b * t_5d60ce / d
-                + t_17f952 * t_6ff3fd / d);
+                - ((t_6c3a8a - t_ea7b0f) * t_515e5f * inv_d
+                    + t_3ac578 * t_737b8f * inv_d
+                    + t_a84bb0 * (t_3fefdc - t_15e81d) * inv_d
+                    + s_th1 * t_b966cf * inv_d
+                    + t_f49380 * t_a9930d * inv_d
+                    + (t_4b7f0d - t_740575) * t_05b94c * inv_d
+                    + t_aabb0e * t_e96d23 * inv_d
+                    + t_9d290f * t_db889f * inv_d
+                    + (t_2bba1a - t_e5e5f6) * t_8a3e25 * inv_d);
+            let t_861c6e = c_th1 * (t_3fefdc - t_15e81d) * inv_d
+                - (t_3ac578 * t_18606d * inv_d
+                    + t_9d290f * t_6154fb * inv_d
+                    + t_7ed03a * t_a9930d * inv_d
+                    + t_17f952 * t_e96d23 * inv_d
+                    + s_th1 * t_db889f * inv_d);
+            let t_814e97 = c_th1 * (t_6c3a8a - t_ea7b0f) * inv_d
+                - (t_371989 * t_a9930d * inv_d
+                    + t_f5b38b * t_e96d23 * inv_d
+                    + t_9d290f * t_18606d * inv_d
+                    + t_3ac578 * t_5a72ba * inv_d
+                    + s_th1 * t_737b8f * inv_d);
+            let t_7496ad = c_th1 * (t_3b654f - t_13c6a7) * inv_d + s_th5
+                - ((t_ea6cff - t_b09951) * t_515e5f * inv_d
+                    + (t_900f9e - t_f1e804) * t_8a3e25 * inv_d
+                    + t_05b94c * (t_ff0f02 - t_ff216f) * inv_d);
+            let t_5612f6 =
+                -(t_a84bb0 * (t_15e81d - t_3fefdc) * inv_d + t_db889f * t_7496ad * inv_d);
+            let t_34187a =
+                -((t_8b12b4 - t_714ad9) * t_a84bb0 * inv_d + t_7ed03a * t_7496ad * inv_d);
+            let t_79c142 =
+                -(t_a84bb0 * (t_8efd48 - t_aba66f) * inv_d + t_18606d * t_7496ad * inv_d);
+            let t_32556b =
+                -(t_17f952 * t_7496ad * inv_d + (t_330377 - t_ba0385) * t_a84bb0 * inv_d);
+            let t_dbb23c = t_056494 + c_th1 * (t_15e81d - t_3fefdc) * inv_d
+                - ((t_8efd48 - t_aba66f) * t_515e5f * inv_d
+                    + t_6154fb * t_7496ad * inv_d
+                    + (t_8b12b4 - t_714ad9) * t_8a3e25 * inv_d
+                    + (t_330377 - t_ba0385) * t_05b94c * inv_d);
+            let t_5d60ce = c_th1 * (t_0062a5 - t_f3b542) * inv_d + s_th4
+                - ((t_9a3139 - t_ce034a) * t_05b94c * inv_d
+                    + t_8a3e25 * (t_49a3a7 - t_d4bba1) * inv_d);
+            let t_6ff3fd =
+                -((t_b09951 - t_ea6cff) * t_515e5f * inv_d + t_0a2580 * t_5d60ce * inv_d);
+            let t_bdba15 = -((t_ea7b0f - t_6c3a8a) * t_515e5f * inv_d
+                + t_db889f * t_6ff3fd * inv_d
+                + t_737b8f * t_5d60ce * inv_d);
+            let t_6d4ad0 = t_0291aa + c_th1 * (t_ea7b0f - t_6c3a8a) * inv_d
+                - (t_5a72ba * t_5d60ce * inv_d
+                    + t_a84bb0 * (t_aba66f - t_8efd48) * inv_d
+                    + (t_45d4f2 - t_193946) * t_05b94c * inv_d
+                    + t_18606d * t_6ff3fd * inv_d
+                    + t_8a3e25 * (t_1a2fd3 - t_f78b8e) * inv_d);
+            let t_ab0847 = -((t_45d4f2 - t_193946) * t_515e5f * inv_d
+                + t_f5b38b * t_5d60ce * inv_d
+                + t_17f952 * t_6ff3fd * inv_d);
             let t_2edc78 = c_th4
-                - (t_3e2f4a * (t_49a3a7 - t_d4bba1) / d
-                    + s_th1 * (t_0062a5 - t_f3b542) / d
-                    + t_34285d * (t_9a3139 - t_ce034a) / d);
-            let t_4cbc7f = -(t_0a2580 * t_2edc78 / d + (t_b09951 - t_ea6cff) * t_56dd09 / d);
-            let t_e76742 = -(t_5d60ce * t_18606d / d
-                + t_6154fb * t_6ff3fd / d
-                + (t_aba66f - t_8efd48) * t_515e5f / d);
-            let t_d07a3f = -(t_7ed03a * t_6ff3fd / d
-                + (t_1a2fd3 - t_f78b8e) * t_515e5f / d
-                + t_371989 * t_5d60ce / d);
-            let t_de6264 = c_th1 * (t_0806e4 - t_b6564d) / d + s_th2;
-            let t_e2bc8f = -((t_818504 - t_c58a11) * t_8a3e25 / d + t_de6264 * t_640e53 / d);
-            let t_6e23b3 = -(t_9c0f63 * t_de6264 / d
-                + (t_d4bba1 - t_49a3a7) * t_8a3e25 / d
-                + t_e2bc8f * t_dc19ce / d);
-            let t_5d074d = -((t_f1e804 - t_900f9e) * t_8a3e25 / d
-                + t_e2bc8f * t_4acb9f / d
-                + t_31a8b1 * t_de6264 / d
-                + t_0a2580 * t_6e23b3 / d);
-            let t_04117b = -(t_de6264 * t_371989 / d
-                + t_5a72ba * t_6e23b3 / d
-                + t_18606d * t_5d074d / d
-                + t_f5b38b * t_e2bc8f / d
-                + (t_f78b8e - t_1a2fd3) * t_8a3e25 / d);
-            let t_c0319e = -(t_e2bc8f * t_aabb0e / d
-                + t_737b8f * t_6e23b3 / d
-                + (t_e5e5f6 - t_2bba1a) * t_8a3e25 / d
-                + t_db889f * t_5d074d / d
-                + t_de6264 * t_f49380 / d);
-            let t_a4c791 = -(t_de6264 * t_f6eef1 / d
-                + t_f5b38b * t_6e23b3 / d
-                + t_e2bc8f * t_7dea4c / d
-                + t_17f952 * t_5d074d / d
-                + (t_ad2976 - t_48364b) * t_8a3e25 / d);
-            let t_f87a46 = -(t_6154fb * t_5d074d / d
-                + t_17f952 * t_e2bc8f / d
-                + t_8a3e25 * (t_714ad9 - t_8b12b4) / d
-                + t_de6264 * t_7ed03a / d
-                + t_18606d * t_6e23b3 / d);
-            let t_e9141f = c_th1 * (t_e5e5f6 - t_2bba1a) / d + t_a413a7
-                - (t_371989 * t_6e23b3 / d
-                    + t_e2bc8f * t_f6eef1 / d
-                    + (t_f78b8e - t_1a2fd3) * t_515e5f / d
-                    + t_de6264 * t_684649 / d
-                    + t_7ed03a * t_5d074d / d
-                    + (t_ad2976 - t_48364b) * t_05b94c / d
-                    + t_a84bb0 * (t_714ad9 - t_8b12b4) / d);
-            let t_418347 = -(c_th1 * t_737b8f / d
-                + t_f5b38b * t_95cf5f / d
-                + t_6656a9 * t_18606d / d
-                + s_th1 * (t_6c3a8a - t_ea7b0f) / d
-                + t_209d86 * t_371989 / d
-                + t_5a72ba * t_323583 / d);
-            let t_c9a8ee = -(t_17f952 * t_95cf5f / d
-                + s_th1 * (t_3fefdc - t_15e81d) / d
-                + t_6656a9 * t_6154fb / d
-                + c_th1 * t_db889f / d
-                + t_18606d * t_323583 / d
-                + t_209d86 * t_7ed03a / d);
+                - (t_3e2f4a * (t_49a3a7 - t_d4bba1) * inv_d
+                    + s_th1 * (t_0062a5 - t_f3b542) * inv_d
+                    + t_34285d * (t_9a3139 - t_ce034a) * inv_d);
+            let t_4cbc7f =
+                -(t_0a2580 * t_2edc78 * inv_d + (t_b09951 - t_ea6cff) * t_56dd09 * inv_d);
+            let t_e76742 = -(t_5d60ce * t_18606d * inv_d
+                + t_6154fb * t_6ff3fd * inv_d
+                + (t_aba66f - t_8efd48) * t_515e5f * inv_d);
+            let t_d07a3f = -(t_7ed03a * t_6ff3fd * inv_d
+                + (t_1a2fd3 - t_f78b8e) * t_515e5f * inv_d
+                + t_371989 * t_5d60ce * inv_d);
+            let t_de6264 = c_th1 * (t_0806e4 - t_b6564d) * inv_d + s_th2;
+            let t_e2bc8f =
+                -((t_818504 - t_c58a11) * t_8a3e25 * inv_d + t_de6264 * t_640e53 * inv_d);
+            let t_6e23b3 = -(t_9c0f63 * t_de6264 * inv_d
+                + (t_d4bba1 - t_49a3a7) * t_8a3e25 * inv_d
+                + t_e2bc8f * t_dc19ce * inv_d);
+            let t_5d074d = -((t_f1e804 - t_900f9e) * t_8a3e25 * inv_d
+                + t_e2bc8f * t_4acb9f * inv_d
+                + t_31a8b1 * t_de6264 * inv_d
+                + t_0a2580 * t_6e23b3 * inv_d);
+            let t_04117b = -(t_de6264 * t_371989 * inv_d
+                + t_5a72ba * t_6e23b3 * inv_d
+                + t_18606d * t_5d074d * inv_d
+                + t_f5b38b * t_e2bc8f * inv_d
+                + (t_f78b8e - t_1a2fd3) * t_8a3e25 * inv_d);
+            let t_c0319e = -(t_e2bc8f * t_aabb0e * inv_d
+                + t_737b8f * t_6e23b3 * inv_d
+                + (t_e5e5f6 - t_2bba1a) * t_8a3e25 * inv_d
+                + t_db889f * t_5d074d * inv_d
+                + t_de6264 * t_f49380 * inv_d);
+            let t_a4c791 = -(t_de6264 * t_f6eef1 * inv_d
+                + t_f5b38b * t_6e23b3 * inv_d
+                + t_e2bc8f * t_7dea4c * inv_d
+                + t_17f952 * t_5d074d * inv_d
+                + (t_ad2976 - t_48364b) * t_8a3e25 * inv_d);
+            let t_f87a46 = -(t_6154fb * t_5d074d * inv_d
+                + t_17f952 * t_e2bc8f * inv_d
+                + t_8a3e25 * (t_714ad9 - t_8b12b4) * inv_d
+                + t_de6264 * t_7ed03a * inv_d
+                + t_18606d * t_6e23b3 * inv_d);
+            let t_e9141f = c_th1 * (t_e5e5f6 - t_2bba1a) * inv_d + t_a413a7
+                - (t_371989 * t_6e23b3 * inv_d
+                    + t_e2bc8f * t_f6eef1 * inv_d
+                    + (t_f78b8e - t_1a2fd3) * t_515e5f * inv_d
+                    + t_de6264 * t_684649 * inv_d
+                    + t_7ed03a * t_5d074d * inv_d
+                    + (t_ad2976 - t_48364b) * t_05b94c * inv_d
+                    + t_a84bb0 * (t_714ad9 - t_8b12b4) * inv_d);
+            let t_418347 = -(c_th1 * t_737b8f * inv_d
+                + t_f5b38b * t_95cf5f * inv_d
+                + t_6656a9 * t_18606d * inv_d
+                + s_th1 * (t_6c3a8a - t_ea7b0f) * inv_d
+                + t_209d86 * t_371989 * inv_d
+                + t_5a72ba * t_323583 * inv_d);
+            let t_c9a8ee = -(t_17f952 * t_95cf5f * inv_d
+                + s_th1 * (t_3fefdc - t_15e81d) * inv_d
+                + t_6656a9 * t_6154fb * inv_d
+                + c_th1 * t_db889f * inv_d
+                + t_18606d * t_323583 * inv_d
+                + t_209d86 * t_7ed03a * inv_d);
             let t_19e040 = t_b31c38
-                - (t_737b8f * t_323583 / d
-                    + c_th1 * t_b966cf / d
-                    + (t_2bba1a - t_e5e5f6) * t_3e2f4a / d
-                    + t_05f82b * (t_3fefdc - t_15e81d) / d
-                    + (t_6c3a8a - t_ea7b0f) * t_56dd09 / d
-                    + t_aabb0e * t_95cf5f / d
-                    + t_6656a9 * t_db889f / d
-                    + t_209d86 * t_f49380 / d
-                    + t_34285d * (t_4b7f0d - t_740575) / d);
-            let t_d9fb7b = -(t_371989 * t_323583 / d
-                + t_6656a9 * t_7ed03a / d
-                + t_209d86 * t_684649 / d
-                + s_th1 * (t_2bba1a - t_e5e5f6) / d
-                + t_95cf5f * t_f6eef1 / d
-                + c_th1 * t_f49380 / d);
+                - (t_737b8f * t_323583 * inv_d
+                    + c_th1 * t_b966cf * inv_d
+                    + (t_2bba1a - t_e5e5f6) * t_3e2f4a * inv_d
+                    + t_05f82b * (t_3fefdc - t_15e81d) * inv_d
+                    + (t_6c3a8a - t_ea7b0f) * t_56dd09 * inv_d
+                    + t_aabb0e * t_95cf5f * inv_d
+                    + t_6656a9 * t_db889f * inv_d
+                    + t_209d86 * t_f49380 * inv_d
+                    + t_34285d * (t_4b7f0d - t_740575) * inv_d);
+            let t_d9fb7b = -(t_371989 * t_323583 * inv_d
+                + t_6656a9 * t_7ed03a * inv_d
+                + t_209d86 * t_684649 * inv_d
+                + s_th1 * (t_2bba1a - t_e5e5f6) * inv_d
+                + t_95cf5f * t_f6eef1 * inv_d
+                + c_th1 * t_f49380 * inv_d);
             let t_412e10 = 10.0 * m * s_th1 * c_th1;
-            let t_3832cb = -(s_th1 * (t_4b7f0d - t_740575) / d
-                + t_f5b38b * t_323583 / d
-                + t_209d86 * t_f6eef1 / d
-                + t_95cf5f * t_7dea4c / d
-                + t_6656a9 * t_17f952 / d
-                + c_th1 * t_aabb0e / d);
-            let t_84ac60 = -(t_5a72ba * t_a7f7af / d
-                + t_34285d * (t_193946 - t_45d4f2) / d
-                + t_047732 * t_18606d / d
-                + t_12e1e9 * t_f5b38b / d);
-            let t_fc7f82 = -(t_34285d * (t_48364b - t_ad2976) / d
-                + t_12e1e9 * t_f6eef1 / d
-                + t_047732 * t_7ed03a / d
-                + t_371989 * t_a7f7af / d);
-            let t_706e20 = -(t_047732 * t_db889f / d
-                + t_34285d * (t_740575 - t_4b7f0d) / d
-                + t_12e1e9 * t_aabb0e / d
-                + t_737b8f * t_a7f7af / d);
+            let t_3832cb = -(s_th1 * (t_4b7f0d - t_740575) * inv_d
+                + t_f5b38b * t_323583 * inv_d
+                + t_209d86 * t_f6eef1 * inv_d
+                + t_95cf5f * t_7dea4c * inv_d
+                + t_6656a9 * t_17f952 * inv_d
+                + c_th1 * t_aabb0e * inv_d);
+            let t_84ac60 = -(t_5a72ba * t_a7f7af * inv_d
+                + t_34285d * (t_193946 - t_45d4f2) * inv_d
+                + t_047732 * t_18606d * inv_d
+                + t_12e1e9 * t_f5b38b * inv_d);
+            let t_fc7f82 = -(t_34285d * (t_48364b - t_ad2976) * inv_d
+                + t_12e1e9 * t_f6eef1 * inv_d
+                + t_047732 * t_7ed03a * inv_d
+                + t_371989 * t_a7f7af * inv_d);
+            let t_706e20 = -(t_047732 * t_db889f * inv_d
+                + t_34285d * (t_740575 - t_4b7f0d) * inv_d
+                + t_12e1e9 * t_aabb0e * inv_d
+                + t_737b8f * t_a7f7af * inv_d);
             let t_74a491 = t_2acaa2
-                - (s_th1 * (t_740575 - t_4b7f0d) / d
-                    + t_047732 * t_17f952 / d
-                    + t_12e1e9 * t_7dea4c / d
-                    + t_05f82b * (t_ba0385 - t_330377) / d
-                    + (t_48364b - t_ad2976) * t_3e2f4a / d
-                    + t_56dd09 * (t_193946 - t_45d4f2) / d
-                    + t_f5b38b * t_a7f7af / d);
-            let t_e11437 = -(t_047732 * t_6154fb / d
-                + t_34285d * (t_ba0385 - t_330377) / d
-                + t_18606d * t_a7f7af / d
-                + t_12e1e9 * t_17f952 / d);
-            let t_159e63 = -((t_f78b8e - t_1a2fd3) * t_3e2f4a / d
-                + t_f5b38b * t_9a1ab9 / d
-                + t_5a72ba * t_2b7330 / d
-                + t_726ce7 * t_371989 / d
-                + t_18606d * t_9b4a2d / d);
-            let t_93c432 = -(t_aabb0e * t_9a1ab9 / d
-                + t_f49380 * t_726ce7 / d
-                + t_737b8f * t_2b7330 / d
-                + (t_e5e5f6 - t_2bba1a) * t_3e2f4a / d
-                + t_db889f * t_9b4a2d / d);
+                - (s_th1 * (t_740575 - t_4b7f0d) * inv_d
+                    + t_047732 * t_17f952 * inv_d
+                    + t_12e1e9 * t_7dea4c * inv_d
+                    + t_05f82b * (t_ba0385 - t_330377) * inv_d
+                    + (t_48364b - t_ad2976) * t_3e2f4a * inv_d
+                    + t_56dd09 * (t_193946 - t_45d4f2) * inv_d
+                    + t_f5b38b * t_a7f7af * inv_d);
+            let t_e11437 = -(t_047732 * t_6154fb * inv_d
+                + t_34285d * (t_ba0385 - t_330377) * inv_d
+                + t_18606d * t_a7f7af * inv_d
+                + t_12e1e9 * t_17f952 * inv_d);
+            let t_159e63 = -((t_f78b8e - t_1a2fd3) * t_3e2f4a * inv_d
+                + t_f5b38b * t_9a1ab9 * inv_d
+                + t_5a72ba * t_2b7330 * inv_d
+                + t_726ce7 * t_371989 * inv_d
+                + t_18606d * t_9b4a2d * inv_d);
+            let t_93c432 = -(t_aabb0e * t_9a1ab9 * inv_d
+                + t_f49380 * t_726ce7 * inv_d
+                + t_737b8f * t_2b7330 * inv_d
+                + (t_e5e5f6 - t_2bba1a) * t_3e2f4a * inv_d
+                + t_db889f * t_9b4a2d * inv_d);
             let t_834ff6 = t_d4a7a2
-                - (t_05f82b * (t_714ad9 - t_8b12b4) / d
-                    + t_9a1ab9 * t_f6eef1 / d
-                    + t_371989 * t_2b7330 / d
-                    + t_34285d * (t_ad2976 - t_48364b) / d
-                    + s_th1 * (t_e5e5f6 - t_2bba1a) / d
-                    + t_684649 * t_726ce7 / d
-                    + (t_f78b8e - t_1a2fd3) * t_56dd09 / d
-                    + t_7ed03a * t_9b4a2d / d);
-            let t_9f736d = -((t_ad2976 - t_48364b) * t_3e2f4a / d
-                + t_f5b38b * t_2b7330 / d
-                + t_9a1ab9 * t_7dea4c / d
-                + t_726ce7 * t_f6eef1 / d
-                + t_17f952 * t_9b4a2d / d);
-            let t_fd442c = -(t_18606d * t_2b7330 / d
-                + t_3e2f4a * (t_714ad9 - t_8b12b4) / d
-                + t_726ce7 * t_7ed03a / d
-                + t_17f952 * t_9a1ab9 / d
-                + t_6154fb * t_9b4a2d / d);
-            let t_9566b6 = -(t_371989 * t_2edc78 / d
-                + t_56dd09 * (t_1a2fd3 - t_f78b8e) / d
-                + t_7ed03a * t_4cbc7f / d);
+                - (t_05f82b * (t_714ad9 - t_8b12b4) * inv_d
+                    + t_9a1ab9 * t_f6eef1 * inv_d
+                    + t_371989 * t_2b7330 * inv_d
+                    + t_34285d * (t_ad2976 - t_48364b) * inv_d
+                    + s_th1 * (t_e5e5f6 - t_2bba1a) * inv_d
+                    + t_684649 * t_726ce7 * inv_d
+                    + (t_f78b8e - t_1a2fd3) * t_56dd09 * inv_d
+                    + t_7ed03a * t_9b4a2d * inv_d);
+            let t_9f736d = -((t_ad2976 - t_48364b) * t_3e2f4a * inv_d
+                + t_f5b38b * t_2b7330 * inv_d
+                + t_9a1ab9 * t_7dea4c * inv_d
+                + t_726ce7 * t_f6eef1 * inv_d
+                + t_17f952 * t_9b4a2d * inv_d);
+            let t_fd442c = -(t_18606d * t_2b7330 * inv_d
+                + t_3e2f4a * (t_714ad9 - t_8b12b4) * inv_d
+                + t_726ce7 * t_7ed03a * inv_d
+                + t_17f952 * t_9a1ab9 * inv_d
+                + t_6154fb * t_9b4a2d * inv_d);
+            let t_9566b6 = -(t_371989 * t_2edc78 * inv_d
+                + t_56dd09 * (t_1a2fd3 - t_f78b8e) * inv_d
+                + t_7ed03a * t_4cbc7f * inv_d);
             let t_2af21c = t_de468f
-                - (t_34285d * (t_45d4f2 - t_193946) / d
-                    + t_5a72ba * t_2edc78 / d
-                    + t_18606d * t_4cbc7f / d
-                    + s_th1 * (t_ea7b0f - t_6c3a8a) / d
-                    + t_05f82b * (t_aba66f - t_8efd48) / d
-                    + t_3e2f4a * (t_1a2fd3 - t_f78b8e) / d);
-            let t_2012cc = -((t_ea7b0f - t_6c3a8a) * t_56dd09 / d
-                + t_737b8f * t_2edc78 / d
-                + t_db889f * t_4cbc7f / d);
-            let t_c99a58 = -((t_45d4f2 - t_193946) * t_56dd09 / d
-                + t_f5b38b * t_2edc78 / d
-                + t_17f952 * t_4cbc7f / d);
-            let t_aa4b54 = -(t_18606d * t_2edc78 / d
-                + t_6154fb * t_4cbc7f / d
-                + (t_aba66f - t_8efd48) * t_56dd09 / d);
-            let t_c20525 = -(t_17f952 * t_de8885 / d + t_05f82b * (t_330377 - t_ba0385) / d);
-            let t_ddcf5e = -(t_05f82b * (t_8b12b4 - t_714ad9) / d + t_7ed03a * t_de8885 / d);
-            let t_320234 = -(t_05f82b * (t_8efd48 - t_aba66f) / d + t_de8885 * t_18606d / d);
-            let t_117237 = -(t_db889f * t_de8885 / d + t_05f82b * (t_15e81d - t_3fefdc) / d);
+                - (t_34285d * (t_45d4f2 - t_193946) * inv_d
+                    + t_5a72ba * t_2edc78 * inv_d
+                    + t_18606d * t_4cbc7f * inv_d
+                    + s_th1 * (t_ea7b0f - t_6c3a8a) * inv_d
+                    + t_05f82b * (t_aba66f - t_8efd48) * inv_d
+                    + t_3e2f4a * (t_1a2fd3 - t_f78b8e) * inv_d);
+            let t_2012cc = -((t_ea7b0f - t_6c3a8a) * t_56dd09 * inv_d
+                + t_737b8f * t_2edc78 * inv_d
+                + t_db889f * t_4cbc7f * inv_d);
+            let t_c99a58 = -((t_45d4f2 - t_193946) * t_56dd09 * inv_d
+                + t_f5b38b * t_2edc78 * inv_d
+                + t_17f952 * t_4cbc7f * inv_d);
+            let t_aa4b54 = -(t_18606d * t_2edc78 * inv_d
+                + t_6154fb * t_4cbc7f * inv_d
+                + (t_aba66f - t_8efd48) * t_56dd09 * inv_d);
+            let t_c20525 =
+                -(t_17f952 * t_de8885 * inv_d + t_05f82b * (t_330377 - t_ba0385) * inv_d);
+            let t_ddcf5e =
+                -(t_05f82b * (t_8b12b4 - t_714ad9) * inv_d + t_7ed03a * t_de8885 * inv_d);
+            let t_320234 =
+                -(t_05f82b * (t_8efd48 - t_aba66f) * inv_d + t_de8885 * t_18606d * inv_d);
+            let t_117237 =
+                -(t_db889f * t_de8885 * inv_d + t_05f82b * (t_15e81d - t_3fefdc) * inv_d);
             let t_58154e = t_4704d3
-                - ((t_8efd48 - t_aba66f) * t_56dd09 / d
-                    + (t_330377 - t_ba0385) * t_34285d / d
-                    + t_6154fb * t_de8885 / d
-                    + s_th1 * (t_15e81d - t_3fefdc) / d
-                    + (t_8b12b4 - t_714ad9) * t_3e2f4a / d);
+                - ((t_8efd48 - t_aba66f) * t_56dd09 * inv_d
+                    + (t_330377 - t_ba0385) * t_34285d * inv_d
+                    + t_6154fb * t_de8885 * inv_d
+                    + s_th1 * (t_15e81d - t_3fefdc) * inv_d
+                    + (t_8b12b4 - t_714ad9) * t_3e2f4a * inv_d);
             let tangent = solve(
                 &rkkt_lu,
                 [
-                    dx + dth5 * -(s_th5 * t_de8885 / d + c_th5 * t_05f82b / d)
+                    dx + dth5 * -(s_th5 * t_de8885 * inv_d + c_th5 * t_05f82b * inv_d)
                         + dth2
-                            * -(s_th2 * t_726ce7 / d
-                                + s_th3 * t_9a1ab9 / d
-                                + s_th5 * t_9b4a2d / d
-                                + s_th4 * t_2b7330 / d
-                                + c_th2 * t_3e2f4a / d)
+                            * -(s_th2 * t_726ce7 * inv_d
+                                + s_th3 * t_9a1ab9 * inv_d
+                                + s_th5 * t_9b4a2d * inv_d
+                                + s_th4 * t_2b7330 * inv_d
+                                + c_th2 * t_3e2f4a * inv_d)
                         + dth3
-                            * -(c_th3 * t_34285d / d
-                                + s_th3 * t_12e1e9 / d
-                                + s_th4 * t_a7f7af / d
-                                + s_th5 * t_047732 / d)
+                            * -(c_th3 * t_34285d * inv_d
+                                + s_th3 * t_12e1e9 * inv_d
+                                + s_th4 * t_a7f7af * inv_d
+                                + s_th5 * t_047732 * inv_d)
                         + dth1
-                            * -(s_th5 * t_6656a9 / d
-                                + s_th4 * t_323583 / d
-                                + 2.0 * s_th1 * c_th1 / d
-                                + s_th2 * t_209d86 / d
-                                + s_th3 * t_95cf5f / d)
+                            * -(s_th5 * t_6656a9 * inv_d
+                                + s_th4 * t_323583 * inv_d
+                                + 2.0 * s_th1 * c_th1 * inv_d
+                                + s_th2 * t_209d86 * inv_d
+                                + s_th3 * t_95cf5f * inv_d)
                         + dth4
-                            * -(s_th4 * t_2edc78 / d + s_th5 * t_4cbc7f / d + c_th4 * t_56dd09 / d)
+                            * -(s_th4 * t_2edc78 * inv_d
+                                + s_th5 * t_4cbc7f * inv_d
+                                + c_th4 * t_56dd09 * inv_d)
                         - (grad[3] * dth0 * c_th0
                             + grad[1]
                                 * (dth3
-                                    * -(t_34285d * t_0273e9 / d
-                                        + t_9e7d0f * t_12e1e9 / d
-                                        + t_5e526e * t_3e2f4a / d
+                                    * -(t_34285d * t_0273e9 * inv_d
+                                        + t_9e7d0f * t_12e1e9 * inv_d
+                                        + t_5e526e * t_3e2f4a * inv_d
                                         + t_eb2363
                                         + 3.0 * m * s_th3 * t_991559
-                                        + t_162ffc * t_56dd09 / d
-                                        + t_98221d * t_a7f7af / d
-                                        + s_th1 * t_f74889 / d
-                                        + t_047732 * t_068d34 / d
+                                        + t_162ffc * t_56dd09 * inv_d
+                                        + t_98221d * t_a7f7af * inv_d
+                                        + s_th1 * t_f74889 * inv_d
+                                        + t_047732 * t_068d34 * inv_d
                                         + m * s_th5 * t_abb823
-                                        + t_05f82b * t_70795f / d
+                                        + t_05f82b * t_70795f * inv_d
                                         + 2.0 * m * s_th4 * t_e82a64)
                                     + dth1
                                         * (t_a8a8d1
-                                            - (t_9b358e * t_34285d / d
+                                            - (t_9b358e * t_34285d * inv_d
                                                 + 3.0 * m * s_th3 * t_e96d23
                                                 + 2.0 * m * s_th4 * t_3ac578
-                                                + t_3d74a9 * t_3e2f4a / d
-                                                + s_th1 * t_8b4ed6 / d
-                                                + c_th1 * t_32178b / d
-                                                + t_9e7d0f * t_95cf5f / d
-                                                + t_068d34 * t_6656a9 / d
-                                                + t_98221d * t_323583 / d
+                                                + t_3d74a9 * t_3e2f4a * inv_d
+                                                + s_th1 * t_8b4ed6 * inv_d
+                                                + c_th1 * t_32178b * inv_d
+                                                + t_9e7d0f * t_95cf5f * inv_d
+                                                + t_068d34 * t_6656a9 * inv_d
+                                                + t_98221d * t_323583 * inv_d
                                                 + t_3ccf05
                                                 + m * s_th5 * t_9d290f
-                                                + t_05f82b * t_861c6e / d
+                                                + t_05f82b * t_861c6e * inv_d
                                                 + 4.0 * m * s_th2 * t_a9930d
-                                                + t_209d86 * t_09080b / d
-                                                + t_56dd09 * t_814e97 / d))
+                                                + t_209d86 * t_09080b * inv_d
+                                                + t_56dd09 * t_814e97 * inv_d))
                                     + dth5
-                                        * -(s_th1 * t_5612f6 / d
-                                            + t_34187a * t_3e2f4a / d
-                                            + t_068d34 * t_de8885 / d
+                                        * -(s_th1 * t_5612f6 * inv_d
+                                            + t_34187a * t_3e2f4a * inv_d
+                                            + t_068d34 * t_de8885 * inv_d
                                             + m * s_th5 * t_7496ad
-                                            + t_79c142 * t_56dd09 / d
-                                            + t_32556b * t_34285d / d
-                                            + t_05f82b * t_dbb23c / d
+                                            + t_79c142 * t_56dd09 * inv_d
+                                            + t_32556b * t_34285d * inv_d
+                                            + t_05f82b * t_dbb23c * inv_d
                                             + t_2538d5)
                                     + dth4
                                         * -(t_c5f55e
-                                            + s_th1 * t_bdba15 / d
-                                            + t_6d4ad0 * t_56dd09 / d
+                                            + s_th1 * t_bdba15 * inv_d
+                                            + t_6d4ad0 * t_56dd09 * inv_d
                                             + m * s_th5 * t_6ff3fd
-                                            + t_34285d * t_ab0847 / d
-                                            + t_068d34 * t_4cbc7f / d
+                                            + t_34285d * t_ab0847 * inv_d
+                                            + t_068d34 * t_4cbc7f * inv_d
                                             + 2.0 * m * s_th4 * t_5d60ce
-                                            + t_05f82b * t_e76742 / d
-                                            + t_3e2f4a * t_d07a3f / d
-                                            + t_98221d * t_2edc78 / d)
+                                            + t_05f82b * t_e76742 * inv_d
+                                            + t_3e2f4a * t_d07a3f * inv_d
+                                            + t_98221d * t_2edc78 * inv_d)
                                     + dth2
-                                        * -(t_9e7d0f * t_9a1ab9 / d
-                                            + t_068d34 * t_9b4a2d / d
-                                            + t_56dd09 * t_04117b / d
-                                            + s_th1 * t_c0319e / d
-                                            + t_09080b * t_726ce7 / d
-                                            + t_34285d * t_a4c791 / d
-                                            + t_05f82b * t_f87a46 / d
-                                            + t_98221d * t_2b7330 / d
+                                        * -(t_9e7d0f * t_9a1ab9 * inv_d
+                                            + t_068d34 * t_9b4a2d * inv_d
+                                            + t_56dd09 * t_04117b * inv_d
+                                            + s_th1 * t_c0319e * inv_d
+                                            + t_09080b * t_726ce7 * inv_d
+                                            + t_34285d * t_a4c791 * inv_d
+                                            + t_05f82b * t_f87a46 * inv_d
+                                            + t_98221d * t_2b7330 * inv_d
                                             + m * s_th5 * t_5d074d
                                             + 3.0 * m * s_th3 * t_e2bc8f
-                                            + t_e9141f * t_3e2f4a / d
+                                            + t_e9141f * t_3e2f4a * inv_d
                                             + t_45d38e
                                             + 4.0 * m * s_th2 * t_de6264
                                             + 2.0 * m * s_th4 * t_6e23b3))
                             + grad[0]
                                 * (dth1
-                                    * -(t_d56709 * t_95cf5f / d
+                                    * -(t_d56709 * t_95cf5f * inv_d
                                         + 4.0 * m * s_th2 * t_209d86
-                                        + t_e7cbe1 * t_323583 / d
-                                        + t_56dd09 * t_418347 / d
-                                        + t_05f82b * t_c9a8ee / d
-                                        + s_th1 * t_19e040 / d
+                                        + t_e7cbe1 * t_323583 * inv_d
+                                        + t_56dd09 * t_418347 * inv_d
+                                        + t_05f82b * t_c9a8ee * inv_d
+                                        + s_th1 * t_19e040 * inv_d
                                         + 3.0 * m * s_th3 * t_95cf5f
                                         + 2.0 * m * s_th4 * t_323583
-                                        + t_d9fb7b * t_3e2f4a / d
-                                        + t_47de71 * t_209d86 / d
+                                        + t_d9fb7b * t_3e2f4a * inv_d
+                                        + t_47de71 * t_209d86 * inv_d
                                         + t_412e10
-                                        + c_th1 * t_621a73 / d
-                                        + t_6656a9 * t_e1675c / d
-                                        + t_34285d * t_3832cb / d
+                                        + c_th1 * t_621a73 * inv_d
+                                        + t_6656a9 * t_e1675c * inv_d
+                                        + t_34285d * t_3832cb * inv_d
                                         + m * s_th5 * t_6656a9)
                                     + dth3
                                         * -(m * s_th5 * t_047732
-                                            + t_047732 * t_e1675c / d
+                                            + t_047732 * t_e1675c * inv_d
                                             + 2.0 * m * s_th4 * t_a7f7af
-                                            + t_84ac60 * t_56dd09 / d
-                                            + t_12e1e9 * t_d56709 / d
-                                            + t_fc7f82 * t_3e2f4a / d
-                                            + s_th1 * t_706e20 / d
+                                            + t_84ac60 * t_56dd09 * inv_d
+                                            + t_12e1e9 * t_d56709 * inv_d
+                                            + t_fc7f82 * t_3e2f4a * inv_d
+                                            + s_th1 * t_706e20 * inv_d
                                             + 3.0 * m * s_th3 * t_12e1e9
-                                            + t_e7cbe1 * t_a7f7af / d
+                                            + t_e7cbe1 * t_a7f7af * inv_d
                                             + t_3c3c96
-                                            + t_34285d * t_74a491 / d
-                                            + t_05f82b * t_e11437 / d)
+                                            + t_34285d * t_74a491 * inv_d
+                                            + t_05f82b * t_e11437 * inv_d)
                                     + dth2
-                                        * -(t_159e63 * t_56dd09 / d
+                                        * -(t_159e63 * t_56dd09 * inv_d
                                             + m * s_th5 * t_9b4a2d
                                             + 4.0 * m * s_th2 * t_726ce7
-                                            + s_th1 * t_93c432 / d
-                                            + t_e1675c * t_9b4a2d / d
+                                            + s_th1 * t_93c432 * inv_d
+                                            + t_e1675c * t_9b4a2d * inv_d
                                             + t_e4f2c3
-                                            + t_d56709 * t_9a1ab9 / d
-                                            + t_3e2f4a * t_834ff6 / d
-                                            + t_e7cbe1 * t_2b7330 / d
+                                            + t_d56709 * t_9a1ab9 * inv_d
+                                            + t_3e2f4a * t_834ff6 * inv_d
+                                            + t_e7cbe1 * t_2b7330 * inv_d
                                             + 3.0 * m * s_th3 * t_9a1ab9
-                                            + t_47de71 * t_726ce7 / d
-                                            + t_34285d * t_9f736d / d
+                                            + t_47de71 * t_726ce7 * inv_d
+                                            + t_34285d * t_9f736d * inv_d
                                             + 2.0 * m * s_th4 * t_2b7330
-                                            + t_05f82b * t_fd442c / d)
+                                            + t_05f82b * t_fd442c * inv_d)
                                     + dth4
-                                        * -(t_9566b6 * t_3e2f4a / d
-                                            + t_2af21c * t_56dd09 / d
+                                        * -(t_9566b6 * t_3e2f4a * inv_d
+                                            + t_2af21c * t_56dd09 * inv_d
                                             + 2.0 * m * s_th4 * t_2edc78
                                             + t_bf88c7
-                                            + s_th1 * t_2012cc / d
+                                            + s_th1 * t_2012cc * inv_d
                                             + m * s_th5 * t_4cbc7f
-                                            + t_c99a58 * t_34285d / d
-                                            + t_e7cbe1 * t_2edc78 / d
-                                            + t_05f82b * t_aa4b54 / d
-                                            + t_e1675c * t_4cbc7f / d)
+                                            + t_c99a58 * t_34285d * inv_d
+                                            + t_e7cbe1 * t_2edc78 * inv_d
+                                            + t_05f82b * t_aa4b54 * inv_d
+                                            + t_e1675c * t_4cbc7f * inv_d)
                                     + dth5
-                                        * -(t_34285d * t_c20525 / d
-                                            + t_ddcf5e * t_3e2f4a / d
-                                            + t_320234 * t_56dd09 / d
-                                            + t_de8885 * t_e1675c / d
+                                        * -(t_34285d * t_c20525 * inv_d
+                                            + t_ddcf5e * t_3e2f4a * inv_d
+                                            + t_320234 * t_56dd09 * inv_d
+                                            + t_de8885 * t_e1675c * inv_d
                                             + t_cbe04b
-                                            + s_th1 * t_117237 / d
+                                            + s_th1 * t_117237 * inv_d
                                             + m * s_th5 * t_de8885
-                                            + t_05f82b * t_58154e / d))),
-                    dy + dth5 * -(s_th5 * t_7496ad / d + c_th5 * t_a84bb0 / d)
+                                            + t_05f82b * t_58154e * inv_d))),
+                    dy + dth5 * -(s_th5 * t_7496ad * inv_d + c_th5 * t_a84bb0 * inv_d)
                         + dth4
-                            * -(s_th5 * t_6ff3fd / d + s_th4 * t_5d60ce / d + c_th4 * t_515e5f / d)
+                            * -(s_th5 * t_6ff3fd * inv_d
+                                + s_th4 * t_5d60ce * inv_d
+                                + c_th4 * t_515e5f * inv_d)
                         + dth2
-                            * -(s_th2 * t_de6264 / d
-                                + s_th5 * t_5d074d / d
-                                + s_th3 * t_e2bc8f / d
-                                + s_th4 * t_6e23b3 / d
-                                + c_th2 * t_8a3e25 / d)
+                            * -(s_th2 * t_de6264 * inv_d
+                                + s_th5 * t_5d074d * inv_d
+                                + s_th3 * t_e2bc8f * inv_d
+                                + s_th4 * t_6e23b3 * inv_d
+                                + c_th2 * t_8a3e25 * inv_d)
                         + dth3
-                            * -(s_th5 * t_abb823 / d
-                                + s_th3 * t_991559 / d
-                                + c_th3 * t_05b94c / d
-                                + s_th4 * t_e82a64 / d)
+                            * -(s_th5 * t_abb823 * inv_d
+                                + s_th3 * t_991559 * inv_d
+                                + c_th3 * t_05b94c * inv_d
+                                + s_th4 * t_e82a64 * inv_d)
                         + dth1
-                            * (c_th1 * c_th1 / d
-                                - (s_th1 * s_th1 / d
-                                    + s_th2 * t_a9930d / d
-                                    + s_th4 * t_3ac578 / d
-                                    + s_th5 * t_9d290f / d
-                                    + s_th3 * t_e96d23 / d))
+                            * (c_th1 * c_th1 * inv_d
+                                - (s_th1 * s_th1 * inv_d
+                                    + s_th2 * t_a9930d * inv_d
+                                    + s_th4 * t_3ac578 * inv_d
+                                    + s_th5 * t_9d290f * inv_d
+                                    + s_th3 * t_e96d23 * inv_d))
                         - (grad[3] * dth0 * s_th0
                             + grad[1]
                                 * (dth5
-                                    * (m * c_th5 * t_7496ad + c_th1 * t_5612f6 / d
-                                        - (t_34187a * t_8a3e25 / d
-                                            + t_068d34 * t_7496ad / d
-                                            + t_32556b * t_05b94c / d
-                                            + t_dbb23c * t_a84bb0 / d
-                                            + t_79c142 * t_515e5f / d
+                                    * (m * c_th5 * t_7496ad + c_th1 * t_5612f6 * inv_d
+                                        - (t_34187a * t_8a3e25 * inv_d
+                                            + t_068d34 * t_7496ad * inv_d
+                                            + t_32556b * t_05b94c * inv_d
+                                            + t_dbb23c * t_a84bb0 * inv_d
+                                            + t_79c142 * t_515e5f * inv_d
                                             + t_40265a))
                                     + dth2
                                         * (2.0 * m * c_th4 * t_6e23b3
-                                            + c_th1 * t_c0319e / d
+                                            + c_th1 * t_c0319e * inv_d
                                             + 3.0 * m * c_th3 * t_e2bc8f
                                             + 4.0 * m * c_th2 * t_de6264
                                             + m * c_th5 * t_5d074d
-                                            - (t_9e7d0f * t_e2bc8f / d
-                                                + t_04117b * t_515e5f / d
-                                                + t_e9141f * t_8a3e25 / d
-                                                + t_05b94c * t_a4c791 / d
+                                            - (t_9e7d0f * t_e2bc8f * inv_d
+                                                + t_04117b * t_515e5f * inv_d
+                                                + t_e9141f * t_8a3e25 * inv_d
+                                                + t_05b94c * t_a4c791 * inv_d
                                                 + t_571063
-                                                + t_a84bb0 * t_f87a46 / d
-                                                + t_de6264 * t_09080b / d
-                                                + t_068d34 * t_5d074d / d
-                                                + t_98221d * t_6e23b3 / d))
+                                                + t_a84bb0 * t_f87a46 * inv_d
+                                                + t_de6264 * t_09080b * inv_d
+                                                + t_068d34 * t_5d074d * inv_d
+                                                + t_98221d * t_6e23b3 * inv_d))
                                     + dth3
                                         * (m * c_th5 * t_abb823
                                             + 2.0 * m * c_th4 * t_e82a64
-                                            + c_th1 * t_f74889 / d
+                                            + c_th1 * t_f74889 * inv_d
                                             + 3.0 * m * c_th3 * t_991559
-                                            - (t_9e7d0f * t_991559 / d
-                                                + t_70795f * t_a84bb0 / d
-                                                + t_abb823 * t_068d34 / d
-                                                + t_98221d * t_e82a64 / d
-                                                + t_0273e9 * t_05b94c / d
-                                                + t_5e526e * t_8a3e25 / d
-                                                + t_162ffc * t_515e5f / d
+                                            - (t_9e7d0f * t_991559 * inv_d
+                                                + t_70795f * t_a84bb0 * inv_d
+                                                + t_abb823 * t_068d34 * inv_d
+                                                + t_98221d * t_e82a64 * inv_d
+                                                + t_0273e9 * t_05b94c * inv_d
+                                                + t_5e526e * t_8a3e25 * inv_d
+                                                + t_162ffc * t_515e5f * inv_d
                                                 + t_733968))
                                     + dth4
                                         * (2.0 * m * c_th4 * t_5d60ce
-                                            + c_th1 * t_bdba15 / d
+                                            + c_th1 * t_bdba15 * inv_d
                                             + m * c_th5 * t_6ff3fd
-                                            - (t_a84bb0 * t_e76742 / d
-                                                + t_ab0847 * t_05b94c / d
+                                            - (t_a84bb0 * t_e76742 * inv_d
+                                                + t_ab0847 * t_05b94c * inv_d
                                                 + t_ded923
-                                                + t_068d34 * t_6ff3fd / d
-                                                + t_d07a3f * t_8a3e25 / d
-                                                + t_98221d * t_5d60ce / d
-                                                + t_6d4ad0 * t_515e5f / d))
+                                                + t_068d34 * t_6ff3fd * inv_d
+                                                + t_d07a3f * t_8a3e25 * inv_d
+                                                + t_98221d * t_5d60ce * inv_d
+                                                + t_6d4ad0 * t_515e5f * inv_d))
                                     + dth1
                                         * (3.0 * m * c_th3 * t_e96d23
                                             + 2.0 * m * c_th4 * t_3ac578
                                             + t_412e10
-                                            + c_th1 * t_8b4ed6 / d
+                                            + c_th1 * t_8b4ed6 * inv_d
                                             + 4.0 * m * c_th2 * t_a9930d
                                             + m * c_th5 * t_9d290f
-                                            - (t_9d290f * t_068d34 / d
-                                                + t_9e7d0f * t_e96d23 / d
-                                                + t_9b358e * t_05b94c / d
-                                                + t_3d74a9 * t_8a3e25 / d
-                                                + t_98221d * t_3ac578 / d
-                                                + t_861c6e * t_a84bb0 / d
-                                                + t_814e97 * t_515e5f / d
-                                                + t_09080b * t_a9930d / d
-                                                + s_th1 * t_32178b / d)))
+                                            - (t_9d290f * t_068d34 * inv_d
+                                                + t_9e7d0f * t_e96d23 * inv_d
+                                                + t_9b358e * t_05b94c * inv_d
+                                                + t_3d74a9 * t_8a3e25 * inv_d
+                                                + t_98221d * t_3ac578 * inv_d
+                                                + t_861c6e * t_a84bb0 * inv_d
+                                                + t_814e97 * t_515e5f * inv_d
+                                                + t_09080b * t_a9930d * inv_d
+                                                + s_th1 * t_32178b * inv_d)))
                             + grad[0]
                                 * (dth5
-                                    * (c_th1 * t_117237 / d + m * c_th5 * t_de8885
-                                        - (t_c20525 * t_05b94c / d
-                                            + t_58154e * t_a84bb0 / d
+                                    * (c_th1 * t_117237 * inv_d + m * c_th5 * t_de8885
+                                        - (t_c20525 * t_05b94c * inv_d
+                                            + t_58154e * t_a84bb0 * inv_d
                                             + t_92d489
-                                            + t_320234 * t_515e5f / d
-                                            + t_e1675c * t_7496ad / d
-                                            + t_ddcf5e * t_8a3e25 / d))
+                                            + t_320234 * t_515e5f * inv_d
+                                            + t_e1675c * t_7496ad * inv_d
+                                            + t_ddcf5e * t_8a3e25 * inv_d))
                                     + dth4
-                                        * (c_th1 * t_2012cc / d
+                                        * (c_th1 * t_2012cc * inv_d
                                             + 2.0 * m * c_th4 * t_2edc78
                                             + m * c_th5 * t_4cbc7f
-                                            - (t_e1675c * t_6ff3fd / d
-                                                + t_e7cbe1 * t_5d60ce / d
-                                                + t_c99a58 * t_05b94c / d
-                                                + t_9566b6 * t_8a3e25 / d
+                                            - (t_e1675c * t_6ff3fd * inv_d
+                                                + t_e7cbe1 * t_5d60ce * inv_d
+                                                + t_c99a58 * t_05b94c * inv_d
+                                                + t_9566b6 * t_8a3e25 * inv_d
                                                 + t_ee50df
-                                                + t_2af21c * t_515e5f / d
-                                                + t_a84bb0 * t_aa4b54 / d))
+                                                + t_2af21c * t_515e5f * inv_d
+                                                + t_a84bb0 * t_aa4b54 * inv_d))
                                     + dth2
                                         * (2.0 * m * c_th4 * t_2b7330
                                             + 4.0 * m * c_th2 * t_726ce7
                                             + m * c_th5 * t_9b4a2d
-                                            + c_th1 * t_93c432 / d
+                                            + c_th1 * t_93c432 * inv_d
                                             + 3.0 * m * c_th3 * t_9a1ab9
-                                            - (t_05b94c * t_9f736d / d
+                                            - (t_05b94c * t_9f736d * inv_d
                                                 + t_888015
-                                                + t_e2bc8f * t_d56709 / d
-                                                + t_5d074d * t_e1675c / d
-                                                + t_fd442c * t_a84bb0 / d
-                                                + t_e7cbe1 * t_6e23b3 / d
-                                                + t_8a3e25 * t_834ff6 / d
-                                                + t_47de71 * t_de6264 / d
-                                                + t_159e63 * t_515e5f / d))
+                                                + t_e2bc8f * t_d56709 * inv_d
+                                                + t_5d074d * t_e1675c * inv_d
+                                                + t_fd442c * t_a84bb0 * inv_d
+                                                + t_e7cbe1 * t_6e23b3 * inv_d
+                                                + t_8a3e25 * t_834ff6 * inv_d
+                                                + t_47de71 * t_de6264 * inv_d
+                                                + t_159e63 * t_515e5f * inv_d))
                                     + dth3
                                         * (3.0 * m * c_th3 * t_12e1e9
-                                            + c_th1 * t_706e20 / d
+                                            + c_th1 * t_706e20 * inv_d
                                             + 2.0 * m * c_th4 * t_a7f7af
                                             + m * c_th5 * t_047732
-                                            - (t_991559 * t_d56709 / d
-                                                + t_84ac60 * t_515e5f / d
-                                                + t_05b94c * t_74a491 / d
+                                            - (t_991559 * t_d56709 * inv_d
+                                                + t_84ac60 * t_515e5f * inv_d
+                                                + t_05b94c * t_74a491 * inv_d
                                                 + t_c51a6f
-                                                + t_e7cbe1 * t_e82a64 / d
-                                                + t_a84bb0 * t_e11437 / d
-                                                + t_abb823 * t_e1675c / d
-                                                + t_fc7f82 * t_8a3e25 / d))
+                                                + t_e7cbe1 * t_e82a64 * inv_d
+                                                + t_a84bb0 * t_e11437 * inv_d
+                                                + t_abb823 * t_e1675c * inv_d
+                                                + t_fc7f82 * t_8a3e25 * inv_d))
                                     + dth1
                                         * (m * c_th5 * t_6656a9
                                             + 4.0 * m * c_th2 * t_209d86
                                             + t_a8a8d1
                                             + 2.0 * m * c_th4 * t_323583
                                             + 3.0 * m * c_th3 * t_95cf5f
-                                            + c_th1 * t_19e040 / d
-                                            - (t_3ac578 * t_e7cbe1 / d
-                                                + t_9d290f * t_e1675c / d
+                                            + c_th1 * t_19e040 * inv_d
+                                            - (t_3ac578 * t_e7cbe1 * inv_d
+                                                + t_9d290f * t_e1675c * inv_d
                                                 + t_3ccf05
-                                                + t_d56709 * t_e96d23 / d
-                                                + t_515e5f * t_418347 / d
-                                                + t_a84bb0 * t_c9a8ee / d
-                                                + t_47de71 * t_a9930d / d
-                                                + s_th1 * t_621a73 / d
-                                                + t_d9fb7b * t_8a3e25 / d
-                                                + t_05b94c * t_3832cb / d)))),
+                                                + t_d56709 * t_e96d23 * inv_d
+                                                + t_515e5f * t_418347 * inv_d
+                                                + t_a84bb0 * t_c9a8ee * inv_d
+                                                + t_47de71 * t_a9930d * inv_d
+                                                + s_th1 * t_621a73 * inv_d
+                                                + t_d9fb7b * t_8a3e25 * inv_d
+                                                + t_05b94c * t_3832cb * inv_d)))),
                     dth0 * c_th0,
                     -(grad[1] * dth0 * s_th0 + grad[0] * dth0 * c_th0),
                 ],
                 "reduced KKT",
             )?;
 
-            let t_5aeb88 = -(grad[1] * t_515e5f / d + grad[0] * t_56dd09 / d);
-            let t_e54203 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_7ae557 = -(grad[1] * t_a84bb0 / d + grad[0] * t_05f82b / d);
-            let t_f07d1b = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
-            let t_892ab3 = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
+            let t_5aeb88 = -(grad[1] * t_515e5f * inv_d + grad[0] * t_56dd09 * inv_d);
+            let t_e54203 = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
+            let t_7ae557 = -(grad[1] * t_a84bb0 * inv_d + grad[0] * t_05f82b * inv_d);
+            let t_f07d1b = -(grad[0] * t_34285d * inv_d + grad[1] * t_05b94c * inv_d);
+            let t_892ab3 = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
             let t_d82d0e = t_5aeb88 * t_371989
                 + t_f49380 * t_e54203
                 + t_7ae557 * t_7ed03a
@@ -15175,11 +15170,11 @@ pub mod ntrailer5 {
                 + t_737b8f * t_5aeb88
                 + 5.0 * grad[0] * d * m * s_th1
                 - 5.0 * grad[1] * d * m * c_th1;
-            let t_406f1d = -(grad[1] * s_th1 / d + grad[0] * c_th1 / d);
-            let t_7f3696 = -(grad[0] * t_6656a9 / d + grad[1] * t_9d290f / d);
-            let t_ca3c96 = -(grad[1] * t_3ac578 / d + grad[0] * t_323583 / d);
-            let t_c0cae5 = -(grad[0] * t_95cf5f / d + grad[1] * t_e96d23 / d);
-            let t_991140 = -(grad[1] * t_a9930d / d + grad[0] * t_209d86 / d);
+            let t_406f1d = -(grad[1] * s_th1 * inv_d + grad[0] * c_th1 * inv_d);
+            let t_7f3696 = -(grad[0] * t_6656a9 * inv_d + grad[1] * t_9d290f * inv_d);
+            let t_ca3c96 = -(grad[1] * t_3ac578 * inv_d + grad[0] * t_323583 * inv_d);
+            let t_c0cae5 = -(grad[0] * t_95cf5f * inv_d + grad[1] * t_e96d23 * inv_d);
+            let t_991140 = -(grad[1] * t_a9930d * inv_d + grad[0] * t_209d86 * inv_d);
             let t_809b17 = t_f49380 * t_406f1d
                 + t_7ed03a * t_7f3696
                 + t_ca3c96 * t_371989
@@ -15242,8 +15237,8 @@ pub mod ntrailer5 {
                 + t_5aeb88 * t_18606d
                 + t_17f952 * t_f07d1b
                 - grad[1] * d * m * c_th5;
-            let t_29acc2 = -(grad[1] * t_6ff3fd / d + grad[0] * t_4cbc7f / d);
-            let t_4d23c0 = -(grad[1] * t_5d60ce / d + grad[0] * t_2edc78 / d);
+            let t_29acc2 = -(grad[1] * t_6ff3fd * inv_d + grad[0] * t_4cbc7f * inv_d);
+            let t_4d23c0 = -(grad[1] * t_5d60ce * inv_d + grad[0] * t_2edc78 * inv_d);
             let t_c335d9 =
                 t_7ed03a * t_29acc2 + t_5aeb88 * (t_1a2fd3 - t_f78b8e) + t_371989 * t_4d23c0;
             let t_ab241b =
@@ -15264,7 +15259,7 @@ pub mod ntrailer5 {
             let t_6f0674 = 2.0 * d * m * s_th4 * t_5aeb88;
             let t_ebc874 = t_6f0674 - (2.0 * d * m * c_th4 * t_4d23c0 + d * m * c_th5 * t_29acc2);
             let t_882924 = t_eb2363 + t_45d38e + t_c5f55e + t_2538d5 + 6.0 * m - t_a8a8d1;
-            let t_3e3738 = -(grad[0] * t_de8885 / d + grad[1] * t_7496ad / d);
+            let t_3e3738 = -(grad[0] * t_de8885 * inv_d + grad[1] * t_7496ad * inv_d);
             let t_3a5a3a = (t_330377 - t_ba0385) * t_7ae557 + t_3e3738 * t_17f952;
             let t_a08438 = t_3e3738 * t_db889f + t_7ae557 * (t_15e81d - t_3fefdc);
             let t_851dd5 = t_3e3738 * t_7ed03a + (t_8b12b4 - t_714ad9) * t_7ae557;
@@ -15277,9 +15272,9 @@ pub mod ntrailer5 {
                 + t_5aeb88 * (t_8efd48 - t_aba66f)
                 + grad[0] * d * m * c_th5
                 + (t_15e81d - t_3fefdc) * t_e54203;
-            let t_de440d = -(grad[1] * t_abb823 / d + grad[0] * t_047732 / d);
-            let t_e383ca = -(grad[1] * t_991559 / d + grad[0] * t_12e1e9 / d);
-            let t_63a6ac = -(grad[0] * t_a7f7af / d + grad[1] * t_e82a64 / d);
+            let t_de440d = -(grad[1] * t_abb823 * inv_d + grad[0] * t_047732 * inv_d);
+            let t_e383ca = -(grad[1] * t_991559 * inv_d + grad[0] * t_12e1e9 * inv_d);
+            let t_63a6ac = -(grad[0] * t_a7f7af * inv_d + grad[1] * t_e82a64 * inv_d);
             let t_bc828b = t_18606d * t_de440d
                 + t_f07d1b * (t_193946 - t_45d4f2)
                 + t_e383ca * t_f5b38b
@@ -15316,10 +15311,10 @@ pub mod ntrailer5 {
                 + (t_740575 - t_4b7f0d) * t_f07d1b;
             let t_ea40b2 = 6.0 * m - (t_888015 + t_3ccf05 + t_c51a6f + t_ee50df + t_92d489);
             let t_1c8de3 = t_cbe04b + t_e4f2c3 + t_bf88c7 + t_3c3c96 + t_b200fb;
-            let t_2d87b9 = -(grad[0] * t_9a1ab9 / d + grad[1] * t_e2bc8f / d);
-            let t_41b22f = -(grad[1] * t_5d074d / d + grad[0] * t_9b4a2d / d);
-            let t_863afe = -(grad[1] * t_de6264 / d + grad[0] * t_726ce7 / d);
-            let t_5fd213 = -(grad[0] * t_2b7330 / d + grad[1] * t_6e23b3 / d);
+            let t_2d87b9 = -(grad[0] * t_9a1ab9 * inv_d + grad[1] * t_e2bc8f * inv_d);
+            let t_41b22f = -(grad[1] * t_5d074d * inv_d + grad[0] * t_9b4a2d * inv_d);
+            let t_863afe = -(grad[1] * t_de6264 * inv_d + grad[0] * t_726ce7 * inv_d);
+            let t_5fd213 = -(grad[0] * t_2b7330 * inv_d + grad[1] * t_6e23b3 * inv_d);
             let t_2ebfff = t_aabb0e * t_2d87b9
                 + t_db889f * t_41b22f
                 + t_863afe * t_f49380
@@ -15372,7 +15367,8 @@ pub mod ntrailer5 {
                     - 8.0 * d * m * dy * c_th2)
                 + w_alpha * t_d82d0e
                 + w_beta * t_8596fe)
-                * (t_a9e62d - (t_f9db98 / d + vdot[0] * t_3e2f4a / d + vdot[1] * t_8a3e25 / d))
+                * (t_a9e62d
+                    - (t_f9db98 * inv_d + vdot[0] * t_3e2f4a * inv_d + vdot[1] * t_8a3e25 * inv_d))
                 + (0.5
                     * w_gamma
                     * (2.0 * z_dth1 * t_737b8f
@@ -15384,7 +15380,10 @@ pub mod ntrailer5 {
                         - 4.0 * d * m * z_dy * c_th4)
                     + w_beta * t_86d8ca
                     + w_sigma * t_f91b2b)
-                    * (t_d603f1 - (t_e86597 / d + zdot[0] * t_56dd09 / d + zdot[1] * t_515e5f / d))
+                    * (t_d603f1
+                        - (t_e86597 * inv_d
+                            + zdot[0] * t_56dd09 * inv_d
+                            + zdot[1] * t_515e5f * inv_d))
                 + zdot[1]
                     * (w_beta * t_ac4cd4
                         + 0.5
@@ -15398,7 +15397,8 @@ pub mod ntrailer5 {
                         + w_sigma * t_2a77ab)
                 + kp * y * dy
                 + tangent[2] * (j * dth0 * w_alpha + j * w_sigma * z_dth0)
-                + (t_265d4a - (t_26f3e1 / d + vdot[1] * t_515e5f / d + vdot[0] * t_56dd09 / d))
+                + (t_265d4a
+                    - (t_26f3e1 * inv_d + vdot[1] * t_515e5f * inv_d + vdot[0] * t_56dd09 * inv_d))
                     * (w_alpha * t_f91b2b
                         + 0.5
                             * (4.0 * d * m * dx * s_th4
@@ -15409,7 +15409,7 @@ pub mod ntrailer5 {
                                 + 2.0 * dth5 * t_18606d
                                 - 4.0 * d * m * dy * c_th4)
                         + w_beta * t_d826a4)
-                + (vdot[1] * c_th1 / d - (vdot[0] * s_th1 / d + t_d216b2 / d))
+                + (vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d))
                     * (w_beta * t_18ef9f
                         + 0.5
                             * (2.0 * dth4 * t_737b8f
@@ -15456,7 +15456,8 @@ pub mod ntrailer5 {
                                 + z_dy * t_ad4bfc
                                 + z_dx * t_91af50
                                 + z_dth4 * t_5d58b4))
-                + (t_6e5d7a - (t_1cf01b / d + zdot[1] * t_05b94c / d + zdot[0] * t_34285d / d))
+                + (t_6e5d7a
+                    - (t_1cf01b * inv_d + zdot[1] * t_05b94c * inv_d + zdot[0] * t_34285d * inv_d))
                     * (w_sigma * t_c8261f
                         + w_beta * t_bb9b4f
                         + 0.5
@@ -15480,7 +15481,8 @@ pub mod ntrailer5 {
                             + 2.0 * z_dth5 * t_6154fb
                             - 2.0 * d * m * z_dy * c_th5)
                     + w_sigma * t_75dd36)
-                    * (t_9a90b9 - (zdot[1] * t_a84bb0 / d + t_148c60 + zdot[0] * t_05f82b / d))
+                    * (t_9a90b9
+                        - (zdot[1] * t_a84bb0 * inv_d + t_148c60 + zdot[0] * t_05f82b * inv_d))
                 + (0.5
                     * w_gamma
                     * (2.0 * z_dth5 * t_db889f
@@ -15492,7 +15494,7 @@ pub mod ntrailer5 {
                         - 10.0 * d * m * z_dy * c_th1)
                     + w_beta * t_eb7658
                     + w_sigma * t_26f89d)
-                    * (zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d))
+                    * (zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d))
                 + dth4
                     * (0.5 * t_5cfd41
                         + w_alpha
@@ -15619,7 +15621,8 @@ pub mod ntrailer5 {
                                 + 3.0 * d * m * z_dth3 * z_dy * s_th3
                                 + z_dth2 * z_dth3 * (t_48364b - t_ad2976)
                                 + 3.0 * d * m * z_dth3 * z_dx * c_th3))
-                + (t_82ac3a - (t_17f4fc / d + vdot[0] * t_34285d / d + vdot[1] * t_05b94c / d))
+                + (t_82ac3a
+                    - (t_17f4fc * inv_d + vdot[0] * t_34285d * inv_d + vdot[1] * t_05b94c * inv_d))
                     * (w_beta * t_d502ed
                         + w_alpha * t_c8261f
                         + 0.5
@@ -15631,7 +15634,8 @@ pub mod ntrailer5 {
                                 + 2.0 * dth3 * t_7dea4c
                                 - 6.0 * d * m * dy * c_th3))
                 + zdot[2] * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
-                + (t_6727ba - (zdot[1] * t_8a3e25 / d + t_b5e8f6 / d + zdot[0] * t_3e2f4a / d))
+                + (t_6727ba
+                    - (zdot[1] * t_8a3e25 * inv_d + t_b5e8f6 * inv_d + zdot[0] * t_3e2f4a * inv_d))
                     * (w_beta * t_18b16d
                         + w_sigma * t_d82d0e
                         + 0.5
@@ -15670,7 +15674,8 @@ pub mod ntrailer5 {
                         - 2.0 * d * m * dy * c_th5)
                     + w_beta * t_a3352a
                     + w_alpha * t_75dd36)
-                    * (t_845cd0 - (t_026724 + vdot[0] * t_05f82b / d + vdot[1] * t_a84bb0 / d))
+                    * (t_845cd0
+                        - (t_026724 + vdot[0] * t_05f82b * inv_d + vdot[1] * t_a84bb0 * inv_d))
                 + vdot[1]
                     * (0.5
                         * (12.0 * m * dy
@@ -15837,123 +15842,120 @@ pub mod ntrailer5 {
             let kp = self.kp;
             let kd = self.kd;
             let ki = self.ki;
+            let inv_d = 1.0 / d;
 
-            let s_th2 = th2.sin();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let c_th1 = th1.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_684649 = j + 4.0 * m * (d * d);
             let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
-            let c_th5 = th5.cos();
-            let c_th4 = th4.cos();
-            let s_th4 = th4.sin();
-            let s_th5 = th5.sin();
+            let (s_th5, c_th5) = th5.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
             let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
             let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
             let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 =
-                s_th4 - (s_th1 * t_efd564 / d + t_9c0f63 * t_3e2f4a / d + t_34285d * t_dc19ce / d);
+            let t_56dd09 = s_th4
+                - (s_th1 * t_efd564 * inv_d
+                    + t_9c0f63 * t_3e2f4a * inv_d
+                    + t_34285d * t_dc19ce * inv_d);
             let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
             let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
             let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
             let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 / d
-                    + t_31a8b1 * t_3e2f4a / d
-                    + s_th1 * t_bc1bb2 / d
-                    + t_34285d * t_4acb9f / d);
+                - (t_0a2580 * t_56dd09 * inv_d
+                    + t_31a8b1 * t_3e2f4a * inv_d
+                    + s_th1 * t_bc1bb2 * inv_d
+                    + t_34285d * t_4acb9f * inv_d);
             let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
             let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
             let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
             let t_47de71 = 4.0 * d * m * s_th2
-                - (t_684649 * t_3e2f4a / d
-                    + s_th1 * t_f49380 / d
-                    + t_05f82b * t_7ed03a / d
-                    + t_371989 * t_56dd09 / d
-                    + t_34285d * t_f6eef1 / d);
+                - (t_684649 * t_3e2f4a * inv_d
+                    + s_th1 * t_f49380 * inv_d
+                    + t_05f82b * t_7ed03a * inv_d
+                    + t_371989 * t_56dd09 * inv_d
+                    + t_34285d * t_f6eef1 * inv_d);
             let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
             let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
             let t_6154fb = j + m * (d * d);
             let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
             let t_e1675c = d * m * s_th5
-                - (t_34285d * t_17f952 / d
-                    + t_18606d * t_56dd09 / d
-                    + t_05f82b * t_6154fb / d
-                    + t_7ed03a * t_3e2f4a / d
-                    + s_th1 * t_db889f / d);
+                - (t_34285d * t_17f952 * inv_d
+                    + t_18606d * t_56dd09 * inv_d
+                    + t_05f82b * t_6154fb * inv_d
+                    + t_7ed03a * t_3e2f4a * inv_d
+                    + s_th1 * t_db889f * inv_d);
             let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
             let t_e7cbe1 = 2.0 * d * m * s_th4
-                - (t_34285d * t_f5b38b / d
-                    + t_3e2f4a * t_371989 / d
-                    + t_5a72ba * t_56dd09 / d
-                    + t_05f82b * t_18606d / d
-                    + s_th1 * t_737b8f / d);
+                - (t_34285d * t_f5b38b * inv_d
+                    + t_3e2f4a * t_371989 * inv_d
+                    + t_5a72ba * t_56dd09 * inv_d
+                    + t_05f82b * t_18606d * inv_d
+                    + s_th1 * t_737b8f * inv_d);
             let t_b966cf = j + 5.0 * m * (d * d);
             let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
             let t_621a73 = 5.0 * d * m * s_th1
-                - (s_th1 * t_b966cf / d
-                    + t_f49380 * t_3e2f4a / d
-                    + t_34285d * t_aabb0e / d
-                    + t_05f82b * t_db889f / d
-                    + t_737b8f * t_56dd09 / d);
+                - (s_th1 * t_b966cf * inv_d
+                    + t_f49380 * t_3e2f4a * inv_d
+                    + t_34285d * t_aabb0e * inv_d
+                    + t_05f82b * t_db889f * inv_d
+                    + t_737b8f * t_56dd09 * inv_d);
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_d56709 = 3.0 * d * m * s_th3
-                - (t_f5b38b * t_56dd09 / d
-                    + t_3e2f4a * t_f6eef1 / d
-                    + t_05f82b * t_17f952 / d
-                    + t_34285d * t_7dea4c / d
-                    + s_th1 * t_aabb0e / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
-            let t_515e5f =
-                c_th1 * t_efd564 / d - (c_th4 + t_9c0f63 * t_8a3e25 / d + t_dc19ce * t_05b94c / d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 / d
-                - (t_4acb9f * t_05b94c / d
+                - (t_f5b38b * t_56dd09 * inv_d
+                    + t_3e2f4a * t_f6eef1 * inv_d
+                    + t_05f82b * t_17f952 * inv_d
+                    + t_34285d * t_7dea4c * inv_d
+                    + s_th1 * t_aabb0e * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
+            let t_515e5f = c_th1 * t_efd564 * inv_d
+                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
+            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
+                - (t_4acb9f * t_05b94c * inv_d
                     + c_th5
-                    + t_0a2580 * t_515e5f / d
-                    + t_31a8b1 * t_8a3e25 / d);
-            let t_9e7d0f = c_th1 * t_aabb0e / d
-                - (t_7dea4c * t_05b94c / d
+                    + t_0a2580 * t_515e5f * inv_d
+                    + t_31a8b1 * t_8a3e25 * inv_d);
+            let t_9e7d0f = c_th1 * t_aabb0e * inv_d
+                - (t_7dea4c * t_05b94c * inv_d
                     + 3.0 * d * m * c_th3
-                    + t_f5b38b * t_515e5f / d
-                    + t_17f952 * t_a84bb0 / d
-                    + t_8a3e25 * t_f6eef1 / d);
-            let t_98221d = c_th1 * t_737b8f / d
-                - (t_5a72ba * t_515e5f / d
-                    + t_a84bb0 * t_18606d / d
+                    + t_f5b38b * t_515e5f * inv_d
+                    + t_17f952 * t_a84bb0 * inv_d
+                    + t_8a3e25 * t_f6eef1 * inv_d);
+            let t_98221d = c_th1 * t_737b8f * inv_d
+                - (t_5a72ba * t_515e5f * inv_d
+                    + t_a84bb0 * t_18606d * inv_d
                     + 2.0 * d * m * c_th4
-                    + t_371989 * t_8a3e25 / d
-                    + t_f5b38b * t_05b94c / d);
-            let t_09080b = c_th1 * t_f49380 / d
-                - (t_7ed03a * t_a84bb0 / d
-                    + t_371989 * t_515e5f / d
-                    + t_684649 * t_8a3e25 / d
+                    + t_371989 * t_8a3e25 * inv_d
+                    + t_f5b38b * t_05b94c * inv_d);
+            let t_09080b = c_th1 * t_f49380 * inv_d
+                - (t_7ed03a * t_a84bb0 * inv_d
+                    + t_371989 * t_515e5f * inv_d
+                    + t_684649 * t_8a3e25 * inv_d
                     + 4.0 * d * m * c_th2
-                    + t_05b94c * t_f6eef1 / d);
-            let t_32178b = c_th1 * t_b966cf / d
-                - (t_aabb0e * t_05b94c / d
-                    + t_db889f * t_a84bb0 / d
-                    + t_737b8f * t_515e5f / d
-                    + t_f49380 * t_8a3e25 / d
+                    + t_05b94c * t_f6eef1 * inv_d);
+            let t_32178b = c_th1 * t_b966cf * inv_d
+                - (t_aabb0e * t_05b94c * inv_d
+                    + t_db889f * t_a84bb0 * inv_d
+                    + t_737b8f * t_515e5f * inv_d
+                    + t_f49380 * t_8a3e25 * inv_d
                     + 5.0 * d * m * c_th1);
-            let t_068d34 = c_th1 * t_db889f / d
-                - (t_17f952 * t_05b94c / d
-                    + t_6154fb * t_a84bb0 / d
+            let t_068d34 = c_th1 * t_db889f * inv_d
+                - (t_17f952 * t_05b94c * inv_d
+                    + t_6154fb * t_a84bb0 * inv_d
                     + d * m * c_th5
-                    + t_18606d * t_515e5f / d
-                    + t_7ed03a * t_8a3e25 / d);
+                    + t_18606d * t_515e5f * inv_d
+                    + t_7ed03a * t_8a3e25 * inv_d);
             let t_b200fb = 5.0 * m * s_th1 * c_th1;
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -15961,24 +15963,24 @@ pub mod ntrailer5 {
                     [
                         6.0 * m
                             - (4.0 * m * s_th2 * t_3e2f4a
-                                + t_47de71 * t_3e2f4a / d
+                                + t_47de71 * t_3e2f4a * inv_d
                                 + 5.0 * m * (s_th1 * s_th1)
                                 + 3.0 * m * s_th3 * t_34285d
-                                + t_05f82b * t_e1675c / d
+                                + t_05f82b * t_e1675c * inv_d
                                 + 2.0 * m * s_th4 * t_56dd09
-                                + t_e7cbe1 * t_56dd09 / d
-                                + s_th1 * t_621a73 / d
+                                + t_e7cbe1 * t_56dd09 * inv_d
+                                + s_th1 * t_621a73 * inv_d
                                 + m * s_th5 * t_05f82b
-                                + t_34285d * t_d56709 / d),
+                                + t_34285d * t_d56709 * inv_d),
                         t_b200fb
-                            - (t_34285d * t_9e7d0f / d
+                            - (t_34285d * t_9e7d0f * inv_d
                                 + 2.0 * m * s_th4 * t_515e5f
-                                + t_98221d * t_56dd09 / d
+                                + t_98221d * t_56dd09 * inv_d
                                 + 4.0 * m * s_th2 * t_8a3e25
                                 + m * s_th5 * t_a84bb0
-                                + t_09080b * t_3e2f4a / d
-                                + s_th1 * t_32178b / d
-                                + t_05f82b * t_068d34 / d
+                                + t_09080b * t_3e2f4a * inv_d
+                                + s_th1 * t_32178b * inv_d
+                                + t_05f82b * t_068d34 * inv_d
                                 + 3.0 * m * s_th3 * t_05b94c),
                         0.0,
                         s_th0,
@@ -15988,22 +15990,22 @@ pub mod ntrailer5 {
                             + 4.0 * m * c_th2 * t_3e2f4a
                             + 2.0 * m * c_th4 * t_56dd09
                             + 3.0 * m * c_th3 * t_34285d
-                            + c_th1 * t_621a73 / d
+                            + c_th1 * t_621a73 * inv_d
                             + t_b200fb
-                            - (t_e7cbe1 * t_515e5f / d
-                                + t_d56709 * t_05b94c / d
-                                + t_a84bb0 * t_e1675c / d
-                                + t_47de71 * t_8a3e25 / d),
+                            - (t_e7cbe1 * t_515e5f * inv_d
+                                + t_d56709 * t_05b94c * inv_d
+                                + t_a84bb0 * t_e1675c * inv_d
+                                + t_47de71 * t_8a3e25 * inv_d),
                         3.0 * m * c_th3 * t_05b94c
                             + 4.0 * m * c_th2 * t_8a3e25
                             + 2.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_32178b / d
+                            + c_th1 * t_32178b * inv_d
                             + m * c_th5 * t_a84bb0
                             + 6.0 * m
-                            - (t_98221d * t_515e5f / d
-                                + t_068d34 * t_a84bb0 / d
-                                + t_9e7d0f * t_05b94c / d
-                                + t_09080b * t_8a3e25 / d
+                            - (t_98221d * t_515e5f * inv_d
+                                + t_068d34 * t_a84bb0 * inv_d
+                                + t_9e7d0f * t_05b94c * inv_d
+                                + t_09080b * t_8a3e25 * inv_d
                                 + 5.0 * m * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
@@ -16016,16 +16018,16 @@ pub mod ntrailer5 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a / d
-                        + s_th1 * s_th1 / d
-                        + s_th5 * t_05f82b / d
-                        + s_th4 * t_56dd09 / d
-                        + s_th3 * t_34285d / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th5 * t_a84bb0 / d
-                            + s_th3 * t_05b94c / d
-                            + s_th4 * t_515e5f / d
-                            + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a * inv_d
+                        + s_th1 * s_th1 * inv_d
+                        + s_th5 * t_05f82b * inv_d
+                        + s_th4 * t_56dd09 * inv_d
+                        + s_th3 * t_34285d * inv_d),
+                    y + s_th1 * c_th1 * inv_d
+                        - (s_th5 * t_a84bb0 * inv_d
+                            + s_th3 * t_05b94c * inv_d
+                            + s_th4 * t_515e5f * inv_d
+                            + s_th2 * t_8a3e25 * inv_d),
                     s_th0,
                     0.0,
                 ],
@@ -16079,11 +16081,11 @@ pub mod ntrailer5 {
                 + dth1 * t_f49380
                 + dth4 * t_371989
                 - 4.0 * d * m * dy * c_th2;
-            let t_9ce6df = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
-            let t_670a12 = -(grad[0] * t_56dd09 / d + grad[1] * t_515e5f / d);
-            let t_f9b095 = -(grad[1] * t_a84bb0 / d + grad[0] * t_05f82b / d);
-            let t_072d9b = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_1146c1 = -(grad[1] * t_05b94c / d + grad[0] * t_34285d / d);
+            let t_9ce6df = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
+            let t_670a12 = -(grad[0] * t_56dd09 * inv_d + grad[1] * t_515e5f * inv_d);
+            let t_f9b095 = -(grad[1] * t_a84bb0 * inv_d + grad[0] * t_05f82b * inv_d);
+            let t_072d9b = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
+            let t_1146c1 = -(grad[1] * t_05b94c * inv_d + grad[0] * t_34285d * inv_d);
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
             let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
             let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);

@@ -115,30 +115,22 @@ pub mod ntrailer8 {
             let m = self.m;
             let j = self.j;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_df25fd = 8.0 * d * m * s_th1;
-            let s_th2 = th2.sin();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_a1472c = 7.0 * d * m * s_th2;
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_b8dfeb = 6.0 * d * m * s_th3;
-            let s_th4 = th4.sin();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_fc1991 = 5.0 * d * m * s_th4;
-            let s_th5 = th5.sin();
+            let (s_th5, c_th5) = th5.sin_cos();
             let t_b74fdf = 4.0 * d * m * s_th5;
-            let s_th6 = th6.sin();
+            let (s_th6, c_th6) = th6.sin_cos();
             let t_651d50 = 3.0 * d * m * s_th6;
-            let s_th7 = th7.sin();
+            let (s_th7, c_th7) = th7.sin_cos();
             let t_1284ba = 2.0 * d * m * s_th7;
-            let s_th8 = th8.sin();
+            let (s_th8, c_th8) = th8.sin_cos();
             let t_15340d = d * m * s_th8;
-            let c_th1 = th1.cos();
-            let c_th2 = th2.cos();
-            let c_th3 = th3.cos();
-            let c_th4 = th4.cos();
-            let c_th5 = th5.cos();
-            let c_th6 = th6.cos();
-            let c_th7 = th7.cos();
-            let c_th8 = th8.cos();
             let t_12e04d = 7.0 * m * (d * d) * c_th2 * c_th1 + 7.0 * m * (d * d) * s_th2 * s_th1;
             let t_70af9d = 6.0 * m * (d * d) * c_th3 * c_th1 + 6.0 * m * (d * d) * s_th1 * s_th3;
             let t_686a80 = 5.0 * m * (d * d) * s_th4 * s_th1 + 5.0 * m * (d * d) * c_th4 * c_th1;
@@ -329,22 +321,14 @@ pub mod ntrailer8 {
             let d = self.d;
             let m = self.m;
 
-            let c_th1 = th1.cos();
-            let c_th5 = th5.cos();
-            let c_th3 = th3.cos();
-            let c_th6 = th6.cos();
-            let c_th2 = th2.cos();
-            let c_th4 = th4.cos();
-            let c_th7 = th7.cos();
-            let c_th8 = th8.cos();
-            let s_th1 = th1.sin();
-            let s_th2 = th2.sin();
-            let s_th8 = th8.sin();
-            let s_th7 = th7.sin();
-            let s_th3 = th3.sin();
-            let s_th5 = th5.sin();
-            let s_th4 = th4.sin();
-            let s_th6 = th6.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th5, c_th5) = th5.sin_cos();
+            let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th6, c_th6) = th6.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
+            let (s_th7, c_th7) = th7.sin_cos();
+            let (s_th8, c_th8) = th8.sin_cos();
             let t_eded26 = 5.0 * m * (d * d) * s_th4 * c_th1;
             let t_0d2f96 = 5.0 * m * (d * d) * c_th4 * s_th1;
             let t_8140b6 = dth4 * (t_0d2f96 - t_eded26) + dth1 * (t_eded26 - t_0d2f96);
@@ -691,24 +675,15 @@ pub mod ntrailer8 {
             let th8 = q[10];
             let d = self.d;
 
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
-            let s_th1 = th1.sin();
-            let c_th1 = th1.cos();
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
-            let s_th3 = th3.sin();
-            let c_th3 = th3.cos();
-            let s_th4 = th4.sin();
-            let c_th4 = th4.cos();
-            let s_th5 = th5.sin();
-            let c_th5 = th5.cos();
-            let s_th6 = th6.sin();
-            let c_th6 = th6.cos();
-            let s_th7 = th7.sin();
-            let c_th7 = th7.cos();
-            let s_th8 = th8.sin();
-            let c_th8 = th8.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
+            let (s_th5, c_th5) = th5.sin_cos();
+            let (s_th6, c_th6) = th6.sin_cos();
+            let (s_th7, c_th7) = th7.sin_cos();
+            let (s_th8, c_th8) = th8.sin_cos();
             rows([
                 [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [
@@ -844,30 +819,24 @@ pub mod ntrailer8 {
             let dth8 = v[10];
             let d = self.d;
 
-            let c_th0 = th0.cos();
-            let s_th0 = th0.sin();
-            let c_th1 = th1.cos();
-            let s_th1 = th1.sin();
-            let c_th2 = th2.cos();
-            let s_th2 = th2.sin();
+            let (s_th0, c_th0) = th0.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_b6564d = d * s_th2 * c_th1;
             let t_0806e4 = d * s_th1 * c_th2;
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_606f6c = d * c_th3 * s_th1;
             let t_51278f = d * s_th3 * c_th1;
             let t_818504 = d * s_th3 * c_th2;
             let t_c58a11 = d * s_th2 * c_th3;
-            let c_th4 = th4.cos();
-            let s_th4 = th4.sin();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0062a5 = d * c_th4 * s_th1;
             let t_f3b542 = d * s_th4 * c_th1;
             let t_d4bba1 = d * s_th4 * c_th2;
             let t_49a3a7 = d * s_th2 * c_th4;
             let t_ce034a = d * s_th4 * c_th3;
             let t_9a3139 = d * c_th4 * s_th3;
-            let c_th5 = th5.cos();
-            let s_th5 = th5.sin();
+            let (s_th5, c_th5) = th5.sin_cos();
             let t_13c6a7 = d * s_th5 * c_th1;
             let t_3b654f = d * c_th5 * s_th1;
             let t_900f9e = d * s_th2 * c_th5;
@@ -876,8 +845,7 @@ pub mod ntrailer8 {
             let t_ff0f02 = d * c_th5 * s_th3;
             let t_ea6cff = d * s_th4 * c_th5;
             let t_b09951 = d * c_th4 * s_th5;
-            let c_th6 = th6.cos();
-            let s_th6 = th6.sin();
+            let (s_th6, c_th6) = th6.sin_cos();
             let t_8c81b4 = d * s_th1 * c_th6;
             let t_6eab1b = d * s_th6 * c_th1;
             let t_0af7ca = d * s_th2 * c_th6;
@@ -888,8 +856,7 @@ pub mod ntrailer8 {
             let t_81b194 = d * s_th6 * c_th4;
             let t_77ce87 = d * s_th6 * c_th5;
             let t_321bf0 = d * c_th6 * s_th5;
-            let c_th7 = th7.cos();
-            let s_th7 = th7.sin();
+            let (s_th7, c_th7) = th7.sin_cos();
             let t_b8b997 = d * s_th7 * c_th1;
             let t_b0a4e6 = d * s_th1 * c_th7;
             let t_bcb711 = d * s_th7 * c_th2;
@@ -902,8 +869,7 @@ pub mod ntrailer8 {
             let t_0e4a04 = d * s_th7 * c_th5;
             let t_bad8ea = d * s_th7 * c_th6;
             let t_15a500 = d * s_th6 * c_th7;
-            let c_th8 = th8.cos();
-            let s_th8 = th8.sin();
+            let (s_th8, c_th8) = th8.sin_cos();
             let t_fda530 = d * c_th8 * s_th1;
             let t_62fa55 = d * s_th8 * c_th1;
             let t_031a40 = d * c_th2 * s_th8;
@@ -1104,32 +1070,23 @@ pub mod ntrailer8 {
             let m = self.m;
             let j = self.j;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_df25fd = 8.0 * d * m * s_th1;
-            let s_th2 = th2.sin();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_a1472c = 7.0 * d * m * s_th2;
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_b8dfeb = 6.0 * d * m * s_th3;
-            let s_th4 = th4.sin();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_fc1991 = 5.0 * d * m * s_th4;
-            let s_th5 = th5.sin();
+            let (s_th5, c_th5) = th5.sin_cos();
             let t_b74fdf = 4.0 * d * m * s_th5;
-            let s_th6 = th6.sin();
+            let (s_th6, c_th6) = th6.sin_cos();
             let t_651d50 = 3.0 * d * m * s_th6;
-            let s_th7 = th7.sin();
+            let (s_th7, c_th7) = th7.sin_cos();
             let t_1284ba = 2.0 * d * m * s_th7;
-            let s_th8 = th8.sin();
+            let (s_th8, c_th8) = th8.sin_cos();
             let t_15340d = d * m * s_th8;
-            let s_th0 = th0.sin();
-            let c_th1 = th1.cos();
-            let c_th2 = th2.cos();
-            let c_th3 = th3.cos();
-            let c_th4 = th4.cos();
-            let c_th5 = th5.cos();
-            let c_th6 = th6.cos();
-            let c_th7 = th7.cos();
-            let c_th8 = th8.cos();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
             let t_b9a110 = j + 8.0 * m * (d * d);
             let t_12e04d = 7.0 * m * (d * d) * c_th2 * c_th1 + 7.0 * m * (d * d) * s_th2 * s_th1;
             let t_70af9d = 6.0 * m * (d * d) * c_th3 * c_th1 + 6.0 * m * (d * d) * s_th1 * s_th3;
@@ -4067,55 +4024,50 @@ pub mod ntrailer8 {
             let d = self.d;
             let m = self.m;
             let j = self.j;
+            let inv_d = 1.0 / d;
 
-            let s_th3 = th3.sin();
-            let s_th1 = th1.sin();
-            let c_th3 = th3.cos();
-            let c_th1 = th1.cos();
+            let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
-            let c_th5 = th5.cos();
-            let c_th4 = th4.cos();
-            let s_th4 = th4.sin();
-            let s_th5 = th5.sin();
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
+            let (s_th5, c_th5) = th5.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
             let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
             let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
             let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 =
-                s_th4 - (s_th1 * t_efd564 / d + t_9c0f63 * t_3e2f4a / d + t_34285d * t_dc19ce / d);
+            let t_56dd09 = s_th4
+                - (s_th1 * t_efd564 * inv_d
+                    + t_9c0f63 * t_3e2f4a * inv_d
+                    + t_34285d * t_dc19ce * inv_d);
             let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
             let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
             let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
             let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 / d
-                    + t_31a8b1 * t_3e2f4a / d
-                    + s_th1 * t_bc1bb2 / d
-                    + t_34285d * t_4acb9f / d);
-            let s_th8 = th8.sin();
-            let c_th8 = th8.cos();
+                - (t_0a2580 * t_56dd09 * inv_d
+                    + t_31a8b1 * t_3e2f4a * inv_d
+                    + s_th1 * t_bc1bb2 * inv_d
+                    + t_34285d * t_4acb9f * inv_d);
+            let (s_th8, c_th8) = th8.sin_cos();
             let t_c1ba2f = d * s_th2 * s_th8 + d * c_th8 * c_th2;
-            let s_th7 = th7.sin();
-            let c_th7 = th7.cos();
+            let (s_th7, c_th7) = th7.sin_cos();
             let t_747e11 = d * s_th7 * s_th8 + d * c_th8 * c_th7;
-            let s_th6 = th6.sin();
-            let c_th6 = th6.cos();
+            let (s_th6, c_th6) = th6.sin_cos();
             let t_3aed7c = d * s_th6 * s_th3 + d * c_th3 * c_th6;
             let t_3d71b6 = d * c_th4 * c_th6 + d * s_th4 * s_th6;
             let t_d467f3 = d * s_th6 * s_th5 + d * c_th5 * c_th6;
             let t_54d0b0 = d * s_th6 * s_th1 + d * c_th6 * c_th1;
             let t_bc0b1c = d * c_th6 * c_th2 + d * s_th6 * s_th2;
             let t_339f21 = s_th6
-                - (t_34285d * t_3aed7c / d
-                    + t_3d71b6 * t_56dd09 / d
-                    + t_05f82b * t_d467f3 / d
-                    + s_th1 * t_54d0b0 / d
-                    + t_3e2f4a * t_bc0b1c / d);
+                - (t_34285d * t_3aed7c * inv_d
+                    + t_3d71b6 * t_56dd09 * inv_d
+                    + t_05f82b * t_d467f3 * inv_d
+                    + s_th1 * t_54d0b0 * inv_d
+                    + t_3e2f4a * t_bc0b1c * inv_d);
             let t_e336b6 = d * s_th6 * s_th7 + d * c_th6 * c_th7;
             let t_f1f9cf = d * s_th7 * s_th5 + d * c_th5 * c_th7;
             let t_6af0c0 = d * s_th7 * s_th1 + d * c_th7 * c_th1;
@@ -4123,25 +4075,25 @@ pub mod ntrailer8 {
             let t_1939f5 = d * s_th4 * s_th7 + d * c_th4 * c_th7;
             let t_93f6b2 = d * s_th7 * s_th3 + d * c_th3 * c_th7;
             let t_929c74 = s_th7
-                - (t_339f21 * t_e336b6 / d
-                    + t_05f82b * t_f1f9cf / d
-                    + s_th1 * t_6af0c0 / d
-                    + t_c10425 * t_3e2f4a / d
-                    + t_56dd09 * t_1939f5 / d
-                    + t_34285d * t_93f6b2 / d);
+                - (t_339f21 * t_e336b6 * inv_d
+                    + t_05f82b * t_f1f9cf * inv_d
+                    + s_th1 * t_6af0c0 * inv_d
+                    + t_c10425 * t_3e2f4a * inv_d
+                    + t_56dd09 * t_1939f5 * inv_d
+                    + t_34285d * t_93f6b2 * inv_d);
             let t_ab1bb9 = d * c_th8 * c_th1 + d * s_th1 * s_th8;
             let t_fc4707 = d * c_th8 * c_th3 + d * s_th3 * s_th8;
             let t_4bf51e = d * c_th8 * c_th4 + d * s_th4 * s_th8;
             let t_a54b5c = d * c_th8 * c_th5 + d * s_th5 * s_th8;
             let t_3b904c = d * c_th8 * c_th6 + d * s_th6 * s_th8;
             let t_6beaba = s_th8
-                - (t_3e2f4a * t_c1ba2f / d
-                    + t_747e11 * t_929c74 / d
-                    + s_th1 * t_ab1bb9 / d
-                    + t_34285d * t_fc4707 / d
-                    + t_4bf51e * t_56dd09 / d
-                    + t_05f82b * t_a54b5c / d
-                    + t_339f21 * t_3b904c / d);
+                - (t_3e2f4a * t_c1ba2f * inv_d
+                    + t_747e11 * t_929c74 * inv_d
+                    + s_th1 * t_ab1bb9 * inv_d
+                    + t_34285d * t_fc4707 * inv_d
+                    + t_4bf51e * t_56dd09 * inv_d
+                    + t_05f82b * t_a54b5c * inv_d
+                    + t_339f21 * t_3b904c * inv_d);
             let t_ee8a89 = m * (d * d) * s_th5 * s_th8 + m * (d * d) * c_th8 * c_th5;
             let t_5f0c78 = 4.0 * m * (d * d) * c_th5 * c_th2 + 4.0 * m * (d * d) * s_th2 * s_th5;
             let t_684649 = j + 4.0 * m * (d * d);
@@ -4151,14 +4103,14 @@ pub mod ntrailer8 {
             let t_dfa380 = 4.0 * m * (d * d) * c_th5 * c_th3 + 4.0 * m * (d * d) * s_th3 * s_th5;
             let t_98549d = 4.0 * m * (d * d) * c_th5 * c_th4 + 4.0 * m * (d * d) * s_th4 * s_th5;
             let t_933fdd = 4.0 * d * m * s_th5
-                - (t_6beaba * t_ee8a89 / d
-                    + t_5f0c78 * t_3e2f4a / d
-                    + t_05f82b * t_684649 / d
-                    + t_929c74 * t_ce0b5b / d
-                    + s_th1 * t_01c802 / d
-                    + t_339f21 * t_d16b94 / d
-                    + t_34285d * t_dfa380 / d
-                    + t_98549d * t_56dd09 / d);
+                - (t_6beaba * t_ee8a89 * inv_d
+                    + t_5f0c78 * t_3e2f4a * inv_d
+                    + t_05f82b * t_684649 * inv_d
+                    + t_929c74 * t_ce0b5b * inv_d
+                    + s_th1 * t_01c802 * inv_d
+                    + t_339f21 * t_d16b94 * inv_d
+                    + t_34285d * t_dfa380 * inv_d
+                    + t_98549d * t_56dd09 * inv_d);
             let t_4ea584 = 3.0 * m * (d * d) * c_th6 * c_th1 + 3.0 * m * (d * d) * s_th6 * s_th1;
             let t_12e04d = 7.0 * m * (d * d) * c_th2 * c_th1 + 7.0 * m * (d * d) * s_th2 * s_th1;
             let t_6f2dc9 = 2.0 * m * (d * d) * c_th7 * c_th1 + 2.0 * m * (d * d) * s_th7 * s_th1;
@@ -4167,14 +4119,14 @@ pub mod ntrailer8 {
             let t_70af9d = 6.0 * m * (d * d) * c_th3 * c_th1 + 6.0 * m * (d * d) * s_th1 * s_th3;
             let t_686a80 = 5.0 * m * (d * d) * s_th4 * s_th1 + 5.0 * m * (d * d) * c_th4 * c_th1;
             let t_bd7a84 = 8.0 * d * m * s_th1
-                - (t_4ea584 * t_339f21 / d
-                    + t_12e04d * t_3e2f4a / d
-                    + t_929c74 * t_6f2dc9 / d
-                    + t_6beaba * t_213c49 / d
-                    + t_05f82b * t_01c802 / d
-                    + s_th1 * t_b9a110 / d
-                    + t_34285d * t_70af9d / d
-                    + t_686a80 * t_56dd09 / d);
+                - (t_4ea584 * t_339f21 * inv_d
+                    + t_12e04d * t_3e2f4a * inv_d
+                    + t_929c74 * t_6f2dc9 * inv_d
+                    + t_6beaba * t_213c49 * inv_d
+                    + t_05f82b * t_01c802 * inv_d
+                    + s_th1 * t_b9a110 * inv_d
+                    + t_34285d * t_70af9d * inv_d
+                    + t_686a80 * t_56dd09 * inv_d);
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_ebd973 = 3.0 * m * (d * d) * c_th4 * c_th6 + 3.0 * m * (d * d) * s_th4 * s_th6;
             let t_a307aa = 3.0 * m * (d * d) * s_th6 * s_th2 + 3.0 * m * (d * d) * c_th6 * c_th2;
@@ -4182,179 +4134,178 @@ pub mod ntrailer8 {
             let t_56ef55 = 3.0 * m * (d * d) * c_th3 * c_th6 + 3.0 * m * (d * d) * s_th6 * s_th3;
             let t_fcf6de = 2.0 * m * (d * d) * s_th6 * s_th7 + 2.0 * m * (d * d) * c_th6 * c_th7;
             let t_36cf8b = 3.0 * d * m * s_th6
-                - (t_339f21 * t_7dea4c / d
-                    + t_05f82b * t_d16b94 / d
-                    + t_ebd973 * t_56dd09 / d
-                    + t_a307aa * t_3e2f4a / d
-                    + t_6beaba * t_8b5d94 / d
-                    + s_th1 * t_4ea584 / d
-                    + t_56ef55 * t_34285d / d
-                    + t_fcf6de * t_929c74 / d);
+                - (t_339f21 * t_7dea4c * inv_d
+                    + t_05f82b * t_d16b94 * inv_d
+                    + t_ebd973 * t_56dd09 * inv_d
+                    + t_a307aa * t_3e2f4a * inv_d
+                    + t_6beaba * t_8b5d94 * inv_d
+                    + s_th1 * t_4ea584 * inv_d
+                    + t_56ef55 * t_34285d * inv_d
+                    + t_fcf6de * t_929c74 * inv_d);
             let t_9114c2 = 6.0 * m * (d * d) * c_th3 * c_th2 + 6.0 * m * (d * d) * s_th2 * s_th3;
             let t_fa97d7 = 2.0 * m * (d * d) * s_th7 * s_th3 + 2.0 * m * (d * d) * c_th3 * c_th7;
             let t_30a7b0 = 5.0 * m * (d * d) * c_th3 * c_th4 + 5.0 * m * (d * d) * s_th4 * s_th3;
             let t_e2d43a = m * (d * d) * s_th3 * s_th8 + m * (d * d) * c_th8 * c_th3;
             let t_847670 = j + 6.0 * m * (d * d);
             let t_af4fa4 = 6.0 * d * m * s_th3
-                - (t_9114c2 * t_3e2f4a / d
-                    + t_929c74 * t_fa97d7 / d
-                    + t_30a7b0 * t_56dd09 / d
-                    + t_56ef55 * t_339f21 / d
-                    + t_6beaba * t_e2d43a / d
-                    + s_th1 * t_70af9d / d
-                    + t_05f82b * t_dfa380 / d
-                    + t_34285d * t_847670 / d);
+                - (t_9114c2 * t_3e2f4a * inv_d
+                    + t_929c74 * t_fa97d7 * inv_d
+                    + t_30a7b0 * t_56dd09 * inv_d
+                    + t_56ef55 * t_339f21 * inv_d
+                    + t_6beaba * t_e2d43a * inv_d
+                    + s_th1 * t_70af9d * inv_d
+                    + t_05f82b * t_dfa380 * inv_d
+                    + t_34285d * t_847670 * inv_d);
             let t_2c5fb4 = m * (d * d) * s_th7 * s_th8 + m * (d * d) * c_th8 * c_th7;
             let t_6e8e31 = m * (d * d) * c_th8 * c_th2 + m * (d * d) * s_th2 * s_th8;
             let t_903c4f = m * (d * d) * c_th8 * c_th4 + m * (d * d) * s_th4 * s_th8;
             let t_6154fb = j + m * (d * d);
             let t_f4d11c = d * m * s_th8
-                - (t_2c5fb4 * t_929c74 / d
-                    + t_3e2f4a * t_6e8e31 / d
-                    + t_56dd09 * t_903c4f / d
-                    + t_6beaba * t_6154fb / d
-                    + t_05f82b * t_ee8a89 / d
-                    + s_th1 * t_213c49 / d
-                    + t_34285d * t_e2d43a / d
-                    + t_8b5d94 * t_339f21 / d);
+                - (t_2c5fb4 * t_929c74 * inv_d
+                    + t_3e2f4a * t_6e8e31 * inv_d
+                    + t_56dd09 * t_903c4f * inv_d
+                    + t_6beaba * t_6154fb * inv_d
+                    + t_05f82b * t_ee8a89 * inv_d
+                    + s_th1 * t_213c49 * inv_d
+                    + t_34285d * t_e2d43a * inv_d
+                    + t_8b5d94 * t_339f21 * inv_d);
             let t_b966cf = j + 5.0 * m * (d * d);
             let t_1661c5 = 2.0 * m * (d * d) * c_th4 * c_th7 + 2.0 * m * (d * d) * s_th4 * s_th7;
             let t_f1c16e = 5.0 * m * (d * d) * c_th4 * c_th2 + 5.0 * m * (d * d) * s_th4 * s_th2;
             let t_543922 = 5.0 * d * m * s_th4
-                - (t_b966cf * t_56dd09 / d
-                    + s_th1 * t_686a80 / d
-                    + t_929c74 * t_1661c5 / d
-                    + t_05f82b * t_98549d / d
-                    + t_339f21 * t_ebd973 / d
-                    + t_6beaba * t_903c4f / d
-                    + t_3e2f4a * t_f1c16e / d
-                    + t_34285d * t_30a7b0 / d);
+                - (t_b966cf * t_56dd09 * inv_d
+                    + s_th1 * t_686a80 * inv_d
+                    + t_929c74 * t_1661c5 * inv_d
+                    + t_05f82b * t_98549d * inv_d
+                    + t_339f21 * t_ebd973 * inv_d
+                    + t_6beaba * t_903c4f * inv_d
+                    + t_3e2f4a * t_f1c16e * inv_d
+                    + t_34285d * t_30a7b0 * inv_d);
             let t_49ee1d = j + 7.0 * m * (d * d);
             let t_fd0bd5 = 2.0 * m * (d * d) * c_th7 * c_th2 + 2.0 * m * (d * d) * s_th7 * s_th2;
             let t_deb9d6 = 7.0 * d * m * s_th2
-                - (s_th1 * t_12e04d / d
-                    + t_49ee1d * t_3e2f4a / d
-                    + t_f1c16e * t_56dd09 / d
-                    + t_fd0bd5 * t_929c74 / d
-                    + t_a307aa * t_339f21 / d
-                    + t_34285d * t_9114c2 / d
-                    + t_6beaba * t_6e8e31 / d
-                    + t_05f82b * t_5f0c78 / d);
+                - (s_th1 * t_12e04d * inv_d
+                    + t_49ee1d * t_3e2f4a * inv_d
+                    + t_f1c16e * t_56dd09 * inv_d
+                    + t_fd0bd5 * t_929c74 * inv_d
+                    + t_a307aa * t_339f21 * inv_d
+                    + t_34285d * t_9114c2 * inv_d
+                    + t_6beaba * t_6e8e31 * inv_d
+                    + t_05f82b * t_5f0c78 * inv_d);
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_78df91 = 2.0 * d * m * s_th7
-                - (t_fd0bd5 * t_3e2f4a / d
-                    + t_339f21 * t_fcf6de / d
-                    + s_th1 * t_6f2dc9 / d
-                    + t_6beaba * t_2c5fb4 / d
-                    + t_5a72ba * t_929c74 / d
-                    + t_34285d * t_fa97d7 / d
-                    + t_56dd09 * t_1661c5 / d
-                    + t_05f82b * t_ce0b5b / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
-            let t_515e5f =
-                c_th1 * t_efd564 / d - (c_th4 + t_9c0f63 * t_8a3e25 / d + t_dc19ce * t_05b94c / d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 / d
-                - (t_4acb9f * t_05b94c / d
+                - (t_fd0bd5 * t_3e2f4a * inv_d
+                    + t_339f21 * t_fcf6de * inv_d
+                    + s_th1 * t_6f2dc9 * inv_d
+                    + t_6beaba * t_2c5fb4 * inv_d
+                    + t_5a72ba * t_929c74 * inv_d
+                    + t_34285d * t_fa97d7 * inv_d
+                    + t_56dd09 * t_1661c5 * inv_d
+                    + t_05f82b * t_ce0b5b * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
+            let t_515e5f = c_th1 * t_efd564 * inv_d
+                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
+            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
+                - (t_4acb9f * t_05b94c * inv_d
                     + c_th5
-                    + t_0a2580 * t_515e5f / d
-                    + t_31a8b1 * t_8a3e25 / d);
-            let t_0d56b2 = c_th1 * t_54d0b0 / d
-                - (t_3d71b6 * t_515e5f / d
+                    + t_0a2580 * t_515e5f * inv_d
+                    + t_31a8b1 * t_8a3e25 * inv_d);
+            let t_0d56b2 = c_th1 * t_54d0b0 * inv_d
+                - (t_3d71b6 * t_515e5f * inv_d
                     + c_th6
-                    + t_8a3e25 * t_bc0b1c / d
-                    + t_d467f3 * t_a84bb0 / d
-                    + t_05b94c * t_3aed7c / d);
-            let t_ae8b42 = c_th1 * t_6af0c0 / d
-                - (t_c10425 * t_8a3e25 / d
-                    + t_93f6b2 * t_05b94c / d
-                    + t_0d56b2 * t_e336b6 / d
+                    + t_8a3e25 * t_bc0b1c * inv_d
+                    + t_d467f3 * t_a84bb0 * inv_d
+                    + t_05b94c * t_3aed7c * inv_d);
+            let t_ae8b42 = c_th1 * t_6af0c0 * inv_d
+                - (t_c10425 * t_8a3e25 * inv_d
+                    + t_93f6b2 * t_05b94c * inv_d
+                    + t_0d56b2 * t_e336b6 * inv_d
                     + c_th7
-                    + t_a84bb0 * t_f1f9cf / d
-                    + t_1939f5 * t_515e5f / d);
-            let t_9e0a48 = c_th1 * t_ab1bb9 / d
-                - (t_a54b5c * t_a84bb0 / d
-                    + t_747e11 * t_ae8b42 / d
-                    + t_0d56b2 * t_3b904c / d
-                    + t_05b94c * t_fc4707 / d
-                    + t_4bf51e * t_515e5f / d
+                    + t_a84bb0 * t_f1f9cf * inv_d
+                    + t_1939f5 * t_515e5f * inv_d);
+            let t_9e0a48 = c_th1 * t_ab1bb9 * inv_d
+                - (t_a54b5c * t_a84bb0 * inv_d
+                    + t_747e11 * t_ae8b42 * inv_d
+                    + t_0d56b2 * t_3b904c * inv_d
+                    + t_05b94c * t_fc4707 * inv_d
+                    + t_4bf51e * t_515e5f * inv_d
                     + c_th8
-                    + t_8a3e25 * t_c1ba2f / d);
-            let t_2d45f2 = c_th1 * t_01c802 / d
-                - (t_ee8a89 * t_9e0a48 / d
-                    + t_684649 * t_a84bb0 / d
-                    + t_98549d * t_515e5f / d
-                    + t_5f0c78 * t_8a3e25 / d
-                    + t_0d56b2 * t_d16b94 / d
+                    + t_8a3e25 * t_c1ba2f * inv_d);
+            let t_2d45f2 = c_th1 * t_01c802 * inv_d
+                - (t_ee8a89 * t_9e0a48 * inv_d
+                    + t_684649 * t_a84bb0 * inv_d
+                    + t_98549d * t_515e5f * inv_d
+                    + t_5f0c78 * t_8a3e25 * inv_d
+                    + t_0d56b2 * t_d16b94 * inv_d
                     + 4.0 * d * m * c_th5
-                    + t_ae8b42 * t_ce0b5b / d
-                    + t_dfa380 * t_05b94c / d);
-            let t_2a1c36 = c_th1 * t_6f2dc9 / d
-                - (t_0d56b2 * t_fcf6de / d
-                    + t_fd0bd5 * t_8a3e25 / d
-                    + t_fa97d7 * t_05b94c / d
+                    + t_ae8b42 * t_ce0b5b * inv_d
+                    + t_dfa380 * t_05b94c * inv_d);
+            let t_2a1c36 = c_th1 * t_6f2dc9 * inv_d
+                - (t_0d56b2 * t_fcf6de * inv_d
+                    + t_fd0bd5 * t_8a3e25 * inv_d
+                    + t_fa97d7 * t_05b94c * inv_d
                     + 2.0 * d * m * c_th7
-                    + t_a84bb0 * t_ce0b5b / d
-                    + t_5a72ba * t_ae8b42 / d
-                    + t_2c5fb4 * t_9e0a48 / d
-                    + t_1661c5 * t_515e5f / d);
-            let t_a4163a = c_th1 * t_70af9d / d
-                - (t_30a7b0 * t_515e5f / d
-                    + t_0d56b2 * t_56ef55 / d
-                    + t_847670 * t_05b94c / d
-                    + t_dfa380 * t_a84bb0 / d
-                    + t_9114c2 * t_8a3e25 / d
-                    + t_e2d43a * t_9e0a48 / d
-                    + t_ae8b42 * t_fa97d7 / d
+                    + t_a84bb0 * t_ce0b5b * inv_d
+                    + t_5a72ba * t_ae8b42 * inv_d
+                    + t_2c5fb4 * t_9e0a48 * inv_d
+                    + t_1661c5 * t_515e5f * inv_d);
+            let t_a4163a = c_th1 * t_70af9d * inv_d
+                - (t_30a7b0 * t_515e5f * inv_d
+                    + t_0d56b2 * t_56ef55 * inv_d
+                    + t_847670 * t_05b94c * inv_d
+                    + t_dfa380 * t_a84bb0 * inv_d
+                    + t_9114c2 * t_8a3e25 * inv_d
+                    + t_e2d43a * t_9e0a48 * inv_d
+                    + t_ae8b42 * t_fa97d7 * inv_d
                     + 6.0 * d * m * c_th3);
-            let t_0a30f9 = c_th1 * t_213c49 / d
-                - (t_515e5f * t_903c4f / d
-                    + t_0d56b2 * t_8b5d94 / d
-                    + t_8a3e25 * t_6e8e31 / d
-                    + t_ae8b42 * t_2c5fb4 / d
+            let t_0a30f9 = c_th1 * t_213c49 * inv_d
+                - (t_515e5f * t_903c4f * inv_d
+                    + t_0d56b2 * t_8b5d94 * inv_d
+                    + t_8a3e25 * t_6e8e31 * inv_d
+                    + t_ae8b42 * t_2c5fb4 * inv_d
                     + d * m * c_th8
-                    + t_6154fb * t_9e0a48 / d
-                    + t_a84bb0 * t_ee8a89 / d
-                    + t_e2d43a * t_05b94c / d);
-            let t_92e81a = c_th1 * t_12e04d / d
-                - (t_0d56b2 * t_a307aa / d
-                    + t_9114c2 * t_05b94c / d
-                    + t_5f0c78 * t_a84bb0 / d
-                    + t_9e0a48 * t_6e8e31 / d
-                    + t_49ee1d * t_8a3e25 / d
-                    + t_fd0bd5 * t_ae8b42 / d
+                    + t_6154fb * t_9e0a48 * inv_d
+                    + t_a84bb0 * t_ee8a89 * inv_d
+                    + t_e2d43a * t_05b94c * inv_d);
+            let t_92e81a = c_th1 * t_12e04d * inv_d
+                - (t_0d56b2 * t_a307aa * inv_d
+                    + t_9114c2 * t_05b94c * inv_d
+                    + t_5f0c78 * t_a84bb0 * inv_d
+                    + t_9e0a48 * t_6e8e31 * inv_d
+                    + t_49ee1d * t_8a3e25 * inv_d
+                    + t_fd0bd5 * t_ae8b42 * inv_d
                     + 7.0 * d * m * c_th2
-                    + t_f1c16e * t_515e5f / d);
-            let t_5b1aed = c_th1 * t_b9a110 / d
-                - (t_12e04d * t_8a3e25 / d
-                    + t_a84bb0 * t_01c802 / d
+                    + t_f1c16e * t_515e5f * inv_d);
+            let t_5b1aed = c_th1 * t_b9a110 * inv_d
+                - (t_12e04d * t_8a3e25 * inv_d
+                    + t_a84bb0 * t_01c802 * inv_d
                     + 8.0 * d * m * c_th1
-                    + t_686a80 * t_515e5f / d
-                    + t_ae8b42 * t_6f2dc9 / d
-                    + t_213c49 * t_9e0a48 / d
-                    + t_70af9d * t_05b94c / d
-                    + t_0d56b2 * t_4ea584 / d);
+                    + t_686a80 * t_515e5f * inv_d
+                    + t_ae8b42 * t_6f2dc9 * inv_d
+                    + t_213c49 * t_9e0a48 * inv_d
+                    + t_70af9d * t_05b94c * inv_d
+                    + t_0d56b2 * t_4ea584 * inv_d);
             let t_0de17f = 8.0 * m * s_th1 * c_th1;
-            let t_64dcaa = c_th1 * t_4ea584 / d
-                - (t_ae8b42 * t_fcf6de / d
-                    + t_56ef55 * t_05b94c / d
-                    + t_ebd973 * t_515e5f / d
-                    + t_0d56b2 * t_7dea4c / d
-                    + t_8b5d94 * t_9e0a48 / d
-                    + t_a307aa * t_8a3e25 / d
+            let t_64dcaa = c_th1 * t_4ea584 * inv_d
+                - (t_ae8b42 * t_fcf6de * inv_d
+                    + t_56ef55 * t_05b94c * inv_d
+                    + t_ebd973 * t_515e5f * inv_d
+                    + t_0d56b2 * t_7dea4c * inv_d
+                    + t_8b5d94 * t_9e0a48 * inv_d
+                    + t_a307aa * t_8a3e25 * inv_d
                     + 3.0 * d * m * c_th6
-                    + t_a84bb0 * t_d16b94 / d);
-            let t_6be717 = c_th1 * t_686a80 / d
-                - (t_b966cf * t_515e5f / d
-                    + t_98549d * t_a84bb0 / d
-                    + t_0d56b2 * t_ebd973 / d
-                    + t_9e0a48 * t_903c4f / d
-                    + t_ae8b42 * t_1661c5 / d
-                    + t_f1c16e * t_8a3e25 / d
+                    + t_a84bb0 * t_d16b94 * inv_d);
+            let t_6be717 = c_th1 * t_686a80 * inv_d
+                - (t_b966cf * t_515e5f * inv_d
+                    + t_98549d * t_a84bb0 * inv_d
+                    + t_0d56b2 * t_ebd973 * inv_d
+                    + t_9e0a48 * t_903c4f * inv_d
+                    + t_ae8b42 * t_1661c5 * inv_d
+                    + t_f1c16e * t_8a3e25 * inv_d
                     + 5.0 * d * m * c_th4
-                    + t_30a7b0 * t_05b94c / d);
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+                    + t_30a7b0 * t_05b94c * inv_d);
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -4363,36 +4314,36 @@ pub mod ntrailer8 {
                         9.0 * m
                             - (6.0 * m * s_th3 * t_34285d
                                 + 7.0 * m * s_th2 * t_3e2f4a
-                                + t_05f82b * t_933fdd / d
+                                + t_05f82b * t_933fdd * inv_d
                                 + 4.0 * m * s_th5 * t_05f82b
                                 + 8.0 * m * (s_th1 * s_th1)
-                                + s_th1 * t_bd7a84 / d
+                                + s_th1 * t_bd7a84 * inv_d
                                 + 2.0 * m * s_th7 * t_929c74
                                 + 5.0 * m * s_th4 * t_56dd09
-                                + t_36cf8b * t_339f21 / d
+                                + t_36cf8b * t_339f21 * inv_d
                                 + 3.0 * m * s_th6 * t_339f21
-                                + t_34285d * t_af4fa4 / d
+                                + t_34285d * t_af4fa4 * inv_d
                                 + m * s_th8 * t_6beaba
-                                + t_6beaba * t_f4d11c / d
-                                + t_543922 * t_56dd09 / d
-                                + t_3e2f4a * t_deb9d6 / d
-                                + t_78df91 * t_929c74 / d),
+                                + t_6beaba * t_f4d11c * inv_d
+                                + t_543922 * t_56dd09 * inv_d
+                                + t_3e2f4a * t_deb9d6 * inv_d
+                                + t_78df91 * t_929c74 * inv_d),
                         t_0de17f
                             - (5.0 * m * s_th4 * t_515e5f
-                                + t_05f82b * t_2d45f2 / d
-                                + t_2a1c36 * t_929c74 / d
+                                + t_05f82b * t_2d45f2 * inv_d
+                                + t_2a1c36 * t_929c74 * inv_d
                                 + 6.0 * m * s_th3 * t_05b94c
-                                + t_34285d * t_a4163a / d
-                                + t_6beaba * t_0a30f9 / d
+                                + t_34285d * t_a4163a * inv_d
+                                + t_6beaba * t_0a30f9 * inv_d
                                 + 3.0 * m * s_th6 * t_0d56b2
                                 + 2.0 * m * s_th7 * t_ae8b42
-                                + t_3e2f4a * t_92e81a / d
+                                + t_3e2f4a * t_92e81a * inv_d
                                 + 7.0 * m * s_th2 * t_8a3e25
-                                + s_th1 * t_5b1aed / d
+                                + s_th1 * t_5b1aed * inv_d
                                 + m * s_th8 * t_9e0a48
                                 + 4.0 * m * s_th5 * t_a84bb0
-                                + t_339f21 * t_64dcaa / d
-                                + t_6be717 * t_56dd09 / d),
+                                + t_339f21 * t_64dcaa * inv_d
+                                + t_6be717 * t_56dd09 * inv_d),
                         0.0,
                         s_th0,
                     ],
@@ -4402,33 +4353,33 @@ pub mod ntrailer8 {
                             + m * c_th8 * t_6beaba
                             + 2.0 * m * c_th7 * t_929c74
                             + 3.0 * m * c_th6 * t_339f21
-                            + c_th1 * t_bd7a84 / d
+                            + c_th1 * t_bd7a84 * inv_d
                             + 6.0 * m * c_th3 * t_34285d
                             + t_0de17f
                             + 4.0 * m * c_th5 * t_05f82b
-                            - (t_a84bb0 * t_933fdd / d
-                                + t_af4fa4 * t_05b94c / d
-                                + t_78df91 * t_ae8b42 / d
-                                + t_0d56b2 * t_36cf8b / d
-                                + t_f4d11c * t_9e0a48 / d
-                                + t_543922 * t_515e5f / d
-                                + t_8a3e25 * t_deb9d6 / d),
+                            - (t_a84bb0 * t_933fdd * inv_d
+                                + t_af4fa4 * t_05b94c * inv_d
+                                + t_78df91 * t_ae8b42 * inv_d
+                                + t_0d56b2 * t_36cf8b * inv_d
+                                + t_f4d11c * t_9e0a48 * inv_d
+                                + t_543922 * t_515e5f * inv_d
+                                + t_8a3e25 * t_deb9d6 * inv_d),
                         2.0 * m * c_th7 * t_ae8b42
                             + 4.0 * m * c_th5 * t_a84bb0
                             + 7.0 * m * c_th2 * t_8a3e25
                             + 9.0 * m
                             + m * c_th8 * t_9e0a48
                             + 5.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_5b1aed / d
+                            + c_th1 * t_5b1aed * inv_d
                             + 6.0 * m * c_th3 * t_05b94c
                             + 3.0 * m * c_th6 * t_0d56b2
-                            - (t_92e81a * t_8a3e25 / d
-                                + t_0d56b2 * t_64dcaa / d
-                                + t_a4163a * t_05b94c / d
-                                + t_2a1c36 * t_ae8b42 / d
-                                + t_6be717 * t_515e5f / d
-                                + t_9e0a48 * t_0a30f9 / d
-                                + t_2d45f2 * t_a84bb0 / d
+                            - (t_92e81a * t_8a3e25 * inv_d
+                                + t_0d56b2 * t_64dcaa * inv_d
+                                + t_a4163a * t_05b94c * inv_d
+                                + t_2a1c36 * t_ae8b42 * inv_d
+                                + t_6be717 * t_515e5f * inv_d
+                                + t_9e0a48 * t_0a30f9 * inv_d
+                                + t_2d45f2 * t_a84bb0 * inv_d
                                 + 8.0 * m * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
@@ -4441,36 +4392,36 @@ pub mod ntrailer8 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a / d
-                        + s_th1 * s_th1 / d
-                        + s_th8 * t_6beaba / d
-                        + s_th5 * t_05f82b / d
-                        + s_th4 * t_56dd09 / d
-                        + s_th7 * t_929c74 / d
-                        + s_th3 * t_34285d / d
-                        + s_th6 * t_339f21 / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th7 * t_ae8b42 / d
-                            + s_th6 * t_0d56b2 / d
-                            + s_th5 * t_a84bb0 / d
-                            + s_th8 * t_9e0a48 / d
-                            + s_th3 * t_05b94c / d
-                            + s_th4 * t_515e5f / d
-                            + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a * inv_d
+                        + s_th1 * s_th1 * inv_d
+                        + s_th8 * t_6beaba * inv_d
+                        + s_th5 * t_05f82b * inv_d
+                        + s_th4 * t_56dd09 * inv_d
+                        + s_th7 * t_929c74 * inv_d
+                        + s_th3 * t_34285d * inv_d
+                        + s_th6 * t_339f21 * inv_d),
+                    y + s_th1 * c_th1 * inv_d
+                        - (s_th7 * t_ae8b42 * inv_d
+                            + s_th6 * t_0d56b2 * inv_d
+                            + s_th5 * t_a84bb0 * inv_d
+                            + s_th8 * t_9e0a48 * inv_d
+                            + s_th3 * t_05b94c * inv_d
+                            + s_th4 * t_515e5f * inv_d
+                            + s_th2 * t_8a3e25 * inv_d),
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_847be8 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_8c063c = -(grad[1] * t_8a3e25 / d + grad[0] * t_3e2f4a / d);
-            let t_94bf51 = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
-            let t_7a3437 = -(grad[0] * t_56dd09 / d + grad[1] * t_515e5f / d);
-            let t_5d2d6b = -(grad[0] * t_05f82b / d + grad[1] * t_a84bb0 / d);
-            let t_dcb9ba = -(grad[1] * t_0d56b2 / d + grad[0] * t_339f21 / d);
-            let t_bbf9bc = -(grad[0] * t_929c74 / d + grad[1] * t_ae8b42 / d);
-            let t_cdb024 = -(grad[1] * t_9e0a48 / d + grad[0] * t_6beaba / d);
+            let t_847be8 = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
+            let t_8c063c = -(grad[1] * t_8a3e25 * inv_d + grad[0] * t_3e2f4a * inv_d);
+            let t_94bf51 = -(grad[0] * t_34285d * inv_d + grad[1] * t_05b94c * inv_d);
+            let t_7a3437 = -(grad[0] * t_56dd09 * inv_d + grad[1] * t_515e5f * inv_d);
+            let t_5d2d6b = -(grad[0] * t_05f82b * inv_d + grad[1] * t_a84bb0 * inv_d);
+            let t_dcb9ba = -(grad[1] * t_0d56b2 * inv_d + grad[0] * t_339f21 * inv_d);
+            let t_bbf9bc = -(grad[0] * t_929c74 * inv_d + grad[1] * t_ae8b42 * inv_d);
+            let t_cdb024 = -(grad[1] * t_9e0a48 * inv_d + grad[0] * t_6beaba * inv_d);
             let p_d_grad_v = SVector::from([
                 grad[0], grad[1], grad[2], t_847be8, t_8c063c, t_94bf51, t_7a3437, t_5d2d6b,
                 t_dcb9ba, t_bbf9bc, t_cdb024,
@@ -4621,32 +4572,23 @@ pub mod ntrailer8 {
             let m = self.m;
             let j = self.j;
 
-            let s_th1 = th1.sin();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_df25fd = 8.0 * d * m * s_th1;
-            let s_th2 = th2.sin();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_a1472c = 7.0 * d * m * s_th2;
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_b8dfeb = 6.0 * d * m * s_th3;
-            let s_th4 = th4.sin();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_fc1991 = 5.0 * d * m * s_th4;
-            let s_th5 = th5.sin();
+            let (s_th5, c_th5) = th5.sin_cos();
             let t_b74fdf = 4.0 * d * m * s_th5;
-            let s_th6 = th6.sin();
+            let (s_th6, c_th6) = th6.sin_cos();
             let t_651d50 = 3.0 * d * m * s_th6;
-            let s_th7 = th7.sin();
+            let (s_th7, c_th7) = th7.sin_cos();
             let t_1284ba = 2.0 * d * m * s_th7;
-            let s_th8 = th8.sin();
+            let (s_th8, c_th8) = th8.sin_cos();
             let t_15340d = d * m * s_th8;
-            let s_th0 = th0.sin();
-            let c_th1 = th1.cos();
-            let c_th2 = th2.cos();
-            let c_th3 = th3.cos();
-            let c_th4 = th4.cos();
-            let c_th5 = th5.cos();
-            let c_th6 = th6.cos();
-            let c_th7 = th7.cos();
-            let c_th8 = th8.cos();
-            let c_th0 = th0.cos();
+            let (s_th0, c_th0) = th0.sin_cos();
             let t_b9a110 = j + 8.0 * m * (d * d);
             let t_12e04d = 7.0 * m * (d * d) * c_th2 * c_th1 + 7.0 * m * (d * d) * s_th2 * s_th1;
             let t_70af9d = 6.0 * m * (d * d) * c_th3 * c_th1 + 6.0 * m * (d * d) * s_th1 * s_th3;
@@ -16888,55 +16830,50 @@ pub mod ntrailer8 {
             let gamma_dth6 = gamma[8];
             let gamma_dth7 = gamma[9];
             let gamma_dth8 = gamma[10];
+            let inv_d = 1.0 / d;
 
-            let s_th3 = th3.sin();
-            let s_th1 = th1.sin();
-            let c_th3 = th3.cos();
-            let c_th1 = th1.cos();
+            let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
-            let c_th5 = th5.cos();
-            let c_th4 = th4.cos();
-            let s_th4 = th4.sin();
-            let s_th5 = th5.sin();
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
+            let (s_th5, c_th5) = th5.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
             let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
             let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
             let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 =
-                s_th4 - (s_th1 * t_efd564 / d + t_9c0f63 * t_3e2f4a / d + t_34285d * t_dc19ce / d);
+            let t_56dd09 = s_th4
+                - (s_th1 * t_efd564 * inv_d
+                    + t_9c0f63 * t_3e2f4a * inv_d
+                    + t_34285d * t_dc19ce * inv_d);
             let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
             let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
             let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
             let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 / d
-                    + t_31a8b1 * t_3e2f4a / d
-                    + s_th1 * t_bc1bb2 / d
-                    + t_34285d * t_4acb9f / d);
-            let s_th8 = th8.sin();
-            let c_th8 = th8.cos();
+                - (t_0a2580 * t_56dd09 * inv_d
+                    + t_31a8b1 * t_3e2f4a * inv_d
+                    + s_th1 * t_bc1bb2 * inv_d
+                    + t_34285d * t_4acb9f * inv_d);
+            let (s_th8, c_th8) = th8.sin_cos();
             let t_c1ba2f = d * s_th2 * s_th8 + d * c_th8 * c_th2;
-            let s_th7 = th7.sin();
-            let c_th7 = th7.cos();
+            let (s_th7, c_th7) = th7.sin_cos();
             let t_747e11 = d * s_th7 * s_th8 + d * c_th8 * c_th7;
-            let s_th6 = th6.sin();
-            let c_th6 = th6.cos();
+            let (s_th6, c_th6) = th6.sin_cos();
             let t_3aed7c = d * s_th6 * s_th3 + d * c_th3 * c_th6;
             let t_3d71b6 = d * c_th4 * c_th6 + d * s_th4 * s_th6;
             let t_d467f3 = d * s_th6 * s_th5 + d * c_th5 * c_th6;
             let t_54d0b0 = d * s_th6 * s_th1 + d * c_th6 * c_th1;
             let t_bc0b1c = d * c_th6 * c_th2 + d * s_th6 * s_th2;
             let t_339f21 = s_th6
-                - (t_34285d * t_3aed7c / d
-                    + t_3d71b6 * t_56dd09 / d
-                    + t_05f82b * t_d467f3 / d
-                    + s_th1 * t_54d0b0 / d
-                    + t_3e2f4a * t_bc0b1c / d);
+                - (t_34285d * t_3aed7c * inv_d
+                    + t_3d71b6 * t_56dd09 * inv_d
+                    + t_05f82b * t_d467f3 * inv_d
+                    + s_th1 * t_54d0b0 * inv_d
+                    + t_3e2f4a * t_bc0b1c * inv_d);
             let t_e336b6 = d * s_th6 * s_th7 + d * c_th6 * c_th7;
             let t_f1f9cf = d * s_th7 * s_th5 + d * c_th5 * c_th7;
             let t_6af0c0 = d * s_th7 * s_th1 + d * c_th7 * c_th1;
@@ -16944,25 +16881,25 @@ pub mod ntrailer8 {
             let t_1939f5 = d * s_th4 * s_th7 + d * c_th4 * c_th7;
             let t_93f6b2 = d * s_th7 * s_th3 + d * c_th3 * c_th7;
             let t_929c74 = s_th7
-                - (t_339f21 * t_e336b6 / d
-                    + t_05f82b * t_f1f9cf / d
-                    + s_th1 * t_6af0c0 / d
-                    + t_c10425 * t_3e2f4a / d
-                    + t_56dd09 * t_1939f5 / d
-                    + t_34285d * t_93f6b2 / d);
+                - (t_339f21 * t_e336b6 * inv_d
+                    + t_05f82b * t_f1f9cf * inv_d
+                    + s_th1 * t_6af0c0 * inv_d
+                    + t_c10425 * t_3e2f4a * inv_d
+                    + t_56dd09 * t_1939f5 * inv_d
+                    + t_34285d * t_93f6b2 * inv_d);
             let t_ab1bb9 = d * c_th8 * c_th1 + d * s_th1 * s_th8;
             let t_fc4707 = d * c_th8 * c_th3 + d * s_th3 * s_th8;
             let t_4bf51e = d * c_th8 * c_th4 + d * s_th4 * s_th8;
             let t_a54b5c = d * c_th8 * c_th5 + d * s_th5 * s_th8;
             let t_3b904c = d * c_th8 * c_th6 + d * s_th6 * s_th8;
             let t_6beaba = s_th8
-                - (t_3e2f4a * t_c1ba2f / d
-                    + t_747e11 * t_929c74 / d
-                    + s_th1 * t_ab1bb9 / d
-                    + t_34285d * t_fc4707 / d
-                    + t_4bf51e * t_56dd09 / d
-                    + t_05f82b * t_a54b5c / d
-                    + t_339f21 * t_3b904c / d);
+                - (t_3e2f4a * t_c1ba2f * inv_d
+                    + t_747e11 * t_929c74 * inv_d
+                    + s_th1 * t_ab1bb9 * inv_d
+                    + t_34285d * t_fc4707 * inv_d
+                    + t_4bf51e * t_56dd09 * inv_d
+                    + t_05f82b * t_a54b5c * inv_d
+                    + t_339f21 * t_3b904c * inv_d);
             let t_ee8a89 = m * (d * d) * s_th5 * s_th8 + m * (d * d) * c_th8 * c_th5;
             let t_5f0c78 = 4.0 * m * (d * d) * c_th5 * c_th2 + 4.0 * m * (d * d) * s_th2 * s_th5;
             let t_684649 = j + 4.0 * m * (d * d);
@@ -16973,14 +16910,14 @@ pub mod ntrailer8 {
             let t_98549d = 4.0 * m * (d * d) * c_th5 * c_th4 + 4.0 * m * (d * d) * s_th4 * s_th5;
             let t_b74fdf = 4.0 * d * m * s_th5;
             let t_933fdd = t_b74fdf
-                - (t_6beaba * t_ee8a89 / d
-                    + t_5f0c78 * t_3e2f4a / d
-                    + t_05f82b * t_684649 / d
-                    + t_929c74 * t_ce0b5b / d
-                    + s_th1 * t_01c802 / d
-                    + t_339f21 * t_d16b94 / d
-                    + t_34285d * t_dfa380 / d
-                    + t_98549d * t_56dd09 / d);
+                - (t_6beaba * t_ee8a89 * inv_d
+                    + t_5f0c78 * t_3e2f4a * inv_d
+                    + t_05f82b * t_684649 * inv_d
+                    + t_929c74 * t_ce0b5b * inv_d
+                    + s_th1 * t_01c802 * inv_d
+                    + t_339f21 * t_d16b94 * inv_d
+                    + t_34285d * t_dfa380 * inv_d
+                    + t_98549d * t_56dd09 * inv_d);
             let t_4ea584 = 3.0 * m * (d * d) * c_th6 * c_th1 + 3.0 * m * (d * d) * s_th6 * s_th1;
             let t_12e04d = 7.0 * m * (d * d) * c_th2 * c_th1 + 7.0 * m * (d * d) * s_th2 * s_th1;
             let t_df25fd = 8.0 * d * m * s_th1;
@@ -16990,14 +16927,14 @@ pub mod ntrailer8 {
             let t_70af9d = 6.0 * m * (d * d) * c_th3 * c_th1 + 6.0 * m * (d * d) * s_th1 * s_th3;
             let t_686a80 = 5.0 * m * (d * d) * s_th4 * s_th1 + 5.0 * m * (d * d) * c_th4 * c_th1;
             let t_bd7a84 = t_df25fd
-                - (t_4ea584 * t_339f21 / d
-                    + t_12e04d * t_3e2f4a / d
-                    + t_929c74 * t_6f2dc9 / d
-                    + t_6beaba * t_213c49 / d
-                    + t_05f82b * t_01c802 / d
-                    + s_th1 * t_b9a110 / d
-                    + t_34285d * t_70af9d / d
-                    + t_686a80 * t_56dd09 / d);
+                - (t_4ea584 * t_339f21 * inv_d
+                    + t_12e04d * t_3e2f4a * inv_d
+                    + t_929c74 * t_6f2dc9 * inv_d
+                    + t_6beaba * t_213c49 * inv_d
+                    + t_05f82b * t_01c802 * inv_d
+                    + s_th1 * t_b9a110 * inv_d
+                    + t_34285d * t_70af9d * inv_d
+                    + t_686a80 * t_56dd09 * inv_d);
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_ebd973 = 3.0 * m * (d * d) * c_th4 * c_th6 + 3.0 * m * (d * d) * s_th4 * s_th6;
             let t_651d50 = 3.0 * d * m * s_th6;
@@ -17006,14 +16943,14 @@ pub mod ntrailer8 {
             let t_56ef55 = 3.0 * m * (d * d) * c_th3 * c_th6 + 3.0 * m * (d * d) * s_th6 * s_th3;
             let t_fcf6de = 2.0 * m * (d * d) * s_th6 * s_th7 + 2.0 * m * (d * d) * c_th6 * c_th7;
             let t_36cf8b = t_651d50
-                - (t_339f21 * t_7dea4c / d
-                    + t_05f82b * t_d16b94 / d
-                    + t_ebd973 * t_56dd09 / d
-                    + t_a307aa * t_3e2f4a / d
-                    + t_6beaba * t_8b5d94 / d
-                    + s_th1 * t_4ea584 / d
-                    + t_56ef55 * t_34285d / d
-                    + t_fcf6de * t_929c74 / d);
+                - (t_339f21 * t_7dea4c * inv_d
+                    + t_05f82b * t_d16b94 * inv_d
+                    + t_ebd973 * t_56dd09 * inv_d
+                    + t_a307aa * t_3e2f4a * inv_d
+                    + t_6beaba * t_8b5d94 * inv_d
+                    + s_th1 * t_4ea584 * inv_d
+                    + t_56ef55 * t_34285d * inv_d
+                    + t_fcf6de * t_929c74 * inv_d);
             let t_9114c2 = 6.0 * m * (d * d) * c_th3 * c_th2 + 6.0 * m * (d * d) * s_th2 * s_th3;
             let t_fa97d7 = 2.0 * m * (d * d) * s_th7 * s_th3 + 2.0 * m * (d * d) * c_th3 * c_th7;
             let t_30a7b0 = 5.0 * m * (d * d) * c_th3 * c_th4 + 5.0 * m * (d * d) * s_th4 * s_th3;
@@ -17021,177 +16958,176 @@ pub mod ntrailer8 {
             let t_e2d43a = m * (d * d) * s_th3 * s_th8 + m * (d * d) * c_th8 * c_th3;
             let t_847670 = j + 6.0 * m * (d * d);
             let t_af4fa4 = t_b8dfeb
-                - (t_9114c2 * t_3e2f4a / d
-                    + t_929c74 * t_fa97d7 / d
-                    + t_30a7b0 * t_56dd09 / d
-                    + t_56ef55 * t_339f21 / d
-                    + t_6beaba * t_e2d43a / d
-                    + s_th1 * t_70af9d / d
-                    + t_05f82b * t_dfa380 / d
-                    + t_34285d * t_847670 / d);
+                - (t_9114c2 * t_3e2f4a * inv_d
+                    + t_929c74 * t_fa97d7 * inv_d
+                    + t_30a7b0 * t_56dd09 * inv_d
+                    + t_56ef55 * t_339f21 * inv_d
+                    + t_6beaba * t_e2d43a * inv_d
+                    + s_th1 * t_70af9d * inv_d
+                    + t_05f82b * t_dfa380 * inv_d
+                    + t_34285d * t_847670 * inv_d);
             let t_15340d = d * m * s_th8;
             let t_2c5fb4 = m * (d * d) * s_th7 * s_th8 + m * (d * d) * c_th8 * c_th7;
             let t_6e8e31 = m * (d * d) * c_th8 * c_th2 + m * (d * d) * s_th2 * s_th8;
             let t_903c4f = m * (d * d) * c_th8 * c_th4 + m * (d * d) * s_th4 * s_th8;
             let t_6154fb = j + m * (d * d);
             let t_f4d11c = t_15340d
-                - (t_2c5fb4 * t_929c74 / d
-                    + t_3e2f4a * t_6e8e31 / d
-                    + t_56dd09 * t_903c4f / d
-                    + t_6beaba * t_6154fb / d
-                    + t_05f82b * t_ee8a89 / d
-                    + s_th1 * t_213c49 / d
-                    + t_34285d * t_e2d43a / d
-                    + t_8b5d94 * t_339f21 / d);
+                - (t_2c5fb4 * t_929c74 * inv_d
+                    + t_3e2f4a * t_6e8e31 * inv_d
+                    + t_56dd09 * t_903c4f * inv_d
+                    + t_6beaba * t_6154fb * inv_d
+                    + t_05f82b * t_ee8a89 * inv_d
+                    + s_th1 * t_213c49 * inv_d
+                    + t_34285d * t_e2d43a * inv_d
+                    + t_8b5d94 * t_339f21 * inv_d);
             let t_b966cf = j + 5.0 * m * (d * d);
             let t_fc1991 = 5.0 * d * m * s_th4;
             let t_1661c5 = 2.0 * m * (d * d) * c_th4 * c_th7 + 2.0 * m * (d * d) * s_th4 * s_th7;
             let t_f1c16e = 5.0 * m * (d * d) * c_th4 * c_th2 + 5.0 * m * (d * d) * s_th4 * s_th2;
             let t_543922 = t_fc1991
-                - (t_b966cf * t_56dd09 / d
-                    + s_th1 * t_686a80 / d
-                    + t_929c74 * t_1661c5 / d
-                    + t_05f82b * t_98549d / d
-                    + t_339f21 * t_ebd973 / d
-                    + t_6beaba * t_903c4f / d
-                    + t_3e2f4a * t_f1c16e / d
-                    + t_34285d * t_30a7b0 / d);
+                - (t_b966cf * t_56dd09 * inv_d
+                    + s_th1 * t_686a80 * inv_d
+                    + t_929c74 * t_1661c5 * inv_d
+                    + t_05f82b * t_98549d * inv_d
+                    + t_339f21 * t_ebd973 * inv_d
+                    + t_6beaba * t_903c4f * inv_d
+                    + t_3e2f4a * t_f1c16e * inv_d
+                    + t_34285d * t_30a7b0 * inv_d);
             let t_49ee1d = j + 7.0 * m * (d * d);
             let t_fd0bd5 = 2.0 * m * (d * d) * c_th7 * c_th2 + 2.0 * m * (d * d) * s_th7 * s_th2;
             let t_a1472c = 7.0 * d * m * s_th2;
             let t_deb9d6 = t_a1472c
-                - (s_th1 * t_12e04d / d
-                    + t_49ee1d * t_3e2f4a / d
-                    + t_f1c16e * t_56dd09 / d
-                    + t_fd0bd5 * t_929c74 / d
-                    + t_a307aa * t_339f21 / d
-                    + t_34285d * t_9114c2 / d
-                    + t_6beaba * t_6e8e31 / d
-                    + t_05f82b * t_5f0c78 / d);
+                - (s_th1 * t_12e04d * inv_d
+                    + t_49ee1d * t_3e2f4a * inv_d
+                    + t_f1c16e * t_56dd09 * inv_d
+                    + t_fd0bd5 * t_929c74 * inv_d
+                    + t_a307aa * t_339f21 * inv_d
+                    + t_34285d * t_9114c2 * inv_d
+                    + t_6beaba * t_6e8e31 * inv_d
+                    + t_05f82b * t_5f0c78 * inv_d);
             let t_1284ba = 2.0 * d * m * s_th7;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_78df91 = t_1284ba
-                - (t_fd0bd5 * t_3e2f4a / d
-                    + t_339f21 * t_fcf6de / d
-                    + s_th1 * t_6f2dc9 / d
-                    + t_6beaba * t_2c5fb4 / d
-                    + t_5a72ba * t_929c74 / d
-                    + t_34285d * t_fa97d7 / d
-                    + t_56dd09 * t_1661c5 / d
-                    + t_05f82b * t_ce0b5b / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
-            let t_515e5f =
-                c_th1 * t_efd564 / d - (c_th4 + t_9c0f63 * t_8a3e25 / d + t_dc19ce * t_05b94c / d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 / d
-                - (t_4acb9f * t_05b94c / d
+                - (t_fd0bd5 * t_3e2f4a * inv_d
+                    + t_339f21 * t_fcf6de * inv_d
+                    + s_th1 * t_6f2dc9 * inv_d
+                    + t_6beaba * t_2c5fb4 * inv_d
+                    + t_5a72ba * t_929c74 * inv_d
+                    + t_34285d * t_fa97d7 * inv_d
+                    + t_56dd09 * t_1661c5 * inv_d
+                    + t_05f82b * t_ce0b5b * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
+            let t_515e5f = c_th1 * t_efd564 * inv_d
+                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
+            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
+                - (t_4acb9f * t_05b94c * inv_d
                     + c_th5
-                    + t_0a2580 * t_515e5f / d
-                    + t_31a8b1 * t_8a3e25 / d);
-            let t_0d56b2 = c_th1 * t_54d0b0 / d
-                - (t_3d71b6 * t_515e5f / d
+                    + t_0a2580 * t_515e5f * inv_d
+                    + t_31a8b1 * t_8a3e25 * inv_d);
+            let t_0d56b2 = c_th1 * t_54d0b0 * inv_d
+                - (t_3d71b6 * t_515e5f * inv_d
                     + c_th6
-                    + t_8a3e25 * t_bc0b1c / d
-                    + t_d467f3 * t_a84bb0 / d
-                    + t_05b94c * t_3aed7c / d);
-            let t_ae8b42 = c_th1 * t_6af0c0 / d
-                - (t_c10425 * t_8a3e25 / d
-                    + t_93f6b2 * t_05b94c / d
-                    + t_0d56b2 * t_e336b6 / d
+                    + t_8a3e25 * t_bc0b1c * inv_d
+                    + t_d467f3 * t_a84bb0 * inv_d
+                    + t_05b94c * t_3aed7c * inv_d);
+            let t_ae8b42 = c_th1 * t_6af0c0 * inv_d
+                - (t_c10425 * t_8a3e25 * inv_d
+                    + t_93f6b2 * t_05b94c * inv_d
+                    + t_0d56b2 * t_e336b6 * inv_d
                     + c_th7
-                    + t_a84bb0 * t_f1f9cf / d
-                    + t_1939f5 * t_515e5f / d);
-            let t_9e0a48 = c_th1 * t_ab1bb9 / d
-                - (t_a54b5c * t_a84bb0 / d
-                    + t_747e11 * t_ae8b42 / d
-                    + t_0d56b2 * t_3b904c / d
-                    + t_05b94c * t_fc4707 / d
-                    + t_4bf51e * t_515e5f / d
+                    + t_a84bb0 * t_f1f9cf * inv_d
+                    + t_1939f5 * t_515e5f * inv_d);
+            let t_9e0a48 = c_th1 * t_ab1bb9 * inv_d
+                - (t_a54b5c * t_a84bb0 * inv_d
+                    + t_747e11 * t_ae8b42 * inv_d
+                    + t_0d56b2 * t_3b904c * inv_d
+                    + t_05b94c * t_fc4707 * inv_d
+                    + t_4bf51e * t_515e5f * inv_d
                     + c_th8
-                    + t_8a3e25 * t_c1ba2f / d);
+                    + t_8a3e25 * t_c1ba2f * inv_d);
             let t_c3fe51 = 4.0 * d * m * c_th5;
-            let t_2d45f2 = c_th1 * t_01c802 / d
-                - (t_ee8a89 * t_9e0a48 / d
-                    + t_684649 * t_a84bb0 / d
-                    + t_98549d * t_515e5f / d
-                    + t_5f0c78 * t_8a3e25 / d
-                    + t_0d56b2 * t_d16b94 / d
+            let t_2d45f2 = c_th1 * t_01c802 * inv_d
+                - (t_ee8a89 * t_9e0a48 * inv_d
+                    + t_684649 * t_a84bb0 * inv_d
+                    + t_98549d * t_515e5f * inv_d
+                    + t_5f0c78 * t_8a3e25 * inv_d
+                    + t_0d56b2 * t_d16b94 * inv_d
                     + t_c3fe51
-                    + t_ae8b42 * t_ce0b5b / d
-                    + t_dfa380 * t_05b94c / d);
+                    + t_ae8b42 * t_ce0b5b * inv_d
+                    + t_dfa380 * t_05b94c * inv_d);
             let t_f1b421 = 2.0 * d * m * c_th7;
-            let t_2a1c36 = c_th1 * t_6f2dc9 / d
-                - (t_0d56b2 * t_fcf6de / d
-                    + t_fd0bd5 * t_8a3e25 / d
-                    + t_fa97d7 * t_05b94c / d
+            let t_2a1c36 = c_th1 * t_6f2dc9 * inv_d
+                - (t_0d56b2 * t_fcf6de * inv_d
+                    + t_fd0bd5 * t_8a3e25 * inv_d
+                    + t_fa97d7 * t_05b94c * inv_d
                     + t_f1b421
-                    + t_a84bb0 * t_ce0b5b / d
-                    + t_5a72ba * t_ae8b42 / d
-                    + t_2c5fb4 * t_9e0a48 / d
-                    + t_1661c5 * t_515e5f / d);
+                    + t_a84bb0 * t_ce0b5b * inv_d
+                    + t_5a72ba * t_ae8b42 * inv_d
+                    + t_2c5fb4 * t_9e0a48 * inv_d
+                    + t_1661c5 * t_515e5f * inv_d);
             let t_c9cef2 = 6.0 * d * m * c_th3;
-            let t_a4163a = c_th1 * t_70af9d / d
-                - (t_30a7b0 * t_515e5f / d
-                    + t_0d56b2 * t_56ef55 / d
-                    + t_847670 * t_05b94c / d
-                    + t_dfa380 * t_a84bb0 / d
-                    + t_9114c2 * t_8a3e25 / d
-                    + t_e2d43a * t_9e0a48 / d
-                    + t_ae8b42 * t_fa97d7 / d
+            let t_a4163a = c_th1 * t_70af9d * inv_d
+                - (t_30a7b0 * t_515e5f * inv_d
+                    + t_0d56b2 * t_56ef55 * inv_d
+                    + t_847670 * t_05b94c * inv_d
+                    + t_dfa380 * t_a84bb0 * inv_d
+                    + t_9114c2 * t_8a3e25 * inv_d
+                    + t_e2d43a * t_9e0a48 * inv_d
+                    + t_ae8b42 * t_fa97d7 * inv_d
                     + t_c9cef2);
             let t_6c8d7c = d * m * c_th8;
-            let t_0a30f9 = c_th1 * t_213c49 / d
-                - (t_515e5f * t_903c4f / d
-                    + t_0d56b2 * t_8b5d94 / d
-                    + t_8a3e25 * t_6e8e31 / d
-                    + t_ae8b42 * t_2c5fb4 / d
+            let t_0a30f9 = c_th1 * t_213c49 * inv_d
+                - (t_515e5f * t_903c4f * inv_d
+                    + t_0d56b2 * t_8b5d94 * inv_d
+                    + t_8a3e25 * t_6e8e31 * inv_d
+                    + t_ae8b42 * t_2c5fb4 * inv_d
                     + t_6c8d7c
-                    + t_6154fb * t_9e0a48 / d
-                    + t_a84bb0 * t_ee8a89 / d
-                    + t_e2d43a * t_05b94c / d);
+                    + t_6154fb * t_9e0a48 * inv_d
+                    + t_a84bb0 * t_ee8a89 * inv_d
+                    + t_e2d43a * t_05b94c * inv_d);
             let t_80cdc8 = 7.0 * d * m * c_th2;
-            let t_92e81a = c_th1 * t_12e04d / d
-                - (t_0d56b2 * t_a307aa / d
-                    + t_9114c2 * t_05b94c / d
-                    + t_5f0c78 * t_a84bb0 / d
-                    + t_9e0a48 * t_6e8e31 / d
-                    + t_49ee1d * t_8a3e25 / d
-                    + t_fd0bd5 * t_ae8b42 / d
+            let t_92e81a = c_th1 * t_12e04d * inv_d
+                - (t_0d56b2 * t_a307aa * inv_d
+                    + t_9114c2 * t_05b94c * inv_d
+                    + t_5f0c78 * t_a84bb0 * inv_d
+                    + t_9e0a48 * t_6e8e31 * inv_d
+                    + t_49ee1d * t_8a3e25 * inv_d
+                    + t_fd0bd5 * t_ae8b42 * inv_d
                     + t_80cdc8
-                    + t_f1c16e * t_515e5f / d);
+                    + t_f1c16e * t_515e5f * inv_d);
             let t_d1a64e = 8.0 * d * m * c_th1;
-            let t_5b1aed = c_th1 * t_b9a110 / d
-                - (t_12e04d * t_8a3e25 / d
-                    + t_a84bb0 * t_01c802 / d
+            let t_5b1aed = c_th1 * t_b9a110 * inv_d
+                - (t_12e04d * t_8a3e25 * inv_d
+                    + t_a84bb0 * t_01c802 * inv_d
                     + t_d1a64e
-                    + t_686a80 * t_515e5f / d
-                    + t_ae8b42 * t_6f2dc9 / d
-                    + t_213c49 * t_9e0a48 / d
-                    + t_70af9d * t_05b94c / d
-                    + t_0d56b2 * t_4ea584 / d);
+                    + t_686a80 * t_515e5f * inv_d
+                    + t_ae8b42 * t_6f2dc9 * inv_d
+                    + t_213c49 * t_9e0a48 * inv_d
+                    + t_70af9d * t_05b94c * inv_d
+                    + t_0d56b2 * t_4ea584 * inv_d);
             let t_0de17f = 8.0 * m * s_th1 * c_th1;
             let t_25d398 = 3.0 * d * m * c_th6;
-            let t_64dcaa = c_th1 * t_4ea584 / d
-                - (t_ae8b42 * t_fcf6de / d
-                    + t_56ef55 * t_05b94c / d
-                    + t_ebd973 * t_515e5f / d
-                    + t_0d56b2 * t_7dea4c / d
-                    + t_8b5d94 * t_9e0a48 / d
-                    + t_a307aa * t_8a3e25 / d
+            let t_64dcaa = c_th1 * t_4ea584 * inv_d
+                - (t_ae8b42 * t_fcf6de * inv_d
+                    + t_56ef55 * t_05b94c * inv_d
+                    + t_ebd973 * t_515e5f * inv_d
+                    + t_0d56b2 * t_7dea4c * inv_d
+                    + t_8b5d94 * t_9e0a48 * inv_d
+                    + t_a307aa * t_8a3e25 * inv_d
                     + t_25d398
-                    + t_a84bb0 * t_d16b94 / d);
+                    + t_a84bb0 * t_d16b94 * inv_d);
             let t_39dc21 = 5.0 * d * m * c_th4;
-            let t_6be717 = c_th1 * t_686a80 / d
-                - (t_b966cf * t_515e5f / d
-                    + t_98549d * t_a84bb0 / d
-                    + t_0d56b2 * t_ebd973 / d
-                    + t_9e0a48 * t_903c4f / d
-                    + t_ae8b42 * t_1661c5 / d
-                    + t_f1c16e * t_8a3e25 / d
+            let t_6be717 = c_th1 * t_686a80 * inv_d
+                - (t_b966cf * t_515e5f * inv_d
+                    + t_98549d * t_a84bb0 * inv_d
+                    + t_0d56b2 * t_ebd973 * inv_d
+                    + t_9e0a48 * t_903c4f * inv_d
+                    + t_ae8b42 * t_1661c5 * inv_d
+                    + t_f1c16e * t_8a3e25 * inv_d
                     + t_39dc21
-                    + t_30a7b0 * t_05b94c / d);
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+                    + t_30a7b0 * t_05b94c * inv_d);
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -17200,36 +17136,36 @@ pub mod ntrailer8 {
                         9.0 * m
                             - (6.0 * m * s_th3 * t_34285d
                                 + 7.0 * m * s_th2 * t_3e2f4a
-                                + t_05f82b * t_933fdd / d
+                                + t_05f82b * t_933fdd * inv_d
                                 + 4.0 * m * s_th5 * t_05f82b
                                 + 8.0 * m * (s_th1 * s_th1)
-                                + s_th1 * t_bd7a84 / d
+                                + s_th1 * t_bd7a84 * inv_d
                                 + 2.0 * m * s_th7 * t_929c74
                                 + 5.0 * m * s_th4 * t_56dd09
-                                + t_36cf8b * t_339f21 / d
+                                + t_36cf8b * t_339f21 * inv_d
                                 + 3.0 * m * s_th6 * t_339f21
-                                + t_34285d * t_af4fa4 / d
+                                + t_34285d * t_af4fa4 * inv_d
                                 + m * s_th8 * t_6beaba
-                                + t_6beaba * t_f4d11c / d
-                                + t_543922 * t_56dd09 / d
-                                + t_3e2f4a * t_deb9d6 / d
-                                + t_78df91 * t_929c74 / d),
+                                + t_6beaba * t_f4d11c * inv_d
+                                + t_543922 * t_56dd09 * inv_d
+                                + t_3e2f4a * t_deb9d6 * inv_d
+                                + t_78df91 * t_929c74 * inv_d),
                         t_0de17f
                             - (5.0 * m * s_th4 * t_515e5f
-                                + t_05f82b * t_2d45f2 / d
-                                + t_2a1c36 * t_929c74 / d
+                                + t_05f82b * t_2d45f2 * inv_d
+                                + t_2a1c36 * t_929c74 * inv_d
                                 + 6.0 * m * s_th3 * t_05b94c
-                                + t_34285d * t_a4163a / d
-                                + t_6beaba * t_0a30f9 / d
+                                + t_34285d * t_a4163a * inv_d
+                                + t_6beaba * t_0a30f9 * inv_d
                                 + 3.0 * m * s_th6 * t_0d56b2
                                 + 2.0 * m * s_th7 * t_ae8b42
-                                + t_3e2f4a * t_92e81a / d
+                                + t_3e2f4a * t_92e81a * inv_d
                                 + 7.0 * m * s_th2 * t_8a3e25
-                                + s_th1 * t_5b1aed / d
+                                + s_th1 * t_5b1aed * inv_d
                                 + m * s_th8 * t_9e0a48
                                 + 4.0 * m * s_th5 * t_a84bb0
-                                + t_339f21 * t_64dcaa / d
-                                + t_6be717 * t_56dd09 / d),
+                                + t_339f21 * t_64dcaa * inv_d
+                                + t_6be717 * t_56dd09 * inv_d),
                         0.0,
                         s_th0,
                     ],
@@ -17239,33 +17175,33 @@ pub mod ntrailer8 {
                             + m * c_th8 * t_6beaba
                             + 2.0 * m * c_th7 * t_929c74
                             + 3.0 * m * c_th6 * t_339f21
-                            + c_th1 * t_bd7a84 / d
+                            + c_th1 * t_bd7a84 * inv_d
                             + 6.0 * m * c_th3 * t_34285d
                             + t_0de17f
                             + 4.0 * m * c_th5 * t_05f82b
-                            - (t_a84bb0 * t_933fdd / d
-                                + t_af4fa4 * t_05b94c / d
-                                + t_78df91 * t_ae8b42 / d
-                                + t_0d56b2 * t_36cf8b / d
-                                + t_f4d11c * t_9e0a48 / d
-                                + t_543922 * t_515e5f / d
-                                + t_8a3e25 * t_deb9d6 / d),
+                            - (t_a84bb0 * t_933fdd * inv_d
+                                + t_af4fa4 * t_05b94c * inv_d
+                                + t_78df91 * t_ae8b42 * inv_d
+                                + t_0d56b2 * t_36cf8b * inv_d
+                                + t_f4d11c * t_9e0a48 * inv_d
+                                + t_543922 * t_515e5f * inv_d
+                                + t_8a3e25 * t_deb9d6 * inv_d),
                         2.0 * m * c_th7 * t_ae8b42
                             + 4.0 * m * c_th5 * t_a84bb0
                             + 7.0 * m * c_th2 * t_8a3e25
                             + 9.0 * m
                             + m * c_th8 * t_9e0a48
                             + 5.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_5b1aed / d
+                            + c_th1 * t_5b1aed * inv_d
                             + 6.0 * m * c_th3 * t_05b94c
                             + 3.0 * m * c_th6 * t_0d56b2
-                            - (t_92e81a * t_8a3e25 / d
-                                + t_0d56b2 * t_64dcaa / d
-                                + t_a4163a * t_05b94c / d
-                                + t_2a1c36 * t_ae8b42 / d
-                                + t_6be717 * t_515e5f / d
-                                + t_9e0a48 * t_0a30f9 / d
-                                + t_2d45f2 * t_a84bb0 / d
+                            - (t_92e81a * t_8a3e25 * inv_d
+                                + t_0d56b2 * t_64dcaa * inv_d
+                                + t_a4163a * t_05b94c * inv_d
+                                + t_2a1c36 * t_ae8b42 * inv_d
+                                + t_6be717 * t_515e5f * inv_d
+                                + t_9e0a48 * t_0a30f9 * inv_d
+                                + t_2d45f2 * t_a84bb0 * inv_d
                                 + 8.0 * m * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
@@ -17323,8 +17259,9 @@ pub mod ntrailer8 {
                 + dth7 * dy * s_th7
                 + dth3 * t_7d7132
                 + dth7 * dx * c_th7;
-            let t_51ca5d = t_3d71b6 / d - t_0a2580 * t_d467f3 / (d * d);
-            let t_25b0f5 = t_1939f5 / d - (t_0a2580 * t_f1f9cf / (d * d) + t_51ca5d * t_e336b6 / d);
+            let t_51ca5d = t_3d71b6 * inv_d - t_0a2580 * t_d467f3 / (d * d);
+            let t_25b0f5 =
+                t_1939f5 * inv_d - (t_0a2580 * t_f1f9cf / (d * d) + t_51ca5d * t_e336b6 * inv_d);
             let t_0062a5 = d * c_th4 * s_th1;
             let t_f3b542 = d * s_th4 * c_th1;
             let t_2c10e3 = dth1 * (t_f3b542 - t_0062a5) + dth4 * (t_0062a5 - t_f3b542);
@@ -17357,13 +17294,14 @@ pub mod ntrailer8 {
                 + dth4 * t_24b605
                 + dth1 * t_498015
                 + dth5 * dy * s_th5;
-            let t_e69f00 = t_f1f9cf / d - t_d467f3 * t_e336b6 / (d * d);
-            let t_d95da2 = t_4acb9f / d - t_0a2580 * t_dc19ce / (d * d);
-            let t_9ee567 = t_3aed7c / d - (t_3d71b6 * t_dc19ce / (d * d) + t_d467f3 * t_d95da2 / d);
-            let t_c5bb18 = t_93f6b2 / d
+            let t_e69f00 = t_f1f9cf * inv_d - t_d467f3 * t_e336b6 / (d * d);
+            let t_d95da2 = t_4acb9f * inv_d - t_0a2580 * t_dc19ce / (d * d);
+            let t_9ee567 =
+                t_3aed7c * inv_d - (t_3d71b6 * t_dc19ce / (d * d) + t_d467f3 * t_d95da2 * inv_d);
+            let t_c5bb18 = t_93f6b2 * inv_d
                 - (t_dc19ce * t_1939f5 / (d * d)
-                    + t_e336b6 * t_9ee567 / d
-                    + t_d95da2 * t_f1f9cf / d);
+                    + t_e336b6 * t_9ee567 * inv_d
+                    + t_d95da2 * t_f1f9cf * inv_d);
             let t_818504 = d * s_th3 * c_th2;
             let t_c58a11 = d * s_th2 * c_th3;
             let t_2e4019 = dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11);
@@ -17373,55 +17311,58 @@ pub mod ntrailer8 {
             let t_17f4fc =
                 dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f;
             let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_74aec1 = t_4769e0 / d - t_640e53 * t_58fe85 / (d * d);
-            let t_228eba = t_efd564 / d - (t_dc19ce * t_74aec1 / d + t_9c0f63 * t_58fe85 / (d * d));
-            let t_79a591 = t_bc1bb2 / d
-                - (t_228eba * t_0a2580 / d
+            let t_74aec1 = t_4769e0 * inv_d - t_640e53 * t_58fe85 / (d * d);
+            let t_228eba =
+                t_efd564 * inv_d - (t_dc19ce * t_74aec1 * inv_d + t_9c0f63 * t_58fe85 / (d * d));
+            let t_79a591 = t_bc1bb2 * inv_d
+                - (t_228eba * t_0a2580 * inv_d
                     + t_31a8b1 * t_58fe85 / (d * d)
-                    + t_74aec1 * t_4acb9f / d);
-            let t_b78e80 = t_54d0b0 / d
-                - (t_d467f3 * t_79a591 / d
-                    + t_74aec1 * t_3aed7c / d
-                    + t_228eba * t_3d71b6 / d
+                    + t_74aec1 * t_4acb9f * inv_d);
+            let t_b78e80 = t_54d0b0 * inv_d
+                - (t_d467f3 * t_79a591 * inv_d
+                    + t_74aec1 * t_3aed7c * inv_d
+                    + t_228eba * t_3d71b6 * inv_d
                     + t_bc0b1c * t_58fe85 / (d * d));
-            let t_fa8887 = t_6af0c0 / d
-                - (t_74aec1 * t_93f6b2 / d
-                    + t_228eba * t_1939f5 / d
+            let t_fa8887 = t_6af0c0 * inv_d
+                - (t_74aec1 * t_93f6b2 * inv_d
+                    + t_228eba * t_1939f5 * inv_d
                     + t_c10425 * t_58fe85 / (d * d)
-                    + t_b78e80 * t_e336b6 / d
-                    + t_f1f9cf * t_79a591 / d);
-            let t_b1f571 = t_9c0f63 / d - t_dc19ce * t_640e53 / (d * d);
-            let t_07ac2b = t_31a8b1 / d - (t_0a2580 * t_b1f571 / d + t_640e53 * t_4acb9f / (d * d));
-            let t_dfc7f3 = t_bc0b1c / d
-                - (t_3d71b6 * t_b1f571 / d
+                    + t_b78e80 * t_e336b6 * inv_d
+                    + t_f1f9cf * t_79a591 * inv_d);
+            let t_b1f571 = t_9c0f63 * inv_d - t_dc19ce * t_640e53 / (d * d);
+            let t_07ac2b =
+                t_31a8b1 * inv_d - (t_0a2580 * t_b1f571 * inv_d + t_640e53 * t_4acb9f / (d * d));
+            let t_dfc7f3 = t_bc0b1c * inv_d
+                - (t_3d71b6 * t_b1f571 * inv_d
                     + t_640e53 * t_3aed7c / (d * d)
-                    + t_d467f3 * t_07ac2b / d);
-            let t_0df1d3 = t_c10425 / d
-                - (t_dfc7f3 * t_e336b6 / d
-                    + t_b1f571 * t_1939f5 / d
-                    + t_f1f9cf * t_07ac2b / d
+                    + t_d467f3 * t_07ac2b * inv_d);
+            let t_0df1d3 = t_c10425 * inv_d
+                - (t_dfc7f3 * t_e336b6 * inv_d
+                    + t_b1f571 * t_1939f5 * inv_d
+                    + t_f1f9cf * t_07ac2b * inv_d
                     + t_640e53 * t_93f6b2 / (d * d));
             let t_b6564d = d * s_th2 * c_th1;
             let t_0806e4 = d * s_th1 * c_th2;
             let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
             let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
             let t_2d7f98 = t_e336b6 * t_ac7ba9 / (d * d)
-                + t_25b0f5 * t_26f3e1 / d
-                + t_aa0c88 * t_e69f00 / d
-                + t_c5bb18 * t_17f4fc / d
-                + t_d216b2 * t_fa8887 / d
-                + t_0df1d3 * t_f9db98 / d;
-            let t_265d4a =
-                t_228eba * t_d216b2 / d + t_f9db98 * t_b1f571 / d + t_dc19ce * t_17f4fc / (d * d);
-            let t_8cfd42 = t_17f4fc * t_9ee567 / d
-                + t_b78e80 * t_d216b2 / d
-                + t_51ca5d * t_26f3e1 / d
-                + t_dfc7f3 * t_f9db98 / d
+                + t_25b0f5 * t_26f3e1 * inv_d
+                + t_aa0c88 * t_e69f00 * inv_d
+                + t_c5bb18 * t_17f4fc * inv_d
+                + t_d216b2 * t_fa8887 * inv_d
+                + t_0df1d3 * t_f9db98 * inv_d;
+            let t_265d4a = t_228eba * t_d216b2 * inv_d
+                + t_f9db98 * t_b1f571 * inv_d
+                + t_dc19ce * t_17f4fc / (d * d);
+            let t_8cfd42 = t_17f4fc * t_9ee567 * inv_d
+                + t_b78e80 * t_d216b2 * inv_d
+                + t_51ca5d * t_26f3e1 * inv_d
+                + t_dfc7f3 * t_f9db98 * inv_d
                 + t_d467f3 * t_aa0c88 / (d * d);
             let t_845cd0 = t_0a2580 * t_26f3e1 / (d * d)
-                + t_d95da2 * t_17f4fc / d
-                + t_d216b2 * t_79a591 / d
-                + t_f9db98 * t_07ac2b / d;
+                + t_d95da2 * t_17f4fc * inv_d
+                + t_d216b2 * t_79a591 * inv_d
+                + t_f9db98 * t_07ac2b * inv_d;
             let t_ca76d8 = d * c_th7 * s_th8;
             let t_ce8a6b = d * c_th8 * s_th7;
             let t_d86c2c = dth8 * (t_ce8a6b - t_ca76d8) + dth7 * (t_ca76d8 - t_ce8a6b);
@@ -17452,43 +17393,44 @@ pub mod ntrailer8 {
                 + dth3 * t_ead146
                 + dth8 * dy * s_th8
                 + dth2 * t_179f90)
-                / d;
+                * inv_d;
             let t_acedd8 = t_747e11 * t_f5321a / (d * d)
                 + t_aa0c88
-                    * (t_a54b5c / d - (t_747e11 * t_e69f00 / d + t_d467f3 * t_3b904c / (d * d)))
-                    / d
-                + t_ac7ba9 * (t_3b904c / d - t_747e11 * t_e336b6 / (d * d)) / d
-                + (t_fc4707 / d
-                    - (t_a54b5c * t_d95da2 / d
-                        + t_3b904c * t_9ee567 / d
+                    * (t_a54b5c * inv_d
+                        - (t_747e11 * t_e69f00 * inv_d + t_d467f3 * t_3b904c / (d * d)))
+                    * inv_d
+                + t_ac7ba9 * (t_3b904c * inv_d - t_747e11 * t_e336b6 / (d * d)) * inv_d
+                + (t_fc4707 * inv_d
+                    - (t_a54b5c * t_d95da2 * inv_d
+                        + t_3b904c * t_9ee567 * inv_d
                         + t_4bf51e * t_dc19ce / (d * d)
-                        + t_747e11 * t_c5bb18 / d))
+                        + t_747e11 * t_c5bb18 * inv_d))
                     * t_17f4fc
-                    / d
+                    * inv_d
                 + t_d216b2
-                    * (t_ab1bb9 / d
-                        - (t_4bf51e * t_228eba / d
-                            + t_74aec1 * t_fc4707 / d
-                            + t_a54b5c * t_79a591 / d
-                            + t_747e11 * t_fa8887 / d
-                            + t_b78e80 * t_3b904c / d
+                    * (t_ab1bb9 * inv_d
+                        - (t_4bf51e * t_228eba * inv_d
+                            + t_74aec1 * t_fc4707 * inv_d
+                            + t_a54b5c * t_79a591 * inv_d
+                            + t_747e11 * t_fa8887 * inv_d
+                            + t_b78e80 * t_3b904c * inv_d
                             + t_c1ba2f * t_58fe85 / (d * d)))
-                    / d
-                + (t_4bf51e / d
-                    - (t_51ca5d * t_3b904c / d
+                    * inv_d
+                + (t_4bf51e * inv_d
+                    - (t_51ca5d * t_3b904c * inv_d
                         + t_0a2580 * t_a54b5c / (d * d)
-                        + t_747e11 * t_25b0f5 / d))
+                        + t_747e11 * t_25b0f5 * inv_d))
                     * t_26f3e1
-                    / d
+                    * inv_d
                 + t_f9db98
-                    * (t_c1ba2f / d
-                        - (t_4bf51e * t_b1f571 / d
+                    * (t_c1ba2f * inv_d
+                        - (t_4bf51e * t_b1f571 * inv_d
                             + t_640e53 * t_fc4707 / (d * d)
-                            + t_747e11 * t_0df1d3 / d
-                            + t_a54b5c * t_07ac2b / d
-                            + t_dfc7f3 * t_3b904c / d))
-                    / d;
-            let t_82ac3a = t_d216b2 * t_74aec1 / d + t_f9db98 * t_640e53 / (d * d);
+                            + t_747e11 * t_0df1d3 * inv_d
+                            + t_a54b5c * t_07ac2b * inv_d
+                            + t_dfc7f3 * t_3b904c * inv_d))
+                    * inv_d;
+            let t_82ac3a = t_d216b2 * t_74aec1 * inv_d + t_f9db98 * t_640e53 / (d * d);
             let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
             let t_eded26 = 5.0 * m * (d * d) * s_th4 * c_th1;
             let t_0d2f96 = 5.0 * m * (d * d) * c_th4 * s_th1;
@@ -17541,14 +17483,14 @@ pub mod ntrailer8 {
                         + dth1 * dth5 * (t_8d987b - t_29d941)
                         + 8.0 * d * m * dth1 * dy * s_th1));
             let t_37099f = gamma_dth1
-                - ((t_2d7f98 - t_f5321a / d) * t_6f2dc9
-                    + t_686a80 * (t_265d4a - t_26f3e1 / d)
-                    + (t_8cfd42 - t_ac7ba9 / d) * t_4ea584
-                    + (t_845cd0 - t_aa0c88 / d) * t_01c802
+                - ((t_2d7f98 - t_f5321a * inv_d) * t_6f2dc9
+                    + t_686a80 * (t_265d4a - t_26f3e1 * inv_d)
+                    + (t_8cfd42 - t_ac7ba9 * inv_d) * t_4ea584
+                    + (t_845cd0 - t_aa0c88 * inv_d) * t_01c802
                     + (t_acedd8 - t_e3dfd9) * t_213c49
-                    + (t_82ac3a - t_17f4fc / d) * t_70af9d
-                    + t_12e04d * (t_a9e62d - t_f9db98 / d)
-                    - t_d216b2 * t_b9a110 / d
+                    + (t_82ac3a - t_17f4fc * inv_d) * t_70af9d
+                    + t_12e04d * (t_a9e62d - t_f9db98 * inv_d)
+                    - t_d216b2 * t_b9a110 * inv_d
                     + t_d11ca8);
             let t_666dcc = 3.0 * m * (d * d) * s_th6 * c_th3;
             let t_98d895 = 3.0 * m * (d * d) * s_th3 * c_th6;
@@ -17599,14 +17541,14 @@ pub mod ntrailer8 {
                         + dth3 * t_71c71b));
             let t_733500 = gamma_dth3
                 - (t_f7c215
-                    + ((t_2d7f98 - t_f5321a / d) * t_fa97d7
-                        + (t_265d4a - t_26f3e1 / d) * t_30a7b0
-                        + (t_a9e62d - t_f9db98 / d) * t_9114c2
+                    + ((t_2d7f98 - t_f5321a * inv_d) * t_fa97d7
+                        + (t_265d4a - t_26f3e1 * inv_d) * t_30a7b0
+                        + (t_a9e62d - t_f9db98 * inv_d) * t_9114c2
                         + (t_acedd8 - t_e3dfd9) * t_e2d43a
-                        + t_dfa380 * (t_845cd0 - t_aa0c88 / d)
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_56ef55
-                        + (t_82ac3a - t_17f4fc / d) * t_847670
-                        - t_d216b2 * t_70af9d / d));
+                        + t_dfa380 * (t_845cd0 - t_aa0c88 * inv_d)
+                        + (t_8cfd42 - t_ac7ba9 * inv_d) * t_56ef55
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_847670
+                        - t_d216b2 * t_70af9d * inv_d));
             let t_fac159 = 5.0 * m * (d * d) * s_th4 * c_th2;
             let t_c40c49 = 5.0 * m * (d * d) * s_th2 * c_th4;
             let t_d05705 = 3.0 * m * (d * d) * s_th6 * c_th4;
@@ -17653,13 +17595,13 @@ pub mod ntrailer8 {
                         + dth4 * dth8 * (t_381f57 - t_132cce)));
             let t_56938c = gamma_dth4
                 - ((t_acedd8 - t_e3dfd9) * t_903c4f
-                    + (t_2d7f98 - t_f5321a / d) * t_1661c5
-                    + (t_8cfd42 - t_ac7ba9 / d) * t_ebd973
-                    + (t_845cd0 - t_aa0c88 / d) * t_98549d
-                    + (t_265d4a - t_26f3e1 / d) * t_b966cf
-                    + (t_82ac3a - t_17f4fc / d) * t_30a7b0
-                    + (t_a9e62d - t_f9db98 / d) * t_f1c16e
-                    - t_686a80 * t_d216b2 / d
+                    + (t_2d7f98 - t_f5321a * inv_d) * t_1661c5
+                    + (t_8cfd42 - t_ac7ba9 * inv_d) * t_ebd973
+                    + (t_845cd0 - t_aa0c88 * inv_d) * t_98549d
+                    + (t_265d4a - t_26f3e1 * inv_d) * t_b966cf
+                    + (t_82ac3a - t_17f4fc * inv_d) * t_30a7b0
+                    + (t_a9e62d - t_f9db98 * inv_d) * t_f1c16e
+                    - t_686a80 * t_d216b2 * inv_d
                     + t_281d9d);
             let t_08af33 = m * (d * d) * c_th8 * s_th6;
             let t_b956dc = m * (d * d) * c_th6 * s_th8;
@@ -17704,14 +17646,14 @@ pub mod ntrailer8 {
                         + dth5 * dth6 * (t_72c73f - t_bb18a1)));
             let t_0449fd = gamma_dth6
                 - (t_f45917
-                    + ((t_2d7f98 - t_f5321a / d) * t_fcf6de
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_7dea4c
+                    + ((t_2d7f98 - t_f5321a * inv_d) * t_fcf6de
+                        + (t_8cfd42 - t_ac7ba9 * inv_d) * t_7dea4c
                         + (t_acedd8 - t_e3dfd9) * t_8b5d94
-                        + (t_845cd0 - t_aa0c88 / d) * t_d16b94
-                        + (t_82ac3a - t_17f4fc / d) * t_56ef55
-                        + t_a307aa * (t_a9e62d - t_f9db98 / d)
-                        + (t_265d4a - t_26f3e1 / d) * t_ebd973
-                        - t_4ea584 * t_d216b2 / d));
+                        + (t_845cd0 - t_aa0c88 * inv_d) * t_d16b94
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_56ef55
+                        + t_a307aa * (t_a9e62d - t_f9db98 * inv_d)
+                        + (t_265d4a - t_26f3e1 * inv_d) * t_ebd973
+                        - t_4ea584 * t_d216b2 * inv_d));
             let t_b0af0f = 2.0 * m * (d * d) * s_th2 * c_th7;
             let t_f4cbdd = 2.0 * m * (d * d) * s_th7 * c_th2;
             let t_fffa12 = dth7 * (t_b0af0f - t_f4cbdd) + dth2 * (t_f4cbdd - t_b0af0f);
@@ -17753,13 +17695,13 @@ pub mod ntrailer8 {
             let t_ed524f = gamma_dth7
                 - (t_96853a
                     + ((t_acedd8 - t_e3dfd9) * t_2c5fb4
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_fcf6de
-                        + (t_845cd0 - t_aa0c88 / d) * t_ce0b5b
-                        + (t_82ac3a - t_17f4fc / d) * t_fa97d7
-                        + t_fd0bd5 * (t_a9e62d - t_f9db98 / d)
-                        + (t_265d4a - t_26f3e1 / d) * t_1661c5
-                        + (t_2d7f98 - t_f5321a / d) * t_5a72ba
-                        - t_d216b2 * t_6f2dc9 / d));
+                        + (t_8cfd42 - t_ac7ba9 * inv_d) * t_fcf6de
+                        + (t_845cd0 - t_aa0c88 * inv_d) * t_ce0b5b
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_fa97d7
+                        + t_fd0bd5 * (t_a9e62d - t_f9db98 * inv_d)
+                        + (t_265d4a - t_26f3e1 * inv_d) * t_1661c5
+                        + (t_2d7f98 - t_f5321a * inv_d) * t_5a72ba
+                        - t_d216b2 * t_6f2dc9 * inv_d));
             let t_94bec5 = m * (d * d) * c_th2 * s_th8;
             let t_c2771b = m * (d * d) * c_th8 * s_th2;
             let t_00617d = dth2 * (t_94bec5 - t_c2771b) + dth8 * (t_c2771b - t_94bec5);
@@ -17797,14 +17739,14 @@ pub mod ntrailer8 {
                         + dth1 * dth2 * (t_c6de2f - t_dbf565)));
             let t_e07479 = gamma_dth2
                 - (t_52b10d
-                    + (t_5f0c78 * (t_845cd0 - t_aa0c88 / d)
-                        + (t_82ac3a - t_17f4fc / d) * t_9114c2
-                        + (t_265d4a - t_26f3e1 / d) * t_f1c16e
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_a307aa
-                        + t_49ee1d * (t_a9e62d - t_f9db98 / d)
-                        + (t_2d7f98 - t_f5321a / d) * t_fd0bd5
+                    + (t_5f0c78 * (t_845cd0 - t_aa0c88 * inv_d)
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_9114c2
+                        + (t_265d4a - t_26f3e1 * inv_d) * t_f1c16e
+                        + (t_8cfd42 - t_ac7ba9 * inv_d) * t_a307aa
+                        + t_49ee1d * (t_a9e62d - t_f9db98 * inv_d)
+                        + (t_2d7f98 - t_f5321a * inv_d) * t_fd0bd5
                         + (t_acedd8 - t_e3dfd9) * t_6e8e31
-                        - t_12e04d * t_d216b2 / d));
+                        - t_12e04d * t_d216b2 * inv_d));
             let t_e21b2a = m * (d * d) * c_th5 * s_th8;
             let t_08f4d2 = m * (d * d) * c_th8 * s_th5;
             let t_baf93a = dth3 * (t_6f2db5 - t_6bbb94)
@@ -17839,14 +17781,14 @@ pub mod ntrailer8 {
                         + dth1 * dth5 * (t_29d941 - t_8d987b)));
             let t_7a7248 = gamma_dth5
                 - (t_6ee4f0
-                    + ((t_265d4a - t_26f3e1 / d) * t_98549d
-                        + (t_82ac3a - t_17f4fc / d) * t_dfa380
+                    + ((t_265d4a - t_26f3e1 * inv_d) * t_98549d
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_dfa380
                         + (t_acedd8 - t_e3dfd9) * t_ee8a89
-                        + t_5f0c78 * (t_a9e62d - t_f9db98 / d)
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_d16b94
-                        + (t_2d7f98 - t_f5321a / d) * t_ce0b5b
-                        + (t_845cd0 - t_aa0c88 / d) * t_684649
-                        - t_d216b2 * t_01c802 / d));
+                        + t_5f0c78 * (t_a9e62d - t_f9db98 * inv_d)
+                        + (t_8cfd42 - t_ac7ba9 * inv_d) * t_d16b94
+                        + (t_2d7f98 - t_f5321a * inv_d) * t_ce0b5b
+                        + (t_845cd0 - t_aa0c88 * inv_d) * t_684649
+                        - t_d216b2 * t_01c802 * inv_d));
             let t_f47b83 = 0.5
                 * (16.0 * d * m * (dth1 * dth1) * c_th1
                     + 8.0 * d * m * (dth5 * dth5) * c_th5
@@ -17886,14 +17828,14 @@ pub mod ntrailer8 {
                         + dth2 * dth8 * (t_c2771b - t_94bec5)
                         + d * m * dth8 * dy * s_th8));
             let t_ed2894 = gamma_dth8
-                - ((t_845cd0 - t_aa0c88 / d) * t_ee8a89
-                    + (t_2d7f98 - t_f5321a / d) * t_2c5fb4
+                - ((t_845cd0 - t_aa0c88 * inv_d) * t_ee8a89
+                    + (t_2d7f98 - t_f5321a * inv_d) * t_2c5fb4
                     + t_6154fb * (t_acedd8 - t_e3dfd9)
-                    + (t_a9e62d - t_f9db98 / d) * t_6e8e31
-                    + (t_82ac3a - t_17f4fc / d) * t_e2d43a
-                    + (t_265d4a - t_26f3e1 / d) * t_903c4f
-                    + (t_8cfd42 - t_ac7ba9 / d) * t_8b5d94
-                    - t_d216b2 * t_213c49 / d
+                    + (t_a9e62d - t_f9db98 * inv_d) * t_6e8e31
+                    + (t_82ac3a - t_17f4fc * inv_d) * t_e2d43a
+                    + (t_265d4a - t_26f3e1 * inv_d) * t_903c4f
+                    + (t_8cfd42 - t_ac7ba9 * inv_d) * t_8b5d94
+                    - t_d216b2 * t_213c49 * inv_d
                     + t_ba0209);
             let t_84b304 = 0.5
                 * (16.0 * d * m * (dth1 * dth1) * s_th1
@@ -17908,40 +17850,40 @@ pub mod ntrailer8 {
                 &rkkt_lu,
                 [
                     gamma_dx
-                        - (s_th1 * t_37099f / d
-                            + t_34285d * t_733500 / d
-                            + t_56938c * t_56dd09 / d
-                            + t_339f21 * t_0449fd / d
-                            + t_ed524f * t_929c74 / d
-                            + t_3e2f4a * t_e07479 / d
+                        - (s_th1 * t_37099f * inv_d
+                            + t_34285d * t_733500 * inv_d
+                            + t_56938c * t_56dd09 * inv_d
+                            + t_339f21 * t_0449fd * inv_d
+                            + t_ed524f * t_929c74 * inv_d
+                            + t_3e2f4a * t_e07479 * inv_d
                             + (d * m * s_th8 * (t_acedd8 - t_e3dfd9)
-                                + 4.0 * d * m * s_th5 * (t_845cd0 - t_aa0c88 / d)
-                                + 7.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 / d)
-                                + 3.0 * d * m * s_th6 * (t_8cfd42 - t_ac7ba9 / d)
-                                + 6.0 * d * m * s_th3 * (t_82ac3a - t_17f4fc / d)
-                                + 2.0 * d * m * s_th7 * (t_2d7f98 - t_f5321a / d)
-                                + 5.0 * d * m * s_th4 * (t_265d4a - t_26f3e1 / d)
+                                + 4.0 * d * m * s_th5 * (t_845cd0 - t_aa0c88 * inv_d)
+                                + 7.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 * inv_d)
+                                + 3.0 * d * m * s_th6 * (t_8cfd42 - t_ac7ba9 * inv_d)
+                                + 6.0 * d * m * s_th3 * (t_82ac3a - t_17f4fc * inv_d)
+                                + 2.0 * d * m * s_th7 * (t_2d7f98 - t_f5321a * inv_d)
+                                + 5.0 * d * m * s_th4 * (t_265d4a - t_26f3e1 * inv_d)
                                 - 8.0 * m * s_th1 * t_d216b2)
-                            + t_05f82b * t_7a7248 / d
+                            + t_05f82b * t_7a7248 * inv_d
                             + t_f47b83
-                            + t_6beaba * t_ed2894 / d),
-                    gamma_dy + c_th1 * t_37099f / d
-                        - (t_ed524f * t_ae8b42 / d
-                            + t_05b94c * t_733500 / d
+                            + t_6beaba * t_ed2894 * inv_d),
+                    gamma_dy + c_th1 * t_37099f * inv_d
+                        - (t_ed524f * t_ae8b42 * inv_d
+                            + t_05b94c * t_733500 * inv_d
                             + t_84b304
-                            + t_ed2894 * t_9e0a48 / d
-                            + t_e07479 * t_8a3e25 / d
-                            + t_a84bb0 * t_7a7248 / d
+                            + t_ed2894 * t_9e0a48 * inv_d
+                            + t_e07479 * t_8a3e25 * inv_d
+                            + t_a84bb0 * t_7a7248 * inv_d
                             + (8.0 * m * c_th1 * t_d216b2
-                                - (6.0 * d * m * c_th3 * (t_82ac3a - t_17f4fc / d)
-                                    + 4.0 * d * m * c_th5 * (t_845cd0 - t_aa0c88 / d)
-                                    + 7.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 / d)
+                                - (6.0 * d * m * c_th3 * (t_82ac3a - t_17f4fc * inv_d)
+                                    + 4.0 * d * m * c_th5 * (t_845cd0 - t_aa0c88 * inv_d)
+                                    + 7.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 * inv_d)
                                     + d * m * c_th8 * (t_acedd8 - t_e3dfd9)
-                                    + 5.0 * d * m * c_th4 * (t_265d4a - t_26f3e1 / d)
-                                    + 2.0 * d * m * c_th7 * (t_2d7f98 - t_f5321a / d)
-                                    + 3.0 * d * m * c_th6 * (t_8cfd42 - t_ac7ba9 / d)))
-                            + t_0d56b2 * t_0449fd / d
-                            + t_56938c * t_515e5f / d),
+                                    + 5.0 * d * m * c_th4 * (t_265d4a - t_26f3e1 * inv_d)
+                                    + 2.0 * d * m * c_th7 * (t_2d7f98 - t_f5321a * inv_d)
+                                    + 3.0 * d * m * c_th6 * (t_8cfd42 - t_ac7ba9 * inv_d)))
+                            + t_0d56b2 * t_0449fd * inv_d
+                            + t_56938c * t_515e5f * inv_d),
                     gamma_dth0,
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
                 ],
@@ -25407,21 +25349,21 @@ pub mod ntrailer8 {
                 + kinv11[8] * t_7dea4c
                 + kinv11[6] * t_ebd973
                 - 3.0 * kinv11[1] * d * m * c_th6;
-            let t_fbf17d =
-                t_8cfd42 - (t_ac7ba9 / d + force[1] * t_0d56b2 / d + force[0] * t_339f21 / d);
-            let t_a46c28 =
-                t_845cd0 - (force[0] * t_05f82b / d + t_aa0c88 / d + force[1] * t_a84bb0 / d);
-            let t_05b22c =
-                t_a9e62d - (t_f9db98 / d + force[1] * t_8a3e25 / d + force[0] * t_3e2f4a / d);
+            let t_fbf17d = t_8cfd42
+                - (t_ac7ba9 * inv_d + force[1] * t_0d56b2 * inv_d + force[0] * t_339f21 * inv_d);
+            let t_a46c28 = t_845cd0
+                - (force[0] * t_05f82b * inv_d + t_aa0c88 * inv_d + force[1] * t_a84bb0 * inv_d);
+            let t_05b22c = t_a9e62d
+                - (t_f9db98 * inv_d + force[1] * t_8a3e25 * inv_d + force[0] * t_3e2f4a * inv_d);
             let t_3ed3aa =
-                t_acedd8 - (force[0] * t_6beaba / d + force[1] * t_9e0a48 / d + t_e3dfd9);
-            let t_f45a2d = force[1] * c_th1 / d - (force[0] * s_th1 / d + t_d216b2 / d);
-            let t_be1e17 =
-                t_265d4a - (t_26f3e1 / d + force[0] * t_56dd09 / d + force[1] * t_515e5f / d);
-            let t_2fc62c =
-                t_2d7f98 - (t_f5321a / d + force[1] * t_ae8b42 / d + force[0] * t_929c74 / d);
-            let t_399709 =
-                t_82ac3a - (t_17f4fc / d + force[0] * t_34285d / d + force[1] * t_05b94c / d);
+                t_acedd8 - (force[0] * t_6beaba * inv_d + force[1] * t_9e0a48 * inv_d + t_e3dfd9);
+            let t_f45a2d = force[1] * c_th1 * inv_d - (force[0] * s_th1 * inv_d + t_d216b2 * inv_d);
+            let t_be1e17 = t_265d4a
+                - (t_26f3e1 * inv_d + force[0] * t_56dd09 * inv_d + force[1] * t_515e5f * inv_d);
+            let t_2fc62c = t_2d7f98
+                - (t_f5321a * inv_d + force[1] * t_ae8b42 * inv_d + force[0] * t_929c74 * inv_d);
+            let t_399709 = t_82ac3a
+                - (t_17f4fc * inv_d + force[0] * t_34285d * inv_d + force[1] * t_05b94c * inv_d);
             let paper = SVector::from([
                 -(t_b4daf6
                     * -(t_2c7921 * t_2f36ad
@@ -30120,55 +30062,50 @@ pub mod ntrailer8 {
             let kp = self.kp;
             let kd = self.kd;
             let ki = self.ki;
+            let inv_d = 1.0 / d;
 
-            let s_th3 = th3.sin();
-            let s_th1 = th1.sin();
-            let c_th3 = th3.cos();
-            let c_th1 = th1.cos();
+            let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
-            let c_th5 = th5.cos();
-            let c_th4 = th4.cos();
-            let s_th4 = th4.sin();
-            let s_th5 = th5.sin();
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
+            let (s_th5, c_th5) = th5.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
             let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
             let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
             let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 =
-                s_th4 - (s_th1 * t_efd564 / d + t_9c0f63 * t_3e2f4a / d + t_34285d * t_dc19ce / d);
+            let t_56dd09 = s_th4
+                - (s_th1 * t_efd564 * inv_d
+                    + t_9c0f63 * t_3e2f4a * inv_d
+                    + t_34285d * t_dc19ce * inv_d);
             let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
             let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
             let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
             let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 / d
-                    + t_31a8b1 * t_3e2f4a / d
-                    + s_th1 * t_bc1bb2 / d
-                    + t_34285d * t_4acb9f / d);
-            let s_th8 = th8.sin();
-            let c_th8 = th8.cos();
+                - (t_0a2580 * t_56dd09 * inv_d
+                    + t_31a8b1 * t_3e2f4a * inv_d
+                    + s_th1 * t_bc1bb2 * inv_d
+                    + t_34285d * t_4acb9f * inv_d);
+            let (s_th8, c_th8) = th8.sin_cos();
             let t_c1ba2f = d * s_th2 * s_th8 + d * c_th8 * c_th2;
-            let s_th7 = th7.sin();
-            let c_th7 = th7.cos();
+            let (s_th7, c_th7) = th7.sin_cos();
             let t_747e11 = d * s_th7 * s_th8 + d * c_th8 * c_th7;
-            let s_th6 = th6.sin();
-            let c_th6 = th6.cos();
+            let (s_th6, c_th6) = th6.sin_cos();
             let t_3aed7c = d * s_th6 * s_th3 + d * c_th3 * c_th6;
             let t_3d71b6 = d * c_th4 * c_th6 + d * s_th4 * s_th6;
             let t_d467f3 = d * s_th6 * s_th5 + d * c_th5 * c_th6;
             let t_54d0b0 = d * s_th6 * s_th1 + d * c_th6 * c_th1;
             let t_bc0b1c = d * c_th6 * c_th2 + d * s_th6 * s_th2;
             let t_339f21 = s_th6
-                - (t_34285d * t_3aed7c / d
-                    + t_3d71b6 * t_56dd09 / d
-                    + t_05f82b * t_d467f3 / d
-                    + s_th1 * t_54d0b0 / d
-                    + t_3e2f4a * t_bc0b1c / d);
+                - (t_34285d * t_3aed7c * inv_d
+                    + t_3d71b6 * t_56dd09 * inv_d
+                    + t_05f82b * t_d467f3 * inv_d
+                    + s_th1 * t_54d0b0 * inv_d
+                    + t_3e2f4a * t_bc0b1c * inv_d);
             let t_e336b6 = d * s_th6 * s_th7 + d * c_th6 * c_th7;
             let t_f1f9cf = d * s_th7 * s_th5 + d * c_th5 * c_th7;
             let t_6af0c0 = d * s_th7 * s_th1 + d * c_th7 * c_th1;
@@ -30176,25 +30113,25 @@ pub mod ntrailer8 {
             let t_1939f5 = d * s_th4 * s_th7 + d * c_th4 * c_th7;
             let t_93f6b2 = d * s_th7 * s_th3 + d * c_th3 * c_th7;
             let t_929c74 = s_th7
-                - (t_339f21 * t_e336b6 / d
-                    + t_05f82b * t_f1f9cf / d
-                    + s_th1 * t_6af0c0 / d
-                    + t_c10425 * t_3e2f4a / d
-                    + t_56dd09 * t_1939f5 / d
-                    + t_34285d * t_93f6b2 / d);
+                - (t_339f21 * t_e336b6 * inv_d
+                    + t_05f82b * t_f1f9cf * inv_d
+                    + s_th1 * t_6af0c0 * inv_d
+                    + t_c10425 * t_3e2f4a * inv_d
+                    + t_56dd09 * t_1939f5 * inv_d
+                    + t_34285d * t_93f6b2 * inv_d);
             let t_ab1bb9 = d * c_th8 * c_th1 + d * s_th1 * s_th8;
             let t_fc4707 = d * c_th8 * c_th3 + d * s_th3 * s_th8;
             let t_4bf51e = d * c_th8 * c_th4 + d * s_th4 * s_th8;
             let t_a54b5c = d * c_th8 * c_th5 + d * s_th5 * s_th8;
             let t_3b904c = d * c_th8 * c_th6 + d * s_th6 * s_th8;
             let t_6beaba = s_th8
-                - (t_3e2f4a * t_c1ba2f / d
-                    + t_747e11 * t_929c74 / d
-                    + s_th1 * t_ab1bb9 / d
-                    + t_34285d * t_fc4707 / d
-                    + t_4bf51e * t_56dd09 / d
-                    + t_05f82b * t_a54b5c / d
-                    + t_339f21 * t_3b904c / d);
+                - (t_3e2f4a * t_c1ba2f * inv_d
+                    + t_747e11 * t_929c74 * inv_d
+                    + s_th1 * t_ab1bb9 * inv_d
+                    + t_34285d * t_fc4707 * inv_d
+                    + t_4bf51e * t_56dd09 * inv_d
+                    + t_05f82b * t_a54b5c * inv_d
+                    + t_339f21 * t_3b904c * inv_d);
             let t_ee8a89 = m * (d * d) * s_th5 * s_th8 + m * (d * d) * c_th8 * c_th5;
             let t_5f0c78 = 4.0 * m * (d * d) * c_th5 * c_th2 + 4.0 * m * (d * d) * s_th2 * s_th5;
             let t_684649 = j + 4.0 * m * (d * d);
@@ -30204,14 +30141,14 @@ pub mod ntrailer8 {
             let t_dfa380 = 4.0 * m * (d * d) * c_th5 * c_th3 + 4.0 * m * (d * d) * s_th3 * s_th5;
             let t_98549d = 4.0 * m * (d * d) * c_th5 * c_th4 + 4.0 * m * (d * d) * s_th4 * s_th5;
             let t_933fdd = 4.0 * d * m * s_th5
-                - (t_6beaba * t_ee8a89 / d
-                    + t_5f0c78 * t_3e2f4a / d
-                    + t_05f82b * t_684649 / d
-                    + t_929c74 * t_ce0b5b / d
-                    + s_th1 * t_01c802 / d
-                    + t_339f21 * t_d16b94 / d
-                    + t_34285d * t_dfa380 / d
-                    + t_98549d * t_56dd09 / d);
+                - (t_6beaba * t_ee8a89 * inv_d
+                    + t_5f0c78 * t_3e2f4a * inv_d
+                    + t_05f82b * t_684649 * inv_d
+                    + t_929c74 * t_ce0b5b * inv_d
+                    + s_th1 * t_01c802 * inv_d
+                    + t_339f21 * t_d16b94 * inv_d
+                    + t_34285d * t_dfa380 * inv_d
+                    + t_98549d * t_56dd09 * inv_d);
             let t_4ea584 = 3.0 * m * (d * d) * c_th6 * c_th1 + 3.0 * m * (d * d) * s_th6 * s_th1;
             let t_12e04d = 7.0 * m * (d * d) * c_th2 * c_th1 + 7.0 * m * (d * d) * s_th2 * s_th1;
             let t_6f2dc9 = 2.0 * m * (d * d) * c_th7 * c_th1 + 2.0 * m * (d * d) * s_th7 * s_th1;
@@ -30220,14 +30157,14 @@ pub mod ntrailer8 {
             let t_70af9d = 6.0 * m * (d * d) * c_th3 * c_th1 + 6.0 * m * (d * d) * s_th1 * s_th3;
             let t_686a80 = 5.0 * m * (d * d) * s_th4 * s_th1 + 5.0 * m * (d * d) * c_th4 * c_th1;
             let t_bd7a84 = 8.0 * d * m * s_th1
-                - (t_4ea584 * t_339f21 / d
-                    + t_12e04d * t_3e2f4a / d
-                    + t_929c74 * t_6f2dc9 / d
-                    + t_6beaba * t_213c49 / d
-                    + t_05f82b * t_01c802 / d
-                    + s_th1 * t_b9a110 / d
-                    + t_34285d * t_70af9d / d
-                    + t_686a80 * t_56dd09 / d);
+                - (t_4ea584 * t_339f21 * inv_d
+                    + t_12e04d * t_3e2f4a * inv_d
+                    + t_929c74 * t_6f2dc9 * inv_d
+                    + t_6beaba * t_213c49 * inv_d
+                    + t_05f82b * t_01c802 * inv_d
+                    + s_th1 * t_b9a110 * inv_d
+                    + t_34285d * t_70af9d * inv_d
+                    + t_686a80 * t_56dd09 * inv_d);
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_ebd973 = 3.0 * m * (d * d) * c_th4 * c_th6 + 3.0 * m * (d * d) * s_th4 * s_th6;
             let t_a307aa = 3.0 * m * (d * d) * s_th6 * s_th2 + 3.0 * m * (d * d) * c_th6 * c_th2;
@@ -30235,179 +30172,178 @@ pub mod ntrailer8 {
             let t_56ef55 = 3.0 * m * (d * d) * c_th3 * c_th6 + 3.0 * m * (d * d) * s_th6 * s_th3;
             let t_fcf6de = 2.0 * m * (d * d) * s_th6 * s_th7 + 2.0 * m * (d * d) * c_th6 * c_th7;
             let t_36cf8b = 3.0 * d * m * s_th6
-                - (t_339f21 * t_7dea4c / d
-                    + t_05f82b * t_d16b94 / d
-                    + t_ebd973 * t_56dd09 / d
-                    + t_a307aa * t_3e2f4a / d
-                    + t_6beaba * t_8b5d94 / d
-                    + s_th1 * t_4ea584 / d
-                    + t_56ef55 * t_34285d / d
-                    + t_fcf6de * t_929c74 / d);
+                - (t_339f21 * t_7dea4c * inv_d
+                    + t_05f82b * t_d16b94 * inv_d
+                    + t_ebd973 * t_56dd09 * inv_d
+                    + t_a307aa * t_3e2f4a * inv_d
+                    + t_6beaba * t_8b5d94 * inv_d
+                    + s_th1 * t_4ea584 * inv_d
+                    + t_56ef55 * t_34285d * inv_d
+                    + t_fcf6de * t_929c74 * inv_d);
             let t_9114c2 = 6.0 * m * (d * d) * c_th3 * c_th2 + 6.0 * m * (d * d) * s_th2 * s_th3;
             let t_fa97d7 = 2.0 * m * (d * d) * s_th7 * s_th3 + 2.0 * m * (d * d) * c_th3 * c_th7;
             let t_30a7b0 = 5.0 * m * (d * d) * c_th3 * c_th4 + 5.0 * m * (d * d) * s_th4 * s_th3;
             let t_e2d43a = m * (d * d) * s_th3 * s_th8 + m * (d * d) * c_th8 * c_th3;
             let t_847670 = j + 6.0 * m * (d * d);
             let t_af4fa4 = 6.0 * d * m * s_th3
-                - (t_9114c2 * t_3e2f4a / d
-                    + t_929c74 * t_fa97d7 / d
-                    + t_30a7b0 * t_56dd09 / d
-                    + t_56ef55 * t_339f21 / d
-                    + t_6beaba * t_e2d43a / d
-                    + s_th1 * t_70af9d / d
-                    + t_05f82b * t_dfa380 / d
-                    + t_34285d * t_847670 / d);
+                - (t_9114c2 * t_3e2f4a * inv_d
+                    + t_929c74 * t_fa97d7 * inv_d
+                    + t_30a7b0 * t_56dd09 * inv_d
+                    + t_56ef55 * t_339f21 * inv_d
+                    + t_6beaba * t_e2d43a * inv_d
+                    + s_th1 * t_70af9d * inv_d
+                    + t_05f82b * t_dfa380 * inv_d
+                    + t_34285d * t_847670 * inv_d);
             let t_2c5fb4 = m * (d * d) * s_th7 * s_th8 + m * (d * d) * c_th8 * c_th7;
             let t_6e8e31 = m * (d * d) * c_th8 * c_th2 + m * (d * d) * s_th2 * s_th8;
             let t_903c4f = m * (d * d) * c_th8 * c_th4 + m * (d * d) * s_th4 * s_th8;
             let t_6154fb = j + m * (d * d);
             let t_f4d11c = d * m * s_th8
-                - (t_2c5fb4 * t_929c74 / d
-                    + t_3e2f4a * t_6e8e31 / d
-                    + t_56dd09 * t_903c4f / d
-                    + t_6beaba * t_6154fb / d
-                    + t_05f82b * t_ee8a89 / d
-                    + s_th1 * t_213c49 / d
-                    + t_34285d * t_e2d43a / d
-                    + t_8b5d94 * t_339f21 / d);
+                - (t_2c5fb4 * t_929c74 * inv_d
+                    + t_3e2f4a * t_6e8e31 * inv_d
+                    + t_56dd09 * t_903c4f * inv_d
+                    + t_6beaba * t_6154fb * inv_d
+                    + t_05f82b * t_ee8a89 * inv_d
+                    + s_th1 * t_213c49 * inv_d
+                    + t_34285d * t_e2d43a * inv_d
+                    + t_8b5d94 * t_339f21 * inv_d);
             let t_b966cf = j + 5.0 * m * (d * d);
             let t_1661c5 = 2.0 * m * (d * d) * c_th4 * c_th7 + 2.0 * m * (d * d) * s_th4 * s_th7;
             let t_f1c16e = 5.0 * m * (d * d) * c_th4 * c_th2 + 5.0 * m * (d * d) * s_th4 * s_th2;
             let t_543922 = 5.0 * d * m * s_th4
-                - (t_b966cf * t_56dd09 / d
-                    + s_th1 * t_686a80 / d
-                    + t_929c74 * t_1661c5 / d
-                    + t_05f82b * t_98549d / d
-                    + t_339f21 * t_ebd973 / d
-                    + t_6beaba * t_903c4f / d
-                    + t_3e2f4a * t_f1c16e / d
-                    + t_34285d * t_30a7b0 / d);
+                - (t_b966cf * t_56dd09 * inv_d
+                    + s_th1 * t_686a80 * inv_d
+                    + t_929c74 * t_1661c5 * inv_d
+                    + t_05f82b * t_98549d * inv_d
+                    + t_339f21 * t_ebd973 * inv_d
+                    + t_6beaba * t_903c4f * inv_d
+                    + t_3e2f4a * t_f1c16e * inv_d
+                    + t_34285d * t_30a7b0 * inv_d);
             let t_49ee1d = j + 7.0 * m * (d * d);
             let t_fd0bd5 = 2.0 * m * (d * d) * c_th7 * c_th2 + 2.0 * m * (d * d) * s_th7 * s_th2;
             let t_deb9d6 = 7.0 * d * m * s_th2
-                - (s_th1 * t_12e04d / d
-                    + t_49ee1d * t_3e2f4a / d
-                    + t_f1c16e * t_56dd09 / d
-                    + t_fd0bd5 * t_929c74 / d
-                    + t_a307aa * t_339f21 / d
-                    + t_34285d * t_9114c2 / d
-                    + t_6beaba * t_6e8e31 / d
-                    + t_05f82b * t_5f0c78 / d);
+                - (s_th1 * t_12e04d * inv_d
+                    + t_49ee1d * t_3e2f4a * inv_d
+                    + t_f1c16e * t_56dd09 * inv_d
+                    + t_fd0bd5 * t_929c74 * inv_d
+                    + t_a307aa * t_339f21 * inv_d
+                    + t_34285d * t_9114c2 * inv_d
+                    + t_6beaba * t_6e8e31 * inv_d
+                    + t_05f82b * t_5f0c78 * inv_d);
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_78df91 = 2.0 * d * m * s_th7
-                - (t_fd0bd5 * t_3e2f4a / d
-                    + t_339f21 * t_fcf6de / d
-                    + s_th1 * t_6f2dc9 / d
-                    + t_6beaba * t_2c5fb4 / d
-                    + t_5a72ba * t_929c74 / d
-                    + t_34285d * t_fa97d7 / d
-                    + t_56dd09 * t_1661c5 / d
-                    + t_05f82b * t_ce0b5b / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
-            let t_515e5f =
-                c_th1 * t_efd564 / d - (c_th4 + t_9c0f63 * t_8a3e25 / d + t_dc19ce * t_05b94c / d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 / d
-                - (t_4acb9f * t_05b94c / d
+                - (t_fd0bd5 * t_3e2f4a * inv_d
+                    + t_339f21 * t_fcf6de * inv_d
+                    + s_th1 * t_6f2dc9 * inv_d
+                    + t_6beaba * t_2c5fb4 * inv_d
+                    + t_5a72ba * t_929c74 * inv_d
+                    + t_34285d * t_fa97d7 * inv_d
+                    + t_56dd09 * t_1661c5 * inv_d
+                    + t_05f82b * t_ce0b5b * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
+            let t_515e5f = c_th1 * t_efd564 * inv_d
+                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
+            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
+                - (t_4acb9f * t_05b94c * inv_d
                     + c_th5
-                    + t_0a2580 * t_515e5f / d
-                    + t_31a8b1 * t_8a3e25 / d);
-            let t_0d56b2 = c_th1 * t_54d0b0 / d
-                - (t_3d71b6 * t_515e5f / d
+                    + t_0a2580 * t_515e5f * inv_d
+                    + t_31a8b1 * t_8a3e25 * inv_d);
+            let t_0d56b2 = c_th1 * t_54d0b0 * inv_d
+                - (t_3d71b6 * t_515e5f * inv_d
                     + c_th6
-                    + t_8a3e25 * t_bc0b1c / d
-                    + t_d467f3 * t_a84bb0 / d
-                    + t_05b94c * t_3aed7c / d);
-            let t_ae8b42 = c_th1 * t_6af0c0 / d
-                - (t_c10425 * t_8a3e25 / d
-                    + t_93f6b2 * t_05b94c / d
-                    + t_0d56b2 * t_e336b6 / d
+                    + t_8a3e25 * t_bc0b1c * inv_d
+                    + t_d467f3 * t_a84bb0 * inv_d
+                    + t_05b94c * t_3aed7c * inv_d);
+            let t_ae8b42 = c_th1 * t_6af0c0 * inv_d
+                - (t_c10425 * t_8a3e25 * inv_d
+                    + t_93f6b2 * t_05b94c * inv_d
+                    + t_0d56b2 * t_e336b6 * inv_d
                     + c_th7
-                    + t_a84bb0 * t_f1f9cf / d
-                    + t_1939f5 * t_515e5f / d);
-            let t_9e0a48 = c_th1 * t_ab1bb9 / d
-                - (t_a54b5c * t_a84bb0 / d
-                    + t_747e11 * t_ae8b42 / d
-                    + t_0d56b2 * t_3b904c / d
-                    + t_05b94c * t_fc4707 / d
-                    + t_4bf51e * t_515e5f / d
+                    + t_a84bb0 * t_f1f9cf * inv_d
+                    + t_1939f5 * t_515e5f * inv_d);
+            let t_9e0a48 = c_th1 * t_ab1bb9 * inv_d
+                - (t_a54b5c * t_a84bb0 * inv_d
+                    + t_747e11 * t_ae8b42 * inv_d
+                    + t_0d56b2 * t_3b904c * inv_d
+                    + t_05b94c * t_fc4707 * inv_d
+                    + t_4bf51e * t_515e5f * inv_d
                     + c_th8
-                    + t_8a3e25 * t_c1ba2f / d);
-            let t_2d45f2 = c_th1 * t_01c802 / d
-                - (t_ee8a89 * t_9e0a48 / d
-                    + t_684649 * t_a84bb0 / d
-                    + t_98549d * t_515e5f / d
-                    + t_5f0c78 * t_8a3e25 / d
-                    + t_0d56b2 * t_d16b94 / d
+                    + t_8a3e25 * t_c1ba2f * inv_d);
+            let t_2d45f2 = c_th1 * t_01c802 * inv_d
+                - (t_ee8a89 * t_9e0a48 * inv_d
+                    + t_684649 * t_a84bb0 * inv_d
+                    + t_98549d * t_515e5f * inv_d
+                    + t_5f0c78 * t_8a3e25 * inv_d
+                    + t_0d56b2 * t_d16b94 * inv_d
                     + 4.0 * d * m * c_th5
-                    + t_ae8b42 * t_ce0b5b / d
-                    + t_dfa380 * t_05b94c / d);
-            let t_2a1c36 = c_th1 * t_6f2dc9 / d
-                - (t_0d56b2 * t_fcf6de / d
-                    + t_fd0bd5 * t_8a3e25 / d
-                    + t_fa97d7 * t_05b94c / d
+                    + t_ae8b42 * t_ce0b5b * inv_d
+                    + t_dfa380 * t_05b94c * inv_d);
+            let t_2a1c36 = c_th1 * t_6f2dc9 * inv_d
+                - (t_0d56b2 * t_fcf6de * inv_d
+                    + t_fd0bd5 * t_8a3e25 * inv_d
+                    + t_fa97d7 * t_05b94c * inv_d
                     + 2.0 * d * m * c_th7
-                    + t_a84bb0 * t_ce0b5b / d
-                    + t_5a72ba * t_ae8b42 / d
-                    + t_2c5fb4 * t_9e0a48 / d
-                    + t_1661c5 * t_515e5f / d);
-            let t_a4163a = c_th1 * t_70af9d / d
-                - (t_30a7b0 * t_515e5f / d
-                    + t_0d56b2 * t_56ef55 / d
-                    + t_847670 * t_05b94c / d
-                    + t_dfa380 * t_a84bb0 / d
-                    + t_9114c2 * t_8a3e25 / d
-                    + t_e2d43a * t_9e0a48 / d
-                    + t_ae8b42 * t_fa97d7 / d
+                    + t_a84bb0 * t_ce0b5b * inv_d
+                    + t_5a72ba * t_ae8b42 * inv_d
+                    + t_2c5fb4 * t_9e0a48 * inv_d
+                    + t_1661c5 * t_515e5f * inv_d);
+            let t_a4163a = c_th1 * t_70af9d * inv_d
+                - (t_30a7b0 * t_515e5f * inv_d
+                    + t_0d56b2 * t_56ef55 * inv_d
+                    + t_847670 * t_05b94c * inv_d
+                    + t_dfa380 * t_a84bb0 * inv_d
+                    + t_9114c2 * t_8a3e25 * inv_d
+                    + t_e2d43a * t_9e0a48 * inv_d
+                    + t_ae8b42 * t_fa97d7 * inv_d
                     + 6.0 * d * m * c_th3);
-            let t_0a30f9 = c_th1 * t_213c49 / d
-                - (t_515e5f * t_903c4f / d
-                    + t_0d56b2 * t_8b5d94 / d
-                    + t_8a3e25 * t_6e8e31 / d
-                    + t_ae8b42 * t_2c5fb4 / d
+            let t_0a30f9 = c_th1 * t_213c49 * inv_d
+                - (t_515e5f * t_903c4f * inv_d
+                    + t_0d56b2 * t_8b5d94 * inv_d
+                    + t_8a3e25 * t_6e8e31 * inv_d
+                    + t_ae8b42 * t_2c5fb4 * inv_d
                     + d * m * c_th8
-                    + t_6154fb * t_9e0a48 / d
-                    + t_a84bb0 * t_ee8a89 / d
-                    + t_e2d43a * t_05b94c / d);
-            let t_92e81a = c_th1 * t_12e04d / d
-                - (t_0d56b2 * t_a307aa / d
-                    + t_9114c2 * t_05b94c / d
-                    + t_5f0c78 * t_a84bb0 / d
-                    + t_9e0a48 * t_6e8e31 / d
-                    + t_49ee1d * t_8a3e25 / d
-                    + t_fd0bd5 * t_ae8b42 / d
+                    + t_6154fb * t_9e0a48 * inv_d
+                    + t_a84bb0 * t_ee8a89 * inv_d
+                    + t_e2d43a * t_05b94c * inv_d);
+            let t_92e81a = c_th1 * t_12e04d * inv_d
+                - (t_0d56b2 * t_a307aa * inv_d
+                    + t_9114c2 * t_05b94c * inv_d
+                    + t_5f0c78 * t_a84bb0 * inv_d
+                    + t_9e0a48 * t_6e8e31 * inv_d
+                    + t_49ee1d * t_8a3e25 * inv_d
+                    + t_fd0bd5 * t_ae8b42 * inv_d
                     + 7.0 * d * m * c_th2
-                    + t_f1c16e * t_515e5f / d);
-            let t_5b1aed = c_th1 * t_b9a110 / d
-                - (t_12e04d * t_8a3e25 / d
-                    + t_a84bb0 * t_01c802 / d
+                    + t_f1c16e * t_515e5f * inv_d);
+            let t_5b1aed = c_th1 * t_b9a110 * inv_d
+                - (t_12e04d * t_8a3e25 * inv_d
+                    + t_a84bb0 * t_01c802 * inv_d
                     + 8.0 * d * m * c_th1
-                    + t_686a80 * t_515e5f / d
-                    + t_ae8b42 * t_6f2dc9 / d
-                    + t_213c49 * t_9e0a48 / d
-                    + t_70af9d * t_05b94c / d
-                    + t_0d56b2 * t_4ea584 / d);
+                    + t_686a80 * t_515e5f * inv_d
+                    + t_ae8b42 * t_6f2dc9 * inv_d
+                    + t_213c49 * t_9e0a48 * inv_d
+                    + t_70af9d * t_05b94c * inv_d
+                    + t_0d56b2 * t_4ea584 * inv_d);
             let t_0de17f = 8.0 * m * s_th1 * c_th1;
-            let t_64dcaa = c_th1 * t_4ea584 / d
-                - (t_ae8b42 * t_fcf6de / d
-                    + t_56ef55 * t_05b94c / d
-                    + t_ebd973 * t_515e5f / d
-                    + t_0d56b2 * t_7dea4c / d
-                    + t_8b5d94 * t_9e0a48 / d
-                    + t_a307aa * t_8a3e25 / d
+            let t_64dcaa = c_th1 * t_4ea584 * inv_d
+                - (t_ae8b42 * t_fcf6de * inv_d
+                    + t_56ef55 * t_05b94c * inv_d
+                    + t_ebd973 * t_515e5f * inv_d
+                    + t_0d56b2 * t_7dea4c * inv_d
+                    + t_8b5d94 * t_9e0a48 * inv_d
+                    + t_a307aa * t_8a3e25 * inv_d
                     + 3.0 * d * m * c_th6
-                    + t_a84bb0 * t_d16b94 / d);
-            let t_6be717 = c_th1 * t_686a80 / d
-                - (t_b966cf * t_515e5f / d
-                    + t_98549d * t_a84bb0 / d
-                    + t_0d56b2 * t_ebd973 / d
-                    + t_9e0a48 * t_903c4f / d
-                    + t_ae8b42 * t_1661c5 / d
-                    + t_f1c16e * t_8a3e25 / d
+                    + t_a84bb0 * t_d16b94 * inv_d);
+            let t_6be717 = c_th1 * t_686a80 * inv_d
+                - (t_b966cf * t_515e5f * inv_d
+                    + t_98549d * t_a84bb0 * inv_d
+                    + t_0d56b2 * t_ebd973 * inv_d
+                    + t_9e0a48 * t_903c4f * inv_d
+                    + t_ae8b42 * t_1661c5 * inv_d
+                    + t_f1c16e * t_8a3e25 * inv_d
                     + 5.0 * d * m * c_th4
-                    + t_30a7b0 * t_05b94c / d);
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+                    + t_30a7b0 * t_05b94c * inv_d);
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -30416,36 +30352,36 @@ pub mod ntrailer8 {
                         9.0 * m
                             - (6.0 * m * s_th3 * t_34285d
                                 + 7.0 * m * s_th2 * t_3e2f4a
-                                + t_05f82b * t_933fdd / d
+                                + t_05f82b * t_933fdd * inv_d
                                 + 4.0 * m * s_th5 * t_05f82b
                                 + 8.0 * m * (s_th1 * s_th1)
-                                + s_th1 * t_bd7a84 / d
+                                + s_th1 * t_bd7a84 * inv_d
                                 + 2.0 * m * s_th7 * t_929c74
                                 + 5.0 * m * s_th4 * t_56dd09
-                                + t_36cf8b * t_339f21 / d
+                                + t_36cf8b * t_339f21 * inv_d
                                 + 3.0 * m * s_th6 * t_339f21
-                                + t_34285d * t_af4fa4 / d
+                                + t_34285d * t_af4fa4 * inv_d
                                 + m * s_th8 * t_6beaba
-                                + t_6beaba * t_f4d11c / d
-                                + t_543922 * t_56dd09 / d
-                                + t_3e2f4a * t_deb9d6 / d
-                                + t_78df91 * t_929c74 / d),
+                                + t_6beaba * t_f4d11c * inv_d
+                                + t_543922 * t_56dd09 * inv_d
+                                + t_3e2f4a * t_deb9d6 * inv_d
+                                + t_78df91 * t_929c74 * inv_d),
                         t_0de17f
                             - (5.0 * m * s_th4 * t_515e5f
-                                + t_05f82b * t_2d45f2 / d
-                                + t_2a1c36 * t_929c74 / d
+                                + t_05f82b * t_2d45f2 * inv_d
+                                + t_2a1c36 * t_929c74 * inv_d
                                 + 6.0 * m * s_th3 * t_05b94c
-                                + t_34285d * t_a4163a / d
-                                + t_6beaba * t_0a30f9 / d
+                                + t_34285d * t_a4163a * inv_d
+                                + t_6beaba * t_0a30f9 * inv_d
                                 + 3.0 * m * s_th6 * t_0d56b2
                                 + 2.0 * m * s_th7 * t_ae8b42
-                                + t_3e2f4a * t_92e81a / d
+                                + t_3e2f4a * t_92e81a * inv_d
                                 + 7.0 * m * s_th2 * t_8a3e25
-                                + s_th1 * t_5b1aed / d
+                                + s_th1 * t_5b1aed * inv_d
                                 + m * s_th8 * t_9e0a48
                                 + 4.0 * m * s_th5 * t_a84bb0
-                                + t_339f21 * t_64dcaa / d
-                                + t_6be717 * t_56dd09 / d),
+                                + t_339f21 * t_64dcaa * inv_d
+                                + t_6be717 * t_56dd09 * inv_d),
                         0.0,
                         s_th0,
                     ],
@@ -30455,33 +30391,33 @@ pub mod ntrailer8 {
                             + m * c_th8 * t_6beaba
                             + 2.0 * m * c_th7 * t_929c74
                             + 3.0 * m * c_th6 * t_339f21
-                            + c_th1 * t_bd7a84 / d
+                            + c_th1 * t_bd7a84 * inv_d
                             + 6.0 * m * c_th3 * t_34285d
                             + t_0de17f
                             + 4.0 * m * c_th5 * t_05f82b
-                            - (t_a84bb0 * t_933fdd / d
-                                + t_af4fa4 * t_05b94c / d
-                                + t_78df91 * t_ae8b42 / d
-                                + t_0d56b2 * t_36cf8b / d
-                                + t_f4d11c * t_9e0a48 / d
-                                + t_543922 * t_515e5f / d
-                                + t_8a3e25 * t_deb9d6 / d),
+                            - (t_a84bb0 * t_933fdd * inv_d
+                                + t_af4fa4 * t_05b94c * inv_d
+                                + t_78df91 * t_ae8b42 * inv_d
+                                + t_0d56b2 * t_36cf8b * inv_d
+                                + t_f4d11c * t_9e0a48 * inv_d
+                                + t_543922 * t_515e5f * inv_d
+                                + t_8a3e25 * t_deb9d6 * inv_d),
                         2.0 * m * c_th7 * t_ae8b42
                             + 4.0 * m * c_th5 * t_a84bb0
                             + 7.0 * m * c_th2 * t_8a3e25
                             + 9.0 * m
                             + m * c_th8 * t_9e0a48
                             + 5.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_5b1aed / d
+                            + c_th1 * t_5b1aed * inv_d
                             + 6.0 * m * c_th3 * t_05b94c
                             + 3.0 * m * c_th6 * t_0d56b2
-                            - (t_92e81a * t_8a3e25 / d
-                                + t_0d56b2 * t_64dcaa / d
-                                + t_a4163a * t_05b94c / d
-                                + t_2a1c36 * t_ae8b42 / d
-                                + t_6be717 * t_515e5f / d
-                                + t_9e0a48 * t_0a30f9 / d
-                                + t_2d45f2 * t_a84bb0 / d
+                            - (t_92e81a * t_8a3e25 * inv_d
+                                + t_0d56b2 * t_64dcaa * inv_d
+                                + t_a4163a * t_05b94c * inv_d
+                                + t_2a1c36 * t_ae8b42 * inv_d
+                                + t_6be717 * t_515e5f * inv_d
+                                + t_9e0a48 * t_0a30f9 * inv_d
+                                + t_2d45f2 * t_a84bb0 * inv_d
                                 + 8.0 * m * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
@@ -30494,36 +30430,36 @@ pub mod ntrailer8 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a / d
-                        + s_th1 * s_th1 / d
-                        + s_th8 * t_6beaba / d
-                        + s_th5 * t_05f82b / d
-                        + s_th4 * t_56dd09 / d
-                        + s_th7 * t_929c74 / d
-                        + s_th3 * t_34285d / d
-                        + s_th6 * t_339f21 / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th7 * t_ae8b42 / d
-                            + s_th6 * t_0d56b2 / d
-                            + s_th5 * t_a84bb0 / d
-                            + s_th8 * t_9e0a48 / d
-                            + s_th3 * t_05b94c / d
-                            + s_th4 * t_515e5f / d
-                            + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a * inv_d
+                        + s_th1 * s_th1 * inv_d
+                        + s_th8 * t_6beaba * inv_d
+                        + s_th5 * t_05f82b * inv_d
+                        + s_th4 * t_56dd09 * inv_d
+                        + s_th7 * t_929c74 * inv_d
+                        + s_th3 * t_34285d * inv_d
+                        + s_th6 * t_339f21 * inv_d),
+                    y + s_th1 * c_th1 * inv_d
+                        - (s_th7 * t_ae8b42 * inv_d
+                            + s_th6 * t_0d56b2 * inv_d
+                            + s_th5 * t_a84bb0 * inv_d
+                            + s_th8 * t_9e0a48 * inv_d
+                            + s_th3 * t_05b94c * inv_d
+                            + s_th4 * t_515e5f * inv_d
+                            + s_th2 * t_8a3e25 * inv_d),
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_9dacd5 = -(grad[1] * t_515e5f / d + grad[0] * t_56dd09 / d);
-            let t_8461a7 = -(grad[0] * t_339f21 / d + grad[1] * t_0d56b2 / d);
-            let t_3ecd2d = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_f002d7 = -(grad[1] * t_8a3e25 / d + grad[0] * t_3e2f4a / d);
-            let t_2cf61b = -(grad[0] * t_05f82b / d + grad[1] * t_a84bb0 / d);
-            let t_1f128a = -(grad[1] * t_9e0a48 / d + grad[0] * t_6beaba / d);
-            let t_02dd5a = -(grad[1] * t_ae8b42 / d + grad[0] * t_929c74 / d);
-            let t_5c71c5 = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
+            let t_9dacd5 = -(grad[1] * t_515e5f * inv_d + grad[0] * t_56dd09 * inv_d);
+            let t_8461a7 = -(grad[0] * t_339f21 * inv_d + grad[1] * t_0d56b2 * inv_d);
+            let t_3ecd2d = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
+            let t_f002d7 = -(grad[1] * t_8a3e25 * inv_d + grad[0] * t_3e2f4a * inv_d);
+            let t_2cf61b = -(grad[0] * t_05f82b * inv_d + grad[1] * t_a84bb0 * inv_d);
+            let t_1f128a = -(grad[1] * t_9e0a48 * inv_d + grad[0] * t_6beaba * inv_d);
+            let t_02dd5a = -(grad[1] * t_ae8b42 * inv_d + grad[0] * t_929c74 * inv_d);
+            let t_5c71c5 = -(grad[0] * t_34285d * inv_d + grad[1] * t_05b94c * inv_d);
             let gamma_2 = SVector::from([
                 -(ki * (9.0 * m * z_dx
                     + 2.0 * d * m * z_dth7 * s_th7
@@ -30875,55 +30811,50 @@ pub mod ntrailer8 {
             let d = self.d;
             let m = self.m;
             let j = self.j;
+            let inv_d = 1.0 / d;
 
-            let s_th3 = th3.sin();
-            let s_th1 = th1.sin();
-            let c_th3 = th3.cos();
-            let c_th1 = th1.cos();
+            let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
-            let c_th5 = th5.cos();
-            let c_th4 = th4.cos();
-            let s_th4 = th4.sin();
-            let s_th5 = th5.sin();
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
+            let (s_th5, c_th5) = th5.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
             let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
             let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
             let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 =
-                s_th4 - (s_th1 * t_efd564 / d + t_9c0f63 * t_3e2f4a / d + t_34285d * t_dc19ce / d);
+            let t_56dd09 = s_th4
+                - (s_th1 * t_efd564 * inv_d
+                    + t_9c0f63 * t_3e2f4a * inv_d
+                    + t_34285d * t_dc19ce * inv_d);
             let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
             let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
             let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
             let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 / d
-                    + t_31a8b1 * t_3e2f4a / d
-                    + s_th1 * t_bc1bb2 / d
-                    + t_34285d * t_4acb9f / d);
-            let s_th8 = th8.sin();
-            let c_th8 = th8.cos();
+                - (t_0a2580 * t_56dd09 * inv_d
+                    + t_31a8b1 * t_3e2f4a * inv_d
+                    + s_th1 * t_bc1bb2 * inv_d
+                    + t_34285d * t_4acb9f * inv_d);
+            let (s_th8, c_th8) = th8.sin_cos();
             let t_c1ba2f = d * s_th2 * s_th8 + d * c_th8 * c_th2;
-            let s_th7 = th7.sin();
-            let c_th7 = th7.cos();
+            let (s_th7, c_th7) = th7.sin_cos();
             let t_747e11 = d * s_th7 * s_th8 + d * c_th8 * c_th7;
-            let s_th6 = th6.sin();
-            let c_th6 = th6.cos();
+            let (s_th6, c_th6) = th6.sin_cos();
             let t_3aed7c = d * s_th6 * s_th3 + d * c_th3 * c_th6;
             let t_3d71b6 = d * c_th4 * c_th6 + d * s_th4 * s_th6;
             let t_d467f3 = d * s_th6 * s_th5 + d * c_th5 * c_th6;
             let t_54d0b0 = d * s_th6 * s_th1 + d * c_th6 * c_th1;
             let t_bc0b1c = d * c_th6 * c_th2 + d * s_th6 * s_th2;
             let t_339f21 = s_th6
-                - (t_34285d * t_3aed7c / d
-                    + t_3d71b6 * t_56dd09 / d
-                    + t_05f82b * t_d467f3 / d
-                    + s_th1 * t_54d0b0 / d
-                    + t_3e2f4a * t_bc0b1c / d);
+                - (t_34285d * t_3aed7c * inv_d
+                    + t_3d71b6 * t_56dd09 * inv_d
+                    + t_05f82b * t_d467f3 * inv_d
+                    + s_th1 * t_54d0b0 * inv_d
+                    + t_3e2f4a * t_bc0b1c * inv_d);
             let t_e336b6 = d * s_th6 * s_th7 + d * c_th6 * c_th7;
             let t_f1f9cf = d * s_th7 * s_th5 + d * c_th5 * c_th7;
             let t_6af0c0 = d * s_th7 * s_th1 + d * c_th7 * c_th1;
@@ -30931,25 +30862,25 @@ pub mod ntrailer8 {
             let t_1939f5 = d * s_th4 * s_th7 + d * c_th4 * c_th7;
             let t_93f6b2 = d * s_th7 * s_th3 + d * c_th3 * c_th7;
             let t_929c74 = s_th7
-                - (t_339f21 * t_e336b6 / d
-                    + t_05f82b * t_f1f9cf / d
-                    + s_th1 * t_6af0c0 / d
-                    + t_c10425 * t_3e2f4a / d
-                    + t_56dd09 * t_1939f5 / d
-                    + t_34285d * t_93f6b2 / d);
+                - (t_339f21 * t_e336b6 * inv_d
+                    + t_05f82b * t_f1f9cf * inv_d
+                    + s_th1 * t_6af0c0 * inv_d
+                    + t_c10425 * t_3e2f4a * inv_d
+                    + t_56dd09 * t_1939f5 * inv_d
+                    + t_34285d * t_93f6b2 * inv_d);
             let t_ab1bb9 = d * c_th8 * c_th1 + d * s_th1 * s_th8;
             let t_fc4707 = d * c_th8 * c_th3 + d * s_th3 * s_th8;
             let t_4bf51e = d * c_th8 * c_th4 + d * s_th4 * s_th8;
             let t_a54b5c = d * c_th8 * c_th5 + d * s_th5 * s_th8;
             let t_3b904c = d * c_th8 * c_th6 + d * s_th6 * s_th8;
             let t_6beaba = s_th8
-                - (t_3e2f4a * t_c1ba2f / d
-                    + t_747e11 * t_929c74 / d
-                    + s_th1 * t_ab1bb9 / d
-                    + t_34285d * t_fc4707 / d
-                    + t_4bf51e * t_56dd09 / d
-                    + t_05f82b * t_a54b5c / d
-                    + t_339f21 * t_3b904c / d);
+                - (t_3e2f4a * t_c1ba2f * inv_d
+                    + t_747e11 * t_929c74 * inv_d
+                    + s_th1 * t_ab1bb9 * inv_d
+                    + t_34285d * t_fc4707 * inv_d
+                    + t_4bf51e * t_56dd09 * inv_d
+                    + t_05f82b * t_a54b5c * inv_d
+                    + t_339f21 * t_3b904c * inv_d);
             let t_ee8a89 = m * (d * d) * s_th5 * s_th8 + m * (d * d) * c_th8 * c_th5;
             let t_5f0c78 = 4.0 * m * (d * d) * c_th5 * c_th2 + 4.0 * m * (d * d) * s_th2 * s_th5;
             let t_684649 = j + 4.0 * m * (d * d);
@@ -30959,14 +30890,14 @@ pub mod ntrailer8 {
             let t_dfa380 = 4.0 * m * (d * d) * c_th5 * c_th3 + 4.0 * m * (d * d) * s_th3 * s_th5;
             let t_98549d = 4.0 * m * (d * d) * c_th5 * c_th4 + 4.0 * m * (d * d) * s_th4 * s_th5;
             let t_933fdd = 4.0 * d * m * s_th5
-                - (t_6beaba * t_ee8a89 / d
-                    + t_5f0c78 * t_3e2f4a / d
-                    + t_05f82b * t_684649 / d
-                    + t_929c74 * t_ce0b5b / d
-                    + s_th1 * t_01c802 / d
-                    + t_339f21 * t_d16b94 / d
-                    + t_34285d * t_dfa380 / d
-                    + t_98549d * t_56dd09 / d);
+                - (t_6beaba * t_ee8a89 * inv_d
+                    + t_5f0c78 * t_3e2f4a * inv_d
+                    + t_05f82b * t_684649 * inv_d
+                    + t_929c74 * t_ce0b5b * inv_d
+                    + s_th1 * t_01c802 * inv_d
+                    + t_339f21 * t_d16b94 * inv_d
+                    + t_34285d * t_dfa380 * inv_d
+                    + t_98549d * t_56dd09 * inv_d);
             let t_4ea584 = 3.0 * m * (d * d) * c_th6 * c_th1 + 3.0 * m * (d * d) * s_th6 * s_th1;
             let t_12e04d = 7.0 * m * (d * d) * c_th2 * c_th1 + 7.0 * m * (d * d) * s_th2 * s_th1;
             let t_6f2dc9 = 2.0 * m * (d * d) * c_th7 * c_th1 + 2.0 * m * (d * d) * s_th7 * s_th1;
@@ -30975,14 +30906,14 @@ pub mod ntrailer8 {
             let t_70af9d = 6.0 * m * (d * d) * c_th3 * c_th1 + 6.0 * m * (d * d) * s_th1 * s_th3;
             let t_686a80 = 5.0 * m * (d * d) * s_th4 * s_th1 + 5.0 * m * (d * d) * c_th4 * c_th1;
             let t_bd7a84 = 8.0 * d * m * s_th1
-                - (t_4ea584 * t_339f21 / d
-                    + t_12e04d * t_3e2f4a / d
-                    + t_929c74 * t_6f2dc9 / d
-                    + t_6beaba * t_213c49 / d
-                    + t_05f82b * t_01c802 / d
-                    + s_th1 * t_b9a110 / d
-                    + t_34285d * t_70af9d / d
-                    + t_686a80 * t_56dd09 / d);
+                - (t_4ea584 * t_339f21 * inv_d
+                    + t_12e04d * t_3e2f4a * inv_d
+                    + t_929c74 * t_6f2dc9 * inv_d
+                    + t_6beaba * t_213c49 * inv_d
+                    + t_05f82b * t_01c802 * inv_d
+                    + s_th1 * t_b9a110 * inv_d
+                    + t_34285d * t_70af9d * inv_d
+                    + t_686a80 * t_56dd09 * inv_d);
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_ebd973 = 3.0 * m * (d * d) * c_th4 * c_th6 + 3.0 * m * (d * d) * s_th4 * s_th6;
             let t_a307aa = 3.0 * m * (d * d) * s_th6 * s_th2 + 3.0 * m * (d * d) * c_th6 * c_th2;
@@ -30990,179 +30921,178 @@ pub mod ntrailer8 {
             let t_56ef55 = 3.0 * m * (d * d) * c_th3 * c_th6 + 3.0 * m * (d * d) * s_th6 * s_th3;
             let t_fcf6de = 2.0 * m * (d * d) * s_th6 * s_th7 + 2.0 * m * (d * d) * c_th6 * c_th7;
             let t_36cf8b = 3.0 * d * m * s_th6
-                - (t_339f21 * t_7dea4c / d
-                    + t_05f82b * t_d16b94 / d
-                    + t_ebd973 * t_56dd09 / d
-                    + t_a307aa * t_3e2f4a / d
-                    + t_6beaba * t_8b5d94 / d
-                    + s_th1 * t_4ea584 / d
-                    + t_56ef55 * t_34285d / d
-                    + t_fcf6de * t_929c74 / d);
+                - (t_339f21 * t_7dea4c * inv_d
+                    + t_05f82b * t_d16b94 * inv_d
+                    + t_ebd973 * t_56dd09 * inv_d
+                    + t_a307aa * t_3e2f4a * inv_d
+                    + t_6beaba * t_8b5d94 * inv_d
+                    + s_th1 * t_4ea584 * inv_d
+                    + t_56ef55 * t_34285d * inv_d
+                    + t_fcf6de * t_929c74 * inv_d);
             let t_9114c2 = 6.0 * m * (d * d) * c_th3 * c_th2 + 6.0 * m * (d * d) * s_th2 * s_th3;
             let t_fa97d7 = 2.0 * m * (d * d) * s_th7 * s_th3 + 2.0 * m * (d * d) * c_th3 * c_th7;
             let t_30a7b0 = 5.0 * m * (d * d) * c_th3 * c_th4 + 5.0 * m * (d * d) * s_th4 * s_th3;
             let t_e2d43a = m * (d * d) * s_th3 * s_th8 + m * (d * d) * c_th8 * c_th3;
             let t_847670 = j + 6.0 * m * (d * d);
             let t_af4fa4 = 6.0 * d * m * s_th3
-                - (t_9114c2 * t_3e2f4a / d
-                    + t_929c74 * t_fa97d7 / d
-                    + t_30a7b0 * t_56dd09 / d
-                    + t_56ef55 * t_339f21 / d
-                    + t_6beaba * t_e2d43a / d
-                    + s_th1 * t_70af9d / d
-                    + t_05f82b * t_dfa380 / d
-                    + t_34285d * t_847670 / d);
+                - (t_9114c2 * t_3e2f4a * inv_d
+                    + t_929c74 * t_fa97d7 * inv_d
+                    + t_30a7b0 * t_56dd09 * inv_d
+                    + t_56ef55 * t_339f21 * inv_d
+                    + t_6beaba * t_e2d43a * inv_d
+                    + s_th1 * t_70af9d * inv_d
+                    + t_05f82b * t_dfa380 * inv_d
+                    + t_34285d * t_847670 * inv_d);
             let t_2c5fb4 = m * (d * d) * s_th7 * s_th8 + m * (d * d) * c_th8 * c_th7;
             let t_6e8e31 = m * (d * d) * c_th8 * c_th2 + m * (d * d) * s_th2 * s_th8;
             let t_903c4f = m * (d * d) * c_th8 * c_th4 + m * (d * d) * s_th4 * s_th8;
             let t_6154fb = j + m * (d * d);
             let t_f4d11c = d * m * s_th8
-                - (t_2c5fb4 * t_929c74 / d
-                    + t_3e2f4a * t_6e8e31 / d
-                    + t_56dd09 * t_903c4f / d
-                    + t_6beaba * t_6154fb / d
-                    + t_05f82b * t_ee8a89 / d
-                    + s_th1 * t_213c49 / d
-                    + t_34285d * t_e2d43a / d
-                    + t_8b5d94 * t_339f21 / d);
+                - (t_2c5fb4 * t_929c74 * inv_d
+                    + t_3e2f4a * t_6e8e31 * inv_d
+                    + t_56dd09 * t_903c4f * inv_d
+                    + t_6beaba * t_6154fb * inv_d
+                    + t_05f82b * t_ee8a89 * inv_d
+                    + s_th1 * t_213c49 * inv_d
+                    + t_34285d * t_e2d43a * inv_d
+                    + t_8b5d94 * t_339f21 * inv_d);
             let t_b966cf = j + 5.0 * m * (d * d);
             let t_1661c5 = 2.0 * m * (d * d) * c_th4 * c_th7 + 2.0 * m * (d * d) * s_th4 * s_th7;
             let t_f1c16e = 5.0 * m * (d * d) * c_th4 * c_th2 + 5.0 * m * (d * d) * s_th4 * s_th2;
             let t_543922 = 5.0 * d * m * s_th4
-                - (t_b966cf * t_56dd09 / d
-                    + s_th1 * t_686a80 / d
-                    + t_929c74 * t_1661c5 / d
-                    + t_05f82b * t_98549d / d
-                    + t_339f21 * t_ebd973 / d
-                    + t_6beaba * t_903c4f / d
-                    + t_3e2f4a * t_f1c16e / d
-                    + t_34285d * t_30a7b0 / d);
+                - (t_b966cf * t_56dd09 * inv_d
+                    + s_th1 * t_686a80 * inv_d
+                    + t_929c74 * t_1661c5 * inv_d
+                    + t_05f82b * t_98549d * inv_d
+                    + t_339f21 * t_ebd973 * inv_d
+                    + t_6beaba * t_903c4f * inv_d
+                    + t_3e2f4a * t_f1c16e * inv_d
+                    + t_34285d * t_30a7b0 * inv_d);
             let t_49ee1d = j + 7.0 * m * (d * d);
             let t_fd0bd5 = 2.0 * m * (d * d) * c_th7 * c_th2 + 2.0 * m * (d * d) * s_th7 * s_th2;
             let t_deb9d6 = 7.0 * d * m * s_th2
-                - (s_th1 * t_12e04d / d
-                    + t_49ee1d * t_3e2f4a / d
-                    + t_f1c16e * t_56dd09 / d
-                    + t_fd0bd5 * t_929c74 / d
-                    + t_a307aa * t_339f21 / d
-                    + t_34285d * t_9114c2 / d
-                    + t_6beaba * t_6e8e31 / d
-                    + t_05f82b * t_5f0c78 / d);
+                - (s_th1 * t_12e04d * inv_d
+                    + t_49ee1d * t_3e2f4a * inv_d
+                    + t_f1c16e * t_56dd09 * inv_d
+                    + t_fd0bd5 * t_929c74 * inv_d
+                    + t_a307aa * t_339f21 * inv_d
+                    + t_34285d * t_9114c2 * inv_d
+                    + t_6beaba * t_6e8e31 * inv_d
+                    + t_05f82b * t_5f0c78 * inv_d);
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_78df91 = 2.0 * d * m * s_th7
-                - (t_fd0bd5 * t_3e2f4a / d
-                    + t_339f21 * t_fcf6de / d
-                    + s_th1 * t_6f2dc9 / d
-                    + t_6beaba * t_2c5fb4 / d
-                    + t_5a72ba * t_929c74 / d
-                    + t_34285d * t_fa97d7 / d
-                    + t_56dd09 * t_1661c5 / d
-                    + t_05f82b * t_ce0b5b / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
-            let t_515e5f =
-                c_th1 * t_efd564 / d - (c_th4 + t_9c0f63 * t_8a3e25 / d + t_dc19ce * t_05b94c / d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 / d
-                - (t_4acb9f * t_05b94c / d
+                - (t_fd0bd5 * t_3e2f4a * inv_d
+                    + t_339f21 * t_fcf6de * inv_d
+                    + s_th1 * t_6f2dc9 * inv_d
+                    + t_6beaba * t_2c5fb4 * inv_d
+                    + t_5a72ba * t_929c74 * inv_d
+                    + t_34285d * t_fa97d7 * inv_d
+                    + t_56dd09 * t_1661c5 * inv_d
+                    + t_05f82b * t_ce0b5b * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
+            let t_515e5f = c_th1 * t_efd564 * inv_d
+                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
+            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
+                - (t_4acb9f * t_05b94c * inv_d
                     + c_th5
-                    + t_0a2580 * t_515e5f / d
-                    + t_31a8b1 * t_8a3e25 / d);
-            let t_0d56b2 = c_th1 * t_54d0b0 / d
-                - (t_3d71b6 * t_515e5f / d
+                    + t_0a2580 * t_515e5f * inv_d
+                    + t_31a8b1 * t_8a3e25 * inv_d);
+            let t_0d56b2 = c_th1 * t_54d0b0 * inv_d
+                - (t_3d71b6 * t_515e5f * inv_d
                     + c_th6
-                    + t_8a3e25 * t_bc0b1c / d
-                    + t_d467f3 * t_a84bb0 / d
-                    + t_05b94c * t_3aed7c / d);
-            let t_ae8b42 = c_th1 * t_6af0c0 / d
-                - (t_c10425 * t_8a3e25 / d
-                    + t_93f6b2 * t_05b94c / d
-                    + t_0d56b2 * t_e336b6 / d
+                    + t_8a3e25 * t_bc0b1c * inv_d
+                    + t_d467f3 * t_a84bb0 * inv_d
+                    + t_05b94c * t_3aed7c * inv_d);
+            let t_ae8b42 = c_th1 * t_6af0c0 * inv_d
+                - (t_c10425 * t_8a3e25 * inv_d
+                    + t_93f6b2 * t_05b94c * inv_d
+                    + t_0d56b2 * t_e336b6 * inv_d
                     + c_th7
-                    + t_a84bb0 * t_f1f9cf / d
-                    + t_1939f5 * t_515e5f / d);
-            let t_9e0a48 = c_th1 * t_ab1bb9 / d
-                - (t_a54b5c * t_a84bb0 / d
-                    + t_747e11 * t_ae8b42 / d
-                    + t_0d56b2 * t_3b904c / d
-                    + t_05b94c * t_fc4707 / d
-                    + t_4bf51e * t_515e5f / d
+                    + t_a84bb0 * t_f1f9cf * inv_d
+                    + t_1939f5 * t_515e5f * inv_d);
+            let t_9e0a48 = c_th1 * t_ab1bb9 * inv_d
+                - (t_a54b5c * t_a84bb0 * inv_d
+                    + t_747e11 * t_ae8b42 * inv_d
+                    + t_0d56b2 * t_3b904c * inv_d
+                    + t_05b94c * t_fc4707 * inv_d
+                    + t_4bf51e * t_515e5f * inv_d
                     + c_th8
-                    + t_8a3e25 * t_c1ba2f / d);
-            let t_2d45f2 = c_th1 * t_01c802 / d
-                - (t_ee8a89 * t_9e0a48 / d
-                    + t_684649 * t_a84bb0 / d
-                    + t_98549d * t_515e5f / d
-                    + t_5f0c78 * t_8a3e25 / d
-                    + t_0d56b2 * t_d16b94 / d
+                    + t_8a3e25 * t_c1ba2f * inv_d);
+            let t_2d45f2 = c_th1 * t_01c802 * inv_d
+                - (t_ee8a89 * t_9e0a48 * inv_d
+                    + t_684649 * t_a84bb0 * inv_d
+                    + t_98549d * t_515e5f * inv_d
+                    + t_5f0c78 * t_8a3e25 * inv_d
+                    + t_0d56b2 * t_d16b94 * inv_d
                     + 4.0 * d * m * c_th5
-                    + t_ae8b42 * t_ce0b5b / d
-                    + t_dfa380 * t_05b94c / d);
-            let t_2a1c36 = c_th1 * t_6f2dc9 / d
-                - (t_0d56b2 * t_fcf6de / d
-                    + t_fd0bd5 * t_8a3e25 / d
-                    + t_fa97d7 * t_05b94c / d
+                    + t_ae8b42 * t_ce0b5b * inv_d
+                    + t_dfa380 * t_05b94c * inv_d);
+            let t_2a1c36 = c_th1 * t_6f2dc9 * inv_d
+                - (t_0d56b2 * t_fcf6de * inv_d
+                    + t_fd0bd5 * t_8a3e25 * inv_d
+                    + t_fa97d7 * t_05b94c * inv_d
                     + 2.0 * d * m * c_th7
-                    + t_a84bb0 * t_ce0b5b / d
-                    + t_5a72ba * t_ae8b42 / d
-                    + t_2c5fb4 * t_9e0a48 / d
-                    + t_1661c5 * t_515e5f / d);
-            let t_a4163a = c_th1 * t_70af9d / d
-                - (t_30a7b0 * t_515e5f / d
-                    + t_0d56b2 * t_56ef55 / d
-                    + t_847670 * t_05b94c / d
-                    + t_dfa380 * t_a84bb0 / d
-                    + t_9114c2 * t_8a3e25 / d
-                    + t_e2d43a * t_9e0a48 / d
-                    + t_ae8b42 * t_fa97d7 / d
+                    + t_a84bb0 * t_ce0b5b * inv_d
+                    + t_5a72ba * t_ae8b42 * inv_d
+                    + t_2c5fb4 * t_9e0a48 * inv_d
+                    + t_1661c5 * t_515e5f * inv_d);
+            let t_a4163a = c_th1 * t_70af9d * inv_d
+                - (t_30a7b0 * t_515e5f * inv_d
+                    + t_0d56b2 * t_56ef55 * inv_d
+                    + t_847670 * t_05b94c * inv_d
+                    + t_dfa380 * t_a84bb0 * inv_d
+                    + t_9114c2 * t_8a3e25 * inv_d
+                    + t_e2d43a * t_9e0a48 * inv_d
+                    + t_ae8b42 * t_fa97d7 * inv_d
                     + 6.0 * d * m * c_th3);
-            let t_0a30f9 = c_th1 * t_213c49 / d
-                - (t_515e5f * t_903c4f / d
-                    + t_0d56b2 * t_8b5d94 / d
-                    + t_8a3e25 * t_6e8e31 / d
-                    + t_ae8b42 * t_2c5fb4 / d
+            let t_0a30f9 = c_th1 * t_213c49 * inv_d
+                - (t_515e5f * t_903c4f * inv_d
+                    + t_0d56b2 * t_8b5d94 * inv_d
+                    + t_8a3e25 * t_6e8e31 * inv_d
+                    + t_ae8b42 * t_2c5fb4 * inv_d
                     + d * m * c_th8
-                    + t_6154fb * t_9e0a48 / d
-                    + t_a84bb0 * t_ee8a89 / d
-                    + t_e2d43a * t_05b94c / d);
-            let t_92e81a = c_th1 * t_12e04d / d
-                - (t_0d56b2 * t_a307aa / d
-                    + t_9114c2 * t_05b94c / d
-                    + t_5f0c78 * t_a84bb0 / d
-                    + t_9e0a48 * t_6e8e31 / d
-                    + t_49ee1d * t_8a3e25 / d
-                    + t_fd0bd5 * t_ae8b42 / d
+                    + t_6154fb * t_9e0a48 * inv_d
+                    + t_a84bb0 * t_ee8a89 * inv_d
+                    + t_e2d43a * t_05b94c * inv_d);
+            let t_92e81a = c_th1 * t_12e04d * inv_d
+                - (t_0d56b2 * t_a307aa * inv_d
+                    + t_9114c2 * t_05b94c * inv_d
+                    + t_5f0c78 * t_a84bb0 * inv_d
+                    + t_9e0a48 * t_6e8e31 * inv_d
+                    + t_49ee1d * t_8a3e25 * inv_d
+                    + t_fd0bd5 * t_ae8b42 * inv_d
                     + 7.0 * d * m * c_th2
-                    + t_f1c16e * t_515e5f / d);
-            let t_5b1aed = c_th1 * t_b9a110 / d
-                - (t_12e04d * t_8a3e25 / d
-                    + t_a84bb0 * t_01c802 / d
+                    + t_f1c16e * t_515e5f * inv_d);
+            let t_5b1aed = c_th1 * t_b9a110 * inv_d
+                - (t_12e04d * t_8a3e25 * inv_d
+                    + t_a84bb0 * t_01c802 * inv_d
                     + 8.0 * d * m * c_th1
-                    + t_686a80 * t_515e5f / d
-                    + t_ae8b42 * t_6f2dc9 / d
-                    + t_213c49 * t_9e0a48 / d
-                    + t_70af9d * t_05b94c / d
-                    + t_0d56b2 * t_4ea584 / d);
+                    + t_686a80 * t_515e5f * inv_d
+                    + t_ae8b42 * t_6f2dc9 * inv_d
+                    + t_213c49 * t_9e0a48 * inv_d
+                    + t_70af9d * t_05b94c * inv_d
+                    + t_0d56b2 * t_4ea584 * inv_d);
             let t_0de17f = 8.0 * m * s_th1 * c_th1;
-            let t_64dcaa = c_th1 * t_4ea584 / d
-                - (t_ae8b42 * t_fcf6de / d
-                    + t_56ef55 * t_05b94c / d
-                    + t_ebd973 * t_515e5f / d
-                    + t_0d56b2 * t_7dea4c / d
-                    + t_8b5d94 * t_9e0a48 / d
-                    + t_a307aa * t_8a3e25 / d
+            let t_64dcaa = c_th1 * t_4ea584 * inv_d
+                - (t_ae8b42 * t_fcf6de * inv_d
+                    + t_56ef55 * t_05b94c * inv_d
+                    + t_ebd973 * t_515e5f * inv_d
+                    + t_0d56b2 * t_7dea4c * inv_d
+                    + t_8b5d94 * t_9e0a48 * inv_d
+                    + t_a307aa * t_8a3e25 * inv_d
                     + 3.0 * d * m * c_th6
-                    + t_a84bb0 * t_d16b94 / d);
-            let t_6be717 = c_th1 * t_686a80 / d
-                - (t_b966cf * t_515e5f / d
-                    + t_98549d * t_a84bb0 / d
-                    + t_0d56b2 * t_ebd973 / d
-                    + t_9e0a48 * t_903c4f / d
-                    + t_ae8b42 * t_1661c5 / d
-                    + t_f1c16e * t_8a3e25 / d
+                    + t_a84bb0 * t_d16b94 * inv_d);
+            let t_6be717 = c_th1 * t_686a80 * inv_d
+                - (t_b966cf * t_515e5f * inv_d
+                    + t_98549d * t_a84bb0 * inv_d
+                    + t_0d56b2 * t_ebd973 * inv_d
+                    + t_9e0a48 * t_903c4f * inv_d
+                    + t_ae8b42 * t_1661c5 * inv_d
+                    + t_f1c16e * t_8a3e25 * inv_d
                     + 5.0 * d * m * c_th4
-                    + t_30a7b0 * t_05b94c / d);
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+                    + t_30a7b0 * t_05b94c * inv_d);
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -31171,36 +31101,36 @@ pub mod ntrailer8 {
                         9.0 * m
                             - (6.0 * m * s_th3 * t_34285d
                                 + 7.0 * m * s_th2 * t_3e2f4a
-                                + t_05f82b * t_933fdd / d
+                                + t_05f82b * t_933fdd * inv_d
                                 + 4.0 * m * s_th5 * t_05f82b
                                 + 8.0 * m * (s_th1 * s_th1)
-                                + s_th1 * t_bd7a84 / d
+                                + s_th1 * t_bd7a84 * inv_d
                                 + 2.0 * m * s_th7 * t_929c74
                                 + 5.0 * m * s_th4 * t_56dd09
-                                + t_36cf8b * t_339f21 / d
+                                + t_36cf8b * t_339f21 * inv_d
                                 + 3.0 * m * s_th6 * t_339f21
-                                + t_34285d * t_af4fa4 / d
+                                + t_34285d * t_af4fa4 * inv_d
                                 + m * s_th8 * t_6beaba
-                                + t_6beaba * t_f4d11c / d
-                                + t_543922 * t_56dd09 / d
-                                + t_3e2f4a * t_deb9d6 / d
-                                + t_78df91 * t_929c74 / d),
+                                + t_6beaba * t_f4d11c * inv_d
+                                + t_543922 * t_56dd09 * inv_d
+                                + t_3e2f4a * t_deb9d6 * inv_d
+                                + t_78df91 * t_929c74 * inv_d),
                         t_0de17f
                             - (5.0 * m * s_th4 * t_515e5f
-                                + t_05f82b * t_2d45f2 / d
-                                + t_2a1c36 * t_929c74 / d
+                                + t_05f82b * t_2d45f2 * inv_d
+                                + t_2a1c36 * t_929c74 * inv_d
                                 + 6.0 * m * s_th3 * t_05b94c
-                                + t_34285d * t_a4163a / d
-                                + t_6beaba * t_0a30f9 / d
+                                + t_34285d * t_a4163a * inv_d
+                                + t_6beaba * t_0a30f9 * inv_d
                                 + 3.0 * m * s_th6 * t_0d56b2
                                 + 2.0 * m * s_th7 * t_ae8b42
-                                + t_3e2f4a * t_92e81a / d
+                                + t_3e2f4a * t_92e81a * inv_d
                                 + 7.0 * m * s_th2 * t_8a3e25
-                                + s_th1 * t_5b1aed / d
+                                + s_th1 * t_5b1aed * inv_d
                                 + m * s_th8 * t_9e0a48
                                 + 4.0 * m * s_th5 * t_a84bb0
-                                + t_339f21 * t_64dcaa / d
-                                + t_6be717 * t_56dd09 / d),
+                                + t_339f21 * t_64dcaa * inv_d
+                                + t_6be717 * t_56dd09 * inv_d),
                         0.0,
                         s_th0,
                     ],
@@ -31210,33 +31140,33 @@ pub mod ntrailer8 {
                             + m * c_th8 * t_6beaba
                             + 2.0 * m * c_th7 * t_929c74
                             + 3.0 * m * c_th6 * t_339f21
-                            + c_th1 * t_bd7a84 / d
+                            + c_th1 * t_bd7a84 * inv_d
                             + 6.0 * m * c_th3 * t_34285d
                             + t_0de17f
                             + 4.0 * m * c_th5 * t_05f82b
-                            - (t_a84bb0 * t_933fdd / d
-                                + t_af4fa4 * t_05b94c / d
-                                + t_78df91 * t_ae8b42 / d
-                                + t_0d56b2 * t_36cf8b / d
-                                + t_f4d11c * t_9e0a48 / d
-                                + t_543922 * t_515e5f / d
-                                + t_8a3e25 * t_deb9d6 / d),
+                            - (t_a84bb0 * t_933fdd * inv_d
+                                + t_af4fa4 * t_05b94c * inv_d
+                                + t_78df91 * t_ae8b42 * inv_d
+                                + t_0d56b2 * t_36cf8b * inv_d
+                                + t_f4d11c * t_9e0a48 * inv_d
+                                + t_543922 * t_515e5f * inv_d
+                                + t_8a3e25 * t_deb9d6 * inv_d),
                         2.0 * m * c_th7 * t_ae8b42
                             + 4.0 * m * c_th5 * t_a84bb0
                             + 7.0 * m * c_th2 * t_8a3e25
                             + 9.0 * m
                             + m * c_th8 * t_9e0a48
                             + 5.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_5b1aed / d
+                            + c_th1 * t_5b1aed * inv_d
                             + 6.0 * m * c_th3 * t_05b94c
                             + 3.0 * m * c_th6 * t_0d56b2
-                            - (t_92e81a * t_8a3e25 / d
-                                + t_0d56b2 * t_64dcaa / d
-                                + t_a4163a * t_05b94c / d
-                                + t_2a1c36 * t_ae8b42 / d
-                                + t_6be717 * t_515e5f / d
-                                + t_9e0a48 * t_0a30f9 / d
-                                + t_2d45f2 * t_a84bb0 / d
+                            - (t_92e81a * t_8a3e25 * inv_d
+                                + t_0d56b2 * t_64dcaa * inv_d
+                                + t_a4163a * t_05b94c * inv_d
+                                + t_2a1c36 * t_ae8b42 * inv_d
+                                + t_6be717 * t_515e5f * inv_d
+                                + t_9e0a48 * t_0a30f9 * inv_d
+                                + t_2d45f2 * t_a84bb0 * inv_d
                                 + 8.0 * m * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
@@ -31254,24 +31184,25 @@ pub mod ntrailer8 {
                 + z_dth1 * (dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f))
                 + dth3 * z_dy * s_th3
                 + dth3 * z_dx * c_th3;
-            let t_74aec1 = t_4769e0 / d - t_640e53 * t_58fe85 / (d * d);
+            let t_74aec1 = t_4769e0 * inv_d - t_640e53 * t_58fe85 / (d * d);
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
             let t_b6564d = d * s_th2 * c_th1;
             let t_0806e4 = d * s_th1 * c_th2;
             let t_b5e8f6 = z_dth1 * (dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4))
                 + dth2 * z_dy * s_th2
                 + dth2 * z_dx * c_th2;
-            let t_6e5d7a = t_74aec1 * t_275619 / d + t_b5e8f6 * t_640e53 / (d * d);
-            let t_b1f571 = t_9c0f63 / d - t_dc19ce * t_640e53 / (d * d);
-            let t_07ac2b = t_31a8b1 / d - (t_0a2580 * t_b1f571 / d + t_640e53 * t_4acb9f / (d * d));
-            let t_dfc7f3 = t_bc0b1c / d
-                - (t_3d71b6 * t_b1f571 / d
+            let t_6e5d7a = t_74aec1 * t_275619 * inv_d + t_b5e8f6 * t_640e53 / (d * d);
+            let t_b1f571 = t_9c0f63 * inv_d - t_dc19ce * t_640e53 / (d * d);
+            let t_07ac2b =
+                t_31a8b1 * inv_d - (t_0a2580 * t_b1f571 * inv_d + t_640e53 * t_4acb9f / (d * d));
+            let t_dfc7f3 = t_bc0b1c * inv_d
+                - (t_3d71b6 * t_b1f571 * inv_d
                     + t_640e53 * t_3aed7c / (d * d)
-                    + t_d467f3 * t_07ac2b / d);
-            let t_0df1d3 = t_c10425 / d
-                - (t_dfc7f3 * t_e336b6 / d
-                    + t_b1f571 * t_1939f5 / d
-                    + t_f1f9cf * t_07ac2b / d
+                    + t_d467f3 * t_07ac2b * inv_d);
+            let t_0df1d3 = t_c10425 * inv_d
+                - (t_dfc7f3 * t_e336b6 * inv_d
+                    + t_b1f571 * t_1939f5 * inv_d
+                    + t_f1f9cf * t_07ac2b * inv_d
                     + t_640e53 * t_93f6b2 / (d * d));
             let t_900f9e = d * s_th2 * c_th5;
             let t_f1e804 = d * s_th5 * c_th2;
@@ -31287,7 +31218,7 @@ pub mod ntrailer8 {
                 + z_dth4 * (dth4 * (t_b09951 - t_ea6cff) + dth5 * (t_ea6cff - t_b09951))
                 + z_dth1 * (dth1 * (t_13c6a7 - t_3b654f) + dth5 * (t_3b654f - t_13c6a7))
                 + z_dth3 * (dth3 * (t_ff216f - t_ff0f02) + dth5 * (t_ff0f02 - t_ff216f));
-            let t_e69f00 = t_f1f9cf / d - t_d467f3 * t_e336b6 / (d * d);
+            let t_e69f00 = t_f1f9cf * inv_d - t_d467f3 * t_e336b6 / (d * d);
             let t_80e9cf = d * c_th7 * s_th5;
             let t_0e4a04 = d * s_th7 * c_th5;
             let t_89fa1e = d * s_th3 * c_th7;
@@ -31308,8 +31239,9 @@ pub mod ntrailer8 {
                 + z_dth4 * (dth7 * (t_303e15 - t_c27c7d) + dth4 * (t_c27c7d - t_303e15))
                 + z_dth2 * (dth7 * (t_1e101c - t_bcb711) + dth2 * (t_bcb711 - t_1e101c))
                 + dth7 * z_dy * s_th7;
-            let t_51ca5d = t_3d71b6 / d - t_0a2580 * t_d467f3 / (d * d);
-            let t_25b0f5 = t_1939f5 / d - (t_0a2580 * t_f1f9cf / (d * d) + t_51ca5d * t_e336b6 / d);
+            let t_51ca5d = t_3d71b6 * inv_d - t_0a2580 * t_d467f3 / (d * d);
+            let t_25b0f5 =
+                t_1939f5 * inv_d - (t_0a2580 * t_f1f9cf / (d * d) + t_51ca5d * t_e336b6 * inv_d);
             let t_0062a5 = d * c_th4 * s_th1;
             let t_f3b542 = d * s_th4 * c_th1;
             let t_ce034a = d * s_th4 * c_th3;
@@ -31338,42 +31270,45 @@ pub mod ntrailer8 {
                 + z_dth2 * (dth2 * (t_634430 - t_0af7ca) + dth6 * (t_0af7ca - t_634430))
                 + dth6 * z_dy * s_th6
                 + z_dth1 * (dth6 * (t_8c81b4 - t_6eab1b) + dth1 * (t_6eab1b - t_8c81b4));
-            let t_228eba = t_efd564 / d - (t_dc19ce * t_74aec1 / d + t_9c0f63 * t_58fe85 / (d * d));
-            let t_79a591 = t_bc1bb2 / d
-                - (t_228eba * t_0a2580 / d
+            let t_228eba =
+                t_efd564 * inv_d - (t_dc19ce * t_74aec1 * inv_d + t_9c0f63 * t_58fe85 / (d * d));
+            let t_79a591 = t_bc1bb2 * inv_d
+                - (t_228eba * t_0a2580 * inv_d
                     + t_31a8b1 * t_58fe85 / (d * d)
-                    + t_74aec1 * t_4acb9f / d);
-            let t_b78e80 = t_54d0b0 / d
-                - (t_d467f3 * t_79a591 / d
-                    + t_74aec1 * t_3aed7c / d
-                    + t_228eba * t_3d71b6 / d
+                    + t_74aec1 * t_4acb9f * inv_d);
+            let t_b78e80 = t_54d0b0 * inv_d
+                - (t_d467f3 * t_79a591 * inv_d
+                    + t_74aec1 * t_3aed7c * inv_d
+                    + t_228eba * t_3d71b6 * inv_d
                     + t_bc0b1c * t_58fe85 / (d * d));
-            let t_fa8887 = t_6af0c0 / d
-                - (t_74aec1 * t_93f6b2 / d
-                    + t_228eba * t_1939f5 / d
+            let t_fa8887 = t_6af0c0 * inv_d
+                - (t_74aec1 * t_93f6b2 * inv_d
+                    + t_228eba * t_1939f5 * inv_d
                     + t_c10425 * t_58fe85 / (d * d)
-                    + t_b78e80 * t_e336b6 / d
-                    + t_f1f9cf * t_79a591 / d);
-            let t_d95da2 = t_4acb9f / d - t_0a2580 * t_dc19ce / (d * d);
-            let t_9ee567 = t_3aed7c / d - (t_3d71b6 * t_dc19ce / (d * d) + t_d467f3 * t_d95da2 / d);
-            let t_c5bb18 = t_93f6b2 / d
+                    + t_b78e80 * t_e336b6 * inv_d
+                    + t_f1f9cf * t_79a591 * inv_d);
+            let t_d95da2 = t_4acb9f * inv_d - t_0a2580 * t_dc19ce / (d * d);
+            let t_9ee567 =
+                t_3aed7c * inv_d - (t_3d71b6 * t_dc19ce / (d * d) + t_d467f3 * t_d95da2 * inv_d);
+            let t_c5bb18 = t_93f6b2 * inv_d
                 - (t_dc19ce * t_1939f5 / (d * d)
-                    + t_e336b6 * t_9ee567 / d
-                    + t_d95da2 * t_f1f9cf / d);
-            let t_0374e6 = t_b5e8f6 * t_0df1d3 / d
-                + t_981fc5 * t_e69f00 / d
-                + t_25b0f5 * t_e86597 / d
+                    + t_e336b6 * t_9ee567 * inv_d
+                    + t_d95da2 * t_f1f9cf * inv_d);
+            let t_0374e6 = t_b5e8f6 * t_0df1d3 * inv_d
+                + t_981fc5 * t_e69f00 * inv_d
+                + t_25b0f5 * t_e86597 * inv_d
                 + t_e336b6 * t_cae755 / (d * d)
-                + t_fa8887 * t_275619 / d
-                + t_c5bb18 * t_1cf01b / d;
-            let t_d4ff2f = t_b5e8f6 * t_dfc7f3 / d
-                + t_b78e80 * t_275619 / d
-                + t_51ca5d * t_e86597 / d
-                + t_1cf01b * t_9ee567 / d
+                + t_fa8887 * t_275619 * inv_d
+                + t_c5bb18 * t_1cf01b * inv_d;
+            let t_d4ff2f = t_b5e8f6 * t_dfc7f3 * inv_d
+                + t_b78e80 * t_275619 * inv_d
+                + t_51ca5d * t_e86597 * inv_d
+                + t_1cf01b * t_9ee567 * inv_d
                 + t_981fc5 * t_d467f3 / (d * d);
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_d603f1 =
-                t_dc19ce * t_1cf01b / (d * d) + t_b5e8f6 * t_b1f571 / d + t_228eba * t_275619 / d;
+            let t_d603f1 = t_dc19ce * t_1cf01b / (d * d)
+                + t_b5e8f6 * t_b1f571 * inv_d
+                + t_228eba * t_275619 * inv_d;
             let t_ca76d8 = d * c_th7 * s_th8;
             let t_ce8a6b = d * c_th8 * s_th7;
             let t_fda530 = d * c_th8 * s_th1;
@@ -31397,45 +31332,46 @@ pub mod ntrailer8 {
                 + dth8 * z_dx * c_th8
                 + dth8 * z_dy * s_th8
                 + z_dth5 * (dth5 * (t_11004a - t_e8cf61) + dth8 * (t_e8cf61 - t_11004a)))
-                / d;
+                * inv_d;
             let t_2f7ff9 = t_747e11 * t_89986e / (d * d)
-                + (t_ab1bb9 / d
-                    - (t_4bf51e * t_228eba / d
-                        + t_74aec1 * t_fc4707 / d
-                        + t_a54b5c * t_79a591 / d
-                        + t_747e11 * t_fa8887 / d
-                        + t_b78e80 * t_3b904c / d
+                + (t_ab1bb9 * inv_d
+                    - (t_4bf51e * t_228eba * inv_d
+                        + t_74aec1 * t_fc4707 * inv_d
+                        + t_a54b5c * t_79a591 * inv_d
+                        + t_747e11 * t_fa8887 * inv_d
+                        + t_b78e80 * t_3b904c * inv_d
                         + t_c1ba2f * t_58fe85 / (d * d)))
                     * t_275619
-                    / d
+                    * inv_d
                 + t_b5e8f6
-                    * (t_c1ba2f / d
-                        - (t_4bf51e * t_b1f571 / d
+                    * (t_c1ba2f * inv_d
+                        - (t_4bf51e * t_b1f571 * inv_d
                             + t_640e53 * t_fc4707 / (d * d)
-                            + t_747e11 * t_0df1d3 / d
-                            + t_a54b5c * t_07ac2b / d
-                            + t_dfc7f3 * t_3b904c / d))
-                    / d
+                            + t_747e11 * t_0df1d3 * inv_d
+                            + t_a54b5c * t_07ac2b * inv_d
+                            + t_dfc7f3 * t_3b904c * inv_d))
+                    * inv_d
                 + t_981fc5
-                    * (t_a54b5c / d - (t_747e11 * t_e69f00 / d + t_d467f3 * t_3b904c / (d * d)))
-                    / d
-                + t_cae755 * (t_3b904c / d - t_747e11 * t_e336b6 / (d * d)) / d
-                + (t_4bf51e / d
-                    - (t_51ca5d * t_3b904c / d
+                    * (t_a54b5c * inv_d
+                        - (t_747e11 * t_e69f00 * inv_d + t_d467f3 * t_3b904c / (d * d)))
+                    * inv_d
+                + t_cae755 * (t_3b904c * inv_d - t_747e11 * t_e336b6 / (d * d)) * inv_d
+                + (t_4bf51e * inv_d
+                    - (t_51ca5d * t_3b904c * inv_d
                         + t_0a2580 * t_a54b5c / (d * d)
-                        + t_747e11 * t_25b0f5 / d))
+                        + t_747e11 * t_25b0f5 * inv_d))
                     * t_e86597
-                    / d
-                + (t_fc4707 / d
-                    - (t_a54b5c * t_d95da2 / d
-                        + t_3b904c * t_9ee567 / d
+                    * inv_d
+                + (t_fc4707 * inv_d
+                    - (t_a54b5c * t_d95da2 * inv_d
+                        + t_3b904c * t_9ee567 * inv_d
                         + t_4bf51e * t_dc19ce / (d * d)
-                        + t_747e11 * t_c5bb18 / d))
+                        + t_747e11 * t_c5bb18 * inv_d))
                     * t_1cf01b
-                    / d;
-            let t_9a90b9 = t_275619 * t_79a591 / d
-                + t_d95da2 * t_1cf01b / d
-                + t_b5e8f6 * t_07ac2b / d
+                    * inv_d;
+            let t_9a90b9 = t_275619 * t_79a591 * inv_d
+                + t_d95da2 * t_1cf01b * inv_d
+                + t_b5e8f6 * t_07ac2b * inv_d
                 + t_0a2580 * t_e86597 / (d * d);
             let t_f53994 = 3.0 * d * m * dx * z_dth6 * c_th6;
             let t_07d02c = 2.0 * m * (d * d) * s_th6 * c_th7;
@@ -31468,14 +31404,14 @@ pub mod ntrailer8 {
             let t_bbfe9c = dth8 * (t_08af33 - t_b956dc) + dth6 * (t_b956dc - t_08af33);
             let t_8f9ad6 = z_dth7 * (t_07d02c - t_4bddb6) + z_dth6 * (t_4bddb6 - t_07d02c);
             let t_8ea63f = s_th6
-                - ((t_6e5d7a - t_1cf01b / d) * t_56ef55
-                    + t_fcf6de * (t_0374e6 - t_89986e / d)
-                    + (t_d4ff2f - t_cae755 / d) * t_7dea4c
-                    + t_a307aa * (t_6727ba - t_b5e8f6 / d)
-                    + (t_d603f1 - t_e86597 / d) * t_ebd973
+                - ((t_6e5d7a - t_1cf01b * inv_d) * t_56ef55
+                    + t_fcf6de * (t_0374e6 - t_89986e * inv_d)
+                    + (t_d4ff2f - t_cae755 * inv_d) * t_7dea4c
+                    + t_a307aa * (t_6727ba - t_b5e8f6 * inv_d)
+                    + (t_d603f1 - t_e86597 * inv_d) * t_ebd973
                     + (t_2f7ff9 - t_282fc8) * t_8b5d94
-                    + (t_9a90b9 - t_981fc5 / d) * t_d16b94
-                    - t_4ea584 * t_275619 / d
+                    + (t_9a90b9 - t_981fc5 * inv_d) * t_d16b94
+                    - t_4ea584 * t_275619 * inv_d
                     + 0.5
                         * (t_f53994
                             + z_dth7 * t_7b1f40
@@ -31579,14 +31515,14 @@ pub mod ntrailer8 {
                             + t_84f2cd
                             + dth3 * z_dth4 * (t_bfec93 - t_a06961)
                             + dth1 * z_dth4 * (t_0d2f96 - t_eded26)))
-                    + ((t_d4ff2f - t_cae755 / d) * t_ebd973
-                        + (t_6727ba - t_b5e8f6 / d) * t_f1c16e
+                    + ((t_d4ff2f - t_cae755 * inv_d) * t_ebd973
+                        + (t_6727ba - t_b5e8f6 * inv_d) * t_f1c16e
                         + (t_2f7ff9 - t_282fc8) * t_903c4f
-                        + (t_d603f1 - t_e86597 / d) * t_b966cf
-                        + (t_6e5d7a - t_1cf01b / d) * t_30a7b0
-                        + t_98549d * (t_9a90b9 - t_981fc5 / d)
-                        + (t_0374e6 - t_89986e / d) * t_1661c5
-                        - t_686a80 * t_275619 / d));
+                        + (t_d603f1 - t_e86597 * inv_d) * t_b966cf
+                        + (t_6e5d7a - t_1cf01b * inv_d) * t_30a7b0
+                        + t_98549d * (t_9a90b9 - t_981fc5 * inv_d)
+                        + (t_0374e6 - t_89986e * inv_d) * t_1661c5
+                        - t_686a80 * t_275619 * inv_d));
             let t_837355 = 2.0 * m * (d * d) * s_th1 * c_th7;
             let t_7986fe = 2.0 * m * (d * d) * s_th7 * c_th1;
             let t_c4c239 = dth7 * (t_837355 - t_7986fe) + dth1 * (t_7986fe - t_837355);
@@ -31648,14 +31584,14 @@ pub mod ntrailer8 {
                             + t_5006dc
                             + t_151aa8
                             + dth5 * z_dth7 * (t_9e20d5 - t_09d4a7)))
-                    + ((t_6e5d7a - t_1cf01b / d) * t_fa97d7
-                        + t_5a72ba * (t_0374e6 - t_89986e / d)
-                        + (t_d603f1 - t_e86597 / d) * t_1661c5
+                    + ((t_6e5d7a - t_1cf01b * inv_d) * t_fa97d7
+                        + t_5a72ba * (t_0374e6 - t_89986e * inv_d)
+                        + (t_d603f1 - t_e86597 * inv_d) * t_1661c5
                         + (t_2f7ff9 - t_282fc8) * t_2c5fb4
-                        + t_fd0bd5 * (t_6727ba - t_b5e8f6 / d)
-                        + (t_9a90b9 - t_981fc5 / d) * t_ce0b5b
-                        + (t_d4ff2f - t_cae755 / d) * t_fcf6de
-                        - t_6f2dc9 * t_275619 / d));
+                        + t_fd0bd5 * (t_6727ba - t_b5e8f6 * inv_d)
+                        + (t_9a90b9 - t_981fc5 * inv_d) * t_ce0b5b
+                        + (t_d4ff2f - t_cae755 * inv_d) * t_fcf6de
+                        - t_6f2dc9 * t_275619 * inv_d));
             let t_52ccbe = 6.0 * m * (d * d) * s_th3 * c_th1;
             let t_80c552 = 6.0 * m * (d * d) * c_th3 * s_th1;
             let t_f78042 = z_dth3 * (t_80c552 - t_52ccbe) + z_dth1 * (t_52ccbe - t_80c552);
@@ -31676,13 +31612,13 @@ pub mod ntrailer8 {
             let t_548591 = dth2 * (t_c6de2f - t_dbf565) + dth1 * (t_dbf565 - t_c6de2f);
             let t_ac88bb = s_th1
                 - ((t_2f7ff9 - t_282fc8) * t_213c49
-                    + t_6f2dc9 * (t_0374e6 - t_89986e / d)
-                    + t_12e04d * (t_6727ba - t_b5e8f6 / d)
-                    + t_686a80 * (t_d603f1 - t_e86597 / d)
-                    + (t_9a90b9 - t_981fc5 / d) * t_01c802
-                    + (t_6e5d7a - t_1cf01b / d) * t_70af9d
-                    + (t_d4ff2f - t_cae755 / d) * t_4ea584
-                    - t_b9a110 * t_275619 / d
+                    + t_6f2dc9 * (t_0374e6 - t_89986e * inv_d)
+                    + t_12e04d * (t_6727ba - t_b5e8f6 * inv_d)
+                    + t_686a80 * (t_d603f1 - t_e86597 * inv_d)
+                    + (t_9a90b9 - t_981fc5 * inv_d) * t_01c802
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_70af9d
+                    + (t_d4ff2f - t_cae755 * inv_d) * t_4ea584
+                    - t_b9a110 * t_275619 * inv_d
                     + 0.5
                         * (dth6 * t_b6a1c0
                             + dth3 * t_f78042
@@ -31736,14 +31672,14 @@ pub mod ntrailer8 {
             let t_260cbd = z_dth3 * (t_503e7a - t_1d771f) + z_dth2 * (t_1d771f - t_503e7a);
             let t_2d88a4 = z_dth2 * (t_065990 - t_bb25fb) + z_dth5 * (t_bb25fb - t_065990);
             let t_b2c1d5 = s_th2
-                - (t_5f0c78 * (t_9a90b9 - t_981fc5 / d)
-                    + t_fd0bd5 * (t_0374e6 - t_89986e / d)
+                - (t_5f0c78 * (t_9a90b9 - t_981fc5 * inv_d)
+                    + t_fd0bd5 * (t_0374e6 - t_89986e * inv_d)
                     + (t_2f7ff9 - t_282fc8) * t_6e8e31
-                    + (t_d603f1 - t_e86597 / d) * t_f1c16e
-                    + (t_6e5d7a - t_1cf01b / d) * t_9114c2
-                    + (t_d4ff2f - t_cae755 / d) * t_a307aa
-                    + t_49ee1d * (t_6727ba - t_b5e8f6 / d)
-                    - t_12e04d * t_275619 / d
+                    + (t_d603f1 - t_e86597 * inv_d) * t_f1c16e
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_9114c2
+                    + (t_d4ff2f - t_cae755 * inv_d) * t_a307aa
+                    + t_49ee1d * (t_6727ba - t_b5e8f6 * inv_d)
+                    - t_12e04d * t_275619 * inv_d
                     + 0.5
                         * (7.0 * d * m * dth2 * z_dx * c_th2
                             + dth8 * t_d8af01
@@ -31832,13 +31768,13 @@ pub mod ntrailer8 {
                             + dth6 * z_dth8 * (t_08af33 - t_b956dc)
                             + dth7 * z_dth8 * (t_75ce70 - t_94e3b8)))
                     + ((t_2f7ff9 - t_282fc8) * t_6154fb
-                        + (t_9a90b9 - t_981fc5 / d) * t_ee8a89
-                        + (t_d4ff2f - t_cae755 / d) * t_8b5d94
-                        + (t_6e5d7a - t_1cf01b / d) * t_e2d43a
-                        + (t_d603f1 - t_e86597 / d) * t_903c4f
-                        + (t_6727ba - t_b5e8f6 / d) * t_6e8e31
-                        + t_2c5fb4 * (t_0374e6 - t_89986e / d)
-                        - t_213c49 * t_275619 / d));
+                        + (t_9a90b9 - t_981fc5 * inv_d) * t_ee8a89
+                        + (t_d4ff2f - t_cae755 * inv_d) * t_8b5d94
+                        + (t_6e5d7a - t_1cf01b * inv_d) * t_e2d43a
+                        + (t_d603f1 - t_e86597 * inv_d) * t_903c4f
+                        + (t_6727ba - t_b5e8f6 * inv_d) * t_6e8e31
+                        + t_2c5fb4 * (t_0374e6 - t_89986e * inv_d)
+                        - t_213c49 * t_275619 * inv_d));
             let t_bba999 = 6.0 * d * m * dy * z_dth3 * s_th3;
             let t_262cda = 6.0 * d * m * dx * z_dth3 * c_th3;
             let t_6bbb94 = 4.0 * m * (d * d) * c_th3 * s_th5;
@@ -31846,14 +31782,14 @@ pub mod ntrailer8 {
             let t_520336 = z_dth3 * (t_6bbb94 - t_6f2db5) + z_dth5 * (t_6f2db5 - t_6bbb94);
             let t_5a09a0 = dth5 * (t_6f2db5 - t_6bbb94) + dth3 * (t_6bbb94 - t_6f2db5);
             let t_985e57 = s_th3
-                - ((t_6e5d7a - t_1cf01b / d) * t_847670
-                    + (t_0374e6 - t_89986e / d) * t_fa97d7
-                    + (t_6727ba - t_b5e8f6 / d) * t_9114c2
+                - ((t_6e5d7a - t_1cf01b * inv_d) * t_847670
+                    + (t_0374e6 - t_89986e * inv_d) * t_fa97d7
+                    + (t_6727ba - t_b5e8f6 * inv_d) * t_9114c2
                     + (t_2f7ff9 - t_282fc8) * t_e2d43a
-                    + (t_d4ff2f - t_cae755 / d) * t_56ef55
-                    + (t_d603f1 - t_e86597 / d) * t_30a7b0
-                    + t_dfa380 * (t_9a90b9 - t_981fc5 / d)
-                    - t_70af9d * t_275619 / d
+                    + (t_d4ff2f - t_cae755 * inv_d) * t_56ef55
+                    + (t_d603f1 - t_e86597 * inv_d) * t_30a7b0
+                    + t_dfa380 * (t_9a90b9 - t_981fc5 * inv_d)
+                    - t_70af9d * t_275619 * inv_d
                     + 0.5
                         * (dth4 * t_ed0b59
                             + dth5 * t_520336
@@ -31895,14 +31831,14 @@ pub mod ntrailer8 {
             let t_ab0080 = 4.0 * d * m * dx * z_dth5 * c_th5;
             let t_9aaf07 = 4.0 * d * m * dy * z_dth5 * s_th5;
             let t_122daf = s_th5
-                - (t_ce0b5b * (t_0374e6 - t_89986e / d)
-                    + t_5f0c78 * (t_6727ba - t_b5e8f6 / d)
-                    + t_98549d * (t_d603f1 - t_e86597 / d)
-                    + (t_6e5d7a - t_1cf01b / d) * t_dfa380
-                    + (t_d4ff2f - t_cae755 / d) * t_d16b94
+                - (t_ce0b5b * (t_0374e6 - t_89986e * inv_d)
+                    + t_5f0c78 * (t_6727ba - t_b5e8f6 * inv_d)
+                    + t_98549d * (t_d603f1 - t_e86597 * inv_d)
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_dfa380
+                    + (t_d4ff2f - t_cae755 * inv_d) * t_d16b94
                     + (t_2f7ff9 - t_282fc8) * t_ee8a89
-                    + t_684649 * (t_9a90b9 - t_981fc5 / d)
-                    - t_01c802 * t_275619 / d
+                    + t_684649 * (t_9a90b9 - t_981fc5 * inv_d)
+                    - t_01c802 * t_275619 * inv_d
                     + 0.5
                         * (dth6 * t_1e85f6
                             + z_dth1 * t_8a8485
@@ -31944,16 +31880,16 @@ pub mod ntrailer8 {
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x - (t_339f21 * t_8ea63f / d
+                    x - (t_339f21 * t_8ea63f * inv_d
                         + (d * m * s_th8 * (t_2f7ff9 - t_282fc8)
-                            + 5.0 * d * m * s_th4 * (t_d603f1 - t_e86597 / d)
-                            + 7.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
-                            + 4.0 * d * m * s_th5 * (t_9a90b9 - t_981fc5 / d)
-                            + 2.0 * d * m * s_th7 * (t_0374e6 - t_89986e / d)
-                            + 3.0 * d * m * s_th6 * (t_d4ff2f - t_cae755 / d)
-                            + 6.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b / d)
+                            + 5.0 * d * m * s_th4 * (t_d603f1 - t_e86597 * inv_d)
+                            + 7.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 * inv_d)
+                            + 4.0 * d * m * s_th5 * (t_9a90b9 - t_981fc5 * inv_d)
+                            + 2.0 * d * m * s_th7 * (t_0374e6 - t_89986e * inv_d)
+                            + 3.0 * d * m * s_th6 * (t_d4ff2f - t_cae755 * inv_d)
+                            + 6.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b * inv_d)
                             - 8.0 * m * s_th1 * t_275619)
-                        + t_5797cd * t_56dd09 / d
+                        + t_5797cd * t_56dd09 * inv_d
                         + 0.5
                             * (4.0 * d * m * dth7 * z_dth7 * c_th7
                                 + 2.0 * d * m * dth8 * z_dth8 * c_th8
@@ -31963,23 +31899,23 @@ pub mod ntrailer8 {
                                 + 6.0 * d * m * dth6 * z_dth6 * c_th6
                                 + 16.0 * d * m * dth1 * z_dth1 * c_th1
                                 + 10.0 * d * m * dth4 * z_dth4 * c_th4)
-                        + t_3010ac * t_929c74 / d
-                        + s_th1 * t_ac88bb / d
-                        + t_3e2f4a * t_b2c1d5 / d
-                        + t_6beaba * t_3c32dc / d
-                        + t_34285d * t_985e57 / d
-                        + t_05f82b * t_122daf / d),
-                    y + c_th1 * t_ac88bb / d
-                        - (t_0d56b2 * t_8ea63f / d
-                            + t_8a3e25 * t_b2c1d5 / d
-                            + t_5797cd * t_515e5f / d
+                        + t_3010ac * t_929c74 * inv_d
+                        + s_th1 * t_ac88bb * inv_d
+                        + t_3e2f4a * t_b2c1d5 * inv_d
+                        + t_6beaba * t_3c32dc * inv_d
+                        + t_34285d * t_985e57 * inv_d
+                        + t_05f82b * t_122daf * inv_d),
+                    y + c_th1 * t_ac88bb * inv_d
+                        - (t_0d56b2 * t_8ea63f * inv_d
+                            + t_8a3e25 * t_b2c1d5 * inv_d
+                            + t_5797cd * t_515e5f * inv_d
                             + (8.0 * m * c_th1 * t_275619
-                                - (4.0 * d * m * c_th5 * (t_9a90b9 - t_981fc5 / d)
-                                    + 6.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b / d)
-                                    + 2.0 * d * m * c_th7 * (t_0374e6 - t_89986e / d)
-                                    + 3.0 * d * m * c_th6 * (t_d4ff2f - t_cae755 / d)
-                                    + 7.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)
-                                    + 5.0 * d * m * c_th4 * (t_d603f1 - t_e86597 / d)
+                                - (4.0 * d * m * c_th5 * (t_9a90b9 - t_981fc5 * inv_d)
+                                    + 6.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b * inv_d)
+                                    + 2.0 * d * m * c_th7 * (t_0374e6 - t_89986e * inv_d)
+                                    + 3.0 * d * m * c_th6 * (t_d4ff2f - t_cae755 * inv_d)
+                                    + 7.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 * inv_d)
+                                    + 5.0 * d * m * c_th4 * (t_d603f1 - t_e86597 * inv_d)
                                     + d * m * c_th8 * (t_2f7ff9 - t_282fc8)))
                             + 0.5
                                 * (14.0 * d * m * dth2 * z_dth2 * s_th2
@@ -31990,10 +31926,10 @@ pub mod ntrailer8 {
                                     + 10.0 * d * m * dth4 * z_dth4 * s_th4
                                     + 12.0 * d * m * dth3 * z_dth3 * s_th3
                                     + 16.0 * d * m * dth1 * z_dth1 * s_th1)
-                            + t_3c32dc * t_9e0a48 / d
-                            + t_122daf * t_a84bb0 / d
-                            + t_05b94c * t_985e57 / d
-                            + t_3010ac * t_ae8b42 / d),
+                            + t_3c32dc * t_9e0a48 * inv_d
+                            + t_122daf * t_a84bb0 * inv_d
+                            + t_05b94c * t_985e57 * inv_d
+                            + t_3010ac * t_ae8b42 * inv_d),
                     s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
@@ -32004,14 +31940,20 @@ pub mod ntrailer8 {
                 zdot[0],
                 zdot[1],
                 zdot[2],
-                zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d),
-                t_6727ba - (zdot[0] * t_3e2f4a / d + zdot[1] * t_8a3e25 / d + t_b5e8f6 / d),
-                t_6e5d7a - (zdot[0] * t_34285d / d + t_1cf01b / d + zdot[1] * t_05b94c / d),
-                t_d603f1 - (t_e86597 / d + zdot[1] * t_515e5f / d + zdot[0] * t_56dd09 / d),
-                t_9a90b9 - (t_981fc5 / d + zdot[0] * t_05f82b / d + zdot[1] * t_a84bb0 / d),
-                t_d4ff2f - (zdot[0] * t_339f21 / d + zdot[1] * t_0d56b2 / d + t_cae755 / d),
-                t_0374e6 - (zdot[0] * t_929c74 / d + zdot[1] * t_ae8b42 / d + t_89986e / d),
-                t_2f7ff9 - (zdot[0] * t_6beaba / d + t_282fc8 + zdot[1] * t_9e0a48 / d),
+                zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d),
+                t_6727ba
+                    - (zdot[0] * t_3e2f4a * inv_d + zdot[1] * t_8a3e25 * inv_d + t_b5e8f6 * inv_d),
+                t_6e5d7a
+                    - (zdot[0] * t_34285d * inv_d + t_1cf01b * inv_d + zdot[1] * t_05b94c * inv_d),
+                t_d603f1
+                    - (t_e86597 * inv_d + zdot[1] * t_515e5f * inv_d + zdot[0] * t_56dd09 * inv_d),
+                t_9a90b9
+                    - (t_981fc5 * inv_d + zdot[0] * t_05f82b * inv_d + zdot[1] * t_a84bb0 * inv_d),
+                t_d4ff2f
+                    - (zdot[0] * t_339f21 * inv_d + zdot[1] * t_0d56b2 * inv_d + t_cae755 * inv_d),
+                t_0374e6
+                    - (zdot[0] * t_929c74 * inv_d + zdot[1] * t_ae8b42 * inv_d + t_89986e * inv_d),
+                t_2f7ff9 - (zdot[0] * t_6beaba * inv_d + t_282fc8 + zdot[1] * t_9e0a48 * inv_d),
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -32082,55 +32024,50 @@ pub mod ntrailer8 {
             let d_dth6 = self.disturbance[8];
             let d_dth7 = self.disturbance[9];
             let d_dth8 = self.disturbance[10];
+            let inv_d = 1.0 / d;
 
-            let s_th3 = th3.sin();
-            let s_th1 = th1.sin();
-            let c_th3 = th3.cos();
-            let c_th1 = th1.cos();
+            let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
-            let c_th5 = th5.cos();
-            let c_th4 = th4.cos();
-            let s_th4 = th4.sin();
-            let s_th5 = th5.sin();
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
+            let (s_th5, c_th5) = th5.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
             let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
             let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
             let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 =
-                s_th4 - (s_th1 * t_efd564 / d + t_9c0f63 * t_3e2f4a / d + t_34285d * t_dc19ce / d);
+            let t_56dd09 = s_th4
+                - (s_th1 * t_efd564 * inv_d
+                    + t_9c0f63 * t_3e2f4a * inv_d
+                    + t_34285d * t_dc19ce * inv_d);
             let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
             let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
             let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
             let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 / d
-                    + t_31a8b1 * t_3e2f4a / d
-                    + s_th1 * t_bc1bb2 / d
-                    + t_34285d * t_4acb9f / d);
-            let s_th8 = th8.sin();
-            let c_th8 = th8.cos();
+                - (t_0a2580 * t_56dd09 * inv_d
+                    + t_31a8b1 * t_3e2f4a * inv_d
+                    + s_th1 * t_bc1bb2 * inv_d
+                    + t_34285d * t_4acb9f * inv_d);
+            let (s_th8, c_th8) = th8.sin_cos();
             let t_c1ba2f = d * s_th2 * s_th8 + d * c_th8 * c_th2;
-            let s_th7 = th7.sin();
-            let c_th7 = th7.cos();
+            let (s_th7, c_th7) = th7.sin_cos();
             let t_747e11 = d * s_th7 * s_th8 + d * c_th8 * c_th7;
-            let s_th6 = th6.sin();
-            let c_th6 = th6.cos();
+            let (s_th6, c_th6) = th6.sin_cos();
             let t_3aed7c = d * s_th6 * s_th3 + d * c_th3 * c_th6;
             let t_3d71b6 = d * c_th4 * c_th6 + d * s_th4 * s_th6;
             let t_d467f3 = d * s_th6 * s_th5 + d * c_th5 * c_th6;
             let t_54d0b0 = d * s_th6 * s_th1 + d * c_th6 * c_th1;
             let t_bc0b1c = d * c_th6 * c_th2 + d * s_th6 * s_th2;
             let t_339f21 = s_th6
-                - (t_34285d * t_3aed7c / d
-                    + t_3d71b6 * t_56dd09 / d
-                    + t_05f82b * t_d467f3 / d
-                    + s_th1 * t_54d0b0 / d
-                    + t_3e2f4a * t_bc0b1c / d);
+                - (t_34285d * t_3aed7c * inv_d
+                    + t_3d71b6 * t_56dd09 * inv_d
+                    + t_05f82b * t_d467f3 * inv_d
+                    + s_th1 * t_54d0b0 * inv_d
+                    + t_3e2f4a * t_bc0b1c * inv_d);
             let t_e336b6 = d * s_th6 * s_th7 + d * c_th6 * c_th7;
             let t_f1f9cf = d * s_th7 * s_th5 + d * c_th5 * c_th7;
             let t_6af0c0 = d * s_th7 * s_th1 + d * c_th7 * c_th1;
@@ -32138,25 +32075,25 @@ pub mod ntrailer8 {
             let t_1939f5 = d * s_th4 * s_th7 + d * c_th4 * c_th7;
             let t_93f6b2 = d * s_th7 * s_th3 + d * c_th3 * c_th7;
             let t_929c74 = s_th7
-                - (t_339f21 * t_e336b6 / d
-                    + t_05f82b * t_f1f9cf / d
-                    + s_th1 * t_6af0c0 / d
-                    + t_c10425 * t_3e2f4a / d
-                    + t_56dd09 * t_1939f5 / d
-                    + t_34285d * t_93f6b2 / d);
+                - (t_339f21 * t_e336b6 * inv_d
+                    + t_05f82b * t_f1f9cf * inv_d
+                    + s_th1 * t_6af0c0 * inv_d
+                    + t_c10425 * t_3e2f4a * inv_d
+                    + t_56dd09 * t_1939f5 * inv_d
+                    + t_34285d * t_93f6b2 * inv_d);
             let t_ab1bb9 = d * c_th8 * c_th1 + d * s_th1 * s_th8;
             let t_fc4707 = d * c_th8 * c_th3 + d * s_th3 * s_th8;
             let t_4bf51e = d * c_th8 * c_th4 + d * s_th4 * s_th8;
             let t_a54b5c = d * c_th8 * c_th5 + d * s_th5 * s_th8;
             let t_3b904c = d * c_th8 * c_th6 + d * s_th6 * s_th8;
             let t_6beaba = s_th8
-                - (t_3e2f4a * t_c1ba2f / d
-                    + t_747e11 * t_929c74 / d
-                    + s_th1 * t_ab1bb9 / d
-                    + t_34285d * t_fc4707 / d
-                    + t_4bf51e * t_56dd09 / d
-                    + t_05f82b * t_a54b5c / d
-                    + t_339f21 * t_3b904c / d);
+                - (t_3e2f4a * t_c1ba2f * inv_d
+                    + t_747e11 * t_929c74 * inv_d
+                    + s_th1 * t_ab1bb9 * inv_d
+                    + t_34285d * t_fc4707 * inv_d
+                    + t_4bf51e * t_56dd09 * inv_d
+                    + t_05f82b * t_a54b5c * inv_d
+                    + t_339f21 * t_3b904c * inv_d);
             let t_ee8a89 = m * (d * d) * s_th5 * s_th8 + m * (d * d) * c_th8 * c_th5;
             let t_5f0c78 = 4.0 * m * (d * d) * c_th5 * c_th2 + 4.0 * m * (d * d) * s_th2 * s_th5;
             let t_684649 = j + 4.0 * m * (d * d);
@@ -32166,14 +32103,14 @@ pub mod ntrailer8 {
             let t_dfa380 = 4.0 * m * (d * d) * c_th5 * c_th3 + 4.0 * m * (d * d) * s_th3 * s_th5;
             let t_98549d = 4.0 * m * (d * d) * c_th5 * c_th4 + 4.0 * m * (d * d) * s_th4 * s_th5;
             let t_933fdd = 4.0 * d * m * s_th5
-                - (t_6beaba * t_ee8a89 / d
-                    + t_5f0c78 * t_3e2f4a / d
-                    + t_05f82b * t_684649 / d
-                    + t_929c74 * t_ce0b5b / d
-                    + s_th1 * t_01c802 / d
-                    + t_339f21 * t_d16b94 / d
-                    + t_34285d * t_dfa380 / d
-                    + t_98549d * t_56dd09 / d);
+                - (t_6beaba * t_ee8a89 * inv_d
+                    + t_5f0c78 * t_3e2f4a * inv_d
+                    + t_05f82b * t_684649 * inv_d
+                    + t_929c74 * t_ce0b5b * inv_d
+                    + s_th1 * t_01c802 * inv_d
+                    + t_339f21 * t_d16b94 * inv_d
+                    + t_34285d * t_dfa380 * inv_d
+                    + t_98549d * t_56dd09 * inv_d);
             let t_4ea584 = 3.0 * m * (d * d) * c_th6 * c_th1 + 3.0 * m * (d * d) * s_th6 * s_th1;
             let t_12e04d = 7.0 * m * (d * d) * c_th2 * c_th1 + 7.0 * m * (d * d) * s_th2 * s_th1;
             let t_6f2dc9 = 2.0 * m * (d * d) * c_th7 * c_th1 + 2.0 * m * (d * d) * s_th7 * s_th1;
@@ -32182,14 +32119,14 @@ pub mod ntrailer8 {
             let t_70af9d = 6.0 * m * (d * d) * c_th3 * c_th1 + 6.0 * m * (d * d) * s_th1 * s_th3;
             let t_686a80 = 5.0 * m * (d * d) * s_th4 * s_th1 + 5.0 * m * (d * d) * c_th4 * c_th1;
             let t_bd7a84 = 8.0 * d * m * s_th1
-                - (t_4ea584 * t_339f21 / d
-                    + t_12e04d * t_3e2f4a / d
-                    + t_929c74 * t_6f2dc9 / d
-                    + t_6beaba * t_213c49 / d
-                    + t_05f82b * t_01c802 / d
-                    + s_th1 * t_b9a110 / d
-                    + t_34285d * t_70af9d / d
-                    + t_686a80 * t_56dd09 / d);
+                - (t_4ea584 * t_339f21 * inv_d
+                    + t_12e04d * t_3e2f4a * inv_d
+                    + t_929c74 * t_6f2dc9 * inv_d
+                    + t_6beaba * t_213c49 * inv_d
+                    + t_05f82b * t_01c802 * inv_d
+                    + s_th1 * t_b9a110 * inv_d
+                    + t_34285d * t_70af9d * inv_d
+                    + t_686a80 * t_56dd09 * inv_d);
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_ebd973 = 3.0 * m * (d * d) * c_th4 * c_th6 + 3.0 * m * (d * d) * s_th4 * s_th6;
             let t_a307aa = 3.0 * m * (d * d) * s_th6 * s_th2 + 3.0 * m * (d * d) * c_th6 * c_th2;
@@ -32197,179 +32134,178 @@ pub mod ntrailer8 {
             let t_56ef55 = 3.0 * m * (d * d) * c_th3 * c_th6 + 3.0 * m * (d * d) * s_th6 * s_th3;
             let t_fcf6de = 2.0 * m * (d * d) * s_th6 * s_th7 + 2.0 * m * (d * d) * c_th6 * c_th7;
             let t_36cf8b = 3.0 * d * m * s_th6
-                - (t_339f21 * t_7dea4c / d
-                    + t_05f82b * t_d16b94 / d
-                    + t_ebd973 * t_56dd09 / d
-                    + t_a307aa * t_3e2f4a / d
-                    + t_6beaba * t_8b5d94 / d
-                    + s_th1 * t_4ea584 / d
-                    + t_56ef55 * t_34285d / d
-                    + t_fcf6de * t_929c74 / d);
+                - (t_339f21 * t_7dea4c * inv_d
+                    + t_05f82b * t_d16b94 * inv_d
+                    + t_ebd973 * t_56dd09 * inv_d
+                    + t_a307aa * t_3e2f4a * inv_d
+                    + t_6beaba * t_8b5d94 * inv_d
+                    + s_th1 * t_4ea584 * inv_d
+                    + t_56ef55 * t_34285d * inv_d
+                    + t_fcf6de * t_929c74 * inv_d);
             let t_9114c2 = 6.0 * m * (d * d) * c_th3 * c_th2 + 6.0 * m * (d * d) * s_th2 * s_th3;
             let t_fa97d7 = 2.0 * m * (d * d) * s_th7 * s_th3 + 2.0 * m * (d * d) * c_th3 * c_th7;
             let t_30a7b0 = 5.0 * m * (d * d) * c_th3 * c_th4 + 5.0 * m * (d * d) * s_th4 * s_th3;
             let t_e2d43a = m * (d * d) * s_th3 * s_th8 + m * (d * d) * c_th8 * c_th3;
             let t_847670 = j + 6.0 * m * (d * d);
             let t_af4fa4 = 6.0 * d * m * s_th3
-                - (t_9114c2 * t_3e2f4a / d
-                    + t_929c74 * t_fa97d7 / d
-                    + t_30a7b0 * t_56dd09 / d
-                    + t_56ef55 * t_339f21 / d
-                    + t_6beaba * t_e2d43a / d
-                    + s_th1 * t_70af9d / d
-                    + t_05f82b * t_dfa380 / d
-                    + t_34285d * t_847670 / d);
+                - (t_9114c2 * t_3e2f4a * inv_d
+                    + t_929c74 * t_fa97d7 * inv_d
+                    + t_30a7b0 * t_56dd09 * inv_d
+                    + t_56ef55 * t_339f21 * inv_d
+                    + t_6beaba * t_e2d43a * inv_d
+                    + s_th1 * t_70af9d * inv_d
+                    + t_05f82b * t_dfa380 * inv_d
+                    + t_34285d * t_847670 * inv_d);
             let t_2c5fb4 = m * (d * d) * s_th7 * s_th8 + m * (d * d) * c_th8 * c_th7;
             let t_6e8e31 = m * (d * d) * c_th8 * c_th2 + m * (d * d) * s_th2 * s_th8;
             let t_903c4f = m * (d * d) * c_th8 * c_th4 + m * (d * d) * s_th4 * s_th8;
             let t_6154fb = j + m * (d * d);
             let t_f4d11c = d * m * s_th8
-                - (t_2c5fb4 * t_929c74 / d
-                    + t_3e2f4a * t_6e8e31 / d
-                    + t_56dd09 * t_903c4f / d
-                    + t_6beaba * t_6154fb / d
-                    + t_05f82b * t_ee8a89 / d
-                    + s_th1 * t_213c49 / d
-                    + t_34285d * t_e2d43a / d
-                    + t_8b5d94 * t_339f21 / d);
+                - (t_2c5fb4 * t_929c74 * inv_d
+                    + t_3e2f4a * t_6e8e31 * inv_d
+                    + t_56dd09 * t_903c4f * inv_d
+                    + t_6beaba * t_6154fb * inv_d
+                    + t_05f82b * t_ee8a89 * inv_d
+                    + s_th1 * t_213c49 * inv_d
+                    + t_34285d * t_e2d43a * inv_d
+                    + t_8b5d94 * t_339f21 * inv_d);
             let t_b966cf = j + 5.0 * m * (d * d);
             let t_1661c5 = 2.0 * m * (d * d) * c_th4 * c_th7 + 2.0 * m * (d * d) * s_th4 * s_th7;
             let t_f1c16e = 5.0 * m * (d * d) * c_th4 * c_th2 + 5.0 * m * (d * d) * s_th4 * s_th2;
             let t_543922 = 5.0 * d * m * s_th4
-                - (t_b966cf * t_56dd09 / d
-                    + s_th1 * t_686a80 / d
-                    + t_929c74 * t_1661c5 / d
-                    + t_05f82b * t_98549d / d
-                    + t_339f21 * t_ebd973 / d
-                    + t_6beaba * t_903c4f / d
-                    + t_3e2f4a * t_f1c16e / d
-                    + t_34285d * t_30a7b0 / d);
+                - (t_b966cf * t_56dd09 * inv_d
+                    + s_th1 * t_686a80 * inv_d
+                    + t_929c74 * t_1661c5 * inv_d
+                    + t_05f82b * t_98549d * inv_d
+                    + t_339f21 * t_ebd973 * inv_d
+                    + t_6beaba * t_903c4f * inv_d
+                    + t_3e2f4a * t_f1c16e * inv_d
+                    + t_34285d * t_30a7b0 * inv_d);
             let t_49ee1d = j + 7.0 * m * (d * d);
             let t_fd0bd5 = 2.0 * m * (d * d) * c_th7 * c_th2 + 2.0 * m * (d * d) * s_th7 * s_th2;
             let t_deb9d6 = 7.0 * d * m * s_th2
-                - (s_th1 * t_12e04d / d
-                    + t_49ee1d * t_3e2f4a / d
-                    + t_f1c16e * t_56dd09 / d
-                    + t_fd0bd5 * t_929c74 / d
-                    + t_a307aa * t_339f21 / d
-                    + t_34285d * t_9114c2 / d
-                    + t_6beaba * t_6e8e31 / d
-                    + t_05f82b * t_5f0c78 / d);
+                - (s_th1 * t_12e04d * inv_d
+                    + t_49ee1d * t_3e2f4a * inv_d
+                    + t_f1c16e * t_56dd09 * inv_d
+                    + t_fd0bd5 * t_929c74 * inv_d
+                    + t_a307aa * t_339f21 * inv_d
+                    + t_34285d * t_9114c2 * inv_d
+                    + t_6beaba * t_6e8e31 * inv_d
+                    + t_05f82b * t_5f0c78 * inv_d);
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_78df91 = 2.0 * d * m * s_th7
-                - (t_fd0bd5 * t_3e2f4a / d
-                    + t_339f21 * t_fcf6de / d
-                    + s_th1 * t_6f2dc9 / d
-                    + t_6beaba * t_2c5fb4 / d
-                    + t_5a72ba * t_929c74 / d
-                    + t_34285d * t_fa97d7 / d
-                    + t_56dd09 * t_1661c5 / d
-                    + t_05f82b * t_ce0b5b / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
-            let t_515e5f =
-                c_th1 * t_efd564 / d - (c_th4 + t_9c0f63 * t_8a3e25 / d + t_dc19ce * t_05b94c / d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 / d
-                - (t_4acb9f * t_05b94c / d
+                - (t_fd0bd5 * t_3e2f4a * inv_d
+                    + t_339f21 * t_fcf6de * inv_d
+                    + s_th1 * t_6f2dc9 * inv_d
+                    + t_6beaba * t_2c5fb4 * inv_d
+                    + t_5a72ba * t_929c74 * inv_d
+                    + t_34285d * t_fa97d7 * inv_d
+                    + t_56dd09 * t_1661c5 * inv_d
+                    + t_05f82b * t_ce0b5b * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
+            let t_515e5f = c_th1 * t_efd564 * inv_d
+                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
+            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
+                - (t_4acb9f * t_05b94c * inv_d
                     + c_th5
-                    + t_0a2580 * t_515e5f / d
-                    + t_31a8b1 * t_8a3e25 / d);
-            let t_0d56b2 = c_th1 * t_54d0b0 / d
-                - (t_3d71b6 * t_515e5f / d
+                    + t_0a2580 * t_515e5f * inv_d
+                    + t_31a8b1 * t_8a3e25 * inv_d);
+            let t_0d56b2 = c_th1 * t_54d0b0 * inv_d
+                - (t_3d71b6 * t_515e5f * inv_d
                     + c_th6
-                    + t_8a3e25 * t_bc0b1c / d
-                    + t_d467f3 * t_a84bb0 / d
-                    + t_05b94c * t_3aed7c / d);
-            let t_ae8b42 = c_th1 * t_6af0c0 / d
-                - (t_c10425 * t_8a3e25 / d
-                    + t_93f6b2 * t_05b94c / d
-                    + t_0d56b2 * t_e336b6 / d
+                    + t_8a3e25 * t_bc0b1c * inv_d
+                    + t_d467f3 * t_a84bb0 * inv_d
+                    + t_05b94c * t_3aed7c * inv_d);
+            let t_ae8b42 = c_th1 * t_6af0c0 * inv_d
+                - (t_c10425 * t_8a3e25 * inv_d
+                    + t_93f6b2 * t_05b94c * inv_d
+                    + t_0d56b2 * t_e336b6 * inv_d
                     + c_th7
-                    + t_a84bb0 * t_f1f9cf / d
-                    + t_1939f5 * t_515e5f / d);
-            let t_9e0a48 = c_th1 * t_ab1bb9 / d
-                - (t_a54b5c * t_a84bb0 / d
-                    + t_747e11 * t_ae8b42 / d
-                    + t_0d56b2 * t_3b904c / d
-                    + t_05b94c * t_fc4707 / d
-                    + t_4bf51e * t_515e5f / d
+                    + t_a84bb0 * t_f1f9cf * inv_d
+                    + t_1939f5 * t_515e5f * inv_d);
+            let t_9e0a48 = c_th1 * t_ab1bb9 * inv_d
+                - (t_a54b5c * t_a84bb0 * inv_d
+                    + t_747e11 * t_ae8b42 * inv_d
+                    + t_0d56b2 * t_3b904c * inv_d
+                    + t_05b94c * t_fc4707 * inv_d
+                    + t_4bf51e * t_515e5f * inv_d
                     + c_th8
-                    + t_8a3e25 * t_c1ba2f / d);
-            let t_2d45f2 = c_th1 * t_01c802 / d
-                - (t_ee8a89 * t_9e0a48 / d
-                    + t_684649 * t_a84bb0 / d
-                    + t_98549d * t_515e5f / d
-                    + t_5f0c78 * t_8a3e25 / d
-                    + t_0d56b2 * t_d16b94 / d
+                    + t_8a3e25 * t_c1ba2f * inv_d);
+            let t_2d45f2 = c_th1 * t_01c802 * inv_d
+                - (t_ee8a89 * t_9e0a48 * inv_d
+                    + t_684649 * t_a84bb0 * inv_d
+                    + t_98549d * t_515e5f * inv_d
+                    + t_5f0c78 * t_8a3e25 * inv_d
+                    + t_0d56b2 * t_d16b94 * inv_d
                     + 4.0 * d * m * c_th5
-                    + t_ae8b42 * t_ce0b5b / d
-                    + t_dfa380 * t_05b94c / d);
-            let t_2a1c36 = c_th1 * t_6f2dc9 / d
-                - (t_0d56b2 * t_fcf6de / d
-                    + t_fd0bd5 * t_8a3e25 / d
-                    + t_fa97d7 * t_05b94c / d
+                    + t_ae8b42 * t_ce0b5b * inv_d
+                    + t_dfa380 * t_05b94c * inv_d);
+            let t_2a1c36 = c_th1 * t_6f2dc9 * inv_d
+                - (t_0d56b2 * t_fcf6de * inv_d
+                    + t_fd0bd5 * t_8a3e25 * inv_d
+                    + t_fa97d7 * t_05b94c * inv_d
                     + 2.0 * d * m * c_th7
-                    + t_a84bb0 * t_ce0b5b / d
-                    + t_5a72ba * t_ae8b42 / d
-                    + t_2c5fb4 * t_9e0a48 / d
-                    + t_1661c5 * t_515e5f / d);
-            let t_a4163a = c_th1 * t_70af9d / d
-                - (t_30a7b0 * t_515e5f / d
-                    + t_0d56b2 * t_56ef55 / d
-                    + t_847670 * t_05b94c / d
-                    + t_dfa380 * t_a84bb0 / d
-                    + t_9114c2 * t_8a3e25 / d
-                    + t_e2d43a * t_9e0a48 / d
-                    + t_ae8b42 * t_fa97d7 / d
+                    + t_a84bb0 * t_ce0b5b * inv_d
+                    + t_5a72ba * t_ae8b42 * inv_d
+                    + t_2c5fb4 * t_9e0a48 * inv_d
+                    + t_1661c5 * t_515e5f * inv_d);
+            let t_a4163a = c_th1 * t_70af9d * inv_d
+                - (t_30a7b0 * t_515e5f * inv_d
+                    + t_0d56b2 * t_56ef55 * inv_d
+                    + t_847670 * t_05b94c * inv_d
+                    + t_dfa380 * t_a84bb0 * inv_d
+                    + t_9114c2 * t_8a3e25 * inv_d
+                    + t_e2d43a * t_9e0a48 * inv_d
+                    + t_ae8b42 * t_fa97d7 * inv_d
                     + 6.0 * d * m * c_th3);
-            let t_0a30f9 = c_th1 * t_213c49 / d
-                - (t_515e5f * t_903c4f / d
-                    + t_0d56b2 * t_8b5d94 / d
-                    + t_8a3e25 * t_6e8e31 / d
-                    + t_ae8b42 * t_2c5fb4 / d
+            let t_0a30f9 = c_th1 * t_213c49 * inv_d
+                - (t_515e5f * t_903c4f * inv_d
+                    + t_0d56b2 * t_8b5d94 * inv_d
+                    + t_8a3e25 * t_6e8e31 * inv_d
+                    + t_ae8b42 * t_2c5fb4 * inv_d
                     + d * m * c_th8
-                    + t_6154fb * t_9e0a48 / d
-                    + t_a84bb0 * t_ee8a89 / d
-                    + t_e2d43a * t_05b94c / d);
-            let t_92e81a = c_th1 * t_12e04d / d
-                - (t_0d56b2 * t_a307aa / d
-                    + t_9114c2 * t_05b94c / d
-                    + t_5f0c78 * t_a84bb0 / d
-                    + t_9e0a48 * t_6e8e31 / d
-                    + t_49ee1d * t_8a3e25 / d
-                    + t_fd0bd5 * t_ae8b42 / d
+                    + t_6154fb * t_9e0a48 * inv_d
+                    + t_a84bb0 * t_ee8a89 * inv_d
+                    + t_e2d43a * t_05b94c * inv_d);
+            let t_92e81a = c_th1 * t_12e04d * inv_d
+                - (t_0d56b2 * t_a307aa * inv_d
+                    + t_9114c2 * t_05b94c * inv_d
+                    + t_5f0c78 * t_a84bb0 * inv_d
+                    + t_9e0a48 * t_6e8e31 * inv_d
+                    + t_49ee1d * t_8a3e25 * inv_d
+                    + t_fd0bd5 * t_ae8b42 * inv_d
                     + 7.0 * d * m * c_th2
-                    + t_f1c16e * t_515e5f / d);
-            let t_5b1aed = c_th1 * t_b9a110 / d
-                - (t_12e04d * t_8a3e25 / d
-                    + t_a84bb0 * t_01c802 / d
+                    + t_f1c16e * t_515e5f * inv_d);
+            let t_5b1aed = c_th1 * t_b9a110 * inv_d
+                - (t_12e04d * t_8a3e25 * inv_d
+                    + t_a84bb0 * t_01c802 * inv_d
                     + 8.0 * d * m * c_th1
-                    + t_686a80 * t_515e5f / d
-                    + t_ae8b42 * t_6f2dc9 / d
-                    + t_213c49 * t_9e0a48 / d
-                    + t_70af9d * t_05b94c / d
-                    + t_0d56b2 * t_4ea584 / d);
+                    + t_686a80 * t_515e5f * inv_d
+                    + t_ae8b42 * t_6f2dc9 * inv_d
+                    + t_213c49 * t_9e0a48 * inv_d
+                    + t_70af9d * t_05b94c * inv_d
+                    + t_0d56b2 * t_4ea584 * inv_d);
             let t_0de17f = 8.0 * m * s_th1 * c_th1;
-            let t_64dcaa = c_th1 * t_4ea584 / d
-                - (t_ae8b42 * t_fcf6de / d
-                    + t_56ef55 * t_05b94c / d
-                    + t_ebd973 * t_515e5f / d
-                    + t_0d56b2 * t_7dea4c / d
-                    + t_8b5d94 * t_9e0a48 / d
-                    + t_a307aa * t_8a3e25 / d
+            let t_64dcaa = c_th1 * t_4ea584 * inv_d
+                - (t_ae8b42 * t_fcf6de * inv_d
+                    + t_56ef55 * t_05b94c * inv_d
+                    + t_ebd973 * t_515e5f * inv_d
+                    + t_0d56b2 * t_7dea4c * inv_d
+                    + t_8b5d94 * t_9e0a48 * inv_d
+                    + t_a307aa * t_8a3e25 * inv_d
                     + 3.0 * d * m * c_th6
-                    + t_a84bb0 * t_d16b94 / d);
-            let t_6be717 = c_th1 * t_686a80 / d
-                - (t_b966cf * t_515e5f / d
-                    + t_98549d * t_a84bb0 / d
-                    + t_0d56b2 * t_ebd973 / d
-                    + t_9e0a48 * t_903c4f / d
-                    + t_ae8b42 * t_1661c5 / d
-                    + t_f1c16e * t_8a3e25 / d
+                    + t_a84bb0 * t_d16b94 * inv_d);
+            let t_6be717 = c_th1 * t_686a80 * inv_d
+                - (t_b966cf * t_515e5f * inv_d
+                    + t_98549d * t_a84bb0 * inv_d
+                    + t_0d56b2 * t_ebd973 * inv_d
+                    + t_9e0a48 * t_903c4f * inv_d
+                    + t_ae8b42 * t_1661c5 * inv_d
+                    + t_f1c16e * t_8a3e25 * inv_d
                     + 5.0 * d * m * c_th4
-                    + t_30a7b0 * t_05b94c / d);
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+                    + t_30a7b0 * t_05b94c * inv_d);
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -32378,36 +32314,36 @@ pub mod ntrailer8 {
                         9.0 * m
                             - (6.0 * m * s_th3 * t_34285d
                                 + 7.0 * m * s_th2 * t_3e2f4a
-                                + t_05f82b * t_933fdd / d
+                                + t_05f82b * t_933fdd * inv_d
                                 + 4.0 * m * s_th5 * t_05f82b
                                 + 8.0 * m * (s_th1 * s_th1)
-                                + s_th1 * t_bd7a84 / d
+                                + s_th1 * t_bd7a84 * inv_d
                                 + 2.0 * m * s_th7 * t_929c74
                                 + 5.0 * m * s_th4 * t_56dd09
-                                + t_36cf8b * t_339f21 / d
+                                + t_36cf8b * t_339f21 * inv_d
                                 + 3.0 * m * s_th6 * t_339f21
-                                + t_34285d * t_af4fa4 / d
+                                + t_34285d * t_af4fa4 * inv_d
                                 + m * s_th8 * t_6beaba
-                                + t_6beaba * t_f4d11c / d
-                                + t_543922 * t_56dd09 / d
-                                + t_3e2f4a * t_deb9d6 / d
-                                + t_78df91 * t_929c74 / d),
+                                + t_6beaba * t_f4d11c * inv_d
+                                + t_543922 * t_56dd09 * inv_d
+                                + t_3e2f4a * t_deb9d6 * inv_d
+                                + t_78df91 * t_929c74 * inv_d),
                         t_0de17f
                             - (5.0 * m * s_th4 * t_515e5f
-                                + t_05f82b * t_2d45f2 / d
-                                + t_2a1c36 * t_929c74 / d
+                                + t_05f82b * t_2d45f2 * inv_d
+                                + t_2a1c36 * t_929c74 * inv_d
                                 + 6.0 * m * s_th3 * t_05b94c
-                                + t_34285d * t_a4163a / d
-                                + t_6beaba * t_0a30f9 / d
+                                + t_34285d * t_a4163a * inv_d
+                                + t_6beaba * t_0a30f9 * inv_d
                                 + 3.0 * m * s_th6 * t_0d56b2
                                 + 2.0 * m * s_th7 * t_ae8b42
-                                + t_3e2f4a * t_92e81a / d
+                                + t_3e2f4a * t_92e81a * inv_d
                                 + 7.0 * m * s_th2 * t_8a3e25
-                                + s_th1 * t_5b1aed / d
+                                + s_th1 * t_5b1aed * inv_d
                                 + m * s_th8 * t_9e0a48
                                 + 4.0 * m * s_th5 * t_a84bb0
-                                + t_339f21 * t_64dcaa / d
-                                + t_6be717 * t_56dd09 / d),
+                                + t_339f21 * t_64dcaa * inv_d
+                                + t_6be717 * t_56dd09 * inv_d),
                         0.0,
                         s_th0,
                     ],
@@ -32417,33 +32353,33 @@ pub mod ntrailer8 {
                             + m * c_th8 * t_6beaba
                             + 2.0 * m * c_th7 * t_929c74
                             + 3.0 * m * c_th6 * t_339f21
-                            + c_th1 * t_bd7a84 / d
+                            + c_th1 * t_bd7a84 * inv_d
                             + 6.0 * m * c_th3 * t_34285d
                             + t_0de17f
                             + 4.0 * m * c_th5 * t_05f82b
-                            - (t_a84bb0 * t_933fdd / d
-                                + t_af4fa4 * t_05b94c / d
-                                + t_78df91 * t_ae8b42 / d
-                                + t_0d56b2 * t_36cf8b / d
-                                + t_f4d11c * t_9e0a48 / d
-                                + t_543922 * t_515e5f / d
-                                + t_8a3e25 * t_deb9d6 / d),
+                            - (t_a84bb0 * t_933fdd * inv_d
+                                + t_af4fa4 * t_05b94c * inv_d
+                                + t_78df91 * t_ae8b42 * inv_d
+                                + t_0d56b2 * t_36cf8b * inv_d
+                                + t_f4d11c * t_9e0a48 * inv_d
+                                + t_543922 * t_515e5f * inv_d
+                                + t_8a3e25 * t_deb9d6 * inv_d),
                         2.0 * m * c_th7 * t_ae8b42
                             + 4.0 * m * c_th5 * t_a84bb0
                             + 7.0 * m * c_th2 * t_8a3e25
                             + 9.0 * m
                             + m * c_th8 * t_9e0a48
                             + 5.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_5b1aed / d
+                            + c_th1 * t_5b1aed * inv_d
                             + 6.0 * m * c_th3 * t_05b94c
                             + 3.0 * m * c_th6 * t_0d56b2
-                            - (t_92e81a * t_8a3e25 / d
-                                + t_0d56b2 * t_64dcaa / d
-                                + t_a4163a * t_05b94c / d
-                                + t_2a1c36 * t_ae8b42 / d
-                                + t_6be717 * t_515e5f / d
-                                + t_9e0a48 * t_0a30f9 / d
-                                + t_2d45f2 * t_a84bb0 / d
+                            - (t_92e81a * t_8a3e25 * inv_d
+                                + t_0d56b2 * t_64dcaa * inv_d
+                                + t_a4163a * t_05b94c * inv_d
+                                + t_2a1c36 * t_ae8b42 * inv_d
+                                + t_6be717 * t_515e5f * inv_d
+                                + t_9e0a48 * t_0a30f9 * inv_d
+                                + t_2d45f2 * t_a84bb0 * inv_d
                                 + 8.0 * m * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
@@ -32519,8 +32455,9 @@ pub mod ntrailer8 {
                 + dth4 * t_24b605
                 + dth1 * t_498015
                 + dth5 * dy * s_th5;
-            let t_e69f00 = t_f1f9cf / d - t_d467f3 * t_e336b6 / (d * d);
-            let t_6c0d93 = t_a54b5c / d - (t_747e11 * t_e69f00 / d + t_d467f3 * t_3b904c / (d * d));
+            let t_e69f00 = t_f1f9cf * inv_d - t_d467f3 * t_e336b6 / (d * d);
+            let t_6c0d93 =
+                t_a54b5c * inv_d - (t_747e11 * t_e69f00 * inv_d + t_d467f3 * t_3b904c / (d * d));
             let t_8c81b4 = d * s_th1 * c_th6;
             let t_6eab1b = d * s_th6 * c_th1;
             let t_a3e55f = dth6 * (t_8c81b4 - t_6eab1b) + dth1 * (t_6eab1b - t_8c81b4);
@@ -32543,18 +32480,19 @@ pub mod ntrailer8 {
                 + dth3 * t_31a055
                 + dth4 * t_8dfa7d
                 + dth2 * t_0e9ecc;
-            let t_d52b65 = t_3b904c / d - t_747e11 * t_e336b6 / (d * d);
-            let t_d95da2 = t_4acb9f / d - t_0a2580 * t_dc19ce / (d * d);
-            let t_9ee567 = t_3aed7c / d - (t_3d71b6 * t_dc19ce / (d * d) + t_d467f3 * t_d95da2 / d);
-            let t_c5bb18 = t_93f6b2 / d
+            let t_d52b65 = t_3b904c * inv_d - t_747e11 * t_e336b6 / (d * d);
+            let t_d95da2 = t_4acb9f * inv_d - t_0a2580 * t_dc19ce / (d * d);
+            let t_9ee567 =
+                t_3aed7c * inv_d - (t_3d71b6 * t_dc19ce / (d * d) + t_d467f3 * t_d95da2 * inv_d);
+            let t_c5bb18 = t_93f6b2 * inv_d
                 - (t_dc19ce * t_1939f5 / (d * d)
-                    + t_e336b6 * t_9ee567 / d
-                    + t_d95da2 * t_f1f9cf / d);
-            let t_28bade = t_fc4707 / d
-                - (t_a54b5c * t_d95da2 / d
-                    + t_3b904c * t_9ee567 / d
+                    + t_e336b6 * t_9ee567 * inv_d
+                    + t_d95da2 * t_f1f9cf * inv_d);
+            let t_28bade = t_fc4707 * inv_d
+                - (t_a54b5c * t_d95da2 * inv_d
+                    + t_3b904c * t_9ee567 * inv_d
                     + t_4bf51e * t_dc19ce / (d * d)
-                    + t_747e11 * t_c5bb18 / d);
+                    + t_747e11 * t_c5bb18 * inv_d);
             let t_818504 = d * s_th3 * c_th2;
             let t_c58a11 = d * s_th2 * c_th3;
             let t_2e4019 = dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11);
@@ -32563,36 +32501,38 @@ pub mod ntrailer8 {
             let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
             let t_17f4fc =
                 dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f;
-            let t_74aec1 = t_4769e0 / d - t_640e53 * t_58fe85 / (d * d);
-            let t_228eba = t_efd564 / d - (t_dc19ce * t_74aec1 / d + t_9c0f63 * t_58fe85 / (d * d));
-            let t_79a591 = t_bc1bb2 / d
-                - (t_228eba * t_0a2580 / d
+            let t_74aec1 = t_4769e0 * inv_d - t_640e53 * t_58fe85 / (d * d);
+            let t_228eba =
+                t_efd564 * inv_d - (t_dc19ce * t_74aec1 * inv_d + t_9c0f63 * t_58fe85 / (d * d));
+            let t_79a591 = t_bc1bb2 * inv_d
+                - (t_228eba * t_0a2580 * inv_d
                     + t_31a8b1 * t_58fe85 / (d * d)
-                    + t_74aec1 * t_4acb9f / d);
-            let t_b78e80 = t_54d0b0 / d
-                - (t_d467f3 * t_79a591 / d
-                    + t_74aec1 * t_3aed7c / d
-                    + t_228eba * t_3d71b6 / d
+                    + t_74aec1 * t_4acb9f * inv_d);
+            let t_b78e80 = t_54d0b0 * inv_d
+                - (t_d467f3 * t_79a591 * inv_d
+                    + t_74aec1 * t_3aed7c * inv_d
+                    + t_228eba * t_3d71b6 * inv_d
                     + t_bc0b1c * t_58fe85 / (d * d));
-            let t_fa8887 = t_6af0c0 / d
-                - (t_74aec1 * t_93f6b2 / d
-                    + t_228eba * t_1939f5 / d
+            let t_fa8887 = t_6af0c0 * inv_d
+                - (t_74aec1 * t_93f6b2 * inv_d
+                    + t_228eba * t_1939f5 * inv_d
                     + t_c10425 * t_58fe85 / (d * d)
-                    + t_b78e80 * t_e336b6 / d
-                    + t_f1f9cf * t_79a591 / d);
-            let t_714564 = t_ab1bb9 / d
-                - (t_4bf51e * t_228eba / d
-                    + t_74aec1 * t_fc4707 / d
-                    + t_a54b5c * t_79a591 / d
-                    + t_747e11 * t_fa8887 / d
-                    + t_b78e80 * t_3b904c / d
+                    + t_b78e80 * t_e336b6 * inv_d
+                    + t_f1f9cf * t_79a591 * inv_d);
+            let t_714564 = t_ab1bb9 * inv_d
+                - (t_4bf51e * t_228eba * inv_d
+                    + t_74aec1 * t_fc4707 * inv_d
+                    + t_a54b5c * t_79a591 * inv_d
+                    + t_747e11 * t_fa8887 * inv_d
+                    + t_b78e80 * t_3b904c * inv_d
                     + t_c1ba2f * t_58fe85 / (d * d));
-            let t_51ca5d = t_3d71b6 / d - t_0a2580 * t_d467f3 / (d * d);
-            let t_25b0f5 = t_1939f5 / d - (t_0a2580 * t_f1f9cf / (d * d) + t_51ca5d * t_e336b6 / d);
-            let t_529f6a = t_4bf51e / d
-                - (t_51ca5d * t_3b904c / d
+            let t_51ca5d = t_3d71b6 * inv_d - t_0a2580 * t_d467f3 / (d * d);
+            let t_25b0f5 =
+                t_1939f5 * inv_d - (t_0a2580 * t_f1f9cf / (d * d) + t_51ca5d * t_e336b6 * inv_d);
+            let t_529f6a = t_4bf51e * inv_d
+                - (t_51ca5d * t_3b904c * inv_d
                     + t_0a2580 * t_a54b5c / (d * d)
-                    + t_747e11 * t_25b0f5 / d);
+                    + t_747e11 * t_25b0f5 * inv_d);
             let t_0062a5 = d * c_th4 * s_th1;
             let t_f3b542 = d * s_th4 * c_th1;
             let t_2c10e3 = dth1 * (t_f3b542 - t_0062a5) + dth4 * (t_0062a5 - t_f3b542);
@@ -32611,23 +32551,24 @@ pub mod ntrailer8 {
             let t_0806e4 = d * s_th1 * c_th2;
             let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
             let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
-            let t_b1f571 = t_9c0f63 / d - t_dc19ce * t_640e53 / (d * d);
-            let t_07ac2b = t_31a8b1 / d - (t_0a2580 * t_b1f571 / d + t_640e53 * t_4acb9f / (d * d));
-            let t_dfc7f3 = t_bc0b1c / d
-                - (t_3d71b6 * t_b1f571 / d
+            let t_b1f571 = t_9c0f63 * inv_d - t_dc19ce * t_640e53 / (d * d);
+            let t_07ac2b =
+                t_31a8b1 * inv_d - (t_0a2580 * t_b1f571 * inv_d + t_640e53 * t_4acb9f / (d * d));
+            let t_dfc7f3 = t_bc0b1c * inv_d
+                - (t_3d71b6 * t_b1f571 * inv_d
                     + t_640e53 * t_3aed7c / (d * d)
-                    + t_d467f3 * t_07ac2b / d);
-            let t_0df1d3 = t_c10425 / d
-                - (t_dfc7f3 * t_e336b6 / d
-                    + t_b1f571 * t_1939f5 / d
-                    + t_f1f9cf * t_07ac2b / d
+                    + t_d467f3 * t_07ac2b * inv_d);
+            let t_0df1d3 = t_c10425 * inv_d
+                - (t_dfc7f3 * t_e336b6 * inv_d
+                    + t_b1f571 * t_1939f5 * inv_d
+                    + t_f1f9cf * t_07ac2b * inv_d
                     + t_640e53 * t_93f6b2 / (d * d));
-            let t_bcff77 = t_c1ba2f / d
-                - (t_4bf51e * t_b1f571 / d
+            let t_bcff77 = t_c1ba2f * inv_d
+                - (t_4bf51e * t_b1f571 * inv_d
                     + t_640e53 * t_fc4707 / (d * d)
-                    + t_747e11 * t_0df1d3 / d
-                    + t_a54b5c * t_07ac2b / d
-                    + t_dfc7f3 * t_3b904c / d);
+                    + t_747e11 * t_0df1d3 * inv_d
+                    + t_a54b5c * t_07ac2b * inv_d
+                    + t_dfc7f3 * t_3b904c * inv_d);
             let t_ca76d8 = d * c_th7 * s_th8;
             let t_ce8a6b = d * c_th8 * s_th7;
             let t_d86c2c = dth8 * (t_ce8a6b - t_ca76d8) + dth7 * (t_ca76d8 - t_ce8a6b);
@@ -32658,33 +32599,34 @@ pub mod ntrailer8 {
                 + dth3 * t_ead146
                 + dth8 * dy * s_th8
                 + dth2 * t_179f90)
-                / d;
+                * inv_d;
             let t_acedd8 = t_747e11 * t_f5321a / (d * d)
-                + t_aa0c88 * t_6c0d93 / d
-                + t_ac7ba9 * t_d52b65 / d
-                + t_28bade * t_17f4fc / d
-                + t_d216b2 * t_714564 / d
-                + t_529f6a * t_26f3e1 / d
-                + t_f9db98 * t_bcff77 / d;
-            let t_8cfd42 = t_17f4fc * t_9ee567 / d
-                + t_b78e80 * t_d216b2 / d
-                + t_51ca5d * t_26f3e1 / d
-                + t_dfc7f3 * t_f9db98 / d
+                + t_aa0c88 * t_6c0d93 * inv_d
+                + t_ac7ba9 * t_d52b65 * inv_d
+                + t_28bade * t_17f4fc * inv_d
+                + t_d216b2 * t_714564 * inv_d
+                + t_529f6a * t_26f3e1 * inv_d
+                + t_f9db98 * t_bcff77 * inv_d;
+            let t_8cfd42 = t_17f4fc * t_9ee567 * inv_d
+                + t_b78e80 * t_d216b2 * inv_d
+                + t_51ca5d * t_26f3e1 * inv_d
+                + t_dfc7f3 * t_f9db98 * inv_d
                 + t_d467f3 * t_aa0c88 / (d * d);
             let t_845cd0 = t_0a2580 * t_26f3e1 / (d * d)
-                + t_d95da2 * t_17f4fc / d
-                + t_d216b2 * t_79a591 / d
-                + t_f9db98 * t_07ac2b / d;
-            let t_82ac3a = t_d216b2 * t_74aec1 / d + t_f9db98 * t_640e53 / (d * d);
+                + t_d95da2 * t_17f4fc * inv_d
+                + t_d216b2 * t_79a591 * inv_d
+                + t_f9db98 * t_07ac2b * inv_d;
+            let t_82ac3a = t_d216b2 * t_74aec1 * inv_d + t_f9db98 * t_640e53 / (d * d);
             let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
-            let t_265d4a =
-                t_228eba * t_d216b2 / d + t_f9db98 * t_b1f571 / d + t_dc19ce * t_17f4fc / (d * d);
+            let t_265d4a = t_228eba * t_d216b2 * inv_d
+                + t_f9db98 * t_b1f571 * inv_d
+                + t_dc19ce * t_17f4fc / (d * d);
             let t_2d7f98 = t_e336b6 * t_ac7ba9 / (d * d)
-                + t_25b0f5 * t_26f3e1 / d
-                + t_aa0c88 * t_e69f00 / d
-                + t_c5bb18 * t_17f4fc / d
-                + t_d216b2 * t_fa8887 / d
-                + t_0df1d3 * t_f9db98 / d;
+                + t_25b0f5 * t_26f3e1 * inv_d
+                + t_aa0c88 * t_e69f00 * inv_d
+                + t_c5bb18 * t_17f4fc * inv_d
+                + t_d216b2 * t_fa8887 * inv_d
+                + t_0df1d3 * t_f9db98 * inv_d;
             let t_68b779 = d_dth7
                 - (ki
                     * (z_dth3 * t_fa97d7
@@ -32727,13 +32669,13 @@ pub mod ntrailer8 {
                                         + dth4 * (t_de0fdd - t_edded7)
                                         + dth8 * (t_94e3b8 - t_75ce70))))
                     + ((t_acedd8 - t_e3dfd9) * t_2c5fb4
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_fcf6de
-                        + (t_845cd0 - t_aa0c88 / d) * t_ce0b5b
-                        + (t_82ac3a - t_17f4fc / d) * t_fa97d7
-                        + t_fd0bd5 * (t_a9e62d - t_f9db98 / d)
-                        + (t_265d4a - t_26f3e1 / d) * t_1661c5
-                        + (t_2d7f98 - t_f5321a / d) * t_5a72ba
-                        - t_d216b2 * t_6f2dc9 / d)
+                        + (t_8cfd42 - t_ac7ba9 * inv_d) * t_fcf6de
+                        + (t_845cd0 - t_aa0c88 * inv_d) * t_ce0b5b
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_fa97d7
+                        + t_fd0bd5 * (t_a9e62d - t_f9db98 * inv_d)
+                        + (t_265d4a - t_26f3e1 * inv_d) * t_1661c5
+                        + (t_2d7f98 - t_f5321a * inv_d) * t_5a72ba
+                        - t_d216b2 * t_6f2dc9 * inv_d)
                     + kd * (dth7 * t_5a72ba
                         + dth1 * t_6f2dc9
                         + dth8 * t_2c5fb4
@@ -32805,14 +32747,14 @@ pub mod ntrailer8 {
                                         + dth6 * (t_bb18a1 - t_72c73f)
                                         + dth1 * (t_29d941 - t_8d987b))
                                 + dth1 * dth5 * (t_29d941 - t_8d987b)))
-                    + ((t_265d4a - t_26f3e1 / d) * t_98549d
-                        + (t_82ac3a - t_17f4fc / d) * t_dfa380
+                    + ((t_265d4a - t_26f3e1 * inv_d) * t_98549d
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_dfa380
                         + (t_acedd8 - t_e3dfd9) * t_ee8a89
-                        + t_5f0c78 * (t_a9e62d - t_f9db98 / d)
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_d16b94
-                        + (t_2d7f98 - t_f5321a / d) * t_ce0b5b
-                        + (t_845cd0 - t_aa0c88 / d) * t_684649
-                        - t_d216b2 * t_01c802 / d)
+                        + t_5f0c78 * (t_a9e62d - t_f9db98 * inv_d)
+                        + (t_8cfd42 - t_ac7ba9 * inv_d) * t_d16b94
+                        + (t_2d7f98 - t_f5321a * inv_d) * t_ce0b5b
+                        + (t_845cd0 - t_aa0c88 * inv_d) * t_684649
+                        - t_d216b2 * t_01c802 * inv_d)
                     + kd * (dth1 * t_01c802
                         + dth6 * t_d16b94
                         + dth2 * t_5f0c78
@@ -32868,14 +32810,14 @@ pub mod ntrailer8 {
                             + dth2 * dth3 * (t_1d771f - t_503e7a)
                             + dth2 * dth5 * (t_065990 - t_bb25fb)
                             + dth1 * dth2 * (t_c6de2f - t_dbf565)))
-                    + (t_5f0c78 * (t_845cd0 - t_aa0c88 / d)
-                        + (t_82ac3a - t_17f4fc / d) * t_9114c2
-                        + (t_265d4a - t_26f3e1 / d) * t_f1c16e
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_a307aa
-                        + t_49ee1d * (t_a9e62d - t_f9db98 / d)
-                        + (t_2d7f98 - t_f5321a / d) * t_fd0bd5
+                    + (t_5f0c78 * (t_845cd0 - t_aa0c88 * inv_d)
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_9114c2
+                        + (t_265d4a - t_26f3e1 * inv_d) * t_f1c16e
+                        + (t_8cfd42 - t_ac7ba9 * inv_d) * t_a307aa
+                        + t_49ee1d * (t_a9e62d - t_f9db98 * inv_d)
+                        + (t_2d7f98 - t_f5321a * inv_d) * t_fd0bd5
                         + (t_acedd8 - t_e3dfd9) * t_6e8e31
-                        - t_12e04d * t_d216b2 / d)
+                        - t_12e04d * t_d216b2 * inv_d)
                     + kd * (dth1 * t_12e04d
                         + dth8 * t_6e8e31
                         + dth7 * t_fd0bd5
@@ -32960,14 +32902,14 @@ pub mod ntrailer8 {
                         + z_dth6 * t_56ef55
                         + z_dth3 * t_847670
                         - 6.0 * d * m * z_dy * c_th3)
-                    + ((t_2d7f98 - t_f5321a / d) * t_fa97d7
-                        + (t_265d4a - t_26f3e1 / d) * t_30a7b0
-                        + (t_a9e62d - t_f9db98 / d) * t_9114c2
+                    + ((t_2d7f98 - t_f5321a * inv_d) * t_fa97d7
+                        + (t_265d4a - t_26f3e1 * inv_d) * t_30a7b0
+                        + (t_a9e62d - t_f9db98 * inv_d) * t_9114c2
                         + (t_acedd8 - t_e3dfd9) * t_e2d43a
-                        + t_dfa380 * (t_845cd0 - t_aa0c88 / d)
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_56ef55
-                        + (t_82ac3a - t_17f4fc / d) * t_847670
-                        - t_d216b2 * t_70af9d / d));
+                        + t_dfa380 * (t_845cd0 - t_aa0c88 * inv_d)
+                        + (t_8cfd42 - t_ac7ba9 * inv_d) * t_56ef55
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_847670
+                        - t_d216b2 * t_70af9d * inv_d));
             let t_eded26 = 5.0 * m * (d * d) * s_th4 * c_th1;
             let t_0d2f96 = 5.0 * m * (d * d) * c_th4 * s_th1;
             let t_8140b6 = dth4 * (t_0d2f96 - t_eded26) + dth1 * (t_eded26 - t_0d2f96);
@@ -32979,13 +32921,13 @@ pub mod ntrailer8 {
             let t_519491 = dth4 * (t_381f57 - t_132cce) + dth8 * (t_132cce - t_381f57);
             let t_36e34e = d_dth4
                 - ((t_acedd8 - t_e3dfd9) * t_903c4f
-                    + (t_2d7f98 - t_f5321a / d) * t_1661c5
-                    + (t_8cfd42 - t_ac7ba9 / d) * t_ebd973
-                    + (t_845cd0 - t_aa0c88 / d) * t_98549d
-                    + (t_265d4a - t_26f3e1 / d) * t_b966cf
-                    + (t_82ac3a - t_17f4fc / d) * t_30a7b0
-                    + (t_a9e62d - t_f9db98 / d) * t_f1c16e
-                    - t_686a80 * t_d216b2 / d
+                    + (t_2d7f98 - t_f5321a * inv_d) * t_1661c5
+                    + (t_8cfd42 - t_ac7ba9 * inv_d) * t_ebd973
+                    + (t_845cd0 - t_aa0c88 * inv_d) * t_98549d
+                    + (t_265d4a - t_26f3e1 * inv_d) * t_b966cf
+                    + (t_82ac3a - t_17f4fc * inv_d) * t_30a7b0
+                    + (t_a9e62d - t_f9db98 * inv_d) * t_f1c16e
+                    - t_686a80 * t_d216b2 * inv_d
                     + kd * (dth5 * t_98549d
                         + dth7 * t_1661c5
                         + 5.0 * d * m * dx * s_th4
@@ -33054,14 +32996,14 @@ pub mod ntrailer8 {
                         + z_dth4 * t_686a80
                         + z_dth5 * t_01c802
                         - 8.0 * d * m * z_dy * c_th1)
-                    + ((t_2d7f98 - t_f5321a / d) * t_6f2dc9
-                        + t_686a80 * (t_265d4a - t_26f3e1 / d)
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_4ea584
-                        + (t_845cd0 - t_aa0c88 / d) * t_01c802
+                    + ((t_2d7f98 - t_f5321a * inv_d) * t_6f2dc9
+                        + t_686a80 * (t_265d4a - t_26f3e1 * inv_d)
+                        + (t_8cfd42 - t_ac7ba9 * inv_d) * t_4ea584
+                        + (t_845cd0 - t_aa0c88 * inv_d) * t_01c802
                         + (t_acedd8 - t_e3dfd9) * t_213c49
-                        + (t_82ac3a - t_17f4fc / d) * t_70af9d
-                        + t_12e04d * (t_a9e62d - t_f9db98 / d)
-                        - t_d216b2 * t_b9a110 / d)
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_70af9d
+                        + t_12e04d * (t_a9e62d - t_f9db98 * inv_d)
+                        - t_d216b2 * t_b9a110 * inv_d)
                     + kd * (dth4 * t_686a80
                         + dth6 * t_4ea584
                         + dth1 * t_b9a110
@@ -33136,14 +33078,14 @@ pub mod ntrailer8 {
                                 + dth2 * dth6 * (t_7cc055 - t_2bda28)
                                 + dth6 * dth7 * (t_4bddb6 - t_07d02c)
                                 + dth5 * dth6 * (t_72c73f - t_bb18a1)))
-                    + ((t_2d7f98 - t_f5321a / d) * t_fcf6de
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_7dea4c
+                    + ((t_2d7f98 - t_f5321a * inv_d) * t_fcf6de
+                        + (t_8cfd42 - t_ac7ba9 * inv_d) * t_7dea4c
                         + (t_acedd8 - t_e3dfd9) * t_8b5d94
-                        + (t_845cd0 - t_aa0c88 / d) * t_d16b94
-                        + (t_82ac3a - t_17f4fc / d) * t_56ef55
-                        + t_a307aa * (t_a9e62d - t_f9db98 / d)
-                        + (t_265d4a - t_26f3e1 / d) * t_ebd973
-                        - t_4ea584 * t_d216b2 / d)
+                        + (t_845cd0 - t_aa0c88 * inv_d) * t_d16b94
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_56ef55
+                        + t_a307aa * (t_a9e62d - t_f9db98 * inv_d)
+                        + (t_265d4a - t_26f3e1 * inv_d) * t_ebd973
+                        - t_4ea584 * t_d216b2 * inv_d)
                     + ki * (z_dth6 * t_7dea4c
                         + z_dth5 * t_d16b94
                         + z_dth1 * t_4ea584
@@ -33186,14 +33128,14 @@ pub mod ntrailer8 {
                         + dth5 * t_ee8a89
                         + d * m * dx * s_th8
                         - d * m * dy * c_th8)
-                    + ((t_845cd0 - t_aa0c88 / d) * t_ee8a89
-                        + (t_2d7f98 - t_f5321a / d) * t_2c5fb4
+                    + ((t_845cd0 - t_aa0c88 * inv_d) * t_ee8a89
+                        + (t_2d7f98 - t_f5321a * inv_d) * t_2c5fb4
                         + t_6154fb * (t_acedd8 - t_e3dfd9)
-                        + (t_a9e62d - t_f9db98 / d) * t_6e8e31
-                        + (t_82ac3a - t_17f4fc / d) * t_e2d43a
-                        + (t_265d4a - t_26f3e1 / d) * t_903c4f
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_8b5d94
-                        - t_d216b2 * t_213c49 / d)
+                        + (t_a9e62d - t_f9db98 * inv_d) * t_6e8e31
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_e2d43a
+                        + (t_265d4a - t_26f3e1 * inv_d) * t_903c4f
+                        + (t_8cfd42 - t_ac7ba9 * inv_d) * t_8b5d94
+                        - t_d216b2 * t_213c49 * inv_d)
                     + 0.5
                         * (2.0 * dth6 * t_bbfe9c
                             + 2.0 * dth7 * t_5510fe
@@ -33227,9 +33169,9 @@ pub mod ntrailer8 {
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx - (t_68b779 * t_929c74 / d
-                        + t_05f82b * t_1283a4 / d
-                        + t_c4db44 * t_3e2f4a / d
+                    d_dx - (t_68b779 * t_929c74 * inv_d
+                        + t_05f82b * t_1283a4 * inv_d
+                        + t_c4db44 * t_3e2f4a * inv_d
                         + ki * (9.0 * m * z_dx
                             + 2.0 * d * m * z_dth7 * s_th7
                             + d * m * z_dth8 * s_th8
@@ -33239,17 +33181,17 @@ pub mod ntrailer8 {
                             + 5.0 * d * m * z_dth4 * s_th4
                             + 6.0 * d * m * z_dth3 * s_th3
                             + 7.0 * d * m * z_dth2 * s_th2)
-                        + t_34285d * t_97b6a1 / d
-                        + t_36e34e * t_56dd09 / d
+                        + t_34285d * t_97b6a1 * inv_d
+                        + t_36e34e * t_56dd09 * inv_d
                         + (d * m * s_th8 * (t_acedd8 - t_e3dfd9)
-                            + 4.0 * d * m * s_th5 * (t_845cd0 - t_aa0c88 / d)
-                            + 7.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 / d)
-                            + 3.0 * d * m * s_th6 * (t_8cfd42 - t_ac7ba9 / d)
-                            + 6.0 * d * m * s_th3 * (t_82ac3a - t_17f4fc / d)
-                            + 2.0 * d * m * s_th7 * (t_2d7f98 - t_f5321a / d)
-                            + 5.0 * d * m * s_th4 * (t_265d4a - t_26f3e1 / d)
+                            + 4.0 * d * m * s_th5 * (t_845cd0 - t_aa0c88 * inv_d)
+                            + 7.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 * inv_d)
+                            + 3.0 * d * m * s_th6 * (t_8cfd42 - t_ac7ba9 * inv_d)
+                            + 6.0 * d * m * s_th3 * (t_82ac3a - t_17f4fc * inv_d)
+                            + 2.0 * d * m * s_th7 * (t_2d7f98 - t_f5321a * inv_d)
+                            + 5.0 * d * m * s_th4 * (t_265d4a - t_26f3e1 * inv_d)
                             - 8.0 * m * s_th1 * t_d216b2)
-                        + s_th1 * t_4433f0 / d
+                        + s_th1 * t_4433f0 * inv_d
                         + 0.5
                             * (16.0 * d * m * (dth1 * dth1) * c_th1
                                 + 8.0 * d * m * (dth5 * dth5) * c_th5
@@ -33259,7 +33201,7 @@ pub mod ntrailer8 {
                                 + 10.0 * d * m * (dth4 * dth4) * c_th4
                                 + 4.0 * d * m * (dth7 * dth7) * c_th7
                                 + 2.0 * d * m * (dth8 * dth8) * c_th8)
-                        + t_339f21 * t_7b378e / d
+                        + t_339f21 * t_7b378e * inv_d
                         + kp * x
                         + kd * (2.0 * d * m * dth7 * s_th7
                             + 6.0 * d * m * dth3 * s_th3
@@ -33270,8 +33212,8 @@ pub mod ntrailer8 {
                             + 4.0 * d * m * dth5 * s_th5
                             + 8.0 * d * m * dth1 * s_th1
                             + d * m * dth8 * s_th8)
-                        + t_6beaba * t_232bc5 / d),
-                    d_dy + c_th1 * t_4433f0 / d
+                        + t_6beaba * t_232bc5 * inv_d),
+                    d_dy + c_th1 * t_4433f0 * inv_d
                         - (kd
                             * (9.0 * m * dy
                                 - (7.0 * d * m * dth2 * c_th2
@@ -33282,7 +33224,7 @@ pub mod ntrailer8 {
                                     + 2.0 * d * m * dth7 * c_th7
                                     + 5.0 * d * m * dth4 * c_th4
                                     + 4.0 * d * m * dth5 * c_th5))
-                            + t_68b779 * t_ae8b42 / d
+                            + t_68b779 * t_ae8b42 * inv_d
                             + 0.5
                                 * (16.0 * d * m * (dth1 * dth1) * s_th1
                                     + 14.0 * d * m * (dth2 * dth2) * s_th2
@@ -33301,20 +33243,20 @@ pub mod ntrailer8 {
                                     + d * m * z_dth8 * c_th8
                                     + 4.0 * d * m * z_dth5 * c_th5
                                     + 5.0 * d * m * z_dth4 * c_th4))
-                            + t_232bc5 * t_9e0a48 / d
-                            + t_97b6a1 * t_05b94c / d
-                            + t_36e34e * t_515e5f / d
+                            + t_232bc5 * t_9e0a48 * inv_d
+                            + t_97b6a1 * t_05b94c * inv_d
+                            + t_36e34e * t_515e5f * inv_d
                             + (8.0 * m * c_th1 * t_d216b2
-                                - (6.0 * d * m * c_th3 * (t_82ac3a - t_17f4fc / d)
-                                    + 4.0 * d * m * c_th5 * (t_845cd0 - t_aa0c88 / d)
-                                    + 7.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 / d)
+                                - (6.0 * d * m * c_th3 * (t_82ac3a - t_17f4fc * inv_d)
+                                    + 4.0 * d * m * c_th5 * (t_845cd0 - t_aa0c88 * inv_d)
+                                    + 7.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 * inv_d)
                                     + d * m * c_th8 * (t_acedd8 - t_e3dfd9)
-                                    + 5.0 * d * m * c_th4 * (t_265d4a - t_26f3e1 / d)
-                                    + 2.0 * d * m * c_th7 * (t_2d7f98 - t_f5321a / d)
-                                    + 3.0 * d * m * c_th6 * (t_8cfd42 - t_ac7ba9 / d)))
-                            + t_0d56b2 * t_7b378e / d
-                            + t_c4db44 * t_8a3e25 / d
-                            + t_a84bb0 * t_1283a4 / d
+                                    + 5.0 * d * m * c_th4 * (t_265d4a - t_26f3e1 * inv_d)
+                                    + 2.0 * d * m * c_th7 * (t_2d7f98 - t_f5321a * inv_d)
+                                    + 3.0 * d * m * c_th6 * (t_8cfd42 - t_ac7ba9 * inv_d)))
+                            + t_0d56b2 * t_7b378e * inv_d
+                            + t_c4db44 * t_8a3e25 * inv_d
+                            + t_a84bb0 * t_1283a4 * inv_d
                             + kp * y),
                     d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
@@ -33325,7 +33267,7 @@ pub mod ntrailer8 {
                 z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
             let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
-            let t_6e5d7a = t_74aec1 * t_275619 / d + t_b5e8f6 * t_640e53 / (d * d);
+            let t_6e5d7a = t_74aec1 * t_275619 * inv_d + t_b5e8f6 * t_640e53 / (d * d);
             let t_981fc5 = dth5 * z_dx * c_th5
                 + dth5 * z_dy * s_th5
                 + z_dth2 * t_087ebe
@@ -33352,20 +33294,21 @@ pub mod ntrailer8 {
                 + z_dth2 * t_0e9ecc
                 + dth6 * z_dy * s_th6
                 + z_dth1 * t_a3e55f;
-            let t_0374e6 = t_b5e8f6 * t_0df1d3 / d
-                + t_981fc5 * t_e69f00 / d
-                + t_25b0f5 * t_e86597 / d
+            let t_0374e6 = t_b5e8f6 * t_0df1d3 * inv_d
+                + t_981fc5 * t_e69f00 * inv_d
+                + t_25b0f5 * t_e86597 * inv_d
                 + t_e336b6 * t_cae755 / (d * d)
-                + t_fa8887 * t_275619 / d
-                + t_c5bb18 * t_1cf01b / d;
-            let t_d4ff2f = t_b5e8f6 * t_dfc7f3 / d
-                + t_b78e80 * t_275619 / d
-                + t_51ca5d * t_e86597 / d
-                + t_1cf01b * t_9ee567 / d
+                + t_fa8887 * t_275619 * inv_d
+                + t_c5bb18 * t_1cf01b * inv_d;
+            let t_d4ff2f = t_b5e8f6 * t_dfc7f3 * inv_d
+                + t_b78e80 * t_275619 * inv_d
+                + t_51ca5d * t_e86597 * inv_d
+                + t_1cf01b * t_9ee567 * inv_d
                 + t_981fc5 * t_d467f3 / (d * d);
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_d603f1 =
-                t_dc19ce * t_1cf01b / (d * d) + t_b5e8f6 * t_b1f571 / d + t_228eba * t_275619 / d;
+            let t_d603f1 = t_dc19ce * t_1cf01b / (d * d)
+                + t_b5e8f6 * t_b1f571 * inv_d
+                + t_228eba * t_275619 * inv_d;
             let t_282fc8 = (z_dth7 * t_d86c2c
                 + z_dth1 * t_b5c193
                 + z_dth6 * t_df2c8a
@@ -33375,17 +33318,17 @@ pub mod ntrailer8 {
                 + dth8 * z_dx * c_th8
                 + dth8 * z_dy * s_th8
                 + z_dth5 * t_71682a)
-                / d;
+                * inv_d;
             let t_2f7ff9 = t_747e11 * t_89986e / (d * d)
-                + t_714564 * t_275619 / d
-                + t_b5e8f6 * t_bcff77 / d
-                + t_981fc5 * t_6c0d93 / d
-                + t_cae755 * t_d52b65 / d
-                + t_529f6a * t_e86597 / d
-                + t_28bade * t_1cf01b / d;
-            let t_9a90b9 = t_275619 * t_79a591 / d
-                + t_d95da2 * t_1cf01b / d
-                + t_b5e8f6 * t_07ac2b / d
+                + t_714564 * t_275619 * inv_d
+                + t_b5e8f6 * t_bcff77 * inv_d
+                + t_981fc5 * t_6c0d93 * inv_d
+                + t_cae755 * t_d52b65 * inv_d
+                + t_529f6a * t_e86597 * inv_d
+                + t_28bade * t_1cf01b * inv_d;
+            let t_9a90b9 = t_275619 * t_79a591 * inv_d
+                + t_d95da2 * t_1cf01b * inv_d
+                + t_b5e8f6 * t_07ac2b * inv_d
                 + t_0a2580 * t_e86597 / (d * d);
             let t_f53994 = 3.0 * d * m * dx * z_dth6 * c_th6;
             let t_994f63 = z_dth6 * (t_1dd6ca - t_d05705) + z_dth4 * (t_d05705 - t_1dd6ca);
@@ -33397,14 +33340,14 @@ pub mod ntrailer8 {
             let t_cefb56 = z_dth3 * (t_666dcc - t_98d895) + z_dth6 * (t_98d895 - t_666dcc);
             let t_8f9ad6 = z_dth7 * (t_07d02c - t_4bddb6) + z_dth6 * (t_4bddb6 - t_07d02c);
             let t_8ea63f = s_th6
-                - ((t_6e5d7a - t_1cf01b / d) * t_56ef55
-                    + t_fcf6de * (t_0374e6 - t_89986e / d)
-                    + (t_d4ff2f - t_cae755 / d) * t_7dea4c
-                    + t_a307aa * (t_6727ba - t_b5e8f6 / d)
-                    + (t_d603f1 - t_e86597 / d) * t_ebd973
+                - ((t_6e5d7a - t_1cf01b * inv_d) * t_56ef55
+                    + t_fcf6de * (t_0374e6 - t_89986e * inv_d)
+                    + (t_d4ff2f - t_cae755 * inv_d) * t_7dea4c
+                    + t_a307aa * (t_6727ba - t_b5e8f6 * inv_d)
+                    + (t_d603f1 - t_e86597 * inv_d) * t_ebd973
                     + (t_2f7ff9 - t_282fc8) * t_8b5d94
-                    + (t_9a90b9 - t_981fc5 / d) * t_d16b94
-                    - t_4ea584 * t_275619 / d
+                    + (t_9a90b9 - t_981fc5 * inv_d) * t_d16b94
+                    - t_4ea584 * t_275619 * inv_d
                     + 0.5
                         * (t_f53994
                             + z_dth7 * t_7b1f40
@@ -33490,14 +33433,14 @@ pub mod ntrailer8 {
                             + t_84f2cd
                             + dth3 * z_dth4 * (t_bfec93 - t_a06961)
                             + dth1 * z_dth4 * (t_0d2f96 - t_eded26)))
-                    + ((t_d4ff2f - t_cae755 / d) * t_ebd973
-                        + (t_6727ba - t_b5e8f6 / d) * t_f1c16e
+                    + ((t_d4ff2f - t_cae755 * inv_d) * t_ebd973
+                        + (t_6727ba - t_b5e8f6 * inv_d) * t_f1c16e
                         + (t_2f7ff9 - t_282fc8) * t_903c4f
-                        + (t_d603f1 - t_e86597 / d) * t_b966cf
-                        + (t_6e5d7a - t_1cf01b / d) * t_30a7b0
-                        + t_98549d * (t_9a90b9 - t_981fc5 / d)
-                        + (t_0374e6 - t_89986e / d) * t_1661c5
-                        - t_686a80 * t_275619 / d));
+                        + (t_d603f1 - t_e86597 * inv_d) * t_b966cf
+                        + (t_6e5d7a - t_1cf01b * inv_d) * t_30a7b0
+                        + t_98549d * (t_9a90b9 - t_981fc5 * inv_d)
+                        + (t_0374e6 - t_89986e * inv_d) * t_1661c5
+                        - t_686a80 * t_275619 * inv_d));
             let t_32e8f7 = z_dth5 * (t_09d4a7 - t_9e20d5) + z_dth7 * (t_9e20d5 - t_09d4a7);
             let t_66c326 = z_dth2 * (t_f4cbdd - t_b0af0f) + z_dth7 * (t_b0af0f - t_f4cbdd);
             let t_6afc0b = z_dth7 * (t_94e3b8 - t_75ce70) + z_dth8 * (t_75ce70 - t_94e3b8);
@@ -33544,14 +33487,14 @@ pub mod ntrailer8 {
                             + t_5006dc
                             + t_151aa8
                             + dth5 * z_dth7 * (t_9e20d5 - t_09d4a7)))
-                    + ((t_6e5d7a - t_1cf01b / d) * t_fa97d7
-                        + t_5a72ba * (t_0374e6 - t_89986e / d)
-                        + (t_d603f1 - t_e86597 / d) * t_1661c5
+                    + ((t_6e5d7a - t_1cf01b * inv_d) * t_fa97d7
+                        + t_5a72ba * (t_0374e6 - t_89986e * inv_d)
+                        + (t_d603f1 - t_e86597 * inv_d) * t_1661c5
                         + (t_2f7ff9 - t_282fc8) * t_2c5fb4
-                        + t_fd0bd5 * (t_6727ba - t_b5e8f6 / d)
-                        + (t_9a90b9 - t_981fc5 / d) * t_ce0b5b
-                        + (t_d4ff2f - t_cae755 / d) * t_fcf6de
-                        - t_6f2dc9 * t_275619 / d));
+                        + t_fd0bd5 * (t_6727ba - t_b5e8f6 * inv_d)
+                        + (t_9a90b9 - t_981fc5 * inv_d) * t_ce0b5b
+                        + (t_d4ff2f - t_cae755 * inv_d) * t_fcf6de
+                        - t_6f2dc9 * t_275619 * inv_d));
             let t_f78042 = z_dth3 * (t_80c552 - t_52ccbe) + z_dth1 * (t_52ccbe - t_80c552);
             let t_540198 = z_dth1 * (t_6971c4 - t_421288) + z_dth8 * (t_421288 - t_6971c4);
             let t_21db7a = z_dth1 * (t_8d987b - t_29d941) + z_dth5 * (t_29d941 - t_8d987b);
@@ -33560,13 +33503,13 @@ pub mod ntrailer8 {
             let t_71810f = 8.0 * d * m * dy * z_dth1 * s_th1;
             let t_ac88bb = s_th1
                 - ((t_2f7ff9 - t_282fc8) * t_213c49
-                    + t_6f2dc9 * (t_0374e6 - t_89986e / d)
-                    + t_12e04d * (t_6727ba - t_b5e8f6 / d)
-                    + t_686a80 * (t_d603f1 - t_e86597 / d)
-                    + (t_9a90b9 - t_981fc5 / d) * t_01c802
-                    + (t_6e5d7a - t_1cf01b / d) * t_70af9d
-                    + (t_d4ff2f - t_cae755 / d) * t_4ea584
-                    - t_b9a110 * t_275619 / d
+                    + t_6f2dc9 * (t_0374e6 - t_89986e * inv_d)
+                    + t_12e04d * (t_6727ba - t_b5e8f6 * inv_d)
+                    + t_686a80 * (t_d603f1 - t_e86597 * inv_d)
+                    + (t_9a90b9 - t_981fc5 * inv_d) * t_01c802
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_70af9d
+                    + (t_d4ff2f - t_cae755 * inv_d) * t_4ea584
+                    - t_b9a110 * t_275619 * inv_d
                     + 0.5
                         * (dth6 * t_b6a1c0
                             + dth3 * t_f78042
@@ -33611,14 +33554,14 @@ pub mod ntrailer8 {
             let t_260cbd = z_dth3 * (t_503e7a - t_1d771f) + z_dth2 * (t_1d771f - t_503e7a);
             let t_2d88a4 = z_dth2 * (t_065990 - t_bb25fb) + z_dth5 * (t_bb25fb - t_065990);
             let t_b2c1d5 = s_th2
-                - (t_5f0c78 * (t_9a90b9 - t_981fc5 / d)
-                    + t_fd0bd5 * (t_0374e6 - t_89986e / d)
+                - (t_5f0c78 * (t_9a90b9 - t_981fc5 * inv_d)
+                    + t_fd0bd5 * (t_0374e6 - t_89986e * inv_d)
                     + (t_2f7ff9 - t_282fc8) * t_6e8e31
-                    + (t_d603f1 - t_e86597 / d) * t_f1c16e
-                    + (t_6e5d7a - t_1cf01b / d) * t_9114c2
-                    + (t_d4ff2f - t_cae755 / d) * t_a307aa
-                    + t_49ee1d * (t_6727ba - t_b5e8f6 / d)
-                    - t_12e04d * t_275619 / d
+                    + (t_d603f1 - t_e86597 * inv_d) * t_f1c16e
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_9114c2
+                    + (t_d4ff2f - t_cae755 * inv_d) * t_a307aa
+                    + t_49ee1d * (t_6727ba - t_b5e8f6 * inv_d)
+                    - t_12e04d * t_275619 * inv_d
                     + 0.5
                         * (7.0 * d * m * dth2 * z_dx * c_th2
                             + dth8 * t_d8af01
@@ -33701,25 +33644,25 @@ pub mod ntrailer8 {
                             + dth6 * z_dth8 * (t_08af33 - t_b956dc)
                             + dth7 * z_dth8 * (t_75ce70 - t_94e3b8)))
                     + ((t_2f7ff9 - t_282fc8) * t_6154fb
-                        + (t_9a90b9 - t_981fc5 / d) * t_ee8a89
-                        + (t_d4ff2f - t_cae755 / d) * t_8b5d94
-                        + (t_6e5d7a - t_1cf01b / d) * t_e2d43a
-                        + (t_d603f1 - t_e86597 / d) * t_903c4f
-                        + (t_6727ba - t_b5e8f6 / d) * t_6e8e31
-                        + t_2c5fb4 * (t_0374e6 - t_89986e / d)
-                        - t_213c49 * t_275619 / d));
+                        + (t_9a90b9 - t_981fc5 * inv_d) * t_ee8a89
+                        + (t_d4ff2f - t_cae755 * inv_d) * t_8b5d94
+                        + (t_6e5d7a - t_1cf01b * inv_d) * t_e2d43a
+                        + (t_d603f1 - t_e86597 * inv_d) * t_903c4f
+                        + (t_6727ba - t_b5e8f6 * inv_d) * t_6e8e31
+                        + t_2c5fb4 * (t_0374e6 - t_89986e * inv_d)
+                        - t_213c49 * t_275619 * inv_d));
             let t_bba999 = 6.0 * d * m * dy * z_dth3 * s_th3;
             let t_262cda = 6.0 * d * m * dx * z_dth3 * c_th3;
             let t_520336 = z_dth3 * (t_6bbb94 - t_6f2db5) + z_dth5 * (t_6f2db5 - t_6bbb94);
             let t_985e57 = s_th3
-                - ((t_6e5d7a - t_1cf01b / d) * t_847670
-                    + (t_0374e6 - t_89986e / d) * t_fa97d7
-                    + (t_6727ba - t_b5e8f6 / d) * t_9114c2
+                - ((t_6e5d7a - t_1cf01b * inv_d) * t_847670
+                    + (t_0374e6 - t_89986e * inv_d) * t_fa97d7
+                    + (t_6727ba - t_b5e8f6 * inv_d) * t_9114c2
                     + (t_2f7ff9 - t_282fc8) * t_e2d43a
-                    + (t_d4ff2f - t_cae755 / d) * t_56ef55
-                    + (t_d603f1 - t_e86597 / d) * t_30a7b0
-                    + t_dfa380 * (t_9a90b9 - t_981fc5 / d)
-                    - t_70af9d * t_275619 / d
+                    + (t_d4ff2f - t_cae755 * inv_d) * t_56ef55
+                    + (t_d603f1 - t_e86597 * inv_d) * t_30a7b0
+                    + t_dfa380 * (t_9a90b9 - t_981fc5 * inv_d)
+                    - t_70af9d * t_275619 * inv_d
                     + 0.5
                         * (dth4 * t_ed0b59
                             + dth5 * t_520336
@@ -33761,14 +33704,14 @@ pub mod ntrailer8 {
             let t_ab0080 = 4.0 * d * m * dx * z_dth5 * c_th5;
             let t_9aaf07 = 4.0 * d * m * dy * z_dth5 * s_th5;
             let t_122daf = s_th5
-                - (t_ce0b5b * (t_0374e6 - t_89986e / d)
-                    + t_5f0c78 * (t_6727ba - t_b5e8f6 / d)
-                    + t_98549d * (t_d603f1 - t_e86597 / d)
-                    + (t_6e5d7a - t_1cf01b / d) * t_dfa380
-                    + (t_d4ff2f - t_cae755 / d) * t_d16b94
+                - (t_ce0b5b * (t_0374e6 - t_89986e * inv_d)
+                    + t_5f0c78 * (t_6727ba - t_b5e8f6 * inv_d)
+                    + t_98549d * (t_d603f1 - t_e86597 * inv_d)
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_dfa380
+                    + (t_d4ff2f - t_cae755 * inv_d) * t_d16b94
                     + (t_2f7ff9 - t_282fc8) * t_ee8a89
-                    + t_684649 * (t_9a90b9 - t_981fc5 / d)
-                    - t_01c802 * t_275619 / d
+                    + t_684649 * (t_9a90b9 - t_981fc5 * inv_d)
+                    - t_01c802 * t_275619 * inv_d
                     + 0.5
                         * (dth6 * t_1e85f6
                             + z_dth1 * t_8a8485
@@ -33810,16 +33753,16 @@ pub mod ntrailer8 {
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x - (t_339f21 * t_8ea63f / d
+                    x - (t_339f21 * t_8ea63f * inv_d
                         + (d * m * s_th8 * (t_2f7ff9 - t_282fc8)
-                            + 5.0 * d * m * s_th4 * (t_d603f1 - t_e86597 / d)
-                            + 7.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
-                            + 4.0 * d * m * s_th5 * (t_9a90b9 - t_981fc5 / d)
-                            + 2.0 * d * m * s_th7 * (t_0374e6 - t_89986e / d)
-                            + 3.0 * d * m * s_th6 * (t_d4ff2f - t_cae755 / d)
-                            + 6.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b / d)
+                            + 5.0 * d * m * s_th4 * (t_d603f1 - t_e86597 * inv_d)
+                            + 7.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 * inv_d)
+                            + 4.0 * d * m * s_th5 * (t_9a90b9 - t_981fc5 * inv_d)
+                            + 2.0 * d * m * s_th7 * (t_0374e6 - t_89986e * inv_d)
+                            + 3.0 * d * m * s_th6 * (t_d4ff2f - t_cae755 * inv_d)
+                            + 6.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b * inv_d)
                             - 8.0 * m * s_th1 * t_275619)
-                        + t_5797cd * t_56dd09 / d
+                        + t_5797cd * t_56dd09 * inv_d
                         + 0.5
                             * (4.0 * d * m * dth7 * z_dth7 * c_th7
                                 + 2.0 * d * m * dth8 * z_dth8 * c_th8
@@ -33829,23 +33772,23 @@ pub mod ntrailer8 {
                                 + 6.0 * d * m * dth6 * z_dth6 * c_th6
                                 + 16.0 * d * m * dth1 * z_dth1 * c_th1
                                 + 10.0 * d * m * dth4 * z_dth4 * c_th4)
-                        + t_3010ac * t_929c74 / d
-                        + s_th1 * t_ac88bb / d
-                        + t_3e2f4a * t_b2c1d5 / d
-                        + t_6beaba * t_3c32dc / d
-                        + t_34285d * t_985e57 / d
-                        + t_05f82b * t_122daf / d),
-                    y + c_th1 * t_ac88bb / d
-                        - (t_0d56b2 * t_8ea63f / d
-                            + t_8a3e25 * t_b2c1d5 / d
-                            + t_5797cd * t_515e5f / d
+                        + t_3010ac * t_929c74 * inv_d
+                        + s_th1 * t_ac88bb * inv_d
+                        + t_3e2f4a * t_b2c1d5 * inv_d
+                        + t_6beaba * t_3c32dc * inv_d
+                        + t_34285d * t_985e57 * inv_d
+                        + t_05f82b * t_122daf * inv_d),
+                    y + c_th1 * t_ac88bb * inv_d
+                        - (t_0d56b2 * t_8ea63f * inv_d
+                            + t_8a3e25 * t_b2c1d5 * inv_d
+                            + t_5797cd * t_515e5f * inv_d
                             + (8.0 * m * c_th1 * t_275619
-                                - (4.0 * d * m * c_th5 * (t_9a90b9 - t_981fc5 / d)
-                                    + 6.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b / d)
-                                    + 2.0 * d * m * c_th7 * (t_0374e6 - t_89986e / d)
-                                    + 3.0 * d * m * c_th6 * (t_d4ff2f - t_cae755 / d)
-                                    + 7.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)
-                                    + 5.0 * d * m * c_th4 * (t_d603f1 - t_e86597 / d)
+                                - (4.0 * d * m * c_th5 * (t_9a90b9 - t_981fc5 * inv_d)
+                                    + 6.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b * inv_d)
+                                    + 2.0 * d * m * c_th7 * (t_0374e6 - t_89986e * inv_d)
+                                    + 3.0 * d * m * c_th6 * (t_d4ff2f - t_cae755 * inv_d)
+                                    + 7.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 * inv_d)
+                                    + 5.0 * d * m * c_th4 * (t_d603f1 - t_e86597 * inv_d)
                                     + d * m * c_th8 * (t_2f7ff9 - t_282fc8)))
                             + 0.5
                                 * (14.0 * d * m * dth2 * z_dth2 * s_th2
@@ -33856,10 +33799,10 @@ pub mod ntrailer8 {
                                     + 10.0 * d * m * dth4 * z_dth4 * s_th4
                                     + 12.0 * d * m * dth3 * z_dth3 * s_th3
                                     + 16.0 * d * m * dth1 * z_dth1 * s_th1)
-                            + t_3c32dc * t_9e0a48 / d
-                            + t_122daf * t_a84bb0 / d
-                            + t_05b94c * t_985e57 / d
-                            + t_3010ac * t_ae8b42 / d),
+                            + t_3c32dc * t_9e0a48 * inv_d
+                            + t_122daf * t_a84bb0 * inv_d
+                            + t_05b94c * t_985e57 * inv_d
+                            + t_3010ac * t_ae8b42 * inv_d),
                     s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
@@ -33870,27 +33813,39 @@ pub mod ntrailer8 {
                 vdot[0],
                 vdot[1],
                 vdot[2],
-                vdot[1] * c_th1 / d - (vdot[0] * s_th1 / d + t_d216b2 / d),
-                t_a9e62d - (t_f9db98 / d + vdot[1] * t_8a3e25 / d + vdot[0] * t_3e2f4a / d),
-                t_82ac3a - (t_17f4fc / d + vdot[1] * t_05b94c / d + vdot[0] * t_34285d / d),
-                t_265d4a - (vdot[1] * t_515e5f / d + t_26f3e1 / d + vdot[0] * t_56dd09 / d),
-                t_845cd0 - (t_aa0c88 / d + vdot[1] * t_a84bb0 / d + vdot[0] * t_05f82b / d),
-                t_8cfd42 - (t_ac7ba9 / d + vdot[0] * t_339f21 / d + vdot[1] * t_0d56b2 / d),
-                t_2d7f98 - (t_f5321a / d + vdot[0] * t_929c74 / d + vdot[1] * t_ae8b42 / d),
-                t_acedd8 - (vdot[1] * t_9e0a48 / d + t_e3dfd9 + vdot[0] * t_6beaba / d),
+                vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d),
+                t_a9e62d
+                    - (t_f9db98 * inv_d + vdot[1] * t_8a3e25 * inv_d + vdot[0] * t_3e2f4a * inv_d),
+                t_82ac3a
+                    - (t_17f4fc * inv_d + vdot[1] * t_05b94c * inv_d + vdot[0] * t_34285d * inv_d),
+                t_265d4a
+                    - (vdot[1] * t_515e5f * inv_d + t_26f3e1 * inv_d + vdot[0] * t_56dd09 * inv_d),
+                t_845cd0
+                    - (t_aa0c88 * inv_d + vdot[1] * t_a84bb0 * inv_d + vdot[0] * t_05f82b * inv_d),
+                t_8cfd42
+                    - (t_ac7ba9 * inv_d + vdot[0] * t_339f21 * inv_d + vdot[1] * t_0d56b2 * inv_d),
+                t_2d7f98
+                    - (t_f5321a * inv_d + vdot[0] * t_929c74 * inv_d + vdot[1] * t_ae8b42 * inv_d),
+                t_acedd8 - (vdot[1] * t_9e0a48 * inv_d + t_e3dfd9 + vdot[0] * t_6beaba * inv_d),
             ]);
             let z_dot = SVector::from([
                 zdot[0],
                 zdot[1],
                 zdot[2],
-                zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d),
-                t_6727ba - (zdot[1] * t_8a3e25 / d + zdot[0] * t_3e2f4a / d + t_b5e8f6 / d),
-                t_6e5d7a - (t_1cf01b / d + zdot[1] * t_05b94c / d + zdot[0] * t_34285d / d),
-                t_d603f1 - (zdot[0] * t_56dd09 / d + t_e86597 / d + zdot[1] * t_515e5f / d),
-                t_9a90b9 - (zdot[0] * t_05f82b / d + t_981fc5 / d + zdot[1] * t_a84bb0 / d),
-                t_d4ff2f - (zdot[1] * t_0d56b2 / d + zdot[0] * t_339f21 / d + t_cae755 / d),
-                t_0374e6 - (t_89986e / d + zdot[0] * t_929c74 / d + zdot[1] * t_ae8b42 / d),
-                t_2f7ff9 - (zdot[1] * t_9e0a48 / d + t_282fc8 + zdot[0] * t_6beaba / d),
+                zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d),
+                t_6727ba
+                    - (zdot[1] * t_8a3e25 * inv_d + zdot[0] * t_3e2f4a * inv_d + t_b5e8f6 * inv_d),
+                t_6e5d7a
+                    - (t_1cf01b * inv_d + zdot[1] * t_05b94c * inv_d + zdot[0] * t_34285d * inv_d),
+                t_d603f1
+                    - (zdot[0] * t_56dd09 * inv_d + t_e86597 * inv_d + zdot[1] * t_515e5f * inv_d),
+                t_9a90b9
+                    - (zdot[0] * t_05f82b * inv_d + t_981fc5 * inv_d + zdot[1] * t_a84bb0 * inv_d),
+                t_d4ff2f
+                    - (zdot[1] * t_0d56b2 * inv_d + zdot[0] * t_339f21 * inv_d + t_cae755 * inv_d),
+                t_0374e6
+                    - (t_89986e * inv_d + zdot[0] * t_929c74 * inv_d + zdot[1] * t_ae8b42 * inv_d),
+                t_2f7ff9 - (zdot[1] * t_9e0a48 * inv_d + t_282fc8 + zdot[0] * t_6beaba * inv_d),
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -33925,28 +33880,20 @@ pub mod ntrailer8 {
             let m = self.m;
             let j = self.j;
 
-            let s_th4 = th4.sin();
-            let s_th1 = th1.sin();
-            let c_th4 = th4.cos();
-            let c_th1 = th1.cos();
+            let (s_th4, c_th4) = th4.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_686a80 = 5.0 * m * (d * d) * s_th4 * s_th1 + 5.0 * m * (d * d) * c_th4 * c_th1;
-            let c_th6 = th6.cos();
-            let s_th6 = th6.sin();
+            let (s_th6, c_th6) = th6.sin_cos();
             let t_4ea584 = 3.0 * m * (d * d) * c_th6 * c_th1 + 3.0 * m * (d * d) * s_th6 * s_th1;
-            let s_th8 = th8.sin();
-            let c_th8 = th8.cos();
+            let (s_th8, c_th8) = th8.sin_cos();
             let t_213c49 = m * (d * d) * s_th1 * s_th8 + m * (d * d) * c_th8 * c_th1;
-            let c_th2 = th2.cos();
-            let s_th2 = th2.sin();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_12e04d = 7.0 * m * (d * d) * c_th2 * c_th1 + 7.0 * m * (d * d) * s_th2 * s_th1;
-            let c_th3 = th3.cos();
-            let s_th3 = th3.sin();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_70af9d = 6.0 * m * (d * d) * c_th3 * c_th1 + 6.0 * m * (d * d) * s_th1 * s_th3;
-            let c_th7 = th7.cos();
-            let s_th7 = th7.sin();
+            let (s_th7, c_th7) = th7.sin_cos();
             let t_6f2dc9 = 2.0 * m * (d * d) * c_th7 * c_th1 + 2.0 * m * (d * d) * s_th7 * s_th1;
-            let c_th5 = th5.cos();
-            let s_th5 = th5.sin();
+            let (s_th5, c_th5) = th5.sin_cos();
             let t_01c802 = 4.0 * m * (d * d) * c_th5 * c_th1 + 4.0 * m * (d * d) * s_th1 * s_th5;
             let t_fcf6de = 2.0 * m * (d * d) * s_th6 * s_th7 + 2.0 * m * (d * d) * c_th6 * c_th7;
             let t_ebd973 = 3.0 * m * (d * d) * c_th4 * c_th6 + 3.0 * m * (d * d) * s_th4 * s_th6;
@@ -34169,55 +34116,50 @@ pub mod ntrailer8 {
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
+            let inv_d = 1.0 / d;
 
-            let s_th3 = th3.sin();
-            let s_th1 = th1.sin();
-            let c_th3 = th3.cos();
-            let c_th1 = th1.cos();
+            let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
-            let c_th5 = th5.cos();
-            let c_th4 = th4.cos();
-            let s_th4 = th4.sin();
-            let s_th5 = th5.sin();
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
+            let (s_th5, c_th5) = th5.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
             let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
             let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
             let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 =
-                s_th4 - (s_th1 * t_efd564 / d + t_9c0f63 * t_3e2f4a / d + t_34285d * t_dc19ce / d);
+            let t_56dd09 = s_th4
+                - (s_th1 * t_efd564 * inv_d
+                    + t_9c0f63 * t_3e2f4a * inv_d
+                    + t_34285d * t_dc19ce * inv_d);
             let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
             let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
             let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
             let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 / d
-                    + t_31a8b1 * t_3e2f4a / d
-                    + s_th1 * t_bc1bb2 / d
-                    + t_34285d * t_4acb9f / d);
-            let s_th8 = th8.sin();
-            let c_th8 = th8.cos();
+                - (t_0a2580 * t_56dd09 * inv_d
+                    + t_31a8b1 * t_3e2f4a * inv_d
+                    + s_th1 * t_bc1bb2 * inv_d
+                    + t_34285d * t_4acb9f * inv_d);
+            let (s_th8, c_th8) = th8.sin_cos();
             let t_c1ba2f = d * s_th2 * s_th8 + d * c_th8 * c_th2;
-            let s_th7 = th7.sin();
-            let c_th7 = th7.cos();
+            let (s_th7, c_th7) = th7.sin_cos();
             let t_747e11 = d * s_th7 * s_th8 + d * c_th8 * c_th7;
-            let s_th6 = th6.sin();
-            let c_th6 = th6.cos();
+            let (s_th6, c_th6) = th6.sin_cos();
             let t_3aed7c = d * s_th6 * s_th3 + d * c_th3 * c_th6;
             let t_3d71b6 = d * c_th4 * c_th6 + d * s_th4 * s_th6;
             let t_d467f3 = d * s_th6 * s_th5 + d * c_th5 * c_th6;
             let t_54d0b0 = d * s_th6 * s_th1 + d * c_th6 * c_th1;
             let t_bc0b1c = d * c_th6 * c_th2 + d * s_th6 * s_th2;
             let t_339f21 = s_th6
-                - (t_34285d * t_3aed7c / d
-                    + t_3d71b6 * t_56dd09 / d
-                    + t_05f82b * t_d467f3 / d
-                    + s_th1 * t_54d0b0 / d
-                    + t_3e2f4a * t_bc0b1c / d);
+                - (t_34285d * t_3aed7c * inv_d
+                    + t_3d71b6 * t_56dd09 * inv_d
+                    + t_05f82b * t_d467f3 * inv_d
+                    + s_th1 * t_54d0b0 * inv_d
+                    + t_3e2f4a * t_bc0b1c * inv_d);
             let t_e336b6 = d * s_th6 * s_th7 + d * c_th6 * c_th7;
             let t_f1f9cf = d * s_th7 * s_th5 + d * c_th5 * c_th7;
             let t_6af0c0 = d * s_th7 * s_th1 + d * c_th7 * c_th1;
@@ -34225,25 +34167,25 @@ pub mod ntrailer8 {
             let t_1939f5 = d * s_th4 * s_th7 + d * c_th4 * c_th7;
             let t_93f6b2 = d * s_th7 * s_th3 + d * c_th3 * c_th7;
             let t_929c74 = s_th7
-                - (t_339f21 * t_e336b6 / d
-                    + t_05f82b * t_f1f9cf / d
-                    + s_th1 * t_6af0c0 / d
-                    + t_c10425 * t_3e2f4a / d
-                    + t_56dd09 * t_1939f5 / d
-                    + t_34285d * t_93f6b2 / d);
+                - (t_339f21 * t_e336b6 * inv_d
+                    + t_05f82b * t_f1f9cf * inv_d
+                    + s_th1 * t_6af0c0 * inv_d
+                    + t_c10425 * t_3e2f4a * inv_d
+                    + t_56dd09 * t_1939f5 * inv_d
+                    + t_34285d * t_93f6b2 * inv_d);
             let t_ab1bb9 = d * c_th8 * c_th1 + d * s_th1 * s_th8;
             let t_fc4707 = d * c_th8 * c_th3 + d * s_th3 * s_th8;
             let t_4bf51e = d * c_th8 * c_th4 + d * s_th4 * s_th8;
             let t_a54b5c = d * c_th8 * c_th5 + d * s_th5 * s_th8;
             let t_3b904c = d * c_th8 * c_th6 + d * s_th6 * s_th8;
             let t_6beaba = s_th8
-                - (t_3e2f4a * t_c1ba2f / d
-                    + t_747e11 * t_929c74 / d
-                    + s_th1 * t_ab1bb9 / d
-                    + t_34285d * t_fc4707 / d
-                    + t_4bf51e * t_56dd09 / d
-                    + t_05f82b * t_a54b5c / d
-                    + t_339f21 * t_3b904c / d);
+                - (t_3e2f4a * t_c1ba2f * inv_d
+                    + t_747e11 * t_929c74 * inv_d
+                    + s_th1 * t_ab1bb9 * inv_d
+                    + t_34285d * t_fc4707 * inv_d
+                    + t_4bf51e * t_56dd09 * inv_d
+                    + t_05f82b * t_a54b5c * inv_d
+                    + t_339f21 * t_3b904c * inv_d);
             let t_ee8a89 = m * (d * d) * s_th5 * s_th8 + m * (d * d) * c_th8 * c_th5;
             let t_5f0c78 = 4.0 * m * (d * d) * c_th5 * c_th2 + 4.0 * m * (d * d) * s_th2 * s_th5;
             let t_684649 = j + 4.0 * m * (d * d);
@@ -34253,14 +34195,14 @@ pub mod ntrailer8 {
             let t_dfa380 = 4.0 * m * (d * d) * c_th5 * c_th3 + 4.0 * m * (d * d) * s_th3 * s_th5;
             let t_98549d = 4.0 * m * (d * d) * c_th5 * c_th4 + 4.0 * m * (d * d) * s_th4 * s_th5;
             let t_933fdd = 4.0 * d * m * s_th5
-                - (t_6beaba * t_ee8a89 / d
-                    + t_5f0c78 * t_3e2f4a / d
-                    + t_05f82b * t_684649 / d
-                    + t_929c74 * t_ce0b5b / d
-                    + s_th1 * t_01c802 / d
-                    + t_339f21 * t_d16b94 / d
-                    + t_34285d * t_dfa380 / d
-                    + t_98549d * t_56dd09 / d);
+                - (t_6beaba * t_ee8a89 * inv_d
+                    + t_5f0c78 * t_3e2f4a * inv_d
+                    + t_05f82b * t_684649 * inv_d
+                    + t_929c74 * t_ce0b5b * inv_d
+                    + s_th1 * t_01c802 * inv_d
+                    + t_339f21 * t_d16b94 * inv_d
+                    + t_34285d * t_dfa380 * inv_d
+                    + t_98549d * t_56dd09 * inv_d);
             let t_4ea584 = 3.0 * m * (d * d) * c_th6 * c_th1 + 3.0 * m * (d * d) * s_th6 * s_th1;
             let t_12e04d = 7.0 * m * (d * d) * c_th2 * c_th1 + 7.0 * m * (d * d) * s_th2 * s_th1;
             let t_6f2dc9 = 2.0 * m * (d * d) * c_th7 * c_th1 + 2.0 * m * (d * d) * s_th7 * s_th1;
@@ -34269,14 +34211,14 @@ pub mod ntrailer8 {
             let t_70af9d = 6.0 * m * (d * d) * c_th3 * c_th1 + 6.0 * m * (d * d) * s_th1 * s_th3;
             let t_686a80 = 5.0 * m * (d * d) * s_th4 * s_th1 + 5.0 * m * (d * d) * c_th4 * c_th1;
             let t_bd7a84 = 8.0 * d * m * s_th1
-                - (t_4ea584 * t_339f21 / d
-                    + t_12e04d * t_3e2f4a / d
-                    + t_929c74 * t_6f2dc9 / d
-                    + t_6beaba * t_213c49 / d
-                    + t_05f82b * t_01c802 / d
-                    + s_th1 * t_b9a110 / d
-                    + t_34285d * t_70af9d / d
-                    + t_686a80 * t_56dd09 / d);
+                - (t_4ea584 * t_339f21 * inv_d
+                    + t_12e04d * t_3e2f4a * inv_d
+                    + t_929c74 * t_6f2dc9 * inv_d
+                    + t_6beaba * t_213c49 * inv_d
+                    + t_05f82b * t_01c802 * inv_d
+                    + s_th1 * t_b9a110 * inv_d
+                    + t_34285d * t_70af9d * inv_d
+                    + t_686a80 * t_56dd09 * inv_d);
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_ebd973 = 3.0 * m * (d * d) * c_th4 * c_th6 + 3.0 * m * (d * d) * s_th4 * s_th6;
             let t_a307aa = 3.0 * m * (d * d) * s_th6 * s_th2 + 3.0 * m * (d * d) * c_th6 * c_th2;
@@ -34284,179 +34226,178 @@ pub mod ntrailer8 {
             let t_56ef55 = 3.0 * m * (d * d) * c_th3 * c_th6 + 3.0 * m * (d * d) * s_th6 * s_th3;
             let t_fcf6de = 2.0 * m * (d * d) * s_th6 * s_th7 + 2.0 * m * (d * d) * c_th6 * c_th7;
             let t_36cf8b = 3.0 * d * m * s_th6
-                - (t_339f21 * t_7dea4c / d
-                    + t_05f82b * t_d16b94 / d
-                    + t_ebd973 * t_56dd09 / d
-                    + t_a307aa * t_3e2f4a / d
-                    + t_6beaba * t_8b5d94 / d
-                    + s_th1 * t_4ea584 / d
-                    + t_56ef55 * t_34285d / d
-                    + t_fcf6de * t_929c74 / d);
+                - (t_339f21 * t_7dea4c * inv_d
+                    + t_05f82b * t_d16b94 * inv_d
+                    + t_ebd973 * t_56dd09 * inv_d
+                    + t_a307aa * t_3e2f4a * inv_d
+                    + t_6beaba * t_8b5d94 * inv_d
+                    + s_th1 * t_4ea584 * inv_d
+                    + t_56ef55 * t_34285d * inv_d
+                    + t_fcf6de * t_929c74 * inv_d);
             let t_9114c2 = 6.0 * m * (d * d) * c_th3 * c_th2 + 6.0 * m * (d * d) * s_th2 * s_th3;
             let t_fa97d7 = 2.0 * m * (d * d) * s_th7 * s_th3 + 2.0 * m * (d * d) * c_th3 * c_th7;
             let t_30a7b0 = 5.0 * m * (d * d) * c_th3 * c_th4 + 5.0 * m * (d * d) * s_th4 * s_th3;
             let t_e2d43a = m * (d * d) * s_th3 * s_th8 + m * (d * d) * c_th8 * c_th3;
             let t_847670 = j + 6.0 * m * (d * d);
             let t_af4fa4 = 6.0 * d * m * s_th3
-                - (t_9114c2 * t_3e2f4a / d
-                    + t_929c74 * t_fa97d7 / d
-                    + t_30a7b0 * t_56dd09 / d
-                    + t_56ef55 * t_339f21 / d
-                    + t_6beaba * t_e2d43a / d
-                    + s_th1 * t_70af9d / d
-                    + t_05f82b * t_dfa380 / d
-                    + t_34285d * t_847670 / d);
+                - (t_9114c2 * t_3e2f4a * inv_d
+                    + t_929c74 * t_fa97d7 * inv_d
+                    + t_30a7b0 * t_56dd09 * inv_d
+                    + t_56ef55 * t_339f21 * inv_d
+                    + t_6beaba * t_e2d43a * inv_d
+                    + s_th1 * t_70af9d * inv_d
+                    + t_05f82b * t_dfa380 * inv_d
+                    + t_34285d * t_847670 * inv_d);
             let t_2c5fb4 = m * (d * d) * s_th7 * s_th8 + m * (d * d) * c_th8 * c_th7;
             let t_6e8e31 = m * (d * d) * c_th8 * c_th2 + m * (d * d) * s_th2 * s_th8;
             let t_903c4f = m * (d * d) * c_th8 * c_th4 + m * (d * d) * s_th4 * s_th8;
             let t_6154fb = j + m * (d * d);
             let t_f4d11c = d * m * s_th8
-                - (t_2c5fb4 * t_929c74 / d
-                    + t_3e2f4a * t_6e8e31 / d
-                    + t_56dd09 * t_903c4f / d
-                    + t_6beaba * t_6154fb / d
-                    + t_05f82b * t_ee8a89 / d
-                    + s_th1 * t_213c49 / d
-                    + t_34285d * t_e2d43a / d
-                    + t_8b5d94 * t_339f21 / d);
+                - (t_2c5fb4 * t_929c74 * inv_d
+                    + t_3e2f4a * t_6e8e31 * inv_d
+                    + t_56dd09 * t_903c4f * inv_d
+                    + t_6beaba * t_6154fb * inv_d
+                    + t_05f82b * t_ee8a89 * inv_d
+                    + s_th1 * t_213c49 * inv_d
+                    + t_34285d * t_e2d43a * inv_d
+                    + t_8b5d94 * t_339f21 * inv_d);
             let t_b966cf = j + 5.0 * m * (d * d);
             let t_1661c5 = 2.0 * m * (d * d) * c_th4 * c_th7 + 2.0 * m * (d * d) * s_th4 * s_th7;
             let t_f1c16e = 5.0 * m * (d * d) * c_th4 * c_th2 + 5.0 * m * (d * d) * s_th4 * s_th2;
             let t_543922 = 5.0 * d * m * s_th4
-                - (t_b966cf * t_56dd09 / d
-                    + s_th1 * t_686a80 / d
-                    + t_929c74 * t_1661c5 / d
-                    + t_05f82b * t_98549d / d
-                    + t_339f21 * t_ebd973 / d
-                    + t_6beaba * t_903c4f / d
-                    + t_3e2f4a * t_f1c16e / d
-                    + t_34285d * t_30a7b0 / d);
+                - (t_b966cf * t_56dd09 * inv_d
+                    + s_th1 * t_686a80 * inv_d
+                    + t_929c74 * t_1661c5 * inv_d
+                    + t_05f82b * t_98549d * inv_d
+                    + t_339f21 * t_ebd973 * inv_d
+                    + t_6beaba * t_903c4f * inv_d
+                    + t_3e2f4a * t_f1c16e * inv_d
+                    + t_34285d * t_30a7b0 * inv_d);
             let t_49ee1d = j + 7.0 * m * (d * d);
             let t_fd0bd5 = 2.0 * m * (d * d) * c_th7 * c_th2 + 2.0 * m * (d * d) * s_th7 * s_th2;
             let t_deb9d6 = 7.0 * d * m * s_th2
-                - (s_th1 * t_12e04d / d
-                    + t_49ee1d * t_3e2f4a / d
-                    + t_f1c16e * t_56dd09 / d
-                    + t_fd0bd5 * t_929c74 / d
-                    + t_a307aa * t_339f21 / d
-                    + t_34285d * t_9114c2 / d
-                    + t_6beaba * t_6e8e31 / d
-                    + t_05f82b * t_5f0c78 / d);
+                - (s_th1 * t_12e04d * inv_d
+                    + t_49ee1d * t_3e2f4a * inv_d
+                    + t_f1c16e * t_56dd09 * inv_d
+                    + t_fd0bd5 * t_929c74 * inv_d
+                    + t_a307aa * t_339f21 * inv_d
+                    + t_34285d * t_9114c2 * inv_d
+                    + t_6beaba * t_6e8e31 * inv_d
+                    + t_05f82b * t_5f0c78 * inv_d);
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_78df91 = 2.0 * d * m * s_th7
-                - (t_fd0bd5 * t_3e2f4a / d
-                    + t_339f21 * t_fcf6de / d
-                    + s_th1 * t_6f2dc9 / d
-                    + t_6beaba * t_2c5fb4 / d
-                    + t_5a72ba * t_929c74 / d
-                    + t_34285d * t_fa97d7 / d
-                    + t_56dd09 * t_1661c5 / d
-                    + t_05f82b * t_ce0b5b / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
-            let t_515e5f =
-                c_th1 * t_efd564 / d - (c_th4 + t_9c0f63 * t_8a3e25 / d + t_dc19ce * t_05b94c / d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 / d
-                - (t_4acb9f * t_05b94c / d
+                - (t_fd0bd5 * t_3e2f4a * inv_d
+                    + t_339f21 * t_fcf6de * inv_d
+                    + s_th1 * t_6f2dc9 * inv_d
+                    + t_6beaba * t_2c5fb4 * inv_d
+                    + t_5a72ba * t_929c74 * inv_d
+                    + t_34285d * t_fa97d7 * inv_d
+                    + t_56dd09 * t_1661c5 * inv_d
+                    + t_05f82b * t_ce0b5b * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
+            let t_515e5f = c_th1 * t_efd564 * inv_d
+                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
+            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
+                - (t_4acb9f * t_05b94c * inv_d
                     + c_th5
-                    + t_0a2580 * t_515e5f / d
-                    + t_31a8b1 * t_8a3e25 / d);
-            let t_0d56b2 = c_th1 * t_54d0b0 / d
-                - (t_3d71b6 * t_515e5f / d
+                    + t_0a2580 * t_515e5f * inv_d
+                    + t_31a8b1 * t_8a3e25 * inv_d);
+            let t_0d56b2 = c_th1 * t_54d0b0 * inv_d
+                - (t_3d71b6 * t_515e5f * inv_d
                     + c_th6
-                    + t_8a3e25 * t_bc0b1c / d
-                    + t_d467f3 * t_a84bb0 / d
-                    + t_05b94c * t_3aed7c / d);
-            let t_ae8b42 = c_th1 * t_6af0c0 / d
-                - (t_c10425 * t_8a3e25 / d
-                    + t_93f6b2 * t_05b94c / d
-                    + t_0d56b2 * t_e336b6 / d
+                    + t_8a3e25 * t_bc0b1c * inv_d
+                    + t_d467f3 * t_a84bb0 * inv_d
+                    + t_05b94c * t_3aed7c * inv_d);
+            let t_ae8b42 = c_th1 * t_6af0c0 * inv_d
+                - (t_c10425 * t_8a3e25 * inv_d
+                    + t_93f6b2 * t_05b94c * inv_d
+                    + t_0d56b2 * t_e336b6 * inv_d
                     + c_th7
-                    + t_a84bb0 * t_f1f9cf / d
-                    + t_1939f5 * t_515e5f / d);
-            let t_9e0a48 = c_th1 * t_ab1bb9 / d
-                - (t_a54b5c * t_a84bb0 / d
-                    + t_747e11 * t_ae8b42 / d
-                    + t_0d56b2 * t_3b904c / d
-                    + t_05b94c * t_fc4707 / d
-                    + t_4bf51e * t_515e5f / d
+                    + t_a84bb0 * t_f1f9cf * inv_d
+                    + t_1939f5 * t_515e5f * inv_d);
+            let t_9e0a48 = c_th1 * t_ab1bb9 * inv_d
+                - (t_a54b5c * t_a84bb0 * inv_d
+                    + t_747e11 * t_ae8b42 * inv_d
+                    + t_0d56b2 * t_3b904c * inv_d
+                    + t_05b94c * t_fc4707 * inv_d
+                    + t_4bf51e * t_515e5f * inv_d
                     + c_th8
-                    + t_8a3e25 * t_c1ba2f / d);
-            let t_2d45f2 = c_th1 * t_01c802 / d
-                - (t_ee8a89 * t_9e0a48 / d
-                    + t_684649 * t_a84bb0 / d
-                    + t_98549d * t_515e5f / d
-                    + t_5f0c78 * t_8a3e25 / d
-                    + t_0d56b2 * t_d16b94 / d
+                    + t_8a3e25 * t_c1ba2f * inv_d);
+            let t_2d45f2 = c_th1 * t_01c802 * inv_d
+                - (t_ee8a89 * t_9e0a48 * inv_d
+                    + t_684649 * t_a84bb0 * inv_d
+                    + t_98549d * t_515e5f * inv_d
+                    + t_5f0c78 * t_8a3e25 * inv_d
+                    + t_0d56b2 * t_d16b94 * inv_d
                     + 4.0 * d * m * c_th5
-                    + t_ae8b42 * t_ce0b5b / d
-                    + t_dfa380 * t_05b94c / d);
-            let t_2a1c36 = c_th1 * t_6f2dc9 / d
-                - (t_0d56b2 * t_fcf6de / d
-                    + t_fd0bd5 * t_8a3e25 / d
-                    + t_fa97d7 * t_05b94c / d
+                    + t_ae8b42 * t_ce0b5b * inv_d
+                    + t_dfa380 * t_05b94c * inv_d);
+            let t_2a1c36 = c_th1 * t_6f2dc9 * inv_d
+                - (t_0d56b2 * t_fcf6de * inv_d
+                    + t_fd0bd5 * t_8a3e25 * inv_d
+                    + t_fa97d7 * t_05b94c * inv_d
                     + 2.0 * d * m * c_th7
-                    + t_a84bb0 * t_ce0b5b / d
-                    + t_5a72ba * t_ae8b42 / d
-                    + t_2c5fb4 * t_9e0a48 / d
-                    + t_1661c5 * t_515e5f / d);
-            let t_a4163a = c_th1 * t_70af9d / d
-                - (t_30a7b0 * t_515e5f / d
-                    + t_0d56b2 * t_56ef55 / d
-                    + t_847670 * t_05b94c / d
-                    + t_dfa380 * t_a84bb0 / d
-                    + t_9114c2 * t_8a3e25 / d
-                    + t_e2d43a * t_9e0a48 / d
-                    + t_ae8b42 * t_fa97d7 / d
+                    + t_a84bb0 * t_ce0b5b * inv_d
+                    + t_5a72ba * t_ae8b42 * inv_d
+                    + t_2c5fb4 * t_9e0a48 * inv_d
+                    + t_1661c5 * t_515e5f * inv_d);
+            let t_a4163a = c_th1 * t_70af9d * inv_d
+                - (t_30a7b0 * t_515e5f * inv_d
+                    + t_0d56b2 * t_56ef55 * inv_d
+                    + t_847670 * t_05b94c * inv_d
+                    + t_dfa380 * t_a84bb0 * inv_d
+                    + t_9114c2 * t_8a3e25 * inv_d
+                    + t_e2d43a * t_9e0a48 * inv_d
+                    + t_ae8b42 * t_fa97d7 * inv_d
                     + 6.0 * d * m * c_th3);
-            let t_0a30f9 = c_th1 * t_213c49 / d
-                - (t_515e5f * t_903c4f / d
-                    + t_0d56b2 * t_8b5d94 / d
-                    + t_8a3e25 * t_6e8e31 / d
-                    + t_ae8b42 * t_2c5fb4 / d
+            let t_0a30f9 = c_th1 * t_213c49 * inv_d
+                - (t_515e5f * t_903c4f * inv_d
+                    + t_0d56b2 * t_8b5d94 * inv_d
+                    + t_8a3e25 * t_6e8e31 * inv_d
+                    + t_ae8b42 * t_2c5fb4 * inv_d
                     + d * m * c_th8
-                    + t_6154fb * t_9e0a48 / d
-                    + t_a84bb0 * t_ee8a89 / d
-                    + t_e2d43a * t_05b94c / d);
-            let t_92e81a = c_th1 * t_12e04d / d
-                - (t_0d56b2 * t_a307aa / d
-                    + t_9114c2 * t_05b94c / d
-                    + t_5f0c78 * t_a84bb0 / d
-                    + t_9e0a48 * t_6e8e31 / d
-                    + t_49ee1d * t_8a3e25 / d
-                    + t_fd0bd5 * t_ae8b42 / d
+                    + t_6154fb * t_9e0a48 * inv_d
+                    + t_a84bb0 * t_ee8a89 * inv_d
+                    + t_e2d43a * t_05b94c * inv_d);
+            let t_92e81a = c_th1 * t_12e04d * inv_d
+                - (t_0d56b2 * t_a307aa * inv_d
+                    + t_9114c2 * t_05b94c * inv_d
+                    + t_5f0c78 * t_a84bb0 * inv_d
+                    + t_9e0a48 * t_6e8e31 * inv_d
+                    + t_49ee1d * t_8a3e25 * inv_d
+                    + t_fd0bd5 * t_ae8b42 * inv_d
                     + 7.0 * d * m * c_th2
-                    + t_f1c16e * t_515e5f / d);
-            let t_5b1aed = c_th1 * t_b9a110 / d
-                - (t_12e04d * t_8a3e25 / d
-                    + t_a84bb0 * t_01c802 / d
+                    + t_f1c16e * t_515e5f * inv_d);
+            let t_5b1aed = c_th1 * t_b9a110 * inv_d
+                - (t_12e04d * t_8a3e25 * inv_d
+                    + t_a84bb0 * t_01c802 * inv_d
                     + 8.0 * d * m * c_th1
-                    + t_686a80 * t_515e5f / d
-                    + t_ae8b42 * t_6f2dc9 / d
-                    + t_213c49 * t_9e0a48 / d
-                    + t_70af9d * t_05b94c / d
-                    + t_0d56b2 * t_4ea584 / d);
+                    + t_686a80 * t_515e5f * inv_d
+                    + t_ae8b42 * t_6f2dc9 * inv_d
+                    + t_213c49 * t_9e0a48 * inv_d
+                    + t_70af9d * t_05b94c * inv_d
+                    + t_0d56b2 * t_4ea584 * inv_d);
             let t_0de17f = 8.0 * m * s_th1 * c_th1;
-            let t_64dcaa = c_th1 * t_4ea584 / d
-                - (t_ae8b42 * t_fcf6de / d
-                    + t_56ef55 * t_05b94c / d
-                    + t_ebd973 * t_515e5f / d
-                    + t_0d56b2 * t_7dea4c / d
-                    + t_8b5d94 * t_9e0a48 / d
-                    + t_a307aa * t_8a3e25 / d
+            let t_64dcaa = c_th1 * t_4ea584 * inv_d
+                - (t_ae8b42 * t_fcf6de * inv_d
+                    + t_56ef55 * t_05b94c * inv_d
+                    + t_ebd973 * t_515e5f * inv_d
+                    + t_0d56b2 * t_7dea4c * inv_d
+                    + t_8b5d94 * t_9e0a48 * inv_d
+                    + t_a307aa * t_8a3e25 * inv_d
                     + 3.0 * d * m * c_th6
-                    + t_a84bb0 * t_d16b94 / d);
-            let t_6be717 = c_th1 * t_686a80 / d
-                - (t_b966cf * t_515e5f / d
-                    + t_98549d * t_a84bb0 / d
-                    + t_0d56b2 * t_ebd973 / d
-                    + t_9e0a48 * t_903c4f / d
-                    + t_ae8b42 * t_1661c5 / d
-                    + t_f1c16e * t_8a3e25 / d
+                    + t_a84bb0 * t_d16b94 * inv_d);
+            let t_6be717 = c_th1 * t_686a80 * inv_d
+                - (t_b966cf * t_515e5f * inv_d
+                    + t_98549d * t_a84bb0 * inv_d
+                    + t_0d56b2 * t_ebd973 * inv_d
+                    + t_9e0a48 * t_903c4f * inv_d
+                    + t_ae8b42 * t_1661c5 * inv_d
+                    + t_f1c16e * t_8a3e25 * inv_d
                     + 5.0 * d * m * c_th4
-                    + t_30a7b0 * t_05b94c / d);
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+                    + t_30a7b0 * t_05b94c * inv_d);
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -34465,36 +34406,36 @@ pub mod ntrailer8 {
                         9.0 * m
                             - (6.0 * m * s_th3 * t_34285d
                                 + 7.0 * m * s_th2 * t_3e2f4a
-                                + t_05f82b * t_933fdd / d
+                                + t_05f82b * t_933fdd * inv_d
                                 + 4.0 * m * s_th5 * t_05f82b
                                 + 8.0 * m * (s_th1 * s_th1)
-                                + s_th1 * t_bd7a84 / d
+                                + s_th1 * t_bd7a84 * inv_d
                                 + 2.0 * m * s_th7 * t_929c74
                                 + 5.0 * m * s_th4 * t_56dd09
-                                + t_36cf8b * t_339f21 / d
+                                + t_36cf8b * t_339f21 * inv_d
                                 + 3.0 * m * s_th6 * t_339f21
-                                + t_34285d * t_af4fa4 / d
+                                + t_34285d * t_af4fa4 * inv_d
                                 + m * s_th8 * t_6beaba
-                                + t_6beaba * t_f4d11c / d
-                                + t_543922 * t_56dd09 / d
-                                + t_3e2f4a * t_deb9d6 / d
-                                + t_78df91 * t_929c74 / d),
+                                + t_6beaba * t_f4d11c * inv_d
+                                + t_543922 * t_56dd09 * inv_d
+                                + t_3e2f4a * t_deb9d6 * inv_d
+                                + t_78df91 * t_929c74 * inv_d),
                         t_0de17f
                             - (5.0 * m * s_th4 * t_515e5f
-                                + t_05f82b * t_2d45f2 / d
-                                + t_2a1c36 * t_929c74 / d
+                                + t_05f82b * t_2d45f2 * inv_d
+                                + t_2a1c36 * t_929c74 * inv_d
                                 + 6.0 * m * s_th3 * t_05b94c
-                                + t_34285d * t_a4163a / d
-                                + t_6beaba * t_0a30f9 / d
+                                + t_34285d * t_a4163a * inv_d
+                                + t_6beaba * t_0a30f9 * inv_d
                                 + 3.0 * m * s_th6 * t_0d56b2
                                 + 2.0 * m * s_th7 * t_ae8b42
-                                + t_3e2f4a * t_92e81a / d
+                                + t_3e2f4a * t_92e81a * inv_d
                                 + 7.0 * m * s_th2 * t_8a3e25
-                                + s_th1 * t_5b1aed / d
+                                + s_th1 * t_5b1aed * inv_d
                                 + m * s_th8 * t_9e0a48
                                 + 4.0 * m * s_th5 * t_a84bb0
-                                + t_339f21 * t_64dcaa / d
-                                + t_6be717 * t_56dd09 / d),
+                                + t_339f21 * t_64dcaa * inv_d
+                                + t_6be717 * t_56dd09 * inv_d),
                         0.0,
                         s_th0,
                     ],
@@ -34504,33 +34445,33 @@ pub mod ntrailer8 {
                             + m * c_th8 * t_6beaba
                             + 2.0 * m * c_th7 * t_929c74
                             + 3.0 * m * c_th6 * t_339f21
-                            + c_th1 * t_bd7a84 / d
+                            + c_th1 * t_bd7a84 * inv_d
                             + 6.0 * m * c_th3 * t_34285d
                             + t_0de17f
                             + 4.0 * m * c_th5 * t_05f82b
-                            - (t_a84bb0 * t_933fdd / d
-                                + t_af4fa4 * t_05b94c / d
-                                + t_78df91 * t_ae8b42 / d
-                                + t_0d56b2 * t_36cf8b / d
-                                + t_f4d11c * t_9e0a48 / d
-                                + t_543922 * t_515e5f / d
-                                + t_8a3e25 * t_deb9d6 / d),
+                            - (t_a84bb0 * t_933fdd * inv_d
+                                + t_af4fa4 * t_05b94c * inv_d
+                                + t_78df91 * t_ae8b42 * inv_d
+                                + t_0d56b2 * t_36cf8b * inv_d
+                                + t_f4d11c * t_9e0a48 * inv_d
+                                + t_543922 * t_515e5f * inv_d
+                                + t_8a3e25 * t_deb9d6 * inv_d),
                         2.0 * m * c_th7 * t_ae8b42
                             + 4.0 * m * c_th5 * t_a84bb0
                             + 7.0 * m * c_th2 * t_8a3e25
                             + 9.0 * m
                             + m * c_th8 * t_9e0a48
                             + 5.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_5b1aed / d
+                            + c_th1 * t_5b1aed * inv_d
                             + 6.0 * m * c_th3 * t_05b94c
                             + 3.0 * m * c_th6 * t_0d56b2
-                            - (t_92e81a * t_8a3e25 / d
-                                + t_0d56b2 * t_64dcaa / d
-                                + t_a4163a * t_05b94c / d
-                                + t_2a1c36 * t_ae8b42 / d
-                                + t_6be717 * t_515e5f / d
-                                + t_9e0a48 * t_0a30f9 / d
-                                + t_2d45f2 * t_a84bb0 / d
+                            - (t_92e81a * t_8a3e25 * inv_d
+                                + t_0d56b2 * t_64dcaa * inv_d
+                                + t_a4163a * t_05b94c * inv_d
+                                + t_2a1c36 * t_ae8b42 * inv_d
+                                + t_6be717 * t_515e5f * inv_d
+                                + t_9e0a48 * t_0a30f9 * inv_d
+                                + t_2d45f2 * t_a84bb0 * inv_d
                                 + 8.0 * m * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
@@ -34543,22 +34484,22 @@ pub mod ntrailer8 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a / d
-                        + s_th1 * s_th1 / d
-                        + s_th8 * t_6beaba / d
-                        + s_th5 * t_05f82b / d
-                        + s_th4 * t_56dd09 / d
-                        + s_th7 * t_929c74 / d
-                        + s_th3 * t_34285d / d
-                        + s_th6 * t_339f21 / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th7 * t_ae8b42 / d
-                            + s_th6 * t_0d56b2 / d
-                            + s_th5 * t_a84bb0 / d
-                            + s_th8 * t_9e0a48 / d
-                            + s_th3 * t_05b94c / d
-                            + s_th4 * t_515e5f / d
-                            + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a * inv_d
+                        + s_th1 * s_th1 * inv_d
+                        + s_th8 * t_6beaba * inv_d
+                        + s_th5 * t_05f82b * inv_d
+                        + s_th4 * t_56dd09 * inv_d
+                        + s_th7 * t_929c74 * inv_d
+                        + s_th3 * t_34285d * inv_d
+                        + s_th6 * t_339f21 * inv_d),
+                    y + s_th1 * c_th1 * inv_d
+                        - (s_th7 * t_ae8b42 * inv_d
+                            + s_th6 * t_0d56b2 * inv_d
+                            + s_th5 * t_a84bb0 * inv_d
+                            + s_th8 * t_9e0a48 * inv_d
+                            + s_th3 * t_05b94c * inv_d
+                            + s_th4 * t_515e5f * inv_d
+                            + s_th2 * t_8a3e25 * inv_d),
                     s_th0,
                     0.0,
                 ],
@@ -34663,14 +34604,14 @@ pub mod ntrailer8 {
                 + dth5 * t_ee8a89
                 + d * m * dx * s_th8
                 - d * m * dy * c_th8;
-            let t_b03d49 = -(grad[1] * t_9e0a48 / d + grad[0] * t_6beaba / d);
-            let t_763137 = -(grad[1] * t_05b94c / d + grad[0] * t_34285d / d);
-            let t_f2a8b6 = -(grad[0] * t_339f21 / d + grad[1] * t_0d56b2 / d);
-            let t_a20e5a = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_b43cfb = -(grad[0] * t_929c74 / d + grad[1] * t_ae8b42 / d);
-            let t_9e1801 = -(grad[0] * t_05f82b / d + grad[1] * t_a84bb0 / d);
-            let t_27cd7d = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
-            let t_063dbf = -(grad[0] * t_56dd09 / d + grad[1] * t_515e5f / d);
+            let t_b03d49 = -(grad[1] * t_9e0a48 * inv_d + grad[0] * t_6beaba * inv_d);
+            let t_763137 = -(grad[1] * t_05b94c * inv_d + grad[0] * t_34285d * inv_d);
+            let t_f2a8b6 = -(grad[0] * t_339f21 * inv_d + grad[1] * t_0d56b2 * inv_d);
+            let t_a20e5a = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
+            let t_b43cfb = -(grad[0] * t_929c74 * inv_d + grad[1] * t_ae8b42 * inv_d);
+            let t_9e1801 = -(grad[0] * t_05f82b * inv_d + grad[1] * t_a84bb0 * inv_d);
+            let t_27cd7d = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
+            let t_063dbf = -(grad[0] * t_56dd09 * inv_d + grad[1] * t_515e5f * inv_d);
             let t_86be5a = d * m * s_th8 * t_b03d49
                 + 9.0 * grad[0] * m
                 + 6.0 * d * m * s_th3 * t_763137
@@ -35004,57 +34945,52 @@ pub mod ntrailer8 {
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
+            let inv_d = 1.0 / d;
 
-            let s_th3 = th3.sin();
-            let s_th1 = th1.sin();
-            let c_th3 = th3.cos();
-            let c_th1 = th1.cos();
+            let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
             let t_241a65 = 6.0 * m * s_th3 * t_34285d;
             let t_42f95a = 7.0 * m * s_th2 * t_3e2f4a;
-            let c_th5 = th5.cos();
-            let c_th4 = th4.cos();
-            let s_th4 = th4.sin();
-            let s_th5 = th5.sin();
+            let (s_th5, c_th5) = th5.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
             let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
             let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
             let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 =
-                s_th4 - (s_th1 * t_efd564 / d + t_9c0f63 * t_3e2f4a / d + t_34285d * t_dc19ce / d);
+            let t_56dd09 = s_th4
+                - (s_th1 * t_efd564 * inv_d
+                    + t_9c0f63 * t_3e2f4a * inv_d
+                    + t_34285d * t_dc19ce * inv_d);
             let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
             let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
             let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
             let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 / d
-                    + t_31a8b1 * t_3e2f4a / d
-                    + s_th1 * t_bc1bb2 / d
-                    + t_34285d * t_4acb9f / d);
-            let s_th8 = th8.sin();
-            let c_th8 = th8.cos();
+                - (t_0a2580 * t_56dd09 * inv_d
+                    + t_31a8b1 * t_3e2f4a * inv_d
+                    + s_th1 * t_bc1bb2 * inv_d
+                    + t_34285d * t_4acb9f * inv_d);
+            let (s_th8, c_th8) = th8.sin_cos();
             let t_c1ba2f = d * s_th2 * s_th8 + d * c_th8 * c_th2;
-            let s_th7 = th7.sin();
-            let c_th7 = th7.cos();
+            let (s_th7, c_th7) = th7.sin_cos();
             let t_747e11 = d * s_th7 * s_th8 + d * c_th8 * c_th7;
-            let s_th6 = th6.sin();
-            let c_th6 = th6.cos();
+            let (s_th6, c_th6) = th6.sin_cos();
             let t_3aed7c = d * s_th6 * s_th3 + d * c_th3 * c_th6;
             let t_3d71b6 = d * c_th4 * c_th6 + d * s_th4 * s_th6;
             let t_d467f3 = d * s_th6 * s_th5 + d * c_th5 * c_th6;
             let t_54d0b0 = d * s_th6 * s_th1 + d * c_th6 * c_th1;
             let t_bc0b1c = d * c_th6 * c_th2 + d * s_th6 * s_th2;
             let t_339f21 = s_th6
-                - (t_34285d * t_3aed7c / d
-                    + t_3d71b6 * t_56dd09 / d
-                    + t_05f82b * t_d467f3 / d
-                    + s_th1 * t_54d0b0 / d
-                    + t_3e2f4a * t_bc0b1c / d);
+                - (t_34285d * t_3aed7c * inv_d
+                    + t_3d71b6 * t_56dd09 * inv_d
+                    + t_05f82b * t_d467f3 * inv_d
+                    + s_th1 * t_54d0b0 * inv_d
+                    + t_3e2f4a * t_bc0b1c * inv_d);
             let t_e336b6 = d * s_th6 * s_th7 + d * c_th6 * c_th7;
             let t_f1f9cf = d * s_th7 * s_th5 + d * c_th5 * c_th7;
             let t_6af0c0 = d * s_th7 * s_th1 + d * c_th7 * c_th1;
@@ -35062,25 +34998,25 @@ pub mod ntrailer8 {
             let t_1939f5 = d * s_th4 * s_th7 + d * c_th4 * c_th7;
             let t_93f6b2 = d * s_th7 * s_th3 + d * c_th3 * c_th7;
             let t_929c74 = s_th7
-                - (t_339f21 * t_e336b6 / d
-                    + t_05f82b * t_f1f9cf / d
-                    + s_th1 * t_6af0c0 / d
-                    + t_c10425 * t_3e2f4a / d
-                    + t_56dd09 * t_1939f5 / d
-                    + t_34285d * t_93f6b2 / d);
+                - (t_339f21 * t_e336b6 * inv_d
+                    + t_05f82b * t_f1f9cf * inv_d
+                    + s_th1 * t_6af0c0 * inv_d
+                    + t_c10425 * t_3e2f4a * inv_d
+                    + t_56dd09 * t_1939f5 * inv_d
+                    + t_34285d * t_93f6b2 * inv_d);
             let t_ab1bb9 = d * c_th8 * c_th1 + d * s_th1 * s_th8;
             let t_fc4707 = d * c_th8 * c_th3 + d * s_th3 * s_th8;
             let t_4bf51e = d * c_th8 * c_th4 + d * s_th4 * s_th8;
             let t_a54b5c = d * c_th8 * c_th5 + d * s_th5 * s_th8;
             let t_3b904c = d * c_th8 * c_th6 + d * s_th6 * s_th8;
             let t_6beaba = s_th8
-                - (t_3e2f4a * t_c1ba2f / d
-                    + t_747e11 * t_929c74 / d
-                    + s_th1 * t_ab1bb9 / d
-                    + t_34285d * t_fc4707 / d
-                    + t_4bf51e * t_56dd09 / d
-                    + t_05f82b * t_a54b5c / d
-                    + t_339f21 * t_3b904c / d);
+                - (t_3e2f4a * t_c1ba2f * inv_d
+                    + t_747e11 * t_929c74 * inv_d
+                    + s_th1 * t_ab1bb9 * inv_d
+                    + t_34285d * t_fc4707 * inv_d
+                    + t_4bf51e * t_56dd09 * inv_d
+                    + t_05f82b * t_a54b5c * inv_d
+                    + t_339f21 * t_3b904c * inv_d);
             let t_ee8a89 = m * (d * d) * s_th5 * s_th8 + m * (d * d) * c_th8 * c_th5;
             let t_5f0c78 = 4.0 * m * (d * d) * c_th5 * c_th2 + 4.0 * m * (d * d) * s_th2 * s_th5;
             let t_684649 = j + 4.0 * m * (d * d);
@@ -35091,14 +35027,14 @@ pub mod ntrailer8 {
             let t_98549d = 4.0 * m * (d * d) * c_th5 * c_th4 + 4.0 * m * (d * d) * s_th4 * s_th5;
             let t_b74fdf = 4.0 * d * m * s_th5;
             let t_933fdd = t_b74fdf
-                - (t_6beaba * t_ee8a89 / d
-                    + t_5f0c78 * t_3e2f4a / d
-                    + t_05f82b * t_684649 / d
-                    + t_929c74 * t_ce0b5b / d
-                    + s_th1 * t_01c802 / d
-                    + t_339f21 * t_d16b94 / d
-                    + t_34285d * t_dfa380 / d
-                    + t_98549d * t_56dd09 / d);
+                - (t_6beaba * t_ee8a89 * inv_d
+                    + t_5f0c78 * t_3e2f4a * inv_d
+                    + t_05f82b * t_684649 * inv_d
+                    + t_929c74 * t_ce0b5b * inv_d
+                    + s_th1 * t_01c802 * inv_d
+                    + t_339f21 * t_d16b94 * inv_d
+                    + t_34285d * t_dfa380 * inv_d
+                    + t_98549d * t_56dd09 * inv_d);
             let t_c9bc6d = 4.0 * m * s_th5 * t_05f82b;
             let t_1762e0 = 8.0 * m * (s_th1 * s_th1);
             let t_4ea584 = 3.0 * m * (d * d) * c_th6 * c_th1 + 3.0 * m * (d * d) * s_th6 * s_th1;
@@ -35110,14 +35046,14 @@ pub mod ntrailer8 {
             let t_70af9d = 6.0 * m * (d * d) * c_th3 * c_th1 + 6.0 * m * (d * d) * s_th1 * s_th3;
             let t_686a80 = 5.0 * m * (d * d) * s_th4 * s_th1 + 5.0 * m * (d * d) * c_th4 * c_th1;
             let t_bd7a84 = t_df25fd
-                - (t_4ea584 * t_339f21 / d
-                    + t_12e04d * t_3e2f4a / d
-                    + t_929c74 * t_6f2dc9 / d
-                    + t_6beaba * t_213c49 / d
-                    + t_05f82b * t_01c802 / d
-                    + s_th1 * t_b9a110 / d
-                    + t_34285d * t_70af9d / d
-                    + t_686a80 * t_56dd09 / d);
+                - (t_4ea584 * t_339f21 * inv_d
+                    + t_12e04d * t_3e2f4a * inv_d
+                    + t_929c74 * t_6f2dc9 * inv_d
+                    + t_6beaba * t_213c49 * inv_d
+                    + t_05f82b * t_01c802 * inv_d
+                    + s_th1 * t_b9a110 * inv_d
+                    + t_34285d * t_70af9d * inv_d
+                    + t_686a80 * t_56dd09 * inv_d);
             let t_5b1637 = 2.0 * m * s_th7 * t_929c74;
             let t_feb945 = 5.0 * m * s_th4 * t_56dd09;
             let t_7dea4c = j + 3.0 * m * (d * d);
@@ -35128,14 +35064,14 @@ pub mod ntrailer8 {
             let t_56ef55 = 3.0 * m * (d * d) * c_th3 * c_th6 + 3.0 * m * (d * d) * s_th6 * s_th3;
             let t_fcf6de = 2.0 * m * (d * d) * s_th6 * s_th7 + 2.0 * m * (d * d) * c_th6 * c_th7;
             let t_36cf8b = t_651d50
-                - (t_339f21 * t_7dea4c / d
-                    + t_05f82b * t_d16b94 / d
-                    + t_ebd973 * t_56dd09 / d
-                    + t_a307aa * t_3e2f4a / d
-                    + t_6beaba * t_8b5d94 / d
-                    + s_th1 * t_4ea584 / d
-                    + t_56ef55 * t_34285d / d
-                    + t_fcf6de * t_929c74 / d);
+                - (t_339f21 * t_7dea4c * inv_d
+                    + t_05f82b * t_d16b94 * inv_d
+                    + t_ebd973 * t_56dd09 * inv_d
+                    + t_a307aa * t_3e2f4a * inv_d
+                    + t_6beaba * t_8b5d94 * inv_d
+                    + s_th1 * t_4ea584 * inv_d
+                    + t_56ef55 * t_34285d * inv_d
+                    + t_fcf6de * t_929c74 * inv_d);
             let t_3e7572 = 3.0 * m * s_th6 * t_339f21;
             let t_9114c2 = 6.0 * m * (d * d) * c_th3 * c_th2 + 6.0 * m * (d * d) * s_th2 * s_th3;
             let t_fa97d7 = 2.0 * m * (d * d) * s_th7 * s_th3 + 2.0 * m * (d * d) * c_th3 * c_th7;
@@ -35144,14 +35080,14 @@ pub mod ntrailer8 {
             let t_e2d43a = m * (d * d) * s_th3 * s_th8 + m * (d * d) * c_th8 * c_th3;
             let t_847670 = j + 6.0 * m * (d * d);
             let t_af4fa4 = t_b8dfeb
-                - (t_9114c2 * t_3e2f4a / d
-                    + t_929c74 * t_fa97d7 / d
-                    + t_30a7b0 * t_56dd09 / d
-                    + t_56ef55 * t_339f21 / d
-                    + t_6beaba * t_e2d43a / d
-                    + s_th1 * t_70af9d / d
-                    + t_05f82b * t_dfa380 / d
-                    + t_34285d * t_847670 / d);
+                - (t_9114c2 * t_3e2f4a * inv_d
+                    + t_929c74 * t_fa97d7 * inv_d
+                    + t_30a7b0 * t_56dd09 * inv_d
+                    + t_56ef55 * t_339f21 * inv_d
+                    + t_6beaba * t_e2d43a * inv_d
+                    + s_th1 * t_70af9d * inv_d
+                    + t_05f82b * t_dfa380 * inv_d
+                    + t_34285d * t_847670 * inv_d);
             let t_96cdb4 = m * s_th8 * t_6beaba;
             let t_15340d = d * m * s_th8;
             let t_2c5fb4 = m * (d * d) * s_th7 * s_th8 + m * (d * d) * c_th8 * c_th7;
@@ -35159,169 +35095,169 @@ pub mod ntrailer8 {
             let t_903c4f = m * (d * d) * c_th8 * c_th4 + m * (d * d) * s_th4 * s_th8;
             let t_6154fb = j + m * (d * d);
             let t_f4d11c = t_15340d
-                - (t_2c5fb4 * t_929c74 / d
-                    + t_3e2f4a * t_6e8e31 / d
-                    + t_56dd09 * t_903c4f / d
-                    + t_6beaba * t_6154fb / d
-                    + t_05f82b * t_ee8a89 / d
-                    + s_th1 * t_213c49 / d
-                    + t_34285d * t_e2d43a / d
-                    + t_8b5d94 * t_339f21 / d);
+                - (t_2c5fb4 * t_929c74 * inv_d
+                    + t_3e2f4a * t_6e8e31 * inv_d
+                    + t_56dd09 * t_903c4f * inv_d
+                    + t_6beaba * t_6154fb * inv_d
+                    + t_05f82b * t_ee8a89 * inv_d
+                    + s_th1 * t_213c49 * inv_d
+                    + t_34285d * t_e2d43a * inv_d
+                    + t_8b5d94 * t_339f21 * inv_d);
             let t_b966cf = j + 5.0 * m * (d * d);
             let t_fc1991 = 5.0 * d * m * s_th4;
             let t_1661c5 = 2.0 * m * (d * d) * c_th4 * c_th7 + 2.0 * m * (d * d) * s_th4 * s_th7;
             let t_f1c16e = 5.0 * m * (d * d) * c_th4 * c_th2 + 5.0 * m * (d * d) * s_th4 * s_th2;
             let t_543922 = t_fc1991
-                - (t_b966cf * t_56dd09 / d
-                    + s_th1 * t_686a80 / d
-                    + t_929c74 * t_1661c5 / d
-                    + t_05f82b * t_98549d / d
-                    + t_339f21 * t_ebd973 / d
-                    + t_6beaba * t_903c4f / d
-                    + t_3e2f4a * t_f1c16e / d
-                    + t_34285d * t_30a7b0 / d);
+                - (t_b966cf * t_56dd09 * inv_d
+                    + s_th1 * t_686a80 * inv_d
+                    + t_929c74 * t_1661c5 * inv_d
+                    + t_05f82b * t_98549d * inv_d
+                    + t_339f21 * t_ebd973 * inv_d
+                    + t_6beaba * t_903c4f * inv_d
+                    + t_3e2f4a * t_f1c16e * inv_d
+                    + t_34285d * t_30a7b0 * inv_d);
             let t_49ee1d = j + 7.0 * m * (d * d);
             let t_fd0bd5 = 2.0 * m * (d * d) * c_th7 * c_th2 + 2.0 * m * (d * d) * s_th7 * s_th2;
             let t_a1472c = 7.0 * d * m * s_th2;
             let t_deb9d6 = t_a1472c
-                - (s_th1 * t_12e04d / d
-                    + t_49ee1d * t_3e2f4a / d
-                    + t_f1c16e * t_56dd09 / d
-                    + t_fd0bd5 * t_929c74 / d
-                    + t_a307aa * t_339f21 / d
-                    + t_34285d * t_9114c2 / d
-                    + t_6beaba * t_6e8e31 / d
-                    + t_05f82b * t_5f0c78 / d);
+                - (s_th1 * t_12e04d * inv_d
+                    + t_49ee1d * t_3e2f4a * inv_d
+                    + t_f1c16e * t_56dd09 * inv_d
+                    + t_fd0bd5 * t_929c74 * inv_d
+                    + t_a307aa * t_339f21 * inv_d
+                    + t_34285d * t_9114c2 * inv_d
+                    + t_6beaba * t_6e8e31 * inv_d
+                    + t_05f82b * t_5f0c78 * inv_d);
             let t_1284ba = 2.0 * d * m * s_th7;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_78df91 = t_1284ba
-                - (t_fd0bd5 * t_3e2f4a / d
-                    + t_339f21 * t_fcf6de / d
-                    + s_th1 * t_6f2dc9 / d
-                    + t_6beaba * t_2c5fb4 / d
-                    + t_5a72ba * t_929c74 / d
-                    + t_34285d * t_fa97d7 / d
-                    + t_56dd09 * t_1661c5 / d
-                    + t_05f82b * t_ce0b5b / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
-            let t_515e5f =
-                c_th1 * t_efd564 / d - (c_th4 + t_9c0f63 * t_8a3e25 / d + t_dc19ce * t_05b94c / d);
+                - (t_fd0bd5 * t_3e2f4a * inv_d
+                    + t_339f21 * t_fcf6de * inv_d
+                    + s_th1 * t_6f2dc9 * inv_d
+                    + t_6beaba * t_2c5fb4 * inv_d
+                    + t_5a72ba * t_929c74 * inv_d
+                    + t_34285d * t_fa97d7 * inv_d
+                    + t_56dd09 * t_1661c5 * inv_d
+                    + t_05f82b * t_ce0b5b * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
+            let t_515e5f = c_th1 * t_efd564 * inv_d
+                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
             let t_b28c56 = 5.0 * m * s_th4 * t_515e5f;
-            let t_a84bb0 = c_th1 * t_bc1bb2 / d
-                - (t_4acb9f * t_05b94c / d
+            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
+                - (t_4acb9f * t_05b94c * inv_d
                     + c_th5
-                    + t_0a2580 * t_515e5f / d
-                    + t_31a8b1 * t_8a3e25 / d);
-            let t_0d56b2 = c_th1 * t_54d0b0 / d
-                - (t_3d71b6 * t_515e5f / d
+                    + t_0a2580 * t_515e5f * inv_d
+                    + t_31a8b1 * t_8a3e25 * inv_d);
+            let t_0d56b2 = c_th1 * t_54d0b0 * inv_d
+                - (t_3d71b6 * t_515e5f * inv_d
                     + c_th6
-                    + t_8a3e25 * t_bc0b1c / d
-                    + t_d467f3 * t_a84bb0 / d
-                    + t_05b94c * t_3aed7c / d);
-            let t_ae8b42 = c_th1 * t_6af0c0 / d
-                - (t_c10425 * t_8a3e25 / d
-                    + t_93f6b2 * t_05b94c / d
-                    + t_0d56b2 * t_e336b6 / d
+                    + t_8a3e25 * t_bc0b1c * inv_d
+                    + t_d467f3 * t_a84bb0 * inv_d
+                    + t_05b94c * t_3aed7c * inv_d);
+            let t_ae8b42 = c_th1 * t_6af0c0 * inv_d
+                - (t_c10425 * t_8a3e25 * inv_d
+                    + t_93f6b2 * t_05b94c * inv_d
+                    + t_0d56b2 * t_e336b6 * inv_d
                     + c_th7
-                    + t_a84bb0 * t_f1f9cf / d
-                    + t_1939f5 * t_515e5f / d);
-            let t_9e0a48 = c_th1 * t_ab1bb9 / d
-                - (t_a54b5c * t_a84bb0 / d
-                    + t_747e11 * t_ae8b42 / d
-                    + t_0d56b2 * t_3b904c / d
-                    + t_05b94c * t_fc4707 / d
-                    + t_4bf51e * t_515e5f / d
+                    + t_a84bb0 * t_f1f9cf * inv_d
+                    + t_1939f5 * t_515e5f * inv_d);
+            let t_9e0a48 = c_th1 * t_ab1bb9 * inv_d
+                - (t_a54b5c * t_a84bb0 * inv_d
+                    + t_747e11 * t_ae8b42 * inv_d
+                    + t_0d56b2 * t_3b904c * inv_d
+                    + t_05b94c * t_fc4707 * inv_d
+                    + t_4bf51e * t_515e5f * inv_d
                     + c_th8
-                    + t_8a3e25 * t_c1ba2f / d);
+                    + t_8a3e25 * t_c1ba2f * inv_d);
             let t_c3fe51 = 4.0 * d * m * c_th5;
-            let t_2d45f2 = c_th1 * t_01c802 / d
-                - (t_ee8a89 * t_9e0a48 / d
-                    + t_684649 * t_a84bb0 / d
-                    + t_98549d * t_515e5f / d
-                    + t_5f0c78 * t_8a3e25 / d
-                    + t_0d56b2 * t_d16b94 / d
+            let t_2d45f2 = c_th1 * t_01c802 * inv_d
+                - (t_ee8a89 * t_9e0a48 * inv_d
+                    + t_684649 * t_a84bb0 * inv_d
+                    + t_98549d * t_515e5f * inv_d
+                    + t_5f0c78 * t_8a3e25 * inv_d
+                    + t_0d56b2 * t_d16b94 * inv_d
                     + t_c3fe51
-                    + t_ae8b42 * t_ce0b5b / d
-                    + t_dfa380 * t_05b94c / d);
+                    + t_ae8b42 * t_ce0b5b * inv_d
+                    + t_dfa380 * t_05b94c * inv_d);
             let t_f1b421 = 2.0 * d * m * c_th7;
-            let t_2a1c36 = c_th1 * t_6f2dc9 / d
-                - (t_0d56b2 * t_fcf6de / d
-                    + t_fd0bd5 * t_8a3e25 / d
-                    + t_fa97d7 * t_05b94c / d
+            let t_2a1c36 = c_th1 * t_6f2dc9 * inv_d
+                - (t_0d56b2 * t_fcf6de * inv_d
+                    + t_fd0bd5 * t_8a3e25 * inv_d
+                    + t_fa97d7 * t_05b94c * inv_d
                     + t_f1b421
-                    + t_a84bb0 * t_ce0b5b / d
-                    + t_5a72ba * t_ae8b42 / d
-                    + t_2c5fb4 * t_9e0a48 / d
-                    + t_1661c5 * t_515e5f / d);
+                    + t_a84bb0 * t_ce0b5b * inv_d
+                    + t_5a72ba * t_ae8b42 * inv_d
+                    + t_2c5fb4 * t_9e0a48 * inv_d
+                    + t_1661c5 * t_515e5f * inv_d);
             let t_53440d = 6.0 * m * s_th3 * t_05b94c;
             let t_c9cef2 = 6.0 * d * m * c_th3;
-            let t_a4163a = c_th1 * t_70af9d / d
-                - (t_30a7b0 * t_515e5f / d
-                    + t_0d56b2 * t_56ef55 / d
-                    + t_847670 * t_05b94c / d
-                    + t_dfa380 * t_a84bb0 / d
-                    + t_9114c2 * t_8a3e25 / d
-                    + t_e2d43a * t_9e0a48 / d
-                    + t_ae8b42 * t_fa97d7 / d
+            let t_a4163a = c_th1 * t_70af9d * inv_d
+                - (t_30a7b0 * t_515e5f * inv_d
+                    + t_0d56b2 * t_56ef55 * inv_d
+                    + t_847670 * t_05b94c * inv_d
+                    + t_dfa380 * t_a84bb0 * inv_d
+                    + t_9114c2 * t_8a3e25 * inv_d
+                    + t_e2d43a * t_9e0a48 * inv_d
+                    + t_ae8b42 * t_fa97d7 * inv_d
                     + t_c9cef2);
             let t_6c8d7c = d * m * c_th8;
-            let t_0a30f9 = c_th1 * t_213c49 / d
-                - (t_515e5f * t_903c4f / d
-                    + t_0d56b2 * t_8b5d94 / d
-                    + t_8a3e25 * t_6e8e31 / d
-                    + t_ae8b42 * t_2c5fb4 / d
+            let t_0a30f9 = c_th1 * t_213c49 * inv_d
+                - (t_515e5f * t_903c4f * inv_d
+                    + t_0d56b2 * t_8b5d94 * inv_d
+                    + t_8a3e25 * t_6e8e31 * inv_d
+                    + t_ae8b42 * t_2c5fb4 * inv_d
                     + t_6c8d7c
-                    + t_6154fb * t_9e0a48 / d
-                    + t_a84bb0 * t_ee8a89 / d
-                    + t_e2d43a * t_05b94c / d);
+                    + t_6154fb * t_9e0a48 * inv_d
+                    + t_a84bb0 * t_ee8a89 * inv_d
+                    + t_e2d43a * t_05b94c * inv_d);
             let t_4300ba = 3.0 * m * s_th6 * t_0d56b2;
             let t_b1143d = 2.0 * m * s_th7 * t_ae8b42;
             let t_80cdc8 = 7.0 * d * m * c_th2;
-            let t_92e81a = c_th1 * t_12e04d / d
-                - (t_0d56b2 * t_a307aa / d
-                    + t_9114c2 * t_05b94c / d
-                    + t_5f0c78 * t_a84bb0 / d
-                    + t_9e0a48 * t_6e8e31 / d
-                    + t_49ee1d * t_8a3e25 / d
-                    + t_fd0bd5 * t_ae8b42 / d
+            let t_92e81a = c_th1 * t_12e04d * inv_d
+                - (t_0d56b2 * t_a307aa * inv_d
+                    + t_9114c2 * t_05b94c * inv_d
+                    + t_5f0c78 * t_a84bb0 * inv_d
+                    + t_9e0a48 * t_6e8e31 * inv_d
+                    + t_49ee1d * t_8a3e25 * inv_d
+                    + t_fd0bd5 * t_ae8b42 * inv_d
                     + t_80cdc8
-                    + t_f1c16e * t_515e5f / d);
+                    + t_f1c16e * t_515e5f * inv_d);
             let t_bd2c1b = 7.0 * m * s_th2 * t_8a3e25;
             let t_d1a64e = 8.0 * d * m * c_th1;
-            let t_5b1aed = c_th1 * t_b9a110 / d
-                - (t_12e04d * t_8a3e25 / d
-                    + t_a84bb0 * t_01c802 / d
+            let t_5b1aed = c_th1 * t_b9a110 * inv_d
+                - (t_12e04d * t_8a3e25 * inv_d
+                    + t_a84bb0 * t_01c802 * inv_d
                     + t_d1a64e
-                    + t_686a80 * t_515e5f / d
-                    + t_ae8b42 * t_6f2dc9 / d
-                    + t_213c49 * t_9e0a48 / d
-                    + t_70af9d * t_05b94c / d
-                    + t_0d56b2 * t_4ea584 / d);
+                    + t_686a80 * t_515e5f * inv_d
+                    + t_ae8b42 * t_6f2dc9 * inv_d
+                    + t_213c49 * t_9e0a48 * inv_d
+                    + t_70af9d * t_05b94c * inv_d
+                    + t_0d56b2 * t_4ea584 * inv_d);
             let t_468848 = m * s_th8 * t_9e0a48;
             let t_934d5e = 4.0 * m * s_th5 * t_a84bb0;
             let t_0de17f = 8.0 * m * s_th1 * c_th1;
             let t_25d398 = 3.0 * d * m * c_th6;
-            let t_64dcaa = c_th1 * t_4ea584 / d
-                - (t_ae8b42 * t_fcf6de / d
-                    + t_56ef55 * t_05b94c / d
-                    + t_ebd973 * t_515e5f / d
-                    + t_0d56b2 * t_7dea4c / d
-                    + t_8b5d94 * t_9e0a48 / d
-                    + t_a307aa * t_8a3e25 / d
+            let t_64dcaa = c_th1 * t_4ea584 * inv_d
+                - (t_ae8b42 * t_fcf6de * inv_d
+                    + t_56ef55 * t_05b94c * inv_d
+                    + t_ebd973 * t_515e5f * inv_d
+                    + t_0d56b2 * t_7dea4c * inv_d
+                    + t_8b5d94 * t_9e0a48 * inv_d
+                    + t_a307aa * t_8a3e25 * inv_d
                     + t_25d398
-                    + t_a84bb0 * t_d16b94 / d);
+                    + t_a84bb0 * t_d16b94 * inv_d);
             let t_39dc21 = 5.0 * d * m * c_th4;
-            let t_6be717 = c_th1 * t_686a80 / d
-                - (t_b966cf * t_515e5f / d
-                    + t_98549d * t_a84bb0 / d
-                    + t_0d56b2 * t_ebd973 / d
-                    + t_9e0a48 * t_903c4f / d
-                    + t_ae8b42 * t_1661c5 / d
-                    + t_f1c16e * t_8a3e25 / d
+            let t_6be717 = c_th1 * t_686a80 * inv_d
+                - (t_b966cf * t_515e5f * inv_d
+                    + t_98549d * t_a84bb0 * inv_d
+                    + t_0d56b2 * t_ebd973 * inv_d
+                    + t_9e0a48 * t_903c4f * inv_d
+                    + t_ae8b42 * t_1661c5 * inv_d
+                    + t_f1c16e * t_8a3e25 * inv_d
                     + t_39dc21
-                    + t_30a7b0 * t_05b94c / d);
-            let s_th0 = th0.sin();
+                    + t_30a7b0 * t_05b94c * inv_d);
+            let (s_th0, c_th0) = th0.sin_cos();
             let t_3462d2 = 7.0 * m * c_th2 * t_3e2f4a;
             let t_1ef091 = 5.0 * m * c_th4 * t_56dd09;
             let t_6b264a = m * c_th8 * t_6beaba;
@@ -35337,7 +35273,6 @@ pub mod ntrailer8 {
             let t_4286c9 = 8.0 * m * (c_th1 * c_th1);
             let t_df7a19 = 6.0 * m * c_th3 * t_05b94c;
             let t_c49939 = 3.0 * m * c_th6 * t_0d56b2;
-            let c_th0 = th0.cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -35346,36 +35281,36 @@ pub mod ntrailer8 {
                         9.0 * m
                             - (t_241a65
                                 + t_42f95a
-                                + t_05f82b * t_933fdd / d
+                                + t_05f82b * t_933fdd * inv_d
                                 + t_c9bc6d
                                 + t_1762e0
-                                + s_th1 * t_bd7a84 / d
+                                + s_th1 * t_bd7a84 * inv_d
                                 + t_5b1637
                                 + t_feb945
-                                + t_36cf8b * t_339f21 / d
+                                + t_36cf8b * t_339f21 * inv_d
                                 + t_3e7572
-                                + t_34285d * t_af4fa4 / d
+                                + t_34285d * t_af4fa4 * inv_d
                                 + t_96cdb4
-                                + t_6beaba * t_f4d11c / d
-                                + t_543922 * t_56dd09 / d
-                                + t_3e2f4a * t_deb9d6 / d
-                                + t_78df91 * t_929c74 / d),
+                                + t_6beaba * t_f4d11c * inv_d
+                                + t_543922 * t_56dd09 * inv_d
+                                + t_3e2f4a * t_deb9d6 * inv_d
+                                + t_78df91 * t_929c74 * inv_d),
                         t_0de17f
                             - (t_b28c56
-                                + t_05f82b * t_2d45f2 / d
-                                + t_2a1c36 * t_929c74 / d
+                                + t_05f82b * t_2d45f2 * inv_d
+                                + t_2a1c36 * t_929c74 * inv_d
                                 + t_53440d
-                                + t_34285d * t_a4163a / d
-                                + t_6beaba * t_0a30f9 / d
+                                + t_34285d * t_a4163a * inv_d
+                                + t_6beaba * t_0a30f9 * inv_d
                                 + t_4300ba
                                 + t_b1143d
-                                + t_3e2f4a * t_92e81a / d
+                                + t_3e2f4a * t_92e81a * inv_d
                                 + t_bd2c1b
-                                + s_th1 * t_5b1aed / d
+                                + s_th1 * t_5b1aed * inv_d
                                 + t_468848
                                 + t_934d5e
-                                + t_339f21 * t_64dcaa / d
-                                + t_6be717 * t_56dd09 / d),
+                                + t_339f21 * t_64dcaa * inv_d
+                                + t_6be717 * t_56dd09 * inv_d),
                         0.0,
                         s_th0,
                     ],
@@ -35385,33 +35320,33 @@ pub mod ntrailer8 {
                             + t_6b264a
                             + t_45c213
                             + t_d94cc0
-                            + c_th1 * t_bd7a84 / d
+                            + c_th1 * t_bd7a84 * inv_d
                             + t_c65994
                             + t_0de17f
                             + t_d35686
-                            - (t_a84bb0 * t_933fdd / d
-                                + t_af4fa4 * t_05b94c / d
-                                + t_78df91 * t_ae8b42 / d
-                                + t_0d56b2 * t_36cf8b / d
-                                + t_f4d11c * t_9e0a48 / d
-                                + t_543922 * t_515e5f / d
-                                + t_8a3e25 * t_deb9d6 / d),
+                            - (t_a84bb0 * t_933fdd * inv_d
+                                + t_af4fa4 * t_05b94c * inv_d
+                                + t_78df91 * t_ae8b42 * inv_d
+                                + t_0d56b2 * t_36cf8b * inv_d
+                                + t_f4d11c * t_9e0a48 * inv_d
+                                + t_543922 * t_515e5f * inv_d
+                                + t_8a3e25 * t_deb9d6 * inv_d),
                         t_741735
                             + t_b76d00
                             + t_57e5e3
                             + 9.0 * m
                             + t_abf347
                             + t_ab8b4a
-                            + c_th1 * t_5b1aed / d
+                            + c_th1 * t_5b1aed * inv_d
                             + t_df7a19
                             + t_c49939
-                            - (t_92e81a * t_8a3e25 / d
-                                + t_0d56b2 * t_64dcaa / d
-                                + t_a4163a * t_05b94c / d
-                                + t_2a1c36 * t_ae8b42 / d
-                                + t_6be717 * t_515e5f / d
-                                + t_9e0a48 * t_0a30f9 / d
-                                + t_2d45f2 * t_a84bb0 / d
+                            - (t_92e81a * t_8a3e25 * inv_d
+                                + t_0d56b2 * t_64dcaa * inv_d
+                                + t_a4163a * t_05b94c * inv_d
+                                + t_2a1c36 * t_ae8b42 * inv_d
+                                + t_6be717 * t_515e5f * inv_d
+                                + t_9e0a48 * t_0a30f9 * inv_d
+                                + t_2d45f2 * t_a84bb0 * inv_d
                                 + t_4286c9),
                         0.0,
                         -c_th0,
@@ -35516,8 +35451,9 @@ pub mod ntrailer8 {
                 + dth4 * t_24b605
                 + dth1 * t_498015
                 + dth5 * dy * s_th5;
-            let t_e69f00 = t_f1f9cf / d - t_d467f3 * t_e336b6 / (d * d);
-            let t_6c0d93 = t_a54b5c / d - (t_747e11 * t_e69f00 / d + t_d467f3 * t_3b904c / (d * d));
+            let t_e69f00 = t_f1f9cf * inv_d - t_d467f3 * t_e336b6 / (d * d);
+            let t_6c0d93 =
+                t_a54b5c * inv_d - (t_747e11 * t_e69f00 * inv_d + t_d467f3 * t_3b904c / (d * d));
             let t_8c81b4 = d * s_th1 * c_th6;
             let t_6eab1b = d * s_th6 * c_th1;
             let t_a3e55f = dth6 * (t_8c81b4 - t_6eab1b) + dth1 * (t_6eab1b - t_8c81b4);
@@ -35540,18 +35476,19 @@ pub mod ntrailer8 {
                 + dth3 * t_31a055
                 + dth4 * t_8dfa7d
                 + dth2 * t_0e9ecc;
-            let t_d52b65 = t_3b904c / d - t_747e11 * t_e336b6 / (d * d);
-            let t_d95da2 = t_4acb9f / d - t_0a2580 * t_dc19ce / (d * d);
-            let t_9ee567 = t_3aed7c / d - (t_3d71b6 * t_dc19ce / (d * d) + t_d467f3 * t_d95da2 / d);
-            let t_c5bb18 = t_93f6b2 / d
+            let t_d52b65 = t_3b904c * inv_d - t_747e11 * t_e336b6 / (d * d);
+            let t_d95da2 = t_4acb9f * inv_d - t_0a2580 * t_dc19ce / (d * d);
+            let t_9ee567 =
+                t_3aed7c * inv_d - (t_3d71b6 * t_dc19ce / (d * d) + t_d467f3 * t_d95da2 * inv_d);
+            let t_c5bb18 = t_93f6b2 * inv_d
                 - (t_dc19ce * t_1939f5 / (d * d)
-                    + t_e336b6 * t_9ee567 / d
-                    + t_d95da2 * t_f1f9cf / d);
-            let t_28bade = t_fc4707 / d
-                - (t_a54b5c * t_d95da2 / d
-                    + t_3b904c * t_9ee567 / d
+                    + t_e336b6 * t_9ee567 * inv_d
+                    + t_d95da2 * t_f1f9cf * inv_d);
+            let t_28bade = t_fc4707 * inv_d
+                - (t_a54b5c * t_d95da2 * inv_d
+                    + t_3b904c * t_9ee567 * inv_d
                     + t_4bf51e * t_dc19ce / (d * d)
-                    + t_747e11 * t_c5bb18 / d);
+                    + t_747e11 * t_c5bb18 * inv_d);
             let t_818504 = d * s_th3 * c_th2;
             let t_c58a11 = d * s_th2 * c_th3;
             let t_2e4019 = dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11);
@@ -35560,36 +35497,38 @@ pub mod ntrailer8 {
             let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
             let t_17f4fc =
                 dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f;
-            let t_74aec1 = t_4769e0 / d - t_640e53 * t_58fe85 / (d * d);
-            let t_228eba = t_efd564 / d - (t_dc19ce * t_74aec1 / d + t_9c0f63 * t_58fe85 / (d * d));
-            let t_79a591 = t_bc1bb2 / d
-                - (t_228eba * t_0a2580 / d
+            let t_74aec1 = t_4769e0 * inv_d - t_640e53 * t_58fe85 / (d * d);
+            let t_228eba =
+                t_efd564 * inv_d - (t_dc19ce * t_74aec1 * inv_d + t_9c0f63 * t_58fe85 / (d * d));
+            let t_79a591 = t_bc1bb2 * inv_d
+                - (t_228eba * t_0a2580 * inv_d
                     + t_31a8b1 * t_58fe85 / (d * d)
-                    + t_74aec1 * t_4acb9f / d);
-            let t_b78e80 = t_54d0b0 / d
-                - (t_d467f3 * t_79a591 / d
-                    + t_74aec1 * t_3aed7c / d
-                    + t_228eba * t_3d71b6 / d
+                    + t_74aec1 * t_4acb9f * inv_d);
+            let t_b78e80 = t_54d0b0 * inv_d
+                - (t_d467f3 * t_79a591 * inv_d
+                    + t_74aec1 * t_3aed7c * inv_d
+                    + t_228eba * t_3d71b6 * inv_d
                     + t_bc0b1c * t_58fe85 / (d * d));
-            let t_fa8887 = t_6af0c0 / d
-                - (t_74aec1 * t_93f6b2 / d
-                    + t_228eba * t_1939f5 / d
+            let t_fa8887 = t_6af0c0 * inv_d
+                - (t_74aec1 * t_93f6b2 * inv_d
+                    + t_228eba * t_1939f5 * inv_d
                     + t_c10425 * t_58fe85 / (d * d)
-                    + t_b78e80 * t_e336b6 / d
-                    + t_f1f9cf * t_79a591 / d);
-            let t_714564 = t_ab1bb9 / d
-                - (t_4bf51e * t_228eba / d
-                    + t_74aec1 * t_fc4707 / d
-                    + t_a54b5c * t_79a591 / d
-                    + t_747e11 * t_fa8887 / d
-                    + t_b78e80 * t_3b904c / d
+                    + t_b78e80 * t_e336b6 * inv_d
+                    + t_f1f9cf * t_79a591 * inv_d);
+            let t_714564 = t_ab1bb9 * inv_d
+                - (t_4bf51e * t_228eba * inv_d
+                    + t_74aec1 * t_fc4707 * inv_d
+                    + t_a54b5c * t_79a591 * inv_d
+                    + t_747e11 * t_fa8887 * inv_d
+                    + t_b78e80 * t_3b904c * inv_d
                     + t_c1ba2f * t_58fe85 / (d * d));
-            let t_51ca5d = t_3d71b6 / d - t_0a2580 * t_d467f3 / (d * d);
-            let t_25b0f5 = t_1939f5 / d - (t_0a2580 * t_f1f9cf / (d * d) + t_51ca5d * t_e336b6 / d);
-            let t_529f6a = t_4bf51e / d
-                - (t_51ca5d * t_3b904c / d
+            let t_51ca5d = t_3d71b6 * inv_d - t_0a2580 * t_d467f3 / (d * d);
+            let t_25b0f5 =
+                t_1939f5 * inv_d - (t_0a2580 * t_f1f9cf / (d * d) + t_51ca5d * t_e336b6 * inv_d);
+            let t_529f6a = t_4bf51e * inv_d
+                - (t_51ca5d * t_3b904c * inv_d
                     + t_0a2580 * t_a54b5c / (d * d)
-                    + t_747e11 * t_25b0f5 / d);
+                    + t_747e11 * t_25b0f5 * inv_d);
             let t_0062a5 = d * c_th4 * s_th1;
             let t_f3b542 = d * s_th4 * c_th1;
             let t_2c10e3 = dth1 * (t_f3b542 - t_0062a5) + dth4 * (t_0062a5 - t_f3b542);
@@ -35608,23 +35547,24 @@ pub mod ntrailer8 {
             let t_0806e4 = d * s_th1 * c_th2;
             let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
             let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
-            let t_b1f571 = t_9c0f63 / d - t_dc19ce * t_640e53 / (d * d);
-            let t_07ac2b = t_31a8b1 / d - (t_0a2580 * t_b1f571 / d + t_640e53 * t_4acb9f / (d * d));
-            let t_dfc7f3 = t_bc0b1c / d
-                - (t_3d71b6 * t_b1f571 / d
+            let t_b1f571 = t_9c0f63 * inv_d - t_dc19ce * t_640e53 / (d * d);
+            let t_07ac2b =
+                t_31a8b1 * inv_d - (t_0a2580 * t_b1f571 * inv_d + t_640e53 * t_4acb9f / (d * d));
+            let t_dfc7f3 = t_bc0b1c * inv_d
+                - (t_3d71b6 * t_b1f571 * inv_d
                     + t_640e53 * t_3aed7c / (d * d)
-                    + t_d467f3 * t_07ac2b / d);
-            let t_0df1d3 = t_c10425 / d
-                - (t_dfc7f3 * t_e336b6 / d
-                    + t_b1f571 * t_1939f5 / d
-                    + t_f1f9cf * t_07ac2b / d
+                    + t_d467f3 * t_07ac2b * inv_d);
+            let t_0df1d3 = t_c10425 * inv_d
+                - (t_dfc7f3 * t_e336b6 * inv_d
+                    + t_b1f571 * t_1939f5 * inv_d
+                    + t_f1f9cf * t_07ac2b * inv_d
                     + t_640e53 * t_93f6b2 / (d * d));
-            let t_bcff77 = t_c1ba2f / d
-                - (t_4bf51e * t_b1f571 / d
+            let t_bcff77 = t_c1ba2f * inv_d
+                - (t_4bf51e * t_b1f571 * inv_d
                     + t_640e53 * t_fc4707 / (d * d)
-                    + t_747e11 * t_0df1d3 / d
-                    + t_a54b5c * t_07ac2b / d
-                    + t_dfc7f3 * t_3b904c / d);
+                    + t_747e11 * t_0df1d3 * inv_d
+                    + t_a54b5c * t_07ac2b * inv_d
+                    + t_dfc7f3 * t_3b904c * inv_d);
             let t_ca76d8 = d * c_th7 * s_th8;
             let t_ce8a6b = d * c_th8 * s_th7;
             let t_d86c2c = dth8 * (t_ce8a6b - t_ca76d8) + dth7 * (t_ca76d8 - t_ce8a6b);
@@ -35655,33 +35595,34 @@ pub mod ntrailer8 {
                 + dth3 * t_ead146
                 + dth8 * dy * s_th8
                 + dth2 * t_179f90)
-                / d;
+                * inv_d;
             let t_acedd8 = t_747e11 * t_f5321a / (d * d)
-                + t_aa0c88 * t_6c0d93 / d
-                + t_ac7ba9 * t_d52b65 / d
-                + t_28bade * t_17f4fc / d
-                + t_d216b2 * t_714564 / d
-                + t_529f6a * t_26f3e1 / d
-                + t_f9db98 * t_bcff77 / d;
-            let t_8cfd42 = t_17f4fc * t_9ee567 / d
-                + t_b78e80 * t_d216b2 / d
-                + t_51ca5d * t_26f3e1 / d
-                + t_dfc7f3 * t_f9db98 / d
+                + t_aa0c88 * t_6c0d93 * inv_d
+                + t_ac7ba9 * t_d52b65 * inv_d
+                + t_28bade * t_17f4fc * inv_d
+                + t_d216b2 * t_714564 * inv_d
+                + t_529f6a * t_26f3e1 * inv_d
+                + t_f9db98 * t_bcff77 * inv_d;
+            let t_8cfd42 = t_17f4fc * t_9ee567 * inv_d
+                + t_b78e80 * t_d216b2 * inv_d
+                + t_51ca5d * t_26f3e1 * inv_d
+                + t_dfc7f3 * t_f9db98 * inv_d
                 + t_d467f3 * t_aa0c88 / (d * d);
             let t_845cd0 = t_0a2580 * t_26f3e1 / (d * d)
-                + t_d95da2 * t_17f4fc / d
-                + t_d216b2 * t_79a591 / d
-                + t_f9db98 * t_07ac2b / d;
-            let t_82ac3a = t_d216b2 * t_74aec1 / d + t_f9db98 * t_640e53 / (d * d);
+                + t_d95da2 * t_17f4fc * inv_d
+                + t_d216b2 * t_79a591 * inv_d
+                + t_f9db98 * t_07ac2b * inv_d;
+            let t_82ac3a = t_d216b2 * t_74aec1 * inv_d + t_f9db98 * t_640e53 / (d * d);
             let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
-            let t_265d4a =
-                t_228eba * t_d216b2 / d + t_f9db98 * t_b1f571 / d + t_dc19ce * t_17f4fc / (d * d);
+            let t_265d4a = t_228eba * t_d216b2 * inv_d
+                + t_f9db98 * t_b1f571 * inv_d
+                + t_dc19ce * t_17f4fc / (d * d);
             let t_2d7f98 = t_e336b6 * t_ac7ba9 / (d * d)
-                + t_25b0f5 * t_26f3e1 / d
-                + t_aa0c88 * t_e69f00 / d
-                + t_c5bb18 * t_17f4fc / d
-                + t_d216b2 * t_fa8887 / d
-                + t_0df1d3 * t_f9db98 / d;
+                + t_25b0f5 * t_26f3e1 * inv_d
+                + t_aa0c88 * t_e69f00 * inv_d
+                + t_c5bb18 * t_17f4fc * inv_d
+                + t_d216b2 * t_fa8887 * inv_d
+                + t_0df1d3 * t_f9db98 * inv_d;
             let t_cb81c1 = dth7 * t_5a72ba
                 + dth1 * t_6f2dc9
                 + dth8 * t_2c5fb4
@@ -35706,13 +35647,13 @@ pub mod ntrailer8 {
                             + 2.0 * dth8 * t_5510fe
                             - t_7a3cbc)
                     + ((t_acedd8 - t_e3dfd9) * t_2c5fb4
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_fcf6de
-                        + (t_845cd0 - t_aa0c88 / d) * t_ce0b5b
-                        + (t_82ac3a - t_17f4fc / d) * t_fa97d7
-                        + t_fd0bd5 * (t_a9e62d - t_f9db98 / d)
-                        + (t_265d4a - t_26f3e1 / d) * t_1661c5
-                        + (t_2d7f98 - t_f5321a / d) * t_5a72ba
-                        - t_d216b2 * t_6f2dc9 / d)
+                        + (t_8cfd42 - t_ac7ba9 * inv_d) * t_fcf6de
+                        + (t_845cd0 - t_aa0c88 * inv_d) * t_ce0b5b
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_fa97d7
+                        + t_fd0bd5 * (t_a9e62d - t_f9db98 * inv_d)
+                        + (t_265d4a - t_26f3e1 * inv_d) * t_1661c5
+                        + (t_2d7f98 - t_f5321a * inv_d) * t_5a72ba
+                        - t_d216b2 * t_6f2dc9 * inv_d)
                     + kd * t_cb81c1
                     + kp * s_th7);
             let t_8661f6 = z_dth3 * t_dfa380
@@ -35786,14 +35727,14 @@ pub mod ntrailer8 {
                             + 8.0 * d * m * dth5 * dx * c_th5
                             + 2.0 * dth4 * t_7271bd
                             - t_ea290e)
-                    + ((t_265d4a - t_26f3e1 / d) * t_98549d
-                        + (t_82ac3a - t_17f4fc / d) * t_dfa380
+                    + ((t_265d4a - t_26f3e1 * inv_d) * t_98549d
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_dfa380
                         + (t_acedd8 - t_e3dfd9) * t_ee8a89
-                        + t_5f0c78 * (t_a9e62d - t_f9db98 / d)
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_d16b94
-                        + (t_2d7f98 - t_f5321a / d) * t_ce0b5b
-                        + (t_845cd0 - t_aa0c88 / d) * t_684649
-                        - t_d216b2 * t_01c802 / d)
+                        + t_5f0c78 * (t_a9e62d - t_f9db98 * inv_d)
+                        + (t_8cfd42 - t_ac7ba9 * inv_d) * t_d16b94
+                        + (t_2d7f98 - t_f5321a * inv_d) * t_ce0b5b
+                        + (t_845cd0 - t_aa0c88 * inv_d) * t_684649
+                        - t_d216b2 * t_01c802 * inv_d)
                     + kd * t_bca986);
             let t_94bec5 = m * (d * d) * c_th2 * s_th8;
             let t_c2771b = m * (d * d) * c_th8 * s_th2;
@@ -35861,14 +35802,14 @@ pub mod ntrailer8 {
                         + 2.0 * dth4 * t_9deebc
                         + 14.0 * d * m * dth2 * dy * s_th2
                         - t_6dee33)
-                    + (t_5f0c78 * (t_845cd0 - t_aa0c88 / d)
-                        + (t_82ac3a - t_17f4fc / d) * t_9114c2
-                        + (t_265d4a - t_26f3e1 / d) * t_f1c16e
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_a307aa
-                        + t_49ee1d * (t_a9e62d - t_f9db98 / d)
-                        + (t_2d7f98 - t_f5321a / d) * t_fd0bd5
+                    + (t_5f0c78 * (t_845cd0 - t_aa0c88 * inv_d)
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_9114c2
+                        + (t_265d4a - t_26f3e1 * inv_d) * t_f1c16e
+                        + (t_8cfd42 - t_ac7ba9 * inv_d) * t_a307aa
+                        + t_49ee1d * (t_a9e62d - t_f9db98 * inv_d)
+                        + (t_2d7f98 - t_f5321a * inv_d) * t_fd0bd5
                         + (t_acedd8 - t_e3dfd9) * t_6e8e31
-                        - t_12e04d * t_d216b2 / d)
+                        - t_12e04d * t_d216b2 * inv_d)
                     + kd * t_b4daf6
                     + kp * s_th2
                     + ki * t_0ecdd2);
@@ -35947,14 +35888,14 @@ pub mod ntrailer8 {
                             - t_369b47)
                     + kd * t_117548
                     + ki * t_abfa99
-                    + ((t_2d7f98 - t_f5321a / d) * t_fa97d7
-                        + (t_265d4a - t_26f3e1 / d) * t_30a7b0
-                        + (t_a9e62d - t_f9db98 / d) * t_9114c2
+                    + ((t_2d7f98 - t_f5321a * inv_d) * t_fa97d7
+                        + (t_265d4a - t_26f3e1 * inv_d) * t_30a7b0
+                        + (t_a9e62d - t_f9db98 * inv_d) * t_9114c2
                         + (t_acedd8 - t_e3dfd9) * t_e2d43a
-                        + t_dfa380 * (t_845cd0 - t_aa0c88 / d)
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_56ef55
-                        + (t_82ac3a - t_17f4fc / d) * t_847670
-                        - t_d216b2 * t_70af9d / d));
+                        + t_dfa380 * (t_845cd0 - t_aa0c88 * inv_d)
+                        + (t_8cfd42 - t_ac7ba9 * inv_d) * t_56ef55
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_847670
+                        - t_d216b2 * t_70af9d * inv_d));
             let t_3d73a4 = dth5 * t_98549d
                 + dth7 * t_1661c5
                 + 5.0 * d * m * dx * s_th4
@@ -36005,13 +35946,13 @@ pub mod ntrailer8 {
             let t_519491 = dth4 * (t_381f57 - t_132cce) + dth8 * (t_132cce - t_381f57);
             let t_36e34e = d_dth4
                 - ((t_acedd8 - t_e3dfd9) * t_903c4f
-                    + (t_2d7f98 - t_f5321a / d) * t_1661c5
-                    + (t_8cfd42 - t_ac7ba9 / d) * t_ebd973
-                    + (t_845cd0 - t_aa0c88 / d) * t_98549d
-                    + (t_265d4a - t_26f3e1 / d) * t_b966cf
-                    + (t_82ac3a - t_17f4fc / d) * t_30a7b0
-                    + (t_a9e62d - t_f9db98 / d) * t_f1c16e
-                    - t_686a80 * t_d216b2 / d
+                    + (t_2d7f98 - t_f5321a * inv_d) * t_1661c5
+                    + (t_8cfd42 - t_ac7ba9 * inv_d) * t_ebd973
+                    + (t_845cd0 - t_aa0c88 * inv_d) * t_98549d
+                    + (t_265d4a - t_26f3e1 * inv_d) * t_b966cf
+                    + (t_82ac3a - t_17f4fc * inv_d) * t_30a7b0
+                    + (t_a9e62d - t_f9db98 * inv_d) * t_f1c16e
+                    - t_686a80 * t_d216b2 * inv_d
                     + kd * t_3d73a4
                     + ki * t_7b8782
                     + 0.5
@@ -36073,14 +36014,14 @@ pub mod ntrailer8 {
                 + 8.0 * d * m * dth1 * dy * s_th1;
             let t_4433f0 = d_dth1
                 - (ki * t_4765cc
-                    + ((t_2d7f98 - t_f5321a / d) * t_6f2dc9
-                        + t_686a80 * (t_265d4a - t_26f3e1 / d)
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_4ea584
-                        + (t_845cd0 - t_aa0c88 / d) * t_01c802
+                    + ((t_2d7f98 - t_f5321a * inv_d) * t_6f2dc9
+                        + t_686a80 * (t_265d4a - t_26f3e1 * inv_d)
+                        + (t_8cfd42 - t_ac7ba9 * inv_d) * t_4ea584
+                        + (t_845cd0 - t_aa0c88 * inv_d) * t_01c802
                         + (t_acedd8 - t_e3dfd9) * t_213c49
-                        + (t_82ac3a - t_17f4fc / d) * t_70af9d
-                        + t_12e04d * (t_a9e62d - t_f9db98 / d)
-                        - t_d216b2 * t_b9a110 / d)
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_70af9d
+                        + t_12e04d * (t_a9e62d - t_f9db98 * inv_d)
+                        - t_d216b2 * t_b9a110 * inv_d)
                     + kd * t_85ac5b
                     + 0.5
                         * (2.0 * dth4 * t_8140b6
@@ -36149,14 +36090,14 @@ pub mod ntrailer8 {
                             + 2.0 * dth3 * t_f55b77
                             + 2.0 * dth7 * t_7b1f40
                             - t_160d7c)
-                    + ((t_2d7f98 - t_f5321a / d) * t_fcf6de
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_7dea4c
+                    + ((t_2d7f98 - t_f5321a * inv_d) * t_fcf6de
+                        + (t_8cfd42 - t_ac7ba9 * inv_d) * t_7dea4c
                         + (t_acedd8 - t_e3dfd9) * t_8b5d94
-                        + (t_845cd0 - t_aa0c88 / d) * t_d16b94
-                        + (t_82ac3a - t_17f4fc / d) * t_56ef55
-                        + t_a307aa * (t_a9e62d - t_f9db98 / d)
-                        + (t_265d4a - t_26f3e1 / d) * t_ebd973
-                        - t_4ea584 * t_d216b2 / d)
+                        + (t_845cd0 - t_aa0c88 * inv_d) * t_d16b94
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_56ef55
+                        + t_a307aa * (t_a9e62d - t_f9db98 * inv_d)
+                        + (t_265d4a - t_26f3e1 * inv_d) * t_ebd973
+                        - t_4ea584 * t_d216b2 * inv_d)
                     + ki * t_c53d84
                     + kd * t_dba4c3);
             let t_ce4e63 = 2.0 * d * m * dth7 * s_th7
@@ -36210,14 +36151,14 @@ pub mod ntrailer8 {
             let t_232bc5 = d_dth8
                 - (ki * t_eea281
                     + kd * t_685fff
-                    + ((t_845cd0 - t_aa0c88 / d) * t_ee8a89
-                        + (t_2d7f98 - t_f5321a / d) * t_2c5fb4
+                    + ((t_845cd0 - t_aa0c88 * inv_d) * t_ee8a89
+                        + (t_2d7f98 - t_f5321a * inv_d) * t_2c5fb4
                         + t_6154fb * (t_acedd8 - t_e3dfd9)
-                        + (t_a9e62d - t_f9db98 / d) * t_6e8e31
-                        + (t_82ac3a - t_17f4fc / d) * t_e2d43a
-                        + (t_265d4a - t_26f3e1 / d) * t_903c4f
-                        + (t_8cfd42 - t_ac7ba9 / d) * t_8b5d94
-                        - t_d216b2 * t_213c49 / d)
+                        + (t_a9e62d - t_f9db98 * inv_d) * t_6e8e31
+                        + (t_82ac3a - t_17f4fc * inv_d) * t_e2d43a
+                        + (t_265d4a - t_26f3e1 * inv_d) * t_903c4f
+                        + (t_8cfd42 - t_ac7ba9 * inv_d) * t_8b5d94
+                        - t_d216b2 * t_213c49 * inv_d)
                     + 0.5
                         * (2.0 * dth6 * t_bbfe9c
                             + 2.0 * dth7 * t_5510fe
@@ -36251,21 +36192,21 @@ pub mod ntrailer8 {
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx - (t_68b779 * t_929c74 / d
-                        + t_05f82b * t_1283a4 / d
-                        + t_c4db44 * t_3e2f4a / d
+                    d_dx - (t_68b779 * t_929c74 * inv_d
+                        + t_05f82b * t_1283a4 * inv_d
+                        + t_c4db44 * t_3e2f4a * inv_d
                         + ki * t_789cf5
-                        + t_34285d * t_97b6a1 / d
-                        + t_36e34e * t_56dd09 / d
+                        + t_34285d * t_97b6a1 * inv_d
+                        + t_36e34e * t_56dd09 * inv_d
                         + (d * m * s_th8 * (t_acedd8 - t_e3dfd9)
-                            + 4.0 * d * m * s_th5 * (t_845cd0 - t_aa0c88 / d)
-                            + 7.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 / d)
-                            + 3.0 * d * m * s_th6 * (t_8cfd42 - t_ac7ba9 / d)
-                            + 6.0 * d * m * s_th3 * (t_82ac3a - t_17f4fc / d)
-                            + 2.0 * d * m * s_th7 * (t_2d7f98 - t_f5321a / d)
-                            + 5.0 * d * m * s_th4 * (t_265d4a - t_26f3e1 / d)
+                            + 4.0 * d * m * s_th5 * (t_845cd0 - t_aa0c88 * inv_d)
+                            + 7.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 * inv_d)
+                            + 3.0 * d * m * s_th6 * (t_8cfd42 - t_ac7ba9 * inv_d)
+                            + 6.0 * d * m * s_th3 * (t_82ac3a - t_17f4fc * inv_d)
+                            + 2.0 * d * m * s_th7 * (t_2d7f98 - t_f5321a * inv_d)
+                            + 5.0 * d * m * s_th4 * (t_265d4a - t_26f3e1 * inv_d)
                             - 8.0 * m * s_th1 * t_d216b2)
-                        + s_th1 * t_4433f0 / d
+                        + s_th1 * t_4433f0 * inv_d
                         + 0.5
                             * (16.0 * d * m * (dth1 * dth1) * c_th1
                                 + 8.0 * d * m * (dth5 * dth5) * c_th5
@@ -36275,13 +36216,13 @@ pub mod ntrailer8 {
                                 + 10.0 * d * m * (dth4 * dth4) * c_th4
                                 + 4.0 * d * m * (dth7 * dth7) * c_th7
                                 + 2.0 * d * m * (dth8 * dth8) * c_th8)
-                        + t_339f21 * t_7b378e / d
+                        + t_339f21 * t_7b378e * inv_d
                         + kp * x
                         + kd * t_ce4e63
-                        + t_6beaba * t_232bc5 / d),
-                    d_dy + c_th1 * t_4433f0 / d
+                        + t_6beaba * t_232bc5 * inv_d),
+                    d_dy + c_th1 * t_4433f0 * inv_d
                         - (kd * t_9c2d64
-                            + t_68b779 * t_ae8b42 / d
+                            + t_68b779 * t_ae8b42 * inv_d
                             + 0.5
                                 * (16.0 * d * m * (dth1 * dth1) * s_th1
                                     + 14.0 * d * m * (dth2 * dth2) * s_th2
@@ -36292,20 +36233,20 @@ pub mod ntrailer8 {
                                     + 10.0 * d * m * (dth4 * dth4) * s_th4
                                     + 6.0 * d * m * (dth6 * dth6) * s_th6)
                             + ki * t_4b36d7
-                            + t_232bc5 * t_9e0a48 / d
-                            + t_97b6a1 * t_05b94c / d
-                            + t_36e34e * t_515e5f / d
+                            + t_232bc5 * t_9e0a48 * inv_d
+                            + t_97b6a1 * t_05b94c * inv_d
+                            + t_36e34e * t_515e5f * inv_d
                             + (8.0 * m * c_th1 * t_d216b2
-                                - (6.0 * d * m * c_th3 * (t_82ac3a - t_17f4fc / d)
-                                    + 4.0 * d * m * c_th5 * (t_845cd0 - t_aa0c88 / d)
-                                    + 7.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 / d)
+                                - (6.0 * d * m * c_th3 * (t_82ac3a - t_17f4fc * inv_d)
+                                    + 4.0 * d * m * c_th5 * (t_845cd0 - t_aa0c88 * inv_d)
+                                    + 7.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 * inv_d)
                                     + d * m * c_th8 * (t_acedd8 - t_e3dfd9)
-                                    + 5.0 * d * m * c_th4 * (t_265d4a - t_26f3e1 / d)
-                                    + 2.0 * d * m * c_th7 * (t_2d7f98 - t_f5321a / d)
-                                    + 3.0 * d * m * c_th6 * (t_8cfd42 - t_ac7ba9 / d)))
-                            + t_0d56b2 * t_7b378e / d
-                            + t_c4db44 * t_8a3e25 / d
-                            + t_a84bb0 * t_1283a4 / d
+                                    + 5.0 * d * m * c_th4 * (t_265d4a - t_26f3e1 * inv_d)
+                                    + 2.0 * d * m * c_th7 * (t_2d7f98 - t_f5321a * inv_d)
+                                    + 3.0 * d * m * c_th6 * (t_8cfd42 - t_ac7ba9 * inv_d)))
+                            + t_0d56b2 * t_7b378e * inv_d
+                            + t_c4db44 * t_8a3e25 * inv_d
+                            + t_a84bb0 * t_1283a4 * inv_d
                             + kp * y),
                     d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
                     -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
@@ -36316,7 +36257,7 @@ pub mod ntrailer8 {
                 z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3;
             let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
             let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
-            let t_6e5d7a = t_74aec1 * t_275619 / d + t_b5e8f6 * t_640e53 / (d * d);
+            let t_6e5d7a = t_74aec1 * t_275619 * inv_d + t_b5e8f6 * t_640e53 / (d * d);
             let t_981fc5 = dth5 * z_dx * c_th5
                 + dth5 * z_dy * s_th5
                 + z_dth2 * t_087ebe
@@ -36343,20 +36284,21 @@ pub mod ntrailer8 {
                 + z_dth2 * t_0e9ecc
                 + dth6 * z_dy * s_th6
                 + z_dth1 * t_a3e55f;
-            let t_0374e6 = t_b5e8f6 * t_0df1d3 / d
-                + t_981fc5 * t_e69f00 / d
-                + t_25b0f5 * t_e86597 / d
+            let t_0374e6 = t_b5e8f6 * t_0df1d3 * inv_d
+                + t_981fc5 * t_e69f00 * inv_d
+                + t_25b0f5 * t_e86597 * inv_d
                 + t_e336b6 * t_cae755 / (d * d)
-                + t_fa8887 * t_275619 / d
-                + t_c5bb18 * t_1cf01b / d;
-            let t_d4ff2f = t_b5e8f6 * t_dfc7f3 / d
-                + t_b78e80 * t_275619 / d
-                + t_51ca5d * t_e86597 / d
-                + t_1cf01b * t_9ee567 / d
+                + t_fa8887 * t_275619 * inv_d
+                + t_c5bb18 * t_1cf01b * inv_d;
+            let t_d4ff2f = t_b5e8f6 * t_dfc7f3 * inv_d
+                + t_b78e80 * t_275619 * inv_d
+                + t_51ca5d * t_e86597 * inv_d
+                + t_1cf01b * t_9ee567 * inv_d
                 + t_981fc5 * t_d467f3 / (d * d);
             let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_d603f1 =
-                t_dc19ce * t_1cf01b / (d * d) + t_b5e8f6 * t_b1f571 / d + t_228eba * t_275619 / d;
+            let t_d603f1 = t_dc19ce * t_1cf01b / (d * d)
+                + t_b5e8f6 * t_b1f571 * inv_d
+                + t_228eba * t_275619 * inv_d;
             let t_282fc8 = (z_dth7 * t_d86c2c
                 + z_dth1 * t_b5c193
                 + z_dth6 * t_df2c8a
@@ -36366,17 +36308,17 @@ pub mod ntrailer8 {
                 + dth8 * z_dx * c_th8
                 + dth8 * z_dy * s_th8
                 + z_dth5 * t_71682a)
-                / d;
+                * inv_d;
             let t_2f7ff9 = t_747e11 * t_89986e / (d * d)
-                + t_714564 * t_275619 / d
-                + t_b5e8f6 * t_bcff77 / d
-                + t_981fc5 * t_6c0d93 / d
-                + t_cae755 * t_d52b65 / d
-                + t_529f6a * t_e86597 / d
-                + t_28bade * t_1cf01b / d;
-            let t_9a90b9 = t_275619 * t_79a591 / d
-                + t_d95da2 * t_1cf01b / d
-                + t_b5e8f6 * t_07ac2b / d
+                + t_714564 * t_275619 * inv_d
+                + t_b5e8f6 * t_bcff77 * inv_d
+                + t_981fc5 * t_6c0d93 * inv_d
+                + t_cae755 * t_d52b65 * inv_d
+                + t_529f6a * t_e86597 * inv_d
+                + t_28bade * t_1cf01b * inv_d;
+            let t_9a90b9 = t_275619 * t_79a591 * inv_d
+                + t_d95da2 * t_1cf01b * inv_d
+                + t_b5e8f6 * t_07ac2b * inv_d
                 + t_0a2580 * t_e86597 / (d * d);
             let t_f53994 = 3.0 * d * m * dx * z_dth6 * c_th6;
             let t_994f63 = z_dth6 * (t_1dd6ca - t_d05705) + z_dth4 * (t_d05705 - t_1dd6ca);
@@ -36399,14 +36341,14 @@ pub mod ntrailer8 {
             let t_6032aa = 3.0 * d * m * dth6 * z_dx * c_th6;
             let t_8f9ad6 = z_dth7 * (t_07d02c - t_4bddb6) + z_dth6 * (t_4bddb6 - t_07d02c);
             let t_8ea63f = s_th6
-                - ((t_6e5d7a - t_1cf01b / d) * t_56ef55
-                    + t_fcf6de * (t_0374e6 - t_89986e / d)
-                    + (t_d4ff2f - t_cae755 / d) * t_7dea4c
-                    + t_a307aa * (t_6727ba - t_b5e8f6 / d)
-                    + (t_d603f1 - t_e86597 / d) * t_ebd973
+                - ((t_6e5d7a - t_1cf01b * inv_d) * t_56ef55
+                    + t_fcf6de * (t_0374e6 - t_89986e * inv_d)
+                    + (t_d4ff2f - t_cae755 * inv_d) * t_7dea4c
+                    + t_a307aa * (t_6727ba - t_b5e8f6 * inv_d)
+                    + (t_d603f1 - t_e86597 * inv_d) * t_ebd973
                     + (t_2f7ff9 - t_282fc8) * t_8b5d94
-                    + (t_9a90b9 - t_981fc5 / d) * t_d16b94
-                    - t_4ea584 * t_275619 / d
+                    + (t_9a90b9 - t_981fc5 * inv_d) * t_d16b94
+                    - t_4ea584 * t_275619 * inv_d
                     + 0.5
                         * (t_f53994
                             + z_dth7 * t_7b1f40
@@ -36485,14 +36427,14 @@ pub mod ntrailer8 {
                             + t_84f2cd
                             + dth3 * z_dth4 * (t_bfec93 - t_a06961)
                             + dth1 * z_dth4 * (t_0d2f96 - t_eded26)))
-                    + ((t_d4ff2f - t_cae755 / d) * t_ebd973
-                        + (t_6727ba - t_b5e8f6 / d) * t_f1c16e
+                    + ((t_d4ff2f - t_cae755 * inv_d) * t_ebd973
+                        + (t_6727ba - t_b5e8f6 * inv_d) * t_f1c16e
                         + (t_2f7ff9 - t_282fc8) * t_903c4f
-                        + (t_d603f1 - t_e86597 / d) * t_b966cf
-                        + (t_6e5d7a - t_1cf01b / d) * t_30a7b0
-                        + t_98549d * (t_9a90b9 - t_981fc5 / d)
-                        + (t_0374e6 - t_89986e / d) * t_1661c5
-                        - t_686a80 * t_275619 / d));
+                        + (t_d603f1 - t_e86597 * inv_d) * t_b966cf
+                        + (t_6e5d7a - t_1cf01b * inv_d) * t_30a7b0
+                        + t_98549d * (t_9a90b9 - t_981fc5 * inv_d)
+                        + (t_0374e6 - t_89986e * inv_d) * t_1661c5
+                        - t_686a80 * t_275619 * inv_d));
             let t_32e8f7 = z_dth5 * (t_09d4a7 - t_9e20d5) + z_dth7 * (t_9e20d5 - t_09d4a7);
             let t_66c326 = z_dth2 * (t_f4cbdd - t_b0af0f) + z_dth7 * (t_b0af0f - t_f4cbdd);
             let t_e7c57b = 2.0 * d * m * dth7 * z_dy * s_th7;
@@ -36541,14 +36483,14 @@ pub mod ntrailer8 {
                             + t_5006dc
                             + t_151aa8
                             + dth5 * z_dth7 * (t_9e20d5 - t_09d4a7)))
-                    + ((t_6e5d7a - t_1cf01b / d) * t_fa97d7
-                        + t_5a72ba * (t_0374e6 - t_89986e / d)
-                        + (t_d603f1 - t_e86597 / d) * t_1661c5
+                    + ((t_6e5d7a - t_1cf01b * inv_d) * t_fa97d7
+                        + t_5a72ba * (t_0374e6 - t_89986e * inv_d)
+                        + (t_d603f1 - t_e86597 * inv_d) * t_1661c5
                         + (t_2f7ff9 - t_282fc8) * t_2c5fb4
-                        + t_fd0bd5 * (t_6727ba - t_b5e8f6 / d)
-                        + (t_9a90b9 - t_981fc5 / d) * t_ce0b5b
-                        + (t_d4ff2f - t_cae755 / d) * t_fcf6de
-                        - t_6f2dc9 * t_275619 / d));
+                        + t_fd0bd5 * (t_6727ba - t_b5e8f6 * inv_d)
+                        + (t_9a90b9 - t_981fc5 * inv_d) * t_ce0b5b
+                        + (t_d4ff2f - t_cae755 * inv_d) * t_fcf6de
+                        - t_6f2dc9 * t_275619 * inv_d));
             let t_f78042 = z_dth3 * (t_80c552 - t_52ccbe) + z_dth1 * (t_52ccbe - t_80c552);
             let t_770222 = 8.0 * d * m * dth1 * z_dy * s_th1;
             let t_5bc0a2 = 8.0 * d * m * dth1 * z_dx * c_th1;
@@ -36568,13 +36510,13 @@ pub mod ntrailer8 {
             let t_71810f = 8.0 * d * m * dy * z_dth1 * s_th1;
             let t_ac88bb = s_th1
                 - ((t_2f7ff9 - t_282fc8) * t_213c49
-                    + t_6f2dc9 * (t_0374e6 - t_89986e / d)
-                    + t_12e04d * (t_6727ba - t_b5e8f6 / d)
-                    + t_686a80 * (t_d603f1 - t_e86597 / d)
-                    + (t_9a90b9 - t_981fc5 / d) * t_01c802
-                    + (t_6e5d7a - t_1cf01b / d) * t_70af9d
-                    + (t_d4ff2f - t_cae755 / d) * t_4ea584
-                    - t_b9a110 * t_275619 / d
+                    + t_6f2dc9 * (t_0374e6 - t_89986e * inv_d)
+                    + t_12e04d * (t_6727ba - t_b5e8f6 * inv_d)
+                    + t_686a80 * (t_d603f1 - t_e86597 * inv_d)
+                    + (t_9a90b9 - t_981fc5 * inv_d) * t_01c802
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_70af9d
+                    + (t_d4ff2f - t_cae755 * inv_d) * t_4ea584
+                    - t_b9a110 * t_275619 * inv_d
                     + 0.5
                         * (dth6 * t_b6a1c0
                             + dth3 * t_f78042
@@ -36621,14 +36563,14 @@ pub mod ntrailer8 {
             let t_260cbd = z_dth3 * (t_503e7a - t_1d771f) + z_dth2 * (t_1d771f - t_503e7a);
             let t_2d88a4 = z_dth2 * (t_065990 - t_bb25fb) + z_dth5 * (t_bb25fb - t_065990);
             let t_b2c1d5 = s_th2
-                - (t_5f0c78 * (t_9a90b9 - t_981fc5 / d)
-                    + t_fd0bd5 * (t_0374e6 - t_89986e / d)
+                - (t_5f0c78 * (t_9a90b9 - t_981fc5 * inv_d)
+                    + t_fd0bd5 * (t_0374e6 - t_89986e * inv_d)
                     + (t_2f7ff9 - t_282fc8) * t_6e8e31
-                    + (t_d603f1 - t_e86597 / d) * t_f1c16e
-                    + (t_6e5d7a - t_1cf01b / d) * t_9114c2
-                    + (t_d4ff2f - t_cae755 / d) * t_a307aa
-                    + t_49ee1d * (t_6727ba - t_b5e8f6 / d)
-                    - t_12e04d * t_275619 / d
+                    + (t_d603f1 - t_e86597 * inv_d) * t_f1c16e
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_9114c2
+                    + (t_d4ff2f - t_cae755 * inv_d) * t_a307aa
+                    + t_49ee1d * (t_6727ba - t_b5e8f6 * inv_d)
+                    - t_12e04d * t_275619 * inv_d
                     + 0.5
                         * (t_585b86
                             + dth8 * t_d8af01
@@ -36704,13 +36646,13 @@ pub mod ntrailer8 {
                             + dth6 * z_dth8 * (t_08af33 - t_b956dc)
                             + dth7 * z_dth8 * (t_75ce70 - t_94e3b8)))
                     + ((t_2f7ff9 - t_282fc8) * t_6154fb
-                        + (t_9a90b9 - t_981fc5 / d) * t_ee8a89
-                        + (t_d4ff2f - t_cae755 / d) * t_8b5d94
-                        + (t_6e5d7a - t_1cf01b / d) * t_e2d43a
-                        + (t_d603f1 - t_e86597 / d) * t_903c4f
-                        + (t_6727ba - t_b5e8f6 / d) * t_6e8e31
-                        + t_2c5fb4 * (t_0374e6 - t_89986e / d)
-                        - t_213c49 * t_275619 / d));
+                        + (t_9a90b9 - t_981fc5 * inv_d) * t_ee8a89
+                        + (t_d4ff2f - t_cae755 * inv_d) * t_8b5d94
+                        + (t_6e5d7a - t_1cf01b * inv_d) * t_e2d43a
+                        + (t_d603f1 - t_e86597 * inv_d) * t_903c4f
+                        + (t_6727ba - t_b5e8f6 * inv_d) * t_6e8e31
+                        + t_2c5fb4 * (t_0374e6 - t_89986e * inv_d)
+                        - t_213c49 * t_275619 * inv_d));
             let t_bba999 = 6.0 * d * m * dy * z_dth3 * s_th3;
             let t_262cda = 6.0 * d * m * dx * z_dth3 * c_th3;
             let t_2d6305 = z_dth4 * (t_a06961 - t_bfec93)
@@ -36726,14 +36668,14 @@ pub mod ntrailer8 {
             let t_5efab1 = 6.0 * d * m * dth3 * z_dy * s_th3;
             let t_d835ce = 6.0 * d * m * dth3 * z_dx * c_th3;
             let t_985e57 = s_th3
-                - ((t_6e5d7a - t_1cf01b / d) * t_847670
-                    + (t_0374e6 - t_89986e / d) * t_fa97d7
-                    + (t_6727ba - t_b5e8f6 / d) * t_9114c2
+                - ((t_6e5d7a - t_1cf01b * inv_d) * t_847670
+                    + (t_0374e6 - t_89986e * inv_d) * t_fa97d7
+                    + (t_6727ba - t_b5e8f6 * inv_d) * t_9114c2
                     + (t_2f7ff9 - t_282fc8) * t_e2d43a
-                    + (t_d4ff2f - t_cae755 / d) * t_56ef55
-                    + (t_d603f1 - t_e86597 / d) * t_30a7b0
-                    + t_dfa380 * (t_9a90b9 - t_981fc5 / d)
-                    - t_70af9d * t_275619 / d
+                    + (t_d4ff2f - t_cae755 * inv_d) * t_56ef55
+                    + (t_d603f1 - t_e86597 * inv_d) * t_30a7b0
+                    + t_dfa380 * (t_9a90b9 - t_981fc5 * inv_d)
+                    - t_70af9d * t_275619 * inv_d
                     + 0.5
                         * (dth4 * t_ed0b59
                             + dth5 * t_520336
@@ -36777,14 +36719,14 @@ pub mod ntrailer8 {
                 + z_dth7 * (t_09d4a7 - t_9e20d5)
                 + z_dth2 * (t_bb25fb - t_065990);
             let t_122daf = s_th5
-                - (t_ce0b5b * (t_0374e6 - t_89986e / d)
-                    + t_5f0c78 * (t_6727ba - t_b5e8f6 / d)
-                    + t_98549d * (t_d603f1 - t_e86597 / d)
-                    + (t_6e5d7a - t_1cf01b / d) * t_dfa380
-                    + (t_d4ff2f - t_cae755 / d) * t_d16b94
+                - (t_ce0b5b * (t_0374e6 - t_89986e * inv_d)
+                    + t_5f0c78 * (t_6727ba - t_b5e8f6 * inv_d)
+                    + t_98549d * (t_d603f1 - t_e86597 * inv_d)
+                    + (t_6e5d7a - t_1cf01b * inv_d) * t_dfa380
+                    + (t_d4ff2f - t_cae755 * inv_d) * t_d16b94
                     + (t_2f7ff9 - t_282fc8) * t_ee8a89
-                    + t_684649 * (t_9a90b9 - t_981fc5 / d)
-                    - t_01c802 * t_275619 / d
+                    + t_684649 * (t_9a90b9 - t_981fc5 * inv_d)
+                    - t_01c802 * t_275619 * inv_d
                     + 0.5
                         * (dth6 * t_1e85f6
                             + z_dth1 * t_8a8485
@@ -36817,16 +36759,16 @@ pub mod ntrailer8 {
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x - (t_339f21 * t_8ea63f / d
+                    x - (t_339f21 * t_8ea63f * inv_d
                         + (d * m * s_th8 * (t_2f7ff9 - t_282fc8)
-                            + 5.0 * d * m * s_th4 * (t_d603f1 - t_e86597 / d)
-                            + 7.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 / d)
-                            + 4.0 * d * m * s_th5 * (t_9a90b9 - t_981fc5 / d)
-                            + 2.0 * d * m * s_th7 * (t_0374e6 - t_89986e / d)
-                            + 3.0 * d * m * s_th6 * (t_d4ff2f - t_cae755 / d)
-                            + 6.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b / d)
+                            + 5.0 * d * m * s_th4 * (t_d603f1 - t_e86597 * inv_d)
+                            + 7.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 * inv_d)
+                            + 4.0 * d * m * s_th5 * (t_9a90b9 - t_981fc5 * inv_d)
+                            + 2.0 * d * m * s_th7 * (t_0374e6 - t_89986e * inv_d)
+                            + 3.0 * d * m * s_th6 * (t_d4ff2f - t_cae755 * inv_d)
+                            + 6.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b * inv_d)
                             - 8.0 * m * s_th1 * t_275619)
-                        + t_5797cd * t_56dd09 / d
+                        + t_5797cd * t_56dd09 * inv_d
                         + 0.5
                             * (4.0 * d * m * dth7 * z_dth7 * c_th7
                                 + 2.0 * d * m * dth8 * z_dth8 * c_th8
@@ -36836,23 +36778,23 @@ pub mod ntrailer8 {
                                 + 6.0 * d * m * dth6 * z_dth6 * c_th6
                                 + 16.0 * d * m * dth1 * z_dth1 * c_th1
                                 + 10.0 * d * m * dth4 * z_dth4 * c_th4)
-                        + t_3010ac * t_929c74 / d
-                        + s_th1 * t_ac88bb / d
-                        + t_3e2f4a * t_b2c1d5 / d
-                        + t_6beaba * t_3c32dc / d
-                        + t_34285d * t_985e57 / d
-                        + t_05f82b * t_122daf / d),
-                    y + c_th1 * t_ac88bb / d
-                        - (t_0d56b2 * t_8ea63f / d
-                            + t_8a3e25 * t_b2c1d5 / d
-                            + t_5797cd * t_515e5f / d
+                        + t_3010ac * t_929c74 * inv_d
+                        + s_th1 * t_ac88bb * inv_d
+                        + t_3e2f4a * t_b2c1d5 * inv_d
+                        + t_6beaba * t_3c32dc * inv_d
+                        + t_34285d * t_985e57 * inv_d
+                        + t_05f82b * t_122daf * inv_d),
+                    y + c_th1 * t_ac88bb * inv_d
+                        - (t_0d56b2 * t_8ea63f * inv_d
+                            + t_8a3e25 * t_b2c1d5 * inv_d
+                            + t_5797cd * t_515e5f * inv_d
                             + (8.0 * m * c_th1 * t_275619
-                                - (4.0 * d * m * c_th5 * (t_9a90b9 - t_981fc5 / d)
-                                    + 6.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b / d)
-                                    + 2.0 * d * m * c_th7 * (t_0374e6 - t_89986e / d)
-                                    + 3.0 * d * m * c_th6 * (t_d4ff2f - t_cae755 / d)
-                                    + 7.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 / d)
-                                    + 5.0 * d * m * c_th4 * (t_d603f1 - t_e86597 / d)
+                                - (4.0 * d * m * c_th5 * (t_9a90b9 - t_981fc5 * inv_d)
+                                    + 6.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b * inv_d)
+                                    + 2.0 * d * m * c_th7 * (t_0374e6 - t_89986e * inv_d)
+                                    + 3.0 * d * m * c_th6 * (t_d4ff2f - t_cae755 * inv_d)
+                                    + 7.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 * inv_d)
+                                    + 5.0 * d * m * c_th4 * (t_d603f1 - t_e86597 * inv_d)
                                     + d * m * c_th8 * (t_2f7ff9 - t_282fc8)))
                             + 0.5
                                 * (14.0 * d * m * dth2 * z_dth2 * s_th2
@@ -36863,10 +36805,10 @@ pub mod ntrailer8 {
                                     + 10.0 * d * m * dth4 * z_dth4 * s_th4
                                     + 12.0 * d * m * dth3 * z_dth3 * s_th3
                                     + 16.0 * d * m * dth1 * z_dth1 * s_th1)
-                            + t_3c32dc * t_9e0a48 / d
-                            + t_122daf * t_a84bb0 / d
-                            + t_05b94c * t_985e57 / d
-                            + t_3010ac * t_ae8b42 / d),
+                            + t_3c32dc * t_9e0a48 * inv_d
+                            + t_122daf * t_a84bb0 * inv_d
+                            + t_05b94c * t_985e57 * inv_d
+                            + t_3010ac * t_ae8b42 * inv_d),
                     s_th0,
                     -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
                 ],
@@ -36875,1494 +36817,1528 @@ pub mod ntrailer8 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a / d
-                        + s_th1 * s_th1 / d
-                        + s_th8 * t_6beaba / d
-                        + s_th5 * t_05f82b / d
-                        + s_th4 * t_56dd09 / d
-                        + s_th7 * t_929c74 / d
-                        + s_th3 * t_34285d / d
-                        + s_th6 * t_339f21 / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th7 * t_ae8b42 / d
-                            + s_th6 * t_0d56b2 / d
-                            + s_th5 * t_a84bb0 / d
-                            + s_th8 * t_9e0a48 / d
-                            + s_th3 * t_05b94c / d
-                            + s_th4 * t_515e5f / d
-                            + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a * inv_d
+                        + s_th1 * s_th1 * inv_d
+                        + s_th8 * t_6beaba * inv_d
+                        + s_th5 * t_05f82b * inv_d
+                        + s_th4 * t_56dd09 * inv_d
+                        + s_th7 * t_929c74 * inv_d
+                        + s_th3 * t_34285d * inv_d
+                        + s_th6 * t_339f21 * inv_d),
+                    y + s_th1 * c_th1 * inv_d
+                        - (s_th7 * t_ae8b42 * inv_d
+                            + s_th6 * t_0d56b2 * inv_d
+                            + s_th5 * t_a84bb0 * inv_d
+                            + s_th8 * t_9e0a48 * inv_d
+                            + s_th3 * t_05b94c * inv_d
+                            + s_th4 * t_515e5f * inv_d
+                            + s_th2 * t_8a3e25 * inv_d),
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
-            let t_5d60ce = c_th1 * (t_0062a5 - t_f3b542) / d + s_th4
-                - ((t_9a3139 - t_ce034a) * t_05b94c / d + t_8a3e25 * (t_49a3a7 - t_d4bba1) / d);
-            let t_6ff3fd = -((t_b09951 - t_ea6cff) * t_515e5f / d + t_0a2580 * t_5d60ce / d);
-            let t_4fc2d7 = -(t_d467f3 * t_6ff3fd / d
-                + (t_81b194 - t_4bbfe4) * t_515e5f / d
-                + t_3d71b6 * t_5d60ce / d);
-            let t_3e6105 = -(t_6ff3fd * t_f1f9cf / d
-                + (t_c27c7d - t_303e15) * t_515e5f / d
-                + t_e336b6 * t_4fc2d7 / d
-                + t_5d60ce * t_1939f5 / d);
-            let t_17163f = -((t_59a711 - t_530c63) * t_515e5f / d
-                + t_3e6105 * t_747e11 / d
-                + t_4bf51e * t_5d60ce / d
-                + t_a54b5c * t_6ff3fd / d
-                + t_4fc2d7 * t_3b904c / d);
-            let t_35c1c0 = -(t_3e6105 * t_fcf6de / d
-                + t_6ff3fd * t_d16b94 / d
-                + (t_d05705 - t_1dd6ca) * t_515e5f / d
-                + t_4fc2d7 * t_7dea4c / d
-                + t_8b5d94 * t_17163f / d
-                + t_ebd973 * t_5d60ce / d);
-            let t_c6a436 = -(t_ee8a89 * t_17163f / d
-                + t_4fc2d7 * t_d16b94 / d
-                + t_684649 * t_6ff3fd / d
-                + t_98549d * t_5d60ce / d
-                + (t_ac447e - t_bde30b) * t_515e5f / d
-                + t_3e6105 * t_ce0b5b / d);
+            let t_5d60ce = c_th1 * (t_0062a5 - t_f3b542) * inv_d + s_th4
+                - ((t_9a3139 - t_ce034a) * t_05b94c * inv_d
+                    + t_8a3e25 * (t_49a3a7 - t_d4bba1) * inv_d);
+            let t_6ff3fd =
+                -((t_b09951 - t_ea6cff) * t_515e5f * inv_d + t_0a2580 * t_5d60ce * inv_d);
+            let t_4fc2d7 = -(t_d467f3 * t_6ff3fd * inv_d
+                + (t_81b194 - t_4bbfe4) * t_515e5f * inv_d
+                + t_3d71b6 * t_5d60ce * inv_d);
+            let t_3e6105 = -(t_6ff3fd * t_f1f9cf * inv_d
+                + (t_c27c7d - t_303e15) * t_515e5f * inv_d
+                + t_e336b6 * t_4fc2d7 * inv_d
+                + t_5d60ce * t_1939f5 * inv_d);
+            let t_17163f = -((t_59a711 - t_530c63) * t_515e5f * inv_d
+                + t_3e6105 * t_747e11 * inv_d
+                + t_4bf51e * t_5d60ce * inv_d
+                + t_a54b5c * t_6ff3fd * inv_d
+                + t_4fc2d7 * t_3b904c * inv_d);
+            let t_35c1c0 = -(t_3e6105 * t_fcf6de * inv_d
+                + t_6ff3fd * t_d16b94 * inv_d
+                + (t_d05705 - t_1dd6ca) * t_515e5f * inv_d
+                + t_4fc2d7 * t_7dea4c * inv_d
+                + t_8b5d94 * t_17163f * inv_d
+                + t_ebd973 * t_5d60ce * inv_d);
+            let t_c6a436 = -(t_ee8a89 * t_17163f * inv_d
+                + t_4fc2d7 * t_d16b94 * inv_d
+                + t_684649 * t_6ff3fd * inv_d
+                + t_98549d * t_5d60ce * inv_d
+                + (t_ac447e - t_bde30b) * t_515e5f * inv_d
+                + t_3e6105 * t_ce0b5b * inv_d);
             let t_2edc78 = c_th4
-                - (t_3e2f4a * (t_49a3a7 - t_d4bba1) / d
-                    + s_th1 * (t_0062a5 - t_f3b542) / d
-                    + t_34285d * (t_9a3139 - t_ce034a) / d);
-            let t_4cbc7f = -(t_0a2580 * t_2edc78 / d + (t_b09951 - t_ea6cff) * t_56dd09 / d);
-            let t_1231bf = -(t_3d71b6 * t_2edc78 / d
-                + t_d467f3 * t_4cbc7f / d
-                + (t_81b194 - t_4bbfe4) * t_56dd09 / d);
-            let t_92c013 = -(t_4cbc7f * t_f1f9cf / d
-                + t_56dd09 * (t_c27c7d - t_303e15) / d
-                + t_1939f5 * t_2edc78 / d
-                + t_e336b6 * t_1231bf / d);
-            let t_be6497 = -(t_213c49 * t_17163f / d
-                + t_3e6105 * t_6f2dc9 / d
-                + (t_0d2f96 - t_eded26) * t_515e5f / d
-                + t_686a80 * t_5d60ce / d
-                + t_01c802 * t_6ff3fd / d
-                + t_4ea584 * t_4fc2d7 / d);
-            let t_f0fd6a = -(t_747e11 * t_92c013 / d
-                + t_a54b5c * t_4cbc7f / d
-                + t_4bf51e * t_2edc78 / d
-                + t_56dd09 * (t_59a711 - t_530c63) / d
-                + t_3b904c * t_1231bf / d);
-            let t_9e64c8 = -(t_ee8a89 * t_6ff3fd / d
-                + t_5d60ce * t_903c4f / d
-                + t_6154fb * t_17163f / d
-                + t_3e6105 * t_2c5fb4 / d
-                + (t_381f57 - t_132cce) * t_515e5f / d
-                + t_8b5d94 * t_4fc2d7 / d);
-            let t_0a82f8 = -(t_dfa380 * t_6ff3fd / d
-                + t_5d60ce * t_30a7b0 / d
-                + t_e2d43a * t_17163f / d
-                + t_3e6105 * t_fa97d7 / d
-                + (t_bfec93 - t_a06961) * t_515e5f / d
-                + t_56ef55 * t_4fc2d7 / d);
-            let t_b86b16 = c_th1 * (t_0d2f96 - t_eded26) / d + t_fc1991
-                - (t_a84bb0 * (t_ac447e - t_bde30b) / d
-                    + t_17163f * t_903c4f / d
-                    + t_3e6105 * t_1661c5 / d
-                    + t_5d60ce * t_b966cf / d
-                    + t_ae8b42 * (t_edded7 - t_de0fdd) / d
-                    + (t_381f57 - t_132cce) * t_9e0a48 / d
-                    + t_0d56b2 * (t_d05705 - t_1dd6ca) / d
-                    + t_98549d * t_6ff3fd / d
-                    + (t_bfec93 - t_a06961) * t_05b94c / d
-                    + (t_c40c49 - t_fac159) * t_8a3e25 / d
-                    + t_4fc2d7 * t_ebd973 / d);
-            let t_44c6e1 = -((t_edded7 - t_de0fdd) * t_515e5f / d
-                + t_2c5fb4 * t_17163f / d
-                + t_ce0b5b * t_6ff3fd / d
-                + t_3e6105 * t_5a72ba / d
-                + t_4fc2d7 * t_fcf6de / d
-                + t_5d60ce * t_1661c5 / d);
-            let t_a1b901 = -(t_f1c16e * t_5d60ce / d
-                + t_fd0bd5 * t_3e6105 / d
-                + t_a307aa * t_4fc2d7 / d
-                + (t_c40c49 - t_fac159) * t_515e5f / d
-                + t_17163f * t_6e8e31 / d
-                + t_5f0c78 * t_6ff3fd / d);
+                - (t_3e2f4a * (t_49a3a7 - t_d4bba1) * inv_d
+                    + s_th1 * (t_0062a5 - t_f3b542) * inv_d
+                    + t_34285d * (t_9a3139 - t_ce034a) * inv_d);
+            let t_4cbc7f =
+                -(t_0a2580 * t_2edc78 * inv_d + (t_b09951 - t_ea6cff) * t_56dd09 * inv_d);
+            let t_1231bf = -(t_3d71b6 * t_2edc78 * inv_d
+                + t_d467f3 * t_4cbc7f * inv_d
+                + (t_81b194 - t_4bbfe4) * t_56dd09 * inv_d);
+            let t_92c013 = -(t_4cbc7f * t_f1f9cf * inv_d
+                + t_56dd09 * (t_c27c7d - t_303e15) * inv_d
+                + t_1939f5 * t_2edc78 * inv_d
+                + t_e336b6 * t_1231bf * inv_d);
+            let t_be6497 = -(t_213c49 * t_17163f * inv_d
+                + t_3e6105 * t_6f2dc9 * inv_d
+                + (t_0d2f96 - t_eded26) * t_515e5f * inv_d
+                + t_686a80 * t_5d60ce * inv_d
+                + t_01c802 * t_6ff3fd * inv_d
+                + t_4ea584 * t_4fc2d7 * inv_d);
+            let t_f0fd6a = -(t_747e11 * t_92c013 * inv_d
+                + t_a54b5c * t_4cbc7f * inv_d
+                + t_4bf51e * t_2edc78 * inv_d
+                + t_56dd09 * (t_59a711 - t_530c63) * inv_d
+                + t_3b904c * t_1231bf * inv_d);
+            let t_9e64c8 = -(t_ee8a89 * t_6ff3fd * inv_d
+                + t_5d60ce * t_903c4f * inv_d
+                + t_6154fb * t_17163f * inv_d
+                + t_3e6105 * t_2c5fb4 * inv_d
+                + (t_381f57 - t_132cce) * t_515e5f * inv_d
+                + t_8b5d94 * t_4fc2d7 * inv_d);
+            let t_0a82f8 = -(t_dfa380 * t_6ff3fd * inv_d
+                + t_5d60ce * t_30a7b0 * inv_d
+                + t_e2d43a * t_17163f * inv_d
+                + t_3e6105 * t_fa97d7 * inv_d
+                + (t_bfec93 - t_a06961) * t_515e5f * inv_d
+                + t_56ef55 * t_4fc2d7 * inv_d);
+            let t_b86b16 = c_th1 * (t_0d2f96 - t_eded26) * inv_d + t_fc1991
+                - (t_a84bb0 * (t_ac447e - t_bde30b) * inv_d
+                    + t_17163f * t_903c4f * inv_d
+                    + t_3e6105 * t_1661c5 * inv_d
+                    + t_5d60ce * t_b966cf * inv_d
+                    + t_ae8b42 * (t_edded7 - t_de0fdd) * inv_d
+                    + (t_381f57 - t_132cce) * t_9e0a48 * inv_d
+                    + t_0d56b2 * (t_d05705 - t_1dd6ca) * inv_d
+                    + t_98549d * t_6ff3fd * inv_d
+                    + (t_bfec93 - t_a06961) * t_05b94c * inv_d
+                    + (t_c40c49 - t_fac159) * t_8a3e25 * inv_d
+                    + t_4fc2d7 * t_ebd973 * inv_d);
+            let t_44c6e1 = -((t_edded7 - t_de0fdd) * t_515e5f * inv_d
+                + t_2c5fb4 * t_17163f * inv_d
+                + t_ce0b5b * t_6ff3fd * inv_d
+                + t_3e6105 * t_5a72ba * inv_d
+                + t_4fc2d7 * t_fcf6de * inv_d
+                + t_5d60ce * t_1661c5 * inv_d);
+            let t_a1b901 = -(t_f1c16e * t_5d60ce * inv_d
+                + t_fd0bd5 * t_3e6105 * inv_d
+                + t_a307aa * t_4fc2d7 * inv_d
+                + (t_c40c49 - t_fac159) * t_515e5f * inv_d
+                + t_17163f * t_6e8e31 * inv_d
+                + t_5f0c78 * t_6ff3fd * inv_d);
             let t_435b1c = c_th8
-                - ((t_ce8a6b - t_ca76d8) * t_929c74 / d
-                    + (t_6ca587 - t_030096) * t_339f21 / d
-                    + t_34285d * (t_0592f0 - t_10f5d2) / d
-                    + t_05f82b * (t_e8cf61 - t_11004a) / d
-                    + (t_35cc35 - t_031a40) * t_3e2f4a / d
-                    + s_th1 * (t_fda530 - t_62fa55) / d
-                    + t_56dd09 * (t_530c63 - t_59a711) / d);
-            let t_3a0be9 = c_th1 * (t_fda530 - t_62fa55) / d + s_th8
-                - (t_ae8b42 * (t_ce8a6b - t_ca76d8) / d
-                    + (t_530c63 - t_59a711) * t_515e5f / d
-                    + (t_35cc35 - t_031a40) * t_8a3e25 / d
-                    + t_a84bb0 * (t_e8cf61 - t_11004a) / d
-                    + t_05b94c * (t_0592f0 - t_10f5d2) / d
-                    + (t_6ca587 - t_030096) * t_0d56b2 / d);
-            let t_ebef5c = -(t_3a0be9 * t_8b5d94 / d + (t_08af33 - t_b956dc) * t_9e0a48 / d);
-            let t_077c60 = -((t_c07270 - t_cb3975) * t_9e0a48 / d + t_3a0be9 * t_e2d43a / d);
-            let t_2265e1 = t_15340d + c_th1 * (t_421288 - t_6971c4) / d
-                - (t_3a0be9 * t_6154fb / d
-                    + t_8a3e25 * (t_c2771b - t_94bec5) / d
-                    + t_ae8b42 * (t_75ce70 - t_94e3b8) / d
-                    + t_a84bb0 * (t_08f4d2 - t_e21b2a) / d
-                    + (t_c07270 - t_cb3975) * t_05b94c / d
-                    + (t_132cce - t_381f57) * t_515e5f / d
-                    + t_0d56b2 * (t_08af33 - t_b956dc) / d);
-            let t_355f10 = -(t_3a0be9 * t_6e8e31 / d + t_9e0a48 * (t_c2771b - t_94bec5) / d);
-            let t_d3cd2b = -(t_3a0be9 * t_2c5fb4 / d + (t_75ce70 - t_94e3b8) * t_9e0a48 / d);
-            let t_0556dc = -((t_132cce - t_381f57) * t_9e0a48 / d + t_3a0be9 * t_903c4f / d);
-            let t_e138e2 = -(t_3a0be9 * t_ee8a89 / d + (t_08f4d2 - t_e21b2a) * t_9e0a48 / d);
-            let t_7d73a0 = -(t_3a0be9 * t_213c49 / d + t_9e0a48 * (t_421288 - t_6971c4) / d);
-            let t_991559 =
-                c_th1 * (t_606f6c - t_51278f) / d + s_th3 - (t_c58a11 - t_818504) * t_8a3e25 / d;
-            let t_e82a64 = -((t_ce034a - t_9a3139) * t_05b94c / d + t_991559 * t_dc19ce / d);
-            let t_abb823 = -((t_ff216f - t_ff0f02) * t_05b94c / d
-                + t_991559 * t_4acb9f / d
-                + t_0a2580 * t_e82a64 / d);
-            let t_56bd4e = -((t_56713e - t_91e94d) * t_05b94c / d
-                + t_991559 * t_3aed7c / d
-                + t_abb823 * t_d467f3 / d
-                + t_3d71b6 * t_e82a64 / d);
-            let t_e2535e = -(t_abb823 * t_f1f9cf / d
-                + t_e82a64 * t_1939f5 / d
-                + t_56bd4e * t_e336b6 / d
-                + (t_bb839b - t_89fa1e) * t_05b94c / d
-                + t_991559 * t_93f6b2 / d);
-            let t_a24c99 = -(t_abb823 * t_a54b5c / d
-                + t_747e11 * t_e2535e / d
-                + t_991559 * t_fc4707 / d
-                + t_56bd4e * t_3b904c / d
-                + t_05b94c * (t_10f5d2 - t_0592f0) / d
-                + t_4bf51e * t_e82a64 / d);
-            let t_288b09 = -(t_a24c99 * t_6e8e31 / d
-                + (t_503e7a - t_1d771f) * t_05b94c / d
-                + t_a307aa * t_56bd4e / d
-                + t_abb823 * t_5f0c78 / d
-                + t_f1c16e * t_e82a64 / d
-                + t_991559 * t_9114c2 / d
-                + t_fd0bd5 * t_e2535e / d);
-            let t_278f97 = -(t_fcf6de * t_e2535e / d
-                + t_56ef55 * t_991559 / d
-                + t_56bd4e * t_7dea4c / d
-                + t_ebd973 * t_e82a64 / d
-                + t_8b5d94 * t_a24c99 / d
-                + (t_666dcc - t_98d895) * t_05b94c / d
-                + t_abb823 * t_d16b94 / d);
-            let t_12e1e9 =
-                c_th3 - (s_th1 * (t_606f6c - t_51278f) / d + t_3e2f4a * (t_c58a11 - t_818504) / d);
-            let t_be892d = t_b8dfeb + c_th1 * (t_80c552 - t_52ccbe) / d
-                - (t_30a7b0 * t_e82a64 / d
-                    + t_a84bb0 * (t_6bbb94 - t_6f2db5) / d
-                    + (t_cb3975 - t_c07270) * t_9e0a48 / d
-                    + t_abb823 * t_dfa380 / d
-                    + t_e2535e * t_fa97d7 / d
-                    + t_ae8b42 * (t_dcfe70 - t_23895e) / d
-                    + t_515e5f * (t_a06961 - t_bfec93) / d
-                    + t_56ef55 * t_56bd4e / d
-                    + t_0d56b2 * (t_666dcc - t_98d895) / d
-                    + t_991559 * t_847670 / d
-                    + (t_503e7a - t_1d771f) * t_8a3e25 / d
-                    + t_e2d43a * t_a24c99 / d);
-            let t_b778bf = -(t_5a72ba * t_e2535e / d
-                + t_e82a64 * t_1661c5 / d
-                + t_abb823 * t_ce0b5b / d
-                + t_991559 * t_fa97d7 / d
-                + t_2c5fb4 * t_a24c99 / d
-                + t_05b94c * (t_dcfe70 - t_23895e) / d
-                + t_56bd4e * t_fcf6de / d);
-            let t_a7f7af = -(t_12e1e9 * t_dc19ce / d + t_34285d * (t_ce034a - t_9a3139) / d);
-            let t_047732 = -(t_12e1e9 * t_4acb9f / d
-                + t_34285d * (t_ff216f - t_ff0f02) / d
-                + t_0a2580 * t_a7f7af / d);
-            let t_9a9bec = -(t_047732 * t_d467f3 / d
-                + t_3d71b6 * t_a7f7af / d
-                + t_12e1e9 * t_3aed7c / d
-                + t_34285d * (t_56713e - t_91e94d) / d);
-            let t_59d631 = -(t_34285d * (t_bb839b - t_89fa1e) / d
-                + t_a7f7af * t_1939f5 / d
-                + t_047732 * t_f1f9cf / d
-                + t_12e1e9 * t_93f6b2 / d
-                + t_e336b6 * t_9a9bec / d);
-            let t_a94080 = -(t_4ea584 * t_56bd4e / d
-                + t_686a80 * t_e82a64 / d
-                + t_abb823 * t_01c802 / d
-                + t_05b94c * (t_80c552 - t_52ccbe) / d
-                + t_6f2dc9 * t_e2535e / d
-                + t_213c49 * t_a24c99 / d
-                + t_991559 * t_70af9d / d);
-            let t_c9b3b6 = -(t_56bd4e * t_ebd973 / d
-                + t_b966cf * t_e82a64 / d
-                + t_991559 * t_30a7b0 / d
-                + t_abb823 * t_98549d / d
-                + t_05b94c * (t_a06961 - t_bfec93) / d
-                + t_e2535e * t_1661c5 / d
-                + t_a24c99 * t_903c4f / d);
-            let t_5cb0fc = -(t_9a9bec * t_3b904c / d
-                + t_34285d * (t_10f5d2 - t_0592f0) / d
-                + t_047732 * t_a54b5c / d
-                + t_12e1e9 * t_fc4707 / d
-                + t_747e11 * t_59d631 / d
-                + t_4bf51e * t_a7f7af / d);
-            let t_1a4caf = -(t_abb823 * t_684649 / d
-                + t_dfa380 * t_991559 / d
-                + t_98549d * t_e82a64 / d
-                + t_ee8a89 * t_a24c99 / d
-                + t_ce0b5b * t_e2535e / d
-                + (t_6bbb94 - t_6f2db5) * t_05b94c / d
-                + t_56bd4e * t_d16b94 / d);
-            let t_068b50 = -(t_6154fb * t_a24c99 / d
-                + t_e82a64 * t_903c4f / d
-                + t_991559 * t_e2d43a / d
-                + t_2c5fb4 * t_e2535e / d
-                + t_abb823 * t_ee8a89 / d
-                + (t_cb3975 - t_c07270) * t_05b94c / d
-                + t_8b5d94 * t_56bd4e / d);
-            let t_de6264 = c_th1 * (t_0806e4 - t_b6564d) / d + s_th2;
-            let t_e2bc8f = -((t_818504 - t_c58a11) * t_8a3e25 / d + t_de6264 * t_640e53 / d);
-            let t_6e23b3 = -(t_9c0f63 * t_de6264 / d
-                + (t_d4bba1 - t_49a3a7) * t_8a3e25 / d
-                + t_e2bc8f * t_dc19ce / d);
-            let t_5d074d = -((t_f1e804 - t_900f9e) * t_8a3e25 / d
-                + t_e2bc8f * t_4acb9f / d
-                + t_31a8b1 * t_de6264 / d
-                + t_0a2580 * t_6e23b3 / d);
-            let t_1aeb0f = -(t_3d71b6 * t_6e23b3 / d
-                + t_de6264 * t_bc0b1c / d
-                + t_d467f3 * t_5d074d / d
-                + (t_634430 - t_0af7ca) * t_8a3e25 / d
-                + t_e2bc8f * t_3aed7c / d);
-            let t_2a550c = -(t_6e23b3 * t_1939f5 / d
-                + t_5d074d * t_f1f9cf / d
-                + t_e2bc8f * t_93f6b2 / d
-                + t_de6264 * t_c10425 / d
-                + t_e336b6 * t_1aeb0f / d
-                + (t_bcb711 - t_1e101c) * t_8a3e25 / d);
-            let t_79a6a9 = -(t_de6264 * t_c1ba2f / d
-                + t_747e11 * t_2a550c / d
-                + t_e2bc8f * t_fc4707 / d
-                + (t_031a40 - t_35cc35) * t_8a3e25 / d
-                + t_3b904c * t_1aeb0f / d
-                + t_4bf51e * t_6e23b3 / d
-                + t_a54b5c * t_5d074d / d);
-            let t_5002f9 = -(t_a307aa * t_de6264 / d
-                + t_fcf6de * t_2a550c / d
-                + t_ebd973 * t_6e23b3 / d
-                + t_7dea4c * t_1aeb0f / d
-                + t_8b5d94 * t_79a6a9 / d
-                + t_5d074d * t_d16b94 / d
-                + (t_2bda28 - t_7cc055) * t_8a3e25 / d
-                + t_56ef55 * t_e2bc8f / d);
-            let t_dce1f1 = -(t_8a3e25 * (t_065990 - t_bb25fb) / d
-                + t_ee8a89 * t_79a6a9 / d
-                + t_1aeb0f * t_d16b94 / d
-                + t_98549d * t_6e23b3 / d
-                + t_dfa380 * t_e2bc8f / d
-                + t_5f0c78 * t_de6264 / d
-                + t_ce0b5b * t_2a550c / d
-                + t_684649 * t_5d074d / d);
-            let t_3f0589 = c_th1 * (t_c6de2f - t_dbf565) / d + t_a1472c
-                - (t_79a6a9 * t_6e8e31 / d
-                    + t_5f0c78 * t_5d074d / d
-                    + (t_fac159 - t_c40c49) * t_515e5f / d
-                    + t_de6264 * t_49ee1d / d
-                    + t_e2bc8f * t_9114c2 / d
-                    + (t_2bda28 - t_7cc055) * t_0d56b2 / d
-                    + t_a84bb0 * (t_065990 - t_bb25fb) / d
-                    + t_f1c16e * t_6e23b3 / d
-                    + t_a307aa * t_1aeb0f / d
-                    + (t_1d771f - t_503e7a) * t_05b94c / d
-                    + (t_f4cbdd - t_b0af0f) * t_ae8b42 / d
-                    + t_fd0bd5 * t_2a550c / d
-                    + (t_94bec5 - t_c2771b) * t_9e0a48 / d);
-            let t_726ce7 = c_th2 - s_th1 * (t_0806e4 - t_b6564d) / d;
-            let t_aea690 = -((t_fac159 - t_c40c49) * t_8a3e25 / d
-                + t_2a550c * t_1661c5 / d
-                + t_de6264 * t_f1c16e / d
-                + t_6e23b3 * t_b966cf / d
-                + t_ebd973 * t_1aeb0f / d
-                + t_e2bc8f * t_30a7b0 / d
-                + t_79a6a9 * t_903c4f / d
-                + t_98549d * t_5d074d / d);
-            let t_1271c2 = -(t_fd0bd5 * t_de6264 / d
-                + t_e2bc8f * t_fa97d7 / d
-                + t_6e23b3 * t_1661c5 / d
-                + t_2c5fb4 * t_79a6a9 / d
-                + (t_f4cbdd - t_b0af0f) * t_8a3e25 / d
-                + t_ce0b5b * t_5d074d / d
-                + t_fcf6de * t_1aeb0f / d
-                + t_5a72ba * t_2a550c / d);
-            let t_9a1ab9 = -(t_726ce7 * t_640e53 / d + t_3e2f4a * (t_818504 - t_c58a11) / d);
-            let t_2b7330 = -(t_9a1ab9 * t_dc19ce / d
-                + t_9c0f63 * t_726ce7 / d
-                + (t_d4bba1 - t_49a3a7) * t_3e2f4a / d);
-            let t_9b4a2d = -(t_9a1ab9 * t_4acb9f / d
-                + t_31a8b1 * t_726ce7 / d
-                + t_0a2580 * t_2b7330 / d
-                + (t_f1e804 - t_900f9e) * t_3e2f4a / d);
-            let t_943b43 = -(t_3e2f4a * (t_634430 - t_0af7ca) / d
-                + t_9a1ab9 * t_3aed7c / d
-                + t_726ce7 * t_bc0b1c / d
-                + t_3d71b6 * t_2b7330 / d
-                + t_d467f3 * t_9b4a2d / d);
-            let t_f62662 = -(t_726ce7 * t_c10425 / d
-                + t_2b7330 * t_1939f5 / d
-                + t_943b43 * t_e336b6 / d
-                + t_9a1ab9 * t_93f6b2 / d
-                + t_f1f9cf * t_9b4a2d / d
-                + (t_bcb711 - t_1e101c) * t_3e2f4a / d);
-            let t_56c5c2 = -(t_4bf51e * t_2b7330 / d
-                + t_943b43 * t_3b904c / d
-                + t_a54b5c * t_9b4a2d / d
-                + t_9a1ab9 * t_fc4707 / d
-                + t_726ce7 * t_c1ba2f / d
-                + (t_031a40 - t_35cc35) * t_3e2f4a / d
-                + t_747e11 * t_f62662 / d);
-            let t_cfef4c = -(t_de6264 * t_9114c2 / d
-                + t_dfa380 * t_5d074d / d
-                + t_8a3e25 * (t_1d771f - t_503e7a) / d
-                + t_56ef55 * t_1aeb0f / d
-                + t_e2bc8f * t_847670 / d
-                + t_e2d43a * t_79a6a9 / d
-                + t_6e23b3 * t_30a7b0 / d
-                + t_fa97d7 * t_2a550c / d);
-            let t_5dda1f = -(t_8a3e25 * (t_c6de2f - t_dbf565) / d
-                + t_213c49 * t_79a6a9 / d
-                + t_01c802 * t_5d074d / d
-                + t_686a80 * t_6e23b3 / d
-                + t_12e04d * t_de6264 / d
-                + t_4ea584 * t_1aeb0f / d
-                + t_e2bc8f * t_70af9d / d
-                + t_6f2dc9 * t_2a550c / d);
-            let t_2a8176 = -(t_5d074d * t_ee8a89 / d
-                + t_6154fb * t_79a6a9 / d
-                + t_8b5d94 * t_1aeb0f / d
-                + t_6e23b3 * t_903c4f / d
-                + t_e2bc8f * t_e2d43a / d
-                + t_de6264 * t_6e8e31 / d
-                + t_8a3e25 * (t_94bec5 - t_c2771b) / d
-                + t_2c5fb4 * t_2a550c / d);
-            let t_bd4a2e = c_th1 * (t_8c81b4 - t_6eab1b) / d + s_th6
-                - ((t_91e94d - t_56713e) * t_05b94c / d
-                    + (t_0af7ca - t_634430) * t_8a3e25 / d
-                    + (t_4bbfe4 - t_81b194) * t_515e5f / d
-                    + (t_321bf0 - t_77ce87) * t_a84bb0 / d);
-            let t_0150dc = -(t_e336b6 * t_bd4a2e / d + t_0d56b2 * (t_bad8ea - t_15a500) / d);
-            let t_6ad10f = -(t_bd4a2e * t_3b904c / d
-                + t_747e11 * t_0150dc / d
-                + t_0d56b2 * (t_030096 - t_6ca587) / d);
-            let t_7810dc = -(t_0d56b2 * (t_98d895 - t_666dcc) / d
-                + t_6ad10f * t_e2d43a / d
-                + t_0150dc * t_fa97d7 / d
-                + t_56ef55 * t_bd4a2e / d);
-            let t_d62d69 = -(t_6ad10f * t_903c4f / d
-                + t_0d56b2 * (t_1dd6ca - t_d05705) / d
-                + t_0150dc * t_1661c5 / d
-                + t_bd4a2e * t_ebd973 / d);
+                - ((t_ce8a6b - t_ca76d8) * t_929c74 * inv_d
+                    + (t_6ca587 - t_030096) * t_339f21 * inv_d
+                    + t_34285d * (t_0592f0 - t_10f5d2) * inv_d
+                    + t_05f82b * (t_e8cf61 - t_11004a) * inv_d
+                    + (t_35cc35 - t_031a40) * t_3e2f4a * inv_d
+                    + s_th1 * (t_fda530 - t_62fa55) * inv_d
+                    + t_56dd09 * (t_530c63 - t_59a711) * inv_d);
+            let t_3a0be9 = c_th1 * (t_fda530 - t_62fa55) * inv_d + s_th8
+                - (t_ae8b42 * (t_ce8a6b - t_ca76d8) * inv_d
+                    + (t_530c63 - t_59a711) * t_515e5f * inv_d
+                    + (t_35cc35 - t_031a40) * t_8a3e25 * inv_d
+                    + t_a84bb0 * (t_e8cf61 - t_11004a) * inv_d
+                    + t_05b94c * (t_0592f0 - t_10f5d2) * inv_d
+                    + (t_6ca587 - t_030096) * t_0d56b2 * inv_d);
+            let t_ebef5c =
+                -(t_3a0be9 * t_8b5d94 * inv_d + (t_08af33 - t_b956dc) * t_9e0a48 * inv_d);
+            let t_077c60 =
+                -((t_c07270 - t_cb3975) * t_9e0a48 * inv_d + t_3a0be9 * t_e2d43a * inv_d);
+            let t_2265e1 = t_15340d + c_th1 * (t_421288 - t_6971c4) * inv_d
+                - (t_3a0be9 * t_6154fb * inv_d
+                    + t_8a3e25 * (t_c2771b - t_94bec5) * inv_d
+                    + t_ae8b42 * (t_75ce70 - t_94e3b8) * inv_d
+                    + t_a84bb0 * (t_08f4d2 - t_e21b2a) * inv_d
+                    + (t_c07270 - t_cb3975) * t_05b94c * inv_d
+                    + (t_132cce - t_381f57) * t_515e5f * inv_d
+                    + t_0d56b2 * (t_08af33 - t_b956dc) * inv_d);
+            let t_355f10 =
+                -(t_3a0be9 * t_6e8e31 * inv_d + t_9e0a48 * (t_c2771b - t_94bec5) * inv_d);
+            let t_d3cd2b =
+                -(t_3a0be9 * t_2c5fb4 * inv_d + (t_75ce70 - t_94e3b8) * t_9e0a48 * inv_d);
+            let t_0556dc =
+                -((t_132cce - t_381f57) * t_9e0a48 * inv_d + t_3a0be9 * t_903c4f * inv_d);
+            let t_e138e2 =
+                -(t_3a0be9 * t_ee8a89 * inv_d + (t_08f4d2 - t_e21b2a) * t_9e0a48 * inv_d);
+            let t_7d73a0 =
+                -(t_3a0be9 * t_213c49 * inv_d + t_9e0a48 * (t_421288 - t_6971c4) * inv_d);
+            let t_991559 = c_th1 * (t_606f6c - t_51278f) * inv_d + s_th3
+                - (t_c58a11 - t_818504) * t_8a3e25 * inv_d;
+            let t_e82a64 =
+                -((t_ce034a - t_9a3139) * t_05b94c * inv_d + t_991559 * t_dc19ce * inv_d);
+            let t_abb823 = -((t_ff216f - t_ff0f02) * t_05b94c * inv_d
+                + t_991559 * t_4acb9f * inv_d
+                + t_0a2580 * t_e82a64 * inv_d);
+            let t_56bd4e = -((t_56713e - t_91e94d) * t_05b94c * inv_d
+                + t_991559 * t_3aed7c * inv_d
+                + t_abb823 * t_d467f3 * inv_d
+                + t_3d71b6 * t_e82a64 * inv_d);
+            let t_e2535e = -(t_abb823 * t_f1f9cf * inv_d
+                + t_e82a64 * t_1939f5 * inv_d
+                + t_56bd4e * t_e336b6 * inv_d
+                + (t_bb839b - t_89fa1e) * t_05b94c * inv_d
+                + t_991559 * t_93f6b2 * inv_d);
+            let t_a24c99 = -(t_abb823 * t_a54b5c * inv_d
+                + t_747e11 * t_e2535e * inv_d
+                + t_991559 * t_fc4707 * inv_d
+                + t_56bd4e * t_3b904c * inv_d
+                + t_05b94c * (t_10f5d2 - t_0592f0) * inv_d
+                + t_4bf51e * t_e82a64 * inv_d);
+            let t_288b09 = -(t_a24c99 * t_6e8e31 * inv_d
+                + (t_503e7a - t_1d771f) * t_05b94c * inv_d
+                + t_a307aa * t_56bd4e * inv_d
+                + t_abb823 * t_5f0c78 * inv_d
+                + t_f1c16e * t_e82a64 * inv_d
+                + t_991559 * t_9114c2 * inv_d
+                + t_fd0bd5 * t_e2535e * inv_d);
+            let t_278f97 = -(t_fcf6de * t_e2535e * inv_d
+                + t_56ef55 * t_991559 * inv_d
+                + t_56bd4e * t_7dea4c * inv_d
+                + t_ebd973 * t_e82a64 * inv_d
+                + t_8b5d94 * t_a24c99 * inv_d
+                + (t_666dcc - t_98d895) * t_05b94c * inv_d
+                + t_abb823 * t_d16b94 * inv_d);
+            let t_12e1e9 = c_th3
+                - (s_th1 * (t_606f6c - t_51278f) * inv_d
+                    + t_3e2f4a * (t_c58a11 - t_818504) * inv_d);
+            let t_be892d = t_b8dfeb + c_th1 * (t_80c552 - t_52ccbe) * inv_d
+                - (t_30a7b0 * t_e82a64 * inv_d
+                    + t_a84bb0 * (t_6bbb94 - t_6f2db5) * inv_d
+                    + (t_cb3975 - t_c07270) * t_9e0a48 * inv_d
+                    + t_abb823 * t_dfa380 * inv_d
+                    + t_e2535e * t_fa97d7 * inv_d
+                    + t_ae8b42 * (t_dcfe70 - t_23895e) * inv_d
+                    + t_515e5f * (t_a06961 - t_bfec93) * inv_d
+                    + t_56ef55 * t_56bd4e * inv_d
+                    + t_0d56b2 * (t_666dcc - t_98d895) * inv_d
+                    + t_991559 * t_847670 * inv_d
+                    + (t_503e7a - t_1d771f) * t_8a3e25 * inv_d
+                    + t_e2d43a * t_a24c99 * inv_d);
+            let t_b778bf = -(t_5a72ba * t_e2535e * inv_d
+                + t_e82a64 * t_1661c5 * inv_d
+                + t_abb823 * t_ce0b5b * inv_d
+                + t_991559 * t_fa97d7 * inv_d
+                + t_2c5fb4 * t_a24c99 * inv_d
+                + t_05b94c * (t_dcfe70 - t_23895e) * inv_d
+                + t_56bd4e * t_fcf6de * inv_d);
+            let t_a7f7af =
+                -(t_12e1e9 * t_dc19ce * inv_d + t_34285d * (t_ce034a - t_9a3139) * inv_d);
+            let t_047732 = -(t_12e1e9 * t_4acb9f * inv_d
+                + t_34285d * (t_ff216f - t_ff0f02) * inv_d
+                + t_0a2580 * t_a7f7af * inv_d);
+            let t_9a9bec = -(t_047732 * t_d467f3 * inv_d
+                + t_3d71b6 * t_a7f7af * inv_d
+                + t_12e1e9 * t_3aed7c * inv_d
+                + t_34285d * (t_56713e - t_91e94d) * inv_d);
+            let t_59d631 = -(t_34285d * (t_bb839b - t_89fa1e) * inv_d
+                + t_a7f7af * t_1939f5 * inv_d
+                + t_047732 * t_f1f9cf * inv_d
+                + t_12e1e9 * t_93f6b2 * inv_d
+                + t_e336b6 * t_9a9bec * inv_d);
+            let t_a94080 = -(t_4ea584 * t_56bd4e * inv_d
+                + t_686a80 * t_e82a64 * inv_d
+                + t_abb823 * t_01c802 * inv_d
+                + t_05b94c * (t_80c552 - t_52ccbe) * inv_d
+                + t_6f2dc9 * t_e2535e * inv_d
+                + t_213c49 * t_a24c99 * inv_d
+                + t_991559 * t_70af9d * inv_d);
+            let t_c9b3b6 = -(t_56bd4e * t_ebd973 * inv_d
+                + t_b966cf * t_e82a64 * inv_d
+                + t_991559 * t_30a7b0 * inv_d
+                + t_abb823 * t_98549d * inv_d
+                + t_05b94c * (t_a06961 - t_bfec93) * inv_d
+                + t_e2535e * t_1661c5 * inv_d
+                + t_a24c99 * t_903c4f * inv_d);
+            let t_5cb0fc = -(t_9a9bec * t_3b904c * inv_d
+                + t_34285d * (t_10f5d2 - t_0592f0) * inv_d
+                + t_047732 * t_a54b5c * inv_d
+                + t_12e1e9 * t_fc4707 * inv_d
+                + t_747e11 * t_59d631 * inv_d
+                + t_4bf51e * t_a7f7af * inv_d);
+            let t_1a4caf = -(t_abb823 * t_684649 * inv_d
+                + t_dfa380 * t_991559 * inv_d
+                + t_98549d * t_e82a64 * inv_d
+                + t_ee8a89 * t_a24c99 * inv_d
+                + t_ce0b5b * t_e2535e * inv_d
+                + (t_6bbb94 - t_6f2db5) * t_05b94c * inv_d
+                + t_56bd4e * t_d16b94 * inv_d);
+            let t_068b50 = -(t_6154fb * t_a24c99 * inv_d
+                + t_e82a64 * t_903c4f * inv_d
+                + t_991559 * t_e2d43a * inv_d
+                + t_2c5fb4 * t_e2535e * inv_d
+                + t_abb823 * t_ee8a89 * inv_d
+                + (t_cb3975 - t_c07270) * t_05b94c * inv_d
+                + t_8b5d94 * t_56bd4e * inv_d);
+            let t_de6264 = c_th1 * (t_0806e4 - t_b6564d) * inv_d + s_th2;
+            let t_e2bc8f =
+                -((t_818504 - t_c58a11) * t_8a3e25 * inv_d + t_de6264 * t_640e53 * inv_d);
+            let t_6e23b3 = -(t_9c0f63 * t_de6264 * inv_d
+                + (t_d4bba1 - t_49a3a7) * t_8a3e25 * inv_d
+                + t_e2bc8f * t_dc19ce * inv_d);
+            let t_5d074d = -((t_f1e804 - t_900f9e) * t_8a3e25 * inv_d
+                + t_e2bc8f * t_4acb9f * inv_d
+                + t_31a8b1 * t_de6264 * inv_d
+                + t_0a2580 * t_6e23b3 * inv_d);
+            let t_1aeb0f = -(t_3d71b6 * t_6e23b3 * inv_d
+                + t_de6264 * t_bc0b1c * inv_d
+                + t_d467f3 * t_5d074d * inv_d
+                + (t_634430 - t_0af7ca) * t_8a3e25 * inv_d
+                + t_e2bc8f * t_3aed7c * inv_d);
+            let t_2a550c = -(t_6e23b3 * t_1939f5 * inv_d
+                + t_5d074d * t_f1f9cf * inv_d
+                + t_e2bc8f * t_93f6b2 * inv_d
+                + t_de6264 * t_c10425 * inv_d
+                + t_e336b6 * t_1aeb0f * inv_d
+                + (t_bcb711 - t_1e101c) * t_8a3e25 * inv_d);
+            let t_79a6a9 = -(t_de6264 * t_c1ba2f * inv_d
+                + t_747e11 * t_2a550c * inv_d
+                + t_e2bc8f * t_fc4707 * inv_d
+                + (t_031a40 - t_35cc35) * t_8a3e25 * inv_d
+                + t_3b904c * t_1aeb0f * inv_d
+                + t_4bf51e * t_6e23b3 * inv_d
+                + t_a54b5c * t_5d074d * inv_d);
+            let t_5002f9 = -(t_a307aa * t_de6264 * inv_d
+                + t_fcf6de * t_2a550c * inv_d
+                + t_ebd973 * t_6e23b3 * inv_d
+                + t_7dea4c * t_1aeb0f * inv_d
+                + t_8b5d94 * t_79a6a9 * inv_d
+                + t_5d074d * t_d16b94 * inv_d
+                + (t_2bda28 - t_7cc055) * t_8a3e25 * inv_d
+                + t_56ef55 * t_e2bc8f * inv_d);
+            let t_dce1f1 = -(t_8a3e25 * (t_065990 - t_bb25fb) * inv_d
+                + t_ee8a89 * t_79a6a9 * inv_d
+                + t_1aeb0f * t_d16b94 * inv_d
+                + t_98549d * t_6e23b3 * inv_d
+                + t_dfa380 * t_e2bc8f * inv_d
+                + t_5f0c78 * t_de6264 * inv_d
+                + t_ce0b5b * t_2a550c * inv_d
+                + t_684649 * t_5d074d * inv_d);
+            let t_3f0589 = c_th1 * (t_c6de2f - t_dbf565) * inv_d + t_a1472c
+                - (t_79a6a9 * t_6e8e31 * inv_d
+                    + t_5f0c78 * t_5d074d * inv_d
+                    + (t_fac159 - t_c40c49) * t_515e5f * inv_d
+                    + t_de6264 * t_49ee1d * inv_d
+                    + t_e2bc8f * t_9114c2 * inv_d
+                    + (t_2bda28 - t_7cc055) * t_0d56b2 * inv_d
+                    + t_a84bb0 * (t_065990 - t_bb25fb) * inv_d
+                    + t_f1c16e * t_6e23b3 * inv_d
+                    + t_a307aa * t_1aeb0f * inv_d
+                    + (t_1d771f - t_503e7a) * t_05b94c * inv_d
+                    + (t_f4cbdd - t_b0af0f) * t_ae8b42 * inv_d
+                    + t_fd0bd5 * t_2a550c * inv_d
+                    + (t_94bec5 - t_c2771b) * t_9e0a48 * inv_d);
+            let t_726ce7 = c_th2 - s_th1 * (t_0806e4 - t_b6564d) * inv_d;
+            let t_aea690 = -((t_fac159 - t_c40c49) * t_8a3e25 * inv_d
+                + t_2a550c * t_1661c5 * inv_d
+                + t_de6264 * t_f1c16e * inv_d
+                + t_6e23b3 * t_b966cf * inv_d
+                + t_ebd973 * t_1aeb0f * inv_d
+                + t_e2bc8f * t_30a7b0 * inv_d
+                + t_79a6a9 * t_903c4f * inv_d
+                + t_98549d * t_5d074d * inv_d);
+            let t_1271c2 = -(t_fd0bd5 * t_de6264 * inv_d
+                + t_e2bc8f * t_fa97d7 * inv_d
+                + t_6e23b3 * t_1661c5 * inv_d
+                + t_2c5fb4 * t_79a6a9 * inv_d
+                + (t_f4cbdd - t_b0af0f) * t_8a3e25 * inv_d
+                + t_ce0b5b * t_5d074d * inv_d
+                + t_fcf6de * t_1aeb0f * inv_d
+                + t_5a72ba * t_2a550c * inv_d);
+            let t_9a1ab9 =
+                -(t_726ce7 * t_640e53 * inv_d + t_3e2f4a * (t_818504 - t_c58a11) * inv_d);
+            let t_2b7330 = -(t_9a1ab9 * t_dc19ce * inv_d
+                + t_9c0f63 * t_726ce7 * inv_d
+                + (t_d4bba1 - t_49a3a7) * t_3e2f4a * inv_d);
+            let t_9b4a2d = -(t_9a1ab9 * t_4acb9f * inv_d
+                + t_31a8b1 * t_726ce7 * inv_d
+                + t_0a2580 * t_2b7330 * inv_d
+                + (t_f1e804 - t_900f9e) * t_3e2f4a * inv_d);
+            let t_943b43 = -(t_3e2f4a * (t_634430 - t_0af7ca) * inv_d
+                + t_9a1ab9 * t_3aed7c * inv_d
+                + t_726ce7 * t_bc0b1c * inv_d
+                + t_3d71b6 * t_2b7330 * inv_d
+                + t_d467f3 * t_9b4a2d * inv_d);
+            let t_f62662 = -(t_726ce7 * t_c10425 * inv_d
+                + t_2b7330 * t_1939f5 * inv_d
+                + t_943b43 * t_e336b6 * inv_d
+                + t_9a1ab9 * t_93f6b2 * inv_d
+                + t_f1f9cf * t_9b4a2d * inv_d
+                + (t_bcb711 - t_1e101c) * t_3e2f4a * inv_d);
+            let t_56c5c2 = -(t_4bf51e * t_2b7330 * inv_d
+                + t_943b43 * t_3b904c * inv_d
+                + t_a54b5c * t_9b4a2d * inv_d
+                + t_9a1ab9 * t_fc4707 * inv_d
+                + t_726ce7 * t_c1ba2f * inv_d
+                + (t_031a40 - t_35cc35) * t_3e2f4a * inv_d
+                + t_747e11 * t_f62662 * inv_d);
+            let t_cfef4c = -(t_de6264 * t_9114c2 * inv_d
+                + t_dfa380 * t_5d074d * inv_d
+                + t_8a3e25 * (t_1d771f - t_503e7a) * inv_d
+                + t_56ef55 * t_1aeb0f * inv_d
+                + t_e2bc8f * t_847670 * inv_d
+                + t_e2d43a * t_79a6a9 * inv_d
+                + t_6e23b3 * t_30a7b0 * inv_d
+                + t_fa97d7 * t_2a550c * inv_d);
+            let t_5dda1f = -(t_8a3e25 * (t_c6de2f - t_dbf565) * inv_d
+                + t_213c49 * t_79a6a9 * inv_d
+                + t_01c802 * t_5d074d * inv_d
+                + t_686a80 * t_6e23b3 * inv_d
+                + t_12e04d * t_de6264 * inv_d
+                + t_4ea584 * t_1aeb0f * inv_d
+                + t_e2bc8f * t_70af9d * inv_d
+                + t_6f2dc9 * t_2a550c * inv_d);
+            let t_2a8176 = -(t_5d074d * t_ee8a89 * inv_d
+                + t_6154fb * t_79a6a9 * inv_d
+                + t_8b5d94 * t_1aeb0f * inv_d
+                + t_6e23b3 * t_903c4f * inv_d
+                + t_e2bc8f * t_e2d43a * inv_d
+                + t_de6264 * t_6e8e31 * inv_d
+                + t_8a3e25 * (t_94bec5 - t_c2771b) * inv_d
+                + t_2c5fb4 * t_2a550c * inv_d);
+            let t_bd4a2e = c_th1 * (t_8c81b4 - t_6eab1b) * inv_d + s_th6
+                - ((t_91e94d - t_56713e) * t_05b94c * inv_d
+                    + (t_0af7ca - t_634430) * t_8a3e25 * inv_d
+                    + (t_4bbfe4 - t_81b194) * t_515e5f * inv_d
+                    + (t_321bf0 - t_77ce87) * t_a84bb0 * inv_d);
+            let t_0150dc =
+                -(t_e336b6 * t_bd4a2e * inv_d + t_0d56b2 * (t_bad8ea - t_15a500) * inv_d);
+            let t_6ad10f = -(t_bd4a2e * t_3b904c * inv_d
+                + t_747e11 * t_0150dc * inv_d
+                + t_0d56b2 * (t_030096 - t_6ca587) * inv_d);
+            let t_7810dc = -(t_0d56b2 * (t_98d895 - t_666dcc) * inv_d
+                + t_6ad10f * t_e2d43a * inv_d
+                + t_0150dc * t_fa97d7 * inv_d
+                + t_56ef55 * t_bd4a2e * inv_d);
+            let t_d62d69 = -(t_6ad10f * t_903c4f * inv_d
+                + t_0d56b2 * (t_1dd6ca - t_d05705) * inv_d
+                + t_0150dc * t_1661c5 * inv_d
+                + t_bd4a2e * t_ebd973 * inv_d);
             let t_5e5032 = c_th6
-                - (s_th1 * (t_8c81b4 - t_6eab1b) / d
-                    + (t_0af7ca - t_634430) * t_3e2f4a / d
-                    + t_34285d * (t_91e94d - t_56713e) / d
-                    + (t_4bbfe4 - t_81b194) * t_56dd09 / d
-                    + t_05f82b * (t_321bf0 - t_77ce87) / d);
-            let t_11235d = c_th1 * (t_a9a0e6 - t_e0ea9e) / d + t_651d50
-                - (t_8b5d94 * t_6ad10f / d
-                    + t_8a3e25 * (t_7cc055 - t_2bda28) / d
-                    + (t_1dd6ca - t_d05705) * t_515e5f / d
-                    + t_fcf6de * t_0150dc / d
-                    + (t_b956dc - t_08af33) * t_9e0a48 / d
-                    + (t_98d895 - t_666dcc) * t_05b94c / d
-                    + t_a84bb0 * (t_72c73f - t_bb18a1) / d
-                    + t_ae8b42 * (t_4bddb6 - t_07d02c) / d
-                    + t_bd4a2e * t_7dea4c / d);
-            let t_291e7f = -(t_5e5032 * t_e336b6 / d + t_339f21 * (t_bad8ea - t_15a500) / d);
-            let t_2a2a93 = -(t_747e11 * t_291e7f / d
-                + (t_030096 - t_6ca587) * t_339f21 / d
-                + t_5e5032 * t_3b904c / d);
-            let t_70a7cf = -(t_bd4a2e * t_fcf6de / d
-                + t_5a72ba * t_0150dc / d
-                + t_2c5fb4 * t_6ad10f / d
-                + t_0d56b2 * (t_4bddb6 - t_07d02c) / d);
-            let t_ff1946 = -(t_0d56b2 * (t_72c73f - t_bb18a1) / d
-                + t_bd4a2e * t_d16b94 / d
-                + t_6ad10f * t_ee8a89 / d
-                + t_ce0b5b * t_0150dc / d);
-            let t_94086b = -(t_0d56b2 * (t_b956dc - t_08af33) / d
-                + t_8b5d94 * t_bd4a2e / d
-                + t_2c5fb4 * t_0150dc / d
-                + t_6154fb * t_6ad10f / d);
-            let t_ffa929 = -(t_213c49 * t_6ad10f / d
-                + t_0d56b2 * (t_a9a0e6 - t_e0ea9e) / d
-                + t_4ea584 * t_bd4a2e / d
-                + t_6f2dc9 * t_0150dc / d);
-            let t_eb1968 = -(t_a307aa * t_bd4a2e / d
-                + t_6ad10f * t_6e8e31 / d
-                + t_0d56b2 * (t_7cc055 - t_2bda28) / d
-                + t_fd0bd5 * t_0150dc / d);
-            let t_ed7ee6 = c_th1 * (t_b0a4e6 - t_b8b997) / d + s_th7
-                - ((t_80e9cf - t_0e4a04) * t_a84bb0 / d
-                    + (t_1e101c - t_bcb711) * t_8a3e25 / d
-                    + t_05b94c * (t_89fa1e - t_bb839b) / d
-                    + (t_303e15 - t_c27c7d) * t_515e5f / d
-                    + t_0d56b2 * (t_15a500 - t_bad8ea) / d);
-            let t_e8ae99 = -(t_ae8b42 * (t_ca76d8 - t_ce8a6b) / d + t_747e11 * t_ed7ee6 / d);
-            let t_2c4585 = -(t_e8ae99 * t_6e8e31 / d
-                + (t_b0af0f - t_f4cbdd) * t_ae8b42 / d
-                + t_fd0bd5 * t_ed7ee6 / d);
-            let t_01c6d0 = -((t_de0fdd - t_edded7) * t_ae8b42 / d
-                + t_ed7ee6 * t_1661c5 / d
-                + t_e8ae99 * t_903c4f / d);
-            let t_a2a354 = -(t_ed7ee6 * t_fcf6de / d
-                + t_e8ae99 * t_8b5d94 / d
-                + (t_07d02c - t_4bddb6) * t_ae8b42 / d);
-            let t_926a3e = -(t_e8ae99 * t_ee8a89 / d
-                + t_ae8b42 * (t_9e20d5 - t_09d4a7) / d
-                + t_ed7ee6 * t_ce0b5b / d);
-            let t_746058 = -((t_837355 - t_7986fe) * t_ae8b42 / d
-                + t_ed7ee6 * t_6f2dc9 / d
-                + t_e8ae99 * t_213c49 / d);
-            let t_231201 = t_1284ba + c_th1 * (t_837355 - t_7986fe) / d
-                - (t_e8ae99 * t_2c5fb4 / d
-                    + (t_23895e - t_dcfe70) * t_05b94c / d
-                    + t_5a72ba * t_ed7ee6 / d
-                    + (t_b0af0f - t_f4cbdd) * t_8a3e25 / d
-                    + (t_9e20d5 - t_09d4a7) * t_a84bb0 / d
-                    + t_9e0a48 * (t_94e3b8 - t_75ce70) / d
-                    + t_0d56b2 * (t_07d02c - t_4bddb6) / d
-                    + (t_de0fdd - t_edded7) * t_515e5f / d);
+                - (s_th1 * (t_8c81b4 - t_6eab1b) * inv_d
+                    + (t_0af7ca - t_634430) * t_3e2f4a * inv_d
+                    + t_34285d * (t_91e94d - t_56713e) * inv_d
+                    + (t_4bbfe4 - t_81b194) * t_56dd09 * inv_d
+                    + t_05f82b * (t_321bf0 - t_77ce87) * inv_d);
+            let t_11235d = c_th1 * (t_a9a0e6 - t_e0ea9e) * inv_d + t_651d50
+                - (t_8b5d94 * t_6ad10f * inv_d
+                    + t_8a3e25 * (t_7cc055 - t_2bda28) * inv_d
+                    + (t_1dd6ca - t_d05705) * t_515e5f * inv_d
+                    + t_fcf6de * t_0150dc * inv_d
+                    + (t_b956dc - t_08af33) * t_9e0a48 * inv_d
+                    + (t_98d895 - t_666dcc) * t_05b94c * inv_d
+                    + t_a84bb0 * (t_72c73f - t_bb18a1) * inv_d
+                    + t_ae8b42 * (t_4bddb6 - t_07d02c) * inv_d
+                    + t_bd4a2e * t_7dea4c * inv_d);
+            let t_291e7f =
+                -(t_5e5032 * t_e336b6 * inv_d + t_339f21 * (t_bad8ea - t_15a500) * inv_d);
+            let t_2a2a93 = -(t_747e11 * t_291e7f * inv_d
+                + (t_030096 - t_6ca587) * t_339f21 * inv_d
+                + t_5e5032 * t_3b904c * inv_d);
+            let t_70a7cf = -(t_bd4a2e * t_fcf6de * inv_d
+                + t_5a72ba * t_0150dc * inv_d
+                + t_2c5fb4 * t_6ad10f * inv_d
+                + t_0d56b2 * (t_4bddb6 - t_07d02c) * inv_d);
+            let t_ff1946 = -(t_0d56b2 * (t_72c73f - t_bb18a1) * inv_d
+                + t_bd4a2e * t_d16b94 * inv_d
+                + t_6ad10f * t_ee8a89 * inv_d
+                + t_ce0b5b * t_0150dc * inv_d);
+            let t_94086b = -(t_0d56b2 * (t_b956dc - t_08af33) * inv_d
+                + t_8b5d94 * t_bd4a2e * inv_d
+                + t_2c5fb4 * t_0150dc * inv_d
+                + t_6154fb * t_6ad10f * inv_d);
+            let t_ffa929 = -(t_213c49 * t_6ad10f * inv_d
+                + t_0d56b2 * (t_a9a0e6 - t_e0ea9e) * inv_d
+                + t_4ea584 * t_bd4a2e * inv_d
+                + t_6f2dc9 * t_0150dc * inv_d);
+            let t_eb1968 = -(t_a307aa * t_bd4a2e * inv_d
+                + t_6ad10f * t_6e8e31 * inv_d
+                + t_0d56b2 * (t_7cc055 - t_2bda28) * inv_d
+                + t_fd0bd5 * t_0150dc * inv_d);
+            let t_ed7ee6 = c_th1 * (t_b0a4e6 - t_b8b997) * inv_d + s_th7
+                - ((t_80e9cf - t_0e4a04) * t_a84bb0 * inv_d
+                    + (t_1e101c - t_bcb711) * t_8a3e25 * inv_d
+                    + t_05b94c * (t_89fa1e - t_bb839b) * inv_d
+                    + (t_303e15 - t_c27c7d) * t_515e5f * inv_d
+                    + t_0d56b2 * (t_15a500 - t_bad8ea) * inv_d);
+            let t_e8ae99 =
+                -(t_ae8b42 * (t_ca76d8 - t_ce8a6b) * inv_d + t_747e11 * t_ed7ee6 * inv_d);
+            let t_2c4585 = -(t_e8ae99 * t_6e8e31 * inv_d
+                + (t_b0af0f - t_f4cbdd) * t_ae8b42 * inv_d
+                + t_fd0bd5 * t_ed7ee6 * inv_d);
+            let t_01c6d0 = -((t_de0fdd - t_edded7) * t_ae8b42 * inv_d
+                + t_ed7ee6 * t_1661c5 * inv_d
+                + t_e8ae99 * t_903c4f * inv_d);
+            let t_a2a354 = -(t_ed7ee6 * t_fcf6de * inv_d
+                + t_e8ae99 * t_8b5d94 * inv_d
+                + (t_07d02c - t_4bddb6) * t_ae8b42 * inv_d);
+            let t_926a3e = -(t_e8ae99 * t_ee8a89 * inv_d
+                + t_ae8b42 * (t_9e20d5 - t_09d4a7) * inv_d
+                + t_ed7ee6 * t_ce0b5b * inv_d);
+            let t_746058 = -((t_837355 - t_7986fe) * t_ae8b42 * inv_d
+                + t_ed7ee6 * t_6f2dc9 * inv_d
+                + t_e8ae99 * t_213c49 * inv_d);
+            let t_231201 = t_1284ba + c_th1 * (t_837355 - t_7986fe) * inv_d
+                - (t_e8ae99 * t_2c5fb4 * inv_d
+                    + (t_23895e - t_dcfe70) * t_05b94c * inv_d
+                    + t_5a72ba * t_ed7ee6 * inv_d
+                    + (t_b0af0f - t_f4cbdd) * t_8a3e25 * inv_d
+                    + (t_9e20d5 - t_09d4a7) * t_a84bb0 * inv_d
+                    + t_9e0a48 * (t_94e3b8 - t_75ce70) * inv_d
+                    + t_0d56b2 * (t_07d02c - t_4bddb6) * inv_d
+                    + (t_de0fdd - t_edded7) * t_515e5f * inv_d);
             let t_b2ad24 = c_th7
-                - (t_05f82b * (t_80e9cf - t_0e4a04) / d
-                    + (t_1e101c - t_bcb711) * t_3e2f4a / d
-                    + t_339f21 * (t_15a500 - t_bad8ea) / d
-                    + (t_303e15 - t_c27c7d) * t_56dd09 / d
-                    + t_34285d * (t_89fa1e - t_bb839b) / d
-                    + s_th1 * (t_b0a4e6 - t_b8b997) / d);
-            let t_691f14 = -(t_929c74 * (t_ca76d8 - t_ce8a6b) / d + t_747e11 * t_b2ad24 / d);
-            let t_be04f8 = -(t_e8ae99 * t_6154fb / d
-                + t_ae8b42 * (t_94e3b8 - t_75ce70) / d
-                + t_2c5fb4 * t_ed7ee6 / d);
-            let t_1840cf = -(t_e8ae99 * t_e2d43a / d
-                + t_ae8b42 * (t_23895e - t_dcfe70) / d
-                + t_ed7ee6 * t_fa97d7 / d);
-            let t_209d86 = -(c_th1 * t_58fe85 / d + s_th1 * (t_b6564d - t_0806e4) / d);
-            let t_95cf5f = -(t_209d86 * t_640e53 / d
-                + c_th1 * t_4769e0 / d
-                + s_th1 * (t_51278f - t_606f6c) / d);
-            let t_323583 = -(t_9c0f63 * t_209d86 / d
-                + s_th1 * (t_f3b542 - t_0062a5) / d
-                + c_th1 * t_efd564 / d
-                + t_95cf5f * t_dc19ce / d);
-            let t_6656a9 = -(c_th1 * t_bc1bb2 / d
-                + t_0a2580 * t_323583 / d
-                + s_th1 * (t_13c6a7 - t_3b654f) / d
-                + t_95cf5f * t_4acb9f / d
-                + t_209d86 * t_31a8b1 / d);
-            let t_84af7b = -(c_th1 * t_54d0b0 / d
-                + t_3d71b6 * t_323583 / d
-                + s_th1 * (t_6eab1b - t_8c81b4) / d
-                + t_6656a9 * t_d467f3 / d
-                + t_209d86 * t_bc0b1c / d
-                + t_95cf5f * t_3aed7c / d);
-            let t_9dd70e = -(t_e336b6 * t_84af7b / d
-                + t_1939f5 * t_323583 / d
-                + t_209d86 * t_c10425 / d
-                + t_95cf5f * t_93f6b2 / d
-                + t_6656a9 * t_f1f9cf / d
-                + s_th1 * (t_b8b997 - t_b0a4e6) / d
-                + c_th1 * t_6af0c0 / d);
-            let t_76f2c0 = -(t_3b904c * t_84af7b / d
-                + t_6656a9 * t_a54b5c / d
-                + t_9dd70e * t_747e11 / d
-                + s_th1 * (t_62fa55 - t_fda530) / d
-                + t_209d86 * t_c1ba2f / d
-                + t_95cf5f * t_fc4707 / d
-                + c_th1 * t_ab1bb9 / d
-                + t_4bf51e * t_323583 / d);
-            let t_a9930d = c_th1 * (t_b6564d - t_0806e4) / d - s_th1 * t_58fe85 / d;
-            let t_e96d23 = c_th1 * (t_51278f - t_606f6c) / d
-                - (s_th1 * t_4769e0 / d + t_640e53 * t_a9930d / d);
-            let t_3ac578 = c_th1 * (t_f3b542 - t_0062a5) / d
-                - (s_th1 * t_efd564 / d + t_dc19ce * t_e96d23 / d + t_9c0f63 * t_a9930d / d);
-            let t_9d290f = c_th1 * (t_13c6a7 - t_3b654f) / d
-                - (t_31a8b1 * t_a9930d / d
-                    + t_4acb9f * t_e96d23 / d
-                    + t_0a2580 * t_3ac578 / d
-                    + s_th1 * t_bc1bb2 / d);
-            let t_d7ba06 = c_th1 * (t_6eab1b - t_8c81b4) / d
-                - (t_3aed7c * t_e96d23 / d
-                    + t_3d71b6 * t_3ac578 / d
-                    + s_th1 * t_54d0b0 / d
-                    + t_9d290f * t_d467f3 / d
-                    + t_a9930d * t_bc0b1c / d);
-            let t_d7a24c = c_th1 * (t_b8b997 - t_b0a4e6) / d
-                - (t_93f6b2 * t_e96d23 / d
-                    + t_3ac578 * t_1939f5 / d
-                    + s_th1 * t_6af0c0 / d
-                    + t_9d290f * t_f1f9cf / d
-                    + t_d7ba06 * t_e336b6 / d
-                    + t_c10425 * t_a9930d / d);
-            let t_697dc9 = c_th1 * (t_62fa55 - t_fda530) / d
-                - (t_d7a24c * t_747e11 / d
-                    + t_9d290f * t_a54b5c / d
-                    + s_th1 * t_ab1bb9 / d
-                    + t_fc4707 * t_e96d23 / d
-                    + t_d7ba06 * t_3b904c / d
-                    + t_a9930d * t_c1ba2f / d
-                    + t_4bf51e * t_3ac578 / d);
-            let t_ffb116 = c_th1 * (t_7986fe - t_837355) / d
-                - (t_d7a24c * t_5a72ba / d
-                    + t_3ac578 * t_1661c5 / d
-                    + t_fa97d7 * t_e96d23 / d
-                    + t_d7ba06 * t_fcf6de / d
-                    + s_th1 * t_6f2dc9 / d
-                    + t_fd0bd5 * t_a9930d / d
-                    + t_2c5fb4 * t_697dc9 / d
-                    + t_9d290f * t_ce0b5b / d);
-            let t_7c1d07 = c_th1 * (t_52ccbe - t_80c552) / d
-                - (t_697dc9 * t_e2d43a / d
-                    + t_9114c2 * t_a9930d / d
-                    + t_d7a24c * t_fa97d7 / d
-                    + t_56ef55 * t_d7ba06 / d
-                    + t_847670 * t_e96d23 / d
-                    + s_th1 * t_70af9d / d
-                    + t_3ac578 * t_30a7b0 / d
-                    + t_9d290f * t_dfa380 / d);
-            let t_a2c61d = c_th1 * (t_6971c4 - t_421288) / d
-                - (t_9d290f * t_ee8a89 / d
-                    + t_d7ba06 * t_8b5d94 / d
-                    + t_3ac578 * t_903c4f / d
-                    + t_d7a24c * t_2c5fb4 / d
-                    + t_6154fb * t_697dc9 / d
-                    + s_th1 * t_213c49 / d
-                    + t_e2d43a * t_e96d23 / d
-                    + t_a9930d * t_6e8e31 / d);
-            let t_d59a25 = c_th1 * (t_eded26 - t_0d2f96) / d
-                - (t_697dc9 * t_903c4f / d
-                    + t_3ac578 * t_b966cf / d
-                    + t_30a7b0 * t_e96d23 / d
-                    + t_d7ba06 * t_ebd973 / d
-                    + s_th1 * t_686a80 / d
-                    + t_9d290f * t_98549d / d
-                    + t_f1c16e * t_a9930d / d
-                    + t_d7a24c * t_1661c5 / d);
-            let t_a06adc = c_th1 * (t_e0ea9e - t_a9a0e6) / d
-                - (t_8b5d94 * t_697dc9 / d
-                    + t_3ac578 * t_ebd973 / d
-                    + t_56ef55 * t_e96d23 / d
-                    + t_9d290f * t_d16b94 / d
-                    + t_a307aa * t_a9930d / d
-                    + t_d7ba06 * t_7dea4c / d
-                    + s_th1 * t_4ea584 / d
-                    + t_d7a24c * t_fcf6de / d);
+                - (t_05f82b * (t_80e9cf - t_0e4a04) * inv_d
+                    + (t_1e101c - t_bcb711) * t_3e2f4a * inv_d
+                    + t_339f21 * (t_15a500 - t_bad8ea) * inv_d
+                    + (t_303e15 - t_c27c7d) * t_56dd09 * inv_d
+                    + t_34285d * (t_89fa1e - t_bb839b) * inv_d
+                    + s_th1 * (t_b0a4e6 - t_b8b997) * inv_d);
+            let t_691f14 =
+                -(t_929c74 * (t_ca76d8 - t_ce8a6b) * inv_d + t_747e11 * t_b2ad24 * inv_d);
+            let t_be04f8 = -(t_e8ae99 * t_6154fb * inv_d
+                + t_ae8b42 * (t_94e3b8 - t_75ce70) * inv_d
+                + t_2c5fb4 * t_ed7ee6 * inv_d);
+            let t_1840cf = -(t_e8ae99 * t_e2d43a * inv_d
+                + t_ae8b42 * (t_23895e - t_dcfe70) * inv_d
+                + t_ed7ee6 * t_fa97d7 * inv_d);
+            let t_209d86 = -(c_th1 * t_58fe85 * inv_d + s_th1 * (t_b6564d - t_0806e4) * inv_d);
+            let t_95cf5f = -(t_209d86 * t_640e53 * inv_d
+                + c_th1 * t_4769e0 * inv_d
+                + s_th1 * (t_51278f - t_606f6c) * inv_d);
+            let t_323583 = -(t_9c0f63 * t_209d86 * inv_d
+                + s_th1 * (t_f3b542 - t_0062a5) * inv_d
+                + c_th1 * t_efd564 * inv_d
+                + t_95cf5f * t_dc19ce * inv_d);
+            let t_6656a9 = -(c_th1 * t_bc1bb2 * inv_d
+                + t_0a2580 * t_323583 * inv_d
+                + s_th1 * (t_13c6a7 - t_3b654f) * inv_d
+                + t_95cf5f * t_4acb9f * inv_d
+                + t_209d86 * t_31a8b1 * inv_d);
+            let t_84af7b = -(c_th1 * t_54d0b0 * inv_d
+                + t_3d71b6 * t_323583 * inv_d
+                + s_th1 * (t_6eab1b - t_8c81b4) * inv_d
+                + t_6656a9 * t_d467f3 * inv_d
+                + t_209d86 * t_bc0b1c * inv_d
+                + t_95cf5f * t_3aed7c * inv_d);
+            let t_9dd70e = -(t_e336b6 * t_84af7b * inv_d
+                + t_1939f5 * t_323583 * inv_d
+                + t_209d86 * t_c10425 * inv_d
+                + t_95cf5f * t_93f6b2 * inv_d
+                + t_6656a9 * t_f1f9cf * inv_d
+                + s_th1 * (t_b8b997 - t_b0a4e6) * inv_d
+                + c_th1 * t_6af0c0 * inv_d);
+            let t_76f2c0 = -(t_3b904c * t_84af7b * inv_d
+                + t_6656a9 * t_a54b5c * inv_d
+                + t_9dd70e * t_747e11 * inv_d
+                + s_th1 * (t_62fa55 - t_fda530) * inv_d
+                + t_209d86 * t_c1ba2f * inv_d
+                + t_95cf5f * t_fc4707 * inv_d
+                + c_th1 * t_ab1bb9 * inv_d
+                + t_4bf51e * t_323583 * inv_d);
+            let t_a9930d = c_th1 * (t_b6564d - t_0806e4) * inv_d - s_th1 * t_58fe85 * inv_d;
+            let t_e96d23 = c_th1 * (t_51278f - t_606f6c) * inv_d
+                - (s_th1 * t_4769e0 * inv_d + t_640e53 * t_a9930d * inv_d);
+            let t_3ac578 = c_th1 * (t_f3b542 - t_0062a5) * inv_d
+                - (s_th1 * t_efd564 * inv_d
+                    + t_dc19ce * t_e96d23 * inv_d
+                    + t_9c0f63 * t_a9930d * inv_d);
+            let t_9d290f = c_th1 * (t_13c6a7 - t_3b654f) * inv_d
+                - (t_31a8b1 * t_a9930d * inv_d
+                    + t_4acb9f * t_e96d23 * inv_d
+                    + t_0a2580 * t_3ac578 * inv_d
+                    + s_th1 * t_bc1bb2 * inv_d);
+            let t_d7ba06 = c_th1 * (t_6eab1b - t_8c81b4) * inv_d
+                - (t_3aed7c * t_e96d23 * inv_d
+                    + t_3d71b6 * t_3ac578 * inv_d
+                    + s_th1 * t_54d0b0 * inv_d
+                    + t_9d290f * t_d467f3 * inv_d
+                    + t_a9930d * t_bc0b1c * inv_d);
+            let t_d7a24c = c_th1 * (t_b8b997 - t_b0a4e6) * inv_d
+                - (t_93f6b2 * t_e96d23 * inv_d
+                    + t_3ac578 * t_1939f5 * inv_d
+                    + s_th1 * t_6af0c0 * inv_d
+                    + t_9d290f * t_f1f9cf * inv_d
+                    + t_d7ba06 * t_e336b6 * inv_d
+                    + t_c10425 * t_a9930d * inv_d);
+            let t_697dc9 = c_th1 * (t_62fa55 - t_fda530) * inv_d
+                - (t_d7a24c * t_747e11 * inv_d
+                    + t_9d290f * t_a54b5c * inv_d
+                    + s_th1 * t_ab1bb9 * inv_d
+                    + t_fc4707 * t_e96d23 * inv_d
+                    + t_d7ba06 * t_3b904c * inv_d
+                    + t_a9930d * t_c1ba2f * inv_d
+                    + t_4bf51e * t_3ac578 * inv_d);
+            let t_ffb116 = c_th1 * (t_7986fe - t_837355) * inv_d
+                - (t_d7a24c * t_5a72ba * inv_d
+                    + t_3ac578 * t_1661c5 * inv_d
+                    + t_fa97d7 * t_e96d23 * inv_d
+                    + t_d7ba06 * t_fcf6de * inv_d
+                    + s_th1 * t_6f2dc9 * inv_d
+                    + t_fd0bd5 * t_a9930d * inv_d
+                    + t_2c5fb4 * t_697dc9 * inv_d
+                    + t_9d290f * t_ce0b5b * inv_d);
+            let t_7c1d07 = c_th1 * (t_52ccbe - t_80c552) * inv_d
+                - (t_697dc9 * t_e2d43a * inv_d
+                    + t_9114c2 * t_a9930d * inv_d
+                    + t_d7a24c * t_fa97d7 * inv_d
+                    + t_56ef55 * t_d7ba06 * inv_d
+                    + t_847670 * t_e96d23 * inv_d
+                    + s_th1 * t_70af9d * inv_d
+                    + t_3ac578 * t_30a7b0 * inv_d
+                    + t_9d290f * t_dfa380 * inv_d);
+            let t_a2c61d = c_th1 * (t_6971c4 - t_421288) * inv_d
+                - (t_9d290f * t_ee8a89 * inv_d
+                    + t_d7ba06 * t_8b5d94 * inv_d
+                    + t_3ac578 * t_903c4f * inv_d
+                    + t_d7a24c * t_2c5fb4 * inv_d
+                    + t_6154fb * t_697dc9 * inv_d
+                    + s_th1 * t_213c49 * inv_d
+                    + t_e2d43a * t_e96d23 * inv_d
+                    + t_a9930d * t_6e8e31 * inv_d);
+            let t_d59a25 = c_th1 * (t_eded26 - t_0d2f96) * inv_d
+                - (t_697dc9 * t_903c4f * inv_d
+                    + t_3ac578 * t_b966cf * inv_d
+                    + t_30a7b0 * t_e96d23 * inv_d
+                    + t_d7ba06 * t_ebd973 * inv_d
+                    + s_th1 * t_686a80 * inv_d
+                    + t_9d290f * t_98549d * inv_d
+                    + t_f1c16e * t_a9930d * inv_d
+                    + t_d7a24c * t_1661c5 * inv_d);
+            let t_a06adc = c_th1 * (t_e0ea9e - t_a9a0e6) * inv_d
+                - (t_8b5d94 * t_697dc9 * inv_d
+                    + t_3ac578 * t_ebd973 * inv_d
+                    + t_56ef55 * t_e96d23 * inv_d
+                    + t_9d290f * t_d16b94 * inv_d
+                    + t_a307aa * t_a9930d * inv_d
+                    + t_d7ba06 * t_7dea4c * inv_d
+                    + s_th1 * t_4ea584 * inv_d
+                    + t_d7a24c * t_fcf6de * inv_d);
             let t_ee75b8 = t_df25fd
-                - ((t_dbf565 - t_c6de2f) * t_8a3e25 / d
-                    + (t_6971c4 - t_421288) * t_9e0a48 / d
-                    + t_ae8b42 * (t_7986fe - t_837355) / d
-                    + t_9d290f * t_01c802 / d
-                    + t_d7ba06 * t_4ea584 / d
-                    + s_th1 * t_b9a110 / d
-                    + t_12e04d * t_a9930d / d
-                    + (t_8d987b - t_29d941) * t_a84bb0 / d
-                    + t_d7a24c * t_6f2dc9 / d
-                    + t_70af9d * t_e96d23 / d
-                    + t_213c49 * t_697dc9 / d
-                    + t_0d56b2 * (t_e0ea9e - t_a9a0e6) / d
-                    + (t_52ccbe - t_80c552) * t_05b94c / d
-                    + t_3ac578 * t_686a80 / d
-                    + (t_eded26 - t_0d2f96) * t_515e5f / d);
-            let t_9603da = c_th1 * (t_dbf565 - t_c6de2f) / d
-                - (s_th1 * t_12e04d / d
-                    + t_a307aa * t_d7ba06 / d
-                    + t_9114c2 * t_e96d23 / d
-                    + t_9d290f * t_5f0c78 / d
-                    + t_697dc9 * t_6e8e31 / d
-                    + t_3ac578 * t_f1c16e / d
-                    + t_49ee1d * t_a9930d / d
-                    + t_d7a24c * t_fd0bd5 / d);
-            let t_dbd03a = c_th1 * (t_8d987b - t_29d941) / d
-                - (t_5f0c78 * t_a9930d / d
-                    + t_9d290f * t_684649 / d
-                    + t_3ac578 * t_98549d / d
-                    + t_dfa380 * t_e96d23 / d
-                    + t_d7ba06 * t_d16b94 / d
-                    + s_th1 * t_01c802 / d
-                    + t_697dc9 * t_ee8a89 / d
-                    + t_d7a24c * t_ce0b5b / d);
+                - ((t_dbf565 - t_c6de2f) * t_8a3e25 * inv_d
+                    + (t_6971c4 - t_421288) * t_9e0a48 * inv_d
+                    + t_ae8b42 * (t_7986fe - t_837355) * inv_d
+                    + t_9d290f * t_01c802 * inv_d
+                    + t_d7ba06 * t_4ea584 * inv_d
+                    + s_th1 * t_b9a110 * inv_d
+                    + t_12e04d * t_a9930d * inv_d
+                    + (t_8d987b - t_29d941) * t_a84bb0 * inv_d
+                    + t_d7a24c * t_6f2dc9 * inv_d
+                    + t_70af9d * t_e96d23 * inv_d
+                    + t_213c49 * t_697dc9 * inv_d
+                    + t_0d56b2 * (t_e0ea9e - t_a9a0e6) * inv_d
+                    + (t_52ccbe - t_80c552) * t_05b94c * inv_d
+                    + t_3ac578 * t_686a80 * inv_d
+                    + (t_eded26 - t_0d2f96) * t_515e5f * inv_d);
+            let t_9603da = c_th1 * (t_dbf565 - t_c6de2f) * inv_d
+                - (s_th1 * t_12e04d * inv_d
+                    + t_a307aa * t_d7ba06 * inv_d
+                    + t_9114c2 * t_e96d23 * inv_d
+                    + t_9d290f * t_5f0c78 * inv_d
+                    + t_697dc9 * t_6e8e31 * inv_d
+                    + t_3ac578 * t_f1c16e * inv_d
+                    + t_49ee1d * t_a9930d * inv_d
+                    + t_d7a24c * t_fd0bd5 * inv_d);
+            let t_dbd03a = c_th1 * (t_8d987b - t_29d941) * inv_d
+                - (t_5f0c78 * t_a9930d * inv_d
+                    + t_9d290f * t_684649 * inv_d
+                    + t_3ac578 * t_98549d * inv_d
+                    + t_dfa380 * t_e96d23 * inv_d
+                    + t_d7ba06 * t_d16b94 * inv_d
+                    + s_th1 * t_01c802 * inv_d
+                    + t_697dc9 * t_ee8a89 * inv_d
+                    + t_d7a24c * t_ce0b5b * inv_d);
             let t_de8885 = c_th5
-                - ((t_ea6cff - t_b09951) * t_56dd09 / d
-                    + (t_900f9e - t_f1e804) * t_3e2f4a / d
-                    + t_34285d * (t_ff0f02 - t_ff216f) / d
-                    + s_th1 * (t_3b654f - t_13c6a7) / d);
-            let t_0a9ff6 = -(t_05f82b * (t_77ce87 - t_321bf0) / d + t_d467f3 * t_de8885 / d);
-            let t_264513 = -(t_05f82b * (t_0e4a04 - t_80e9cf) / d
-                + t_e336b6 * t_0a9ff6 / d
-                + t_de8885 * t_f1f9cf / d);
-            let t_8f756f = -(t_05f82b * (t_11004a - t_e8cf61) / d
-                + t_a54b5c * t_de8885 / d
-                + t_747e11 * t_264513 / d
-                + t_3b904c * t_0a9ff6 / d);
-            let t_7496ad = c_th1 * (t_3b654f - t_13c6a7) / d + s_th5
-                - ((t_ea6cff - t_b09951) * t_515e5f / d
-                    + (t_900f9e - t_f1e804) * t_8a3e25 / d
-                    + t_05b94c * (t_ff0f02 - t_ff216f) / d);
-            let t_cedf44 = -(t_a84bb0 * (t_77ce87 - t_321bf0) / d + t_d467f3 * t_7496ad / d);
-            let t_d67a57 = -(t_e336b6 * t_cedf44 / d
-                + t_7496ad * t_f1f9cf / d
-                + t_a84bb0 * (t_0e4a04 - t_80e9cf) / d);
-            let t_fd1b8e = -(t_cedf44 * t_3b904c / d
-                + t_747e11 * t_d67a57 / d
-                + t_a54b5c * t_7496ad / d
-                + t_a84bb0 * (t_11004a - t_e8cf61) / d);
-            let t_b6a719 = -(t_8b5d94 * t_fd1b8e / d
-                + t_d16b94 * t_7496ad / d
-                + t_fcf6de * t_d67a57 / d
-                + t_cedf44 * t_7dea4c / d
-                + t_a84bb0 * (t_bb18a1 - t_72c73f) / d);
-            let t_3f4994 = -(t_fd1b8e * t_6e8e31 / d
-                + t_a307aa * t_cedf44 / d
-                + t_5f0c78 * t_7496ad / d
-                + t_fd0bd5 * t_d67a57 / d
-                + (t_bb25fb - t_065990) * t_a84bb0 / d);
-            let t_9d8588 = -(t_ce0b5b * t_7496ad / d
-                + t_a84bb0 * (t_09d4a7 - t_9e20d5) / d
-                + t_2c5fb4 * t_fd1b8e / d
-                + t_cedf44 * t_fcf6de / d
-                + t_5a72ba * t_d67a57 / d);
-            let t_744956 = -((t_29d941 - t_8d987b) * t_a84bb0 / d
-                + t_6f2dc9 * t_d67a57 / d
-                + t_01c802 * t_7496ad / d
-                + t_4ea584 * t_cedf44 / d
-                + t_213c49 * t_fd1b8e / d);
-            let t_f82386 = -((t_6f2db5 - t_6bbb94) * t_a84bb0 / d
-                + t_dfa380 * t_7496ad / d
-                + t_e2d43a * t_fd1b8e / d
-                + t_56ef55 * t_cedf44 / d
-                + t_fa97d7 * t_d67a57 / d);
-            let t_9c69e2 = -(t_ee8a89 * t_7496ad / d
-                + t_6154fb * t_fd1b8e / d
-                + t_8b5d94 * t_cedf44 / d
-                + t_a84bb0 * (t_e21b2a - t_08f4d2) / d
-                + t_2c5fb4 * t_d67a57 / d);
-            let t_68328c = c_th1 * (t_29d941 - t_8d987b) / d + t_b74fdf
-                - (t_ae8b42 * (t_09d4a7 - t_9e20d5) / d
-                    + t_684649 * t_7496ad / d
-                    + t_cedf44 * t_d16b94 / d
-                    + t_0d56b2 * (t_bb18a1 - t_72c73f) / d
-                    + t_ee8a89 * t_fd1b8e / d
-                    + (t_e21b2a - t_08f4d2) * t_9e0a48 / d
-                    + (t_bb25fb - t_065990) * t_8a3e25 / d
-                    + t_ce0b5b * t_d67a57 / d
-                    + (t_bde30b - t_ac447e) * t_515e5f / d
-                    + (t_6f2db5 - t_6bbb94) * t_05b94c / d);
-            let t_d5a7fe = -(t_fd1b8e * t_903c4f / d
-                + t_cedf44 * t_ebd973 / d
-                + t_a84bb0 * (t_bde30b - t_ac447e) / d
-                + t_1661c5 * t_d67a57 / d
-                + t_98549d * t_7496ad / d);
-            let t_5c9ee8 = -(t_b2ad24 * t_1661c5 / d
-                + (t_de0fdd - t_edded7) * t_929c74 / d
-                + t_691f14 * t_903c4f / d);
-            let t_158ba4 = -(t_929c74 * (t_23895e - t_dcfe70) / d
-                + t_e2d43a * t_691f14 / d
-                + t_b2ad24 * t_fa97d7 / d);
-            let t_9f8b40 = -(t_691f14 * t_6e8e31 / d
-                + (t_b0af0f - t_f4cbdd) * t_929c74 / d
-                + t_fd0bd5 * t_b2ad24 / d);
-            let t_92ff41 = -(t_ce0b5b * t_b2ad24 / d
-                + t_ee8a89 * t_691f14 / d
-                + (t_9e20d5 - t_09d4a7) * t_929c74 / d);
-            let t_513b42 = -((t_07d02c - t_4bddb6) * t_929c74 / d
-                + t_fcf6de * t_b2ad24 / d
-                + t_8b5d94 * t_691f14 / d);
-            let t_d9a99d = -(t_213c49 * t_691f14 / d
-                + (t_837355 - t_7986fe) * t_929c74 / d
-                + t_6f2dc9 * t_b2ad24 / d);
+                - ((t_ea6cff - t_b09951) * t_56dd09 * inv_d
+                    + (t_900f9e - t_f1e804) * t_3e2f4a * inv_d
+                    + t_34285d * (t_ff0f02 - t_ff216f) * inv_d
+                    + s_th1 * (t_3b654f - t_13c6a7) * inv_d);
+            let t_0a9ff6 =
+                -(t_05f82b * (t_77ce87 - t_321bf0) * inv_d + t_d467f3 * t_de8885 * inv_d);
+            let t_264513 = -(t_05f82b * (t_0e4a04 - t_80e9cf) * inv_d
+                + t_e336b6 * t_0a9ff6 * inv_d
+                + t_de8885 * t_f1f9cf * inv_d);
+            let t_8f756f = -(t_05f82b * (t_11004a - t_e8cf61) * inv_d
+                + t_a54b5c * t_de8885 * inv_d
+                + t_747e11 * t_264513 * inv_d
+                + t_3b904c * t_0a9ff6 * inv_d);
+            let t_7496ad = c_th1 * (t_3b654f - t_13c6a7) * inv_d + s_th5
+                - ((t_ea6cff - t_b09951) * t_515e5f * inv_d
+                    + (t_900f9e - t_f1e804) * t_8a3e25 * inv_d
+                    + t_05b94c * (t_ff0f02 - t_ff216f) * inv_d);
+            let t_cedf44 =
+                -(t_a84bb0 * (t_77ce87 - t_321bf0) * inv_d + t_d467f3 * t_7496ad * inv_d);
+            let t_d67a57 = -(t_e336b6 * t_cedf44 * inv_d
+                + t_7496ad * t_f1f9cf * inv_d
+                + t_a84bb0 * (t_0e4a04 - t_80e9cf) * inv_d);
+            let t_fd1b8e = -(t_cedf44 * t_3b904c * inv_d
+                + t_747e11 * t_d67a57 * inv_d
+                + t_a54b5c * t_7496ad * inv_d
+                + t_a84bb0 * (t_11004a - t_e8cf61) * inv_d);
+            let t_b6a719 = -(t_8b5d94 * t_fd1b8e * inv_d
+                + t_d16b94 * t_7496ad * inv_d
+                + t_fcf6de * t_d67a57 * inv_d
+                + t_cedf44 * t_7dea4c * inv_d
+                + t_a84bb0 * (t_bb18a1 - t_72c73f) * inv_d);
+            let t_3f4994 = -(t_fd1b8e * t_6e8e31 * inv_d
+                + t_a307aa * t_cedf44 * inv_d
+                + t_5f0c78 * t_7496ad * inv_d
+                + t_fd0bd5 * t_d67a57 * inv_d
+                + (t_bb25fb - t_065990) * t_a84bb0 * inv_d);
+            let t_9d8588 = -(t_ce0b5b * t_7496ad * inv_d
+                + t_a84bb0 * (t_09d4a7 - t_9e20d5) * inv_d
+                + t_2c5fb4 * t_fd1b8e * inv_d
+                + t_cedf44 * t_fcf6de * inv_d
+                + t_5a72ba * t_d67a57 * inv_d);
+            let t_744956 = -((t_29d941 - t_8d987b) * t_a84bb0 * inv_d
+                + t_6f2dc9 * t_d67a57 * inv_d
+                + t_01c802 * t_7496ad * inv_d
+                + t_4ea584 * t_cedf44 * inv_d
+                + t_213c49 * t_fd1b8e * inv_d);
+            let t_f82386 = -((t_6f2db5 - t_6bbb94) * t_a84bb0 * inv_d
+                + t_dfa380 * t_7496ad * inv_d
+                + t_e2d43a * t_fd1b8e * inv_d
+                + t_56ef55 * t_cedf44 * inv_d
+                + t_fa97d7 * t_d67a57 * inv_d);
+            let t_9c69e2 = -(t_ee8a89 * t_7496ad * inv_d
+                + t_6154fb * t_fd1b8e * inv_d
+                + t_8b5d94 * t_cedf44 * inv_d
+                + t_a84bb0 * (t_e21b2a - t_08f4d2) * inv_d
+                + t_2c5fb4 * t_d67a57 * inv_d);
+            let t_68328c = c_th1 * (t_29d941 - t_8d987b) * inv_d + t_b74fdf
+                - (t_ae8b42 * (t_09d4a7 - t_9e20d5) * inv_d
+                    + t_684649 * t_7496ad * inv_d
+                    + t_cedf44 * t_d16b94 * inv_d
+                    + t_0d56b2 * (t_bb18a1 - t_72c73f) * inv_d
+                    + t_ee8a89 * t_fd1b8e * inv_d
+                    + (t_e21b2a - t_08f4d2) * t_9e0a48 * inv_d
+                    + (t_bb25fb - t_065990) * t_8a3e25 * inv_d
+                    + t_ce0b5b * t_d67a57 * inv_d
+                    + (t_bde30b - t_ac447e) * t_515e5f * inv_d
+                    + (t_6f2db5 - t_6bbb94) * t_05b94c * inv_d);
+            let t_d5a7fe = -(t_fd1b8e * t_903c4f * inv_d
+                + t_cedf44 * t_ebd973 * inv_d
+                + t_a84bb0 * (t_bde30b - t_ac447e) * inv_d
+                + t_1661c5 * t_d67a57 * inv_d
+                + t_98549d * t_7496ad * inv_d);
+            let t_5c9ee8 = -(t_b2ad24 * t_1661c5 * inv_d
+                + (t_de0fdd - t_edded7) * t_929c74 * inv_d
+                + t_691f14 * t_903c4f * inv_d);
+            let t_158ba4 = -(t_929c74 * (t_23895e - t_dcfe70) * inv_d
+                + t_e2d43a * t_691f14 * inv_d
+                + t_b2ad24 * t_fa97d7 * inv_d);
+            let t_9f8b40 = -(t_691f14 * t_6e8e31 * inv_d
+                + (t_b0af0f - t_f4cbdd) * t_929c74 * inv_d
+                + t_fd0bd5 * t_b2ad24 * inv_d);
+            let t_92ff41 = -(t_ce0b5b * t_b2ad24 * inv_d
+                + t_ee8a89 * t_691f14 * inv_d
+                + (t_9e20d5 - t_09d4a7) * t_929c74 * inv_d);
+            let t_513b42 = -((t_07d02c - t_4bddb6) * t_929c74 * inv_d
+                + t_fcf6de * t_b2ad24 * inv_d
+                + t_8b5d94 * t_691f14 * inv_d);
+            let t_d9a99d = -(t_213c49 * t_691f14 * inv_d
+                + (t_837355 - t_7986fe) * t_929c74 * inv_d
+                + t_6f2dc9 * t_b2ad24 * inv_d);
             let t_a45258 = t_f1b421
-                - (t_34285d * (t_23895e - t_dcfe70) / d
-                    + t_6beaba * (t_94e3b8 - t_75ce70) / d
-                    + t_2c5fb4 * t_691f14 / d
-                    + (t_07d02c - t_4bddb6) * t_339f21 / d
-                    + t_5a72ba * t_b2ad24 / d
-                    + s_th1 * (t_837355 - t_7986fe) / d
-                    + t_05f82b * (t_9e20d5 - t_09d4a7) / d
-                    + (t_de0fdd - t_edded7) * t_56dd09 / d
-                    + (t_b0af0f - t_f4cbdd) * t_3e2f4a / d);
-            let t_d17627 = -(t_6154fb * t_691f14 / d
-                + t_929c74 * (t_94e3b8 - t_75ce70) / d
-                + t_2c5fb4 * t_b2ad24 / d);
-            let t_582b7b = -(t_8b5d94 * t_0a9ff6 / d
-                + t_6154fb * t_8f756f / d
-                + t_2c5fb4 * t_264513 / d
-                + t_de8885 * t_ee8a89 / d
-                + t_05f82b * (t_e21b2a - t_08f4d2) / d);
+                - (t_34285d * (t_23895e - t_dcfe70) * inv_d
+                    + t_6beaba * (t_94e3b8 - t_75ce70) * inv_d
+                    + t_2c5fb4 * t_691f14 * inv_d
+                    + (t_07d02c - t_4bddb6) * t_339f21 * inv_d
+                    + t_5a72ba * t_b2ad24 * inv_d
+                    + s_th1 * (t_837355 - t_7986fe) * inv_d
+                    + t_05f82b * (t_9e20d5 - t_09d4a7) * inv_d
+                    + (t_de0fdd - t_edded7) * t_56dd09 * inv_d
+                    + (t_b0af0f - t_f4cbdd) * t_3e2f4a * inv_d);
+            let t_d17627 = -(t_6154fb * t_691f14 * inv_d
+                + t_929c74 * (t_94e3b8 - t_75ce70) * inv_d
+                + t_2c5fb4 * t_b2ad24 * inv_d);
+            let t_582b7b = -(t_8b5d94 * t_0a9ff6 * inv_d
+                + t_6154fb * t_8f756f * inv_d
+                + t_2c5fb4 * t_264513 * inv_d
+                + t_de8885 * t_ee8a89 * inv_d
+                + t_05f82b * (t_e21b2a - t_08f4d2) * inv_d);
             let t_184b4b = t_c3fe51
-                - (t_ee8a89 * t_8f756f / d
-                    + t_339f21 * (t_bb18a1 - t_72c73f) / d
-                    + t_684649 * t_de8885 / d
-                    + (t_bde30b - t_ac447e) * t_56dd09 / d
-                    + (t_6f2db5 - t_6bbb94) * t_34285d / d
-                    + (t_bb25fb - t_065990) * t_3e2f4a / d
-                    + t_ce0b5b * t_264513 / d
-                    + t_929c74 * (t_09d4a7 - t_9e20d5) / d
-                    + t_0a9ff6 * t_d16b94 / d
-                    + t_6beaba * (t_e21b2a - t_08f4d2) / d
-                    + s_th1 * (t_29d941 - t_8d987b) / d);
-            let t_e584f6 = -(t_6f2dc9 * t_264513 / d
-                + t_4ea584 * t_0a9ff6 / d
-                + t_05f82b * (t_29d941 - t_8d987b) / d
-                + t_de8885 * t_01c802 / d
-                + t_213c49 * t_8f756f / d);
-            let t_1f0332 = -(t_8f756f * t_6e8e31 / d
-                + t_a307aa * t_0a9ff6 / d
-                + t_5f0c78 * t_de8885 / d
-                + t_fd0bd5 * t_264513 / d
-                + t_05f82b * (t_bb25fb - t_065990) / d);
-            let t_61238f = -(t_264513 * t_fa97d7 / d
-                + t_dfa380 * t_de8885 / d
-                + t_56ef55 * t_0a9ff6 / d
-                + t_e2d43a * t_8f756f / d
-                + t_05f82b * (t_6f2db5 - t_6bbb94) / d);
-            let t_ca4d51 = -(t_de8885 * t_d16b94 / d
-                + t_8b5d94 * t_8f756f / d
-                + t_05f82b * (t_bb18a1 - t_72c73f) / d
-                + t_fcf6de * t_264513 / d
-                + t_7dea4c * t_0a9ff6 / d);
-            let t_a7940c = -(t_5a72ba * t_264513 / d
-                + t_fcf6de * t_0a9ff6 / d
-                + t_2c5fb4 * t_8f756f / d
-                + t_de8885 * t_ce0b5b / d
-                + t_05f82b * (t_09d4a7 - t_9e20d5) / d);
-            let t_7f5511 = -(t_ebd973 * t_0a9ff6 / d
-                + t_98549d * t_de8885 / d
-                + t_264513 * t_1661c5 / d
-                + t_05f82b * (t_bde30b - t_ac447e) / d
-                + t_8f756f * t_903c4f / d);
-            let t_cf43bd = -(t_339f21 * (t_4bddb6 - t_07d02c) / d
-                + t_2a2a93 * t_2c5fb4 / d
-                + t_5a72ba * t_291e7f / d
-                + t_5e5032 * t_fcf6de / d);
-            let t_537b80 = -(t_291e7f * t_6f2dc9 / d
-                + t_2a2a93 * t_213c49 / d
-                + t_5e5032 * t_4ea584 / d
-                + t_339f21 * (t_a9a0e6 - t_e0ea9e) / d);
-            let t_2fab12 = -(t_fd0bd5 * t_291e7f / d
-                + t_2a2a93 * t_6e8e31 / d
-                + t_5e5032 * t_a307aa / d
-                + t_339f21 * (t_7cc055 - t_2bda28) / d);
-            let t_b292c7 = -(t_2a2a93 * t_ee8a89 / d
-                + t_339f21 * (t_72c73f - t_bb18a1) / d
-                + t_5e5032 * t_d16b94 / d
-                + t_291e7f * t_ce0b5b / d);
-            let t_8a4f3a = -((t_1dd6ca - t_d05705) * t_339f21 / d
-                + t_291e7f * t_1661c5 / d
-                + t_5e5032 * t_ebd973 / d
-                + t_2a2a93 * t_903c4f / d);
+                - (t_ee8a89 * t_8f756f * inv_d
+                    + t_339f21 * (t_bb18a1 - t_72c73f) * inv_d
+                    + t_684649 * t_de8885 * inv_d
+                    + (t_bde30b - t_ac447e) * t_56dd09 * inv_d
+                    + (t_6f2db5 - t_6bbb94) * t_34285d * inv_d
+                    + (t_bb25fb - t_065990) * t_3e2f4a * inv_d
+                    + t_ce0b5b * t_264513 * inv_d
+                    + t_929c74 * (t_09d4a7 - t_9e20d5) * inv_d
+                    + t_0a9ff6 * t_d16b94 * inv_d
+                    + t_6beaba * (t_e21b2a - t_08f4d2) * inv_d
+                    + s_th1 * (t_29d941 - t_8d987b) * inv_d);
+            let t_e584f6 = -(t_6f2dc9 * t_264513 * inv_d
+                + t_4ea584 * t_0a9ff6 * inv_d
+                + t_05f82b * (t_29d941 - t_8d987b) * inv_d
+                + t_de8885 * t_01c802 * inv_d
+                + t_213c49 * t_8f756f * inv_d);
+            let t_1f0332 = -(t_8f756f * t_6e8e31 * inv_d
+                + t_a307aa * t_0a9ff6 * inv_d
+                + t_5f0c78 * t_de8885 * inv_d
+                + t_fd0bd5 * t_264513 * inv_d
+                + t_05f82b * (t_bb25fb - t_065990) * inv_d);
+            let t_61238f = -(t_264513 * t_fa97d7 * inv_d
+                + t_dfa380 * t_de8885 * inv_d
+                + t_56ef55 * t_0a9ff6 * inv_d
+                + t_e2d43a * t_8f756f * inv_d
+                + t_05f82b * (t_6f2db5 - t_6bbb94) * inv_d);
+            let t_ca4d51 = -(t_de8885 * t_d16b94 * inv_d
+                + t_8b5d94 * t_8f756f * inv_d
+                + t_05f82b * (t_bb18a1 - t_72c73f) * inv_d
+                + t_fcf6de * t_264513 * inv_d
+                + t_7dea4c * t_0a9ff6 * inv_d);
+            let t_a7940c = -(t_5a72ba * t_264513 * inv_d
+                + t_fcf6de * t_0a9ff6 * inv_d
+                + t_2c5fb4 * t_8f756f * inv_d
+                + t_de8885 * t_ce0b5b * inv_d
+                + t_05f82b * (t_09d4a7 - t_9e20d5) * inv_d);
+            let t_7f5511 = -(t_ebd973 * t_0a9ff6 * inv_d
+                + t_98549d * t_de8885 * inv_d
+                + t_264513 * t_1661c5 * inv_d
+                + t_05f82b * (t_bde30b - t_ac447e) * inv_d
+                + t_8f756f * t_903c4f * inv_d);
+            let t_cf43bd = -(t_339f21 * (t_4bddb6 - t_07d02c) * inv_d
+                + t_2a2a93 * t_2c5fb4 * inv_d
+                + t_5a72ba * t_291e7f * inv_d
+                + t_5e5032 * t_fcf6de * inv_d);
+            let t_537b80 = -(t_291e7f * t_6f2dc9 * inv_d
+                + t_2a2a93 * t_213c49 * inv_d
+                + t_5e5032 * t_4ea584 * inv_d
+                + t_339f21 * (t_a9a0e6 - t_e0ea9e) * inv_d);
+            let t_2fab12 = -(t_fd0bd5 * t_291e7f * inv_d
+                + t_2a2a93 * t_6e8e31 * inv_d
+                + t_5e5032 * t_a307aa * inv_d
+                + t_339f21 * (t_7cc055 - t_2bda28) * inv_d);
+            let t_b292c7 = -(t_2a2a93 * t_ee8a89 * inv_d
+                + t_339f21 * (t_72c73f - t_bb18a1) * inv_d
+                + t_5e5032 * t_d16b94 * inv_d
+                + t_291e7f * t_ce0b5b * inv_d);
+            let t_8a4f3a = -((t_1dd6ca - t_d05705) * t_339f21 * inv_d
+                + t_291e7f * t_1661c5 * inv_d
+                + t_5e5032 * t_ebd973 * inv_d
+                + t_2a2a93 * t_903c4f * inv_d);
             let t_84b2d1 = t_25d398
-                - (t_05f82b * (t_72c73f - t_bb18a1) / d
-                    + t_929c74 * (t_4bddb6 - t_07d02c) / d
-                    + t_5e5032 * t_7dea4c / d
-                    + t_34285d * (t_98d895 - t_666dcc) / d
-                    + t_6beaba * (t_b956dc - t_08af33) / d
-                    + t_2a2a93 * t_8b5d94 / d
-                    + (t_1dd6ca - t_d05705) * t_56dd09 / d
-                    + t_291e7f * t_fcf6de / d
-                    + t_3e2f4a * (t_7cc055 - t_2bda28) / d
-                    + s_th1 * (t_a9a0e6 - t_e0ea9e) / d);
-            let t_11f0be = -(t_2a2a93 * t_6154fb / d
-                + t_5e5032 * t_8b5d94 / d
-                + t_2c5fb4 * t_291e7f / d
-                + (t_b956dc - t_08af33) * t_339f21 / d);
-            let t_748507 = -(t_5e5032 * t_56ef55 / d
-                + t_2a2a93 * t_e2d43a / d
-                + (t_98d895 - t_666dcc) * t_339f21 / d
-                + t_291e7f * t_fa97d7 / d);
-            let t_8cb109 = -(s_th1 * (t_e0ea9e - t_a9a0e6) / d
-                + t_ebd973 * t_323583 / d
-                + t_56ef55 * t_95cf5f / d
-                + t_9dd70e * t_fcf6de / d
-                + c_th1 * t_4ea584 / d
-                + t_7dea4c * t_84af7b / d
-                + t_8b5d94 * t_76f2c0 / d
-                + t_a307aa * t_209d86 / d
-                + t_6656a9 * t_d16b94 / d);
+                - (t_05f82b * (t_72c73f - t_bb18a1) * inv_d
+                    + t_929c74 * (t_4bddb6 - t_07d02c) * inv_d
+                    + t_5e5032 * t_7dea4c * inv_d
+                    + t_34285d * (t_98d895 - t_666dcc) * inv_d
+                    + t_6beaba * (t_b956dc - t_08af33) * inv_d
+                    + t_2a2a93 * t_8b5d94 * inv_d
+                    + (t_1dd6ca - t_d05705) * t_56dd09 * inv_d
+                    + t_291e7f * t_fcf6de * inv_d
+                    + t_3e2f4a * (t_7cc055 - t_2bda28) * inv_d
+                    + s_th1 * (t_a9a0e6 - t_e0ea9e) * inv_d);
+            let t_11f0be = -(t_2a2a93 * t_6154fb * inv_d
+                + t_5e5032 * t_8b5d94 * inv_d
+                + t_2c5fb4 * t_291e7f * inv_d
+                + (t_b956dc - t_08af33) * t_339f21 * inv_d);
+            let t_748507 = -(t_5e5032 * t_56ef55 * inv_d
+                + t_2a2a93 * t_e2d43a * inv_d
+                + (t_98d895 - t_666dcc) * t_339f21 * inv_d
+                + t_291e7f * t_fa97d7 * inv_d);
+            let t_8cb109 = -(s_th1 * (t_e0ea9e - t_a9a0e6) * inv_d
+                + t_ebd973 * t_323583 * inv_d
+                + t_56ef55 * t_95cf5f * inv_d
+                + t_9dd70e * t_fcf6de * inv_d
+                + c_th1 * t_4ea584 * inv_d
+                + t_7dea4c * t_84af7b * inv_d
+                + t_8b5d94 * t_76f2c0 * inv_d
+                + t_a307aa * t_209d86 * inv_d
+                + t_6656a9 * t_d16b94 * inv_d);
             let t_0773fe = 16.0 * m * s_th1 * c_th1;
-            let t_2779ba = -(t_56ef55 * t_84af7b / d
-                + t_30a7b0 * t_323583 / d
-                + t_209d86 * t_9114c2 / d
-                + s_th1 * (t_52ccbe - t_80c552) / d
-                + t_9dd70e * t_fa97d7 / d
-                + t_76f2c0 * t_e2d43a / d
-                + c_th1 * t_70af9d / d
-                + t_6656a9 * t_dfa380 / d
-                + t_95cf5f * t_847670 / d);
-            let t_eeedd6 = -(t_323583 * t_903c4f / d
-                + t_209d86 * t_6e8e31 / d
-                + t_6154fb * t_76f2c0 / d
-                + t_9dd70e * t_2c5fb4 / d
-                + c_th1 * t_213c49 / d
-                + t_95cf5f * t_e2d43a / d
-                + t_8b5d94 * t_84af7b / d
-                + s_th1 * (t_6971c4 - t_421288) / d
-                + t_6656a9 * t_ee8a89 / d);
-            let t_d9251b = -(t_ebd973 * t_84af7b / d
-                + t_b966cf * t_323583 / d
-                + t_76f2c0 * t_903c4f / d
-                + t_9dd70e * t_1661c5 / d
-                + t_95cf5f * t_30a7b0 / d
-                + t_209d86 * t_f1c16e / d
-                + c_th1 * t_686a80 / d
-                + t_6656a9 * t_98549d / d
-                + s_th1 * (t_eded26 - t_0d2f96) / d);
-            let t_e05006 = -(t_a307aa * t_84af7b / d
-                + t_5f0c78 * t_6656a9 / d
-                + c_th1 * t_12e04d / d
-                + t_9dd70e * t_fd0bd5 / d
-                + t_209d86 * t_49ee1d / d
-                + t_f1c16e * t_323583 / d
-                + s_th1 * (t_dbf565 - t_c6de2f) / d
-                + t_76f2c0 * t_6e8e31 / d
-                + t_95cf5f * t_9114c2 / d);
-            let t_847fec = -(s_th1 * (t_7986fe - t_837355) / d
-                + t_9dd70e * t_5a72ba / d
-                + t_fcf6de * t_84af7b / d
-                + c_th1 * t_6f2dc9 / d
-                + t_2c5fb4 * t_76f2c0 / d
-                + t_323583 * t_1661c5 / d
-                + t_95cf5f * t_fa97d7 / d
-                + t_6656a9 * t_ce0b5b / d
-                + t_fd0bd5 * t_209d86 / d);
+            let t_2779ba = -(t_56ef55 * t_84af7b * inv_d
+                + t_30a7b0 * t_323583 * inv_d
+                + t_209d86 * t_9114c2 * inv_d
+                + s_th1 * (t_52ccbe - t_80c552) * inv_d
+                + t_9dd70e * t_fa97d7 * inv_d
+                + t_76f2c0 * t_e2d43a * inv_d
+                + c_th1 * t_70af9d * inv_d
+                + t_6656a9 * t_dfa380 * inv_d
+                + t_95cf5f * t_847670 * inv_d);
+            let t_eeedd6 = -(t_323583 * t_903c4f * inv_d
+                + t_209d86 * t_6e8e31 * inv_d
+                + t_6154fb * t_76f2c0 * inv_d
+                + t_9dd70e * t_2c5fb4 * inv_d
+                + c_th1 * t_213c49 * inv_d
+                + t_95cf5f * t_e2d43a * inv_d
+                + t_8b5d94 * t_84af7b * inv_d
+                + s_th1 * (t_6971c4 - t_421288) * inv_d
+                + t_6656a9 * t_ee8a89 * inv_d);
+            let t_d9251b = -(t_ebd973 * t_84af7b * inv_d
+                + t_b966cf * t_323583 * inv_d
+                + t_76f2c0 * t_903c4f * inv_d
+                + t_9dd70e * t_1661c5 * inv_d
+                + t_95cf5f * t_30a7b0 * inv_d
+                + t_209d86 * t_f1c16e * inv_d
+                + c_th1 * t_686a80 * inv_d
+                + t_6656a9 * t_98549d * inv_d
+                + s_th1 * (t_eded26 - t_0d2f96) * inv_d);
+            let t_e05006 = -(t_a307aa * t_84af7b * inv_d
+                + t_5f0c78 * t_6656a9 * inv_d
+                + c_th1 * t_12e04d * inv_d
+                + t_9dd70e * t_fd0bd5 * inv_d
+                + t_209d86 * t_49ee1d * inv_d
+                + t_f1c16e * t_323583 * inv_d
+                + s_th1 * (t_dbf565 - t_c6de2f) * inv_d
+                + t_76f2c0 * t_6e8e31 * inv_d
+                + t_95cf5f * t_9114c2 * inv_d);
+            let t_847fec = -(s_th1 * (t_7986fe - t_837355) * inv_d
+                + t_9dd70e * t_5a72ba * inv_d
+                + t_fcf6de * t_84af7b * inv_d
+                + c_th1 * t_6f2dc9 * inv_d
+                + t_2c5fb4 * t_76f2c0 * inv_d
+                + t_323583 * t_1661c5 * inv_d
+                + t_95cf5f * t_fa97d7 * inv_d
+                + t_6656a9 * t_ce0b5b * inv_d
+                + t_fd0bd5 * t_209d86 * inv_d);
             let t_b3021a = t_d1a64e
-                - (t_686a80 * t_323583 / d
-                    + t_339f21 * (t_e0ea9e - t_a9a0e6) / d
-                    + t_4ea584 * t_84af7b / d
-                    + (t_dbf565 - t_c6de2f) * t_3e2f4a / d
-                    + t_6beaba * (t_6971c4 - t_421288) / d
-                    + t_213c49 * t_76f2c0 / d
-                    + t_34285d * (t_52ccbe - t_80c552) / d
-                    + t_9dd70e * t_6f2dc9 / d
-                    + c_th1 * t_b9a110 / d
-                    + (t_eded26 - t_0d2f96) * t_56dd09 / d
-                    + t_6656a9 * t_01c802 / d
-                    + t_209d86 * t_12e04d / d
-                    + t_929c74 * (t_7986fe - t_837355) / d
-                    + t_95cf5f * t_70af9d / d
-                    + t_05f82b * (t_8d987b - t_29d941) / d);
-            let t_7ee218 = -(t_84af7b * t_d16b94 / d
-                + t_76f2c0 * t_ee8a89 / d
-                + t_9dd70e * t_ce0b5b / d
-                + t_6656a9 * t_684649 / d
-                + t_98549d * t_323583 / d
-                + t_5f0c78 * t_209d86 / d
-                + s_th1 * (t_8d987b - t_29d941) / d
-                + c_th1 * t_01c802 / d
-                + t_dfa380 * t_95cf5f / d);
-            let t_5d2788 = -(t_8b5d94 * t_435b1c / d + t_6beaba * (t_08af33 - t_b956dc) / d);
-            let t_0ed464 = -(t_6beaba * (t_c2771b - t_94bec5) / d + t_435b1c * t_6e8e31 / d);
-            let t_e70eb7 = -(t_6beaba * (t_08f4d2 - t_e21b2a) / d + t_ee8a89 * t_435b1c / d);
-            let t_d4862d = -(t_2c5fb4 * t_435b1c / d + t_6beaba * (t_75ce70 - t_94e3b8) / d);
+                - (t_686a80 * t_323583 * inv_d
+                    + t_339f21 * (t_e0ea9e - t_a9a0e6) * inv_d
+                    + t_4ea584 * t_84af7b * inv_d
+                    + (t_dbf565 - t_c6de2f) * t_3e2f4a * inv_d
+                    + t_6beaba * (t_6971c4 - t_421288) * inv_d
+                    + t_213c49 * t_76f2c0 * inv_d
+                    + t_34285d * (t_52ccbe - t_80c552) * inv_d
+                    + t_9dd70e * t_6f2dc9 * inv_d
+                    + c_th1 * t_b9a110 * inv_d
+                    + (t_eded26 - t_0d2f96) * t_56dd09 * inv_d
+                    + t_6656a9 * t_01c802 * inv_d
+                    + t_209d86 * t_12e04d * inv_d
+                    + t_929c74 * (t_7986fe - t_837355) * inv_d
+                    + t_95cf5f * t_70af9d * inv_d
+                    + t_05f82b * (t_8d987b - t_29d941) * inv_d);
+            let t_7ee218 = -(t_84af7b * t_d16b94 * inv_d
+                + t_76f2c0 * t_ee8a89 * inv_d
+                + t_9dd70e * t_ce0b5b * inv_d
+                + t_6656a9 * t_684649 * inv_d
+                + t_98549d * t_323583 * inv_d
+                + t_5f0c78 * t_209d86 * inv_d
+                + s_th1 * (t_8d987b - t_29d941) * inv_d
+                + c_th1 * t_01c802 * inv_d
+                + t_dfa380 * t_95cf5f * inv_d);
+            let t_5d2788 =
+                -(t_8b5d94 * t_435b1c * inv_d + t_6beaba * (t_08af33 - t_b956dc) * inv_d);
+            let t_0ed464 =
+                -(t_6beaba * (t_c2771b - t_94bec5) * inv_d + t_435b1c * t_6e8e31 * inv_d);
+            let t_e70eb7 =
+                -(t_6beaba * (t_08f4d2 - t_e21b2a) * inv_d + t_ee8a89 * t_435b1c * inv_d);
+            let t_d4862d =
+                -(t_2c5fb4 * t_435b1c * inv_d + t_6beaba * (t_75ce70 - t_94e3b8) * inv_d);
             let t_1c981b = t_6c8d7c
-                - ((t_c07270 - t_cb3975) * t_34285d / d
-                    + t_05f82b * (t_08f4d2 - t_e21b2a) / d
-                    + t_3e2f4a * (t_c2771b - t_94bec5) / d
-                    + t_929c74 * (t_75ce70 - t_94e3b8) / d
-                    + (t_132cce - t_381f57) * t_56dd09 / d
-                    + t_339f21 * (t_08af33 - t_b956dc) / d
-                    + t_6154fb * t_435b1c / d
-                    + s_th1 * (t_421288 - t_6971c4) / d);
-            let t_7b28f5 = -(t_435b1c * t_903c4f / d + t_6beaba * (t_132cce - t_381f57) / d);
-            let t_eedc0c = -(t_6beaba * (t_421288 - t_6971c4) / d + t_213c49 * t_435b1c / d);
-            let t_c7be41 = -(t_e2d43a * t_435b1c / d + (t_c07270 - t_cb3975) * t_6beaba / d);
-            let t_10e14b = -(t_3e2f4a * (t_94bec5 - t_c2771b) / d
-                + t_726ce7 * t_6e8e31 / d
-                + t_8b5d94 * t_943b43 / d
-                + t_6154fb * t_56c5c2 / d
-                + t_2b7330 * t_903c4f / d
-                + t_f62662 * t_2c5fb4 / d
-                + t_9a1ab9 * t_e2d43a / d
-                + t_ee8a89 * t_9b4a2d / d);
-            let t_2ea084 = -(t_8b5d94 * t_56c5c2 / d
-                + t_56ef55 * t_9a1ab9 / d
-                + t_a307aa * t_726ce7 / d
-                + t_d16b94 * t_9b4a2d / d
-                + t_f62662 * t_fcf6de / d
-                + t_ebd973 * t_2b7330 / d
-                + t_943b43 * t_7dea4c / d
-                + (t_2bda28 - t_7cc055) * t_3e2f4a / d);
-            let t_78bca2 = -(t_f62662 * t_6f2dc9 / d
-                + t_686a80 * t_2b7330 / d
-                + t_4ea584 * t_943b43 / d
-                + t_01c802 * t_9b4a2d / d
-                + t_56c5c2 * t_213c49 / d
-                + t_3e2f4a * (t_c6de2f - t_dbf565) / d
-                + t_9a1ab9 * t_70af9d / d
-                + t_12e04d * t_726ce7 / d);
-            let t_3a9184 = -((t_f4cbdd - t_b0af0f) * t_3e2f4a / d
-                + t_9a1ab9 * t_fa97d7 / d
-                + t_56c5c2 * t_2c5fb4 / d
-                + t_943b43 * t_fcf6de / d
-                + t_fd0bd5 * t_726ce7 / d
-                + t_f62662 * t_5a72ba / d
-                + t_2b7330 * t_1661c5 / d
-                + t_ce0b5b * t_9b4a2d / d);
+                - ((t_c07270 - t_cb3975) * t_34285d * inv_d
+                    + t_05f82b * (t_08f4d2 - t_e21b2a) * inv_d
+                    + t_3e2f4a * (t_c2771b - t_94bec5) * inv_d
+                    + t_929c74 * (t_75ce70 - t_94e3b8) * inv_d
+                    + (t_132cce - t_381f57) * t_56dd09 * inv_d
+                    + t_339f21 * (t_08af33 - t_b956dc) * inv_d
+                    + t_6154fb * t_435b1c * inv_d
+                    + s_th1 * (t_421288 - t_6971c4) * inv_d);
+            let t_7b28f5 =
+                -(t_435b1c * t_903c4f * inv_d + t_6beaba * (t_132cce - t_381f57) * inv_d);
+            let t_eedc0c =
+                -(t_6beaba * (t_421288 - t_6971c4) * inv_d + t_213c49 * t_435b1c * inv_d);
+            let t_c7be41 =
+                -(t_e2d43a * t_435b1c * inv_d + (t_c07270 - t_cb3975) * t_6beaba * inv_d);
+            let t_10e14b = -(t_3e2f4a * (t_94bec5 - t_c2771b) * inv_d
+                + t_726ce7 * t_6e8e31 * inv_d
+                + t_8b5d94 * t_943b43 * inv_d
+                + t_6154fb * t_56c5c2 * inv_d
+                + t_2b7330 * t_903c4f * inv_d
+                + t_f62662 * t_2c5fb4 * inv_d
+                + t_9a1ab9 * t_e2d43a * inv_d
+                + t_ee8a89 * t_9b4a2d * inv_d);
+            let t_2ea084 = -(t_8b5d94 * t_56c5c2 * inv_d
+                + t_56ef55 * t_9a1ab9 * inv_d
+                + t_a307aa * t_726ce7 * inv_d
+                + t_d16b94 * t_9b4a2d * inv_d
+                + t_f62662 * t_fcf6de * inv_d
+                + t_ebd973 * t_2b7330 * inv_d
+                + t_943b43 * t_7dea4c * inv_d
+                + (t_2bda28 - t_7cc055) * t_3e2f4a * inv_d);
+            let t_78bca2 = -(t_f62662 * t_6f2dc9 * inv_d
+                + t_686a80 * t_2b7330 * inv_d
+                + t_4ea584 * t_943b43 * inv_d
+                + t_01c802 * t_9b4a2d * inv_d
+                + t_56c5c2 * t_213c49 * inv_d
+                + t_3e2f4a * (t_c6de2f - t_dbf565) * inv_d
+                + t_9a1ab9 * t_70af9d * inv_d
+                + t_12e04d * t_726ce7 * inv_d);
+            let t_3a9184 = -((t_f4cbdd - t_b0af0f) * t_3e2f4a * inv_d
+                + t_9a1ab9 * t_fa97d7 * inv_d
+                + t_56c5c2 * t_2c5fb4 * inv_d
+                + t_943b43 * t_fcf6de * inv_d
+                + t_fd0bd5 * t_726ce7 * inv_d
+                + t_f62662 * t_5a72ba * inv_d
+                + t_2b7330 * t_1661c5 * inv_d
+                + t_ce0b5b * t_9b4a2d * inv_d);
             let t_048f88 = t_80cdc8
-                - (t_56c5c2 * t_6e8e31 / d
-                    + t_34285d * (t_1d771f - t_503e7a) / d
-                    + s_th1 * (t_c6de2f - t_dbf565) / d
-                    + t_49ee1d * t_726ce7 / d
-                    + t_f1c16e * t_2b7330 / d
-                    + t_05f82b * (t_065990 - t_bb25fb) / d
-                    + t_fd0bd5 * t_f62662 / d
-                    + (t_f4cbdd - t_b0af0f) * t_929c74 / d
-                    + t_6beaba * (t_94bec5 - t_c2771b) / d
-                    + (t_2bda28 - t_7cc055) * t_339f21 / d
-                    + t_a307aa * t_943b43 / d
-                    + t_5f0c78 * t_9b4a2d / d
-                    + (t_fac159 - t_c40c49) * t_56dd09 / d
-                    + t_9a1ab9 * t_9114c2 / d);
-            let t_cf50fd = -(t_726ce7 * t_f1c16e / d
-                + t_9a1ab9 * t_30a7b0 / d
-                + t_98549d * t_9b4a2d / d
-                + t_b966cf * t_2b7330 / d
-                + (t_fac159 - t_c40c49) * t_3e2f4a / d
-                + t_f62662 * t_1661c5 / d
-                + t_943b43 * t_ebd973 / d
-                + t_56c5c2 * t_903c4f / d);
-            let t_8aefc3 = -(t_30a7b0 * t_2b7330 / d
-                + t_56c5c2 * t_e2d43a / d
-                + t_56ef55 * t_943b43 / d
-                + t_3e2f4a * (t_1d771f - t_503e7a) / d
-                + t_726ce7 * t_9114c2 / d
-                + t_f62662 * t_fa97d7 / d
-                + t_9a1ab9 * t_847670 / d
-                + t_dfa380 * t_9b4a2d / d);
-            let t_134a14 = -(t_5f0c78 * t_726ce7 / d
-                + t_3e2f4a * (t_065990 - t_bb25fb) / d
-                + t_56c5c2 * t_ee8a89 / d
-                + t_dfa380 * t_9a1ab9 / d
-                + t_943b43 * t_d16b94 / d
-                + t_f62662 * t_ce0b5b / d
-                + t_98549d * t_2b7330 / d
-                + t_684649 * t_9b4a2d / d);
+                - (t_56c5c2 * t_6e8e31 * inv_d
+                    + t_34285d * (t_1d771f - t_503e7a) * inv_d
+                    + s_th1 * (t_c6de2f - t_dbf565) * inv_d
+                    + t_49ee1d * t_726ce7 * inv_d
+                    + t_f1c16e * t_2b7330 * inv_d
+                    + t_05f82b * (t_065990 - t_bb25fb) * inv_d
+                    + t_fd0bd5 * t_f62662 * inv_d
+                    + (t_f4cbdd - t_b0af0f) * t_929c74 * inv_d
+                    + t_6beaba * (t_94bec5 - t_c2771b) * inv_d
+                    + (t_2bda28 - t_7cc055) * t_339f21 * inv_d
+                    + t_a307aa * t_943b43 * inv_d
+                    + t_5f0c78 * t_9b4a2d * inv_d
+                    + (t_fac159 - t_c40c49) * t_56dd09 * inv_d
+                    + t_9a1ab9 * t_9114c2 * inv_d);
+            let t_cf50fd = -(t_726ce7 * t_f1c16e * inv_d
+                + t_9a1ab9 * t_30a7b0 * inv_d
+                + t_98549d * t_9b4a2d * inv_d
+                + t_b966cf * t_2b7330 * inv_d
+                + (t_fac159 - t_c40c49) * t_3e2f4a * inv_d
+                + t_f62662 * t_1661c5 * inv_d
+                + t_943b43 * t_ebd973 * inv_d
+                + t_56c5c2 * t_903c4f * inv_d);
+            let t_8aefc3 = -(t_30a7b0 * t_2b7330 * inv_d
+                + t_56c5c2 * t_e2d43a * inv_d
+                + t_56ef55 * t_943b43 * inv_d
+                + t_3e2f4a * (t_1d771f - t_503e7a) * inv_d
+                + t_726ce7 * t_9114c2 * inv_d
+                + t_f62662 * t_fa97d7 * inv_d
+                + t_9a1ab9 * t_847670 * inv_d
+                + t_dfa380 * t_9b4a2d * inv_d);
+            let t_134a14 = -(t_5f0c78 * t_726ce7 * inv_d
+                + t_3e2f4a * (t_065990 - t_bb25fb) * inv_d
+                + t_56c5c2 * t_ee8a89 * inv_d
+                + t_dfa380 * t_9a1ab9 * inv_d
+                + t_943b43 * t_d16b94 * inv_d
+                + t_f62662 * t_ce0b5b * inv_d
+                + t_98549d * t_2b7330 * inv_d
+                + t_684649 * t_9b4a2d * inv_d);
             let t_e3592b = t_c9cef2
-                - (t_929c74 * (t_dcfe70 - t_23895e) / d
-                    + t_e2d43a * t_5cb0fc / d
-                    + t_047732 * t_dfa380 / d
-                    + t_05f82b * (t_6bbb94 - t_6f2db5) / d
-                    + t_12e1e9 * t_847670 / d
-                    + t_56dd09 * (t_a06961 - t_bfec93) / d
-                    + t_3e2f4a * (t_503e7a - t_1d771f) / d
-                    + t_339f21 * (t_666dcc - t_98d895) / d
-                    + t_6beaba * (t_cb3975 - t_c07270) / d
-                    + s_th1 * (t_80c552 - t_52ccbe) / d
-                    + t_56ef55 * t_9a9bec / d
-                    + t_fa97d7 * t_59d631 / d
-                    + t_30a7b0 * t_a7f7af / d);
-            let t_237f72 = -(t_12e1e9 * t_e2d43a / d
-                + t_6154fb * t_5cb0fc / d
-                + t_8b5d94 * t_9a9bec / d
-                + t_a7f7af * t_903c4f / d
-                + t_047732 * t_ee8a89 / d
-                + t_2c5fb4 * t_59d631 / d
-                + t_34285d * (t_cb3975 - t_c07270) / d);
-            let t_2eff30 = -(t_5cb0fc * t_903c4f / d
-                + t_047732 * t_98549d / d
-                + t_59d631 * t_1661c5 / d
-                + t_34285d * (t_a06961 - t_bfec93) / d
-                + t_ebd973 * t_9a9bec / d
-                + t_b966cf * t_a7f7af / d
-                + t_12e1e9 * t_30a7b0 / d);
-            let t_52230f = -(t_ce0b5b * t_59d631 / d
-                + t_5cb0fc * t_ee8a89 / d
-                + t_dfa380 * t_12e1e9 / d
-                + t_98549d * t_a7f7af / d
-                + t_34285d * (t_6bbb94 - t_6f2db5) / d
-                + t_9a9bec * t_d16b94 / d
-                + t_047732 * t_684649 / d);
-            let t_8743bc = -(t_ebd973 * t_a7f7af / d
-                + t_8b5d94 * t_5cb0fc / d
-                + t_fcf6de * t_59d631 / d
-                + t_047732 * t_d16b94 / d
-                + t_34285d * (t_666dcc - t_98d895) / d
-                + t_9a9bec * t_7dea4c / d
-                + t_56ef55 * t_12e1e9 / d);
-            let t_060466 = -(t_34285d * (t_503e7a - t_1d771f) / d
-                + t_047732 * t_5f0c78 / d
-                + t_5cb0fc * t_6e8e31 / d
-                + t_12e1e9 * t_9114c2 / d
-                + t_fd0bd5 * t_59d631 / d
-                + t_f1c16e * t_a7f7af / d
-                + t_a307aa * t_9a9bec / d);
-            let t_db4936 = -(t_34285d * (t_80c552 - t_52ccbe) / d
-                + t_213c49 * t_5cb0fc / d
-                + t_4ea584 * t_9a9bec / d
-                + t_047732 * t_01c802 / d
-                + t_686a80 * t_a7f7af / d
-                + t_6f2dc9 * t_59d631 / d
-                + t_12e1e9 * t_70af9d / d);
-            let t_0c3cc4 = -(t_12e1e9 * t_fa97d7 / d
-                + t_a7f7af * t_1661c5 / d
-                + t_2c5fb4 * t_5cb0fc / d
-                + t_5a72ba * t_59d631 / d
-                + t_047732 * t_ce0b5b / d
-                + t_34285d * (t_dcfe70 - t_23895e) / d
-                + t_fcf6de * t_9a9bec / d);
-            let t_56e268 = -((t_c40c49 - t_fac159) * t_56dd09 / d
-                + t_5f0c78 * t_4cbc7f / d
-                + t_fd0bd5 * t_92c013 / d
-                + t_f1c16e * t_2edc78 / d
-                + t_a307aa * t_1231bf / d
-                + t_f0fd6a * t_6e8e31 / d);
-            let t_2a1ed8 = -(t_ebd973 * t_2edc78 / d
-                + t_56dd09 * (t_d05705 - t_1dd6ca) / d
-                + t_d16b94 * t_4cbc7f / d
-                + t_7dea4c * t_1231bf / d
-                + t_8b5d94 * t_f0fd6a / d
-                + t_92c013 * t_fcf6de / d);
+                - (t_929c74 * (t_dcfe70 - t_23895e) * inv_d
+                    + t_e2d43a * t_5cb0fc * inv_d
+                    + t_047732 * t_dfa380 * inv_d
+                    + t_05f82b * (t_6bbb94 - t_6f2db5) * inv_d
+                    + t_12e1e9 * t_847670 * inv_d
+                    + t_56dd09 * (t_a06961 - t_bfec93) * inv_d
+                    + t_3e2f4a * (t_503e7a - t_1d771f) * inv_d
+                    + t_339f21 * (t_666dcc - t_98d895) * inv_d
+                    + t_6beaba * (t_cb3975 - t_c07270) * inv_d
+                    + s_th1 * (t_80c552 - t_52ccbe) * inv_d
+                    + t_56ef55 * t_9a9bec * inv_d
+                    + t_fa97d7 * t_59d631 * inv_d
+                    + t_30a7b0 * t_a7f7af * inv_d);
+            let t_237f72 = -(t_12e1e9 * t_e2d43a * inv_d
+                + t_6154fb * t_5cb0fc * inv_d
+                + t_8b5d94 * t_9a9bec * inv_d
+                + t_a7f7af * t_903c4f * inv_d
+                + t_047732 * t_ee8a89 * inv_d
+                + t_2c5fb4 * t_59d631 * inv_d
+                + t_34285d * (t_cb3975 - t_c07270) * inv_d);
+            let t_2eff30 = -(t_5cb0fc * t_903c4f * inv_d
+                + t_047732 * t_98549d * inv_d
+                + t_59d631 * t_1661c5 * inv_d
+                + t_34285d * (t_a06961 - t_bfec93) * inv_d
+                + t_ebd973 * t_9a9bec * inv_d
+                + t_b966cf * t_a7f7af * inv_d
+                + t_12e1e9 * t_30a7b0 * inv_d);
+            let t_52230f = -(t_ce0b5b * t_59d631 * inv_d
+                + t_5cb0fc * t_ee8a89 * inv_d
+                + t_dfa380 * t_12e1e9 * inv_d
+                + t_98549d * t_a7f7af * inv_d
+                + t_34285d * (t_6bbb94 - t_6f2db5) * inv_d
+                + t_9a9bec * t_d16b94 * inv_d
+                + t_047732 * t_684649 * inv_d);
+            let t_8743bc = -(t_ebd973 * t_a7f7af * inv_d
+                + t_8b5d94 * t_5cb0fc * inv_d
+                + t_fcf6de * t_59d631 * inv_d
+                + t_047732 * t_d16b94 * inv_d
+                + t_34285d * (t_666dcc - t_98d895) * inv_d
+                + t_9a9bec * t_7dea4c * inv_d
+                + t_56ef55 * t_12e1e9 * inv_d);
+            let t_060466 = -(t_34285d * (t_503e7a - t_1d771f) * inv_d
+                + t_047732 * t_5f0c78 * inv_d
+                + t_5cb0fc * t_6e8e31 * inv_d
+                + t_12e1e9 * t_9114c2 * inv_d
+                + t_fd0bd5 * t_59d631 * inv_d
+                + t_f1c16e * t_a7f7af * inv_d
+                + t_a307aa * t_9a9bec * inv_d);
+            let t_db4936 = -(t_34285d * (t_80c552 - t_52ccbe) * inv_d
+                + t_213c49 * t_5cb0fc * inv_d
+                + t_4ea584 * t_9a9bec * inv_d
+                + t_047732 * t_01c802 * inv_d
+                + t_686a80 * t_a7f7af * inv_d
+                + t_6f2dc9 * t_59d631 * inv_d
+                + t_12e1e9 * t_70af9d * inv_d);
+            let t_0c3cc4 = -(t_12e1e9 * t_fa97d7 * inv_d
+                + t_a7f7af * t_1661c5 * inv_d
+                + t_2c5fb4 * t_5cb0fc * inv_d
+                + t_5a72ba * t_59d631 * inv_d
+                + t_047732 * t_ce0b5b * inv_d
+                + t_34285d * (t_dcfe70 - t_23895e) * inv_d
+                + t_fcf6de * t_9a9bec * inv_d);
+            let t_56e268 = -((t_c40c49 - t_fac159) * t_56dd09 * inv_d
+                + t_5f0c78 * t_4cbc7f * inv_d
+                + t_fd0bd5 * t_92c013 * inv_d
+                + t_f1c16e * t_2edc78 * inv_d
+                + t_a307aa * t_1231bf * inv_d
+                + t_f0fd6a * t_6e8e31 * inv_d);
+            let t_2a1ed8 = -(t_ebd973 * t_2edc78 * inv_d
+                + t_56dd09 * (t_d05705 - t_1dd6ca) * inv_d
+                + t_d16b94 * t_4cbc7f * inv_d
+                + t_7dea4c * t_1231bf * inv_d
+                + t_8b5d94 * t_f0fd6a * inv_d
+                + t_92c013 * t_fcf6de * inv_d);
             let t_c8a78b = t_39dc21
-                - (t_05f82b * (t_ac447e - t_bde30b) / d
-                    + t_98549d * t_4cbc7f / d
-                    + t_b966cf * t_2edc78 / d
-                    + t_34285d * (t_bfec93 - t_a06961) / d
-                    + t_339f21 * (t_d05705 - t_1dd6ca) / d
-                    + (t_381f57 - t_132cce) * t_6beaba / d
-                    + t_ebd973 * t_1231bf / d
-                    + t_929c74 * (t_edded7 - t_de0fdd) / d
-                    + t_92c013 * t_1661c5 / d
-                    + (t_c40c49 - t_fac159) * t_3e2f4a / d
-                    + t_903c4f * t_f0fd6a / d
-                    + s_th1 * (t_0d2f96 - t_eded26) / d);
-            let t_8333f9 = -(t_6154fb * t_f0fd6a / d
-                + t_92c013 * t_2c5fb4 / d
-                + t_2edc78 * t_903c4f / d
-                + t_ee8a89 * t_4cbc7f / d
-                + t_8b5d94 * t_1231bf / d
-                + (t_381f57 - t_132cce) * t_56dd09 / d);
-            let t_d0ae0c = -(t_5a72ba * t_92c013 / d
-                + (t_edded7 - t_de0fdd) * t_56dd09 / d
-                + t_2c5fb4 * t_f0fd6a / d
-                + t_ce0b5b * t_4cbc7f / d
-                + t_fcf6de * t_1231bf / d
-                + t_2edc78 * t_1661c5 / d);
-            let t_b22a34 = -(t_dfa380 * t_4cbc7f / d
-                + t_e2d43a * t_f0fd6a / d
-                + t_92c013 * t_fa97d7 / d
-                + t_56ef55 * t_1231bf / d
-                + (t_bfec93 - t_a06961) * t_56dd09 / d
-                + t_30a7b0 * t_2edc78 / d);
-            let t_01bd50 = -(t_ee8a89 * t_f0fd6a / d
-                + t_92c013 * t_ce0b5b / d
-                + t_d16b94 * t_1231bf / d
-                + (t_ac447e - t_bde30b) * t_56dd09 / d
-                + t_98549d * t_2edc78 / d
-                + t_684649 * t_4cbc7f / d);
-            let t_a9e0b6 = -(t_4ea584 * t_1231bf / d
-                + t_01c802 * t_4cbc7f / d
-                + t_92c013 * t_6f2dc9 / d
-                + t_686a80 * t_2edc78 / d
-                + t_213c49 * t_f0fd6a / d
-                + (t_0d2f96 - t_eded26) * t_56dd09 / d);
+                - (t_05f82b * (t_ac447e - t_bde30b) * inv_d
+                    + t_98549d * t_4cbc7f * inv_d
+                    + t_b966cf * t_2edc78 * inv_d
+                    + t_34285d * (t_bfec93 - t_a06961) * inv_d
+                    + t_339f21 * (t_d05705 - t_1dd6ca) * inv_d
+                    + (t_381f57 - t_132cce) * t_6beaba * inv_d
+                    + t_ebd973 * t_1231bf * inv_d
+                    + t_929c74 * (t_edded7 - t_de0fdd) * inv_d
+                    + t_92c013 * t_1661c5 * inv_d
+                    + (t_c40c49 - t_fac159) * t_3e2f4a * inv_d
+                    + t_903c4f * t_f0fd6a * inv_d
+                    + s_th1 * (t_0d2f96 - t_eded26) * inv_d);
+            let t_8333f9 = -(t_6154fb * t_f0fd6a * inv_d
+                + t_92c013 * t_2c5fb4 * inv_d
+                + t_2edc78 * t_903c4f * inv_d
+                + t_ee8a89 * t_4cbc7f * inv_d
+                + t_8b5d94 * t_1231bf * inv_d
+                + (t_381f57 - t_132cce) * t_56dd09 * inv_d);
+            let t_d0ae0c = -(t_5a72ba * t_92c013 * inv_d
+                + (t_edded7 - t_de0fdd) * t_56dd09 * inv_d
+                + t_2c5fb4 * t_f0fd6a * inv_d
+                + t_ce0b5b * t_4cbc7f * inv_d
+                + t_fcf6de * t_1231bf * inv_d
+                + t_2edc78 * t_1661c5 * inv_d);
+            let t_b22a34 = -(t_dfa380 * t_4cbc7f * inv_d
+                + t_e2d43a * t_f0fd6a * inv_d
+                + t_92c013 * t_fa97d7 * inv_d
+                + t_56ef55 * t_1231bf * inv_d
+                + (t_bfec93 - t_a06961) * t_56dd09 * inv_d
+                + t_30a7b0 * t_2edc78 * inv_d);
+            let t_01bd50 = -(t_ee8a89 * t_f0fd6a * inv_d
+                + t_92c013 * t_ce0b5b * inv_d
+                + t_d16b94 * t_1231bf * inv_d
+                + (t_ac447e - t_bde30b) * t_56dd09 * inv_d
+                + t_98549d * t_2edc78 * inv_d
+                + t_684649 * t_4cbc7f * inv_d);
+            let t_a9e0b6 = -(t_4ea584 * t_1231bf * inv_d
+                + t_01c802 * t_4cbc7f * inv_d
+                + t_92c013 * t_6f2dc9 * inv_d
+                + t_686a80 * t_2edc78 * inv_d
+                + t_213c49 * t_f0fd6a * inv_d
+                + (t_0d2f96 - t_eded26) * t_56dd09 * inv_d);
             let tangent = solve(
                 &rkkt_lu,
                 [
                     dx + dth1
-                        * -(s_th5 * t_6656a9 / d
-                            + s_th4 * t_323583 / d
-                            + s_th6 * t_84af7b / d
-                            + 2.0 * s_th1 * c_th1 / d
-                            + s_th2 * t_209d86 / d
-                            + s_th7 * t_9dd70e / d
-                            + s_th8 * t_76f2c0 / d
-                            + s_th3 * t_95cf5f / d)
+                        * -(s_th5 * t_6656a9 * inv_d
+                            + s_th4 * t_323583 * inv_d
+                            + s_th6 * t_84af7b * inv_d
+                            + 2.0 * s_th1 * c_th1 * inv_d
+                            + s_th2 * t_209d86 * inv_d
+                            + s_th7 * t_9dd70e * inv_d
+                            + s_th8 * t_76f2c0 * inv_d
+                            + s_th3 * t_95cf5f * inv_d)
                         + dth5
-                            * -(s_th8 * t_8f756f / d
-                                + s_th5 * t_de8885 / d
-                                + s_th6 * t_0a9ff6 / d
-                                + s_th7 * t_264513 / d
-                                + c_th5 * t_05f82b / d)
+                            * -(s_th8 * t_8f756f * inv_d
+                                + s_th5 * t_de8885 * inv_d
+                                + s_th6 * t_0a9ff6 * inv_d
+                                + s_th7 * t_264513 * inv_d
+                                + c_th5 * t_05f82b * inv_d)
                         + dth4
-                            * -(s_th4 * t_2edc78 / d
-                                + s_th6 * t_1231bf / d
-                                + s_th7 * t_92c013 / d
-                                + s_th5 * t_4cbc7f / d
-                                + c_th4 * t_56dd09 / d
-                                + s_th8 * t_f0fd6a / d)
+                            * -(s_th4 * t_2edc78 * inv_d
+                                + s_th6 * t_1231bf * inv_d
+                                + s_th7 * t_92c013 * inv_d
+                                + s_th5 * t_4cbc7f * inv_d
+                                + c_th4 * t_56dd09 * inv_d
+                                + s_th8 * t_f0fd6a * inv_d)
                         + dth6
-                            * -(s_th8 * t_2a2a93 / d
-                                + s_th7 * t_291e7f / d
-                                + s_th6 * t_5e5032 / d
-                                + c_th6 * t_339f21 / d)
-                        + dth8 * -(s_th8 * t_435b1c / d + c_th8 * t_6beaba / d)
+                            * -(s_th8 * t_2a2a93 * inv_d
+                                + s_th7 * t_291e7f * inv_d
+                                + s_th6 * t_5e5032 * inv_d
+                                + c_th6 * t_339f21 * inv_d)
+                        + dth8 * -(s_th8 * t_435b1c * inv_d + c_th8 * t_6beaba * inv_d)
                         + dth2
-                            * -(s_th2 * t_726ce7 / d
-                                + s_th8 * t_56c5c2 / d
-                                + s_th7 * t_f62662 / d
-                                + s_th3 * t_9a1ab9 / d
-                                + s_th5 * t_9b4a2d / d
-                                + s_th6 * t_943b43 / d
-                                + s_th4 * t_2b7330 / d
-                                + c_th2 * t_3e2f4a / d)
+                            * -(s_th2 * t_726ce7 * inv_d
+                                + s_th8 * t_56c5c2 * inv_d
+                                + s_th7 * t_f62662 * inv_d
+                                + s_th3 * t_9a1ab9 * inv_d
+                                + s_th5 * t_9b4a2d * inv_d
+                                + s_th6 * t_943b43 * inv_d
+                                + s_th4 * t_2b7330 * inv_d
+                                + c_th2 * t_3e2f4a * inv_d)
                         + dth7
-                            * -(c_th7 * t_929c74 / d + s_th8 * t_691f14 / d + s_th7 * t_b2ad24 / d)
+                            * -(c_th7 * t_929c74 * inv_d
+                                + s_th8 * t_691f14 * inv_d
+                                + s_th7 * t_b2ad24 * inv_d)
                         + dth3
-                            * -(s_th8 * t_5cb0fc / d
-                                + c_th3 * t_34285d / d
-                                + s_th7 * t_59d631 / d
-                                + s_th3 * t_12e1e9 / d
-                                + s_th6 * t_9a9bec / d
-                                + s_th4 * t_a7f7af / d
-                                + s_th5 * t_047732 / d)
+                            * -(s_th8 * t_5cb0fc * inv_d
+                                + c_th3 * t_34285d * inv_d
+                                + s_th7 * t_59d631 * inv_d
+                                + s_th3 * t_12e1e9 * inv_d
+                                + s_th6 * t_9a9bec * inv_d
+                                + s_th4 * t_a7f7af * inv_d
+                                + s_th5 * t_047732 * inv_d)
                         - (grad[1]
                             * (dth4
-                                * -(t_339f21 * t_35c1c0 / d
-                                    + t_05f82b * t_c6a436 / d
-                                    + t_2a1c36 * t_92c013 / d
-                                    + s_th1 * t_be6497 / d
-                                    + t_0a30f9 * t_f0fd6a / d
-                                    + t_6beaba * t_9e64c8 / d
-                                    + t_34285d * t_0a82f8 / d
+                                * -(t_339f21 * t_35c1c0 * inv_d
+                                    + t_05f82b * t_c6a436 * inv_d
+                                    + t_2a1c36 * t_92c013 * inv_d
+                                    + s_th1 * t_be6497 * inv_d
+                                    + t_0a30f9 * t_f0fd6a * inv_d
+                                    + t_6beaba * t_9e64c8 * inv_d
+                                    + t_34285d * t_0a82f8 * inv_d
                                     + 4.0 * m * s_th5 * t_6ff3fd
-                                    + t_2d45f2 * t_4cbc7f / d
-                                    + t_b86b16 * t_56dd09 / d
-                                    + t_1231bf * t_64dcaa / d
-                                    + t_44c6e1 * t_929c74 / d
+                                    + t_2d45f2 * t_4cbc7f * inv_d
+                                    + t_b86b16 * t_56dd09 * inv_d
+                                    + t_1231bf * t_64dcaa * inv_d
+                                    + t_44c6e1 * t_929c74 * inv_d
                                     + t_ab8b4a
-                                    + t_3e2f4a * t_a1b901 / d
-                                    + t_6be717 * t_2edc78 / d
+                                    + t_3e2f4a * t_a1b901 * inv_d
+                                    + t_6be717 * t_2edc78 * inv_d
                                     + m * s_th8 * t_17163f
                                     + 2.0 * m * s_th7 * t_3e6105
                                     + 5.0 * m * s_th4 * t_5d60ce
                                     + 3.0 * m * s_th6 * t_4fc2d7)
                                 + dth8
-                                    * -(t_0a30f9 * t_435b1c / d
-                                        + t_339f21 * t_ebef5c / d
-                                        + t_34285d * t_077c60 / d
-                                        + t_6beaba * t_2265e1 / d
-                                        + t_355f10 * t_3e2f4a / d
-                                        + t_929c74 * t_d3cd2b / d
-                                        + t_0556dc * t_56dd09 / d
+                                    * -(t_0a30f9 * t_435b1c * inv_d
+                                        + t_339f21 * t_ebef5c * inv_d
+                                        + t_34285d * t_077c60 * inv_d
+                                        + t_6beaba * t_2265e1 * inv_d
+                                        + t_355f10 * t_3e2f4a * inv_d
+                                        + t_929c74 * t_d3cd2b * inv_d
+                                        + t_0556dc * t_56dd09 * inv_d
                                         + t_abf347
-                                        + t_05f82b * t_e138e2 / d
+                                        + t_05f82b * t_e138e2 * inv_d
                                         + m * s_th8 * t_3a0be9
-                                        + s_th1 * t_7d73a0 / d)
+                                        + s_th1 * t_7d73a0 * inv_d)
                                 + dth3
-                                    * -(t_288b09 * t_3e2f4a / d
-                                        + t_339f21 * t_278f97 / d
+                                    * -(t_288b09 * t_3e2f4a * inv_d
+                                        + t_339f21 * t_278f97 * inv_d
                                         + 6.0 * m * s_th3 * t_991559
-                                        + t_12e1e9 * t_a4163a / d
+                                        + t_12e1e9 * t_a4163a * inv_d
                                         + 2.0 * m * s_th7 * t_e2535e
-                                        + t_34285d * t_be892d / d
-                                        + t_b778bf * t_929c74 / d
+                                        + t_34285d * t_be892d * inv_d
+                                        + t_b778bf * t_929c74 * inv_d
                                         + 4.0 * m * s_th5 * t_abb823
-                                        + t_9a9bec * t_64dcaa / d
+                                        + t_9a9bec * t_64dcaa * inv_d
                                         + 5.0 * m * s_th4 * t_e82a64
-                                        + t_2a1c36 * t_59d631 / d
-                                        + s_th1 * t_a94080 / d
+                                        + t_2a1c36 * t_59d631 * inv_d
+                                        + s_th1 * t_a94080 * inv_d
                                         + 3.0 * m * s_th6 * t_56bd4e
                                         + m * s_th8 * t_a24c99
-                                        + t_047732 * t_2d45f2 / d
-                                        + t_c9b3b6 * t_56dd09 / d
-                                        + t_5cb0fc * t_0a30f9 / d
-                                        + t_6be717 * t_a7f7af / d
-                                        + t_05f82b * t_1a4caf / d
-                                        + t_6beaba * t_068b50 / d
+                                        + t_047732 * t_2d45f2 * inv_d
+                                        + t_c9b3b6 * t_56dd09 * inv_d
+                                        + t_5cb0fc * t_0a30f9 * inv_d
+                                        + t_6be717 * t_a7f7af * inv_d
+                                        + t_05f82b * t_1a4caf * inv_d
+                                        + t_6beaba * t_068b50 * inv_d
                                         + t_df7a19)
                                 + dth2
-                                    * -(t_339f21 * t_5002f9 / d
-                                        + t_05f82b * t_dce1f1 / d
+                                    * -(t_339f21 * t_5002f9 * inv_d
+                                        + t_05f82b * t_dce1f1 * inv_d
                                         + 3.0 * m * s_th6 * t_1aeb0f
-                                        + t_3f0589 * t_3e2f4a / d
-                                        + t_726ce7 * t_92e81a / d
-                                        + t_aea690 * t_56dd09 / d
-                                        + t_929c74 * t_1271c2 / d
+                                        + t_3f0589 * t_3e2f4a * inv_d
+                                        + t_726ce7 * t_92e81a * inv_d
+                                        + t_aea690 * t_56dd09 * inv_d
+                                        + t_929c74 * t_1271c2 * inv_d
                                         + 7.0 * m * s_th2 * t_de6264
-                                        + t_56c5c2 * t_0a30f9 / d
+                                        + t_56c5c2 * t_0a30f9 * inv_d
                                         + 5.0 * m * s_th4 * t_6e23b3
-                                        + t_34285d * t_cfef4c / d
-                                        + t_9a1ab9 * t_a4163a / d
-                                        + t_943b43 * t_64dcaa / d
-                                        + t_f62662 * t_2a1c36 / d
-                                        + t_2d45f2 * t_9b4a2d / d
+                                        + t_34285d * t_cfef4c * inv_d
+                                        + t_9a1ab9 * t_a4163a * inv_d
+                                        + t_943b43 * t_64dcaa * inv_d
+                                        + t_f62662 * t_2a1c36 * inv_d
+                                        + t_2d45f2 * t_9b4a2d * inv_d
                                         + 6.0 * m * s_th3 * t_e2bc8f
-                                        + s_th1 * t_5dda1f / d
+                                        + s_th1 * t_5dda1f * inv_d
                                         + m * s_th8 * t_79a6a9
                                         + 4.0 * m * s_th5 * t_5d074d
                                         + 2.0 * m * s_th7 * t_2a550c
                                         + t_57e5e3
-                                        + t_6be717 * t_2b7330 / d
-                                        + t_6beaba * t_2a8176 / d)
+                                        + t_6be717 * t_2b7330 * inv_d
+                                        + t_6beaba * t_2a8176 * inv_d)
                                 + dth6
-                                    * -(t_7810dc * t_34285d / d
+                                    * -(t_7810dc * t_34285d * inv_d
                                         + 3.0 * m * s_th6 * t_bd4a2e
                                         + m * s_th8 * t_6ad10f
-                                        + t_56dd09 * t_d62d69 / d
-                                        + t_5e5032 * t_64dcaa / d
-                                        + t_339f21 * t_11235d / d
-                                        + t_2a2a93 * t_0a30f9 / d
-                                        + t_2a1c36 * t_291e7f / d
+                                        + t_56dd09 * t_d62d69 * inv_d
+                                        + t_5e5032 * t_64dcaa * inv_d
+                                        + t_339f21 * t_11235d * inv_d
+                                        + t_2a2a93 * t_0a30f9 * inv_d
+                                        + t_2a1c36 * t_291e7f * inv_d
                                         + t_c49939
-                                        + t_929c74 * t_70a7cf / d
-                                        + t_05f82b * t_ff1946 / d
-                                        + t_6beaba * t_94086b / d
-                                        + s_th1 * t_ffa929 / d
+                                        + t_929c74 * t_70a7cf * inv_d
+                                        + t_05f82b * t_ff1946 * inv_d
+                                        + t_6beaba * t_94086b * inv_d
+                                        + s_th1 * t_ffa929 * inv_d
                                         + 2.0 * m * s_th7 * t_0150dc
-                                        + t_eb1968 * t_3e2f4a / d)
+                                        + t_eb1968 * t_3e2f4a * inv_d)
                                 + dth7
-                                    * -(t_3e2f4a * t_2c4585 / d
+                                    * -(t_3e2f4a * t_2c4585 * inv_d
                                         + t_741735
-                                        + t_56dd09 * t_01c6d0 / d
-                                        + t_339f21 * t_a2a354 / d
-                                        + t_05f82b * t_926a3e / d
-                                        + s_th1 * t_746058 / d
-                                        + t_929c74 * t_231201 / d
+                                        + t_56dd09 * t_01c6d0 * inv_d
+                                        + t_339f21 * t_a2a354 * inv_d
+                                        + t_05f82b * t_926a3e * inv_d
+                                        + s_th1 * t_746058 * inv_d
+                                        + t_929c74 * t_231201 * inv_d
                                         + m * s_th8 * t_e8ae99
-                                        + t_691f14 * t_0a30f9 / d
-                                        + t_be04f8 * t_6beaba / d
-                                        + t_34285d * t_1840cf / d
-                                        + t_2a1c36 * t_b2ad24 / d
+                                        + t_691f14 * t_0a30f9 * inv_d
+                                        + t_be04f8 * t_6beaba * inv_d
+                                        + t_34285d * t_1840cf * inv_d
+                                        + t_2a1c36 * t_b2ad24 * inv_d
                                         + 2.0 * m * s_th7 * t_ed7ee6)
                                 + dth1
                                     * (t_4286c9
-                                        - (t_76f2c0 * t_0a30f9 / d
-                                            + t_929c74 * t_ffb116 / d
+                                        - (t_76f2c0 * t_0a30f9 * inv_d
+                                            + t_929c74 * t_ffb116 * inv_d
                                             + m * s_th8 * t_697dc9
-                                            + t_34285d * t_7c1d07 / d
+                                            + t_34285d * t_7c1d07 * inv_d
                                             + 6.0 * m * s_th3 * t_e96d23
-                                            + t_6beaba * t_a2c61d / d
-                                            + t_d59a25 * t_56dd09 / d
-                                            + t_339f21 * t_a06adc / d
+                                            + t_6beaba * t_a2c61d * inv_d
+                                            + t_d59a25 * t_56dd09 * inv_d
+                                            + t_339f21 * t_a06adc * inv_d
                                             + 3.0 * m * s_th6 * t_d7ba06
-                                            + s_th1 * t_ee75b8 / d
+                                            + s_th1 * t_ee75b8 * inv_d
                                             + t_1762e0
-                                            + t_3e2f4a * t_9603da / d
+                                            + t_3e2f4a * t_9603da * inv_d
                                             + 4.0 * m * s_th5 * t_9d290f
                                             + 7.0 * m * s_th2 * t_a9930d
-                                            + t_95cf5f * t_a4163a / d
+                                            + t_95cf5f * t_a4163a * inv_d
                                             + 2.0 * m * s_th7 * t_d7a24c
-                                            + c_th1 * t_5b1aed / d
-                                            + t_05f82b * t_dbd03a / d
-                                            + t_9dd70e * t_2a1c36 / d
+                                            + c_th1 * t_5b1aed * inv_d
+                                            + t_05f82b * t_dbd03a * inv_d
+                                            + t_9dd70e * t_2a1c36 * inv_d
                                             + 5.0 * m * s_th4 * t_3ac578
-                                            + t_6656a9 * t_2d45f2 / d
-                                            + t_6be717 * t_323583 / d
-                                            + t_209d86 * t_92e81a / d
-                                            + t_84af7b * t_64dcaa / d))
+                                            + t_6656a9 * t_2d45f2 * inv_d
+                                            + t_6be717 * t_323583 * inv_d
+                                            + t_209d86 * t_92e81a * inv_d
+                                            + t_84af7b * t_64dcaa * inv_d))
                                 + dth5
-                                    * -(t_0a30f9 * t_8f756f / d
+                                    * -(t_0a30f9 * t_8f756f * inv_d
                                         + 2.0 * m * s_th7 * t_d67a57
-                                        + t_339f21 * t_b6a719 / d
-                                        + t_3f4994 * t_3e2f4a / d
-                                        + t_2a1c36 * t_264513 / d
-                                        + t_9d8588 * t_929c74 / d
+                                        + t_339f21 * t_b6a719 * inv_d
+                                        + t_3f4994 * t_3e2f4a * inv_d
+                                        + t_2a1c36 * t_264513 * inv_d
+                                        + t_9d8588 * t_929c74 * inv_d
                                         + 3.0 * m * s_th6 * t_cedf44
-                                        + s_th1 * t_744956 / d
-                                        + t_34285d * t_f82386 / d
-                                        + t_9c69e2 * t_6beaba / d
-                                        + t_05f82b * t_68328c / d
+                                        + s_th1 * t_744956 * inv_d
+                                        + t_34285d * t_f82386 * inv_d
+                                        + t_9c69e2 * t_6beaba * inv_d
+                                        + t_05f82b * t_68328c * inv_d
                                         + 4.0 * m * s_th5 * t_7496ad
                                         + t_b76d00
-                                        + t_0a9ff6 * t_64dcaa / d
-                                        + t_2d45f2 * t_de8885 / d
-                                        + t_d5a7fe * t_56dd09 / d
+                                        + t_0a9ff6 * t_64dcaa * inv_d
+                                        + t_2d45f2 * t_de8885 * inv_d
+                                        + t_d5a7fe * t_56dd09 * inv_d
                                         + m * s_th8 * t_fd1b8e))
                             + grad[0]
                                 * (dth7
-                                    * -(t_78df91 * t_b2ad24 / d
+                                    * -(t_78df91 * t_b2ad24 * inv_d
                                         + m * s_th8 * t_691f14
-                                        + t_f4d11c * t_691f14 / d
+                                        + t_f4d11c * t_691f14 * inv_d
                                         + t_45c213
                                         + 2.0 * m * s_th7 * t_b2ad24
-                                        + t_5c9ee8 * t_56dd09 / d
-                                        + t_34285d * t_158ba4 / d
-                                        + t_3e2f4a * t_9f8b40 / d
-                                        + t_05f82b * t_92ff41 / d
-                                        + t_339f21 * t_513b42 / d
-                                        + s_th1 * t_d9a99d / d
-                                        + t_929c74 * t_a45258 / d
-                                        + t_6beaba * t_d17627 / d)
+                                        + t_5c9ee8 * t_56dd09 * inv_d
+                                        + t_34285d * t_158ba4 * inv_d
+                                        + t_3e2f4a * t_9f8b40 * inv_d
+                                        + t_05f82b * t_92ff41 * inv_d
+                                        + t_339f21 * t_513b42 * inv_d
+                                        + s_th1 * t_d9a99d * inv_d
+                                        + t_929c74 * t_a45258 * inv_d
+                                        + t_6beaba * t_d17627 * inv_d)
                                     + dth5
-                                        * -(t_78df91 * t_264513 / d
+                                        * -(t_78df91 * t_264513 * inv_d
                                             + 4.0 * m * s_th5 * t_de8885
-                                            + t_6beaba * t_582b7b / d
+                                            + t_6beaba * t_582b7b * inv_d
                                             + 3.0 * m * s_th6 * t_0a9ff6
                                             + t_d35686
-                                            + t_05f82b * t_184b4b / d
-                                            + s_th1 * t_e584f6 / d
-                                            + t_1f0332 * t_3e2f4a / d
-                                            + t_f4d11c * t_8f756f / d
-                                            + t_34285d * t_61238f / d
-                                            + t_de8885 * t_933fdd / d
+                                            + t_05f82b * t_184b4b * inv_d
+                                            + s_th1 * t_e584f6 * inv_d
+                                            + t_1f0332 * t_3e2f4a * inv_d
+                                            + t_f4d11c * t_8f756f * inv_d
+                                            + t_34285d * t_61238f * inv_d
+                                            + t_de8885 * t_933fdd * inv_d
                                             + 2.0 * m * s_th7 * t_264513
-                                            + t_339f21 * t_ca4d51 / d
+                                            + t_339f21 * t_ca4d51 * inv_d
                                             + m * s_th8 * t_8f756f
-                                            + t_929c74 * t_a7940c / d
-                                            + t_7f5511 * t_56dd09 / d
-                                            + t_36cf8b * t_0a9ff6 / d)
+                                            + t_929c74 * t_a7940c * inv_d
+                                            + t_7f5511 * t_56dd09 * inv_d
+                                            + t_36cf8b * t_0a9ff6 * inv_d)
                                     + dth6
                                         * -(m * s_th8 * t_2a2a93
-                                            + t_929c74 * t_cf43bd / d
-                                            + s_th1 * t_537b80 / d
+                                            + t_929c74 * t_cf43bd * inv_d
+                                            + s_th1 * t_537b80 * inv_d
                                             + 2.0 * m * s_th7 * t_291e7f
-                                            + t_3e2f4a * t_2fab12 / d
-                                            + t_05f82b * t_b292c7 / d
-                                            + t_8a4f3a * t_56dd09 / d
-                                            + t_339f21 * t_84b2d1 / d
-                                            + t_6beaba * t_11f0be / d
-                                            + t_78df91 * t_291e7f / d
+                                            + t_3e2f4a * t_2fab12 * inv_d
+                                            + t_05f82b * t_b292c7 * inv_d
+                                            + t_8a4f3a * t_56dd09 * inv_d
+                                            + t_339f21 * t_84b2d1 * inv_d
+                                            + t_6beaba * t_11f0be * inv_d
+                                            + t_78df91 * t_291e7f * inv_d
                                             + t_d94cc0
                                             + 3.0 * m * s_th6 * t_5e5032
-                                            + t_5e5032 * t_36cf8b / d
-                                            + t_34285d * t_748507 / d
-                                            + t_2a2a93 * t_f4d11c / d)
+                                            + t_5e5032 * t_36cf8b * inv_d
+                                            + t_34285d * t_748507 * inv_d
+                                            + t_2a2a93 * t_f4d11c * inv_d)
                                     + dth1
-                                        * -(t_f4d11c * t_76f2c0 / d
-                                            + t_339f21 * t_8cb109 / d
-                                            + c_th1 * t_bd7a84 / d
-                                            + t_6656a9 * t_933fdd / d
+                                        * -(t_f4d11c * t_76f2c0 * inv_d
+                                            + t_339f21 * t_8cb109 * inv_d
+                                            + c_th1 * t_bd7a84 * inv_d
+                                            + t_6656a9 * t_933fdd * inv_d
                                             + 5.0 * m * s_th4 * t_323583
-                                            + t_af4fa4 * t_95cf5f / d
+                                            + t_af4fa4 * t_95cf5f * inv_d
                                             + t_0773fe
                                             + 2.0 * m * s_th7 * t_9dd70e
                                             + m * s_th8 * t_76f2c0
-                                            + t_34285d * t_2779ba / d
+                                            + t_34285d * t_2779ba * inv_d
                                             + 4.0 * m * s_th5 * t_6656a9
                                             + 6.0 * m * s_th3 * t_95cf5f
-                                            + t_6beaba * t_eeedd6 / d
-                                            + t_36cf8b * t_84af7b / d
-                                            + t_d9251b * t_56dd09 / d
-                                            + t_e05006 * t_3e2f4a / d
-                                            + t_929c74 * t_847fec / d
-                                            + t_209d86 * t_deb9d6 / d
-                                            + t_9dd70e * t_78df91 / d
+                                            + t_6beaba * t_eeedd6 * inv_d
+                                            + t_36cf8b * t_84af7b * inv_d
+                                            + t_d9251b * t_56dd09 * inv_d
+                                            + t_e05006 * t_3e2f4a * inv_d
+                                            + t_929c74 * t_847fec * inv_d
+                                            + t_209d86 * t_deb9d6 * inv_d
+                                            + t_9dd70e * t_78df91 * inv_d
                                             + 3.0 * m * s_th6 * t_84af7b
-                                            + s_th1 * t_b3021a / d
+                                            + s_th1 * t_b3021a * inv_d
                                             + 7.0 * m * s_th2 * t_209d86
-                                            + t_05f82b * t_7ee218 / d
-                                            + t_543922 * t_323583 / d)
+                                            + t_05f82b * t_7ee218 * inv_d
+                                            + t_543922 * t_323583 * inv_d)
                                     + dth8
-                                        * -(t_339f21 * t_5d2788 / d
+                                        * -(t_339f21 * t_5d2788 * inv_d
                                             + t_6b264a
-                                            + t_f4d11c * t_435b1c / d
-                                            + t_3e2f4a * t_0ed464 / d
-                                            + t_e70eb7 * t_05f82b / d
+                                            + t_f4d11c * t_435b1c * inv_d
+                                            + t_3e2f4a * t_0ed464 * inv_d
+                                            + t_e70eb7 * t_05f82b * inv_d
                                             + m * s_th8 * t_435b1c
-                                            + t_929c74 * t_d4862d / d
-                                            + t_6beaba * t_1c981b / d
-                                            + t_7b28f5 * t_56dd09 / d
-                                            + s_th1 * t_eedc0c / d
-                                            + t_c7be41 * t_34285d / d)
+                                            + t_929c74 * t_d4862d * inv_d
+                                            + t_6beaba * t_1c981b * inv_d
+                                            + t_7b28f5 * t_56dd09 * inv_d
+                                            + s_th1 * t_eedc0c * inv_d
+                                            + t_c7be41 * t_34285d * inv_d)
                                     + dth2
                                         * -(4.0 * m * s_th5 * t_9b4a2d
-                                            + t_543922 * t_2b7330 / d
-                                            + t_6beaba * t_10e14b / d
-                                            + t_339f21 * t_2ea084 / d
-                                            + t_726ce7 * t_deb9d6 / d
-                                            + t_af4fa4 * t_9a1ab9 / d
+                                            + t_543922 * t_2b7330 * inv_d
+                                            + t_6beaba * t_10e14b * inv_d
+                                            + t_339f21 * t_2ea084 * inv_d
+                                            + t_726ce7 * t_deb9d6 * inv_d
+                                            + t_af4fa4 * t_9a1ab9 * inv_d
                                             + t_3462d2
-                                            + s_th1 * t_78bca2 / d
-                                            + t_56c5c2 * t_f4d11c / d
-                                            + t_933fdd * t_9b4a2d / d
+                                            + s_th1 * t_78bca2 * inv_d
+                                            + t_56c5c2 * t_f4d11c * inv_d
+                                            + t_933fdd * t_9b4a2d * inv_d
                                             + 2.0 * m * s_th7 * t_f62662
-                                            + t_3a9184 * t_929c74 / d
-                                            + t_048f88 * t_3e2f4a / d
-                                            + t_78df91 * t_f62662 / d
-                                            + t_cf50fd * t_56dd09 / d
+                                            + t_3a9184 * t_929c74 * inv_d
+                                            + t_048f88 * t_3e2f4a * inv_d
+                                            + t_78df91 * t_f62662 * inv_d
+                                            + t_cf50fd * t_56dd09 * inv_d
                                             + 7.0 * m * s_th2 * t_726ce7
                                             + 5.0 * m * s_th4 * t_2b7330
-                                            + t_34285d * t_8aefc3 / d
-                                            + t_05f82b * t_134a14 / d
+                                            + t_34285d * t_8aefc3 * inv_d
+                                            + t_05f82b * t_134a14 * inv_d
                                             + m * s_th8 * t_56c5c2
-                                            + t_36cf8b * t_943b43 / d
+                                            + t_36cf8b * t_943b43 * inv_d
                                             + 3.0 * m * s_th6 * t_943b43
                                             + 6.0 * m * s_th3 * t_9a1ab9)
                                     + dth3
-                                        * -(t_34285d * t_e3592b / d
-                                            + t_543922 * t_a7f7af / d
-                                            + t_6beaba * t_237f72 / d
+                                        * -(t_34285d * t_e3592b * inv_d
+                                            + t_543922 * t_a7f7af * inv_d
+                                            + t_6beaba * t_237f72 * inv_d
                                             + 5.0 * m * s_th4 * t_a7f7af
                                             + m * s_th8 * t_5cb0fc
-                                            + t_56dd09 * t_2eff30 / d
-                                            + t_12e1e9 * t_af4fa4 / d
-                                            + t_05f82b * t_52230f / d
+                                            + t_56dd09 * t_2eff30 * inv_d
+                                            + t_12e1e9 * t_af4fa4 * inv_d
+                                            + t_05f82b * t_52230f * inv_d
                                             + 3.0 * m * s_th6 * t_9a9bec
-                                            + t_36cf8b * t_9a9bec / d
-                                            + t_339f21 * t_8743bc / d
-                                            + t_f4d11c * t_5cb0fc / d
-                                            + t_060466 * t_3e2f4a / d
+                                            + t_36cf8b * t_9a9bec * inv_d
+                                            + t_339f21 * t_8743bc * inv_d
+                                            + t_f4d11c * t_5cb0fc * inv_d
+                                            + t_060466 * t_3e2f4a * inv_d
                                             + 2.0 * m * s_th7 * t_59d631
-                                            + s_th1 * t_db4936 / d
+                                            + s_th1 * t_db4936 * inv_d
                                             + t_c65994
-                                            + t_78df91 * t_59d631 / d
-                                            + t_047732 * t_933fdd / d
+                                            + t_78df91 * t_59d631 * inv_d
+                                            + t_047732 * t_933fdd * inv_d
                                             + 4.0 * m * s_th5 * t_047732
                                             + 6.0 * m * s_th3 * t_12e1e9
-                                            + t_0c3cc4 * t_929c74 / d)
+                                            + t_0c3cc4 * t_929c74 * inv_d)
                                     + dth4
                                         * -(t_1ef091
-                                            + t_56e268 * t_3e2f4a / d
-                                            + t_543922 * t_2edc78 / d
-                                            + t_339f21 * t_2a1ed8 / d
+                                            + t_56e268 * t_3e2f4a * inv_d
+                                            + t_543922 * t_2edc78 * inv_d
+                                            + t_339f21 * t_2a1ed8 * inv_d
                                             + m * s_th8 * t_f0fd6a
-                                            + t_933fdd * t_4cbc7f / d
+                                            + t_933fdd * t_4cbc7f * inv_d
                                             + 5.0 * m * s_th4 * t_2edc78
-                                            + t_c8a78b * t_56dd09 / d
-                                            + t_f4d11c * t_f0fd6a / d
-                                            + t_6beaba * t_8333f9 / d
-                                            + t_78df91 * t_92c013 / d
+                                            + t_c8a78b * t_56dd09 * inv_d
+                                            + t_f4d11c * t_f0fd6a * inv_d
+                                            + t_6beaba * t_8333f9 * inv_d
+                                            + t_78df91 * t_92c013 * inv_d
                                             + 4.0 * m * s_th5 * t_4cbc7f
                                             + 3.0 * m * s_th6 * t_1231bf
-                                            + t_929c74 * t_d0ae0c / d
-                                            + t_34285d * t_b22a34 / d
-                                            + t_05f82b * t_01bd50 / d
-                                            + t_36cf8b * t_1231bf / d
+                                            + t_929c74 * t_d0ae0c * inv_d
+                                            + t_34285d * t_b22a34 * inv_d
+                                            + t_05f82b * t_01bd50 * inv_d
+                                            + t_36cf8b * t_1231bf * inv_d
                                             + 2.0 * m * s_th7 * t_92c013
-                                            + s_th1 * t_a9e0b6 / d))
+                                            + s_th1 * t_a9e0b6 * inv_d))
                             + grad[3] * dth0 * c_th0),
                     dy + dth5
-                        * -(s_th5 * t_7496ad / d
-                            + s_th8 * t_fd1b8e / d
-                            + s_th6 * t_cedf44 / d
-                            + s_th7 * t_d67a57 / d
-                            + c_th5 * t_a84bb0 / d)
+                        * -(s_th5 * t_7496ad * inv_d
+                            + s_th8 * t_fd1b8e * inv_d
+                            + s_th6 * t_cedf44 * inv_d
+                            + s_th7 * t_d67a57 * inv_d
+                            + c_th5 * t_a84bb0 * inv_d)
                         + dth4
-                            * -(s_th5 * t_6ff3fd / d
-                                + s_th4 * t_5d60ce / d
-                                + s_th8 * t_17163f / d
-                                + s_th7 * t_3e6105 / d
-                                + c_th4 * t_515e5f / d
-                                + s_th6 * t_4fc2d7 / d)
+                            * -(s_th5 * t_6ff3fd * inv_d
+                                + s_th4 * t_5d60ce * inv_d
+                                + s_th8 * t_17163f * inv_d
+                                + s_th7 * t_3e6105 * inv_d
+                                + c_th4 * t_515e5f * inv_d
+                                + s_th6 * t_4fc2d7 * inv_d)
                         + dth7
-                            * -(s_th8 * t_e8ae99 / d + s_th7 * t_ed7ee6 / d + c_th7 * t_ae8b42 / d)
+                            * -(s_th8 * t_e8ae99 * inv_d
+                                + s_th7 * t_ed7ee6 * inv_d
+                                + c_th7 * t_ae8b42 * inv_d)
                         + dth2
-                            * -(s_th2 * t_de6264 / d
-                                + s_th5 * t_5d074d / d
-                                + s_th3 * t_e2bc8f / d
-                                + s_th8 * t_79a6a9 / d
-                                + s_th7 * t_2a550c / d
-                                + s_th4 * t_6e23b3 / d
-                                + c_th2 * t_8a3e25 / d
-                                + s_th6 * t_1aeb0f / d)
+                            * -(s_th2 * t_de6264 * inv_d
+                                + s_th5 * t_5d074d * inv_d
+                                + s_th3 * t_e2bc8f * inv_d
+                                + s_th8 * t_79a6a9 * inv_d
+                                + s_th7 * t_2a550c * inv_d
+                                + s_th4 * t_6e23b3 * inv_d
+                                + c_th2 * t_8a3e25 * inv_d
+                                + s_th6 * t_1aeb0f * inv_d)
                         + dth6
-                            * -(s_th8 * t_6ad10f / d
-                                + s_th6 * t_bd4a2e / d
-                                + c_th6 * t_0d56b2 / d
-                                + s_th7 * t_0150dc / d)
-                        + dth8 * -(s_th8 * t_3a0be9 / d + c_th8 * t_9e0a48 / d)
+                            * -(s_th8 * t_6ad10f * inv_d
+                                + s_th6 * t_bd4a2e * inv_d
+                                + c_th6 * t_0d56b2 * inv_d
+                                + s_th7 * t_0150dc * inv_d)
+                        + dth8 * -(s_th8 * t_3a0be9 * inv_d + c_th8 * t_9e0a48 * inv_d)
                         + dth3
-                            * -(s_th8 * t_a24c99 / d
-                                + s_th7 * t_e2535e / d
-                                + s_th5 * t_abb823 / d
-                                + s_th3 * t_991559 / d
-                                + c_th3 * t_05b94c / d
-                                + s_th6 * t_56bd4e / d
-                                + s_th4 * t_e82a64 / d)
+                            * -(s_th8 * t_a24c99 * inv_d
+                                + s_th7 * t_e2535e * inv_d
+                                + s_th5 * t_abb823 * inv_d
+                                + s_th3 * t_991559 * inv_d
+                                + c_th3 * t_05b94c * inv_d
+                                + s_th6 * t_56bd4e * inv_d
+                                + s_th4 * t_e82a64 * inv_d)
                         + dth1
-                            * (c_th1 * c_th1 / d
-                                - (s_th1 * s_th1 / d
-                                    + s_th2 * t_a9930d / d
-                                    + s_th8 * t_697dc9 / d
-                                    + s_th7 * t_d7a24c / d
-                                    + s_th6 * t_d7ba06 / d
-                                    + s_th4 * t_3ac578 / d
-                                    + s_th5 * t_9d290f / d
-                                    + s_th3 * t_e96d23 / d))
+                            * (c_th1 * c_th1 * inv_d
+                                - (s_th1 * s_th1 * inv_d
+                                    + s_th2 * t_a9930d * inv_d
+                                    + s_th8 * t_697dc9 * inv_d
+                                    + s_th7 * t_d7a24c * inv_d
+                                    + s_th6 * t_d7ba06 * inv_d
+                                    + s_th4 * t_3ac578 * inv_d
+                                    + s_th5 * t_9d290f * inv_d
+                                    + s_th3 * t_e96d23 * inv_d))
                         - (grad[3] * dth0 * s_th0
                             + grad[0]
                                 * (dth1
@@ -38371,183 +38347,183 @@ pub mod ntrailer8 {
                                         + 4.0 * m * c_th5 * t_6656a9
                                         + 7.0 * m * c_th2 * t_209d86
                                         + 3.0 * m * c_th6 * t_84af7b
-                                        + c_th1 * t_b3021a / d
+                                        + c_th1 * t_b3021a * inv_d
                                         + 5.0 * m * c_th4 * t_323583
                                         + 2.0 * m * c_th7 * t_9dd70e
                                         + t_4286c9
-                                        - (t_a9930d * t_deb9d6 / d
-                                            + t_ae8b42 * t_847fec / d
-                                            + t_543922 * t_3ac578 / d
-                                            + t_d7ba06 * t_36cf8b / d
-                                            + t_af4fa4 * t_e96d23 / d
-                                            + t_eeedd6 * t_9e0a48 / d
+                                        - (t_a9930d * t_deb9d6 * inv_d
+                                            + t_ae8b42 * t_847fec * inv_d
+                                            + t_543922 * t_3ac578 * inv_d
+                                            + t_d7ba06 * t_36cf8b * inv_d
+                                            + t_af4fa4 * t_e96d23 * inv_d
+                                            + t_eeedd6 * t_9e0a48 * inv_d
                                             + t_1762e0
-                                            + s_th1 * t_bd7a84 / d
-                                            + t_0d56b2 * t_8cb109 / d
-                                            + t_e05006 * t_8a3e25 / d
-                                            + t_7ee218 * t_a84bb0 / d
-                                            + t_2779ba * t_05b94c / d
-                                            + t_f4d11c * t_697dc9 / d
-                                            + t_d9251b * t_515e5f / d
-                                            + t_d7a24c * t_78df91 / d
-                                            + t_9d290f * t_933fdd / d))
+                                            + s_th1 * t_bd7a84 * inv_d
+                                            + t_0d56b2 * t_8cb109 * inv_d
+                                            + t_e05006 * t_8a3e25 * inv_d
+                                            + t_7ee218 * t_a84bb0 * inv_d
+                                            + t_2779ba * t_05b94c * inv_d
+                                            + t_f4d11c * t_697dc9 * inv_d
+                                            + t_d9251b * t_515e5f * inv_d
+                                            + t_d7a24c * t_78df91 * inv_d
+                                            + t_9d290f * t_933fdd * inv_d))
                                     + dth4
                                         * (5.0 * m * c_th4 * t_2edc78
                                             + 3.0 * m * c_th6 * t_1231bf
                                             + m * c_th8 * t_f0fd6a
                                             + 4.0 * m * c_th5 * t_4cbc7f
                                             + 2.0 * m * c_th7 * t_92c013
-                                            + c_th1 * t_a9e0b6 / d
-                                            - (t_543922 * t_5d60ce / d
-                                                + t_56e268 * t_8a3e25 / d
-                                                + t_f4d11c * t_17163f / d
-                                                + t_36cf8b * t_4fc2d7 / d
-                                                + t_8333f9 * t_9e0a48 / d
-                                                + t_933fdd * t_6ff3fd / d
-                                                + t_a84bb0 * t_01bd50 / d
-                                                + t_ae8b42 * t_d0ae0c / d
-                                                + t_05b94c * t_b22a34 / d
-                                                + t_78df91 * t_3e6105 / d
+                                            + c_th1 * t_a9e0b6 * inv_d
+                                            - (t_543922 * t_5d60ce * inv_d
+                                                + t_56e268 * t_8a3e25 * inv_d
+                                                + t_f4d11c * t_17163f * inv_d
+                                                + t_36cf8b * t_4fc2d7 * inv_d
+                                                + t_8333f9 * t_9e0a48 * inv_d
+                                                + t_933fdd * t_6ff3fd * inv_d
+                                                + t_a84bb0 * t_01bd50 * inv_d
+                                                + t_ae8b42 * t_d0ae0c * inv_d
+                                                + t_05b94c * t_b22a34 * inv_d
+                                                + t_78df91 * t_3e6105 * inv_d
                                                 + t_feb945
-                                                + t_0d56b2 * t_2a1ed8 / d
-                                                + t_c8a78b * t_515e5f / d))
+                                                + t_0d56b2 * t_2a1ed8 * inv_d
+                                                + t_c8a78b * t_515e5f * inv_d))
                                     + dth8
-                                        * (c_th1 * t_eedc0c / d + m * c_th8 * t_435b1c
-                                            - (t_3a0be9 * t_f4d11c / d
-                                                + t_8a3e25 * t_0ed464 / d
-                                                + t_c7be41 * t_05b94c / d
-                                                + t_7b28f5 * t_515e5f / d
-                                                + t_1c981b * t_9e0a48 / d
-                                                + t_0d56b2 * t_5d2788 / d
-                                                + t_ae8b42 * t_d4862d / d
+                                        * (c_th1 * t_eedc0c * inv_d + m * c_th8 * t_435b1c
+                                            - (t_3a0be9 * t_f4d11c * inv_d
+                                                + t_8a3e25 * t_0ed464 * inv_d
+                                                + t_c7be41 * t_05b94c * inv_d
+                                                + t_7b28f5 * t_515e5f * inv_d
+                                                + t_1c981b * t_9e0a48 * inv_d
+                                                + t_0d56b2 * t_5d2788 * inv_d
+                                                + t_ae8b42 * t_d4862d * inv_d
                                                 + t_96cdb4
-                                                + t_e70eb7 * t_a84bb0 / d))
+                                                + t_e70eb7 * t_a84bb0 * inv_d))
                                     + dth6
                                         * (2.0 * m * c_th7 * t_291e7f
-                                            + c_th1 * t_537b80 / d
+                                            + c_th1 * t_537b80 * inv_d
                                             + 3.0 * m * c_th6 * t_5e5032
                                             + m * c_th8 * t_2a2a93
-                                            - (t_a84bb0 * t_b292c7 / d
-                                                + t_8a4f3a * t_515e5f / d
-                                                + t_ae8b42 * t_cf43bd / d
-                                                + t_78df91 * t_0150dc / d
-                                                + t_748507 * t_05b94c / d
-                                                + t_0d56b2 * t_84b2d1 / d
-                                                + t_2fab12 * t_8a3e25 / d
-                                                + t_11f0be * t_9e0a48 / d
-                                                + t_f4d11c * t_6ad10f / d
+                                            - (t_a84bb0 * t_b292c7 * inv_d
+                                                + t_8a4f3a * t_515e5f * inv_d
+                                                + t_ae8b42 * t_cf43bd * inv_d
+                                                + t_78df91 * t_0150dc * inv_d
+                                                + t_748507 * t_05b94c * inv_d
+                                                + t_0d56b2 * t_84b2d1 * inv_d
+                                                + t_2fab12 * t_8a3e25 * inv_d
+                                                + t_11f0be * t_9e0a48 * inv_d
+                                                + t_f4d11c * t_6ad10f * inv_d
                                                 + t_3e7572
-                                                + t_36cf8b * t_bd4a2e / d))
+                                                + t_36cf8b * t_bd4a2e * inv_d))
                                     + dth5
-                                        * (c_th1 * t_e584f6 / d
+                                        * (c_th1 * t_e584f6 * inv_d
                                             + m * c_th8 * t_8f756f
                                             + 3.0 * m * c_th6 * t_0a9ff6
                                             + 4.0 * m * c_th5 * t_de8885
                                             + 2.0 * m * c_th7 * t_264513
-                                            - (t_78df91 * t_d67a57 / d
-                                                + t_ae8b42 * t_a7940c / d
-                                                + t_582b7b * t_9e0a48 / d
-                                                + t_184b4b * t_a84bb0 / d
-                                                + t_05b94c * t_61238f / d
+                                            - (t_78df91 * t_d67a57 * inv_d
+                                                + t_ae8b42 * t_a7940c * inv_d
+                                                + t_582b7b * t_9e0a48 * inv_d
+                                                + t_184b4b * t_a84bb0 * inv_d
+                                                + t_05b94c * t_61238f * inv_d
                                                 + t_c9bc6d
-                                                + t_36cf8b * t_cedf44 / d
-                                                + t_7f5511 * t_515e5f / d
-                                                + t_1f0332 * t_8a3e25 / d
-                                                + t_0d56b2 * t_ca4d51 / d
-                                                + t_933fdd * t_7496ad / d
-                                                + t_f4d11c * t_fd1b8e / d))
+                                                + t_36cf8b * t_cedf44 * inv_d
+                                                + t_7f5511 * t_515e5f * inv_d
+                                                + t_1f0332 * t_8a3e25 * inv_d
+                                                + t_0d56b2 * t_ca4d51 * inv_d
+                                                + t_933fdd * t_7496ad * inv_d
+                                                + t_f4d11c * t_fd1b8e * inv_d))
                                     + dth2
                                         * (m * c_th8 * t_56c5c2
-                                            + c_th1 * t_78bca2 / d
+                                            + c_th1 * t_78bca2 * inv_d
                                             + 2.0 * m * c_th7 * t_f62662
                                             + 5.0 * m * c_th4 * t_2b7330
                                             + 7.0 * m * c_th2 * t_726ce7
                                             + 6.0 * m * c_th3 * t_9a1ab9
                                             + 4.0 * m * c_th5 * t_9b4a2d
                                             + 3.0 * m * c_th6 * t_943b43
-                                            - (t_134a14 * t_a84bb0 / d
-                                                + t_8aefc3 * t_05b94c / d
-                                                + t_de6264 * t_deb9d6 / d
-                                                + t_933fdd * t_5d074d / d
-                                                + t_36cf8b * t_1aeb0f / d
-                                                + t_78df91 * t_2a550c / d
+                                            - (t_134a14 * t_a84bb0 * inv_d
+                                                + t_8aefc3 * t_05b94c * inv_d
+                                                + t_de6264 * t_deb9d6 * inv_d
+                                                + t_933fdd * t_5d074d * inv_d
+                                                + t_36cf8b * t_1aeb0f * inv_d
+                                                + t_78df91 * t_2a550c * inv_d
                                                 + t_42f95a
-                                                + t_af4fa4 * t_e2bc8f / d
-                                                + t_048f88 * t_8a3e25 / d
-                                                + t_ae8b42 * t_3a9184 / d
-                                                + t_10e14b * t_9e0a48 / d
-                                                + t_f4d11c * t_79a6a9 / d
-                                                + t_0d56b2 * t_2ea084 / d
-                                                + t_543922 * t_6e23b3 / d
-                                                + t_cf50fd * t_515e5f / d))
+                                                + t_af4fa4 * t_e2bc8f * inv_d
+                                                + t_048f88 * t_8a3e25 * inv_d
+                                                + t_ae8b42 * t_3a9184 * inv_d
+                                                + t_10e14b * t_9e0a48 * inv_d
+                                                + t_f4d11c * t_79a6a9 * inv_d
+                                                + t_0d56b2 * t_2ea084 * inv_d
+                                                + t_543922 * t_6e23b3 * inv_d
+                                                + t_cf50fd * t_515e5f * inv_d))
                                     + dth3
                                         * (6.0 * m * c_th3 * t_12e1e9
                                             + 2.0 * m * c_th7 * t_59d631
                                             + 4.0 * m * c_th5 * t_047732
                                             + m * c_th8 * t_5cb0fc
-                                            + c_th1 * t_db4936 / d
+                                            + c_th1 * t_db4936 * inv_d
                                             + 5.0 * m * c_th4 * t_a7f7af
                                             + 3.0 * m * c_th6 * t_9a9bec
-                                            - (t_2eff30 * t_515e5f / d
+                                            - (t_2eff30 * t_515e5f * inv_d
                                                 + t_241a65
-                                                + t_05b94c * t_e3592b / d
-                                                + t_0d56b2 * t_8743bc / d
-                                                + t_237f72 * t_9e0a48 / d
-                                                + t_991559 * t_af4fa4 / d
-                                                + t_36cf8b * t_56bd4e / d
-                                                + t_78df91 * t_e2535e / d
-                                                + t_543922 * t_e82a64 / d
-                                                + t_0c3cc4 * t_ae8b42 / d
-                                                + t_52230f * t_a84bb0 / d
-                                                + t_060466 * t_8a3e25 / d
-                                                + t_f4d11c * t_a24c99 / d
-                                                + t_abb823 * t_933fdd / d))
+                                                + t_05b94c * t_e3592b * inv_d
+                                                + t_0d56b2 * t_8743bc * inv_d
+                                                + t_237f72 * t_9e0a48 * inv_d
+                                                + t_991559 * t_af4fa4 * inv_d
+                                                + t_36cf8b * t_56bd4e * inv_d
+                                                + t_78df91 * t_e2535e * inv_d
+                                                + t_543922 * t_e82a64 * inv_d
+                                                + t_0c3cc4 * t_ae8b42 * inv_d
+                                                + t_52230f * t_a84bb0 * inv_d
+                                                + t_060466 * t_8a3e25 * inv_d
+                                                + t_f4d11c * t_a24c99 * inv_d
+                                                + t_abb823 * t_933fdd * inv_d))
                                     + dth7
-                                        * (c_th1 * t_d9a99d / d
+                                        * (c_th1 * t_d9a99d * inv_d
                                             + 2.0 * m * c_th7 * t_b2ad24
                                             + m * c_th8 * t_691f14
-                                            - (t_9e0a48 * t_d17627 / d
-                                                + t_78df91 * t_ed7ee6 / d
-                                                + t_0d56b2 * t_513b42 / d
-                                                + t_ae8b42 * t_a45258 / d
-                                                + t_158ba4 * t_05b94c / d
-                                                + t_e8ae99 * t_f4d11c / d
-                                                + t_9f8b40 * t_8a3e25 / d
-                                                + t_a84bb0 * t_92ff41 / d
+                                            - (t_9e0a48 * t_d17627 * inv_d
+                                                + t_78df91 * t_ed7ee6 * inv_d
+                                                + t_0d56b2 * t_513b42 * inv_d
+                                                + t_ae8b42 * t_a45258 * inv_d
+                                                + t_158ba4 * t_05b94c * inv_d
+                                                + t_e8ae99 * t_f4d11c * inv_d
+                                                + t_9f8b40 * t_8a3e25 * inv_d
+                                                + t_a84bb0 * t_92ff41 * inv_d
                                                 + t_5b1637
-                                                + t_5c9ee8 * t_515e5f / d)))
+                                                + t_5c9ee8 * t_515e5f * inv_d)))
                             + grad[1]
                                 * (dth4
-                                    * (c_th1 * t_be6497 / d
+                                    * (c_th1 * t_be6497 * inv_d
                                         + m * c_th8 * t_17163f
                                         + 2.0 * m * c_th7 * t_3e6105
                                         + 5.0 * m * c_th4 * t_5d60ce
                                         + 3.0 * m * c_th6 * t_4fc2d7
                                         + 4.0 * m * c_th5 * t_6ff3fd
                                         - (t_b28c56
-                                            + t_c6a436 * t_a84bb0 / d
-                                            + t_ae8b42 * t_44c6e1 / d
-                                            + t_6be717 * t_5d60ce / d
-                                            + t_b86b16 * t_515e5f / d
-                                            + t_4fc2d7 * t_64dcaa / d
-                                            + t_0a30f9 * t_17163f / d
-                                            + t_8a3e25 * t_a1b901 / d
-                                            + t_0d56b2 * t_35c1c0 / d
-                                            + t_3e6105 * t_2a1c36 / d
-                                            + t_0a82f8 * t_05b94c / d
-                                            + t_9e64c8 * t_9e0a48 / d
-                                            + t_2d45f2 * t_6ff3fd / d))
+                                            + t_c6a436 * t_a84bb0 * inv_d
+                                            + t_ae8b42 * t_44c6e1 * inv_d
+                                            + t_6be717 * t_5d60ce * inv_d
+                                            + t_b86b16 * t_515e5f * inv_d
+                                            + t_4fc2d7 * t_64dcaa * inv_d
+                                            + t_0a30f9 * t_17163f * inv_d
+                                            + t_8a3e25 * t_a1b901 * inv_d
+                                            + t_0d56b2 * t_35c1c0 * inv_d
+                                            + t_3e6105 * t_2a1c36 * inv_d
+                                            + t_0a82f8 * t_05b94c * inv_d
+                                            + t_9e64c8 * t_9e0a48 * inv_d
+                                            + t_2d45f2 * t_6ff3fd * inv_d))
                                     + dth8
-                                        * (c_th1 * t_7d73a0 / d + m * c_th8 * t_3a0be9
-                                            - (t_0d56b2 * t_ebef5c / d
-                                                + t_3a0be9 * t_0a30f9 / d
-                                                + t_0556dc * t_515e5f / d
-                                                + t_a84bb0 * t_e138e2 / d
-                                                + t_05b94c * t_077c60 / d
+                                        * (c_th1 * t_7d73a0 * inv_d + m * c_th8 * t_3a0be9
+                                            - (t_0d56b2 * t_ebef5c * inv_d
+                                                + t_3a0be9 * t_0a30f9 * inv_d
+                                                + t_0556dc * t_515e5f * inv_d
+                                                + t_a84bb0 * t_e138e2 * inv_d
+                                                + t_05b94c * t_077c60 * inv_d
                                                 + t_468848
-                                                + t_2265e1 * t_9e0a48 / d
-                                                + t_355f10 * t_8a3e25 / d
-                                                + t_ae8b42 * t_d3cd2b / d))
+                                                + t_2265e1 * t_9e0a48 * inv_d
+                                                + t_355f10 * t_8a3e25 * inv_d
+                                                + t_ae8b42 * t_d3cd2b * inv_d))
                                     + dth1
                                         * (5.0 * m * c_th4 * t_3ac578
                                             + 2.0 * m * c_th7 * t_d7a24c
@@ -38555,132 +38531,132 @@ pub mod ntrailer8 {
                                             + 6.0 * m * c_th3 * t_e96d23
                                             + m * c_th8 * t_697dc9
                                             + 3.0 * m * c_th6 * t_d7ba06
-                                            + c_th1 * t_ee75b8 / d
+                                            + c_th1 * t_ee75b8 * inv_d
                                             + t_0773fe
                                             + 4.0 * m * c_th5 * t_9d290f
-                                            - (t_d59a25 * t_515e5f / d
-                                                + t_3ac578 * t_6be717 / d
-                                                + s_th1 * t_5b1aed / d
-                                                + t_92e81a * t_a9930d / d
-                                                + t_a4163a * t_e96d23 / d
-                                                + t_ae8b42 * t_ffb116 / d
-                                                + t_d7ba06 * t_64dcaa / d
-                                                + t_697dc9 * t_0a30f9 / d
-                                                + t_a84bb0 * t_dbd03a / d
-                                                + t_0d56b2 * t_a06adc / d
-                                                + t_9603da * t_8a3e25 / d
-                                                + t_d7a24c * t_2a1c36 / d
-                                                + t_05b94c * t_7c1d07 / d
-                                                + t_a2c61d * t_9e0a48 / d
-                                                + t_9d290f * t_2d45f2 / d))
+                                            - (t_d59a25 * t_515e5f * inv_d
+                                                + t_3ac578 * t_6be717 * inv_d
+                                                + s_th1 * t_5b1aed * inv_d
+                                                + t_92e81a * t_a9930d * inv_d
+                                                + t_a4163a * t_e96d23 * inv_d
+                                                + t_ae8b42 * t_ffb116 * inv_d
+                                                + t_d7ba06 * t_64dcaa * inv_d
+                                                + t_697dc9 * t_0a30f9 * inv_d
+                                                + t_a84bb0 * t_dbd03a * inv_d
+                                                + t_0d56b2 * t_a06adc * inv_d
+                                                + t_9603da * t_8a3e25 * inv_d
+                                                + t_d7a24c * t_2a1c36 * inv_d
+                                                + t_05b94c * t_7c1d07 * inv_d
+                                                + t_a2c61d * t_9e0a48 * inv_d
+                                                + t_9d290f * t_2d45f2 * inv_d))
                                     + dth2
                                         * (4.0 * m * c_th5 * t_5d074d
-                                            + c_th1 * t_5dda1f / d
+                                            + c_th1 * t_5dda1f * inv_d
                                             + 6.0 * m * c_th3 * t_e2bc8f
                                             + 5.0 * m * c_th4 * t_6e23b3
                                             + 3.0 * m * c_th6 * t_1aeb0f
                                             + m * c_th8 * t_79a6a9
                                             + 7.0 * m * c_th2 * t_de6264
                                             + 2.0 * m * c_th7 * t_2a550c
-                                            - (t_2a1c36 * t_2a550c / d
-                                                + t_de6264 * t_92e81a / d
-                                                + t_2a8176 * t_9e0a48 / d
-                                                + t_79a6a9 * t_0a30f9 / d
-                                                + t_e2bc8f * t_a4163a / d
+                                            - (t_2a1c36 * t_2a550c * inv_d
+                                                + t_de6264 * t_92e81a * inv_d
+                                                + t_2a8176 * t_9e0a48 * inv_d
+                                                + t_79a6a9 * t_0a30f9 * inv_d
+                                                + t_e2bc8f * t_a4163a * inv_d
                                                 + t_bd2c1b
-                                                + t_a84bb0 * t_dce1f1 / d
-                                                + t_0d56b2 * t_5002f9 / d
-                                                + t_2d45f2 * t_5d074d / d
-                                                + t_1aeb0f * t_64dcaa / d
-                                                + t_cfef4c * t_05b94c / d
-                                                + t_ae8b42 * t_1271c2 / d
-                                                + t_6be717 * t_6e23b3 / d
-                                                + t_aea690 * t_515e5f / d
-                                                + t_3f0589 * t_8a3e25 / d))
+                                                + t_a84bb0 * t_dce1f1 * inv_d
+                                                + t_0d56b2 * t_5002f9 * inv_d
+                                                + t_2d45f2 * t_5d074d * inv_d
+                                                + t_1aeb0f * t_64dcaa * inv_d
+                                                + t_cfef4c * t_05b94c * inv_d
+                                                + t_ae8b42 * t_1271c2 * inv_d
+                                                + t_6be717 * t_6e23b3 * inv_d
+                                                + t_aea690 * t_515e5f * inv_d
+                                                + t_3f0589 * t_8a3e25 * inv_d))
                                     + dth3
                                         * (2.0 * m * c_th7 * t_e2535e
                                             + 3.0 * m * c_th6 * t_56bd4e
                                             + 4.0 * m * c_th5 * t_abb823
                                             + m * c_th8 * t_a24c99
-                                            + c_th1 * t_a94080 / d
+                                            + c_th1 * t_a94080 * inv_d
                                             + 6.0 * m * c_th3 * t_991559
                                             + 5.0 * m * c_th4 * t_e82a64
-                                            - (t_288b09 * t_8a3e25 / d
-                                                + t_6be717 * t_e82a64 / d
-                                                + t_05b94c * t_be892d / d
+                                            - (t_288b09 * t_8a3e25 * inv_d
+                                                + t_6be717 * t_e82a64 * inv_d
+                                                + t_05b94c * t_be892d * inv_d
                                                 + t_53440d
-                                                + t_991559 * t_a4163a / d
-                                                + t_2a1c36 * t_e2535e / d
-                                                + t_abb823 * t_2d45f2 / d
-                                                + t_c9b3b6 * t_515e5f / d
-                                                + t_a24c99 * t_0a30f9 / d
-                                                + t_56bd4e * t_64dcaa / d
-                                                + t_068b50 * t_9e0a48 / d
-                                                + t_b778bf * t_ae8b42 / d
-                                                + t_0d56b2 * t_278f97 / d
-                                                + t_1a4caf * t_a84bb0 / d))
+                                                + t_991559 * t_a4163a * inv_d
+                                                + t_2a1c36 * t_e2535e * inv_d
+                                                + t_abb823 * t_2d45f2 * inv_d
+                                                + t_c9b3b6 * t_515e5f * inv_d
+                                                + t_a24c99 * t_0a30f9 * inv_d
+                                                + t_56bd4e * t_64dcaa * inv_d
+                                                + t_068b50 * t_9e0a48 * inv_d
+                                                + t_b778bf * t_ae8b42 * inv_d
+                                                + t_0d56b2 * t_278f97 * inv_d
+                                                + t_1a4caf * t_a84bb0 * inv_d))
                                     + dth7
-                                        * (c_th1 * t_746058 / d
+                                        * (c_th1 * t_746058 * inv_d
                                             + m * c_th8 * t_e8ae99
                                             + 2.0 * m * c_th7 * t_ed7ee6
-                                            - (t_926a3e * t_a84bb0 / d
-                                                + t_1840cf * t_05b94c / d
-                                                + t_e8ae99 * t_0a30f9 / d
-                                                + t_2c4585 * t_8a3e25 / d
-                                                + t_ae8b42 * t_231201 / d
+                                            - (t_926a3e * t_a84bb0 * inv_d
+                                                + t_1840cf * t_05b94c * inv_d
+                                                + t_e8ae99 * t_0a30f9 * inv_d
+                                                + t_2c4585 * t_8a3e25 * inv_d
+                                                + t_ae8b42 * t_231201 * inv_d
                                                 + t_b1143d
-                                                + t_2a1c36 * t_ed7ee6 / d
-                                                + t_01c6d0 * t_515e5f / d
-                                                + t_be04f8 * t_9e0a48 / d
-                                                + t_0d56b2 * t_a2a354 / d))
+                                                + t_2a1c36 * t_ed7ee6 * inv_d
+                                                + t_01c6d0 * t_515e5f * inv_d
+                                                + t_be04f8 * t_9e0a48 * inv_d
+                                                + t_0d56b2 * t_a2a354 * inv_d))
                                     + dth5
-                                        * (c_th1 * t_744956 / d
+                                        * (c_th1 * t_744956 * inv_d
                                             + 4.0 * m * c_th5 * t_7496ad
                                             + 2.0 * m * c_th7 * t_d67a57
                                             + 3.0 * m * c_th6 * t_cedf44
                                             + m * c_th8 * t_fd1b8e
-                                            - (t_0d56b2 * t_b6a719 / d
-                                                + t_d5a7fe * t_515e5f / d
-                                                + t_9c69e2 * t_9e0a48 / d
-                                                + t_2a1c36 * t_d67a57 / d
-                                                + t_68328c * t_a84bb0 / d
-                                                + t_3f4994 * t_8a3e25 / d
+                                            - (t_0d56b2 * t_b6a719 * inv_d
+                                                + t_d5a7fe * t_515e5f * inv_d
+                                                + t_9c69e2 * t_9e0a48 * inv_d
+                                                + t_2a1c36 * t_d67a57 * inv_d
+                                                + t_68328c * t_a84bb0 * inv_d
+                                                + t_3f4994 * t_8a3e25 * inv_d
                                                 + t_934d5e
-                                                + t_2d45f2 * t_7496ad / d
-                                                + t_0a30f9 * t_fd1b8e / d
-                                                + t_ae8b42 * t_9d8588 / d
-                                                + t_cedf44 * t_64dcaa / d
-                                                + t_05b94c * t_f82386 / d))
+                                                + t_2d45f2 * t_7496ad * inv_d
+                                                + t_0a30f9 * t_fd1b8e * inv_d
+                                                + t_ae8b42 * t_9d8588 * inv_d
+                                                + t_cedf44 * t_64dcaa * inv_d
+                                                + t_05b94c * t_f82386 * inv_d))
                                     + dth6
                                         * (m * c_th8 * t_6ad10f
-                                            + c_th1 * t_ffa929 / d
+                                            + c_th1 * t_ffa929 * inv_d
                                             + 3.0 * m * c_th6 * t_bd4a2e
                                             + 2.0 * m * c_th7 * t_0150dc
-                                            - (t_d62d69 * t_515e5f / d
-                                                + t_ff1946 * t_a84bb0 / d
+                                            - (t_d62d69 * t_515e5f * inv_d
+                                                + t_ff1946 * t_a84bb0 * inv_d
                                                 + t_4300ba
-                                                + t_94086b * t_9e0a48 / d
-                                                + t_0d56b2 * t_11235d / d
-                                                + t_2a1c36 * t_0150dc / d
-                                                + t_ae8b42 * t_70a7cf / d
-                                                + t_eb1968 * t_8a3e25 / d
-                                                + t_bd4a2e * t_64dcaa / d
-                                                + t_6ad10f * t_0a30f9 / d
-                                                + t_7810dc * t_05b94c / d)))),
+                                                + t_94086b * t_9e0a48 * inv_d
+                                                + t_0d56b2 * t_11235d * inv_d
+                                                + t_2a1c36 * t_0150dc * inv_d
+                                                + t_ae8b42 * t_70a7cf * inv_d
+                                                + t_eb1968 * t_8a3e25 * inv_d
+                                                + t_bd4a2e * t_64dcaa * inv_d
+                                                + t_6ad10f * t_0a30f9 * inv_d
+                                                + t_7810dc * t_05b94c * inv_d)))),
                     dth0 * c_th0,
                     -(grad[1] * dth0 * s_th0 + grad[0] * dth0 * c_th0),
                 ],
                 "reduced KKT",
             )?;
 
-            let t_fa82a7 = -(grad[0] * t_6beaba / d + grad[1] * t_9e0a48 / d);
-            let t_082e0a = -(grad[1] * t_0d56b2 / d + grad[0] * t_339f21 / d);
-            let t_5aeb88 = -(grad[1] * t_515e5f / d + grad[0] * t_56dd09 / d);
-            let t_7ae557 = -(grad[1] * t_a84bb0 / d + grad[0] * t_05f82b / d);
-            let t_f07d1b = -(grad[0] * t_34285d / d + grad[1] * t_05b94c / d);
-            let t_e54203 = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_892ab3 = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
-            let t_921941 = -(grad[1] * t_ae8b42 / d + grad[0] * t_929c74 / d);
+            let t_fa82a7 = -(grad[0] * t_6beaba * inv_d + grad[1] * t_9e0a48 * inv_d);
+            let t_082e0a = -(grad[1] * t_0d56b2 * inv_d + grad[0] * t_339f21 * inv_d);
+            let t_5aeb88 = -(grad[1] * t_515e5f * inv_d + grad[0] * t_56dd09 * inv_d);
+            let t_7ae557 = -(grad[1] * t_a84bb0 * inv_d + grad[0] * t_05f82b * inv_d);
+            let t_f07d1b = -(grad[0] * t_34285d * inv_d + grad[1] * t_05b94c * inv_d);
+            let t_e54203 = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
+            let t_892ab3 = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
+            let t_921941 = -(grad[1] * t_ae8b42 * inv_d + grad[0] * t_929c74 * inv_d);
             let t_0cc1f5 = t_fa82a7 * t_e2d43a
                 + 6.0 * grad[0] * d * m * s_th3
                 + t_56ef55 * t_082e0a
@@ -38758,11 +38734,11 @@ pub mod ntrailer8 {
                 + t_5aeb88 * t_b966cf
                 + 5.0 * grad[0] * d * m * s_th4
                 - 5.0 * grad[1] * d * m * c_th4;
-            let t_dcbca3 = -(grad[1] * t_17163f / d + grad[0] * t_f0fd6a / d);
-            let t_c78d07 = -(grad[0] * t_1231bf / d + grad[1] * t_4fc2d7 / d);
-            let t_29acc2 = -(grad[1] * t_6ff3fd / d + grad[0] * t_4cbc7f / d);
-            let t_ba58f0 = -(grad[1] * t_3e6105 / d + grad[0] * t_92c013 / d);
-            let t_4d23c0 = -(grad[1] * t_5d60ce / d + grad[0] * t_2edc78 / d);
+            let t_dcbca3 = -(grad[1] * t_17163f * inv_d + grad[0] * t_f0fd6a * inv_d);
+            let t_c78d07 = -(grad[0] * t_1231bf * inv_d + grad[1] * t_4fc2d7 * inv_d);
+            let t_29acc2 = -(grad[1] * t_6ff3fd * inv_d + grad[0] * t_4cbc7f * inv_d);
+            let t_ba58f0 = -(grad[1] * t_3e6105 * inv_d + grad[0] * t_92c013 * inv_d);
+            let t_4d23c0 = -(grad[1] * t_5d60ce * inv_d + grad[0] * t_2edc78 * inv_d);
             let t_a08384 = t_dcbca3 * t_903c4f
                 + t_ebd973 * t_c78d07
                 + (t_c40c49 - t_fac159) * t_892ab3
@@ -38874,13 +38850,13 @@ pub mod ntrailer8 {
                 + t_b32e4b
                 + t_6e2d4f
                 + t_a84133;
-            let t_5fd213 = -(grad[0] * t_2b7330 / d + grad[1] * t_6e23b3 / d);
-            let t_863afe = -(grad[1] * t_de6264 / d + grad[0] * t_726ce7 / d);
-            let t_807a49 = -(grad[1] * t_1aeb0f / d + grad[0] * t_943b43 / d);
-            let t_12e35c = -(grad[0] * t_f62662 / d + grad[1] * t_2a550c / d);
-            let t_2d87b9 = -(grad[0] * t_9a1ab9 / d + grad[1] * t_e2bc8f / d);
-            let t_41b22f = -(grad[1] * t_5d074d / d + grad[0] * t_9b4a2d / d);
-            let t_035cdd = -(grad[1] * t_79a6a9 / d + grad[0] * t_56c5c2 / d);
+            let t_5fd213 = -(grad[0] * t_2b7330 * inv_d + grad[1] * t_6e23b3 * inv_d);
+            let t_863afe = -(grad[1] * t_de6264 * inv_d + grad[0] * t_726ce7 * inv_d);
+            let t_807a49 = -(grad[1] * t_1aeb0f * inv_d + grad[0] * t_943b43 * inv_d);
+            let t_12e35c = -(grad[0] * t_f62662 * inv_d + grad[1] * t_2a550c * inv_d);
+            let t_2d87b9 = -(grad[0] * t_9a1ab9 * inv_d + grad[1] * t_e2bc8f * inv_d);
+            let t_41b22f = -(grad[1] * t_5d074d * inv_d + grad[0] * t_9b4a2d * inv_d);
+            let t_035cdd = -(grad[1] * t_79a6a9 * inv_d + grad[0] * t_56c5c2 * inv_d);
             let t_7b41c6 = t_30a7b0 * t_5fd213
                 + t_863afe * t_9114c2
                 + t_807a49 * t_56ef55
@@ -38989,9 +38965,9 @@ pub mod ntrailer8 {
                 + t_01c802 * t_e54203
                 + t_dfa380 * t_f07d1b
                 - 4.0 * grad[1] * d * m * c_th5;
-            let t_ccbe3c = -(grad[1] * t_0150dc / d + grad[0] * t_291e7f / d);
-            let t_a13515 = -(grad[0] * t_2a2a93 / d + grad[1] * t_6ad10f / d);
-            let t_7edfce = -(grad[0] * t_5e5032 / d + grad[1] * t_bd4a2e / d);
+            let t_ccbe3c = -(grad[1] * t_0150dc * inv_d + grad[0] * t_291e7f * inv_d);
+            let t_a13515 = -(grad[0] * t_2a2a93 * inv_d + grad[1] * t_6ad10f * inv_d);
+            let t_7edfce = -(grad[0] * t_5e5032 * inv_d + grad[1] * t_bd4a2e * inv_d);
             let t_f02a0a = t_b32e4b
                 - (2.0 * d * m * c_th7 * t_ccbe3c
                     + d * m * c_th8 * t_a13515
@@ -39040,12 +39016,12 @@ pub mod ntrailer8 {
                 + t_ccbe3c * t_ce0b5b
                 + t_d16b94 * t_7edfce
                 + t_082e0a * (t_72c73f - t_bb18a1);
-            let t_63a6ac = -(grad[0] * t_a7f7af / d + grad[1] * t_e82a64 / d);
-            let t_e383ca = -(grad[1] * t_991559 / d + grad[0] * t_12e1e9 / d);
-            let t_a272a2 = -(grad[1] * t_a24c99 / d + grad[0] * t_5cb0fc / d);
-            let t_94daae = -(grad[0] * t_9a9bec / d + grad[1] * t_56bd4e / d);
-            let t_de440d = -(grad[1] * t_abb823 / d + grad[0] * t_047732 / d);
-            let t_d92437 = -(grad[0] * t_59d631 / d + grad[1] * t_e2535e / d);
+            let t_63a6ac = -(grad[0] * t_a7f7af * inv_d + grad[1] * t_e82a64 * inv_d);
+            let t_e383ca = -(grad[1] * t_991559 * inv_d + grad[0] * t_12e1e9 * inv_d);
+            let t_a272a2 = -(grad[1] * t_a24c99 * inv_d + grad[0] * t_5cb0fc * inv_d);
+            let t_94daae = -(grad[0] * t_9a9bec * inv_d + grad[1] * t_56bd4e * inv_d);
+            let t_de440d = -(grad[1] * t_abb823 * inv_d + grad[0] * t_047732 * inv_d);
+            let t_d92437 = -(grad[0] * t_59d631 * inv_d + grad[1] * t_e2535e * inv_d);
             let t_c81adb = t_63a6ac * t_903c4f
                 + t_e383ca * t_e2d43a
                 + t_6154fb * t_a272a2
@@ -39124,7 +39100,7 @@ pub mod ntrailer8 {
                 + t_684649 * t_de440d
                 + t_d16b94 * t_94daae
                 + t_e383ca * t_dfa380;
-            let t_00ceda = -(grad[1] * t_3a0be9 / d + grad[0] * t_435b1c / d);
+            let t_00ceda = -(grad[1] * t_3a0be9 * inv_d + grad[0] * t_435b1c * inv_d);
             let t_a5ed63 = t_8b5d94 * t_00ceda + t_fa82a7 * (t_08af33 - t_b956dc);
             let t_5248b5 = t_2c5fb4 * t_00ceda + t_fa82a7 * (t_75ce70 - t_94e3b8);
             let t_df909a = t_ee8a89 * t_00ceda + (t_08f4d2 - t_e21b2a) * t_fa82a7;
@@ -39142,14 +39118,14 @@ pub mod ntrailer8 {
             let t_3e570a = (t_132cce - t_381f57) * t_fa82a7 + t_00ceda * t_903c4f;
             let t_ad4e53 = t_213c49 * t_00ceda + t_fa82a7 * (t_421288 - t_6971c4);
             let t_f77311 = t_e2d43a * t_00ceda + (t_c07270 - t_cb3975) * t_fa82a7;
-            let t_406f1d = -(grad[1] * s_th1 / d + grad[0] * c_th1 / d);
-            let t_ca3c96 = -(grad[1] * t_3ac578 / d + grad[0] * t_323583 / d);
-            let t_7f3696 = -(grad[0] * t_6656a9 / d + grad[1] * t_9d290f / d);
-            let t_c0cae5 = -(grad[0] * t_95cf5f / d + grad[1] * t_e96d23 / d);
-            let t_9d4b6e = -(grad[1] * t_697dc9 / d + grad[0] * t_76f2c0 / d);
-            let t_acd766 = -(grad[0] * t_84af7b / d + grad[1] * t_d7ba06 / d);
-            let t_8f1c33 = -(grad[0] * t_9dd70e / d + grad[1] * t_d7a24c / d);
-            let t_991140 = -(grad[1] * t_a9930d / d + grad[0] * t_209d86 / d);
+            let t_406f1d = -(grad[1] * s_th1 * inv_d + grad[0] * c_th1 * inv_d);
+            let t_ca3c96 = -(grad[1] * t_3ac578 * inv_d + grad[0] * t_323583 * inv_d);
+            let t_7f3696 = -(grad[0] * t_6656a9 * inv_d + grad[1] * t_9d290f * inv_d);
+            let t_c0cae5 = -(grad[0] * t_95cf5f * inv_d + grad[1] * t_e96d23 * inv_d);
+            let t_9d4b6e = -(grad[1] * t_697dc9 * inv_d + grad[0] * t_76f2c0 * inv_d);
+            let t_acd766 = -(grad[0] * t_84af7b * inv_d + grad[1] * t_d7ba06 * inv_d);
+            let t_8f1c33 = -(grad[0] * t_9dd70e * inv_d + grad[1] * t_d7a24c * inv_d);
+            let t_991140 = -(grad[1] * t_a9930d * inv_d + grad[0] * t_209d86 * inv_d);
             let t_d67145 = t_406f1d * t_b9a110
                 + (t_dbf565 - t_c6de2f) * t_892ab3
                 + t_686a80 * t_ca3c96
@@ -39248,8 +39224,8 @@ pub mod ntrailer8 {
                 + t_6f2dc9 * t_406f1d
                 + (t_7986fe - t_837355) * t_e54203
                 + t_c0cae5 * t_fa97d7;
-            let t_3ac551 = -(grad[0] * t_691f14 / d + grad[1] * t_e8ae99 / d);
-            let t_6998d1 = -(grad[0] * t_b2ad24 / d + grad[1] * t_ed7ee6 / d);
+            let t_3ac551 = -(grad[0] * t_691f14 * inv_d + grad[1] * t_e8ae99 * inv_d);
+            let t_6998d1 = -(grad[0] * t_b2ad24 * inv_d + grad[1] * t_ed7ee6 * inv_d);
             let t_0028c2 =
                 (t_b0af0f - t_f4cbdd) * t_921941 + t_3ac551 * t_6e8e31 + t_fd0bd5 * t_6998d1;
             let t_cc8dab = (t_23895e - t_dcfe70) * t_f07d1b
@@ -39277,10 +39253,10 @@ pub mod ntrailer8 {
                 t_6998d1 * t_fa97d7 + (t_23895e - t_dcfe70) * t_921941 + t_3ac551 * t_e2d43a;
             let t_abf1e8 =
                 t_8b5d94 * t_3ac551 + (t_07d02c - t_4bddb6) * t_921941 + t_fcf6de * t_6998d1;
-            let t_b3135f = -(grad[0] * t_264513 / d + grad[1] * t_d67a57 / d);
-            let t_648d63 = -(grad[0] * t_8f756f / d + grad[1] * t_fd1b8e / d);
-            let t_3e3738 = -(grad[0] * t_de8885 / d + grad[1] * t_7496ad / d);
-            let t_6974cf = -(grad[1] * t_cedf44 / d + grad[0] * t_0a9ff6 / d);
+            let t_b3135f = -(grad[0] * t_264513 * inv_d + grad[1] * t_d67a57 * inv_d);
+            let t_648d63 = -(grad[0] * t_8f756f * inv_d + grad[1] * t_fd1b8e * inv_d);
+            let t_3e3738 = -(grad[0] * t_de8885 * inv_d + grad[1] * t_7496ad * inv_d);
+            let t_6974cf = -(grad[1] * t_cedf44 * inv_d + grad[0] * t_0a9ff6 * inv_d);
             let t_c43958 = t_b3135f * t_fcf6de
                 + t_7ae557 * (t_bb18a1 - t_72c73f)
                 + t_648d63 * t_8b5d94
@@ -39340,7 +39316,7 @@ pub mod ntrailer8 {
                 + 2.0 * d * m * s_th7 * t_b3135f
                 + d * m * s_th8 * t_648d63;
             let w_dot = (t_82ac3a
-                - (t_17f4fc / d + vdot[0] * t_34285d / d + vdot[1] * t_05b94c / d))
+                - (t_17f4fc * inv_d + vdot[0] * t_34285d * inv_d + vdot[1] * t_05b94c * inv_d))
                 * (w_beta * t_abfa99
                     + w_alpha * t_0cc1f5
                     + 0.5
@@ -39369,7 +39345,10 @@ pub mod ntrailer8 {
                             + 2.0 * z_dth4 * t_30a7b0
                             + 12.0 * d * m * z_dx * s_th3
                             - 12.0 * d * m * z_dy * c_th3))
-                    * (t_6e5d7a - (t_1cf01b / d + zdot[1] * t_05b94c / d + zdot[0] * t_34285d / d))
+                    * (t_6e5d7a
+                        - (t_1cf01b * inv_d
+                            + zdot[1] * t_05b94c * inv_d
+                            + zdot[0] * t_34285d * inv_d))
                 + (w_sigma * t_4d969d
                     + w_beta * t_dba4c3
                     + 0.5
@@ -39384,7 +39363,10 @@ pub mod ntrailer8 {
                             + 2.0 * z_dth8 * t_8b5d94
                             + 2.0 * z_dth2 * t_a307aa
                             - 6.0 * d * m * z_dy * c_th6))
-                    * (t_d4ff2f - (zdot[1] * t_0d56b2 / d + t_cae755 / d + zdot[0] * t_339f21 / d))
+                    * (t_d4ff2f
+                        - (zdot[1] * t_0d56b2 * inv_d
+                            + t_cae755 * inv_d
+                            + zdot[0] * t_339f21 * inv_d))
                 + tangent[0]
                     * (w_alpha
                         * (dx * t_17c162
@@ -39423,8 +39405,9 @@ pub mod ntrailer8 {
                         - 2.0 * d * m * z_dy * c_th8)
                     + w_sigma * t_40d4f3
                     + w_beta * t_685fff)
-                    * (t_2f7ff9 - (zdot[1] * t_9e0a48 / d + zdot[0] * t_6beaba / d + t_282fc8))
-                + (t_acedd8 - (vdot[0] * t_6beaba / d + vdot[1] * t_9e0a48 / d + t_e3dfd9))
+                    * (t_2f7ff9
+                        - (zdot[1] * t_9e0a48 * inv_d + zdot[0] * t_6beaba * inv_d + t_282fc8))
+                + (t_acedd8 - (vdot[0] * t_6beaba * inv_d + vdot[1] * t_9e0a48 * inv_d + t_e3dfd9))
                     * (w_beta * t_eea281
                         + w_alpha * t_40d4f3
                         + 0.5
@@ -39438,7 +39421,8 @@ pub mod ntrailer8 {
                                 + 2.0 * dth7 * t_2c5fb4
                                 + 2.0 * dth5 * t_ee8a89
                                 - 2.0 * d * m * dy * c_th8))
-                + (t_2d7f98 - (t_f5321a / d + vdot[0] * t_929c74 / d + vdot[1] * t_ae8b42 / d))
+                + (t_2d7f98
+                    - (t_f5321a * inv_d + vdot[0] * t_929c74 * inv_d + vdot[1] * t_ae8b42 * inv_d))
                     * (w_beta * t_cba1c8
                         + 0.5
                             * (2.0 * dth8 * t_2c5fb4
@@ -39452,7 +39436,7 @@ pub mod ntrailer8 {
                                 + 2.0 * dth6 * t_fcf6de
                                 - 4.0 * d * m * dy * c_th7)
                         + w_alpha * t_b2cdbb)
-                + (vdot[1] * c_th1 / d - (vdot[0] * s_th1 / d + t_d216b2 / d))
+                + (vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d))
                     * (0.5
                         * (2.0 * dth5 * t_01c802
                             + 2.0 * dth3 * t_70af9d
@@ -39480,7 +39464,10 @@ pub mod ntrailer8 {
                         - 10.0 * d * m * z_dy * c_th4)
                     + w_beta * t_3d73a4
                     + w_sigma * t_975810)
-                    * (t_d603f1 - (t_e86597 / d + zdot[0] * t_56dd09 / d + zdot[1] * t_515e5f / d))
+                    * (t_d603f1
+                        - (t_e86597 * inv_d
+                            + zdot[0] * t_56dd09 * inv_d
+                            + zdot[1] * t_515e5f * inv_d))
                 + dth4
                     * (w_sigma
                         * (z_dth4 * t_a08384
@@ -39543,7 +39530,10 @@ pub mod ntrailer8 {
                             + 2.0 * z_dth2 * t_fd0bd5
                             + 4.0 * d * m * z_dx * s_th7
                             - 4.0 * d * m * z_dy * c_th7))
-                    * (t_0374e6 - (t_89986e / d + zdot[0] * t_929c74 / d + zdot[1] * t_ae8b42 / d))
+                    * (t_0374e6
+                        - (t_89986e * inv_d
+                            + zdot[0] * t_929c74 * inv_d
+                            + zdot[1] * t_ae8b42 * inv_d))
                 + vdot[1]
                     * (0.5
                         * (18.0 * m * dy
@@ -39671,7 +39661,10 @@ pub mod ntrailer8 {
                             + 2.0 * dth8 * t_6e8e31
                             + 2.0 * dth6 * t_a307aa
                             - 14.0 * d * m * dy * c_th2))
-                    * (t_a9e62d - (t_f9db98 / d + vdot[0] * t_3e2f4a / d + vdot[1] * t_8a3e25 / d))
+                    * (t_a9e62d
+                        - (t_f9db98 * inv_d
+                            + vdot[0] * t_3e2f4a * inv_d
+                            + vdot[1] * t_8a3e25 * inv_d))
                 + (w_sigma * t_ac0ec7
                     + 0.5
                         * w_gamma
@@ -39686,7 +39679,10 @@ pub mod ntrailer8 {
                             + 2.0 * z_dth5 * t_684649
                             - 8.0 * d * m * z_dy * c_th5)
                     + w_beta * t_bca986)
-                    * (t_9a90b9 - (zdot[1] * t_a84bb0 / d + t_981fc5 / d + zdot[0] * t_05f82b / d))
+                    * (t_9a90b9
+                        - (zdot[1] * t_a84bb0 * inv_d
+                            + t_981fc5 * inv_d
+                            + zdot[0] * t_05f82b * inv_d))
                 + (0.5
                     * w_gamma
                     * (2.0 * z_dth3 * t_70af9d
@@ -39701,7 +39697,7 @@ pub mod ntrailer8 {
                         - 16.0 * d * m * z_dy * c_th1)
                     + w_beta * t_85ac5b
                     + w_sigma * t_4738b9)
-                    * (zdot[1] * c_th1 / d - (zdot[0] * s_th1 / d + t_275619 / d))
+                    * (zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d))
                 + dth6
                     * (w_sigma
                         * (z_dy * t_f02a0a
@@ -39777,7 +39773,10 @@ pub mod ntrailer8 {
                         - 8.0 * d * m * dy * c_th5)
                     + w_alpha * t_ac0ec7
                     + w_beta * t_8661f6)
-                    * (t_845cd0 - (t_aa0c88 / d + vdot[0] * t_05f82b / d + vdot[1] * t_a84bb0 / d))
+                    * (t_845cd0
+                        - (t_aa0c88 * inv_d
+                            + vdot[0] * t_05f82b * inv_d
+                            + vdot[1] * t_a84bb0 * inv_d))
                 + (0.5
                     * w_gamma
                     * (2.0 * z_dth1 * t_12e04d
@@ -39792,7 +39791,10 @@ pub mod ntrailer8 {
                         - 14.0 * d * m * z_dy * c_th2)
                     + w_beta * t_b4daf6
                     + w_sigma * t_49fcd0)
-                    * (t_6727ba - (zdot[1] * t_8a3e25 / d + t_b5e8f6 / d + zdot[0] * t_3e2f4a / d))
+                    * (t_6727ba
+                        - (zdot[1] * t_8a3e25 * inv_d
+                            + t_b5e8f6 * inv_d
+                            + zdot[0] * t_3e2f4a * inv_d))
                 + dth3
                     * (w_sigma
                         * (z_dth8 * t_c81adb
@@ -39891,7 +39893,8 @@ pub mod ntrailer8 {
                                 + dth8 * z_dth5 * (t_08f4d2 - t_e21b2a)
                                 + dth8 * z_dth3 * (t_c07270 - t_cb3975)))
                 + kp * x * dx
-                + (t_8cfd42 - (t_ac7ba9 / d + vdot[0] * t_339f21 / d + vdot[1] * t_0d56b2 / d))
+                + (t_8cfd42
+                    - (t_ac7ba9 * inv_d + vdot[0] * t_339f21 * inv_d + vdot[1] * t_0d56b2 * inv_d))
                     * (w_alpha * t_4d969d
                         + w_beta * t_c53d84
                         + 0.5
@@ -39967,7 +39970,8 @@ pub mod ntrailer8 {
                                 + z_dth1 * t_6c0627
                                 + dth1 * z_dth2 * (t_dbf565 - t_c6de2f))
                         + 0.5 * t_d733a9)
-                + (t_265d4a - (t_26f3e1 / d + vdot[1] * t_515e5f / d + vdot[0] * t_56dd09 / d))
+                + (t_265d4a
+                    - (t_26f3e1 * inv_d + vdot[1] * t_515e5f * inv_d + vdot[0] * t_56dd09 * inv_d))
                     * (w_beta * t_7b8782
                         + 0.5
                             * (2.0 * dth2 * t_f1c16e
@@ -40199,55 +40203,50 @@ pub mod ntrailer8 {
             let kp = self.kp;
             let kd = self.kd;
             let ki = self.ki;
+            let inv_d = 1.0 / d;
 
-            let s_th3 = th3.sin();
-            let s_th1 = th1.sin();
-            let c_th3 = th3.cos();
-            let c_th1 = th1.cos();
+            let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let s_th2 = th2.sin();
-            let c_th2 = th2.cos();
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 / d;
+            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 / d + t_3e2f4a * t_640e53 / d);
-            let c_th5 = th5.cos();
-            let c_th4 = th4.cos();
-            let s_th4 = th4.sin();
-            let s_th5 = th5.sin();
+            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
+            let (s_th5, c_th5) = th5.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
             let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
             let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
             let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 =
-                s_th4 - (s_th1 * t_efd564 / d + t_9c0f63 * t_3e2f4a / d + t_34285d * t_dc19ce / d);
+            let t_56dd09 = s_th4
+                - (s_th1 * t_efd564 * inv_d
+                    + t_9c0f63 * t_3e2f4a * inv_d
+                    + t_34285d * t_dc19ce * inv_d);
             let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
             let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
             let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
             let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 / d
-                    + t_31a8b1 * t_3e2f4a / d
-                    + s_th1 * t_bc1bb2 / d
-                    + t_34285d * t_4acb9f / d);
-            let s_th8 = th8.sin();
-            let c_th8 = th8.cos();
+                - (t_0a2580 * t_56dd09 * inv_d
+                    + t_31a8b1 * t_3e2f4a * inv_d
+                    + s_th1 * t_bc1bb2 * inv_d
+                    + t_34285d * t_4acb9f * inv_d);
+            let (s_th8, c_th8) = th8.sin_cos();
             let t_c1ba2f = d * s_th2 * s_th8 + d * c_th8 * c_th2;
-            let s_th7 = th7.sin();
-            let c_th7 = th7.cos();
+            let (s_th7, c_th7) = th7.sin_cos();
             let t_747e11 = d * s_th7 * s_th8 + d * c_th8 * c_th7;
-            let s_th6 = th6.sin();
-            let c_th6 = th6.cos();
+            let (s_th6, c_th6) = th6.sin_cos();
             let t_3aed7c = d * s_th6 * s_th3 + d * c_th3 * c_th6;
             let t_3d71b6 = d * c_th4 * c_th6 + d * s_th4 * s_th6;
             let t_d467f3 = d * s_th6 * s_th5 + d * c_th5 * c_th6;
             let t_54d0b0 = d * s_th6 * s_th1 + d * c_th6 * c_th1;
             let t_bc0b1c = d * c_th6 * c_th2 + d * s_th6 * s_th2;
             let t_339f21 = s_th6
-                - (t_34285d * t_3aed7c / d
-                    + t_3d71b6 * t_56dd09 / d
-                    + t_05f82b * t_d467f3 / d
-                    + s_th1 * t_54d0b0 / d
-                    + t_3e2f4a * t_bc0b1c / d);
+                - (t_34285d * t_3aed7c * inv_d
+                    + t_3d71b6 * t_56dd09 * inv_d
+                    + t_05f82b * t_d467f3 * inv_d
+                    + s_th1 * t_54d0b0 * inv_d
+                    + t_3e2f4a * t_bc0b1c * inv_d);
             let t_e336b6 = d * s_th6 * s_th7 + d * c_th6 * c_th7;
             let t_f1f9cf = d * s_th7 * s_th5 + d * c_th5 * c_th7;
             let t_6af0c0 = d * s_th7 * s_th1 + d * c_th7 * c_th1;
@@ -40255,25 +40254,25 @@ pub mod ntrailer8 {
             let t_1939f5 = d * s_th4 * s_th7 + d * c_th4 * c_th7;
             let t_93f6b2 = d * s_th7 * s_th3 + d * c_th3 * c_th7;
             let t_929c74 = s_th7
-                - (t_339f21 * t_e336b6 / d
-                    + t_05f82b * t_f1f9cf / d
-                    + s_th1 * t_6af0c0 / d
-                    + t_c10425 * t_3e2f4a / d
-                    + t_56dd09 * t_1939f5 / d
-                    + t_34285d * t_93f6b2 / d);
+                - (t_339f21 * t_e336b6 * inv_d
+                    + t_05f82b * t_f1f9cf * inv_d
+                    + s_th1 * t_6af0c0 * inv_d
+                    + t_c10425 * t_3e2f4a * inv_d
+                    + t_56dd09 * t_1939f5 * inv_d
+                    + t_34285d * t_93f6b2 * inv_d);
             let t_ab1bb9 = d * c_th8 * c_th1 + d * s_th1 * s_th8;
             let t_fc4707 = d * c_th8 * c_th3 + d * s_th3 * s_th8;
             let t_4bf51e = d * c_th8 * c_th4 + d * s_th4 * s_th8;
             let t_a54b5c = d * c_th8 * c_th5 + d * s_th5 * s_th8;
             let t_3b904c = d * c_th8 * c_th6 + d * s_th6 * s_th8;
             let t_6beaba = s_th8
-                - (t_3e2f4a * t_c1ba2f / d
-                    + t_747e11 * t_929c74 / d
-                    + s_th1 * t_ab1bb9 / d
-                    + t_34285d * t_fc4707 / d
-                    + t_4bf51e * t_56dd09 / d
-                    + t_05f82b * t_a54b5c / d
-                    + t_339f21 * t_3b904c / d);
+                - (t_3e2f4a * t_c1ba2f * inv_d
+                    + t_747e11 * t_929c74 * inv_d
+                    + s_th1 * t_ab1bb9 * inv_d
+                    + t_34285d * t_fc4707 * inv_d
+                    + t_4bf51e * t_56dd09 * inv_d
+                    + t_05f82b * t_a54b5c * inv_d
+                    + t_339f21 * t_3b904c * inv_d);
             let t_ee8a89 = m * (d * d) * s_th5 * s_th8 + m * (d * d) * c_th8 * c_th5;
             let t_5f0c78 = 4.0 * m * (d * d) * c_th5 * c_th2 + 4.0 * m * (d * d) * s_th2 * s_th5;
             let t_684649 = j + 4.0 * m * (d * d);
@@ -40283,14 +40282,14 @@ pub mod ntrailer8 {
             let t_dfa380 = 4.0 * m * (d * d) * c_th5 * c_th3 + 4.0 * m * (d * d) * s_th3 * s_th5;
             let t_98549d = 4.0 * m * (d * d) * c_th5 * c_th4 + 4.0 * m * (d * d) * s_th4 * s_th5;
             let t_933fdd = 4.0 * d * m * s_th5
-                - (t_6beaba * t_ee8a89 / d
-                    + t_5f0c78 * t_3e2f4a / d
-                    + t_05f82b * t_684649 / d
-                    + t_929c74 * t_ce0b5b / d
-                    + s_th1 * t_01c802 / d
-                    + t_339f21 * t_d16b94 / d
-                    + t_34285d * t_dfa380 / d
-                    + t_98549d * t_56dd09 / d);
+                - (t_6beaba * t_ee8a89 * inv_d
+                    + t_5f0c78 * t_3e2f4a * inv_d
+                    + t_05f82b * t_684649 * inv_d
+                    + t_929c74 * t_ce0b5b * inv_d
+                    + s_th1 * t_01c802 * inv_d
+                    + t_339f21 * t_d16b94 * inv_d
+                    + t_34285d * t_dfa380 * inv_d
+                    + t_98549d * t_56dd09 * inv_d);
             let t_4ea584 = 3.0 * m * (d * d) * c_th6 * c_th1 + 3.0 * m * (d * d) * s_th6 * s_th1;
             let t_12e04d = 7.0 * m * (d * d) * c_th2 * c_th1 + 7.0 * m * (d * d) * s_th2 * s_th1;
             let t_6f2dc9 = 2.0 * m * (d * d) * c_th7 * c_th1 + 2.0 * m * (d * d) * s_th7 * s_th1;
@@ -40299,14 +40298,14 @@ pub mod ntrailer8 {
             let t_70af9d = 6.0 * m * (d * d) * c_th3 * c_th1 + 6.0 * m * (d * d) * s_th1 * s_th3;
             let t_686a80 = 5.0 * m * (d * d) * s_th4 * s_th1 + 5.0 * m * (d * d) * c_th4 * c_th1;
             let t_bd7a84 = 8.0 * d * m * s_th1
-                - (t_4ea584 * t_339f21 / d
-                    + t_12e04d * t_3e2f4a / d
-                    + t_929c74 * t_6f2dc9 / d
-                    + t_6beaba * t_213c49 / d
-                    + t_05f82b * t_01c802 / d
-                    + s_th1 * t_b9a110 / d
-                    + t_34285d * t_70af9d / d
-                    + t_686a80 * t_56dd09 / d);
+                - (t_4ea584 * t_339f21 * inv_d
+                    + t_12e04d * t_3e2f4a * inv_d
+                    + t_929c74 * t_6f2dc9 * inv_d
+                    + t_6beaba * t_213c49 * inv_d
+                    + t_05f82b * t_01c802 * inv_d
+                    + s_th1 * t_b9a110 * inv_d
+                    + t_34285d * t_70af9d * inv_d
+                    + t_686a80 * t_56dd09 * inv_d);
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_ebd973 = 3.0 * m * (d * d) * c_th4 * c_th6 + 3.0 * m * (d * d) * s_th4 * s_th6;
             let t_a307aa = 3.0 * m * (d * d) * s_th6 * s_th2 + 3.0 * m * (d * d) * c_th6 * c_th2;
@@ -40314,179 +40313,178 @@ pub mod ntrailer8 {
             let t_56ef55 = 3.0 * m * (d * d) * c_th3 * c_th6 + 3.0 * m * (d * d) * s_th6 * s_th3;
             let t_fcf6de = 2.0 * m * (d * d) * s_th6 * s_th7 + 2.0 * m * (d * d) * c_th6 * c_th7;
             let t_36cf8b = 3.0 * d * m * s_th6
-                - (t_339f21 * t_7dea4c / d
-                    + t_05f82b * t_d16b94 / d
-                    + t_ebd973 * t_56dd09 / d
-                    + t_a307aa * t_3e2f4a / d
-                    + t_6beaba * t_8b5d94 / d
-                    + s_th1 * t_4ea584 / d
-                    + t_56ef55 * t_34285d / d
-                    + t_fcf6de * t_929c74 / d);
+                - (t_339f21 * t_7dea4c * inv_d
+                    + t_05f82b * t_d16b94 * inv_d
+                    + t_ebd973 * t_56dd09 * inv_d
+                    + t_a307aa * t_3e2f4a * inv_d
+                    + t_6beaba * t_8b5d94 * inv_d
+                    + s_th1 * t_4ea584 * inv_d
+                    + t_56ef55 * t_34285d * inv_d
+                    + t_fcf6de * t_929c74 * inv_d);
             let t_9114c2 = 6.0 * m * (d * d) * c_th3 * c_th2 + 6.0 * m * (d * d) * s_th2 * s_th3;
             let t_fa97d7 = 2.0 * m * (d * d) * s_th7 * s_th3 + 2.0 * m * (d * d) * c_th3 * c_th7;
             let t_30a7b0 = 5.0 * m * (d * d) * c_th3 * c_th4 + 5.0 * m * (d * d) * s_th4 * s_th3;
             let t_e2d43a = m * (d * d) * s_th3 * s_th8 + m * (d * d) * c_th8 * c_th3;
             let t_847670 = j + 6.0 * m * (d * d);
             let t_af4fa4 = 6.0 * d * m * s_th3
-                - (t_9114c2 * t_3e2f4a / d
-                    + t_929c74 * t_fa97d7 / d
-                    + t_30a7b0 * t_56dd09 / d
-                    + t_56ef55 * t_339f21 / d
-                    + t_6beaba * t_e2d43a / d
-                    + s_th1 * t_70af9d / d
-                    + t_05f82b * t_dfa380 / d
-                    + t_34285d * t_847670 / d);
+                - (t_9114c2 * t_3e2f4a * inv_d
+                    + t_929c74 * t_fa97d7 * inv_d
+                    + t_30a7b0 * t_56dd09 * inv_d
+                    + t_56ef55 * t_339f21 * inv_d
+                    + t_6beaba * t_e2d43a * inv_d
+                    + s_th1 * t_70af9d * inv_d
+                    + t_05f82b * t_dfa380 * inv_d
+                    + t_34285d * t_847670 * inv_d);
             let t_2c5fb4 = m * (d * d) * s_th7 * s_th8 + m * (d * d) * c_th8 * c_th7;
             let t_6e8e31 = m * (d * d) * c_th8 * c_th2 + m * (d * d) * s_th2 * s_th8;
             let t_903c4f = m * (d * d) * c_th8 * c_th4 + m * (d * d) * s_th4 * s_th8;
             let t_6154fb = j + m * (d * d);
             let t_f4d11c = d * m * s_th8
-                - (t_2c5fb4 * t_929c74 / d
-                    + t_3e2f4a * t_6e8e31 / d
-                    + t_56dd09 * t_903c4f / d
-                    + t_6beaba * t_6154fb / d
-                    + t_05f82b * t_ee8a89 / d
-                    + s_th1 * t_213c49 / d
-                    + t_34285d * t_e2d43a / d
-                    + t_8b5d94 * t_339f21 / d);
+                - (t_2c5fb4 * t_929c74 * inv_d
+                    + t_3e2f4a * t_6e8e31 * inv_d
+                    + t_56dd09 * t_903c4f * inv_d
+                    + t_6beaba * t_6154fb * inv_d
+                    + t_05f82b * t_ee8a89 * inv_d
+                    + s_th1 * t_213c49 * inv_d
+                    + t_34285d * t_e2d43a * inv_d
+                    + t_8b5d94 * t_339f21 * inv_d);
             let t_b966cf = j + 5.0 * m * (d * d);
             let t_1661c5 = 2.0 * m * (d * d) * c_th4 * c_th7 + 2.0 * m * (d * d) * s_th4 * s_th7;
             let t_f1c16e = 5.0 * m * (d * d) * c_th4 * c_th2 + 5.0 * m * (d * d) * s_th4 * s_th2;
             let t_543922 = 5.0 * d * m * s_th4
-                - (t_b966cf * t_56dd09 / d
-                    + s_th1 * t_686a80 / d
-                    + t_929c74 * t_1661c5 / d
-                    + t_05f82b * t_98549d / d
-                    + t_339f21 * t_ebd973 / d
-                    + t_6beaba * t_903c4f / d
-                    + t_3e2f4a * t_f1c16e / d
-                    + t_34285d * t_30a7b0 / d);
+                - (t_b966cf * t_56dd09 * inv_d
+                    + s_th1 * t_686a80 * inv_d
+                    + t_929c74 * t_1661c5 * inv_d
+                    + t_05f82b * t_98549d * inv_d
+                    + t_339f21 * t_ebd973 * inv_d
+                    + t_6beaba * t_903c4f * inv_d
+                    + t_3e2f4a * t_f1c16e * inv_d
+                    + t_34285d * t_30a7b0 * inv_d);
             let t_49ee1d = j + 7.0 * m * (d * d);
             let t_fd0bd5 = 2.0 * m * (d * d) * c_th7 * c_th2 + 2.0 * m * (d * d) * s_th7 * s_th2;
             let t_deb9d6 = 7.0 * d * m * s_th2
-                - (s_th1 * t_12e04d / d
-                    + t_49ee1d * t_3e2f4a / d
-                    + t_f1c16e * t_56dd09 / d
-                    + t_fd0bd5 * t_929c74 / d
-                    + t_a307aa * t_339f21 / d
-                    + t_34285d * t_9114c2 / d
-                    + t_6beaba * t_6e8e31 / d
-                    + t_05f82b * t_5f0c78 / d);
+                - (s_th1 * t_12e04d * inv_d
+                    + t_49ee1d * t_3e2f4a * inv_d
+                    + t_f1c16e * t_56dd09 * inv_d
+                    + t_fd0bd5 * t_929c74 * inv_d
+                    + t_a307aa * t_339f21 * inv_d
+                    + t_34285d * t_9114c2 * inv_d
+                    + t_6beaba * t_6e8e31 * inv_d
+                    + t_05f82b * t_5f0c78 * inv_d);
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_78df91 = 2.0 * d * m * s_th7
-                - (t_fd0bd5 * t_3e2f4a / d
-                    + t_339f21 * t_fcf6de / d
-                    + s_th1 * t_6f2dc9 / d
-                    + t_6beaba * t_2c5fb4 / d
-                    + t_5a72ba * t_929c74 / d
-                    + t_34285d * t_fa97d7 / d
-                    + t_56dd09 * t_1661c5 / d
-                    + t_05f82b * t_ce0b5b / d);
-            let t_8a3e25 = c_th1 * t_58fe85 / d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 / d - (c_th3 + t_640e53 * t_8a3e25 / d);
-            let t_515e5f =
-                c_th1 * t_efd564 / d - (c_th4 + t_9c0f63 * t_8a3e25 / d + t_dc19ce * t_05b94c / d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 / d
-                - (t_4acb9f * t_05b94c / d
+                - (t_fd0bd5 * t_3e2f4a * inv_d
+                    + t_339f21 * t_fcf6de * inv_d
+                    + s_th1 * t_6f2dc9 * inv_d
+                    + t_6beaba * t_2c5fb4 * inv_d
+                    + t_5a72ba * t_929c74 * inv_d
+                    + t_34285d * t_fa97d7 * inv_d
+                    + t_56dd09 * t_1661c5 * inv_d
+                    + t_05f82b * t_ce0b5b * inv_d);
+            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
+            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
+            let t_515e5f = c_th1 * t_efd564 * inv_d
+                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
+            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
+                - (t_4acb9f * t_05b94c * inv_d
                     + c_th5
-                    + t_0a2580 * t_515e5f / d
-                    + t_31a8b1 * t_8a3e25 / d);
-            let t_0d56b2 = c_th1 * t_54d0b0 / d
-                - (t_3d71b6 * t_515e5f / d
+                    + t_0a2580 * t_515e5f * inv_d
+                    + t_31a8b1 * t_8a3e25 * inv_d);
+            let t_0d56b2 = c_th1 * t_54d0b0 * inv_d
+                - (t_3d71b6 * t_515e5f * inv_d
                     + c_th6
-                    + t_8a3e25 * t_bc0b1c / d
-                    + t_d467f3 * t_a84bb0 / d
-                    + t_05b94c * t_3aed7c / d);
-            let t_ae8b42 = c_th1 * t_6af0c0 / d
-                - (t_c10425 * t_8a3e25 / d
-                    + t_93f6b2 * t_05b94c / d
-                    + t_0d56b2 * t_e336b6 / d
+                    + t_8a3e25 * t_bc0b1c * inv_d
+                    + t_d467f3 * t_a84bb0 * inv_d
+                    + t_05b94c * t_3aed7c * inv_d);
+            let t_ae8b42 = c_th1 * t_6af0c0 * inv_d
+                - (t_c10425 * t_8a3e25 * inv_d
+                    + t_93f6b2 * t_05b94c * inv_d
+                    + t_0d56b2 * t_e336b6 * inv_d
                     + c_th7
-                    + t_a84bb0 * t_f1f9cf / d
-                    + t_1939f5 * t_515e5f / d);
-            let t_9e0a48 = c_th1 * t_ab1bb9 / d
-                - (t_a54b5c * t_a84bb0 / d
-                    + t_747e11 * t_ae8b42 / d
-                    + t_0d56b2 * t_3b904c / d
-                    + t_05b94c * t_fc4707 / d
-                    + t_4bf51e * t_515e5f / d
+                    + t_a84bb0 * t_f1f9cf * inv_d
+                    + t_1939f5 * t_515e5f * inv_d);
+            let t_9e0a48 = c_th1 * t_ab1bb9 * inv_d
+                - (t_a54b5c * t_a84bb0 * inv_d
+                    + t_747e11 * t_ae8b42 * inv_d
+                    + t_0d56b2 * t_3b904c * inv_d
+                    + t_05b94c * t_fc4707 * inv_d
+                    + t_4bf51e * t_515e5f * inv_d
                     + c_th8
-                    + t_8a3e25 * t_c1ba2f / d);
-            let t_2d45f2 = c_th1 * t_01c802 / d
-                - (t_ee8a89 * t_9e0a48 / d
-                    + t_684649 * t_a84bb0 / d
-                    + t_98549d * t_515e5f / d
-                    + t_5f0c78 * t_8a3e25 / d
-                    + t_0d56b2 * t_d16b94 / d
+                    + t_8a3e25 * t_c1ba2f * inv_d);
+            let t_2d45f2 = c_th1 * t_01c802 * inv_d
+                - (t_ee8a89 * t_9e0a48 * inv_d
+                    + t_684649 * t_a84bb0 * inv_d
+                    + t_98549d * t_515e5f * inv_d
+                    + t_5f0c78 * t_8a3e25 * inv_d
+                    + t_0d56b2 * t_d16b94 * inv_d
                     + 4.0 * d * m * c_th5
-                    + t_ae8b42 * t_ce0b5b / d
-                    + t_dfa380 * t_05b94c / d);
-            let t_2a1c36 = c_th1 * t_6f2dc9 / d
-                - (t_0d56b2 * t_fcf6de / d
-                    + t_fd0bd5 * t_8a3e25 / d
-                    + t_fa97d7 * t_05b94c / d
+                    + t_ae8b42 * t_ce0b5b * inv_d
+                    + t_dfa380 * t_05b94c * inv_d);
+            let t_2a1c36 = c_th1 * t_6f2dc9 * inv_d
+                - (t_0d56b2 * t_fcf6de * inv_d
+                    + t_fd0bd5 * t_8a3e25 * inv_d
+                    + t_fa97d7 * t_05b94c * inv_d
                     + 2.0 * d * m * c_th7
-                    + t_a84bb0 * t_ce0b5b / d
-                    + t_5a72ba * t_ae8b42 / d
-                    + t_2c5fb4 * t_9e0a48 / d
-                    + t_1661c5 * t_515e5f / d);
-            let t_a4163a = c_th1 * t_70af9d / d
-                - (t_30a7b0 * t_515e5f / d
-                    + t_0d56b2 * t_56ef55 / d
-                    + t_847670 * t_05b94c / d
-                    + t_dfa380 * t_a84bb0 / d
-                    + t_9114c2 * t_8a3e25 / d
-                    + t_e2d43a * t_9e0a48 / d
-                    + t_ae8b42 * t_fa97d7 / d
+                    + t_a84bb0 * t_ce0b5b * inv_d
+                    + t_5a72ba * t_ae8b42 * inv_d
+                    + t_2c5fb4 * t_9e0a48 * inv_d
+                    + t_1661c5 * t_515e5f * inv_d);
+            let t_a4163a = c_th1 * t_70af9d * inv_d
+                - (t_30a7b0 * t_515e5f * inv_d
+                    + t_0d56b2 * t_56ef55 * inv_d
+                    + t_847670 * t_05b94c * inv_d
+                    + t_dfa380 * t_a84bb0 * inv_d
+                    + t_9114c2 * t_8a3e25 * inv_d
+                    + t_e2d43a * t_9e0a48 * inv_d
+                    + t_ae8b42 * t_fa97d7 * inv_d
                     + 6.0 * d * m * c_th3);
-            let t_0a30f9 = c_th1 * t_213c49 / d
-                - (t_515e5f * t_903c4f / d
-                    + t_0d56b2 * t_8b5d94 / d
-                    + t_8a3e25 * t_6e8e31 / d
-                    + t_ae8b42 * t_2c5fb4 / d
+            let t_0a30f9 = c_th1 * t_213c49 * inv_d
+                - (t_515e5f * t_903c4f * inv_d
+                    + t_0d56b2 * t_8b5d94 * inv_d
+                    + t_8a3e25 * t_6e8e31 * inv_d
+                    + t_ae8b42 * t_2c5fb4 * inv_d
                     + d * m * c_th8
-                    + t_6154fb * t_9e0a48 / d
-                    + t_a84bb0 * t_ee8a89 / d
-                    + t_e2d43a * t_05b94c / d);
-            let t_92e81a = c_th1 * t_12e04d / d
-                - (t_0d56b2 * t_a307aa / d
-                    + t_9114c2 * t_05b94c / d
-                    + t_5f0c78 * t_a84bb0 / d
-                    + t_9e0a48 * t_6e8e31 / d
-                    + t_49ee1d * t_8a3e25 / d
-                    + t_fd0bd5 * t_ae8b42 / d
+                    + t_6154fb * t_9e0a48 * inv_d
+                    + t_a84bb0 * t_ee8a89 * inv_d
+                    + t_e2d43a * t_05b94c * inv_d);
+            let t_92e81a = c_th1 * t_12e04d * inv_d
+                - (t_0d56b2 * t_a307aa * inv_d
+                    + t_9114c2 * t_05b94c * inv_d
+                    + t_5f0c78 * t_a84bb0 * inv_d
+                    + t_9e0a48 * t_6e8e31 * inv_d
+                    + t_49ee1d * t_8a3e25 * inv_d
+                    + t_fd0bd5 * t_ae8b42 * inv_d
                     + 7.0 * d * m * c_th2
-                    + t_f1c16e * t_515e5f / d);
-            let t_5b1aed = c_th1 * t_b9a110 / d
-                - (t_12e04d * t_8a3e25 / d
-                    + t_a84bb0 * t_01c802 / d
+                    + t_f1c16e * t_515e5f * inv_d);
+            let t_5b1aed = c_th1 * t_b9a110 * inv_d
+                - (t_12e04d * t_8a3e25 * inv_d
+                    + t_a84bb0 * t_01c802 * inv_d
                     + 8.0 * d * m * c_th1
-                    + t_686a80 * t_515e5f / d
-                    + t_ae8b42 * t_6f2dc9 / d
-                    + t_213c49 * t_9e0a48 / d
-                    + t_70af9d * t_05b94c / d
-                    + t_0d56b2 * t_4ea584 / d);
+                    + t_686a80 * t_515e5f * inv_d
+                    + t_ae8b42 * t_6f2dc9 * inv_d
+                    + t_213c49 * t_9e0a48 * inv_d
+                    + t_70af9d * t_05b94c * inv_d
+                    + t_0d56b2 * t_4ea584 * inv_d);
             let t_0de17f = 8.0 * m * s_th1 * c_th1;
-            let t_64dcaa = c_th1 * t_4ea584 / d
-                - (t_ae8b42 * t_fcf6de / d
-                    + t_56ef55 * t_05b94c / d
-                    + t_ebd973 * t_515e5f / d
-                    + t_0d56b2 * t_7dea4c / d
-                    + t_8b5d94 * t_9e0a48 / d
-                    + t_a307aa * t_8a3e25 / d
+            let t_64dcaa = c_th1 * t_4ea584 * inv_d
+                - (t_ae8b42 * t_fcf6de * inv_d
+                    + t_56ef55 * t_05b94c * inv_d
+                    + t_ebd973 * t_515e5f * inv_d
+                    + t_0d56b2 * t_7dea4c * inv_d
+                    + t_8b5d94 * t_9e0a48 * inv_d
+                    + t_a307aa * t_8a3e25 * inv_d
                     + 3.0 * d * m * c_th6
-                    + t_a84bb0 * t_d16b94 / d);
-            let t_6be717 = c_th1 * t_686a80 / d
-                - (t_b966cf * t_515e5f / d
-                    + t_98549d * t_a84bb0 / d
-                    + t_0d56b2 * t_ebd973 / d
-                    + t_9e0a48 * t_903c4f / d
-                    + t_ae8b42 * t_1661c5 / d
-                    + t_f1c16e * t_8a3e25 / d
+                    + t_a84bb0 * t_d16b94 * inv_d);
+            let t_6be717 = c_th1 * t_686a80 * inv_d
+                - (t_b966cf * t_515e5f * inv_d
+                    + t_98549d * t_a84bb0 * inv_d
+                    + t_0d56b2 * t_ebd973 * inv_d
+                    + t_9e0a48 * t_903c4f * inv_d
+                    + t_ae8b42 * t_1661c5 * inv_d
+                    + t_f1c16e * t_8a3e25 * inv_d
                     + 5.0 * d * m * c_th4
-                    + t_30a7b0 * t_05b94c / d);
-            let s_th0 = th0.sin();
-            let c_th0 = th0.cos();
+                    + t_30a7b0 * t_05b94c * inv_d);
+            let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
@@ -40495,36 +40493,36 @@ pub mod ntrailer8 {
                         9.0 * m
                             - (6.0 * m * s_th3 * t_34285d
                                 + 7.0 * m * s_th2 * t_3e2f4a
-                                + t_05f82b * t_933fdd / d
+                                + t_05f82b * t_933fdd * inv_d
                                 + 4.0 * m * s_th5 * t_05f82b
                                 + 8.0 * m * (s_th1 * s_th1)
-                                + s_th1 * t_bd7a84 / d
+                                + s_th1 * t_bd7a84 * inv_d
                                 + 2.0 * m * s_th7 * t_929c74
                                 + 5.0 * m * s_th4 * t_56dd09
-                                + t_36cf8b * t_339f21 / d
+                                + t_36cf8b * t_339f21 * inv_d
                                 + 3.0 * m * s_th6 * t_339f21
-                                + t_34285d * t_af4fa4 / d
+                                + t_34285d * t_af4fa4 * inv_d
                                 + m * s_th8 * t_6beaba
-                                + t_6beaba * t_f4d11c / d
-                                + t_543922 * t_56dd09 / d
-                                + t_3e2f4a * t_deb9d6 / d
-                                + t_78df91 * t_929c74 / d),
+                                + t_6beaba * t_f4d11c * inv_d
+                                + t_543922 * t_56dd09 * inv_d
+                                + t_3e2f4a * t_deb9d6 * inv_d
+                                + t_78df91 * t_929c74 * inv_d),
                         t_0de17f
                             - (5.0 * m * s_th4 * t_515e5f
-                                + t_05f82b * t_2d45f2 / d
-                                + t_2a1c36 * t_929c74 / d
+                                + t_05f82b * t_2d45f2 * inv_d
+                                + t_2a1c36 * t_929c74 * inv_d
                                 + 6.0 * m * s_th3 * t_05b94c
-                                + t_34285d * t_a4163a / d
-                                + t_6beaba * t_0a30f9 / d
+                                + t_34285d * t_a4163a * inv_d
+                                + t_6beaba * t_0a30f9 * inv_d
                                 + 3.0 * m * s_th6 * t_0d56b2
                                 + 2.0 * m * s_th7 * t_ae8b42
-                                + t_3e2f4a * t_92e81a / d
+                                + t_3e2f4a * t_92e81a * inv_d
                                 + 7.0 * m * s_th2 * t_8a3e25
-                                + s_th1 * t_5b1aed / d
+                                + s_th1 * t_5b1aed * inv_d
                                 + m * s_th8 * t_9e0a48
                                 + 4.0 * m * s_th5 * t_a84bb0
-                                + t_339f21 * t_64dcaa / d
-                                + t_6be717 * t_56dd09 / d),
+                                + t_339f21 * t_64dcaa * inv_d
+                                + t_6be717 * t_56dd09 * inv_d),
                         0.0,
                         s_th0,
                     ],
@@ -40534,33 +40532,33 @@ pub mod ntrailer8 {
                             + m * c_th8 * t_6beaba
                             + 2.0 * m * c_th7 * t_929c74
                             + 3.0 * m * c_th6 * t_339f21
-                            + c_th1 * t_bd7a84 / d
+                            + c_th1 * t_bd7a84 * inv_d
                             + 6.0 * m * c_th3 * t_34285d
                             + t_0de17f
                             + 4.0 * m * c_th5 * t_05f82b
-                            - (t_a84bb0 * t_933fdd / d
-                                + t_af4fa4 * t_05b94c / d
-                                + t_78df91 * t_ae8b42 / d
-                                + t_0d56b2 * t_36cf8b / d
-                                + t_f4d11c * t_9e0a48 / d
-                                + t_543922 * t_515e5f / d
-                                + t_8a3e25 * t_deb9d6 / d),
+                            - (t_a84bb0 * t_933fdd * inv_d
+                                + t_af4fa4 * t_05b94c * inv_d
+                                + t_78df91 * t_ae8b42 * inv_d
+                                + t_0d56b2 * t_36cf8b * inv_d
+                                + t_f4d11c * t_9e0a48 * inv_d
+                                + t_543922 * t_515e5f * inv_d
+                                + t_8a3e25 * t_deb9d6 * inv_d),
                         2.0 * m * c_th7 * t_ae8b42
                             + 4.0 * m * c_th5 * t_a84bb0
                             + 7.0 * m * c_th2 * t_8a3e25
                             + 9.0 * m
                             + m * c_th8 * t_9e0a48
                             + 5.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_5b1aed / d
+                            + c_th1 * t_5b1aed * inv_d
                             + 6.0 * m * c_th3 * t_05b94c
                             + 3.0 * m * c_th6 * t_0d56b2
-                            - (t_92e81a * t_8a3e25 / d
-                                + t_0d56b2 * t_64dcaa / d
-                                + t_a4163a * t_05b94c / d
-                                + t_2a1c36 * t_ae8b42 / d
-                                + t_6be717 * t_515e5f / d
-                                + t_9e0a48 * t_0a30f9 / d
-                                + t_2d45f2 * t_a84bb0 / d
+                            - (t_92e81a * t_8a3e25 * inv_d
+                                + t_0d56b2 * t_64dcaa * inv_d
+                                + t_a4163a * t_05b94c * inv_d
+                                + t_2a1c36 * t_ae8b42 * inv_d
+                                + t_6be717 * t_515e5f * inv_d
+                                + t_9e0a48 * t_0a30f9 * inv_d
+                                + t_2d45f2 * t_a84bb0 * inv_d
                                 + 8.0 * m * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
@@ -40573,22 +40571,22 @@ pub mod ntrailer8 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a / d
-                        + s_th1 * s_th1 / d
-                        + s_th8 * t_6beaba / d
-                        + s_th5 * t_05f82b / d
-                        + s_th4 * t_56dd09 / d
-                        + s_th7 * t_929c74 / d
-                        + s_th3 * t_34285d / d
-                        + s_th6 * t_339f21 / d),
-                    y + s_th1 * c_th1 / d
-                        - (s_th7 * t_ae8b42 / d
-                            + s_th6 * t_0d56b2 / d
-                            + s_th5 * t_a84bb0 / d
-                            + s_th8 * t_9e0a48 / d
-                            + s_th3 * t_05b94c / d
-                            + s_th4 * t_515e5f / d
-                            + s_th2 * t_8a3e25 / d),
+                    x - (s_th2 * t_3e2f4a * inv_d
+                        + s_th1 * s_th1 * inv_d
+                        + s_th8 * t_6beaba * inv_d
+                        + s_th5 * t_05f82b * inv_d
+                        + s_th4 * t_56dd09 * inv_d
+                        + s_th7 * t_929c74 * inv_d
+                        + s_th3 * t_34285d * inv_d
+                        + s_th6 * t_339f21 * inv_d),
+                    y + s_th1 * c_th1 * inv_d
+                        - (s_th7 * t_ae8b42 * inv_d
+                            + s_th6 * t_0d56b2 * inv_d
+                            + s_th5 * t_a84bb0 * inv_d
+                            + s_th8 * t_9e0a48 * inv_d
+                            + s_th3 * t_05b94c * inv_d
+                            + s_th4 * t_515e5f * inv_d
+                            + s_th2 * t_8a3e25 * inv_d),
                     s_th0,
                     0.0,
                 ],
@@ -40693,14 +40691,14 @@ pub mod ntrailer8 {
                 + dth5 * t_ee8a89
                 + d * m * dx * s_th8
                 - d * m * dy * c_th8;
-            let t_9ce6df = -(grad[0] * t_3e2f4a / d + grad[1] * t_8a3e25 / d);
-            let t_f9b095 = -(grad[1] * t_a84bb0 / d + grad[0] * t_05f82b / d);
-            let t_7911c2 = -(grad[1] * t_0d56b2 / d + grad[0] * t_339f21 / d);
-            let t_072d9b = grad[1] * c_th1 / d - grad[0] * s_th1 / d;
-            let t_70695e = -(grad[1] * t_9e0a48 / d + grad[0] * t_6beaba / d);
-            let t_1146c1 = -(grad[1] * t_05b94c / d + grad[0] * t_34285d / d);
-            let t_670a12 = -(grad[0] * t_56dd09 / d + grad[1] * t_515e5f / d);
-            let t_22eb80 = -(grad[0] * t_929c74 / d + grad[1] * t_ae8b42 / d);
+            let t_9ce6df = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
+            let t_f9b095 = -(grad[1] * t_a84bb0 * inv_d + grad[0] * t_05f82b * inv_d);
+            let t_7911c2 = -(grad[1] * t_0d56b2 * inv_d + grad[0] * t_339f21 * inv_d);
+            let t_072d9b = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
+            let t_70695e = -(grad[1] * t_9e0a48 * inv_d + grad[0] * t_6beaba * inv_d);
+            let t_1146c1 = -(grad[1] * t_05b94c * inv_d + grad[0] * t_34285d * inv_d);
+            let t_670a12 = -(grad[0] * t_56dd09 * inv_d + grad[1] * t_515e5f * inv_d);
+            let t_22eb80 = -(grad[0] * t_929c74 * inv_d + grad[1] * t_ae8b42 * inv_d);
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
             let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
             let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);

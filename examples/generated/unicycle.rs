@@ -117,8 +117,7 @@ pub mod unicycle {
         pub fn constraints(&self, q: &[f64; 3]) -> SMatrix<f64, 1, 3> {
             let theta = q[2];
 
-            let s_theta = theta.sin();
-            let c_theta = theta.cos();
+            let (s_theta, c_theta) = theta.sin_cos();
             rows([[s_theta, -c_theta, 0.0]])
         }
 
@@ -131,8 +130,7 @@ pub mod unicycle {
             let theta = q[2];
             let dtheta = v[2];
 
-            let c_theta = theta.cos();
-            let s_theta = theta.sin();
+            let (s_theta, c_theta) = theta.sin_cos();
             rows([[dtheta * c_theta, dtheta * s_theta, 0.0]])
         }
 
@@ -161,8 +159,7 @@ pub mod unicycle {
         ) -> (SMatrix<f64, 3, 3>, SMatrix<f64, 3, 3>, SMatrix<f64, 3, 3>) {
             let theta = q[2];
 
-            let s_theta = theta.sin();
-            let c_theta = theta.cos();
+            let (s_theta, c_theta) = theta.sin_cos();
             let p_d = rows([
                 [1.0 - s_theta * s_theta, s_theta * c_theta, 0.0],
                 [s_theta * c_theta, 1.0 - c_theta * c_theta, 0.0],
@@ -192,12 +189,12 @@ pub mod unicycle {
             let theta = q[2];
             let m = self.m;
             let j = self.j;
+            let inv_m = 1.0 / m;
 
-            let s_theta = theta.sin();
-            let c_theta = theta.cos();
-            let t_a773c5 = x * s_theta / m - y * c_theta / m;
-            let t_5b5df9 = x / m - s_theta * t_a773c5;
-            let t_45af50 = c_theta * t_a773c5 + y / m;
+            let (s_theta, c_theta) = theta.sin_cos();
+            let t_a773c5 = x * s_theta * inv_m - y * c_theta * inv_m;
+            let t_5b5df9 = x * inv_m - s_theta * t_a773c5;
+            let t_45af50 = c_theta * t_a773c5 + y * inv_m;
             let p_d_grad_v = SVector::from([t_5b5df9, t_45af50, s_theta / j]);
             let p_dstar_d_v = SVector::from([m * t_5b5df9, m * t_45af50, s_theta]);
             (p_d_grad_v, p_dstar_d_v)
@@ -212,8 +209,7 @@ pub mod unicycle {
             let theta = q[2];
             let dtheta = v[2];
 
-            let s_theta = theta.sin();
-            let c_theta = theta.cos();
+            let (s_theta, c_theta) = theta.sin_cos();
             let t_04bcf2 = 2.0 * dtheta * s_theta * c_theta;
             let t_c1b175 = dtheta * (s_theta * s_theta - c_theta * c_theta);
             rows([
@@ -241,12 +237,13 @@ pub mod unicycle {
             let m = self.m;
             let gamma_dx = gamma[0];
             let gamma_dy = gamma[1];
+            let inv_m = 1.0 / m;
 
-            let s_theta = theta.sin();
-            let c_theta = theta.cos();
+            let (s_theta, c_theta) = theta.sin_cos();
             let t_0a87b3 = s_theta * s_theta - c_theta * c_theta;
-            let t_676338 = dtheta * dx * c_theta + dtheta * dy * s_theta + gamma_dx * s_theta / m
-                - gamma_dy * c_theta / m;
+            let t_676338 =
+                dtheta * dx * c_theta + dtheta * dy * s_theta + gamma_dx * s_theta * inv_m
+                    - gamma_dy * c_theta * inv_m;
             let paper = SVector::from([
                 -(m * dtheta * dy * t_0a87b3
                     + 2.0 * m * dtheta * dx * s_theta * c_theta
@@ -257,8 +254,8 @@ pub mod unicycle {
                 0.0,
             ]);
             let multiplier = SVector::from([
-                m * (gamma_dx / m - s_theta * t_676338) - gamma_dx,
-                m * (c_theta * t_676338 + gamma_dy / m) - gamma_dy,
+                m * (gamma_dx * inv_m - s_theta * t_676338) - gamma_dx,
+                m * (c_theta * t_676338 + gamma_dy * inv_m) - gamma_dy,
                 0.0,
             ]);
             (paper, multiplier)
@@ -284,13 +281,13 @@ pub mod unicycle {
             let kp = self.kp;
             let kd = self.kd;
             let ki = self.ki;
+            let inv_m = 1.0 / m;
 
-            let s_theta = theta.sin();
-            let c_theta = theta.cos();
-            let t_a773c5 = x * s_theta / m - y * c_theta / m;
+            let (s_theta, c_theta) = theta.sin_cos();
+            let t_a773c5 = x * s_theta * inv_m - y * c_theta * inv_m;
             SVector::from([
-                -(kp * m * (x / m - s_theta * t_a773c5) + kd * m * dx + ki * m * z_dx),
-                -(kd * m * dy + ki * m * z_dy + kp * m * (c_theta * t_a773c5 + y / m)),
+                -(kp * m * (x * inv_m - s_theta * t_a773c5) + kd * m * dx + ki * m * z_dx),
+                -(kd * m * dy + ki * m * z_dy + kp * m * (c_theta * t_a773c5 + y * inv_m)),
                 -(kd * j * dtheta + ki * j * z_dtheta + kp * s_theta),
             ])
         }
@@ -309,14 +306,14 @@ pub mod unicycle {
             let z_dy = z[1];
             let m = self.m;
             let j = self.j;
+            let inv_m = 1.0 / m;
 
-            let s_theta = theta.sin();
-            let c_theta = theta.cos();
-            let t_ccc9c8 = dtheta * z_dy * s_theta + x * s_theta / m + dtheta * z_dx * c_theta
-                - y * c_theta / m;
+            let (s_theta, c_theta) = theta.sin_cos();
+            let t_ccc9c8 = dtheta * z_dy * s_theta + x * s_theta * inv_m + dtheta * z_dx * c_theta
+                - y * c_theta * inv_m;
             SVector::from([
-                x / m - s_theta * t_ccc9c8,
-                c_theta * t_ccc9c8 + y / m,
+                x * inv_m - s_theta * t_ccc9c8,
+                c_theta * t_ccc9c8 + y * inv_m,
                 s_theta / j,
             ])
         }
@@ -349,25 +346,26 @@ pub mod unicycle {
             let d_dx = self.disturbance[0];
             let d_dy = self.disturbance[1];
             let d_dtheta = self.disturbance[2];
+            let inv_m = 1.0 / m;
+            let inv_j = 1.0 / j;
 
-            let s_theta = theta.sin();
-            let c_theta = theta.cos();
-            let t_179aef = ki * z_dy + kp * y / m + kd * dy;
+            let (s_theta, c_theta) = theta.sin_cos();
+            let t_179aef = ki * z_dy + kp * y * inv_m + kd * dy;
             let t_fdb7e5 = dtheta * dx * c_theta
                 + dtheta * dy * s_theta
-                + s_theta * (d_dx / m - (kp * x / m + kd * dx + ki * z_dx))
-                - c_theta * (d_dy / m - t_179aef);
-            let t_ccc9c8 = dtheta * z_dy * s_theta + x * s_theta / m + dtheta * z_dx * c_theta
-                - y * c_theta / m;
+                + s_theta * (d_dx * inv_m - (kp * x * inv_m + kd * dx + ki * z_dx))
+                - c_theta * (d_dy * inv_m - t_179aef);
+            let t_ccc9c8 = dtheta * z_dy * s_theta + x * s_theta * inv_m + dtheta * z_dx * c_theta
+                - y * c_theta * inv_m;
             let v_dot = SVector::from([
-                d_dx / m - (kp * x / m + kd * dx + ki * z_dx + s_theta * t_fdb7e5),
-                d_dy / m + c_theta * t_fdb7e5 - t_179aef,
-                d_dtheta / j - (kd * dtheta + kp * s_theta / j + ki * z_dtheta),
+                d_dx * inv_m - (kp * x * inv_m + kd * dx + ki * z_dx + s_theta * t_fdb7e5),
+                d_dy * inv_m + c_theta * t_fdb7e5 - t_179aef,
+                d_dtheta * inv_j - (kd * dtheta + kp * s_theta * inv_j + ki * z_dtheta),
             ]);
             let z_dot = SVector::from([
-                x / m - s_theta * t_ccc9c8,
-                c_theta * t_ccc9c8 + y / m,
-                s_theta / j,
+                x * inv_m - s_theta * t_ccc9c8,
+                c_theta * t_ccc9c8 + y * inv_m,
+                s_theta * inv_j,
             ]);
             (v_dot, z_dot)
         }
@@ -431,12 +429,12 @@ pub mod unicycle {
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
+            let inv_m = 1.0 / m;
 
-            let c_theta = theta.cos();
-            let s_theta = theta.sin();
-            let t_a773c5 = x * s_theta / m - y * c_theta / m;
-            let t_45af50 = c_theta * t_a773c5 + y / m;
-            let t_5b5df9 = x / m - s_theta * t_a773c5;
+            let (s_theta, c_theta) = theta.sin_cos();
+            let t_a773c5 = x * s_theta * inv_m - y * c_theta * inv_m;
+            let t_45af50 = c_theta * t_a773c5 + y * inv_m;
+            let t_5b5df9 = x * inv_m - s_theta * t_a773c5;
             kp * (1.0 + 0.5 * (x * x + y * y) - c_theta)
                 + 0.5 * (j * (dtheta * dtheta) + m * (dy * dy) + m * (dx * dx))
                 + w_beta * (m * dy * z_dy + j * dtheta * z_dtheta + m * dx * z_dx)
@@ -480,27 +478,30 @@ pub mod unicycle {
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
+            let inv_m = 1.0 / m;
+            let inv_j = 1.0 / j;
 
-            let s_theta = theta.sin();
-            let c_theta = theta.cos();
-            let t_a773c5 = x * s_theta / m - y * c_theta / m;
-            let t_5b5df9 = x / m - s_theta * t_a773c5;
-            let t_ccc9c8 = dtheta * z_dy * s_theta + x * s_theta / m + dtheta * z_dx * c_theta
-                - y * c_theta / m;
-            let t_d481e3 = 1.0 / m - s_theta * s_theta / m;
-            let t_cb5a42 = x * c_theta / m + y * s_theta / m;
+            let (s_theta, c_theta) = theta.sin_cos();
+            let t_a773c5 = x * s_theta * inv_m - y * c_theta * inv_m;
+            let t_5b5df9 = x * inv_m - s_theta * t_a773c5;
+            let t_ccc9c8 = dtheta * z_dy * s_theta + x * s_theta * inv_m + dtheta * z_dx * c_theta
+                - y * c_theta * inv_m;
+            let t_d481e3 = 1.0 * inv_m - s_theta * s_theta * inv_m;
+            let t_cb5a42 = x * c_theta * inv_m + y * s_theta * inv_m;
             let t_c7318a = -(s_theta * t_cb5a42 + c_theta * t_a773c5);
             let t_74da78 = c_theta * t_cb5a42 - s_theta * t_a773c5;
-            let t_b1c123 = 1.0 / m - c_theta * c_theta / m;
-            let t_179aef = ki * z_dy + kp * y / m + kd * dy;
+            let t_b1c123 = 1.0 * inv_m - c_theta * c_theta * inv_m;
+            let t_179aef = ki * z_dy + kp * y * inv_m + kd * dy;
             let t_fdb7e5 = dtheta * dx * c_theta
                 + dtheta * dy * s_theta
-                + s_theta * (d_dx / m - (kp * x / m + kd * dx + ki * z_dx))
-                - c_theta * (d_dy / m - t_179aef);
-            let t_45af50 = c_theta * t_a773c5 + y / m;
+                + s_theta * (d_dx * inv_m - (kp * x * inv_m + kd * dx + ki * z_dx))
+                - c_theta * (d_dy * inv_m - t_179aef);
+            let t_45af50 = c_theta * t_a773c5 + y * inv_m;
             let w_dot = (m * dx * w_beta + m * w_gamma * z_dx + m * w_sigma * t_5b5df9)
-                * (x / m - s_theta * t_ccc9c8)
-                + s_theta * (j * dtheta * w_beta + w_sigma * s_theta + j * w_gamma * z_dtheta) / j
+                * (x * inv_m - s_theta * t_ccc9c8)
+                + s_theta
+                    * (j * dtheta * w_beta + w_sigma * s_theta + j * w_gamma * z_dtheta)
+                    * inv_j
                 + dx * (w_sigma * (z_dy * s_theta * c_theta + m * z_dx * t_d481e3)
                     + w_alpha * (m * dx * t_d481e3 + dy * s_theta * c_theta)
                     + kp * x)
@@ -513,13 +514,13 @@ pub mod unicycle {
                     + w_sigma * (m * z_dy * t_b1c123 + z_dx * s_theta * c_theta)
                     + w_alpha * (m * dy * t_b1c123 + dx * s_theta * c_theta))
                 + (m * w_beta * z_dx + m * dx + m * w_alpha * t_5b5df9)
-                    * (d_dx / m - (kp * x / m + kd * dx + ki * z_dx + s_theta * t_fdb7e5))
+                    * (d_dx * inv_m - (kp * x * inv_m + kd * dx + ki * z_dx + s_theta * t_fdb7e5))
                 + (m * w_beta * z_dy + m * w_alpha * t_45af50 + m * dy)
-                    * (d_dy / m + c_theta * t_fdb7e5 - t_179aef)
-                + (d_dtheta / j - (kd * dtheta + kp * s_theta / j + ki * z_dtheta))
+                    * (d_dy * inv_m + c_theta * t_fdb7e5 - t_179aef)
+                + (d_dtheta * inv_j - (kd * dtheta + kp * s_theta * inv_j + ki * z_dtheta))
                     * (j * dtheta + w_alpha * s_theta + j * w_beta * z_dtheta)
                 + (m * w_sigma * t_45af50 + m * w_gamma * z_dy + m * dy * w_beta)
-                    * (c_theta * t_ccc9c8 + y / m);
+                    * (c_theta * t_ccc9c8 + y * inv_m);
             let w = kp * (1.0 + 0.5 * (x * x + y * y) - c_theta)
                 + 0.5 * (j * (dtheta * dtheta) + m * (dy * dy) + m * (dx * dx))
                 + w_beta * (m * dy * z_dy + j * dtheta * z_dtheta + m * dx * z_dx)
@@ -556,15 +557,15 @@ pub mod unicycle {
             let kp = self.kp;
             let kd = self.kd;
             let ki = self.ki;
+            let inv_m = 1.0 / m;
 
-            let c_theta = theta.cos();
-            let s_theta = theta.sin();
-            let t_a773c5 = x * s_theta / m - y * c_theta / m;
+            let (s_theta, c_theta) = theta.sin_cos();
+            let t_a773c5 = x * s_theta * inv_m - y * c_theta * inv_m;
             let v_2 = 1.0 + 0.5 * (x * x + y * y) - c_theta;
             let kinetic = 0.5 * (j * (dtheta * dtheta) + m * (dy * dy) + m * (dx * dx));
             let gamma_2 = SVector::from([
-                -(kp * m * (x / m - s_theta * t_a773c5) + kd * m * dx + ki * m * z_dx),
-                -(kd * m * dy + ki * m * z_dy + kp * m * (c_theta * t_a773c5 + y / m)),
+                -(kp * m * (x * inv_m - s_theta * t_a773c5) + kd * m * dx + ki * m * z_dx),
+                -(kd * m * dy + ki * m * z_dy + kp * m * (c_theta * t_a773c5 + y * inv_m)),
                 -(kd * j * dtheta + ki * j * z_dtheta + kp * s_theta),
             ]);
             let av = SVector::from([dx * s_theta - dy * c_theta]);

@@ -228,6 +228,7 @@ pub fn emit_block(
 
     let mut printer = Printer::new(ctx, &prog, inputs, &mut scope);
     let mut body: Vec<TokenStream> = bindings;
+    body.extend(printer.reciprocal_lets());
     if !body.is_empty() {
         body.push(blank());
     }

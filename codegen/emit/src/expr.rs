@@ -55,6 +55,9 @@ pub struct Printer<'a> {
     /// For each temp: its `let` name, when it is bound rather than inlined.
     pub bound: Vec<Option<String>>,
     pub emitted: Vec<bool>,
+    /// Inputs divided by more than once, with the name of their hoisted reciprocal
+    /// (`let inv_m = 1.0 / m;` then `x * inv_m`: one division instead of several).
+    pub recip: Vec<(usize, String)>,
 }
 
 impl<'a> Printer<'a> {
@@ -109,6 +112,28 @@ impl<'a> Printer<'a> {
                 must[i] = false;
             }
         }
+        let mut divisions: Vec<(usize, u32)> = Vec::new();
+        for t in &prog.temps {
+            if let Op::Div(_, Operand::Input(k)) = &t.op {
+                if matches!(inputs[*k], InputRef::Local(_)) {
+                    match divisions.iter_mut().find(|(j, _)| j == k) {
+                        Some((_, c)) => *c += 1,
+                        None => divisions.push((*k, 1)),
+                    }
+                }
+            }
+        }
+        divisions.sort();
+        let recip: Vec<(usize, String)> = divisions
+            .into_iter()
+            .filter(|&(_, c)| c >= 2)
+            .map(|(k, _)| {
+                let InputRef::Local(name) = &inputs[k] else {
+                    unreachable!("filtered to locals")
+                };
+                (k, scope.claim(&format!("inv_{name}")))
+            })
+            .collect();
         let mut bound: Vec<Option<String>> = vec![None; n];
         for i in 0..n {
             if !must[i] {
@@ -161,7 +186,20 @@ impl<'a> Printer<'a> {
             inputs,
             bound,
             emitted: vec![false; n],
+            recip,
         }
+    }
+
+    /// The hoisted reciprocals, to bind right after the inputs.
+    pub fn reciprocal_lets(&self) -> Vec<TokenStream> {
+        self.recip
+            .iter()
+            .map(|(k, name)| {
+                let name = ident(name);
+                let (x, _) = self.operand(&Operand::Input(*k));
+                quote!(let #name = 1.0 / #x;)
+            })
+            .collect()
     }
 
     /// `let` statements for every bound temp `roots` need that is not yet emitted, in schedule
@@ -193,15 +231,51 @@ impl<'a> Printer<'a> {
             }
         }
         for i in 0..need.len() {
-            if need[i] {
+            if need[i] && !self.emitted[i] {
                 if let Some(name) = &self.bound[i] {
                     let name = ident(name);
-                    let (e, _) = self.op(i);
-                    out.push(quote!(let #name = #e;));
+                    match self.sin_cos_partner(i) {
+                        // `sin` and `cos` of one argument: one `sin_cos` call, both names.
+                        Some((j, arg, sin_first)) => {
+                            let other = ident(self.bound[j].as_deref().expect("partner is bound"));
+                            let a = self.receiver(&arg);
+                            let (s, c) = if sin_first {
+                                (&name, &other)
+                            } else {
+                                (&other, &name)
+                            };
+                            out.push(quote!(let (#s, #c) = #a.sin_cos();));
+                            self.emitted[j] = true;
+                        }
+                        None => {
+                            let (e, _) = self.op(i);
+                            out.push(quote!(let #name = #e;));
+                        }
+                    }
                 }
                 self.emitted[i] = true;
             }
         }
+    }
+
+    /// For a bound `sin(a)` (or `cos(a)`), a bound, not yet emitted `cos(a)` (or `sin(a)`) of the
+    /// same argument: `(its index, a, whether temp i is the sine)`.
+    fn sin_cos_partner(&self, i: usize) -> Option<(usize, Operand, bool)> {
+        let Op::Func(f, a) = &self.prog.temps[i].op else {
+            return None;
+        };
+        let want = match f {
+            Func::Sin => Func::Cos,
+            Func::Cos => Func::Sin,
+            _ => return None,
+        };
+        let j = self.prog.temps.iter().enumerate().position(|(j, t)| {
+            j != i
+                && !self.emitted[j]
+                && self.bound[j].is_some()
+                && matches!(&t.op, Op::Func(g, b) if *g == want && b == a)
+        })?;
+        Some((j, *a, *f == Func::Sin))
     }
 
     /// An operand as an expression.
@@ -269,6 +343,10 @@ impl<'a> Printer<'a> {
             }
             Op::Div(a, b) => {
                 let a = self.at(a, Prec::Prod);
+                if let Some((_, inv)) = self.recip.iter().find(|(k, _)| Operand::Input(*k) == *b) {
+                    let inv = ident(inv);
+                    return (quote!(#a * #inv), Prec::Prod);
+                }
                 let b = self.at(b, Prec::Unary);
                 (quote!(#a / #b), Prec::Prod)
             }
