@@ -59,6 +59,15 @@ pub mod ntrailer2 {
         /// Parameter names as `System::set_param` knows them: the spec's, then the gains.
         pub const PARAMS: [&'static str; 6] = ["d", "m", "J", "kp", "kd", "ki"];
 
+        /// The spec's `initial` state: configuration, frame velocities, and `z = 0`.
+        pub fn initial_state() -> ::nhpid::runtime::State {
+            ::nhpid::runtime::State {
+                q: vec![1.0, 0.5, 0.3, 0.0, 0.0],
+                v: vec![0.0, 0.0, 0.0, 0.0, 0.0],
+                z: vec![0.0; 5],
+            }
+        }
+
         /// With parameter `d` set to `d`.
         pub fn with_d(self, d: f64) -> Self {
             Ntrailer2 { d, ..self }

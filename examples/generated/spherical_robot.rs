@@ -68,6 +68,27 @@ pub mod spherical_robot {
         /// Parameter names as `System::set_param` knows them: the spec's, then the gains.
         pub const PARAMS: [&'static str; 9] = ["J0", "J1", "J2", "m", "r", "kx", "kp", "kd", "ki"];
 
+        /// The spec's `initial` state: configuration, frame velocities, and `z = 0`.
+        pub fn initial_state() -> ::nhpid::runtime::State {
+            ::nhpid::runtime::State {
+                q: vec![
+                    0.8369663260114285,
+                    -0.516903981634633,
+                    -0.17971544978992254,
+                    0.40182138823093544,
+                    0.8034005696020167,
+                    -0.4394167688235383,
+                    0.3715197721294185,
+                    0.2955635270689164,
+                    0.880122298537815,
+                    0.6,
+                    -0.4,
+                ],
+                v: vec![0.0, 0.0, 0.0, 0.0, 0.0],
+                z: vec![0.0; 5],
+            }
+        }
+
         /// With parameter `J0` set to `j0`.
         pub fn with_j0(self, j0: f64) -> Self {
             SphericalRobot { j0, ..self }

@@ -55,6 +55,15 @@ pub mod unicycle {
         /// Parameter names as `System::set_param` knows them: the spec's, then the gains.
         pub const PARAMS: [&'static str; 5] = ["m", "J", "kp", "kd", "ki"];
 
+        /// The spec's `initial` state: configuration, frame velocities, and `z = 0`.
+        pub fn initial_state() -> ::nhpid::runtime::State {
+            ::nhpid::runtime::State {
+                q: vec![1.0, -0.1, 0.6],
+                v: vec![0.0, 0.0, 0.0],
+                z: vec![0.0; 3],
+            }
+        }
+
         /// With parameter `m` set to `m`.
         pub fn with_m(self, m: f64) -> Self {
             Unicycle { m, ..self }

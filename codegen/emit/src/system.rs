@@ -293,6 +293,24 @@ pub fn emit_system(model: &Model, spec_label: &str) -> Result<SystemCode, SymErr
         quote!()
     };
 
+    let initial_q: Vec<TokenStream> = model
+        .system
+        .initial
+        .config
+        .iter()
+        .flat_map(|v| match v {
+            nhpid_spec::InitialValue::Scalar(x) => vec![*x],
+            nhpid_spec::InitialValue::Rotation(r) => r.iter().flatten().copied().collect(),
+        })
+        .map(crate::expr::float_lit)
+        .collect();
+    let initial_v: Vec<TokenStream> = model
+        .system
+        .initial
+        .velocity
+        .iter()
+        .map(|x| crate::expr::float_lit(*x))
+        .collect();
     let body = quote! {
         #struct_doc
         #[derive(Clone, Copy, Debug, PartialEq)]
@@ -330,6 +348,15 @@ pub fn emit_system(model: &Model, spec_label: &str) -> Result<SystemCode, SymErr
             pub const CONFIG_LEN: usize = #cll;
             /// Parameter names as `System::set_param` knows them: the spec's, then the gains.
             pub const PARAMS: [&'static str; #np] = [#(#all_names),*];
+
+            /// The spec's `initial` state: configuration, frame velocities, and `z = 0`.
+            pub fn initial_state() -> ::nhpid::runtime::State {
+                ::nhpid::runtime::State {
+                    q: vec![#(#initial_q),*],
+                    v: vec![#(#initial_v),*],
+                    z: vec![0.0; #nl],
+                }
+            }
 
             #(#setters)*
 
