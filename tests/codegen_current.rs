@@ -3,38 +3,7 @@
 
 const REGENERATE: &str = "cargo run -p nhpid-emit --example regenerate";
 
-/// `(spec, generated file)`, relative to the workspace root (the list in the regenerate example).
-const SHIPPED: &[(&str, &str)] = &[
-    ("specs/unicycle.nhpid", "examples/generated/unicycle.rs"),
-    (
-        "specs/spherical_robot.nhpid",
-        "examples/generated/spherical_robot.rs",
-    ),
-    (
-        "specs/ntrailer/ntrailer_1.nhpid",
-        "examples/generated/ntrailer_1.rs",
-    ),
-    (
-        "specs/ntrailer/ntrailer_2.nhpid",
-        "examples/generated/ntrailer_2.rs",
-    ),
-    (
-        "specs/ntrailer/ntrailer_3.nhpid",
-        "examples/generated/ntrailer_3.rs",
-    ),
-    (
-        "specs/ntrailer/ntrailer_5.nhpid",
-        "examples/generated/ntrailer_5.rs",
-    ),
-    (
-        "specs/ntrailer/ntrailer_8.nhpid",
-        "examples/generated/ntrailer_8.rs",
-    ),
-    (
-        "specs/ntrailer/ntrailer_12.nhpid",
-        "examples/generated/ntrailer_12.rs",
-    ),
-];
+use nhpid_emit::SHIPPED;
 
 fn root(rel: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)

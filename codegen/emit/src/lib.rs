@@ -33,6 +33,7 @@ mod generate;
 mod layout;
 mod names;
 mod print;
+mod shipped;
 mod system;
 
 pub use file::{is_current, is_current_code, rustfmt, same_code, write_if_changed};
@@ -40,3 +41,4 @@ pub use generate::{
     BlockStats, Generated, Stats, VERSION, generate, generate_model, generate_with,
 };
 pub use print::header;
+pub use shipped::SHIPPED;

@@ -339,17 +339,7 @@ impl Solver<'_> {
                 let a_s = Mat::from_fn(s, a.cols, |i, j| a.get(elim.remaining[i], j));
                 let ahat = a_s.mul(ctx, &elim.e);
                 let dim = k + s;
-                let mut entries = Vec::with_capacity(dim * dim);
-                for i in 0..dim {
-                    for j in 0..dim {
-                        entries.push(match (i < k, j < k) {
-                            (true, true) => ghat.get(i, j),
-                            (true, false) => ahat.get(j - k, i),
-                            (false, true) => ahat.get(i - k, j),
-                            (false, false) => ctx.zero(),
-                        });
-                    }
-                }
+                let entries = kkt_entries(ctx, &ghat, &ahat);
                 let f = pb.factor(ctx, "rkkt", "reduced KKT", dim, &entries);
                 *factor = Some((f, elim.e.clone(), a_s));
                 (
@@ -436,19 +426,8 @@ impl Solver<'_> {
                 let f = match factor {
                     Some(f) => *f,
                     None => {
-                        let k = n + m;
-                        let mut entries = Vec::with_capacity(k * k);
-                        for i in 0..k {
-                            for j in 0..k {
-                                entries.push(match (i < n, j < n) {
-                                    (true, true) => gm.get(i, j),
-                                    (true, false) => a.get(j - n, i),
-                                    (false, true) => a.get(i - n, j),
-                                    (false, false) => ctx.zero(),
-                                });
-                            }
-                        }
-                        let f = pb.factor(ctx, "kkt", "KKT", k, &entries);
+                        let entries = kkt_entries(ctx, gm, a);
+                        let f = pb.factor(ctx, "kkt", "KKT", n + m, &entries);
                         *factor = Some(f);
                         f
                     }
@@ -500,4 +479,22 @@ fn distribute(ctx: &mut Ctx, s: Id, e: Id) -> Id {
         }
         None => ctx.mul2(s, e),
     }
+}
+
+/// The row-major entries of `[[G, Aᵀ], [A, 0]]`.
+fn kkt_entries(ctx: &mut Ctx, g: &Mat, a: &Mat) -> Vec<Id> {
+    let (n, k) = (g.rows, g.rows + a.rows);
+    let zero = ctx.zero();
+    let mut entries = Vec::with_capacity(k * k);
+    for i in 0..k {
+        for j in 0..k {
+            entries.push(match (i < n, j < n) {
+                (true, true) => g.get(i, j),
+                (true, false) => a.get(j - n, i),
+                (false, true) => a.get(i - n, j),
+                (false, false) => zero,
+            });
+        }
+    }
+    entries
 }
