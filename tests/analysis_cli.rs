@@ -138,3 +138,63 @@ fn sweep_shards_and_merge() {
     );
     assert!(std::fs::read_to_string(&svg).unwrap().contains("<circle"));
 }
+
+#[test]
+fn certify_refuses_undefined_constants_and_flags_a_loop_outside_the_theorem() {
+    let bin = env!("CARGO_BIN_EXE_nhpid");
+    let root = env!("CARGO_MANIFEST_DIR");
+    let run = |args: &[&str]| {
+        std::process::Command::new(bin)
+            .args(args)
+            .current_dir(root)
+            .output()
+            .unwrap()
+    };
+    // χ₀ = the set point alone: λ is 0/0 everywhere.
+    let o = run(&[
+        "certify",
+        "specs/unicycle.nhpid",
+        "--box",
+        "x=0:0",
+        "--box",
+        "y=0:0",
+        "--box",
+        "theta=0:0",
+        "--samples",
+        "20",
+        "--refine",
+        "1",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("undefined on this χ₀"));
+    // A constant disturbance is outside the theorem: not certified, and said so.
+    let spec = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("disturbed.nhpid");
+    let src = std::fs::read_to_string(format!("{root}/specs/unicycle.nhpid")).unwrap();
+    std::fs::write(
+        &spec,
+        src.replace("initial x", "disturbance dx = 0.3;\n    initial x"),
+    )
+    .unwrap();
+    let o = run(&[
+        "certify",
+        spec.to_str().unwrap(),
+        "--samples",
+        "20",
+        "--refine",
+        "1",
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    if o.status.code() == Some(2) && out.contains("does not apply") {
+        return;
+    }
+    panic!(
+        "status {:?}: {out}{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}

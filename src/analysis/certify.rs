@@ -160,6 +160,16 @@ pub struct Certificate {
     /// Gains that satisfy the theorem (same `k_D`), when the spec's fail, and their check.
     pub proposal: Option<GainCheck>,
     pub direct: DirectCheck,
+    /// Why the theorem does not apply to this closed loop (its check (1) is then no
+    /// certificate); empty when it applies.
+    pub not_applicable: Vec<String>,
+}
+
+impl Certificate {
+    /// Whether the paper's check certifies these gains: it applies and passes.
+    pub fn certified(&self) -> bool {
+        self.not_applicable.is_empty() && self.check.pass
+    }
 }
 
 /// `k_D³ κ (2 − κμ)`, which is `k_D³(1 − δ²)/μ` with `δ = κμ − 1` (and stays finite at `μ = 0`).
@@ -419,6 +429,13 @@ pub fn certify(
     let [kp, kd, ki] = probe.gains();
     let gains = Gains { kp, kd, ki };
     let lambda = sup_of(probe, opts, 1, &|q| lambda_at(probe, q));
+    if !lambda.value.is_finite() {
+        return Err(AnalysisError::Invalid(
+            "λ = sup |P_D grad V|²/(2V) is undefined on this χ₀: V ≤ 1e-12 at every sample \
+             (a box that is only the set point?); widen --box"
+                .into(),
+        ));
+    }
     let mu_sym = sup_of(probe, opts, 2, &|q| mu_at(probe, q).0);
     let mu_op = sup_of(probe, opts, 2, &|q| mu_at(probe, q).1);
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
@@ -430,6 +447,12 @@ pub fn certify(
                 .ok()
         })
         .fold(f64::INFINITY, f64::min);
+    if min_v < -1e-12 {
+        return Err(AnalysisError::Invalid(format!(
+            "the Morse function is negative on χ₀ (min V = {min_v:.3e}): the theorem needs V ≥ 0 \
+             with V = 0 at the set point, and λ = sup |P_D grad V|²/(2V) is meaningless otherwise"
+        )));
+    }
     let check = check_gains(gains, lambda.value, mu_op.value);
     let check_sym = check_gains(gains, lambda.value, mu_sym.value);
     let check_compare = opts.compare.map(|(l, m)| check_gains(gains, l, m));
@@ -452,6 +475,7 @@ pub fn certify(
         check_compare,
         proposal,
         direct,
+        not_applicable: probe.theorem_exceptions(),
     })
 }
 
@@ -692,6 +716,12 @@ pub fn report(c: &Certificate) -> String {
         g.kp, g.kd, g.ki
     );
     let _ = writeln!(out, "  (1) theorem thmcldinv with λ and μ = μ_op:");
+    for why in &c.not_applicable {
+        let _ = writeln!(
+            out,
+            "      the theorem does not apply: {why}; its conditions below certify nothing"
+        );
+    }
     write_check(&mut out, &c.check);
     let _ = writeln!(out, "    with μ = μ_sym:");
     write_check(&mut out, &c.check_sym);
@@ -741,6 +771,16 @@ pub fn report(c: &Certificate) -> String {
             RateSource::CentralDifference => "central difference along the flow",
         }
     );
+    if [k.alpha, k.beta, k.gamma, k.sigma]
+        .iter()
+        .any(|x| !(*x > 0.0))
+    {
+        let _ = writeln!(
+            out,
+            "      note: the theorem needs α, β, γ, σ > 0; with these constants W is not positive \
+             definite in (v, z), so this check is inconclusive (pass --lyapunov A,B,G,S)"
+        );
+    }
     let _ = writeln!(
         out,
         "      {} samples of χ₀ × D × D: W > 0 at {}, Ẇ ≤ 0 at {}",

@@ -15,6 +15,8 @@ pub const FD_STEP: f64 = 1e-5;
 pub struct Probe {
     sys: TapeSystem,
     layout: Layout,
+    /// The plant has a potential the controller does not compensate (outside the theorem).
+    uncompensated_potential: bool,
 }
 
 /// Where `Ẇ` comes from (see [`Probe::lyapunov_rate`]).
@@ -29,13 +31,36 @@ pub enum RateSource {
 impl Probe {
     /// Compile a model's tapes.
     pub fn new(model: &Model) -> Result<Probe, nhpid_sym::SymError> {
-        Ok(Probe::from_system(TapeSystem::new(model)?))
+        let mut p = Probe::from_system(TapeSystem::new(model)?);
+        p.uncompensated_potential =
+            model.geometry.potential.is_some() && !model.geometry.compensate_potential;
+        Ok(p)
+    }
+
+    /// What puts the closed loop outside the main theorem's assumptions (regulation with no
+    /// uncompensated potential and no disturbance), in words; empty when it applies.
+    pub fn theorem_exceptions(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.uncompensated_potential {
+            out.push(
+                "the plant's potential is not compensated (`option compensate_potential = false`)"
+                    .to_string(),
+            );
+        }
+        if self.sys.disturbance().iter().any(|d| *d != 0.0) {
+            out.push("a constant disturbance acts on the plant".to_string());
+        }
+        out
     }
 
     /// Wrap an existing tape system (with its current parameters and gains).
     pub fn from_system(sys: TapeSystem) -> Probe {
         let layout = sys.layout().clone();
-        Probe { sys, layout }
+        Probe {
+            sys,
+            layout,
+            uncompensated_potential: false,
+        }
     }
 
     pub fn system(&self) -> &TapeSystem {

@@ -134,8 +134,9 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     } else {
         print!("{}", certify::report(&cert));
     }
-    // Exit status 2: the spec's gains do not satisfy the theorem (with μ = μ_op).
-    Ok(if cert.check.pass {
+    // Exit status 2: the gains are not certified (the theorem does not apply, or its conditions
+    // fail with μ = μ_op).
+    Ok(if cert.certified() {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(2)

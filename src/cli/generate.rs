@@ -18,7 +18,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
-    let label = args.spec.display().to_string();
+    let label = stable_label(&args.spec);
     let source = std::fs::read_to_string(&args.spec)
         .map_err(|e| CliError::new(format!("cannot read `{label}`: {e}")))?;
     let generated = nhpid_emit::generate(&source, &label)
@@ -62,4 +62,29 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The spec's name in the generated header and docs, independent of how the path was typed and
+/// of the working directory: relative to the nearest enclosing directory with a `Cargo.toml`
+/// (the crate or workspace the file belongs to), else the path without a leading `./`.
+fn stable_label(spec: &std::path::Path) -> String {
+    let fallback = || {
+        spec.display()
+            .to_string()
+            .trim_start_matches("./")
+            .to_string()
+    };
+    let Ok(abs) = spec.canonicalize() else {
+        return fallback();
+    };
+    let mut dir = abs.parent();
+    while let Some(d) = dir {
+        if d.join("Cargo.toml").is_file() {
+            if let Ok(rel) = abs.strip_prefix(d) {
+                return rel.to_string_lossy().replace('\\', "/");
+            }
+        }
+        dir = d.parent();
+    }
+    fallback()
 }

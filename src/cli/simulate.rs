@@ -79,8 +79,17 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let mut sys = TapeSystem::new(model)
         .map_err(|e| CliError::new(format!("cannot compile the model's tapes: {e}")))?;
     let mut x0 = initial_state(&model.system);
-    apply_overrides(&mut sys, &mut x0, &args.set).map_err(CliError::new)?;
-    apply_disturbances(&mut sys, &args.disturbance).map_err(CliError::new)?;
+    let usage = |e: String| CliError::new(format!("error: {e}"));
+    apply_overrides(&mut sys, &mut x0, &args.set).map_err(usage)?;
+    apply_disturbances(&mut sys, &args.disturbance).map_err(usage)?;
+    if let Some(p) = &args.plot {
+        if p.extension().and_then(|e| e.to_str()) != Some("svg") {
+            return Err(usage(format!(
+                "--plot writes SVG: give a file name ending in .svg, not `{}`",
+                p.display()
+            )));
+        }
+    }
     if args.no_integral {
         sys.set_param("ki", 0.0)
             .map_err(|e| CliError::new(e.to_string()))?;

@@ -86,6 +86,9 @@ pub fn generate_with(
 
 /// Generates from an already built model.
 pub fn generate_model(model: &Model, spec_label: &str) -> Result<(String, Stats), Vec<Diagnostic>> {
+    if let Some(d) = name_clash(model) {
+        return Err(vec![d]);
+    }
     let sys = emit_system(model, spec_label).map_err(|e| {
         vec![
             ModelError::Symbolic {
@@ -113,4 +116,53 @@ pub fn generate_model(model: &Model, spec_label: &str) -> Result<(String, Stats)
             .collect(),
     };
     Ok((code, stats))
+}
+
+/// Type and trait names the generated module uses unqualified (its imports and the prelude types
+/// in its signatures): a system named like one of them would shadow it.
+const TYPE_NAMES_IN_USE: &[&str] = &[
+    "System",
+    "SystemError",
+    "Layout",
+    "FactorKind",
+    "FactorLayout",
+    "LyapunovConstants",
+    "Observation",
+    "State",
+    "SMatrix",
+    "SVector",
+    "LazyLock",
+    "LU",
+    "Lu",
+    "Const",
+    "DimMin",
+    "Result",
+    "Option",
+    "Vec",
+    "String",
+    "Box",
+    "Default",
+    "Clone",
+    "Copy",
+    "Debug",
+    "PartialEq",
+    "Ok",
+    "Err",
+    "Some",
+    "None",
+    "Self",
+];
+
+/// The spec's system name as a diagnostic when generated code could not use it as a type name.
+fn name_clash(model: &Model) -> Option<Diagnostic> {
+    let name = &model.system.name;
+    TYPE_NAMES_IN_USE.contains(&name.as_str()).then(|| {
+        Diagnostic::error(
+            "E0920",
+            format!("the system name `{name}` clashes with a name the generated Rust uses"),
+            model.system.name_span,
+        )
+        .with_label("the generated struct would shadow it")
+        .with_help(&format!("rename the system, e.g. `{name}Model`"))
+    })
 }

@@ -91,3 +91,17 @@ fn a_constraint_coefficient_changes_few_lines() {
         0.35,
     );
 }
+
+#[test]
+fn a_system_named_like_a_type_the_code_uses_is_a_clear_error() {
+    let src = "system System {\n    space x: R;\n    metric diag(1);\n    morse 0.5 * x^2;\n    gains kp = 1, kd = 1, ki = 0;\n}\n";
+    let err = nhpid_emit::generate(src, "s.nhpid")
+        .err()
+        .expect("rejected");
+    let text = nhpid_spec::render(&err, "s.nhpid", src);
+    assert!(
+        text.contains("clashes with a name the generated Rust uses"),
+        "{text}"
+    );
+    assert!(text.contains("s.nhpid:1:8"), "{text}");
+}

@@ -166,11 +166,30 @@ pub fn run(
         if k == 0 {
             let dv: Vec<f64> = geo.dv.iter().map(|&e| ctx.eval(e, &env)).collect();
             let norm = dv.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let v0 = ctx.eval(geo.morse, &env);
+            let at = describe(sys, syms, &vals);
+            if !norm.is_finite() || !v0.is_finite() {
+                errors.push(
+                    Diagnostic::error("E0914", "the Morse function or its differential is not finite at the origin / identity", sys.morse.span)
+                        .with_label("not finite at q = 0")
+                        .with_note(&format!("V = {v0}, |dV| = {norm} at {at}; the set point must be a smooth minimum of V"))
+                        .with_help("write V so that it is smooth at the set point, e.g. `x^2 + y^2` instead of `sqrt(x^2 + y^2)`"),
+                );
+                break;
+            }
             if norm > 1e-9 {
                 warnings.push(
                     Diagnostic::warning(codes::MORSE_NOT_CRITICAL, "the Morse function's differential is not zero at the origin / identity", sys.morse.span)
                         .with_label("dV ≠ 0 here at q = 0")
-                        .with_note(&format!("|dV| = {norm:.3e} at {}; the closed loop regulates to where P_D* dV = 0, which may not contain the origin", describe(sys, syms, &vals))),
+                        .with_note(&format!("|dV| = {norm:.3e} at {at}; the closed loop regulates to where P_D* dV = 0, which may not contain the origin")),
+                );
+            }
+            if v0.abs() > 1e-9 {
+                warnings.push(
+                    Diagnostic::warning(codes::MORSE_NOT_CRITICAL, "the Morse function is not zero at the origin / identity", sys.morse.span)
+                        .with_label("V ≠ 0 here at q = 0")
+                        .with_note(&format!("V = {v0:.6e} at {at}; the paper's error function vanishes at the set point (and λ = sup |P_D grad V|²/(2V) needs V > 0 elsewhere)"))
+                        .with_help("subtract the constant, or shift the set point"),
                 );
             }
         }

@@ -410,3 +410,28 @@ fn forcing_the_closed_route_on_a_trailer_is_an_error() {
     .err();
     assert!(err.is_some());
 }
+
+#[test]
+fn a_morse_function_not_zero_or_not_smooth_at_the_origin_is_reported() {
+    let base = "system Offset {\n    space x: R, y: R, theta: S1;\n    metric diag(1, 1, 1);\n    constraint sin(theta) * dx - cos(theta) * dy;\n    morse MORSE;\n    gains kp = 1, kd = 1, ki = 0;\n}\n";
+    let m = model(
+        &load_src(&base.replace("MORSE", "0.5 * (x^2 + y^2) + (1 - cos(theta)) - 0.1")),
+        None,
+    );
+    assert!(
+        m.warnings
+            .iter()
+            .any(|w| w.message.contains("is not zero at the origin")),
+        "{:?}",
+        m.warnings
+    );
+    let src = base.replace("MORSE", "sqrt(x^2 + y^2) + (1 - cos(theta))");
+    let err = nhpid_model::Model::new(&load_src(&src), &Default::default())
+        .err()
+        .expect("rejected");
+    assert!(
+        err[0].message.contains("not finite at the origin"),
+        "{:?}",
+        err
+    );
+}
