@@ -331,7 +331,7 @@ pub mod unicycle {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (3-vector), `z_dot` (3-vector).
         ///
-        /// Cost: 23 add, 25 mul, 11 div, 2 trig (132).
+        /// Cost: 19 add, 25 mul, 9 div, 2 trig (120).
         pub fn rhs(
             &self,
             q: &[f64; 3],
@@ -358,23 +358,26 @@ pub mod unicycle {
             let inv_m = 1.0 / m;
             let inv_j = 1.0 / j;
 
+            let vdot_g_0 = d_dx * inv_m - (kp * x * inv_m + kd * dx + ki * z_dx);
+            let vdot_g_1 = d_dy * inv_m - (ki * z_dy + kp * y * inv_m + kd * dy);
             let (s_theta, c_theta) = theta.sin_cos();
-            let t_179aef = ki * z_dy + kp * y * inv_m + kd * dy;
-            let t_fdb7e5 = dtheta * dx * c_theta
-                + dtheta * dy * s_theta
-                + s_theta * (d_dx * inv_m - (kp * x * inv_m + kd * dx + ki * z_dx))
-                - c_theta * (d_dy * inv_m - t_179aef);
-            let t_ccc9c8 = dtheta * z_dy * s_theta + x * s_theta * inv_m + dtheta * z_dx * c_theta
-                - y * c_theta * inv_m;
+            let vdot_g_2 = d_dtheta * inv_j - (kd * dtheta + kp * s_theta * inv_j + ki * z_dtheta);
+            let zdot_g_0 = x * inv_m;
+            let zdot_g_1 = y * inv_m;
+            let zdot_g_2 = s_theta * inv_j;
+            let t_517c24 = vdot_g_0 * s_theta + dtheta * dx * c_theta + dtheta * dy * s_theta
+                - vdot_g_1 * c_theta;
+            let t_e5fe54 = zdot_g_0 * s_theta + dtheta * z_dy * s_theta + dtheta * z_dx * c_theta
+                - zdot_g_1 * c_theta;
             let v_dot = SVector::from([
-                d_dx * inv_m - (kp * x * inv_m + kd * dx + ki * z_dx + s_theta * t_fdb7e5),
-                d_dy * inv_m + c_theta * t_fdb7e5 - t_179aef,
-                d_dtheta * inv_j - (kd * dtheta + kp * s_theta * inv_j + ki * z_dtheta),
+                vdot_g_0 - s_theta * t_517c24,
+                vdot_g_1 + c_theta * t_517c24,
+                vdot_g_2,
             ]);
             let z_dot = SVector::from([
-                x * inv_m - s_theta * t_ccc9c8,
-                c_theta * t_ccc9c8 + y * inv_m,
-                s_theta * inv_j,
+                zdot_g_0 - s_theta * t_e5fe54,
+                zdot_g_1 + c_theta * t_e5fe54,
+                zdot_g_2,
             ]);
             (v_dot, z_dot)
         }

@@ -79,7 +79,11 @@ impl<'a> Builder<'a> {
     fn full_solver(&self) -> Solver<'a> {
         let geo: &'a Geometry = self.geo;
         match &geo.closed {
-            Some(forms) => Solver::Closed { forms, a: &geo.a },
+            Some(forms) => Solver::Closed {
+                forms,
+                a: &geo.a,
+                name_terms: false,
+            },
             None => Solver::Kkt {
                 g: &geo.g,
                 a: &geo.a,
@@ -485,6 +489,9 @@ impl<'a> Builder<'a> {
         let n = self.n();
         let mut pb = PlanBuilder::new("rhs");
         let mut solver = self.solver();
+        if let Solver::Closed { name_terms, .. } = &mut solver {
+            *name_terms = true;
+        }
         let (vdot, zdot) = self.closed_loop(&mut pb, &mut solver);
         let (vdot, zdot) = if pb.steps.is_empty() {
             // A purely symbolic right-hand side (closed route): keep the simplified normal form

@@ -291,9 +291,12 @@ impl Elimination {
 
 /// The KKT solver of one block: closed forms, or a lazily created factorisation in the plan.
 pub enum Solver<'a> {
+    /// `name_terms`: bind `G⁻¹g` as auxiliaries (one `let` each in generated code) so the
+    /// solution `u = G⁻¹g − G⁻¹Aᵀμ` shares them instead of re-expanding the flattened sums.
     Closed {
         forms: &'a ClosedForms,
         a: &'a Mat,
+        name_terms: bool,
     },
     Kkt {
         g: &'a Mat,
@@ -385,7 +388,11 @@ impl Solver<'_> {
         h: Option<&[Id]>,
     ) -> (Vec<Id>, Vec<Id>) {
         match self {
-            Solver::Closed { forms, a } => {
+            Solver::Closed {
+                forms,
+                a,
+                name_terms,
+            } => {
                 // G⁻¹ is diagonal here. Distributing it over the terms of g and multiplying it
                 // into each Aᵀμ term as one product lets the canonical forms cancel `m⁻¹·m`
                 // (`G⁻¹(k_d G v) = k_d v`), which is what a hand derivation does.
@@ -393,6 +400,11 @@ impl Solver<'_> {
                 let gi: Vec<Id> = (0..n)
                     .map(|k| distribute(ctx, forms.ginv.get(k, k), g[k]))
                     .collect();
+                let gi = if *name_terms {
+                    pb.compute(ctx, &format!("{label}_g"), &gi)
+                } else {
+                    gi
+                };
                 let mut r = a.mul_vec(ctx, &gi);
                 if let Some(h) = h {
                     r = crate::matrix::vsub(ctx, &r, h);
