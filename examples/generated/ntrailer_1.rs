@@ -214,7 +214,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(P_D, P_Dstar, P_Dstar_perp)`: `P_D` (4×4), `P_Dstar` (4×4), `P_Dstar_perp` (4×4).
         ///
-        /// Cost: 53 add, 121 mul, 4 trig (254); 1 LU factorisation(s) and 4 solve(s), 432 flops.
+        /// Cost: 21 add, 11 mul, 4 trig (112); 1 LU factorisation(s) and 4 solve(s), 4 matrix–vector product(s), 560 flops.
         ///
         /// # Errors
         ///
@@ -232,8 +232,14 @@ pub mod ntrailer1 {
 
             let (s_th1, c_th1) = th1.sin_cos();
             let t_53ac8b = d * m * s_th1;
-            let (s_th0, c_th0) = th0.sin_cos();
             let t_6154fb = j + m * (d * d);
+            let metric_matrix = rows([
+                [2.0 * m, 0.0, 0.0, t_53ac8b],
+                [0.0, 2.0 * m, 0.0, -(d * m * c_th1)],
+                [0.0, 0.0, j, 0.0],
+                [t_53ac8b, -(d * m * c_th1), 0.0, t_6154fb],
+            ]);
+            let (s_th0, c_th0) = th0.sin_cos();
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
@@ -249,91 +255,91 @@ pub mod ntrailer1 {
                 "KKT",
             )?;
             let kinv = solve(&kkt_lu, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
+            let p_dstar_col = metric_matrix * kinv.fixed_rows::<4>(0);
             let kinv2 = solve(&kkt_lu, [0.0, 1.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
+            let p_dstar_col2 = metric_matrix * kinv2.fixed_rows::<4>(0);
             let kinv3 = solve(&kkt_lu, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0], "KKT")?;
+            let p_dstar_col3 = metric_matrix * kinv3.fixed_rows::<4>(0);
             let kinv4 = solve(&kkt_lu, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0], "KKT")?;
+            let p_dstar_col4 = metric_matrix * kinv4.fixed_rows::<4>(0);
 
-            let t_86220a = 2.0 * kinv[0] * m;
-            let t_728955 = kinv4[0] * d * m * s_th1;
-            let t_615413 = 2.0 * kinv2[0] * m;
-            let t_87c30c = kinv[0] * d * m * s_th1;
-            let t_99c5e0 = 2.0 * kinv[1] * m;
-            let t_2cbb3e = kinv4[1] * d * m * c_th1;
-            let t_fba2db = 2.0 * kinv2[1] * m;
-            let t_f31174 = kinv2[1] * d * m * c_th1;
-            let t_f75478 = kinv4[3] * d * m * s_th1;
-            let t_19d60b = kinv4[3] * d * m * c_th1;
-            let t_98b81d = kinv[3] * d * m * s_th1;
-            let t_73dc37 = kinv2[3] * d * m * c_th1;
-            let t_037f8c = kinv3[3] * d * m * s_th1 + 2.0 * kinv3[0] * m;
-            let t_c21dd1 = 2.0 * kinv3[1] * m - kinv3[3] * d * m * c_th1;
-            let t_cc97f1 = t_87c30c + kinv[3] * t_6154fb - kinv[1] * d * m * c_th1;
-            let t_403aa2 = kinv2[3] * t_6154fb + kinv2[0] * d * m * s_th1 - t_f31174;
-            let t_ce3979 =
-                kinv3[3] * t_6154fb + kinv3[0] * d * m * s_th1 - kinv3[1] * d * m * c_th1;
-            let t_52ac51 = kinv4[3] * t_6154fb + t_728955 - t_2cbb3e;
             let p_d = rows([
                 [
-                    t_86220a + t_728955,
-                    t_615413 - kinv4[0] * d * m * c_th1,
-                    kinv3[0] * j,
-                    kinv4[0] * t_6154fb + t_87c30c - kinv2[0] * d * m * c_th1,
+                    p_dstar_col[0],
+                    p_dstar_col[1],
+                    p_dstar_col[2],
+                    p_dstar_col[3],
                 ],
                 [
-                    t_99c5e0 + kinv4[1] * d * m * s_th1,
-                    t_fba2db - t_2cbb3e,
-                    kinv3[1] * j,
-                    kinv[1] * d * m * s_th1 + kinv4[1] * t_6154fb - t_f31174,
+                    p_dstar_col2[0],
+                    p_dstar_col2[1],
+                    p_dstar_col2[2],
+                    p_dstar_col2[3],
                 ],
                 [
-                    2.0 * kinv[2] * m + kinv4[2] * d * m * s_th1,
-                    2.0 * kinv2[2] * m - kinv4[2] * d * m * c_th1,
-                    kinv3[2] * j,
-                    kinv[2] * d * m * s_th1 + kinv4[2] * t_6154fb - kinv2[2] * d * m * c_th1,
+                    p_dstar_col3[0],
+                    p_dstar_col3[1],
+                    p_dstar_col3[2],
+                    p_dstar_col3[3],
                 ],
                 [
-                    2.0 * kinv[3] * m + t_f75478,
-                    2.0 * kinv2[3] * m - t_19d60b,
-                    kinv3[3] * j,
-                    kinv4[3] * t_6154fb + t_98b81d - t_73dc37,
+                    p_dstar_col4[0],
+                    p_dstar_col4[1],
+                    p_dstar_col4[2],
+                    p_dstar_col4[3],
                 ],
             ]);
             let p_dstar = rows([
                 [
-                    t_86220a + t_98b81d,
-                    kinv2[3] * d * m * s_th1 + t_615413,
-                    t_037f8c,
-                    t_f75478 + 2.0 * kinv4[0] * m,
+                    p_dstar_col[0],
+                    p_dstar_col2[0],
+                    p_dstar_col3[0],
+                    p_dstar_col4[0],
                 ],
                 [
-                    t_99c5e0 - kinv[3] * d * m * c_th1,
-                    t_fba2db - t_73dc37,
-                    t_c21dd1,
-                    2.0 * kinv4[1] * m - t_19d60b,
+                    p_dstar_col[1],
+                    p_dstar_col2[1],
+                    p_dstar_col3[1],
+                    p_dstar_col4[1],
                 ],
-                [kinv[2] * j, kinv2[2] * j, kinv3[2] * j, kinv4[2] * j],
-                [t_cc97f1, t_403aa2, t_ce3979, t_52ac51],
+                [
+                    p_dstar_col[2],
+                    p_dstar_col2[2],
+                    p_dstar_col3[2],
+                    p_dstar_col4[2],
+                ],
+                [
+                    p_dstar_col[3],
+                    p_dstar_col2[3],
+                    p_dstar_col3[3],
+                    p_dstar_col4[3],
+                ],
             ]);
             let p_dstar_perp = rows([
                 [
-                    1.0 - (t_86220a + t_98b81d),
-                    -(kinv2[3] * d * m * s_th1 + t_615413),
-                    -t_037f8c,
-                    -(t_f75478 + 2.0 * kinv4[0] * m),
+                    1.0 - p_dstar_col[0],
+                    -p_dstar_col2[0],
+                    -p_dstar_col3[0],
+                    -p_dstar_col4[0],
                 ],
                 [
-                    -(t_99c5e0 - kinv[3] * d * m * c_th1),
-                    1.0 - (t_fba2db - t_73dc37),
-                    -t_c21dd1,
-                    -(2.0 * kinv4[1] * m - t_19d60b),
+                    -p_dstar_col[1],
+                    1.0 - p_dstar_col2[1],
+                    -p_dstar_col3[1],
+                    -p_dstar_col4[1],
                 ],
                 [
-                    -(kinv[2] * j),
-                    -(kinv2[2] * j),
-                    1.0 - kinv3[2] * j,
-                    -(kinv4[2] * j),
+                    -p_dstar_col[2],
+                    -p_dstar_col2[2],
+                    1.0 - p_dstar_col3[2],
+                    -p_dstar_col4[2],
                 ],
-                [-t_cc97f1, -t_403aa2, -t_ce3979, 1.0 - t_52ac51],
+                [
+                    -p_dstar_col[3],
+                    -p_dstar_col2[3],
+                    -p_dstar_col3[3],
+                    1.0 - p_dstar_col4[3],
+                ],
             ]);
             finite(
                 "projections",
@@ -421,7 +427,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `nabla_P_Dstar_perp` (4×4).
         ///
-        /// Cost: 223 add, 616 mul, 4 trig (919); 2 LU factorisation(s) and 8 solve(s), 602 flops.
+        /// Cost: 71 add, 28 mul, 4 trig (179); 2 LU factorisation(s) and 16 solve(s), 28 matrix–vector product(s), 1946 flops.
         ///
         /// # Errors
         ///
@@ -443,26 +449,7 @@ pub mod ntrailer1 {
 
             let (s_th1, c_th1) = th1.sin_cos();
             let t_53ac8b = d * m * s_th1;
-            let (s_th0, c_th0) = th0.sin_cos();
             let t_6154fb = j + m * (d * d);
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
-
-            // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let kkt_lu = lu(
-                rows([
-                    [2.0 * m, 0.0, 0.0, t_53ac8b, s_th0, s_th1],
-                    [0.0, 2.0 * m, 0.0, -(d * m * c_th1), -c_th0, -c_th1],
-                    [0.0, 0.0, j, 0.0, 0.0, 0.0],
-                    [t_53ac8b, -(d * m * c_th1), 0.0, t_6154fb, 0.0, t_6e457c],
-                    [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0],
-                    [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0],
-                ]),
-                "KKT",
-            )?;
-            let kinv = solve(&kkt_lu, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv2 = solve(&kkt_lu, [0.0, 1.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv3 = solve(&kkt_lu, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv4 = solve(&kkt_lu, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0], "KKT")?;
 
             // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
             let metric_lu = lu(
@@ -478,230 +465,192 @@ pub mod ntrailer1 {
             let ginv2 = solve(&metric_lu, [0.0, 1.0, 0.0, 0.0], "metric")?;
             let ginv3 = solve(&metric_lu, [0.0, 0.0, 1.0, 0.0], "metric")?;
             let ginv4 = solve(&metric_lu, [0.0, 0.0, 0.0, 1.0], "metric")?;
-
-            let t_eae854 = kinv[3] * d * m * dth1 * c_th1;
-            let t_204e95 = kinv4[5] * dth1 * c_th1 + kinv4[4] * dth0 * c_th0;
-            let t_b28f19 = kinv2[3] * d * m * dth1 * s_th1;
-            let t_6622ae = kinv4[5] * dth1 * s_th1 + kinv4[4] * dth0 * s_th0;
-            let t_1dc214 = kinv[3] * dth0 * c_th0 + kinv2[3] * dth0 * s_th0;
-            let t_09b896 = kinv2[3] * dth1 * s_th1 + kinv[3] * dth1 * c_th1;
-            let t_8638e1 = kinv4[3] * kinv[0] * d * m * dth1 * c_th1
-                + kinv[0] * t_204e95
-                + kinv[3] * (t_b28f19 + t_eae854)
-                + kinv4[3] * kinv[1] * d * m * dth1 * s_th1
-                + kinv[1] * t_6622ae
-                + kinv[4] * t_1dc214
-                + kinv[5] * t_09b896;
-            let t_936f79 = kinv[0] * dth1 * c_th1 + kinv2[0] * dth1 * s_th1;
-            let t_07aae6 = kinv[4] * dth0 * c_th0 + kinv[5] * dth1 * c_th1;
-            let t_aa94c6 = kinv[4] * dth0 * s_th0 + kinv[5] * dth1 * s_th1;
-            let t_cbf119 = kinv[0] * d * m * dth1 * c_th1;
-            let t_5b6e22 = kinv2[0] * dth0 * s_th0 + kinv[0] * dth0 * c_th0;
-            let t_54f72a = kinv4[0] * kinv[1] * d * m * dth1 * s_th1
-                + kinv[5] * t_936f79
-                + kinv[0] * t_07aae6
-                + kinv[1] * t_aa94c6
-                + kinv[3] * (t_cbf119 + kinv2[0] * d * m * dth1 * s_th1)
-                + kinv4[0] * kinv[0] * d * m * dth1 * c_th1
-                + kinv[4] * t_5b6e22;
+            let metric_matrix = rows([
+                [2.0 * m, 0.0, 0.0, t_53ac8b],
+                [0.0, 2.0 * m, 0.0, -(d * m * c_th1)],
+                [0.0, 0.0, j, 0.0],
+                [t_53ac8b, -(d * m * c_th1), 0.0, t_6154fb],
+            ]);
+            let t_2d1d23 = d * m * dth1 * c_th1;
+            let t_c380c5 = d * m * dth1 * s_th1;
+            let metric_rate = rows([
+                [0.0, 0.0, 0.0, t_2d1d23],
+                [0.0, 0.0, 0.0, t_c380c5],
+                [0.0, 0.0, 0.0, 0.0],
+                [t_2d1d23, t_c380c5, 0.0, 0.0],
+            ]);
+            let (s_th0, c_th0) = th0.sin_cos();
+            let constraint_rate = rows([
+                [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0],
+                [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0],
+            ]);
             let t_6bccc3 = d * m * dx * c_th1 + d * m * dy * s_th1;
-            let t_d2916b = ginv[1] * d * m * dth1 * s_th1
-                + ginv[0] * d * m * dth1 * c_th1
-                + 0.5 * ginv[3] * (t_6bccc3 - t_6bccc3);
-            let t_8a1db8 = kinv4[3] * d * m * s_th1 + 2.0 * kinv4[0] * m;
-            let t_0b4bbd = kinv2[1] * t_6622ae
-                + kinv2[0] * t_204e95
-                + kinv2[0] * kinv4[3] * d * m * dth1 * c_th1
-                + kinv2[1] * kinv4[3] * d * m * dth1 * s_th1
-                + kinv2[3] * (t_b28f19 + t_eae854)
-                + kinv2[5] * t_09b896
-                + kinv2[4] * t_1dc214;
-            let t_ed9c56 = kinv2[4] * t_5b6e22
-                + kinv2[5] * t_936f79
-                + kinv2[0] * kinv4[0] * d * m * dth1 * c_th1
-                + kinv2[1] * kinv4[0] * d * m * dth1 * s_th1
-                + kinv2[3] * (t_cbf119 + kinv2[0] * d * m * dth1 * s_th1)
-                + kinv2[0] * t_07aae6
-                + kinv2[1] * t_aa94c6;
-            let t_b98355 = ginv2[1] * d * m * dth1 * s_th1
-                + ginv2[0] * d * m * dth1 * c_th1
-                + 0.5 * ginv2[3] * (t_6bccc3 - t_6bccc3);
-            let t_bd780c = kinv3[3] * (t_cbf119 + kinv2[0] * d * m * dth1 * s_th1)
-                + kinv3[1] * kinv4[0] * d * m * dth1 * s_th1
-                + kinv3[5] * t_936f79
-                + kinv3[1] * t_aa94c6
-                + kinv3[4] * t_5b6e22
-                + kinv3[0] * t_07aae6
-                + kinv3[0] * kinv4[0] * d * m * dth1 * c_th1;
-            let t_d3dcfc = kinv3[0] * t_204e95
-                + kinv3[3] * (t_b28f19 + t_eae854)
-                + kinv3[1] * t_6622ae
-                + kinv3[4] * t_1dc214
-                + kinv3[0] * kinv4[3] * d * m * dth1 * c_th1
-                + kinv3[5] * t_09b896
-                + kinv3[1] * kinv4[3] * d * m * dth1 * s_th1;
-            let t_04039a = ginv3[1] * d * m * dth1 * s_th1
-                + 0.5 * ginv3[3] * (t_6bccc3 - t_6bccc3)
-                + ginv3[0] * d * m * dth1 * c_th1;
-            let t_b72209 = ginv4[0] * d * m * dth1 * c_th1
-                + ginv4[1] * d * m * dth1 * s_th1
-                + 0.5 * ginv4[3] * (t_6bccc3 - t_6bccc3);
-            let t_a0e3d9 = kinv4[5] * t_09b896
-                + kinv4[3] * (t_b28f19 + t_eae854)
-                + kinv4[1] * kinv4[3] * d * m * dth1 * s_th1
-                + kinv4[0] * kinv4[3] * d * m * dth1 * c_th1
-                + kinv4[4] * t_1dc214
-                + kinv4[0] * t_204e95
-                + kinv4[1] * t_6622ae;
-            let t_50647a = kinv4[0] * t_07aae6
-                + kinv4[3] * (t_cbf119 + kinv2[0] * d * m * dth1 * s_th1)
-                + kinv4[5] * t_936f79
-                + kinv4[0] * kinv4[1] * d * m * dth1 * s_th1
-                + d * m * dth1 * (kinv4[0] * kinv4[0]) * c_th1
-                + kinv4[1] * t_aa94c6
-                + kinv4[4] * t_5b6e22;
-            let t_7faf1f = kinv2[4] * dth0 * c_th0 + kinv2[5] * dth1 * c_th1;
-            let t_0ccfb3 = kinv2[5] * dth1 * s_th1 + kinv2[4] * dth0 * s_th0;
-            let t_3872ad = kinv[1] * dth0 * c_th0 + kinv2[1] * dth0 * s_th0;
-            let t_064bf6 = kinv2[1] * d * m * dth1 * s_th1;
-            let t_e56cd7 = kinv2[1] * dth1 * s_th1 + kinv[1] * dth1 * c_th1;
-            let t_e701da = kinv[0] * t_7faf1f
-                + kinv[1] * t_0ccfb3
-                + kinv4[1] * kinv[1] * d * m * dth1 * s_th1
-                + kinv[4] * t_3872ad
-                + kinv[3] * (t_064bf6 + kinv[1] * d * m * dth1 * c_th1)
-                + kinv4[1] * kinv[0] * d * m * dth1 * c_th1
-                + kinv[5] * t_e56cd7;
-            let t_d4b58c = 2.0 * kinv4[1] * m - kinv4[3] * d * m * c_th1;
-            let t_bba0ff = kinv2[0] * t_7faf1f
-                + kinv2[4] * t_3872ad
-                + kinv2[1] * kinv4[1] * d * m * dth1 * s_th1
-                + kinv2[0] * kinv4[1] * d * m * dth1 * c_th1
-                + kinv2[3] * (t_064bf6 + kinv[1] * d * m * dth1 * c_th1)
-                + kinv2[1] * t_0ccfb3
-                + kinv2[5] * t_e56cd7;
-            let t_907b89 = kinv3[4] * t_3872ad
-                + kinv3[1] * kinv4[1] * d * m * dth1 * s_th1
-                + kinv3[1] * t_0ccfb3
-                + kinv3[5] * t_e56cd7
-                + kinv3[0] * kinv4[1] * d * m * dth1 * c_th1
-                + kinv3[3] * (t_064bf6 + kinv[1] * d * m * dth1 * c_th1)
-                + kinv3[0] * t_7faf1f;
-            let t_1b2bc8 = kinv4[0] * t_7faf1f
-                + kinv4[4] * t_3872ad
-                + kinv4[1] * t_0ccfb3
-                + d * m * dth1 * (kinv4[1] * kinv4[1]) * s_th1
-                + kinv4[5] * t_e56cd7
-                + kinv4[3] * (t_064bf6 + kinv[1] * d * m * dth1 * c_th1)
-                + kinv4[0] * kinv4[1] * d * m * dth1 * c_th1;
-            let t_f4fcdb = kinv3[5] * dth1 * s_th1 + kinv3[4] * dth0 * s_th0;
-            let t_4a00c5 = kinv[2] * dth0 * c_th0 + kinv2[2] * dth0 * s_th0;
-            let t_61f638 = kinv2[2] * dth1 * s_th1 + kinv[2] * dth1 * c_th1;
-            let t_9371fa = kinv2[2] * d * m * dth1 * s_th1 + kinv[2] * d * m * dth1 * c_th1;
-            let t_4aa245 = kinv3[4] * dth0 * c_th0 + kinv3[5] * dth1 * c_th1;
-            let t_632029 = kinv4[2] * j * t_04039a;
-            let t_8161ed =
-                1.0 - (kinv4[3] * t_6154fb + kinv4[0] * d * m * s_th1 - kinv4[1] * d * m * c_th1);
+            let contraction = rows([
+                [0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0],
+                [t_2d1d23, t_c380c5, 0.0, 0.5 * (t_6bccc3 - t_6bccc3)],
+            ]);
+            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
+
+            // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
+            let kkt_lu = lu(
+                rows([
+                    [2.0 * m, 0.0, 0.0, t_53ac8b, s_th0, s_th1],
+                    [0.0, 2.0 * m, 0.0, -(d * m * c_th1), -c_th0, -c_th1],
+                    [0.0, 0.0, j, 0.0, 0.0, 0.0],
+                    [t_53ac8b, -(d * m * c_th1), 0.0, t_6154fb, 0.0, t_6e457c],
+                    [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0],
+                    [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0],
+                ]),
+                "KKT",
+            )?;
+            let kinv_y = solve(&kkt_lu, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
+            let gdot_uy = metric_rate * kinv_y.fixed_rows::<4>(0);
+            let adot_wy = constraint_rate.tr_mul(&kinv_y.fixed_rows::<2>(4));
+            let adot_uy = constraint_rate * kinv_y.fixed_rows::<4>(0);
+            let udot_y = solve(
+                &kkt_lu,
+                [
+                    adot_wy[0] + gdot_uy[0],
+                    adot_wy[1] + gdot_uy[1],
+                    adot_wy[2] + gdot_uy[2],
+                    adot_wy[3] + gdot_uy[3],
+                    adot_uy[0],
+                    adot_uy[1],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y = metric_matrix * udot_y.fixed_rows::<4>(0);
+            let c_uy = contraction * kinv_y.fixed_rows::<4>(0);
+            let c_ginv_y = contraction * ginv;
+            let u_c_ginv_y = solve(
+                &kkt_lu,
+                [c_ginv_y[0], c_ginv_y[1], c_ginv_y[2], c_ginv_y[3], 0.0, 0.0],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<4>(0);
+            let kinv_y2 = solve(&kkt_lu, [0.0, 1.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
+            let gdot_uy2 = metric_rate * kinv_y2.fixed_rows::<4>(0);
+            let adot_wy2 = constraint_rate.tr_mul(&kinv_y2.fixed_rows::<2>(4));
+            let adot_uy2 = constraint_rate * kinv_y2.fixed_rows::<4>(0);
+            let udot_y2 = solve(
+                &kkt_lu,
+                [
+                    adot_wy2[0] + gdot_uy2[0],
+                    adot_wy2[1] + gdot_uy2[1],
+                    adot_wy2[2] + gdot_uy2[2],
+                    adot_wy2[3] + gdot_uy2[3],
+                    adot_uy2[0],
+                    adot_uy2[1],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y2 = metric_matrix * udot_y2.fixed_rows::<4>(0);
+            let c_uy2 = contraction * kinv_y2.fixed_rows::<4>(0);
+            let c_ginv_y2 = contraction * ginv2;
+            let u_c_ginv_y2 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y2[0],
+                    c_ginv_y2[1],
+                    c_ginv_y2[2],
+                    c_ginv_y2[3],
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y2 = metric_matrix * u_c_ginv_y2.fixed_rows::<4>(0);
+            let kinv_y3 = solve(&kkt_lu, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0], "KKT")?;
+            let gdot_uy3 = metric_rate * kinv_y3.fixed_rows::<4>(0);
+            let adot_wy3 = constraint_rate.tr_mul(&kinv_y3.fixed_rows::<2>(4));
+            let adot_uy3 = constraint_rate * kinv_y3.fixed_rows::<4>(0);
+            let udot_y3 = solve(
+                &kkt_lu,
+                [
+                    adot_wy3[0] + gdot_uy3[0],
+                    adot_wy3[1] + gdot_uy3[1],
+                    adot_wy3[2] + gdot_uy3[2],
+                    adot_wy3[3] + gdot_uy3[3],
+                    adot_uy3[0],
+                    adot_uy3[1],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y3 = metric_matrix * udot_y3.fixed_rows::<4>(0);
+            let c_uy3 = contraction * kinv_y3.fixed_rows::<4>(0);
+            let c_ginv_y3 = contraction * ginv3;
+            let u_c_ginv_y3 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y3[0],
+                    c_ginv_y3[1],
+                    c_ginv_y3[2],
+                    c_ginv_y3[3],
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y3 = metric_matrix * u_c_ginv_y3.fixed_rows::<4>(0);
+            let kinv_y4 = solve(&kkt_lu, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0], "KKT")?;
+            let gdot_uy4 = metric_rate * kinv_y4.fixed_rows::<4>(0);
+            let adot_wy4 = constraint_rate.tr_mul(&kinv_y4.fixed_rows::<2>(4));
+            let adot_uy4 = constraint_rate * kinv_y4.fixed_rows::<4>(0);
+            let udot_y4 = solve(
+                &kkt_lu,
+                [
+                    adot_wy4[0] + gdot_uy4[0],
+                    adot_wy4[1] + gdot_uy4[1],
+                    adot_wy4[2] + gdot_uy4[2],
+                    adot_wy4[3] + gdot_uy4[3],
+                    adot_uy4[0],
+                    adot_uy4[1],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y4 = metric_matrix * udot_y4.fixed_rows::<4>(0);
+            let c_uy4 = contraction * kinv_y4.fixed_rows::<4>(0);
+            let c_ginv_y4 = contraction * ginv4;
+            let u_c_ginv_y4 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y4[0],
+                    c_ginv_y4[1],
+                    c_ginv_y4[2],
+                    c_ginv_y4[3],
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y4 = metric_matrix * u_c_ginv_y4.fixed_rows::<4>(0);
+
             let nabla_p_dstar_perp = rows([
                 [
-                    -(t_eae854 - (d * m * s_th1 * t_8638e1 + 2.0 * m * t_54f72a)
-                        + t_d2916b * t_8a1db8),
-                    -(kinv2[3] * d * m * dth1 * c_th1
-                        - (d * m * s_th1 * t_0b4bbd + 2.0 * m * t_ed9c56)
-                        + t_b98355 * t_8a1db8),
-                    -(kinv3[3] * d * m * dth1 * c_th1
-                        - (2.0 * m * t_bd780c + d * m * s_th1 * t_d3dcfc)
-                        + t_04039a * t_8a1db8),
-                    -(t_b72209 * t_8a1db8
-                        + (kinv4[3] * d * m * dth1 * c_th1
-                            - (d * m * s_th1 * t_a0e3d9 + 2.0 * m * t_50647a))),
+                    c_uy[0] + g_udot_y[0] - (gdot_uy[0] + g_u_c_ginv_y[0]),
+                    c_uy2[0] + g_udot_y2[0] - (gdot_uy2[0] + g_u_c_ginv_y2[0]),
+                    c_uy3[0] + g_udot_y3[0] - (gdot_uy3[0] + g_u_c_ginv_y3[0]),
+                    c_uy4[0] + g_udot_y4[0] - (g_u_c_ginv_y4[0] + gdot_uy4[0]),
                 ],
                 [
-                    -(kinv[3] * d * m * dth1 * s_th1 + d * m * c_th1 * t_8638e1
-                        - 2.0 * m * t_e701da
-                        + t_d2916b * t_d4b58c),
-                    -(t_b98355 * t_d4b58c
-                        + (d * m * c_th1 * t_0b4bbd + t_b28f19 - 2.0 * m * t_bba0ff)),
-                    -(t_04039a * t_d4b58c
-                        + (d * m * c_th1 * t_d3dcfc + kinv3[3] * d * m * dth1 * s_th1
-                            - 2.0 * m * t_907b89)),
-                    -(d * m * c_th1 * t_a0e3d9 + kinv4[3] * d * m * dth1 * s_th1
-                        - 2.0 * m * t_1b2bc8
-                        + t_b72209 * t_d4b58c),
+                    c_uy[1] + g_udot_y[1] - (gdot_uy[1] + g_u_c_ginv_y[1]),
+                    c_uy2[1] + g_udot_y2[1] - (g_u_c_ginv_y2[1] + gdot_uy2[1]),
+                    c_uy3[1] + g_udot_y3[1] - (gdot_uy3[1] + g_u_c_ginv_y3[1]),
+                    c_uy4[1] + g_udot_y4[1] - (gdot_uy4[1] + g_u_c_ginv_y4[1]),
                 ],
                 [
-                    j * (kinv4[2] * kinv[0] * d * m * dth1 * c_th1
-                        + kinv[1] * t_f4fcdb
-                        + kinv[4] * t_4a00c5
-                        + kinv[5] * t_61f638
-                        + kinv[3] * t_9371fa
-                        + kinv[0] * t_4aa245
-                        + kinv4[2] * kinv[1] * d * m * dth1 * s_th1)
-                        - kinv4[2] * j * t_d2916b,
-                    j * (kinv2[3] * t_9371fa
-                        + kinv2[4] * t_4a00c5
-                        + kinv2[0] * t_4aa245
-                        + kinv2[1] * kinv4[2] * d * m * dth1 * s_th1
-                        + kinv2[0] * kinv4[2] * d * m * dth1 * c_th1
-                        + kinv2[5] * t_61f638
-                        + kinv2[1] * t_f4fcdb)
-                        - kinv4[2] * j * t_b98355,
-                    j * (kinv3[4] * t_4a00c5
-                        + kinv3[0] * kinv4[2] * d * m * dth1 * c_th1
-                        + kinv3[3] * t_9371fa
-                        + kinv3[5] * t_61f638
-                        + kinv3[0] * t_4aa245
-                        + kinv3[1] * t_f4fcdb
-                        + kinv3[1] * kinv4[2] * d * m * dth1 * s_th1)
-                        - t_632029,
-                    j * (kinv4[4] * t_4a00c5
-                        + kinv4[1] * t_f4fcdb
-                        + kinv4[3] * t_9371fa
-                        + kinv4[0] * t_4aa245
-                        + kinv4[5] * t_61f638
-                        + kinv4[0] * kinv4[2] * d * m * dth1 * c_th1
-                        + kinv4[1] * kinv4[2] * d * m * dth1 * s_th1)
-                        - kinv4[2] * j * t_b72209,
+                    c_uy[2] + g_udot_y[2] - (gdot_uy[2] + g_u_c_ginv_y[2]),
+                    c_uy2[2] + g_udot_y2[2] - (gdot_uy2[2] + g_u_c_ginv_y2[2]),
+                    c_uy3[2] + g_udot_y3[2] - (g_u_c_ginv_y3[2] + gdot_uy3[2]),
+                    c_uy4[2] + g_udot_y4[2] - (g_u_c_ginv_y4[2] + gdot_uy4[2]),
                 ],
                 [
-                    t_d2916b * t_8161ed
-                        - (d * m * c_th1 * t_e701da + kinv[1] * d * m * dth1 * s_th1 + t_cbf119
-                            - (d * m * s_th1 * t_54f72a + t_6154fb * t_8638e1)
-                            + (t_d2916b * (1.0 - (kinv[3] * d * m * s_th1 + 2.0 * kinv[0] * m))
-                                - (kinv[2] * j * t_04039a
-                                    + t_b72209
-                                        * (kinv[0] * d * m * s_th1 + kinv[3] * t_6154fb
-                                            - kinv[1] * d * m * c_th1)
-                                    + t_b98355 * (2.0 * kinv[1] * m - kinv[3] * d * m * c_th1)))),
-                    t_b98355 * t_8161ed
-                        - (t_b98355 * (1.0 - (2.0 * kinv2[1] * m - kinv2[3] * d * m * c_th1))
-                            - (kinv2[2] * j * t_04039a
-                                + t_d2916b * (2.0 * kinv2[0] * m + kinv2[3] * d * m * s_th1)
-                                + (kinv2[3] * t_6154fb + kinv2[0] * d * m * s_th1
-                                    - kinv2[1] * d * m * c_th1)
-                                    * t_b72209)
-                            + (t_064bf6
-                                + d * m * c_th1 * t_bba0ff
-                                + kinv2[0] * d * m * dth1 * c_th1
-                                - (t_6154fb * t_0b4bbd + d * m * s_th1 * t_ed9c56))),
-                    t_04039a * t_8161ed
-                        - ((1.0 - kinv3[2] * j) * t_04039a
-                            - (t_b98355 * (2.0 * kinv3[1] * m - kinv3[3] * d * m * c_th1)
-                                + (kinv3[0] * d * m * s_th1 + kinv3[3] * t_6154fb
-                                    - kinv3[1] * d * m * c_th1)
-                                    * t_b72209
-                                + (kinv3[3] * d * m * s_th1 + 2.0 * kinv3[0] * m) * t_d2916b)
-                            + (kinv3[1] * d * m * dth1 * s_th1
-                                + d * m * c_th1 * t_907b89
-                                + kinv3[0] * d * m * dth1 * c_th1
-                                - (d * m * s_th1 * t_bd780c + t_6154fb * t_d3dcfc))),
-                    t_8161ed * t_b72209
-                        - (t_8161ed * t_b72209
-                            - (t_b98355 * t_d4b58c + t_632029 + t_d2916b * t_8a1db8)
-                            + (d * m * c_th1 * t_1b2bc8
-                                + kinv4[0] * d * m * dth1 * c_th1
-                                + kinv4[1] * d * m * dth1 * s_th1
-                                - (d * m * s_th1 * t_50647a + t_6154fb * t_a0e3d9))),
+                    c_uy[3] + g_udot_y[3] - (g_u_c_ginv_y[3] + gdot_uy[3]),
+                    c_uy2[3] + g_udot_y2[3] - (g_u_c_ginv_y2[3] + gdot_uy2[3]),
+                    c_uy3[3] + g_udot_y3[3] - (g_u_c_ginv_y3[3] + gdot_uy3[3]),
+                    c_uy4[3] + g_udot_y4[3] - (gdot_uy4[3] + g_u_c_ginv_y4[3]),
                 ],
             ]);
             finite("nabla_projection", &[nabla_p_dstar_perp.as_slice()])?;
@@ -712,7 +661,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (4-vector), `multiplier` (4-vector).
         ///
-        /// Cost: 295 add, 744 mul, 12 div, 4 trig (1167); 3 LU factorisation(s) and 9 solve(s), 676 flops.
+        /// Cost: 75 add, 112 mul, 12 div, 4 trig (315); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 730 flops.
         ///
         /// # Errors
         ///
@@ -785,6 +734,30 @@ pub mod ntrailer1 {
                 ],
                 "reduced KKT",
             )?;
+            let metric_matrix = rows([
+                [2.0 * m, 0.0, 0.0, t_53ac8b],
+                [0.0, 2.0 * m, 0.0, -t_916c11],
+                [0.0, 0.0, j, 0.0],
+                [t_53ac8b, -t_916c11, 0.0, t_6154fb],
+            ]);
+            let t_2d1d23 = d * m * dth1 * c_th1;
+            let t_c380c5 = d * m * dth1 * s_th1;
+            let metric_rate = rows([
+                [0.0, 0.0, 0.0, t_2d1d23],
+                [0.0, 0.0, 0.0, t_c380c5],
+                [0.0, 0.0, 0.0, 0.0],
+                [t_2d1d23, t_c380c5, 0.0, 0.0],
+            ]);
+            let constraint_rate = rows([
+                [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0],
+                [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0],
+            ]);
+            let contraction = rows([
+                [0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0],
+                [t_2d1d23, t_c380c5, 0.0, 0.5 * (t_6bccc3 - t_6bccc3)],
+            ]);
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
@@ -799,276 +772,57 @@ pub mod ntrailer1 {
                 ]),
                 "KKT",
             )?;
-            let kinv = solve(&kkt_lu, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv2 = solve(&kkt_lu, [0.0, 1.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv3 = solve(&kkt_lu, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv4 = solve(&kkt_lu, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0], "KKT")?;
-
-            // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
-            let metric_lu = lu(
-                rows([
-                    [2.0 * m, 0.0, 0.0, t_53ac8b],
-                    [0.0, 2.0 * m, 0.0, -t_916c11],
-                    [0.0, 0.0, j, 0.0],
-                    [t_53ac8b, -t_916c11, 0.0, t_6154fb],
-                ]),
-                "metric",
+            let u_gamma = solve(
+                &kkt_lu,
+                [gamma_dx, gamma_dy, gamma_dth0, gamma_dth1, 0.0, 0.0],
+                "KKT",
             )?;
-            let ginv = solve(&metric_lu, [1.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv2 = solve(&metric_lu, [0.0, 1.0, 0.0, 0.0], "metric")?;
-            let ginv3 = solve(&metric_lu, [0.0, 0.0, 1.0, 0.0], "metric")?;
-            let ginv4 = solve(&metric_lu, [0.0, 0.0, 0.0, 1.0], "metric")?;
+            let g_u_gamma = metric_matrix * u_gamma.fixed_rows::<4>(0);
+            let kinv_y = solve(
+                &kkt_lu,
+                [
+                    2.0 * m * dx + t_c380c5,
+                    2.0 * m * dy - t_2d1d23,
+                    j * dth0,
+                    d * m * dx * s_th1 + dth1 * t_6154fb - d * m * dy * c_th1,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let gdot_uy = metric_rate * kinv_y.fixed_rows::<4>(0);
+            let adot_wy = constraint_rate.tr_mul(&kinv_y.fixed_rows::<2>(4));
+            let adot_uy = constraint_rate * kinv_y.fixed_rows::<4>(0);
+            let udot_y = solve(
+                &kkt_lu,
+                [
+                    adot_wy[0] + gdot_uy[0],
+                    adot_wy[1] + gdot_uy[1],
+                    adot_wy[2] + gdot_uy[2],
+                    adot_wy[3] + gdot_uy[3],
+                    adot_uy[0],
+                    adot_uy[1],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y = metric_matrix * udot_y.fixed_rows::<4>(0);
+            let c_uy = contraction * kinv_y.fixed_rows::<4>(0);
+            let c_ginv_y = contraction * SVector::from([dx, dy, dth0, dth1]);
+            let u_c_ginv_y = solve(
+                &kkt_lu,
+                [c_ginv_y[0], c_ginv_y[1], c_ginv_y[2], c_ginv_y[3], 0.0, 0.0],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<4>(0);
 
-            let t_dfb8a6 = kinv4[3] * d * m * s_th1 + 2.0 * kinv4[0] * m;
-            let t_f6a0a2 = ginv3[0] * d * m * dth1 * c_th1
-                + ginv3[1] * d * m * dth1 * s_th1
-                + 0.5 * ginv3[3] * (t_6bccc3 - t_6bccc3);
-            let t_b61db9 = kinv[0] * dth0 * c_th0 + kinv2[0] * dth0 * s_th0;
-            let t_d09c45 = kinv[0] * d * m * dth1 * c_th1;
-            let t_11899f = kinv[4] * dth0 * s_th0 + kinv[5] * dth1 * s_th1;
-            let t_27fa70 = kinv[4] * dth0 * c_th0 + kinv[5] * dth1 * c_th1;
-            let t_e7c2d6 = kinv[0] * dth1 * c_th1 + kinv2[0] * dth1 * s_th1;
-            let t_8653e9 = kinv3[1] * kinv4[0] * d * m * dth1 * s_th1
-                + kinv3[4] * t_b61db9
-                + kinv3[3] * (kinv2[0] * d * m * dth1 * s_th1 + t_d09c45)
-                + kinv3[0] * kinv4[0] * d * m * dth1 * c_th1
-                + kinv3[1] * t_11899f
-                + kinv3[0] * t_27fa70
-                + kinv3[5] * t_e7c2d6;
-            let t_abaa8c = kinv4[5] * dth1 * s_th1 + kinv4[4] * dth0 * s_th0;
-            let t_b39c0c = kinv[3] * dth0 * c_th0 + kinv2[3] * dth0 * s_th0;
-            let t_b28232 = kinv2[3] * dth1 * s_th1 + kinv[3] * dth1 * c_th1;
-            let t_9c37c3 = kinv4[4] * dth0 * c_th0 + kinv4[5] * dth1 * c_th1;
-            let t_7d3a44 = kinv2[3] * d * m * dth1 * s_th1;
-            let t_958321 = kinv[3] * d * m * dth1 * c_th1;
-            let t_f91ea4 = kinv3[0] * kinv4[3] * d * m * dth1 * c_th1
-                + kinv3[1] * t_abaa8c
-                + kinv3[1] * kinv4[3] * d * m * dth1 * s_th1
-                + kinv3[4] * t_b39c0c
-                + kinv3[5] * t_b28232
-                + kinv3[0] * t_9c37c3
-                + kinv3[3] * (t_7d3a44 + t_958321);
-            let t_ed6485 = 1.0 - (2.0 * kinv[0] * m + kinv[3] * d * m * s_th1);
-            let t_5088e3 = 2.0 * kinv3[0] * m + kinv3[3] * d * m * s_th1;
-            let t_59edb6 = ginv2[0] * d * m * dth1 * c_th1
-                + 0.5 * ginv2[3] * (t_6bccc3 - t_6bccc3)
-                + ginv2[1] * d * m * dth1 * s_th1;
-            let t_394326 = kinv2[4] * t_b61db9
-                + kinv2[5] * t_e7c2d6
-                + kinv2[0] * t_27fa70
-                + kinv2[1] * t_11899f
-                + kinv2[1] * kinv4[0] * d * m * dth1 * s_th1
-                + kinv2[0] * kinv4[0] * d * m * dth1 * c_th1
-                + kinv2[3] * (kinv2[0] * d * m * dth1 * s_th1 + t_d09c45);
-            let t_7eb230 = kinv2[0] * kinv4[3] * d * m * dth1 * c_th1
-                + kinv2[1] * kinv4[3] * d * m * dth1 * s_th1
-                + kinv2[4] * t_b39c0c
-                + kinv2[3] * (t_7d3a44 + t_958321)
-                + kinv2[5] * t_b28232
-                + kinv2[0] * t_9c37c3
-                + kinv2[1] * t_abaa8c;
-            let t_d62e64 = 2.0 * m * dy - d * m * dth1 * c_th1;
-            let t_a5f8c4 = 2.0 * kinv2[0] * m + kinv2[3] * d * m * s_th1;
-            let t_0c9254 = 0.5 * ginv4[3] * (t_6bccc3 - t_6bccc3)
-                + ginv4[1] * d * m * dth1 * s_th1
-                + ginv4[0] * d * m * dth1 * c_th1;
-            let t_c23ad7 = kinv4[0] * t_27fa70
-                + kinv4[4] * t_b61db9
-                + kinv4[5] * t_e7c2d6
-                + d * m * dth1 * (kinv4[0] * kinv4[0]) * c_th1
-                + kinv4[3] * (kinv2[0] * d * m * dth1 * s_th1 + t_d09c45)
-                + kinv4[1] * t_11899f
-                + kinv4[0] * kinv4[1] * d * m * dth1 * s_th1;
-            let t_dfd9bf = kinv4[5] * t_b28232
-                + kinv4[4] * t_b39c0c
-                + kinv4[0] * kinv4[3] * d * m * dth1 * c_th1
-                + kinv4[3] * (t_7d3a44 + t_958321)
-                + kinv4[1] * kinv4[3] * d * m * dth1 * s_th1
-                + kinv4[0] * t_9c37c3
-                + kinv4[1] * t_abaa8c;
-            let t_59b8db = d * m * dx * s_th1 + dth1 * t_6154fb - d * m * dy * c_th1;
-            let t_8c8411 = 2.0 * m * dx + d * m * dth1 * s_th1;
-            let t_593c09 = kinv[3] * (kinv2[0] * d * m * dth1 * s_th1 + t_d09c45)
-                + kinv[1] * t_11899f
-                + kinv4[0] * kinv[1] * d * m * dth1 * s_th1
-                + kinv[0] * t_27fa70
-                + kinv[4] * t_b61db9
-                + kinv[5] * t_e7c2d6
-                + kinv4[0] * kinv[0] * d * m * dth1 * c_th1;
-            let t_d76d1e = kinv[5] * t_b28232
-                + kinv[1] * t_abaa8c
-                + kinv4[3] * kinv[1] * d * m * dth1 * s_th1
-                + kinv4[3] * kinv[0] * d * m * dth1 * c_th1
-                + kinv[0] * t_9c37c3
-                + kinv[4] * t_b39c0c
-                + kinv[3] * (t_7d3a44 + t_958321);
-            let t_eaa1aa = 0.5 * ginv[3] * (t_6bccc3 - t_6bccc3)
-                + ginv[1] * d * m * dth1 * s_th1
-                + ginv[0] * d * m * dth1 * c_th1;
-            let t_2c4407 = 2.0 * kinv[1] * m - kinv[3] * d * m * c_th1;
-            let t_1da085 = kinv2[1] * d * m * dth1 * s_th1;
-            let t_a1d7b9 = kinv[1] * dth1 * c_th1 + kinv2[1] * dth1 * s_th1;
-            let t_a99fbb = kinv[1] * dth0 * c_th0 + kinv2[1] * dth0 * s_th0;
-            let t_9a744b = kinv2[5] * dth1 * s_th1 + kinv2[4] * dth0 * s_th0;
-            let t_3fc426 = kinv2[4] * dth0 * c_th0 + kinv2[5] * dth1 * c_th1;
-            let t_860484 = kinv2[1] * kinv4[1] * d * m * dth1 * s_th1
-                + kinv2[0] * kinv4[1] * d * m * dth1 * c_th1
-                + kinv2[3] * (t_1da085 + kinv[1] * d * m * dth1 * c_th1)
-                + kinv2[5] * t_a1d7b9
-                + kinv2[4] * t_a99fbb
-                + kinv2[1] * t_9a744b
-                + kinv2[0] * t_3fc426;
-            let t_ce9bdf = 2.0 * kinv4[1] * m - kinv4[3] * d * m * c_th1;
-            let t_46b74d = kinv4[1] * kinv[1] * d * m * dth1 * s_th1
-                + kinv[4] * t_a99fbb
-                + kinv[3] * (t_1da085 + kinv[1] * d * m * dth1 * c_th1)
-                + kinv[1] * t_9a744b
-                + kinv[0] * t_3fc426
-                + kinv[5] * t_a1d7b9
-                + kinv4[1] * kinv[0] * d * m * dth1 * c_th1;
-            let t_a80ee8 = d * m * dth1 * (kinv4[1] * kinv4[1]) * s_th1
-                + kinv4[0] * t_3fc426
-                + kinv4[3] * (t_1da085 + kinv[1] * d * m * dth1 * c_th1)
-                + kinv4[5] * t_a1d7b9
-                + kinv4[0] * kinv4[1] * d * m * dth1 * c_th1
-                + kinv4[4] * t_a99fbb
-                + kinv4[1] * t_9a744b;
-            let t_c8dcbb = kinv3[3] * (t_1da085 + kinv[1] * d * m * dth1 * c_th1)
-                + kinv3[4] * t_a99fbb
-                + kinv3[0] * kinv4[1] * d * m * dth1 * c_th1
-                + kinv3[5] * t_a1d7b9
-                + kinv3[0] * t_3fc426
-                + kinv3[1] * t_9a744b
-                + kinv3[1] * kinv4[1] * d * m * dth1 * s_th1;
-            let t_c368d5 = 1.0 - (2.0 * kinv2[1] * m - kinv2[3] * d * m * c_th1);
-            let t_b6dca7 = 2.0 * kinv3[1] * m - kinv3[3] * d * m * c_th1;
-            let t_181ced = kinv3[4] * dth0 * s_th0 + kinv3[5] * dth1 * s_th1;
-            let t_dbf33f = kinv2[2] * dth1 * s_th1 + kinv[2] * dth1 * c_th1;
-            let t_095001 = kinv3[4] * dth0 * c_th0 + kinv3[5] * dth1 * c_th1;
-            let t_e7098f = kinv[2] * dth0 * c_th0 + kinv2[2] * dth0 * s_th0;
-            let t_07b6cc = kinv[2] * d * m * dth1 * c_th1 + kinv2[2] * d * m * dth1 * s_th1;
-            let t_a3eab3 = kinv4[2] * j * t_f6a0a2;
-            let t_35c1b3 =
-                kinv3[0] * d * m * s_th1 + kinv3[3] * t_6154fb - kinv3[1] * d * m * c_th1;
-            let t_89dcc4 =
-                1.0 - (kinv4[3] * t_6154fb + kinv4[0] * d * m * s_th1 - kinv4[1] * d * m * c_th1);
-            let t_dcf200 = kinv[3] * t_6154fb + kinv[0] * d * m * s_th1 - kinv[1] * d * m * c_th1;
-            let t_b52f24 =
-                kinv2[3] * t_6154fb + kinv2[0] * d * m * s_th1 - kinv2[1] * d * m * c_th1;
             let t_f45a2d = force[1] * c_th1 * inv_d - (force[0] * s_th1 * inv_d + t_d216b2 * inv_d);
             let paper = SVector::from([
-                -(j * dth0
-                    * -(t_dfb8a6 * t_f6a0a2
-                        + (kinv3[3] * d * m * dth1 * c_th1
-                            - (2.0 * m * t_8653e9 + d * m * s_th1 * t_f91ea4)))
-                    + gamma_dx * t_ed6485
-                    + -(t_dfb8a6 * t_59edb6
-                        + (kinv2[3] * d * m * dth1 * c_th1
-                            - (2.0 * m * t_394326 + d * m * s_th1 * t_7eb230)))
-                        * t_d62e64
-                    + -(t_dfb8a6 * t_0c9254
-                        + (kinv4[3] * d * m * dth1 * c_th1
-                            - (2.0 * m * t_c23ad7 + d * m * s_th1 * t_dfd9bf)))
-                        * t_59b8db
-                    + t_8c8411
-                        * -(t_958321 - (2.0 * m * t_593c09 + d * m * s_th1 * t_d76d1e)
-                            + t_dfb8a6 * t_eaa1aa)
-                    - (gamma_dth0 * t_5088e3 + gamma_dth1 * t_dfb8a6 + gamma_dy * t_a5f8c4)),
-                -(-(t_7d3a44 + d * m * c_th1 * t_7eb230 - 2.0 * m * t_860484
-                    + t_ce9bdf * t_59edb6)
-                    * t_d62e64
-                    + -(d * m * c_th1 * t_d76d1e + kinv[3] * d * m * dth1 * s_th1
-                        - 2.0 * m * t_46b74d
-                        + t_ce9bdf * t_eaa1aa)
-                        * t_8c8411
-                    + t_59b8db
-                        * -(d * m * c_th1 * t_dfd9bf + kinv4[3] * d * m * dth1 * s_th1
-                            - 2.0 * m * t_a80ee8
-                            + t_ce9bdf * t_0c9254)
-                    + j * dth0
-                        * -(d * m * c_th1 * t_f91ea4 + kinv3[3] * d * m * dth1 * s_th1
-                            - 2.0 * m * t_c8dcbb
-                            + t_ce9bdf * t_f6a0a2)
-                    + gamma_dy * t_c368d5
-                    - (gamma_dx * t_2c4407 + gamma_dth1 * t_ce9bdf + gamma_dth0 * t_b6dca7)),
-                -((j * (kinv[1] * t_181ced
-                    + kinv4[2] * kinv[0] * d * m * dth1 * c_th1
-                    + kinv[5] * t_dbf33f
-                    + kinv4[2] * kinv[1] * d * m * dth1 * s_th1
-                    + kinv[0] * t_095001
-                    + kinv[4] * t_e7098f
-                    + kinv[3] * t_07b6cc)
-                    - kinv4[2] * j * t_eaa1aa)
-                    * t_8c8411
-                    + j * dth0
-                        * (j * (kinv3[5] * t_dbf33f
-                            + kinv3[3] * t_07b6cc
-                            + kinv3[0] * t_095001
-                            + kinv3[1] * kinv4[2] * d * m * dth1 * s_th1
-                            + kinv3[0] * kinv4[2] * d * m * dth1 * c_th1
-                            + kinv3[4] * t_e7098f
-                            + kinv3[1] * t_181ced)
-                            - t_a3eab3)
-                    + t_d62e64
-                        * (j * (kinv2[1] * kinv4[2] * d * m * dth1 * s_th1
-                            + kinv2[1] * t_181ced
-                            + kinv2[4] * t_e7098f
-                            + kinv2[0] * kinv4[2] * d * m * dth1 * c_th1
-                            + kinv2[5] * t_dbf33f
-                            + kinv2[0] * t_095001
-                            + kinv2[3] * t_07b6cc)
-                            - kinv4[2] * j * t_59edb6)
-                    + t_59b8db
-                        * (j * (kinv4[1] * t_181ced
-                            + kinv4[5] * t_dbf33f
-                            + kinv4[0] * t_095001
-                            + kinv4[4] * t_e7098f
-                            + kinv4[0] * kinv4[2] * d * m * dth1 * c_th1
-                            + kinv4[3] * t_07b6cc
-                            + kinv4[1] * kinv4[2] * d * m * dth1 * s_th1)
-                            - kinv4[2] * j * t_0c9254)
-                    + gamma_dth0 * (1.0 - kinv3[2] * j)
-                    - (kinv2[2] * gamma_dy * j
-                        + kinv4[2] * gamma_dth1 * j
-                        + kinv[2] * gamma_dx * j)),
-                -(gamma_dth1 * t_89dcc4
-                    + (t_89dcc4 * t_eaa1aa
-                        - (t_eaa1aa * t_ed6485
-                            - (t_0c9254 * t_dcf200
-                                + t_59edb6 * t_2c4407
-                                + kinv[2] * j * t_f6a0a2)
-                            + (t_d09c45
-                                + d * m * c_th1 * t_46b74d
-                                + kinv[1] * d * m * dth1 * s_th1
-                                - (t_6154fb * t_d76d1e + d * m * s_th1 * t_593c09))))
-                        * t_8c8411
-                    + j * dth0
-                        * (t_89dcc4 * t_f6a0a2
-                            - (t_f6a0a2 * (1.0 - kinv3[2] * j)
-                                - (t_eaa1aa * t_5088e3
-                                    + t_b6dca7 * t_59edb6
-                                    + t_0c9254 * t_35c1b3)
-                                + (kinv3[0] * d * m * dth1 * c_th1
-                                    + d * m * c_th1 * t_c8dcbb
-                                    + kinv3[1] * d * m * dth1 * s_th1
-                                    - (t_6154fb * t_f91ea4 + d * m * s_th1 * t_8653e9))))
-                    + (t_89dcc4 * t_59edb6
-                        - (t_1da085 + kinv2[0] * d * m * dth1 * c_th1 + d * m * c_th1 * t_860484
-                            - (t_7eb230 * t_6154fb + d * m * s_th1 * t_394326)
-                            + (t_c368d5 * t_59edb6
-                                - (t_a5f8c4 * t_eaa1aa
-                                    + t_b52f24 * t_0c9254
-                                    + kinv2[2] * j * t_f6a0a2))))
-                        * t_d62e64
-                    + (t_0c9254 * t_89dcc4
-                        - (t_0c9254 * t_89dcc4
-                            - (t_dfb8a6 * t_eaa1aa + t_ce9bdf * t_59edb6 + t_a3eab3)
-                            + (kinv4[0] * d * m * dth1 * c_th1
-                                + d * m * c_th1 * t_a80ee8
-                                + kinv4[1] * d * m * dth1 * s_th1
-                                - (d * m * s_th1 * t_c23ad7 + t_6154fb * t_dfd9bf))))
-                        * t_59b8db
-                    - (gamma_dth0 * t_35c1b3 + gamma_dx * t_dcf200 + gamma_dy * t_b52f24)),
+                -(c_uy[0] + g_udot_y[0] + gamma_dx - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
+                -(c_uy[1] + g_udot_y[1] + gamma_dy - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
+                -(c_uy[2] + g_udot_y[2] + gamma_dth0
+                    - (g_u_c_ginv_y[2] + g_u_gamma[2] + gdot_uy[2])),
+                -(c_uy[3] + g_udot_y[3] + gamma_dth1
+                    - (gdot_uy[3] + g_u_gamma[3] + g_u_c_ginv_y[3])),
             ]);
             let multiplier = SVector::from([
                 2.0 * force[0] * m + d * m * s_th1 * t_f45a2d - (gamma_dx - t_a62c16),
@@ -1554,7 +1308,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 191 add, 406 mul, 28 div, 4 trig (789); 1 LU factorisation(s) and 4 solve(s), 170 flops.
+        /// Cost: 168 add, 399 mul, 18 div, 4 trig (719); 2 LU factorisation(s) and 4 solve(s), 394 flops.
         ///
         /// # Errors
         ///
@@ -1595,9 +1349,9 @@ pub mod ntrailer1 {
             let inv_d = 1.0 / d;
 
             let (s_th1, c_th1) = th1.sin_cos();
+            let t_53ac8b = d * m * s_th1;
             let t_6154fb = j + m * (d * d);
-            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb * inv_d;
-            let t_229df5 = m * (s_th1 * s_th1) + s_th1 * t_289ea3 * inv_d;
+            let t_289ea3 = t_53ac8b - s_th1 * t_6154fb * inv_d;
             let t_916c11 = d * m * c_th1;
             let t_ca6072 = c_th1 * t_6154fb * inv_d - t_916c11;
             let t_ccc861 = m * s_th1 * c_th1;
@@ -1607,7 +1361,7 @@ pub mod ntrailer1 {
             let rkkt_lu = lu(
                 rows([
                     [
-                        2.0 * m - t_229df5,
+                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 * inv_d),
                         t_ccc861 - s_th1 * t_ca6072 * inv_d,
                         0.0,
                         s_th0,
@@ -1681,127 +1435,109 @@ pub mod ntrailer1 {
                 ],
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x - s_th1 * s_th1 * inv_d,
-                    y + s_th1 * c_th1 * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
+            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
+
+            // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
+            let kkt_lu = lu(
+                rows([
+                    [2.0 * m, 0.0, 0.0, t_53ac8b, s_th0, s_th1],
+                    [0.0, 2.0 * m, 0.0, -t_916c11, -c_th0, -c_th1],
+                    [0.0, 0.0, j, 0.0, 0.0, 0.0],
+                    [t_53ac8b, -t_916c11, 0.0, t_6154fb, 0.0, t_6e457c],
+                    [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0],
+                    [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0],
+                ]),
+                "KKT",
             )?;
-            let t_5728d4 = 2.0 * m * s_th1 * c_th1;
-            let t_55afd0 = t_916c11 - c_th1 * t_6154fb * inv_d;
+            let grad = solve(&kkt_lu, [x, y, s_th0, s_th1, 0.0, 0.0], "KKT")?;
             let tangent = solve(
-                &rkkt_lu,
+                &kkt_lu,
                 [
-                    dx - (grad[1]
-                        * dth1
-                        * (m * (c_th1 * c_th1)
-                            - (m * (s_th1 * s_th1)
-                                + c_th1 * t_ca6072 * inv_d
-                                + s_th1 * t_289ea3 * inv_d))
-                        + grad[3] * dth0 * c_th0
-                        + grad[0]
-                            * dth1
-                            * -(c_th1 * t_289ea3 * inv_d + t_5728d4 + s_th1 * t_55afd0 * inv_d)
-                        + 2.0 * dth1 * s_th1 * c_th1 * inv_d),
-                    dy + dth1 * (c_th1 * c_th1 * inv_d - s_th1 * s_th1 * inv_d)
-                        - (grad[3] * dth0 * s_th0
-                            + grad[1]
-                                * dth1
-                                * (t_5728d4 + c_th1 * t_289ea3 * inv_d - s_th1 * t_ca6072 * inv_d)
-                            + grad[0]
-                                * dth1
-                                * (m * (c_th1 * c_th1) + c_th1 * t_55afd0 * inv_d - t_229df5)),
+                    dx - (grad[4] * dth0 * c_th0
+                        + grad[3] * d * m * dth1 * c_th1
+                        + grad[5] * dth1 * c_th1),
+                    dy - (grad[5] * dth1 * s_th1
+                        + grad[3] * d * m * dth1 * s_th1
+                        + grad[4] * dth0 * s_th0),
                     dth0 * c_th0,
+                    dth1 * c_th1
+                        - (grad[0] * d * m * dth1 * c_th1 + grad[1] * d * m * dth1 * s_th1),
                     -(grad[1] * dth0 * s_th0 + grad[0] * dth0 * c_th0),
+                    -(grad[0] * dth1 * c_th1 + grad[1] * dth1 * s_th1),
                 ],
-                "reduced KKT",
+                "KKT",
             )?;
 
-            let t_e54203 = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
-            let t_25cf9d = d * m * s_th1 * t_e54203;
-            let t_406f1d = -(grad[1] * s_th1 * inv_d + grad[0] * c_th1 * inv_d);
-            let t_431639 = d * m * c_th1 * t_e54203;
-            let t_3ad216 = grad[0] * d * m * c_th1 + t_6154fb * t_406f1d + grad[1] * d * m * s_th1;
-            let t_8cc99e = 2.0 * m - m * (s_th1 * s_th1);
-            let t_8a5c7e = t_6154fb * t_e54203 + grad[0] * d * m * s_th1 - grad[1] * d * m * c_th1;
-            let t_9e102c = 2.0 * m - m * (c_th1 * c_th1);
-            let w_dot = zdot[0]
-                * (0.5 * w_gamma * (2.0 * d * m * z_dth1 * s_th1 + 4.0 * m * z_dx)
-                    + w_beta * t_8c8411
-                    + w_sigma * (t_25cf9d + 2.0 * grad[0] * m))
-                + kp * y * dy
-                + tangent[2] * (j * dth0 * w_alpha + j * w_sigma * z_dth0)
+            let t_6b372b = grad[3] * t_6154fb + grad[0] * d * m * s_th1 - grad[1] * d * m * c_th1;
+            let t_701d1c = 2.0 * grad[0] * m + grad[3] * d * m * s_th1;
+            let t_9a4cce = grad[0] * d * m * c_th1 + grad[1] * d * m * s_th1;
+            let t_0bb9bf = 2.0 * grad[1] * m - grad[3] * d * m * c_th1;
+            let w_dot = (vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d))
+                * (w_beta * t_46c925
+                    + 0.5
+                        * (2.0 * dth1 * t_6154fb + 2.0 * d * m * dx * s_th1
+                            - 2.0 * d * m * dy * c_th1)
+                    + w_alpha * t_6b372b)
                 + vdot[0]
-                    * (w_alpha * (t_25cf9d + 2.0 * grad[0] * m)
+                    * (w_alpha * t_701d1c
                         + 0.5 * (4.0 * m * dx + 2.0 * d * m * dth1 * s_th1)
                         + w_beta * t_dc1100)
+                + kp * y * dy
+                + tangent[2] * (j * dth0 * w_alpha + j * w_sigma * z_dth0)
                 + dth1
                     * (w_alpha
-                        * (dx * (d * m * s_th1 * t_406f1d + t_431639)
-                            + dth1 * t_3ad216
-                            + dy * (t_25cf9d - d * m * c_th1 * t_406f1d))
+                        * (grad[3] * d * m * dx * c_th1
+                            + dth1 * t_9a4cce
+                            + grad[3] * d * m * dy * s_th1)
                         + kp * s_th1
                         + w_beta * (z_dth1 * t_6bccc3 + t_fb455a + t_388fd3)
                         + w_sigma
-                            * (z_dy * (t_25cf9d - d * m * c_th1 * t_406f1d)
-                                + z_dth1 * t_3ad216
-                                + z_dx * (d * m * s_th1 * t_406f1d + t_431639))
+                            * (grad[3] * d * m * z_dx * c_th1
+                                + z_dth1 * t_9a4cce
+                                + grad[3] * d * m * z_dy * s_th1)
                         + 0.5
                             * w_gamma
                             * (z_dth1 * t_b5bdcd
                                 + d * m * z_dth1 * z_dx * c_th1
                                 + d * m * z_dth1 * z_dy * s_th1)
                         + 0.5 * t_030424)
-                + tangent[0]
-                    * (w_alpha * (dx * t_8cc99e + dth1 * t_289ea3 + m * dy * s_th1 * c_th1)
-                        + w_sigma
-                            * (z_dth1 * t_289ea3 + z_dx * t_8cc99e + m * z_dy * s_th1 * c_th1))
-                + (w_sigma * t_8a5c7e
-                    + 0.5
-                        * w_gamma
-                        * (2.0 * d * m * z_dx * s_th1 + 2.0 * z_dth1 * t_6154fb
-                            - 2.0 * d * m * z_dy * c_th1)
+                + zdot[1]
+                    * (0.5 * w_gamma * (4.0 * m * z_dy - 2.0 * d * m * z_dth1 * c_th1)
+                        + w_beta * t_d62e64
+                        + w_sigma * t_0bb9bf)
+                + tangent[1] * (w_alpha * t_d62e64 + w_sigma * t_5fa696)
+                + vdot[1]
+                    * (w_alpha * t_0bb9bf
+                        + 0.5 * (4.0 * m * dy - 2.0 * d * m * dth1 * c_th1)
+                        + w_beta * t_5fa696)
+                + tangent[3] * (w_sigma * t_46c925 + w_alpha * t_59b8db)
+                + vdot[2] * (j * dth0 + grad[2] * j * w_alpha + j * w_beta * z_dth0)
+                + tangent[0] * (w_sigma * t_dc1100 + w_alpha * t_8c8411)
+                + kp * dth0 * s_th0
+                + (0.5
+                    * w_gamma
+                    * (2.0 * d * m * z_dx * s_th1 + 2.0 * z_dth1 * t_6154fb
+                        - 2.0 * d * m * z_dy * c_th1)
+                    + w_sigma * t_6b372b
                     + w_beta * t_59b8db)
                     * (zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d))
-                + vdot[2] * (j * dth0 + grad[2] * j * w_alpha + j * w_beta * z_dth0)
-                + tangent[1]
-                    * (w_sigma * (z_dth1 * t_ca6072 + m * z_dx * s_th1 * c_th1 + z_dy * t_9e102c)
-                        + w_alpha * (dy * t_9e102c + m * dx * s_th1 * c_th1 + dth1 * t_ca6072))
-                + kp * dth0 * s_th0
-                + vdot[1]
-                    * (0.5 * (4.0 * m * dy - 2.0 * d * m * dth1 * c_th1)
-                        + w_alpha * (2.0 * grad[1] * m - t_431639)
-                        + w_beta * t_5fa696)
-                + zdot[1]
-                    * (w_sigma * (2.0 * grad[1] * m - t_431639)
-                        + 0.5 * w_gamma * (4.0 * m * z_dy - 2.0 * d * m * z_dth1 * c_th1)
-                        + w_beta * t_d62e64)
+                + zdot[0]
+                    * (0.5 * w_gamma * (2.0 * d * m * z_dth1 * s_th1 + 4.0 * m * z_dx)
+                        + w_sigma * t_701d1c
+                        + w_beta * t_8c8411)
                 + zdot[2] * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
-                + (vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d))
-                    * (w_beta * t_46c925
-                        + w_alpha * t_8a5c7e
-                        + 0.5
-                            * (2.0 * dth1 * t_6154fb + 2.0 * d * m * dx * s_th1
-                                - 2.0 * d * m * dy * c_th1))
                 + kp * x * dx;
-            let w = 0.5 * (dth1 * t_59b8db + dx * t_8c8411 + dy * t_d62e64 + j * (dth0 * dth0))
-                + w_sigma
-                    * (z_dth1 * t_8a5c7e
-                        + z_dx * (t_25cf9d + 2.0 * grad[0] * m)
-                        + grad[2] * j * z_dth0
-                        + z_dy * (2.0 * grad[1] * m - t_431639))
+            let w = w_alpha
+                * (dx * t_701d1c + dy * t_0bb9bf + grad[2] * j * dth0 + dth1 * t_6b372b)
+                + 0.5 * (dth1 * t_59b8db + dx * t_8c8411 + dy * t_d62e64 + j * (dth0 * dth0))
                 + w_beta
                     * (z_dx * t_8c8411 + z_dth1 * t_59b8db + j * dth0 * z_dth0 + z_dy * t_d62e64)
                 + kp * (2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1))
-                + w_alpha
-                    * (dy * (2.0 * grad[1] * m - t_431639)
-                        + grad[2] * j * dth0
-                        + dx * (t_25cf9d + 2.0 * grad[0] * m)
-                        + dth1 * t_8a5c7e)
+                + w_sigma
+                    * (z_dx * t_701d1c
+                        + grad[2] * j * z_dth0
+                        + z_dy * t_0bb9bf
+                        + z_dth1 * t_6b372b)
                 + 0.5
                     * w_gamma
                     * (z_dy * t_5fa696

@@ -272,7 +272,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(P_D, P_Dstar, P_Dstar_perp)`: `P_D` (5×5), `P_Dstar` (5×5), `P_Dstar_perp` (5×5).
         ///
-        /// Cost: 136 add, 332 mul, 6 trig (588); 1 LU factorisation(s) and 5 solve(s), 981 flops.
+        /// Cost: 36 add, 33 mul, 6 trig (189); 1 LU factorisation(s) and 5 solve(s), 5 matrix–vector product(s), 1231 flops.
         ///
         /// # Errors
         ///
@@ -293,12 +293,19 @@ pub mod ntrailer2 {
             let t_bfda62 = 2.0 * d * m * s_th1;
             let (s_th2, c_th2) = th2.sin_cos();
             let t_95bc9e = d * m * s_th2;
-            let (s_th0, c_th0) = th0.sin_cos();
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
+            let t_6154fb = j + m * (d * d);
+            let metric_matrix = rows([
+                [3.0 * m, 0.0, 0.0, t_bfda62, t_95bc9e],
+                [0.0, 3.0 * m, 0.0, -(2.0 * d * m * c_th1), -(d * m * c_th2)],
+                [0.0, 0.0, j, 0.0, 0.0],
+                [t_bfda62, -(2.0 * d * m * c_th1), 0.0, t_5a72ba, t_247a15],
+                [t_95bc9e, -(d * m * c_th2), 0.0, t_247a15, t_6154fb],
+            ]);
+            let (s_th0, c_th0) = th0.sin_cos();
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_6154fb = j + m * (d * d);
             let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
@@ -343,144 +350,126 @@ pub mod ntrailer2 {
                 "KKT",
             )?;
             let kinv = solve(&kkt_lu, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
+            let p_dstar_col = metric_matrix * kinv.fixed_rows::<5>(0);
             let kinv2 = solve(&kkt_lu, [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
+            let p_dstar_col2 = metric_matrix * kinv2.fixed_rows::<5>(0);
             let kinv3 = solve(&kkt_lu, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
+            let p_dstar_col3 = metric_matrix * kinv3.fixed_rows::<5>(0);
             let kinv4 = solve(&kkt_lu, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
+            let p_dstar_col4 = metric_matrix * kinv4.fixed_rows::<5>(0);
             let kinv5 = solve(&kkt_lu, [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0], "KKT")?;
+            let p_dstar_col5 = metric_matrix * kinv5.fixed_rows::<5>(0);
 
-            let t_f517b5 = 3.0 * kinv[0] * m;
-            let t_612f82 = 2.0 * kinv4[0] * d * m * s_th1;
-            let t_32e772 = kinv5[0] * d * m * s_th2;
-            let t_71ca74 = 3.0 * kinv2[0] * m;
-            let t_1f6239 = 2.0 * kinv[0] * d * m * s_th1;
-            let t_09ac4c = kinv[0] * d * m * s_th2;
-            let t_0f0546 = 3.0 * kinv[1] * m;
-            let t_c6bca9 = 3.0 * kinv2[1] * m;
-            let t_f97a53 = 2.0 * kinv4[1] * d * m * c_th1;
-            let t_7fc949 = kinv5[1] * d * m * c_th2;
-            let t_4ca3d5 = 2.0 * kinv2[1] * d * m * c_th1;
-            let t_b40e98 = kinv2[1] * d * m * c_th2;
-            let t_cba791 = 2.0 * kinv4[3] * d * m * s_th1;
-            let t_dd16d9 = 2.0 * kinv4[3] * d * m * c_th1;
-            let t_3ab4c1 = 2.0 * kinv2[3] * d * m * c_th1;
-            let t_5b7184 = 2.0 * kinv[3] * d * m * s_th1;
-            let t_d0d196 = kinv5[4] * d * m * s_th2;
-            let t_205fb5 = kinv5[4] * d * m * c_th2;
-            let t_10756a = kinv2[4] * d * m * c_th2;
-            let t_0793a3 = kinv[4] * d * m * s_th2;
-            let t_565172 = t_f517b5 + t_0793a3 + t_5b7184;
-            let t_f42aba = t_71ca74 + 2.0 * kinv2[3] * d * m * s_th1 + kinv2[4] * d * m * s_th2;
-            let t_edb746 =
-                3.0 * kinv3[0] * m + kinv3[4] * d * m * s_th2 + 2.0 * kinv3[3] * d * m * s_th1;
-            let t_672151 = 3.0 * kinv4[0] * m + kinv4[4] * d * m * s_th2 + t_cba791;
-            let t_bcc8ab = 3.0 * kinv5[0] * m + t_d0d196 + 2.0 * kinv5[3] * d * m * s_th1;
-            let t_e115ce = t_0f0546 - (kinv[4] * d * m * c_th2 + 2.0 * kinv[3] * d * m * c_th1);
-            let t_9d1824 =
-                3.0 * kinv3[1] * m - (2.0 * kinv3[3] * d * m * c_th1 + kinv3[4] * d * m * c_th2);
-            let t_41e6eb = 3.0 * kinv4[1] * m - (t_dd16d9 + kinv4[4] * d * m * c_th2);
-            let t_7183a1 = 3.0 * kinv5[1] * m - (2.0 * kinv5[3] * d * m * c_th1 + t_205fb5);
-            let t_61c9be =
-                kinv[3] * t_5a72ba + t_1f6239 + kinv[4] * t_247a15 - 2.0 * kinv[1] * d * m * c_th1;
-            let t_e7a4c0 =
-                kinv2[4] * t_247a15 + 2.0 * kinv2[0] * d * m * s_th1 + kinv2[3] * t_5a72ba
-                    - t_4ca3d5;
-            let t_3f5059 =
-                2.0 * kinv3[0] * d * m * s_th1 + kinv3[3] * t_5a72ba + kinv3[4] * t_247a15
-                    - 2.0 * kinv3[1] * d * m * c_th1;
-            let t_3d1fcb = kinv4[3] * t_5a72ba + kinv4[4] * t_247a15 + t_612f82 - t_f97a53;
-            let t_4c6829 =
-                2.0 * kinv5[0] * d * m * s_th1 + kinv5[3] * t_5a72ba + kinv5[4] * t_247a15
-                    - 2.0 * kinv5[1] * d * m * c_th1;
-            let t_24f32b =
-                t_09ac4c + kinv[4] * t_6154fb + kinv[3] * t_247a15 - kinv[1] * d * m * c_th2;
-            let t_caf591 =
-                kinv2[0] * d * m * s_th2 + kinv2[4] * t_6154fb + kinv2[3] * t_247a15 - t_b40e98;
-            let t_6e0253 = kinv3[3] * t_247a15 + kinv3[0] * d * m * s_th2 + kinv3[4] * t_6154fb
-                - kinv3[1] * d * m * c_th2;
-            let t_073316 = kinv4[0] * d * m * s_th2 + kinv4[4] * t_6154fb + kinv4[3] * t_247a15
-                - kinv4[1] * d * m * c_th2;
-            let t_514145 = kinv5[3] * t_247a15 + kinv5[4] * t_6154fb + t_32e772 - t_7fc949;
             let p_d = rows([
                 [
-                    t_f517b5 + t_612f82 + t_32e772,
-                    t_71ca74 - (kinv5[0] * d * m * c_th2 + 2.0 * kinv4[0] * d * m * c_th1),
-                    kinv3[0] * j,
-                    t_1f6239 + kinv5[0] * t_247a15 + kinv4[0] * t_5a72ba
-                        - 2.0 * kinv2[0] * d * m * c_th1,
-                    t_09ac4c + kinv5[0] * t_6154fb + kinv4[0] * t_247a15 - kinv2[0] * d * m * c_th2,
+                    p_dstar_col[0],
+                    p_dstar_col[1],
+                    p_dstar_col[2],
+                    p_dstar_col[3],
+                    p_dstar_col[4],
                 ],
                 [
-                    t_0f0546 + kinv5[1] * d * m * s_th2 + 2.0 * kinv4[1] * d * m * s_th1,
-                    t_c6bca9 - (t_f97a53 + t_7fc949),
-                    kinv3[1] * j,
-                    2.0 * kinv[1] * d * m * s_th1 + kinv5[1] * t_247a15 + kinv4[1] * t_5a72ba
-                        - t_4ca3d5,
-                    kinv4[1] * t_247a15 + kinv5[1] * t_6154fb + kinv[1] * d * m * s_th2 - t_b40e98,
+                    p_dstar_col2[0],
+                    p_dstar_col2[1],
+                    p_dstar_col2[2],
+                    p_dstar_col2[3],
+                    p_dstar_col2[4],
                 ],
                 [
-                    kinv5[2] * d * m * s_th2 + 2.0 * kinv4[2] * d * m * s_th1 + 3.0 * kinv[2] * m,
-                    3.0 * kinv2[2] * m
-                        - (2.0 * kinv4[2] * d * m * c_th1 + kinv5[2] * d * m * c_th2),
-                    kinv3[2] * j,
-                    kinv4[2] * t_5a72ba + 2.0 * kinv[2] * d * m * s_th1 + kinv5[2] * t_247a15
-                        - 2.0 * kinv2[2] * d * m * c_th1,
-                    kinv5[2] * t_6154fb + kinv[2] * d * m * s_th2 + kinv4[2] * t_247a15
-                        - kinv2[2] * d * m * c_th2,
+                    p_dstar_col3[0],
+                    p_dstar_col3[1],
+                    p_dstar_col3[2],
+                    p_dstar_col3[3],
+                    p_dstar_col3[4],
                 ],
                 [
-                    t_cba791 + 3.0 * kinv[3] * m + kinv5[3] * d * m * s_th2,
-                    3.0 * kinv2[3] * m - (kinv5[3] * d * m * c_th2 + t_dd16d9),
-                    kinv3[3] * j,
-                    kinv5[3] * t_247a15 + kinv4[3] * t_5a72ba + t_5b7184 - t_3ab4c1,
-                    kinv5[3] * t_6154fb + kinv[3] * d * m * s_th2 + kinv4[3] * t_247a15
-                        - kinv2[3] * d * m * c_th2,
+                    p_dstar_col4[0],
+                    p_dstar_col4[1],
+                    p_dstar_col4[2],
+                    p_dstar_col4[3],
+                    p_dstar_col4[4],
                 ],
                 [
-                    t_d0d196 + 3.0 * kinv[4] * m + 2.0 * kinv4[4] * d * m * s_th1,
-                    3.0 * kinv2[4] * m - (t_205fb5 + 2.0 * kinv4[4] * d * m * c_th1),
-                    kinv3[4] * j,
-                    kinv4[4] * t_5a72ba + kinv5[4] * t_247a15 + 2.0 * kinv[4] * d * m * s_th1
-                        - 2.0 * kinv2[4] * d * m * c_th1,
-                    kinv4[4] * t_247a15 + kinv5[4] * t_6154fb + t_0793a3 - t_10756a,
+                    p_dstar_col5[0],
+                    p_dstar_col5[1],
+                    p_dstar_col5[2],
+                    p_dstar_col5[3],
+                    p_dstar_col5[4],
                 ],
             ]);
             let p_dstar = rows([
-                [t_565172, t_f42aba, t_edb746, t_672151, t_bcc8ab],
                 [
-                    t_e115ce,
-                    t_c6bca9 - (t_3ab4c1 + t_10756a),
-                    t_9d1824,
-                    t_41e6eb,
-                    t_7183a1,
+                    p_dstar_col[0],
+                    p_dstar_col2[0],
+                    p_dstar_col3[0],
+                    p_dstar_col4[0],
+                    p_dstar_col5[0],
                 ],
                 [
-                    kinv[2] * j,
-                    kinv2[2] * j,
-                    kinv3[2] * j,
-                    kinv4[2] * j,
-                    kinv5[2] * j,
+                    p_dstar_col[1],
+                    p_dstar_col2[1],
+                    p_dstar_col3[1],
+                    p_dstar_col4[1],
+                    p_dstar_col5[1],
                 ],
-                [t_61c9be, t_e7a4c0, t_3f5059, t_3d1fcb, t_4c6829],
-                [t_24f32b, t_caf591, t_6e0253, t_073316, t_514145],
+                [
+                    p_dstar_col[2],
+                    p_dstar_col2[2],
+                    p_dstar_col3[2],
+                    p_dstar_col4[2],
+                    p_dstar_col5[2],
+                ],
+                [
+                    p_dstar_col[3],
+                    p_dstar_col2[3],
+                    p_dstar_col3[3],
+                    p_dstar_col4[3],
+                    p_dstar_col5[3],
+                ],
+                [
+                    p_dstar_col[4],
+                    p_dstar_col2[4],
+                    p_dstar_col3[4],
+                    p_dstar_col4[4],
+                    p_dstar_col5[4],
+                ],
             ]);
             let p_dstar_perp = rows([
-                [1.0 - t_565172, -t_f42aba, -t_edb746, -t_672151, -t_bcc8ab],
                 [
-                    -t_e115ce,
-                    1.0 - (t_c6bca9 - (t_3ab4c1 + t_10756a)),
-                    -t_9d1824,
-                    -t_41e6eb,
-                    -t_7183a1,
+                    1.0 - p_dstar_col[0],
+                    -p_dstar_col2[0],
+                    -p_dstar_col3[0],
+                    -p_dstar_col4[0],
+                    -p_dstar_col5[0],
                 ],
                 [
-                    -(kinv[2] * j),
-                    -(kinv2[2] * j),
-                    1.0 - kinv3[2] * j,
-                    -(kinv4[2] * j),
-                    -(kinv5[2] * j),
+                    -p_dstar_col[1],
+                    1.0 - p_dstar_col2[1],
+                    -p_dstar_col3[1],
+                    -p_dstar_col4[1],
+                    -p_dstar_col5[1],
                 ],
-                [-t_61c9be, -t_e7a4c0, -t_3f5059, 1.0 - t_3d1fcb, -t_4c6829],
-                [-t_24f32b, -t_caf591, -t_6e0253, -t_073316, 1.0 - t_514145],
+                [
+                    -p_dstar_col[2],
+                    -p_dstar_col2[2],
+                    1.0 - p_dstar_col3[2],
+                    -p_dstar_col4[2],
+                    -p_dstar_col5[2],
+                ],
+                [
+                    -p_dstar_col[3],
+                    -p_dstar_col2[3],
+                    -p_dstar_col3[3],
+                    1.0 - p_dstar_col4[3],
+                    -p_dstar_col5[3],
+                ],
+                [
+                    -p_dstar_col[4],
+                    -p_dstar_col2[4],
+                    -p_dstar_col3[4],
+                    -p_dstar_col4[4],
+                    1.0 - p_dstar_col5[4],
+                ],
             ]);
             finite(
                 "projections",
@@ -592,7 +581,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `nabla_P_Dstar_perp` (5×5).
         ///
-        /// Cost: 613 add, 1369 mul, 6 trig (2102); 2 LU factorisation(s) and 10 solve(s), 1314 flops.
+        /// Cost: 123 add, 85 mul, 6 trig (328); 2 LU factorisation(s) and 20 solve(s), 35 matrix–vector product(s), 4144 flops.
         ///
         /// # Errors
         ///
@@ -618,12 +607,85 @@ pub mod ntrailer2 {
             let t_bfda62 = 2.0 * d * m * s_th1;
             let (s_th2, c_th2) = th2.sin_cos();
             let t_95bc9e = d * m * s_th2;
-            let (s_th0, c_th0) = th0.sin_cos();
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
+            let t_6154fb = j + m * (d * d);
+
+            // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
+            let metric_lu = lu(
+                rows([
+                    [3.0 * m, 0.0, 0.0, t_bfda62, t_95bc9e],
+                    [0.0, 3.0 * m, 0.0, -(2.0 * d * m * c_th1), -(d * m * c_th2)],
+                    [0.0, 0.0, j, 0.0, 0.0],
+                    [t_bfda62, -(2.0 * d * m * c_th1), 0.0, t_5a72ba, t_247a15],
+                    [t_95bc9e, -(d * m * c_th2), 0.0, t_247a15, t_6154fb],
+                ]),
+                "metric",
+            )?;
+            let ginv = solve(&metric_lu, [1.0, 0.0, 0.0, 0.0, 0.0], "metric")?;
+            let ginv2 = solve(&metric_lu, [0.0, 1.0, 0.0, 0.0, 0.0], "metric")?;
+            let ginv3 = solve(&metric_lu, [0.0, 0.0, 1.0, 0.0, 0.0], "metric")?;
+            let ginv4 = solve(&metric_lu, [0.0, 0.0, 0.0, 1.0, 0.0], "metric")?;
+            let ginv5 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 1.0], "metric")?;
+            let metric_matrix = rows([
+                [3.0 * m, 0.0, 0.0, t_bfda62, t_95bc9e],
+                [0.0, 3.0 * m, 0.0, -(2.0 * d * m * c_th1), -(d * m * c_th2)],
+                [0.0, 0.0, j, 0.0, 0.0],
+                [t_bfda62, -(2.0 * d * m * c_th1), 0.0, t_5a72ba, t_247a15],
+                [t_95bc9e, -(d * m * c_th2), 0.0, t_247a15, t_6154fb],
+            ]);
+            let t_66d369 = 2.0 * d * m * dth1 * c_th1;
+            let t_cf6d82 = d * m * dth2 * c_th2;
+            let t_92248e = 2.0 * d * m * dth1 * s_th1;
+            let t_a673c9 = d * m * dth2 * s_th2;
+            let t_861bae = m * (d * d) * s_th2 * c_th1;
+            let t_8b4157 = m * (d * d) * s_th1 * c_th2;
+            let t_680e85 = dth2 * (t_8b4157 - t_861bae) + dth1 * (t_861bae - t_8b4157);
+            let metric_rate = rows([
+                [0.0, 0.0, 0.0, t_66d369, t_cf6d82],
+                [0.0, 0.0, 0.0, t_92248e, t_a673c9],
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [t_66d369, t_92248e, 0.0, 0.0, t_680e85],
+                [t_cf6d82, t_a673c9, 0.0, t_680e85, 0.0],
+            ]);
+            let (s_th0, c_th0) = th0.sin_cos();
+            let t_b6564d = d * s_th2 * c_th1;
+            let t_0806e4 = d * s_th1 * c_th2;
+            let constraint_rate = rows([
+                [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0, 0.0],
+                [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0, 0.0],
+                [
+                    dth2 * c_th2,
+                    dth2 * s_th2,
+                    0.0,
+                    dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4),
+                    0.0,
+                ],
+            ]);
+            let t_26916c =
+                dth2 * (t_861bae - t_8b4157) + 2.0 * d * m * dx * c_th1 + 2.0 * d * m * dy * s_th1;
+            let t_a17f0d = d * m * dy * s_th2 + dth1 * (t_8b4157 - t_861bae) + d * m * dx * c_th2;
+            let contraction = rows([
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [
+                    t_66d369,
+                    t_92248e,
+                    0.0,
+                    0.5 * (t_26916c - t_26916c),
+                    dth1 * (t_861bae - t_8b4157),
+                ],
+                [
+                    t_cf6d82,
+                    t_a673c9,
+                    0.0,
+                    dth2 * (t_8b4157 - t_861bae),
+                    0.5 * (t_a17f0d - t_a17f0d),
+                ],
+            ]);
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_6154fb = j + m * (d * d);
             let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
@@ -667,668 +729,222 @@ pub mod ntrailer2 {
                 ]),
                 "KKT",
             )?;
-            let kinv = solve(&kkt_lu, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv2 = solve(&kkt_lu, [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv3 = solve(&kkt_lu, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv4 = solve(&kkt_lu, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv5 = solve(&kkt_lu, [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0], "KKT")?;
-
-            // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
-            let metric_lu = lu(
-                rows([
-                    [3.0 * m, 0.0, 0.0, t_bfda62, t_95bc9e],
-                    [0.0, 3.0 * m, 0.0, -(2.0 * d * m * c_th1), -(d * m * c_th2)],
-                    [0.0, 0.0, j, 0.0, 0.0],
-                    [t_bfda62, -(2.0 * d * m * c_th1), 0.0, t_5a72ba, t_247a15],
-                    [t_95bc9e, -(d * m * c_th2), 0.0, t_247a15, t_6154fb],
-                ]),
-                "metric",
+            let kinv_y = solve(&kkt_lu, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
+            let gdot_uy = metric_rate * kinv_y.fixed_rows::<5>(0);
+            let adot_wy = constraint_rate.tr_mul(&kinv_y.fixed_rows::<3>(5));
+            let adot_uy = constraint_rate * kinv_y.fixed_rows::<5>(0);
+            let udot_y = solve(
+                &kkt_lu,
+                [
+                    adot_wy[0] + gdot_uy[0],
+                    adot_wy[1] + gdot_uy[1],
+                    adot_wy[2] + gdot_uy[2],
+                    adot_wy[3] + gdot_uy[3],
+                    adot_wy[4] + gdot_uy[4],
+                    adot_uy[0],
+                    adot_uy[1],
+                    adot_uy[2],
+                ],
+                "KKT",
             )?;
-            let ginv = solve(&metric_lu, [1.0, 0.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv2 = solve(&metric_lu, [0.0, 1.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv3 = solve(&metric_lu, [0.0, 0.0, 1.0, 0.0, 0.0], "metric")?;
-            let ginv4 = solve(&metric_lu, [0.0, 0.0, 0.0, 1.0, 0.0], "metric")?;
-            let ginv5 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 1.0], "metric")?;
+            let g_udot_y = metric_matrix * udot_y.fixed_rows::<5>(0);
+            let c_uy = contraction * kinv_y.fixed_rows::<5>(0);
+            let c_ginv_y = contraction * ginv;
+            let u_c_ginv_y = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y[0],
+                    c_ginv_y[1],
+                    c_ginv_y[2],
+                    c_ginv_y[3],
+                    c_ginv_y[4],
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<5>(0);
+            let kinv_y2 = solve(&kkt_lu, [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
+            let gdot_uy2 = metric_rate * kinv_y2.fixed_rows::<5>(0);
+            let adot_wy2 = constraint_rate.tr_mul(&kinv_y2.fixed_rows::<3>(5));
+            let adot_uy2 = constraint_rate * kinv_y2.fixed_rows::<5>(0);
+            let udot_y2 = solve(
+                &kkt_lu,
+                [
+                    adot_wy2[0] + gdot_uy2[0],
+                    adot_wy2[1] + gdot_uy2[1],
+                    adot_wy2[2] + gdot_uy2[2],
+                    adot_wy2[3] + gdot_uy2[3],
+                    adot_wy2[4] + gdot_uy2[4],
+                    adot_uy2[0],
+                    adot_uy2[1],
+                    adot_uy2[2],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y2 = metric_matrix * udot_y2.fixed_rows::<5>(0);
+            let c_uy2 = contraction * kinv_y2.fixed_rows::<5>(0);
+            let c_ginv_y2 = contraction * ginv2;
+            let u_c_ginv_y2 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y2[0],
+                    c_ginv_y2[1],
+                    c_ginv_y2[2],
+                    c_ginv_y2[3],
+                    c_ginv_y2[4],
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y2 = metric_matrix * u_c_ginv_y2.fixed_rows::<5>(0);
+            let kinv_y3 = solve(&kkt_lu, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
+            let gdot_uy3 = metric_rate * kinv_y3.fixed_rows::<5>(0);
+            let adot_wy3 = constraint_rate.tr_mul(&kinv_y3.fixed_rows::<3>(5));
+            let adot_uy3 = constraint_rate * kinv_y3.fixed_rows::<5>(0);
+            let udot_y3 = solve(
+                &kkt_lu,
+                [
+                    adot_wy3[0] + gdot_uy3[0],
+                    adot_wy3[1] + gdot_uy3[1],
+                    adot_wy3[2] + gdot_uy3[2],
+                    adot_wy3[3] + gdot_uy3[3],
+                    adot_wy3[4] + gdot_uy3[4],
+                    adot_uy3[0],
+                    adot_uy3[1],
+                    adot_uy3[2],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y3 = metric_matrix * udot_y3.fixed_rows::<5>(0);
+            let c_uy3 = contraction * kinv_y3.fixed_rows::<5>(0);
+            let c_ginv_y3 = contraction * ginv3;
+            let u_c_ginv_y3 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y3[0],
+                    c_ginv_y3[1],
+                    c_ginv_y3[2],
+                    c_ginv_y3[3],
+                    c_ginv_y3[4],
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y3 = metric_matrix * u_c_ginv_y3.fixed_rows::<5>(0);
+            let kinv_y4 = solve(&kkt_lu, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
+            let gdot_uy4 = metric_rate * kinv_y4.fixed_rows::<5>(0);
+            let adot_wy4 = constraint_rate.tr_mul(&kinv_y4.fixed_rows::<3>(5));
+            let adot_uy4 = constraint_rate * kinv_y4.fixed_rows::<5>(0);
+            let udot_y4 = solve(
+                &kkt_lu,
+                [
+                    adot_wy4[0] + gdot_uy4[0],
+                    adot_wy4[1] + gdot_uy4[1],
+                    adot_wy4[2] + gdot_uy4[2],
+                    adot_wy4[3] + gdot_uy4[3],
+                    adot_wy4[4] + gdot_uy4[4],
+                    adot_uy4[0],
+                    adot_uy4[1],
+                    adot_uy4[2],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y4 = metric_matrix * udot_y4.fixed_rows::<5>(0);
+            let c_uy4 = contraction * kinv_y4.fixed_rows::<5>(0);
+            let c_ginv_y4 = contraction * ginv4;
+            let u_c_ginv_y4 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y4[0],
+                    c_ginv_y4[1],
+                    c_ginv_y4[2],
+                    c_ginv_y4[3],
+                    c_ginv_y4[4],
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y4 = metric_matrix * u_c_ginv_y4.fixed_rows::<5>(0);
+            let kinv_y5 = solve(&kkt_lu, [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0], "KKT")?;
+            let gdot_uy5 = metric_rate * kinv_y5.fixed_rows::<5>(0);
+            let adot_wy5 = constraint_rate.tr_mul(&kinv_y5.fixed_rows::<3>(5));
+            let adot_uy5 = constraint_rate * kinv_y5.fixed_rows::<5>(0);
+            let udot_y5 = solve(
+                &kkt_lu,
+                [
+                    adot_wy5[0] + gdot_uy5[0],
+                    adot_wy5[1] + gdot_uy5[1],
+                    adot_wy5[2] + gdot_uy5[2],
+                    adot_wy5[3] + gdot_uy5[3],
+                    adot_wy5[4] + gdot_uy5[4],
+                    adot_uy5[0],
+                    adot_uy5[1],
+                    adot_uy5[2],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y5 = metric_matrix * udot_y5.fixed_rows::<5>(0);
+            let c_uy5 = contraction * kinv_y5.fixed_rows::<5>(0);
+            let c_ginv_y5 = contraction * ginv5;
+            let u_c_ginv_y5 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y5[0],
+                    c_ginv_y5[1],
+                    c_ginv_y5[2],
+                    c_ginv_y5[3],
+                    c_ginv_y5[4],
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y5 = metric_matrix * u_c_ginv_y5.fixed_rows::<5>(0);
 
-            let t_2d1cf3 =
-                2.0 * kinv5[3] * d * m * s_th1 + kinv5[4] * d * m * s_th2 + 3.0 * kinv5[0] * m;
-            let t_861bae = m * (d * d) * s_th2 * c_th1;
-            let t_8b4157 = m * (d * d) * s_th1 * c_th2;
-            let t_a17f0d = d * m * dy * s_th2 + dth1 * (t_8b4157 - t_861bae) + d * m * dx * c_th2;
-            let t_2e1abb = ginv[3] * dth2 * (t_8b4157 - t_861bae)
-                + 0.5 * ginv[4] * (t_a17f0d - t_a17f0d)
-                + ginv[0] * d * m * dth2 * c_th2
-                + ginv[1] * d * m * dth2 * s_th2;
-            let t_78cb2c =
-                kinv5[7] * dth2 * c_th2 + kinv5[6] * dth1 * c_th1 + kinv5[5] * dth0 * c_th0;
-            let t_680e85 = dth2 * (t_8b4157 - t_861bae) + dth1 * (t_861bae - t_8b4157);
-            let t_9d97bf = kinv2[4] * d * m * dth2 * s_th2;
-            let t_89810f = kinv[4] * d * m * dth2 * c_th2;
-            let t_2b79d6 = kinv4[4] * t_680e85 + t_9d97bf + t_89810f;
-            let t_543089 =
-                kinv5[6] * dth1 * s_th1 + kinv5[5] * dth0 * s_th0 + kinv5[7] * dth2 * s_th2;
-            let t_ba55b6 = kinv5[4] * d * m * dth2 * c_th2;
-            let t_4bf12d = 2.0 * kinv2[4] * d * m * dth1 * s_th1
-                + kinv5[4] * t_680e85
-                + 2.0 * kinv[4] * d * m * dth1 * c_th1;
-            let t_8bd8e2 = kinv[4] * dth1 * c_th1 + kinv2[4] * dth1 * s_th1;
-            let t_8a6949 = kinv2[4] * dth0 * s_th0 + kinv[4] * dth0 * c_th0;
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_daf305 = kinv[4] * dth2 * c_th2 + kinv2[4] * dth2 * s_th2 + kinv4[4] * t_9c1276;
-            let t_ea1d7d = kinv5[4] * d * m * dth2 * s_th2;
-            let t_f6fcc5 = kinv[0] * t_78cb2c
-                + kinv[4] * t_2b79d6
-                + kinv[1] * t_543089
-                + kinv[0] * (t_ba55b6 + 2.0 * kinv4[4] * d * m * dth1 * c_th1)
-                + kinv[3] * t_4bf12d
-                + kinv[6] * t_8bd8e2
-                + kinv[5] * t_8a6949
-                + kinv[7] * t_daf305
-                + kinv[1] * (2.0 * kinv4[4] * d * m * dth1 * s_th1 + t_ea1d7d)
-                + kinv5[7] * kinv[3] * t_9c1276;
-            let t_e7e851 = 2.0 * kinv[3] * d * m * dth1 * c_th1;
-            let t_c11ebe = 2.0 * kinv[0] * d * m * dth1 * c_th1;
-            let t_728073 = t_c11ebe + 2.0 * kinv2[0] * d * m * dth1 * s_th1 + kinv5[0] * t_680e85;
-            let t_bcd91d = kinv[6] * dth1 * s_th1 + kinv[7] * dth2 * s_th2 + kinv[5] * dth0 * s_th0;
-            let t_936f79 = kinv[0] * dth1 * c_th1 + kinv2[0] * dth1 * s_th1;
-            let t_c2c373 = kinv4[0] * t_9c1276 + kinv[0] * dth2 * c_th2 + kinv2[0] * dth2 * s_th2;
-            let t_8ccb56 = kinv[7] * dth2 * c_th2 + kinv[5] * dth0 * c_th0 + kinv[6] * dth1 * c_th1;
-            let t_5b6e22 = kinv2[0] * dth0 * s_th0 + kinv[0] * dth0 * c_th0;
-            let t_ddaffe = kinv5[0] * d * m * dth2 * c_th2;
-            let t_32ac82 = 2.0 * kinv4[0] * d * m * dth1 * c_th1;
-            let t_5cba8a = kinv[0] * d * m * dth2 * c_th2;
-            let t_05e4bd = kinv2[0] * d * m * dth2 * s_th2 + t_5cba8a + kinv4[0] * t_680e85;
-            let t_aa2309 = 2.0 * kinv4[0] * d * m * dth1 * s_th1 + kinv5[0] * d * m * dth2 * s_th2;
-            let t_a81fca = kinv[3] * t_728073
-                + kinv[1] * t_bcd91d
-                + kinv[6] * t_936f79
-                + kinv[7] * t_c2c373
-                + kinv[0] * t_8ccb56
-                + kinv[5] * t_5b6e22
-                + kinv[0] * (t_ddaffe + t_32ac82)
-                + kinv[4] * t_05e4bd
-                + kinv[1] * t_aa2309
-                + kinv[3] * kinv[7] * t_9c1276;
-            let t_c759ac =
-                kinv4[5] * dth0 * s_th0 + kinv4[6] * dth1 * s_th1 + kinv4[7] * dth2 * s_th2;
-            let t_6b59db =
-                kinv4[6] * dth1 * c_th1 + kinv4[5] * dth0 * c_th0 + kinv4[7] * dth2 * c_th2;
-            let t_8c16d8 = kinv2[3] * d * m * dth2 * s_th2
-                + kinv[3] * d * m * dth2 * c_th2
-                + kinv4[3] * t_680e85;
-            let t_8e379b = 2.0 * kinv2[3] * d * m * dth1 * s_th1;
-            let t_9e03fe = t_e7e851 + t_8e379b + kinv5[3] * t_680e85;
-            let t_82900d = 2.0 * kinv4[3] * d * m * dth1 * s_th1;
-            let t_b2454a = 2.0 * kinv4[3] * d * m * dth1 * c_th1;
-            let t_1dc214 = kinv[3] * dth0 * c_th0 + kinv2[3] * dth0 * s_th0;
-            let t_66ca80 = kinv[3] * dth2 * c_th2 + kinv4[3] * t_9c1276 + kinv2[3] * dth2 * s_th2;
-            let t_09b896 = kinv2[3] * dth1 * s_th1 + kinv[3] * dth1 * c_th1;
-            let t_d32243 = kinv[1] * t_c759ac
-                + kinv[0] * t_6b59db
-                + kinv[4] * t_8c16d8
-                + kinv4[7] * kinv[3] * t_9c1276
-                + kinv[3] * t_9e03fe
-                + kinv[1] * (t_82900d + kinv5[3] * d * m * dth2 * s_th2)
-                + kinv[0] * (t_b2454a + kinv5[3] * d * m * dth2 * c_th2)
-                + kinv[5] * t_1dc214
-                + kinv[7] * t_66ca80
-                + kinv[6] * t_09b896;
-            let t_560c30 =
-                3.0 * kinv4[0] * m + kinv4[4] * d * m * s_th2 + 2.0 * kinv4[3] * d * m * s_th1;
-            let t_26916c =
-                dth2 * (t_861bae - t_8b4157) + 2.0 * d * m * dx * c_th1 + 2.0 * d * m * dy * s_th1;
-            let t_788f9f = 2.0 * ginv[0] * d * m * dth1 * c_th1
-                + 2.0 * ginv[1] * d * m * dth1 * s_th1
-                + ginv[4] * dth1 * (t_861bae - t_8b4157)
-                + 0.5 * ginv[3] * (t_26916c - t_26916c);
-            let t_f30d84 = 2.0 * ginv2[0] * d * m * dth1 * c_th1
-                + 0.5 * ginv2[3] * (t_26916c - t_26916c)
-                + 2.0 * ginv2[1] * d * m * dth1 * s_th1
-                + ginv2[4] * dth1 * (t_861bae - t_8b4157);
-            let t_57082b = ginv2[0] * d * m * dth2 * c_th2
-                + ginv2[1] * d * m * dth2 * s_th2
-                + 0.5 * ginv2[4] * (t_a17f0d - t_a17f0d)
-                + ginv2[3] * dth2 * (t_8b4157 - t_861bae);
-            let t_5f76b5 = kinv2[6] * t_09b896
-                + kinv2[3] * kinv4[7] * t_9c1276
-                + kinv2[5] * t_1dc214
-                + kinv2[7] * t_66ca80
-                + kinv2[4] * t_8c16d8
-                + kinv2[3] * t_9e03fe
-                + kinv2[0] * (t_b2454a + kinv5[3] * d * m * dth2 * c_th2)
-                + kinv2[0] * t_6b59db
-                + kinv2[1] * (t_82900d + kinv5[3] * d * m * dth2 * s_th2)
-                + kinv2[1] * t_c759ac;
-            let t_58036e = kinv2[0] * (t_ddaffe + t_32ac82)
-                + kinv2[4] * t_05e4bd
-                + kinv2[5] * t_5b6e22
-                + kinv2[3] * t_728073
-                + kinv2[7] * t_c2c373
-                + kinv2[0] * t_8ccb56
-                + kinv2[1] * t_bcd91d
-                + kinv2[3] * kinv[7] * t_9c1276
-                + kinv2[6] * t_936f79
-                + kinv2[1] * t_aa2309;
-            let t_56bd66 = kinv2[4] * t_2b79d6
-                + kinv2[1] * (2.0 * kinv4[4] * d * m * dth1 * s_th1 + t_ea1d7d)
-                + kinv2[7] * t_daf305
-                + kinv2[3] * t_4bf12d
-                + kinv2[5] * t_8a6949
-                + kinv2[0] * t_78cb2c
-                + kinv2[1] * t_543089
-                + kinv2[0] * (t_ba55b6 + 2.0 * kinv4[4] * d * m * dth1 * c_th1)
-                + kinv2[3] * kinv5[7] * t_9c1276
-                + kinv2[6] * t_8bd8e2;
-            let t_4a61d6 = kinv3[1] * t_c759ac
-                + kinv3[7] * t_66ca80
-                + kinv3[3] * t_9e03fe
-                + kinv3[0] * t_6b59db
-                + kinv3[5] * t_1dc214
-                + kinv3[3] * kinv4[7] * t_9c1276
-                + kinv3[0] * (t_b2454a + kinv5[3] * d * m * dth2 * c_th2)
-                + kinv3[6] * t_09b896
-                + kinv3[1] * (t_82900d + kinv5[3] * d * m * dth2 * s_th2)
-                + kinv3[4] * t_8c16d8;
-            let t_e00fae = kinv3[0] * t_8ccb56
-                + kinv3[1] * t_bcd91d
-                + kinv3[3] * kinv[7] * t_9c1276
-                + kinv3[0] * (t_ddaffe + t_32ac82)
-                + kinv3[3] * t_728073
-                + kinv3[7] * t_c2c373
-                + kinv3[5] * t_5b6e22
-                + kinv3[6] * t_936f79
-                + kinv3[4] * t_05e4bd
-                + kinv3[1] * t_aa2309;
-            let t_0ee7b0 = kinv3[1] * t_543089
-                + kinv3[0] * (t_ba55b6 + 2.0 * kinv4[4] * d * m * dth1 * c_th1)
-                + kinv3[7] * t_daf305
-                + kinv3[3] * t_4bf12d
-                + kinv3[1] * (2.0 * kinv4[4] * d * m * dth1 * s_th1 + t_ea1d7d)
-                + kinv3[4] * t_2b79d6
-                + kinv3[0] * t_78cb2c
-                + kinv3[5] * t_8a6949
-                + kinv3[3] * kinv5[7] * t_9c1276
-                + kinv3[6] * t_8bd8e2;
-            let t_757da8 = ginv3[0] * d * m * dth2 * c_th2
-                + ginv3[1] * d * m * dth2 * s_th2
-                + ginv3[3] * dth2 * (t_8b4157 - t_861bae)
-                + 0.5 * ginv3[4] * (t_a17f0d - t_a17f0d);
-            let t_cf6c46 = 0.5 * ginv3[3] * (t_26916c - t_26916c)
-                + ginv3[4] * dth1 * (t_861bae - t_8b4157)
-                + 2.0 * ginv3[0] * d * m * dth1 * c_th1
-                + 2.0 * ginv3[1] * d * m * dth1 * s_th1;
-            let t_2e79c9 = kinv4[3] * t_728073
-                + kinv4[1] * t_aa2309
-                + kinv4[0] * t_8ccb56
-                + kinv4[6] * t_936f79
-                + kinv4[4] * t_05e4bd
-                + kinv4[5] * t_5b6e22
-                + kinv4[1] * t_bcd91d
-                + kinv4[7] * t_c2c373
-                + kinv4[3] * kinv[7] * t_9c1276
-                + kinv4[0] * (t_ddaffe + t_32ac82);
-            let t_437cc8 = kinv4[4] * t_8c16d8
-                + kinv4[6] * t_09b896
-                + kinv4[3] * kinv4[7] * t_9c1276
-                + kinv4[1] * t_c759ac
-                + kinv4[7] * t_66ca80
-                + kinv4[1] * (t_82900d + kinv5[3] * d * m * dth2 * s_th2)
-                + kinv4[0] * (t_b2454a + kinv5[3] * d * m * dth2 * c_th2)
-                + kinv4[0] * t_6b59db
-                + kinv4[3] * t_9e03fe
-                + kinv4[5] * t_1dc214;
-            let t_ae611c = kinv4[1] * (2.0 * kinv4[4] * d * m * dth1 * s_th1 + t_ea1d7d)
-                + kinv4[0] * t_78cb2c
-                + kinv4[7] * t_daf305
-                + kinv4[5] * t_8a6949
-                + kinv4[3] * t_4bf12d
-                + kinv4[0] * (t_ba55b6 + 2.0 * kinv4[4] * d * m * dth1 * c_th1)
-                + kinv4[3] * kinv5[7] * t_9c1276
-                + kinv4[4] * t_2b79d6
-                + kinv4[6] * t_8bd8e2
-                + kinv4[1] * t_543089;
-            let t_264fc2 = 0.5 * ginv4[4] * (t_a17f0d - t_a17f0d)
-                + ginv4[1] * d * m * dth2 * s_th2
-                + ginv4[0] * d * m * dth2 * c_th2
-                + ginv4[3] * dth2 * (t_8b4157 - t_861bae);
-            let t_8919cd = ginv4[4] * dth1 * (t_861bae - t_8b4157)
-                + 2.0 * ginv4[1] * d * m * dth1 * s_th1
-                + 0.5 * ginv4[3] * (t_26916c - t_26916c)
-                + 2.0 * ginv4[0] * d * m * dth1 * c_th1;
-            let t_e35d8f = kinv5[0] * (t_b2454a + kinv5[3] * d * m * dth2 * c_th2)
-                + kinv5[1] * t_c759ac
-                + kinv4[7] * kinv5[3] * t_9c1276
-                + kinv5[7] * t_66ca80
-                + kinv5[6] * t_09b896
-                + kinv5[0] * t_6b59db
-                + kinv5[5] * t_1dc214
-                + kinv5[1] * (t_82900d + kinv5[3] * d * m * dth2 * s_th2)
-                + kinv5[3] * t_9e03fe
-                + kinv5[4] * t_8c16d8;
-            let t_43ca44 = kinv5[0] * (t_ba55b6 + 2.0 * kinv4[4] * d * m * dth1 * c_th1)
-                + kinv5[4] * t_2b79d6
-                + kinv5[0] * t_78cb2c
-                + kinv5[3] * t_4bf12d
-                + kinv5[1] * (2.0 * kinv4[4] * d * m * dth1 * s_th1 + t_ea1d7d)
-                + kinv5[5] * t_8a6949
-                + kinv5[1] * t_543089
-                + kinv5[7] * t_daf305
-                + kinv5[6] * t_8bd8e2
-                + kinv5[3] * kinv5[7] * t_9c1276;
-            let t_482923 = kinv5[1] * t_bcd91d
-                + kinv5[0] * (t_ddaffe + t_32ac82)
-                + kinv5[7] * t_c2c373
-                + kinv5[3] * t_728073
-                + kinv5[4] * t_05e4bd
-                + kinv5[0] * t_8ccb56
-                + kinv5[1] * t_aa2309
-                + kinv5[3] * kinv[7] * t_9c1276
-                + kinv5[6] * t_936f79
-                + kinv5[5] * t_5b6e22;
-            let t_bc229f = 0.5 * ginv5[3] * (t_26916c - t_26916c)
-                + 2.0 * ginv5[0] * d * m * dth1 * c_th1
-                + 2.0 * ginv5[1] * d * m * dth1 * s_th1
-                + ginv5[4] * dth1 * (t_861bae - t_8b4157);
-            let t_28f4db = 0.5 * ginv5[4] * (t_a17f0d - t_a17f0d)
-                + ginv5[3] * dth2 * (t_8b4157 - t_861bae)
-                + ginv5[0] * d * m * dth2 * c_th2
-                + ginv5[1] * d * m * dth2 * s_th2;
-            let t_10a1bd =
-                3.0 * kinv4[1] * m - (2.0 * kinv4[3] * d * m * c_th1 + kinv4[4] * d * m * c_th2);
-            let t_290b9f =
-                3.0 * kinv5[1] * m - (2.0 * kinv5[3] * d * m * c_th1 + kinv5[4] * d * m * c_th2);
-            let t_7df333 = kinv5[1] * d * m * dth2 * s_th2;
-            let t_060422 = 2.0 * kinv4[1] * d * m * dth1 * s_th1;
-            let t_d1ed34 = kinv2[1] * d * m * dth2 * s_th2;
-            let t_7a4454 = kinv[1] * d * m * dth2 * c_th2 + t_d1ed34 + kinv4[1] * t_680e85;
-            let t_fe15d3 = kinv2[1] * dth2 * s_th2 + kinv[1] * dth2 * c_th2 + kinv4[1] * t_9c1276;
-            let t_ffa283 = 2.0 * kinv2[1] * d * m * dth1 * s_th1;
-            let t_f19513 = kinv5[1] * t_680e85 + t_ffa283 + 2.0 * kinv[1] * d * m * dth1 * c_th1;
-            let t_de3476 = 2.0 * kinv4[1] * d * m * dth1 * c_th1 + kinv5[1] * d * m * dth2 * c_th2;
-            let t_e56cd7 = kinv2[1] * dth1 * s_th1 + kinv[1] * dth1 * c_th1;
-            let t_3872ad = kinv[1] * dth0 * c_th0 + kinv2[1] * dth0 * s_th0;
-            let t_fbfa77 =
-                kinv2[6] * dth1 * s_th1 + kinv2[5] * dth0 * s_th0 + kinv2[7] * dth2 * s_th2;
-            let t_bc3fd2 =
-                kinv2[6] * dth1 * c_th1 + kinv2[7] * dth2 * c_th2 + kinv2[5] * dth0 * c_th0;
-            let t_188128 = kinv[1] * (t_7df333 + t_060422)
-                + kinv[4] * t_7a4454
-                + kinv[7] * t_fe15d3
-                + kinv[3] * t_f19513
-                + kinv[0] * t_de3476
-                + kinv2[7] * kinv[3] * t_9c1276
-                + kinv[6] * t_e56cd7
-                + kinv[5] * t_3872ad
-                + kinv[1] * t_fbfa77
-                + kinv[0] * t_bc3fd2;
-            let t_78b6cf = kinv2[6] * t_e56cd7
-                + kinv2[3] * kinv2[7] * t_9c1276
-                + kinv2[0] * t_bc3fd2
-                + kinv2[1] * t_fbfa77
-                + kinv2[1] * (t_7df333 + t_060422)
-                + kinv2[0] * t_de3476
-                + kinv2[4] * t_7a4454
-                + kinv2[7] * t_fe15d3
-                + kinv2[3] * t_f19513
-                + kinv2[5] * t_3872ad;
-            let t_2858be = kinv2[7] * kinv3[3] * t_9c1276
-                + kinv3[1] * (t_7df333 + t_060422)
-                + kinv3[4] * t_7a4454
-                + kinv3[5] * t_3872ad
-                + kinv3[0] * t_de3476
-                + kinv3[6] * t_e56cd7
-                + kinv3[1] * t_fbfa77
-                + kinv3[7] * t_fe15d3
-                + kinv3[3] * t_f19513
-                + kinv3[0] * t_bc3fd2;
-            let t_71cdf5 = kinv4[7] * t_fe15d3
-                + kinv4[0] * t_de3476
-                + kinv4[1] * t_fbfa77
-                + kinv2[7] * kinv4[3] * t_9c1276
-                + kinv4[1] * (t_7df333 + t_060422)
-                + kinv4[5] * t_3872ad
-                + kinv4[6] * t_e56cd7
-                + kinv4[3] * t_f19513
-                + kinv4[0] * t_bc3fd2
-                + kinv4[4] * t_7a4454;
-            let t_dfa6d8 = kinv5[7] * t_fe15d3
-                + kinv5[1] * t_fbfa77
-                + kinv5[0] * t_de3476
-                + kinv2[7] * kinv5[3] * t_9c1276
-                + kinv5[5] * t_3872ad
-                + kinv5[3] * t_f19513
-                + kinv5[4] * t_7a4454
-                + kinv5[1] * (t_7df333 + t_060422)
-                + kinv5[6] * t_e56cd7
-                + kinv5[0] * t_bc3fd2;
-            let t_dff4f7 = kinv4[2] * t_9c1276 + kinv[2] * dth2 * c_th2 + kinv2[2] * dth2 * s_th2;
-            let t_11cfb7 =
-                kinv3[6] * dth1 * s_th1 + kinv3[7] * dth2 * s_th2 + kinv3[5] * dth0 * s_th0;
-            let t_a1ba0a = 2.0 * kinv4[2] * d * m * dth1 * c_th1 + kinv5[2] * d * m * dth2 * c_th2;
-            let t_ed1b49 = kinv4[2] * t_680e85
-                + kinv2[2] * d * m * dth2 * s_th2
-                + kinv[2] * d * m * dth2 * c_th2;
-            let t_d2a0e4 =
-                kinv3[6] * dth1 * c_th1 + kinv3[5] * dth0 * c_th0 + kinv3[7] * dth2 * c_th2;
-            let t_323db7 = 2.0 * kinv2[2] * d * m * dth1 * s_th1
-                + 2.0 * kinv[2] * d * m * dth1 * c_th1
-                + kinv5[2] * t_680e85;
-            let t_4a00c5 = kinv[2] * dth0 * c_th0 + kinv2[2] * dth0 * s_th0;
-            let t_61f638 = kinv2[2] * dth1 * s_th1 + kinv[2] * dth1 * c_th1;
-            let t_ed719a = 2.0 * kinv4[2] * d * m * dth1 * s_th1 + kinv5[2] * d * m * dth2 * s_th2;
-            let t_6e7c35 = kinv4[2] * j * t_cf6c46;
-            let t_96a8ed = kinv5[2] * j * t_757da8;
-            let t_e937d7 =
-                1.0 - (3.0 * kinv[0] * m + kinv[4] * d * m * s_th2 + 2.0 * kinv[3] * d * m * s_th1);
-            let t_53e4ea = kinv[3] * t_247a15 + kinv[0] * d * m * s_th2 + kinv[4] * t_6154fb
-                - kinv[1] * d * m * c_th2;
-            let t_3785a1 =
-                3.0 * kinv[1] * m - (kinv[4] * d * m * c_th2 + 2.0 * kinv[3] * d * m * c_th1);
-            let t_00192c = kinv[4] * t_247a15 + 2.0 * kinv[0] * d * m * s_th1 + kinv[3] * t_5a72ba
-                - 2.0 * kinv[1] * d * m * c_th1;
-            let t_98f773 = 1.0
-                - (kinv4[3] * t_5a72ba + kinv4[4] * t_247a15 + 2.0 * kinv4[0] * d * m * s_th1
-                    - 2.0 * kinv4[1] * d * m * c_th1);
-            let t_6fbcf7 =
-                kinv5[4] * t_247a15 + 2.0 * kinv5[0] * d * m * s_th1 + kinv5[3] * t_5a72ba
-                    - 2.0 * kinv5[1] * d * m * c_th1;
-            let t_58cdfb = 1.0
-                - (3.0 * kinv2[1] * m
-                    - (2.0 * kinv2[3] * d * m * c_th1 + kinv2[4] * d * m * c_th2));
-            let t_907f8d =
-                kinv2[4] * d * m * s_th2 + 2.0 * kinv2[3] * d * m * s_th1 + 3.0 * kinv2[0] * m;
-            let t_4e0955 =
-                kinv2[3] * t_5a72ba + kinv2[4] * t_247a15 + 2.0 * kinv2[0] * d * m * s_th1
-                    - 2.0 * kinv2[1] * d * m * c_th1;
-            let t_e62fd2 = kinv2[3] * t_247a15 + kinv2[4] * t_6154fb + kinv2[0] * d * m * s_th2
-                - kinv2[1] * d * m * c_th2;
-            let t_274ea5 = kinv3[4] * t_6154fb + kinv3[3] * t_247a15 + kinv3[0] * d * m * s_th2
-                - kinv3[1] * d * m * c_th2;
-            let t_5d6fb1 =
-                kinv3[4] * d * m * s_th2 + 2.0 * kinv3[3] * d * m * s_th1 + 3.0 * kinv3[0] * m;
-            let t_c1eada =
-                2.0 * kinv3[0] * d * m * s_th1 + kinv3[3] * t_5a72ba + kinv3[4] * t_247a15
-                    - 2.0 * kinv3[1] * d * m * c_th1;
-            let t_def158 =
-                3.0 * kinv3[1] * m - (2.0 * kinv3[3] * d * m * c_th1 + kinv3[4] * d * m * c_th2);
-            let t_a0b79f = kinv4[0] * d * m * s_th2 + kinv4[3] * t_247a15 + kinv4[4] * t_6154fb
-                - kinv4[1] * d * m * c_th2;
-            let t_183895 = 1.0
-                - (kinv5[3] * t_247a15 + kinv5[4] * t_6154fb + kinv5[0] * d * m * s_th2
-                    - kinv5[1] * d * m * c_th2);
             let nabla_p_dstar_perp = rows([
                 [
-                    -(t_2d1cf3 * t_2e1abb
-                        + (t_e7e851 + t_89810f
-                            - (d * m * s_th2 * t_f6fcc5
-                                + 3.0 * m * t_a81fca
-                                + 2.0 * d * m * s_th1 * t_d32243))
-                        + t_560c30 * t_788f9f),
-                    -(t_560c30 * t_f30d84
-                        + t_57082b * t_2d1cf3
-                        + (2.0 * kinv2[3] * d * m * dth1 * c_th1
-                            + kinv2[4] * d * m * dth2 * c_th2
-                            - (2.0 * d * m * s_th1 * t_5f76b5
-                                + 3.0 * m * t_58036e
-                                + d * m * s_th2 * t_56bd66))),
-                    -(kinv3[4] * d * m * dth2 * c_th2 + 2.0 * kinv3[3] * d * m * dth1 * c_th1
-                        - (2.0 * d * m * s_th1 * t_4a61d6
-                            + 3.0 * m * t_e00fae
-                            + d * m * s_th2 * t_0ee7b0)
-                        + t_757da8 * t_2d1cf3
-                        + t_560c30 * t_cf6c46),
-                    -(t_b2454a + kinv4[4] * d * m * dth2 * c_th2
-                        - (3.0 * m * t_2e79c9
-                            + 2.0 * d * m * s_th1 * t_437cc8
-                            + d * m * s_th2 * t_ae611c)
-                        + t_264fc2 * t_2d1cf3
-                        + t_560c30 * t_8919cd),
-                    -(t_ba55b6 + 2.0 * kinv5[3] * d * m * dth1 * c_th1
-                        - (2.0 * d * m * s_th1 * t_e35d8f
-                            + d * m * s_th2 * t_43ca44
-                            + 3.0 * m * t_482923)
-                        + t_560c30 * t_bc229f
-                        + t_28f4db * t_2d1cf3),
+                    c_uy[0] + g_udot_y[0] - (gdot_uy[0] + g_u_c_ginv_y[0]),
+                    c_uy2[0] + g_udot_y2[0] - (gdot_uy2[0] + g_u_c_ginv_y2[0]),
+                    c_uy3[0] + g_udot_y3[0] - (gdot_uy3[0] + g_u_c_ginv_y3[0]),
+                    c_uy4[0] + g_udot_y4[0] - (g_u_c_ginv_y4[0] + gdot_uy4[0]),
+                    c_uy5[0] + g_udot_y5[0] - (gdot_uy5[0] + g_u_c_ginv_y5[0]),
                 ],
                 [
-                    -(t_788f9f * t_10a1bd
-                        + t_290b9f * t_2e1abb
-                        + (2.0 * d * m * c_th1 * t_d32243
-                            + d * m * c_th2 * t_f6fcc5
-                            + 2.0 * kinv[3] * d * m * dth1 * s_th1
-                            + kinv[4] * d * m * dth2 * s_th2
-                            - 3.0 * m * t_188128)),
-                    -(t_10a1bd * t_f30d84
-                        + t_290b9f * t_57082b
-                        + (t_9d97bf
-                            + 2.0 * d * m * c_th1 * t_5f76b5
-                            + t_8e379b
-                            + d * m * c_th2 * t_56bd66
-                            - 3.0 * m * t_78b6cf)),
-                    -(2.0 * kinv3[3] * d * m * dth1 * s_th1
-                        + d * m * c_th2 * t_0ee7b0
-                        + 2.0 * d * m * c_th1 * t_4a61d6
-                        + kinv3[4] * d * m * dth2 * s_th2
-                        - 3.0 * m * t_2858be
-                        + t_cf6c46 * t_10a1bd
-                        + t_290b9f * t_757da8),
-                    -(d * m * c_th2 * t_ae611c
-                        + 2.0 * d * m * c_th1 * t_437cc8
-                        + t_82900d
-                        + kinv4[4] * d * m * dth2 * s_th2
-                        - 3.0 * m * t_71cdf5
-                        + t_264fc2 * t_290b9f
-                        + t_10a1bd * t_8919cd),
-                    -(d * m * c_th2 * t_43ca44
-                        + 2.0 * d * m * c_th1 * t_e35d8f
-                        + t_ea1d7d
-                        + 2.0 * kinv5[3] * d * m * dth1 * s_th1
-                        - 3.0 * m * t_dfa6d8
-                        + t_10a1bd * t_bc229f
-                        + t_290b9f * t_28f4db),
+                    c_uy[1] + g_udot_y[1] - (gdot_uy[1] + g_u_c_ginv_y[1]),
+                    c_uy2[1] + g_udot_y2[1] - (g_u_c_ginv_y2[1] + gdot_uy2[1]),
+                    c_uy3[1] + g_udot_y3[1] - (gdot_uy3[1] + g_u_c_ginv_y3[1]),
+                    c_uy4[1] + g_udot_y4[1] - (gdot_uy4[1] + g_u_c_ginv_y4[1]),
+                    c_uy5[1] + g_udot_y5[1] - (g_u_c_ginv_y5[1] + gdot_uy5[1]),
                 ],
                 [
-                    j * (kinv[7] * t_dff4f7
-                        + kinv[1] * t_11cfb7
-                        + kinv[0] * t_a1ba0a
-                        + kinv[4] * t_ed1b49
-                        + kinv3[7] * kinv[3] * t_9c1276
-                        + kinv[0] * t_d2a0e4
-                        + kinv[3] * t_323db7
-                        + kinv[5] * t_4a00c5
-                        + kinv[6] * t_61f638
-                        + kinv[1] * t_ed719a)
-                        - (kinv5[2] * j * t_2e1abb + kinv4[2] * j * t_788f9f),
-                    j * (kinv2[3] * t_323db7
-                        + kinv2[1] * t_11cfb7
-                        + kinv2[3] * kinv3[7] * t_9c1276
-                        + kinv2[6] * t_61f638
-                        + kinv2[1] * t_ed719a
-                        + kinv2[0] * t_d2a0e4
-                        + kinv2[0] * t_a1ba0a
-                        + kinv2[4] * t_ed1b49
-                        + kinv2[5] * t_4a00c5
-                        + kinv2[7] * t_dff4f7)
-                        - (kinv4[2] * j * t_f30d84 + kinv5[2] * j * t_57082b),
-                    j * (kinv3[3] * kinv3[7] * t_9c1276
-                        + kinv3[3] * t_323db7
-                        + kinv3[6] * t_61f638
-                        + kinv3[7] * t_dff4f7
-                        + kinv3[0] * t_d2a0e4
-                        + kinv3[1] * t_ed719a
-                        + kinv3[0] * t_a1ba0a
-                        + kinv3[5] * t_4a00c5
-                        + kinv3[4] * t_ed1b49
-                        + kinv3[1] * t_11cfb7)
-                        - (t_6e7c35 + t_96a8ed),
-                    j * (kinv4[3] * t_323db7
-                        + kinv4[0] * t_d2a0e4
-                        + kinv4[1] * t_ed719a
-                        + kinv3[7] * kinv4[3] * t_9c1276
-                        + kinv4[7] * t_dff4f7
-                        + kinv4[5] * t_4a00c5
-                        + kinv4[6] * t_61f638
-                        + kinv4[1] * t_11cfb7
-                        + kinv4[4] * t_ed1b49
-                        + kinv4[0] * t_a1ba0a)
-                        - (kinv4[2] * j * t_8919cd + kinv5[2] * j * t_264fc2),
-                    j * (kinv5[1] * t_11cfb7
-                        + kinv5[3] * t_323db7
-                        + kinv5[0] * t_d2a0e4
-                        + kinv5[0] * t_a1ba0a
-                        + kinv5[6] * t_61f638
-                        + kinv3[7] * kinv5[3] * t_9c1276
-                        + kinv5[4] * t_ed1b49
-                        + kinv5[1] * t_ed719a
-                        + kinv5[5] * t_4a00c5
-                        + kinv5[7] * t_dff4f7)
-                        - (kinv5[2] * j * t_28f4db + kinv4[2] * j * t_bc229f),
+                    c_uy[2] + g_udot_y[2] - (gdot_uy[2] + g_u_c_ginv_y[2]),
+                    c_uy2[2] + g_udot_y2[2] - (gdot_uy2[2] + g_u_c_ginv_y2[2]),
+                    c_uy3[2] + g_udot_y3[2] - (g_u_c_ginv_y3[2] + gdot_uy3[2]),
+                    c_uy4[2] + g_udot_y4[2] - (g_u_c_ginv_y4[2] + gdot_uy4[2]),
+                    c_uy5[2] + g_udot_y5[2] - (gdot_uy5[2] + g_u_c_ginv_y5[2]),
                 ],
                 [
-                    t_788f9f * t_98f773
-                        - (t_e937d7 * t_788f9f
-                            - (t_bc229f * t_53e4ea
-                                + kinv[2] * j * t_cf6c46
-                                + t_3785a1 * t_f30d84
-                                + t_00192c * t_8919cd)
-                            + (t_c11ebe
-                                + kinv[4] * t_680e85
-                                + 2.0 * kinv[1] * d * m * dth1 * s_th1
-                                + 2.0 * d * m * c_th1 * t_188128
-                                - (2.0 * d * m * s_th1 * t_a81fca
-                                    + t_247a15 * t_f6fcc5
-                                    + t_d32243 * t_5a72ba))
-                            + t_6fbcf7 * t_2e1abb),
-                    t_98f773 * t_f30d84
-                        - (t_57082b * t_6fbcf7
-                            + (2.0 * d * m * c_th1 * t_78b6cf
-                                + kinv2[4] * t_680e85
-                                + t_ffa283
-                                + 2.0 * kinv2[0] * d * m * dth1 * c_th1
-                                - (t_247a15 * t_56bd66
-                                    + t_5a72ba * t_5f76b5
-                                    + 2.0 * d * m * s_th1 * t_58036e))
-                            + (t_58cdfb * t_f30d84
-                                - (t_788f9f * t_907f8d
-                                    + t_8919cd * t_4e0955
-                                    + t_e62fd2 * t_bc229f
-                                    + kinv2[2] * j * t_cf6c46))),
-                    t_cf6c46 * t_98f773
-                        - (t_757da8 * t_6fbcf7
-                            + ((1.0 - kinv3[2] * j) * t_cf6c46
-                                - (t_bc229f * t_274ea5
-                                    + t_788f9f * t_5d6fb1
-                                    + t_8919cd * t_c1eada
-                                    + t_def158 * t_f30d84))
-                            + (2.0 * kinv3[1] * d * m * dth1 * s_th1
-                                + 2.0 * d * m * c_th1 * t_2858be
-                                + kinv3[4] * t_680e85
-                                + 2.0 * kinv3[0] * d * m * dth1 * c_th1
-                                - (t_247a15 * t_0ee7b0
-                                    + t_4a61d6 * t_5a72ba
-                                    + 2.0 * d * m * s_th1 * t_e00fae))),
-                    t_98f773 * t_8919cd
-                        - (t_264fc2 * t_6fbcf7
-                            + (t_98f773 * t_8919cd
-                                - (t_10a1bd * t_f30d84
-                                    + t_bc229f * t_a0b79f
-                                    + t_6e7c35
-                                    + t_560c30 * t_788f9f))
-                            + (kinv4[4] * t_680e85
-                                + 2.0 * d * m * c_th1 * t_71cdf5
-                                + t_32ac82
-                                + t_060422
-                                - (t_437cc8 * t_5a72ba
-                                    + 2.0 * d * m * s_th1 * t_2e79c9
-                                    + t_247a15 * t_ae611c))),
-                    t_98f773 * t_bc229f
-                        - (2.0 * d * m * c_th1 * t_dfa6d8
-                            + 2.0 * kinv5[0] * d * m * dth1 * c_th1
-                            + 2.0 * kinv5[1] * d * m * dth1 * s_th1
-                            + kinv5[4] * t_680e85
-                            - (t_247a15 * t_43ca44
-                                + 2.0 * d * m * s_th1 * t_482923
-                                + t_e35d8f * t_5a72ba)
-                            + (t_183895 * t_bc229f
-                                - (t_8919cd * t_6fbcf7
-                                    + t_290b9f * t_f30d84
-                                    + t_788f9f * t_2d1cf3
-                                    + kinv5[2] * j * t_cf6c46))
-                            + t_28f4db * t_6fbcf7),
+                    c_uy[3] + g_udot_y[3] - (g_u_c_ginv_y[3] + gdot_uy[3]),
+                    c_uy2[3] + g_udot_y2[3] - (g_u_c_ginv_y2[3] + gdot_uy2[3]),
+                    c_uy3[3] + g_udot_y3[3] - (g_u_c_ginv_y3[3] + gdot_uy3[3]),
+                    c_uy4[3] + g_udot_y4[3] - (gdot_uy4[3] + g_u_c_ginv_y4[3]),
+                    c_uy5[3] + g_udot_y5[3] - (g_u_c_ginv_y5[3] + gdot_uy5[3]),
                 ],
                 [
-                    t_183895 * t_2e1abb
-                        - (t_e937d7 * t_2e1abb
-                            - (kinv[2] * j * t_757da8
-                                + t_53e4ea * t_28f4db
-                                + t_264fc2 * t_00192c
-                                + t_3785a1 * t_57082b)
-                            + (kinv[1] * d * m * dth2 * s_th2
-                                + d * m * c_th2 * t_188128
-                                + t_5cba8a
-                                + kinv[3] * t_680e85
-                                - (d * m * s_th2 * t_a81fca
-                                    + t_d32243 * t_247a15
-                                    + t_6154fb * t_f6fcc5))
-                            + t_788f9f * t_a0b79f),
-                    t_183895 * t_57082b
-                        - (t_a0b79f * t_f30d84
-                            + (kinv2[0] * d * m * dth2 * c_th2
-                                + t_d1ed34
-                                + d * m * c_th2 * t_78b6cf
-                                + kinv2[3] * t_680e85
-                                - (t_247a15 * t_5f76b5
-                                    + d * m * s_th2 * t_58036e
-                                    + t_6154fb * t_56bd66))
-                            + (t_57082b * t_58cdfb
-                                - (t_907f8d * t_2e1abb
-                                    + t_e62fd2 * t_28f4db
-                                    + kinv2[2] * j * t_757da8
-                                    + t_264fc2 * t_4e0955))),
-                    t_183895 * t_757da8
-                        - (d * m * c_th2 * t_2858be
-                            + kinv3[0] * d * m * dth2 * c_th2
-                            + kinv3[3] * t_680e85
-                            + kinv3[1] * d * m * dth2 * s_th2
-                            - (t_4a61d6 * t_247a15
-                                + d * m * s_th2 * t_e00fae
-                                + t_6154fb * t_0ee7b0)
-                            + ((1.0 - kinv3[2] * j) * t_757da8
-                                - (t_274ea5 * t_28f4db
-                                    + t_2e1abb * t_5d6fb1
-                                    + t_def158 * t_57082b
-                                    + t_264fc2 * t_c1eada))
-                            + t_cf6c46 * t_a0b79f),
-                    t_183895 * t_264fc2
-                        - (d * m * c_th2 * t_71cdf5
-                            + kinv4[1] * d * m * dth2 * s_th2
-                            + kinv4[0] * d * m * dth2 * c_th2
-                            + kinv4[3] * t_680e85
-                            - (d * m * s_th2 * t_2e79c9
-                                + t_6154fb * t_ae611c
-                                + t_437cc8 * t_247a15)
-                            + t_a0b79f * t_8919cd
-                            + (t_264fc2 * t_98f773
-                                - (t_560c30 * t_2e1abb
-                                    + t_a0b79f * t_28f4db
-                                    + t_10a1bd * t_57082b
-                                    + kinv4[2] * j * t_757da8))),
-                    t_183895 * t_28f4db
-                        - (t_183895 * t_28f4db
-                            - (t_2d1cf3 * t_2e1abb
-                                + t_264fc2 * t_6fbcf7
-                                + t_96a8ed
-                                + t_290b9f * t_57082b)
-                            + t_bc229f * t_a0b79f
-                            + (t_ddaffe
-                                + t_7df333
-                                + d * m * c_th2 * t_dfa6d8
-                                + kinv5[3] * t_680e85
-                                - (t_e35d8f * t_247a15
-                                    + t_6154fb * t_43ca44
-                                    + d * m * s_th2 * t_482923))),
+                    c_uy[4] + g_udot_y[4] - (g_u_c_ginv_y[4] + gdot_uy[4]),
+                    c_uy2[4] + g_udot_y2[4] - (gdot_uy2[4] + g_u_c_ginv_y2[4]),
+                    c_uy3[4] + g_udot_y3[4] - (gdot_uy3[4] + g_u_c_ginv_y3[4]),
+                    c_uy4[4] + g_udot_y4[4] - (g_u_c_ginv_y4[4] + gdot_uy4[4]),
+                    c_uy5[4] + g_udot_y5[4] - (g_u_c_ginv_y5[4] + gdot_uy5[4]),
                 ],
             ]);
             finite("nabla_projection", &[nabla_p_dstar_perp.as_slice()])?;
@@ -1339,7 +955,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (5-vector), `multiplier` (5-vector).
         ///
-        /// Cost: 757 add, 1642 mul, 31 div, 6 trig (2643); 3 LU factorisation(s) and 11 solve(s), 1388 flops.
+        /// Cost: 152 add, 286 mul, 31 div, 6 trig (682); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 1287 flops.
         ///
         /// # Errors
         ///
@@ -1469,6 +1085,48 @@ pub mod ntrailer2 {
                 ],
                 "reduced KKT",
             )?;
+            let metric_matrix = rows([
+                [3.0 * m, 0.0, 0.0, t_bfda62, t_95bc9e],
+                [0.0, 3.0 * m, 0.0, -t_e25bf5, -t_6b077a],
+                [0.0, 0.0, j, 0.0, 0.0],
+                [t_bfda62, -t_e25bf5, 0.0, t_5a72ba, t_247a15],
+                [t_95bc9e, -t_6b077a, 0.0, t_247a15, t_6154fb],
+            ]);
+            let t_66d369 = 2.0 * d * m * dth1 * c_th1;
+            let t_cf6d82 = d * m * dth2 * c_th2;
+            let t_92248e = 2.0 * d * m * dth1 * s_th1;
+            let t_a673c9 = d * m * dth2 * s_th2;
+            let metric_rate = rows([
+                [0.0, 0.0, 0.0, t_66d369, t_cf6d82],
+                [0.0, 0.0, 0.0, t_92248e, t_a673c9],
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [t_66d369, t_92248e, 0.0, 0.0, t_680e85],
+                [t_cf6d82, t_a673c9, 0.0, t_680e85, 0.0],
+            ]);
+            let constraint_rate = rows([
+                [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0, 0.0],
+                [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0, 0.0],
+                [dth2 * c_th2, dth2 * s_th2, 0.0, t_9c1276, 0.0],
+            ]);
+            let contraction = rows([
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [
+                    t_66d369,
+                    t_92248e,
+                    0.0,
+                    0.5 * (t_26916c - t_26916c),
+                    dth1 * (t_861bae - t_8b4157),
+                ],
+                [
+                    t_cf6d82,
+                    t_a673c9,
+                    0.0,
+                    dth2 * (t_8b4157 - t_861bae),
+                    0.5 * (t_a17f0d - t_a17f0d),
+                ],
+            ]);
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
             let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
 
@@ -1499,710 +1157,77 @@ pub mod ntrailer2 {
                 ]),
                 "KKT",
             )?;
-            let kinv = solve(&kkt_lu, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv2 = solve(&kkt_lu, [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv3 = solve(&kkt_lu, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv4 = solve(&kkt_lu, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv5 = solve(&kkt_lu, [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0], "KKT")?;
-
-            // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
-            let metric_lu = lu(
-                rows([
-                    [3.0 * m, 0.0, 0.0, t_bfda62, t_95bc9e],
-                    [0.0, 3.0 * m, 0.0, -t_e25bf5, -t_6b077a],
-                    [0.0, 0.0, j, 0.0, 0.0],
-                    [t_bfda62, -t_e25bf5, 0.0, t_5a72ba, t_247a15],
-                    [t_95bc9e, -t_6b077a, 0.0, t_247a15, t_6154fb],
-                ]),
-                "metric",
+            let u_gamma = solve(
+                &kkt_lu,
+                [
+                    gamma_dx, gamma_dy, gamma_dth0, gamma_dth1, gamma_dth2, 0.0, 0.0, 0.0,
+                ],
+                "KKT",
             )?;
-            let ginv = solve(&metric_lu, [1.0, 0.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv2 = solve(&metric_lu, [0.0, 1.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv3 = solve(&metric_lu, [0.0, 0.0, 1.0, 0.0, 0.0], "metric")?;
-            let ginv4 = solve(&metric_lu, [0.0, 0.0, 0.0, 1.0, 0.0], "metric")?;
-            let ginv5 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 1.0], "metric")?;
+            let g_u_gamma = metric_matrix * u_gamma.fixed_rows::<5>(0);
+            let kinv_y = solve(
+                &kkt_lu,
+                [
+                    3.0 * m * dx + t_a673c9 + t_92248e,
+                    3.0 * m * dy - (t_66d369 + t_cf6d82),
+                    j * dth0,
+                    dth2 * t_247a15 + dth1 * t_5a72ba + 2.0 * d * m * dx * s_th1
+                        - 2.0 * d * m * dy * c_th1,
+                    dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb - d * m * dy * c_th2,
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let gdot_uy = metric_rate * kinv_y.fixed_rows::<5>(0);
+            let adot_wy = constraint_rate.tr_mul(&kinv_y.fixed_rows::<3>(5));
+            let adot_uy = constraint_rate * kinv_y.fixed_rows::<5>(0);
+            let udot_y = solve(
+                &kkt_lu,
+                [
+                    adot_wy[0] + gdot_uy[0],
+                    adot_wy[1] + gdot_uy[1],
+                    adot_wy[2] + gdot_uy[2],
+                    adot_wy[3] + gdot_uy[3],
+                    adot_wy[4] + gdot_uy[4],
+                    adot_uy[0],
+                    adot_uy[1],
+                    adot_uy[2],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y = metric_matrix * udot_y.fixed_rows::<5>(0);
+            let c_uy = contraction * kinv_y.fixed_rows::<5>(0);
+            let c_ginv_y = contraction * SVector::from([dx, dy, dth0, dth1, dth2]);
+            let u_c_ginv_y = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y[0],
+                    c_ginv_y[1],
+                    c_ginv_y[2],
+                    c_ginv_y[3],
+                    c_ginv_y[4],
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<5>(0);
 
-            let t_0ab9b1 =
-                dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb - d * m * dy * c_th2;
-            let t_e7c2d6 = kinv[0] * dth1 * c_th1 + kinv2[0] * dth1 * s_th1;
-            let t_edeceb = 2.0 * kinv4[0] * d * m * dth1 * c_th1;
-            let t_223807 = kinv5[0] * d * m * dth2 * c_th2;
-            let t_b61db9 = kinv[0] * dth0 * c_th0 + kinv2[0] * dth0 * s_th0;
-            let t_391cc1 = kinv5[0] * d * m * dth2 * s_th2 + 2.0 * kinv4[0] * d * m * dth1 * s_th1;
-            let t_f90bd3 = kinv2[0] * dth2 * s_th2 + kinv4[0] * t_9c1276 + kinv[0] * dth2 * c_th2;
-            let t_25e761 = kinv[0] * d * m * dth2 * c_th2;
-            let t_0afe87 = kinv4[0] * t_680e85 + t_25e761 + kinv2[0] * d * m * dth2 * s_th2;
-            let t_34d0dd = kinv[6] * dth1 * c_th1 + kinv[7] * dth2 * c_th2 + kinv[5] * dth0 * c_th0;
-            let t_a885a8 = 2.0 * kinv[0] * d * m * dth1 * c_th1;
-            let t_791acc = kinv5[0] * t_680e85 + t_a885a8 + 2.0 * kinv2[0] * d * m * dth1 * s_th1;
-            let t_a3f19e = kinv[5] * dth0 * s_th0 + kinv[7] * dth2 * s_th2 + kinv[6] * dth1 * s_th1;
-            let t_131049 = kinv5[6] * t_e7c2d6
-                + kinv5[0] * (t_edeceb + t_223807)
-                + kinv5[5] * t_b61db9
-                + kinv5[1] * t_391cc1
-                + kinv5[3] * kinv[7] * t_9c1276
-                + kinv5[7] * t_f90bd3
-                + kinv5[4] * t_0afe87
-                + kinv5[0] * t_34d0dd
-                + kinv5[3] * t_791acc
-                + kinv5[1] * t_a3f19e;
-            let t_ac623f = kinv5[4] * d * m * dth2 * c_th2;
-            let t_3c941f = 2.0 * kinv2[4] * d * m * dth1 * s_th1
-                + kinv5[4] * t_680e85
-                + 2.0 * kinv[4] * d * m * dth1 * c_th1;
-            let t_1026e4 = kinv[4] * dth0 * c_th0 + kinv2[4] * dth0 * s_th0;
-            let t_2d933d = kinv5[4] * d * m * dth2 * s_th2;
-            let t_616618 = kinv[4] * d * m * dth2 * c_th2;
-            let t_d45446 = kinv2[4] * d * m * dth2 * s_th2;
-            let t_1b4268 = t_616618 + kinv4[4] * t_680e85 + t_d45446;
-            let t_38294c =
-                kinv5[6] * dth1 * c_th1 + kinv5[7] * dth2 * c_th2 + kinv5[5] * dth0 * c_th0;
-            let t_8e3031 = kinv[4] * dth1 * c_th1 + kinv2[4] * dth1 * s_th1;
-            let t_5d36c0 = kinv4[4] * t_9c1276 + kinv[4] * dth2 * c_th2 + kinv2[4] * dth2 * s_th2;
-            let t_8b3d24 =
-                kinv5[7] * dth2 * s_th2 + kinv5[6] * dth1 * s_th1 + kinv5[5] * dth0 * s_th0;
-            let t_baba63 = kinv5[3] * t_3c941f
-                + kinv5[5] * t_1026e4
-                + kinv5[1] * (2.0 * kinv4[4] * d * m * dth1 * s_th1 + t_2d933d)
-                + kinv5[4] * t_1b4268
-                + kinv5[0] * t_38294c
-                + kinv5[6] * t_8e3031
-                + kinv5[7] * t_5d36c0
-                + kinv5[0] * (t_ac623f + 2.0 * kinv4[4] * d * m * dth1 * c_th1)
-                + kinv5[1] * t_8b3d24
-                + kinv5[3] * kinv5[7] * t_9c1276;
-            let t_331c63 = kinv[3] * dth2 * c_th2 + kinv4[3] * t_9c1276 + kinv2[3] * dth2 * s_th2;
-            let t_37d9c6 = 2.0 * kinv4[3] * d * m * dth1 * s_th1;
-            let t_b39c0c = kinv[3] * dth0 * c_th0 + kinv2[3] * dth0 * s_th0;
-            let t_a3928f = kinv[3] * d * m * dth2 * c_th2
-                + kinv4[3] * t_680e85
-                + kinv2[3] * d * m * dth2 * s_th2;
-            let t_864411 = 2.0 * kinv[3] * d * m * dth1 * c_th1;
-            let t_edd111 = 2.0 * kinv2[3] * d * m * dth1 * s_th1;
-            let t_73604c = t_864411 + t_edd111 + kinv5[3] * t_680e85;
-            let t_30e58d =
-                kinv4[6] * dth1 * s_th1 + kinv4[5] * dth0 * s_th0 + kinv4[7] * dth2 * s_th2;
-            let t_5c8c88 = 2.0 * kinv4[3] * d * m * dth1 * c_th1;
-            let t_11efb9 =
-                kinv4[6] * dth1 * c_th1 + kinv4[5] * dth0 * c_th0 + kinv4[7] * dth2 * c_th2;
-            let t_b28232 = kinv2[3] * dth1 * s_th1 + kinv[3] * dth1 * c_th1;
-            let t_b392f5 = kinv5[7] * t_331c63
-                + kinv5[1] * (t_37d9c6 + kinv5[3] * d * m * dth2 * s_th2)
-                + kinv5[5] * t_b39c0c
-                + kinv5[4] * t_a3928f
-                + kinv5[3] * t_73604c
-                + kinv4[7] * kinv5[3] * t_9c1276
-                + kinv5[1] * t_30e58d
-                + kinv5[0] * (t_5c8c88 + kinv5[3] * d * m * dth2 * c_th2)
-                + kinv5[0] * t_11efb9
-                + kinv5[6] * t_b28232;
-            let t_b46905 =
-                kinv5[4] * d * m * s_th2 + 3.0 * kinv5[0] * m + 2.0 * kinv5[3] * d * m * s_th1;
-            let t_13fb2d = ginv5[0] * d * m * dth2 * c_th2
-                + 0.5 * ginv5[4] * (t_a17f0d - t_a17f0d)
-                + ginv5[1] * d * m * dth2 * s_th2
-                + ginv5[3] * dth2 * (t_8b4157 - t_861bae);
-            let t_789518 =
-                3.0 * kinv4[0] * m + 2.0 * kinv4[3] * d * m * s_th1 + kinv4[4] * d * m * s_th2;
-            let t_e7af92 = 2.0 * ginv5[0] * d * m * dth1 * c_th1
-                + 0.5 * ginv5[3] * (t_26916c - t_26916c)
-                + 2.0 * ginv5[1] * d * m * dth1 * s_th1
-                + ginv5[4] * dth1 * (t_861bae - t_8b4157);
-            let t_421c8c = 3.0 * m * dy - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2);
-            let t_cc77d9 = 0.5 * ginv2[4] * (t_a17f0d - t_a17f0d)
-                + ginv2[1] * d * m * dth2 * s_th2
-                + ginv2[0] * d * m * dth2 * c_th2
-                + ginv2[3] * dth2 * (t_8b4157 - t_861bae);
-            let t_7d882f = 2.0 * ginv2[0] * d * m * dth1 * c_th1
-                + ginv2[4] * dth1 * (t_861bae - t_8b4157)
-                + 2.0 * ginv2[1] * d * m * dth1 * s_th1
-                + 0.5 * ginv2[3] * (t_26916c - t_26916c);
-            let t_ad18e5 = kinv2[4] * t_1b4268
-                + kinv2[0] * (t_ac623f + 2.0 * kinv4[4] * d * m * dth1 * c_th1)
-                + kinv2[1] * (2.0 * kinv4[4] * d * m * dth1 * s_th1 + t_2d933d)
-                + kinv2[5] * t_1026e4
-                + kinv2[3] * kinv5[7] * t_9c1276
-                + kinv2[6] * t_8e3031
-                + kinv2[3] * t_3c941f
-                + kinv2[1] * t_8b3d24
-                + kinv2[7] * t_5d36c0
-                + kinv2[0] * t_38294c;
-            let t_65266b = kinv2[3] * kinv4[7] * t_9c1276
-                + kinv2[4] * t_a3928f
-                + kinv2[6] * t_b28232
-                + kinv2[0] * (t_5c8c88 + kinv5[3] * d * m * dth2 * c_th2)
-                + kinv2[3] * t_73604c
-                + kinv2[1] * (t_37d9c6 + kinv5[3] * d * m * dth2 * s_th2)
-                + kinv2[0] * t_11efb9
-                + kinv2[1] * t_30e58d
-                + kinv2[7] * t_331c63
-                + kinv2[5] * t_b39c0c;
-            let t_490531 = kinv2[3] * t_791acc
-                + kinv2[0] * (t_edeceb + t_223807)
-                + kinv2[1] * t_a3f19e
-                + kinv2[4] * t_0afe87
-                + kinv2[3] * kinv[7] * t_9c1276
-                + kinv2[0] * t_34d0dd
-                + kinv2[6] * t_e7c2d6
-                + kinv2[5] * t_b61db9
-                + kinv2[7] * t_f90bd3
-                + kinv2[1] * t_391cc1;
-            let t_97f2dd = 3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1;
-            let t_7d3834 = kinv[5] * t_b61db9
-                + kinv[0] * t_34d0dd
-                + kinv[7] * t_f90bd3
-                + kinv[3] * t_791acc
-                + kinv[4] * t_0afe87
-                + kinv[1] * t_a3f19e
-                + kinv[1] * t_391cc1
-                + kinv[6] * t_e7c2d6
-                + kinv[0] * (t_edeceb + t_223807)
-                + kinv[3] * kinv[7] * t_9c1276;
-            let t_e69c10 = kinv5[7] * kinv[3] * t_9c1276
-                + kinv[6] * t_8e3031
-                + kinv[0] * (t_ac623f + 2.0 * kinv4[4] * d * m * dth1 * c_th1)
-                + kinv[5] * t_1026e4
-                + kinv[4] * t_1b4268
-                + kinv[7] * t_5d36c0
-                + kinv[1] * (2.0 * kinv4[4] * d * m * dth1 * s_th1 + t_2d933d)
-                + kinv[1] * t_8b3d24
-                + kinv[0] * t_38294c
-                + kinv[3] * t_3c941f;
-            let t_2d0cb3 = kinv[0] * t_11efb9
-                + kinv[1] * (t_37d9c6 + kinv5[3] * d * m * dth2 * s_th2)
-                + kinv[7] * t_331c63
-                + kinv[0] * (t_5c8c88 + kinv5[3] * d * m * dth2 * c_th2)
-                + kinv[4] * t_a3928f
-                + kinv[5] * t_b39c0c
-                + kinv[6] * t_b28232
-                + kinv4[7] * kinv[3] * t_9c1276
-                + kinv[1] * t_30e58d
-                + kinv[3] * t_73604c;
-            let t_75995e = 0.5 * ginv[4] * (t_a17f0d - t_a17f0d)
-                + ginv[0] * d * m * dth2 * c_th2
-                + ginv[3] * dth2 * (t_8b4157 - t_861bae)
-                + ginv[1] * d * m * dth2 * s_th2;
-            let t_6eb9c2 = 0.5 * ginv[3] * (t_26916c - t_26916c)
-                + 2.0 * ginv[0] * d * m * dth1 * c_th1
-                + ginv[4] * dth1 * (t_861bae - t_8b4157)
-                + 2.0 * ginv[1] * d * m * dth1 * s_th1;
-            let t_7471e9 = ginv3[4] * dth1 * (t_861bae - t_8b4157)
-                + 2.0 * ginv3[1] * d * m * dth1 * s_th1
-                + 2.0 * ginv3[0] * d * m * dth1 * c_th1
-                + 0.5 * ginv3[3] * (t_26916c - t_26916c);
-            let t_89a2fb = ginv3[0] * d * m * dth2 * c_th2
-                + 0.5 * ginv3[4] * (t_a17f0d - t_a17f0d)
-                + ginv3[1] * d * m * dth2 * s_th2
-                + ginv3[3] * dth2 * (t_8b4157 - t_861bae);
-            let t_45176d = kinv3[4] * t_1b4268
-                + kinv3[0] * t_38294c
-                + kinv3[5] * t_1026e4
-                + kinv3[7] * t_5d36c0
-                + kinv3[0] * (t_ac623f + 2.0 * kinv4[4] * d * m * dth1 * c_th1)
-                + kinv3[6] * t_8e3031
-                + kinv3[1] * (2.0 * kinv4[4] * d * m * dth1 * s_th1 + t_2d933d)
-                + kinv3[3] * t_3c941f
-                + kinv3[1] * t_8b3d24
-                + kinv3[3] * kinv5[7] * t_9c1276;
-            let t_c6ee4b = kinv3[4] * t_a3928f
-                + kinv3[3] * kinv4[7] * t_9c1276
-                + kinv3[1] * (t_37d9c6 + kinv5[3] * d * m * dth2 * s_th2)
-                + kinv3[5] * t_b39c0c
-                + kinv3[0] * t_11efb9
-                + kinv3[0] * (t_5c8c88 + kinv5[3] * d * m * dth2 * c_th2)
-                + kinv3[7] * t_331c63
-                + kinv3[6] * t_b28232
-                + kinv3[1] * t_30e58d
-                + kinv3[3] * t_73604c;
-            let t_a257a0 = kinv3[1] * t_391cc1
-                + kinv3[0] * t_34d0dd
-                + kinv3[3] * t_791acc
-                + kinv3[4] * t_0afe87
-                + kinv3[1] * t_a3f19e
-                + kinv3[5] * t_b61db9
-                + kinv3[0] * (t_edeceb + t_223807)
-                + kinv3[6] * t_e7c2d6
-                + kinv3[7] * t_f90bd3
-                + kinv3[3] * kinv[7] * t_9c1276;
-            let t_1dcf2b = dth2 * t_247a15 + dth1 * t_5a72ba + 2.0 * d * m * dx * s_th1
-                - 2.0 * d * m * dy * c_th1;
-            let t_111a86 = ginv4[0] * d * m * dth2 * c_th2
-                + ginv4[1] * d * m * dth2 * s_th2
-                + 0.5 * ginv4[4] * (t_a17f0d - t_a17f0d)
-                + ginv4[3] * dth2 * (t_8b4157 - t_861bae);
-            let t_f6a865 = kinv4[0] * (t_5c8c88 + kinv5[3] * d * m * dth2 * c_th2)
-                + kinv4[6] * t_b28232
-                + kinv4[0] * t_11efb9
-                + kinv4[7] * t_331c63
-                + kinv4[3] * t_73604c
-                + kinv4[4] * t_a3928f
-                + kinv4[1] * (t_37d9c6 + kinv5[3] * d * m * dth2 * s_th2)
-                + kinv4[1] * t_30e58d
-                + kinv4[5] * t_b39c0c
-                + kinv4[3] * kinv4[7] * t_9c1276;
-            let t_cfc6ee = kinv4[1] * t_391cc1
-                + kinv4[3] * kinv[7] * t_9c1276
-                + kinv4[6] * t_e7c2d6
-                + kinv4[4] * t_0afe87
-                + kinv4[0] * (t_edeceb + t_223807)
-                + kinv4[7] * t_f90bd3
-                + kinv4[0] * t_34d0dd
-                + kinv4[3] * t_791acc
-                + kinv4[1] * t_a3f19e
-                + kinv4[5] * t_b61db9;
-            let t_57a98a = kinv4[7] * t_5d36c0
-                + kinv4[3] * t_3c941f
-                + kinv4[5] * t_1026e4
-                + kinv4[0] * (t_ac623f + 2.0 * kinv4[4] * d * m * dth1 * c_th1)
-                + kinv4[4] * t_1b4268
-                + kinv4[1] * (2.0 * kinv4[4] * d * m * dth1 * s_th1 + t_2d933d)
-                + kinv4[6] * t_8e3031
-                + kinv4[0] * t_38294c
-                + kinv4[1] * t_8b3d24
-                + kinv4[3] * kinv5[7] * t_9c1276;
-            let t_990fe1 = 2.0 * ginv4[0] * d * m * dth1 * c_th1
-                + ginv4[4] * dth1 * (t_861bae - t_8b4157)
-                + 0.5 * ginv4[3] * (t_26916c - t_26916c)
-                + 2.0 * ginv4[1] * d * m * dth1 * s_th1;
-            let t_c43f52 =
-                1.0 - (3.0 * kinv[0] * m + kinv[4] * d * m * s_th2 + 2.0 * kinv[3] * d * m * s_th1);
-            let t_914b65 =
-                3.0 * kinv2[0] * m + kinv2[4] * d * m * s_th2 + 2.0 * kinv2[3] * d * m * s_th1;
-            let t_d6df50 =
-                2.0 * kinv3[3] * d * m * s_th1 + kinv3[4] * d * m * s_th2 + 3.0 * kinv3[0] * m;
-            let t_95b37b = 2.0 * kinv2[1] * d * m * dth1 * s_th1;
-            let t_aaba43 = t_95b37b + kinv5[1] * t_680e85 + 2.0 * kinv[1] * d * m * dth1 * c_th1;
-            let t_635ae0 = kinv2[1] * d * m * dth2 * s_th2;
-            let t_ee0a7b = t_635ae0 + kinv[1] * d * m * dth2 * c_th2 + kinv4[1] * t_680e85;
-            let t_db1101 =
-                kinv2[7] * dth2 * c_th2 + kinv2[6] * dth1 * c_th1 + kinv2[5] * dth0 * c_th0;
-            let t_a99fbb = kinv[1] * dth0 * c_th0 + kinv2[1] * dth0 * s_th0;
-            let t_a88f9e = 2.0 * kinv4[1] * d * m * dth1 * s_th1;
-            let t_d988dd = kinv5[1] * d * m * dth2 * s_th2;
-            let t_5ffe9e =
-                kinv2[6] * dth1 * s_th1 + kinv2[5] * dth0 * s_th0 + kinv2[7] * dth2 * s_th2;
-            let t_34881b = 2.0 * kinv4[1] * d * m * dth1 * c_th1 + kinv5[1] * d * m * dth2 * c_th2;
-            let t_a1d7b9 = kinv[1] * dth1 * c_th1 + kinv2[1] * dth1 * s_th1;
-            let t_7d71c4 = kinv2[1] * dth2 * s_th2 + kinv[1] * dth2 * c_th2 + kinv4[1] * t_9c1276;
-            let t_ede187 = kinv2[3] * t_aaba43
-                + kinv2[4] * t_ee0a7b
-                + kinv2[0] * t_db1101
-                + kinv2[5] * t_a99fbb
-                + kinv2[1] * (t_a88f9e + t_d988dd)
-                + kinv2[1] * t_5ffe9e
-                + kinv2[3] * kinv2[7] * t_9c1276
-                + kinv2[0] * t_34881b
-                + kinv2[6] * t_a1d7b9
-                + kinv2[7] * t_7d71c4;
-            let t_4a5bd6 =
-                3.0 * kinv4[1] * m - (2.0 * kinv4[3] * d * m * c_th1 + kinv4[4] * d * m * c_th2);
-            let t_9498a9 =
-                3.0 * kinv5[1] * m - (2.0 * kinv5[3] * d * m * c_th1 + kinv5[4] * d * m * c_th2);
-            let t_cfaf07 = kinv5[0] * t_34881b
-                + kinv2[7] * kinv5[3] * t_9c1276
-                + kinv5[3] * t_aaba43
-                + kinv5[1] * t_5ffe9e
-                + kinv5[1] * (t_a88f9e + t_d988dd)
-                + kinv5[7] * t_7d71c4
-                + kinv5[6] * t_a1d7b9
-                + kinv5[0] * t_db1101
-                + kinv5[5] * t_a99fbb
-                + kinv5[4] * t_ee0a7b;
-            let t_4db5b7 =
-                3.0 * kinv[1] * m - (kinv[4] * d * m * c_th2 + 2.0 * kinv[3] * d * m * c_th1);
-            let t_c358d4 = 1.0
-                - (3.0 * kinv2[1] * m
-                    - (kinv2[4] * d * m * c_th2 + 2.0 * kinv2[3] * d * m * c_th1));
-            let t_08b805 = kinv[1] * (t_a88f9e + t_d988dd)
-                + kinv[3] * t_aaba43
-                + kinv[7] * t_7d71c4
-                + kinv[0] * t_34881b
-                + kinv2[7] * kinv[3] * t_9c1276
-                + kinv[0] * t_db1101
-                + kinv[6] * t_a1d7b9
-                + kinv[1] * t_5ffe9e
-                + kinv[5] * t_a99fbb
-                + kinv[4] * t_ee0a7b;
-            let t_a24a08 =
-                3.0 * kinv3[1] * m - (2.0 * kinv3[3] * d * m * c_th1 + kinv3[4] * d * m * c_th2);
-            let t_e4759f = kinv3[5] * t_a99fbb
-                + kinv3[7] * t_7d71c4
-                + kinv3[6] * t_a1d7b9
-                + kinv3[1] * t_5ffe9e
-                + kinv3[1] * (t_a88f9e + t_d988dd)
-                + kinv2[7] * kinv3[3] * t_9c1276
-                + kinv3[0] * t_db1101
-                + kinv3[4] * t_ee0a7b
-                + kinv3[0] * t_34881b
-                + kinv3[3] * t_aaba43;
-            let t_9c8e94 = kinv4[7] * t_7d71c4
-                + kinv4[1] * (t_a88f9e + t_d988dd)
-                + kinv4[3] * t_aaba43
-                + kinv4[0] * t_34881b
-                + kinv4[1] * t_5ffe9e
-                + kinv4[6] * t_a1d7b9
-                + kinv4[5] * t_a99fbb
-                + kinv2[7] * kinv4[3] * t_9c1276
-                + kinv4[4] * t_ee0a7b
-                + kinv4[0] * t_db1101;
-            let t_a4fa5e = 2.0 * kinv[2] * d * m * dth1 * c_th1
-                + kinv5[2] * t_680e85
-                + 2.0 * kinv2[2] * d * m * dth1 * s_th1;
-            let t_e7098f = kinv[2] * dth0 * c_th0 + kinv2[2] * dth0 * s_th0;
-            let t_6c84bc =
-                kinv3[6] * dth1 * c_th1 + kinv3[5] * dth0 * c_th0 + kinv3[7] * dth2 * c_th2;
-            let t_86fcab = kinv5[2] * d * m * dth2 * s_th2 + 2.0 * kinv4[2] * d * m * dth1 * s_th1;
-            let t_b2e971 = kinv[2] * dth2 * c_th2 + kinv4[2] * t_9c1276 + kinv2[2] * dth2 * s_th2;
-            let t_dbf33f = kinv2[2] * dth1 * s_th1 + kinv[2] * dth1 * c_th1;
-            let t_6f8f0f = kinv2[2] * d * m * dth2 * s_th2
-                + kinv4[2] * t_680e85
-                + kinv[2] * d * m * dth2 * c_th2;
-            let t_82f51d = kinv5[2] * d * m * dth2 * c_th2 + 2.0 * kinv4[2] * d * m * dth1 * c_th1;
-            let t_3160f4 =
-                kinv3[6] * dth1 * s_th1 + kinv3[5] * dth0 * s_th0 + kinv3[7] * dth2 * s_th2;
-            let t_beaa6c = kinv5[2] * j * t_89a2fb;
-            let t_c2aca4 = kinv4[2] * j * t_7471e9;
-            let t_5c6ff7 =
-                kinv3[4] * t_247a15 + 2.0 * kinv3[0] * d * m * s_th1 + kinv3[3] * t_5a72ba
-                    - 2.0 * kinv3[1] * d * m * c_th1;
-            let t_191a46 =
-                kinv5[4] * t_247a15 + 2.0 * kinv5[0] * d * m * s_th1 + kinv5[3] * t_5a72ba
-                    - 2.0 * kinv5[1] * d * m * c_th1;
-            let t_c60346 = kinv[4] * t_247a15 + 2.0 * kinv[0] * d * m * s_th1 + kinv[3] * t_5a72ba
-                - 2.0 * kinv[1] * d * m * c_th1;
-            let t_e22fd5 = kinv[0] * d * m * s_th2 + kinv[3] * t_247a15 + kinv[4] * t_6154fb
-                - kinv[1] * d * m * c_th2;
-            let t_7c4f6b = 1.0
-                - (kinv4[4] * t_247a15 + kinv4[3] * t_5a72ba + 2.0 * kinv4[0] * d * m * s_th1
-                    - 2.0 * kinv4[1] * d * m * c_th1);
-            let t_dfde94 =
-                kinv2[3] * t_5a72ba + 2.0 * kinv2[0] * d * m * s_th1 + kinv2[4] * t_247a15
-                    - 2.0 * kinv2[1] * d * m * c_th1;
-            let t_380ba1 = kinv3[3] * t_247a15 + kinv3[4] * t_6154fb + kinv3[0] * d * m * s_th2
-                - kinv3[1] * d * m * c_th2;
-            let t_9241a3 = 1.0
-                - (kinv5[3] * t_247a15 + kinv5[0] * d * m * s_th2 + kinv5[4] * t_6154fb
-                    - kinv5[1] * d * m * c_th2);
-            let t_bdb632 = kinv2[0] * d * m * s_th2 + kinv2[3] * t_247a15 + kinv2[4] * t_6154fb
-                - kinv2[1] * d * m * c_th2;
-            let t_eef058 = kinv4[0] * d * m * s_th2 + kinv4[3] * t_247a15 + kinv4[4] * t_6154fb
-                - kinv4[1] * d * m * c_th2;
             let t_f45a2d = force[1] * c_th1 * inv_d - (force[0] * s_th1 * inv_d + t_d216b2 * inv_d);
             let t_05b22c =
                 t_a9e62d - (t_f9b136 + force[1] * t_8a3e25 * inv_d + force[0] * t_3e2f4a * inv_d);
             let paper = SVector::from([
-                -(t_0ab9b1
-                    * -(t_ac623f + 2.0 * kinv5[3] * d * m * dth1 * c_th1
-                        - (3.0 * m * t_131049
-                            + d * m * s_th2 * t_baba63
-                            + 2.0 * d * m * s_th1 * t_b392f5)
-                        + t_b46905 * t_13fb2d
-                        + t_789518 * t_e7af92)
-                    + t_421c8c
-                        * -(t_cc77d9 * t_b46905
-                            + t_789518 * t_7d882f
-                            + (kinv2[4] * d * m * dth2 * c_th2
-                                + 2.0 * kinv2[3] * d * m * dth1 * c_th1
-                                - (d * m * s_th2 * t_ad18e5
-                                    + 2.0 * d * m * s_th1 * t_65266b
-                                    + 3.0 * m * t_490531)))
-                    + t_97f2dd
-                        * -(t_864411 + t_616618
-                            - (3.0 * m * t_7d3834
-                                + d * m * s_th2 * t_e69c10
-                                + 2.0 * d * m * s_th1 * t_2d0cb3)
-                            + t_75995e * t_b46905
-                            + t_789518 * t_6eb9c2)
-                    + j * dth0
-                        * -(t_789518 * t_7471e9
-                            + t_b46905 * t_89a2fb
-                            + (2.0 * kinv3[3] * d * m * dth1 * c_th1
-                                + kinv3[4] * d * m * dth2 * c_th2
-                                - (d * m * s_th2 * t_45176d
-                                    + 2.0 * d * m * s_th1 * t_c6ee4b
-                                    + 3.0 * m * t_a257a0)))
-                    + t_1dcf2b
-                        * -(t_111a86 * t_b46905
-                            + (kinv4[4] * d * m * dth2 * c_th2 + t_5c8c88
-                                - (2.0 * d * m * s_th1 * t_f6a865
-                                    + 3.0 * m * t_cfc6ee
-                                    + d * m * s_th2 * t_57a98a))
-                            + t_789518 * t_990fe1)
-                    + gamma_dx * t_c43f52
-                    - (gamma_dth1 * t_789518
-                        + gamma_dy * t_914b65
-                        + gamma_dth2 * t_b46905
-                        + gamma_dth0 * t_d6df50)),
-                -(t_421c8c
-                    * -(d * m * c_th2 * t_ad18e5
-                        + t_edd111
-                        + 2.0 * d * m * c_th1 * t_65266b
-                        + t_d45446
-                        - 3.0 * m * t_ede187
-                        + t_4a5bd6 * t_7d882f
-                        + t_9498a9 * t_cc77d9)
-                    + -(d * m * c_th2 * t_baba63
-                        + 2.0 * kinv5[3] * d * m * dth1 * s_th1
-                        + 2.0 * d * m * c_th1 * t_b392f5
-                        + t_2d933d
-                        - 3.0 * m * t_cfaf07
-                        + t_9498a9 * t_13fb2d
-                        + t_4a5bd6 * t_e7af92)
-                        * t_0ab9b1
-                    + gamma_dy * t_c358d4
-                    + t_97f2dd
-                        * -(t_6eb9c2 * t_4a5bd6
-                            + (kinv[4] * d * m * dth2 * s_th2
-                                + 2.0 * d * m * c_th1 * t_2d0cb3
-                                + d * m * c_th2 * t_e69c10
-                                + 2.0 * kinv[3] * d * m * dth1 * s_th1
-                                - 3.0 * m * t_08b805)
-                            + t_75995e * t_9498a9)
-                    + j * dth0
-                        * -(kinv3[4] * d * m * dth2 * s_th2
-                            + 2.0 * kinv3[3] * d * m * dth1 * s_th1
-                            + d * m * c_th2 * t_45176d
-                            + 2.0 * d * m * c_th1 * t_c6ee4b
-                            - 3.0 * m * t_e4759f
-                            + t_7471e9 * t_4a5bd6
-                            + t_9498a9 * t_89a2fb)
-                    + t_1dcf2b
-                        * -(t_4a5bd6 * t_990fe1
-                            + (t_37d9c6
-                                + kinv4[4] * d * m * dth2 * s_th2
-                                + 2.0 * d * m * c_th1 * t_f6a865
-                                + d * m * c_th2 * t_57a98a
-                                - 3.0 * m * t_9c8e94)
-                            + t_111a86 * t_9498a9)
-                    - (gamma_dth1 * t_4a5bd6
-                        + gamma_dx * t_4db5b7
-                        + gamma_dth2 * t_9498a9
-                        + gamma_dth0 * t_a24a08)),
-                -(t_1dcf2b
-                    * (j * (kinv4[3] * t_a4fa5e
-                        + kinv4[5] * t_e7098f
-                        + kinv4[0] * t_6c84bc
-                        + kinv3[7] * kinv4[3] * t_9c1276
-                        + kinv4[1] * t_86fcab
-                        + kinv4[7] * t_b2e971
-                        + kinv4[6] * t_dbf33f
-                        + kinv4[4] * t_6f8f0f
-                        + kinv4[0] * t_82f51d
-                        + kinv4[1] * t_3160f4)
-                        - (kinv5[2] * j * t_111a86 + kinv4[2] * j * t_990fe1))
-                    + t_97f2dd
-                        * (j * (kinv[4] * t_6f8f0f
-                            + kinv[6] * t_dbf33f
-                            + kinv3[7] * kinv[3] * t_9c1276
-                            + kinv[7] * t_b2e971
-                            + kinv[5] * t_e7098f
-                            + kinv[3] * t_a4fa5e
-                            + kinv[1] * t_86fcab
-                            + kinv[0] * t_6c84bc
-                            + kinv[1] * t_3160f4
-                            + kinv[0] * t_82f51d)
-                            - (kinv5[2] * j * t_75995e + kinv4[2] * j * t_6eb9c2))
-                    + j * dth0
-                        * (j * (kinv3[3] * kinv3[7] * t_9c1276
-                            + kinv3[5] * t_e7098f
-                            + kinv3[1] * t_86fcab
-                            + kinv3[6] * t_dbf33f
-                            + kinv3[7] * t_b2e971
-                            + kinv3[0] * t_6c84bc
-                            + kinv3[4] * t_6f8f0f
-                            + kinv3[1] * t_3160f4
-                            + kinv3[3] * t_a4fa5e
-                            + kinv3[0] * t_82f51d)
-                            - (t_beaa6c + t_c2aca4))
-                    + (j * (kinv2[4] * t_6f8f0f
-                        + kinv2[3] * kinv3[7] * t_9c1276
-                        + kinv2[6] * t_dbf33f
-                        + kinv2[1] * t_86fcab
-                        + kinv2[1] * t_3160f4
-                        + kinv2[3] * t_a4fa5e
-                        + kinv2[7] * t_b2e971
-                        + kinv2[0] * t_82f51d
-                        + kinv2[5] * t_e7098f
-                        + kinv2[0] * t_6c84bc)
-                        - (kinv4[2] * j * t_7d882f + kinv5[2] * j * t_cc77d9))
-                        * t_421c8c
-                    + gamma_dth0 * (1.0 - kinv3[2] * j)
-                    + (j * (kinv5[7] * t_b2e971
-                        + kinv5[1] * t_3160f4
-                        + kinv5[1] * t_86fcab
-                        + kinv5[0] * t_6c84bc
-                        + kinv5[5] * t_e7098f
-                        + kinv3[7] * kinv5[3] * t_9c1276
-                        + kinv5[4] * t_6f8f0f
-                        + kinv5[3] * t_a4fa5e
-                        + kinv5[0] * t_82f51d
-                        + kinv5[6] * t_dbf33f)
-                        - (kinv5[2] * j * t_13fb2d + kinv4[2] * j * t_e7af92))
-                        * t_0ab9b1
-                    - (kinv5[2] * gamma_dth2 * j
-                        + kinv2[2] * gamma_dy * j
-                        + kinv4[2] * gamma_dth1 * j
-                        + kinv[2] * gamma_dx * j)),
-                -((t_7c4f6b * t_6eb9c2
-                    - (t_6eb9c2 * t_c43f52
-                        - (kinv[2] * j * t_7471e9
-                            + t_c60346 * t_990fe1
-                            + t_e22fd5 * t_e7af92
-                            + t_4db5b7 * t_7d882f)
-                        + t_191a46 * t_75995e
-                        + (2.0 * d * m * c_th1 * t_08b805
-                            + t_a885a8
-                            + 2.0 * kinv[1] * d * m * dth1 * s_th1
-                            + kinv[4] * t_680e85
-                            - (2.0 * d * m * s_th1 * t_7d3834
-                                + t_247a15 * t_e69c10
-                                + t_2d0cb3 * t_5a72ba))))
-                    * t_97f2dd
-                    + j * dth0
-                        * (t_7c4f6b * t_7471e9
-                            - (t_7471e9 * (1.0 - kinv3[2] * j)
-                                - (t_6eb9c2 * t_d6df50
-                                    + t_380ba1 * t_e7af92
-                                    + t_a24a08 * t_7d882f
-                                    + t_990fe1 * t_5c6ff7)
-                                + t_191a46 * t_89a2fb
-                                + (2.0 * kinv3[0] * d * m * dth1 * c_th1
-                                    + 2.0 * kinv3[1] * d * m * dth1 * s_th1
-                                    + kinv3[4] * t_680e85
-                                    + 2.0 * d * m * c_th1 * t_e4759f
-                                    - (t_5a72ba * t_c6ee4b
-                                        + t_247a15 * t_45176d
-                                        + 2.0 * d * m * s_th1 * t_a257a0))))
-                    + t_0ab9b1
-                        * (t_7c4f6b * t_e7af92
-                            - (t_191a46 * t_13fb2d
-                                + (2.0 * d * m * c_th1 * t_cfaf07
-                                    + 2.0 * kinv5[0] * d * m * dth1 * c_th1
-                                    + kinv5[4] * t_680e85
-                                    + 2.0 * kinv5[1] * d * m * dth1 * s_th1
-                                    - (2.0 * d * m * s_th1 * t_131049
-                                        + t_baba63 * t_247a15
-                                        + t_5a72ba * t_b392f5))
-                                + (t_9241a3 * t_e7af92
-                                    - (t_6eb9c2 * t_b46905
-                                        + kinv5[2] * j * t_7471e9
-                                        + t_191a46 * t_990fe1
-                                        + t_9498a9 * t_7d882f))))
-                    + (t_7c4f6b * t_7d882f
-                        - (t_95b37b
-                            + 2.0 * kinv2[0] * d * m * dth1 * c_th1
-                            + kinv2[4] * t_680e85
-                            + 2.0 * d * m * c_th1 * t_ede187
-                            - (t_247a15 * t_ad18e5
-                                + t_5a72ba * t_65266b
-                                + 2.0 * d * m * s_th1 * t_490531)
-                            + t_191a46 * t_cc77d9
-                            + (t_c358d4 * t_7d882f
-                                - (t_6eb9c2 * t_914b65
-                                    + t_dfde94 * t_990fe1
-                                    + t_bdb632 * t_e7af92
-                                    + kinv2[2] * j * t_7471e9))))
-                        * t_421c8c
-                    + gamma_dth1 * t_7c4f6b
-                    + t_1dcf2b
-                        * (t_7c4f6b * t_990fe1
-                            - (2.0 * d * m * c_th1 * t_9c8e94
-                                + t_edeceb
-                                + kinv4[4] * t_680e85
-                                + t_a88f9e
-                                - (t_247a15 * t_57a98a
-                                    + t_5a72ba * t_f6a865
-                                    + 2.0 * d * m * s_th1 * t_cfc6ee)
-                                + t_111a86 * t_191a46
-                                + (t_7c4f6b * t_990fe1
-                                    - (t_4a5bd6 * t_7d882f
-                                        + t_789518 * t_6eb9c2
-                                        + t_c2aca4
-                                        + t_eef058 * t_e7af92))))
-                    - (gamma_dth0 * t_5c6ff7
-                        + gamma_dth2 * t_191a46
-                        + gamma_dy * t_dfde94
-                        + gamma_dx * t_c60346)),
-                -(j * dth0
-                    * (t_9241a3 * t_89a2fb
-                        - (d * m * c_th2 * t_e4759f
-                            + kinv3[0] * d * m * dth2 * c_th2
-                            + kinv3[1] * d * m * dth2 * s_th2
-                            + kinv3[3] * t_680e85
-                            - (d * m * s_th2 * t_a257a0
-                                + t_6154fb * t_45176d
-                                + t_247a15 * t_c6ee4b)
-                            + ((1.0 - kinv3[2] * j) * t_89a2fb
-                                - (t_75995e * t_d6df50
-                                    + t_380ba1 * t_13fb2d
-                                    + t_111a86 * t_5c6ff7
-                                    + t_cc77d9 * t_a24a08))
-                            + t_7471e9 * t_eef058))
-                    + t_421c8c
-                        * (t_9241a3 * t_cc77d9
-                            - (t_eef058 * t_7d882f
-                                + (t_c358d4 * t_cc77d9
-                                    - (t_75995e * t_914b65
-                                        + t_bdb632 * t_13fb2d
-                                        + kinv2[2] * j * t_89a2fb
-                                        + t_111a86 * t_dfde94))
-                                + (t_635ae0
-                                    + kinv2[0] * d * m * dth2 * c_th2
-                                    + kinv2[3] * t_680e85
-                                    + d * m * c_th2 * t_ede187
-                                    - (t_247a15 * t_65266b
-                                        + d * m * s_th2 * t_490531
-                                        + t_6154fb * t_ad18e5))))
-                    + gamma_dth2 * t_9241a3
-                    + t_97f2dd
-                        * (t_9241a3 * t_75995e
-                            - (t_6eb9c2 * t_eef058
-                                + (kinv[1] * d * m * dth2 * s_th2
-                                    + d * m * c_th2 * t_08b805
-                                    + kinv[3] * t_680e85
-                                    + t_25e761
-                                    - (t_2d0cb3 * t_247a15
-                                        + d * m * s_th2 * t_7d3834
-                                        + t_6154fb * t_e69c10))
-                                + (t_75995e * t_c43f52
-                                    - (t_4db5b7 * t_cc77d9
-                                        + t_e22fd5 * t_13fb2d
-                                        + t_111a86 * t_c60346
-                                        + kinv[2] * j * t_89a2fb))))
-                    + (t_111a86 * t_9241a3
-                        - (kinv4[1] * d * m * dth2 * s_th2
-                            + kinv4[3] * t_680e85
-                            + kinv4[0] * d * m * dth2 * c_th2
-                            + d * m * c_th2 * t_9c8e94
-                            - (t_6154fb * t_57a98a
-                                + d * m * s_th2 * t_cfc6ee
-                                + t_247a15 * t_f6a865)
-                            + t_eef058 * t_990fe1
-                            + (t_111a86 * t_7c4f6b
-                                - (t_eef058 * t_13fb2d
-                                    + kinv4[2] * j * t_89a2fb
-                                    + t_789518 * t_75995e
-                                    + t_4a5bd6 * t_cc77d9))))
-                        * t_1dcf2b
-                    + t_0ab9b1
-                        * (t_9241a3 * t_13fb2d
-                            - (t_9241a3 * t_13fb2d
-                                - (t_75995e * t_b46905
-                                    + t_beaa6c
-                                    + t_111a86 * t_191a46
-                                    + t_9498a9 * t_cc77d9)
-                                + (kinv5[3] * t_680e85
-                                    + d * m * c_th2 * t_cfaf07
-                                    + t_223807
-                                    + t_d988dd
-                                    - (d * m * s_th2 * t_131049
-                                        + t_247a15 * t_b392f5
-                                        + t_baba63 * t_6154fb))
-                                + t_eef058 * t_e7af92))
-                    - (gamma_dx * t_e22fd5
-                        + gamma_dth1 * t_eef058
-                        + gamma_dy * t_bdb632
-                        + gamma_dth0 * t_380ba1)),
+                -(c_uy[0] + g_udot_y[0] + gamma_dx - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
+                -(c_uy[1] + g_udot_y[1] + gamma_dy - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
+                -(c_uy[2] + g_udot_y[2] + gamma_dth0
+                    - (g_u_c_ginv_y[2] + g_u_gamma[2] + gdot_uy[2])),
+                -(c_uy[3] + g_udot_y[3] + gamma_dth1
+                    - (gdot_uy[3] + g_u_gamma[3] + g_u_c_ginv_y[3])),
+                -(c_uy[4] + g_udot_y[4] + gamma_dth2
+                    - (g_u_c_ginv_y[4] + gdot_uy[4] + g_u_gamma[4])),
             ]);
             let multiplier = SVector::from([
                 2.0 * d * m * s_th1 * t_f45a2d + 3.0 * force[0] * m + d * m * s_th2 * t_05b22c
@@ -2976,7 +2001,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 437 add, 872 mul, 110 div, 6 trig (1869); 1 LU factorisation(s) and 4 solve(s), 170 flops.
+        /// Cost: 339 add, 830 mul, 44 div, 6 trig (1465); 2 LU factorisation(s) and 4 solve(s), 703 flops.
         ///
         /// # Errors
         ///
@@ -3024,7 +2049,6 @@ pub mod ntrailer2 {
             let (s_th1, c_th1) = th1.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
             let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_8201d2 = m * s_th2 * t_3e2f4a;
             let t_bfda62 = 2.0 * d * m * s_th1;
             let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
             let t_5a72ba = j + 2.0 * m * (d * d);
@@ -3032,38 +2056,35 @@ pub mod ntrailer2 {
             let t_95bc9e = d * m * s_th2;
             let t_6154fb = j + m * (d * d);
             let t_d09792 = t_95bc9e - (s_th1 * t_247a15 * inv_d + t_6154fb * t_3e2f4a * inv_d);
-            let t_d331d2 = 2.0 * m * (s_th1 * s_th1);
             let t_5728d4 = 2.0 * m * s_th1 * c_th1;
             let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
             let t_e25bf5 = 2.0 * d * m * c_th1;
             let t_938108 = c_th1 * t_5a72ba * inv_d - (t_247a15 * t_8a3e25 * inv_d + t_e25bf5);
             let t_6b077a = d * m * c_th2;
             let t_d26e85 = c_th1 * t_247a15 * inv_d - (t_6154fb * t_8a3e25 * inv_d + t_6b077a);
-            let t_d0a977 = m * s_th2 * t_8a3e25;
             let (s_th0, c_th0) = th0.sin_cos();
-            let t_0a4580 = m * c_th2 * t_3e2f4a;
-            let t_7e3fb5 = m * c_th2 * t_8a3e25;
-            let t_e209da = 2.0 * m * (c_th1 * c_th1);
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
                         3.0 * m
-                            - (t_8201d2
+                            - (m * s_th2 * t_3e2f4a
                                 + s_th1 * t_42ee07 * inv_d
                                 + t_d09792 * t_3e2f4a * inv_d
-                                + t_d331d2),
+                                + 2.0 * m * (s_th1 * s_th1)),
                         t_5728d4
-                            - (s_th1 * t_938108 * inv_d + t_d26e85 * t_3e2f4a * inv_d + t_d0a977),
+                            - (s_th1 * t_938108 * inv_d
+                                + t_d26e85 * t_3e2f4a * inv_d
+                                + m * s_th2 * t_8a3e25),
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_42ee07 * inv_d + t_5728d4 + t_0a4580
+                        c_th1 * t_42ee07 * inv_d + t_5728d4 + m * c_th2 * t_3e2f4a
                             - t_d09792 * t_8a3e25 * inv_d,
-                        c_th1 * t_938108 * inv_d + 3.0 * m + t_7e3fb5
-                            - (t_e209da + t_d26e85 * t_8a3e25 * inv_d),
+                        c_th1 * t_938108 * inv_d + 3.0 * m + m * c_th2 * t_8a3e25
+                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 * inv_d),
                         0.0,
                         -c_th0,
                     ],
@@ -3213,173 +2234,107 @@ pub mod ntrailer2 {
                 ],
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x - (s_th2 * t_3e2f4a * inv_d + s_th1 * s_th1 * inv_d),
-                    y + s_th1 * c_th1 * inv_d - s_th2 * t_8a3e25 * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
+            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
+            let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
+
+            // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
+            let kkt_lu = lu(
+                rows([
+                    [3.0 * m, 0.0, 0.0, t_bfda62, t_95bc9e, s_th0, s_th1, s_th2],
+                    [
+                        0.0,
+                        3.0 * m,
+                        0.0,
+                        -t_e25bf5,
+                        -t_6b077a,
+                        -c_th0,
+                        -c_th1,
+                        -c_th2,
+                    ],
+                    [0.0, 0.0, j, 0.0, 0.0, 0.0, 0.0, 0.0],
+                    [
+                        t_bfda62, -t_e25bf5, 0.0, t_5a72ba, t_247a15, 0.0, t_6e457c, t_58fe85,
+                    ],
+                    [
+                        t_95bc9e, -t_6b077a, 0.0, t_247a15, t_6154fb, 0.0, 0.0, t_a597d2,
+                    ],
+                    [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                    [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0, 0.0, 0.0],
+                    [s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0],
+                ]),
+                "KKT",
             )?;
-            let t_209d86 = -(c_th1 * t_58fe85 * inv_d + s_th1 * (t_b6564d - t_0806e4) * inv_d);
-            let t_726ce7 = c_th2 - s_th1 * (t_0806e4 - t_b6564d) * inv_d;
-            let t_f59b66 =
-                -(t_3e2f4a * (t_8b4157 - t_861bae) * inv_d + t_247a15 * t_726ce7 * inv_d);
-            let t_f950a9 =
-                t_6b077a - (t_6154fb * t_726ce7 * inv_d + s_th1 * (t_8b4157 - t_861bae) * inv_d);
-            let t_ac59f1 = -(t_209d86 * t_6154fb * inv_d
-                + c_th1 * t_247a15 * inv_d
-                + s_th1 * (t_861bae - t_8b4157) * inv_d);
-            let t_6a847a = t_e25bf5
-                - (t_3e2f4a * (t_861bae - t_8b4157) * inv_d
-                    + c_th1 * t_5a72ba * inv_d
-                    + t_209d86 * t_247a15 * inv_d);
-            let t_1e7789 = 4.0 * m * s_th1 * c_th1;
-            let t_de6264 = c_th1 * (t_0806e4 - t_b6564d) * inv_d + s_th2;
-            let t_21dc1d =
-                t_95bc9e + c_th1 * (t_8b4157 - t_861bae) * inv_d - t_de6264 * t_6154fb * inv_d;
-            let t_dab18b =
-                -((t_8b4157 - t_861bae) * t_8a3e25 * inv_d + t_de6264 * t_247a15 * inv_d);
-            let t_a9930d = c_th1 * (t_b6564d - t_0806e4) * inv_d - s_th1 * t_58fe85 * inv_d;
-            let t_2dfc9a = c_th1 * (t_861bae - t_8b4157) * inv_d
-                - (t_6154fb * t_a9930d * inv_d + s_th1 * t_247a15 * inv_d);
-            let t_899d3f = t_bfda62
-                - ((t_861bae - t_8b4157) * t_8a3e25 * inv_d
-                    + s_th1 * t_5a72ba * inv_d
-                    + t_247a15 * t_a9930d * inv_d);
+            let grad = solve(&kkt_lu, [x, y, s_th0, s_th1, s_th2, 0.0, 0.0, 0.0], "KKT")?;
             let tangent = solve(
-                &rkkt_lu,
+                &kkt_lu,
                 [
-                    dx + dth1 * -(2.0 * s_th1 * c_th1 * inv_d + s_th2 * t_209d86 * inv_d)
-                        + dth2 * -(s_th2 * t_726ce7 * inv_d + c_th2 * t_3e2f4a * inv_d)
-                        - (grad[3] * dth0 * c_th0
-                            + grad[0]
-                                * (dth2
-                                    * -(m * s_th2 * t_726ce7
-                                        + t_0a4580
-                                        + s_th1 * t_f59b66 * inv_d
-                                        + t_3e2f4a * t_f950a9 * inv_d
-                                        + t_726ce7 * t_d09792 * inv_d)
-                                    + dth1
-                                        * -(t_ac59f1 * t_3e2f4a * inv_d
-                                            + s_th1 * t_6a847a * inv_d
-                                            + c_th1 * t_42ee07 * inv_d
-                                            + t_209d86 * t_d09792 * inv_d
-                                            + t_1e7789
-                                            + m * s_th2 * t_209d86))
-                            + grad[1]
-                                * (dth2
-                                    * -(m * s_th2 * t_de6264
-                                        + t_3e2f4a * t_21dc1d * inv_d
-                                        + s_th1 * t_dab18b * inv_d
-                                        + t_d26e85 * t_726ce7 * inv_d
-                                        + t_7e3fb5)
-                                    + dth1
-                                        * (t_e209da
-                                            - (t_3e2f4a * t_2dfc9a * inv_d
-                                                + s_th1 * t_899d3f * inv_d
-                                                + m * s_th2 * t_a9930d
-                                                + c_th1 * t_938108 * inv_d
-                                                + t_209d86 * t_d26e85 * inv_d
-                                                + t_d331d2)))),
-                    dy + dth2 * -(s_th2 * t_de6264 * inv_d + c_th2 * t_8a3e25 * inv_d)
-                        + dth1
-                            * (c_th1 * c_th1 * inv_d
-                                - (s_th1 * s_th1 * inv_d + s_th2 * t_a9930d * inv_d))
-                        - (grad[3] * dth0 * s_th0
-                            + grad[1]
-                                * (dth2
-                                    * (m * c_th2 * t_de6264 + c_th1 * t_dab18b * inv_d
-                                        - (t_de6264 * t_d26e85 * inv_d
-                                            + t_8a3e25 * t_21dc1d * inv_d
-                                            + t_d0a977))
-                                    + dth1
-                                        * (m * c_th2 * t_a9930d
-                                            + c_th1 * t_899d3f * inv_d
-                                            + t_1e7789
-                                            - (s_th1 * t_938108 * inv_d
-                                                + t_d26e85 * t_a9930d * inv_d
-                                                + t_8a3e25 * t_2dfc9a * inv_d)))
-                            + grad[0]
-                                * (dth2
-                                    * (m * c_th2 * t_726ce7 + c_th1 * t_f59b66 * inv_d
-                                        - (t_8201d2
-                                            + t_de6264 * t_d09792 * inv_d
-                                            + t_8a3e25 * t_f950a9 * inv_d))
-                                    + dth1
-                                        * (c_th1 * t_6a847a * inv_d
-                                            + m * c_th2 * t_209d86
-                                            + t_e209da
-                                            - (t_ac59f1 * t_8a3e25 * inv_d
-                                                + t_d09792 * t_a9930d * inv_d
-                                                + s_th1 * t_42ee07 * inv_d
-                                                + t_d331d2)))),
+                    dx - (grad[5] * dth0 * c_th0
+                        + grad[7] * dth2 * c_th2
+                        + grad[4] * d * m * dth2 * c_th2
+                        + 2.0 * grad[3] * d * m * dth1 * c_th1
+                        + grad[6] * dth1 * c_th1),
+                    dy - (grad[6] * dth1 * s_th1
+                        + grad[4] * d * m * dth2 * s_th2
+                        + grad[5] * dth0 * s_th0
+                        + 2.0 * grad[3] * d * m * dth1 * s_th1
+                        + grad[7] * dth2 * s_th2),
                     dth0 * c_th0,
+                    dth1 * c_th1
+                        - (grad[4] * t_680e85
+                            + 2.0 * grad[1] * d * m * dth1 * s_th1
+                            + 2.0 * grad[0] * d * m * dth1 * c_th1
+                            + grad[7] * t_9c1276),
+                    dth2 * c_th2
+                        - (grad[1] * d * m * dth2 * s_th2
+                            + grad[0] * d * m * dth2 * c_th2
+                            + grad[3] * t_680e85),
                     -(grad[1] * dth0 * s_th0 + grad[0] * dth0 * c_th0),
+                    -(grad[0] * dth1 * c_th1 + grad[1] * dth1 * s_th1),
+                    -(grad[3] * t_9c1276 + grad[0] * dth2 * c_th2 + grad[1] * dth2 * s_th2),
                 ],
-                "reduced KKT",
+                "KKT",
             )?;
 
-            let t_e54203 = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
-            let t_892ab3 = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
-            let t_93a901 = t_247a15 * t_e54203 + grad[0] * d * m * s_th2 + t_6154fb * t_892ab3
+            let t_5adc5e = grad[0] * d * m * s_th2 + grad[4] * t_6154fb + grad[3] * t_247a15
                 - grad[1] * d * m * c_th2;
-            let t_83ab77 = 2.0 * d * m * c_th1 * t_e54203;
-            let t_47b0e8 = d * m * c_th2 * t_892ab3;
-            let t_ec8e2a = 3.0 * grad[1] * m - (t_83ab77 + t_47b0e8);
-            let t_863afe = -(grad[1] * t_de6264 * inv_d + grad[0] * t_726ce7 * inv_d);
-            let t_5e723c = t_863afe * t_247a15 + t_892ab3 * (t_8b4157 - t_861bae);
-            let t_f446ed = (t_8b4157 - t_861bae) * t_e54203
-                + t_6154fb * t_863afe
-                + grad[1] * d * m * s_th2
-                + grad[0] * d * m * c_th2;
-            let t_7e56c6 = d * m * s_th2 * t_892ab3;
-            let t_991140 = -(grad[1] * t_a9930d * inv_d + grad[0] * t_209d86 * inv_d);
-            let t_406f1d = -(grad[1] * s_th1 * inv_d + grad[0] * c_th1 * inv_d);
-            let t_2d0111 =
-                (t_861bae - t_8b4157) * t_e54203 + t_6154fb * t_991140 + t_247a15 * t_406f1d;
-            let t_ca63a0 = 2.0 * d * m * s_th1 * t_e54203;
-            let t_f2018f = t_ca63a0 - (2.0 * d * m * c_th1 * t_406f1d + d * m * c_th2 * t_991140);
-            let t_7f2a54 = t_247a15 * t_991140
-                + t_5a72ba * t_406f1d
+            let t_0f4583 =
+                grad[3] * (t_8b4157 - t_861bae) + grad[1] * d * m * s_th2 + grad[0] * d * m * c_th2;
+            let t_59d502 =
+                2.0 * grad[3] * d * m * s_th1 + 3.0 * grad[0] * m + grad[4] * d * m * s_th2;
+            let t_90e4fd = grad[4] * (t_861bae - t_8b4157)
                 + 2.0 * grad[0] * d * m * c_th1
-                + 2.0 * grad[1] * d * m * s_th1
-                + t_892ab3 * (t_861bae - t_8b4157);
-            let t_3456d2 = 2.0 * d * m * s_th1 * t_406f1d + t_83ab77 + d * m * s_th2 * t_991140;
-            let t_db2c15 = t_7e56c6 + 3.0 * grad[0] * m + t_ca63a0;
-            let t_04d24c =
-                t_247a15 * t_892ab3 + 2.0 * grad[0] * d * m * s_th1 + t_5a72ba * t_e54203
-                    - 2.0 * grad[1] * d * m * c_th1;
-            let t_8e7fc8 = 3.0 * m - (t_8201d2 + t_d331d2);
-            let t_0e844a = 3.0 * m + t_7e3fb5 - t_e209da;
-            let w_dot = (w_alpha * t_93a901
-                + 0.5
-                    * (2.0 * dth2 * t_6154fb + 2.0 * d * m * dx * s_th2 + 2.0 * dth1 * t_247a15
-                        - 2.0 * d * m * dy * c_th2)
-                + w_beta * t_9996f1)
-                * (t_a9e62d - (t_f9b136 + vdot[0] * t_3e2f4a * inv_d + vdot[1] * t_8a3e25 * inv_d))
+                + 2.0 * grad[1] * d * m * s_th1;
+            let t_6328e1 = 2.0 * grad[0] * d * m * s_th1 + grad[4] * t_247a15 + grad[3] * t_5a72ba
+                - 2.0 * grad[1] * d * m * c_th1;
+            let t_5a69c8 =
+                3.0 * grad[1] * m - (2.0 * grad[3] * d * m * c_th1 + grad[4] * d * m * c_th2);
+            let w_dot = tangent[4] * (w_alpha * t_0ab9b1 + w_sigma * t_9996f1)
                 + kp * y * dy
-                + vdot[1]
-                    * (w_alpha * t_ec8e2a
-                        + w_beta * t_a1ef7e
-                        + 0.5
-                            * (6.0 * m * dy
-                                - (2.0 * d * m * dth2 * c_th2 + 4.0 * d * m * dth1 * c_th1)))
                 + tangent[2] * (j * dth0 * w_alpha + j * w_sigma * z_dth0)
+                + (t_6727ba - (zdot[1] * t_8a3e25 * inv_d + t_201ec8 + zdot[0] * t_3e2f4a * inv_d))
+                    * (0.5
+                        * w_gamma
+                        * (2.0 * z_dth1 * t_247a15
+                            + 2.0 * d * m * z_dx * s_th2
+                            + 2.0 * z_dth2 * t_6154fb
+                            - 2.0 * d * m * z_dy * c_th2)
+                        + w_sigma * t_5adc5e
+                        + w_beta * t_0ab9b1)
+                + tangent[3] * (w_alpha * t_1dcf2b + w_sigma * t_644068)
+                + tangent[0] * (w_alpha * t_97f2dd + w_sigma * t_4fddd8)
+                + vdot[2] * (j * dth0 + grad[2] * j * w_alpha + j * w_beta * z_dth0)
                 + dth2
-                    * (w_sigma
-                        * (z_dth1 * t_5e723c
-                            + z_dth2 * t_f446ed
-                            + z_dx * (d * m * s_th2 * t_863afe + t_47b0e8)
-                            + z_dy * (t_7e56c6 - d * m * c_th2 * t_863afe))
+                    * (w_alpha
+                        * (dth2 * t_0f4583
+                            + grad[4] * dth1 * (t_8b4157 - t_861bae)
+                            + grad[4] * d * m * dx * c_th2
+                            + grad[4] * d * m * dy * s_th2)
+                        + w_sigma
+                            * (grad[4] * d * m * z_dy * s_th2
+                                + z_dth2 * t_0f4583
+                                + grad[4] * z_dth1 * (t_8b4157 - t_861bae)
+                                + grad[4] * d * m * z_dx * c_th2)
                         + 0.5 * t_09bebd
-                        + w_alpha
-                            * (dx * (d * m * s_th2 * t_863afe + t_47b0e8)
-                                + dy * (t_7e56c6 - d * m * c_th2 * t_863afe)
-                                + dth1 * t_5e723c
-                                + dth2 * t_f446ed)
                         + w_beta
                             * (t_de7314
                                 + t_72a3e7
@@ -3392,6 +2347,12 @@ pub mod ntrailer2 {
                                 + z_dth2 * t_bedca8
                                 + z_dth1 * z_dth2 * (t_8b4157 - t_861bae))
                         + kp * s_th2)
+                + vdot[0]
+                    * (0.5
+                        * (4.0 * d * m * dth1 * s_th1 + 6.0 * m * dx + 2.0 * d * m * dth2 * s_th2)
+                        + w_beta * t_4fddd8
+                        + w_alpha * t_59d502)
+                + kp * dth0 * s_th0
                 + dth1
                     * (w_beta
                         * (z_dth1 * t_26916c
@@ -3399,56 +2360,49 @@ pub mod ntrailer2 {
                             + t_0f11eb
                             + t_265c79)
                         + kp * s_th1
-                        + w_alpha
-                            * (dth2 * t_2d0111 + dy * t_f2018f + dth1 * t_7f2a54 + dx * t_3456d2)
                         + 0.5
                             * w_gamma
                             * (z_dth1 * z_dth2 * (t_861bae - t_8b4157)
                                 + z_dth1 * t_c25e3c
                                 + 2.0 * d * m * z_dth1 * z_dx * c_th1
                                 + 2.0 * d * m * z_dth1 * z_dy * s_th1)
+                        + w_alpha
+                            * (grad[3] * dth2 * (t_861bae - t_8b4157)
+                                + 2.0 * grad[3] * d * m * dy * s_th1
+                                + dth1 * t_90e4fd
+                                + 2.0 * grad[3] * d * m * dx * c_th1)
+                        + 0.5 * t_81e720
                         + w_sigma
-                            * (z_dth2 * t_2d0111
-                                + z_dx * t_3456d2
-                                + z_dy * t_f2018f
-                                + z_dth1 * t_7f2a54)
-                        + 0.5 * t_81e720)
+                            * (2.0 * grad[3] * d * m * z_dx * c_th1
+                                + grad[3] * z_dth2 * (t_861bae - t_8b4157)
+                                + z_dth1 * t_90e4fd
+                                + 2.0 * grad[3] * d * m * z_dy * s_th1))
                 + (0.5
-                    * w_gamma
-                    * (2.0 * z_dth1 * t_247a15
-                        + 2.0 * d * m * z_dx * s_th2
-                        + 2.0 * z_dth2 * t_6154fb
-                        - 2.0 * d * m * z_dy * c_th2)
-                    + w_sigma * t_93a901
-                    + w_beta * t_0ab9b1)
-                    * (t_6727ba
-                        - (zdot[1] * t_8a3e25 * inv_d + t_201ec8 + zdot[0] * t_3e2f4a * inv_d))
-                + vdot[2] * (j * dth0 + grad[2] * j * w_alpha + j * w_beta * z_dth0)
-                + vdot[0]
-                    * (0.5
-                        * (4.0 * d * m * dth1 * s_th1 + 6.0 * m * dx + 2.0 * d * m * dth2 * s_th2)
-                        + w_alpha * t_db2c15
-                        + w_beta * t_4fddd8)
-                + kp * dth0 * s_th0
+                    * (2.0 * dth2 * t_6154fb + 2.0 * d * m * dx * s_th2 + 2.0 * dth1 * t_247a15
+                        - 2.0 * d * m * dy * c_th2)
+                    + w_beta * t_9996f1
+                    + w_alpha * t_5adc5e)
+                    * (t_a9e62d
+                        - (t_f9b136 + vdot[0] * t_3e2f4a * inv_d + vdot[1] * t_8a3e25 * inv_d))
                 + (vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d))
-                    * (w_beta * t_644068
+                    * (w_alpha * t_6328e1
+                        + w_beta * t_644068
                         + 0.5
                             * (2.0 * dth1 * t_5a72ba
                                 + 2.0 * dth2 * t_247a15
                                 + 4.0 * d * m * dx * s_th1
-                                - 4.0 * d * m * dy * c_th1)
-                        + w_alpha * t_04d24c)
-                + zdot[2] * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
-                + zdot[1]
-                    * (w_beta * t_421c8c
+                                - 4.0 * d * m * dy * c_th1))
+                + vdot[1]
+                    * (w_alpha * t_5a69c8
+                        + w_beta * t_a1ef7e
                         + 0.5
-                            * w_gamma
-                            * (6.0 * m * z_dy
-                                - (2.0 * d * m * z_dth2 * c_th2 + 4.0 * d * m * z_dth1 * c_th1))
-                        + w_sigma * t_ec8e2a)
+                            * (6.0 * m * dy
+                                - (2.0 * d * m * dth2 * c_th2 + 4.0 * d * m * dth1 * c_th1)))
+                + zdot[2] * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
                 + kp * x * dx
+                + tangent[1] * (w_sigma * t_a1ef7e + w_alpha * t_421c8c)
                 + (w_beta * t_1dcf2b
-                    + w_sigma * t_04d24c
+                    + w_sigma * t_6328e1
                     + 0.5
                         * w_gamma
                         * (2.0 * z_dth2 * t_247a15
@@ -3456,6 +2410,13 @@ pub mod ntrailer2 {
                             + 2.0 * z_dth1 * t_5a72ba
                             - 4.0 * d * m * z_dy * c_th1))
                     * (zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d))
+                + zdot[1]
+                    * (w_beta * t_421c8c
+                        + 0.5
+                            * w_gamma
+                            * (6.0 * m * z_dy
+                                - (2.0 * d * m * z_dth2 * c_th2 + 4.0 * d * m * z_dth1 * c_th1))
+                        + w_sigma * t_5a69c8)
                 + zdot[0]
                     * (0.5
                         * w_gamma
@@ -3463,29 +2424,7 @@ pub mod ntrailer2 {
                             + 6.0 * m * z_dx
                             + 4.0 * d * m * z_dth1 * s_th1)
                         + w_beta * t_97f2dd
-                        + w_sigma * t_db2c15)
-                + tangent[0]
-                    * (w_alpha
-                        * (dy * (t_5728d4 + t_0a4580)
-                            + dth2 * t_d09792
-                            + dx * t_8e7fc8
-                            + dth1 * t_42ee07)
-                        + w_sigma
-                            * (z_dth1 * t_42ee07
-                                + z_dy * (t_5728d4 + t_0a4580)
-                                + z_dth2 * t_d09792
-                                + z_dx * t_8e7fc8))
-                + tangent[1]
-                    * (w_sigma
-                        * (z_dth1 * t_938108
-                            + z_dth2 * t_d26e85
-                            + z_dx * (t_5728d4 - t_d0a977)
-                            + z_dy * t_0e844a)
-                        + w_alpha
-                            * (dth2 * t_d26e85
-                                + dth1 * t_938108
-                                + dy * t_0e844a
-                                + dx * (t_5728d4 - t_d0a977)));
+                        + w_sigma * t_59d502);
             let w = w_beta
                 * (z_dth2 * t_0ab9b1
                     + z_dth1 * t_1dcf2b
@@ -3493,11 +2432,11 @@ pub mod ntrailer2 {
                     + j * dth0 * z_dth0
                     + z_dy * t_421c8c)
                 + w_sigma
-                    * (z_dx * t_db2c15
-                        + z_dth1 * t_04d24c
-                        + z_dy * t_ec8e2a
+                    * (z_dth2 * t_5adc5e
+                        + z_dy * t_5a69c8
                         + grad[2] * j * z_dth0
-                        + z_dth2 * t_93a901)
+                        + z_dx * t_59d502
+                        + z_dth1 * t_6328e1)
                 + 0.5
                     * w_gamma
                     * (z_dth2 * t_9996f1
@@ -3506,18 +2445,18 @@ pub mod ntrailer2 {
                         + z_dth1 * t_644068
                         + z_dy * t_a1ef7e)
                 + kp * (3.0 + 0.5 * (x * x + y * y) - (c_th2 + c_th0 + c_th1))
-                + w_alpha
-                    * (dy * t_ec8e2a
-                        + grad[2] * j * dth0
-                        + dth1 * t_04d24c
-                        + dth2 * t_93a901
-                        + dx * t_db2c15)
                 + 0.5
                     * (dth2 * t_0ab9b1
                         + dy * t_421c8c
                         + j * (dth0 * dth0)
                         + dx * t_97f2dd
-                        + dth1 * t_1dcf2b);
+                        + dth1 * t_1dcf2b)
+                + w_alpha
+                    * (dy * t_5a69c8
+                        + grad[2] * j * dth0
+                        + dth2 * t_5adc5e
+                        + dx * t_59d502
+                        + dth1 * t_6328e1);
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
             Ok((w_dot, w))
         }

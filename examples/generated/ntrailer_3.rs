@@ -362,7 +362,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(P_D, P_Dstar, P_Dstar_perp)`: `P_D` (6×6), `P_Dstar` (6×6), `P_Dstar_perp` (6×6).
         ///
-        /// Cost: 271 add, 651 mul, 8 trig (1082); 1 LU factorisation(s) and 6 solve(s), 1866 flops.
+        /// Cost: 55 add, 67 mul, 8 trig (282); 1 LU factorisation(s) and 6 solve(s), 6 matrix–vector product(s), 2298 flops.
         ///
         /// # Errors
         ///
@@ -386,18 +386,54 @@ pub mod ntrailer3 {
             let t_83c073 = 2.0 * d * m * s_th2;
             let (s_th3, c_th3) = th3.sin_cos();
             let t_f4bf88 = d * m * s_th3;
-            let (s_th0, c_th0) = th0.sin_cos();
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
+            let t_6154fb = j + m * (d * d);
+            let metric_matrix = rows([
+                [4.0 * m, 0.0, 0.0, t_008ae4, t_83c073, t_f4bf88],
+                [
+                    0.0,
+                    4.0 * m,
+                    0.0,
+                    -(3.0 * d * m * c_th1),
+                    -(2.0 * d * m * c_th2),
+                    -(d * m * c_th3),
+                ],
+                [0.0, 0.0, j, 0.0, 0.0, 0.0],
+                [
+                    t_008ae4,
+                    -(3.0 * d * m * c_th1),
+                    0.0,
+                    t_7dea4c,
+                    t_4fe439,
+                    t_4429ad,
+                ],
+                [
+                    t_83c073,
+                    -(2.0 * d * m * c_th2),
+                    0.0,
+                    t_4fe439,
+                    t_5a72ba,
+                    t_26c4c3,
+                ],
+                [
+                    t_f4bf88,
+                    -(d * m * c_th3),
+                    0.0,
+                    t_4429ad,
+                    t_26c4c3,
+                    t_6154fb,
+                ],
+            ]);
+            let (s_th0, c_th0) = th0.sin_cos();
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
             let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_6154fb = j + m * (d * d);
             let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
@@ -480,370 +516,186 @@ pub mod ntrailer3 {
                 [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 "KKT",
             )?;
+            let p_dstar_col = metric_matrix * kinv.fixed_rows::<6>(0);
             let kinv2 = solve(
                 &kkt_lu,
                 [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 "KKT",
             )?;
+            let p_dstar_col2 = metric_matrix * kinv2.fixed_rows::<6>(0);
             let kinv3 = solve(
                 &kkt_lu,
                 [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 "KKT",
             )?;
+            let p_dstar_col3 = metric_matrix * kinv3.fixed_rows::<6>(0);
             let kinv4 = solve(
                 &kkt_lu,
                 [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 "KKT",
             )?;
+            let p_dstar_col4 = metric_matrix * kinv4.fixed_rows::<6>(0);
             let kinv5 = solve(
                 &kkt_lu,
                 [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 "KKT",
             )?;
+            let p_dstar_col5 = metric_matrix * kinv5.fixed_rows::<6>(0);
             let kinv6 = solve(
                 &kkt_lu,
                 [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
                 "KKT",
             )?;
+            let p_dstar_col6 = metric_matrix * kinv6.fixed_rows::<6>(0);
 
-            let t_6f7917 = kinv6[0] * d * m * s_th3;
-            let t_2d1987 = 3.0 * kinv4[0] * d * m * s_th1;
-            let t_7f1d4a = 2.0 * kinv5[0] * d * m * s_th2;
-            let t_7e77af = 4.0 * kinv[0] * m;
-            let t_546550 = 4.0 * kinv2[0] * m;
-            let t_7c1f6f = 3.0 * kinv[0] * d * m * s_th1;
-            let t_486b2f = 2.0 * kinv[0] * d * m * s_th2;
-            let t_b49d55 = kinv[0] * d * m * s_th3;
-            let t_743a9f = 4.0 * kinv[1] * m;
-            let t_b70d38 = 2.0 * kinv5[1] * d * m * c_th2;
-            let t_6333c7 = 3.0 * kinv4[1] * d * m * c_th1;
-            let t_5d35a6 = 4.0 * kinv2[1] * m;
-            let t_7381f5 = kinv6[1] * d * m * c_th3;
-            let t_cf6650 = 3.0 * kinv2[1] * d * m * c_th1;
-            let t_8203b4 = 2.0 * kinv2[1] * d * m * c_th2;
-            let t_fae3a6 = kinv2[1] * d * m * c_th3;
-            let t_fe86f0 = 3.0 * kinv4[3] * d * m * s_th1;
-            let t_517b61 = 3.0 * kinv4[3] * d * m * c_th1;
-            let t_a99aa7 = 3.0 * kinv2[3] * d * m * c_th1;
-            let t_641a07 = 3.0 * kinv[3] * d * m * s_th1;
-            let t_94c7bd = 2.0 * kinv5[4] * d * m * s_th2;
-            let t_3fc03a = 2.0 * kinv5[4] * d * m * c_th2;
-            let t_b2836c = 2.0 * kinv[4] * d * m * s_th2;
-            let t_0aa547 = 2.0 * kinv2[4] * d * m * c_th2;
-            let t_d22ec3 = kinv6[5] * d * m * s_th3;
-            let t_666c27 = kinv6[5] * d * m * c_th3;
-            let t_d55463 = kinv[5] * d * m * s_th3;
-            let t_1beeae = kinv2[5] * d * m * c_th3;
-            let t_29b93a = t_d55463 + t_b2836c + t_7e77af + t_641a07;
-            let t_090d6e = 2.0 * kinv2[4] * d * m * s_th2
-                + kinv2[5] * d * m * s_th3
-                + 3.0 * kinv2[3] * d * m * s_th1
-                + t_546550;
-            let t_0ecf40 = 3.0 * kinv3[3] * d * m * s_th1
-                + 4.0 * kinv3[0] * m
-                + kinv3[5] * d * m * s_th3
-                + 2.0 * kinv3[4] * d * m * s_th2;
-            let t_3a94fc = 2.0 * kinv4[4] * d * m * s_th2
-                + 4.0 * kinv4[0] * m
-                + t_fe86f0
-                + kinv4[5] * d * m * s_th3;
-            let t_261392 = kinv5[5] * d * m * s_th3
-                + t_94c7bd
-                + 3.0 * kinv5[3] * d * m * s_th1
-                + 4.0 * kinv5[0] * m;
-            let t_94793c = 2.0 * kinv6[4] * d * m * s_th2
-                + 3.0 * kinv6[3] * d * m * s_th1
-                + 4.0 * kinv6[0] * m
-                + t_d22ec3;
-            let t_4620b5 = t_743a9f
-                - (3.0 * kinv[3] * d * m * c_th1
-                    + kinv[5] * d * m * c_th3
-                    + 2.0 * kinv[4] * d * m * c_th2);
-            let t_5b6456 = 4.0 * kinv3[1] * m
-                - (kinv3[5] * d * m * c_th3
-                    + 3.0 * kinv3[3] * d * m * c_th1
-                    + 2.0 * kinv3[4] * d * m * c_th2);
-            let t_e30d48 = 4.0 * kinv4[1] * m
-                - (2.0 * kinv4[4] * d * m * c_th2 + t_517b61 + kinv4[5] * d * m * c_th3);
-            let t_34c5db = 4.0 * kinv5[1] * m
-                - (kinv5[5] * d * m * c_th3 + t_3fc03a + 3.0 * kinv5[3] * d * m * c_th1);
-            let t_1df537 = 4.0 * kinv6[1] * m
-                - (t_666c27 + 3.0 * kinv6[3] * d * m * c_th1 + 2.0 * kinv6[4] * d * m * c_th2);
-            let t_a4f1f1 = kinv[3] * t_7dea4c + kinv[5] * t_4429ad + kinv[4] * t_4fe439 + t_7c1f6f
-                - 3.0 * kinv[1] * d * m * c_th1;
-            let t_8013f6 = 3.0 * kinv2[0] * d * m * s_th1
-                + kinv2[3] * t_7dea4c
-                + kinv2[5] * t_4429ad
-                + kinv2[4] * t_4fe439
-                - t_cf6650;
-            let t_0f0686 = kinv3[4] * t_4fe439
-                + kinv3[5] * t_4429ad
-                + 3.0 * kinv3[0] * d * m * s_th1
-                + kinv3[3] * t_7dea4c
-                - 3.0 * kinv3[1] * d * m * c_th1;
-            let t_a24362 =
-                kinv4[4] * t_4fe439 + kinv4[3] * t_7dea4c + t_2d1987 + kinv4[5] * t_4429ad
-                    - t_6333c7;
-            let t_2fa976 = kinv5[4] * t_4fe439
-                + kinv5[5] * t_4429ad
-                + 3.0 * kinv5[0] * d * m * s_th1
-                + kinv5[3] * t_7dea4c
-                - 3.0 * kinv5[1] * d * m * c_th1;
-            let t_ab5bc1 = kinv6[5] * t_4429ad
-                + 3.0 * kinv6[0] * d * m * s_th1
-                + kinv6[3] * t_7dea4c
-                + kinv6[4] * t_4fe439
-                - 3.0 * kinv6[1] * d * m * c_th1;
-            let t_99a5b6 = t_486b2f + kinv[4] * t_5a72ba + kinv[5] * t_26c4c3 + kinv[3] * t_4fe439
-                - 2.0 * kinv[1] * d * m * c_th2;
-            let t_48ddaa = kinv2[4] * t_5a72ba
-                + kinv2[5] * t_26c4c3
-                + 2.0 * kinv2[0] * d * m * s_th2
-                + kinv2[3] * t_4fe439
-                - t_8203b4;
-            let t_67721b = kinv3[3] * t_4fe439
-                + 2.0 * kinv3[0] * d * m * s_th2
-                + kinv3[5] * t_26c4c3
-                + kinv3[4] * t_5a72ba
-                - 2.0 * kinv3[1] * d * m * c_th2;
-            let t_604b10 = kinv4[3] * t_4fe439
-                + kinv4[4] * t_5a72ba
-                + kinv4[5] * t_26c4c3
-                + 2.0 * kinv4[0] * d * m * s_th2
-                - 2.0 * kinv4[1] * d * m * c_th2;
-            let t_d6ff66 =
-                kinv5[4] * t_5a72ba + t_7f1d4a + kinv5[3] * t_4fe439 + kinv5[5] * t_26c4c3
-                    - t_b70d38;
-            let t_6d2a3f = 2.0 * kinv6[0] * d * m * s_th2
-                + kinv6[3] * t_4fe439
-                + kinv6[4] * t_5a72ba
-                + kinv6[5] * t_26c4c3
-                - 2.0 * kinv6[1] * d * m * c_th2;
-            let t_733306 = kinv[4] * t_26c4c3 + kinv[5] * t_6154fb + kinv[3] * t_4429ad + t_b49d55
-                - kinv[1] * d * m * c_th3;
-            let t_c78c85 = kinv2[4] * t_26c4c3
-                + kinv2[0] * d * m * s_th3
-                + kinv2[5] * t_6154fb
-                + kinv2[3] * t_4429ad
-                - t_fae3a6;
-            let t_d7b5ff = kinv3[5] * t_6154fb
-                + kinv3[3] * t_4429ad
-                + kinv3[0] * d * m * s_th3
-                + kinv3[4] * t_26c4c3
-                - kinv3[1] * d * m * c_th3;
-            let t_c91fe6 = kinv4[3] * t_4429ad
-                + kinv4[4] * t_26c4c3
-                + kinv4[0] * d * m * s_th3
-                + kinv4[5] * t_6154fb
-                - kinv4[1] * d * m * c_th3;
-            let t_4845a1 = kinv5[0] * d * m * s_th3
-                + kinv5[4] * t_26c4c3
-                + kinv5[5] * t_6154fb
-                + kinv5[3] * t_4429ad
-                - kinv5[1] * d * m * c_th3;
-            let t_305ffb =
-                kinv6[3] * t_4429ad + t_6f7917 + kinv6[5] * t_6154fb + kinv6[4] * t_26c4c3
-                    - t_7381f5;
             let p_d = rows([
                 [
-                    t_6f7917 + t_2d1987 + t_7f1d4a + t_7e77af,
-                    t_546550
-                        - (2.0 * kinv5[0] * d * m * c_th2
-                            + 3.0 * kinv4[0] * d * m * c_th1
-                            + kinv6[0] * d * m * c_th3),
-                    kinv3[0] * j,
-                    kinv5[0] * t_4fe439 + kinv6[0] * t_4429ad + kinv4[0] * t_7dea4c + t_7c1f6f
-                        - 3.0 * kinv2[0] * d * m * c_th1,
-                    kinv5[0] * t_5a72ba + kinv4[0] * t_4fe439 + t_486b2f + kinv6[0] * t_26c4c3
-                        - 2.0 * kinv2[0] * d * m * c_th2,
-                    kinv5[0] * t_26c4c3 + kinv6[0] * t_6154fb + kinv4[0] * t_4429ad + t_b49d55
-                        - kinv2[0] * d * m * c_th3,
+                    p_dstar_col[0],
+                    p_dstar_col[1],
+                    p_dstar_col[2],
+                    p_dstar_col[3],
+                    p_dstar_col[4],
+                    p_dstar_col[5],
                 ],
                 [
-                    t_743a9f
-                        + 3.0 * kinv4[1] * d * m * s_th1
-                        + kinv6[1] * d * m * s_th3
-                        + 2.0 * kinv5[1] * d * m * s_th2,
-                    t_5d35a6 - (t_b70d38 + t_6333c7 + t_7381f5),
-                    kinv3[1] * j,
-                    3.0 * kinv[1] * d * m * s_th1
-                        + kinv4[1] * t_7dea4c
-                        + kinv5[1] * t_4fe439
-                        + kinv6[1] * t_4429ad
-                        - t_cf6650,
-                    kinv4[1] * t_4fe439
-                        + kinv6[1] * t_26c4c3
-                        + 2.0 * kinv[1] * d * m * s_th2
-                        + kinv5[1] * t_5a72ba
-                        - t_8203b4,
-                    kinv5[1] * t_26c4c3
-                        + kinv6[1] * t_6154fb
-                        + kinv[1] * d * m * s_th3
-                        + kinv4[1] * t_4429ad
-                        - t_fae3a6,
+                    p_dstar_col2[0],
+                    p_dstar_col2[1],
+                    p_dstar_col2[2],
+                    p_dstar_col2[3],
+                    p_dstar_col2[4],
+                    p_dstar_col2[5],
                 ],
                 [
-                    3.0 * kinv4[2] * d * m * s_th1
-                        + 4.0 * kinv[2] * m
-                        + 2.0 * kinv5[2] * d * m * s_th2
-                        + kinv6[2] * d * m * s_th3,
-                    4.0 * kinv2[2] * m
-                        - (3.0 * kinv4[2] * d * m * c_th1
-                            + 2.0 * kinv5[2] * d * m * c_th2
-                            + kinv6[2] * d * m * c_th3),
-                    kinv3[2] * j,
-                    kinv6[2] * t_4429ad
-                        + 3.0 * kinv[2] * d * m * s_th1
-                        + kinv5[2] * t_4fe439
-                        + kinv4[2] * t_7dea4c
-                        - 3.0 * kinv2[2] * d * m * c_th1,
-                    kinv4[2] * t_4fe439
-                        + 2.0 * kinv[2] * d * m * s_th2
-                        + kinv6[2] * t_26c4c3
-                        + kinv5[2] * t_5a72ba
-                        - 2.0 * kinv2[2] * d * m * c_th2,
-                    kinv[2] * d * m * s_th3
-                        + kinv6[2] * t_6154fb
-                        + kinv5[2] * t_26c4c3
-                        + kinv4[2] * t_4429ad
-                        - kinv2[2] * d * m * c_th3,
+                    p_dstar_col3[0],
+                    p_dstar_col3[1],
+                    p_dstar_col3[2],
+                    p_dstar_col3[3],
+                    p_dstar_col3[4],
+                    p_dstar_col3[5],
                 ],
                 [
-                    4.0 * kinv[3] * m
-                        + kinv6[3] * d * m * s_th3
-                        + 2.0 * kinv5[3] * d * m * s_th2
-                        + t_fe86f0,
-                    4.0 * kinv2[3] * m
-                        - (2.0 * kinv5[3] * d * m * c_th2 + kinv6[3] * d * m * c_th3 + t_517b61),
-                    kinv3[3] * j,
-                    kinv6[3] * t_4429ad + kinv4[3] * t_7dea4c + kinv5[3] * t_4fe439 + t_641a07
-                        - t_a99aa7,
-                    kinv4[3] * t_4fe439
-                        + 2.0 * kinv[3] * d * m * s_th2
-                        + kinv6[3] * t_26c4c3
-                        + kinv5[3] * t_5a72ba
-                        - 2.0 * kinv2[3] * d * m * c_th2,
-                    kinv4[3] * t_4429ad
-                        + kinv5[3] * t_26c4c3
-                        + kinv[3] * d * m * s_th3
-                        + kinv6[3] * t_6154fb
-                        - kinv2[3] * d * m * c_th3,
+                    p_dstar_col4[0],
+                    p_dstar_col4[1],
+                    p_dstar_col4[2],
+                    p_dstar_col4[3],
+                    p_dstar_col4[4],
+                    p_dstar_col4[5],
                 ],
                 [
-                    t_94c7bd
-                        + kinv6[4] * d * m * s_th3
-                        + 3.0 * kinv4[4] * d * m * s_th1
-                        + 4.0 * kinv[4] * m,
-                    4.0 * kinv2[4] * m
-                        - (t_3fc03a + kinv6[4] * d * m * c_th3 + 3.0 * kinv4[4] * d * m * c_th1),
-                    kinv3[4] * j,
-                    kinv6[4] * t_4429ad
-                        + kinv5[4] * t_4fe439
-                        + kinv4[4] * t_7dea4c
-                        + 3.0 * kinv[4] * d * m * s_th1
-                        - 3.0 * kinv2[4] * d * m * c_th1,
-                    kinv5[4] * t_5a72ba + kinv4[4] * t_4fe439 + kinv6[4] * t_26c4c3 + t_b2836c
-                        - t_0aa547,
-                    kinv6[4] * t_6154fb
-                        + kinv4[4] * t_4429ad
-                        + kinv5[4] * t_26c4c3
-                        + kinv[4] * d * m * s_th3
-                        - kinv2[4] * d * m * c_th3,
+                    p_dstar_col5[0],
+                    p_dstar_col5[1],
+                    p_dstar_col5[2],
+                    p_dstar_col5[3],
+                    p_dstar_col5[4],
+                    p_dstar_col5[5],
                 ],
                 [
-                    3.0 * kinv4[5] * d * m * s_th1
-                        + 4.0 * kinv[5] * m
-                        + t_d22ec3
-                        + 2.0 * kinv5[5] * d * m * s_th2,
-                    4.0 * kinv2[5] * m
-                        - (t_666c27
-                            + 3.0 * kinv4[5] * d * m * c_th1
-                            + 2.0 * kinv5[5] * d * m * c_th2),
-                    kinv3[5] * j,
-                    kinv6[5] * t_4429ad
-                        + 3.0 * kinv[5] * d * m * s_th1
-                        + kinv4[5] * t_7dea4c
-                        + kinv5[5] * t_4fe439
-                        - 3.0 * kinv2[5] * d * m * c_th1,
-                    2.0 * kinv[5] * d * m * s_th2
-                        + kinv4[5] * t_4fe439
-                        + kinv6[5] * t_26c4c3
-                        + kinv5[5] * t_5a72ba
-                        - 2.0 * kinv2[5] * d * m * c_th2,
-                    t_d55463 + kinv6[5] * t_6154fb + kinv5[5] * t_26c4c3 + kinv4[5] * t_4429ad
-                        - t_1beeae,
+                    p_dstar_col6[0],
+                    p_dstar_col6[1],
+                    p_dstar_col6[2],
+                    p_dstar_col6[3],
+                    p_dstar_col6[4],
+                    p_dstar_col6[5],
                 ],
             ]);
             let p_dstar = rows([
-                [t_29b93a, t_090d6e, t_0ecf40, t_3a94fc, t_261392, t_94793c],
                 [
-                    t_4620b5,
-                    t_5d35a6 - (t_a99aa7 + t_0aa547 + t_1beeae),
-                    t_5b6456,
-                    t_e30d48,
-                    t_34c5db,
-                    t_1df537,
+                    p_dstar_col[0],
+                    p_dstar_col2[0],
+                    p_dstar_col3[0],
+                    p_dstar_col4[0],
+                    p_dstar_col5[0],
+                    p_dstar_col6[0],
                 ],
                 [
-                    kinv[2] * j,
-                    kinv2[2] * j,
-                    kinv3[2] * j,
-                    kinv4[2] * j,
-                    kinv5[2] * j,
-                    kinv6[2] * j,
+                    p_dstar_col[1],
+                    p_dstar_col2[1],
+                    p_dstar_col3[1],
+                    p_dstar_col4[1],
+                    p_dstar_col5[1],
+                    p_dstar_col6[1],
                 ],
-                [t_a4f1f1, t_8013f6, t_0f0686, t_a24362, t_2fa976, t_ab5bc1],
-                [t_99a5b6, t_48ddaa, t_67721b, t_604b10, t_d6ff66, t_6d2a3f],
-                [t_733306, t_c78c85, t_d7b5ff, t_c91fe6, t_4845a1, t_305ffb],
+                [
+                    p_dstar_col[2],
+                    p_dstar_col2[2],
+                    p_dstar_col3[2],
+                    p_dstar_col4[2],
+                    p_dstar_col5[2],
+                    p_dstar_col6[2],
+                ],
+                [
+                    p_dstar_col[3],
+                    p_dstar_col2[3],
+                    p_dstar_col3[3],
+                    p_dstar_col4[3],
+                    p_dstar_col5[3],
+                    p_dstar_col6[3],
+                ],
+                [
+                    p_dstar_col[4],
+                    p_dstar_col2[4],
+                    p_dstar_col3[4],
+                    p_dstar_col4[4],
+                    p_dstar_col5[4],
+                    p_dstar_col6[4],
+                ],
+                [
+                    p_dstar_col[5],
+                    p_dstar_col2[5],
+                    p_dstar_col3[5],
+                    p_dstar_col4[5],
+                    p_dstar_col5[5],
+                    p_dstar_col6[5],
+                ],
             ]);
             let p_dstar_perp = rows([
                 [
-                    1.0 - t_29b93a,
-                    -t_090d6e,
-                    -t_0ecf40,
-                    -t_3a94fc,
-                    -t_261392,
-                    -t_94793c,
+                    1.0 - p_dstar_col[0],
+                    -p_dstar_col2[0],
+                    -p_dstar_col3[0],
+                    -p_dstar_col4[0],
+                    -p_dstar_col5[0],
+                    -p_dstar_col6[0],
                 ],
                 [
-                    -t_4620b5,
-                    1.0 - (t_5d35a6 - (t_a99aa7 + t_0aa547 + t_1beeae)),
-                    -t_5b6456,
-                    -t_e30d48,
-                    -t_34c5db,
-                    -t_1df537,
+                    -p_dstar_col[1],
+                    1.0 - p_dstar_col2[1],
+                    -p_dstar_col3[1],
+                    -p_dstar_col4[1],
+                    -p_dstar_col5[1],
+                    -p_dstar_col6[1],
                 ],
                 [
-                    -(kinv[2] * j),
-                    -(kinv2[2] * j),
-                    1.0 - kinv3[2] * j,
-                    -(kinv4[2] * j),
-                    -(kinv5[2] * j),
-                    -(kinv6[2] * j),
+                    -p_dstar_col[2],
+                    -p_dstar_col2[2],
+                    1.0 - p_dstar_col3[2],
+                    -p_dstar_col4[2],
+                    -p_dstar_col5[2],
+                    -p_dstar_col6[2],
                 ],
                 [
-                    -t_a4f1f1,
-                    -t_8013f6,
-                    -t_0f0686,
-                    1.0 - t_a24362,
-                    -t_2fa976,
-                    -t_ab5bc1,
+                    -p_dstar_col[3],
+                    -p_dstar_col2[3],
+                    -p_dstar_col3[3],
+                    1.0 - p_dstar_col4[3],
+                    -p_dstar_col5[3],
+                    -p_dstar_col6[3],
                 ],
                 [
-                    -t_99a5b6,
-                    -t_48ddaa,
-                    -t_67721b,
-                    -t_604b10,
-                    1.0 - t_d6ff66,
-                    -t_6d2a3f,
+                    -p_dstar_col[4],
+                    -p_dstar_col2[4],
+                    -p_dstar_col3[4],
+                    -p_dstar_col4[4],
+                    1.0 - p_dstar_col5[4],
+                    -p_dstar_col6[4],
                 ],
                 [
-                    -t_733306,
-                    -t_c78c85,
-                    -t_d7b5ff,
-                    -t_c91fe6,
-                    -t_4845a1,
-                    1.0 - t_305ffb,
+                    -p_dstar_col[5],
+                    -p_dstar_col2[5],
+                    -p_dstar_col3[5],
+                    -p_dstar_col4[5],
+                    -p_dstar_col5[5],
+                    1.0 - p_dstar_col6[5],
                 ],
             ]);
             finite(
@@ -1011,7 +863,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `nabla_P_Dstar_perp` (6×6).
         ///
-        /// Cost: 1273 add, 2680 mul, 8 trig (4113); 2 LU factorisation(s) and 12 solve(s), 2442 flops.
+        /// Cost: 193 add, 172 mul, 8 trig (525); 2 LU factorisation(s) and 24 solve(s), 42 matrix–vector product(s), 7578 flops.
         ///
         /// # Errors
         ///
@@ -1041,18 +893,191 @@ pub mod ntrailer3 {
             let t_83c073 = 2.0 * d * m * s_th2;
             let (s_th3, c_th3) = th3.sin_cos();
             let t_f4bf88 = d * m * s_th3;
-            let (s_th0, c_th0) = th0.sin_cos();
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
+            let t_6154fb = j + m * (d * d);
+
+            // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
+            let metric_lu = lu(
+                rows([
+                    [4.0 * m, 0.0, 0.0, t_008ae4, t_83c073, t_f4bf88],
+                    [
+                        0.0,
+                        4.0 * m,
+                        0.0,
+                        -(3.0 * d * m * c_th1),
+                        -(2.0 * d * m * c_th2),
+                        -(d * m * c_th3),
+                    ],
+                    [0.0, 0.0, j, 0.0, 0.0, 0.0],
+                    [
+                        t_008ae4,
+                        -(3.0 * d * m * c_th1),
+                        0.0,
+                        t_7dea4c,
+                        t_4fe439,
+                        t_4429ad,
+                    ],
+                    [
+                        t_83c073,
+                        -(2.0 * d * m * c_th2),
+                        0.0,
+                        t_4fe439,
+                        t_5a72ba,
+                        t_26c4c3,
+                    ],
+                    [
+                        t_f4bf88,
+                        -(d * m * c_th3),
+                        0.0,
+                        t_4429ad,
+                        t_26c4c3,
+                        t_6154fb,
+                    ],
+                ]),
+                "metric",
+            )?;
+            let ginv = solve(&metric_lu, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0], "metric")?;
+            let ginv2 = solve(&metric_lu, [0.0, 1.0, 0.0, 0.0, 0.0, 0.0], "metric")?;
+            let ginv3 = solve(&metric_lu, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0], "metric")?;
+            let ginv4 = solve(&metric_lu, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0], "metric")?;
+            let ginv5 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 1.0, 0.0], "metric")?;
+            let ginv6 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 0.0, 1.0], "metric")?;
+            let metric_matrix = rows([
+                [4.0 * m, 0.0, 0.0, t_008ae4, t_83c073, t_f4bf88],
+                [
+                    0.0,
+                    4.0 * m,
+                    0.0,
+                    -(3.0 * d * m * c_th1),
+                    -(2.0 * d * m * c_th2),
+                    -(d * m * c_th3),
+                ],
+                [0.0, 0.0, j, 0.0, 0.0, 0.0],
+                [
+                    t_008ae4,
+                    -(3.0 * d * m * c_th1),
+                    0.0,
+                    t_7dea4c,
+                    t_4fe439,
+                    t_4429ad,
+                ],
+                [
+                    t_83c073,
+                    -(2.0 * d * m * c_th2),
+                    0.0,
+                    t_4fe439,
+                    t_5a72ba,
+                    t_26c4c3,
+                ],
+                [
+                    t_f4bf88,
+                    -(d * m * c_th3),
+                    0.0,
+                    t_4429ad,
+                    t_26c4c3,
+                    t_6154fb,
+                ],
+            ]);
+            let t_2632d2 = 3.0 * d * m * dth1 * c_th1;
+            let t_77fa1c = 2.0 * d * m * dth2 * c_th2;
+            let t_1a167e = d * m * dth3 * c_th3;
+            let t_b4536b = 3.0 * d * m * dth1 * s_th1;
+            let t_d756fe = 2.0 * d * m * dth2 * s_th2;
+            let t_08124a = d * m * dth3 * s_th3;
+            let t_24fb88 = 2.0 * m * (d * d) * s_th2 * c_th1;
+            let t_0cda1d = 2.0 * m * (d * d) * s_th1 * c_th2;
+            let t_d99cc2 = dth2 * (t_0cda1d - t_24fb88) + dth1 * (t_24fb88 - t_0cda1d);
+            let t_58bffc = m * (d * d) * c_th3 * s_th1;
+            let t_1f9eb7 = m * (d * d) * s_th3 * c_th1;
+            let t_07c679 = dth3 * (t_58bffc - t_1f9eb7) + dth1 * (t_1f9eb7 - t_58bffc);
+            let t_a9aadf = m * (d * d) * s_th3 * c_th2;
+            let t_029d97 = m * (d * d) * s_th2 * c_th3;
+            let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
+            let metric_rate = rows([
+                [0.0, 0.0, 0.0, t_2632d2, t_77fa1c, t_1a167e],
+                [0.0, 0.0, 0.0, t_b4536b, t_d756fe, t_08124a],
+                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [t_2632d2, t_b4536b, 0.0, 0.0, t_d99cc2, t_07c679],
+                [t_77fa1c, t_d756fe, 0.0, t_d99cc2, 0.0, t_7e4733],
+                [t_1a167e, t_08124a, 0.0, t_07c679, t_7e4733, 0.0],
+            ]);
+            let (s_th0, c_th0) = th0.sin_cos();
+            let t_b6564d = d * s_th2 * c_th1;
+            let t_0806e4 = d * s_th1 * c_th2;
+            let t_606f6c = d * c_th3 * s_th1;
+            let t_51278f = d * s_th3 * c_th1;
+            let t_818504 = d * s_th3 * c_th2;
+            let t_c58a11 = d * s_th2 * c_th3;
+            let constraint_rate = rows([
+                [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0, 0.0, 0.0],
+                [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0, 0.0, 0.0],
+                [
+                    dth2 * c_th2,
+                    dth2 * s_th2,
+                    0.0,
+                    dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4),
+                    0.0,
+                    0.0,
+                ],
+                [
+                    dth3 * c_th3,
+                    dth3 * s_th3,
+                    0.0,
+                    dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f),
+                    dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11),
+                    0.0,
+                ],
+            ]);
+            let t_92e696 = 3.0 * d * m * dy * s_th1
+                + dth3 * (t_1f9eb7 - t_58bffc)
+                + dth2 * (t_24fb88 - t_0cda1d)
+                + 3.0 * d * m * dx * c_th1;
+            let t_bfdbca = 2.0 * d * m * dy * s_th2
+                + 2.0 * d * m * dx * c_th2
+                + dth3 * (t_a9aadf - t_029d97)
+                + dth1 * (t_0cda1d - t_24fb88);
+            let t_fcf813 = d * m * dx * c_th3
+                + dth2 * (t_029d97 - t_a9aadf)
+                + dth1 * (t_58bffc - t_1f9eb7)
+                + d * m * dy * s_th3;
+            let contraction = rows([
+                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [
+                    t_2632d2,
+                    t_b4536b,
+                    0.0,
+                    0.5 * (t_92e696 - t_92e696),
+                    dth1 * (t_24fb88 - t_0cda1d),
+                    dth1 * (t_1f9eb7 - t_58bffc),
+                ],
+                [
+                    t_77fa1c,
+                    t_d756fe,
+                    0.0,
+                    dth2 * (t_0cda1d - t_24fb88),
+                    0.5 * (t_bfdbca - t_bfdbca),
+                    dth2 * (t_a9aadf - t_029d97),
+                ],
+                [
+                    t_1a167e,
+                    t_08124a,
+                    0.0,
+                    dth3 * (t_58bffc - t_1f9eb7),
+                    dth3 * (t_029d97 - t_a9aadf),
+                    0.5 * (t_fcf813 - t_fcf813),
+                ],
+            ]);
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
             let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_6154fb = j + m * (d * d);
             let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
@@ -1130,1499 +1155,319 @@ pub mod ntrailer3 {
                 ]),
                 "KKT",
             )?;
-            let kinv = solve(
+            let kinv_y = solve(
                 &kkt_lu,
                 [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 "KKT",
             )?;
-            let kinv2 = solve(
+            let gdot_uy = metric_rate * kinv_y.fixed_rows::<6>(0);
+            let adot_wy = constraint_rate.tr_mul(&kinv_y.fixed_rows::<4>(6));
+            let adot_uy = constraint_rate * kinv_y.fixed_rows::<6>(0);
+            let udot_y = solve(
+                &kkt_lu,
+                [
+                    adot_wy[0] + gdot_uy[0],
+                    adot_wy[1] + gdot_uy[1],
+                    adot_wy[2] + gdot_uy[2],
+                    adot_wy[3] + gdot_uy[3],
+                    adot_wy[4] + gdot_uy[4],
+                    adot_wy[5] + gdot_uy[5],
+                    adot_uy[0],
+                    adot_uy[1],
+                    adot_uy[2],
+                    adot_uy[3],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y = metric_matrix * udot_y.fixed_rows::<6>(0);
+            let c_uy = contraction * kinv_y.fixed_rows::<6>(0);
+            let c_ginv_y = contraction * ginv;
+            let u_c_ginv_y = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y[0],
+                    c_ginv_y[1],
+                    c_ginv_y[2],
+                    c_ginv_y[3],
+                    c_ginv_y[4],
+                    c_ginv_y[5],
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<6>(0);
+            let kinv_y2 = solve(
                 &kkt_lu,
                 [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 "KKT",
             )?;
-            let kinv3 = solve(
+            let gdot_uy2 = metric_rate * kinv_y2.fixed_rows::<6>(0);
+            let adot_wy2 = constraint_rate.tr_mul(&kinv_y2.fixed_rows::<4>(6));
+            let adot_uy2 = constraint_rate * kinv_y2.fixed_rows::<6>(0);
+            let udot_y2 = solve(
+                &kkt_lu,
+                [
+                    adot_wy2[0] + gdot_uy2[0],
+                    adot_wy2[1] + gdot_uy2[1],
+                    adot_wy2[2] + gdot_uy2[2],
+                    adot_wy2[3] + gdot_uy2[3],
+                    adot_wy2[4] + gdot_uy2[4],
+                    adot_wy2[5] + gdot_uy2[5],
+                    adot_uy2[0],
+                    adot_uy2[1],
+                    adot_uy2[2],
+                    adot_uy2[3],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y2 = metric_matrix * udot_y2.fixed_rows::<6>(0);
+            let c_uy2 = contraction * kinv_y2.fixed_rows::<6>(0);
+            let c_ginv_y2 = contraction * ginv2;
+            let u_c_ginv_y2 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y2[0],
+                    c_ginv_y2[1],
+                    c_ginv_y2[2],
+                    c_ginv_y2[3],
+                    c_ginv_y2[4],
+                    c_ginv_y2[5],
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y2 = metric_matrix * u_c_ginv_y2.fixed_rows::<6>(0);
+            let kinv_y3 = solve(
                 &kkt_lu,
                 [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 "KKT",
             )?;
-            let kinv4 = solve(
+            let gdot_uy3 = metric_rate * kinv_y3.fixed_rows::<6>(0);
+            let adot_wy3 = constraint_rate.tr_mul(&kinv_y3.fixed_rows::<4>(6));
+            let adot_uy3 = constraint_rate * kinv_y3.fixed_rows::<6>(0);
+            let udot_y3 = solve(
+                &kkt_lu,
+                [
+                    adot_wy3[0] + gdot_uy3[0],
+                    adot_wy3[1] + gdot_uy3[1],
+                    adot_wy3[2] + gdot_uy3[2],
+                    adot_wy3[3] + gdot_uy3[3],
+                    adot_wy3[4] + gdot_uy3[4],
+                    adot_wy3[5] + gdot_uy3[5],
+                    adot_uy3[0],
+                    adot_uy3[1],
+                    adot_uy3[2],
+                    adot_uy3[3],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y3 = metric_matrix * udot_y3.fixed_rows::<6>(0);
+            let c_uy3 = contraction * kinv_y3.fixed_rows::<6>(0);
+            let c_ginv_y3 = contraction * ginv3;
+            let u_c_ginv_y3 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y3[0],
+                    c_ginv_y3[1],
+                    c_ginv_y3[2],
+                    c_ginv_y3[3],
+                    c_ginv_y3[4],
+                    c_ginv_y3[5],
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y3 = metric_matrix * u_c_ginv_y3.fixed_rows::<6>(0);
+            let kinv_y4 = solve(
                 &kkt_lu,
                 [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 "KKT",
             )?;
-            let kinv5 = solve(
+            let gdot_uy4 = metric_rate * kinv_y4.fixed_rows::<6>(0);
+            let adot_wy4 = constraint_rate.tr_mul(&kinv_y4.fixed_rows::<4>(6));
+            let adot_uy4 = constraint_rate * kinv_y4.fixed_rows::<6>(0);
+            let udot_y4 = solve(
+                &kkt_lu,
+                [
+                    adot_wy4[0] + gdot_uy4[0],
+                    adot_wy4[1] + gdot_uy4[1],
+                    adot_wy4[2] + gdot_uy4[2],
+                    adot_wy4[3] + gdot_uy4[3],
+                    adot_wy4[4] + gdot_uy4[4],
+                    adot_wy4[5] + gdot_uy4[5],
+                    adot_uy4[0],
+                    adot_uy4[1],
+                    adot_uy4[2],
+                    adot_uy4[3],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y4 = metric_matrix * udot_y4.fixed_rows::<6>(0);
+            let c_uy4 = contraction * kinv_y4.fixed_rows::<6>(0);
+            let c_ginv_y4 = contraction * ginv4;
+            let u_c_ginv_y4 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y4[0],
+                    c_ginv_y4[1],
+                    c_ginv_y4[2],
+                    c_ginv_y4[3],
+                    c_ginv_y4[4],
+                    c_ginv_y4[5],
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y4 = metric_matrix * u_c_ginv_y4.fixed_rows::<6>(0);
+            let kinv_y5 = solve(
                 &kkt_lu,
                 [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 "KKT",
             )?;
-            let kinv6 = solve(
+            let gdot_uy5 = metric_rate * kinv_y5.fixed_rows::<6>(0);
+            let adot_wy5 = constraint_rate.tr_mul(&kinv_y5.fixed_rows::<4>(6));
+            let adot_uy5 = constraint_rate * kinv_y5.fixed_rows::<6>(0);
+            let udot_y5 = solve(
+                &kkt_lu,
+                [
+                    adot_wy5[0] + gdot_uy5[0],
+                    adot_wy5[1] + gdot_uy5[1],
+                    adot_wy5[2] + gdot_uy5[2],
+                    adot_wy5[3] + gdot_uy5[3],
+                    adot_wy5[4] + gdot_uy5[4],
+                    adot_wy5[5] + gdot_uy5[5],
+                    adot_uy5[0],
+                    adot_uy5[1],
+                    adot_uy5[2],
+                    adot_uy5[3],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y5 = metric_matrix * udot_y5.fixed_rows::<6>(0);
+            let c_uy5 = contraction * kinv_y5.fixed_rows::<6>(0);
+            let c_ginv_y5 = contraction * ginv5;
+            let u_c_ginv_y5 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y5[0],
+                    c_ginv_y5[1],
+                    c_ginv_y5[2],
+                    c_ginv_y5[3],
+                    c_ginv_y5[4],
+                    c_ginv_y5[5],
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y5 = metric_matrix * u_c_ginv_y5.fixed_rows::<6>(0);
+            let kinv_y6 = solve(
                 &kkt_lu,
                 [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
                 "KKT",
             )?;
-
-            // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
-            let metric_lu = lu(
-                rows([
-                    [4.0 * m, 0.0, 0.0, t_008ae4, t_83c073, t_f4bf88],
-                    [
-                        0.0,
-                        4.0 * m,
-                        0.0,
-                        -(3.0 * d * m * c_th1),
-                        -(2.0 * d * m * c_th2),
-                        -(d * m * c_th3),
-                    ],
-                    [0.0, 0.0, j, 0.0, 0.0, 0.0],
-                    [
-                        t_008ae4,
-                        -(3.0 * d * m * c_th1),
-                        0.0,
-                        t_7dea4c,
-                        t_4fe439,
-                        t_4429ad,
-                    ],
-                    [
-                        t_83c073,
-                        -(2.0 * d * m * c_th2),
-                        0.0,
-                        t_4fe439,
-                        t_5a72ba,
-                        t_26c4c3,
-                    ],
-                    [
-                        t_f4bf88,
-                        -(d * m * c_th3),
-                        0.0,
-                        t_4429ad,
-                        t_26c4c3,
-                        t_6154fb,
-                    ],
-                ]),
-                "metric",
+            let gdot_uy6 = metric_rate * kinv_y6.fixed_rows::<6>(0);
+            let adot_wy6 = constraint_rate.tr_mul(&kinv_y6.fixed_rows::<4>(6));
+            let adot_uy6 = constraint_rate * kinv_y6.fixed_rows::<6>(0);
+            let udot_y6 = solve(
+                &kkt_lu,
+                [
+                    adot_wy6[0] + gdot_uy6[0],
+                    adot_wy6[1] + gdot_uy6[1],
+                    adot_wy6[2] + gdot_uy6[2],
+                    adot_wy6[3] + gdot_uy6[3],
+                    adot_wy6[4] + gdot_uy6[4],
+                    adot_wy6[5] + gdot_uy6[5],
+                    adot_uy6[0],
+                    adot_uy6[1],
+                    adot_uy6[2],
+                    adot_uy6[3],
+                ],
+                "KKT",
             )?;
-            let ginv = solve(&metric_lu, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv2 = solve(&metric_lu, [0.0, 1.0, 0.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv3 = solve(&metric_lu, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv4 = solve(&metric_lu, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0], "metric")?;
-            let ginv5 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 1.0, 0.0], "metric")?;
-            let ginv6 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 0.0, 1.0], "metric")?;
+            let g_udot_y6 = metric_matrix * udot_y6.fixed_rows::<6>(0);
+            let c_uy6 = contraction * kinv_y6.fixed_rows::<6>(0);
+            let c_ginv_y6 = contraction * ginv6;
+            let u_c_ginv_y6 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y6[0],
+                    c_ginv_y6[1],
+                    c_ginv_y6[2],
+                    c_ginv_y6[3],
+                    c_ginv_y6[4],
+                    c_ginv_y6[5],
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y6 = metric_matrix * u_c_ginv_y6.fixed_rows::<6>(0);
 
-            let t_81ffbb = kinv4[5] * d * m * s_th3
-                + 2.0 * kinv4[4] * d * m * s_th2
-                + 4.0 * kinv4[0] * m
-                + 3.0 * kinv4[3] * d * m * s_th1;
-            let t_1f9eb7 = m * (d * d) * s_th3 * c_th1;
-            let t_58bffc = m * (d * d) * c_th3 * s_th1;
-            let t_0cda1d = 2.0 * m * (d * d) * s_th1 * c_th2;
-            let t_24fb88 = 2.0 * m * (d * d) * s_th2 * c_th1;
-            let t_92e696 = 3.0 * d * m * dy * s_th1
-                + dth3 * (t_1f9eb7 - t_58bffc)
-                + dth2 * (t_24fb88 - t_0cda1d)
-                + 3.0 * d * m * dx * c_th1;
-            let t_52ec40 = 3.0 * ginv[0] * d * m * dth1 * c_th1
-                + 3.0 * ginv[1] * d * m * dth1 * s_th1
-                + ginv[5] * dth1 * (t_1f9eb7 - t_58bffc)
-                + 0.5 * ginv[3] * (t_92e696 - t_92e696)
-                + ginv[4] * dth1 * (t_24fb88 - t_0cda1d);
-            let t_029d97 = m * (d * d) * s_th2 * c_th3;
-            let t_a9aadf = m * (d * d) * s_th3 * c_th2;
-            let t_fcf813 = d * m * dx * c_th3
-                + dth2 * (t_029d97 - t_a9aadf)
-                + dth1 * (t_58bffc - t_1f9eb7)
-                + d * m * dy * s_th3;
-            let t_31224e = 0.5 * ginv[5] * (t_fcf813 - t_fcf813)
-                + ginv[1] * d * m * dth3 * s_th3
-                + ginv[0] * d * m * dth3 * c_th3
-                + ginv[3] * dth3 * (t_58bffc - t_1f9eb7)
-                + ginv[4] * dth3 * (t_029d97 - t_a9aadf);
-            let t_62133f = kinv6[5] * d * m * s_th3
-                + 3.0 * kinv6[3] * d * m * s_th1
-                + 2.0 * kinv6[4] * d * m * s_th2
-                + 4.0 * kinv6[0] * m;
-            let t_bfdbca = 2.0 * d * m * dy * s_th2
-                + 2.0 * d * m * dx * c_th2
-                + dth3 * (t_a9aadf - t_029d97)
-                + dth1 * (t_0cda1d - t_24fb88);
-            let t_566820 = ginv[3] * dth2 * (t_0cda1d - t_24fb88)
-                + 2.0 * ginv[1] * d * m * dth2 * s_th2
-                + 0.5 * ginv[4] * (t_bfdbca - t_bfdbca)
-                + 2.0 * ginv[0] * d * m * dth2 * c_th2
-                + ginv[5] * dth2 * (t_a9aadf - t_029d97);
-            let t_e79b0c = kinv5[5] * d * m * s_th3
-                + 2.0 * kinv5[4] * d * m * s_th2
-                + 4.0 * kinv5[0] * m
-                + 3.0 * kinv5[3] * d * m * s_th1;
-            let t_2909ba = kinv5[7] * dth1 * c_th1
-                + kinv5[9] * dth3 * c_th3
-                + kinv5[8] * dth2 * c_th2
-                + kinv5[6] * dth0 * c_th0;
-            let t_606f6c = d * c_th3 * s_th1;
-            let t_51278f = d * s_th3 * c_th1;
-            let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_120334 = kinv5[9] * t_9b409f + kinv5[8] * t_9c1276;
-            let t_8bd8e2 = kinv[4] * dth1 * c_th1 + kinv2[4] * dth1 * s_th1;
-            let t_818504 = d * s_th3 * c_th2;
-            let t_c58a11 = d * s_th2 * c_th3;
-            let t_2e4019 = dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11);
-            let t_5803ed = kinv5[4] * t_2e4019
-                + kinv4[4] * t_9b409f
-                + kinv[4] * dth3 * c_th3
-                + kinv2[4] * dth3 * s_th3;
-            let t_07c679 = dth3 * (t_58bffc - t_1f9eb7) + dth1 * (t_1f9eb7 - t_58bffc);
-            let t_d99cc2 = dth2 * (t_0cda1d - t_24fb88) + dth1 * (t_24fb88 - t_0cda1d);
-            let t_f214fd = 3.0 * kinv[4] * d * m * dth1 * c_th1
-                + kinv6[4] * t_07c679
-                + kinv5[4] * t_d99cc2
-                + 3.0 * kinv2[4] * d * m * dth1 * s_th1;
-            let t_8a6949 = kinv2[4] * dth0 * s_th0 + kinv[4] * dth0 * c_th0;
-            let t_be8a80 = 2.0 * kinv2[4] * d * m * dth2 * s_th2;
-            let t_01cf70 = 2.0 * kinv[4] * d * m * dth2 * c_th2;
-            let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
-            let t_273e4c = t_be8a80 + kinv4[4] * t_d99cc2 + t_01cf70 + kinv6[4] * t_7e4733;
-            let t_f4962f = 2.0 * kinv5[4] * d * m * dth2 * s_th2;
-            let t_07ef77 =
-                t_f4962f + 3.0 * kinv4[4] * d * m * dth1 * s_th1 + kinv6[4] * d * m * dth3 * s_th3;
-            let t_125b85 = kinv5[8] * dth2 * s_th2
-                + kinv5[9] * dth3 * s_th3
-                + kinv5[6] * dth0 * s_th0
-                + kinv5[7] * dth1 * s_th1;
-            let t_af9f17 = 2.0 * kinv5[4] * d * m * dth2 * c_th2;
-            let t_a752d0 =
-                kinv6[4] * d * m * dth3 * c_th3 + t_af9f17 + 3.0 * kinv4[4] * d * m * dth1 * c_th1;
-            let t_daf305 = kinv[4] * dth2 * c_th2 + kinv2[4] * dth2 * s_th2 + kinv4[4] * t_9c1276;
-            let t_bc56af = kinv4[4] * t_07c679
-                + kinv2[4] * d * m * dth3 * s_th3
-                + kinv5[4] * t_7e4733
-                + kinv[4] * d * m * dth3 * c_th3;
-            let t_b83ed8 = kinv[0] * t_2909ba
-                + kinv[3] * t_120334
-                + kinv[7] * t_8bd8e2
-                + kinv[9] * t_5803ed
-                + kinv[3] * t_f214fd
-                + kinv[6] * t_8a6949
-                + kinv[4] * t_273e4c
-                + kinv5[9] * kinv[4] * t_2e4019
-                + kinv[1] * t_07ef77
-                + kinv[1] * t_125b85
-                + kinv[0] * t_a752d0
-                + kinv[8] * t_daf305
-                + kinv[5] * t_bc56af;
-            let t_5b6e22 = kinv2[0] * dth0 * s_th0 + kinv[0] * dth0 * c_th0;
-            let t_266642 = kinv[8] * dth2 * c_th2
-                + kinv[6] * dth0 * c_th0
-                + kinv[7] * dth1 * c_th1
-                + kinv[9] * dth3 * c_th3;
-            let t_cb63ea = kinv[0] * d * m * dth3 * c_th3;
-            let t_f52df8 = kinv5[0] * t_7e4733
-                + kinv2[0] * d * m * dth3 * s_th3
-                + kinv4[0] * t_07c679
-                + t_cb63ea;
-            let t_bbe190 = kinv[7] * dth1 * s_th1
-                + kinv[6] * dth0 * s_th0
-                + kinv[9] * dth3 * s_th3
-                + kinv[8] * dth2 * s_th2;
-            let t_c2c373 = kinv4[0] * t_9c1276 + kinv[0] * dth2 * c_th2 + kinv2[0] * dth2 * s_th2;
-            let t_a49563 = 2.0 * kinv[0] * d * m * dth2 * c_th2;
-            let t_d4b656 = t_a49563
-                + kinv4[0] * t_d99cc2
-                + 2.0 * kinv2[0] * d * m * dth2 * s_th2
-                + kinv6[0] * t_7e4733;
-            let t_52daaf = 3.0 * kinv[0] * d * m * dth1 * c_th1;
-            let t_10f598 = kinv5[0] * t_d99cc2
-                + kinv6[0] * t_07c679
-                + t_52daaf
-                + 3.0 * kinv2[0] * d * m * dth1 * s_th1;
-            let t_ae3ce8 = 3.0 * kinv4[0] * d * m * dth1 * s_th1
-                + kinv6[0] * d * m * dth3 * s_th3
-                + 2.0 * kinv5[0] * d * m * dth2 * s_th2;
-            let t_db0bb9 = kinv2[0] * dth3 * s_th3
-                + kinv4[0] * t_9b409f
-                + kinv[0] * dth3 * c_th3
-                + kinv5[0] * t_2e4019;
-            let t_936f79 = kinv[0] * dth1 * c_th1 + kinv2[0] * dth1 * s_th1;
-            let t_012008 = kinv[9] * t_9b409f + kinv[8] * t_9c1276;
-            let t_9e535f = 3.0 * kinv4[0] * d * m * dth1 * c_th1;
-            let t_1c1314 = kinv6[0] * d * m * dth3 * c_th3;
-            let t_8c33d7 = 2.0 * kinv5[0] * d * m * dth2 * c_th2;
-            let t_b99b28 = t_9e535f + t_1c1314 + t_8c33d7;
-            let t_a8bca5 = kinv[6] * t_5b6e22
-                + kinv[0] * t_266642
-                + kinv[5] * t_f52df8
-                + kinv[1] * t_bbe190
-                + kinv[8] * t_c2c373
-                + kinv[4] * t_d4b656
-                + kinv[3] * t_10f598
-                + kinv[4] * kinv[9] * t_2e4019
-                + kinv[1] * t_ae3ce8
-                + kinv[9] * t_db0bb9
-                + kinv[7] * t_936f79
-                + kinv[3] * t_012008
-                + kinv[0] * t_b99b28;
-            let t_723519 = kinv4[9] * dth3 * c_th3
-                + kinv4[7] * dth1 * c_th1
-                + kinv4[8] * dth2 * c_th2
-                + kinv4[6] * dth0 * c_th0;
-            let t_09b896 = kinv2[3] * dth1 * s_th1 + kinv[3] * dth1 * c_th1;
-            let t_66ca80 = kinv[3] * dth2 * c_th2 + kinv4[3] * t_9c1276 + kinv2[3] * dth2 * s_th2;
-            let t_3edb16 = kinv4[7] * dth1 * s_th1
-                + kinv4[9] * dth3 * s_th3
-                + kinv4[8] * dth2 * s_th2
-                + kinv4[6] * dth0 * s_th0;
-            let t_f63fd6 = kinv4[9] * t_9b409f + kinv4[8] * t_9c1276;
-            let t_9df882 = 3.0 * kinv4[3] * d * m * dth1 * c_th1;
-            let t_dd54c6 =
-                2.0 * kinv5[3] * d * m * dth2 * c_th2 + kinv6[3] * d * m * dth3 * c_th3 + t_9df882;
-            let t_935c5e = 3.0 * kinv2[3] * d * m * dth1 * s_th1;
-            let t_6209f6 = 3.0 * kinv[3] * d * m * dth1 * c_th1;
-            let t_9326de = kinv5[3] * t_d99cc2 + t_935c5e + t_6209f6 + kinv6[3] * t_07c679;
-            let t_8aa27e = kinv5[3] * t_2e4019
-                + kinv2[3] * dth3 * s_th3
-                + kinv4[3] * t_9b409f
-                + kinv[3] * dth3 * c_th3;
-            let t_1f9117 = kinv2[3] * d * m * dth3 * s_th3
-                + kinv4[3] * t_07c679
-                + kinv[3] * d * m * dth3 * c_th3
-                + kinv5[3] * t_7e4733;
-            let t_28cfaa = 3.0 * kinv4[3] * d * m * dth1 * s_th1;
-            let t_7a9471 =
-                t_28cfaa + 2.0 * kinv5[3] * d * m * dth2 * s_th2 + kinv6[3] * d * m * dth3 * s_th3;
-            let t_ecaad6 = kinv6[3] * t_7e4733
-                + 2.0 * kinv2[3] * d * m * dth2 * s_th2
-                + 2.0 * kinv[3] * d * m * dth2 * c_th2
-                + kinv4[3] * t_d99cc2;
-            let t_1dc214 = kinv[3] * dth0 * c_th0 + kinv2[3] * dth0 * s_th0;
-            let t_b063c5 = kinv4[9] * kinv[4] * t_2e4019
-                + kinv[0] * t_723519
-                + kinv[7] * t_09b896
-                + kinv[8] * t_66ca80
-                + kinv[1] * t_3edb16
-                + kinv[3] * t_f63fd6
-                + kinv[0] * t_dd54c6
-                + kinv[3] * t_9326de
-                + kinv[9] * t_8aa27e
-                + kinv[5] * t_1f9117
-                + kinv[1] * t_7a9471
-                + kinv[4] * t_ecaad6
-                + kinv[6] * t_1dc214;
-            let t_68a29d = kinv2[5] * dth1 * s_th1 + kinv[5] * dth1 * c_th1;
-            let t_1e2d59 = 2.0 * kinv[5] * d * m * dth2 * c_th2
-                + 2.0 * kinv2[5] * d * m * dth2 * s_th2
-                + kinv4[5] * t_d99cc2
-                + kinv6[5] * t_7e4733;
-            let t_94a8e4 = kinv2[5] * d * m * dth3 * s_th3;
-            let t_816823 = kinv[5] * d * m * dth3 * c_th3;
-            let t_2f9de5 = kinv5[5] * t_7e4733 + t_94a8e4 + kinv4[5] * t_07c679 + t_816823;
-            let t_83e772 = kinv6[9] * dth3 * c_th3
-                + kinv6[8] * dth2 * c_th2
-                + kinv6[7] * dth1 * c_th1
-                + kinv6[6] * dth0 * c_th0;
-            let t_c821c4 = kinv6[5] * d * m * dth3 * c_th3;
-            let t_7ba6df = 2.0 * kinv5[5] * d * m * dth2 * c_th2
-                + 3.0 * kinv4[5] * d * m * dth1 * c_th1
-                + t_c821c4;
-            let t_68e539 = kinv5[5] * t_2e4019
-                + kinv4[5] * t_9b409f
-                + kinv2[5] * dth3 * s_th3
-                + kinv[5] * dth3 * c_th3;
-            let t_7780c6 = kinv6[8] * t_9c1276 + kinv6[9] * t_9b409f;
-            let t_67e526 = 3.0 * kinv2[5] * d * m * dth1 * s_th1
-                + kinv5[5] * t_d99cc2
-                + kinv6[5] * t_07c679
-                + 3.0 * kinv[5] * d * m * dth1 * c_th1;
-            let t_7c5a25 = kinv2[5] * dth0 * s_th0 + kinv[5] * dth0 * c_th0;
-            let t_273e51 = kinv6[5] * d * m * dth3 * s_th3;
-            let t_dc23d1 = t_273e51
-                + 2.0 * kinv5[5] * d * m * dth2 * s_th2
-                + 3.0 * kinv4[5] * d * m * dth1 * s_th1;
-            let t_1369a8 = kinv6[7] * dth1 * s_th1
-                + kinv6[6] * dth0 * s_th0
-                + kinv6[9] * dth3 * s_th3
-                + kinv6[8] * dth2 * s_th2;
-            let t_c78561 = kinv[5] * dth2 * c_th2 + kinv2[5] * dth2 * s_th2 + kinv4[5] * t_9c1276;
-            let t_b60b39 = kinv6[9] * kinv[4] * t_2e4019
-                + kinv[7] * t_68a29d
-                + kinv[4] * t_1e2d59
-                + kinv[5] * t_2f9de5
-                + kinv[0] * t_83e772
-                + kinv[0] * t_7ba6df
-                + kinv[9] * t_68e539
-                + kinv[3] * t_7780c6
-                + kinv[3] * t_67e526
-                + kinv[6] * t_7c5a25
-                + kinv[1] * t_dc23d1
-                + kinv[1] * t_1369a8
-                + kinv[8] * t_c78561;
-            let t_42e407 = ginv2[1] * d * m * dth3 * s_th3
-                + ginv2[3] * dth3 * (t_58bffc - t_1f9eb7)
-                + 0.5 * ginv2[5] * (t_fcf813 - t_fcf813)
-                + ginv2[0] * d * m * dth3 * c_th3
-                + ginv2[4] * dth3 * (t_029d97 - t_a9aadf);
-            let t_f19e96 = kinv2[4] * kinv5[9] * t_2e4019
-                + kinv2[0] * t_a752d0
-                + kinv2[3] * t_f214fd
-                + kinv2[9] * t_5803ed
-                + kinv2[8] * t_daf305
-                + kinv2[7] * t_8bd8e2
-                + kinv2[1] * t_125b85
-                + kinv2[3] * t_120334
-                + kinv2[0] * t_2909ba
-                + kinv2[4] * t_273e4c
-                + kinv2[1] * t_07ef77
-                + kinv2[6] * t_8a6949
-                + kinv2[5] * t_bc56af;
-            let t_dcb654 = kinv2[4] * kinv[9] * t_2e4019
-                + kinv2[3] * t_012008
-                + kinv2[9] * t_db0bb9
-                + kinv2[3] * t_10f598
-                + kinv2[1] * t_bbe190
-                + kinv2[6] * t_5b6e22
-                + kinv2[0] * t_b99b28
-                + kinv2[4] * t_d4b656
-                + kinv2[5] * t_f52df8
-                + kinv2[8] * t_c2c373
-                + kinv2[1] * t_ae3ce8
-                + kinv2[0] * t_266642
-                + kinv2[7] * t_936f79;
-            let t_7c0035 = kinv2[4] * kinv4[9] * t_2e4019
-                + kinv2[1] * t_7a9471
-                + kinv2[6] * t_1dc214
-                + kinv2[4] * t_ecaad6
-                + kinv2[7] * t_09b896
-                + kinv2[0] * t_723519
-                + kinv2[3] * t_f63fd6
-                + kinv2[0] * t_dd54c6
-                + kinv2[1] * t_3edb16
-                + kinv2[5] * t_1f9117
-                + kinv2[9] * t_8aa27e
-                + kinv2[3] * t_9326de
-                + kinv2[8] * t_66ca80;
-            let t_f75dc2 = kinv2[4] * t_1e2d59
-                + kinv2[0] * t_83e772
-                + kinv2[6] * t_7c5a25
-                + kinv2[5] * t_2f9de5
-                + kinv2[3] * t_7780c6
-                + kinv2[8] * t_c78561
-                + kinv2[7] * t_68a29d
-                + kinv2[1] * t_dc23d1
-                + kinv2[3] * t_67e526
-                + kinv2[9] * t_68e539
-                + kinv2[1] * t_1369a8
-                + kinv2[0] * t_7ba6df
-                + kinv2[4] * kinv6[9] * t_2e4019;
-            let t_d0ef01 = ginv2[4] * dth1 * (t_24fb88 - t_0cda1d)
-                + 0.5 * ginv2[3] * (t_92e696 - t_92e696)
-                + ginv2[5] * dth1 * (t_1f9eb7 - t_58bffc)
-                + 3.0 * ginv2[1] * d * m * dth1 * s_th1
-                + 3.0 * ginv2[0] * d * m * dth1 * c_th1;
-            let t_f32eeb = 0.5 * ginv2[4] * (t_bfdbca - t_bfdbca)
-                + 2.0 * ginv2[0] * d * m * dth2 * c_th2
-                + ginv2[3] * dth2 * (t_0cda1d - t_24fb88)
-                + 2.0 * ginv2[1] * d * m * dth2 * s_th2
-                + ginv2[5] * dth2 * (t_a9aadf - t_029d97);
-            let t_28e16a = kinv3[0] * t_dd54c6
-                + kinv3[3] * t_9326de
-                + kinv3[4] * t_ecaad6
-                + kinv3[8] * t_66ca80
-                + kinv3[0] * t_723519
-                + kinv3[7] * t_09b896
-                + kinv3[9] * t_8aa27e
-                + kinv3[5] * t_1f9117
-                + kinv3[3] * t_f63fd6
-                + kinv3[4] * kinv4[9] * t_2e4019
-                + kinv3[1] * t_7a9471
-                + kinv3[1] * t_3edb16
-                + kinv3[6] * t_1dc214;
-            let t_85493e = kinv3[5] * t_2f9de5
-                + kinv3[1] * t_1369a8
-                + kinv3[6] * t_7c5a25
-                + kinv3[4] * kinv6[9] * t_2e4019
-                + kinv3[0] * t_83e772
-                + kinv3[0] * t_7ba6df
-                + kinv3[7] * t_68a29d
-                + kinv3[9] * t_68e539
-                + kinv3[3] * t_7780c6
-                + kinv3[4] * t_1e2d59
-                + kinv3[8] * t_c78561
-                + kinv3[1] * t_dc23d1
-                + kinv3[3] * t_67e526;
-            let t_29936d = kinv3[3] * t_120334
-                + kinv3[4] * kinv5[9] * t_2e4019
-                + kinv3[8] * t_daf305
-                + kinv3[0] * t_2909ba
-                + kinv3[1] * t_125b85
-                + kinv3[6] * t_8a6949
-                + kinv3[1] * t_07ef77
-                + kinv3[9] * t_5803ed
-                + kinv3[3] * t_f214fd
-                + kinv3[4] * t_273e4c
-                + kinv3[5] * t_bc56af
-                + kinv3[7] * t_8bd8e2
-                + kinv3[0] * t_a752d0;
-            let t_dcc942 = kinv3[3] * t_012008
-                + kinv3[7] * t_936f79
-                + kinv3[1] * t_ae3ce8
-                + kinv3[0] * t_b99b28
-                + kinv3[4] * t_d4b656
-                + kinv3[9] * t_db0bb9
-                + kinv3[5] * t_f52df8
-                + kinv3[8] * t_c2c373
-                + kinv3[4] * kinv[9] * t_2e4019
-                + kinv3[3] * t_10f598
-                + kinv3[6] * t_5b6e22
-                + kinv3[1] * t_bbe190
-                + kinv3[0] * t_266642;
-            let t_629a43 = 2.0 * ginv3[1] * d * m * dth2 * s_th2
-                + ginv3[5] * dth2 * (t_a9aadf - t_029d97)
-                + 0.5 * ginv3[4] * (t_bfdbca - t_bfdbca)
-                + 2.0 * ginv3[0] * d * m * dth2 * c_th2
-                + ginv3[3] * dth2 * (t_0cda1d - t_24fb88);
-            let t_38c409 = ginv3[4] * dth3 * (t_029d97 - t_a9aadf)
-                + 0.5 * ginv3[5] * (t_fcf813 - t_fcf813)
-                + ginv3[3] * dth3 * (t_58bffc - t_1f9eb7)
-                + ginv3[0] * d * m * dth3 * c_th3
-                + ginv3[1] * d * m * dth3 * s_th3;
-            let t_3ae1e9 = 0.5 * ginv3[3] * (t_92e696 - t_92e696)
-                + 3.0 * ginv3[1] * d * m * dth1 * s_th1
-                + ginv3[4] * dth1 * (t_24fb88 - t_0cda1d)
-                + 3.0 * ginv3[0] * d * m * dth1 * c_th1
-                + ginv3[5] * dth1 * (t_1f9eb7 - t_58bffc);
-            let t_b11ce8 = ginv4[0] * d * m * dth3 * c_th3
-                + 0.5 * ginv4[5] * (t_fcf813 - t_fcf813)
-                + ginv4[4] * dth3 * (t_029d97 - t_a9aadf)
-                + ginv4[3] * dth3 * (t_58bffc - t_1f9eb7)
-                + ginv4[1] * d * m * dth3 * s_th3;
-            let t_5dcec5 = 3.0 * ginv4[0] * d * m * dth1 * c_th1
-                + 0.5 * ginv4[3] * (t_92e696 - t_92e696)
-                + ginv4[5] * dth1 * (t_1f9eb7 - t_58bffc)
-                + 3.0 * ginv4[1] * d * m * dth1 * s_th1
-                + ginv4[4] * dth1 * (t_24fb88 - t_0cda1d);
-            let t_118488 = ginv4[3] * dth2 * (t_0cda1d - t_24fb88)
-                + 2.0 * ginv4[1] * d * m * dth2 * s_th2
-                + 0.5 * ginv4[4] * (t_bfdbca - t_bfdbca)
-                + 2.0 * ginv4[0] * d * m * dth2 * c_th2
-                + ginv4[5] * dth2 * (t_a9aadf - t_029d97);
-            let t_df550c = kinv4[1] * t_07ef77
-                + kinv4[8] * t_daf305
-                + kinv4[6] * t_8a6949
-                + kinv4[3] * t_f214fd
-                + kinv4[0] * t_2909ba
-                + kinv4[4] * t_273e4c
-                + kinv4[5] * t_bc56af
-                + kinv4[1] * t_125b85
-                + kinv4[0] * t_a752d0
-                + kinv4[3] * t_120334
-                + kinv4[9] * t_5803ed
-                + kinv4[4] * kinv5[9] * t_2e4019
-                + kinv4[7] * t_8bd8e2;
-            let t_46179a = kinv4[5] * t_2f9de5
-                + kinv4[3] * t_67e526
-                + kinv4[6] * t_7c5a25
-                + kinv4[3] * t_7780c6
-                + kinv4[4] * kinv6[9] * t_2e4019
-                + kinv4[0] * t_83e772
-                + kinv4[0] * t_7ba6df
-                + kinv4[9] * t_68e539
-                + kinv4[1] * t_dc23d1
-                + kinv4[7] * t_68a29d
-                + kinv4[1] * t_1369a8
-                + kinv4[4] * t_1e2d59
-                + kinv4[8] * t_c78561;
-            let t_c38dd9 = kinv4[1] * t_bbe190
-                + kinv4[9] * t_db0bb9
-                + kinv4[4] * t_d4b656
-                + kinv4[0] * t_b99b28
-                + kinv4[3] * t_012008
-                + kinv4[0] * t_266642
-                + kinv4[4] * kinv[9] * t_2e4019
-                + kinv4[1] * t_ae3ce8
-                + kinv4[5] * t_f52df8
-                + kinv4[7] * t_936f79
-                + kinv4[8] * t_c2c373
-                + kinv4[3] * t_10f598
-                + kinv4[6] * t_5b6e22;
-            let t_4672a6 = kinv4[3] * t_f63fd6
-                + kinv4[4] * kinv4[9] * t_2e4019
-                + kinv4[1] * t_7a9471
-                + kinv4[5] * t_1f9117
-                + kinv4[9] * t_8aa27e
-                + kinv4[0] * t_dd54c6
-                + kinv4[7] * t_09b896
-                + kinv4[6] * t_1dc214
-                + kinv4[0] * t_723519
-                + kinv4[3] * t_9326de
-                + kinv4[8] * t_66ca80
-                + kinv4[1] * t_3edb16
-                + kinv4[4] * t_ecaad6;
-            let t_f3007c = kinv5[7] * t_09b896
-                + kinv5[4] * t_ecaad6
-                + kinv5[8] * t_66ca80
-                + kinv4[9] * kinv5[4] * t_2e4019
-                + kinv5[0] * t_dd54c6
-                + kinv5[3] * t_9326de
-                + kinv5[5] * t_1f9117
-                + kinv5[6] * t_1dc214
-                + kinv5[1] * t_7a9471
-                + kinv5[9] * t_8aa27e
-                + kinv5[3] * t_f63fd6
-                + kinv5[1] * t_3edb16
-                + kinv5[0] * t_723519;
-            let t_e150d5 = kinv5[0] * t_266642
-                + kinv5[3] * t_012008
-                + kinv5[7] * t_936f79
-                + kinv5[3] * t_10f598
-                + kinv5[9] * t_db0bb9
-                + kinv5[0] * t_b99b28
-                + kinv5[4] * t_d4b656
-                + kinv5[1] * t_bbe190
-                + kinv5[5] * t_f52df8
-                + kinv5[8] * t_c2c373
-                + kinv5[6] * t_5b6e22
-                + kinv5[1] * t_ae3ce8
-                + kinv5[4] * kinv[9] * t_2e4019;
-            let t_17bd8d = kinv5[6] * t_7c5a25
-                + kinv5[0] * t_7ba6df
-                + kinv5[1] * t_1369a8
-                + kinv5[4] * kinv6[9] * t_2e4019
-                + kinv5[7] * t_68a29d
-                + kinv5[3] * t_67e526
-                + kinv5[5] * t_2f9de5
-                + kinv5[1] * t_dc23d1
-                + kinv5[0] * t_83e772
-                + kinv5[8] * t_c78561
-                + kinv5[4] * t_1e2d59
-                + kinv5[9] * t_68e539
-                + kinv5[3] * t_7780c6;
-            let t_6a339a = kinv5[3] * t_120334
-                + kinv5[1] * t_125b85
-                + kinv5[3] * t_f214fd
-                + kinv5[1] * t_07ef77
-                + kinv5[6] * t_8a6949
-                + kinv5[0] * t_2909ba
-                + kinv5[7] * t_8bd8e2
-                + kinv5[5] * t_bc56af
-                + kinv5[4] * kinv5[9] * t_2e4019
-                + kinv5[9] * t_5803ed
-                + kinv5[0] * t_a752d0
-                + kinv5[4] * t_273e4c
-                + kinv5[8] * t_daf305;
-            let t_61da39 = 0.5 * ginv5[4] * (t_bfdbca - t_bfdbca)
-                + ginv5[3] * dth2 * (t_0cda1d - t_24fb88)
-                + ginv5[5] * dth2 * (t_a9aadf - t_029d97)
-                + 2.0 * ginv5[1] * d * m * dth2 * s_th2
-                + 2.0 * ginv5[0] * d * m * dth2 * c_th2;
-            let t_2b4e7e = 3.0 * ginv5[0] * d * m * dth1 * c_th1
-                + ginv5[4] * dth1 * (t_24fb88 - t_0cda1d)
-                + 0.5 * ginv5[3] * (t_92e696 - t_92e696)
-                + ginv5[5] * dth1 * (t_1f9eb7 - t_58bffc)
-                + 3.0 * ginv5[1] * d * m * dth1 * s_th1;
-            let t_8fbe47 = 0.5 * ginv5[5] * (t_fcf813 - t_fcf813)
-                + ginv5[0] * d * m * dth3 * c_th3
-                + ginv5[3] * dth3 * (t_58bffc - t_1f9eb7)
-                + ginv5[4] * dth3 * (t_029d97 - t_a9aadf)
-                + ginv5[1] * d * m * dth3 * s_th3;
-            let t_f116b6 = ginv6[3] * dth2 * (t_0cda1d - t_24fb88)
-                + 2.0 * ginv6[1] * d * m * dth2 * s_th2
-                + 2.0 * ginv6[0] * d * m * dth2 * c_th2
-                + ginv6[5] * dth2 * (t_a9aadf - t_029d97)
-                + 0.5 * ginv6[4] * (t_bfdbca - t_bfdbca);
-            let t_0683fe = kinv6[7] * t_09b896
-                + kinv6[1] * t_7a9471
-                + kinv6[8] * t_66ca80
-                + kinv6[3] * t_f63fd6
-                + kinv6[1] * t_3edb16
-                + kinv6[4] * t_ecaad6
-                + kinv6[5] * t_1f9117
-                + kinv6[0] * t_dd54c6
-                + kinv4[9] * kinv6[4] * t_2e4019
-                + kinv6[0] * t_723519
-                + kinv6[6] * t_1dc214
-                + kinv6[9] * t_8aa27e
-                + kinv6[3] * t_9326de;
-            let t_2a6603 = kinv5[9] * kinv6[4] * t_2e4019
-                + kinv6[6] * t_8a6949
-                + kinv6[9] * t_5803ed
-                + kinv6[1] * t_125b85
-                + kinv6[3] * t_f214fd
-                + kinv6[0] * t_a752d0
-                + kinv6[3] * t_120334
-                + kinv6[8] * t_daf305
-                + kinv6[0] * t_2909ba
-                + kinv6[1] * t_07ef77
-                + kinv6[7] * t_8bd8e2
-                + kinv6[4] * t_273e4c
-                + kinv6[5] * t_bc56af;
-            let t_5147b9 = kinv6[3] * t_012008
-                + kinv6[8] * t_c2c373
-                + kinv6[1] * t_bbe190
-                + kinv6[0] * t_266642
-                + kinv6[5] * t_f52df8
-                + kinv6[3] * t_10f598
-                + kinv6[6] * t_5b6e22
-                + kinv6[0] * t_b99b28
-                + kinv6[9] * t_db0bb9
-                + kinv6[1] * t_ae3ce8
-                + kinv6[7] * t_936f79
-                + kinv6[4] * kinv[9] * t_2e4019
-                + kinv6[4] * t_d4b656;
-            let t_7493bf = kinv6[4] * kinv6[9] * t_2e4019
-                + kinv6[1] * t_1369a8
-                + kinv6[7] * t_68a29d
-                + kinv6[3] * t_7780c6
-                + kinv6[0] * t_83e772
-                + kinv6[3] * t_67e526
-                + kinv6[1] * t_dc23d1
-                + kinv6[5] * t_2f9de5
-                + kinv6[6] * t_7c5a25
-                + kinv6[0] * t_7ba6df
-                + kinv6[8] * t_c78561
-                + kinv6[4] * t_1e2d59
-                + kinv6[9] * t_68e539;
-            let t_5f506d = ginv6[3] * dth3 * (t_58bffc - t_1f9eb7)
-                + ginv6[4] * dth3 * (t_029d97 - t_a9aadf)
-                + 0.5 * ginv6[5] * (t_fcf813 - t_fcf813)
-                + ginv6[1] * d * m * dth3 * s_th3
-                + ginv6[0] * d * m * dth3 * c_th3;
-            let t_313d92 = ginv6[5] * dth1 * (t_1f9eb7 - t_58bffc)
-                + 3.0 * ginv6[1] * d * m * dth1 * s_th1
-                + ginv6[4] * dth1 * (t_24fb88 - t_0cda1d)
-                + 3.0 * ginv6[0] * d * m * dth1 * c_th1
-                + 0.5 * ginv6[3] * (t_92e696 - t_92e696);
-            let t_32cb2f = 4.0 * kinv4[1] * m
-                - (3.0 * kinv4[3] * d * m * c_th1
-                    + 2.0 * kinv4[4] * d * m * c_th2
-                    + kinv4[5] * d * m * c_th3);
-            let t_32f049 = 4.0 * kinv5[1] * m
-                - (kinv5[5] * d * m * c_th3
-                    + 2.0 * kinv5[4] * d * m * c_th2
-                    + 3.0 * kinv5[3] * d * m * c_th1);
-            let t_dc240f = 4.0 * kinv6[1] * m
-                - (2.0 * kinv6[4] * d * m * c_th2
-                    + kinv6[5] * d * m * c_th3
-                    + 3.0 * kinv6[3] * d * m * c_th1);
-            let t_b01286 = kinv2[1] * dth3 * s_th3
-                + kinv4[1] * t_9b409f
-                + kinv[1] * dth3 * c_th3
-                + kinv5[1] * t_2e4019;
-            let t_f13ed7 = kinv2[1] * d * m * dth3 * s_th3;
-            let t_982292 = kinv5[1] * t_7e4733
-                + t_f13ed7
-                + kinv[1] * d * m * dth3 * c_th3
-                + kinv4[1] * t_07c679;
-            let t_e7cd83 = 2.0 * kinv2[1] * d * m * dth2 * s_th2;
-            let t_98620f = kinv4[1] * t_d99cc2
-                + t_e7cd83
-                + kinv6[1] * t_7e4733
-                + 2.0 * kinv[1] * d * m * dth2 * c_th2;
-            let t_e00520 = kinv2[9] * dth3 * s_th3
-                + kinv2[6] * dth0 * s_th0
-                + kinv2[8] * dth2 * s_th2
-                + kinv2[7] * dth1 * s_th1;
-            let t_3872ad = kinv[1] * dth0 * c_th0 + kinv2[1] * dth0 * s_th0;
-            let t_a9b2d6 = kinv2[8] * dth2 * c_th2
-                + kinv2[7] * dth1 * c_th1
-                + kinv2[9] * dth3 * c_th3
-                + kinv2[6] * dth0 * c_th0;
-            let t_57defd = 3.0 * kinv2[1] * d * m * dth1 * s_th1;
-            let t_1e73de = t_57defd
-                + 3.0 * kinv[1] * d * m * dth1 * c_th1
-                + kinv6[1] * t_07c679
-                + kinv5[1] * t_d99cc2;
-            let t_383fd7 = kinv6[1] * d * m * dth3 * s_th3;
-            let t_38af44 = 3.0 * kinv4[1] * d * m * dth1 * s_th1;
-            let t_2481d5 = 2.0 * kinv5[1] * d * m * dth2 * s_th2;
-            let t_b9051d = t_383fd7 + t_38af44 + t_2481d5;
-            let t_be14b4 = 2.0 * kinv5[1] * d * m * dth2 * c_th2
-                + kinv6[1] * d * m * dth3 * c_th3
-                + 3.0 * kinv4[1] * d * m * dth1 * c_th1;
-            let t_590935 = kinv2[9] * t_9b409f + kinv2[8] * t_9c1276;
-            let t_fe15d3 = kinv2[1] * dth2 * s_th2 + kinv[1] * dth2 * c_th2 + kinv4[1] * t_9c1276;
-            let t_e56cd7 = kinv2[1] * dth1 * s_th1 + kinv[1] * dth1 * c_th1;
-            let t_b6907d = kinv[9] * t_b01286
-                + kinv[5] * t_982292
-                + kinv[4] * t_98620f
-                + kinv[1] * t_e00520
-                + kinv2[9] * kinv[4] * t_2e4019
-                + kinv[6] * t_3872ad
-                + kinv[0] * t_a9b2d6
-                + kinv[3] * t_1e73de
-                + kinv[1] * t_b9051d
-                + kinv[0] * t_be14b4
-                + kinv[3] * t_590935
-                + kinv[8] * t_fe15d3
-                + kinv[7] * t_e56cd7;
-            let t_be797d = kinv2[5] * t_982292
-                + kinv2[3] * t_1e73de
-                + kinv2[0] * t_be14b4
-                + kinv2[1] * t_e00520
-                + kinv2[4] * t_98620f
-                + kinv2[0] * t_a9b2d6
-                + kinv2[8] * t_fe15d3
-                + kinv2[7] * t_e56cd7
-                + kinv2[3] * t_590935
-                + kinv2[9] * t_b01286
-                + kinv2[6] * t_3872ad
-                + kinv2[1] * t_b9051d
-                + kinv2[4] * kinv2[9] * t_2e4019;
-            let t_4015e8 = kinv3[1] * t_b9051d
-                + kinv3[8] * t_fe15d3
-                + kinv2[9] * kinv3[4] * t_2e4019
-                + kinv3[5] * t_982292
-                + kinv3[9] * t_b01286
-                + kinv3[4] * t_98620f
-                + kinv3[0] * t_be14b4
-                + kinv3[6] * t_3872ad
-                + kinv3[7] * t_e56cd7
-                + kinv3[0] * t_a9b2d6
-                + kinv3[3] * t_1e73de
-                + kinv3[1] * t_e00520
-                + kinv3[3] * t_590935;
-            let t_30594c = kinv2[9] * kinv4[4] * t_2e4019
-                + kinv4[0] * t_be14b4
-                + kinv4[6] * t_3872ad
-                + kinv4[5] * t_982292
-                + kinv4[7] * t_e56cd7
-                + kinv4[1] * t_e00520
-                + kinv4[9] * t_b01286
-                + kinv4[4] * t_98620f
-                + kinv4[0] * t_a9b2d6
-                + kinv4[3] * t_590935
-                + kinv4[1] * t_b9051d
-                + kinv4[3] * t_1e73de
-                + kinv4[8] * t_fe15d3;
-            let t_166880 = kinv5[1] * t_b9051d
-                + kinv5[6] * t_3872ad
-                + kinv5[0] * t_be14b4
-                + kinv5[5] * t_982292
-                + kinv5[3] * t_590935
-                + kinv5[3] * t_1e73de
-                + kinv5[8] * t_fe15d3
-                + kinv5[9] * t_b01286
-                + kinv2[9] * kinv5[4] * t_2e4019
-                + kinv5[7] * t_e56cd7
-                + kinv5[1] * t_e00520
-                + kinv5[0] * t_a9b2d6
-                + kinv5[4] * t_98620f;
-            let t_b81a63 = kinv6[0] * t_a9b2d6
-                + kinv6[4] * t_98620f
-                + kinv6[6] * t_3872ad
-                + kinv6[0] * t_be14b4
-                + kinv6[5] * t_982292
-                + kinv6[3] * t_1e73de
-                + kinv6[3] * t_590935
-                + kinv2[9] * kinv6[4] * t_2e4019
-                + kinv6[1] * t_b9051d
-                + kinv6[7] * t_e56cd7
-                + kinv6[8] * t_fe15d3
-                + kinv6[9] * t_b01286
-                + kinv6[1] * t_e00520;
-            let t_ff11da = kinv6[2] * d * m * dth3 * s_th3
-                + 3.0 * kinv4[2] * d * m * dth1 * s_th1
-                + 2.0 * kinv5[2] * d * m * dth2 * s_th2;
-            let t_48c570 = kinv3[6] * dth0 * c_th0
-                + kinv3[8] * dth2 * c_th2
-                + kinv3[7] * dth1 * c_th1
-                + kinv3[9] * dth3 * c_th3;
-            let t_2d6819 = kinv2[2] * dth3 * s_th3
-                + kinv4[2] * t_9b409f
-                + kinv5[2] * t_2e4019
-                + kinv[2] * dth3 * c_th3;
-            let t_1157aa = 3.0 * kinv2[2] * d * m * dth1 * s_th1
-                + 3.0 * kinv[2] * d * m * dth1 * c_th1
-                + kinv5[2] * t_d99cc2
-                + kinv6[2] * t_07c679;
-            let t_61f638 = kinv2[2] * dth1 * s_th1 + kinv[2] * dth1 * c_th1;
-            let t_34d6f3 = 3.0 * kinv4[2] * d * m * dth1 * c_th1
-                + 2.0 * kinv5[2] * d * m * dth2 * c_th2
-                + kinv6[2] * d * m * dth3 * c_th3;
-            let t_f57665 = kinv6[2] * t_7e4733
-                + 2.0 * kinv[2] * d * m * dth2 * c_th2
-                + kinv4[2] * t_d99cc2
-                + 2.0 * kinv2[2] * d * m * dth2 * s_th2;
-            let t_f0690e = kinv4[2] * t_07c679
-                + kinv5[2] * t_7e4733
-                + kinv2[2] * d * m * dth3 * s_th3
-                + kinv[2] * d * m * dth3 * c_th3;
-            let t_4a00c5 = kinv[2] * dth0 * c_th0 + kinv2[2] * dth0 * s_th0;
-            let t_f6b78c = kinv3[8] * t_9c1276 + kinv3[9] * t_9b409f;
-            let t_dff4f7 = kinv4[2] * t_9c1276 + kinv[2] * dth2 * c_th2 + kinv2[2] * dth2 * s_th2;
-            let t_32a4bf = kinv3[9] * dth3 * s_th3
-                + kinv3[7] * dth1 * s_th1
-                + kinv3[8] * dth2 * s_th2
-                + kinv3[6] * dth0 * s_th0;
-            let t_fac372 = kinv5[2] * j * t_629a43;
-            let t_aeadc7 = kinv6[2] * j * t_38c409;
-            let t_690368 = kinv4[2] * j * t_3ae1e9;
-            let t_8a91a0 = 1.0
-                - (kinv4[4] * t_4fe439
-                    + 3.0 * kinv4[0] * d * m * s_th1
-                    + kinv4[5] * t_4429ad
-                    + kinv4[3] * t_7dea4c
-                    - 3.0 * kinv4[1] * d * m * c_th1);
-            let t_33be50 = kinv5[5] * t_4429ad
-                + 3.0 * kinv5[0] * d * m * s_th1
-                + kinv5[3] * t_7dea4c
-                + kinv5[4] * t_4fe439
-                - 3.0 * kinv5[1] * d * m * c_th1;
-            let t_b207e2 = kinv6[4] * t_4fe439
-                + kinv6[5] * t_4429ad
-                + 3.0 * kinv6[0] * d * m * s_th1
-                + kinv6[3] * t_7dea4c
-                - 3.0 * kinv6[1] * d * m * c_th1;
-            let t_a9c089 = kinv[3] * t_7dea4c
-                + kinv[5] * t_4429ad
-                + 3.0 * kinv[0] * d * m * s_th1
-                + kinv[4] * t_4fe439
-                - 3.0 * kinv[1] * d * m * c_th1;
-            let t_7a9391 = kinv[0] * d * m * s_th3
-                + kinv[4] * t_26c4c3
-                + kinv[5] * t_6154fb
-                + kinv[3] * t_4429ad
-                - kinv[1] * d * m * c_th3;
-            let t_1aa1ec = 2.0 * kinv[0] * d * m * s_th2
-                + kinv[3] * t_4fe439
-                + kinv[4] * t_5a72ba
-                + kinv[5] * t_26c4c3
-                - 2.0 * kinv[1] * d * m * c_th2;
-            let t_d72f61 = 4.0 * kinv[1] * m
-                - (kinv[5] * d * m * c_th3
-                    + 3.0 * kinv[3] * d * m * c_th1
-                    + 2.0 * kinv[4] * d * m * c_th2);
-            let t_6a957b = 1.0
-                - (2.0 * kinv[4] * d * m * s_th2
-                    + kinv[5] * d * m * s_th3
-                    + 4.0 * kinv[0] * m
-                    + 3.0 * kinv[3] * d * m * s_th1);
-            let t_53e0d4 = kinv2[4] * t_4fe439
-                + kinv2[5] * t_4429ad
-                + kinv2[3] * t_7dea4c
-                + 3.0 * kinv2[0] * d * m * s_th1
-                - 3.0 * kinv2[1] * d * m * c_th1;
-            let t_11780e = 2.0 * kinv2[0] * d * m * s_th2
-                + kinv2[3] * t_4fe439
-                + kinv2[5] * t_26c4c3
-                + kinv2[4] * t_5a72ba
-                - 2.0 * kinv2[1] * d * m * c_th2;
-            let t_c59504 = kinv2[5] * d * m * s_th3
-                + 2.0 * kinv2[4] * d * m * s_th2
-                + 4.0 * kinv2[0] * m
-                + 3.0 * kinv2[3] * d * m * s_th1;
-            let t_25b405 = 1.0
-                - (4.0 * kinv2[1] * m
-                    - (3.0 * kinv2[3] * d * m * c_th1
-                        + kinv2[5] * d * m * c_th3
-                        + 2.0 * kinv2[4] * d * m * c_th2));
-            let t_891f11 = kinv2[5] * t_6154fb
-                + kinv2[4] * t_26c4c3
-                + kinv2[0] * d * m * s_th3
-                + kinv2[3] * t_4429ad
-                - kinv2[1] * d * m * c_th3;
-            let t_8c0c01 = 2.0 * kinv3[0] * d * m * s_th2
-                + kinv3[5] * t_26c4c3
-                + kinv3[4] * t_5a72ba
-                + kinv3[3] * t_4fe439
-                - 2.0 * kinv3[1] * d * m * c_th2;
-            let t_683187 = 4.0 * kinv3[1] * m
-                - (2.0 * kinv3[4] * d * m * c_th2
-                    + 3.0 * kinv3[3] * d * m * c_th1
-                    + kinv3[5] * d * m * c_th3);
-            let t_b23344 = 4.0 * kinv3[0] * m
-                + 2.0 * kinv3[4] * d * m * s_th2
-                + kinv3[5] * d * m * s_th3
-                + 3.0 * kinv3[3] * d * m * s_th1;
-            let t_496d57 = kinv3[3] * t_4429ad
-                + kinv3[4] * t_26c4c3
-                + kinv3[0] * d * m * s_th3
-                + kinv3[5] * t_6154fb
-                - kinv3[1] * d * m * c_th3;
-            let t_b54e0f = kinv3[5] * t_4429ad
-                + kinv3[4] * t_4fe439
-                + kinv3[3] * t_7dea4c
-                + 3.0 * kinv3[0] * d * m * s_th1
-                - 3.0 * kinv3[1] * d * m * c_th1;
-            let t_21c77f = 2.0 * kinv4[0] * d * m * s_th2
-                + kinv4[5] * t_26c4c3
-                + kinv4[3] * t_4fe439
-                + kinv4[4] * t_5a72ba
-                - 2.0 * kinv4[1] * d * m * c_th2;
-            let t_03086b = kinv4[5] * t_6154fb
-                + kinv4[4] * t_26c4c3
-                + kinv4[3] * t_4429ad
-                + kinv4[0] * d * m * s_th3
-                - kinv4[1] * d * m * c_th3;
-            let t_56f943 = 1.0
-                - (kinv5[4] * t_5a72ba
-                    + kinv5[3] * t_4fe439
-                    + kinv5[5] * t_26c4c3
-                    + 2.0 * kinv5[0] * d * m * s_th2
-                    - 2.0 * kinv5[1] * d * m * c_th2);
-            let t_26b0d3 = kinv5[0] * d * m * s_th3
-                + kinv5[3] * t_4429ad
-                + kinv5[4] * t_26c4c3
-                + kinv5[5] * t_6154fb
-                - kinv5[1] * d * m * c_th3;
-            let t_91c85d = kinv6[4] * t_5a72ba
-                + kinv6[5] * t_26c4c3
-                + kinv6[3] * t_4fe439
-                + 2.0 * kinv6[0] * d * m * s_th2
-                - 2.0 * kinv6[1] * d * m * c_th2;
-            let t_28d8ec = 1.0
-                - (kinv6[0] * d * m * s_th3
-                    + kinv6[3] * t_4429ad
-                    + kinv6[4] * t_26c4c3
-                    + kinv6[5] * t_6154fb
-                    - kinv6[1] * d * m * c_th3);
             let nabla_p_dstar_perp = rows([
                 [
-                    -(t_81ffbb * t_52ec40
-                        + t_31224e * t_62133f
-                        + t_566820 * t_e79b0c
-                        + (t_6209f6 + t_01cf70 + t_816823
-                            - (2.0 * d * m * s_th2 * t_b83ed8
-                                + 4.0 * m * t_a8bca5
-                                + 3.0 * d * m * s_th1 * t_b063c5
-                                + d * m * s_th3 * t_b60b39))),
-                    -(t_62133f * t_42e407
-                        + (3.0 * kinv2[3] * d * m * dth1 * c_th1
-                            + kinv2[5] * d * m * dth3 * c_th3
-                            + 2.0 * kinv2[4] * d * m * dth2 * c_th2
-                            - (2.0 * d * m * s_th2 * t_f19e96
-                                + 4.0 * m * t_dcb654
-                                + 3.0 * d * m * s_th1 * t_7c0035
-                                + d * m * s_th3 * t_f75dc2))
-                        + t_d0ef01 * t_81ffbb
-                        + t_e79b0c * t_f32eeb),
-                    -(3.0 * kinv3[3] * d * m * dth1 * c_th1
-                        + kinv3[5] * d * m * dth3 * c_th3
-                        + 2.0 * kinv3[4] * d * m * dth2 * c_th2
-                        - (3.0 * d * m * s_th1 * t_28e16a
-                            + d * m * s_th3 * t_85493e
-                            + 2.0 * d * m * s_th2 * t_29936d
-                            + 4.0 * m * t_dcc942)
-                        + t_e79b0c * t_629a43
-                        + t_38c409 * t_62133f
-                        + t_3ae1e9 * t_81ffbb),
-                    -(t_b11ce8 * t_62133f
-                        + t_5dcec5 * t_81ffbb
-                        + t_118488 * t_e79b0c
-                        + (kinv4[5] * d * m * dth3 * c_th3
-                            + t_9df882
-                            + 2.0 * kinv4[4] * d * m * dth2 * c_th2
-                            - (2.0 * d * m * s_th2 * t_df550c
-                                + d * m * s_th3 * t_46179a
-                                + 4.0 * m * t_c38dd9
-                                + 3.0 * d * m * s_th1 * t_4672a6))),
-                    -(kinv5[5] * d * m * dth3 * c_th3
-                        + t_af9f17
-                        + 3.0 * kinv5[3] * d * m * dth1 * c_th1
-                        - (3.0 * d * m * s_th1 * t_f3007c
-                            + 4.0 * m * t_e150d5
-                            + d * m * s_th3 * t_17bd8d
-                            + 2.0 * d * m * s_th2 * t_6a339a)
-                        + t_e79b0c * t_61da39
-                        + t_81ffbb * t_2b4e7e
-                        + t_8fbe47 * t_62133f),
-                    -(t_e79b0c * t_f116b6
-                        + (2.0 * kinv6[4] * d * m * dth2 * c_th2
-                            + t_c821c4
-                            + 3.0 * kinv6[3] * d * m * dth1 * c_th1
-                            - (3.0 * d * m * s_th1 * t_0683fe
-                                + 2.0 * d * m * s_th2 * t_2a6603
-                                + 4.0 * m * t_5147b9
-                                + d * m * s_th3 * t_7493bf))
-                        + t_5f506d * t_62133f
-                        + t_81ffbb * t_313d92),
+                    c_uy[0] + g_udot_y[0] - (gdot_uy[0] + g_u_c_ginv_y[0]),
+                    c_uy2[0] + g_udot_y2[0] - (gdot_uy2[0] + g_u_c_ginv_y2[0]),
+                    c_uy3[0] + g_udot_y3[0] - (gdot_uy3[0] + g_u_c_ginv_y3[0]),
+                    c_uy4[0] + g_udot_y4[0] - (g_u_c_ginv_y4[0] + gdot_uy4[0]),
+                    c_uy5[0] + g_udot_y5[0] - (gdot_uy5[0] + g_u_c_ginv_y5[0]),
+                    c_uy6[0] + g_udot_y6[0] - (gdot_uy6[0] + g_u_c_ginv_y6[0]),
                 ],
                 [
-                    -(t_32cb2f * t_52ec40
-                        + t_566820 * t_32f049
-                        + t_31224e * t_dc240f
-                        + (kinv[5] * d * m * dth3 * s_th3
-                            + 2.0 * d * m * c_th2 * t_b83ed8
-                            + d * m * c_th3 * t_b60b39
-                            + 2.0 * kinv[4] * d * m * dth2 * s_th2
-                            + 3.0 * kinv[3] * d * m * dth1 * s_th1
-                            + 3.0 * d * m * c_th1 * t_b063c5
-                            - 4.0 * m * t_b6907d)),
-                    -(t_dc240f * t_42e407
-                        + t_32f049 * t_f32eeb
-                        + t_d0ef01 * t_32cb2f
-                        + (t_be8a80
-                            + 3.0 * d * m * c_th1 * t_7c0035
-                            + 2.0 * d * m * c_th2 * t_f19e96
-                            + d * m * c_th3 * t_f75dc2
-                            + t_935c5e
-                            + t_94a8e4
-                            - 4.0 * m * t_be797d)),
-                    -(2.0 * d * m * c_th2 * t_29936d
-                        + 3.0 * kinv3[3] * d * m * dth1 * s_th1
-                        + 3.0 * d * m * c_th1 * t_28e16a
-                        + d * m * c_th3 * t_85493e
-                        + kinv3[5] * d * m * dth3 * s_th3
-                        + 2.0 * kinv3[4] * d * m * dth2 * s_th2
-                        - 4.0 * m * t_4015e8
-                        + t_32f049 * t_629a43
-                        + t_3ae1e9 * t_32cb2f
-                        + t_38c409 * t_dc240f),
-                    -(t_118488 * t_32f049
-                        + t_5dcec5 * t_32cb2f
-                        + (3.0 * d * m * c_th1 * t_4672a6
-                            + 2.0 * kinv4[4] * d * m * dth2 * s_th2
-                            + kinv4[5] * d * m * dth3 * s_th3
-                            + 2.0 * d * m * c_th2 * t_df550c
-                            + t_28cfaa
-                            + d * m * c_th3 * t_46179a
-                            - 4.0 * m * t_30594c)
-                        + t_b11ce8 * t_dc240f),
-                    -(t_2b4e7e * t_32cb2f
-                        + t_32f049 * t_61da39
-                        + t_8fbe47 * t_dc240f
-                        + (kinv5[5] * d * m * dth3 * s_th3
-                            + t_f4962f
-                            + 3.0 * kinv5[3] * d * m * dth1 * s_th1
-                            + 2.0 * d * m * c_th2 * t_6a339a
-                            + d * m * c_th3 * t_17bd8d
-                            + 3.0 * d * m * c_th1 * t_f3007c
-                            - 4.0 * m * t_166880)),
-                    -(t_5f506d * t_dc240f
-                        + (d * m * c_th3 * t_7493bf
-                            + t_273e51
-                            + 2.0 * kinv6[4] * d * m * dth2 * s_th2
-                            + 2.0 * d * m * c_th2 * t_2a6603
-                            + 3.0 * d * m * c_th1 * t_0683fe
-                            + 3.0 * kinv6[3] * d * m * dth1 * s_th1
-                            - 4.0 * m * t_b81a63)
-                        + t_32f049 * t_f116b6
-                        + t_32cb2f * t_313d92),
+                    c_uy[1] + g_udot_y[1] - (gdot_uy[1] + g_u_c_ginv_y[1]),
+                    c_uy2[1] + g_udot_y2[1] - (g_u_c_ginv_y2[1] + gdot_uy2[1]),
+                    c_uy3[1] + g_udot_y3[1] - (gdot_uy3[1] + g_u_c_ginv_y3[1]),
+                    c_uy4[1] + g_udot_y4[1] - (gdot_uy4[1] + g_u_c_ginv_y4[1]),
+                    c_uy5[1] + g_udot_y5[1] - (g_u_c_ginv_y5[1] + gdot_uy5[1]),
+                    c_uy6[1] + g_udot_y6[1] - (g_u_c_ginv_y6[1] + gdot_uy6[1]),
                 ],
                 [
-                    j * (kinv[1] * t_ff11da
-                        + kinv[0] * t_48c570
-                        + kinv[9] * t_2d6819
-                        + kinv[3] * t_1157aa
-                        + kinv[7] * t_61f638
-                        + kinv[0] * t_34d6f3
-                        + kinv[4] * t_f57665
-                        + kinv[5] * t_f0690e
-                        + kinv[6] * t_4a00c5
-                        + kinv[3] * t_f6b78c
-                        + kinv3[9] * kinv[4] * t_2e4019
-                        + kinv[8] * t_dff4f7
-                        + kinv[1] * t_32a4bf)
-                        - (kinv6[2] * j * t_31224e
-                            + kinv5[2] * j * t_566820
-                            + kinv4[2] * j * t_52ec40),
-                    j * (kinv2[3] * t_f6b78c
-                        + kinv2[6] * t_4a00c5
-                        + kinv2[4] * t_f57665
-                        + kinv2[5] * t_f0690e
-                        + kinv2[0] * t_34d6f3
-                        + kinv2[0] * t_48c570
-                        + kinv2[4] * kinv3[9] * t_2e4019
-                        + kinv2[3] * t_1157aa
-                        + kinv2[8] * t_dff4f7
-                        + kinv2[9] * t_2d6819
-                        + kinv2[7] * t_61f638
-                        + kinv2[1] * t_32a4bf
-                        + kinv2[1] * t_ff11da)
-                        - (kinv6[2] * j * t_42e407
-                            + kinv4[2] * j * t_d0ef01
-                            + kinv5[2] * j * t_f32eeb),
-                    j * (kinv3[1] * t_32a4bf
-                        + kinv3[6] * t_4a00c5
-                        + kinv3[3] * t_f6b78c
-                        + kinv3[4] * t_f57665
-                        + kinv3[3] * t_1157aa
-                        + kinv3[0] * t_48c570
-                        + kinv3[5] * t_f0690e
-                        + kinv3[9] * t_2d6819
-                        + kinv3[4] * kinv3[9] * t_2e4019
-                        + kinv3[8] * t_dff4f7
-                        + kinv3[7] * t_61f638
-                        + kinv3[1] * t_ff11da
-                        + kinv3[0] * t_34d6f3)
-                        - (t_fac372 + t_aeadc7 + t_690368),
-                    j * (kinv4[5] * t_f0690e
-                        + kinv3[9] * kinv4[4] * t_2e4019
-                        + kinv4[1] * t_32a4bf
-                        + kinv4[9] * t_2d6819
-                        + kinv4[4] * t_f57665
-                        + kinv4[3] * t_f6b78c
-                        + kinv4[3] * t_1157aa
-                        + kinv4[6] * t_4a00c5
-                        + kinv4[0] * t_34d6f3
-                        + kinv4[0] * t_48c570
-                        + kinv4[1] * t_ff11da
-                        + kinv4[8] * t_dff4f7
-                        + kinv4[7] * t_61f638)
-                        - (kinv4[2] * j * t_5dcec5
-                            + kinv5[2] * j * t_118488
-                            + kinv6[2] * j * t_b11ce8),
-                    j * (kinv3[9] * kinv5[4] * t_2e4019
-                        + kinv5[7] * t_61f638
-                        + kinv5[8] * t_dff4f7
-                        + kinv5[1] * t_32a4bf
-                        + kinv5[1] * t_ff11da
-                        + kinv5[0] * t_48c570
-                        + kinv5[3] * t_1157aa
-                        + kinv5[5] * t_f0690e
-                        + kinv5[9] * t_2d6819
-                        + kinv5[6] * t_4a00c5
-                        + kinv5[4] * t_f57665
-                        + kinv5[0] * t_34d6f3
-                        + kinv5[3] * t_f6b78c)
-                        - (kinv5[2] * j * t_61da39
-                            + kinv4[2] * j * t_2b4e7e
-                            + kinv6[2] * j * t_8fbe47),
-                    j * (kinv6[5] * t_f0690e
-                        + kinv6[4] * t_f57665
-                        + kinv6[3] * t_1157aa
-                        + kinv6[0] * t_34d6f3
-                        + kinv3[9] * kinv6[4] * t_2e4019
-                        + kinv6[7] * t_61f638
-                        + kinv6[8] * t_dff4f7
-                        + kinv6[1] * t_32a4bf
-                        + kinv6[0] * t_48c570
-                        + kinv6[3] * t_f6b78c
-                        + kinv6[1] * t_ff11da
-                        + kinv6[9] * t_2d6819
-                        + kinv6[6] * t_4a00c5)
-                        - (kinv4[2] * j * t_313d92
-                            + kinv5[2] * j * t_f116b6
-                            + kinv6[2] * j * t_5f506d),
+                    c_uy[2] + g_udot_y[2] - (gdot_uy[2] + g_u_c_ginv_y[2]),
+                    c_uy2[2] + g_udot_y2[2] - (gdot_uy2[2] + g_u_c_ginv_y2[2]),
+                    c_uy3[2] + g_udot_y3[2] - (g_u_c_ginv_y3[2] + gdot_uy3[2]),
+                    c_uy4[2] + g_udot_y4[2] - (g_u_c_ginv_y4[2] + gdot_uy4[2]),
+                    c_uy5[2] + g_udot_y5[2] - (gdot_uy5[2] + g_u_c_ginv_y5[2]),
+                    c_uy6[2] + g_udot_y6[2] - (g_u_c_ginv_y6[2] + gdot_uy6[2]),
                 ],
                 [
-                    t_8a91a0 * t_52ec40
-                        - (3.0 * d * m * c_th1 * t_b6907d
-                            + kinv[4] * t_d99cc2
-                            + t_52daaf
-                            + 3.0 * kinv[1] * d * m * dth1 * s_th1
-                            + kinv[5] * t_07c679
-                            - (t_b83ed8 * t_4fe439
-                                + t_4429ad * t_b60b39
-                                + 3.0 * d * m * s_th1 * t_a8bca5
-                                + t_7dea4c * t_b063c5)
-                            + t_566820 * t_33be50
-                            + t_b207e2 * t_31224e
-                            + (t_6a957b * t_52ec40
-                                - (t_a9c089 * t_5dcec5
-                                    + t_313d92 * t_7a9391
-                                    + t_1aa1ec * t_2b4e7e
-                                    + kinv[2] * j * t_3ae1e9
-                                    + t_d0ef01 * t_d72f61))),
-                    t_d0ef01 * t_8a91a0
-                        - (t_b207e2 * t_42e407
-                            + (3.0 * d * m * c_th1 * t_be797d
-                                + t_57defd
-                                + kinv2[4] * t_d99cc2
-                                + kinv2[5] * t_07c679
-                                + 3.0 * kinv2[0] * d * m * dth1 * c_th1
-                                - (t_7c0035 * t_7dea4c
-                                    + t_4429ad * t_f75dc2
-                                    + 3.0 * d * m * s_th1 * t_dcb654
-                                    + t_f19e96 * t_4fe439))
-                            + t_33be50 * t_f32eeb
-                            + (t_d0ef01 * t_25b405
-                                - (t_53e0d4 * t_5dcec5
-                                    + kinv2[2] * j * t_3ae1e9
-                                    + t_11780e * t_2b4e7e
-                                    + t_c59504 * t_52ec40
-                                    + t_891f11 * t_313d92))),
-                    t_3ae1e9 * t_8a91a0
-                        - ((1.0 - kinv3[2] * j) * t_3ae1e9
-                            - (t_2b4e7e * t_8c0c01
-                                + t_d0ef01 * t_683187
-                                + t_b23344 * t_52ec40
-                                + t_313d92 * t_496d57
-                                + t_5dcec5 * t_b54e0f)
-                            + (3.0 * kinv3[0] * d * m * dth1 * c_th1
-                                + kinv3[4] * t_d99cc2
-                                + 3.0 * d * m * c_th1 * t_4015e8
-                                + 3.0 * kinv3[1] * d * m * dth1 * s_th1
-                                + kinv3[5] * t_07c679
-                                - (t_28e16a * t_7dea4c
-                                    + t_29936d * t_4fe439
-                                    + 3.0 * d * m * s_th1 * t_dcc942
-                                    + t_4429ad * t_85493e))
-                            + t_33be50 * t_629a43
-                            + t_b207e2 * t_38c409),
-                    t_5dcec5 * t_8a91a0
-                        - (t_b207e2 * t_b11ce8
-                            + t_118488 * t_33be50
-                            + (t_5dcec5 * t_8a91a0
-                                - (t_81ffbb * t_52ec40
-                                    + t_690368
-                                    + t_2b4e7e * t_21c77f
-                                    + t_03086b * t_313d92
-                                    + t_d0ef01 * t_32cb2f))
-                            + (t_9e535f
-                                + t_38af44
-                                + kinv4[4] * t_d99cc2
-                                + 3.0 * d * m * c_th1 * t_30594c
-                                + kinv4[5] * t_07c679
-                                - (3.0 * d * m * s_th1 * t_c38dd9
-                                    + t_df550c * t_4fe439
-                                    + t_46179a * t_4429ad
-                                    + t_4672a6 * t_7dea4c))),
-                    t_8a91a0 * t_2b4e7e
-                        - (t_b207e2 * t_8fbe47
-                            + (kinv5[5] * t_07c679
-                                + 3.0 * kinv5[1] * d * m * dth1 * s_th1
-                                + 3.0 * d * m * c_th1 * t_166880
-                                + kinv5[4] * t_d99cc2
-                                + 3.0 * kinv5[0] * d * m * dth1 * c_th1
-                                - (t_17bd8d * t_4429ad
-                                    + t_6a339a * t_4fe439
-                                    + 3.0 * d * m * s_th1 * t_e150d5
-                                    + t_f3007c * t_7dea4c))
-                            + (t_56f943 * t_2b4e7e
-                                - (t_e79b0c * t_52ec40
-                                    + t_d0ef01 * t_32f049
-                                    + kinv5[2] * j * t_3ae1e9
-                                    + t_5dcec5 * t_33be50
-                                    + t_26b0d3 * t_313d92))
-                            + t_33be50 * t_61da39),
-                    t_8a91a0 * t_313d92
-                        - (t_313d92 * t_28d8ec
-                            - (t_91c85d * t_2b4e7e
-                                + t_62133f * t_52ec40
-                                + t_5dcec5 * t_b207e2
-                                + t_d0ef01 * t_dc240f
-                                + kinv6[2] * j * t_3ae1e9)
-                            + t_b207e2 * t_5f506d
-                            + t_33be50 * t_f116b6
-                            + (kinv6[5] * t_07c679
-                                + kinv6[4] * t_d99cc2
-                                + 3.0 * kinv6[1] * d * m * dth1 * s_th1
-                                + 3.0 * d * m * c_th1 * t_b81a63
-                                + 3.0 * kinv6[0] * d * m * dth1 * c_th1
-                                - (t_4429ad * t_7493bf
-                                    + t_2a6603 * t_4fe439
-                                    + 3.0 * d * m * s_th1 * t_5147b9
-                                    + t_0683fe * t_7dea4c))),
+                    c_uy[3] + g_udot_y[3] - (g_u_c_ginv_y[3] + gdot_uy[3]),
+                    c_uy2[3] + g_udot_y2[3] - (g_u_c_ginv_y2[3] + gdot_uy2[3]),
+                    c_uy3[3] + g_udot_y3[3] - (g_u_c_ginv_y3[3] + gdot_uy3[3]),
+                    c_uy4[3] + g_udot_y4[3] - (gdot_uy4[3] + g_u_c_ginv_y4[3]),
+                    c_uy5[3] + g_udot_y5[3] - (g_u_c_ginv_y5[3] + gdot_uy5[3]),
+                    c_uy6[3] + g_udot_y6[3] - (g_u_c_ginv_y6[3] + gdot_uy6[3]),
                 ],
                 [
-                    t_56f943 * t_566820
-                        - (t_566820 * t_6a957b
-                            - (t_f116b6 * t_7a9391
-                                + t_a9c089 * t_118488
-                                + t_f32eeb * t_d72f61
-                                + t_1aa1ec * t_61da39
-                                + kinv[2] * j * t_629a43)
-                            + t_21c77f * t_52ec40
-                            + t_91c85d * t_31224e
-                            + (2.0 * kinv[1] * d * m * dth2 * s_th2
-                                + t_a49563
-                                + kinv[3] * t_d99cc2
-                                + 2.0 * d * m * c_th2 * t_b6907d
-                                + kinv[5] * t_7e4733
-                                - (t_26c4c3 * t_b60b39
-                                    + 2.0 * d * m * s_th2 * t_a8bca5
-                                    + t_b063c5 * t_4fe439
-                                    + t_5a72ba * t_b83ed8))),
-                    t_56f943 * t_f32eeb
-                        - (t_25b405 * t_f32eeb
-                            - (kinv2[2] * j * t_629a43
-                                + t_11780e * t_61da39
-                                + t_891f11 * t_f116b6
-                                + t_566820 * t_c59504
-                                + t_53e0d4 * t_118488)
-                            + (2.0 * kinv2[0] * d * m * dth2 * c_th2
-                                + t_e7cd83
-                                + kinv2[3] * t_d99cc2
-                                + 2.0 * d * m * c_th2 * t_be797d
-                                + kinv2[5] * t_7e4733
-                                - (t_7c0035 * t_4fe439
-                                    + t_5a72ba * t_f19e96
-                                    + 2.0 * d * m * s_th2 * t_dcb654
-                                    + t_26c4c3 * t_f75dc2))
-                            + t_91c85d * t_42e407
-                            + t_d0ef01 * t_21c77f),
-                    t_56f943 * t_629a43
-                        - (t_91c85d * t_38c409
-                            + t_3ae1e9 * t_21c77f
-                            + (2.0 * kinv3[0] * d * m * dth2 * c_th2
-                                + kinv3[5] * t_7e4733
-                                + kinv3[3] * t_d99cc2
-                                + 2.0 * d * m * c_th2 * t_4015e8
-                                + 2.0 * kinv3[1] * d * m * dth2 * s_th2
-                                - (t_5a72ba * t_29936d
-                                    + 2.0 * d * m * s_th2 * t_dcc942
-                                    + t_28e16a * t_4fe439
-                                    + t_85493e * t_26c4c3))
-                            + ((1.0 - kinv3[2] * j) * t_629a43
-                                - (t_f116b6 * t_496d57
-                                    + t_683187 * t_f32eeb
-                                    + t_118488 * t_b54e0f
-                                    + t_566820 * t_b23344
-                                    + t_8c0c01 * t_61da39))),
-                    t_56f943 * t_118488
-                        - (t_8a91a0 * t_118488
-                            - (kinv4[2] * j * t_629a43
-                                + t_566820 * t_81ffbb
-                                + t_32cb2f * t_f32eeb
-                                + t_21c77f * t_61da39
-                                + t_03086b * t_f116b6)
-                            + (2.0 * kinv4[0] * d * m * dth2 * c_th2
-                                + kinv4[5] * t_7e4733
-                                + 2.0 * d * m * c_th2 * t_30594c
-                                + kinv4[3] * t_d99cc2
-                                + 2.0 * kinv4[1] * d * m * dth2 * s_th2
-                                - (t_df550c * t_5a72ba
-                                    + t_46179a * t_26c4c3
-                                    + 2.0 * d * m * s_th2 * t_c38dd9
-                                    + t_4672a6 * t_4fe439))
-                            + t_91c85d * t_b11ce8
-                            + t_5dcec5 * t_21c77f),
-                    t_56f943 * t_61da39
-                        - (t_56f943 * t_61da39
-                            - (t_26b0d3 * t_f116b6
-                                + t_fac372
-                                + t_118488 * t_33be50
-                                + t_32f049 * t_f32eeb
-                                + t_566820 * t_e79b0c)
-                            + t_2b4e7e * t_21c77f
-                            + (kinv5[3] * t_d99cc2
-                                + kinv5[5] * t_7e4733
-                                + t_2481d5
-                                + 2.0 * d * m * c_th2 * t_166880
-                                + t_8c33d7
-                                - (2.0 * d * m * s_th2 * t_e150d5
-                                    + t_17bd8d * t_26c4c3
-                                    + t_f3007c * t_4fe439
-                                    + t_6a339a * t_5a72ba))
-                            + t_91c85d * t_8fbe47),
-                    t_56f943 * t_f116b6
-                        - (t_91c85d * t_5f506d
-                            + (2.0 * d * m * c_th2 * t_b81a63
-                                + 2.0 * kinv6[1] * d * m * dth2 * s_th2
-                                + kinv6[5] * t_7e4733
-                                + kinv6[3] * t_d99cc2
-                                + 2.0 * kinv6[0] * d * m * dth2 * c_th2
-                                - (t_7493bf * t_26c4c3
-                                    + 2.0 * d * m * s_th2 * t_5147b9
-                                    + t_5a72ba * t_2a6603
-                                    + t_0683fe * t_4fe439))
-                            + (t_f116b6 * t_28d8ec
-                                - (t_566820 * t_62133f
-                                    + t_91c85d * t_61da39
-                                    + t_118488 * t_b207e2
-                                    + kinv6[2] * j * t_629a43
-                                    + t_dc240f * t_f32eeb))
-                            + t_21c77f * t_313d92),
+                    c_uy[4] + g_udot_y[4] - (g_u_c_ginv_y[4] + gdot_uy[4]),
+                    c_uy2[4] + g_udot_y2[4] - (gdot_uy2[4] + g_u_c_ginv_y2[4]),
+                    c_uy3[4] + g_udot_y3[4] - (gdot_uy3[4] + g_u_c_ginv_y3[4]),
+                    c_uy4[4] + g_udot_y4[4] - (g_u_c_ginv_y4[4] + gdot_uy4[4]),
+                    c_uy5[4] + g_udot_y5[4] - (g_u_c_ginv_y5[4] + gdot_uy5[4]),
+                    c_uy6[4] + g_udot_y6[4] - (gdot_uy6[4] + g_u_c_ginv_y6[4]),
                 ],
                 [
-                    t_31224e * t_28d8ec
-                        - (t_566820 * t_26b0d3
-                            + (d * m * c_th3 * t_b6907d
-                                + kinv[3] * t_07c679
-                                + kinv[1] * d * m * dth3 * s_th3
-                                + kinv[4] * t_7e4733
-                                + t_cb63ea
-                                - (t_4429ad * t_b063c5
-                                    + t_6154fb * t_b60b39
-                                    + d * m * s_th3 * t_a8bca5
-                                    + t_26c4c3 * t_b83ed8))
-                            + t_03086b * t_52ec40
-                            + (t_31224e * t_6a957b
-                                - (t_5f506d * t_7a9391
-                                    + kinv[2] * j * t_38c409
-                                    + t_42e407 * t_d72f61
-                                    + t_a9c089 * t_b11ce8
-                                    + t_1aa1ec * t_8fbe47))),
-                    t_42e407 * t_28d8ec
-                        - (t_f13ed7
-                            + kinv2[4] * t_7e4733
-                            + kinv2[3] * t_07c679
-                            + d * m * c_th3 * t_be797d
-                            + kinv2[0] * d * m * dth3 * c_th3
-                            - (d * m * s_th3 * t_dcb654
-                                + t_7c0035 * t_4429ad
-                                + t_6154fb * t_f75dc2
-                                + t_26c4c3 * t_f19e96)
-                            + t_d0ef01 * t_03086b
-                            + t_26b0d3 * t_f32eeb
-                            + (t_25b405 * t_42e407
-                                - (t_c59504 * t_31224e
-                                    + t_11780e * t_8fbe47
-                                    + kinv2[2] * j * t_38c409
-                                    + t_53e0d4 * t_b11ce8
-                                    + t_891f11 * t_5f506d))),
-                    t_38c409 * t_28d8ec
-                        - (kinv3[3] * t_07c679
-                            + kinv3[4] * t_7e4733
-                            + d * m * c_th3 * t_4015e8
-                            + kinv3[1] * d * m * dth3 * s_th3
-                            + kinv3[0] * d * m * dth3 * c_th3
-                            - (t_6154fb * t_85493e
-                                + t_4429ad * t_28e16a
-                                + t_29936d * t_26c4c3
-                                + d * m * s_th3 * t_dcc942)
-                            + ((1.0 - kinv3[2] * j) * t_38c409
-                                - (t_b11ce8 * t_b54e0f
-                                    + t_5f506d * t_496d57
-                                    + t_8fbe47 * t_8c0c01
-                                    + t_683187 * t_42e407
-                                    + t_b23344 * t_31224e))
-                            + t_26b0d3 * t_629a43
-                            + t_3ae1e9 * t_03086b),
-                    t_b11ce8 * t_28d8ec
-                        - (t_8a91a0 * t_b11ce8
-                            - (t_03086b * t_5f506d
-                                + t_81ffbb * t_31224e
-                                + t_32cb2f * t_42e407
-                                + kinv4[2] * j * t_38c409
-                                + t_21c77f * t_8fbe47)
-                            + (kinv4[1] * d * m * dth3 * s_th3
-                                + kinv4[3] * t_07c679
-                                + kinv4[4] * t_7e4733
-                                + kinv4[0] * d * m * dth3 * c_th3
-                                + d * m * c_th3 * t_30594c
-                                - (d * m * s_th3 * t_c38dd9
-                                    + t_46179a * t_6154fb
-                                    + t_4429ad * t_4672a6
-                                    + t_df550c * t_26c4c3))
-                            + t_118488 * t_26b0d3
-                            + t_5dcec5 * t_03086b),
-                    t_8fbe47 * t_28d8ec
-                        - (t_56f943 * t_8fbe47
-                            - (t_26b0d3 * t_5f506d
-                                + t_32f049 * t_42e407
-                                + t_33be50 * t_b11ce8
-                                + t_e79b0c * t_31224e
-                                + kinv5[2] * j * t_38c409)
-                            + t_26b0d3 * t_61da39
-                            + (kinv5[3] * t_07c679
-                                + kinv5[0] * d * m * dth3 * c_th3
-                                + kinv5[1] * d * m * dth3 * s_th3
-                                + kinv5[4] * t_7e4733
-                                + d * m * c_th3 * t_166880
-                                - (d * m * s_th3 * t_e150d5
-                                    + t_6154fb * t_17bd8d
-                                    + t_4429ad * t_f3007c
-                                    + t_6a339a * t_26c4c3))
-                            + t_03086b * t_2b4e7e),
-                    t_5f506d * t_28d8ec
-                        - (t_5f506d * t_28d8ec
-                            - (t_b207e2 * t_b11ce8
-                                + t_aeadc7
-                                + t_dc240f * t_42e407
-                                + t_31224e * t_62133f
-                                + t_91c85d * t_8fbe47)
-                            + t_26b0d3 * t_f116b6
-                            + (t_383fd7
-                                + d * m * c_th3 * t_b81a63
-                                + t_1c1314
-                                + kinv6[3] * t_07c679
-                                + kinv6[4] * t_7e4733
-                                - (t_4429ad * t_0683fe
-                                    + d * m * s_th3 * t_5147b9
-                                    + t_6154fb * t_7493bf
-                                    + t_26c4c3 * t_2a6603))
-                            + t_03086b * t_313d92),
+                    c_uy[5] + g_udot_y[5] - (gdot_uy[5] + g_u_c_ginv_y[5]),
+                    c_uy2[5] + g_udot_y2[5] - (gdot_uy2[5] + g_u_c_ginv_y2[5]),
+                    c_uy3[5] + g_udot_y3[5] - (g_u_c_ginv_y3[5] + gdot_uy3[5]),
+                    c_uy4[5] + g_udot_y4[5] - (g_u_c_ginv_y4[5] + gdot_uy4[5]),
+                    c_uy5[5] + g_udot_y5[5] - (g_u_c_ginv_y5[5] + gdot_uy5[5]),
+                    c_uy6[5] + g_udot_y6[5] - (g_u_c_ginv_y6[5] + gdot_uy6[5]),
                 ],
             ]);
             finite("nabla_projection", &[nabla_p_dstar_perp.as_slice()])?;
@@ -2633,7 +1478,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (6-vector), `multiplier` (6-vector).
         ///
-        /// Cost: 1512 add, 3122 mul, 59 div, 8 trig (5030); 3 LU factorisation(s) and 13 solve(s), 2516 flops.
+        /// Cost: 258 add, 510 mul, 59 div, 8 trig (1164); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 2068 flops.
         ///
         /// # Errors
         ///
@@ -2861,6 +1706,63 @@ pub mod ntrailer3 {
                 ],
                 "reduced KKT",
             )?;
+            let metric_matrix = rows([
+                [4.0 * m, 0.0, 0.0, t_008ae4, t_83c073, t_f4bf88],
+                [0.0, 4.0 * m, 0.0, -t_403fa6, -t_8b9bcd, -t_fc37a5],
+                [0.0, 0.0, j, 0.0, 0.0, 0.0],
+                [t_008ae4, -t_403fa6, 0.0, t_7dea4c, t_4fe439, t_4429ad],
+                [t_83c073, -t_8b9bcd, 0.0, t_4fe439, t_5a72ba, t_26c4c3],
+                [t_f4bf88, -t_fc37a5, 0.0, t_4429ad, t_26c4c3, t_6154fb],
+            ]);
+            let t_2632d2 = 3.0 * d * m * dth1 * c_th1;
+            let t_77fa1c = 2.0 * d * m * dth2 * c_th2;
+            let t_1a167e = d * m * dth3 * c_th3;
+            let t_b4536b = 3.0 * d * m * dth1 * s_th1;
+            let t_d756fe = 2.0 * d * m * dth2 * s_th2;
+            let t_08124a = d * m * dth3 * s_th3;
+            let metric_rate = rows([
+                [0.0, 0.0, 0.0, t_2632d2, t_77fa1c, t_1a167e],
+                [0.0, 0.0, 0.0, t_b4536b, t_d756fe, t_08124a],
+                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [t_2632d2, t_b4536b, 0.0, 0.0, t_d99cc2, t_07c679],
+                [t_77fa1c, t_d756fe, 0.0, t_d99cc2, 0.0, t_7e4733],
+                [t_1a167e, t_08124a, 0.0, t_07c679, t_7e4733, 0.0],
+            ]);
+            let constraint_rate = rows([
+                [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0, 0.0, 0.0],
+                [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0, 0.0, 0.0],
+                [dth2 * c_th2, dth2 * s_th2, 0.0, t_9c1276, 0.0, 0.0],
+                [dth3 * c_th3, dth3 * s_th3, 0.0, t_9b409f, t_2e4019, 0.0],
+            ]);
+            let contraction = rows([
+                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [
+                    t_2632d2,
+                    t_b4536b,
+                    0.0,
+                    0.5 * (t_92e696 - t_92e696),
+                    dth1 * (t_24fb88 - t_0cda1d),
+                    dth1 * (t_1f9eb7 - t_58bffc),
+                ],
+                [
+                    t_77fa1c,
+                    t_d756fe,
+                    0.0,
+                    dth2 * (t_0cda1d - t_24fb88),
+                    0.5 * (t_bfdbca - t_bfdbca),
+                    dth2 * (t_a9aadf - t_029d97),
+                ],
+                [
+                    t_1a167e,
+                    t_08124a,
+                    0.0,
+                    dth3 * (t_58bffc - t_1f9eb7),
+                    dth3 * (t_029d97 - t_a9aadf),
+                    0.5 * (t_fcf813 - t_fcf813),
+                ],
+            ]);
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
             let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
             let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);
@@ -2916,1521 +1818,90 @@ pub mod ntrailer3 {
                 ]),
                 "KKT",
             )?;
-            let kinv = solve(
+            let u_gamma = solve(
                 &kkt_lu,
-                [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [
+                    gamma_dx, gamma_dy, gamma_dth0, gamma_dth1, gamma_dth2, gamma_dth3, 0.0, 0.0,
+                    0.0, 0.0,
+                ],
                 "KKT",
             )?;
-            let kinv2 = solve(
+            let g_u_gamma = metric_matrix * u_gamma.fixed_rows::<6>(0);
+            let kinv_y = solve(
                 &kkt_lu,
-                [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [
+                    t_08124a + t_b4536b + t_d756fe + 4.0 * m * dx,
+                    4.0 * m * dy - (t_77fa1c + t_2632d2 + t_1a167e),
+                    j * dth0,
+                    dth2 * t_4fe439 + 3.0 * d * m * dx * s_th1 + dth1 * t_7dea4c + dth3 * t_4429ad
+                        - 3.0 * d * m * dy * c_th1,
+                    dth1 * t_4fe439 + dth2 * t_5a72ba + dth3 * t_26c4c3 + 2.0 * d * m * dx * s_th2
+                        - 2.0 * d * m * dy * c_th2,
+                    dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3 + dth3 * t_6154fb
+                        - d * m * dy * c_th3,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
                 "KKT",
             )?;
-            let kinv3 = solve(
+            let gdot_uy = metric_rate * kinv_y.fixed_rows::<6>(0);
+            let adot_wy = constraint_rate.tr_mul(&kinv_y.fixed_rows::<4>(6));
+            let adot_uy = constraint_rate * kinv_y.fixed_rows::<6>(0);
+            let udot_y = solve(
                 &kkt_lu,
-                [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [
+                    adot_wy[0] + gdot_uy[0],
+                    adot_wy[1] + gdot_uy[1],
+                    adot_wy[2] + gdot_uy[2],
+                    adot_wy[3] + gdot_uy[3],
+                    adot_wy[4] + gdot_uy[4],
+                    adot_wy[5] + gdot_uy[5],
+                    adot_uy[0],
+                    adot_uy[1],
+                    adot_uy[2],
+                    adot_uy[3],
+                ],
                 "KKT",
             )?;
-            let kinv4 = solve(
+            let g_udot_y = metric_matrix * udot_y.fixed_rows::<6>(0);
+            let c_uy = contraction * kinv_y.fixed_rows::<6>(0);
+            let c_ginv_y = contraction * SVector::from([dx, dy, dth0, dth1, dth2, dth3]);
+            let u_c_ginv_y = solve(
                 &kkt_lu,
-                [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [
+                    c_ginv_y[0],
+                    c_ginv_y[1],
+                    c_ginv_y[2],
+                    c_ginv_y[3],
+                    c_ginv_y[4],
+                    c_ginv_y[5],
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
                 "KKT",
             )?;
-            let kinv5 = solve(
-                &kkt_lu,
-                [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                "KKT",
-            )?;
-            let kinv6 = solve(
-                &kkt_lu,
-                [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
-                "KKT",
-            )?;
+            let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<6>(0);
 
-            // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
-            let metric_lu = lu(
-                rows([
-                    [4.0 * m, 0.0, 0.0, t_008ae4, t_83c073, t_f4bf88],
-                    [0.0, 4.0 * m, 0.0, -t_403fa6, -t_8b9bcd, -t_fc37a5],
-                    [0.0, 0.0, j, 0.0, 0.0, 0.0],
-                    [t_008ae4, -t_403fa6, 0.0, t_7dea4c, t_4fe439, t_4429ad],
-                    [t_83c073, -t_8b9bcd, 0.0, t_4fe439, t_5a72ba, t_26c4c3],
-                    [t_f4bf88, -t_fc37a5, 0.0, t_4429ad, t_26c4c3, t_6154fb],
-                ]),
-                "metric",
-            )?;
-            let ginv = solve(&metric_lu, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv2 = solve(&metric_lu, [0.0, 1.0, 0.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv3 = solve(&metric_lu, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv4 = solve(&metric_lu, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0], "metric")?;
-            let ginv5 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 1.0, 0.0], "metric")?;
-            let ginv6 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 0.0, 1.0], "metric")?;
-
-            let t_a9bda9 = kinv6[5] * d * m * s_th3
-                + 2.0 * kinv6[4] * d * m * s_th2
-                + 4.0 * kinv6[0] * m
-                + 3.0 * kinv6[3] * d * m * s_th1;
-            let t_29bc07 = ginv4[4] * dth1 * (t_24fb88 - t_0cda1d)
-                + 3.0 * ginv4[1] * d * m * dth1 * s_th1
-                + 3.0 * ginv4[0] * d * m * dth1 * c_th1
-                + ginv4[5] * dth1 * (t_1f9eb7 - t_58bffc)
-                + 0.5 * ginv4[3] * (t_92e696 - t_92e696);
-            let t_7ddc6b = 4.0 * kinv4[0] * m
-                + kinv4[5] * d * m * s_th3
-                + 3.0 * kinv4[3] * d * m * s_th1
-                + 2.0 * kinv4[4] * d * m * s_th2;
-            let t_1bba80 = 2.0 * ginv4[0] * d * m * dth2 * c_th2
-                + ginv4[5] * dth2 * (t_a9aadf - t_029d97)
-                + ginv4[3] * dth2 * (t_0cda1d - t_24fb88)
-                + 2.0 * ginv4[1] * d * m * dth2 * s_th2
-                + 0.5 * ginv4[4] * (t_bfdbca - t_bfdbca);
-            let t_44c8ca = 4.0 * kinv5[0] * m
-                + kinv5[5] * d * m * s_th3
-                + 3.0 * kinv5[3] * d * m * s_th1
-                + 2.0 * kinv5[4] * d * m * s_th2;
-            let t_7ae1a3 = ginv4[4] * dth3 * (t_029d97 - t_a9aadf)
-                + 0.5 * ginv4[5] * (t_fcf813 - t_fcf813)
-                + ginv4[3] * dth3 * (t_58bffc - t_1f9eb7)
-                + ginv4[1] * d * m * dth3 * s_th3
-                + ginv4[0] * d * m * dth3 * c_th3;
-            let t_f90bd3 = kinv2[0] * dth2 * s_th2 + kinv4[0] * t_9c1276 + kinv[0] * dth2 * c_th2;
-            let t_7dcd28 = 3.0 * kinv[0] * d * m * dth1 * c_th1;
-            let t_7b570b = kinv5[0] * t_d99cc2
-                + 3.0 * kinv2[0] * d * m * dth1 * s_th1
-                + kinv6[0] * t_07c679
-                + t_7dcd28;
-            let t_7e8fe5 = kinv[0] * d * m * dth3 * c_th3;
-            let t_eecae0 = kinv4[0] * t_07c679
-                + kinv2[0] * d * m * dth3 * s_th3
-                + t_7e8fe5
-                + kinv5[0] * t_7e4733;
-            let t_549496 = kinv4[0] * t_9b409f
-                + kinv2[0] * dth3 * s_th3
-                + kinv5[0] * t_2e4019
-                + kinv[0] * dth3 * c_th3;
-            let t_cd9b6c = kinv[9] * dth3 * s_th3
-                + kinv[7] * dth1 * s_th1
-                + kinv[8] * dth2 * s_th2
-                + kinv[6] * dth0 * s_th0;
-            let t_2417a9 = kinv[7] * dth1 * c_th1
-                + kinv[9] * dth3 * c_th3
-                + kinv[6] * dth0 * c_th0
-                + kinv[8] * dth2 * c_th2;
-            let t_f33b84 = 2.0 * kinv[0] * d * m * dth2 * c_th2;
-            let t_fa8d28 = t_f33b84
-                + 2.0 * kinv2[0] * d * m * dth2 * s_th2
-                + kinv6[0] * t_7e4733
-                + kinv4[0] * t_d99cc2;
-            let t_55bd20 = 3.0 * kinv4[0] * d * m * dth1 * s_th1
-                + kinv6[0] * d * m * dth3 * s_th3
-                + 2.0 * kinv5[0] * d * m * dth2 * s_th2;
-            let t_80ac81 = 2.0 * kinv5[0] * d * m * dth2 * c_th2;
-            let t_e77d2b = 3.0 * kinv4[0] * d * m * dth1 * c_th1;
-            let t_60f666 = kinv6[0] * d * m * dth3 * c_th3;
-            let t_f3d9ec = t_80ac81 + t_e77d2b + t_60f666;
-            let t_b61db9 = kinv[0] * dth0 * c_th0 + kinv2[0] * dth0 * s_th0;
-            let t_e7c2d6 = kinv[0] * dth1 * c_th1 + kinv2[0] * dth1 * s_th1;
-            let t_367ad8 = kinv[8] * t_9c1276 + kinv[9] * t_9b409f;
-            let t_fff9c8 = kinv4[8] * t_f90bd3
-                + kinv4[3] * t_7b570b
-                + kinv4[4] * kinv[9] * t_2e4019
-                + kinv4[5] * t_eecae0
-                + kinv4[9] * t_549496
-                + kinv4[1] * t_cd9b6c
-                + kinv4[0] * t_2417a9
-                + kinv4[4] * t_fa8d28
-                + kinv4[1] * t_55bd20
-                + kinv4[0] * t_f3d9ec
-                + kinv4[6] * t_b61db9
-                + kinv4[7] * t_e7c2d6
-                + kinv4[3] * t_367ad8;
-            let t_b28232 = kinv2[3] * dth1 * s_th1 + kinv[3] * dth1 * c_th1;
-            let t_1f88ec = kinv4[8] * dth2 * c_th2
-                + kinv4[9] * dth3 * c_th3
-                + kinv4[7] * dth1 * c_th1
-                + kinv4[6] * dth0 * c_th0;
-            let t_ce177c = kinv4[9] * t_9b409f + kinv4[8] * t_9c1276;
-            let t_29c6c9 = 3.0 * kinv4[3] * d * m * dth1 * s_th1;
-            let t_9e785d =
-                2.0 * kinv5[3] * d * m * dth2 * s_th2 + kinv6[3] * d * m * dth3 * s_th3 + t_29c6c9;
-            let t_7e5771 = kinv5[3] * t_7e4733
-                + kinv2[3] * d * m * dth3 * s_th3
-                + kinv[3] * d * m * dth3 * c_th3
-                + kinv4[3] * t_07c679;
-            let t_186603 = 3.0 * kinv[3] * d * m * dth1 * c_th1;
-            let t_910d8d = 3.0 * kinv2[3] * d * m * dth1 * s_th1;
-            let t_6be781 = kinv6[3] * t_07c679 + t_186603 + kinv5[3] * t_d99cc2 + t_910d8d;
-            let t_fc6744 = kinv6[3] * t_7e4733
-                + 2.0 * kinv[3] * d * m * dth2 * c_th2
-                + kinv4[3] * t_d99cc2
-                + 2.0 * kinv2[3] * d * m * dth2 * s_th2;
-            let t_e9acc0 = kinv4[6] * dth0 * s_th0
-                + kinv4[7] * dth1 * s_th1
-                + kinv4[8] * dth2 * s_th2
-                + kinv4[9] * dth3 * s_th3;
-            let t_8b09b4 = kinv2[3] * dth3 * s_th3
-                + kinv[3] * dth3 * c_th3
-                + kinv5[3] * t_2e4019
-                + kinv4[3] * t_9b409f;
-            let t_8395d6 = 3.0 * kinv4[3] * d * m * dth1 * c_th1;
-            let t_2e0331 =
-                kinv6[3] * d * m * dth3 * c_th3 + t_8395d6 + 2.0 * kinv5[3] * d * m * dth2 * c_th2;
-            let t_b39c0c = kinv[3] * dth0 * c_th0 + kinv2[3] * dth0 * s_th0;
-            let t_331c63 = kinv[3] * dth2 * c_th2 + kinv4[3] * t_9c1276 + kinv2[3] * dth2 * s_th2;
-            let t_17d542 = kinv4[7] * t_b28232
-                + kinv4[0] * t_1f88ec
-                + kinv4[3] * t_ce177c
-                + kinv4[1] * t_9e785d
-                + kinv4[5] * t_7e5771
-                + kinv4[4] * kinv4[9] * t_2e4019
-                + kinv4[3] * t_6be781
-                + kinv4[4] * t_fc6744
-                + kinv4[1] * t_e9acc0
-                + kinv4[9] * t_8b09b4
-                + kinv4[0] * t_2e0331
-                + kinv4[6] * t_b39c0c
-                + kinv4[8] * t_331c63;
-            let t_0ce442 = kinv2[4] * d * m * dth3 * s_th3
-                + kinv5[4] * t_7e4733
-                + kinv[4] * d * m * dth3 * c_th3
-                + kinv4[4] * t_07c679;
-            let t_ac0138 = 2.0 * kinv5[4] * d * m * dth2 * s_th2;
-            let t_0a184b =
-                3.0 * kinv4[4] * d * m * dth1 * s_th1 + kinv6[4] * d * m * dth3 * s_th3 + t_ac0138;
-            let t_bdd018 = kinv[4] * dth3 * c_th3
-                + kinv2[4] * dth3 * s_th3
-                + kinv4[4] * t_9b409f
-                + kinv5[4] * t_2e4019;
-            let t_d481b8 = kinv6[4] * t_07c679
-                + kinv5[4] * t_d99cc2
-                + 3.0 * kinv[4] * d * m * dth1 * c_th1
-                + 3.0 * kinv2[4] * d * m * dth1 * s_th1;
-            let t_8e3031 = kinv[4] * dth1 * c_th1 + kinv2[4] * dth1 * s_th1;
-            let t_b7d296 = kinv5[7] * dth1 * s_th1
-                + kinv5[6] * dth0 * s_th0
-                + kinv5[9] * dth3 * s_th3
-                + kinv5[8] * dth2 * s_th2;
-            let t_044d79 = 2.0 * kinv[4] * d * m * dth2 * c_th2;
-            let t_9c5002 = 2.0 * kinv2[4] * d * m * dth2 * s_th2;
-            let t_752e10 = kinv6[4] * t_7e4733 + t_044d79 + t_9c5002 + kinv4[4] * t_d99cc2;
-            let t_120df2 = kinv5[7] * dth1 * c_th1
-                + kinv5[6] * dth0 * c_th0
-                + kinv5[9] * dth3 * c_th3
-                + kinv5[8] * dth2 * c_th2;
-            let t_5d36c0 = kinv4[4] * t_9c1276 + kinv[4] * dth2 * c_th2 + kinv2[4] * dth2 * s_th2;
-            let t_1026e4 = kinv[4] * dth0 * c_th0 + kinv2[4] * dth0 * s_th0;
-            let t_9862be = 2.0 * kinv5[4] * d * m * dth2 * c_th2;
-            let t_8b311e =
-                kinv6[4] * d * m * dth3 * c_th3 + 3.0 * kinv4[4] * d * m * dth1 * c_th1 + t_9862be;
-            let t_3e3a69 = kinv5[8] * t_9c1276 + kinv5[9] * t_9b409f;
-            let t_42bc20 = kinv4[5] * t_0ce442
-                + kinv4[1] * t_0a184b
-                + kinv4[9] * t_bdd018
-                + kinv4[3] * t_d481b8
-                + kinv4[4] * kinv5[9] * t_2e4019
-                + kinv4[7] * t_8e3031
-                + kinv4[1] * t_b7d296
-                + kinv4[4] * t_752e10
-                + kinv4[0] * t_120df2
-                + kinv4[8] * t_5d36c0
-                + kinv4[6] * t_1026e4
-                + kinv4[0] * t_8b311e
-                + kinv4[3] * t_3e3a69;
-            let t_f9df4f = kinv6[5] * d * m * dth3 * s_th3;
-            let t_88d9b5 = 2.0 * kinv5[5] * d * m * dth2 * s_th2
-                + t_f9df4f
-                + 3.0 * kinv4[5] * d * m * dth1 * s_th1;
-            let t_6178a9 = kinv6[8] * dth2 * c_th2
-                + kinv6[9] * dth3 * c_th3
-                + kinv6[6] * dth0 * c_th0
-                + kinv6[7] * dth1 * c_th1;
-            let t_1cca4e = kinv5[5] * t_d99cc2
-                + 3.0 * kinv2[5] * d * m * dth1 * s_th1
-                + kinv6[5] * t_07c679
-                + 3.0 * kinv[5] * d * m * dth1 * c_th1;
-            let t_a95650 = kinv6[9] * t_9b409f + kinv6[8] * t_9c1276;
-            let t_71e799 = kinv2[5] * dth2 * s_th2 + kinv[5] * dth2 * c_th2 + kinv4[5] * t_9c1276;
-            let t_87f226 = kinv6[5] * t_7e4733
-                + kinv4[5] * t_d99cc2
-                + 2.0 * kinv2[5] * d * m * dth2 * s_th2
-                + 2.0 * kinv[5] * d * m * dth2 * c_th2;
-            let t_753250 = kinv6[5] * d * m * dth3 * c_th3;
-            let t_061c7f = t_753250
-                + 2.0 * kinv5[5] * d * m * dth2 * c_th2
-                + 3.0 * kinv4[5] * d * m * dth1 * c_th1;
-            let t_f31528 = kinv2[5] * d * m * dth3 * s_th3;
-            let t_b3523a = kinv[5] * d * m * dth3 * c_th3;
-            let t_f00ae1 = kinv5[5] * t_7e4733 + t_f31528 + t_b3523a + kinv4[5] * t_07c679;
-            let t_7cb3b7 = kinv2[5] * dth0 * s_th0 + kinv[5] * dth0 * c_th0;
-            let t_18d1c1 = kinv6[8] * dth2 * s_th2
-                + kinv6[9] * dth3 * s_th3
-                + kinv6[6] * dth0 * s_th0
-                + kinv6[7] * dth1 * s_th1;
-            let t_b8edad = kinv2[5] * dth1 * s_th1 + kinv[5] * dth1 * c_th1;
-            let t_7e9708 = kinv4[5] * t_9b409f
-                + kinv5[5] * t_2e4019
-                + kinv[5] * dth3 * c_th3
-                + kinv2[5] * dth3 * s_th3;
-            let t_768794 = kinv4[1] * t_88d9b5
-                + kinv4[0] * t_6178a9
-                + kinv4[3] * t_1cca4e
-                + kinv4[3] * t_a95650
-                + kinv4[8] * t_71e799
-                + kinv4[4] * t_87f226
-                + kinv4[0] * t_061c7f
-                + kinv4[5] * t_f00ae1
-                + kinv4[6] * t_7cb3b7
-                + kinv4[1] * t_18d1c1
-                + kinv4[4] * kinv6[9] * t_2e4019
-                + kinv4[7] * t_b8edad
-                + kinv4[9] * t_7e9708;
-            let t_30f183 =
-                dth2 * t_4fe439 + 3.0 * d * m * dx * s_th1 + dth1 * t_7dea4c + dth3 * t_4429ad
-                    - 3.0 * d * m * dy * c_th1;
-            let t_64d5ac = 3.0 * ginv3[1] * d * m * dth1 * s_th1
-                + ginv3[5] * dth1 * (t_1f9eb7 - t_58bffc)
-                + 0.5 * ginv3[3] * (t_92e696 - t_92e696)
-                + 3.0 * ginv3[0] * d * m * dth1 * c_th1
-                + ginv3[4] * dth1 * (t_24fb88 - t_0cda1d);
-            let t_9219c2 = kinv3[8] * t_f90bd3
-                + kinv3[1] * t_cd9b6c
-                + kinv3[7] * t_e7c2d6
-                + kinv3[5] * t_eecae0
-                + kinv3[1] * t_55bd20
-                + kinv3[9] * t_549496
-                + kinv3[3] * t_367ad8
-                + kinv3[3] * t_7b570b
-                + kinv3[0] * t_f3d9ec
-                + kinv3[0] * t_2417a9
-                + kinv3[4] * kinv[9] * t_2e4019
-                + kinv3[4] * t_fa8d28
-                + kinv3[6] * t_b61db9;
-            let t_3a5e9f = kinv3[5] * t_0ce442
-                + kinv3[0] * t_8b311e
-                + kinv3[7] * t_8e3031
-                + kinv3[3] * t_3e3a69
-                + kinv3[1] * t_0a184b
-                + kinv3[9] * t_bdd018
-                + kinv3[4] * t_752e10
-                + kinv3[0] * t_120df2
-                + kinv3[4] * kinv5[9] * t_2e4019
-                + kinv3[8] * t_5d36c0
-                + kinv3[6] * t_1026e4
-                + kinv3[1] * t_b7d296
-                + kinv3[3] * t_d481b8;
-            let t_1ebe00 = kinv3[8] * t_331c63
-                + kinv3[3] * t_6be781
-                + kinv3[1] * t_e9acc0
-                + kinv3[6] * t_b39c0c
-                + kinv3[9] * t_8b09b4
-                + kinv3[1] * t_9e785d
-                + kinv3[7] * t_b28232
-                + kinv3[3] * t_ce177c
-                + kinv3[4] * t_fc6744
-                + kinv3[4] * kinv4[9] * t_2e4019
-                + kinv3[0] * t_2e0331
-                + kinv3[0] * t_1f88ec
-                + kinv3[5] * t_7e5771;
-            let t_9fb6a2 = kinv3[5] * t_f00ae1
-                + kinv3[9] * t_7e9708
-                + kinv3[6] * t_7cb3b7
-                + kinv3[1] * t_18d1c1
-                + kinv3[7] * t_b8edad
-                + kinv3[1] * t_88d9b5
-                + kinv3[4] * t_87f226
-                + kinv3[4] * kinv6[9] * t_2e4019
-                + kinv3[3] * t_1cca4e
-                + kinv3[0] * t_6178a9
-                + kinv3[8] * t_71e799
-                + kinv3[3] * t_a95650
-                + kinv3[0] * t_061c7f;
-            let t_a1ad02 = ginv3[0] * d * m * dth3 * c_th3
-                + ginv3[1] * d * m * dth3 * s_th3
-                + ginv3[4] * dth3 * (t_029d97 - t_a9aadf)
-                + ginv3[3] * dth3 * (t_58bffc - t_1f9eb7)
-                + 0.5 * ginv3[5] * (t_fcf813 - t_fcf813);
-            let t_84e763 = ginv3[3] * dth2 * (t_0cda1d - t_24fb88)
-                + 0.5 * ginv3[4] * (t_bfdbca - t_bfdbca)
-                + ginv3[5] * dth2 * (t_a9aadf - t_029d97)
-                + 2.0 * ginv3[1] * d * m * dth2 * s_th2
-                + 2.0 * ginv3[0] * d * m * dth2 * c_th2;
-            let t_4a5275 = ginv[4] * dth3 * (t_029d97 - t_a9aadf)
-                + ginv[1] * d * m * dth3 * s_th3
-                + ginv[0] * d * m * dth3 * c_th3
-                + ginv[3] * dth3 * (t_58bffc - t_1f9eb7)
-                + 0.5 * ginv[5] * (t_fcf813 - t_fcf813);
-            let t_4985e0 = ginv[3] * dth2 * (t_0cda1d - t_24fb88)
-                + ginv[5] * dth2 * (t_a9aadf - t_029d97)
-                + 0.5 * ginv[4] * (t_bfdbca - t_bfdbca)
-                + 2.0 * ginv[1] * d * m * dth2 * s_th2
-                + 2.0 * ginv[0] * d * m * dth2 * c_th2;
-            let t_5de82a = kinv[7] * t_8e3031
-                + kinv[6] * t_1026e4
-                + kinv[3] * t_3e3a69
-                + kinv[0] * t_120df2
-                + kinv[8] * t_5d36c0
-                + kinv[4] * t_752e10
-                + kinv[1] * t_b7d296
-                + kinv[0] * t_8b311e
-                + kinv5[9] * kinv[4] * t_2e4019
-                + kinv[1] * t_0a184b
-                + kinv[3] * t_d481b8
-                + kinv[5] * t_0ce442
-                + kinv[9] * t_bdd018;
-            let t_58865e = kinv[3] * t_6be781
-                + kinv[6] * t_b39c0c
-                + kinv[8] * t_331c63
-                + kinv[4] * t_fc6744
-                + kinv[0] * t_2e0331
-                + kinv[0] * t_1f88ec
-                + kinv[1] * t_e9acc0
-                + kinv[9] * t_8b09b4
-                + kinv[1] * t_9e785d
-                + kinv[5] * t_7e5771
-                + kinv[7] * t_b28232
-                + kinv4[9] * kinv[4] * t_2e4019
-                + kinv[3] * t_ce177c;
-            let t_fef319 = kinv[9] * t_7e9708
-                + kinv[4] * t_87f226
-                + kinv[7] * t_b8edad
-                + kinv[6] * t_7cb3b7
-                + kinv[1] * t_88d9b5
-                + kinv[1] * t_18d1c1
-                + kinv[8] * t_71e799
-                + kinv[3] * t_1cca4e
-                + kinv[0] * t_6178a9
-                + kinv6[9] * kinv[4] * t_2e4019
-                + kinv[5] * t_f00ae1
-                + kinv[0] * t_061c7f
-                + kinv[3] * t_a95650;
-            let t_75d32d = kinv[0] * t_2417a9
-                + kinv[3] * t_367ad8
-                + kinv[3] * t_7b570b
-                + kinv[0] * t_f3d9ec
-                + kinv[4] * kinv[9] * t_2e4019
-                + kinv[1] * t_cd9b6c
-                + kinv[8] * t_f90bd3
-                + kinv[9] * t_549496
-                + kinv[4] * t_fa8d28
-                + kinv[7] * t_e7c2d6
-                + kinv[5] * t_eecae0
-                + kinv[6] * t_b61db9
-                + kinv[1] * t_55bd20;
-            let t_71c65d = 0.5 * ginv[3] * (t_92e696 - t_92e696)
-                + ginv[5] * dth1 * (t_1f9eb7 - t_58bffc)
-                + 3.0 * ginv[1] * d * m * dth1 * s_th1
-                + ginv[4] * dth1 * (t_24fb88 - t_0cda1d)
-                + 3.0 * ginv[0] * d * m * dth1 * c_th1;
-            let t_0e9be0 = d * m * dth3 * s_th3
-                + 3.0 * d * m * dth1 * s_th1
-                + 2.0 * d * m * dth2 * s_th2
-                + 4.0 * m * dx;
-            let t_0ebec9 = ginv5[5] * dth2 * (t_a9aadf - t_029d97)
-                + 0.5 * ginv5[4] * (t_bfdbca - t_bfdbca)
-                + 2.0 * ginv5[0] * d * m * dth2 * c_th2
-                + ginv5[3] * dth2 * (t_0cda1d - t_24fb88)
-                + 2.0 * ginv5[1] * d * m * dth2 * s_th2;
-            let t_478ae8 = kinv5[1] * t_88d9b5
-                + kinv5[3] * t_1cca4e
-                + kinv5[9] * t_7e9708
-                + kinv5[0] * t_061c7f
-                + kinv5[1] * t_18d1c1
-                + kinv5[5] * t_f00ae1
-                + kinv5[3] * t_a95650
-                + kinv5[4] * kinv6[9] * t_2e4019
-                + kinv5[7] * t_b8edad
-                + kinv5[0] * t_6178a9
-                + kinv5[4] * t_87f226
-                + kinv5[6] * t_7cb3b7
-                + kinv5[8] * t_71e799;
-            let t_6f2ab9 = kinv5[4] * t_fa8d28
-                + kinv5[1] * t_cd9b6c
-                + kinv5[3] * t_367ad8
-                + kinv5[3] * t_7b570b
-                + kinv5[1] * t_55bd20
-                + kinv5[9] * t_549496
-                + kinv5[0] * t_2417a9
-                + kinv5[0] * t_f3d9ec
-                + kinv5[5] * t_eecae0
-                + kinv5[8] * t_f90bd3
-                + kinv5[4] * kinv[9] * t_2e4019
-                + kinv5[6] * t_b61db9
-                + kinv5[7] * t_e7c2d6;
-            let t_8c011c = kinv5[1] * t_b7d296
-                + kinv5[4] * kinv5[9] * t_2e4019
-                + kinv5[9] * t_bdd018
-                + kinv5[3] * t_3e3a69
-                + kinv5[0] * t_120df2
-                + kinv5[0] * t_8b311e
-                + kinv5[6] * t_1026e4
-                + kinv5[8] * t_5d36c0
-                + kinv5[4] * t_752e10
-                + kinv5[3] * t_d481b8
-                + kinv5[5] * t_0ce442
-                + kinv5[1] * t_0a184b
-                + kinv5[7] * t_8e3031;
-            let t_05998d = kinv4[9] * kinv5[4] * t_2e4019
-                + kinv5[6] * t_b39c0c
-                + kinv5[3] * t_ce177c
-                + kinv5[1] * t_9e785d
-                + kinv5[7] * t_b28232
-                + kinv5[5] * t_7e5771
-                + kinv5[4] * t_fc6744
-                + kinv5[0] * t_2e0331
-                + kinv5[3] * t_6be781
-                + kinv5[8] * t_331c63
-                + kinv5[0] * t_1f88ec
-                + kinv5[9] * t_8b09b4
-                + kinv5[1] * t_e9acc0;
-            let t_a17521 = 3.0 * ginv5[1] * d * m * dth1 * s_th1
-                + ginv5[4] * dth1 * (t_24fb88 - t_0cda1d)
-                + 3.0 * ginv5[0] * d * m * dth1 * c_th1
-                + 0.5 * ginv5[3] * (t_92e696 - t_92e696)
-                + ginv5[5] * dth1 * (t_1f9eb7 - t_58bffc);
-            let t_3b6d2f = ginv5[3] * dth3 * (t_58bffc - t_1f9eb7)
-                + ginv5[4] * dth3 * (t_029d97 - t_a9aadf)
-                + 0.5 * ginv5[5] * (t_fcf813 - t_fcf813)
-                + ginv5[1] * d * m * dth3 * s_th3
-                + ginv5[0] * d * m * dth3 * c_th3;
-            let t_123c79 =
-                dth1 * t_4fe439 + dth2 * t_5a72ba + dth3 * t_26c4c3 + 2.0 * d * m * dx * s_th2
-                    - 2.0 * d * m * dy * c_th2;
-            let t_b8ac89 = 3.0 * ginv2[1] * d * m * dth1 * s_th1
-                + ginv2[4] * dth1 * (t_24fb88 - t_0cda1d)
-                + ginv2[5] * dth1 * (t_1f9eb7 - t_58bffc)
-                + 3.0 * ginv2[0] * d * m * dth1 * c_th1
-                + 0.5 * ginv2[3] * (t_92e696 - t_92e696);
-            let t_f86407 = 2.0 * ginv2[1] * d * m * dth2 * s_th2
-                + ginv2[5] * dth2 * (t_a9aadf - t_029d97)
-                + 2.0 * ginv2[0] * d * m * dth2 * c_th2
-                + 0.5 * ginv2[4] * (t_bfdbca - t_bfdbca)
-                + ginv2[3] * dth2 * (t_0cda1d - t_24fb88);
-            let t_1f5f38 = ginv2[3] * dth3 * (t_58bffc - t_1f9eb7)
-                + 0.5 * ginv2[5] * (t_fcf813 - t_fcf813)
-                + ginv2[0] * d * m * dth3 * c_th3
-                + ginv2[4] * dth3 * (t_029d97 - t_a9aadf)
-                + ginv2[1] * d * m * dth3 * s_th3;
-            let t_99c015 = kinv2[1] * t_55bd20
-                + kinv2[4] * kinv[9] * t_2e4019
-                + kinv2[6] * t_b61db9
-                + kinv2[4] * t_fa8d28
-                + kinv2[3] * t_7b570b
-                + kinv2[9] * t_549496
-                + kinv2[7] * t_e7c2d6
-                + kinv2[3] * t_367ad8
-                + kinv2[0] * t_f3d9ec
-                + kinv2[8] * t_f90bd3
-                + kinv2[1] * t_cd9b6c
-                + kinv2[5] * t_eecae0
-                + kinv2[0] * t_2417a9;
-            let t_894582 = kinv2[9] * t_8b09b4
-                + kinv2[8] * t_331c63
-                + kinv2[6] * t_b39c0c
-                + kinv2[3] * t_6be781
-                + kinv2[7] * t_b28232
-                + kinv2[3] * t_ce177c
-                + kinv2[0] * t_2e0331
-                + kinv2[1] * t_e9acc0
-                + kinv2[4] * kinv4[9] * t_2e4019
-                + kinv2[4] * t_fc6744
-                + kinv2[1] * t_9e785d
-                + kinv2[0] * t_1f88ec
-                + kinv2[5] * t_7e5771;
-            let t_3fe925 = kinv2[3] * t_3e3a69
-                + kinv2[0] * t_120df2
-                + kinv2[3] * t_d481b8
-                + kinv2[6] * t_1026e4
-                + kinv2[5] * t_0ce442
-                + kinv2[9] * t_bdd018
-                + kinv2[0] * t_8b311e
-                + kinv2[8] * t_5d36c0
-                + kinv2[1] * t_0a184b
-                + kinv2[4] * t_752e10
-                + kinv2[4] * kinv5[9] * t_2e4019
-                + kinv2[7] * t_8e3031
-                + kinv2[1] * t_b7d296;
-            let t_7cf32d = kinv2[6] * t_7cb3b7
-                + kinv2[1] * t_18d1c1
-                + kinv2[9] * t_7e9708
-                + kinv2[7] * t_b8edad
-                + kinv2[4] * t_87f226
-                + kinv2[8] * t_71e799
-                + kinv2[1] * t_88d9b5
-                + kinv2[0] * t_6178a9
-                + kinv2[5] * t_f00ae1
-                + kinv2[3] * t_1cca4e
-                + kinv2[4] * kinv6[9] * t_2e4019
-                + kinv2[3] * t_a95650
-                + kinv2[0] * t_061c7f;
-            let t_8abc9f = 4.0 * m * dy
-                - (2.0 * d * m * dth2 * c_th2 + 3.0 * d * m * dth1 * c_th1 + d * m * dth3 * c_th3);
-            let t_bd1f4a = 2.0 * kinv3[4] * d * m * s_th2
-                + 3.0 * kinv3[3] * d * m * s_th1
-                + kinv3[5] * d * m * s_th3
-                + 4.0 * kinv3[0] * m;
-            let t_a3605a = kinv6[1] * t_b7d296
-                + kinv5[9] * kinv6[4] * t_2e4019
-                + kinv6[7] * t_8e3031
-                + kinv6[5] * t_0ce442
-                + kinv6[8] * t_5d36c0
-                + kinv6[4] * t_752e10
-                + kinv6[0] * t_120df2
-                + kinv6[1] * t_0a184b
-                + kinv6[6] * t_1026e4
-                + kinv6[9] * t_bdd018
-                + kinv6[0] * t_8b311e
-                + kinv6[3] * t_3e3a69
-                + kinv6[3] * t_d481b8;
-            let t_61ef0f = kinv4[9] * kinv6[4] * t_2e4019
-                + kinv6[3] * t_ce177c
-                + kinv6[4] * t_fc6744
-                + kinv6[0] * t_1f88ec
-                + kinv6[6] * t_b39c0c
-                + kinv6[0] * t_2e0331
-                + kinv6[7] * t_b28232
-                + kinv6[5] * t_7e5771
-                + kinv6[1] * t_9e785d
-                + kinv6[8] * t_331c63
-                + kinv6[9] * t_8b09b4
-                + kinv6[1] * t_e9acc0
-                + kinv6[3] * t_6be781;
-            let t_f37621 = kinv6[1] * t_18d1c1
-                + kinv6[3] * t_1cca4e
-                + kinv6[5] * t_f00ae1
-                + kinv6[7] * t_b8edad
-                + kinv6[0] * t_061c7f
-                + kinv6[0] * t_6178a9
-                + kinv6[1] * t_88d9b5
-                + kinv6[9] * t_7e9708
-                + kinv6[8] * t_71e799
-                + kinv6[4] * t_87f226
-                + kinv6[4] * kinv6[9] * t_2e4019
-                + kinv6[6] * t_7cb3b7
-                + kinv6[3] * t_a95650;
-            let t_264110 = kinv6[3] * t_7b570b
-                + kinv6[8] * t_f90bd3
-                + kinv6[4] * t_fa8d28
-                + kinv6[0] * t_f3d9ec
-                + kinv6[6] * t_b61db9
-                + kinv6[9] * t_549496
-                + kinv6[3] * t_367ad8
-                + kinv6[4] * kinv[9] * t_2e4019
-                + kinv6[0] * t_2417a9
-                + kinv6[1] * t_55bd20
-                + kinv6[5] * t_eecae0
-                + kinv6[1] * t_cd9b6c
-                + kinv6[7] * t_e7c2d6;
-            let t_354534 = ginv6[1] * d * m * dth3 * s_th3
-                + ginv6[0] * d * m * dth3 * c_th3
-                + 0.5 * ginv6[5] * (t_fcf813 - t_fcf813)
-                + ginv6[3] * dth3 * (t_58bffc - t_1f9eb7)
-                + ginv6[4] * dth3 * (t_029d97 - t_a9aadf);
-            let t_6718ab = ginv6[3] * dth2 * (t_0cda1d - t_24fb88)
-                + 2.0 * ginv6[0] * d * m * dth2 * c_th2
-                + 0.5 * ginv6[4] * (t_bfdbca - t_bfdbca)
-                + 2.0 * ginv6[1] * d * m * dth2 * s_th2
-                + ginv6[5] * dth2 * (t_a9aadf - t_029d97);
-            let t_5c4adc = 0.5 * ginv6[3] * (t_92e696 - t_92e696)
-                + ginv6[4] * dth1 * (t_24fb88 - t_0cda1d)
-                + 3.0 * ginv6[1] * d * m * dth1 * s_th1
-                + ginv6[5] * dth1 * (t_1f9eb7 - t_58bffc)
-                + 3.0 * ginv6[0] * d * m * dth1 * c_th1;
-            let t_01da42 = dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3 + dth3 * t_6154fb
-                - d * m * dy * c_th3;
-            let t_c27475 = kinv2[5] * d * m * s_th3
-                + 4.0 * kinv2[0] * m
-                + 3.0 * kinv2[3] * d * m * s_th1
-                + 2.0 * kinv2[4] * d * m * s_th2;
-            let t_ae9b48 = 1.0
-                - (2.0 * kinv[4] * d * m * s_th2
-                    + 3.0 * kinv[3] * d * m * s_th1
-                    + kinv[5] * d * m * s_th3
-                    + 4.0 * kinv[0] * m);
-            let t_169e33 = 4.0 * kinv4[1] * m
-                - (kinv4[5] * d * m * c_th3
-                    + 2.0 * kinv4[4] * d * m * c_th2
-                    + 3.0 * kinv4[3] * d * m * c_th1);
-            let t_6d6e2a = 4.0 * kinv6[1] * m
-                - (2.0 * kinv6[4] * d * m * c_th2
-                    + kinv6[5] * d * m * c_th3
-                    + 3.0 * kinv6[3] * d * m * c_th1);
-            let t_f92ed2 = 4.0 * kinv5[1] * m
-                - (2.0 * kinv5[4] * d * m * c_th2
-                    + 3.0 * kinv5[3] * d * m * c_th1
-                    + kinv5[5] * d * m * c_th3);
-            let t_195dfd = 2.0 * kinv2[1] * d * m * dth2 * s_th2;
-            let t_82508e = kinv6[1] * t_7e4733
-                + kinv4[1] * t_d99cc2
-                + t_195dfd
-                + 2.0 * kinv[1] * d * m * dth2 * c_th2;
-            let t_b2c8a6 = kinv2[6] * dth0 * s_th0
-                + kinv2[7] * dth1 * s_th1
-                + kinv2[8] * dth2 * s_th2
-                + kinv2[9] * dth3 * s_th3;
-            let t_7d71c4 = kinv2[1] * dth2 * s_th2 + kinv[1] * dth2 * c_th2 + kinv4[1] * t_9c1276;
-            let t_a99fbb = kinv[1] * dth0 * c_th0 + kinv2[1] * dth0 * s_th0;
-            let t_74dda7 = kinv2[9] * t_9b409f + kinv2[8] * t_9c1276;
-            let t_9b4004 = kinv6[1] * d * m * dth3 * s_th3;
-            let t_95fab6 = 2.0 * kinv5[1] * d * m * dth2 * s_th2;
-            let t_89b527 = 3.0 * kinv4[1] * d * m * dth1 * s_th1;
-            let t_b4480f = t_9b4004 + t_95fab6 + t_89b527;
-            let t_3623d9 = kinv4[1] * t_9b409f
-                + kinv2[1] * dth3 * s_th3
-                + kinv5[1] * t_2e4019
-                + kinv[1] * dth3 * c_th3;
-            let t_a1d7b9 = kinv[1] * dth1 * c_th1 + kinv2[1] * dth1 * s_th1;
-            let t_afc6ba = kinv2[1] * d * m * dth3 * s_th3;
-            let t_ff7ed5 = kinv4[1] * t_07c679
-                + t_afc6ba
-                + kinv[1] * d * m * dth3 * c_th3
-                + kinv5[1] * t_7e4733;
-            let t_cb0bde = kinv6[1] * d * m * dth3 * c_th3
-                + 3.0 * kinv4[1] * d * m * dth1 * c_th1
-                + 2.0 * kinv5[1] * d * m * dth2 * c_th2;
-            let t_fc0021 = 3.0 * kinv2[1] * d * m * dth1 * s_th1;
-            let t_672f22 = 3.0 * kinv[1] * d * m * dth1 * c_th1
-                + t_fc0021
-                + kinv6[1] * t_07c679
-                + kinv5[1] * t_d99cc2;
-            let t_0467d8 = kinv2[8] * dth2 * c_th2
-                + kinv2[6] * dth0 * c_th0
-                + kinv2[9] * dth3 * c_th3
-                + kinv2[7] * dth1 * c_th1;
-            let t_105c01 = kinv[4] * t_82508e
-                + kinv[1] * t_b2c8a6
-                + kinv[8] * t_7d71c4
-                + kinv[6] * t_a99fbb
-                + kinv2[9] * kinv[4] * t_2e4019
-                + kinv[3] * t_74dda7
-                + kinv[1] * t_b4480f
-                + kinv[9] * t_3623d9
-                + kinv[7] * t_a1d7b9
-                + kinv[5] * t_ff7ed5
-                + kinv[0] * t_cb0bde
-                + kinv[3] * t_672f22
-                + kinv[0] * t_0467d8;
-            let t_7b2a9f = kinv2[4] * kinv2[9] * t_2e4019
-                + kinv2[1] * t_b2c8a6
-                + kinv2[3] * t_74dda7
-                + kinv2[5] * t_ff7ed5
-                + kinv2[4] * t_82508e
-                + kinv2[8] * t_7d71c4
-                + kinv2[1] * t_b4480f
-                + kinv2[3] * t_672f22
-                + kinv2[0] * t_cb0bde
-                + kinv2[7] * t_a1d7b9
-                + kinv2[0] * t_0467d8
-                + kinv2[6] * t_a99fbb
-                + kinv2[9] * t_3623d9;
-            let t_d59f68 = kinv6[1] * t_b2c8a6
-                + kinv6[8] * t_7d71c4
-                + kinv6[3] * t_672f22
-                + kinv6[7] * t_a1d7b9
-                + kinv6[6] * t_a99fbb
-                + kinv6[0] * t_0467d8
-                + kinv6[4] * t_82508e
-                + kinv6[5] * t_ff7ed5
-                + kinv6[0] * t_cb0bde
-                + kinv2[9] * kinv6[4] * t_2e4019
-                + kinv6[1] * t_b4480f
-                + kinv6[3] * t_74dda7
-                + kinv6[9] * t_3623d9;
-            let t_8afd22 = 4.0 * kinv3[1] * m
-                - (2.0 * kinv3[4] * d * m * c_th2
-                    + kinv3[5] * d * m * c_th3
-                    + 3.0 * kinv3[3] * d * m * c_th1);
-            let t_e7fa00 = 1.0
-                - (4.0 * kinv2[1] * m
-                    - (3.0 * kinv2[3] * d * m * c_th1
-                        + 2.0 * kinv2[4] * d * m * c_th2
-                        + kinv2[5] * d * m * c_th3));
-            let t_a5fb01 = 4.0 * kinv[1] * m
-                - (2.0 * kinv[4] * d * m * c_th2
-                    + kinv[5] * d * m * c_th3
-                    + 3.0 * kinv[3] * d * m * c_th1);
-            let t_31176a = kinv5[6] * t_a99fbb
-                + kinv5[8] * t_7d71c4
-                + kinv5[4] * t_82508e
-                + kinv5[1] * t_b2c8a6
-                + kinv5[0] * t_0467d8
-                + kinv5[3] * t_74dda7
-                + kinv5[3] * t_672f22
-                + kinv5[5] * t_ff7ed5
-                + kinv5[0] * t_cb0bde
-                + kinv2[9] * kinv5[4] * t_2e4019
-                + kinv5[7] * t_a1d7b9
-                + kinv5[1] * t_b4480f
-                + kinv5[9] * t_3623d9;
-            let t_9c98d0 = kinv4[0] * t_cb0bde
-                + kinv4[1] * t_b4480f
-                + kinv4[4] * t_82508e
-                + kinv4[8] * t_7d71c4
-                + kinv4[7] * t_a1d7b9
-                + kinv4[3] * t_672f22
-                + kinv2[9] * kinv4[4] * t_2e4019
-                + kinv4[3] * t_74dda7
-                + kinv4[0] * t_0467d8
-                + kinv4[5] * t_ff7ed5
-                + kinv4[9] * t_3623d9
-                + kinv4[1] * t_b2c8a6
-                + kinv4[6] * t_a99fbb;
-            let t_d8a261 = kinv3[9] * t_3623d9
-                + kinv3[3] * t_74dda7
-                + kinv3[4] * t_82508e
-                + kinv3[1] * t_b2c8a6
-                + kinv3[8] * t_7d71c4
-                + kinv3[5] * t_ff7ed5
-                + kinv3[6] * t_a99fbb
-                + kinv3[1] * t_b4480f
-                + kinv3[0] * t_cb0bde
-                + kinv2[9] * kinv3[4] * t_2e4019
-                + kinv3[7] * t_a1d7b9
-                + kinv3[0] * t_0467d8
-                + kinv3[3] * t_672f22;
-            let t_dbf33f = kinv2[2] * dth1 * s_th1 + kinv[2] * dth1 * c_th1;
-            let t_d5bafe = kinv6[2] * t_07c679
-                + 3.0 * kinv[2] * d * m * dth1 * c_th1
-                + kinv5[2] * t_d99cc2
-                + 3.0 * kinv2[2] * d * m * dth1 * s_th1;
-            let t_d97095 = 3.0 * kinv4[2] * d * m * dth1 * s_th1
-                + kinv6[2] * d * m * dth3 * s_th3
-                + 2.0 * kinv5[2] * d * m * dth2 * s_th2;
-            let t_a2a5ac = kinv3[9] * t_9b409f + kinv3[8] * t_9c1276;
-            let t_e7098f = kinv[2] * dth0 * c_th0 + kinv2[2] * dth0 * s_th0;
-            let t_be4b64 = kinv4[2] * t_d99cc2
-                + kinv6[2] * t_7e4733
-                + 2.0 * kinv2[2] * d * m * dth2 * s_th2
-                + 2.0 * kinv[2] * d * m * dth2 * c_th2;
-            let t_aaf19c = kinv[2] * dth3 * c_th3
-                + kinv2[2] * dth3 * s_th3
-                + kinv4[2] * t_9b409f
-                + kinv5[2] * t_2e4019;
-            let t_8d03f0 = kinv[2] * d * m * dth3 * c_th3
-                + kinv2[2] * d * m * dth3 * s_th3
-                + kinv5[2] * t_7e4733
-                + kinv4[2] * t_07c679;
-            let t_64a2e1 = kinv3[9] * dth3 * c_th3
-                + kinv3[6] * dth0 * c_th0
-                + kinv3[8] * dth2 * c_th2
-                + kinv3[7] * dth1 * c_th1;
-            let t_a9852a = kinv3[8] * dth2 * s_th2
-                + kinv3[7] * dth1 * s_th1
-                + kinv3[6] * dth0 * s_th0
-                + kinv3[9] * dth3 * s_th3;
-            let t_b2e971 = kinv[2] * dth2 * c_th2 + kinv4[2] * t_9c1276 + kinv2[2] * dth2 * s_th2;
-            let t_c65176 = kinv6[2] * d * m * dth3 * c_th3
-                + 2.0 * kinv5[2] * d * m * dth2 * c_th2
-                + 3.0 * kinv4[2] * d * m * dth1 * c_th1;
-            let t_bdb4f7 = kinv4[2] * j * t_64d5ac;
-            let t_72d228 = kinv6[2] * j * t_a1ad02;
-            let t_367bc9 = kinv5[2] * j * t_84e763;
-            let t_a2afe8 = 1.0
-                - (kinv4[4] * t_4fe439
-                    + 3.0 * kinv4[0] * d * m * s_th1
-                    + kinv4[3] * t_7dea4c
-                    + kinv4[5] * t_4429ad
-                    - 3.0 * kinv4[1] * d * m * c_th1);
-            let t_62fa2d = kinv6[4] * t_4fe439
-                + kinv6[5] * t_4429ad
-                + kinv6[3] * t_7dea4c
-                + 3.0 * kinv6[0] * d * m * s_th1
-                - 3.0 * kinv6[1] * d * m * c_th1;
-            let t_80b762 = 3.0 * kinv5[0] * d * m * s_th1
-                + kinv5[3] * t_7dea4c
-                + kinv5[5] * t_4429ad
-                + kinv5[4] * t_4fe439
-                - 3.0 * kinv5[1] * d * m * c_th1;
-            let t_6a0054 = kinv[5] * t_6154fb
-                + kinv[3] * t_4429ad
-                + kinv[4] * t_26c4c3
-                + kinv[0] * d * m * s_th3
-                - kinv[1] * d * m * c_th3;
-            let t_b6e88c = 3.0 * kinv[0] * d * m * s_th1
-                + kinv[5] * t_4429ad
-                + kinv[3] * t_7dea4c
-                + kinv[4] * t_4fe439
-                - 3.0 * kinv[1] * d * m * c_th1;
-            let t_c28fcb = kinv[5] * t_26c4c3
-                + 2.0 * kinv[0] * d * m * s_th2
-                + kinv[3] * t_4fe439
-                + kinv[4] * t_5a72ba
-                - 2.0 * kinv[1] * d * m * c_th2;
-            let t_39e739 = kinv2[4] * t_4fe439
-                + 3.0 * kinv2[0] * d * m * s_th1
-                + kinv2[5] * t_4429ad
-                + kinv2[3] * t_7dea4c
-                - 3.0 * kinv2[1] * d * m * c_th1;
-            let t_68f78b = 1.0
-                - (kinv6[0] * d * m * s_th3
-                    + kinv6[5] * t_6154fb
-                    + kinv6[4] * t_26c4c3
-                    + kinv6[3] * t_4429ad
-                    - kinv6[1] * d * m * c_th3);
-            let t_e1652f = kinv6[4] * t_5a72ba
-                + kinv6[5] * t_26c4c3
-                + 2.0 * kinv6[0] * d * m * s_th2
-                + kinv6[3] * t_4fe439
-                - 2.0 * kinv6[1] * d * m * c_th2;
-            let t_00e998 = kinv2[4] * t_26c4c3
-                + kinv2[3] * t_4429ad
-                + kinv2[5] * t_6154fb
-                + kinv2[0] * d * m * s_th3
-                - kinv2[1] * d * m * c_th3;
-            let t_566906 = kinv2[5] * t_26c4c3
-                + kinv2[3] * t_4fe439
-                + 2.0 * kinv2[0] * d * m * s_th2
-                + kinv2[4] * t_5a72ba
-                - 2.0 * kinv2[1] * d * m * c_th2;
-            let t_1ae12f = kinv4[3] * t_4429ad
-                + kinv4[5] * t_6154fb
-                + kinv4[0] * d * m * s_th3
-                + kinv4[4] * t_26c4c3
-                - kinv4[1] * d * m * c_th3;
-            let t_55ad61 = kinv4[5] * t_26c4c3
-                + kinv4[3] * t_4fe439
-                + kinv4[4] * t_5a72ba
-                + 2.0 * kinv4[0] * d * m * s_th2
-                - 2.0 * kinv4[1] * d * m * c_th2;
-            let t_47b75a = kinv3[3] * t_7dea4c
-                + kinv3[5] * t_4429ad
-                + kinv3[4] * t_4fe439
-                + 3.0 * kinv3[0] * d * m * s_th1
-                - 3.0 * kinv3[1] * d * m * c_th1;
-            let t_1b5b34 = kinv3[5] * t_26c4c3
-                + 2.0 * kinv3[0] * d * m * s_th2
-                + kinv3[3] * t_4fe439
-                + kinv3[4] * t_5a72ba
-                - 2.0 * kinv3[1] * d * m * c_th2;
-            let t_2972d9 = kinv3[0] * d * m * s_th3
-                + kinv3[5] * t_6154fb
-                + kinv3[3] * t_4429ad
-                + kinv3[4] * t_26c4c3
-                - kinv3[1] * d * m * c_th3;
-            let t_7cba37 = 1.0
-                - (2.0 * kinv5[0] * d * m * s_th2
-                    + kinv5[4] * t_5a72ba
-                    + kinv5[5] * t_26c4c3
-                    + kinv5[3] * t_4fe439
-                    - 2.0 * kinv5[1] * d * m * c_th2);
-            let t_0eb1ec = kinv5[4] * t_26c4c3
-                + kinv5[5] * t_6154fb
-                + kinv5[3] * t_4429ad
-                + kinv5[0] * d * m * s_th3
-                - kinv5[1] * d * m * c_th3;
             let t_399709 =
                 t_82ac3a - (t_11d724 + force[0] * t_34285d * inv_d + force[1] * t_05b94c * inv_d);
             let t_f45a2d = force[1] * c_th1 * inv_d - (force[0] * s_th1 * inv_d + t_d216b2 * inv_d);
             let t_05b22c = t_a9e62d
                 - (t_f9db98 * inv_d + force[1] * t_8a3e25 * inv_d + force[0] * t_3e2f4a * inv_d);
             let paper = SVector::from([
-                -(-(t_29bc07 * t_7ddc6b
-                    + t_1bba80 * t_44c8ca
-                    + t_a9bda9 * t_7ae1a3
-                    + (t_8395d6
-                        + kinv4[5] * d * m * dth3 * c_th3
-                        + 2.0 * kinv4[4] * d * m * dth2 * c_th2
-                        - (4.0 * m * t_fff9c8
-                            + 3.0 * d * m * s_th1 * t_17d542
-                            + 2.0 * d * m * s_th2 * t_42bc20
-                            + d * m * s_th3 * t_768794)))
-                    * t_30f183
-                    + j * dth0
-                        * -(t_64d5ac * t_7ddc6b
-                            + (2.0 * kinv3[4] * d * m * dth2 * c_th2
-                                + kinv3[5] * d * m * dth3 * c_th3
-                                + 3.0 * kinv3[3] * d * m * dth1 * c_th1
-                                - (4.0 * m * t_9219c2
-                                    + 2.0 * d * m * s_th2 * t_3a5e9f
-                                    + 3.0 * d * m * s_th1 * t_1ebe00
-                                    + d * m * s_th3 * t_9fb6a2))
-                            + t_a1ad02 * t_a9bda9
-                            + t_44c8ca * t_84e763)
-                    + -(t_a9bda9 * t_4a5275
-                        + t_44c8ca * t_4985e0
-                        + (t_044d79 + t_186603 + t_b3523a
-                            - (2.0 * d * m * s_th2 * t_5de82a
-                                + 3.0 * d * m * s_th1 * t_58865e
-                                + d * m * s_th3 * t_fef319
-                                + 4.0 * m * t_75d32d))
-                        + t_71c65d * t_7ddc6b)
-                        * t_0e9be0
-                    + -(t_44c8ca * t_0ebec9
-                        + (kinv5[5] * d * m * dth3 * c_th3
-                            + t_9862be
-                            + 3.0 * kinv5[3] * d * m * dth1 * c_th1
-                            - (d * m * s_th3 * t_478ae8
-                                + 4.0 * m * t_6f2ab9
-                                + 2.0 * d * m * s_th2 * t_8c011c
-                                + 3.0 * d * m * s_th1 * t_05998d))
-                        + t_a17521 * t_7ddc6b
-                        + t_a9bda9 * t_3b6d2f)
-                        * t_123c79
-                    + -(t_b8ac89 * t_7ddc6b
-                        + t_f86407 * t_44c8ca
-                        + t_1f5f38 * t_a9bda9
-                        + (kinv2[5] * d * m * dth3 * c_th3
-                            + 3.0 * kinv2[3] * d * m * dth1 * c_th1
-                            + 2.0 * kinv2[4] * d * m * dth2 * c_th2
-                            - (4.0 * m * t_99c015
-                                + 3.0 * d * m * s_th1 * t_894582
-                                + 2.0 * d * m * s_th2 * t_3fe925
-                                + d * m * s_th3 * t_7cf32d)))
-                        * t_8abc9f
-                    + -(t_753250
-                        + 3.0 * kinv6[3] * d * m * dth1 * c_th1
-                        + 2.0 * kinv6[4] * d * m * dth2 * c_th2
-                        - (2.0 * d * m * s_th2 * t_a3605a
-                            + 3.0 * d * m * s_th1 * t_61ef0f
-                            + d * m * s_th3 * t_f37621
-                            + 4.0 * m * t_264110)
-                        + t_a9bda9 * t_354534
-                        + t_6718ab * t_44c8ca
-                        + t_5c4adc * t_7ddc6b)
-                        * t_01da42
-                    + gamma_dx * t_ae9b48
-                    - (gamma_dth3 * t_a9bda9
-                        + gamma_dth1 * t_7ddc6b
-                        + gamma_dth0 * t_bd1f4a
-                        + gamma_dy * t_c27475
-                        + gamma_dth2 * t_44c8ca)),
-                -(-(t_71c65d * t_169e33
-                    + t_4a5275 * t_6d6e2a
-                    + t_f92ed2 * t_4985e0
-                    + (3.0 * kinv[3] * d * m * dth1 * s_th1
-                        + kinv[5] * d * m * dth3 * s_th3
-                        + 2.0 * d * m * c_th2 * t_5de82a
-                        + d * m * c_th3 * t_fef319
-                        + 3.0 * d * m * c_th1 * t_58865e
-                        + 2.0 * kinv[4] * d * m * dth2 * s_th2
-                        - 4.0 * m * t_105c01))
-                    * t_0e9be0
-                    + -(t_b8ac89 * t_169e33
-                        + (d * m * c_th3 * t_7cf32d
-                            + t_f31528
-                            + 3.0 * d * m * c_th1 * t_894582
-                            + t_9c5002
-                            + 2.0 * d * m * c_th2 * t_3fe925
-                            + t_910d8d
-                            - 4.0 * m * t_7b2a9f)
-                        + t_f92ed2 * t_f86407
-                        + t_1f5f38 * t_6d6e2a)
-                        * t_8abc9f
-                    + -(t_354534 * t_6d6e2a
-                        + t_5c4adc * t_169e33
-                        + t_f92ed2 * t_6718ab
-                        + (t_f9df4f
-                            + 3.0 * kinv6[3] * d * m * dth1 * s_th1
-                            + d * m * c_th3 * t_f37621
-                            + 2.0 * d * m * c_th2 * t_a3605a
-                            + 2.0 * kinv6[4] * d * m * dth2 * s_th2
-                            + 3.0 * d * m * c_th1 * t_61ef0f
-                            - 4.0 * m * t_d59f68))
-                        * t_01da42
-                    + gamma_dy * t_e7fa00
-                    + t_123c79
-                        * -(t_3b6d2f * t_6d6e2a
-                            + t_a17521 * t_169e33
-                            + (3.0 * d * m * c_th1 * t_05998d
-                                + 3.0 * kinv5[3] * d * m * dth1 * s_th1
-                                + d * m * c_th3 * t_478ae8
-                                + kinv5[5] * d * m * dth3 * s_th3
-                                + 2.0 * d * m * c_th2 * t_8c011c
-                                + t_ac0138
-                                - 4.0 * m * t_31176a)
-                            + t_f92ed2 * t_0ebec9)
-                    + -(t_1bba80 * t_f92ed2
-                        + (2.0 * d * m * c_th2 * t_42bc20
-                            + d * m * c_th3 * t_768794
-                            + kinv4[5] * d * m * dth3 * s_th3
-                            + t_29c6c9
-                            + 3.0 * d * m * c_th1 * t_17d542
-                            + 2.0 * kinv4[4] * d * m * dth2 * s_th2
-                            - 4.0 * m * t_9c98d0)
-                        + t_29bc07 * t_169e33
-                        + t_7ae1a3 * t_6d6e2a)
-                        * t_30f183
-                    + j * dth0
-                        * -(t_f92ed2 * t_84e763
-                            + t_a1ad02 * t_6d6e2a
-                            + (kinv3[5] * d * m * dth3 * s_th3
-                                + d * m * c_th3 * t_9fb6a2
-                                + 3.0 * kinv3[3] * d * m * dth1 * s_th1
-                                + 3.0 * d * m * c_th1 * t_1ebe00
-                                + 2.0 * kinv3[4] * d * m * dth2 * s_th2
-                                + 2.0 * d * m * c_th2 * t_3a5e9f
-                                - 4.0 * m * t_d8a261)
-                            + t_64d5ac * t_169e33)
-                    - (gamma_dth1 * t_169e33
-                        + gamma_dth3 * t_6d6e2a
-                        + gamma_dth0 * t_8afd22
-                        + gamma_dth2 * t_f92ed2
-                        + gamma_dx * t_a5fb01)),
-                -(t_123c79
-                    * (j * (kinv5[7] * t_dbf33f
-                        + kinv5[3] * t_d5bafe
-                        + kinv5[1] * t_d97095
-                        + kinv5[3] * t_a2a5ac
-                        + kinv5[6] * t_e7098f
-                        + kinv5[4] * t_be4b64
-                        + kinv5[9] * t_aaf19c
-                        + kinv5[5] * t_8d03f0
-                        + kinv3[9] * kinv5[4] * t_2e4019
-                        + kinv5[0] * t_64a2e1
-                        + kinv5[1] * t_a9852a
-                        + kinv5[8] * t_b2e971
-                        + kinv5[0] * t_c65176)
-                        - (kinv4[2] * j * t_a17521
-                            + kinv6[2] * j * t_3b6d2f
-                            + kinv5[2] * j * t_0ebec9))
-                    + (j * (kinv[6] * t_e7098f
-                        + kinv[7] * t_dbf33f
-                        + kinv[4] * t_be4b64
-                        + kinv[5] * t_8d03f0
-                        + kinv[3] * t_a2a5ac
-                        + kinv[0] * t_64a2e1
-                        + kinv[3] * t_d5bafe
-                        + kinv[8] * t_b2e971
-                        + kinv3[9] * kinv[4] * t_2e4019
-                        + kinv[1] * t_a9852a
-                        + kinv[1] * t_d97095
-                        + kinv[0] * t_c65176
-                        + kinv[9] * t_aaf19c)
-                        - (kinv6[2] * j * t_4a5275
-                            + kinv5[2] * j * t_4985e0
-                            + kinv4[2] * j * t_71c65d))
-                        * t_0e9be0
-                    + (j * (kinv6[4] * t_be4b64
-                        + kinv6[8] * t_b2e971
-                        + kinv3[9] * kinv6[4] * t_2e4019
-                        + kinv6[0] * t_c65176
-                        + kinv6[5] * t_8d03f0
-                        + kinv6[1] * t_a9852a
-                        + kinv6[7] * t_dbf33f
-                        + kinv6[3] * t_d5bafe
-                        + kinv6[1] * t_d97095
-                        + kinv6[0] * t_64a2e1
-                        + kinv6[3] * t_a2a5ac
-                        + kinv6[6] * t_e7098f
-                        + kinv6[9] * t_aaf19c)
-                        - (kinv6[2] * j * t_354534
-                            + kinv4[2] * j * t_5c4adc
-                            + kinv5[2] * j * t_6718ab))
-                        * t_01da42
-                    + t_8abc9f
-                        * (j * (kinv2[7] * t_dbf33f
-                            + kinv2[1] * t_a9852a
-                            + kinv2[3] * t_d5bafe
-                            + kinv2[1] * t_d97095
-                            + kinv2[0] * t_64a2e1
-                            + kinv2[0] * t_c65176
-                            + kinv2[3] * t_a2a5ac
-                            + kinv2[5] * t_8d03f0
-                            + kinv2[8] * t_b2e971
-                            + kinv2[4] * kinv3[9] * t_2e4019
-                            + kinv2[6] * t_e7098f
-                            + kinv2[4] * t_be4b64
-                            + kinv2[9] * t_aaf19c)
-                            - (kinv6[2] * j * t_1f5f38
-                                + kinv4[2] * j * t_b8ac89
-                                + kinv5[2] * j * t_f86407))
-                    + (j * (kinv4[8] * t_b2e971
-                        + kinv4[6] * t_e7098f
-                        + kinv4[0] * t_c65176
-                        + kinv4[3] * t_a2a5ac
-                        + kinv4[7] * t_dbf33f
-                        + kinv3[9] * kinv4[4] * t_2e4019
-                        + kinv4[5] * t_8d03f0
-                        + kinv4[3] * t_d5bafe
-                        + kinv4[4] * t_be4b64
-                        + kinv4[0] * t_64a2e1
-                        + kinv4[1] * t_d97095
-                        + kinv4[1] * t_a9852a
-                        + kinv4[9] * t_aaf19c)
-                        - (kinv6[2] * j * t_7ae1a3
-                            + kinv5[2] * j * t_1bba80
-                            + kinv4[2] * j * t_29bc07))
-                        * t_30f183
-                    + j * dth0
-                        * (j * (kinv3[3] * t_d5bafe
-                            + kinv3[1] * t_d97095
-                            + kinv3[4] * kinv3[9] * t_2e4019
-                            + kinv3[6] * t_e7098f
-                            + kinv3[1] * t_a9852a
-                            + kinv3[4] * t_be4b64
-                            + kinv3[0] * t_c65176
-                            + kinv3[3] * t_a2a5ac
-                            + kinv3[0] * t_64a2e1
-                            + kinv3[7] * t_dbf33f
-                            + kinv3[5] * t_8d03f0
-                            + kinv3[8] * t_b2e971
-                            + kinv3[9] * t_aaf19c)
-                            - (t_bdb4f7 + t_72d228 + t_367bc9))
-                    + gamma_dth0 * (1.0 - kinv3[2] * j)
-                    - (kinv6[2] * gamma_dth3 * j
-                        + kinv5[2] * gamma_dth2 * j
-                        + kinv2[2] * gamma_dy * j
-                        + kinv4[2] * gamma_dth1 * j
-                        + kinv[2] * gamma_dx * j)),
-                -((t_71c65d * t_a2afe8
-                    - (t_4a5275 * t_62fa2d
-                        + (kinv[5] * t_07c679
-                            + 3.0 * d * m * c_th1 * t_105c01
-                            + 3.0 * kinv[1] * d * m * dth1 * s_th1
-                            + kinv[4] * t_d99cc2
-                            + t_7dcd28
-                            - (t_58865e * t_7dea4c
-                                + 3.0 * d * m * s_th1 * t_75d32d
-                                + t_fef319 * t_4429ad
-                                + t_5de82a * t_4fe439))
-                        + t_80b762 * t_4985e0
-                        + (t_71c65d * t_ae9b48
-                            - (kinv[2] * j * t_64d5ac
-                                + t_a5fb01 * t_b8ac89
-                                + t_5c4adc * t_6a0054
-                                + t_29bc07 * t_b6e88c
-                                + t_c28fcb * t_a17521))))
-                    * t_0e9be0
-                    + (t_5c4adc * t_a2afe8
-                        - (t_6718ab * t_80b762
-                            + t_62fa2d * t_354534
-                            + (t_5c4adc * t_68f78b
-                                - (t_71c65d * t_a9bda9
-                                    + kinv6[2] * j * t_64d5ac
-                                    + t_29bc07 * t_62fa2d
-                                    + t_a17521 * t_e1652f
-                                    + t_b8ac89 * t_6d6e2a))
-                            + (3.0 * d * m * c_th1 * t_d59f68
-                                + 3.0 * kinv6[0] * d * m * dth1 * c_th1
-                                + kinv6[4] * t_d99cc2
-                                + kinv6[5] * t_07c679
-                                + 3.0 * kinv6[1] * d * m * dth1 * s_th1
-                                - (3.0 * d * m * s_th1 * t_264110
-                                    + t_61ef0f * t_7dea4c
-                                    + t_4429ad * t_f37621
-                                    + t_a3605a * t_4fe439))))
-                        * t_01da42
-                    + gamma_dth1 * t_a2afe8
-                    + t_8abc9f
-                        * (t_b8ac89 * t_a2afe8
-                            - (t_1f5f38 * t_62fa2d
-                                + t_f86407 * t_80b762
-                                + (t_b8ac89 * t_e7fa00
-                                    - (t_5c4adc * t_00e998
-                                        + t_a17521 * t_566906
-                                        + t_29bc07 * t_39e739
-                                        + kinv2[2] * j * t_64d5ac
-                                        + t_71c65d * t_c27475))
-                                + (t_fc0021
-                                    + kinv2[4] * t_d99cc2
-                                    + kinv2[5] * t_07c679
-                                    + 3.0 * kinv2[0] * d * m * dth1 * c_th1
-                                    + 3.0 * d * m * c_th1 * t_7b2a9f
-                                    - (t_894582 * t_7dea4c
-                                        + 3.0 * d * m * s_th1 * t_99c015
-                                        + t_3fe925 * t_4fe439
-                                        + t_7cf32d * t_4429ad))))
-                    + (t_29bc07 * t_a2afe8
-                        - (t_29bc07 * t_a2afe8
-                            - (t_bdb4f7
-                                + t_5c4adc * t_1ae12f
-                                + t_b8ac89 * t_169e33
-                                + t_71c65d * t_7ddc6b
-                                + t_a17521 * t_55ad61)
-                            + (3.0 * d * m * c_th1 * t_9c98d0
-                                + t_e77d2b
-                                + kinv4[5] * t_07c679
-                                + kinv4[4] * t_d99cc2
-                                + t_89b527
-                                - (t_17d542 * t_7dea4c
-                                    + t_42bc20 * t_4fe439
-                                    + t_768794 * t_4429ad
-                                    + 3.0 * d * m * s_th1 * t_fff9c8))
-                            + t_62fa2d * t_7ae1a3
-                            + t_1bba80 * t_80b762))
-                        * t_30f183
-                    + j * dth0
-                        * (t_64d5ac * t_a2afe8
-                            - (3.0 * kinv3[0] * d * m * dth1 * c_th1
-                                + 3.0 * d * m * c_th1 * t_d8a261
-                                + 3.0 * kinv3[1] * d * m * dth1 * s_th1
-                                + kinv3[5] * t_07c679
-                                + kinv3[4] * t_d99cc2
-                                - (t_4429ad * t_9fb6a2
-                                    + t_7dea4c * t_1ebe00
-                                    + 3.0 * d * m * s_th1 * t_9219c2
-                                    + t_3a5e9f * t_4fe439)
-                                + (t_64d5ac * (1.0 - kinv3[2] * j)
-                                    - (t_b8ac89 * t_8afd22
-                                        + t_1b5b34 * t_a17521
-                                        + t_29bc07 * t_47b75a
-                                        + t_5c4adc * t_2972d9
-                                        + t_71c65d * t_bd1f4a))
-                                + t_a1ad02 * t_62fa2d
-                                + t_80b762 * t_84e763))
-                    + t_123c79
-                        * (t_a17521 * t_a2afe8
-                            - (t_80b762 * t_0ebec9
-                                + (t_7cba37 * t_a17521
-                                    - (t_29bc07 * t_80b762
-                                        + t_f92ed2 * t_b8ac89
-                                        + t_71c65d * t_44c8ca
-                                        + t_5c4adc * t_0eb1ec
-                                        + kinv5[2] * j * t_64d5ac))
-                                + t_62fa2d * t_3b6d2f
-                                + (kinv5[5] * t_07c679
-                                    + 3.0 * kinv5[1] * d * m * dth1 * s_th1
-                                    + 3.0 * kinv5[0] * d * m * dth1 * c_th1
-                                    + kinv5[4] * t_d99cc2
-                                    + 3.0 * d * m * c_th1 * t_31176a
-                                    - (3.0 * d * m * s_th1 * t_6f2ab9
-                                        + t_478ae8 * t_4429ad
-                                        + t_8c011c * t_4fe439
-                                        + t_05998d * t_7dea4c))))
-                    - (gamma_dy * t_39e739
-                        + gamma_dth3 * t_62fa2d
-                        + gamma_dx * t_b6e88c
-                        + gamma_dth0 * t_47b75a
-                        + gamma_dth2 * t_80b762)),
-                -((t_7cba37 * t_4985e0
-                    - (t_f33b84
-                        + 2.0 * d * m * c_th2 * t_105c01
-                        + 2.0 * kinv[1] * d * m * dth2 * s_th2
-                        + kinv[5] * t_7e4733
-                        + kinv[3] * t_d99cc2
-                        - (t_fef319 * t_26c4c3
-                            + 2.0 * d * m * s_th2 * t_75d32d
-                            + t_58865e * t_4fe439
-                            + t_5a72ba * t_5de82a)
-                        + t_71c65d * t_55ad61
-                        + t_4a5275 * t_e1652f
-                        + (t_ae9b48 * t_4985e0
-                            - (t_6718ab * t_6a0054
-                                + kinv[2] * j * t_84e763
-                                + t_c28fcb * t_0ebec9
-                                + t_a5fb01 * t_f86407
-                                + t_1bba80 * t_b6e88c))))
-                    * t_0e9be0
-                    + (t_7cba37 * t_1bba80
-                        - (t_1bba80 * t_a2afe8
-                            - (kinv4[2] * j * t_84e763
-                                + t_f86407 * t_169e33
-                                + t_6718ab * t_1ae12f
-                                + t_7ddc6b * t_4985e0
-                                + t_0ebec9 * t_55ad61)
-                            + t_29bc07 * t_55ad61
-                            + (2.0 * kinv4[1] * d * m * dth2 * s_th2
-                                + kinv4[5] * t_7e4733
-                                + 2.0 * kinv4[0] * d * m * dth2 * c_th2
-                                + kinv4[3] * t_d99cc2
-                                + 2.0 * d * m * c_th2 * t_9c98d0
-                                - (t_768794 * t_26c4c3
-                                    + t_5a72ba * t_42bc20
-                                    + 2.0 * d * m * s_th2 * t_fff9c8
-                                    + t_17d542 * t_4fe439))
-                            + t_e1652f * t_7ae1a3))
-                        * t_30f183
-                    + t_8abc9f
-                        * (t_7cba37 * t_f86407
-                            - (kinv2[3] * t_d99cc2
-                                + 2.0 * d * m * c_th2 * t_7b2a9f
-                                + t_195dfd
-                                + kinv2[5] * t_7e4733
-                                + 2.0 * kinv2[0] * d * m * dth2 * c_th2
-                                - (t_894582 * t_4fe439
-                                    + 2.0 * d * m * s_th2 * t_99c015
-                                    + t_7cf32d * t_26c4c3
-                                    + t_3fe925 * t_5a72ba)
-                                + t_b8ac89 * t_55ad61
-                                + t_1f5f38 * t_e1652f
-                                + (t_e7fa00 * t_f86407
-                                    - (t_4985e0 * t_c27475
-                                        + t_1bba80 * t_39e739
-                                        + t_566906 * t_0ebec9
-                                        + t_6718ab * t_00e998
-                                        + kinv2[2] * j * t_84e763))))
-                    + gamma_dth2 * t_7cba37
-                    + (t_7cba37 * t_6718ab
-                        - (t_5c4adc * t_55ad61
-                            + (t_6718ab * t_68f78b
-                                - (t_e1652f * t_0ebec9
-                                    + t_1bba80 * t_62fa2d
-                                    + t_a9bda9 * t_4985e0
-                                    + kinv6[2] * j * t_84e763
-                                    + t_f86407 * t_6d6e2a))
-                            + t_e1652f * t_354534
-                            + (2.0 * kinv6[0] * d * m * dth2 * c_th2
-                                + kinv6[5] * t_7e4733
-                                + kinv6[3] * t_d99cc2
-                                + 2.0 * d * m * c_th2 * t_d59f68
-                                + 2.0 * kinv6[1] * d * m * dth2 * s_th2
-                                - (t_61ef0f * t_4fe439
-                                    + t_26c4c3 * t_f37621
-                                    + 2.0 * d * m * s_th2 * t_264110
-                                    + t_5a72ba * t_a3605a))))
-                        * t_01da42
-                    + t_123c79
-                        * (t_7cba37 * t_0ebec9
-                            - (t_80ac81
-                                + kinv5[5] * t_7e4733
-                                + kinv5[3] * t_d99cc2
-                                + t_95fab6
-                                + 2.0 * d * m * c_th2 * t_31176a
-                                - (t_478ae8 * t_26c4c3
-                                    + t_5a72ba * t_8c011c
-                                    + t_05998d * t_4fe439
-                                    + 2.0 * d * m * s_th2 * t_6f2ab9)
-                                + t_e1652f * t_3b6d2f
-                                + t_a17521 * t_55ad61
-                                + (t_7cba37 * t_0ebec9
-                                    - (t_44c8ca * t_4985e0
-                                        + t_6718ab * t_0eb1ec
-                                        + t_f92ed2 * t_f86407
-                                        + t_367bc9
-                                        + t_1bba80 * t_80b762))))
-                    + j * dth0
-                        * (t_7cba37 * t_84e763
-                            - (t_64d5ac * t_55ad61
-                                + (t_84e763 * (1.0 - kinv3[2] * j)
-                                    - (t_4985e0 * t_bd1f4a
-                                        + t_1b5b34 * t_0ebec9
-                                        + t_2972d9 * t_6718ab
-                                        + t_1bba80 * t_47b75a
-                                        + t_f86407 * t_8afd22))
-                                + t_a1ad02 * t_e1652f
-                                + (kinv3[3] * t_d99cc2
-                                    + 2.0 * kinv3[0] * d * m * dth2 * c_th2
-                                    + kinv3[5] * t_7e4733
-                                    + 2.0 * d * m * c_th2 * t_d8a261
-                                    + 2.0 * kinv3[1] * d * m * dth2 * s_th2
-                                    - (t_5a72ba * t_3a5e9f
-                                        + t_1ebe00 * t_4fe439
-                                        + t_9fb6a2 * t_26c4c3
-                                        + 2.0 * d * m * s_th2 * t_9219c2))))
-                    - (gamma_dy * t_566906
-                        + gamma_dx * t_c28fcb
-                        + gamma_dth3 * t_e1652f
-                        + gamma_dth0 * t_1b5b34
-                        + gamma_dth1 * t_55ad61)),
-                -((t_354534 * t_68f78b
-                    - (t_5c4adc * t_1ae12f
-                        + (t_354534 * t_68f78b
-                            - (t_a9bda9 * t_4a5275
-                                + t_72d228
-                                + t_62fa2d * t_7ae1a3
-                                + t_e1652f * t_3b6d2f
-                                + t_1f5f38 * t_6d6e2a))
-                        + t_6718ab * t_0eb1ec
-                        + (kinv6[3] * t_07c679
-                            + kinv6[4] * t_7e4733
-                            + d * m * c_th3 * t_d59f68
-                            + t_9b4004
-                            + t_60f666
-                            - (t_6154fb * t_f37621
-                                + d * m * s_th3 * t_264110
-                                + t_26c4c3 * t_a3605a
-                                + t_4429ad * t_61ef0f))))
-                    * t_01da42
-                    + t_123c79
-                        * (t_3b6d2f * t_68f78b
-                            - (t_a17521 * t_1ae12f
-                                + t_0eb1ec * t_0ebec9
-                                + (t_7cba37 * t_3b6d2f
-                                    - (t_4a5275 * t_44c8ca
-                                        + t_1f5f38 * t_f92ed2
-                                        + t_0eb1ec * t_354534
-                                        + t_80b762 * t_7ae1a3
-                                        + kinv5[2] * j * t_a1ad02))
-                                + (d * m * c_th3 * t_31176a
-                                    + kinv5[0] * d * m * dth3 * c_th3
-                                    + kinv5[4] * t_7e4733
-                                    + kinv5[1] * d * m * dth3 * s_th3
-                                    + kinv5[3] * t_07c679
-                                    - (t_8c011c * t_26c4c3
-                                        + d * m * s_th3 * t_6f2ab9
-                                        + t_05998d * t_4429ad
-                                        + t_6154fb * t_478ae8))))
-                    + j * dth0
-                        * (t_a1ad02 * t_68f78b
-                            - (t_64d5ac * t_1ae12f
-                                + (t_a1ad02 * (1.0 - kinv3[2] * j)
-                                    - (t_2972d9 * t_354534
-                                        + t_4a5275 * t_bd1f4a
-                                        + t_47b75a * t_7ae1a3
-                                        + t_1b5b34 * t_3b6d2f
-                                        + t_1f5f38 * t_8afd22))
-                                + t_0eb1ec * t_84e763
-                                + (kinv3[1] * d * m * dth3 * s_th3
-                                    + kinv3[3] * t_07c679
-                                    + kinv3[4] * t_7e4733
-                                    + d * m * c_th3 * t_d8a261
-                                    + kinv3[0] * d * m * dth3 * c_th3
-                                    - (t_4429ad * t_1ebe00
-                                        + t_6154fb * t_9fb6a2
-                                        + d * m * s_th3 * t_9219c2
-                                        + t_26c4c3 * t_3a5e9f))))
-                    + (t_1f5f38 * t_68f78b
-                        - (t_b8ac89 * t_1ae12f
-                            + (d * m * c_th3 * t_7b2a9f
-                                + kinv2[3] * t_07c679
-                                + t_afc6ba
-                                + kinv2[0] * d * m * dth3 * c_th3
-                                + kinv2[4] * t_7e4733
-                                - (t_3fe925 * t_26c4c3
-                                    + t_7cf32d * t_6154fb
-                                    + d * m * s_th3 * t_99c015
-                                    + t_4429ad * t_894582))
-                            + t_f86407 * t_0eb1ec
-                            + (t_1f5f38 * t_e7fa00
-                                - (t_566906 * t_3b6d2f
-                                    + t_354534 * t_00e998
-                                    + t_39e739 * t_7ae1a3
-                                    + kinv2[2] * j * t_a1ad02
-                                    + t_4a5275 * t_c27475))))
-                        * t_8abc9f
-                    + gamma_dth3 * t_68f78b
-                    + (t_68f78b * t_7ae1a3
-                        - (t_1bba80 * t_0eb1ec
-                            + (t_7ae1a3 * t_a2afe8
-                                - (t_354534 * t_1ae12f
-                                    + t_3b6d2f * t_55ad61
-                                    + t_1f5f38 * t_169e33
-                                    + kinv4[2] * j * t_a1ad02
-                                    + t_4a5275 * t_7ddc6b))
-                            + (d * m * c_th3 * t_9c98d0
-                                + kinv4[1] * d * m * dth3 * s_th3
-                                + kinv4[4] * t_7e4733
-                                + kinv4[3] * t_07c679
-                                + kinv4[0] * d * m * dth3 * c_th3
-                                - (t_768794 * t_6154fb
-                                    + d * m * s_th3 * t_fff9c8
-                                    + t_26c4c3 * t_42bc20
-                                    + t_4429ad * t_17d542))
-                            + t_29bc07 * t_1ae12f))
-                        * t_30f183
-                    + (t_4a5275 * t_68f78b
-                        - (t_ae9b48 * t_4a5275
-                            - (t_354534 * t_6a0054
-                                + kinv[2] * j * t_a1ad02
-                                + t_c28fcb * t_3b6d2f
-                                + t_b6e88c * t_7ae1a3
-                                + t_1f5f38 * t_a5fb01)
-                            + (d * m * c_th3 * t_105c01
-                                + t_7e8fe5
-                                + kinv[4] * t_7e4733
-                                + kinv[3] * t_07c679
-                                + kinv[1] * d * m * dth3 * s_th3
-                                - (t_fef319 * t_6154fb
-                                    + d * m * s_th3 * t_75d32d
-                                    + t_4429ad * t_58865e
-                                    + t_5de82a * t_26c4c3))
-                            + t_4985e0 * t_0eb1ec
-                            + t_71c65d * t_1ae12f))
-                        * t_0e9be0
-                    - (gamma_dth2 * t_0eb1ec
-                        + gamma_dth1 * t_1ae12f
-                        + gamma_dy * t_00e998
-                        + gamma_dx * t_6a0054
-                        + gamma_dth0 * t_2972d9)),
+                -(c_uy[0] + g_udot_y[0] + gamma_dx - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
+                -(c_uy[1] + g_udot_y[1] + gamma_dy - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
+                -(c_uy[2] + g_udot_y[2] + gamma_dth0
+                    - (g_u_c_ginv_y[2] + g_u_gamma[2] + gdot_uy[2])),
+                -(c_uy[3] + g_udot_y[3] + gamma_dth1
+                    - (gdot_uy[3] + g_u_gamma[3] + g_u_c_ginv_y[3])),
+                -(c_uy[4] + g_udot_y[4] + gamma_dth2
+                    - (g_u_c_ginv_y[4] + gdot_uy[4] + g_u_gamma[4])),
+                -(c_uy[5] + g_udot_y[5] + gamma_dth3
+                    - (g_u_gamma[5] + gdot_uy[5] + g_u_c_ginv_y[5])),
             ]);
             let multiplier = SVector::from([
                 d * m * s_th3 * t_399709
@@ -5671,7 +3142,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 797 add, 1509 mul, 246 div, 8 trig (3450); 1 LU factorisation(s) and 4 solve(s), 170 flops.
+        /// Cost: 572 add, 1355 mul, 80 div, 8 trig (2407); 2 LU factorisation(s) and 4 solve(s), 1172 flops.
         ///
         /// # Errors
         ///
@@ -5720,7 +3191,6 @@ pub mod ntrailer3 {
             let inv_d = 1.0 / d;
 
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_84f660 = 3.0 * m * (s_th1 * s_th1);
             let (s_th2, c_th2) = th2.sin_cos();
             let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
             let t_83c073 = 2.0 * d * m * s_th2;
@@ -5743,8 +3213,6 @@ pub mod ntrailer3 {
                 - (t_3e2f4a * t_4fe439 * inv_d
                     + t_34285d * t_4429ad * inv_d
                     + s_th1 * t_7dea4c * inv_d);
-            let t_f9fd46 = m * s_th3 * t_34285d;
-            let t_ca0954 = 2.0 * m * s_th2 * t_3e2f4a;
             let t_f4bf88 = d * m * s_th3;
             let t_6154fb = j + m * (d * d);
             let t_83fdd4 = t_f4bf88
@@ -5756,48 +3224,47 @@ pub mod ntrailer3 {
             let t_403fa6 = 3.0 * d * m * c_th1;
             let t_c00ed4 = c_th1 * t_7dea4c * inv_d
                 - (t_4429ad * t_05b94c * inv_d + t_403fa6 + t_8a3e25 * t_4fe439 * inv_d);
-            let t_e82bec = 2.0 * m * s_th2 * t_8a3e25;
             let t_fc37a5 = d * m * c_th3;
             let t_af700c = c_th1 * t_4429ad * inv_d
                 - (t_6154fb * t_05b94c * inv_d + t_fc37a5 + t_26c4c3 * t_8a3e25 * inv_d);
-            let t_07d110 = m * s_th3 * t_05b94c;
             let t_8b9bcd = 2.0 * d * m * c_th2;
             let t_3b10d0 = c_th1 * t_4fe439 * inv_d
                 - (t_5a72ba * t_8a3e25 * inv_d + t_26c4c3 * t_05b94c * inv_d + t_8b9bcd);
             let t_120c3c = 3.0 * m * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
-            let t_37f3f2 = m * c_th3 * t_34285d;
-            let t_f7a7d8 = 2.0 * m * c_th2 * t_3e2f4a;
-            let t_bdb425 = 2.0 * m * c_th2 * t_8a3e25;
-            let t_f7f6e6 = 3.0 * m * (c_th1 * c_th1);
-            let t_dff0fa = m * c_th3 * t_05b94c;
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
                         4.0 * m
-                            - (t_84f660
+                            - (3.0 * m * (s_th1 * s_th1)
                                 + t_48c1c1 * t_3e2f4a * inv_d
                                 + s_th1 * t_164e76 * inv_d
-                                + t_f9fd46
-                                + t_ca0954
+                                + m * s_th3 * t_34285d
+                                + 2.0 * m * s_th2 * t_3e2f4a
                                 + t_34285d * t_83fdd4 * inv_d),
                         t_120c3c
                             - (s_th1 * t_c00ed4 * inv_d
-                                + t_e82bec
+                                + 2.0 * m * s_th2 * t_8a3e25
                                 + t_34285d * t_af700c * inv_d
-                                + t_07d110
+                                + m * s_th3 * t_05b94c
                                 + t_3b10d0 * t_3e2f4a * inv_d),
                         0.0,
                         s_th0,
                     ],
                     [
-                        t_37f3f2 + t_f7a7d8 + t_120c3c + c_th1 * t_164e76 * inv_d
+                        m * c_th3 * t_34285d
+                            + 2.0 * m * c_th2 * t_3e2f4a
+                            + t_120c3c
+                            + c_th1 * t_164e76 * inv_d
                             - (t_48c1c1 * t_8a3e25 * inv_d + t_83fdd4 * t_05b94c * inv_d),
-                        t_bdb425 + c_th1 * t_c00ed4 * inv_d + 4.0 * m + t_dff0fa
+                        2.0 * m * c_th2 * t_8a3e25
+                            + c_th1 * t_c00ed4 * inv_d
+                            + 4.0 * m
+                            + m * c_th3 * t_05b94c
                             - (t_3b10d0 * t_8a3e25 * inv_d
-                                + t_f7f6e6
+                                + 3.0 * m * (c_th1 * c_th1)
                                 + t_af700c * t_05b94c * inv_d),
                         0.0,
                         -c_th0,
@@ -6082,377 +3549,157 @@ pub mod ntrailer3 {
                 ],
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x - (s_th2 * t_3e2f4a * inv_d
-                        + s_th1 * s_th1 * inv_d
-                        + s_th3 * t_34285d * inv_d),
-                    y + s_th1 * c_th1 * inv_d
-                        - (s_th3 * t_05b94c * inv_d + s_th2 * t_8a3e25 * inv_d),
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
+            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
+            let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
+            let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);
+
+            // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
+            let kkt_lu = lu(
+                rows([
+                    [
+                        4.0 * m,
+                        0.0,
+                        0.0,
+                        t_008ae4,
+                        t_83c073,
+                        t_f4bf88,
+                        s_th0,
+                        s_th1,
+                        s_th2,
+                        s_th3,
+                    ],
+                    [
+                        0.0,
+                        4.0 * m,
+                        0.0,
+                        -t_403fa6,
+                        -t_8b9bcd,
+                        -t_fc37a5,
+                        -c_th0,
+                        -c_th1,
+                        -c_th2,
+                        -c_th3,
+                    ],
+                    [0.0, 0.0, j, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                    [
+                        t_008ae4, -t_403fa6, 0.0, t_7dea4c, t_4fe439, t_4429ad, 0.0, t_6e457c,
+                        t_58fe85, t_4769e0,
+                    ],
+                    [
+                        t_83c073, -t_8b9bcd, 0.0, t_4fe439, t_5a72ba, t_26c4c3, 0.0, 0.0, t_a597d2,
+                        t_640e53,
+                    ],
+                    [
+                        t_f4bf88, -t_fc37a5, 0.0, t_4429ad, t_26c4c3, t_6154fb, 0.0, 0.0, 0.0,
+                        t_4d84ee,
+                    ],
+                    [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                    [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                    [
+                        s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0, 0.0, 0.0,
+                    ],
+                    [
+                        s_th3, -c_th3, 0.0, t_4769e0, t_640e53, t_4d84ee, 0.0, 0.0, 0.0, 0.0,
+                    ],
+                ]),
+                "KKT",
             )?;
-            let t_209d86 = -(c_th1 * t_58fe85 * inv_d + s_th1 * (t_b6564d - t_0806e4) * inv_d);
-            let t_a9930d = c_th1 * (t_b6564d - t_0806e4) * inv_d - s_th1 * t_58fe85 * inv_d;
-            let t_e96d23 = c_th1 * (t_51278f - t_606f6c) * inv_d
-                - (s_th1 * t_4769e0 * inv_d + t_640e53 * t_a9930d * inv_d);
-            let t_af0926 = c_th1 * (t_24fb88 - t_0cda1d) * inv_d
-                - (s_th1 * t_4fe439 * inv_d
-                    + t_5a72ba * t_a9930d * inv_d
-                    + t_26c4c3 * t_e96d23 * inv_d);
-            let t_7f0d4b = t_008ae4
-                - ((t_1f9eb7 - t_58bffc) * t_05b94c * inv_d
-                    + t_4429ad * t_e96d23 * inv_d
-                    + s_th1 * t_7dea4c * inv_d
-                    + (t_24fb88 - t_0cda1d) * t_8a3e25 * inv_d
-                    + t_a9930d * t_4fe439 * inv_d);
-            let t_95cf5f = -(t_209d86 * t_640e53 * inv_d
-                + c_th1 * t_4769e0 * inv_d
-                + s_th1 * (t_51278f - t_606f6c) * inv_d);
-            let t_36feee = c_th1 * (t_1f9eb7 - t_58bffc) * inv_d
-                - (t_26c4c3 * t_a9930d * inv_d
-                    + t_6154fb * t_e96d23 * inv_d
-                    + s_th1 * t_4429ad * inv_d);
-            let t_991559 = c_th1 * (t_606f6c - t_51278f) * inv_d + s_th3
-                - (t_c58a11 - t_818504) * t_8a3e25 * inv_d;
-            let t_24512c =
-                -(t_991559 * t_26c4c3 * inv_d + (t_029d97 - t_a9aadf) * t_05b94c * inv_d);
-            let t_12e1e9 = c_th3
-                - (s_th1 * (t_606f6c - t_51278f) * inv_d
-                    + t_3e2f4a * (t_c58a11 - t_818504) * inv_d);
-            let t_5a86b0 = c_th1 * (t_58bffc - t_1f9eb7) * inv_d + t_f4bf88
-                - ((t_029d97 - t_a9aadf) * t_8a3e25 * inv_d + t_6154fb * t_991559 * inv_d);
-            let t_db11a6 =
-                -((t_58bffc - t_1f9eb7) * t_05b94c * inv_d + t_991559 * t_4429ad * inv_d);
-            let t_726ce7 = c_th2 - s_th1 * (t_0806e4 - t_b6564d) * inv_d;
-            let t_9a1ab9 =
-                -(t_726ce7 * t_640e53 * inv_d + t_3e2f4a * (t_818504 - t_c58a11) * inv_d);
-            let t_de6264 = c_th1 * (t_0806e4 - t_b6564d) * inv_d + s_th2;
-            let t_e2bc8f =
-                -((t_818504 - t_c58a11) * t_8a3e25 * inv_d + t_de6264 * t_640e53 * inv_d);
-            let t_2f732d = -(t_4429ad * t_e2bc8f * inv_d
-                + t_8a3e25 * (t_0cda1d - t_24fb88) * inv_d
-                + t_de6264 * t_4fe439 * inv_d);
-            let t_ef9c33 = t_83c073 + c_th1 * (t_0cda1d - t_24fb88) * inv_d
-                - (t_e2bc8f * t_26c4c3 * inv_d
-                    + t_05b94c * (t_a9aadf - t_029d97) * inv_d
-                    + t_de6264 * t_5a72ba * inv_d);
-            let t_f352e3 = -(t_8a3e25 * (t_a9aadf - t_029d97) * inv_d
-                + t_6154fb * t_e2bc8f * inv_d
-                + t_de6264 * t_26c4c3 * inv_d);
-            let t_37d95b = -(t_4429ad * t_9a1ab9 * inv_d
-                + t_726ce7 * t_4fe439 * inv_d
-                + t_3e2f4a * (t_0cda1d - t_24fb88) * inv_d);
-            let t_43a8b0 = t_8b9bcd
-                - (t_9a1ab9 * t_26c4c3 * inv_d
-                    + t_34285d * (t_a9aadf - t_029d97) * inv_d
-                    + t_5a72ba * t_726ce7 * inv_d
-                    + s_th1 * (t_0cda1d - t_24fb88) * inv_d);
-            let t_48926e = -(t_6154fb * t_9a1ab9 * inv_d
-                + t_726ce7 * t_26c4c3 * inv_d
-                + t_3e2f4a * (t_a9aadf - t_029d97) * inv_d);
-            let t_5897c6 =
-                -(t_4429ad * t_12e1e9 * inv_d + t_34285d * (t_58bffc - t_1f9eb7) * inv_d);
-            let t_0fcb63 =
-                -(t_34285d * (t_029d97 - t_a9aadf) * inv_d + t_12e1e9 * t_26c4c3 * inv_d);
-            let t_81a939 = t_fc37a5
-                - (s_th1 * (t_58bffc - t_1f9eb7) * inv_d
-                    + (t_029d97 - t_a9aadf) * t_3e2f4a * inv_d
-                    + t_6154fb * t_12e1e9 * inv_d);
-            let t_10b5b0 = -(t_209d86 * t_26c4c3 * inv_d
-                + c_th1 * t_4429ad * inv_d
-                + s_th1 * (t_1f9eb7 - t_58bffc) * inv_d
-                + t_6154fb * t_95cf5f * inv_d);
-            let t_08d78b = -(t_209d86 * t_5a72ba * inv_d
-                + s_th1 * (t_24fb88 - t_0cda1d) * inv_d
-                + c_th1 * t_4fe439 * inv_d
-                + t_95cf5f * t_26c4c3 * inv_d);
-            let t_838f55 = 6.0 * m * s_th1 * c_th1;
-            let t_54a0d4 = t_403fa6
-                - ((t_24fb88 - t_0cda1d) * t_3e2f4a * inv_d
-                    + t_34285d * (t_1f9eb7 - t_58bffc) * inv_d
-                    + t_4429ad * t_95cf5f * inv_d
-                    + t_209d86 * t_4fe439 * inv_d
-                    + c_th1 * t_7dea4c * inv_d);
+            let grad = solve(
+                &kkt_lu,
+                [x, y, s_th0, s_th1, s_th2, s_th3, 0.0, 0.0, 0.0, 0.0],
+                "KKT",
+            )?;
             let tangent = solve(
-                &rkkt_lu,
+                &kkt_lu,
                 [
-                    dx + dth3 * -(c_th3 * t_34285d * inv_d + s_th3 * t_12e1e9 * inv_d)
-                        + dth2
-                            * -(s_th2 * t_726ce7 * inv_d
-                                + s_th3 * t_9a1ab9 * inv_d
-                                + c_th2 * t_3e2f4a * inv_d)
-                        + dth1
-                            * -(2.0 * s_th1 * c_th1 * inv_d
-                                + s_th2 * t_209d86 * inv_d
-                                + s_th3 * t_95cf5f * inv_d)
-                        - (grad[3] * dth0 * c_th0
-                            + grad[1]
-                                * (dth1
-                                    * (t_f7f6e6
-                                        - (t_84f660
-                                            + t_209d86 * t_3b10d0 * inv_d
-                                            + t_3e2f4a * t_af0926 * inv_d
-                                            + s_th1 * t_7f0d4b * inv_d
-                                            + c_th1 * t_c00ed4 * inv_d
-                                            + 2.0 * m * s_th2 * t_a9930d
-                                            + m * s_th3 * t_e96d23
-                                            + t_af700c * t_95cf5f * inv_d
-                                            + t_34285d * t_36feee * inv_d))
-                                    + dth3
-                                        * -(m * s_th3 * t_991559
-                                            + t_24512c * t_3e2f4a * inv_d
-                                            + t_12e1e9 * t_af700c * inv_d
-                                            + t_34285d * t_5a86b0 * inv_d
-                                            + s_th1 * t_db11a6 * inv_d
-                                            + t_dff0fa)
-                                    + dth2
-                                        * -(t_bdb425
-                                            + t_af700c * t_9a1ab9 * inv_d
-                                            + 2.0 * m * s_th2 * t_de6264
-                                            + s_th1 * t_2f732d * inv_d
-                                            + m * s_th3 * t_e2bc8f
-                                            + t_726ce7 * t_3b10d0 * inv_d
-                                            + t_ef9c33 * t_3e2f4a * inv_d
-                                            + t_34285d * t_f352e3 * inv_d))
-                            + grad[0]
-                                * (dth2
-                                    * -(t_f7a7d8
-                                        + s_th1 * t_37d95b * inv_d
-                                        + 2.0 * m * s_th2 * t_726ce7
-                                        + t_43a8b0 * t_3e2f4a * inv_d
-                                        + t_726ce7 * t_48c1c1 * inv_d
-                                        + t_9a1ab9 * t_83fdd4 * inv_d
-                                        + m * s_th3 * t_9a1ab9
-                                        + t_34285d * t_48926e * inv_d)
-                                    + dth3
-                                        * -(s_th1 * t_5897c6 * inv_d
-                                            + t_12e1e9 * t_83fdd4 * inv_d
-                                            + t_37f3f2
-                                            + t_3e2f4a * t_0fcb63 * inv_d
-                                            + t_34285d * t_81a939 * inv_d
-                                            + m * s_th3 * t_12e1e9)
-                                    + dth1
-                                        * -(m * s_th3 * t_95cf5f
-                                            + t_34285d * t_10b5b0 * inv_d
-                                            + t_209d86 * t_48c1c1 * inv_d
-                                            + t_3e2f4a * t_08d78b * inv_d
-                                            + t_838f55
-                                            + c_th1 * t_164e76 * inv_d
-                                            + t_95cf5f * t_83fdd4 * inv_d
-                                            + s_th1 * t_54a0d4 * inv_d
-                                            + 2.0 * m * s_th2 * t_209d86))),
-                    dy + dth2
-                        * -(s_th2 * t_de6264 * inv_d
-                            + s_th3 * t_e2bc8f * inv_d
-                            + c_th2 * t_8a3e25 * inv_d)
-                        + dth3 * -(s_th3 * t_991559 * inv_d + c_th3 * t_05b94c * inv_d)
-                        + dth1
-                            * (c_th1 * c_th1 * inv_d
-                                - (s_th1 * s_th1 * inv_d
-                                    + s_th2 * t_a9930d * inv_d
-                                    + s_th3 * t_e96d23 * inv_d))
-                        - (grad[3] * dth0 * s_th0
-                            + grad[1]
-                                * (dth2
-                                    * (m * c_th3 * t_e2bc8f
-                                        + 2.0 * m * c_th2 * t_de6264
-                                        + c_th1 * t_2f732d * inv_d
-                                        - (t_ef9c33 * t_8a3e25 * inv_d
-                                            + t_e82bec
-                                            + t_f352e3 * t_05b94c * inv_d
-                                            + t_af700c * t_e2bc8f * inv_d
-                                            + t_de6264 * t_3b10d0 * inv_d))
-                                    + dth1
-                                        * (c_th1 * t_7f0d4b * inv_d
-                                            + 2.0 * m * c_th2 * t_a9930d
-                                            + t_838f55
-                                            + m * c_th3 * t_e96d23
-                                            - (s_th1 * t_c00ed4 * inv_d
-                                                + t_8a3e25 * t_af0926 * inv_d
-                                                + t_af700c * t_e96d23 * inv_d
-                                                + t_3b10d0 * t_a9930d * inv_d
-                                                + t_36feee * t_05b94c * inv_d))
-                                    + dth3
-                                        * (c_th1 * t_db11a6 * inv_d + m * c_th3 * t_991559
-                                            - (t_5a86b0 * t_05b94c * inv_d
-                                                + t_991559 * t_af700c * inv_d
-                                                + t_24512c * t_8a3e25 * inv_d
-                                                + t_07d110)))
-                            + grad[0]
-                                * (dth2
-                                    * (m * c_th3 * t_9a1ab9
-                                        + c_th1 * t_37d95b * inv_d
-                                        + 2.0 * m * c_th2 * t_726ce7
-                                        - (t_de6264 * t_48c1c1 * inv_d
-                                            + t_ca0954
-                                            + t_43a8b0 * t_8a3e25 * inv_d
-                                            + t_e2bc8f * t_83fdd4 * inv_d
-                                            + t_48926e * t_05b94c * inv_d))
-                                    + dth1
-                                        * (t_f7f6e6
-                                            + m * c_th3 * t_95cf5f
-                                            + c_th1 * t_54a0d4 * inv_d
-                                            + 2.0 * m * c_th2 * t_209d86
-                                            - (t_84f660
-                                                + t_48c1c1 * t_a9930d * inv_d
-                                                + t_8a3e25 * t_08d78b * inv_d
-                                                + s_th1 * t_164e76 * inv_d
-                                                + t_83fdd4 * t_e96d23 * inv_d
-                                                + t_10b5b0 * t_05b94c * inv_d))
-                                    + dth3
-                                        * (m * c_th3 * t_12e1e9 + c_th1 * t_5897c6 * inv_d
-                                            - (t_f9fd46
-                                                + t_991559 * t_83fdd4 * inv_d
-                                                + t_05b94c * t_81a939 * inv_d
-                                                + t_8a3e25 * t_0fcb63 * inv_d)))),
+                    dx - (grad[8] * dth2 * c_th2
+                        + grad[5] * d * m * dth3 * c_th3
+                        + grad[7] * dth1 * c_th1
+                        + 2.0 * grad[4] * d * m * dth2 * c_th2
+                        + grad[9] * dth3 * c_th3
+                        + grad[6] * dth0 * c_th0
+                        + 3.0 * grad[3] * d * m * dth1 * c_th1),
+                    dy - (grad[9] * dth3 * s_th3
+                        + grad[5] * d * m * dth3 * s_th3
+                        + 3.0 * grad[3] * d * m * dth1 * s_th1
+                        + grad[7] * dth1 * s_th1
+                        + 2.0 * grad[4] * d * m * dth2 * s_th2
+                        + grad[6] * dth0 * s_th0
+                        + grad[8] * dth2 * s_th2),
                     dth0 * c_th0,
+                    dth1 * c_th1
+                        - (3.0 * grad[1] * d * m * dth1 * s_th1
+                            + 3.0 * grad[0] * d * m * dth1 * c_th1
+                            + grad[4] * t_d99cc2
+                            + grad[8] * t_9c1276
+                            + grad[9] * t_9b409f
+                            + grad[5] * t_07c679),
+                    dth2 * c_th2
+                        - (2.0 * grad[1] * d * m * dth2 * s_th2
+                            + 2.0 * grad[0] * d * m * dth2 * c_th2
+                            + grad[5] * t_7e4733
+                            + grad[9] * t_2e4019
+                            + grad[3] * t_d99cc2),
+                    dth3 * c_th3
+                        - (grad[3] * t_07c679
+                            + grad[1] * d * m * dth3 * s_th3
+                            + grad[0] * d * m * dth3 * c_th3
+                            + grad[4] * t_7e4733),
                     -(grad[1] * dth0 * s_th0 + grad[0] * dth0 * c_th0),
+                    -(grad[0] * dth1 * c_th1 + grad[1] * dth1 * s_th1),
+                    -(grad[3] * t_9c1276 + grad[0] * dth2 * c_th2 + grad[1] * dth2 * s_th2),
+                    -(grad[3] * t_9b409f
+                        + grad[1] * dth3 * s_th3
+                        + grad[4] * t_2e4019
+                        + grad[0] * dth3 * c_th3),
                 ],
-                "reduced KKT",
+                "KKT",
             )?;
 
-            let t_2b3b3b = t_bdb425 + 4.0 * m + t_dff0fa - t_f7f6e6;
-            let t_f07d1b = -(grad[0] * t_34285d * inv_d + grad[1] * t_05b94c * inv_d);
-            let t_0e462c = d * m * c_th3 * t_f07d1b;
-            let t_e54203 = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
-            let t_c7ae84 = 3.0 * d * m * c_th1 * t_e54203;
-            let t_892ab3 = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
-            let t_2654f8 = 2.0 * d * m * c_th2 * t_892ab3;
-            let t_ff857c = 4.0 * grad[1] * m - (t_0e462c + t_c7ae84 + t_2654f8);
-            let t_2d87b9 = -(grad[0] * t_9a1ab9 * inv_d + grad[1] * t_e2bc8f * inv_d);
-            let t_863afe = -(grad[1] * t_de6264 * inv_d + grad[0] * t_726ce7 * inv_d);
-            let t_c75b20 =
-                t_4429ad * t_2d87b9 + t_892ab3 * (t_0cda1d - t_24fb88) + t_863afe * t_4fe439;
-            let t_08384f = 2.0 * d * m * s_th2 * t_892ab3;
-            let t_b098a2 = t_08384f - (2.0 * d * m * c_th2 * t_863afe + d * m * c_th3 * t_2d87b9);
-            let t_107e44 =
-                t_6154fb * t_2d87b9 + t_863afe * t_26c4c3 + t_892ab3 * (t_a9aadf - t_029d97);
-            let t_f313a5 = d * m * s_th3 * t_2d87b9 + t_2654f8 + 2.0 * d * m * s_th2 * t_863afe;
-            let t_43ba47 = t_f07d1b * (t_a9aadf - t_029d97)
-                + 2.0 * grad[0] * d * m * c_th2
-                + t_2d87b9 * t_26c4c3
-                + 2.0 * grad[1] * d * m * s_th2
-                + t_863afe * t_5a72ba
-                + t_e54203 * (t_0cda1d - t_24fb88);
-            let t_4f14c8 = 3.0 * grad[0] * d * m * s_th1
-                + t_892ab3 * t_4fe439
-                + t_4429ad * t_f07d1b
-                + t_7dea4c * t_e54203
+            let t_a0af7a = 4.0 * grad[1] * m
+                - (2.0 * grad[4] * d * m * c_th2
+                    + grad[5] * d * m * c_th3
+                    + 3.0 * grad[3] * d * m * c_th1);
+            let t_afe431 = grad[5] * t_4429ad
+                + 3.0 * grad[0] * d * m * s_th1
+                + grad[3] * t_7dea4c
+                + grad[4] * t_4fe439
                 - 3.0 * grad[1] * d * m * c_th1;
-            let t_b6f9a3 = t_37f3f2 + t_f7a7d8 + t_120c3c;
-            let t_794e59 = 4.0 * m - (t_84f660 + t_f9fd46 + t_ca0954);
-            let t_c2317a = t_e54203 * t_4fe439
-                + t_26c4c3 * t_f07d1b
+            let t_897620 = grad[4] * t_5a72ba
+                + grad[3] * t_4fe439
+                + grad[5] * t_26c4c3
                 + 2.0 * grad[0] * d * m * s_th2
-                + t_5a72ba * t_892ab3
                 - 2.0 * grad[1] * d * m * c_th2;
-            let t_a3bbc1 = 3.0 * d * m * s_th1 * t_e54203;
-            let t_bba6ad = d * m * s_th3 * t_f07d1b;
-            let t_f3f1b1 = 4.0 * grad[0] * m + t_a3bbc1 + t_bba6ad + t_08384f;
-            let t_991140 = -(grad[1] * t_a9930d * inv_d + grad[0] * t_209d86 * inv_d);
-            let t_406f1d = -(grad[1] * s_th1 * inv_d + grad[0] * c_th1 * inv_d);
-            let t_c0cae5 = -(grad[0] * t_95cf5f * inv_d + grad[1] * t_e96d23 * inv_d);
-            let t_0ad9b5 = 3.0 * grad[0] * d * m * c_th1
-                + t_991140 * t_4fe439
-                + t_7dea4c * t_406f1d
-                + t_4429ad * t_c0cae5
-                + 3.0 * grad[1] * d * m * s_th1
-                + (t_24fb88 - t_0cda1d) * t_892ab3
-                + (t_1f9eb7 - t_58bffc) * t_f07d1b;
-            let t_836351 = (t_24fb88 - t_0cda1d) * t_e54203
-                + t_406f1d * t_4fe439
-                + t_26c4c3 * t_c0cae5
-                + t_5a72ba * t_991140;
-            let t_841708 = t_991140 * t_26c4c3
-                + t_4429ad * t_406f1d
-                + (t_1f9eb7 - t_58bffc) * t_e54203
-                + t_6154fb * t_c0cae5;
-            let t_aca061 = t_a3bbc1
-                - (3.0 * d * m * c_th1 * t_406f1d
-                    + 2.0 * d * m * c_th2 * t_991140
-                    + d * m * c_th3 * t_c0cae5);
-            let t_700746 = 3.0 * d * m * s_th1 * t_406f1d
-                + d * m * s_th3 * t_c0cae5
-                + t_c7ae84
-                + 2.0 * d * m * s_th2 * t_991140;
-            let t_cf95ff = t_892ab3 * t_26c4c3
-                + t_6154fb * t_f07d1b
+            let t_35bb43 = grad[5] * t_6154fb
+                + grad[4] * t_26c4c3
                 + grad[0] * d * m * s_th3
-                + t_4429ad * t_e54203
+                + grad[3] * t_4429ad
                 - grad[1] * d * m * c_th3;
-            let t_e383ca = -(grad[1] * t_991559 * inv_d + grad[0] * t_12e1e9 * inv_d);
-            let t_a9ab5a = t_892ab3 * (t_029d97 - t_a9aadf)
+            let t_565119 = grad[5] * (t_a9aadf - t_029d97)
+                + grad[3] * (t_0cda1d - t_24fb88)
+                + 2.0 * grad[0] * d * m * c_th2
+                + 2.0 * grad[1] * d * m * s_th2;
+            let t_59541f = 3.0 * grad[0] * d * m * c_th1
+                + 3.0 * grad[1] * d * m * s_th1
+                + grad[4] * (t_24fb88 - t_0cda1d)
+                + grad[5] * (t_1f9eb7 - t_58bffc);
+            let t_34a765 = grad[5] * d * m * s_th3
+                + 4.0 * grad[0] * m
+                + 2.0 * grad[4] * d * m * s_th2
+                + 3.0 * grad[3] * d * m * s_th1;
+            let t_993767 = grad[4] * (t_029d97 - t_a9aadf)
                 + grad[0] * d * m * c_th3
-                + (t_58bffc - t_1f9eb7) * t_e54203
                 + grad[1] * d * m * s_th3
-                + t_e383ca * t_6154fb;
-            let t_e918a6 = t_e383ca * t_26c4c3 + (t_029d97 - t_a9aadf) * t_f07d1b;
-            let t_4c5d61 = (t_58bffc - t_1f9eb7) * t_f07d1b + t_e383ca * t_4429ad;
-            let w_dot = kp * y * dy
-                + tangent[1]
-                    * (w_sigma
-                        * (z_dth1 * t_c00ed4
-                            + z_dx * (t_120c3c - (t_e82bec + t_07d110))
-                            + z_dth3 * t_af700c
-                            + z_dy * t_2b3b3b
-                            + z_dth2 * t_3b10d0)
-                        + w_alpha
-                            * (dy * t_2b3b3b
-                                + dth3 * t_af700c
-                                + dth1 * t_c00ed4
-                                + dth2 * t_3b10d0
-                                + dx * (t_120c3c - (t_e82bec + t_07d110))))
-                + zdot[1]
-                    * (0.5
-                        * w_gamma
-                        * (8.0 * m * z_dy
-                            - (6.0 * d * m * z_dth1 * c_th1
-                                + 4.0 * d * m * z_dth2 * c_th2
-                                + 2.0 * d * m * z_dth3 * c_th3))
-                        + w_sigma * t_ff857c
-                        + w_beta * t_8abc9f)
-                + vdot[1]
-                    * (0.5
+                + grad[3] * (t_58bffc - t_1f9eb7);
+            let w_dot = vdot[1]
+                * (w_alpha * t_a0af7a
+                    + 0.5
                         * (8.0 * m * dy
                             - (6.0 * d * m * dth1 * c_th1
                                 + 2.0 * d * m * dth3 * c_th3
                                 + 4.0 * d * m * dth2 * c_th2))
-                        + w_alpha * t_ff857c
-                        + w_beta * t_fe10c2)
-                + tangent[2] * (j * dth0 * w_alpha + j * w_sigma * z_dth0)
-                + dth2
-                    * (w_sigma
-                        * (z_dth1 * t_c75b20
-                            + z_dy * t_b098a2
-                            + z_dth3 * t_107e44
-                            + z_dx * t_f313a5
-                            + z_dth2 * t_43ba47)
-                        + w_alpha
-                            * (dth3 * t_107e44
-                                + dy * t_b098a2
-                                + dx * t_f313a5
-                                + dth2 * t_43ba47
-                                + dth1 * t_c75b20)
-                        + w_beta
-                            * (z_dth2 * t_bfdbca
-                                + t_39af45
-                                + t_916f86
-                                + dth2 * z_dth3 * (t_a9aadf - t_029d97)
-                                + dth2 * z_dth1 * (t_0cda1d - t_24fb88))
-                        + 0.5 * t_1d6e1c
-                        + 0.5
-                            * w_gamma
-                            * (z_dth2 * z_dth3 * (t_a9aadf - t_029d97)
-                                + z_dth2 * t_b6be9f
-                                + 2.0 * d * m * z_dth2 * z_dy * s_th2
-                                + z_dth1 * z_dth2 * (t_0cda1d - t_24fb88)
-                                + 2.0 * d * m * z_dth2 * z_dx * c_th2)
-                        + kp * s_th2)
-                + (w_sigma * t_4f14c8
+                    + w_beta * t_fe10c2)
+                + (w_sigma * t_afe431
                     + 0.5
                         * w_gamma
                         * (6.0 * d * m * z_dx * s_th1
@@ -6462,55 +3709,90 @@ pub mod ntrailer3 {
                             - 6.0 * d * m * z_dy * c_th1)
                     + w_beta * t_30f183)
                     * (zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d))
-                + tangent[0]
-                    * (w_alpha
-                        * (dth2 * t_48c1c1
-                            + dth3 * t_83fdd4
-                            + dy * t_b6f9a3
-                            + dx * t_794e59
-                            + dth1 * t_164e76)
-                        + w_sigma
-                            * (z_dth2 * t_48c1c1
-                                + z_dx * t_794e59
-                                + z_dy * t_b6f9a3
-                                + z_dth1 * t_164e76
-                                + z_dth3 * t_83fdd4))
-                + vdot[2] * (j * dth0 + grad[2] * j * w_alpha + j * w_beta * z_dth0)
                 + (0.5
                     * (2.0 * dth2 * t_5a72ba
                         + 2.0 * dth3 * t_26c4c3
                         + 4.0 * d * m * dx * s_th2
                         + 2.0 * dth1 * t_4fe439
                         - 4.0 * d * m * dy * c_th2)
-                    + w_alpha * t_c2317a
-                    + w_beta * t_f6978a)
+                    + w_beta * t_f6978a
+                    + w_alpha * t_897620)
                     * (t_a9e62d
                         - (t_f9db98 * inv_d
                             + vdot[0] * t_3e2f4a * inv_d
                             + vdot[1] * t_8a3e25 * inv_d))
-                + vdot[0]
-                    * (w_beta * t_ae563a
+                + tangent[0] * (w_sigma * t_ae563a + w_alpha * t_0e9be0)
+                + zdot[1]
+                    * (0.5
+                        * w_gamma
+                        * (8.0 * m * z_dy
+                            - (6.0 * d * m * z_dth1 * c_th1
+                                + 4.0 * d * m * z_dth2 * c_th2
+                                + 2.0 * d * m * z_dth3 * c_th3))
+                        + w_sigma * t_a0af7a
+                        + w_beta * t_8abc9f)
+                + kp * y * dy
+                + tangent[3] * (w_sigma * t_373776 + w_alpha * t_30f183)
+                + tangent[2] * (j * dth0 * w_alpha + j * w_sigma * z_dth0)
+                + tangent[4] * (w_alpha * t_123c79 + w_sigma * t_f6978a)
+                + vdot[2] * (j * dth0 + grad[2] * j * w_alpha + j * w_beta * z_dth0)
+                + tangent[5] * (w_sigma * t_62676b + w_alpha * t_01da42)
+                + (w_beta * t_01da42
+                    + 0.5
+                        * w_gamma
+                        * (2.0 * d * m * z_dx * s_th3
+                            + 2.0 * z_dth2 * t_26c4c3
+                            + 2.0 * z_dth1 * t_4429ad
+                            + 2.0 * z_dth3 * t_6154fb
+                            - 2.0 * d * m * z_dy * c_th3)
+                    + w_sigma * t_35bb43)
+                    * (t_6e5d7a
+                        - (t_070ed2 + zdot[1] * t_05b94c * inv_d + zdot[0] * t_34285d * inv_d))
+                + tangent[1] * (w_alpha * t_8abc9f + w_sigma * t_fe10c2)
+                + dth2
+                    * (w_sigma
+                        * (2.0 * grad[4] * d * m * z_dx * c_th2
+                            + grad[4] * z_dth3 * (t_a9aadf - t_029d97)
+                            + z_dth2 * t_565119
+                            + grad[4] * z_dth1 * (t_0cda1d - t_24fb88)
+                            + 2.0 * grad[4] * d * m * z_dy * s_th2)
+                        + w_beta
+                            * (z_dth2 * t_bfdbca
+                                + t_39af45
+                                + t_916f86
+                                + dth2 * z_dth3 * (t_a9aadf - t_029d97)
+                                + dth2 * z_dth1 * (t_0cda1d - t_24fb88))
+                        + w_alpha
+                            * (2.0 * grad[4] * d * m * dx * c_th2
+                                + dth2 * t_565119
+                                + 2.0 * grad[4] * d * m * dy * s_th2
+                                + grad[4] * dth3 * (t_a9aadf - t_029d97)
+                                + grad[4] * dth1 * (t_0cda1d - t_24fb88))
+                        + 0.5 * t_1d6e1c
                         + 0.5
-                            * (8.0 * m * dx
-                                + 4.0 * d * m * dth2 * s_th2
-                                + 6.0 * d * m * dth1 * s_th1
-                                + 2.0 * d * m * dth3 * s_th3)
-                        + w_alpha * t_f3f1b1)
+                            * w_gamma
+                            * (z_dth2 * z_dth3 * (t_a9aadf - t_029d97)
+                                + z_dth2 * t_b6be9f
+                                + 2.0 * d * m * z_dth2 * z_dy * s_th2
+                                + z_dth1 * z_dth2 * (t_0cda1d - t_24fb88)
+                                + 2.0 * d * m * z_dth2 * z_dx * c_th2)
+                        + kp * s_th2)
+                + kp * dth0 * s_th0
                 + dth1
                     * (0.5 * t_9a2aef
                         + kp * s_th1
-                        + w_alpha
-                            * (dth1 * t_0ad9b5
-                                + dth2 * t_836351
-                                + dth3 * t_841708
-                                + dy * t_aca061
-                                + dx * t_700746)
                         + w_sigma
-                            * (z_dth3 * t_841708
-                                + z_dy * t_aca061
-                                + z_dth2 * t_836351
-                                + z_dx * t_700746
-                                + z_dth1 * t_0ad9b5)
+                            * (grad[3] * z_dth3 * (t_1f9eb7 - t_58bffc)
+                                + 3.0 * grad[3] * d * m * z_dx * c_th1
+                                + grad[3] * z_dth2 * (t_24fb88 - t_0cda1d)
+                                + z_dth1 * t_59541f
+                                + 3.0 * grad[3] * d * m * z_dy * s_th1)
+                        + w_alpha
+                            * (3.0 * grad[3] * d * m * dy * s_th1
+                                + grad[3] * dth2 * (t_24fb88 - t_0cda1d)
+                                + 3.0 * grad[3] * d * m * dx * c_th1
+                                + dth1 * t_59541f
+                                + grad[3] * dth3 * (t_1f9eb7 - t_58bffc))
                         + w_beta
                             * (dth1 * z_dth2 * (t_24fb88 - t_0cda1d)
                                 + t_eff5a5
@@ -6524,17 +3806,14 @@ pub mod ntrailer3 {
                                 + 3.0 * d * m * z_dth1 * z_dy * s_th1
                                 + 3.0 * d * m * z_dth1 * z_dx * c_th1
                                 + z_dth1 * t_23d5d1))
-                + (t_6727ba
-                    - (zdot[1] * t_8a3e25 * inv_d + t_b5e8f6 * inv_d + zdot[0] * t_3e2f4a * inv_d))
-                    * (w_beta * t_123c79
-                        + w_sigma * t_c2317a
+                + vdot[0]
+                    * (w_beta * t_ae563a
                         + 0.5
-                            * w_gamma
-                            * (4.0 * d * m * z_dx * s_th2
-                                + 2.0 * z_dth3 * t_26c4c3
-                                + 2.0 * z_dth1 * t_4fe439
-                                + 2.0 * z_dth2 * t_5a72ba
-                                - 4.0 * d * m * z_dy * c_th2))
+                            * (8.0 * m * dx
+                                + 4.0 * d * m * dth2 * s_th2
+                                + 6.0 * d * m * dth1 * s_th1
+                                + 2.0 * d * m * dth3 * s_th3)
+                        + w_alpha * t_34a765)
                 + (t_82ac3a - (t_11d724 + vdot[0] * t_34285d * inv_d + vdot[1] * t_05b94c * inv_d))
                     * (0.5
                         * (2.0 * dth1 * t_4429ad
@@ -6542,47 +3821,34 @@ pub mod ntrailer3 {
                             + 2.0 * dth3 * t_6154fb
                             + 2.0 * dth2 * t_26c4c3
                             - 2.0 * d * m * dy * c_th3)
-                        + w_beta * t_62676b
-                        + w_alpha * t_cf95ff)
-                + kp * dth0 * s_th0
-                + (w_beta * t_01da42
-                    + w_sigma * t_cf95ff
-                    + 0.5
-                        * w_gamma
-                        * (2.0 * d * m * z_dx * s_th3
-                            + 2.0 * z_dth2 * t_26c4c3
-                            + 2.0 * z_dth1 * t_4429ad
-                            + 2.0 * z_dth3 * t_6154fb
-                            - 2.0 * d * m * z_dy * c_th3))
-                    * (t_6e5d7a
-                        - (t_070ed2 + zdot[1] * t_05b94c * inv_d + zdot[0] * t_34285d * inv_d))
-                + zdot[0]
-                    * (0.5
-                        * w_gamma
-                        * (8.0 * m * z_dx
-                            + 2.0 * d * m * z_dth3 * s_th3
-                            + 4.0 * d * m * z_dth2 * s_th2
-                            + 6.0 * d * m * z_dth1 * s_th1)
-                        + w_beta * t_0e9be0
-                        + w_sigma * t_f3f1b1)
+                        + w_alpha * t_35bb43
+                        + w_beta * t_62676b)
                 + zdot[2] * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
-                + kp * x * dx
-                + (vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d))
-                    * (w_beta * t_373776
+                + (t_6727ba
+                    - (zdot[1] * t_8a3e25 * inv_d + t_b5e8f6 * inv_d + zdot[0] * t_3e2f4a * inv_d))
+                    * (w_beta * t_123c79
                         + 0.5
-                            * (2.0 * dth1 * t_7dea4c
-                                + 2.0 * dth2 * t_4fe439
-                                + 2.0 * dth3 * t_4429ad
-                                + 6.0 * d * m * dx * s_th1
-                                - 6.0 * d * m * dy * c_th1)
-                        + w_alpha * t_4f14c8)
+                            * w_gamma
+                            * (4.0 * d * m * z_dx * s_th2
+                                + 2.0 * z_dth3 * t_26c4c3
+                                + 2.0 * z_dth1 * t_4fe439
+                                + 2.0 * z_dth2 * t_5a72ba
+                                - 4.0 * d * m * z_dy * c_th2)
+                        + w_sigma * t_897620)
+                + kp * x * dx
                 + dth3
-                    * (w_sigma
-                        * (z_dy * (t_bba6ad - d * m * c_th3 * t_e383ca)
-                            + z_dth3 * t_a9ab5a
-                            + z_dx * (t_0e462c + d * m * s_th3 * t_e383ca)
-                            + z_dth2 * t_e918a6
-                            + z_dth1 * t_4c5d61)
+                    * (w_alpha
+                        * (grad[5] * dth1 * (t_58bffc - t_1f9eb7)
+                            + dth3 * t_993767
+                            + grad[5] * d * m * dx * c_th3
+                            + grad[5] * d * m * dy * s_th3
+                            + grad[5] * dth2 * (t_029d97 - t_a9aadf))
+                        + w_sigma
+                            * (z_dth3 * t_993767
+                                + grad[5] * z_dth2 * (t_029d97 - t_a9aadf)
+                                + grad[5] * d * m * z_dy * s_th3
+                                + grad[5] * z_dth1 * (t_58bffc - t_1f9eb7)
+                                + grad[5] * d * m * z_dx * c_th3)
                         + kp * s_th3
                         + w_beta
                             * (t_b08658
@@ -6597,34 +3863,46 @@ pub mod ntrailer3 {
                                 + z_dth3 * t_00c808
                                 + z_dth1 * z_dth3 * (t_58bffc - t_1f9eb7)
                                 + z_dth2 * z_dth3 * (t_029d97 - t_a9aadf))
-                        + w_alpha
-                            * (dx * (t_0e462c + d * m * s_th3 * t_e383ca)
-                                + dth3 * t_a9ab5a
-                                + dth1 * t_4c5d61
-                                + dy * (t_bba6ad - d * m * c_th3 * t_e383ca)
-                                + dth2 * t_e918a6)
-                        + 0.5 * t_5f0fc4);
-            let w = w_sigma
-                * (z_dth2 * t_c2317a
-                    + z_dth1 * t_4f14c8
-                    + grad[2] * j * z_dth0
-                    + z_dy * t_ff857c
-                    + z_dth3 * t_cf95ff
-                    + z_dx * t_f3f1b1)
-                + 0.5
-                    * (dth3 * t_01da42
-                        + dth1 * t_30f183
-                        + j * (dth0 * dth0)
-                        + dx * t_0e9be0
-                        + dy * t_8abc9f
-                        + dth2 * t_123c79)
+                        + 0.5 * t_5f0fc4)
+                + (vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d))
+                    * (w_beta * t_373776
+                        + 0.5
+                            * (2.0 * dth1 * t_7dea4c
+                                + 2.0 * dth2 * t_4fe439
+                                + 2.0 * dth3 * t_4429ad
+                                + 6.0 * d * m * dx * s_th1
+                                - 6.0 * d * m * dy * c_th1)
+                        + w_alpha * t_afe431)
+                + zdot[0]
+                    * (0.5
+                        * w_gamma
+                        * (8.0 * m * z_dx
+                            + 2.0 * d * m * z_dth3 * s_th3
+                            + 4.0 * d * m * z_dth2 * s_th2
+                            + 6.0 * d * m * z_dth1 * s_th1)
+                        + w_beta * t_0e9be0
+                        + w_sigma * t_34a765);
+            let w = 0.5
+                * (dth3 * t_01da42
+                    + dth1 * t_30f183
+                    + j * (dth0 * dth0)
+                    + dx * t_0e9be0
+                    + dy * t_8abc9f
+                    + dth2 * t_123c79)
+                + w_sigma
+                    * (z_dth1 * t_afe431
+                        + z_dth3 * t_35bb43
+                        + z_dx * t_34a765
+                        + z_dth2 * t_897620
+                        + z_dy * t_a0af7a
+                        + grad[2] * j * z_dth0)
                 + w_alpha
-                    * (dth1 * t_4f14c8
-                        + dx * t_f3f1b1
-                        + dth3 * t_cf95ff
+                    * (dth2 * t_897620
+                        + dy * t_a0af7a
+                        + dth3 * t_35bb43
+                        + dth1 * t_afe431
                         + grad[2] * j * dth0
-                        + dy * t_ff857c
-                        + dth2 * t_c2317a)
+                        + dx * t_34a765)
                 + w_beta
                     * (z_dth3 * t_01da42
                         + z_dx * t_0e9be0

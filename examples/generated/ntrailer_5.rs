@@ -577,7 +577,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(P_D, P_Dstar, P_Dstar_perp)`: `P_D` (8×8), `P_Dstar` (8×8), `P_Dstar_perp` (8×8).
         ///
-        /// Cost: 745 add, 1661 mul, 12 trig (2646); 1 LU factorisation(s) and 8 solve(s), 4965 flops.
+        /// Cost: 105 add, 171 mul, 12 trig (516); 1 LU factorisation(s) and 8 solve(s), 8 matrix–vector product(s), 5989 flops.
         ///
         /// # Errors
         ///
@@ -607,36 +607,109 @@ pub mod ntrailer5 {
             let t_0291aa = 2.0 * d * m * s_th4;
             let (s_th5, c_th5) = th5.sin_cos();
             let t_056494 = d * m * s_th5;
-            let (s_th0, c_th0) = th0.sin_cos();
             let t_b966cf = j + 5.0 * m * (d * d);
             let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
             let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
             let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
             let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
+            let t_684649 = j + 4.0 * m * (d * d);
+            let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
+            let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
+            let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
+            let t_7dea4c = j + 3.0 * m * (d * d);
+            let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
+            let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
+            let t_6154fb = j + m * (d * d);
+            let metric_matrix = rows([
+                [
+                    6.0 * m,
+                    0.0,
+                    0.0,
+                    t_51bbc7,
+                    t_a413a7,
+                    t_17c60d,
+                    t_0291aa,
+                    t_056494,
+                ],
+                [
+                    0.0,
+                    6.0 * m,
+                    0.0,
+                    -(5.0 * d * m * c_th1),
+                    -(4.0 * d * m * c_th2),
+                    -(3.0 * d * m * c_th3),
+                    -(2.0 * d * m * c_th4),
+                    -(d * m * c_th5),
+                ],
+                [0.0, 0.0, j, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [
+                    t_51bbc7,
+                    -(5.0 * d * m * c_th1),
+                    0.0,
+                    t_b966cf,
+                    t_f49380,
+                    t_aabb0e,
+                    t_737b8f,
+                    t_db889f,
+                ],
+                [
+                    t_a413a7,
+                    -(4.0 * d * m * c_th2),
+                    0.0,
+                    t_f49380,
+                    t_684649,
+                    t_f6eef1,
+                    t_371989,
+                    t_7ed03a,
+                ],
+                [
+                    t_17c60d,
+                    -(3.0 * d * m * c_th3),
+                    0.0,
+                    t_aabb0e,
+                    t_f6eef1,
+                    t_7dea4c,
+                    t_f5b38b,
+                    t_17f952,
+                ],
+                [
+                    t_0291aa,
+                    -(2.0 * d * m * c_th4),
+                    0.0,
+                    t_737b8f,
+                    t_371989,
+                    t_f5b38b,
+                    t_5a72ba,
+                    t_18606d,
+                ],
+                [
+                    t_056494,
+                    -(d * m * c_th5),
+                    0.0,
+                    t_db889f,
+                    t_7ed03a,
+                    t_17f952,
+                    t_18606d,
+                    t_6154fb,
+                ],
+            ]);
+            let (s_th0, c_th0) = th0.sin_cos();
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
             let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
             let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
-            let t_684649 = j + 4.0 * m * (d * d);
-            let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
-            let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
-            let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
             let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
             let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
             let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
-            let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
-            let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
             let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);
             let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
             let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
             let t_30d876 = d * (c_th4 * c_th4) + d * (s_th4 * s_th4);
             let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
-            let t_6154fb = j + m * (d * d);
             let t_f6b554 = d * (c_th5 * c_th5) + d * (s_th5 * s_th5);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
@@ -790,6 +863,7 @@ pub mod ntrailer5 {
                 ],
                 "KKT",
             )?;
+            let p_dstar_col = metric_matrix * kinv.fixed_rows::<8>(0);
             let kinv2 = solve(
                 &kkt_lu,
                 [
@@ -797,6 +871,7 @@ pub mod ntrailer5 {
                 ],
                 "KKT",
             )?;
+            let p_dstar_col2 = metric_matrix * kinv2.fixed_rows::<8>(0);
             let kinv3 = solve(
                 &kkt_lu,
                 [
@@ -804,6 +879,7 @@ pub mod ntrailer5 {
                 ],
                 "KKT",
             )?;
+            let p_dstar_col3 = metric_matrix * kinv3.fixed_rows::<8>(0);
             let kinv4 = solve(
                 &kkt_lu,
                 [
@@ -811,6 +887,7 @@ pub mod ntrailer5 {
                 ],
                 "KKT",
             )?;
+            let p_dstar_col4 = metric_matrix * kinv4.fixed_rows::<8>(0);
             let kinv5 = solve(
                 &kkt_lu,
                 [
@@ -818,6 +895,7 @@ pub mod ntrailer5 {
                 ],
                 "KKT",
             )?;
+            let p_dstar_col5 = metric_matrix * kinv5.fixed_rows::<8>(0);
             let kinv6 = solve(
                 &kkt_lu,
                 [
@@ -825,6 +903,7 @@ pub mod ntrailer5 {
                 ],
                 "KKT",
             )?;
+            let p_dstar_col6 = metric_matrix * kinv6.fixed_rows::<8>(0);
             let kinv7 = solve(
                 &kkt_lu,
                 [
@@ -832,6 +911,7 @@ pub mod ntrailer5 {
                 ],
                 "KKT",
             )?;
+            let p_dstar_col7 = metric_matrix * kinv7.fixed_rows::<8>(0);
             let kinv8 = solve(
                 &kkt_lu,
                 [
@@ -839,928 +919,252 @@ pub mod ntrailer5 {
                 ],
                 "KKT",
             )?;
+            let p_dstar_col8 = metric_matrix * kinv8.fixed_rows::<8>(0);
 
-            let t_9bfe9b = 3.0 * kinv6[0] * d * m * s_th3;
-            let t_69a462 = 5.0 * kinv4[0] * d * m * s_th1;
-            let t_6343f0 = kinv8[0] * d * m * s_th5;
-            let t_6aa531 = 6.0 * kinv[0] * m;
-            let t_c5164e = 4.0 * kinv5[0] * d * m * s_th2;
-            let t_83e43d = 2.0 * kinv7[0] * d * m * s_th4;
-            let t_6ed57b = 6.0 * kinv2[0] * m;
-            let t_c795aa = 5.0 * kinv[0] * d * m * s_th1;
-            let t_a66d16 = 4.0 * kinv[0] * d * m * s_th2;
-            let t_0262a9 = 3.0 * kinv[0] * d * m * s_th3;
-            let t_da7365 = 2.0 * kinv[0] * d * m * s_th4;
-            let t_e9cc77 = kinv[0] * d * m * s_th5;
-            let t_f73121 = 6.0 * kinv[1] * m;
-            let t_0db5ec = 3.0 * kinv6[1] * d * m * c_th3;
-            let t_8f5a4c = 5.0 * kinv4[1] * d * m * c_th1;
-            let t_671559 = 2.0 * kinv7[1] * d * m * c_th4;
-            let t_61d85b = kinv8[1] * d * m * c_th5;
-            let t_3d99bf = 4.0 * kinv5[1] * d * m * c_th2;
-            let t_4e7ab2 = 6.0 * kinv2[1] * m;
-            let t_d8f2e1 = 5.0 * kinv2[1] * d * m * c_th1;
-            let t_e82b09 = 4.0 * kinv2[1] * d * m * c_th2;
-            let t_1dc117 = 3.0 * kinv2[1] * d * m * c_th3;
-            let t_a5b660 = 2.0 * kinv2[1] * d * m * c_th4;
-            let t_62823a = kinv2[1] * d * m * c_th5;
-            let t_8cae10 = 5.0 * kinv4[3] * d * m * s_th1;
-            let t_1e1e86 = 5.0 * kinv4[3] * d * m * c_th1;
-            let t_c9fbd1 = 5.0 * kinv[3] * d * m * s_th1;
-            let t_54eaad = 5.0 * kinv2[3] * d * m * c_th1;
-            let t_562aa8 = 4.0 * kinv5[4] * d * m * s_th2;
-            let t_bdb616 = 4.0 * kinv5[4] * d * m * c_th2;
-            let t_35f87d = 4.0 * kinv2[4] * d * m * c_th2;
-            let t_c96c83 = 4.0 * kinv[4] * d * m * s_th2;
-            let t_750849 = 3.0 * kinv6[5] * d * m * s_th3;
-            let t_a810c2 = 3.0 * kinv6[5] * d * m * c_th3;
-            let t_e66eeb = 3.0 * kinv2[5] * d * m * c_th3;
-            let t_6d012a = 3.0 * kinv[5] * d * m * s_th3;
-            let t_bf284f = 2.0 * kinv7[6] * d * m * s_th4;
-            let t_b9a93a = 2.0 * kinv7[6] * d * m * c_th4;
-            let t_868287 = 2.0 * kinv[6] * d * m * s_th4;
-            let t_99817a = 2.0 * kinv2[6] * d * m * c_th4;
-            let t_962136 = kinv8[7] * d * m * s_th5;
-            let t_5896ad = kinv8[7] * d * m * c_th5;
-            let t_0e9696 = kinv2[7] * d * m * c_th5;
-            let t_df1807 = kinv[7] * d * m * s_th5;
-            let t_c3ef1f = t_6d012a + t_c9fbd1 + t_868287 + t_df1807 + t_c96c83 + t_6aa531;
-            let t_9aae3e = t_6ed57b
-                + 4.0 * kinv2[4] * d * m * s_th2
-                + kinv2[7] * d * m * s_th5
-                + 2.0 * kinv2[6] * d * m * s_th4
-                + 5.0 * kinv2[3] * d * m * s_th1
-                + 3.0 * kinv2[5] * d * m * s_th3;
-            let t_cee6dc = kinv3[7] * d * m * s_th5
-                + 5.0 * kinv3[3] * d * m * s_th1
-                + 3.0 * kinv3[5] * d * m * s_th3
-                + 6.0 * kinv3[0] * m
-                + 2.0 * kinv3[6] * d * m * s_th4
-                + 4.0 * kinv3[4] * d * m * s_th2;
-            let t_90e7cb = kinv4[7] * d * m * s_th5
-                + 4.0 * kinv4[4] * d * m * s_th2
-                + 3.0 * kinv4[5] * d * m * s_th3
-                + t_8cae10
-                + 2.0 * kinv4[6] * d * m * s_th4
-                + 6.0 * kinv4[0] * m;
-            let t_dca25c = 3.0 * kinv5[5] * d * m * s_th3
-                + t_562aa8
-                + 6.0 * kinv5[0] * m
-                + kinv5[7] * d * m * s_th5
-                + 2.0 * kinv5[6] * d * m * s_th4
-                + 5.0 * kinv5[3] * d * m * s_th1;
-            let t_3d3b6c = 4.0 * kinv6[4] * d * m * s_th2
-                + 2.0 * kinv6[6] * d * m * s_th4
-                + 6.0 * kinv6[0] * m
-                + kinv6[7] * d * m * s_th5
-                + 5.0 * kinv6[3] * d * m * s_th1
-                + t_750849;
-            let t_0082fe = 5.0 * kinv7[3] * d * m * s_th1
-                + 6.0 * kinv7[0] * m
-                + kinv7[7] * d * m * s_th5
-                + 3.0 * kinv7[5] * d * m * s_th3
-                + 4.0 * kinv7[4] * d * m * s_th2
-                + t_bf284f;
-            let t_438b20 = 6.0 * kinv8[0] * m
-                + 3.0 * kinv8[5] * d * m * s_th3
-                + t_962136
-                + 4.0 * kinv8[4] * d * m * s_th2
-                + 5.0 * kinv8[3] * d * m * s_th1
-                + 2.0 * kinv8[6] * d * m * s_th4;
-            let t_a060dc = t_f73121
-                - (kinv[7] * d * m * c_th5
-                    + 4.0 * kinv[4] * d * m * c_th2
-                    + 2.0 * kinv[6] * d * m * c_th4
-                    + 3.0 * kinv[5] * d * m * c_th3
-                    + 5.0 * kinv[3] * d * m * c_th1);
-            let t_472205 = 6.0 * kinv3[1] * m
-                - (4.0 * kinv3[4] * d * m * c_th2
-                    + 5.0 * kinv3[3] * d * m * c_th1
-                    + 3.0 * kinv3[5] * d * m * c_th3
-                    + kinv3[7] * d * m * c_th5
-                    + 2.0 * kinv3[6] * d * m * c_th4);
-            let t_2c7602 = 6.0 * kinv4[1] * m
-                - (kinv4[7] * d * m * c_th5
-                    + t_1e1e86
-                    + 4.0 * kinv4[4] * d * m * c_th2
-                    + 3.0 * kinv4[5] * d * m * c_th3
-                    + 2.0 * kinv4[6] * d * m * c_th4);
-            let t_21bab6 = 6.0 * kinv5[1] * m
-                - (2.0 * kinv5[6] * d * m * c_th4
-                    + t_bdb616
-                    + 3.0 * kinv5[5] * d * m * c_th3
-                    + 5.0 * kinv5[3] * d * m * c_th1
-                    + kinv5[7] * d * m * c_th5);
-            let t_caee6d = 6.0 * kinv6[1] * m
-                - (5.0 * kinv6[3] * d * m * c_th1
-                    + 2.0 * kinv6[6] * d * m * c_th4
-                    + t_a810c2
-                    + 4.0 * kinv6[4] * d * m * c_th2
-                    + kinv6[7] * d * m * c_th5);
-            let t_d8bf22 = 6.0 * kinv7[1] * m
-                - (5.0 * kinv7[3] * d * m * c_th1
-                    + 4.0 * kinv7[4] * d * m * c_th2
-                    + 3.0 * kinv7[5] * d * m * c_th3
-                    + t_b9a93a
-                    + kinv7[7] * d * m * c_th5);
-            let t_e03481 = 6.0 * kinv8[1] * m
-                - (5.0 * kinv8[3] * d * m * c_th1
-                    + t_5896ad
-                    + 4.0 * kinv8[4] * d * m * c_th2
-                    + 3.0 * kinv8[5] * d * m * c_th3
-                    + 2.0 * kinv8[6] * d * m * c_th4);
-            let t_f7a9a8 = kinv[3] * t_b966cf
-                + t_c795aa
-                + kinv[7] * t_db889f
-                + kinv[5] * t_aabb0e
-                + kinv[4] * t_f49380
-                + kinv[6] * t_737b8f
-                - 5.0 * kinv[1] * d * m * c_th1;
-            let t_83134a = kinv2[7] * t_db889f
-                + kinv2[5] * t_aabb0e
-                + kinv2[6] * t_737b8f
-                + kinv2[4] * t_f49380
-                + kinv2[3] * t_b966cf
-                + 5.0 * kinv2[0] * d * m * s_th1
-                - t_d8f2e1;
-            let t_c1e886 = kinv3[4] * t_f49380
-                + kinv3[5] * t_aabb0e
-                + kinv3[6] * t_737b8f
-                + kinv3[3] * t_b966cf
-                + 5.0 * kinv3[0] * d * m * s_th1
-                + kinv3[7] * t_db889f
-                - 5.0 * kinv3[1] * d * m * c_th1;
-            let t_a34ea2 = t_69a462
-                + kinv4[6] * t_737b8f
-                + kinv4[3] * t_b966cf
-                + kinv4[5] * t_aabb0e
-                + kinv4[7] * t_db889f
-                + kinv4[4] * t_f49380
-                - t_8f5a4c;
-            let t_1d1b0e = kinv5[5] * t_aabb0e
-                + kinv5[3] * t_b966cf
-                + kinv5[7] * t_db889f
-                + kinv5[6] * t_737b8f
-                + 5.0 * kinv5[0] * d * m * s_th1
-                + kinv5[4] * t_f49380
-                - 5.0 * kinv5[1] * d * m * c_th1;
-            let t_97e304 = kinv6[3] * t_b966cf
-                + kinv6[5] * t_aabb0e
-                + 5.0 * kinv6[0] * d * m * s_th1
-                + kinv6[4] * t_f49380
-                + kinv6[6] * t_737b8f
-                + kinv6[7] * t_db889f
-                - 5.0 * kinv6[1] * d * m * c_th1;
-            let t_f525a4 = kinv7[5] * t_aabb0e
-                + kinv7[6] * t_737b8f
-                + kinv7[4] * t_f49380
-                + kinv7[3] * t_b966cf
-                + kinv7[7] * t_db889f
-                + 5.0 * kinv7[0] * d * m * s_th1
-                - 5.0 * kinv7[1] * d * m * c_th1;
-            let t_dfb696 = kinv8[7] * t_db889f
-                + kinv8[3] * t_b966cf
-                + 5.0 * kinv8[0] * d * m * s_th1
-                + kinv8[4] * t_f49380
-                + kinv8[5] * t_aabb0e
-                + kinv8[6] * t_737b8f
-                - 5.0 * kinv8[1] * d * m * c_th1;
-            let t_6306df = t_a66d16
-                + kinv[7] * t_7ed03a
-                + kinv[3] * t_f49380
-                + kinv[6] * t_371989
-                + kinv[4] * t_684649
-                + kinv[5] * t_f6eef1
-                - 4.0 * kinv[1] * d * m * c_th2;
-            let t_2571ec = kinv2[3] * t_f49380
-                + kinv2[4] * t_684649
-                + kinv2[7] * t_7ed03a
-                + 4.0 * kinv2[0] * d * m * s_th2
-                + kinv2[6] * t_371989
-                + kinv2[5] * t_f6eef1
-                - t_e82b09;
-            let t_3e293c = kinv3[3] * t_f49380
-                + 4.0 * kinv3[0] * d * m * s_th2
-                + kinv3[7] * t_7ed03a
-                + kinv3[6] * t_371989
-                + kinv3[5] * t_f6eef1
-                + kinv3[4] * t_684649
-                - 4.0 * kinv3[1] * d * m * c_th2;
-            let t_fa94e1 = kinv4[7] * t_7ed03a
-                + kinv4[5] * t_f6eef1
-                + kinv4[6] * t_371989
-                + 4.0 * kinv4[0] * d * m * s_th2
-                + kinv4[4] * t_684649
-                + kinv4[3] * t_f49380
-                - 4.0 * kinv4[1] * d * m * c_th2;
-            let t_a5797f = kinv5[3] * t_f49380
-                + kinv5[6] * t_371989
-                + kinv5[7] * t_7ed03a
-                + kinv5[4] * t_684649
-                + t_c5164e
-                + kinv5[5] * t_f6eef1
-                - t_3d99bf;
-            let t_6f3651 = kinv6[4] * t_684649
-                + kinv6[6] * t_371989
-                + kinv6[5] * t_f6eef1
-                + kinv6[3] * t_f49380
-                + kinv6[7] * t_7ed03a
-                + 4.0 * kinv6[0] * d * m * s_th2
-                - 4.0 * kinv6[1] * d * m * c_th2;
-            let t_f57e4c = 4.0 * kinv7[0] * d * m * s_th2
-                + kinv7[6] * t_371989
-                + kinv7[7] * t_7ed03a
-                + kinv7[3] * t_f49380
-                + kinv7[4] * t_684649
-                + kinv7[5] * t_f6eef1
-                - 4.0 * kinv7[1] * d * m * c_th2;
-            let t_05b83d = kinv8[5] * t_f6eef1
-                + 4.0 * kinv8[0] * d * m * s_th2
-                + kinv8[4] * t_684649
-                + kinv8[3] * t_f49380
-                + kinv8[7] * t_7ed03a
-                + kinv8[6] * t_371989
-                - 4.0 * kinv8[1] * d * m * c_th2;
-            let t_2b9937 = kinv[6] * t_f5b38b
-                + kinv[3] * t_aabb0e
-                + t_0262a9
-                + kinv[7] * t_17f952
-                + kinv[4] * t_f6eef1
-                + kinv[5] * t_7dea4c
-                - 3.0 * kinv[1] * d * m * c_th3;
-            let t_ff52bd = kinv2[6] * t_f5b38b
-                + 3.0 * kinv2[0] * d * m * s_th3
-                + kinv2[5] * t_7dea4c
-                + kinv2[7] * t_17f952
-                + kinv2[3] * t_aabb0e
-                + kinv2[4] * t_f6eef1
-                - t_1dc117;
-            let t_e2363e = kinv3[3] * t_aabb0e
-                + kinv3[5] * t_7dea4c
-                + kinv3[4] * t_f6eef1
-                + kinv3[7] * t_17f952
-                + 3.0 * kinv3[0] * d * m * s_th3
-                + kinv3[6] * t_f5b38b
-                - 3.0 * kinv3[1] * d * m * c_th3;
-            let t_546d69 = kinv4[7] * t_17f952
-                + kinv4[5] * t_7dea4c
-                + kinv4[3] * t_aabb0e
-                + 3.0 * kinv4[0] * d * m * s_th3
-                + kinv4[4] * t_f6eef1
-                + kinv4[6] * t_f5b38b
-                - 3.0 * kinv4[1] * d * m * c_th3;
-            let t_07ed71 = kinv5[6] * t_f5b38b
-                + kinv5[7] * t_17f952
-                + kinv5[4] * t_f6eef1
-                + kinv5[5] * t_7dea4c
-                + kinv5[3] * t_aabb0e
-                + 3.0 * kinv5[0] * d * m * s_th3
-                - 3.0 * kinv5[1] * d * m * c_th3;
-            let t_f94dbd = t_9bfe9b
-                + kinv6[5] * t_7dea4c
-                + kinv6[3] * t_aabb0e
-                + kinv6[4] * t_f6eef1
-                + kinv6[6] * t_f5b38b
-                + kinv6[7] * t_17f952
-                - t_0db5ec;
-            let t_f40b75 = kinv7[4] * t_f6eef1
-                + kinv7[6] * t_f5b38b
-                + kinv7[7] * t_17f952
-                + 3.0 * kinv7[0] * d * m * s_th3
-                + kinv7[3] * t_aabb0e
-                + kinv7[5] * t_7dea4c
-                - 3.0 * kinv7[1] * d * m * c_th3;
-            let t_34bb38 = kinv8[5] * t_7dea4c
-                + kinv8[4] * t_f6eef1
-                + kinv8[7] * t_17f952
-                + 3.0 * kinv8[0] * d * m * s_th3
-                + kinv8[3] * t_aabb0e
-                + kinv8[6] * t_f5b38b
-                - 3.0 * kinv8[1] * d * m * c_th3;
-            let t_5ba5e1 = kinv[4] * t_371989
-                + kinv[7] * t_18606d
-                + kinv[3] * t_737b8f
-                + kinv[5] * t_f5b38b
-                + kinv[6] * t_5a72ba
-                + t_da7365
-                - 2.0 * kinv[1] * d * m * c_th4;
-            let t_b9c8b7 = kinv2[5] * t_f5b38b
-                + kinv2[3] * t_737b8f
-                + 2.0 * kinv2[0] * d * m * s_th4
-                + kinv2[6] * t_5a72ba
-                + kinv2[4] * t_371989
-                + kinv2[7] * t_18606d
-                - t_a5b660;
-            let t_1e87a7 = kinv3[5] * t_f5b38b
-                + kinv3[4] * t_371989
-                + kinv3[6] * t_5a72ba
-                + 2.0 * kinv3[0] * d * m * s_th4
-                + kinv3[7] * t_18606d
-                + kinv3[3] * t_737b8f
-                - 2.0 * kinv3[1] * d * m * c_th4;
-            let t_322fd0 = kinv4[3] * t_737b8f
-                + kinv4[4] * t_371989
-                + 2.0 * kinv4[0] * d * m * s_th4
-                + kinv4[7] * t_18606d
-                + kinv4[6] * t_5a72ba
-                + kinv4[5] * t_f5b38b
-                - 2.0 * kinv4[1] * d * m * c_th4;
-            let t_294918 = kinv5[4] * t_371989
-                + kinv5[7] * t_18606d
-                + kinv5[3] * t_737b8f
-                + kinv5[5] * t_f5b38b
-                + kinv5[6] * t_5a72ba
-                + 2.0 * kinv5[0] * d * m * s_th4
-                - 2.0 * kinv5[1] * d * m * c_th4;
-            let t_176e50 = kinv6[7] * t_18606d
-                + kinv6[3] * t_737b8f
-                + kinv6[5] * t_f5b38b
-                + 2.0 * kinv6[0] * d * m * s_th4
-                + kinv6[6] * t_5a72ba
-                + kinv6[4] * t_371989
-                - 2.0 * kinv6[1] * d * m * c_th4;
-            let t_aa7e46 = kinv7[4] * t_371989
-                + kinv7[5] * t_f5b38b
-                + kinv7[7] * t_18606d
-                + kinv7[6] * t_5a72ba
-                + t_83e43d
-                + kinv7[3] * t_737b8f
-                - t_671559;
-            let t_05e24b = kinv8[7] * t_18606d
-                + kinv8[5] * t_f5b38b
-                + kinv8[3] * t_737b8f
-                + 2.0 * kinv8[0] * d * m * s_th4
-                + kinv8[6] * t_5a72ba
-                + kinv8[4] * t_371989
-                - 2.0 * kinv8[1] * d * m * c_th4;
-            let t_091b1f = kinv[7] * t_6154fb
-                + kinv[6] * t_18606d
-                + t_e9cc77
-                + kinv[4] * t_7ed03a
-                + kinv[5] * t_17f952
-                + kinv[3] * t_db889f
-                - kinv[1] * d * m * c_th5;
-            let t_26a002 = kinv2[3] * t_db889f
-                + kinv2[6] * t_18606d
-                + kinv2[7] * t_6154fb
-                + kinv2[0] * d * m * s_th5
-                + kinv2[5] * t_17f952
-                + kinv2[4] * t_7ed03a
-                - t_62823a;
-            let t_03153e = kinv3[6] * t_18606d
-                + kinv3[5] * t_17f952
-                + kinv3[4] * t_7ed03a
-                + kinv3[0] * d * m * s_th5
-                + kinv3[7] * t_6154fb
-                + kinv3[3] * t_db889f
-                - kinv3[1] * d * m * c_th5;
-            let t_4acc53 = kinv4[5] * t_17f952
-                + kinv4[4] * t_7ed03a
-                + kinv4[6] * t_18606d
-                + kinv4[0] * d * m * s_th5
-                + kinv4[3] * t_db889f
-                + kinv4[7] * t_6154fb
-                - kinv4[1] * d * m * c_th5;
-            let t_9d71b0 = kinv5[0] * d * m * s_th5
-                + kinv5[3] * t_db889f
-                + kinv5[5] * t_17f952
-                + kinv5[4] * t_7ed03a
-                + kinv5[6] * t_18606d
-                + kinv5[7] * t_6154fb
-                - kinv5[1] * d * m * c_th5;
-            let t_73e7b8 = kinv6[6] * t_18606d
-                + kinv6[4] * t_7ed03a
-                + kinv6[3] * t_db889f
-                + kinv6[0] * d * m * s_th5
-                + kinv6[7] * t_6154fb
-                + kinv6[5] * t_17f952
-                - kinv6[1] * d * m * c_th5;
-            let t_c5521a = kinv7[6] * t_18606d
-                + kinv7[0] * d * m * s_th5
-                + kinv7[3] * t_db889f
-                + kinv7[4] * t_7ed03a
-                + kinv7[5] * t_17f952
-                + kinv7[7] * t_6154fb
-                - kinv7[1] * d * m * c_th5;
-            let t_300aaa = kinv8[4] * t_7ed03a
-                + kinv8[3] * t_db889f
-                + kinv8[7] * t_6154fb
-                + t_6343f0
-                + kinv8[6] * t_18606d
-                + kinv8[5] * t_17f952
-                - t_61d85b;
             let p_d = rows([
                 [
-                    t_9bfe9b + t_69a462 + t_6343f0 + t_6aa531 + t_c5164e + t_83e43d,
-                    t_6ed57b
-                        - (2.0 * kinv7[0] * d * m * c_th4
-                            + 5.0 * kinv4[0] * d * m * c_th1
-                            + 3.0 * kinv6[0] * d * m * c_th3
-                            + 4.0 * kinv5[0] * d * m * c_th2
-                            + kinv8[0] * d * m * c_th5),
-                    kinv3[0] * j,
-                    kinv7[0] * t_737b8f
-                        + t_c795aa
-                        + kinv4[0] * t_b966cf
-                        + kinv6[0] * t_aabb0e
-                        + kinv5[0] * t_f49380
-                        + kinv8[0] * t_db889f
-                        - 5.0 * kinv2[0] * d * m * c_th1,
-                    t_a66d16
-                        + kinv5[0] * t_684649
-                        + kinv6[0] * t_f6eef1
-                        + kinv4[0] * t_f49380
-                        + kinv8[0] * t_7ed03a
-                        + kinv7[0] * t_371989
-                        - 4.0 * kinv2[0] * d * m * c_th2,
-                    kinv5[0] * t_f6eef1
-                        + kinv8[0] * t_17f952
-                        + t_0262a9
-                        + kinv4[0] * t_aabb0e
-                        + kinv6[0] * t_7dea4c
-                        + kinv7[0] * t_f5b38b
-                        - 3.0 * kinv2[0] * d * m * c_th3,
-                    kinv5[0] * t_371989
-                        + kinv6[0] * t_f5b38b
-                        + kinv4[0] * t_737b8f
-                        + kinv8[0] * t_18606d
-                        + t_da7365
-                        + kinv7[0] * t_5a72ba
-                        - 2.0 * kinv2[0] * d * m * c_th4,
-                    t_e9cc77
-                        + kinv4[0] * t_db889f
-                        + kinv7[0] * t_18606d
-                        + kinv6[0] * t_17f952
-                        + kinv5[0] * t_7ed03a
-                        + kinv8[0] * t_6154fb
-                        - kinv2[0] * d * m * c_th5,
+                    p_dstar_col[0],
+                    p_dstar_col[1],
+                    p_dstar_col[2],
+                    p_dstar_col[3],
+                    p_dstar_col[4],
+                    p_dstar_col[5],
+                    p_dstar_col[6],
+                    p_dstar_col[7],
                 ],
                 [
-                    5.0 * kinv4[1] * d * m * s_th1
-                        + 4.0 * kinv5[1] * d * m * s_th2
-                        + t_f73121
-                        + 3.0 * kinv6[1] * d * m * s_th3
-                        + kinv8[1] * d * m * s_th5
-                        + 2.0 * kinv7[1] * d * m * s_th4,
-                    t_4e7ab2 - (t_0db5ec + t_8f5a4c + t_671559 + t_61d85b + t_3d99bf),
-                    kinv3[1] * j,
-                    kinv4[1] * t_b966cf
-                        + 5.0 * kinv[1] * d * m * s_th1
-                        + kinv6[1] * t_aabb0e
-                        + kinv5[1] * t_f49380
-                        + kinv8[1] * t_db889f
-                        + kinv7[1] * t_737b8f
-                        - t_d8f2e1,
-                    kinv5[1] * t_684649
-                        + 4.0 * kinv[1] * d * m * s_th2
-                        + kinv4[1] * t_f49380
-                        + kinv8[1] * t_7ed03a
-                        + kinv6[1] * t_f6eef1
-                        + kinv7[1] * t_371989
-                        - t_e82b09,
-                    3.0 * kinv[1] * d * m * s_th3
-                        + kinv4[1] * t_aabb0e
-                        + kinv5[1] * t_f6eef1
-                        + kinv6[1] * t_7dea4c
-                        + kinv8[1] * t_17f952
-                        + kinv7[1] * t_f5b38b
-                        - t_1dc117,
-                    kinv6[1] * t_f5b38b
-                        + kinv8[1] * t_18606d
-                        + kinv7[1] * t_5a72ba
-                        + kinv4[1] * t_737b8f
-                        + 2.0 * kinv[1] * d * m * s_th4
-                        + kinv5[1] * t_371989
-                        - t_a5b660,
-                    kinv4[1] * t_db889f
-                        + kinv[1] * d * m * s_th5
-                        + kinv6[1] * t_17f952
-                        + kinv5[1] * t_7ed03a
-                        + kinv8[1] * t_6154fb
-                        + kinv7[1] * t_18606d
-                        - t_62823a,
+                    p_dstar_col2[0],
+                    p_dstar_col2[1],
+                    p_dstar_col2[2],
+                    p_dstar_col2[3],
+                    p_dstar_col2[4],
+                    p_dstar_col2[5],
+                    p_dstar_col2[6],
+                    p_dstar_col2[7],
                 ],
                 [
-                    kinv8[2] * d * m * s_th5
-                        + 4.0 * kinv5[2] * d * m * s_th2
-                        + 2.0 * kinv7[2] * d * m * s_th4
-                        + 3.0 * kinv6[2] * d * m * s_th3
-                        + 6.0 * kinv[2] * m
-                        + 5.0 * kinv4[2] * d * m * s_th1,
-                    6.0 * kinv2[2] * m
-                        - (kinv8[2] * d * m * c_th5
-                            + 5.0 * kinv4[2] * d * m * c_th1
-                            + 3.0 * kinv6[2] * d * m * c_th3
-                            + 4.0 * kinv5[2] * d * m * c_th2
-                            + 2.0 * kinv7[2] * d * m * c_th4),
-                    kinv3[2] * j,
-                    kinv8[2] * t_db889f
-                        + kinv5[2] * t_f49380
-                        + kinv7[2] * t_737b8f
-                        + kinv4[2] * t_b966cf
-                        + 5.0 * kinv[2] * d * m * s_th1
-                        + kinv6[2] * t_aabb0e
-                        - 5.0 * kinv2[2] * d * m * c_th1,
-                    kinv4[2] * t_f49380
-                        + kinv6[2] * t_f6eef1
-                        + kinv8[2] * t_7ed03a
-                        + kinv5[2] * t_684649
-                        + 4.0 * kinv[2] * d * m * s_th2
-                        + kinv7[2] * t_371989
-                        - 4.0 * kinv2[2] * d * m * c_th2,
-                    kinv6[2] * t_7dea4c
-                        + kinv4[2] * t_aabb0e
-                        + kinv5[2] * t_f6eef1
-                        + kinv7[2] * t_f5b38b
-                        + 3.0 * kinv[2] * d * m * s_th3
-                        + kinv8[2] * t_17f952
-                        - 3.0 * kinv2[2] * d * m * c_th3,
-                    kinv6[2] * t_f5b38b
-                        + kinv8[2] * t_18606d
-                        + kinv5[2] * t_371989
-                        + kinv4[2] * t_737b8f
-                        + kinv7[2] * t_5a72ba
-                        + 2.0 * kinv[2] * d * m * s_th4
-                        - 2.0 * kinv2[2] * d * m * c_th4,
-                    kinv8[2] * t_6154fb
-                        + kinv6[2] * t_17f952
-                        + kinv[2] * d * m * s_th5
-                        + kinv4[2] * t_db889f
-                        + kinv5[2] * t_7ed03a
-                        + kinv7[2] * t_18606d
-                        - kinv2[2] * d * m * c_th5,
+                    p_dstar_col3[0],
+                    p_dstar_col3[1],
+                    p_dstar_col3[2],
+                    p_dstar_col3[3],
+                    p_dstar_col3[4],
+                    p_dstar_col3[5],
+                    p_dstar_col3[6],
+                    p_dstar_col3[7],
                 ],
                 [
-                    kinv8[3] * d * m * s_th5
-                        + 6.0 * kinv[3] * m
-                        + 4.0 * kinv5[3] * d * m * s_th2
-                        + 3.0 * kinv6[3] * d * m * s_th3
-                        + t_8cae10
-                        + 2.0 * kinv7[3] * d * m * s_th4,
-                    6.0 * kinv2[3] * m
-                        - (kinv8[3] * d * m * c_th5
-                            + t_1e1e86
-                            + 2.0 * kinv7[3] * d * m * c_th4
-                            + 4.0 * kinv5[3] * d * m * c_th2
-                            + 3.0 * kinv6[3] * d * m * c_th3),
-                    kinv3[3] * j,
-                    kinv5[3] * t_f49380
-                        + kinv8[3] * t_db889f
-                        + kinv6[3] * t_aabb0e
-                        + kinv4[3] * t_b966cf
-                        + t_c9fbd1
-                        + kinv7[3] * t_737b8f
-                        - t_54eaad,
-                    kinv5[3] * t_684649
-                        + kinv8[3] * t_7ed03a
-                        + 4.0 * kinv[3] * d * m * s_th2
-                        + kinv4[3] * t_f49380
-                        + kinv6[3] * t_f6eef1
-                        + kinv7[3] * t_371989
-                        - 4.0 * kinv2[3] * d * m * c_th2,
-                    kinv7[3] * t_f5b38b
-                        + kinv6[3] * t_7dea4c
-                        + 3.0 * kinv[3] * d * m * s_th3
-                        + kinv4[3] * t_aabb0e
-                        + kinv5[3] * t_f6eef1
-                        + kinv8[3] * t_17f952
-                        - 3.0 * kinv2[3] * d * m * c_th3,
-                    kinv4[3] * t_737b8f
-                        + 2.0 * kinv[3] * d * m * s_th4
-                        + kinv6[3] * t_f5b38b
-                        + kinv5[3] * t_371989
-                        + kinv7[3] * t_5a72ba
-                        + kinv8[3] * t_18606d
-                        - 2.0 * kinv2[3] * d * m * c_th4,
-                    kinv[3] * d * m * s_th5
-                        + kinv8[3] * t_6154fb
-                        + kinv5[3] * t_7ed03a
-                        + kinv6[3] * t_17f952
-                        + kinv7[3] * t_18606d
-                        + kinv4[3] * t_db889f
-                        - kinv2[3] * d * m * c_th5,
+                    p_dstar_col4[0],
+                    p_dstar_col4[1],
+                    p_dstar_col4[2],
+                    p_dstar_col4[3],
+                    p_dstar_col4[4],
+                    p_dstar_col4[5],
+                    p_dstar_col4[6],
+                    p_dstar_col4[7],
                 ],
                 [
-                    2.0 * kinv7[4] * d * m * s_th4
-                        + t_562aa8
-                        + 6.0 * kinv[4] * m
-                        + 5.0 * kinv4[4] * d * m * s_th1
-                        + kinv8[4] * d * m * s_th5
-                        + 3.0 * kinv6[4] * d * m * s_th3,
-                    6.0 * kinv2[4] * m
-                        - (t_bdb616
-                            + 3.0 * kinv6[4] * d * m * c_th3
-                            + kinv8[4] * d * m * c_th5
-                            + 5.0 * kinv4[4] * d * m * c_th1
-                            + 2.0 * kinv7[4] * d * m * c_th4),
-                    kinv3[4] * j,
-                    5.0 * kinv[4] * d * m * s_th1
-                        + kinv8[4] * t_db889f
-                        + kinv4[4] * t_b966cf
-                        + kinv6[4] * t_aabb0e
-                        + kinv7[4] * t_737b8f
-                        + kinv5[4] * t_f49380
-                        - 5.0 * kinv2[4] * d * m * c_th1,
-                    kinv8[4] * t_7ed03a
-                        + kinv7[4] * t_371989
-                        + kinv6[4] * t_f6eef1
-                        + t_c96c83
-                        + kinv4[4] * t_f49380
-                        + kinv5[4] * t_684649
-                        - t_35f87d,
-                    kinv5[4] * t_f6eef1
-                        + kinv4[4] * t_aabb0e
-                        + kinv6[4] * t_7dea4c
-                        + kinv8[4] * t_17f952
-                        + kinv7[4] * t_f5b38b
-                        + 3.0 * kinv[4] * d * m * s_th3
-                        - 3.0 * kinv2[4] * d * m * c_th3,
-                    kinv5[4] * t_371989
-                        + kinv7[4] * t_5a72ba
-                        + kinv8[4] * t_18606d
-                        + 2.0 * kinv[4] * d * m * s_th4
-                        + kinv4[4] * t_737b8f
-                        + kinv6[4] * t_f5b38b
-                        - 2.0 * kinv2[4] * d * m * c_th4,
-                    kinv6[4] * t_17f952
-                        + kinv[4] * d * m * s_th5
-                        + kinv4[4] * t_db889f
-                        + kinv5[4] * t_7ed03a
-                        + kinv7[4] * t_18606d
-                        + kinv8[4] * t_6154fb
-                        - kinv2[4] * d * m * c_th5,
+                    p_dstar_col5[0],
+                    p_dstar_col5[1],
+                    p_dstar_col5[2],
+                    p_dstar_col5[3],
+                    p_dstar_col5[4],
+                    p_dstar_col5[5],
+                    p_dstar_col5[6],
+                    p_dstar_col5[7],
                 ],
                 [
-                    2.0 * kinv7[5] * d * m * s_th4
-                        + 4.0 * kinv5[5] * d * m * s_th2
-                        + 5.0 * kinv4[5] * d * m * s_th1
-                        + 6.0 * kinv[5] * m
-                        + kinv8[5] * d * m * s_th5
-                        + t_750849,
-                    6.0 * kinv2[5] * m
-                        - (2.0 * kinv7[5] * d * m * c_th4
-                            + t_a810c2
-                            + 4.0 * kinv5[5] * d * m * c_th2
-                            + 5.0 * kinv4[5] * d * m * c_th1
-                            + kinv8[5] * d * m * c_th5),
-                    kinv3[5] * j,
-                    kinv5[5] * t_f49380
-                        + kinv6[5] * t_aabb0e
-                        + kinv7[5] * t_737b8f
-                        + 5.0 * kinv[5] * d * m * s_th1
-                        + kinv4[5] * t_b966cf
-                        + kinv8[5] * t_db889f
-                        - 5.0 * kinv2[5] * d * m * c_th1,
-                    4.0 * kinv[5] * d * m * s_th2
-                        + kinv6[5] * t_f6eef1
-                        + kinv7[5] * t_371989
-                        + kinv8[5] * t_7ed03a
-                        + kinv4[5] * t_f49380
-                        + kinv5[5] * t_684649
-                        - 4.0 * kinv2[5] * d * m * c_th2,
-                    kinv6[5] * t_7dea4c
-                        + t_6d012a
-                        + kinv4[5] * t_aabb0e
-                        + kinv7[5] * t_f5b38b
-                        + kinv8[5] * t_17f952
-                        + kinv5[5] * t_f6eef1
-                        - t_e66eeb,
-                    kinv4[5] * t_737b8f
-                        + kinv8[5] * t_18606d
-                        + kinv5[5] * t_371989
-                        + kinv6[5] * t_f5b38b
-                        + kinv7[5] * t_5a72ba
-                        + 2.0 * kinv[5] * d * m * s_th4
-                        - 2.0 * kinv2[5] * d * m * c_th4,
-                    kinv8[5] * t_6154fb
-                        + kinv7[5] * t_18606d
-                        + kinv4[5] * t_db889f
-                        + kinv5[5] * t_7ed03a
-                        + kinv[5] * d * m * s_th5
-                        + kinv6[5] * t_17f952
-                        - kinv2[5] * d * m * c_th5,
+                    p_dstar_col6[0],
+                    p_dstar_col6[1],
+                    p_dstar_col6[2],
+                    p_dstar_col6[3],
+                    p_dstar_col6[4],
+                    p_dstar_col6[5],
+                    p_dstar_col6[6],
+                    p_dstar_col6[7],
                 ],
                 [
-                    kinv8[6] * d * m * s_th5
-                        + 6.0 * kinv[6] * m
-                        + 3.0 * kinv6[6] * d * m * s_th3
-                        + 4.0 * kinv5[6] * d * m * s_th2
-                        + 5.0 * kinv4[6] * d * m * s_th1
-                        + t_bf284f,
-                    6.0 * kinv2[6] * m
-                        - (3.0 * kinv6[6] * d * m * c_th3
-                            + kinv8[6] * d * m * c_th5
-                            + 4.0 * kinv5[6] * d * m * c_th2
-                            + t_b9a93a
-                            + 5.0 * kinv4[6] * d * m * c_th1),
-                    kinv3[6] * j,
-                    kinv6[6] * t_aabb0e
-                        + kinv8[6] * t_db889f
-                        + kinv7[6] * t_737b8f
-                        + kinv5[6] * t_f49380
-                        + kinv4[6] * t_b966cf
-                        + 5.0 * kinv[6] * d * m * s_th1
-                        - 5.0 * kinv2[6] * d * m * c_th1,
-                    kinv7[6] * t_371989
-                        + kinv5[6] * t_684649
-                        + kinv8[6] * t_7ed03a
-                        + kinv4[6] * t_f49380
-                        + kinv6[6] * t_f6eef1
-                        + 4.0 * kinv[6] * d * m * s_th2
-                        - 4.0 * kinv2[6] * d * m * c_th2,
-                    kinv4[6] * t_aabb0e
-                        + 3.0 * kinv[6] * d * m * s_th3
-                        + kinv7[6] * t_f5b38b
-                        + kinv5[6] * t_f6eef1
-                        + kinv6[6] * t_7dea4c
-                        + kinv8[6] * t_17f952
-                        - 3.0 * kinv2[6] * d * m * c_th3,
-                    kinv4[6] * t_737b8f
-                        + kinv8[6] * t_18606d
-                        + kinv5[6] * t_371989
-                        + t_868287
-                        + kinv7[6] * t_5a72ba
-                        + kinv6[6] * t_f5b38b
-                        - t_99817a,
-                    kinv8[6] * t_6154fb
-                        + kinv7[6] * t_18606d
-                        + kinv6[6] * t_17f952
-                        + kinv4[6] * t_db889f
-                        + kinv5[6] * t_7ed03a
-                        + kinv[6] * d * m * s_th5
-                        - kinv2[6] * d * m * c_th5,
+                    p_dstar_col7[0],
+                    p_dstar_col7[1],
+                    p_dstar_col7[2],
+                    p_dstar_col7[3],
+                    p_dstar_col7[4],
+                    p_dstar_col7[5],
+                    p_dstar_col7[6],
+                    p_dstar_col7[7],
                 ],
                 [
-                    3.0 * kinv6[7] * d * m * s_th3
-                        + 2.0 * kinv7[7] * d * m * s_th4
-                        + t_962136
-                        + 4.0 * kinv5[7] * d * m * s_th2
-                        + 6.0 * kinv[7] * m
-                        + 5.0 * kinv4[7] * d * m * s_th1,
-                    6.0 * kinv2[7] * m
-                        - (t_5896ad
-                            + 2.0 * kinv7[7] * d * m * c_th4
-                            + 5.0 * kinv4[7] * d * m * c_th1
-                            + 4.0 * kinv5[7] * d * m * c_th2
-                            + 3.0 * kinv6[7] * d * m * c_th3),
-                    kinv3[7] * j,
-                    kinv4[7] * t_b966cf
-                        + kinv6[7] * t_aabb0e
-                        + kinv7[7] * t_737b8f
-                        + kinv8[7] * t_db889f
-                        + kinv5[7] * t_f49380
-                        + 5.0 * kinv[7] * d * m * s_th1
-                        - 5.0 * kinv2[7] * d * m * c_th1,
-                    kinv5[7] * t_684649
-                        + kinv6[7] * t_f6eef1
-                        + kinv7[7] * t_371989
-                        + kinv4[7] * t_f49380
-                        + 4.0 * kinv[7] * d * m * s_th2
-                        + kinv8[7] * t_7ed03a
-                        - 4.0 * kinv2[7] * d * m * c_th2,
-                    kinv5[7] * t_f6eef1
-                        + kinv8[7] * t_17f952
-                        + kinv7[7] * t_f5b38b
-                        + 3.0 * kinv[7] * d * m * s_th3
-                        + kinv4[7] * t_aabb0e
-                        + kinv6[7] * t_7dea4c
-                        - 3.0 * kinv2[7] * d * m * c_th3,
-                    kinv8[7] * t_18606d
-                        + kinv5[7] * t_371989
-                        + kinv6[7] * t_f5b38b
-                        + kinv7[7] * t_5a72ba
-                        + 2.0 * kinv[7] * d * m * s_th4
-                        + kinv4[7] * t_737b8f
-                        - 2.0 * kinv2[7] * d * m * c_th4,
-                    kinv8[7] * t_6154fb
-                        + kinv4[7] * t_db889f
-                        + t_df1807
-                        + kinv7[7] * t_18606d
-                        + kinv5[7] * t_7ed03a
-                        + kinv6[7] * t_17f952
-                        - t_0e9696,
+                    p_dstar_col8[0],
+                    p_dstar_col8[1],
+                    p_dstar_col8[2],
+                    p_dstar_col8[3],
+                    p_dstar_col8[4],
+                    p_dstar_col8[5],
+                    p_dstar_col8[6],
+                    p_dstar_col8[7],
                 ],
             ]);
             let p_dstar = rows([
                 [
-                    t_c3ef1f, t_9aae3e, t_cee6dc, t_90e7cb, t_dca25c, t_3d3b6c, t_0082fe, t_438b20,
+                    p_dstar_col[0],
+                    p_dstar_col2[0],
+                    p_dstar_col3[0],
+                    p_dstar_col4[0],
+                    p_dstar_col5[0],
+                    p_dstar_col6[0],
+                    p_dstar_col7[0],
+                    p_dstar_col8[0],
                 ],
                 [
-                    t_a060dc,
-                    t_4e7ab2 - (t_35f87d + t_e66eeb + t_0e9696 + t_54eaad + t_99817a),
-                    t_472205,
-                    t_2c7602,
-                    t_21bab6,
-                    t_caee6d,
-                    t_d8bf22,
-                    t_e03481,
+                    p_dstar_col[1],
+                    p_dstar_col2[1],
+                    p_dstar_col3[1],
+                    p_dstar_col4[1],
+                    p_dstar_col5[1],
+                    p_dstar_col6[1],
+                    p_dstar_col7[1],
+                    p_dstar_col8[1],
                 ],
                 [
-                    kinv[2] * j,
-                    kinv2[2] * j,
-                    kinv3[2] * j,
-                    kinv4[2] * j,
-                    kinv5[2] * j,
-                    kinv6[2] * j,
-                    kinv7[2] * j,
-                    kinv8[2] * j,
+                    p_dstar_col[2],
+                    p_dstar_col2[2],
+                    p_dstar_col3[2],
+                    p_dstar_col4[2],
+                    p_dstar_col5[2],
+                    p_dstar_col6[2],
+                    p_dstar_col7[2],
+                    p_dstar_col8[2],
                 ],
                 [
-                    t_f7a9a8, t_83134a, t_c1e886, t_a34ea2, t_1d1b0e, t_97e304, t_f525a4, t_dfb696,
+                    p_dstar_col[3],
+                    p_dstar_col2[3],
+                    p_dstar_col3[3],
+                    p_dstar_col4[3],
+                    p_dstar_col5[3],
+                    p_dstar_col6[3],
+                    p_dstar_col7[3],
+                    p_dstar_col8[3],
                 ],
                 [
-                    t_6306df, t_2571ec, t_3e293c, t_fa94e1, t_a5797f, t_6f3651, t_f57e4c, t_05b83d,
+                    p_dstar_col[4],
+                    p_dstar_col2[4],
+                    p_dstar_col3[4],
+                    p_dstar_col4[4],
+                    p_dstar_col5[4],
+                    p_dstar_col6[4],
+                    p_dstar_col7[4],
+                    p_dstar_col8[4],
                 ],
                 [
-                    t_2b9937, t_ff52bd, t_e2363e, t_546d69, t_07ed71, t_f94dbd, t_f40b75, t_34bb38,
+                    p_dstar_col[5],
+                    p_dstar_col2[5],
+                    p_dstar_col3[5],
+                    p_dstar_col4[5],
+                    p_dstar_col5[5],
+                    p_dstar_col6[5],
+                    p_dstar_col7[5],
+                    p_dstar_col8[5],
                 ],
                 [
-                    t_5ba5e1, t_b9c8b7, t_1e87a7, t_322fd0, t_294918, t_176e50, t_aa7e46, t_05e24b,
+                    p_dstar_col[6],
+                    p_dstar_col2[6],
+                    p_dstar_col3[6],
+                    p_dstar_col4[6],
+                    p_dstar_col5[6],
+                    p_dstar_col6[6],
+                    p_dstar_col7[6],
+                    p_dstar_col8[6],
                 ],
                 [
-                    t_091b1f, t_26a002, t_03153e, t_4acc53, t_9d71b0, t_73e7b8, t_c5521a, t_300aaa,
+                    p_dstar_col[7],
+                    p_dstar_col2[7],
+                    p_dstar_col3[7],
+                    p_dstar_col4[7],
+                    p_dstar_col5[7],
+                    p_dstar_col6[7],
+                    p_dstar_col7[7],
+                    p_dstar_col8[7],
                 ],
             ]);
             let p_dstar_perp = rows([
                 [
-                    1.0 - t_c3ef1f,
-                    -t_9aae3e,
-                    -t_cee6dc,
-                    -t_90e7cb,
-                    -t_dca25c,
-                    -t_3d3b6c,
-                    -t_0082fe,
-                    -t_438b20,
+                    1.0 - p_dstar_col[0],
+                    -p_dstar_col2[0],
+                    -p_dstar_col3[0],
+                    -p_dstar_col4[0],
+                    -p_dstar_col5[0],
+                    -p_dstar_col6[0],
+                    -p_dstar_col7[0],
+                    -p_dstar_col8[0],
                 ],
                 [
-                    -t_a060dc,
-                    1.0 - (t_4e7ab2 - (t_35f87d + t_e66eeb + t_0e9696 + t_54eaad + t_99817a)),
-                    -t_472205,
-                    -t_2c7602,
-                    -t_21bab6,
-                    -t_caee6d,
-                    -t_d8bf22,
-                    -t_e03481,
+                    -p_dstar_col[1],
+                    1.0 - p_dstar_col2[1],
+                    -p_dstar_col3[1],
+                    -p_dstar_col4[1],
+                    -p_dstar_col5[1],
+                    -p_dstar_col6[1],
+                    -p_dstar_col7[1],
+                    -p_dstar_col8[1],
                 ],
                 [
-                    -(kinv[2] * j),
-                    -(kinv2[2] * j),
-                    1.0 - kinv3[2] * j,
-                    -(kinv4[2] * j),
-                    -(kinv5[2] * j),
-                    -(kinv6[2] * j),
-                    -(kinv7[2] * j),
-                    -(kinv8[2] * j),
+                    -p_dstar_col[2],
+                    -p_dstar_col2[2],
+                    1.0 - p_dstar_col3[2],
+                    -p_dstar_col4[2],
+                    -p_dstar_col5[2],
+                    -p_dstar_col6[2],
+                    -p_dstar_col7[2],
+                    -p_dstar_col8[2],
                 ],
                 [
-                    -t_f7a9a8,
-                    -t_83134a,
-                    -t_c1e886,
-                    1.0 - t_a34ea2,
-                    -t_1d1b0e,
-                    -t_97e304,
-                    -t_f525a4,
-                    -t_dfb696,
+                    -p_dstar_col[3],
+                    -p_dstar_col2[3],
+                    -p_dstar_col3[3],
+                    1.0 - p_dstar_col4[3],
+                    -p_dstar_col5[3],
+                    -p_dstar_col6[3],
+                    -p_dstar_col7[3],
+                    -p_dstar_col8[3],
                 ],
                 [
-                    -t_6306df,
-                    -t_2571ec,
-                    -t_3e293c,
-                    -t_fa94e1,
-                    1.0 - t_a5797f,
-                    -t_6f3651,
-                    -t_f57e4c,
-                    -t_05b83d,
+                    -p_dstar_col[4],
+                    -p_dstar_col2[4],
+                    -p_dstar_col3[4],
+                    -p_dstar_col4[4],
+                    1.0 - p_dstar_col5[4],
+                    -p_dstar_col6[4],
+                    -p_dstar_col7[4],
+                    -p_dstar_col8[4],
                 ],
                 [
-                    -t_2b9937,
-                    -t_ff52bd,
-                    -t_e2363e,
-                    -t_546d69,
-                    -t_07ed71,
-                    1.0 - t_f94dbd,
-                    -t_f40b75,
-                    -t_34bb38,
+                    -p_dstar_col[5],
+                    -p_dstar_col2[5],
+                    -p_dstar_col3[5],
+                    -p_dstar_col4[5],
+                    -p_dstar_col5[5],
+                    1.0 - p_dstar_col6[5],
+                    -p_dstar_col7[5],
+                    -p_dstar_col8[5],
                 ],
                 [
-                    -t_5ba5e1,
-                    -t_b9c8b7,
-                    -t_1e87a7,
-                    -t_322fd0,
-                    -t_294918,
-                    -t_176e50,
-                    1.0 - t_aa7e46,
-                    -t_05e24b,
+                    -p_dstar_col[6],
+                    -p_dstar_col2[6],
+                    -p_dstar_col3[6],
+                    -p_dstar_col4[6],
+                    -p_dstar_col5[6],
+                    -p_dstar_col6[6],
+                    1.0 - p_dstar_col7[6],
+                    -p_dstar_col8[6],
                 ],
                 [
-                    -t_091b1f,
-                    -t_26a002,
-                    -t_03153e,
-                    -t_4acc53,
-                    -t_9d71b0,
-                    -t_73e7b8,
-                    -t_c5521a,
-                    1.0 - t_300aaa,
+                    -p_dstar_col[7],
+                    -p_dstar_col2[7],
+                    -p_dstar_col3[7],
+                    -p_dstar_col4[7],
+                    -p_dstar_col5[7],
+                    -p_dstar_col6[7],
+                    -p_dstar_col7[7],
+                    1.0 - p_dstar_col8[7],
                 ],
             ]);
             finite(
@@ -2055,7 +1459,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `nabla_P_Dstar_perp` (8×8).
         ///
-        /// Cost: 3667 add, 6964 mul, 12 trig (10871); 2 LU factorisation(s) and 16 solve(s), 6330 flops.
+        /// Cost: 387 add, 436 mul, 12 trig (1063); 2 LU factorisation(s) and 32 solve(s), 56 matrix–vector product(s), 19258 flops.
         ///
         /// # Errors
         ///
@@ -2093,36 +1497,440 @@ pub mod ntrailer5 {
             let t_0291aa = 2.0 * d * m * s_th4;
             let (s_th5, c_th5) = th5.sin_cos();
             let t_056494 = d * m * s_th5;
-            let (s_th0, c_th0) = th0.sin_cos();
             let t_b966cf = j + 5.0 * m * (d * d);
             let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
             let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
             let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
             let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
+            let t_684649 = j + 4.0 * m * (d * d);
+            let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
+            let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
+            let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
+            let t_7dea4c = j + 3.0 * m * (d * d);
+            let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
+            let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
+            let t_6154fb = j + m * (d * d);
+
+            // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
+            let metric_lu = lu(
+                rows([
+                    [
+                        6.0 * m,
+                        0.0,
+                        0.0,
+                        t_51bbc7,
+                        t_a413a7,
+                        t_17c60d,
+                        t_0291aa,
+                        t_056494,
+                    ],
+                    [
+                        0.0,
+                        6.0 * m,
+                        0.0,
+                        -(5.0 * d * m * c_th1),
+                        -(4.0 * d * m * c_th2),
+                        -(3.0 * d * m * c_th3),
+                        -(2.0 * d * m * c_th4),
+                        -(d * m * c_th5),
+                    ],
+                    [0.0, 0.0, j, 0.0, 0.0, 0.0, 0.0, 0.0],
+                    [
+                        t_51bbc7,
+                        -(5.0 * d * m * c_th1),
+                        0.0,
+                        t_b966cf,
+                        t_f49380,
+                        t_aabb0e,
+                        t_737b8f,
+                        t_db889f,
+                    ],
+                    [
+                        t_a413a7,
+                        -(4.0 * d * m * c_th2),
+                        0.0,
+                        t_f49380,
+                        t_684649,
+                        t_f6eef1,
+                        t_371989,
+                        t_7ed03a,
+                    ],
+                    [
+                        t_17c60d,
+                        -(3.0 * d * m * c_th3),
+                        0.0,
+                        t_aabb0e,
+                        t_f6eef1,
+                        t_7dea4c,
+                        t_f5b38b,
+                        t_17f952,
+                    ],
+                    [
+                        t_0291aa,
+                        -(2.0 * d * m * c_th4),
+                        0.0,
+                        t_737b8f,
+                        t_371989,
+                        t_f5b38b,
+                        t_5a72ba,
+                        t_18606d,
+                    ],
+                    [
+                        t_056494,
+                        -(d * m * c_th5),
+                        0.0,
+                        t_db889f,
+                        t_7ed03a,
+                        t_17f952,
+                        t_18606d,
+                        t_6154fb,
+                    ],
+                ]),
+                "metric",
+            )?;
+            let ginv = solve(
+                &metric_lu,
+                [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                "metric",
+            )?;
+            let ginv2 = solve(
+                &metric_lu,
+                [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                "metric",
+            )?;
+            let ginv3 = solve(
+                &metric_lu,
+                [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                "metric",
+            )?;
+            let ginv4 = solve(
+                &metric_lu,
+                [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+                "metric",
+            )?;
+            let ginv5 = solve(
+                &metric_lu,
+                [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+                "metric",
+            )?;
+            let ginv6 = solve(
+                &metric_lu,
+                [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
+                "metric",
+            )?;
+            let ginv7 = solve(
+                &metric_lu,
+                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+                "metric",
+            )?;
+            let ginv8 = solve(
+                &metric_lu,
+                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+                "metric",
+            )?;
+            let metric_matrix = rows([
+                [
+                    6.0 * m,
+                    0.0,
+                    0.0,
+                    t_51bbc7,
+                    t_a413a7,
+                    t_17c60d,
+                    t_0291aa,
+                    t_056494,
+                ],
+                [
+                    0.0,
+                    6.0 * m,
+                    0.0,
+                    -(5.0 * d * m * c_th1),
+                    -(4.0 * d * m * c_th2),
+                    -(3.0 * d * m * c_th3),
+                    -(2.0 * d * m * c_th4),
+                    -(d * m * c_th5),
+                ],
+                [0.0, 0.0, j, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [
+                    t_51bbc7,
+                    -(5.0 * d * m * c_th1),
+                    0.0,
+                    t_b966cf,
+                    t_f49380,
+                    t_aabb0e,
+                    t_737b8f,
+                    t_db889f,
+                ],
+                [
+                    t_a413a7,
+                    -(4.0 * d * m * c_th2),
+                    0.0,
+                    t_f49380,
+                    t_684649,
+                    t_f6eef1,
+                    t_371989,
+                    t_7ed03a,
+                ],
+                [
+                    t_17c60d,
+                    -(3.0 * d * m * c_th3),
+                    0.0,
+                    t_aabb0e,
+                    t_f6eef1,
+                    t_7dea4c,
+                    t_f5b38b,
+                    t_17f952,
+                ],
+                [
+                    t_0291aa,
+                    -(2.0 * d * m * c_th4),
+                    0.0,
+                    t_737b8f,
+                    t_371989,
+                    t_f5b38b,
+                    t_5a72ba,
+                    t_18606d,
+                ],
+                [
+                    t_056494,
+                    -(d * m * c_th5),
+                    0.0,
+                    t_db889f,
+                    t_7ed03a,
+                    t_17f952,
+                    t_18606d,
+                    t_6154fb,
+                ],
+            ]);
+            let t_b84403 = 5.0 * d * m * dth1 * c_th1;
+            let t_ece11a = 4.0 * d * m * dth2 * c_th2;
+            let t_0c6f08 = 3.0 * d * m * dth3 * c_th3;
+            let t_d97750 = 2.0 * d * m * dth4 * c_th4;
+            let t_6828a1 = d * m * dth5 * c_th5;
+            let t_10d3d6 = 5.0 * d * m * dth1 * s_th1;
+            let t_e56eff = 4.0 * d * m * dth2 * s_th2;
+            let t_2e5856 = 3.0 * d * m * dth3 * s_th3;
+            let t_c0f71d = 2.0 * d * m * dth4 * s_th4;
+            let t_dcf71f = d * m * dth5 * s_th5;
+            let t_e5e5f6 = 4.0 * m * (d * d) * s_th1 * c_th2;
+            let t_2bba1a = 4.0 * m * (d * d) * s_th2 * c_th1;
+            let t_e828c3 = dth2 * (t_e5e5f6 - t_2bba1a) + dth1 * (t_2bba1a - t_e5e5f6);
+            let t_4b7f0d = 3.0 * m * (d * d) * s_th3 * c_th1;
+            let t_740575 = 3.0 * m * (d * d) * c_th3 * s_th1;
+            let t_031862 = dth1 * (t_4b7f0d - t_740575) + dth3 * (t_740575 - t_4b7f0d);
+            let t_6c3a8a = 2.0 * m * (d * d) * s_th4 * c_th1;
+            let t_ea7b0f = 2.0 * m * (d * d) * c_th4 * s_th1;
+            let t_f5458e = dth4 * (t_ea7b0f - t_6c3a8a) + dth1 * (t_6c3a8a - t_ea7b0f);
+            let t_15e81d = m * (d * d) * c_th5 * s_th1;
+            let t_3fefdc = m * (d * d) * s_th5 * c_th1;
+            let t_d09b75 = dth1 * (t_3fefdc - t_15e81d) + dth5 * (t_15e81d - t_3fefdc);
+            let t_48364b = 3.0 * m * (d * d) * s_th2 * c_th3;
+            let t_ad2976 = 3.0 * m * (d * d) * s_th3 * c_th2;
+            let t_8e06cb = dth3 * (t_48364b - t_ad2976) + dth2 * (t_ad2976 - t_48364b);
+            let t_f78b8e = 2.0 * m * (d * d) * s_th4 * c_th2;
+            let t_1a2fd3 = 2.0 * m * (d * d) * s_th2 * c_th4;
+            let t_57688b = dth4 * (t_1a2fd3 - t_f78b8e) + dth2 * (t_f78b8e - t_1a2fd3);
+            let t_714ad9 = m * (d * d) * s_th5 * c_th2;
+            let t_8b12b4 = m * (d * d) * s_th2 * c_th5;
+            let t_1ec92d = dth2 * (t_714ad9 - t_8b12b4) + dth5 * (t_8b12b4 - t_714ad9);
+            let t_193946 = 2.0 * m * (d * d) * s_th4 * c_th3;
+            let t_45d4f2 = 2.0 * m * (d * d) * c_th4 * s_th3;
+            let t_7e33ee = dth4 * (t_45d4f2 - t_193946) + dth3 * (t_193946 - t_45d4f2);
+            let t_330377 = m * (d * d) * c_th5 * s_th3;
+            let t_ba0385 = m * (d * d) * c_th3 * s_th5;
+            let t_3260b4 = dth3 * (t_ba0385 - t_330377) + dth5 * (t_330377 - t_ba0385);
+            let t_aba66f = m * (d * d) * c_th4 * s_th5;
+            let t_8efd48 = m * (d * d) * s_th4 * c_th5;
+            let t_f5e6e0 = dth4 * (t_aba66f - t_8efd48) + dth5 * (t_8efd48 - t_aba66f);
+            let metric_rate = rows([
+                [
+                    0.0, 0.0, 0.0, t_b84403, t_ece11a, t_0c6f08, t_d97750, t_6828a1,
+                ],
+                [
+                    0.0, 0.0, 0.0, t_10d3d6, t_e56eff, t_2e5856, t_c0f71d, t_dcf71f,
+                ],
+                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [
+                    t_b84403, t_10d3d6, 0.0, 0.0, t_e828c3, t_031862, t_f5458e, t_d09b75,
+                ],
+                [
+                    t_ece11a, t_e56eff, 0.0, t_e828c3, 0.0, t_8e06cb, t_57688b, t_1ec92d,
+                ],
+                [
+                    t_0c6f08, t_2e5856, 0.0, t_031862, t_8e06cb, 0.0, t_7e33ee, t_3260b4,
+                ],
+                [
+                    t_d97750, t_c0f71d, 0.0, t_f5458e, t_57688b, t_7e33ee, 0.0, t_f5e6e0,
+                ],
+                [
+                    t_6828a1, t_dcf71f, 0.0, t_d09b75, t_1ec92d, t_3260b4, t_f5e6e0, 0.0,
+                ],
+            ]);
+            let (s_th0, c_th0) = th0.sin_cos();
+            let t_b6564d = d * s_th2 * c_th1;
+            let t_0806e4 = d * s_th1 * c_th2;
+            let t_606f6c = d * c_th3 * s_th1;
+            let t_51278f = d * s_th3 * c_th1;
+            let t_818504 = d * s_th3 * c_th2;
+            let t_c58a11 = d * s_th2 * c_th3;
+            let t_0062a5 = d * c_th4 * s_th1;
+            let t_f3b542 = d * s_th4 * c_th1;
+            let t_d4bba1 = d * s_th4 * c_th2;
+            let t_49a3a7 = d * s_th2 * c_th4;
+            let t_ce034a = d * s_th4 * c_th3;
+            let t_9a3139 = d * c_th4 * s_th3;
+            let t_13c6a7 = d * s_th5 * c_th1;
+            let t_3b654f = d * c_th5 * s_th1;
+            let t_900f9e = d * s_th2 * c_th5;
+            let t_f1e804 = d * s_th5 * c_th2;
+            let t_ff216f = d * c_th3 * s_th5;
+            let t_ff0f02 = d * c_th5 * s_th3;
+            let t_ea6cff = d * s_th4 * c_th5;
+            let t_b09951 = d * c_th4 * s_th5;
+            let constraint_rate = rows([
+                [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [
+                    dth2 * c_th2,
+                    dth2 * s_th2,
+                    0.0,
+                    dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4),
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                [
+                    dth3 * c_th3,
+                    dth3 * s_th3,
+                    0.0,
+                    dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f),
+                    dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11),
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                [
+                    dth4 * c_th4,
+                    dth4 * s_th4,
+                    0.0,
+                    dth1 * (t_f3b542 - t_0062a5) + dth4 * (t_0062a5 - t_f3b542),
+                    dth4 * (t_49a3a7 - t_d4bba1) + dth2 * (t_d4bba1 - t_49a3a7),
+                    dth4 * (t_9a3139 - t_ce034a) + dth3 * (t_ce034a - t_9a3139),
+                    0.0,
+                    0.0,
+                ],
+                [
+                    dth5 * c_th5,
+                    dth5 * s_th5,
+                    0.0,
+                    dth1 * (t_13c6a7 - t_3b654f) + dth5 * (t_3b654f - t_13c6a7),
+                    dth2 * (t_f1e804 - t_900f9e) + dth5 * (t_900f9e - t_f1e804),
+                    dth3 * (t_ff216f - t_ff0f02) + dth5 * (t_ff0f02 - t_ff216f),
+                    dth4 * (t_b09951 - t_ea6cff) + dth5 * (t_ea6cff - t_b09951),
+                    0.0,
+                ],
+            ]);
+            let t_555738 = dth2 * (t_2bba1a - t_e5e5f6)
+                + dth3 * (t_4b7f0d - t_740575)
+                + 5.0 * d * m * dy * s_th1
+                + dth5 * (t_3fefdc - t_15e81d)
+                + 5.0 * d * m * dx * c_th1
+                + dth4 * (t_6c3a8a - t_ea7b0f);
+            let t_4e8912 = dth1 * (t_e5e5f6 - t_2bba1a)
+                + 4.0 * d * m * dy * s_th2
+                + dth3 * (t_ad2976 - t_48364b)
+                + dth4 * (t_f78b8e - t_1a2fd3)
+                + 4.0 * d * m * dx * c_th2
+                + dth5 * (t_714ad9 - t_8b12b4);
+            let t_2a853c = dth5 * (t_ba0385 - t_330377)
+                + dth4 * (t_193946 - t_45d4f2)
+                + dth2 * (t_48364b - t_ad2976)
+                + 3.0 * d * m * dy * s_th3
+                + dth1 * (t_740575 - t_4b7f0d)
+                + 3.0 * d * m * dx * c_th3;
+            let t_836f10 = dth1 * (t_ea7b0f - t_6c3a8a)
+                + 2.0 * d * m * dy * s_th4
+                + dth3 * (t_45d4f2 - t_193946)
+                + dth2 * (t_1a2fd3 - t_f78b8e)
+                + dth5 * (t_aba66f - t_8efd48)
+                + 2.0 * d * m * dx * c_th4;
+            let t_4efc56 = dth4 * (t_8efd48 - t_aba66f)
+                + dth1 * (t_15e81d - t_3fefdc)
+                + dth2 * (t_8b12b4 - t_714ad9)
+                + d * m * dy * s_th5
+                + dth3 * (t_330377 - t_ba0385)
+                + d * m * dx * c_th5;
+            let contraction = rows([
+                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [
+                    t_b84403,
+                    t_10d3d6,
+                    0.0,
+                    0.5 * (t_555738 - t_555738),
+                    dth1 * (t_2bba1a - t_e5e5f6),
+                    dth1 * (t_4b7f0d - t_740575),
+                    dth1 * (t_6c3a8a - t_ea7b0f),
+                    dth1 * (t_3fefdc - t_15e81d),
+                ],
+                [
+                    t_ece11a,
+                    t_e56eff,
+                    0.0,
+                    dth2 * (t_e5e5f6 - t_2bba1a),
+                    0.5 * (t_4e8912 - t_4e8912),
+                    dth2 * (t_ad2976 - t_48364b),
+                    dth2 * (t_f78b8e - t_1a2fd3),
+                    dth2 * (t_714ad9 - t_8b12b4),
+                ],
+                [
+                    t_0c6f08,
+                    t_2e5856,
+                    0.0,
+                    dth3 * (t_740575 - t_4b7f0d),
+                    dth3 * (t_48364b - t_ad2976),
+                    0.5 * (t_2a853c - t_2a853c),
+                    dth3 * (t_193946 - t_45d4f2),
+                    dth3 * (t_ba0385 - t_330377),
+                ],
+                [
+                    t_d97750,
+                    t_c0f71d,
+                    0.0,
+                    dth4 * (t_ea7b0f - t_6c3a8a),
+                    dth4 * (t_1a2fd3 - t_f78b8e),
+                    dth4 * (t_45d4f2 - t_193946),
+                    0.5 * (t_836f10 - t_836f10),
+                    dth4 * (t_aba66f - t_8efd48),
+                ],
+                [
+                    t_6828a1,
+                    t_dcf71f,
+                    0.0,
+                    dth5 * (t_15e81d - t_3fefdc),
+                    dth5 * (t_8b12b4 - t_714ad9),
+                    dth5 * (t_330377 - t_ba0385),
+                    dth5 * (t_8efd48 - t_aba66f),
+                    0.5 * (t_4efc56 - t_4efc56),
+                ],
+            ]);
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
             let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
             let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
             let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
-            let t_684649 = j + 4.0 * m * (d * d);
-            let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
-            let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
-            let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
             let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
             let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
             let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
             let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
-            let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
-            let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
             let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);
             let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
             let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
             let t_30d876 = d * (c_th4 * c_th4) + d * (s_th4 * s_th4);
             let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
-            let t_6154fb = j + m * (d * d);
             let t_f6b554 = d * (c_th5 * c_th5) + d * (s_th5 * s_th5);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
@@ -2269,4139 +2077,519 @@ pub mod ntrailer5 {
                 ]),
                 "KKT",
             )?;
-            let kinv = solve(
+            let kinv_y = solve(
                 &kkt_lu,
                 [
                     1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                 ],
                 "KKT",
             )?;
-            let kinv2 = solve(
+            let gdot_uy = metric_rate * kinv_y.fixed_rows::<8>(0);
+            let adot_wy = constraint_rate.tr_mul(&kinv_y.fixed_rows::<6>(8));
+            let adot_uy = constraint_rate * kinv_y.fixed_rows::<8>(0);
+            let udot_y = solve(
+                &kkt_lu,
+                [
+                    adot_wy[0] + gdot_uy[0],
+                    adot_wy[1] + gdot_uy[1],
+                    adot_wy[2] + gdot_uy[2],
+                    adot_wy[3] + gdot_uy[3],
+                    adot_wy[4] + gdot_uy[4],
+                    adot_wy[5] + gdot_uy[5],
+                    adot_wy[6] + gdot_uy[6],
+                    adot_wy[7] + gdot_uy[7],
+                    adot_uy[0],
+                    adot_uy[1],
+                    adot_uy[2],
+                    adot_uy[3],
+                    adot_uy[4],
+                    adot_uy[5],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y = metric_matrix * udot_y.fixed_rows::<8>(0);
+            let c_uy = contraction * kinv_y.fixed_rows::<8>(0);
+            let c_ginv_y = contraction * ginv;
+            let u_c_ginv_y = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y[0],
+                    c_ginv_y[1],
+                    c_ginv_y[2],
+                    c_ginv_y[3],
+                    c_ginv_y[4],
+                    c_ginv_y[5],
+                    c_ginv_y[6],
+                    c_ginv_y[7],
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<8>(0);
+            let kinv_y2 = solve(
                 &kkt_lu,
                 [
                     0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                 ],
                 "KKT",
             )?;
-            let kinv3 = solve(
+            let gdot_uy2 = metric_rate * kinv_y2.fixed_rows::<8>(0);
+            let adot_wy2 = constraint_rate.tr_mul(&kinv_y2.fixed_rows::<6>(8));
+            let adot_uy2 = constraint_rate * kinv_y2.fixed_rows::<8>(0);
+            let udot_y2 = solve(
+                &kkt_lu,
+                [
+                    adot_wy2[0] + gdot_uy2[0],
+                    adot_wy2[1] + gdot_uy2[1],
+                    adot_wy2[2] + gdot_uy2[2],
+                    adot_wy2[3] + gdot_uy2[3],
+                    adot_wy2[4] + gdot_uy2[4],
+                    adot_wy2[5] + gdot_uy2[5],
+                    adot_wy2[6] + gdot_uy2[6],
+                    adot_wy2[7] + gdot_uy2[7],
+                    adot_uy2[0],
+                    adot_uy2[1],
+                    adot_uy2[2],
+                    adot_uy2[3],
+                    adot_uy2[4],
+                    adot_uy2[5],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y2 = metric_matrix * udot_y2.fixed_rows::<8>(0);
+            let c_uy2 = contraction * kinv_y2.fixed_rows::<8>(0);
+            let c_ginv_y2 = contraction * ginv2;
+            let u_c_ginv_y2 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y2[0],
+                    c_ginv_y2[1],
+                    c_ginv_y2[2],
+                    c_ginv_y2[3],
+                    c_ginv_y2[4],
+                    c_ginv_y2[5],
+                    c_ginv_y2[6],
+                    c_ginv_y2[7],
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y2 = metric_matrix * u_c_ginv_y2.fixed_rows::<8>(0);
+            let kinv_y3 = solve(
                 &kkt_lu,
                 [
                     0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                 ],
                 "KKT",
             )?;
-            let kinv4 = solve(
+            let gdot_uy3 = metric_rate * kinv_y3.fixed_rows::<8>(0);
+            let adot_wy3 = constraint_rate.tr_mul(&kinv_y3.fixed_rows::<6>(8));
+            let adot_uy3 = constraint_rate * kinv_y3.fixed_rows::<8>(0);
+            let udot_y3 = solve(
+                &kkt_lu,
+                [
+                    adot_wy3[0] + gdot_uy3[0],
+                    adot_wy3[1] + gdot_uy3[1],
+                    adot_wy3[2] + gdot_uy3[2],
+                    adot_wy3[3] + gdot_uy3[3],
+                    adot_wy3[4] + gdot_uy3[4],
+                    adot_wy3[5] + gdot_uy3[5],
+                    adot_wy3[6] + gdot_uy3[6],
+                    adot_wy3[7] + gdot_uy3[7],
+                    adot_uy3[0],
+                    adot_uy3[1],
+                    adot_uy3[2],
+                    adot_uy3[3],
+                    adot_uy3[4],
+                    adot_uy3[5],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y3 = metric_matrix * udot_y3.fixed_rows::<8>(0);
+            let c_uy3 = contraction * kinv_y3.fixed_rows::<8>(0);
+            let c_ginv_y3 = contraction * ginv3;
+            let u_c_ginv_y3 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y3[0],
+                    c_ginv_y3[1],
+                    c_ginv_y3[2],
+                    c_ginv_y3[3],
+                    c_ginv_y3[4],
+                    c_ginv_y3[5],
+                    c_ginv_y3[6],
+                    c_ginv_y3[7],
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y3 = metric_matrix * u_c_ginv_y3.fixed_rows::<8>(0);
+            let kinv_y4 = solve(
                 &kkt_lu,
                 [
                     0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                 ],
                 "KKT",
             )?;
-            let kinv5 = solve(
+            let gdot_uy4 = metric_rate * kinv_y4.fixed_rows::<8>(0);
+            let adot_wy4 = constraint_rate.tr_mul(&kinv_y4.fixed_rows::<6>(8));
+            let adot_uy4 = constraint_rate * kinv_y4.fixed_rows::<8>(0);
+            let udot_y4 = solve(
+                &kkt_lu,
+                [
+                    adot_wy4[0] + gdot_uy4[0],
+                    adot_wy4[1] + gdot_uy4[1],
+                    adot_wy4[2] + gdot_uy4[2],
+                    adot_wy4[3] + gdot_uy4[3],
+                    adot_wy4[4] + gdot_uy4[4],
+                    adot_wy4[5] + gdot_uy4[5],
+                    adot_wy4[6] + gdot_uy4[6],
+                    adot_wy4[7] + gdot_uy4[7],
+                    adot_uy4[0],
+                    adot_uy4[1],
+                    adot_uy4[2],
+                    adot_uy4[3],
+                    adot_uy4[4],
+                    adot_uy4[5],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y4 = metric_matrix * udot_y4.fixed_rows::<8>(0);
+            let c_uy4 = contraction * kinv_y4.fixed_rows::<8>(0);
+            let c_ginv_y4 = contraction * ginv4;
+            let u_c_ginv_y4 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y4[0],
+                    c_ginv_y4[1],
+                    c_ginv_y4[2],
+                    c_ginv_y4[3],
+                    c_ginv_y4[4],
+                    c_ginv_y4[5],
+                    c_ginv_y4[6],
+                    c_ginv_y4[7],
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y4 = metric_matrix * u_c_ginv_y4.fixed_rows::<8>(0);
+            let kinv_y5 = solve(
                 &kkt_lu,
                 [
                     0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                 ],
                 "KKT",
             )?;
-            let kinv6 = solve(
+            let gdot_uy5 = metric_rate * kinv_y5.fixed_rows::<8>(0);
+            let adot_wy5 = constraint_rate.tr_mul(&kinv_y5.fixed_rows::<6>(8));
+            let adot_uy5 = constraint_rate * kinv_y5.fixed_rows::<8>(0);
+            let udot_y5 = solve(
+                &kkt_lu,
+                [
+                    adot_wy5[0] + gdot_uy5[0],
+                    adot_wy5[1] + gdot_uy5[1],
+                    adot_wy5[2] + gdot_uy5[2],
+                    adot_wy5[3] + gdot_uy5[3],
+                    adot_wy5[4] + gdot_uy5[4],
+                    adot_wy5[5] + gdot_uy5[5],
+                    adot_wy5[6] + gdot_uy5[6],
+                    adot_wy5[7] + gdot_uy5[7],
+                    adot_uy5[0],
+                    adot_uy5[1],
+                    adot_uy5[2],
+                    adot_uy5[3],
+                    adot_uy5[4],
+                    adot_uy5[5],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y5 = metric_matrix * udot_y5.fixed_rows::<8>(0);
+            let c_uy5 = contraction * kinv_y5.fixed_rows::<8>(0);
+            let c_ginv_y5 = contraction * ginv5;
+            let u_c_ginv_y5 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y5[0],
+                    c_ginv_y5[1],
+                    c_ginv_y5[2],
+                    c_ginv_y5[3],
+                    c_ginv_y5[4],
+                    c_ginv_y5[5],
+                    c_ginv_y5[6],
+                    c_ginv_y5[7],
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y5 = metric_matrix * u_c_ginv_y5.fixed_rows::<8>(0);
+            let kinv_y6 = solve(
                 &kkt_lu,
                 [
                     0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                 ],
                 "KKT",
             )?;
-            let kinv7 = solve(
+            let gdot_uy6 = metric_rate * kinv_y6.fixed_rows::<8>(0);
+            let adot_wy6 = constraint_rate.tr_mul(&kinv_y6.fixed_rows::<6>(8));
+            let adot_uy6 = constraint_rate * kinv_y6.fixed_rows::<8>(0);
+            let udot_y6 = solve(
+                &kkt_lu,
+                [
+                    adot_wy6[0] + gdot_uy6[0],
+                    adot_wy6[1] + gdot_uy6[1],
+                    adot_wy6[2] + gdot_uy6[2],
+                    adot_wy6[3] + gdot_uy6[3],
+                    adot_wy6[4] + gdot_uy6[4],
+                    adot_wy6[5] + gdot_uy6[5],
+                    adot_wy6[6] + gdot_uy6[6],
+                    adot_wy6[7] + gdot_uy6[7],
+                    adot_uy6[0],
+                    adot_uy6[1],
+                    adot_uy6[2],
+                    adot_uy6[3],
+                    adot_uy6[4],
+                    adot_uy6[5],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y6 = metric_matrix * udot_y6.fixed_rows::<8>(0);
+            let c_uy6 = contraction * kinv_y6.fixed_rows::<8>(0);
+            let c_ginv_y6 = contraction * ginv6;
+            let u_c_ginv_y6 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y6[0],
+                    c_ginv_y6[1],
+                    c_ginv_y6[2],
+                    c_ginv_y6[3],
+                    c_ginv_y6[4],
+                    c_ginv_y6[5],
+                    c_ginv_y6[6],
+                    c_ginv_y6[7],
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y6 = metric_matrix * u_c_ginv_y6.fixed_rows::<8>(0);
+            let kinv_y7 = solve(
                 &kkt_lu,
                 [
                     0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                 ],
                 "KKT",
             )?;
-            let kinv8 = solve(
+            let gdot_uy7 = metric_rate * kinv_y7.fixed_rows::<8>(0);
+            let adot_wy7 = constraint_rate.tr_mul(&kinv_y7.fixed_rows::<6>(8));
+            let adot_uy7 = constraint_rate * kinv_y7.fixed_rows::<8>(0);
+            let udot_y7 = solve(
+                &kkt_lu,
+                [
+                    adot_wy7[0] + gdot_uy7[0],
+                    adot_wy7[1] + gdot_uy7[1],
+                    adot_wy7[2] + gdot_uy7[2],
+                    adot_wy7[3] + gdot_uy7[3],
+                    adot_wy7[4] + gdot_uy7[4],
+                    adot_wy7[5] + gdot_uy7[5],
+                    adot_wy7[6] + gdot_uy7[6],
+                    adot_wy7[7] + gdot_uy7[7],
+                    adot_uy7[0],
+                    adot_uy7[1],
+                    adot_uy7[2],
+                    adot_uy7[3],
+                    adot_uy7[4],
+                    adot_uy7[5],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y7 = metric_matrix * udot_y7.fixed_rows::<8>(0);
+            let c_uy7 = contraction * kinv_y7.fixed_rows::<8>(0);
+            let c_ginv_y7 = contraction * ginv7;
+            let u_c_ginv_y7 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y7[0],
+                    c_ginv_y7[1],
+                    c_ginv_y7[2],
+                    c_ginv_y7[3],
+                    c_ginv_y7[4],
+                    c_ginv_y7[5],
+                    c_ginv_y7[6],
+                    c_ginv_y7[7],
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y7 = metric_matrix * u_c_ginv_y7.fixed_rows::<8>(0);
+            let kinv_y8 = solve(
                 &kkt_lu,
                 [
                     0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                 ],
                 "KKT",
             )?;
+            let gdot_uy8 = metric_rate * kinv_y8.fixed_rows::<8>(0);
+            let adot_wy8 = constraint_rate.tr_mul(&kinv_y8.fixed_rows::<6>(8));
+            let adot_uy8 = constraint_rate * kinv_y8.fixed_rows::<8>(0);
+            let udot_y8 = solve(
+                &kkt_lu,
+                [
+                    adot_wy8[0] + gdot_uy8[0],
+                    adot_wy8[1] + gdot_uy8[1],
+                    adot_wy8[2] + gdot_uy8[2],
+                    adot_wy8[3] + gdot_uy8[3],
+                    adot_wy8[4] + gdot_uy8[4],
+                    adot_wy8[5] + gdot_uy8[5],
+                    adot_wy8[6] + gdot_uy8[6],
+                    adot_wy8[7] + gdot_uy8[7],
+                    adot_uy8[0],
+                    adot_uy8[1],
+                    adot_uy8[2],
+                    adot_uy8[3],
+                    adot_uy8[4],
+                    adot_uy8[5],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y8 = metric_matrix * udot_y8.fixed_rows::<8>(0);
+            let c_uy8 = contraction * kinv_y8.fixed_rows::<8>(0);
+            let c_ginv_y8 = contraction * ginv8;
+            let u_c_ginv_y8 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y8[0],
+                    c_ginv_y8[1],
+                    c_ginv_y8[2],
+                    c_ginv_y8[3],
+                    c_ginv_y8[4],
+                    c_ginv_y8[5],
+                    c_ginv_y8[6],
+                    c_ginv_y8[7],
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y8 = metric_matrix * u_c_ginv_y8.fixed_rows::<8>(0);
 
-            // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
-            let metric_lu = lu(
-                rows([
-                    [
-                        6.0 * m,
-                        0.0,
-                        0.0,
-                        t_51bbc7,
-                        t_a413a7,
-                        t_17c60d,
-                        t_0291aa,
-                        t_056494,
-                    ],
-                    [
-                        0.0,
-                        6.0 * m,
-                        0.0,
-                        -(5.0 * d * m * c_th1),
-                        -(4.0 * d * m * c_th2),
-                        -(3.0 * d * m * c_th3),
-                        -(2.0 * d * m * c_th4),
-                        -(d * m * c_th5),
-                    ],
-                    [0.0, 0.0, j, 0.0, 0.0, 0.0, 0.0, 0.0],
-                    [
-                        t_51bbc7,
-                        -(5.0 * d * m * c_th1),
-                        0.0,
-                        t_b966cf,
-                        t_f49380,
-                        t_aabb0e,
-                        t_737b8f,
-                        t_db889f,
-                    ],
-                    [
-                        t_a413a7,
-                        -(4.0 * d * m * c_th2),
-                        0.0,
-                        t_f49380,
-                        t_684649,
-                        t_f6eef1,
-                        t_371989,
-                        t_7ed03a,
-                    ],
-                    [
-                        t_17c60d,
-                        -(3.0 * d * m * c_th3),
-                        0.0,
-                        t_aabb0e,
-                        t_f6eef1,
-                        t_7dea4c,
-                        t_f5b38b,
-                        t_17f952,
-                    ],
-                    [
-                        t_0291aa,
-                        -(2.0 * d * m * c_th4),
-                        0.0,
-                        t_737b8f,
-                        t_371989,
-                        t_f5b38b,
-                        t_5a72ba,
-                        t_18606d,
-                    ],
-                    [
-                        t_056494,
-                        -(d * m * c_th5),
-                        0.0,
-                        t_db889f,
-                        t_7ed03a,
-                        t_17f952,
-                        t_18606d,
-                        t_6154fb,
-                    ],
-                ]),
-                "metric",
-            )?;
-            let ginv = solve(
-                &metric_lu,
-                [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                "metric",
-            )?;
-            let ginv2 = solve(
-                &metric_lu,
-                [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                "metric",
-            )?;
-            let ginv3 = solve(
-                &metric_lu,
-                [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                "metric",
-            )?;
-            let ginv4 = solve(
-                &metric_lu,
-                [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
-                "metric",
-            )?;
-            let ginv5 = solve(
-                &metric_lu,
-                [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
-                "metric",
-            )?;
-            let ginv6 = solve(
-                &metric_lu,
-                [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
-                "metric",
-            )?;
-            let ginv7 = solve(
-                &metric_lu,
-                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
-                "metric",
-            )?;
-            let ginv8 = solve(
-                &metric_lu,
-                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
-                "metric",
-            )?;
-
-            let t_aba66f = m * (d * d) * c_th4 * s_th5;
-            let t_8efd48 = m * (d * d) * s_th4 * c_th5;
-            let t_15e81d = m * (d * d) * c_th5 * s_th1;
-            let t_3fefdc = m * (d * d) * s_th5 * c_th1;
-            let t_8b12b4 = m * (d * d) * s_th2 * c_th5;
-            let t_714ad9 = m * (d * d) * s_th5 * c_th2;
-            let t_ba0385 = m * (d * d) * c_th3 * s_th5;
-            let t_330377 = m * (d * d) * c_th5 * s_th3;
-            let t_4efc56 = dth4 * (t_8efd48 - t_aba66f)
-                + dth1 * (t_15e81d - t_3fefdc)
-                + dth2 * (t_8b12b4 - t_714ad9)
-                + d * m * dy * s_th5
-                + dth3 * (t_330377 - t_ba0385)
-                + d * m * dx * c_th5;
-            let t_54c0e8 = ginv[6] * dth5 * (t_8efd48 - t_aba66f)
-                + 0.5 * ginv[7] * (t_4efc56 - t_4efc56)
-                + ginv[0] * d * m * dth5 * c_th5
-                + ginv[3] * dth5 * (t_15e81d - t_3fefdc)
-                + ginv[1] * d * m * dth5 * s_th5
-                + ginv[5] * dth5 * (t_330377 - t_ba0385)
-                + ginv[4] * dth5 * (t_8b12b4 - t_714ad9);
-            let t_85a114 = 4.0 * kinv8[4] * d * m * s_th2
-                + 3.0 * kinv8[5] * d * m * s_th3
-                + kinv8[7] * d * m * s_th5
-                + 6.0 * kinv8[0] * m
-                + 5.0 * kinv8[3] * d * m * s_th1
-                + 2.0 * kinv8[6] * d * m * s_th4;
-            let t_45d4f2 = 2.0 * m * (d * d) * c_th4 * s_th3;
-            let t_193946 = 2.0 * m * (d * d) * s_th4 * c_th3;
-            let t_48364b = 3.0 * m * (d * d) * s_th2 * c_th3;
-            let t_ad2976 = 3.0 * m * (d * d) * s_th3 * c_th2;
-            let t_740575 = 3.0 * m * (d * d) * c_th3 * s_th1;
-            let t_4b7f0d = 3.0 * m * (d * d) * s_th3 * c_th1;
-            let t_2a853c = dth5 * (t_ba0385 - t_330377)
-                + dth4 * (t_193946 - t_45d4f2)
-                + dth2 * (t_48364b - t_ad2976)
-                + 3.0 * d * m * dy * s_th3
-                + dth1 * (t_740575 - t_4b7f0d)
-                + 3.0 * d * m * dx * c_th3;
-            let t_a2f24f = ginv[7] * dth3 * (t_ba0385 - t_330377)
-                + 0.5 * ginv[5] * (t_2a853c - t_2a853c)
-                + 3.0 * ginv[0] * d * m * dth3 * c_th3
-                + 3.0 * ginv[1] * d * m * dth3 * s_th3
-                + ginv[6] * dth3 * (t_193946 - t_45d4f2)
-                + ginv[3] * dth3 * (t_740575 - t_4b7f0d)
-                + ginv[4] * dth3 * (t_48364b - t_ad2976);
-            let t_b63013 = kinv6[7] * d * m * s_th5
-                + 4.0 * kinv6[4] * d * m * s_th2
-                + 5.0 * kinv6[3] * d * m * s_th1
-                + 3.0 * kinv6[5] * d * m * s_th3
-                + 2.0 * kinv6[6] * d * m * s_th4
-                + 6.0 * kinv6[0] * m;
-            let t_c8feed = 4.0 * kinv4[4] * d * m * s_th2
-                + kinv4[7] * d * m * s_th5
-                + 2.0 * kinv4[6] * d * m * s_th4
-                + 3.0 * kinv4[5] * d * m * s_th3
-                + 6.0 * kinv4[0] * m
-                + 5.0 * kinv4[3] * d * m * s_th1;
-            let t_2bba1a = 4.0 * m * (d * d) * s_th2 * c_th1;
-            let t_e5e5f6 = 4.0 * m * (d * d) * s_th1 * c_th2;
-            let t_ea7b0f = 2.0 * m * (d * d) * c_th4 * s_th1;
-            let t_6c3a8a = 2.0 * m * (d * d) * s_th4 * c_th1;
-            let t_555738 = dth2 * (t_2bba1a - t_e5e5f6)
-                + dth3 * (t_4b7f0d - t_740575)
-                + 5.0 * d * m * dy * s_th1
-                + dth5 * (t_3fefdc - t_15e81d)
-                + 5.0 * d * m * dx * c_th1
-                + dth4 * (t_6c3a8a - t_ea7b0f);
-            let t_91930e = 0.5 * ginv[3] * (t_555738 - t_555738)
-                + ginv[4] * dth1 * (t_2bba1a - t_e5e5f6)
-                + 5.0 * ginv[1] * d * m * dth1 * s_th1
-                + ginv[7] * dth1 * (t_3fefdc - t_15e81d)
-                + ginv[6] * dth1 * (t_6c3a8a - t_ea7b0f)
-                + ginv[5] * dth1 * (t_4b7f0d - t_740575)
-                + 5.0 * ginv[0] * d * m * dth1 * c_th1;
-            let t_863ecc = 2.0 * kinv5[6] * d * m * s_th4
-                + 3.0 * kinv5[5] * d * m * s_th3
-                + 4.0 * kinv5[4] * d * m * s_th2
-                + 6.0 * kinv5[0] * m
-                + kinv5[7] * d * m * s_th5
-                + 5.0 * kinv5[3] * d * m * s_th1;
-            let t_f78b8e = 2.0 * m * (d * d) * s_th4 * c_th2;
-            let t_1a2fd3 = 2.0 * m * (d * d) * s_th2 * c_th4;
-            let t_4e8912 = dth1 * (t_e5e5f6 - t_2bba1a)
-                + 4.0 * d * m * dy * s_th2
-                + dth3 * (t_ad2976 - t_48364b)
-                + dth4 * (t_f78b8e - t_1a2fd3)
-                + 4.0 * d * m * dx * c_th2
-                + dth5 * (t_714ad9 - t_8b12b4);
-            let t_aea5e7 = ginv[5] * dth2 * (t_ad2976 - t_48364b)
-                + 4.0 * ginv[1] * d * m * dth2 * s_th2
-                + 4.0 * ginv[0] * d * m * dth2 * c_th2
-                + ginv[6] * dth2 * (t_f78b8e - t_1a2fd3)
-                + ginv[3] * dth2 * (t_e5e5f6 - t_2bba1a)
-                + ginv[7] * dth2 * (t_714ad9 - t_8b12b4)
-                + 0.5 * ginv[4] * (t_4e8912 - t_4e8912);
-            let t_0dd007 = 3.0 * kinv7[5] * d * m * s_th3
-                + kinv7[7] * d * m * s_th5
-                + 2.0 * kinv7[6] * d * m * s_th4
-                + 6.0 * kinv7[0] * m
-                + 5.0 * kinv7[3] * d * m * s_th1
-                + 4.0 * kinv7[4] * d * m * s_th2;
-            let t_836f10 = dth1 * (t_ea7b0f - t_6c3a8a)
-                + 2.0 * d * m * dy * s_th4
-                + dth3 * (t_45d4f2 - t_193946)
-                + dth2 * (t_1a2fd3 - t_f78b8e)
-                + dth5 * (t_aba66f - t_8efd48)
-                + 2.0 * d * m * dx * c_th4;
-            let t_e8f646 = ginv[3] * dth4 * (t_ea7b0f - t_6c3a8a)
-                + 2.0 * ginv[0] * d * m * dth4 * c_th4
-                + ginv[4] * dth4 * (t_1a2fd3 - t_f78b8e)
-                + ginv[5] * dth4 * (t_45d4f2 - t_193946)
-                + ginv[7] * dth4 * (t_aba66f - t_8efd48)
-                + 2.0 * ginv[1] * d * m * dth4 * s_th4
-                + 0.5 * ginv[6] * (t_836f10 - t_836f10);
-            let t_7e33ee = dth4 * (t_45d4f2 - t_193946) + dth3 * (t_193946 - t_45d4f2);
-            let t_8b0ff9 = 3.0 * kinv[5] * d * m * dth3 * c_th3;
-            let t_3260b4 = dth3 * (t_ba0385 - t_330377) + dth5 * (t_330377 - t_ba0385);
-            let t_8e06cb = dth3 * (t_48364b - t_ad2976) + dth2 * (t_ad2976 - t_48364b);
-            let t_cccb17 = 3.0 * kinv2[5] * d * m * dth3 * s_th3;
-            let t_031862 = dth1 * (t_4b7f0d - t_740575) + dth3 * (t_740575 - t_4b7f0d);
-            let t_2bb277 = kinv7[5] * t_7e33ee
-                + t_8b0ff9
-                + kinv8[5] * t_3260b4
-                + kinv5[5] * t_8e06cb
-                + t_cccb17
-                + kinv4[5] * t_031862;
-            let t_9e841d = 3.0 * kinv6[5] * d * m * dth3 * s_th3;
-            let t_755dfc = 2.0 * kinv7[5] * d * m * dth4 * s_th4
-                + 4.0 * kinv5[5] * d * m * dth2 * s_th2
-                + t_9e841d
-                + 5.0 * kinv4[5] * d * m * dth1 * s_th1
-                + kinv8[5] * d * m * dth5 * s_th5;
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_c78561 = kinv[5] * dth2 * c_th2 + kinv2[5] * dth2 * s_th2 + kinv4[5] * t_9c1276;
-            let t_ef1e0a = 3.0 * kinv6[5] * d * m * dth3 * c_th3;
-            let t_83fefb = 2.0 * kinv7[5] * d * m * dth4 * c_th4
-                + t_ef1e0a
-                + 5.0 * kinv4[5] * d * m * dth1 * c_th1
-                + 4.0 * kinv5[5] * d * m * dth2 * c_th2
-                + kinv8[5] * d * m * dth5 * c_th5;
-            let t_1ec92d = dth2 * (t_714ad9 - t_8b12b4) + dth5 * (t_8b12b4 - t_714ad9);
-            let t_e828c3 = dth2 * (t_e5e5f6 - t_2bba1a) + dth1 * (t_2bba1a - t_e5e5f6);
-            let t_57688b = dth4 * (t_1a2fd3 - t_f78b8e) + dth2 * (t_f78b8e - t_1a2fd3);
-            let t_5821eb = kinv8[5] * t_1ec92d
-                + 4.0 * kinv[5] * d * m * dth2 * c_th2
-                + kinv6[5] * t_8e06cb
-                + kinv4[5] * t_e828c3
-                + 4.0 * kinv2[5] * d * m * dth2 * s_th2
-                + kinv7[5] * t_57688b;
-            let t_ff216f = d * c_th3 * s_th5;
-            let t_ff0f02 = d * c_th5 * s_th3;
-            let t_6bf4bb = dth3 * (t_ff216f - t_ff0f02) + dth5 * (t_ff0f02 - t_ff216f);
-            let t_900f9e = d * s_th2 * c_th5;
-            let t_f1e804 = d * s_th5 * c_th2;
-            let t_087ebe = dth2 * (t_f1e804 - t_900f9e) + dth5 * (t_900f9e - t_f1e804);
-            let t_13c6a7 = d * s_th5 * c_th1;
-            let t_3b654f = d * c_th5 * s_th1;
-            let t_498015 = dth1 * (t_13c6a7 - t_3b654f) + dth5 * (t_3b654f - t_13c6a7);
-            let t_ea6cff = d * s_th4 * c_th5;
-            let t_b09951 = d * c_th4 * s_th5;
-            let t_24b605 = dth4 * (t_b09951 - t_ea6cff) + dth5 * (t_ea6cff - t_b09951);
-            let t_bd7213 = kinv6[5] * t_6bf4bb
-                + kinv[5] * dth5 * c_th5
-                + kinv5[5] * t_087ebe
-                + kinv4[5] * t_498015
-                + kinv7[5] * t_24b605
-                + kinv2[5] * dth5 * s_th5;
-            let t_ce034a = d * s_th4 * c_th3;
-            let t_9a3139 = d * c_th4 * s_th3;
-            let t_b445e4 = dth4 * (t_9a3139 - t_ce034a) + dth3 * (t_ce034a - t_9a3139);
-            let t_0062a5 = d * c_th4 * s_th1;
-            let t_f3b542 = d * s_th4 * c_th1;
-            let t_2c10e3 = dth1 * (t_f3b542 - t_0062a5) + dth4 * (t_0062a5 - t_f3b542);
-            let t_d4bba1 = d * s_th4 * c_th2;
-            let t_49a3a7 = d * s_th2 * c_th4;
-            let t_3b3709 = dth4 * (t_49a3a7 - t_d4bba1) + dth2 * (t_d4bba1 - t_49a3a7);
-            let t_137bf4 = kinv6[5] * t_b445e4
-                + kinv4[5] * t_2c10e3
-                + kinv5[5] * t_3b3709
-                + kinv[5] * dth4 * c_th4
-                + kinv2[5] * dth4 * s_th4;
-            let t_606f6c = d * c_th3 * s_th1;
-            let t_51278f = d * s_th3 * c_th1;
-            let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
-            let t_d07691 = kinv6[10] * t_9c1276
-                + kinv6[11] * t_9b409f
-                + kinv6[12] * t_2c10e3
-                + kinv6[13] * t_498015;
-            let t_7c5a25 = kinv2[5] * dth0 * s_th0 + kinv[5] * dth0 * c_th0;
-            let t_d09b75 = dth1 * (t_3fefdc - t_15e81d) + dth5 * (t_15e81d - t_3fefdc);
-            let t_f5e6e0 = dth4 * (t_aba66f - t_8efd48) + dth5 * (t_8efd48 - t_aba66f);
-            let t_374a1a = kinv6[5] * t_3260b4
-                + kinv4[5] * t_d09b75
-                + kinv7[5] * t_f5e6e0
-                + kinv5[5] * t_1ec92d
-                + kinv[5] * d * m * dth5 * c_th5
-                + kinv2[5] * d * m * dth5 * s_th5;
-            let t_f5458e = dth4 * (t_ea7b0f - t_6c3a8a) + dth1 * (t_6c3a8a - t_ea7b0f);
-            let t_bf5dd6 = kinv8[5] * t_d09b75
-                + 5.0 * kinv[5] * d * m * dth1 * c_th1
-                + kinv5[5] * t_e828c3
-                + kinv6[5] * t_031862
-                + 5.0 * kinv2[5] * d * m * dth1 * s_th1
-                + kinv7[5] * t_f5458e;
-            let t_9f88ed = 2.0 * kinv[5] * d * m * dth4 * c_th4
-                + 2.0 * kinv2[5] * d * m * dth4 * s_th4
-                + kinv4[5] * t_f5458e
-                + kinv8[5] * t_f5e6e0
-                + kinv5[5] * t_57688b
-                + kinv6[5] * t_7e33ee;
-            let t_bceffa = kinv6[13] * t_6bf4bb + kinv6[12] * t_b445e4;
-            let t_b156ab = kinv6[9] * dth1 * s_th1
-                + kinv6[13] * dth5 * s_th5
-                + kinv6[12] * dth4 * s_th4
-                + kinv6[11] * dth3 * s_th3
-                + kinv6[8] * dth0 * s_th0
-                + kinv6[10] * dth2 * s_th2;
-            let t_68a29d = kinv2[5] * dth1 * s_th1 + kinv[5] * dth1 * c_th1;
-            let t_818504 = d * s_th3 * c_th2;
-            let t_c58a11 = d * s_th2 * c_th3;
-            let t_2e4019 = dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11);
-            let t_350a7e = kinv6[11] * t_2e4019 + kinv6[13] * t_087ebe + kinv6[12] * t_3b3709;
-            let t_68e539 = kinv5[5] * t_2e4019
-                + kinv4[5] * t_9b409f
-                + kinv2[5] * dth3 * s_th3
-                + kinv[5] * dth3 * c_th3;
-            let t_4ff6f1 = kinv6[9] * dth1 * c_th1
-                + kinv6[8] * dth0 * c_th0
-                + kinv6[10] * dth2 * c_th2
-                + kinv6[13] * dth5 * c_th5
-                + kinv6[11] * dth3 * c_th3
-                + kinv6[12] * dth4 * c_th4;
-            let t_2b86ed = kinv[5] * t_2bb277
-                + kinv[1] * t_755dfc
-                + kinv[10] * t_c78561
-                + kinv[0] * t_83fefb
-                + kinv[4] * t_5821eb
-                + kinv[13] * t_bd7213
-                + kinv[12] * t_137bf4
-                + kinv[3] * t_d07691
-                + kinv[8] * t_7c5a25
-                + kinv[7] * t_374a1a
-                + kinv[3] * t_bf5dd6
-                + kinv[6] * t_9f88ed
-                + kinv[5] * t_bceffa
-                + kinv[1] * t_b156ab
-                + kinv[9] * t_68a29d
-                + kinv[4] * t_350a7e
-                + kinv6[13] * kinv[6] * t_24b605
-                + kinv[11] * t_68e539
-                + kinv[0] * t_4ff6f1;
-            let t_1aec2b = kinv[7] * d * m * dth5 * c_th5;
-            let t_4f12f6 = 2.0 * kinv[6] * d * m * dth4 * c_th4;
-            let t_50235b = 5.0 * kinv[3] * d * m * dth1 * c_th1;
-            let t_df9ccf = kinv6[4] * t_3260b4
-                + kinv2[4] * d * m * dth5 * s_th5
-                + kinv[4] * d * m * dth5 * c_th5
-                + kinv4[4] * t_d09b75
-                + kinv7[4] * t_f5e6e0
-                + kinv5[4] * t_1ec92d;
-            let t_2ddb27 = 4.0 * kinv2[4] * d * m * dth2 * s_th2;
-            let t_584da1 = 4.0 * kinv[4] * d * m * dth2 * c_th2;
-            let t_645dc5 = kinv4[4] * t_e828c3
-                + kinv7[4] * t_57688b
-                + kinv6[4] * t_8e06cb
-                + kinv8[4] * t_1ec92d
-                + t_2ddb27
-                + t_584da1;
-            let t_487ad0 = kinv5[12] * t_b445e4 + kinv5[13] * t_6bf4bb;
-            let t_8a6949 = kinv2[4] * dth0 * s_th0 + kinv[4] * dth0 * c_th0;
-            let t_15ba7f = kinv5[10] * t_9c1276
-                + kinv5[11] * t_9b409f
-                + kinv5[13] * t_498015
-                + kinv5[12] * t_2c10e3;
-            let t_77aa79 = 4.0 * kinv5[4] * d * m * dth2 * c_th2;
-            let t_dccf7f = t_77aa79
-                + 2.0 * kinv7[4] * d * m * dth4 * c_th4
-                + 5.0 * kinv4[4] * d * m * dth1 * c_th1
-                + kinv8[4] * d * m * dth5 * c_th5
-                + 3.0 * kinv6[4] * d * m * dth3 * c_th3;
-            let t_f74423 = kinv5[4] * t_8e06cb
-                + kinv7[4] * t_7e33ee
-                + 3.0 * kinv[4] * d * m * dth3 * c_th3
-                + 3.0 * kinv2[4] * d * m * dth3 * s_th3
-                + kinv4[4] * t_031862
-                + kinv8[4] * t_3260b4;
-            let t_8bd8e2 = kinv[4] * dth1 * c_th1 + kinv2[4] * dth1 * s_th1;
-            let t_fcdc84 = kinv5[8] * dth0 * c_th0
-                + kinv5[11] * dth3 * c_th3
-                + kinv5[13] * dth5 * c_th5
-                + kinv5[9] * dth1 * c_th1
-                + kinv5[12] * dth4 * c_th4
-                + kinv5[10] * dth2 * c_th2;
-            let t_daf305 = kinv[4] * dth2 * c_th2 + kinv2[4] * dth2 * s_th2 + kinv4[4] * t_9c1276;
-            let t_5f1d75 = kinv4[4] * t_f5458e
-                + kinv6[4] * t_7e33ee
-                + kinv5[4] * t_57688b
-                + 2.0 * kinv2[4] * d * m * dth4 * s_th4
-                + 2.0 * kinv[4] * d * m * dth4 * c_th4
-                + kinv8[4] * t_f5e6e0;
-            let t_c018b2 = kinv5[12] * t_3b3709 + kinv5[13] * t_087ebe + kinv5[11] * t_2e4019;
-            let t_0d4b75 = kinv2[4] * dth5 * s_th5
-                + kinv5[4] * t_087ebe
-                + kinv6[4] * t_6bf4bb
-                + kinv[4] * dth5 * c_th5
-                + kinv7[4] * t_24b605
-                + kinv4[4] * t_498015;
-            let t_5803ed = kinv5[4] * t_2e4019
-                + kinv4[4] * t_9b409f
-                + kinv[4] * dth3 * c_th3
-                + kinv2[4] * dth3 * s_th3;
-            let t_0246f9 = 5.0 * kinv[4] * d * m * dth1 * c_th1
-                + kinv6[4] * t_031862
-                + kinv7[4] * t_f5458e
-                + 5.0 * kinv2[4] * d * m * dth1 * s_th1
-                + kinv5[4] * t_e828c3
-                + kinv8[4] * t_d09b75;
-            let t_ddbdb4 = kinv[4] * dth4 * c_th4
-                + kinv4[4] * t_2c10e3
-                + kinv5[4] * t_3b3709
-                + kinv2[4] * dth4 * s_th4
-                + kinv6[4] * t_b445e4;
-            let t_91ec98 = 4.0 * kinv5[4] * d * m * dth2 * s_th2;
-            let t_f044e3 = kinv8[4] * d * m * dth5 * s_th5
-                + t_91ec98
-                + 3.0 * kinv6[4] * d * m * dth3 * s_th3
-                + 5.0 * kinv4[4] * d * m * dth1 * s_th1
-                + 2.0 * kinv7[4] * d * m * dth4 * s_th4;
-            let t_ea5224 = kinv5[8] * dth0 * s_th0
-                + kinv5[13] * dth5 * s_th5
-                + kinv5[12] * dth4 * s_th4
-                + kinv5[9] * dth1 * s_th1
-                + kinv5[10] * dth2 * s_th2
-                + kinv5[11] * dth3 * s_th3;
-            let t_475dae = kinv[7] * t_df9ccf
-                + kinv[4] * t_645dc5
-                + kinv[5] * t_487ad0
-                + kinv[8] * t_8a6949
-                + kinv[3] * t_15ba7f
-                + kinv[0] * t_dccf7f
-                + kinv[5] * t_f74423
-                + kinv[9] * t_8bd8e2
-                + kinv[0] * t_fcdc84
-                + kinv5[13] * kinv[6] * t_24b605
-                + kinv[10] * t_daf305
-                + kinv[6] * t_5f1d75
-                + kinv[4] * t_c018b2
-                + kinv[13] * t_0d4b75
-                + kinv[11] * t_5803ed
-                + kinv[3] * t_0246f9
-                + kinv[12] * t_ddbdb4
-                + kinv[1] * t_f044e3
-                + kinv[1] * t_ea5224;
-            let t_09b896 = kinv2[3] * dth1 * s_th1 + kinv[3] * dth1 * c_th1;
-            let t_8cee6b = kinv4[12] * t_3b3709 + kinv4[11] * t_2e4019 + kinv4[13] * t_087ebe;
-            let t_8aa27e = kinv5[3] * t_2e4019
-                + kinv2[3] * dth3 * s_th3
-                + kinv4[3] * t_9b409f
-                + kinv[3] * dth3 * c_th3;
-            let t_2a5f7d = kinv4[11] * t_9b409f
-                + kinv4[12] * t_2c10e3
-                + kinv4[10] * t_9c1276
-                + kinv4[13] * t_498015;
-            let t_6bb488 = kinv2[3] * d * m * dth5 * s_th5
-                + kinv5[3] * t_1ec92d
-                + kinv6[3] * t_3260b4
-                + kinv[3] * d * m * dth5 * c_th5
-                + kinv4[3] * t_d09b75
-                + kinv7[3] * t_f5e6e0;
-            let t_1f28b2 = 5.0 * kinv2[3] * d * m * dth1 * s_th1;
-            let t_53ca30 = kinv5[3] * t_e828c3
-                + kinv8[3] * t_d09b75
-                + t_1f28b2
-                + t_50235b
-                + kinv7[3] * t_f5458e
-                + kinv6[3] * t_031862;
-            let t_3ae030 = 5.0 * kinv4[3] * d * m * dth1 * c_th1;
-            let t_33a176 = t_3ae030
-                + kinv8[3] * d * m * dth5 * c_th5
-                + 3.0 * kinv6[3] * d * m * dth3 * c_th3
-                + 2.0 * kinv7[3] * d * m * dth4 * c_th4
-                + 4.0 * kinv5[3] * d * m * dth2 * c_th2;
-            let t_1dc214 = kinv[3] * dth0 * c_th0 + kinv2[3] * dth0 * s_th0;
-            let t_642e40 = kinv2[3] * dth5 * s_th5
-                + kinv[3] * dth5 * c_th5
-                + kinv7[3] * t_24b605
-                + kinv4[3] * t_498015
-                + kinv5[3] * t_087ebe
-                + kinv6[3] * t_6bf4bb;
-            let t_e51544 = 4.0 * kinv2[3] * d * m * dth2 * s_th2
-                + kinv8[3] * t_1ec92d
-                + kinv4[3] * t_e828c3
-                + kinv6[3] * t_8e06cb
-                + 4.0 * kinv[3] * d * m * dth2 * c_th2
-                + kinv7[3] * t_57688b;
-            let t_654621 = 5.0 * kinv4[3] * d * m * dth1 * s_th1;
-            let t_76ea4b = 3.0 * kinv6[3] * d * m * dth3 * s_th3
-                + t_654621
-                + 4.0 * kinv5[3] * d * m * dth2 * s_th2
-                + kinv8[3] * d * m * dth5 * s_th5
-                + 2.0 * kinv7[3] * d * m * dth4 * s_th4;
-            let t_34e298 = kinv4[13] * t_6bf4bb + kinv4[12] * t_b445e4;
-            let t_65d6ea = kinv6[3] * t_7e33ee
-                + 2.0 * kinv2[3] * d * m * dth4 * s_th4
-                + kinv4[3] * t_f5458e
-                + kinv8[3] * t_f5e6e0
-                + kinv5[3] * t_57688b
-                + 2.0 * kinv[3] * d * m * dth4 * c_th4;
-            let t_66ca80 = kinv[3] * dth2 * c_th2 + kinv4[3] * t_9c1276 + kinv2[3] * dth2 * s_th2;
-            let t_3b1451 = kinv5[3] * t_8e06cb
-                + 3.0 * kinv[3] * d * m * dth3 * c_th3
-                + kinv4[3] * t_031862
-                + kinv8[3] * t_3260b4
-                + kinv7[3] * t_7e33ee
-                + 3.0 * kinv2[3] * d * m * dth3 * s_th3;
-            let t_664dbb = kinv4[8] * dth0 * c_th0
-                + kinv4[10] * dth2 * c_th2
-                + kinv4[9] * dth1 * c_th1
-                + kinv4[13] * dth5 * c_th5
-                + kinv4[12] * dth4 * c_th4
-                + kinv4[11] * dth3 * c_th3;
-            let t_30eea2 = kinv4[9] * dth1 * s_th1
-                + kinv4[12] * dth4 * s_th4
-                + kinv4[11] * dth3 * s_th3
-                + kinv4[8] * dth0 * s_th0
-                + kinv4[13] * dth5 * s_th5
-                + kinv4[10] * dth2 * s_th2;
-            let t_688875 = kinv2[3] * dth4 * s_th4
-                + kinv[3] * dth4 * c_th4
-                + kinv6[3] * t_b445e4
-                + kinv5[3] * t_3b3709
-                + kinv4[3] * t_2c10e3;
-            let t_18141d = kinv[9] * t_09b896
-                + kinv[4] * t_8cee6b
-                + kinv[11] * t_8aa27e
-                + kinv[3] * t_2a5f7d
-                + kinv[7] * t_6bb488
-                + kinv[3] * t_53ca30
-                + kinv4[13] * kinv[6] * t_24b605
-                + kinv[0] * t_33a176
-                + kinv[8] * t_1dc214
-                + kinv[13] * t_642e40
-                + kinv[4] * t_e51544
-                + kinv[1] * t_76ea4b
-                + kinv[5] * t_34e298
-                + kinv[6] * t_65d6ea
-                + kinv[10] * t_66ca80
-                + kinv[5] * t_3b1451
-                + kinv[0] * t_664dbb
-                + kinv[1] * t_30eea2
-                + kinv[12] * t_688875;
-            let t_42e5f0 = kinv[6] * dth4 * c_th4
-                + kinv5[6] * t_3b3709
-                + kinv4[6] * t_2c10e3
-                + kinv2[6] * dth4 * s_th4
-                + kinv6[6] * t_b445e4;
-            let t_ca4c21 = kinv5[6] * t_8e06cb
-                + kinv4[6] * t_031862
-                + kinv7[6] * t_7e33ee
-                + kinv8[6] * t_3260b4
-                + 3.0 * kinv[6] * d * m * dth3 * c_th3
-                + 3.0 * kinv2[6] * d * m * dth3 * s_th3;
-            let t_aac598 = kinv7[13] * t_087ebe + kinv7[12] * t_3b3709 + kinv7[11] * t_2e4019;
-            let t_4d750a = 5.0 * kinv[6] * d * m * dth1 * c_th1
-                + kinv8[6] * t_d09b75
-                + 5.0 * kinv2[6] * d * m * dth1 * s_th1
-                + kinv5[6] * t_e828c3
-                + kinv7[6] * t_f5458e
-                + kinv6[6] * t_031862;
-            let t_1c5314 = 2.0 * kinv7[6] * d * m * dth4 * c_th4;
-            let t_9d0614 = t_1c5314
-                + 4.0 * kinv5[6] * d * m * dth2 * c_th2
-                + 5.0 * kinv4[6] * d * m * dth1 * c_th1
-                + 3.0 * kinv6[6] * d * m * dth3 * c_th3
-                + kinv8[6] * d * m * dth5 * c_th5;
-            let t_46d84c = kinv7[9] * dth1 * c_th1
-                + kinv7[8] * dth0 * c_th0
-                + kinv7[13] * dth5 * c_th5
-                + kinv7[10] * dth2 * c_th2
-                + kinv7[11] * dth3 * c_th3
-                + kinv7[12] * dth4 * c_th4;
-            let t_eb4e50 = 4.0 * kinv[6] * d * m * dth2 * c_th2
-                + kinv6[6] * t_8e06cb
-                + kinv8[6] * t_1ec92d
-                + 4.0 * kinv2[6] * d * m * dth2 * s_th2
-                + kinv7[6] * t_57688b
-                + kinv4[6] * t_e828c3;
-            let t_309dca = 2.0 * kinv2[6] * d * m * dth4 * s_th4;
-            let t_a34c84 = t_4f12f6
-                + kinv6[6] * t_7e33ee
-                + t_309dca
-                + kinv5[6] * t_57688b
-                + kinv8[6] * t_f5e6e0
-                + kinv4[6] * t_f5458e;
-            let t_ad82d3 = kinv7[11] * dth3 * s_th3
-                + kinv7[8] * dth0 * s_th0
-                + kinv7[9] * dth1 * s_th1
-                + kinv7[13] * dth5 * s_th5
-                + kinv7[10] * dth2 * s_th2
-                + kinv7[12] * dth4 * s_th4;
-            let t_20cc41 = kinv7[13] * t_498015
-                + kinv7[11] * t_9b409f
-                + kinv7[12] * t_2c10e3
-                + kinv7[10] * t_9c1276;
-            let t_47b0fb = kinv2[6] * dth0 * s_th0 + kinv[6] * dth0 * c_th0;
-            let t_8e76e0 = kinv4[6] * t_9c1276 + kinv2[6] * dth2 * s_th2 + kinv[6] * dth2 * c_th2;
-            let t_18634d = kinv7[13] * t_6bf4bb + kinv7[12] * t_b445e4;
-            let t_81b04e = kinv[6] * d * m * dth5 * c_th5
-                + kinv5[6] * t_1ec92d
-                + kinv4[6] * t_d09b75
-                + kinv7[6] * t_f5e6e0
-                + kinv6[6] * t_3260b4
-                + kinv2[6] * d * m * dth5 * s_th5;
-            let t_05c2e2 = kinv2[6] * dth1 * s_th1 + kinv[6] * dth1 * c_th1;
-            let t_741033 = 2.0 * kinv7[6] * d * m * dth4 * s_th4;
-            let t_024169 = 5.0 * kinv4[6] * d * m * dth1 * s_th1
-                + kinv8[6] * d * m * dth5 * s_th5
-                + 3.0 * kinv6[6] * d * m * dth3 * s_th3
-                + 4.0 * kinv5[6] * d * m * dth2 * s_th2
-                + t_741033;
-            let t_293189 = kinv[6] * dth3 * c_th3
-                + kinv4[6] * t_9b409f
-                + kinv2[6] * dth3 * s_th3
-                + kinv5[6] * t_2e4019;
-            let t_0acadf = kinv5[6] * t_087ebe
-                + kinv[6] * dth5 * c_th5
-                + kinv7[6] * t_24b605
-                + kinv6[6] * t_6bf4bb
-                + kinv4[6] * t_498015
-                + kinv2[6] * dth5 * s_th5;
-            let t_1c870d = kinv[12] * t_42e5f0
-                + kinv[5] * t_ca4c21
-                + kinv[4] * t_aac598
-                + kinv[3] * t_4d750a
-                + kinv[0] * t_9d0614
-                + kinv[0] * t_46d84c
-                + kinv[4] * t_eb4e50
-                + kinv7[13] * kinv[6] * t_24b605
-                + kinv[6] * t_a34c84
-                + kinv[1] * t_ad82d3
-                + kinv[3] * t_20cc41
-                + kinv[8] * t_47b0fb
-                + kinv[10] * t_8e76e0
-                + kinv[5] * t_18634d
-                + kinv[7] * t_81b04e
-                + kinv[9] * t_05c2e2
-                + kinv[1] * t_024169
-                + kinv[11] * t_293189
-                + kinv[13] * t_0acadf;
-            let t_751a05 = kinv8[11] * t_2e4019 + kinv8[13] * t_087ebe + kinv8[12] * t_3b3709;
-            let t_889f05 = kinv[7] * dth2 * c_th2 + kinv4[7] * t_9c1276 + kinv2[7] * dth2 * s_th2;
-            let t_0da30f = kinv8[12] * t_b445e4 + kinv8[13] * t_6bf4bb;
-            let t_f466ab = kinv4[7] * t_9b409f
-                + kinv5[7] * t_2e4019
-                + kinv2[7] * dth3 * s_th3
-                + kinv[7] * dth3 * c_th3;
-            let t_cc9eb4 = kinv2[7] * d * m * dth5 * s_th5;
-            let t_d5be02 = t_1aec2b
-                + t_cc9eb4
-                + kinv7[7] * t_f5e6e0
-                + kinv5[7] * t_1ec92d
-                + kinv4[7] * t_d09b75
-                + kinv6[7] * t_3260b4;
-            let t_464c09 = kinv2[7] * dth4 * s_th4
-                + kinv[7] * dth4 * c_th4
-                + kinv4[7] * t_2c10e3
-                + kinv6[7] * t_b445e4
-                + kinv5[7] * t_3b3709;
-            let t_afd7fc = kinv8[10] * dth2 * c_th2
-                + kinv8[13] * dth5 * c_th5
-                + kinv8[12] * dth4 * c_th4
-                + kinv8[9] * dth1 * c_th1
-                + kinv8[11] * dth3 * c_th3
-                + kinv8[8] * dth0 * c_th0;
-            let t_336873 = kinv8[9] * dth1 * s_th1
-                + kinv8[10] * dth2 * s_th2
-                + kinv8[8] * dth0 * s_th0
-                + kinv8[13] * dth5 * s_th5
-                + kinv8[11] * dth3 * s_th3
-                + kinv8[12] * dth4 * s_th4;
-            let t_f10495 = kinv[7] * dth0 * c_th0 + kinv2[7] * dth0 * s_th0;
-            let t_2d62bb = kinv4[7] * t_e828c3
-                + kinv8[7] * t_1ec92d
-                + kinv6[7] * t_8e06cb
-                + 4.0 * kinv[7] * d * m * dth2 * c_th2
-                + 4.0 * kinv2[7] * d * m * dth2 * s_th2
-                + kinv7[7] * t_57688b;
-            let t_67c33f = kinv8[7] * t_3260b4
-                + 3.0 * kinv[7] * d * m * dth3 * c_th3
-                + 3.0 * kinv2[7] * d * m * dth3 * s_th3
-                + kinv5[7] * t_8e06cb
-                + kinv7[7] * t_7e33ee
-                + kinv4[7] * t_031862;
-            let t_17779c = kinv6[7] * t_031862
-                + 5.0 * kinv2[7] * d * m * dth1 * s_th1
-                + kinv7[7] * t_f5458e
-                + kinv5[7] * t_e828c3
-                + kinv8[7] * t_d09b75
-                + 5.0 * kinv[7] * d * m * dth1 * c_th1;
-            let t_b28c4e = 2.0 * kinv[7] * d * m * dth4 * c_th4
-                + kinv4[7] * t_f5458e
-                + kinv6[7] * t_7e33ee
-                + kinv5[7] * t_57688b
-                + kinv8[7] * t_f5e6e0
-                + 2.0 * kinv2[7] * d * m * dth4 * s_th4;
-            let t_548e58 = kinv8[7] * d * m * dth5 * s_th5;
-            let t_533813 = t_548e58
-                + 5.0 * kinv4[7] * d * m * dth1 * s_th1
-                + 2.0 * kinv7[7] * d * m * dth4 * s_th4
-                + 4.0 * kinv5[7] * d * m * dth2 * s_th2
-                + 3.0 * kinv6[7] * d * m * dth3 * s_th3;
-            let t_a54cb5 = kinv8[7] * d * m * dth5 * c_th5;
-            let t_3a9c21 = 5.0 * kinv4[7] * d * m * dth1 * c_th1
-                + 4.0 * kinv5[7] * d * m * dth2 * c_th2
-                + 3.0 * kinv6[7] * d * m * dth3 * c_th3
-                + t_a54cb5
-                + 2.0 * kinv7[7] * d * m * dth4 * c_th4;
-            let t_2ed699 = kinv[7] * dth1 * c_th1 + kinv2[7] * dth1 * s_th1;
-            let t_afa62d = kinv8[10] * t_9c1276
-                + kinv8[13] * t_498015
-                + kinv8[11] * t_9b409f
-                + kinv8[12] * t_2c10e3;
-            let t_c62928 = kinv7[7] * t_24b605
-                + kinv4[7] * t_498015
-                + kinv5[7] * t_087ebe
-                + kinv2[7] * dth5 * s_th5
-                + kinv[7] * dth5 * c_th5
-                + kinv6[7] * t_6bf4bb;
-            let t_305e42 = kinv[4] * t_751a05
-                + kinv[10] * t_889f05
-                + kinv[5] * t_0da30f
-                + kinv[11] * t_f466ab
-                + kinv[7] * t_d5be02
-                + kinv[12] * t_464c09
-                + kinv8[13] * kinv[6] * t_24b605
-                + kinv[0] * t_afd7fc
-                + kinv[1] * t_336873
-                + kinv[8] * t_f10495
-                + kinv[4] * t_2d62bb
-                + kinv[5] * t_67c33f
-                + kinv[3] * t_17779c
-                + kinv[6] * t_b28c4e
-                + kinv[1] * t_533813
-                + kinv[0] * t_3a9c21
-                + kinv[9] * t_2ed699
-                + kinv[3] * t_afa62d
-                + kinv[13] * t_c62928;
-            let t_d9357a = kinv[8] * dth0 * s_th0
-                + kinv[10] * dth2 * s_th2
-                + kinv[13] * dth5 * s_th5
-                + kinv[12] * dth4 * s_th4
-                + kinv[11] * dth3 * s_th3
-                + kinv[9] * dth1 * s_th1;
-            let t_529a3f = 3.0 * kinv[0] * d * m * dth3 * c_th3;
-            let t_8c957b = kinv8[0] * t_3260b4
-                + kinv4[0] * t_031862
-                + t_529a3f
-                + 3.0 * kinv2[0] * d * m * dth3 * s_th3
-                + kinv7[0] * t_7e33ee
-                + kinv5[0] * t_8e06cb;
-            let t_4f8e82 = 2.0 * kinv[0] * d * m * dth4 * c_th4;
-            let t_70ebf2 = kinv8[0] * t_f5e6e0
-                + t_4f8e82
-                + 2.0 * kinv2[0] * d * m * dth4 * s_th4
-                + kinv4[0] * t_f5458e
-                + kinv5[0] * t_57688b
-                + kinv6[0] * t_7e33ee;
-            let t_611278 = kinv[0] * dth4 * c_th4
-                + kinv5[0] * t_3b3709
-                + kinv6[0] * t_b445e4
-                + kinv2[0] * dth4 * s_th4
-                + kinv4[0] * t_2c10e3;
-            let t_066917 = kinv[11] * t_9b409f
-                + kinv[13] * t_498015
-                + kinv[10] * t_9c1276
-                + kinv[12] * t_2c10e3;
-            let t_08a8bd = kinv[0] * d * m * dth5 * c_th5;
-            let t_4160d9 = t_08a8bd
-                + kinv4[0] * t_d09b75
-                + kinv7[0] * t_f5e6e0
-                + kinv2[0] * d * m * dth5 * s_th5
-                + kinv6[0] * t_3260b4
-                + kinv5[0] * t_1ec92d;
-            let t_936f79 = kinv[0] * dth1 * c_th1 + kinv2[0] * dth1 * s_th1;
-            let t_688366 = kinv[13] * t_6bf4bb + kinv[12] * t_b445e4;
-            let t_db0bb9 = kinv2[0] * dth3 * s_th3
-                + kinv4[0] * t_9b409f
-                + kinv[0] * dth3 * c_th3
-                + kinv5[0] * t_2e4019;
-            let t_eb2057 = kinv[8] * dth0 * c_th0
-                + kinv[10] * dth2 * c_th2
-                + kinv[9] * dth1 * c_th1
-                + kinv[11] * dth3 * c_th3
-                + kinv[12] * dth4 * c_th4
-                + kinv[13] * dth5 * c_th5;
-            let t_e7942a = 4.0 * kinv[0] * d * m * dth2 * c_th2;
-            let t_25df4d = kinv4[0] * t_e828c3
-                + kinv6[0] * t_8e06cb
-                + t_e7942a
-                + kinv8[0] * t_1ec92d
-                + kinv7[0] * t_57688b
-                + 4.0 * kinv2[0] * d * m * dth2 * s_th2;
-            let t_a8bdde = kinv[11] * t_2e4019 + kinv[13] * t_087ebe + kinv[12] * t_3b3709;
-            let t_c2c373 = kinv4[0] * t_9c1276 + kinv[0] * dth2 * c_th2 + kinv2[0] * dth2 * s_th2;
-            let t_e64aeb = 4.0 * kinv5[0] * d * m * dth2 * c_th2;
-            let t_ffb0ed = 3.0 * kinv6[0] * d * m * dth3 * c_th3;
-            let t_7374c9 = 2.0 * kinv7[0] * d * m * dth4 * c_th4;
-            let t_890cfb = 5.0 * kinv4[0] * d * m * dth1 * c_th1;
-            let t_b3672a = kinv8[0] * d * m * dth5 * c_th5;
-            let t_c136bc = t_e64aeb + t_ffb0ed + t_7374c9 + t_890cfb + t_b3672a;
-            let t_56a910 = kinv4[0] * t_498015
-                + kinv6[0] * t_6bf4bb
-                + kinv[0] * dth5 * c_th5
-                + kinv7[0] * t_24b605
-                + kinv5[0] * t_087ebe
-                + kinv2[0] * dth5 * s_th5;
-            let t_f7bb02 = 2.0 * kinv7[0] * d * m * dth4 * s_th4
-                + 3.0 * kinv6[0] * d * m * dth3 * s_th3
-                + 4.0 * kinv5[0] * d * m * dth2 * s_th2
-                + kinv8[0] * d * m * dth5 * s_th5
-                + 5.0 * kinv4[0] * d * m * dth1 * s_th1;
-            let t_9fffba = 5.0 * kinv[0] * d * m * dth1 * c_th1;
-            let t_646637 = kinv5[0] * t_e828c3
-                + t_9fffba
-                + kinv6[0] * t_031862
-                + 5.0 * kinv2[0] * d * m * dth1 * s_th1
-                + kinv7[0] * t_f5458e
-                + kinv8[0] * t_d09b75;
-            let t_5b6e22 = kinv2[0] * dth0 * s_th0 + kinv[0] * dth0 * c_th0;
-            let t_34e47f = kinv[1] * t_d9357a
-                + kinv[5] * t_8c957b
-                + kinv[6] * t_70ebf2
-                + kinv[12] * t_611278
-                + kinv[3] * t_066917
-                + kinv[7] * t_4160d9
-                + kinv[13] * kinv[6] * t_24b605
-                + kinv[9] * t_936f79
-                + kinv[5] * t_688366
-                + kinv[11] * t_db0bb9
-                + kinv[0] * t_eb2057
-                + kinv[4] * t_25df4d
-                + kinv[4] * t_a8bdde
-                + kinv[10] * t_c2c373
-                + kinv[0] * t_c136bc
-                + kinv[13] * t_56a910
-                + kinv[1] * t_f7bb02
-                + kinv[3] * t_646637
-                + kinv[8] * t_5b6e22;
-            let t_520d2a = 0.5 * ginv2[4] * (t_4e8912 - t_4e8912)
-                + 4.0 * ginv2[1] * d * m * dth2 * s_th2
-                + ginv2[5] * dth2 * (t_ad2976 - t_48364b)
-                + ginv2[3] * dth2 * (t_e5e5f6 - t_2bba1a)
-                + ginv2[6] * dth2 * (t_f78b8e - t_1a2fd3)
-                + ginv2[7] * dth2 * (t_714ad9 - t_8b12b4)
-                + 4.0 * ginv2[0] * d * m * dth2 * c_th2;
-            let t_0bee1d = 2.0 * ginv2[1] * d * m * dth4 * s_th4
-                + ginv2[4] * dth4 * (t_1a2fd3 - t_f78b8e)
-                + 2.0 * ginv2[0] * d * m * dth4 * c_th4
-                + ginv2[3] * dth4 * (t_ea7b0f - t_6c3a8a)
-                + 0.5 * ginv2[6] * (t_836f10 - t_836f10)
-                + ginv2[5] * dth4 * (t_45d4f2 - t_193946)
-                + ginv2[7] * dth4 * (t_aba66f - t_8efd48);
-            let t_9510f2 = ginv2[3] * dth3 * (t_740575 - t_4b7f0d)
-                + ginv2[7] * dth3 * (t_ba0385 - t_330377)
-                + ginv2[4] * dth3 * (t_48364b - t_ad2976)
-                + ginv2[6] * dth3 * (t_193946 - t_45d4f2)
-                + 3.0 * ginv2[0] * d * m * dth3 * c_th3
-                + 0.5 * ginv2[5] * (t_2a853c - t_2a853c)
-                + 3.0 * ginv2[1] * d * m * dth3 * s_th3;
-            let t_c4bbbb = ginv2[6] * dth5 * (t_8efd48 - t_aba66f)
-                + ginv2[3] * dth5 * (t_15e81d - t_3fefdc)
-                + 0.5 * ginv2[7] * (t_4efc56 - t_4efc56)
-                + ginv2[0] * d * m * dth5 * c_th5
-                + ginv2[1] * d * m * dth5 * s_th5
-                + ginv2[4] * dth5 * (t_8b12b4 - t_714ad9)
-                + ginv2[5] * dth5 * (t_330377 - t_ba0385);
-            let t_f72f71 = kinv2[3] * t_15ba7f
-                + kinv2[6] * t_5f1d75
-                + kinv2[11] * t_5803ed
-                + kinv2[8] * t_8a6949
-                + kinv2[5] * t_f74423
-                + kinv2[12] * t_ddbdb4
-                + kinv2[13] * t_0d4b75
-                + kinv2[4] * t_645dc5
-                + kinv2[1] * t_ea5224
-                + kinv2[0] * t_dccf7f
-                + kinv2[7] * t_df9ccf
-                + kinv2[3] * t_0246f9
-                + kinv2[0] * t_fcdc84
-                + kinv2[6] * kinv5[13] * t_24b605
-                + kinv2[10] * t_daf305
-                + kinv2[5] * t_487ad0
-                + kinv2[9] * t_8bd8e2
-                + kinv2[1] * t_f044e3
-                + kinv2[4] * t_c018b2;
-            let t_c2579f = kinv2[9] * t_68a29d
-                + kinv2[6] * kinv6[13] * t_24b605
-                + kinv2[0] * t_83fefb
-                + kinv2[4] * t_5821eb
-                + kinv2[7] * t_374a1a
-                + kinv2[6] * t_9f88ed
-                + kinv2[1] * t_b156ab
-                + kinv2[5] * t_2bb277
-                + kinv2[5] * t_bceffa
-                + kinv2[13] * t_bd7213
-                + kinv2[8] * t_7c5a25
-                + kinv2[4] * t_350a7e
-                + kinv2[3] * t_d07691
-                + kinv2[1] * t_755dfc
-                + kinv2[12] * t_137bf4
-                + kinv2[11] * t_68e539
-                + kinv2[10] * t_c78561
-                + kinv2[3] * t_bf5dd6
-                + kinv2[0] * t_4ff6f1;
-            let t_392759 = kinv2[12] * t_42e5f0
-                + kinv2[13] * t_0acadf
-                + kinv2[9] * t_05c2e2
-                + kinv2[3] * t_4d750a
-                + kinv2[11] * t_293189
-                + kinv2[8] * t_47b0fb
-                + kinv2[0] * t_9d0614
-                + kinv2[0] * t_46d84c
-                + kinv2[6] * kinv7[13] * t_24b605
-                + kinv2[10] * t_8e76e0
-                + kinv2[4] * t_eb4e50
-                + kinv2[1] * t_ad82d3
-                + kinv2[4] * t_aac598
-                + kinv2[5] * t_ca4c21
-                + kinv2[1] * t_024169
-                + kinv2[5] * t_18634d
-                + kinv2[3] * t_20cc41
-                + kinv2[6] * t_a34c84
-                + kinv2[7] * t_81b04e;
-            let t_999d18 = kinv2[8] * t_5b6e22
-                + kinv2[1] * t_d9357a
-                + kinv2[10] * t_c2c373
-                + kinv2[7] * t_4160d9
-                + kinv2[0] * t_c136bc
-                + kinv2[4] * t_a8bdde
-                + kinv2[3] * t_066917
-                + kinv2[9] * t_936f79
-                + kinv2[6] * kinv[13] * t_24b605
-                + kinv2[5] * t_8c957b
-                + kinv2[13] * t_56a910
-                + kinv2[6] * t_70ebf2
-                + kinv2[5] * t_688366
-                + kinv2[11] * t_db0bb9
-                + kinv2[1] * t_f7bb02
-                + kinv2[12] * t_611278
-                + kinv2[0] * t_eb2057
-                + kinv2[3] * t_646637
-                + kinv2[4] * t_25df4d;
-            let t_8a8898 = kinv2[5] * t_67c33f
-                + kinv2[11] * t_f466ab
-                + kinv2[4] * t_751a05
-                + kinv2[0] * t_3a9c21
-                + kinv2[0] * t_afd7fc
-                + kinv2[12] * t_464c09
-                + kinv2[1] * t_533813
-                + kinv2[7] * t_d5be02
-                + kinv2[9] * t_2ed699
-                + kinv2[10] * t_889f05
-                + kinv2[6] * kinv8[13] * t_24b605
-                + kinv2[3] * t_afa62d
-                + kinv2[1] * t_336873
-                + kinv2[13] * t_c62928
-                + kinv2[3] * t_17779c
-                + kinv2[5] * t_0da30f
-                + kinv2[4] * t_2d62bb
-                + kinv2[8] * t_f10495
-                + kinv2[6] * t_b28c4e;
-            let t_13da94 = kinv2[6] * t_65d6ea
-                + kinv2[6] * kinv4[13] * t_24b605
-                + kinv2[1] * t_30eea2
-                + kinv2[5] * t_3b1451
-                + kinv2[0] * t_664dbb
-                + kinv2[8] * t_1dc214
-                + kinv2[13] * t_642e40
-                + kinv2[7] * t_6bb488
-                + kinv2[12] * t_688875
-                + kinv2[3] * t_53ca30
-                + kinv2[4] * t_8cee6b
-                + kinv2[5] * t_34e298
-                + kinv2[1] * t_76ea4b
-                + kinv2[11] * t_8aa27e
-                + kinv2[9] * t_09b896
-                + kinv2[3] * t_2a5f7d
-                + kinv2[0] * t_33a176
-                + kinv2[4] * t_e51544
-                + kinv2[10] * t_66ca80;
-            let t_8f2aa1 = 5.0 * ginv2[1] * d * m * dth1 * s_th1
-                + ginv2[6] * dth1 * (t_6c3a8a - t_ea7b0f)
-                + 5.0 * ginv2[0] * d * m * dth1 * c_th1
-                + 0.5 * ginv2[3] * (t_555738 - t_555738)
-                + ginv2[4] * dth1 * (t_2bba1a - t_e5e5f6)
-                + ginv2[7] * dth1 * (t_3fefdc - t_15e81d)
-                + ginv2[5] * dth1 * (t_4b7f0d - t_740575);
-            let t_7ae40b = ginv3[6] * dth3 * (t_193946 - t_45d4f2)
-                + ginv3[7] * dth3 * (t_ba0385 - t_330377)
-                + 3.0 * ginv3[0] * d * m * dth3 * c_th3
-                + 0.5 * ginv3[5] * (t_2a853c - t_2a853c)
-                + ginv3[4] * dth3 * (t_48364b - t_ad2976)
-                + ginv3[3] * dth3 * (t_740575 - t_4b7f0d)
-                + 3.0 * ginv3[1] * d * m * dth3 * s_th3;
-            let t_8ea830 = 2.0 * ginv3[1] * d * m * dth4 * s_th4
-                + ginv3[5] * dth4 * (t_45d4f2 - t_193946)
-                + ginv3[7] * dth4 * (t_aba66f - t_8efd48)
-                + 0.5 * ginv3[6] * (t_836f10 - t_836f10)
-                + 2.0 * ginv3[0] * d * m * dth4 * c_th4
-                + ginv3[4] * dth4 * (t_1a2fd3 - t_f78b8e)
-                + ginv3[3] * dth4 * (t_ea7b0f - t_6c3a8a);
-            let t_fa15a4 = ginv3[6] * dth2 * (t_f78b8e - t_1a2fd3)
-                + 0.5 * ginv3[4] * (t_4e8912 - t_4e8912)
-                + 4.0 * ginv3[0] * d * m * dth2 * c_th2
-                + ginv3[5] * dth2 * (t_ad2976 - t_48364b)
-                + ginv3[3] * dth2 * (t_e5e5f6 - t_2bba1a)
-                + 4.0 * ginv3[1] * d * m * dth2 * s_th2
-                + ginv3[7] * dth2 * (t_714ad9 - t_8b12b4);
-            let t_01f7e9 = kinv3[6] * t_70ebf2
-                + kinv3[5] * t_8c957b
-                + kinv3[11] * t_db0bb9
-                + kinv3[4] * t_25df4d
-                + kinv3[6] * kinv[13] * t_24b605
-                + kinv3[0] * t_c136bc
-                + kinv3[12] * t_611278
-                + kinv3[8] * t_5b6e22
-                + kinv3[1] * t_f7bb02
-                + kinv3[4] * t_a8bdde
-                + kinv3[0] * t_eb2057
-                + kinv3[3] * t_646637
-                + kinv3[7] * t_4160d9
-                + kinv3[3] * t_066917
-                + kinv3[10] * t_c2c373
-                + kinv3[5] * t_688366
-                + kinv3[13] * t_56a910
-                + kinv3[1] * t_d9357a
-                + kinv3[9] * t_936f79;
-            let t_c3c130 = kinv3[10] * t_daf305
-                + kinv3[5] * t_f74423
-                + kinv3[11] * t_5803ed
-                + kinv3[1] * t_ea5224
-                + kinv3[9] * t_8bd8e2
-                + kinv3[6] * t_5f1d75
-                + kinv3[0] * t_fcdc84
-                + kinv3[13] * t_0d4b75
-                + kinv3[8] * t_8a6949
-                + kinv3[6] * kinv5[13] * t_24b605
-                + kinv3[3] * t_15ba7f
-                + kinv3[7] * t_df9ccf
-                + kinv3[12] * t_ddbdb4
-                + kinv3[3] * t_0246f9
-                + kinv3[4] * t_c018b2
-                + kinv3[0] * t_dccf7f
-                + kinv3[1] * t_f044e3
-                + kinv3[4] * t_645dc5
-                + kinv3[5] * t_487ad0;
-            let t_3e721d = kinv3[11] * t_68e539
-                + kinv3[8] * t_7c5a25
-                + kinv3[1] * t_b156ab
-                + kinv3[0] * t_83fefb
-                + kinv3[5] * t_2bb277
-                + kinv3[10] * t_c78561
-                + kinv3[4] * t_5821eb
-                + kinv3[13] * t_bd7213
-                + kinv3[6] * kinv6[13] * t_24b605
-                + kinv3[9] * t_68a29d
-                + kinv3[1] * t_755dfc
-                + kinv3[4] * t_350a7e
-                + kinv3[3] * t_bf5dd6
-                + kinv3[0] * t_4ff6f1
-                + kinv3[3] * t_d07691
-                + kinv3[5] * t_bceffa
-                + kinv3[7] * t_374a1a
-                + kinv3[12] * t_137bf4
-                + kinv3[6] * t_9f88ed;
-            let t_ea19cb = kinv3[6] * kinv8[13] * t_24b605
-                + kinv3[6] * t_b28c4e
-                + kinv3[7] * t_d5be02
-                + kinv3[5] * t_0da30f
-                + kinv3[13] * t_c62928
-                + kinv3[9] * t_2ed699
-                + kinv3[5] * t_67c33f
-                + kinv3[12] * t_464c09
-                + kinv3[3] * t_afa62d
-                + kinv3[10] * t_889f05
-                + kinv3[0] * t_afd7fc
-                + kinv3[1] * t_533813
-                + kinv3[8] * t_f10495
-                + kinv3[11] * t_f466ab
-                + kinv3[4] * t_2d62bb
-                + kinv3[0] * t_3a9c21
-                + kinv3[3] * t_17779c
-                + kinv3[4] * t_751a05
-                + kinv3[1] * t_336873;
-            let t_bc2276 = kinv3[4] * t_aac598
-                + kinv3[4] * t_eb4e50
-                + kinv3[5] * t_ca4c21
-                + kinv3[6] * kinv7[13] * t_24b605
-                + kinv3[5] * t_18634d
-                + kinv3[9] * t_05c2e2
-                + kinv3[3] * t_4d750a
-                + kinv3[13] * t_0acadf
-                + kinv3[3] * t_20cc41
-                + kinv3[8] * t_47b0fb
-                + kinv3[0] * t_46d84c
-                + kinv3[6] * t_a34c84
-                + kinv3[11] * t_293189
-                + kinv3[1] * t_024169
-                + kinv3[12] * t_42e5f0
-                + kinv3[10] * t_8e76e0
-                + kinv3[1] * t_ad82d3
-                + kinv3[7] * t_81b04e
-                + kinv3[0] * t_9d0614;
-            let t_f2d5cf = kinv3[7] * t_6bb488
-                + kinv3[1] * t_76ea4b
-                + kinv3[3] * t_53ca30
-                + kinv3[0] * t_664dbb
-                + kinv3[4] * t_e51544
-                + kinv3[8] * t_1dc214
-                + kinv3[1] * t_30eea2
-                + kinv3[5] * t_3b1451
-                + kinv3[5] * t_34e298
-                + kinv3[0] * t_33a176
-                + kinv3[10] * t_66ca80
-                + kinv3[6] * t_65d6ea
-                + kinv3[13] * t_642e40
-                + kinv3[11] * t_8aa27e
-                + kinv3[12] * t_688875
-                + kinv3[9] * t_09b896
-                + kinv3[6] * kinv4[13] * t_24b605
-                + kinv3[3] * t_2a5f7d
-                + kinv3[4] * t_8cee6b;
-            let t_aab7b7 = 5.0 * ginv3[0] * d * m * dth1 * c_th1
-                + 5.0 * ginv3[1] * d * m * dth1 * s_th1
-                + ginv3[6] * dth1 * (t_6c3a8a - t_ea7b0f)
-                + ginv3[5] * dth1 * (t_4b7f0d - t_740575)
-                + 0.5 * ginv3[3] * (t_555738 - t_555738)
-                + ginv3[7] * dth1 * (t_3fefdc - t_15e81d)
-                + ginv3[4] * dth1 * (t_2bba1a - t_e5e5f6);
-            let t_889005 = ginv3[3] * dth5 * (t_15e81d - t_3fefdc)
-                + ginv3[4] * dth5 * (t_8b12b4 - t_714ad9)
-                + 0.5 * ginv3[7] * (t_4efc56 - t_4efc56)
-                + ginv3[6] * dth5 * (t_8efd48 - t_aba66f)
-                + ginv3[5] * dth5 * (t_330377 - t_ba0385)
-                + ginv3[1] * d * m * dth5 * s_th5
-                + ginv3[0] * d * m * dth5 * c_th5;
-            let t_3557cc = ginv4[5] * dth4 * (t_45d4f2 - t_193946)
-                + ginv4[7] * dth4 * (t_aba66f - t_8efd48)
-                + 2.0 * ginv4[0] * d * m * dth4 * c_th4
-                + 2.0 * ginv4[1] * d * m * dth4 * s_th4
-                + 0.5 * ginv4[6] * (t_836f10 - t_836f10)
-                + ginv4[3] * dth4 * (t_ea7b0f - t_6c3a8a)
-                + ginv4[4] * dth4 * (t_1a2fd3 - t_f78b8e);
-            let t_095fb5 = 5.0 * ginv4[1] * d * m * dth1 * s_th1
-                + ginv4[5] * dth1 * (t_4b7f0d - t_740575)
-                + ginv4[6] * dth1 * (t_6c3a8a - t_ea7b0f)
-                + 0.5 * ginv4[3] * (t_555738 - t_555738)
-                + 5.0 * ginv4[0] * d * m * dth1 * c_th1
-                + ginv4[7] * dth1 * (t_3fefdc - t_15e81d)
-                + ginv4[4] * dth1 * (t_2bba1a - t_e5e5f6);
-            let t_64726f = ginv4[3] * dth3 * (t_740575 - t_4b7f0d)
-                + 3.0 * ginv4[0] * d * m * dth3 * c_th3
-                + 0.5 * ginv4[5] * (t_2a853c - t_2a853c)
-                + 3.0 * ginv4[1] * d * m * dth3 * s_th3
-                + ginv4[6] * dth3 * (t_193946 - t_45d4f2)
-                + ginv4[7] * dth3 * (t_ba0385 - t_330377)
-                + ginv4[4] * dth3 * (t_48364b - t_ad2976);
-            let t_32fc25 = kinv4[5] * t_ca4c21
-                + kinv4[11] * t_293189
-                + kinv4[9] * t_05c2e2
-                + kinv4[7] * t_81b04e
-                + kinv4[5] * t_18634d
-                + kinv4[0] * t_46d84c
-                + kinv4[0] * t_9d0614
-                + kinv4[6] * kinv7[13] * t_24b605
-                + kinv4[10] * t_8e76e0
-                + kinv4[12] * t_42e5f0
-                + kinv4[3] * t_4d750a
-                + kinv4[1] * t_ad82d3
-                + kinv4[4] * t_aac598
-                + kinv4[6] * t_a34c84
-                + kinv4[13] * t_0acadf
-                + kinv4[3] * t_20cc41
-                + kinv4[8] * t_47b0fb
-                + kinv4[1] * t_024169
-                + kinv4[4] * t_eb4e50;
-            let t_286a49 = kinv4[4] * t_25df4d
-                + kinv4[4] * t_a8bdde
-                + kinv4[11] * t_db0bb9
-                + kinv4[3] * t_066917
-                + kinv4[13] * t_56a910
-                + kinv4[12] * t_611278
-                + kinv4[5] * t_8c957b
-                + kinv4[6] * kinv[13] * t_24b605
-                + kinv4[7] * t_4160d9
-                + kinv4[1] * t_f7bb02
-                + kinv4[5] * t_688366
-                + kinv4[10] * t_c2c373
-                + kinv4[1] * t_d9357a
-                + kinv4[0] * t_c136bc
-                + kinv4[6] * t_70ebf2
-                + kinv4[8] * t_5b6e22
-                + kinv4[9] * t_936f79
-                + kinv4[0] * t_eb2057
-                + kinv4[3] * t_646637;
-            let t_8bdeb4 = kinv4[0] * t_4ff6f1
-                + kinv4[8] * t_7c5a25
-                + kinv4[1] * t_b156ab
-                + kinv4[5] * t_bceffa
-                + kinv4[3] * t_bf5dd6
-                + kinv4[6] * kinv6[13] * t_24b605
-                + kinv4[13] * t_bd7213
-                + kinv4[6] * t_9f88ed
-                + kinv4[9] * t_68a29d
-                + kinv4[0] * t_83fefb
-                + kinv4[1] * t_755dfc
-                + kinv4[10] * t_c78561
-                + kinv4[5] * t_2bb277
-                + kinv4[12] * t_137bf4
-                + kinv4[3] * t_d07691
-                + kinv4[11] * t_68e539
-                + kinv4[4] * t_5821eb
-                + kinv4[4] * t_350a7e
-                + kinv4[7] * t_374a1a;
-            let t_819844 = kinv4[5] * t_487ad0
-                + kinv4[1] * t_f044e3
-                + kinv4[3] * t_15ba7f
-                + kinv4[6] * t_5f1d75
-                + kinv4[6] * kinv5[13] * t_24b605
-                + kinv4[13] * t_0d4b75
-                + kinv4[3] * t_0246f9
-                + kinv4[5] * t_f74423
-                + kinv4[1] * t_ea5224
-                + kinv4[0] * t_dccf7f
-                + kinv4[11] * t_5803ed
-                + kinv4[8] * t_8a6949
-                + kinv4[7] * t_df9ccf
-                + kinv4[4] * t_c018b2
-                + kinv4[12] * t_ddbdb4
-                + kinv4[0] * t_fcdc84
-                + kinv4[9] * t_8bd8e2
-                + kinv4[10] * t_daf305
-                + kinv4[4] * t_645dc5;
-            let t_3186e2 = kinv4[3] * t_53ca30
-                + kinv4[3] * t_2a5f7d
-                + kinv4[1] * t_30eea2
-                + kinv4[0] * t_33a176
-                + kinv4[8] * t_1dc214
-                + kinv4[4] * t_8cee6b
-                + kinv4[10] * t_66ca80
-                + kinv4[13] * t_642e40
-                + kinv4[13] * kinv4[6] * t_24b605
-                + kinv4[6] * t_65d6ea
-                + kinv4[5] * t_3b1451
-                + kinv4[11] * t_8aa27e
-                + kinv4[1] * t_76ea4b
-                + kinv4[0] * t_664dbb
-                + kinv4[9] * t_09b896
-                + kinv4[5] * t_34e298
-                + kinv4[12] * t_688875
-                + kinv4[4] * t_e51544
-                + kinv4[7] * t_6bb488;
-            let t_6d8e56 = kinv4[3] * t_17779c
-                + kinv4[4] * t_2d62bb
-                + kinv4[12] * t_464c09
-                + kinv4[0] * t_afd7fc
-                + kinv4[8] * t_f10495
-                + kinv4[4] * t_751a05
-                + kinv4[5] * t_0da30f
-                + kinv4[5] * t_67c33f
-                + kinv4[9] * t_2ed699
-                + kinv4[11] * t_f466ab
-                + kinv4[10] * t_889f05
-                + kinv4[1] * t_533813
-                + kinv4[7] * t_d5be02
-                + kinv4[6] * t_b28c4e
-                + kinv4[13] * t_c62928
-                + kinv4[0] * t_3a9c21
-                + kinv4[6] * kinv8[13] * t_24b605
-                + kinv4[1] * t_336873
-                + kinv4[3] * t_afa62d;
-            let t_4e9ad7 = ginv4[7] * dth2 * (t_714ad9 - t_8b12b4)
-                + ginv4[5] * dth2 * (t_ad2976 - t_48364b)
-                + 4.0 * ginv4[0] * d * m * dth2 * c_th2
-                + ginv4[6] * dth2 * (t_f78b8e - t_1a2fd3)
-                + 4.0 * ginv4[1] * d * m * dth2 * s_th2
-                + ginv4[3] * dth2 * (t_e5e5f6 - t_2bba1a)
-                + 0.5 * ginv4[4] * (t_4e8912 - t_4e8912);
-            let t_78c32b = ginv4[0] * d * m * dth5 * c_th5
-                + ginv4[3] * dth5 * (t_15e81d - t_3fefdc)
-                + ginv4[1] * d * m * dth5 * s_th5
-                + 0.5 * ginv4[7] * (t_4efc56 - t_4efc56)
-                + ginv4[6] * dth5 * (t_8efd48 - t_aba66f)
-                + ginv4[5] * dth5 * (t_330377 - t_ba0385)
-                + ginv4[4] * dth5 * (t_8b12b4 - t_714ad9);
-            let t_20563b = ginv5[4] * dth5 * (t_8b12b4 - t_714ad9)
-                + ginv5[0] * d * m * dth5 * c_th5
-                + ginv5[5] * dth5 * (t_330377 - t_ba0385)
-                + ginv5[3] * dth5 * (t_15e81d - t_3fefdc)
-                + 0.5 * ginv5[7] * (t_4efc56 - t_4efc56)
-                + ginv5[1] * d * m * dth5 * s_th5
-                + ginv5[6] * dth5 * (t_8efd48 - t_aba66f);
-            let t_f31926 = 2.0 * ginv5[0] * d * m * dth4 * c_th4
-                + ginv5[5] * dth4 * (t_45d4f2 - t_193946)
-                + ginv5[7] * dth4 * (t_aba66f - t_8efd48)
-                + ginv5[3] * dth4 * (t_ea7b0f - t_6c3a8a)
-                + 2.0 * ginv5[1] * d * m * dth4 * s_th4
-                + ginv5[4] * dth4 * (t_1a2fd3 - t_f78b8e)
-                + 0.5 * ginv5[6] * (t_836f10 - t_836f10);
-            let t_85aef7 = 4.0 * ginv5[0] * d * m * dth2 * c_th2
-                + ginv5[7] * dth2 * (t_714ad9 - t_8b12b4)
-                + 0.5 * ginv5[4] * (t_4e8912 - t_4e8912)
-                + 4.0 * ginv5[1] * d * m * dth2 * s_th2
-                + ginv5[5] * dth2 * (t_ad2976 - t_48364b)
-                + ginv5[3] * dth2 * (t_e5e5f6 - t_2bba1a)
-                + ginv5[6] * dth2 * (t_f78b8e - t_1a2fd3);
-            let t_ebe662 = ginv5[3] * dth3 * (t_740575 - t_4b7f0d)
-                + 0.5 * ginv5[5] * (t_2a853c - t_2a853c)
-                + ginv5[4] * dth3 * (t_48364b - t_ad2976)
-                + ginv5[7] * dth3 * (t_ba0385 - t_330377)
-                + 3.0 * ginv5[1] * d * m * dth3 * s_th3
-                + ginv5[6] * dth3 * (t_193946 - t_45d4f2)
-                + 3.0 * ginv5[0] * d * m * dth3 * c_th3;
-            let t_bd904e = ginv5[6] * dth1 * (t_6c3a8a - t_ea7b0f)
-                + 5.0 * ginv5[0] * d * m * dth1 * c_th1
-                + 0.5 * ginv5[3] * (t_555738 - t_555738)
-                + 5.0 * ginv5[1] * d * m * dth1 * s_th1
-                + ginv5[5] * dth1 * (t_4b7f0d - t_740575)
-                + ginv5[4] * dth1 * (t_2bba1a - t_e5e5f6)
-                + ginv5[7] * dth1 * (t_3fefdc - t_15e81d);
-            let t_eddd71 = kinv5[12] * t_611278
-                + kinv5[1] * t_f7bb02
-                + kinv5[11] * t_db0bb9
-                + kinv5[5] * t_8c957b
-                + kinv5[13] * t_56a910
-                + kinv5[0] * t_c136bc
-                + kinv5[1] * t_d9357a
-                + kinv5[6] * t_70ebf2
-                + kinv5[6] * kinv[13] * t_24b605
-                + kinv5[9] * t_936f79
-                + kinv5[5] * t_688366
-                + kinv5[3] * t_646637
-                + kinv5[3] * t_066917
-                + kinv5[4] * t_a8bdde
-                + kinv5[4] * t_25df4d
-                + kinv5[7] * t_4160d9
-                + kinv5[10] * t_c2c373
-                + kinv5[0] * t_eb2057
-                + kinv5[8] * t_5b6e22;
-            let t_d3d41d = kinv5[9] * t_68a29d
-                + kinv5[1] * t_b156ab
-                + kinv5[5] * t_2bb277
-                + kinv5[11] * t_68e539
-                + kinv5[13] * t_bd7213
-                + kinv5[1] * t_755dfc
-                + kinv5[6] * t_9f88ed
-                + kinv5[7] * t_374a1a
-                + kinv5[0] * t_83fefb
-                + kinv5[10] * t_c78561
-                + kinv5[0] * t_4ff6f1
-                + kinv5[3] * t_d07691
-                + kinv5[5] * t_bceffa
-                + kinv5[3] * t_bf5dd6
-                + kinv5[4] * t_350a7e
-                + kinv5[12] * t_137bf4
-                + kinv5[8] * t_7c5a25
-                + kinv5[6] * kinv6[13] * t_24b605
-                + kinv5[4] * t_5821eb;
-            let t_78124c = kinv5[9] * t_05c2e2
-                + kinv5[1] * t_ad82d3
-                + kinv5[5] * t_ca4c21
-                + kinv5[13] * t_0acadf
-                + kinv5[7] * t_81b04e
-                + kinv5[10] * t_8e76e0
-                + kinv5[0] * t_9d0614
-                + kinv5[0] * t_46d84c
-                + kinv5[5] * t_18634d
-                + kinv5[4] * t_aac598
-                + kinv5[11] * t_293189
-                + kinv5[1] * t_024169
-                + kinv5[12] * t_42e5f0
-                + kinv5[8] * t_47b0fb
-                + kinv5[6] * t_a34c84
-                + kinv5[6] * kinv7[13] * t_24b605
-                + kinv5[3] * t_4d750a
-                + kinv5[3] * t_20cc41
-                + kinv5[4] * t_eb4e50;
-            let t_c772c3 = kinv5[0] * t_33a176
-                + kinv5[1] * t_76ea4b
-                + kinv5[4] * t_e51544
-                + kinv5[11] * t_8aa27e
-                + kinv5[1] * t_30eea2
-                + kinv5[13] * t_642e40
-                + kinv5[0] * t_664dbb
-                + kinv5[3] * t_2a5f7d
-                + kinv5[10] * t_66ca80
-                + kinv5[5] * t_3b1451
-                + kinv5[4] * t_8cee6b
-                + kinv5[6] * t_65d6ea
-                + kinv5[8] * t_1dc214
-                + kinv4[13] * kinv5[6] * t_24b605
-                + kinv5[7] * t_6bb488
-                + kinv5[12] * t_688875
-                + kinv5[5] * t_34e298
-                + kinv5[9] * t_09b896
-                + kinv5[3] * t_53ca30;
-            let t_76b6b0 = kinv5[0] * t_dccf7f
-                + kinv5[13] * t_0d4b75
-                + kinv5[6] * t_5f1d75
-                + kinv5[8] * t_8a6949
-                + kinv5[5] * t_487ad0
-                + kinv5[0] * t_fcdc84
-                + kinv5[3] * t_15ba7f
-                + kinv5[4] * t_645dc5
-                + kinv5[3] * t_0246f9
-                + kinv5[11] * t_5803ed
-                + kinv5[7] * t_df9ccf
-                + kinv5[4] * t_c018b2
-                + kinv5[10] * t_daf305
-                + kinv5[9] * t_8bd8e2
-                + kinv5[5] * t_f74423
-                + kinv5[13] * kinv5[6] * t_24b605
-                + kinv5[12] * t_ddbdb4
-                + kinv5[1] * t_ea5224
-                + kinv5[1] * t_f044e3;
-            let t_055456 = kinv5[3] * t_17779c
-                + kinv5[11] * t_f466ab
-                + kinv5[6] * kinv8[13] * t_24b605
-                + kinv5[5] * t_67c33f
-                + kinv5[1] * t_533813
-                + kinv5[0] * t_3a9c21
-                + kinv5[6] * t_b28c4e
-                + kinv5[9] * t_2ed699
-                + kinv5[8] * t_f10495
-                + kinv5[0] * t_afd7fc
-                + kinv5[4] * t_751a05
-                + kinv5[5] * t_0da30f
-                + kinv5[10] * t_889f05
-                + kinv5[12] * t_464c09
-                + kinv5[4] * t_2d62bb
-                + kinv5[7] * t_d5be02
-                + kinv5[1] * t_336873
-                + kinv5[13] * t_c62928
-                + kinv5[3] * t_afa62d;
-            let t_256a7f = ginv6[7] * dth3 * (t_ba0385 - t_330377)
-                + 0.5 * ginv6[5] * (t_2a853c - t_2a853c)
-                + 3.0 * ginv6[1] * d * m * dth3 * s_th3
-                + ginv6[3] * dth3 * (t_740575 - t_4b7f0d)
-                + 3.0 * ginv6[0] * d * m * dth3 * c_th3
-                + ginv6[4] * dth3 * (t_48364b - t_ad2976)
-                + ginv6[6] * dth3 * (t_193946 - t_45d4f2);
-            let t_dba51e = ginv6[5] * dth5 * (t_330377 - t_ba0385)
-                + ginv6[1] * d * m * dth5 * s_th5
-                + ginv6[6] * dth5 * (t_8efd48 - t_aba66f)
-                + ginv6[4] * dth5 * (t_8b12b4 - t_714ad9)
-                + ginv6[3] * dth5 * (t_15e81d - t_3fefdc)
-                + 0.5 * ginv6[7] * (t_4efc56 - t_4efc56)
-                + ginv6[0] * d * m * dth5 * c_th5;
-            let t_ffc0a6 = kinv6[9] * t_2ed699
-                + kinv6[12] * t_464c09
-                + kinv6[5] * t_67c33f
-                + kinv6[4] * t_2d62bb
-                + kinv6[0] * t_3a9c21
-                + kinv6[3] * t_17779c
-                + kinv6[0] * t_afd7fc
-                + kinv6[10] * t_889f05
-                + kinv6[3] * t_afa62d
-                + kinv6[13] * t_c62928
-                + kinv6[11] * t_f466ab
-                + kinv6[7] * t_d5be02
-                + kinv6[1] * t_533813
-                + kinv6[4] * t_751a05
-                + kinv6[8] * t_f10495
-                + kinv6[6] * kinv8[13] * t_24b605
-                + kinv6[1] * t_336873
-                + kinv6[6] * t_b28c4e
-                + kinv6[5] * t_0da30f;
-            let t_b8af2a = kinv6[4] * t_645dc5
-                + kinv6[7] * t_df9ccf
-                + kinv6[4] * t_c018b2
-                + kinv6[9] * t_8bd8e2
-                + kinv6[0] * t_fcdc84
-                + kinv6[6] * t_5f1d75
-                + kinv6[5] * t_487ad0
-                + kinv6[0] * t_dccf7f
-                + kinv6[11] * t_5803ed
-                + kinv6[3] * t_15ba7f
-                + kinv6[12] * t_ddbdb4
-                + kinv6[10] * t_daf305
-                + kinv6[5] * t_f74423
-                + kinv6[1] * t_ea5224
-                + kinv6[3] * t_0246f9
-                + kinv5[13] * kinv6[6] * t_24b605
-                + kinv6[1] * t_f044e3
-                + kinv6[13] * t_0d4b75
-                + kinv6[8] * t_8a6949;
-            let t_1136e1 = kinv6[9] * t_936f79
-                + kinv6[5] * t_8c957b
-                + kinv6[1] * t_d9357a
-                + kinv6[6] * kinv[13] * t_24b605
-                + kinv6[1] * t_f7bb02
-                + kinv6[11] * t_db0bb9
-                + kinv6[6] * t_70ebf2
-                + kinv6[13] * t_56a910
-                + kinv6[0] * t_c136bc
-                + kinv6[5] * t_688366
-                + kinv6[3] * t_646637
-                + kinv6[10] * t_c2c373
-                + kinv6[12] * t_611278
-                + kinv6[7] * t_4160d9
-                + kinv6[4] * t_25df4d
-                + kinv6[4] * t_a8bdde
-                + kinv6[0] * t_eb2057
-                + kinv6[3] * t_066917
-                + kinv6[8] * t_5b6e22;
-            let t_534d25 = kinv6[9] * t_68a29d
-                + kinv6[13] * t_bd7213
-                + kinv6[5] * t_2bb277
-                + kinv6[11] * t_68e539
-                + kinv6[5] * t_bceffa
-                + kinv6[0] * t_83fefb
-                + kinv6[6] * t_9f88ed
-                + kinv6[1] * t_b156ab
-                + kinv6[10] * t_c78561
-                + kinv6[4] * t_5821eb
-                + kinv6[3] * t_d07691
-                + kinv6[7] * t_374a1a
-                + kinv6[8] * t_7c5a25
-                + kinv6[12] * t_137bf4
-                + kinv6[3] * t_bf5dd6
-                + kinv6[13] * kinv6[6] * t_24b605
-                + kinv6[1] * t_755dfc
-                + kinv6[0] * t_4ff6f1
-                + kinv6[4] * t_350a7e;
-            let t_0098dd = kinv6[12] * t_688875
-                + kinv6[1] * t_76ea4b
-                + kinv6[5] * t_34e298
-                + kinv6[3] * t_53ca30
-                + kinv6[6] * t_65d6ea
-                + kinv6[11] * t_8aa27e
-                + kinv6[9] * t_09b896
-                + kinv6[5] * t_3b1451
-                + kinv6[13] * t_642e40
-                + kinv6[3] * t_2a5f7d
-                + kinv6[0] * t_33a176
-                + kinv6[4] * t_8cee6b
-                + kinv4[13] * kinv6[6] * t_24b605
-                + kinv6[8] * t_1dc214
-                + kinv6[0] * t_664dbb
-                + kinv6[10] * t_66ca80
-                + kinv6[1] * t_30eea2
-                + kinv6[7] * t_6bb488
-                + kinv6[4] * t_e51544;
-            let t_125ec2 = kinv6[6] * t_a34c84
-                + kinv6[10] * t_8e76e0
-                + kinv6[0] * t_46d84c
-                + kinv6[11] * t_293189
-                + kinv6[0] * t_9d0614
-                + kinv6[5] * t_ca4c21
-                + kinv6[1] * t_ad82d3
-                + kinv6[8] * t_47b0fb
-                + kinv6[4] * t_aac598
-                + kinv6[12] * t_42e5f0
-                + kinv6[1] * t_024169
-                + kinv6[7] * t_81b04e
-                + kinv6[3] * t_20cc41
-                + kinv6[9] * t_05c2e2
-                + kinv6[13] * t_0acadf
-                + kinv6[6] * kinv7[13] * t_24b605
-                + kinv6[5] * t_18634d
-                + kinv6[3] * t_4d750a
-                + kinv6[4] * t_eb4e50;
-            let t_3980e1 = ginv6[5] * dth1 * (t_4b7f0d - t_740575)
-                + 5.0 * ginv6[1] * d * m * dth1 * s_th1
-                + ginv6[4] * dth1 * (t_2bba1a - t_e5e5f6)
-                + 5.0 * ginv6[0] * d * m * dth1 * c_th1
-                + ginv6[7] * dth1 * (t_3fefdc - t_15e81d)
-                + ginv6[6] * dth1 * (t_6c3a8a - t_ea7b0f)
-                + 0.5 * ginv6[3] * (t_555738 - t_555738);
-            let t_84e51f = 0.5 * ginv6[4] * (t_4e8912 - t_4e8912)
-                + 4.0 * ginv6[0] * d * m * dth2 * c_th2
-                + ginv6[6] * dth2 * (t_f78b8e - t_1a2fd3)
-                + ginv6[5] * dth2 * (t_ad2976 - t_48364b)
-                + ginv6[3] * dth2 * (t_e5e5f6 - t_2bba1a)
-                + ginv6[7] * dth2 * (t_714ad9 - t_8b12b4)
-                + 4.0 * ginv6[1] * d * m * dth2 * s_th2;
-            let t_8c460e = ginv6[7] * dth4 * (t_aba66f - t_8efd48)
-                + ginv6[3] * dth4 * (t_ea7b0f - t_6c3a8a)
-                + ginv6[4] * dth4 * (t_1a2fd3 - t_f78b8e)
-                + 2.0 * ginv6[0] * d * m * dth4 * c_th4
-                + 2.0 * ginv6[1] * d * m * dth4 * s_th4
-                + 0.5 * ginv6[6] * (t_836f10 - t_836f10)
-                + ginv6[5] * dth4 * (t_45d4f2 - t_193946);
-            let t_b11640 = ginv7[3] * dth4 * (t_ea7b0f - t_6c3a8a)
-                + 0.5 * ginv7[6] * (t_836f10 - t_836f10)
-                + 2.0 * ginv7[0] * d * m * dth4 * c_th4
-                + ginv7[4] * dth4 * (t_1a2fd3 - t_f78b8e)
-                + ginv7[5] * dth4 * (t_45d4f2 - t_193946)
-                + ginv7[7] * dth4 * (t_aba66f - t_8efd48)
-                + 2.0 * ginv7[1] * d * m * dth4 * s_th4;
-            let t_e9df4d = ginv7[6] * dth1 * (t_6c3a8a - t_ea7b0f)
-                + 0.5 * ginv7[3] * (t_555738 - t_555738)
-                + ginv7[4] * dth1 * (t_2bba1a - t_e5e5f6)
-                + ginv7[7] * dth1 * (t_3fefdc - t_15e81d)
-                + 5.0 * ginv7[0] * d * m * dth1 * c_th1
-                + 5.0 * ginv7[1] * d * m * dth1 * s_th1
-                + ginv7[5] * dth1 * (t_4b7f0d - t_740575);
-            let t_174253 = ginv7[3] * dth2 * (t_e5e5f6 - t_2bba1a)
-                + ginv7[7] * dth2 * (t_714ad9 - t_8b12b4)
-                + ginv7[5] * dth2 * (t_ad2976 - t_48364b)
-                + 0.5 * ginv7[4] * (t_4e8912 - t_4e8912)
-                + 4.0 * ginv7[1] * d * m * dth2 * s_th2
-                + 4.0 * ginv7[0] * d * m * dth2 * c_th2
-                + ginv7[6] * dth2 * (t_f78b8e - t_1a2fd3);
-            let t_3386fc = ginv7[6] * dth3 * (t_193946 - t_45d4f2)
-                + ginv7[4] * dth3 * (t_48364b - t_ad2976)
-                + 3.0 * ginv7[0] * d * m * dth3 * c_th3
-                + ginv7[7] * dth3 * (t_ba0385 - t_330377)
-                + 0.5 * ginv7[5] * (t_2a853c - t_2a853c)
-                + ginv7[3] * dth3 * (t_740575 - t_4b7f0d)
-                + 3.0 * ginv7[1] * d * m * dth3 * s_th3;
-            let t_4213d5 = kinv7[9] * t_8bd8e2
-                + kinv7[0] * t_fcdc84
-                + kinv7[13] * t_0d4b75
-                + kinv7[12] * t_ddbdb4
-                + kinv7[1] * t_f044e3
-                + kinv7[11] * t_5803ed
-                + kinv7[4] * t_c018b2
-                + kinv7[0] * t_dccf7f
-                + kinv7[3] * t_0246f9
-                + kinv7[5] * t_487ad0
-                + kinv7[8] * t_8a6949
-                + kinv7[1] * t_ea5224
-                + kinv7[3] * t_15ba7f
-                + kinv7[4] * t_645dc5
-                + kinv5[13] * kinv7[6] * t_24b605
-                + kinv7[6] * t_5f1d75
-                + kinv7[7] * t_df9ccf
-                + kinv7[5] * t_f74423
-                + kinv7[10] * t_daf305;
-            let t_e85f6b = kinv7[12] * t_137bf4
-                + kinv7[4] * t_5821eb
-                + kinv7[4] * t_350a7e
-                + kinv7[9] * t_68a29d
-                + kinv7[3] * t_d07691
-                + kinv7[11] * t_68e539
-                + kinv7[13] * t_bd7213
-                + kinv7[0] * t_4ff6f1
-                + kinv7[3] * t_bf5dd6
-                + kinv7[6] * t_9f88ed
-                + kinv7[1] * t_755dfc
-                + kinv6[13] * kinv7[6] * t_24b605
-                + kinv7[10] * t_c78561
-                + kinv7[1] * t_b156ab
-                + kinv7[0] * t_83fefb
-                + kinv7[5] * t_2bb277
-                + kinv7[5] * t_bceffa
-                + kinv7[7] * t_374a1a
-                + kinv7[8] * t_7c5a25;
-            let t_3e4dbd = kinv7[3] * t_066917
-                + kinv7[6] * t_70ebf2
-                + kinv7[11] * t_db0bb9
-                + kinv7[10] * t_c2c373
-                + kinv7[4] * t_25df4d
-                + kinv7[7] * t_4160d9
-                + kinv7[0] * t_c136bc
-                + kinv7[8] * t_5b6e22
-                + kinv7[4] * t_a8bdde
-                + kinv7[6] * kinv[13] * t_24b605
-                + kinv7[1] * t_d9357a
-                + kinv7[5] * t_8c957b
-                + kinv7[13] * t_56a910
-                + kinv7[5] * t_688366
-                + kinv7[3] * t_646637
-                + kinv7[1] * t_f7bb02
-                + kinv7[12] * t_611278
-                + kinv7[0] * t_eb2057
-                + kinv7[9] * t_936f79;
-            let t_7ae83d = kinv7[8] * t_47b0fb
-                + kinv7[1] * t_024169
-                + kinv7[5] * t_18634d
-                + kinv7[4] * t_aac598
-                + kinv7[10] * t_8e76e0
-                + kinv7[13] * kinv7[6] * t_24b605
-                + kinv7[1] * t_ad82d3
-                + kinv7[6] * t_a34c84
-                + kinv7[3] * t_4d750a
-                + kinv7[12] * t_42e5f0
-                + kinv7[0] * t_46d84c
-                + kinv7[11] * t_293189
-                + kinv7[13] * t_0acadf
-                + kinv7[5] * t_ca4c21
-                + kinv7[3] * t_20cc41
-                + kinv7[0] * t_9d0614
-                + kinv7[7] * t_81b04e
-                + kinv7[4] * t_eb4e50
-                + kinv7[9] * t_05c2e2;
-            let t_d3fa95 = kinv7[0] * t_afd7fc
-                + kinv7[5] * t_67c33f
-                + kinv7[8] * t_f10495
-                + kinv7[3] * t_17779c
-                + kinv7[7] * t_d5be02
-                + kinv7[11] * t_f466ab
-                + kinv7[1] * t_533813
-                + kinv7[6] * t_b28c4e
-                + kinv7[9] * t_2ed699
-                + kinv7[4] * t_2d62bb
-                + kinv7[1] * t_336873
-                + kinv7[13] * t_c62928
-                + kinv7[5] * t_0da30f
-                + kinv7[4] * t_751a05
-                + kinv7[6] * kinv8[13] * t_24b605
-                + kinv7[3] * t_afa62d
-                + kinv7[10] * t_889f05
-                + kinv7[12] * t_464c09
-                + kinv7[0] * t_3a9c21;
-            let t_fd04e8 = kinv7[11] * t_8aa27e
-                + kinv7[3] * t_53ca30
-                + kinv7[1] * t_76ea4b
-                + kinv7[4] * t_e51544
-                + kinv7[6] * t_65d6ea
-                + kinv7[7] * t_6bb488
-                + kinv7[3] * t_2a5f7d
-                + kinv7[10] * t_66ca80
-                + kinv7[4] * t_8cee6b
-                + kinv7[13] * t_642e40
-                + kinv4[13] * kinv7[6] * t_24b605
-                + kinv7[8] * t_1dc214
-                + kinv7[5] * t_34e298
-                + kinv7[0] * t_664dbb
-                + kinv7[1] * t_30eea2
-                + kinv7[0] * t_33a176
-                + kinv7[9] * t_09b896
-                + kinv7[5] * t_3b1451
-                + kinv7[12] * t_688875;
-            let t_7cfe05 = ginv7[0] * d * m * dth5 * c_th5
-                + ginv7[6] * dth5 * (t_8efd48 - t_aba66f)
-                + 0.5 * ginv7[7] * (t_4efc56 - t_4efc56)
-                + ginv7[4] * dth5 * (t_8b12b4 - t_714ad9)
-                + ginv7[1] * d * m * dth5 * s_th5
-                + ginv7[5] * dth5 * (t_330377 - t_ba0385)
-                + ginv7[3] * dth5 * (t_15e81d - t_3fefdc);
-            let t_6a5535 = ginv8[3] * dth4 * (t_ea7b0f - t_6c3a8a)
-                + ginv8[4] * dth4 * (t_1a2fd3 - t_f78b8e)
-                + 2.0 * ginv8[1] * d * m * dth4 * s_th4
-                + ginv8[7] * dth4 * (t_aba66f - t_8efd48)
-                + ginv8[5] * dth4 * (t_45d4f2 - t_193946)
-                + 0.5 * ginv8[6] * (t_836f10 - t_836f10)
-                + 2.0 * ginv8[0] * d * m * dth4 * c_th4;
-            let t_fc4bb3 = ginv8[1] * d * m * dth5 * s_th5
-                + ginv8[4] * dth5 * (t_8b12b4 - t_714ad9)
-                + ginv8[3] * dth5 * (t_15e81d - t_3fefdc)
-                + ginv8[5] * dth5 * (t_330377 - t_ba0385)
-                + ginv8[6] * dth5 * (t_8efd48 - t_aba66f)
-                + ginv8[0] * d * m * dth5 * c_th5
-                + 0.5 * ginv8[7] * (t_4efc56 - t_4efc56);
-            let t_11326b = ginv8[7] * dth1 * (t_3fefdc - t_15e81d)
-                + 5.0 * ginv8[0] * d * m * dth1 * c_th1
-                + 5.0 * ginv8[1] * d * m * dth1 * s_th1
-                + ginv8[4] * dth1 * (t_2bba1a - t_e5e5f6)
-                + ginv8[6] * dth1 * (t_6c3a8a - t_ea7b0f)
-                + ginv8[5] * dth1 * (t_4b7f0d - t_740575)
-                + 0.5 * ginv8[3] * (t_555738 - t_555738);
-            let t_be432a = kinv8[7] * t_df9ccf
-                + kinv8[3] * t_0246f9
-                + kinv8[8] * t_8a6949
-                + kinv8[0] * t_fcdc84
-                + kinv8[12] * t_ddbdb4
-                + kinv8[4] * t_c018b2
-                + kinv8[10] * t_daf305
-                + kinv8[11] * t_5803ed
-                + kinv5[13] * kinv8[6] * t_24b605
-                + kinv8[1] * t_ea5224
-                + kinv8[4] * t_645dc5
-                + kinv8[6] * t_5f1d75
-                + kinv8[9] * t_8bd8e2
-                + kinv8[0] * t_dccf7f
-                + kinv8[13] * t_0d4b75
-                + kinv8[1] * t_f044e3
-                + kinv8[3] * t_15ba7f
-                + kinv8[5] * t_f74423
-                + kinv8[5] * t_487ad0;
-            let t_a68926 = kinv8[0] * t_c136bc
-                + kinv8[1] * t_d9357a
-                + kinv8[7] * t_4160d9
-                + kinv8[11] * t_db0bb9
-                + kinv8[5] * t_8c957b
-                + kinv8[9] * t_936f79
-                + kinv8[5] * t_688366
-                + kinv8[6] * t_70ebf2
-                + kinv8[3] * t_066917
-                + kinv8[1] * t_f7bb02
-                + kinv8[8] * t_5b6e22
-                + kinv8[0] * t_eb2057
-                + kinv8[6] * kinv[13] * t_24b605
-                + kinv8[3] * t_646637
-                + kinv8[10] * t_c2c373
-                + kinv8[4] * t_25df4d
-                + kinv8[13] * t_56a910
-                + kinv8[4] * t_a8bdde
-                + kinv8[12] * t_611278;
-            let t_c85910 = kinv8[3] * t_17779c
-                + kinv8[4] * t_751a05
-                + kinv8[12] * t_464c09
-                + kinv8[0] * t_3a9c21
-                + kinv8[1] * t_533813
-                + kinv8[0] * t_afd7fc
-                + kinv8[7] * t_d5be02
-                + kinv8[5] * t_0da30f
-                + kinv8[13] * t_c62928
-                + kinv8[10] * t_889f05
-                + kinv8[9] * t_2ed699
-                + kinv8[1] * t_336873
-                + kinv8[5] * t_67c33f
-                + kinv8[3] * t_afa62d
-                + kinv8[11] * t_f466ab
-                + kinv8[4] * t_2d62bb
-                + kinv8[6] * t_b28c4e
-                + kinv8[8] * t_f10495
-                + kinv8[13] * kinv8[6] * t_24b605;
-            let t_76489e = kinv8[6] * t_65d6ea
-                + kinv8[0] * t_664dbb
-                + kinv8[5] * t_34e298
-                + kinv8[3] * t_53ca30
-                + kinv4[13] * kinv8[6] * t_24b605
-                + kinv8[10] * t_66ca80
-                + kinv8[9] * t_09b896
-                + kinv8[11] * t_8aa27e
-                + kinv8[3] * t_2a5f7d
-                + kinv8[1] * t_30eea2
-                + kinv8[1] * t_76ea4b
-                + kinv8[4] * t_8cee6b
-                + kinv8[4] * t_e51544
-                + kinv8[5] * t_3b1451
-                + kinv8[13] * t_642e40
-                + kinv8[0] * t_33a176
-                + kinv8[7] * t_6bb488
-                + kinv8[8] * t_1dc214
-                + kinv8[12] * t_688875;
-            let t_c9e46d = kinv7[13] * kinv8[6] * t_24b605
-                + kinv8[4] * t_eb4e50
-                + kinv8[3] * t_20cc41
-                + kinv8[5] * t_18634d
-                + kinv8[5] * t_ca4c21
-                + kinv8[1] * t_024169
-                + kinv8[7] * t_81b04e
-                + kinv8[3] * t_4d750a
-                + kinv8[12] * t_42e5f0
-                + kinv8[8] * t_47b0fb
-                + kinv8[9] * t_05c2e2
-                + kinv8[11] * t_293189
-                + kinv8[6] * t_a34c84
-                + kinv8[1] * t_ad82d3
-                + kinv8[13] * t_0acadf
-                + kinv8[10] * t_8e76e0
-                + kinv8[4] * t_aac598
-                + kinv8[0] * t_9d0614
-                + kinv8[0] * t_46d84c;
-            let t_b80c99 = kinv8[11] * t_68e539
-                + kinv8[5] * t_2bb277
-                + kinv8[5] * t_bceffa
-                + kinv8[4] * t_350a7e
-                + kinv8[3] * t_d07691
-                + kinv8[1] * t_b156ab
-                + kinv8[0] * t_83fefb
-                + kinv8[0] * t_4ff6f1
-                + kinv8[8] * t_7c5a25
-                + kinv8[4] * t_5821eb
-                + kinv8[9] * t_68a29d
-                + kinv8[12] * t_137bf4
-                + kinv8[13] * t_bd7213
-                + kinv8[6] * t_9f88ed
-                + kinv8[1] * t_755dfc
-                + kinv8[3] * t_bf5dd6
-                + kinv8[7] * t_374a1a
-                + kinv6[13] * kinv8[6] * t_24b605
-                + kinv8[10] * t_c78561;
-            let t_f197de = ginv8[3] * dth3 * (t_740575 - t_4b7f0d)
-                + ginv8[6] * dth3 * (t_193946 - t_45d4f2)
-                + ginv8[7] * dth3 * (t_ba0385 - t_330377)
-                + 3.0 * ginv8[1] * d * m * dth3 * s_th3
-                + ginv8[4] * dth3 * (t_48364b - t_ad2976)
-                + 0.5 * ginv8[5] * (t_2a853c - t_2a853c)
-                + 3.0 * ginv8[0] * d * m * dth3 * c_th3;
-            let t_0ec4a2 = 0.5 * ginv8[4] * (t_4e8912 - t_4e8912)
-                + ginv8[3] * dth2 * (t_e5e5f6 - t_2bba1a)
-                + ginv8[7] * dth2 * (t_714ad9 - t_8b12b4)
-                + ginv8[6] * dth2 * (t_f78b8e - t_1a2fd3)
-                + 4.0 * ginv8[1] * d * m * dth2 * s_th2
-                + 4.0 * ginv8[0] * d * m * dth2 * c_th2
-                + ginv8[5] * dth2 * (t_ad2976 - t_48364b);
-            let t_24747e = 6.0 * kinv8[1] * m
-                - (kinv8[7] * d * m * c_th5
-                    + 4.0 * kinv8[4] * d * m * c_th2
-                    + 5.0 * kinv8[3] * d * m * c_th1
-                    + 3.0 * kinv8[5] * d * m * c_th3
-                    + 2.0 * kinv8[6] * d * m * c_th4);
-            let t_431b3e = kinv8[1] * d * m * dth5 * s_th5;
-            let t_bc6ecc = 3.0 * kinv6[1] * d * m * dth3 * s_th3;
-            let t_515908 = 2.0 * kinv7[1] * d * m * dth4 * s_th4;
-            let t_df2a67 = 5.0 * kinv4[1] * d * m * dth1 * s_th1;
-            let t_179c97 = 4.0 * kinv5[1] * d * m * dth2 * s_th2;
-            let t_57324c = t_431b3e + t_bc6ecc + t_515908 + t_df2a67 + t_179c97;
-            let t_b20492 = kinv2[11] * dth3 * c_th3
-                + kinv2[9] * dth1 * c_th1
-                + kinv2[12] * dth4 * c_th4
-                + kinv2[13] * dth5 * c_th5
-                + kinv2[10] * dth2 * c_th2
-                + kinv2[8] * dth0 * c_th0;
-            let t_3872ad = kinv[1] * dth0 * c_th0 + kinv2[1] * dth0 * s_th0;
-            let t_11239a = 3.0 * kinv2[1] * d * m * dth3 * s_th3;
-            let t_4c4ffa = kinv4[1] * t_031862
-                + kinv5[1] * t_8e06cb
-                + t_11239a
-                + kinv8[1] * t_3260b4
-                + kinv7[1] * t_7e33ee
-                + 3.0 * kinv[1] * d * m * dth3 * c_th3;
-            let t_dc24af = kinv2[13] * t_6bf4bb + kinv2[12] * t_b445e4;
-            let t_ec29ed = kinv2[1] * d * m * dth5 * s_th5;
-            let t_c4c80b = t_ec29ed
-                + kinv7[1] * t_f5e6e0
-                + kinv5[1] * t_1ec92d
-                + kinv6[1] * t_3260b4
-                + kinv4[1] * t_d09b75
-                + kinv[1] * d * m * dth5 * c_th5;
-            let t_ab7860 = 2.0 * kinv2[1] * d * m * dth4 * s_th4;
-            let t_e1f227 = 2.0 * kinv[1] * d * m * dth4 * c_th4
-                + kinv4[1] * t_f5458e
-                + kinv5[1] * t_57688b
-                + kinv6[1] * t_7e33ee
-                + kinv8[1] * t_f5e6e0
-                + t_ab7860;
-            let t_e56cd7 = kinv2[1] * dth1 * s_th1 + kinv[1] * dth1 * c_th1;
-            let t_4233f5 = 4.0 * kinv2[1] * d * m * dth2 * s_th2;
-            let t_d50e5a = kinv6[1] * t_8e06cb
-                + t_4233f5
-                + 4.0 * kinv[1] * d * m * dth2 * c_th2
-                + kinv8[1] * t_1ec92d
-                + kinv4[1] * t_e828c3
-                + kinv7[1] * t_57688b;
-            let t_4c1826 = kinv2[1] * dth4 * s_th4
-                + kinv[1] * dth4 * c_th4
-                + kinv6[1] * t_b445e4
-                + kinv5[1] * t_3b3709
-                + kinv4[1] * t_2c10e3;
-            let t_86f185 = kinv[1] * dth5 * c_th5
-                + kinv6[1] * t_6bf4bb
-                + kinv5[1] * t_087ebe
-                + kinv4[1] * t_498015
-                + kinv7[1] * t_24b605
-                + kinv2[1] * dth5 * s_th5;
-            let t_bb190c = kinv2[8] * dth0 * s_th0
-                + kinv2[9] * dth1 * s_th1
-                + kinv2[13] * dth5 * s_th5
-                + kinv2[12] * dth4 * s_th4
-                + kinv2[10] * dth2 * s_th2
-                + kinv2[11] * dth3 * s_th3;
-            let t_d5e1a3 = 5.0 * kinv4[1] * d * m * dth1 * c_th1
-                + 3.0 * kinv6[1] * d * m * dth3 * c_th3
-                + 2.0 * kinv7[1] * d * m * dth4 * c_th4
-                + kinv8[1] * d * m * dth5 * c_th5
-                + 4.0 * kinv5[1] * d * m * dth2 * c_th2;
-            let t_b01286 = kinv2[1] * dth3 * s_th3
-                + kinv4[1] * t_9b409f
-                + kinv[1] * dth3 * c_th3
-                + kinv5[1] * t_2e4019;
-            let t_908f16 = 5.0 * kinv2[1] * d * m * dth1 * s_th1;
-            let t_1864fe = 5.0 * kinv[1] * d * m * dth1 * c_th1
-                + kinv7[1] * t_f5458e
-                + t_908f16
-                + kinv5[1] * t_e828c3
-                + kinv8[1] * t_d09b75
-                + kinv6[1] * t_031862;
-            let t_5e6a42 = kinv2[11] * t_2e4019 + kinv2[12] * t_3b3709 + kinv2[13] * t_087ebe;
-            let t_fe15d3 = kinv2[1] * dth2 * s_th2 + kinv[1] * dth2 * c_th2 + kinv4[1] * t_9c1276;
-            let t_77bb24 = kinv2[10] * t_9c1276
-                + kinv2[11] * t_9b409f
-                + kinv2[13] * t_498015
-                + kinv2[12] * t_2c10e3;
-            let t_039f23 = kinv[1] * t_57324c
-                + kinv[0] * t_b20492
-                + kinv[8] * t_3872ad
-                + kinv[5] * t_4c4ffa
-                + kinv[5] * t_dc24af
-                + kinv[7] * t_c4c80b
-                + kinv[6] * t_e1f227
-                + kinv[9] * t_e56cd7
-                + kinv[4] * t_d50e5a
-                + kinv[12] * t_4c1826
-                + kinv[13] * t_86f185
-                + kinv[1] * t_bb190c
-                + kinv[0] * t_d5e1a3
-                + kinv[11] * t_b01286
-                + kinv2[13] * kinv[6] * t_24b605
-                + kinv[3] * t_1864fe
-                + kinv[4] * t_5e6a42
-                + kinv[10] * t_fe15d3
-                + kinv[3] * t_77bb24;
-            let t_87bcb1 = 6.0 * kinv6[1] * m
-                - (3.0 * kinv6[5] * d * m * c_th3
-                    + 2.0 * kinv6[6] * d * m * c_th4
-                    + 4.0 * kinv6[4] * d * m * c_th2
-                    + kinv6[7] * d * m * c_th5
-                    + 5.0 * kinv6[3] * d * m * c_th1);
-            let t_44b847 = 6.0 * kinv5[1] * m
-                - (kinv5[7] * d * m * c_th5
-                    + 3.0 * kinv5[5] * d * m * c_th3
-                    + 2.0 * kinv5[6] * d * m * c_th4
-                    + 5.0 * kinv5[3] * d * m * c_th1
-                    + 4.0 * kinv5[4] * d * m * c_th2);
-            let t_1ee8f2 = 6.0 * kinv4[1] * m
-                - (5.0 * kinv4[3] * d * m * c_th1
-                    + 3.0 * kinv4[5] * d * m * c_th3
-                    + 2.0 * kinv4[6] * d * m * c_th4
-                    + 4.0 * kinv4[4] * d * m * c_th2
-                    + kinv4[7] * d * m * c_th5);
-            let t_bf6e78 = 6.0 * kinv7[1] * m
-                - (3.0 * kinv7[5] * d * m * c_th3
-                    + kinv7[7] * d * m * c_th5
-                    + 2.0 * kinv7[6] * d * m * c_th4
-                    + 4.0 * kinv7[4] * d * m * c_th2
-                    + 5.0 * kinv7[3] * d * m * c_th1);
-            let t_a7d315 = kinv2[4] * t_5e6a42
-                + kinv2[1] * t_57324c
-                + kinv2[13] * kinv2[6] * t_24b605
-                + kinv2[13] * t_86f185
-                + kinv2[9] * t_e56cd7
-                + kinv2[0] * t_d5e1a3
-                + kinv2[3] * t_77bb24
-                + kinv2[5] * t_dc24af
-                + kinv2[7] * t_c4c80b
-                + kinv2[12] * t_4c1826
-                + kinv2[5] * t_4c4ffa
-                + kinv2[10] * t_fe15d3
-                + kinv2[11] * t_b01286
-                + kinv2[0] * t_b20492
-                + kinv2[1] * t_bb190c
-                + kinv2[6] * t_e1f227
-                + kinv2[3] * t_1864fe
-                + kinv2[8] * t_3872ad
-                + kinv2[4] * t_d50e5a;
-            let t_c9dff2 = kinv3[11] * t_b01286
-                + kinv3[5] * t_dc24af
-                + kinv3[13] * t_86f185
-                + kinv3[1] * t_57324c
-                + kinv3[4] * t_d50e5a
-                + kinv2[13] * kinv3[6] * t_24b605
-                + kinv3[1] * t_bb190c
-                + kinv3[4] * t_5e6a42
-                + kinv3[12] * t_4c1826
-                + kinv3[9] * t_e56cd7
-                + kinv3[3] * t_77bb24
-                + kinv3[7] * t_c4c80b
-                + kinv3[6] * t_e1f227
-                + kinv3[5] * t_4c4ffa
-                + kinv3[3] * t_1864fe
-                + kinv3[0] * t_d5e1a3
-                + kinv3[8] * t_3872ad
-                + kinv3[10] * t_fe15d3
-                + kinv3[0] * t_b20492;
-            let t_96c354 = kinv4[0] * t_d5e1a3
-                + kinv4[5] * t_dc24af
-                + kinv4[1] * t_bb190c
-                + kinv4[10] * t_fe15d3
-                + kinv4[5] * t_4c4ffa
-                + kinv4[13] * t_86f185
-                + kinv4[12] * t_4c1826
-                + kinv4[6] * t_e1f227
-                + kinv4[4] * t_d50e5a
-                + kinv2[13] * kinv4[6] * t_24b605
-                + kinv4[4] * t_5e6a42
-                + kinv4[1] * t_57324c
-                + kinv4[8] * t_3872ad
-                + kinv4[3] * t_77bb24
-                + kinv4[3] * t_1864fe
-                + kinv4[7] * t_c4c80b
-                + kinv4[9] * t_e56cd7
-                + kinv4[0] * t_b20492
-                + kinv4[11] * t_b01286;
-            let t_38722d = kinv5[5] * t_dc24af
-                + kinv5[8] * t_3872ad
-                + kinv5[5] * t_4c4ffa
-                + kinv5[3] * t_1864fe
-                + kinv5[0] * t_b20492
-                + kinv5[6] * t_e1f227
-                + kinv5[0] * t_d5e1a3
-                + kinv5[9] * t_e56cd7
-                + kinv5[10] * t_fe15d3
-                + kinv5[7] * t_c4c80b
-                + kinv5[4] * t_5e6a42
-                + kinv5[13] * t_86f185
-                + kinv5[12] * t_4c1826
-                + kinv5[1] * t_bb190c
-                + kinv5[4] * t_d50e5a
-                + kinv5[3] * t_77bb24
-                + kinv5[1] * t_57324c
-                + kinv2[13] * kinv5[6] * t_24b605
-                + kinv5[11] * t_b01286;
-            let t_f19deb = kinv6[3] * t_77bb24
-                + kinv6[11] * t_b01286
-                + kinv6[10] * t_fe15d3
-                + kinv6[7] * t_c4c80b
-                + kinv6[8] * t_3872ad
-                + kinv6[1] * t_57324c
-                + kinv6[4] * t_d50e5a
-                + kinv2[13] * kinv6[6] * t_24b605
-                + kinv6[9] * t_e56cd7
-                + kinv6[13] * t_86f185
-                + kinv6[4] * t_5e6a42
-                + kinv6[0] * t_b20492
-                + kinv6[12] * t_4c1826
-                + kinv6[5] * t_4c4ffa
-                + kinv6[5] * t_dc24af
-                + kinv6[3] * t_1864fe
-                + kinv6[0] * t_d5e1a3
-                + kinv6[1] * t_bb190c
-                + kinv6[6] * t_e1f227;
-            let t_9c2b8d = kinv7[11] * t_b01286
-                + kinv7[5] * t_4c4ffa
-                + kinv7[3] * t_77bb24
-                + kinv7[9] * t_e56cd7
-                + kinv7[1] * t_bb190c
-                + kinv7[7] * t_c4c80b
-                + kinv7[10] * t_fe15d3
-                + kinv7[3] * t_1864fe
-                + kinv7[0] * t_d5e1a3
-                + kinv2[13] * kinv7[6] * t_24b605
-                + kinv7[12] * t_4c1826
-                + kinv7[5] * t_dc24af
-                + kinv7[1] * t_57324c
-                + kinv7[4] * t_5e6a42
-                + kinv7[13] * t_86f185
-                + kinv7[4] * t_d50e5a
-                + kinv7[8] * t_3872ad
-                + kinv7[0] * t_b20492
-                + kinv7[6] * t_e1f227;
-            let t_f2153e = kinv8[3] * t_1864fe
-                + kinv8[0] * t_b20492
-                + kinv8[8] * t_3872ad
-                + kinv8[0] * t_d5e1a3
-                + kinv8[1] * t_bb190c
-                + kinv8[12] * t_4c1826
-                + kinv8[3] * t_77bb24
-                + kinv8[7] * t_c4c80b
-                + kinv8[4] * t_d50e5a
-                + kinv8[9] * t_e56cd7
-                + kinv8[5] * t_4c4ffa
-                + kinv8[13] * t_86f185
-                + kinv8[6] * t_e1f227
-                + kinv8[5] * t_dc24af
-                + kinv8[10] * t_fe15d3
-                + kinv2[13] * kinv8[6] * t_24b605
-                + kinv8[11] * t_b01286
-                + kinv8[4] * t_5e6a42
-                + kinv8[1] * t_57324c;
-            let t_4db056 = kinv3[12] * t_b445e4 + kinv3[13] * t_6bf4bb;
-            let t_105fc4 = kinv3[10] * dth2 * s_th2
-                + kinv3[12] * dth4 * s_th4
-                + kinv3[11] * dth3 * s_th3
-                + kinv3[9] * dth1 * s_th1
-                + kinv3[13] * dth5 * s_th5
-                + kinv3[8] * dth0 * s_th0;
-            let t_fb2c69 = 2.0 * kinv7[2] * d * m * dth4 * s_th4
-                + 3.0 * kinv6[2] * d * m * dth3 * s_th3
-                + 4.0 * kinv5[2] * d * m * dth2 * s_th2
-                + kinv8[2] * d * m * dth5 * s_th5
-                + 5.0 * kinv4[2] * d * m * dth1 * s_th1;
-            let t_2d6819 = kinv2[2] * dth3 * s_th3
-                + kinv4[2] * t_9b409f
-                + kinv5[2] * t_2e4019
-                + kinv[2] * dth3 * c_th3;
-            let t_147dd6 = 3.0 * kinv6[2] * d * m * dth3 * c_th3
-                + 2.0 * kinv7[2] * d * m * dth4 * c_th4
-                + 5.0 * kinv4[2] * d * m * dth1 * c_th1
-                + kinv8[2] * d * m * dth5 * c_th5
-                + 4.0 * kinv5[2] * d * m * dth2 * c_th2;
-            let t_df1943 = kinv3[10] * t_9c1276
-                + kinv3[11] * t_9b409f
-                + kinv3[12] * t_2c10e3
-                + kinv3[13] * t_498015;
-            let t_b7ce65 = kinv3[11] * dth3 * c_th3
-                + kinv3[12] * dth4 * c_th4
-                + kinv3[8] * dth0 * c_th0
-                + kinv3[13] * dth5 * c_th5
-                + kinv3[10] * dth2 * c_th2
-                + kinv3[9] * dth1 * c_th1;
-            let t_dff4f7 = kinv4[2] * t_9c1276 + kinv[2] * dth2 * c_th2 + kinv2[2] * dth2 * s_th2;
-            let t_4a00c5 = kinv[2] * dth0 * c_th0 + kinv2[2] * dth0 * s_th0;
-            let t_85112e = kinv7[2] * t_7e33ee
-                + kinv4[2] * t_031862
-                + kinv8[2] * t_3260b4
-                + kinv5[2] * t_8e06cb
-                + 3.0 * kinv2[2] * d * m * dth3 * s_th3
-                + 3.0 * kinv[2] * d * m * dth3 * c_th3;
-            let t_71ea67 = kinv[2] * dth4 * c_th4
-                + kinv5[2] * t_3b3709
-                + kinv6[2] * t_b445e4
-                + kinv4[2] * t_2c10e3
-                + kinv2[2] * dth4 * s_th4;
-            let t_931a2c = 5.0 * kinv[2] * d * m * dth1 * c_th1
-                + kinv8[2] * t_d09b75
-                + kinv7[2] * t_f5458e
-                + 5.0 * kinv2[2] * d * m * dth1 * s_th1
-                + kinv6[2] * t_031862
-                + kinv5[2] * t_e828c3;
-            let t_15f182 = 2.0 * kinv2[2] * d * m * dth4 * s_th4
-                + 2.0 * kinv[2] * d * m * dth4 * c_th4
-                + kinv5[2] * t_57688b
-                + kinv8[2] * t_f5e6e0
-                + kinv4[2] * t_f5458e
-                + kinv6[2] * t_7e33ee;
-            let t_60ef35 = kinv6[2] * t_3260b4
-                + kinv4[2] * t_d09b75
-                + kinv7[2] * t_f5e6e0
-                + kinv2[2] * d * m * dth5 * s_th5
-                + kinv[2] * d * m * dth5 * c_th5
-                + kinv5[2] * t_1ec92d;
-            let t_61f638 = kinv2[2] * dth1 * s_th1 + kinv[2] * dth1 * c_th1;
-            let t_61996b = kinv2[2] * dth5 * s_th5
-                + kinv5[2] * t_087ebe
-                + kinv6[2] * t_6bf4bb
-                + kinv4[2] * t_498015
-                + kinv7[2] * t_24b605
-                + kinv[2] * dth5 * c_th5;
-            let t_ef2311 = kinv3[13] * t_087ebe + kinv3[11] * t_2e4019 + kinv3[12] * t_3b3709;
-            let t_38855c = kinv8[2] * t_1ec92d
-                + 4.0 * kinv[2] * d * m * dth2 * c_th2
-                + kinv6[2] * t_8e06cb
-                + kinv7[2] * t_57688b
-                + kinv4[2] * t_e828c3
-                + 4.0 * kinv2[2] * d * m * dth2 * s_th2;
-            let t_0aba7d = kinv7[2] * j * t_8ea830;
-            let t_c68c75 = kinv5[2] * j * t_fa15a4;
-            let t_97b89e = kinv4[2] * j * t_aab7b7;
-            let t_31df57 = kinv8[2] * j * t_889005;
-            let t_1d2612 = kinv6[2] * j * t_7ae40b;
-            let t_1e71e7 = 1.0
-                - (kinv4[7] * t_db889f
-                    + 5.0 * kinv4[0] * d * m * s_th1
-                    + kinv4[4] * t_f49380
-                    + kinv4[3] * t_b966cf
-                    + kinv4[5] * t_aabb0e
-                    + kinv4[6] * t_737b8f
-                    - 5.0 * kinv4[1] * d * m * c_th1);
-            let t_3e6d3a = kinv7[4] * t_f49380
-                + 5.0 * kinv7[0] * d * m * s_th1
-                + kinv7[7] * t_db889f
-                + kinv7[6] * t_737b8f
-                + kinv7[5] * t_aabb0e
-                + kinv7[3] * t_b966cf
-                - 5.0 * kinv7[1] * d * m * c_th1;
-            let t_4c1df5 = kinv5[5] * t_aabb0e
-                + 5.0 * kinv5[0] * d * m * s_th1
-                + kinv5[7] * t_db889f
-                + kinv5[3] * t_b966cf
-                + kinv5[6] * t_737b8f
-                + kinv5[4] * t_f49380
-                - 5.0 * kinv5[1] * d * m * c_th1;
-            let t_3fc59f = kinv[0] * d * m * s_th5
-                + kinv[6] * t_18606d
-                + kinv[5] * t_17f952
-                + kinv[3] * t_db889f
-                + kinv[4] * t_7ed03a
-                + kinv[7] * t_6154fb
-                - kinv[1] * d * m * c_th5;
-            let t_112300 = 3.0 * kinv[0] * d * m * s_th3
-                + kinv[4] * t_f6eef1
-                + kinv[5] * t_7dea4c
-                + kinv[3] * t_aabb0e
-                + kinv[7] * t_17f952
-                + kinv[6] * t_f5b38b
-                - 3.0 * kinv[1] * d * m * c_th3;
-            let t_22e325 = kinv[5] * t_f5b38b
-                + 2.0 * kinv[0] * d * m * s_th4
-                + kinv[3] * t_737b8f
-                + kinv[4] * t_371989
-                + kinv[7] * t_18606d
-                + kinv[6] * t_5a72ba
-                - 2.0 * kinv[1] * d * m * c_th4;
-            let t_33ec00 = 6.0 * kinv[1] * m
-                - (kinv[7] * d * m * c_th5
-                    + 2.0 * kinv[6] * d * m * c_th4
-                    + 4.0 * kinv[4] * d * m * c_th2
-                    + 5.0 * kinv[3] * d * m * c_th1
-                    + 3.0 * kinv[5] * d * m * c_th3);
-            let t_07411f = 4.0 * kinv[0] * d * m * s_th2
-                + kinv[4] * t_684649
-                + kinv[5] * t_f6eef1
-                + kinv[3] * t_f49380
-                + kinv[7] * t_7ed03a
-                + kinv[6] * t_371989
-                - 4.0 * kinv[1] * d * m * c_th2;
-            let t_61ff1e = 1.0
-                - (5.0 * kinv[3] * d * m * s_th1
-                    + 6.0 * kinv[0] * m
-                    + kinv[7] * d * m * s_th5
-                    + 2.0 * kinv[6] * d * m * s_th4
-                    + 4.0 * kinv[4] * d * m * s_th2
-                    + 3.0 * kinv[5] * d * m * s_th3);
-            let t_9cff28 = kinv[6] * t_737b8f
-                + kinv[4] * t_f49380
-                + kinv[3] * t_b966cf
-                + 5.0 * kinv[0] * d * m * s_th1
-                + kinv[7] * t_db889f
-                + kinv[5] * t_aabb0e
-                - 5.0 * kinv[1] * d * m * c_th1;
-            let t_b66d1d = kinv8[5] * t_aabb0e
-                + kinv8[4] * t_f49380
-                + kinv8[6] * t_737b8f
-                + 5.0 * kinv8[0] * d * m * s_th1
-                + kinv8[3] * t_b966cf
-                + kinv8[7] * t_db889f
-                - 5.0 * kinv8[1] * d * m * c_th1;
-            let t_301b40 = 5.0 * kinv6[0] * d * m * s_th1
-                + kinv6[6] * t_737b8f
-                + kinv6[5] * t_aabb0e
-                + kinv6[4] * t_f49380
-                + kinv6[7] * t_db889f
-                + kinv6[3] * t_b966cf
-                - 5.0 * kinv6[1] * d * m * c_th1;
-            let t_e61c50 = kinv2[3] * t_f49380
-                + kinv2[7] * t_7ed03a
-                + kinv2[6] * t_371989
-                + kinv2[4] * t_684649
-                + 4.0 * kinv2[0] * d * m * s_th2
-                + kinv2[5] * t_f6eef1
-                - 4.0 * kinv2[1] * d * m * c_th2;
-            let t_90bc83 = 1.0
-                - (6.0 * kinv2[1] * m
-                    - (3.0 * kinv2[5] * d * m * c_th3
-                        + kinv2[7] * d * m * c_th5
-                        + 5.0 * kinv2[3] * d * m * c_th1
-                        + 2.0 * kinv2[6] * d * m * c_th4
-                        + 4.0 * kinv2[4] * d * m * c_th2));
-            let t_0da340 = kinv2[5] * t_f5b38b
-                + kinv2[6] * t_5a72ba
-                + kinv2[7] * t_18606d
-                + kinv2[4] * t_371989
-                + 2.0 * kinv2[0] * d * m * s_th4
-                + kinv2[3] * t_737b8f
-                - 2.0 * kinv2[1] * d * m * c_th4;
-            let t_3e363f = 3.0 * kinv2[5] * d * m * s_th3
-                + 4.0 * kinv2[4] * d * m * s_th2
-                + kinv2[7] * d * m * s_th5
-                + 6.0 * kinv2[0] * m
-                + 2.0 * kinv2[6] * d * m * s_th4
-                + 5.0 * kinv2[3] * d * m * s_th1;
-            let t_d9c17f = kinv2[6] * t_f5b38b
-                + kinv2[7] * t_17f952
-                + kinv2[5] * t_7dea4c
-                + kinv2[3] * t_aabb0e
-                + 3.0 * kinv2[0] * d * m * s_th3
-                + kinv2[4] * t_f6eef1
-                - 3.0 * kinv2[1] * d * m * c_th3;
-            let t_a73d08 = kinv2[3] * t_db889f
-                + kinv2[7] * t_6154fb
-                + kinv2[6] * t_18606d
-                + kinv2[4] * t_7ed03a
-                + kinv2[5] * t_17f952
-                + kinv2[0] * d * m * s_th5
-                - kinv2[1] * d * m * c_th5;
-            let t_c1f78a = kinv2[4] * t_f49380
-                + 5.0 * kinv2[0] * d * m * s_th1
-                + kinv2[3] * t_b966cf
-                + kinv2[6] * t_737b8f
-                + kinv2[5] * t_aabb0e
-                + kinv2[7] * t_db889f
-                - 5.0 * kinv2[1] * d * m * c_th1;
-            let t_67dc8d = kinv3[4] * t_f6eef1
-                + kinv3[6] * t_f5b38b
-                + kinv3[3] * t_aabb0e
-                + kinv3[7] * t_17f952
-                + 3.0 * kinv3[0] * d * m * s_th3
-                + kinv3[5] * t_7dea4c
-                - 3.0 * kinv3[1] * d * m * c_th3;
-            let t_3c8031 = kinv3[4] * t_684649
-                + 4.0 * kinv3[0] * d * m * s_th2
-                + kinv3[7] * t_7ed03a
-                + kinv3[5] * t_f6eef1
-                + kinv3[3] * t_f49380
-                + kinv3[6] * t_371989
-                - 4.0 * kinv3[1] * d * m * c_th2;
-            let t_10f136 = 6.0 * kinv3[0] * m
-                + 3.0 * kinv3[5] * d * m * s_th3
-                + 2.0 * kinv3[6] * d * m * s_th4
-                + 4.0 * kinv3[4] * d * m * s_th2
-                + kinv3[7] * d * m * s_th5
-                + 5.0 * kinv3[3] * d * m * s_th1;
-            let t_5a79df = 6.0 * kinv3[1] * m
-                - (2.0 * kinv3[6] * d * m * c_th4
-                    + 4.0 * kinv3[4] * d * m * c_th2
-                    + 5.0 * kinv3[3] * d * m * c_th1
-                    + kinv3[7] * d * m * c_th5
-                    + 3.0 * kinv3[5] * d * m * c_th3);
-            let t_9595a3 = kinv3[7] * t_18606d
-                + kinv3[4] * t_371989
-                + kinv3[6] * t_5a72ba
-                + 2.0 * kinv3[0] * d * m * s_th4
-                + kinv3[3] * t_737b8f
-                + kinv3[5] * t_f5b38b
-                - 2.0 * kinv3[1] * d * m * c_th4;
-            let t_3f5228 = kinv3[5] * t_17f952
-                + kinv3[4] * t_7ed03a
-                + kinv3[3] * t_db889f
-                + kinv3[7] * t_6154fb
-                + kinv3[6] * t_18606d
-                + kinv3[0] * d * m * s_th5
-                - kinv3[1] * d * m * c_th5;
-            let t_5cb46f = kinv3[5] * t_aabb0e
-                + kinv3[7] * t_db889f
-                + kinv3[3] * t_b966cf
-                + kinv3[6] * t_737b8f
-                + kinv3[4] * t_f49380
-                + 5.0 * kinv3[0] * d * m * s_th1
-                - 5.0 * kinv3[1] * d * m * c_th1;
-            let t_a4a376 = kinv4[7] * t_18606d
-                + kinv4[4] * t_371989
-                + kinv4[5] * t_f5b38b
-                + kinv4[3] * t_737b8f
-                + 2.0 * kinv4[0] * d * m * s_th4
-                + kinv4[6] * t_5a72ba
-                - 2.0 * kinv4[1] * d * m * c_th4;
-            let t_8029af = kinv4[4] * t_684649
-                + kinv4[6] * t_371989
-                + kinv4[7] * t_7ed03a
-                + kinv4[3] * t_f49380
-                + 4.0 * kinv4[0] * d * m * s_th2
-                + kinv4[5] * t_f6eef1
-                - 4.0 * kinv4[1] * d * m * c_th2;
-            let t_f0684c = kinv4[4] * t_f6eef1
-                + kinv4[3] * t_aabb0e
-                + kinv4[6] * t_f5b38b
-                + kinv4[7] * t_17f952
-                + kinv4[5] * t_7dea4c
-                + 3.0 * kinv4[0] * d * m * s_th3
-                - 3.0 * kinv4[1] * d * m * c_th3;
-            let t_9d2ac4 = kinv4[6] * t_18606d
-                + kinv4[3] * t_db889f
-                + kinv4[4] * t_7ed03a
-                + kinv4[0] * d * m * s_th5
-                + kinv4[5] * t_17f952
-                + kinv4[7] * t_6154fb
-                - kinv4[1] * d * m * c_th5;
-            let t_e57d7c = 2.0 * kinv5[0] * d * m * s_th4
-                + kinv5[5] * t_f5b38b
-                + kinv5[7] * t_18606d
-                + kinv5[4] * t_371989
-                + kinv5[6] * t_5a72ba
-                + kinv5[3] * t_737b8f
-                - 2.0 * kinv5[1] * d * m * c_th4;
-            let t_c97215 = kinv5[3] * t_aabb0e
-                + kinv5[7] * t_17f952
-                + kinv5[4] * t_f6eef1
-                + kinv5[6] * t_f5b38b
-                + kinv5[5] * t_7dea4c
-                + 3.0 * kinv5[0] * d * m * s_th3
-                - 3.0 * kinv5[1] * d * m * c_th3;
-            let t_7f9f8c = 1.0
-                - (kinv5[4] * t_684649
-                    + kinv5[3] * t_f49380
-                    + kinv5[6] * t_371989
-                    + kinv5[7] * t_7ed03a
-                    + kinv5[5] * t_f6eef1
-                    + 4.0 * kinv5[0] * d * m * s_th2
-                    - 4.0 * kinv5[1] * d * m * c_th2);
-            let t_7d5df9 = kinv5[7] * t_6154fb
-                + kinv5[3] * t_db889f
-                + kinv5[0] * d * m * s_th5
-                + kinv5[4] * t_7ed03a
-                + kinv5[6] * t_18606d
-                + kinv5[5] * t_17f952
-                - kinv5[1] * d * m * c_th5;
-            let t_dcd697 = kinv6[7] * t_18606d
-                + kinv6[4] * t_371989
-                + kinv6[3] * t_737b8f
-                + kinv6[5] * t_f5b38b
-                + kinv6[6] * t_5a72ba
-                + 2.0 * kinv6[0] * d * m * s_th4
-                - 2.0 * kinv6[1] * d * m * c_th4;
-            let t_63ea20 = kinv6[5] * t_f6eef1
-                + kinv6[6] * t_371989
-                + kinv6[7] * t_7ed03a
-                + kinv6[4] * t_684649
-                + 4.0 * kinv6[0] * d * m * s_th2
-                + kinv6[3] * t_f49380
-                - 4.0 * kinv6[1] * d * m * c_th2;
-            let t_64e27e = kinv6[0] * d * m * s_th5
-                + kinv6[7] * t_6154fb
-                + kinv6[4] * t_7ed03a
-                + kinv6[5] * t_17f952
-                + kinv6[3] * t_db889f
-                + kinv6[6] * t_18606d
-                - kinv6[1] * d * m * c_th5;
-            let t_373f4d = 1.0
-                - (kinv6[3] * t_aabb0e
-                    + 3.0 * kinv6[0] * d * m * s_th3
-                    + kinv6[6] * t_f5b38b
-                    + kinv6[4] * t_f6eef1
-                    + kinv6[7] * t_17f952
-                    + kinv6[5] * t_7dea4c
-                    - 3.0 * kinv6[1] * d * m * c_th3);
-            let t_508f16 = kinv7[6] * t_18606d
-                + kinv7[5] * t_17f952
-                + kinv7[4] * t_7ed03a
-                + kinv7[7] * t_6154fb
-                + kinv7[3] * t_db889f
-                + kinv7[0] * d * m * s_th5
-                - kinv7[1] * d * m * c_th5;
-            let t_5a7345 = 1.0
-                - (kinv7[7] * t_18606d
-                    + kinv7[6] * t_5a72ba
-                    + kinv7[4] * t_371989
-                    + kinv7[3] * t_737b8f
-                    + kinv7[5] * t_f5b38b
-                    + 2.0 * kinv7[0] * d * m * s_th4
-                    - 2.0 * kinv7[1] * d * m * c_th4);
-            let t_a324b2 = kinv7[5] * t_7dea4c
-                + 3.0 * kinv7[0] * d * m * s_th3
-                + kinv7[4] * t_f6eef1
-                + kinv7[7] * t_17f952
-                + kinv7[6] * t_f5b38b
-                + kinv7[3] * t_aabb0e
-                - 3.0 * kinv7[1] * d * m * c_th3;
-            let t_d14abc = kinv7[6] * t_371989
-                + 4.0 * kinv7[0] * d * m * s_th2
-                + kinv7[5] * t_f6eef1
-                + kinv7[7] * t_7ed03a
-                + kinv7[3] * t_f49380
-                + kinv7[4] * t_684649
-                - 4.0 * kinv7[1] * d * m * c_th2;
-            let t_64e9e7 = kinv8[4] * t_371989
-                + 2.0 * kinv8[0] * d * m * s_th4
-                + kinv8[6] * t_5a72ba
-                + kinv8[7] * t_18606d
-                + kinv8[5] * t_f5b38b
-                + kinv8[3] * t_737b8f
-                - 2.0 * kinv8[1] * d * m * c_th4;
-            let t_b78735 = kinv8[6] * t_371989
-                + kinv8[4] * t_684649
-                + kinv8[3] * t_f49380
-                + kinv8[5] * t_f6eef1
-                + kinv8[7] * t_7ed03a
-                + 4.0 * kinv8[0] * d * m * s_th2
-                - 4.0 * kinv8[1] * d * m * c_th2;
-            let t_14cfd1 = kinv8[4] * t_f6eef1
-                + kinv8[6] * t_f5b38b
-                + kinv8[3] * t_aabb0e
-                + kinv8[5] * t_7dea4c
-                + kinv8[7] * t_17f952
-                + 3.0 * kinv8[0] * d * m * s_th3
-                - 3.0 * kinv8[1] * d * m * c_th3;
-            let t_a6ae17 = 1.0
-                - (kinv8[4] * t_7ed03a
-                    + kinv8[6] * t_18606d
-                    + kinv8[3] * t_db889f
-                    + kinv8[5] * t_17f952
-                    + kinv8[7] * t_6154fb
-                    + kinv8[0] * d * m * s_th5
-                    - kinv8[1] * d * m * c_th5);
             let nabla_p_dstar_perp = rows([
                 [
-                    -(t_54c0e8 * t_85a114
-                        + t_a2f24f * t_b63013
-                        + t_c8feed * t_91930e
-                        + t_863ecc * t_aea5e7
-                        + t_0dd007 * t_e8f646
-                        + (t_1aec2b + t_4f12f6 + t_8b0ff9 + t_50235b + t_584da1
-                            - (3.0 * d * m * s_th3 * t_2b86ed
-                                + 4.0 * d * m * s_th2 * t_475dae
-                                + 5.0 * d * m * s_th1 * t_18141d
-                                + 2.0 * d * m * s_th4 * t_1c870d
-                                + d * m * s_th5 * t_305e42
-                                + 6.0 * m * t_34e47f))),
-                    -(t_863ecc * t_520d2a
-                        + t_0dd007 * t_0bee1d
-                        + t_9510f2 * t_b63013
-                        + t_85a114 * t_c4bbbb
-                        + (4.0 * kinv2[4] * d * m * dth2 * c_th2
-                            + 3.0 * kinv2[5] * d * m * dth3 * c_th3
-                            + 5.0 * kinv2[3] * d * m * dth1 * c_th1
-                            + kinv2[7] * d * m * dth5 * c_th5
-                            + 2.0 * kinv2[6] * d * m * dth4 * c_th4
-                            - (4.0 * d * m * s_th2 * t_f72f71
-                                + 3.0 * d * m * s_th3 * t_c2579f
-                                + 2.0 * d * m * s_th4 * t_392759
-                                + 6.0 * m * t_999d18
-                                + d * m * s_th5 * t_8a8898
-                                + 5.0 * d * m * s_th1 * t_13da94))
-                        + t_8f2aa1 * t_c8feed),
-                    -(t_b63013 * t_7ae40b
-                        + t_0dd007 * t_8ea830
-                        + t_fa15a4 * t_863ecc
-                        + (kinv3[7] * d * m * dth5 * c_th5
-                            + 2.0 * kinv3[6] * d * m * dth4 * c_th4
-                            + 4.0 * kinv3[4] * d * m * dth2 * c_th2
-                            + 5.0 * kinv3[3] * d * m * dth1 * c_th1
-                            + 3.0 * kinv3[5] * d * m * dth3 * c_th3
-                            - (6.0 * m * t_01f7e9
-                                + 4.0 * d * m * s_th2 * t_c3c130
-                                + 3.0 * d * m * s_th3 * t_3e721d
-                                + d * m * s_th5 * t_ea19cb
-                                + 2.0 * d * m * s_th4 * t_bc2276
-                                + 5.0 * d * m * s_th1 * t_f2d5cf))
-                        + t_c8feed * t_aab7b7
-                        + t_889005 * t_85a114),
-                    -(t_3557cc * t_0dd007
-                        + t_c8feed * t_095fb5
-                        + t_b63013 * t_64726f
-                        + (kinv4[7] * d * m * dth5 * c_th5
-                            + 3.0 * kinv4[5] * d * m * dth3 * c_th3
-                            + t_3ae030
-                            + 4.0 * kinv4[4] * d * m * dth2 * c_th2
-                            + 2.0 * kinv4[6] * d * m * dth4 * c_th4
-                            - (2.0 * d * m * s_th4 * t_32fc25
-                                + 6.0 * m * t_286a49
-                                + 3.0 * d * m * s_th3 * t_8bdeb4
-                                + 4.0 * d * m * s_th2 * t_819844
-                                + 5.0 * d * m * s_th1 * t_3186e2
-                                + d * m * s_th5 * t_6d8e56))
-                        + t_4e9ad7 * t_863ecc
-                        + t_78c32b * t_85a114),
-                    -(t_20563b * t_85a114
-                        + t_0dd007 * t_f31926
-                        + t_85aef7 * t_863ecc
-                        + t_ebe662 * t_b63013
-                        + t_bd904e * t_c8feed
-                        + (t_77aa79
-                            + 3.0 * kinv5[5] * d * m * dth3 * c_th3
-                            + 5.0 * kinv5[3] * d * m * dth1 * c_th1
-                            + kinv5[7] * d * m * dth5 * c_th5
-                            + 2.0 * kinv5[6] * d * m * dth4 * c_th4
-                            - (6.0 * m * t_eddd71
-                                + 3.0 * d * m * s_th3 * t_d3d41d
-                                + 2.0 * d * m * s_th4 * t_78124c
-                                + 5.0 * d * m * s_th1 * t_c772c3
-                                + 4.0 * d * m * s_th2 * t_76b6b0
-                                + d * m * s_th5 * t_055456))),
-                    -(t_b63013 * t_256a7f
-                        + t_dba51e * t_85a114
-                        + (5.0 * kinv6[3] * d * m * dth1 * c_th1
-                            + t_ef1e0a
-                            + 4.0 * kinv6[4] * d * m * dth2 * c_th2
-                            + kinv6[7] * d * m * dth5 * c_th5
-                            + 2.0 * kinv6[6] * d * m * dth4 * c_th4
-                            - (d * m * s_th5 * t_ffc0a6
-                                + 4.0 * d * m * s_th2 * t_b8af2a
-                                + 6.0 * m * t_1136e1
-                                + 3.0 * d * m * s_th3 * t_534d25
-                                + 5.0 * d * m * s_th1 * t_0098dd
-                                + 2.0 * d * m * s_th4 * t_125ec2))
-                        + t_c8feed * t_3980e1
-                        + t_84e51f * t_863ecc
-                        + t_0dd007 * t_8c460e),
-                    -(t_b11640 * t_0dd007
-                        + t_e9df4d * t_c8feed
-                        + t_863ecc * t_174253
-                        + t_3386fc * t_b63013
-                        + (t_1c5314
-                            + 3.0 * kinv7[5] * d * m * dth3 * c_th3
-                            + kinv7[7] * d * m * dth5 * c_th5
-                            + 5.0 * kinv7[3] * d * m * dth1 * c_th1
-                            + 4.0 * kinv7[4] * d * m * dth2 * c_th2
-                            - (4.0 * d * m * s_th2 * t_4213d5
-                                + 3.0 * d * m * s_th3 * t_e85f6b
-                                + 6.0 * m * t_3e4dbd
-                                + 2.0 * d * m * s_th4 * t_7ae83d
-                                + d * m * s_th5 * t_d3fa95
-                                + 5.0 * d * m * s_th1 * t_fd04e8))
-                        + t_7cfe05 * t_85a114),
-                    -(t_0dd007 * t_6a5535
-                        + t_85a114 * t_fc4bb3
-                        + t_c8feed * t_11326b
-                        + (4.0 * kinv8[4] * d * m * dth2 * c_th2
-                            + 2.0 * kinv8[6] * d * m * dth4 * c_th4
-                            + t_a54cb5
-                            + 3.0 * kinv8[5] * d * m * dth3 * c_th3
-                            + 5.0 * kinv8[3] * d * m * dth1 * c_th1
-                            - (4.0 * d * m * s_th2 * t_be432a
-                                + 6.0 * m * t_a68926
-                                + d * m * s_th5 * t_c85910
-                                + 5.0 * d * m * s_th1 * t_76489e
-                                + 2.0 * d * m * s_th4 * t_c9e46d
-                                + 3.0 * d * m * s_th3 * t_b80c99))
-                        + t_f197de * t_b63013
-                        + t_0ec4a2 * t_863ecc),
+                    c_uy[0] + g_udot_y[0] - (gdot_uy[0] + g_u_c_ginv_y[0]),
+                    c_uy2[0] + g_udot_y2[0] - (gdot_uy2[0] + g_u_c_ginv_y2[0]),
+                    c_uy3[0] + g_udot_y3[0] - (gdot_uy3[0] + g_u_c_ginv_y3[0]),
+                    c_uy4[0] + g_udot_y4[0] - (g_u_c_ginv_y4[0] + gdot_uy4[0]),
+                    c_uy5[0] + g_udot_y5[0] - (gdot_uy5[0] + g_u_c_ginv_y5[0]),
+                    c_uy6[0] + g_udot_y6[0] - (gdot_uy6[0] + g_u_c_ginv_y6[0]),
+                    c_uy7[0] + g_udot_y7[0] - (g_u_c_ginv_y7[0] + gdot_uy7[0]),
+                    c_uy8[0] + g_udot_y8[0] - (gdot_uy8[0] + g_u_c_ginv_y8[0]),
                 ],
                 [
-                    -(t_54c0e8 * t_24747e
-                        + (5.0 * kinv[3] * d * m * dth1 * s_th1
-                            + d * m * c_th5 * t_305e42
-                            + kinv[7] * d * m * dth5 * s_th5
-                            + 5.0 * d * m * c_th1 * t_18141d
-                            + 4.0 * d * m * c_th2 * t_475dae
-                            + 2.0 * kinv[6] * d * m * dth4 * s_th4
-                            + 4.0 * kinv[4] * d * m * dth2 * s_th2
-                            + 3.0 * kinv[5] * d * m * dth3 * s_th3
-                            + 3.0 * d * m * c_th3 * t_2b86ed
-                            + 2.0 * d * m * c_th4 * t_1c870d
-                            - 6.0 * m * t_039f23)
-                        + t_a2f24f * t_87bcb1
-                        + t_aea5e7 * t_44b847
-                        + t_91930e * t_1ee8f2
-                        + t_e8f646 * t_bf6e78),
-                    -(t_8f2aa1 * t_1ee8f2
-                        + t_9510f2 * t_87bcb1
-                        + t_0bee1d * t_bf6e78
-                        + t_520d2a * t_44b847
-                        + t_24747e * t_c4bbbb
-                        + (2.0 * d * m * c_th4 * t_392759
-                            + d * m * c_th5 * t_8a8898
-                            + t_1f28b2
-                            + t_cc9eb4
-                            + 5.0 * d * m * c_th1 * t_13da94
-                            + t_309dca
-                            + t_cccb17
-                            + 3.0 * d * m * c_th3 * t_c2579f
-                            + t_2ddb27
-                            + 4.0 * d * m * c_th2 * t_f72f71
-                            - 6.0 * m * t_a7d315)),
-                    -(t_aab7b7 * t_1ee8f2
-                        + t_bf6e78 * t_8ea830
-                        + t_fa15a4 * t_44b847
-                        + (kinv3[7] * d * m * dth5 * s_th5
-                            + 5.0 * kinv3[3] * d * m * dth1 * s_th1
-                            + 2.0 * d * m * c_th4 * t_bc2276
-                            + 5.0 * d * m * c_th1 * t_f2d5cf
-                            + 4.0 * d * m * c_th2 * t_c3c130
-                            + 2.0 * kinv3[6] * d * m * dth4 * s_th4
-                            + 3.0 * d * m * c_th3 * t_3e721d
-                            + d * m * c_th5 * t_ea19cb
-                            + 4.0 * kinv3[4] * d * m * dth2 * s_th2
-                            + 3.0 * kinv3[5] * d * m * dth3 * s_th3
-                            - 6.0 * m * t_c9dff2)
-                        + t_7ae40b * t_87bcb1
-                        + t_889005 * t_24747e),
-                    -(t_3557cc * t_bf6e78
-                        + t_4e9ad7 * t_44b847
-                        + t_87bcb1 * t_64726f
-                        + t_095fb5 * t_1ee8f2
-                        + (3.0 * d * m * c_th3 * t_8bdeb4
-                            + 3.0 * kinv4[5] * d * m * dth3 * s_th3
-                            + 2.0 * kinv4[6] * d * m * dth4 * s_th4
-                            + t_654621
-                            + 5.0 * d * m * c_th1 * t_3186e2
-                            + 4.0 * kinv4[4] * d * m * dth2 * s_th2
-                            + 2.0 * d * m * c_th4 * t_32fc25
-                            + 4.0 * d * m * c_th2 * t_819844
-                            + kinv4[7] * d * m * dth5 * s_th5
-                            + d * m * c_th5 * t_6d8e56
-                            - 6.0 * m * t_96c354)
-                        + t_78c32b * t_24747e),
-                    -(t_f31926 * t_bf6e78
-                        + t_20563b * t_24747e
-                        + t_bd904e * t_1ee8f2
-                        + t_ebe662 * t_87bcb1
-                        + t_85aef7 * t_44b847
-                        + (2.0 * d * m * c_th4 * t_78124c
-                            + 3.0 * d * m * c_th3 * t_d3d41d
-                            + 3.0 * kinv5[5] * d * m * dth3 * s_th3
-                            + 4.0 * d * m * c_th2 * t_76b6b0
-                            + 5.0 * kinv5[3] * d * m * dth1 * s_th1
-                            + t_91ec98
-                            + 5.0 * d * m * c_th1 * t_c772c3
-                            + kinv5[7] * d * m * dth5 * s_th5
-                            + d * m * c_th5 * t_055456
-                            + 2.0 * kinv5[6] * d * m * dth4 * s_th4
-                            - 6.0 * m * t_38722d)),
-                    -(t_8c460e * t_bf6e78
-                        + t_84e51f * t_44b847
-                        + t_256a7f * t_87bcb1
-                        + t_3980e1 * t_1ee8f2
-                        + (3.0 * d * m * c_th3 * t_534d25
-                            + 2.0 * kinv6[6] * d * m * dth4 * s_th4
-                            + kinv6[7] * d * m * dth5 * s_th5
-                            + 5.0 * d * m * c_th1 * t_0098dd
-                            + 4.0 * kinv6[4] * d * m * dth2 * s_th2
-                            + d * m * c_th5 * t_ffc0a6
-                            + 5.0 * kinv6[3] * d * m * dth1 * s_th1
-                            + 4.0 * d * m * c_th2 * t_b8af2a
-                            + t_9e841d
-                            + 2.0 * d * m * c_th4 * t_125ec2
-                            - 6.0 * m * t_f19deb)
-                        + t_dba51e * t_24747e),
-                    -(t_e9df4d * t_1ee8f2
-                        + t_174253 * t_44b847
-                        + t_3386fc * t_87bcb1
-                        + t_7cfe05 * t_24747e
-                        + t_b11640 * t_bf6e78
-                        + (kinv7[7] * d * m * dth5 * s_th5
-                            + 4.0 * kinv7[4] * d * m * dth2 * s_th2
-                            + 2.0 * d * m * c_th4 * t_7ae83d
-                            + d * m * c_th5 * t_d3fa95
-                            + 3.0 * kinv7[5] * d * m * dth3 * s_th3
-                            + 5.0 * kinv7[3] * d * m * dth1 * s_th1
-                            + 3.0 * d * m * c_th3 * t_e85f6b
-                            + 4.0 * d * m * c_th2 * t_4213d5
-                            + 5.0 * d * m * c_th1 * t_fd04e8
-                            + t_741033
-                            - 6.0 * m * t_9c2b8d)),
-                    -(t_548e58
-                        + 3.0 * d * m * c_th3 * t_b80c99
-                        + 4.0 * kinv8[4] * d * m * dth2 * s_th2
-                        + 5.0 * kinv8[3] * d * m * dth1 * s_th1
-                        + 4.0 * d * m * c_th2 * t_be432a
-                        + 2.0 * kinv8[6] * d * m * dth4 * s_th4
-                        + d * m * c_th5 * t_c85910
-                        + 3.0 * kinv8[5] * d * m * dth3 * s_th3
-                        + 5.0 * d * m * c_th1 * t_76489e
-                        + 2.0 * d * m * c_th4 * t_c9e46d
-                        - 6.0 * m * t_f2153e
-                        + t_24747e * t_fc4bb3
-                        + t_6a5535 * t_bf6e78
-                        + t_f197de * t_87bcb1
-                        + t_11326b * t_1ee8f2
-                        + t_0ec4a2 * t_44b847),
+                    c_uy[1] + g_udot_y[1] - (gdot_uy[1] + g_u_c_ginv_y[1]),
+                    c_uy2[1] + g_udot_y2[1] - (g_u_c_ginv_y2[1] + gdot_uy2[1]),
+                    c_uy3[1] + g_udot_y3[1] - (gdot_uy3[1] + g_u_c_ginv_y3[1]),
+                    c_uy4[1] + g_udot_y4[1] - (gdot_uy4[1] + g_u_c_ginv_y4[1]),
+                    c_uy5[1] + g_udot_y5[1] - (g_u_c_ginv_y5[1] + gdot_uy5[1]),
+                    c_uy6[1] + g_udot_y6[1] - (g_u_c_ginv_y6[1] + gdot_uy6[1]),
+                    c_uy7[1] + g_udot_y7[1] - (g_u_c_ginv_y7[1] + gdot_uy7[1]),
+                    c_uy8[1] + g_udot_y8[1] - (gdot_uy8[1] + g_u_c_ginv_y8[1]),
                 ],
                 [
-                    j * (kinv[5] * t_4db056
-                        + kinv[1] * t_105fc4
-                        + kinv[1] * t_fb2c69
-                        + kinv[11] * t_2d6819
-                        + kinv[0] * t_147dd6
-                        + kinv3[13] * kinv[6] * t_24b605
-                        + kinv[3] * t_df1943
-                        + kinv[0] * t_b7ce65
-                        + kinv[10] * t_dff4f7
-                        + kinv[8] * t_4a00c5
-                        + kinv[5] * t_85112e
-                        + kinv[12] * t_71ea67
-                        + kinv[3] * t_931a2c
-                        + kinv[6] * t_15f182
-                        + kinv[7] * t_60ef35
-                        + kinv[9] * t_61f638
-                        + kinv[13] * t_61996b
-                        + kinv[4] * t_ef2311
-                        + kinv[4] * t_38855c)
-                        - (kinv4[2] * j * t_91930e
-                            + kinv7[2] * j * t_e8f646
-                            + kinv8[2] * j * t_54c0e8
-                            + kinv5[2] * j * t_aea5e7
-                            + kinv6[2] * j * t_a2f24f),
-                    j * (kinv2[10] * t_dff4f7
-                        + kinv2[5] * t_4db056
-                        + kinv2[7] * t_60ef35
-                        + kinv2[1] * t_fb2c69
-                        + kinv2[3] * t_931a2c
-                        + kinv2[6] * kinv3[13] * t_24b605
-                        + kinv2[0] * t_b7ce65
-                        + kinv2[6] * t_15f182
-                        + kinv2[4] * t_ef2311
-                        + kinv2[9] * t_61f638
-                        + kinv2[1] * t_105fc4
-                        + kinv2[13] * t_61996b
-                        + kinv2[3] * t_df1943
-                        + kinv2[5] * t_85112e
-                        + kinv2[0] * t_147dd6
-                        + kinv2[11] * t_2d6819
-                        + kinv2[8] * t_4a00c5
-                        + kinv2[12] * t_71ea67
-                        + kinv2[4] * t_38855c)
-                        - (kinv7[2] * j * t_0bee1d
-                            + kinv6[2] * j * t_9510f2
-                            + kinv5[2] * j * t_520d2a
-                            + kinv8[2] * j * t_c4bbbb
-                            + kinv4[2] * j * t_8f2aa1),
-                    j * (kinv3[4] * t_38855c
-                        + kinv3[1] * t_fb2c69
-                        + kinv3[4] * t_ef2311
-                        + kinv3[12] * t_71ea67
-                        + kinv3[7] * t_60ef35
-                        + kinv3[5] * t_85112e
-                        + kinv3[13] * t_61996b
-                        + kinv3[3] * t_df1943
-                        + kinv3[6] * t_15f182
-                        + kinv3[1] * t_105fc4
-                        + kinv3[3] * t_931a2c
-                        + kinv3[11] * t_2d6819
-                        + kinv3[8] * t_4a00c5
-                        + kinv3[10] * t_dff4f7
-                        + kinv3[13] * kinv3[6] * t_24b605
-                        + kinv3[9] * t_61f638
-                        + kinv3[5] * t_4db056
-                        + kinv3[0] * t_147dd6
-                        + kinv3[0] * t_b7ce65)
-                        - (t_0aba7d + t_c68c75 + t_97b89e + t_31df57 + t_1d2612),
-                    j * (kinv4[6] * t_15f182
-                        + kinv4[5] * t_4db056
-                        + kinv4[12] * t_71ea67
-                        + kinv4[13] * t_61996b
-                        + kinv4[8] * t_4a00c5
-                        + kinv4[0] * t_b7ce65
-                        + kinv4[7] * t_60ef35
-                        + kinv4[1] * t_fb2c69
-                        + kinv4[10] * t_dff4f7
-                        + kinv4[5] * t_85112e
-                        + kinv4[9] * t_61f638
-                        + kinv4[1] * t_105fc4
-                        + kinv4[4] * t_ef2311
-                        + kinv4[0] * t_147dd6
-                        + kinv4[4] * t_38855c
-                        + kinv4[11] * t_2d6819
-                        + kinv4[3] * t_931a2c
-                        + kinv4[3] * t_df1943
-                        + kinv3[13] * kinv4[6] * t_24b605)
-                        - (kinv5[2] * j * t_4e9ad7
-                            + kinv8[2] * j * t_78c32b
-                            + kinv7[2] * j * t_3557cc
-                            + kinv6[2] * j * t_64726f
-                            + kinv4[2] * j * t_095fb5),
-                    j * (kinv5[6] * t_15f182
-                        + kinv5[5] * t_4db056
-                        + kinv5[4] * t_38855c
-                        + kinv5[12] * t_71ea67
-                        + kinv5[0] * t_b7ce65
-                        + kinv5[7] * t_60ef35
-                        + kinv3[13] * kinv5[6] * t_24b605
-                        + kinv5[0] * t_147dd6
-                        + kinv5[11] * t_2d6819
-                        + kinv5[1] * t_105fc4
-                        + kinv5[9] * t_61f638
-                        + kinv5[4] * t_ef2311
-                        + kinv5[8] * t_4a00c5
-                        + kinv5[3] * t_931a2c
-                        + kinv5[1] * t_fb2c69
-                        + kinv5[5] * t_85112e
-                        + kinv5[3] * t_df1943
-                        + kinv5[10] * t_dff4f7
-                        + kinv5[13] * t_61996b)
-                        - (kinv4[2] * j * t_bd904e
-                            + kinv8[2] * j * t_20563b
-                            + kinv5[2] * j * t_85aef7
-                            + kinv6[2] * j * t_ebe662
-                            + kinv7[2] * j * t_f31926),
-                    j * (kinv6[4] * t_38855c
-                        + kinv6[10] * t_dff4f7
-                        + kinv6[11] * t_2d6819
-                        + kinv6[13] * t_61996b
-                        + kinv3[13] * kinv6[6] * t_24b605
-                        + kinv6[3] * t_931a2c
-                        + kinv6[9] * t_61f638
-                        + kinv6[12] * t_71ea67
-                        + kinv6[0] * t_b7ce65
-                        + kinv6[7] * t_60ef35
-                        + kinv6[1] * t_fb2c69
-                        + kinv6[5] * t_4db056
-                        + kinv6[5] * t_85112e
-                        + kinv6[3] * t_df1943
-                        + kinv6[8] * t_4a00c5
-                        + kinv6[4] * t_ef2311
-                        + kinv6[6] * t_15f182
-                        + kinv6[0] * t_147dd6
-                        + kinv6[1] * t_105fc4)
-                        - (kinv6[2] * j * t_256a7f
-                            + kinv4[2] * j * t_3980e1
-                            + kinv5[2] * j * t_84e51f
-                            + kinv8[2] * j * t_dba51e
-                            + kinv7[2] * j * t_8c460e),
-                    j * (kinv7[5] * t_4db056
-                        + kinv7[13] * t_61996b
-                        + kinv7[1] * t_105fc4
-                        + kinv7[8] * t_4a00c5
-                        + kinv7[3] * t_df1943
-                        + kinv7[0] * t_147dd6
-                        + kinv7[0] * t_b7ce65
-                        + kinv7[10] * t_dff4f7
-                        + kinv7[9] * t_61f638
-                        + kinv7[11] * t_2d6819
-                        + kinv7[7] * t_60ef35
-                        + kinv7[5] * t_85112e
-                        + kinv7[4] * t_38855c
-                        + kinv7[12] * t_71ea67
-                        + kinv7[4] * t_ef2311
-                        + kinv7[6] * t_15f182
-                        + kinv7[3] * t_931a2c
-                        + kinv3[13] * kinv7[6] * t_24b605
-                        + kinv7[1] * t_fb2c69)
-                        - (kinv4[2] * j * t_e9df4d
-                            + kinv5[2] * j * t_174253
-                            + kinv6[2] * j * t_3386fc
-                            + kinv7[2] * j * t_b11640
-                            + kinv8[2] * j * t_7cfe05),
-                    j * (kinv8[11] * t_2d6819
-                        + kinv8[0] * t_b7ce65
-                        + kinv8[0] * t_147dd6
-                        + kinv8[9] * t_61f638
-                        + kinv8[8] * t_4a00c5
-                        + kinv8[5] * t_4db056
-                        + kinv8[7] * t_60ef35
-                        + kinv8[12] * t_71ea67
-                        + kinv8[5] * t_85112e
-                        + kinv8[10] * t_dff4f7
-                        + kinv8[1] * t_105fc4
-                        + kinv8[6] * t_15f182
-                        + kinv3[13] * kinv8[6] * t_24b605
-                        + kinv8[3] * t_df1943
-                        + kinv8[13] * t_61996b
-                        + kinv8[4] * t_38855c
-                        + kinv8[4] * t_ef2311
-                        + kinv8[1] * t_fb2c69
-                        + kinv8[3] * t_931a2c)
-                        - (kinv7[2] * j * t_6a5535
-                            + kinv4[2] * j * t_11326b
-                            + kinv8[2] * j * t_fc4bb3
-                            + kinv6[2] * j * t_f197de
-                            + kinv5[2] * j * t_0ec4a2),
+                    c_uy[2] + g_udot_y[2] - (gdot_uy[2] + g_u_c_ginv_y[2]),
+                    c_uy2[2] + g_udot_y2[2] - (gdot_uy2[2] + g_u_c_ginv_y2[2]),
+                    c_uy3[2] + g_udot_y3[2] - (g_u_c_ginv_y3[2] + gdot_uy3[2]),
+                    c_uy4[2] + g_udot_y4[2] - (g_u_c_ginv_y4[2] + gdot_uy4[2]),
+                    c_uy5[2] + g_udot_y5[2] - (gdot_uy5[2] + g_u_c_ginv_y5[2]),
+                    c_uy6[2] + g_udot_y6[2] - (g_u_c_ginv_y6[2] + gdot_uy6[2]),
+                    c_uy7[2] + g_udot_y7[2] - (gdot_uy7[2] + g_u_c_ginv_y7[2]),
+                    c_uy8[2] + g_udot_y8[2] - (g_u_c_ginv_y8[2] + gdot_uy8[2]),
                 ],
                 [
-                    t_1e71e7 * t_91930e
-                        - (t_3e6d3a * t_e8f646
-                            + (t_9fffba
-                                + kinv[5] * t_031862
-                                + kinv[6] * t_f5458e
-                                + 5.0 * d * m * c_th1 * t_039f23
-                                + kinv[7] * t_d09b75
-                                + kinv[4] * t_e828c3
-                                + 5.0 * kinv[1] * d * m * dth1 * s_th1
-                                - (t_aabb0e * t_2b86ed
-                                    + t_18141d * t_b966cf
-                                    + t_475dae * t_f49380
-                                    + t_1c870d * t_737b8f
-                                    + 5.0 * d * m * s_th1 * t_34e47f
-                                    + t_305e42 * t_db889f))
-                            + t_4c1df5 * t_aea5e7
-                            + (t_61ff1e * t_91930e
-                                - (kinv[2] * j * t_aab7b7
-                                    + t_3fc59f * t_11326b
-                                    + t_3980e1 * t_112300
-                                    + t_e9df4d * t_22e325
-                                    + t_8f2aa1 * t_33ec00
-                                    + t_bd904e * t_07411f
-                                    + t_095fb5 * t_9cff28))
-                            + t_54c0e8 * t_b66d1d
-                            + t_a2f24f * t_301b40),
-                    t_1e71e7 * t_8f2aa1
-                        - (t_c4bbbb * t_b66d1d
-                            + (t_8f2aa1 * t_90bc83
-                                - (t_bd904e * t_e61c50
-                                    + t_e9df4d * t_0da340
-                                    + t_91930e * t_3e363f
-                                    + kinv2[2] * j * t_aab7b7
-                                    + t_3980e1 * t_d9c17f
-                                    + t_a73d08 * t_11326b
-                                    + t_c1f78a * t_095fb5))
-                            + t_9510f2 * t_301b40
-                            + t_3e6d3a * t_0bee1d
-                            + (kinv2[4] * t_e828c3
-                                + kinv2[7] * t_d09b75
-                                + 5.0 * kinv2[0] * d * m * dth1 * c_th1
-                                + 5.0 * d * m * c_th1 * t_a7d315
-                                + kinv2[5] * t_031862
-                                + t_908f16
-                                + kinv2[6] * t_f5458e
-                                - (t_8a8898 * t_db889f
-                                    + t_b966cf * t_13da94
-                                    + t_737b8f * t_392759
-                                    + t_f49380 * t_f72f71
-                                    + t_aabb0e * t_c2579f
-                                    + 5.0 * d * m * s_th1 * t_999d18))
-                            + t_4c1df5 * t_520d2a),
-                    t_1e71e7 * t_aab7b7
-                        - (t_3e6d3a * t_8ea830
-                            + (kinv3[7] * t_d09b75
-                                + 5.0 * kinv3[0] * d * m * dth1 * c_th1
-                                + 5.0 * d * m * c_th1 * t_c9dff2
-                                + kinv3[4] * t_e828c3
-                                + 5.0 * kinv3[1] * d * m * dth1 * s_th1
-                                + kinv3[5] * t_031862
-                                + kinv3[6] * t_f5458e
-                                - (t_ea19cb * t_db889f
-                                    + t_f49380 * t_c3c130
-                                    + 5.0 * d * m * s_th1 * t_01f7e9
-                                    + t_aabb0e * t_3e721d
-                                    + t_737b8f * t_bc2276
-                                    + t_f2d5cf * t_b966cf))
-                            + t_301b40 * t_7ae40b
-                            + t_4c1df5 * t_fa15a4
-                            + t_889005 * t_b66d1d
-                            + ((1.0 - kinv3[2] * j) * t_aab7b7
-                                - (t_67dc8d * t_3980e1
-                                    + t_bd904e * t_3c8031
-                                    + t_91930e * t_10f136
-                                    + t_8f2aa1 * t_5a79df
-                                    + t_e9df4d * t_9595a3
-                                    + t_3f5228 * t_11326b
-                                    + t_5cb46f * t_095fb5))),
-                    t_1e71e7 * t_095fb5
-                        - (t_4e9ad7 * t_4c1df5
-                            + t_3557cc * t_3e6d3a
-                            + (kinv4[4] * t_e828c3
-                                + 5.0 * d * m * c_th1 * t_96c354
-                                + kinv4[5] * t_031862
-                                + t_df2a67
-                                + kinv4[6] * t_f5458e
-                                + kinv4[7] * t_d09b75
-                                + t_890cfb
-                                - (t_f49380 * t_819844
-                                    + 5.0 * d * m * s_th1 * t_286a49
-                                    + t_3186e2 * t_b966cf
-                                    + t_737b8f * t_32fc25
-                                    + t_aabb0e * t_8bdeb4
-                                    + t_db889f * t_6d8e56))
-                            + t_301b40 * t_64726f
-                            + t_78c32b * t_b66d1d
-                            + (t_1e71e7 * t_095fb5
-                                - (t_8f2aa1 * t_1ee8f2
-                                    + t_c8feed * t_91930e
-                                    + t_97b89e
-                                    + t_e9df4d * t_a4a376
-                                    + t_bd904e * t_8029af
-                                    + t_f0684c * t_3980e1
-                                    + t_9d2ac4 * t_11326b))),
-                    t_bd904e * t_1e71e7
-                        - (t_bd904e * t_7f9f8c
-                            - (t_91930e * t_863ecc
-                                + kinv5[2] * j * t_aab7b7
-                                + t_4c1df5 * t_095fb5
-                                + t_e9df4d * t_e57d7c
-                                + t_8f2aa1 * t_44b847
-                                + t_c97215 * t_3980e1
-                                + t_7d5df9 * t_11326b)
-                            + (5.0 * kinv5[0] * d * m * dth1 * c_th1
-                                + kinv5[5] * t_031862
-                                + 5.0 * kinv5[1] * d * m * dth1 * s_th1
-                                + kinv5[6] * t_f5458e
-                                + kinv5[4] * t_e828c3
-                                + kinv5[7] * t_d09b75
-                                + 5.0 * d * m * c_th1 * t_38722d
-                                - (t_f49380 * t_76b6b0
-                                    + t_055456 * t_db889f
-                                    + t_737b8f * t_78124c
-                                    + t_b966cf * t_c772c3
-                                    + t_d3d41d * t_aabb0e
-                                    + 5.0 * d * m * s_th1 * t_eddd71))
-                            + t_20563b * t_b66d1d
-                            + t_3e6d3a * t_f31926
-                            + t_ebe662 * t_301b40
-                            + t_4c1df5 * t_85aef7),
-                    t_1e71e7 * t_3980e1
-                        - (t_3980e1 * t_373f4d
-                            - (t_8f2aa1 * t_87bcb1
-                                + t_e9df4d * t_dcd697
-                                + t_bd904e * t_63ea20
-                                + t_64e27e * t_11326b
-                                + t_301b40 * t_095fb5
-                                + kinv6[2] * j * t_aab7b7
-                                + t_b63013 * t_91930e)
-                            + t_dba51e * t_b66d1d
-                            + t_3e6d3a * t_8c460e
-                            + (kinv6[4] * t_e828c3
-                                + 5.0 * kinv6[0] * d * m * dth1 * c_th1
-                                + 5.0 * d * m * c_th1 * t_f19deb
-                                + 5.0 * kinv6[1] * d * m * dth1 * s_th1
-                                + kinv6[7] * t_d09b75
-                                + kinv6[6] * t_f5458e
-                                + kinv6[5] * t_031862
-                                - (t_ffc0a6 * t_db889f
-                                    + t_b8af2a * t_f49380
-                                    + t_737b8f * t_125ec2
-                                    + 5.0 * d * m * s_th1 * t_1136e1
-                                    + t_0098dd * t_b966cf
-                                    + t_534d25 * t_aabb0e))
-                            + t_301b40 * t_256a7f
-                            + t_84e51f * t_4c1df5),
-                    t_e9df4d * t_1e71e7
-                        - (t_e9df4d * t_5a7345
-                            - (t_3e6d3a * t_095fb5
-                                + t_0dd007 * t_91930e
-                                + t_508f16 * t_11326b
-                                + kinv7[2] * j * t_aab7b7
-                                + t_3980e1 * t_a324b2
-                                + t_bd904e * t_d14abc
-                                + t_8f2aa1 * t_bf6e78)
-                            + t_4c1df5 * t_174253
-                            + t_b11640 * t_3e6d3a
-                            + (kinv7[5] * t_031862
-                                + kinv7[4] * t_e828c3
-                                + 5.0 * kinv7[1] * d * m * dth1 * s_th1
-                                + kinv7[7] * t_d09b75
-                                + 5.0 * kinv7[0] * d * m * dth1 * c_th1
-                                + 5.0 * d * m * c_th1 * t_9c2b8d
-                                + kinv7[6] * t_f5458e
-                                - (t_737b8f * t_7ae83d
-                                    + t_4213d5 * t_f49380
-                                    + t_b966cf * t_fd04e8
-                                    + t_e85f6b * t_aabb0e
-                                    + t_d3fa95 * t_db889f
-                                    + 5.0 * d * m * s_th1 * t_3e4dbd))
-                            + t_7cfe05 * t_b66d1d
-                            + t_3386fc * t_301b40),
-                    t_1e71e7 * t_11326b
-                        - (5.0 * kinv8[1] * d * m * dth1 * s_th1
-                            + kinv8[4] * t_e828c3
-                            + kinv8[6] * t_f5458e
-                            + 5.0 * d * m * c_th1 * t_f2153e
-                            + kinv8[5] * t_031862
-                            + 5.0 * kinv8[0] * d * m * dth1 * c_th1
-                            + kinv8[7] * t_d09b75
-                            - (t_b80c99 * t_aabb0e
-                                + t_db889f * t_c85910
-                                + t_be432a * t_f49380
-                                + t_b966cf * t_76489e
-                                + t_737b8f * t_c9e46d
-                                + 5.0 * d * m * s_th1 * t_a68926)
-                            + t_3e6d3a * t_6a5535
-                            + (t_a6ae17 * t_11326b
-                                - (t_e9df4d * t_64e9e7
-                                    + t_8f2aa1 * t_24747e
-                                    + t_85a114 * t_91930e
-                                    + t_bd904e * t_b78735
-                                    + t_14cfd1 * t_3980e1
-                                    + t_095fb5 * t_b66d1d
-                                    + kinv8[2] * j * t_aab7b7))
-                            + t_fc4bb3 * t_b66d1d
-                            + t_4c1df5 * t_0ec4a2
-                            + t_f197de * t_301b40),
+                    c_uy[3] + g_udot_y[3] - (g_u_c_ginv_y[3] + gdot_uy[3]),
+                    c_uy2[3] + g_udot_y2[3] - (g_u_c_ginv_y2[3] + gdot_uy2[3]),
+                    c_uy3[3] + g_udot_y3[3] - (g_u_c_ginv_y3[3] + gdot_uy3[3]),
+                    c_uy4[3] + g_udot_y4[3] - (gdot_uy4[3] + g_u_c_ginv_y4[3]),
+                    c_uy5[3] + g_udot_y5[3] - (g_u_c_ginv_y5[3] + gdot_uy5[3]),
+                    c_uy6[3] + g_udot_y6[3] - (g_u_c_ginv_y6[3] + gdot_uy6[3]),
+                    c_uy7[3] + g_udot_y7[3] - (g_u_c_ginv_y7[3] + gdot_uy7[3]),
+                    c_uy8[3] + g_udot_y8[3] - (gdot_uy8[3] + g_u_c_ginv_y8[3]),
                 ],
                 [
-                    t_7f9f8c * t_aea5e7
-                        - (t_e8f646 * t_d14abc
-                            + t_a2f24f * t_63ea20
-                            + (t_61ff1e * t_aea5e7
-                                - (t_3fc59f * t_0ec4a2
-                                    + t_33ec00 * t_520d2a
-                                    + t_84e51f * t_112300
-                                    + t_22e325 * t_174253
-                                    + kinv[2] * j * t_fa15a4
-                                    + t_4e9ad7 * t_9cff28
-                                    + t_07411f * t_85aef7))
-                            + t_8029af * t_91930e
-                            + (kinv[7] * t_1ec92d
-                                + kinv[5] * t_8e06cb
-                                + 4.0 * kinv[1] * d * m * dth2 * s_th2
-                                + t_e7942a
-                                + kinv[3] * t_e828c3
-                                + 4.0 * d * m * c_th2 * t_039f23
-                                + kinv[6] * t_57688b
-                                - (t_305e42 * t_7ed03a
-                                    + t_2b86ed * t_f6eef1
-                                    + t_475dae * t_684649
-                                    + t_18141d * t_f49380
-                                    + 4.0 * d * m * s_th2 * t_34e47f
-                                    + t_1c870d * t_371989))
-                            + t_b78735 * t_54c0e8),
-                    t_7f9f8c * t_520d2a
-                        - (t_90bc83 * t_520d2a
-                            - (t_84e51f * t_d9c17f
-                                + t_3e363f * t_aea5e7
-                                + t_4e9ad7 * t_c1f78a
-                                + t_a73d08 * t_0ec4a2
-                                + t_e61c50 * t_85aef7
-                                + kinv2[2] * j * t_fa15a4
-                                + t_0da340 * t_174253)
-                            + t_0bee1d * t_d14abc
-                            + t_8f2aa1 * t_8029af
-                            + t_b78735 * t_c4bbbb
-                            + t_9510f2 * t_63ea20
-                            + (kinv2[5] * t_8e06cb
-                                + kinv2[6] * t_57688b
-                                + t_4233f5
-                                + 4.0 * kinv2[0] * d * m * dth2 * c_th2
-                                + kinv2[3] * t_e828c3
-                                + kinv2[7] * t_1ec92d
-                                + 4.0 * d * m * c_th2 * t_a7d315
-                                - (t_392759 * t_371989
-                                    + t_8a8898 * t_7ed03a
-                                    + t_684649 * t_f72f71
-                                    + t_f49380 * t_13da94
-                                    + t_f6eef1 * t_c2579f
-                                    + 4.0 * d * m * s_th2 * t_999d18))),
-                    t_fa15a4 * t_7f9f8c
-                        - ((1.0 - kinv3[2] * j) * t_fa15a4
-                            - (t_5a79df * t_520d2a
-                                + t_84e51f * t_67dc8d
-                                + t_10f136 * t_aea5e7
-                                + t_9595a3 * t_174253
-                                + t_3c8031 * t_85aef7
-                                + t_0ec4a2 * t_3f5228
-                                + t_4e9ad7 * t_5cb46f)
-                            + (kinv3[7] * t_1ec92d
-                                + 4.0 * kinv3[0] * d * m * dth2 * c_th2
-                                + kinv3[6] * t_57688b
-                                + 4.0 * d * m * c_th2 * t_c9dff2
-                                + kinv3[3] * t_e828c3
-                                + kinv3[5] * t_8e06cb
-                                + 4.0 * kinv3[1] * d * m * dth2 * s_th2
-                                - (t_684649 * t_c3c130
-                                    + t_371989 * t_bc2276
-                                    + t_f49380 * t_f2d5cf
-                                    + t_ea19cb * t_7ed03a
-                                    + 4.0 * d * m * s_th2 * t_01f7e9
-                                    + t_f6eef1 * t_3e721d))
-                            + t_aab7b7 * t_8029af
-                            + t_d14abc * t_8ea830
-                            + t_b78735 * t_889005
-                            + t_7ae40b * t_63ea20),
-                    t_4e9ad7 * t_7f9f8c
-                        - (t_4e9ad7 * t_1e71e7
-                            - (t_9d2ac4 * t_0ec4a2
-                                + t_85aef7 * t_8029af
-                                + t_84e51f * t_f0684c
-                                + kinv4[2] * j * t_fa15a4
-                                + t_c8feed * t_aea5e7
-                                + t_a4a376 * t_174253
-                                + t_520d2a * t_1ee8f2)
-                            + t_095fb5 * t_8029af
-                            + (4.0 * d * m * c_th2 * t_96c354
-                                + kinv4[3] * t_e828c3
-                                + kinv4[5] * t_8e06cb
-                                + 4.0 * kinv4[0] * d * m * dth2 * c_th2
-                                + kinv4[6] * t_57688b
-                                + 4.0 * kinv4[1] * d * m * dth2 * s_th2
-                                + kinv4[7] * t_1ec92d
-                                - (t_684649 * t_819844
-                                    + t_8bdeb4 * t_f6eef1
-                                    + t_7ed03a * t_6d8e56
-                                    + t_32fc25 * t_371989
-                                    + 4.0 * d * m * s_th2 * t_286a49
-                                    + t_3186e2 * t_f49380))
-                            + t_63ea20 * t_64726f
-                            + t_3557cc * t_d14abc
-                            + t_b78735 * t_78c32b),
-                    t_85aef7 * t_7f9f8c
-                        - (t_ebe662 * t_63ea20
-                            + (t_85aef7 * t_7f9f8c
-                                - (t_4e9ad7 * t_4c1df5
-                                    + t_e57d7c * t_174253
-                                    + t_c68c75
-                                    + t_520d2a * t_44b847
-                                    + t_7d5df9 * t_0ec4a2
-                                    + t_863ecc * t_aea5e7
-                                    + t_84e51f * t_c97215))
-                            + t_f31926 * t_d14abc
-                            + t_bd904e * t_8029af
-                            + t_b78735 * t_20563b
-                            + (t_e64aeb
-                                + kinv5[3] * t_e828c3
-                                + 4.0 * d * m * c_th2 * t_38722d
-                                + kinv5[5] * t_8e06cb
-                                + kinv5[6] * t_57688b
-                                + kinv5[7] * t_1ec92d
-                                + t_179c97
-                                - (t_684649 * t_76b6b0
-                                    + t_f49380 * t_c772c3
-                                    + t_371989 * t_78124c
-                                    + 4.0 * d * m * s_th2 * t_eddd71
-                                    + t_d3d41d * t_f6eef1
-                                    + t_055456 * t_7ed03a))),
-                    t_84e51f * t_7f9f8c
-                        - (t_84e51f * t_373f4d
-                            - (t_85aef7 * t_63ea20
-                                + t_4e9ad7 * t_301b40
-                                + t_0ec4a2 * t_64e27e
-                                + t_87bcb1 * t_520d2a
-                                + kinv6[2] * j * t_fa15a4
-                                + t_dcd697 * t_174253
-                                + t_b63013 * t_aea5e7)
-                            + t_8029af * t_3980e1
-                            + (kinv6[7] * t_1ec92d
-                                + kinv6[3] * t_e828c3
-                                + kinv6[5] * t_8e06cb
-                                + kinv6[6] * t_57688b
-                                + 4.0 * d * m * c_th2 * t_f19deb
-                                + 4.0 * kinv6[1] * d * m * dth2 * s_th2
-                                + 4.0 * kinv6[0] * d * m * dth2 * c_th2
-                                - (t_125ec2 * t_371989
-                                    + t_b8af2a * t_684649
-                                    + t_534d25 * t_f6eef1
-                                    + t_ffc0a6 * t_7ed03a
-                                    + 4.0 * d * m * s_th2 * t_1136e1
-                                    + t_0098dd * t_f49380))
-                            + t_b78735 * t_dba51e
-                            + t_256a7f * t_63ea20
-                            + t_8c460e * t_d14abc),
-                    t_7f9f8c * t_174253
-                        - (t_b11640 * t_d14abc
-                            + (kinv7[5] * t_8e06cb
-                                + 4.0 * kinv7[1] * d * m * dth2 * s_th2
-                                + kinv7[3] * t_e828c3
-                                + kinv7[7] * t_1ec92d
-                                + 4.0 * kinv7[0] * d * m * dth2 * c_th2
-                                + kinv7[6] * t_57688b
-                                + 4.0 * d * m * c_th2 * t_9c2b8d
-                                - (t_f49380 * t_fd04e8
-                                    + 4.0 * d * m * s_th2 * t_3e4dbd
-                                    + t_e85f6b * t_f6eef1
-                                    + t_d3fa95 * t_7ed03a
-                                    + t_4213d5 * t_684649
-                                    + t_371989 * t_7ae83d))
-                            + (t_174253 * t_5a7345
-                                - (t_4e9ad7 * t_3e6d3a
-                                    + t_85aef7 * t_d14abc
-                                    + t_0dd007 * t_aea5e7
-                                    + t_84e51f * t_a324b2
-                                    + kinv7[2] * j * t_fa15a4
-                                    + t_520d2a * t_bf6e78
-                                    + t_508f16 * t_0ec4a2))
-                            + t_e9df4d * t_8029af
-                            + t_b78735 * t_7cfe05
-                            + t_3386fc * t_63ea20),
-                    t_0ec4a2 * t_7f9f8c
-                        - (t_6a5535 * t_d14abc
-                            + t_b78735 * t_fc4bb3
-                            + t_8029af * t_11326b
-                            + t_f197de * t_63ea20
-                            + (t_a6ae17 * t_0ec4a2
-                                - (t_24747e * t_520d2a
-                                    + t_4e9ad7 * t_b66d1d
-                                    + t_85a114 * t_aea5e7
-                                    + t_64e9e7 * t_174253
-                                    + kinv8[2] * j * t_fa15a4
-                                    + t_84e51f * t_14cfd1
-                                    + t_b78735 * t_85aef7))
-                            + (kinv8[3] * t_e828c3
-                                + 4.0 * kinv8[0] * d * m * dth2 * c_th2
-                                + 4.0 * d * m * c_th2 * t_f2153e
-                                + kinv8[7] * t_1ec92d
-                                + 4.0 * kinv8[1] * d * m * dth2 * s_th2
-                                + kinv8[6] * t_57688b
-                                + kinv8[5] * t_8e06cb
-                                - (4.0 * d * m * s_th2 * t_a68926
-                                    + t_684649 * t_be432a
-                                    + t_f49380 * t_76489e
-                                    + t_7ed03a * t_c85910
-                                    + t_b80c99 * t_f6eef1
-                                    + t_371989 * t_c9e46d))),
+                    c_uy[4] + g_udot_y[4] - (g_u_c_ginv_y[4] + gdot_uy[4]),
+                    c_uy2[4] + g_udot_y2[4] - (gdot_uy2[4] + g_u_c_ginv_y2[4]),
+                    c_uy3[4] + g_udot_y3[4] - (gdot_uy3[4] + g_u_c_ginv_y3[4]),
+                    c_uy4[4] + g_udot_y4[4] - (g_u_c_ginv_y4[4] + gdot_uy4[4]),
+                    c_uy5[4] + g_udot_y5[4] - (g_u_c_ginv_y5[4] + gdot_uy5[4]),
+                    c_uy6[4] + g_udot_y6[4] - (gdot_uy6[4] + g_u_c_ginv_y6[4]),
+                    c_uy7[4] + g_udot_y7[4] - (gdot_uy7[4] + g_u_c_ginv_y7[4]),
+                    c_uy8[4] + g_udot_y8[4] - (gdot_uy8[4] + g_u_c_ginv_y8[4]),
                 ],
                 [
-                    t_a2f24f * t_373f4d
-                        - (t_f0684c * t_91930e
-                            + t_c97215 * t_aea5e7
-                            + t_e8f646 * t_a324b2
-                            + (t_a2f24f * t_61ff1e
-                                - (t_64726f * t_9cff28
-                                    + t_3386fc * t_22e325
-                                    + t_ebe662 * t_07411f
-                                    + kinv[2] * j * t_7ae40b
-                                    + t_9510f2 * t_33ec00
-                                    + t_f197de * t_3fc59f
-                                    + t_256a7f * t_112300))
-                            + t_14cfd1 * t_54c0e8
-                            + (3.0 * kinv[1] * d * m * dth3 * s_th3
-                                + kinv[4] * t_8e06cb
-                                + kinv[3] * t_031862
-                                + kinv[6] * t_7e33ee
-                                + t_529a3f
-                                + 3.0 * d * m * c_th3 * t_039f23
-                                + kinv[7] * t_3260b4
-                                - (t_475dae * t_f6eef1
-                                    + t_1c870d * t_f5b38b
-                                    + 3.0 * d * m * s_th3 * t_34e47f
-                                    + t_305e42 * t_17f952
-                                    + t_18141d * t_aabb0e
-                                    + t_2b86ed * t_7dea4c))),
-                    t_9510f2 * t_373f4d
-                        - (t_a324b2 * t_0bee1d
-                            + t_c97215 * t_520d2a
-                            + t_8f2aa1 * t_f0684c
-                            + (t_9510f2 * t_90bc83
-                                - (t_3386fc * t_0da340
-                                    + t_256a7f * t_d9c17f
-                                    + t_a73d08 * t_f197de
-                                    + t_ebe662 * t_e61c50
-                                    + t_a2f24f * t_3e363f
-                                    + t_c1f78a * t_64726f
-                                    + kinv2[2] * j * t_7ae40b))
-                            + (kinv2[7] * t_3260b4
-                                + kinv2[4] * t_8e06cb
-                                + t_11239a
-                                + 3.0 * kinv2[0] * d * m * dth3 * c_th3
-                                + 3.0 * d * m * c_th3 * t_a7d315
-                                + kinv2[3] * t_031862
-                                + kinv2[6] * t_7e33ee
-                                - (t_8a8898 * t_17f952
-                                    + t_f5b38b * t_392759
-                                    + t_aabb0e * t_13da94
-                                    + t_f72f71 * t_f6eef1
-                                    + 3.0 * d * m * s_th3 * t_999d18
-                                    + t_7dea4c * t_c2579f))
-                            + t_14cfd1 * t_c4bbbb),
-                    t_7ae40b * t_373f4d
-                        - (t_a324b2 * t_8ea830
-                            + t_14cfd1 * t_889005
-                            + ((1.0 - kinv3[2] * j) * t_7ae40b
-                                - (t_9510f2 * t_5a79df
-                                    + t_f197de * t_3f5228
-                                    + t_67dc8d * t_256a7f
-                                    + t_ebe662 * t_3c8031
-                                    + t_5cb46f * t_64726f
-                                    + t_3386fc * t_9595a3
-                                    + t_a2f24f * t_10f136))
-                            + t_aab7b7 * t_f0684c
-                            + (kinv3[7] * t_3260b4
-                                + kinv3[3] * t_031862
-                                + 3.0 * d * m * c_th3 * t_c9dff2
-                                + kinv3[4] * t_8e06cb
-                                + 3.0 * kinv3[1] * d * m * dth3 * s_th3
-                                + 3.0 * kinv3[0] * d * m * dth3 * c_th3
-                                + kinv3[6] * t_7e33ee
-                                - (t_ea19cb * t_17f952
-                                    + t_7dea4c * t_3e721d
-                                    + t_aabb0e * t_f2d5cf
-                                    + 3.0 * d * m * s_th3 * t_01f7e9
-                                    + t_f5b38b * t_bc2276
-                                    + t_c3c130 * t_f6eef1))
-                            + t_fa15a4 * t_c97215),
-                    t_373f4d * t_64726f
-                        - (kinv4[7] * t_3260b4
-                            + kinv4[4] * t_8e06cb
-                            + 3.0 * d * m * c_th3 * t_96c354
-                            + kinv4[3] * t_031862
-                            + kinv4[6] * t_7e33ee
-                            + 3.0 * kinv4[1] * d * m * dth3 * s_th3
-                            + 3.0 * kinv4[0] * d * m * dth3 * c_th3
-                            - (3.0 * d * m * s_th3 * t_286a49
-                                + t_32fc25 * t_f5b38b
-                                + t_7dea4c * t_8bdeb4
-                                + t_17f952 * t_6d8e56
-                                + t_3186e2 * t_aabb0e
-                                + t_f6eef1 * t_819844)
-                            + t_4e9ad7 * t_c97215
-                            + t_3557cc * t_a324b2
-                            + t_095fb5 * t_f0684c
-                            + (t_1e71e7 * t_64726f
-                                - (kinv4[2] * j * t_7ae40b
-                                    + t_9d2ac4 * t_f197de
-                                    + t_a2f24f * t_c8feed
-                                    + t_3386fc * t_a4a376
-                                    + t_f0684c * t_256a7f
-                                    + t_9510f2 * t_1ee8f2
-                                    + t_ebe662 * t_8029af))
-                            + t_14cfd1 * t_78c32b),
-                    t_ebe662 * t_373f4d
-                        - (t_ebe662 * t_7f9f8c
-                            - (t_9510f2 * t_44b847
-                                + t_c97215 * t_256a7f
-                                + t_a2f24f * t_863ecc
-                                + t_4c1df5 * t_64726f
-                                + kinv5[2] * j * t_7ae40b
-                                + t_7d5df9 * t_f197de
-                                + t_3386fc * t_e57d7c)
-                            + t_85aef7 * t_c97215
-                            + t_f31926 * t_a324b2
-                            + t_14cfd1 * t_20563b
-                            + (kinv5[4] * t_8e06cb
-                                + 3.0 * kinv5[1] * d * m * dth3 * s_th3
-                                + kinv5[7] * t_3260b4
-                                + 3.0 * d * m * c_th3 * t_38722d
-                                + 3.0 * kinv5[0] * d * m * dth3 * c_th3
-                                + kinv5[6] * t_7e33ee
-                                + kinv5[3] * t_031862
-                                - (3.0 * d * m * s_th3 * t_eddd71
-                                    + t_d3d41d * t_7dea4c
-                                    + t_055456 * t_17f952
-                                    + t_76b6b0 * t_f6eef1
-                                    + t_aabb0e * t_c772c3
-                                    + t_f5b38b * t_78124c))
-                            + t_bd904e * t_f0684c),
-                    t_256a7f * t_373f4d
-                        - (t_dba51e * t_14cfd1
-                            + (t_256a7f * t_373f4d
-                                - (t_ebe662 * t_63ea20
-                                    + t_9510f2 * t_87bcb1
-                                    + t_a2f24f * t_b63013
-                                    + t_301b40 * t_64726f
-                                    + t_3386fc * t_dcd697
-                                    + t_f197de * t_64e27e
-                                    + t_1d2612))
-                            + t_84e51f * t_c97215
-                            + (kinv6[6] * t_7e33ee
-                                + t_ffb0ed
-                                + t_bc6ecc
-                                + 3.0 * d * m * c_th3 * t_f19deb
-                                + kinv6[4] * t_8e06cb
-                                + kinv6[3] * t_031862
-                                + kinv6[7] * t_3260b4
-                                - (t_125ec2 * t_f5b38b
-                                    + t_b8af2a * t_f6eef1
-                                    + t_ffc0a6 * t_17f952
-                                    + t_0098dd * t_aabb0e
-                                    + t_534d25 * t_7dea4c
-                                    + 3.0 * d * m * s_th3 * t_1136e1))
-                            + t_8c460e * t_a324b2
-                            + t_f0684c * t_3980e1),
-                    t_3386fc * t_373f4d
-                        - (3.0 * kinv7[1] * d * m * dth3 * s_th3
-                            + kinv7[4] * t_8e06cb
-                            + 3.0 * d * m * c_th3 * t_9c2b8d
-                            + kinv7[6] * t_7e33ee
-                            + 3.0 * kinv7[0] * d * m * dth3 * c_th3
-                            + kinv7[7] * t_3260b4
-                            + kinv7[3] * t_031862
-                            - (3.0 * d * m * s_th3 * t_3e4dbd
-                                + t_f5b38b * t_7ae83d
-                                + t_d3fa95 * t_17f952
-                                + t_4213d5 * t_f6eef1
-                                + t_e85f6b * t_7dea4c
-                                + t_aabb0e * t_fd04e8)
-                            + t_14cfd1 * t_7cfe05
-                            + t_c97215 * t_174253
-                            + (t_3386fc * t_5a7345
-                                - (t_3e6d3a * t_64726f
-                                    + t_256a7f * t_a324b2
-                                    + t_ebe662 * t_d14abc
-                                    + t_f197de * t_508f16
-                                    + t_a2f24f * t_0dd007
-                                    + kinv7[2] * j * t_7ae40b
-                                    + t_9510f2 * t_bf6e78))
-                            + t_b11640 * t_a324b2
-                            + t_e9df4d * t_f0684c),
-                    t_f197de * t_373f4d
-                        - (t_f0684c * t_11326b
-                            + (t_f197de * t_a6ae17
-                                - (t_b66d1d * t_64726f
-                                    + kinv8[2] * j * t_7ae40b
-                                    + t_3386fc * t_64e9e7
-                                    + t_14cfd1 * t_256a7f
-                                    + t_9510f2 * t_24747e
-                                    + t_b78735 * t_ebe662
-                                    + t_a2f24f * t_85a114))
-                            + t_6a5535 * t_a324b2
-                            + t_14cfd1 * t_fc4bb3
-                            + t_0ec4a2 * t_c97215
-                            + (kinv8[7] * t_3260b4
-                                + kinv8[6] * t_7e33ee
-                                + kinv8[4] * t_8e06cb
-                                + 3.0 * kinv8[1] * d * m * dth3 * s_th3
-                                + kinv8[3] * t_031862
-                                + 3.0 * d * m * c_th3 * t_f2153e
-                                + 3.0 * kinv8[0] * d * m * dth3 * c_th3
-                                - (3.0 * d * m * s_th3 * t_a68926
-                                    + t_be432a * t_f6eef1
-                                    + t_17f952 * t_c85910
-                                    + t_f5b38b * t_c9e46d
-                                    + t_aabb0e * t_76489e
-                                    + t_b80c99 * t_7dea4c))),
+                    c_uy[5] + g_udot_y[5] - (gdot_uy[5] + g_u_c_ginv_y[5]),
+                    c_uy2[5] + g_udot_y2[5] - (gdot_uy2[5] + g_u_c_ginv_y2[5]),
+                    c_uy3[5] + g_udot_y3[5] - (g_u_c_ginv_y3[5] + gdot_uy3[5]),
+                    c_uy4[5] + g_udot_y4[5] - (g_u_c_ginv_y4[5] + gdot_uy4[5]),
+                    c_uy5[5] + g_udot_y5[5] - (g_u_c_ginv_y5[5] + gdot_uy5[5]),
+                    c_uy6[5] + g_udot_y6[5] - (g_u_c_ginv_y6[5] + gdot_uy6[5]),
+                    c_uy7[5] + g_udot_y7[5] - (gdot_uy7[5] + g_u_c_ginv_y7[5]),
+                    c_uy8[5] + g_udot_y8[5] - (gdot_uy8[5] + g_u_c_ginv_y8[5]),
                 ],
                 [
-                    t_e8f646 * t_5a7345
-                        - (t_54c0e8 * t_64e9e7
-                            + (2.0 * kinv[1] * d * m * dth4 * s_th4
-                                + kinv[3] * t_f5458e
-                                + kinv[7] * t_f5e6e0
-                                + t_4f8e82
-                                + kinv[5] * t_7e33ee
-                                + kinv[4] * t_57688b
-                                + 2.0 * d * m * c_th4 * t_039f23
-                                - (t_475dae * t_371989
-                                    + 2.0 * d * m * s_th4 * t_34e47f
-                                    + t_18141d * t_737b8f
-                                    + t_f5b38b * t_2b86ed
-                                    + t_305e42 * t_18606d
-                                    + t_1c870d * t_5a72ba))
-                            + t_a2f24f * t_dcd697
-                            + t_a4a376 * t_91930e
-                            + t_e57d7c * t_aea5e7
-                            + (t_61ff1e * t_e8f646
-                                - (t_8c460e * t_112300
-                                    + t_07411f * t_f31926
-                                    + kinv[2] * j * t_8ea830
-                                    + t_0bee1d * t_33ec00
-                                    + t_3fc59f * t_6a5535
-                                    + t_b11640 * t_22e325
-                                    + t_3557cc * t_9cff28))),
-                    t_0bee1d * t_5a7345
-                        - (t_9510f2 * t_dcd697
-                            + t_64e9e7 * t_c4bbbb
-                            + (2.0 * kinv2[0] * d * m * dth4 * c_th4
-                                + kinv2[5] * t_7e33ee
-                                + kinv2[3] * t_f5458e
-                                + 2.0 * d * m * c_th4 * t_a7d315
-                                + t_ab7860
-                                + kinv2[7] * t_f5e6e0
-                                + kinv2[4] * t_57688b
-                                - (2.0 * d * m * s_th4 * t_999d18
-                                    + t_f5b38b * t_c2579f
-                                    + t_8a8898 * t_18606d
-                                    + t_371989 * t_f72f71
-                                    + t_5a72ba * t_392759
-                                    + t_737b8f * t_13da94))
-                            + t_a4a376 * t_8f2aa1
-                            + (t_90bc83 * t_0bee1d
-                                - (t_a73d08 * t_6a5535
-                                    + t_3557cc * t_c1f78a
-                                    + t_8c460e * t_d9c17f
-                                    + t_b11640 * t_0da340
-                                    + t_e61c50 * t_f31926
-                                    + t_e8f646 * t_3e363f
-                                    + kinv2[2] * j * t_8ea830))
-                            + t_e57d7c * t_520d2a),
-                    t_5a7345 * t_8ea830
-                        - (t_a4a376 * t_aab7b7
-                            + t_7ae40b * t_dcd697
-                            + (kinv3[7] * t_f5e6e0
-                                + kinv3[4] * t_57688b
-                                + 2.0 * d * m * c_th4 * t_c9dff2
-                                + kinv3[5] * t_7e33ee
-                                + kinv3[3] * t_f5458e
-                                + 2.0 * kinv3[0] * d * m * dth4 * c_th4
-                                + 2.0 * kinv3[1] * d * m * dth4 * s_th4
-                                - (2.0 * d * m * s_th4 * t_01f7e9
-                                    + t_737b8f * t_f2d5cf
-                                    + t_5a72ba * t_bc2276
-                                    + t_c3c130 * t_371989
-                                    + t_f5b38b * t_3e721d
-                                    + t_ea19cb * t_18606d))
-                            + ((1.0 - kinv3[2] * j) * t_8ea830
-                                - (t_6a5535 * t_3f5228
-                                    + t_b11640 * t_9595a3
-                                    + t_e8f646 * t_10f136
-                                    + t_5a79df * t_0bee1d
-                                    + t_5cb46f * t_3557cc
-                                    + t_3c8031 * t_f31926
-                                    + t_67dc8d * t_8c460e))
-                            + t_64e9e7 * t_889005
-                            + t_e57d7c * t_fa15a4),
-                    t_3557cc * t_5a7345
-                        - (t_a4a376 * t_095fb5
-                            + t_78c32b * t_64e9e7
-                            + t_4e9ad7 * t_e57d7c
-                            + t_dcd697 * t_64726f
-                            + (t_3557cc * t_1e71e7
-                                - (t_8029af * t_f31926
-                                    + t_0bee1d * t_1ee8f2
-                                    + t_9d2ac4 * t_6a5535
-                                    + t_8c460e * t_f0684c
-                                    + t_a4a376 * t_b11640
-                                    + kinv4[2] * j * t_8ea830
-                                    + t_c8feed * t_e8f646))
-                            + (2.0 * d * m * c_th4 * t_96c354
-                                + kinv4[4] * t_57688b
-                                + kinv4[3] * t_f5458e
-                                + 2.0 * kinv4[1] * d * m * dth4 * s_th4
-                                + kinv4[7] * t_f5e6e0
-                                + kinv4[5] * t_7e33ee
-                                + 2.0 * kinv4[0] * d * m * dth4 * c_th4
-                                - (t_6d8e56 * t_18606d
-                                    + 2.0 * d * m * s_th4 * t_286a49
-                                    + t_f5b38b * t_8bdeb4
-                                    + t_3186e2 * t_737b8f
-                                    + t_371989 * t_819844
-                                    + t_5a72ba * t_32fc25))),
-                    t_f31926 * t_5a7345
-                        - (t_e57d7c * t_85aef7
-                            + t_ebe662 * t_dcd697
-                            + t_20563b * t_64e9e7
-                            + t_bd904e * t_a4a376
-                            + (kinv5[5] * t_7e33ee
-                                + kinv5[4] * t_57688b
-                                + 2.0 * kinv5[1] * d * m * dth4 * s_th4
-                                + kinv5[3] * t_f5458e
-                                + 2.0 * kinv5[0] * d * m * dth4 * c_th4
-                                + kinv5[7] * t_f5e6e0
-                                + 2.0 * d * m * c_th4 * t_38722d
-                                - (t_055456 * t_18606d
-                                    + t_5a72ba * t_78124c
-                                    + t_737b8f * t_c772c3
-                                    + t_d3d41d * t_f5b38b
-                                    + 2.0 * d * m * s_th4 * t_eddd71
-                                    + t_371989 * t_76b6b0))
-                            + (t_7f9f8c * t_f31926
-                                - (kinv5[2] * j * t_8ea830
-                                    + t_3557cc * t_4c1df5
-                                    + t_e8f646 * t_863ecc
-                                    + t_8c460e * t_c97215
-                                    + t_0bee1d * t_44b847
-                                    + t_e57d7c * t_b11640
-                                    + t_7d5df9 * t_6a5535))),
-                    t_8c460e * t_5a7345
-                        - (t_8c460e * t_373f4d
-                            - (t_f31926 * t_63ea20
-                                + t_6a5535 * t_64e27e
-                                + kinv6[2] * j * t_8ea830
-                                + t_3557cc * t_301b40
-                                + t_0bee1d * t_87bcb1
-                                + t_b11640 * t_dcd697
-                                + t_b63013 * t_e8f646)
-                            + (kinv6[3] * t_f5458e
-                                + kinv6[4] * t_57688b
-                                + 2.0 * kinv6[0] * d * m * dth4 * c_th4
-                                + kinv6[7] * t_f5e6e0
-                                + 2.0 * d * m * c_th4 * t_f19deb
-                                + 2.0 * kinv6[1] * d * m * dth4 * s_th4
-                                + kinv6[5] * t_7e33ee
-                                - (t_0098dd * t_737b8f
-                                    + t_5a72ba * t_125ec2
-                                    + t_534d25 * t_f5b38b
-                                    + t_b8af2a * t_371989
-                                    + 2.0 * d * m * s_th4 * t_1136e1
-                                    + t_ffc0a6 * t_18606d))
-                            + t_a4a376 * t_3980e1
-                            + t_84e51f * t_e57d7c
-                            + t_dba51e * t_64e9e7
-                            + t_256a7f * t_dcd697),
-                    t_b11640 * t_5a7345
-                        - (t_e57d7c * t_174253
-                            + t_64e9e7 * t_7cfe05
-                            + t_3386fc * t_dcd697
-                            + t_e9df4d * t_a4a376
-                            + (kinv7[5] * t_7e33ee
-                                + kinv7[4] * t_57688b
-                                + 2.0 * d * m * c_th4 * t_9c2b8d
-                                + kinv7[7] * t_f5e6e0
-                                + t_515908
-                                + kinv7[3] * t_f5458e
-                                + t_7374c9
-                                - (t_e85f6b * t_f5b38b
-                                    + t_d3fa95 * t_18606d
-                                    + t_737b8f * t_fd04e8
-                                    + t_4213d5 * t_371989
-                                    + 2.0 * d * m * s_th4 * t_3e4dbd
-                                    + t_5a72ba * t_7ae83d))
-                            + (t_b11640 * t_5a7345
-                                - (t_3557cc * t_3e6d3a
-                                    + t_0bee1d * t_bf6e78
-                                    + t_0aba7d
-                                    + t_f31926 * t_d14abc
-                                    + t_0dd007 * t_e8f646
-                                    + t_8c460e * t_a324b2
-                                    + t_508f16 * t_6a5535))),
-                    t_6a5535 * t_5a7345
-                        - (t_f197de * t_dcd697
-                            + (t_a6ae17 * t_6a5535
-                                - (t_b11640 * t_64e9e7
-                                    + t_3557cc * t_b66d1d
-                                    + kinv8[2] * j * t_8ea830
-                                    + t_24747e * t_0bee1d
-                                    + t_85a114 * t_e8f646
-                                    + t_b78735 * t_f31926
-                                    + t_14cfd1 * t_8c460e))
-                            + t_a4a376 * t_11326b
-                            + t_64e9e7 * t_fc4bb3
-                            + t_e57d7c * t_0ec4a2
-                            + (kinv8[5] * t_7e33ee
-                                + 2.0 * kinv8[1] * d * m * dth4 * s_th4
-                                + 2.0 * d * m * c_th4 * t_f2153e
-                                + kinv8[4] * t_57688b
-                                + kinv8[3] * t_f5458e
-                                + 2.0 * kinv8[0] * d * m * dth4 * c_th4
-                                + kinv8[7] * t_f5e6e0
-                                - (t_c85910 * t_18606d
-                                    + 2.0 * d * m * s_th4 * t_a68926
-                                    + t_5a72ba * t_c9e46d
-                                    + t_be432a * t_371989
-                                    + t_b80c99 * t_f5b38b
-                                    + t_737b8f * t_76489e))),
+                    c_uy[6] + g_udot_y[6] - (g_u_c_ginv_y[6] + gdot_uy[6]),
+                    c_uy2[6] + g_udot_y2[6] - (gdot_uy2[6] + g_u_c_ginv_y2[6]),
+                    c_uy3[6] + g_udot_y3[6] - (g_u_c_ginv_y3[6] + gdot_uy3[6]),
+                    c_uy4[6] + g_udot_y4[6] - (gdot_uy4[6] + g_u_c_ginv_y4[6]),
+                    c_uy5[6] + g_udot_y5[6] - (gdot_uy5[6] + g_u_c_ginv_y5[6]),
+                    c_uy6[6] + g_udot_y6[6] - (g_u_c_ginv_y6[6] + gdot_uy6[6]),
+                    c_uy7[6] + g_udot_y7[6] - (g_u_c_ginv_y7[6] + gdot_uy7[6]),
+                    c_uy8[6] + g_udot_y8[6] - (g_u_c_ginv_y8[6] + gdot_uy8[6]),
                 ],
                 [
-                    t_54c0e8 * t_a6ae17
-                        - (t_7d5df9 * t_aea5e7
-                            + t_508f16 * t_e8f646
-                            + (kinv[3] * t_d09b75
-                                + t_08a8bd
-                                + kinv[5] * t_3260b4
-                                + kinv[1] * d * m * dth5 * s_th5
-                                + d * m * c_th5 * t_039f23
-                                + kinv[4] * t_1ec92d
-                                + kinv[6] * t_f5e6e0
-                                - (t_18141d * t_db889f
-                                    + t_1c870d * t_18606d
-                                    + t_475dae * t_7ed03a
-                                    + d * m * s_th5 * t_34e47f
-                                    + t_305e42 * t_6154fb
-                                    + t_17f952 * t_2b86ed))
-                            + t_a2f24f * t_64e27e
-                            + t_9d2ac4 * t_91930e
-                            + (t_61ff1e * t_54c0e8
-                                - (t_07411f * t_20563b
-                                    + t_dba51e * t_112300
-                                    + t_c4bbbb * t_33ec00
-                                    + t_78c32b * t_9cff28
-                                    + t_7cfe05 * t_22e325
-                                    + t_3fc59f * t_fc4bb3
-                                    + kinv[2] * j * t_889005))),
-                    t_a6ae17 * t_c4bbbb
-                        - (t_9510f2 * t_64e27e
-                            + t_7d5df9 * t_520d2a
-                            + (kinv2[6] * t_f5e6e0
-                                + t_ec29ed
-                                + kinv2[0] * d * m * dth5 * c_th5
-                                + kinv2[3] * t_d09b75
-                                + d * m * c_th5 * t_a7d315
-                                + kinv2[4] * t_1ec92d
-                                + kinv2[5] * t_3260b4
-                                - (t_7ed03a * t_f72f71
-                                    + t_8a8898 * t_6154fb
-                                    + t_392759 * t_18606d
-                                    + t_db889f * t_13da94
-                                    + t_17f952 * t_c2579f
-                                    + d * m * s_th5 * t_999d18))
-                            + t_508f16 * t_0bee1d
-                            + t_9d2ac4 * t_8f2aa1
-                            + (t_90bc83 * t_c4bbbb
-                                - (t_54c0e8 * t_3e363f
-                                    + t_dba51e * t_d9c17f
-                                    + t_e61c50 * t_20563b
-                                    + kinv2[2] * j * t_889005
-                                    + t_78c32b * t_c1f78a
-                                    + t_7cfe05 * t_0da340
-                                    + t_a73d08 * t_fc4bb3))),
-                    t_a6ae17 * t_889005
-                        - (kinv3[5] * t_3260b4
-                            + kinv3[1] * d * m * dth5 * s_th5
-                            + kinv3[6] * t_f5e6e0
-                            + d * m * c_th5 * t_c9dff2
-                            + kinv3[4] * t_1ec92d
-                            + kinv3[3] * t_d09b75
-                            + kinv3[0] * d * m * dth5 * c_th5
-                            - (t_18606d * t_bc2276
-                                + t_ea19cb * t_6154fb
-                                + t_17f952 * t_3e721d
-                                + t_db889f * t_f2d5cf
-                                + d * m * s_th5 * t_01f7e9
-                                + t_7ed03a * t_c3c130)
-                            + t_7ae40b * t_64e27e
-                            + t_508f16 * t_8ea830
-                            + ((1.0 - kinv3[2] * j) * t_889005
-                                - (t_dba51e * t_67dc8d
-                                    + t_7cfe05 * t_9595a3
-                                    + t_fc4bb3 * t_3f5228
-                                    + t_5cb46f * t_78c32b
-                                    + t_3c8031 * t_20563b
-                                    + t_54c0e8 * t_10f136
-                                    + t_5a79df * t_c4bbbb))
-                            + t_9d2ac4 * t_aab7b7
-                            + t_7d5df9 * t_fa15a4),
-                    t_78c32b * t_a6ae17
-                        - (t_64e27e * t_64726f
-                            + (kinv4[0] * d * m * dth5 * c_th5
-                                + kinv4[6] * t_f5e6e0
-                                + kinv4[4] * t_1ec92d
-                                + d * m * c_th5 * t_96c354
-                                + kinv4[3] * t_d09b75
-                                + kinv4[1] * d * m * dth5 * s_th5
-                                + kinv4[5] * t_3260b4
-                                - (t_17f952 * t_8bdeb4
-                                    + d * m * s_th5 * t_286a49
-                                    + t_3186e2 * t_db889f
-                                    + t_32fc25 * t_18606d
-                                    + t_7ed03a * t_819844
-                                    + t_6154fb * t_6d8e56))
-                            + t_7d5df9 * t_4e9ad7
-                            + t_3557cc * t_508f16
-                            + t_9d2ac4 * t_095fb5
-                            + (t_1e71e7 * t_78c32b
-                                - (kinv4[2] * j * t_889005
-                                    + t_c8feed * t_54c0e8
-                                    + t_c4bbbb * t_1ee8f2
-                                    + t_9d2ac4 * t_fc4bb3
-                                    + t_a4a376 * t_7cfe05
-                                    + t_dba51e * t_f0684c
-                                    + t_20563b * t_8029af))),
-                    t_20563b * t_a6ae17
-                        - (t_bd904e * t_9d2ac4
-                            + t_508f16 * t_f31926
-                            + (d * m * c_th5 * t_38722d
-                                + kinv5[1] * d * m * dth5 * s_th5
-                                + kinv5[0] * d * m * dth5 * c_th5
-                                + kinv5[3] * t_d09b75
-                                + kinv5[6] * t_f5e6e0
-                                + kinv5[4] * t_1ec92d
-                                + kinv5[5] * t_3260b4
-                                - (t_d3d41d * t_17f952
-                                    + t_db889f * t_c772c3
-                                    + t_6154fb * t_055456
-                                    + t_7ed03a * t_76b6b0
-                                    + t_18606d * t_78124c
-                                    + d * m * s_th5 * t_eddd71))
-                            + (t_20563b * t_7f9f8c
-                                - (kinv5[2] * j * t_889005
-                                    + t_78c32b * t_4c1df5
-                                    + t_e57d7c * t_7cfe05
-                                    + t_7d5df9 * t_fc4bb3
-                                    + t_c4bbbb * t_44b847
-                                    + t_dba51e * t_c97215
-                                    + t_54c0e8 * t_863ecc))
-                            + t_7d5df9 * t_85aef7
-                            + t_ebe662 * t_64e27e),
-                    t_dba51e * t_a6ae17
-                        - (t_9d2ac4 * t_3980e1
-                            + t_64e27e * t_256a7f
-                            + (t_dba51e * t_373f4d
-                                - (t_c4bbbb * t_87bcb1
-                                    + t_20563b * t_63ea20
-                                    + t_64e27e * t_fc4bb3
-                                    + t_78c32b * t_301b40
-                                    + kinv6[2] * j * t_889005
-                                    + t_7cfe05 * t_dcd697
-                                    + t_b63013 * t_54c0e8))
-                            + t_7d5df9 * t_84e51f
-                            + (kinv6[5] * t_3260b4
-                                + kinv6[4] * t_1ec92d
-                                + kinv6[6] * t_f5e6e0
-                                + kinv6[3] * t_d09b75
-                                + d * m * c_th5 * t_f19deb
-                                + kinv6[1] * d * m * dth5 * s_th5
-                                + kinv6[0] * d * m * dth5 * c_th5
-                                - (t_534d25 * t_17f952
-                                    + t_0098dd * t_db889f
-                                    + d * m * s_th5 * t_1136e1
-                                    + t_125ec2 * t_18606d
-                                    + t_b8af2a * t_7ed03a
-                                    + t_6154fb * t_ffc0a6))
-                            + t_8c460e * t_508f16),
-                    t_a6ae17 * t_7cfe05
-                        - (t_e9df4d * t_9d2ac4
-                            + t_b11640 * t_508f16
-                            + t_3386fc * t_64e27e
-                            + (t_7cfe05 * t_5a7345
-                                - (t_dba51e * t_a324b2
-                                    + t_c4bbbb * t_bf6e78
-                                    + kinv7[2] * j * t_889005
-                                    + t_78c32b * t_3e6d3a
-                                    + t_0dd007 * t_54c0e8
-                                    + t_20563b * t_d14abc
-                                    + t_508f16 * t_fc4bb3))
-                            + (kinv7[3] * t_d09b75
-                                + kinv7[1] * d * m * dth5 * s_th5
-                                + kinv7[5] * t_3260b4
-                                + d * m * c_th5 * t_9c2b8d
-                                + kinv7[0] * d * m * dth5 * c_th5
-                                + kinv7[6] * t_f5e6e0
-                                + kinv7[4] * t_1ec92d
-                                - (t_db889f * t_fd04e8
-                                    + t_d3fa95 * t_6154fb
-                                    + t_4213d5 * t_7ed03a
-                                    + t_e85f6b * t_17f952
-                                    + t_18606d * t_7ae83d
-                                    + d * m * s_th5 * t_3e4dbd))
-                            + t_7d5df9 * t_174253),
-                    t_a6ae17 * t_fc4bb3
-                        - (t_431b3e
-                            + kinv8[3] * t_d09b75
-                            + kinv8[5] * t_3260b4
-                            + d * m * c_th5 * t_f2153e
-                            + kinv8[4] * t_1ec92d
-                            + kinv8[6] * t_f5e6e0
-                            + t_b3672a
-                            - (t_db889f * t_76489e
-                                + t_b80c99 * t_17f952
-                                + t_be432a * t_7ed03a
-                                + t_18606d * t_c9e46d
-                                + d * m * s_th5 * t_a68926
-                                + t_6154fb * t_c85910)
-                            + t_7d5df9 * t_0ec4a2
-                            + (t_a6ae17 * t_fc4bb3
-                                - (t_54c0e8 * t_85a114
-                                    + t_dba51e * t_14cfd1
-                                    + t_64e9e7 * t_7cfe05
-                                    + t_78c32b * t_b66d1d
-                                    + t_24747e * t_c4bbbb
-                                    + t_b78735 * t_20563b
-                                    + t_31df57))
-                            + t_f197de * t_64e27e
-                            + t_508f16 * t_6a5535
-                            + t_9d2ac4 * t_11326b),
+                    c_uy[7] + g_udot_y[7] - (g_u_c_ginv_y[7] + gdot_uy[7]),
+                    c_uy2[7] + g_udot_y2[7] - (gdot_uy2[7] + g_u_c_ginv_y2[7]),
+                    c_uy3[7] + g_udot_y3[7] - (gdot_uy3[7] + g_u_c_ginv_y3[7]),
+                    c_uy4[7] + g_udot_y4[7] - (gdot_uy4[7] + g_u_c_ginv_y4[7]),
+                    c_uy5[7] + g_udot_y5[7] - (g_u_c_ginv_y5[7] + gdot_uy5[7]),
+                    c_uy6[7] + g_udot_y6[7] - (g_u_c_ginv_y6[7] + gdot_uy6[7]),
+                    c_uy7[7] + g_udot_y7[7] - (gdot_uy7[7] + g_u_c_ginv_y7[7]),
+                    c_uy8[7] + g_udot_y8[7] - (gdot_uy8[7] + g_u_c_ginv_y8[7]),
                 ],
             ]);
             finite("nabla_projection", &[nabla_p_dstar_perp.as_slice()])?;
@@ -6412,7 +2600,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (8-vector), `multiplier` (8-vector).
         ///
-        /// Cost: 4169 add, 7829 mul, 146 div, 12 trig (12822); 3 LU factorisation(s) and 17 solve(s), 6404 flops.
+        /// Cost: 561 add, 1121 mul, 146 div, 12 trig (2506); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 4431 flops.
         ///
         /// # Errors
         ///
@@ -6906,6 +3094,177 @@ pub mod ntrailer5 {
                 ],
                 "reduced KKT",
             )?;
+            let metric_matrix = rows([
+                [
+                    6.0 * m,
+                    0.0,
+                    0.0,
+                    t_51bbc7,
+                    t_a413a7,
+                    t_17c60d,
+                    t_0291aa,
+                    t_056494,
+                ],
+                [
+                    0.0,
+                    6.0 * m,
+                    0.0,
+                    -t_b31c38,
+                    -t_d4a7a2,
+                    -t_2acaa2,
+                    -t_de468f,
+                    -t_4704d3,
+                ],
+                [0.0, 0.0, j, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [
+                    t_51bbc7, -t_b31c38, 0.0, t_b966cf, t_f49380, t_aabb0e, t_737b8f, t_db889f,
+                ],
+                [
+                    t_a413a7, -t_d4a7a2, 0.0, t_f49380, t_684649, t_f6eef1, t_371989, t_7ed03a,
+                ],
+                [
+                    t_17c60d, -t_2acaa2, 0.0, t_aabb0e, t_f6eef1, t_7dea4c, t_f5b38b, t_17f952,
+                ],
+                [
+                    t_0291aa, -t_de468f, 0.0, t_737b8f, t_371989, t_f5b38b, t_5a72ba, t_18606d,
+                ],
+                [
+                    t_056494, -t_4704d3, 0.0, t_db889f, t_7ed03a, t_17f952, t_18606d, t_6154fb,
+                ],
+            ]);
+            let t_b84403 = 5.0 * d * m * dth1 * c_th1;
+            let t_ece11a = 4.0 * d * m * dth2 * c_th2;
+            let t_0c6f08 = 3.0 * d * m * dth3 * c_th3;
+            let t_d97750 = 2.0 * d * m * dth4 * c_th4;
+            let t_6828a1 = d * m * dth5 * c_th5;
+            let t_10d3d6 = 5.0 * d * m * dth1 * s_th1;
+            let t_e56eff = 4.0 * d * m * dth2 * s_th2;
+            let t_2e5856 = 3.0 * d * m * dth3 * s_th3;
+            let t_c0f71d = 2.0 * d * m * dth4 * s_th4;
+            let t_dcf71f = d * m * dth5 * s_th5;
+            let metric_rate = rows([
+                [
+                    0.0, 0.0, 0.0, t_b84403, t_ece11a, t_0c6f08, t_d97750, t_6828a1,
+                ],
+                [
+                    0.0, 0.0, 0.0, t_10d3d6, t_e56eff, t_2e5856, t_c0f71d, t_dcf71f,
+                ],
+                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [
+                    t_b84403, t_10d3d6, 0.0, 0.0, t_e828c3, t_031862, t_f5458e, t_d09b75,
+                ],
+                [
+                    t_ece11a, t_e56eff, 0.0, t_e828c3, 0.0, t_8e06cb, t_57688b, t_1ec92d,
+                ],
+                [
+                    t_0c6f08, t_2e5856, 0.0, t_031862, t_8e06cb, 0.0, t_7e33ee, t_3260b4,
+                ],
+                [
+                    t_d97750, t_c0f71d, 0.0, t_f5458e, t_57688b, t_7e33ee, 0.0, t_f5e6e0,
+                ],
+                [
+                    t_6828a1, t_dcf71f, 0.0, t_d09b75, t_1ec92d, t_3260b4, t_f5e6e0, 0.0,
+                ],
+            ]);
+            let constraint_rate = rows([
+                [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [
+                    dth2 * c_th2,
+                    dth2 * s_th2,
+                    0.0,
+                    t_9c1276,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                [
+                    dth3 * c_th3,
+                    dth3 * s_th3,
+                    0.0,
+                    t_9b409f,
+                    t_2e4019,
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                [
+                    dth4 * c_th4,
+                    dth4 * s_th4,
+                    0.0,
+                    t_2c10e3,
+                    t_3b3709,
+                    t_b445e4,
+                    0.0,
+                    0.0,
+                ],
+                [
+                    dth5 * c_th5,
+                    dth5 * s_th5,
+                    0.0,
+                    t_498015,
+                    t_087ebe,
+                    t_6bf4bb,
+                    t_24b605,
+                    0.0,
+                ],
+            ]);
+            let contraction = rows([
+                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [
+                    t_b84403,
+                    t_10d3d6,
+                    0.0,
+                    0.5 * (t_555738 - t_555738),
+                    dth1 * (t_2bba1a - t_e5e5f6),
+                    dth1 * (t_4b7f0d - t_740575),
+                    dth1 * (t_6c3a8a - t_ea7b0f),
+                    dth1 * (t_3fefdc - t_15e81d),
+                ],
+                [
+                    t_ece11a,
+                    t_e56eff,
+                    0.0,
+                    dth2 * (t_e5e5f6 - t_2bba1a),
+                    0.5 * (t_4e8912 - t_4e8912),
+                    dth2 * (t_ad2976 - t_48364b),
+                    dth2 * (t_f78b8e - t_1a2fd3),
+                    dth2 * (t_714ad9 - t_8b12b4),
+                ],
+                [
+                    t_0c6f08,
+                    t_2e5856,
+                    0.0,
+                    dth3 * (t_740575 - t_4b7f0d),
+                    dth3 * (t_48364b - t_ad2976),
+                    0.5 * (t_2a853c - t_2a853c),
+                    dth3 * (t_193946 - t_45d4f2),
+                    dth3 * (t_ba0385 - t_330377),
+                ],
+                [
+                    t_d97750,
+                    t_c0f71d,
+                    0.0,
+                    dth4 * (t_ea7b0f - t_6c3a8a),
+                    dth4 * (t_1a2fd3 - t_f78b8e),
+                    dth4 * (t_45d4f2 - t_193946),
+                    0.5 * (t_836f10 - t_836f10),
+                    dth4 * (t_aba66f - t_8efd48),
+                ],
+                [
+                    t_6828a1,
+                    t_dcf71f,
+                    0.0,
+                    dth5 * (t_15e81d - t_3fefdc),
+                    dth5 * (t_8b12b4 - t_714ad9),
+                    dth5 * (t_330377 - t_ba0385),
+                    dth5 * (t_8efd48 - t_aba66f),
+                    0.5 * (t_4efc56 - t_4efc56),
+                ],
+            ]);
             let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
             let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
             let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);
@@ -6996,2565 +3355,114 @@ pub mod ntrailer5 {
                 ]),
                 "KKT",
             )?;
-            let kinv = solve(
+            let u_gamma = solve(
                 &kkt_lu,
                 [
-                    1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                    gamma_dx, gamma_dy, gamma_dth0, gamma_dth1, gamma_dth2, gamma_dth3, gamma_dth4,
+                    gamma_dth5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                 ],
                 "KKT",
             )?;
-            let kinv2 = solve(
+            let g_u_gamma = metric_matrix * u_gamma.fixed_rows::<8>(0);
+            let kinv_y = solve(
                 &kkt_lu,
                 [
-                    0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                    t_e56eff + t_2e5856 + t_dcf71f + t_c0f71d + t_10d3d6 + 6.0 * m * dx,
+                    6.0 * m * dy - (t_d97750 + t_6828a1 + t_b84403 + t_0c6f08 + t_ece11a),
+                    j * dth0,
+                    dth2 * t_f49380
+                        + dth4 * t_737b8f
+                        + dth5 * t_db889f
+                        + 5.0 * d * m * dx * s_th1
+                        + dth1 * t_b966cf
+                        + dth3 * t_aabb0e
+                        - 5.0 * d * m * dy * c_th1,
+                    4.0 * d * m * dx * s_th2
+                        + dth5 * t_7ed03a
+                        + dth3 * t_f6eef1
+                        + dth2 * t_684649
+                        + dth1 * t_f49380
+                        + dth4 * t_371989
+                        - 4.0 * d * m * dy * c_th2,
+                    dth1 * t_aabb0e
+                        + dth5 * t_17f952
+                        + dth4 * t_f5b38b
+                        + dth3 * t_7dea4c
+                        + 3.0 * d * m * dx * s_th3
+                        + dth2 * t_f6eef1
+                        - 3.0 * d * m * dy * c_th3,
+                    dth3 * t_f5b38b
+                        + dth2 * t_371989
+                        + 2.0 * d * m * dx * s_th4
+                        + dth5 * t_18606d
+                        + dth1 * t_737b8f
+                        + dth4 * t_5a72ba
+                        - 2.0 * d * m * dy * c_th4,
+                    d * m * dx * s_th5
+                        + dth2 * t_7ed03a
+                        + dth3 * t_17f952
+                        + dth5 * t_6154fb
+                        + dth1 * t_db889f
+                        + dth4 * t_18606d
+                        - d * m * dy * c_th5,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
                 ],
                 "KKT",
             )?;
-            let kinv3 = solve(
+            let gdot_uy = metric_rate * kinv_y.fixed_rows::<8>(0);
+            let adot_wy = constraint_rate.tr_mul(&kinv_y.fixed_rows::<6>(8));
+            let adot_uy = constraint_rate * kinv_y.fixed_rows::<8>(0);
+            let udot_y = solve(
                 &kkt_lu,
                 [
-                    0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                    adot_wy[0] + gdot_uy[0],
+                    adot_wy[1] + gdot_uy[1],
+                    adot_wy[2] + gdot_uy[2],
+                    adot_wy[3] + gdot_uy[3],
+                    adot_wy[4] + gdot_uy[4],
+                    adot_wy[5] + gdot_uy[5],
+                    adot_wy[6] + gdot_uy[6],
+                    adot_wy[7] + gdot_uy[7],
+                    adot_uy[0],
+                    adot_uy[1],
+                    adot_uy[2],
+                    adot_uy[3],
+                    adot_uy[4],
+                    adot_uy[5],
                 ],
                 "KKT",
             )?;
-            let kinv4 = solve(
+            let g_udot_y = metric_matrix * udot_y.fixed_rows::<8>(0);
+            let c_uy = contraction * kinv_y.fixed_rows::<8>(0);
+            let c_ginv_y =
+                contraction * SVector::from([dx, dy, dth0, dth1, dth2, dth3, dth4, dth5]);
+            let u_c_ginv_y = solve(
                 &kkt_lu,
                 [
-                    0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                    c_ginv_y[0],
+                    c_ginv_y[1],
+                    c_ginv_y[2],
+                    c_ginv_y[3],
+                    c_ginv_y[4],
+                    c_ginv_y[5],
+                    c_ginv_y[6],
+                    c_ginv_y[7],
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
                 ],
                 "KKT",
             )?;
-            let kinv5 = solve(
-                &kkt_lu,
-                [
-                    0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-                ],
-                "KKT",
-            )?;
-            let kinv6 = solve(
-                &kkt_lu,
-                [
-                    0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-                ],
-                "KKT",
-            )?;
-            let kinv7 = solve(
-                &kkt_lu,
-                [
-                    0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-                ],
-                "KKT",
-            )?;
-            let kinv8 = solve(
-                &kkt_lu,
-                [
-                    0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-                ],
-                "KKT",
-            )?;
+            let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<8>(0);
 
-            // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
-            let metric_lu = lu(
-                rows([
-                    [
-                        6.0 * m,
-                        0.0,
-                        0.0,
-                        t_51bbc7,
-                        t_a413a7,
-                        t_17c60d,
-                        t_0291aa,
-                        t_056494,
-                    ],
-                    [
-                        0.0,
-                        6.0 * m,
-                        0.0,
-                        -t_b31c38,
-                        -t_d4a7a2,
-                        -t_2acaa2,
-                        -t_de468f,
-                        -t_4704d3,
-                    ],
-                    [0.0, 0.0, j, 0.0, 0.0, 0.0, 0.0, 0.0],
-                    [
-                        t_51bbc7, -t_b31c38, 0.0, t_b966cf, t_f49380, t_aabb0e, t_737b8f, t_db889f,
-                    ],
-                    [
-                        t_a413a7, -t_d4a7a2, 0.0, t_f49380, t_684649, t_f6eef1, t_371989, t_7ed03a,
-                    ],
-                    [
-                        t_17c60d, -t_2acaa2, 0.0, t_aabb0e, t_f6eef1, t_7dea4c, t_f5b38b, t_17f952,
-                    ],
-                    [
-                        t_0291aa, -t_de468f, 0.0, t_737b8f, t_371989, t_f5b38b, t_5a72ba, t_18606d,
-                    ],
-                    [
-                        t_056494, -t_4704d3, 0.0, t_db889f, t_7ed03a, t_17f952, t_18606d, t_6154fb,
-                    ],
-                ]),
-                "metric",
-            )?;
-            let ginv = solve(
-                &metric_lu,
-                [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                "metric",
-            )?;
-            let ginv2 = solve(
-                &metric_lu,
-                [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                "metric",
-            )?;
-            let ginv3 = solve(
-                &metric_lu,
-                [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                "metric",
-            )?;
-            let ginv4 = solve(
-                &metric_lu,
-                [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
-                "metric",
-            )?;
-            let ginv5 = solve(
-                &metric_lu,
-                [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
-                "metric",
-            )?;
-            let ginv6 = solve(
-                &metric_lu,
-                [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
-                "metric",
-            )?;
-            let ginv7 = solve(
-                &metric_lu,
-                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
-                "metric",
-            )?;
-            let ginv8 = solve(
-                &metric_lu,
-                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
-                "metric",
-            )?;
-
-            let t_4e587f = 4.0 * kinv8[4] * d * m * s_th2
-                + 5.0 * kinv8[3] * d * m * s_th1
-                + kinv8[7] * d * m * s_th5
-                + 2.0 * kinv8[6] * d * m * s_th4
-                + 6.0 * kinv8[0] * m
-                + 3.0 * kinv8[5] * d * m * s_th3;
-            let t_adb85d = 4.0 * kinv3[4] * d * m * s_th2
-                + 3.0 * kinv3[5] * d * m * s_th3
-                + 2.0 * kinv3[6] * d * m * s_th4
-                + kinv3[7] * d * m * s_th5
-                + 5.0 * kinv3[3] * d * m * s_th1
-                + 6.0 * kinv3[0] * m;
-            let t_864afa = ginv7[7] * dth2 * (t_714ad9 - t_8b12b4)
-                + 4.0 * ginv7[0] * d * m * dth2 * c_th2
-                + ginv7[3] * dth2 * (t_e5e5f6 - t_2bba1a)
-                + ginv7[6] * dth2 * (t_f78b8e - t_1a2fd3)
-                + ginv7[5] * dth2 * (t_ad2976 - t_48364b)
-                + 0.5 * ginv7[4] * (t_4e8912 - t_4e8912)
-                + 4.0 * ginv7[1] * d * m * dth2 * s_th2;
-            let t_01fd04 = 5.0 * kinv5[3] * d * m * s_th1
-                + 3.0 * kinv5[5] * d * m * s_th3
-                + 2.0 * kinv5[6] * d * m * s_th4
-                + 6.0 * kinv5[0] * m
-                + kinv5[7] * d * m * s_th5
-                + 4.0 * kinv5[4] * d * m * s_th2;
-            let t_829156 = 3.0 * kinv7[5] * d * m * s_th3
-                + 6.0 * kinv7[0] * m
-                + kinv7[7] * d * m * s_th5
-                + 2.0 * kinv7[6] * d * m * s_th4
-                + 4.0 * kinv7[4] * d * m * s_th2
-                + 5.0 * kinv7[3] * d * m * s_th1;
-            let t_4f1528 = 2.0 * ginv7[1] * d * m * dth4 * s_th4
-                + 0.5 * ginv7[6] * (t_836f10 - t_836f10)
-                + ginv7[3] * dth4 * (t_ea7b0f - t_6c3a8a)
-                + ginv7[4] * dth4 * (t_1a2fd3 - t_f78b8e)
-                + ginv7[5] * dth4 * (t_45d4f2 - t_193946)
-                + ginv7[7] * dth4 * (t_aba66f - t_8efd48)
-                + 2.0 * ginv7[0] * d * m * dth4 * c_th4;
-            let t_9637ad = ginv7[4] * dth5 * (t_8b12b4 - t_714ad9)
-                + ginv7[1] * d * m * dth5 * s_th5
-                + 0.5 * ginv7[7] * (t_4efc56 - t_4efc56)
-                + ginv7[3] * dth5 * (t_15e81d - t_3fefdc)
-                + ginv7[6] * dth5 * (t_8efd48 - t_aba66f)
-                + ginv7[5] * dth5 * (t_330377 - t_ba0385)
-                + ginv7[0] * d * m * dth5 * c_th5;
-            let t_dc3892 = 2.0 * kinv6[6] * d * m * s_th4
-                + 5.0 * kinv6[3] * d * m * s_th1
-                + 6.0 * kinv6[0] * m
-                + kinv6[7] * d * m * s_th5
-                + 4.0 * kinv6[4] * d * m * s_th2
-                + 3.0 * kinv6[5] * d * m * s_th3;
-            let t_d57d92 = ginv7[3] * dth3 * (t_740575 - t_4b7f0d)
-                + 3.0 * ginv7[1] * d * m * dth3 * s_th3
-                + 0.5 * ginv7[5] * (t_2a853c - t_2a853c)
-                + ginv7[6] * dth3 * (t_193946 - t_45d4f2)
-                + 3.0 * ginv7[0] * d * m * dth3 * c_th3
-                + ginv7[4] * dth3 * (t_48364b - t_ad2976)
-                + ginv7[7] * dth3 * (t_ba0385 - t_330377);
-            let t_2b1451 = ginv7[7] * dth1 * (t_3fefdc - t_15e81d)
-                + 5.0 * ginv7[1] * d * m * dth1 * s_th1
-                + ginv7[6] * dth1 * (t_6c3a8a - t_ea7b0f)
-                + ginv7[4] * dth1 * (t_2bba1a - t_e5e5f6)
-                + ginv7[5] * dth1 * (t_4b7f0d - t_740575)
-                + 5.0 * ginv7[0] * d * m * dth1 * c_th1
-                + 0.5 * ginv7[3] * (t_555738 - t_555738);
-            let t_13051f = 4.0 * kinv4[4] * d * m * s_th2
-                + 3.0 * kinv4[5] * d * m * s_th3
-                + kinv4[7] * d * m * s_th5
-                + 6.0 * kinv4[0] * m
-                + 2.0 * kinv4[6] * d * m * s_th4
-                + 5.0 * kinv4[3] * d * m * s_th1;
-            let t_d6a679 = 5.0 * kinv[0] * d * m * dth1 * c_th1;
-            let t_afc67d = kinv7[0] * t_f5458e
-                + kinv6[0] * t_031862
-                + 5.0 * kinv2[0] * d * m * dth1 * s_th1
-                + kinv5[0] * t_e828c3
-                + t_d6a679
-                + kinv8[0] * t_d09b75;
-            let t_03b205 = kinv[0] * d * m * dth5 * c_th5;
-            let t_f577ac = kinv6[0] * t_3260b4
-                + kinv7[0] * t_f5e6e0
-                + kinv5[0] * t_1ec92d
-                + t_03b205
-                + kinv4[0] * t_d09b75
-                + kinv2[0] * d * m * dth5 * s_th5;
-            let t_ec7a7c = kinv[13] * dth5 * c_th5
-                + kinv[12] * dth4 * c_th4
-                + kinv[10] * dth2 * c_th2
-                + kinv[11] * dth3 * c_th3
-                + kinv[9] * dth1 * c_th1
-                + kinv[8] * dth0 * c_th0;
-            let t_4cce51 = 4.0 * kinv[0] * d * m * dth2 * c_th2;
-            let t_e77779 = kinv7[0] * t_57688b
-                + 4.0 * kinv2[0] * d * m * dth2 * s_th2
-                + kinv4[0] * t_e828c3
-                + t_4cce51
-                + kinv6[0] * t_8e06cb
-                + kinv8[0] * t_1ec92d;
-            let t_6bf1c0 = 4.0 * kinv5[0] * d * m * dth2 * c_th2;
-            let t_ce85ab = kinv8[0] * d * m * dth5 * c_th5;
-            let t_878ad6 = 2.0 * kinv7[0] * d * m * dth4 * c_th4;
-            let t_98e566 = 3.0 * kinv6[0] * d * m * dth3 * c_th3;
-            let t_95d6a0 = 5.0 * kinv4[0] * d * m * dth1 * c_th1;
-            let t_78b343 = t_6bf1c0 + t_ce85ab + t_878ad6 + t_98e566 + t_95d6a0;
-            let t_436ccf = kinv5[0] * t_3b3709
-                + kinv4[0] * t_2c10e3
-                + kinv2[0] * dth4 * s_th4
-                + kinv6[0] * t_b445e4
-                + kinv[0] * dth4 * c_th4;
-            let t_59ab44 = kinv[12] * t_b445e4 + kinv[13] * t_6bf4bb;
-            let t_73095e = kinv[12] * t_3b3709 + kinv[11] * t_2e4019 + kinv[13] * t_087ebe;
-            let t_234d8f = 3.0 * kinv[0] * d * m * dth3 * c_th3;
-            let t_ba3fe6 = kinv8[0] * t_3260b4
-                + kinv4[0] * t_031862
-                + 3.0 * kinv2[0] * d * m * dth3 * s_th3
-                + t_234d8f
-                + kinv7[0] * t_7e33ee
-                + kinv5[0] * t_8e06cb;
-            let t_9df2ce = kinv2[0] * dth5 * s_th5
-                + kinv4[0] * t_498015
-                + kinv6[0] * t_6bf4bb
-                + kinv7[0] * t_24b605
-                + kinv[0] * dth5 * c_th5
-                + kinv5[0] * t_087ebe;
-            let t_b61db9 = kinv[0] * dth0 * c_th0 + kinv2[0] * dth0 * s_th0;
-            let t_549496 = kinv4[0] * t_9b409f
-                + kinv2[0] * dth3 * s_th3
-                + kinv5[0] * t_2e4019
-                + kinv[0] * dth3 * c_th3;
-            let t_e5b774 = kinv[13] * dth5 * s_th5
-                + kinv[8] * dth0 * s_th0
-                + kinv[10] * dth2 * s_th2
-                + kinv[9] * dth1 * s_th1
-                + kinv[12] * dth4 * s_th4
-                + kinv[11] * dth3 * s_th3;
-            let t_d55fea = kinv8[0] * d * m * dth5 * s_th5
-                + 5.0 * kinv4[0] * d * m * dth1 * s_th1
-                + 4.0 * kinv5[0] * d * m * dth2 * s_th2
-                + 2.0 * kinv7[0] * d * m * dth4 * s_th4
-                + 3.0 * kinv6[0] * d * m * dth3 * s_th3;
-            let t_36d899 = kinv[11] * t_9b409f
-                + kinv[10] * t_9c1276
-                + kinv[12] * t_2c10e3
-                + kinv[13] * t_498015;
-            let t_e7c2d6 = kinv[0] * dth1 * c_th1 + kinv2[0] * dth1 * s_th1;
-            let t_f90bd3 = kinv2[0] * dth2 * s_th2 + kinv4[0] * t_9c1276 + kinv[0] * dth2 * c_th2;
-            let t_de5764 = 2.0 * kinv[0] * d * m * dth4 * c_th4;
-            let t_b8f1bd = t_de5764
-                + kinv8[0] * t_f5e6e0
-                + kinv5[0] * t_57688b
-                + 2.0 * kinv2[0] * d * m * dth4 * s_th4
-                + kinv4[0] * t_f5458e
-                + kinv6[0] * t_7e33ee;
-            let t_716a24 = kinv7[3] * t_afc67d
-                + kinv7[7] * t_f577ac
-                + kinv7[0] * t_ec7a7c
-                + kinv7[4] * t_e77779
-                + kinv7[0] * t_78b343
-                + kinv7[12] * t_436ccf
-                + kinv7[5] * t_59ab44
-                + kinv7[4] * t_73095e
-                + kinv7[5] * t_ba3fe6
-                + kinv7[13] * t_9df2ce
-                + kinv7[8] * t_b61db9
-                + kinv7[11] * t_549496
-                + kinv7[1] * t_e5b774
-                + kinv7[1] * t_d55fea
-                + kinv7[3] * t_36d899
-                + kinv7[6] * kinv[13] * t_24b605
-                + kinv7[9] * t_e7c2d6
-                + kinv7[10] * t_f90bd3
-                + kinv7[6] * t_b8f1bd;
-            let t_b39c0c = kinv[3] * dth0 * c_th0 + kinv2[3] * dth0 * s_th0;
-            let t_8b09b4 = kinv2[3] * dth3 * s_th3
-                + kinv[3] * dth3 * c_th3
-                + kinv5[3] * t_2e4019
-                + kinv4[3] * t_9b409f;
-            let t_f2c501 = kinv4[10] * dth2 * s_th2
-                + kinv4[12] * dth4 * s_th4
-                + kinv4[8] * dth0 * s_th0
-                + kinv4[11] * dth3 * s_th3
-                + kinv4[9] * dth1 * s_th1
-                + kinv4[13] * dth5 * s_th5;
-            let t_72ac52 = kinv4[13] * t_6bf4bb + kinv4[12] * t_b445e4;
-            let t_43db95 = kinv[3] * dth4 * c_th4
-                + kinv5[3] * t_3b3709
-                + kinv6[3] * t_b445e4
-                + kinv4[3] * t_2c10e3
-                + kinv2[3] * dth4 * s_th4;
-            let t_36fb0e = kinv4[3] * t_031862
-                + kinv5[3] * t_8e06cb
-                + kinv8[3] * t_3260b4
-                + kinv7[3] * t_7e33ee
-                + 3.0 * kinv[3] * d * m * dth3 * c_th3
-                + 3.0 * kinv2[3] * d * m * dth3 * s_th3;
-            let t_22d7f8 = kinv4[9] * dth1 * c_th1
-                + kinv4[12] * dth4 * c_th4
-                + kinv4[10] * dth2 * c_th2
-                + kinv4[13] * dth5 * c_th5
-                + kinv4[11] * dth3 * c_th3
-                + kinv4[8] * dth0 * c_th0;
-            let t_f2994e = kinv4[3] * t_d09b75
-                + kinv[3] * d * m * dth5 * c_th5
-                + kinv2[3] * d * m * dth5 * s_th5
-                + kinv7[3] * t_f5e6e0
-                + kinv6[3] * t_3260b4
-                + kinv5[3] * t_1ec92d;
-            let t_b28232 = kinv2[3] * dth1 * s_th1 + kinv[3] * dth1 * c_th1;
-            let t_d4dd97 = kinv4[3] * t_e828c3
-                + kinv6[3] * t_8e06cb
-                + 4.0 * kinv2[3] * d * m * dth2 * s_th2
-                + kinv8[3] * t_1ec92d
-                + 4.0 * kinv[3] * d * m * dth2 * c_th2
-                + kinv7[3] * t_57688b;
-            let t_fe6aaa = 5.0 * kinv4[3] * d * m * dth1 * c_th1;
-            let t_0701c7 = t_fe6aaa
-                + 2.0 * kinv7[3] * d * m * dth4 * c_th4
-                + kinv8[3] * d * m * dth5 * c_th5
-                + 4.0 * kinv5[3] * d * m * dth2 * c_th2
-                + 3.0 * kinv6[3] * d * m * dth3 * c_th3;
-            let t_b39319 = kinv4[13] * t_087ebe + kinv4[12] * t_3b3709 + kinv4[11] * t_2e4019;
-            let t_ce6404 = kinv4[12] * t_2c10e3
-                + kinv4[11] * t_9b409f
-                + kinv4[10] * t_9c1276
-                + kinv4[13] * t_498015;
-            let t_605be2 = kinv6[3] * t_7e33ee
-                + 2.0 * kinv[3] * d * m * dth4 * c_th4
-                + kinv4[3] * t_f5458e
-                + kinv8[3] * t_f5e6e0
-                + kinv5[3] * t_57688b
-                + 2.0 * kinv2[3] * d * m * dth4 * s_th4;
-            let t_331c63 = kinv[3] * dth2 * c_th2 + kinv4[3] * t_9c1276 + kinv2[3] * dth2 * s_th2;
-            let t_e2f1f9 = 5.0 * kinv2[3] * d * m * dth1 * s_th1;
-            let t_be0c8e = 5.0 * kinv[3] * d * m * dth1 * c_th1;
-            let t_e4027a = kinv8[3] * t_d09b75
-                + kinv7[3] * t_f5458e
-                + kinv6[3] * t_031862
-                + t_e2f1f9
-                + t_be0c8e
-                + kinv5[3] * t_e828c3;
-            let t_e77cff = kinv5[3] * t_087ebe
-                + kinv6[3] * t_6bf4bb
-                + kinv7[3] * t_24b605
-                + kinv4[3] * t_498015
-                + kinv[3] * dth5 * c_th5
-                + kinv2[3] * dth5 * s_th5;
-            let t_39553a = 5.0 * kinv4[3] * d * m * dth1 * s_th1;
-            let t_1035f1 = 2.0 * kinv7[3] * d * m * dth4 * s_th4
-                + kinv8[3] * d * m * dth5 * s_th5
-                + 3.0 * kinv6[3] * d * m * dth3 * s_th3
-                + 4.0 * kinv5[3] * d * m * dth2 * s_th2
-                + t_39553a;
-            let t_4314f4 = kinv7[8] * t_b39c0c
-                + kinv7[11] * t_8b09b4
-                + kinv7[1] * t_f2c501
-                + kinv7[5] * t_72ac52
-                + kinv7[12] * t_43db95
-                + kinv7[5] * t_36fb0e
-                + kinv7[0] * t_22d7f8
-                + kinv7[7] * t_f2994e
-                + kinv7[9] * t_b28232
-                + kinv7[4] * t_d4dd97
-                + kinv7[0] * t_0701c7
-                + kinv7[4] * t_b39319
-                + kinv7[3] * t_ce6404
-                + kinv7[6] * t_605be2
-                + kinv7[10] * t_331c63
-                + kinv7[3] * t_e4027a
-                + kinv7[13] * t_e77cff
-                + kinv7[1] * t_1035f1
-                + kinv4[13] * kinv7[6] * t_24b605;
-            let t_0952d5 = 2.0 * kinv7[6] * d * m * dth4 * c_th4;
-            let t_8d961c = kinv4[4] * t_2c10e3
-                + kinv[4] * dth4 * c_th4
-                + kinv6[4] * t_b445e4
-                + kinv5[4] * t_3b3709
-                + kinv2[4] * dth4 * s_th4;
-            let t_5b0d37 = kinv5[13] * t_6bf4bb + kinv5[12] * t_b445e4;
-            let t_8e3031 = kinv[4] * dth1 * c_th1 + kinv2[4] * dth1 * s_th1;
-            let t_eb4cec = kinv2[4] * d * m * dth5 * s_th5
-                + kinv[4] * d * m * dth5 * c_th5
-                + kinv7[4] * t_f5e6e0
-                + kinv4[4] * t_d09b75
-                + kinv6[4] * t_3260b4
-                + kinv5[4] * t_1ec92d;
-            let t_717a9f = kinv5[13] * t_087ebe + kinv5[12] * t_3b3709 + kinv5[11] * t_2e4019;
-            let t_1026e4 = kinv[4] * dth0 * c_th0 + kinv2[4] * dth0 * s_th0;
-            let t_bdd018 = kinv[4] * dth3 * c_th3
-                + kinv2[4] * dth3 * s_th3
-                + kinv4[4] * t_9b409f
-                + kinv5[4] * t_2e4019;
-            let t_bab125 = kinv4[4] * t_498015
-                + kinv2[4] * dth5 * s_th5
-                + kinv7[4] * t_24b605
-                + kinv5[4] * t_087ebe
-                + kinv6[4] * t_6bf4bb
-                + kinv[4] * dth5 * c_th5;
-            let t_be41fa = 2.0 * kinv[4] * d * m * dth4 * c_th4
-                + 2.0 * kinv2[4] * d * m * dth4 * s_th4
-                + kinv8[4] * t_f5e6e0
-                + kinv6[4] * t_7e33ee
-                + kinv4[4] * t_f5458e
-                + kinv5[4] * t_57688b;
-            let t_b3a42f = 3.0 * kinv[4] * d * m * dth3 * c_th3
-                + kinv8[4] * t_3260b4
-                + kinv4[4] * t_031862
-                + kinv5[4] * t_8e06cb
-                + 3.0 * kinv2[4] * d * m * dth3 * s_th3
-                + kinv7[4] * t_7e33ee;
-            let t_23f25a = 4.0 * kinv5[4] * d * m * dth2 * c_th2;
-            let t_f5f1b1 = 2.0 * kinv7[4] * d * m * dth4 * c_th4
-                + kinv8[4] * d * m * dth5 * c_th5
-                + 5.0 * kinv4[4] * d * m * dth1 * c_th1
-                + 3.0 * kinv6[4] * d * m * dth3 * c_th3
-                + t_23f25a;
-            let t_a539f5 = kinv5[10] * dth2 * s_th2
-                + kinv5[13] * dth5 * s_th5
-                + kinv5[9] * dth1 * s_th1
-                + kinv5[11] * dth3 * s_th3
-                + kinv5[12] * dth4 * s_th4
-                + kinv5[8] * dth0 * s_th0;
-            let t_aab1f5 = 4.0 * kinv2[4] * d * m * dth2 * s_th2;
-            let t_9e9ecd = 4.0 * kinv[4] * d * m * dth2 * c_th2;
-            let t_987252 = kinv8[4] * t_1ec92d
-                + kinv7[4] * t_57688b
-                + t_aab1f5
-                + kinv4[4] * t_e828c3
-                + t_9e9ecd
-                + kinv6[4] * t_8e06cb;
-            let t_c04841 = 4.0 * kinv5[4] * d * m * dth2 * s_th2;
-            let t_355a91 = t_c04841
-                + 2.0 * kinv7[4] * d * m * dth4 * s_th4
-                + kinv8[4] * d * m * dth5 * s_th5
-                + 3.0 * kinv6[4] * d * m * dth3 * s_th3
-                + 5.0 * kinv4[4] * d * m * dth1 * s_th1;
-            let t_e04210 = kinv5[4] * t_e828c3
-                + kinv8[4] * t_d09b75
-                + 5.0 * kinv2[4] * d * m * dth1 * s_th1
-                + 5.0 * kinv[4] * d * m * dth1 * c_th1
-                + kinv6[4] * t_031862
-                + kinv7[4] * t_f5458e;
-            let t_5d36c0 = kinv4[4] * t_9c1276 + kinv[4] * dth2 * c_th2 + kinv2[4] * dth2 * s_th2;
-            let t_952314 = kinv5[11] * dth3 * c_th3
-                + kinv5[12] * dth4 * c_th4
-                + kinv5[8] * dth0 * c_th0
-                + kinv5[10] * dth2 * c_th2
-                + kinv5[9] * dth1 * c_th1
-                + kinv5[13] * dth5 * c_th5;
-            let t_d77515 = kinv5[13] * t_498015
-                + kinv5[12] * t_2c10e3
-                + kinv5[10] * t_9c1276
-                + kinv5[11] * t_9b409f;
-            let t_996989 = kinv7[12] * t_8d961c
-                + kinv7[5] * t_5b0d37
-                + kinv7[9] * t_8e3031
-                + kinv5[13] * kinv7[6] * t_24b605
-                + kinv7[7] * t_eb4cec
-                + kinv7[4] * t_717a9f
-                + kinv7[8] * t_1026e4
-                + kinv7[11] * t_bdd018
-                + kinv7[13] * t_bab125
-                + kinv7[6] * t_be41fa
-                + kinv7[5] * t_b3a42f
-                + kinv7[0] * t_f5f1b1
-                + kinv7[1] * t_a539f5
-                + kinv7[4] * t_987252
-                + kinv7[1] * t_355a91
-                + kinv7[3] * t_e04210
-                + kinv7[10] * t_5d36c0
-                + kinv7[0] * t_952314
-                + kinv7[3] * t_d77515;
-            let t_c8fb8c = 2.0 * kinv[5] * d * m * dth4 * c_th4
-                + kinv4[5] * t_f5458e
-                + kinv6[5] * t_7e33ee
-                + kinv8[5] * t_f5e6e0
-                + kinv5[5] * t_57688b
-                + 2.0 * kinv2[5] * d * m * dth4 * s_th4;
-            let t_7e9708 = kinv4[5] * t_9b409f
-                + kinv5[5] * t_2e4019
-                + kinv[5] * dth3 * c_th3
-                + kinv2[5] * dth3 * s_th3;
-            let t_638dcd = kinv6[11] * t_9b409f
-                + kinv6[13] * t_498015
-                + kinv6[10] * t_9c1276
-                + kinv6[12] * t_2c10e3;
-            let t_71e799 = kinv2[5] * dth2 * s_th2 + kinv[5] * dth2 * c_th2 + kinv4[5] * t_9c1276;
-            let t_b24940 = kinv[5] * d * m * dth5 * c_th5
-                + kinv2[5] * d * m * dth5 * s_th5
-                + kinv4[5] * t_d09b75
-                + kinv5[5] * t_1ec92d
-                + kinv7[5] * t_f5e6e0
-                + kinv6[5] * t_3260b4;
-            let t_a96a78 = kinv4[5] * t_498015
-                + kinv2[5] * dth5 * s_th5
-                + kinv7[5] * t_24b605
-                + kinv6[5] * t_6bf4bb
-                + kinv[5] * dth5 * c_th5
-                + kinv5[5] * t_087ebe;
-            let t_0d40ba = 3.0 * kinv6[5] * d * m * dth3 * c_th3;
-            let t_c2007d = 2.0 * kinv7[5] * d * m * dth4 * c_th4
-                + 5.0 * kinv4[5] * d * m * dth1 * c_th1
-                + kinv8[5] * d * m * dth5 * c_th5
-                + 4.0 * kinv5[5] * d * m * dth2 * c_th2
-                + t_0d40ba;
-            let t_1cb8ad = kinv6[5] * t_8e06cb
-                + 4.0 * kinv[5] * d * m * dth2 * c_th2
-                + kinv7[5] * t_57688b
-                + 4.0 * kinv2[5] * d * m * dth2 * s_th2
-                + kinv4[5] * t_e828c3
-                + kinv8[5] * t_1ec92d;
-            let t_e1dfda = kinv6[11] * t_2e4019 + kinv6[12] * t_3b3709 + kinv6[13] * t_087ebe;
-            let t_190035 = kinv6[11] * dth3 * s_th3
-                + kinv6[10] * dth2 * s_th2
-                + kinv6[12] * dth4 * s_th4
-                + kinv6[13] * dth5 * s_th5
-                + kinv6[8] * dth0 * s_th0
-                + kinv6[9] * dth1 * s_th1;
-            let t_cafacc = 3.0 * kinv2[5] * d * m * dth3 * s_th3;
-            let t_bea9de = 3.0 * kinv[5] * d * m * dth3 * c_th3;
-            let t_f9e9fe = kinv4[5] * t_031862
-                + kinv8[5] * t_3260b4
-                + t_cafacc
-                + kinv5[5] * t_8e06cb
-                + t_bea9de
-                + kinv7[5] * t_7e33ee;
-            let t_43fa53 = kinv6[13] * t_6bf4bb + kinv6[12] * t_b445e4;
-            let t_0ec4f1 = kinv6[5] * t_b445e4
-                + kinv2[5] * dth4 * s_th4
-                + kinv4[5] * t_2c10e3
-                + kinv[5] * dth4 * c_th4
-                + kinv5[5] * t_3b3709;
-            let t_1acd2a = kinv6[5] * t_031862
-                + 5.0 * kinv2[5] * d * m * dth1 * s_th1
-                + kinv8[5] * t_d09b75
-                + 5.0 * kinv[5] * d * m * dth1 * c_th1
-                + kinv7[5] * t_f5458e
-                + kinv5[5] * t_e828c3;
-            let t_f6c842 = 3.0 * kinv6[5] * d * m * dth3 * s_th3;
-            let t_2c4333 = t_f6c842
-                + 4.0 * kinv5[5] * d * m * dth2 * s_th2
-                + kinv8[5] * d * m * dth5 * s_th5
-                + 5.0 * kinv4[5] * d * m * dth1 * s_th1
-                + 2.0 * kinv7[5] * d * m * dth4 * s_th4;
-            let t_7cb3b7 = kinv2[5] * dth0 * s_th0 + kinv[5] * dth0 * c_th0;
-            let t_b8edad = kinv2[5] * dth1 * s_th1 + kinv[5] * dth1 * c_th1;
-            let t_0f0671 = kinv6[11] * dth3 * c_th3
-                + kinv6[10] * dth2 * c_th2
-                + kinv6[9] * dth1 * c_th1
-                + kinv6[8] * dth0 * c_th0
-                + kinv6[13] * dth5 * c_th5
-                + kinv6[12] * dth4 * c_th4;
-            let t_24d15c = kinv7[6] * t_c8fb8c
-                + kinv7[11] * t_7e9708
-                + kinv7[3] * t_638dcd
-                + kinv7[10] * t_71e799
-                + kinv7[7] * t_b24940
-                + kinv7[13] * t_a96a78
-                + kinv6[13] * kinv7[6] * t_24b605
-                + kinv7[0] * t_c2007d
-                + kinv7[4] * t_1cb8ad
-                + kinv7[4] * t_e1dfda
-                + kinv7[1] * t_190035
-                + kinv7[5] * t_f9e9fe
-                + kinv7[5] * t_43fa53
-                + kinv7[12] * t_0ec4f1
-                + kinv7[3] * t_1acd2a
-                + kinv7[1] * t_2c4333
-                + kinv7[8] * t_7cb3b7
-                + kinv7[9] * t_b8edad
-                + kinv7[0] * t_0f0671;
-            let t_035a70 = kinv8[7] * d * m * dth5 * c_th5;
-            let t_6463db = 3.0 * kinv6[7] * d * m * dth3 * c_th3
-                + 4.0 * kinv5[7] * d * m * dth2 * c_th2
-                + 2.0 * kinv7[7] * d * m * dth4 * c_th4
-                + t_035a70
-                + 5.0 * kinv4[7] * d * m * dth1 * c_th1;
-            let t_5f810f = kinv4[7] * t_f5458e
-                + kinv8[7] * t_f5e6e0
-                + kinv5[7] * t_57688b
-                + kinv6[7] * t_7e33ee
-                + 2.0 * kinv[7] * d * m * dth4 * c_th4
-                + 2.0 * kinv2[7] * d * m * dth4 * s_th4;
-            let t_457548 = kinv8[13] * t_6bf4bb + kinv8[12] * t_b445e4;
-            let t_6f43d1 = kinv4[7] * t_9c1276 + kinv[7] * dth2 * c_th2 + kinv2[7] * dth2 * s_th2;
-            let t_0f9479 = 4.0 * kinv[7] * d * m * dth2 * c_th2
-                + kinv8[7] * t_1ec92d
-                + kinv6[7] * t_8e06cb
-                + kinv4[7] * t_e828c3
-                + kinv7[7] * t_57688b
-                + 4.0 * kinv2[7] * d * m * dth2 * s_th2;
-            let t_137fed = kinv8[10] * dth2 * s_th2
-                + kinv8[13] * dth5 * s_th5
-                + kinv8[11] * dth3 * s_th3
-                + kinv8[9] * dth1 * s_th1
-                + kinv8[12] * dth4 * s_th4
-                + kinv8[8] * dth0 * s_th0;
-            let t_69dffc = kinv8[11] * t_9b409f
-                + kinv8[12] * t_2c10e3
-                + kinv8[13] * t_498015
-                + kinv8[10] * t_9c1276;
-            let t_ec0782 = kinv8[12] * t_3b3709 + kinv8[11] * t_2e4019 + kinv8[13] * t_087ebe;
-            let t_ba223e = kinv[7] * dth0 * c_th0 + kinv2[7] * dth0 * s_th0;
-            let t_acab9e = 3.0 * kinv2[7] * d * m * dth3 * s_th3
-                + kinv7[7] * t_7e33ee
-                + kinv5[7] * t_8e06cb
-                + kinv8[7] * t_3260b4
-                + kinv4[7] * t_031862
-                + 3.0 * kinv[7] * d * m * dth3 * c_th3;
-            let t_d745c8 = kinv[7] * dth3 * c_th3
-                + kinv2[7] * dth3 * s_th3
-                + kinv4[7] * t_9b409f
-                + kinv5[7] * t_2e4019;
-            let t_110cc2 = kinv8[11] * dth3 * c_th3
-                + kinv8[9] * dth1 * c_th1
-                + kinv8[10] * dth2 * c_th2
-                + kinv8[12] * dth4 * c_th4
-                + kinv8[13] * dth5 * c_th5
-                + kinv8[8] * dth0 * c_th0;
-            let t_e568fc = kinv[7] * d * m * dth5 * c_th5;
-            let t_ba1cef = kinv2[7] * d * m * dth5 * s_th5;
-            let t_ce77e5 = kinv5[7] * t_1ec92d
-                + kinv6[7] * t_3260b4
-                + kinv7[7] * t_f5e6e0
-                + t_e568fc
-                + kinv4[7] * t_d09b75
-                + t_ba1cef;
-            let t_54bb25 = kinv2[7] * dth4 * s_th4
-                + kinv4[7] * t_2c10e3
-                + kinv5[7] * t_3b3709
-                + kinv[7] * dth4 * c_th4
-                + kinv6[7] * t_b445e4;
-            let t_f2f594 = kinv8[7] * t_d09b75
-                + 5.0 * kinv2[7] * d * m * dth1 * s_th1
-                + 5.0 * kinv[7] * d * m * dth1 * c_th1
-                + kinv5[7] * t_e828c3
-                + kinv7[7] * t_f5458e
-                + kinv6[7] * t_031862;
-            let t_17d989 = kinv[7] * dth1 * c_th1 + kinv2[7] * dth1 * s_th1;
-            let t_53b18a = kinv8[7] * d * m * dth5 * s_th5;
-            let t_31aeb2 = 2.0 * kinv7[7] * d * m * dth4 * s_th4
-                + 4.0 * kinv5[7] * d * m * dth2 * s_th2
-                + 5.0 * kinv4[7] * d * m * dth1 * s_th1
-                + t_53b18a
-                + 3.0 * kinv6[7] * d * m * dth3 * s_th3;
-            let t_077d7d = kinv[7] * dth5 * c_th5
-                + kinv6[7] * t_6bf4bb
-                + kinv4[7] * t_498015
-                + kinv5[7] * t_087ebe
-                + kinv2[7] * dth5 * s_th5
-                + kinv7[7] * t_24b605;
-            let t_e7b89a = kinv7[0] * t_6463db
-                + kinv7[6] * t_5f810f
-                + kinv7[5] * t_457548
-                + kinv7[10] * t_6f43d1
-                + kinv7[4] * t_0f9479
-                + kinv7[6] * kinv8[13] * t_24b605
-                + kinv7[1] * t_137fed
-                + kinv7[3] * t_69dffc
-                + kinv7[4] * t_ec0782
-                + kinv7[8] * t_ba223e
-                + kinv7[5] * t_acab9e
-                + kinv7[11] * t_d745c8
-                + kinv7[0] * t_110cc2
-                + kinv7[7] * t_ce77e5
-                + kinv7[12] * t_54bb25
-                + kinv7[3] * t_f2f594
-                + kinv7[9] * t_17d989
-                + kinv7[1] * t_31aeb2
-                + kinv7[13] * t_077d7d;
-            let t_e40c0e = kinv2[6] * dth0 * s_th0 + kinv[6] * dth0 * c_th0;
-            let t_75522b = kinv7[6] * t_57688b
-                + 4.0 * kinv2[6] * d * m * dth2 * s_th2
-                + kinv6[6] * t_8e06cb
-                + kinv4[6] * t_e828c3
-                + 4.0 * kinv[6] * d * m * dth2 * c_th2
-                + kinv8[6] * t_1ec92d;
-            let t_7e62d4 = 2.0 * kinv[6] * d * m * dth4 * c_th4;
-            let t_3cf338 = 2.0 * kinv2[6] * d * m * dth4 * s_th4;
-            let t_44c536 = kinv4[6] * t_f5458e
-                + t_7e62d4
-                + kinv6[6] * t_7e33ee
-                + t_3cf338
-                + kinv5[6] * t_57688b
-                + kinv8[6] * t_f5e6e0;
-            let t_758fc4 = kinv6[6] * t_b445e4
-                + kinv2[6] * dth4 * s_th4
-                + kinv4[6] * t_2c10e3
-                + kinv[6] * dth4 * c_th4
-                + kinv5[6] * t_3b3709;
-            let t_6eb3a4 = kinv[6] * dth1 * c_th1 + kinv2[6] * dth1 * s_th1;
-            let t_1264fd = kinv7[13] * t_087ebe + kinv7[12] * t_3b3709 + kinv7[11] * t_2e4019;
-            let t_4c1df1 = kinv2[6] * dth2 * s_th2 + kinv[6] * dth2 * c_th2 + kinv4[6] * t_9c1276;
-            let t_c49b5a = kinv5[6] * t_087ebe
-                + kinv2[6] * dth5 * s_th5
-                + kinv6[6] * t_6bf4bb
-                + kinv7[6] * t_24b605
-                + kinv[6] * dth5 * c_th5
-                + kinv4[6] * t_498015;
-            let t_5bd24e = kinv8[6] * t_d09b75
-                + kinv5[6] * t_e828c3
-                + kinv7[6] * t_f5458e
-                + 5.0 * kinv2[6] * d * m * dth1 * s_th1
-                + kinv6[6] * t_031862
-                + 5.0 * kinv[6] * d * m * dth1 * c_th1;
-            let t_16af11 = 2.0 * kinv7[6] * d * m * dth4 * s_th4;
-            let t_d13197 = 5.0 * kinv4[6] * d * m * dth1 * s_th1
-                + 4.0 * kinv5[6] * d * m * dth2 * s_th2
-                + kinv8[6] * d * m * dth5 * s_th5
-                + t_16af11
-                + 3.0 * kinv6[6] * d * m * dth3 * s_th3;
-            let t_c116f0 = 3.0 * kinv2[6] * d * m * dth3 * s_th3
-                + kinv5[6] * t_8e06cb
-                + kinv4[6] * t_031862
-                + kinv8[6] * t_3260b4
-                + 3.0 * kinv[6] * d * m * dth3 * c_th3
-                + kinv7[6] * t_7e33ee;
-            let t_76573f = 3.0 * kinv6[6] * d * m * dth3 * c_th3
-                + 4.0 * kinv5[6] * d * m * dth2 * c_th2
-                + t_0952d5
-                + kinv8[6] * d * m * dth5 * c_th5
-                + 5.0 * kinv4[6] * d * m * dth1 * c_th1;
-            let t_df7e5c = kinv4[6] * t_9b409f
-                + kinv5[6] * t_2e4019
-                + kinv2[6] * dth3 * s_th3
-                + kinv[6] * dth3 * c_th3;
-            let t_80b998 = kinv7[11] * t_9b409f
-                + kinv7[13] * t_498015
-                + kinv7[10] * t_9c1276
-                + kinv7[12] * t_2c10e3;
-            let t_7c2077 = kinv7[9] * dth1 * s_th1
-                + kinv7[13] * dth5 * s_th5
-                + kinv7[10] * dth2 * s_th2
-                + kinv7[11] * dth3 * s_th3
-                + kinv7[12] * dth4 * s_th4
-                + kinv7[8] * dth0 * s_th0;
-            let t_9a8390 = kinv4[6] * t_d09b75
-                + kinv[6] * d * m * dth5 * c_th5
-                + kinv7[6] * t_f5e6e0
-                + kinv6[6] * t_3260b4
-                + kinv5[6] * t_1ec92d
-                + kinv2[6] * d * m * dth5 * s_th5;
-            let t_0b3d4a = kinv7[12] * t_b445e4 + kinv7[13] * t_6bf4bb;
-            let t_78d215 = kinv7[8] * dth0 * c_th0
-                + kinv7[12] * dth4 * c_th4
-                + kinv7[13] * dth5 * c_th5
-                + kinv7[10] * dth2 * c_th2
-                + kinv7[9] * dth1 * c_th1
-                + kinv7[11] * dth3 * c_th3;
-            let t_a4405e = kinv7[8] * t_e40c0e
-                + kinv7[4] * t_75522b
-                + kinv7[6] * t_44c536
-                + kinv7[12] * t_758fc4
-                + kinv7[13] * kinv7[6] * t_24b605
-                + kinv7[9] * t_6eb3a4
-                + kinv7[4] * t_1264fd
-                + kinv7[10] * t_4c1df1
-                + kinv7[13] * t_c49b5a
-                + kinv7[3] * t_5bd24e
-                + kinv7[1] * t_d13197
-                + kinv7[5] * t_c116f0
-                + kinv7[0] * t_76573f
-                + kinv7[11] * t_df7e5c
-                + kinv7[3] * t_80b998
-                + kinv7[1] * t_7c2077
-                + kinv7[7] * t_9a8390
-                + kinv7[5] * t_0b3d4a
-                + kinv7[0] * t_78d215;
-            let t_86d8ca = dth3 * t_f5b38b
-                + dth2 * t_371989
-                + 2.0 * d * m * dx * s_th4
-                + dth5 * t_18606d
-                + dth1 * t_737b8f
-                + dth4 * t_5a72ba
-                - 2.0 * d * m * dy * c_th4;
-            let t_476cc6 = 2.0 * kinv2[6] * d * m * s_th4
-                + 5.0 * kinv2[3] * d * m * s_th1
-                + 3.0 * kinv2[5] * d * m * s_th3
-                + kinv2[7] * d * m * s_th5
-                + 4.0 * kinv2[4] * d * m * s_th2
-                + 6.0 * kinv2[0] * m;
-            let t_2e43e1 = 3.0 * ginv8[0] * d * m * dth3 * c_th3
-                + ginv8[6] * dth3 * (t_193946 - t_45d4f2)
-                + 3.0 * ginv8[1] * d * m * dth3 * s_th3
-                + ginv8[7] * dth3 * (t_ba0385 - t_330377)
-                + ginv8[3] * dth3 * (t_740575 - t_4b7f0d)
-                + 0.5 * ginv8[5] * (t_2a853c - t_2a853c)
-                + ginv8[4] * dth3 * (t_48364b - t_ad2976);
-            let t_381d52 = ginv8[5] * dth2 * (t_ad2976 - t_48364b)
-                + 0.5 * ginv8[4] * (t_4e8912 - t_4e8912)
-                + ginv8[3] * dth2 * (t_e5e5f6 - t_2bba1a)
-                + 4.0 * ginv8[1] * d * m * dth2 * s_th2
-                + ginv8[7] * dth2 * (t_714ad9 - t_8b12b4)
-                + ginv8[6] * dth2 * (t_f78b8e - t_1a2fd3)
-                + 4.0 * ginv8[0] * d * m * dth2 * c_th2;
-            let t_01e2f4 = 2.0 * ginv8[0] * d * m * dth4 * c_th4
-                + 0.5 * ginv8[6] * (t_836f10 - t_836f10)
-                + 2.0 * ginv8[1] * d * m * dth4 * s_th4
-                + ginv8[3] * dth4 * (t_ea7b0f - t_6c3a8a)
-                + ginv8[7] * dth4 * (t_aba66f - t_8efd48)
-                + ginv8[5] * dth4 * (t_45d4f2 - t_193946)
-                + ginv8[4] * dth4 * (t_1a2fd3 - t_f78b8e);
-            let t_10e59c = 5.0 * ginv8[0] * d * m * dth1 * c_th1
-                + ginv8[7] * dth1 * (t_3fefdc - t_15e81d)
-                + ginv8[4] * dth1 * (t_2bba1a - t_e5e5f6)
-                + ginv8[6] * dth1 * (t_6c3a8a - t_ea7b0f)
-                + ginv8[5] * dth1 * (t_4b7f0d - t_740575)
-                + 5.0 * ginv8[1] * d * m * dth1 * s_th1
-                + 0.5 * ginv8[3] * (t_555738 - t_555738);
-            let t_bb5b63 = kinv8[1] * t_f2c501
-                + kinv8[9] * t_b28232
-                + kinv8[4] * t_b39319
-                + kinv8[11] * t_8b09b4
-                + kinv8[8] * t_b39c0c
-                + kinv8[4] * t_d4dd97
-                + kinv8[0] * t_22d7f8
-                + kinv8[13] * t_e77cff
-                + kinv8[3] * t_ce6404
-                + kinv8[12] * t_43db95
-                + kinv4[13] * kinv8[6] * t_24b605
-                + kinv8[1] * t_1035f1
-                + kinv8[3] * t_e4027a
-                + kinv8[0] * t_0701c7
-                + kinv8[5] * t_72ac52
-                + kinv8[7] * t_f2994e
-                + kinv8[10] * t_331c63
-                + kinv8[5] * t_36fb0e
-                + kinv8[6] * t_605be2;
-            let t_1286bf = kinv8[1] * t_355a91
-                + kinv8[4] * t_987252
-                + kinv8[1] * t_a539f5
-                + kinv8[12] * t_8d961c
-                + kinv8[7] * t_eb4cec
-                + kinv8[3] * t_e04210
-                + kinv5[13] * kinv8[6] * t_24b605
-                + kinv8[0] * t_f5f1b1
-                + kinv8[8] * t_1026e4
-                + kinv8[9] * t_8e3031
-                + kinv8[5] * t_b3a42f
-                + kinv8[3] * t_d77515
-                + kinv8[10] * t_5d36c0
-                + kinv8[0] * t_952314
-                + kinv8[4] * t_717a9f
-                + kinv8[13] * t_bab125
-                + kinv8[6] * t_be41fa
-                + kinv8[5] * t_5b0d37
-                + kinv8[11] * t_bdd018;
-            let t_23eaf9 = kinv8[1] * t_137fed
-                + kinv8[4] * t_0f9479
-                + kinv8[0] * t_6463db
-                + kinv8[13] * kinv8[6] * t_24b605
-                + kinv8[1] * t_31aeb2
-                + kinv8[0] * t_110cc2
-                + kinv8[8] * t_ba223e
-                + kinv8[10] * t_6f43d1
-                + kinv8[6] * t_5f810f
-                + kinv8[4] * t_ec0782
-                + kinv8[11] * t_d745c8
-                + kinv8[5] * t_acab9e
-                + kinv8[12] * t_54bb25
-                + kinv8[3] * t_f2f594
-                + kinv8[7] * t_ce77e5
-                + kinv8[5] * t_457548
-                + kinv8[13] * t_077d7d
-                + kinv8[9] * t_17d989
-                + kinv8[3] * t_69dffc;
-            let t_85820f = kinv8[0] * t_c2007d
-                + kinv8[3] * t_638dcd
-                + kinv8[1] * t_2c4333
-                + kinv8[12] * t_0ec4f1
-                + kinv8[10] * t_71e799
-                + kinv8[7] * t_b24940
-                + kinv8[13] * t_a96a78
-                + kinv8[1] * t_190035
-                + kinv8[5] * t_43fa53
-                + kinv8[5] * t_f9e9fe
-                + kinv8[8] * t_7cb3b7
-                + kinv8[6] * t_c8fb8c
-                + kinv8[4] * t_e1dfda
-                + kinv8[4] * t_1cb8ad
-                + kinv8[9] * t_b8edad
-                + kinv6[13] * kinv8[6] * t_24b605
-                + kinv8[11] * t_7e9708
-                + kinv8[3] * t_1acd2a
-                + kinv8[0] * t_0f0671;
-            let t_f9bbbb = kinv7[13] * kinv8[6] * t_24b605
-                + kinv8[5] * t_c116f0
-                + kinv8[5] * t_0b3d4a
-                + kinv8[9] * t_6eb3a4
-                + kinv8[10] * t_4c1df1
-                + kinv8[3] * t_5bd24e
-                + kinv8[1] * t_d13197
-                + kinv8[3] * t_80b998
-                + kinv8[0] * t_78d215
-                + kinv8[4] * t_1264fd
-                + kinv8[4] * t_75522b
-                + kinv8[7] * t_9a8390
-                + kinv8[6] * t_44c536
-                + kinv8[8] * t_e40c0e
-                + kinv8[13] * t_c49b5a
-                + kinv8[0] * t_76573f
-                + kinv8[1] * t_7c2077
-                + kinv8[12] * t_758fc4
-                + kinv8[11] * t_df7e5c;
-            let t_43adc1 = kinv8[5] * t_59ab44
-                + kinv8[4] * t_e77779
-                + kinv8[3] * t_afc67d
-                + kinv8[12] * t_436ccf
-                + kinv8[1] * t_d55fea
-                + kinv8[6] * t_b8f1bd
-                + kinv8[5] * t_ba3fe6
-                + kinv8[0] * t_78b343
-                + kinv8[13] * t_9df2ce
-                + kinv8[6] * kinv[13] * t_24b605
-                + kinv8[7] * t_f577ac
-                + kinv8[10] * t_f90bd3
-                + kinv8[9] * t_e7c2d6
-                + kinv8[3] * t_36d899
-                + kinv8[0] * t_ec7a7c
-                + kinv8[11] * t_549496
-                + kinv8[1] * t_e5b774
-                + kinv8[4] * t_73095e
-                + kinv8[8] * t_b61db9;
-            let t_1c25df = ginv8[1] * d * m * dth5 * s_th5
-                + ginv8[5] * dth5 * (t_330377 - t_ba0385)
-                + ginv8[4] * dth5 * (t_8b12b4 - t_714ad9)
-                + 0.5 * ginv8[7] * (t_4efc56 - t_4efc56)
-                + ginv8[0] * d * m * dth5 * c_th5
-                + ginv8[6] * dth5 * (t_8efd48 - t_aba66f)
-                + ginv8[3] * dth5 * (t_15e81d - t_3fefdc);
-            let t_dfac48 = d * m * dx * s_th5
-                + dth2 * t_7ed03a
-                + dth3 * t_17f952
-                + dth5 * t_6154fb
-                + dth1 * t_db889f
-                + dth4 * t_18606d
-                - d * m * dy * c_th5;
-            let t_900d12 = ginv[5] * dth2 * (t_ad2976 - t_48364b)
-                + 0.5 * ginv[4] * (t_4e8912 - t_4e8912)
-                + 4.0 * ginv[0] * d * m * dth2 * c_th2
-                + ginv[3] * dth2 * (t_e5e5f6 - t_2bba1a)
-                + ginv[6] * dth2 * (t_f78b8e - t_1a2fd3)
-                + 4.0 * ginv[1] * d * m * dth2 * s_th2
-                + ginv[7] * dth2 * (t_714ad9 - t_8b12b4);
-            let t_f47641 = kinv[9] * t_6eb3a4
-                + kinv7[13] * kinv[6] * t_24b605
-                + kinv[7] * t_9a8390
-                + kinv[4] * t_75522b
-                + kinv[1] * t_d13197
-                + kinv[6] * t_44c536
-                + kinv[8] * t_e40c0e
-                + kinv[3] * t_5bd24e
-                + kinv[11] * t_df7e5c
-                + kinv[1] * t_7c2077
-                + kinv[5] * t_0b3d4a
-                + kinv[10] * t_4c1df1
-                + kinv[13] * t_c49b5a
-                + kinv[12] * t_758fc4
-                + kinv[5] * t_c116f0
-                + kinv[0] * t_78d215
-                + kinv[4] * t_1264fd
-                + kinv[0] * t_76573f
-                + kinv[3] * t_80b998;
-            let t_31728c = kinv[4] * t_0f9479
-                + kinv[3] * t_69dffc
-                + kinv[9] * t_17d989
-                + kinv[0] * t_110cc2
-                + kinv[8] * t_ba223e
-                + kinv[10] * t_6f43d1
-                + kinv[4] * t_ec0782
-                + kinv8[13] * kinv[6] * t_24b605
-                + kinv[5] * t_acab9e
-                + kinv[1] * t_137fed
-                + kinv[11] * t_d745c8
-                + kinv[12] * t_54bb25
-                + kinv[0] * t_6463db
-                + kinv[3] * t_f2f594
-                + kinv[1] * t_31aeb2
-                + kinv[7] * t_ce77e5
-                + kinv[5] * t_457548
-                + kinv[6] * t_5f810f
-                + kinv[13] * t_077d7d;
-            let t_1be016 = kinv[12] * t_436ccf
-                + kinv[5] * t_59ab44
-                + kinv[10] * t_f90bd3
-                + kinv[4] * t_73095e
-                + kinv[0] * t_78b343
-                + kinv[0] * t_ec7a7c
-                + kinv[3] * t_36d899
-                + kinv[1] * t_e5b774
-                + kinv[11] * t_549496
-                + kinv[3] * t_afc67d
-                + kinv[1] * t_d55fea
-                + kinv[13] * kinv[6] * t_24b605
-                + kinv[13] * t_9df2ce
-                + kinv[5] * t_ba3fe6
-                + kinv[4] * t_e77779
-                + kinv[7] * t_f577ac
-                + kinv[9] * t_e7c2d6
-                + kinv[6] * t_b8f1bd
-                + kinv[8] * t_b61db9;
-            let t_9ad40f = kinv[9] * t_8e3031
-                + kinv[12] * t_8d961c
-                + kinv[13] * t_bab125
-                + kinv[6] * t_be41fa
-                + kinv[0] * t_952314
-                + kinv[5] * t_b3a42f
-                + kinv[11] * t_bdd018
-                + kinv[1] * t_a539f5
-                + kinv[0] * t_f5f1b1
-                + kinv[4] * t_987252
-                + kinv[5] * t_5b0d37
-                + kinv[8] * t_1026e4
-                + kinv[3] * t_e04210
-                + kinv[10] * t_5d36c0
-                + kinv[7] * t_eb4cec
-                + kinv5[13] * kinv[6] * t_24b605
-                + kinv[3] * t_d77515
-                + kinv[1] * t_355a91
-                + kinv[4] * t_717a9f;
-            let t_02fa9a = kinv[9] * t_b8edad
-                + kinv[12] * t_0ec4f1
-                + kinv[0] * t_c2007d
-                + kinv6[13] * kinv[6] * t_24b605
-                + kinv[13] * t_a96a78
-                + kinv[3] * t_638dcd
-                + kinv[7] * t_b24940
-                + kinv[10] * t_71e799
-                + kinv[0] * t_0f0671
-                + kinv[1] * t_2c4333
-                + kinv[3] * t_1acd2a
-                + kinv[1] * t_190035
-                + kinv[6] * t_c8fb8c
-                + kinv[5] * t_f9e9fe
-                + kinv[8] * t_7cb3b7
-                + kinv[5] * t_43fa53
-                + kinv[11] * t_7e9708
-                + kinv[4] * t_e1dfda
-                + kinv[4] * t_1cb8ad;
-            let t_f7c58d = kinv[4] * t_b39319
-                + kinv[0] * t_22d7f8
-                + kinv[6] * t_605be2
-                + kinv4[13] * kinv[6] * t_24b605
-                + kinv[1] * t_f2c501
-                + kinv[10] * t_331c63
-                + kinv[5] * t_72ac52
-                + kinv[12] * t_43db95
-                + kinv[7] * t_f2994e
-                + kinv[8] * t_b39c0c
-                + kinv[11] * t_8b09b4
-                + kinv[9] * t_b28232
-                + kinv[1] * t_1035f1
-                + kinv[13] * t_e77cff
-                + kinv[4] * t_d4dd97
-                + kinv[3] * t_ce6404
-                + kinv[0] * t_0701c7
-                + kinv[5] * t_36fb0e
-                + kinv[3] * t_e4027a;
-            let t_8192eb = ginv[1] * d * m * dth5 * s_th5
-                + ginv[0] * d * m * dth5 * c_th5
-                + ginv[6] * dth5 * (t_8efd48 - t_aba66f)
-                + ginv[5] * dth5 * (t_330377 - t_ba0385)
-                + ginv[3] * dth5 * (t_15e81d - t_3fefdc)
-                + ginv[4] * dth5 * (t_8b12b4 - t_714ad9)
-                + 0.5 * ginv[7] * (t_4efc56 - t_4efc56);
-            let t_f433dd = ginv[5] * dth4 * (t_45d4f2 - t_193946)
-                + ginv[7] * dth4 * (t_aba66f - t_8efd48)
-                + ginv[4] * dth4 * (t_1a2fd3 - t_f78b8e)
-                + 2.0 * ginv[1] * d * m * dth4 * s_th4
-                + 0.5 * ginv[6] * (t_836f10 - t_836f10)
-                + ginv[3] * dth4 * (t_ea7b0f - t_6c3a8a)
-                + 2.0 * ginv[0] * d * m * dth4 * c_th4;
-            let t_3b372f = 5.0 * ginv[1] * d * m * dth1 * s_th1
-                + ginv[6] * dth1 * (t_6c3a8a - t_ea7b0f)
-                + 0.5 * ginv[3] * (t_555738 - t_555738)
-                + ginv[7] * dth1 * (t_3fefdc - t_15e81d)
-                + 5.0 * ginv[0] * d * m * dth1 * c_th1
-                + ginv[4] * dth1 * (t_2bba1a - t_e5e5f6)
-                + ginv[5] * dth1 * (t_4b7f0d - t_740575);
-            let t_a1cf97 = 0.5 * ginv[5] * (t_2a853c - t_2a853c)
-                + ginv[4] * dth3 * (t_48364b - t_ad2976)
-                + ginv[7] * dth3 * (t_ba0385 - t_330377)
-                + ginv[6] * dth3 * (t_193946 - t_45d4f2)
-                + ginv[3] * dth3 * (t_740575 - t_4b7f0d)
-                + 3.0 * ginv[0] * d * m * dth3 * c_th3
-                + 3.0 * ginv[1] * d * m * dth3 * s_th3;
-            let t_72710c = 4.0 * d * m * dth2 * s_th2
-                + 3.0 * d * m * dth3 * s_th3
-                + d * m * dth5 * s_th5
-                + 2.0 * d * m * dth4 * s_th4
-                + 5.0 * d * m * dth1 * s_th1
-                + 6.0 * m * dx;
-            let t_598b17 = 1.0
-                - (kinv[7] * d * m * s_th5
-                    + 5.0 * kinv[3] * d * m * s_th1
-                    + 2.0 * kinv[6] * d * m * s_th4
-                    + 6.0 * kinv[0] * m
-                    + 3.0 * kinv[5] * d * m * s_th3
-                    + 4.0 * kinv[4] * d * m * s_th2);
-            let t_2ead95 = ginv3[5] * dth4 * (t_45d4f2 - t_193946)
-                + 0.5 * ginv3[6] * (t_836f10 - t_836f10)
-                + 2.0 * ginv3[1] * d * m * dth4 * s_th4
-                + ginv3[7] * dth4 * (t_aba66f - t_8efd48)
-                + ginv3[3] * dth4 * (t_ea7b0f - t_6c3a8a)
-                + ginv3[4] * dth4 * (t_1a2fd3 - t_f78b8e)
-                + 2.0 * ginv3[0] * d * m * dth4 * c_th4;
-            let t_cfb120 = ginv3[5] * dth1 * (t_4b7f0d - t_740575)
-                + 5.0 * ginv3[0] * d * m * dth1 * c_th1
-                + ginv3[7] * dth1 * (t_3fefdc - t_15e81d)
-                + 5.0 * ginv3[1] * d * m * dth1 * s_th1
-                + 0.5 * ginv3[3] * (t_555738 - t_555738)
-                + ginv3[6] * dth1 * (t_6c3a8a - t_ea7b0f)
-                + ginv3[4] * dth1 * (t_2bba1a - t_e5e5f6);
-            let t_603e45 = kinv3[12] * t_43db95
-                + kinv3[4] * t_b39319
-                + kinv3[0] * t_22d7f8
-                + kinv3[1] * t_1035f1
-                + kinv3[1] * t_f2c501
-                + kinv3[4] * t_d4dd97
-                + kinv3[9] * t_b28232
-                + kinv3[11] * t_8b09b4
-                + kinv3[5] * t_36fb0e
-                + kinv3[7] * t_f2994e
-                + kinv3[5] * t_72ac52
-                + kinv3[3] * t_ce6404
-                + kinv3[3] * t_e4027a
-                + kinv3[8] * t_b39c0c
-                + kinv3[6] * kinv4[13] * t_24b605
-                + kinv3[0] * t_0701c7
-                + kinv3[10] * t_331c63
-                + kinv3[13] * t_e77cff
-                + kinv3[6] * t_605be2;
-            let t_85b341 = kinv3[0] * t_c2007d
-                + kinv3[1] * t_2c4333
-                + kinv3[9] * t_b8edad
-                + kinv3[5] * t_f9e9fe
-                + kinv3[8] * t_7cb3b7
-                + kinv3[13] * t_a96a78
-                + kinv3[6] * t_c8fb8c
-                + kinv3[3] * t_1acd2a
-                + kinv3[11] * t_7e9708
-                + kinv3[3] * t_638dcd
-                + kinv3[10] * t_71e799
-                + kinv3[1] * t_190035
-                + kinv3[12] * t_0ec4f1
-                + kinv3[7] * t_b24940
-                + kinv3[5] * t_43fa53
-                + kinv3[4] * t_e1dfda
-                + kinv3[6] * kinv6[13] * t_24b605
-                + kinv3[0] * t_0f0671
-                + kinv3[4] * t_1cb8ad;
-            let t_0e9d1b = kinv3[13] * t_9df2ce
-                + kinv3[5] * t_59ab44
-                + kinv3[3] * t_36d899
-                + kinv3[6] * kinv[13] * t_24b605
-                + kinv3[12] * t_436ccf
-                + kinv3[9] * t_e7c2d6
-                + kinv3[1] * t_e5b774
-                + kinv3[3] * t_afc67d
-                + kinv3[8] * t_b61db9
-                + kinv3[6] * t_b8f1bd
-                + kinv3[0] * t_ec7a7c
-                + kinv3[4] * t_e77779
-                + kinv3[10] * t_f90bd3
-                + kinv3[0] * t_78b343
-                + kinv3[4] * t_73095e
-                + kinv3[11] * t_549496
-                + kinv3[5] * t_ba3fe6
-                + kinv3[1] * t_d55fea
-                + kinv3[7] * t_f577ac;
-            let t_a09db9 = kinv3[0] * t_76573f
-                + kinv3[1] * t_7c2077
-                + kinv3[10] * t_4c1df1
-                + kinv3[13] * t_c49b5a
-                + kinv3[12] * t_758fc4
-                + kinv3[5] * t_c116f0
-                + kinv3[4] * t_75522b
-                + kinv3[0] * t_78d215
-                + kinv3[6] * kinv7[13] * t_24b605
-                + kinv3[1] * t_d13197
-                + kinv3[3] * t_80b998
-                + kinv3[8] * t_e40c0e
-                + kinv3[9] * t_6eb3a4
-                + kinv3[4] * t_1264fd
-                + kinv3[6] * t_44c536
-                + kinv3[11] * t_df7e5c
-                + kinv3[3] * t_5bd24e
-                + kinv3[5] * t_0b3d4a
-                + kinv3[7] * t_9a8390;
-            let t_864307 = kinv3[4] * t_717a9f
-                + kinv3[0] * t_952314
-                + kinv3[9] * t_8e3031
-                + kinv3[1] * t_355a91
-                + kinv3[5] * t_b3a42f
-                + kinv3[8] * t_1026e4
-                + kinv3[10] * t_5d36c0
-                + kinv3[6] * kinv5[13] * t_24b605
-                + kinv3[11] * t_bdd018
-                + kinv3[13] * t_bab125
-                + kinv3[3] * t_d77515
-                + kinv3[4] * t_987252
-                + kinv3[6] * t_be41fa
-                + kinv3[12] * t_8d961c
-                + kinv3[5] * t_5b0d37
-                + kinv3[0] * t_f5f1b1
-                + kinv3[1] * t_a539f5
-                + kinv3[7] * t_eb4cec
-                + kinv3[3] * t_e04210;
-            let t_086c2c = kinv3[13] * t_077d7d
-                + kinv3[11] * t_d745c8
-                + kinv3[4] * t_0f9479
-                + kinv3[3] * t_69dffc
-                + kinv3[4] * t_ec0782
-                + kinv3[1] * t_31aeb2
-                + kinv3[10] * t_6f43d1
-                + kinv3[12] * t_54bb25
-                + kinv3[3] * t_f2f594
-                + kinv3[1] * t_137fed
-                + kinv3[5] * t_acab9e
-                + kinv3[6] * kinv8[13] * t_24b605
-                + kinv3[8] * t_ba223e
-                + kinv3[9] * t_17d989
-                + kinv3[0] * t_6463db
-                + kinv3[6] * t_5f810f
-                + kinv3[0] * t_110cc2
-                + kinv3[5] * t_457548
-                + kinv3[7] * t_ce77e5;
-            let t_0e2d7a = 3.0 * ginv3[0] * d * m * dth3 * c_th3
-                + 3.0 * ginv3[1] * d * m * dth3 * s_th3
-                + ginv3[7] * dth3 * (t_ba0385 - t_330377)
-                + 0.5 * ginv3[5] * (t_2a853c - t_2a853c)
-                + ginv3[3] * dth3 * (t_740575 - t_4b7f0d)
-                + ginv3[4] * dth3 * (t_48364b - t_ad2976)
-                + ginv3[6] * dth3 * (t_193946 - t_45d4f2);
-            let t_8be3d6 = ginv3[1] * d * m * dth5 * s_th5
-                + ginv3[4] * dth5 * (t_8b12b4 - t_714ad9)
-                + ginv3[6] * dth5 * (t_8efd48 - t_aba66f)
-                + ginv3[5] * dth5 * (t_330377 - t_ba0385)
-                + 0.5 * ginv3[7] * (t_4efc56 - t_4efc56)
-                + ginv3[3] * dth5 * (t_15e81d - t_3fefdc)
-                + ginv3[0] * d * m * dth5 * c_th5;
-            let t_3e21ef = 0.5 * ginv3[4] * (t_4e8912 - t_4e8912)
-                + 4.0 * ginv3[0] * d * m * dth2 * c_th2
-                + ginv3[3] * dth2 * (t_e5e5f6 - t_2bba1a)
-                + 4.0 * ginv3[1] * d * m * dth2 * s_th2
-                + ginv3[6] * dth2 * (t_f78b8e - t_1a2fd3)
-                + ginv3[5] * dth2 * (t_ad2976 - t_48364b)
-                + ginv3[7] * dth2 * (t_714ad9 - t_8b12b4);
-            let t_eb7658 = dth2 * t_f49380
-                + dth4 * t_737b8f
-                + dth5 * t_db889f
-                + 5.0 * d * m * dx * s_th1
-                + dth1 * t_b966cf
-                + dth3 * t_aabb0e
-                - 5.0 * d * m * dy * c_th1;
-            let t_79a23a = kinv4[9] * t_b28232
-                + kinv4[0] * t_22d7f8
-                + kinv4[12] * t_43db95
-                + kinv4[0] * t_0701c7
-                + kinv4[4] * t_d4dd97
-                + kinv4[3] * t_ce6404
-                + kinv4[3] * t_e4027a
-                + kinv4[1] * t_f2c501
-                + kinv4[11] * t_8b09b4
-                + kinv4[8] * t_b39c0c
-                + kinv4[4] * t_b39319
-                + kinv4[13] * kinv4[6] * t_24b605
-                + kinv4[13] * t_e77cff
-                + kinv4[5] * t_72ac52
-                + kinv4[10] * t_331c63
-                + kinv4[1] * t_1035f1
-                + kinv4[5] * t_36fb0e
-                + kinv4[6] * t_605be2
-                + kinv4[7] * t_f2994e;
-            let t_645875 = kinv4[10] * t_71e799
-                + kinv4[12] * t_0ec4f1
-                + kinv4[13] * t_a96a78
-                + kinv4[11] * t_7e9708
-                + kinv4[1] * t_2c4333
-                + kinv4[0] * t_0f0671
-                + kinv4[7] * t_b24940
-                + kinv4[8] * t_7cb3b7
-                + kinv4[4] * t_1cb8ad
-                + kinv4[5] * t_f9e9fe
-                + kinv4[9] * t_b8edad
-                + kinv4[5] * t_43fa53
-                + kinv4[1] * t_190035
-                + kinv4[3] * t_1acd2a
-                + kinv4[3] * t_638dcd
-                + kinv4[6] * t_c8fb8c
-                + kinv4[0] * t_c2007d
-                + kinv4[6] * kinv6[13] * t_24b605
-                + kinv4[4] * t_e1dfda;
-            let t_0a1327 = kinv4[7] * t_9a8390
-                + kinv4[4] * t_1264fd
-                + kinv4[12] * t_758fc4
-                + kinv4[9] * t_6eb3a4
-                + kinv4[6] * kinv7[13] * t_24b605
-                + kinv4[3] * t_5bd24e
-                + kinv4[4] * t_75522b
-                + kinv4[1] * t_7c2077
-                + kinv4[1] * t_d13197
-                + kinv4[5] * t_c116f0
-                + kinv4[5] * t_0b3d4a
-                + kinv4[0] * t_78d215
-                + kinv4[8] * t_e40c0e
-                + kinv4[6] * t_44c536
-                + kinv4[10] * t_4c1df1
-                + kinv4[13] * t_c49b5a
-                + kinv4[11] * t_df7e5c
-                + kinv4[3] * t_80b998
-                + kinv4[0] * t_76573f;
-            let t_fd3f39 = kinv4[12] * t_8d961c
-                + kinv4[4] * t_717a9f
-                + kinv4[0] * t_952314
-                + kinv4[3] * t_d77515
-                + kinv4[6] * kinv5[13] * t_24b605
-                + kinv4[1] * t_355a91
-                + kinv4[10] * t_5d36c0
-                + kinv4[9] * t_8e3031
-                + kinv4[11] * t_bdd018
-                + kinv4[6] * t_be41fa
-                + kinv4[3] * t_e04210
-                + kinv4[1] * t_a539f5
-                + kinv4[8] * t_1026e4
-                + kinv4[7] * t_eb4cec
-                + kinv4[4] * t_987252
-                + kinv4[13] * t_bab125
-                + kinv4[5] * t_b3a42f
-                + kinv4[5] * t_5b0d37
-                + kinv4[0] * t_f5f1b1;
-            let t_54c522 = kinv4[1] * t_e5b774
-                + kinv4[9] * t_e7c2d6
-                + kinv4[11] * t_549496
-                + kinv4[1] * t_d55fea
-                + kinv4[6] * t_b8f1bd
-                + kinv4[13] * t_9df2ce
-                + kinv4[8] * t_b61db9
-                + kinv4[5] * t_ba3fe6
-                + kinv4[3] * t_36d899
-                + kinv4[7] * t_f577ac
-                + kinv4[3] * t_afc67d
-                + kinv4[0] * t_78b343
-                + kinv4[6] * kinv[13] * t_24b605
-                + kinv4[4] * t_73095e
-                + kinv4[5] * t_59ab44
-                + kinv4[10] * t_f90bd3
-                + kinv4[12] * t_436ccf
-                + kinv4[4] * t_e77779
-                + kinv4[0] * t_ec7a7c;
-            let t_828401 = kinv4[3] * t_f2f594
-                + kinv4[4] * t_0f9479
-                + kinv4[5] * t_acab9e
-                + kinv4[1] * t_31aeb2
-                + kinv4[11] * t_d745c8
-                + kinv4[12] * t_54bb25
-                + kinv4[0] * t_6463db
-                + kinv4[8] * t_ba223e
-                + kinv4[6] * t_5f810f
-                + kinv4[3] * t_69dffc
-                + kinv4[10] * t_6f43d1
-                + kinv4[4] * t_ec0782
-                + kinv4[6] * kinv8[13] * t_24b605
-                + kinv4[9] * t_17d989
-                + kinv4[1] * t_137fed
-                + kinv4[0] * t_110cc2
-                + kinv4[5] * t_457548
-                + kinv4[13] * t_077d7d
-                + kinv4[7] * t_ce77e5;
-            let t_69b0ae = ginv4[5] * dth1 * (t_4b7f0d - t_740575)
-                + ginv4[7] * dth1 * (t_3fefdc - t_15e81d)
-                + 0.5 * ginv4[3] * (t_555738 - t_555738)
-                + ginv4[6] * dth1 * (t_6c3a8a - t_ea7b0f)
-                + 5.0 * ginv4[0] * d * m * dth1 * c_th1
-                + ginv4[4] * dth1 * (t_2bba1a - t_e5e5f6)
-                + 5.0 * ginv4[1] * d * m * dth1 * s_th1;
-            let t_e15034 = 2.0 * ginv4[0] * d * m * dth4 * c_th4
-                + ginv4[5] * dth4 * (t_45d4f2 - t_193946)
-                + 2.0 * ginv4[1] * d * m * dth4 * s_th4
-                + ginv4[4] * dth4 * (t_1a2fd3 - t_f78b8e)
-                + 0.5 * ginv4[6] * (t_836f10 - t_836f10)
-                + ginv4[3] * dth4 * (t_ea7b0f - t_6c3a8a)
-                + ginv4[7] * dth4 * (t_aba66f - t_8efd48);
-            let t_2b3aa4 = ginv4[4] * dth3 * (t_48364b - t_ad2976)
-                + 3.0 * ginv4[1] * d * m * dth3 * s_th3
-                + ginv4[6] * dth3 * (t_193946 - t_45d4f2)
-                + ginv4[7] * dth3 * (t_ba0385 - t_330377)
-                + 3.0 * ginv4[0] * d * m * dth3 * c_th3
-                + 0.5 * ginv4[5] * (t_2a853c - t_2a853c)
-                + ginv4[3] * dth3 * (t_740575 - t_4b7f0d);
-            let t_320eb9 = 0.5 * ginv4[7] * (t_4efc56 - t_4efc56)
-                + ginv4[5] * dth5 * (t_330377 - t_ba0385)
-                + ginv4[1] * d * m * dth5 * s_th5
-                + ginv4[4] * dth5 * (t_8b12b4 - t_714ad9)
-                + ginv4[6] * dth5 * (t_8efd48 - t_aba66f)
-                + ginv4[0] * d * m * dth5 * c_th5
-                + ginv4[3] * dth5 * (t_15e81d - t_3fefdc);
-            let t_2d1a47 = ginv4[3] * dth2 * (t_e5e5f6 - t_2bba1a)
-                + 4.0 * ginv4[0] * d * m * dth2 * c_th2
-                + ginv4[7] * dth2 * (t_714ad9 - t_8b12b4)
-                + 0.5 * ginv4[4] * (t_4e8912 - t_4e8912)
-                + ginv4[5] * dth2 * (t_ad2976 - t_48364b)
-                + 4.0 * ginv4[1] * d * m * dth2 * s_th2
-                + ginv4[6] * dth2 * (t_f78b8e - t_1a2fd3);
-            let t_d6963f = 0.5 * ginv5[6] * (t_836f10 - t_836f10)
-                + ginv5[3] * dth4 * (t_ea7b0f - t_6c3a8a)
-                + ginv5[4] * dth4 * (t_1a2fd3 - t_f78b8e)
-                + 2.0 * ginv5[1] * d * m * dth4 * s_th4
-                + 2.0 * ginv5[0] * d * m * dth4 * c_th4
-                + ginv5[5] * dth4 * (t_45d4f2 - t_193946)
-                + ginv5[7] * dth4 * (t_aba66f - t_8efd48);
-            let t_b881c5 = ginv5[6] * dth5 * (t_8efd48 - t_aba66f)
-                + 0.5 * ginv5[7] * (t_4efc56 - t_4efc56)
-                + ginv5[1] * d * m * dth5 * s_th5
-                + ginv5[3] * dth5 * (t_15e81d - t_3fefdc)
-                + ginv5[4] * dth5 * (t_8b12b4 - t_714ad9)
-                + ginv5[0] * d * m * dth5 * c_th5
-                + ginv5[5] * dth5 * (t_330377 - t_ba0385);
-            let t_b799e2 = kinv5[6] * t_b8f1bd
-                + kinv5[5] * t_ba3fe6
-                + kinv5[3] * t_afc67d
-                + kinv5[8] * t_b61db9
-                + kinv5[10] * t_f90bd3
-                + kinv5[9] * t_e7c2d6
-                + kinv5[1] * t_d55fea
-                + kinv5[0] * t_78b343
-                + kinv5[5] * t_59ab44
-                + kinv5[4] * t_e77779
-                + kinv5[7] * t_f577ac
-                + kinv5[0] * t_ec7a7c
-                + kinv5[13] * t_9df2ce
-                + kinv5[3] * t_36d899
-                + kinv5[4] * t_73095e
-                + kinv5[11] * t_549496
-                + kinv5[6] * kinv[13] * t_24b605
-                + kinv5[1] * t_e5b774
-                + kinv5[12] * t_436ccf;
-            let t_8e79ba = kinv5[3] * t_638dcd
-                + kinv5[7] * t_b24940
-                + kinv5[6] * kinv6[13] * t_24b605
-                + kinv5[4] * t_e1dfda
-                + kinv5[0] * t_0f0671
-                + kinv5[5] * t_f9e9fe
-                + kinv5[12] * t_0ec4f1
-                + kinv5[13] * t_a96a78
-                + kinv5[4] * t_1cb8ad
-                + kinv5[11] * t_7e9708
-                + kinv5[1] * t_2c4333
-                + kinv5[0] * t_c2007d
-                + kinv5[6] * t_c8fb8c
-                + kinv5[5] * t_43fa53
-                + kinv5[3] * t_1acd2a
-                + kinv5[10] * t_71e799
-                + kinv5[8] * t_7cb3b7
-                + kinv5[1] * t_190035
-                + kinv5[9] * t_b8edad;
-            let t_202312 = kinv5[5] * t_0b3d4a
-                + kinv5[10] * t_4c1df1
-                + kinv5[6] * kinv7[13] * t_24b605
-                + kinv5[8] * t_e40c0e
-                + kinv5[6] * t_44c536
-                + kinv5[3] * t_80b998
-                + kinv5[0] * t_78d215
-                + kinv5[7] * t_9a8390
-                + kinv5[11] * t_df7e5c
-                + kinv5[5] * t_c116f0
-                + kinv5[0] * t_76573f
-                + kinv5[3] * t_5bd24e
-                + kinv5[13] * t_c49b5a
-                + kinv5[1] * t_d13197
-                + kinv5[1] * t_7c2077
-                + kinv5[9] * t_6eb3a4
-                + kinv5[12] * t_758fc4
-                + kinv5[4] * t_75522b
-                + kinv5[4] * t_1264fd;
-            let t_c92169 = kinv5[3] * t_e04210
-                + kinv5[4] * t_987252
-                + kinv5[11] * t_bdd018
-                + kinv5[5] * t_b3a42f
-                + kinv5[13] * kinv5[6] * t_24b605
-                + kinv5[7] * t_eb4cec
-                + kinv5[1] * t_355a91
-                + kinv5[1] * t_a539f5
-                + kinv5[3] * t_d77515
-                + kinv5[9] * t_8e3031
-                + kinv5[4] * t_717a9f
-                + kinv5[6] * t_be41fa
-                + kinv5[0] * t_f5f1b1
-                + kinv5[8] * t_1026e4
-                + kinv5[0] * t_952314
-                + kinv5[13] * t_bab125
-                + kinv5[12] * t_8d961c
-                + kinv5[5] * t_5b0d37
-                + kinv5[10] * t_5d36c0;
-            let t_fb9b6e = kinv5[7] * t_ce77e5
-                + kinv5[11] * t_d745c8
-                + kinv5[9] * t_17d989
-                + kinv5[1] * t_31aeb2
-                + kinv5[0] * t_6463db
-                + kinv5[6] * t_5f810f
-                + kinv5[5] * t_acab9e
-                + kinv5[1] * t_137fed
-                + kinv5[12] * t_54bb25
-                + kinv5[4] * t_0f9479
-                + kinv5[10] * t_6f43d1
-                + kinv5[0] * t_110cc2
-                + kinv5[3] * t_f2f594
-                + kinv5[3] * t_69dffc
-                + kinv5[8] * t_ba223e
-                + kinv5[4] * t_ec0782
-                + kinv5[13] * t_077d7d
-                + kinv5[5] * t_457548
-                + kinv5[6] * kinv8[13] * t_24b605;
-            let t_706797 = kinv5[1] * t_f2c501
-                + kinv5[5] * t_36fb0e
-                + kinv5[10] * t_331c63
-                + kinv4[13] * kinv5[6] * t_24b605
-                + kinv5[9] * t_b28232
-                + kinv5[12] * t_43db95
-                + kinv5[1] * t_1035f1
-                + kinv5[6] * t_605be2
-                + kinv5[4] * t_b39319
-                + kinv5[11] * t_8b09b4
-                + kinv5[3] * t_e4027a
-                + kinv5[8] * t_b39c0c
-                + kinv5[5] * t_72ac52
-                + kinv5[4] * t_d4dd97
-                + kinv5[0] * t_22d7f8
-                + kinv5[13] * t_e77cff
-                + kinv5[3] * t_ce6404
-                + kinv5[0] * t_0701c7
-                + kinv5[7] * t_f2994e;
-            let t_6d98e8 = 5.0 * ginv5[1] * d * m * dth1 * s_th1
-                + ginv5[5] * dth1 * (t_4b7f0d - t_740575)
-                + 0.5 * ginv5[3] * (t_555738 - t_555738)
-                + ginv5[6] * dth1 * (t_6c3a8a - t_ea7b0f)
-                + ginv5[4] * dth1 * (t_2bba1a - t_e5e5f6)
-                + ginv5[7] * dth1 * (t_3fefdc - t_15e81d)
-                + 5.0 * ginv5[0] * d * m * dth1 * c_th1;
-            let t_73c958 = 4.0 * ginv5[1] * d * m * dth2 * s_th2
-                + 4.0 * ginv5[0] * d * m * dth2 * c_th2
-                + ginv5[3] * dth2 * (t_e5e5f6 - t_2bba1a)
-                + 0.5 * ginv5[4] * (t_4e8912 - t_4e8912)
-                + ginv5[5] * dth2 * (t_ad2976 - t_48364b)
-                + ginv5[7] * dth2 * (t_714ad9 - t_8b12b4)
-                + ginv5[6] * dth2 * (t_f78b8e - t_1a2fd3);
-            let t_ae9ba6 = ginv5[6] * dth3 * (t_193946 - t_45d4f2)
-                + 0.5 * ginv5[5] * (t_2a853c - t_2a853c)
-                + 3.0 * ginv5[0] * d * m * dth3 * c_th3
-                + ginv5[7] * dth3 * (t_ba0385 - t_330377)
-                + ginv5[4] * dth3 * (t_48364b - t_ad2976)
-                + 3.0 * ginv5[1] * d * m * dth3 * s_th3
-                + ginv5[3] * dth3 * (t_740575 - t_4b7f0d);
-            let t_18b16d = 4.0 * d * m * dx * s_th2
-                + dth5 * t_7ed03a
-                + dth3 * t_f6eef1
-                + dth2 * t_684649
-                + dth1 * t_f49380
-                + dth4 * t_371989
-                - 4.0 * d * m * dy * c_th2;
-            let t_bb9b4f = dth1 * t_aabb0e
-                + dth5 * t_17f952
-                + dth4 * t_f5b38b
-                + dth3 * t_7dea4c
-                + 3.0 * d * m * dx * s_th3
-                + dth2 * t_f6eef1
-                - 3.0 * d * m * dy * c_th3;
-            let t_46ddac = 5.0 * ginv6[0] * d * m * dth1 * c_th1
-                + 5.0 * ginv6[1] * d * m * dth1 * s_th1
-                + 0.5 * ginv6[3] * (t_555738 - t_555738)
-                + ginv6[5] * dth1 * (t_4b7f0d - t_740575)
-                + ginv6[6] * dth1 * (t_6c3a8a - t_ea7b0f)
-                + ginv6[7] * dth1 * (t_3fefdc - t_15e81d)
-                + ginv6[4] * dth1 * (t_2bba1a - t_e5e5f6);
-            let t_8e3fe5 = 3.0 * ginv6[0] * d * m * dth3 * c_th3
-                + ginv6[6] * dth3 * (t_193946 - t_45d4f2)
-                + ginv6[3] * dth3 * (t_740575 - t_4b7f0d)
-                + 0.5 * ginv6[5] * (t_2a853c - t_2a853c)
-                + 3.0 * ginv6[1] * d * m * dth3 * s_th3
-                + ginv6[4] * dth3 * (t_48364b - t_ad2976)
-                + ginv6[7] * dth3 * (t_ba0385 - t_330377);
-            let t_b12ae1 = 2.0 * ginv6[0] * d * m * dth4 * c_th4
-                + ginv6[5] * dth4 * (t_45d4f2 - t_193946)
-                + ginv6[4] * dth4 * (t_1a2fd3 - t_f78b8e)
-                + ginv6[7] * dth4 * (t_aba66f - t_8efd48)
-                + ginv6[3] * dth4 * (t_ea7b0f - t_6c3a8a)
-                + 0.5 * ginv6[6] * (t_836f10 - t_836f10)
-                + 2.0 * ginv6[1] * d * m * dth4 * s_th4;
-            let t_4a217e = ginv6[1] * d * m * dth5 * s_th5
-                + ginv6[6] * dth5 * (t_8efd48 - t_aba66f)
-                + ginv6[0] * d * m * dth5 * c_th5
-                + ginv6[3] * dth5 * (t_15e81d - t_3fefdc)
-                + ginv6[5] * dth5 * (t_330377 - t_ba0385)
-                + 0.5 * ginv6[7] * (t_4efc56 - t_4efc56)
-                + ginv6[4] * dth5 * (t_8b12b4 - t_714ad9);
-            let t_bc4704 = kinv6[12] * t_43db95
-                + kinv6[4] * t_d4dd97
-                + kinv6[9] * t_b28232
-                + kinv6[11] * t_8b09b4
-                + kinv6[13] * t_e77cff
-                + kinv6[0] * t_0701c7
-                + kinv6[7] * t_f2994e
-                + kinv6[10] * t_331c63
-                + kinv6[8] * t_b39c0c
-                + kinv6[3] * t_ce6404
-                + kinv6[0] * t_22d7f8
-                + kinv6[1] * t_f2c501
-                + kinv6[5] * t_36fb0e
-                + kinv6[3] * t_e4027a
-                + kinv4[13] * kinv6[6] * t_24b605
-                + kinv6[6] * t_605be2
-                + kinv6[4] * t_b39319
-                + kinv6[1] * t_1035f1
-                + kinv6[5] * t_72ac52;
-            let t_e442dd = kinv6[3] * t_36d899
-                + kinv6[10] * t_f90bd3
-                + kinv6[5] * t_59ab44
-                + kinv6[0] * t_ec7a7c
-                + kinv6[3] * t_afc67d
-                + kinv6[0] * t_78b343
-                + kinv6[13] * t_9df2ce
-                + kinv6[11] * t_549496
-                + kinv6[5] * t_ba3fe6
-                + kinv6[7] * t_f577ac
-                + kinv6[1] * t_d55fea
-                + kinv6[12] * t_436ccf
-                + kinv6[6] * kinv[13] * t_24b605
-                + kinv6[1] * t_e5b774
-                + kinv6[8] * t_b61db9
-                + kinv6[4] * t_73095e
-                + kinv6[9] * t_e7c2d6
-                + kinv6[4] * t_e77779
-                + kinv6[6] * t_b8f1bd;
-            let t_e8545e = kinv5[13] * kinv6[6] * t_24b605
-                + kinv6[1] * t_a539f5
-                + kinv6[3] * t_d77515
-                + kinv6[4] * t_717a9f
-                + kinv6[6] * t_be41fa
-                + kinv6[9] * t_8e3031
-                + kinv6[4] * t_987252
-                + kinv6[5] * t_5b0d37
-                + kinv6[7] * t_eb4cec
-                + kinv6[12] * t_8d961c
-                + kinv6[1] * t_355a91
-                + kinv6[10] * t_5d36c0
-                + kinv6[13] * t_bab125
-                + kinv6[3] * t_e04210
-                + kinv6[5] * t_b3a42f
-                + kinv6[0] * t_f5f1b1
-                + kinv6[11] * t_bdd018
-                + kinv6[8] * t_1026e4
-                + kinv6[0] * t_952314;
-            let t_3b2247 = kinv6[8] * t_ba223e
-                + kinv6[9] * t_17d989
-                + kinv6[1] * t_31aeb2
-                + kinv6[6] * t_5f810f
-                + kinv6[3] * t_f2f594
-                + kinv6[1] * t_137fed
-                + kinv6[3] * t_69dffc
-                + kinv6[7] * t_ce77e5
-                + kinv6[4] * t_ec0782
-                + kinv6[4] * t_0f9479
-                + kinv6[0] * t_6463db
-                + kinv6[5] * t_457548
-                + kinv6[13] * t_077d7d
-                + kinv6[11] * t_d745c8
-                + kinv6[0] * t_110cc2
-                + kinv6[5] * t_acab9e
-                + kinv6[10] * t_6f43d1
-                + kinv6[12] * t_54bb25
-                + kinv6[6] * kinv8[13] * t_24b605;
-            let t_26d4a5 = kinv6[10] * t_4c1df1
-                + kinv6[6] * kinv7[13] * t_24b605
-                + kinv6[5] * t_0b3d4a
-                + kinv6[3] * t_80b998
-                + kinv6[7] * t_9a8390
-                + kinv6[12] * t_758fc4
-                + kinv6[4] * t_1264fd
-                + kinv6[0] * t_78d215
-                + kinv6[0] * t_76573f
-                + kinv6[9] * t_6eb3a4
-                + kinv6[4] * t_75522b
-                + kinv6[13] * t_c49b5a
-                + kinv6[1] * t_7c2077
-                + kinv6[3] * t_5bd24e
-                + kinv6[6] * t_44c536
-                + kinv6[1] * t_d13197
-                + kinv6[5] * t_c116f0
-                + kinv6[11] * t_df7e5c
-                + kinv6[8] * t_e40c0e;
-            let t_3a9a30 = kinv6[11] * t_7e9708
-                + kinv6[1] * t_190035
-                + kinv6[0] * t_c2007d
-                + kinv6[1] * t_2c4333
-                + kinv6[9] * t_b8edad
-                + kinv6[5] * t_43fa53
-                + kinv6[0] * t_0f0671
-                + kinv6[4] * t_1cb8ad
-                + kinv6[5] * t_f9e9fe
-                + kinv6[3] * t_1acd2a
-                + kinv6[6] * t_c8fb8c
-                + kinv6[4] * t_e1dfda
-                + kinv6[12] * t_0ec4f1
-                + kinv6[7] * t_b24940
-                + kinv6[8] * t_7cb3b7
-                + kinv6[10] * t_71e799
-                + kinv6[13] * kinv6[6] * t_24b605
-                + kinv6[13] * t_a96a78
-                + kinv6[3] * t_638dcd;
-            let t_c1ba64 = 0.5 * ginv6[4] * (t_4e8912 - t_4e8912)
-                + 4.0 * ginv6[0] * d * m * dth2 * c_th2
-                + ginv6[6] * dth2 * (t_f78b8e - t_1a2fd3)
-                + ginv6[5] * dth2 * (t_ad2976 - t_48364b)
-                + ginv6[3] * dth2 * (t_e5e5f6 - t_2bba1a)
-                + ginv6[7] * dth2 * (t_714ad9 - t_8b12b4)
-                + 4.0 * ginv6[1] * d * m * dth2 * s_th2;
-            let t_ac4cd4 = 6.0 * m * dy
-                - (2.0 * d * m * dth4 * c_th4
-                    + d * m * dth5 * c_th5
-                    + 5.0 * d * m * dth1 * c_th1
-                    + 3.0 * d * m * dth3 * c_th3
-                    + 4.0 * d * m * dth2 * c_th2);
-            let t_a57ebd = 3.0 * ginv2[0] * d * m * dth3 * c_th3
-                + ginv2[6] * dth3 * (t_193946 - t_45d4f2)
-                + 0.5 * ginv2[5] * (t_2a853c - t_2a853c)
-                + ginv2[7] * dth3 * (t_ba0385 - t_330377)
-                + 3.0 * ginv2[1] * d * m * dth3 * s_th3
-                + ginv2[3] * dth3 * (t_740575 - t_4b7f0d)
-                + ginv2[4] * dth3 * (t_48364b - t_ad2976);
-            let t_86352a = ginv2[0] * d * m * dth5 * c_th5
-                + ginv2[4] * dth5 * (t_8b12b4 - t_714ad9)
-                + ginv2[5] * dth5 * (t_330377 - t_ba0385)
-                + 0.5 * ginv2[7] * (t_4efc56 - t_4efc56)
-                + ginv2[1] * d * m * dth5 * s_th5
-                + ginv2[6] * dth5 * (t_8efd48 - t_aba66f)
-                + ginv2[3] * dth5 * (t_15e81d - t_3fefdc);
-            let t_260dff = ginv2[5] * dth1 * (t_4b7f0d - t_740575)
-                + ginv2[7] * dth1 * (t_3fefdc - t_15e81d)
-                + 5.0 * ginv2[0] * d * m * dth1 * c_th1
-                + 0.5 * ginv2[3] * (t_555738 - t_555738)
-                + ginv2[4] * dth1 * (t_2bba1a - t_e5e5f6)
-                + 5.0 * ginv2[1] * d * m * dth1 * s_th1
-                + ginv2[6] * dth1 * (t_6c3a8a - t_ea7b0f);
-            let t_72b9c5 = ginv2[7] * dth4 * (t_aba66f - t_8efd48)
-                + ginv2[5] * dth4 * (t_45d4f2 - t_193946)
-                + ginv2[4] * dth4 * (t_1a2fd3 - t_f78b8e)
-                + 2.0 * ginv2[0] * d * m * dth4 * c_th4
-                + 0.5 * ginv2[6] * (t_836f10 - t_836f10)
-                + 2.0 * ginv2[1] * d * m * dth4 * s_th4
-                + ginv2[3] * dth4 * (t_ea7b0f - t_6c3a8a);
-            let t_445be4 = ginv2[5] * dth2 * (t_ad2976 - t_48364b)
-                + 4.0 * ginv2[0] * d * m * dth2 * c_th2
-                + ginv2[7] * dth2 * (t_714ad9 - t_8b12b4)
-                + 4.0 * ginv2[1] * d * m * dth2 * s_th2
-                + ginv2[3] * dth2 * (t_e5e5f6 - t_2bba1a)
-                + 0.5 * ginv2[4] * (t_4e8912 - t_4e8912)
-                + ginv2[6] * dth2 * (t_f78b8e - t_1a2fd3);
-            let t_2fe002 = kinv2[5] * t_43fa53
-                + kinv2[6] * t_c8fb8c
-                + kinv2[1] * t_2c4333
-                + kinv2[9] * t_b8edad
-                + kinv2[13] * t_a96a78
-                + kinv2[1] * t_190035
-                + kinv2[3] * t_1acd2a
-                + kinv2[7] * t_b24940
-                + kinv2[6] * kinv6[13] * t_24b605
-                + kinv2[4] * t_e1dfda
-                + kinv2[0] * t_0f0671
-                + kinv2[10] * t_71e799
-                + kinv2[4] * t_1cb8ad
-                + kinv2[8] * t_7cb3b7
-                + kinv2[0] * t_c2007d
-                + kinv2[3] * t_638dcd
-                + kinv2[11] * t_7e9708
-                + kinv2[5] * t_f9e9fe
-                + kinv2[12] * t_0ec4f1;
-            let t_f3b41b = kinv2[1] * t_7c2077
-                + kinv2[4] * t_1264fd
-                + kinv2[5] * t_0b3d4a
-                + kinv2[7] * t_9a8390
-                + kinv2[9] * t_6eb3a4
-                + kinv2[11] * t_df7e5c
-                + kinv2[3] * t_80b998
-                + kinv2[1] * t_d13197
-                + kinv2[3] * t_5bd24e
-                + kinv2[13] * t_c49b5a
-                + kinv2[4] * t_75522b
-                + kinv2[6] * t_44c536
-                + kinv2[12] * t_758fc4
-                + kinv2[5] * t_c116f0
-                + kinv2[8] * t_e40c0e
-                + kinv2[0] * t_76573f
-                + kinv2[6] * kinv7[13] * t_24b605
-                + kinv2[0] * t_78d215
-                + kinv2[10] * t_4c1df1;
-            let t_011c80 = kinv2[11] * t_d745c8
-                + kinv2[13] * t_077d7d
-                + kinv2[0] * t_6463db
-                + kinv2[6] * kinv8[13] * t_24b605
-                + kinv2[8] * t_ba223e
-                + kinv2[4] * t_0f9479
-                + kinv2[5] * t_457548
-                + kinv2[4] * t_ec0782
-                + kinv2[12] * t_54bb25
-                + kinv2[5] * t_acab9e
-                + kinv2[7] * t_ce77e5
-                + kinv2[10] * t_6f43d1
-                + kinv2[9] * t_17d989
-                + kinv2[6] * t_5f810f
-                + kinv2[1] * t_31aeb2
-                + kinv2[3] * t_f2f594
-                + kinv2[3] * t_69dffc
-                + kinv2[0] * t_110cc2
-                + kinv2[1] * t_137fed;
-            let t_b56830 = kinv2[3] * t_e04210
-                + kinv2[6] * kinv5[13] * t_24b605
-                + kinv2[12] * t_8d961c
-                + kinv2[3] * t_d77515
-                + kinv2[6] * t_be41fa
-                + kinv2[1] * t_a539f5
-                + kinv2[1] * t_355a91
-                + kinv2[7] * t_eb4cec
-                + kinv2[10] * t_5d36c0
-                + kinv2[13] * t_bab125
-                + kinv2[11] * t_bdd018
-                + kinv2[8] * t_1026e4
-                + kinv2[0] * t_f5f1b1
-                + kinv2[5] * t_5b0d37
-                + kinv2[5] * t_b3a42f
-                + kinv2[4] * t_987252
-                + kinv2[4] * t_717a9f
-                + kinv2[0] * t_952314
-                + kinv2[9] * t_8e3031;
-            let t_0b4b13 = kinv2[9] * t_e7c2d6
-                + kinv2[13] * t_9df2ce
-                + kinv2[1] * t_d55fea
-                + kinv2[10] * t_f90bd3
-                + kinv2[11] * t_549496
-                + kinv2[5] * t_ba3fe6
-                + kinv2[8] * t_b61db9
-                + kinv2[4] * t_e77779
-                + kinv2[7] * t_f577ac
-                + kinv2[6] * t_b8f1bd
-                + kinv2[12] * t_436ccf
-                + kinv2[4] * t_73095e
-                + kinv2[0] * t_78b343
-                + kinv2[5] * t_59ab44
-                + kinv2[6] * kinv[13] * t_24b605
-                + kinv2[3] * t_afc67d
-                + kinv2[3] * t_36d899
-                + kinv2[0] * t_ec7a7c
-                + kinv2[1] * t_e5b774;
-            let t_32b249 = kinv2[7] * t_f2994e
-                + kinv2[4] * t_d4dd97
-                + kinv2[10] * t_331c63
-                + kinv2[5] * t_72ac52
-                + kinv2[3] * t_ce6404
-                + kinv2[12] * t_43db95
-                + kinv2[0] * t_22d7f8
-                + kinv2[11] * t_8b09b4
-                + kinv2[4] * t_b39319
-                + kinv2[9] * t_b28232
-                + kinv2[6] * t_605be2
-                + kinv2[1] * t_1035f1
-                + kinv2[5] * t_36fb0e
-                + kinv2[0] * t_0701c7
-                + kinv2[6] * kinv4[13] * t_24b605
-                + kinv2[8] * t_b39c0c
-                + kinv2[1] * t_f2c501
-                + kinv2[3] * t_e4027a
-                + kinv2[13] * t_e77cff;
-            let t_633ce2 = 6.0 * kinv3[1] * m
-                - (2.0 * kinv3[6] * d * m * c_th4
-                    + kinv3[7] * d * m * c_th5
-                    + 4.0 * kinv3[4] * d * m * c_th2
-                    + 5.0 * kinv3[3] * d * m * c_th1
-                    + 3.0 * kinv3[5] * d * m * c_th3);
-            let t_2120b0 = 6.0 * kinv[1] * m
-                - (5.0 * kinv[3] * d * m * c_th1
-                    + kinv[7] * d * m * c_th5
-                    + 4.0 * kinv[4] * d * m * c_th2
-                    + 2.0 * kinv[6] * d * m * c_th4
-                    + 3.0 * kinv[5] * d * m * c_th3);
-            let t_edc5f4 = 6.0 * kinv5[1] * m
-                - (3.0 * kinv5[5] * d * m * c_th3
-                    + 5.0 * kinv5[3] * d * m * c_th1
-                    + 4.0 * kinv5[4] * d * m * c_th2
-                    + kinv5[7] * d * m * c_th5
-                    + 2.0 * kinv5[6] * d * m * c_th4);
-            let t_0f415e = 6.0 * kinv4[1] * m
-                - (5.0 * kinv4[3] * d * m * c_th1
-                    + 3.0 * kinv4[5] * d * m * c_th3
-                    + kinv4[7] * d * m * c_th5
-                    + 4.0 * kinv4[4] * d * m * c_th2
-                    + 2.0 * kinv4[6] * d * m * c_th4);
-            let t_4b12cc = 6.0 * kinv8[1] * m
-                - (2.0 * kinv8[6] * d * m * c_th4
-                    + 4.0 * kinv8[4] * d * m * c_th2
-                    + kinv8[7] * d * m * c_th5
-                    + 3.0 * kinv8[5] * d * m * c_th3
-                    + 5.0 * kinv8[3] * d * m * c_th1);
-            let t_c996ea = 6.0 * kinv7[1] * m
-                - (3.0 * kinv7[5] * d * m * c_th3
-                    + 5.0 * kinv7[3] * d * m * c_th1
-                    + kinv7[7] * d * m * c_th5
-                    + 2.0 * kinv7[6] * d * m * c_th4
-                    + 4.0 * kinv7[4] * d * m * c_th2);
-            let t_26488d = 6.0 * kinv6[1] * m
-                - (kinv6[7] * d * m * c_th5
-                    + 3.0 * kinv6[5] * d * m * c_th3
-                    + 5.0 * kinv6[3] * d * m * c_th1
-                    + 4.0 * kinv6[4] * d * m * c_th2
-                    + 2.0 * kinv6[6] * d * m * c_th4);
-            let t_7d71c4 = kinv2[1] * dth2 * s_th2 + kinv[1] * dth2 * c_th2 + kinv4[1] * t_9c1276;
-            let t_ace01f = 5.0 * kinv2[1] * d * m * dth1 * s_th1;
-            let t_242cd1 = kinv5[1] * t_e828c3
-                + 5.0 * kinv[1] * d * m * dth1 * c_th1
-                + kinv7[1] * t_f5458e
-                + kinv6[1] * t_031862
-                + kinv8[1] * t_d09b75
-                + t_ace01f;
-            let t_3623d9 = kinv4[1] * t_9b409f
-                + kinv2[1] * dth3 * s_th3
-                + kinv5[1] * t_2e4019
-                + kinv[1] * dth3 * c_th3;
-            let t_3d0318 = kinv2[10] * dth2 * s_th2
-                + kinv2[11] * dth3 * s_th3
-                + kinv2[9] * dth1 * s_th1
-                + kinv2[8] * dth0 * s_th0
-                + kinv2[13] * dth5 * s_th5
-                + kinv2[12] * dth4 * s_th4;
-            let t_50f73a = 2.0 * kinv2[1] * d * m * dth4 * s_th4;
-            let t_118785 = kinv6[1] * t_7e33ee
-                + kinv8[1] * t_f5e6e0
-                + kinv4[1] * t_f5458e
-                + t_50f73a
-                + kinv5[1] * t_57688b
-                + 2.0 * kinv[1] * d * m * dth4 * c_th4;
-            let t_a1d7b9 = kinv[1] * dth1 * c_th1 + kinv2[1] * dth1 * s_th1;
-            let t_d5a948 = kinv2[13] * t_087ebe + kinv2[11] * t_2e4019 + kinv2[12] * t_3b3709;
-            let t_252e4e = 4.0 * kinv2[1] * d * m * dth2 * s_th2;
-            let t_d3bb19 = kinv4[1] * t_e828c3
-                + t_252e4e
-                + 4.0 * kinv[1] * d * m * dth2 * c_th2
-                + kinv8[1] * t_1ec92d
-                + kinv6[1] * t_8e06cb
-                + kinv7[1] * t_57688b;
-            let t_cf68dc = kinv2[13] * t_6bf4bb + kinv2[12] * t_b445e4;
-            let t_3f8fad = 3.0 * kinv2[1] * d * m * dth3 * s_th3;
-            let t_6f82fd = kinv8[1] * t_3260b4
-                + 3.0 * kinv[1] * d * m * dth3 * c_th3
-                + kinv7[1] * t_7e33ee
-                + kinv5[1] * t_8e06cb
-                + t_3f8fad
-                + kinv4[1] * t_031862;
-            let t_7e9d44 = kinv4[1] * t_498015
-                + kinv[1] * dth5 * c_th5
-                + kinv5[1] * t_087ebe
-                + kinv6[1] * t_6bf4bb
-                + kinv2[1] * dth5 * s_th5
-                + kinv7[1] * t_24b605;
-            let t_80cb8e = 2.0 * kinv7[1] * d * m * dth4 * s_th4;
-            let t_6a1288 = 3.0 * kinv6[1] * d * m * dth3 * s_th3;
-            let t_1254f2 = kinv8[1] * d * m * dth5 * s_th5;
-            let t_93a2f1 = 4.0 * kinv5[1] * d * m * dth2 * s_th2;
-            let t_505713 = 5.0 * kinv4[1] * d * m * dth1 * s_th1;
-            let t_c4ce1f = t_80cb8e + t_6a1288 + t_1254f2 + t_93a2f1 + t_505713;
-            let t_49221e = kinv4[1] * t_2c10e3
-                + kinv[1] * dth4 * c_th4
-                + kinv5[1] * t_3b3709
-                + kinv2[1] * dth4 * s_th4
-                + kinv6[1] * t_b445e4;
-            let t_a99fbb = kinv[1] * dth0 * c_th0 + kinv2[1] * dth0 * s_th0;
-            let t_a7e607 = 2.0 * kinv7[1] * d * m * dth4 * c_th4
-                + 4.0 * kinv5[1] * d * m * dth2 * c_th2
-                + kinv8[1] * d * m * dth5 * c_th5
-                + 3.0 * kinv6[1] * d * m * dth3 * c_th3
-                + 5.0 * kinv4[1] * d * m * dth1 * c_th1;
-            let t_a28d9f = kinv2[10] * t_9c1276
-                + kinv2[13] * t_498015
-                + kinv2[12] * t_2c10e3
-                + kinv2[11] * t_9b409f;
-            let t_02050d = kinv2[1] * d * m * dth5 * s_th5;
-            let t_e66e2d = kinv7[1] * t_f5e6e0
-                + kinv[1] * d * m * dth5 * c_th5
-                + kinv5[1] * t_1ec92d
-                + t_02050d
-                + kinv6[1] * t_3260b4
-                + kinv4[1] * t_d09b75;
-            let t_8ac228 = kinv2[9] * dth1 * c_th1
-                + kinv2[8] * dth0 * c_th0
-                + kinv2[11] * dth3 * c_th3
-                + kinv2[12] * dth4 * c_th4
-                + kinv2[10] * dth2 * c_th2
-                + kinv2[13] * dth5 * c_th5;
-            let t_998705 = kinv4[10] * t_7d71c4
-                + kinv4[3] * t_242cd1
-                + kinv4[11] * t_3623d9
-                + kinv4[1] * t_3d0318
-                + kinv4[6] * t_118785
-                + kinv4[9] * t_a1d7b9
-                + kinv4[4] * t_d5a948
-                + kinv2[13] * kinv4[6] * t_24b605
-                + kinv4[4] * t_d3bb19
-                + kinv4[5] * t_cf68dc
-                + kinv4[5] * t_6f82fd
-                + kinv4[13] * t_7e9d44
-                + kinv4[1] * t_c4ce1f
-                + kinv4[12] * t_49221e
-                + kinv4[8] * t_a99fbb
-                + kinv4[0] * t_a7e607
-                + kinv4[3] * t_a28d9f
-                + kinv4[7] * t_e66e2d
-                + kinv4[0] * t_8ac228;
-            let t_fae985 = kinv[0] * t_a7e607
-                + kinv[11] * t_3623d9
-                + kinv[6] * t_118785
-                + kinv[4] * t_d3bb19
-                + kinv[13] * t_7e9d44
-                + kinv[1] * t_3d0318
-                + kinv2[13] * kinv[6] * t_24b605
-                + kinv[8] * t_a99fbb
-                + kinv[7] * t_e66e2d
-                + kinv[5] * t_6f82fd
-                + kinv[3] * t_a28d9f
-                + kinv[4] * t_d5a948
-                + kinv[1] * t_c4ce1f
-                + kinv[3] * t_242cd1
-                + kinv[5] * t_cf68dc
-                + kinv[9] * t_a1d7b9
-                + kinv[12] * t_49221e
-                + kinv[10] * t_7d71c4
-                + kinv[0] * t_8ac228;
-            let t_3b8cfb = kinv3[0] * t_8ac228
-                + kinv3[13] * t_7e9d44
-                + kinv3[7] * t_e66e2d
-                + kinv3[1] * t_3d0318
-                + kinv3[3] * t_a28d9f
-                + kinv3[10] * t_7d71c4
-                + kinv3[0] * t_a7e607
-                + kinv3[11] * t_3623d9
-                + kinv3[1] * t_c4ce1f
-                + kinv2[13] * kinv3[6] * t_24b605
-                + kinv3[3] * t_242cd1
-                + kinv3[4] * t_d5a948
-                + kinv3[4] * t_d3bb19
-                + kinv3[8] * t_a99fbb
-                + kinv3[5] * t_6f82fd
-                + kinv3[5] * t_cf68dc
-                + kinv3[9] * t_a1d7b9
-                + kinv3[12] * t_49221e
-                + kinv3[6] * t_118785;
-            let t_d29e7a = kinv6[10] * t_7d71c4
-                + kinv6[8] * t_a99fbb
-                + kinv6[4] * t_d3bb19
-                + kinv6[6] * t_118785
-                + kinv6[0] * t_a7e607
-                + kinv6[9] * t_a1d7b9
-                + kinv6[11] * t_3623d9
-                + kinv6[3] * t_a28d9f
-                + kinv2[13] * kinv6[6] * t_24b605
-                + kinv6[3] * t_242cd1
-                + kinv6[12] * t_49221e
-                + kinv6[13] * t_7e9d44
-                + kinv6[5] * t_6f82fd
-                + kinv6[1] * t_3d0318
-                + kinv6[4] * t_d5a948
-                + kinv6[5] * t_cf68dc
-                + kinv6[7] * t_e66e2d
-                + kinv6[1] * t_c4ce1f
-                + kinv6[0] * t_8ac228;
-            let t_b29a1d = kinv7[4] * t_d5a948
-                + kinv7[11] * t_3623d9
-                + kinv7[12] * t_49221e
-                + kinv7[4] * t_d3bb19
-                + kinv7[0] * t_a7e607
-                + kinv7[10] * t_7d71c4
-                + kinv7[1] * t_3d0318
-                + kinv7[13] * t_7e9d44
-                + kinv7[0] * t_8ac228
-                + kinv7[7] * t_e66e2d
-                + kinv7[5] * t_cf68dc
-                + kinv7[6] * t_118785
-                + kinv7[3] * t_a28d9f
-                + kinv7[9] * t_a1d7b9
-                + kinv7[5] * t_6f82fd
-                + kinv2[13] * kinv7[6] * t_24b605
-                + kinv7[3] * t_242cd1
-                + kinv7[1] * t_c4ce1f
-                + kinv7[8] * t_a99fbb;
-            let t_2efee6 = 1.0
-                - (6.0 * kinv2[1] * m
-                    - (3.0 * kinv2[5] * d * m * c_th3
-                        + 5.0 * kinv2[3] * d * m * c_th1
-                        + kinv2[7] * d * m * c_th5
-                        + 4.0 * kinv2[4] * d * m * c_th2
-                        + 2.0 * kinv2[6] * d * m * c_th4));
-            let t_7b109a = kinv8[11] * t_3623d9
-                + kinv8[4] * t_d5a948
-                + kinv2[13] * kinv8[6] * t_24b605
-                + kinv8[10] * t_7d71c4
-                + kinv8[1] * t_3d0318
-                + kinv8[13] * t_7e9d44
-                + kinv8[3] * t_a28d9f
-                + kinv8[5] * t_cf68dc
-                + kinv8[7] * t_e66e2d
-                + kinv8[0] * t_8ac228
-                + kinv8[8] * t_a99fbb
-                + kinv8[6] * t_118785
-                + kinv8[4] * t_d3bb19
-                + kinv8[0] * t_a7e607
-                + kinv8[5] * t_6f82fd
-                + kinv8[9] * t_a1d7b9
-                + kinv8[3] * t_242cd1
-                + kinv8[12] * t_49221e
-                + kinv8[1] * t_c4ce1f;
-            let t_2be946 = kinv2[5] * t_cf68dc
-                + kinv2[7] * t_e66e2d
-                + kinv2[0] * t_a7e607
-                + kinv2[10] * t_7d71c4
-                + kinv2[9] * t_a1d7b9
-                + kinv2[13] * t_7e9d44
-                + kinv2[5] * t_6f82fd
-                + kinv2[13] * kinv2[6] * t_24b605
-                + kinv2[11] * t_3623d9
-                + kinv2[3] * t_242cd1
-                + kinv2[1] * t_c4ce1f
-                + kinv2[8] * t_a99fbb
-                + kinv2[0] * t_8ac228
-                + kinv2[1] * t_3d0318
-                + kinv2[4] * t_d3bb19
-                + kinv2[3] * t_a28d9f
-                + kinv2[6] * t_118785
-                + kinv2[4] * t_d5a948
-                + kinv2[12] * t_49221e;
-            let t_c88224 = kinv5[6] * t_118785
-                + kinv5[7] * t_e66e2d
-                + kinv5[1] * t_3d0318
-                + kinv5[0] * t_a7e607
-                + kinv5[4] * t_d3bb19
-                + kinv5[0] * t_8ac228
-                + kinv5[3] * t_a28d9f
-                + kinv5[5] * t_cf68dc
-                + kinv5[1] * t_c4ce1f
-                + kinv5[11] * t_3623d9
-                + kinv5[9] * t_a1d7b9
-                + kinv5[5] * t_6f82fd
-                + kinv5[4] * t_d5a948
-                + kinv5[10] * t_7d71c4
-                + kinv5[8] * t_a99fbb
-                + kinv2[13] * kinv5[6] * t_24b605
-                + kinv5[12] * t_49221e
-                + kinv5[13] * t_7e9d44
-                + kinv5[3] * t_242cd1;
-            let t_f318dd = kinv[2] * dth5 * c_th5
-                + kinv2[2] * dth5 * s_th5
-                + kinv6[2] * t_6bf4bb
-                + kinv7[2] * t_24b605
-                + kinv5[2] * t_087ebe
-                + kinv4[2] * t_498015;
-            let t_1bf056 = kinv8[2] * t_d09b75
-                + kinv5[2] * t_e828c3
-                + 5.0 * kinv2[2] * d * m * dth1 * s_th1
-                + 5.0 * kinv[2] * d * m * dth1 * c_th1
-                + kinv6[2] * t_031862
-                + kinv7[2] * t_f5458e;
-            let t_dbf33f = kinv2[2] * dth1 * s_th1 + kinv[2] * dth1 * c_th1;
-            let t_a4a7e1 = kinv3[8] * dth0 * s_th0
-                + kinv3[12] * dth4 * s_th4
-                + kinv3[13] * dth5 * s_th5
-                + kinv3[11] * dth3 * s_th3
-                + kinv3[10] * dth2 * s_th2
-                + kinv3[9] * dth1 * s_th1;
-            let t_07ccda = 2.0 * kinv[2] * d * m * dth4 * c_th4
-                + kinv5[2] * t_57688b
-                + kinv4[2] * t_f5458e
-                + kinv8[2] * t_f5e6e0
-                + kinv6[2] * t_7e33ee
-                + 2.0 * kinv2[2] * d * m * dth4 * s_th4;
-            let t_a271f5 = 5.0 * kinv4[2] * d * m * dth1 * s_th1
-                + kinv8[2] * d * m * dth5 * s_th5
-                + 4.0 * kinv5[2] * d * m * dth2 * s_th2
-                + 3.0 * kinv6[2] * d * m * dth3 * s_th3
-                + 2.0 * kinv7[2] * d * m * dth4 * s_th4;
-            let t_61d0e0 = kinv3[10] * dth2 * c_th2
-                + kinv3[9] * dth1 * c_th1
-                + kinv3[8] * dth0 * c_th0
-                + kinv3[11] * dth3 * c_th3
-                + kinv3[12] * dth4 * c_th4
-                + kinv3[13] * dth5 * c_th5;
-            let t_1009fb = kinv3[13] * t_6bf4bb + kinv3[12] * t_b445e4;
-            let t_aaf19c = kinv[2] * dth3 * c_th3
-                + kinv2[2] * dth3 * s_th3
-                + kinv4[2] * t_9b409f
-                + kinv5[2] * t_2e4019;
-            let t_993e90 = kinv8[2] * t_3260b4
-                + 3.0 * kinv2[2] * d * m * dth3 * s_th3
-                + kinv7[2] * t_7e33ee
-                + kinv5[2] * t_8e06cb
-                + 3.0 * kinv[2] * d * m * dth3 * c_th3
-                + kinv4[2] * t_031862;
-            let t_f31931 = kinv7[2] * t_57688b
-                + 4.0 * kinv2[2] * d * m * dth2 * s_th2
-                + kinv6[2] * t_8e06cb
-                + kinv4[2] * t_e828c3
-                + 4.0 * kinv[2] * d * m * dth2 * c_th2
-                + kinv8[2] * t_1ec92d;
-            let t_e7098f = kinv[2] * dth0 * c_th0 + kinv2[2] * dth0 * s_th0;
-            let t_b2e971 = kinv[2] * dth2 * c_th2 + kinv4[2] * t_9c1276 + kinv2[2] * dth2 * s_th2;
-            let t_9ff453 = 3.0 * kinv6[2] * d * m * dth3 * c_th3
-                + 4.0 * kinv5[2] * d * m * dth2 * c_th2
-                + 2.0 * kinv7[2] * d * m * dth4 * c_th4
-                + 5.0 * kinv4[2] * d * m * dth1 * c_th1
-                + kinv8[2] * d * m * dth5 * c_th5;
-            let t_4ee66e = kinv2[2] * d * m * dth5 * s_th5
-                + kinv6[2] * t_3260b4
-                + kinv[2] * d * m * dth5 * c_th5
-                + kinv5[2] * t_1ec92d
-                + kinv4[2] * t_d09b75
-                + kinv7[2] * t_f5e6e0;
-            let t_572370 = kinv[2] * dth4 * c_th4
-                + kinv2[2] * dth4 * s_th4
-                + kinv6[2] * t_b445e4
-                + kinv4[2] * t_2c10e3
-                + kinv5[2] * t_3b3709;
-            let t_41bfe0 = kinv3[12] * t_2c10e3
-                + kinv3[11] * t_9b409f
-                + kinv3[10] * t_9c1276
-                + kinv3[13] * t_498015;
-            let t_ea2013 = kinv3[12] * t_3b3709 + kinv3[13] * t_087ebe + kinv3[11] * t_2e4019;
-            let t_c8a129 = kinv5[2] * j * t_3e21ef;
-            let t_2ec849 = kinv4[2] * j * t_cfb120;
-            let t_a0dbd2 = kinv7[2] * j * t_2ead95;
-            let t_aa8fd4 = kinv6[2] * j * t_0e2d7a;
-            let t_e3353d = kinv8[2] * j * t_8be3d6;
-            let t_07b746 = 5.0 * kinv[0] * d * m * s_th1
-                + kinv[5] * t_aabb0e
-                + kinv[6] * t_737b8f
-                + kinv[4] * t_f49380
-                + kinv[7] * t_db889f
-                + kinv[3] * t_b966cf
-                - 5.0 * kinv[1] * d * m * c_th1;
-            let t_378fed = kinv6[4] * t_f49380
-                + 5.0 * kinv6[0] * d * m * s_th1
-                + kinv6[5] * t_aabb0e
-                + kinv6[3] * t_b966cf
-                + kinv6[7] * t_db889f
-                + kinv6[6] * t_737b8f
-                - 5.0 * kinv6[1] * d * m * c_th1;
-            let t_943f5f = kinv5[3] * t_b966cf
-                + kinv5[6] * t_737b8f
-                + 5.0 * kinv5[0] * d * m * s_th1
-                + kinv5[5] * t_aabb0e
-                + kinv5[7] * t_db889f
-                + kinv5[4] * t_f49380
-                - 5.0 * kinv5[1] * d * m * c_th1;
-            let t_f502a7 = kinv7[3] * t_b966cf
-                + kinv7[4] * t_f49380
-                + 5.0 * kinv7[0] * d * m * s_th1
-                + kinv7[7] * t_db889f
-                + kinv7[5] * t_aabb0e
-                + kinv7[6] * t_737b8f
-                - 5.0 * kinv7[1] * d * m * c_th1;
-            let t_6629b9 = kinv8[5] * t_aabb0e
-                + kinv8[7] * t_db889f
-                + kinv8[4] * t_f49380
-                + kinv8[3] * t_b966cf
-                + 5.0 * kinv8[0] * d * m * s_th1
-                + kinv8[6] * t_737b8f
-                - 5.0 * kinv8[1] * d * m * c_th1;
-            let t_fc34b5 = 1.0
-                - (kinv4[7] * t_db889f
-                    + kinv4[6] * t_737b8f
-                    + 5.0 * kinv4[0] * d * m * s_th1
-                    + kinv4[4] * t_f49380
-                    + kinv4[5] * t_aabb0e
-                    + kinv4[3] * t_b966cf
-                    - 5.0 * kinv4[1] * d * m * c_th1);
-            let t_929794 = kinv3[0] * d * m * s_th5
-                + kinv3[5] * t_17f952
-                + kinv3[4] * t_7ed03a
-                + kinv3[7] * t_6154fb
-                + kinv3[6] * t_18606d
-                + kinv3[3] * t_db889f
-                - kinv3[1] * d * m * c_th5;
-            let t_bb1e5a = 5.0 * kinv3[0] * d * m * s_th1
-                + kinv3[3] * t_b966cf
-                + kinv3[4] * t_f49380
-                + kinv3[6] * t_737b8f
-                + kinv3[5] * t_aabb0e
-                + kinv3[7] * t_db889f
-                - 5.0 * kinv3[1] * d * m * c_th1;
-            let t_0b478f = kinv3[5] * t_f5b38b
-                + kinv3[7] * t_18606d
-                + kinv3[4] * t_371989
-                + 2.0 * kinv3[0] * d * m * s_th4
-                + kinv3[3] * t_737b8f
-                + kinv3[6] * t_5a72ba
-                - 2.0 * kinv3[1] * d * m * c_th4;
-            let t_b8bf77 = kinv3[5] * t_f6eef1
-                + kinv3[4] * t_684649
-                + kinv3[7] * t_7ed03a
-                + kinv3[3] * t_f49380
-                + 4.0 * kinv3[0] * d * m * s_th2
-                + kinv3[6] * t_371989
-                - 4.0 * kinv3[1] * d * m * c_th2;
-            let t_7021bc = kinv3[3] * t_aabb0e
-                + 3.0 * kinv3[0] * d * m * s_th3
-                + kinv3[6] * t_f5b38b
-                + kinv3[5] * t_7dea4c
-                + kinv3[4] * t_f6eef1
-                + kinv3[7] * t_17f952
-                - 3.0 * kinv3[1] * d * m * c_th3;
-            let t_ad5e86 = kinv4[3] * t_f49380
-                + kinv4[7] * t_7ed03a
-                + kinv4[5] * t_f6eef1
-                + kinv4[4] * t_684649
-                + 4.0 * kinv4[0] * d * m * s_th2
-                + kinv4[6] * t_371989
-                - 4.0 * kinv4[1] * d * m * c_th2;
-            let t_0ae226 = kinv4[6] * t_18606d
-                + kinv4[3] * t_db889f
-                + kinv4[7] * t_6154fb
-                + kinv4[5] * t_17f952
-                + kinv4[0] * d * m * s_th5
-                + kinv4[4] * t_7ed03a
-                - kinv4[1] * d * m * c_th5;
-            let t_722b6a = kinv4[4] * t_f6eef1
-                + kinv4[7] * t_17f952
-                + kinv4[5] * t_7dea4c
-                + kinv4[3] * t_aabb0e
-                + kinv4[6] * t_f5b38b
-                + 3.0 * kinv4[0] * d * m * s_th3
-                - 3.0 * kinv4[1] * d * m * c_th3;
-            let t_b37b30 = kinv4[4] * t_371989
-                + kinv4[6] * t_5a72ba
-                + 2.0 * kinv4[0] * d * m * s_th4
-                + kinv4[5] * t_f5b38b
-                + kinv4[3] * t_737b8f
-                + kinv4[7] * t_18606d
-                - 2.0 * kinv4[1] * d * m * c_th4;
-            let t_8ace93 = kinv6[4] * t_7ed03a
-                + kinv6[6] * t_18606d
-                + kinv6[5] * t_17f952
-                + kinv6[0] * d * m * s_th5
-                + kinv6[3] * t_db889f
-                + kinv6[7] * t_6154fb
-                - kinv6[1] * d * m * c_th5;
-            let t_cf4826 = kinv6[7] * t_18606d
-                + kinv6[6] * t_5a72ba
-                + kinv6[5] * t_f5b38b
-                + 2.0 * kinv6[0] * d * m * s_th4
-                + kinv6[4] * t_371989
-                + kinv6[3] * t_737b8f
-                - 2.0 * kinv6[1] * d * m * c_th4;
-            let t_3430dc = 1.0
-                - (kinv6[5] * t_7dea4c
-                    + kinv6[7] * t_17f952
-                    + kinv6[3] * t_aabb0e
-                    + kinv6[4] * t_f6eef1
-                    + kinv6[6] * t_f5b38b
-                    + 3.0 * kinv6[0] * d * m * s_th3
-                    - 3.0 * kinv6[1] * d * m * c_th3);
-            let t_615564 = 4.0 * kinv6[0] * d * m * s_th2
-                + kinv6[5] * t_f6eef1
-                + kinv6[6] * t_371989
-                + kinv6[3] * t_f49380
-                + kinv6[4] * t_684649
-                + kinv6[7] * t_7ed03a
-                - 4.0 * kinv6[1] * d * m * c_th2;
-            let t_630087 = 1.0
-                - (kinv8[7] * t_6154fb
-                    + kinv8[5] * t_17f952
-                    + kinv8[6] * t_18606d
-                    + kinv8[0] * d * m * s_th5
-                    + kinv8[3] * t_db889f
-                    + kinv8[4] * t_7ed03a
-                    - kinv8[1] * d * m * c_th5);
-            let t_abcf7d = kinv8[3] * t_aabb0e
-                + kinv8[4] * t_f6eef1
-                + kinv8[6] * t_f5b38b
-                + kinv8[5] * t_7dea4c
-                + 3.0 * kinv8[0] * d * m * s_th3
-                + kinv8[7] * t_17f952
-                - 3.0 * kinv8[1] * d * m * c_th3;
-            let t_cf687c = kinv8[7] * t_18606d
-                + kinv8[3] * t_737b8f
-                + kinv8[5] * t_f5b38b
-                + kinv8[6] * t_5a72ba
-                + 2.0 * kinv8[0] * d * m * s_th4
-                + kinv8[4] * t_371989
-                - 2.0 * kinv8[1] * d * m * c_th4;
-            let t_26c8f2 = kinv8[6] * t_371989
-                + kinv8[5] * t_f6eef1
-                + kinv8[4] * t_684649
-                + kinv8[3] * t_f49380
-                + kinv8[7] * t_7ed03a
-                + 4.0 * kinv8[0] * d * m * s_th2
-                - 4.0 * kinv8[1] * d * m * c_th2;
-            let t_3b192a = 1.0
-                - (kinv7[4] * t_371989
-                    + kinv7[6] * t_5a72ba
-                    + kinv7[7] * t_18606d
-                    + kinv7[3] * t_737b8f
-                    + kinv7[5] * t_f5b38b
-                    + 2.0 * kinv7[0] * d * m * s_th4
-                    - 2.0 * kinv7[1] * d * m * c_th4);
-            let t_a69afd = kinv7[3] * t_db889f
-                + kinv7[5] * t_17f952
-                + kinv7[7] * t_6154fb
-                + kinv7[6] * t_18606d
-                + kinv7[4] * t_7ed03a
-                + kinv7[0] * d * m * s_th5
-                - kinv7[1] * d * m * c_th5;
-            let t_1ccdd7 = kinv7[6] * t_f5b38b
-                + kinv7[4] * t_f6eef1
-                + kinv7[3] * t_aabb0e
-                + kinv7[5] * t_7dea4c
-                + kinv7[7] * t_17f952
-                + 3.0 * kinv7[0] * d * m * s_th3
-                - 3.0 * kinv7[1] * d * m * c_th3;
-            let t_51dbaa = kinv7[3] * t_f49380
-                + 4.0 * kinv7[0] * d * m * s_th2
-                + kinv7[7] * t_7ed03a
-                + kinv7[5] * t_f6eef1
-                + kinv7[4] * t_684649
-                + kinv7[6] * t_371989
-                - 4.0 * kinv7[1] * d * m * c_th2;
-            let t_5496ba = kinv2[7] * t_7ed03a
-                + kinv2[4] * t_684649
-                + 4.0 * kinv2[0] * d * m * s_th2
-                + kinv2[6] * t_371989
-                + kinv2[3] * t_f49380
-                + kinv2[5] * t_f6eef1
-                - 4.0 * kinv2[1] * d * m * c_th2;
-            let t_20c4ea = kinv2[6] * t_737b8f
-                + 5.0 * kinv2[0] * d * m * s_th1
-                + kinv2[4] * t_f49380
-                + kinv2[7] * t_db889f
-                + kinv2[5] * t_aabb0e
-                + kinv2[3] * t_b966cf
-                - 5.0 * kinv2[1] * d * m * c_th1;
-            let t_51b275 = kinv2[4] * t_7ed03a
-                + kinv2[5] * t_17f952
-                + kinv2[0] * d * m * s_th5
-                + kinv2[7] * t_6154fb
-                + kinv2[3] * t_db889f
-                + kinv2[6] * t_18606d
-                - kinv2[1] * d * m * c_th5;
-            let t_5c8c23 = kinv2[5] * t_f5b38b
-                + kinv2[3] * t_737b8f
-                + kinv2[6] * t_5a72ba
-                + 2.0 * kinv2[0] * d * m * s_th4
-                + kinv2[7] * t_18606d
-                + kinv2[4] * t_371989
-                - 2.0 * kinv2[1] * d * m * c_th4;
-            let t_c5756c = kinv2[6] * t_f5b38b
-                + kinv2[3] * t_aabb0e
-                + kinv2[4] * t_f6eef1
-                + kinv2[5] * t_7dea4c
-                + 3.0 * kinv2[0] * d * m * s_th3
-                + kinv2[7] * t_17f952
-                - 3.0 * kinv2[1] * d * m * c_th3;
-            let t_fdbfeb = kinv[3] * t_f49380
-                + kinv[4] * t_684649
-                + kinv[6] * t_371989
-                + 4.0 * kinv[0] * d * m * s_th2
-                + kinv[7] * t_7ed03a
-                + kinv[5] * t_f6eef1
-                - 4.0 * kinv[1] * d * m * c_th2;
-            let t_e561ec = kinv[7] * t_17f952
-                + kinv[3] * t_aabb0e
-                + kinv[6] * t_f5b38b
-                + kinv[5] * t_7dea4c
-                + 3.0 * kinv[0] * d * m * s_th3
-                + kinv[4] * t_f6eef1
-                - 3.0 * kinv[1] * d * m * c_th3;
-            let t_5dcba4 = kinv[7] * t_18606d
-                + kinv[4] * t_371989
-                + 2.0 * kinv[0] * d * m * s_th4
-                + kinv[6] * t_5a72ba
-                + kinv[5] * t_f5b38b
-                + kinv[3] * t_737b8f
-                - 2.0 * kinv[1] * d * m * c_th4;
-            let t_501315 = kinv[0] * d * m * s_th5
-                + kinv[6] * t_18606d
-                + kinv[7] * t_6154fb
-                + kinv[5] * t_17f952
-                + kinv[3] * t_db889f
-                + kinv[4] * t_7ed03a
-                - kinv[1] * d * m * c_th5;
-            let t_5b79e4 = kinv5[4] * t_f6eef1
-                + kinv5[5] * t_7dea4c
-                + kinv5[7] * t_17f952
-                + 3.0 * kinv5[0] * d * m * s_th3
-                + kinv5[3] * t_aabb0e
-                + kinv5[6] * t_f5b38b
-                - 3.0 * kinv5[1] * d * m * c_th3;
-            let t_002ab0 = 1.0
-                - (kinv5[4] * t_684649
-                    + kinv5[7] * t_7ed03a
-                    + kinv5[3] * t_f49380
-                    + 4.0 * kinv5[0] * d * m * s_th2
-                    + kinv5[6] * t_371989
-                    + kinv5[5] * t_f6eef1
-                    - 4.0 * kinv5[1] * d * m * c_th2);
-            let t_bf355e = kinv5[7] * t_6154fb
-                + kinv5[4] * t_7ed03a
-                + kinv5[0] * d * m * s_th5
-                + kinv5[6] * t_18606d
-                + kinv5[3] * t_db889f
-                + kinv5[5] * t_17f952
-                - kinv5[1] * d * m * c_th5;
-            let t_7d1540 = kinv5[5] * t_f5b38b
-                + kinv5[4] * t_371989
-                + kinv5[7] * t_18606d
-                + kinv5[6] * t_5a72ba
-                + kinv5[3] * t_737b8f
-                + 2.0 * kinv5[0] * d * m * s_th4
-                - 2.0 * kinv5[1] * d * m * c_th4;
             let t_a46c28 =
                 t_845cd0 - (force[0] * t_05f82b * inv_d + t_026724 + force[1] * t_a84bb0 * inv_d);
             let t_f45a2d = force[1] * c_th1 * inv_d - (force[0] * s_th1 * inv_d + t_d216b2 * inv_d);
@@ -9565,1614 +3473,20 @@ pub mod ntrailer5 {
             let t_05b22c = t_a9e62d
                 - (t_f9db98 * inv_d + force[1] * t_8a3e25 * inv_d + force[0] * t_3e2f4a * inv_d);
             let paper = SVector::from([
-                -(-(t_864afa * t_01fd04
-                    + t_829156 * t_4f1528
-                    + t_4e587f * t_9637ad
-                    + t_dc3892 * t_d57d92
-                    + t_2b1451 * t_13051f
-                    + (kinv7[7] * d * m * dth5 * c_th5
-                        + 4.0 * kinv7[4] * d * m * dth2 * c_th2
-                        + t_0952d5
-                        + 5.0 * kinv7[3] * d * m * dth1 * c_th1
-                        + 3.0 * kinv7[5] * d * m * dth3 * c_th3
-                        - (6.0 * m * t_716a24
-                            + 5.0 * d * m * s_th1 * t_4314f4
-                            + 4.0 * d * m * s_th2 * t_996989
-                            + 3.0 * d * m * s_th3 * t_24d15c
-                            + d * m * s_th5 * t_e7b89a
-                            + 2.0 * d * m * s_th4 * t_a4405e)))
-                    * t_86d8ca
-                    + -(t_dc3892 * t_2e43e1
-                        + t_381d52 * t_01fd04
-                        + t_01e2f4 * t_829156
-                        + t_10e59c * t_13051f
-                        + (2.0 * kinv8[6] * d * m * dth4 * c_th4
-                            + 5.0 * kinv8[3] * d * m * dth1 * c_th1
-                            + 3.0 * kinv8[5] * d * m * dth3 * c_th3
-                            + t_035a70
-                            + 4.0 * kinv8[4] * d * m * dth2 * c_th2
-                            - (5.0 * d * m * s_th1 * t_bb5b63
-                                + 4.0 * d * m * s_th2 * t_1286bf
-                                + d * m * s_th5 * t_23eaf9
-                                + 3.0 * d * m * s_th3 * t_85820f
-                                + 2.0 * d * m * s_th4 * t_f9bbbb
-                                + 6.0 * m * t_43adc1))
-                        + t_1c25df * t_4e587f)
-                        * t_dfac48
-                    + -(t_900d12 * t_01fd04
-                        + (t_7e62d4 + t_e568fc + t_9e9ecd + t_be0c8e + t_bea9de
-                            - (2.0 * d * m * s_th4 * t_f47641
-                                + d * m * s_th5 * t_31728c
-                                + 6.0 * m * t_1be016
-                                + 4.0 * d * m * s_th2 * t_9ad40f
-                                + 3.0 * d * m * s_th3 * t_02fa9a
-                                + 5.0 * d * m * s_th1 * t_f7c58d))
-                        + t_4e587f * t_8192eb
-                        + t_f433dd * t_829156
-                        + t_3b372f * t_13051f
-                        + t_a1cf97 * t_dc3892)
-                        * t_72710c
-                    + gamma_dx * t_598b17
-                    + j * dth0
-                        * -(t_829156 * t_2ead95
-                            + t_13051f * t_cfb120
-                            + (4.0 * kinv3[4] * d * m * dth2 * c_th2
-                                + kinv3[7] * d * m * dth5 * c_th5
-                                + 3.0 * kinv3[5] * d * m * dth3 * c_th3
-                                + 2.0 * kinv3[6] * d * m * dth4 * c_th4
-                                + 5.0 * kinv3[3] * d * m * dth1 * c_th1
-                                - (5.0 * d * m * s_th1 * t_603e45
-                                    + 3.0 * d * m * s_th3 * t_85b341
-                                    + 6.0 * m * t_0e9d1b
-                                    + 2.0 * d * m * s_th4 * t_a09db9
-                                    + 4.0 * d * m * s_th2 * t_864307
-                                    + d * m * s_th5 * t_086c2c))
-                            + t_0e2d7a * t_dc3892
-                            + t_8be3d6 * t_4e587f
-                            + t_3e21ef * t_01fd04)
-                    + t_eb7658
-                        * -(t_fe6aaa
-                            + 3.0 * kinv4[5] * d * m * dth3 * c_th3
-                            + 4.0 * kinv4[4] * d * m * dth2 * c_th2
-                            + 2.0 * kinv4[6] * d * m * dth4 * c_th4
-                            + kinv4[7] * d * m * dth5 * c_th5
-                            - (5.0 * d * m * s_th1 * t_79a23a
-                                + 3.0 * d * m * s_th3 * t_645875
-                                + 2.0 * d * m * s_th4 * t_0a1327
-                                + 4.0 * d * m * s_th2 * t_fd3f39
-                                + 6.0 * m * t_54c522
-                                + d * m * s_th5 * t_828401)
-                            + t_69b0ae * t_13051f
-                            + t_e15034 * t_829156
-                            + t_2b3aa4 * t_dc3892
-                            + t_320eb9 * t_4e587f
-                            + t_2d1a47 * t_01fd04)
-                    + -(t_d6963f * t_829156
-                        + t_b881c5 * t_4e587f
-                        + (2.0 * kinv5[6] * d * m * dth4 * c_th4
-                            + t_23f25a
-                            + 3.0 * kinv5[5] * d * m * dth3 * c_th3
-                            + 5.0 * kinv5[3] * d * m * dth1 * c_th1
-                            + kinv5[7] * d * m * dth5 * c_th5
-                            - (6.0 * m * t_b799e2
-                                + 3.0 * d * m * s_th3 * t_8e79ba
-                                + 2.0 * d * m * s_th4 * t_202312
-                                + 4.0 * d * m * s_th2 * t_c92169
-                                + d * m * s_th5 * t_fb9b6e
-                                + 5.0 * d * m * s_th1 * t_706797))
-                        + t_6d98e8 * t_13051f
-                        + t_73c958 * t_01fd04
-                        + t_dc3892 * t_ae9ba6)
-                        * t_18b16d
-                    + t_bb9b4f
-                        * -(t_13051f * t_46ddac
-                            + t_8e3fe5 * t_dc3892
-                            + t_829156 * t_b12ae1
-                            + t_4a217e * t_4e587f
-                            + (4.0 * kinv6[4] * d * m * dth2 * c_th2
-                                + kinv6[7] * d * m * dth5 * c_th5
-                                + 2.0 * kinv6[6] * d * m * dth4 * c_th4
-                                + t_0d40ba
-                                + 5.0 * kinv6[3] * d * m * dth1 * c_th1
-                                - (5.0 * d * m * s_th1 * t_bc4704
-                                    + 6.0 * m * t_e442dd
-                                    + 4.0 * d * m * s_th2 * t_e8545e
-                                    + d * m * s_th5 * t_3b2247
-                                    + 2.0 * d * m * s_th4 * t_26d4a5
-                                    + 3.0 * d * m * s_th3 * t_3a9a30))
-                            + t_c1ba64 * t_01fd04)
-                    + t_ac4cd4
-                        * -(t_dc3892 * t_a57ebd
-                            + t_86352a * t_4e587f
-                            + t_260dff * t_13051f
-                            + t_829156 * t_72b9c5
-                            + t_445be4 * t_01fd04
-                            + (4.0 * kinv2[4] * d * m * dth2 * c_th2
-                                + 3.0 * kinv2[5] * d * m * dth3 * c_th3
-                                + 5.0 * kinv2[3] * d * m * dth1 * c_th1
-                                + 2.0 * kinv2[6] * d * m * dth4 * c_th4
-                                + kinv2[7] * d * m * dth5 * c_th5
-                                - (3.0 * d * m * s_th3 * t_2fe002
-                                    + 2.0 * d * m * s_th4 * t_f3b41b
-                                    + d * m * s_th5 * t_011c80
-                                    + 4.0 * d * m * s_th2 * t_b56830
-                                    + 6.0 * m * t_0b4b13
-                                    + 5.0 * d * m * s_th1 * t_32b249)))
-                    - (gamma_dth5 * t_4e587f
-                        + gamma_dth0 * t_adb85d
-                        + gamma_dth2 * t_01fd04
-                        + gamma_dy * t_476cc6
-                        + gamma_dth1 * t_13051f
-                        + gamma_dth4 * t_829156
-                        + gamma_dth3 * t_dc3892)),
-                -(t_eb7658
-                    * -(t_2d1a47 * t_edc5f4
-                        + t_69b0ae * t_0f415e
-                        + t_320eb9 * t_4b12cc
-                        + t_e15034 * t_c996ea
-                        + t_2b3aa4 * t_26488d
-                        + (4.0 * d * m * c_th2 * t_fd3f39
-                            + 2.0 * kinv4[6] * d * m * dth4 * s_th4
-                            + 2.0 * d * m * c_th4 * t_0a1327
-                            + 5.0 * d * m * c_th1 * t_79a23a
-                            + 3.0 * kinv4[5] * d * m * dth3 * s_th3
-                            + kinv4[7] * d * m * dth5 * s_th5
-                            + d * m * c_th5 * t_828401
-                            + 3.0 * d * m * c_th3 * t_645875
-                            + 4.0 * kinv4[4] * d * m * dth2 * s_th2
-                            + t_39553a
-                            - 6.0 * m * t_998705))
-                    + t_72710c
-                        * -(t_edc5f4 * t_900d12
-                            + t_f433dd * t_c996ea
-                            + t_a1cf97 * t_26488d
-                            + t_4b12cc * t_8192eb
-                            + (kinv[7] * d * m * dth5 * s_th5
-                                + 5.0 * kinv[3] * d * m * dth1 * s_th1
-                                + 5.0 * d * m * c_th1 * t_f7c58d
-                                + 3.0 * kinv[5] * d * m * dth3 * s_th3
-                                + d * m * c_th5 * t_31728c
-                                + 3.0 * d * m * c_th3 * t_02fa9a
-                                + 2.0 * d * m * c_th4 * t_f47641
-                                + 4.0 * d * m * c_th2 * t_9ad40f
-                                + 2.0 * kinv[6] * d * m * dth4 * s_th4
-                                + 4.0 * kinv[4] * d * m * dth2 * s_th2
-                                - 6.0 * m * t_fae985)
-                            + t_0f415e * t_3b372f)
-                    + j * dth0
-                        * -(t_4b12cc * t_8be3d6
-                            + t_0f415e * t_cfb120
-                            + (4.0 * kinv3[4] * d * m * dth2 * s_th2
-                                + kinv3[7] * d * m * dth5 * s_th5
-                                + 2.0 * d * m * c_th4 * t_a09db9
-                                + 5.0 * d * m * c_th1 * t_603e45
-                                + d * m * c_th5 * t_086c2c
-                                + 4.0 * d * m * c_th2 * t_864307
-                                + 2.0 * kinv3[6] * d * m * dth4 * s_th4
-                                + 3.0 * d * m * c_th3 * t_85b341
-                                + 5.0 * kinv3[3] * d * m * dth1 * s_th1
-                                + 3.0 * kinv3[5] * d * m * dth3 * s_th3
-                                - 6.0 * m * t_3b8cfb)
-                            + t_3e21ef * t_edc5f4
-                            + t_0e2d7a * t_26488d
-                            + t_2ead95 * t_c996ea)
-                    + -(t_8e3fe5 * t_26488d
-                        + t_4a217e * t_4b12cc
-                        + t_b12ae1 * t_c996ea
-                        + t_edc5f4 * t_c1ba64
-                        + t_0f415e * t_46ddac
-                        + (t_f6c842
-                            + 2.0 * kinv6[6] * d * m * dth4 * s_th4
-                            + 4.0 * d * m * c_th2 * t_e8545e
-                            + d * m * c_th5 * t_3b2247
-                            + 2.0 * d * m * c_th4 * t_26d4a5
-                            + kinv6[7] * d * m * dth5 * s_th5
-                            + 5.0 * kinv6[3] * d * m * dth1 * s_th1
-                            + 4.0 * kinv6[4] * d * m * dth2 * s_th2
-                            + 3.0 * d * m * c_th3 * t_3a9a30
-                            + 5.0 * d * m * c_th1 * t_bc4704
-                            - 6.0 * m * t_d29e7a))
-                        * t_bb9b4f
-                    + -(t_4f1528 * t_c996ea
-                        + t_4b12cc * t_9637ad
-                        + t_864afa * t_edc5f4
-                        + (kinv7[7] * d * m * dth5 * s_th5
-                            + 3.0 * d * m * c_th3 * t_24d15c
-                            + 2.0 * d * m * c_th4 * t_a4405e
-                            + 5.0 * kinv7[3] * d * m * dth1 * s_th1
-                            + 4.0 * d * m * c_th2 * t_996989
-                            + 5.0 * d * m * c_th1 * t_4314f4
-                            + t_16af11
-                            + 4.0 * kinv7[4] * d * m * dth2 * s_th2
-                            + 3.0 * kinv7[5] * d * m * dth3 * s_th3
-                            + d * m * c_th5 * t_e7b89a
-                            - 6.0 * m * t_b29a1d)
-                        + t_26488d * t_d57d92
-                        + t_0f415e * t_2b1451)
-                        * t_86d8ca
-                    + gamma_dy * t_2efee6
-                    + -(t_0f415e * t_10e59c
-                        + t_1c25df * t_4b12cc
-                        + t_01e2f4 * t_c996ea
-                        + t_edc5f4 * t_381d52
-                        + (4.0 * d * m * c_th2 * t_1286bf
-                            + 3.0 * kinv8[5] * d * m * dth3 * s_th3
-                            + 2.0 * kinv8[6] * d * m * dth4 * s_th4
-                            + 3.0 * d * m * c_th3 * t_85820f
-                            + 2.0 * d * m * c_th4 * t_f9bbbb
-                            + 5.0 * kinv8[3] * d * m * dth1 * s_th1
-                            + t_53b18a
-                            + 5.0 * d * m * c_th1 * t_bb5b63
-                            + d * m * c_th5 * t_23eaf9
-                            + 4.0 * kinv8[4] * d * m * dth2 * s_th2
-                            - 6.0 * m * t_7b109a)
-                        + t_26488d * t_2e43e1)
-                        * t_dfac48
-                    + -(d * m * c_th5 * t_011c80
-                        + 5.0 * d * m * c_th1 * t_32b249
-                        + t_aab1f5
-                        + 3.0 * d * m * c_th3 * t_2fe002
-                        + 4.0 * d * m * c_th2 * t_b56830
-                        + t_3cf338
-                        + t_cafacc
-                        + t_e2f1f9
-                        + 2.0 * d * m * c_th4 * t_f3b41b
-                        + t_ba1cef
-                        - 6.0 * m * t_2be946
-                        + t_0f415e * t_260dff
-                        + t_445be4 * t_edc5f4
-                        + t_86352a * t_4b12cc
-                        + t_26488d * t_a57ebd
-                        + t_72b9c5 * t_c996ea)
-                        * t_ac4cd4
-                    + -(t_0f415e * t_6d98e8
-                        + t_d6963f * t_c996ea
-                        + (d * m * c_th5 * t_fb9b6e
-                            + 2.0 * d * m * c_th4 * t_202312
-                            + t_c04841
-                            + 4.0 * d * m * c_th2 * t_c92169
-                            + 3.0 * kinv5[5] * d * m * dth3 * s_th3
-                            + 5.0 * kinv5[3] * d * m * dth1 * s_th1
-                            + 2.0 * kinv5[6] * d * m * dth4 * s_th4
-                            + kinv5[7] * d * m * dth5 * s_th5
-                            + 3.0 * d * m * c_th3 * t_8e79ba
-                            + 5.0 * d * m * c_th1 * t_706797
-                            - 6.0 * m * t_c88224)
-                        + t_26488d * t_ae9ba6
-                        + t_4b12cc * t_b881c5
-                        + t_edc5f4 * t_73c958)
-                        * t_18b16d
-                    - (gamma_dth0 * t_633ce2
-                        + gamma_dx * t_2120b0
-                        + gamma_dth1 * t_0f415e
-                        + gamma_dth3 * t_26488d
-                        + gamma_dth4 * t_c996ea
-                        + gamma_dth2 * t_edc5f4
-                        + gamma_dth5 * t_4b12cc)),
-                -((j * (kinv2[13] * t_f318dd
-                    + kinv2[3] * t_1bf056
-                    + kinv2[6] * kinv3[13] * t_24b605
-                    + kinv2[9] * t_dbf33f
-                    + kinv2[1] * t_a4a7e1
-                    + kinv2[6] * t_07ccda
-                    + kinv2[1] * t_a271f5
-                    + kinv2[0] * t_61d0e0
-                    + kinv2[5] * t_1009fb
-                    + kinv2[11] * t_aaf19c
-                    + kinv2[5] * t_993e90
-                    + kinv2[4] * t_f31931
-                    + kinv2[8] * t_e7098f
-                    + kinv2[10] * t_b2e971
-                    + kinv2[0] * t_9ff453
-                    + kinv2[7] * t_4ee66e
-                    + kinv2[12] * t_572370
-                    + kinv2[3] * t_41bfe0
-                    + kinv2[4] * t_ea2013)
-                    - (kinv4[2] * j * t_260dff
-                        + kinv8[2] * j * t_86352a
-                        + kinv7[2] * j * t_72b9c5
-                        + kinv5[2] * j * t_445be4
-                        + kinv6[2] * j * t_a57ebd))
-                    * t_ac4cd4
-                    + (j * (kinv8[3] * t_41bfe0
-                        + kinv8[9] * t_dbf33f
-                        + kinv8[11] * t_aaf19c
-                        + kinv8[13] * t_f318dd
-                        + kinv8[4] * t_ea2013
-                        + kinv8[1] * t_a271f5
-                        + kinv8[12] * t_572370
-                        + kinv8[0] * t_9ff453
-                        + kinv8[0] * t_61d0e0
-                        + kinv8[3] * t_1bf056
-                        + kinv8[5] * t_993e90
-                        + kinv8[6] * t_07ccda
-                        + kinv8[7] * t_4ee66e
-                        + kinv3[13] * kinv8[6] * t_24b605
-                        + kinv8[4] * t_f31931
-                        + kinv8[1] * t_a4a7e1
-                        + kinv8[8] * t_e7098f
-                        + kinv8[5] * t_1009fb
-                        + kinv8[10] * t_b2e971)
-                        - (kinv8[2] * j * t_1c25df
-                            + kinv4[2] * j * t_10e59c
-                            + kinv6[2] * j * t_2e43e1
-                            + kinv7[2] * j * t_01e2f4
-                            + kinv5[2] * j * t_381d52))
-                        * t_dfac48
-                    + t_bb9b4f
-                        * (j * (kinv6[4] * t_ea2013
-                            + kinv3[13] * kinv6[6] * t_24b605
-                            + kinv6[11] * t_aaf19c
-                            + kinv6[13] * t_f318dd
-                            + kinv6[7] * t_4ee66e
-                            + kinv6[5] * t_1009fb
-                            + kinv6[0] * t_61d0e0
-                            + kinv6[0] * t_9ff453
-                            + kinv6[9] * t_dbf33f
-                            + kinv6[1] * t_a4a7e1
-                            + kinv6[8] * t_e7098f
-                            + kinv6[4] * t_f31931
-                            + kinv6[12] * t_572370
-                            + kinv6[10] * t_b2e971
-                            + kinv6[5] * t_993e90
-                            + kinv6[6] * t_07ccda
-                            + kinv6[1] * t_a271f5
-                            + kinv6[3] * t_1bf056
-                            + kinv6[3] * t_41bfe0)
-                            - (kinv7[2] * j * t_b12ae1
-                                + kinv4[2] * j * t_46ddac
-                                + kinv5[2] * j * t_c1ba64
-                                + kinv8[2] * j * t_4a217e
-                                + kinv6[2] * j * t_8e3fe5))
-                    + t_72710c
-                        * (j * (kinv[1] * t_a271f5
-                            + kinv[13] * t_f318dd
-                            + kinv[10] * t_b2e971
-                            + kinv[1] * t_a4a7e1
-                            + kinv[3] * t_1bf056
-                            + kinv[0] * t_9ff453
-                            + kinv[4] * t_f31931
-                            + kinv[5] * t_993e90
-                            + kinv[3] * t_41bfe0
-                            + kinv[9] * t_dbf33f
-                            + kinv[0] * t_61d0e0
-                            + kinv[7] * t_4ee66e
-                            + kinv[8] * t_e7098f
-                            + kinv[6] * t_07ccda
-                            + kinv[12] * t_572370
-                            + kinv3[13] * kinv[6] * t_24b605
-                            + kinv[11] * t_aaf19c
-                            + kinv[5] * t_1009fb
-                            + kinv[4] * t_ea2013)
-                            - (kinv4[2] * j * t_3b372f
-                                + kinv6[2] * j * t_a1cf97
-                                + kinv5[2] * j * t_900d12
-                                + kinv7[2] * j * t_f433dd
-                                + kinv8[2] * j * t_8192eb))
-                    + (j * (kinv7[5] * t_993e90
-                        + kinv7[0] * t_9ff453
-                        + kinv7[3] * t_1bf056
-                        + kinv7[10] * t_b2e971
-                        + kinv7[1] * t_a271f5
-                        + kinv7[4] * t_f31931
-                        + kinv7[3] * t_41bfe0
-                        + kinv7[4] * t_ea2013
-                        + kinv3[13] * kinv7[6] * t_24b605
-                        + kinv7[13] * t_f318dd
-                        + kinv7[12] * t_572370
-                        + kinv7[1] * t_a4a7e1
-                        + kinv7[5] * t_1009fb
-                        + kinv7[8] * t_e7098f
-                        + kinv7[7] * t_4ee66e
-                        + kinv7[0] * t_61d0e0
-                        + kinv7[9] * t_dbf33f
-                        + kinv7[6] * t_07ccda
-                        + kinv7[11] * t_aaf19c)
-                        - (kinv7[2] * j * t_4f1528
-                            + kinv8[2] * j * t_9637ad
-                            + kinv6[2] * j * t_d57d92
-                            + kinv5[2] * j * t_864afa
-                            + kinv4[2] * j * t_2b1451))
-                        * t_86d8ca
-                    + j * dth0
-                        * (j * (kinv3[13] * kinv3[6] * t_24b605
-                            + kinv3[9] * t_dbf33f
-                            + kinv3[4] * t_f31931
-                            + kinv3[4] * t_ea2013
-                            + kinv3[12] * t_572370
-                            + kinv3[6] * t_07ccda
-                            + kinv3[13] * t_f318dd
-                            + kinv3[10] * t_b2e971
-                            + kinv3[5] * t_993e90
-                            + kinv3[1] * t_a271f5
-                            + kinv3[8] * t_e7098f
-                            + kinv3[7] * t_4ee66e
-                            + kinv3[11] * t_aaf19c
-                            + kinv3[1] * t_a4a7e1
-                            + kinv3[3] * t_41bfe0
-                            + kinv3[0] * t_61d0e0
-                            + kinv3[3] * t_1bf056
-                            + kinv3[0] * t_9ff453
-                            + kinv3[5] * t_1009fb)
-                            - (t_c8a129 + t_2ec849 + t_a0dbd2 + t_aa8fd4 + t_e3353d))
-                    + t_18b16d
-                        * (j * (kinv5[10] * t_b2e971
-                            + kinv3[13] * kinv5[6] * t_24b605
-                            + kinv5[5] * t_1009fb
-                            + kinv5[5] * t_993e90
-                            + kinv5[7] * t_4ee66e
-                            + kinv5[1] * t_a4a7e1
-                            + kinv5[3] * t_1bf056
-                            + kinv5[3] * t_41bfe0
-                            + kinv5[1] * t_a271f5
-                            + kinv5[12] * t_572370
-                            + kinv5[0] * t_61d0e0
-                            + kinv5[13] * t_f318dd
-                            + kinv5[0] * t_9ff453
-                            + kinv5[9] * t_dbf33f
-                            + kinv5[6] * t_07ccda
-                            + kinv5[8] * t_e7098f
-                            + kinv5[4] * t_f31931
-                            + kinv5[11] * t_aaf19c
-                            + kinv5[4] * t_ea2013)
-                            - (kinv8[2] * j * t_b881c5
-                                + kinv7[2] * j * t_d6963f
-                                + kinv4[2] * j * t_6d98e8
-                                + kinv5[2] * j * t_73c958
-                                + kinv6[2] * j * t_ae9ba6))
-                    + gamma_dth0 * (1.0 - kinv3[2] * j)
-                    + (j * (kinv4[0] * t_9ff453
-                        + kinv4[4] * t_f31931
-                        + kinv4[1] * t_a4a7e1
-                        + kinv4[9] * t_dbf33f
-                        + kinv4[3] * t_41bfe0
-                        + kinv4[3] * t_1bf056
-                        + kinv4[13] * t_f318dd
-                        + kinv4[12] * t_572370
-                        + kinv4[5] * t_993e90
-                        + kinv4[7] * t_4ee66e
-                        + kinv4[1] * t_a271f5
-                        + kinv4[4] * t_ea2013
-                        + kinv4[10] * t_b2e971
-                        + kinv3[13] * kinv4[6] * t_24b605
-                        + kinv4[0] * t_61d0e0
-                        + kinv4[11] * t_aaf19c
-                        + kinv4[5] * t_1009fb
-                        + kinv4[8] * t_e7098f
-                        + kinv4[6] * t_07ccda)
-                        - (kinv6[2] * j * t_2b3aa4
-                            + kinv5[2] * j * t_2d1a47
-                            + kinv4[2] * j * t_69b0ae
-                            + kinv7[2] * j * t_e15034
-                            + kinv8[2] * j * t_320eb9))
-                        * t_eb7658
-                    - (kinv6[2] * gamma_dth3 * j
-                        + kinv5[2] * gamma_dth2 * j
-                        + kinv8[2] * gamma_dth5 * j
-                        + kinv7[2] * gamma_dth4 * j
-                        + kinv2[2] * gamma_dy * j
-                        + kinv4[2] * gamma_dth1 * j
-                        + kinv[2] * gamma_dx * j)),
-                -(j * dth0
-                    * (t_fc34b5 * t_cfb120
-                        - (t_0e2d7a * t_378fed
-                            + t_3e21ef * t_943f5f
-                            + t_f502a7 * t_2ead95
-                            + (5.0 * d * m * c_th1 * t_3b8cfb
-                                + kinv3[5] * t_031862
-                                + kinv3[7] * t_d09b75
-                                + 5.0 * kinv3[1] * d * m * dth1 * s_th1
-                                + 5.0 * kinv3[0] * d * m * dth1 * c_th1
-                                + kinv3[4] * t_e828c3
-                                + kinv3[6] * t_f5458e
-                                - (t_737b8f * t_a09db9
-                                    + t_aabb0e * t_85b341
-                                    + 5.0 * d * m * s_th1 * t_0e9d1b
-                                    + t_db889f * t_086c2c
-                                    + t_f49380 * t_864307
-                                    + t_b966cf * t_603e45))
-                            + t_8be3d6 * t_6629b9
-                            + (t_cfb120 * (1.0 - kinv3[2] * j)
-                                - (t_929794 * t_10e59c
-                                    + t_260dff * t_633ce2
-                                    + t_3b372f * t_adb85d
-                                    + t_69b0ae * t_bb1e5a
-                                    + t_0b478f * t_2b1451
-                                    + t_b8bf77 * t_6d98e8
-                                    + t_7021bc * t_46ddac))))
-                    + (t_69b0ae * t_fc34b5
-                        - (kinv4[6] * t_f5458e
-                            + kinv4[5] * t_031862
-                            + kinv4[4] * t_e828c3
-                            + 5.0 * d * m * c_th1 * t_998705
-                            + kinv4[7] * t_d09b75
-                            + t_95d6a0
-                            + t_505713
-                            - (5.0 * d * m * s_th1 * t_54c522
-                                + t_737b8f * t_0a1327
-                                + t_79a23a * t_b966cf
-                                + t_828401 * t_db889f
-                                + t_645875 * t_aabb0e
-                                + t_fd3f39 * t_f49380)
-                            + t_2d1a47 * t_943f5f
-                            + t_f502a7 * t_e15034
-                            + t_2b3aa4 * t_378fed
-                            + t_320eb9 * t_6629b9
-                            + (t_69b0ae * t_fc34b5
-                                - (t_6d98e8 * t_ad5e86
-                                    + t_0f415e * t_260dff
-                                    + t_0ae226 * t_10e59c
-                                    + t_2ec849
-                                    + t_46ddac * t_722b6a
-                                    + t_b37b30 * t_2b1451
-                                    + t_3b372f * t_13051f))))
-                        * t_eb7658
-                    + t_bb9b4f
-                        * (t_fc34b5 * t_46ddac
-                            - (t_f502a7 * t_b12ae1
-                                + (5.0 * d * m * c_th1 * t_d29e7a
-                                    + kinv6[6] * t_f5458e
-                                    + kinv6[4] * t_e828c3
-                                    + kinv6[5] * t_031862
-                                    + 5.0 * kinv6[0] * d * m * dth1 * c_th1
-                                    + kinv6[7] * t_d09b75
-                                    + 5.0 * kinv6[1] * d * m * dth1 * s_th1
-                                    - (5.0 * d * m * s_th1 * t_e442dd
-                                        + t_db889f * t_3b2247
-                                        + t_e8545e * t_f49380
-                                        + t_b966cf * t_bc4704
-                                        + t_3a9a30 * t_aabb0e
-                                        + t_737b8f * t_26d4a5))
-                                + t_4a217e * t_6629b9
-                                + (t_3430dc * t_46ddac
-                                    - (t_69b0ae * t_378fed
-                                        + t_8ace93 * t_10e59c
-                                        + t_260dff * t_26488d
-                                        + t_2b1451 * t_cf4826
-                                        + t_6d98e8 * t_615564
-                                        + t_3b372f * t_dc3892
-                                        + kinv6[2] * j * t_cfb120))
-                                + t_943f5f * t_c1ba64
-                                + t_8e3fe5 * t_378fed))
-                    + t_dfac48
-                        * (t_fc34b5 * t_10e59c
-                            - (t_943f5f * t_381d52
-                                + t_2e43e1 * t_378fed
-                                + (t_630087 * t_10e59c
-                                    - (t_3b372f * t_4e587f
-                                        + t_69b0ae * t_6629b9
-                                        + t_abcf7d * t_46ddac
-                                        + t_4b12cc * t_260dff
-                                        + t_cf687c * t_2b1451
-                                        + kinv8[2] * j * t_cfb120
-                                        + t_6d98e8 * t_26c8f2))
-                                + t_1c25df * t_6629b9
-                                + t_f502a7 * t_01e2f4
-                                + (kinv8[6] * t_f5458e
-                                    + kinv8[4] * t_e828c3
-                                    + kinv8[5] * t_031862
-                                    + 5.0 * d * m * c_th1 * t_7b109a
-                                    + kinv8[7] * t_d09b75
-                                    + 5.0 * kinv8[1] * d * m * dth1 * s_th1
-                                    + 5.0 * kinv8[0] * d * m * dth1 * c_th1
-                                    - (t_f9bbbb * t_737b8f
-                                        + t_bb5b63 * t_b966cf
-                                        + t_aabb0e * t_85820f
-                                        + t_db889f * t_23eaf9
-                                        + t_f49380 * t_1286bf
-                                        + 5.0 * d * m * s_th1 * t_43adc1))))
-                    + (t_2b1451 * t_fc34b5
-                        - (t_3b192a * t_2b1451
-                            - (t_10e59c * t_a69afd
-                                + t_1ccdd7 * t_46ddac
-                                + t_f502a7 * t_69b0ae
-                                + kinv7[2] * j * t_cfb120
-                                + t_3b372f * t_829156
-                                + t_260dff * t_c996ea
-                                + t_6d98e8 * t_51dbaa)
-                            + (5.0 * kinv7[0] * d * m * dth1 * c_th1
-                                + kinv7[6] * t_f5458e
-                                + 5.0 * kinv7[1] * d * m * dth1 * s_th1
-                                + kinv7[5] * t_031862
-                                + kinv7[7] * t_d09b75
-                                + 5.0 * d * m * c_th1 * t_b29a1d
-                                + kinv7[4] * t_e828c3
-                                - (t_f49380 * t_996989
-                                    + 5.0 * d * m * s_th1 * t_716a24
-                                    + t_e7b89a * t_db889f
-                                    + t_737b8f * t_a4405e
-                                    + t_24d15c * t_aabb0e
-                                    + t_4314f4 * t_b966cf))
-                            + t_f502a7 * t_4f1528
-                            + t_864afa * t_943f5f
-                            + t_378fed * t_d57d92
-                            + t_9637ad * t_6629b9))
-                        * t_86d8ca
-                    + t_ac4cd4
-                        * (t_260dff * t_fc34b5
-                            - (5.0 * d * m * c_th1 * t_2be946
-                                + kinv2[5] * t_031862
-                                + kinv2[4] * t_e828c3
-                                + kinv2[6] * t_f5458e
-                                + kinv2[7] * t_d09b75
-                                + 5.0 * kinv2[0] * d * m * dth1 * c_th1
-                                + t_ace01f
-                                - (t_aabb0e * t_2fe002
-                                    + t_011c80 * t_db889f
-                                    + 5.0 * d * m * s_th1 * t_0b4b13
-                                    + t_32b249 * t_b966cf
-                                    + t_737b8f * t_f3b41b
-                                    + t_f49380 * t_b56830)
-                                + t_f502a7 * t_72b9c5
-                                + t_378fed * t_a57ebd
-                                + t_86352a * t_6629b9
-                                + (t_260dff * t_2efee6
-                                    - (t_6d98e8 * t_5496ba
-                                        + t_69b0ae * t_20c4ea
-                                        + t_51b275 * t_10e59c
-                                        + t_2b1451 * t_5c8c23
-                                        + t_c5756c * t_46ddac
-                                        + kinv2[2] * j * t_cfb120
-                                        + t_3b372f * t_476cc6))
-                                + t_445be4 * t_943f5f))
-                    + (t_3b372f * t_fc34b5
-                        - (t_f433dd * t_f502a7
-                            + t_a1cf97 * t_378fed
-                            + t_943f5f * t_900d12
-                            + t_6629b9 * t_8192eb
-                            + (t_598b17 * t_3b372f
-                                - (t_fdbfeb * t_6d98e8
-                                    + t_69b0ae * t_07b746
-                                    + t_2120b0 * t_260dff
-                                    + t_e561ec * t_46ddac
-                                    + t_5dcba4 * t_2b1451
-                                    + t_501315 * t_10e59c
-                                    + kinv[2] * j * t_cfb120))
-                            + (kinv[5] * t_031862
-                                + kinv[4] * t_e828c3
-                                + kinv[7] * t_d09b75
-                                + 5.0 * d * m * c_th1 * t_fae985
-                                + kinv[6] * t_f5458e
-                                + 5.0 * kinv[1] * d * m * dth1 * s_th1
-                                + t_d6a679
-                                - (t_02fa9a * t_aabb0e
-                                    + t_f49380 * t_9ad40f
-                                    + 5.0 * d * m * s_th1 * t_1be016
-                                    + t_31728c * t_db889f
-                                    + t_f7c58d * t_b966cf
-                                    + t_737b8f * t_f47641))))
-                        * t_72710c
-                    + (t_6d98e8 * t_fc34b5
-                        - (t_f502a7 * t_d6963f
-                            + t_943f5f * t_73c958
-                            + t_b881c5 * t_6629b9
-                            + (t_6d98e8 * t_002ab0
-                                - (t_5b79e4 * t_46ddac
-                                    + t_edc5f4 * t_260dff
-                                    + t_bf355e * t_10e59c
-                                    + t_7d1540 * t_2b1451
-                                    + t_3b372f * t_01fd04
-                                    + t_69b0ae * t_943f5f
-                                    + kinv5[2] * j * t_cfb120))
-                            + (kinv5[4] * t_e828c3
-                                + 5.0 * kinv5[0] * d * m * dth1 * c_th1
-                                + kinv5[5] * t_031862
-                                + kinv5[6] * t_f5458e
-                                + kinv5[7] * t_d09b75
-                                + 5.0 * d * m * c_th1 * t_c88224
-                                + 5.0 * kinv5[1] * d * m * dth1 * s_th1
-                                - (t_c92169 * t_f49380
-                                    + t_b966cf * t_706797
-                                    + t_8e79ba * t_aabb0e
-                                    + t_737b8f * t_202312
-                                    + t_db889f * t_fb9b6e
-                                    + 5.0 * d * m * s_th1 * t_b799e2))
-                            + t_378fed * t_ae9ba6))
-                        * t_18b16d
-                    + gamma_dth1 * t_fc34b5
-                    - (gamma_dx * t_07b746
-                        + gamma_dth4 * t_f502a7
-                        + gamma_dth3 * t_378fed
-                        + gamma_dth5 * t_6629b9
-                        + gamma_dth0 * t_bb1e5a
-                        + gamma_dy * t_20c4ea
-                        + gamma_dth2 * t_943f5f)),
-                -((t_2d1a47 * t_002ab0
-                    - (t_69b0ae * t_ad5e86
-                        + t_e15034 * t_51dbaa
-                        + t_320eb9 * t_26c8f2
-                        + (kinv4[7] * t_1ec92d
-                            + 4.0 * kinv4[1] * d * m * dth2 * s_th2
-                            + 4.0 * d * m * c_th2 * t_998705
-                            + kinv4[3] * t_e828c3
-                            + kinv4[6] * t_57688b
-                            + 4.0 * kinv4[0] * d * m * dth2 * c_th2
-                            + kinv4[5] * t_8e06cb
-                            - (t_371989 * t_0a1327
-                                + t_fd3f39 * t_684649
-                                + t_f49380 * t_79a23a
-                                + 4.0 * d * m * s_th2 * t_54c522
-                                + t_828401 * t_7ed03a
-                                + t_645875 * t_f6eef1))
-                        + t_615564 * t_2b3aa4
-                        + (t_2d1a47 * t_fc34b5
-                            - (t_381d52 * t_0ae226
-                                + kinv4[2] * j * t_3e21ef
-                                + t_864afa * t_b37b30
-                                + t_0f415e * t_445be4
-                                + t_c1ba64 * t_722b6a
-                                + t_73c958 * t_ad5e86
-                                + t_13051f * t_900d12))))
-                    * t_eb7658
-                    + (t_864afa * t_002ab0
-                        - (t_51dbaa * t_4f1528
-                            + t_2b1451 * t_ad5e86
-                            + (t_864afa * t_3b192a
-                                - (t_829156 * t_900d12
-                                    + kinv7[2] * j * t_3e21ef
-                                    + t_445be4 * t_c996ea
-                                    + t_51dbaa * t_73c958
-                                    + t_381d52 * t_a69afd
-                                    + t_1ccdd7 * t_c1ba64
-                                    + t_f502a7 * t_2d1a47))
-                            + (kinv7[3] * t_e828c3
-                                + kinv7[6] * t_57688b
-                                + 4.0 * d * m * c_th2 * t_b29a1d
-                                + kinv7[5] * t_8e06cb
-                                + kinv7[7] * t_1ec92d
-                                + 4.0 * kinv7[1] * d * m * dth2 * s_th2
-                                + 4.0 * kinv7[0] * d * m * dth2 * c_th2
-                                - (t_24d15c * t_f6eef1
-                                    + t_4314f4 * t_f49380
-                                    + t_a4405e * t_371989
-                                    + t_684649 * t_996989
-                                    + 4.0 * d * m * s_th2 * t_716a24
-                                    + t_e7b89a * t_7ed03a))
-                            + t_615564 * t_d57d92
-                            + t_26c8f2 * t_9637ad))
-                        * t_86d8ca
-                    + (t_002ab0 * t_381d52
-                        - (t_615564 * t_2e43e1
-                            + t_1c25df * t_26c8f2
-                            + t_10e59c * t_ad5e86
-                            + (kinv8[3] * t_e828c3
-                                + kinv8[5] * t_8e06cb
-                                + 4.0 * kinv8[0] * d * m * dth2 * c_th2
-                                + kinv8[7] * t_1ec92d
-                                + kinv8[6] * t_57688b
-                                + 4.0 * kinv8[1] * d * m * dth2 * s_th2
-                                + 4.0 * d * m * c_th2 * t_7b109a
-                                - (t_f9bbbb * t_371989
-                                    + t_684649 * t_1286bf
-                                    + t_f49380 * t_bb5b63
-                                    + t_7ed03a * t_23eaf9
-                                    + 4.0 * d * m * s_th2 * t_43adc1
-                                    + t_85820f * t_f6eef1))
-                            + t_01e2f4 * t_51dbaa
-                            + (t_630087 * t_381d52
-                                - (t_26c8f2 * t_73c958
-                                    + t_445be4 * t_4b12cc
-                                    + t_2d1a47 * t_6629b9
-                                    + t_abcf7d * t_c1ba64
-                                    + t_4e587f * t_900d12
-                                    + t_864afa * t_cf687c
-                                    + kinv8[2] * j * t_3e21ef))))
-                        * t_dfac48
-                    + (t_002ab0 * t_900d12
-                        - (t_615564 * t_a1cf97
-                            + (kinv[6] * t_57688b
-                                + 4.0 * kinv[1] * d * m * dth2 * s_th2
-                                + kinv[3] * t_e828c3
-                                + t_4cce51
-                                + kinv[7] * t_1ec92d
-                                + kinv[5] * t_8e06cb
-                                + 4.0 * d * m * c_th2 * t_fae985
-                                - (4.0 * d * m * s_th2 * t_1be016
-                                    + t_f7c58d * t_f49380
-                                    + t_f47641 * t_371989
-                                    + t_684649 * t_9ad40f
-                                    + t_02fa9a * t_f6eef1
-                                    + t_31728c * t_7ed03a))
-                            + t_26c8f2 * t_8192eb
-                            + t_3b372f * t_ad5e86
-                            + (t_598b17 * t_900d12
-                                - (t_fdbfeb * t_73c958
-                                    + t_864afa * t_5dcba4
-                                    + t_445be4 * t_2120b0
-                                    + t_2d1a47 * t_07b746
-                                    + kinv[2] * j * t_3e21ef
-                                    + t_e561ec * t_c1ba64
-                                    + t_381d52 * t_501315))
-                            + t_f433dd * t_51dbaa))
-                        * t_72710c
-                    + t_ac4cd4
-                        * (t_445be4 * t_002ab0
-                            - (t_86352a * t_26c8f2
-                                + (t_445be4 * t_2efee6
-                                    - (t_51b275 * t_381d52
-                                        + t_c5756c * t_c1ba64
-                                        + kinv2[2] * j * t_3e21ef
-                                        + t_2d1a47 * t_20c4ea
-                                        + t_864afa * t_5c8c23
-                                        + t_476cc6 * t_900d12
-                                        + t_73c958 * t_5496ba))
-                                + t_615564 * t_a57ebd
-                                + t_260dff * t_ad5e86
-                                + (t_252e4e
-                                    + 4.0 * d * m * c_th2 * t_2be946
-                                    + 4.0 * kinv2[0] * d * m * dth2 * c_th2
-                                    + kinv2[6] * t_57688b
-                                    + kinv2[5] * t_8e06cb
-                                    + kinv2[7] * t_1ec92d
-                                    + kinv2[3] * t_e828c3
-                                    - (t_f49380 * t_32b249
-                                        + t_684649 * t_b56830
-                                        + t_2fe002 * t_f6eef1
-                                        + 4.0 * d * m * s_th2 * t_0b4b13
-                                        + t_011c80 * t_7ed03a
-                                        + t_371989 * t_f3b41b))
-                                + t_51dbaa * t_72b9c5))
-                    + gamma_dth2 * t_002ab0
-                    + j * dth0
-                        * (t_3e21ef * t_002ab0
-                            - (t_cfb120 * t_ad5e86
-                                + (t_3e21ef * (1.0 - kinv3[2] * j)
-                                    - (t_7021bc * t_c1ba64
-                                        + t_b8bf77 * t_73c958
-                                        + t_864afa * t_0b478f
-                                        + t_445be4 * t_633ce2
-                                        + t_2d1a47 * t_bb1e5a
-                                        + t_adb85d * t_900d12
-                                        + t_929794 * t_381d52))
-                                + t_51dbaa * t_2ead95
-                                + (4.0 * kinv3[1] * d * m * dth2 * s_th2
-                                    + kinv3[6] * t_57688b
-                                    + kinv3[7] * t_1ec92d
-                                    + kinv3[5] * t_8e06cb
-                                    + 4.0 * kinv3[0] * d * m * dth2 * c_th2
-                                    + 4.0 * d * m * c_th2 * t_3b8cfb
-                                    + kinv3[3] * t_e828c3
-                                    - (t_f49380 * t_603e45
-                                        + t_a09db9 * t_371989
-                                        + t_7ed03a * t_086c2c
-                                        + t_85b341 * t_f6eef1
-                                        + 4.0 * d * m * s_th2 * t_0e9d1b
-                                        + t_684649 * t_864307))
-                                + t_0e2d7a * t_615564
-                                + t_26c8f2 * t_8be3d6))
-                    + t_bb9b4f
-                        * (t_002ab0 * t_c1ba64
-                            - (t_46ddac * t_ad5e86
-                                + (t_c1ba64 * t_3430dc
-                                    - (t_445be4 * t_26488d
-                                        + t_864afa * t_cf4826
-                                        + t_615564 * t_73c958
-                                        + t_8ace93 * t_381d52
-                                        + kinv6[2] * j * t_3e21ef
-                                        + t_dc3892 * t_900d12
-                                        + t_2d1a47 * t_378fed))
-                                + (kinv6[5] * t_8e06cb
-                                    + kinv6[7] * t_1ec92d
-                                    + 4.0 * kinv6[0] * d * m * dth2 * c_th2
-                                    + kinv6[3] * t_e828c3
-                                    + 4.0 * d * m * c_th2 * t_d29e7a
-                                    + kinv6[6] * t_57688b
-                                    + 4.0 * kinv6[1] * d * m * dth2 * s_th2
-                                    - (4.0 * d * m * s_th2 * t_e442dd
-                                        + t_7ed03a * t_3b2247
-                                        + t_f49380 * t_bc4704
-                                        + t_3a9a30 * t_f6eef1
-                                        + t_e8545e * t_684649
-                                        + t_371989 * t_26d4a5))
-                                + t_51dbaa * t_b12ae1
-                                + t_8e3fe5 * t_615564
-                                + t_4a217e * t_26c8f2))
-                    + (t_002ab0 * t_73c958
-                        - (kinv5[7] * t_1ec92d
-                            + t_6bf1c0
-                            + kinv5[5] * t_8e06cb
-                            + kinv5[6] * t_57688b
-                            + t_93a2f1
-                            + kinv5[3] * t_e828c3
-                            + 4.0 * d * m * c_th2 * t_c88224
-                            - (t_371989 * t_202312
-                                + t_8e79ba * t_f6eef1
-                                + t_f49380 * t_706797
-                                + t_684649 * t_c92169
-                                + t_7ed03a * t_fb9b6e
-                                + 4.0 * d * m * s_th2 * t_b799e2)
-                            + t_d6963f * t_51dbaa
-                            + t_6d98e8 * t_ad5e86
-                            + t_26c8f2 * t_b881c5
-                            + t_615564 * t_ae9ba6
-                            + (t_002ab0 * t_73c958
-                                - (t_bf355e * t_381d52
-                                    + t_900d12 * t_01fd04
-                                    + t_c8a129
-                                    + t_2d1a47 * t_943f5f
-                                    + t_864afa * t_7d1540
-                                    + t_445be4 * t_edc5f4
-                                    + t_5b79e4 * t_c1ba64))))
-                        * t_18b16d
-                    - (gamma_dth1 * t_ad5e86
-                        + gamma_dth5 * t_26c8f2
-                        + gamma_dth0 * t_b8bf77
-                        + gamma_dx * t_fdbfeb
-                        + gamma_dth4 * t_51dbaa
-                        + gamma_dth3 * t_615564
-                        + gamma_dy * t_5496ba)),
-                -(t_dfac48
-                    * (t_2e43e1 * t_3430dc
-                        - (t_10e59c * t_722b6a
-                            + t_1c25df * t_abcf7d
-                            + t_5b79e4 * t_381d52
-                            + (kinv8[3] * t_031862
-                                + 3.0 * kinv8[0] * d * m * dth3 * c_th3
-                                + 3.0 * d * m * c_th3 * t_7b109a
-                                + kinv8[6] * t_7e33ee
-                                + kinv8[7] * t_3260b4
-                                + 3.0 * kinv8[1] * d * m * dth3 * s_th3
-                                + kinv8[4] * t_8e06cb
-                                - (t_7dea4c * t_85820f
-                                    + t_17f952 * t_23eaf9
-                                    + t_1286bf * t_f6eef1
-                                    + t_f9bbbb * t_f5b38b
-                                    + t_bb5b63 * t_aabb0e
-                                    + 3.0 * d * m * s_th3 * t_43adc1))
-                            + t_01e2f4 * t_1ccdd7
-                            + (t_630087 * t_2e43e1
-                                - (t_4b12cc * t_a57ebd
-                                    + t_8e3fe5 * t_abcf7d
-                                    + t_cf687c * t_d57d92
-                                    + t_a1cf97 * t_4e587f
-                                    + kinv8[2] * j * t_0e2d7a
-                                    + t_2b3aa4 * t_6629b9
-                                    + t_26c8f2 * t_ae9ba6))))
-                    + j * dth0
-                        * (t_0e2d7a * t_3430dc
-                            - (t_abcf7d * t_8be3d6
-                                + t_3e21ef * t_5b79e4
-                                + t_cfb120 * t_722b6a
-                                + t_1ccdd7 * t_2ead95
-                                + (t_0e2d7a * (1.0 - kinv3[2] * j)
-                                    - (t_2b3aa4 * t_bb1e5a
-                                        + t_633ce2 * t_a57ebd
-                                        + t_8e3fe5 * t_7021bc
-                                        + t_929794 * t_2e43e1
-                                        + t_0b478f * t_d57d92
-                                        + t_b8bf77 * t_ae9ba6
-                                        + t_a1cf97 * t_adb85d))
-                                + (3.0 * d * m * c_th3 * t_3b8cfb
-                                    + 3.0 * kinv3[0] * d * m * dth3 * c_th3
-                                    + kinv3[7] * t_3260b4
-                                    + kinv3[3] * t_031862
-                                    + 3.0 * kinv3[1] * d * m * dth3 * s_th3
-                                    + kinv3[6] * t_7e33ee
-                                    + kinv3[4] * t_8e06cb
-                                    - (3.0 * d * m * s_th3 * t_0e9d1b
-                                        + t_85b341 * t_7dea4c
-                                        + t_aabb0e * t_603e45
-                                        + t_a09db9 * t_f5b38b
-                                        + t_864307 * t_f6eef1
-                                        + t_17f952 * t_086c2c))))
-                    + (t_2b3aa4 * t_3430dc
-                        - (t_2b3aa4 * t_fc34b5
-                            - (t_b37b30 * t_d57d92
-                                + t_0f415e * t_a57ebd
-                                + t_ae9ba6 * t_ad5e86
-                                + kinv4[2] * j * t_0e2d7a
-                                + t_8e3fe5 * t_722b6a
-                                + t_a1cf97 * t_13051f
-                                + t_0ae226 * t_2e43e1)
-                            + t_2d1a47 * t_5b79e4
-                            + t_320eb9 * t_abcf7d
-                            + (kinv4[3] * t_031862
-                                + 3.0 * kinv4[0] * d * m * dth3 * c_th3
-                                + kinv4[7] * t_3260b4
-                                + kinv4[6] * t_7e33ee
-                                + 3.0 * kinv4[1] * d * m * dth3 * s_th3
-                                + kinv4[4] * t_8e06cb
-                                + 3.0 * d * m * c_th3 * t_998705
-                                - (t_828401 * t_17f952
-                                    + t_fd3f39 * t_f6eef1
-                                    + 3.0 * d * m * s_th3 * t_54c522
-                                    + t_645875 * t_7dea4c
-                                    + t_f5b38b * t_0a1327
-                                    + t_79a23a * t_aabb0e))
-                            + t_e15034 * t_1ccdd7
-                            + t_69b0ae * t_722b6a))
-                        * t_eb7658
-                    + (t_3430dc * t_d57d92
-                        - (t_1ccdd7 * t_4f1528
-                            + (3.0 * kinv7[1] * d * m * dth3 * s_th3
-                                + kinv7[3] * t_031862
-                                + kinv7[7] * t_3260b4
-                                + 3.0 * d * m * c_th3 * t_b29a1d
-                                + 3.0 * kinv7[0] * d * m * dth3 * c_th3
-                                + kinv7[6] * t_7e33ee
-                                + kinv7[4] * t_8e06cb
-                                - (t_996989 * t_f6eef1
-                                    + t_4314f4 * t_aabb0e
-                                    + t_24d15c * t_7dea4c
-                                    + 3.0 * d * m * s_th3 * t_716a24
-                                    + t_a4405e * t_f5b38b
-                                    + t_e7b89a * t_17f952))
-                            + t_2b1451 * t_722b6a
-                            + t_abcf7d * t_9637ad
-                            + (t_3b192a * t_d57d92
-                                - (t_8e3fe5 * t_1ccdd7
-                                    + t_51dbaa * t_ae9ba6
-                                    + t_2e43e1 * t_a69afd
-                                    + t_f502a7 * t_2b3aa4
-                                    + t_c996ea * t_a57ebd
-                                    + t_829156 * t_a1cf97
-                                    + kinv7[2] * j * t_0e2d7a))
-                            + t_864afa * t_5b79e4))
-                        * t_86d8ca
-                    + gamma_dth3 * t_3430dc
-                    + t_72710c
-                        * (t_a1cf97 * t_3430dc
-                            - (kinv[4] * t_8e06cb
-                                + t_234d8f
-                                + 3.0 * d * m * c_th3 * t_fae985
-                                + kinv[6] * t_7e33ee
-                                + 3.0 * kinv[1] * d * m * dth3 * s_th3
-                                + kinv[3] * t_031862
-                                + kinv[7] * t_3260b4
-                                - (t_31728c * t_17f952
-                                    + 3.0 * d * m * s_th3 * t_1be016
-                                    + t_f7c58d * t_aabb0e
-                                    + t_f5b38b * t_f47641
-                                    + t_02fa9a * t_7dea4c
-                                    + t_9ad40f * t_f6eef1)
-                                + t_f433dd * t_1ccdd7
-                                + t_3b372f * t_722b6a
-                                + t_abcf7d * t_8192eb
-                                + (t_598b17 * t_a1cf97
-                                    - (t_e561ec * t_8e3fe5
-                                        + t_5dcba4 * t_d57d92
-                                        + t_2120b0 * t_a57ebd
-                                        + t_501315 * t_2e43e1
-                                        + t_2b3aa4 * t_07b746
-                                        + t_fdbfeb * t_ae9ba6
-                                        + kinv[2] * j * t_0e2d7a))
-                                + t_5b79e4 * t_900d12))
-                    + (t_3430dc * t_ae9ba6
-                        - (t_abcf7d * t_b881c5
-                            + (t_002ab0 * t_ae9ba6
-                                - (t_bf355e * t_2e43e1
-                                    + kinv5[2] * j * t_0e2d7a
-                                    + t_a1cf97 * t_01fd04
-                                    + t_edc5f4 * t_a57ebd
-                                    + t_8e3fe5 * t_5b79e4
-                                    + t_7d1540 * t_d57d92
-                                    + t_943f5f * t_2b3aa4))
-                            + t_d6963f * t_1ccdd7
-                            + (3.0 * d * m * c_th3 * t_c88224
-                                + kinv5[4] * t_8e06cb
-                                + kinv5[3] * t_031862
-                                + 3.0 * kinv5[0] * d * m * dth3 * c_th3
-                                + kinv5[7] * t_3260b4
-                                + kinv5[6] * t_7e33ee
-                                + 3.0 * kinv5[1] * d * m * dth3 * s_th3
-                                - (3.0 * d * m * s_th3 * t_b799e2
-                                    + t_c92169 * t_f6eef1
-                                    + t_f5b38b * t_202312
-                                    + t_aabb0e * t_706797
-                                    + t_17f952 * t_fb9b6e
-                                    + t_8e79ba * t_7dea4c))
-                            + t_6d98e8 * t_722b6a
-                            + t_5b79e4 * t_73c958))
-                        * t_18b16d
-                    + t_bb9b4f
-                        * (t_8e3fe5 * t_3430dc
-                            - (t_4a217e * t_abcf7d
-                                + (kinv6[7] * t_3260b4
-                                    + kinv6[3] * t_031862
-                                    + kinv6[6] * t_7e33ee
-                                    + t_6a1288
-                                    + 3.0 * d * m * c_th3 * t_d29e7a
-                                    + kinv6[4] * t_8e06cb
-                                    + t_98e566
-                                    - (t_17f952 * t_3b2247
-                                        + t_aabb0e * t_bc4704
-                                        + t_f5b38b * t_26d4a5
-                                        + t_3a9a30 * t_7dea4c
-                                        + t_e8545e * t_f6eef1
-                                        + 3.0 * d * m * s_th3 * t_e442dd))
-                                + (t_8e3fe5 * t_3430dc
-                                    - (t_cf4826 * t_d57d92
-                                        + t_2b3aa4 * t_378fed
-                                        + t_615564 * t_ae9ba6
-                                        + t_8ace93 * t_2e43e1
-                                        + t_aa8fd4
-                                        + t_26488d * t_a57ebd
-                                        + t_a1cf97 * t_dc3892))
-                                + t_46ddac * t_722b6a
-                                + t_1ccdd7 * t_b12ae1
-                                + t_5b79e4 * t_c1ba64))
-                    + t_ac4cd4
-                        * (t_3430dc * t_a57ebd
-                            - (t_1ccdd7 * t_72b9c5
-                                + (3.0 * d * m * c_th3 * t_2be946
-                                    + kinv2[6] * t_7e33ee
-                                    + kinv2[3] * t_031862
-                                    + kinv2[7] * t_3260b4
-                                    + t_3f8fad
-                                    + 3.0 * kinv2[0] * d * m * dth3 * c_th3
-                                    + kinv2[4] * t_8e06cb
-                                    - (t_b56830 * t_f6eef1
-                                        + t_2fe002 * t_7dea4c
-                                        + t_aabb0e * t_32b249
-                                        + t_f5b38b * t_f3b41b
-                                        + 3.0 * d * m * s_th3 * t_0b4b13
-                                        + t_011c80 * t_17f952))
-                                + t_445be4 * t_5b79e4
-                                + t_260dff * t_722b6a
-                                + t_86352a * t_abcf7d
-                                + (t_2efee6 * t_a57ebd
-                                    - (t_ae9ba6 * t_5496ba
-                                        + t_8e3fe5 * t_c5756c
-                                        + t_2b3aa4 * t_20c4ea
-                                        + t_5c8c23 * t_d57d92
-                                        + t_476cc6 * t_a1cf97
-                                        + kinv2[2] * j * t_0e2d7a
-                                        + t_51b275 * t_2e43e1))))
-                    - (gamma_dx * t_e561ec
-                        + gamma_dth4 * t_1ccdd7
-                        + gamma_dth0 * t_7021bc
-                        + gamma_dy * t_c5756c
-                        + gamma_dth1 * t_722b6a
-                        + gamma_dth2 * t_5b79e4
-                        + gamma_dth5 * t_abcf7d)),
-                -(t_18b16d
-                    * (t_3b192a * t_d6963f
-                        - (t_b37b30 * t_6d98e8
-                            + t_cf687c * t_b881c5
-                            + t_7d1540 * t_73c958
-                            + (kinv5[3] * t_f5458e
-                                + kinv5[7] * t_f5e6e0
-                                + 2.0 * kinv5[0] * d * m * dth4 * c_th4
-                                + 2.0 * kinv5[1] * d * m * dth4 * s_th4
-                                + 2.0 * d * m * c_th4 * t_c88224
-                                + kinv5[5] * t_7e33ee
-                                + kinv5[4] * t_57688b
-                                - (2.0 * d * m * s_th4 * t_b799e2
-                                    + t_5a72ba * t_202312
-                                    + t_c92169 * t_371989
-                                    + t_8e79ba * t_f5b38b
-                                    + t_fb9b6e * t_18606d
-                                    + t_737b8f * t_706797))
-                            + t_ae9ba6 * t_cf4826
-                            + (t_d6963f * t_002ab0
-                                - (t_f433dd * t_01fd04
-                                    + t_edc5f4 * t_72b9c5
-                                    + t_01e2f4 * t_bf355e
-                                    + t_5b79e4 * t_b12ae1
-                                    + t_7d1540 * t_4f1528
-                                    + kinv5[2] * j * t_2ead95
-                                    + t_e15034 * t_943f5f))))
-                    + t_86d8ca
-                        * (t_3b192a * t_4f1528
-                            - (t_864afa * t_7d1540
-                                + t_cf687c * t_9637ad
-                                + t_cf4826 * t_d57d92
-                                + t_b37b30 * t_2b1451
-                                + (kinv7[7] * t_f5e6e0
-                                    + kinv7[3] * t_f5458e
-                                    + t_80cb8e
-                                    + kinv7[4] * t_57688b
-                                    + t_878ad6
-                                    + 2.0 * d * m * c_th4 * t_b29a1d
-                                    + kinv7[5] * t_7e33ee
-                                    - (t_24d15c * t_f5b38b
-                                        + t_4314f4 * t_737b8f
-                                        + t_996989 * t_371989
-                                        + t_5a72ba * t_a4405e
-                                        + t_e7b89a * t_18606d
-                                        + 2.0 * d * m * s_th4 * t_716a24))
-                                + (t_3b192a * t_4f1528
-                                    - (t_d6963f * t_51dbaa
-                                        + t_f502a7 * t_e15034
-                                        + t_a0dbd2
-                                        + t_1ccdd7 * t_b12ae1
-                                        + t_72b9c5 * t_c996ea
-                                        + t_f433dd * t_829156
-                                        + t_01e2f4 * t_a69afd))))
-                    + t_bb9b4f
-                        * (t_3b192a * t_b12ae1
-                            - (kinv6[3] * t_f5458e
-                                + kinv6[5] * t_7e33ee
-                                + kinv6[7] * t_f5e6e0
-                                + 2.0 * kinv6[1] * d * m * dth4 * s_th4
-                                + kinv6[4] * t_57688b
-                                + 2.0 * d * m * c_th4 * t_d29e7a
-                                + 2.0 * kinv6[0] * d * m * dth4 * c_th4
-                                - (t_3b2247 * t_18606d
-                                    + t_737b8f * t_bc4704
-                                    + t_e8545e * t_371989
-                                    + 2.0 * d * m * s_th4 * t_e442dd
-                                    + t_5a72ba * t_26d4a5
-                                    + t_3a9a30 * t_f5b38b)
-                                + t_4a217e * t_cf687c
-                                + (t_b12ae1 * t_3430dc
-                                    - (kinv6[2] * j * t_2ead95
-                                        + t_26488d * t_72b9c5
-                                        + t_e15034 * t_378fed
-                                        + t_f433dd * t_dc3892
-                                        + t_8ace93 * t_01e2f4
-                                        + t_d6963f * t_615564
-                                        + t_4f1528 * t_cf4826))
-                                + t_b37b30 * t_46ddac
-                                + t_7d1540 * t_c1ba64
-                                + t_8e3fe5 * t_cf4826))
-                    + j * dth0
-                        * (t_3b192a * t_2ead95
-                            - (kinv3[5] * t_7e33ee
-                                + 2.0 * kinv3[1] * d * m * dth4 * s_th4
-                                + kinv3[7] * t_f5e6e0
-                                + kinv3[4] * t_57688b
-                                + 2.0 * kinv3[0] * d * m * dth4 * c_th4
-                                + 2.0 * d * m * c_th4 * t_3b8cfb
-                                + kinv3[3] * t_f5458e
-                                - (t_864307 * t_371989
-                                    + 2.0 * d * m * s_th4 * t_0e9d1b
-                                    + t_f5b38b * t_85b341
-                                    + t_737b8f * t_603e45
-                                    + t_086c2c * t_18606d
-                                    + t_5a72ba * t_a09db9)
-                                + t_7d1540 * t_3e21ef
-                                + t_b37b30 * t_cfb120
-                                + t_cf687c * t_8be3d6
-                                + t_0e2d7a * t_cf4826
-                                + ((1.0 - kinv3[2] * j) * t_2ead95
-                                    - (t_633ce2 * t_72b9c5
-                                        + t_7021bc * t_b12ae1
-                                        + t_e15034 * t_bb1e5a
-                                        + t_b8bf77 * t_d6963f
-                                        + t_0b478f * t_4f1528
-                                        + t_01e2f4 * t_929794
-                                        + t_f433dd * t_adb85d))))
-                    + t_eb7658
-                        * (t_e15034 * t_3b192a
-                            - (t_2b3aa4 * t_cf4826
-                                + t_320eb9 * t_cf687c
-                                + (2.0 * d * m * c_th4 * t_998705
-                                    + 2.0 * kinv4[0] * d * m * dth4 * c_th4
-                                    + kinv4[3] * t_f5458e
-                                    + kinv4[7] * t_f5e6e0
-                                    + kinv4[5] * t_7e33ee
-                                    + 2.0 * kinv4[1] * d * m * dth4 * s_th4
-                                    + kinv4[4] * t_57688b
-                                    - (t_737b8f * t_79a23a
-                                        + t_828401 * t_18606d
-                                        + t_645875 * t_f5b38b
-                                        + t_5a72ba * t_0a1327
-                                        + 2.0 * d * m * s_th4 * t_54c522
-                                        + t_fd3f39 * t_371989))
-                                + t_7d1540 * t_2d1a47
-                                + (t_e15034 * t_fc34b5
-                                    - (t_01e2f4 * t_0ae226
-                                        + t_f433dd * t_13051f
-                                        + kinv4[2] * j * t_2ead95
-                                        + t_b12ae1 * t_722b6a
-                                        + t_b37b30 * t_4f1528
-                                        + t_d6963f * t_ad5e86
-                                        + t_0f415e * t_72b9c5))
-                                + t_b37b30 * t_69b0ae))
-                    + t_72710c
-                        * (t_f433dd * t_3b192a
-                            - (t_7d1540 * t_900d12
-                                + t_a1cf97 * t_cf4826
-                                + t_cf687c * t_8192eb
-                                + (t_f433dd * t_598b17
-                                    - (t_01e2f4 * t_501315
-                                        + t_fdbfeb * t_d6963f
-                                        + t_e15034 * t_07b746
-                                        + t_e561ec * t_b12ae1
-                                        + kinv[2] * j * t_2ead95
-                                        + t_5dcba4 * t_4f1528
-                                        + t_2120b0 * t_72b9c5))
-                                + t_b37b30 * t_3b372f
-                                + (2.0 * kinv[1] * d * m * dth4 * s_th4
-                                    + kinv[7] * t_f5e6e0
-                                    + kinv[5] * t_7e33ee
-                                    + kinv[3] * t_f5458e
-                                    + t_de5764
-                                    + 2.0 * d * m * c_th4 * t_fae985
-                                    + kinv[4] * t_57688b
-                                    - (t_371989 * t_9ad40f
-                                        + t_737b8f * t_f7c58d
-                                        + t_5a72ba * t_f47641
-                                        + t_31728c * t_18606d
-                                        + t_02fa9a * t_f5b38b
-                                        + 2.0 * d * m * s_th4 * t_1be016))))
-                    + t_ac4cd4
-                        * (t_3b192a * t_72b9c5
-                            - (t_7d1540 * t_445be4
-                                + (kinv2[3] * t_f5458e
-                                    + kinv2[5] * t_7e33ee
-                                    + kinv2[4] * t_57688b
-                                    + kinv2[7] * t_f5e6e0
-                                    + 2.0 * d * m * c_th4 * t_2be946
-                                    + t_50f73a
-                                    + 2.0 * kinv2[0] * d * m * dth4 * c_th4
-                                    - (t_011c80 * t_18606d
-                                        + t_5a72ba * t_f3b41b
-                                        + t_737b8f * t_32b249
-                                        + 2.0 * d * m * s_th4 * t_0b4b13
-                                        + t_f5b38b * t_2fe002
-                                        + t_b56830 * t_371989))
-                                + t_cf4826 * t_a57ebd
-                                + t_86352a * t_cf687c
-                                + t_b37b30 * t_260dff
-                                + (t_72b9c5 * t_2efee6
-                                    - (t_01e2f4 * t_51b275
-                                        + t_e15034 * t_20c4ea
-                                        + t_d6963f * t_5496ba
-                                        + t_4f1528 * t_5c8c23
-                                        + t_f433dd * t_476cc6
-                                        + kinv2[2] * j * t_2ead95
-                                        + t_c5756c * t_b12ae1))))
-                    + (t_01e2f4 * t_3b192a
-                        - (t_630087 * t_01e2f4
-                            - (t_e15034 * t_6629b9
-                                + t_d6963f * t_26c8f2
-                                + kinv8[2] * j * t_2ead95
-                                + t_cf687c * t_4f1528
-                                + t_f433dd * t_4e587f
-                                + t_4b12cc * t_72b9c5
-                                + t_abcf7d * t_b12ae1)
-                            + t_2e43e1 * t_cf4826
-                            + t_1c25df * t_cf687c
-                            + t_7d1540 * t_381d52
-                            + t_b37b30 * t_10e59c
-                            + (2.0 * kinv8[1] * d * m * dth4 * s_th4
-                                + kinv8[7] * t_f5e6e0
-                                + kinv8[5] * t_7e33ee
-                                + kinv8[3] * t_f5458e
-                                + 2.0 * d * m * c_th4 * t_7b109a
-                                + 2.0 * kinv8[0] * d * m * dth4 * c_th4
-                                + kinv8[4] * t_57688b
-                                - (2.0 * d * m * s_th4 * t_43adc1
-                                    + t_f9bbbb * t_5a72ba
-                                    + t_1286bf * t_371989
-                                    + t_f5b38b * t_85820f
-                                    + t_737b8f * t_bb5b63
-                                    + t_18606d * t_23eaf9))))
-                        * t_dfac48
-                    + gamma_dth4 * t_3b192a
-                    - (gamma_dy * t_5c8c23
-                        + gamma_dth3 * t_cf4826
-                        + gamma_dth5 * t_cf687c
-                        + gamma_dth0 * t_0b478f
-                        + gamma_dth2 * t_7d1540
-                        + gamma_dth1 * t_b37b30
-                        + gamma_dx * t_5dcba4)),
-                -(j * dth0
-                    * (t_630087 * t_8be3d6
-                        - (kinv3[6] * t_f5e6e0
-                            + d * m * c_th5 * t_3b8cfb
-                            + kinv3[0] * d * m * dth5 * c_th5
-                            + kinv3[4] * t_1ec92d
-                            + kinv3[1] * d * m * dth5 * s_th5
-                            + kinv3[3] * t_d09b75
-                            + kinv3[5] * t_3260b4
-                            - (t_7ed03a * t_864307
-                                + t_6154fb * t_086c2c
-                                + t_a09db9 * t_18606d
-                                + t_db889f * t_603e45
-                                + t_17f952 * t_85b341
-                                + d * m * s_th5 * t_0e9d1b)
-                            + t_8ace93 * t_0e2d7a
-                            + t_0ae226 * t_cfb120
-                            + t_a69afd * t_2ead95
-                            + t_bf355e * t_3e21ef
-                            + (t_8be3d6 * (1.0 - kinv3[2] * j)
-                                - (t_1c25df * t_929794
-                                    + t_b8bf77 * t_b881c5
-                                    + t_0b478f * t_9637ad
-                                    + t_320eb9 * t_bb1e5a
-                                    + t_adb85d * t_8192eb
-                                    + t_4a217e * t_7021bc
-                                    + t_86352a * t_633ce2))))
-                    + (t_630087 * t_b881c5
-                        - (t_002ab0 * t_b881c5
-                            - (t_bf355e * t_1c25df
-                                + t_320eb9 * t_943f5f
-                                + t_4a217e * t_5b79e4
-                                + kinv5[2] * j * t_8be3d6
-                                + t_86352a * t_edc5f4
-                                + t_7d1540 * t_9637ad
-                                + t_8192eb * t_01fd04)
-                            + t_bf355e * t_73c958
-                            + t_8ace93 * t_ae9ba6
-                            + t_d6963f * t_a69afd
-                            + (kinv5[3] * t_d09b75
-                                + kinv5[0] * d * m * dth5 * c_th5
-                                + kinv5[1] * d * m * dth5 * s_th5
-                                + kinv5[5] * t_3260b4
-                                + kinv5[6] * t_f5e6e0
-                                + kinv5[4] * t_1ec92d
-                                + d * m * c_th5 * t_c88224
-                                - (d * m * s_th5 * t_b799e2
-                                    + t_c92169 * t_7ed03a
-                                    + t_18606d * t_202312
-                                    + t_6154fb * t_fb9b6e
-                                    + t_8e79ba * t_17f952
-                                    + t_db889f * t_706797))
-                            + t_6d98e8 * t_0ae226))
-                        * t_18b16d
-                    + (t_630087 * t_1c25df
-                        - (t_bf355e * t_381d52
-                            + (t_630087 * t_1c25df
-                                - (t_4a217e * t_abcf7d
-                                    + t_cf687c * t_9637ad
-                                    + t_26c8f2 * t_b881c5
-                                    + t_4e587f * t_8192eb
-                                    + t_86352a * t_4b12cc
-                                    + t_320eb9 * t_6629b9
-                                    + t_e3353d))
-                            + t_0ae226 * t_10e59c
-                            + (kinv8[3] * t_d09b75
-                                + kinv8[4] * t_1ec92d
-                                + d * m * c_th5 * t_7b109a
-                                + kinv8[5] * t_3260b4
-                                + t_ce85ab
-                                + t_1254f2
-                                + kinv8[6] * t_f5e6e0
-                                - (t_17f952 * t_85820f
-                                    + d * m * s_th5 * t_43adc1
-                                    + t_f9bbbb * t_18606d
-                                    + t_6154fb * t_23eaf9
-                                    + t_7ed03a * t_1286bf
-                                    + t_db889f * t_bb5b63))
-                            + t_8ace93 * t_2e43e1
-                            + t_01e2f4 * t_a69afd))
-                        * t_dfac48
-                    + t_bb9b4f
-                        * (t_630087 * t_4a217e
-                            - (t_8ace93 * t_8e3fe5
-                                + t_bf355e * t_c1ba64
-                                + (t_4a217e * t_3430dc
-                                    - (t_615564 * t_b881c5
-                                        + t_86352a * t_26488d
-                                        + t_9637ad * t_cf4826
-                                        + kinv6[2] * j * t_8be3d6
-                                        + t_dc3892 * t_8192eb
-                                        + t_8ace93 * t_1c25df
-                                        + t_320eb9 * t_378fed))
-                                + t_0ae226 * t_46ddac
-                                + t_b12ae1 * t_a69afd
-                                + (d * m * c_th5 * t_d29e7a
-                                    + kinv6[0] * d * m * dth5 * c_th5
-                                    + kinv6[1] * d * m * dth5 * s_th5
-                                    + kinv6[6] * t_f5e6e0
-                                    + kinv6[3] * t_d09b75
-                                    + kinv6[4] * t_1ec92d
-                                    + kinv6[5] * t_3260b4
-                                    - (t_3a9a30 * t_17f952
-                                        + t_18606d * t_26d4a5
-                                        + t_6154fb * t_3b2247
-                                        + t_e8545e * t_7ed03a
-                                        + d * m * s_th5 * t_e442dd
-                                        + t_db889f * t_bc4704))))
-                    + gamma_dth5 * t_630087
-                    + t_eb7658
-                        * (t_630087 * t_320eb9
-                            - (t_bf355e * t_2d1a47
-                                + (t_320eb9 * t_fc34b5
-                                    - (t_b37b30 * t_9637ad
-                                        + t_86352a * t_0f415e
-                                        + t_1c25df * t_0ae226
-                                        + t_4a217e * t_722b6a
-                                        + kinv4[2] * j * t_8be3d6
-                                        + t_13051f * t_8192eb
-                                        + t_b881c5 * t_ad5e86))
-                                + t_e15034 * t_a69afd
-                                + (d * m * c_th5 * t_998705
-                                    + kinv4[3] * t_d09b75
-                                    + kinv4[0] * d * m * dth5 * c_th5
-                                    + kinv4[6] * t_f5e6e0
-                                    + kinv4[5] * t_3260b4
-                                    + kinv4[4] * t_1ec92d
-                                    + kinv4[1] * d * m * dth5 * s_th5
-                                    - (t_fd3f39 * t_7ed03a
-                                        + t_18606d * t_0a1327
-                                        + t_828401 * t_6154fb
-                                        + t_db889f * t_79a23a
-                                        + t_645875 * t_17f952
-                                        + d * m * s_th5 * t_54c522))
-                                + t_8ace93 * t_2b3aa4
-                                + t_69b0ae * t_0ae226))
-                    + (t_630087 * t_9637ad
-                        - (t_3b192a * t_9637ad
-                            - (t_4a217e * t_1ccdd7
-                                + t_86352a * t_c996ea
-                                + t_f502a7 * t_320eb9
-                                + t_51dbaa * t_b881c5
-                                + t_1c25df * t_a69afd
-                                + kinv7[2] * j * t_8be3d6
-                                + t_829156 * t_8192eb)
-                            + t_864afa * t_bf355e
-                            + t_8ace93 * t_d57d92
-                            + t_2b1451 * t_0ae226
-                            + (d * m * c_th5 * t_b29a1d
-                                + kinv7[3] * t_d09b75
-                                + kinv7[0] * d * m * dth5 * c_th5
-                                + kinv7[4] * t_1ec92d
-                                + kinv7[5] * t_3260b4
-                                + kinv7[6] * t_f5e6e0
-                                + kinv7[1] * d * m * dth5 * s_th5
-                                - (t_e7b89a * t_6154fb
-                                    + t_7ed03a * t_996989
-                                    + t_24d15c * t_17f952
-                                    + d * m * s_th5 * t_716a24
-                                    + t_a4405e * t_18606d
-                                    + t_4314f4 * t_db889f))
-                            + t_4f1528 * t_a69afd))
-                        * t_86d8ca
-                    + (t_630087 * t_86352a
-                        - (t_8ace93 * t_a57ebd
-                            + t_72b9c5 * t_a69afd
-                            + (t_86352a * t_2efee6
-                                - (t_320eb9 * t_20c4ea
-                                    + t_1c25df * t_51b275
-                                    + kinv2[2] * j * t_8be3d6
-                                    + t_4a217e * t_c5756c
-                                    + t_9637ad * t_5c8c23
-                                    + t_b881c5 * t_5496ba
-                                    + t_476cc6 * t_8192eb))
-                            + (t_02050d
-                                + kinv2[3] * t_d09b75
-                                + d * m * c_th5 * t_2be946
-                                + kinv2[6] * t_f5e6e0
-                                + kinv2[0] * d * m * dth5 * c_th5
-                                + kinv2[4] * t_1ec92d
-                                + kinv2[5] * t_3260b4
-                                - (t_db889f * t_32b249
-                                    + d * m * s_th5 * t_0b4b13
-                                    + t_011c80 * t_6154fb
-                                    + t_18606d * t_f3b41b
-                                    + t_7ed03a * t_b56830
-                                    + t_17f952 * t_2fe002))
-                            + t_bf355e * t_445be4
-                            + t_260dff * t_0ae226))
-                        * t_ac4cd4
-                    + t_72710c
-                        * (t_630087 * t_8192eb
-                            - (t_f433dd * t_a69afd
-                                + t_bf355e * t_900d12
-                                + t_8ace93 * t_a1cf97
-                                + (kinv[6] * t_f5e6e0
-                                    + kinv[5] * t_3260b4
-                                    + d * m * c_th5 * t_fae985
-                                    + kinv[1] * d * m * dth5 * s_th5
-                                    + kinv[3] * t_d09b75
-                                    + t_03b205
-                                    + kinv[4] * t_1ec92d
-                                    - (t_7ed03a * t_9ad40f
-                                        + d * m * s_th5 * t_1be016
-                                        + t_02fa9a * t_17f952
-                                        + t_f7c58d * t_db889f
-                                        + t_f47641 * t_18606d
-                                        + t_31728c * t_6154fb))
-                                + (t_598b17 * t_8192eb
-                                    - (t_5dcba4 * t_9637ad
-                                        + t_86352a * t_2120b0
-                                        + kinv[2] * j * t_8be3d6
-                                        + t_320eb9 * t_07b746
-                                        + t_e561ec * t_4a217e
-                                        + t_1c25df * t_501315
-                                        + t_fdbfeb * t_b881c5))
-                                + t_3b372f * t_0ae226))
-                    - (gamma_dth3 * t_8ace93
-                        + gamma_dx * t_501315
-                        + gamma_dth4 * t_a69afd
-                        + gamma_dy * t_51b275
-                        + gamma_dth1 * t_0ae226
-                        + gamma_dth0 * t_929794
-                        + gamma_dth2 * t_bf355e)),
+                -(c_uy[0] + g_udot_y[0] + gamma_dx - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
+                -(c_uy[1] + g_udot_y[1] + gamma_dy - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
+                -(c_uy[2] + g_udot_y[2] + gamma_dth0
+                    - (g_u_c_ginv_y[2] + g_u_gamma[2] + gdot_uy[2])),
+                -(c_uy[3] + g_udot_y[3] + gamma_dth1
+                    - (gdot_uy[3] + g_u_gamma[3] + g_u_c_ginv_y[3])),
+                -(c_uy[4] + g_udot_y[4] + gamma_dth2
+                    - (g_u_c_ginv_y[4] + gdot_uy[4] + g_u_gamma[4])),
+                -(c_uy[5] + g_udot_y[5] + gamma_dth3
+                    - (g_u_gamma[5] + gdot_uy[5] + g_u_c_ginv_y[5])),
+                -(c_uy[6] + g_udot_y[6] + gamma_dth4
+                    - (g_u_gamma[6] + gdot_uy[6] + g_u_c_ginv_y[6])),
+                -(c_uy[7] + g_udot_y[7] + gamma_dth5
+                    - (gdot_uy[7] + g_u_gamma[7] + g_u_c_ginv_y[7])),
             ]);
             let multiplier = SVector::from([
                 d * m * s_th5 * t_a46c28
@@ -13599,7 +5913,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 1916 add, 3335 mul, 722 div, 12 trig (8379); 1 LU factorisation(s) and 4 solve(s), 170 flops.
+        /// Cost: 1228 add, 2712 mul, 186 div, 12 trig (4924); 2 LU factorisation(s) and 4 solve(s), 2719 flops.
         ///
         /// # Errors
         ///
@@ -13659,7 +5973,6 @@ pub mod ntrailer5 {
             let (s_th1, c_th1) = th1.sin_cos();
             let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
             let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_888015 = 4.0 * m * s_th2 * t_3e2f4a;
             let t_684649 = j + 4.0 * m * (d * d);
             let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
             let (s_th5, c_th5) = th5.sin_cos();
@@ -13694,8 +6007,6 @@ pub mod ntrailer5 {
                     + t_05f82b * t_7ed03a * inv_d
                     + t_371989 * t_56dd09 * inv_d
                     + t_34285d * t_f6eef1 * inv_d);
-            let t_3ccf05 = 5.0 * m * (s_th1 * s_th1);
-            let t_c51a6f = 3.0 * m * s_th3 * t_34285d;
             let t_056494 = d * m * s_th5;
             let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
             let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
@@ -13707,7 +6018,6 @@ pub mod ntrailer5 {
                     + t_05f82b * t_6154fb * inv_d
                     + t_7ed03a * t_3e2f4a * inv_d
                     + s_th1 * t_db889f * inv_d);
-            let t_ee50df = 2.0 * m * s_th4 * t_56dd09;
             let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
             let t_0291aa = 2.0 * d * m * s_th4;
             let t_5a72ba = j + 2.0 * m * (d * d);
@@ -13727,7 +6037,6 @@ pub mod ntrailer5 {
                     + t_34285d * t_aabb0e * inv_d
                     + t_05f82b * t_db889f * inv_d
                     + t_737b8f * t_56dd09 * inv_d);
-            let t_92d489 = m * s_th5 * t_05f82b;
             let t_17c60d = 3.0 * d * m * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_d56709 = t_17c60d
@@ -13752,7 +6061,6 @@ pub mod ntrailer5 {
                     + t_f5b38b * t_515e5f * inv_d
                     + t_17f952 * t_a84bb0 * inv_d
                     + t_8a3e25 * t_f6eef1 * inv_d);
-            let t_ded923 = 2.0 * m * s_th4 * t_515e5f;
             let t_de468f = 2.0 * d * m * c_th4;
             let t_98221d = c_th1 * t_737b8f * inv_d
                 - (t_5a72ba * t_515e5f * inv_d
@@ -13760,8 +6068,6 @@ pub mod ntrailer5 {
                     + t_de468f
                     + t_371989 * t_8a3e25 * inv_d
                     + t_f5b38b * t_05b94c * inv_d);
-            let t_571063 = 4.0 * m * s_th2 * t_8a3e25;
-            let t_40265a = m * s_th5 * t_a84bb0;
             let t_d4a7a2 = 4.0 * d * m * c_th2;
             let t_09080b = c_th1 * t_f49380 * inv_d
                 - (t_7ed03a * t_a84bb0 * inv_d
@@ -13783,69 +6089,59 @@ pub mod ntrailer5 {
                     + t_4704d3
                     + t_18606d * t_515e5f * inv_d
                     + t_7ed03a * t_8a3e25 * inv_d);
-            let t_733968 = 3.0 * m * s_th3 * t_05b94c;
             let t_b200fb = 5.0 * m * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
-            let t_cbe04b = m * c_th5 * t_05f82b;
-            let t_e4f2c3 = 4.0 * m * c_th2 * t_3e2f4a;
-            let t_bf88c7 = 2.0 * m * c_th4 * t_56dd09;
-            let t_3c3c96 = 3.0 * m * c_th3 * t_34285d;
-            let t_eb2363 = 3.0 * m * c_th3 * t_05b94c;
-            let t_45d38e = 4.0 * m * c_th2 * t_8a3e25;
-            let t_c5f55e = 2.0 * m * c_th4 * t_515e5f;
-            let t_2538d5 = m * c_th5 * t_a84bb0;
-            let t_a8a8d1 = 5.0 * m * (c_th1 * c_th1);
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
                         6.0 * m
-                            - (t_888015
+                            - (4.0 * m * s_th2 * t_3e2f4a
                                 + t_47de71 * t_3e2f4a * inv_d
-                                + t_3ccf05
-                                + t_c51a6f
+                                + 5.0 * m * (s_th1 * s_th1)
+                                + 3.0 * m * s_th3 * t_34285d
                                 + t_05f82b * t_e1675c * inv_d
-                                + t_ee50df
+                                + 2.0 * m * s_th4 * t_56dd09
                                 + t_e7cbe1 * t_56dd09 * inv_d
                                 + s_th1 * t_621a73 * inv_d
-                                + t_92d489
+                                + m * s_th5 * t_05f82b
                                 + t_34285d * t_d56709 * inv_d),
                         t_b200fb
                             - (t_34285d * t_9e7d0f * inv_d
-                                + t_ded923
+                                + 2.0 * m * s_th4 * t_515e5f
                                 + t_98221d * t_56dd09 * inv_d
-                                + t_571063
-                                + t_40265a
+                                + 4.0 * m * s_th2 * t_8a3e25
+                                + m * s_th5 * t_a84bb0
                                 + t_09080b * t_3e2f4a * inv_d
                                 + s_th1 * t_32178b * inv_d
                                 + t_05f82b * t_068d34 * inv_d
-                                + t_733968),
+                                + 3.0 * m * s_th3 * t_05b94c),
                         0.0,
                         s_th0,
                     ],
                     [
-                        t_cbe04b
-                            + t_e4f2c3
-                            + t_bf88c7
-                            + t_3c3c96
+                        m * c_th5 * t_05f82b
+                            + 4.0 * m * c_th2 * t_3e2f4a
+                            + 2.0 * m * c_th4 * t_56dd09
+                            + 3.0 * m * c_th3 * t_34285d
                             + c_th1 * t_621a73 * inv_d
                             + t_b200fb
                             - (t_e7cbe1 * t_515e5f * inv_d
                                 + t_d56709 * t_05b94c * inv_d
                                 + t_a84bb0 * t_e1675c * inv_d
                                 + t_47de71 * t_8a3e25 * inv_d),
-                        t_eb2363
-                            + t_45d38e
-                            + t_c5f55e
+                        3.0 * m * c_th3 * t_05b94c
+                            + 4.0 * m * c_th2 * t_8a3e25
+                            + 2.0 * m * c_th4 * t_515e5f
                             + c_th1 * t_32178b * inv_d
-                            + t_2538d5
+                            + m * c_th5 * t_a84bb0
                             + 6.0 * m
                             - (t_98221d * t_515e5f * inv_d
                                 + t_068d34 * t_a84bb0 * inv_d
                                 + t_9e7d0f * t_05b94c * inv_d
                                 + t_09080b * t_8a3e25 * inv_d
-                                + t_a8a8d1),
+                                + 5.0 * m * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -14495,1224 +6791,302 @@ pub mod ntrailer5 {
                 ],
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x - (s_th2 * t_3e2f4a * inv_d
-                        + s_th1 * s_th1 * inv_d
-                        + s_th5 * t_05f82b * inv_d
-                        + s_th4 * t_56dd09 * inv_d
-                        + s_th3 * t_34285d * inv_d),
-                    y + s_th1 * c_th1 * inv_d
-                        - (s_th5 * t_a84bb0 * inv_d
-                            + s_th3 * t_05b94c * inv_d
-                            + s_th4 * t_515e5f * inv_d
-                            + s_th2 * t_8a3e25 * inv_d),
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
+            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
+            let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
+            let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);
+            let t_30d876 = d * (c_th4 * c_th4) + d * (s_th4 * s_th4);
+            let t_f6b554 = d * (c_th5 * c_th5) + d * (s_th5 * s_th5);
+
+            // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
+            let kkt_lu = lu(
+                rows([
+                    [
+                        6.0 * m,
+                        0.0,
+                        0.0,
+                        t_51bbc7,
+                        t_a413a7,
+                        t_17c60d,
+                        t_0291aa,
+                        t_056494,
+                        s_th0,
+                        s_th1,
+                        s_th2,
+                        s_th3,
+                        s_th4,
+                        s_th5,
+                    ],
+                    [
+                        0.0,
+                        6.0 * m,
+                        0.0,
+                        -t_b31c38,
+                        -t_d4a7a2,
+                        -t_2acaa2,
+                        -t_de468f,
+                        -t_4704d3,
+                        -c_th0,
+                        -c_th1,
+                        -c_th2,
+                        -c_th3,
+                        -c_th4,
+                        -c_th5,
+                    ],
+                    [
+                        0.0, 0.0, j, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                    ],
+                    [
+                        t_51bbc7, -t_b31c38, 0.0, t_b966cf, t_f49380, t_aabb0e, t_737b8f, t_db889f,
+                        0.0, t_6e457c, t_58fe85, t_4769e0, t_efd564, t_bc1bb2,
+                    ],
+                    [
+                        t_a413a7, -t_d4a7a2, 0.0, t_f49380, t_684649, t_f6eef1, t_371989, t_7ed03a,
+                        0.0, 0.0, t_a597d2, t_640e53, t_9c0f63, t_31a8b1,
+                    ],
+                    [
+                        t_17c60d, -t_2acaa2, 0.0, t_aabb0e, t_f6eef1, t_7dea4c, t_f5b38b, t_17f952,
+                        0.0, 0.0, 0.0, t_4d84ee, t_dc19ce, t_4acb9f,
+                    ],
+                    [
+                        t_0291aa, -t_de468f, 0.0, t_737b8f, t_371989, t_f5b38b, t_5a72ba, t_18606d,
+                        0.0, 0.0, 0.0, 0.0, t_30d876, t_0a2580,
+                    ],
+                    [
+                        t_056494, -t_4704d3, 0.0, t_db889f, t_7ed03a, t_17f952, t_18606d, t_6154fb,
+                        0.0, 0.0, 0.0, 0.0, 0.0, t_f6b554,
+                    ],
+                    [
+                        s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                    ],
+                    [
+                        s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        0.0,
+                    ],
+                    [
+                        s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        0.0, 0.0,
+                    ],
+                    [
+                        s_th3, -c_th3, 0.0, t_4769e0, t_640e53, t_4d84ee, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        0.0, 0.0, 0.0,
+                    ],
+                    [
+                        s_th4, -c_th4, 0.0, t_efd564, t_9c0f63, t_dc19ce, t_30d876, 0.0, 0.0, 0.0,
+                        0.0, 0.0, 0.0, 0.0,
+                    ],
+                    [
+                        s_th5, -c_th5, 0.0, t_bc1bb2, t_31a8b1, t_4acb9f, t_0a2580, t_f6b554, 0.0,
+                        0.0, 0.0, 0.0, 0.0, 0.0,
+                    ],
+                ]),
+                "KKT",
             )?;
-            let t_de8885 = c_th5
-                - ((t_ea6cff - t_b09951) * t_56dd09 * inv_d
-                    + (t_900f9e - t_f1e804) * t_3e2f4a * inv_d
-                    + t_34285d * (t_ff0f02 - t_ff216f) * inv_d
-                    + s_th1 * (t_3b654f - t_13c6a7) * inv_d);
-            let t_726ce7 = c_th2 - s_th1 * (t_0806e4 - t_b6564d) * inv_d;
-            let t_9a1ab9 =
-                -(t_726ce7 * t_640e53 * inv_d + t_3e2f4a * (t_818504 - t_c58a11) * inv_d);
-            let t_2b7330 = -(t_9a1ab9 * t_dc19ce * inv_d
-                + t_9c0f63 * t_726ce7 * inv_d
-                + (t_d4bba1 - t_49a3a7) * t_3e2f4a * inv_d);
-            let t_9b4a2d = -(t_9a1ab9 * t_4acb9f * inv_d
-                + t_31a8b1 * t_726ce7 * inv_d
-                + t_0a2580 * t_2b7330 * inv_d
-                + (t_f1e804 - t_900f9e) * t_3e2f4a * inv_d);
-            let t_12e1e9 = c_th3
-                - (s_th1 * (t_606f6c - t_51278f) * inv_d
-                    + t_3e2f4a * (t_c58a11 - t_818504) * inv_d);
-            let t_a7f7af =
-                -(t_12e1e9 * t_dc19ce * inv_d + t_34285d * (t_ce034a - t_9a3139) * inv_d);
-            let t_047732 = -(t_12e1e9 * t_4acb9f * inv_d
-                + t_34285d * (t_ff216f - t_ff0f02) * inv_d
-                + t_0a2580 * t_a7f7af * inv_d);
-            let t_209d86 = -(c_th1 * t_58fe85 * inv_d + s_th1 * (t_b6564d - t_0806e4) * inv_d);
-            let t_95cf5f = -(t_209d86 * t_640e53 * inv_d
-                + c_th1 * t_4769e0 * inv_d
-                + s_th1 * (t_51278f - t_606f6c) * inv_d);
-            let t_323583 = -(t_9c0f63 * t_209d86 * inv_d
-                + s_th1 * (t_f3b542 - t_0062a5) * inv_d
-                + c_th1 * t_efd564 * inv_d
-                + t_95cf5f * t_dc19ce * inv_d);
-            let t_6656a9 = -(c_th1 * t_bc1bb2 * inv_d
-                + t_0a2580 * t_323583 * inv_d
-                + s_th1 * (t_13c6a7 - t_3b654f) * inv_d
-                + t_95cf5f * t_4acb9f * inv_d
-                + t_209d86 * t_31a8b1 * inv_d);
-            let t_991559 = c_th1 * (t_606f6c - t_51278f) * inv_d + s_th3
-                - (t_c58a11 - t_818504) * t_8a3e25 * inv_d;
-            let t_e82a64 =
-                -((t_ce034a - t_9a3139) * t_05b94c * inv_d + t_991559 * t_dc19ce * inv_d);
-            let t_abb823 = -((t_ff216f - t_ff0f02) * t_05b94c * inv_d
-                + t_991559 * t_4acb9f * inv_d
-                + t_0a2580 * t_e82a64 * inv_d);
-            let t_0273e9 = c_th1 * (t_740575 - t_4b7f0d) * inv_d + t_17c60d
-                - (t_991559 * t_7dea4c * inv_d
-                    + t_f5b38b * t_e82a64 * inv_d
-                    + (t_48364b - t_ad2976) * t_8a3e25 * inv_d
-                    + t_abb823 * t_17f952 * inv_d
-                    + (t_193946 - t_45d4f2) * t_515e5f * inv_d
-                    + t_a84bb0 * (t_ba0385 - t_330377) * inv_d);
-            let t_5e526e = -((t_48364b - t_ad2976) * t_05b94c * inv_d
-                + t_371989 * t_e82a64 * inv_d
-                + t_abb823 * t_7ed03a * inv_d
-                + t_991559 * t_f6eef1 * inv_d);
-            let t_162ffc = -(t_5a72ba * t_e82a64 * inv_d
-                + t_991559 * t_f5b38b * inv_d
-                + t_05b94c * (t_193946 - t_45d4f2) * inv_d
-                + t_abb823 * t_18606d * inv_d);
-            let t_f74889 = -(t_991559 * t_aabb0e * inv_d
-                + t_abb823 * t_db889f * inv_d
-                + (t_740575 - t_4b7f0d) * t_05b94c * inv_d
-                + t_737b8f * t_e82a64 * inv_d);
-            let t_70795f = -(t_abb823 * t_6154fb * inv_d
-                + t_05b94c * (t_ba0385 - t_330377) * inv_d
-                + t_18606d * t_e82a64 * inv_d
-                + t_991559 * t_17f952 * inv_d);
-            let t_a9930d = c_th1 * (t_b6564d - t_0806e4) * inv_d - s_th1 * t_58fe85 * inv_d;
-            let t_e96d23 = c_th1 * (t_51278f - t_606f6c) * inv_d
-                - (s_th1 * t_4769e0 * inv_d + t_640e53 * t_a9930d * inv_d);
-            let t_3ac578 = c_th1 * (t_f3b542 - t_0062a5) * inv_d
-                - (s_th1 * t_efd564 * inv_d
-                    + t_dc19ce * t_e96d23 * inv_d
-                    + t_9c0f63 * t_a9930d * inv_d);
-            let t_9d290f = c_th1 * (t_13c6a7 - t_3b654f) * inv_d
-                - (t_31a8b1 * t_a9930d * inv_d
-                    + t_4acb9f * t_e96d23 * inv_d
-                    + t_0a2580 * t_3ac578 * inv_d
-                    + s_th1 * t_bc1bb2 * inv_d);
-            let t_9b358e = c_th1 * (t_4b7f0d - t_740575) * inv_d
-                - (t_a9930d * t_f6eef1 * inv_d
-                    + t_7dea4c * t_e96d23 * inv_d
-                    + t_3ac578 * t_f5b38b * inv_d
-                    + t_9d290f * t_17f952 * inv_d
-                    + s_th1 * t_aabb0e * inv_d);
-            let t_3d74a9 = c_th1 * (t_2bba1a - t_e5e5f6) * inv_d
-                - (s_th1 * t_f49380 * inv_d
-                    + t_9d290f * t_7ed03a * inv_d
-                    + t_f6eef1 * t_e96d23 * inv_d
-                    + t_684649 * t_a9930d * inv_d
-                    + t_3ac578 * t_371989 * inv_d);
-            let t_8b4ed6 = t_51bbc7
-                - ((t_6c3a8a - t_ea7b0f) * t_515e5f * inv_d
-                    + t_3ac578 * t_737b8f * inv_d
-                    + t_a84bb0 * (t_3fefdc - t_15e81d) * inv_d
-                    + s_th1 * t_b966cf * inv_d
-                    + t_f49380 * t_a9930d * inv_d
-                    + (t_4b7f0d - t_740575) * t_05b94c * inv_d
-                    + t_aabb0e * t_e96d23 * inv_d
-                    + t_9d290f * t_db889f * inv_d
-                    + (t_2bba1a - t_e5e5f6) * t_8a3e25 * inv_d);
-            let t_861c6e = c_th1 * (t_3fefdc - t_15e81d) * inv_d
-                - (t_3ac578 * t_18606d * inv_d
-                    + t_9d290f * t_6154fb * inv_d
-                    + t_7ed03a * t_a9930d * inv_d
-                    + t_17f952 * t_e96d23 * inv_d
-                    + s_th1 * t_db889f * inv_d);
-            let t_814e97 = c_th1 * (t_6c3a8a - t_ea7b0f) * inv_d
-                - (t_371989 * t_a9930d * inv_d
-                    + t_f5b38b * t_e96d23 * inv_d
-                    + t_9d290f * t_18606d * inv_d
-                    + t_3ac578 * t_5a72ba * inv_d
-                    + s_th1 * t_737b8f * inv_d);
-            let t_7496ad = c_th1 * (t_3b654f - t_13c6a7) * inv_d + s_th5
-                - ((t_ea6cff - t_b09951) * t_515e5f * inv_d
-                    + (t_900f9e - t_f1e804) * t_8a3e25 * inv_d
-                    + t_05b94c * (t_ff0f02 - t_ff216f) * inv_d);
-            let t_5612f6 =
-                -(t_a84bb0 * (t_15e81d - t_3fefdc) * inv_d + t_db889f * t_7496ad * inv_d);
-            let t_34187a =
-                -((t_8b12b4 - t_714ad9) * t_a84bb0 * inv_d + t_7ed03a * t_7496ad * inv_d);
-            let t_79c142 =
-                -(t_a84bb0 * (t_8efd48 - t_aba66f) * inv_d + t_18606d * t_7496ad * inv_d);
-            let t_32556b =
-                -(t_17f952 * t_7496ad * inv_d + (t_330377 - t_ba0385) * t_a84bb0 * inv_d);
-            let t_dbb23c = t_056494 + c_th1 * (t_15e81d - t_3fefdc) * inv_d
-                - ((t_8efd48 - t_aba66f) * t_515e5f * inv_d
-                    + t_6154fb * t_7496ad * inv_d
-                    + (t_8b12b4 - t_714ad9) * t_8a3e25 * inv_d
-                    + (t_330377 - t_ba0385) * t_05b94c * inv_d);
-            let t_5d60ce = c_th1 * (t_0062a5 - t_f3b542) * inv_d + s_th4
-                - ((t_9a3139 - t_ce034a) * t_05b94c * inv_d
-                    + t_8a3e25 * (t_49a3a7 - t_d4bba1) * inv_d);
-            let t_6ff3fd =
-                -((t_b09951 - t_ea6cff) * t_515e5f * inv_d + t_0a2580 * t_5d60ce * inv_d);
-            let t_bdba15 = -((t_ea7b0f - t_6c3a8a) * t_515e5f * inv_d
-                + t_db889f * t_6ff3fd * inv_d
-                + t_737b8f * t_5d60ce * inv_d);
-            let t_6d4ad0 = t_0291aa + c_th1 * (t_ea7b0f - t_6c3a8a) * inv_d
-                - (t_5a72ba * t_5d60ce * inv_d
-                    + t_a84bb0 * (t_aba66f - t_8efd48) * inv_d
-                    + (t_45d4f2 - t_193946) * t_05b94c * inv_d
-                    + t_18606d * t_6ff3fd * inv_d
-                    + t_8a3e25 * (t_1a2fd3 - t_f78b8e) * inv_d);
-            let t_ab0847 = -((t_45d4f2 - t_193946) * t_515e5f * inv_d
-                + t_f5b38b * t_5d60ce * inv_d
-                + t_17f952 * t_6ff3fd * inv_d);
-            let t_2edc78 = c_th4
-                - (t_3e2f4a * (t_49a3a7 - t_d4bba1) * inv_d
-                    + s_th1 * (t_0062a5 - t_f3b542) * inv_d
-                    + t_34285d * (t_9a3139 - t_ce034a) * inv_d);
-            let t_4cbc7f =
-                -(t_0a2580 * t_2edc78 * inv_d + (t_b09951 - t_ea6cff) * t_56dd09 * inv_d);
-            let t_e76742 = -(t_5d60ce * t_18606d * inv_d
-                + t_6154fb * t_6ff3fd * inv_d
-                + (t_aba66f - t_8efd48) * t_515e5f * inv_d);
-            let t_d07a3f = -(t_7ed03a * t_6ff3fd * inv_d
-                + (t_1a2fd3 - t_f78b8e) * t_515e5f * inv_d
-                + t_371989 * t_5d60ce * inv_d);
-            let t_de6264 = c_th1 * (t_0806e4 - t_b6564d) * inv_d + s_th2;
-            let t_e2bc8f =
-                -((t_818504 - t_c58a11) * t_8a3e25 * inv_d + t_de6264 * t_640e53 * inv_d);
-            let t_6e23b3 = -(t_9c0f63 * t_de6264 * inv_d
-                + (t_d4bba1 - t_49a3a7) * t_8a3e25 * inv_d
-                + t_e2bc8f * t_dc19ce * inv_d);
-            let t_5d074d = -((t_f1e804 - t_900f9e) * t_8a3e25 * inv_d
-                + t_e2bc8f * t_4acb9f * inv_d
-                + t_31a8b1 * t_de6264 * inv_d
-                + t_0a2580 * t_6e23b3 * inv_d);
-            let t_04117b = -(t_de6264 * t_371989 * inv_d
-                + t_5a72ba * t_6e23b3 * inv_d
-                + t_18606d * t_5d074d * inv_d
-                + t_f5b38b * t_e2bc8f * inv_d
-                + (t_f78b8e - t_1a2fd3) * t_8a3e25 * inv_d);
-            let t_c0319e = -(t_e2bc8f * t_aabb0e * inv_d
-                + t_737b8f * t_6e23b3 * inv_d
-                + (t_e5e5f6 - t_2bba1a) * t_8a3e25 * inv_d
-                + t_db889f * t_5d074d * inv_d
-                + t_de6264 * t_f49380 * inv_d);
-            let t_a4c791 = -(t_de6264 * t_f6eef1 * inv_d
-                + t_f5b38b * t_6e23b3 * inv_d
-                + t_e2bc8f * t_7dea4c * inv_d
-                + t_17f952 * t_5d074d * inv_d
-                + (t_ad2976 - t_48364b) * t_8a3e25 * inv_d);
-            let t_f87a46 = -(t_6154fb * t_5d074d * inv_d
-                + t_17f952 * t_e2bc8f * inv_d
-                + t_8a3e25 * (t_714ad9 - t_8b12b4) * inv_d
-                + t_de6264 * t_7ed03a * inv_d
-                + t_18606d * t_6e23b3 * inv_d);
-            let t_e9141f = c_th1 * (t_e5e5f6 - t_2bba1a) * inv_d + t_a413a7
-                - (t_371989 * t_6e23b3 * inv_d
-                    + t_e2bc8f * t_f6eef1 * inv_d
-                    + (t_f78b8e - t_1a2fd3) * t_515e5f * inv_d
-                    + t_de6264 * t_684649 * inv_d
-                    + t_7ed03a * t_5d074d * inv_d
-                    + (t_ad2976 - t_48364b) * t_05b94c * inv_d
-                    + t_a84bb0 * (t_714ad9 - t_8b12b4) * inv_d);
-            let t_418347 = -(c_th1 * t_737b8f * inv_d
-                + t_f5b38b * t_95cf5f * inv_d
-                + t_6656a9 * t_18606d * inv_d
-                + s_th1 * (t_6c3a8a - t_ea7b0f) * inv_d
-                + t_209d86 * t_371989 * inv_d
-                + t_5a72ba * t_323583 * inv_d);
-            let t_c9a8ee = -(t_17f952 * t_95cf5f * inv_d
-                + s_th1 * (t_3fefdc - t_15e81d) * inv_d
-                + t_6656a9 * t_6154fb * inv_d
-                + c_th1 * t_db889f * inv_d
-                + t_18606d * t_323583 * inv_d
-                + t_209d86 * t_7ed03a * inv_d);
-            let t_19e040 = t_b31c38
-                - (t_737b8f * t_323583 * inv_d
-                    + c_th1 * t_b966cf * inv_d
-                    + (t_2bba1a - t_e5e5f6) * t_3e2f4a * inv_d
-                    + t_05f82b * (t_3fefdc - t_15e81d) * inv_d
-                    + (t_6c3a8a - t_ea7b0f) * t_56dd09 * inv_d
-                    + t_aabb0e * t_95cf5f * inv_d
-                    + t_6656a9 * t_db889f * inv_d
-                    + t_209d86 * t_f49380 * inv_d
-                    + t_34285d * (t_4b7f0d - t_740575) * inv_d);
-            let t_d9fb7b = -(t_371989 * t_323583 * inv_d
-                + t_6656a9 * t_7ed03a * inv_d
-                + t_209d86 * t_684649 * inv_d
-                + s_th1 * (t_2bba1a - t_e5e5f6) * inv_d
-                + t_95cf5f * t_f6eef1 * inv_d
-                + c_th1 * t_f49380 * inv_d);
-            let t_412e10 = 10.0 * m * s_th1 * c_th1;
-            let t_3832cb = -(s_th1 * (t_4b7f0d - t_740575) * inv_d
-                + t_f5b38b * t_323583 * inv_d
-                + t_209d86 * t_f6eef1 * inv_d
-                + t_95cf5f * t_7dea4c * inv_d
-                + t_6656a9 * t_17f952 * inv_d
-                + c_th1 * t_aabb0e * inv_d);
-            let t_84ac60 = -(t_5a72ba * t_a7f7af * inv_d
-                + t_34285d * (t_193946 - t_45d4f2) * inv_d
-                + t_047732 * t_18606d * inv_d
-                + t_12e1e9 * t_f5b38b * inv_d);
-            let t_fc7f82 = -(t_34285d * (t_48364b - t_ad2976) * inv_d
-                + t_12e1e9 * t_f6eef1 * inv_d
-                + t_047732 * t_7ed03a * inv_d
-                + t_371989 * t_a7f7af * inv_d);
-            let t_706e20 = -(t_047732 * t_db889f * inv_d
-                + t_34285d * (t_740575 - t_4b7f0d) * inv_d
-                + t_12e1e9 * t_aabb0e * inv_d
-                + t_737b8f * t_a7f7af * inv_d);
-            let t_74a491 = t_2acaa2
-                - (s_th1 * (t_740575 - t_4b7f0d) * inv_d
-                    + t_047732 * t_17f952 * inv_d
-                    + t_12e1e9 * t_7dea4c * inv_d
-                    + t_05f82b * (t_ba0385 - t_330377) * inv_d
-                    + (t_48364b - t_ad2976) * t_3e2f4a * inv_d
-                    + t_56dd09 * (t_193946 - t_45d4f2) * inv_d
-                    + t_f5b38b * t_a7f7af * inv_d);
-            let t_e11437 = -(t_047732 * t_6154fb * inv_d
-                + t_34285d * (t_ba0385 - t_330377) * inv_d
-                + t_18606d * t_a7f7af * inv_d
-                + t_12e1e9 * t_17f952 * inv_d);
-            let t_159e63 = -((t_f78b8e - t_1a2fd3) * t_3e2f4a * inv_d
-                + t_f5b38b * t_9a1ab9 * inv_d
-                + t_5a72ba * t_2b7330 * inv_d
-                + t_726ce7 * t_371989 * inv_d
-                + t_18606d * t_9b4a2d * inv_d);
-            let t_93c432 = -(t_aabb0e * t_9a1ab9 * inv_d
-                + t_f49380 * t_726ce7 * inv_d
-                + t_737b8f * t_2b7330 * inv_d
-                + (t_e5e5f6 - t_2bba1a) * t_3e2f4a * inv_d
-                + t_db889f * t_9b4a2d * inv_d);
-            let t_834ff6 = t_d4a7a2
-                - (t_05f82b * (t_714ad9 - t_8b12b4) * inv_d
-                    + t_9a1ab9 * t_f6eef1 * inv_d
-                    + t_371989 * t_2b7330 * inv_d
-                    + t_34285d * (t_ad2976 - t_48364b) * inv_d
-                    + s_th1 * (t_e5e5f6 - t_2bba1a) * inv_d
-                    + t_684649 * t_726ce7 * inv_d
-                    + (t_f78b8e - t_1a2fd3) * t_56dd09 * inv_d
-                    + t_7ed03a * t_9b4a2d * inv_d);
-            let t_9f736d = -((t_ad2976 - t_48364b) * t_3e2f4a * inv_d
-                + t_f5b38b * t_2b7330 * inv_d
-                + t_9a1ab9 * t_7dea4c * inv_d
-                + t_726ce7 * t_f6eef1 * inv_d
-                + t_17f952 * t_9b4a2d * inv_d);
-            let t_fd442c = -(t_18606d * t_2b7330 * inv_d
-                + t_3e2f4a * (t_714ad9 - t_8b12b4) * inv_d
-                + t_726ce7 * t_7ed03a * inv_d
-                + t_17f952 * t_9a1ab9 * inv_d
-                + t_6154fb * t_9b4a2d * inv_d);
-            let t_9566b6 = -(t_371989 * t_2edc78 * inv_d
-                + t_56dd09 * (t_1a2fd3 - t_f78b8e) * inv_d
-                + t_7ed03a * t_4cbc7f * inv_d);
-            let t_2af21c = t_de468f
-                - (t_34285d * (t_45d4f2 - t_193946) * inv_d
-                    + t_5a72ba * t_2edc78 * inv_d
-                    + t_18606d * t_4cbc7f * inv_d
-                    + s_th1 * (t_ea7b0f - t_6c3a8a) * inv_d
-                    + t_05f82b * (t_aba66f - t_8efd48) * inv_d
-                    + t_3e2f4a * (t_1a2fd3 - t_f78b8e) * inv_d);
-            let t_2012cc = -((t_ea7b0f - t_6c3a8a) * t_56dd09 * inv_d
-                + t_737b8f * t_2edc78 * inv_d
-                + t_db889f * t_4cbc7f * inv_d);
-            let t_c99a58 = -((t_45d4f2 - t_193946) * t_56dd09 * inv_d
-                + t_f5b38b * t_2edc78 * inv_d
-                + t_17f952 * t_4cbc7f * inv_d);
-            let t_aa4b54 = -(t_18606d * t_2edc78 * inv_d
-                + t_6154fb * t_4cbc7f * inv_d
-                + (t_aba66f - t_8efd48) * t_56dd09 * inv_d);
-            let t_c20525 =
-                -(t_17f952 * t_de8885 * inv_d + t_05f82b * (t_330377 - t_ba0385) * inv_d);
-            let t_ddcf5e =
-                -(t_05f82b * (t_8b12b4 - t_714ad9) * inv_d + t_7ed03a * t_de8885 * inv_d);
-            let t_320234 =
-                -(t_05f82b * (t_8efd48 - t_aba66f) * inv_d + t_de8885 * t_18606d * inv_d);
-            let t_117237 =
-                -(t_db889f * t_de8885 * inv_d + t_05f82b * (t_15e81d - t_3fefdc) * inv_d);
-            let t_58154e = t_4704d3
-                - ((t_8efd48 - t_aba66f) * t_56dd09 * inv_d
-                    + (t_330377 - t_ba0385) * t_34285d * inv_d
-                    + t_6154fb * t_de8885 * inv_d
-                    + s_th1 * (t_15e81d - t_3fefdc) * inv_d
-                    + (t_8b12b4 - t_714ad9) * t_3e2f4a * inv_d);
-            let tangent = solve(
-                &rkkt_lu,
+            let grad = solve(
+                &kkt_lu,
                 [
-                    dx + dth5 * -(s_th5 * t_de8885 * inv_d + c_th5 * t_05f82b * inv_d)
-                        + dth2
-                            * -(s_th2 * t_726ce7 * inv_d
-                                + s_th3 * t_9a1ab9 * inv_d
-                                + s_th5 * t_9b4a2d * inv_d
-                                + s_th4 * t_2b7330 * inv_d
-                                + c_th2 * t_3e2f4a * inv_d)
-                        + dth3
-                            * -(c_th3 * t_34285d * inv_d
-                                + s_th3 * t_12e1e9 * inv_d
-                                + s_th4 * t_a7f7af * inv_d
-                                + s_th5 * t_047732 * inv_d)
-                        + dth1
-                            * -(s_th5 * t_6656a9 * inv_d
-                                + s_th4 * t_323583 * inv_d
-                                + 2.0 * s_th1 * c_th1 * inv_d
-                                + s_th2 * t_209d86 * inv_d
-                                + s_th3 * t_95cf5f * inv_d)
-                        + dth4
-                            * -(s_th4 * t_2edc78 * inv_d
-                                + s_th5 * t_4cbc7f * inv_d
-                                + c_th4 * t_56dd09 * inv_d)
-                        - (grad[3] * dth0 * c_th0
-                            + grad[1]
-                                * (dth3
-                                    * -(t_34285d * t_0273e9 * inv_d
-                                        + t_9e7d0f * t_12e1e9 * inv_d
-                                        + t_5e526e * t_3e2f4a * inv_d
-                                        + t_eb2363
-                                        + 3.0 * m * s_th3 * t_991559
-                                        + t_162ffc * t_56dd09 * inv_d
-                                        + t_98221d * t_a7f7af * inv_d
-                                        + s_th1 * t_f74889 * inv_d
-                                        + t_047732 * t_068d34 * inv_d
-                                        + m * s_th5 * t_abb823
-                                        + t_05f82b * t_70795f * inv_d
-                                        + 2.0 * m * s_th4 * t_e82a64)
-                                    + dth1
-                                        * (t_a8a8d1
-                                            - (t_9b358e * t_34285d * inv_d
-                                                + 3.0 * m * s_th3 * t_e96d23
-                                                + 2.0 * m * s_th4 * t_3ac578
-                                                + t_3d74a9 * t_3e2f4a * inv_d
-                                                + s_th1 * t_8b4ed6 * inv_d
-                                                + c_th1 * t_32178b * inv_d
-                                                + t_9e7d0f * t_95cf5f * inv_d
-                                                + t_068d34 * t_6656a9 * inv_d
-                                                + t_98221d * t_323583 * inv_d
-                                                + t_3ccf05
-                                                + m * s_th5 * t_9d290f
-                                                + t_05f82b * t_861c6e * inv_d
-                                                + 4.0 * m * s_th2 * t_a9930d
-                                                + t_209d86 * t_09080b * inv_d
-                                                + t_56dd09 * t_814e97 * inv_d))
-                                    + dth5
-                                        * -(s_th1 * t_5612f6 * inv_d
-                                            + t_34187a * t_3e2f4a * inv_d
-                                            + t_068d34 * t_de8885 * inv_d
-                                            + m * s_th5 * t_7496ad
-                                            + t_79c142 * t_56dd09 * inv_d
-                                            + t_32556b * t_34285d * inv_d
-                                            + t_05f82b * t_dbb23c * inv_d
-                                            + t_2538d5)
-                                    + dth4
-                                        * -(t_c5f55e
-                                            + s_th1 * t_bdba15 * inv_d
-                                            + t_6d4ad0 * t_56dd09 * inv_d
-                                            + m * s_th5 * t_6ff3fd
-                                            + t_34285d * t_ab0847 * inv_d
-                                            + t_068d34 * t_4cbc7f * inv_d
-                                            + 2.0 * m * s_th4 * t_5d60ce
-                                            + t_05f82b * t_e76742 * inv_d
-                                            + t_3e2f4a * t_d07a3f * inv_d
-                                            + t_98221d * t_2edc78 * inv_d)
-                                    + dth2
-                                        * -(t_9e7d0f * t_9a1ab9 * inv_d
-                                            + t_068d34 * t_9b4a2d * inv_d
-                                            + t_56dd09 * t_04117b * inv_d
-                                            + s_th1 * t_c0319e * inv_d
-                                            + t_09080b * t_726ce7 * inv_d
-                                            + t_34285d * t_a4c791 * inv_d
-                                            + t_05f82b * t_f87a46 * inv_d
-                                            + t_98221d * t_2b7330 * inv_d
-                                            + m * s_th5 * t_5d074d
-                                            + 3.0 * m * s_th3 * t_e2bc8f
-                                            + t_e9141f * t_3e2f4a * inv_d
-                                            + t_45d38e
-                                            + 4.0 * m * s_th2 * t_de6264
-                                            + 2.0 * m * s_th4 * t_6e23b3))
-                            + grad[0]
-                                * (dth1
-                                    * -(t_d56709 * t_95cf5f * inv_d
-                                        + 4.0 * m * s_th2 * t_209d86
-                                        + t_e7cbe1 * t_323583 * inv_d
-                                        + t_56dd09 * t_418347 * inv_d
-                                        + t_05f82b * t_c9a8ee * inv_d
-                                        + s_th1 * t_19e040 * inv_d
-                                        + 3.0 * m * s_th3 * t_95cf5f
-                                        + 2.0 * m * s_th4 * t_323583
-                                        + t_d9fb7b * t_3e2f4a * inv_d
-                                        + t_47de71 * t_209d86 * inv_d
-                                        + t_412e10
-                                        + c_th1 * t_621a73 * inv_d
-                                        + t_6656a9 * t_e1675c * inv_d
-                                        + t_34285d * t_3832cb * inv_d
-                                        + m * s_th5 * t_6656a9)
-                                    + dth3
-                                        * -(m * s_th5 * t_047732
-                                            + t_047732 * t_e1675c * inv_d
-                                            + 2.0 * m * s_th4 * t_a7f7af
-                                            + t_84ac60 * t_56dd09 * inv_d
-                                            + t_12e1e9 * t_d56709 * inv_d
-                                            + t_fc7f82 * t_3e2f4a * inv_d
-                                            + s_th1 * t_706e20 * inv_d
-                                            + 3.0 * m * s_th3 * t_12e1e9
-                                            + t_e7cbe1 * t_a7f7af * inv_d
-                                            + t_3c3c96
-                                            + t_34285d * t_74a491 * inv_d
-                                            + t_05f82b * t_e11437 * inv_d)
-                                    + dth2
-                                        * -(t_159e63 * t_56dd09 * inv_d
-                                            + m * s_th5 * t_9b4a2d
-                                            + 4.0 * m * s_th2 * t_726ce7
-                                            + s_th1 * t_93c432 * inv_d
-                                            + t_e1675c * t_9b4a2d * inv_d
-                                            + t_e4f2c3
-                                            + t_d56709 * t_9a1ab9 * inv_d
-                                            + t_3e2f4a * t_834ff6 * inv_d
-                                            + t_e7cbe1 * t_2b7330 * inv_d
-                                            + 3.0 * m * s_th3 * t_9a1ab9
-                                            + t_47de71 * t_726ce7 * inv_d
-                                            + t_34285d * t_9f736d * inv_d
-                                            + 2.0 * m * s_th4 * t_2b7330
-                                            + t_05f82b * t_fd442c * inv_d)
-                                    + dth4
-                                        * -(t_9566b6 * t_3e2f4a * inv_d
-                                            + t_2af21c * t_56dd09 * inv_d
-                                            + 2.0 * m * s_th4 * t_2edc78
-                                            + t_bf88c7
-                                            + s_th1 * t_2012cc * inv_d
-                                            + m * s_th5 * t_4cbc7f
-                                            + t_c99a58 * t_34285d * inv_d
-                                            + t_e7cbe1 * t_2edc78 * inv_d
-                                            + t_05f82b * t_aa4b54 * inv_d
-                                            + t_e1675c * t_4cbc7f * inv_d)
-                                    + dth5
-                                        * -(t_34285d * t_c20525 * inv_d
-                                            + t_ddcf5e * t_3e2f4a * inv_d
-                                            + t_320234 * t_56dd09 * inv_d
-                                            + t_de8885 * t_e1675c * inv_d
-                                            + t_cbe04b
-                                            + s_th1 * t_117237 * inv_d
-                                            + m * s_th5 * t_de8885
-                                            + t_05f82b * t_58154e * inv_d))),
-                    dy + dth5 * -(s_th5 * t_7496ad * inv_d + c_th5 * t_a84bb0 * inv_d)
-                        + dth4
-                            * -(s_th5 * t_6ff3fd * inv_d
-                                + s_th4 * t_5d60ce * inv_d
-                                + c_th4 * t_515e5f * inv_d)
-                        + dth2
-                            * -(s_th2 * t_de6264 * inv_d
-                                + s_th5 * t_5d074d * inv_d
-                                + s_th3 * t_e2bc8f * inv_d
-                                + s_th4 * t_6e23b3 * inv_d
-                                + c_th2 * t_8a3e25 * inv_d)
-                        + dth3
-                            * -(s_th5 * t_abb823 * inv_d
-                                + s_th3 * t_991559 * inv_d
-                                + c_th3 * t_05b94c * inv_d
-                                + s_th4 * t_e82a64 * inv_d)
-                        + dth1
-                            * (c_th1 * c_th1 * inv_d
-                                - (s_th1 * s_th1 * inv_d
-                                    + s_th2 * t_a9930d * inv_d
-                                    + s_th4 * t_3ac578 * inv_d
-                                    + s_th5 * t_9d290f * inv_d
-                                    + s_th3 * t_e96d23 * inv_d))
-                        - (grad[3] * dth0 * s_th0
-                            + grad[1]
-                                * (dth5
-                                    * (m * c_th5 * t_7496ad + c_th1 * t_5612f6 * inv_d
-                                        - (t_34187a * t_8a3e25 * inv_d
-                                            + t_068d34 * t_7496ad * inv_d
-                                            + t_32556b * t_05b94c * inv_d
-                                            + t_dbb23c * t_a84bb0 * inv_d
-                                            + t_79c142 * t_515e5f * inv_d
-                                            + t_40265a))
-                                    + dth2
-                                        * (2.0 * m * c_th4 * t_6e23b3
-                                            + c_th1 * t_c0319e * inv_d
-                                            + 3.0 * m * c_th3 * t_e2bc8f
-                                            + 4.0 * m * c_th2 * t_de6264
-                                            + m * c_th5 * t_5d074d
-                                            - (t_9e7d0f * t_e2bc8f * inv_d
-                                                + t_04117b * t_515e5f * inv_d
-                                                + t_e9141f * t_8a3e25 * inv_d
-                                                + t_05b94c * t_a4c791 * inv_d
-                                                + t_571063
-                                                + t_a84bb0 * t_f87a46 * inv_d
-                                                + t_de6264 * t_09080b * inv_d
-                                                + t_068d34 * t_5d074d * inv_d
-                                                + t_98221d * t_6e23b3 * inv_d))
-                                    + dth3
-                                        * (m * c_th5 * t_abb823
-                                            + 2.0 * m * c_th4 * t_e82a64
-                                            + c_th1 * t_f74889 * inv_d
-                                            + 3.0 * m * c_th3 * t_991559
-                                            - (t_9e7d0f * t_991559 * inv_d
-                                                + t_70795f * t_a84bb0 * inv_d
-                                                + t_abb823 * t_068d34 * inv_d
-                                                + t_98221d * t_e82a64 * inv_d
-                                                + t_0273e9 * t_05b94c * inv_d
-                                                + t_5e526e * t_8a3e25 * inv_d
-                                                + t_162ffc * t_515e5f * inv_d
-                                                + t_733968))
-                                    + dth4
-                                        * (2.0 * m * c_th4 * t_5d60ce
-                                            + c_th1 * t_bdba15 * inv_d
-                                            + m * c_th5 * t_6ff3fd
-                                            - (t_a84bb0 * t_e76742 * inv_d
-                                                + t_ab0847 * t_05b94c * inv_d
-                                                + t_ded923
-                                                + t_068d34 * t_6ff3fd * inv_d
-                                                + t_d07a3f * t_8a3e25 * inv_d
-                                                + t_98221d * t_5d60ce * inv_d
-                                                + t_6d4ad0 * t_515e5f * inv_d))
-                                    + dth1
-                                        * (3.0 * m * c_th3 * t_e96d23
-                                            + 2.0 * m * c_th4 * t_3ac578
-                                            + t_412e10
-                                            + c_th1 * t_8b4ed6 * inv_d
-                                            + 4.0 * m * c_th2 * t_a9930d
-                                            + m * c_th5 * t_9d290f
-                                            - (t_9d290f * t_068d34 * inv_d
-                                                + t_9e7d0f * t_e96d23 * inv_d
-                                                + t_9b358e * t_05b94c * inv_d
-                                                + t_3d74a9 * t_8a3e25 * inv_d
-                                                + t_98221d * t_3ac578 * inv_d
-                                                + t_861c6e * t_a84bb0 * inv_d
-                                                + t_814e97 * t_515e5f * inv_d
-                                                + t_09080b * t_a9930d * inv_d
-                                                + s_th1 * t_32178b * inv_d)))
-                            + grad[0]
-                                * (dth5
-                                    * (c_th1 * t_117237 * inv_d + m * c_th5 * t_de8885
-                                        - (t_c20525 * t_05b94c * inv_d
-                                            + t_58154e * t_a84bb0 * inv_d
-                                            + t_92d489
-                                            + t_320234 * t_515e5f * inv_d
-                                            + t_e1675c * t_7496ad * inv_d
-                                            + t_ddcf5e * t_8a3e25 * inv_d))
-                                    + dth4
-                                        * (c_th1 * t_2012cc * inv_d
-                                            + 2.0 * m * c_th4 * t_2edc78
-                                            + m * c_th5 * t_4cbc7f
-                                            - (t_e1675c * t_6ff3fd * inv_d
-                                                + t_e7cbe1 * t_5d60ce * inv_d
-                                                + t_c99a58 * t_05b94c * inv_d
-                                                + t_9566b6 * t_8a3e25 * inv_d
-                                                + t_ee50df
-                                                + t_2af21c * t_515e5f * inv_d
-                                                + t_a84bb0 * t_aa4b54 * inv_d))
-                                    + dth2
-                                        * (2.0 * m * c_th4 * t_2b7330
-                                            + 4.0 * m * c_th2 * t_726ce7
-                                            + m * c_th5 * t_9b4a2d
-                                            + c_th1 * t_93c432 * inv_d
-                                            + 3.0 * m * c_th3 * t_9a1ab9
-                                            - (t_05b94c * t_9f736d * inv_d
-                                                + t_888015
-                                                + t_e2bc8f * t_d56709 * inv_d
-                                                + t_5d074d * t_e1675c * inv_d
-                                                + t_fd442c * t_a84bb0 * inv_d
-                                                + t_e7cbe1 * t_6e23b3 * inv_d
-                                                + t_8a3e25 * t_834ff6 * inv_d
-                                                + t_47de71 * t_de6264 * inv_d
-                                                + t_159e63 * t_515e5f * inv_d))
-                                    + dth3
-                                        * (3.0 * m * c_th3 * t_12e1e9
-                                            + c_th1 * t_706e20 * inv_d
-                                            + 2.0 * m * c_th4 * t_a7f7af
-                                            + m * c_th5 * t_047732
-                                            - (t_991559 * t_d56709 * inv_d
-                                                + t_84ac60 * t_515e5f * inv_d
-                                                + t_05b94c * t_74a491 * inv_d
-                                                + t_c51a6f
-                                                + t_e7cbe1 * t_e82a64 * inv_d
-                                                + t_a84bb0 * t_e11437 * inv_d
-                                                + t_abb823 * t_e1675c * inv_d
-                                                + t_fc7f82 * t_8a3e25 * inv_d))
-                                    + dth1
-                                        * (m * c_th5 * t_6656a9
-                                            + 4.0 * m * c_th2 * t_209d86
-                                            + t_a8a8d1
-                                            + 2.0 * m * c_th4 * t_323583
-                                            + 3.0 * m * c_th3 * t_95cf5f
-                                            + c_th1 * t_19e040 * inv_d
-                                            - (t_3ac578 * t_e7cbe1 * inv_d
-                                                + t_9d290f * t_e1675c * inv_d
-                                                + t_3ccf05
-                                                + t_d56709 * t_e96d23 * inv_d
-                                                + t_515e5f * t_418347 * inv_d
-                                                + t_a84bb0 * t_c9a8ee * inv_d
-                                                + t_47de71 * t_a9930d * inv_d
-                                                + s_th1 * t_621a73 * inv_d
-                                                + t_d9fb7b * t_8a3e25 * inv_d
-                                                + t_05b94c * t_3832cb * inv_d)))),
-                    dth0 * c_th0,
-                    -(grad[1] * dth0 * s_th0 + grad[0] * dth0 * c_th0),
+                    x, y, s_th0, s_th1, s_th2, s_th3, s_th4, s_th5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                 ],
-                "reduced KKT",
+                "KKT",
+            )?;
+            let tangent = solve(
+                &kkt_lu,
+                [
+                    dx - (grad[9] * dth1 * c_th1
+                        + 3.0 * grad[5] * d * m * dth3 * c_th3
+                        + 5.0 * grad[3] * d * m * dth1 * c_th1
+                        + grad[12] * dth4 * c_th4
+                        + grad[11] * dth3 * c_th3
+                        + grad[13] * dth5 * c_th5
+                        + grad[10] * dth2 * c_th2
+                        + 2.0 * grad[6] * d * m * dth4 * c_th4
+                        + grad[7] * d * m * dth5 * c_th5
+                        + 4.0 * grad[4] * d * m * dth2 * c_th2
+                        + grad[8] * dth0 * c_th0),
+                    dy - (3.0 * grad[5] * d * m * dth3 * s_th3
+                        + grad[7] * d * m * dth5 * s_th5
+                        + 2.0 * grad[6] * d * m * dth4 * s_th4
+                        + grad[8] * dth0 * s_th0
+                        + grad[11] * dth3 * s_th3
+                        + grad[12] * dth4 * s_th4
+                        + grad[13] * dth5 * s_th5
+                        + 4.0 * grad[4] * d * m * dth2 * s_th2
+                        + grad[10] * dth2 * s_th2
+                        + 5.0 * grad[3] * d * m * dth1 * s_th1
+                        + grad[9] * dth1 * s_th1),
+                    dth0 * c_th0,
+                    dth1 * c_th1
+                        - (grad[10] * t_9c1276
+                            + 5.0 * grad[0] * d * m * dth1 * c_th1
+                            + grad[13] * t_498015
+                            + grad[12] * t_2c10e3
+                            + grad[4] * t_e828c3
+                            + grad[11] * t_9b409f
+                            + 5.0 * grad[1] * d * m * dth1 * s_th1
+                            + grad[6] * t_f5458e
+                            + grad[5] * t_031862
+                            + grad[7] * t_d09b75),
+                    dth2 * c_th2
+                        - (grad[7] * t_1ec92d
+                            + grad[5] * t_8e06cb
+                            + 4.0 * grad[1] * d * m * dth2 * s_th2
+                            + grad[3] * t_e828c3
+                            + 4.0 * grad[0] * d * m * dth2 * c_th2
+                            + grad[6] * t_57688b
+                            + grad[12] * t_3b3709
+                            + grad[13] * t_087ebe
+                            + grad[11] * t_2e4019),
+                    dth3 * c_th3
+                        - (grad[3] * t_031862
+                            + grad[4] * t_8e06cb
+                            + grad[7] * t_3260b4
+                            + grad[13] * t_6bf4bb
+                            + grad[6] * t_7e33ee
+                            + grad[12] * t_b445e4
+                            + 3.0 * grad[1] * d * m * dth3 * s_th3
+                            + 3.0 * grad[0] * d * m * dth3 * c_th3),
+                    dth4 * c_th4
+                        - (grad[5] * t_7e33ee
+                            + grad[13] * t_24b605
+                            + 2.0 * grad[1] * d * m * dth4 * s_th4
+                            + grad[4] * t_57688b
+                            + grad[3] * t_f5458e
+                            + 2.0 * grad[0] * d * m * dth4 * c_th4
+                            + grad[7] * t_f5e6e0),
+                    dth5 * c_th5
+                        - (grad[1] * d * m * dth5 * s_th5
+                            + grad[3] * t_d09b75
+                            + grad[5] * t_3260b4
+                            + grad[6] * t_f5e6e0
+                            + grad[4] * t_1ec92d
+                            + grad[0] * d * m * dth5 * c_th5),
+                    -(grad[1] * dth0 * s_th0 + grad[0] * dth0 * c_th0),
+                    -(grad[0] * dth1 * c_th1 + grad[1] * dth1 * s_th1),
+                    -(grad[3] * t_9c1276 + grad[0] * dth2 * c_th2 + grad[1] * dth2 * s_th2),
+                    -(grad[3] * t_9b409f
+                        + grad[1] * dth3 * s_th3
+                        + grad[4] * t_2e4019
+                        + grad[0] * dth3 * c_th3),
+                    -(grad[3] * t_2c10e3
+                        + grad[0] * dth4 * c_th4
+                        + grad[5] * t_b445e4
+                        + grad[4] * t_3b3709
+                        + grad[1] * dth4 * s_th4),
+                    -(grad[5] * t_6bf4bb
+                        + grad[1] * dth5 * s_th5
+                        + grad[6] * t_24b605
+                        + grad[3] * t_498015
+                        + grad[4] * t_087ebe
+                        + grad[0] * dth5 * c_th5),
+                ],
+                "KKT",
             )?;
 
-            let t_5aeb88 = -(grad[1] * t_515e5f * inv_d + grad[0] * t_56dd09 * inv_d);
-            let t_e54203 = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
-            let t_7ae557 = -(grad[1] * t_a84bb0 * inv_d + grad[0] * t_05f82b * inv_d);
-            let t_f07d1b = -(grad[0] * t_34285d * inv_d + grad[1] * t_05b94c * inv_d);
-            let t_892ab3 = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
-            let t_d82d0e = t_5aeb88 * t_371989
-                + t_f49380 * t_e54203
-                + t_7ae557 * t_7ed03a
-                + t_f07d1b * t_f6eef1
-                + 4.0 * grad[0] * d * m * s_th2
-                + t_684649 * t_892ab3
-                - 4.0 * grad[1] * d * m * c_th2;
-            let t_f91b2b = 2.0 * grad[0] * d * m * s_th4
-                + t_7ae557 * t_18606d
-                + t_737b8f * t_e54203
-                + t_892ab3 * t_371989
-                + t_5a72ba * t_5aeb88
-                + t_f5b38b * t_f07d1b
-                - 2.0 * grad[1] * d * m * c_th4;
-            let t_0db554 = d * m * c_th5 * t_7ae557;
-            let t_7bc1dd = 2.0 * d * m * c_th4 * t_5aeb88;
-            let t_703bbb = 5.0 * d * m * c_th1 * t_e54203;
-            let t_9e770a = 3.0 * d * m * c_th3 * t_f07d1b;
-            let t_8951ff = 4.0 * d * m * c_th2 * t_892ab3;
-            let t_2a77ab =
-                6.0 * grad[1] * m - (t_0db554 + t_7bc1dd + t_703bbb + t_9e770a + t_8951ff);
-            let t_26f89d = t_aabb0e * t_f07d1b
-                + t_b966cf * t_e54203
-                + t_7ae557 * t_db889f
-                + t_f49380 * t_892ab3
-                + t_737b8f * t_5aeb88
-                + 5.0 * grad[0] * d * m * s_th1
-                - 5.0 * grad[1] * d * m * c_th1;
-            let t_406f1d = -(grad[1] * s_th1 * inv_d + grad[0] * c_th1 * inv_d);
-            let t_7f3696 = -(grad[0] * t_6656a9 * inv_d + grad[1] * t_9d290f * inv_d);
-            let t_ca3c96 = -(grad[1] * t_3ac578 * inv_d + grad[0] * t_323583 * inv_d);
-            let t_c0cae5 = -(grad[0] * t_95cf5f * inv_d + grad[1] * t_e96d23 * inv_d);
-            let t_991140 = -(grad[1] * t_a9930d * inv_d + grad[0] * t_209d86 * inv_d);
-            let t_809b17 = t_f49380 * t_406f1d
-                + t_7ed03a * t_7f3696
-                + t_ca3c96 * t_371989
-                + t_c0cae5 * t_f6eef1
-                + t_684649 * t_991140
-                + (t_2bba1a - t_e5e5f6) * t_e54203;
-            let t_6b36eb = 5.0 * d * m * s_th1 * t_e54203;
-            let t_ad4bfc = t_6b36eb
-                - (d * m * c_th5 * t_7f3696
-                    + 3.0 * d * m * c_th3 * t_c0cae5
-                    + 2.0 * d * m * c_th4 * t_ca3c96
-                    + 5.0 * d * m * c_th1 * t_406f1d
-                    + 4.0 * d * m * c_th2 * t_991140);
-            let t_91af50 = t_703bbb
-                + 5.0 * d * m * s_th1 * t_406f1d
-                + 2.0 * d * m * s_th4 * t_ca3c96
-                + 3.0 * d * m * s_th3 * t_c0cae5
-                + 4.0 * d * m * s_th2 * t_991140
-                + d * m * s_th5 * t_7f3696;
-            let t_d12633 = t_7ae557 * (t_3fefdc - t_15e81d)
-                + 5.0 * grad[1] * d * m * s_th1
-                + 5.0 * grad[0] * d * m * c_th1
-                + t_892ab3 * (t_2bba1a - t_e5e5f6)
-                + (t_4b7f0d - t_740575) * t_f07d1b
-                + t_737b8f * t_ca3c96
-                + (t_6c3a8a - t_ea7b0f) * t_5aeb88
-                + t_b966cf * t_406f1d
-                + t_f49380 * t_991140
-                + t_db889f * t_7f3696
-                + t_aabb0e * t_c0cae5;
-            let t_5655d2 = t_17f952 * t_7f3696
-                + t_991140 * t_f6eef1
-                + t_c0cae5 * t_7dea4c
-                + t_aabb0e * t_406f1d
-                + (t_4b7f0d - t_740575) * t_e54203
-                + t_f5b38b * t_ca3c96;
-            let t_5542f9 = t_ca3c96 * t_18606d
-                + t_6154fb * t_7f3696
-                + t_db889f * t_406f1d
-                + t_7ed03a * t_991140
-                + t_17f952 * t_c0cae5
-                + (t_3fefdc - t_15e81d) * t_e54203;
-            let t_5d58b4 = t_f5b38b * t_c0cae5
-                + t_737b8f * t_406f1d
-                + t_991140 * t_371989
-                + t_18606d * t_7f3696
-                + (t_6c3a8a - t_ea7b0f) * t_e54203
-                + t_5a72ba * t_ca3c96;
-            let t_c8261f = t_7dea4c * t_f07d1b
-                + 3.0 * grad[0] * d * m * s_th3
-                + t_892ab3 * t_f6eef1
-                + t_5aeb88 * t_f5b38b
-                + t_aabb0e * t_e54203
-                + t_7ae557 * t_17f952
-                - 3.0 * grad[1] * d * m * c_th3;
-            let t_75dd36 = t_7ae557 * t_6154fb
-                + t_7ed03a * t_892ab3
+            let t_50e5d5 = grad[4] * t_7ed03a
+                + grad[3] * t_db889f
+                + grad[7] * t_6154fb
                 + grad[0] * d * m * s_th5
-                + t_db889f * t_e54203
-                + t_5aeb88 * t_18606d
-                + t_17f952 * t_f07d1b
+                + grad[6] * t_18606d
+                + grad[5] * t_17f952
                 - grad[1] * d * m * c_th5;
-            let t_29acc2 = -(grad[1] * t_6ff3fd * inv_d + grad[0] * t_4cbc7f * inv_d);
-            let t_4d23c0 = -(grad[1] * t_5d60ce * inv_d + grad[0] * t_2edc78 * inv_d);
-            let t_c335d9 =
-                t_7ed03a * t_29acc2 + t_5aeb88 * (t_1a2fd3 - t_f78b8e) + t_371989 * t_4d23c0;
-            let t_ab241b =
-                (t_ea7b0f - t_6c3a8a) * t_5aeb88 + t_737b8f * t_4d23c0 + t_db889f * t_29acc2;
-            let t_18f7e9 = t_7ae557 * (t_aba66f - t_8efd48)
-                + (t_45d4f2 - t_193946) * t_f07d1b
-                + 2.0 * grad[0] * d * m * c_th4
-                + 2.0 * grad[1] * d * m * s_th4
-                + (t_ea7b0f - t_6c3a8a) * t_e54203
-                + t_29acc2 * t_18606d
-                + t_5a72ba * t_4d23c0
-                + t_892ab3 * (t_1a2fd3 - t_f78b8e);
-            let t_d13e5a =
-                (t_45d4f2 - t_193946) * t_5aeb88 + t_17f952 * t_29acc2 + t_f5b38b * t_4d23c0;
-            let t_6ca351 =
-                t_6154fb * t_29acc2 + t_5aeb88 * (t_aba66f - t_8efd48) + t_18606d * t_4d23c0;
-            let t_564418 = t_7bc1dd + d * m * s_th5 * t_29acc2 + 2.0 * d * m * s_th4 * t_4d23c0;
-            let t_6f0674 = 2.0 * d * m * s_th4 * t_5aeb88;
-            let t_ebc874 = t_6f0674 - (2.0 * d * m * c_th4 * t_4d23c0 + d * m * c_th5 * t_29acc2);
-            let t_882924 = t_eb2363 + t_45d38e + t_c5f55e + t_2538d5 + 6.0 * m - t_a8a8d1;
-            let t_3e3738 = -(grad[0] * t_de8885 * inv_d + grad[1] * t_7496ad * inv_d);
-            let t_3a5a3a = (t_330377 - t_ba0385) * t_7ae557 + t_3e3738 * t_17f952;
-            let t_a08438 = t_3e3738 * t_db889f + t_7ae557 * (t_15e81d - t_3fefdc);
-            let t_851dd5 = t_3e3738 * t_7ed03a + (t_8b12b4 - t_714ad9) * t_7ae557;
-            let t_05b3db = t_3e3738 * t_18606d + t_7ae557 * (t_8efd48 - t_aba66f);
-            let t_1fa0d8 = d * m * s_th5 * t_7ae557;
-            let t_bc113e = t_3e3738 * t_6154fb
-                + (t_330377 - t_ba0385) * t_f07d1b
-                + grad[1] * d * m * s_th5
-                + (t_8b12b4 - t_714ad9) * t_892ab3
-                + t_5aeb88 * (t_8efd48 - t_aba66f)
-                + grad[0] * d * m * c_th5
-                + (t_15e81d - t_3fefdc) * t_e54203;
-            let t_de440d = -(grad[1] * t_abb823 * inv_d + grad[0] * t_047732 * inv_d);
-            let t_e383ca = -(grad[1] * t_991559 * inv_d + grad[0] * t_12e1e9 * inv_d);
-            let t_63a6ac = -(grad[0] * t_a7f7af * inv_d + grad[1] * t_e82a64 * inv_d);
-            let t_bc828b = t_18606d * t_de440d
-                + t_f07d1b * (t_193946 - t_45d4f2)
-                + t_e383ca * t_f5b38b
-                + t_63a6ac * t_5a72ba;
-            let t_f2e8d2 = t_7ed03a * t_de440d
-                + t_e383ca * t_f6eef1
-                + (t_48364b - t_ad2976) * t_f07d1b
-                + t_63a6ac * t_371989;
-            let t_8daf86 = t_9e770a
-                + 3.0 * d * m * s_th3 * t_e383ca
-                + 2.0 * d * m * s_th4 * t_63a6ac
-                + d * m * s_th5 * t_de440d;
-            let t_c19e4d = t_6154fb * t_de440d
-                + t_f07d1b * (t_ba0385 - t_330377)
-                + t_63a6ac * t_18606d
-                + t_e383ca * t_17f952;
-            let t_a70650 = 3.0 * d * m * s_th3 * t_f07d1b;
-            let t_f9de50 = t_a70650
-                - (3.0 * d * m * c_th3 * t_e383ca
-                    + 2.0 * d * m * c_th4 * t_63a6ac
-                    + d * m * c_th5 * t_de440d);
-            let t_82dc29 = (t_48364b - t_ad2976) * t_892ab3
-                + t_5aeb88 * (t_193946 - t_45d4f2)
-                + t_7ae557 * (t_ba0385 - t_330377)
+            let t_61ca69 = grad[5] * (t_ad2976 - t_48364b)
+                + 4.0 * grad[0] * d * m * c_th2
+                + grad[3] * (t_e5e5f6 - t_2bba1a)
+                + 4.0 * grad[1] * d * m * s_th2
+                + grad[6] * (t_f78b8e - t_1a2fd3)
+                + grad[7] * (t_714ad9 - t_8b12b4);
+            let t_ecfdcf = 2.0 * grad[0] * d * m * s_th4
+                + grad[6] * t_5a72ba
+                + grad[3] * t_737b8f
+                + grad[7] * t_18606d
+                + grad[4] * t_371989
+                + grad[5] * t_f5b38b
+                - 2.0 * grad[1] * d * m * c_th4;
+            let t_60ecba = grad[4] * t_684649
+                + grad[3] * t_f49380
+                + grad[7] * t_7ed03a
+                + grad[6] * t_371989
+                + 4.0 * grad[0] * d * m * s_th2
+                + grad[5] * t_f6eef1
+                - 4.0 * grad[1] * d * m * c_th2;
+            let t_1aaefb = 3.0 * grad[0] * d * m * s_th3
+                + grad[4] * t_f6eef1
+                + grad[7] * t_17f952
+                + grad[3] * t_aabb0e
+                + grad[5] * t_7dea4c
+                + grad[6] * t_f5b38b
+                - 3.0 * grad[1] * d * m * c_th3;
+            let t_e9b0c1 = 5.0 * grad[1] * d * m * s_th1
+                + 5.0 * grad[0] * d * m * c_th1
+                + grad[6] * (t_6c3a8a - t_ea7b0f)
+                + grad[4] * (t_2bba1a - t_e5e5f6)
+                + grad[7] * (t_3fefdc - t_15e81d)
+                + grad[5] * (t_4b7f0d - t_740575);
+            let t_63a8b8 = grad[7] * (t_ba0385 - t_330377)
                 + 3.0 * grad[1] * d * m * s_th3
                 + 3.0 * grad[0] * d * m * c_th3
-                + (t_740575 - t_4b7f0d) * t_e54203
-                + t_63a6ac * t_f5b38b
-                + t_e383ca * t_7dea4c
-                + t_17f952 * t_de440d;
-            let t_cc46ad = t_63a6ac * t_737b8f
-                + t_e383ca * t_aabb0e
-                + t_db889f * t_de440d
-                + (t_740575 - t_4b7f0d) * t_f07d1b;
-            let t_ea40b2 = 6.0 * m - (t_888015 + t_3ccf05 + t_c51a6f + t_ee50df + t_92d489);
-            let t_1c8de3 = t_cbe04b + t_e4f2c3 + t_bf88c7 + t_3c3c96 + t_b200fb;
-            let t_2d87b9 = -(grad[0] * t_9a1ab9 * inv_d + grad[1] * t_e2bc8f * inv_d);
-            let t_41b22f = -(grad[1] * t_5d074d * inv_d + grad[0] * t_9b4a2d * inv_d);
-            let t_863afe = -(grad[1] * t_de6264 * inv_d + grad[0] * t_726ce7 * inv_d);
-            let t_5fd213 = -(grad[0] * t_2b7330 * inv_d + grad[1] * t_6e23b3 * inv_d);
-            let t_2ebfff = t_aabb0e * t_2d87b9
-                + t_db889f * t_41b22f
-                + t_863afe * t_f49380
-                + t_737b8f * t_5fd213
-                + (t_e5e5f6 - t_2bba1a) * t_892ab3;
-            let t_cfc2d4 = 4.0 * d * m * s_th2 * t_892ab3;
-            let t_b554a3 = t_cfc2d4
-                - (2.0 * d * m * c_th4 * t_5fd213
-                    + 3.0 * d * m * c_th3 * t_2d87b9
-                    + d * m * c_th5 * t_41b22f
-                    + 4.0 * d * m * c_th2 * t_863afe);
-            let t_1a2ebd = t_863afe * t_371989
-                + t_f5b38b * t_2d87b9
-                + (t_f78b8e - t_1a2fd3) * t_892ab3
-                + t_5a72ba * t_5fd213
-                + t_41b22f * t_18606d;
-            let t_f7b8c9 = (t_f78b8e - t_1a2fd3) * t_5aeb88
-                + (t_ad2976 - t_48364b) * t_f07d1b
-                + 4.0 * grad[0] * d * m * c_th2
-                + t_7ae557 * (t_714ad9 - t_8b12b4)
-                + (t_e5e5f6 - t_2bba1a) * t_e54203
-                + t_371989 * t_5fd213
-                + t_2d87b9 * t_f6eef1
-                + 4.0 * grad[1] * d * m * s_th2
-                + t_7ed03a * t_41b22f
-                + t_863afe * t_684649;
-            let t_ee7077 = d * m * s_th5 * t_41b22f
-                + 3.0 * d * m * s_th3 * t_2d87b9
-                + 2.0 * d * m * s_th4 * t_5fd213
-                + 4.0 * d * m * s_th2 * t_863afe
-                + t_8951ff;
-            let t_6c924f = t_18606d * t_5fd213
-                + t_892ab3 * (t_714ad9 - t_8b12b4)
-                + t_17f952 * t_2d87b9
-                + t_863afe * t_7ed03a
-                + t_6154fb * t_41b22f;
-            let t_d50c89 = t_863afe * t_f6eef1
-                + t_f5b38b * t_5fd213
-                + t_17f952 * t_41b22f
-                + (t_ad2976 - t_48364b) * t_892ab3
-                + t_2d87b9 * t_7dea4c;
-            let t_1e5380 = t_6b36eb + t_6f0674 + t_cfc2d4 + 6.0 * grad[0] * m + t_a70650 + t_1fa0d8;
-            let w_dot = (0.5
-                * (2.0 * dth5 * t_7ed03a
-                    + 2.0 * dth2 * t_684649
-                    + 2.0 * dth1 * t_f49380
-                    + 2.0 * dth4 * t_371989
-                    + 8.0 * d * m * dx * s_th2
-                    + 2.0 * dth3 * t_f6eef1
-                    - 8.0 * d * m * dy * c_th2)
-                + w_alpha * t_d82d0e
-                + w_beta * t_8596fe)
-                * (t_a9e62d
-                    - (t_f9db98 * inv_d + vdot[0] * t_3e2f4a * inv_d + vdot[1] * t_8a3e25 * inv_d))
-                + (0.5
+                + grad[6] * (t_193946 - t_45d4f2)
+                + grad[3] * (t_740575 - t_4b7f0d)
+                + grad[4] * (t_48364b - t_ad2976);
+            let t_00a4e7 = 5.0 * grad[3] * d * m * s_th1
+                + 6.0 * grad[0] * m
+                + 4.0 * grad[4] * d * m * s_th2
+                + grad[7] * d * m * s_th5
+                + 2.0 * grad[6] * d * m * s_th4
+                + 3.0 * grad[5] * d * m * s_th3;
+            let t_3fc748 = 2.0 * grad[0] * d * m * c_th4
+                + grad[3] * (t_ea7b0f - t_6c3a8a)
+                + 2.0 * grad[1] * d * m * s_th4
+                + grad[5] * (t_45d4f2 - t_193946)
+                + grad[7] * (t_aba66f - t_8efd48)
+                + grad[4] * (t_1a2fd3 - t_f78b8e);
+            let t_fdb364 = grad[5] * (t_330377 - t_ba0385)
+                + grad[6] * (t_8efd48 - t_aba66f)
+                + grad[1] * d * m * s_th5
+                + grad[4] * (t_8b12b4 - t_714ad9)
+                + grad[3] * (t_15e81d - t_3fefdc)
+                + grad[0] * d * m * c_th5;
+            let t_dc5b35 = 6.0 * grad[1] * m
+                - (2.0 * grad[6] * d * m * c_th4
+                    + grad[7] * d * m * c_th5
+                    + 5.0 * grad[3] * d * m * c_th1
+                    + 4.0 * grad[4] * d * m * c_th2
+                    + 3.0 * grad[5] * d * m * c_th3);
+            let t_33aeae = grad[6] * t_737b8f
+                + grad[3] * t_b966cf
+                + grad[4] * t_f49380
+                + grad[7] * t_db889f
+                + 5.0 * grad[0] * d * m * s_th1
+                + grad[5] * t_aabb0e
+                - 5.0 * grad[1] * d * m * c_th1;
+            let w_dot = (w_beta * t_dfac48
+                + 0.5
                     * w_gamma
-                    * (2.0 * z_dth1 * t_737b8f
-                        + 4.0 * d * m * z_dx * s_th4
-                        + 2.0 * z_dth5 * t_18606d
-                        + 2.0 * z_dth2 * t_371989
-                        + 2.0 * z_dth3 * t_f5b38b
-                        + 2.0 * z_dth4 * t_5a72ba
-                        - 4.0 * d * m * z_dy * c_th4)
-                    + w_beta * t_86d8ca
-                    + w_sigma * t_f91b2b)
-                    * (t_d603f1
-                        - (t_e86597 * inv_d
-                            + zdot[0] * t_56dd09 * inv_d
-                            + zdot[1] * t_515e5f * inv_d))
-                + zdot[1]
-                    * (w_beta * t_ac4cd4
-                        + 0.5
-                            * w_gamma
-                            * (12.0 * m * z_dy
-                                - (4.0 * d * m * z_dth4 * c_th4
-                                    + 6.0 * d * m * z_dth3 * c_th3
-                                    + 2.0 * d * m * z_dth5 * c_th5
-                                    + 8.0 * d * m * z_dth2 * c_th2
-                                    + 10.0 * d * m * z_dth1 * c_th1))
-                        + w_sigma * t_2a77ab)
-                + kp * y * dy
-                + tangent[2] * (j * dth0 * w_alpha + j * w_sigma * z_dth0)
-                + (t_265d4a
-                    - (t_26f3e1 * inv_d + vdot[1] * t_515e5f * inv_d + vdot[0] * t_56dd09 * inv_d))
-                    * (w_alpha * t_f91b2b
-                        + 0.5
-                            * (4.0 * d * m * dx * s_th4
-                                + 2.0 * dth3 * t_f5b38b
-                                + 2.0 * dth1 * t_737b8f
-                                + 2.0 * dth4 * t_5a72ba
-                                + 2.0 * dth2 * t_371989
-                                + 2.0 * dth5 * t_18606d
-                                - 4.0 * d * m * dy * c_th4)
-                        + w_beta * t_d826a4)
-                + (vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d))
-                    * (w_beta * t_18ef9f
-                        + 0.5
-                            * (2.0 * dth4 * t_737b8f
-                                + 2.0 * dth3 * t_aabb0e
-                                + 10.0 * d * m * dx * s_th1
-                                + 2.0 * dth5 * t_db889f
-                                + 2.0 * dth2 * t_f49380
-                                + 2.0 * dth1 * t_b966cf
-                                - 10.0 * d * m * dy * c_th1)
-                        + w_alpha * t_26f89d)
-                + dth1
-                    * (kp * s_th1
-                        + 0.5 * t_a5590d
-                        + 0.5
-                            * w_gamma
-                            * (z_dth1 * z_dth5 * (t_3fefdc - t_15e81d)
-                                + z_dth1 * z_dth4 * (t_6c3a8a - t_ea7b0f)
-                                + 5.0 * d * m * z_dth1 * z_dy * s_th1
-                                + z_dth1 * z_dth3 * (t_4b7f0d - t_740575)
-                                + z_dth1 * z_dth2 * (t_2bba1a - t_e5e5f6)
-                                + 5.0 * d * m * z_dth1 * z_dx * c_th1
-                                + z_dth1 * t_b12688)
-                        + w_beta
-                            * (t_08515c
-                                + dth1 * z_dth4 * (t_6c3a8a - t_ea7b0f)
-                                + dth1 * z_dth2 * (t_2bba1a - t_e5e5f6)
-                                + z_dth1 * t_555738
-                                + dth1 * z_dth3 * (t_4b7f0d - t_740575)
-                                + t_72b689
-                                + dth1 * z_dth5 * (t_3fefdc - t_15e81d))
-                        + w_alpha
-                            * (dth2 * t_809b17
-                                + dy * t_ad4bfc
-                                + dx * t_91af50
-                                + dth1 * t_d12633
-                                + dth3 * t_5655d2
-                                + dth5 * t_5542f9
-                                + dth4 * t_5d58b4)
-                        + w_sigma
-                            * (z_dth3 * t_5655d2
-                                + z_dth2 * t_809b17
-                                + z_dth1 * t_d12633
-                                + z_dth5 * t_5542f9
-                                + z_dy * t_ad4bfc
-                                + z_dx * t_91af50
-                                + z_dth4 * t_5d58b4))
-                + (t_6e5d7a
-                    - (t_1cf01b * inv_d + zdot[1] * t_05b94c * inv_d + zdot[0] * t_34285d * inv_d))
-                    * (w_sigma * t_c8261f
-                        + w_beta * t_bb9b4f
-                        + 0.5
-                            * w_gamma
-                            * (2.0 * z_dth4 * t_f5b38b
-                                + 6.0 * d * m * z_dx * s_th3
-                                + 2.0 * z_dth2 * t_f6eef1
-                                + 2.0 * z_dth5 * t_17f952
-                                + 2.0 * z_dth3 * t_7dea4c
-                                + 2.0 * z_dth1 * t_aabb0e
-                                - 6.0 * d * m * z_dy * c_th3))
-                + vdot[2] * (j * dth0 + grad[2] * j * w_alpha + j * w_beta * z_dth0)
-                + (w_beta * t_dfac48
-                    + 0.5
-                        * w_gamma
-                        * (2.0 * d * m * z_dx * s_th5
-                            + 2.0 * z_dth3 * t_17f952
-                            + 2.0 * z_dth2 * t_7ed03a
-                            + 2.0 * z_dth4 * t_18606d
-                            + 2.0 * z_dth1 * t_db889f
-                            + 2.0 * z_dth5 * t_6154fb
-                            - 2.0 * d * m * z_dy * c_th5)
-                    + w_sigma * t_75dd36)
-                    * (t_9a90b9
-                        - (zdot[1] * t_a84bb0 * inv_d + t_148c60 + zdot[0] * t_05f82b * inv_d))
-                + (0.5
-                    * w_gamma
-                    * (2.0 * z_dth5 * t_db889f
-                        + 2.0 * z_dth1 * t_b966cf
-                        + 2.0 * z_dth2 * t_f49380
-                        + 10.0 * d * m * z_dx * s_th1
-                        + 2.0 * z_dth4 * t_737b8f
-                        + 2.0 * z_dth3 * t_aabb0e
-                        - 10.0 * d * m * z_dy * c_th1)
-                    + w_beta * t_eb7658
-                    + w_sigma * t_26f89d)
-                    * (zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d))
-                + dth4
-                    * (0.5 * t_5cfd41
-                        + w_alpha
-                            * (dth2 * t_c335d9
-                                + dth1 * t_ab241b
-                                + dth4 * t_18f7e9
-                                + dth3 * t_d13e5a
-                                + dth5 * t_6ca351
-                                + dx * t_564418
-                                + dy * t_ebc874)
-                        + 0.5
-                            * w_gamma
-                            * (2.0 * d * m * z_dth4 * z_dx * c_th4
-                                + z_dth4 * z_dth5 * (t_aba66f - t_8efd48)
-                                + z_dth4 * t_220c6d
-                                + z_dth3 * z_dth4 * (t_45d4f2 - t_193946)
-                                + z_dth1 * z_dth4 * (t_ea7b0f - t_6c3a8a)
-                                + z_dth2 * z_dth4 * (t_1a2fd3 - t_f78b8e)
-                                + 2.0 * d * m * z_dth4 * z_dy * s_th4)
-                        + kp * s_th4
-                        + w_beta
-                            * (dth4 * z_dth2 * (t_1a2fd3 - t_f78b8e)
-                                + z_dth4 * t_836f10
-                                + t_7e957d
-                                + dth4 * z_dth5 * (t_aba66f - t_8efd48)
-                                + dth4 * z_dth1 * (t_ea7b0f - t_6c3a8a)
-                                + t_5562d9
-                                + dth4 * z_dth3 * (t_45d4f2 - t_193946))
-                        + w_sigma
-                            * (z_dth1 * t_ab241b
-                                + z_dth4 * t_18f7e9
-                                + z_dx * t_564418
-                                + z_dy * t_ebc874
-                                + z_dth3 * t_d13e5a
-                                + z_dth5 * t_6ca351
-                                + z_dth2 * t_c335d9))
-                + tangent[1]
-                    * (w_sigma
-                        * (z_dx * (t_b200fb - (t_ded923 + t_571063 + t_40265a + t_733968))
-                            + z_dy * t_882924
-                            + z_dth4 * t_98221d
-                            + z_dth2 * t_09080b
-                            + z_dth3 * t_9e7d0f
-                            + z_dth1 * t_32178b
-                            + z_dth5 * t_068d34)
-                        + w_alpha
-                            * (dth2 * t_09080b
-                                + dy * t_882924
-                                + dth3 * t_9e7d0f
-                                + dth5 * t_068d34
-                                + dx * (t_b200fb - (t_ded923 + t_571063 + t_40265a + t_733968))
-                                + dth1 * t_32178b
-                                + dth4 * t_98221d))
-                + kp * dth0 * s_th0
-                + dth5
-                    * (w_alpha
-                        * (dth3 * t_3a5a3a
-                            + dth1 * t_a08438
-                            + dx * (d * m * s_th5 * t_3e3738 + t_0db554)
-                            + dth2 * t_851dd5
-                            + dth4 * t_05b3db
-                            + dy * (t_1fa0d8 - d * m * c_th5 * t_3e3738)
-                            + dth5 * t_bc113e)
-                        + w_sigma
-                            * (z_dth2 * t_851dd5
-                                + z_dth5 * t_bc113e
-                                + z_dth4 * t_05b3db
-                                + z_dy * (t_1fa0d8 - d * m * c_th5 * t_3e3738)
-                                + z_dth1 * t_a08438
-                                + z_dth3 * t_3a5a3a
-                                + z_dx * (d * m * s_th5 * t_3e3738 + t_0db554))
-                        + 0.5
-                            * w_gamma
-                            * (z_dth3 * z_dth5 * (t_330377 - t_ba0385)
-                                + z_dth1 * z_dth5 * (t_15e81d - t_3fefdc)
-                                + d * m * z_dth5 * z_dy * s_th5
-                                + d * m * z_dth5 * z_dx * c_th5
-                                + z_dth4 * z_dth5 * (t_8efd48 - t_aba66f)
-                                + z_dth5 * t_e2c0b8
-                                + z_dth2 * z_dth5 * (t_8b12b4 - t_714ad9))
-                        + w_beta
-                            * (t_433289
-                                + t_5d1ff1
-                                + dth5 * z_dth4 * (t_8efd48 - t_aba66f)
-                                + z_dth5 * t_4efc56
-                                + dth5 * z_dth3 * (t_330377 - t_ba0385)
-                                + dth5 * z_dth1 * (t_15e81d - t_3fefdc)
-                                + dth5 * z_dth2 * (t_8b12b4 - t_714ad9))
-                        + kp * s_th5
-                        + 0.5 * t_3b02c2)
-                + dth3
-                    * (w_sigma
-                        * (z_dth4 * t_bc828b
-                            + z_dth2 * t_f2e8d2
-                            + z_dx * t_8daf86
-                            + z_dth5 * t_c19e4d
-                            + z_dy * t_f9de50
-                            + z_dth3 * t_82dc29
-                            + z_dth1 * t_cc46ad)
-                        + 0.5 * t_aa59a8
-                        + w_alpha
-                            * (dth4 * t_bc828b
-                                + dth1 * t_cc46ad
-                                + dth3 * t_82dc29
-                                + dy * t_f9de50
-                                + dx * t_8daf86
-                                + dth2 * t_f2e8d2
-                                + dth5 * t_c19e4d)
-                        + w_beta
-                            * (dth3 * z_dth4 * (t_193946 - t_45d4f2)
-                                + dth3 * z_dth5 * (t_ba0385 - t_330377)
-                                + dth3 * z_dth1 * (t_740575 - t_4b7f0d)
-                                + t_5df488
-                                + t_c038ac
-                                + z_dth3 * t_2a853c
-                                + dth3 * z_dth2 * (t_48364b - t_ad2976))
-                        + kp * s_th3
-                        + 0.5
-                            * w_gamma
-                            * (z_dth1 * z_dth3 * (t_740575 - t_4b7f0d)
-                                + z_dth3 * t_535e90
-                                + z_dth3 * z_dth4 * (t_193946 - t_45d4f2)
-                                + z_dth3 * z_dth5 * (t_ba0385 - t_330377)
-                                + 3.0 * d * m * z_dth3 * z_dy * s_th3
-                                + z_dth2 * z_dth3 * (t_48364b - t_ad2976)
-                                + 3.0 * d * m * z_dth3 * z_dx * c_th3))
-                + (t_82ac3a
-                    - (t_17f4fc * inv_d + vdot[0] * t_34285d * inv_d + vdot[1] * t_05b94c * inv_d))
-                    * (w_beta * t_d502ed
-                        + w_alpha * t_c8261f
-                        + 0.5
-                            * (2.0 * dth2 * t_f6eef1
-                                + 2.0 * dth4 * t_f5b38b
-                                + 6.0 * d * m * dx * s_th3
-                                + 2.0 * dth1 * t_aabb0e
-                                + 2.0 * dth5 * t_17f952
-                                + 2.0 * dth3 * t_7dea4c
-                                - 6.0 * d * m * dy * c_th3))
-                + zdot[2] * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
-                + (t_6727ba
-                    - (zdot[1] * t_8a3e25 * inv_d + t_b5e8f6 * inv_d + zdot[0] * t_3e2f4a * inv_d))
-                    * (w_beta * t_18b16d
-                        + w_sigma * t_d82d0e
-                        + 0.5
-                            * w_gamma
-                            * (2.0 * z_dth4 * t_371989
-                                + 8.0 * d * m * z_dx * s_th2
-                                + 2.0 * z_dth3 * t_f6eef1
-                                + 2.0 * z_dth2 * t_684649
-                                + 2.0 * z_dth1 * t_f49380
-                                + 2.0 * z_dth5 * t_7ed03a
-                                - 8.0 * d * m * z_dy * c_th2))
-                + tangent[0]
-                    * (w_sigma
-                        * (z_dth3 * t_d56709
-                            + z_dth2 * t_47de71
-                            + z_dx * t_ea40b2
-                            + z_dth1 * t_621a73
-                            + z_dy * t_1c8de3
-                            + z_dth4 * t_e7cbe1
-                            + z_dth5 * t_e1675c)
-                        + w_alpha
-                            * (dth4 * t_e7cbe1
-                                + dx * t_ea40b2
-                                + dth3 * t_d56709
-                                + dth5 * t_e1675c
-                                + dth1 * t_621a73
-                                + dth2 * t_47de71
-                                + dy * t_1c8de3))
-                + (0.5
-                    * (2.0 * dth3 * t_17f952
-                        + 2.0 * dth4 * t_18606d
-                        + 2.0 * dth5 * t_6154fb
-                        + 2.0 * dth2 * t_7ed03a
-                        + 2.0 * dth1 * t_db889f
-                        + 2.0 * d * m * dx * s_th5
-                        - 2.0 * d * m * dy * c_th5)
-                    + w_beta * t_a3352a
-                    + w_alpha * t_75dd36)
-                    * (t_845cd0
-                        - (t_026724 + vdot[0] * t_05f82b * inv_d + vdot[1] * t_a84bb0 * inv_d))
-                + vdot[1]
-                    * (0.5
-                        * (12.0 * m * dy
-                            - (6.0 * d * m * dth3 * c_th3
-                                + 4.0 * d * m * dth4 * c_th4
-                                + 2.0 * d * m * dth5 * c_th5
-                                + 10.0 * d * m * dth1 * c_th1
-                                + 8.0 * d * m * dth2 * c_th2))
-                        + w_beta * t_455d22
-                        + w_alpha * t_2a77ab)
-                + kp * x * dx
+                    * (2.0 * d * m * z_dx * s_th5
+                        + 2.0 * z_dth3 * t_17f952
+                        + 2.0 * z_dth2 * t_7ed03a
+                        + 2.0 * z_dth4 * t_18606d
+                        + 2.0 * z_dth1 * t_db889f
+                        + 2.0 * z_dth5 * t_6154fb
+                        - 2.0 * d * m * z_dy * c_th5)
+                + w_sigma * t_50e5d5)
+                * (t_9a90b9 - (zdot[1] * t_a84bb0 * inv_d + t_148c60 + zdot[0] * t_05f82b * inv_d))
                 + dth2
-                    * (w_alpha
-                        * (dth1 * t_2ebfff
-                            + dy * t_b554a3
-                            + dth4 * t_1a2ebd
-                            + dth2 * t_f7b8c9
-                            + dx * t_ee7077
-                            + dth5 * t_6c924f
-                            + dth3 * t_d50c89)
-                        + w_sigma
-                            * (z_dth3 * t_d50c89
-                                + z_dth4 * t_1a2ebd
-                                + z_dy * t_b554a3
-                                + z_dth5 * t_6c924f
-                                + z_dth1 * t_2ebfff
-                                + z_dx * t_ee7077
-                                + z_dth2 * t_f7b8c9)
+                    * (w_sigma
+                        * (grad[4] * z_dth5 * (t_714ad9 - t_8b12b4)
+                            + z_dth2 * t_61ca69
+                            + grad[4] * z_dth1 * (t_e5e5f6 - t_2bba1a)
+                            + 4.0 * grad[4] * d * m * z_dx * c_th2
+                            + grad[4] * z_dth4 * (t_f78b8e - t_1a2fd3)
+                            + 4.0 * grad[4] * d * m * z_dy * s_th2
+                            + grad[4] * z_dth3 * (t_ad2976 - t_48364b))
+                        + w_alpha
+                            * (grad[4] * dth3 * (t_ad2976 - t_48364b)
+                                + grad[4] * dth1 * (t_e5e5f6 - t_2bba1a)
+                                + 4.0 * grad[4] * d * m * dx * c_th2
+                                + grad[4] * dth4 * (t_f78b8e - t_1a2fd3)
+                                + grad[4] * dth5 * (t_714ad9 - t_8b12b4)
+                                + dth2 * t_61ca69
+                                + 4.0 * grad[4] * d * m * dy * s_th2)
                         + 0.5
                             * w_gamma
                             * (z_dth2 * z_dth5 * (t_714ad9 - t_8b12b4)
@@ -15732,9 +7106,177 @@ pub mod ntrailer5 {
                                 + dth2 * z_dth5 * (t_714ad9 - t_8b12b4)
                                 + t_d8c71c)
                         + 0.5 * t_77b574)
+                + tangent[1] * (w_sigma * t_455d22 + w_alpha * t_ac4cd4)
+                + (t_d603f1
+                    - (t_e86597 * inv_d + zdot[0] * t_56dd09 * inv_d + zdot[1] * t_515e5f * inv_d))
+                    * (0.5
+                        * w_gamma
+                        * (2.0 * z_dth1 * t_737b8f
+                            + 4.0 * d * m * z_dx * s_th4
+                            + 2.0 * z_dth5 * t_18606d
+                            + 2.0 * z_dth2 * t_371989
+                            + 2.0 * z_dth3 * t_f5b38b
+                            + 2.0 * z_dth4 * t_5a72ba
+                            - 4.0 * d * m * z_dy * c_th4)
+                        + w_beta * t_86d8ca
+                        + w_sigma * t_ecfdcf)
+                + (t_6727ba
+                    - (zdot[1] * t_8a3e25 * inv_d + t_b5e8f6 * inv_d + zdot[0] * t_3e2f4a * inv_d))
+                    * (w_beta * t_18b16d
+                        + 0.5
+                            * w_gamma
+                            * (2.0 * z_dth4 * t_371989
+                                + 8.0 * d * m * z_dx * s_th2
+                                + 2.0 * z_dth3 * t_f6eef1
+                                + 2.0 * z_dth2 * t_684649
+                                + 2.0 * z_dth1 * t_f49380
+                                + 2.0 * z_dth5 * t_7ed03a
+                                - 8.0 * d * m * z_dy * c_th2)
+                        + w_sigma * t_60ecba)
+                + (0.5
+                    * (2.0 * dth5 * t_7ed03a
+                        + 2.0 * dth2 * t_684649
+                        + 2.0 * dth1 * t_f49380
+                        + 2.0 * dth4 * t_371989
+                        + 8.0 * d * m * dx * s_th2
+                        + 2.0 * dth3 * t_f6eef1
+                        - 8.0 * d * m * dy * c_th2)
+                    + w_alpha * t_60ecba
+                    + w_beta * t_8596fe)
+                    * (t_a9e62d
+                        - (t_f9db98 * inv_d
+                            + vdot[0] * t_3e2f4a * inv_d
+                            + vdot[1] * t_8a3e25 * inv_d))
+                + tangent[7] * (w_sigma * t_a3352a + w_alpha * t_dfac48)
+                + kp * y * dy
+                + tangent[2] * (j * dth0 * w_alpha + j * w_sigma * z_dth0)
+                + (t_82ac3a
+                    - (t_17f4fc * inv_d + vdot[0] * t_34285d * inv_d + vdot[1] * t_05b94c * inv_d))
+                    * (w_beta * t_d502ed
+                        + w_alpha * t_1aaefb
+                        + 0.5
+                            * (2.0 * dth2 * t_f6eef1
+                                + 2.0 * dth4 * t_f5b38b
+                                + 6.0 * d * m * dx * s_th3
+                                + 2.0 * dth1 * t_aabb0e
+                                + 2.0 * dth5 * t_17f952
+                                + 2.0 * dth3 * t_7dea4c
+                                - 6.0 * d * m * dy * c_th3))
+                + dth1
+                    * (w_alpha
+                        * (grad[3] * dth5 * (t_3fefdc - t_15e81d)
+                            + grad[3] * dth3 * (t_4b7f0d - t_740575)
+                            + 5.0 * grad[3] * d * m * dy * s_th1
+                            + grad[3] * dth2 * (t_2bba1a - t_e5e5f6)
+                            + grad[3] * dth4 * (t_6c3a8a - t_ea7b0f)
+                            + dth1 * t_e9b0c1
+                            + 5.0 * grad[3] * d * m * dx * c_th1)
+                        + kp * s_th1
+                        + w_sigma
+                            * (grad[3] * z_dth5 * (t_3fefdc - t_15e81d)
+                                + grad[3] * z_dth3 * (t_4b7f0d - t_740575)
+                                + 5.0 * grad[3] * d * m * z_dx * c_th1
+                                + grad[3] * z_dth4 * (t_6c3a8a - t_ea7b0f)
+                                + 5.0 * grad[3] * d * m * z_dy * s_th1
+                                + grad[3] * z_dth2 * (t_2bba1a - t_e5e5f6)
+                                + z_dth1 * t_e9b0c1)
+                        + 0.5 * t_a5590d
+                        + 0.5
+                            * w_gamma
+                            * (z_dth1 * z_dth5 * (t_3fefdc - t_15e81d)
+                                + z_dth1 * z_dth4 * (t_6c3a8a - t_ea7b0f)
+                                + 5.0 * d * m * z_dth1 * z_dy * s_th1
+                                + z_dth1 * z_dth3 * (t_4b7f0d - t_740575)
+                                + z_dth1 * z_dth2 * (t_2bba1a - t_e5e5f6)
+                                + 5.0 * d * m * z_dth1 * z_dx * c_th1
+                                + z_dth1 * t_b12688)
+                        + w_beta
+                            * (t_08515c
+                                + dth1 * z_dth4 * (t_6c3a8a - t_ea7b0f)
+                                + dth1 * z_dth2 * (t_2bba1a - t_e5e5f6)
+                                + z_dth1 * t_555738
+                                + dth1 * z_dth3 * (t_4b7f0d - t_740575)
+                                + t_72b689
+                                + dth1 * z_dth5 * (t_3fefdc - t_15e81d)))
+                + (t_265d4a
+                    - (t_26f3e1 * inv_d + vdot[1] * t_515e5f * inv_d + vdot[0] * t_56dd09 * inv_d))
+                    * (w_alpha * t_ecfdcf
+                        + 0.5
+                            * (4.0 * d * m * dx * s_th4
+                                + 2.0 * dth3 * t_f5b38b
+                                + 2.0 * dth1 * t_737b8f
+                                + 2.0 * dth4 * t_5a72ba
+                                + 2.0 * dth2 * t_371989
+                                + 2.0 * dth5 * t_18606d
+                                - 4.0 * d * m * dy * c_th4)
+                        + w_beta * t_d826a4)
+                + (w_beta * t_bb9b4f
+                    + 0.5
+                        * w_gamma
+                        * (2.0 * z_dth4 * t_f5b38b
+                            + 6.0 * d * m * z_dx * s_th3
+                            + 2.0 * z_dth2 * t_f6eef1
+                            + 2.0 * z_dth5 * t_17f952
+                            + 2.0 * z_dth3 * t_7dea4c
+                            + 2.0 * z_dth1 * t_aabb0e
+                            - 6.0 * d * m * z_dy * c_th3)
+                    + w_sigma * t_1aaefb)
+                    * (t_6e5d7a
+                        - (t_1cf01b * inv_d
+                            + zdot[1] * t_05b94c * inv_d
+                            + zdot[0] * t_34285d * inv_d))
+                + vdot[2] * (j * dth0 + grad[2] * j * w_alpha + j * w_beta * z_dth0)
+                + tangent[0] * (w_alpha * t_72710c + w_sigma * t_6b14fa)
+                + dth3
+                    * (0.5 * t_aa59a8
+                        + w_alpha
+                            * (grad[5] * dth5 * (t_ba0385 - t_330377)
+                                + 3.0 * grad[5] * d * m * dx * c_th3
+                                + 3.0 * grad[5] * d * m * dy * s_th3
+                                + dth3 * t_63a8b8
+                                + grad[5] * dth2 * (t_48364b - t_ad2976)
+                                + grad[5] * dth1 * (t_740575 - t_4b7f0d)
+                                + grad[5] * dth4 * (t_193946 - t_45d4f2))
+                        + w_beta
+                            * (dth3 * z_dth4 * (t_193946 - t_45d4f2)
+                                + dth3 * z_dth5 * (t_ba0385 - t_330377)
+                                + dth3 * z_dth1 * (t_740575 - t_4b7f0d)
+                                + t_5df488
+                                + t_c038ac
+                                + z_dth3 * t_2a853c
+                                + dth3 * z_dth2 * (t_48364b - t_ad2976))
+                        + kp * s_th3
+                        + 0.5
+                            * w_gamma
+                            * (z_dth1 * z_dth3 * (t_740575 - t_4b7f0d)
+                                + z_dth3 * t_535e90
+                                + z_dth3 * z_dth4 * (t_193946 - t_45d4f2)
+                                + z_dth3 * z_dth5 * (t_ba0385 - t_330377)
+                                + 3.0 * d * m * z_dth3 * z_dy * s_th3
+                                + z_dth2 * z_dth3 * (t_48364b - t_ad2976)
+                                + 3.0 * d * m * z_dth3 * z_dx * c_th3)
+                        + w_sigma
+                            * (z_dth3 * t_63a8b8
+                                + grad[5] * z_dth2 * (t_48364b - t_ad2976)
+                                + 3.0 * grad[5] * d * m * z_dy * s_th3
+                                + grad[5] * z_dth4 * (t_193946 - t_45d4f2)
+                                + grad[5] * z_dth1 * (t_740575 - t_4b7f0d)
+                                + 3.0 * grad[5] * d * m * z_dx * c_th3
+                                + grad[5] * z_dth5 * (t_ba0385 - t_330377)))
+                + kp * dth0 * s_th0
+                + vdot[0]
+                    * (w_beta * t_6b14fa
+                        + w_alpha * t_00a4e7
+                        + 0.5
+                            * (6.0 * d * m * dth3 * s_th3
+                                + 2.0 * d * m * dth5 * s_th5
+                                + 10.0 * d * m * dth1 * s_th1
+                                + 8.0 * d * m * dth2 * s_th2
+                                + 4.0 * d * m * dth4 * s_th4
+                                + 12.0 * m * dx))
                 + zdot[0]
-                    * (w_beta * t_72710c
-                        + w_sigma * t_1e5380
+                    * (w_sigma * t_00a4e7
+                        + w_beta * t_72710c
                         + 0.5
                             * w_gamma
                             * (8.0 * d * m * z_dth2 * s_th2
@@ -15743,16 +7285,140 @@ pub mod ntrailer5 {
                                 + 4.0 * d * m * z_dth4 * s_th4
                                 + 12.0 * m * z_dx
                                 + 6.0 * d * m * z_dth3 * s_th3))
-                + vdot[0]
-                    * (w_alpha * t_1e5380
-                        + w_beta * t_6b14fa
+                + dth4
+                    * (0.5 * t_5cfd41
+                        + w_sigma
+                            * (grad[6] * z_dth1 * (t_ea7b0f - t_6c3a8a)
+                                + grad[6] * z_dth5 * (t_aba66f - t_8efd48)
+                                + grad[6] * z_dth2 * (t_1a2fd3 - t_f78b8e)
+                                + z_dth4 * t_3fc748
+                                + 2.0 * grad[6] * d * m * z_dx * c_th4
+                                + 2.0 * grad[6] * d * m * z_dy * s_th4
+                                + grad[6] * z_dth3 * (t_45d4f2 - t_193946))
                         + 0.5
-                            * (6.0 * d * m * dth3 * s_th3
-                                + 2.0 * d * m * dth5 * s_th5
-                                + 10.0 * d * m * dth1 * s_th1
-                                + 8.0 * d * m * dth2 * s_th2
-                                + 4.0 * d * m * dth4 * s_th4
-                                + 12.0 * m * dx));
+                            * w_gamma
+                            * (2.0 * d * m * z_dth4 * z_dx * c_th4
+                                + z_dth4 * z_dth5 * (t_aba66f - t_8efd48)
+                                + z_dth4 * t_220c6d
+                                + z_dth3 * z_dth4 * (t_45d4f2 - t_193946)
+                                + z_dth1 * z_dth4 * (t_ea7b0f - t_6c3a8a)
+                                + z_dth2 * z_dth4 * (t_1a2fd3 - t_f78b8e)
+                                + 2.0 * d * m * z_dth4 * z_dy * s_th4)
+                        + w_alpha
+                            * (grad[6] * dth2 * (t_1a2fd3 - t_f78b8e)
+                                + 2.0 * grad[6] * d * m * dx * c_th4
+                                + dth4 * t_3fc748
+                                + grad[6] * dth5 * (t_aba66f - t_8efd48)
+                                + 2.0 * grad[6] * d * m * dy * s_th4
+                                + grad[6] * dth1 * (t_ea7b0f - t_6c3a8a)
+                                + grad[6] * dth3 * (t_45d4f2 - t_193946))
+                        + kp * s_th4
+                        + w_beta
+                            * (dth4 * z_dth2 * (t_1a2fd3 - t_f78b8e)
+                                + z_dth4 * t_836f10
+                                + t_7e957d
+                                + dth4 * z_dth5 * (t_aba66f - t_8efd48)
+                                + dth4 * z_dth1 * (t_ea7b0f - t_6c3a8a)
+                                + t_5562d9
+                                + dth4 * z_dth3 * (t_45d4f2 - t_193946)))
+                + tangent[3] * (w_alpha * t_eb7658 + w_sigma * t_18ef9f)
+                + dth5
+                    * (w_sigma
+                        * (grad[7] * d * m * z_dy * s_th5
+                            + grad[7] * z_dth1 * (t_15e81d - t_3fefdc)
+                            + grad[7] * z_dth4 * (t_8efd48 - t_aba66f)
+                            + grad[7] * z_dth2 * (t_8b12b4 - t_714ad9)
+                            + z_dth5 * t_fdb364
+                            + grad[7] * d * m * z_dx * c_th5
+                            + grad[7] * z_dth3 * (t_330377 - t_ba0385))
+                        + 0.5
+                            * w_gamma
+                            * (z_dth3 * z_dth5 * (t_330377 - t_ba0385)
+                                + z_dth1 * z_dth5 * (t_15e81d - t_3fefdc)
+                                + d * m * z_dth5 * z_dy * s_th5
+                                + d * m * z_dth5 * z_dx * c_th5
+                                + z_dth4 * z_dth5 * (t_8efd48 - t_aba66f)
+                                + z_dth5 * t_e2c0b8
+                                + z_dth2 * z_dth5 * (t_8b12b4 - t_714ad9))
+                        + w_alpha
+                            * (dth5 * t_fdb364
+                                + grad[7] * dth3 * (t_330377 - t_ba0385)
+                                + grad[7] * dth1 * (t_15e81d - t_3fefdc)
+                                + grad[7] * dth2 * (t_8b12b4 - t_714ad9)
+                                + grad[7] * dth4 * (t_8efd48 - t_aba66f)
+                                + grad[7] * d * m * dy * s_th5
+                                + grad[7] * d * m * dx * c_th5)
+                        + w_beta
+                            * (t_433289
+                                + t_5d1ff1
+                                + dth5 * z_dth4 * (t_8efd48 - t_aba66f)
+                                + z_dth5 * t_4efc56
+                                + dth5 * z_dth3 * (t_330377 - t_ba0385)
+                                + dth5 * z_dth1 * (t_15e81d - t_3fefdc)
+                                + dth5 * z_dth2 * (t_8b12b4 - t_714ad9))
+                        + kp * s_th5
+                        + 0.5 * t_3b02c2)
+                + vdot[1]
+                    * (0.5
+                        * (12.0 * m * dy
+                            - (6.0 * d * m * dth3 * c_th3
+                                + 4.0 * d * m * dth4 * c_th4
+                                + 2.0 * d * m * dth5 * c_th5
+                                + 10.0 * d * m * dth1 * c_th1
+                                + 8.0 * d * m * dth2 * c_th2))
+                        + w_alpha * t_dc5b35
+                        + w_beta * t_455d22)
+                + (0.5
+                    * (2.0 * dth3 * t_17f952
+                        + 2.0 * dth4 * t_18606d
+                        + 2.0 * dth5 * t_6154fb
+                        + 2.0 * dth2 * t_7ed03a
+                        + 2.0 * dth1 * t_db889f
+                        + 2.0 * d * m * dx * s_th5
+                        - 2.0 * d * m * dy * c_th5)
+                    + w_alpha * t_50e5d5
+                    + w_beta * t_a3352a)
+                    * (t_845cd0
+                        - (t_026724 + vdot[0] * t_05f82b * inv_d + vdot[1] * t_a84bb0 * inv_d))
+                + (w_beta * t_18ef9f
+                    + 0.5
+                        * (2.0 * dth4 * t_737b8f
+                            + 2.0 * dth3 * t_aabb0e
+                            + 10.0 * d * m * dx * s_th1
+                            + 2.0 * dth5 * t_db889f
+                            + 2.0 * dth2 * t_f49380
+                            + 2.0 * dth1 * t_b966cf
+                            - 10.0 * d * m * dy * c_th1)
+                    + w_alpha * t_33aeae)
+                    * (vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d))
+                + zdot[2] * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
+                + zdot[1]
+                    * (w_sigma * t_dc5b35
+                        + w_beta * t_ac4cd4
+                        + 0.5
+                            * w_gamma
+                            * (12.0 * m * z_dy
+                                - (4.0 * d * m * z_dth4 * c_th4
+                                    + 6.0 * d * m * z_dth3 * c_th3
+                                    + 2.0 * d * m * z_dth5 * c_th5
+                                    + 8.0 * d * m * z_dth2 * c_th2
+                                    + 10.0 * d * m * z_dth1 * c_th1)))
+                + tangent[5] * (w_sigma * t_d502ed + w_alpha * t_bb9b4f)
+                + tangent[4] * (w_alpha * t_18b16d + w_sigma * t_8596fe)
+                + kp * x * dx
+                + tangent[6] * (w_alpha * t_86d8ca + w_sigma * t_d826a4)
+                + (0.5
+                    * w_gamma
+                    * (2.0 * z_dth5 * t_db889f
+                        + 2.0 * z_dth1 * t_b966cf
+                        + 2.0 * z_dth2 * t_f49380
+                        + 10.0 * d * m * z_dx * s_th1
+                        + 2.0 * z_dth4 * t_737b8f
+                        + 2.0 * z_dth3 * t_aabb0e
+                        - 10.0 * d * m * z_dy * c_th1)
+                    + w_beta * t_eb7658
+                    + w_sigma * t_33aeae)
+                    * (zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d));
             let w = kp
                 * (6.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th5 + c_th4 + c_th0 + c_th1))
                 + w_beta
@@ -15765,23 +7431,23 @@ pub mod ntrailer5 {
                         + z_dx * t_72710c
                         + z_dth2 * t_18b16d)
                 + w_sigma
-                    * (z_dth4 * t_f91b2b
-                        + z_dx * t_1e5380
-                        + z_dth2 * t_d82d0e
-                        + z_dth5 * t_75dd36
-                        + z_dy * t_2a77ab
+                    * (z_dth2 * t_60ecba
+                        + z_dth3 * t_1aaefb
+                        + z_dy * t_dc5b35
+                        + z_dth4 * t_ecfdcf
                         + grad[2] * j * z_dth0
-                        + z_dth1 * t_26f89d
-                        + z_dth3 * t_c8261f)
+                        + z_dx * t_00a4e7
+                        + z_dth5 * t_50e5d5
+                        + z_dth1 * t_33aeae)
                 + w_alpha
-                    * (dy * t_2a77ab
-                        + dth1 * t_26f89d
+                    * (dy * t_dc5b35
+                        + dx * t_00a4e7
+                        + dth2 * t_60ecba
+                        + dth1 * t_33aeae
+                        + dth5 * t_50e5d5
                         + grad[2] * j * dth0
-                        + dth5 * t_75dd36
-                        + dx * t_1e5380
-                        + dth2 * t_d82d0e
-                        + dth3 * t_c8261f
-                        + dth4 * t_f91b2b)
+                        + dth3 * t_1aaefb
+                        + dth4 * t_ecfdcf)
                 + 0.5
                     * w_gamma
                     * (z_dth1 * t_18ef9f

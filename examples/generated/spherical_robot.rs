@@ -256,7 +256,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(P_D, P_Dstar, P_Dstar_perp)`: `P_D` (5×5), `P_Dstar` (5×5), `P_Dstar_perp` (5×5).
         ///
-        /// Cost: 28 add, 49 mul (77); 1 LU factorisation(s) and 5 solve(s), 718 flops.
+        /// Cost: 28 add, 6 mul (34); 1 LU factorisation(s) and 5 solve(s), 5 matrix–vector product(s), 968 flops.
         ///
         /// # Errors
         ///
@@ -278,6 +278,14 @@ pub mod spherical_robot {
             let m = self.m;
             let r = self.r;
 
+            let metric_matrix = rows([
+                [j0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, j1, 0.0, 0.0, 0.0],
+                [0.0, 0.0, j2, 0.0, 0.0],
+                [0.0, 0.0, 0.0, m, 0.0],
+                [0.0, 0.0, 0.0, 0.0, m],
+            ]);
+
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
                 rows([
@@ -292,120 +300,125 @@ pub mod spherical_robot {
                 "KKT",
             )?;
             let kinv = solve(&kkt_lu, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
+            let p_dstar_col = metric_matrix * kinv.fixed_rows::<5>(0);
             let kinv2 = solve(&kkt_lu, [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
+            let p_dstar_col2 = metric_matrix * kinv2.fixed_rows::<5>(0);
             let kinv3 = solve(&kkt_lu, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
+            let p_dstar_col3 = metric_matrix * kinv3.fixed_rows::<5>(0);
             let kinv4 = solve(&kkt_lu, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0], "KKT")?;
+            let p_dstar_col4 = metric_matrix * kinv4.fixed_rows::<5>(0);
             let kinv5 = solve(&kkt_lu, [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0], "KKT")?;
+            let p_dstar_col5 = metric_matrix * kinv5.fixed_rows::<5>(0);
 
             let p_d = rows([
                 [
-                    kinv[0] * j0,
-                    kinv2[0] * j1,
-                    kinv3[0] * j2,
-                    kinv4[0] * m,
-                    kinv5[0] * m,
+                    p_dstar_col[0],
+                    p_dstar_col[1],
+                    p_dstar_col[2],
+                    p_dstar_col[3],
+                    p_dstar_col[4],
                 ],
                 [
-                    kinv[1] * j0,
-                    kinv2[1] * j1,
-                    kinv3[1] * j2,
-                    kinv4[1] * m,
-                    kinv5[1] * m,
+                    p_dstar_col2[0],
+                    p_dstar_col2[1],
+                    p_dstar_col2[2],
+                    p_dstar_col2[3],
+                    p_dstar_col2[4],
                 ],
                 [
-                    kinv[2] * j0,
-                    kinv2[2] * j1,
-                    kinv3[2] * j2,
-                    kinv4[2] * m,
-                    kinv5[2] * m,
+                    p_dstar_col3[0],
+                    p_dstar_col3[1],
+                    p_dstar_col3[2],
+                    p_dstar_col3[3],
+                    p_dstar_col3[4],
                 ],
                 [
-                    kinv[3] * j0,
-                    kinv2[3] * j1,
-                    kinv3[3] * j2,
-                    kinv4[3] * m,
-                    kinv5[3] * m,
+                    p_dstar_col4[0],
+                    p_dstar_col4[1],
+                    p_dstar_col4[2],
+                    p_dstar_col4[3],
+                    p_dstar_col4[4],
                 ],
                 [
-                    kinv[4] * j0,
-                    kinv2[4] * j1,
-                    kinv3[4] * j2,
-                    kinv4[4] * m,
-                    kinv5[4] * m,
+                    p_dstar_col5[0],
+                    p_dstar_col5[1],
+                    p_dstar_col5[2],
+                    p_dstar_col5[3],
+                    p_dstar_col5[4],
                 ],
             ]);
             let p_dstar = rows([
                 [
-                    kinv[0] * j0,
-                    kinv2[0] * j0,
-                    kinv3[0] * j0,
-                    kinv4[0] * j0,
-                    kinv5[0] * j0,
+                    p_dstar_col[0],
+                    p_dstar_col2[0],
+                    p_dstar_col3[0],
+                    p_dstar_col4[0],
+                    p_dstar_col5[0],
                 ],
                 [
-                    kinv[1] * j1,
-                    kinv2[1] * j1,
-                    kinv3[1] * j1,
-                    kinv4[1] * j1,
-                    kinv5[1] * j1,
+                    p_dstar_col[1],
+                    p_dstar_col2[1],
+                    p_dstar_col3[1],
+                    p_dstar_col4[1],
+                    p_dstar_col5[1],
                 ],
                 [
-                    kinv[2] * j2,
-                    kinv2[2] * j2,
-                    kinv3[2] * j2,
-                    kinv4[2] * j2,
-                    kinv5[2] * j2,
+                    p_dstar_col[2],
+                    p_dstar_col2[2],
+                    p_dstar_col3[2],
+                    p_dstar_col4[2],
+                    p_dstar_col5[2],
                 ],
                 [
-                    kinv[3] * m,
-                    kinv2[3] * m,
-                    kinv3[3] * m,
-                    kinv4[3] * m,
-                    kinv5[3] * m,
+                    p_dstar_col[3],
+                    p_dstar_col2[3],
+                    p_dstar_col3[3],
+                    p_dstar_col4[3],
+                    p_dstar_col5[3],
                 ],
                 [
-                    kinv[4] * m,
-                    kinv2[4] * m,
-                    kinv3[4] * m,
-                    kinv4[4] * m,
-                    kinv5[4] * m,
+                    p_dstar_col[4],
+                    p_dstar_col2[4],
+                    p_dstar_col3[4],
+                    p_dstar_col4[4],
+                    p_dstar_col5[4],
                 ],
             ]);
             let p_dstar_perp = rows([
                 [
-                    1.0 - kinv[0] * j0,
-                    -(kinv2[0] * j0),
-                    -(kinv3[0] * j0),
-                    -(kinv4[0] * j0),
-                    -(kinv5[0] * j0),
+                    1.0 - p_dstar_col[0],
+                    -p_dstar_col2[0],
+                    -p_dstar_col3[0],
+                    -p_dstar_col4[0],
+                    -p_dstar_col5[0],
                 ],
                 [
-                    -(kinv[1] * j1),
-                    1.0 - kinv2[1] * j1,
-                    -(kinv3[1] * j1),
-                    -(kinv4[1] * j1),
-                    -(kinv5[1] * j1),
+                    -p_dstar_col[1],
+                    1.0 - p_dstar_col2[1],
+                    -p_dstar_col3[1],
+                    -p_dstar_col4[1],
+                    -p_dstar_col5[1],
                 ],
                 [
-                    -(kinv[2] * j2),
-                    -(kinv2[2] * j2),
-                    1.0 - kinv3[2] * j2,
-                    -(kinv4[2] * j2),
-                    -(kinv5[2] * j2),
+                    -p_dstar_col[2],
+                    -p_dstar_col2[2],
+                    1.0 - p_dstar_col3[2],
+                    -p_dstar_col4[2],
+                    -p_dstar_col5[2],
                 ],
                 [
-                    -(kinv[3] * m),
-                    -(kinv2[3] * m),
-                    -(kinv3[3] * m),
-                    1.0 - kinv4[3] * m,
-                    -(kinv5[3] * m),
+                    -p_dstar_col[3],
+                    -p_dstar_col2[3],
+                    -p_dstar_col3[3],
+                    1.0 - p_dstar_col4[3],
+                    -p_dstar_col5[3],
                 ],
                 [
-                    -(kinv[4] * m),
-                    -(kinv2[4] * m),
-                    -(kinv3[4] * m),
-                    -(kinv4[4] * m),
-                    1.0 - kinv5[4] * m,
+                    -p_dstar_col[4],
+                    -p_dstar_col2[4],
+                    -p_dstar_col3[4],
+                    -p_dstar_col4[4],
+                    1.0 - p_dstar_col5[4],
                 ],
             ]);
             finite(
@@ -499,7 +512,7 @@ pub mod spherical_robot {
         ///
         /// Returns `nabla_P_Dstar_perp` (5×5).
         ///
-        /// Cost: 328 add, 605 mul (933); 2 LU factorisation(s) and 10 solve(s), 1051 flops.
+        /// Cost: 121 add, 39 mul (160); 2 LU factorisation(s) and 20 solve(s), 35 matrix–vector product(s), 3481 flops.
         ///
         /// # Errors
         ///
@@ -524,25 +537,6 @@ pub mod spherical_robot {
             let m = self.m;
             let r = self.r;
 
-            // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let kkt_lu = lu(
-                rows([
-                    [j0, 0.0, 0.0, 0.0, 0.0, -(q10 * r), q00 * r],
-                    [0.0, j1, 0.0, 0.0, 0.0, -(q11 * r), q01 * r],
-                    [0.0, 0.0, j2, 0.0, 0.0, -(q12 * r), q02 * r],
-                    [0.0, 0.0, 0.0, m, 0.0, 1.0, 0.0],
-                    [0.0, 0.0, 0.0, 0.0, m, 0.0, 1.0],
-                    [-(q10 * r), -(q11 * r), -(q12 * r), 1.0, 0.0, 0.0, 0.0],
-                    [q00 * r, q01 * r, q02 * r, 0.0, 1.0, 0.0, 0.0],
-                ]),
-                "KKT",
-            )?;
-            let kinv = solve(&kkt_lu, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv2 = solve(&kkt_lu, [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv3 = solve(&kkt_lu, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv4 = solve(&kkt_lu, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv5 = solve(&kkt_lu, [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0], "KKT")?;
-
             // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
             let metric_lu = lu(
                 rows([
@@ -559,365 +553,284 @@ pub mod spherical_robot {
             let ginv3 = solve(&metric_lu, [0.0, 0.0, 1.0, 0.0, 0.0], "metric")?;
             let ginv4 = solve(&metric_lu, [0.0, 0.0, 0.0, 1.0, 0.0], "metric")?;
             let ginv5 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 1.0], "metric")?;
-
-            let t_9517ba = q12 * w0 - q10 * w2;
-            let t_ac2b43 = q11 * w2 - q12 * w1;
-            let t_3212e7 = q10 * w1 - q11 * w0;
-            let t_46213f =
-                -(kinv2[0] * r * t_9517ba + kinv[0] * r * t_ac2b43 + kinv3[0] * r * t_3212e7);
-            let t_5bf46d = q01 * w2 - q02 * w1;
-            let t_5ee9a8 = kinv[6] * r * t_5bf46d - kinv[5] * r * t_ac2b43;
-            let t_93cf2f = q00 * w1 - q01 * w0;
-            let t_b387da = kinv[6] * r * t_93cf2f - kinv[5] * r * t_3212e7;
-            let t_3aaf39 = q02 * w0 - q00 * w2;
-            let t_e4db10 =
-                kinv3[0] * r * t_93cf2f + kinv2[0] * r * t_3aaf39 + kinv[0] * r * t_5bf46d;
-            let t_f3fa4d = kinv[6] * r * t_3aaf39 - kinv[5] * r * t_9517ba;
+            let metric_matrix = rows([
+                [j0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, j1, 0.0, 0.0, 0.0],
+                [0.0, 0.0, j2, 0.0, 0.0],
+                [0.0, 0.0, 0.0, m, 0.0],
+                [0.0, 0.0, 0.0, 0.0, m],
+            ]);
+            let metric_rate = rows([
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+            ]);
+            let constraint_rate = rows([
+                [
+                    -(r * (q11 * w2 - q12 * w1)),
+                    -(r * (q12 * w0 - q10 * w2)),
+                    -(r * (q10 * w1 - q11 * w0)),
+                    0.0,
+                    0.0,
+                ],
+                [
+                    r * (q01 * w2 - q02 * w1),
+                    r * (q02 * w0 - q00 * w2),
+                    r * (q00 * w1 - q01 * w0),
+                    0.0,
+                    0.0,
+                ],
+            ]);
             let t_c8f55b = j0 * w2 + j1 * w2;
             let t_5e8941 = j2 * w1 + j0 * w1;
-            let t_f83318 =
-                0.5 * ginv[1] * (t_c8f55b - j2 * w2) + 0.5 * ginv[2] * (j1 * w1 - t_5e8941);
-            let t_585a06 = t_f83318 * (1.0 - kinv[0] * j0);
-            let t_3ea99c =
-                0.5 * ginv4[1] * (t_c8f55b - j2 * w2) + 0.5 * ginv4[2] * (j1 * w1 - t_5e8941);
-            let t_e31cea = kinv[3] * m * t_3ea99c;
-            let t_532879 =
-                0.5 * ginv2[1] * (t_c8f55b - j2 * w2) + 0.5 * ginv2[2] * (j1 * w1 - t_5e8941);
-            let t_9b99b5 = kinv[1] * j1 * t_532879;
-            let t_ee0847 =
-                0.5 * ginv5[2] * (j1 * w1 - t_5e8941) + 0.5 * ginv5[1] * (t_c8f55b - j2 * w2);
-            let t_3fd9bc = kinv[4] * m * t_ee0847;
-            let t_b8a623 =
-                0.5 * ginv3[2] * (j1 * w1 - t_5e8941) + 0.5 * ginv3[1] * (t_c8f55b - j2 * w2);
-            let t_dc5d0a = kinv[2] * j2 * t_b8a623;
             let t_ee2774 = j1 * w0 + j2 * w0;
-            let t_8b7300 =
-                0.5 * ginv[2] * (t_ee2774 - j0 * w0) + 0.5 * ginv[0] * (j2 * w2 - t_c8f55b);
-            let t_8169a7 = kinv2[0] * j0 * t_8b7300;
-            let t_7a4f8e =
-                0.5 * ginv[0] * (t_5e8941 - j1 * w1) + 0.5 * ginv[1] * (j0 * w0 - t_ee2774);
-            let t_7037df = kinv3[0] * j0 * t_7a4f8e;
-            let t_6f90a0 =
-                0.5 * ginv2[0] * (t_5e8941 - j1 * w1) + 0.5 * ginv2[1] * (j0 * w0 - t_ee2774);
-            let t_23c3a8 =
-                0.5 * ginv2[2] * (t_ee2774 - j0 * w0) + 0.5 * ginv2[0] * (j2 * w2 - t_c8f55b);
-            let t_e0de92 =
-                0.5 * ginv3[2] * (t_ee2774 - j0 * w0) + 0.5 * ginv3[0] * (j2 * w2 - t_c8f55b);
-            let t_7d2768 =
-                0.5 * ginv3[1] * (j0 * w0 - t_ee2774) + 0.5 * ginv3[0] * (t_5e8941 - j1 * w1);
-            let t_195816 =
-                0.5 * ginv4[0] * (j2 * w2 - t_c8f55b) + 0.5 * ginv4[2] * (t_ee2774 - j0 * w0);
-            let t_681820 =
-                0.5 * ginv4[1] * (j0 * w0 - t_ee2774) + 0.5 * ginv4[0] * (t_5e8941 - j1 * w1);
-            let t_53ae41 =
-                0.5 * ginv5[1] * (j0 * w0 - t_ee2774) + 0.5 * ginv5[0] * (t_5e8941 - j1 * w1);
-            let t_a3a206 =
-                0.5 * ginv5[2] * (t_ee2774 - j0 * w0) + 0.5 * ginv5[0] * (j2 * w2 - t_c8f55b);
-            let t_144bd0 =
-                kinv3[1] * r * t_93cf2f + kinv2[1] * r * t_3aaf39 + kinv[1] * r * t_5bf46d;
-            let t_658edc = kinv2[6] * r * t_3aaf39 - kinv2[5] * r * t_9517ba;
-            let t_ca1317 = kinv2[6] * r * t_5bf46d - kinv2[5] * r * t_ac2b43;
-            let t_46d9bd =
-                -(kinv3[1] * r * t_3212e7 + kinv[1] * r * t_ac2b43 + kinv2[1] * r * t_9517ba);
-            let t_4887b9 = kinv2[6] * r * t_93cf2f - kinv2[5] * r * t_3212e7;
-            let t_bc7fa6 = kinv3[1] * j1 * t_6f90a0;
-            let t_d83d8a = t_23c3a8 * (1.0 - kinv2[1] * j1);
-            let t_0cf74f = kinv2[2] * j2 * t_e0de92;
-            let t_b9ee0e = kinv2[3] * m * t_195816;
-            let t_7dab1c = kinv2[4] * m * t_a3a206;
-            let t_3d4928 =
-                -(kinv3[2] * r * t_3212e7 + kinv[2] * r * t_ac2b43 + kinv2[2] * r * t_9517ba);
-            let t_08a6ec =
-                kinv[2] * r * t_5bf46d + kinv2[2] * r * t_3aaf39 + kinv3[2] * r * t_93cf2f;
-            let t_4a7a72 = kinv3[6] * r * t_93cf2f - kinv3[5] * r * t_3212e7;
-            let t_7c5cbc = kinv3[6] * r * t_3aaf39 - kinv3[5] * r * t_9517ba;
-            let t_dad186 = kinv3[6] * r * t_5bf46d - kinv3[5] * r * t_ac2b43;
-            let t_c4c13b = (1.0 - kinv3[2] * j2) * t_7d2768;
-            let t_f7ce74 = kinv3[4] * m * t_53ae41;
-            let t_37b78e = kinv3[3] * m * t_681820;
-            let t_6cb9c6 = kinv4[6] * r * t_3aaf39 - kinv4[5] * r * t_9517ba;
-            let t_15f19b =
-                -(kinv3[3] * r * t_3212e7 + kinv2[3] * r * t_9517ba + kinv[3] * r * t_ac2b43);
-            let t_5331db = kinv4[6] * r * t_93cf2f - kinv4[5] * r * t_3212e7;
-            let t_c60932 =
-                kinv[3] * r * t_5bf46d + kinv2[3] * r * t_3aaf39 + kinv3[3] * r * t_93cf2f;
-            let t_dd6ac4 = kinv4[6] * r * t_5bf46d - kinv4[5] * r * t_ac2b43;
-            let t_87a85a =
-                -(kinv2[4] * r * t_9517ba + kinv3[4] * r * t_3212e7 + kinv[4] * r * t_ac2b43);
-            let t_3f1b75 = kinv5[6] * r * t_93cf2f - kinv5[5] * r * t_3212e7;
-            let t_cf12e4 = kinv5[6] * r * t_5bf46d - kinv5[5] * r * t_ac2b43;
-            let t_f928d0 = kinv5[6] * r * t_3aaf39 - kinv5[5] * r * t_9517ba;
-            let t_927c21 =
-                kinv[4] * r * t_5bf46d + kinv2[4] * r * t_3aaf39 + kinv3[4] * r * t_93cf2f;
+            let contraction = rows([
+                [
+                    0.0,
+                    0.5 * (t_c8f55b - j2 * w2),
+                    0.5 * (j1 * w1 - t_5e8941),
+                    0.0,
+                    0.0,
+                ],
+                [
+                    0.5 * (j2 * w2 - t_c8f55b),
+                    0.0,
+                    0.5 * (t_ee2774 - j0 * w0),
+                    0.0,
+                    0.0,
+                ],
+                [
+                    0.5 * (t_5e8941 - j1 * w1),
+                    0.5 * (j0 * w0 - t_ee2774),
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+            ]);
+
+            // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
+            let kkt_lu = lu(
+                rows([
+                    [j0, 0.0, 0.0, 0.0, 0.0, -(q10 * r), q00 * r],
+                    [0.0, j1, 0.0, 0.0, 0.0, -(q11 * r), q01 * r],
+                    [0.0, 0.0, j2, 0.0, 0.0, -(q12 * r), q02 * r],
+                    [0.0, 0.0, 0.0, m, 0.0, 1.0, 0.0],
+                    [0.0, 0.0, 0.0, 0.0, m, 0.0, 1.0],
+                    [-(q10 * r), -(q11 * r), -(q12 * r), 1.0, 0.0, 0.0, 0.0],
+                    [q00 * r, q01 * r, q02 * r, 0.0, 1.0, 0.0, 0.0],
+                ]),
+                "KKT",
+            )?;
+            let kinv_y = solve(&kkt_lu, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
+            let gdot_uy = metric_rate * kinv_y.fixed_rows::<5>(0);
+            let adot_wy = constraint_rate.tr_mul(&kinv_y.fixed_rows::<2>(5));
+            let adot_uy = constraint_rate * kinv_y.fixed_rows::<5>(0);
+            let udot_y = solve(
+                &kkt_lu,
+                [
+                    adot_wy[0] + gdot_uy[0],
+                    adot_wy[1] + gdot_uy[1],
+                    adot_wy[2] + gdot_uy[2],
+                    adot_wy[3] + gdot_uy[3],
+                    adot_wy[4] + gdot_uy[4],
+                    adot_uy[0],
+                    adot_uy[1],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y = metric_matrix * udot_y.fixed_rows::<5>(0);
+            let c_uy = contraction * kinv_y.fixed_rows::<5>(0);
+            let c_ginv_y = contraction * ginv;
+            let u_c_ginv_y = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y[0],
+                    c_ginv_y[1],
+                    c_ginv_y[2],
+                    c_ginv_y[3],
+                    c_ginv_y[4],
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<5>(0);
+            let kinv_y2 = solve(&kkt_lu, [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
+            let gdot_uy2 = metric_rate * kinv_y2.fixed_rows::<5>(0);
+            let adot_wy2 = constraint_rate.tr_mul(&kinv_y2.fixed_rows::<2>(5));
+            let adot_uy2 = constraint_rate * kinv_y2.fixed_rows::<5>(0);
+            let udot_y2 = solve(
+                &kkt_lu,
+                [
+                    adot_wy2[0] + gdot_uy2[0],
+                    adot_wy2[1] + gdot_uy2[1],
+                    adot_wy2[2] + gdot_uy2[2],
+                    adot_wy2[3] + gdot_uy2[3],
+                    adot_wy2[4] + gdot_uy2[4],
+                    adot_uy2[0],
+                    adot_uy2[1],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y2 = metric_matrix * udot_y2.fixed_rows::<5>(0);
+            let c_uy2 = contraction * kinv_y2.fixed_rows::<5>(0);
+            let c_ginv_y2 = contraction * ginv2;
+            let u_c_ginv_y2 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y2[0],
+                    c_ginv_y2[1],
+                    c_ginv_y2[2],
+                    c_ginv_y2[3],
+                    c_ginv_y2[4],
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y2 = metric_matrix * u_c_ginv_y2.fixed_rows::<5>(0);
+            let kinv_y3 = solve(&kkt_lu, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
+            let gdot_uy3 = metric_rate * kinv_y3.fixed_rows::<5>(0);
+            let adot_wy3 = constraint_rate.tr_mul(&kinv_y3.fixed_rows::<2>(5));
+            let adot_uy3 = constraint_rate * kinv_y3.fixed_rows::<5>(0);
+            let udot_y3 = solve(
+                &kkt_lu,
+                [
+                    adot_wy3[0] + gdot_uy3[0],
+                    adot_wy3[1] + gdot_uy3[1],
+                    adot_wy3[2] + gdot_uy3[2],
+                    adot_wy3[3] + gdot_uy3[3],
+                    adot_wy3[4] + gdot_uy3[4],
+                    adot_uy3[0],
+                    adot_uy3[1],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y3 = metric_matrix * udot_y3.fixed_rows::<5>(0);
+            let c_uy3 = contraction * kinv_y3.fixed_rows::<5>(0);
+            let c_ginv_y3 = contraction * ginv3;
+            let u_c_ginv_y3 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y3[0],
+                    c_ginv_y3[1],
+                    c_ginv_y3[2],
+                    c_ginv_y3[3],
+                    c_ginv_y3[4],
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y3 = metric_matrix * u_c_ginv_y3.fixed_rows::<5>(0);
+            let kinv_y4 = solve(&kkt_lu, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0], "KKT")?;
+            let gdot_uy4 = metric_rate * kinv_y4.fixed_rows::<5>(0);
+            let adot_wy4 = constraint_rate.tr_mul(&kinv_y4.fixed_rows::<2>(5));
+            let adot_uy4 = constraint_rate * kinv_y4.fixed_rows::<5>(0);
+            let udot_y4 = solve(
+                &kkt_lu,
+                [
+                    adot_wy4[0] + gdot_uy4[0],
+                    adot_wy4[1] + gdot_uy4[1],
+                    adot_wy4[2] + gdot_uy4[2],
+                    adot_wy4[3] + gdot_uy4[3],
+                    adot_wy4[4] + gdot_uy4[4],
+                    adot_uy4[0],
+                    adot_uy4[1],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y4 = metric_matrix * udot_y4.fixed_rows::<5>(0);
+            let c_uy4 = contraction * kinv_y4.fixed_rows::<5>(0);
+            let c_ginv_y4 = contraction * ginv4;
+            let u_c_ginv_y4 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y4[0],
+                    c_ginv_y4[1],
+                    c_ginv_y4[2],
+                    c_ginv_y4[3],
+                    c_ginv_y4[4],
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y4 = metric_matrix * u_c_ginv_y4.fixed_rows::<5>(0);
+            let kinv_y5 = solve(&kkt_lu, [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0], "KKT")?;
+            let gdot_uy5 = metric_rate * kinv_y5.fixed_rows::<5>(0);
+            let adot_wy5 = constraint_rate.tr_mul(&kinv_y5.fixed_rows::<2>(5));
+            let adot_uy5 = constraint_rate * kinv_y5.fixed_rows::<5>(0);
+            let udot_y5 = solve(
+                &kkt_lu,
+                [
+                    adot_wy5[0] + gdot_uy5[0],
+                    adot_wy5[1] + gdot_uy5[1],
+                    adot_wy5[2] + gdot_uy5[2],
+                    adot_wy5[3] + gdot_uy5[3],
+                    adot_wy5[4] + gdot_uy5[4],
+                    adot_uy5[0],
+                    adot_uy5[1],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y5 = metric_matrix * udot_y5.fixed_rows::<5>(0);
+            let c_uy5 = contraction * kinv_y5.fixed_rows::<5>(0);
+            let c_ginv_y5 = contraction * ginv5;
+            let u_c_ginv_y5 = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y5[0],
+                    c_ginv_y5[1],
+                    c_ginv_y5[2],
+                    c_ginv_y5[3],
+                    c_ginv_y5[4],
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y5 = metric_matrix * u_c_ginv_y5.fixed_rows::<5>(0);
+
             let nabla_p_dstar_perp = rows([
                 [
-                    j0 * (kinv[5] * t_46213f
-                        + kinv[0] * t_5ee9a8
-                        + kinv[2] * t_b387da
-                        + kinv[6] * t_e4db10
-                        + kinv[1] * t_f3fa4d)
-                        + t_585a06
-                        - (t_585a06 - (t_e31cea + t_9b99b5 + t_3fd9bc + t_dc5d0a)
-                            + t_8169a7
-                            + t_7037df),
-                    t_532879 * (1.0 - kinv[0] * j0)
-                        + j0 * (kinv2[1] * t_f3fa4d
-                            + kinv2[6] * t_e4db10
-                            + kinv2[5] * t_46213f
-                            + kinv2[2] * t_b387da
-                            + kinv2[0] * t_5ee9a8)
-                        - (kinv3[0] * j0 * t_6f90a0
-                            + (t_532879 * (1.0 - kinv2[1] * j1)
-                                - (kinv2[2] * j2 * t_b8a623
-                                    + kinv2[0] * j0 * t_f83318
-                                    + kinv2[4] * m * t_ee0847
-                                    + kinv2[3] * m * t_3ea99c))
-                            + kinv2[0] * j0 * t_23c3a8),
-                    j0 * (kinv3[2] * t_b387da
-                        + kinv3[6] * t_e4db10
-                        + kinv3[1] * t_f3fa4d
-                        + kinv3[5] * t_46213f
-                        + kinv3[0] * t_5ee9a8)
-                        + t_b8a623 * (1.0 - kinv[0] * j0)
-                        - (kinv2[0] * j0 * t_e0de92
-                            + kinv3[0] * j0 * t_7d2768
-                            + (t_b8a623 * (1.0 - kinv3[2] * j2)
-                                - (kinv3[4] * m * t_ee0847
-                                    + kinv3[3] * m * t_3ea99c
-                                    + kinv3[0] * j0 * t_f83318
-                                    + kinv3[1] * j1 * t_532879))),
-                    t_3ea99c * (1.0 - kinv[0] * j0)
-                        + j0 * (kinv4[6] * t_e4db10
-                            + kinv4[1] * t_f3fa4d
-                            + kinv4[2] * t_b387da
-                            + kinv4[5] * t_46213f
-                            + kinv4[0] * t_5ee9a8)
-                        - (t_3ea99c * (1.0 - kinv4[3] * m)
-                            - (kinv4[1] * j1 * t_532879
-                                + kinv4[2] * j2 * t_b8a623
-                                + kinv4[0] * j0 * t_f83318
-                                + kinv4[4] * m * t_ee0847)
-                            + kinv2[0] * j0 * t_195816
-                            + kinv3[0] * j0 * t_681820),
-                    j0 * (kinv5[6] * t_e4db10
-                        + kinv5[5] * t_46213f
-                        + kinv5[0] * t_5ee9a8
-                        + kinv5[2] * t_b387da
-                        + kinv5[1] * t_f3fa4d)
-                        + t_ee0847 * (1.0 - kinv[0] * j0)
-                        - (kinv3[0] * j0 * t_53ae41
-                            + ((1.0 - kinv5[4] * m) * t_ee0847
-                                - (kinv5[3] * m * t_3ea99c
-                                    + kinv5[2] * j2 * t_b8a623
-                                    + kinv5[0] * j0 * t_f83318
-                                    + kinv5[1] * j1 * t_532879))
-                            + kinv2[0] * j0 * t_a3a206),
+                    c_uy[0] + g_udot_y[0] - (gdot_uy[0] + g_u_c_ginv_y[0]),
+                    c_uy2[0] + g_udot_y2[0] - (gdot_uy2[0] + g_u_c_ginv_y2[0]),
+                    c_uy3[0] + g_udot_y3[0] - (gdot_uy3[0] + g_u_c_ginv_y3[0]),
+                    c_uy4[0] + g_udot_y4[0] - (g_u_c_ginv_y4[0] + gdot_uy4[0]),
+                    c_uy5[0] + g_udot_y5[0] - (gdot_uy5[0] + g_u_c_ginv_y5[0]),
                 ],
                 [
-                    j1 * (kinv[6] * t_144bd0
-                        + kinv[1] * t_658edc
-                        + kinv[0] * t_ca1317
-                        + kinv[5] * t_46d9bd
-                        + kinv[2] * t_4887b9)
-                        + t_8b7300 * (1.0 - kinv2[1] * j1)
-                        - (t_8b7300 * (1.0 - kinv[0] * j0)
-                            - (kinv[3] * m * t_195816
-                                + kinv[4] * m * t_a3a206
-                                + kinv[1] * j1 * t_23c3a8
-                                + kinv[2] * j2 * t_e0de92)
-                            + kinv3[1] * j1 * t_7a4f8e
-                            + kinv[1] * j1 * t_f83318),
-                    t_d83d8a
-                        + j1 * (kinv2[5] * t_46d9bd
-                            + kinv2[2] * t_4887b9
-                            + kinv2[1] * t_658edc
-                            + kinv2[6] * t_144bd0
-                            + kinv2[0] * t_ca1317)
-                        - (t_bc7fa6
-                            + t_9b99b5
-                            + (t_d83d8a - (t_0cf74f + t_b9ee0e + t_8169a7 + t_7dab1c))),
-                    j1 * (kinv3[5] * t_46d9bd
-                        + kinv3[1] * t_658edc
-                        + kinv3[0] * t_ca1317
-                        + kinv3[2] * t_4887b9
-                        + kinv3[6] * t_144bd0)
-                        + t_e0de92 * (1.0 - kinv2[1] * j1)
-                        - (kinv3[1] * j1 * t_7d2768
-                            + (t_e0de92 * (1.0 - kinv3[2] * j2)
-                                - (kinv3[3] * m * t_195816
-                                    + kinv3[0] * j0 * t_8b7300
-                                    + kinv3[1] * j1 * t_23c3a8
-                                    + kinv3[4] * m * t_a3a206))
-                            + kinv[1] * j1 * t_b8a623),
-                    t_195816 * (1.0 - kinv2[1] * j1)
-                        + j1 * (kinv4[6] * t_144bd0
-                            + kinv4[0] * t_ca1317
-                            + kinv4[5] * t_46d9bd
-                            + kinv4[2] * t_4887b9
-                            + kinv4[1] * t_658edc)
-                        - ((1.0 - kinv4[3] * m) * t_195816
-                            - (kinv4[2] * j2 * t_e0de92
-                                + kinv4[1] * j1 * t_23c3a8
-                                + kinv4[0] * j0 * t_8b7300
-                                + kinv4[4] * m * t_a3a206)
-                            + kinv[1] * j1 * t_3ea99c
-                            + kinv3[1] * j1 * t_681820),
-                    j1 * (kinv5[0] * t_ca1317
-                        + kinv5[6] * t_144bd0
-                        + kinv5[1] * t_658edc
-                        + kinv5[5] * t_46d9bd
-                        + kinv5[2] * t_4887b9)
-                        + t_a3a206 * (1.0 - kinv2[1] * j1)
-                        - ((1.0 - kinv5[4] * m) * t_a3a206
-                            - (kinv5[2] * j2 * t_e0de92
-                                + kinv5[3] * m * t_195816
-                                + kinv5[1] * j1 * t_23c3a8
-                                + kinv5[0] * j0 * t_8b7300)
-                            + kinv[1] * j1 * t_ee0847
-                            + kinv3[1] * j1 * t_53ae41),
+                    c_uy[1] + g_udot_y[1] - (gdot_uy[1] + g_u_c_ginv_y[1]),
+                    c_uy2[1] + g_udot_y2[1] - (g_u_c_ginv_y2[1] + gdot_uy2[1]),
+                    c_uy3[1] + g_udot_y3[1] - (gdot_uy3[1] + g_u_c_ginv_y3[1]),
+                    c_uy4[1] + g_udot_y4[1] - (gdot_uy4[1] + g_u_c_ginv_y4[1]),
+                    c_uy5[1] + g_udot_y5[1] - (g_u_c_ginv_y5[1] + gdot_uy5[1]),
                 ],
                 [
-                    t_7a4f8e * (1.0 - kinv3[2] * j2)
-                        + j2 * (kinv[5] * t_3d4928
-                            + kinv[6] * t_08a6ec
-                            + kinv[2] * t_4a7a72
-                            + kinv[1] * t_7c5cbc
-                            + kinv[0] * t_dad186)
-                        - (kinv[2] * j2 * t_f83318
-                            + kinv2[2] * j2 * t_8b7300
-                            + (t_7a4f8e * (1.0 - kinv[0] * j0)
-                                - (kinv[3] * m * t_681820
-                                    + kinv[2] * j2 * t_7d2768
-                                    + kinv[4] * m * t_53ae41
-                                    + kinv[1] * j1 * t_6f90a0))),
-                    j2 * (kinv2[6] * t_08a6ec
-                        + kinv2[5] * t_3d4928
-                        + kinv2[2] * t_4a7a72
-                        + kinv2[1] * t_7c5cbc
-                        + kinv2[0] * t_dad186)
-                        + t_6f90a0 * (1.0 - kinv3[2] * j2)
-                        - (t_6f90a0 * (1.0 - kinv2[1] * j1)
-                            - (kinv2[2] * j2 * t_7d2768
-                                + kinv2[3] * m * t_681820
-                                + kinv2[0] * j0 * t_7a4f8e
-                                + kinv2[4] * m * t_53ae41)
-                            + kinv2[2] * j2 * t_23c3a8
-                            + kinv[2] * j2 * t_532879),
-                    t_c4c13b
-                        + j2 * (kinv3[0] * t_dad186
-                            + kinv3[2] * t_4a7a72
-                            + kinv3[1] * t_7c5cbc
-                            + kinv3[6] * t_08a6ec
-                            + kinv3[5] * t_3d4928)
-                        - (t_c4c13b - (t_bc7fa6 + t_f7ce74 + t_7037df + t_37b78e)
-                            + t_0cf74f
-                            + t_dc5d0a),
-                    j2 * (kinv4[2] * t_4a7a72
-                        + kinv4[5] * t_3d4928
-                        + kinv4[1] * t_7c5cbc
-                        + kinv4[6] * t_08a6ec
-                        + kinv4[0] * t_dad186)
-                        + t_681820 * (1.0 - kinv3[2] * j2)
-                        - (kinv2[2] * j2 * t_195816
-                            + ((1.0 - kinv4[3] * m) * t_681820
-                                - (kinv4[2] * j2 * t_7d2768
-                                    + kinv4[1] * j1 * t_6f90a0
-                                    + kinv4[4] * m * t_53ae41
-                                    + kinv4[0] * j0 * t_7a4f8e))
-                            + kinv[2] * j2 * t_3ea99c),
-                    (1.0 - kinv3[2] * j2) * t_53ae41
-                        + j2 * (kinv5[2] * t_4a7a72
-                            + kinv5[1] * t_7c5cbc
-                            + kinv5[6] * t_08a6ec
-                            + kinv5[5] * t_3d4928
-                            + kinv5[0] * t_dad186)
-                        - ((1.0 - kinv5[4] * m) * t_53ae41
-                            - (kinv5[2] * j2 * t_7d2768
-                                + kinv5[3] * m * t_681820
-                                + kinv5[1] * j1 * t_6f90a0
-                                + kinv5[0] * j0 * t_7a4f8e)
-                            + kinv2[2] * j2 * t_a3a206
-                            + kinv[2] * j2 * t_ee0847),
+                    c_uy[2] + g_udot_y[2] - (gdot_uy[2] + g_u_c_ginv_y[2]),
+                    c_uy2[2] + g_udot_y2[2] - (gdot_uy2[2] + g_u_c_ginv_y2[2]),
+                    c_uy3[2] + g_udot_y3[2] - (g_u_c_ginv_y3[2] + gdot_uy3[2]),
+                    c_uy4[2] + g_udot_y4[2] - (g_u_c_ginv_y4[2] + gdot_uy4[2]),
+                    c_uy5[2] + g_udot_y5[2] - (gdot_uy5[2] + g_u_c_ginv_y5[2]),
                 ],
                 [
-                    m * (kinv[1] * t_6cb9c6
-                        + kinv[5] * t_15f19b
-                        + kinv[2] * t_5331db
-                        + kinv[6] * t_c60932
-                        + kinv[0] * t_dd6ac4)
-                        - (kinv2[3] * m * t_8b7300
-                            + kinv[3] * m * t_f83318
-                            + kinv3[3] * m * t_7a4f8e),
-                    m * (kinv2[5] * t_15f19b
-                        + kinv2[2] * t_5331db
-                        + kinv2[1] * t_6cb9c6
-                        + kinv2[0] * t_dd6ac4
-                        + kinv2[6] * t_c60932)
-                        - (kinv3[3] * m * t_6f90a0
-                            + kinv2[3] * m * t_23c3a8
-                            + kinv[3] * m * t_532879),
-                    m * (kinv3[2] * t_5331db
-                        + kinv3[5] * t_15f19b
-                        + kinv3[6] * t_c60932
-                        + kinv3[0] * t_dd6ac4
-                        + kinv3[1] * t_6cb9c6)
-                        - (kinv2[3] * m * t_e0de92
-                            + kinv3[3] * m * t_7d2768
-                            + kinv[3] * m * t_b8a623),
-                    m * (kinv4[6] * t_c60932
-                        + kinv4[0] * t_dd6ac4
-                        + kinv4[2] * t_5331db
-                        + kinv4[1] * t_6cb9c6
-                        + kinv4[5] * t_15f19b)
-                        - (t_e31cea + t_b9ee0e + t_37b78e),
-                    m * (kinv5[6] * t_c60932
-                        + kinv5[0] * t_dd6ac4
-                        + kinv5[5] * t_15f19b
-                        + kinv5[2] * t_5331db
-                        + kinv5[1] * t_6cb9c6)
-                        - (kinv2[3] * m * t_a3a206
-                            + kinv3[3] * m * t_53ae41
-                            + kinv[3] * m * t_ee0847),
+                    c_uy[3] + g_udot_y[3] - (g_u_c_ginv_y[3] + gdot_uy[3]),
+                    c_uy2[3] + g_udot_y2[3] - (g_u_c_ginv_y2[3] + gdot_uy2[3]),
+                    c_uy3[3] + g_udot_y3[3] - (g_u_c_ginv_y3[3] + gdot_uy3[3]),
+                    c_uy4[3] + g_udot_y4[3] - (gdot_uy4[3] + g_u_c_ginv_y4[3]),
+                    c_uy5[3] + g_udot_y5[3] - (g_u_c_ginv_y5[3] + gdot_uy5[3]),
                 ],
                 [
-                    m * (kinv[5] * t_87a85a
-                        + kinv[2] * t_3f1b75
-                        + kinv[0] * t_cf12e4
-                        + kinv[1] * t_f928d0
-                        + kinv[6] * t_927c21)
-                        - (kinv3[4] * m * t_7a4f8e
-                            + kinv[4] * m * t_f83318
-                            + kinv2[4] * m * t_8b7300),
-                    m * (kinv2[6] * t_927c21
-                        + kinv2[1] * t_f928d0
-                        + kinv2[2] * t_3f1b75
-                        + kinv2[0] * t_cf12e4
-                        + kinv2[5] * t_87a85a)
-                        - (kinv2[4] * m * t_23c3a8
-                            + kinv[4] * m * t_532879
-                            + kinv3[4] * m * t_6f90a0),
-                    m * (kinv3[1] * t_f928d0
-                        + kinv3[5] * t_87a85a
-                        + kinv3[2] * t_3f1b75
-                        + kinv3[0] * t_cf12e4
-                        + kinv3[6] * t_927c21)
-                        - (kinv[4] * m * t_b8a623
-                            + kinv3[4] * m * t_7d2768
-                            + kinv2[4] * m * t_e0de92),
-                    m * (kinv4[1] * t_f928d0
-                        + kinv4[2] * t_3f1b75
-                        + kinv4[0] * t_cf12e4
-                        + kinv4[5] * t_87a85a
-                        + kinv4[6] * t_927c21)
-                        - (kinv3[4] * m * t_681820
-                            + kinv[4] * m * t_3ea99c
-                            + kinv2[4] * m * t_195816),
-                    m * (kinv5[6] * t_927c21
-                        + kinv5[2] * t_3f1b75
-                        + kinv5[0] * t_cf12e4
-                        + kinv5[5] * t_87a85a
-                        + kinv5[1] * t_f928d0)
-                        - (t_f7ce74 + t_7dab1c + t_3fd9bc),
+                    c_uy[4] + g_udot_y[4] - (g_u_c_ginv_y[4] + gdot_uy[4]),
+                    c_uy2[4] + g_udot_y2[4] - (gdot_uy2[4] + g_u_c_ginv_y2[4]),
+                    c_uy3[4] + g_udot_y3[4] - (gdot_uy3[4] + g_u_c_ginv_y3[4]),
+                    c_uy4[4] + g_udot_y4[4] - (g_u_c_ginv_y4[4] + gdot_uy4[4]),
+                    c_uy5[4] + g_udot_y5[4] - (g_u_c_ginv_y5[4] + gdot_uy5[4]),
                 ],
             ]);
             finite("nabla_projection", &[nabla_p_dstar_perp.as_slice()])?;
@@ -928,7 +841,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(paper, multiplier)`: `paper` (5-vector), `multiplier` (5-vector).
         ///
-        /// Cost: 421 add, 801 mul (1222); 3 LU factorisation(s) and 11 solve(s), 1087 flops.
+        /// Cost: 99 add, 142 mul (241); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 996 flops.
         ///
         /// # Errors
         ///
@@ -1009,6 +922,52 @@ pub mod spherical_robot {
                 ],
                 "reduced KKT",
             )?;
+            let metric_matrix = rows([
+                [j0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, j1, 0.0, 0.0, 0.0],
+                [0.0, 0.0, j2, 0.0, 0.0],
+                [0.0, 0.0, 0.0, m, 0.0],
+                [0.0, 0.0, 0.0, 0.0, m],
+            ]);
+            let metric_rate = rows([
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+            ]);
+            let constraint_rate = rows([
+                [-(r * t_ac2b43), -(r * t_9517ba), -(r * t_3212e7), 0.0, 0.0],
+                [r * t_5bf46d, r * t_3aaf39, r * t_93cf2f, 0.0, 0.0],
+            ]);
+            let t_c8f55b = j0 * w2 + j1 * w2;
+            let t_5e8941 = j2 * w1 + j0 * w1;
+            let t_ee2774 = j1 * w0 + j2 * w0;
+            let contraction = rows([
+                [
+                    0.0,
+                    0.5 * (t_c8f55b - j2 * w2),
+                    0.5 * (j1 * w1 - t_5e8941),
+                    0.0,
+                    0.0,
+                ],
+                [
+                    0.5 * (j2 * w2 - t_c8f55b),
+                    0.0,
+                    0.5 * (t_ee2774 - j0 * w0),
+                    0.0,
+                    0.0,
+                ],
+                [
+                    0.5 * (t_5e8941 - j1 * w1),
+                    0.5 * (j0 * w0 - t_ee2774),
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+            ]);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -1023,430 +982,57 @@ pub mod spherical_robot {
                 ]),
                 "KKT",
             )?;
-            let kinv = solve(&kkt_lu, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv2 = solve(&kkt_lu, [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv3 = solve(&kkt_lu, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv4 = solve(&kkt_lu, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0], "KKT")?;
-            let kinv5 = solve(&kkt_lu, [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0], "KKT")?;
-
-            // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
-            let metric_lu = lu(
-                rows([
-                    [j0, 0.0, 0.0, 0.0, 0.0],
-                    [0.0, j1, 0.0, 0.0, 0.0],
-                    [0.0, 0.0, j2, 0.0, 0.0],
-                    [0.0, 0.0, 0.0, m, 0.0],
-                    [0.0, 0.0, 0.0, 0.0, m],
-                ]),
-                "metric",
+            let u_gamma = solve(
+                &kkt_lu,
+                [gamma_w0, gamma_w1, gamma_w2, gamma_dx, gamma_dy, 0.0, 0.0],
+                "KKT",
             )?;
-            let ginv = solve(&metric_lu, [1.0, 0.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv2 = solve(&metric_lu, [0.0, 1.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv3 = solve(&metric_lu, [0.0, 0.0, 1.0, 0.0, 0.0], "metric")?;
-            let ginv4 = solve(&metric_lu, [0.0, 0.0, 0.0, 1.0, 0.0], "metric")?;
-            let ginv5 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 1.0], "metric")?;
+            let g_u_gamma = metric_matrix * u_gamma.fixed_rows::<5>(0);
+            let kinv_y = solve(
+                &kkt_lu,
+                [j0 * w0, j1 * w1, j2 * w2, m * dx, m * dy, 0.0, 0.0],
+                "KKT",
+            )?;
+            let gdot_uy = metric_rate * kinv_y.fixed_rows::<5>(0);
+            let adot_wy = constraint_rate.tr_mul(&kinv_y.fixed_rows::<2>(5));
+            let adot_uy = constraint_rate * kinv_y.fixed_rows::<5>(0);
+            let udot_y = solve(
+                &kkt_lu,
+                [
+                    adot_wy[0] + gdot_uy[0],
+                    adot_wy[1] + gdot_uy[1],
+                    adot_wy[2] + gdot_uy[2],
+                    adot_wy[3] + gdot_uy[3],
+                    adot_wy[4] + gdot_uy[4],
+                    adot_uy[0],
+                    adot_uy[1],
+                ],
+                "KKT",
+            )?;
+            let g_udot_y = metric_matrix * udot_y.fixed_rows::<5>(0);
+            let c_uy = contraction * kinv_y.fixed_rows::<5>(0);
+            let c_ginv_y = contraction * SVector::from([w0, w1, w2, dx, dy]);
+            let u_c_ginv_y = solve(
+                &kkt_lu,
+                [
+                    c_ginv_y[0],
+                    c_ginv_y[1],
+                    c_ginv_y[2],
+                    c_ginv_y[3],
+                    c_ginv_y[4],
+                    0.0,
+                    0.0,
+                ],
+                "KKT",
+            )?;
+            let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<5>(0);
 
-            let t_c8f55b = j0 * w2 + j1 * w2;
-            let t_ee2774 = j1 * w0 + j2 * w0;
-            let t_15eb41 =
-                0.5 * ginv5[0] * (j2 * w2 - t_c8f55b) + 0.5 * ginv5[2] * (t_ee2774 - j0 * w0);
-            let t_5e8941 = j2 * w1 + j0 * w1;
-            let t_516fb0 =
-                0.5 * ginv5[1] * (t_c8f55b - j2 * w2) + 0.5 * ginv5[2] * (j1 * w1 - t_5e8941);
-            let t_d26759 =
-                0.5 * ginv4[2] * (j1 * w1 - t_5e8941) + 0.5 * ginv4[1] * (t_c8f55b - j2 * w2);
-            let t_12376e =
-                0.5 * ginv2[1] * (t_c8f55b - j2 * w2) + 0.5 * ginv2[2] * (j1 * w1 - t_5e8941);
-            let t_cf6361 =
-                0.5 * ginv[1] * (t_c8f55b - j2 * w2) + 0.5 * ginv[2] * (j1 * w1 - t_5e8941);
-            let t_7ddccf =
-                0.5 * ginv3[2] * (j1 * w1 - t_5e8941) + 0.5 * ginv3[1] * (t_c8f55b - j2 * w2);
-            let t_1458a8 = kinv[6] * r * t_93cf2f - kinv[5] * r * t_3212e7;
-            let t_aab5d0 = kinv[6] * r * t_5bf46d - kinv[5] * r * t_ac2b43;
-            let t_2999d2 = kinv[6] * r * t_3aaf39 - kinv[5] * r * t_9517ba;
-            let t_db42bc =
-                -(kinv[0] * r * t_ac2b43 + kinv2[0] * r * t_9517ba + kinv3[0] * r * t_3212e7);
-            let t_4e84ce =
-                kinv[0] * r * t_5bf46d + kinv3[0] * r * t_93cf2f + kinv2[0] * r * t_3aaf39;
-            let t_023b57 =
-                0.5 * ginv5[0] * (t_5e8941 - j1 * w1) + 0.5 * ginv5[1] * (j0 * w0 - t_ee2774);
-            let t_570d0f =
-                0.5 * ginv3[1] * (j0 * w0 - t_ee2774) + 0.5 * ginv3[0] * (t_5e8941 - j1 * w1);
-            let t_81fb16 =
-                0.5 * ginv3[2] * (t_ee2774 - j0 * w0) + 0.5 * ginv3[0] * (j2 * w2 - t_c8f55b);
-            let t_45814f =
-                0.5 * ginv4[0] * (t_5e8941 - j1 * w1) + 0.5 * ginv4[1] * (j0 * w0 - t_ee2774);
-            let t_5c4c32 =
-                0.5 * ginv4[2] * (t_ee2774 - j0 * w0) + 0.5 * ginv4[0] * (j2 * w2 - t_c8f55b);
-            let t_579abe = kinv[1] * j1 * t_12376e;
-            let t_c3db91 = kinv[2] * j2 * t_7ddccf;
-            let t_da8421 = kinv[4] * m * t_516fb0;
-            let t_54c132 = kinv[3] * m * t_d26759;
-            let t_049642 = (1.0 - kinv[0] * j0) * t_cf6361;
-            let t_75c6d4 =
-                0.5 * ginv[0] * (t_5e8941 - j1 * w1) + 0.5 * ginv[1] * (j0 * w0 - t_ee2774);
-            let t_2c565b = kinv3[0] * j0 * t_75c6d4;
-            let t_eb4277 =
-                0.5 * ginv[0] * (j2 * w2 - t_c8f55b) + 0.5 * ginv[2] * (t_ee2774 - j0 * w0);
-            let t_c5db0e = kinv2[0] * j0 * t_eb4277;
-            let t_8d1563 =
-                0.5 * ginv2[1] * (j0 * w0 - t_ee2774) + 0.5 * ginv2[0] * (t_5e8941 - j1 * w1);
-            let t_f82248 =
-                0.5 * ginv2[2] * (t_ee2774 - j0 * w0) + 0.5 * ginv2[0] * (j2 * w2 - t_c8f55b);
-            let t_35f156 =
-                -(kinv2[1] * r * t_9517ba + kinv[1] * r * t_ac2b43 + kinv3[1] * r * t_3212e7);
-            let t_06b4b5 = kinv2[6] * r * t_5bf46d - kinv2[5] * r * t_ac2b43;
-            let t_79af37 = kinv2[6] * r * t_93cf2f - kinv2[5] * r * t_3212e7;
-            let t_d2fa1b = kinv2[6] * r * t_3aaf39 - kinv2[5] * r * t_9517ba;
-            let t_5b0a54 =
-                kinv3[1] * r * t_93cf2f + kinv2[1] * r * t_3aaf39 + kinv[1] * r * t_5bf46d;
-            let t_6f233a = (1.0 - kinv2[1] * j1) * t_f82248;
-            let t_8f2983 = kinv2[3] * m * t_5c4c32;
-            let t_7dd8cd = kinv2[2] * j2 * t_81fb16;
-            let t_d3feb3 = kinv2[4] * m * t_15eb41;
-            let t_a05830 = kinv3[1] * j1 * t_8d1563;
-            let t_d86dd4 = kinv3[6] * r * t_5bf46d - kinv3[5] * r * t_ac2b43;
-            let t_177a18 =
-                kinv2[2] * r * t_3aaf39 + kinv[2] * r * t_5bf46d + kinv3[2] * r * t_93cf2f;
-            let t_c24078 = kinv3[6] * r * t_3aaf39 - kinv3[5] * r * t_9517ba;
-            let t_92f9c3 = kinv3[6] * r * t_93cf2f - kinv3[5] * r * t_3212e7;
-            let t_6cdbed =
-                -(kinv[2] * r * t_ac2b43 + kinv3[2] * r * t_3212e7 + kinv2[2] * r * t_9517ba);
-            let t_0333b0 = kinv3[4] * m * t_023b57;
-            let t_5391f1 = (1.0 - kinv3[2] * j2) * t_570d0f;
-            let t_d16d8a = kinv3[3] * m * t_45814f;
-            let t_e1616d =
-                kinv3[3] * r * t_93cf2f + kinv2[3] * r * t_3aaf39 + kinv[3] * r * t_5bf46d;
-            let t_553b68 =
-                -(kinv2[3] * r * t_9517ba + kinv[3] * r * t_ac2b43 + kinv3[3] * r * t_3212e7);
-            let t_fc6dc8 = kinv4[6] * r * t_3aaf39 - kinv4[5] * r * t_9517ba;
-            let t_dee91f = kinv4[6] * r * t_5bf46d - kinv4[5] * r * t_ac2b43;
-            let t_306158 = kinv4[6] * r * t_93cf2f - kinv4[5] * r * t_3212e7;
-            let t_1a0ac4 = kinv5[6] * r * t_3aaf39 - kinv5[5] * r * t_9517ba;
-            let t_c81a2f =
-                -(kinv3[4] * r * t_3212e7 + kinv[4] * r * t_ac2b43 + kinv2[4] * r * t_9517ba);
-            let t_873b31 = kinv5[6] * r * t_93cf2f - kinv5[5] * r * t_3212e7;
-            let t_a99252 =
-                kinv3[4] * r * t_93cf2f + kinv2[4] * r * t_3aaf39 + kinv[4] * r * t_5bf46d;
-            let t_9155cc = kinv5[6] * r * t_5bf46d - kinv5[5] * r * t_ac2b43;
             let paper = SVector::from([
-                -(gamma_w0 * (1.0 - kinv[0] * j0)
-                    + m * dy
-                        * ((1.0 - kinv[0] * j0) * t_516fb0
-                            + j0 * (kinv5[2] * t_1458a8
-                                + kinv5[0] * t_aab5d0
-                                + kinv5[1] * t_2999d2
-                                + kinv5[5] * t_db42bc
-                                + kinv5[6] * t_4e84ce)
-                            - (kinv2[0] * j0 * t_15eb41
-                                + ((1.0 - kinv5[4] * m) * t_516fb0
-                                    - (kinv5[3] * m * t_d26759
-                                        + kinv5[1] * j1 * t_12376e
-                                        + kinv5[0] * j0 * t_cf6361
-                                        + kinv5[2] * j2 * t_7ddccf))
-                                + kinv3[0] * j0 * t_023b57))
-                    + j2 * w2
-                        * (t_7ddccf * (1.0 - kinv[0] * j0)
-                            + j0 * (kinv3[2] * t_1458a8
-                                + kinv3[1] * t_2999d2
-                                + kinv3[5] * t_db42bc
-                                + kinv3[0] * t_aab5d0
-                                + kinv3[6] * t_4e84ce)
-                            - (kinv3[0] * j0 * t_570d0f
-                                + ((1.0 - kinv3[2] * j2) * t_7ddccf
-                                    - (kinv3[4] * m * t_516fb0
-                                        + kinv3[3] * m * t_d26759
-                                        + kinv3[1] * j1 * t_12376e
-                                        + kinv3[0] * j0 * t_cf6361))
-                                + kinv2[0] * j0 * t_81fb16))
-                    + m * dx
-                        * (j0
-                            * (kinv4[5] * t_db42bc
-                                + kinv4[2] * t_1458a8
-                                + kinv4[1] * t_2999d2
-                                + kinv4[6] * t_4e84ce
-                                + kinv4[0] * t_aab5d0)
-                            + t_d26759 * (1.0 - kinv[0] * j0)
-                            - (kinv3[0] * j0 * t_45814f
-                                + kinv2[0] * j0 * t_5c4c32
-                                + (t_d26759 * (1.0 - kinv4[3] * m)
-                                    - (kinv4[4] * m * t_516fb0
-                                        + kinv4[1] * j1 * t_12376e
-                                        + kinv4[0] * j0 * t_cf6361
-                                        + kinv4[2] * j2 * t_7ddccf))))
-                    + j0 * w0
-                        * (t_049642
-                            + j0 * (kinv[6] * t_4e84ce
-                                + kinv[1] * t_2999d2
-                                + kinv[5] * t_db42bc
-                                + kinv[0] * t_aab5d0
-                                + kinv[2] * t_1458a8)
-                            - (t_049642 - (t_579abe + t_c3db91 + t_da8421 + t_54c132)
-                                + t_2c565b
-                                + t_c5db0e))
-                    + j1 * w1
-                        * ((1.0 - kinv[0] * j0) * t_12376e
-                            + j0 * (kinv2[2] * t_1458a8
-                                + kinv2[0] * t_aab5d0
-                                + kinv2[6] * t_4e84ce
-                                + kinv2[1] * t_2999d2
-                                + kinv2[5] * t_db42bc)
-                            - (t_12376e * (1.0 - kinv2[1] * j1)
-                                - (kinv2[0] * j0 * t_cf6361
-                                    + kinv2[4] * m * t_516fb0
-                                    + kinv2[2] * j2 * t_7ddccf
-                                    + kinv2[3] * m * t_d26759)
-                                + kinv3[0] * j0 * t_8d1563
-                                + kinv2[0] * j0 * t_f82248))
-                    - (kinv3[0] * gamma_w2 * j0
-                        + kinv4[0] * gamma_dx * j0
-                        + kinv5[0] * gamma_dy * j0
-                        + kinv2[0] * gamma_w1 * j0)),
-                -(m * dx
-                    * (j1
-                        * (kinv4[5] * t_35f156
-                            + kinv4[0] * t_06b4b5
-                            + kinv4[2] * t_79af37
-                            + kinv4[1] * t_d2fa1b
-                            + kinv4[6] * t_5b0a54)
-                        + t_5c4c32 * (1.0 - kinv2[1] * j1)
-                        - ((1.0 - kinv4[3] * m) * t_5c4c32
-                            - (kinv4[1] * j1 * t_f82248
-                                + kinv4[4] * m * t_15eb41
-                                + kinv4[0] * j0 * t_eb4277
-                                + kinv4[2] * j2 * t_81fb16)
-                            + kinv3[1] * j1 * t_45814f
-                            + kinv[1] * j1 * t_d26759))
-                    + gamma_w1 * (1.0 - kinv2[1] * j1)
-                    + j2 * w2
-                        * (j1
-                            * (kinv3[5] * t_35f156
-                                + kinv3[2] * t_79af37
-                                + kinv3[1] * t_d2fa1b
-                                + kinv3[6] * t_5b0a54
-                                + kinv3[0] * t_06b4b5)
-                            + t_81fb16 * (1.0 - kinv2[1] * j1)
-                            - (kinv[1] * j1 * t_7ddccf
-                                + ((1.0 - kinv3[2] * j2) * t_81fb16
-                                    - (kinv3[4] * m * t_15eb41
-                                        + kinv3[1] * j1 * t_f82248
-                                        + kinv3[0] * j0 * t_eb4277
-                                        + kinv3[3] * m * t_5c4c32))
-                                + kinv3[1] * j1 * t_570d0f))
-                    + j1 * w1
-                        * (t_6f233a
-                            + j1 * (kinv2[5] * t_35f156
-                                + kinv2[0] * t_06b4b5
-                                + kinv2[1] * t_d2fa1b
-                                + kinv2[2] * t_79af37
-                                + kinv2[6] * t_5b0a54)
-                            - (t_579abe
-                                + (t_6f233a - (t_8f2983 + t_c5db0e + t_7dd8cd + t_d3feb3))
-                                + t_a05830))
-                    + j0 * w0
-                        * (j1
-                            * (kinv[6] * t_5b0a54
-                                + kinv[1] * t_d2fa1b
-                                + kinv[5] * t_35f156
-                                + kinv[2] * t_79af37
-                                + kinv[0] * t_06b4b5)
-                            + t_eb4277 * (1.0 - kinv2[1] * j1)
-                            - (kinv[1] * j1 * t_cf6361
-                                + kinv3[1] * j1 * t_75c6d4
-                                + ((1.0 - kinv[0] * j0) * t_eb4277
-                                    - (kinv[1] * j1 * t_f82248
-                                        + kinv[3] * m * t_5c4c32
-                                        + kinv[4] * m * t_15eb41
-                                        + kinv[2] * j2 * t_81fb16))))
-                    + m * dy
-                        * (j1
-                            * (kinv5[2] * t_79af37
-                                + kinv5[5] * t_35f156
-                                + kinv5[1] * t_d2fa1b
-                                + kinv5[6] * t_5b0a54
-                                + kinv5[0] * t_06b4b5)
-                            + t_15eb41 * (1.0 - kinv2[1] * j1)
-                            - (kinv3[1] * j1 * t_023b57
-                                + (t_15eb41 * (1.0 - kinv5[4] * m)
-                                    - (kinv5[3] * m * t_5c4c32
-                                        + kinv5[2] * j2 * t_81fb16
-                                        + kinv5[0] * j0 * t_eb4277
-                                        + kinv5[1] * j1 * t_f82248))
-                                + kinv[1] * j1 * t_516fb0))
-                    - (kinv4[1] * gamma_dx * j1
-                        + kinv5[1] * gamma_dy * j1
-                        + kinv3[1] * gamma_w2 * j1
-                        + kinv[1] * gamma_w0 * j1)),
-                -(m * dy
-                    * ((1.0 - kinv3[2] * j2) * t_023b57
-                        + j2 * (kinv5[0] * t_d86dd4
-                            + kinv5[6] * t_177a18
-                            + kinv5[1] * t_c24078
-                            + kinv5[2] * t_92f9c3
-                            + kinv5[5] * t_6cdbed)
-                        - (t_023b57 * (1.0 - kinv5[4] * m)
-                            - (kinv5[3] * m * t_45814f
-                                + kinv5[2] * j2 * t_570d0f
-                                + kinv5[0] * j0 * t_75c6d4
-                                + kinv5[1] * j1 * t_8d1563)
-                            + kinv[2] * j2 * t_516fb0
-                            + kinv2[2] * j2 * t_15eb41))
-                    + m * dx
-                        * (j2
-                            * (kinv4[5] * t_6cdbed
-                                + kinv4[0] * t_d86dd4
-                                + kinv4[2] * t_92f9c3
-                                + kinv4[1] * t_c24078
-                                + kinv4[6] * t_177a18)
-                            + (1.0 - kinv3[2] * j2) * t_45814f
-                            - (kinv2[2] * j2 * t_5c4c32
-                                + (t_45814f * (1.0 - kinv4[3] * m)
-                                    - (kinv4[4] * m * t_023b57
-                                        + kinv4[1] * j1 * t_8d1563
-                                        + kinv4[2] * j2 * t_570d0f
-                                        + kinv4[0] * j0 * t_75c6d4))
-                                + kinv[2] * j2 * t_d26759))
-                    + j1 * w1
-                        * ((1.0 - kinv3[2] * j2) * t_8d1563
-                            + j2 * (kinv2[0] * t_d86dd4
-                                + kinv2[2] * t_92f9c3
-                                + kinv2[1] * t_c24078
-                                + kinv2[6] * t_177a18
-                                + kinv2[5] * t_6cdbed)
-                            - (kinv[2] * j2 * t_12376e
-                                + (t_8d1563 * (1.0 - kinv2[1] * j1)
-                                    - (kinv2[4] * m * t_023b57
-                                        + kinv2[0] * j0 * t_75c6d4
-                                        + kinv2[2] * j2 * t_570d0f
-                                        + kinv2[3] * m * t_45814f))
-                                + kinv2[2] * j2 * t_f82248))
-                    + j0 * w0
-                        * (j2
-                            * (kinv[1] * t_c24078
-                                + kinv[0] * t_d86dd4
-                                + kinv[6] * t_177a18
-                                + kinv[5] * t_6cdbed
-                                + kinv[2] * t_92f9c3)
-                            + (1.0 - kinv3[2] * j2) * t_75c6d4
-                            - (t_75c6d4 * (1.0 - kinv[0] * j0)
-                                - (kinv[1] * j1 * t_8d1563
-                                    + kinv[2] * j2 * t_570d0f
-                                    + kinv[4] * m * t_023b57
-                                    + kinv[3] * m * t_45814f)
-                                + kinv[2] * j2 * t_cf6361
-                                + kinv2[2] * j2 * t_eb4277))
-                    + gamma_w2 * (1.0 - kinv3[2] * j2)
-                    + j2 * w2
-                        * (j2
-                            * (kinv3[1] * t_c24078
-                                + kinv3[5] * t_6cdbed
-                                + kinv3[6] * t_177a18
-                                + kinv3[2] * t_92f9c3
-                                + kinv3[0] * t_d86dd4)
-                            + t_5391f1
-                            - (t_5391f1 - (t_2c565b + t_0333b0 + t_d16d8a + t_a05830)
-                                + t_c3db91
-                                + t_7dd8cd))
-                    - (kinv[2] * gamma_w0 * j2
-                        + kinv2[2] * gamma_w1 * j2
-                        + kinv5[2] * gamma_dy * j2
-                        + kinv4[2] * gamma_dx * j2)),
-                -(m * dx
-                    * (m * (kinv4[6] * t_e1616d
-                        + kinv4[5] * t_553b68
-                        + kinv4[1] * t_fc6dc8
-                        + kinv4[0] * t_dee91f
-                        + kinv4[2] * t_306158)
-                        - (t_8f2983 + t_54c132 + t_d16d8a))
-                    + gamma_dx * (1.0 - kinv4[3] * m)
-                    + j2 * w2
-                        * (m * (kinv3[1] * t_fc6dc8
-                            + kinv3[0] * t_dee91f
-                            + kinv3[6] * t_e1616d
-                            + kinv3[2] * t_306158
-                            + kinv3[5] * t_553b68)
-                            - (kinv[3] * m * t_7ddccf
-                                + kinv3[3] * m * t_570d0f
-                                + kinv2[3] * m * t_81fb16))
-                    + m * dy
-                        * (m * (kinv5[6] * t_e1616d
-                            + kinv5[0] * t_dee91f
-                            + kinv5[5] * t_553b68
-                            + kinv5[1] * t_fc6dc8
-                            + kinv5[2] * t_306158)
-                            - (kinv[3] * m * t_516fb0
-                                + kinv2[3] * m * t_15eb41
-                                + kinv3[3] * m * t_023b57))
-                    + j0 * w0
-                        * (m * (kinv[1] * t_fc6dc8
-                            + kinv[5] * t_553b68
-                            + kinv[6] * t_e1616d
-                            + kinv[2] * t_306158
-                            + kinv[0] * t_dee91f)
-                            - (kinv2[3] * m * t_eb4277
-                                + kinv3[3] * m * t_75c6d4
-                                + kinv[3] * m * t_cf6361))
-                    + j1 * w1
-                        * (m * (kinv2[6] * t_e1616d
-                            + kinv2[1] * t_fc6dc8
-                            + kinv2[5] * t_553b68
-                            + kinv2[0] * t_dee91f
-                            + kinv2[2] * t_306158)
-                            - (kinv3[3] * m * t_8d1563
-                                + kinv2[3] * m * t_f82248
-                                + kinv[3] * m * t_12376e))
-                    - (kinv5[3] * gamma_dy * m
-                        + kinv2[3] * gamma_w1 * m
-                        + kinv[3] * gamma_w0 * m
-                        + kinv3[3] * gamma_w2 * m)),
-                -(m * dx
-                    * (m * (kinv4[1] * t_1a0ac4
-                        + kinv4[5] * t_c81a2f
-                        + kinv4[2] * t_873b31
-                        + kinv4[6] * t_a99252
-                        + kinv4[0] * t_9155cc)
-                        - (kinv3[4] * m * t_45814f
-                            + kinv2[4] * m * t_5c4c32
-                            + kinv[4] * m * t_d26759))
-                    + j1 * w1
-                        * (m * (kinv2[1] * t_1a0ac4
-                            + kinv2[0] * t_9155cc
-                            + kinv2[5] * t_c81a2f
-                            + kinv2[6] * t_a99252
-                            + kinv2[2] * t_873b31)
-                            - (kinv2[4] * m * t_f82248
-                                + kinv3[4] * m * t_8d1563
-                                + kinv[4] * m * t_12376e))
-                    + j0 * w0
-                        * (m * (kinv[2] * t_873b31
-                            + kinv[6] * t_a99252
-                            + kinv[5] * t_c81a2f
-                            + kinv[1] * t_1a0ac4
-                            + kinv[0] * t_9155cc)
-                            - (kinv2[4] * m * t_eb4277
-                                + kinv[4] * m * t_cf6361
-                                + kinv3[4] * m * t_75c6d4))
-                    + m * dy
-                        * (m * (kinv5[5] * t_c81a2f
-                            + kinv5[1] * t_1a0ac4
-                            + kinv5[6] * t_a99252
-                            + kinv5[0] * t_9155cc
-                            + kinv5[2] * t_873b31)
-                            - (t_0333b0 + t_da8421 + t_d3feb3))
-                    + gamma_dy * (1.0 - kinv5[4] * m)
-                    + j2 * w2
-                        * (m * (kinv3[1] * t_1a0ac4
-                            + kinv3[5] * t_c81a2f
-                            + kinv3[2] * t_873b31
-                            + kinv3[6] * t_a99252
-                            + kinv3[0] * t_9155cc)
-                            - (kinv3[4] * m * t_570d0f
-                                + kinv[4] * m * t_7ddccf
-                                + kinv2[4] * m * t_81fb16))
-                    - (kinv3[4] * gamma_w2 * m
-                        + kinv4[4] * gamma_dx * m
-                        + kinv2[4] * gamma_w1 * m
-                        + kinv[4] * gamma_w0 * m)),
+                -(c_uy[0] + g_udot_y[0] + gamma_w0 - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
+                -(c_uy[1] + g_udot_y[1] + gamma_w1 - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
+                -(c_uy[2] + g_udot_y[2] + gamma_w2 - (g_u_c_ginv_y[2] + g_u_gamma[2] + gdot_uy[2])),
+                -(c_uy[3] + g_udot_y[3] + gamma_dx - (gdot_uy[3] + g_u_gamma[3] + g_u_c_ginv_y[3])),
+                -(c_uy[4] + g_udot_y[4] + gamma_dy - (g_u_c_ginv_y[4] + gdot_uy[4] + g_u_gamma[4])),
             ]);
             let multiplier = SVector::from([
                 force[0] * j0 - (gamma_w0 - t_e9b503),
@@ -1969,7 +1555,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 216 add, 577 mul (793); 1 LU factorisation(s) and 4 solve(s), 90 flops.
+        /// Cost: 166 add, 397 mul (563); 2 LU factorisation(s) and 4 solve(s), 478 flops.
         ///
         /// # Errors
         ///
@@ -2099,109 +1685,68 @@ pub mod spherical_robot {
                 ],
                 "reduced KKT",
             )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    q10 * kx * r * x - q00 * kx * r * y,
-                    q11 * kx * r * x - q01 * kx * r * y,
-                    q12 * kx * r * x - q02 * kx * r * y,
-                ],
-                "reduced KKT",
+
+            // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
+            let kkt_lu = lu(
+                rows([
+                    [j0, 0.0, 0.0, 0.0, 0.0, -(q10 * r), q00 * r],
+                    [0.0, j1, 0.0, 0.0, 0.0, -(q11 * r), q01 * r],
+                    [0.0, 0.0, j2, 0.0, 0.0, -(q12 * r), q02 * r],
+                    [0.0, 0.0, 0.0, m, 0.0, 1.0, 0.0],
+                    [0.0, 0.0, 0.0, 0.0, m, 0.0, 1.0],
+                    [-(q10 * r), -(q11 * r), -(q12 * r), 1.0, 0.0, 0.0, 0.0],
+                    [q00 * r, q01 * r, q02 * r, 0.0, 1.0, 0.0, 0.0],
+                ]),
+                "KKT",
             )?;
-            let t_cda7c6 = q12 * m * (r * r) * t_ac2b43
-                + q00 * m * (r * r) * t_93cf2f
-                + q02 * m * (r * r) * t_5bf46d
-                + q10 * m * (r * r) * t_3212e7;
-            let t_c7ee4a = q10 * m * (r * r) * t_9517ba
-                + q11 * m * (r * r) * t_ac2b43
-                + q00 * m * (r * r) * t_3aaf39
-                + q01 * m * (r * r) * t_5bf46d;
-            let t_7df2f6 = q11 * m * (r * r) * t_3212e7
-                + q01 * m * (r * r) * t_93cf2f
-                + q02 * m * (r * r) * t_3aaf39
-                + q12 * m * (r * r) * t_9517ba;
+            let grad = solve(&kkt_lu, [0.0, 0.0, 0.0, kx * x, kx * y, 0.0, 0.0], "KKT")?;
             let tangent = solve(
-                &rkkt_lu,
+                &kkt_lu,
                 [
-                    q10 * kx * r * dx + kx * r * x * t_ac2b43
-                        - (grad[0]
-                            * (2.0 * q00 * m * (r * r) * t_5bf46d
-                                + 2.0 * q10 * m * (r * r) * t_ac2b43)
-                            + grad[2] * t_cda7c6
-                            + grad[1] * t_c7ee4a
-                            + kx * r * y * t_5bf46d
-                            + q00 * kx * r * dy),
-                    kx * r * x * t_9517ba + q11 * kx * r * dx
-                        - (grad[0] * t_c7ee4a
-                            + grad[1]
-                                * (2.0 * q01 * m * (r * r) * t_3aaf39
-                                    + 2.0 * q11 * m * (r * r) * t_9517ba)
-                            + kx * r * y * t_3aaf39
-                            + grad[2] * t_7df2f6
-                            + q01 * kx * r * dy),
-                    kx * r * x * t_3212e7 + q12 * kx * r * dx
-                        - (kx * r * y * t_93cf2f
-                            + grad[1] * t_7df2f6
-                            + q02 * kx * r * dy
-                            + grad[0] * t_cda7c6
-                            + grad[2]
-                                * (2.0 * q12 * m * (r * r) * t_3212e7
-                                    + 2.0 * q02 * m * (r * r) * t_93cf2f)),
+                    grad[5] * r * t_ac2b43 - grad[6] * r * t_5bf46d,
+                    grad[5] * r * t_9517ba - grad[6] * r * t_3aaf39,
+                    grad[5] * r * t_3212e7 - grad[6] * r * t_93cf2f,
+                    kx * dx,
+                    kx * dy,
+                    grad[2] * r * t_3212e7 + grad[0] * r * t_ac2b43 + grad[1] * r * t_9517ba,
+                    -(grad[1] * r * t_3aaf39 + grad[0] * r * t_5bf46d + grad[2] * r * t_93cf2f),
                 ],
-                "reduced KKT",
+                "KKT",
             )?;
 
-            let t_4f88f7 = -(q02 * grad[2] * r + q00 * grad[0] * r + q01 * grad[1] * r);
-            let t_07d383 = q12 * grad[2] * r + q11 * grad[1] * r + q10 * grad[0] * r;
-            let w_dot = tangent[1]
-                * (w_alpha * (q11 * m * r * dx + j1 * w1 - q01 * m * r * dy)
-                    + w_sigma * (q11 * m * r * z_dx + j1 * z_w1 - q01 * m * r * z_dy))
-                + -(grad[2] * m * r * dy * w_alpha + grad[2] * m * r * w_sigma * z_dy) * t_93cf2f
-                + t_3aaf39 * -(grad[1] * m * r * w_sigma * z_dy + grad[1] * m * r * dy * w_alpha)
+            let w_dot = (m * w_gamma * z_dy + m * dy * w_beta + grad[4] * m * w_sigma)
+                * -(q01 * zdot[1] * r + t_6c7f56 + q02 * zdot[2] * r + q00 * zdot[0] * r)
                 + vdot[1] * (j1 * w1 + j1 * w_beta * z_w1 + grad[1] * j1 * w_alpha)
-                + t_3212e7 * (grad[2] * m * r * w_sigma * z_dx + grad[2] * m * r * dx * w_alpha)
-                + t_9517ba * (grad[1] * m * r * w_sigma * z_dx + grad[1] * m * r * dx * w_alpha)
                 + kp * kx * x * dx
-                + (m * w_sigma * t_4f88f7 + m * w_gamma * z_dy + m * dy * w_beta)
-                    * -(q01 * zdot[1] * r + t_6c7f56 + q02 * zdot[2] * r + q00 * zdot[0] * r)
-                + zdot[1] * (grad[1] * j1 * w_sigma + j1 * w_gamma * z_w1 + j1 * w1 * w_beta)
-                + zdot[0] * (j0 * w_gamma * z_w0 + j0 * w0 * w_beta + grad[0] * j0 * w_sigma)
-                + vdot[0] * (j0 * w_beta * z_w0 + j0 * w0 + grad[0] * j0 * w_alpha)
-                + t_5bf46d * -(grad[0] * m * r * dy * w_alpha + grad[0] * m * r * w_sigma * z_dy)
-                + zdot[2] * (grad[2] * j2 * w_sigma + j2 * w2 * w_beta + j2 * w_gamma * z_w2)
-                + tangent[0]
-                    * (w_alpha * (q10 * m * r * dx + j0 * w0 - q00 * m * r * dy)
-                        + w_sigma * (q10 * m * r * z_dx + j0 * z_w0 - q00 * m * r * z_dy))
-                + vdot[2] * (j2 * w2 + grad[2] * j2 * w_alpha + j2 * w_beta * z_w2)
-                + -(q00 * vdot[0] * r + t_1773f4 + q02 * vdot[2] * r + q01 * vdot[1] * r)
-                    * (m * w_alpha * t_4f88f7 + m * w_beta * z_dy + m * dy)
-                + kp * kx * y * dy
+                + tangent[0] * (j0 * w_sigma * z_w0 + j0 * w0 * w_alpha)
                 + (q12 * zdot[2] * r + q10 * zdot[0] * r + q11 * zdot[1] * r - t_f02230)
-                    * (m * dx * w_beta + m * w_sigma * t_07d383 + m * w_gamma * z_dx)
-                + (grad[0] * m * r * w_sigma * z_dx + grad[0] * m * r * dx * w_alpha) * t_ac2b43
-                + (m * w_beta * z_dx + m * dx + m * w_alpha * t_07d383)
-                    * (q11 * vdot[1] * r + q12 * vdot[2] * r + q10 * vdot[0] * r - t_9c8a67)
-                + tangent[2]
-                    * (w_alpha * (q12 * m * r * dx + j2 * w2 - q02 * m * r * dy)
-                        + w_sigma * (q12 * m * r * z_dx + j2 * z_w2 - q02 * m * r * z_dy));
-            let w = w_alpha
-                * (grad[1] * j1 * w1
-                    + grad[0] * j0 * w0
-                    + m * dy * t_4f88f7
-                    + grad[2] * j2 * w2
-                    + m * dx * t_07d383)
-                + w_beta
-                    * (m * dy * z_dy
-                        + j2 * w2 * z_w2
-                        + j0 * w0 * z_w0
-                        + m * dx * z_dx
-                        + j1 * w1 * z_w1)
+                    * (m * dx * w_beta + m * w_gamma * z_dx + grad[3] * m * w_sigma)
+                + zdot[1] * (grad[1] * j1 * w_sigma + j1 * w_gamma * z_w1 + j1 * w1 * w_beta)
+                + tangent[2] * (j2 * w2 * w_alpha + j2 * w_sigma * z_w2)
+                + zdot[0] * (j0 * w_gamma * z_w0 + j0 * w0 * w_beta + grad[0] * j0 * w_sigma)
+                + -(q00 * vdot[0] * r + t_1773f4 + q02 * vdot[2] * r + q01 * vdot[1] * r)
+                    * (m * w_beta * z_dy + m * dy + grad[4] * m * w_alpha)
+                + vdot[0] * (j0 * w_beta * z_w0 + j0 * w0 + grad[0] * j0 * w_alpha)
+                + tangent[4] * (m * dy * w_alpha + m * w_sigma * z_dy)
+                + (q11 * vdot[1] * r + q12 * vdot[2] * r + q10 * vdot[0] * r - t_9c8a67)
+                    * (m * w_beta * z_dx + m * dx + grad[3] * m * w_alpha)
+                + zdot[2] * (grad[2] * j2 * w_sigma + j2 * w2 * w_beta + j2 * w_gamma * z_w2)
+                + vdot[2] * (j2 * w2 + grad[2] * j2 * w_alpha + j2 * w_beta * z_w2)
+                + kp * kx * y * dy
+                + tangent[3] * (m * dx * w_alpha + m * w_sigma * z_dx)
+                + tangent[1] * (j1 * w_sigma * z_w1 + j1 * w1 * w_alpha);
+            let w = w_beta
+                * (m * dy * z_dy
+                    + j2 * w2 * z_w2
+                    + j0 * w0 * z_w0
+                    + m * dx * z_dx
+                    + j1 * w1 * z_w1)
                 + w_sigma
-                    * (m * z_dy * t_4f88f7
-                        + grad[2] * j2 * z_w2
+                    * (grad[2] * j2 * z_w2
                         + grad[1] * j1 * z_w1
                         + grad[0] * j0 * z_w0
-                        + m * z_dx * t_07d383)
+                        + grad[3] * m * z_dx
+                        + grad[4] * m * z_dy)
                 + 0.5
                     * (j1 * (w1 * w1)
                         + m * (dy * dy)
@@ -2215,7 +1760,13 @@ pub mod spherical_robot {
                         + j2 * (z_w2 * z_w2)
                         + j0 * (z_w0 * z_w0)
                         + m * (z_dy * z_dy)
-                        + j1 * (z_w1 * z_w1));
+                        + j1 * (z_w1 * z_w1))
+                + w_alpha
+                    * (grad[1] * j1 * w1
+                        + grad[4] * m * dy
+                        + grad[0] * j0 * w0
+                        + grad[2] * j2 * w2
+                        + grad[3] * m * dx);
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
             Ok((w_dot, w))
         }

@@ -91,11 +91,20 @@ pub fn flops_text(f: &FlopCount, solve: &SolveCost) -> String {
     } else {
         format!("{} ({})", parts.join(", "), f.total())
     };
-    if solve.factors + solve.solves > 0 {
+    if solve.factors + solve.solves + solve.products > 0 {
+        let mut numeric = Vec::new();
+        if solve.factors + solve.solves > 0 {
+            numeric.push(format!(
+                "{} LU factorisation(s) and {} solve(s)",
+                solve.factors, solve.solves
+            ));
+        }
+        if solve.products > 0 {
+            numeric.push(format!("{} matrix–vector product(s)", solve.products));
+        }
         s.push_str(&format!(
-            "; {} LU factorisation(s) and {} solve(s), {} flops",
-            solve.factors,
-            solve.solves,
+            "; {}, {} flops",
+            numeric.join(", "),
             solve.total()
         ));
     }
@@ -151,13 +160,13 @@ pub fn emit_block(
                     outs.push(e);
                 }
             }
-            Step::Solve { results, .. } => {
+            Step::Solve { results, .. } | Step::Apply { results, .. } => {
                 for (i, &r) in results.iter().enumerate() {
                     symbols.push(r);
                     aux.push(Aux::Solved { step: si, i });
                 }
             }
-            Step::Factor { .. } => {}
+            Step::Factor { .. } | Step::Matrix { .. } => {}
         }
     }
     let first_output = outs.len();
@@ -201,10 +210,10 @@ pub fn emit_block(
     let mut step_names: HashMap<usize, String> = HashMap::new();
     for (si, s) in block.plan.steps.iter().enumerate() {
         match s {
-            Step::Factor { label, .. } => {
+            Step::Factor { label, .. } | Step::Matrix { label, .. } => {
                 step_names.insert(si, scope.claim(&snake_case(label)));
             }
-            Step::Solve { results, .. } => {
+            Step::Solve { results, .. } | Step::Apply { results, .. } => {
                 let label = aux_label(ctx, results[0]);
                 step_names.insert(si, scope.claim(&snake_case(&label)));
             }
@@ -226,6 +235,19 @@ pub fn emit_block(
         });
     }
 
+    // Lengths of solve and product results by local name (to pass whole results or slices).
+    let result_lens: HashMap<String, usize> = block
+        .plan
+        .steps
+        .iter()
+        .enumerate()
+        .filter_map(|(si, s)| match s {
+            Step::Solve { results, .. } | Step::Apply { results, .. } => {
+                Some((step_names[&si].clone(), results.len()))
+            }
+            _ => None,
+        })
+        .collect();
     let mut printer = Printer::new(ctx, &prog, inputs, &mut scope);
     let mut body: Vec<TokenStream> = bindings;
     body.extend(printer.reciprocal_lets());
@@ -299,6 +321,37 @@ pub fn emit_block(
                 let f = ident(&step_names[&fsi]);
                 let what = whats[&factor.0];
                 body.push(quote!(let #name = solve(&#f, [#(#entries),*], #what)?;));
+            }
+            Step::Matrix { cols, entries, .. } => {
+                let ops: Vec<Operand> = entries.iter().map(|&e| entry(e)).collect();
+                printer.emit_needed(&ops, &mut body);
+                let entries: Vec<TokenStream> = ops.iter().map(|o| printer.operand(o).0).collect();
+                let rows = entries.chunks(*cols).map(|r| quote!([#(#r),*]));
+                let name = ident(&step_names[&si]);
+                body.push(quote!(let #name = rows([#(#rows),*]);));
+            }
+            Step::Apply {
+                matrix,
+                transpose,
+                vector,
+                ..
+            } => {
+                let ops: Vec<Operand> = vector.iter().map(|&e| entry(e)).collect();
+                printer.emit_needed(&ops, &mut body);
+                let arg = vector_arg(&printer, &ops, &result_lens);
+                let name = ident(&step_names[&si]);
+                let msi = block
+                    .plan
+                    .steps
+                    .iter()
+                    .position(|s| matches!(s, Step::Matrix { id, .. } if id == matrix))
+                    .expect("matrix before product");
+                let m = ident(&step_names[&msi]);
+                body.push(if *transpose {
+                    quote!(let #name = #m.tr_mul(&#arg);)
+                } else {
+                    quote!(let #name = #m * #arg;)
+                });
             }
         }
     }
@@ -446,6 +499,32 @@ pub fn emit_block(
         flops,
         solve,
     })
+}
+
+/// The vector argument of a dense product: a whole solve or product result (`kinv_y`), a run of
+/// consecutive entries of one (`kinv_y.fixed_rows::<15>(0)`), or the entries themselves.
+fn vector_arg(printer: &Printer, ops: &[Operand], lens: &HashMap<String, usize>) -> TokenStream {
+    let entries: Option<Vec<(&str, usize)>> = ops.iter().map(|o| printer.solved_entry(o)).collect();
+    if let Some(entries) = entries {
+        let (name, first) = entries[0];
+        let run = entries
+            .iter()
+            .enumerate()
+            .all(|(k, &(s, i))| s == name && i == first + k);
+        if run {
+            let id = ident(name);
+            if first == 0 && lens.get(name) == Some(&entries.len()) {
+                return quote!(#id);
+            }
+            let (len, first) = (
+                Literal::usize_unsuffixed(entries.len()),
+                Literal::usize_unsuffixed(first),
+            );
+            return quote!(#id.fixed_rows::<#len>(#first));
+        }
+    }
+    let es = ops.iter().map(|o| printer.operand(o).0);
+    quote!(SVector::from([#(#es),*]))
 }
 
 fn names_list(block: &Block) -> String {

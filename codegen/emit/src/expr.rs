@@ -304,6 +304,18 @@ impl<'a> Printer<'a> {
         }
     }
 
+    /// The solve or product result entry (`name[i]`) an operand reads, if that is all it is.
+    pub fn solved_entry(&self, o: &Operand) -> Option<(&str, usize)> {
+        match o {
+            Operand::Input(k) => match &self.inputs[*k] {
+                InputRef::Solved(s, j) => Some((s.as_str(), *j)),
+                InputRef::Computed(j) => self.solved_entry(&self.prog.outputs[*j]),
+                _ => None,
+            },
+            _ => None,
+        }
+    }
+
     /// An operand printed with at least binding strength `min` (parenthesised otherwise).
     fn at(&self, o: &Operand, min: Prec) -> TokenStream {
         let (e, p) = self.operand(o);

@@ -3,7 +3,7 @@
 use crate::christoffel;
 use crate::frame::Frame;
 use crate::matrix::{self, Mat, vadd, vscale, vsub};
-use crate::plan::{Block, BlockKind, InputGroup, Output, Plan};
+use crate::plan::{Block, BlockKind, InputGroup, MatrixId, Output, Plan};
 use crate::route::{ClosedForms, PlanBuilder, Solver, metric_inverse};
 use crate::symbols::StateSymbols;
 use crate::tangent;
@@ -25,6 +25,14 @@ pub struct Geometry {
     pub elimination: Option<crate::route::Elimination>,
     /// Whether `G` itself is invertible (blocks that need `G⁻¹` exist only then).
     pub metric_invertible: bool,
+}
+
+/// Matrices bound in a plan for the vector form of `∇_v P_{D*⊥}`.
+struct NablaMatrices {
+    g: MatrixId,
+    gdot: MatrixId,
+    adot: MatrixId,
+    c: MatrixId,
 }
 
 /// Builds blocks for one model.
@@ -181,7 +189,7 @@ impl<'a> Builder<'a> {
 
     fn rate(&mut self) -> Mat {
         let v = &self.syms.velocity;
-        self.geo.a.clone().map(|e| self.frame.along(self.ctx, e, v))
+        self.frame.along_matrix(self.ctx, &self.geo.a, v)
     }
 
     pub fn constraint_rate(&mut self) -> Block {
@@ -203,23 +211,6 @@ impl<'a> Builder<'a> {
             PlanBuilder::new("morse_differential"),
             vec![out("dV", n, 1, self.geo.dv.clone())],
         )
-    }
-
-    /// `U` and `W` with `K [U; W] = [I; 0]`: `P_D = U G`, `P_{D*} = G U`, `P_{D*⊥} = I − G U`.
-    fn kkt_inverse_blocks(&mut self, pb: &mut PlanBuilder) -> (Mat, Mat) {
-        let (n, m) = (self.n(), self.m());
-        let mut solver = self.full_solver();
-        let mut ucols = Vec::new();
-        let mut wcols = Vec::new();
-        for l in 0..n {
-            let e = unit(self.ctx, n, l);
-            let (u, w) = solver.kkt(self.ctx, pb, "kinv", &e, None);
-            ucols.push(u);
-            wcols.push(w);
-        }
-        let u = Mat::from_fn(n, n, |i, j| ucols[j][i]);
-        let w = Mat::from_fn(m, n, |i, j| wcols[j][i]);
-        (u, w)
     }
 
     /// `P_{D*⊥}` in the closed route: `Aᵀ S⁻¹ A G⁻¹` (reads like the paper's matrices).
@@ -246,9 +237,19 @@ impl<'a> Builder<'a> {
                 (pd, pds, perp)
             }
             None => {
-                let (u, _) = self.kkt_inverse_blocks(&mut pb);
-                let pd = u.mul(self.ctx, &self.geo.g);
-                let pds = self.geo.g.mul(self.ctx, &u);
+                // P_{D*} = G U column by column (`U e_j` from one KKT solve each, `G` applied
+                // as a dense product); P_D = U G = (G U)ᵀ as `U` and `G` are symmetric.
+                let g = pb.matrix(self.ctx, "metric_matrix", &self.geo.g);
+                let mut full = self.full_solver();
+                let cols: Vec<Vec<Id>> = (0..n)
+                    .map(|j| {
+                        let e = unit(self.ctx, n, j);
+                        let (u, _) = full.kkt(self.ctx, &mut pb, "kinv", &e, None);
+                        pb.apply(self.ctx, g, false, "p_dstar_col", &u)
+                    })
+                    .collect();
+                let pds = Mat::from_fn(n, n, |i, j| cols[j][i]);
+                let pd = pds.transpose();
                 let perp = id.sub(self.ctx, &pds);
                 (pd, pds, perp)
             }
@@ -292,51 +293,88 @@ impl<'a> Builder<'a> {
         )
     }
 
-    /// `∇_v P_{D*⊥} = Ṫ − (C G⁻¹) T + T (C G⁻¹)` with `C[k] = Γ(v, e_k)`, `T = P_{D*⊥}`.
-    fn nabla_perp(&mut self, pb: &mut PlanBuilder) -> (Mat, Mat) {
-        let n = self.n();
+    /// `∇_v P_{D*⊥} = Ṫ − (C G⁻¹) T + T (C G⁻¹)` with `C[k] = Γ(v, e_k)`, `T = P_{D*⊥}`, in
+    /// closed form (the numeric routes apply it to vectors: [`Self::nabla_perp_apply`]).
+    fn nabla_perp(&mut self, forms: &ClosedForms) -> (Mat, Mat) {
         let v = self.syms.velocity.clone();
-        let (t, tdot) = match self.geo.closed.clone() {
-            Some(forms) => {
-                let t = self.closed_perp(&forms);
-                let tdot = t.map(|e| self.frame.along(self.ctx, e, &v));
-                (t, tdot)
-            }
-            None => {
-                let (u, w) = self.kkt_inverse_blocks(pb);
-                let g = self.geo.g.clone();
-                let gdot = g.map(|e| self.frame.along(self.ctx, e, &v));
-                let adot = self.rate();
-                // U̇ = −(U Ġ U + U Ȧᵀ W + Wᵀ Ȧ U), from d(K⁻¹) = −K⁻¹ K̇ K⁻¹.
-                let ugu = u.mul(self.ctx, &gdot).mul(self.ctx, &u);
-                let uaw = u.mul(self.ctx, &adot.transpose()).mul(self.ctx, &w);
-                let wau = w.transpose().mul(self.ctx, &adot).mul(self.ctx, &u);
-                let s = ugu.add(self.ctx, &uaw).add(self.ctx, &wau);
-                let udot = s.map(|e| self.ctx.neg(e));
-                let id = Mat::identity(self.ctx, n);
-                let gu = g.mul(self.ctx, &u);
-                let t = id.sub(self.ctx, &gu);
-                // Ṫ = −Ġ U − G U̇
-                let a1 = gdot.mul(self.ctx, &u);
-                let a2 = g.mul(self.ctx, &udot);
-                let sum = a1.add(self.ctx, &a2);
-                let tdot = sum.map(|e| self.ctx.neg(e));
-                (t, tdot)
-            }
-        };
-        let ginv = metric_inverse(self.ctx, pb, &self.geo.g, self.geo.closed.as_ref());
+        let t = self.closed_perp(forms);
+        let tdot = self.frame.along_matrix(self.ctx, &t, &v);
         let c = christoffel::contraction_matrix(self.ctx, self.frame, &self.geo.g, &v);
-        let cg = c.mul(self.ctx, &ginv);
+        let cg = c.mul(self.ctx, &forms.ginv);
         let left = cg.mul(self.ctx, &t);
         let right = t.mul(self.ctx, &cg);
         let nab = tdot.sub(self.ctx, &left).add(self.ctx, &right);
         (t, nab)
     }
 
+    /// `(∇_v P_{D*⊥}) y` on the numeric routes, from KKT solves and matrix–vector products only.
+    ///
+    /// With `K⁻¹ = [[U, Wᵀ], [W, X]]` (symmetric), `T = I − G U` and `C` the contraction matrix,
+    /// expanding `Ṫ − C G⁻¹ T + T C G⁻¹` applied to `y` cancels the two `C G⁻¹ y` terms:
+    /// `(∇_v P_{D*⊥}) y = Ṫ y + C U y − G U C G⁻¹ y`, and `U̇ = −(U Ġ U + U Ȧᵀ W + Wᵀ Ȧ U)` gives
+    /// `Ṫ y = −Ġ U y + G u'` with `u'` the primal part of `K⁻¹ [Ġ U y + Ȧᵀ W y; Ȧ U y]`.
+    /// Three solves and seven dense products per vector, where the explicit matrices would cost
+    /// `O(n⁴)` symbolic terms (an `n = 15` trailer spent most of its generated lines on them).
+    /// `ginv_y` is `G⁻¹ y`, which callers know (`v` for `y = G v`, a metric solve for `y = e_l`).
+    fn nabla_perp_apply(
+        &mut self,
+        pb: &mut PlanBuilder,
+        full: &mut Solver<'a>,
+        mats: &NablaMatrices,
+        y: &[Id],
+        ginv_y: &[Id],
+    ) -> Vec<Id> {
+        let ctx = &mut *self.ctx;
+        let (uy, wy) = full.kkt(ctx, pb, "kinv_y", y, None);
+        let gdot_uy = pb.apply(ctx, mats.gdot, false, "gdot_uy", &uy);
+        let adot_wy = pb.apply(ctx, mats.adot, true, "adot_wy", &wy);
+        let r = vadd(ctx, &gdot_uy, &adot_wy);
+        let h = pb.apply(ctx, mats.adot, false, "adot_uy", &uy);
+        let (up, _) = full.kkt(ctx, pb, "udot_y", &r, Some(&h));
+        let gup = pb.apply(ctx, mats.g, false, "g_udot_y", &up);
+        let cuy = pb.apply(ctx, mats.c, false, "c_uy", &uy);
+        let cgy = pb.apply(ctx, mats.c, false, "c_ginv_y", ginv_y);
+        let (ucgy, _) = full.kkt(ctx, pb, "u_c_ginv_y", &cgy, None);
+        let gucgy = pb.apply(ctx, mats.g, false, "g_u_c_ginv_y", &ucgy);
+        let tdot_y = vsub(ctx, &gup, &gdot_uy);
+        let s = vadd(ctx, &tdot_y, &cuy);
+        vsub(ctx, &s, &gucgy)
+    }
+
+    /// Binds `G`, `Ġ = X_v G`, `Ȧ = X_v A` and `C` (rows `C[k] = Γ(v, e_k)`) for
+    /// [`Self::nabla_perp_apply`].
+    fn nabla_matrices(&mut self, pb: &mut PlanBuilder) -> NablaMatrices {
+        let v = self.syms.velocity.clone();
+        let gdot = self.frame.along_matrix(self.ctx, &self.geo.g, &v);
+        let adot = self.rate();
+        let c = christoffel::contraction_matrix(self.ctx, self.frame, &self.geo.g, &v);
+        NablaMatrices {
+            g: pb.matrix(self.ctx, "metric_matrix", &self.geo.g),
+            gdot: pb.matrix(self.ctx, "metric_rate", &gdot),
+            adot: pb.matrix(self.ctx, "constraint_rate", &adot),
+            c: pb.matrix(self.ctx, "contraction", &c),
+        }
+    }
+
     pub fn nabla_projection(&mut self) -> Block {
         let n = self.n();
         let mut pb = PlanBuilder::new("nabla_projection");
-        let (_, nab) = self.nabla_perp(&mut pb);
+        let nab = if let Some(forms) = self.geo.closed.clone() {
+            self.nabla_perp(&forms).1
+        } else {
+            // Column by column: `(∇_v P_{D*⊥}) e_l`, with `G⁻¹ e_l` from one metric factorisation.
+            let ginv = metric_inverse(self.ctx, &mut pb, &self.geo.g, None);
+            let mats = self.nabla_matrices(&mut pb);
+            let mut full = self.full_solver();
+            let cols: Vec<Vec<Id>> = (0..n)
+                .map(|l| {
+                    let e = unit(self.ctx, n, l);
+                    let gi: Vec<Id> = (0..n).map(|i| ginv.get(i, l)).collect();
+                    self.nabla_perp_apply(&mut pb, &mut full, &mats, &e, &gi)
+                })
+                .collect();
+            Mat::from_fn(n, n, |i, j| cols[j][i])
+        };
         Self::block(
             BlockKind::NablaProjection,
             vec![Config, Velocity, Params],
@@ -364,10 +402,20 @@ impl<'a> Builder<'a> {
         let mult = vsub(self.ctx, &gvd, &rhs);
         if self.geo.metric_invertible {
             // Paper form (eq. cf): γ_λ = −P_{D*⊥}γ − (∇_v P_{D*⊥}) G v.
-            let (t, nab) = self.nabla_perp(&mut pb);
-            let tg = t.mul_vec(self.ctx, &gamma);
             let gv = self.geo.g.mul_vec(self.ctx, &v);
-            let ngv = nab.mul_vec(self.ctx, &gv);
+            let (tg, ngv) = if let Some(forms) = self.geo.closed.clone() {
+                let (t, nab) = self.nabla_perp(&forms);
+                (t.mul_vec(self.ctx, &gamma), nab.mul_vec(self.ctx, &gv))
+            } else {
+                // P_{D*⊥}γ = γ − G U γ; (∇_v P_{D*⊥}) applied to G v, whose G⁻¹-image is v.
+                let mats = self.nabla_matrices(&mut pb);
+                let mut full = self.full_solver();
+                let (ug, _) = full.kkt(self.ctx, &mut pb, "u_gamma", &gamma, None);
+                let gug = pb.apply(self.ctx, mats.g, false, "g_u_gamma", &ug);
+                let tg = vsub(self.ctx, &gamma, &gug);
+                let ngv = self.nabla_perp_apply(&mut pb, &mut full, &mats, &gv, &v);
+                (tg, ngv)
+            };
             let s = vadd(self.ctx, &tg, &ngv);
             let paper: Vec<Id> = s.iter().map(|&e| self.ctx.neg(e)).collect();
             outputs.push(out("paper", n, 1, paper));
@@ -601,7 +649,8 @@ impl<'a> Builder<'a> {
         let mut solver = self.solver();
         let (vdot, zdot) = self.closed_loop(&mut pb, &mut solver);
         let dv = self.geo.dv.clone();
-        let (_, pdv) = self.projected(&mut pb, &mut solver, &dv, "grad");
+        let mut full = self.full_solver();
+        let (_, pdv) = self.projected(&mut pb, &mut full, &dv, "grad");
         let w = self.lyapunov_from(&pdv);
         let v = self.syms.velocity.clone();
         let mut field = self.frame.field_of(self.ctx, &v);

@@ -51,49 +51,70 @@ pub fn christoffel_symbols(ctx: &mut Ctx, frame: &Frame, g: &Mat) -> Vec<Id> {
 /// `2Γ(v,w) = Ġ(v)w + Ġ(w)v − ∇(vᵀGw) + G·c(v,w) − Σ_l (Gw)_l c(v,e_k)^l − Σ_l (Gv)_l c(w,e_k)^l`,
 /// where `Ġ(v)` is the derivative of `G` along `v` and `∇` the frame derivatives with `v, w` fixed.
 pub fn contraction(ctx: &mut Ctx, frame: &Frame, g: &Mat, v: &[Id], w: &[Id]) -> Vec<Id> {
-    let n = g.rows;
-    let gdot_v = g.map(|e| frame.along(ctx, e, v));
-    let gdot_w = g.map(|e| frame.along(ctx, e, w));
-    let t1 = gdot_v.mul_vec(ctx, w);
-    let t2 = gdot_w.mul_vec(ctx, v);
-    let gw = g.mul_vec(ctx, w);
-    let vgw = crate::matrix::dot(ctx, v, &gw);
-    let gv = g.mul_vec(ctx, v);
-    let cvw = frame.bracket(ctx, v, w);
-    let t4 = g.mul_vec(ctx, &cvw);
-    let half = crate::matrix::half(ctx);
-    (0..n)
-        .map(|k| {
-            let mut terms = vec![t1[k], t2[k]];
-            let d = frame.derivative(ctx, vgw, k);
-            terms.push(ctx.neg(d));
-            terms.push(t4[k]);
-            // c(v, e_k)^l = Σ_a c^l_ak v_a
-            for l in 0..n {
-                for a in 0..n {
-                    let c = frame.structure_constant(a, k, l);
-                    if c != 0 {
-                        let c = ctx.int(-c);
-                        terms.push(ctx.mul(&[c, gw[l], v[a]]));
-                        terms.push(ctx.mul(&[c, gv[l], w[a]]));
+    let along_v = AlongV::new(ctx, frame, g, v);
+    along_v.contract(ctx, frame, g, w)
+}
+
+/// The `v`-only parts of [`contraction`] (`Ġ(v)`, `G v`), shared by many `w`.
+struct AlongV<'v> {
+    v: &'v [Id],
+    gdot_v: Mat,
+    gv: Vec<Id>,
+}
+
+impl<'v> AlongV<'v> {
+    fn new(ctx: &mut Ctx, frame: &Frame, g: &Mat, v: &'v [Id]) -> Self {
+        AlongV {
+            v,
+            gdot_v: frame.along_matrix(ctx, g, v),
+            gv: g.mul_vec(ctx, v),
+        }
+    }
+
+    fn contract(&self, ctx: &mut Ctx, frame: &Frame, g: &Mat, w: &[Id]) -> Vec<Id> {
+        let (n, v, gv) = (g.rows, self.v, &self.gv);
+        let gdot_w = frame.along_matrix(ctx, g, w);
+        let t1 = self.gdot_v.mul_vec(ctx, w);
+        let t2 = gdot_w.mul_vec(ctx, v);
+        let gw = g.mul_vec(ctx, w);
+        let vgw = crate::matrix::dot(ctx, v, &gw);
+        let cvw = frame.bracket(ctx, v, w);
+        let t4 = g.mul_vec(ctx, &cvw);
+        let half = crate::matrix::half(ctx);
+        (0..n)
+            .map(|k| {
+                let mut terms = vec![t1[k], t2[k]];
+                let d = frame.derivative(ctx, vgw, k);
+                terms.push(ctx.neg(d));
+                terms.push(t4[k]);
+                // c(v, e_k)^l = Σ_a c^l_ak v_a
+                for l in 0..n {
+                    for a in 0..n {
+                        let c = frame.structure_constant(a, k, l);
+                        if c != 0 {
+                            let c = ctx.int(-c);
+                            terms.push(ctx.mul(&[c, gw[l], v[a]]));
+                            terms.push(ctx.mul(&[c, gv[l], w[a]]));
+                        }
                     }
                 }
-            }
-            let s = ctx.add(&terms);
-            ctx.mul2(half, s)
-        })
-        .collect()
+                let s = ctx.add(&terms);
+                ctx.mul2(half, s)
+            })
+            .collect()
+    }
 }
 
 /// `C(v)` with rows `C[k] = Γ(v, e_k)`, i.e. `C[k][p] = Σ_i v_i Γ_ikp` (used by `∇_v P`).
 pub fn contraction_matrix(ctx: &mut Ctx, frame: &Frame, g: &Mat, v: &[Id]) -> Mat {
     let n = g.rows;
+    let along_v = AlongV::new(ctx, frame, g, v);
     let mut data = Vec::with_capacity(n * n);
     for k in 0..n {
         let e: Vec<Id> = (0..n)
             .map(|j| if j == k { ctx.one() } else { ctx.zero() })
             .collect();
-        data.extend(contraction(ctx, frame, g, v, &e));
+        data.extend(along_v.contract(ctx, frame, g, &e));
     }
     Mat::new(n, n, data)
 }

@@ -3,10 +3,11 @@
 //!
 //! Each block is compiled once: a register file holds its inputs followed by its auxiliary
 //! symbols in creation order, so every compute step reads a prefix of the file and writes the next
-//! slots. Factorisations are an in-place LU with partial pivoting; evaluation does not allocate.
+//! slots. Factorisations are an in-place LU with partial pivoting, bound matrices are row-major
+//! buffers; evaluation does not allocate.
 
 use crate::model::{Model, block_symbols};
-use crate::plan::{Block, BlockKind, FactorId, InputGroup, Step};
+use crate::plan::{Block, BlockKind, FactorId, InputGroup, MatrixId, Step};
 use nhpid_sym::{Ctx, Id, Program, SymError, Tape};
 use std::collections::HashMap;
 
@@ -70,6 +71,16 @@ enum Op {
         rhs: Vec<Source>,
         first: usize,
     },
+    Matrix {
+        id: usize,
+        entries: Vec<Source>,
+    },
+    Apply {
+        id: usize,
+        transpose: bool,
+        vector: Vec<Source>,
+        first: usize,
+    },
 }
 
 #[derive(Clone, Copy)]
@@ -84,6 +95,8 @@ struct Compiled {
     slots: usize,
     ops: Vec<Op>,
     factor_dims: Vec<usize>,
+    /// `(rows, cols)` of each bound matrix.
+    matrix_shapes: Vec<(usize, usize)>,
     outputs: Tape,
     output_len: usize,
 }
@@ -94,6 +107,7 @@ pub struct Workspace {
     scratch: Vec<f64>,
     tmp: Vec<f64>,
     lu: Vec<(Vec<f64>, Vec<usize>)>,
+    matrices: Vec<Vec<f64>>,
 }
 
 /// Compiled tapes of every block of a model.
@@ -103,6 +117,8 @@ pub struct Evaluator {
     max_scratch: usize,
     max_factor: usize,
     max_factors: usize,
+    max_matrix: usize,
+    max_matrices: usize,
 }
 
 fn source(ctx: &Ctx, slot_of: &HashMap<Id, usize>, e: Id) -> Source {
@@ -131,6 +147,7 @@ fn compile(ctx: &Ctx, model: &Model, block: &Block) -> Result<Compiled, SymError
         .sum();
     let mut ops = Vec::new();
     let mut factor_dims = Vec::new();
+    let mut matrix_shapes = Vec::new();
     for step in &block.plan.steps {
         match step {
             Step::Compute { targets, exprs, .. } => {
@@ -174,6 +191,35 @@ fn compile(ctx: &Ctx, model: &Model, block: &Block) -> Result<Compiled, SymError
                 });
                 avail += results.len();
             }
+            Step::Matrix {
+                id: MatrixId(id),
+                rows,
+                cols,
+                entries,
+                ..
+            } => {
+                if matrix_shapes.len() <= *id {
+                    matrix_shapes.resize(id + 1, (0, 0));
+                }
+                matrix_shapes[*id] = (*rows, *cols);
+                let entries = entries.iter().map(|&e| source(ctx, &slot_of, e)).collect();
+                ops.push(Op::Matrix { id: *id, entries });
+            }
+            Step::Apply {
+                matrix: MatrixId(id),
+                transpose,
+                vector,
+                results,
+            } => {
+                let vector = vector.iter().map(|&e| source(ctx, &slot_of, e)).collect();
+                ops.push(Op::Apply {
+                    id: *id,
+                    transpose: *transpose,
+                    vector,
+                    first: avail,
+                });
+                avail += results.len();
+            }
         }
     }
     let outs = block.output_exprs();
@@ -184,6 +230,7 @@ fn compile(ctx: &Ctx, model: &Model, block: &Block) -> Result<Compiled, SymError
         slots: avail,
         ops,
         factor_dims,
+        matrix_shapes,
         outputs: Tape::from_program(&p),
         output_len: outs.len(),
     })
@@ -280,12 +327,25 @@ impl Evaluator {
             .map(|b| b.factor_dims.len())
             .max()
             .unwrap_or(0);
+        let max_matrix = blocks
+            .iter()
+            .flat_map(|b| b.matrix_shapes.iter().map(|(r, c)| r.max(c)))
+            .max()
+            .copied()
+            .unwrap_or(0);
+        let max_matrices = blocks
+            .iter()
+            .map(|b| b.matrix_shapes.len())
+            .max()
+            .unwrap_or(0);
         Ok(Evaluator {
             blocks,
             max_slots,
             max_scratch,
             max_factor,
             max_factors,
+            max_matrix,
+            max_matrices,
         })
     }
 
@@ -295,9 +355,12 @@ impl Evaluator {
         Workspace {
             slots: vec![0.0; self.max_slots],
             scratch: vec![0.0; self.max_scratch.max(1)],
-            tmp: vec![0.0; 2 * k.max(self.max_scratch).max(1)],
+            tmp: vec![0.0; 2 * k.max(self.max_scratch).max(self.max_matrix).max(1)],
             lu: (0..self.max_factors)
                 .map(|_| (vec![0.0; k * k], vec![0; k]))
+                .collect(),
+            matrices: (0..self.max_matrices)
+                .map(|_| vec![0.0; self.max_matrix * self.max_matrix])
                 .collect(),
         }
     }
@@ -345,7 +408,12 @@ impl Evaluator {
             scratch,
             tmp,
             lu,
+            matrices,
         } = ws;
+        let read = |slots: &[f64], s: &Source| match *s {
+            Source::Slot(i) => slots[i],
+            Source::Const(c) => c,
+        };
         for op in &b.ops {
             match op {
                 Op::Tape { tape, avail, first } => {
@@ -382,6 +450,37 @@ impl Evaluator {
                     let (a, piv) = &lu[*id];
                     lu_solve(&a[..k * k], &piv[..k], k, rb, &mut xb[..k]);
                     slots[*first..*first + k].copy_from_slice(&xb[..k]);
+                }
+                Op::Matrix { id, entries } => {
+                    for (dst, s) in matrices[*id].iter_mut().zip(entries) {
+                        *dst = read(slots, s);
+                    }
+                }
+                Op::Apply {
+                    id,
+                    transpose,
+                    vector,
+                    first,
+                } => {
+                    let (r, c) = b.matrix_shapes[*id];
+                    let m = &matrices[*id];
+                    let (inner, outer) = if *transpose { (r, c) } else { (c, r) };
+                    let x = &mut tmp[..inner];
+                    for (dst, s) in x.iter_mut().zip(vector) {
+                        *dst = read(slots, s);
+                    }
+                    for i in 0..outer {
+                        let mut acc = 0.0;
+                        for (j, &xj) in x.iter().enumerate() {
+                            let e = if *transpose {
+                                m[j * c + i]
+                            } else {
+                                m[i * c + j]
+                            };
+                            acc += e * xj;
+                        }
+                        slots[*first + i] = acc;
+                    }
                 }
             }
         }

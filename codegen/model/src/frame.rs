@@ -4,6 +4,7 @@
 //! body frame `X_a(Q) = Q·hat(e_a)` with structure constants `[X_a, X_b] = Σ_l ε_abl X_l`.
 //! A new factor (`SO2`, `SE2`, ...) adds its symbols, its field action and its constants here.
 
+use crate::matrix::Mat;
 use crate::symbols::{FactorSymbols, StateSymbols};
 use nhpid_sym::{Ctx, Id};
 
@@ -82,10 +83,19 @@ impl Frame {
         ctx.directional(e, &field)
     }
 
-    /// The action of `Σ_a w_a X_a` on each symbol, merged per symbol.
+    /// [`Self::along`] for every entry of a matrix, building the field once.
+    pub fn along_matrix(&self, ctx: &mut Ctx, m: &Mat, w: &[Id]) -> Mat {
+        let field = self.field_of(ctx, w);
+        m.map(|e| ctx.directional(e, &field))
+    }
+
+    /// The action of `Σ_a w_a X_a` on each symbol, merged per symbol (zero components skipped).
     pub fn field_of(&self, ctx: &mut Ctx, w: &[Id]) -> Vec<(Id, Id)> {
         let mut merged: Vec<(Id, Vec<Id>)> = Vec::new();
         for (a, field) in self.fields.iter().enumerate() {
+            if ctx.as_rational(w[a]).is_some_and(|r| r.is_zero()) {
+                continue;
+            }
             for &(s, xs) in field {
                 let t = ctx.mul2(w[a], xs);
                 match merged.iter_mut().find(|(m, _)| *m == s) {

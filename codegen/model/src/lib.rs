@@ -30,6 +30,6 @@ pub use eval::{BlockInputs, EvalError, Evaluator, Workspace};
 pub use frame::Frame;
 pub use matrix::Mat;
 pub use model::{Model, ModelOptions, RouteCost};
-pub use plan::{Block, BlockKind, FactorId, InputGroup, Output, Plan, SolveCost, Step};
+pub use plan::{Block, BlockKind, FactorId, InputGroup, MatrixId, Output, Plan, SolveCost, Step};
 pub use route::RouteKind;
 pub use symbols::StateSymbols;

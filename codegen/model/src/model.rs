@@ -231,8 +231,10 @@ pub(crate) fn block_symbols(syms: &StateSymbols, block: &Block) -> Vec<Id> {
     for s in &block.plan.steps {
         match s {
             Step::Compute { targets, .. } => all.extend_from_slice(targets),
-            Step::Solve { results, .. } => all.extend_from_slice(results),
-            Step::Factor { .. } => {}
+            Step::Solve { results, .. } | Step::Apply { results, .. } => {
+                all.extend_from_slice(results)
+            }
+            Step::Factor { .. } | Step::Matrix { .. } => {}
         }
     }
     all

@@ -32,6 +32,10 @@ pub enum InputGroup {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct FactorId(pub usize);
 
+/// Names a bound numeric matrix within one plan.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct MatrixId(pub usize);
+
 /// One step of a plan.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Step {
@@ -54,6 +58,24 @@ pub enum Step {
     Solve {
         factor: FactorId,
         rhs: Vec<Id>,
+        results: Vec<Id>,
+    },
+    /// Bind the `rows × cols` matrix whose row-major entries are the (already computed)
+    /// auxiliary symbols or constants `entries`, for [`Step::Apply`]. Dense matrix–vector
+    /// products keep blocks that chain many of them (`∇_v P_{D*⊥}` on the numeric routes) at
+    /// `O(n²)` code per product instead of `O(n²)` symbolic terms per *entry* of a matrix product.
+    Matrix {
+        id: MatrixId,
+        label: String,
+        rows: usize,
+        cols: usize,
+        entries: Vec<Id>,
+    },
+    /// `results = M vector`, or `Mᵀ vector` when `transpose`, with a bound matrix.
+    Apply {
+        matrix: MatrixId,
+        transpose: bool,
+        vector: Vec<Id>,
         results: Vec<Id>,
     },
 }
@@ -231,10 +253,12 @@ impl Block {
             .collect()
     }
 
-    /// Counted flops of the numeric steps (LU: `⅔k³`, each solve: `2k²`, multiply-add as 2).
+    /// Counted flops of the numeric steps (LU: `⅔k³`, each solve: `2k²`, a dense `r × c`
+    /// product: `2rc`; multiply-add as 2).
     pub fn solve_cost(&self) -> SolveCost {
         let mut c = SolveCost::default();
         let mut dims = std::collections::HashMap::new();
+        let mut shapes = std::collections::HashMap::new();
         for s in &self.plan.steps {
             match s {
                 Step::Factor { id, dim, .. } => {
@@ -246,6 +270,13 @@ impl Block {
                     let k = dims[factor];
                     c.solve_flops += (2 * k * k) as u64;
                     c.solves += 1;
+                }
+                Step::Matrix { id, rows, cols, .. } => {
+                    shapes.insert(*id, rows * cols);
+                }
+                Step::Apply { matrix, .. } => {
+                    c.product_flops += 2 * shapes[matrix] as u64;
+                    c.products += 1;
                 }
                 Step::Compute { .. } => {}
             }
@@ -259,12 +290,15 @@ impl Block {
 pub struct SolveCost {
     pub factors: u32,
     pub solves: u32,
+    /// Dense matrix–vector products ([`Step::Apply`]).
+    pub products: u32,
     pub factor_flops: u64,
     pub solve_flops: u64,
+    pub product_flops: u64,
 }
 
 impl SolveCost {
     pub fn total(&self) -> u64 {
-        self.factor_flops + self.solve_flops
+        self.factor_flops + self.solve_flops + self.product_flops
     }
 }

@@ -7,7 +7,7 @@
 //! are cheap (a diagonal metric, at most three constraints); otherwise the plan factorises `K`.
 
 use crate::matrix::Mat;
-use crate::plan::{FactorId, Step};
+use crate::plan::{FactorId, MatrixId, Step};
 use nhpid_sym::{Ctx, Id, SymbolKind};
 
 /// Which projection route a model uses.
@@ -38,6 +38,8 @@ pub struct PlanBuilder {
     pub steps: Vec<Step>,
     labels: Vec<String>,
     factors: usize,
+    /// `(rows, cols)` of each bound matrix.
+    matrices: Vec<(usize, usize)>,
 }
 
 impl PlanBuilder {
@@ -47,6 +49,7 @@ impl PlanBuilder {
             steps: Vec::new(),
             labels: Vec::new(),
             factors: 0,
+            matrices: Vec::new(),
         }
     }
 
@@ -131,6 +134,55 @@ impl PlanBuilder {
         self.steps.push(Step::Solve {
             factor,
             rhs,
+            results: results.clone(),
+        });
+        results
+    }
+}
+
+impl PlanBuilder {
+    /// Bind a matrix for dense products ([`Step::Apply`]).
+    pub fn matrix(&mut self, ctx: &mut Ctx, label: &str, m: &Mat) -> MatrixId {
+        let entries = self.compute(ctx, &format!("{label}_entries"), &m.data);
+        let id = MatrixId(self.matrices.len());
+        self.matrices.push((m.rows, m.cols));
+        let label = self.unique_label(label);
+        self.steps.push(Step::Matrix {
+            id,
+            label,
+            rows: m.rows,
+            cols: m.cols,
+            entries,
+        });
+        id
+    }
+
+    /// `M v` (`Mᵀ v` when `transpose`) with a bound matrix; returns the result's auxiliaries.
+    pub fn apply(
+        &mut self,
+        ctx: &mut Ctx,
+        matrix: MatrixId,
+        transpose: bool,
+        label: &str,
+        v: &[Id],
+    ) -> Vec<Id> {
+        let (r, c) = self.matrices[matrix.0];
+        let (inner, outer) = if transpose { (r, c) } else { (c, r) };
+        assert_eq!(v.len(), inner, "matrix–vector shapes");
+        let vector = self.compute(ctx, &format!("{label}_arg"), v);
+        let label = self.unique_label(label);
+        let results: Vec<Id> = (0..outer)
+            .map(|i| {
+                ctx.symbol(
+                    &format!("aux:{}:{label}_{i}", self.block),
+                    SymbolKind::Auxiliary,
+                )
+            })
+            .collect();
+        self.steps.push(Step::Apply {
+            matrix,
+            transpose,
+            vector,
             results: results.clone(),
         });
         results

@@ -3,9 +3,10 @@
 //! To differentiate an expression that reads auxiliary symbols, each auxiliary it depends on gets
 //! a tangent: a computed auxiliary `t = e` has `ṫ = Σ_s ∂e/∂s · ṡ`; a solve result `K x = b` has
 //! `ẋ = K⁻¹ (ḃ − K̇ x)`, one more solve with the same factorisation. Only the auxiliaries the
-//! expression actually depends on are differentiated.
+//! expression actually depends on are differentiated. A product `x = M y` with a bound matrix has
+//! `ẋ = Ṁ y + M ẏ`: the second term is one more product with the same matrix.
 
-use crate::plan::{FactorId, Step};
+use crate::plan::{FactorId, MatrixId, Step};
 use crate::route::PlanBuilder;
 use nhpid_sym::{Ctx, Id};
 use std::collections::{HashMap, HashSet};
@@ -38,7 +39,20 @@ pub fn time_derivative(ctx: &mut Ctx, pb: &mut PlanBuilder, e: Id, field: &[(Id,
                     }
                 }
             }
-            Step::Factor { .. } => {}
+            Step::Apply {
+                matrix,
+                vector,
+                results,
+                ..
+            } => {
+                if results.iter().any(|r| needed.contains(r)) {
+                    needed.extend(vector.iter().copied());
+                    if let Some((_, m)) = bound_matrix(&steps, *matrix) {
+                        needed.extend(m.iter().copied());
+                    }
+                }
+            }
+            Step::Factor { .. } | Step::Matrix { .. } => {}
         }
     }
     // Forward pass: tangents of the needed auxiliaries, in step order.
@@ -84,10 +98,55 @@ pub fn time_derivative(ctx: &mut Ctx, pb: &mut PlanBuilder, e: Id, field: &[(Id,
                     rate_of.insert(*x, xd);
                 }
             }
-            Step::Factor { .. } => {}
+            Step::Apply {
+                matrix,
+                transpose,
+                vector,
+                results,
+            } => {
+                if !results.iter().any(|r| needed.contains(r)) {
+                    continue;
+                }
+                let (cols, m) = bound_matrix(&steps, *matrix).expect("product follows its matrix");
+                let rate =
+                    |ctx: &mut Ctx, s: Id| rate_of.get(&s).copied().unwrap_or_else(|| ctx.zero());
+                let ydot: Vec<Id> = vector.iter().map(|&y| rate(ctx, y)).collect();
+                let mut xdot = pb.apply(ctx, *matrix, *transpose, "tangent", &ydot);
+                // + Ṁ y, entry by entry (`(Ṁᵀ y)_i = Σ_j Ṁ_ji y_j` when transposed).
+                for (i, xd) in xdot.iter_mut().enumerate() {
+                    let mut terms = vec![*xd];
+                    for (j, &y) in vector.iter().enumerate() {
+                        let e = if *transpose {
+                            m[j * cols + i]
+                        } else {
+                            m[i * cols + j]
+                        };
+                        let md = rate(ctx, e);
+                        terms.push(ctx.mul2(md, y));
+                    }
+                    *xd = ctx.add(&terms);
+                }
+                for (x, xd) in results.iter().zip(xdot) {
+                    rates.push((*x, xd));
+                    rate_of.insert(*x, xd);
+                }
+            }
+            Step::Factor { .. } | Step::Matrix { .. } => {}
         }
     }
     ctx.directional(e, &rates)
+}
+
+fn bound_matrix(steps: &[Step], id: MatrixId) -> Option<(usize, Vec<Id>)> {
+    steps.iter().find_map(|s| match s {
+        Step::Matrix {
+            id: m,
+            cols,
+            entries,
+            ..
+        } if *m == id => Some((*cols, entries.clone())),
+        _ => None,
+    })
 }
 
 fn factor_matrix(steps: &[Step], id: FactorId) -> Option<Vec<Id>> {

@@ -130,6 +130,9 @@ impl Ctx {
     pub fn directional(&mut self, e: Id, field: &[(Id, Id)]) -> Id {
         let mut terms = Vec::with_capacity(field.len());
         for &(s, comp) in field {
+            if self.is_zero_num(comp) {
+                continue;
+            }
             let d = self.diff(e, s);
             if !self.is_zero_num(d) {
                 terms.push(self.mul2(d, comp));
