@@ -131,7 +131,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `Gamma_vv` (4-vector).
         ///
-        /// Cost: 5 add, 33 mul, 2 trig (78).
+        /// Cost: 2 add, 15 mul, 2 trig (57).
         pub fn coriolis(&self, q: &[f64; 4], v: &[f64; 4]) -> SVector<f64, 4> {
             let th1 = q[3];
             let dx = v[0];
@@ -141,14 +141,12 @@ pub mod ntrailer1 {
             let m = self.m;
 
             let (s_th1, c_th1) = th1.sin_cos();
+            let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
             SVector::from([
                 d * m * (dth1 * dth1) * c_th1,
                 d * m * (dth1 * dth1) * s_th1,
                 0.0,
-                0.5 * (2.0 * d * m * dth1 * dx * c_th1 + 2.0 * d * m * dth1 * dy * s_th1
-                    - (d * m * dth1 * dy * s_th1
-                        + d * m * dth1 * dx * c_th1
-                        + dth1 * (d * m * dx * c_th1 + d * m * dy * s_th1))),
+                0.5 * d * m * dth1 * (t_5f949a - t_5f949a),
             ])
         }
 
@@ -156,7 +154,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `A` (2×4).
         ///
-        /// Cost: 3 add, 4 mul, 4 trig (87).
+        /// Cost: 3 add, 3 mul, 4 trig (86).
         pub fn constraints(&self, q: &[f64; 4]) -> SMatrix<f64, 2, 4> {
             let th0 = q[2];
             let th1 = q[3];
@@ -166,12 +164,7 @@ pub mod ntrailer1 {
             let (s_th1, c_th1) = th1.sin_cos();
             rows([
                 [s_th0, -c_th0, 0.0, 0.0],
-                [
-                    s_th1,
-                    -c_th1,
-                    0.0,
-                    d * (s_th1 * s_th1) + d * (c_th1 * c_th1),
-                ],
+                [s_th1, -c_th1, 0.0, d * (c_th1 * c_th1 + s_th1 * s_th1)],
             ])
         }
 
@@ -214,7 +207,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(P_D, P_Dstar, P_Dstar_perp)`: `P_D` (4×4), `P_Dstar` (4×4), `P_Dstar_perp` (4×4).
         ///
-        /// Cost: 21 add, 11 mul, 4 trig (112); 1 LU factorisation(s) and 4 solve(s), 4 matrix–vector product(s), 560 flops.
+        /// Cost: 21 add, 10 mul, 4 trig (111); 1 LU factorisation(s) and 4 solve(s), 4 matrix–vector product(s), 560 flops.
         ///
         /// # Errors
         ///
@@ -240,7 +233,7 @@ pub mod ntrailer1 {
                 [t_53ac8b, -(d * m * c_th1), 0.0, t_6154fb],
             ]);
             let (s_th0, c_th0) = th0.sin_cos();
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
+            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -248,9 +241,9 @@ pub mod ntrailer1 {
                     [2.0 * m, 0.0, 0.0, t_53ac8b, s_th0, s_th1],
                     [0.0, 2.0 * m, 0.0, -(d * m * c_th1), -c_th0, -c_th1],
                     [0.0, 0.0, j, 0.0, 0.0, 0.0],
-                    [t_53ac8b, -(d * m * c_th1), 0.0, t_6154fb, 0.0, t_6e457c],
+                    [t_53ac8b, -(d * m * c_th1), 0.0, t_6154fb, 0.0, t_a041c0],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0],
-                    [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0],
+                    [s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0],
                 ]),
                 "KKT",
             )?;
@@ -352,7 +345,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (4-vector), `P_Dstar_dV` (4-vector).
         ///
-        /// Cost: 17 add, 40 mul, 10 div, 4 trig (177); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 18 add, 25 mul, 7 div, 4 trig (151); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -372,23 +365,22 @@ pub mod ntrailer1 {
 
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
-            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb * inv_d;
-            let t_ca6072 = c_th1 * t_6154fb * inv_d - d * m * c_th1;
-            let t_ccc861 = m * s_th1 * c_th1;
+            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
+            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 * inv_d),
-                        t_ccc861 - s_th1 * t_ca6072 * inv_d,
+                        s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m,
+                        s_th1 * c_th1 * (m - t_10b0d3),
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_289ea3 * inv_d + t_ccc861,
-                        c_th1 * t_ca6072 * inv_d + 2.0 * m - m * (c_th1 * c_th1),
+                        s_th1 * c_th1 * (m + t_6d10d5),
+                        c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m,
                         0.0,
                         -c_th0,
                     ],
@@ -408,13 +400,13 @@ pub mod ntrailer1 {
                 "reduced KKT",
             )?;
 
-            let t_847be8 = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
-            let p_d_grad_v = SVector::from([grad[0], grad[1], grad[2], t_847be8]);
+            let t_46dbeb = grad[1] * c_th1 - grad[0] * s_th1;
+            let p_d_grad_v = SVector::from([grad[0], grad[1], grad[2], t_46dbeb * inv_d]);
             let p_dstar_d_v = SVector::from([
-                d * m * s_th1 * t_847be8 + 2.0 * grad[0] * m,
-                2.0 * grad[1] * m - d * m * c_th1 * t_847be8,
+                m * (s_th1 * t_46dbeb + 2.0 * grad[0]),
+                m * (2.0 * grad[1] - c_th1 * t_46dbeb),
                 grad[2] * j,
-                t_6154fb * t_847be8 + grad[0] * d * m * s_th1 - grad[1] * d * m * c_th1,
+                d * m * (grad[0] * s_th1 - grad[1] * c_th1) + t_6154fb * t_46dbeb * inv_d,
             ]);
             finite(
                 "projected_gradient",
@@ -427,7 +419,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `nabla_P_Dstar_perp` (4×4).
         ///
-        /// Cost: 71 add, 28 mul, 4 trig (179); 2 LU factorisation(s) and 16 solve(s), 28 matrix–vector product(s), 1946 flops.
+        /// Cost: 71 add, 25 mul, 4 trig (176); 2 LU factorisation(s) and 16 solve(s), 28 matrix–vector product(s), 1946 flops.
         ///
         /// # Errors
         ///
@@ -484,14 +476,14 @@ pub mod ntrailer1 {
                 [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0],
                 [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0],
             ]);
-            let t_6bccc3 = d * m * dx * c_th1 + d * m * dy * s_th1;
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0],
-                [t_2d1d23, t_c380c5, 0.0, 0.5 * (t_6bccc3 - t_6bccc3)],
+                [t_2d1d23, t_c380c5, 0.0, 0.5 * d * m * (t_7cac14 - t_7cac14)],
             ]);
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
+            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -499,9 +491,9 @@ pub mod ntrailer1 {
                     [2.0 * m, 0.0, 0.0, t_53ac8b, s_th0, s_th1],
                     [0.0, 2.0 * m, 0.0, -(d * m * c_th1), -c_th0, -c_th1],
                     [0.0, 0.0, j, 0.0, 0.0, 0.0],
-                    [t_53ac8b, -(d * m * c_th1), 0.0, t_6154fb, 0.0, t_6e457c],
+                    [t_53ac8b, -(d * m * c_th1), 0.0, t_6154fb, 0.0, t_a041c0],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0],
-                    [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0],
+                    [s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0],
                 ]),
                 "KKT",
             )?;
@@ -661,7 +653,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (4-vector), `multiplier` (4-vector).
         ///
-        /// Cost: 75 add, 112 mul, 12 div, 4 trig (315); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 730 flops.
+        /// Cost: 74 add, 94 mul, 7 div, 4 trig (276); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 730 flops.
         ///
         /// # Errors
         ///
@@ -688,26 +680,23 @@ pub mod ntrailer1 {
             let inv_d = 1.0 / d;
 
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_53ac8b = d * m * s_th1;
             let t_6154fb = j + m * (d * d);
-            let t_289ea3 = t_53ac8b - s_th1 * t_6154fb * inv_d;
-            let t_916c11 = d * m * c_th1;
-            let t_ca6072 = c_th1 * t_6154fb * inv_d - t_916c11;
-            let t_ccc861 = m * s_th1 * c_th1;
+            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
+            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 * inv_d),
-                        t_ccc861 - s_th1 * t_ca6072 * inv_d,
+                        s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m,
+                        s_th1 * c_th1 * (m - t_10b0d3),
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_289ea3 * inv_d + t_ccc861,
-                        c_th1 * t_ca6072 * inv_d + 2.0 * m - m * (c_th1 * c_th1),
+                        s_th1 * c_th1 * (m + t_6d10d5),
+                        c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m,
                         0.0,
                         -c_th0,
                     ],
@@ -716,29 +705,29 @@ pub mod ntrailer1 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_6bccc3 = d * m * dx * c_th1 + d * m * dy * s_th1;
-            let t_4fdcf4 = 0.5
-                * (2.0 * d * m * dth1 * dx * c_th1 + 2.0 * d * m * dth1 * dy * s_th1
-                    - (d * m * dth1 * dy * s_th1 + d * m * dth1 * dx * c_th1 + dth1 * t_6bccc3));
-            let t_0d1fa8 = gamma_dth1 + t_6154fb * t_d216b2 * inv_d - t_4fdcf4;
-            let t_a62c16 = d * m * (dth1 * dth1) * c_th1;
-            let t_35b109 = d * m * (dth1 * dth1) * s_th1;
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
+            let t_6ed299 = gamma_dth1
+                + dth1 * (t_6154fb * t_7cac14 * inv_d - 0.5 * d * m * (t_5f949a - t_5f949a));
             let force = solve(
                 &rkkt_lu,
                 [
-                    gamma_dx + m * s_th1 * t_d216b2 - (s_th1 * t_0d1fa8 * inv_d + t_a62c16),
-                    gamma_dy + c_th1 * t_0d1fa8 * inv_d - (m * c_th1 * t_d216b2 + t_35b109),
+                    gamma_dx + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
+                        - s_th1 * t_6ed299 * inv_d,
+                    gamma_dy
+                        + c_th1 * t_6ed299 * inv_d
+                        + m * -(dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1),
                     gamma_dth0,
-                    -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
+                    -(dth0 * (dy * s_th0 + dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
+            let t_53ac8b = d * m * s_th1;
             let metric_matrix = rows([
                 [2.0 * m, 0.0, 0.0, t_53ac8b],
-                [0.0, 2.0 * m, 0.0, -t_916c11],
+                [0.0, 2.0 * m, 0.0, -(d * m * c_th1)],
                 [0.0, 0.0, j, 0.0],
-                [t_53ac8b, -t_916c11, 0.0, t_6154fb],
+                [t_53ac8b, -(d * m * c_th1), 0.0, t_6154fb],
             ]);
             let t_2d1d23 = d * m * dth1 * c_th1;
             let t_c380c5 = d * m * dth1 * s_th1;
@@ -756,19 +745,19 @@ pub mod ntrailer1 {
                 [0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0],
-                [t_2d1d23, t_c380c5, 0.0, 0.5 * (t_6bccc3 - t_6bccc3)],
+                [t_2d1d23, t_c380c5, 0.0, 0.5 * d * m * (t_7cac14 - t_7cac14)],
             ]);
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
+            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
                 rows([
                     [2.0 * m, 0.0, 0.0, t_53ac8b, s_th0, s_th1],
-                    [0.0, 2.0 * m, 0.0, -t_916c11, -c_th0, -c_th1],
+                    [0.0, 2.0 * m, 0.0, -(d * m * c_th1), -c_th0, -c_th1],
                     [0.0, 0.0, j, 0.0, 0.0, 0.0],
-                    [t_53ac8b, -t_916c11, 0.0, t_6154fb, 0.0, t_6e457c],
+                    [t_53ac8b, -(d * m * c_th1), 0.0, t_6154fb, 0.0, t_a041c0],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0],
-                    [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0],
+                    [s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0],
                 ]),
                 "KKT",
             )?;
@@ -781,10 +770,10 @@ pub mod ntrailer1 {
             let kinv_y = solve(
                 &kkt_lu,
                 [
-                    2.0 * m * dx + t_c380c5,
-                    2.0 * m * dy - t_2d1d23,
+                    m * (2.0 * dx + d * dth1 * s_th1),
+                    m * (2.0 * dy - d * dth1 * c_th1),
                     j * dth0,
-                    d * m * dx * s_th1 + dth1 * t_6154fb - d * m * dy * c_th1,
+                    d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb,
                     0.0,
                     0.0,
                 ],
@@ -815,7 +804,7 @@ pub mod ntrailer1 {
             )?;
             let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<4>(0);
 
-            let t_f45a2d = force[1] * c_th1 * inv_d - (force[0] * s_th1 * inv_d + t_d216b2 * inv_d);
+            let t_653fb4 = force[1] * c_th1 - (force[0] * s_th1 + dth1 * t_7cac14);
             let paper = SVector::from([
                 -(c_uy[0] + g_udot_y[0] + gamma_dx - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
                 -(c_uy[1] + g_udot_y[1] + gamma_dy - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
@@ -825,11 +814,13 @@ pub mod ntrailer1 {
                     - (gdot_uy[3] + g_u_gamma[3] + g_u_c_ginv_y[3])),
             ]);
             let multiplier = SVector::from([
-                2.0 * force[0] * m + d * m * s_th1 * t_f45a2d - (gamma_dx - t_a62c16),
-                2.0 * force[1] * m - (d * m * c_th1 * t_f45a2d + (gamma_dy - t_35b109)),
+                m * (2.0 * force[0] + s_th1 * t_653fb4)
+                    - (gamma_dx - d * m * (dth1 * dth1) * c_th1),
+                m * (2.0 * force[1] - c_th1 * t_653fb4)
+                    - (gamma_dy - d * m * (dth1 * dth1) * s_th1),
                 force[2] * j - gamma_dth0,
-                force[0] * d * m * s_th1 + t_6154fb * t_f45a2d
-                    - (gamma_dth1 - t_4fdcf4 + force[1] * d * m * c_th1),
+                t_6154fb * t_653fb4 * inv_d + d * m * (force[0] * s_th1 - force[1] * c_th1)
+                    - (gamma_dth1 - 0.5 * d * m * dth1 * (t_5f949a - t_5f949a)),
             ]);
             finite(
                 "constraint_force",
@@ -842,7 +833,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `gamma` (4-vector).
         ///
-        /// Cost: 37 add, 88 mul, 10 div, 4 trig (245); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 38 add, 59 mul, 6 div, 4 trig (201); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -875,23 +866,22 @@ pub mod ntrailer1 {
 
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
-            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb * inv_d;
-            let t_ca6072 = c_th1 * t_6154fb * inv_d - d * m * c_th1;
-            let t_ccc861 = m * s_th1 * c_th1;
+            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
+            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 * inv_d),
-                        t_ccc861 - s_th1 * t_ca6072 * inv_d,
+                        s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m,
+                        s_th1 * c_th1 * (m - t_10b0d3),
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_289ea3 * inv_d + t_ccc861,
-                        c_th1 * t_ca6072 * inv_d + 2.0 * m - m * (c_th1 * c_th1),
+                        s_th1 * c_th1 * (m + t_6d10d5),
+                        c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m,
                         0.0,
                         -c_th0,
                     ],
@@ -911,19 +901,19 @@ pub mod ntrailer1 {
                 "reduced KKT",
             )?;
 
-            let t_3ecd2d = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
+            let t_dafe39 = grad[1] * c_th1 - grad[0] * s_th1;
             let gamma_2 = SVector::from([
-                -(ki * (2.0 * m * z_dx + d * m * z_dth1 * s_th1)
-                    + kp * (d * m * s_th1 * t_3ecd2d + 2.0 * grad[0] * m)
-                    + kd * (2.0 * m * dx + d * m * dth1 * s_th1)),
-                -(ki * (2.0 * m * z_dy - d * m * z_dth1 * c_th1)
-                    + kp * (2.0 * grad[1] * m - d * m * c_th1 * t_3ecd2d)
-                    + kd * (2.0 * m * dy - d * m * dth1 * c_th1)),
-                -(ki * j * z_dth0 + kd * j * dth0 + grad[2] * kp * j),
-                -(kd * (d * m * dx * s_th1 + dth1 * t_6154fb - d * m * dy * c_th1)
-                    + ki * (d * m * z_dx * s_th1 + z_dth1 * t_6154fb - d * m * z_dy * c_th1)
-                    + kp * (t_6154fb * t_3ecd2d + grad[0] * d * m * s_th1
-                        - grad[1] * d * m * c_th1)),
+                -(m * (kd * (2.0 * dx + d * dth1 * s_th1)
+                    + kp * (s_th1 * t_dafe39 + 2.0 * grad[0])
+                    + ki * (2.0 * z_dx + d * z_dth1 * s_th1))),
+                -(m * (kd * (2.0 * dy - d * dth1 * c_th1)
+                    + kp * (2.0 * grad[1] - c_th1 * t_dafe39)
+                    + ki * (2.0 * z_dy - d * z_dth1 * c_th1))),
+                -(j * (grad[2] * kp + kd * dth0 + ki * z_dth0)),
+                -(ki * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
+                    + kp * (d * m * (grad[0] * s_th1 - grad[1] * c_th1)
+                        + t_6154fb * t_dafe39 * inv_d)
+                    + kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
             Ok(gamma_2)
@@ -933,7 +923,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `z_dot` (4-vector).
         ///
-        /// Cost: 30 add, 68 mul, 12 div, 4 trig (226); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 28 add, 40 mul, 7 div, 4 trig (176); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -962,23 +952,22 @@ pub mod ntrailer1 {
 
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
-            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb * inv_d;
-            let t_ca6072 = c_th1 * t_6154fb * inv_d - d * m * c_th1;
-            let t_ccc861 = m * s_th1 * c_th1;
+            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
+            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 * inv_d),
-                        t_ccc861 - s_th1 * t_ca6072 * inv_d,
+                        s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m,
+                        s_th1 * c_th1 * (m - t_10b0d3),
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_289ea3 * inv_d + t_ccc861,
-                        c_th1 * t_ca6072 * inv_d + 2.0 * m - m * (c_th1 * c_th1),
+                        s_th1 * c_th1 * (m + t_6d10d5),
+                        c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m,
                         0.0,
                         -c_th0,
                     ],
@@ -987,27 +976,19 @@ pub mod ntrailer1 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_ce060e = d * m * dy * z_dth1 * s_th1;
-            let t_e9912b = d * m * dx * z_dth1 * c_th1;
-            let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_154912 = t_6154fb * t_275619 * inv_d + s_th1
-                - 0.5
-                    * (t_ce060e
-                        + t_e9912b
-                        + d * m * dth1 * z_dx * c_th1
-                        + d * m * dth1 * z_dy * s_th1
-                        - (t_ce060e
-                            + dth1 * (d * m * z_dx * c_th1 + d * m * z_dy * s_th1)
-                            + t_e9912b));
+            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
+            let t_d5354d = z_dth1 * (dx * c_th1 + dy * s_th1) + dth1 * t_6528ef;
+            let t_f43e4c =
+                dth1 * t_6154fb * t_6528ef * inv_d + s_th1 - 0.5 * d * m * (t_d5354d - t_d5354d);
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x + m * s_th1 * t_275619
-                        - (d * m * dth1 * z_dth1 * c_th1 + s_th1 * t_154912 * inv_d),
-                    y + c_th1 * t_154912 * inv_d
-                        - (d * m * dth1 * z_dth1 * s_th1 + m * c_th1 * t_275619),
+                    x + m * dth1 * (s_th1 * t_6528ef - d * z_dth1 * c_th1)
+                        - s_th1 * t_f43e4c * inv_d,
+                    y + m * dth1 * -(c_th1 * t_6528ef + d * z_dth1 * s_th1)
+                        + c_th1 * t_f43e4c * inv_d,
                     s_th0,
-                    -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
+                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
@@ -1016,7 +997,7 @@ pub mod ntrailer1 {
                 zdot[0],
                 zdot[1],
                 zdot[2],
-                zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d),
+                (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -1026,7 +1007,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (4-vector), `z_dot` (4-vector).
         ///
-        /// Cost: 68 add, 166 mul, 18 div, 4 trig (386); 1 LU factorisation(s) and 2 solve(s), 106 flops.
+        /// Cost: 64 add, 99 mul, 11 div, 4 trig (287); 1 LU factorisation(s) and 2 solve(s), 106 flops.
         ///
         /// # Errors
         ///
@@ -1063,23 +1044,22 @@ pub mod ntrailer1 {
 
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
-            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb * inv_d;
-            let t_ca6072 = c_th1 * t_6154fb * inv_d - d * m * c_th1;
-            let t_ccc861 = m * s_th1 * c_th1;
+            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
+            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 * inv_d),
-                        t_ccc861 - s_th1 * t_ca6072 * inv_d,
+                        s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m,
+                        s_th1 * c_th1 * (m - t_10b0d3),
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_289ea3 * inv_d + t_ccc861,
-                        c_th1 * t_ca6072 * inv_d + 2.0 * m - m * (c_th1 * c_th1),
+                        s_th1 * c_th1 * (m + t_6d10d5),
+                        c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m,
                         0.0,
                         -c_th0,
                     ],
@@ -1088,57 +1068,46 @@ pub mod ntrailer1 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_c44ed6 = d_dth1 + t_6154fb * t_d216b2 * inv_d
-                - (0.5
-                    * (2.0 * d * m * dth1 * dx * c_th1 + 2.0 * d * m * dth1 * dy * s_th1
-                        - (d * m * dth1 * dy * s_th1
-                            + d * m * dth1 * dx * c_th1
-                            + dth1 * (d * m * dx * c_th1 + d * m * dy * s_th1)))
-                    + ki * (d * m * z_dx * s_th1 + z_dth1 * t_6154fb - d * m * z_dy * c_th1)
-                    + kp * s_th1
-                    + kd * (d * m * dx * s_th1 + dth1 * t_6154fb - d * m * dy * c_th1));
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
+            let t_d06e38 = d_dth1
+                + dth1 * (t_6154fb * t_7cac14 * inv_d - 0.5 * d * m * (t_5f949a - t_5f949a))
+                - (ki * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
+                    + kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)
+                    + kp * s_th1);
+            let t_003982 = d * z_dth1 * s_th1;
+            let t_08888f = d * z_dth1 * c_th1;
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx + m * s_th1 * t_d216b2
-                        - (kd * (2.0 * m * dx + d * m * dth1 * s_th1)
-                            + ki * (2.0 * m * z_dx + d * m * z_dth1 * s_th1)
-                            + s_th1 * t_c44ed6 * inv_d
-                            + kp * x
-                            + d * m * (dth1 * dth1) * c_th1),
-                    d_dy + c_th1 * t_c44ed6 * inv_d
-                        - (ki * (2.0 * m * z_dy - d * m * z_dth1 * c_th1)
-                            + m * c_th1 * t_d216b2
-                            + kd * (2.0 * m * dy - d * m * dth1 * c_th1)
-                            + d * m * (dth1 * dth1) * s_th1
-                            + kp * y),
-                    d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
-                    -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
+                    d_dx + m
+                        * (dth1 * s_th1 * t_7cac14
+                            - (ki * (2.0 * z_dx + t_003982)
+                                + d * (dth1 * dth1) * c_th1
+                                + kd * (2.0 * dx + d * dth1 * s_th1)))
+                        - (s_th1 * t_d06e38 * inv_d + kp * x),
+                    d_dy + c_th1 * t_d06e38 * inv_d
+                        + m * -(ki * (2.0 * z_dy - t_08888f)
+                            + kd * (2.0 * dy - d * dth1 * c_th1)
+                            + dth1 * c_th1 * t_7cac14
+                            + d * (dth1 * dth1) * s_th1)
+                        - kp * y,
+                    d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
+                    -(dth0 * (dy * s_th0 + dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
-            let t_ce060e = d * m * dy * z_dth1 * s_th1;
-            let t_e9912b = d * m * dx * z_dth1 * c_th1;
-            let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_154912 = t_6154fb * t_275619 * inv_d + s_th1
-                - 0.5
-                    * (t_ce060e
-                        + t_e9912b
-                        + d * m * dth1 * z_dx * c_th1
-                        + d * m * dth1 * z_dy * s_th1
-                        - (t_ce060e
-                            + dth1 * (d * m * z_dx * c_th1 + d * m * z_dy * s_th1)
-                            + t_e9912b));
+            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
+            let t_d5354d = z_dth1 * t_7cac14 + dth1 * t_6528ef;
+            let t_f43e4c =
+                dth1 * t_6154fb * t_6528ef * inv_d + s_th1 - 0.5 * d * m * (t_d5354d - t_d5354d);
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x + m * s_th1 * t_275619
-                        - (d * m * dth1 * z_dth1 * c_th1 + s_th1 * t_154912 * inv_d),
-                    y + c_th1 * t_154912 * inv_d
-                        - (d * m * dth1 * z_dth1 * s_th1 + m * c_th1 * t_275619),
+                    x + m * dth1 * (s_th1 * t_6528ef - t_08888f) - s_th1 * t_f43e4c * inv_d,
+                    y + m * dth1 * -(c_th1 * t_6528ef + t_003982) + c_th1 * t_f43e4c * inv_d,
                     s_th0,
-                    -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
+                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
@@ -1147,13 +1116,13 @@ pub mod ntrailer1 {
                 vdot[0],
                 vdot[1],
                 vdot[2],
-                vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d),
+                (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)) * inv_d,
             ]);
             let z_dot = SVector::from([
                 zdot[0],
                 zdot[1],
                 zdot[2],
-                zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d),
+                (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -1163,7 +1132,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(kinetic, potential)`: `kinetic` (scalar), `potential` (scalar).
         ///
-        /// Cost: 8 add, 25 mul, 2 trig (73).
+        /// Cost: 8 add, 20 mul, 2 trig (68).
         pub fn energy(&self, q: &[f64; 4], v: &[f64; 4]) -> (f64, f64) {
             let th1 = q[3];
             let dx = v[0];
@@ -1176,10 +1145,10 @@ pub mod ntrailer1 {
 
             let (s_th1, c_th1) = th1.sin_cos();
             let kinetic = 0.5
-                * (dth1 * (d * m * dx * s_th1 + dth1 * (j + m * (d * d)) - d * m * dy * c_th1)
-                    + dx * (2.0 * m * dx + d * m * dth1 * s_th1)
-                    + dy * (2.0 * m * dy - d * m * dth1 * c_th1)
-                    + j * (dth0 * dth0));
+                * (dth1 * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * (j + m * (d * d)))
+                    + j * (dth0 * dth0)
+                    + m * (dx * (2.0 * dx + d * dth1 * s_th1)
+                        + dy * (2.0 * dy - d * dth1 * c_th1)));
             let potential = 0.0;
             (kinetic, potential)
         }
@@ -1204,7 +1173,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 49 add, 108 mul, 10 div, 4 trig (277); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 50 add, 84 mul, 6 div, 4 trig (238); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -1240,23 +1209,22 @@ pub mod ntrailer1 {
 
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
-            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb * inv_d;
-            let t_ca6072 = c_th1 * t_6154fb * inv_d - d * m * c_th1;
-            let t_ccc861 = m * s_th1 * c_th1;
+            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
+            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 * inv_d),
-                        t_ccc861 - s_th1 * t_ca6072 * inv_d,
+                        s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m,
+                        s_th1 * c_th1 * (m - t_10b0d3),
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_289ea3 * inv_d + t_ccc861,
-                        c_th1 * t_ca6072 * inv_d + 2.0 * m - m * (c_th1 * c_th1),
+                        s_th1 * c_th1 * (m + t_6d10d5),
+                        c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m,
                         0.0,
                         -c_th0,
                     ],
@@ -1276,30 +1244,32 @@ pub mod ntrailer1 {
                 "reduced KKT",
             )?;
 
-            let t_59b8db = d * m * dx * s_th1 + dth1 * t_6154fb - d * m * dy * c_th1;
-            let t_8c8411 = 2.0 * m * dx + d * m * dth1 * s_th1;
-            let t_d62e64 = 2.0 * m * dy - d * m * dth1 * c_th1;
-            let t_a20e5a = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
-            let t_95b549 = t_6154fb * t_a20e5a + grad[0] * d * m * s_th1 - grad[1] * d * m * c_th1;
-            let t_02f37a = d * m * s_th1 * t_a20e5a + 2.0 * grad[0] * m;
-            let t_d00522 = 2.0 * grad[1] * m - d * m * c_th1 * t_a20e5a;
-            let w = 0.5 * (dth1 * t_59b8db + dx * t_8c8411 + dy * t_d62e64 + j * (dth0 * dth0))
-                + w_beta
-                    * (z_dx * t_8c8411 + z_dth1 * t_59b8db + j * dth0 * z_dth0 + z_dy * t_d62e64)
+            let t_4b9c91 = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_306e89 =
+                t_6154fb * t_4b9c91 * inv_d + d * m * (grad[0] * s_th1 - grad[1] * c_th1);
+            let t_9ea5b7 = 2.0 * grad[1] - c_th1 * t_4b9c91;
+            let t_d73afe = 2.0 * grad[0] + s_th1 * t_4b9c91;
+            let t_e0116f = d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb;
+            let t_c4fb4b = 2.0 * dy - d * dth1 * c_th1;
+            let t_4e8aee = 2.0 * dx + d * dth1 * s_th1;
+            let w = 0.5
+                * w_gamma
+                * (j * (z_dth0 * z_dth0)
+                    + z_dth1 * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
+                    + m * (z_dx * (2.0 * z_dx + d * z_dth1 * s_th1)
+                        + z_dy * (2.0 * z_dy - d * z_dth1 * c_th1)))
                 + kp * (2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1))
-                + w_alpha * (dth1 * t_95b549 + grad[2] * j * dth0 + dx * t_02f37a + dy * t_d00522)
-                + 0.5
-                    * w_gamma
-                    * (z_dy * (2.0 * m * z_dy - d * m * z_dth1 * c_th1)
-                        + z_dth1
-                            * (d * m * z_dx * s_th1 + z_dth1 * t_6154fb - d * m * z_dy * c_th1)
-                        + j * (z_dth0 * z_dth0)
-                        + z_dx * (2.0 * m * z_dx + d * m * z_dth1 * s_th1))
                 + w_sigma
-                    * (z_dx * t_02f37a
-                        + z_dy * t_d00522
+                    * (z_dth1 * t_306e89
                         + grad[2] * j * z_dth0
-                        + z_dth1 * t_95b549);
+                        + m * (z_dy * t_9ea5b7 + z_dx * t_d73afe))
+                + w_beta
+                    * (z_dth1 * t_e0116f
+                        + m * (z_dy * t_c4fb4b + z_dx * t_4e8aee)
+                        + j * dth0 * z_dth0)
+                + w_alpha
+                    * (grad[2] * j * dth0 + m * (dx * t_d73afe + dy * t_9ea5b7) + dth1 * t_306e89)
+                + 0.5 * (dth1 * t_e0116f + j * (dth0 * dth0) + m * (dx * t_4e8aee + dy * t_c4fb4b));
             finite("lyapunov", &[&[w]])?;
             Ok(w)
         }
@@ -1308,7 +1278,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 168 add, 399 mul, 18 div, 4 trig (719); 2 LU factorisation(s) and 4 solve(s), 394 flops.
+        /// Cost: 158 add, 278 mul, 10 div, 4 trig (556); 2 LU factorisation(s) and 4 solve(s), 394 flops.
         ///
         /// # Errors
         ///
@@ -1349,26 +1319,23 @@ pub mod ntrailer1 {
             let inv_d = 1.0 / d;
 
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_53ac8b = d * m * s_th1;
             let t_6154fb = j + m * (d * d);
-            let t_289ea3 = t_53ac8b - s_th1 * t_6154fb * inv_d;
-            let t_916c11 = d * m * c_th1;
-            let t_ca6072 = c_th1 * t_6154fb * inv_d - t_916c11;
-            let t_ccc861 = m * s_th1 * c_th1;
+            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
+            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 * inv_d),
-                        t_ccc861 - s_th1 * t_ca6072 * inv_d,
+                        s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m,
+                        s_th1 * c_th1 * (m - t_10b0d3),
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_289ea3 * inv_d + t_ccc861,
-                        c_th1 * t_ca6072 * inv_d + 2.0 * m - m * (c_th1 * c_th1),
+                        s_th1 * c_th1 * (m + t_6d10d5),
+                        c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m,
                         0.0,
                         -c_th0,
                     ],
@@ -1377,173 +1344,150 @@ pub mod ntrailer1 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_8c8411 = 2.0 * m * dx + d * m * dth1 * s_th1;
-            let t_dc1100 = 2.0 * m * z_dx + d * m * z_dth1 * s_th1;
-            let t_6bccc3 = d * m * dx * c_th1 + d * m * dy * s_th1;
-            let t_030424 = d * m * dth1 * dy * s_th1 + d * m * dth1 * dx * c_th1 + dth1 * t_6bccc3;
-            let t_46c925 = d * m * z_dx * s_th1 + z_dth1 * t_6154fb - d * m * z_dy * c_th1;
-            let t_59b8db = d * m * dx * s_th1 + dth1 * t_6154fb - d * m * dy * c_th1;
-            let t_c44ed6 = d_dth1 + t_6154fb * t_d216b2 * inv_d
-                - (0.5
-                    * (2.0 * d * m * dth1 * dx * c_th1 + 2.0 * d * m * dth1 * dy * s_th1
-                        - t_030424)
-                    + ki * t_46c925
-                    + kp * s_th1
-                    + kd * t_59b8db);
-            let t_5fa696 = 2.0 * m * z_dy - d * m * z_dth1 * c_th1;
-            let t_d62e64 = 2.0 * m * dy - d * m * dth1 * c_th1;
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
+            let t_06a694 = d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb;
+            let t_e0116f = d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb;
+            let t_d06e38 = d_dth1
+                + dth1 * (t_6154fb * t_7cac14 * inv_d - 0.5 * d * m * (t_5f949a - t_5f949a))
+                - (ki * t_06a694 + kd * t_e0116f + kp * s_th1);
+            let t_003982 = d * z_dth1 * s_th1;
+            let t_4e8aee = 2.0 * dx + d * dth1 * s_th1;
+            let t_08888f = d * z_dth1 * c_th1;
+            let t_c4fb4b = 2.0 * dy - d * dth1 * c_th1;
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx + m * s_th1 * t_d216b2
-                        - (kd * t_8c8411
-                            + ki * t_dc1100
-                            + s_th1 * t_c44ed6 * inv_d
-                            + kp * x
-                            + d * m * (dth1 * dth1) * c_th1),
-                    d_dy + c_th1 * t_c44ed6 * inv_d
-                        - (ki * t_5fa696
-                            + m * c_th1 * t_d216b2
-                            + kd * t_d62e64
-                            + d * m * (dth1 * dth1) * s_th1
-                            + kp * y),
-                    d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
-                    -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
+                    d_dx + m
+                        * (dth1 * s_th1 * t_7cac14
+                            - (ki * (2.0 * z_dx + t_003982)
+                                + d * (dth1 * dth1) * c_th1
+                                + kd * t_4e8aee))
+                        - (s_th1 * t_d06e38 * inv_d + kp * x),
+                    d_dy + c_th1 * t_d06e38 * inv_d
+                        + m * -(ki * (2.0 * z_dy - t_08888f)
+                            + kd * t_c4fb4b
+                            + dth1 * c_th1 * t_7cac14
+                            + d * (dth1 * dth1) * s_th1)
+                        - kp * y,
+                    d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
+                    -(dth0 * (dy * s_th0 + dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
-            let t_ce060e = d * m * dy * z_dth1 * s_th1;
-            let t_e9912b = d * m * dx * z_dth1 * c_th1;
-            let t_fb455a = d * m * dth1 * z_dx * c_th1;
-            let t_388fd3 = d * m * dth1 * z_dy * s_th1;
-            let t_b5bdcd = d * m * z_dx * c_th1 + d * m * z_dy * s_th1;
-            let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_154912 = t_6154fb * t_275619 * inv_d + s_th1
-                - 0.5
-                    * (t_ce060e + t_e9912b + t_fb455a + t_388fd3
-                        - (t_ce060e + dth1 * t_b5bdcd + t_e9912b));
+            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
+            let t_d5354d = z_dth1 * t_7cac14 + dth1 * t_6528ef;
+            let t_f43e4c =
+                dth1 * t_6154fb * t_6528ef * inv_d + s_th1 - 0.5 * d * m * (t_d5354d - t_d5354d);
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x + m * s_th1 * t_275619
-                        - (d * m * dth1 * z_dth1 * c_th1 + s_th1 * t_154912 * inv_d),
-                    y + c_th1 * t_154912 * inv_d
-                        - (d * m * dth1 * z_dth1 * s_th1 + m * c_th1 * t_275619),
+                    x + m * dth1 * (s_th1 * t_6528ef - t_08888f) - s_th1 * t_f43e4c * inv_d,
+                    y + m * dth1 * -(c_th1 * t_6528ef + t_003982) + c_th1 * t_f43e4c * inv_d,
                     s_th0,
-                    -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
+                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
+            let t_53ac8b = d * m * s_th1;
+            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
                 rows([
                     [2.0 * m, 0.0, 0.0, t_53ac8b, s_th0, s_th1],
-                    [0.0, 2.0 * m, 0.0, -t_916c11, -c_th0, -c_th1],
+                    [0.0, 2.0 * m, 0.0, -(d * m * c_th1), -c_th0, -c_th1],
                     [0.0, 0.0, j, 0.0, 0.0, 0.0],
-                    [t_53ac8b, -t_916c11, 0.0, t_6154fb, 0.0, t_6e457c],
+                    [t_53ac8b, -(d * m * c_th1), 0.0, t_6154fb, 0.0, t_a041c0],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0],
-                    [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0],
+                    [s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0],
                 ]),
                 "KKT",
             )?;
             let grad = solve(&kkt_lu, [x, y, s_th0, s_th1, 0.0, 0.0], "KKT")?;
+            let t_ef9a5e = -(grad[5] + grad[3] * d * m);
+            let t_a405dc = -(grad[1] * s_th1 + grad[0] * c_th1);
             let tangent = solve(
                 &kkt_lu,
                 [
-                    dx - (grad[4] * dth0 * c_th0
-                        + grad[3] * d * m * dth1 * c_th1
-                        + grad[5] * dth1 * c_th1),
-                    dy - (grad[5] * dth1 * s_th1
-                        + grad[3] * d * m * dth1 * s_th1
-                        + grad[4] * dth0 * s_th0),
+                    dx + dth1 * c_th1 * t_ef9a5e - grad[4] * dth0 * c_th0,
+                    dy + dth1 * s_th1 * t_ef9a5e - grad[4] * dth0 * s_th0,
                     dth0 * c_th0,
-                    dth1 * c_th1
-                        - (grad[0] * d * m * dth1 * c_th1 + grad[1] * d * m * dth1 * s_th1),
-                    -(grad[1] * dth0 * s_th0 + grad[0] * dth0 * c_th0),
-                    -(grad[0] * dth1 * c_th1 + grad[1] * dth1 * s_th1),
+                    dth1 * (d * m * t_a405dc + c_th1),
+                    dth0 * -(grad[1] * s_th0 + grad[0] * c_th0),
+                    dth1 * t_a405dc,
                 ],
                 "KKT",
             )?;
 
-            let t_6b372b = grad[3] * t_6154fb + grad[0] * d * m * s_th1 - grad[1] * d * m * c_th1;
-            let t_701d1c = 2.0 * grad[0] * m + grad[3] * d * m * s_th1;
-            let t_9a4cce = grad[0] * d * m * c_th1 + grad[1] * d * m * s_th1;
-            let t_0bb9bf = 2.0 * grad[1] * m - grad[3] * d * m * c_th1;
-            let w_dot = (vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d))
-                * (w_beta * t_46c925
-                    + 0.5
-                        * (2.0 * dth1 * t_6154fb + 2.0 * d * m * dx * s_th1
-                            - 2.0 * d * m * dy * c_th1)
-                    + w_alpha * t_6b372b)
-                + vdot[0]
-                    * (w_alpha * t_701d1c
-                        + 0.5 * (4.0 * m * dx + 2.0 * d * m * dth1 * s_th1)
-                        + w_beta * t_dc1100)
-                + kp * y * dy
-                + tangent[2] * (j * dth0 * w_alpha + j * w_sigma * z_dth0)
+            let t_b8a2c2 = grad[0] * c_th1 + grad[1] * s_th1;
+            let t_cfcf4e = d * m * (grad[0] * s_th1 - grad[1] * c_th1) + grad[3] * t_6154fb;
+            let t_43a214 = 2.0 * grad[1] - grad[3] * d * c_th1;
+            let t_1567cb = grad[3] * d * s_th1 + 2.0 * grad[0];
+            let w_dot = tangent[3] * (w_alpha * t_e0116f + w_sigma * t_06a694)
+                + kp * (dth0 * s_th0 + x * dx + y * dy)
                 + dth1
-                    * (w_alpha
-                        * (grad[3] * d * m * dx * c_th1
-                            + dth1 * t_9a4cce
-                            + grad[3] * d * m * dy * s_th1)
-                        + kp * s_th1
-                        + w_beta * (z_dth1 * t_6bccc3 + t_fb455a + t_388fd3)
-                        + w_sigma
-                            * (grad[3] * d * m * z_dx * c_th1
-                                + z_dth1 * t_9a4cce
-                                + grad[3] * d * m * z_dy * s_th1)
-                        + 0.5
-                            * w_gamma
-                            * (z_dth1 * t_b5bdcd
-                                + d * m * z_dth1 * z_dx * c_th1
-                                + d * m * z_dth1 * z_dy * s_th1)
-                        + 0.5 * t_030424)
-                + zdot[1]
-                    * (0.5 * w_gamma * (4.0 * m * z_dy - 2.0 * d * m * z_dth1 * c_th1)
-                        + w_beta * t_d62e64
-                        + w_sigma * t_0bb9bf)
-                + tangent[1] * (w_alpha * t_d62e64 + w_sigma * t_5fa696)
-                + vdot[1]
-                    * (w_alpha * t_0bb9bf
-                        + 0.5 * (4.0 * m * dy - 2.0 * d * m * dth1 * c_th1)
-                        + w_beta * t_5fa696)
-                + tangent[3] * (w_sigma * t_46c925 + w_alpha * t_59b8db)
-                + vdot[2] * (j * dth0 + grad[2] * j * w_alpha + j * w_beta * z_dth0)
-                + tangent[0] * (w_sigma * t_dc1100 + w_alpha * t_8c8411)
-                + kp * dth0 * s_th0
-                + (0.5
-                    * w_gamma
-                    * (2.0 * d * m * z_dx * s_th1 + 2.0 * z_dth1 * t_6154fb
-                        - 2.0 * d * m * z_dy * c_th1)
-                    + w_sigma * t_6b372b
-                    + w_beta * t_59b8db)
-                    * (zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d))
-                + zdot[0]
-                    * (0.5 * w_gamma * (2.0 * d * m * z_dth1 * s_th1 + 4.0 * m * z_dx)
-                        + w_sigma * t_701d1c
-                        + w_beta * t_8c8411)
-                + zdot[2] * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
-                + kp * x * dx;
-            let w = w_alpha
-                * (dx * t_701d1c + dy * t_0bb9bf + grad[2] * j * dth0 + dth1 * t_6b372b)
-                + 0.5 * (dth1 * t_59b8db + dx * t_8c8411 + dy * t_d62e64 + j * (dth0 * dth0))
-                + w_beta
-                    * (z_dx * t_8c8411 + z_dth1 * t_59b8db + j * dth0 * z_dth0 + z_dy * t_d62e64)
-                + kp * (2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1))
-                + w_sigma
-                    * (z_dx * t_701d1c
-                        + grad[2] * j * z_dth0
-                        + z_dy * t_0bb9bf
-                        + z_dth1 * t_6b372b)
+                    * (kp * s_th1
+                        + d * m
+                            * (w_beta * t_d5354d
+                                + w_sigma * (grad[3] * t_6528ef + z_dth1 * t_b8a2c2)
+                                + 0.5
+                                    * w_gamma
+                                    * z_dth1
+                                    * (2.0 * z_dy * s_th1 + 2.0 * z_dx * c_th1)
+                                + w_alpha * (dth1 * t_b8a2c2 + grad[3] * t_7cac14)
+                                + 0.5 * dth1 * t_5f949a))
+                + j * (zdot[2] * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0)
+                    + vdot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
+                    + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha))
+                + ((w_sigma * t_cfcf4e
+                    + w_beta * t_e0116f
+                    + 0.5
+                        * w_gamma
+                        * (d * m * (2.0 * z_dx * s_th1 - 2.0 * z_dy * c_th1)
+                            + 2.0 * z_dth1 * t_6154fb))
+                    * (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1))
+                    + (0.5
+                        * (d * m * (2.0 * dx * s_th1 - 2.0 * dy * c_th1) + 2.0 * dth1 * t_6154fb)
+                        + w_beta * t_06a694
+                        + w_alpha * t_cfcf4e)
+                        * (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)))
+                    * inv_d
+                + m * (tangent[1] * (w_sigma * (2.0 * z_dy - t_08888f) + w_alpha * t_c4fb4b)
+                    + tangent[0] * (w_alpha * t_4e8aee + w_sigma * (2.0 * z_dx + t_003982))
+                    + zdot[1]
+                        * (0.5 * w_gamma * (4.0 * z_dy - 2.0 * d * z_dth1 * c_th1)
+                            + w_sigma * t_43a214
+                            + w_beta * t_c4fb4b)
+                    + zdot[0]
+                        * (0.5 * w_gamma * (4.0 * z_dx + 2.0 * d * z_dth1 * s_th1)
+                            + w_beta * t_4e8aee
+                            + w_sigma * t_1567cb)
+                    + vdot[0]
+                        * (w_alpha * t_1567cb
+                            + w_beta * (2.0 * z_dx + t_003982)
+                            + 0.5 * (4.0 * dx + 2.0 * d * dth1 * s_th1))
+                    + vdot[1]
+                        * (0.5 * (4.0 * dy - 2.0 * d * dth1 * c_th1)
+                            + w_alpha * t_43a214
+                            + w_beta * (2.0 * z_dy - t_08888f)));
+            let w = w_sigma
+                * (z_dth1 * t_cfcf4e
+                    + grad[2] * j * z_dth0
+                    + m * (z_dy * t_43a214 + z_dx * t_1567cb))
                 + 0.5
                     * w_gamma
-                    * (z_dy * t_5fa696
-                        + z_dth1 * t_46c925
-                        + j * (z_dth0 * z_dth0)
-                        + z_dx * t_dc1100);
+                    * (j * (z_dth0 * z_dth0)
+                        + z_dth1 * t_06a694
+                        + m * (z_dx * (2.0 * z_dx + t_003982) + z_dy * (2.0 * z_dy - t_08888f)))
+                + kp * (2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1))
+                + w_beta
+                    * (z_dth1 * t_e0116f
+                        + m * (z_dy * t_c4fb4b + z_dx * t_4e8aee)
+                        + j * dth0 * z_dth0)
+                + w_alpha
+                    * (m * (dx * t_1567cb + dy * t_43a214) + grad[2] * j * dth0 + dth1 * t_cfcf4e)
+                + 0.5 * (dth1 * t_e0116f + j * (dth0 * dth0) + m * (dx * t_4e8aee + dy * t_c4fb4b));
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
             Ok((w_dot, w))
         }
@@ -1552,7 +1496,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (4-vector), `Av` (2-vector), `Az` (2-vector).
         ///
-        /// Cost: 51 add, 109 mul, 10 div, 4 trig (280); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 52 add, 77 mul, 6 div, 4 trig (233); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -1586,23 +1530,22 @@ pub mod ntrailer1 {
 
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
-            let t_289ea3 = d * m * s_th1 - s_th1 * t_6154fb * inv_d;
-            let t_ca6072 = c_th1 * t_6154fb * inv_d - d * m * c_th1;
-            let t_ccc861 = m * s_th1 * c_th1;
+            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
+            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        2.0 * m - (m * (s_th1 * s_th1) + s_th1 * t_289ea3 * inv_d),
-                        t_ccc861 - s_th1 * t_ca6072 * inv_d,
+                        s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m,
+                        s_th1 * c_th1 * (m - t_10b0d3),
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_289ea3 * inv_d + t_ccc861,
-                        c_th1 * t_ca6072 * inv_d + 2.0 * m - m * (c_th1 * c_th1),
+                        s_th1 * c_th1 * (m + t_6d10d5),
+                        c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m,
                         0.0,
                         -c_th0,
                     ],
@@ -1622,33 +1565,34 @@ pub mod ntrailer1 {
                 "reduced KKT",
             )?;
 
-            let t_59b8db = d * m * dx * s_th1 + dth1 * t_6154fb - d * m * dy * c_th1;
-            let t_8c8411 = 2.0 * m * dx + d * m * dth1 * s_th1;
-            let t_d62e64 = 2.0 * m * dy - d * m * dth1 * c_th1;
-            let t_072d9b = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
+            let t_e0116f = d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb;
+            let t_4e8aee = 2.0 * dx + d * dth1 * s_th1;
+            let t_c4fb4b = 2.0 * dy - d * dth1 * c_th1;
+            let t_ab33fb = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_a03f8a = c_th1 * c_th1 + s_th1 * s_th1;
             let v_2 = 2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1);
             let kinetic =
-                0.5 * (dth1 * t_59b8db + dx * t_8c8411 + dy * t_d62e64 + j * (dth0 * dth0));
+                0.5 * (dth1 * t_e0116f + j * (dth0 * dth0) + m * (dx * t_4e8aee + dy * t_c4fb4b));
             let gamma_2 = SVector::from([
-                -(kp * (2.0 * grad[0] * m + d * m * s_th1 * t_072d9b)
-                    + ki * (2.0 * m * z_dx + d * m * z_dth1 * s_th1)
-                    + kd * t_8c8411),
-                -(ki * (2.0 * m * z_dy - d * m * z_dth1 * c_th1)
-                    + kp * (2.0 * grad[1] * m - d * m * c_th1 * t_072d9b)
-                    + kd * t_d62e64),
-                -(grad[2] * kp * j + ki * j * z_dth0 + kd * j * dth0),
-                -(kp * (grad[0] * d * m * s_th1 + t_072d9b * t_6154fb - grad[1] * d * m * c_th1)
-                    + kd * t_59b8db
-                    + ki * (d * m * z_dx * s_th1 + z_dth1 * t_6154fb - d * m * z_dy * c_th1)),
+                -(m * (kd * t_4e8aee
+                    + kp * (s_th1 * t_ab33fb + 2.0 * grad[0])
+                    + ki * (2.0 * z_dx + d * z_dth1 * s_th1))),
+                -(m * (kp * (2.0 * grad[1] - c_th1 * t_ab33fb)
+                    + kd * t_c4fb4b
+                    + ki * (2.0 * z_dy - d * z_dth1 * c_th1))),
+                -(j * (kd * dth0 + grad[2] * kp + ki * z_dth0)),
+                -(ki * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
+                    + kp * (t_6154fb * t_ab33fb * inv_d
+                        + d * m * (grad[0] * s_th1 - grad[1] * c_th1))
+                    + kd * t_e0116f),
             ]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
-                dx * s_th1 + dth1 * t_6e457c - dy * c_th1,
+                dx * s_th1 + d * dth1 * t_a03f8a - dy * c_th1,
             ]);
             let az = SVector::from([
                 z_dx * s_th0 - z_dy * c_th0,
-                z_dth1 * t_6e457c + z_dx * s_th1 - z_dy * c_th1,
+                z_dx * s_th1 + d * z_dth1 * t_a03f8a - z_dy * c_th1,
             ]);
             finite(
                 "observe",

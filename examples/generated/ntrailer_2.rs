@@ -110,7 +110,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `G` (5×5).
         ///
-        /// Cost: 5 add, 21 mul, 4 trig (106).
+        /// Cost: 5 add, 19 mul, 4 trig (104).
         pub fn metric(&self, q: &[f64; 5]) -> SMatrix<f64, 5, 5> {
             let th1 = q[3];
             let th2 = q[4];
@@ -122,7 +122,7 @@ pub mod ntrailer2 {
             let t_bfda62 = 2.0 * d * m * s_th1;
             let (s_th2, c_th2) = th2.sin_cos();
             let t_95bc9e = d * m * s_th2;
-            let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
+            let t_d7dfe2 = m * (d * d) * (s_th2 * s_th1 + c_th2 * c_th1);
             rows([
                 [3.0 * m, 0.0, 0.0, t_bfda62, t_95bc9e],
                 [0.0, 3.0 * m, 0.0, -(2.0 * d * m * c_th1), -(d * m * c_th2)],
@@ -132,9 +132,9 @@ pub mod ntrailer2 {
                     -(2.0 * d * m * c_th1),
                     0.0,
                     j + 2.0 * m * (d * d),
-                    t_247a15,
+                    t_d7dfe2,
                 ],
-                [t_95bc9e, -(d * m * c_th2), 0.0, t_247a15, j + m * (d * d)],
+                [t_95bc9e, -(d * m * c_th2), 0.0, t_d7dfe2, j + m * (d * d)],
             ])
         }
 
@@ -142,7 +142,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `Gamma_vv` (5-vector).
         ///
-        /// Cost: 21 add, 95 mul, 4 trig (196).
+        /// Cost: 15 add, 59 mul, 4 trig (154).
         pub fn coriolis(&self, q: &[f64; 5], v: &[f64; 5]) -> SVector<f64, 5> {
             let th1 = q[3];
             let th2 = q[4];
@@ -155,33 +155,25 @@ pub mod ntrailer2 {
 
             let (s_th1, c_th1) = th1.sin_cos();
             let (s_th2, c_th2) = th2.sin_cos();
-            let t_8b4157 = m * (d * d) * s_th1 * c_th2;
-            let t_861bae = m * (d * d) * s_th2 * c_th1;
-            let t_680e85 = dth2 * (t_8b4157 - t_861bae) + dth1 * (t_861bae - t_8b4157);
+            let t_59fc95 = s_th1 * c_th2 - s_th2 * c_th1;
+            let t_35d9a2 = s_th2 * c_th1 - s_th1 * c_th2;
+            let t_2aaed9 = dth2 * t_59fc95 + dth1 * t_35d9a2;
             SVector::from([
-                0.5 * (4.0 * d * m * (dth1 * dth1) * c_th1 + 2.0 * d * m * (dth2 * dth2) * c_th2),
-                0.5 * (4.0 * d * m * (dth1 * dth1) * s_th1 + 2.0 * d * m * (dth2 * dth2) * s_th2),
+                0.5 * d * m * (4.0 * (dth1 * dth1) * c_th1 + 2.0 * (dth2 * dth2) * c_th2),
+                0.5 * d * m * (2.0 * (dth2 * dth2) * s_th2 + 4.0 * (dth1 * dth1) * s_th1),
                 0.0,
-                0.5 * (4.0 * d * m * dth1 * dy * s_th1
-                    + 4.0 * d * m * dth1 * dx * c_th1
-                    + 2.0 * dth2 * t_680e85
-                    - (2.0 * d * m * dth1 * dx * c_th1
-                        + 2.0 * d * m * dth1 * dy * s_th1
+                0.5 * m
+                    * (2.0 * dth2 * (d * d) * t_2aaed9
                         + dth1
-                            * (dth2 * (t_861bae - t_8b4157)
-                                + 2.0 * d * m * dx * c_th1
-                                + 2.0 * d * m * dy * s_th1)
-                        + dth1 * dth2 * (t_861bae - t_8b4157))),
-                0.5 * (2.0 * dth1 * t_680e85
-                    + 2.0 * d * m * dth2 * dx * c_th2
-                    + 2.0 * d * m * dth2 * dy * s_th2
-                    - (dth2
-                        * (d * m * dy * s_th2
-                            + dth1 * (t_8b4157 - t_861bae)
-                            + d * m * dx * c_th2)
-                        + d * m * dth2 * dx * c_th2
-                        + d * m * dth2 * dy * s_th2
-                        + dth1 * dth2 * (t_8b4157 - t_861bae))),
+                            * (d * (4.0 * dx * c_th1 + 4.0 * dy * s_th1)
+                                - (2.0 * dth2 * (d * d) * t_35d9a2
+                                    + 2.0 * d * (2.0 * dy * s_th1 + 2.0 * dx * c_th1)))),
+                0.5 * m
+                    * (2.0 * dth1 * (d * d) * t_2aaed9
+                        + dth2
+                            * (d * (2.0 * dx * c_th2 + 2.0 * dy * s_th2)
+                                - (2.0 * dth1 * (d * d) * t_59fc95
+                                    + 2.0 * d * (dy * s_th2 + dx * c_th2)))),
             ])
         }
 
@@ -189,7 +181,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `A` (3×5).
         ///
-        /// Cost: 6 add, 12 mul, 6 trig (138).
+        /// Cost: 6 add, 9 mul, 6 trig (135).
         pub fn constraints(&self, q: &[f64; 5]) -> SMatrix<f64, 3, 5> {
             let th0 = q[2];
             let th1 = q[3];
@@ -201,19 +193,13 @@ pub mod ntrailer2 {
             let (s_th2, c_th2) = th2.sin_cos();
             rows([
                 [s_th0, -c_th0, 0.0, 0.0, 0.0],
-                [
-                    s_th1,
-                    -c_th1,
-                    0.0,
-                    d * (s_th1 * s_th1) + d * (c_th1 * c_th1),
-                    0.0,
-                ],
+                [s_th1, -c_th1, 0.0, d * (c_th1 * c_th1 + s_th1 * s_th1), 0.0],
                 [
                     s_th2,
                     -c_th2,
                     0.0,
-                    d * s_th2 * s_th1 + d * c_th2 * c_th1,
-                    d * (s_th2 * s_th2) + d * (c_th2 * c_th2),
+                    d * (s_th2 * s_th1 + c_th2 * c_th1),
+                    d * (c_th2 * c_th2 + s_th2 * s_th2),
                 ],
             ])
         }
@@ -222,7 +208,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `XvA` (3×5).
         ///
-        /// Cost: 3 add, 12 mul, 6 trig (135).
+        /// Cost: 3 add, 11 mul, 6 trig (134).
         pub fn constraint_rate(&self, q: &[f64; 5], v: &[f64; 5]) -> SMatrix<f64, 3, 5> {
             let th0 = q[2];
             let th1 = q[3];
@@ -235,8 +221,6 @@ pub mod ntrailer2 {
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
             let (s_th2, c_th2) = th2.sin_cos();
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
             rows([
                 [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0, 0.0],
                 [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0, 0.0],
@@ -244,7 +228,8 @@ pub mod ntrailer2 {
                     dth2 * c_th2,
                     dth2 * s_th2,
                     0.0,
-                    dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4),
+                    d * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
+                        + dth1 * (s_th2 * c_th1 - s_th1 * c_th2)),
                     0.0,
                 ],
             ])
@@ -272,7 +257,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(P_D, P_Dstar, P_Dstar_perp)`: `P_D` (5×5), `P_Dstar` (5×5), `P_Dstar_perp` (5×5).
         ///
-        /// Cost: 36 add, 33 mul, 6 trig (189); 1 LU factorisation(s) and 5 solve(s), 5 matrix–vector product(s), 1231 flops.
+        /// Cost: 35 add, 26 mul, 6 trig (181); 1 LU factorisation(s) and 5 solve(s), 5 matrix–vector product(s), 1231 flops.
         ///
         /// # Errors
         ///
@@ -294,19 +279,19 @@ pub mod ntrailer2 {
             let (s_th2, c_th2) = th2.sin_cos();
             let t_95bc9e = d * m * s_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_d7dfe2 = m * (d * d) * t_dc7f48;
             let t_6154fb = j + m * (d * d);
             let metric_matrix = rows([
                 [3.0 * m, 0.0, 0.0, t_bfda62, t_95bc9e],
                 [0.0, 3.0 * m, 0.0, -(2.0 * d * m * c_th1), -(d * m * c_th2)],
                 [0.0, 0.0, j, 0.0, 0.0],
-                [t_bfda62, -(2.0 * d * m * c_th1), 0.0, t_5a72ba, t_247a15],
-                [t_95bc9e, -(d * m * c_th2), 0.0, t_247a15, t_6154fb],
+                [t_bfda62, -(2.0 * d * m * c_th1), 0.0, t_5a72ba, t_d7dfe2],
+                [t_95bc9e, -(d * m * c_th2), 0.0, t_d7dfe2, t_6154fb],
             ]);
             let (s_th0, c_th0) = th0.sin_cos();
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
+            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -328,24 +313,24 @@ pub mod ntrailer2 {
                         -(2.0 * d * m * c_th1),
                         0.0,
                         t_5a72ba,
-                        t_247a15,
+                        t_d7dfe2,
                         0.0,
-                        t_6e457c,
-                        t_58fe85,
+                        t_a041c0,
+                        d * t_dc7f48,
                     ],
                     [
                         t_95bc9e,
                         -(d * m * c_th2),
                         0.0,
-                        t_247a15,
+                        t_d7dfe2,
                         t_6154fb,
                         0.0,
                         0.0,
-                        t_a597d2,
+                        t_c2ea81,
                     ],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                    [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0, 0.0, 0.0],
-                    [s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0],
+                    [s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0, 0.0, 0.0],
+                    [s_th2, -c_th2, 0.0, d * t_dc7f48, t_c2ea81, 0.0, 0.0, 0.0],
                 ]),
                 "KKT",
             )?;
@@ -482,7 +467,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (5-vector), `P_Dstar_dV` (5-vector).
         ///
-        /// Cost: 46 add, 104 mul, 26 div, 6 trig (374); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 47 add, 76 mul, 14 div, 6 trig (299); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -501,44 +486,41 @@ pub mod ntrailer2 {
             let j = self.j;
             let inv_d = 1.0 / d;
 
-            let (s_th2, c_th2) = th2.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 =
-                2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a * inv_d + s_th1 * t_5a72ba * inv_d);
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_ee5aac = s_th2 * (s_th2 - s_th1 * t_dc7f48);
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 * inv_d + t_6154fb * t_3e2f4a * inv_d);
-            let t_5728d4 = 2.0 * m * s_th1 * c_th1;
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_938108 =
-                c_th1 * t_5a72ba * inv_d - (t_247a15 * t_8a3e25 * inv_d + 2.0 * d * m * c_th1);
-            let t_d26e85 = c_th1 * t_247a15 * inv_d - (t_6154fb * t_8a3e25 * inv_d + d * m * c_th2);
+            let t_c66bbb =
+                d * m * (s_th2 - s_th1 * t_dc7f48) - (s_th2 - s_th1 * t_dc7f48) * t_6154fb * inv_d;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_5e2e18 = d * m * (2.0 * s_th1 - (s_th2 - s_th1 * t_dc7f48) * t_dc7f48)
+                - s_th1 * t_5a72ba * inv_d;
+            let t_456172 = s_th2 * (c_th1 * t_dc7f48 - c_th2);
+            let t_9e3414 = 2.0 * s_th1 * c_th1;
+            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * (c_th1 * t_dc7f48 - c_th2))
+                + c_th1 * t_5a72ba * inv_d;
+            let t_9a3355 =
+                d * m * (c_th1 * t_dc7f48 - c_th2) - t_6154fb * (c_th1 * t_dc7f48 - c_th2) * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        3.0 * m
-                            - (m * s_th2 * t_3e2f4a
-                                + s_th1 * t_42ee07 * inv_d
-                                + t_d09792 * t_3e2f4a * inv_d
-                                + 2.0 * m * (s_th1 * s_th1)),
-                        t_5728d4
-                            - (s_th1 * t_938108 * inv_d
-                                + t_d26e85 * t_3e2f4a * inv_d
-                                + m * s_th2 * t_8a3e25),
+                        m * (3.0 - (2.0 * (s_th1 * s_th1) + t_ee5aac))
+                            + -((s_th2 - s_th1 * t_dc7f48) * t_c66bbb + s_th1 * t_5e2e18) * inv_d,
+                        m * (t_9e3414 - t_456172)
+                            + -(s_th1 * t_5073f6 + (s_th2 - s_th1 * t_dc7f48) * t_9a3355) * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_42ee07 * inv_d + t_5728d4 + m * c_th2 * t_3e2f4a
-                            - t_d09792 * t_8a3e25 * inv_d,
-                        c_th1 * t_938108 * inv_d + 3.0 * m + m * c_th2 * t_8a3e25
-                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 * inv_d),
+                        (c_th1 * t_5e2e18 - t_c66bbb * (c_th1 * t_dc7f48 - c_th2)) * inv_d
+                            + m * (t_9e3414 + c_th2 * (s_th2 - s_th1 * t_dc7f48)),
+                        (c_th1 * t_5073f6 - (c_th1 * t_dc7f48 - c_th2) * t_9a3355) * inv_d
+                            + m * (3.0 + c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                - 2.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -550,25 +532,32 @@ pub mod ntrailer2 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a * inv_d + s_th1 * s_th1 * inv_d),
-                    y + s_th1 * c_th1 * inv_d - s_th2 * t_8a3e25 * inv_d,
+                    x + -(s_th1 * s_th1 + t_ee5aac) * inv_d,
+                    y + (s_th1 * c_th1 - t_456172) * inv_d,
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_847be8 = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
-            let t_8c063c = -(grad[1] * t_8a3e25 * inv_d + grad[0] * t_3e2f4a * inv_d);
-            let p_d_grad_v = SVector::from([grad[0], grad[1], grad[2], t_847be8, t_8c063c]);
+            let t_46dbeb = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_97deb2 =
+                -(grad[0] * (s_th2 - s_th1 * t_dc7f48) + grad[1] * (c_th1 * t_dc7f48 - c_th2));
+            let p_d_grad_v = SVector::from([
+                grad[0],
+                grad[1],
+                grad[2],
+                t_46dbeb * inv_d,
+                t_97deb2 * inv_d,
+            ]);
             let p_dstar_d_v = SVector::from([
-                3.0 * grad[0] * m + d * m * s_th2 * t_8c063c + 2.0 * d * m * s_th1 * t_847be8,
-                3.0 * grad[1] * m - (2.0 * d * m * c_th1 * t_847be8 + d * m * c_th2 * t_8c063c),
+                m * (2.0 * s_th1 * t_46dbeb + 3.0 * grad[0] + s_th2 * t_97deb2),
+                m * (3.0 * grad[1] - (2.0 * c_th1 * t_46dbeb + c_th2 * t_97deb2)),
                 grad[2] * j,
-                t_5a72ba * t_847be8 + t_247a15 * t_8c063c + 2.0 * grad[0] * d * m * s_th1
-                    - 2.0 * grad[1] * d * m * c_th1,
-                grad[0] * d * m * s_th2 + t_6154fb * t_8c063c + t_247a15 * t_847be8
-                    - grad[1] * d * m * c_th2,
+                t_5a72ba * t_46dbeb * inv_d
+                    + d * m * (2.0 * grad[0] * s_th1 + t_dc7f48 * t_97deb2 - 2.0 * grad[1] * c_th1),
+                t_6154fb * t_97deb2 * inv_d
+                    + d * m * (grad[0] * s_th2 + t_dc7f48 * t_46dbeb - grad[1] * c_th2),
             ]);
             finite(
                 "projected_gradient",
@@ -581,7 +570,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `nabla_P_Dstar_perp` (5×5).
         ///
-        /// Cost: 123 add, 85 mul, 6 trig (328); 2 LU factorisation(s) and 20 solve(s), 35 matrix–vector product(s), 4144 flops.
+        /// Cost: 119 add, 75 mul, 6 trig (314); 2 LU factorisation(s) and 20 solve(s), 35 matrix–vector product(s), 4144 flops.
         ///
         /// # Errors
         ///
@@ -608,7 +597,8 @@ pub mod ntrailer2 {
             let (s_th2, c_th2) = th2.sin_cos();
             let t_95bc9e = d * m * s_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_d7dfe2 = m * (d * d) * t_dc7f48;
             let t_6154fb = j + m * (d * d);
 
             // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
@@ -617,8 +607,8 @@ pub mod ntrailer2 {
                     [3.0 * m, 0.0, 0.0, t_bfda62, t_95bc9e],
                     [0.0, 3.0 * m, 0.0, -(2.0 * d * m * c_th1), -(d * m * c_th2)],
                     [0.0, 0.0, j, 0.0, 0.0],
-                    [t_bfda62, -(2.0 * d * m * c_th1), 0.0, t_5a72ba, t_247a15],
-                    [t_95bc9e, -(d * m * c_th2), 0.0, t_247a15, t_6154fb],
+                    [t_bfda62, -(2.0 * d * m * c_th1), 0.0, t_5a72ba, t_d7dfe2],
+                    [t_95bc9e, -(d * m * c_th2), 0.0, t_d7dfe2, t_6154fb],
                 ]),
                 "metric",
             )?;
@@ -631,40 +621,32 @@ pub mod ntrailer2 {
                 [3.0 * m, 0.0, 0.0, t_bfda62, t_95bc9e],
                 [0.0, 3.0 * m, 0.0, -(2.0 * d * m * c_th1), -(d * m * c_th2)],
                 [0.0, 0.0, j, 0.0, 0.0],
-                [t_bfda62, -(2.0 * d * m * c_th1), 0.0, t_5a72ba, t_247a15],
-                [t_95bc9e, -(d * m * c_th2), 0.0, t_247a15, t_6154fb],
+                [t_bfda62, -(2.0 * d * m * c_th1), 0.0, t_5a72ba, t_d7dfe2],
+                [t_95bc9e, -(d * m * c_th2), 0.0, t_d7dfe2, t_6154fb],
             ]);
             let t_66d369 = 2.0 * d * m * dth1 * c_th1;
             let t_cf6d82 = d * m * dth2 * c_th2;
             let t_92248e = 2.0 * d * m * dth1 * s_th1;
             let t_a673c9 = d * m * dth2 * s_th2;
-            let t_861bae = m * (d * d) * s_th2 * c_th1;
-            let t_8b4157 = m * (d * d) * s_th1 * c_th2;
-            let t_680e85 = dth2 * (t_8b4157 - t_861bae) + dth1 * (t_861bae - t_8b4157);
+            let t_59fc95 = s_th1 * c_th2 - s_th2 * c_th1;
+            let t_35d9a2 = s_th2 * c_th1 - s_th1 * c_th2;
+            let t_2aaed9 = dth2 * t_59fc95 + dth1 * t_35d9a2;
+            let t_def7d0 = m * (d * d) * t_2aaed9;
             let metric_rate = rows([
                 [0.0, 0.0, 0.0, t_66d369, t_cf6d82],
                 [0.0, 0.0, 0.0, t_92248e, t_a673c9],
                 [0.0, 0.0, 0.0, 0.0, 0.0],
-                [t_66d369, t_92248e, 0.0, 0.0, t_680e85],
-                [t_cf6d82, t_a673c9, 0.0, t_680e85, 0.0],
+                [t_66d369, t_92248e, 0.0, 0.0, t_def7d0],
+                [t_cf6d82, t_a673c9, 0.0, t_def7d0, 0.0],
             ]);
             let (s_th0, c_th0) = th0.sin_cos();
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
             let constraint_rate = rows([
                 [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0, 0.0],
                 [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0, 0.0],
-                [
-                    dth2 * c_th2,
-                    dth2 * s_th2,
-                    0.0,
-                    dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4),
-                    0.0,
-                ],
+                [dth2 * c_th2, dth2 * s_th2, 0.0, d * t_2aaed9, 0.0],
             ]);
-            let t_26916c =
-                dth2 * (t_861bae - t_8b4157) + 2.0 * d * m * dx * c_th1 + 2.0 * d * m * dy * s_th1;
-            let t_a17f0d = d * m * dy * s_th2 + dth1 * (t_8b4157 - t_861bae) + d * m * dx * c_th2;
+            let t_18d681 = d * (2.0 * dy * s_th1 + 2.0 * dx * c_th1) + dth2 * (d * d) * t_35d9a2;
+            let t_b772f6 = dth1 * (d * d) * t_59fc95 + d * (dy * s_th2 + dx * c_th2);
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0],
@@ -673,20 +655,19 @@ pub mod ntrailer2 {
                     t_66d369,
                     t_92248e,
                     0.0,
-                    0.5 * (t_26916c - t_26916c),
-                    dth1 * (t_861bae - t_8b4157),
+                    0.5 * m * (t_18d681 - t_18d681),
+                    m * dth1 * (d * d) * t_35d9a2,
                 ],
                 [
                     t_cf6d82,
                     t_a673c9,
                     0.0,
-                    dth2 * (t_8b4157 - t_861bae),
-                    0.5 * (t_a17f0d - t_a17f0d),
+                    m * dth2 * (d * d) * t_59fc95,
+                    0.5 * m * (t_b772f6 - t_b772f6),
                 ],
             ]);
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
+            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -708,24 +689,24 @@ pub mod ntrailer2 {
                         -(2.0 * d * m * c_th1),
                         0.0,
                         t_5a72ba,
-                        t_247a15,
+                        t_d7dfe2,
                         0.0,
-                        t_6e457c,
-                        t_58fe85,
+                        t_a041c0,
+                        d * t_dc7f48,
                     ],
                     [
                         t_95bc9e,
                         -(d * m * c_th2),
                         0.0,
-                        t_247a15,
+                        t_d7dfe2,
                         t_6154fb,
                         0.0,
                         0.0,
-                        t_a597d2,
+                        t_c2ea81,
                     ],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                    [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0, 0.0, 0.0],
-                    [s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0],
+                    [s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0, 0.0, 0.0],
+                    [s_th2, -c_th2, 0.0, d * t_dc7f48, t_c2ea81, 0.0, 0.0, 0.0],
                 ]),
                 "KKT",
             )?;
@@ -955,7 +936,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (5-vector), `multiplier` (5-vector).
         ///
-        /// Cost: 152 add, 286 mul, 31 div, 6 trig (682); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 1287 flops.
+        /// Cost: 148 add, 256 mul, 14 div, 6 trig (580); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 1287 flops.
         ///
         /// # Errors
         ///
@@ -984,46 +965,39 @@ pub mod ntrailer2 {
             let gamma_dth2 = gamma[4];
             let inv_d = 1.0 / d;
 
-            let (s_th2, c_th2) = th2.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_bfda62 = 2.0 * d * m * s_th1;
-            let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 = t_bfda62 - (t_247a15 * t_3e2f4a * inv_d + s_th1 * t_5a72ba * inv_d);
-            let t_95bc9e = d * m * s_th2;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = t_95bc9e - (s_th1 * t_247a15 * inv_d + t_6154fb * t_3e2f4a * inv_d);
-            let t_5728d4 = 2.0 * m * s_th1 * c_th1;
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_e25bf5 = 2.0 * d * m * c_th1;
-            let t_938108 = c_th1 * t_5a72ba * inv_d - (t_247a15 * t_8a3e25 * inv_d + t_e25bf5);
-            let t_6b077a = d * m * c_th2;
-            let t_d26e85 = c_th1 * t_247a15 * inv_d - (t_6154fb * t_8a3e25 * inv_d + t_6b077a);
+            let t_c66bbb =
+                d * m * (s_th2 - s_th1 * t_dc7f48) - (s_th2 - s_th1 * t_dc7f48) * t_6154fb * inv_d;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_5e2e18 = d * m * (2.0 * s_th1 - (s_th2 - s_th1 * t_dc7f48) * t_dc7f48)
+                - s_th1 * t_5a72ba * inv_d;
+            let t_9e3414 = 2.0 * s_th1 * c_th1;
+            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * (c_th1 * t_dc7f48 - c_th2))
+                + c_th1 * t_5a72ba * inv_d;
+            let t_9a3355 =
+                d * m * (c_th1 * t_dc7f48 - c_th2) - t_6154fb * (c_th1 * t_dc7f48 - c_th2) * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        3.0 * m
-                            - (m * s_th2 * t_3e2f4a
-                                + s_th1 * t_42ee07 * inv_d
-                                + t_d09792 * t_3e2f4a * inv_d
-                                + 2.0 * m * (s_th1 * s_th1)),
-                        t_5728d4
-                            - (s_th1 * t_938108 * inv_d
-                                + t_d26e85 * t_3e2f4a * inv_d
-                                + m * s_th2 * t_8a3e25),
+                        m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                            + -((s_th2 - s_th1 * t_dc7f48) * t_c66bbb + s_th1 * t_5e2e18) * inv_d,
+                        m * (t_9e3414 - s_th2 * (c_th1 * t_dc7f48 - c_th2))
+                            + -(s_th1 * t_5073f6 + (s_th2 - s_th1 * t_dc7f48) * t_9a3355) * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_42ee07 * inv_d + t_5728d4 + m * c_th2 * t_3e2f4a
-                            - t_d09792 * t_8a3e25 * inv_d,
-                        c_th1 * t_938108 * inv_d + 3.0 * m + m * c_th2 * t_8a3e25
-                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 * inv_d),
+                        (c_th1 * t_5e2e18 - t_c66bbb * (c_th1 * t_dc7f48 - c_th2)) * inv_d
+                            + m * (t_9e3414 + c_th2 * (s_th2 - s_th1 * t_dc7f48)),
+                        (c_th1 * t_5073f6 - (c_th1 * t_dc7f48 - c_th2) * t_9a3355) * inv_d
+                            + m * (3.0 + c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                - 2.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -1032,82 +1006,80 @@ pub mod ntrailer2 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_861bae = m * (d * d) * s_th2 * c_th1;
-            let t_8b4157 = m * (d * d) * s_th1 * c_th2;
-            let t_680e85 = dth2 * (t_8b4157 - t_861bae) + dth1 * (t_861bae - t_8b4157);
-            let t_a17f0d = d * m * dy * s_th2 + dth1 * (t_8b4157 - t_861bae) + d * m * dx * c_th2;
-            let t_2c8ed5 = 0.5
-                * (2.0 * dth1 * t_680e85
-                    + 2.0 * d * m * dth2 * dx * c_th2
-                    + 2.0 * d * m * dth2 * dy * s_th2
-                    - (dth2 * t_a17f0d
-                        + d * m * dth2 * dx * c_th2
-                        + d * m * dth2 * dy * s_th2
-                        + dth1 * dth2 * (t_8b4157 - t_861bae)));
-            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_f9b136 = (dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2) * inv_d;
-            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
-            let t_bab012 = gamma_dth2
-                - (t_2c8ed5 + (t_6154fb * (t_a9e62d - t_f9b136) - t_247a15 * t_d216b2 * inv_d));
-            let t_26916c =
-                dth2 * (t_861bae - t_8b4157) + 2.0 * d * m * dx * c_th1 + 2.0 * d * m * dy * s_th1;
-            let t_16d2dd = 0.5
-                * (4.0 * d * m * dth1 * dy * s_th1
-                    + 4.0 * d * m * dth1 * dx * c_th1
-                    + 2.0 * dth2 * t_680e85
-                    - (2.0 * d * m * dth1 * dx * c_th1
-                        + 2.0 * d * m * dth1 * dy * s_th1
-                        + dth1 * t_26916c
-                        + dth1 * dth2 * (t_861bae - t_8b4157)));
-            let t_f540b7 = gamma_dth1
-                - (t_16d2dd + (t_247a15 * (t_a9e62d - t_f9b136) - t_5a72ba * t_d216b2 * inv_d));
-            let t_fbc805 =
-                0.5 * (4.0 * d * m * (dth1 * dth1) * c_th1 + 2.0 * d * m * (dth2 * dth2) * c_th2);
-            let t_70fd22 =
-                0.5 * (4.0 * d * m * (dth1 * dth1) * s_th1 + 2.0 * d * m * (dth2 * dth2) * s_th2);
+            let t_59fc95 = s_th1 * c_th2 - s_th2 * c_th1;
+            let t_35d9a2 = s_th2 * c_th1 - s_th1 * c_th2;
+            let t_2aaed9 = dth2 * t_59fc95 + dth1 * t_35d9a2;
+            let t_71ab20 = dy * s_th2 + dx * c_th2;
+            let t_d039a5 = 0.5
+                * m
+                * (2.0 * dth1 * (d * d) * t_2aaed9
+                    + dth2
+                        * (d * (2.0 * dx * c_th2 + 2.0 * dy * s_th2)
+                            - (2.0 * dth1 * (d * d) * t_59fc95 + 2.0 * d * t_71ab20)));
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_6da001 = dth2 * t_71ab20 + d * dth1 * t_2aaed9;
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
+            let t_8881a5 = gamma_dth2
+                - (t_d039a5
+                    + ((t_8871a3 - t_6da001) * t_6154fb * inv_d
+                        - d * m * dth1 * t_dc7f48 * t_7cac14));
+            let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
+            let t_4bd2f8 = 0.5
+                * m
+                * (2.0 * dth2 * (d * d) * t_2aaed9
+                    + dth1
+                        * (d * (4.0 * dx * c_th1 + 4.0 * dy * s_th1)
+                            - (2.0 * dth2 * (d * d) * t_35d9a2 + 2.0 * d * t_5f949a)));
+            let t_dadcc6 = gamma_dth1
+                - (d * m * (t_8871a3 - t_6da001) * t_dc7f48 - dth1 * t_5a72ba * t_7cac14 * inv_d
+                    + t_4bd2f8);
+            let t_9a56b6 = 4.0 * (dth1 * dth1) * c_th1 + 2.0 * (dth2 * dth2) * c_th2;
+            let t_00b003 = 2.0 * (dth2 * dth2) * s_th2 + 4.0 * (dth1 * dth1) * s_th1;
             let force = solve(
                 &rkkt_lu,
                 [
                     gamma_dx
-                        - (t_bab012 * t_3e2f4a * inv_d
-                            + s_th1 * t_f540b7 * inv_d
-                            + (d * m * s_th2 * (t_a9e62d - t_f9b136) - 2.0 * m * s_th1 * t_d216b2)
-                            + t_fbc805),
-                    gamma_dy + c_th1 * t_f540b7 * inv_d
-                        - (2.0 * m * c_th1 * t_d216b2 - d * m * c_th2 * (t_a9e62d - t_f9b136)
-                            + t_bab012 * t_8a3e25 * inv_d
-                            + t_70fd22),
+                        + -((s_th2 - s_th1 * t_dc7f48) * t_8881a5 + s_th1 * t_dadcc6) * inv_d
+                        + m * -(s_th2 * (t_8871a3 - t_6da001) - 2.0 * dth1 * s_th1 * t_7cac14
+                            + 0.5 * d * t_9a56b6),
+                    gamma_dy
+                        + m * -(0.5 * d * t_00b003
+                            + (2.0 * dth1 * c_th1 * t_7cac14 - c_th2 * (t_8871a3 - t_6da001)))
+                        + (c_th1 * t_dadcc6 - (c_th1 * t_dc7f48 - c_th2) * t_8881a5) * inv_d,
                     gamma_dth0,
-                    -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
+                    -(dth0 * (dy * s_th0 + dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
+            let t_bfda62 = 2.0 * d * m * s_th1;
+            let t_95bc9e = d * m * s_th2;
+            let t_d7dfe2 = m * (d * d) * t_dc7f48;
             let metric_matrix = rows([
                 [3.0 * m, 0.0, 0.0, t_bfda62, t_95bc9e],
-                [0.0, 3.0 * m, 0.0, -t_e25bf5, -t_6b077a],
+                [0.0, 3.0 * m, 0.0, -(2.0 * d * m * c_th1), -(d * m * c_th2)],
                 [0.0, 0.0, j, 0.0, 0.0],
-                [t_bfda62, -t_e25bf5, 0.0, t_5a72ba, t_247a15],
-                [t_95bc9e, -t_6b077a, 0.0, t_247a15, t_6154fb],
+                [t_bfda62, -(2.0 * d * m * c_th1), 0.0, t_5a72ba, t_d7dfe2],
+                [t_95bc9e, -(d * m * c_th2), 0.0, t_d7dfe2, t_6154fb],
             ]);
             let t_66d369 = 2.0 * d * m * dth1 * c_th1;
             let t_cf6d82 = d * m * dth2 * c_th2;
             let t_92248e = 2.0 * d * m * dth1 * s_th1;
             let t_a673c9 = d * m * dth2 * s_th2;
+            let t_def7d0 = m * (d * d) * t_2aaed9;
             let metric_rate = rows([
                 [0.0, 0.0, 0.0, t_66d369, t_cf6d82],
                 [0.0, 0.0, 0.0, t_92248e, t_a673c9],
                 [0.0, 0.0, 0.0, 0.0, 0.0],
-                [t_66d369, t_92248e, 0.0, 0.0, t_680e85],
-                [t_cf6d82, t_a673c9, 0.0, t_680e85, 0.0],
+                [t_66d369, t_92248e, 0.0, 0.0, t_def7d0],
+                [t_cf6d82, t_a673c9, 0.0, t_def7d0, 0.0],
             ]);
             let constraint_rate = rows([
                 [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0, 0.0],
                 [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0, 0.0],
-                [dth2 * c_th2, dth2 * s_th2, 0.0, t_9c1276, 0.0],
+                [dth2 * c_th2, dth2 * s_th2, 0.0, d * t_2aaed9, 0.0],
             ]);
+            let t_18d681 = d * t_5f949a + dth2 * (d * d) * t_35d9a2;
+            let t_b772f6 = dth1 * (d * d) * t_59fc95 + d * t_71ab20;
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0],
@@ -1116,19 +1088,19 @@ pub mod ntrailer2 {
                     t_66d369,
                     t_92248e,
                     0.0,
-                    0.5 * (t_26916c - t_26916c),
-                    dth1 * (t_861bae - t_8b4157),
+                    0.5 * m * (t_18d681 - t_18d681),
+                    m * dth1 * (d * d) * t_35d9a2,
                 ],
                 [
                     t_cf6d82,
                     t_a673c9,
                     0.0,
-                    dth2 * (t_8b4157 - t_861bae),
-                    0.5 * (t_a17f0d - t_a17f0d),
+                    m * dth2 * (d * d) * t_59fc95,
+                    0.5 * m * (t_b772f6 - t_b772f6),
                 ],
             ]);
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
-            let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
+            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -1138,22 +1110,36 @@ pub mod ntrailer2 {
                         0.0,
                         3.0 * m,
                         0.0,
-                        -t_e25bf5,
-                        -t_6b077a,
+                        -(2.0 * d * m * c_th1),
+                        -(d * m * c_th2),
                         -c_th0,
                         -c_th1,
                         -c_th2,
                     ],
                     [0.0, 0.0, j, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [
-                        t_bfda62, -t_e25bf5, 0.0, t_5a72ba, t_247a15, 0.0, t_6e457c, t_58fe85,
+                        t_bfda62,
+                        -(2.0 * d * m * c_th1),
+                        0.0,
+                        t_5a72ba,
+                        t_d7dfe2,
+                        0.0,
+                        t_a041c0,
+                        d * t_dc7f48,
                     ],
                     [
-                        t_95bc9e, -t_6b077a, 0.0, t_247a15, t_6154fb, 0.0, 0.0, t_a597d2,
+                        t_95bc9e,
+                        -(d * m * c_th2),
+                        0.0,
+                        t_d7dfe2,
+                        t_6154fb,
+                        0.0,
+                        0.0,
+                        t_c2ea81,
                     ],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                    [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0, 0.0, 0.0],
-                    [s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0],
+                    [s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0, 0.0, 0.0],
+                    [s_th2, -c_th2, 0.0, d * t_dc7f48, t_c2ea81, 0.0, 0.0, 0.0],
                 ]),
                 "KKT",
             )?;
@@ -1168,12 +1154,14 @@ pub mod ntrailer2 {
             let kinv_y = solve(
                 &kkt_lu,
                 [
-                    3.0 * m * dx + t_a673c9 + t_92248e,
-                    3.0 * m * dy - (t_66d369 + t_cf6d82),
+                    m * (3.0 * dx + d * (2.0 * dth1 * s_th1 + dth2 * s_th2)),
+                    m * (d * -(dth2 * c_th2 + 2.0 * dth1 * c_th1) + 3.0 * dy),
                     j * dth0,
-                    dth2 * t_247a15 + dth1 * t_5a72ba + 2.0 * d * m * dx * s_th1
-                        - 2.0 * d * m * dy * c_th1,
-                    dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb - d * m * dy * c_th2,
+                    dth1 * t_5a72ba
+                        + m * (dth2 * (d * d) * t_dc7f48
+                            + d * (2.0 * dx * s_th1 - 2.0 * dy * c_th1)),
+                    m * (dth1 * (d * d) * t_dc7f48 + d * (dx * s_th2 - dy * c_th2))
+                        + dth2 * t_6154fb,
                     0.0,
                     0.0,
                     0.0,
@@ -1216,9 +1204,11 @@ pub mod ntrailer2 {
             )?;
             let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<5>(0);
 
-            let t_f45a2d = force[1] * c_th1 * inv_d - (force[0] * s_th1 * inv_d + t_d216b2 * inv_d);
-            let t_05b22c =
-                t_a9e62d - (t_f9b136 + force[1] * t_8a3e25 * inv_d + force[0] * t_3e2f4a * inv_d);
+            let t_6029b3 = t_8871a3
+                - (force[0] * (s_th2 - s_th1 * t_dc7f48)
+                    + force[1] * (c_th1 * t_dc7f48 - c_th2)
+                    + t_6da001);
+            let t_653fb4 = force[1] * c_th1 - (force[0] * s_th1 + dth1 * t_7cac14);
             let paper = SVector::from([
                 -(c_uy[0] + g_udot_y[0] + gamma_dx - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
                 -(c_uy[1] + g_udot_y[1] + gamma_dy - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
@@ -1230,17 +1220,18 @@ pub mod ntrailer2 {
                     - (g_u_c_ginv_y[4] + gdot_uy[4] + g_u_gamma[4])),
             ]);
             let multiplier = SVector::from([
-                2.0 * d * m * s_th1 * t_f45a2d + 3.0 * force[0] * m + d * m * s_th2 * t_05b22c
-                    - (gamma_dx - t_fbc805),
-                3.0 * force[1] * m
-                    - (2.0 * d * m * c_th1 * t_f45a2d
-                        + (gamma_dy - t_70fd22)
-                        + d * m * c_th2 * t_05b22c),
+                m * (s_th2 * t_6029b3 + 3.0 * force[0] + 2.0 * s_th1 * t_653fb4)
+                    - (gamma_dx - 0.5 * d * m * t_9a56b6),
+                m * (3.0 * force[1] - (c_th2 * t_6029b3 + 2.0 * c_th1 * t_653fb4))
+                    - (gamma_dy - 0.5 * d * m * t_00b003),
                 force[2] * j - gamma_dth0,
-                2.0 * force[0] * d * m * s_th1 + t_5a72ba * t_f45a2d + t_247a15 * t_05b22c
-                    - (2.0 * force[1] * d * m * c_th1 + (gamma_dth1 - t_16d2dd)),
-                t_6154fb * t_05b22c + force[0] * d * m * s_th2 + t_247a15 * t_f45a2d
-                    - (force[1] * d * m * c_th2 + (gamma_dth2 - t_2c8ed5)),
+                t_5a72ba * t_653fb4 * inv_d
+                    + d * m
+                        * (t_dc7f48 * t_6029b3 + 2.0 * force[0] * s_th1 - 2.0 * force[1] * c_th1)
+                    - (gamma_dth1 - t_4bd2f8),
+                d * m * (force[0] * s_th2 + t_dc7f48 * t_653fb4 - force[1] * c_th2)
+                    + t_6154fb * t_6029b3 * inv_d
+                    - (gamma_dth2 - t_d039a5),
             ]);
             finite(
                 "constraint_force",
@@ -1253,7 +1244,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `gamma` (5-vector).
         ///
-        /// Cost: 81 add, 193 mul, 26 div, 6 trig (498); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 84 add, 143 mul, 12 div, 6 trig (395); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -1287,44 +1278,41 @@ pub mod ntrailer2 {
             let ki = self.ki;
             let inv_d = 1.0 / d;
 
-            let (s_th2, c_th2) = th2.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 =
-                2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a * inv_d + s_th1 * t_5a72ba * inv_d);
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_ee5aac = s_th2 * (s_th2 - s_th1 * t_dc7f48);
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 * inv_d + t_6154fb * t_3e2f4a * inv_d);
-            let t_5728d4 = 2.0 * m * s_th1 * c_th1;
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_938108 =
-                c_th1 * t_5a72ba * inv_d - (t_247a15 * t_8a3e25 * inv_d + 2.0 * d * m * c_th1);
-            let t_d26e85 = c_th1 * t_247a15 * inv_d - (t_6154fb * t_8a3e25 * inv_d + d * m * c_th2);
+            let t_c66bbb =
+                d * m * (s_th2 - s_th1 * t_dc7f48) - (s_th2 - s_th1 * t_dc7f48) * t_6154fb * inv_d;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_5e2e18 = d * m * (2.0 * s_th1 - (s_th2 - s_th1 * t_dc7f48) * t_dc7f48)
+                - s_th1 * t_5a72ba * inv_d;
+            let t_456172 = s_th2 * (c_th1 * t_dc7f48 - c_th2);
+            let t_9e3414 = 2.0 * s_th1 * c_th1;
+            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * (c_th1 * t_dc7f48 - c_th2))
+                + c_th1 * t_5a72ba * inv_d;
+            let t_9a3355 =
+                d * m * (c_th1 * t_dc7f48 - c_th2) - t_6154fb * (c_th1 * t_dc7f48 - c_th2) * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        3.0 * m
-                            - (m * s_th2 * t_3e2f4a
-                                + s_th1 * t_42ee07 * inv_d
-                                + t_d09792 * t_3e2f4a * inv_d
-                                + 2.0 * m * (s_th1 * s_th1)),
-                        t_5728d4
-                            - (s_th1 * t_938108 * inv_d
-                                + t_d26e85 * t_3e2f4a * inv_d
-                                + m * s_th2 * t_8a3e25),
+                        m * (3.0 - (2.0 * (s_th1 * s_th1) + t_ee5aac))
+                            + -((s_th2 - s_th1 * t_dc7f48) * t_c66bbb + s_th1 * t_5e2e18) * inv_d,
+                        m * (t_9e3414 - t_456172)
+                            + -(s_th1 * t_5073f6 + (s_th2 - s_th1 * t_dc7f48) * t_9a3355) * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_42ee07 * inv_d + t_5728d4 + m * c_th2 * t_3e2f4a
-                            - t_d09792 * t_8a3e25 * inv_d,
-                        c_th1 * t_938108 * inv_d + 3.0 * m + m * c_th2 * t_8a3e25
-                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 * inv_d),
+                        (c_th1 * t_5e2e18 - t_c66bbb * (c_th1 * t_dc7f48 - c_th2)) * inv_d
+                            + m * (t_9e3414 + c_th2 * (s_th2 - s_th1 * t_dc7f48)),
+                        (c_th1 * t_5073f6 - (c_th1 * t_dc7f48 - c_th2) * t_9a3355) * inv_d
+                            + m * (3.0 + c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                - 2.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -1336,44 +1324,41 @@ pub mod ntrailer2 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a * inv_d + s_th1 * s_th1 * inv_d),
-                    y + s_th1 * c_th1 * inv_d - s_th2 * t_8a3e25 * inv_d,
+                    x + -(s_th1 * s_th1 + t_ee5aac) * inv_d,
+                    y + (s_th1 * c_th1 - t_456172) * inv_d,
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_f002d7 = -(grad[1] * t_8a3e25 * inv_d + grad[0] * t_3e2f4a * inv_d);
-            let t_3ecd2d = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
+            let t_dafe39 = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_fbca58 =
+                -(grad[1] * (c_th1 * t_dc7f48 - c_th2) + grad[0] * (s_th2 - s_th1 * t_dc7f48));
             let gamma_2 = SVector::from([
-                -(kd * (3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1)
-                    + kp * (d * m * s_th2 * t_f002d7
-                        + 3.0 * grad[0] * m
-                        + 2.0 * d * m * s_th1 * t_3ecd2d)
-                    + ki * (d * m * z_dth2 * s_th2
-                        + 3.0 * m * z_dx
-                        + 2.0 * d * m * z_dth1 * s_th1)),
-                -(kp * (3.0 * grad[1] * m
-                    - (2.0 * d * m * c_th1 * t_3ecd2d + d * m * c_th2 * t_f002d7))
-                    + ki * (3.0 * m * z_dy
-                        - (d * m * z_dth2 * c_th2 + 2.0 * d * m * z_dth1 * c_th1))
-                    + kd * (3.0 * m * dy - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2))),
-                -(ki * j * z_dth0 + kd * j * dth0 + grad[2] * kp * j),
-                -(ki * (2.0 * d * m * z_dx * s_th1 + z_dth2 * t_247a15 + z_dth1 * t_5a72ba
-                    - 2.0 * d * m * z_dy * c_th1)
-                    + kd * (dth2 * t_247a15 + dth1 * t_5a72ba + 2.0 * d * m * dx * s_th1
-                        - 2.0 * d * m * dy * c_th1)
-                    + kp * (t_5a72ba * t_3ecd2d
-                        + 2.0 * grad[0] * d * m * s_th1
-                        + t_247a15 * t_f002d7
-                        - 2.0 * grad[1] * d * m * c_th1)),
-                -(kd * (dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb
-                    - d * m * dy * c_th2)
-                    + ki * (z_dth1 * t_247a15 + z_dth2 * t_6154fb + d * m * z_dx * s_th2
-                        - d * m * z_dy * c_th2)
-                    + kp * (t_247a15 * t_3ecd2d + grad[0] * d * m * s_th2 + t_6154fb * t_f002d7
-                        - grad[1] * d * m * c_th2)),
+                -(m * (kp * (3.0 * grad[0] + 2.0 * s_th1 * t_dafe39 + s_th2 * t_fbca58)
+                    + kd * (3.0 * dx + d * (2.0 * dth1 * s_th1 + dth2 * s_th2))
+                    + ki * (d * (2.0 * z_dth1 * s_th1 + z_dth2 * s_th2) + 3.0 * z_dx))),
+                -(m * (kd * (d * -(dth2 * c_th2 + 2.0 * dth1 * c_th1) + 3.0 * dy)
+                    + ki * (3.0 * z_dy + d * -(z_dth2 * c_th2 + 2.0 * z_dth1 * c_th1))
+                    + kp * (3.0 * grad[1] - (2.0 * c_th1 * t_dafe39 + c_th2 * t_fbca58)))),
+                -(j * (grad[2] * kp + kd * dth0 + ki * z_dth0)),
+                -(kd * (dth1 * t_5a72ba
+                    + m * (dth2 * (d * d) * t_dc7f48 + d * (2.0 * dx * s_th1 - 2.0 * dy * c_th1)))
+                    + kp * (t_5a72ba * t_dafe39 * inv_d
+                        + d * m
+                            * (2.0 * grad[0] * s_th1 + t_dc7f48 * t_fbca58
+                                - 2.0 * grad[1] * c_th1))
+                    + ki * (m
+                        * (z_dth2 * (d * d) * t_dc7f48
+                            + d * (2.0 * z_dx * s_th1 - 2.0 * z_dy * c_th1))
+                        + z_dth1 * t_5a72ba)),
+                -(kp * (d * m * (t_dc7f48 * t_dafe39 + grad[0] * s_th2 - grad[1] * c_th2)
+                    + t_6154fb * t_fbca58 * inv_d)
+                    + kd * (m * (dth1 * (d * d) * t_dc7f48 + d * (dx * s_th2 - dy * c_th2))
+                        + dth2 * t_6154fb)
+                    + ki * (z_dth2 * t_6154fb
+                        + m * (z_dth1 * (d * d) * t_dc7f48 + d * (z_dx * s_th2 - z_dy * c_th2)))),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
             Ok(gamma_2)
@@ -1383,7 +1368,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `z_dot` (5-vector).
         ///
-        /// Cost: 87 add, 200 mul, 31 div, 6 trig (531); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 82 add, 150 mul, 14 div, 6 trig (408); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -1413,44 +1398,39 @@ pub mod ntrailer2 {
             let j = self.j;
             let inv_d = 1.0 / d;
 
-            let (s_th2, c_th2) = th2.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 =
-                2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a * inv_d + s_th1 * t_5a72ba * inv_d);
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 * inv_d + t_6154fb * t_3e2f4a * inv_d);
-            let t_5728d4 = 2.0 * m * s_th1 * c_th1;
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_938108 =
-                c_th1 * t_5a72ba * inv_d - (t_247a15 * t_8a3e25 * inv_d + 2.0 * d * m * c_th1);
-            let t_d26e85 = c_th1 * t_247a15 * inv_d - (t_6154fb * t_8a3e25 * inv_d + d * m * c_th2);
+            let t_c66bbb =
+                d * m * (s_th2 - s_th1 * t_dc7f48) - (s_th2 - s_th1 * t_dc7f48) * t_6154fb * inv_d;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_5e2e18 = d * m * (2.0 * s_th1 - (s_th2 - s_th1 * t_dc7f48) * t_dc7f48)
+                - s_th1 * t_5a72ba * inv_d;
+            let t_9e3414 = 2.0 * s_th1 * c_th1;
+            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * (c_th1 * t_dc7f48 - c_th2))
+                + c_th1 * t_5a72ba * inv_d;
+            let t_9a3355 =
+                d * m * (c_th1 * t_dc7f48 - c_th2) - t_6154fb * (c_th1 * t_dc7f48 - c_th2) * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        3.0 * m
-                            - (m * s_th2 * t_3e2f4a
-                                + s_th1 * t_42ee07 * inv_d
-                                + t_d09792 * t_3e2f4a * inv_d
-                                + 2.0 * m * (s_th1 * s_th1)),
-                        t_5728d4
-                            - (s_th1 * t_938108 * inv_d
-                                + t_d26e85 * t_3e2f4a * inv_d
-                                + m * s_th2 * t_8a3e25),
+                        m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                            + -((s_th2 - s_th1 * t_dc7f48) * t_c66bbb + s_th1 * t_5e2e18) * inv_d,
+                        m * (t_9e3414 - s_th2 * (c_th1 * t_dc7f48 - c_th2))
+                            + -(s_th1 * t_5073f6 + (s_th2 - s_th1 * t_dc7f48) * t_9a3355) * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_42ee07 * inv_d + t_5728d4 + m * c_th2 * t_3e2f4a
-                            - t_d09792 * t_8a3e25 * inv_d,
-                        c_th1 * t_938108 * inv_d + 3.0 * m + m * c_th2 * t_8a3e25
-                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 * inv_d),
+                        (c_th1 * t_5e2e18 - t_c66bbb * (c_th1 * t_dc7f48 - c_th2)) * inv_d
+                            + m * (t_9e3414 + c_th2 * (s_th2 - s_th1 * t_dc7f48)),
+                        (c_th1 * t_5073f6 - (c_th1 * t_dc7f48 - c_th2) * t_9a3355) * inv_d
+                            + m * (3.0 + c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                - 2.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -1459,71 +1439,47 @@ pub mod ntrailer2 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_861bae = m * (d * d) * s_th2 * c_th1;
-            let t_8b4157 = m * (d * d) * s_th1 * c_th2;
-            let t_4ff980 = z_dth2 * (t_8b4157 - t_861bae) + z_dth1 * (t_861bae - t_8b4157);
-            let t_062196 = 2.0 * d * m * dx * z_dth1 * c_th1;
-            let t_21dafb = 2.0 * d * m * dy * z_dth1 * s_th1;
-            let t_680e85 = dth2 * (t_8b4157 - t_861bae) + dth1 * (t_861bae - t_8b4157);
-            let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_201ec8 = (z_dth1 * (dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4))
-                + dth2 * z_dy * s_th2
-                + dth2 * z_dx * c_th2)
-                * inv_d;
-            let t_45d511 = s_th1
+            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
+            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
+            let t_59fc95 = s_th1 * c_th2 - s_th2 * c_th1;
+            let t_35d9a2 = s_th2 * c_th1 - s_th1 * c_th2;
+            let t_2aaed9 = dth2 * t_59fc95 + dth1 * t_35d9a2;
+            let t_565045 = z_dy * s_th2 + z_dx * c_th2;
+            let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * t_565045;
+            let t_71ab20 = dy * s_th2 + dx * c_th2;
+            let t_de88dd = z_dth2 * t_59fc95 + z_dth1 * t_35d9a2;
+            let t_4741c0 = s_th2
+                - (t_6154fb * (t_510c5d - t_39fac9) * inv_d - d * m * dth1 * t_dc7f48 * t_6528ef
+                    + 0.5
+                        * m
+                        * (d * (z_dth2 * t_71ab20 + dth2 * t_565045)
+                            + d * d * (dth1 * t_de88dd + z_dth1 * t_2aaed9)
+                            - (dth2 * (d * t_565045 + z_dth1 * (d * d) * t_59fc95)
+                                + z_dth2 * (dth1 * (d * d) * t_59fc95 + d * t_71ab20))));
+            let t_3c45b2 = 2.0 * z_dy * s_th1 + 2.0 * z_dx * c_th1;
+            let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
+            let t_809535 = s_th1
                 - (0.5
-                    * (dth2 * t_4ff980
-                        + t_062196
-                        + 2.0 * d * m * dth1 * z_dy * s_th1
-                        + 2.0 * d * m * dth1 * z_dx * c_th1
-                        + t_21dafb
-                        + z_dth2 * t_680e85
-                        - (dth1
-                            * (2.0 * d * m * z_dy * s_th1
-                                + 2.0 * d * m * z_dx * c_th1
-                                + z_dth2 * (t_861bae - t_8b4157))
-                            + t_062196
-                            + dth2 * z_dth1 * (t_861bae - t_8b4157)
-                            + t_21dafb))
-                    + (t_247a15 * (t_6727ba - t_201ec8) - t_5a72ba * t_275619 * inv_d));
-            let t_5ff15d = d * m * dy * z_dth2 * s_th2;
-            let t_983cf3 = d * m * dx * z_dth2 * c_th2;
-            let t_dc68aa = s_th2
-                - (0.5
-                    * (d * m * dth2 * z_dy * s_th2
-                        + d * m * dth2 * z_dx * c_th2
-                        + z_dth1 * t_680e85
-                        + t_5ff15d
-                        + t_983cf3
-                        + dth1 * t_4ff980
-                        - (t_5ff15d
-                            + t_983cf3
-                            + dth2
-                                * (d * m * z_dx * c_th2
-                                    + z_dth1 * (t_8b4157 - t_861bae)
-                                    + d * m * z_dy * s_th2)
-                            + dth1 * z_dth2 * (t_8b4157 - t_861bae)))
-                    + (t_6154fb * (t_6727ba - t_201ec8) - t_247a15 * t_275619 * inv_d));
+                    * m
+                    * (d * d * (z_dth2 * t_2aaed9 + dth2 * t_de88dd)
+                        + d * (dth1 * t_3c45b2 + z_dth1 * t_5f949a)
+                        - (dth1 * (d * t_3c45b2 + z_dth2 * (d * d) * t_35d9a2)
+                            + z_dth1 * (d * t_5f949a + dth2 * (d * d) * t_35d9a2)))
+                    + (d * m * t_dc7f48 * (t_510c5d - t_39fac9)
+                        - dth1 * t_5a72ba * t_6528ef * inv_d));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th1 * t_45d511 * inv_d
-                        + t_3e2f4a * t_dc68aa * inv_d
-                        + 0.5
-                            * (4.0 * d * m * dth1 * z_dth1 * c_th1
-                                + 2.0 * d * m * dth2 * z_dth2 * c_th2)
-                        + (d * m * s_th2 * (t_6727ba - t_201ec8) - 2.0 * m * s_th1 * t_275619)),
-                    y + c_th1 * t_45d511 * inv_d
-                        - (0.5
-                            * (4.0 * d * m * dth1 * z_dth1 * s_th1
-                                + 2.0 * d * m * dth2 * z_dth2 * s_th2)
-                            + (2.0 * m * c_th1 * t_275619 - d * m * c_th2 * (t_6727ba - t_201ec8))
-                            + t_8a3e25 * t_dc68aa * inv_d),
+                    x + m * -(0.5
+                        * d
+                        * (2.0 * dth2 * z_dth2 * c_th2 + 4.0 * dth1 * z_dth1 * c_th1)
+                        + (s_th2 * (t_510c5d - t_39fac9) - 2.0 * dth1 * s_th1 * t_6528ef))
+                        + -((s_th2 - s_th1 * t_dc7f48) * t_4741c0 + s_th1 * t_809535) * inv_d,
+                    y + m * -(2.0 * dth1 * c_th1 * t_6528ef - c_th2 * (t_510c5d - t_39fac9)
+                        + 0.5 * d * (2.0 * dth2 * z_dth2 * s_th2 + 4.0 * dth1 * z_dth1 * s_th1))
+                        + (c_th1 * t_809535 - (c_th1 * t_dc7f48 - c_th2) * t_4741c0) * inv_d,
                     s_th0,
-                    -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
+                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
@@ -1532,8 +1488,12 @@ pub mod ntrailer2 {
                 zdot[0],
                 zdot[1],
                 zdot[2],
-                zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d),
-                t_6727ba - (zdot[0] * t_3e2f4a * inv_d + zdot[1] * t_8a3e25 * inv_d + t_201ec8),
+                (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
+                (t_510c5d
+                    - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
+                        + t_39fac9
+                        + zdot[0] * (s_th2 - s_th1 * t_dc7f48)))
+                    * inv_d,
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -1543,7 +1503,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (5-vector), `z_dot` (5-vector).
         ///
-        /// Cost: 167 add, 413 mul, 44 div, 6 trig (876); 1 LU factorisation(s) and 2 solve(s), 106 flops.
+        /// Cost: 159 add, 303 mul, 20 div, 6 trig (662); 1 LU factorisation(s) and 2 solve(s), 106 flops.
         ///
         /// # Errors
         ///
@@ -1582,44 +1542,39 @@ pub mod ntrailer2 {
             let d_dth2 = self.disturbance[4];
             let inv_d = 1.0 / d;
 
-            let (s_th2, c_th2) = th2.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 =
-                2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a * inv_d + s_th1 * t_5a72ba * inv_d);
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 * inv_d + t_6154fb * t_3e2f4a * inv_d);
-            let t_5728d4 = 2.0 * m * s_th1 * c_th1;
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_938108 =
-                c_th1 * t_5a72ba * inv_d - (t_247a15 * t_8a3e25 * inv_d + 2.0 * d * m * c_th1);
-            let t_d26e85 = c_th1 * t_247a15 * inv_d - (t_6154fb * t_8a3e25 * inv_d + d * m * c_th2);
+            let t_c66bbb =
+                d * m * (s_th2 - s_th1 * t_dc7f48) - (s_th2 - s_th1 * t_dc7f48) * t_6154fb * inv_d;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_5e2e18 = d * m * (2.0 * s_th1 - (s_th2 - s_th1 * t_dc7f48) * t_dc7f48)
+                - s_th1 * t_5a72ba * inv_d;
+            let t_9e3414 = 2.0 * s_th1 * c_th1;
+            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * (c_th1 * t_dc7f48 - c_th2))
+                + c_th1 * t_5a72ba * inv_d;
+            let t_9a3355 =
+                d * m * (c_th1 * t_dc7f48 - c_th2) - t_6154fb * (c_th1 * t_dc7f48 - c_th2) * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        3.0 * m
-                            - (m * s_th2 * t_3e2f4a
-                                + s_th1 * t_42ee07 * inv_d
-                                + t_d09792 * t_3e2f4a * inv_d
-                                + 2.0 * m * (s_th1 * s_th1)),
-                        t_5728d4
-                            - (s_th1 * t_938108 * inv_d
-                                + t_d26e85 * t_3e2f4a * inv_d
-                                + m * s_th2 * t_8a3e25),
+                        m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                            + -((s_th2 - s_th1 * t_dc7f48) * t_c66bbb + s_th1 * t_5e2e18) * inv_d,
+                        m * (t_9e3414 - s_th2 * (c_th1 * t_dc7f48 - c_th2))
+                            + -(s_th1 * t_5073f6 + (s_th2 - s_th1 * t_dc7f48) * t_9a3355) * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_42ee07 * inv_d + t_5728d4 + m * c_th2 * t_3e2f4a
-                            - t_d09792 * t_8a3e25 * inv_d,
-                        c_th1 * t_938108 * inv_d + 3.0 * m + m * c_th2 * t_8a3e25
-                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 * inv_d),
+                        (c_th1 * t_5e2e18 - t_c66bbb * (c_th1 * t_dc7f48 - c_th2)) * inv_d
+                            + m * (t_9e3414 + c_th2 * (s_th2 - s_th1 * t_dc7f48)),
+                        (c_th1 * t_5073f6 - (c_th1 * t_dc7f48 - c_th2) * t_9a3355) * inv_d
+                            + m * (3.0 + c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                - 2.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -1628,139 +1583,104 @@ pub mod ntrailer2 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_861bae = m * (d * d) * s_th2 * c_th1;
-            let t_8b4157 = m * (d * d) * s_th1 * c_th2;
-            let t_680e85 = dth2 * (t_8b4157 - t_861bae) + dth1 * (t_861bae - t_8b4157);
-            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_f9b136 = (dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2) * inv_d;
-            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
-            let t_da89c4 = d_dth2
-                - (kd
-                    * (dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb
-                        - d * m * dy * c_th2)
-                    + kp * s_th2
-                    + 0.5
-                        * (2.0 * dth1 * t_680e85
-                            + 2.0 * d * m * dth2 * dx * c_th2
-                            + 2.0 * d * m * dth2 * dy * s_th2
-                            - (dth2
-                                * (d * m * dy * s_th2
-                                    + dth1 * (t_8b4157 - t_861bae)
-                                    + d * m * dx * c_th2)
-                                + d * m * dth2 * dx * c_th2
-                                + d * m * dth2 * dy * s_th2
-                                + dth1 * dth2 * (t_8b4157 - t_861bae)))
-                    + ki * (z_dth1 * t_247a15 + z_dth2 * t_6154fb + d * m * z_dx * s_th2
-                        - d * m * z_dy * c_th2)
-                    + (t_6154fb * (t_a9e62d - t_f9b136) - t_247a15 * t_d216b2 * inv_d));
-            let t_672ae9 = d_dth1
+            let t_59fc95 = s_th1 * c_th2 - s_th2 * c_th1;
+            let t_35d9a2 = s_th2 * c_th1 - s_th1 * c_th2;
+            let t_2aaed9 = dth2 * t_59fc95 + dth1 * t_35d9a2;
+            let t_71ab20 = dy * s_th2 + dx * c_th2;
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_6da001 = dth2 * t_71ab20 + d * dth1 * t_2aaed9;
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
+            let t_4f37a4 = d_dth2
                 - (0.5
-                    * (4.0 * d * m * dth1 * dy * s_th1
-                        + 4.0 * d * m * dth1 * dx * c_th1
-                        + 2.0 * dth2 * t_680e85
-                        - (2.0 * d * m * dth1 * dx * c_th1
-                            + 2.0 * d * m * dth1 * dy * s_th1
+                    * m
+                    * (2.0 * dth1 * (d * d) * t_2aaed9
+                        + dth2
+                            * (d * (2.0 * dx * c_th2 + 2.0 * dy * s_th2)
+                                - (2.0 * dth1 * (d * d) * t_59fc95 + 2.0 * d * t_71ab20)))
+                    + kp * s_th2
+                    + kd * (m * (dth1 * (d * d) * t_dc7f48 + d * (dx * s_th2 - dy * c_th2))
+                        + dth2 * t_6154fb)
+                    + ki * (z_dth2 * t_6154fb
+                        + m * (z_dth1 * (d * d) * t_dc7f48 + d * (z_dx * s_th2 - z_dy * c_th2)))
+                    + ((t_8871a3 - t_6da001) * t_6154fb * inv_d
+                        - d * m * dth1 * t_dc7f48 * t_7cac14));
+            let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
+            let t_7fbe99 = d_dth1
+                - (d * m * (t_8871a3 - t_6da001) * t_dc7f48 - dth1 * t_5a72ba * t_7cac14 * inv_d
+                    + kd * (dth1 * t_5a72ba
+                        + m * (dth2 * (d * d) * t_dc7f48
+                            + d * (2.0 * dx * s_th1 - 2.0 * dy * c_th1)))
+                    + ki * (m
+                        * (z_dth2 * (d * d) * t_dc7f48
+                            + d * (2.0 * z_dx * s_th1 - 2.0 * z_dy * c_th1))
+                        + z_dth1 * t_5a72ba)
+                    + kp * s_th1
+                    + 0.5
+                        * m
+                        * (2.0 * dth2 * (d * d) * t_2aaed9
                             + dth1
-                                * (dth2 * (t_861bae - t_8b4157)
-                                    + 2.0 * d * m * dx * c_th1
-                                    + 2.0 * d * m * dy * s_th1)
-                            + dth1 * dth2 * (t_861bae - t_8b4157)))
-                    + ki * (2.0 * d * m * z_dx * s_th1 + z_dth2 * t_247a15 + z_dth1 * t_5a72ba
-                        - 2.0 * d * m * z_dy * c_th1)
-                    + (t_247a15 * (t_a9e62d - t_f9b136) - t_5a72ba * t_d216b2 * inv_d)
-                    + kd * (dth2 * t_247a15 + dth1 * t_5a72ba + 2.0 * d * m * dx * s_th1
-                        - 2.0 * d * m * dy * c_th1)
-                    + kp * s_th1);
+                                * (d * (4.0 * dx * c_th1 + 4.0 * dy * s_th1)
+                                    - (2.0 * dth2 * (d * d) * t_35d9a2 + 2.0 * d * t_5f949a))));
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx - (t_da89c4 * t_3e2f4a * inv_d
-                        + ki * (d * m * z_dth2 * s_th2
-                            + 3.0 * m * z_dx
-                            + 2.0 * d * m * z_dth1 * s_th1)
-                        + (d * m * s_th2 * (t_a9e62d - t_f9b136) - 2.0 * m * s_th1 * t_d216b2)
-                        + kd * (3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1)
-                        + 0.5
-                            * (4.0 * d * m * (dth1 * dth1) * c_th1
-                                + 2.0 * d * m * (dth2 * dth2) * c_th2)
-                        + kp * x
-                        + s_th1 * t_672ae9 * inv_d),
-                    d_dy + c_th1 * t_672ae9 * inv_d
-                        - (kd
-                            * (3.0 * m * dy - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2))
-                            + (2.0 * m * c_th1 * t_d216b2 - d * m * c_th2 * (t_a9e62d - t_f9b136))
+                    d_dx + -((s_th2 - s_th1 * t_dc7f48) * t_4f37a4 + s_th1 * t_7fbe99) * inv_d
+                        + m * -(ki * (d * (2.0 * z_dth1 * s_th1 + z_dth2 * s_th2) + 3.0 * z_dx)
+                            + (s_th2 * (t_8871a3 - t_6da001) - 2.0 * dth1 * s_th1 * t_7cac14)
+                            + kd * (3.0 * dx + d * (2.0 * dth1 * s_th1 + dth2 * s_th2))
                             + 0.5
-                                * (4.0 * d * m * (dth1 * dth1) * s_th1
-                                    + 2.0 * d * m * (dth2 * dth2) * s_th2)
-                            + ki * (3.0 * m * z_dy
-                                - (d * m * z_dth2 * c_th2 + 2.0 * d * m * z_dth1 * c_th1))
-                            + t_da89c4 * t_8a3e25 * inv_d
-                            + kp * y),
-                    d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
-                    -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
+                                * d
+                                * (4.0 * (dth1 * dth1) * c_th1 + 2.0 * (dth2 * dth2) * c_th2))
+                        - kp * x,
+                    d_dy + (c_th1 * t_7fbe99 - (c_th1 * t_dc7f48 - c_th2) * t_4f37a4) * inv_d
+                        + m * -(0.5
+                            * d
+                            * (2.0 * (dth2 * dth2) * s_th2 + 4.0 * (dth1 * dth1) * s_th1)
+                            + kd * (d * -(dth2 * c_th2 + 2.0 * dth1 * c_th1) + 3.0 * dy)
+                            + ki * (3.0 * z_dy + d * -(z_dth2 * c_th2 + 2.0 * z_dth1 * c_th1))
+                            + (2.0 * dth1 * c_th1 * t_7cac14 - c_th2 * (t_8871a3 - t_6da001)))
+                        - kp * y,
+                    d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
+                    -(dth0 * (dy * s_th0 + dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
-            let t_4ff980 = z_dth2 * (t_8b4157 - t_861bae) + z_dth1 * (t_861bae - t_8b4157);
-            let t_062196 = 2.0 * d * m * dx * z_dth1 * c_th1;
-            let t_21dafb = 2.0 * d * m * dy * z_dth1 * s_th1;
-            let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_201ec8 = (z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2) * inv_d;
-            let t_45d511 = s_th1
+            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
+            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
+            let t_565045 = z_dy * s_th2 + z_dx * c_th2;
+            let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * t_565045;
+            let t_de88dd = z_dth2 * t_59fc95 + z_dth1 * t_35d9a2;
+            let t_4741c0 = s_th2
+                - (t_6154fb * (t_510c5d - t_39fac9) * inv_d - d * m * dth1 * t_dc7f48 * t_6528ef
+                    + 0.5
+                        * m
+                        * (d * (z_dth2 * t_71ab20 + dth2 * t_565045)
+                            + d * d * (dth1 * t_de88dd + z_dth1 * t_2aaed9)
+                            - (dth2 * (d * t_565045 + z_dth1 * (d * d) * t_59fc95)
+                                + z_dth2 * (dth1 * (d * d) * t_59fc95 + d * t_71ab20))));
+            let t_3c45b2 = 2.0 * z_dy * s_th1 + 2.0 * z_dx * c_th1;
+            let t_809535 = s_th1
                 - (0.5
-                    * (dth2 * t_4ff980
-                        + t_062196
-                        + 2.0 * d * m * dth1 * z_dy * s_th1
-                        + 2.0 * d * m * dth1 * z_dx * c_th1
-                        + t_21dafb
-                        + z_dth2 * t_680e85
-                        - (dth1
-                            * (2.0 * d * m * z_dy * s_th1
-                                + 2.0 * d * m * z_dx * c_th1
-                                + z_dth2 * (t_861bae - t_8b4157))
-                            + t_062196
-                            + dth2 * z_dth1 * (t_861bae - t_8b4157)
-                            + t_21dafb))
-                    + (t_247a15 * (t_6727ba - t_201ec8) - t_5a72ba * t_275619 * inv_d));
-            let t_5ff15d = d * m * dy * z_dth2 * s_th2;
-            let t_983cf3 = d * m * dx * z_dth2 * c_th2;
-            let t_dc68aa = s_th2
-                - (0.5
-                    * (d * m * dth2 * z_dy * s_th2
-                        + d * m * dth2 * z_dx * c_th2
-                        + z_dth1 * t_680e85
-                        + t_5ff15d
-                        + t_983cf3
-                        + dth1 * t_4ff980
-                        - (t_5ff15d
-                            + t_983cf3
-                            + dth2
-                                * (d * m * z_dx * c_th2
-                                    + z_dth1 * (t_8b4157 - t_861bae)
-                                    + d * m * z_dy * s_th2)
-                            + dth1 * z_dth2 * (t_8b4157 - t_861bae)))
-                    + (t_6154fb * (t_6727ba - t_201ec8) - t_247a15 * t_275619 * inv_d));
+                    * m
+                    * (d * d * (z_dth2 * t_2aaed9 + dth2 * t_de88dd)
+                        + d * (dth1 * t_3c45b2 + z_dth1 * t_5f949a)
+                        - (dth1 * (d * t_3c45b2 + z_dth2 * (d * d) * t_35d9a2)
+                            + z_dth1 * (d * t_5f949a + dth2 * (d * d) * t_35d9a2)))
+                    + (d * m * t_dc7f48 * (t_510c5d - t_39fac9)
+                        - dth1 * t_5a72ba * t_6528ef * inv_d));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th1 * t_45d511 * inv_d
-                        + t_3e2f4a * t_dc68aa * inv_d
-                        + 0.5
-                            * (4.0 * d * m * dth1 * z_dth1 * c_th1
-                                + 2.0 * d * m * dth2 * z_dth2 * c_th2)
-                        + (d * m * s_th2 * (t_6727ba - t_201ec8) - 2.0 * m * s_th1 * t_275619)),
-                    y + c_th1 * t_45d511 * inv_d
-                        - (0.5
-                            * (4.0 * d * m * dth1 * z_dth1 * s_th1
-                                + 2.0 * d * m * dth2 * z_dth2 * s_th2)
-                            + (2.0 * m * c_th1 * t_275619 - d * m * c_th2 * (t_6727ba - t_201ec8))
-                            + t_8a3e25 * t_dc68aa * inv_d),
+                    x + m * -(0.5
+                        * d
+                        * (2.0 * dth2 * z_dth2 * c_th2 + 4.0 * dth1 * z_dth1 * c_th1)
+                        + (s_th2 * (t_510c5d - t_39fac9) - 2.0 * dth1 * s_th1 * t_6528ef))
+                        + -((s_th2 - s_th1 * t_dc7f48) * t_4741c0 + s_th1 * t_809535) * inv_d,
+                    y + m * -(2.0 * dth1 * c_th1 * t_6528ef - c_th2 * (t_510c5d - t_39fac9)
+                        + 0.5 * d * (2.0 * dth2 * z_dth2 * s_th2 + 4.0 * dth1 * z_dth1 * s_th1))
+                        + (c_th1 * t_809535 - (c_th1 * t_dc7f48 - c_th2) * t_4741c0) * inv_d,
                     s_th0,
-                    -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
+                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
@@ -1769,15 +1689,23 @@ pub mod ntrailer2 {
                 vdot[0],
                 vdot[1],
                 vdot[2],
-                vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d),
-                t_a9e62d - (t_f9b136 + vdot[1] * t_8a3e25 * inv_d + vdot[0] * t_3e2f4a * inv_d),
+                (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)) * inv_d,
+                (t_8871a3
+                    - (vdot[0] * (s_th2 - s_th1 * t_dc7f48)
+                        + t_6da001
+                        + vdot[1] * (c_th1 * t_dc7f48 - c_th2)))
+                    * inv_d,
             ]);
             let z_dot = SVector::from([
                 zdot[0],
                 zdot[1],
                 zdot[2],
-                zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d),
-                t_6727ba - (zdot[1] * t_8a3e25 * inv_d + zdot[0] * t_3e2f4a * inv_d + t_201ec8),
+                (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
+                (t_510c5d
+                    - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
+                        + t_39fac9
+                        + zdot[0] * (s_th2 - s_th1 * t_dc7f48)))
+                    * inv_d,
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -1787,7 +1715,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(kinetic, potential)`: `kinetic` (scalar), `potential` (scalar).
         ///
-        /// Cost: 17 add, 53 mul, 4 trig (150).
+        /// Cost: 18 add, 40 mul, 4 trig (138).
         pub fn energy(&self, q: &[f64; 5], v: &[f64; 5]) -> (f64, f64) {
             let th1 = q[3];
             let th2 = q[4];
@@ -1802,19 +1730,18 @@ pub mod ntrailer2 {
 
             let (s_th2, c_th2) = th2.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let kinetic = 0.5
                 * (dth2
-                    * (dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * (j + m * (d * d))
-                        - d * m * dy * c_th2)
-                    + dy * (3.0 * m * dy - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2))
-                    + j * (dth0 * dth0)
-                    + dx * (3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1)
+                    * (m * (dth1 * (d * d) * t_dc7f48 + d * (dx * s_th2 - dy * c_th2))
+                        + dth2 * (j + m * (d * d)))
+                    + m * (dx * (3.0 * dx + d * (2.0 * dth1 * s_th1 + dth2 * s_th2))
+                        + dy * (d * -(dth2 * c_th2 + 2.0 * dth1 * c_th1) + 3.0 * dy))
                     + dth1
-                        * (dth2 * t_247a15
-                            + dth1 * (j + 2.0 * m * (d * d))
-                            + 2.0 * d * m * dx * s_th1
-                            - 2.0 * d * m * dy * c_th1));
+                        * (dth1 * (j + 2.0 * m * (d * d))
+                            + m * (dth2 * (d * d) * t_dc7f48
+                                + d * (2.0 * dx * s_th1 - 2.0 * dy * c_th1)))
+                    + j * (dth0 * dth0));
             let potential = 0.0;
             (kinetic, potential)
         }
@@ -1841,7 +1768,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 96 add, 215 mul, 26 div, 6 trig (535); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 99 add, 170 mul, 12 div, 6 trig (437); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -1878,44 +1805,41 @@ pub mod ntrailer2 {
             let w_sigma = c.sigma;
             let inv_d = 1.0 / d;
 
-            let (s_th2, c_th2) = th2.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 =
-                2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a * inv_d + s_th1 * t_5a72ba * inv_d);
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_ee5aac = s_th2 * (s_th2 - s_th1 * t_dc7f48);
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 * inv_d + t_6154fb * t_3e2f4a * inv_d);
-            let t_5728d4 = 2.0 * m * s_th1 * c_th1;
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_938108 =
-                c_th1 * t_5a72ba * inv_d - (t_247a15 * t_8a3e25 * inv_d + 2.0 * d * m * c_th1);
-            let t_d26e85 = c_th1 * t_247a15 * inv_d - (t_6154fb * t_8a3e25 * inv_d + d * m * c_th2);
+            let t_c66bbb =
+                d * m * (s_th2 - s_th1 * t_dc7f48) - (s_th2 - s_th1 * t_dc7f48) * t_6154fb * inv_d;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_5e2e18 = d * m * (2.0 * s_th1 - (s_th2 - s_th1 * t_dc7f48) * t_dc7f48)
+                - s_th1 * t_5a72ba * inv_d;
+            let t_456172 = s_th2 * (c_th1 * t_dc7f48 - c_th2);
+            let t_9e3414 = 2.0 * s_th1 * c_th1;
+            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * (c_th1 * t_dc7f48 - c_th2))
+                + c_th1 * t_5a72ba * inv_d;
+            let t_9a3355 =
+                d * m * (c_th1 * t_dc7f48 - c_th2) - t_6154fb * (c_th1 * t_dc7f48 - c_th2) * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        3.0 * m
-                            - (m * s_th2 * t_3e2f4a
-                                + s_th1 * t_42ee07 * inv_d
-                                + t_d09792 * t_3e2f4a * inv_d
-                                + 2.0 * m * (s_th1 * s_th1)),
-                        t_5728d4
-                            - (s_th1 * t_938108 * inv_d
-                                + t_d26e85 * t_3e2f4a * inv_d
-                                + m * s_th2 * t_8a3e25),
+                        m * (3.0 - (2.0 * (s_th1 * s_th1) + t_ee5aac))
+                            + -((s_th2 - s_th1 * t_dc7f48) * t_c66bbb + s_th1 * t_5e2e18) * inv_d,
+                        m * (t_9e3414 - t_456172)
+                            + -(s_th1 * t_5073f6 + (s_th2 - s_th1 * t_dc7f48) * t_9a3355) * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_42ee07 * inv_d + t_5728d4 + m * c_th2 * t_3e2f4a
-                            - t_d09792 * t_8a3e25 * inv_d,
-                        c_th1 * t_938108 * inv_d + 3.0 * m + m * c_th2 * t_8a3e25
-                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 * inv_d),
+                        (c_th1 * t_5e2e18 - t_c66bbb * (c_th1 * t_dc7f48 - c_th2)) * inv_d
+                            + m * (t_9e3414 + c_th2 * (s_th2 - s_th1 * t_dc7f48)),
+                        (c_th1 * t_5073f6 - (c_th1 * t_dc7f48 - c_th2) * t_9a3355) * inv_d
+                            + m * (3.0 + c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                - 2.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -1927,72 +1851,63 @@ pub mod ntrailer2 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a * inv_d + s_th1 * s_th1 * inv_d),
-                    y + s_th1 * c_th1 * inv_d - s_th2 * t_8a3e25 * inv_d,
+                    x + -(s_th1 * s_th1 + t_ee5aac) * inv_d,
+                    y + (s_th1 * c_th1 - t_456172) * inv_d,
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_0ab9b1 =
-                dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb - d * m * dy * c_th2;
-            let t_1dcf2b = dth2 * t_247a15 + dth1 * t_5a72ba + 2.0 * d * m * dx * s_th1
-                - 2.0 * d * m * dy * c_th1;
-            let t_97f2dd = 3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1;
-            let t_421c8c = 3.0 * m * dy - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2);
-            let t_a20e5a = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
-            let t_27cd7d = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
-            let t_a3a0cd =
-                3.0 * grad[1] * m - (2.0 * d * m * c_th1 * t_a20e5a + d * m * c_th2 * t_27cd7d);
-            let t_e8c3ed =
-                3.0 * grad[0] * m + d * m * s_th2 * t_27cd7d + 2.0 * d * m * s_th1 * t_a20e5a;
-            let t_aaa0a0 = t_27cd7d * t_6154fb + grad[0] * d * m * s_th2 + t_247a15 * t_a20e5a
-                - grad[1] * d * m * c_th2;
-            let t_02a314 =
-                2.0 * grad[0] * d * m * s_th1 + t_a20e5a * t_5a72ba + t_27cd7d * t_247a15
-                    - 2.0 * grad[1] * d * m * c_th1;
-            let w = w_beta
-                * (z_dth2 * t_0ab9b1
-                    + z_dth1 * t_1dcf2b
-                    + z_dx * t_97f2dd
-                    + j * dth0 * z_dth0
-                    + z_dy * t_421c8c)
+            let t_bfd74b =
+                m * (dth1 * (d * d) * t_dc7f48 + d * (dx * s_th2 - dy * c_th2)) + dth2 * t_6154fb;
+            let t_7891b6 = 3.0 * dx + d * (2.0 * dth1 * s_th1 + dth2 * s_th2);
+            let t_8017de = d * -(dth2 * c_th2 + 2.0 * dth1 * c_th1) + 3.0 * dy;
+            let t_b78ce7 = dth1 * t_5a72ba
+                + m * (dth2 * (d * d) * t_dc7f48 + d * (2.0 * dx * s_th1 - 2.0 * dy * c_th1));
+            let t_4b9c91 = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_5d5ff5 =
+                -(grad[1] * (c_th1 * t_dc7f48 - c_th2) + grad[0] * (s_th2 - s_th1 * t_dc7f48));
+            let t_f70b5b = t_5a72ba * t_4b9c91 * inv_d
+                + d * m * (2.0 * grad[0] * s_th1 + t_5d5ff5 * t_dc7f48 - 2.0 * grad[1] * c_th1);
+            let t_292c7b = s_th2 * t_5d5ff5 + 3.0 * grad[0] + 2.0 * s_th1 * t_4b9c91;
+            let t_6e9a50 = 3.0 * grad[1] - (c_th2 * t_5d5ff5 + 2.0 * c_th1 * t_4b9c91);
+            let t_2cd303 = d * m * (t_dc7f48 * t_4b9c91 + grad[0] * s_th2 - grad[1] * c_th2)
+                + t_5d5ff5 * t_6154fb * inv_d;
+            let w = 0.5
+                * (dth2 * t_bfd74b
+                    + m * (dx * t_7891b6 + dy * t_8017de)
+                    + dth1 * t_b78ce7
+                    + j * (dth0 * dth0))
                 + w_sigma
-                    * (z_dy * t_a3a0cd
-                        + z_dx * t_e8c3ed
-                        + z_dth2 * t_aaa0a0
+                    * (z_dth1 * t_f70b5b
+                        + m * (z_dx * t_292c7b + z_dy * t_6e9a50)
                         + grad[2] * j * z_dth0
-                        + z_dth1 * t_02a314)
+                        + z_dth2 * t_2cd303)
                 + 0.5
                     * w_gamma
-                    * (z_dth2
-                        * (z_dth1 * t_247a15 + z_dth2 * t_6154fb + d * m * z_dx * s_th2
-                            - d * m * z_dy * c_th2)
-                        + z_dx
-                            * (d * m * z_dth2 * s_th2
-                                + 3.0 * m * z_dx
-                                + 2.0 * d * m * z_dth1 * s_th1)
-                        + j * (z_dth0 * z_dth0)
+                    * (m * (z_dy * (3.0 * z_dy + d * -(z_dth2 * c_th2 + 2.0 * z_dth1 * c_th1))
+                        + z_dx * (d * (2.0 * z_dth1 * s_th1 + z_dth2 * s_th2) + 3.0 * z_dx))
                         + z_dth1
-                            * (2.0 * d * m * z_dx * s_th1 + z_dth2 * t_247a15 + z_dth1 * t_5a72ba
-                                - 2.0 * d * m * z_dy * c_th1)
-                        + z_dy
-                            * (3.0 * m * z_dy
-                                - (d * m * z_dth2 * c_th2 + 2.0 * d * m * z_dth1 * c_th1)))
-                + kp * (3.0 + 0.5 * (x * x + y * y) - (c_th2 + c_th0 + c_th1))
+                            * (m * (z_dth2 * (d * d) * t_dc7f48
+                                + d * (2.0 * z_dx * s_th1 - 2.0 * z_dy * c_th1))
+                                + z_dth1 * t_5a72ba)
+                        + j * (z_dth0 * z_dth0)
+                        + z_dth2
+                            * (z_dth2 * t_6154fb
+                                + m * (z_dth1 * (d * d) * t_dc7f48
+                                    + d * (z_dx * s_th2 - z_dy * c_th2))))
                 + w_alpha
                     * (grad[2] * j * dth0
-                        + dth1 * t_02a314
-                        + dth2 * t_aaa0a0
-                        + dx * t_e8c3ed
-                        + dy * t_a3a0cd)
-                + 0.5
-                    * (dth2 * t_0ab9b1
-                        + dy * t_421c8c
-                        + j * (dth0 * dth0)
-                        + dx * t_97f2dd
-                        + dth1 * t_1dcf2b);
+                        + dth1 * t_f70b5b
+                        + dth2 * t_2cd303
+                        + m * (dy * t_6e9a50 + dx * t_292c7b))
+                + kp * (3.0 + 0.5 * (x * x + y * y) - (c_th2 + c_th0 + c_th1))
+                + w_beta
+                    * (m * (z_dy * t_8017de + z_dx * t_7891b6)
+                        + z_dth1 * t_b78ce7
+                        + z_dth2 * t_bfd74b
+                        + j * dth0 * z_dth0);
             finite("lyapunov", &[&[w]])?;
             Ok(w)
         }
@@ -2001,7 +1916,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 339 add, 830 mul, 44 div, 6 trig (1465); 2 LU factorisation(s) and 4 solve(s), 703 flops.
+        /// Cost: 317 add, 623 mul, 17 div, 6 trig (1128); 2 LU factorisation(s) and 4 solve(s), 703 flops.
         ///
         /// # Errors
         ///
@@ -2045,46 +1960,39 @@ pub mod ntrailer2 {
             let w_sigma = c.sigma;
             let inv_d = 1.0 / d;
 
-            let (s_th2, c_th2) = th2.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_bfda62 = 2.0 * d * m * s_th1;
-            let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 = t_bfda62 - (t_247a15 * t_3e2f4a * inv_d + s_th1 * t_5a72ba * inv_d);
-            let t_95bc9e = d * m * s_th2;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = t_95bc9e - (s_th1 * t_247a15 * inv_d + t_6154fb * t_3e2f4a * inv_d);
-            let t_5728d4 = 2.0 * m * s_th1 * c_th1;
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_e25bf5 = 2.0 * d * m * c_th1;
-            let t_938108 = c_th1 * t_5a72ba * inv_d - (t_247a15 * t_8a3e25 * inv_d + t_e25bf5);
-            let t_6b077a = d * m * c_th2;
-            let t_d26e85 = c_th1 * t_247a15 * inv_d - (t_6154fb * t_8a3e25 * inv_d + t_6b077a);
+            let t_c66bbb =
+                d * m * (s_th2 - s_th1 * t_dc7f48) - (s_th2 - s_th1 * t_dc7f48) * t_6154fb * inv_d;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_5e2e18 = d * m * (2.0 * s_th1 - (s_th2 - s_th1 * t_dc7f48) * t_dc7f48)
+                - s_th1 * t_5a72ba * inv_d;
+            let t_9e3414 = 2.0 * s_th1 * c_th1;
+            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * (c_th1 * t_dc7f48 - c_th2))
+                + c_th1 * t_5a72ba * inv_d;
+            let t_9a3355 =
+                d * m * (c_th1 * t_dc7f48 - c_th2) - t_6154fb * (c_th1 * t_dc7f48 - c_th2) * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        3.0 * m
-                            - (m * s_th2 * t_3e2f4a
-                                + s_th1 * t_42ee07 * inv_d
-                                + t_d09792 * t_3e2f4a * inv_d
-                                + 2.0 * m * (s_th1 * s_th1)),
-                        t_5728d4
-                            - (s_th1 * t_938108 * inv_d
-                                + t_d26e85 * t_3e2f4a * inv_d
-                                + m * s_th2 * t_8a3e25),
+                        m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                            + -((s_th2 - s_th1 * t_dc7f48) * t_c66bbb + s_th1 * t_5e2e18) * inv_d,
+                        m * (t_9e3414 - s_th2 * (c_th1 * t_dc7f48 - c_th2))
+                            + -(s_th1 * t_5073f6 + (s_th2 - s_th1 * t_dc7f48) * t_9a3355) * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_42ee07 * inv_d + t_5728d4 + m * c_th2 * t_3e2f4a
-                            - t_d09792 * t_8a3e25 * inv_d,
-                        c_th1 * t_938108 * inv_d + 3.0 * m + m * c_th2 * t_8a3e25
-                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 * inv_d),
+                        (c_th1 * t_5e2e18 - t_c66bbb * (c_th1 * t_dc7f48 - c_th2)) * inv_d
+                            + m * (t_9e3414 + c_th2 * (s_th2 - s_th1 * t_dc7f48)),
+                        (c_th1 * t_5073f6 - (c_th1 * t_dc7f48 - c_th2) * t_9a3355) * inv_d
+                            + m * (3.0 + c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                - 2.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -2093,149 +2001,120 @@ pub mod ntrailer2 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_0ab9b1 =
-                dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb - d * m * dy * c_th2;
-            let t_861bae = m * (d * d) * s_th2 * c_th1;
-            let t_8b4157 = m * (d * d) * s_th1 * c_th2;
-            let t_680e85 = dth2 * (t_8b4157 - t_861bae) + dth1 * (t_861bae - t_8b4157);
-            let t_a17f0d = d * m * dy * s_th2 + dth1 * (t_8b4157 - t_861bae) + d * m * dx * c_th2;
-            let t_09bebd = dth2 * t_a17f0d
-                + d * m * dth2 * dx * c_th2
-                + d * m * dth2 * dy * s_th2
-                + dth1 * dth2 * (t_8b4157 - t_861bae);
-            let t_9996f1 =
-                z_dth1 * t_247a15 + z_dth2 * t_6154fb + d * m * z_dx * s_th2 - d * m * z_dy * c_th2;
-            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_f9b136 = (dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2) * inv_d;
-            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
-            let t_da89c4 = d_dth2
-                - (kd * t_0ab9b1
-                    + kp * s_th2
-                    + 0.5
-                        * (2.0 * dth1 * t_680e85
-                            + 2.0 * d * m * dth2 * dx * c_th2
-                            + 2.0 * d * m * dth2 * dy * s_th2
-                            - t_09bebd)
-                    + ki * t_9996f1
-                    + (t_6154fb * (t_a9e62d - t_f9b136) - t_247a15 * t_d216b2 * inv_d));
-            let t_4fddd8 = d * m * z_dth2 * s_th2 + 3.0 * m * z_dx + 2.0 * d * m * z_dth1 * s_th1;
-            let t_97f2dd = 3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1;
-            let t_26916c =
-                dth2 * (t_861bae - t_8b4157) + 2.0 * d * m * dx * c_th1 + 2.0 * d * m * dy * s_th1;
-            let t_81e720 = 2.0 * d * m * dth1 * dx * c_th1
-                + 2.0 * d * m * dth1 * dy * s_th1
-                + dth1 * t_26916c
-                + dth1 * dth2 * (t_861bae - t_8b4157);
-            let t_644068 = 2.0 * d * m * z_dx * s_th1 + z_dth2 * t_247a15 + z_dth1 * t_5a72ba
-                - 2.0 * d * m * z_dy * c_th1;
-            let t_1dcf2b = dth2 * t_247a15 + dth1 * t_5a72ba + 2.0 * d * m * dx * s_th1
-                - 2.0 * d * m * dy * c_th1;
-            let t_672ae9 = d_dth1
+            let t_59fc95 = s_th1 * c_th2 - s_th2 * c_th1;
+            let t_35d9a2 = s_th2 * c_th1 - s_th1 * c_th2;
+            let t_2aaed9 = dth2 * t_59fc95 + dth1 * t_35d9a2;
+            let t_71ab20 = dy * s_th2 + dx * c_th2;
+            let t_b7805e = 2.0 * dth1 * (d * d) * t_59fc95 + 2.0 * d * t_71ab20;
+            let t_bfd74b =
+                m * (dth1 * (d * d) * t_dc7f48 + d * (dx * s_th2 - dy * c_th2)) + dth2 * t_6154fb;
+            let t_cbffef = z_dth2 * t_6154fb
+                + m * (z_dth1 * (d * d) * t_dc7f48 + d * (z_dx * s_th2 - z_dy * c_th2));
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_6da001 = dth2 * t_71ab20 + d * dth1 * t_2aaed9;
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
+            let t_4f37a4 = d_dth2
                 - (0.5
-                    * (4.0 * d * m * dth1 * dy * s_th1
-                        + 4.0 * d * m * dth1 * dx * c_th1
-                        + 2.0 * dth2 * t_680e85
-                        - t_81e720)
-                    + ki * t_644068
-                    + (t_247a15 * (t_a9e62d - t_f9b136) - t_5a72ba * t_d216b2 * inv_d)
-                    + kd * t_1dcf2b
-                    + kp * s_th1);
-            let t_421c8c = 3.0 * m * dy - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2);
-            let t_a1ef7e = 3.0 * m * z_dy - (d * m * z_dth2 * c_th2 + 2.0 * d * m * z_dth1 * c_th1);
+                    * m
+                    * (2.0 * dth1 * (d * d) * t_2aaed9
+                        + dth2 * (d * (2.0 * dx * c_th2 + 2.0 * dy * s_th2) - t_b7805e))
+                    + kp * s_th2
+                    + kd * t_bfd74b
+                    + ki * t_cbffef
+                    + ((t_8871a3 - t_6da001) * t_6154fb * inv_d
+                        - d * m * dth1 * t_dc7f48 * t_7cac14));
+            let t_b78ce7 = dth1 * t_5a72ba
+                + m * (dth2 * (d * d) * t_dc7f48 + d * (2.0 * dx * s_th1 - 2.0 * dy * c_th1));
+            let t_138eca = m
+                * (z_dth2 * (d * d) * t_dc7f48 + d * (2.0 * z_dx * s_th1 - 2.0 * z_dy * c_th1))
+                + z_dth1 * t_5a72ba;
+            let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
+            let t_6fca34 = 2.0 * dth2 * (d * d) * t_35d9a2 + 2.0 * d * t_5f949a;
+            let t_7fbe99 = d_dth1
+                - (d * m * (t_8871a3 - t_6da001) * t_dc7f48 - dth1 * t_5a72ba * t_7cac14 * inv_d
+                    + kd * t_b78ce7
+                    + ki * t_138eca
+                    + kp * s_th1
+                    + 0.5
+                        * m
+                        * (2.0 * dth2 * (d * d) * t_2aaed9
+                            + dth1 * (d * (4.0 * dx * c_th1 + 4.0 * dy * s_th1) - t_6fca34)));
+            let t_0c1016 = d * (2.0 * z_dth1 * s_th1 + z_dth2 * s_th2) + 3.0 * z_dx;
+            let t_7891b6 = 3.0 * dx + d * (2.0 * dth1 * s_th1 + dth2 * s_th2);
+            let t_8017de = d * -(dth2 * c_th2 + 2.0 * dth1 * c_th1) + 3.0 * dy;
+            let t_0f0d57 = 3.0 * z_dy + d * -(z_dth2 * c_th2 + 2.0 * z_dth1 * c_th1);
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx - (t_da89c4 * t_3e2f4a * inv_d
-                        + ki * t_4fddd8
-                        + (d * m * s_th2 * (t_a9e62d - t_f9b136) - 2.0 * m * s_th1 * t_d216b2)
-                        + kd * t_97f2dd
-                        + 0.5
-                            * (4.0 * d * m * (dth1 * dth1) * c_th1
-                                + 2.0 * d * m * (dth2 * dth2) * c_th2)
-                        + kp * x
-                        + s_th1 * t_672ae9 * inv_d),
-                    d_dy + c_th1 * t_672ae9 * inv_d
-                        - (kd * t_421c8c
-                            + (2.0 * m * c_th1 * t_d216b2 - d * m * c_th2 * (t_a9e62d - t_f9b136))
+                    d_dx + -((s_th2 - s_th1 * t_dc7f48) * t_4f37a4 + s_th1 * t_7fbe99) * inv_d
+                        + m * -(ki * t_0c1016
+                            + (s_th2 * (t_8871a3 - t_6da001) - 2.0 * dth1 * s_th1 * t_7cac14)
+                            + kd * t_7891b6
                             + 0.5
-                                * (4.0 * d * m * (dth1 * dth1) * s_th1
-                                    + 2.0 * d * m * (dth2 * dth2) * s_th2)
-                            + ki * t_a1ef7e
-                            + t_da89c4 * t_8a3e25 * inv_d
-                            + kp * y),
-                    d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
-                    -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
+                                * d
+                                * (4.0 * (dth1 * dth1) * c_th1 + 2.0 * (dth2 * dth2) * c_th2))
+                        - kp * x,
+                    d_dy + (c_th1 * t_7fbe99 - (c_th1 * t_dc7f48 - c_th2) * t_4f37a4) * inv_d
+                        + m * -(0.5
+                            * d
+                            * (2.0 * (dth2 * dth2) * s_th2 + 4.0 * (dth1 * dth1) * s_th1)
+                            + kd * t_8017de
+                            + ki * t_0f0d57
+                            + (2.0 * dth1 * c_th1 * t_7cac14 - c_th2 * (t_8871a3 - t_6da001)))
+                        - kp * y,
+                    d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
+                    -(dth0 * (dy * s_th0 + dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
-            let t_4ff980 = z_dth2 * (t_8b4157 - t_861bae) + z_dth1 * (t_861bae - t_8b4157);
-            let t_c25e3c = 2.0 * d * m * z_dy * s_th1
-                + 2.0 * d * m * z_dx * c_th1
-                + z_dth2 * (t_861bae - t_8b4157);
-            let t_062196 = 2.0 * d * m * dx * z_dth1 * c_th1;
-            let t_21dafb = 2.0 * d * m * dy * z_dth1 * s_th1;
-            let t_0f11eb = 2.0 * d * m * dth1 * z_dy * s_th1;
-            let t_265c79 = 2.0 * d * m * dth1 * z_dx * c_th1;
-            let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_201ec8 = (z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2) * inv_d;
-            let t_45d511 = s_th1
+            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
+            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
+            let t_565045 = z_dy * s_th2 + z_dx * c_th2;
+            let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * t_565045;
+            let t_de88dd = z_dth2 * t_59fc95 + z_dth1 * t_35d9a2;
+            let t_5419ec = d * t_565045 + z_dth1 * (d * d) * t_59fc95;
+            let t_b772f6 = dth1 * (d * d) * t_59fc95 + d * t_71ab20;
+            let t_d65c4e = dth2 * t_5419ec + z_dth2 * t_b772f6;
+            let t_4741c0 = s_th2
+                - (t_6154fb * (t_510c5d - t_39fac9) * inv_d - d * m * dth1 * t_dc7f48 * t_6528ef
+                    + 0.5
+                        * m
+                        * (d * (z_dth2 * t_71ab20 + dth2 * t_565045)
+                            + d * d * (dth1 * t_de88dd + z_dth1 * t_2aaed9)
+                            - t_d65c4e));
+            let t_3c45b2 = 2.0 * z_dy * s_th1 + 2.0 * z_dx * c_th1;
+            let t_c42dc1 = d * t_3c45b2 + z_dth2 * (d * d) * t_35d9a2;
+            let t_18d681 = d * t_5f949a + dth2 * (d * d) * t_35d9a2;
+            let t_f0c95c = dth1 * t_c42dc1 + z_dth1 * t_18d681;
+            let t_809535 = s_th1
                 - (0.5
-                    * (dth2 * t_4ff980
-                        + t_062196
-                        + t_0f11eb
-                        + t_265c79
-                        + t_21dafb
-                        + z_dth2 * t_680e85
-                        - (dth1 * t_c25e3c
-                            + t_062196
-                            + dth2 * z_dth1 * (t_861bae - t_8b4157)
-                            + t_21dafb))
-                    + (t_247a15 * (t_6727ba - t_201ec8) - t_5a72ba * t_275619 * inv_d));
-            let t_de7314 = d * m * dth2 * z_dy * s_th2;
-            let t_72a3e7 = d * m * dth2 * z_dx * c_th2;
-            let t_5ff15d = d * m * dy * z_dth2 * s_th2;
-            let t_983cf3 = d * m * dx * z_dth2 * c_th2;
-            let t_bedca8 =
-                d * m * z_dx * c_th2 + z_dth1 * (t_8b4157 - t_861bae) + d * m * z_dy * s_th2;
-            let t_dc68aa = s_th2
-                - (0.5
-                    * (t_de7314
-                        + t_72a3e7
-                        + z_dth1 * t_680e85
-                        + t_5ff15d
-                        + t_983cf3
-                        + dth1 * t_4ff980
-                        - (t_5ff15d
-                            + t_983cf3
-                            + dth2 * t_bedca8
-                            + dth1 * z_dth2 * (t_8b4157 - t_861bae)))
-                    + (t_6154fb * (t_6727ba - t_201ec8) - t_247a15 * t_275619 * inv_d));
+                    * m
+                    * (d * d * (z_dth2 * t_2aaed9 + dth2 * t_de88dd)
+                        + d * (dth1 * t_3c45b2 + z_dth1 * t_5f949a)
+                        - t_f0c95c)
+                    + (d * m * t_dc7f48 * (t_510c5d - t_39fac9)
+                        - dth1 * t_5a72ba * t_6528ef * inv_d));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th1 * t_45d511 * inv_d
-                        + t_3e2f4a * t_dc68aa * inv_d
-                        + 0.5
-                            * (4.0 * d * m * dth1 * z_dth1 * c_th1
-                                + 2.0 * d * m * dth2 * z_dth2 * c_th2)
-                        + (d * m * s_th2 * (t_6727ba - t_201ec8) - 2.0 * m * s_th1 * t_275619)),
-                    y + c_th1 * t_45d511 * inv_d
-                        - (0.5
-                            * (4.0 * d * m * dth1 * z_dth1 * s_th1
-                                + 2.0 * d * m * dth2 * z_dth2 * s_th2)
-                            + (2.0 * m * c_th1 * t_275619 - d * m * c_th2 * (t_6727ba - t_201ec8))
-                            + t_8a3e25 * t_dc68aa * inv_d),
+                    x + m * -(0.5
+                        * d
+                        * (2.0 * dth2 * z_dth2 * c_th2 + 4.0 * dth1 * z_dth1 * c_th1)
+                        + (s_th2 * (t_510c5d - t_39fac9) - 2.0 * dth1 * s_th1 * t_6528ef))
+                        + -((s_th2 - s_th1 * t_dc7f48) * t_4741c0 + s_th1 * t_809535) * inv_d,
+                    y + m * -(2.0 * dth1 * c_th1 * t_6528ef - c_th2 * (t_510c5d - t_39fac9)
+                        + 0.5 * d * (2.0 * dth2 * z_dth2 * s_th2 + 4.0 * dth1 * z_dth1 * s_th1))
+                        + (c_th1 * t_809535 - (c_th1 * t_dc7f48 - c_th2) * t_4741c0) * inv_d,
                     s_th0,
-                    -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
+                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
-            let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
+            let t_bfda62 = 2.0 * d * m * s_th1;
+            let t_95bc9e = d * m * s_th2;
+            let t_d7dfe2 = m * (d * d) * t_dc7f48;
+            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -2245,218 +2124,189 @@ pub mod ntrailer2 {
                         0.0,
                         3.0 * m,
                         0.0,
-                        -t_e25bf5,
-                        -t_6b077a,
+                        -(2.0 * d * m * c_th1),
+                        -(d * m * c_th2),
                         -c_th0,
                         -c_th1,
                         -c_th2,
                     ],
                     [0.0, 0.0, j, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [
-                        t_bfda62, -t_e25bf5, 0.0, t_5a72ba, t_247a15, 0.0, t_6e457c, t_58fe85,
+                        t_bfda62,
+                        -(2.0 * d * m * c_th1),
+                        0.0,
+                        t_5a72ba,
+                        t_d7dfe2,
+                        0.0,
+                        t_a041c0,
+                        d * t_dc7f48,
                     ],
                     [
-                        t_95bc9e, -t_6b077a, 0.0, t_247a15, t_6154fb, 0.0, 0.0, t_a597d2,
+                        t_95bc9e,
+                        -(d * m * c_th2),
+                        0.0,
+                        t_d7dfe2,
+                        t_6154fb,
+                        0.0,
+                        0.0,
+                        t_c2ea81,
                     ],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                    [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0, 0.0, 0.0],
-                    [s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0],
+                    [s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0, 0.0, 0.0],
+                    [s_th2, -c_th2, 0.0, d * t_dc7f48, t_c2ea81, 0.0, 0.0, 0.0],
                 ]),
                 "KKT",
             )?;
             let grad = solve(&kkt_lu, [x, y, s_th0, s_th1, s_th2, 0.0, 0.0, 0.0], "KKT")?;
+            let t_f87488 = 2.0 * grad[1] * s_th1;
+            let t_8211fb = 2.0 * grad[0] * c_th1;
+            let t_b6bdc6 = grad[0] * c_th2 + grad[1] * s_th2;
             let tangent = solve(
                 &kkt_lu,
                 [
-                    dx - (grad[5] * dth0 * c_th0
-                        + grad[7] * dth2 * c_th2
-                        + grad[4] * d * m * dth2 * c_th2
-                        + 2.0 * grad[3] * d * m * dth1 * c_th1
-                        + grad[6] * dth1 * c_th1),
-                    dy - (grad[6] * dth1 * s_th1
-                        + grad[4] * d * m * dth2 * s_th2
-                        + grad[5] * dth0 * s_th0
-                        + 2.0 * grad[3] * d * m * dth1 * s_th1
-                        + grad[7] * dth2 * s_th2),
+                    dx + d * m * -(2.0 * grad[3] * dth1 * c_th1 + grad[4] * dth2 * c_th2)
+                        - (grad[5] * dth0 * c_th0
+                            + grad[7] * dth2 * c_th2
+                            + grad[6] * dth1 * c_th1),
+                    dy + d * m * -(2.0 * grad[3] * dth1 * s_th1 + grad[4] * dth2 * s_th2)
+                        - (grad[6] * dth1 * s_th1
+                            + grad[5] * dth0 * s_th0
+                            + grad[7] * dth2 * s_th2),
                     dth0 * c_th0,
-                    dth1 * c_th1
-                        - (grad[4] * t_680e85
-                            + 2.0 * grad[1] * d * m * dth1 * s_th1
-                            + 2.0 * grad[0] * d * m * dth1 * c_th1
-                            + grad[7] * t_9c1276),
-                    dth2 * c_th2
-                        - (grad[1] * d * m * dth2 * s_th2
-                            + grad[0] * d * m * dth2 * c_th2
-                            + grad[3] * t_680e85),
-                    -(grad[1] * dth0 * s_th0 + grad[0] * dth0 * c_th0),
-                    -(grad[0] * dth1 * c_th1 + grad[1] * dth1 * s_th1),
-                    -(grad[3] * t_9c1276 + grad[0] * dth2 * c_th2 + grad[1] * dth2 * s_th2),
+                    dth1 * c_th1 + d * (m * dth1 * -(t_f87488 + t_8211fb) - grad[7] * t_2aaed9)
+                        - grad[4] * m * (d * d) * t_2aaed9,
+                    m * (d * dth2 * -t_b6bdc6 - grad[3] * (d * d) * t_2aaed9) + dth2 * c_th2,
+                    dth0 * -(grad[1] * s_th0 + grad[0] * c_th0),
+                    dth1 * -(grad[1] * s_th1 + grad[0] * c_th1),
+                    dth2 * -t_b6bdc6 - grad[3] * d * t_2aaed9,
                 ],
                 "KKT",
             )?;
 
-            let t_5adc5e = grad[0] * d * m * s_th2 + grad[4] * t_6154fb + grad[3] * t_247a15
-                - grad[1] * d * m * c_th2;
-            let t_0f4583 =
-                grad[3] * (t_8b4157 - t_861bae) + grad[1] * d * m * s_th2 + grad[0] * d * m * c_th2;
-            let t_59d502 =
-                2.0 * grad[3] * d * m * s_th1 + 3.0 * grad[0] * m + grad[4] * d * m * s_th2;
-            let t_90e4fd = grad[4] * (t_861bae - t_8b4157)
-                + 2.0 * grad[0] * d * m * c_th1
-                + 2.0 * grad[1] * d * m * s_th1;
-            let t_6328e1 = 2.0 * grad[0] * d * m * s_th1 + grad[4] * t_247a15 + grad[3] * t_5a72ba
-                - 2.0 * grad[1] * d * m * c_th1;
-            let t_5a69c8 =
-                3.0 * grad[1] * m - (2.0 * grad[3] * d * m * c_th1 + grad[4] * d * m * c_th2);
-            let w_dot = tangent[4] * (w_alpha * t_0ab9b1 + w_sigma * t_9996f1)
-                + kp * y * dy
-                + tangent[2] * (j * dth0 * w_alpha + j * w_sigma * z_dth0)
-                + (t_6727ba - (zdot[1] * t_8a3e25 * inv_d + t_201ec8 + zdot[0] * t_3e2f4a * inv_d))
-                    * (0.5
-                        * w_gamma
-                        * (2.0 * z_dth1 * t_247a15
-                            + 2.0 * d * m * z_dx * s_th2
-                            + 2.0 * z_dth2 * t_6154fb
-                            - 2.0 * d * m * z_dy * c_th2)
-                        + w_sigma * t_5adc5e
-                        + w_beta * t_0ab9b1)
-                + tangent[3] * (w_alpha * t_1dcf2b + w_sigma * t_644068)
-                + tangent[0] * (w_alpha * t_97f2dd + w_sigma * t_4fddd8)
-                + vdot[2] * (j * dth0 + grad[2] * j * w_alpha + j * w_beta * z_dth0)
-                + dth2
-                    * (w_alpha
-                        * (dth2 * t_0f4583
-                            + grad[4] * dth1 * (t_8b4157 - t_861bae)
-                            + grad[4] * d * m * dx * c_th2
-                            + grad[4] * d * m * dy * s_th2)
-                        + w_sigma
-                            * (grad[4] * d * m * z_dy * s_th2
-                                + z_dth2 * t_0f4583
-                                + grad[4] * z_dth1 * (t_8b4157 - t_861bae)
-                                + grad[4] * d * m * z_dx * c_th2)
-                        + 0.5 * t_09bebd
-                        + w_beta
-                            * (t_de7314
-                                + t_72a3e7
-                                + z_dth2 * t_a17f0d
-                                + dth2 * z_dth1 * (t_8b4157 - t_861bae))
-                        + 0.5
-                            * w_gamma
-                            * (d * m * z_dth2 * z_dy * s_th2
-                                + d * m * z_dth2 * z_dx * c_th2
-                                + z_dth2 * t_bedca8
-                                + z_dth1 * z_dth2 * (t_8b4157 - t_861bae))
-                        + kp * s_th2)
-                + vdot[0]
-                    * (0.5
-                        * (4.0 * d * m * dth1 * s_th1 + 6.0 * m * dx + 2.0 * d * m * dth2 * s_th2)
-                        + w_beta * t_4fddd8
-                        + w_alpha * t_59d502)
-                + kp * dth0 * s_th0
-                + dth1
-                    * (w_beta
-                        * (z_dth1 * t_26916c
-                            + dth1 * z_dth2 * (t_861bae - t_8b4157)
-                            + t_0f11eb
-                            + t_265c79)
-                        + kp * s_th1
-                        + 0.5
-                            * w_gamma
-                            * (z_dth1 * z_dth2 * (t_861bae - t_8b4157)
-                                + z_dth1 * t_c25e3c
-                                + 2.0 * d * m * z_dth1 * z_dx * c_th1
-                                + 2.0 * d * m * z_dth1 * z_dy * s_th1)
-                        + w_alpha
-                            * (grad[3] * dth2 * (t_861bae - t_8b4157)
-                                + 2.0 * grad[3] * d * m * dy * s_th1
-                                + dth1 * t_90e4fd
-                                + 2.0 * grad[3] * d * m * dx * c_th1)
-                        + 0.5 * t_81e720
-                        + w_sigma
-                            * (2.0 * grad[3] * d * m * z_dx * c_th1
-                                + grad[3] * z_dth2 * (t_861bae - t_8b4157)
-                                + z_dth1 * t_90e4fd
-                                + 2.0 * grad[3] * d * m * z_dy * s_th1))
-                + (0.5
-                    * (2.0 * dth2 * t_6154fb + 2.0 * d * m * dx * s_th2 + 2.0 * dth1 * t_247a15
-                        - 2.0 * d * m * dy * c_th2)
-                    + w_beta * t_9996f1
-                    + w_alpha * t_5adc5e)
-                    * (t_a9e62d
-                        - (t_f9b136 + vdot[0] * t_3e2f4a * inv_d + vdot[1] * t_8a3e25 * inv_d))
-                + (vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d))
-                    * (w_alpha * t_6328e1
-                        + w_beta * t_644068
-                        + 0.5
-                            * (2.0 * dth1 * t_5a72ba
-                                + 2.0 * dth2 * t_247a15
-                                + 4.0 * d * m * dx * s_th1
-                                - 4.0 * d * m * dy * c_th1))
-                + vdot[1]
-                    * (w_alpha * t_5a69c8
-                        + w_beta * t_a1ef7e
-                        + 0.5
-                            * (6.0 * m * dy
-                                - (2.0 * d * m * dth2 * c_th2 + 4.0 * d * m * dth1 * c_th1)))
-                + zdot[2] * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
-                + kp * x * dx
-                + tangent[1] * (w_sigma * t_a1ef7e + w_alpha * t_421c8c)
-                + (w_beta * t_1dcf2b
-                    + w_sigma * t_6328e1
+            let t_eed900 = m
+                * (grad[3] * (d * d) * t_dc7f48 + d * (grad[0] * s_th2 - grad[1] * c_th2))
+                + grad[4] * t_6154fb;
+            let t_fc738b = m
+                * (grad[4] * (d * d) * t_dc7f48
+                    + d * (2.0 * grad[0] * s_th1 - 2.0 * grad[1] * c_th1))
+                + grad[3] * t_5a72ba;
+            let t_1c1925 = d * (t_8211fb + t_f87488) + grad[4] * (d * d) * t_35d9a2;
+            let t_37a7e3 = 3.0 * grad[1] + d * -(2.0 * grad[3] * c_th1 + grad[4] * c_th2);
+            let t_790457 = d * (grad[4] * s_th2 + 2.0 * grad[3] * s_th1) + 3.0 * grad[0];
+            let t_d11fc5 = grad[3] * (d * d) * t_59fc95 + d * t_b6bdc6;
+            let w_dot = ((t_510c5d
+                - (zdot[0] * (s_th2 - s_th1 * t_dc7f48)
+                    + t_39fac9
+                    + zdot[1] * (c_th1 * t_dc7f48 - c_th2)))
+                * (0.5
+                    * w_gamma
+                    * (m * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
+                        + 2.0 * z_dth1 * (d * d) * t_dc7f48)
+                        + 2.0 * z_dth2 * t_6154fb)
+                    + w_sigma * t_eed900
+                    + w_beta * t_bfd74b)
+                + (w_beta * t_cbffef
+                    + w_alpha * t_eed900
                     + 0.5
-                        * w_gamma
-                        * (2.0 * z_dth2 * t_247a15
-                            + 4.0 * d * m * z_dx * s_th1
-                            + 2.0 * z_dth1 * t_5a72ba
-                            - 4.0 * d * m * z_dy * c_th1))
-                    * (zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d))
-                + zdot[1]
-                    * (w_beta * t_421c8c
-                        + 0.5
-                            * w_gamma
-                            * (6.0 * m * z_dy
-                                - (2.0 * d * m * z_dth2 * c_th2 + 4.0 * d * m * z_dth1 * c_th1))
-                        + w_sigma * t_5a69c8)
-                + zdot[0]
+                        * (2.0 * dth2 * t_6154fb
+                            + m * (d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)
+                                + 2.0 * dth1 * (d * d) * t_dc7f48)))
+                    * (t_8871a3
+                        - (vdot[0] * (s_th2 - s_th1 * t_dc7f48)
+                            + t_6da001
+                            + vdot[1] * (c_th1 * t_dc7f48 - c_th2)))
+                + (w_beta * t_138eca
+                    + 0.5
+                        * (2.0 * dth1 * t_5a72ba
+                            + m * (d * (4.0 * dx * s_th1 - 4.0 * dy * c_th1)
+                                + 2.0 * dth2 * (d * d) * t_dc7f48))
+                    + w_alpha * t_fc738b)
+                    * (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14))
+                + (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1))
                     * (0.5
                         * w_gamma
-                        * (2.0 * d * m * z_dth2 * s_th2
-                            + 6.0 * m * z_dx
-                            + 4.0 * d * m * z_dth1 * s_th1)
-                        + w_beta * t_97f2dd
-                        + w_sigma * t_59d502);
-            let w = w_beta
-                * (z_dth2 * t_0ab9b1
-                    + z_dth1 * t_1dcf2b
-                    + z_dx * t_97f2dd
-                    + j * dth0 * z_dth0
-                    + z_dy * t_421c8c)
-                + w_sigma
-                    * (z_dth2 * t_5adc5e
-                        + z_dy * t_5a69c8
-                        + grad[2] * j * z_dth0
-                        + z_dx * t_59d502
-                        + z_dth1 * t_6328e1)
+                        * (m * (2.0 * z_dth2 * (d * d) * t_dc7f48
+                            + d * (4.0 * z_dx * s_th1 - 4.0 * z_dy * c_th1))
+                            + 2.0 * z_dth1 * t_5a72ba)
+                        + w_beta * t_b78ce7
+                        + w_sigma * t_fc738b))
+                * inv_d
+                + dth1
+                    * (kp * s_th1
+                        + m * (0.5 * dth1 * t_6fca34
+                            + w_alpha * (dth1 * t_1c1925 + grad[3] * t_18d681)
+                            + w_beta * t_f0c95c
+                            + w_sigma * (grad[3] * t_c42dc1 + z_dth1 * t_1c1925)
+                            + 0.5
+                                * w_gamma
+                                * z_dth1
+                                * (2.0 * z_dth2 * (d * d) * t_35d9a2 + 2.0 * d * t_3c45b2)))
+                + kp * (dth0 * s_th0 + x * dx + y * dy)
+                + tangent[3] * (w_alpha * t_b78ce7 + w_sigma * t_138eca)
+                + m * (vdot[1]
+                    * (0.5 * (6.0 * dy + d * -(2.0 * dth2 * c_th2 + 4.0 * dth1 * c_th1))
+                        + w_beta * t_0f0d57
+                        + w_alpha * t_37a7e3)
+                    + tangent[0] * (w_sigma * t_0c1016 + w_alpha * t_7891b6)
+                    + zdot[1]
+                        * (w_beta * t_8017de
+                            + 0.5
+                                * w_gamma
+                                * (d * -(2.0 * z_dth2 * c_th2 + 4.0 * z_dth1 * c_th1)
+                                    + 6.0 * z_dy)
+                            + w_sigma * t_37a7e3)
+                    + tangent[1] * (w_alpha * t_8017de + w_sigma * t_0f0d57)
+                    + vdot[0]
+                        * (w_beta * t_0c1016
+                            + 0.5 * (d * (4.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2) + 6.0 * dx)
+                            + w_alpha * t_790457)
+                    + zdot[0]
+                        * (0.5
+                            * w_gamma
+                            * (6.0 * z_dx + d * (4.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2))
+                            + w_beta * t_7891b6
+                            + w_sigma * t_790457))
+                + tangent[4] * (w_alpha * t_bfd74b + w_sigma * t_cbffef)
+                + dth2
+                    * (m * (w_beta * t_d65c4e
+                        + 0.5 * dth2 * t_b7805e
+                        + w_alpha * (grad[4] * t_b772f6 + dth2 * t_d11fc5)
+                        + w_sigma * (grad[4] * t_5419ec + z_dth2 * t_d11fc5)
+                        + 0.5
+                            * w_gamma
+                            * z_dth2
+                            * (2.0 * d * t_565045 + 2.0 * z_dth1 * (d * d) * t_59fc95))
+                        + kp * s_th2)
+                + j * (zdot[2] * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0)
+                    + vdot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
+                    + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha));
+            let w = w_sigma
+                * (z_dth1 * t_fc738b
+                    + grad[2] * j * z_dth0
+                    + z_dth2 * t_eed900
+                    + m * (z_dy * t_37a7e3 + z_dx * t_790457))
+                + w_alpha
+                    * (dth1 * t_fc738b
+                        + m * (dx * t_790457 + dy * t_37a7e3)
+                        + dth2 * t_eed900
+                        + grad[2] * j * dth0)
+                + 0.5
+                    * (dth2 * t_bfd74b
+                        + m * (dx * t_7891b6 + dy * t_8017de)
+                        + dth1 * t_b78ce7
+                        + j * (dth0 * dth0))
                 + 0.5
                     * w_gamma
-                    * (z_dth2 * t_9996f1
-                        + z_dx * t_4fddd8
+                    * (m * (z_dy * t_0f0d57 + z_dx * t_0c1016)
+                        + z_dth1 * t_138eca
                         + j * (z_dth0 * z_dth0)
-                        + z_dth1 * t_644068
-                        + z_dy * t_a1ef7e)
+                        + z_dth2 * t_cbffef)
                 + kp * (3.0 + 0.5 * (x * x + y * y) - (c_th2 + c_th0 + c_th1))
-                + 0.5
-                    * (dth2 * t_0ab9b1
-                        + dy * t_421c8c
-                        + j * (dth0 * dth0)
-                        + dx * t_97f2dd
-                        + dth1 * t_1dcf2b)
-                + w_alpha
-                    * (dy * t_5a69c8
-                        + grad[2] * j * dth0
-                        + dth2 * t_5adc5e
-                        + dx * t_59d502
-                        + dth1 * t_6328e1);
+                + w_beta
+                    * (m * (z_dy * t_8017de + z_dx * t_7891b6)
+                        + z_dth1 * t_b78ce7
+                        + z_dth2 * t_bfd74b
+                        + j * dth0 * z_dth0);
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
             Ok((w_dot, w))
         }
@@ -2465,7 +2315,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (5-vector), `Av` (3-vector), `Az` (3-vector).
         ///
-        /// Cost: 104 add, 227 mul, 26 div, 6 trig (555); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 107 add, 174 mul, 12 div, 6 trig (449); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -2500,44 +2350,41 @@ pub mod ntrailer2 {
             let ki = self.ki;
             let inv_d = 1.0 / d;
 
-            let (s_th2, c_th2) = th2.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_247a15 = m * (d * d) * c_th2 * c_th1 + m * (d * d) * s_th2 * s_th1;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_42ee07 =
-                2.0 * d * m * s_th1 - (t_247a15 * t_3e2f4a * inv_d + s_th1 * t_5a72ba * inv_d);
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_ee5aac = s_th2 * (s_th2 - s_th1 * t_dc7f48);
             let t_6154fb = j + m * (d * d);
-            let t_d09792 = d * m * s_th2 - (s_th1 * t_247a15 * inv_d + t_6154fb * t_3e2f4a * inv_d);
-            let t_5728d4 = 2.0 * m * s_th1 * c_th1;
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_938108 =
-                c_th1 * t_5a72ba * inv_d - (t_247a15 * t_8a3e25 * inv_d + 2.0 * d * m * c_th1);
-            let t_d26e85 = c_th1 * t_247a15 * inv_d - (t_6154fb * t_8a3e25 * inv_d + d * m * c_th2);
+            let t_c66bbb =
+                d * m * (s_th2 - s_th1 * t_dc7f48) - (s_th2 - s_th1 * t_dc7f48) * t_6154fb * inv_d;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_5e2e18 = d * m * (2.0 * s_th1 - (s_th2 - s_th1 * t_dc7f48) * t_dc7f48)
+                - s_th1 * t_5a72ba * inv_d;
+            let t_456172 = s_th2 * (c_th1 * t_dc7f48 - c_th2);
+            let t_9e3414 = 2.0 * s_th1 * c_th1;
+            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * (c_th1 * t_dc7f48 - c_th2))
+                + c_th1 * t_5a72ba * inv_d;
+            let t_9a3355 =
+                d * m * (c_th1 * t_dc7f48 - c_th2) - t_6154fb * (c_th1 * t_dc7f48 - c_th2) * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        3.0 * m
-                            - (m * s_th2 * t_3e2f4a
-                                + s_th1 * t_42ee07 * inv_d
-                                + t_d09792 * t_3e2f4a * inv_d
-                                + 2.0 * m * (s_th1 * s_th1)),
-                        t_5728d4
-                            - (s_th1 * t_938108 * inv_d
-                                + t_d26e85 * t_3e2f4a * inv_d
-                                + m * s_th2 * t_8a3e25),
+                        m * (3.0 - (2.0 * (s_th1 * s_th1) + t_ee5aac))
+                            + -((s_th2 - s_th1 * t_dc7f48) * t_c66bbb + s_th1 * t_5e2e18) * inv_d,
+                        m * (t_9e3414 - t_456172)
+                            + -(s_th1 * t_5073f6 + (s_th2 - s_th1 * t_dc7f48) * t_9a3355) * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        c_th1 * t_42ee07 * inv_d + t_5728d4 + m * c_th2 * t_3e2f4a
-                            - t_d09792 * t_8a3e25 * inv_d,
-                        c_th1 * t_938108 * inv_d + 3.0 * m + m * c_th2 * t_8a3e25
-                            - (2.0 * m * (c_th1 * c_th1) + t_d26e85 * t_8a3e25 * inv_d),
+                        (c_th1 * t_5e2e18 - t_c66bbb * (c_th1 * t_dc7f48 - c_th2)) * inv_d
+                            + m * (t_9e3414 + c_th2 * (s_th2 - s_th1 * t_dc7f48)),
+                        (c_th1 * t_5073f6 - (c_th1 * t_dc7f48 - c_th2) * t_9a3355) * inv_d
+                            + m * (3.0 + c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                - 2.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -2549,67 +2396,62 @@ pub mod ntrailer2 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a * inv_d + s_th1 * s_th1 * inv_d),
-                    y + s_th1 * c_th1 * inv_d - s_th2 * t_8a3e25 * inv_d,
+                    x + -(s_th1 * s_th1 + t_ee5aac) * inv_d,
+                    y + (s_th1 * c_th1 - t_456172) * inv_d,
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_0ab9b1 =
-                dth1 * t_247a15 + d * m * dx * s_th2 + dth2 * t_6154fb - d * m * dy * c_th2;
-            let t_421c8c = 3.0 * m * dy - (2.0 * d * m * dth1 * c_th1 + d * m * dth2 * c_th2);
-            let t_97f2dd = 3.0 * m * dx + d * m * dth2 * s_th2 + 2.0 * d * m * dth1 * s_th1;
-            let t_1dcf2b = dth2 * t_247a15 + dth1 * t_5a72ba + 2.0 * d * m * dx * s_th1
-                - 2.0 * d * m * dy * c_th1;
-            let t_9ce6df = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
-            let t_072d9b = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
-            let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
+            let t_bfd74b =
+                m * (dth1 * (d * d) * t_dc7f48 + d * (dx * s_th2 - dy * c_th2)) + dth2 * t_6154fb;
+            let t_7891b6 = 3.0 * dx + d * (2.0 * dth1 * s_th1 + dth2 * s_th2);
+            let t_8017de = d * -(dth2 * c_th2 + 2.0 * dth1 * c_th1) + 3.0 * dy;
+            let t_b78ce7 = dth1 * t_5a72ba
+                + m * (dth2 * (d * d) * t_dc7f48 + d * (2.0 * dx * s_th1 - 2.0 * dy * c_th1));
+            let t_70a88f =
+                -(grad[0] * (s_th2 - s_th1 * t_dc7f48) + grad[1] * (c_th1 * t_dc7f48 - c_th2));
+            let t_ab33fb = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_a03f8a = c_th1 * c_th1 + s_th1 * s_th1;
+            let t_87b134 = c_th2 * c_th2 + s_th2 * s_th2;
             let v_2 = 3.0 + 0.5 * (x * x + y * y) - (c_th2 + c_th0 + c_th1);
             let kinetic = 0.5
-                * (dth2 * t_0ab9b1
-                    + dy * t_421c8c
-                    + j * (dth0 * dth0)
-                    + dx * t_97f2dd
-                    + dth1 * t_1dcf2b);
+                * (dth2 * t_bfd74b
+                    + m * (dx * t_7891b6 + dy * t_8017de)
+                    + dth1 * t_b78ce7
+                    + j * (dth0 * dth0));
             let gamma_2 = SVector::from([
-                -(kd * t_97f2dd
-                    + kp * (d * m * s_th2 * t_9ce6df
-                        + 2.0 * d * m * s_th1 * t_072d9b
-                        + 3.0 * grad[0] * m)
-                    + ki * (d * m * z_dth2 * s_th2
-                        + 3.0 * m * z_dx
-                        + 2.0 * d * m * z_dth1 * s_th1)),
-                -(kp * (3.0 * grad[1] * m
-                    - (d * m * c_th2 * t_9ce6df + 2.0 * d * m * c_th1 * t_072d9b))
-                    + ki * (3.0 * m * z_dy
-                        - (d * m * z_dth2 * c_th2 + 2.0 * d * m * z_dth1 * c_th1))
-                    + kd * t_421c8c),
-                -(grad[2] * kp * j + ki * j * z_dth0 + kd * j * dth0),
-                -(ki * (2.0 * d * m * z_dx * s_th1 + z_dth2 * t_247a15 + z_dth1 * t_5a72ba
-                    - 2.0 * d * m * z_dy * c_th1)
-                    + kp * (t_072d9b * t_5a72ba
-                        + t_247a15 * t_9ce6df
-                        + 2.0 * grad[0] * d * m * s_th1
-                        - 2.0 * grad[1] * d * m * c_th1)
-                    + kd * t_1dcf2b),
-                -(kp * (t_072d9b * t_247a15 + grad[0] * d * m * s_th2 + t_6154fb * t_9ce6df
-                    - grad[1] * d * m * c_th2)
-                    + kd * t_0ab9b1
-                    + ki * (z_dth1 * t_247a15 + z_dth2 * t_6154fb + d * m * z_dx * s_th2
-                        - d * m * z_dy * c_th2)),
+                -(m * (kd * t_7891b6
+                    + kp * (s_th2 * t_70a88f + 2.0 * s_th1 * t_ab33fb + 3.0 * grad[0])
+                    + ki * (d * (2.0 * z_dth1 * s_th1 + z_dth2 * s_th2) + 3.0 * z_dx))),
+                -(m * (kp * (3.0 * grad[1] - (2.0 * c_th1 * t_ab33fb + c_th2 * t_70a88f))
+                    + kd * t_8017de
+                    + ki * (3.0 * z_dy + d * -(z_dth2 * c_th2 + 2.0 * z_dth1 * c_th1)))),
+                -(j * (kd * dth0 + grad[2] * kp + ki * z_dth0)),
+                -(kp * (t_5a72ba * t_ab33fb * inv_d
+                    + d * m
+                        * (2.0 * grad[0] * s_th1 + t_dc7f48 * t_70a88f - 2.0 * grad[1] * c_th1))
+                    + kd * t_b78ce7
+                    + ki * (m
+                        * (z_dth2 * (d * d) * t_dc7f48
+                            + d * (2.0 * z_dx * s_th1 - 2.0 * z_dy * c_th1))
+                        + z_dth1 * t_5a72ba)),
+                -(kp * (d * m * (t_dc7f48 * t_ab33fb + grad[0] * s_th2 - grad[1] * c_th2)
+                    + t_6154fb * t_70a88f * inv_d)
+                    + kd * t_bfd74b
+                    + ki * (z_dth2 * t_6154fb
+                        + m * (z_dth1 * (d * d) * t_dc7f48 + d * (z_dx * s_th2 - z_dy * c_th2)))),
             ]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
-                dx * s_th1 + dth1 * t_6e457c - dy * c_th1,
-                dth2 * t_a597d2 + dth1 * t_58fe85 + dx * s_th2 - dy * c_th2,
+                dx * s_th1 + d * dth1 * t_a03f8a - dy * c_th1,
+                d * (dth1 * t_dc7f48 + dth2 * t_87b134) + dx * s_th2 - dy * c_th2,
             ]);
             let az = SVector::from([
                 z_dx * s_th0 - z_dy * c_th0,
-                z_dth1 * t_6e457c + z_dx * s_th1 - z_dy * c_th1,
-                z_dth1 * t_58fe85 + z_dx * s_th2 + z_dth2 * t_a597d2 - z_dy * c_th2,
+                z_dx * s_th1 + d * z_dth1 * t_a03f8a - z_dy * c_th1,
+                z_dx * s_th2 + d * (z_dth1 * t_dc7f48 + z_dth2 * t_87b134) - z_dy * c_th2,
             ]);
             finite(
                 "observe",

@@ -110,7 +110,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `G` (6×6).
         ///
-        /// Cost: 9 add, 43 mul, 6 trig (172).
+        /// Cost: 9 add, 37 mul, 6 trig (166).
         pub fn metric(&self, q: &[f64; 6]) -> SMatrix<f64, 6, 6> {
             let th1 = q[3];
             let th2 = q[4];
@@ -125,9 +125,9 @@ pub mod ntrailer3 {
             let t_83c073 = 2.0 * d * m * s_th2;
             let (s_th3, c_th3) = th3.sin_cos();
             let t_f4bf88 = d * m * s_th3;
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
-            let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
-            let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
+            let t_b8bdfb = m * (d * d) * (2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1);
+            let t_e76efe = m * (d * d) * (c_th3 * c_th1 + s_th1 * s_th3);
+            let t_13e182 = m * (d * d) * (s_th2 * s_th3 + c_th3 * c_th2);
             rows([
                 [4.0 * m, 0.0, 0.0, t_008ae4, t_83c073, t_f4bf88],
                 [
@@ -144,23 +144,23 @@ pub mod ntrailer3 {
                     -(3.0 * d * m * c_th1),
                     0.0,
                     j + 3.0 * m * (d * d),
-                    t_4fe439,
-                    t_4429ad,
+                    t_b8bdfb,
+                    t_e76efe,
                 ],
                 [
                     t_83c073,
                     -(2.0 * d * m * c_th2),
                     0.0,
-                    t_4fe439,
+                    t_b8bdfb,
                     j + 2.0 * m * (d * d),
-                    t_26c4c3,
+                    t_13e182,
                 ],
                 [
                     t_f4bf88,
                     -(d * m * c_th3),
                     0.0,
-                    t_4429ad,
-                    t_26c4c3,
+                    t_e76efe,
+                    t_13e182,
                     j + m * (d * d),
                 ],
             ])
@@ -170,7 +170,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `Gamma_vv` (6-vector).
         ///
-        /// Cost: 46 add, 172 mul, 6 trig (338).
+        /// Cost: 34 add, 103 mul, 6 trig (257).
         pub fn coriolis(&self, q: &[f64; 6], v: &[f64; 6]) -> SVector<f64, 6> {
             let th1 = q[3];
             let th2 = q[4];
@@ -184,64 +184,47 @@ pub mod ntrailer3 {
             let m = self.m;
 
             let (s_th2, c_th2) = th2.sin_cos();
-            let (s_th1, c_th1) = th1.sin_cos();
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_58bffc = m * (d * d) * c_th3 * s_th1;
-            let t_1f9eb7 = m * (d * d) * s_th3 * c_th1;
-            let t_07c679 = dth3 * (t_58bffc - t_1f9eb7) + dth1 * (t_1f9eb7 - t_58bffc);
-            let t_0cda1d = 2.0 * m * (d * d) * s_th1 * c_th2;
-            let t_24fb88 = 2.0 * m * (d * d) * s_th2 * c_th1;
-            let t_d99cc2 = dth2 * (t_0cda1d - t_24fb88) + dth1 * (t_24fb88 - t_0cda1d);
-            let t_a9aadf = m * (d * d) * s_th3 * c_th2;
-            let t_029d97 = m * (d * d) * s_th2 * c_th3;
-            let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
+            let (s_th1, c_th1) = th1.sin_cos();
+            let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
+            let t_43079d = 2.0 * s_th1 * c_th2;
+            let t_2e7c34 = 2.0 * s_th2 * c_th1;
+            let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
+            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
+            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
+            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
+            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
+            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
             SVector::from([
-                0.5 * (4.0 * d * m * (dth2 * dth2) * c_th2
-                    + 6.0 * d * m * (dth1 * dth1) * c_th1
-                    + 2.0 * d * m * (dth3 * dth3) * c_th3),
-                0.5 * (2.0 * d * m * (dth3 * dth3) * s_th3
-                    + 4.0 * d * m * (dth2 * dth2) * s_th2
-                    + 6.0 * d * m * (dth1 * dth1) * s_th1),
+                0.5 * d
+                    * m
+                    * (4.0 * (dth2 * dth2) * c_th2
+                        + 2.0 * (dth3 * dth3) * c_th3
+                        + 6.0 * (dth1 * dth1) * c_th1),
+                0.5 * d
+                    * m
+                    * (4.0 * (dth2 * dth2) * s_th2
+                        + 2.0 * (dth3 * dth3) * s_th3
+                        + 6.0 * (dth1 * dth1) * s_th1),
                 0.0,
-                0.5 * (6.0 * d * m * dth1 * dy * s_th1
-                    + 2.0 * dth3 * t_07c679
-                    + 2.0 * dth2 * t_d99cc2
-                    + 6.0 * d * m * dth1 * dx * c_th1
-                    - (3.0 * d * m * dth1 * dy * s_th1
-                        + dth1 * dth3 * (t_1f9eb7 - t_58bffc)
-                        + dth1
-                            * (3.0 * d * m * dy * s_th1
-                                + dth3 * (t_1f9eb7 - t_58bffc)
-                                + dth2 * (t_24fb88 - t_0cda1d)
-                                + 3.0 * d * m * dx * c_th1)
-                        + 3.0 * d * m * dth1 * dx * c_th1
-                        + dth1 * dth2 * (t_24fb88 - t_0cda1d))),
-                0.5 * (2.0 * dth1 * t_d99cc2
-                    + 2.0 * dth3 * t_7e4733
-                    + 4.0 * d * m * dth2 * dy * s_th2
-                    + 4.0 * d * m * dth2 * dx * c_th2
-                    - (dth2
-                        * (2.0 * d * m * dy * s_th2
-                            + 2.0 * d * m * dx * c_th2
-                            + dth3 * (t_a9aadf - t_029d97)
-                            + dth1 * (t_0cda1d - t_24fb88))
-                        + dth1 * dth2 * (t_0cda1d - t_24fb88)
-                        + 2.0 * d * m * dth2 * dx * c_th2
-                        + 2.0 * d * m * dth2 * dy * s_th2
-                        + dth2 * dth3 * (t_a9aadf - t_029d97))),
-                0.5 * (2.0 * dth2 * t_7e4733
-                    + 2.0 * dth1 * t_07c679
-                    + 2.0 * d * m * dth3 * dy * s_th3
-                    + 2.0 * d * m * dth3 * dx * c_th3
-                    - (dth1 * dth3 * (t_58bffc - t_1f9eb7)
+                0.5 * m
+                    * (dth1
+                        * (d * (6.0 * dy * s_th1 + 6.0 * dx * c_th1)
+                            - (2.0 * (d * d) * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d))
+                                + 2.0 * d * (3.0 * dx * c_th1 + 3.0 * dy * s_th1)))
+                        + d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5)),
+                0.5 * m
+                    * (dth2
+                        * (d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2)
+                            - (2.0 * (d * d) * (dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34))
+                                + 2.0 * d * (2.0 * dx * c_th2 + 2.0 * dy * s_th2)))
+                        + d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138)),
+                0.5 * m
+                    * (d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138)
                         + dth3
-                            * (d * m * dx * c_th3
-                                + dth2 * (t_029d97 - t_a9aadf)
-                                + dth1 * (t_58bffc - t_1f9eb7)
-                                + d * m * dy * s_th3)
-                        + d * m * dth3 * dx * c_th3
-                        + dth2 * dth3 * (t_029d97 - t_a9aadf)
-                        + d * m * dth3 * dy * s_th3)),
+                            * (d * (2.0 * dx * c_th3 + 2.0 * dy * s_th3)
+                                - (2.0 * (d * d) * (dth1 * t_a5df52 + dth2 * t_963bea)
+                                    + 2.0 * d * (dy * s_th3 + dx * c_th3)))),
             ])
         }
 
@@ -249,7 +232,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `A` (4×6).
         ///
-        /// Cost: 10 add, 24 mul, 8 trig (194).
+        /// Cost: 10 add, 18 mul, 8 trig (188).
         pub fn constraints(&self, q: &[f64; 6]) -> SMatrix<f64, 4, 6> {
             let th0 = q[2];
             let th1 = q[3];
@@ -267,7 +250,7 @@ pub mod ntrailer3 {
                     s_th1,
                     -c_th1,
                     0.0,
-                    d * (s_th1 * s_th1) + d * (c_th1 * c_th1),
+                    d * (c_th1 * c_th1 + s_th1 * s_th1),
                     0.0,
                     0.0,
                 ],
@@ -275,17 +258,17 @@ pub mod ntrailer3 {
                     s_th2,
                     -c_th2,
                     0.0,
-                    d * s_th2 * s_th1 + d * c_th2 * c_th1,
-                    d * (s_th2 * s_th2) + d * (c_th2 * c_th2),
+                    d * (s_th2 * s_th1 + c_th2 * c_th1),
+                    d * (c_th2 * c_th2 + s_th2 * s_th2),
                     0.0,
                 ],
                 [
                     s_th3,
                     -c_th3,
                     0.0,
-                    d * c_th3 * c_th1 + d * s_th1 * s_th3,
-                    d * s_th2 * s_th3 + d * c_th3 * c_th2,
-                    d * (s_th3 * s_th3) + d * (c_th3 * c_th3),
+                    d * (c_th3 * c_th1 + s_th1 * s_th3),
+                    d * (s_th2 * s_th3 + c_th3 * c_th2),
+                    d * (c_th3 * c_th3 + s_th3 * s_th3),
                 ],
             ])
         }
@@ -294,7 +277,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `XvA` (4×6).
         ///
-        /// Cost: 9 add, 26 mul, 8 trig (195).
+        /// Cost: 9 add, 23 mul, 8 trig (192).
         pub fn constraint_rate(&self, q: &[f64; 6], v: &[f64; 6]) -> SMatrix<f64, 4, 6> {
             let th0 = q[2];
             let th1 = q[3];
@@ -309,13 +292,7 @@ pub mod ntrailer3 {
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
             let (s_th2, c_th2) = th2.sin_cos();
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_606f6c = d * c_th3 * s_th1;
-            let t_51278f = d * s_th3 * c_th1;
-            let t_818504 = d * s_th3 * c_th2;
-            let t_c58a11 = d * s_th2 * c_th3;
             rows([
                 [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0, 0.0, 0.0],
                 [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0, 0.0, 0.0],
@@ -323,7 +300,8 @@ pub mod ntrailer3 {
                     dth2 * c_th2,
                     dth2 * s_th2,
                     0.0,
-                    dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4),
+                    d * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
+                        + dth1 * (s_th2 * c_th1 - s_th1 * c_th2)),
                     0.0,
                     0.0,
                 ],
@@ -331,8 +309,10 @@ pub mod ntrailer3 {
                     dth3 * c_th3,
                     dth3 * s_th3,
                     0.0,
-                    dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f),
-                    dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11),
+                    d * (dth3 * (c_th3 * s_th1 - s_th3 * c_th1)
+                        + dth1 * (s_th3 * c_th1 - c_th3 * s_th1)),
+                    d * (dth3 * (s_th2 * c_th3 - s_th3 * c_th2)
+                        + dth2 * (s_th3 * c_th2 - s_th2 * c_th3)),
                     0.0,
                 ],
             ])
@@ -362,7 +342,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(P_D, P_Dstar, P_Dstar_perp)`: `P_D` (6×6), `P_Dstar` (6×6), `P_Dstar_perp` (6×6).
         ///
-        /// Cost: 55 add, 67 mul, 8 trig (282); 1 LU factorisation(s) and 6 solve(s), 6 matrix–vector product(s), 2298 flops.
+        /// Cost: 53 add, 51 mul, 8 trig (264); 1 LU factorisation(s) and 6 solve(s), 6 matrix–vector product(s), 2298 flops.
         ///
         /// # Errors
         ///
@@ -387,10 +367,12 @@ pub mod ntrailer3 {
             let (s_th3, c_th3) = th3.sin_cos();
             let t_f4bf88 = d * m * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
-            let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
+            let t_b8bdfb = m * (d * d) * (2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1);
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let t_e76efe = m * (d * d) * t_0cb26f;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_13e182 = m * (d * d) * t_77c205;
             let t_6154fb = j + m * (d * d);
             let metric_matrix = rows([
                 [4.0 * m, 0.0, 0.0, t_008ae4, t_83c073, t_f4bf88],
@@ -408,33 +390,31 @@ pub mod ntrailer3 {
                     -(3.0 * d * m * c_th1),
                     0.0,
                     t_7dea4c,
-                    t_4fe439,
-                    t_4429ad,
+                    t_b8bdfb,
+                    t_e76efe,
                 ],
                 [
                     t_83c073,
                     -(2.0 * d * m * c_th2),
                     0.0,
-                    t_4fe439,
+                    t_b8bdfb,
                     t_5a72ba,
-                    t_26c4c3,
+                    t_13e182,
                 ],
                 [
                     t_f4bf88,
                     -(d * m * c_th3),
                     0.0,
-                    t_4429ad,
-                    t_26c4c3,
+                    t_e76efe,
+                    t_13e182,
                     t_6154fb,
                 ],
             ]);
             let (s_th0, c_th0) = th0.sin_cos();
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
-            let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);
+            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_c3e2ee = d * (s_th2 * s_th1 + c_th2 * c_th1);
+            let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
+            let t_150bd4 = d * (c_th3 * c_th3 + s_th3 * s_th3);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -469,44 +449,53 @@ pub mod ntrailer3 {
                         -(3.0 * d * m * c_th1),
                         0.0,
                         t_7dea4c,
-                        t_4fe439,
-                        t_4429ad,
+                        t_b8bdfb,
+                        t_e76efe,
                         0.0,
-                        t_6e457c,
-                        t_58fe85,
-                        t_4769e0,
+                        t_a041c0,
+                        t_c3e2ee,
+                        d * t_0cb26f,
                     ],
                     [
                         t_83c073,
                         -(2.0 * d * m * c_th2),
                         0.0,
-                        t_4fe439,
+                        t_b8bdfb,
                         t_5a72ba,
-                        t_26c4c3,
+                        t_13e182,
                         0.0,
                         0.0,
-                        t_a597d2,
-                        t_640e53,
+                        t_c2ea81,
+                        d * t_77c205,
                     ],
                     [
                         t_f4bf88,
                         -(d * m * c_th3),
                         0.0,
-                        t_4429ad,
-                        t_26c4c3,
+                        t_e76efe,
+                        t_13e182,
                         t_6154fb,
                         0.0,
                         0.0,
                         0.0,
-                        t_4d84ee,
+                        t_150bd4,
                     ],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                    [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                    [s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [
-                        s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        s_th2, -c_th2, 0.0, t_c3e2ee, t_c2ea81, 0.0, 0.0, 0.0, 0.0, 0.0,
                     ],
                     [
-                        s_th3, -c_th3, 0.0, t_4769e0, t_640e53, t_4d84ee, 0.0, 0.0, 0.0, 0.0,
+                        s_th3,
+                        -c_th3,
+                        0.0,
+                        d * t_0cb26f,
+                        d * t_77c205,
+                        t_150bd4,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
                     ],
                 ]),
                 "KKT",
@@ -709,7 +698,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (6-vector), `P_Dstar_dV` (6-vector).
         ///
-        /// Cost: 85 add, 189 mul, 48 div, 8 trig (626); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 83 add, 135 mul, 18 div, 8 trig (450); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -730,75 +719,68 @@ pub mod ntrailer3 {
             let inv_d = 1.0 / d;
 
             let (s_th1, c_th1) = th1.sin_cos();
-            let (s_th2, c_th2) = th2.sin_cos();
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
-            let (s_th3, c_th3) = th3.sin_cos();
-            let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
-            let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_48c1c1 = 2.0 * d * m * s_th2
-                - (s_th1 * t_4fe439 * inv_d
-                    + t_34285d * t_26c4c3 * inv_d
-                    + t_5a72ba * t_3e2f4a * inv_d);
-            let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_164e76 = 3.0 * d * m * s_th1
-                - (t_3e2f4a * t_4fe439 * inv_d
-                    + t_34285d * t_4429ad * inv_d
-                    + s_th1 * t_7dea4c * inv_d);
+            let (s_th3, c_th3) = th3.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
+            let t_8a449e = d
+                * m
+                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+                - s_th1 * t_7dea4c * inv_d;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+                - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let t_6154fb = j + m * (d * d);
-            let t_83fdd4 = d * m * s_th3
-                - (s_th1 * t_4429ad * inv_d
-                    + t_3e2f4a * t_26c4c3 * inv_d
-                    + t_34285d * t_6154fb * inv_d);
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
-            let t_c00ed4 = c_th1 * t_7dea4c * inv_d
-                - (t_4429ad * t_05b94c * inv_d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 * inv_d);
-            let t_af700c = c_th1 * t_4429ad * inv_d
-                - (t_6154fb * t_05b94c * inv_d + d * m * c_th3 + t_26c4c3 * t_8a3e25 * inv_d);
-            let t_3b10d0 = c_th1 * t_4fe439 * inv_d
-                - (t_5a72ba * t_8a3e25 * inv_d + t_26c4c3 * t_05b94c * inv_d + 2.0 * d * m * c_th2);
-            let t_120c3c = 3.0 * m * s_th1 * c_th1;
+            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_135271 = c_th1 * t_7dea4c * inv_d
+                + d * m
+                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
+            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
+            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_a4f01e = 3.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        4.0 * m
-                            - (3.0 * m * (s_th1 * s_th1)
-                                + t_48c1c1 * t_3e2f4a * inv_d
-                                + s_th1 * t_164e76 * inv_d
-                                + m * s_th3 * t_34285d
-                                + 2.0 * m * s_th2 * t_3e2f4a
-                                + t_34285d * t_83fdd4 * inv_d),
-                        t_120c3c
-                            - (s_th1 * t_c00ed4 * inv_d
-                                + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c * inv_d
-                                + m * s_th3 * t_05b94c
-                                + t_3b10d0 * t_3e2f4a * inv_d),
+                        -(s_th1 * t_8a449e
+                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
+                            + t_f4c69f * t_2c62c4)
+                            * inv_d
+                            + m * (4.0
+                                - (s_th3 * t_f4c69f
+                                    + 3.0 * (s_th1 * s_th1)
+                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
+                        -(s_th1 * t_135271
+                            + t_f4c69f * t_0e57a5
+                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
+                            * inv_d
+                            + m * (t_a4f01e
+                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th3 * t_34285d
-                            + 2.0 * m * c_th2 * t_3e2f4a
-                            + t_120c3c
-                            + c_th1 * t_164e76 * inv_d
-                            - (t_48c1c1 * t_8a3e25 * inv_d + t_83fdd4 * t_05b94c * inv_d),
-                        2.0 * m * c_th2 * t_8a3e25
-                            + c_th1 * t_c00ed4 * inv_d
-                            + 4.0 * m
-                            + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 * inv_d
-                                + 3.0 * m * (c_th1 * c_th1)
-                                + t_af700c * t_05b94c * inv_d),
+                        m * (c_th3 * t_f4c69f
+                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                            + t_a4f01e)
+                            + (c_th1 * t_8a449e
+                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                                * inv_d,
+                        (c_th1 * t_135271
+                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
+                            * inv_d
+                            + m * (4.0
+                                + c_th3 * t_655514
+                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                - 3.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -810,47 +792,48 @@ pub mod ntrailer3 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a * inv_d
-                        + s_th1 * s_th1 * inv_d
-                        + s_th3 * t_34285d * inv_d),
-                    y + s_th1 * c_th1 * inv_d
-                        - (s_th3 * t_05b94c * inv_d + s_th2 * t_8a3e25 * inv_d),
+                    x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
+                        * inv_d,
+                    y + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514))
+                        * inv_d,
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_847be8 = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
-            let t_8c063c = -(grad[1] * t_8a3e25 * inv_d + grad[0] * t_3e2f4a * inv_d);
-            let t_94bf51 = -(grad[0] * t_34285d * inv_d + grad[1] * t_05b94c * inv_d);
-            let p_d_grad_v =
-                SVector::from([grad[0], grad[1], grad[2], t_847be8, t_8c063c, t_94bf51]);
+            let t_46dbeb = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_97deb2 =
+                -(grad[0] * (s_th2 - s_th1 * t_dc7f48) + grad[1] * (c_th1 * t_dc7f48 - c_th2));
+            let t_c12e6a = -(grad[0] * t_f4c69f + grad[1] * t_655514);
+            let p_d_grad_v = SVector::from([
+                grad[0],
+                grad[1],
+                grad[2],
+                t_46dbeb * inv_d,
+                t_97deb2 * inv_d,
+                t_c12e6a * inv_d,
+            ]);
             let p_dstar_d_v = SVector::from([
-                4.0 * grad[0] * m
-                    + 3.0 * d * m * s_th1 * t_847be8
-                    + d * m * s_th3 * t_94bf51
-                    + 2.0 * d * m * s_th2 * t_8c063c,
-                4.0 * grad[1] * m
-                    - (2.0 * d * m * c_th2 * t_8c063c
-                        + 3.0 * d * m * c_th1 * t_847be8
-                        + d * m * c_th3 * t_94bf51),
+                m * (2.0 * s_th2 * t_97deb2
+                    + 3.0 * s_th1 * t_46dbeb
+                    + s_th3 * t_c12e6a
+                    + 4.0 * grad[0]),
+                m * (4.0 * grad[1]
+                    - (2.0 * c_th2 * t_97deb2 + 3.0 * c_th1 * t_46dbeb + c_th3 * t_c12e6a)),
                 grad[2] * j,
-                t_4429ad * t_94bf51
-                    + t_847be8 * t_7dea4c
-                    + 3.0 * grad[0] * d * m * s_th1
-                    + t_8c063c * t_4fe439
-                    - 3.0 * grad[1] * d * m * c_th1,
-                t_5a72ba * t_8c063c
-                    + t_94bf51 * t_26c4c3
-                    + t_847be8 * t_4fe439
-                    + 2.0 * grad[0] * d * m * s_th2
-                    - 2.0 * grad[1] * d * m * c_th2,
-                t_4429ad * t_847be8
-                    + t_26c4c3 * t_8c063c
-                    + grad[0] * d * m * s_th3
-                    + t_6154fb * t_94bf51
-                    - grad[1] * d * m * c_th3,
+                t_7dea4c * t_46dbeb * inv_d
+                    + d * m
+                        * (t_0cb26f * t_c12e6a + t_62d425 * t_97deb2 + 3.0 * grad[0] * s_th1
+                            - 3.0 * grad[1] * c_th1),
+                d * m
+                    * (t_c12e6a * t_77c205 + 2.0 * grad[0] * s_th2 + t_62d425 * t_46dbeb
+                        - 2.0 * grad[1] * c_th2)
+                    + t_5a72ba * t_97deb2 * inv_d,
+                d * m
+                    * (t_97deb2 * t_77c205 + grad[0] * s_th3 + t_0cb26f * t_46dbeb
+                        - grad[1] * c_th3)
+                    + t_6154fb * t_c12e6a * inv_d,
             ]);
             finite(
                 "projected_gradient",
@@ -863,7 +846,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `nabla_P_Dstar_perp` (6×6).
         ///
-        /// Cost: 193 add, 172 mul, 8 trig (525); 2 LU factorisation(s) and 24 solve(s), 42 matrix–vector product(s), 7578 flops.
+        /// Cost: 185 add, 154 mul, 8 trig (499); 2 LU factorisation(s) and 24 solve(s), 42 matrix–vector product(s), 7578 flops.
         ///
         /// # Errors
         ///
@@ -894,10 +877,12 @@ pub mod ntrailer3 {
             let (s_th3, c_th3) = th3.sin_cos();
             let t_f4bf88 = d * m * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
-            let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
+            let t_b8bdfb = m * (d * d) * (2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1);
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let t_e76efe = m * (d * d) * t_0cb26f;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_13e182 = m * (d * d) * t_77c205;
             let t_6154fb = j + m * (d * d);
 
             // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
@@ -918,23 +903,23 @@ pub mod ntrailer3 {
                         -(3.0 * d * m * c_th1),
                         0.0,
                         t_7dea4c,
-                        t_4fe439,
-                        t_4429ad,
+                        t_b8bdfb,
+                        t_e76efe,
                     ],
                     [
                         t_83c073,
                         -(2.0 * d * m * c_th2),
                         0.0,
-                        t_4fe439,
+                        t_b8bdfb,
                         t_5a72ba,
-                        t_26c4c3,
+                        t_13e182,
                     ],
                     [
                         t_f4bf88,
                         -(d * m * c_th3),
                         0.0,
-                        t_4429ad,
-                        t_26c4c3,
+                        t_e76efe,
+                        t_13e182,
                         t_6154fb,
                     ],
                 ]),
@@ -962,23 +947,23 @@ pub mod ntrailer3 {
                     -(3.0 * d * m * c_th1),
                     0.0,
                     t_7dea4c,
-                    t_4fe439,
-                    t_4429ad,
+                    t_b8bdfb,
+                    t_e76efe,
                 ],
                 [
                     t_83c073,
                     -(2.0 * d * m * c_th2),
                     0.0,
-                    t_4fe439,
+                    t_b8bdfb,
                     t_5a72ba,
-                    t_26c4c3,
+                    t_13e182,
                 ],
                 [
                     t_f4bf88,
                     -(d * m * c_th3),
                     0.0,
-                    t_4429ad,
-                    t_26c4c3,
+                    t_e76efe,
+                    t_13e182,
                     t_6154fb,
                 ],
             ]);
@@ -988,30 +973,27 @@ pub mod ntrailer3 {
             let t_b4536b = 3.0 * d * m * dth1 * s_th1;
             let t_d756fe = 2.0 * d * m * dth2 * s_th2;
             let t_08124a = d * m * dth3 * s_th3;
-            let t_24fb88 = 2.0 * m * (d * d) * s_th2 * c_th1;
-            let t_0cda1d = 2.0 * m * (d * d) * s_th1 * c_th2;
-            let t_d99cc2 = dth2 * (t_0cda1d - t_24fb88) + dth1 * (t_24fb88 - t_0cda1d);
-            let t_58bffc = m * (d * d) * c_th3 * s_th1;
-            let t_1f9eb7 = m * (d * d) * s_th3 * c_th1;
-            let t_07c679 = dth3 * (t_58bffc - t_1f9eb7) + dth1 * (t_1f9eb7 - t_58bffc);
-            let t_a9aadf = m * (d * d) * s_th3 * c_th2;
-            let t_029d97 = m * (d * d) * s_th2 * c_th3;
-            let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
+            let t_43079d = 2.0 * s_th1 * c_th2;
+            let t_2e7c34 = 2.0 * s_th2 * c_th1;
+            let t_13088b =
+                m * (d * d) * (dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34));
+            let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
+            let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
+            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
+            let t_8d8a7f = m * (d * d) * t_93b47d;
+            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
+            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
+            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
+            let t_43576a = m * (d * d) * t_09f138;
             let metric_rate = rows([
                 [0.0, 0.0, 0.0, t_2632d2, t_77fa1c, t_1a167e],
                 [0.0, 0.0, 0.0, t_b4536b, t_d756fe, t_08124a],
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                [t_2632d2, t_b4536b, 0.0, 0.0, t_d99cc2, t_07c679],
-                [t_77fa1c, t_d756fe, 0.0, t_d99cc2, 0.0, t_7e4733],
-                [t_1a167e, t_08124a, 0.0, t_07c679, t_7e4733, 0.0],
+                [t_2632d2, t_b4536b, 0.0, 0.0, t_13088b, t_8d8a7f],
+                [t_77fa1c, t_d756fe, 0.0, t_13088b, 0.0, t_43576a],
+                [t_1a167e, t_08124a, 0.0, t_8d8a7f, t_43576a, 0.0],
             ]);
             let (s_th0, c_th0) = th0.sin_cos();
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_606f6c = d * c_th3 * s_th1;
-            let t_51278f = d * s_th3 * c_th1;
-            let t_818504 = d * s_th3 * c_th2;
-            let t_c58a11 = d * s_th2 * c_th3;
             let constraint_rate = rows([
                 [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0, 0.0, 0.0],
                 [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0, 0.0, 0.0],
@@ -1019,7 +1001,8 @@ pub mod ntrailer3 {
                     dth2 * c_th2,
                     dth2 * s_th2,
                     0.0,
-                    dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4),
+                    d * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
+                        + dth1 * (s_th2 * c_th1 - s_th1 * c_th2)),
                     0.0,
                     0.0,
                 ],
@@ -1027,23 +1010,17 @@ pub mod ntrailer3 {
                     dth3 * c_th3,
                     dth3 * s_th3,
                     0.0,
-                    dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f),
-                    dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11),
+                    d * t_93b47d,
+                    d * t_09f138,
                     0.0,
                 ],
             ]);
-            let t_92e696 = 3.0 * d * m * dy * s_th1
-                + dth3 * (t_1f9eb7 - t_58bffc)
-                + dth2 * (t_24fb88 - t_0cda1d)
-                + 3.0 * d * m * dx * c_th1;
-            let t_bfdbca = 2.0 * d * m * dy * s_th2
-                + 2.0 * d * m * dx * c_th2
-                + dth3 * (t_a9aadf - t_029d97)
-                + dth1 * (t_0cda1d - t_24fb88);
-            let t_fcf813 = d * m * dx * c_th3
-                + dth2 * (t_029d97 - t_a9aadf)
-                + dth1 * (t_58bffc - t_1f9eb7)
-                + d * m * dy * s_th3;
+            let t_95dfa4 = d * d * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d))
+                + d * (3.0 * dx * c_th1 + 3.0 * dy * s_th1);
+            let t_0d1909 = d * (2.0 * dx * c_th2 + 2.0 * dy * s_th2)
+                + d * d * (dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34));
+            let t_2aa229 =
+                d * d * (dth1 * t_a5df52 + dth2 * t_963bea) + d * (dy * s_th3 + dx * c_th3);
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -1052,33 +1029,31 @@ pub mod ntrailer3 {
                     t_2632d2,
                     t_b4536b,
                     0.0,
-                    0.5 * (t_92e696 - t_92e696),
-                    dth1 * (t_24fb88 - t_0cda1d),
-                    dth1 * (t_1f9eb7 - t_58bffc),
+                    0.5 * m * (t_95dfa4 - t_95dfa4),
+                    m * dth1 * (d * d) * (t_2e7c34 - t_43079d),
+                    m * dth1 * (d * d) * t_efb0fa,
                 ],
                 [
                     t_77fa1c,
                     t_d756fe,
                     0.0,
-                    dth2 * (t_0cda1d - t_24fb88),
-                    0.5 * (t_bfdbca - t_bfdbca),
-                    dth2 * (t_a9aadf - t_029d97),
+                    m * dth2 * (d * d) * (t_43079d - t_2e7c34),
+                    0.5 * m * (t_0d1909 - t_0d1909),
+                    m * dth2 * (d * d) * t_e7bb80,
                 ],
                 [
                     t_1a167e,
                     t_08124a,
                     0.0,
-                    dth3 * (t_58bffc - t_1f9eb7),
-                    dth3 * (t_029d97 - t_a9aadf),
-                    0.5 * (t_fcf813 - t_fcf813),
+                    m * dth3 * (d * d) * t_a5df52,
+                    m * dth3 * (d * d) * t_963bea,
+                    0.5 * m * (t_2aa229 - t_2aa229),
                 ],
             ]);
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
-            let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);
+            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_c3e2ee = d * (s_th2 * s_th1 + c_th2 * c_th1);
+            let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
+            let t_150bd4 = d * (c_th3 * c_th3 + s_th3 * s_th3);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -1113,44 +1088,53 @@ pub mod ntrailer3 {
                         -(3.0 * d * m * c_th1),
                         0.0,
                         t_7dea4c,
-                        t_4fe439,
-                        t_4429ad,
+                        t_b8bdfb,
+                        t_e76efe,
                         0.0,
-                        t_6e457c,
-                        t_58fe85,
-                        t_4769e0,
+                        t_a041c0,
+                        t_c3e2ee,
+                        d * t_0cb26f,
                     ],
                     [
                         t_83c073,
                         -(2.0 * d * m * c_th2),
                         0.0,
-                        t_4fe439,
+                        t_b8bdfb,
                         t_5a72ba,
-                        t_26c4c3,
+                        t_13e182,
                         0.0,
                         0.0,
-                        t_a597d2,
-                        t_640e53,
+                        t_c2ea81,
+                        d * t_77c205,
                     ],
                     [
                         t_f4bf88,
                         -(d * m * c_th3),
                         0.0,
-                        t_4429ad,
-                        t_26c4c3,
+                        t_e76efe,
+                        t_13e182,
                         t_6154fb,
                         0.0,
                         0.0,
                         0.0,
-                        t_4d84ee,
+                        t_150bd4,
                     ],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                    [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                    [s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [
-                        s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        s_th2, -c_th2, 0.0, t_c3e2ee, t_c2ea81, 0.0, 0.0, 0.0, 0.0, 0.0,
                     ],
                     [
-                        s_th3, -c_th3, 0.0, t_4769e0, t_640e53, t_4d84ee, 0.0, 0.0, 0.0, 0.0,
+                        s_th3,
+                        -c_th3,
+                        0.0,
+                        d * t_0cb26f,
+                        d * t_77c205,
+                        t_150bd4,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
                     ],
                 ]),
                 "KKT",
@@ -1478,7 +1462,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (6-vector), `multiplier` (6-vector).
         ///
-        /// Cost: 258 add, 510 mul, 59 div, 8 trig (1164); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 2068 flops.
+        /// Cost: 243 add, 446 mul, 18 div, 8 trig (921); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 2068 flops.
         ///
         /// # Errors
         ///
@@ -1511,81 +1495,68 @@ pub mod ntrailer3 {
             let inv_d = 1.0 / d;
 
             let (s_th1, c_th1) = th1.sin_cos();
-            let (s_th2, c_th2) = th2.sin_cos();
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
-            let t_83c073 = 2.0 * d * m * s_th2;
-            let (s_th3, c_th3) = th3.sin_cos();
-            let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
-            let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_48c1c1 = t_83c073
-                - (s_th1 * t_4fe439 * inv_d
-                    + t_34285d * t_26c4c3 * inv_d
-                    + t_5a72ba * t_3e2f4a * inv_d);
-            let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_008ae4 = 3.0 * d * m * s_th1;
-            let t_164e76 = t_008ae4
-                - (t_3e2f4a * t_4fe439 * inv_d
-                    + t_34285d * t_4429ad * inv_d
-                    + s_th1 * t_7dea4c * inv_d);
-            let t_f4bf88 = d * m * s_th3;
+            let (s_th3, c_th3) = th3.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
+            let t_8a449e = d
+                * m
+                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+                - s_th1 * t_7dea4c * inv_d;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+                - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let t_6154fb = j + m * (d * d);
-            let t_83fdd4 = t_f4bf88
-                - (s_th1 * t_4429ad * inv_d
-                    + t_3e2f4a * t_26c4c3 * inv_d
-                    + t_34285d * t_6154fb * inv_d);
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
-            let t_403fa6 = 3.0 * d * m * c_th1;
-            let t_c00ed4 = c_th1 * t_7dea4c * inv_d
-                - (t_4429ad * t_05b94c * inv_d + t_403fa6 + t_8a3e25 * t_4fe439 * inv_d);
-            let t_fc37a5 = d * m * c_th3;
-            let t_af700c = c_th1 * t_4429ad * inv_d
-                - (t_6154fb * t_05b94c * inv_d + t_fc37a5 + t_26c4c3 * t_8a3e25 * inv_d);
-            let t_8b9bcd = 2.0 * d * m * c_th2;
-            let t_3b10d0 = c_th1 * t_4fe439 * inv_d
-                - (t_5a72ba * t_8a3e25 * inv_d + t_26c4c3 * t_05b94c * inv_d + t_8b9bcd);
-            let t_120c3c = 3.0 * m * s_th1 * c_th1;
+            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_135271 = c_th1 * t_7dea4c * inv_d
+                + d * m
+                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
+            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
+            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_a4f01e = 3.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        4.0 * m
-                            - (3.0 * m * (s_th1 * s_th1)
-                                + t_48c1c1 * t_3e2f4a * inv_d
-                                + s_th1 * t_164e76 * inv_d
-                                + m * s_th3 * t_34285d
-                                + 2.0 * m * s_th2 * t_3e2f4a
-                                + t_34285d * t_83fdd4 * inv_d),
-                        t_120c3c
-                            - (s_th1 * t_c00ed4 * inv_d
-                                + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c * inv_d
-                                + m * s_th3 * t_05b94c
-                                + t_3b10d0 * t_3e2f4a * inv_d),
+                        -(s_th1 * t_8a449e
+                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
+                            + t_f4c69f * t_2c62c4)
+                            * inv_d
+                            + m * (4.0
+                                - (s_th3 * t_f4c69f
+                                    + 3.0 * (s_th1 * s_th1)
+                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
+                        -(s_th1 * t_135271
+                            + t_f4c69f * t_0e57a5
+                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
+                            * inv_d
+                            + m * (t_a4f01e
+                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th3 * t_34285d
-                            + 2.0 * m * c_th2 * t_3e2f4a
-                            + t_120c3c
-                            + c_th1 * t_164e76 * inv_d
-                            - (t_48c1c1 * t_8a3e25 * inv_d + t_83fdd4 * t_05b94c * inv_d),
-                        2.0 * m * c_th2 * t_8a3e25
-                            + c_th1 * t_c00ed4 * inv_d
-                            + 4.0 * m
-                            + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 * inv_d
-                                + 3.0 * m * (c_th1 * c_th1)
-                                + t_af700c * t_05b94c * inv_d),
+                        m * (c_th3 * t_f4c69f
+                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                            + t_a4f01e)
+                            + (c_th1 * t_8a449e
+                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                                * inv_d,
+                        (c_th1 * t_135271
+                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
+                            * inv_d
+                            + m * (4.0
+                                + c_th3 * t_655514
+                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                - 3.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -1594,125 +1565,130 @@ pub mod ntrailer3 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_58bffc = m * (d * d) * c_th3 * s_th1;
-            let t_1f9eb7 = m * (d * d) * s_th3 * c_th1;
-            let t_07c679 = dth3 * (t_58bffc - t_1f9eb7) + dth1 * (t_1f9eb7 - t_58bffc);
-            let t_0cda1d = 2.0 * m * (d * d) * s_th1 * c_th2;
-            let t_24fb88 = 2.0 * m * (d * d) * s_th2 * c_th1;
-            let t_92e696 = 3.0 * d * m * dy * s_th1
-                + dth3 * (t_1f9eb7 - t_58bffc)
-                + dth2 * (t_24fb88 - t_0cda1d)
-                + 3.0 * d * m * dx * c_th1;
-            let t_d99cc2 = dth2 * (t_0cda1d - t_24fb88) + dth1 * (t_24fb88 - t_0cda1d);
-            let t_b84ea0 = 0.5
-                * (6.0 * d * m * dth1 * dy * s_th1
-                    + 2.0 * dth3 * t_07c679
-                    + 2.0 * dth2 * t_d99cc2
-                    + 6.0 * d * m * dth1 * dx * c_th1
-                    - (3.0 * d * m * dth1 * dy * s_th1
-                        + dth1 * dth3 * (t_1f9eb7 - t_58bffc)
-                        + dth1 * t_92e696
-                        + 3.0 * d * m * dth1 * dx * c_th1
-                        + dth1 * dth2 * (t_24fb88 - t_0cda1d)));
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
-            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
-            let t_818504 = d * s_th3 * c_th2;
-            let t_c58a11 = d * s_th2 * c_th3;
-            let t_2e4019 = dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11);
-            let t_606f6c = d * c_th3 * s_th1;
-            let t_51278f = d * s_th3 * c_th1;
-            let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
-            let t_11d724 =
-                (dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f) * inv_d;
-            let t_82ac3a = t_d216b2 * (t_4769e0 * inv_d - t_640e53 * t_58fe85 / (d * d)) * inv_d
-                + t_f9db98 * t_640e53 / (d * d);
-            let t_202165 = gamma_dth1
-                - (t_b84ea0
-                    + ((t_a9e62d - t_f9db98 * inv_d) * t_4fe439
-                        + (t_82ac3a - t_11d724) * t_4429ad
-                        - t_d216b2 * t_7dea4c * inv_d));
-            let t_a9aadf = m * (d * d) * s_th3 * c_th2;
-            let t_029d97 = m * (d * d) * s_th2 * c_th3;
-            let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
-            let t_fcf813 = d * m * dx * c_th3
-                + dth2 * (t_029d97 - t_a9aadf)
-                + dth1 * (t_58bffc - t_1f9eb7)
-                + d * m * dy * s_th3;
-            let t_9a42ba = 0.5
-                * (2.0 * dth2 * t_7e4733
-                    + 2.0 * dth1 * t_07c679
-                    + 2.0 * d * m * dth3 * dy * s_th3
-                    + 2.0 * d * m * dth3 * dx * c_th3
-                    - (dth1 * dth3 * (t_58bffc - t_1f9eb7)
-                        + dth3 * t_fcf813
-                        + d * m * dth3 * dx * c_th3
-                        + dth2 * dth3 * (t_029d97 - t_a9aadf)
-                        + d * m * dth3 * dy * s_th3));
-            let t_7ea3d3 = gamma_dth3
-                - ((t_82ac3a - t_11d724) * t_6154fb + (t_a9e62d - t_f9db98 * inv_d) * t_26c4c3
-                    - t_4429ad * t_d216b2 * inv_d
-                    + t_9a42ba);
-            let t_bfdbca = 2.0 * d * m * dy * s_th2
-                + 2.0 * d * m * dx * c_th2
-                + dth3 * (t_a9aadf - t_029d97)
-                + dth1 * (t_0cda1d - t_24fb88);
-            let t_7bf1eb = 0.5
-                * (2.0 * dth1 * t_d99cc2
-                    + 2.0 * dth3 * t_7e4733
-                    + 4.0 * d * m * dth2 * dy * s_th2
-                    + 4.0 * d * m * dth2 * dx * c_th2
-                    - (dth2 * t_bfdbca
-                        + dth1 * dth2 * (t_0cda1d - t_24fb88)
-                        + 2.0 * d * m * dth2 * dx * c_th2
-                        + 2.0 * d * m * dth2 * dy * s_th2
-                        + dth2 * dth3 * (t_a9aadf - t_029d97)));
-            let t_59943a = gamma_dth2
-                - (t_7bf1eb
-                    + ((t_82ac3a - t_11d724) * t_26c4c3
-                        + t_5a72ba * (t_a9e62d - t_f9db98 * inv_d)
-                        - t_d216b2 * t_4fe439 * inv_d));
-            let t_9048be = 0.5
-                * (4.0 * d * m * (dth2 * dth2) * c_th2
-                    + 6.0 * d * m * (dth1 * dth1) * c_th1
-                    + 2.0 * d * m * (dth3 * dth3) * c_th3);
-            let t_8452a7 = 0.5
-                * (2.0 * d * m * (dth3 * dth3) * s_th3
-                    + 4.0 * d * m * (dth2 * dth2) * s_th2
-                    + 6.0 * d * m * (dth1 * dth1) * s_th1);
+            let t_5b9ef5 = 4.0 * (dth2 * dth2) * c_th2
+                + 2.0 * (dth3 * dth3) * c_th3
+                + 6.0 * (dth1 * dth1) * c_th1;
+            let t_2aaed9 =
+                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
+            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
+            let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
+            let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
+            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
+            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
+            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
+            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
+            let t_fa8a93 = dy * s_th3 + dx * c_th3;
+            let t_700af9 = d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * t_fa8a93;
+            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
+            let t_f50b21 = dth1 * t_a5df52 + dth2 * t_963bea;
+            let t_30b57c = 0.5
+                * m
+                * (d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138)
+                    + dth3
+                        * (d * (2.0 * dx * c_th3 + 2.0 * dy * s_th3)
+                            - (2.0 * (d * d) * t_f50b21 + 2.0 * d * t_fa8a93)));
+            let t_691e9c = gamma_dth3
+                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
+                    + t_6154fb * (t_44214e - t_700af9) * inv_d
+                    + t_30b57c);
+            let t_43079d = 2.0 * s_th1 * c_th2;
+            let t_2e7c34 = 2.0 * s_th2 * c_th1;
+            let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
+            let t_34d9b7 = 2.0 * dx * c_th2 + 2.0 * dy * s_th2;
+            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
+            let t_64f74c = 0.5
+                * m
+                * (dth2
+                    * (d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2)
+                        - (2.0 * (d * d) * t_9cb5c6 + 2.0 * d * t_34d9b7))
+                    + d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138));
+            let t_e39969 = gamma_dth2
+                - (t_64f74c
+                    + (d * m * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
+                        + (t_8871a3 - t_6da001) * t_5a72ba * inv_d));
+            let t_f9a469 = dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d);
+            let t_01493c = 3.0 * dx * c_th1 + 3.0 * dy * s_th1;
+            let t_fe6513 = 0.5
+                * m
+                * (dth1
+                    * (d * (6.0 * dy * s_th1 + 6.0 * dx * c_th1)
+                        - (2.0 * (d * d) * t_f9a469 + 2.0 * d * t_01493c))
+                    + d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5));
+            let t_027181 = gamma_dth1
+                - (d * m * (t_0cb26f * (t_44214e - t_700af9) + (t_8871a3 - t_6da001) * t_62d425)
+                    - dth1 * t_7cac14 * t_7dea4c * inv_d
+                    + t_fe6513);
+            let t_e5c971 = 4.0 * (dth2 * dth2) * s_th2
+                + 2.0 * (dth3 * dth3) * s_th3
+                + 6.0 * (dth1 * dth1) * s_th1;
             let force = solve(
                 &rkkt_lu,
                 [
                     gamma_dx
-                        - (s_th1 * t_202165 * inv_d
-                            + t_34285d * t_7ea3d3 * inv_d
-                            + (2.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 * inv_d)
-                                + d * m * s_th3 * (t_82ac3a - t_11d724)
-                                - 3.0 * m * s_th1 * t_d216b2)
-                            + t_59943a * t_3e2f4a * inv_d
-                            + t_9048be),
-                    gamma_dy + c_th1 * t_202165 * inv_d
-                        - (t_59943a * t_8a3e25 * inv_d
-                            + (3.0 * m * c_th1 * t_d216b2
-                                - (2.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 * inv_d)
-                                    + d * m * c_th3 * (t_82ac3a - t_11d724)))
-                            + t_8452a7
-                            + t_7ea3d3 * t_05b94c * inv_d),
+                        + m * -(0.5 * d * t_5b9ef5
+                            + (2.0 * s_th2 * (t_8871a3 - t_6da001)
+                                + s_th3 * (t_44214e - t_700af9)
+                                - 3.0 * dth1 * s_th1 * t_7cac14))
+                        + -(t_f4c69f * t_691e9c
+                            + (s_th2 - s_th1 * t_dc7f48) * t_e39969
+                            + s_th1 * t_027181)
+                            * inv_d,
+                    gamma_dy
+                        + m * -(3.0 * dth1 * c_th1 * t_7cac14
+                            - (c_th3 * (t_44214e - t_700af9)
+                                + 2.0 * c_th2 * (t_8871a3 - t_6da001))
+                            + 0.5 * d * t_e5c971)
+                        + (c_th1 * t_027181
+                            - ((c_th1 * t_dc7f48 - c_th2) * t_e39969 + t_655514 * t_691e9c))
+                            * inv_d,
                     gamma_dth0,
-                    -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
+                    -(dth0 * (dy * s_th0 + dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
+            let t_008ae4 = 3.0 * d * m * s_th1;
+            let t_83c073 = 2.0 * d * m * s_th2;
+            let t_f4bf88 = d * m * s_th3;
+            let t_b8bdfb = m * (d * d) * t_62d425;
+            let t_e76efe = m * (d * d) * t_0cb26f;
+            let t_13e182 = m * (d * d) * t_77c205;
             let metric_matrix = rows([
                 [4.0 * m, 0.0, 0.0, t_008ae4, t_83c073, t_f4bf88],
-                [0.0, 4.0 * m, 0.0, -t_403fa6, -t_8b9bcd, -t_fc37a5],
+                [
+                    0.0,
+                    4.0 * m,
+                    0.0,
+                    -(3.0 * d * m * c_th1),
+                    -(2.0 * d * m * c_th2),
+                    -(d * m * c_th3),
+                ],
                 [0.0, 0.0, j, 0.0, 0.0, 0.0],
-                [t_008ae4, -t_403fa6, 0.0, t_7dea4c, t_4fe439, t_4429ad],
-                [t_83c073, -t_8b9bcd, 0.0, t_4fe439, t_5a72ba, t_26c4c3],
-                [t_f4bf88, -t_fc37a5, 0.0, t_4429ad, t_26c4c3, t_6154fb],
+                [
+                    t_008ae4,
+                    -(3.0 * d * m * c_th1),
+                    0.0,
+                    t_7dea4c,
+                    t_b8bdfb,
+                    t_e76efe,
+                ],
+                [
+                    t_83c073,
+                    -(2.0 * d * m * c_th2),
+                    0.0,
+                    t_b8bdfb,
+                    t_5a72ba,
+                    t_13e182,
+                ],
+                [
+                    t_f4bf88,
+                    -(d * m * c_th3),
+                    0.0,
+                    t_e76efe,
+                    t_13e182,
+                    t_6154fb,
+                ],
             ]);
             let t_2632d2 = 3.0 * d * m * dth1 * c_th1;
             let t_77fa1c = 2.0 * d * m * dth2 * c_th2;
@@ -1720,20 +1696,33 @@ pub mod ntrailer3 {
             let t_b4536b = 3.0 * d * m * dth1 * s_th1;
             let t_d756fe = 2.0 * d * m * dth2 * s_th2;
             let t_08124a = d * m * dth3 * s_th3;
+            let t_13088b = m * (d * d) * t_99b0f5;
+            let t_8d8a7f = m * (d * d) * t_93b47d;
+            let t_43576a = m * (d * d) * t_09f138;
             let metric_rate = rows([
                 [0.0, 0.0, 0.0, t_2632d2, t_77fa1c, t_1a167e],
                 [0.0, 0.0, 0.0, t_b4536b, t_d756fe, t_08124a],
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                [t_2632d2, t_b4536b, 0.0, 0.0, t_d99cc2, t_07c679],
-                [t_77fa1c, t_d756fe, 0.0, t_d99cc2, 0.0, t_7e4733],
-                [t_1a167e, t_08124a, 0.0, t_07c679, t_7e4733, 0.0],
+                [t_2632d2, t_b4536b, 0.0, 0.0, t_13088b, t_8d8a7f],
+                [t_77fa1c, t_d756fe, 0.0, t_13088b, 0.0, t_43576a],
+                [t_1a167e, t_08124a, 0.0, t_8d8a7f, t_43576a, 0.0],
             ]);
             let constraint_rate = rows([
                 [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0, 0.0, 0.0],
                 [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0, 0.0, 0.0],
-                [dth2 * c_th2, dth2 * s_th2, 0.0, t_9c1276, 0.0, 0.0],
-                [dth3 * c_th3, dth3 * s_th3, 0.0, t_9b409f, t_2e4019, 0.0],
+                [dth2 * c_th2, dth2 * s_th2, 0.0, d * t_2aaed9, 0.0, 0.0],
+                [
+                    dth3 * c_th3,
+                    dth3 * s_th3,
+                    0.0,
+                    d * t_93b47d,
+                    d * t_09f138,
+                    0.0,
+                ],
             ]);
+            let t_95dfa4 = d * d * t_f9a469 + d * t_01493c;
+            let t_0d1909 = d * t_34d9b7 + d * d * t_9cb5c6;
+            let t_2aa229 = d * d * t_f50b21 + d * t_fa8a93;
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -1742,30 +1731,30 @@ pub mod ntrailer3 {
                     t_2632d2,
                     t_b4536b,
                     0.0,
-                    0.5 * (t_92e696 - t_92e696),
-                    dth1 * (t_24fb88 - t_0cda1d),
-                    dth1 * (t_1f9eb7 - t_58bffc),
+                    0.5 * m * (t_95dfa4 - t_95dfa4),
+                    m * dth1 * (d * d) * (t_2e7c34 - t_43079d),
+                    m * dth1 * (d * d) * t_efb0fa,
                 ],
                 [
                     t_77fa1c,
                     t_d756fe,
                     0.0,
-                    dth2 * (t_0cda1d - t_24fb88),
-                    0.5 * (t_bfdbca - t_bfdbca),
-                    dth2 * (t_a9aadf - t_029d97),
+                    m * dth2 * (d * d) * (t_43079d - t_2e7c34),
+                    0.5 * m * (t_0d1909 - t_0d1909),
+                    m * dth2 * (d * d) * t_e7bb80,
                 ],
                 [
                     t_1a167e,
                     t_08124a,
                     0.0,
-                    dth3 * (t_58bffc - t_1f9eb7),
-                    dth3 * (t_029d97 - t_a9aadf),
-                    0.5 * (t_fcf813 - t_fcf813),
+                    m * dth3 * (d * d) * t_a5df52,
+                    m * dth3 * (d * d) * t_963bea,
+                    0.5 * m * (t_2aa229 - t_2aa229),
                 ],
             ]);
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
-            let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
-            let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);
+            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
+            let t_150bd4 = d * (c_th3 * c_th3 + s_th3 * s_th3);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -1786,9 +1775,9 @@ pub mod ntrailer3 {
                         0.0,
                         4.0 * m,
                         0.0,
-                        -t_403fa6,
-                        -t_8b9bcd,
-                        -t_fc37a5,
+                        -(3.0 * d * m * c_th1),
+                        -(2.0 * d * m * c_th2),
+                        -(d * m * c_th3),
                         -c_th0,
                         -c_th1,
                         -c_th2,
@@ -1796,24 +1785,66 @@ pub mod ntrailer3 {
                     ],
                     [0.0, 0.0, j, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [
-                        t_008ae4, -t_403fa6, 0.0, t_7dea4c, t_4fe439, t_4429ad, 0.0, t_6e457c,
-                        t_58fe85, t_4769e0,
+                        t_008ae4,
+                        -(3.0 * d * m * c_th1),
+                        0.0,
+                        t_7dea4c,
+                        t_b8bdfb,
+                        t_e76efe,
+                        0.0,
+                        t_a041c0,
+                        d * t_dc7f48,
+                        d * t_0cb26f,
                     ],
                     [
-                        t_83c073, -t_8b9bcd, 0.0, t_4fe439, t_5a72ba, t_26c4c3, 0.0, 0.0, t_a597d2,
-                        t_640e53,
+                        t_83c073,
+                        -(2.0 * d * m * c_th2),
+                        0.0,
+                        t_b8bdfb,
+                        t_5a72ba,
+                        t_13e182,
+                        0.0,
+                        0.0,
+                        t_c2ea81,
+                        d * t_77c205,
                     ],
                     [
-                        t_f4bf88, -t_fc37a5, 0.0, t_4429ad, t_26c4c3, t_6154fb, 0.0, 0.0, 0.0,
-                        t_4d84ee,
+                        t_f4bf88,
+                        -(d * m * c_th3),
+                        0.0,
+                        t_e76efe,
+                        t_13e182,
+                        t_6154fb,
+                        0.0,
+                        0.0,
+                        0.0,
+                        t_150bd4,
                     ],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                    [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                    [s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [
-                        s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        s_th2,
+                        -c_th2,
+                        0.0,
+                        d * t_dc7f48,
+                        t_c2ea81,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
                     ],
                     [
-                        s_th3, -c_th3, 0.0, t_4769e0, t_640e53, t_4d84ee, 0.0, 0.0, 0.0, 0.0,
+                        s_th3,
+                        -c_th3,
+                        0.0,
+                        d * t_0cb26f,
+                        d * t_77c205,
+                        t_150bd4,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
                     ],
                 ]),
                 "KKT",
@@ -1830,15 +1861,18 @@ pub mod ntrailer3 {
             let kinv_y = solve(
                 &kkt_lu,
                 [
-                    t_08124a + t_b4536b + t_d756fe + 4.0 * m * dx,
-                    4.0 * m * dy - (t_77fa1c + t_2632d2 + t_1a167e),
+                    m * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx),
+                    m * (4.0 * dy + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1)),
                     j * dth0,
-                    dth2 * t_4fe439 + 3.0 * d * m * dx * s_th1 + dth1 * t_7dea4c + dth3 * t_4429ad
-                        - 3.0 * d * m * dy * c_th1,
-                    dth1 * t_4fe439 + dth2 * t_5a72ba + dth3 * t_26c4c3 + 2.0 * d * m * dx * s_th2
-                        - 2.0 * d * m * dy * c_th2,
-                    dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3 + dth3 * t_6154fb
-                        - d * m * dy * c_th3,
+                    dth1 * t_7dea4c
+                        + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                            + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)),
+                    dth2 * t_5a72ba
+                        + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                            + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)),
+                    m * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                        + d * (dx * s_th3 - dy * c_th3))
+                        + dth3 * t_6154fb,
                     0.0,
                     0.0,
                     0.0,
@@ -1886,11 +1920,12 @@ pub mod ntrailer3 {
             )?;
             let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<6>(0);
 
-            let t_399709 =
-                t_82ac3a - (t_11d724 + force[0] * t_34285d * inv_d + force[1] * t_05b94c * inv_d);
-            let t_f45a2d = force[1] * c_th1 * inv_d - (force[0] * s_th1 * inv_d + t_d216b2 * inv_d);
-            let t_05b22c = t_a9e62d
-                - (t_f9db98 * inv_d + force[1] * t_8a3e25 * inv_d + force[0] * t_3e2f4a * inv_d);
+            let t_6029b3 = t_8871a3
+                - (force[0] * (s_th2 - s_th1 * t_dc7f48)
+                    + force[1] * (c_th1 * t_dc7f48 - c_th2)
+                    + t_6da001);
+            let t_653fb4 = force[1] * c_th1 - (force[0] * s_th1 + dth1 * t_7cac14);
+            let t_7c709b = t_44214e - (force[0] * t_f4c69f + force[1] * t_655514 + t_700af9);
             let paper = SVector::from([
                 -(c_uy[0] + g_udot_y[0] + gamma_dx - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
                 -(c_uy[1] + g_udot_y[1] + gamma_dy - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
@@ -1904,32 +1939,30 @@ pub mod ntrailer3 {
                     - (g_u_gamma[5] + gdot_uy[5] + g_u_c_ginv_y[5])),
             ]);
             let multiplier = SVector::from([
-                d * m * s_th3 * t_399709
-                    + 3.0 * d * m * s_th1 * t_f45a2d
-                    + 4.0 * force[0] * m
-                    + 2.0 * d * m * s_th2 * t_05b22c
-                    - (gamma_dx - t_9048be),
-                4.0 * force[1] * m
-                    - (3.0 * d * m * c_th1 * t_f45a2d
-                        + (gamma_dy - t_8452a7)
-                        + 2.0 * d * m * c_th2 * t_05b22c
-                        + d * m * c_th3 * t_399709),
+                m * (2.0 * s_th2 * t_6029b3
+                    + 3.0 * s_th1 * t_653fb4
+                    + s_th3 * t_7c709b
+                    + 4.0 * force[0])
+                    - (gamma_dx - 0.5 * d * m * t_5b9ef5),
+                m * (4.0 * force[1]
+                    - (2.0 * c_th2 * t_6029b3 + c_th3 * t_7c709b + 3.0 * c_th1 * t_653fb4))
+                    - (gamma_dy - 0.5 * d * m * t_e5c971),
                 force[2] * j - gamma_dth0,
-                t_7dea4c * t_f45a2d
-                    + 3.0 * force[0] * d * m * s_th1
-                    + t_4429ad * t_399709
-                    + t_05b22c * t_4fe439
-                    - (gamma_dth1 - t_b84ea0 + 3.0 * force[1] * d * m * c_th1),
-                t_26c4c3 * t_399709
-                    + t_5a72ba * t_05b22c
-                    + 2.0 * force[0] * d * m * s_th2
-                    + t_f45a2d * t_4fe439
-                    - (gamma_dth2 - t_7bf1eb + 2.0 * force[1] * d * m * c_th2),
-                t_4429ad * t_f45a2d
-                    + force[0] * d * m * s_th3
-                    + t_05b22c * t_26c4c3
-                    + t_6154fb * t_399709
-                    - (gamma_dth3 - t_9a42ba + force[1] * d * m * c_th3),
+                d * m
+                    * (t_6029b3 * t_62d425 + t_0cb26f * t_7c709b + 3.0 * force[0] * s_th1
+                        - 3.0 * force[1] * c_th1)
+                    + t_653fb4 * t_7dea4c * inv_d
+                    - (gamma_dth1 - t_fe6513),
+                t_5a72ba * t_6029b3 * inv_d
+                    + d * m
+                        * (t_653fb4 * t_62d425 + 2.0 * force[0] * s_th2 + t_77c205 * t_7c709b
+                            - 2.0 * force[1] * c_th2)
+                    - (gamma_dth2 - t_64f74c),
+                t_6154fb * t_7c709b * inv_d
+                    + d * m
+                        * (t_0cb26f * t_653fb4 + force[0] * s_th3 + t_6029b3 * t_77c205
+                            - force[1] * c_th3)
+                    - (gamma_dth3 - t_30b57c),
             ]);
             finite(
                 "constraint_force",
@@ -1942,7 +1975,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `gamma` (6-vector).
         ///
-        /// Cost: 139 add, 323 mul, 48 div, 8 trig (814); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 139 add, 237 mul, 15 div, 8 trig (596); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -1980,75 +2013,68 @@ pub mod ntrailer3 {
             let inv_d = 1.0 / d;
 
             let (s_th1, c_th1) = th1.sin_cos();
-            let (s_th2, c_th2) = th2.sin_cos();
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
-            let (s_th3, c_th3) = th3.sin_cos();
-            let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
-            let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_48c1c1 = 2.0 * d * m * s_th2
-                - (s_th1 * t_4fe439 * inv_d
-                    + t_34285d * t_26c4c3 * inv_d
-                    + t_5a72ba * t_3e2f4a * inv_d);
-            let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_164e76 = 3.0 * d * m * s_th1
-                - (t_3e2f4a * t_4fe439 * inv_d
-                    + t_34285d * t_4429ad * inv_d
-                    + s_th1 * t_7dea4c * inv_d);
+            let (s_th3, c_th3) = th3.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
+            let t_8a449e = d
+                * m
+                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+                - s_th1 * t_7dea4c * inv_d;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+                - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let t_6154fb = j + m * (d * d);
-            let t_83fdd4 = d * m * s_th3
-                - (s_th1 * t_4429ad * inv_d
-                    + t_3e2f4a * t_26c4c3 * inv_d
-                    + t_34285d * t_6154fb * inv_d);
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
-            let t_c00ed4 = c_th1 * t_7dea4c * inv_d
-                - (t_4429ad * t_05b94c * inv_d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 * inv_d);
-            let t_af700c = c_th1 * t_4429ad * inv_d
-                - (t_6154fb * t_05b94c * inv_d + d * m * c_th3 + t_26c4c3 * t_8a3e25 * inv_d);
-            let t_3b10d0 = c_th1 * t_4fe439 * inv_d
-                - (t_5a72ba * t_8a3e25 * inv_d + t_26c4c3 * t_05b94c * inv_d + 2.0 * d * m * c_th2);
-            let t_120c3c = 3.0 * m * s_th1 * c_th1;
+            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_135271 = c_th1 * t_7dea4c * inv_d
+                + d * m
+                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
+            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
+            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_a4f01e = 3.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        4.0 * m
-                            - (3.0 * m * (s_th1 * s_th1)
-                                + t_48c1c1 * t_3e2f4a * inv_d
-                                + s_th1 * t_164e76 * inv_d
-                                + m * s_th3 * t_34285d
-                                + 2.0 * m * s_th2 * t_3e2f4a
-                                + t_34285d * t_83fdd4 * inv_d),
-                        t_120c3c
-                            - (s_th1 * t_c00ed4 * inv_d
-                                + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c * inv_d
-                                + m * s_th3 * t_05b94c
-                                + t_3b10d0 * t_3e2f4a * inv_d),
+                        -(s_th1 * t_8a449e
+                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
+                            + t_f4c69f * t_2c62c4)
+                            * inv_d
+                            + m * (4.0
+                                - (s_th3 * t_f4c69f
+                                    + 3.0 * (s_th1 * s_th1)
+                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
+                        -(s_th1 * t_135271
+                            + t_f4c69f * t_0e57a5
+                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
+                            * inv_d
+                            + m * (t_a4f01e
+                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th3 * t_34285d
-                            + 2.0 * m * c_th2 * t_3e2f4a
-                            + t_120c3c
-                            + c_th1 * t_164e76 * inv_d
-                            - (t_48c1c1 * t_8a3e25 * inv_d + t_83fdd4 * t_05b94c * inv_d),
-                        2.0 * m * c_th2 * t_8a3e25
-                            + c_th1 * t_c00ed4 * inv_d
-                            + 4.0 * m
-                            + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 * inv_d
-                                + 3.0 * m * (c_th1 * c_th1)
-                                + t_af700c * t_05b94c * inv_d),
+                        m * (c_th3 * t_f4c69f
+                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                            + t_a4f01e)
+                            + (c_th1 * t_8a449e
+                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                                * inv_d,
+                        (c_th1 * t_135271
+                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
+                            * inv_d
+                            + m * (4.0
+                                + c_th3 * t_655514
+                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                - 3.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -2060,88 +2086,72 @@ pub mod ntrailer3 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a * inv_d
-                        + s_th1 * s_th1 * inv_d
-                        + s_th3 * t_34285d * inv_d),
-                    y + s_th1 * c_th1 * inv_d
-                        - (s_th3 * t_05b94c * inv_d + s_th2 * t_8a3e25 * inv_d),
+                    x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
+                        * inv_d,
+                    y + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514))
+                        * inv_d,
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_f002d7 = -(grad[1] * t_8a3e25 * inv_d + grad[0] * t_3e2f4a * inv_d);
-            let t_3ecd2d = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
-            let t_5c71c5 = -(grad[0] * t_34285d * inv_d + grad[1] * t_05b94c * inv_d);
+            let t_fbca58 =
+                -(grad[1] * (c_th1 * t_dc7f48 - c_th2) + grad[0] * (s_th2 - s_th1 * t_dc7f48));
+            let t_e1ddd3 = -(grad[0] * t_f4c69f + grad[1] * t_655514);
+            let t_dafe39 = grad[1] * c_th1 - grad[0] * s_th1;
             let gamma_2 = SVector::from([
-                -(ki * (2.0 * d * m * z_dth2 * s_th2
-                    + 3.0 * d * m * z_dth1 * s_th1
-                    + d * m * z_dth3 * s_th3
-                    + 4.0 * m * z_dx)
-                    + kd * (d * m * dth3 * s_th3
-                        + 3.0 * d * m * dth1 * s_th1
-                        + 2.0 * d * m * dth2 * s_th2
-                        + 4.0 * m * dx)
-                    + kp * (2.0 * d * m * s_th2 * t_f002d7
-                        + 3.0 * d * m * s_th1 * t_3ecd2d
-                        + d * m * s_th3 * t_5c71c5
-                        + 4.0 * grad[0] * m)),
-                -(ki * (4.0 * m * z_dy
-                    - (3.0 * d * m * z_dth1 * c_th1
-                        + 2.0 * d * m * z_dth2 * c_th2
-                        + d * m * z_dth3 * c_th3))
-                    + kd * (4.0 * m * dy
-                        - (2.0 * d * m * dth2 * c_th2
-                            + 3.0 * d * m * dth1 * c_th1
-                            + d * m * dth3 * c_th3))
-                    + kp * (4.0 * grad[1] * m
-                        - (2.0 * d * m * c_th2 * t_f002d7
-                            + d * m * c_th3 * t_5c71c5
-                            + 3.0 * d * m * c_th1 * t_3ecd2d))),
-                -(ki * j * z_dth0 + kd * j * dth0 + grad[2] * kp * j),
-                -(kd * (dth2 * t_4fe439
-                    + 3.0 * d * m * dx * s_th1
-                    + dth1 * t_7dea4c
-                    + dth3 * t_4429ad
-                    - 3.0 * d * m * dy * c_th1)
-                    + ki * (z_dth3 * t_4429ad
-                        + 3.0 * d * m * z_dx * s_th1
-                        + z_dth1 * t_7dea4c
-                        + z_dth2 * t_4fe439
-                        - 3.0 * d * m * z_dy * c_th1)
-                    + kp * (t_f002d7 * t_4fe439
-                        + 3.0 * grad[0] * d * m * s_th1
-                        + t_3ecd2d * t_7dea4c
-                        + t_4429ad * t_5c71c5
-                        - 3.0 * grad[1] * d * m * c_th1)),
-                -(kp * (t_f002d7 * t_5a72ba
-                    + t_3ecd2d * t_4fe439
-                    + t_5c71c5 * t_26c4c3
-                    + 2.0 * grad[0] * d * m * s_th2
-                    - 2.0 * grad[1] * d * m * c_th2)
-                    + ki * (z_dth1 * t_4fe439
-                        + z_dth3 * t_26c4c3
-                        + z_dth2 * t_5a72ba
-                        + 2.0 * d * m * z_dx * s_th2
-                        - 2.0 * d * m * z_dy * c_th2)
-                    + kd * (dth1 * t_4fe439
-                        + dth2 * t_5a72ba
-                        + dth3 * t_26c4c3
-                        + 2.0 * d * m * dx * s_th2
-                        - 2.0 * d * m * dy * c_th2)),
-                -(kd * (dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3 + dth3 * t_6154fb
-                    - d * m * dy * c_th3)
-                    + ki * (d * m * z_dx * s_th3
-                        + z_dth1 * t_4429ad
-                        + z_dth2 * t_26c4c3
-                        + z_dth3 * t_6154fb
-                        - d * m * z_dy * c_th3)
-                    + kp * (grad[0] * d * m * s_th3
-                        + t_f002d7 * t_26c4c3
-                        + t_3ecd2d * t_4429ad
-                        + t_6154fb * t_5c71c5
-                        - grad[1] * d * m * c_th3)),
+                -(m * (ki
+                    * (4.0 * z_dx
+                        + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2))
+                    + kp * (4.0 * grad[0]
+                        + 2.0 * s_th2 * t_fbca58
+                        + s_th3 * t_e1ddd3
+                        + 3.0 * s_th1 * t_dafe39)
+                    + kd * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
+                        + 4.0 * dx))),
+                -(m * (kp
+                    * (4.0 * grad[1]
+                        - (3.0 * c_th1 * t_dafe39 + c_th3 * t_e1ddd3 + 2.0 * c_th2 * t_fbca58))
+                    + kd * (4.0 * dy
+                        + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1))
+                    + ki * (d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
+                        + 4.0 * z_dy))),
+                -(j * (grad[2] * kp + kd * dth0 + ki * z_dth0)),
+                -(kp * (t_dafe39 * t_7dea4c * inv_d
+                    + d * m
+                        * (t_62d425 * t_fbca58 + 3.0 * grad[0] * s_th1 + t_e1ddd3 * t_0cb26f
+                            - 3.0 * grad[1] * c_th1))
+                    + kd * (dth1 * t_7dea4c
+                        + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                            + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
+                    + ki * (m
+                        * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
+                            + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
+                        + z_dth1 * t_7dea4c)),
+                -(kd * (dth2 * t_5a72ba
+                    + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                        + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
+                    + kp * (t_5a72ba * t_fbca58 * inv_d
+                        + d * m
+                            * (t_dafe39 * t_62d425 + t_e1ddd3 * t_77c205 + 2.0 * grad[0] * s_th2
+                                - 2.0 * grad[1] * c_th2))
+                    + ki * (m
+                        * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
+                            + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
+                        + z_dth2 * t_5a72ba)),
+                -(kp * (d
+                    * m
+                    * (t_0cb26f * t_dafe39 + grad[0] * s_th3 + t_77c205 * t_fbca58
+                        - grad[1] * c_th3)
+                    + t_e1ddd3 * t_6154fb * inv_d)
+                    + kd * (m
+                        * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                            + d * (dx * s_th3 - dy * c_th3))
+                        + dth3 * t_6154fb)
+                    + ki * (z_dth3 * t_6154fb
+                        + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
+                            + d * (z_dx * s_th3 - z_dy * c_th3)))),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
             Ok(gamma_2)
@@ -2151,7 +2161,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `z_dot` (6-vector).
         ///
-        /// Cost: 172 add, 380 mul, 59 div, 8 trig (948); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 159 add, 274 mul, 18 div, 8 trig (665); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -2185,75 +2195,68 @@ pub mod ntrailer3 {
             let inv_d = 1.0 / d;
 
             let (s_th1, c_th1) = th1.sin_cos();
-            let (s_th2, c_th2) = th2.sin_cos();
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
-            let (s_th3, c_th3) = th3.sin_cos();
-            let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
-            let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_48c1c1 = 2.0 * d * m * s_th2
-                - (s_th1 * t_4fe439 * inv_d
-                    + t_34285d * t_26c4c3 * inv_d
-                    + t_5a72ba * t_3e2f4a * inv_d);
-            let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_164e76 = 3.0 * d * m * s_th1
-                - (t_3e2f4a * t_4fe439 * inv_d
-                    + t_34285d * t_4429ad * inv_d
-                    + s_th1 * t_7dea4c * inv_d);
+            let (s_th3, c_th3) = th3.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
+            let t_8a449e = d
+                * m
+                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+                - s_th1 * t_7dea4c * inv_d;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+                - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let t_6154fb = j + m * (d * d);
-            let t_83fdd4 = d * m * s_th3
-                - (s_th1 * t_4429ad * inv_d
-                    + t_3e2f4a * t_26c4c3 * inv_d
-                    + t_34285d * t_6154fb * inv_d);
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
-            let t_c00ed4 = c_th1 * t_7dea4c * inv_d
-                - (t_4429ad * t_05b94c * inv_d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 * inv_d);
-            let t_af700c = c_th1 * t_4429ad * inv_d
-                - (t_6154fb * t_05b94c * inv_d + d * m * c_th3 + t_26c4c3 * t_8a3e25 * inv_d);
-            let t_3b10d0 = c_th1 * t_4fe439 * inv_d
-                - (t_5a72ba * t_8a3e25 * inv_d + t_26c4c3 * t_05b94c * inv_d + 2.0 * d * m * c_th2);
-            let t_120c3c = 3.0 * m * s_th1 * c_th1;
+            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_135271 = c_th1 * t_7dea4c * inv_d
+                + d * m
+                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
+            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
+            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_a4f01e = 3.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        4.0 * m
-                            - (3.0 * m * (s_th1 * s_th1)
-                                + t_48c1c1 * t_3e2f4a * inv_d
-                                + s_th1 * t_164e76 * inv_d
-                                + m * s_th3 * t_34285d
-                                + 2.0 * m * s_th2 * t_3e2f4a
-                                + t_34285d * t_83fdd4 * inv_d),
-                        t_120c3c
-                            - (s_th1 * t_c00ed4 * inv_d
-                                + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c * inv_d
-                                + m * s_th3 * t_05b94c
-                                + t_3b10d0 * t_3e2f4a * inv_d),
+                        -(s_th1 * t_8a449e
+                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
+                            + t_f4c69f * t_2c62c4)
+                            * inv_d
+                            + m * (4.0
+                                - (s_th3 * t_f4c69f
+                                    + 3.0 * (s_th1 * s_th1)
+                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
+                        -(s_th1 * t_135271
+                            + t_f4c69f * t_0e57a5
+                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
+                            * inv_d
+                            + m * (t_a4f01e
+                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th3 * t_34285d
-                            + 2.0 * m * c_th2 * t_3e2f4a
-                            + t_120c3c
-                            + c_th1 * t_164e76 * inv_d
-                            - (t_48c1c1 * t_8a3e25 * inv_d + t_83fdd4 * t_05b94c * inv_d),
-                        2.0 * m * c_th2 * t_8a3e25
-                            + c_th1 * t_c00ed4 * inv_d
-                            + 4.0 * m
-                            + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 * inv_d
-                                + 3.0 * m * (c_th1 * c_th1)
-                                + t_af700c * t_05b94c * inv_d),
+                        m * (c_th3 * t_f4c69f
+                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                            + t_a4f01e)
+                            + (c_th1 * t_8a449e
+                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                                * inv_d,
+                        (c_th1 * t_135271
+                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
+                            * inv_d
+                            + m * (4.0
+                                + c_th3 * t_655514
+                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                - 3.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -2262,132 +2265,115 @@ pub mod ntrailer3 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_029d97 = m * (d * d) * s_th2 * c_th3;
-            let t_a9aadf = m * (d * d) * s_th3 * c_th2;
-            let t_58bffc = m * (d * d) * c_th3 * s_th1;
-            let t_1f9eb7 = m * (d * d) * s_th3 * c_th1;
-            let t_6b6344 = d * m * dx * z_dth3 * c_th3;
-            let t_759589 = d * m * dy * z_dth3 * s_th3;
-            let t_07c679 = dth3 * (t_58bffc - t_1f9eb7) + dth1 * (t_1f9eb7 - t_58bffc);
-            let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
-            let t_5df7c8 = z_dth3 * (t_029d97 - t_a9aadf) + z_dth2 * (t_a9aadf - t_029d97);
-            let t_db5e4e = z_dth1 * (t_1f9eb7 - t_58bffc) + z_dth3 * (t_58bffc - t_1f9eb7);
-            let t_818504 = d * s_th3 * c_th2;
-            let t_c58a11 = d * s_th2 * c_th3;
-            let t_606f6c = d * c_th3 * s_th1;
-            let t_51278f = d * s_th3 * c_th1;
-            let t_070ed2 = (z_dth2 * (dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11))
-                + z_dth1 * (dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f))
-                + dth3 * z_dy * s_th3
-                + dth3 * z_dx * c_th3)
-                * inv_d;
-            let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_b5e8f6 = z_dth1 * (dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4))
-                + dth2 * z_dy * s_th2
-                + dth2 * z_dx * c_th2;
-            let t_6e5d7a = (t_4769e0 * inv_d - t_640e53 * t_58fe85 / (d * d)) * t_275619 * inv_d
-                + t_b5e8f6 * t_640e53 / (d * d);
-            let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_d31b32 = s_th3
-                - (0.5
-                    * (d * m * dth3 * z_dy * s_th3
-                        + z_dth1 * t_07c679
-                        + z_dth2 * t_7e4733
-                        + t_6b6344
-                        + t_759589
-                        + dth2 * t_5df7c8
-                        + dth1 * t_db5e4e
-                        + d * m * dth3 * z_dx * c_th3
-                        - (dth2 * z_dth3 * (t_029d97 - t_a9aadf)
-                            + dth3
-                                * (d * m * z_dy * s_th3
-                                    + z_dth1 * (t_58bffc - t_1f9eb7)
-                                    + z_dth2 * (t_029d97 - t_a9aadf)
-                                    + d * m * z_dx * c_th3)
-                            + t_6b6344
-                            + t_759589
-                            + dth1 * z_dth3 * (t_58bffc - t_1f9eb7)))
-                    + ((t_6e5d7a - t_070ed2) * t_6154fb
-                        + (t_6727ba - t_b5e8f6 * inv_d) * t_26c4c3
-                        - t_4429ad * t_275619 * inv_d));
-            let t_0cda1d = 2.0 * m * (d * d) * s_th1 * c_th2;
-            let t_24fb88 = 2.0 * m * (d * d) * s_th2 * c_th1;
-            let t_9eee69 = z_dth1 * (t_24fb88 - t_0cda1d) + z_dth2 * (t_0cda1d - t_24fb88);
-            let t_d99cc2 = dth2 * (t_0cda1d - t_24fb88) + dth1 * (t_24fb88 - t_0cda1d);
-            let t_9ab107 = 2.0 * d * m * dx * z_dth2 * c_th2;
-            let t_295445 = 2.0 * d * m * dy * z_dth2 * s_th2;
-            let t_452c0f = s_th2
-                - (0.5
-                    * (dth1 * t_9eee69
-                        + z_dth1 * t_d99cc2
-                        + z_dth3 * t_7e4733
-                        + t_9ab107
-                        + 2.0 * d * m * dth2 * z_dy * s_th2
-                        + 2.0 * d * m * dth2 * z_dx * c_th2
-                        + t_295445
-                        + dth3 * t_5df7c8
-                        - (dth1 * z_dth2 * (t_0cda1d - t_24fb88)
-                            + dth2
-                                * (2.0 * d * m * z_dy * s_th2
-                                    + z_dth1 * (t_0cda1d - t_24fb88)
-                                    + z_dth3 * (t_a9aadf - t_029d97)
-                                    + 2.0 * d * m * z_dx * c_th2)
-                            + t_9ab107
-                            + t_295445
-                            + dth3 * z_dth2 * (t_a9aadf - t_029d97)))
-                    + (t_5a72ba * (t_6727ba - t_b5e8f6 * inv_d)
-                        + (t_6e5d7a - t_070ed2) * t_26c4c3
-                        - t_4fe439 * t_275619 * inv_d));
-            let t_5ae466 = 3.0 * d * m * dy * z_dth1 * s_th1;
-            let t_dfe2f3 = 3.0 * d * m * dx * z_dth1 * c_th1;
-            let t_e63ac8 = s_th1
-                - ((t_6e5d7a - t_070ed2) * t_4429ad + (t_6727ba - t_b5e8f6 * inv_d) * t_4fe439
-                    - t_7dea4c * t_275619 * inv_d
+            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
+            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
+            let t_39fac9 = d
+                * z_dth1
+                * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2))
+                + dth2 * (z_dy * s_th2 + z_dx * c_th2);
+            let t_7be574 = z_dy * s_th3 + z_dx * c_th3;
+            let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
+            let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
+            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
+            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
+            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
+            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
+            let t_3744d2 = dth3 * t_7be574 + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
+            let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
+            let t_bbd2d8 = z_dth3 * t_963bea + z_dth2 * t_e7bb80;
+            let t_4a2d17 = z_dth3 * t_a5df52 + z_dth1 * t_efb0fa;
+            let t_fa8a93 = dy * s_th3 + dx * c_th3;
+            let t_0cd808 = s_th3
+                - (d * m * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
+                    + t_6154fb * (t_de2304 - t_3744d2) * inv_d
                     + 0.5
-                        * (z_dth3 * t_07c679
-                            + t_5ae466
-                            + z_dth2 * t_d99cc2
-                            + t_dfe2f3
-                            + dth2 * t_9eee69
-                            + dth3 * t_db5e4e
-                            + 3.0 * d * m * dth1 * z_dy * s_th1
-                            + 3.0 * d * m * dth1 * z_dx * c_th1
-                            - (t_5ae466
-                                + dth3 * z_dth1 * (t_1f9eb7 - t_58bffc)
-                                + dth2 * z_dth1 * (t_24fb88 - t_0cda1d)
-                                + t_dfe2f3
-                                + dth1
-                                    * (3.0 * d * m * z_dx * c_th1
-                                        + z_dth2 * (t_24fb88 - t_0cda1d)
-                                        + 3.0 * d * m * z_dy * s_th1
-                                        + z_dth3 * (t_1f9eb7 - t_58bffc)))));
+                        * m
+                        * (d * d
+                            * (dth2 * t_bbd2d8
+                                + z_dth1 * t_93b47d
+                                + z_dth2 * t_09f138
+                                + dth1 * t_4a2d17)
+                            + d * (dth3 * t_7be574 + z_dth3 * t_fa8a93)
+                            - (dth3
+                                * (d * d * (z_dth2 * t_963bea + z_dth1 * t_a5df52)
+                                    + d * t_7be574)
+                                + z_dth3
+                                    * (d * d * (dth1 * t_a5df52 + dth2 * t_963bea)
+                                        + d * t_fa8a93))));
+            let t_34d9b7 = 2.0 * dx * c_th2 + 2.0 * dy * s_th2;
+            let t_f3eda5 = 2.0 * z_dy * s_th2 + 2.0 * z_dx * c_th2;
+            let t_43079d = 2.0 * s_th1 * c_th2;
+            let t_2e7c34 = 2.0 * s_th2 * c_th1;
+            let t_b2b1b9 = z_dth1 * (t_2e7c34 - t_43079d) + z_dth2 * (t_43079d - t_2e7c34);
+            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
+            let t_52a97c = s_th2
+                - (d * m * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
+                    + t_5a72ba * (t_510c5d - t_39fac9) * inv_d
+                    + 0.5
+                        * m
+                        * (d * (z_dth2 * t_34d9b7 + dth2 * t_f3eda5)
+                            + d * d
+                                * (dth3 * t_bbd2d8
+                                    + dth1 * t_b2b1b9
+                                    + z_dth1 * t_99b0f5
+                                    + z_dth3 * t_09f138)
+                            - (dth2
+                                * (d * t_f3eda5
+                                    + d * d
+                                        * (z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34)))
+                                + z_dth2
+                                    * (d * t_34d9b7
+                                        + d * d
+                                            * (dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34))))));
+            let t_01493c = 3.0 * dx * c_th1 + 3.0 * dy * s_th1;
+            let t_ea9719 = 3.0 * z_dx * c_th1 + 3.0 * z_dy * s_th1;
+            let t_148a32 = s_th1
+                - (0.5
+                    * m
+                    * (d * d
+                        * (z_dth2 * t_99b0f5
+                            + dth2 * t_b2b1b9
+                            + dth3 * t_4a2d17
+                            + z_dth3 * t_93b47d)
+                        + d * (z_dth1 * t_01493c + dth1 * t_ea9719)
+                        - (z_dth1
+                            * (d * d * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d))
+                                + d * t_01493c)
+                            + dth1
+                                * (d * t_ea9719
+                                    + d * d
+                                        * (z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d)))))
+                    + (d * m
+                        * (t_0cb26f * (t_de2304 - t_3744d2) + (t_510c5d - t_39fac9) * t_62d425)
+                        - dth1 * t_7dea4c * t_6528ef * inv_d));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x - (0.5
-                        * (4.0 * d * m * dth2 * z_dth2 * c_th2
-                            + 6.0 * d * m * dth1 * z_dth1 * c_th1
-                            + 2.0 * d * m * dth3 * z_dth3 * c_th3)
-                        + t_34285d * t_d31b32 * inv_d
-                        + t_3e2f4a * t_452c0f * inv_d
-                        + s_th1 * t_e63ac8 * inv_d
-                        + (2.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 * inv_d)
-                            + d * m * s_th3 * (t_6e5d7a - t_070ed2)
-                            - 3.0 * m * s_th1 * t_275619)),
-                    y + c_th1 * t_e63ac8 * inv_d
-                        - (0.5
-                            * (6.0 * d * m * dth1 * z_dth1 * s_th1
-                                + 2.0 * d * m * dth3 * z_dth3 * s_th3
-                                + 4.0 * d * m * dth2 * z_dth2 * s_th2)
-                            + t_8a3e25 * t_452c0f * inv_d
-                            + t_d31b32 * t_05b94c * inv_d
-                            + (3.0 * m * c_th1 * t_275619
-                                - (d * m * c_th3 * (t_6e5d7a - t_070ed2)
-                                    + 2.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 * inv_d)))),
+                    x + -(t_f4c69f * t_0cd808
+                        + (s_th2 - s_th1 * t_dc7f48) * t_52a97c
+                        + s_th1 * t_148a32)
+                        * inv_d
+                        + m * -(s_th3 * (t_de2304 - t_3744d2)
+                            + 2.0 * s_th2 * (t_510c5d - t_39fac9)
+                            - 3.0 * dth1 * s_th1 * t_6528ef
+                            + 0.5
+                                * d
+                                * (2.0 * dth3 * z_dth3 * c_th3
+                                    + 6.0 * dth1 * z_dth1 * c_th1
+                                    + 4.0 * dth2 * z_dth2 * c_th2)),
+                    y + (c_th1 * t_148a32
+                        - (t_655514 * t_0cd808 + t_52a97c * (c_th1 * t_dc7f48 - c_th2)))
+                        * inv_d
+                        + m * -(3.0 * dth1 * c_th1 * t_6528ef
+                            - (c_th3 * (t_de2304 - t_3744d2)
+                                + 2.0 * c_th2 * (t_510c5d - t_39fac9))
+                            + 0.5
+                                * d
+                                * (2.0 * dth3 * z_dth3 * s_th3
+                                    + 6.0 * dth1 * z_dth1 * s_th1
+                                    + 4.0 * dth2 * z_dth2 * s_th2)),
                     s_th0,
-                    -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
+                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
@@ -2396,10 +2382,13 @@ pub mod ntrailer3 {
                 zdot[0],
                 zdot[1],
                 zdot[2],
-                zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d),
-                t_6727ba
-                    - (zdot[0] * t_3e2f4a * inv_d + zdot[1] * t_8a3e25 * inv_d + t_b5e8f6 * inv_d),
-                t_6e5d7a - (zdot[0] * t_34285d * inv_d + t_070ed2 + zdot[1] * t_05b94c * inv_d),
+                (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
+                (t_510c5d
+                    - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
+                        + t_39fac9
+                        + zdot[0] * (s_th2 - s_th1 * t_dc7f48)))
+                    * inv_d,
+                (t_de2304 - (t_3744d2 + zdot[0] * t_f4c69f + zdot[1] * t_655514)) * inv_d,
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -2409,7 +2398,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (6-vector), `z_dot` (6-vector).
         ///
-        /// Cost: 308 add, 722 mul, 80 div, 8 trig (1510); 1 LU factorisation(s) and 2 solve(s), 106 flops.
+        /// Cost: 282 add, 511 mul, 26 div, 8 trig (1057); 1 LU factorisation(s) and 2 solve(s), 106 flops.
         ///
         /// # Errors
         ///
@@ -2453,75 +2442,68 @@ pub mod ntrailer3 {
             let inv_d = 1.0 / d;
 
             let (s_th1, c_th1) = th1.sin_cos();
-            let (s_th2, c_th2) = th2.sin_cos();
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
-            let (s_th3, c_th3) = th3.sin_cos();
-            let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
-            let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_48c1c1 = 2.0 * d * m * s_th2
-                - (s_th1 * t_4fe439 * inv_d
-                    + t_34285d * t_26c4c3 * inv_d
-                    + t_5a72ba * t_3e2f4a * inv_d);
-            let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_164e76 = 3.0 * d * m * s_th1
-                - (t_3e2f4a * t_4fe439 * inv_d
-                    + t_34285d * t_4429ad * inv_d
-                    + s_th1 * t_7dea4c * inv_d);
+            let (s_th3, c_th3) = th3.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
+            let t_8a449e = d
+                * m
+                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+                - s_th1 * t_7dea4c * inv_d;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+                - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let t_6154fb = j + m * (d * d);
-            let t_83fdd4 = d * m * s_th3
-                - (s_th1 * t_4429ad * inv_d
-                    + t_3e2f4a * t_26c4c3 * inv_d
-                    + t_34285d * t_6154fb * inv_d);
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
-            let t_c00ed4 = c_th1 * t_7dea4c * inv_d
-                - (t_4429ad * t_05b94c * inv_d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 * inv_d);
-            let t_af700c = c_th1 * t_4429ad * inv_d
-                - (t_6154fb * t_05b94c * inv_d + d * m * c_th3 + t_26c4c3 * t_8a3e25 * inv_d);
-            let t_3b10d0 = c_th1 * t_4fe439 * inv_d
-                - (t_5a72ba * t_8a3e25 * inv_d + t_26c4c3 * t_05b94c * inv_d + 2.0 * d * m * c_th2);
-            let t_120c3c = 3.0 * m * s_th1 * c_th1;
+            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_135271 = c_th1 * t_7dea4c * inv_d
+                + d * m
+                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
+            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
+            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_a4f01e = 3.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        4.0 * m
-                            - (3.0 * m * (s_th1 * s_th1)
-                                + t_48c1c1 * t_3e2f4a * inv_d
-                                + s_th1 * t_164e76 * inv_d
-                                + m * s_th3 * t_34285d
-                                + 2.0 * m * s_th2 * t_3e2f4a
-                                + t_34285d * t_83fdd4 * inv_d),
-                        t_120c3c
-                            - (s_th1 * t_c00ed4 * inv_d
-                                + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c * inv_d
-                                + m * s_th3 * t_05b94c
-                                + t_3b10d0 * t_3e2f4a * inv_d),
+                        -(s_th1 * t_8a449e
+                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
+                            + t_f4c69f * t_2c62c4)
+                            * inv_d
+                            + m * (4.0
+                                - (s_th3 * t_f4c69f
+                                    + 3.0 * (s_th1 * s_th1)
+                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
+                        -(s_th1 * t_135271
+                            + t_f4c69f * t_0e57a5
+                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
+                            * inv_d
+                            + m * (t_a4f01e
+                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th3 * t_34285d
-                            + 2.0 * m * c_th2 * t_3e2f4a
-                            + t_120c3c
-                            + c_th1 * t_164e76 * inv_d
-                            - (t_48c1c1 * t_8a3e25 * inv_d + t_83fdd4 * t_05b94c * inv_d),
-                        2.0 * m * c_th2 * t_8a3e25
-                            + c_th1 * t_c00ed4 * inv_d
-                            + 4.0 * m
-                            + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 * inv_d
-                                + 3.0 * m * (c_th1 * c_th1)
-                                + t_af700c * t_05b94c * inv_d),
+                        m * (c_th3 * t_f4c69f
+                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                            + t_a4f01e)
+                            + (c_th1 * t_8a449e
+                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                                * inv_d,
+                        (c_th1 * t_135271
+                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
+                            * inv_d
+                            + m * (4.0
+                                + c_th3 * t_655514
+                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                - 3.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -2530,271 +2512,212 @@ pub mod ntrailer3 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_24fb88 = 2.0 * m * (d * d) * s_th2 * c_th1;
-            let t_0cda1d = 2.0 * m * (d * d) * s_th1 * c_th2;
-            let t_d99cc2 = dth2 * (t_0cda1d - t_24fb88) + dth1 * (t_24fb88 - t_0cda1d);
-            let t_a9aadf = m * (d * d) * s_th3 * c_th2;
-            let t_029d97 = m * (d * d) * s_th2 * c_th3;
-            let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
-            let t_818504 = d * s_th3 * c_th2;
-            let t_c58a11 = d * s_th2 * c_th3;
-            let t_2e4019 = dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11);
-            let t_606f6c = d * c_th3 * s_th1;
-            let t_51278f = d * s_th3 * c_th1;
-            let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
-            let t_11d724 =
-                (dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f) * inv_d;
-            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_74aec1 = t_4769e0 * inv_d - t_640e53 * t_58fe85 / (d * d);
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
-            let t_82ac3a = t_d216b2 * t_74aec1 * inv_d + t_f9db98 * t_640e53 / (d * d);
-            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
-            let t_cdd2ba = d_dth2
-                - (0.5
-                    * (2.0 * dth1 * t_d99cc2
-                        + 2.0 * dth3 * t_7e4733
-                        + 4.0 * d * m * dth2 * dy * s_th2
-                        + 4.0 * d * m * dth2 * dx * c_th2
-                        - (dth2
-                            * (2.0 * d * m * dy * s_th2
-                                + 2.0 * d * m * dx * c_th2
-                                + dth3 * (t_a9aadf - t_029d97)
-                                + dth1 * (t_0cda1d - t_24fb88))
-                            + dth1 * dth2 * (t_0cda1d - t_24fb88)
-                            + 2.0 * d * m * dth2 * dx * c_th2
-                            + 2.0 * d * m * dth2 * dy * s_th2
-                            + dth2 * dth3 * (t_a9aadf - t_029d97)))
-                    + ((t_82ac3a - t_11d724) * t_26c4c3
-                        + t_5a72ba * (t_a9e62d - t_f9db98 * inv_d)
-                        - t_d216b2 * t_4fe439 * inv_d)
-                    + kp * s_th2
-                    + ki * (z_dth1 * t_4fe439
-                        + z_dth3 * t_26c4c3
-                        + z_dth2 * t_5a72ba
-                        + 2.0 * d * m * z_dx * s_th2
-                        - 2.0 * d * m * z_dy * c_th2)
-                    + kd * (dth1 * t_4fe439
-                        + dth2 * t_5a72ba
-                        + dth3 * t_26c4c3
-                        + 2.0 * d * m * dx * s_th2
-                        - 2.0 * d * m * dy * c_th2));
-            let t_58bffc = m * (d * d) * c_th3 * s_th1;
-            let t_1f9eb7 = m * (d * d) * s_th3 * c_th1;
-            let t_07c679 = dth3 * (t_58bffc - t_1f9eb7) + dth1 * (t_1f9eb7 - t_58bffc);
-            let t_ba5a92 = d_dth3
-                - (kd
-                    * (dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3 + dth3 * t_6154fb
-                        - d * m * dy * c_th3)
-                    + ((t_82ac3a - t_11d724) * t_6154fb
-                        + (t_a9e62d - t_f9db98 * inv_d) * t_26c4c3
-                        - t_4429ad * t_d216b2 * inv_d)
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_2aaed9 =
+                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
+            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
+            let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
+            let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
+            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
+            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
+            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
+            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
+            let t_fa8a93 = dy * s_th3 + dx * c_th3;
+            let t_700af9 = d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * t_fa8a93;
+            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
+            let t_43079d = 2.0 * s_th1 * c_th2;
+            let t_2e7c34 = 2.0 * s_th2 * c_th1;
+            let t_f9a469 = dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d);
+            let t_01493c = 3.0 * dx * c_th1 + 3.0 * dy * s_th1;
+            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
+            let t_2529ab = d_dth1
+                - (d * m * (t_0cb26f * (t_44214e - t_700af9) + (t_8871a3 - t_6da001) * t_62d425)
+                    - dth1 * t_7cac14 * t_7dea4c * inv_d
+                    + kd * (dth1 * t_7dea4c
+                        + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                            + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
+                    + 0.5
+                        * m
+                        * (dth1
+                            * (d * (6.0 * dy * s_th1 + 6.0 * dx * c_th1)
+                                - (2.0 * (d * d) * t_f9a469 + 2.0 * d * t_01493c))
+                            + d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5))
+                    + ki * (m
+                        * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
+                            + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
+                        + z_dth1 * t_7dea4c)
+                    + kp * s_th1);
+            let t_f50b21 = dth1 * t_a5df52 + dth2 * t_963bea;
+            let t_f5351d = d_dth3
+                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
+                    + t_6154fb * (t_44214e - t_700af9) * inv_d
                     + kp * s_th3
+                    + ki * (z_dth3 * t_6154fb
+                        + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
+                            + d * (z_dx * s_th3 - z_dy * c_th3)))
                     + 0.5
-                        * (2.0 * dth2 * t_7e4733
-                            + 2.0 * dth1 * t_07c679
-                            + 2.0 * d * m * dth3 * dy * s_th3
-                            + 2.0 * d * m * dth3 * dx * c_th3
-                            - (dth1 * dth3 * (t_58bffc - t_1f9eb7)
-                                + dth3
-                                    * (d * m * dx * c_th3
-                                        + dth2 * (t_029d97 - t_a9aadf)
-                                        + dth1 * (t_58bffc - t_1f9eb7)
-                                        + d * m * dy * s_th3)
-                                + d * m * dth3 * dx * c_th3
-                                + dth2 * dth3 * (t_029d97 - t_a9aadf)
-                                + d * m * dth3 * dy * s_th3))
-                    + ki * (d * m * z_dx * s_th3
-                        + z_dth1 * t_4429ad
-                        + z_dth2 * t_26c4c3
-                        + z_dth3 * t_6154fb
-                        - d * m * z_dy * c_th3));
-            let t_087564 = d_dth1
-                - (ki
-                    * (z_dth3 * t_4429ad
-                        + 3.0 * d * m * z_dx * s_th1
-                        + z_dth1 * t_7dea4c
-                        + z_dth2 * t_4fe439
-                        - 3.0 * d * m * z_dy * c_th1)
-                    + 0.5
-                        * (6.0 * d * m * dth1 * dy * s_th1
-                            + 2.0 * dth3 * t_07c679
-                            + 2.0 * dth2 * t_d99cc2
-                            + 6.0 * d * m * dth1 * dx * c_th1
-                            - (3.0 * d * m * dth1 * dy * s_th1
-                                + dth1 * dth3 * (t_1f9eb7 - t_58bffc)
-                                + dth1
-                                    * (3.0 * d * m * dy * s_th1
-                                        + dth3 * (t_1f9eb7 - t_58bffc)
-                                        + dth2 * (t_24fb88 - t_0cda1d)
-                                        + 3.0 * d * m * dx * c_th1)
-                                + 3.0 * d * m * dth1 * dx * c_th1
-                                + dth1 * dth2 * (t_24fb88 - t_0cda1d)))
-                    + kd * (dth2 * t_4fe439
-                        + 3.0 * d * m * dx * s_th1
-                        + dth1 * t_7dea4c
-                        + dth3 * t_4429ad
-                        - 3.0 * d * m * dy * c_th1)
-                    + kp * s_th1
-                    + ((t_a9e62d - t_f9db98 * inv_d) * t_4fe439
-                        + (t_82ac3a - t_11d724) * t_4429ad
-                        - t_d216b2 * t_7dea4c * inv_d));
+                        * m
+                        * (d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138)
+                            + dth3
+                                * (d * (2.0 * dx * c_th3 + 2.0 * dy * s_th3)
+                                    - (2.0 * (d * d) * t_f50b21 + 2.0 * d * t_fa8a93)))
+                    + kd * (m
+                        * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                            + d * (dx * s_th3 - dy * c_th3))
+                        + dth3 * t_6154fb));
+            let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
+            let t_34d9b7 = 2.0 * dx * c_th2 + 2.0 * dy * s_th2;
+            let t_c0a31b = d_dth2
+                - (0.5
+                    * m
+                    * (dth2
+                        * (d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2)
+                            - (2.0 * (d * d) * t_9cb5c6 + 2.0 * d * t_34d9b7))
+                        + d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138))
+                    + kp * s_th2
+                    + ki * (m
+                        * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
+                            + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
+                        + z_dth2 * t_5a72ba)
+                    + (d * m * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
+                        + (t_8871a3 - t_6da001) * t_5a72ba * inv_d)
+                    + kd * (dth2 * t_5a72ba
+                        + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                            + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2))));
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx - (ki
-                        * (2.0 * d * m * z_dth2 * s_th2
-                            + 3.0 * d * m * z_dth1 * s_th1
-                            + d * m * z_dth3 * s_th3
-                            + 4.0 * m * z_dx)
-                        + t_cdd2ba * t_3e2f4a * inv_d
-                        + (2.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 * inv_d)
-                            + d * m * s_th3 * (t_82ac3a - t_11d724)
-                            - 3.0 * m * s_th1 * t_d216b2)
-                        + kd * (d * m * dth3 * s_th3
-                            + 3.0 * d * m * dth1 * s_th1
-                            + 2.0 * d * m * dth2 * s_th2
-                            + 4.0 * m * dx)
-                        + t_ba5a92 * t_34285d * inv_d
-                        + kp * x
-                        + 0.5
-                            * (4.0 * d * m * (dth2 * dth2) * c_th2
-                                + 6.0 * d * m * (dth1 * dth1) * c_th1
-                                + 2.0 * d * m * (dth3 * dth3) * c_th3)
-                        + s_th1 * t_087564 * inv_d),
-                    d_dy + c_th1 * t_087564 * inv_d
-                        - (kd
-                            * (4.0 * m * dy
-                                - (2.0 * d * m * dth2 * c_th2
-                                    + 3.0 * d * m * dth1 * c_th1
-                                    + d * m * dth3 * c_th3))
-                            + t_cdd2ba * t_8a3e25 * inv_d
-                            + (3.0 * m * c_th1 * t_d216b2
-                                - (2.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 * inv_d)
-                                    + d * m * c_th3 * (t_82ac3a - t_11d724)))
+                    d_dx + -(s_th1 * t_2529ab
+                        + t_f4c69f * t_f5351d
+                        + (s_th2 - s_th1 * t_dc7f48) * t_c0a31b)
+                        * inv_d
+                        + m * -(kd
+                            * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
+                                + 4.0 * dx)
                             + 0.5
-                                * (2.0 * d * m * (dth3 * dth3) * s_th3
-                                    + 4.0 * d * m * (dth2 * dth2) * s_th2
-                                    + 6.0 * d * m * (dth1 * dth1) * s_th1)
-                            + ki * (4.0 * m * z_dy
-                                - (3.0 * d * m * z_dth1 * c_th1
-                                    + 2.0 * d * m * z_dth2 * c_th2
-                                    + d * m * z_dth3 * c_th3))
-                            + kp * y
-                            + t_ba5a92 * t_05b94c * inv_d),
-                    d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
-                    -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
+                                * d
+                                * (4.0 * (dth2 * dth2) * c_th2
+                                    + 2.0 * (dth3 * dth3) * c_th3
+                                    + 6.0 * (dth1 * dth1) * c_th1)
+                            + ki * (4.0 * z_dx
+                                + d * (z_dth3 * s_th3
+                                    + 3.0 * z_dth1 * s_th1
+                                    + 2.0 * z_dth2 * s_th2))
+                            + (2.0 * s_th2 * (t_8871a3 - t_6da001)
+                                + s_th3 * (t_44214e - t_700af9)
+                                - 3.0 * dth1 * s_th1 * t_7cac14))
+                        - kp * x,
+                    d_dy + (c_th1 * t_2529ab
+                        - (t_655514 * t_f5351d + t_c0a31b * (c_th1 * t_dc7f48 - c_th2)))
+                        * inv_d
+                        + m * -(3.0 * dth1 * c_th1 * t_7cac14
+                            - (c_th3 * (t_44214e - t_700af9)
+                                + 2.0 * c_th2 * (t_8871a3 - t_6da001))
+                            + ki * (d * -(2.0 * z_dth2 * c_th2
+                                + 3.0 * z_dth1 * c_th1
+                                + z_dth3 * c_th3)
+                                + 4.0 * z_dy)
+                            + kd * (4.0 * dy
+                                + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1))
+                            + 0.5
+                                * d
+                                * (4.0 * (dth2 * dth2) * s_th2
+                                    + 2.0 * (dth3 * dth3) * s_th3
+                                    + 6.0 * (dth1 * dth1) * s_th1))
+                        - kp * y,
+                    d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
+                    -(dth0 * (dy * s_th0 + dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
-            let t_6b6344 = d * m * dx * z_dth3 * c_th3;
-            let t_759589 = d * m * dy * z_dth3 * s_th3;
-            let t_5df7c8 = z_dth3 * (t_029d97 - t_a9aadf) + z_dth2 * (t_a9aadf - t_029d97);
-            let t_db5e4e = z_dth1 * (t_1f9eb7 - t_58bffc) + z_dth3 * (t_58bffc - t_1f9eb7);
-            let t_070ed2 =
-                (z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3)
-                    * inv_d;
-            let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
-            let t_6e5d7a = t_74aec1 * t_275619 * inv_d + t_b5e8f6 * t_640e53 / (d * d);
-            let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_d31b32 = s_th3
-                - (0.5
-                    * (d * m * dth3 * z_dy * s_th3
-                        + z_dth1 * t_07c679
-                        + z_dth2 * t_7e4733
-                        + t_6b6344
-                        + t_759589
-                        + dth2 * t_5df7c8
-                        + dth1 * t_db5e4e
-                        + d * m * dth3 * z_dx * c_th3
-                        - (dth2 * z_dth3 * (t_029d97 - t_a9aadf)
-                            + dth3
-                                * (d * m * z_dy * s_th3
-                                    + z_dth1 * (t_58bffc - t_1f9eb7)
-                                    + z_dth2 * (t_029d97 - t_a9aadf)
-                                    + d * m * z_dx * c_th3)
-                            + t_6b6344
-                            + t_759589
-                            + dth1 * z_dth3 * (t_58bffc - t_1f9eb7)))
-                    + ((t_6e5d7a - t_070ed2) * t_6154fb
-                        + (t_6727ba - t_b5e8f6 * inv_d) * t_26c4c3
-                        - t_4429ad * t_275619 * inv_d));
-            let t_9eee69 = z_dth1 * (t_24fb88 - t_0cda1d) + z_dth2 * (t_0cda1d - t_24fb88);
-            let t_9ab107 = 2.0 * d * m * dx * z_dth2 * c_th2;
-            let t_295445 = 2.0 * d * m * dy * z_dth2 * s_th2;
-            let t_452c0f = s_th2
-                - (0.5
-                    * (dth1 * t_9eee69
-                        + z_dth1 * t_d99cc2
-                        + z_dth3 * t_7e4733
-                        + t_9ab107
-                        + 2.0 * d * m * dth2 * z_dy * s_th2
-                        + 2.0 * d * m * dth2 * z_dx * c_th2
-                        + t_295445
-                        + dth3 * t_5df7c8
-                        - (dth1 * z_dth2 * (t_0cda1d - t_24fb88)
-                            + dth2
-                                * (2.0 * d * m * z_dy * s_th2
-                                    + z_dth1 * (t_0cda1d - t_24fb88)
-                                    + z_dth3 * (t_a9aadf - t_029d97)
-                                    + 2.0 * d * m * z_dx * c_th2)
-                            + t_9ab107
-                            + t_295445
-                            + dth3 * z_dth2 * (t_a9aadf - t_029d97)))
-                    + (t_5a72ba * (t_6727ba - t_b5e8f6 * inv_d)
-                        + (t_6e5d7a - t_070ed2) * t_26c4c3
-                        - t_4fe439 * t_275619 * inv_d));
-            let t_5ae466 = 3.0 * d * m * dy * z_dth1 * s_th1;
-            let t_dfe2f3 = 3.0 * d * m * dx * z_dth1 * c_th1;
-            let t_e63ac8 = s_th1
-                - ((t_6e5d7a - t_070ed2) * t_4429ad + (t_6727ba - t_b5e8f6 * inv_d) * t_4fe439
-                    - t_7dea4c * t_275619 * inv_d
+            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
+            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
+            let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
+            let t_7be574 = z_dy * s_th3 + z_dx * c_th3;
+            let t_3744d2 = dth3 * t_7be574 + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
+            let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
+            let t_bbd2d8 = z_dth3 * t_963bea + z_dth2 * t_e7bb80;
+            let t_4a2d17 = z_dth3 * t_a5df52 + z_dth1 * t_efb0fa;
+            let t_0cd808 = s_th3
+                - (d * m * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
+                    + t_6154fb * (t_de2304 - t_3744d2) * inv_d
                     + 0.5
-                        * (z_dth3 * t_07c679
-                            + t_5ae466
-                            + z_dth2 * t_d99cc2
-                            + t_dfe2f3
-                            + dth2 * t_9eee69
-                            + dth3 * t_db5e4e
-                            + 3.0 * d * m * dth1 * z_dy * s_th1
-                            + 3.0 * d * m * dth1 * z_dx * c_th1
-                            - (t_5ae466
-                                + dth3 * z_dth1 * (t_1f9eb7 - t_58bffc)
-                                + dth2 * z_dth1 * (t_24fb88 - t_0cda1d)
-                                + t_dfe2f3
-                                + dth1
-                                    * (3.0 * d * m * z_dx * c_th1
-                                        + z_dth2 * (t_24fb88 - t_0cda1d)
-                                        + 3.0 * d * m * z_dy * s_th1
-                                        + z_dth3 * (t_1f9eb7 - t_58bffc)))));
+                        * m
+                        * (d * d
+                            * (dth2 * t_bbd2d8
+                                + z_dth1 * t_93b47d
+                                + z_dth2 * t_09f138
+                                + dth1 * t_4a2d17)
+                            + d * (dth3 * t_7be574 + z_dth3 * t_fa8a93)
+                            - (dth3
+                                * (d * d * (z_dth2 * t_963bea + z_dth1 * t_a5df52)
+                                    + d * t_7be574)
+                                + z_dth3 * (d * d * t_f50b21 + d * t_fa8a93))));
+            let t_f3eda5 = 2.0 * z_dy * s_th2 + 2.0 * z_dx * c_th2;
+            let t_b2b1b9 = z_dth1 * (t_2e7c34 - t_43079d) + z_dth2 * (t_43079d - t_2e7c34);
+            let t_52a97c = s_th2
+                - (d * m * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
+                    + t_5a72ba * (t_510c5d - t_39fac9) * inv_d
+                    + 0.5
+                        * m
+                        * (d * (z_dth2 * t_34d9b7 + dth2 * t_f3eda5)
+                            + d * d
+                                * (dth3 * t_bbd2d8
+                                    + dth1 * t_b2b1b9
+                                    + z_dth1 * t_99b0f5
+                                    + z_dth3 * t_09f138)
+                            - (dth2
+                                * (d * t_f3eda5
+                                    + d * d
+                                        * (z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34)))
+                                + z_dth2 * (d * t_34d9b7 + d * d * t_9cb5c6))));
+            let t_ea9719 = 3.0 * z_dx * c_th1 + 3.0 * z_dy * s_th1;
+            let t_148a32 = s_th1
+                - (0.5
+                    * m
+                    * (d * d
+                        * (z_dth2 * t_99b0f5
+                            + dth2 * t_b2b1b9
+                            + dth3 * t_4a2d17
+                            + z_dth3 * t_93b47d)
+                        + d * (z_dth1 * t_01493c + dth1 * t_ea9719)
+                        - (z_dth1 * (d * d * t_f9a469 + d * t_01493c)
+                            + dth1
+                                * (d * t_ea9719
+                                    + d * d
+                                        * (z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d)))))
+                    + (d * m
+                        * (t_0cb26f * (t_de2304 - t_3744d2) + (t_510c5d - t_39fac9) * t_62d425)
+                        - dth1 * t_7dea4c * t_6528ef * inv_d));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x - (0.5
-                        * (4.0 * d * m * dth2 * z_dth2 * c_th2
-                            + 6.0 * d * m * dth1 * z_dth1 * c_th1
-                            + 2.0 * d * m * dth3 * z_dth3 * c_th3)
-                        + t_34285d * t_d31b32 * inv_d
-                        + t_3e2f4a * t_452c0f * inv_d
-                        + s_th1 * t_e63ac8 * inv_d
-                        + (2.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 * inv_d)
-                            + d * m * s_th3 * (t_6e5d7a - t_070ed2)
-                            - 3.0 * m * s_th1 * t_275619)),
-                    y + c_th1 * t_e63ac8 * inv_d
-                        - (0.5
-                            * (6.0 * d * m * dth1 * z_dth1 * s_th1
-                                + 2.0 * d * m * dth3 * z_dth3 * s_th3
-                                + 4.0 * d * m * dth2 * z_dth2 * s_th2)
-                            + t_8a3e25 * t_452c0f * inv_d
-                            + t_d31b32 * t_05b94c * inv_d
-                            + (3.0 * m * c_th1 * t_275619
-                                - (d * m * c_th3 * (t_6e5d7a - t_070ed2)
-                                    + 2.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 * inv_d)))),
+                    x + -(t_f4c69f * t_0cd808
+                        + (s_th2 - s_th1 * t_dc7f48) * t_52a97c
+                        + s_th1 * t_148a32)
+                        * inv_d
+                        + m * -(s_th3 * (t_de2304 - t_3744d2)
+                            + 2.0 * s_th2 * (t_510c5d - t_39fac9)
+                            - 3.0 * dth1 * s_th1 * t_6528ef
+                            + 0.5
+                                * d
+                                * (2.0 * dth3 * z_dth3 * c_th3
+                                    + 6.0 * dth1 * z_dth1 * c_th1
+                                    + 4.0 * dth2 * z_dth2 * c_th2)),
+                    y + (c_th1 * t_148a32
+                        - (t_655514 * t_0cd808 + t_52a97c * (c_th1 * t_dc7f48 - c_th2)))
+                        * inv_d
+                        + m * -(3.0 * dth1 * c_th1 * t_6528ef
+                            - (c_th3 * (t_de2304 - t_3744d2)
+                                + 2.0 * c_th2 * (t_510c5d - t_39fac9))
+                            + 0.5
+                                * d
+                                * (2.0 * dth3 * z_dth3 * s_th3
+                                    + 6.0 * dth1 * z_dth1 * s_th1
+                                    + 4.0 * dth2 * z_dth2 * s_th2)),
                     s_th0,
-                    -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
+                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
@@ -2803,19 +2726,25 @@ pub mod ntrailer3 {
                 vdot[0],
                 vdot[1],
                 vdot[2],
-                vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d),
-                t_a9e62d
-                    - (t_f9db98 * inv_d + vdot[1] * t_8a3e25 * inv_d + vdot[0] * t_3e2f4a * inv_d),
-                t_82ac3a - (t_11d724 + vdot[1] * t_05b94c * inv_d + vdot[0] * t_34285d * inv_d),
+                (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)) * inv_d,
+                (t_8871a3
+                    - (vdot[0] * (s_th2 - s_th1 * t_dc7f48)
+                        + t_6da001
+                        + vdot[1] * (c_th1 * t_dc7f48 - c_th2)))
+                    * inv_d,
+                (t_44214e - (vdot[0] * t_f4c69f + vdot[1] * t_655514 + t_700af9)) * inv_d,
             ]);
             let z_dot = SVector::from([
                 zdot[0],
                 zdot[1],
                 zdot[2],
-                zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d),
-                t_6727ba
-                    - (zdot[1] * t_8a3e25 * inv_d + zdot[0] * t_3e2f4a * inv_d + t_b5e8f6 * inv_d),
-                t_6e5d7a - (t_070ed2 + zdot[1] * t_05b94c * inv_d + zdot[0] * t_34285d * inv_d),
+                (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
+                (t_510c5d
+                    - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
+                        + t_39fac9
+                        + zdot[0] * (s_th2 - s_th1 * t_dc7f48)))
+                    * inv_d,
+                (t_de2304 - (t_3744d2 + zdot[0] * t_f4c69f + zdot[1] * t_655514)) * inv_d,
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -2825,7 +2754,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(kinetic, potential)`: `kinetic` (scalar), `potential` (scalar).
         ///
-        /// Cost: 29 add, 91 mul, 6 trig (240).
+        /// Cost: 30 add, 65 mul, 6 trig (215).
         pub fn energy(&self, q: &[f64; 6], v: &[f64; 6]) -> (f64, f64) {
             let th1 = q[3];
             let th2 = q[4];
@@ -2840,40 +2769,30 @@ pub mod ntrailer3 {
             let m = self.m;
             let j = self.j;
 
-            let (s_th3, c_th3) = th3.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let (s_th2, c_th2) = th2.sin_cos();
-            let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
+            let (s_th3, c_th3) = th3.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let kinetic = 0.5
-                * (dth3
-                    * (dth1 * t_4429ad
-                        + d * m * dx * s_th3
-                        + dth2 * t_26c4c3
-                        + dth3 * (j + m * (d * d))
-                        - d * m * dy * c_th3)
+                * (m * (dx
+                    * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx)
+                    + dy * (4.0 * dy
+                        + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1)))
                     + dth1
-                        * (dth2 * t_4fe439
-                            + 3.0 * d * m * dx * s_th1
-                            + dth1 * (j + 3.0 * m * (d * d))
-                            + dth3 * t_4429ad
-                            - 3.0 * d * m * dy * c_th1)
+                        * (dth1 * (j + 3.0 * m * (d * d))
+                            + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                                + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
                     + j * (dth0 * dth0)
-                    + dx * (d * m * dth3 * s_th3
-                        + 3.0 * d * m * dth1 * s_th1
-                        + 2.0 * d * m * dth2 * s_th2
-                        + 4.0 * m * dx)
-                    + dy * (4.0 * m * dy
-                        - (2.0 * d * m * dth2 * c_th2
-                            + 3.0 * d * m * dth1 * c_th1
-                            + d * m * dth3 * c_th3))
                     + dth2
-                        * (dth1 * t_4fe439
-                            + dth2 * (j + 2.0 * m * (d * d))
-                            + dth3 * t_26c4c3
-                            + 2.0 * d * m * dx * s_th2
-                            - 2.0 * d * m * dy * c_th2));
+                        * (dth2 * (j + 2.0 * m * (d * d))
+                            + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                                + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
+                    + dth3
+                        * (m * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                            + d * (dx * s_th3 - dy * c_th3))
+                            + dth3 * (j + m * (d * d))));
             let potential = 0.0;
             (kinetic, potential)
         }
@@ -2902,7 +2821,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 157 add, 347 mul, 48 div, 8 trig (856); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 157 add, 266 mul, 15 div, 8 trig (643); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -2943,75 +2862,68 @@ pub mod ntrailer3 {
             let inv_d = 1.0 / d;
 
             let (s_th1, c_th1) = th1.sin_cos();
-            let (s_th2, c_th2) = th2.sin_cos();
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
-            let (s_th3, c_th3) = th3.sin_cos();
-            let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
-            let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_48c1c1 = 2.0 * d * m * s_th2
-                - (s_th1 * t_4fe439 * inv_d
-                    + t_34285d * t_26c4c3 * inv_d
-                    + t_5a72ba * t_3e2f4a * inv_d);
-            let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_164e76 = 3.0 * d * m * s_th1
-                - (t_3e2f4a * t_4fe439 * inv_d
-                    + t_34285d * t_4429ad * inv_d
-                    + s_th1 * t_7dea4c * inv_d);
+            let (s_th3, c_th3) = th3.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
+            let t_8a449e = d
+                * m
+                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+                - s_th1 * t_7dea4c * inv_d;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+                - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let t_6154fb = j + m * (d * d);
-            let t_83fdd4 = d * m * s_th3
-                - (s_th1 * t_4429ad * inv_d
-                    + t_3e2f4a * t_26c4c3 * inv_d
-                    + t_34285d * t_6154fb * inv_d);
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
-            let t_c00ed4 = c_th1 * t_7dea4c * inv_d
-                - (t_4429ad * t_05b94c * inv_d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 * inv_d);
-            let t_af700c = c_th1 * t_4429ad * inv_d
-                - (t_6154fb * t_05b94c * inv_d + d * m * c_th3 + t_26c4c3 * t_8a3e25 * inv_d);
-            let t_3b10d0 = c_th1 * t_4fe439 * inv_d
-                - (t_5a72ba * t_8a3e25 * inv_d + t_26c4c3 * t_05b94c * inv_d + 2.0 * d * m * c_th2);
-            let t_120c3c = 3.0 * m * s_th1 * c_th1;
+            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_135271 = c_th1 * t_7dea4c * inv_d
+                + d * m
+                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
+            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
+            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_a4f01e = 3.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        4.0 * m
-                            - (3.0 * m * (s_th1 * s_th1)
-                                + t_48c1c1 * t_3e2f4a * inv_d
-                                + s_th1 * t_164e76 * inv_d
-                                + m * s_th3 * t_34285d
-                                + 2.0 * m * s_th2 * t_3e2f4a
-                                + t_34285d * t_83fdd4 * inv_d),
-                        t_120c3c
-                            - (s_th1 * t_c00ed4 * inv_d
-                                + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c * inv_d
-                                + m * s_th3 * t_05b94c
-                                + t_3b10d0 * t_3e2f4a * inv_d),
+                        -(s_th1 * t_8a449e
+                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
+                            + t_f4c69f * t_2c62c4)
+                            * inv_d
+                            + m * (4.0
+                                - (s_th3 * t_f4c69f
+                                    + 3.0 * (s_th1 * s_th1)
+                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
+                        -(s_th1 * t_135271
+                            + t_f4c69f * t_0e57a5
+                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
+                            * inv_d
+                            + m * (t_a4f01e
+                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th3 * t_34285d
-                            + 2.0 * m * c_th2 * t_3e2f4a
-                            + t_120c3c
-                            + c_th1 * t_164e76 * inv_d
-                            - (t_48c1c1 * t_8a3e25 * inv_d + t_83fdd4 * t_05b94c * inv_d),
-                        2.0 * m * c_th2 * t_8a3e25
-                            + c_th1 * t_c00ed4 * inv_d
-                            + 4.0 * m
-                            + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 * inv_d
-                                + 3.0 * m * (c_th1 * c_th1)
-                                + t_af700c * t_05b94c * inv_d),
+                        m * (c_th3 * t_f4c69f
+                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                            + t_a4f01e)
+                            + (c_th1 * t_8a449e
+                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                                * inv_d,
+                        (c_th1 * t_135271
+                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
+                            * inv_d
+                            + m * (4.0
+                                + c_th3 * t_655514
+                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                - 3.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -3023,116 +2935,93 @@ pub mod ntrailer3 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a * inv_d
-                        + s_th1 * s_th1 * inv_d
-                        + s_th3 * t_34285d * inv_d),
-                    y + s_th1 * c_th1 * inv_d
-                        - (s_th3 * t_05b94c * inv_d + s_th2 * t_8a3e25 * inv_d),
+                    x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
+                        * inv_d,
+                    y + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514))
+                        * inv_d,
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_763137 = -(grad[1] * t_05b94c * inv_d + grad[0] * t_34285d * inv_d);
-            let t_a20e5a = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
-            let t_27cd7d = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
-            let t_e3a532 = t_4429ad * t_763137
-                + 3.0 * grad[0] * d * m * s_th1
-                + t_a20e5a * t_7dea4c
-                + t_27cd7d * t_4fe439
-                - 3.0 * grad[1] * d * m * c_th1;
-            let t_a493c1 = d * m * s_th3 * t_763137
-                + 4.0 * grad[0] * m
-                + 3.0 * d * m * s_th1 * t_a20e5a
-                + 2.0 * d * m * s_th2 * t_27cd7d;
-            let t_3f7d36 = 2.0 * grad[0] * d * m * s_th2
-                + t_a20e5a * t_4fe439
-                + t_26c4c3 * t_763137
-                + t_27cd7d * t_5a72ba
-                - 2.0 * grad[1] * d * m * c_th2;
-            let t_542b88 = 4.0 * grad[1] * m
-                - (d * m * c_th3 * t_763137
-                    + 3.0 * d * m * c_th1 * t_a20e5a
-                    + 2.0 * d * m * c_th2 * t_27cd7d);
-            let t_d4e1d0 = t_27cd7d * t_26c4c3
-                + grad[0] * d * m * s_th3
-                + t_a20e5a * t_4429ad
-                + t_6154fb * t_763137
-                - grad[1] * d * m * c_th3;
-            let t_01da42 = dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3 + dth3 * t_6154fb
-                - d * m * dy * c_th3;
-            let t_30f183 =
-                dth2 * t_4fe439 + 3.0 * d * m * dx * s_th1 + dth1 * t_7dea4c + dth3 * t_4429ad
-                    - 3.0 * d * m * dy * c_th1;
-            let t_0e9be0 = d * m * dth3 * s_th3
-                + 3.0 * d * m * dth1 * s_th1
-                + 2.0 * d * m * dth2 * s_th2
-                + 4.0 * m * dx;
-            let t_8abc9f = 4.0 * m * dy
-                - (2.0 * d * m * dth2 * c_th2 + 3.0 * d * m * dth1 * c_th1 + d * m * dth3 * c_th3);
-            let t_123c79 =
-                dth1 * t_4fe439 + dth2 * t_5a72ba + dth3 * t_26c4c3 + 2.0 * d * m * dx * s_th2
-                    - 2.0 * d * m * dy * c_th2;
-            let w = w_sigma
-                * (z_dth1 * t_e3a532
-                    + z_dx * t_a493c1
-                    + z_dth2 * t_3f7d36
-                    + grad[2] * j * z_dth0
-                    + z_dy * t_542b88
-                    + z_dth3 * t_d4e1d0)
+            let t_d4f74f = d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx;
+            let t_84ebc4 = 4.0 * dy + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1);
+            let t_5c0458 = dth1 * t_7dea4c
+                + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425));
+            let t_9b1de1 = dth2 * t_5a72ba
+                + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2));
+            let t_292889 = m
+                * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205) + d * (dx * s_th3 - dy * c_th3))
+                + dth3 * t_6154fb;
+            let t_4b9c91 = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_08a7f4 = -(grad[0] * t_f4c69f + grad[1] * t_655514);
+            let t_5d5ff5 =
+                -(grad[1] * (c_th1 * t_dc7f48 - c_th2) + grad[0] * (s_th2 - s_th1 * t_dc7f48));
+            let t_f32842 =
+                3.0 * s_th1 * t_4b9c91 + s_th3 * t_08a7f4 + 2.0 * s_th2 * t_5d5ff5 + 4.0 * grad[0];
+            let t_87b3d6 = 4.0 * grad[1]
+                - (2.0 * c_th2 * t_5d5ff5 + 3.0 * c_th1 * t_4b9c91 + c_th3 * t_08a7f4);
+            let t_a14443 = t_5d5ff5 * t_5a72ba * inv_d
+                + d * m
+                    * (2.0 * grad[0] * s_th2 + t_62d425 * t_4b9c91 + t_08a7f4 * t_77c205
+                        - 2.0 * grad[1] * c_th2);
+            let t_8a0e3e = d
+                * m
+                * (grad[0] * s_th3 + t_5d5ff5 * t_77c205 + t_0cb26f * t_4b9c91 - grad[1] * c_th3)
+                + t_6154fb * t_08a7f4 * inv_d;
+            let t_7ebd30 = d
+                * m
+                * (t_0cb26f * t_08a7f4 + 3.0 * grad[0] * s_th1 + t_5d5ff5 * t_62d425
+                    - 3.0 * grad[1] * c_th1)
+                + t_7dea4c * t_4b9c91 * inv_d;
+            let w = 0.5
+                * w_gamma
+                * (m * (z_dy
+                    * (d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
+                        + 4.0 * z_dy)
+                    + z_dx
+                        * (4.0 * z_dx
+                            + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2)))
+                    + z_dth1
+                        * (m * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
+                            + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
+                            + z_dth1 * t_7dea4c)
+                    + j * (z_dth0 * z_dth0)
+                    + z_dth2
+                        * (m * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
+                            + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
+                            + z_dth2 * t_5a72ba)
+                    + z_dth3
+                        * (z_dth3 * t_6154fb
+                            + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
+                                + d * (z_dx * s_th3 - z_dy * c_th3))))
                 + 0.5
-                    * (dth3 * t_01da42
-                        + dth1 * t_30f183
+                    * (m * (dx * t_d4f74f + dy * t_84ebc4)
+                        + dth1 * t_5c0458
                         + j * (dth0 * dth0)
-                        + dx * t_0e9be0
-                        + dy * t_8abc9f
-                        + dth2 * t_123c79)
+                        + dth2 * t_9b1de1
+                        + dth3 * t_292889)
                 + w_beta
-                    * (z_dth3 * t_01da42
-                        + z_dx * t_0e9be0
-                        + z_dy * t_8abc9f
-                        + z_dth1 * t_30f183
-                        + j * dth0 * z_dth0
-                        + z_dth2 * t_123c79)
-                + 0.5
-                    * w_gamma
-                    * (j * (z_dth0 * z_dth0)
-                        + z_dy
-                            * (4.0 * m * z_dy
-                                - (3.0 * d * m * z_dth1 * c_th1
-                                    + 2.0 * d * m * z_dth2 * c_th2
-                                    + d * m * z_dth3 * c_th3))
-                        + z_dth1
-                            * (z_dth3 * t_4429ad
-                                + 3.0 * d * m * z_dx * s_th1
-                                + z_dth1 * t_7dea4c
-                                + z_dth2 * t_4fe439
-                                - 3.0 * d * m * z_dy * c_th1)
-                        + z_dth3
-                            * (d * m * z_dx * s_th3
-                                + z_dth1 * t_4429ad
-                                + z_dth2 * t_26c4c3
-                                + z_dth3 * t_6154fb
-                                - d * m * z_dy * c_th3)
-                        + z_dx
-                            * (2.0 * d * m * z_dth2 * s_th2
-                                + 3.0 * d * m * z_dth1 * s_th1
-                                + d * m * z_dth3 * s_th3
-                                + 4.0 * m * z_dx)
-                        + z_dth2
-                            * (z_dth1 * t_4fe439
-                                + z_dth3 * t_26c4c3
-                                + z_dth2 * t_5a72ba
-                                + 2.0 * d * m * z_dx * s_th2
-                                - 2.0 * d * m * z_dy * c_th2))
+                    * (z_dth1 * t_5c0458
+                        + z_dth2 * t_9b1de1
+                        + z_dth3 * t_292889
+                        + m * (z_dx * t_d4f74f + z_dy * t_84ebc4)
+                        + j * dth0 * z_dth0)
+                + w_sigma
+                    * (m * (z_dx * t_f32842 + z_dy * t_87b3d6)
+                        + grad[2] * j * z_dth0
+                        + z_dth2 * t_a14443
+                        + z_dth3 * t_8a0e3e
+                        + z_dth1 * t_7ebd30)
                 + w_alpha
                     * (grad[2] * j * dth0
-                        + dy * t_542b88
-                        + dth2 * t_3f7d36
-                        + dth3 * t_d4e1d0
-                        + dx * t_a493c1
-                        + dth1 * t_e3a532)
+                        + dth3 * t_8a0e3e
+                        + dth1 * t_7ebd30
+                        + m * (dy * t_87b3d6 + dx * t_f32842)
+                        + dth2 * t_a14443)
                 + kp * (4.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th0 + c_th1));
             finite("lyapunov", &[&[w]])?;
             Ok(w)
@@ -3142,7 +3031,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 572 add, 1355 mul, 80 div, 8 trig (2407); 2 LU factorisation(s) and 4 solve(s), 1172 flops.
+        /// Cost: 514 add, 973 mul, 21 div, 8 trig (1731); 2 LU factorisation(s) and 4 solve(s), 1172 flops.
         ///
         /// # Errors
         ///
@@ -3191,81 +3080,68 @@ pub mod ntrailer3 {
             let inv_d = 1.0 / d;
 
             let (s_th1, c_th1) = th1.sin_cos();
-            let (s_th2, c_th2) = th2.sin_cos();
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
-            let t_83c073 = 2.0 * d * m * s_th2;
-            let (s_th3, c_th3) = th3.sin_cos();
-            let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
-            let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_48c1c1 = t_83c073
-                - (s_th1 * t_4fe439 * inv_d
-                    + t_34285d * t_26c4c3 * inv_d
-                    + t_5a72ba * t_3e2f4a * inv_d);
-            let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_008ae4 = 3.0 * d * m * s_th1;
-            let t_164e76 = t_008ae4
-                - (t_3e2f4a * t_4fe439 * inv_d
-                    + t_34285d * t_4429ad * inv_d
-                    + s_th1 * t_7dea4c * inv_d);
-            let t_f4bf88 = d * m * s_th3;
+            let (s_th3, c_th3) = th3.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
+            let t_8a449e = d
+                * m
+                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+                - s_th1 * t_7dea4c * inv_d;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+                - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let t_6154fb = j + m * (d * d);
-            let t_83fdd4 = t_f4bf88
-                - (s_th1 * t_4429ad * inv_d
-                    + t_3e2f4a * t_26c4c3 * inv_d
-                    + t_34285d * t_6154fb * inv_d);
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
-            let t_403fa6 = 3.0 * d * m * c_th1;
-            let t_c00ed4 = c_th1 * t_7dea4c * inv_d
-                - (t_4429ad * t_05b94c * inv_d + t_403fa6 + t_8a3e25 * t_4fe439 * inv_d);
-            let t_fc37a5 = d * m * c_th3;
-            let t_af700c = c_th1 * t_4429ad * inv_d
-                - (t_6154fb * t_05b94c * inv_d + t_fc37a5 + t_26c4c3 * t_8a3e25 * inv_d);
-            let t_8b9bcd = 2.0 * d * m * c_th2;
-            let t_3b10d0 = c_th1 * t_4fe439 * inv_d
-                - (t_5a72ba * t_8a3e25 * inv_d + t_26c4c3 * t_05b94c * inv_d + t_8b9bcd);
-            let t_120c3c = 3.0 * m * s_th1 * c_th1;
+            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_135271 = c_th1 * t_7dea4c * inv_d
+                + d * m
+                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
+            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
+            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_a4f01e = 3.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        4.0 * m
-                            - (3.0 * m * (s_th1 * s_th1)
-                                + t_48c1c1 * t_3e2f4a * inv_d
-                                + s_th1 * t_164e76 * inv_d
-                                + m * s_th3 * t_34285d
-                                + 2.0 * m * s_th2 * t_3e2f4a
-                                + t_34285d * t_83fdd4 * inv_d),
-                        t_120c3c
-                            - (s_th1 * t_c00ed4 * inv_d
-                                + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c * inv_d
-                                + m * s_th3 * t_05b94c
-                                + t_3b10d0 * t_3e2f4a * inv_d),
+                        -(s_th1 * t_8a449e
+                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
+                            + t_f4c69f * t_2c62c4)
+                            * inv_d
+                            + m * (4.0
+                                - (s_th3 * t_f4c69f
+                                    + 3.0 * (s_th1 * s_th1)
+                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
+                        -(s_th1 * t_135271
+                            + t_f4c69f * t_0e57a5
+                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
+                            * inv_d
+                            + m * (t_a4f01e
+                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th3 * t_34285d
-                            + 2.0 * m * c_th2 * t_3e2f4a
-                            + t_120c3c
-                            + c_th1 * t_164e76 * inv_d
-                            - (t_48c1c1 * t_8a3e25 * inv_d + t_83fdd4 * t_05b94c * inv_d),
-                        2.0 * m * c_th2 * t_8a3e25
-                            + c_th1 * t_c00ed4 * inv_d
-                            + 4.0 * m
-                            + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 * inv_d
-                                + 3.0 * m * (c_th1 * c_th1)
-                                + t_af700c * t_05b94c * inv_d),
+                        m * (c_th3 * t_f4c69f
+                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                            + t_a4f01e)
+                            + (c_th1 * t_8a449e
+                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                                * inv_d,
+                        (c_th1 * t_135271
+                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
+                            * inv_d
+                            + m * (4.0
+                                + c_th3 * t_655514
+                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                - 3.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -3274,284 +3150,224 @@ pub mod ntrailer3 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_ae563a = 2.0 * d * m * z_dth2 * s_th2
-                + 3.0 * d * m * z_dth1 * s_th1
-                + d * m * z_dth3 * s_th3
-                + 4.0 * m * z_dx;
-            let t_24fb88 = 2.0 * m * (d * d) * s_th2 * c_th1;
-            let t_0cda1d = 2.0 * m * (d * d) * s_th1 * c_th2;
-            let t_d99cc2 = dth2 * (t_0cda1d - t_24fb88) + dth1 * (t_24fb88 - t_0cda1d);
-            let t_a9aadf = m * (d * d) * s_th3 * c_th2;
-            let t_029d97 = m * (d * d) * s_th2 * c_th3;
-            let t_7e4733 = dth2 * (t_a9aadf - t_029d97) + dth3 * (t_029d97 - t_a9aadf);
-            let t_bfdbca = 2.0 * d * m * dy * s_th2
-                + 2.0 * d * m * dx * c_th2
-                + dth3 * (t_a9aadf - t_029d97)
-                + dth1 * (t_0cda1d - t_24fb88);
-            let t_1d6e1c = dth2 * t_bfdbca
-                + dth1 * dth2 * (t_0cda1d - t_24fb88)
-                + 2.0 * d * m * dth2 * dx * c_th2
-                + 2.0 * d * m * dth2 * dy * s_th2
-                + dth2 * dth3 * (t_a9aadf - t_029d97);
-            let t_818504 = d * s_th3 * c_th2;
-            let t_c58a11 = d * s_th2 * c_th3;
-            let t_2e4019 = dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11);
-            let t_606f6c = d * c_th3 * s_th1;
-            let t_51278f = d * s_th3 * c_th1;
-            let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
-            let t_11d724 =
-                (dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f) * inv_d;
-            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_74aec1 = t_4769e0 * inv_d - t_640e53 * t_58fe85 / (d * d);
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
-            let t_82ac3a = t_d216b2 * t_74aec1 * inv_d + t_f9db98 * t_640e53 / (d * d);
-            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
-            let t_f6978a = z_dth1 * t_4fe439
-                + z_dth3 * t_26c4c3
-                + z_dth2 * t_5a72ba
-                + 2.0 * d * m * z_dx * s_th2
-                - 2.0 * d * m * z_dy * c_th2;
-            let t_123c79 =
-                dth1 * t_4fe439 + dth2 * t_5a72ba + dth3 * t_26c4c3 + 2.0 * d * m * dx * s_th2
-                    - 2.0 * d * m * dy * c_th2;
-            let t_cdd2ba = d_dth2
-                - (0.5
-                    * (2.0 * dth1 * t_d99cc2
-                        + 2.0 * dth3 * t_7e4733
-                        + 4.0 * d * m * dth2 * dy * s_th2
-                        + 4.0 * d * m * dth2 * dx * c_th2
-                        - t_1d6e1c)
-                    + ((t_82ac3a - t_11d724) * t_26c4c3
-                        + t_5a72ba * (t_a9e62d - t_f9db98 * inv_d)
-                        - t_d216b2 * t_4fe439 * inv_d)
-                    + kp * s_th2
-                    + ki * t_f6978a
-                    + kd * t_123c79);
-            let t_0e9be0 = d * m * dth3 * s_th3
-                + 3.0 * d * m * dth1 * s_th1
-                + 2.0 * d * m * dth2 * s_th2
-                + 4.0 * m * dx;
-            let t_01da42 = dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3 + dth3 * t_6154fb
-                - d * m * dy * c_th3;
-            let t_58bffc = m * (d * d) * c_th3 * s_th1;
-            let t_1f9eb7 = m * (d * d) * s_th3 * c_th1;
-            let t_07c679 = dth3 * (t_58bffc - t_1f9eb7) + dth1 * (t_1f9eb7 - t_58bffc);
-            let t_fcf813 = d * m * dx * c_th3
-                + dth2 * (t_029d97 - t_a9aadf)
-                + dth1 * (t_58bffc - t_1f9eb7)
-                + d * m * dy * s_th3;
-            let t_5f0fc4 = dth1 * dth3 * (t_58bffc - t_1f9eb7)
-                + dth3 * t_fcf813
-                + d * m * dth3 * dx * c_th3
-                + dth2 * dth3 * (t_029d97 - t_a9aadf)
-                + d * m * dth3 * dy * s_th3;
-            let t_62676b =
-                d * m * z_dx * s_th3 + z_dth1 * t_4429ad + z_dth2 * t_26c4c3 + z_dth3 * t_6154fb
-                    - d * m * z_dy * c_th3;
-            let t_ba5a92 = d_dth3
-                - (kd * t_01da42
-                    + ((t_82ac3a - t_11d724) * t_6154fb
-                        + (t_a9e62d - t_f9db98 * inv_d) * t_26c4c3
-                        - t_4429ad * t_d216b2 * inv_d)
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_2aaed9 =
+                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
+            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
+            let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
+            let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
+            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
+            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
+            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
+            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
+            let t_fa8a93 = dy * s_th3 + dx * c_th3;
+            let t_700af9 = d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * t_fa8a93;
+            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
+            let t_5c0458 = dth1 * t_7dea4c
+                + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425));
+            let t_43079d = 2.0 * s_th1 * c_th2;
+            let t_2e7c34 = 2.0 * s_th2 * c_th1;
+            let t_f9a469 = dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d);
+            let t_01493c = 3.0 * dx * c_th1 + 3.0 * dy * s_th1;
+            let t_eb689f = 2.0 * (d * d) * t_f9a469 + 2.0 * d * t_01493c;
+            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
+            let t_952dda = m
+                * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
+                    + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
+                + z_dth1 * t_7dea4c;
+            let t_2529ab = d_dth1
+                - (d * m * (t_0cb26f * (t_44214e - t_700af9) + (t_8871a3 - t_6da001) * t_62d425)
+                    - dth1 * t_7cac14 * t_7dea4c * inv_d
+                    + kd * t_5c0458
+                    + 0.5
+                        * m
+                        * (dth1 * (d * (6.0 * dy * s_th1 + 6.0 * dx * c_th1) - t_eb689f)
+                            + d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5))
+                    + ki * t_952dda
+                    + kp * s_th1);
+            let t_b5bf35 = z_dth3 * t_6154fb
+                + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
+                    + d * (z_dx * s_th3 - z_dy * c_th3));
+            let t_f50b21 = dth1 * t_a5df52 + dth2 * t_963bea;
+            let t_19c904 = 2.0 * (d * d) * t_f50b21 + 2.0 * d * t_fa8a93;
+            let t_292889 = m
+                * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205) + d * (dx * s_th3 - dy * c_th3))
+                + dth3 * t_6154fb;
+            let t_f5351d = d_dth3
+                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
+                    + t_6154fb * (t_44214e - t_700af9) * inv_d
                     + kp * s_th3
+                    + ki * t_b5bf35
                     + 0.5
-                        * (2.0 * dth2 * t_7e4733
-                            + 2.0 * dth1 * t_07c679
-                            + 2.0 * d * m * dth3 * dy * s_th3
-                            + 2.0 * d * m * dth3 * dx * c_th3
-                            - t_5f0fc4)
-                    + ki * t_62676b);
-            let t_373776 = z_dth3 * t_4429ad
-                + 3.0 * d * m * z_dx * s_th1
-                + z_dth1 * t_7dea4c
-                + z_dth2 * t_4fe439
-                - 3.0 * d * m * z_dy * c_th1;
-            let t_92e696 = 3.0 * d * m * dy * s_th1
-                + dth3 * (t_1f9eb7 - t_58bffc)
-                + dth2 * (t_24fb88 - t_0cda1d)
-                + 3.0 * d * m * dx * c_th1;
-            let t_9a2aef = 3.0 * d * m * dth1 * dy * s_th1
-                + dth1 * dth3 * (t_1f9eb7 - t_58bffc)
-                + dth1 * t_92e696
-                + 3.0 * d * m * dth1 * dx * c_th1
-                + dth1 * dth2 * (t_24fb88 - t_0cda1d);
-            let t_30f183 =
-                dth2 * t_4fe439 + 3.0 * d * m * dx * s_th1 + dth1 * t_7dea4c + dth3 * t_4429ad
-                    - 3.0 * d * m * dy * c_th1;
-            let t_087564 = d_dth1
-                - (ki * t_373776
-                    + 0.5
-                        * (6.0 * d * m * dth1 * dy * s_th1
-                            + 2.0 * dth3 * t_07c679
-                            + 2.0 * dth2 * t_d99cc2
-                            + 6.0 * d * m * dth1 * dx * c_th1
-                            - t_9a2aef)
-                    + kd * t_30f183
-                    + kp * s_th1
-                    + ((t_a9e62d - t_f9db98 * inv_d) * t_4fe439
-                        + (t_82ac3a - t_11d724) * t_4429ad
-                        - t_d216b2 * t_7dea4c * inv_d));
-            let t_8abc9f = 4.0 * m * dy
-                - (2.0 * d * m * dth2 * c_th2 + 3.0 * d * m * dth1 * c_th1 + d * m * dth3 * c_th3);
-            let t_fe10c2 = 4.0 * m * z_dy
-                - (3.0 * d * m * z_dth1 * c_th1
-                    + 2.0 * d * m * z_dth2 * c_th2
-                    + d * m * z_dth3 * c_th3);
+                        * m
+                        * (d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138)
+                            + dth3 * (d * (2.0 * dx * c_th3 + 2.0 * dy * s_th3) - t_19c904))
+                    + kd * t_292889);
+            let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
+            let t_34d9b7 = 2.0 * dx * c_th2 + 2.0 * dy * s_th2;
+            let t_cdd04a = 2.0 * (d * d) * t_9cb5c6 + 2.0 * d * t_34d9b7;
+            let t_1e3b3a = m
+                * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
+                    + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
+                + z_dth2 * t_5a72ba;
+            let t_9b1de1 = dth2 * t_5a72ba
+                + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2));
+            let t_c0a31b = d_dth2
+                - (0.5
+                    * m
+                    * (dth2 * (d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2) - t_cdd04a)
+                        + d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138))
+                    + kp * s_th2
+                    + ki * t_1e3b3a
+                    + (d * m * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
+                        + (t_8871a3 - t_6da001) * t_5a72ba * inv_d)
+                    + kd * t_9b1de1);
+            let t_d4f74f = d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx;
+            let t_cbb4c1 =
+                4.0 * z_dx + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2);
+            let t_f35428 =
+                d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3) + 4.0 * z_dy;
+            let t_84ebc4 = 4.0 * dy + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1);
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx - (ki * t_ae563a
-                        + t_cdd2ba * t_3e2f4a * inv_d
-                        + (2.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 * inv_d)
-                            + d * m * s_th3 * (t_82ac3a - t_11d724)
-                            - 3.0 * m * s_th1 * t_d216b2)
-                        + kd * t_0e9be0
-                        + t_ba5a92 * t_34285d * inv_d
-                        + kp * x
-                        + 0.5
-                            * (4.0 * d * m * (dth2 * dth2) * c_th2
-                                + 6.0 * d * m * (dth1 * dth1) * c_th1
-                                + 2.0 * d * m * (dth3 * dth3) * c_th3)
-                        + s_th1 * t_087564 * inv_d),
-                    d_dy + c_th1 * t_087564 * inv_d
-                        - (kd * t_8abc9f
-                            + t_cdd2ba * t_8a3e25 * inv_d
-                            + (3.0 * m * c_th1 * t_d216b2
-                                - (2.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 * inv_d)
-                                    + d * m * c_th3 * (t_82ac3a - t_11d724)))
+                    d_dx + -(s_th1 * t_2529ab
+                        + t_f4c69f * t_f5351d
+                        + (s_th2 - s_th1 * t_dc7f48) * t_c0a31b)
+                        * inv_d
+                        + m * -(kd * t_d4f74f
                             + 0.5
-                                * (2.0 * d * m * (dth3 * dth3) * s_th3
-                                    + 4.0 * d * m * (dth2 * dth2) * s_th2
-                                    + 6.0 * d * m * (dth1 * dth1) * s_th1)
-                            + ki * t_fe10c2
-                            + kp * y
-                            + t_ba5a92 * t_05b94c * inv_d),
-                    d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
-                    -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
+                                * d
+                                * (4.0 * (dth2 * dth2) * c_th2
+                                    + 2.0 * (dth3 * dth3) * c_th3
+                                    + 6.0 * (dth1 * dth1) * c_th1)
+                            + ki * t_cbb4c1
+                            + (2.0 * s_th2 * (t_8871a3 - t_6da001)
+                                + s_th3 * (t_44214e - t_700af9)
+                                - 3.0 * dth1 * s_th1 * t_7cac14))
+                        - kp * x,
+                    d_dy + (c_th1 * t_2529ab
+                        - (t_655514 * t_f5351d + t_c0a31b * (c_th1 * t_dc7f48 - c_th2)))
+                        * inv_d
+                        + m * -(3.0 * dth1 * c_th1 * t_7cac14
+                            - (c_th3 * (t_44214e - t_700af9)
+                                + 2.0 * c_th2 * (t_8871a3 - t_6da001))
+                            + ki * t_f35428
+                            + kd * t_84ebc4
+                            + 0.5
+                                * d
+                                * (4.0 * (dth2 * dth2) * s_th2
+                                    + 2.0 * (dth3 * dth3) * s_th3
+                                    + 6.0 * (dth1 * dth1) * s_th1))
+                        - kp * y,
+                    d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
+                    -(dth0 * (dy * s_th0 + dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
-            let t_00c808 = d * m * z_dy * s_th3
-                + z_dth1 * (t_58bffc - t_1f9eb7)
-                + z_dth2 * (t_029d97 - t_a9aadf)
-                + d * m * z_dx * c_th3;
-            let t_6b6344 = d * m * dx * z_dth3 * c_th3;
-            let t_759589 = d * m * dy * z_dth3 * s_th3;
-            let t_b08658 = d * m * dth3 * z_dy * s_th3;
-            let t_5df7c8 = z_dth3 * (t_029d97 - t_a9aadf) + z_dth2 * (t_a9aadf - t_029d97);
-            let t_db5e4e = z_dth1 * (t_1f9eb7 - t_58bffc) + z_dth3 * (t_58bffc - t_1f9eb7);
-            let t_7d2987 = d * m * dth3 * z_dx * c_th3;
-            let t_070ed2 =
-                (z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3)
-                    * inv_d;
-            let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
-            let t_6e5d7a = t_74aec1 * t_275619 * inv_d + t_b5e8f6 * t_640e53 / (d * d);
-            let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_d31b32 = s_th3
-                - (0.5
-                    * (t_b08658
-                        + z_dth1 * t_07c679
-                        + z_dth2 * t_7e4733
-                        + t_6b6344
-                        + t_759589
-                        + dth2 * t_5df7c8
-                        + dth1 * t_db5e4e
-                        + t_7d2987
-                        - (dth2 * z_dth3 * (t_029d97 - t_a9aadf)
-                            + dth3 * t_00c808
-                            + t_6b6344
-                            + t_759589
-                            + dth1 * z_dth3 * (t_58bffc - t_1f9eb7)))
-                    + ((t_6e5d7a - t_070ed2) * t_6154fb
-                        + (t_6727ba - t_b5e8f6 * inv_d) * t_26c4c3
-                        - t_4429ad * t_275619 * inv_d));
-            let t_9eee69 = z_dth1 * (t_24fb88 - t_0cda1d) + z_dth2 * (t_0cda1d - t_24fb88);
-            let t_9ab107 = 2.0 * d * m * dx * z_dth2 * c_th2;
-            let t_39af45 = 2.0 * d * m * dth2 * z_dy * s_th2;
-            let t_916f86 = 2.0 * d * m * dth2 * z_dx * c_th2;
-            let t_b6be9f = 2.0 * d * m * z_dy * s_th2
-                + z_dth1 * (t_0cda1d - t_24fb88)
-                + z_dth3 * (t_a9aadf - t_029d97)
-                + 2.0 * d * m * z_dx * c_th2;
-            let t_295445 = 2.0 * d * m * dy * z_dth2 * s_th2;
-            let t_452c0f = s_th2
-                - (0.5
-                    * (dth1 * t_9eee69
-                        + z_dth1 * t_d99cc2
-                        + z_dth3 * t_7e4733
-                        + t_9ab107
-                        + t_39af45
-                        + t_916f86
-                        + t_295445
-                        + dth3 * t_5df7c8
-                        - (dth1 * z_dth2 * (t_0cda1d - t_24fb88)
-                            + dth2 * t_b6be9f
-                            + t_9ab107
-                            + t_295445
-                            + dth3 * z_dth2 * (t_a9aadf - t_029d97)))
-                    + (t_5a72ba * (t_6727ba - t_b5e8f6 * inv_d)
-                        + (t_6e5d7a - t_070ed2) * t_26c4c3
-                        - t_4fe439 * t_275619 * inv_d));
-            let t_5ae466 = 3.0 * d * m * dy * z_dth1 * s_th1;
-            let t_dfe2f3 = 3.0 * d * m * dx * z_dth1 * c_th1;
-            let t_23d5d1 = 3.0 * d * m * z_dx * c_th1
-                + z_dth2 * (t_24fb88 - t_0cda1d)
-                + 3.0 * d * m * z_dy * s_th1
-                + z_dth3 * (t_1f9eb7 - t_58bffc);
-            let t_eff5a5 = 3.0 * d * m * dth1 * z_dy * s_th1;
-            let t_ba113a = 3.0 * d * m * dth1 * z_dx * c_th1;
-            let t_e63ac8 = s_th1
-                - ((t_6e5d7a - t_070ed2) * t_4429ad + (t_6727ba - t_b5e8f6 * inv_d) * t_4fe439
-                    - t_7dea4c * t_275619 * inv_d
+            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
+            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
+            let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
+            let t_7be574 = z_dy * s_th3 + z_dx * c_th3;
+            let t_3744d2 = dth3 * t_7be574 + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
+            let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
+            let t_bbd2d8 = z_dth3 * t_963bea + z_dth2 * t_e7bb80;
+            let t_4a2d17 = z_dth3 * t_a5df52 + z_dth1 * t_efb0fa;
+            let t_5f2b5e = z_dth2 * t_963bea + z_dth1 * t_a5df52;
+            let t_f12322 = d * d * t_5f2b5e + d * t_7be574;
+            let t_2aa229 = d * d * t_f50b21 + d * t_fa8a93;
+            let t_a69d6e = dth3 * t_f12322 + z_dth3 * t_2aa229;
+            let t_0cd808 = s_th3
+                - (d * m * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
+                    + t_6154fb * (t_de2304 - t_3744d2) * inv_d
                     + 0.5
-                        * (z_dth3 * t_07c679
-                            + t_5ae466
-                            + z_dth2 * t_d99cc2
-                            + t_dfe2f3
-                            + dth2 * t_9eee69
-                            + dth3 * t_db5e4e
-                            + t_eff5a5
-                            + t_ba113a
-                            - (t_5ae466
-                                + dth3 * z_dth1 * (t_1f9eb7 - t_58bffc)
-                                + dth2 * z_dth1 * (t_24fb88 - t_0cda1d)
-                                + t_dfe2f3
-                                + dth1 * t_23d5d1)));
+                        * m
+                        * (d * d
+                            * (dth2 * t_bbd2d8
+                                + z_dth1 * t_93b47d
+                                + z_dth2 * t_09f138
+                                + dth1 * t_4a2d17)
+                            + d * (dth3 * t_7be574 + z_dth3 * t_fa8a93)
+                            - t_a69d6e));
+            let t_f3eda5 = 2.0 * z_dy * s_th2 + 2.0 * z_dx * c_th2;
+            let t_fc314f = z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34);
+            let t_b745d6 = d * t_f3eda5 + d * d * t_fc314f;
+            let t_0d1909 = d * t_34d9b7 + d * d * t_9cb5c6;
+            let t_4a0770 = dth2 * t_b745d6 + z_dth2 * t_0d1909;
+            let t_b2b1b9 = z_dth1 * (t_2e7c34 - t_43079d) + z_dth2 * (t_43079d - t_2e7c34);
+            let t_52a97c = s_th2
+                - (d * m * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
+                    + t_5a72ba * (t_510c5d - t_39fac9) * inv_d
+                    + 0.5
+                        * m
+                        * (d * (z_dth2 * t_34d9b7 + dth2 * t_f3eda5)
+                            + d * d
+                                * (dth3 * t_bbd2d8
+                                    + dth1 * t_b2b1b9
+                                    + z_dth1 * t_99b0f5
+                                    + z_dth3 * t_09f138)
+                            - t_4a0770));
+            let t_95dfa4 = d * d * t_f9a469 + d * t_01493c;
+            let t_ea9719 = 3.0 * z_dx * c_th1 + 3.0 * z_dy * s_th1;
+            let t_4d0bfd = z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d);
+            let t_8e88b7 = d * t_ea9719 + d * d * t_4d0bfd;
+            let t_581729 = z_dth1 * t_95dfa4 + dth1 * t_8e88b7;
+            let t_148a32 = s_th1
+                - (0.5
+                    * m
+                    * (d * d
+                        * (z_dth2 * t_99b0f5
+                            + dth2 * t_b2b1b9
+                            + dth3 * t_4a2d17
+                            + z_dth3 * t_93b47d)
+                        + d * (z_dth1 * t_01493c + dth1 * t_ea9719)
+                        - t_581729)
+                    + (d * m
+                        * (t_0cb26f * (t_de2304 - t_3744d2) + (t_510c5d - t_39fac9) * t_62d425)
+                        - dth1 * t_7dea4c * t_6528ef * inv_d));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x - (0.5
-                        * (4.0 * d * m * dth2 * z_dth2 * c_th2
-                            + 6.0 * d * m * dth1 * z_dth1 * c_th1
-                            + 2.0 * d * m * dth3 * z_dth3 * c_th3)
-                        + t_34285d * t_d31b32 * inv_d
-                        + t_3e2f4a * t_452c0f * inv_d
-                        + s_th1 * t_e63ac8 * inv_d
-                        + (2.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 * inv_d)
-                            + d * m * s_th3 * (t_6e5d7a - t_070ed2)
-                            - 3.0 * m * s_th1 * t_275619)),
-                    y + c_th1 * t_e63ac8 * inv_d
-                        - (0.5
-                            * (6.0 * d * m * dth1 * z_dth1 * s_th1
-                                + 2.0 * d * m * dth3 * z_dth3 * s_th3
-                                + 4.0 * d * m * dth2 * z_dth2 * s_th2)
-                            + t_8a3e25 * t_452c0f * inv_d
-                            + t_d31b32 * t_05b94c * inv_d
-                            + (3.0 * m * c_th1 * t_275619
-                                - (d * m * c_th3 * (t_6e5d7a - t_070ed2)
-                                    + 2.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 * inv_d)))),
+                    x + -(t_f4c69f * t_0cd808
+                        + (s_th2 - s_th1 * t_dc7f48) * t_52a97c
+                        + s_th1 * t_148a32)
+                        * inv_d
+                        + m * -(s_th3 * (t_de2304 - t_3744d2)
+                            + 2.0 * s_th2 * (t_510c5d - t_39fac9)
+                            - 3.0 * dth1 * s_th1 * t_6528ef
+                            + 0.5
+                                * d
+                                * (2.0 * dth3 * z_dth3 * c_th3
+                                    + 6.0 * dth1 * z_dth1 * c_th1
+                                    + 4.0 * dth2 * z_dth2 * c_th2)),
+                    y + (c_th1 * t_148a32
+                        - (t_655514 * t_0cd808 + t_52a97c * (c_th1 * t_dc7f48 - c_th2)))
+                        * inv_d
+                        + m * -(3.0 * dth1 * c_th1 * t_6528ef
+                            - (c_th3 * (t_de2304 - t_3744d2)
+                                + 2.0 * c_th2 * (t_510c5d - t_39fac9))
+                            + 0.5
+                                * d
+                                * (2.0 * dth3 * z_dth3 * s_th3
+                                    + 6.0 * dth1 * z_dth1 * s_th1
+                                    + 4.0 * dth2 * z_dth2 * s_th2)),
                     s_th0,
-                    -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
+                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
-            let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
-            let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);
+            let t_008ae4 = 3.0 * d * m * s_th1;
+            let t_83c073 = 2.0 * d * m * s_th2;
+            let t_f4bf88 = d * m * s_th3;
+            let t_b8bdfb = m * (d * d) * t_62d425;
+            let t_e76efe = m * (d * d) * t_0cb26f;
+            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_13e182 = m * (d * d) * t_77c205;
+            let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
+            let t_150bd4 = d * (c_th3 * c_th3 + s_th3 * s_th3);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -3572,9 +3388,9 @@ pub mod ntrailer3 {
                         0.0,
                         4.0 * m,
                         0.0,
-                        -t_403fa6,
-                        -t_8b9bcd,
-                        -t_fc37a5,
+                        -(3.0 * d * m * c_th1),
+                        -(2.0 * d * m * c_th2),
+                        -(d * m * c_th3),
                         -c_th0,
                         -c_th1,
                         -c_th2,
@@ -3582,24 +3398,66 @@ pub mod ntrailer3 {
                     ],
                     [0.0, 0.0, j, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [
-                        t_008ae4, -t_403fa6, 0.0, t_7dea4c, t_4fe439, t_4429ad, 0.0, t_6e457c,
-                        t_58fe85, t_4769e0,
+                        t_008ae4,
+                        -(3.0 * d * m * c_th1),
+                        0.0,
+                        t_7dea4c,
+                        t_b8bdfb,
+                        t_e76efe,
+                        0.0,
+                        t_a041c0,
+                        d * t_dc7f48,
+                        d * t_0cb26f,
                     ],
                     [
-                        t_83c073, -t_8b9bcd, 0.0, t_4fe439, t_5a72ba, t_26c4c3, 0.0, 0.0, t_a597d2,
-                        t_640e53,
+                        t_83c073,
+                        -(2.0 * d * m * c_th2),
+                        0.0,
+                        t_b8bdfb,
+                        t_5a72ba,
+                        t_13e182,
+                        0.0,
+                        0.0,
+                        t_c2ea81,
+                        d * t_77c205,
                     ],
                     [
-                        t_f4bf88, -t_fc37a5, 0.0, t_4429ad, t_26c4c3, t_6154fb, 0.0, 0.0, 0.0,
-                        t_4d84ee,
+                        t_f4bf88,
+                        -(d * m * c_th3),
+                        0.0,
+                        t_e76efe,
+                        t_13e182,
+                        t_6154fb,
+                        0.0,
+                        0.0,
+                        0.0,
+                        t_150bd4,
                     ],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                    [s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                    [s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [
-                        s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        s_th2,
+                        -c_th2,
+                        0.0,
+                        d * t_dc7f48,
+                        t_c2ea81,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
                     ],
                     [
-                        s_th3, -c_th3, 0.0, t_4769e0, t_640e53, t_4d84ee, 0.0, 0.0, 0.0, 0.0,
+                        s_th3,
+                        -c_th3,
+                        0.0,
+                        d * t_0cb26f,
+                        d * t_77c205,
+                        t_150bd4,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
                     ],
                 ]),
                 "KKT",
@@ -3609,315 +3467,225 @@ pub mod ntrailer3 {
                 [x, y, s_th0, s_th1, s_th2, s_th3, 0.0, 0.0, 0.0, 0.0],
                 "KKT",
             )?;
+            let t_5cb012 = 3.0 * grad[0] * c_th1;
+            let t_c4d5f5 = 3.0 * grad[1] * s_th1;
+            let t_81ceb6 = 2.0 * grad[0] * c_th2;
+            let t_91b9a0 = 2.0 * grad[1] * s_th2;
+            let t_38a823 = grad[1] * s_th3 + grad[0] * c_th3;
+            let t_0bfc35 = -(grad[3] * t_93b47d + grad[4] * t_09f138);
             let tangent = solve(
                 &kkt_lu,
                 [
-                    dx - (grad[8] * dth2 * c_th2
-                        + grad[5] * d * m * dth3 * c_th3
-                        + grad[7] * dth1 * c_th1
-                        + 2.0 * grad[4] * d * m * dth2 * c_th2
-                        + grad[9] * dth3 * c_th3
-                        + grad[6] * dth0 * c_th0
-                        + 3.0 * grad[3] * d * m * dth1 * c_th1),
-                    dy - (grad[9] * dth3 * s_th3
-                        + grad[5] * d * m * dth3 * s_th3
-                        + 3.0 * grad[3] * d * m * dth1 * s_th1
-                        + grad[7] * dth1 * s_th1
-                        + 2.0 * grad[4] * d * m * dth2 * s_th2
-                        + grad[6] * dth0 * s_th0
-                        + grad[8] * dth2 * s_th2),
+                    dx + d
+                        * m
+                        * -(grad[5] * dth3 * c_th3
+                            + 3.0 * grad[3] * dth1 * c_th1
+                            + 2.0 * grad[4] * dth2 * c_th2)
+                        - (grad[8] * dth2 * c_th2
+                            + grad[7] * dth1 * c_th1
+                            + grad[9] * dth3 * c_th3
+                            + grad[6] * dth0 * c_th0),
+                    dy + d
+                        * m
+                        * -(grad[5] * dth3 * s_th3
+                            + 3.0 * grad[3] * dth1 * s_th1
+                            + 2.0 * grad[4] * dth2 * s_th2)
+                        - (grad[9] * dth3 * s_th3
+                            + grad[7] * dth1 * s_th1
+                            + grad[6] * dth0 * s_th0
+                            + grad[8] * dth2 * s_th2),
                     dth0 * c_th0,
-                    dth1 * c_th1
-                        - (3.0 * grad[1] * d * m * dth1 * s_th1
-                            + 3.0 * grad[0] * d * m * dth1 * c_th1
-                            + grad[4] * t_d99cc2
-                            + grad[8] * t_9c1276
-                            + grad[9] * t_9b409f
-                            + grad[5] * t_07c679),
-                    dth2 * c_th2
-                        - (2.0 * grad[1] * d * m * dth2 * s_th2
-                            + 2.0 * grad[0] * d * m * dth2 * c_th2
-                            + grad[5] * t_7e4733
-                            + grad[9] * t_2e4019
-                            + grad[3] * t_d99cc2),
-                    dth3 * c_th3
-                        - (grad[3] * t_07c679
-                            + grad[1] * d * m * dth3 * s_th3
-                            + grad[0] * d * m * dth3 * c_th3
-                            + grad[4] * t_7e4733),
-                    -(grad[1] * dth0 * s_th0 + grad[0] * dth0 * c_th0),
-                    -(grad[0] * dth1 * c_th1 + grad[1] * dth1 * s_th1),
-                    -(grad[3] * t_9c1276 + grad[0] * dth2 * c_th2 + grad[1] * dth2 * s_th2),
-                    -(grad[3] * t_9b409f
-                        + grad[1] * dth3 * s_th3
-                        + grad[4] * t_2e4019
-                        + grad[0] * dth3 * c_th3),
+                    m * (d * d) * -(grad[5] * t_93b47d + grad[4] * t_99b0f5)
+                        + dth1 * c_th1
+                        + d * (m * dth1 * -(t_5cb012 + t_c4d5f5)
+                            - (grad[8] * t_2aaed9 + grad[9] * t_93b47d)),
+                    m * (d * dth2 * -(t_81ceb6 + t_91b9a0)
+                        + d * d * -(grad[5] * t_09f138 + grad[3] * t_99b0f5))
+                        + dth2 * c_th2
+                        - grad[9] * d * t_09f138,
+                    m * (d * dth3 * -t_38a823 + d * d * t_0bfc35) + dth3 * c_th3,
+                    dth0 * -(grad[1] * s_th0 + grad[0] * c_th0),
+                    dth1 * -(grad[1] * s_th1 + grad[0] * c_th1),
+                    dth2 * -(grad[0] * c_th2 + grad[1] * s_th2) - grad[3] * d * t_2aaed9,
+                    dth3 * -t_38a823 + d * t_0bfc35,
                 ],
                 "KKT",
             )?;
 
-            let t_a0af7a = 4.0 * grad[1] * m
-                - (2.0 * grad[4] * d * m * c_th2
-                    + grad[5] * d * m * c_th3
-                    + 3.0 * grad[3] * d * m * c_th1);
-            let t_afe431 = grad[5] * t_4429ad
-                + 3.0 * grad[0] * d * m * s_th1
-                + grad[3] * t_7dea4c
-                + grad[4] * t_4fe439
-                - 3.0 * grad[1] * d * m * c_th1;
-            let t_897620 = grad[4] * t_5a72ba
-                + grad[3] * t_4fe439
-                + grad[5] * t_26c4c3
-                + 2.0 * grad[0] * d * m * s_th2
-                - 2.0 * grad[1] * d * m * c_th2;
-            let t_35bb43 = grad[5] * t_6154fb
-                + grad[4] * t_26c4c3
-                + grad[0] * d * m * s_th3
-                + grad[3] * t_4429ad
-                - grad[1] * d * m * c_th3;
-            let t_565119 = grad[5] * (t_a9aadf - t_029d97)
-                + grad[3] * (t_0cda1d - t_24fb88)
-                + 2.0 * grad[0] * d * m * c_th2
-                + 2.0 * grad[1] * d * m * s_th2;
-            let t_59541f = 3.0 * grad[0] * d * m * c_th1
-                + 3.0 * grad[1] * d * m * s_th1
-                + grad[4] * (t_24fb88 - t_0cda1d)
-                + grad[5] * (t_1f9eb7 - t_58bffc);
-            let t_34a765 = grad[5] * d * m * s_th3
-                + 4.0 * grad[0] * m
-                + 2.0 * grad[4] * d * m * s_th2
-                + 3.0 * grad[3] * d * m * s_th1;
-            let t_993767 = grad[4] * (t_029d97 - t_a9aadf)
-                + grad[0] * d * m * c_th3
-                + grad[1] * d * m * s_th3
-                + grad[3] * (t_58bffc - t_1f9eb7);
-            let w_dot = vdot[1]
-                * (w_alpha * t_a0af7a
-                    + 0.5
-                        * (8.0 * m * dy
-                            - (6.0 * d * m * dth1 * c_th1
-                                + 2.0 * d * m * dth3 * c_th3
-                                + 4.0 * d * m * dth2 * c_th2))
-                    + w_beta * t_fe10c2)
-                + (w_sigma * t_afe431
-                    + 0.5
-                        * w_gamma
-                        * (6.0 * d * m * z_dx * s_th1
-                            + 2.0 * z_dth3 * t_4429ad
-                            + 2.0 * z_dth2 * t_4fe439
-                            + 2.0 * z_dth1 * t_7dea4c
-                            - 6.0 * d * m * z_dy * c_th1)
-                    + w_beta * t_30f183)
-                    * (zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d))
-                + (0.5
-                    * (2.0 * dth2 * t_5a72ba
-                        + 2.0 * dth3 * t_26c4c3
-                        + 4.0 * d * m * dx * s_th2
-                        + 2.0 * dth1 * t_4fe439
-                        - 4.0 * d * m * dy * c_th2)
-                    + w_beta * t_f6978a
-                    + w_alpha * t_897620)
-                    * (t_a9e62d
-                        - (t_f9db98 * inv_d
-                            + vdot[0] * t_3e2f4a * inv_d
-                            + vdot[1] * t_8a3e25 * inv_d))
-                + tangent[0] * (w_sigma * t_ae563a + w_alpha * t_0e9be0)
-                + zdot[1]
-                    * (0.5
-                        * w_gamma
-                        * (8.0 * m * z_dy
-                            - (6.0 * d * m * z_dth1 * c_th1
-                                + 4.0 * d * m * z_dth2 * c_th2
-                                + 2.0 * d * m * z_dth3 * c_th3))
-                        + w_sigma * t_a0af7a
-                        + w_beta * t_8abc9f)
-                + kp * y * dy
-                + tangent[3] * (w_sigma * t_373776 + w_alpha * t_30f183)
-                + tangent[2] * (j * dth0 * w_alpha + j * w_sigma * z_dth0)
-                + tangent[4] * (w_alpha * t_123c79 + w_sigma * t_f6978a)
-                + vdot[2] * (j * dth0 + grad[2] * j * w_alpha + j * w_beta * z_dth0)
-                + tangent[5] * (w_sigma * t_62676b + w_alpha * t_01da42)
-                + (w_beta * t_01da42
-                    + 0.5
-                        * w_gamma
-                        * (2.0 * d * m * z_dx * s_th3
-                            + 2.0 * z_dth2 * t_26c4c3
-                            + 2.0 * z_dth1 * t_4429ad
-                            + 2.0 * z_dth3 * t_6154fb
-                            - 2.0 * d * m * z_dy * c_th3)
-                    + w_sigma * t_35bb43)
-                    * (t_6e5d7a
-                        - (t_070ed2 + zdot[1] * t_05b94c * inv_d + zdot[0] * t_34285d * inv_d))
-                + tangent[1] * (w_alpha * t_8abc9f + w_sigma * t_fe10c2)
+            let t_f50702 = d * (t_91b9a0 + t_81ceb6)
+                + d * d * (grad[3] * (t_43079d - t_2e7c34) + grad[5] * t_e7bb80);
+            let t_67ed4e = d * d * (grad[5] * t_efb0fa + grad[4] * (t_2e7c34 - t_43079d))
+                + d * (t_c4d5f5 + t_5cb012);
+            let t_f3e325 = d * t_38a823 + d * d * (grad[4] * t_963bea + grad[3] * t_a5df52);
+            let t_7a8d86 = grad[4] * t_5a72ba
+                + m * (d * (2.0 * grad[0] * s_th2 - 2.0 * grad[1] * c_th2)
+                    + d * d * (grad[3] * t_62d425 + grad[5] * t_77c205));
+            let t_601e05 = grad[5] * t_6154fb
+                + m * (d * d * (grad[3] * t_0cb26f + grad[4] * t_77c205)
+                    + d * (grad[0] * s_th3 - grad[1] * c_th3));
+            let t_5615e8 = grad[3] * t_7dea4c
+                + m * (d * d * (grad[5] * t_0cb26f + grad[4] * t_62d425)
+                    + d * (3.0 * grad[0] * s_th1 - 3.0 * grad[1] * c_th1));
+            let t_490374 = 4.0 * grad[0]
+                + d * (3.0 * grad[3] * s_th1 + 2.0 * grad[4] * s_th2 + grad[5] * s_th3);
+            let t_9c7283 = 4.0 * grad[1]
+                + d * -(3.0 * grad[3] * c_th1 + 2.0 * grad[4] * c_th2 + grad[5] * c_th3);
+            let w_dot = tangent[4] * (w_alpha * t_9b1de1 + w_sigma * t_1e3b3a)
                 + dth2
-                    * (w_sigma
-                        * (2.0 * grad[4] * d * m * z_dx * c_th2
-                            + grad[4] * z_dth3 * (t_a9aadf - t_029d97)
-                            + z_dth2 * t_565119
-                            + grad[4] * z_dth1 * (t_0cda1d - t_24fb88)
-                            + 2.0 * grad[4] * d * m * z_dy * s_th2)
-                        + w_beta
-                            * (z_dth2 * t_bfdbca
-                                + t_39af45
-                                + t_916f86
-                                + dth2 * z_dth3 * (t_a9aadf - t_029d97)
-                                + dth2 * z_dth1 * (t_0cda1d - t_24fb88))
-                        + w_alpha
-                            * (2.0 * grad[4] * d * m * dx * c_th2
-                                + dth2 * t_565119
-                                + 2.0 * grad[4] * d * m * dy * s_th2
-                                + grad[4] * dth3 * (t_a9aadf - t_029d97)
-                                + grad[4] * dth1 * (t_0cda1d - t_24fb88))
-                        + 0.5 * t_1d6e1c
-                        + 0.5
-                            * w_gamma
-                            * (z_dth2 * z_dth3 * (t_a9aadf - t_029d97)
-                                + z_dth2 * t_b6be9f
-                                + 2.0 * d * m * z_dth2 * z_dy * s_th2
-                                + z_dth1 * z_dth2 * (t_0cda1d - t_24fb88)
-                                + 2.0 * d * m * z_dth2 * z_dx * c_th2)
+                    * (m * (0.5
+                        * w_gamma
+                        * z_dth2
+                        * (2.0 * (d * d) * t_fc314f + 2.0 * d * t_f3eda5)
+                        + 0.5 * dth2 * t_cdd04a
+                        + w_beta * t_4a0770
+                        + w_alpha * (dth2 * t_f50702 + grad[4] * t_0d1909)
+                        + w_sigma * (z_dth2 * t_f50702 + grad[4] * t_b745d6))
                         + kp * s_th2)
-                + kp * dth0 * s_th0
                 + dth1
-                    * (0.5 * t_9a2aef
-                        + kp * s_th1
-                        + w_sigma
-                            * (grad[3] * z_dth3 * (t_1f9eb7 - t_58bffc)
-                                + 3.0 * grad[3] * d * m * z_dx * c_th1
-                                + grad[3] * z_dth2 * (t_24fb88 - t_0cda1d)
-                                + z_dth1 * t_59541f
-                                + 3.0 * grad[3] * d * m * z_dy * s_th1)
-                        + w_alpha
-                            * (3.0 * grad[3] * d * m * dy * s_th1
-                                + grad[3] * dth2 * (t_24fb88 - t_0cda1d)
-                                + 3.0 * grad[3] * d * m * dx * c_th1
-                                + dth1 * t_59541f
-                                + grad[3] * dth3 * (t_1f9eb7 - t_58bffc))
-                        + w_beta
-                            * (dth1 * z_dth2 * (t_24fb88 - t_0cda1d)
-                                + t_eff5a5
-                                + dth1 * z_dth3 * (t_1f9eb7 - t_58bffc)
-                                + t_ba113a
-                                + z_dth1 * t_92e696)
-                        + 0.5
-                            * w_gamma
-                            * (z_dth1 * z_dth2 * (t_24fb88 - t_0cda1d)
-                                + z_dth1 * z_dth3 * (t_1f9eb7 - t_58bffc)
-                                + 3.0 * d * m * z_dth1 * z_dy * s_th1
-                                + 3.0 * d * m * z_dth1 * z_dx * c_th1
-                                + z_dth1 * t_23d5d1))
-                + vdot[0]
-                    * (w_beta * t_ae563a
-                        + 0.5
-                            * (8.0 * m * dx
-                                + 4.0 * d * m * dth2 * s_th2
-                                + 6.0 * d * m * dth1 * s_th1
-                                + 2.0 * d * m * dth3 * s_th3)
-                        + w_alpha * t_34a765)
-                + (t_82ac3a - (t_11d724 + vdot[0] * t_34285d * inv_d + vdot[1] * t_05b94c * inv_d))
-                    * (0.5
-                        * (2.0 * dth1 * t_4429ad
-                            + 2.0 * d * m * dx * s_th3
-                            + 2.0 * dth3 * t_6154fb
-                            + 2.0 * dth2 * t_26c4c3
-                            - 2.0 * d * m * dy * c_th3)
-                        + w_alpha * t_35bb43
-                        + w_beta * t_62676b)
-                + zdot[2] * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
-                + (t_6727ba
-                    - (zdot[1] * t_8a3e25 * inv_d + t_b5e8f6 * inv_d + zdot[0] * t_3e2f4a * inv_d))
-                    * (w_beta * t_123c79
-                        + 0.5
-                            * w_gamma
-                            * (4.0 * d * m * z_dx * s_th2
-                                + 2.0 * z_dth3 * t_26c4c3
-                                + 2.0 * z_dth1 * t_4fe439
-                                + 2.0 * z_dth2 * t_5a72ba
-                                - 4.0 * d * m * z_dy * c_th2)
-                        + w_sigma * t_897620)
-                + kp * x * dx
+                    * (kp * s_th1
+                        + m * (w_beta * t_581729
+                            + 0.5 * dth1 * t_eb689f
+                            + 0.5
+                                * w_gamma
+                                * z_dth1
+                                * (2.0 * (d * d) * t_4d0bfd + 2.0 * d * t_ea9719)
+                            + w_sigma * (grad[3] * t_8e88b7 + z_dth1 * t_67ed4e)
+                            + w_alpha * (grad[3] * t_95dfa4 + dth1 * t_67ed4e)))
+                + kp * (dth0 * s_th0 + x * dx + y * dy)
                 + dth3
-                    * (w_alpha
-                        * (grad[5] * dth1 * (t_58bffc - t_1f9eb7)
-                            + dth3 * t_993767
-                            + grad[5] * d * m * dx * c_th3
-                            + grad[5] * d * m * dy * s_th3
-                            + grad[5] * dth2 * (t_029d97 - t_a9aadf))
-                        + w_sigma
-                            * (z_dth3 * t_993767
-                                + grad[5] * z_dth2 * (t_029d97 - t_a9aadf)
-                                + grad[5] * d * m * z_dy * s_th3
-                                + grad[5] * z_dth1 * (t_58bffc - t_1f9eb7)
-                                + grad[5] * d * m * z_dx * c_th3)
-                        + kp * s_th3
-                        + w_beta
-                            * (t_b08658
-                                + z_dth3 * t_fcf813
-                                + dth3 * z_dth1 * (t_58bffc - t_1f9eb7)
-                                + dth3 * z_dth2 * (t_029d97 - t_a9aadf)
-                                + t_7d2987)
-                        + 0.5
-                            * w_gamma
-                            * (d * m * z_dth3 * z_dx * c_th3
-                                + d * m * z_dth3 * z_dy * s_th3
-                                + z_dth3 * t_00c808
-                                + z_dth1 * z_dth3 * (t_58bffc - t_1f9eb7)
-                                + z_dth2 * z_dth3 * (t_029d97 - t_a9aadf))
-                        + 0.5 * t_5f0fc4)
-                + (vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d))
-                    * (w_beta * t_373776
+                    * (kp * s_th3
+                        + m * (w_beta * t_a69d6e
+                            + w_sigma * (z_dth3 * t_f3e325 + grad[5] * t_f12322)
+                            + 0.5 * dth3 * t_19c904
+                            + 0.5
+                                * w_gamma
+                                * z_dth3
+                                * (2.0 * d * t_7be574 + 2.0 * (d * d) * t_5f2b5e)
+                            + w_alpha * (dth3 * t_f3e325 + grad[5] * t_2aa229)))
+                + j * (zdot[2] * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0)
+                    + vdot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
+                    + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha))
+                + tangent[3] * (w_sigma * t_952dda + w_alpha * t_5c0458)
+                + ((w_beta * t_1e3b3a
+                    + w_alpha * t_7a8d86
+                    + 0.5
+                        * (2.0 * dth2 * t_5a72ba
+                            + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
+                                + d * d * (2.0 * dth3 * t_77c205 + 2.0 * dth1 * t_62d425))))
+                    * (t_8871a3
+                        - (vdot[0] * (s_th2 - s_th1 * t_dc7f48)
+                            + t_6da001
+                            + vdot[1] * (c_th1 * t_dc7f48 - c_th2)))
+                    + (0.5
+                        * w_gamma
+                        * (m * (d * d * (2.0 * z_dth2 * t_77c205 + 2.0 * z_dth1 * t_0cb26f)
+                            + d * (2.0 * z_dx * s_th3 - 2.0 * z_dy * c_th3))
+                            + 2.0 * z_dth3 * t_6154fb)
+                        + w_sigma * t_601e05
+                        + w_beta * t_292889)
+                        * (t_de2304 - (t_3744d2 + zdot[1] * t_655514 + zdot[0] * t_f4c69f))
+                    + (w_beta * t_952dda
+                        + w_alpha * t_5615e8
                         + 0.5
                             * (2.0 * dth1 * t_7dea4c
-                                + 2.0 * dth2 * t_4fe439
-                                + 2.0 * dth3 * t_4429ad
-                                + 6.0 * d * m * dx * s_th1
-                                - 6.0 * d * m * dy * c_th1)
-                        + w_alpha * t_afe431)
-                + zdot[0]
+                                + m * (d * (6.0 * dx * s_th1 - 6.0 * dy * c_th1)
+                                    + d * d * (2.0 * dth3 * t_0cb26f + 2.0 * dth2 * t_62d425))))
+                        * (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14))
+                    + (w_beta * t_5c0458
+                        + 0.5
+                            * w_gamma
+                            * (m * (d * d * (2.0 * z_dth3 * t_0cb26f + 2.0 * z_dth2 * t_62d425)
+                                + d * (6.0 * z_dx * s_th1 - 6.0 * z_dy * c_th1))
+                                + 2.0 * z_dth1 * t_7dea4c)
+                        + w_sigma * t_5615e8)
+                        * (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1))
+                    + (t_44214e - (vdot[0] * t_f4c69f + vdot[1] * t_655514 + t_700af9))
+                        * (0.5
+                            * (m * (d * d * (2.0 * dth1 * t_0cb26f + 2.0 * dth2 * t_77c205)
+                                + d * (2.0 * dx * s_th3 - 2.0 * dy * c_th3))
+                                + 2.0 * dth3 * t_6154fb)
+                            + w_beta * t_b5bf35
+                            + w_alpha * t_601e05)
+                    + (w_sigma * t_7a8d86
+                        + 0.5
+                            * w_gamma
+                            * (m * (d * d * (2.0 * z_dth3 * t_77c205 + 2.0 * z_dth1 * t_62d425)
+                                + d * (4.0 * z_dx * s_th2 - 4.0 * z_dy * c_th2))
+                                + 2.0 * z_dth2 * t_5a72ba)
+                        + w_beta * t_9b1de1)
+                        * (t_510c5d
+                            - (zdot[0] * (s_th2 - s_th1 * t_dc7f48)
+                                + t_39fac9
+                                + zdot[1] * (c_th1 * t_dc7f48 - c_th2))))
+                    * inv_d
+                + tangent[5] * (w_alpha * t_292889 + w_sigma * t_b5bf35)
+                + m * (zdot[0]
                     * (0.5
                         * w_gamma
-                        * (8.0 * m * z_dx
-                            + 2.0 * d * m * z_dth3 * s_th3
-                            + 4.0 * d * m * z_dth2 * s_th2
-                            + 6.0 * d * m * z_dth1 * s_th1)
-                        + w_beta * t_0e9be0
-                        + w_sigma * t_34a765);
+                        * (8.0 * z_dx
+                            + d * (4.0 * z_dth2 * s_th2
+                                + 2.0 * z_dth3 * s_th3
+                                + 6.0 * z_dth1 * s_th1))
+                        + w_sigma * t_490374
+                        + w_beta * t_d4f74f)
+                    + tangent[1] * (w_alpha * t_84ebc4 + w_sigma * t_f35428)
+                    + zdot[1]
+                        * (w_sigma * t_9c7283
+                            + 0.5
+                                * w_gamma
+                                * (d * -(6.0 * z_dth1 * c_th1
+                                    + 2.0 * z_dth3 * c_th3
+                                    + 4.0 * z_dth2 * c_th2)
+                                    + 8.0 * z_dy)
+                            + w_beta * t_84ebc4)
+                    + tangent[0] * (w_alpha * t_d4f74f + w_sigma * t_cbb4c1)
+                    + vdot[1]
+                        * (0.5
+                            * (d * -(2.0 * dth3 * c_th3
+                                + 4.0 * dth2 * c_th2
+                                + 6.0 * dth1 * c_th1)
+                                + 8.0 * dy)
+                            + w_beta * t_f35428
+                            + w_alpha * t_9c7283)
+                    + vdot[0]
+                        * (w_beta * t_cbb4c1
+                            + 0.5
+                                * (8.0 * dx
+                                    + d * (6.0 * dth1 * s_th1
+                                        + 4.0 * dth2 * s_th2
+                                        + 2.0 * dth3 * s_th3))
+                            + w_alpha * t_490374));
             let w = 0.5
-                * (dth3 * t_01da42
-                    + dth1 * t_30f183
-                    + j * (dth0 * dth0)
-                    + dx * t_0e9be0
-                    + dy * t_8abc9f
-                    + dth2 * t_123c79)
+                * w_gamma
+                * (m * (z_dy * t_f35428 + z_dx * t_cbb4c1)
+                    + z_dth1 * t_952dda
+                    + j * (z_dth0 * z_dth0)
+                    + z_dth2 * t_1e3b3a
+                    + z_dth3 * t_b5bf35)
                 + w_sigma
-                    * (z_dth1 * t_afe431
-                        + z_dth3 * t_35bb43
-                        + z_dx * t_34a765
-                        + z_dth2 * t_897620
-                        + z_dy * t_a0af7a
-                        + grad[2] * j * z_dth0)
-                + w_alpha
-                    * (dth2 * t_897620
-                        + dy * t_a0af7a
-                        + dth3 * t_35bb43
-                        + dth1 * t_afe431
-                        + grad[2] * j * dth0
-                        + dx * t_34a765)
-                + w_beta
-                    * (z_dth3 * t_01da42
-                        + z_dx * t_0e9be0
-                        + z_dy * t_8abc9f
-                        + z_dth1 * t_30f183
-                        + j * dth0 * z_dth0
-                        + z_dth2 * t_123c79)
+                    * (m * (z_dx * t_490374 + z_dy * t_9c7283)
+                        + grad[2] * j * z_dth0
+                        + z_dth3 * t_601e05
+                        + z_dth1 * t_5615e8
+                        + z_dth2 * t_7a8d86)
                 + 0.5
-                    * w_gamma
-                    * (j * (z_dth0 * z_dth0)
-                        + z_dy * t_fe10c2
-                        + z_dth1 * t_373776
-                        + z_dth3 * t_62676b
-                        + z_dx * t_ae563a
-                        + z_dth2 * t_f6978a)
+                    * (m * (dx * t_d4f74f + dy * t_84ebc4)
+                        + dth1 * t_5c0458
+                        + j * (dth0 * dth0)
+                        + dth2 * t_9b1de1
+                        + dth3 * t_292889)
+                + w_beta
+                    * (z_dth1 * t_5c0458
+                        + z_dth2 * t_9b1de1
+                        + z_dth3 * t_292889
+                        + m * (z_dx * t_d4f74f + z_dy * t_84ebc4)
+                        + j * dth0 * z_dth0)
+                + w_alpha
+                    * (dth3 * t_601e05
+                        + grad[2] * j * dth0
+                        + m * (dx * t_490374 + dy * t_9c7283)
+                        + dth1 * t_5615e8
+                        + dth2 * t_7a8d86)
                 + kp * (4.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th0 + c_th1));
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
             Ok((w_dot, w))
@@ -3927,7 +3695,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (6-vector), `Av` (4-vector), `Az` (4-vector).
         ///
-        /// Cost: 173 add, 372 mul, 48 div, 8 trig (897); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 173 add, 279 mul, 15 div, 8 trig (672); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -3966,75 +3734,68 @@ pub mod ntrailer3 {
             let inv_d = 1.0 / d;
 
             let (s_th1, c_th1) = th1.sin_cos();
-            let (s_th2, c_th2) = th2.sin_cos();
-            let t_4fe439 = 2.0 * m * (d * d) * s_th2 * s_th1 + 2.0 * m * (d * d) * c_th2 * c_th1;
-            let (s_th3, c_th3) = th3.sin_cos();
-            let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
-            let t_26c4c3 = m * (d * d) * s_th2 * s_th3 + m * (d * d) * c_th3 * c_th2;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_48c1c1 = 2.0 * d * m * s_th2
-                - (s_th1 * t_4fe439 * inv_d
-                    + t_34285d * t_26c4c3 * inv_d
-                    + t_5a72ba * t_3e2f4a * inv_d);
-            let t_4429ad = m * (d * d) * c_th3 * c_th1 + m * (d * d) * s_th1 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_164e76 = 3.0 * d * m * s_th1
-                - (t_3e2f4a * t_4fe439 * inv_d
-                    + t_34285d * t_4429ad * inv_d
-                    + s_th1 * t_7dea4c * inv_d);
+            let (s_th3, c_th3) = th3.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
+            let t_8a449e = d
+                * m
+                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+                - s_th1 * t_7dea4c * inv_d;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+                - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let t_6154fb = j + m * (d * d);
-            let t_83fdd4 = d * m * s_th3
-                - (s_th1 * t_4429ad * inv_d
-                    + t_3e2f4a * t_26c4c3 * inv_d
-                    + t_34285d * t_6154fb * inv_d);
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
-            let t_c00ed4 = c_th1 * t_7dea4c * inv_d
-                - (t_4429ad * t_05b94c * inv_d + 3.0 * d * m * c_th1 + t_8a3e25 * t_4fe439 * inv_d);
-            let t_af700c = c_th1 * t_4429ad * inv_d
-                - (t_6154fb * t_05b94c * inv_d + d * m * c_th3 + t_26c4c3 * t_8a3e25 * inv_d);
-            let t_3b10d0 = c_th1 * t_4fe439 * inv_d
-                - (t_5a72ba * t_8a3e25 * inv_d + t_26c4c3 * t_05b94c * inv_d + 2.0 * d * m * c_th2);
-            let t_120c3c = 3.0 * m * s_th1 * c_th1;
+            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_135271 = c_th1 * t_7dea4c * inv_d
+                + d * m
+                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
+            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
+            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_a4f01e = 3.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        4.0 * m
-                            - (3.0 * m * (s_th1 * s_th1)
-                                + t_48c1c1 * t_3e2f4a * inv_d
-                                + s_th1 * t_164e76 * inv_d
-                                + m * s_th3 * t_34285d
-                                + 2.0 * m * s_th2 * t_3e2f4a
-                                + t_34285d * t_83fdd4 * inv_d),
-                        t_120c3c
-                            - (s_th1 * t_c00ed4 * inv_d
-                                + 2.0 * m * s_th2 * t_8a3e25
-                                + t_34285d * t_af700c * inv_d
-                                + m * s_th3 * t_05b94c
-                                + t_3b10d0 * t_3e2f4a * inv_d),
+                        -(s_th1 * t_8a449e
+                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
+                            + t_f4c69f * t_2c62c4)
+                            * inv_d
+                            + m * (4.0
+                                - (s_th3 * t_f4c69f
+                                    + 3.0 * (s_th1 * s_th1)
+                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
+                        -(s_th1 * t_135271
+                            + t_f4c69f * t_0e57a5
+                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
+                            * inv_d
+                            + m * (t_a4f01e
+                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th3 * t_34285d
-                            + 2.0 * m * c_th2 * t_3e2f4a
-                            + t_120c3c
-                            + c_th1 * t_164e76 * inv_d
-                            - (t_48c1c1 * t_8a3e25 * inv_d + t_83fdd4 * t_05b94c * inv_d),
-                        2.0 * m * c_th2 * t_8a3e25
-                            + c_th1 * t_c00ed4 * inv_d
-                            + 4.0 * m
-                            + m * c_th3 * t_05b94c
-                            - (t_3b10d0 * t_8a3e25 * inv_d
-                                + 3.0 * m * (c_th1 * c_th1)
-                                + t_af700c * t_05b94c * inv_d),
+                        m * (c_th3 * t_f4c69f
+                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                            + t_a4f01e)
+                            + (c_th1 * t_8a449e
+                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                                * inv_d,
+                        (c_th1 * t_135271
+                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
+                            * inv_d
+                            + m * (4.0
+                                + c_th3 * t_655514
+                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                - 3.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -4046,110 +3807,95 @@ pub mod ntrailer3 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a * inv_d
-                        + s_th1 * s_th1 * inv_d
-                        + s_th3 * t_34285d * inv_d),
-                    y + s_th1 * c_th1 * inv_d
-                        - (s_th3 * t_05b94c * inv_d + s_th2 * t_8a3e25 * inv_d),
+                    x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
+                        * inv_d,
+                    y + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514))
+                        * inv_d,
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_01da42 = dth1 * t_4429ad + d * m * dx * s_th3 + dth2 * t_26c4c3 + dth3 * t_6154fb
-                - d * m * dy * c_th3;
-            let t_30f183 =
-                dth2 * t_4fe439 + 3.0 * d * m * dx * s_th1 + dth1 * t_7dea4c + dth3 * t_4429ad
-                    - 3.0 * d * m * dy * c_th1;
-            let t_0e9be0 = d * m * dth3 * s_th3
-                + 3.0 * d * m * dth1 * s_th1
-                + 2.0 * d * m * dth2 * s_th2
-                + 4.0 * m * dx;
-            let t_8abc9f = 4.0 * m * dy
-                - (2.0 * d * m * dth2 * c_th2 + 3.0 * d * m * dth1 * c_th1 + d * m * dth3 * c_th3);
-            let t_123c79 =
-                dth1 * t_4fe439 + dth2 * t_5a72ba + dth3 * t_26c4c3 + 2.0 * d * m * dx * s_th2
-                    - 2.0 * d * m * dy * c_th2;
-            let t_1146c1 = -(grad[1] * t_05b94c * inv_d + grad[0] * t_34285d * inv_d);
-            let t_9ce6df = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
-            let t_072d9b = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
-            let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
-            let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);
+            let t_d4f74f = d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx;
+            let t_84ebc4 = 4.0 * dy + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1);
+            let t_5c0458 = dth1 * t_7dea4c
+                + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425));
+            let t_9b1de1 = dth2 * t_5a72ba
+                + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2));
+            let t_292889 = m
+                * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205) + d * (dx * s_th3 - dy * c_th3))
+                + dth3 * t_6154fb;
+            let t_ab33fb = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_70a88f =
+                -(grad[0] * (s_th2 - s_th1 * t_dc7f48) + grad[1] * (c_th1 * t_dc7f48 - c_th2));
+            let t_9edea0 = -(grad[0] * t_f4c69f + grad[1] * t_655514);
+            let t_a03f8a = c_th1 * c_th1 + s_th1 * s_th1;
+            let t_87b134 = c_th2 * c_th2 + s_th2 * s_th2;
+            let t_791ee1 = c_th3 * c_th3 + s_th3 * s_th3;
             let v_2 = 4.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th0 + c_th1);
             let kinetic = 0.5
-                * (dth3 * t_01da42
-                    + dth1 * t_30f183
+                * (m * (dx * t_d4f74f + dy * t_84ebc4)
+                    + dth1 * t_5c0458
                     + j * (dth0 * dth0)
-                    + dx * t_0e9be0
-                    + dy * t_8abc9f
-                    + dth2 * t_123c79);
+                    + dth2 * t_9b1de1
+                    + dth3 * t_292889);
             let gamma_2 = SVector::from([
-                -(ki * (2.0 * d * m * z_dth2 * s_th2
-                    + 3.0 * d * m * z_dth1 * s_th1
-                    + d * m * z_dth3 * s_th3
-                    + 4.0 * m * z_dx)
-                    + kd * t_0e9be0
-                    + kp * (4.0 * grad[0] * m
-                        + d * m * s_th3 * t_1146c1
-                        + 2.0 * d * m * s_th2 * t_9ce6df
-                        + 3.0 * d * m * s_th1 * t_072d9b)),
-                -(ki * (4.0 * m * z_dy
-                    - (3.0 * d * m * z_dth1 * c_th1
-                        + 2.0 * d * m * z_dth2 * c_th2
-                        + d * m * z_dth3 * c_th3))
-                    + kp * (4.0 * grad[1] * m
-                        - (d * m * c_th3 * t_1146c1
-                            + 3.0 * d * m * c_th1 * t_072d9b
-                            + 2.0 * d * m * c_th2 * t_9ce6df))
-                    + kd * t_8abc9f),
-                -(grad[2] * kp * j + ki * j * z_dth0 + kd * j * dth0),
-                -(kd * t_30f183
-                    + ki * (z_dth3 * t_4429ad
-                        + 3.0 * d * m * z_dx * s_th1
-                        + z_dth1 * t_7dea4c
-                        + z_dth2 * t_4fe439
-                        - 3.0 * d * m * z_dy * c_th1)
-                    + kp * (3.0 * grad[0] * d * m * s_th1
-                        + t_4429ad * t_1146c1
-                        + t_072d9b * t_7dea4c
-                        + t_9ce6df * t_4fe439
-                        - 3.0 * grad[1] * d * m * c_th1)),
-                -(kp * (t_26c4c3 * t_1146c1
-                    + t_072d9b * t_4fe439
-                    + 2.0 * grad[0] * d * m * s_th2
-                    + t_5a72ba * t_9ce6df
-                    - 2.0 * grad[1] * d * m * c_th2)
-                    + ki * (z_dth1 * t_4fe439
-                        + z_dth3 * t_26c4c3
-                        + z_dth2 * t_5a72ba
-                        + 2.0 * d * m * z_dx * s_th2
-                        - 2.0 * d * m * z_dy * c_th2)
-                    + kd * t_123c79),
-                -(kp * (t_072d9b * t_4429ad
-                    + t_6154fb * t_1146c1
-                    + t_9ce6df * t_26c4c3
-                    + grad[0] * d * m * s_th3
-                    - grad[1] * d * m * c_th3)
-                    + kd * t_01da42
-                    + ki * (d * m * z_dx * s_th3
-                        + z_dth1 * t_4429ad
-                        + z_dth2 * t_26c4c3
-                        + z_dth3 * t_6154fb
-                        - d * m * z_dy * c_th3)),
+                -(m * (ki
+                    * (4.0 * z_dx
+                        + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2))
+                    + kp * (3.0 * s_th1 * t_ab33fb
+                        + 2.0 * s_th2 * t_70a88f
+                        + 4.0 * grad[0]
+                        + s_th3 * t_9edea0)
+                    + kd * t_d4f74f)),
+                -(m * (kd * t_84ebc4
+                    + ki * (d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
+                        + 4.0 * z_dy)
+                    + kp * (4.0 * grad[1]
+                        - (3.0 * c_th1 * t_ab33fb + c_th3 * t_9edea0 + 2.0 * c_th2 * t_70a88f)))),
+                -(j * (kd * dth0 + grad[2] * kp + ki * z_dth0)),
+                -(kp * (t_ab33fb * t_7dea4c * inv_d
+                    + d * m
+                        * (t_62d425 * t_70a88f + t_0cb26f * t_9edea0 + 3.0 * grad[0] * s_th1
+                            - 3.0 * grad[1] * c_th1))
+                    + kd * t_5c0458
+                    + ki * (m
+                        * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
+                            + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
+                        + z_dth1 * t_7dea4c)),
+                -(kp * (d
+                    * m
+                    * (t_ab33fb * t_62d425 + 2.0 * grad[0] * s_th2 + t_9edea0 * t_77c205
+                        - 2.0 * grad[1] * c_th2)
+                    + t_5a72ba * t_70a88f * inv_d)
+                    + kd * t_9b1de1
+                    + ki * (m
+                        * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
+                            + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
+                        + z_dth2 * t_5a72ba)),
+                -(kd * t_292889
+                    + kp * (t_6154fb * t_9edea0 * inv_d
+                        + d * m
+                            * (t_0cb26f * t_ab33fb + grad[0] * s_th3 + t_77c205 * t_70a88f
+                                - grad[1] * c_th3))
+                    + ki * (z_dth3 * t_6154fb
+                        + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
+                            + d * (z_dx * s_th3 - z_dy * c_th3)))),
             ]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
-                dx * s_th1 + dth1 * t_6e457c - dy * c_th1,
-                dth2 * t_a597d2 + dth1 * t_58fe85 + dx * s_th2 - dy * c_th2,
-                dx * s_th3 + dth1 * t_4769e0 + dth2 * t_640e53 + dth3 * t_4d84ee - dy * c_th3,
+                dx * s_th1 + d * dth1 * t_a03f8a - dy * c_th1,
+                d * (dth1 * t_dc7f48 + dth2 * t_87b134) + dx * s_th2 - dy * c_th2,
+                dx * s_th3 + d * (dth1 * t_0cb26f + dth2 * t_77c205 + dth3 * t_791ee1) - dy * c_th3,
             ]);
             let az = SVector::from([
                 z_dx * s_th0 - z_dy * c_th0,
-                z_dth1 * t_6e457c + z_dx * s_th1 - z_dy * c_th1,
-                z_dth1 * t_58fe85 + z_dx * s_th2 + z_dth2 * t_a597d2 - z_dy * c_th2,
-                z_dth1 * t_4769e0 + z_dth2 * t_640e53 + z_dx * s_th3 + z_dth3 * t_4d84ee
+                z_dx * s_th1 + d * z_dth1 * t_a03f8a - z_dy * c_th1,
+                z_dx * s_th2 + d * (z_dth1 * t_dc7f48 + z_dth2 * t_87b134) - z_dy * c_th2,
+                d * (z_dth3 * t_791ee1 + z_dth2 * t_77c205 + z_dth1 * t_0cb26f) + z_dx * s_th3
                     - z_dy * c_th3,
             ]);
             finite(

@@ -110,7 +110,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `G` (8×8).
         ///
-        /// Cost: 20 add, 111 mul, 10 trig (331).
+        /// Cost: 20 add, 91 mul, 10 trig (311).
         pub fn metric(&self, q: &[f64; 8]) -> SMatrix<f64, 8, 8> {
             let th1 = q[3];
             let th2 = q[4];
@@ -131,16 +131,16 @@ pub mod ntrailer5 {
             let t_0291aa = 2.0 * d * m * s_th4;
             let (s_th5, c_th5) = th5.sin_cos();
             let t_056494 = d * m * s_th5;
-            let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
-            let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
-            let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
-            let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
-            let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
-            let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
-            let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
-            let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
-            let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
-            let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
+            let t_1ea8fb = m * (d * d) * (4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1);
+            let t_c4e094 = m * (d * d) * (3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1);
+            let t_60efab = m * (d * d) * (2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1);
+            let t_191460 = m * (d * d) * (c_th5 * c_th1 + s_th1 * s_th5);
+            let t_532f90 = m * (d * d) * (3.0 * c_th3 * c_th2 + 3.0 * s_th2 * s_th3);
+            let t_27345f = m * (d * d) * (2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2);
+            let t_986127 = m * (d * d) * (c_th5 * c_th2 + s_th2 * s_th5);
+            let t_9b16ba = m * (d * d) * (2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4);
+            let t_c4855d = m * (d * d) * (s_th3 * s_th5 + c_th5 * c_th3);
+            let t_114247 = m * (d * d) * (s_th4 * s_th5 + c_th5 * c_th4);
             rows([
                 [
                     6.0 * m,
@@ -168,49 +168,49 @@ pub mod ntrailer5 {
                     -(5.0 * d * m * c_th1),
                     0.0,
                     j + 5.0 * m * (d * d),
-                    t_f49380,
-                    t_aabb0e,
-                    t_737b8f,
-                    t_db889f,
+                    t_1ea8fb,
+                    t_c4e094,
+                    t_60efab,
+                    t_191460,
                 ],
                 [
                     t_a413a7,
                     -(4.0 * d * m * c_th2),
                     0.0,
-                    t_f49380,
+                    t_1ea8fb,
                     j + 4.0 * m * (d * d),
-                    t_f6eef1,
-                    t_371989,
-                    t_7ed03a,
+                    t_532f90,
+                    t_27345f,
+                    t_986127,
                 ],
                 [
                     t_17c60d,
                     -(3.0 * d * m * c_th3),
                     0.0,
-                    t_aabb0e,
-                    t_f6eef1,
+                    t_c4e094,
+                    t_532f90,
                     j + 3.0 * m * (d * d),
-                    t_f5b38b,
-                    t_17f952,
+                    t_9b16ba,
+                    t_c4855d,
                 ],
                 [
                     t_0291aa,
                     -(2.0 * d * m * c_th4),
                     0.0,
-                    t_737b8f,
-                    t_371989,
-                    t_f5b38b,
+                    t_60efab,
+                    t_27345f,
+                    t_9b16ba,
                     j + 2.0 * m * (d * d),
-                    t_18606d,
+                    t_114247,
                 ],
                 [
                     t_056494,
                     -(d * m * c_th5),
                     0.0,
-                    t_db889f,
-                    t_7ed03a,
-                    t_17f952,
-                    t_18606d,
+                    t_191460,
+                    t_986127,
+                    t_c4855d,
+                    t_114247,
                     j + m * (d * d),
                 ],
             ])
@@ -220,7 +220,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `Gamma_vv` (8-vector).
         ///
-        /// Cost: 123 add, 386 mul, 10 trig (709).
+        /// Cost: 93 add, 227 mul, 10 trig (520).
         pub fn coriolis(&self, q: &[f64; 8], v: &[f64; 8]) -> SVector<f64, 8> {
             let th1 = q[3];
             let th2 = q[4];
@@ -238,147 +238,131 @@ pub mod ntrailer5 {
             let m = self.m;
 
             let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th5, c_th5) = th5.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
             let (s_th3, c_th3) = th3.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let (s_th4, c_th4) = th4.sin_cos();
-            let (s_th5, c_th5) = th5.sin_cos();
-            let t_15e81d = m * (d * d) * c_th5 * s_th1;
-            let t_3fefdc = m * (d * d) * s_th5 * c_th1;
-            let t_d09b75 = dth1 * (t_3fefdc - t_15e81d) + dth5 * (t_15e81d - t_3fefdc);
-            let t_4b7f0d = 3.0 * m * (d * d) * s_th3 * c_th1;
-            let t_740575 = 3.0 * m * (d * d) * c_th3 * s_th1;
-            let t_031862 = dth1 * (t_4b7f0d - t_740575) + dth3 * (t_740575 - t_4b7f0d);
-            let t_e5e5f6 = 4.0 * m * (d * d) * s_th1 * c_th2;
-            let t_2bba1a = 4.0 * m * (d * d) * s_th2 * c_th1;
-            let t_e828c3 = dth2 * (t_e5e5f6 - t_2bba1a) + dth1 * (t_2bba1a - t_e5e5f6);
-            let t_6c3a8a = 2.0 * m * (d * d) * s_th4 * c_th1;
-            let t_ea7b0f = 2.0 * m * (d * d) * c_th4 * s_th1;
-            let t_f5458e = dth4 * (t_ea7b0f - t_6c3a8a) + dth1 * (t_6c3a8a - t_ea7b0f);
-            let t_48364b = 3.0 * m * (d * d) * s_th2 * c_th3;
-            let t_ad2976 = 3.0 * m * (d * d) * s_th3 * c_th2;
-            let t_8e06cb = dth3 * (t_48364b - t_ad2976) + dth2 * (t_ad2976 - t_48364b);
-            let t_714ad9 = m * (d * d) * s_th5 * c_th2;
-            let t_8b12b4 = m * (d * d) * s_th2 * c_th5;
-            let t_1ec92d = dth2 * (t_714ad9 - t_8b12b4) + dth5 * (t_8b12b4 - t_714ad9);
-            let t_f78b8e = 2.0 * m * (d * d) * s_th4 * c_th2;
-            let t_1a2fd3 = 2.0 * m * (d * d) * s_th2 * c_th4;
-            let t_57688b = dth4 * (t_1a2fd3 - t_f78b8e) + dth2 * (t_f78b8e - t_1a2fd3);
-            let t_193946 = 2.0 * m * (d * d) * s_th4 * c_th3;
-            let t_45d4f2 = 2.0 * m * (d * d) * c_th4 * s_th3;
-            let t_7e33ee = dth4 * (t_45d4f2 - t_193946) + dth3 * (t_193946 - t_45d4f2);
-            let t_330377 = m * (d * d) * c_th5 * s_th3;
-            let t_ba0385 = m * (d * d) * c_th3 * s_th5;
-            let t_3260b4 = dth3 * (t_ba0385 - t_330377) + dth5 * (t_330377 - t_ba0385);
-            let t_aba66f = m * (d * d) * c_th4 * s_th5;
-            let t_8efd48 = m * (d * d) * s_th4 * c_th5;
-            let t_f5e6e0 = dth4 * (t_aba66f - t_8efd48) + dth5 * (t_8efd48 - t_aba66f);
+            let t_933eab = 4.0 * s_th2 * c_th1;
+            let t_f5154e = 4.0 * s_th1 * c_th2;
+            let t_e7e7a6 = dth2 * (t_f5154e - t_933eab) + dth1 * (t_933eab - t_f5154e);
+            let t_cfd769 = 2.0 * s_th4 * c_th1;
+            let t_1e9217 = 2.0 * c_th4 * s_th1;
+            let t_fb0f08 = dth1 * (t_cfd769 - t_1e9217) + dth4 * (t_1e9217 - t_cfd769);
+            let t_299ab8 = s_th5 * c_th1 - c_th5 * s_th1;
+            let t_b9b8ab = c_th5 * s_th1 - s_th5 * c_th1;
+            let t_c1103d = dth1 * t_299ab8 + dth5 * t_b9b8ab;
+            let t_af85d6 = 3.0 * s_th3 * c_th1;
+            let t_a8f548 = 3.0 * c_th3 * s_th1;
+            let t_d19a9f = dth1 * (t_af85d6 - t_a8f548) + dth3 * (t_a8f548 - t_af85d6);
+            let t_407fea = 3.0 * s_th3 * c_th2;
+            let t_473a96 = 3.0 * s_th2 * c_th3;
+            let t_958502 = 2.0 * s_th2 * c_th4;
+            let t_95394a = 2.0 * s_th4 * c_th2;
+            let t_b8d702 = s_th5 * c_th2 - s_th2 * c_th5;
+            let t_6a4a56 = dth2 * (t_407fea - t_473a96) + dth3 * (t_473a96 - t_407fea);
+            let t_734f74 = s_th2 * c_th5 - s_th5 * c_th2;
+            let t_6d1479 = dth5 * t_734f74 + dth2 * t_b8d702;
+            let t_6406df = dth4 * (t_958502 - t_95394a) + dth2 * (t_95394a - t_958502);
+            let t_f9aa00 = 2.0 * s_th4 * c_th3;
+            let t_e5db2f = 2.0 * c_th4 * s_th3;
+            let t_e96fcf = c_th3 * s_th5 - c_th5 * s_th3;
+            let t_0fd1e0 = dth4 * (t_e5db2f - t_f9aa00) + dth3 * (t_f9aa00 - t_e5db2f);
+            let t_a7427b = c_th5 * s_th3 - c_th3 * s_th5;
+            let t_499246 = dth3 * t_e96fcf + dth5 * t_a7427b;
+            let t_609af0 = c_th4 * s_th5 - s_th4 * c_th5;
+            let t_278488 = s_th4 * c_th5 - c_th4 * s_th5;
+            let t_c6cc23 = dth4 * t_609af0 + dth5 * t_278488;
             SVector::from([
-                0.5 * (8.0 * d * m * (dth2 * dth2) * c_th2
-                    + 6.0 * d * m * (dth3 * dth3) * c_th3
-                    + 10.0 * d * m * (dth1 * dth1) * c_th1
-                    + 4.0 * d * m * (dth4 * dth4) * c_th4
-                    + 2.0 * d * m * (dth5 * dth5) * c_th5),
-                0.5 * (8.0 * d * m * (dth2 * dth2) * s_th2
-                    + 4.0 * d * m * (dth4 * dth4) * s_th4
-                    + 2.0 * d * m * (dth5 * dth5) * s_th5
-                    + 10.0 * d * m * (dth1 * dth1) * s_th1
-                    + 6.0 * d * m * (dth3 * dth3) * s_th3),
+                0.5 * d
+                    * m
+                    * (8.0 * (dth2 * dth2) * c_th2
+                        + 2.0 * (dth5 * dth5) * c_th5
+                        + 4.0 * (dth4 * dth4) * c_th4
+                        + 6.0 * (dth3 * dth3) * c_th3
+                        + 10.0 * (dth1 * dth1) * c_th1),
+                0.5 * d
+                    * m
+                    * (6.0 * (dth3 * dth3) * s_th3
+                        + 2.0 * (dth5 * dth5) * s_th5
+                        + 8.0 * (dth2 * dth2) * s_th2
+                        + 10.0 * (dth1 * dth1) * s_th1
+                        + 4.0 * (dth4 * dth4) * s_th4),
                 0.0,
-                0.5 * (10.0 * d * m * dth1 * dy * s_th1
-                    + 2.0 * dth5 * t_d09b75
-                    + 2.0 * dth3 * t_031862
-                    + 2.0 * dth2 * t_e828c3
-                    + 10.0 * d * m * dth1 * dx * c_th1
-                    + 2.0 * dth4 * t_f5458e
-                    - (5.0 * d * m * dth1 * dy * s_th1
-                        + 5.0 * d * m * dth1 * dx * c_th1
-                        + dth1 * dth2 * (t_2bba1a - t_e5e5f6)
-                        + dth1 * dth5 * (t_3fefdc - t_15e81d)
-                        + dth1 * dth4 * (t_6c3a8a - t_ea7b0f)
+                0.5 * m
+                    * (d * d
+                        * (2.0 * dth2 * t_e7e7a6
+                            + 2.0 * dth4 * t_fb0f08
+                            + 2.0 * dth5 * t_c1103d
+                            + 2.0 * dth3 * t_d19a9f)
                         + dth1
-                            * (dth2 * (t_2bba1a - t_e5e5f6)
-                                + dth3 * (t_4b7f0d - t_740575)
-                                + 5.0 * d * m * dy * s_th1
-                                + dth5 * (t_3fefdc - t_15e81d)
-                                + 5.0 * d * m * dx * c_th1
-                                + dth4 * (t_6c3a8a - t_ea7b0f))
-                        + dth1 * dth3 * (t_4b7f0d - t_740575))),
-                0.5 * (2.0 * dth3 * t_8e06cb
-                    + 2.0 * dth1 * t_e828c3
-                    + 8.0 * d * m * dth2 * dx * c_th2
-                    + 8.0 * d * m * dth2 * dy * s_th2
-                    + 2.0 * dth5 * t_1ec92d
-                    + 2.0 * dth4 * t_57688b
-                    - (dth2 * dth5 * (t_714ad9 - t_8b12b4)
-                        + 4.0 * d * m * dth2 * dy * s_th2
-                        + dth2
-                            * (dth1 * (t_e5e5f6 - t_2bba1a)
-                                + 4.0 * d * m * dy * s_th2
-                                + dth3 * (t_ad2976 - t_48364b)
-                                + dth4 * (t_f78b8e - t_1a2fd3)
-                                + 4.0 * d * m * dx * c_th2
-                                + dth5 * (t_714ad9 - t_8b12b4))
-                        + dth2 * dth4 * (t_f78b8e - t_1a2fd3)
-                        + 4.0 * d * m * dth2 * dx * c_th2
-                        + dth2 * dth3 * (t_ad2976 - t_48364b)
-                        + dth1 * dth2 * (t_e5e5f6 - t_2bba1a))),
-                0.5 * (2.0 * dth2 * t_8e06cb
-                    + 6.0 * d * m * dth3 * dy * s_th3
-                    + 2.0 * dth1 * t_031862
-                    + 2.0 * dth4 * t_7e33ee
-                    + 6.0 * d * m * dth3 * dx * c_th3
-                    + 2.0 * dth5 * t_3260b4
-                    - (3.0 * d * m * dth3 * dy * s_th3
-                        + dth3 * dth4 * (t_193946 - t_45d4f2)
-                        + dth3 * dth5 * (t_ba0385 - t_330377)
-                        + 3.0 * d * m * dth3 * dx * c_th3
-                        + dth2 * dth3 * (t_48364b - t_ad2976)
-                        + dth1 * dth3 * (t_740575 - t_4b7f0d)
-                        + dth3
-                            * (dth5 * (t_ba0385 - t_330377)
-                                + dth4 * (t_193946 - t_45d4f2)
-                                + dth2 * (t_48364b - t_ad2976)
-                                + 3.0 * d * m * dy * s_th3
-                                + dth1 * (t_740575 - t_4b7f0d)
-                                + 3.0 * d * m * dx * c_th3))),
-                0.5 * (4.0 * d * m * dth4 * dx * c_th4
-                    + 2.0 * dth1 * t_f5458e
-                    + 2.0 * dth5 * t_f5e6e0
-                    + 2.0 * dth3 * t_7e33ee
-                    + 4.0 * d * m * dth4 * dy * s_th4
-                    + 2.0 * dth2 * t_57688b
-                    - (2.0 * d * m * dth4 * dy * s_th4
+                            * (d * (10.0 * dx * c_th1 + 10.0 * dy * s_th1)
+                                - (2.0
+                                    * (d * d)
+                                    * (dth4 * (t_cfd769 - t_1e9217)
+                                        + dth3 * (t_af85d6 - t_a8f548)
+                                        + dth2 * (t_933eab - t_f5154e)
+                                        + dth5 * t_299ab8)
+                                    + 2.0 * d * (5.0 * dy * s_th1 + 5.0 * dx * c_th1)))),
+                0.5 * m
+                    * (dth2
+                        * (d * (8.0 * dx * c_th2 + 8.0 * dy * s_th2)
+                            - (2.0
+                                * (d * d)
+                                * (dth3 * (t_407fea - t_473a96)
+                                    + dth1 * (t_f5154e - t_933eab)
+                                    + dth4 * (t_95394a - t_958502)
+                                    + dth5 * t_b8d702)
+                                + 2.0 * d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2)))
+                        + d * d
+                            * (2.0 * dth3 * t_6a4a56
+                                + 2.0 * dth1 * t_e7e7a6
+                                + 2.0 * dth5 * t_6d1479
+                                + 2.0 * dth4 * t_6406df)),
+                0.5 * m
+                    * (dth3
+                        * (d * (6.0 * dy * s_th3 + 6.0 * dx * c_th3)
+                            - (2.0
+                                * (d * d)
+                                * (dth4 * (t_f9aa00 - t_e5db2f)
+                                    + dth2 * (t_473a96 - t_407fea)
+                                    + dth1 * (t_a8f548 - t_af85d6)
+                                    + dth5 * t_e96fcf)
+                                + 2.0 * d * (3.0 * dx * c_th3 + 3.0 * dy * s_th3)))
+                        + d * d
+                            * (2.0 * dth1 * t_d19a9f
+                                + 2.0 * dth4 * t_0fd1e0
+                                + 2.0 * dth2 * t_6a4a56
+                                + 2.0 * dth5 * t_499246)),
+                0.5 * m
+                    * (d * d
+                        * (2.0 * dth5 * t_c6cc23
+                            + 2.0 * dth2 * t_6406df
+                            + 2.0 * dth3 * t_0fd1e0
+                            + 2.0 * dth1 * t_fb0f08)
                         + dth4
-                            * (dth1 * (t_ea7b0f - t_6c3a8a)
-                                + 2.0 * d * m * dy * s_th4
-                                + dth3 * (t_45d4f2 - t_193946)
-                                + dth2 * (t_1a2fd3 - t_f78b8e)
-                                + dth5 * (t_aba66f - t_8efd48)
-                                + 2.0 * d * m * dx * c_th4)
-                        + dth3 * dth4 * (t_45d4f2 - t_193946)
-                        + dth1 * dth4 * (t_ea7b0f - t_6c3a8a)
-                        + dth2 * dth4 * (t_1a2fd3 - t_f78b8e)
-                        + 2.0 * d * m * dth4 * dx * c_th4
-                        + dth4 * dth5 * (t_aba66f - t_8efd48))),
-                0.5 * (2.0 * dth3 * t_3260b4
-                    + 2.0 * dth4 * t_f5e6e0
-                    + 2.0 * d * m * dth5 * dy * s_th5
-                    + 2.0 * dth2 * t_1ec92d
-                    + 2.0 * dth1 * t_d09b75
-                    + 2.0 * d * m * dth5 * dx * c_th5
-                    - (dth1 * dth5 * (t_15e81d - t_3fefdc)
-                        + dth4 * dth5 * (t_8efd48 - t_aba66f)
-                        + d * m * dth5 * dx * c_th5
-                        + dth2 * dth5 * (t_8b12b4 - t_714ad9)
-                        + dth3 * dth5 * (t_330377 - t_ba0385)
-                        + d * m * dth5 * dy * s_th5
+                            * (d * (4.0 * dy * s_th4 + 4.0 * dx * c_th4)
+                                - (2.0 * d * (2.0 * dy * s_th4 + 2.0 * dx * c_th4)
+                                    + 2.0
+                                        * (d * d)
+                                        * (dth3 * (t_e5db2f - t_f9aa00)
+                                            + dth5 * t_609af0
+                                            + dth2 * (t_958502 - t_95394a)
+                                            + dth1 * (t_1e9217 - t_cfd769))))),
+                0.5 * m
+                    * (d * d
+                        * (2.0 * dth2 * t_6d1479
+                            + 2.0 * dth3 * t_499246
+                            + 2.0 * dth1 * t_c1103d
+                            + 2.0 * dth4 * t_c6cc23)
                         + dth5
-                            * (dth4 * (t_8efd48 - t_aba66f)
-                                + dth1 * (t_15e81d - t_3fefdc)
-                                + dth2 * (t_8b12b4 - t_714ad9)
-                                + d * m * dy * s_th5
-                                + dth3 * (t_330377 - t_ba0385)
-                                + d * m * dx * c_th5))),
+                            * (d * (2.0 * dy * s_th5 + 2.0 * dx * c_th5)
+                                - (2.0
+                                    * (d * d)
+                                    * (dth4 * t_278488
+                                        + dth3 * t_a7427b
+                                        + dth2 * t_734f74
+                                        + dth1 * t_b9b8ab)
+                                    + 2.0 * d * (dy * s_th5 + dx * c_th5)))),
             ])
         }
 
@@ -386,7 +370,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `A` (6×8).
         ///
-        /// Cost: 21 add, 60 mul, 12 trig (321).
+        /// Cost: 21 add, 45 mul, 12 trig (306).
         pub fn constraints(&self, q: &[f64; 8]) -> SMatrix<f64, 6, 8> {
             let th0 = q[2];
             let th1 = q[3];
@@ -408,7 +392,7 @@ pub mod ntrailer5 {
                     s_th1,
                     -c_th1,
                     0.0,
-                    d * (s_th1 * s_th1) + d * (c_th1 * c_th1),
+                    d * (c_th1 * c_th1 + s_th1 * s_th1),
                     0.0,
                     0.0,
                     0.0,
@@ -418,8 +402,8 @@ pub mod ntrailer5 {
                     s_th2,
                     -c_th2,
                     0.0,
-                    d * s_th2 * s_th1 + d * c_th2 * c_th1,
-                    d * (s_th2 * s_th2) + d * (c_th2 * c_th2),
+                    d * (s_th2 * s_th1 + c_th2 * c_th1),
+                    d * (c_th2 * c_th2 + s_th2 * s_th2),
                     0.0,
                     0.0,
                     0.0,
@@ -428,9 +412,9 @@ pub mod ntrailer5 {
                     s_th3,
                     -c_th3,
                     0.0,
-                    d * c_th3 * c_th1 + d * s_th1 * s_th3,
-                    d * s_th2 * s_th3 + d * c_th3 * c_th2,
-                    d * (s_th3 * s_th3) + d * (c_th3 * c_th3),
+                    d * (c_th3 * c_th1 + s_th1 * s_th3),
+                    d * (s_th2 * s_th3 + c_th3 * c_th2),
+                    d * (c_th3 * c_th3 + s_th3 * s_th3),
                     0.0,
                     0.0,
                 ],
@@ -438,21 +422,21 @@ pub mod ntrailer5 {
                     s_th4,
                     -c_th4,
                     0.0,
-                    d * s_th4 * s_th1 + d * c_th4 * c_th1,
-                    d * c_th4 * c_th2 + d * s_th4 * s_th2,
-                    d * s_th4 * s_th3 + d * c_th3 * c_th4,
-                    d * (c_th4 * c_th4) + d * (s_th4 * s_th4),
+                    d * (c_th4 * c_th1 + s_th4 * s_th1),
+                    d * (s_th4 * s_th2 + c_th4 * c_th2),
+                    d * (c_th3 * c_th4 + s_th4 * s_th3),
+                    d * (c_th4 * c_th4 + s_th4 * s_th4),
                     0.0,
                 ],
                 [
                     s_th5,
                     -c_th5,
                     0.0,
-                    d * s_th1 * s_th5 + d * c_th5 * c_th1,
-                    d * s_th2 * s_th5 + d * c_th5 * c_th2,
-                    d * c_th5 * c_th3 + d * s_th3 * s_th5,
-                    d * c_th5 * c_th4 + d * s_th4 * s_th5,
-                    d * (c_th5 * c_th5) + d * (s_th5 * s_th5),
+                    d * (c_th5 * c_th1 + s_th1 * s_th5),
+                    d * (c_th5 * c_th2 + s_th2 * s_th5),
+                    d * (s_th3 * s_th5 + c_th5 * c_th3),
+                    d * (s_th4 * s_th5 + c_th5 * c_th4),
+                    d * (s_th5 * s_th5 + c_th5 * c_th5),
                 ],
             ])
         }
@@ -461,7 +445,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `XvA` (6×8).
         ///
-        /// Cost: 30 add, 72 mul, 12 trig (342).
+        /// Cost: 30 add, 62 mul, 12 trig (332).
         pub fn constraint_rate(&self, q: &[f64; 8], v: &[f64; 8]) -> SMatrix<f64, 6, 8> {
             let th0 = q[2];
             let th1 = q[3];
@@ -480,29 +464,9 @@ pub mod ntrailer5 {
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
             let (s_th2, c_th2) = th2.sin_cos();
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_606f6c = d * c_th3 * s_th1;
-            let t_51278f = d * s_th3 * c_th1;
-            let t_818504 = d * s_th3 * c_th2;
-            let t_c58a11 = d * s_th2 * c_th3;
             let (s_th4, c_th4) = th4.sin_cos();
-            let t_0062a5 = d * c_th4 * s_th1;
-            let t_f3b542 = d * s_th4 * c_th1;
-            let t_d4bba1 = d * s_th4 * c_th2;
-            let t_49a3a7 = d * s_th2 * c_th4;
-            let t_ce034a = d * s_th4 * c_th3;
-            let t_9a3139 = d * c_th4 * s_th3;
             let (s_th5, c_th5) = th5.sin_cos();
-            let t_13c6a7 = d * s_th5 * c_th1;
-            let t_3b654f = d * c_th5 * s_th1;
-            let t_900f9e = d * s_th2 * c_th5;
-            let t_f1e804 = d * s_th5 * c_th2;
-            let t_ff216f = d * c_th3 * s_th5;
-            let t_ff0f02 = d * c_th5 * s_th3;
-            let t_ea6cff = d * s_th4 * c_th5;
-            let t_b09951 = d * c_th4 * s_th5;
             rows([
                 [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -510,7 +474,8 @@ pub mod ntrailer5 {
                     dth2 * c_th2,
                     dth2 * s_th2,
                     0.0,
-                    dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4),
+                    d * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
+                        + dth1 * (s_th2 * c_th1 - s_th1 * c_th2)),
                     0.0,
                     0.0,
                     0.0,
@@ -520,8 +485,10 @@ pub mod ntrailer5 {
                     dth3 * c_th3,
                     dth3 * s_th3,
                     0.0,
-                    dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f),
-                    dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11),
+                    d * (dth3 * (c_th3 * s_th1 - s_th3 * c_th1)
+                        + dth1 * (s_th3 * c_th1 - c_th3 * s_th1)),
+                    d * (dth3 * (s_th2 * c_th3 - s_th3 * c_th2)
+                        + dth2 * (s_th3 * c_th2 - s_th2 * c_th3)),
                     0.0,
                     0.0,
                     0.0,
@@ -530,9 +497,12 @@ pub mod ntrailer5 {
                     dth4 * c_th4,
                     dth4 * s_th4,
                     0.0,
-                    dth1 * (t_f3b542 - t_0062a5) + dth4 * (t_0062a5 - t_f3b542),
-                    dth4 * (t_49a3a7 - t_d4bba1) + dth2 * (t_d4bba1 - t_49a3a7),
-                    dth4 * (t_9a3139 - t_ce034a) + dth3 * (t_ce034a - t_9a3139),
+                    d * (dth4 * (c_th4 * s_th1 - s_th4 * c_th1)
+                        + dth1 * (s_th4 * c_th1 - c_th4 * s_th1)),
+                    d * (dth4 * (s_th2 * c_th4 - s_th4 * c_th2)
+                        + dth2 * (s_th4 * c_th2 - s_th2 * c_th4)),
+                    d * (dth3 * (s_th4 * c_th3 - c_th4 * s_th3)
+                        + dth4 * (c_th4 * s_th3 - s_th4 * c_th3)),
                     0.0,
                     0.0,
                 ],
@@ -540,10 +510,14 @@ pub mod ntrailer5 {
                     dth5 * c_th5,
                     dth5 * s_th5,
                     0.0,
-                    dth1 * (t_13c6a7 - t_3b654f) + dth5 * (t_3b654f - t_13c6a7),
-                    dth2 * (t_f1e804 - t_900f9e) + dth5 * (t_900f9e - t_f1e804),
-                    dth3 * (t_ff216f - t_ff0f02) + dth5 * (t_ff0f02 - t_ff216f),
-                    dth4 * (t_b09951 - t_ea6cff) + dth5 * (t_ea6cff - t_b09951),
+                    d * (dth1 * (s_th5 * c_th1 - c_th5 * s_th1)
+                        + dth5 * (c_th5 * s_th1 - s_th5 * c_th1)),
+                    d * (dth5 * (s_th2 * c_th5 - s_th5 * c_th2)
+                        + dth2 * (s_th5 * c_th2 - s_th2 * c_th5)),
+                    d * (dth3 * (c_th3 * s_th5 - c_th5 * s_th3)
+                        + dth5 * (c_th5 * s_th3 - c_th3 * s_th5)),
+                    d * (dth4 * (c_th4 * s_th5 - s_th4 * c_th5)
+                        + dth5 * (s_th4 * c_th5 - c_th4 * s_th5)),
                     0.0,
                 ],
             ])
@@ -577,7 +551,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(P_D, P_Dstar, P_Dstar_perp)`: `P_D` (8×8), `P_Dstar` (8×8), `P_Dstar_perp` (8×8).
         ///
-        /// Cost: 105 add, 171 mul, 12 trig (516); 1 LU factorisation(s) and 8 solve(s), 8 matrix–vector product(s), 5989 flops.
+        /// Cost: 101 add, 128 mul, 12 trig (469); 1 LU factorisation(s) and 8 solve(s), 8 matrix–vector product(s), 5989 flops.
         ///
         /// # Errors
         ///
@@ -608,19 +582,23 @@ pub mod ntrailer5 {
             let (s_th5, c_th5) = th5.sin_cos();
             let t_056494 = d * m * s_th5;
             let t_b966cf = j + 5.0 * m * (d * d);
-            let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
-            let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
-            let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
-            let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
+            let t_1ea8fb = m * (d * d) * (4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1);
+            let t_c4e094 = m * (d * d) * (3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1);
+            let t_60efab = m * (d * d) * (2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1);
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_191460 = m * (d * d) * t_ac7e29;
             let t_684649 = j + 4.0 * m * (d * d);
-            let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
-            let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
-            let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
+            let t_532f90 = m * (d * d) * (3.0 * c_th3 * c_th2 + 3.0 * s_th2 * s_th3);
+            let t_27345f = m * (d * d) * (2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2);
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let t_986127 = m * (d * d) * t_2dc2d2;
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
-            let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
+            let t_9b16ba = m * (d * d) * (2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4);
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_c4855d = m * (d * d) * t_b87bdb;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
+            let t_114247 = m * (d * d) * t_562c22;
             let t_6154fb = j + m * (d * d);
             let metric_matrix = rows([
                 [
@@ -649,68 +627,64 @@ pub mod ntrailer5 {
                     -(5.0 * d * m * c_th1),
                     0.0,
                     t_b966cf,
-                    t_f49380,
-                    t_aabb0e,
-                    t_737b8f,
-                    t_db889f,
+                    t_1ea8fb,
+                    t_c4e094,
+                    t_60efab,
+                    t_191460,
                 ],
                 [
                     t_a413a7,
                     -(4.0 * d * m * c_th2),
                     0.0,
-                    t_f49380,
+                    t_1ea8fb,
                     t_684649,
-                    t_f6eef1,
-                    t_371989,
-                    t_7ed03a,
+                    t_532f90,
+                    t_27345f,
+                    t_986127,
                 ],
                 [
                     t_17c60d,
                     -(3.0 * d * m * c_th3),
                     0.0,
-                    t_aabb0e,
-                    t_f6eef1,
+                    t_c4e094,
+                    t_532f90,
                     t_7dea4c,
-                    t_f5b38b,
-                    t_17f952,
+                    t_9b16ba,
+                    t_c4855d,
                 ],
                 [
                     t_0291aa,
                     -(2.0 * d * m * c_th4),
                     0.0,
-                    t_737b8f,
-                    t_371989,
-                    t_f5b38b,
+                    t_60efab,
+                    t_27345f,
+                    t_9b16ba,
                     t_5a72ba,
-                    t_18606d,
+                    t_114247,
                 ],
                 [
                     t_056494,
                     -(d * m * c_th5),
                     0.0,
-                    t_db889f,
-                    t_7ed03a,
-                    t_17f952,
-                    t_18606d,
+                    t_191460,
+                    t_986127,
+                    t_c4855d,
+                    t_114247,
                     t_6154fb,
                 ],
             ]);
             let (s_th0, c_th0) = th0.sin_cos();
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
-            let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
-            let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
-            let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
-            let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
-            let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);
-            let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
-            let t_30d876 = d * (c_th4 * c_th4) + d * (s_th4 * s_th4);
-            let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
-            let t_f6b554 = d * (c_th5 * c_th5) + d * (s_th5 * s_th5);
+            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_c3e2ee = d * (s_th2 * s_th1 + c_th2 * c_th1);
+            let t_322f9b = d * (c_th3 * c_th1 + s_th1 * s_th3);
+            let t_8a3d9a = d * (c_th4 * c_th1 + s_th4 * s_th1);
+            let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
+            let t_a4fd24 = d * (s_th2 * s_th3 + c_th3 * c_th2);
+            let t_ef5916 = d * (s_th4 * s_th2 + c_th4 * c_th2);
+            let t_150bd4 = d * (c_th3 * c_th3 + s_th3 * s_th3);
+            let t_a7fe9b = d * (c_th3 * c_th4 + s_th4 * s_th3);
+            let t_a62959 = d * (c_th4 * c_th4 + s_th4 * s_th4);
+            let t_d1ce7f = d * (s_th5 * s_th5 + c_th5 * c_th5);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -755,103 +729,115 @@ pub mod ntrailer5 {
                         -(5.0 * d * m * c_th1),
                         0.0,
                         t_b966cf,
-                        t_f49380,
-                        t_aabb0e,
-                        t_737b8f,
-                        t_db889f,
+                        t_1ea8fb,
+                        t_c4e094,
+                        t_60efab,
+                        t_191460,
                         0.0,
-                        t_6e457c,
-                        t_58fe85,
-                        t_4769e0,
-                        t_efd564,
-                        t_bc1bb2,
+                        t_a041c0,
+                        t_c3e2ee,
+                        t_322f9b,
+                        t_8a3d9a,
+                        d * t_ac7e29,
                     ],
                     [
                         t_a413a7,
                         -(4.0 * d * m * c_th2),
                         0.0,
-                        t_f49380,
+                        t_1ea8fb,
                         t_684649,
-                        t_f6eef1,
-                        t_371989,
-                        t_7ed03a,
+                        t_532f90,
+                        t_27345f,
+                        t_986127,
                         0.0,
                         0.0,
-                        t_a597d2,
-                        t_640e53,
-                        t_9c0f63,
-                        t_31a8b1,
+                        t_c2ea81,
+                        t_a4fd24,
+                        t_ef5916,
+                        d * t_2dc2d2,
                     ],
                     [
                         t_17c60d,
                         -(3.0 * d * m * c_th3),
                         0.0,
-                        t_aabb0e,
-                        t_f6eef1,
+                        t_c4e094,
+                        t_532f90,
                         t_7dea4c,
-                        t_f5b38b,
-                        t_17f952,
+                        t_9b16ba,
+                        t_c4855d,
                         0.0,
                         0.0,
                         0.0,
-                        t_4d84ee,
-                        t_dc19ce,
-                        t_4acb9f,
+                        t_150bd4,
+                        t_a7fe9b,
+                        d * t_b87bdb,
                     ],
                     [
                         t_0291aa,
                         -(2.0 * d * m * c_th4),
                         0.0,
-                        t_737b8f,
-                        t_371989,
-                        t_f5b38b,
+                        t_60efab,
+                        t_27345f,
+                        t_9b16ba,
                         t_5a72ba,
-                        t_18606d,
+                        t_114247,
                         0.0,
                         0.0,
                         0.0,
                         0.0,
-                        t_30d876,
-                        t_0a2580,
+                        t_a62959,
+                        d * t_562c22,
                     ],
                     [
                         t_056494,
                         -(d * m * c_th5),
                         0.0,
-                        t_db889f,
-                        t_7ed03a,
-                        t_17f952,
-                        t_18606d,
+                        t_191460,
+                        t_986127,
+                        t_c4855d,
+                        t_114247,
                         t_6154fb,
                         0.0,
                         0.0,
                         0.0,
                         0.0,
                         0.0,
-                        t_f6b554,
+                        t_d1ce7f,
                     ],
                     [
                         s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                     ],
                     [
-                        s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                         0.0,
                     ],
                     [
-                        s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        s_th2, -c_th2, 0.0, t_c3e2ee, t_c2ea81, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                         0.0, 0.0,
                     ],
                     [
-                        s_th3, -c_th3, 0.0, t_4769e0, t_640e53, t_4d84ee, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        s_th3, -c_th3, 0.0, t_322f9b, t_a4fd24, t_150bd4, 0.0, 0.0, 0.0, 0.0, 0.0,
                         0.0, 0.0, 0.0,
                     ],
                     [
-                        s_th4, -c_th4, 0.0, t_efd564, t_9c0f63, t_dc19ce, t_30d876, 0.0, 0.0, 0.0,
+                        s_th4, -c_th4, 0.0, t_8a3d9a, t_ef5916, t_a7fe9b, t_a62959, 0.0, 0.0, 0.0,
                         0.0, 0.0, 0.0, 0.0,
                     ],
                     [
-                        s_th5, -c_th5, 0.0, t_bc1bb2, t_31a8b1, t_4acb9f, t_0a2580, t_f6b554, 0.0,
-                        0.0, 0.0, 0.0, 0.0, 0.0,
+                        s_th5,
+                        -c_th5,
+                        0.0,
+                        d * t_ac7e29,
+                        d * t_2dc2d2,
+                        d * t_b87bdb,
+                        d * t_562c22,
+                        t_d1ce7f,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
                     ],
                 ]),
                 "KKT",
@@ -1178,7 +1164,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (8-vector), `P_Dstar_dV` (8-vector).
         ///
-        /// Cost: 193 add, 419 mul, 110 div, 12 trig (1292); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 185 add, 295 mul, 26 div, 12 trig (824); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -1200,169 +1186,170 @@ pub mod ntrailer5 {
             let j = self.j;
             let inv_d = 1.0 / d;
 
-            let (s_th2, c_th2) = th2.sin_cos();
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_684649 = j + 4.0 * m * (d * d);
-            let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
-            let (s_th5, c_th5) = th5.sin_cos();
-            let (s_th4, c_th4) = th4.sin_cos();
-            let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
-            let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
-            let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
-            let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 = s_th4
-                - (s_th1 * t_efd564 * inv_d
-                    + t_9c0f63 * t_3e2f4a * inv_d
-                    + t_34285d * t_dc19ce * inv_d);
-            let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
-            let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
-            let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
-            let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 * inv_d
-                    + t_31a8b1 * t_3e2f4a * inv_d
-                    + s_th1 * t_bc1bb2 * inv_d
-                    + t_34285d * t_4acb9f * inv_d);
-            let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
-            let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
-            let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
-            let t_47de71 = 4.0 * d * m * s_th2
-                - (t_684649 * t_3e2f4a * inv_d
-                    + s_th1 * t_f49380 * inv_d
-                    + t_05f82b * t_7ed03a * inv_d
-                    + t_371989 * t_56dd09 * inv_d
-                    + t_34285d * t_f6eef1 * inv_d);
-            let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
-            let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
-            let t_6154fb = j + m * (d * d);
-            let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
-            let t_e1675c = d * m * s_th5
-                - (t_34285d * t_17f952 * inv_d
-                    + t_18606d * t_56dd09 * inv_d
-                    + t_05f82b * t_6154fb * inv_d
-                    + t_7ed03a * t_3e2f4a * inv_d
-                    + s_th1 * t_db889f * inv_d);
-            let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
+            let (s_th4, c_th4) = th4.sin_cos();
+            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
+            let (s_th1, c_th1) = th1.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
+            let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
+            let t_832d87 = s_th4
+                - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
-            let t_e7cbe1 = 2.0 * d * m * s_th4
-                - (t_34285d * t_f5b38b * inv_d
-                    + t_3e2f4a * t_371989 * inv_d
-                    + t_5a72ba * t_56dd09 * inv_d
-                    + t_05f82b * t_18606d * inv_d
-                    + s_th1 * t_737b8f * inv_d);
+            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
+            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
+            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
+            let (s_th5, c_th5) = th5.sin_cos();
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_ec624a = s_th5
+                - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
+                    + t_b87bdb * t_f4c69f
+                    + s_th1 * t_ac7e29
+                    + t_562c22 * t_832d87);
+            let t_de3fac = d
+                * m
+                * (2.0 * s_th4
+                    - ((s_th2 - s_th1 * t_dc7f48) * t_d2b908
+                        + s_th1 * t_c08063
+                        + t_f4c69f * t_b5cb68
+                        + t_562c22 * t_ec624a))
+                - t_5a72ba * t_832d87 * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_b195ed = d * m * t_ec624a - t_6154fb * t_ec624a * inv_d;
+            let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
+            let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
             let t_b966cf = j + 5.0 * m * (d * d);
-            let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
-            let t_621a73 = 5.0 * d * m * s_th1
-                - (s_th1 * t_b966cf * inv_d
-                    + t_f49380 * t_3e2f4a * inv_d
-                    + t_34285d * t_aabb0e * inv_d
-                    + t_05f82b * t_db889f * inv_d
-                    + t_737b8f * t_56dd09 * inv_d);
+            let t_97773c = d
+                * m
+                * (5.0 * s_th1
+                    - ((s_th2 - s_th1 * t_dc7f48) * t_d7e174
+                        + t_ac7e29 * t_ec624a
+                        + t_f4c69f * t_dcdea1
+                        + t_832d87 * t_c08063))
+                - s_th1 * t_b966cf * inv_d;
+            let t_18a733 = 3.0 * c_th3 * c_th2 + 3.0 * s_th2 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_d56709 = 3.0 * d * m * s_th3
-                - (t_f5b38b * t_56dd09 * inv_d
-                    + t_3e2f4a * t_f6eef1 * inv_d
-                    + t_05f82b * t_17f952 * inv_d
-                    + t_34285d * t_7dea4c * inv_d
-                    + s_th1 * t_aabb0e * inv_d);
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
-            let t_515e5f = c_th1 * t_efd564 * inv_d
-                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
-                - (t_4acb9f * t_05b94c * inv_d
+            let t_cdfa49 = d
+                * m
+                * (3.0 * s_th3
+                    - (t_b87bdb * t_ec624a
+                        + s_th1 * t_dcdea1
+                        + (s_th2 - s_th1 * t_dc7f48) * t_18a733
+                        + t_832d87 * t_b5cb68))
+                - t_f4c69f * t_7dea4c * inv_d;
+            let t_684649 = j + 4.0 * m * (d * d);
+            let t_1c6c40 = d
+                * m
+                * (4.0 * s_th2
+                    - (s_th1 * t_d7e174
+                        + t_832d87 * t_d2b908
+                        + t_2dc2d2 * t_ec624a
+                        + t_f4c69f * t_18a733))
+                - (s_th2 - s_th1 * t_dc7f48) * t_684649 * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_b27d10 = c_th1 * t_3429d4
+                - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
+            let t_1e7303 = 5.0 * s_th1 * c_th1;
+            let t_d68f2a = c_th1 * t_ac7e29
+                - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
                     + c_th5
-                    + t_0a2580 * t_515e5f * inv_d
-                    + t_31a8b1 * t_8a3e25 * inv_d);
-            let t_9e7d0f = c_th1 * t_aabb0e * inv_d
-                - (t_7dea4c * t_05b94c * inv_d
-                    + 3.0 * d * m * c_th3
-                    + t_f5b38b * t_515e5f * inv_d
-                    + t_17f952 * t_a84bb0 * inv_d
-                    + t_8a3e25 * t_f6eef1 * inv_d);
-            let t_98221d = c_th1 * t_737b8f * inv_d
-                - (t_5a72ba * t_515e5f * inv_d
-                    + t_a84bb0 * t_18606d * inv_d
-                    + 2.0 * d * m * c_th4
-                    + t_371989 * t_8a3e25 * inv_d
-                    + t_f5b38b * t_05b94c * inv_d);
-            let t_09080b = c_th1 * t_f49380 * inv_d
-                - (t_7ed03a * t_a84bb0 * inv_d
-                    + t_371989 * t_515e5f * inv_d
-                    + t_684649 * t_8a3e25 * inv_d
-                    + 4.0 * d * m * c_th2
-                    + t_05b94c * t_f6eef1 * inv_d);
-            let t_32178b = c_th1 * t_b966cf * inv_d
-                - (t_aabb0e * t_05b94c * inv_d
-                    + t_db889f * t_a84bb0 * inv_d
-                    + t_737b8f * t_515e5f * inv_d
-                    + t_f49380 * t_8a3e25 * inv_d
-                    + 5.0 * d * m * c_th1);
-            let t_068d34 = c_th1 * t_db889f * inv_d
-                - (t_17f952 * t_05b94c * inv_d
-                    + t_6154fb * t_a84bb0 * inv_d
-                    + d * m * c_th5
-                    + t_18606d * t_515e5f * inv_d
-                    + t_7ed03a * t_8a3e25 * inv_d);
-            let t_b200fb = 5.0 * m * s_th1 * c_th1;
+                    + t_562c22 * t_b27d10
+                    + t_655514 * t_b87bdb);
+            let t_88c430 = d
+                * m
+                * (c_th1 * t_c08063
+                    - (2.0 * c_th4
+                        + t_655514 * t_b5cb68
+                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
+                        + t_562c22 * t_d68f2a))
+                - t_b27d10 * t_5a72ba * inv_d;
+            let t_2561d2 = d
+                * m
+                * (c_th1 * t_dcdea1
+                    - (t_b27d10 * t_b5cb68
+                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
+                        + 3.0 * c_th3
+                        + t_b87bdb * t_d68f2a))
+                - t_655514 * t_7dea4c * inv_d;
+            let t_47da97 = c_th1 * t_b966cf * inv_d
+                + d * m
+                    * -(t_ac7e29 * t_d68f2a
+                        + t_b27d10 * t_c08063
+                        + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
+                        + t_655514 * t_dcdea1
+                        + 5.0 * c_th1);
+            let t_9e713c = d
+                * m
+                * (c_th1 * t_d7e174
+                    - (t_655514 * t_18a733
+                        + t_2dc2d2 * t_d68f2a
+                        + 4.0 * c_th2
+                        + t_b27d10 * t_d2b908))
+                - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_0b9824 = d * m * t_d68f2a - t_6154fb * t_d68f2a * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        6.0 * m
-                            - (4.0 * m * s_th2 * t_3e2f4a
-                                + t_47de71 * t_3e2f4a * inv_d
-                                + 5.0 * m * (s_th1 * s_th1)
-                                + 3.0 * m * s_th3 * t_34285d
-                                + t_05f82b * t_e1675c * inv_d
-                                + 2.0 * m * s_th4 * t_56dd09
-                                + t_e7cbe1 * t_56dd09 * inv_d
-                                + s_th1 * t_621a73 * inv_d
-                                + m * s_th5 * t_05f82b
-                                + t_34285d * t_d56709 * inv_d),
-                        t_b200fb
-                            - (t_34285d * t_9e7d0f * inv_d
-                                + 2.0 * m * s_th4 * t_515e5f
-                                + t_98221d * t_56dd09 * inv_d
-                                + 4.0 * m * s_th2 * t_8a3e25
-                                + m * s_th5 * t_a84bb0
-                                + t_09080b * t_3e2f4a * inv_d
-                                + s_th1 * t_32178b * inv_d
-                                + t_05f82b * t_068d34 * inv_d
-                                + 3.0 * m * s_th3 * t_05b94c),
+                        -(t_832d87 * t_de3fac
+                            + t_b195ed * t_ec624a
+                            + s_th1 * t_97773c
+                            + t_cdfa49 * t_f4c69f
+                            + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
+                            * inv_d
+                            + m * (6.0
+                                - (2.0 * s_th4 * t_832d87
+                                    + 5.0 * (s_th1 * s_th1)
+                                    + 3.0 * s_th3 * t_f4c69f
+                                    + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                    + s_th5 * t_ec624a)),
+                        m * (t_1e7303
+                            - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                + 2.0 * s_th4 * t_b27d10
+                                + 3.0 * s_th3 * t_655514
+                                + s_th5 * t_d68f2a))
+                            + -(t_832d87 * t_88c430
+                                + t_f4c69f * t_2561d2
+                                + s_th1 * t_47da97
+                                + (s_th2 - s_th1 * t_dc7f48) * t_9e713c
+                                + t_0b9824 * t_ec624a)
+                                * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th5 * t_05f82b
-                            + 4.0 * m * c_th2 * t_3e2f4a
-                            + 2.0 * m * c_th4 * t_56dd09
-                            + 3.0 * m * c_th3 * t_34285d
-                            + c_th1 * t_621a73 * inv_d
-                            + t_b200fb
-                            - (t_e7cbe1 * t_515e5f * inv_d
-                                + t_d56709 * t_05b94c * inv_d
-                                + t_a84bb0 * t_e1675c * inv_d
-                                + t_47de71 * t_8a3e25 * inv_d),
-                        3.0 * m * c_th3 * t_05b94c
-                            + 4.0 * m * c_th2 * t_8a3e25
-                            + 2.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_32178b * inv_d
-                            + m * c_th5 * t_a84bb0
-                            + 6.0 * m
-                            - (t_98221d * t_515e5f * inv_d
-                                + t_068d34 * t_a84bb0 * inv_d
-                                + t_9e7d0f * t_05b94c * inv_d
-                                + t_09080b * t_8a3e25 * inv_d
-                                + 5.0 * m * (c_th1 * c_th1)),
+                        (c_th1 * t_97773c
+                            - (t_b195ed * t_d68f2a
+                                + t_655514 * t_cdfa49
+                                + t_b27d10 * t_de3fac
+                                + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
+                            * inv_d
+                            + m * (2.0 * c_th4 * t_832d87
+                                + t_1e7303
+                                + c_th5 * t_ec624a
+                                + 3.0 * c_th3 * t_f4c69f
+                                + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)),
+                        m * (6.0
+                            + c_th5 * t_d68f2a
+                            + 2.0 * c_th4 * t_b27d10
+                            + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                            + 3.0 * c_th3 * t_655514
+                            - 5.0 * (c_th1 * c_th1))
+                            + (c_th1 * t_47da97
+                                - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
+                                    + t_b27d10 * t_88c430
+                                    + t_655514 * t_2561d2
+                                    + t_0b9824 * t_d68f2a))
+                                * inv_d,
                         0.0,
                         -c_th0,
                     ],
@@ -1374,79 +1361,94 @@ pub mod ntrailer5 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a * inv_d
-                        + s_th1 * s_th1 * inv_d
-                        + s_th5 * t_05f82b * inv_d
-                        + s_th4 * t_56dd09 * inv_d
-                        + s_th3 * t_34285d * inv_d),
-                    y + s_th1 * c_th1 * inv_d
-                        - (s_th5 * t_a84bb0 * inv_d
-                            + s_th3 * t_05b94c * inv_d
-                            + s_th4 * t_515e5f * inv_d
-                            + s_th2 * t_8a3e25 * inv_d),
+                    x + -(s_th1 * s_th1
+                        + s_th3 * t_f4c69f
+                        + s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + s_th4 * t_832d87
+                        + s_th5 * t_ec624a)
+                        * inv_d,
+                    y + (s_th1 * c_th1
+                        - (s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                            + s_th4 * t_b27d10
+                            + s_th3 * t_655514
+                            + s_th5 * t_d68f2a))
+                        * inv_d,
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_847be8 = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
-            let t_8c063c = -(grad[1] * t_8a3e25 * inv_d + grad[0] * t_3e2f4a * inv_d);
-            let t_94bf51 = -(grad[0] * t_34285d * inv_d + grad[1] * t_05b94c * inv_d);
-            let t_7a3437 = -(grad[0] * t_56dd09 * inv_d + grad[1] * t_515e5f * inv_d);
-            let t_5d2d6b = -(grad[0] * t_05f82b * inv_d + grad[1] * t_a84bb0 * inv_d);
+            let t_46dbeb = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_97deb2 =
+                -(grad[0] * (s_th2 - s_th1 * t_dc7f48) + grad[1] * (c_th1 * t_dc7f48 - c_th2));
+            let t_c12e6a = -(grad[0] * t_f4c69f + grad[1] * t_655514);
+            let t_78e953 = -(grad[0] * t_832d87 + grad[1] * t_b27d10);
+            let t_56b381 = -(grad[1] * t_d68f2a + grad[0] * t_ec624a);
             let p_d_grad_v = SVector::from([
-                grad[0], grad[1], grad[2], t_847be8, t_8c063c, t_94bf51, t_7a3437, t_5d2d6b,
+                grad[0],
+                grad[1],
+                grad[2],
+                t_46dbeb * inv_d,
+                t_97deb2 * inv_d,
+                t_c12e6a * inv_d,
+                t_78e953 * inv_d,
+                t_56b381 * inv_d,
             ]);
             let p_dstar_d_v = SVector::from([
-                d * m * s_th5 * t_5d2d6b
-                    + 6.0 * grad[0] * m
-                    + 4.0 * d * m * s_th2 * t_8c063c
-                    + 5.0 * d * m * s_th1 * t_847be8
-                    + 2.0 * d * m * s_th4 * t_7a3437
-                    + 3.0 * d * m * s_th3 * t_94bf51,
-                6.0 * grad[1] * m
-                    - (2.0 * d * m * c_th4 * t_7a3437
-                        + d * m * c_th5 * t_5d2d6b
-                        + 3.0 * d * m * c_th3 * t_94bf51
-                        + 4.0 * d * m * c_th2 * t_8c063c
-                        + 5.0 * d * m * c_th1 * t_847be8),
+                m * (6.0 * grad[0]
+                    + 2.0 * s_th4 * t_78e953
+                    + s_th5 * t_56b381
+                    + 4.0 * s_th2 * t_97deb2
+                    + 3.0 * s_th3 * t_c12e6a
+                    + 5.0 * s_th1 * t_46dbeb),
+                m * (6.0 * grad[1]
+                    - (4.0 * c_th2 * t_97deb2
+                        + 5.0 * c_th1 * t_46dbeb
+                        + 3.0 * c_th3 * t_c12e6a
+                        + 2.0 * c_th4 * t_78e953
+                        + c_th5 * t_56b381)),
                 grad[2] * j,
-                t_94bf51 * t_aabb0e
-                    + t_db889f * t_5d2d6b
-                    + 5.0 * grad[0] * d * m * s_th1
-                    + t_847be8 * t_b966cf
-                    + t_737b8f * t_7a3437
-                    + t_f49380 * t_8c063c
-                    - 5.0 * grad[1] * d * m * c_th1,
-                t_684649 * t_8c063c
-                    + t_f49380 * t_847be8
-                    + t_7a3437 * t_371989
-                    + t_7ed03a * t_5d2d6b
-                    + t_94bf51 * t_f6eef1
-                    + 4.0 * grad[0] * d * m * s_th2
-                    - 4.0 * grad[1] * d * m * c_th2,
-                3.0 * grad[0] * d * m * s_th3
-                    + t_94bf51 * t_7dea4c
-                    + t_8c063c * t_f6eef1
-                    + t_847be8 * t_aabb0e
-                    + t_f5b38b * t_7a3437
-                    + t_17f952 * t_5d2d6b
-                    - 3.0 * grad[1] * d * m * c_th3,
-                t_737b8f * t_847be8
-                    + t_371989 * t_8c063c
-                    + 2.0 * grad[0] * d * m * s_th4
-                    + t_18606d * t_5d2d6b
-                    + t_94bf51 * t_f5b38b
-                    + t_5a72ba * t_7a3437
-                    - 2.0 * grad[1] * d * m * c_th4,
-                t_7ed03a * t_8c063c
-                    + grad[0] * d * m * s_th5
-                    + t_7a3437 * t_18606d
-                    + t_6154fb * t_5d2d6b
-                    + t_94bf51 * t_17f952
-                    + t_847be8 * t_db889f
-                    - grad[1] * d * m * c_th5,
+                d * m
+                    * (t_78e953 * t_c08063
+                        + t_c12e6a * t_dcdea1
+                        + 5.0 * grad[0] * s_th1
+                        + t_97deb2 * t_d7e174
+                        + t_ac7e29 * t_56b381
+                        - 5.0 * grad[1] * c_th1)
+                    + t_b966cf * t_46dbeb * inv_d,
+                d * m
+                    * (4.0 * grad[0] * s_th2
+                        + t_78e953 * t_d2b908
+                        + t_2dc2d2 * t_56b381
+                        + t_46dbeb * t_d7e174
+                        + t_c12e6a * t_18a733
+                        - 4.0 * grad[1] * c_th2)
+                    + t_684649 * t_97deb2 * inv_d,
+                d * m
+                    * (t_78e953 * t_b5cb68
+                        + t_b87bdb * t_56b381
+                        + 3.0 * grad[0] * s_th3
+                        + t_18a733 * t_97deb2
+                        + t_dcdea1 * t_46dbeb
+                        - 3.0 * grad[1] * c_th3)
+                    + t_c12e6a * t_7dea4c * inv_d,
+                t_5a72ba * t_78e953 * inv_d
+                    + d * m
+                        * (t_c08063 * t_46dbeb
+                            + t_b5cb68 * t_c12e6a
+                            + 2.0 * grad[0] * s_th4
+                            + t_562c22 * t_56b381
+                            + t_97deb2 * t_d2b908
+                            - 2.0 * grad[1] * c_th4),
+                t_6154fb * t_56b381 * inv_d
+                    + d * m
+                        * (t_b87bdb * t_c12e6a
+                            + grad[0] * s_th5
+                            + t_2dc2d2 * t_97deb2
+                            + t_562c22 * t_78e953
+                            + t_ac7e29 * t_46dbeb
+                            - grad[1] * c_th5),
             ]);
             finite(
                 "projected_gradient",
@@ -1459,7 +1461,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `nabla_P_Dstar_perp` (8×8).
         ///
-        /// Cost: 387 add, 436 mul, 12 trig (1063); 2 LU factorisation(s) and 32 solve(s), 56 matrix–vector product(s), 19258 flops.
+        /// Cost: 371 add, 402 mul, 12 trig (1013); 2 LU factorisation(s) and 32 solve(s), 56 matrix–vector product(s), 19258 flops.
         ///
         /// # Errors
         ///
@@ -1498,19 +1500,23 @@ pub mod ntrailer5 {
             let (s_th5, c_th5) = th5.sin_cos();
             let t_056494 = d * m * s_th5;
             let t_b966cf = j + 5.0 * m * (d * d);
-            let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
-            let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
-            let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
-            let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
+            let t_1ea8fb = m * (d * d) * (4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1);
+            let t_c4e094 = m * (d * d) * (3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1);
+            let t_60efab = m * (d * d) * (2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1);
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_191460 = m * (d * d) * t_ac7e29;
             let t_684649 = j + 4.0 * m * (d * d);
-            let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
-            let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
-            let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
+            let t_532f90 = m * (d * d) * (3.0 * c_th3 * c_th2 + 3.0 * s_th2 * s_th3);
+            let t_27345f = m * (d * d) * (2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2);
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let t_986127 = m * (d * d) * t_2dc2d2;
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
-            let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
+            let t_9b16ba = m * (d * d) * (2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4);
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_c4855d = m * (d * d) * t_b87bdb;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
+            let t_114247 = m * (d * d) * t_562c22;
             let t_6154fb = j + m * (d * d);
 
             // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
@@ -1542,49 +1548,49 @@ pub mod ntrailer5 {
                         -(5.0 * d * m * c_th1),
                         0.0,
                         t_b966cf,
-                        t_f49380,
-                        t_aabb0e,
-                        t_737b8f,
-                        t_db889f,
+                        t_1ea8fb,
+                        t_c4e094,
+                        t_60efab,
+                        t_191460,
                     ],
                     [
                         t_a413a7,
                         -(4.0 * d * m * c_th2),
                         0.0,
-                        t_f49380,
+                        t_1ea8fb,
                         t_684649,
-                        t_f6eef1,
-                        t_371989,
-                        t_7ed03a,
+                        t_532f90,
+                        t_27345f,
+                        t_986127,
                     ],
                     [
                         t_17c60d,
                         -(3.0 * d * m * c_th3),
                         0.0,
-                        t_aabb0e,
-                        t_f6eef1,
+                        t_c4e094,
+                        t_532f90,
                         t_7dea4c,
-                        t_f5b38b,
-                        t_17f952,
+                        t_9b16ba,
+                        t_c4855d,
                     ],
                     [
                         t_0291aa,
                         -(2.0 * d * m * c_th4),
                         0.0,
-                        t_737b8f,
-                        t_371989,
-                        t_f5b38b,
+                        t_60efab,
+                        t_27345f,
+                        t_9b16ba,
                         t_5a72ba,
-                        t_18606d,
+                        t_114247,
                     ],
                     [
                         t_056494,
                         -(d * m * c_th5),
                         0.0,
-                        t_db889f,
-                        t_7ed03a,
-                        t_17f952,
-                        t_18606d,
+                        t_191460,
+                        t_986127,
+                        t_c4855d,
+                        t_114247,
                         t_6154fb,
                     ],
                 ]),
@@ -1657,49 +1663,49 @@ pub mod ntrailer5 {
                     -(5.0 * d * m * c_th1),
                     0.0,
                     t_b966cf,
-                    t_f49380,
-                    t_aabb0e,
-                    t_737b8f,
-                    t_db889f,
+                    t_1ea8fb,
+                    t_c4e094,
+                    t_60efab,
+                    t_191460,
                 ],
                 [
                     t_a413a7,
                     -(4.0 * d * m * c_th2),
                     0.0,
-                    t_f49380,
+                    t_1ea8fb,
                     t_684649,
-                    t_f6eef1,
-                    t_371989,
-                    t_7ed03a,
+                    t_532f90,
+                    t_27345f,
+                    t_986127,
                 ],
                 [
                     t_17c60d,
                     -(3.0 * d * m * c_th3),
                     0.0,
-                    t_aabb0e,
-                    t_f6eef1,
+                    t_c4e094,
+                    t_532f90,
                     t_7dea4c,
-                    t_f5b38b,
-                    t_17f952,
+                    t_9b16ba,
+                    t_c4855d,
                 ],
                 [
                     t_0291aa,
                     -(2.0 * d * m * c_th4),
                     0.0,
-                    t_737b8f,
-                    t_371989,
-                    t_f5b38b,
+                    t_60efab,
+                    t_27345f,
+                    t_9b16ba,
                     t_5a72ba,
-                    t_18606d,
+                    t_114247,
                 ],
                 [
                     t_056494,
                     -(d * m * c_th5),
                     0.0,
-                    t_db889f,
-                    t_7ed03a,
-                    t_17f952,
-                    t_18606d,
+                    t_191460,
+                    t_986127,
+                    t_c4855d,
+                    t_114247,
                     t_6154fb,
                 ],
             ]);
@@ -1713,36 +1719,46 @@ pub mod ntrailer5 {
             let t_2e5856 = 3.0 * d * m * dth3 * s_th3;
             let t_c0f71d = 2.0 * d * m * dth4 * s_th4;
             let t_dcf71f = d * m * dth5 * s_th5;
-            let t_e5e5f6 = 4.0 * m * (d * d) * s_th1 * c_th2;
-            let t_2bba1a = 4.0 * m * (d * d) * s_th2 * c_th1;
-            let t_e828c3 = dth2 * (t_e5e5f6 - t_2bba1a) + dth1 * (t_2bba1a - t_e5e5f6);
-            let t_4b7f0d = 3.0 * m * (d * d) * s_th3 * c_th1;
-            let t_740575 = 3.0 * m * (d * d) * c_th3 * s_th1;
-            let t_031862 = dth1 * (t_4b7f0d - t_740575) + dth3 * (t_740575 - t_4b7f0d);
-            let t_6c3a8a = 2.0 * m * (d * d) * s_th4 * c_th1;
-            let t_ea7b0f = 2.0 * m * (d * d) * c_th4 * s_th1;
-            let t_f5458e = dth4 * (t_ea7b0f - t_6c3a8a) + dth1 * (t_6c3a8a - t_ea7b0f);
-            let t_15e81d = m * (d * d) * c_th5 * s_th1;
-            let t_3fefdc = m * (d * d) * s_th5 * c_th1;
-            let t_d09b75 = dth1 * (t_3fefdc - t_15e81d) + dth5 * (t_15e81d - t_3fefdc);
-            let t_48364b = 3.0 * m * (d * d) * s_th2 * c_th3;
-            let t_ad2976 = 3.0 * m * (d * d) * s_th3 * c_th2;
-            let t_8e06cb = dth3 * (t_48364b - t_ad2976) + dth2 * (t_ad2976 - t_48364b);
-            let t_f78b8e = 2.0 * m * (d * d) * s_th4 * c_th2;
-            let t_1a2fd3 = 2.0 * m * (d * d) * s_th2 * c_th4;
-            let t_57688b = dth4 * (t_1a2fd3 - t_f78b8e) + dth2 * (t_f78b8e - t_1a2fd3);
-            let t_714ad9 = m * (d * d) * s_th5 * c_th2;
-            let t_8b12b4 = m * (d * d) * s_th2 * c_th5;
-            let t_1ec92d = dth2 * (t_714ad9 - t_8b12b4) + dth5 * (t_8b12b4 - t_714ad9);
-            let t_193946 = 2.0 * m * (d * d) * s_th4 * c_th3;
-            let t_45d4f2 = 2.0 * m * (d * d) * c_th4 * s_th3;
-            let t_7e33ee = dth4 * (t_45d4f2 - t_193946) + dth3 * (t_193946 - t_45d4f2);
-            let t_330377 = m * (d * d) * c_th5 * s_th3;
-            let t_ba0385 = m * (d * d) * c_th3 * s_th5;
-            let t_3260b4 = dth3 * (t_ba0385 - t_330377) + dth5 * (t_330377 - t_ba0385);
-            let t_aba66f = m * (d * d) * c_th4 * s_th5;
-            let t_8efd48 = m * (d * d) * s_th4 * c_th5;
-            let t_f5e6e0 = dth4 * (t_aba66f - t_8efd48) + dth5 * (t_8efd48 - t_aba66f);
+            let t_933eab = 4.0 * s_th2 * c_th1;
+            let t_f5154e = 4.0 * s_th1 * c_th2;
+            let t_818b11 =
+                m * (d * d) * (dth2 * (t_f5154e - t_933eab) + dth1 * (t_933eab - t_f5154e));
+            let t_af85d6 = 3.0 * s_th3 * c_th1;
+            let t_a8f548 = 3.0 * c_th3 * s_th1;
+            let t_6ee316 =
+                m * (d * d) * (dth1 * (t_af85d6 - t_a8f548) + dth3 * (t_a8f548 - t_af85d6));
+            let t_cfd769 = 2.0 * s_th4 * c_th1;
+            let t_1e9217 = 2.0 * c_th4 * s_th1;
+            let t_fef0d3 =
+                m * (d * d) * (dth1 * (t_cfd769 - t_1e9217) + dth4 * (t_1e9217 - t_cfd769));
+            let t_299ab8 = s_th5 * c_th1 - c_th5 * s_th1;
+            let t_b9b8ab = c_th5 * s_th1 - s_th5 * c_th1;
+            let t_c1103d = dth1 * t_299ab8 + dth5 * t_b9b8ab;
+            let t_bf31cd = m * (d * d) * t_c1103d;
+            let t_407fea = 3.0 * s_th3 * c_th2;
+            let t_473a96 = 3.0 * s_th2 * c_th3;
+            let t_c42231 =
+                m * (d * d) * (dth2 * (t_407fea - t_473a96) + dth3 * (t_473a96 - t_407fea));
+            let t_958502 = 2.0 * s_th2 * c_th4;
+            let t_95394a = 2.0 * s_th4 * c_th2;
+            let t_6c30c7 =
+                m * (d * d) * (dth4 * (t_958502 - t_95394a) + dth2 * (t_95394a - t_958502));
+            let t_734f74 = s_th2 * c_th5 - s_th5 * c_th2;
+            let t_b8d702 = s_th5 * c_th2 - s_th2 * c_th5;
+            let t_6d1479 = dth5 * t_734f74 + dth2 * t_b8d702;
+            let t_37fd5f = m * (d * d) * t_6d1479;
+            let t_e5db2f = 2.0 * c_th4 * s_th3;
+            let t_f9aa00 = 2.0 * s_th4 * c_th3;
+            let t_b23d47 =
+                m * (d * d) * (dth4 * (t_e5db2f - t_f9aa00) + dth3 * (t_f9aa00 - t_e5db2f));
+            let t_e96fcf = c_th3 * s_th5 - c_th5 * s_th3;
+            let t_a7427b = c_th5 * s_th3 - c_th3 * s_th5;
+            let t_499246 = dth3 * t_e96fcf + dth5 * t_a7427b;
+            let t_356968 = m * (d * d) * t_499246;
+            let t_609af0 = c_th4 * s_th5 - s_th4 * c_th5;
+            let t_278488 = s_th4 * c_th5 - c_th4 * s_th5;
+            let t_c6cc23 = dth4 * t_609af0 + dth5 * t_278488;
+            let t_af059f = m * (d * d) * t_c6cc23;
             let metric_rate = rows([
                 [
                     0.0, 0.0, 0.0, t_b84403, t_ece11a, t_0c6f08, t_d97750, t_6828a1,
@@ -1752,42 +1768,22 @@ pub mod ntrailer5 {
                 ],
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [
-                    t_b84403, t_10d3d6, 0.0, 0.0, t_e828c3, t_031862, t_f5458e, t_d09b75,
+                    t_b84403, t_10d3d6, 0.0, 0.0, t_818b11, t_6ee316, t_fef0d3, t_bf31cd,
                 ],
                 [
-                    t_ece11a, t_e56eff, 0.0, t_e828c3, 0.0, t_8e06cb, t_57688b, t_1ec92d,
+                    t_ece11a, t_e56eff, 0.0, t_818b11, 0.0, t_c42231, t_6c30c7, t_37fd5f,
                 ],
                 [
-                    t_0c6f08, t_2e5856, 0.0, t_031862, t_8e06cb, 0.0, t_7e33ee, t_3260b4,
+                    t_0c6f08, t_2e5856, 0.0, t_6ee316, t_c42231, 0.0, t_b23d47, t_356968,
                 ],
                 [
-                    t_d97750, t_c0f71d, 0.0, t_f5458e, t_57688b, t_7e33ee, 0.0, t_f5e6e0,
+                    t_d97750, t_c0f71d, 0.0, t_fef0d3, t_6c30c7, t_b23d47, 0.0, t_af059f,
                 ],
                 [
-                    t_6828a1, t_dcf71f, 0.0, t_d09b75, t_1ec92d, t_3260b4, t_f5e6e0, 0.0,
+                    t_6828a1, t_dcf71f, 0.0, t_bf31cd, t_37fd5f, t_356968, t_af059f, 0.0,
                 ],
             ]);
             let (s_th0, c_th0) = th0.sin_cos();
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_606f6c = d * c_th3 * s_th1;
-            let t_51278f = d * s_th3 * c_th1;
-            let t_818504 = d * s_th3 * c_th2;
-            let t_c58a11 = d * s_th2 * c_th3;
-            let t_0062a5 = d * c_th4 * s_th1;
-            let t_f3b542 = d * s_th4 * c_th1;
-            let t_d4bba1 = d * s_th4 * c_th2;
-            let t_49a3a7 = d * s_th2 * c_th4;
-            let t_ce034a = d * s_th4 * c_th3;
-            let t_9a3139 = d * c_th4 * s_th3;
-            let t_13c6a7 = d * s_th5 * c_th1;
-            let t_3b654f = d * c_th5 * s_th1;
-            let t_900f9e = d * s_th2 * c_th5;
-            let t_f1e804 = d * s_th5 * c_th2;
-            let t_ff216f = d * c_th3 * s_th5;
-            let t_ff0f02 = d * c_th5 * s_th3;
-            let t_ea6cff = d * s_th4 * c_th5;
-            let t_b09951 = d * c_th4 * s_th5;
             let constraint_rate = rows([
                 [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -1795,7 +1791,8 @@ pub mod ntrailer5 {
                     dth2 * c_th2,
                     dth2 * s_th2,
                     0.0,
-                    dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4),
+                    d * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
+                        + dth1 * (s_th2 * c_th1 - s_th1 * c_th2)),
                     0.0,
                     0.0,
                     0.0,
@@ -1805,8 +1802,10 @@ pub mod ntrailer5 {
                     dth3 * c_th3,
                     dth3 * s_th3,
                     0.0,
-                    dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f),
-                    dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11),
+                    d * (dth3 * (c_th3 * s_th1 - s_th3 * c_th1)
+                        + dth1 * (s_th3 * c_th1 - c_th3 * s_th1)),
+                    d * (dth3 * (s_th2 * c_th3 - s_th3 * c_th2)
+                        + dth2 * (s_th3 * c_th2 - s_th2 * c_th3)),
                     0.0,
                     0.0,
                     0.0,
@@ -1815,9 +1814,12 @@ pub mod ntrailer5 {
                     dth4 * c_th4,
                     dth4 * s_th4,
                     0.0,
-                    dth1 * (t_f3b542 - t_0062a5) + dth4 * (t_0062a5 - t_f3b542),
-                    dth4 * (t_49a3a7 - t_d4bba1) + dth2 * (t_d4bba1 - t_49a3a7),
-                    dth4 * (t_9a3139 - t_ce034a) + dth3 * (t_ce034a - t_9a3139),
+                    d * (dth4 * (c_th4 * s_th1 - s_th4 * c_th1)
+                        + dth1 * (s_th4 * c_th1 - c_th4 * s_th1)),
+                    d * (dth4 * (s_th2 * c_th4 - s_th4 * c_th2)
+                        + dth2 * (s_th4 * c_th2 - s_th2 * c_th4)),
+                    d * (dth3 * (s_th4 * c_th3 - c_th4 * s_th3)
+                        + dth4 * (c_th4 * s_th3 - s_th4 * c_th3)),
                     0.0,
                     0.0,
                 ],
@@ -1825,43 +1827,42 @@ pub mod ntrailer5 {
                     dth5 * c_th5,
                     dth5 * s_th5,
                     0.0,
-                    dth1 * (t_13c6a7 - t_3b654f) + dth5 * (t_3b654f - t_13c6a7),
-                    dth2 * (t_f1e804 - t_900f9e) + dth5 * (t_900f9e - t_f1e804),
-                    dth3 * (t_ff216f - t_ff0f02) + dth5 * (t_ff0f02 - t_ff216f),
-                    dth4 * (t_b09951 - t_ea6cff) + dth5 * (t_ea6cff - t_b09951),
+                    d * t_c1103d,
+                    d * t_6d1479,
+                    d * t_499246,
+                    d * t_c6cc23,
                     0.0,
                 ],
             ]);
-            let t_555738 = dth2 * (t_2bba1a - t_e5e5f6)
-                + dth3 * (t_4b7f0d - t_740575)
-                + 5.0 * d * m * dy * s_th1
-                + dth5 * (t_3fefdc - t_15e81d)
-                + 5.0 * d * m * dx * c_th1
-                + dth4 * (t_6c3a8a - t_ea7b0f);
-            let t_4e8912 = dth1 * (t_e5e5f6 - t_2bba1a)
-                + 4.0 * d * m * dy * s_th2
-                + dth3 * (t_ad2976 - t_48364b)
-                + dth4 * (t_f78b8e - t_1a2fd3)
-                + 4.0 * d * m * dx * c_th2
-                + dth5 * (t_714ad9 - t_8b12b4);
-            let t_2a853c = dth5 * (t_ba0385 - t_330377)
-                + dth4 * (t_193946 - t_45d4f2)
-                + dth2 * (t_48364b - t_ad2976)
-                + 3.0 * d * m * dy * s_th3
-                + dth1 * (t_740575 - t_4b7f0d)
-                + 3.0 * d * m * dx * c_th3;
-            let t_836f10 = dth1 * (t_ea7b0f - t_6c3a8a)
-                + 2.0 * d * m * dy * s_th4
-                + dth3 * (t_45d4f2 - t_193946)
-                + dth2 * (t_1a2fd3 - t_f78b8e)
-                + dth5 * (t_aba66f - t_8efd48)
-                + 2.0 * d * m * dx * c_th4;
-            let t_4efc56 = dth4 * (t_8efd48 - t_aba66f)
-                + dth1 * (t_15e81d - t_3fefdc)
-                + dth2 * (t_8b12b4 - t_714ad9)
-                + d * m * dy * s_th5
-                + dth3 * (t_330377 - t_ba0385)
-                + d * m * dx * c_th5;
+            let t_9cb5b3 = d * (5.0 * dy * s_th1 + 5.0 * dx * c_th1)
+                + d * d
+                    * (dth4 * (t_cfd769 - t_1e9217)
+                        + dth3 * (t_af85d6 - t_a8f548)
+                        + dth2 * (t_933eab - t_f5154e)
+                        + dth5 * t_299ab8);
+            let t_3238e3 = d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2)
+                + d * d
+                    * (dth3 * (t_407fea - t_473a96)
+                        + dth1 * (t_f5154e - t_933eab)
+                        + dth4 * (t_95394a - t_958502)
+                        + dth5 * t_b8d702);
+            let t_ec27dd = d
+                * d
+                * (dth4 * (t_f9aa00 - t_e5db2f)
+                    + dth2 * (t_473a96 - t_407fea)
+                    + dth1 * (t_a8f548 - t_af85d6)
+                    + dth5 * t_e96fcf)
+                + d * (3.0 * dx * c_th3 + 3.0 * dy * s_th3);
+            let t_4f42e8 = d
+                * d
+                * (dth3 * (t_e5db2f - t_f9aa00)
+                    + dth5 * t_609af0
+                    + dth2 * (t_958502 - t_95394a)
+                    + dth1 * (t_1e9217 - t_cfd769))
+                + d * (2.0 * dy * s_th4 + 2.0 * dx * c_th4);
+            let t_9434ec =
+                d * d * (dth4 * t_278488 + dth3 * t_a7427b + dth2 * t_734f74 + dth1 * t_b9b8ab)
+                    + d * (dy * s_th5 + dx * c_th5);
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -1870,68 +1871,64 @@ pub mod ntrailer5 {
                     t_b84403,
                     t_10d3d6,
                     0.0,
-                    0.5 * (t_555738 - t_555738),
-                    dth1 * (t_2bba1a - t_e5e5f6),
-                    dth1 * (t_4b7f0d - t_740575),
-                    dth1 * (t_6c3a8a - t_ea7b0f),
-                    dth1 * (t_3fefdc - t_15e81d),
+                    0.5 * m * (t_9cb5b3 - t_9cb5b3),
+                    m * dth1 * (d * d) * (t_933eab - t_f5154e),
+                    m * dth1 * (d * d) * (t_af85d6 - t_a8f548),
+                    m * dth1 * (d * d) * (t_cfd769 - t_1e9217),
+                    m * dth1 * (d * d) * t_299ab8,
                 ],
                 [
                     t_ece11a,
                     t_e56eff,
                     0.0,
-                    dth2 * (t_e5e5f6 - t_2bba1a),
-                    0.5 * (t_4e8912 - t_4e8912),
-                    dth2 * (t_ad2976 - t_48364b),
-                    dth2 * (t_f78b8e - t_1a2fd3),
-                    dth2 * (t_714ad9 - t_8b12b4),
+                    m * dth2 * (d * d) * (t_f5154e - t_933eab),
+                    0.5 * m * (t_3238e3 - t_3238e3),
+                    m * dth2 * (d * d) * (t_407fea - t_473a96),
+                    m * dth2 * (d * d) * (t_95394a - t_958502),
+                    m * dth2 * (d * d) * t_b8d702,
                 ],
                 [
                     t_0c6f08,
                     t_2e5856,
                     0.0,
-                    dth3 * (t_740575 - t_4b7f0d),
-                    dth3 * (t_48364b - t_ad2976),
-                    0.5 * (t_2a853c - t_2a853c),
-                    dth3 * (t_193946 - t_45d4f2),
-                    dth3 * (t_ba0385 - t_330377),
+                    m * dth3 * (d * d) * (t_a8f548 - t_af85d6),
+                    m * dth3 * (d * d) * (t_473a96 - t_407fea),
+                    0.5 * m * (t_ec27dd - t_ec27dd),
+                    m * dth3 * (d * d) * (t_f9aa00 - t_e5db2f),
+                    m * dth3 * (d * d) * t_e96fcf,
                 ],
                 [
                     t_d97750,
                     t_c0f71d,
                     0.0,
-                    dth4 * (t_ea7b0f - t_6c3a8a),
-                    dth4 * (t_1a2fd3 - t_f78b8e),
-                    dth4 * (t_45d4f2 - t_193946),
-                    0.5 * (t_836f10 - t_836f10),
-                    dth4 * (t_aba66f - t_8efd48),
+                    m * dth4 * (d * d) * (t_1e9217 - t_cfd769),
+                    m * dth4 * (d * d) * (t_958502 - t_95394a),
+                    m * dth4 * (d * d) * (t_e5db2f - t_f9aa00),
+                    0.5 * m * (t_4f42e8 - t_4f42e8),
+                    m * dth4 * (d * d) * t_609af0,
                 ],
                 [
                     t_6828a1,
                     t_dcf71f,
                     0.0,
-                    dth5 * (t_15e81d - t_3fefdc),
-                    dth5 * (t_8b12b4 - t_714ad9),
-                    dth5 * (t_330377 - t_ba0385),
-                    dth5 * (t_8efd48 - t_aba66f),
-                    0.5 * (t_4efc56 - t_4efc56),
+                    m * dth5 * (d * d) * t_b9b8ab,
+                    m * dth5 * (d * d) * t_734f74,
+                    m * dth5 * (d * d) * t_a7427b,
+                    m * dth5 * (d * d) * t_278488,
+                    0.5 * m * (t_9434ec - t_9434ec),
                 ],
             ]);
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
-            let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
-            let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
-            let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
-            let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
-            let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);
-            let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
-            let t_30d876 = d * (c_th4 * c_th4) + d * (s_th4 * s_th4);
-            let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
-            let t_f6b554 = d * (c_th5 * c_th5) + d * (s_th5 * s_th5);
+            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_c3e2ee = d * (s_th2 * s_th1 + c_th2 * c_th1);
+            let t_322f9b = d * (c_th3 * c_th1 + s_th1 * s_th3);
+            let t_8a3d9a = d * (c_th4 * c_th1 + s_th4 * s_th1);
+            let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
+            let t_a4fd24 = d * (s_th2 * s_th3 + c_th3 * c_th2);
+            let t_ef5916 = d * (s_th4 * s_th2 + c_th4 * c_th2);
+            let t_150bd4 = d * (c_th3 * c_th3 + s_th3 * s_th3);
+            let t_a7fe9b = d * (c_th3 * c_th4 + s_th4 * s_th3);
+            let t_a62959 = d * (c_th4 * c_th4 + s_th4 * s_th4);
+            let t_d1ce7f = d * (s_th5 * s_th5 + c_th5 * c_th5);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -1976,103 +1973,115 @@ pub mod ntrailer5 {
                         -(5.0 * d * m * c_th1),
                         0.0,
                         t_b966cf,
-                        t_f49380,
-                        t_aabb0e,
-                        t_737b8f,
-                        t_db889f,
+                        t_1ea8fb,
+                        t_c4e094,
+                        t_60efab,
+                        t_191460,
                         0.0,
-                        t_6e457c,
-                        t_58fe85,
-                        t_4769e0,
-                        t_efd564,
-                        t_bc1bb2,
+                        t_a041c0,
+                        t_c3e2ee,
+                        t_322f9b,
+                        t_8a3d9a,
+                        d * t_ac7e29,
                     ],
                     [
                         t_a413a7,
                         -(4.0 * d * m * c_th2),
                         0.0,
-                        t_f49380,
+                        t_1ea8fb,
                         t_684649,
-                        t_f6eef1,
-                        t_371989,
-                        t_7ed03a,
+                        t_532f90,
+                        t_27345f,
+                        t_986127,
                         0.0,
                         0.0,
-                        t_a597d2,
-                        t_640e53,
-                        t_9c0f63,
-                        t_31a8b1,
+                        t_c2ea81,
+                        t_a4fd24,
+                        t_ef5916,
+                        d * t_2dc2d2,
                     ],
                     [
                         t_17c60d,
                         -(3.0 * d * m * c_th3),
                         0.0,
-                        t_aabb0e,
-                        t_f6eef1,
+                        t_c4e094,
+                        t_532f90,
                         t_7dea4c,
-                        t_f5b38b,
-                        t_17f952,
+                        t_9b16ba,
+                        t_c4855d,
                         0.0,
                         0.0,
                         0.0,
-                        t_4d84ee,
-                        t_dc19ce,
-                        t_4acb9f,
+                        t_150bd4,
+                        t_a7fe9b,
+                        d * t_b87bdb,
                     ],
                     [
                         t_0291aa,
                         -(2.0 * d * m * c_th4),
                         0.0,
-                        t_737b8f,
-                        t_371989,
-                        t_f5b38b,
+                        t_60efab,
+                        t_27345f,
+                        t_9b16ba,
                         t_5a72ba,
-                        t_18606d,
+                        t_114247,
                         0.0,
                         0.0,
                         0.0,
                         0.0,
-                        t_30d876,
-                        t_0a2580,
+                        t_a62959,
+                        d * t_562c22,
                     ],
                     [
                         t_056494,
                         -(d * m * c_th5),
                         0.0,
-                        t_db889f,
-                        t_7ed03a,
-                        t_17f952,
-                        t_18606d,
+                        t_191460,
+                        t_986127,
+                        t_c4855d,
+                        t_114247,
                         t_6154fb,
                         0.0,
                         0.0,
                         0.0,
                         0.0,
                         0.0,
-                        t_f6b554,
+                        t_d1ce7f,
                     ],
                     [
                         s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                     ],
                     [
-                        s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                         0.0,
                     ],
                     [
-                        s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        s_th2, -c_th2, 0.0, t_c3e2ee, t_c2ea81, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                         0.0, 0.0,
                     ],
                     [
-                        s_th3, -c_th3, 0.0, t_4769e0, t_640e53, t_4d84ee, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        s_th3, -c_th3, 0.0, t_322f9b, t_a4fd24, t_150bd4, 0.0, 0.0, 0.0, 0.0, 0.0,
                         0.0, 0.0, 0.0,
                     ],
                     [
-                        s_th4, -c_th4, 0.0, t_efd564, t_9c0f63, t_dc19ce, t_30d876, 0.0, 0.0, 0.0,
+                        s_th4, -c_th4, 0.0, t_8a3d9a, t_ef5916, t_a7fe9b, t_a62959, 0.0, 0.0, 0.0,
                         0.0, 0.0, 0.0, 0.0,
                     ],
                     [
-                        s_th5, -c_th5, 0.0, t_bc1bb2, t_31a8b1, t_4acb9f, t_0a2580, t_f6b554, 0.0,
-                        0.0, 0.0, 0.0, 0.0, 0.0,
+                        s_th5,
+                        -c_th5,
+                        0.0,
+                        d * t_ac7e29,
+                        d * t_2dc2d2,
+                        d * t_b87bdb,
+                        d * t_562c22,
+                        t_d1ce7f,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
                     ],
                 ]),
                 "KKT",
@@ -2600,7 +2609,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (8-vector), `multiplier` (8-vector).
         ///
-        /// Cost: 561 add, 1121 mul, 146 div, 12 trig (2506); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 4431 flops.
+        /// Cost: 518 add, 981 mul, 26 div, 12 trig (1843); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 4431 flops.
         ///
         /// # Errors
         ///
@@ -2638,179 +2647,170 @@ pub mod ntrailer5 {
             let gamma_dth5 = gamma[7];
             let inv_d = 1.0 / d;
 
-            let (s_th2, c_th2) = th2.sin_cos();
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_684649 = j + 4.0 * m * (d * d);
-            let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
-            let (s_th5, c_th5) = th5.sin_cos();
-            let (s_th4, c_th4) = th4.sin_cos();
-            let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
-            let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
-            let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
-            let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 = s_th4
-                - (s_th1 * t_efd564 * inv_d
-                    + t_9c0f63 * t_3e2f4a * inv_d
-                    + t_34285d * t_dc19ce * inv_d);
-            let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
-            let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
-            let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
-            let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 * inv_d
-                    + t_31a8b1 * t_3e2f4a * inv_d
-                    + s_th1 * t_bc1bb2 * inv_d
-                    + t_34285d * t_4acb9f * inv_d);
-            let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
-            let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
-            let t_a413a7 = 4.0 * d * m * s_th2;
-            let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
-            let t_47de71 = t_a413a7
-                - (t_684649 * t_3e2f4a * inv_d
-                    + s_th1 * t_f49380 * inv_d
-                    + t_05f82b * t_7ed03a * inv_d
-                    + t_371989 * t_56dd09 * inv_d
-                    + t_34285d * t_f6eef1 * inv_d);
-            let t_056494 = d * m * s_th5;
-            let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
-            let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
-            let t_6154fb = j + m * (d * d);
-            let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
-            let t_e1675c = t_056494
-                - (t_34285d * t_17f952 * inv_d
-                    + t_18606d * t_56dd09 * inv_d
-                    + t_05f82b * t_6154fb * inv_d
-                    + t_7ed03a * t_3e2f4a * inv_d
-                    + s_th1 * t_db889f * inv_d);
-            let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
-            let t_0291aa = 2.0 * d * m * s_th4;
+            let (s_th4, c_th4) = th4.sin_cos();
+            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
+            let (s_th1, c_th1) = th1.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
+            let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
+            let t_832d87 = s_th4
+                - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
-            let t_e7cbe1 = t_0291aa
-                - (t_34285d * t_f5b38b * inv_d
-                    + t_3e2f4a * t_371989 * inv_d
-                    + t_5a72ba * t_56dd09 * inv_d
-                    + t_05f82b * t_18606d * inv_d
-                    + s_th1 * t_737b8f * inv_d);
+            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
+            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
+            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
+            let (s_th5, c_th5) = th5.sin_cos();
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_ec624a = s_th5
+                - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
+                    + t_b87bdb * t_f4c69f
+                    + s_th1 * t_ac7e29
+                    + t_562c22 * t_832d87);
+            let t_de3fac = d
+                * m
+                * (2.0 * s_th4
+                    - ((s_th2 - s_th1 * t_dc7f48) * t_d2b908
+                        + s_th1 * t_c08063
+                        + t_f4c69f * t_b5cb68
+                        + t_562c22 * t_ec624a))
+                - t_5a72ba * t_832d87 * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_b195ed = d * m * t_ec624a - t_6154fb * t_ec624a * inv_d;
+            let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
+            let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
             let t_b966cf = j + 5.0 * m * (d * d);
-            let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
-            let t_51bbc7 = 5.0 * d * m * s_th1;
-            let t_621a73 = t_51bbc7
-                - (s_th1 * t_b966cf * inv_d
-                    + t_f49380 * t_3e2f4a * inv_d
-                    + t_34285d * t_aabb0e * inv_d
-                    + t_05f82b * t_db889f * inv_d
-                    + t_737b8f * t_56dd09 * inv_d);
-            let t_17c60d = 3.0 * d * m * s_th3;
+            let t_97773c = d
+                * m
+                * (5.0 * s_th1
+                    - ((s_th2 - s_th1 * t_dc7f48) * t_d7e174
+                        + t_ac7e29 * t_ec624a
+                        + t_f4c69f * t_dcdea1
+                        + t_832d87 * t_c08063))
+                - s_th1 * t_b966cf * inv_d;
+            let t_18a733 = 3.0 * c_th3 * c_th2 + 3.0 * s_th2 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_d56709 = t_17c60d
-                - (t_f5b38b * t_56dd09 * inv_d
-                    + t_3e2f4a * t_f6eef1 * inv_d
-                    + t_05f82b * t_17f952 * inv_d
-                    + t_34285d * t_7dea4c * inv_d
-                    + s_th1 * t_aabb0e * inv_d);
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
-            let t_2acaa2 = 3.0 * d * m * c_th3;
-            let t_515e5f = c_th1 * t_efd564 * inv_d
-                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
-                - (t_4acb9f * t_05b94c * inv_d
+            let t_cdfa49 = d
+                * m
+                * (3.0 * s_th3
+                    - (t_b87bdb * t_ec624a
+                        + s_th1 * t_dcdea1
+                        + (s_th2 - s_th1 * t_dc7f48) * t_18a733
+                        + t_832d87 * t_b5cb68))
+                - t_f4c69f * t_7dea4c * inv_d;
+            let t_684649 = j + 4.0 * m * (d * d);
+            let t_1c6c40 = d
+                * m
+                * (4.0 * s_th2
+                    - (s_th1 * t_d7e174
+                        + t_832d87 * t_d2b908
+                        + t_2dc2d2 * t_ec624a
+                        + t_f4c69f * t_18a733))
+                - (s_th2 - s_th1 * t_dc7f48) * t_684649 * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_b27d10 = c_th1 * t_3429d4
+                - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
+            let t_1e7303 = 5.0 * s_th1 * c_th1;
+            let t_d68f2a = c_th1 * t_ac7e29
+                - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
                     + c_th5
-                    + t_0a2580 * t_515e5f * inv_d
-                    + t_31a8b1 * t_8a3e25 * inv_d);
-            let t_9e7d0f = c_th1 * t_aabb0e * inv_d
-                - (t_7dea4c * t_05b94c * inv_d
-                    + t_2acaa2
-                    + t_f5b38b * t_515e5f * inv_d
-                    + t_17f952 * t_a84bb0 * inv_d
-                    + t_8a3e25 * t_f6eef1 * inv_d);
-            let t_de468f = 2.0 * d * m * c_th4;
-            let t_98221d = c_th1 * t_737b8f * inv_d
-                - (t_5a72ba * t_515e5f * inv_d
-                    + t_a84bb0 * t_18606d * inv_d
-                    + t_de468f
-                    + t_371989 * t_8a3e25 * inv_d
-                    + t_f5b38b * t_05b94c * inv_d);
-            let t_d4a7a2 = 4.0 * d * m * c_th2;
-            let t_09080b = c_th1 * t_f49380 * inv_d
-                - (t_7ed03a * t_a84bb0 * inv_d
-                    + t_371989 * t_515e5f * inv_d
-                    + t_684649 * t_8a3e25 * inv_d
-                    + t_d4a7a2
-                    + t_05b94c * t_f6eef1 * inv_d);
-            let t_b31c38 = 5.0 * d * m * c_th1;
-            let t_32178b = c_th1 * t_b966cf * inv_d
-                - (t_aabb0e * t_05b94c * inv_d
-                    + t_db889f * t_a84bb0 * inv_d
-                    + t_737b8f * t_515e5f * inv_d
-                    + t_f49380 * t_8a3e25 * inv_d
-                    + t_b31c38);
-            let t_4704d3 = d * m * c_th5;
-            let t_068d34 = c_th1 * t_db889f * inv_d
-                - (t_17f952 * t_05b94c * inv_d
-                    + t_6154fb * t_a84bb0 * inv_d
-                    + t_4704d3
-                    + t_18606d * t_515e5f * inv_d
-                    + t_7ed03a * t_8a3e25 * inv_d);
-            let t_b200fb = 5.0 * m * s_th1 * c_th1;
+                    + t_562c22 * t_b27d10
+                    + t_655514 * t_b87bdb);
+            let t_88c430 = d
+                * m
+                * (c_th1 * t_c08063
+                    - (2.0 * c_th4
+                        + t_655514 * t_b5cb68
+                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
+                        + t_562c22 * t_d68f2a))
+                - t_b27d10 * t_5a72ba * inv_d;
+            let t_2561d2 = d
+                * m
+                * (c_th1 * t_dcdea1
+                    - (t_b27d10 * t_b5cb68
+                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
+                        + 3.0 * c_th3
+                        + t_b87bdb * t_d68f2a))
+                - t_655514 * t_7dea4c * inv_d;
+            let t_47da97 = c_th1 * t_b966cf * inv_d
+                + d * m
+                    * -(t_ac7e29 * t_d68f2a
+                        + t_b27d10 * t_c08063
+                        + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
+                        + t_655514 * t_dcdea1
+                        + 5.0 * c_th1);
+            let t_9e713c = d
+                * m
+                * (c_th1 * t_d7e174
+                    - (t_655514 * t_18a733
+                        + t_2dc2d2 * t_d68f2a
+                        + 4.0 * c_th2
+                        + t_b27d10 * t_d2b908))
+                - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_0b9824 = d * m * t_d68f2a - t_6154fb * t_d68f2a * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        6.0 * m
-                            - (4.0 * m * s_th2 * t_3e2f4a
-                                + t_47de71 * t_3e2f4a * inv_d
-                                + 5.0 * m * (s_th1 * s_th1)
-                                + 3.0 * m * s_th3 * t_34285d
-                                + t_05f82b * t_e1675c * inv_d
-                                + 2.0 * m * s_th4 * t_56dd09
-                                + t_e7cbe1 * t_56dd09 * inv_d
-                                + s_th1 * t_621a73 * inv_d
-                                + m * s_th5 * t_05f82b
-                                + t_34285d * t_d56709 * inv_d),
-                        t_b200fb
-                            - (t_34285d * t_9e7d0f * inv_d
-                                + 2.0 * m * s_th4 * t_515e5f
-                                + t_98221d * t_56dd09 * inv_d
-                                + 4.0 * m * s_th2 * t_8a3e25
-                                + m * s_th5 * t_a84bb0
-                                + t_09080b * t_3e2f4a * inv_d
-                                + s_th1 * t_32178b * inv_d
-                                + t_05f82b * t_068d34 * inv_d
-                                + 3.0 * m * s_th3 * t_05b94c),
+                        -(t_832d87 * t_de3fac
+                            + t_b195ed * t_ec624a
+                            + s_th1 * t_97773c
+                            + t_cdfa49 * t_f4c69f
+                            + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
+                            * inv_d
+                            + m * (6.0
+                                - (2.0 * s_th4 * t_832d87
+                                    + 5.0 * (s_th1 * s_th1)
+                                    + 3.0 * s_th3 * t_f4c69f
+                                    + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                    + s_th5 * t_ec624a)),
+                        m * (t_1e7303
+                            - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                + 2.0 * s_th4 * t_b27d10
+                                + 3.0 * s_th3 * t_655514
+                                + s_th5 * t_d68f2a))
+                            + -(t_832d87 * t_88c430
+                                + t_f4c69f * t_2561d2
+                                + s_th1 * t_47da97
+                                + (s_th2 - s_th1 * t_dc7f48) * t_9e713c
+                                + t_0b9824 * t_ec624a)
+                                * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th5 * t_05f82b
-                            + 4.0 * m * c_th2 * t_3e2f4a
-                            + 2.0 * m * c_th4 * t_56dd09
-                            + 3.0 * m * c_th3 * t_34285d
-                            + c_th1 * t_621a73 * inv_d
-                            + t_b200fb
-                            - (t_e7cbe1 * t_515e5f * inv_d
-                                + t_d56709 * t_05b94c * inv_d
-                                + t_a84bb0 * t_e1675c * inv_d
-                                + t_47de71 * t_8a3e25 * inv_d),
-                        3.0 * m * c_th3 * t_05b94c
-                            + 4.0 * m * c_th2 * t_8a3e25
-                            + 2.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_32178b * inv_d
-                            + m * c_th5 * t_a84bb0
-                            + 6.0 * m
-                            - (t_98221d * t_515e5f * inv_d
-                                + t_068d34 * t_a84bb0 * inv_d
-                                + t_9e7d0f * t_05b94c * inv_d
-                                + t_09080b * t_8a3e25 * inv_d
-                                + 5.0 * m * (c_th1 * c_th1)),
+                        (c_th1 * t_97773c
+                            - (t_b195ed * t_d68f2a
+                                + t_655514 * t_cdfa49
+                                + t_b27d10 * t_de3fac
+                                + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
+                            * inv_d
+                            + m * (2.0 * c_th4 * t_832d87
+                                + t_1e7303
+                                + c_th5 * t_ec624a
+                                + 3.0 * c_th3 * t_f4c69f
+                                + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)),
+                        m * (6.0
+                            + c_th5 * t_d68f2a
+                            + 2.0 * c_th4 * t_b27d10
+                            + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                            + 3.0 * c_th3 * t_655514
+                            - 5.0 * (c_th1 * c_th1))
+                            + (c_th1 * t_47da97
+                                - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
+                                    + t_b27d10 * t_88c430
+                                    + t_655514 * t_2561d2
+                                    + t_0b9824 * t_d68f2a))
+                                * inv_d,
                         0.0,
                         -c_th0,
                     ],
@@ -2819,281 +2819,244 @@ pub mod ntrailer5 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_ac595c = 0.5
-                * (8.0 * d * m * (dth2 * dth2) * c_th2
-                    + 6.0 * d * m * (dth3 * dth3) * c_th3
-                    + 10.0 * d * m * (dth1 * dth1) * c_th1
-                    + 4.0 * d * m * (dth4 * dth4) * c_th4
-                    + 2.0 * d * m * (dth5 * dth5) * c_th5);
-            let t_48364b = 3.0 * m * (d * d) * s_th2 * c_th3;
-            let t_ad2976 = 3.0 * m * (d * d) * s_th3 * c_th2;
-            let t_8e06cb = dth3 * (t_48364b - t_ad2976) + dth2 * (t_ad2976 - t_48364b);
-            let t_4b7f0d = 3.0 * m * (d * d) * s_th3 * c_th1;
-            let t_740575 = 3.0 * m * (d * d) * c_th3 * s_th1;
-            let t_031862 = dth1 * (t_4b7f0d - t_740575) + dth3 * (t_740575 - t_4b7f0d);
-            let t_193946 = 2.0 * m * (d * d) * s_th4 * c_th3;
-            let t_45d4f2 = 2.0 * m * (d * d) * c_th4 * s_th3;
-            let t_7e33ee = dth4 * (t_45d4f2 - t_193946) + dth3 * (t_193946 - t_45d4f2);
-            let t_330377 = m * (d * d) * c_th5 * s_th3;
-            let t_ba0385 = m * (d * d) * c_th3 * s_th5;
-            let t_2a853c = dth5 * (t_ba0385 - t_330377)
-                + dth4 * (t_193946 - t_45d4f2)
-                + dth2 * (t_48364b - t_ad2976)
-                + 3.0 * d * m * dy * s_th3
-                + dth1 * (t_740575 - t_4b7f0d)
-                + 3.0 * d * m * dx * c_th3;
-            let t_3260b4 = dth3 * (t_ba0385 - t_330377) + dth5 * (t_330377 - t_ba0385);
-            let t_bc00a5 = 0.5
-                * (2.0 * dth2 * t_8e06cb
-                    + 6.0 * d * m * dth3 * dy * s_th3
-                    + 2.0 * dth1 * t_031862
-                    + 2.0 * dth4 * t_7e33ee
-                    + 6.0 * d * m * dth3 * dx * c_th3
-                    + 2.0 * dth5 * t_3260b4
-                    - (3.0 * d * m * dth3 * dy * s_th3
-                        + dth3 * dth4 * (t_193946 - t_45d4f2)
-                        + dth3 * dth5 * (t_ba0385 - t_330377)
-                        + 3.0 * d * m * dth3 * dx * c_th3
-                        + dth2 * dth3 * (t_48364b - t_ad2976)
-                        + dth1 * dth3 * (t_740575 - t_4b7f0d)
-                        + dth3 * t_2a853c));
-            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_74aec1 = t_4769e0 * inv_d - t_640e53 * t_58fe85 / (d * d);
-            let t_228eba =
-                t_efd564 * inv_d - (t_dc19ce * t_74aec1 * inv_d + t_9c0f63 * t_58fe85 / (d * d));
-            let t_0062a5 = d * c_th4 * s_th1;
-            let t_f3b542 = d * s_th4 * c_th1;
-            let t_2c10e3 = dth1 * (t_f3b542 - t_0062a5) + dth4 * (t_0062a5 - t_f3b542);
-            let t_ce034a = d * s_th4 * c_th3;
-            let t_9a3139 = d * c_th4 * s_th3;
-            let t_b445e4 = dth4 * (t_9a3139 - t_ce034a) + dth3 * (t_ce034a - t_9a3139);
-            let t_d4bba1 = d * s_th4 * c_th2;
-            let t_49a3a7 = d * s_th2 * c_th4;
-            let t_3b3709 = dth4 * (t_49a3a7 - t_d4bba1) + dth2 * (t_d4bba1 - t_49a3a7);
-            let t_26f3e1 = dth1 * t_2c10e3
-                + dth4 * dy * s_th4
-                + dth3 * t_b445e4
-                + dth4 * dx * c_th4
-                + dth2 * t_3b3709;
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
-            let t_b1f571 = t_9c0f63 * inv_d - t_dc19ce * t_640e53 / (d * d);
-            let t_818504 = d * s_th3 * c_th2;
-            let t_c58a11 = d * s_th2 * c_th3;
-            let t_2e4019 = dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11);
-            let t_606f6c = d * c_th3 * s_th1;
-            let t_51278f = d * s_th3 * c_th1;
-            let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
-            let t_17f4fc =
-                dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f;
-            let t_265d4a = t_228eba * t_d216b2 * inv_d
-                + t_f9db98 * t_b1f571 * inv_d
-                + t_dc19ce * t_17f4fc / (d * d);
-            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
-            let t_82ac3a = t_d216b2 * t_74aec1 * inv_d + t_f9db98 * t_640e53 / (d * d);
-            let t_ff216f = d * c_th3 * s_th5;
-            let t_ff0f02 = d * c_th5 * s_th3;
-            let t_6bf4bb = dth3 * (t_ff216f - t_ff0f02) + dth5 * (t_ff0f02 - t_ff216f);
-            let t_900f9e = d * s_th2 * c_th5;
-            let t_f1e804 = d * s_th5 * c_th2;
-            let t_087ebe = dth2 * (t_f1e804 - t_900f9e) + dth5 * (t_900f9e - t_f1e804);
-            let t_ea6cff = d * s_th4 * c_th5;
-            let t_b09951 = d * c_th4 * s_th5;
-            let t_24b605 = dth4 * (t_b09951 - t_ea6cff) + dth5 * (t_ea6cff - t_b09951);
-            let t_13c6a7 = d * s_th5 * c_th1;
-            let t_3b654f = d * c_th5 * s_th1;
-            let t_498015 = dth1 * (t_13c6a7 - t_3b654f) + dth5 * (t_3b654f - t_13c6a7);
-            let t_026724 = (dth3 * t_6bf4bb
-                + dth5 * dx * c_th5
-                + dth2 * t_087ebe
-                + dth4 * t_24b605
-                + dth1 * t_498015
-                + dth5 * dy * s_th5)
-                * inv_d;
-            let t_845cd0 = t_0a2580 * t_26f3e1 / (d * d)
-                + (t_4acb9f * inv_d - t_0a2580 * t_dc19ce / (d * d)) * t_17f4fc * inv_d
-                + t_d216b2
-                    * (t_bc1bb2 * inv_d
-                        - (t_228eba * t_0a2580 * inv_d
-                            + t_31a8b1 * t_58fe85 / (d * d)
-                            + t_74aec1 * t_4acb9f * inv_d))
-                    * inv_d
-                + t_f9db98
-                    * (t_31a8b1 * inv_d
-                        - (t_0a2580 * t_b1f571 * inv_d + t_640e53 * t_4acb9f / (d * d)))
-                    * inv_d;
-            let t_015ada = gamma_dth3
-                - (t_bc00a5
-                    + ((t_265d4a - t_26f3e1 * inv_d) * t_f5b38b
-                        + (t_a9e62d - t_f9db98 * inv_d) * t_f6eef1
-                        + (t_82ac3a - t_17f4fc * inv_d) * t_7dea4c
-                        + (t_845cd0 - t_026724) * t_17f952
-                        - t_d216b2 * t_aabb0e * inv_d));
-            let t_e5e5f6 = 4.0 * m * (d * d) * s_th1 * c_th2;
-            let t_2bba1a = 4.0 * m * (d * d) * s_th2 * c_th1;
-            let t_e828c3 = dth2 * (t_e5e5f6 - t_2bba1a) + dth1 * (t_2bba1a - t_e5e5f6);
-            let t_714ad9 = m * (d * d) * s_th5 * c_th2;
-            let t_8b12b4 = m * (d * d) * s_th2 * c_th5;
-            let t_1ec92d = dth2 * (t_714ad9 - t_8b12b4) + dth5 * (t_8b12b4 - t_714ad9);
-            let t_f78b8e = 2.0 * m * (d * d) * s_th4 * c_th2;
-            let t_1a2fd3 = 2.0 * m * (d * d) * s_th2 * c_th4;
-            let t_4e8912 = dth1 * (t_e5e5f6 - t_2bba1a)
-                + 4.0 * d * m * dy * s_th2
-                + dth3 * (t_ad2976 - t_48364b)
-                + dth4 * (t_f78b8e - t_1a2fd3)
-                + 4.0 * d * m * dx * c_th2
-                + dth5 * (t_714ad9 - t_8b12b4);
-            let t_57688b = dth4 * (t_1a2fd3 - t_f78b8e) + dth2 * (t_f78b8e - t_1a2fd3);
-            let t_42fe81 = 0.5
-                * (2.0 * dth3 * t_8e06cb
-                    + 2.0 * dth1 * t_e828c3
-                    + 8.0 * d * m * dth2 * dx * c_th2
-                    + 8.0 * d * m * dth2 * dy * s_th2
-                    + 2.0 * dth5 * t_1ec92d
-                    + 2.0 * dth4 * t_57688b
-                    - (dth2 * dth5 * (t_714ad9 - t_8b12b4)
-                        + 4.0 * d * m * dth2 * dy * s_th2
-                        + dth2 * t_4e8912
-                        + dth2 * dth4 * (t_f78b8e - t_1a2fd3)
-                        + 4.0 * d * m * dth2 * dx * c_th2
-                        + dth2 * dth3 * (t_ad2976 - t_48364b)
-                        + dth1 * dth2 * (t_e5e5f6 - t_2bba1a)));
-            let t_52f20a = gamma_dth2
-                - ((t_265d4a - t_26f3e1 * inv_d) * t_371989
-                    + t_684649 * (t_a9e62d - t_f9db98 * inv_d)
-                    + (t_845cd0 - t_026724) * t_7ed03a
-                    + (t_82ac3a - t_17f4fc * inv_d) * t_f6eef1
-                    - t_f49380 * t_d216b2 * inv_d
-                    + t_42fe81);
-            let t_6c3a8a = 2.0 * m * (d * d) * s_th4 * c_th1;
-            let t_ea7b0f = 2.0 * m * (d * d) * c_th4 * s_th1;
-            let t_f5458e = dth4 * (t_ea7b0f - t_6c3a8a) + dth1 * (t_6c3a8a - t_ea7b0f);
-            let t_aba66f = m * (d * d) * c_th4 * s_th5;
-            let t_8efd48 = m * (d * d) * s_th4 * c_th5;
-            let t_f5e6e0 = dth4 * (t_aba66f - t_8efd48) + dth5 * (t_8efd48 - t_aba66f);
-            let t_836f10 = dth1 * (t_ea7b0f - t_6c3a8a)
-                + 2.0 * d * m * dy * s_th4
-                + dth3 * (t_45d4f2 - t_193946)
-                + dth2 * (t_1a2fd3 - t_f78b8e)
-                + dth5 * (t_aba66f - t_8efd48)
-                + 2.0 * d * m * dx * c_th4;
-            let t_e23e37 = 0.5
-                * (4.0 * d * m * dth4 * dx * c_th4
-                    + 2.0 * dth1 * t_f5458e
-                    + 2.0 * dth5 * t_f5e6e0
-                    + 2.0 * dth3 * t_7e33ee
-                    + 4.0 * d * m * dth4 * dy * s_th4
-                    + 2.0 * dth2 * t_57688b
-                    - (2.0 * d * m * dth4 * dy * s_th4
-                        + dth4 * t_836f10
-                        + dth3 * dth4 * (t_45d4f2 - t_193946)
-                        + dth1 * dth4 * (t_ea7b0f - t_6c3a8a)
-                        + dth2 * dth4 * (t_1a2fd3 - t_f78b8e)
-                        + 2.0 * d * m * dth4 * dx * c_th4
-                        + dth4 * dth5 * (t_aba66f - t_8efd48)));
-            let t_9bc3d3 = gamma_dth4
-                - ((t_a9e62d - t_f9db98 * inv_d) * t_371989
-                    + t_5a72ba * (t_265d4a - t_26f3e1 * inv_d)
-                    + (t_82ac3a - t_17f4fc * inv_d) * t_f5b38b
-                    + (t_845cd0 - t_026724) * t_18606d
-                    - t_737b8f * t_d216b2 * inv_d
-                    + t_e23e37);
-            let t_15e81d = m * (d * d) * c_th5 * s_th1;
-            let t_3fefdc = m * (d * d) * s_th5 * c_th1;
-            let t_d09b75 = dth1 * (t_3fefdc - t_15e81d) + dth5 * (t_15e81d - t_3fefdc);
-            let t_555738 = dth2 * (t_2bba1a - t_e5e5f6)
-                + dth3 * (t_4b7f0d - t_740575)
-                + 5.0 * d * m * dy * s_th1
-                + dth5 * (t_3fefdc - t_15e81d)
-                + 5.0 * d * m * dx * c_th1
-                + dth4 * (t_6c3a8a - t_ea7b0f);
-            let t_120bf2 = 0.5
-                * (10.0 * d * m * dth1 * dy * s_th1
-                    + 2.0 * dth5 * t_d09b75
-                    + 2.0 * dth3 * t_031862
-                    + 2.0 * dth2 * t_e828c3
-                    + 10.0 * d * m * dth1 * dx * c_th1
-                    + 2.0 * dth4 * t_f5458e
-                    - (5.0 * d * m * dth1 * dy * s_th1
-                        + 5.0 * d * m * dth1 * dx * c_th1
-                        + dth1 * dth2 * (t_2bba1a - t_e5e5f6)
-                        + dth1 * dth5 * (t_3fefdc - t_15e81d)
-                        + dth1 * dth4 * (t_6c3a8a - t_ea7b0f)
-                        + dth1 * t_555738
-                        + dth1 * dth3 * (t_4b7f0d - t_740575)));
-            let t_dee8c5 = gamma_dth1
-                - (t_737b8f * (t_265d4a - t_26f3e1 * inv_d)
-                    + (t_82ac3a - t_17f4fc * inv_d) * t_aabb0e
-                    + (t_845cd0 - t_026724) * t_db889f
-                    + t_f49380 * (t_a9e62d - t_f9db98 * inv_d)
-                    - t_d216b2 * t_b966cf * inv_d
-                    + t_120bf2);
-            let t_4efc56 = dth4 * (t_8efd48 - t_aba66f)
-                + dth1 * (t_15e81d - t_3fefdc)
-                + dth2 * (t_8b12b4 - t_714ad9)
-                + d * m * dy * s_th5
-                + dth3 * (t_330377 - t_ba0385)
-                + d * m * dx * c_th5;
-            let t_38390c = 0.5
-                * (2.0 * dth3 * t_3260b4
-                    + 2.0 * dth4 * t_f5e6e0
-                    + 2.0 * d * m * dth5 * dy * s_th5
-                    + 2.0 * dth2 * t_1ec92d
-                    + 2.0 * dth1 * t_d09b75
-                    + 2.0 * d * m * dth5 * dx * c_th5
-                    - (dth1 * dth5 * (t_15e81d - t_3fefdc)
-                        + dth4 * dth5 * (t_8efd48 - t_aba66f)
-                        + d * m * dth5 * dx * c_th5
-                        + dth2 * dth5 * (t_8b12b4 - t_714ad9)
-                        + dth3 * dth5 * (t_330377 - t_ba0385)
-                        + d * m * dth5 * dy * s_th5
-                        + dth5 * t_4efc56));
-            let t_736571 = gamma_dth5
-                - (t_38390c
-                    + ((t_265d4a - t_26f3e1 * inv_d) * t_18606d
-                        + t_7ed03a * (t_a9e62d - t_f9db98 * inv_d)
-                        + t_6154fb * (t_845cd0 - t_026724)
-                        + (t_82ac3a - t_17f4fc * inv_d) * t_17f952
-                        - t_d216b2 * t_db889f * inv_d));
-            let t_b37ea3 = 0.5
-                * (8.0 * d * m * (dth2 * dth2) * s_th2
-                    + 4.0 * d * m * (dth4 * dth4) * s_th4
-                    + 2.0 * d * m * (dth5 * dth5) * s_th5
-                    + 10.0 * d * m * (dth1 * dth1) * s_th1
-                    + 6.0 * d * m * (dth3 * dth3) * s_th3);
+            let t_2aaed9 =
+                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
+            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_93b47d =
+                dth3 * (c_th3 * s_th1 - s_th3 * c_th1) + dth1 * (s_th3 * c_th1 - c_th3 * s_th1);
+            let t_09f138 =
+                dth3 * (s_th2 * c_th3 - s_th3 * c_th2) + dth2 * (s_th3 * c_th2 - s_th2 * c_th3);
+            let t_700af9 =
+                d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
+            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
+            let t_4f1105 =
+                dth4 * (s_th2 * c_th4 - s_th4 * c_th2) + dth2 * (s_th4 * c_th2 - s_th2 * c_th4);
+            let t_4d201b =
+                dth3 * (s_th4 * c_th3 - c_th4 * s_th3) + dth4 * (c_th4 * s_th3 - s_th4 * c_th3);
+            let t_b1c000 =
+                dth4 * (c_th4 * s_th1 - s_th4 * c_th1) + dth1 * (s_th4 * c_th1 - c_th4 * s_th1);
+            let t_bb39fc = d * (dth2 * t_4f1105 + dth3 * t_4d201b + dth1 * t_b1c000)
+                + dth4 * (dx * c_th4 + dy * s_th4);
+            let t_aa4771 = dy * s_th5 + dx * c_th5;
+            let t_299ab8 = s_th5 * c_th1 - c_th5 * s_th1;
+            let t_b9b8ab = c_th5 * s_th1 - s_th5 * c_th1;
+            let t_c1103d = dth1 * t_299ab8 + dth5 * t_b9b8ab;
+            let t_734f74 = s_th2 * c_th5 - s_th5 * c_th2;
+            let t_b8d702 = s_th5 * c_th2 - s_th2 * c_th5;
+            let t_6d1479 = dth5 * t_734f74 + dth2 * t_b8d702;
+            let t_609af0 = c_th4 * s_th5 - s_th4 * c_th5;
+            let t_278488 = s_th4 * c_th5 - c_th4 * s_th5;
+            let t_c6cc23 = dth4 * t_609af0 + dth5 * t_278488;
+            let t_e96fcf = c_th3 * s_th5 - c_th5 * s_th3;
+            let t_a7427b = c_th5 * s_th3 - c_th3 * s_th5;
+            let t_499246 = dth3 * t_e96fcf + dth5 * t_a7427b;
+            let t_cb5e10 = dth5 * t_aa4771
+                + d * (dth1 * t_c1103d + dth2 * t_6d1479 + dth4 * t_c6cc23 + dth3 * t_499246);
+            let t_37c691 =
+                t_3429d4 - (t_dc7f48 * t_6e8c5f + t_1c8951 * (t_0cb26f - t_dc7f48 * t_77c205));
+            let t_7ad416 = t_6da001
+                * (t_2dc2d2 - (t_562c22 * (t_6e8c5f - t_1c8951 * t_77c205) + t_b87bdb * t_77c205))
+                + t_562c22 * t_bb39fc
+                + t_700af9 * (t_b87bdb - t_562c22 * t_1c8951)
+                + dth1
+                    * t_7cac14
+                    * (t_ac7e29
+                        - (t_b87bdb * (t_0cb26f - t_dc7f48 * t_77c205)
+                            + t_562c22 * t_37c691
+                            + t_2dc2d2 * t_dc7f48));
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
+            let t_033118 = t_6da001 * (t_6e8c5f - t_1c8951 * t_77c205)
+                + t_1c8951 * t_700af9
+                + dth1 * t_7cac14 * t_37c691;
+            let t_933eab = 4.0 * s_th2 * c_th1;
+            let t_f5154e = 4.0 * s_th1 * c_th2;
+            let t_e7e7a6 = dth2 * (t_f5154e - t_933eab) + dth1 * (t_933eab - t_f5154e);
+            let t_cfd769 = 2.0 * s_th4 * c_th1;
+            let t_1e9217 = 2.0 * c_th4 * s_th1;
+            let t_fb0f08 = dth1 * (t_cfd769 - t_1e9217) + dth4 * (t_1e9217 - t_cfd769);
+            let t_af85d6 = 3.0 * s_th3 * c_th1;
+            let t_a8f548 = 3.0 * c_th3 * s_th1;
+            let t_d19a9f = dth1 * (t_af85d6 - t_a8f548) + dth3 * (t_a8f548 - t_af85d6);
+            let t_61530b = dth4 * (t_cfd769 - t_1e9217)
+                + dth3 * (t_af85d6 - t_a8f548)
+                + dth2 * (t_933eab - t_f5154e)
+                + dth5 * t_299ab8;
+            let t_009b9f = 5.0 * dy * s_th1 + 5.0 * dx * c_th1;
+            let t_68596a = 0.5
+                * m
+                * (d * d
+                    * (2.0 * dth2 * t_e7e7a6
+                        + 2.0 * dth4 * t_fb0f08
+                        + 2.0 * dth5 * t_c1103d
+                        + 2.0 * dth3 * t_d19a9f)
+                    + dth1
+                        * (d * (10.0 * dx * c_th1 + 10.0 * dy * s_th1)
+                            - (2.0 * (d * d) * t_61530b + 2.0 * d * t_009b9f)));
+            let t_5e4d62 = gamma_dth1
+                - (d * m
+                    * (t_dcdea1 * (t_44214e - t_700af9)
+                        + t_ac7e29 * (t_7ad416 - t_cb5e10)
+                        + (t_8871a3 - t_6da001) * t_d7e174
+                        + t_c08063 * (t_033118 - t_bb39fc))
+                    - dth1 * t_7cac14 * t_b966cf * inv_d
+                    + t_68596a);
+            let t_958502 = 2.0 * s_th2 * c_th4;
+            let t_95394a = 2.0 * s_th4 * c_th2;
+            let t_6406df = dth4 * (t_958502 - t_95394a) + dth2 * (t_95394a - t_958502);
+            let t_e5db2f = 2.0 * c_th4 * s_th3;
+            let t_f9aa00 = 2.0 * s_th4 * c_th3;
+            let t_0fd1e0 = dth4 * (t_e5db2f - t_f9aa00) + dth3 * (t_f9aa00 - t_e5db2f);
+            let t_c648bc = 2.0 * dy * s_th4 + 2.0 * dx * c_th4;
+            let t_2afa47 = dth3 * (t_e5db2f - t_f9aa00)
+                + dth5 * t_609af0
+                + dth2 * (t_958502 - t_95394a)
+                + dth1 * (t_1e9217 - t_cfd769);
+            let t_d1434c = 0.5
+                * m
+                * (d * d
+                    * (2.0 * dth5 * t_c6cc23
+                        + 2.0 * dth2 * t_6406df
+                        + 2.0 * dth3 * t_0fd1e0
+                        + 2.0 * dth1 * t_fb0f08)
+                    + dth4
+                        * (d * (4.0 * dy * s_th4 + 4.0 * dx * c_th4)
+                            - (2.0 * d * t_c648bc + 2.0 * (d * d) * t_2afa47)));
+            let t_692ee6 = gamma_dth4
+                - (t_d1434c
+                    + (d * m
+                        * (t_562c22 * (t_7ad416 - t_cb5e10)
+                            + (t_8871a3 - t_6da001) * t_d2b908
+                            + t_b5cb68 * (t_44214e - t_700af9)
+                            - dth1 * t_c08063 * t_7cac14)
+                        + t_5a72ba * (t_033118 - t_bb39fc) * inv_d));
+            let t_511977 = dth4 * t_278488 + dth3 * t_a7427b + dth2 * t_734f74 + dth1 * t_b9b8ab;
+            let t_687aa7 = 0.5
+                * m
+                * (d * d
+                    * (2.0 * dth2 * t_6d1479
+                        + 2.0 * dth3 * t_499246
+                        + 2.0 * dth1 * t_c1103d
+                        + 2.0 * dth4 * t_c6cc23)
+                    + dth5
+                        * (d * (2.0 * dy * s_th5 + 2.0 * dx * c_th5)
+                            - (2.0 * (d * d) * t_511977 + 2.0 * d * t_aa4771)));
+            let t_fc60d2 = gamma_dth5
+                - (t_687aa7
+                    + (t_6154fb * (t_7ad416 - t_cb5e10) * inv_d
+                        + d * m
+                            * (t_b87bdb * (t_44214e - t_700af9)
+                                + t_562c22 * (t_033118 - t_bb39fc)
+                                + (t_8871a3 - t_6da001) * t_2dc2d2
+                                - dth1 * t_ac7e29 * t_7cac14)));
+            let t_407fea = 3.0 * s_th3 * c_th2;
+            let t_473a96 = 3.0 * s_th2 * c_th3;
+            let t_469dad = dth3 * (t_407fea - t_473a96)
+                + dth1 * (t_f5154e - t_933eab)
+                + dth4 * (t_95394a - t_958502)
+                + dth5 * t_b8d702;
+            let t_aa359e = 4.0 * dy * s_th2 + 4.0 * dx * c_th2;
+            let t_6a4a56 = dth2 * (t_407fea - t_473a96) + dth3 * (t_473a96 - t_407fea);
+            let t_63ea54 = 0.5
+                * m
+                * (dth2
+                    * (d * (8.0 * dx * c_th2 + 8.0 * dy * s_th2)
+                        - (2.0 * (d * d) * t_469dad + 2.0 * d * t_aa359e))
+                    + d * d
+                        * (2.0 * dth3 * t_6a4a56
+                            + 2.0 * dth1 * t_e7e7a6
+                            + 2.0 * dth5 * t_6d1479
+                            + 2.0 * dth4 * t_6406df));
+            let t_105779 = gamma_dth2
+                - ((t_8871a3 - t_6da001) * t_684649 * inv_d
+                    + d * m
+                        * (t_18a733 * (t_44214e - t_700af9)
+                            + t_2dc2d2 * (t_7ad416 - t_cb5e10)
+                            + (t_033118 - t_bb39fc) * t_d2b908
+                            - dth1 * t_7cac14 * t_d7e174)
+                    + t_63ea54);
+            let t_3e6231 = dth4 * (t_f9aa00 - t_e5db2f)
+                + dth2 * (t_473a96 - t_407fea)
+                + dth1 * (t_a8f548 - t_af85d6)
+                + dth5 * t_e96fcf;
+            let t_ee6fcd = 3.0 * dx * c_th3 + 3.0 * dy * s_th3;
+            let t_d9209f = 0.5
+                * m
+                * (dth3
+                    * (d * (6.0 * dy * s_th3 + 6.0 * dx * c_th3)
+                        - (2.0 * (d * d) * t_3e6231 + 2.0 * d * t_ee6fcd))
+                    + d * d
+                        * (2.0 * dth1 * t_d19a9f
+                            + 2.0 * dth4 * t_0fd1e0
+                            + 2.0 * dth2 * t_6a4a56
+                            + 2.0 * dth5 * t_499246));
+            let t_ac8e8e = gamma_dth3
+                - (t_d9209f
+                    + (d * m
+                        * (t_b5cb68 * (t_033118 - t_bb39fc)
+                            + t_b87bdb * (t_7ad416 - t_cb5e10)
+                            + (t_8871a3 - t_6da001) * t_18a733
+                            - dth1 * t_7cac14 * t_dcdea1)
+                        + t_7dea4c * (t_44214e - t_700af9) * inv_d));
+            let t_1bba34 = 8.0 * (dth2 * dth2) * c_th2
+                + 2.0 * (dth5 * dth5) * c_th5
+                + 4.0 * (dth4 * dth4) * c_th4
+                + 6.0 * (dth3 * dth3) * c_th3
+                + 10.0 * (dth1 * dth1) * c_th1;
+            let t_510bba = 6.0 * (dth3 * dth3) * s_th3
+                + 2.0 * (dth5 * dth5) * s_th5
+                + 8.0 * (dth2 * dth2) * s_th2
+                + 10.0 * (dth1 * dth1) * s_th1
+                + 4.0 * (dth4 * dth4) * s_th4;
             let force = solve(
                 &rkkt_lu,
                 [
                     gamma_dx
-                        - (t_ac595c
-                            + t_34285d * t_015ada * inv_d
-                            + t_52f20a * t_3e2f4a * inv_d
-                            + (3.0 * d * m * s_th3 * (t_82ac3a - t_17f4fc * inv_d)
-                                + 4.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 * inv_d)
-                                + d * m * s_th5 * (t_845cd0 - t_026724)
-                                + 2.0 * d * m * s_th4 * (t_265d4a - t_26f3e1 * inv_d)
-                                - 5.0 * m * s_th1 * t_d216b2)
-                            + t_9bc3d3 * t_56dd09 * inv_d
-                            + s_th1 * t_dee8c5 * inv_d
-                            + t_05f82b * t_736571 * inv_d),
-                    gamma_dy + c_th1 * t_dee8c5 * inv_d
-                        - (t_a84bb0 * t_736571 * inv_d
-                            + t_52f20a * t_8a3e25 * inv_d
-                            + t_b37ea3
-                            + t_9bc3d3 * t_515e5f * inv_d
-                            + (5.0 * m * c_th1 * t_d216b2
-                                - (d * m * c_th5 * (t_845cd0 - t_026724)
-                                    + 4.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 * inv_d)
-                                    + 2.0 * d * m * c_th4 * (t_265d4a - t_26f3e1 * inv_d)
-                                    + 3.0 * d * m * c_th3 * (t_82ac3a - t_17f4fc * inv_d)))
-                            + t_015ada * t_05b94c * inv_d),
+                        + -(s_th1 * t_5e4d62
+                            + t_832d87 * t_692ee6
+                            + t_fc60d2 * t_ec624a
+                            + t_105779 * (s_th2 - s_th1 * t_dc7f48)
+                            + t_f4c69f * t_ac8e8e)
+                            * inv_d
+                        + m * -(2.0 * s_th4 * (t_033118 - t_bb39fc)
+                            + 4.0 * s_th2 * (t_8871a3 - t_6da001)
+                            + s_th5 * (t_7ad416 - t_cb5e10)
+                            + 3.0 * s_th3 * (t_44214e - t_700af9)
+                            - 5.0 * dth1 * s_th1 * t_7cac14
+                            + 0.5 * d * t_1bba34),
+                    gamma_dy
+                        + m * -(5.0 * dth1 * c_th1 * t_7cac14
+                            - (4.0 * c_th2 * (t_8871a3 - t_6da001)
+                                + 2.0 * c_th4 * (t_033118 - t_bb39fc)
+                                + 3.0 * c_th3 * (t_44214e - t_700af9)
+                                + c_th5 * (t_7ad416 - t_cb5e10))
+                            + 0.5 * d * t_510bba)
+                        + (c_th1 * t_5e4d62
+                            - (t_b27d10 * t_692ee6
+                                + t_655514 * t_ac8e8e
+                                + t_105779 * (c_th1 * t_dc7f48 - c_th2)
+                                + t_fc60d2 * t_d68f2a))
+                            * inv_d,
                     gamma_dth0,
-                    -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
+                    -(dth0 * (dy * s_th0 + dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
+            let t_51bbc7 = 5.0 * d * m * s_th1;
+            let t_a413a7 = 4.0 * d * m * s_th2;
+            let t_17c60d = 3.0 * d * m * s_th3;
+            let t_0291aa = 2.0 * d * m * s_th4;
+            let t_056494 = d * m * s_th5;
+            let t_1ea8fb = m * (d * d) * t_d7e174;
+            let t_c4e094 = m * (d * d) * t_dcdea1;
+            let t_60efab = m * (d * d) * t_c08063;
+            let t_191460 = m * (d * d) * t_ac7e29;
+            let t_532f90 = m * (d * d) * t_18a733;
+            let t_27345f = m * (d * d) * t_d2b908;
+            let t_986127 = m * (d * d) * t_2dc2d2;
+            let t_9b16ba = m * (d * d) * t_b5cb68;
+            let t_c4855d = m * (d * d) * t_b87bdb;
+            let t_114247 = m * (d * d) * t_562c22;
             let metric_matrix = rows([
                 [
                     6.0 * m,
@@ -3109,27 +3072,62 @@ pub mod ntrailer5 {
                     0.0,
                     6.0 * m,
                     0.0,
-                    -t_b31c38,
-                    -t_d4a7a2,
-                    -t_2acaa2,
-                    -t_de468f,
-                    -t_4704d3,
+                    -(5.0 * d * m * c_th1),
+                    -(4.0 * d * m * c_th2),
+                    -(3.0 * d * m * c_th3),
+                    -(2.0 * d * m * c_th4),
+                    -(d * m * c_th5),
                 ],
                 [0.0, 0.0, j, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [
-                    t_51bbc7, -t_b31c38, 0.0, t_b966cf, t_f49380, t_aabb0e, t_737b8f, t_db889f,
+                    t_51bbc7,
+                    -(5.0 * d * m * c_th1),
+                    0.0,
+                    t_b966cf,
+                    t_1ea8fb,
+                    t_c4e094,
+                    t_60efab,
+                    t_191460,
                 ],
                 [
-                    t_a413a7, -t_d4a7a2, 0.0, t_f49380, t_684649, t_f6eef1, t_371989, t_7ed03a,
+                    t_a413a7,
+                    -(4.0 * d * m * c_th2),
+                    0.0,
+                    t_1ea8fb,
+                    t_684649,
+                    t_532f90,
+                    t_27345f,
+                    t_986127,
                 ],
                 [
-                    t_17c60d, -t_2acaa2, 0.0, t_aabb0e, t_f6eef1, t_7dea4c, t_f5b38b, t_17f952,
+                    t_17c60d,
+                    -(3.0 * d * m * c_th3),
+                    0.0,
+                    t_c4e094,
+                    t_532f90,
+                    t_7dea4c,
+                    t_9b16ba,
+                    t_c4855d,
                 ],
                 [
-                    t_0291aa, -t_de468f, 0.0, t_737b8f, t_371989, t_f5b38b, t_5a72ba, t_18606d,
+                    t_0291aa,
+                    -(2.0 * d * m * c_th4),
+                    0.0,
+                    t_60efab,
+                    t_27345f,
+                    t_9b16ba,
+                    t_5a72ba,
+                    t_114247,
                 ],
                 [
-                    t_056494, -t_4704d3, 0.0, t_db889f, t_7ed03a, t_17f952, t_18606d, t_6154fb,
+                    t_056494,
+                    -(d * m * c_th5),
+                    0.0,
+                    t_191460,
+                    t_986127,
+                    t_c4855d,
+                    t_114247,
+                    t_6154fb,
                 ],
             ]);
             let t_b84403 = 5.0 * d * m * dth1 * c_th1;
@@ -3142,6 +3140,16 @@ pub mod ntrailer5 {
             let t_2e5856 = 3.0 * d * m * dth3 * s_th3;
             let t_c0f71d = 2.0 * d * m * dth4 * s_th4;
             let t_dcf71f = d * m * dth5 * s_th5;
+            let t_818b11 = m * (d * d) * t_e7e7a6;
+            let t_6ee316 = m * (d * d) * t_d19a9f;
+            let t_fef0d3 = m * (d * d) * t_fb0f08;
+            let t_bf31cd = m * (d * d) * t_c1103d;
+            let t_c42231 = m * (d * d) * t_6a4a56;
+            let t_6c30c7 = m * (d * d) * t_6406df;
+            let t_37fd5f = m * (d * d) * t_6d1479;
+            let t_b23d47 = m * (d * d) * t_0fd1e0;
+            let t_356968 = m * (d * d) * t_499246;
+            let t_af059f = m * (d * d) * t_c6cc23;
             let metric_rate = rows([
                 [
                     0.0, 0.0, 0.0, t_b84403, t_ece11a, t_0c6f08, t_d97750, t_6828a1,
@@ -3151,19 +3159,19 @@ pub mod ntrailer5 {
                 ],
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [
-                    t_b84403, t_10d3d6, 0.0, 0.0, t_e828c3, t_031862, t_f5458e, t_d09b75,
+                    t_b84403, t_10d3d6, 0.0, 0.0, t_818b11, t_6ee316, t_fef0d3, t_bf31cd,
                 ],
                 [
-                    t_ece11a, t_e56eff, 0.0, t_e828c3, 0.0, t_8e06cb, t_57688b, t_1ec92d,
+                    t_ece11a, t_e56eff, 0.0, t_818b11, 0.0, t_c42231, t_6c30c7, t_37fd5f,
                 ],
                 [
-                    t_0c6f08, t_2e5856, 0.0, t_031862, t_8e06cb, 0.0, t_7e33ee, t_3260b4,
+                    t_0c6f08, t_2e5856, 0.0, t_6ee316, t_c42231, 0.0, t_b23d47, t_356968,
                 ],
                 [
-                    t_d97750, t_c0f71d, 0.0, t_f5458e, t_57688b, t_7e33ee, 0.0, t_f5e6e0,
+                    t_d97750, t_c0f71d, 0.0, t_fef0d3, t_6c30c7, t_b23d47, 0.0, t_af059f,
                 ],
                 [
-                    t_6828a1, t_dcf71f, 0.0, t_d09b75, t_1ec92d, t_3260b4, t_f5e6e0, 0.0,
+                    t_6828a1, t_dcf71f, 0.0, t_bf31cd, t_37fd5f, t_356968, t_af059f, 0.0,
                 ],
             ]);
             let constraint_rate = rows([
@@ -3173,7 +3181,7 @@ pub mod ntrailer5 {
                     dth2 * c_th2,
                     dth2 * s_th2,
                     0.0,
-                    t_9c1276,
+                    d * t_2aaed9,
                     0.0,
                     0.0,
                     0.0,
@@ -3183,8 +3191,8 @@ pub mod ntrailer5 {
                     dth3 * c_th3,
                     dth3 * s_th3,
                     0.0,
-                    t_9b409f,
-                    t_2e4019,
+                    d * t_93b47d,
+                    d * t_09f138,
                     0.0,
                     0.0,
                     0.0,
@@ -3193,9 +3201,9 @@ pub mod ntrailer5 {
                     dth4 * c_th4,
                     dth4 * s_th4,
                     0.0,
-                    t_2c10e3,
-                    t_3b3709,
-                    t_b445e4,
+                    d * t_b1c000,
+                    d * t_4f1105,
+                    d * t_4d201b,
                     0.0,
                     0.0,
                 ],
@@ -3203,13 +3211,18 @@ pub mod ntrailer5 {
                     dth5 * c_th5,
                     dth5 * s_th5,
                     0.0,
-                    t_498015,
-                    t_087ebe,
-                    t_6bf4bb,
-                    t_24b605,
+                    d * t_c1103d,
+                    d * t_6d1479,
+                    d * t_499246,
+                    d * t_c6cc23,
                     0.0,
                 ],
             ]);
+            let t_9cb5b3 = d * t_009b9f + d * d * t_61530b;
+            let t_3238e3 = d * t_aa359e + d * d * t_469dad;
+            let t_ec27dd = d * d * t_3e6231 + d * t_ee6fcd;
+            let t_4f42e8 = d * d * t_2afa47 + d * t_c648bc;
+            let t_9434ec = d * d * t_511977 + d * t_aa4771;
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -3218,58 +3231,58 @@ pub mod ntrailer5 {
                     t_b84403,
                     t_10d3d6,
                     0.0,
-                    0.5 * (t_555738 - t_555738),
-                    dth1 * (t_2bba1a - t_e5e5f6),
-                    dth1 * (t_4b7f0d - t_740575),
-                    dth1 * (t_6c3a8a - t_ea7b0f),
-                    dth1 * (t_3fefdc - t_15e81d),
+                    0.5 * m * (t_9cb5b3 - t_9cb5b3),
+                    m * dth1 * (d * d) * (t_933eab - t_f5154e),
+                    m * dth1 * (d * d) * (t_af85d6 - t_a8f548),
+                    m * dth1 * (d * d) * (t_cfd769 - t_1e9217),
+                    m * dth1 * (d * d) * t_299ab8,
                 ],
                 [
                     t_ece11a,
                     t_e56eff,
                     0.0,
-                    dth2 * (t_e5e5f6 - t_2bba1a),
-                    0.5 * (t_4e8912 - t_4e8912),
-                    dth2 * (t_ad2976 - t_48364b),
-                    dth2 * (t_f78b8e - t_1a2fd3),
-                    dth2 * (t_714ad9 - t_8b12b4),
+                    m * dth2 * (d * d) * (t_f5154e - t_933eab),
+                    0.5 * m * (t_3238e3 - t_3238e3),
+                    m * dth2 * (d * d) * (t_407fea - t_473a96),
+                    m * dth2 * (d * d) * (t_95394a - t_958502),
+                    m * dth2 * (d * d) * t_b8d702,
                 ],
                 [
                     t_0c6f08,
                     t_2e5856,
                     0.0,
-                    dth3 * (t_740575 - t_4b7f0d),
-                    dth3 * (t_48364b - t_ad2976),
-                    0.5 * (t_2a853c - t_2a853c),
-                    dth3 * (t_193946 - t_45d4f2),
-                    dth3 * (t_ba0385 - t_330377),
+                    m * dth3 * (d * d) * (t_a8f548 - t_af85d6),
+                    m * dth3 * (d * d) * (t_473a96 - t_407fea),
+                    0.5 * m * (t_ec27dd - t_ec27dd),
+                    m * dth3 * (d * d) * (t_f9aa00 - t_e5db2f),
+                    m * dth3 * (d * d) * t_e96fcf,
                 ],
                 [
                     t_d97750,
                     t_c0f71d,
                     0.0,
-                    dth4 * (t_ea7b0f - t_6c3a8a),
-                    dth4 * (t_1a2fd3 - t_f78b8e),
-                    dth4 * (t_45d4f2 - t_193946),
-                    0.5 * (t_836f10 - t_836f10),
-                    dth4 * (t_aba66f - t_8efd48),
+                    m * dth4 * (d * d) * (t_1e9217 - t_cfd769),
+                    m * dth4 * (d * d) * (t_958502 - t_95394a),
+                    m * dth4 * (d * d) * (t_e5db2f - t_f9aa00),
+                    0.5 * m * (t_4f42e8 - t_4f42e8),
+                    m * dth4 * (d * d) * t_609af0,
                 ],
                 [
                     t_6828a1,
                     t_dcf71f,
                     0.0,
-                    dth5 * (t_15e81d - t_3fefdc),
-                    dth5 * (t_8b12b4 - t_714ad9),
-                    dth5 * (t_330377 - t_ba0385),
-                    dth5 * (t_8efd48 - t_aba66f),
-                    0.5 * (t_4efc56 - t_4efc56),
+                    m * dth5 * (d * d) * t_b9b8ab,
+                    m * dth5 * (d * d) * t_734f74,
+                    m * dth5 * (d * d) * t_a7427b,
+                    m * dth5 * (d * d) * t_278488,
+                    0.5 * m * (t_9434ec - t_9434ec),
                 ],
             ]);
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
-            let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
-            let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);
-            let t_30d876 = d * (c_th4 * c_th4) + d * (s_th4 * s_th4);
-            let t_f6b554 = d * (c_th5 * c_th5) + d * (s_th5 * s_th5);
+            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
+            let t_150bd4 = d * (c_th3 * c_th3 + s_th3 * s_th3);
+            let t_a62959 = d * (c_th4 * c_th4 + s_th4 * s_th4);
+            let t_d1ce7f = d * (s_th5 * s_th5 + c_th5 * c_th5);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -3294,11 +3307,11 @@ pub mod ntrailer5 {
                         0.0,
                         6.0 * m,
                         0.0,
-                        -t_b31c38,
-                        -t_d4a7a2,
-                        -t_2acaa2,
-                        -t_de468f,
-                        -t_4704d3,
+                        -(5.0 * d * m * c_th1),
+                        -(4.0 * d * m * c_th2),
+                        -(3.0 * d * m * c_th3),
+                        -(2.0 * d * m * c_th4),
+                        -(d * m * c_th5),
                         -c_th0,
                         -c_th1,
                         -c_th2,
@@ -3310,47 +3323,155 @@ pub mod ntrailer5 {
                         0.0, 0.0, j, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                     ],
                     [
-                        t_51bbc7, -t_b31c38, 0.0, t_b966cf, t_f49380, t_aabb0e, t_737b8f, t_db889f,
-                        0.0, t_6e457c, t_58fe85, t_4769e0, t_efd564, t_bc1bb2,
+                        t_51bbc7,
+                        -(5.0 * d * m * c_th1),
+                        0.0,
+                        t_b966cf,
+                        t_1ea8fb,
+                        t_c4e094,
+                        t_60efab,
+                        t_191460,
+                        0.0,
+                        t_a041c0,
+                        d * t_dc7f48,
+                        d * t_0cb26f,
+                        d * t_3429d4,
+                        d * t_ac7e29,
                     ],
                     [
-                        t_a413a7, -t_d4a7a2, 0.0, t_f49380, t_684649, t_f6eef1, t_371989, t_7ed03a,
-                        0.0, 0.0, t_a597d2, t_640e53, t_9c0f63, t_31a8b1,
+                        t_a413a7,
+                        -(4.0 * d * m * c_th2),
+                        0.0,
+                        t_1ea8fb,
+                        t_684649,
+                        t_532f90,
+                        t_27345f,
+                        t_986127,
+                        0.0,
+                        0.0,
+                        t_c2ea81,
+                        d * t_77c205,
+                        d * t_6e8c5f,
+                        d * t_2dc2d2,
                     ],
                     [
-                        t_17c60d, -t_2acaa2, 0.0, t_aabb0e, t_f6eef1, t_7dea4c, t_f5b38b, t_17f952,
-                        0.0, 0.0, 0.0, t_4d84ee, t_dc19ce, t_4acb9f,
+                        t_17c60d,
+                        -(3.0 * d * m * c_th3),
+                        0.0,
+                        t_c4e094,
+                        t_532f90,
+                        t_7dea4c,
+                        t_9b16ba,
+                        t_c4855d,
+                        0.0,
+                        0.0,
+                        0.0,
+                        t_150bd4,
+                        d * t_1c8951,
+                        d * t_b87bdb,
                     ],
                     [
-                        t_0291aa, -t_de468f, 0.0, t_737b8f, t_371989, t_f5b38b, t_5a72ba, t_18606d,
-                        0.0, 0.0, 0.0, 0.0, t_30d876, t_0a2580,
+                        t_0291aa,
+                        -(2.0 * d * m * c_th4),
+                        0.0,
+                        t_60efab,
+                        t_27345f,
+                        t_9b16ba,
+                        t_5a72ba,
+                        t_114247,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        t_a62959,
+                        d * t_562c22,
                     ],
                     [
-                        t_056494, -t_4704d3, 0.0, t_db889f, t_7ed03a, t_17f952, t_18606d, t_6154fb,
-                        0.0, 0.0, 0.0, 0.0, 0.0, t_f6b554,
+                        t_056494,
+                        -(d * m * c_th5),
+                        0.0,
+                        t_191460,
+                        t_986127,
+                        t_c4855d,
+                        t_114247,
+                        t_6154fb,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        t_d1ce7f,
                     ],
                     [
                         s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                     ],
                     [
-                        s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                         0.0,
                     ],
                     [
-                        s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-                        0.0, 0.0,
+                        s_th2,
+                        -c_th2,
+                        0.0,
+                        d * t_dc7f48,
+                        t_c2ea81,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
                     ],
                     [
-                        s_th3, -c_th3, 0.0, t_4769e0, t_640e53, t_4d84ee, 0.0, 0.0, 0.0, 0.0, 0.0,
-                        0.0, 0.0, 0.0,
+                        s_th3,
+                        -c_th3,
+                        0.0,
+                        d * t_0cb26f,
+                        d * t_77c205,
+                        t_150bd4,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
                     ],
                     [
-                        s_th4, -c_th4, 0.0, t_efd564, t_9c0f63, t_dc19ce, t_30d876, 0.0, 0.0, 0.0,
-                        0.0, 0.0, 0.0, 0.0,
+                        s_th4,
+                        -c_th4,
+                        0.0,
+                        d * t_3429d4,
+                        d * t_6e8c5f,
+                        d * t_1c8951,
+                        t_a62959,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
                     ],
                     [
-                        s_th5, -c_th5, 0.0, t_bc1bb2, t_31a8b1, t_4acb9f, t_0a2580, t_f6b554, 0.0,
-                        0.0, 0.0, 0.0, 0.0, 0.0,
+                        s_th5,
+                        -c_th5,
+                        0.0,
+                        d * t_ac7e29,
+                        d * t_2dc2d2,
+                        d * t_b87bdb,
+                        d * t_562c22,
+                        t_d1ce7f,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
                     ],
                 ]),
                 "KKT",
@@ -3367,44 +3488,51 @@ pub mod ntrailer5 {
             let kinv_y = solve(
                 &kkt_lu,
                 [
-                    t_e56eff + t_2e5856 + t_dcf71f + t_c0f71d + t_10d3d6 + 6.0 * m * dx,
-                    6.0 * m * dy - (t_d97750 + t_6828a1 + t_b84403 + t_0c6f08 + t_ece11a),
+                    m * (d
+                        * (2.0 * dth4 * s_th4
+                            + 4.0 * dth2 * s_th2
+                            + dth5 * s_th5
+                            + 3.0 * dth3 * s_th3
+                            + 5.0 * dth1 * s_th1)
+                        + 6.0 * dx),
+                    m * (6.0 * dy
+                        + d * -(dth5 * c_th5
+                            + 4.0 * dth2 * c_th2
+                            + 3.0 * dth3 * c_th3
+                            + 2.0 * dth4 * c_th4
+                            + 5.0 * dth1 * c_th1)),
                     j * dth0,
-                    dth2 * t_f49380
-                        + dth4 * t_737b8f
-                        + dth5 * t_db889f
-                        + 5.0 * d * m * dx * s_th1
-                        + dth1 * t_b966cf
-                        + dth3 * t_aabb0e
-                        - 5.0 * d * m * dy * c_th1,
-                    4.0 * d * m * dx * s_th2
-                        + dth5 * t_7ed03a
-                        + dth3 * t_f6eef1
-                        + dth2 * t_684649
-                        + dth1 * t_f49380
-                        + dth4 * t_371989
-                        - 4.0 * d * m * dy * c_th2,
-                    dth1 * t_aabb0e
-                        + dth5 * t_17f952
-                        + dth4 * t_f5b38b
-                        + dth3 * t_7dea4c
-                        + 3.0 * d * m * dx * s_th3
-                        + dth2 * t_f6eef1
-                        - 3.0 * d * m * dy * c_th3,
-                    dth3 * t_f5b38b
-                        + dth2 * t_371989
-                        + 2.0 * d * m * dx * s_th4
-                        + dth5 * t_18606d
-                        + dth1 * t_737b8f
-                        + dth4 * t_5a72ba
-                        - 2.0 * d * m * dy * c_th4,
-                    d * m * dx * s_th5
-                        + dth2 * t_7ed03a
-                        + dth3 * t_17f952
-                        + dth5 * t_6154fb
-                        + dth1 * t_db889f
-                        + dth4 * t_18606d
-                        - d * m * dy * c_th5,
+                    m * (d * (5.0 * dx * s_th1 - 5.0 * dy * c_th1)
+                        + d * d
+                            * (dth2 * t_d7e174
+                                + dth5 * t_ac7e29
+                                + dth4 * t_c08063
+                                + dth3 * t_dcdea1))
+                        + dth1 * t_b966cf,
+                    dth2 * t_684649
+                        + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
+                            + d * d
+                                * (dth4 * t_d2b908
+                                    + dth3 * t_18a733
+                                    + dth5 * t_2dc2d2
+                                    + dth1 * t_d7e174)),
+                    dth3 * t_7dea4c
+                        + m * (d * (3.0 * dx * s_th3 - 3.0 * dy * c_th3)
+                            + d * d
+                                * (dth5 * t_b87bdb
+                                    + dth1 * t_dcdea1
+                                    + dth2 * t_18a733
+                                    + dth4 * t_b5cb68)),
+                    m * (d
+                        * d
+                        * (dth3 * t_b5cb68 + dth2 * t_d2b908 + dth1 * t_c08063 + dth5 * t_562c22)
+                        + d * (2.0 * dx * s_th4 - 2.0 * dy * c_th4))
+                        + dth4 * t_5a72ba,
+                    m * (d
+                        * d
+                        * (dth3 * t_b87bdb + dth2 * t_2dc2d2 + dth1 * t_ac7e29 + dth4 * t_562c22)
+                        + d * (dx * s_th5 - dy * c_th5))
+                        + dth5 * t_6154fb,
                     0.0,
                     0.0,
                     0.0,
@@ -3463,15 +3591,14 @@ pub mod ntrailer5 {
             )?;
             let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<8>(0);
 
-            let t_a46c28 =
-                t_845cd0 - (force[0] * t_05f82b * inv_d + t_026724 + force[1] * t_a84bb0 * inv_d);
-            let t_f45a2d = force[1] * c_th1 * inv_d - (force[0] * s_th1 * inv_d + t_d216b2 * inv_d);
-            let t_399709 = t_82ac3a
-                - (t_17f4fc * inv_d + force[0] * t_34285d * inv_d + force[1] * t_05b94c * inv_d);
-            let t_be1e17 = t_265d4a
-                - (t_26f3e1 * inv_d + force[0] * t_56dd09 * inv_d + force[1] * t_515e5f * inv_d);
-            let t_05b22c = t_a9e62d
-                - (t_f9db98 * inv_d + force[1] * t_8a3e25 * inv_d + force[0] * t_3e2f4a * inv_d);
+            let t_892294 = t_033118 - (force[1] * t_b27d10 + force[0] * t_832d87 + t_bb39fc);
+            let t_7c709b = t_44214e - (force[0] * t_f4c69f + force[1] * t_655514 + t_700af9);
+            let t_c446f7 = t_7ad416 - (force[0] * t_ec624a + force[1] * t_d68f2a + t_cb5e10);
+            let t_653fb4 = force[1] * c_th1 - (force[0] * s_th1 + dth1 * t_7cac14);
+            let t_6029b3 = t_8871a3
+                - (force[0] * (s_th2 - s_th1 * t_dc7f48)
+                    + force[1] * (c_th1 * t_dc7f48 - c_th2)
+                    + t_6da001);
             let paper = SVector::from([
                 -(c_uy[0] + g_udot_y[0] + gamma_dx - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
                 -(c_uy[1] + g_udot_y[1] + gamma_dy - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
@@ -3489,56 +3616,66 @@ pub mod ntrailer5 {
                     - (gdot_uy[7] + g_u_gamma[7] + g_u_c_ginv_y[7])),
             ]);
             let multiplier = SVector::from([
-                d * m * s_th5 * t_a46c28
-                    + 5.0 * d * m * s_th1 * t_f45a2d
-                    + 3.0 * d * m * s_th3 * t_399709
-                    + 6.0 * force[0] * m
-                    + 2.0 * d * m * s_th4 * t_be1e17
-                    + 4.0 * d * m * s_th2 * t_05b22c
-                    - (gamma_dx - t_ac595c),
-                6.0 * force[1] * m
-                    - (5.0 * d * m * c_th1 * t_f45a2d
-                        + 2.0 * d * m * c_th4 * t_be1e17
-                        + 4.0 * d * m * c_th2 * t_05b22c
-                        + 3.0 * d * m * c_th3 * t_399709
-                        + d * m * c_th5 * t_a46c28
-                        + (gamma_dy - t_b37ea3)),
+                m * (2.0 * s_th4 * t_892294
+                    + 3.0 * s_th3 * t_7c709b
+                    + s_th5 * t_c446f7
+                    + 5.0 * s_th1 * t_653fb4
+                    + 6.0 * force[0]
+                    + 4.0 * s_th2 * t_6029b3)
+                    - (gamma_dx - 0.5 * d * m * t_1bba34),
+                m * (6.0 * force[1]
+                    - (4.0 * c_th2 * t_6029b3
+                        + c_th5 * t_c446f7
+                        + 3.0 * c_th3 * t_7c709b
+                        + 5.0 * c_th1 * t_653fb4
+                        + 2.0 * c_th4 * t_892294))
+                    - (gamma_dy - 0.5 * d * m * t_510bba),
                 force[2] * j - gamma_dth0,
-                5.0 * force[0] * d * m * s_th1
-                    + t_b966cf * t_f45a2d
-                    + t_f49380 * t_05b22c
-                    + t_aabb0e * t_399709
-                    + t_737b8f * t_be1e17
-                    + t_db889f * t_a46c28
-                    - (5.0 * force[1] * d * m * c_th1 + (gamma_dth1 - t_120bf2)),
-                4.0 * force[0] * d * m * s_th2
-                    + t_684649 * t_05b22c
-                    + t_be1e17 * t_371989
-                    + t_7ed03a * t_a46c28
-                    + t_399709 * t_f6eef1
-                    + t_f49380 * t_f45a2d
-                    - (gamma_dth2 - t_42fe81 + 4.0 * force[1] * d * m * c_th2),
-                t_f5b38b * t_be1e17
-                    + t_7dea4c * t_399709
-                    + t_17f952 * t_a46c28
-                    + t_aabb0e * t_f45a2d
-                    + 3.0 * force[0] * d * m * s_th3
-                    + t_05b22c * t_f6eef1
-                    - (gamma_dth3 - t_bc00a5 + 3.0 * force[1] * d * m * c_th3),
-                t_737b8f * t_f45a2d
-                    + 2.0 * force[0] * d * m * s_th4
-                    + t_f5b38b * t_399709
-                    + t_5a72ba * t_be1e17
-                    + t_05b22c * t_371989
-                    + t_18606d * t_a46c28
-                    - (gamma_dth4 - t_e23e37 + 2.0 * force[1] * d * m * c_th4),
-                t_7ed03a * t_05b22c
-                    + t_17f952 * t_399709
-                    + t_be1e17 * t_18606d
-                    + t_6154fb * t_a46c28
-                    + t_db889f * t_f45a2d
-                    + force[0] * d * m * s_th5
-                    - (gamma_dth5 - t_38390c + force[1] * d * m * c_th5),
+                d * m
+                    * (t_ac7e29 * t_c446f7
+                        + t_6029b3 * t_d7e174
+                        + t_dcdea1 * t_7c709b
+                        + 5.0 * force[0] * s_th1
+                        + t_c08063 * t_892294
+                        - 5.0 * force[1] * c_th1)
+                    + t_653fb4 * t_b966cf * inv_d
+                    - (gamma_dth1 - t_68596a),
+                t_684649 * t_6029b3 * inv_d
+                    + d * m
+                        * (4.0 * force[0] * s_th2
+                            + t_18a733 * t_7c709b
+                            + t_653fb4 * t_d7e174
+                            + t_2dc2d2 * t_c446f7
+                            + t_892294 * t_d2b908
+                            - 4.0 * force[1] * c_th2)
+                    - (gamma_dth2 - t_63ea54),
+                d * m
+                    * (t_b87bdb * t_c446f7
+                        + t_6029b3 * t_18a733
+                        + t_653fb4 * t_dcdea1
+                        + 3.0 * force[0] * s_th3
+                        + t_b5cb68 * t_892294
+                        - 3.0 * force[1] * c_th3)
+                    + t_7dea4c * t_7c709b * inv_d
+                    - (gamma_dth3 - t_d9209f),
+                d * m
+                    * (t_b5cb68 * t_7c709b
+                        + t_c08063 * t_653fb4
+                        + t_562c22 * t_c446f7
+                        + t_6029b3 * t_d2b908
+                        + 2.0 * force[0] * s_th4
+                        - 2.0 * force[1] * c_th4)
+                    + t_5a72ba * t_892294 * inv_d
+                    - (gamma_dth4 - t_d1434c),
+                t_6154fb * t_c446f7 * inv_d
+                    + d * m
+                        * (t_b87bdb * t_7c709b
+                            + t_2dc2d2 * t_6029b3
+                            + t_562c22 * t_892294
+                            + force[0] * s_th5
+                            + t_ac7e29 * t_653fb4
+                            - force[1] * c_th5)
+                    - (gamma_dth5 - t_687aa7),
             ]);
             finite(
                 "constraint_force",
@@ -3551,7 +3688,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `gamma` (8-vector).
         ///
-        /// Cost: 297 add, 655 mul, 110 div, 12 trig (1632); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 291 add, 479 mul, 21 div, 12 trig (1094); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -3594,169 +3731,170 @@ pub mod ntrailer5 {
             let ki = self.ki;
             let inv_d = 1.0 / d;
 
-            let (s_th2, c_th2) = th2.sin_cos();
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_684649 = j + 4.0 * m * (d * d);
-            let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
-            let (s_th5, c_th5) = th5.sin_cos();
-            let (s_th4, c_th4) = th4.sin_cos();
-            let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
-            let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
-            let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
-            let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 = s_th4
-                - (s_th1 * t_efd564 * inv_d
-                    + t_9c0f63 * t_3e2f4a * inv_d
-                    + t_34285d * t_dc19ce * inv_d);
-            let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
-            let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
-            let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
-            let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 * inv_d
-                    + t_31a8b1 * t_3e2f4a * inv_d
-                    + s_th1 * t_bc1bb2 * inv_d
-                    + t_34285d * t_4acb9f * inv_d);
-            let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
-            let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
-            let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
-            let t_47de71 = 4.0 * d * m * s_th2
-                - (t_684649 * t_3e2f4a * inv_d
-                    + s_th1 * t_f49380 * inv_d
-                    + t_05f82b * t_7ed03a * inv_d
-                    + t_371989 * t_56dd09 * inv_d
-                    + t_34285d * t_f6eef1 * inv_d);
-            let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
-            let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
-            let t_6154fb = j + m * (d * d);
-            let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
-            let t_e1675c = d * m * s_th5
-                - (t_34285d * t_17f952 * inv_d
-                    + t_18606d * t_56dd09 * inv_d
-                    + t_05f82b * t_6154fb * inv_d
-                    + t_7ed03a * t_3e2f4a * inv_d
-                    + s_th1 * t_db889f * inv_d);
-            let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
+            let (s_th4, c_th4) = th4.sin_cos();
+            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
+            let (s_th1, c_th1) = th1.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
+            let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
+            let t_832d87 = s_th4
+                - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
-            let t_e7cbe1 = 2.0 * d * m * s_th4
-                - (t_34285d * t_f5b38b * inv_d
-                    + t_3e2f4a * t_371989 * inv_d
-                    + t_5a72ba * t_56dd09 * inv_d
-                    + t_05f82b * t_18606d * inv_d
-                    + s_th1 * t_737b8f * inv_d);
+            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
+            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
+            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
+            let (s_th5, c_th5) = th5.sin_cos();
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_ec624a = s_th5
+                - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
+                    + t_b87bdb * t_f4c69f
+                    + s_th1 * t_ac7e29
+                    + t_562c22 * t_832d87);
+            let t_de3fac = d
+                * m
+                * (2.0 * s_th4
+                    - ((s_th2 - s_th1 * t_dc7f48) * t_d2b908
+                        + s_th1 * t_c08063
+                        + t_f4c69f * t_b5cb68
+                        + t_562c22 * t_ec624a))
+                - t_5a72ba * t_832d87 * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_b195ed = d * m * t_ec624a - t_6154fb * t_ec624a * inv_d;
+            let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
+            let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
             let t_b966cf = j + 5.0 * m * (d * d);
-            let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
-            let t_621a73 = 5.0 * d * m * s_th1
-                - (s_th1 * t_b966cf * inv_d
-                    + t_f49380 * t_3e2f4a * inv_d
-                    + t_34285d * t_aabb0e * inv_d
-                    + t_05f82b * t_db889f * inv_d
-                    + t_737b8f * t_56dd09 * inv_d);
+            let t_97773c = d
+                * m
+                * (5.0 * s_th1
+                    - ((s_th2 - s_th1 * t_dc7f48) * t_d7e174
+                        + t_ac7e29 * t_ec624a
+                        + t_f4c69f * t_dcdea1
+                        + t_832d87 * t_c08063))
+                - s_th1 * t_b966cf * inv_d;
+            let t_18a733 = 3.0 * c_th3 * c_th2 + 3.0 * s_th2 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_d56709 = 3.0 * d * m * s_th3
-                - (t_f5b38b * t_56dd09 * inv_d
-                    + t_3e2f4a * t_f6eef1 * inv_d
-                    + t_05f82b * t_17f952 * inv_d
-                    + t_34285d * t_7dea4c * inv_d
-                    + s_th1 * t_aabb0e * inv_d);
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
-            let t_515e5f = c_th1 * t_efd564 * inv_d
-                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
-                - (t_4acb9f * t_05b94c * inv_d
+            let t_cdfa49 = d
+                * m
+                * (3.0 * s_th3
+                    - (t_b87bdb * t_ec624a
+                        + s_th1 * t_dcdea1
+                        + (s_th2 - s_th1 * t_dc7f48) * t_18a733
+                        + t_832d87 * t_b5cb68))
+                - t_f4c69f * t_7dea4c * inv_d;
+            let t_684649 = j + 4.0 * m * (d * d);
+            let t_1c6c40 = d
+                * m
+                * (4.0 * s_th2
+                    - (s_th1 * t_d7e174
+                        + t_832d87 * t_d2b908
+                        + t_2dc2d2 * t_ec624a
+                        + t_f4c69f * t_18a733))
+                - (s_th2 - s_th1 * t_dc7f48) * t_684649 * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_b27d10 = c_th1 * t_3429d4
+                - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
+            let t_1e7303 = 5.0 * s_th1 * c_th1;
+            let t_d68f2a = c_th1 * t_ac7e29
+                - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
                     + c_th5
-                    + t_0a2580 * t_515e5f * inv_d
-                    + t_31a8b1 * t_8a3e25 * inv_d);
-            let t_9e7d0f = c_th1 * t_aabb0e * inv_d
-                - (t_7dea4c * t_05b94c * inv_d
-                    + 3.0 * d * m * c_th3
-                    + t_f5b38b * t_515e5f * inv_d
-                    + t_17f952 * t_a84bb0 * inv_d
-                    + t_8a3e25 * t_f6eef1 * inv_d);
-            let t_98221d = c_th1 * t_737b8f * inv_d
-                - (t_5a72ba * t_515e5f * inv_d
-                    + t_a84bb0 * t_18606d * inv_d
-                    + 2.0 * d * m * c_th4
-                    + t_371989 * t_8a3e25 * inv_d
-                    + t_f5b38b * t_05b94c * inv_d);
-            let t_09080b = c_th1 * t_f49380 * inv_d
-                - (t_7ed03a * t_a84bb0 * inv_d
-                    + t_371989 * t_515e5f * inv_d
-                    + t_684649 * t_8a3e25 * inv_d
-                    + 4.0 * d * m * c_th2
-                    + t_05b94c * t_f6eef1 * inv_d);
-            let t_32178b = c_th1 * t_b966cf * inv_d
-                - (t_aabb0e * t_05b94c * inv_d
-                    + t_db889f * t_a84bb0 * inv_d
-                    + t_737b8f * t_515e5f * inv_d
-                    + t_f49380 * t_8a3e25 * inv_d
-                    + 5.0 * d * m * c_th1);
-            let t_068d34 = c_th1 * t_db889f * inv_d
-                - (t_17f952 * t_05b94c * inv_d
-                    + t_6154fb * t_a84bb0 * inv_d
-                    + d * m * c_th5
-                    + t_18606d * t_515e5f * inv_d
-                    + t_7ed03a * t_8a3e25 * inv_d);
-            let t_b200fb = 5.0 * m * s_th1 * c_th1;
+                    + t_562c22 * t_b27d10
+                    + t_655514 * t_b87bdb);
+            let t_88c430 = d
+                * m
+                * (c_th1 * t_c08063
+                    - (2.0 * c_th4
+                        + t_655514 * t_b5cb68
+                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
+                        + t_562c22 * t_d68f2a))
+                - t_b27d10 * t_5a72ba * inv_d;
+            let t_2561d2 = d
+                * m
+                * (c_th1 * t_dcdea1
+                    - (t_b27d10 * t_b5cb68
+                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
+                        + 3.0 * c_th3
+                        + t_b87bdb * t_d68f2a))
+                - t_655514 * t_7dea4c * inv_d;
+            let t_47da97 = c_th1 * t_b966cf * inv_d
+                + d * m
+                    * -(t_ac7e29 * t_d68f2a
+                        + t_b27d10 * t_c08063
+                        + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
+                        + t_655514 * t_dcdea1
+                        + 5.0 * c_th1);
+            let t_9e713c = d
+                * m
+                * (c_th1 * t_d7e174
+                    - (t_655514 * t_18a733
+                        + t_2dc2d2 * t_d68f2a
+                        + 4.0 * c_th2
+                        + t_b27d10 * t_d2b908))
+                - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_0b9824 = d * m * t_d68f2a - t_6154fb * t_d68f2a * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        6.0 * m
-                            - (4.0 * m * s_th2 * t_3e2f4a
-                                + t_47de71 * t_3e2f4a * inv_d
-                                + 5.0 * m * (s_th1 * s_th1)
-                                + 3.0 * m * s_th3 * t_34285d
-                                + t_05f82b * t_e1675c * inv_d
-                                + 2.0 * m * s_th4 * t_56dd09
-                                + t_e7cbe1 * t_56dd09 * inv_d
-                                + s_th1 * t_621a73 * inv_d
-                                + m * s_th5 * t_05f82b
-                                + t_34285d * t_d56709 * inv_d),
-                        t_b200fb
-                            - (t_34285d * t_9e7d0f * inv_d
-                                + 2.0 * m * s_th4 * t_515e5f
-                                + t_98221d * t_56dd09 * inv_d
-                                + 4.0 * m * s_th2 * t_8a3e25
-                                + m * s_th5 * t_a84bb0
-                                + t_09080b * t_3e2f4a * inv_d
-                                + s_th1 * t_32178b * inv_d
-                                + t_05f82b * t_068d34 * inv_d
-                                + 3.0 * m * s_th3 * t_05b94c),
+                        -(t_832d87 * t_de3fac
+                            + t_b195ed * t_ec624a
+                            + s_th1 * t_97773c
+                            + t_cdfa49 * t_f4c69f
+                            + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
+                            * inv_d
+                            + m * (6.0
+                                - (2.0 * s_th4 * t_832d87
+                                    + 5.0 * (s_th1 * s_th1)
+                                    + 3.0 * s_th3 * t_f4c69f
+                                    + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                    + s_th5 * t_ec624a)),
+                        m * (t_1e7303
+                            - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                + 2.0 * s_th4 * t_b27d10
+                                + 3.0 * s_th3 * t_655514
+                                + s_th5 * t_d68f2a))
+                            + -(t_832d87 * t_88c430
+                                + t_f4c69f * t_2561d2
+                                + s_th1 * t_47da97
+                                + (s_th2 - s_th1 * t_dc7f48) * t_9e713c
+                                + t_0b9824 * t_ec624a)
+                                * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th5 * t_05f82b
-                            + 4.0 * m * c_th2 * t_3e2f4a
-                            + 2.0 * m * c_th4 * t_56dd09
-                            + 3.0 * m * c_th3 * t_34285d
-                            + c_th1 * t_621a73 * inv_d
-                            + t_b200fb
-                            - (t_e7cbe1 * t_515e5f * inv_d
-                                + t_d56709 * t_05b94c * inv_d
-                                + t_a84bb0 * t_e1675c * inv_d
-                                + t_47de71 * t_8a3e25 * inv_d),
-                        3.0 * m * c_th3 * t_05b94c
-                            + 4.0 * m * c_th2 * t_8a3e25
-                            + 2.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_32178b * inv_d
-                            + m * c_th5 * t_a84bb0
-                            + 6.0 * m
-                            - (t_98221d * t_515e5f * inv_d
-                                + t_068d34 * t_a84bb0 * inv_d
-                                + t_9e7d0f * t_05b94c * inv_d
-                                + t_09080b * t_8a3e25 * inv_d
-                                + 5.0 * m * (c_th1 * c_th1)),
+                        (c_th1 * t_97773c
+                            - (t_b195ed * t_d68f2a
+                                + t_655514 * t_cdfa49
+                                + t_b27d10 * t_de3fac
+                                + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
+                            * inv_d
+                            + m * (2.0 * c_th4 * t_832d87
+                                + t_1e7303
+                                + c_th5 * t_ec624a
+                                + 3.0 * c_th3 * t_f4c69f
+                                + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)),
+                        m * (6.0
+                            + c_th5 * t_d68f2a
+                            + 2.0 * c_th4 * t_b27d10
+                            + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                            + 3.0 * c_th3 * t_655514
+                            - 5.0 * (c_th1 * c_th1))
+                            + (c_th1 * t_47da97
+                                - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
+                                    + t_b27d10 * t_88c430
+                                    + t_655514 * t_2561d2
+                                    + t_0b9824 * t_d68f2a))
+                                * inv_d,
                         0.0,
                         -c_th0,
                     ],
@@ -3768,170 +3906,192 @@ pub mod ntrailer5 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a * inv_d
-                        + s_th1 * s_th1 * inv_d
-                        + s_th5 * t_05f82b * inv_d
-                        + s_th4 * t_56dd09 * inv_d
-                        + s_th3 * t_34285d * inv_d),
-                    y + s_th1 * c_th1 * inv_d
-                        - (s_th5 * t_a84bb0 * inv_d
-                            + s_th3 * t_05b94c * inv_d
-                            + s_th4 * t_515e5f * inv_d
-                            + s_th2 * t_8a3e25 * inv_d),
+                    x + -(s_th1 * s_th1
+                        + s_th3 * t_f4c69f
+                        + s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + s_th4 * t_832d87
+                        + s_th5 * t_ec624a)
+                        * inv_d,
+                    y + (s_th1 * c_th1
+                        - (s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                            + s_th4 * t_b27d10
+                            + s_th3 * t_655514
+                            + s_th5 * t_d68f2a))
+                        * inv_d,
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_2cf61b = -(grad[0] * t_05f82b * inv_d + grad[1] * t_a84bb0 * inv_d);
-            let t_5c71c5 = -(grad[0] * t_34285d * inv_d + grad[1] * t_05b94c * inv_d);
-            let t_f002d7 = -(grad[1] * t_8a3e25 * inv_d + grad[0] * t_3e2f4a * inv_d);
-            let t_9dacd5 = -(grad[1] * t_515e5f * inv_d + grad[0] * t_56dd09 * inv_d);
-            let t_3ecd2d = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
+            let t_fbca58 =
+                -(grad[1] * (c_th1 * t_dc7f48 - c_th2) + grad[0] * (s_th2 - s_th1 * t_dc7f48));
+            let t_dafe39 = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_e1ddd3 = -(grad[0] * t_f4c69f + grad[1] * t_655514);
+            let t_3f31e4 = -(grad[0] * t_832d87 + grad[1] * t_b27d10);
+            let t_0a1d3f = -(grad[1] * t_d68f2a + grad[0] * t_ec624a);
             let gamma_2 = SVector::from([
-                -(kd * (4.0 * d * m * dth2 * s_th2
-                    + 3.0 * d * m * dth3 * s_th3
-                    + d * m * dth5 * s_th5
-                    + 2.0 * d * m * dth4 * s_th4
-                    + 5.0 * d * m * dth1 * s_th1
-                    + 6.0 * m * dx)
-                    + ki * (5.0 * d * m * z_dth1 * s_th1
-                        + d * m * z_dth5 * s_th5
-                        + 2.0 * d * m * z_dth4 * s_th4
-                        + 6.0 * m * z_dx
-                        + 3.0 * d * m * z_dth3 * s_th3
-                        + 4.0 * d * m * z_dth2 * s_th2)
-                    + kp * (d * m * s_th5 * t_2cf61b
-                        + 3.0 * d * m * s_th3 * t_5c71c5
-                        + 4.0 * d * m * s_th2 * t_f002d7
-                        + 2.0 * d * m * s_th4 * t_9dacd5
-                        + 5.0 * d * m * s_th1 * t_3ecd2d
-                        + 6.0 * grad[0] * m)),
-                -(kd * (6.0 * m * dy
-                    - (2.0 * d * m * dth4 * c_th4
-                        + d * m * dth5 * c_th5
-                        + 5.0 * d * m * dth1 * c_th1
-                        + 3.0 * d * m * dth3 * c_th3
-                        + 4.0 * d * m * dth2 * c_th2))
-                    + kp * (6.0 * grad[1] * m
-                        - (5.0 * d * m * c_th1 * t_3ecd2d
-                            + 3.0 * d * m * c_th3 * t_5c71c5
-                            + d * m * c_th5 * t_2cf61b
-                            + 4.0 * d * m * c_th2 * t_f002d7
-                            + 2.0 * d * m * c_th4 * t_9dacd5))
-                    + ki * (6.0 * m * z_dy
-                        - (5.0 * d * m * z_dth1 * c_th1
-                            + 2.0 * d * m * z_dth4 * c_th4
-                            + d * m * z_dth5 * c_th5
-                            + 4.0 * d * m * z_dth2 * c_th2
-                            + 3.0 * d * m * z_dth3 * c_th3))),
-                -(ki * j * z_dth0 + kd * j * dth0 + grad[2] * kp * j),
-                -(ki * (z_dth1 * t_b966cf
-                    + z_dth4 * t_737b8f
-                    + z_dth2 * t_f49380
-                    + z_dth5 * t_db889f
-                    + z_dth3 * t_aabb0e
-                    + 5.0 * d * m * z_dx * s_th1
-                    - 5.0 * d * m * z_dy * c_th1)
-                    + kp * (t_9dacd5 * t_737b8f
-                        + t_db889f * t_2cf61b
-                        + t_3ecd2d * t_b966cf
-                        + t_f002d7 * t_f49380
-                        + 5.0 * grad[0] * d * m * s_th1
-                        + t_5c71c5 * t_aabb0e
-                        - 5.0 * grad[1] * d * m * c_th1)
-                    + kd * (dth2 * t_f49380
-                        + dth4 * t_737b8f
-                        + dth5 * t_db889f
-                        + 5.0 * d * m * dx * s_th1
-                        + dth1 * t_b966cf
-                        + dth3 * t_aabb0e
-                        - 5.0 * d * m * dy * c_th1)),
-                -(kp * (t_9dacd5 * t_371989
-                    + t_7ed03a * t_2cf61b
-                    + t_5c71c5 * t_f6eef1
-                    + t_3ecd2d * t_f49380
-                    + t_f002d7 * t_684649
-                    + 4.0 * grad[0] * d * m * s_th2
-                    - 4.0 * grad[1] * d * m * c_th2)
-                    + kd * (4.0 * d * m * dx * s_th2
-                        + dth5 * t_7ed03a
-                        + dth3 * t_f6eef1
-                        + dth2 * t_684649
-                        + dth1 * t_f49380
-                        + dth4 * t_371989
-                        - 4.0 * d * m * dy * c_th2)
-                    + ki * (z_dth3 * t_f6eef1
-                        + z_dth1 * t_f49380
-                        + 4.0 * d * m * z_dx * s_th2
-                        + z_dth5 * t_7ed03a
-                        + z_dth2 * t_684649
-                        + z_dth4 * t_371989
-                        - 4.0 * d * m * z_dy * c_th2)),
-                -(ki * (z_dth4 * t_f5b38b
-                    + z_dth5 * t_17f952
-                    + z_dth2 * t_f6eef1
-                    + z_dth3 * t_7dea4c
-                    + 3.0 * d * m * z_dx * s_th3
-                    + z_dth1 * t_aabb0e
-                    - 3.0 * d * m * z_dy * c_th3)
-                    + kd * (dth1 * t_aabb0e
-                        + dth5 * t_17f952
-                        + dth4 * t_f5b38b
-                        + dth3 * t_7dea4c
-                        + 3.0 * d * m * dx * s_th3
-                        + dth2 * t_f6eef1
-                        - 3.0 * d * m * dy * c_th3)
-                    + kp * (t_9dacd5 * t_f5b38b
-                        + t_3ecd2d * t_aabb0e
-                        + 3.0 * grad[0] * d * m * s_th3
-                        + t_5c71c5 * t_7dea4c
-                        + t_f002d7 * t_f6eef1
-                        + t_17f952 * t_2cf61b
-                        - 3.0 * grad[1] * d * m * c_th3)),
-                -(kd * (dth3 * t_f5b38b
-                    + dth2 * t_371989
-                    + 2.0 * d * m * dx * s_th4
-                    + dth5 * t_18606d
-                    + dth1 * t_737b8f
-                    + dth4 * t_5a72ba
-                    - 2.0 * d * m * dy * c_th4)
-                    + kp * (t_9dacd5 * t_5a72ba
-                        + t_5c71c5 * t_f5b38b
-                        + t_f002d7 * t_371989
-                        + t_2cf61b * t_18606d
-                        + t_737b8f * t_3ecd2d
-                        + 2.0 * grad[0] * d * m * s_th4
-                        - 2.0 * grad[1] * d * m * c_th4)
-                    + ki * (z_dth3 * t_f5b38b
-                        + 2.0 * d * m * z_dx * s_th4
-                        + z_dth5 * t_18606d
-                        + z_dth4 * t_5a72ba
-                        + z_dth2 * t_371989
-                        + z_dth1 * t_737b8f
-                        - 2.0 * d * m * z_dy * c_th4)),
-                -(ki * (z_dth3 * t_17f952
-                    + z_dth4 * t_18606d
-                    + z_dth1 * t_db889f
-                    + z_dth2 * t_7ed03a
-                    + z_dth5 * t_6154fb
-                    + d * m * z_dx * s_th5
-                    - d * m * z_dy * c_th5)
-                    + kp * (t_17f952 * t_5c71c5
-                        + t_3ecd2d * t_db889f
-                        + t_6154fb * t_2cf61b
-                        + t_f002d7 * t_7ed03a
-                        + grad[0] * d * m * s_th5
-                        + t_9dacd5 * t_18606d
-                        - grad[1] * d * m * c_th5)
-                    + kd * (d * m * dx * s_th5
-                        + dth2 * t_7ed03a
-                        + dth3 * t_17f952
-                        + dth5 * t_6154fb
-                        + dth1 * t_db889f
-                        + dth4 * t_18606d
-                        - d * m * dy * c_th5)),
+                -(m * (kp
+                    * (6.0 * grad[0]
+                        + 4.0 * s_th2 * t_fbca58
+                        + 5.0 * s_th1 * t_dafe39
+                        + 3.0 * s_th3 * t_e1ddd3
+                        + 2.0 * s_th4 * t_3f31e4
+                        + s_th5 * t_0a1d3f)
+                    + kd * (d
+                        * (2.0 * dth4 * s_th4
+                            + 4.0 * dth2 * s_th2
+                            + dth5 * s_th5
+                            + 3.0 * dth3 * s_th3
+                            + 5.0 * dth1 * s_th1)
+                        + 6.0 * dx)
+                    + ki * (6.0 * z_dx
+                        + d * (3.0 * z_dth3 * s_th3
+                            + 4.0 * z_dth2 * s_th2
+                            + 2.0 * z_dth4 * s_th4
+                            + z_dth5 * s_th5
+                            + 5.0 * z_dth1 * s_th1)))),
+                -(m * (kd
+                    * (6.0 * dy
+                        + d * -(dth5 * c_th5
+                            + 4.0 * dth2 * c_th2
+                            + 3.0 * dth3 * c_th3
+                            + 2.0 * dth4 * c_th4
+                            + 5.0 * dth1 * c_th1))
+                    + ki * (d * -(2.0 * z_dth4 * c_th4
+                        + 4.0 * z_dth2 * c_th2
+                        + 3.0 * z_dth3 * c_th3
+                        + 5.0 * z_dth1 * c_th1
+                        + z_dth5 * c_th5)
+                        + 6.0 * z_dy)
+                    + kp * (6.0 * grad[1]
+                        - (5.0 * c_th1 * t_dafe39
+                            + 4.0 * c_th2 * t_fbca58
+                            + c_th5 * t_0a1d3f
+                            + 2.0 * c_th4 * t_3f31e4
+                            + 3.0 * c_th3 * t_e1ddd3)))),
+                -(j * (grad[2] * kp + kd * dth0 + ki * z_dth0)),
+                -(kd * (m
+                    * (d * (5.0 * dx * s_th1 - 5.0 * dy * c_th1)
+                        + d * d
+                            * (dth2 * t_d7e174
+                                + dth5 * t_ac7e29
+                                + dth4 * t_c08063
+                                + dth3 * t_dcdea1))
+                    + dth1 * t_b966cf)
+                    + ki * (m
+                        * (d * d
+                            * (z_dth2 * t_d7e174
+                                + z_dth4 * t_c08063
+                                + z_dth5 * t_ac7e29
+                                + z_dth3 * t_dcdea1)
+                            + d * (5.0 * z_dx * s_th1 - 5.0 * z_dy * c_th1))
+                        + z_dth1 * t_b966cf)
+                    + kp * (t_dafe39 * t_b966cf * inv_d
+                        + d * m
+                            * (t_d7e174 * t_fbca58
+                                + t_ac7e29 * t_0a1d3f
+                                + t_e1ddd3 * t_dcdea1
+                                + t_c08063 * t_3f31e4
+                                + 5.0 * grad[0] * s_th1
+                                - 5.0 * grad[1] * c_th1))),
+                -(ki * (m
+                    * (d * d
+                        * (z_dth3 * t_18a733
+                            + z_dth1 * t_d7e174
+                            + z_dth5 * t_2dc2d2
+                            + z_dth4 * t_d2b908)
+                        + d * (4.0 * z_dx * s_th2 - 4.0 * z_dy * c_th2))
+                    + z_dth2 * t_684649)
+                    + kp * (d
+                        * m
+                        * (t_d2b908 * t_3f31e4
+                            + t_dafe39 * t_d7e174
+                            + t_2dc2d2 * t_0a1d3f
+                            + t_e1ddd3 * t_18a733
+                            + 4.0 * grad[0] * s_th2
+                            - 4.0 * grad[1] * c_th2)
+                        + t_684649 * t_fbca58 * inv_d)
+                    + kd * (dth2 * t_684649
+                        + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
+                            + d * d
+                                * (dth4 * t_d2b908
+                                    + dth3 * t_18a733
+                                    + dth5 * t_2dc2d2
+                                    + dth1 * t_d7e174)))),
+                -(kd * (dth3 * t_7dea4c
+                    + m * (d * (3.0 * dx * s_th3 - 3.0 * dy * c_th3)
+                        + d * d
+                            * (dth5 * t_b87bdb
+                                + dth1 * t_dcdea1
+                                + dth2 * t_18a733
+                                + dth4 * t_b5cb68)))
+                    + kp * (t_e1ddd3 * t_7dea4c * inv_d
+                        + d * m
+                            * (t_18a733 * t_fbca58
+                                + t_dafe39 * t_dcdea1
+                                + t_b87bdb * t_0a1d3f
+                                + 3.0 * grad[0] * s_th3
+                                + t_b5cb68 * t_3f31e4
+                                - 3.0 * grad[1] * c_th3))
+                    + ki * (m
+                        * (d * (3.0 * z_dx * s_th3 - 3.0 * z_dy * c_th3)
+                            + d * d
+                                * (z_dth4 * t_b5cb68
+                                    + z_dth2 * t_18a733
+                                    + z_dth5 * t_b87bdb
+                                    + z_dth1 * t_dcdea1))
+                        + z_dth3 * t_7dea4c)),
+                -(ki * (m
+                    * (d * (2.0 * z_dx * s_th4 - 2.0 * z_dy * c_th4)
+                        + d * d
+                            * (z_dth3 * t_b5cb68
+                                + z_dth1 * t_c08063
+                                + z_dth5 * t_562c22
+                                + z_dth2 * t_d2b908))
+                    + z_dth4 * t_5a72ba)
+                    + kd * (m
+                        * (d * d
+                            * (dth3 * t_b5cb68
+                                + dth2 * t_d2b908
+                                + dth1 * t_c08063
+                                + dth5 * t_562c22)
+                            + d * (2.0 * dx * s_th4 - 2.0 * dy * c_th4))
+                        + dth4 * t_5a72ba)
+                    + kp * (d
+                        * m
+                        * (t_e1ddd3 * t_b5cb68
+                            + t_562c22 * t_0a1d3f
+                            + t_c08063 * t_dafe39
+                            + t_d2b908 * t_fbca58
+                            + 2.0 * grad[0] * s_th4
+                            - 2.0 * grad[1] * c_th4)
+                        + t_5a72ba * t_3f31e4 * inv_d)),
+                -(kd * (m
+                    * (d * d
+                        * (dth3 * t_b87bdb
+                            + dth2 * t_2dc2d2
+                            + dth1 * t_ac7e29
+                            + dth4 * t_562c22)
+                        + d * (dx * s_th5 - dy * c_th5))
+                    + dth5 * t_6154fb)
+                    + ki * (m
+                        * (d * (z_dx * s_th5 - z_dy * c_th5)
+                            + d * d
+                                * (z_dth4 * t_562c22
+                                    + z_dth2 * t_2dc2d2
+                                    + z_dth3 * t_b87bdb
+                                    + z_dth1 * t_ac7e29))
+                        + z_dth5 * t_6154fb)
+                    + kp * (d
+                        * m
+                        * (t_b87bdb * t_e1ddd3
+                            + grad[0] * s_th5
+                            + t_2dc2d2 * t_fbca58
+                            + t_ac7e29 * t_dafe39
+                            + t_562c22 * t_3f31e4
+                            - grad[1] * c_th5)
+                        + t_6154fb * t_0a1d3f * inv_d)),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
             Ok(gamma_2)
@@ -3941,7 +4101,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `z_dot` (8-vector).
         ///
-        /// Cost: 430 add, 897 mul, 146 div, 12 trig (2151); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 401 add, 639 mul, 26 div, 12 trig (1384); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -3980,169 +4140,170 @@ pub mod ntrailer5 {
             let j = self.j;
             let inv_d = 1.0 / d;
 
-            let (s_th2, c_th2) = th2.sin_cos();
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_684649 = j + 4.0 * m * (d * d);
-            let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
-            let (s_th5, c_th5) = th5.sin_cos();
-            let (s_th4, c_th4) = th4.sin_cos();
-            let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
-            let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
-            let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
-            let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 = s_th4
-                - (s_th1 * t_efd564 * inv_d
-                    + t_9c0f63 * t_3e2f4a * inv_d
-                    + t_34285d * t_dc19ce * inv_d);
-            let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
-            let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
-            let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
-            let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 * inv_d
-                    + t_31a8b1 * t_3e2f4a * inv_d
-                    + s_th1 * t_bc1bb2 * inv_d
-                    + t_34285d * t_4acb9f * inv_d);
-            let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
-            let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
-            let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
-            let t_47de71 = 4.0 * d * m * s_th2
-                - (t_684649 * t_3e2f4a * inv_d
-                    + s_th1 * t_f49380 * inv_d
-                    + t_05f82b * t_7ed03a * inv_d
-                    + t_371989 * t_56dd09 * inv_d
-                    + t_34285d * t_f6eef1 * inv_d);
-            let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
-            let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
-            let t_6154fb = j + m * (d * d);
-            let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
-            let t_e1675c = d * m * s_th5
-                - (t_34285d * t_17f952 * inv_d
-                    + t_18606d * t_56dd09 * inv_d
-                    + t_05f82b * t_6154fb * inv_d
-                    + t_7ed03a * t_3e2f4a * inv_d
-                    + s_th1 * t_db889f * inv_d);
-            let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
+            let (s_th4, c_th4) = th4.sin_cos();
+            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
+            let (s_th1, c_th1) = th1.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
+            let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
+            let t_832d87 = s_th4
+                - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
-            let t_e7cbe1 = 2.0 * d * m * s_th4
-                - (t_34285d * t_f5b38b * inv_d
-                    + t_3e2f4a * t_371989 * inv_d
-                    + t_5a72ba * t_56dd09 * inv_d
-                    + t_05f82b * t_18606d * inv_d
-                    + s_th1 * t_737b8f * inv_d);
+            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
+            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
+            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
+            let (s_th5, c_th5) = th5.sin_cos();
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_ec624a = s_th5
+                - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
+                    + t_b87bdb * t_f4c69f
+                    + s_th1 * t_ac7e29
+                    + t_562c22 * t_832d87);
+            let t_de3fac = d
+                * m
+                * (2.0 * s_th4
+                    - ((s_th2 - s_th1 * t_dc7f48) * t_d2b908
+                        + s_th1 * t_c08063
+                        + t_f4c69f * t_b5cb68
+                        + t_562c22 * t_ec624a))
+                - t_5a72ba * t_832d87 * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_b195ed = d * m * t_ec624a - t_6154fb * t_ec624a * inv_d;
+            let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
+            let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
             let t_b966cf = j + 5.0 * m * (d * d);
-            let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
-            let t_621a73 = 5.0 * d * m * s_th1
-                - (s_th1 * t_b966cf * inv_d
-                    + t_f49380 * t_3e2f4a * inv_d
-                    + t_34285d * t_aabb0e * inv_d
-                    + t_05f82b * t_db889f * inv_d
-                    + t_737b8f * t_56dd09 * inv_d);
+            let t_97773c = d
+                * m
+                * (5.0 * s_th1
+                    - ((s_th2 - s_th1 * t_dc7f48) * t_d7e174
+                        + t_ac7e29 * t_ec624a
+                        + t_f4c69f * t_dcdea1
+                        + t_832d87 * t_c08063))
+                - s_th1 * t_b966cf * inv_d;
+            let t_18a733 = 3.0 * c_th3 * c_th2 + 3.0 * s_th2 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_d56709 = 3.0 * d * m * s_th3
-                - (t_f5b38b * t_56dd09 * inv_d
-                    + t_3e2f4a * t_f6eef1 * inv_d
-                    + t_05f82b * t_17f952 * inv_d
-                    + t_34285d * t_7dea4c * inv_d
-                    + s_th1 * t_aabb0e * inv_d);
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
-            let t_515e5f = c_th1 * t_efd564 * inv_d
-                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
-                - (t_4acb9f * t_05b94c * inv_d
+            let t_cdfa49 = d
+                * m
+                * (3.0 * s_th3
+                    - (t_b87bdb * t_ec624a
+                        + s_th1 * t_dcdea1
+                        + (s_th2 - s_th1 * t_dc7f48) * t_18a733
+                        + t_832d87 * t_b5cb68))
+                - t_f4c69f * t_7dea4c * inv_d;
+            let t_684649 = j + 4.0 * m * (d * d);
+            let t_1c6c40 = d
+                * m
+                * (4.0 * s_th2
+                    - (s_th1 * t_d7e174
+                        + t_832d87 * t_d2b908
+                        + t_2dc2d2 * t_ec624a
+                        + t_f4c69f * t_18a733))
+                - (s_th2 - s_th1 * t_dc7f48) * t_684649 * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_b27d10 = c_th1 * t_3429d4
+                - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
+            let t_1e7303 = 5.0 * s_th1 * c_th1;
+            let t_d68f2a = c_th1 * t_ac7e29
+                - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
                     + c_th5
-                    + t_0a2580 * t_515e5f * inv_d
-                    + t_31a8b1 * t_8a3e25 * inv_d);
-            let t_9e7d0f = c_th1 * t_aabb0e * inv_d
-                - (t_7dea4c * t_05b94c * inv_d
-                    + 3.0 * d * m * c_th3
-                    + t_f5b38b * t_515e5f * inv_d
-                    + t_17f952 * t_a84bb0 * inv_d
-                    + t_8a3e25 * t_f6eef1 * inv_d);
-            let t_98221d = c_th1 * t_737b8f * inv_d
-                - (t_5a72ba * t_515e5f * inv_d
-                    + t_a84bb0 * t_18606d * inv_d
-                    + 2.0 * d * m * c_th4
-                    + t_371989 * t_8a3e25 * inv_d
-                    + t_f5b38b * t_05b94c * inv_d);
-            let t_09080b = c_th1 * t_f49380 * inv_d
-                - (t_7ed03a * t_a84bb0 * inv_d
-                    + t_371989 * t_515e5f * inv_d
-                    + t_684649 * t_8a3e25 * inv_d
-                    + 4.0 * d * m * c_th2
-                    + t_05b94c * t_f6eef1 * inv_d);
-            let t_32178b = c_th1 * t_b966cf * inv_d
-                - (t_aabb0e * t_05b94c * inv_d
-                    + t_db889f * t_a84bb0 * inv_d
-                    + t_737b8f * t_515e5f * inv_d
-                    + t_f49380 * t_8a3e25 * inv_d
-                    + 5.0 * d * m * c_th1);
-            let t_068d34 = c_th1 * t_db889f * inv_d
-                - (t_17f952 * t_05b94c * inv_d
-                    + t_6154fb * t_a84bb0 * inv_d
-                    + d * m * c_th5
-                    + t_18606d * t_515e5f * inv_d
-                    + t_7ed03a * t_8a3e25 * inv_d);
-            let t_b200fb = 5.0 * m * s_th1 * c_th1;
+                    + t_562c22 * t_b27d10
+                    + t_655514 * t_b87bdb);
+            let t_88c430 = d
+                * m
+                * (c_th1 * t_c08063
+                    - (2.0 * c_th4
+                        + t_655514 * t_b5cb68
+                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
+                        + t_562c22 * t_d68f2a))
+                - t_b27d10 * t_5a72ba * inv_d;
+            let t_2561d2 = d
+                * m
+                * (c_th1 * t_dcdea1
+                    - (t_b27d10 * t_b5cb68
+                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
+                        + 3.0 * c_th3
+                        + t_b87bdb * t_d68f2a))
+                - t_655514 * t_7dea4c * inv_d;
+            let t_47da97 = c_th1 * t_b966cf * inv_d
+                + d * m
+                    * -(t_ac7e29 * t_d68f2a
+                        + t_b27d10 * t_c08063
+                        + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
+                        + t_655514 * t_dcdea1
+                        + 5.0 * c_th1);
+            let t_9e713c = d
+                * m
+                * (c_th1 * t_d7e174
+                    - (t_655514 * t_18a733
+                        + t_2dc2d2 * t_d68f2a
+                        + 4.0 * c_th2
+                        + t_b27d10 * t_d2b908))
+                - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_0b9824 = d * m * t_d68f2a - t_6154fb * t_d68f2a * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        6.0 * m
-                            - (4.0 * m * s_th2 * t_3e2f4a
-                                + t_47de71 * t_3e2f4a * inv_d
-                                + 5.0 * m * (s_th1 * s_th1)
-                                + 3.0 * m * s_th3 * t_34285d
-                                + t_05f82b * t_e1675c * inv_d
-                                + 2.0 * m * s_th4 * t_56dd09
-                                + t_e7cbe1 * t_56dd09 * inv_d
-                                + s_th1 * t_621a73 * inv_d
-                                + m * s_th5 * t_05f82b
-                                + t_34285d * t_d56709 * inv_d),
-                        t_b200fb
-                            - (t_34285d * t_9e7d0f * inv_d
-                                + 2.0 * m * s_th4 * t_515e5f
-                                + t_98221d * t_56dd09 * inv_d
-                                + 4.0 * m * s_th2 * t_8a3e25
-                                + m * s_th5 * t_a84bb0
-                                + t_09080b * t_3e2f4a * inv_d
-                                + s_th1 * t_32178b * inv_d
-                                + t_05f82b * t_068d34 * inv_d
-                                + 3.0 * m * s_th3 * t_05b94c),
+                        -(t_832d87 * t_de3fac
+                            + t_b195ed * t_ec624a
+                            + s_th1 * t_97773c
+                            + t_cdfa49 * t_f4c69f
+                            + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
+                            * inv_d
+                            + m * (6.0
+                                - (2.0 * s_th4 * t_832d87
+                                    + 5.0 * (s_th1 * s_th1)
+                                    + 3.0 * s_th3 * t_f4c69f
+                                    + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                    + s_th5 * t_ec624a)),
+                        m * (t_1e7303
+                            - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                + 2.0 * s_th4 * t_b27d10
+                                + 3.0 * s_th3 * t_655514
+                                + s_th5 * t_d68f2a))
+                            + -(t_832d87 * t_88c430
+                                + t_f4c69f * t_2561d2
+                                + s_th1 * t_47da97
+                                + (s_th2 - s_th1 * t_dc7f48) * t_9e713c
+                                + t_0b9824 * t_ec624a)
+                                * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th5 * t_05f82b
-                            + 4.0 * m * c_th2 * t_3e2f4a
-                            + 2.0 * m * c_th4 * t_56dd09
-                            + 3.0 * m * c_th3 * t_34285d
-                            + c_th1 * t_621a73 * inv_d
-                            + t_b200fb
-                            - (t_e7cbe1 * t_515e5f * inv_d
-                                + t_d56709 * t_05b94c * inv_d
-                                + t_a84bb0 * t_e1675c * inv_d
-                                + t_47de71 * t_8a3e25 * inv_d),
-                        3.0 * m * c_th3 * t_05b94c
-                            + 4.0 * m * c_th2 * t_8a3e25
-                            + 2.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_32178b * inv_d
-                            + m * c_th5 * t_a84bb0
-                            + 6.0 * m
-                            - (t_98221d * t_515e5f * inv_d
-                                + t_068d34 * t_a84bb0 * inv_d
-                                + t_9e7d0f * t_05b94c * inv_d
-                                + t_09080b * t_8a3e25 * inv_d
-                                + 5.0 * m * (c_th1 * c_th1)),
+                        (c_th1 * t_97773c
+                            - (t_b195ed * t_d68f2a
+                                + t_655514 * t_cdfa49
+                                + t_b27d10 * t_de3fac
+                                + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
+                            * inv_d
+                            + m * (2.0 * c_th4 * t_832d87
+                                + t_1e7303
+                                + c_th5 * t_ec624a
+                                + 3.0 * c_th3 * t_f4c69f
+                                + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)),
+                        m * (6.0
+                            + c_th5 * t_d68f2a
+                            + 2.0 * c_th4 * t_b27d10
+                            + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                            + 3.0 * c_th3 * t_655514
+                            - 5.0 * (c_th1 * c_th1))
+                            + (c_th1 * t_47da97
+                                - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
+                                    + t_b27d10 * t_88c430
+                                    + t_655514 * t_2561d2
+                                    + t_0b9824 * t_d68f2a))
+                                * inv_d,
                         0.0,
                         -c_th0,
                     ],
@@ -4151,314 +4312,306 @@ pub mod ntrailer5 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_0062a5 = d * c_th4 * s_th1;
-            let t_f3b542 = d * s_th4 * c_th1;
-            let t_ce034a = d * s_th4 * c_th3;
-            let t_9a3139 = d * c_th4 * s_th3;
-            let t_d4bba1 = d * s_th4 * c_th2;
-            let t_49a3a7 = d * s_th2 * c_th4;
-            let t_e86597 = z_dth1 * (dth1 * (t_f3b542 - t_0062a5) + dth4 * (t_0062a5 - t_f3b542))
-                + z_dth3 * (dth4 * (t_9a3139 - t_ce034a) + dth3 * (t_ce034a - t_9a3139))
-                + z_dth2 * (dth4 * (t_49a3a7 - t_d4bba1) + dth2 * (t_d4bba1 - t_49a3a7))
-                + dth4 * z_dy * s_th4
-                + dth4 * z_dx * c_th4;
-            let t_818504 = d * s_th3 * c_th2;
-            let t_c58a11 = d * s_th2 * c_th3;
-            let t_606f6c = d * c_th3 * s_th1;
-            let t_51278f = d * s_th3 * c_th1;
-            let t_1cf01b = z_dth2 * (dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11))
-                + z_dth1 * (dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f))
-                + dth3 * z_dy * s_th3
-                + dth3 * z_dx * c_th3;
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_b5e8f6 = z_dth1 * (dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4))
-                + dth2 * z_dy * s_th2
-                + dth2 * z_dx * c_th2;
-            let t_b1f571 = t_9c0f63 * inv_d - t_dc19ce * t_640e53 / (d * d);
-            let t_74aec1 = t_4769e0 * inv_d - t_640e53 * t_58fe85 / (d * d);
-            let t_228eba =
-                t_efd564 * inv_d - (t_dc19ce * t_74aec1 * inv_d + t_9c0f63 * t_58fe85 / (d * d));
-            let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_d603f1 = t_dc19ce * t_1cf01b / (d * d)
-                + t_b5e8f6 * t_b1f571 * inv_d
-                + t_228eba * t_275619 * inv_d;
-            let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_6e5d7a = t_74aec1 * t_275619 * inv_d + t_b5e8f6 * t_640e53 / (d * d);
-            let t_900f9e = d * s_th2 * c_th5;
-            let t_f1e804 = d * s_th5 * c_th2;
-            let t_ea6cff = d * s_th4 * c_th5;
-            let t_b09951 = d * c_th4 * s_th5;
-            let t_13c6a7 = d * s_th5 * c_th1;
-            let t_3b654f = d * c_th5 * s_th1;
-            let t_ff216f = d * c_th3 * s_th5;
-            let t_ff0f02 = d * c_th5 * s_th3;
-            let t_148c60 = (dth5 * z_dx * c_th5
-                + dth5 * z_dy * s_th5
-                + z_dth2 * (dth2 * (t_f1e804 - t_900f9e) + dth5 * (t_900f9e - t_f1e804))
-                + z_dth4 * (dth4 * (t_b09951 - t_ea6cff) + dth5 * (t_ea6cff - t_b09951))
-                + z_dth1 * (dth1 * (t_13c6a7 - t_3b654f) + dth5 * (t_3b654f - t_13c6a7))
-                + z_dth3 * (dth3 * (t_ff216f - t_ff0f02) + dth5 * (t_ff0f02 - t_ff216f)))
-                * inv_d;
-            let t_9a90b9 = t_275619
-                * (t_bc1bb2 * inv_d
-                    - (t_228eba * t_0a2580 * inv_d
-                        + t_31a8b1 * t_58fe85 / (d * d)
-                        + t_74aec1 * t_4acb9f * inv_d))
-                * inv_d
-                + (t_4acb9f * inv_d - t_0a2580 * t_dc19ce / (d * d)) * t_1cf01b * inv_d
-                + t_b5e8f6
-                    * (t_31a8b1 * inv_d
-                        - (t_0a2580 * t_b1f571 * inv_d + t_640e53 * t_4acb9f / (d * d)))
-                    * inv_d
-                + t_0a2580 * t_e86597 / (d * d);
-            let t_f78b8e = 2.0 * m * (d * d) * s_th4 * c_th2;
-            let t_1a2fd3 = 2.0 * m * (d * d) * s_th2 * c_th4;
-            let t_57688b = dth4 * (t_1a2fd3 - t_f78b8e) + dth2 * (t_f78b8e - t_1a2fd3);
-            let t_66350a = 2.0 * d * m * dy * z_dth4 * s_th4;
-            let t_8653ea = 2.0 * d * m * dx * z_dth4 * c_th4;
-            let t_193946 = 2.0 * m * (d * d) * s_th4 * c_th3;
-            let t_45d4f2 = 2.0 * m * (d * d) * c_th4 * s_th3;
-            let t_6c3a8a = 2.0 * m * (d * d) * s_th4 * c_th1;
-            let t_ea7b0f = 2.0 * m * (d * d) * c_th4 * s_th1;
-            let t_aba66f = m * (d * d) * c_th4 * s_th5;
-            let t_8efd48 = m * (d * d) * s_th4 * c_th5;
-            let t_acea72 = z_dth1 * (t_6c3a8a - t_ea7b0f) + z_dth4 * (t_ea7b0f - t_6c3a8a);
-            let t_d4cca4 = z_dth3 * (t_193946 - t_45d4f2) + z_dth4 * (t_45d4f2 - t_193946);
-            let t_de7a96 = z_dth2 * (t_f78b8e - t_1a2fd3) + z_dth4 * (t_1a2fd3 - t_f78b8e);
-            let t_7e33ee = dth4 * (t_45d4f2 - t_193946) + dth3 * (t_193946 - t_45d4f2);
-            let t_f5e6e0 = dth4 * (t_aba66f - t_8efd48) + dth5 * (t_8efd48 - t_aba66f);
-            let t_1d7718 = z_dth4 * (t_aba66f - t_8efd48) + z_dth5 * (t_8efd48 - t_aba66f);
-            let t_f5458e = dth4 * (t_ea7b0f - t_6c3a8a) + dth1 * (t_6c3a8a - t_ea7b0f);
-            let t_e8576d = s_th4
-                - (t_5a72ba * (t_d603f1 - t_e86597 * inv_d)
-                    + (t_6727ba - t_b5e8f6 * inv_d) * t_371989
-                    + (t_6e5d7a - t_1cf01b * inv_d) * t_f5b38b
-                    + (t_9a90b9 - t_148c60) * t_18606d
-                    - t_737b8f * t_275619 * inv_d
+            let t_3744d2 = dth3 * (z_dy * s_th3 + z_dx * c_th3)
+                + d * (z_dth1
+                    * (dth3 * (c_th3 * s_th1 - s_th3 * c_th1)
+                        + dth1 * (s_th3 * c_th1 - c_th3 * s_th1))
+                    + z_dth2
+                        * (dth3 * (s_th2 * c_th3 - s_th3 * c_th2)
+                            + dth2 * (s_th3 * c_th2 - s_th2 * c_th3)));
+            let t_573f89 = d
+                * (z_dth2
+                    * (dth4 * (s_th2 * c_th4 - s_th4 * c_th2)
+                        + dth2 * (s_th4 * c_th2 - s_th2 * c_th4))
+                    + z_dth3
+                        * (dth3 * (s_th4 * c_th3 - c_th4 * s_th3)
+                            + dth4 * (c_th4 * s_th3 - s_th4 * c_th3))
+                    + z_dth1
+                        * (dth4 * (c_th4 * s_th1 - s_th4 * c_th1)
+                            + dth1 * (s_th4 * c_th1 - c_th4 * s_th1)))
+                + dth4 * (z_dx * c_th4 + z_dy * s_th4);
+            let t_37c691 =
+                t_3429d4 - (t_dc7f48 * t_6e8c5f + t_1c8951 * (t_0cb26f - t_dc7f48 * t_77c205));
+            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
+            let t_39fac9 = d
+                * z_dth1
+                * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2))
+                + dth2 * (z_dy * s_th2 + z_dx * c_th2);
+            let t_fdc2e7 = t_1c8951 * t_3744d2
+                + dth1 * t_37c691 * t_6528ef
+                + (t_6e8c5f - t_1c8951 * t_77c205) * t_39fac9;
+            let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
+            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
+            let t_609af0 = c_th4 * s_th5 - s_th4 * c_th5;
+            let t_278488 = s_th4 * c_th5 - c_th4 * s_th5;
+            let t_c6cc23 = dth4 * t_609af0 + dth5 * t_278488;
+            let t_299ab8 = s_th5 * c_th1 - c_th5 * s_th1;
+            let t_b9b8ab = c_th5 * s_th1 - s_th5 * c_th1;
+            let t_c1103d = dth1 * t_299ab8 + dth5 * t_b9b8ab;
+            let t_734f74 = s_th2 * c_th5 - s_th5 * c_th2;
+            let t_b8d702 = s_th5 * c_th2 - s_th2 * c_th5;
+            let t_6d1479 = dth5 * t_734f74 + dth2 * t_b8d702;
+            let t_e96fcf = c_th3 * s_th5 - c_th5 * s_th3;
+            let t_a7427b = c_th5 * s_th3 - c_th3 * s_th5;
+            let t_499246 = dth3 * t_e96fcf + dth5 * t_a7427b;
+            let t_fb457c = z_dy * s_th5 + z_dx * c_th5;
+            let t_550b58 = d
+                * (z_dth4 * t_c6cc23 + z_dth1 * t_c1103d + z_dth2 * t_6d1479 + z_dth3 * t_499246)
+                + dth5 * t_fb457c;
+            let t_cf3cea = (t_2dc2d2
+                - (t_562c22 * (t_6e8c5f - t_1c8951 * t_77c205) + t_b87bdb * t_77c205))
+                * t_39fac9
+                + t_562c22 * t_573f89
+                + t_3744d2 * (t_b87bdb - t_562c22 * t_1c8951)
+                + dth1
+                    * (t_ac7e29
+                        - (t_b87bdb * (t_0cb26f - t_dc7f48 * t_77c205)
+                            + t_562c22 * t_37c691
+                            + t_2dc2d2 * t_dc7f48))
+                    * t_6528ef;
+            let t_cfd769 = 2.0 * s_th4 * c_th1;
+            let t_1e9217 = 2.0 * c_th4 * s_th1;
+            let t_f5154e = 4.0 * s_th1 * c_th2;
+            let t_933eab = 4.0 * s_th2 * c_th1;
+            let t_af85d6 = 3.0 * s_th3 * c_th1;
+            let t_a8f548 = 3.0 * c_th3 * s_th1;
+            let t_310147 = 5.0 * z_dx * c_th1 + 5.0 * z_dy * s_th1;
+            let t_009b9f = 5.0 * dy * s_th1 + 5.0 * dx * c_th1;
+            let t_e7e7a6 = dth2 * (t_f5154e - t_933eab) + dth1 * (t_933eab - t_f5154e);
+            let t_fb0f08 = dth1 * (t_cfd769 - t_1e9217) + dth4 * (t_1e9217 - t_cfd769);
+            let t_4263af = z_dth1 * (t_933eab - t_f5154e) + z_dth2 * (t_f5154e - t_933eab);
+            let t_d19a9f = dth1 * (t_af85d6 - t_a8f548) + dth3 * (t_a8f548 - t_af85d6);
+            let t_08ecf6 = z_dth1 * (t_af85d6 - t_a8f548) + z_dth3 * (t_a8f548 - t_af85d6);
+            let t_724211 = z_dth5 * t_b9b8ab + z_dth1 * t_299ab8;
+            let t_0286de = z_dth4 * (t_1e9217 - t_cfd769) + z_dth1 * (t_cfd769 - t_1e9217);
+            let t_6beae6 = s_th1
+                - (d * m
+                    * ((t_510c5d - t_39fac9) * t_d7e174
+                        + t_c08063 * (t_fdc2e7 - t_573f89)
+                        + t_ac7e29 * (t_cf3cea - t_550b58)
+                        + t_dcdea1 * (t_de2304 - t_3744d2))
+                    - dth1 * t_b966cf * t_6528ef * inv_d
                     + 0.5
-                        * (z_dth2 * t_57688b
-                            + dth1 * t_acea72
-                            + dth3 * t_d4cca4
-                            + dth2 * t_de7a96
-                            + t_66350a
-                            + t_8653ea
-                            + z_dth3 * t_7e33ee
-                            + 2.0 * d * m * dth4 * z_dy * s_th4
-                            + z_dth5 * t_f5e6e0
-                            + dth5 * t_1d7718
-                            + z_dth1 * t_f5458e
-                            + 2.0 * d * m * dth4 * z_dx * c_th4
-                            - (t_66350a
-                                + t_8653ea
+                        * m
+                        * (d * (z_dth1 * t_009b9f + dth1 * t_310147)
+                            + d * d
+                                * (z_dth2 * t_e7e7a6
+                                    + z_dth4 * t_fb0f08
+                                    + dth2 * t_4263af
+                                    + z_dth3 * t_d19a9f
+                                    + dth3 * t_08ecf6
+                                    + z_dth5 * t_c1103d
+                                    + dth5 * t_724211
+                                    + dth4 * t_0286de)
+                            - (dth1
+                                * (d * d
+                                    * (z_dth4 * (t_cfd769 - t_1e9217)
+                                        + z_dth5 * t_299ab8
+                                        + z_dth2 * (t_933eab - t_f5154e)
+                                        + z_dth3 * (t_af85d6 - t_a8f548))
+                                    + d * t_310147)
+                                + z_dth1
+                                    * (d * t_009b9f
+                                        + d * d
+                                            * (dth4 * (t_cfd769 - t_1e9217)
+                                                + dth3 * (t_af85d6 - t_a8f548)
+                                                + dth2 * (t_933eab - t_f5154e)
+                                                + dth5 * t_299ab8)))));
+            let t_692a6a = z_dth5 * t_734f74 + z_dth2 * t_b8d702;
+            let t_958502 = 2.0 * s_th2 * c_th4;
+            let t_95394a = 2.0 * s_th4 * c_th2;
+            let t_f1f334 = z_dth2 * (t_95394a - t_958502) + z_dth4 * (t_958502 - t_95394a);
+            let t_407fea = 3.0 * s_th3 * c_th2;
+            let t_473a96 = 3.0 * s_th2 * c_th3;
+            let t_ebecfe = z_dth3 * (t_473a96 - t_407fea) + z_dth2 * (t_407fea - t_473a96);
+            let t_6406df = dth4 * (t_958502 - t_95394a) + dth2 * (t_95394a - t_958502);
+            let t_6a4a56 = dth2 * (t_407fea - t_473a96) + dth3 * (t_473a96 - t_407fea);
+            let t_0a426e = 4.0 * z_dy * s_th2 + 4.0 * z_dx * c_th2;
+            let t_aa359e = 4.0 * dy * s_th2 + 4.0 * dx * c_th2;
+            let t_0e54f9 = s_th2
+                - (0.5
+                    * m
+                    * (d * d
+                        * (dth5 * t_692a6a
+                            + dth4 * t_f1f334
+                            + dth3 * t_ebecfe
+                            + dth1 * t_4263af
+                            + z_dth5 * t_6d1479
+                            + z_dth4 * t_6406df
+                            + z_dth1 * t_e7e7a6
+                            + z_dth3 * t_6a4a56)
+                        + d * (dth2 * t_0a426e + z_dth2 * t_aa359e)
+                        - (dth2
+                            * (d * t_0a426e
+                                + d * d
+                                    * (z_dth3 * (t_407fea - t_473a96)
+                                        + z_dth4 * (t_95394a - t_958502)
+                                        + z_dth1 * (t_f5154e - t_933eab)
+                                        + z_dth5 * t_b8d702))
+                            + z_dth2
+                                * (d * t_aa359e
+                                    + d * d
+                                        * (dth3 * (t_407fea - t_473a96)
+                                            + dth1 * (t_f5154e - t_933eab)
+                                            + dth4 * (t_95394a - t_958502)
+                                            + dth5 * t_b8d702))))
+                    + (d * m
+                        * ((t_fdc2e7 - t_573f89) * t_d2b908
+                            + t_18a733 * (t_de2304 - t_3744d2)
+                            + t_2dc2d2 * (t_cf3cea - t_550b58)
+                            - dth1 * t_d7e174 * t_6528ef)
+                        + t_684649 * (t_510c5d - t_39fac9) * inv_d));
+            let t_258a57 = z_dth5 * t_a7427b + z_dth3 * t_e96fcf;
+            let t_9fcbc3 = z_dth4 * t_609af0 + z_dth5 * t_278488;
+            let t_aa4771 = dy * s_th5 + dx * c_th5;
+            let t_4b49e3 = s_th5
+                - (t_6154fb * (t_cf3cea - t_550b58) * inv_d
+                    + d * m
+                        * (t_562c22 * (t_fdc2e7 - t_573f89)
+                            + t_2dc2d2 * (t_510c5d - t_39fac9)
+                            + t_b87bdb * (t_de2304 - t_3744d2)
+                            - dth1 * t_ac7e29 * t_6528ef)
+                    + 0.5
+                        * m
+                        * (d * d
+                            * (z_dth4 * t_c6cc23
+                                + dth2 * t_692a6a
+                                + dth1 * t_724211
+                                + z_dth1 * t_c1103d
+                                + dth3 * t_258a57
+                                + z_dth2 * t_6d1479
+                                + dth4 * t_9fcbc3
+                                + z_dth3 * t_499246)
+                            + d * (z_dth5 * t_aa4771 + dth5 * t_fb457c)
+                            - (z_dth5
+                                * (d * d
+                                    * (dth4 * t_278488
+                                        + dth3 * t_a7427b
+                                        + dth2 * t_734f74
+                                        + dth1 * t_b9b8ab)
+                                    + d * t_aa4771)
+                                + dth5
+                                    * (d * t_fb457c
+                                        + d * d
+                                            * (z_dth2 * t_734f74
+                                                + z_dth4 * t_278488
+                                                + z_dth1 * t_b9b8ab
+                                                + z_dth3 * t_a7427b)))));
+            let t_e5db2f = 2.0 * c_th4 * s_th3;
+            let t_f9aa00 = 2.0 * s_th4 * c_th3;
+            let t_0fd1e0 = dth4 * (t_e5db2f - t_f9aa00) + dth3 * (t_f9aa00 - t_e5db2f);
+            let t_94d48a = z_dth4 * (t_e5db2f - t_f9aa00) + z_dth3 * (t_f9aa00 - t_e5db2f);
+            let t_c648bc = 2.0 * dy * s_th4 + 2.0 * dx * c_th4;
+            let t_751ecb = 2.0 * z_dy * s_th4 + 2.0 * z_dx * c_th4;
+            let t_ef4b16 = s_th4
+                - (t_5a72ba * (t_fdc2e7 - t_573f89) * inv_d
+                    + d * m
+                        * (t_b5cb68 * (t_de2304 - t_3744d2)
+                            + t_562c22 * (t_cf3cea - t_550b58)
+                            + (t_510c5d - t_39fac9) * t_d2b908
+                            - dth1 * t_c08063 * t_6528ef)
+                    + 0.5
+                        * m
+                        * (d * d
+                            * (z_dth1 * t_fb0f08
+                                + z_dth5 * t_c6cc23
+                                + z_dth3 * t_0fd1e0
+                                + dth5 * t_9fcbc3
+                                + dth1 * t_0286de
+                                + dth2 * t_f1f334
+                                + dth3 * t_94d48a
+                                + z_dth2 * t_6406df)
+                            + d * (z_dth4 * t_c648bc + dth4 * t_751ecb)
+                            - (z_dth4
+                                * (d * d
+                                    * (dth3 * (t_e5db2f - t_f9aa00)
+                                        + dth5 * t_609af0
+                                        + dth2 * (t_958502 - t_95394a)
+                                        + dth1 * (t_1e9217 - t_cfd769))
+                                    + d * t_c648bc)
                                 + dth4
-                                    * (z_dth2 * (t_1a2fd3 - t_f78b8e)
-                                        + 2.0 * d * m * z_dx * c_th4
-                                        + 2.0 * d * m * z_dy * s_th4
-                                        + z_dth3 * (t_45d4f2 - t_193946)
-                                        + z_dth1 * (t_ea7b0f - t_6c3a8a)
-                                        + z_dth5 * (t_aba66f - t_8efd48))
-                                + dth5 * z_dth4 * (t_aba66f - t_8efd48)
-                                + dth3 * z_dth4 * (t_45d4f2 - t_193946)
-                                + dth1 * z_dth4 * (t_ea7b0f - t_6c3a8a)
-                                + dth2 * z_dth4 * (t_1a2fd3 - t_f78b8e))));
-            let t_f8a7d6 = 5.0 * d * m * dy * z_dth1 * s_th1;
-            let t_15e81d = m * (d * d) * c_th5 * s_th1;
-            let t_3fefdc = m * (d * d) * s_th5 * c_th1;
-            let t_f1bf98 = z_dth1 * (t_3fefdc - t_15e81d) + z_dth5 * (t_15e81d - t_3fefdc);
-            let t_2294f7 = 5.0 * d * m * dx * z_dth1 * c_th1;
-            let t_d09b75 = dth1 * (t_3fefdc - t_15e81d) + dth5 * (t_15e81d - t_3fefdc);
-            let t_740575 = 3.0 * m * (d * d) * c_th3 * s_th1;
-            let t_4b7f0d = 3.0 * m * (d * d) * s_th3 * c_th1;
-            let t_7f47b6 = z_dth3 * (t_740575 - t_4b7f0d) + z_dth1 * (t_4b7f0d - t_740575);
-            let t_e5e5f6 = 4.0 * m * (d * d) * s_th1 * c_th2;
-            let t_2bba1a = 4.0 * m * (d * d) * s_th2 * c_th1;
-            let t_e828c3 = dth2 * (t_e5e5f6 - t_2bba1a) + dth1 * (t_2bba1a - t_e5e5f6);
-            let t_031862 = dth1 * (t_4b7f0d - t_740575) + dth3 * (t_740575 - t_4b7f0d);
-            let t_e03bba = z_dth2 * (t_e5e5f6 - t_2bba1a) + z_dth1 * (t_2bba1a - t_e5e5f6);
-            let t_59a0d8 = s_th1
-                - (t_f49380 * (t_6727ba - t_b5e8f6 * inv_d)
-                    + t_737b8f * (t_d603f1 - t_e86597 * inv_d)
-                    + (t_6e5d7a - t_1cf01b * inv_d) * t_aabb0e
-                    + t_db889f * (t_9a90b9 - t_148c60)
-                    - t_b966cf * t_275619 * inv_d
+                                    * (d * d
+                                        * (z_dth5 * t_609af0
+                                            + z_dth2 * (t_958502 - t_95394a)
+                                            + z_dth1 * (t_1e9217 - t_cfd769)
+                                            + z_dth3 * (t_e5db2f - t_f9aa00))
+                                        + d * t_751ecb))));
+            let t_ee6fcd = 3.0 * dx * c_th3 + 3.0 * dy * s_th3;
+            let t_98baeb = 3.0 * z_dy * s_th3 + 3.0 * z_dx * c_th3;
+            let t_ace24d = s_th3
+                - (t_7dea4c * (t_de2304 - t_3744d2) * inv_d
+                    + d * m
+                        * (t_b87bdb * (t_cf3cea - t_550b58)
+                            + t_b5cb68 * (t_fdc2e7 - t_573f89)
+                            + (t_510c5d - t_39fac9) * t_18a733
+                            - dth1 * t_dcdea1 * t_6528ef)
                     + 0.5
-                        * (t_f8a7d6
-                            + dth5 * t_f1bf98
-                            + z_dth4 * t_f5458e
-                            + t_2294f7
-                            + z_dth5 * t_d09b75
-                            + dth4 * t_acea72
-                            + dth3 * t_7f47b6
-                            + 5.0 * d * m * dth1 * z_dx * c_th1
-                            + z_dth2 * t_e828c3
-                            + z_dth3 * t_031862
-                            + dth2 * t_e03bba
-                            + 5.0 * d * m * dth1 * z_dy * s_th1
-                            - (t_f8a7d6
-                                + dth1
-                                    * (z_dth5 * (t_3fefdc - t_15e81d)
-                                        + 5.0 * d * m * z_dy * s_th1
-                                        + z_dth4 * (t_6c3a8a - t_ea7b0f)
-                                        + z_dth3 * (t_4b7f0d - t_740575)
-                                        + z_dth2 * (t_2bba1a - t_e5e5f6)
-                                        + 5.0 * d * m * z_dx * c_th1)
-                                + dth2 * z_dth1 * (t_2bba1a - t_e5e5f6)
-                                + t_2294f7
-                                + dth4 * z_dth1 * (t_6c3a8a - t_ea7b0f)
-                                + dth3 * z_dth1 * (t_4b7f0d - t_740575)
-                                + dth5 * z_dth1 * (t_3fefdc - t_15e81d))));
-            let t_330377 = m * (d * d) * c_th5 * s_th3;
-            let t_ba0385 = m * (d * d) * c_th3 * s_th5;
-            let t_3260b4 = dth3 * (t_ba0385 - t_330377) + dth5 * (t_330377 - t_ba0385);
-            let t_084750 = z_dth5 * (t_330377 - t_ba0385) + z_dth3 * (t_ba0385 - t_330377);
-            let t_714ad9 = m * (d * d) * s_th5 * c_th2;
-            let t_8b12b4 = m * (d * d) * s_th2 * c_th5;
-            let t_1ec92d = dth2 * (t_714ad9 - t_8b12b4) + dth5 * (t_8b12b4 - t_714ad9);
-            let t_554664 = z_dth5 * (t_8b12b4 - t_714ad9) + z_dth2 * (t_714ad9 - t_8b12b4);
-            let t_e213dc = d * m * dx * z_dth5 * c_th5;
-            let t_740992 = d * m * dy * z_dth5 * s_th5;
-            let t_fbf793 = s_th5
-                - ((t_6e5d7a - t_1cf01b * inv_d) * t_17f952
-                    + t_7ed03a * (t_6727ba - t_b5e8f6 * inv_d)
-                    + (t_d603f1 - t_e86597 * inv_d) * t_18606d
-                    + t_6154fb * (t_9a90b9 - t_148c60)
-                    - t_db889f * t_275619 * inv_d
-                    + 0.5
-                        * (d * m * dth5 * z_dx * c_th5
-                            + d * m * dth5 * z_dy * s_th5
-                            + z_dth3 * t_3260b4
-                            + dth3 * t_084750
-                            + z_dth1 * t_d09b75
-                            + z_dth2 * t_1ec92d
-                            + dth2 * t_554664
-                            + t_e213dc
-                            + dth1 * t_f1bf98
-                            + t_740992
-                            + dth4 * t_1d7718
-                            + z_dth4 * t_f5e6e0
-                            - (dth5
-                                * (z_dth4 * (t_8efd48 - t_aba66f)
-                                    + z_dth2 * (t_8b12b4 - t_714ad9)
-                                    + d * m * z_dy * s_th5
-                                    + z_dth3 * (t_330377 - t_ba0385)
-                                    + d * m * z_dx * c_th5
-                                    + z_dth1 * (t_15e81d - t_3fefdc))
-                                + dth2 * z_dth5 * (t_8b12b4 - t_714ad9)
-                                + dth1 * z_dth5 * (t_15e81d - t_3fefdc)
-                                + dth3 * z_dth5 * (t_330377 - t_ba0385)
-                                + dth4 * z_dth5 * (t_8efd48 - t_aba66f)
-                                + t_e213dc
-                                + t_740992)));
-            let t_48364b = 3.0 * m * (d * d) * s_th2 * c_th3;
-            let t_ad2976 = 3.0 * m * (d * d) * s_th3 * c_th2;
-            let t_506e67 = 4.0 * d * m * dx * z_dth2 * c_th2;
-            let t_27395b = 4.0 * d * m * dy * z_dth2 * s_th2;
-            let t_497a60 = z_dth3 * (t_48364b - t_ad2976) + z_dth2 * (t_ad2976 - t_48364b);
-            let t_8e06cb = dth3 * (t_48364b - t_ad2976) + dth2 * (t_ad2976 - t_48364b);
-            let t_a9dba1 = s_th2
-                - (t_7ed03a * (t_9a90b9 - t_148c60)
-                    + (t_d603f1 - t_e86597 * inv_d) * t_371989
-                    + t_684649 * (t_6727ba - t_b5e8f6 * inv_d)
-                    + (t_6e5d7a - t_1cf01b * inv_d) * t_f6eef1
-                    - t_f49380 * t_275619 * inv_d
-                    + 0.5
-                        * (4.0 * d * m * dth2 * z_dx * c_th2
-                            + dth3 * t_497a60
-                            + z_dth1 * t_e828c3
-                            + dth4 * t_de7a96
-                            + z_dth5 * t_1ec92d
-                            + z_dth4 * t_57688b
-                            + t_506e67
-                            + z_dth3 * t_8e06cb
-                            + 4.0 * d * m * dth2 * z_dy * s_th2
-                            + dth5 * t_554664
-                            + dth1 * t_e03bba
-                            + t_27395b
-                            - (dth3 * z_dth2 * (t_ad2976 - t_48364b)
-                                + dth4 * z_dth2 * (t_f78b8e - t_1a2fd3)
-                                + dth5 * z_dth2 * (t_714ad9 - t_8b12b4)
-                                + t_506e67
-                                + dth1 * z_dth2 * (t_e5e5f6 - t_2bba1a)
-                                + dth2
-                                    * (4.0 * d * m * z_dy * s_th2
-                                        + 4.0 * d * m * z_dx * c_th2
-                                        + z_dth3 * (t_ad2976 - t_48364b)
-                                        + z_dth4 * (t_f78b8e - t_1a2fd3)
-                                        + z_dth1 * (t_e5e5f6 - t_2bba1a)
-                                        + z_dth5 * (t_714ad9 - t_8b12b4))
-                                + t_27395b)));
-            let t_0689bc = 3.0 * d * m * dx * z_dth3 * c_th3;
-            let t_d32a17 = 3.0 * d * m * dy * z_dth3 * s_th3;
-            let t_590fe0 = s_th3
-                - (t_17f952 * (t_9a90b9 - t_148c60)
-                    + (t_6727ba - t_b5e8f6 * inv_d) * t_f6eef1
-                    + (t_6e5d7a - t_1cf01b * inv_d) * t_7dea4c
-                    + t_f5b38b * (t_d603f1 - t_e86597 * inv_d)
-                    - t_aabb0e * t_275619 * inv_d
-                    + 0.5
-                        * (dth1 * t_7f47b6
-                            + dth2 * t_497a60
-                            + z_dth4 * t_7e33ee
-                            + 3.0 * d * m * dth3 * z_dx * c_th3
-                            + dth5 * t_084750
-                            + 3.0 * d * m * dth3 * z_dy * s_th3
-                            + z_dth2 * t_8e06cb
-                            + dth4 * t_d4cca4
-                            + z_dth5 * t_3260b4
-                            + t_0689bc
-                            + z_dth1 * t_031862
-                            + t_d32a17
-                            - (dth4 * z_dth3 * (t_193946 - t_45d4f2)
-                                + dth1 * z_dth3 * (t_740575 - t_4b7f0d)
-                                + dth3
-                                    * (z_dth1 * (t_740575 - t_4b7f0d)
-                                        + z_dth4 * (t_193946 - t_45d4f2)
-                                        + 3.0 * d * m * z_dx * c_th3
-                                        + 3.0 * d * m * z_dy * s_th3
-                                        + z_dth5 * (t_ba0385 - t_330377)
-                                        + z_dth2 * (t_48364b - t_ad2976))
-                                + dth2 * z_dth3 * (t_48364b - t_ad2976)
-                                + t_0689bc
-                                + dth5 * z_dth3 * (t_ba0385 - t_330377)
-                                + t_d32a17)));
+                        * m
+                        * (d * d
+                            * (dth4 * t_94d48a
+                                + z_dth2 * t_6a4a56
+                                + z_dth5 * t_499246
+                                + z_dth4 * t_0fd1e0
+                                + z_dth1 * t_d19a9f
+                                + dth2 * t_ebecfe
+                                + dth5 * t_258a57
+                                + dth1 * t_08ecf6)
+                            + d * (z_dth3 * t_ee6fcd + dth3 * t_98baeb)
+                            - (dth3
+                                * (d * d
+                                    * (z_dth2 * (t_473a96 - t_407fea)
+                                        + z_dth5 * t_e96fcf
+                                        + z_dth4 * (t_f9aa00 - t_e5db2f)
+                                        + z_dth1 * (t_a8f548 - t_af85d6))
+                                    + d * t_98baeb)
+                                + z_dth3
+                                    * (d * d
+                                        * (dth4 * (t_f9aa00 - t_e5db2f)
+                                            + dth2 * (t_473a96 - t_407fea)
+                                            + dth1 * (t_a8f548 - t_af85d6)
+                                            + dth5 * t_e96fcf)
+                                        + d * t_ee6fcd))));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x - (t_56dd09 * t_e8576d * inv_d
-                        + s_th1 * t_59a0d8 * inv_d
-                        + t_05f82b * t_fbf793 * inv_d
-                        + t_3e2f4a * t_a9dba1 * inv_d
-                        + (3.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b * inv_d)
-                            + 2.0 * d * m * s_th4 * (t_d603f1 - t_e86597 * inv_d)
-                            + d * m * s_th5 * (t_9a90b9 - t_148c60)
-                            + 4.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 * inv_d)
-                            - 5.0 * m * s_th1 * t_275619)
-                        + t_34285d * t_590fe0 * inv_d
+                    x + m * -(2.0 * s_th4 * (t_fdc2e7 - t_573f89)
+                        + 3.0 * s_th3 * (t_de2304 - t_3744d2)
+                        + 4.0 * s_th2 * (t_510c5d - t_39fac9)
+                        + s_th5 * (t_cf3cea - t_550b58)
+                        - 5.0 * dth1 * s_th1 * t_6528ef
                         + 0.5
-                            * (8.0 * d * m * dth2 * z_dth2 * c_th2
-                                + 10.0 * d * m * dth1 * z_dth1 * c_th1
-                                + 6.0 * d * m * dth3 * z_dth3 * c_th3
-                                + 2.0 * d * m * dth5 * z_dth5 * c_th5
-                                + 4.0 * d * m * dth4 * z_dth4 * c_th4)),
-                    y + c_th1 * t_59a0d8 * inv_d
-                        - (t_fbf793 * t_a84bb0 * inv_d
-                            + 0.5
-                                * (10.0 * d * m * dth1 * z_dth1 * s_th1
-                                    + 8.0 * d * m * dth2 * z_dth2 * s_th2
-                                    + 2.0 * d * m * dth5 * z_dth5 * s_th5
-                                    + 4.0 * d * m * dth4 * z_dth4 * s_th4
-                                    + 6.0 * d * m * dth3 * z_dth3 * s_th3)
-                            + t_e8576d * t_515e5f * inv_d
-                            + (5.0 * m * c_th1 * t_275619
-                                - (4.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 * inv_d)
-                                    + 2.0 * d * m * c_th4 * (t_d603f1 - t_e86597 * inv_d)
-                                    + 3.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b * inv_d)
-                                    + d * m * c_th5 * (t_9a90b9 - t_148c60)))
-                            + t_a9dba1 * t_8a3e25 * inv_d
-                            + t_590fe0 * t_05b94c * inv_d),
+                            * d
+                            * (10.0 * dth1 * z_dth1 * c_th1
+                                + 6.0 * dth3 * z_dth3 * c_th3
+                                + 2.0 * dth5 * z_dth5 * c_th5
+                                + 8.0 * dth2 * z_dth2 * c_th2
+                                + 4.0 * dth4 * z_dth4 * c_th4))
+                        + -(s_th1 * t_6beae6
+                            + (s_th2 - s_th1 * t_dc7f48) * t_0e54f9
+                            + t_4b49e3 * t_ec624a
+                            + t_ef4b16 * t_832d87
+                            + t_f4c69f * t_ace24d)
+                            * inv_d,
+                    y + (c_th1 * t_6beae6
+                        - (t_b27d10 * t_ef4b16
+                            + (c_th1 * t_dc7f48 - c_th2) * t_0e54f9
+                            + t_655514 * t_ace24d
+                            + t_4b49e3 * t_d68f2a))
+                        * inv_d
+                        + m * -(0.5
+                            * d
+                            * (4.0 * dth4 * z_dth4 * s_th4
+                                + 8.0 * dth2 * z_dth2 * s_th2
+                                + 2.0 * dth5 * z_dth5 * s_th5
+                                + 10.0 * dth1 * z_dth1 * s_th1
+                                + 6.0 * dth3 * z_dth3 * s_th3)
+                            + (5.0 * dth1 * c_th1 * t_6528ef
+                                - (c_th5 * (t_cf3cea - t_550b58)
+                                    + 3.0 * c_th3 * (t_de2304 - t_3744d2)
+                                    + 4.0 * c_th2 * (t_510c5d - t_39fac9)
+                                    + 2.0 * c_th4 * (t_fdc2e7 - t_573f89)))),
                     s_th0,
-                    -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
+                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
@@ -4467,14 +4620,15 @@ pub mod ntrailer5 {
                 zdot[0],
                 zdot[1],
                 zdot[2],
-                zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d),
-                t_6727ba
-                    - (zdot[0] * t_3e2f4a * inv_d + zdot[1] * t_8a3e25 * inv_d + t_b5e8f6 * inv_d),
-                t_6e5d7a
-                    - (zdot[0] * t_34285d * inv_d + t_1cf01b * inv_d + zdot[1] * t_05b94c * inv_d),
-                t_d603f1
-                    - (t_e86597 * inv_d + zdot[1] * t_515e5f * inv_d + zdot[0] * t_56dd09 * inv_d),
-                t_9a90b9 - (t_148c60 + zdot[0] * t_05f82b * inv_d + zdot[1] * t_a84bb0 * inv_d),
+                (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
+                (t_510c5d
+                    - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
+                        + t_39fac9
+                        + zdot[0] * (s_th2 - s_th1 * t_dc7f48)))
+                    * inv_d,
+                (t_de2304 - (t_3744d2 + zdot[0] * t_f4c69f + zdot[1] * t_655514)) * inv_d,
+                (t_fdc2e7 - (zdot[1] * t_b27d10 + t_573f89 + zdot[0] * t_832d87)) * inv_d,
+                (t_cf3cea - (t_550b58 + zdot[0] * t_ec624a + zdot[1] * t_d68f2a)) * inv_d,
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -4484,7 +4638,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (8-vector), `z_dot` (8-vector).
         ///
-        /// Cost: 720 add, 1551 mul, 186 div, 12 trig (3255); 1 LU factorisation(s) and 2 solve(s), 106 flops.
+        /// Cost: 646 add, 1084 mul, 38 div, 12 trig (2122); 1 LU factorisation(s) and 2 solve(s), 106 flops.
         ///
         /// # Errors
         ///
@@ -4535,169 +4689,170 @@ pub mod ntrailer5 {
             let d_dth5 = self.disturbance[7];
             let inv_d = 1.0 / d;
 
-            let (s_th2, c_th2) = th2.sin_cos();
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_684649 = j + 4.0 * m * (d * d);
-            let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
-            let (s_th5, c_th5) = th5.sin_cos();
-            let (s_th4, c_th4) = th4.sin_cos();
-            let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
-            let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
-            let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
-            let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 = s_th4
-                - (s_th1 * t_efd564 * inv_d
-                    + t_9c0f63 * t_3e2f4a * inv_d
-                    + t_34285d * t_dc19ce * inv_d);
-            let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
-            let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
-            let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
-            let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 * inv_d
-                    + t_31a8b1 * t_3e2f4a * inv_d
-                    + s_th1 * t_bc1bb2 * inv_d
-                    + t_34285d * t_4acb9f * inv_d);
-            let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
-            let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
-            let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
-            let t_47de71 = 4.0 * d * m * s_th2
-                - (t_684649 * t_3e2f4a * inv_d
-                    + s_th1 * t_f49380 * inv_d
-                    + t_05f82b * t_7ed03a * inv_d
-                    + t_371989 * t_56dd09 * inv_d
-                    + t_34285d * t_f6eef1 * inv_d);
-            let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
-            let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
-            let t_6154fb = j + m * (d * d);
-            let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
-            let t_e1675c = d * m * s_th5
-                - (t_34285d * t_17f952 * inv_d
-                    + t_18606d * t_56dd09 * inv_d
-                    + t_05f82b * t_6154fb * inv_d
-                    + t_7ed03a * t_3e2f4a * inv_d
-                    + s_th1 * t_db889f * inv_d);
-            let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
+            let (s_th4, c_th4) = th4.sin_cos();
+            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
+            let (s_th1, c_th1) = th1.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
+            let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
+            let t_832d87 = s_th4
+                - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
-            let t_e7cbe1 = 2.0 * d * m * s_th4
-                - (t_34285d * t_f5b38b * inv_d
-                    + t_3e2f4a * t_371989 * inv_d
-                    + t_5a72ba * t_56dd09 * inv_d
-                    + t_05f82b * t_18606d * inv_d
-                    + s_th1 * t_737b8f * inv_d);
+            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
+            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
+            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
+            let (s_th5, c_th5) = th5.sin_cos();
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_ec624a = s_th5
+                - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
+                    + t_b87bdb * t_f4c69f
+                    + s_th1 * t_ac7e29
+                    + t_562c22 * t_832d87);
+            let t_de3fac = d
+                * m
+                * (2.0 * s_th4
+                    - ((s_th2 - s_th1 * t_dc7f48) * t_d2b908
+                        + s_th1 * t_c08063
+                        + t_f4c69f * t_b5cb68
+                        + t_562c22 * t_ec624a))
+                - t_5a72ba * t_832d87 * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_b195ed = d * m * t_ec624a - t_6154fb * t_ec624a * inv_d;
+            let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
+            let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
             let t_b966cf = j + 5.0 * m * (d * d);
-            let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
-            let t_621a73 = 5.0 * d * m * s_th1
-                - (s_th1 * t_b966cf * inv_d
-                    + t_f49380 * t_3e2f4a * inv_d
-                    + t_34285d * t_aabb0e * inv_d
-                    + t_05f82b * t_db889f * inv_d
-                    + t_737b8f * t_56dd09 * inv_d);
+            let t_97773c = d
+                * m
+                * (5.0 * s_th1
+                    - ((s_th2 - s_th1 * t_dc7f48) * t_d7e174
+                        + t_ac7e29 * t_ec624a
+                        + t_f4c69f * t_dcdea1
+                        + t_832d87 * t_c08063))
+                - s_th1 * t_b966cf * inv_d;
+            let t_18a733 = 3.0 * c_th3 * c_th2 + 3.0 * s_th2 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_d56709 = 3.0 * d * m * s_th3
-                - (t_f5b38b * t_56dd09 * inv_d
-                    + t_3e2f4a * t_f6eef1 * inv_d
-                    + t_05f82b * t_17f952 * inv_d
-                    + t_34285d * t_7dea4c * inv_d
-                    + s_th1 * t_aabb0e * inv_d);
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
-            let t_515e5f = c_th1 * t_efd564 * inv_d
-                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
-                - (t_4acb9f * t_05b94c * inv_d
+            let t_cdfa49 = d
+                * m
+                * (3.0 * s_th3
+                    - (t_b87bdb * t_ec624a
+                        + s_th1 * t_dcdea1
+                        + (s_th2 - s_th1 * t_dc7f48) * t_18a733
+                        + t_832d87 * t_b5cb68))
+                - t_f4c69f * t_7dea4c * inv_d;
+            let t_684649 = j + 4.0 * m * (d * d);
+            let t_1c6c40 = d
+                * m
+                * (4.0 * s_th2
+                    - (s_th1 * t_d7e174
+                        + t_832d87 * t_d2b908
+                        + t_2dc2d2 * t_ec624a
+                        + t_f4c69f * t_18a733))
+                - (s_th2 - s_th1 * t_dc7f48) * t_684649 * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_b27d10 = c_th1 * t_3429d4
+                - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
+            let t_1e7303 = 5.0 * s_th1 * c_th1;
+            let t_d68f2a = c_th1 * t_ac7e29
+                - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
                     + c_th5
-                    + t_0a2580 * t_515e5f * inv_d
-                    + t_31a8b1 * t_8a3e25 * inv_d);
-            let t_9e7d0f = c_th1 * t_aabb0e * inv_d
-                - (t_7dea4c * t_05b94c * inv_d
-                    + 3.0 * d * m * c_th3
-                    + t_f5b38b * t_515e5f * inv_d
-                    + t_17f952 * t_a84bb0 * inv_d
-                    + t_8a3e25 * t_f6eef1 * inv_d);
-            let t_98221d = c_th1 * t_737b8f * inv_d
-                - (t_5a72ba * t_515e5f * inv_d
-                    + t_a84bb0 * t_18606d * inv_d
-                    + 2.0 * d * m * c_th4
-                    + t_371989 * t_8a3e25 * inv_d
-                    + t_f5b38b * t_05b94c * inv_d);
-            let t_09080b = c_th1 * t_f49380 * inv_d
-                - (t_7ed03a * t_a84bb0 * inv_d
-                    + t_371989 * t_515e5f * inv_d
-                    + t_684649 * t_8a3e25 * inv_d
-                    + 4.0 * d * m * c_th2
-                    + t_05b94c * t_f6eef1 * inv_d);
-            let t_32178b = c_th1 * t_b966cf * inv_d
-                - (t_aabb0e * t_05b94c * inv_d
-                    + t_db889f * t_a84bb0 * inv_d
-                    + t_737b8f * t_515e5f * inv_d
-                    + t_f49380 * t_8a3e25 * inv_d
-                    + 5.0 * d * m * c_th1);
-            let t_068d34 = c_th1 * t_db889f * inv_d
-                - (t_17f952 * t_05b94c * inv_d
-                    + t_6154fb * t_a84bb0 * inv_d
-                    + d * m * c_th5
-                    + t_18606d * t_515e5f * inv_d
-                    + t_7ed03a * t_8a3e25 * inv_d);
-            let t_b200fb = 5.0 * m * s_th1 * c_th1;
+                    + t_562c22 * t_b27d10
+                    + t_655514 * t_b87bdb);
+            let t_88c430 = d
+                * m
+                * (c_th1 * t_c08063
+                    - (2.0 * c_th4
+                        + t_655514 * t_b5cb68
+                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
+                        + t_562c22 * t_d68f2a))
+                - t_b27d10 * t_5a72ba * inv_d;
+            let t_2561d2 = d
+                * m
+                * (c_th1 * t_dcdea1
+                    - (t_b27d10 * t_b5cb68
+                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
+                        + 3.0 * c_th3
+                        + t_b87bdb * t_d68f2a))
+                - t_655514 * t_7dea4c * inv_d;
+            let t_47da97 = c_th1 * t_b966cf * inv_d
+                + d * m
+                    * -(t_ac7e29 * t_d68f2a
+                        + t_b27d10 * t_c08063
+                        + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
+                        + t_655514 * t_dcdea1
+                        + 5.0 * c_th1);
+            let t_9e713c = d
+                * m
+                * (c_th1 * t_d7e174
+                    - (t_655514 * t_18a733
+                        + t_2dc2d2 * t_d68f2a
+                        + 4.0 * c_th2
+                        + t_b27d10 * t_d2b908))
+                - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_0b9824 = d * m * t_d68f2a - t_6154fb * t_d68f2a * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        6.0 * m
-                            - (4.0 * m * s_th2 * t_3e2f4a
-                                + t_47de71 * t_3e2f4a * inv_d
-                                + 5.0 * m * (s_th1 * s_th1)
-                                + 3.0 * m * s_th3 * t_34285d
-                                + t_05f82b * t_e1675c * inv_d
-                                + 2.0 * m * s_th4 * t_56dd09
-                                + t_e7cbe1 * t_56dd09 * inv_d
-                                + s_th1 * t_621a73 * inv_d
-                                + m * s_th5 * t_05f82b
-                                + t_34285d * t_d56709 * inv_d),
-                        t_b200fb
-                            - (t_34285d * t_9e7d0f * inv_d
-                                + 2.0 * m * s_th4 * t_515e5f
-                                + t_98221d * t_56dd09 * inv_d
-                                + 4.0 * m * s_th2 * t_8a3e25
-                                + m * s_th5 * t_a84bb0
-                                + t_09080b * t_3e2f4a * inv_d
-                                + s_th1 * t_32178b * inv_d
-                                + t_05f82b * t_068d34 * inv_d
-                                + 3.0 * m * s_th3 * t_05b94c),
+                        -(t_832d87 * t_de3fac
+                            + t_b195ed * t_ec624a
+                            + s_th1 * t_97773c
+                            + t_cdfa49 * t_f4c69f
+                            + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
+                            * inv_d
+                            + m * (6.0
+                                - (2.0 * s_th4 * t_832d87
+                                    + 5.0 * (s_th1 * s_th1)
+                                    + 3.0 * s_th3 * t_f4c69f
+                                    + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                    + s_th5 * t_ec624a)),
+                        m * (t_1e7303
+                            - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                + 2.0 * s_th4 * t_b27d10
+                                + 3.0 * s_th3 * t_655514
+                                + s_th5 * t_d68f2a))
+                            + -(t_832d87 * t_88c430
+                                + t_f4c69f * t_2561d2
+                                + s_th1 * t_47da97
+                                + (s_th2 - s_th1 * t_dc7f48) * t_9e713c
+                                + t_0b9824 * t_ec624a)
+                                * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th5 * t_05f82b
-                            + 4.0 * m * c_th2 * t_3e2f4a
-                            + 2.0 * m * c_th4 * t_56dd09
-                            + 3.0 * m * c_th3 * t_34285d
-                            + c_th1 * t_621a73 * inv_d
-                            + t_b200fb
-                            - (t_e7cbe1 * t_515e5f * inv_d
-                                + t_d56709 * t_05b94c * inv_d
-                                + t_a84bb0 * t_e1675c * inv_d
-                                + t_47de71 * t_8a3e25 * inv_d),
-                        3.0 * m * c_th3 * t_05b94c
-                            + 4.0 * m * c_th2 * t_8a3e25
-                            + 2.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_32178b * inv_d
-                            + m * c_th5 * t_a84bb0
-                            + 6.0 * m
-                            - (t_98221d * t_515e5f * inv_d
-                                + t_068d34 * t_a84bb0 * inv_d
-                                + t_9e7d0f * t_05b94c * inv_d
-                                + t_09080b * t_8a3e25 * inv_d
-                                + 5.0 * m * (c_th1 * c_th1)),
+                        (c_th1 * t_97773c
+                            - (t_b195ed * t_d68f2a
+                                + t_655514 * t_cdfa49
+                                + t_b27d10 * t_de3fac
+                                + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
+                            * inv_d
+                            + m * (2.0 * c_th4 * t_832d87
+                                + t_1e7303
+                                + c_th5 * t_ec624a
+                                + 3.0 * c_th3 * t_f4c69f
+                                + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)),
+                        m * (6.0
+                            + c_th5 * t_d68f2a
+                            + 2.0 * c_th4 * t_b27d10
+                            + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                            + 3.0 * c_th3 * t_655514
+                            - 5.0 * (c_th1 * c_th1))
+                            + (c_th1 * t_47da97
+                                - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
+                                    + t_b27d10 * t_88c430
+                                    + t_655514 * t_2561d2
+                                    + t_0b9824 * t_d68f2a))
+                                * inv_d,
                         0.0,
                         -c_th0,
                     ],
@@ -4706,617 +4861,546 @@ pub mod ntrailer5 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
-            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
-            let t_74aec1 = t_4769e0 * inv_d - t_640e53 * t_58fe85 / (d * d);
-            let t_228eba =
-                t_efd564 * inv_d - (t_dc19ce * t_74aec1 * inv_d + t_9c0f63 * t_58fe85 / (d * d));
-            let t_0062a5 = d * c_th4 * s_th1;
-            let t_f3b542 = d * s_th4 * c_th1;
-            let t_2c10e3 = dth1 * (t_f3b542 - t_0062a5) + dth4 * (t_0062a5 - t_f3b542);
-            let t_ce034a = d * s_th4 * c_th3;
-            let t_9a3139 = d * c_th4 * s_th3;
-            let t_b445e4 = dth4 * (t_9a3139 - t_ce034a) + dth3 * (t_ce034a - t_9a3139);
-            let t_d4bba1 = d * s_th4 * c_th2;
-            let t_49a3a7 = d * s_th2 * c_th4;
-            let t_3b3709 = dth4 * (t_49a3a7 - t_d4bba1) + dth2 * (t_d4bba1 - t_49a3a7);
-            let t_26f3e1 = dth1 * t_2c10e3
-                + dth4 * dy * s_th4
-                + dth3 * t_b445e4
-                + dth4 * dx * c_th4
-                + dth2 * t_3b3709;
-            let t_b1f571 = t_9c0f63 * inv_d - t_dc19ce * t_640e53 / (d * d);
-            let t_818504 = d * s_th3 * c_th2;
-            let t_c58a11 = d * s_th2 * c_th3;
-            let t_2e4019 = dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11);
-            let t_606f6c = d * c_th3 * s_th1;
-            let t_51278f = d * s_th3 * c_th1;
-            let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
-            let t_17f4fc =
-                dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f;
-            let t_265d4a = t_228eba * t_d216b2 * inv_d
-                + t_f9db98 * t_b1f571 * inv_d
-                + t_dc19ce * t_17f4fc / (d * d);
-            let t_82ac3a = t_d216b2 * t_74aec1 * inv_d + t_f9db98 * t_640e53 / (d * d);
-            let t_ff216f = d * c_th3 * s_th5;
-            let t_ff0f02 = d * c_th5 * s_th3;
-            let t_6bf4bb = dth3 * (t_ff216f - t_ff0f02) + dth5 * (t_ff0f02 - t_ff216f);
-            let t_900f9e = d * s_th2 * c_th5;
-            let t_f1e804 = d * s_th5 * c_th2;
-            let t_087ebe = dth2 * (t_f1e804 - t_900f9e) + dth5 * (t_900f9e - t_f1e804);
-            let t_ea6cff = d * s_th4 * c_th5;
-            let t_b09951 = d * c_th4 * s_th5;
-            let t_24b605 = dth4 * (t_b09951 - t_ea6cff) + dth5 * (t_ea6cff - t_b09951);
-            let t_13c6a7 = d * s_th5 * c_th1;
-            let t_3b654f = d * c_th5 * s_th1;
-            let t_498015 = dth1 * (t_13c6a7 - t_3b654f) + dth5 * (t_3b654f - t_13c6a7);
-            let t_026724 = (dth3 * t_6bf4bb
-                + dth5 * dx * c_th5
-                + dth2 * t_087ebe
-                + dth4 * t_24b605
-                + dth1 * t_498015
-                + dth5 * dy * s_th5)
-                * inv_d;
-            let t_d95da2 = t_4acb9f * inv_d - t_0a2580 * t_dc19ce / (d * d);
-            let t_79a591 = t_bc1bb2 * inv_d
-                - (t_228eba * t_0a2580 * inv_d
-                    + t_31a8b1 * t_58fe85 / (d * d)
-                    + t_74aec1 * t_4acb9f * inv_d);
-            let t_07ac2b =
-                t_31a8b1 * inv_d - (t_0a2580 * t_b1f571 * inv_d + t_640e53 * t_4acb9f / (d * d));
-            let t_845cd0 = t_0a2580 * t_26f3e1 / (d * d)
-                + t_d95da2 * t_17f4fc * inv_d
-                + t_d216b2 * t_79a591 * inv_d
-                + t_f9db98 * t_07ac2b * inv_d;
-            let t_6c3a8a = 2.0 * m * (d * d) * s_th4 * c_th1;
-            let t_ea7b0f = 2.0 * m * (d * d) * c_th4 * s_th1;
-            let t_f5458e = dth4 * (t_ea7b0f - t_6c3a8a) + dth1 * (t_6c3a8a - t_ea7b0f);
-            let t_aba66f = m * (d * d) * c_th4 * s_th5;
-            let t_8efd48 = m * (d * d) * s_th4 * c_th5;
-            let t_f5e6e0 = dth4 * (t_aba66f - t_8efd48) + dth5 * (t_8efd48 - t_aba66f);
-            let t_193946 = 2.0 * m * (d * d) * s_th4 * c_th3;
-            let t_45d4f2 = 2.0 * m * (d * d) * c_th4 * s_th3;
-            let t_7e33ee = dth4 * (t_45d4f2 - t_193946) + dth3 * (t_193946 - t_45d4f2);
-            let t_f78b8e = 2.0 * m * (d * d) * s_th4 * c_th2;
-            let t_1a2fd3 = 2.0 * m * (d * d) * s_th2 * c_th4;
-            let t_57688b = dth4 * (t_1a2fd3 - t_f78b8e) + dth2 * (t_f78b8e - t_1a2fd3);
-            let t_1fe53a = d_dth4
-                - ((t_a9e62d - t_f9db98 * inv_d) * t_371989
-                    + t_5a72ba * (t_265d4a - t_26f3e1 * inv_d)
-                    + (t_82ac3a - t_17f4fc * inv_d) * t_f5b38b
-                    + (t_845cd0 - t_026724) * t_18606d
-                    - t_737b8f * t_d216b2 * inv_d
-                    + ki * (z_dth3 * t_f5b38b
-                        + 2.0 * d * m * z_dx * s_th4
-                        + z_dth5 * t_18606d
-                        + z_dth4 * t_5a72ba
-                        + z_dth2 * t_371989
-                        + z_dth1 * t_737b8f
-                        - 2.0 * d * m * z_dy * c_th4)
-                    + kd * (dth3 * t_f5b38b
-                        + dth2 * t_371989
-                        + 2.0 * d * m * dx * s_th4
-                        + dth5 * t_18606d
-                        + dth1 * t_737b8f
-                        + dth4 * t_5a72ba
-                        - 2.0 * d * m * dy * c_th4)
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_2aaed9 =
+                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
+            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
+            let t_93b47d =
+                dth3 * (c_th3 * s_th1 - s_th3 * c_th1) + dth1 * (s_th3 * c_th1 - c_th3 * s_th1);
+            let t_09f138 =
+                dth3 * (s_th2 * c_th3 - s_th3 * c_th2) + dth2 * (s_th3 * c_th2 - s_th2 * c_th3);
+            let t_700af9 =
+                d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
+            let t_4f1105 =
+                dth4 * (s_th2 * c_th4 - s_th4 * c_th2) + dth2 * (s_th4 * c_th2 - s_th2 * c_th4);
+            let t_4d201b =
+                dth3 * (s_th4 * c_th3 - c_th4 * s_th3) + dth4 * (c_th4 * s_th3 - s_th4 * c_th3);
+            let t_b1c000 =
+                dth4 * (c_th4 * s_th1 - s_th4 * c_th1) + dth1 * (s_th4 * c_th1 - c_th4 * s_th1);
+            let t_bb39fc = d * (dth2 * t_4f1105 + dth3 * t_4d201b + dth1 * t_b1c000)
+                + dth4 * (dx * c_th4 + dy * s_th4);
+            let t_37c691 =
+                t_3429d4 - (t_dc7f48 * t_6e8c5f + t_1c8951 * (t_0cb26f - t_dc7f48 * t_77c205));
+            let t_033118 = t_6da001 * (t_6e8c5f - t_1c8951 * t_77c205)
+                + t_1c8951 * t_700af9
+                + dth1 * t_7cac14 * t_37c691;
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
+            let t_ec4e1c =
+                t_2dc2d2 - (t_562c22 * (t_6e8c5f - t_1c8951 * t_77c205) + t_b87bdb * t_77c205);
+            let t_aa4771 = dy * s_th5 + dx * c_th5;
+            let t_299ab8 = s_th5 * c_th1 - c_th5 * s_th1;
+            let t_b9b8ab = c_th5 * s_th1 - s_th5 * c_th1;
+            let t_c1103d = dth1 * t_299ab8 + dth5 * t_b9b8ab;
+            let t_734f74 = s_th2 * c_th5 - s_th5 * c_th2;
+            let t_b8d702 = s_th5 * c_th2 - s_th2 * c_th5;
+            let t_6d1479 = dth5 * t_734f74 + dth2 * t_b8d702;
+            let t_609af0 = c_th4 * s_th5 - s_th4 * c_th5;
+            let t_278488 = s_th4 * c_th5 - c_th4 * s_th5;
+            let t_c6cc23 = dth4 * t_609af0 + dth5 * t_278488;
+            let t_e96fcf = c_th3 * s_th5 - c_th5 * s_th3;
+            let t_a7427b = c_th5 * s_th3 - c_th3 * s_th5;
+            let t_499246 = dth3 * t_e96fcf + dth5 * t_a7427b;
+            let t_cb5e10 = dth5 * t_aa4771
+                + d * (dth1 * t_c1103d + dth2 * t_6d1479 + dth4 * t_c6cc23 + dth3 * t_499246);
+            let t_4cacbd = t_ac7e29
+                - (t_b87bdb * (t_0cb26f - t_dc7f48 * t_77c205)
+                    + t_562c22 * t_37c691
+                    + t_2dc2d2 * t_dc7f48);
+            let t_7ad416 = t_6da001 * t_ec4e1c
+                + t_562c22 * t_bb39fc
+                + t_700af9 * (t_b87bdb - t_562c22 * t_1c8951)
+                + dth1 * t_7cac14 * t_4cacbd;
+            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
+            let t_407fea = 3.0 * s_th3 * c_th2;
+            let t_473a96 = 3.0 * s_th2 * c_th3;
+            let t_933eab = 4.0 * s_th2 * c_th1;
+            let t_f5154e = 4.0 * s_th1 * c_th2;
+            let t_958502 = 2.0 * s_th2 * c_th4;
+            let t_95394a = 2.0 * s_th4 * c_th2;
+            let t_469dad = dth3 * (t_407fea - t_473a96)
+                + dth1 * (t_f5154e - t_933eab)
+                + dth4 * (t_95394a - t_958502)
+                + dth5 * t_b8d702;
+            let t_aa359e = 4.0 * dy * s_th2 + 4.0 * dx * c_th2;
+            let t_6a4a56 = dth2 * (t_407fea - t_473a96) + dth3 * (t_473a96 - t_407fea);
+            let t_e7e7a6 = dth2 * (t_f5154e - t_933eab) + dth1 * (t_933eab - t_f5154e);
+            let t_6406df = dth4 * (t_958502 - t_95394a) + dth2 * (t_95394a - t_958502);
+            let t_40b8bc = d_dth2
+                - (ki
+                    * (m * (d
+                        * d
+                        * (z_dth3 * t_18a733
+                            + z_dth1 * t_d7e174
+                            + z_dth5 * t_2dc2d2
+                            + z_dth4 * t_d2b908)
+                        + d * (4.0 * z_dx * s_th2 - 4.0 * z_dy * c_th2))
+                        + z_dth2 * t_684649)
+                    + ((t_8871a3 - t_6da001) * t_684649 * inv_d
+                        + d * m
+                            * (t_18a733 * (t_44214e - t_700af9)
+                                + t_2dc2d2 * (t_7ad416 - t_cb5e10)
+                                + (t_033118 - t_bb39fc) * t_d2b908
+                                - dth1 * t_7cac14 * t_d7e174))
                     + 0.5
-                        * (4.0 * d * m * dth4 * dx * c_th4
-                            + 2.0 * dth1 * t_f5458e
-                            + 2.0 * dth5 * t_f5e6e0
-                            + 2.0 * dth3 * t_7e33ee
-                            + 4.0 * d * m * dth4 * dy * s_th4
-                            + 2.0 * dth2 * t_57688b
-                            - (2.0 * d * m * dth4 * dy * s_th4
-                                + dth4
-                                    * (dth1 * (t_ea7b0f - t_6c3a8a)
-                                        + 2.0 * d * m * dy * s_th4
-                                        + dth3 * (t_45d4f2 - t_193946)
-                                        + dth2 * (t_1a2fd3 - t_f78b8e)
-                                        + dth5 * (t_aba66f - t_8efd48)
-                                        + 2.0 * d * m * dx * c_th4)
-                                + dth3 * dth4 * (t_45d4f2 - t_193946)
-                                + dth1 * dth4 * (t_ea7b0f - t_6c3a8a)
-                                + dth2 * dth4 * (t_1a2fd3 - t_f78b8e)
-                                + 2.0 * d * m * dth4 * dx * c_th4
-                                + dth4 * dth5 * (t_aba66f - t_8efd48)))
-                    + kp * s_th4);
-            let t_48364b = 3.0 * m * (d * d) * s_th2 * c_th3;
-            let t_ad2976 = 3.0 * m * (d * d) * s_th3 * c_th2;
-            let t_8e06cb = dth3 * (t_48364b - t_ad2976) + dth2 * (t_ad2976 - t_48364b);
-            let t_4b7f0d = 3.0 * m * (d * d) * s_th3 * c_th1;
-            let t_740575 = 3.0 * m * (d * d) * c_th3 * s_th1;
-            let t_031862 = dth1 * (t_4b7f0d - t_740575) + dth3 * (t_740575 - t_4b7f0d);
-            let t_330377 = m * (d * d) * c_th5 * s_th3;
-            let t_ba0385 = m * (d * d) * c_th3 * s_th5;
-            let t_3260b4 = dth3 * (t_ba0385 - t_330377) + dth5 * (t_330377 - t_ba0385);
-            let t_898056 = d_dth3
-                - (0.5
-                    * (2.0 * dth2 * t_8e06cb
-                        + 6.0 * d * m * dth3 * dy * s_th3
-                        + 2.0 * dth1 * t_031862
-                        + 2.0 * dth4 * t_7e33ee
-                        + 6.0 * d * m * dth3 * dx * c_th3
-                        + 2.0 * dth5 * t_3260b4
-                        - (3.0 * d * m * dth3 * dy * s_th3
-                            + dth3 * dth4 * (t_193946 - t_45d4f2)
-                            + dth3 * dth5 * (t_ba0385 - t_330377)
-                            + 3.0 * d * m * dth3 * dx * c_th3
-                            + dth2 * dth3 * (t_48364b - t_ad2976)
-                            + dth1 * dth3 * (t_740575 - t_4b7f0d)
-                            + dth3
-                                * (dth5 * (t_ba0385 - t_330377)
-                                    + dth4 * (t_193946 - t_45d4f2)
-                                    + dth2 * (t_48364b - t_ad2976)
-                                    + 3.0 * d * m * dy * s_th3
-                                    + dth1 * (t_740575 - t_4b7f0d)
-                                    + 3.0 * d * m * dx * c_th3)))
-                    + kp * s_th3
-                    + kd * (dth1 * t_aabb0e
-                        + dth5 * t_17f952
-                        + dth4 * t_f5b38b
-                        + dth3 * t_7dea4c
-                        + 3.0 * d * m * dx * s_th3
-                        + dth2 * t_f6eef1
-                        - 3.0 * d * m * dy * c_th3)
-                    + ki * (z_dth4 * t_f5b38b
-                        + z_dth5 * t_17f952
-                        + z_dth2 * t_f6eef1
-                        + z_dth3 * t_7dea4c
-                        + 3.0 * d * m * z_dx * s_th3
-                        + z_dth1 * t_aabb0e
-                        - 3.0 * d * m * z_dy * c_th3)
-                    + ((t_265d4a - t_26f3e1 * inv_d) * t_f5b38b
-                        + (t_a9e62d - t_f9db98 * inv_d) * t_f6eef1
-                        + (t_82ac3a - t_17f4fc * inv_d) * t_7dea4c
-                        + (t_845cd0 - t_026724) * t_17f952
-                        - t_d216b2 * t_aabb0e * inv_d));
-            let t_714ad9 = m * (d * d) * s_th5 * c_th2;
-            let t_8b12b4 = m * (d * d) * s_th2 * c_th5;
-            let t_1ec92d = dth2 * (t_714ad9 - t_8b12b4) + dth5 * (t_8b12b4 - t_714ad9);
-            let t_15e81d = m * (d * d) * c_th5 * s_th1;
-            let t_3fefdc = m * (d * d) * s_th5 * c_th1;
-            let t_d09b75 = dth1 * (t_3fefdc - t_15e81d) + dth5 * (t_15e81d - t_3fefdc);
-            let t_2ca0cd = d_dth5
-                - (kd
-                    * (d * m * dx * s_th5
-                        + dth2 * t_7ed03a
-                        + dth3 * t_17f952
-                        + dth5 * t_6154fb
-                        + dth1 * t_db889f
-                        + dth4 * t_18606d
-                        - d * m * dy * c_th5)
-                    + 0.5
-                        * (2.0 * dth3 * t_3260b4
-                            + 2.0 * dth4 * t_f5e6e0
-                            + 2.0 * d * m * dth5 * dy * s_th5
-                            + 2.0 * dth2 * t_1ec92d
-                            + 2.0 * dth1 * t_d09b75
-                            + 2.0 * d * m * dth5 * dx * c_th5
-                            - (dth1 * dth5 * (t_15e81d - t_3fefdc)
-                                + dth4 * dth5 * (t_8efd48 - t_aba66f)
-                                + d * m * dth5 * dx * c_th5
-                                + dth2 * dth5 * (t_8b12b4 - t_714ad9)
-                                + dth3 * dth5 * (t_330377 - t_ba0385)
-                                + d * m * dth5 * dy * s_th5
-                                + dth5
-                                    * (dth4 * (t_8efd48 - t_aba66f)
-                                        + dth1 * (t_15e81d - t_3fefdc)
-                                        + dth2 * (t_8b12b4 - t_714ad9)
-                                        + d * m * dy * s_th5
-                                        + dth3 * (t_330377 - t_ba0385)
-                                        + d * m * dx * c_th5)))
-                    + kp * s_th5
-                    + ki * (z_dth3 * t_17f952
-                        + z_dth4 * t_18606d
-                        + z_dth1 * t_db889f
-                        + z_dth2 * t_7ed03a
-                        + z_dth5 * t_6154fb
-                        + d * m * z_dx * s_th5
-                        - d * m * z_dy * c_th5)
-                    + ((t_265d4a - t_26f3e1 * inv_d) * t_18606d
-                        + t_7ed03a * (t_a9e62d - t_f9db98 * inv_d)
-                        + t_6154fb * (t_845cd0 - t_026724)
-                        + (t_82ac3a - t_17f4fc * inv_d) * t_17f952
-                        - t_d216b2 * t_db889f * inv_d));
-            let t_e5e5f6 = 4.0 * m * (d * d) * s_th1 * c_th2;
-            let t_2bba1a = 4.0 * m * (d * d) * s_th2 * c_th1;
-            let t_e828c3 = dth2 * (t_e5e5f6 - t_2bba1a) + dth1 * (t_2bba1a - t_e5e5f6);
-            let t_577ab0 = d_dth2
-                - ((t_265d4a - t_26f3e1 * inv_d) * t_371989
-                    + t_684649 * (t_a9e62d - t_f9db98 * inv_d)
-                    + (t_845cd0 - t_026724) * t_7ed03a
-                    + (t_82ac3a - t_17f4fc * inv_d) * t_f6eef1
-                    - t_f49380 * t_d216b2 * inv_d
-                    + ki * (z_dth3 * t_f6eef1
-                        + z_dth1 * t_f49380
-                        + 4.0 * d * m * z_dx * s_th2
-                        + z_dth5 * t_7ed03a
-                        + z_dth2 * t_684649
-                        + z_dth4 * t_371989
-                        - 4.0 * d * m * z_dy * c_th2)
+                        * m
+                        * (dth2
+                            * (d * (8.0 * dx * c_th2 + 8.0 * dy * s_th2)
+                                - (2.0 * (d * d) * t_469dad + 2.0 * d * t_aa359e))
+                            + d * d
+                                * (2.0 * dth3 * t_6a4a56
+                                    + 2.0 * dth1 * t_e7e7a6
+                                    + 2.0 * dth5 * t_6d1479
+                                    + 2.0 * dth4 * t_6406df))
                     + kp * s_th2
+                    + kd * (dth2 * t_684649
+                        + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
+                            + d * d
+                                * (dth4 * t_d2b908
+                                    + dth3 * t_18a733
+                                    + dth5 * t_2dc2d2
+                                    + dth1 * t_d7e174))));
+            let t_f9aa00 = 2.0 * s_th4 * c_th3;
+            let t_e5db2f = 2.0 * c_th4 * s_th3;
+            let t_af85d6 = 3.0 * s_th3 * c_th1;
+            let t_a8f548 = 3.0 * c_th3 * s_th1;
+            let t_3e6231 = dth4 * (t_f9aa00 - t_e5db2f)
+                + dth2 * (t_473a96 - t_407fea)
+                + dth1 * (t_a8f548 - t_af85d6)
+                + dth5 * t_e96fcf;
+            let t_ee6fcd = 3.0 * dx * c_th3 + 3.0 * dy * s_th3;
+            let t_d19a9f = dth1 * (t_af85d6 - t_a8f548) + dth3 * (t_a8f548 - t_af85d6);
+            let t_0fd1e0 = dth4 * (t_e5db2f - t_f9aa00) + dth3 * (t_f9aa00 - t_e5db2f);
+            let t_9af1b4 = d_dth3
+                - (kp * s_th3
                     + 0.5
-                        * (2.0 * dth3 * t_8e06cb
-                            + 2.0 * dth1 * t_e828c3
-                            + 8.0 * d * m * dth2 * dx * c_th2
-                            + 8.0 * d * m * dth2 * dy * s_th2
-                            + 2.0 * dth5 * t_1ec92d
-                            + 2.0 * dth4 * t_57688b
-                            - (dth2 * dth5 * (t_714ad9 - t_8b12b4)
-                                + 4.0 * d * m * dth2 * dy * s_th2
-                                + dth2
-                                    * (dth1 * (t_e5e5f6 - t_2bba1a)
-                                        + 4.0 * d * m * dy * s_th2
-                                        + dth3 * (t_ad2976 - t_48364b)
-                                        + dth4 * (t_f78b8e - t_1a2fd3)
-                                        + 4.0 * d * m * dx * c_th2
-                                        + dth5 * (t_714ad9 - t_8b12b4))
-                                + dth2 * dth4 * (t_f78b8e - t_1a2fd3)
-                                + 4.0 * d * m * dth2 * dx * c_th2
-                                + dth2 * dth3 * (t_ad2976 - t_48364b)
-                                + dth1 * dth2 * (t_e5e5f6 - t_2bba1a)))
-                    + kd * (4.0 * d * m * dx * s_th2
-                        + dth5 * t_7ed03a
-                        + dth3 * t_f6eef1
-                        + dth2 * t_684649
-                        + dth1 * t_f49380
-                        + dth4 * t_371989
-                        - 4.0 * d * m * dy * c_th2));
-            let t_9418dc = d_dth1
-                - (t_737b8f * (t_265d4a - t_26f3e1 * inv_d)
-                    + (t_82ac3a - t_17f4fc * inv_d) * t_aabb0e
-                    + (t_845cd0 - t_026724) * t_db889f
-                    + t_f49380 * (t_a9e62d - t_f9db98 * inv_d)
-                    - t_d216b2 * t_b966cf * inv_d
-                    + ki * (z_dth1 * t_b966cf
-                        + z_dth4 * t_737b8f
-                        + z_dth2 * t_f49380
-                        + z_dth5 * t_db889f
-                        + z_dth3 * t_aabb0e
-                        + 5.0 * d * m * z_dx * s_th1
-                        - 5.0 * d * m * z_dy * c_th1)
-                    + kd * (dth2 * t_f49380
-                        + dth4 * t_737b8f
-                        + dth5 * t_db889f
-                        + 5.0 * d * m * dx * s_th1
-                        + dth1 * t_b966cf
-                        + dth3 * t_aabb0e
-                        - 5.0 * d * m * dy * c_th1)
-                    + kp * s_th1
+                        * m
+                        * (dth3
+                            * (d * (6.0 * dy * s_th3 + 6.0 * dx * c_th3)
+                                - (2.0 * (d * d) * t_3e6231 + 2.0 * d * t_ee6fcd))
+                            + d * d
+                                * (2.0 * dth1 * t_d19a9f
+                                    + 2.0 * dth4 * t_0fd1e0
+                                    + 2.0 * dth2 * t_6a4a56
+                                    + 2.0 * dth5 * t_499246))
+                    + kd * (dth3 * t_7dea4c
+                        + m * (d * (3.0 * dx * s_th3 - 3.0 * dy * c_th3)
+                            + d * d
+                                * (dth5 * t_b87bdb
+                                    + dth1 * t_dcdea1
+                                    + dth2 * t_18a733
+                                    + dth4 * t_b5cb68)))
+                    + (d * m
+                        * (t_b5cb68 * (t_033118 - t_bb39fc)
+                            + t_b87bdb * (t_7ad416 - t_cb5e10)
+                            + (t_8871a3 - t_6da001) * t_18a733
+                            - dth1 * t_7cac14 * t_dcdea1)
+                        + t_7dea4c * (t_44214e - t_700af9) * inv_d)
+                    + ki * (m
+                        * (d * (3.0 * z_dx * s_th3 - 3.0 * z_dy * c_th3)
+                            + d * d
+                                * (z_dth4 * t_b5cb68
+                                    + z_dth2 * t_18a733
+                                    + z_dth5 * t_b87bdb
+                                    + z_dth1 * t_dcdea1))
+                        + z_dth3 * t_7dea4c));
+            let t_511977 = dth4 * t_278488 + dth3 * t_a7427b + dth2 * t_734f74 + dth1 * t_b9b8ab;
+            let t_4c94b6 = d_dth5
+                - (kp * s_th5
                     + 0.5
-                        * (10.0 * d * m * dth1 * dy * s_th1
-                            + 2.0 * dth5 * t_d09b75
-                            + 2.0 * dth3 * t_031862
-                            + 2.0 * dth2 * t_e828c3
-                            + 10.0 * d * m * dth1 * dx * c_th1
-                            + 2.0 * dth4 * t_f5458e
-                            - (5.0 * d * m * dth1 * dy * s_th1
-                                + 5.0 * d * m * dth1 * dx * c_th1
-                                + dth1 * dth2 * (t_2bba1a - t_e5e5f6)
-                                + dth1 * dth5 * (t_3fefdc - t_15e81d)
-                                + dth1 * dth4 * (t_6c3a8a - t_ea7b0f)
-                                + dth1
-                                    * (dth2 * (t_2bba1a - t_e5e5f6)
-                                        + dth3 * (t_4b7f0d - t_740575)
-                                        + 5.0 * d * m * dy * s_th1
-                                        + dth5 * (t_3fefdc - t_15e81d)
-                                        + 5.0 * d * m * dx * c_th1
-                                        + dth4 * (t_6c3a8a - t_ea7b0f))
-                                + dth1 * dth3 * (t_4b7f0d - t_740575))));
+                        * m
+                        * (d * d
+                            * (2.0 * dth2 * t_6d1479
+                                + 2.0 * dth3 * t_499246
+                                + 2.0 * dth1 * t_c1103d
+                                + 2.0 * dth4 * t_c6cc23)
+                            + dth5
+                                * (d * (2.0 * dy * s_th5 + 2.0 * dx * c_th5)
+                                    - (2.0 * (d * d) * t_511977 + 2.0 * d * t_aa4771)))
+                    + (t_6154fb * (t_7ad416 - t_cb5e10) * inv_d
+                        + d * m
+                            * (t_b87bdb * (t_44214e - t_700af9)
+                                + t_562c22 * (t_033118 - t_bb39fc)
+                                + (t_8871a3 - t_6da001) * t_2dc2d2
+                                - dth1 * t_ac7e29 * t_7cac14))
+                    + kd * (m
+                        * (d * d
+                            * (dth3 * t_b87bdb
+                                + dth2 * t_2dc2d2
+                                + dth1 * t_ac7e29
+                                + dth4 * t_562c22)
+                            + d * (dx * s_th5 - dy * c_th5))
+                        + dth5 * t_6154fb)
+                    + ki * (m
+                        * (d * (z_dx * s_th5 - z_dy * c_th5)
+                            + d * d
+                                * (z_dth4 * t_562c22
+                                    + z_dth2 * t_2dc2d2
+                                    + z_dth3 * t_b87bdb
+                                    + z_dth1 * t_ac7e29))
+                        + z_dth5 * t_6154fb));
+            let t_cfd769 = 2.0 * s_th4 * c_th1;
+            let t_1e9217 = 2.0 * c_th4 * s_th1;
+            let t_fb0f08 = dth1 * (t_cfd769 - t_1e9217) + dth4 * (t_1e9217 - t_cfd769);
+            let t_c648bc = 2.0 * dy * s_th4 + 2.0 * dx * c_th4;
+            let t_2afa47 = dth3 * (t_e5db2f - t_f9aa00)
+                + dth5 * t_609af0
+                + dth2 * (t_958502 - t_95394a)
+                + dth1 * (t_1e9217 - t_cfd769);
+            let t_2019a2 = d_dth4
+                - (ki
+                    * (m * (d * (2.0 * z_dx * s_th4 - 2.0 * z_dy * c_th4)
+                        + d * d
+                            * (z_dth3 * t_b5cb68
+                                + z_dth1 * t_c08063
+                                + z_dth5 * t_562c22
+                                + z_dth2 * t_d2b908))
+                        + z_dth4 * t_5a72ba)
+                    + kd * (m
+                        * (d * d
+                            * (dth3 * t_b5cb68
+                                + dth2 * t_d2b908
+                                + dth1 * t_c08063
+                                + dth5 * t_562c22)
+                            + d * (2.0 * dx * s_th4 - 2.0 * dy * c_th4))
+                        + dth4 * t_5a72ba)
+                    + kp * s_th4
+                    + 0.5
+                        * m
+                        * (d * d
+                            * (2.0 * dth5 * t_c6cc23
+                                + 2.0 * dth2 * t_6406df
+                                + 2.0 * dth3 * t_0fd1e0
+                                + 2.0 * dth1 * t_fb0f08)
+                            + dth4
+                                * (d * (4.0 * dy * s_th4 + 4.0 * dx * c_th4)
+                                    - (2.0 * d * t_c648bc + 2.0 * (d * d) * t_2afa47)))
+                    + (d * m
+                        * (t_562c22 * (t_7ad416 - t_cb5e10)
+                            + (t_8871a3 - t_6da001) * t_d2b908
+                            + t_b5cb68 * (t_44214e - t_700af9)
+                            - dth1 * t_c08063 * t_7cac14)
+                        + t_5a72ba * (t_033118 - t_bb39fc) * inv_d));
+            let t_61530b = dth4 * (t_cfd769 - t_1e9217)
+                + dth3 * (t_af85d6 - t_a8f548)
+                + dth2 * (t_933eab - t_f5154e)
+                + dth5 * t_299ab8;
+            let t_009b9f = 5.0 * dy * s_th1 + 5.0 * dx * c_th1;
+            let t_415cdc = d_dth1
+                - (ki
+                    * (m * (d
+                        * d
+                        * (z_dth2 * t_d7e174
+                            + z_dth4 * t_c08063
+                            + z_dth5 * t_ac7e29
+                            + z_dth3 * t_dcdea1)
+                        + d * (5.0 * z_dx * s_th1 - 5.0 * z_dy * c_th1))
+                        + z_dth1 * t_b966cf)
+                    + (d * m
+                        * (t_dcdea1 * (t_44214e - t_700af9)
+                            + t_ac7e29 * (t_7ad416 - t_cb5e10)
+                            + (t_8871a3 - t_6da001) * t_d7e174
+                            + t_c08063 * (t_033118 - t_bb39fc))
+                        - dth1 * t_7cac14 * t_b966cf * inv_d)
+                    + kd * (m
+                        * (d * (5.0 * dx * s_th1 - 5.0 * dy * c_th1)
+                            + d * d
+                                * (dth2 * t_d7e174
+                                    + dth5 * t_ac7e29
+                                    + dth4 * t_c08063
+                                    + dth3 * t_dcdea1))
+                        + dth1 * t_b966cf)
+                    + 0.5
+                        * m
+                        * (d * d
+                            * (2.0 * dth2 * t_e7e7a6
+                                + 2.0 * dth4 * t_fb0f08
+                                + 2.0 * dth5 * t_c1103d
+                                + 2.0 * dth3 * t_d19a9f)
+                            + dth1
+                                * (d * (10.0 * dx * c_th1 + 10.0 * dy * s_th1)
+                                    - (2.0 * (d * d) * t_61530b + 2.0 * d * t_009b9f)))
+                    + kp * s_th1);
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx - (kd
-                        * (4.0 * d * m * dth2 * s_th2
-                            + 3.0 * d * m * dth3 * s_th3
-                            + d * m * dth5 * s_th5
-                            + 2.0 * d * m * dth4 * s_th4
-                            + 5.0 * d * m * dth1 * s_th1
-                            + 6.0 * m * dx)
-                        + t_1fe53a * t_56dd09 * inv_d
+                    d_dx + m * -(kd
+                        * (d * (2.0 * dth4 * s_th4
+                            + 4.0 * dth2 * s_th2
+                            + dth5 * s_th5
+                            + 3.0 * dth3 * s_th3
+                            + 5.0 * dth1 * s_th1)
+                            + 6.0 * dx)
+                        + (2.0 * s_th4 * (t_033118 - t_bb39fc)
+                            + 4.0 * s_th2 * (t_8871a3 - t_6da001)
+                            + s_th5 * (t_7ad416 - t_cb5e10)
+                            + 3.0 * s_th3 * (t_44214e - t_700af9)
+                            - 5.0 * dth1 * s_th1 * t_7cac14)
+                        + ki * (6.0 * z_dx
+                            + d * (3.0 * z_dth3 * s_th3
+                                + 4.0 * z_dth2 * s_th2
+                                + 2.0 * z_dth4 * s_th4
+                                + z_dth5 * s_th5
+                                + 5.0 * z_dth1 * s_th1))
                         + 0.5
-                            * (8.0 * d * m * (dth2 * dth2) * c_th2
-                                + 6.0 * d * m * (dth3 * dth3) * c_th3
-                                + 10.0 * d * m * (dth1 * dth1) * c_th1
-                                + 4.0 * d * m * (dth4 * dth4) * c_th4
-                                + 2.0 * d * m * (dth5 * dth5) * c_th5)
-                        + t_34285d * t_898056 * inv_d
-                        + (3.0 * d * m * s_th3 * (t_82ac3a - t_17f4fc * inv_d)
-                            + 4.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 * inv_d)
-                            + d * m * s_th5 * (t_845cd0 - t_026724)
-                            + 2.0 * d * m * s_th4 * (t_265d4a - t_26f3e1 * inv_d)
-                            - 5.0 * m * s_th1 * t_d216b2)
-                        + ki * (5.0 * d * m * z_dth1 * s_th1
-                            + d * m * z_dth5 * s_th5
-                            + 2.0 * d * m * z_dth4 * s_th4
-                            + 6.0 * m * z_dx
-                            + 3.0 * d * m * z_dth3 * s_th3
-                            + 4.0 * d * m * z_dth2 * s_th2)
-                        + t_05f82b * t_2ca0cd * inv_d
-                        + t_3e2f4a * t_577ab0 * inv_d
-                        + kp * x
-                        + s_th1 * t_9418dc * inv_d),
-                    d_dy + c_th1 * t_9418dc * inv_d
-                        - (t_2ca0cd * t_a84bb0 * inv_d
-                            + 0.5
-                                * (8.0 * d * m * (dth2 * dth2) * s_th2
-                                    + 4.0 * d * m * (dth4 * dth4) * s_th4
-                                    + 2.0 * d * m * (dth5 * dth5) * s_th5
-                                    + 10.0 * d * m * (dth1 * dth1) * s_th1
-                                    + 6.0 * d * m * (dth3 * dth3) * s_th3)
-                            + kd * (6.0 * m * dy
-                                - (2.0 * d * m * dth4 * c_th4
-                                    + d * m * dth5 * c_th5
-                                    + 5.0 * d * m * dth1 * c_th1
-                                    + 3.0 * d * m * dth3 * c_th3
-                                    + 4.0 * d * m * dth2 * c_th2))
-                            + ki * (6.0 * m * z_dy
-                                - (5.0 * d * m * z_dth1 * c_th1
-                                    + 2.0 * d * m * z_dth4 * c_th4
-                                    + d * m * z_dth5 * c_th5
-                                    + 4.0 * d * m * z_dth2 * c_th2
-                                    + 3.0 * d * m * z_dth3 * c_th3))
-                            + t_8a3e25 * t_577ab0 * inv_d
-                            + t_1fe53a * t_515e5f * inv_d
-                            + (5.0 * m * c_th1 * t_d216b2
-                                - (d * m * c_th5 * (t_845cd0 - t_026724)
-                                    + 4.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 * inv_d)
-                                    + 2.0 * d * m * c_th4 * (t_265d4a - t_26f3e1 * inv_d)
-                                    + 3.0 * d * m * c_th3 * (t_82ac3a - t_17f4fc * inv_d)))
-                            + t_898056 * t_05b94c * inv_d
-                            + kp * y),
-                    d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
-                    -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
+                            * d
+                            * (8.0 * (dth2 * dth2) * c_th2
+                                + 2.0 * (dth5 * dth5) * c_th5
+                                + 4.0 * (dth4 * dth4) * c_th4
+                                + 6.0 * (dth3 * dth3) * c_th3
+                                + 10.0 * (dth1 * dth1) * c_th1))
+                        + -((s_th2 - s_th1 * t_dc7f48) * t_40b8bc
+                            + t_f4c69f * t_9af1b4
+                            + t_4c94b6 * t_ec624a
+                            + t_2019a2 * t_832d87
+                            + s_th1 * t_415cdc)
+                            * inv_d
+                        - kp * x,
+                    d_dy + m * -(kd
+                        * (6.0 * dy
+                            + d * -(dth5 * c_th5
+                                + 4.0 * dth2 * c_th2
+                                + 3.0 * dth3 * c_th3
+                                + 2.0 * dth4 * c_th4
+                                + 5.0 * dth1 * c_th1))
+                        + ki * (d * -(2.0 * z_dth4 * c_th4
+                            + 4.0 * z_dth2 * c_th2
+                            + 3.0 * z_dth3 * c_th3
+                            + 5.0 * z_dth1 * c_th1
+                            + z_dth5 * c_th5)
+                            + 6.0 * z_dy)
+                        + (5.0 * dth1 * c_th1 * t_7cac14
+                            - (4.0 * c_th2 * (t_8871a3 - t_6da001)
+                                + 2.0 * c_th4 * (t_033118 - t_bb39fc)
+                                + 3.0 * c_th3 * (t_44214e - t_700af9)
+                                + c_th5 * (t_7ad416 - t_cb5e10)))
+                        + 0.5
+                            * d
+                            * (6.0 * (dth3 * dth3) * s_th3
+                                + 2.0 * (dth5 * dth5) * s_th5
+                                + 8.0 * (dth2 * dth2) * s_th2
+                                + 10.0 * (dth1 * dth1) * s_th1
+                                + 4.0 * (dth4 * dth4) * s_th4))
+                        + (c_th1 * t_415cdc
+                            - (t_2019a2 * t_b27d10
+                                + t_655514 * t_9af1b4
+                                + t_40b8bc * (c_th1 * t_dc7f48 - c_th2)
+                                + t_4c94b6 * t_d68f2a))
+                            * inv_d
+                        - kp * y,
+                    d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
+                    -(dth0 * (dy * s_th0 + dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
-            let t_e86597 = z_dth1 * t_2c10e3
-                + z_dth3 * t_b445e4
-                + z_dth2 * t_3b3709
-                + dth4 * z_dy * s_th4
-                + dth4 * z_dx * c_th4;
-            let t_1cf01b =
-                z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3;
-            let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
-            let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_d603f1 = t_dc19ce * t_1cf01b / (d * d)
-                + t_b5e8f6 * t_b1f571 * inv_d
-                + t_228eba * t_275619 * inv_d;
-            let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_6e5d7a = t_74aec1 * t_275619 * inv_d + t_b5e8f6 * t_640e53 / (d * d);
-            let t_148c60 = (dth5 * z_dx * c_th5
-                + dth5 * z_dy * s_th5
-                + z_dth2 * t_087ebe
-                + z_dth4 * t_24b605
-                + z_dth1 * t_498015
-                + z_dth3 * t_6bf4bb)
-                * inv_d;
-            let t_9a90b9 = t_275619 * t_79a591 * inv_d
-                + t_d95da2 * t_1cf01b * inv_d
-                + t_b5e8f6 * t_07ac2b * inv_d
-                + t_0a2580 * t_e86597 / (d * d);
-            let t_66350a = 2.0 * d * m * dy * z_dth4 * s_th4;
-            let t_8653ea = 2.0 * d * m * dx * z_dth4 * c_th4;
-            let t_acea72 = z_dth1 * (t_6c3a8a - t_ea7b0f) + z_dth4 * (t_ea7b0f - t_6c3a8a);
-            let t_d4cca4 = z_dth3 * (t_193946 - t_45d4f2) + z_dth4 * (t_45d4f2 - t_193946);
-            let t_de7a96 = z_dth2 * (t_f78b8e - t_1a2fd3) + z_dth4 * (t_1a2fd3 - t_f78b8e);
-            let t_1d7718 = z_dth4 * (t_aba66f - t_8efd48) + z_dth5 * (t_8efd48 - t_aba66f);
-            let t_e8576d = s_th4
-                - (t_5a72ba * (t_d603f1 - t_e86597 * inv_d)
-                    + (t_6727ba - t_b5e8f6 * inv_d) * t_371989
-                    + (t_6e5d7a - t_1cf01b * inv_d) * t_f5b38b
-                    + (t_9a90b9 - t_148c60) * t_18606d
-                    - t_737b8f * t_275619 * inv_d
+            let t_3744d2 =
+                dth3 * (z_dy * s_th3 + z_dx * c_th3) + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
+            let t_573f89 = d * (z_dth2 * t_4f1105 + z_dth3 * t_4d201b + z_dth1 * t_b1c000)
+                + dth4 * (z_dx * c_th4 + z_dy * s_th4);
+            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
+            let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
+            let t_fdc2e7 = t_1c8951 * t_3744d2
+                + dth1 * t_37c691 * t_6528ef
+                + (t_6e8c5f - t_1c8951 * t_77c205) * t_39fac9;
+            let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
+            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
+            let t_fb457c = z_dy * s_th5 + z_dx * c_th5;
+            let t_550b58 = d
+                * (z_dth4 * t_c6cc23 + z_dth1 * t_c1103d + z_dth2 * t_6d1479 + z_dth3 * t_499246)
+                + dth5 * t_fb457c;
+            let t_cf3cea = t_ec4e1c * t_39fac9
+                + t_562c22 * t_573f89
+                + t_3744d2 * (t_b87bdb - t_562c22 * t_1c8951)
+                + dth1 * t_4cacbd * t_6528ef;
+            let t_310147 = 5.0 * z_dx * c_th1 + 5.0 * z_dy * s_th1;
+            let t_4263af = z_dth1 * (t_933eab - t_f5154e) + z_dth2 * (t_f5154e - t_933eab);
+            let t_08ecf6 = z_dth1 * (t_af85d6 - t_a8f548) + z_dth3 * (t_a8f548 - t_af85d6);
+            let t_724211 = z_dth5 * t_b9b8ab + z_dth1 * t_299ab8;
+            let t_0286de = z_dth4 * (t_1e9217 - t_cfd769) + z_dth1 * (t_cfd769 - t_1e9217);
+            let t_6beae6 = s_th1
+                - (d * m
+                    * ((t_510c5d - t_39fac9) * t_d7e174
+                        + t_c08063 * (t_fdc2e7 - t_573f89)
+                        + t_ac7e29 * (t_cf3cea - t_550b58)
+                        + t_dcdea1 * (t_de2304 - t_3744d2))
+                    - dth1 * t_b966cf * t_6528ef * inv_d
                     + 0.5
-                        * (z_dth2 * t_57688b
-                            + dth1 * t_acea72
-                            + dth3 * t_d4cca4
-                            + dth2 * t_de7a96
-                            + t_66350a
-                            + t_8653ea
-                            + z_dth3 * t_7e33ee
-                            + 2.0 * d * m * dth4 * z_dy * s_th4
-                            + z_dth5 * t_f5e6e0
-                            + dth5 * t_1d7718
-                            + z_dth1 * t_f5458e
-                            + 2.0 * d * m * dth4 * z_dx * c_th4
-                            - (t_66350a
-                                + t_8653ea
+                        * m
+                        * (d * (z_dth1 * t_009b9f + dth1 * t_310147)
+                            + d * d
+                                * (z_dth2 * t_e7e7a6
+                                    + z_dth4 * t_fb0f08
+                                    + dth2 * t_4263af
+                                    + z_dth3 * t_d19a9f
+                                    + dth3 * t_08ecf6
+                                    + z_dth5 * t_c1103d
+                                    + dth5 * t_724211
+                                    + dth4 * t_0286de)
+                            - (dth1
+                                * (d * d
+                                    * (z_dth4 * (t_cfd769 - t_1e9217)
+                                        + z_dth5 * t_299ab8
+                                        + z_dth2 * (t_933eab - t_f5154e)
+                                        + z_dth3 * (t_af85d6 - t_a8f548))
+                                    + d * t_310147)
+                                + z_dth1 * (d * t_009b9f + d * d * t_61530b))));
+            let t_692a6a = z_dth5 * t_734f74 + z_dth2 * t_b8d702;
+            let t_f1f334 = z_dth2 * (t_95394a - t_958502) + z_dth4 * (t_958502 - t_95394a);
+            let t_ebecfe = z_dth3 * (t_473a96 - t_407fea) + z_dth2 * (t_407fea - t_473a96);
+            let t_0a426e = 4.0 * z_dy * s_th2 + 4.0 * z_dx * c_th2;
+            let t_0e54f9 = s_th2
+                - (0.5
+                    * m
+                    * (d * d
+                        * (dth5 * t_692a6a
+                            + dth4 * t_f1f334
+                            + dth3 * t_ebecfe
+                            + dth1 * t_4263af
+                            + z_dth5 * t_6d1479
+                            + z_dth4 * t_6406df
+                            + z_dth1 * t_e7e7a6
+                            + z_dth3 * t_6a4a56)
+                        + d * (dth2 * t_0a426e + z_dth2 * t_aa359e)
+                        - (dth2
+                            * (d * t_0a426e
+                                + d * d
+                                    * (z_dth3 * (t_407fea - t_473a96)
+                                        + z_dth4 * (t_95394a - t_958502)
+                                        + z_dth1 * (t_f5154e - t_933eab)
+                                        + z_dth5 * t_b8d702))
+                            + z_dth2 * (d * t_aa359e + d * d * t_469dad)))
+                    + (d * m
+                        * ((t_fdc2e7 - t_573f89) * t_d2b908
+                            + t_18a733 * (t_de2304 - t_3744d2)
+                            + t_2dc2d2 * (t_cf3cea - t_550b58)
+                            - dth1 * t_d7e174 * t_6528ef)
+                        + t_684649 * (t_510c5d - t_39fac9) * inv_d));
+            let t_258a57 = z_dth5 * t_a7427b + z_dth3 * t_e96fcf;
+            let t_9fcbc3 = z_dth4 * t_609af0 + z_dth5 * t_278488;
+            let t_4b49e3 = s_th5
+                - (t_6154fb * (t_cf3cea - t_550b58) * inv_d
+                    + d * m
+                        * (t_562c22 * (t_fdc2e7 - t_573f89)
+                            + t_2dc2d2 * (t_510c5d - t_39fac9)
+                            + t_b87bdb * (t_de2304 - t_3744d2)
+                            - dth1 * t_ac7e29 * t_6528ef)
+                    + 0.5
+                        * m
+                        * (d * d
+                            * (z_dth4 * t_c6cc23
+                                + dth2 * t_692a6a
+                                + dth1 * t_724211
+                                + z_dth1 * t_c1103d
+                                + dth3 * t_258a57
+                                + z_dth2 * t_6d1479
+                                + dth4 * t_9fcbc3
+                                + z_dth3 * t_499246)
+                            + d * (z_dth5 * t_aa4771 + dth5 * t_fb457c)
+                            - (z_dth5 * (d * d * t_511977 + d * t_aa4771)
+                                + dth5
+                                    * (d * t_fb457c
+                                        + d * d
+                                            * (z_dth2 * t_734f74
+                                                + z_dth4 * t_278488
+                                                + z_dth1 * t_b9b8ab
+                                                + z_dth3 * t_a7427b)))));
+            let t_94d48a = z_dth4 * (t_e5db2f - t_f9aa00) + z_dth3 * (t_f9aa00 - t_e5db2f);
+            let t_751ecb = 2.0 * z_dy * s_th4 + 2.0 * z_dx * c_th4;
+            let t_ef4b16 = s_th4
+                - (t_5a72ba * (t_fdc2e7 - t_573f89) * inv_d
+                    + d * m
+                        * (t_b5cb68 * (t_de2304 - t_3744d2)
+                            + t_562c22 * (t_cf3cea - t_550b58)
+                            + (t_510c5d - t_39fac9) * t_d2b908
+                            - dth1 * t_c08063 * t_6528ef)
+                    + 0.5
+                        * m
+                        * (d * d
+                            * (z_dth1 * t_fb0f08
+                                + z_dth5 * t_c6cc23
+                                + z_dth3 * t_0fd1e0
+                                + dth5 * t_9fcbc3
+                                + dth1 * t_0286de
+                                + dth2 * t_f1f334
+                                + dth3 * t_94d48a
+                                + z_dth2 * t_6406df)
+                            + d * (z_dth4 * t_c648bc + dth4 * t_751ecb)
+                            - (z_dth4 * (d * d * t_2afa47 + d * t_c648bc)
                                 + dth4
-                                    * (z_dth2 * (t_1a2fd3 - t_f78b8e)
-                                        + 2.0 * d * m * z_dx * c_th4
-                                        + 2.0 * d * m * z_dy * s_th4
-                                        + z_dth3 * (t_45d4f2 - t_193946)
-                                        + z_dth1 * (t_ea7b0f - t_6c3a8a)
-                                        + z_dth5 * (t_aba66f - t_8efd48))
-                                + dth5 * z_dth4 * (t_aba66f - t_8efd48)
-                                + dth3 * z_dth4 * (t_45d4f2 - t_193946)
-                                + dth1 * z_dth4 * (t_ea7b0f - t_6c3a8a)
-                                + dth2 * z_dth4 * (t_1a2fd3 - t_f78b8e))));
-            let t_f8a7d6 = 5.0 * d * m * dy * z_dth1 * s_th1;
-            let t_f1bf98 = z_dth1 * (t_3fefdc - t_15e81d) + z_dth5 * (t_15e81d - t_3fefdc);
-            let t_2294f7 = 5.0 * d * m * dx * z_dth1 * c_th1;
-            let t_7f47b6 = z_dth3 * (t_740575 - t_4b7f0d) + z_dth1 * (t_4b7f0d - t_740575);
-            let t_e03bba = z_dth2 * (t_e5e5f6 - t_2bba1a) + z_dth1 * (t_2bba1a - t_e5e5f6);
-            let t_59a0d8 = s_th1
-                - (t_f49380 * (t_6727ba - t_b5e8f6 * inv_d)
-                    + t_737b8f * (t_d603f1 - t_e86597 * inv_d)
-                    + (t_6e5d7a - t_1cf01b * inv_d) * t_aabb0e
-                    + t_db889f * (t_9a90b9 - t_148c60)
-                    - t_b966cf * t_275619 * inv_d
+                                    * (d * d
+                                        * (z_dth5 * t_609af0
+                                            + z_dth2 * (t_958502 - t_95394a)
+                                            + z_dth1 * (t_1e9217 - t_cfd769)
+                                            + z_dth3 * (t_e5db2f - t_f9aa00))
+                                        + d * t_751ecb))));
+            let t_98baeb = 3.0 * z_dy * s_th3 + 3.0 * z_dx * c_th3;
+            let t_ace24d = s_th3
+                - (t_7dea4c * (t_de2304 - t_3744d2) * inv_d
+                    + d * m
+                        * (t_b87bdb * (t_cf3cea - t_550b58)
+                            + t_b5cb68 * (t_fdc2e7 - t_573f89)
+                            + (t_510c5d - t_39fac9) * t_18a733
+                            - dth1 * t_dcdea1 * t_6528ef)
                     + 0.5
-                        * (t_f8a7d6
-                            + dth5 * t_f1bf98
-                            + z_dth4 * t_f5458e
-                            + t_2294f7
-                            + z_dth5 * t_d09b75
-                            + dth4 * t_acea72
-                            + dth3 * t_7f47b6
-                            + 5.0 * d * m * dth1 * z_dx * c_th1
-                            + z_dth2 * t_e828c3
-                            + z_dth3 * t_031862
-                            + dth2 * t_e03bba
-                            + 5.0 * d * m * dth1 * z_dy * s_th1
-                            - (t_f8a7d6
-                                + dth1
-                                    * (z_dth5 * (t_3fefdc - t_15e81d)
-                                        + 5.0 * d * m * z_dy * s_th1
-                                        + z_dth4 * (t_6c3a8a - t_ea7b0f)
-                                        + z_dth3 * (t_4b7f0d - t_740575)
-                                        + z_dth2 * (t_2bba1a - t_e5e5f6)
-                                        + 5.0 * d * m * z_dx * c_th1)
-                                + dth2 * z_dth1 * (t_2bba1a - t_e5e5f6)
-                                + t_2294f7
-                                + dth4 * z_dth1 * (t_6c3a8a - t_ea7b0f)
-                                + dth3 * z_dth1 * (t_4b7f0d - t_740575)
-                                + dth5 * z_dth1 * (t_3fefdc - t_15e81d))));
-            let t_084750 = z_dth5 * (t_330377 - t_ba0385) + z_dth3 * (t_ba0385 - t_330377);
-            let t_554664 = z_dth5 * (t_8b12b4 - t_714ad9) + z_dth2 * (t_714ad9 - t_8b12b4);
-            let t_e213dc = d * m * dx * z_dth5 * c_th5;
-            let t_740992 = d * m * dy * z_dth5 * s_th5;
-            let t_fbf793 = s_th5
-                - ((t_6e5d7a - t_1cf01b * inv_d) * t_17f952
-                    + t_7ed03a * (t_6727ba - t_b5e8f6 * inv_d)
-                    + (t_d603f1 - t_e86597 * inv_d) * t_18606d
-                    + t_6154fb * (t_9a90b9 - t_148c60)
-                    - t_db889f * t_275619 * inv_d
-                    + 0.5
-                        * (d * m * dth5 * z_dx * c_th5
-                            + d * m * dth5 * z_dy * s_th5
-                            + z_dth3 * t_3260b4
-                            + dth3 * t_084750
-                            + z_dth1 * t_d09b75
-                            + z_dth2 * t_1ec92d
-                            + dth2 * t_554664
-                            + t_e213dc
-                            + dth1 * t_f1bf98
-                            + t_740992
-                            + dth4 * t_1d7718
-                            + z_dth4 * t_f5e6e0
-                            - (dth5
-                                * (z_dth4 * (t_8efd48 - t_aba66f)
-                                    + z_dth2 * (t_8b12b4 - t_714ad9)
-                                    + d * m * z_dy * s_th5
-                                    + z_dth3 * (t_330377 - t_ba0385)
-                                    + d * m * z_dx * c_th5
-                                    + z_dth1 * (t_15e81d - t_3fefdc))
-                                + dth2 * z_dth5 * (t_8b12b4 - t_714ad9)
-                                + dth1 * z_dth5 * (t_15e81d - t_3fefdc)
-                                + dth3 * z_dth5 * (t_330377 - t_ba0385)
-                                + dth4 * z_dth5 * (t_8efd48 - t_aba66f)
-                                + t_e213dc
-                                + t_740992)));
-            let t_506e67 = 4.0 * d * m * dx * z_dth2 * c_th2;
-            let t_27395b = 4.0 * d * m * dy * z_dth2 * s_th2;
-            let t_497a60 = z_dth3 * (t_48364b - t_ad2976) + z_dth2 * (t_ad2976 - t_48364b);
-            let t_a9dba1 = s_th2
-                - (t_7ed03a * (t_9a90b9 - t_148c60)
-                    + (t_d603f1 - t_e86597 * inv_d) * t_371989
-                    + t_684649 * (t_6727ba - t_b5e8f6 * inv_d)
-                    + (t_6e5d7a - t_1cf01b * inv_d) * t_f6eef1
-                    - t_f49380 * t_275619 * inv_d
-                    + 0.5
-                        * (4.0 * d * m * dth2 * z_dx * c_th2
-                            + dth3 * t_497a60
-                            + z_dth1 * t_e828c3
-                            + dth4 * t_de7a96
-                            + z_dth5 * t_1ec92d
-                            + z_dth4 * t_57688b
-                            + t_506e67
-                            + z_dth3 * t_8e06cb
-                            + 4.0 * d * m * dth2 * z_dy * s_th2
-                            + dth5 * t_554664
-                            + dth1 * t_e03bba
-                            + t_27395b
-                            - (dth3 * z_dth2 * (t_ad2976 - t_48364b)
-                                + dth4 * z_dth2 * (t_f78b8e - t_1a2fd3)
-                                + dth5 * z_dth2 * (t_714ad9 - t_8b12b4)
-                                + t_506e67
-                                + dth1 * z_dth2 * (t_e5e5f6 - t_2bba1a)
-                                + dth2
-                                    * (4.0 * d * m * z_dy * s_th2
-                                        + 4.0 * d * m * z_dx * c_th2
-                                        + z_dth3 * (t_ad2976 - t_48364b)
-                                        + z_dth4 * (t_f78b8e - t_1a2fd3)
-                                        + z_dth1 * (t_e5e5f6 - t_2bba1a)
-                                        + z_dth5 * (t_714ad9 - t_8b12b4))
-                                + t_27395b)));
-            let t_0689bc = 3.0 * d * m * dx * z_dth3 * c_th3;
-            let t_d32a17 = 3.0 * d * m * dy * z_dth3 * s_th3;
-            let t_590fe0 = s_th3
-                - (t_17f952 * (t_9a90b9 - t_148c60)
-                    + (t_6727ba - t_b5e8f6 * inv_d) * t_f6eef1
-                    + (t_6e5d7a - t_1cf01b * inv_d) * t_7dea4c
-                    + t_f5b38b * (t_d603f1 - t_e86597 * inv_d)
-                    - t_aabb0e * t_275619 * inv_d
-                    + 0.5
-                        * (dth1 * t_7f47b6
-                            + dth2 * t_497a60
-                            + z_dth4 * t_7e33ee
-                            + 3.0 * d * m * dth3 * z_dx * c_th3
-                            + dth5 * t_084750
-                            + 3.0 * d * m * dth3 * z_dy * s_th3
-                            + z_dth2 * t_8e06cb
-                            + dth4 * t_d4cca4
-                            + z_dth5 * t_3260b4
-                            + t_0689bc
-                            + z_dth1 * t_031862
-                            + t_d32a17
-                            - (dth4 * z_dth3 * (t_193946 - t_45d4f2)
-                                + dth1 * z_dth3 * (t_740575 - t_4b7f0d)
-                                + dth3
-                                    * (z_dth1 * (t_740575 - t_4b7f0d)
-                                        + z_dth4 * (t_193946 - t_45d4f2)
-                                        + 3.0 * d * m * z_dx * c_th3
-                                        + 3.0 * d * m * z_dy * s_th3
-                                        + z_dth5 * (t_ba0385 - t_330377)
-                                        + z_dth2 * (t_48364b - t_ad2976))
-                                + dth2 * z_dth3 * (t_48364b - t_ad2976)
-                                + t_0689bc
-                                + dth5 * z_dth3 * (t_ba0385 - t_330377)
-                                + t_d32a17)));
+                        * m
+                        * (d * d
+                            * (dth4 * t_94d48a
+                                + z_dth2 * t_6a4a56
+                                + z_dth5 * t_499246
+                                + z_dth4 * t_0fd1e0
+                                + z_dth1 * t_d19a9f
+                                + dth2 * t_ebecfe
+                                + dth5 * t_258a57
+                                + dth1 * t_08ecf6)
+                            + d * (z_dth3 * t_ee6fcd + dth3 * t_98baeb)
+                            - (dth3
+                                * (d * d
+                                    * (z_dth2 * (t_473a96 - t_407fea)
+                                        + z_dth5 * t_e96fcf
+                                        + z_dth4 * (t_f9aa00 - t_e5db2f)
+                                        + z_dth1 * (t_a8f548 - t_af85d6))
+                                    + d * t_98baeb)
+                                + z_dth3 * (d * d * t_3e6231 + d * t_ee6fcd))));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x - (t_56dd09 * t_e8576d * inv_d
-                        + s_th1 * t_59a0d8 * inv_d
-                        + t_05f82b * t_fbf793 * inv_d
-                        + t_3e2f4a * t_a9dba1 * inv_d
-                        + (3.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b * inv_d)
-                            + 2.0 * d * m * s_th4 * (t_d603f1 - t_e86597 * inv_d)
-                            + d * m * s_th5 * (t_9a90b9 - t_148c60)
-                            + 4.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 * inv_d)
-                            - 5.0 * m * s_th1 * t_275619)
-                        + t_34285d * t_590fe0 * inv_d
+                    x + m * -(2.0 * s_th4 * (t_fdc2e7 - t_573f89)
+                        + 3.0 * s_th3 * (t_de2304 - t_3744d2)
+                        + 4.0 * s_th2 * (t_510c5d - t_39fac9)
+                        + s_th5 * (t_cf3cea - t_550b58)
+                        - 5.0 * dth1 * s_th1 * t_6528ef
                         + 0.5
-                            * (8.0 * d * m * dth2 * z_dth2 * c_th2
-                                + 10.0 * d * m * dth1 * z_dth1 * c_th1
-                                + 6.0 * d * m * dth3 * z_dth3 * c_th3
-                                + 2.0 * d * m * dth5 * z_dth5 * c_th5
-                                + 4.0 * d * m * dth4 * z_dth4 * c_th4)),
-                    y + c_th1 * t_59a0d8 * inv_d
-                        - (t_fbf793 * t_a84bb0 * inv_d
-                            + 0.5
-                                * (10.0 * d * m * dth1 * z_dth1 * s_th1
-                                    + 8.0 * d * m * dth2 * z_dth2 * s_th2
-                                    + 2.0 * d * m * dth5 * z_dth5 * s_th5
-                                    + 4.0 * d * m * dth4 * z_dth4 * s_th4
-                                    + 6.0 * d * m * dth3 * z_dth3 * s_th3)
-                            + t_e8576d * t_515e5f * inv_d
-                            + (5.0 * m * c_th1 * t_275619
-                                - (4.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 * inv_d)
-                                    + 2.0 * d * m * c_th4 * (t_d603f1 - t_e86597 * inv_d)
-                                    + 3.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b * inv_d)
-                                    + d * m * c_th5 * (t_9a90b9 - t_148c60)))
-                            + t_a9dba1 * t_8a3e25 * inv_d
-                            + t_590fe0 * t_05b94c * inv_d),
+                            * d
+                            * (10.0 * dth1 * z_dth1 * c_th1
+                                + 6.0 * dth3 * z_dth3 * c_th3
+                                + 2.0 * dth5 * z_dth5 * c_th5
+                                + 8.0 * dth2 * z_dth2 * c_th2
+                                + 4.0 * dth4 * z_dth4 * c_th4))
+                        + -(s_th1 * t_6beae6
+                            + (s_th2 - s_th1 * t_dc7f48) * t_0e54f9
+                            + t_4b49e3 * t_ec624a
+                            + t_ef4b16 * t_832d87
+                            + t_f4c69f * t_ace24d)
+                            * inv_d,
+                    y + (c_th1 * t_6beae6
+                        - (t_b27d10 * t_ef4b16
+                            + (c_th1 * t_dc7f48 - c_th2) * t_0e54f9
+                            + t_655514 * t_ace24d
+                            + t_4b49e3 * t_d68f2a))
+                        * inv_d
+                        + m * -(0.5
+                            * d
+                            * (4.0 * dth4 * z_dth4 * s_th4
+                                + 8.0 * dth2 * z_dth2 * s_th2
+                                + 2.0 * dth5 * z_dth5 * s_th5
+                                + 10.0 * dth1 * z_dth1 * s_th1
+                                + 6.0 * dth3 * z_dth3 * s_th3)
+                            + (5.0 * dth1 * c_th1 * t_6528ef
+                                - (c_th5 * (t_cf3cea - t_550b58)
+                                    + 3.0 * c_th3 * (t_de2304 - t_3744d2)
+                                    + 4.0 * c_th2 * (t_510c5d - t_39fac9)
+                                    + 2.0 * c_th4 * (t_fdc2e7 - t_573f89)))),
                     s_th0,
-                    -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
+                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
@@ -5325,27 +5409,29 @@ pub mod ntrailer5 {
                 vdot[0],
                 vdot[1],
                 vdot[2],
-                vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d),
-                t_a9e62d
-                    - (t_f9db98 * inv_d + vdot[1] * t_8a3e25 * inv_d + vdot[0] * t_3e2f4a * inv_d),
-                t_82ac3a
-                    - (t_17f4fc * inv_d + vdot[1] * t_05b94c * inv_d + vdot[0] * t_34285d * inv_d),
-                t_265d4a
-                    - (vdot[1] * t_515e5f * inv_d + t_26f3e1 * inv_d + vdot[0] * t_56dd09 * inv_d),
-                t_845cd0 - (t_026724 + vdot[1] * t_a84bb0 * inv_d + vdot[0] * t_05f82b * inv_d),
+                (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)) * inv_d,
+                (t_8871a3
+                    - (vdot[0] * (s_th2 - s_th1 * t_dc7f48)
+                        + t_6da001
+                        + vdot[1] * (c_th1 * t_dc7f48 - c_th2)))
+                    * inv_d,
+                (t_44214e - (vdot[0] * t_f4c69f + vdot[1] * t_655514 + t_700af9)) * inv_d,
+                (t_033118 - (vdot[0] * t_832d87 + vdot[1] * t_b27d10 + t_bb39fc)) * inv_d,
+                (t_7ad416 - (vdot[0] * t_ec624a + vdot[1] * t_d68f2a + t_cb5e10)) * inv_d,
             ]);
             let z_dot = SVector::from([
                 zdot[0],
                 zdot[1],
                 zdot[2],
-                zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d),
-                t_6727ba
-                    - (zdot[1] * t_8a3e25 * inv_d + zdot[0] * t_3e2f4a * inv_d + t_b5e8f6 * inv_d),
-                t_6e5d7a
-                    - (t_1cf01b * inv_d + zdot[1] * t_05b94c * inv_d + zdot[0] * t_34285d * inv_d),
-                t_d603f1
-                    - (zdot[0] * t_56dd09 * inv_d + t_e86597 * inv_d + zdot[1] * t_515e5f * inv_d),
-                t_9a90b9 - (zdot[0] * t_05f82b * inv_d + t_148c60 + zdot[1] * t_a84bb0 * inv_d),
+                (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
+                (t_510c5d
+                    - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
+                        + t_39fac9
+                        + zdot[0] * (s_th2 - s_th1 * t_dc7f48)))
+                    * inv_d,
+                (t_de2304 - (t_3744d2 + zdot[0] * t_f4c69f + zdot[1] * t_655514)) * inv_d,
+                (t_fdc2e7 - (zdot[1] * t_b27d10 + zdot[0] * t_832d87 + t_573f89)) * inv_d,
+                (t_cf3cea - (t_550b58 + zdot[1] * t_d68f2a + zdot[0] * t_ec624a)) * inv_d,
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -5355,7 +5441,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(kinetic, potential)`: `kinetic` (scalar), `potential` (scalar).
         ///
-        /// Cost: 62 add, 197 mul, 10 trig (459).
+        /// Cost: 63 add, 133 mul, 10 trig (396).
         pub fn energy(&self, q: &[f64; 8], v: &[f64; 8]) -> (f64, f64) {
             let th1 = q[3];
             let th2 = q[4];
@@ -5375,74 +5461,78 @@ pub mod ntrailer5 {
             let j = self.j;
 
             let (s_th2, c_th2) = th2.sin_cos();
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
             let (s_th4, c_th4) = th4.sin_cos();
-            let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
-            let (s_th5, c_th5) = th5.sin_cos();
-            let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
+            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
-            let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
-            let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
-            let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
-            let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
-            let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
-            let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
+            let t_18a733 = 3.0 * c_th3 * c_th2 + 3.0 * s_th2 * s_th3;
+            let (s_th5, c_th5) = th5.sin_cos();
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let (s_th1, c_th1) = th1.sin_cos();
+            let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
+            let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
             let kinetic = 0.5
-                * (dth1
-                    * (dth2 * t_f49380
-                        + dth4 * t_737b8f
-                        + dth5 * t_db889f
-                        + 5.0 * d * m * dx * s_th1
-                        + dth1 * (j + 5.0 * m * (d * d))
-                        + dth3 * t_aabb0e
-                        - 5.0 * d * m * dy * c_th1)
-                    + dth5
-                        * (d * m * dx * s_th5
-                            + dth2 * t_7ed03a
-                            + dth3 * t_17f952
-                            + dth5 * (j + m * (d * d))
-                            + dth1 * t_db889f
-                            + dth4 * t_18606d
-                            - d * m * dy * c_th5)
-                    + dth4
-                        * (dth3 * t_f5b38b
-                            + dth2 * t_371989
-                            + 2.0 * d * m * dx * s_th4
-                            + dth5 * t_18606d
-                            + dth1 * t_737b8f
-                            + dth4 * (j + 2.0 * m * (d * d))
-                            - 2.0 * d * m * dy * c_th4)
+                * (dth2
+                    * (dth2 * (j + 4.0 * m * (d * d))
+                        + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
+                            + d * d
+                                * (dth4 * t_d2b908
+                                    + dth3 * t_18a733
+                                    + dth5 * t_2dc2d2
+                                    + dth1 * t_d7e174)))
+                    + dth1
+                        * (m * (d * (5.0 * dx * s_th1 - 5.0 * dy * c_th1)
+                            + d * d
+                                * (dth2 * t_d7e174
+                                    + dth5 * t_ac7e29
+                                    + dth4 * t_c08063
+                                    + dth3 * t_dcdea1))
+                            + dth1 * (j + 5.0 * m * (d * d)))
                     + dth3
-                        * (dth1 * t_aabb0e
-                            + dth5 * t_17f952
-                            + dth4 * t_f5b38b
-                            + dth3 * (j + 3.0 * m * (d * d))
-                            + 3.0 * d * m * dx * s_th3
-                            + dth2 * t_f6eef1
-                            - 3.0 * d * m * dy * c_th3)
+                        * (dth3 * (j + 3.0 * m * (d * d))
+                            + m * (d * (3.0 * dx * s_th3 - 3.0 * dy * c_th3)
+                                + d * d
+                                    * (dth5 * t_b87bdb
+                                        + dth1 * t_dcdea1
+                                        + dth2 * t_18a733
+                                        + dth4 * t_b5cb68)))
+                    + m * (dy
+                        * (6.0 * dy
+                            + d * -(dth5 * c_th5
+                                + 4.0 * dth2 * c_th2
+                                + 3.0 * dth3 * c_th3
+                                + 2.0 * dth4 * c_th4
+                                + 5.0 * dth1 * c_th1))
+                        + dx * (d
+                            * (2.0 * dth4 * s_th4
+                                + 4.0 * dth2 * s_th2
+                                + dth5 * s_th5
+                                + 3.0 * dth3 * s_th3
+                                + 5.0 * dth1 * s_th1)
+                            + 6.0 * dx))
                     + j * (dth0 * dth0)
-                    + dx * (4.0 * d * m * dth2 * s_th2
-                        + 3.0 * d * m * dth3 * s_th3
-                        + d * m * dth5 * s_th5
-                        + 2.0 * d * m * dth4 * s_th4
-                        + 5.0 * d * m * dth1 * s_th1
-                        + 6.0 * m * dx)
-                    + dy * (6.0 * m * dy
-                        - (2.0 * d * m * dth4 * c_th4
-                            + d * m * dth5 * c_th5
-                            + 5.0 * d * m * dth1 * c_th1
-                            + 3.0 * d * m * dth3 * c_th3
-                            + 4.0 * d * m * dth2 * c_th2))
-                    + dth2
-                        * (4.0 * d * m * dx * s_th2
-                            + dth5 * t_7ed03a
-                            + dth3 * t_f6eef1
-                            + dth2 * (j + 4.0 * m * (d * d))
-                            + dth1 * t_f49380
-                            + dth4 * t_371989
-                            - 4.0 * d * m * dy * c_th2));
+                    + dth4
+                        * (m * (d
+                            * d
+                            * (dth3 * t_b5cb68
+                                + dth2 * t_d2b908
+                                + dth1 * t_c08063
+                                + dth5 * t_562c22)
+                            + d * (2.0 * dx * s_th4 - 2.0 * dy * c_th4))
+                            + dth4 * (j + 2.0 * m * (d * d)))
+                    + dth5
+                        * (m * (d
+                            * d
+                            * (dth3 * t_b87bdb
+                                + dth2 * t_2dc2d2
+                                + dth1 * t_ac7e29
+                                + dth4 * t_562c22)
+                            + d * (dx * s_th5 - dy * c_th5))
+                            + dth5 * (j + m * (d * d))));
             let potential = 0.0;
             (kinetic, potential)
         }
@@ -5475,7 +5565,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 321 add, 683 mul, 110 div, 12 trig (1684); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 315 add, 512 mul, 21 div, 12 trig (1151); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -5521,169 +5611,170 @@ pub mod ntrailer5 {
             let w_sigma = c.sigma;
             let inv_d = 1.0 / d;
 
-            let (s_th2, c_th2) = th2.sin_cos();
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_684649 = j + 4.0 * m * (d * d);
-            let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
-            let (s_th5, c_th5) = th5.sin_cos();
-            let (s_th4, c_th4) = th4.sin_cos();
-            let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
-            let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
-            let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
-            let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 = s_th4
-                - (s_th1 * t_efd564 * inv_d
-                    + t_9c0f63 * t_3e2f4a * inv_d
-                    + t_34285d * t_dc19ce * inv_d);
-            let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
-            let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
-            let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
-            let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 * inv_d
-                    + t_31a8b1 * t_3e2f4a * inv_d
-                    + s_th1 * t_bc1bb2 * inv_d
-                    + t_34285d * t_4acb9f * inv_d);
-            let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
-            let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
-            let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
-            let t_47de71 = 4.0 * d * m * s_th2
-                - (t_684649 * t_3e2f4a * inv_d
-                    + s_th1 * t_f49380 * inv_d
-                    + t_05f82b * t_7ed03a * inv_d
-                    + t_371989 * t_56dd09 * inv_d
-                    + t_34285d * t_f6eef1 * inv_d);
-            let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
-            let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
-            let t_6154fb = j + m * (d * d);
-            let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
-            let t_e1675c = d * m * s_th5
-                - (t_34285d * t_17f952 * inv_d
-                    + t_18606d * t_56dd09 * inv_d
-                    + t_05f82b * t_6154fb * inv_d
-                    + t_7ed03a * t_3e2f4a * inv_d
-                    + s_th1 * t_db889f * inv_d);
-            let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
+            let (s_th4, c_th4) = th4.sin_cos();
+            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
+            let (s_th1, c_th1) = th1.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
+            let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
+            let t_832d87 = s_th4
+                - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
-            let t_e7cbe1 = 2.0 * d * m * s_th4
-                - (t_34285d * t_f5b38b * inv_d
-                    + t_3e2f4a * t_371989 * inv_d
-                    + t_5a72ba * t_56dd09 * inv_d
-                    + t_05f82b * t_18606d * inv_d
-                    + s_th1 * t_737b8f * inv_d);
+            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
+            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
+            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
+            let (s_th5, c_th5) = th5.sin_cos();
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_ec624a = s_th5
+                - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
+                    + t_b87bdb * t_f4c69f
+                    + s_th1 * t_ac7e29
+                    + t_562c22 * t_832d87);
+            let t_de3fac = d
+                * m
+                * (2.0 * s_th4
+                    - ((s_th2 - s_th1 * t_dc7f48) * t_d2b908
+                        + s_th1 * t_c08063
+                        + t_f4c69f * t_b5cb68
+                        + t_562c22 * t_ec624a))
+                - t_5a72ba * t_832d87 * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_b195ed = d * m * t_ec624a - t_6154fb * t_ec624a * inv_d;
+            let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
+            let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
             let t_b966cf = j + 5.0 * m * (d * d);
-            let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
-            let t_621a73 = 5.0 * d * m * s_th1
-                - (s_th1 * t_b966cf * inv_d
-                    + t_f49380 * t_3e2f4a * inv_d
-                    + t_34285d * t_aabb0e * inv_d
-                    + t_05f82b * t_db889f * inv_d
-                    + t_737b8f * t_56dd09 * inv_d);
+            let t_97773c = d
+                * m
+                * (5.0 * s_th1
+                    - ((s_th2 - s_th1 * t_dc7f48) * t_d7e174
+                        + t_ac7e29 * t_ec624a
+                        + t_f4c69f * t_dcdea1
+                        + t_832d87 * t_c08063))
+                - s_th1 * t_b966cf * inv_d;
+            let t_18a733 = 3.0 * c_th3 * c_th2 + 3.0 * s_th2 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_d56709 = 3.0 * d * m * s_th3
-                - (t_f5b38b * t_56dd09 * inv_d
-                    + t_3e2f4a * t_f6eef1 * inv_d
-                    + t_05f82b * t_17f952 * inv_d
-                    + t_34285d * t_7dea4c * inv_d
-                    + s_th1 * t_aabb0e * inv_d);
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
-            let t_515e5f = c_th1 * t_efd564 * inv_d
-                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
-                - (t_4acb9f * t_05b94c * inv_d
+            let t_cdfa49 = d
+                * m
+                * (3.0 * s_th3
+                    - (t_b87bdb * t_ec624a
+                        + s_th1 * t_dcdea1
+                        + (s_th2 - s_th1 * t_dc7f48) * t_18a733
+                        + t_832d87 * t_b5cb68))
+                - t_f4c69f * t_7dea4c * inv_d;
+            let t_684649 = j + 4.0 * m * (d * d);
+            let t_1c6c40 = d
+                * m
+                * (4.0 * s_th2
+                    - (s_th1 * t_d7e174
+                        + t_832d87 * t_d2b908
+                        + t_2dc2d2 * t_ec624a
+                        + t_f4c69f * t_18a733))
+                - (s_th2 - s_th1 * t_dc7f48) * t_684649 * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_b27d10 = c_th1 * t_3429d4
+                - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
+            let t_1e7303 = 5.0 * s_th1 * c_th1;
+            let t_d68f2a = c_th1 * t_ac7e29
+                - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
                     + c_th5
-                    + t_0a2580 * t_515e5f * inv_d
-                    + t_31a8b1 * t_8a3e25 * inv_d);
-            let t_9e7d0f = c_th1 * t_aabb0e * inv_d
-                - (t_7dea4c * t_05b94c * inv_d
-                    + 3.0 * d * m * c_th3
-                    + t_f5b38b * t_515e5f * inv_d
-                    + t_17f952 * t_a84bb0 * inv_d
-                    + t_8a3e25 * t_f6eef1 * inv_d);
-            let t_98221d = c_th1 * t_737b8f * inv_d
-                - (t_5a72ba * t_515e5f * inv_d
-                    + t_a84bb0 * t_18606d * inv_d
-                    + 2.0 * d * m * c_th4
-                    + t_371989 * t_8a3e25 * inv_d
-                    + t_f5b38b * t_05b94c * inv_d);
-            let t_09080b = c_th1 * t_f49380 * inv_d
-                - (t_7ed03a * t_a84bb0 * inv_d
-                    + t_371989 * t_515e5f * inv_d
-                    + t_684649 * t_8a3e25 * inv_d
-                    + 4.0 * d * m * c_th2
-                    + t_05b94c * t_f6eef1 * inv_d);
-            let t_32178b = c_th1 * t_b966cf * inv_d
-                - (t_aabb0e * t_05b94c * inv_d
-                    + t_db889f * t_a84bb0 * inv_d
-                    + t_737b8f * t_515e5f * inv_d
-                    + t_f49380 * t_8a3e25 * inv_d
-                    + 5.0 * d * m * c_th1);
-            let t_068d34 = c_th1 * t_db889f * inv_d
-                - (t_17f952 * t_05b94c * inv_d
-                    + t_6154fb * t_a84bb0 * inv_d
-                    + d * m * c_th5
-                    + t_18606d * t_515e5f * inv_d
-                    + t_7ed03a * t_8a3e25 * inv_d);
-            let t_b200fb = 5.0 * m * s_th1 * c_th1;
+                    + t_562c22 * t_b27d10
+                    + t_655514 * t_b87bdb);
+            let t_88c430 = d
+                * m
+                * (c_th1 * t_c08063
+                    - (2.0 * c_th4
+                        + t_655514 * t_b5cb68
+                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
+                        + t_562c22 * t_d68f2a))
+                - t_b27d10 * t_5a72ba * inv_d;
+            let t_2561d2 = d
+                * m
+                * (c_th1 * t_dcdea1
+                    - (t_b27d10 * t_b5cb68
+                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
+                        + 3.0 * c_th3
+                        + t_b87bdb * t_d68f2a))
+                - t_655514 * t_7dea4c * inv_d;
+            let t_47da97 = c_th1 * t_b966cf * inv_d
+                + d * m
+                    * -(t_ac7e29 * t_d68f2a
+                        + t_b27d10 * t_c08063
+                        + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
+                        + t_655514 * t_dcdea1
+                        + 5.0 * c_th1);
+            let t_9e713c = d
+                * m
+                * (c_th1 * t_d7e174
+                    - (t_655514 * t_18a733
+                        + t_2dc2d2 * t_d68f2a
+                        + 4.0 * c_th2
+                        + t_b27d10 * t_d2b908))
+                - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_0b9824 = d * m * t_d68f2a - t_6154fb * t_d68f2a * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        6.0 * m
-                            - (4.0 * m * s_th2 * t_3e2f4a
-                                + t_47de71 * t_3e2f4a * inv_d
-                                + 5.0 * m * (s_th1 * s_th1)
-                                + 3.0 * m * s_th3 * t_34285d
-                                + t_05f82b * t_e1675c * inv_d
-                                + 2.0 * m * s_th4 * t_56dd09
-                                + t_e7cbe1 * t_56dd09 * inv_d
-                                + s_th1 * t_621a73 * inv_d
-                                + m * s_th5 * t_05f82b
-                                + t_34285d * t_d56709 * inv_d),
-                        t_b200fb
-                            - (t_34285d * t_9e7d0f * inv_d
-                                + 2.0 * m * s_th4 * t_515e5f
-                                + t_98221d * t_56dd09 * inv_d
-                                + 4.0 * m * s_th2 * t_8a3e25
-                                + m * s_th5 * t_a84bb0
-                                + t_09080b * t_3e2f4a * inv_d
-                                + s_th1 * t_32178b * inv_d
-                                + t_05f82b * t_068d34 * inv_d
-                                + 3.0 * m * s_th3 * t_05b94c),
+                        -(t_832d87 * t_de3fac
+                            + t_b195ed * t_ec624a
+                            + s_th1 * t_97773c
+                            + t_cdfa49 * t_f4c69f
+                            + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
+                            * inv_d
+                            + m * (6.0
+                                - (2.0 * s_th4 * t_832d87
+                                    + 5.0 * (s_th1 * s_th1)
+                                    + 3.0 * s_th3 * t_f4c69f
+                                    + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                    + s_th5 * t_ec624a)),
+                        m * (t_1e7303
+                            - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                + 2.0 * s_th4 * t_b27d10
+                                + 3.0 * s_th3 * t_655514
+                                + s_th5 * t_d68f2a))
+                            + -(t_832d87 * t_88c430
+                                + t_f4c69f * t_2561d2
+                                + s_th1 * t_47da97
+                                + (s_th2 - s_th1 * t_dc7f48) * t_9e713c
+                                + t_0b9824 * t_ec624a)
+                                * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th5 * t_05f82b
-                            + 4.0 * m * c_th2 * t_3e2f4a
-                            + 2.0 * m * c_th4 * t_56dd09
-                            + 3.0 * m * c_th3 * t_34285d
-                            + c_th1 * t_621a73 * inv_d
-                            + t_b200fb
-                            - (t_e7cbe1 * t_515e5f * inv_d
-                                + t_d56709 * t_05b94c * inv_d
-                                + t_a84bb0 * t_e1675c * inv_d
-                                + t_47de71 * t_8a3e25 * inv_d),
-                        3.0 * m * c_th3 * t_05b94c
-                            + 4.0 * m * c_th2 * t_8a3e25
-                            + 2.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_32178b * inv_d
-                            + m * c_th5 * t_a84bb0
-                            + 6.0 * m
-                            - (t_98221d * t_515e5f * inv_d
-                                + t_068d34 * t_a84bb0 * inv_d
-                                + t_9e7d0f * t_05b94c * inv_d
-                                + t_09080b * t_8a3e25 * inv_d
-                                + 5.0 * m * (c_th1 * c_th1)),
+                        (c_th1 * t_97773c
+                            - (t_b195ed * t_d68f2a
+                                + t_655514 * t_cdfa49
+                                + t_b27d10 * t_de3fac
+                                + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
+                            * inv_d
+                            + m * (2.0 * c_th4 * t_832d87
+                                + t_1e7303
+                                + c_th5 * t_ec624a
+                                + 3.0 * c_th3 * t_f4c69f
+                                + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)),
+                        m * (6.0
+                            + c_th5 * t_d68f2a
+                            + 2.0 * c_th4 * t_b27d10
+                            + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                            + 3.0 * c_th3 * t_655514
+                            - 5.0 * (c_th1 * c_th1))
+                            + (c_th1 * t_47da97
+                                - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
+                                    + t_b27d10 * t_88c430
+                                    + t_655514 * t_2561d2
+                                    + t_0b9824 * t_d68f2a))
+                                * inv_d,
                         0.0,
                         -c_th0,
                     ],
@@ -5695,216 +5786,213 @@ pub mod ntrailer5 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a * inv_d
-                        + s_th1 * s_th1 * inv_d
-                        + s_th5 * t_05f82b * inv_d
-                        + s_th4 * t_56dd09 * inv_d
-                        + s_th3 * t_34285d * inv_d),
-                    y + s_th1 * c_th1 * inv_d
-                        - (s_th5 * t_a84bb0 * inv_d
-                            + s_th3 * t_05b94c * inv_d
-                            + s_th4 * t_515e5f * inv_d
-                            + s_th2 * t_8a3e25 * inv_d),
+                    x + -(s_th1 * s_th1
+                        + s_th3 * t_f4c69f
+                        + s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + s_th4 * t_832d87
+                        + s_th5 * t_ec624a)
+                        * inv_d,
+                    y + (s_th1 * c_th1
+                        - (s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                            + s_th4 * t_b27d10
+                            + s_th3 * t_655514
+                            + s_th5 * t_d68f2a))
+                        * inv_d,
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_bb9b4f = dth1 * t_aabb0e
-                + dth5 * t_17f952
-                + dth4 * t_f5b38b
-                + dth3 * t_7dea4c
-                + 3.0 * d * m * dx * s_th3
-                + dth2 * t_f6eef1
-                - 3.0 * d * m * dy * c_th3;
-            let t_ac4cd4 = 6.0 * m * dy
-                - (2.0 * d * m * dth4 * c_th4
-                    + d * m * dth5 * c_th5
-                    + 5.0 * d * m * dth1 * c_th1
-                    + 3.0 * d * m * dth3 * c_th3
-                    + 4.0 * d * m * dth2 * c_th2);
-            let t_eb7658 = dth2 * t_f49380
-                + dth4 * t_737b8f
-                + dth5 * t_db889f
-                + 5.0 * d * m * dx * s_th1
-                + dth1 * t_b966cf
-                + dth3 * t_aabb0e
-                - 5.0 * d * m * dy * c_th1;
-            let t_86d8ca = dth3 * t_f5b38b
-                + dth2 * t_371989
-                + 2.0 * d * m * dx * s_th4
-                + dth5 * t_18606d
-                + dth1 * t_737b8f
-                + dth4 * t_5a72ba
-                - 2.0 * d * m * dy * c_th4;
-            let t_dfac48 = d * m * dx * s_th5
-                + dth2 * t_7ed03a
-                + dth3 * t_17f952
-                + dth5 * t_6154fb
-                + dth1 * t_db889f
-                + dth4 * t_18606d
-                - d * m * dy * c_th5;
-            let t_72710c = 4.0 * d * m * dth2 * s_th2
-                + 3.0 * d * m * dth3 * s_th3
-                + d * m * dth5 * s_th5
-                + 2.0 * d * m * dth4 * s_th4
-                + 5.0 * d * m * dth1 * s_th1
-                + 6.0 * m * dx;
-            let t_18b16d = 4.0 * d * m * dx * s_th2
-                + dth5 * t_7ed03a
-                + dth3 * t_f6eef1
-                + dth2 * t_684649
-                + dth1 * t_f49380
-                + dth4 * t_371989
-                - 4.0 * d * m * dy * c_th2;
-            let t_9e1801 = -(grad[0] * t_05f82b * inv_d + grad[1] * t_a84bb0 * inv_d);
-            let t_763137 = -(grad[1] * t_05b94c * inv_d + grad[0] * t_34285d * inv_d);
-            let t_063dbf = -(grad[0] * t_56dd09 * inv_d + grad[1] * t_515e5f * inv_d);
-            let t_a20e5a = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
-            let t_27cd7d = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
-            let t_d6b4a9 = d * m * s_th5 * t_9e1801
-                + 3.0 * d * m * s_th3 * t_763137
-                + 2.0 * d * m * s_th4 * t_063dbf
-                + 5.0 * d * m * s_th1 * t_a20e5a
-                + 4.0 * d * m * s_th2 * t_27cd7d
-                + 6.0 * grad[0] * m;
-            let t_88e54a = t_27cd7d * t_7ed03a
-                + grad[0] * d * m * s_th5
-                + t_6154fb * t_9e1801
-                + t_17f952 * t_763137
-                + t_063dbf * t_18606d
-                + t_a20e5a * t_db889f
-                - grad[1] * d * m * c_th5;
-            let t_2420cc = t_9e1801 * t_7ed03a
-                + 4.0 * grad[0] * d * m * s_th2
-                + t_27cd7d * t_684649
-                + t_a20e5a * t_f49380
-                + t_f6eef1 * t_763137
-                + t_063dbf * t_371989
-                - 4.0 * grad[1] * d * m * c_th2;
-            let t_5a9d43 = t_27cd7d * t_f49380
-                + t_737b8f * t_063dbf
-                + 5.0 * grad[0] * d * m * s_th1
-                + t_a20e5a * t_b966cf
-                + t_aabb0e * t_763137
-                + t_9e1801 * t_db889f
-                - 5.0 * grad[1] * d * m * c_th1;
-            let t_b264b3 = t_7dea4c * t_763137
-                + t_a20e5a * t_aabb0e
-                + t_9e1801 * t_17f952
-                + t_27cd7d * t_f6eef1
-                + t_f5b38b * t_063dbf
-                + 3.0 * grad[0] * d * m * s_th3
-                - 3.0 * grad[1] * d * m * c_th3;
-            let t_df5ff4 = t_27cd7d * t_371989
-                + t_737b8f * t_a20e5a
-                + t_9e1801 * t_18606d
-                + t_f5b38b * t_763137
-                + 2.0 * grad[0] * d * m * s_th4
-                + t_5a72ba * t_063dbf
-                - 2.0 * grad[1] * d * m * c_th4;
-            let t_033873 = 6.0 * grad[1] * m
-                - (4.0 * d * m * c_th2 * t_27cd7d
-                    + 3.0 * d * m * c_th3 * t_763137
-                    + d * m * c_th5 * t_9e1801
-                    + 5.0 * d * m * c_th1 * t_a20e5a
-                    + 2.0 * d * m * c_th4 * t_063dbf);
+            let t_b3f5cd = dth2 * t_684649
+                + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
+                    + d * d
+                        * (dth4 * t_d2b908 + dth3 * t_18a733 + dth5 * t_2dc2d2 + dth1 * t_d7e174));
+            let t_d47272 = m
+                * (d * (5.0 * dx * s_th1 - 5.0 * dy * c_th1)
+                    + d * d
+                        * (dth2 * t_d7e174 + dth5 * t_ac7e29 + dth4 * t_c08063 + dth3 * t_dcdea1))
+                + dth1 * t_b966cf;
+            let t_9e2230 = dth3 * t_7dea4c
+                + m * (d * (3.0 * dx * s_th3 - 3.0 * dy * c_th3)
+                    + d * d
+                        * (dth5 * t_b87bdb + dth1 * t_dcdea1 + dth2 * t_18a733 + dth4 * t_b5cb68));
+            let t_438bf7 = 6.0 * dy
+                + d * -(dth5 * c_th5
+                    + 4.0 * dth2 * c_th2
+                    + 3.0 * dth3 * c_th3
+                    + 2.0 * dth4 * c_th4
+                    + 5.0 * dth1 * c_th1);
+            let t_d91158 = d
+                * (2.0 * dth4 * s_th4
+                    + 4.0 * dth2 * s_th2
+                    + dth5 * s_th5
+                    + 3.0 * dth3 * s_th3
+                    + 5.0 * dth1 * s_th1)
+                + 6.0 * dx;
+            let t_9950d4 = m
+                * (d * d * (dth3 * t_b5cb68 + dth2 * t_d2b908 + dth1 * t_c08063 + dth5 * t_562c22)
+                    + d * (2.0 * dx * s_th4 - 2.0 * dy * c_th4))
+                + dth4 * t_5a72ba;
+            let t_1bf092 = m
+                * (d * d * (dth3 * t_b87bdb + dth2 * t_2dc2d2 + dth1 * t_ac7e29 + dth4 * t_562c22)
+                    + d * (dx * s_th5 - dy * c_th5))
+                + dth5 * t_6154fb;
+            let t_4b9c91 = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_5d5ff5 =
+                -(grad[1] * (c_th1 * t_dc7f48 - c_th2) + grad[0] * (s_th2 - s_th1 * t_dc7f48));
+            let t_08a7f4 = -(grad[0] * t_f4c69f + grad[1] * t_655514);
+            let t_7b3b23 = -(grad[1] * t_b27d10 + grad[0] * t_832d87);
+            let t_6fec3a = -(grad[0] * t_ec624a + grad[1] * t_d68f2a);
+            let t_4466c2 = t_b966cf * t_4b9c91 * inv_d
+                + d * m
+                    * (5.0 * grad[0] * s_th1
+                        + t_5d5ff5 * t_d7e174
+                        + t_dcdea1 * t_08a7f4
+                        + t_c08063 * t_7b3b23
+                        + t_ac7e29 * t_6fec3a
+                        - 5.0 * grad[1] * c_th1);
+            let t_e8c256 = d
+                * m
+                * (4.0 * grad[0] * s_th2
+                    + t_7b3b23 * t_d2b908
+                    + t_2dc2d2 * t_6fec3a
+                    + t_4b9c91 * t_d7e174
+                    + t_18a733 * t_08a7f4
+                    - 4.0 * grad[1] * c_th2)
+                + t_5d5ff5 * t_684649 * inv_d;
+            let t_79fb12 = d
+                * m
+                * (t_5d5ff5 * t_18a733
+                    + t_dcdea1 * t_4b9c91
+                    + 3.0 * grad[0] * s_th3
+                    + t_b87bdb * t_6fec3a
+                    + t_b5cb68 * t_7b3b23
+                    - 3.0 * grad[1] * c_th3)
+                + t_08a7f4 * t_7dea4c * inv_d;
+            let t_b15e94 = d
+                * m
+                * (t_c08063 * t_4b9c91
+                    + t_562c22 * t_6fec3a
+                    + 2.0 * grad[0] * s_th4
+                    + t_5d5ff5 * t_d2b908
+                    + t_b5cb68 * t_08a7f4
+                    - 2.0 * grad[1] * c_th4)
+                + t_5a72ba * t_7b3b23 * inv_d;
+            let t_ad436d = d
+                * m
+                * (t_ac7e29 * t_4b9c91
+                    + t_5d5ff5 * t_2dc2d2
+                    + grad[0] * s_th5
+                    + t_b87bdb * t_08a7f4
+                    + t_562c22 * t_7b3b23
+                    - grad[1] * c_th5)
+                + t_6154fb * t_6fec3a * inv_d;
+            let t_08faa4 = 6.0 * grad[1]
+                - (4.0 * c_th2 * t_5d5ff5
+                    + 3.0 * c_th3 * t_08a7f4
+                    + c_th5 * t_6fec3a
+                    + 5.0 * c_th1 * t_4b9c91
+                    + 2.0 * c_th4 * t_7b3b23);
+            let t_fd5d45 = 3.0 * s_th3 * t_08a7f4
+                + 5.0 * s_th1 * t_4b9c91
+                + 2.0 * s_th4 * t_7b3b23
+                + 4.0 * s_th2 * t_5d5ff5
+                + 6.0 * grad[0]
+                + s_th5 * t_6fec3a;
             let w = kp
                 * (6.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th5 + c_th4 + c_th0 + c_th1))
-                + w_beta
-                    * (z_dth3 * t_bb9b4f
-                        + z_dy * t_ac4cd4
-                        + z_dth1 * t_eb7658
-                        + z_dth4 * t_86d8ca
-                        + z_dth5 * t_dfac48
-                        + j * dth0 * z_dth0
-                        + z_dx * t_72710c
-                        + z_dth2 * t_18b16d)
-                + w_alpha
-                    * (dx * t_d6b4a9
-                        + grad[2] * j * dth0
-                        + dth5 * t_88e54a
-                        + dth2 * t_2420cc
-                        + dth1 * t_5a9d43
-                        + dth3 * t_b264b3
-                        + dth4 * t_df5ff4
-                        + dy * t_033873)
-                + w_sigma
-                    * (z_dx * t_d6b4a9
-                        + z_dth1 * t_5a9d43
-                        + z_dth5 * t_88e54a
-                        + z_dy * t_033873
-                        + z_dth4 * t_df5ff4
-                        + z_dth2 * t_2420cc
-                        + grad[2] * j * z_dth0
-                        + z_dth3 * t_b264b3)
                 + 0.5
                     * w_gamma
-                    * (z_dth1
-                        * (z_dth1 * t_b966cf
-                            + z_dth4 * t_737b8f
-                            + z_dth2 * t_f49380
-                            + z_dth5 * t_db889f
-                            + z_dth3 * t_aabb0e
-                            + 5.0 * d * m * z_dx * s_th1
-                            - 5.0 * d * m * z_dy * c_th1)
-                        + z_dy
-                            * (6.0 * m * z_dy
-                                - (5.0 * d * m * z_dth1 * c_th1
-                                    + 2.0 * d * m * z_dth4 * c_th4
-                                    + d * m * z_dth5 * c_th5
-                                    + 4.0 * d * m * z_dth2 * c_th2
-                                    + 3.0 * d * m * z_dth3 * c_th3))
-                        + z_dth4
-                            * (z_dth3 * t_f5b38b
-                                + 2.0 * d * m * z_dx * s_th4
-                                + z_dth5 * t_18606d
-                                + z_dth4 * t_5a72ba
-                                + z_dth2 * t_371989
-                                + z_dth1 * t_737b8f
-                                - 2.0 * d * m * z_dy * c_th4)
-                        + z_dx
-                            * (5.0 * d * m * z_dth1 * s_th1
-                                + d * m * z_dth5 * s_th5
-                                + 2.0 * d * m * z_dth4 * s_th4
-                                + 6.0 * m * z_dx
-                                + 3.0 * d * m * z_dth3 * s_th3
-                                + 4.0 * d * m * z_dth2 * s_th2)
-                        + j * (z_dth0 * z_dth0)
-                        + z_dth5
-                            * (z_dth3 * t_17f952
-                                + z_dth4 * t_18606d
-                                + z_dth1 * t_db889f
-                                + z_dth2 * t_7ed03a
-                                + z_dth5 * t_6154fb
-                                + d * m * z_dx * s_th5
-                                - d * m * z_dy * c_th5)
-                        + z_dth2
-                            * (z_dth3 * t_f6eef1
-                                + z_dth1 * t_f49380
-                                + 4.0 * d * m * z_dx * s_th2
-                                + z_dth5 * t_7ed03a
-                                + z_dth2 * t_684649
-                                + z_dth4 * t_371989
-                                - 4.0 * d * m * z_dy * c_th2)
+                    * (z_dth2
+                        * (m * (d
+                            * d
+                            * (z_dth3 * t_18a733
+                                + z_dth1 * t_d7e174
+                                + z_dth5 * t_2dc2d2
+                                + z_dth4 * t_d2b908)
+                            + d * (4.0 * z_dx * s_th2 - 4.0 * z_dy * c_th2))
+                            + z_dth2 * t_684649)
                         + z_dth3
-                            * (z_dth4 * t_f5b38b
-                                + z_dth5 * t_17f952
-                                + z_dth2 * t_f6eef1
-                                + z_dth3 * t_7dea4c
-                                + 3.0 * d * m * z_dx * s_th3
-                                + z_dth1 * t_aabb0e
-                                - 3.0 * d * m * z_dy * c_th3))
+                            * (m * (d * (3.0 * z_dx * s_th3 - 3.0 * z_dy * c_th3)
+                                + d * d
+                                    * (z_dth4 * t_b5cb68
+                                        + z_dth2 * t_18a733
+                                        + z_dth5 * t_b87bdb
+                                        + z_dth1 * t_dcdea1))
+                                + z_dth3 * t_7dea4c)
+                        + j * (z_dth0 * z_dth0)
+                        + z_dth4
+                            * (m * (d * (2.0 * z_dx * s_th4 - 2.0 * z_dy * c_th4)
+                                + d * d
+                                    * (z_dth3 * t_b5cb68
+                                        + z_dth1 * t_c08063
+                                        + z_dth5 * t_562c22
+                                        + z_dth2 * t_d2b908))
+                                + z_dth4 * t_5a72ba)
+                        + m * (z_dy
+                            * (d * -(2.0 * z_dth4 * c_th4
+                                + 4.0 * z_dth2 * c_th2
+                                + 3.0 * z_dth3 * c_th3
+                                + 5.0 * z_dth1 * c_th1
+                                + z_dth5 * c_th5)
+                                + 6.0 * z_dy)
+                            + z_dx
+                                * (6.0 * z_dx
+                                    + d * (3.0 * z_dth3 * s_th3
+                                        + 4.0 * z_dth2 * s_th2
+                                        + 2.0 * z_dth4 * s_th4
+                                        + z_dth5 * s_th5
+                                        + 5.0 * z_dth1 * s_th1)))
+                        + z_dth5
+                            * (m * (d * (z_dx * s_th5 - z_dy * c_th5)
+                                + d * d
+                                    * (z_dth4 * t_562c22
+                                        + z_dth2 * t_2dc2d2
+                                        + z_dth3 * t_b87bdb
+                                        + z_dth1 * t_ac7e29))
+                                + z_dth5 * t_6154fb)
+                        + z_dth1
+                            * (m * (d
+                                * d
+                                * (z_dth2 * t_d7e174
+                                    + z_dth4 * t_c08063
+                                    + z_dth5 * t_ac7e29
+                                    + z_dth3 * t_dcdea1)
+                                + d * (5.0 * z_dx * s_th1 - 5.0 * z_dy * c_th1))
+                                + z_dth1 * t_b966cf))
                 + 0.5
-                    * (dth1 * t_eb7658
-                        + dth5 * t_dfac48
-                        + dth4 * t_86d8ca
-                        + dth3 * t_bb9b4f
+                    * (dth2 * t_b3f5cd
+                        + dth1 * t_d47272
+                        + dth3 * t_9e2230
+                        + m * (dy * t_438bf7 + dx * t_d91158)
                         + j * (dth0 * dth0)
-                        + dx * t_72710c
-                        + dy * t_ac4cd4
-                        + dth2 * t_18b16d);
+                        + dth4 * t_9950d4
+                        + dth5 * t_1bf092)
+                + w_sigma
+                    * (z_dth1 * t_4466c2
+                        + z_dth2 * t_e8c256
+                        + z_dth3 * t_79fb12
+                        + z_dth4 * t_b15e94
+                        + grad[2] * j * z_dth0
+                        + z_dth5 * t_ad436d
+                        + m * (z_dy * t_08faa4 + z_dx * t_fd5d45))
+                + w_alpha
+                    * (dth3 * t_79fb12
+                        + grad[2] * j * dth0
+                        + dth2 * t_e8c256
+                        + m * (dx * t_fd5d45 + dy * t_08faa4)
+                        + dth1 * t_4466c2
+                        + dth5 * t_ad436d
+                        + dth4 * t_b15e94)
+                + w_beta
+                    * (z_dth5 * t_1bf092
+                        + m * (z_dy * t_438bf7 + z_dx * t_d91158)
+                        + z_dth1 * t_d47272
+                        + z_dth4 * t_9950d4
+                        + z_dth3 * t_9e2230
+                        + z_dth2 * t_b3f5cd
+                        + j * dth0 * z_dth0);
             finite("lyapunov", &[&[w]])?;
             Ok(w)
         }
@@ -5913,7 +6001,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 1228 add, 2712 mul, 186 div, 12 trig (4924); 2 LU factorisation(s) and 4 solve(s), 2719 flops.
+        /// Cost: 1061 add, 1893 mul, 29 div, 12 trig (3310); 2 LU factorisation(s) and 4 solve(s), 2719 flops.
         ///
         /// # Errors
         ///
@@ -5969,179 +6057,170 @@ pub mod ntrailer5 {
             let w_sigma = c.sigma;
             let inv_d = 1.0 / d;
 
-            let (s_th2, c_th2) = th2.sin_cos();
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_684649 = j + 4.0 * m * (d * d);
-            let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
-            let (s_th5, c_th5) = th5.sin_cos();
-            let (s_th4, c_th4) = th4.sin_cos();
-            let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
-            let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
-            let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
-            let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 = s_th4
-                - (s_th1 * t_efd564 * inv_d
-                    + t_9c0f63 * t_3e2f4a * inv_d
-                    + t_34285d * t_dc19ce * inv_d);
-            let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
-            let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
-            let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
-            let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 * inv_d
-                    + t_31a8b1 * t_3e2f4a * inv_d
-                    + s_th1 * t_bc1bb2 * inv_d
-                    + t_34285d * t_4acb9f * inv_d);
-            let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
-            let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
-            let t_a413a7 = 4.0 * d * m * s_th2;
-            let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
-            let t_47de71 = t_a413a7
-                - (t_684649 * t_3e2f4a * inv_d
-                    + s_th1 * t_f49380 * inv_d
-                    + t_05f82b * t_7ed03a * inv_d
-                    + t_371989 * t_56dd09 * inv_d
-                    + t_34285d * t_f6eef1 * inv_d);
-            let t_056494 = d * m * s_th5;
-            let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
-            let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
-            let t_6154fb = j + m * (d * d);
-            let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
-            let t_e1675c = t_056494
-                - (t_34285d * t_17f952 * inv_d
-                    + t_18606d * t_56dd09 * inv_d
-                    + t_05f82b * t_6154fb * inv_d
-                    + t_7ed03a * t_3e2f4a * inv_d
-                    + s_th1 * t_db889f * inv_d);
-            let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
-            let t_0291aa = 2.0 * d * m * s_th4;
+            let (s_th4, c_th4) = th4.sin_cos();
+            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
+            let (s_th1, c_th1) = th1.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
+            let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
+            let t_832d87 = s_th4
+                - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
-            let t_e7cbe1 = t_0291aa
-                - (t_34285d * t_f5b38b * inv_d
-                    + t_3e2f4a * t_371989 * inv_d
-                    + t_5a72ba * t_56dd09 * inv_d
-                    + t_05f82b * t_18606d * inv_d
-                    + s_th1 * t_737b8f * inv_d);
+            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
+            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
+            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
+            let (s_th5, c_th5) = th5.sin_cos();
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_ec624a = s_th5
+                - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
+                    + t_b87bdb * t_f4c69f
+                    + s_th1 * t_ac7e29
+                    + t_562c22 * t_832d87);
+            let t_de3fac = d
+                * m
+                * (2.0 * s_th4
+                    - ((s_th2 - s_th1 * t_dc7f48) * t_d2b908
+                        + s_th1 * t_c08063
+                        + t_f4c69f * t_b5cb68
+                        + t_562c22 * t_ec624a))
+                - t_5a72ba * t_832d87 * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_b195ed = d * m * t_ec624a - t_6154fb * t_ec624a * inv_d;
+            let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
+            let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
             let t_b966cf = j + 5.0 * m * (d * d);
-            let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
-            let t_51bbc7 = 5.0 * d * m * s_th1;
-            let t_621a73 = t_51bbc7
-                - (s_th1 * t_b966cf * inv_d
-                    + t_f49380 * t_3e2f4a * inv_d
-                    + t_34285d * t_aabb0e * inv_d
-                    + t_05f82b * t_db889f * inv_d
-                    + t_737b8f * t_56dd09 * inv_d);
-            let t_17c60d = 3.0 * d * m * s_th3;
+            let t_97773c = d
+                * m
+                * (5.0 * s_th1
+                    - ((s_th2 - s_th1 * t_dc7f48) * t_d7e174
+                        + t_ac7e29 * t_ec624a
+                        + t_f4c69f * t_dcdea1
+                        + t_832d87 * t_c08063))
+                - s_th1 * t_b966cf * inv_d;
+            let t_18a733 = 3.0 * c_th3 * c_th2 + 3.0 * s_th2 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_d56709 = t_17c60d
-                - (t_f5b38b * t_56dd09 * inv_d
-                    + t_3e2f4a * t_f6eef1 * inv_d
-                    + t_05f82b * t_17f952 * inv_d
-                    + t_34285d * t_7dea4c * inv_d
-                    + s_th1 * t_aabb0e * inv_d);
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
-            let t_2acaa2 = 3.0 * d * m * c_th3;
-            let t_515e5f = c_th1 * t_efd564 * inv_d
-                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
-                - (t_4acb9f * t_05b94c * inv_d
+            let t_cdfa49 = d
+                * m
+                * (3.0 * s_th3
+                    - (t_b87bdb * t_ec624a
+                        + s_th1 * t_dcdea1
+                        + (s_th2 - s_th1 * t_dc7f48) * t_18a733
+                        + t_832d87 * t_b5cb68))
+                - t_f4c69f * t_7dea4c * inv_d;
+            let t_684649 = j + 4.0 * m * (d * d);
+            let t_1c6c40 = d
+                * m
+                * (4.0 * s_th2
+                    - (s_th1 * t_d7e174
+                        + t_832d87 * t_d2b908
+                        + t_2dc2d2 * t_ec624a
+                        + t_f4c69f * t_18a733))
+                - (s_th2 - s_th1 * t_dc7f48) * t_684649 * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_b27d10 = c_th1 * t_3429d4
+                - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
+            let t_1e7303 = 5.0 * s_th1 * c_th1;
+            let t_d68f2a = c_th1 * t_ac7e29
+                - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
                     + c_th5
-                    + t_0a2580 * t_515e5f * inv_d
-                    + t_31a8b1 * t_8a3e25 * inv_d);
-            let t_9e7d0f = c_th1 * t_aabb0e * inv_d
-                - (t_7dea4c * t_05b94c * inv_d
-                    + t_2acaa2
-                    + t_f5b38b * t_515e5f * inv_d
-                    + t_17f952 * t_a84bb0 * inv_d
-                    + t_8a3e25 * t_f6eef1 * inv_d);
-            let t_de468f = 2.0 * d * m * c_th4;
-            let t_98221d = c_th1 * t_737b8f * inv_d
-                - (t_5a72ba * t_515e5f * inv_d
-                    + t_a84bb0 * t_18606d * inv_d
-                    + t_de468f
-                    + t_371989 * t_8a3e25 * inv_d
-                    + t_f5b38b * t_05b94c * inv_d);
-            let t_d4a7a2 = 4.0 * d * m * c_th2;
-            let t_09080b = c_th1 * t_f49380 * inv_d
-                - (t_7ed03a * t_a84bb0 * inv_d
-                    + t_371989 * t_515e5f * inv_d
-                    + t_684649 * t_8a3e25 * inv_d
-                    + t_d4a7a2
-                    + t_05b94c * t_f6eef1 * inv_d);
-            let t_b31c38 = 5.0 * d * m * c_th1;
-            let t_32178b = c_th1 * t_b966cf * inv_d
-                - (t_aabb0e * t_05b94c * inv_d
-                    + t_db889f * t_a84bb0 * inv_d
-                    + t_737b8f * t_515e5f * inv_d
-                    + t_f49380 * t_8a3e25 * inv_d
-                    + t_b31c38);
-            let t_4704d3 = d * m * c_th5;
-            let t_068d34 = c_th1 * t_db889f * inv_d
-                - (t_17f952 * t_05b94c * inv_d
-                    + t_6154fb * t_a84bb0 * inv_d
-                    + t_4704d3
-                    + t_18606d * t_515e5f * inv_d
-                    + t_7ed03a * t_8a3e25 * inv_d);
-            let t_b200fb = 5.0 * m * s_th1 * c_th1;
+                    + t_562c22 * t_b27d10
+                    + t_655514 * t_b87bdb);
+            let t_88c430 = d
+                * m
+                * (c_th1 * t_c08063
+                    - (2.0 * c_th4
+                        + t_655514 * t_b5cb68
+                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
+                        + t_562c22 * t_d68f2a))
+                - t_b27d10 * t_5a72ba * inv_d;
+            let t_2561d2 = d
+                * m
+                * (c_th1 * t_dcdea1
+                    - (t_b27d10 * t_b5cb68
+                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
+                        + 3.0 * c_th3
+                        + t_b87bdb * t_d68f2a))
+                - t_655514 * t_7dea4c * inv_d;
+            let t_47da97 = c_th1 * t_b966cf * inv_d
+                + d * m
+                    * -(t_ac7e29 * t_d68f2a
+                        + t_b27d10 * t_c08063
+                        + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
+                        + t_655514 * t_dcdea1
+                        + 5.0 * c_th1);
+            let t_9e713c = d
+                * m
+                * (c_th1 * t_d7e174
+                    - (t_655514 * t_18a733
+                        + t_2dc2d2 * t_d68f2a
+                        + 4.0 * c_th2
+                        + t_b27d10 * t_d2b908))
+                - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_0b9824 = d * m * t_d68f2a - t_6154fb * t_d68f2a * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        6.0 * m
-                            - (4.0 * m * s_th2 * t_3e2f4a
-                                + t_47de71 * t_3e2f4a * inv_d
-                                + 5.0 * m * (s_th1 * s_th1)
-                                + 3.0 * m * s_th3 * t_34285d
-                                + t_05f82b * t_e1675c * inv_d
-                                + 2.0 * m * s_th4 * t_56dd09
-                                + t_e7cbe1 * t_56dd09 * inv_d
-                                + s_th1 * t_621a73 * inv_d
-                                + m * s_th5 * t_05f82b
-                                + t_34285d * t_d56709 * inv_d),
-                        t_b200fb
-                            - (t_34285d * t_9e7d0f * inv_d
-                                + 2.0 * m * s_th4 * t_515e5f
-                                + t_98221d * t_56dd09 * inv_d
-                                + 4.0 * m * s_th2 * t_8a3e25
-                                + m * s_th5 * t_a84bb0
-                                + t_09080b * t_3e2f4a * inv_d
-                                + s_th1 * t_32178b * inv_d
-                                + t_05f82b * t_068d34 * inv_d
-                                + 3.0 * m * s_th3 * t_05b94c),
+                        -(t_832d87 * t_de3fac
+                            + t_b195ed * t_ec624a
+                            + s_th1 * t_97773c
+                            + t_cdfa49 * t_f4c69f
+                            + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
+                            * inv_d
+                            + m * (6.0
+                                - (2.0 * s_th4 * t_832d87
+                                    + 5.0 * (s_th1 * s_th1)
+                                    + 3.0 * s_th3 * t_f4c69f
+                                    + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                    + s_th5 * t_ec624a)),
+                        m * (t_1e7303
+                            - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                + 2.0 * s_th4 * t_b27d10
+                                + 3.0 * s_th3 * t_655514
+                                + s_th5 * t_d68f2a))
+                            + -(t_832d87 * t_88c430
+                                + t_f4c69f * t_2561d2
+                                + s_th1 * t_47da97
+                                + (s_th2 - s_th1 * t_dc7f48) * t_9e713c
+                                + t_0b9824 * t_ec624a)
+                                * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th5 * t_05f82b
-                            + 4.0 * m * c_th2 * t_3e2f4a
-                            + 2.0 * m * c_th4 * t_56dd09
-                            + 3.0 * m * c_th3 * t_34285d
-                            + c_th1 * t_621a73 * inv_d
-                            + t_b200fb
-                            - (t_e7cbe1 * t_515e5f * inv_d
-                                + t_d56709 * t_05b94c * inv_d
-                                + t_a84bb0 * t_e1675c * inv_d
-                                + t_47de71 * t_8a3e25 * inv_d),
-                        3.0 * m * c_th3 * t_05b94c
-                            + 4.0 * m * c_th2 * t_8a3e25
-                            + 2.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_32178b * inv_d
-                            + m * c_th5 * t_a84bb0
-                            + 6.0 * m
-                            - (t_98221d * t_515e5f * inv_d
-                                + t_068d34 * t_a84bb0 * inv_d
-                                + t_9e7d0f * t_05b94c * inv_d
-                                + t_09080b * t_8a3e25 * inv_d
-                                + 5.0 * m * (c_th1 * c_th1)),
+                        (c_th1 * t_97773c
+                            - (t_b195ed * t_d68f2a
+                                + t_655514 * t_cdfa49
+                                + t_b27d10 * t_de3fac
+                                + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
+                            * inv_d
+                            + m * (2.0 * c_th4 * t_832d87
+                                + t_1e7303
+                                + c_th5 * t_ec624a
+                                + 3.0 * c_th3 * t_f4c69f
+                                + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)),
+                        m * (6.0
+                            + c_th5 * t_d68f2a
+                            + 2.0 * c_th4 * t_b27d10
+                            + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                            + 3.0 * c_th3 * t_655514
+                            - 5.0 * (c_th1 * c_th1))
+                            + (c_th1 * t_47da97
+                                - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
+                                    + t_b27d10 * t_88c430
+                                    + t_655514 * t_2561d2
+                                    + t_0b9824 * t_d68f2a))
+                                * inv_d,
                         0.0,
                         -c_th0,
                     ],
@@ -6150,652 +6229,556 @@ pub mod ntrailer5 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_72710c = 4.0 * d * m * dth2 * s_th2
-                + 3.0 * d * m * dth3 * s_th3
-                + d * m * dth5 * s_th5
-                + 2.0 * d * m * dth4 * s_th4
-                + 5.0 * d * m * dth1 * s_th1
-                + 6.0 * m * dx;
-            let t_b6564d = d * s_th2 * c_th1;
-            let t_0806e4 = d * s_th1 * c_th2;
-            let t_9c1276 = dth2 * (t_0806e4 - t_b6564d) + dth1 * (t_b6564d - t_0806e4);
-            let t_f9db98 = dth1 * t_9c1276 + dth2 * dy * s_th2 + dth2 * dx * c_th2;
-            let t_d216b2 = dth1 * dy * s_th1 + dth1 * dx * c_th1;
-            let t_a9e62d = t_d216b2 * t_58fe85 / (d * d);
-            let t_74aec1 = t_4769e0 * inv_d - t_640e53 * t_58fe85 / (d * d);
-            let t_228eba =
-                t_efd564 * inv_d - (t_dc19ce * t_74aec1 * inv_d + t_9c0f63 * t_58fe85 / (d * d));
-            let t_0062a5 = d * c_th4 * s_th1;
-            let t_f3b542 = d * s_th4 * c_th1;
-            let t_2c10e3 = dth1 * (t_f3b542 - t_0062a5) + dth4 * (t_0062a5 - t_f3b542);
-            let t_ce034a = d * s_th4 * c_th3;
-            let t_9a3139 = d * c_th4 * s_th3;
-            let t_b445e4 = dth4 * (t_9a3139 - t_ce034a) + dth3 * (t_ce034a - t_9a3139);
-            let t_d4bba1 = d * s_th4 * c_th2;
-            let t_49a3a7 = d * s_th2 * c_th4;
-            let t_3b3709 = dth4 * (t_49a3a7 - t_d4bba1) + dth2 * (t_d4bba1 - t_49a3a7);
-            let t_26f3e1 = dth1 * t_2c10e3
-                + dth4 * dy * s_th4
-                + dth3 * t_b445e4
-                + dth4 * dx * c_th4
-                + dth2 * t_3b3709;
-            let t_b1f571 = t_9c0f63 * inv_d - t_dc19ce * t_640e53 / (d * d);
-            let t_818504 = d * s_th3 * c_th2;
-            let t_c58a11 = d * s_th2 * c_th3;
-            let t_2e4019 = dth3 * (t_c58a11 - t_818504) + dth2 * (t_818504 - t_c58a11);
-            let t_606f6c = d * c_th3 * s_th1;
-            let t_51278f = d * s_th3 * c_th1;
-            let t_9b409f = dth1 * (t_51278f - t_606f6c) + dth3 * (t_606f6c - t_51278f);
-            let t_17f4fc =
-                dth3 * dy * s_th3 + dth2 * t_2e4019 + dth3 * dx * c_th3 + dth1 * t_9b409f;
-            let t_265d4a = t_228eba * t_d216b2 * inv_d
-                + t_f9db98 * t_b1f571 * inv_d
-                + t_dc19ce * t_17f4fc / (d * d);
-            let t_82ac3a = t_d216b2 * t_74aec1 * inv_d + t_f9db98 * t_640e53 / (d * d);
-            let t_ff216f = d * c_th3 * s_th5;
-            let t_ff0f02 = d * c_th5 * s_th3;
-            let t_6bf4bb = dth3 * (t_ff216f - t_ff0f02) + dth5 * (t_ff0f02 - t_ff216f);
-            let t_900f9e = d * s_th2 * c_th5;
-            let t_f1e804 = d * s_th5 * c_th2;
-            let t_087ebe = dth2 * (t_f1e804 - t_900f9e) + dth5 * (t_900f9e - t_f1e804);
-            let t_ea6cff = d * s_th4 * c_th5;
-            let t_b09951 = d * c_th4 * s_th5;
-            let t_24b605 = dth4 * (t_b09951 - t_ea6cff) + dth5 * (t_ea6cff - t_b09951);
-            let t_13c6a7 = d * s_th5 * c_th1;
-            let t_3b654f = d * c_th5 * s_th1;
-            let t_498015 = dth1 * (t_13c6a7 - t_3b654f) + dth5 * (t_3b654f - t_13c6a7);
-            let t_026724 = (dth3 * t_6bf4bb
-                + dth5 * dx * c_th5
-                + dth2 * t_087ebe
-                + dth4 * t_24b605
-                + dth1 * t_498015
-                + dth5 * dy * s_th5)
-                * inv_d;
-            let t_d95da2 = t_4acb9f * inv_d - t_0a2580 * t_dc19ce / (d * d);
-            let t_79a591 = t_bc1bb2 * inv_d
-                - (t_228eba * t_0a2580 * inv_d
-                    + t_31a8b1 * t_58fe85 / (d * d)
-                    + t_74aec1 * t_4acb9f * inv_d);
-            let t_07ac2b =
-                t_31a8b1 * inv_d - (t_0a2580 * t_b1f571 * inv_d + t_640e53 * t_4acb9f / (d * d));
-            let t_845cd0 = t_0a2580 * t_26f3e1 / (d * d)
-                + t_d95da2 * t_17f4fc * inv_d
-                + t_d216b2 * t_79a591 * inv_d
-                + t_f9db98 * t_07ac2b * inv_d;
-            let t_d826a4 = z_dth3 * t_f5b38b
-                + 2.0 * d * m * z_dx * s_th4
-                + z_dth5 * t_18606d
-                + z_dth4 * t_5a72ba
-                + z_dth2 * t_371989
-                + z_dth1 * t_737b8f
-                - 2.0 * d * m * z_dy * c_th4;
-            let t_86d8ca = dth3 * t_f5b38b
-                + dth2 * t_371989
-                + 2.0 * d * m * dx * s_th4
-                + dth5 * t_18606d
-                + dth1 * t_737b8f
-                + dth4 * t_5a72ba
-                - 2.0 * d * m * dy * c_th4;
-            let t_6c3a8a = 2.0 * m * (d * d) * s_th4 * c_th1;
-            let t_ea7b0f = 2.0 * m * (d * d) * c_th4 * s_th1;
-            let t_f5458e = dth4 * (t_ea7b0f - t_6c3a8a) + dth1 * (t_6c3a8a - t_ea7b0f);
-            let t_aba66f = m * (d * d) * c_th4 * s_th5;
-            let t_8efd48 = m * (d * d) * s_th4 * c_th5;
-            let t_f5e6e0 = dth4 * (t_aba66f - t_8efd48) + dth5 * (t_8efd48 - t_aba66f);
-            let t_193946 = 2.0 * m * (d * d) * s_th4 * c_th3;
-            let t_45d4f2 = 2.0 * m * (d * d) * c_th4 * s_th3;
-            let t_7e33ee = dth4 * (t_45d4f2 - t_193946) + dth3 * (t_193946 - t_45d4f2);
-            let t_f78b8e = 2.0 * m * (d * d) * s_th4 * c_th2;
-            let t_1a2fd3 = 2.0 * m * (d * d) * s_th2 * c_th4;
-            let t_57688b = dth4 * (t_1a2fd3 - t_f78b8e) + dth2 * (t_f78b8e - t_1a2fd3);
-            let t_836f10 = dth1 * (t_ea7b0f - t_6c3a8a)
-                + 2.0 * d * m * dy * s_th4
-                + dth3 * (t_45d4f2 - t_193946)
-                + dth2 * (t_1a2fd3 - t_f78b8e)
-                + dth5 * (t_aba66f - t_8efd48)
-                + 2.0 * d * m * dx * c_th4;
-            let t_5cfd41 = 2.0 * d * m * dth4 * dy * s_th4
-                + dth4 * t_836f10
-                + dth3 * dth4 * (t_45d4f2 - t_193946)
-                + dth1 * dth4 * (t_ea7b0f - t_6c3a8a)
-                + dth2 * dth4 * (t_1a2fd3 - t_f78b8e)
-                + 2.0 * d * m * dth4 * dx * c_th4
-                + dth4 * dth5 * (t_aba66f - t_8efd48);
-            let t_1fe53a = d_dth4
-                - ((t_a9e62d - t_f9db98 * inv_d) * t_371989
-                    + t_5a72ba * (t_265d4a - t_26f3e1 * inv_d)
-                    + (t_82ac3a - t_17f4fc * inv_d) * t_f5b38b
-                    + (t_845cd0 - t_026724) * t_18606d
-                    - t_737b8f * t_d216b2 * inv_d
-                    + ki * t_d826a4
-                    + kd * t_86d8ca
+            let t_d91158 = d
+                * (2.0 * dth4 * s_th4
+                    + 4.0 * dth2 * s_th2
+                    + dth5 * s_th5
+                    + 3.0 * dth3 * s_th3
+                    + 5.0 * dth1 * s_th1)
+                + 6.0 * dx;
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_2aaed9 =
+                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
+            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
+            let t_93b47d =
+                dth3 * (c_th3 * s_th1 - s_th3 * c_th1) + dth1 * (s_th3 * c_th1 - c_th3 * s_th1);
+            let t_09f138 =
+                dth3 * (s_th2 * c_th3 - s_th3 * c_th2) + dth2 * (s_th3 * c_th2 - s_th2 * c_th3);
+            let t_700af9 =
+                d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
+            let t_4f1105 =
+                dth4 * (s_th2 * c_th4 - s_th4 * c_th2) + dth2 * (s_th4 * c_th2 - s_th2 * c_th4);
+            let t_4d201b =
+                dth3 * (s_th4 * c_th3 - c_th4 * s_th3) + dth4 * (c_th4 * s_th3 - s_th4 * c_th3);
+            let t_b1c000 =
+                dth4 * (c_th4 * s_th1 - s_th4 * c_th1) + dth1 * (s_th4 * c_th1 - c_th4 * s_th1);
+            let t_bb39fc = d * (dth2 * t_4f1105 + dth3 * t_4d201b + dth1 * t_b1c000)
+                + dth4 * (dx * c_th4 + dy * s_th4);
+            let t_37c691 =
+                t_3429d4 - (t_dc7f48 * t_6e8c5f + t_1c8951 * (t_0cb26f - t_dc7f48 * t_77c205));
+            let t_033118 = t_6da001 * (t_6e8c5f - t_1c8951 * t_77c205)
+                + t_1c8951 * t_700af9
+                + dth1 * t_7cac14 * t_37c691;
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
+            let t_ec4e1c =
+                t_2dc2d2 - (t_562c22 * (t_6e8c5f - t_1c8951 * t_77c205) + t_b87bdb * t_77c205);
+            let t_aa4771 = dy * s_th5 + dx * c_th5;
+            let t_299ab8 = s_th5 * c_th1 - c_th5 * s_th1;
+            let t_b9b8ab = c_th5 * s_th1 - s_th5 * c_th1;
+            let t_c1103d = dth1 * t_299ab8 + dth5 * t_b9b8ab;
+            let t_734f74 = s_th2 * c_th5 - s_th5 * c_th2;
+            let t_b8d702 = s_th5 * c_th2 - s_th2 * c_th5;
+            let t_6d1479 = dth5 * t_734f74 + dth2 * t_b8d702;
+            let t_609af0 = c_th4 * s_th5 - s_th4 * c_th5;
+            let t_278488 = s_th4 * c_th5 - c_th4 * s_th5;
+            let t_c6cc23 = dth4 * t_609af0 + dth5 * t_278488;
+            let t_e96fcf = c_th3 * s_th5 - c_th5 * s_th3;
+            let t_a7427b = c_th5 * s_th3 - c_th3 * s_th5;
+            let t_499246 = dth3 * t_e96fcf + dth5 * t_a7427b;
+            let t_cb5e10 = dth5 * t_aa4771
+                + d * (dth1 * t_c1103d + dth2 * t_6d1479 + dth4 * t_c6cc23 + dth3 * t_499246);
+            let t_4cacbd = t_ac7e29
+                - (t_b87bdb * (t_0cb26f - t_dc7f48 * t_77c205)
+                    + t_562c22 * t_37c691
+                    + t_2dc2d2 * t_dc7f48);
+            let t_7ad416 = t_6da001 * t_ec4e1c
+                + t_562c22 * t_bb39fc
+                + t_700af9 * (t_b87bdb - t_562c22 * t_1c8951)
+                + dth1 * t_7cac14 * t_4cacbd;
+            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
+            let t_bc34ca = 6.0 * z_dx
+                + d * (3.0 * z_dth3 * s_th3
+                    + 4.0 * z_dth2 * s_th2
+                    + 2.0 * z_dth4 * s_th4
+                    + z_dth5 * s_th5
+                    + 5.0 * z_dth1 * s_th1);
+            let t_5fdada = m
+                * (d * d
+                    * (z_dth3 * t_18a733
+                        + z_dth1 * t_d7e174
+                        + z_dth5 * t_2dc2d2
+                        + z_dth4 * t_d2b908)
+                    + d * (4.0 * z_dx * s_th2 - 4.0 * z_dy * c_th2))
+                + z_dth2 * t_684649;
+            let t_407fea = 3.0 * s_th3 * c_th2;
+            let t_473a96 = 3.0 * s_th2 * c_th3;
+            let t_933eab = 4.0 * s_th2 * c_th1;
+            let t_f5154e = 4.0 * s_th1 * c_th2;
+            let t_958502 = 2.0 * s_th2 * c_th4;
+            let t_95394a = 2.0 * s_th4 * c_th2;
+            let t_469dad = dth3 * (t_407fea - t_473a96)
+                + dth1 * (t_f5154e - t_933eab)
+                + dth4 * (t_95394a - t_958502)
+                + dth5 * t_b8d702;
+            let t_aa359e = 4.0 * dy * s_th2 + 4.0 * dx * c_th2;
+            let t_b76e42 = 2.0 * (d * d) * t_469dad + 2.0 * d * t_aa359e;
+            let t_6a4a56 = dth2 * (t_407fea - t_473a96) + dth3 * (t_473a96 - t_407fea);
+            let t_e7e7a6 = dth2 * (t_f5154e - t_933eab) + dth1 * (t_933eab - t_f5154e);
+            let t_6406df = dth4 * (t_958502 - t_95394a) + dth2 * (t_95394a - t_958502);
+            let t_b3f5cd = dth2 * t_684649
+                + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
+                    + d * d
+                        * (dth4 * t_d2b908 + dth3 * t_18a733 + dth5 * t_2dc2d2 + dth1 * t_d7e174));
+            let t_40b8bc = d_dth2
+                - (ki * t_5fdada
+                    + ((t_8871a3 - t_6da001) * t_684649 * inv_d
+                        + d * m
+                            * (t_18a733 * (t_44214e - t_700af9)
+                                + t_2dc2d2 * (t_7ad416 - t_cb5e10)
+                                + (t_033118 - t_bb39fc) * t_d2b908
+                                - dth1 * t_7cac14 * t_d7e174))
                     + 0.5
-                        * (4.0 * d * m * dth4 * dx * c_th4
-                            + 2.0 * dth1 * t_f5458e
-                            + 2.0 * dth5 * t_f5e6e0
-                            + 2.0 * dth3 * t_7e33ee
-                            + 4.0 * d * m * dth4 * dy * s_th4
-                            + 2.0 * dth2 * t_57688b
-                            - t_5cfd41)
-                    + kp * s_th4);
-            let t_48364b = 3.0 * m * (d * d) * s_th2 * c_th3;
-            let t_ad2976 = 3.0 * m * (d * d) * s_th3 * c_th2;
-            let t_8e06cb = dth3 * (t_48364b - t_ad2976) + dth2 * (t_ad2976 - t_48364b);
-            let t_4b7f0d = 3.0 * m * (d * d) * s_th3 * c_th1;
-            let t_740575 = 3.0 * m * (d * d) * c_th3 * s_th1;
-            let t_031862 = dth1 * (t_4b7f0d - t_740575) + dth3 * (t_740575 - t_4b7f0d);
-            let t_330377 = m * (d * d) * c_th5 * s_th3;
-            let t_ba0385 = m * (d * d) * c_th3 * s_th5;
-            let t_2a853c = dth5 * (t_ba0385 - t_330377)
-                + dth4 * (t_193946 - t_45d4f2)
-                + dth2 * (t_48364b - t_ad2976)
-                + 3.0 * d * m * dy * s_th3
-                + dth1 * (t_740575 - t_4b7f0d)
-                + 3.0 * d * m * dx * c_th3;
-            let t_aa59a8 = 3.0 * d * m * dth3 * dy * s_th3
-                + dth3 * dth4 * (t_193946 - t_45d4f2)
-                + dth3 * dth5 * (t_ba0385 - t_330377)
-                + 3.0 * d * m * dth3 * dx * c_th3
-                + dth2 * dth3 * (t_48364b - t_ad2976)
-                + dth1 * dth3 * (t_740575 - t_4b7f0d)
-                + dth3 * t_2a853c;
-            let t_3260b4 = dth3 * (t_ba0385 - t_330377) + dth5 * (t_330377 - t_ba0385);
-            let t_bb9b4f = dth1 * t_aabb0e
-                + dth5 * t_17f952
-                + dth4 * t_f5b38b
-                + dth3 * t_7dea4c
-                + 3.0 * d * m * dx * s_th3
-                + dth2 * t_f6eef1
-                - 3.0 * d * m * dy * c_th3;
-            let t_d502ed = z_dth4 * t_f5b38b
-                + z_dth5 * t_17f952
-                + z_dth2 * t_f6eef1
-                + z_dth3 * t_7dea4c
-                + 3.0 * d * m * z_dx * s_th3
-                + z_dth1 * t_aabb0e
-                - 3.0 * d * m * z_dy * c_th3;
-            let t_898056 = d_dth3
-                - (0.5
-                    * (2.0 * dth2 * t_8e06cb
-                        + 6.0 * d * m * dth3 * dy * s_th3
-                        + 2.0 * dth1 * t_031862
-                        + 2.0 * dth4 * t_7e33ee
-                        + 6.0 * d * m * dth3 * dx * c_th3
-                        + 2.0 * dth5 * t_3260b4
-                        - t_aa59a8)
-                    + kp * s_th3
-                    + kd * t_bb9b4f
-                    + ki * t_d502ed
-                    + ((t_265d4a - t_26f3e1 * inv_d) * t_f5b38b
-                        + (t_a9e62d - t_f9db98 * inv_d) * t_f6eef1
-                        + (t_82ac3a - t_17f4fc * inv_d) * t_7dea4c
-                        + (t_845cd0 - t_026724) * t_17f952
-                        - t_d216b2 * t_aabb0e * inv_d));
-            let t_6b14fa = 5.0 * d * m * z_dth1 * s_th1
-                + d * m * z_dth5 * s_th5
-                + 2.0 * d * m * z_dth4 * s_th4
-                + 6.0 * m * z_dx
-                + 3.0 * d * m * z_dth3 * s_th3
-                + 4.0 * d * m * z_dth2 * s_th2;
-            let t_dfac48 = d * m * dx * s_th5
-                + dth2 * t_7ed03a
-                + dth3 * t_17f952
-                + dth5 * t_6154fb
-                + dth1 * t_db889f
-                + dth4 * t_18606d
-                - d * m * dy * c_th5;
-            let t_714ad9 = m * (d * d) * s_th5 * c_th2;
-            let t_8b12b4 = m * (d * d) * s_th2 * c_th5;
-            let t_1ec92d = dth2 * (t_714ad9 - t_8b12b4) + dth5 * (t_8b12b4 - t_714ad9);
-            let t_15e81d = m * (d * d) * c_th5 * s_th1;
-            let t_3fefdc = m * (d * d) * s_th5 * c_th1;
-            let t_d09b75 = dth1 * (t_3fefdc - t_15e81d) + dth5 * (t_15e81d - t_3fefdc);
-            let t_4efc56 = dth4 * (t_8efd48 - t_aba66f)
-                + dth1 * (t_15e81d - t_3fefdc)
-                + dth2 * (t_8b12b4 - t_714ad9)
-                + d * m * dy * s_th5
-                + dth3 * (t_330377 - t_ba0385)
-                + d * m * dx * c_th5;
-            let t_3b02c2 = dth1 * dth5 * (t_15e81d - t_3fefdc)
-                + dth4 * dth5 * (t_8efd48 - t_aba66f)
-                + d * m * dth5 * dx * c_th5
-                + dth2 * dth5 * (t_8b12b4 - t_714ad9)
-                + dth3 * dth5 * (t_330377 - t_ba0385)
-                + d * m * dth5 * dy * s_th5
-                + dth5 * t_4efc56;
-            let t_a3352a = z_dth3 * t_17f952
-                + z_dth4 * t_18606d
-                + z_dth1 * t_db889f
-                + z_dth2 * t_7ed03a
-                + z_dth5 * t_6154fb
-                + d * m * z_dx * s_th5
-                - d * m * z_dy * c_th5;
-            let t_2ca0cd = d_dth5
-                - (kd * t_dfac48
-                    + 0.5
-                        * (2.0 * dth3 * t_3260b4
-                            + 2.0 * dth4 * t_f5e6e0
-                            + 2.0 * d * m * dth5 * dy * s_th5
-                            + 2.0 * dth2 * t_1ec92d
-                            + 2.0 * dth1 * t_d09b75
-                            + 2.0 * d * m * dth5 * dx * c_th5
-                            - t_3b02c2)
-                    + kp * s_th5
-                    + ki * t_a3352a
-                    + ((t_265d4a - t_26f3e1 * inv_d) * t_18606d
-                        + t_7ed03a * (t_a9e62d - t_f9db98 * inv_d)
-                        + t_6154fb * (t_845cd0 - t_026724)
-                        + (t_82ac3a - t_17f4fc * inv_d) * t_17f952
-                        - t_d216b2 * t_db889f * inv_d));
-            let t_8596fe = z_dth3 * t_f6eef1
-                + z_dth1 * t_f49380
-                + 4.0 * d * m * z_dx * s_th2
-                + z_dth5 * t_7ed03a
-                + z_dth2 * t_684649
-                + z_dth4 * t_371989
-                - 4.0 * d * m * z_dy * c_th2;
-            let t_e5e5f6 = 4.0 * m * (d * d) * s_th1 * c_th2;
-            let t_2bba1a = 4.0 * m * (d * d) * s_th2 * c_th1;
-            let t_e828c3 = dth2 * (t_e5e5f6 - t_2bba1a) + dth1 * (t_2bba1a - t_e5e5f6);
-            let t_4e8912 = dth1 * (t_e5e5f6 - t_2bba1a)
-                + 4.0 * d * m * dy * s_th2
-                + dth3 * (t_ad2976 - t_48364b)
-                + dth4 * (t_f78b8e - t_1a2fd3)
-                + 4.0 * d * m * dx * c_th2
-                + dth5 * (t_714ad9 - t_8b12b4);
-            let t_77b574 = dth2 * dth5 * (t_714ad9 - t_8b12b4)
-                + 4.0 * d * m * dth2 * dy * s_th2
-                + dth2 * t_4e8912
-                + dth2 * dth4 * (t_f78b8e - t_1a2fd3)
-                + 4.0 * d * m * dth2 * dx * c_th2
-                + dth2 * dth3 * (t_ad2976 - t_48364b)
-                + dth1 * dth2 * (t_e5e5f6 - t_2bba1a);
-            let t_18b16d = 4.0 * d * m * dx * s_th2
-                + dth5 * t_7ed03a
-                + dth3 * t_f6eef1
-                + dth2 * t_684649
-                + dth1 * t_f49380
-                + dth4 * t_371989
-                - 4.0 * d * m * dy * c_th2;
-            let t_577ab0 = d_dth2
-                - ((t_265d4a - t_26f3e1 * inv_d) * t_371989
-                    + t_684649 * (t_a9e62d - t_f9db98 * inv_d)
-                    + (t_845cd0 - t_026724) * t_7ed03a
-                    + (t_82ac3a - t_17f4fc * inv_d) * t_f6eef1
-                    - t_f49380 * t_d216b2 * inv_d
-                    + ki * t_8596fe
+                        * m
+                        * (dth2 * (d * (8.0 * dx * c_th2 + 8.0 * dy * s_th2) - t_b76e42)
+                            + d * d
+                                * (2.0 * dth3 * t_6a4a56
+                                    + 2.0 * dth1 * t_e7e7a6
+                                    + 2.0 * dth5 * t_6d1479
+                                    + 2.0 * dth4 * t_6406df))
                     + kp * s_th2
+                    + kd * t_b3f5cd);
+            let t_f9aa00 = 2.0 * s_th4 * c_th3;
+            let t_e5db2f = 2.0 * c_th4 * s_th3;
+            let t_af85d6 = 3.0 * s_th3 * c_th1;
+            let t_a8f548 = 3.0 * c_th3 * s_th1;
+            let t_3e6231 = dth4 * (t_f9aa00 - t_e5db2f)
+                + dth2 * (t_473a96 - t_407fea)
+                + dth1 * (t_a8f548 - t_af85d6)
+                + dth5 * t_e96fcf;
+            let t_ee6fcd = 3.0 * dx * c_th3 + 3.0 * dy * s_th3;
+            let t_82b1ac = 2.0 * (d * d) * t_3e6231 + 2.0 * d * t_ee6fcd;
+            let t_d19a9f = dth1 * (t_af85d6 - t_a8f548) + dth3 * (t_a8f548 - t_af85d6);
+            let t_0fd1e0 = dth4 * (t_e5db2f - t_f9aa00) + dth3 * (t_f9aa00 - t_e5db2f);
+            let t_9e2230 = dth3 * t_7dea4c
+                + m * (d * (3.0 * dx * s_th3 - 3.0 * dy * c_th3)
+                    + d * d
+                        * (dth5 * t_b87bdb + dth1 * t_dcdea1 + dth2 * t_18a733 + dth4 * t_b5cb68));
+            let t_cf4e8e = m
+                * (d * (3.0 * z_dx * s_th3 - 3.0 * z_dy * c_th3)
+                    + d * d
+                        * (z_dth4 * t_b5cb68
+                            + z_dth2 * t_18a733
+                            + z_dth5 * t_b87bdb
+                            + z_dth1 * t_dcdea1))
+                + z_dth3 * t_7dea4c;
+            let t_9af1b4 = d_dth3
+                - (kp * s_th3
                     + 0.5
-                        * (2.0 * dth3 * t_8e06cb
-                            + 2.0 * dth1 * t_e828c3
-                            + 8.0 * d * m * dth2 * dx * c_th2
-                            + 8.0 * d * m * dth2 * dy * s_th2
-                            + 2.0 * dth5 * t_1ec92d
-                            + 2.0 * dth4 * t_57688b
-                            - t_77b574)
-                    + kd * t_18b16d);
-            let t_18ef9f = z_dth1 * t_b966cf
-                + z_dth4 * t_737b8f
-                + z_dth2 * t_f49380
-                + z_dth5 * t_db889f
-                + z_dth3 * t_aabb0e
-                + 5.0 * d * m * z_dx * s_th1
-                - 5.0 * d * m * z_dy * c_th1;
-            let t_eb7658 = dth2 * t_f49380
-                + dth4 * t_737b8f
-                + dth5 * t_db889f
-                + 5.0 * d * m * dx * s_th1
-                + dth1 * t_b966cf
-                + dth3 * t_aabb0e
-                - 5.0 * d * m * dy * c_th1;
-            let t_555738 = dth2 * (t_2bba1a - t_e5e5f6)
-                + dth3 * (t_4b7f0d - t_740575)
-                + 5.0 * d * m * dy * s_th1
-                + dth5 * (t_3fefdc - t_15e81d)
-                + 5.0 * d * m * dx * c_th1
-                + dth4 * (t_6c3a8a - t_ea7b0f);
-            let t_a5590d = 5.0 * d * m * dth1 * dy * s_th1
-                + 5.0 * d * m * dth1 * dx * c_th1
-                + dth1 * dth2 * (t_2bba1a - t_e5e5f6)
-                + dth1 * dth5 * (t_3fefdc - t_15e81d)
-                + dth1 * dth4 * (t_6c3a8a - t_ea7b0f)
-                + dth1 * t_555738
-                + dth1 * dth3 * (t_4b7f0d - t_740575);
-            let t_9418dc = d_dth1
-                - (t_737b8f * (t_265d4a - t_26f3e1 * inv_d)
-                    + (t_82ac3a - t_17f4fc * inv_d) * t_aabb0e
-                    + (t_845cd0 - t_026724) * t_db889f
-                    + t_f49380 * (t_a9e62d - t_f9db98 * inv_d)
-                    - t_d216b2 * t_b966cf * inv_d
-                    + ki * t_18ef9f
-                    + kd * t_eb7658
-                    + kp * s_th1
+                        * m
+                        * (dth3 * (d * (6.0 * dy * s_th3 + 6.0 * dx * c_th3) - t_82b1ac)
+                            + d * d
+                                * (2.0 * dth1 * t_d19a9f
+                                    + 2.0 * dth4 * t_0fd1e0
+                                    + 2.0 * dth2 * t_6a4a56
+                                    + 2.0 * dth5 * t_499246))
+                    + kd * t_9e2230
+                    + (d * m
+                        * (t_b5cb68 * (t_033118 - t_bb39fc)
+                            + t_b87bdb * (t_7ad416 - t_cb5e10)
+                            + (t_8871a3 - t_6da001) * t_18a733
+                            - dth1 * t_7cac14 * t_dcdea1)
+                        + t_7dea4c * (t_44214e - t_700af9) * inv_d)
+                    + ki * t_cf4e8e);
+            let t_511977 = dth4 * t_278488 + dth3 * t_a7427b + dth2 * t_734f74 + dth1 * t_b9b8ab;
+            let t_58c0f2 = 2.0 * (d * d) * t_511977 + 2.0 * d * t_aa4771;
+            let t_1bf092 = m
+                * (d * d * (dth3 * t_b87bdb + dth2 * t_2dc2d2 + dth1 * t_ac7e29 + dth4 * t_562c22)
+                    + d * (dx * s_th5 - dy * c_th5))
+                + dth5 * t_6154fb;
+            let t_3ed59d = m
+                * (d * (z_dx * s_th5 - z_dy * c_th5)
+                    + d * d
+                        * (z_dth4 * t_562c22
+                            + z_dth2 * t_2dc2d2
+                            + z_dth3 * t_b87bdb
+                            + z_dth1 * t_ac7e29))
+                + z_dth5 * t_6154fb;
+            let t_4c94b6 = d_dth5
+                - (kp * s_th5
                     + 0.5
-                        * (10.0 * d * m * dth1 * dy * s_th1
-                            + 2.0 * dth5 * t_d09b75
-                            + 2.0 * dth3 * t_031862
-                            + 2.0 * dth2 * t_e828c3
-                            + 10.0 * d * m * dth1 * dx * c_th1
-                            + 2.0 * dth4 * t_f5458e
-                            - t_a5590d));
-            let t_ac4cd4 = 6.0 * m * dy
-                - (2.0 * d * m * dth4 * c_th4
-                    + d * m * dth5 * c_th5
-                    + 5.0 * d * m * dth1 * c_th1
-                    + 3.0 * d * m * dth3 * c_th3
-                    + 4.0 * d * m * dth2 * c_th2);
-            let t_455d22 = 6.0 * m * z_dy
-                - (5.0 * d * m * z_dth1 * c_th1
-                    + 2.0 * d * m * z_dth4 * c_th4
-                    + d * m * z_dth5 * c_th5
-                    + 4.0 * d * m * z_dth2 * c_th2
-                    + 3.0 * d * m * z_dth3 * c_th3);
+                        * m
+                        * (d * d
+                            * (2.0 * dth2 * t_6d1479
+                                + 2.0 * dth3 * t_499246
+                                + 2.0 * dth1 * t_c1103d
+                                + 2.0 * dth4 * t_c6cc23)
+                            + dth5 * (d * (2.0 * dy * s_th5 + 2.0 * dx * c_th5) - t_58c0f2))
+                    + (t_6154fb * (t_7ad416 - t_cb5e10) * inv_d
+                        + d * m
+                            * (t_b87bdb * (t_44214e - t_700af9)
+                                + t_562c22 * (t_033118 - t_bb39fc)
+                                + (t_8871a3 - t_6da001) * t_2dc2d2
+                                - dth1 * t_ac7e29 * t_7cac14))
+                    + kd * t_1bf092
+                    + ki * t_3ed59d);
+            let t_23501c = m
+                * (d * (2.0 * z_dx * s_th4 - 2.0 * z_dy * c_th4)
+                    + d * d
+                        * (z_dth3 * t_b5cb68
+                            + z_dth1 * t_c08063
+                            + z_dth5 * t_562c22
+                            + z_dth2 * t_d2b908))
+                + z_dth4 * t_5a72ba;
+            let t_9950d4 = m
+                * (d * d * (dth3 * t_b5cb68 + dth2 * t_d2b908 + dth1 * t_c08063 + dth5 * t_562c22)
+                    + d * (2.0 * dx * s_th4 - 2.0 * dy * c_th4))
+                + dth4 * t_5a72ba;
+            let t_cfd769 = 2.0 * s_th4 * c_th1;
+            let t_1e9217 = 2.0 * c_th4 * s_th1;
+            let t_fb0f08 = dth1 * (t_cfd769 - t_1e9217) + dth4 * (t_1e9217 - t_cfd769);
+            let t_c648bc = 2.0 * dy * s_th4 + 2.0 * dx * c_th4;
+            let t_2afa47 = dth3 * (t_e5db2f - t_f9aa00)
+                + dth5 * t_609af0
+                + dth2 * (t_958502 - t_95394a)
+                + dth1 * (t_1e9217 - t_cfd769);
+            let t_e6011a = 2.0 * d * t_c648bc + 2.0 * (d * d) * t_2afa47;
+            let t_2019a2 = d_dth4
+                - (ki * t_23501c
+                    + kd * t_9950d4
+                    + kp * s_th4
+                    + 0.5
+                        * m
+                        * (d * d
+                            * (2.0 * dth5 * t_c6cc23
+                                + 2.0 * dth2 * t_6406df
+                                + 2.0 * dth3 * t_0fd1e0
+                                + 2.0 * dth1 * t_fb0f08)
+                            + dth4 * (d * (4.0 * dy * s_th4 + 4.0 * dx * c_th4) - t_e6011a))
+                    + (d * m
+                        * (t_562c22 * (t_7ad416 - t_cb5e10)
+                            + (t_8871a3 - t_6da001) * t_d2b908
+                            + t_b5cb68 * (t_44214e - t_700af9)
+                            - dth1 * t_c08063 * t_7cac14)
+                        + t_5a72ba * (t_033118 - t_bb39fc) * inv_d));
+            let t_365652 = m
+                * (d * d
+                    * (z_dth2 * t_d7e174
+                        + z_dth4 * t_c08063
+                        + z_dth5 * t_ac7e29
+                        + z_dth3 * t_dcdea1)
+                    + d * (5.0 * z_dx * s_th1 - 5.0 * z_dy * c_th1))
+                + z_dth1 * t_b966cf;
+            let t_d47272 = m
+                * (d * (5.0 * dx * s_th1 - 5.0 * dy * c_th1)
+                    + d * d
+                        * (dth2 * t_d7e174 + dth5 * t_ac7e29 + dth4 * t_c08063 + dth3 * t_dcdea1))
+                + dth1 * t_b966cf;
+            let t_61530b = dth4 * (t_cfd769 - t_1e9217)
+                + dth3 * (t_af85d6 - t_a8f548)
+                + dth2 * (t_933eab - t_f5154e)
+                + dth5 * t_299ab8;
+            let t_009b9f = 5.0 * dy * s_th1 + 5.0 * dx * c_th1;
+            let t_149941 = 2.0 * (d * d) * t_61530b + 2.0 * d * t_009b9f;
+            let t_415cdc = d_dth1
+                - (ki * t_365652
+                    + (d * m
+                        * (t_dcdea1 * (t_44214e - t_700af9)
+                            + t_ac7e29 * (t_7ad416 - t_cb5e10)
+                            + (t_8871a3 - t_6da001) * t_d7e174
+                            + t_c08063 * (t_033118 - t_bb39fc))
+                        - dth1 * t_7cac14 * t_b966cf * inv_d)
+                    + kd * t_d47272
+                    + 0.5
+                        * m
+                        * (d * d
+                            * (2.0 * dth2 * t_e7e7a6
+                                + 2.0 * dth4 * t_fb0f08
+                                + 2.0 * dth5 * t_c1103d
+                                + 2.0 * dth3 * t_d19a9f)
+                            + dth1 * (d * (10.0 * dx * c_th1 + 10.0 * dy * s_th1) - t_149941))
+                    + kp * s_th1);
+            let t_438bf7 = 6.0 * dy
+                + d * -(dth5 * c_th5
+                    + 4.0 * dth2 * c_th2
+                    + 3.0 * dth3 * c_th3
+                    + 2.0 * dth4 * c_th4
+                    + 5.0 * dth1 * c_th1);
+            let t_1eb9ee = d * -(2.0 * z_dth4 * c_th4
+                + 4.0 * z_dth2 * c_th2
+                + 3.0 * z_dth3 * c_th3
+                + 5.0 * z_dth1 * c_th1
+                + z_dth5 * c_th5)
+                + 6.0 * z_dy;
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx - (kd * t_72710c
-                        + t_1fe53a * t_56dd09 * inv_d
+                    d_dx + m * -(kd * t_d91158
+                        + (2.0 * s_th4 * (t_033118 - t_bb39fc)
+                            + 4.0 * s_th2 * (t_8871a3 - t_6da001)
+                            + s_th5 * (t_7ad416 - t_cb5e10)
+                            + 3.0 * s_th3 * (t_44214e - t_700af9)
+                            - 5.0 * dth1 * s_th1 * t_7cac14)
+                        + ki * t_bc34ca
                         + 0.5
-                            * (8.0 * d * m * (dth2 * dth2) * c_th2
-                                + 6.0 * d * m * (dth3 * dth3) * c_th3
-                                + 10.0 * d * m * (dth1 * dth1) * c_th1
-                                + 4.0 * d * m * (dth4 * dth4) * c_th4
-                                + 2.0 * d * m * (dth5 * dth5) * c_th5)
-                        + t_34285d * t_898056 * inv_d
-                        + (3.0 * d * m * s_th3 * (t_82ac3a - t_17f4fc * inv_d)
-                            + 4.0 * d * m * s_th2 * (t_a9e62d - t_f9db98 * inv_d)
-                            + d * m * s_th5 * (t_845cd0 - t_026724)
-                            + 2.0 * d * m * s_th4 * (t_265d4a - t_26f3e1 * inv_d)
-                            - 5.0 * m * s_th1 * t_d216b2)
-                        + ki * t_6b14fa
-                        + t_05f82b * t_2ca0cd * inv_d
-                        + t_3e2f4a * t_577ab0 * inv_d
-                        + kp * x
-                        + s_th1 * t_9418dc * inv_d),
-                    d_dy + c_th1 * t_9418dc * inv_d
-                        - (t_2ca0cd * t_a84bb0 * inv_d
-                            + 0.5
-                                * (8.0 * d * m * (dth2 * dth2) * s_th2
-                                    + 4.0 * d * m * (dth4 * dth4) * s_th4
-                                    + 2.0 * d * m * (dth5 * dth5) * s_th5
-                                    + 10.0 * d * m * (dth1 * dth1) * s_th1
-                                    + 6.0 * d * m * (dth3 * dth3) * s_th3)
-                            + kd * t_ac4cd4
-                            + ki * t_455d22
-                            + t_8a3e25 * t_577ab0 * inv_d
-                            + t_1fe53a * t_515e5f * inv_d
-                            + (5.0 * m * c_th1 * t_d216b2
-                                - (d * m * c_th5 * (t_845cd0 - t_026724)
-                                    + 4.0 * d * m * c_th2 * (t_a9e62d - t_f9db98 * inv_d)
-                                    + 2.0 * d * m * c_th4 * (t_265d4a - t_26f3e1 * inv_d)
-                                    + 3.0 * d * m * c_th3 * (t_82ac3a - t_17f4fc * inv_d)))
-                            + t_898056 * t_05b94c * inv_d
-                            + kp * y),
-                    d_dth0 - (ki * j * z_dth0 + kp * s_th0 + kd * j * dth0),
-                    -(dth0 * dx * c_th0 + dth0 * dy * s_th0),
+                            * d
+                            * (8.0 * (dth2 * dth2) * c_th2
+                                + 2.0 * (dth5 * dth5) * c_th5
+                                + 4.0 * (dth4 * dth4) * c_th4
+                                + 6.0 * (dth3 * dth3) * c_th3
+                                + 10.0 * (dth1 * dth1) * c_th1))
+                        + -((s_th2 - s_th1 * t_dc7f48) * t_40b8bc
+                            + t_f4c69f * t_9af1b4
+                            + t_4c94b6 * t_ec624a
+                            + t_2019a2 * t_832d87
+                            + s_th1 * t_415cdc)
+                            * inv_d
+                        - kp * x,
+                    d_dy + m * -(kd * t_438bf7
+                        + ki * t_1eb9ee
+                        + (5.0 * dth1 * c_th1 * t_7cac14
+                            - (4.0 * c_th2 * (t_8871a3 - t_6da001)
+                                + 2.0 * c_th4 * (t_033118 - t_bb39fc)
+                                + 3.0 * c_th3 * (t_44214e - t_700af9)
+                                + c_th5 * (t_7ad416 - t_cb5e10)))
+                        + 0.5
+                            * d
+                            * (6.0 * (dth3 * dth3) * s_th3
+                                + 2.0 * (dth5 * dth5) * s_th5
+                                + 8.0 * (dth2 * dth2) * s_th2
+                                + 10.0 * (dth1 * dth1) * s_th1
+                                + 4.0 * (dth4 * dth4) * s_th4))
+                        + (c_th1 * t_415cdc
+                            - (t_2019a2 * t_b27d10
+                                + t_655514 * t_9af1b4
+                                + t_40b8bc * (c_th1 * t_dc7f48 - c_th2)
+                                + t_4c94b6 * t_d68f2a))
+                            * inv_d
+                        - kp * y,
+                    d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
+                    -(dth0 * (dy * s_th0 + dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
-            let t_e86597 = z_dth1 * t_2c10e3
-                + z_dth3 * t_b445e4
-                + z_dth2 * t_3b3709
-                + dth4 * z_dy * s_th4
-                + dth4 * z_dx * c_th4;
-            let t_1cf01b =
-                z_dth2 * t_2e4019 + z_dth1 * t_9b409f + dth3 * z_dy * s_th3 + dth3 * z_dx * c_th3;
-            let t_b5e8f6 = z_dth1 * t_9c1276 + dth2 * z_dy * s_th2 + dth2 * z_dx * c_th2;
-            let t_275619 = dth1 * z_dx * c_th1 + dth1 * z_dy * s_th1;
-            let t_d603f1 = t_dc19ce * t_1cf01b / (d * d)
-                + t_b5e8f6 * t_b1f571 * inv_d
-                + t_228eba * t_275619 * inv_d;
-            let t_6727ba = t_58fe85 * t_275619 / (d * d);
-            let t_6e5d7a = t_74aec1 * t_275619 * inv_d + t_b5e8f6 * t_640e53 / (d * d);
-            let t_148c60 = (dth5 * z_dx * c_th5
-                + dth5 * z_dy * s_th5
-                + z_dth2 * t_087ebe
-                + z_dth4 * t_24b605
-                + z_dth1 * t_498015
-                + z_dth3 * t_6bf4bb)
-                * inv_d;
-            let t_9a90b9 = t_275619 * t_79a591 * inv_d
-                + t_d95da2 * t_1cf01b * inv_d
-                + t_b5e8f6 * t_07ac2b * inv_d
-                + t_0a2580 * t_e86597 / (d * d);
-            let t_66350a = 2.0 * d * m * dy * z_dth4 * s_th4;
-            let t_8653ea = 2.0 * d * m * dx * z_dth4 * c_th4;
-            let t_220c6d = z_dth2 * (t_1a2fd3 - t_f78b8e)
-                + 2.0 * d * m * z_dx * c_th4
-                + 2.0 * d * m * z_dy * s_th4
-                + z_dth3 * (t_45d4f2 - t_193946)
-                + z_dth1 * (t_ea7b0f - t_6c3a8a)
-                + z_dth5 * (t_aba66f - t_8efd48);
-            let t_acea72 = z_dth1 * (t_6c3a8a - t_ea7b0f) + z_dth4 * (t_ea7b0f - t_6c3a8a);
-            let t_d4cca4 = z_dth3 * (t_193946 - t_45d4f2) + z_dth4 * (t_45d4f2 - t_193946);
-            let t_de7a96 = z_dth2 * (t_f78b8e - t_1a2fd3) + z_dth4 * (t_1a2fd3 - t_f78b8e);
-            let t_7e957d = 2.0 * d * m * dth4 * z_dy * s_th4;
-            let t_1d7718 = z_dth4 * (t_aba66f - t_8efd48) + z_dth5 * (t_8efd48 - t_aba66f);
-            let t_5562d9 = 2.0 * d * m * dth4 * z_dx * c_th4;
-            let t_e8576d = s_th4
-                - (t_5a72ba * (t_d603f1 - t_e86597 * inv_d)
-                    + (t_6727ba - t_b5e8f6 * inv_d) * t_371989
-                    + (t_6e5d7a - t_1cf01b * inv_d) * t_f5b38b
-                    + (t_9a90b9 - t_148c60) * t_18606d
-                    - t_737b8f * t_275619 * inv_d
+            let t_3744d2 =
+                dth3 * (z_dy * s_th3 + z_dx * c_th3) + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
+            let t_573f89 = d * (z_dth2 * t_4f1105 + z_dth3 * t_4d201b + z_dth1 * t_b1c000)
+                + dth4 * (z_dx * c_th4 + z_dy * s_th4);
+            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
+            let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
+            let t_fdc2e7 = t_1c8951 * t_3744d2
+                + dth1 * t_37c691 * t_6528ef
+                + (t_6e8c5f - t_1c8951 * t_77c205) * t_39fac9;
+            let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
+            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
+            let t_fb457c = z_dy * s_th5 + z_dx * c_th5;
+            let t_550b58 = d
+                * (z_dth4 * t_c6cc23 + z_dth1 * t_c1103d + z_dth2 * t_6d1479 + z_dth3 * t_499246)
+                + dth5 * t_fb457c;
+            let t_cf3cea = t_ec4e1c * t_39fac9
+                + t_562c22 * t_573f89
+                + t_3744d2 * (t_b87bdb - t_562c22 * t_1c8951)
+                + dth1 * t_4cacbd * t_6528ef;
+            let t_b827fa = z_dth4 * (t_cfd769 - t_1e9217)
+                + z_dth5 * t_299ab8
+                + z_dth2 * (t_933eab - t_f5154e)
+                + z_dth3 * (t_af85d6 - t_a8f548);
+            let t_310147 = 5.0 * z_dx * c_th1 + 5.0 * z_dy * s_th1;
+            let t_d7d09b = d * d * t_b827fa + d * t_310147;
+            let t_9cb5b3 = d * t_009b9f + d * d * t_61530b;
+            let t_333247 = dth1 * t_d7d09b + z_dth1 * t_9cb5b3;
+            let t_4263af = z_dth1 * (t_933eab - t_f5154e) + z_dth2 * (t_f5154e - t_933eab);
+            let t_08ecf6 = z_dth1 * (t_af85d6 - t_a8f548) + z_dth3 * (t_a8f548 - t_af85d6);
+            let t_724211 = z_dth5 * t_b9b8ab + z_dth1 * t_299ab8;
+            let t_0286de = z_dth4 * (t_1e9217 - t_cfd769) + z_dth1 * (t_cfd769 - t_1e9217);
+            let t_6beae6 = s_th1
+                - (d * m
+                    * ((t_510c5d - t_39fac9) * t_d7e174
+                        + t_c08063 * (t_fdc2e7 - t_573f89)
+                        + t_ac7e29 * (t_cf3cea - t_550b58)
+                        + t_dcdea1 * (t_de2304 - t_3744d2))
+                    - dth1 * t_b966cf * t_6528ef * inv_d
                     + 0.5
-                        * (z_dth2 * t_57688b
-                            + dth1 * t_acea72
-                            + dth3 * t_d4cca4
-                            + dth2 * t_de7a96
-                            + t_66350a
-                            + t_8653ea
-                            + z_dth3 * t_7e33ee
-                            + t_7e957d
-                            + z_dth5 * t_f5e6e0
-                            + dth5 * t_1d7718
-                            + z_dth1 * t_f5458e
-                            + t_5562d9
-                            - (t_66350a
-                                + t_8653ea
-                                + dth4 * t_220c6d
-                                + dth5 * z_dth4 * (t_aba66f - t_8efd48)
-                                + dth3 * z_dth4 * (t_45d4f2 - t_193946)
-                                + dth1 * z_dth4 * (t_ea7b0f - t_6c3a8a)
-                                + dth2 * z_dth4 * (t_1a2fd3 - t_f78b8e))));
-            let t_f8a7d6 = 5.0 * d * m * dy * z_dth1 * s_th1;
-            let t_f1bf98 = z_dth1 * (t_3fefdc - t_15e81d) + z_dth5 * (t_15e81d - t_3fefdc);
-            let t_2294f7 = 5.0 * d * m * dx * z_dth1 * c_th1;
-            let t_7f47b6 = z_dth3 * (t_740575 - t_4b7f0d) + z_dth1 * (t_4b7f0d - t_740575);
-            let t_08515c = 5.0 * d * m * dth1 * z_dx * c_th1;
-            let t_b12688 = z_dth5 * (t_3fefdc - t_15e81d)
-                + 5.0 * d * m * z_dy * s_th1
-                + z_dth4 * (t_6c3a8a - t_ea7b0f)
-                + z_dth3 * (t_4b7f0d - t_740575)
-                + z_dth2 * (t_2bba1a - t_e5e5f6)
-                + 5.0 * d * m * z_dx * c_th1;
-            let t_e03bba = z_dth2 * (t_e5e5f6 - t_2bba1a) + z_dth1 * (t_2bba1a - t_e5e5f6);
-            let t_72b689 = 5.0 * d * m * dth1 * z_dy * s_th1;
-            let t_59a0d8 = s_th1
-                - (t_f49380 * (t_6727ba - t_b5e8f6 * inv_d)
-                    + t_737b8f * (t_d603f1 - t_e86597 * inv_d)
-                    + (t_6e5d7a - t_1cf01b * inv_d) * t_aabb0e
-                    + t_db889f * (t_9a90b9 - t_148c60)
-                    - t_b966cf * t_275619 * inv_d
+                        * m
+                        * (d * (z_dth1 * t_009b9f + dth1 * t_310147)
+                            + d * d
+                                * (z_dth2 * t_e7e7a6
+                                    + z_dth4 * t_fb0f08
+                                    + dth2 * t_4263af
+                                    + z_dth3 * t_d19a9f
+                                    + dth3 * t_08ecf6
+                                    + z_dth5 * t_c1103d
+                                    + dth5 * t_724211
+                                    + dth4 * t_0286de)
+                            - t_333247));
+            let t_692a6a = z_dth5 * t_734f74 + z_dth2 * t_b8d702;
+            let t_f1f334 = z_dth2 * (t_95394a - t_958502) + z_dth4 * (t_958502 - t_95394a);
+            let t_ebecfe = z_dth3 * (t_473a96 - t_407fea) + z_dth2 * (t_407fea - t_473a96);
+            let t_0a426e = 4.0 * z_dy * s_th2 + 4.0 * z_dx * c_th2;
+            let t_cc0da5 = z_dth3 * (t_407fea - t_473a96)
+                + z_dth4 * (t_95394a - t_958502)
+                + z_dth1 * (t_f5154e - t_933eab)
+                + z_dth5 * t_b8d702;
+            let t_a0de74 = d * t_0a426e + d * d * t_cc0da5;
+            let t_3238e3 = d * t_aa359e + d * d * t_469dad;
+            let t_90916d = dth2 * t_a0de74 + z_dth2 * t_3238e3;
+            let t_0e54f9 = s_th2
+                - (0.5
+                    * m
+                    * (d * d
+                        * (dth5 * t_692a6a
+                            + dth4 * t_f1f334
+                            + dth3 * t_ebecfe
+                            + dth1 * t_4263af
+                            + z_dth5 * t_6d1479
+                            + z_dth4 * t_6406df
+                            + z_dth1 * t_e7e7a6
+                            + z_dth3 * t_6a4a56)
+                        + d * (dth2 * t_0a426e + z_dth2 * t_aa359e)
+                        - t_90916d)
+                    + (d * m
+                        * ((t_fdc2e7 - t_573f89) * t_d2b908
+                            + t_18a733 * (t_de2304 - t_3744d2)
+                            + t_2dc2d2 * (t_cf3cea - t_550b58)
+                            - dth1 * t_d7e174 * t_6528ef)
+                        + t_684649 * (t_510c5d - t_39fac9) * inv_d));
+            let t_258a57 = z_dth5 * t_a7427b + z_dth3 * t_e96fcf;
+            let t_9fcbc3 = z_dth4 * t_609af0 + z_dth5 * t_278488;
+            let t_9434ec = d * d * t_511977 + d * t_aa4771;
+            let t_f805a4 =
+                z_dth2 * t_734f74 + z_dth4 * t_278488 + z_dth1 * t_b9b8ab + z_dth3 * t_a7427b;
+            let t_983cd6 = d * t_fb457c + d * d * t_f805a4;
+            let t_1639c1 = z_dth5 * t_9434ec + dth5 * t_983cd6;
+            let t_4b49e3 = s_th5
+                - (t_6154fb * (t_cf3cea - t_550b58) * inv_d
+                    + d * m
+                        * (t_562c22 * (t_fdc2e7 - t_573f89)
+                            + t_2dc2d2 * (t_510c5d - t_39fac9)
+                            + t_b87bdb * (t_de2304 - t_3744d2)
+                            - dth1 * t_ac7e29 * t_6528ef)
                     + 0.5
-                        * (t_f8a7d6
-                            + dth5 * t_f1bf98
-                            + z_dth4 * t_f5458e
-                            + t_2294f7
-                            + z_dth5 * t_d09b75
-                            + dth4 * t_acea72
-                            + dth3 * t_7f47b6
-                            + t_08515c
-                            + z_dth2 * t_e828c3
-                            + z_dth3 * t_031862
-                            + dth2 * t_e03bba
-                            + t_72b689
-                            - (t_f8a7d6
-                                + dth1 * t_b12688
-                                + dth2 * z_dth1 * (t_2bba1a - t_e5e5f6)
-                                + t_2294f7
-                                + dth4 * z_dth1 * (t_6c3a8a - t_ea7b0f)
-                                + dth3 * z_dth1 * (t_4b7f0d - t_740575)
-                                + dth5 * z_dth1 * (t_3fefdc - t_15e81d))));
-            let t_433289 = d * m * dth5 * z_dx * c_th5;
-            let t_5d1ff1 = d * m * dth5 * z_dy * s_th5;
-            let t_084750 = z_dth5 * (t_330377 - t_ba0385) + z_dth3 * (t_ba0385 - t_330377);
-            let t_554664 = z_dth5 * (t_8b12b4 - t_714ad9) + z_dth2 * (t_714ad9 - t_8b12b4);
-            let t_e2c0b8 = z_dth4 * (t_8efd48 - t_aba66f)
-                + z_dth2 * (t_8b12b4 - t_714ad9)
-                + d * m * z_dy * s_th5
-                + z_dth3 * (t_330377 - t_ba0385)
-                + d * m * z_dx * c_th5
-                + z_dth1 * (t_15e81d - t_3fefdc);
-            let t_e213dc = d * m * dx * z_dth5 * c_th5;
-            let t_740992 = d * m * dy * z_dth5 * s_th5;
-            let t_fbf793 = s_th5
-                - ((t_6e5d7a - t_1cf01b * inv_d) * t_17f952
-                    + t_7ed03a * (t_6727ba - t_b5e8f6 * inv_d)
-                    + (t_d603f1 - t_e86597 * inv_d) * t_18606d
-                    + t_6154fb * (t_9a90b9 - t_148c60)
-                    - t_db889f * t_275619 * inv_d
+                        * m
+                        * (d * d
+                            * (z_dth4 * t_c6cc23
+                                + dth2 * t_692a6a
+                                + dth1 * t_724211
+                                + z_dth1 * t_c1103d
+                                + dth3 * t_258a57
+                                + z_dth2 * t_6d1479
+                                + dth4 * t_9fcbc3
+                                + z_dth3 * t_499246)
+                            + d * (z_dth5 * t_aa4771 + dth5 * t_fb457c)
+                            - t_1639c1));
+            let t_94d48a = z_dth4 * (t_e5db2f - t_f9aa00) + z_dth3 * (t_f9aa00 - t_e5db2f);
+            let t_751ecb = 2.0 * z_dy * s_th4 + 2.0 * z_dx * c_th4;
+            let t_4f42e8 = d * d * t_2afa47 + d * t_c648bc;
+            let t_c9750b = z_dth5 * t_609af0
+                + z_dth2 * (t_958502 - t_95394a)
+                + z_dth1 * (t_1e9217 - t_cfd769)
+                + z_dth3 * (t_e5db2f - t_f9aa00);
+            let t_1c4e61 = d * d * t_c9750b + d * t_751ecb;
+            let t_3a4835 = z_dth4 * t_4f42e8 + dth4 * t_1c4e61;
+            let t_ef4b16 = s_th4
+                - (t_5a72ba * (t_fdc2e7 - t_573f89) * inv_d
+                    + d * m
+                        * (t_b5cb68 * (t_de2304 - t_3744d2)
+                            + t_562c22 * (t_cf3cea - t_550b58)
+                            + (t_510c5d - t_39fac9) * t_d2b908
+                            - dth1 * t_c08063 * t_6528ef)
                     + 0.5
-                        * (t_433289
-                            + t_5d1ff1
-                            + z_dth3 * t_3260b4
-                            + dth3 * t_084750
-                            + z_dth1 * t_d09b75
-                            + z_dth2 * t_1ec92d
-                            + dth2 * t_554664
-                            + t_e213dc
-                            + dth1 * t_f1bf98
-                            + t_740992
-                            + dth4 * t_1d7718
-                            + z_dth4 * t_f5e6e0
-                            - (dth5 * t_e2c0b8
-                                + dth2 * z_dth5 * (t_8b12b4 - t_714ad9)
-                                + dth1 * z_dth5 * (t_15e81d - t_3fefdc)
-                                + dth3 * z_dth5 * (t_330377 - t_ba0385)
-                                + dth4 * z_dth5 * (t_8efd48 - t_aba66f)
-                                + t_e213dc
-                                + t_740992)));
-            let t_506e67 = 4.0 * d * m * dx * z_dth2 * c_th2;
-            let t_d26edd = 4.0 * d * m * z_dy * s_th2
-                + 4.0 * d * m * z_dx * c_th2
-                + z_dth3 * (t_ad2976 - t_48364b)
-                + z_dth4 * (t_f78b8e - t_1a2fd3)
-                + z_dth1 * (t_e5e5f6 - t_2bba1a)
-                + z_dth5 * (t_714ad9 - t_8b12b4);
-            let t_27395b = 4.0 * d * m * dy * z_dth2 * s_th2;
-            let t_02b242 = 4.0 * d * m * dth2 * z_dx * c_th2;
-            let t_497a60 = z_dth3 * (t_48364b - t_ad2976) + z_dth2 * (t_ad2976 - t_48364b);
-            let t_d8c71c = 4.0 * d * m * dth2 * z_dy * s_th2;
-            let t_a9dba1 = s_th2
-                - (t_7ed03a * (t_9a90b9 - t_148c60)
-                    + (t_d603f1 - t_e86597 * inv_d) * t_371989
-                    + t_684649 * (t_6727ba - t_b5e8f6 * inv_d)
-                    + (t_6e5d7a - t_1cf01b * inv_d) * t_f6eef1
-                    - t_f49380 * t_275619 * inv_d
+                        * m
+                        * (d * d
+                            * (z_dth1 * t_fb0f08
+                                + z_dth5 * t_c6cc23
+                                + z_dth3 * t_0fd1e0
+                                + dth5 * t_9fcbc3
+                                + dth1 * t_0286de
+                                + dth2 * t_f1f334
+                                + dth3 * t_94d48a
+                                + z_dth2 * t_6406df)
+                            + d * (z_dth4 * t_c648bc + dth4 * t_751ecb)
+                            - t_3a4835));
+            let t_98baeb = 3.0 * z_dy * s_th3 + 3.0 * z_dx * c_th3;
+            let t_932506 = z_dth2 * (t_473a96 - t_407fea)
+                + z_dth5 * t_e96fcf
+                + z_dth4 * (t_f9aa00 - t_e5db2f)
+                + z_dth1 * (t_a8f548 - t_af85d6);
+            let t_5f7a20 = d * d * t_932506 + d * t_98baeb;
+            let t_ec27dd = d * d * t_3e6231 + d * t_ee6fcd;
+            let t_798d6c = dth3 * t_5f7a20 + z_dth3 * t_ec27dd;
+            let t_ace24d = s_th3
+                - (t_7dea4c * (t_de2304 - t_3744d2) * inv_d
+                    + d * m
+                        * (t_b87bdb * (t_cf3cea - t_550b58)
+                            + t_b5cb68 * (t_fdc2e7 - t_573f89)
+                            + (t_510c5d - t_39fac9) * t_18a733
+                            - dth1 * t_dcdea1 * t_6528ef)
                     + 0.5
-                        * (t_02b242
-                            + dth3 * t_497a60
-                            + z_dth1 * t_e828c3
-                            + dth4 * t_de7a96
-                            + z_dth5 * t_1ec92d
-                            + z_dth4 * t_57688b
-                            + t_506e67
-                            + z_dth3 * t_8e06cb
-                            + t_d8c71c
-                            + dth5 * t_554664
-                            + dth1 * t_e03bba
-                            + t_27395b
-                            - (dth3 * z_dth2 * (t_ad2976 - t_48364b)
-                                + dth4 * z_dth2 * (t_f78b8e - t_1a2fd3)
-                                + dth5 * z_dth2 * (t_714ad9 - t_8b12b4)
-                                + t_506e67
-                                + dth1 * z_dth2 * (t_e5e5f6 - t_2bba1a)
-                                + dth2 * t_d26edd
-                                + t_27395b)));
-            let t_5df488 = 3.0 * d * m * dth3 * z_dx * c_th3;
-            let t_c038ac = 3.0 * d * m * dth3 * z_dy * s_th3;
-            let t_535e90 = z_dth1 * (t_740575 - t_4b7f0d)
-                + z_dth4 * (t_193946 - t_45d4f2)
-                + 3.0 * d * m * z_dx * c_th3
-                + 3.0 * d * m * z_dy * s_th3
-                + z_dth5 * (t_ba0385 - t_330377)
-                + z_dth2 * (t_48364b - t_ad2976);
-            let t_0689bc = 3.0 * d * m * dx * z_dth3 * c_th3;
-            let t_d32a17 = 3.0 * d * m * dy * z_dth3 * s_th3;
-            let t_590fe0 = s_th3
-                - (t_17f952 * (t_9a90b9 - t_148c60)
-                    + (t_6727ba - t_b5e8f6 * inv_d) * t_f6eef1
-                    + (t_6e5d7a - t_1cf01b * inv_d) * t_7dea4c
-                    + t_f5b38b * (t_d603f1 - t_e86597 * inv_d)
-                    - t_aabb0e * t_275619 * inv_d
-                    + 0.5
-                        * (dth1 * t_7f47b6
-                            + dth2 * t_497a60
-                            + z_dth4 * t_7e33ee
-                            + t_5df488
-                            + dth5 * t_084750
-                            + t_c038ac
-                            + z_dth2 * t_8e06cb
-                            + dth4 * t_d4cca4
-                            + z_dth5 * t_3260b4
-                            + t_0689bc
-                            + z_dth1 * t_031862
-                            + t_d32a17
-                            - (dth4 * z_dth3 * (t_193946 - t_45d4f2)
-                                + dth1 * z_dth3 * (t_740575 - t_4b7f0d)
-                                + dth3 * t_535e90
-                                + dth2 * z_dth3 * (t_48364b - t_ad2976)
-                                + t_0689bc
-                                + dth5 * z_dth3 * (t_ba0385 - t_330377)
-                                + t_d32a17)));
+                        * m
+                        * (d * d
+                            * (dth4 * t_94d48a
+                                + z_dth2 * t_6a4a56
+                                + z_dth5 * t_499246
+                                + z_dth4 * t_0fd1e0
+                                + z_dth1 * t_d19a9f
+                                + dth2 * t_ebecfe
+                                + dth5 * t_258a57
+                                + dth1 * t_08ecf6)
+                            + d * (z_dth3 * t_ee6fcd + dth3 * t_98baeb)
+                            - t_798d6c));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x - (t_56dd09 * t_e8576d * inv_d
-                        + s_th1 * t_59a0d8 * inv_d
-                        + t_05f82b * t_fbf793 * inv_d
-                        + t_3e2f4a * t_a9dba1 * inv_d
-                        + (3.0 * d * m * s_th3 * (t_6e5d7a - t_1cf01b * inv_d)
-                            + 2.0 * d * m * s_th4 * (t_d603f1 - t_e86597 * inv_d)
-                            + d * m * s_th5 * (t_9a90b9 - t_148c60)
-                            + 4.0 * d * m * s_th2 * (t_6727ba - t_b5e8f6 * inv_d)
-                            - 5.0 * m * s_th1 * t_275619)
-                        + t_34285d * t_590fe0 * inv_d
+                    x + m * -(2.0 * s_th4 * (t_fdc2e7 - t_573f89)
+                        + 3.0 * s_th3 * (t_de2304 - t_3744d2)
+                        + 4.0 * s_th2 * (t_510c5d - t_39fac9)
+                        + s_th5 * (t_cf3cea - t_550b58)
+                        - 5.0 * dth1 * s_th1 * t_6528ef
                         + 0.5
-                            * (8.0 * d * m * dth2 * z_dth2 * c_th2
-                                + 10.0 * d * m * dth1 * z_dth1 * c_th1
-                                + 6.0 * d * m * dth3 * z_dth3 * c_th3
-                                + 2.0 * d * m * dth5 * z_dth5 * c_th5
-                                + 4.0 * d * m * dth4 * z_dth4 * c_th4)),
-                    y + c_th1 * t_59a0d8 * inv_d
-                        - (t_fbf793 * t_a84bb0 * inv_d
-                            + 0.5
-                                * (10.0 * d * m * dth1 * z_dth1 * s_th1
-                                    + 8.0 * d * m * dth2 * z_dth2 * s_th2
-                                    + 2.0 * d * m * dth5 * z_dth5 * s_th5
-                                    + 4.0 * d * m * dth4 * z_dth4 * s_th4
-                                    + 6.0 * d * m * dth3 * z_dth3 * s_th3)
-                            + t_e8576d * t_515e5f * inv_d
-                            + (5.0 * m * c_th1 * t_275619
-                                - (4.0 * d * m * c_th2 * (t_6727ba - t_b5e8f6 * inv_d)
-                                    + 2.0 * d * m * c_th4 * (t_d603f1 - t_e86597 * inv_d)
-                                    + 3.0 * d * m * c_th3 * (t_6e5d7a - t_1cf01b * inv_d)
-                                    + d * m * c_th5 * (t_9a90b9 - t_148c60)))
-                            + t_a9dba1 * t_8a3e25 * inv_d
-                            + t_590fe0 * t_05b94c * inv_d),
+                            * d
+                            * (10.0 * dth1 * z_dth1 * c_th1
+                                + 6.0 * dth3 * z_dth3 * c_th3
+                                + 2.0 * dth5 * z_dth5 * c_th5
+                                + 8.0 * dth2 * z_dth2 * c_th2
+                                + 4.0 * dth4 * z_dth4 * c_th4))
+                        + -(s_th1 * t_6beae6
+                            + (s_th2 - s_th1 * t_dc7f48) * t_0e54f9
+                            + t_4b49e3 * t_ec624a
+                            + t_ef4b16 * t_832d87
+                            + t_f4c69f * t_ace24d)
+                            * inv_d,
+                    y + (c_th1 * t_6beae6
+                        - (t_b27d10 * t_ef4b16
+                            + (c_th1 * t_dc7f48 - c_th2) * t_0e54f9
+                            + t_655514 * t_ace24d
+                            + t_4b49e3 * t_d68f2a))
+                        * inv_d
+                        + m * -(0.5
+                            * d
+                            * (4.0 * dth4 * z_dth4 * s_th4
+                                + 8.0 * dth2 * z_dth2 * s_th2
+                                + 2.0 * dth5 * z_dth5 * s_th5
+                                + 10.0 * dth1 * z_dth1 * s_th1
+                                + 6.0 * dth3 * z_dth3 * s_th3)
+                            + (5.0 * dth1 * c_th1 * t_6528ef
+                                - (c_th5 * (t_cf3cea - t_550b58)
+                                    + 3.0 * c_th3 * (t_de2304 - t_3744d2)
+                                    + 4.0 * c_th2 * (t_510c5d - t_39fac9)
+                                    + 2.0 * c_th4 * (t_fdc2e7 - t_573f89)))),
                     s_th0,
-                    -(dth0 * z_dx * c_th0 + dth0 * z_dy * s_th0),
+                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
                 ],
                 "reduced KKT",
             )?;
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
-            let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
-            let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);
-            let t_30d876 = d * (c_th4 * c_th4) + d * (s_th4 * s_th4);
-            let t_f6b554 = d * (c_th5 * c_th5) + d * (s_th5 * s_th5);
+            let t_51bbc7 = 5.0 * d * m * s_th1;
+            let t_a413a7 = 4.0 * d * m * s_th2;
+            let t_17c60d = 3.0 * d * m * s_th3;
+            let t_0291aa = 2.0 * d * m * s_th4;
+            let t_056494 = d * m * s_th5;
+            let t_1ea8fb = m * (d * d) * t_d7e174;
+            let t_c4e094 = m * (d * d) * t_dcdea1;
+            let t_60efab = m * (d * d) * t_c08063;
+            let t_191460 = m * (d * d) * t_ac7e29;
+            let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_532f90 = m * (d * d) * t_18a733;
+            let t_27345f = m * (d * d) * t_d2b908;
+            let t_986127 = m * (d * d) * t_2dc2d2;
+            let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
+            let t_9b16ba = m * (d * d) * t_b5cb68;
+            let t_c4855d = m * (d * d) * t_b87bdb;
+            let t_150bd4 = d * (c_th3 * c_th3 + s_th3 * s_th3);
+            let t_114247 = m * (d * d) * t_562c22;
+            let t_a62959 = d * (c_th4 * c_th4 + s_th4 * s_th4);
+            let t_d1ce7f = d * (s_th5 * s_th5 + c_th5 * c_th5);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -6820,11 +6803,11 @@ pub mod ntrailer5 {
                         0.0,
                         6.0 * m,
                         0.0,
-                        -t_b31c38,
-                        -t_d4a7a2,
-                        -t_2acaa2,
-                        -t_de468f,
-                        -t_4704d3,
+                        -(5.0 * d * m * c_th1),
+                        -(4.0 * d * m * c_th2),
+                        -(3.0 * d * m * c_th3),
+                        -(2.0 * d * m * c_th4),
+                        -(d * m * c_th5),
                         -c_th0,
                         -c_th1,
                         -c_th2,
@@ -6836,47 +6819,155 @@ pub mod ntrailer5 {
                         0.0, 0.0, j, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                     ],
                     [
-                        t_51bbc7, -t_b31c38, 0.0, t_b966cf, t_f49380, t_aabb0e, t_737b8f, t_db889f,
-                        0.0, t_6e457c, t_58fe85, t_4769e0, t_efd564, t_bc1bb2,
+                        t_51bbc7,
+                        -(5.0 * d * m * c_th1),
+                        0.0,
+                        t_b966cf,
+                        t_1ea8fb,
+                        t_c4e094,
+                        t_60efab,
+                        t_191460,
+                        0.0,
+                        t_a041c0,
+                        d * t_dc7f48,
+                        d * t_0cb26f,
+                        d * t_3429d4,
+                        d * t_ac7e29,
                     ],
                     [
-                        t_a413a7, -t_d4a7a2, 0.0, t_f49380, t_684649, t_f6eef1, t_371989, t_7ed03a,
-                        0.0, 0.0, t_a597d2, t_640e53, t_9c0f63, t_31a8b1,
+                        t_a413a7,
+                        -(4.0 * d * m * c_th2),
+                        0.0,
+                        t_1ea8fb,
+                        t_684649,
+                        t_532f90,
+                        t_27345f,
+                        t_986127,
+                        0.0,
+                        0.0,
+                        t_c2ea81,
+                        d * t_77c205,
+                        d * t_6e8c5f,
+                        d * t_2dc2d2,
                     ],
                     [
-                        t_17c60d, -t_2acaa2, 0.0, t_aabb0e, t_f6eef1, t_7dea4c, t_f5b38b, t_17f952,
-                        0.0, 0.0, 0.0, t_4d84ee, t_dc19ce, t_4acb9f,
+                        t_17c60d,
+                        -(3.0 * d * m * c_th3),
+                        0.0,
+                        t_c4e094,
+                        t_532f90,
+                        t_7dea4c,
+                        t_9b16ba,
+                        t_c4855d,
+                        0.0,
+                        0.0,
+                        0.0,
+                        t_150bd4,
+                        d * t_1c8951,
+                        d * t_b87bdb,
                     ],
                     [
-                        t_0291aa, -t_de468f, 0.0, t_737b8f, t_371989, t_f5b38b, t_5a72ba, t_18606d,
-                        0.0, 0.0, 0.0, 0.0, t_30d876, t_0a2580,
+                        t_0291aa,
+                        -(2.0 * d * m * c_th4),
+                        0.0,
+                        t_60efab,
+                        t_27345f,
+                        t_9b16ba,
+                        t_5a72ba,
+                        t_114247,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        t_a62959,
+                        d * t_562c22,
                     ],
                     [
-                        t_056494, -t_4704d3, 0.0, t_db889f, t_7ed03a, t_17f952, t_18606d, t_6154fb,
-                        0.0, 0.0, 0.0, 0.0, 0.0, t_f6b554,
+                        t_056494,
+                        -(d * m * c_th5),
+                        0.0,
+                        t_191460,
+                        t_986127,
+                        t_c4855d,
+                        t_114247,
+                        t_6154fb,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        t_d1ce7f,
                     ],
                     [
                         s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                     ],
                     [
-                        s_th1, -c_th1, 0.0, t_6e457c, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                         0.0,
                     ],
                     [
-                        s_th2, -c_th2, 0.0, t_58fe85, t_a597d2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-                        0.0, 0.0,
+                        s_th2,
+                        -c_th2,
+                        0.0,
+                        d * t_dc7f48,
+                        t_c2ea81,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
                     ],
                     [
-                        s_th3, -c_th3, 0.0, t_4769e0, t_640e53, t_4d84ee, 0.0, 0.0, 0.0, 0.0, 0.0,
-                        0.0, 0.0, 0.0,
+                        s_th3,
+                        -c_th3,
+                        0.0,
+                        d * t_0cb26f,
+                        d * t_77c205,
+                        t_150bd4,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
                     ],
                     [
-                        s_th4, -c_th4, 0.0, t_efd564, t_9c0f63, t_dc19ce, t_30d876, 0.0, 0.0, 0.0,
-                        0.0, 0.0, 0.0, 0.0,
+                        s_th4,
+                        -c_th4,
+                        0.0,
+                        d * t_3429d4,
+                        d * t_6e8c5f,
+                        d * t_1c8951,
+                        t_a62959,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
                     ],
                     [
-                        s_th5, -c_th5, 0.0, t_bc1bb2, t_31a8b1, t_4acb9f, t_0a2580, t_f6b554, 0.0,
-                        0.0, 0.0, 0.0, 0.0, 0.0,
+                        s_th5,
+                        -c_th5,
+                        0.0,
+                        d * t_ac7e29,
+                        d * t_2dc2d2,
+                        d * t_b87bdb,
+                        d * t_562c22,
+                        t_d1ce7f,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
+                        0.0,
                     ],
                 ]),
                 "KKT",
@@ -6888,585 +6979,452 @@ pub mod ntrailer5 {
                 ],
                 "KKT",
             )?;
+            let t_566e36 = 5.0 * grad[0] * c_th1 + 5.0 * grad[1] * s_th1;
+            let t_236d86 = 4.0 * grad[1] * s_th2;
+            let t_d014f8 = 4.0 * grad[0] * c_th2;
+            let t_f137d8 = 3.0 * grad[0] * c_th3;
+            let t_939e92 = 3.0 * grad[1] * s_th3;
+            let t_c95900 = 2.0 * grad[0] * c_th4 + 2.0 * grad[1] * s_th4;
+            let t_c0e59e = -(grad[4] * t_6d1479
+                + grad[3] * t_c1103d
+                + grad[5] * t_499246
+                + grad[6] * t_c6cc23);
+            let t_d6e3d3 = -(grad[1] * s_th5 + grad[0] * c_th5);
             let tangent = solve(
                 &kkt_lu,
                 [
-                    dx - (grad[9] * dth1 * c_th1
-                        + 3.0 * grad[5] * d * m * dth3 * c_th3
-                        + 5.0 * grad[3] * d * m * dth1 * c_th1
-                        + grad[12] * dth4 * c_th4
-                        + grad[11] * dth3 * c_th3
-                        + grad[13] * dth5 * c_th5
-                        + grad[10] * dth2 * c_th2
-                        + 2.0 * grad[6] * d * m * dth4 * c_th4
-                        + grad[7] * d * m * dth5 * c_th5
-                        + 4.0 * grad[4] * d * m * dth2 * c_th2
-                        + grad[8] * dth0 * c_th0),
-                    dy - (3.0 * grad[5] * d * m * dth3 * s_th3
-                        + grad[7] * d * m * dth5 * s_th5
-                        + 2.0 * grad[6] * d * m * dth4 * s_th4
-                        + grad[8] * dth0 * s_th0
-                        + grad[11] * dth3 * s_th3
-                        + grad[12] * dth4 * s_th4
-                        + grad[13] * dth5 * s_th5
-                        + 4.0 * grad[4] * d * m * dth2 * s_th2
-                        + grad[10] * dth2 * s_th2
-                        + 5.0 * grad[3] * d * m * dth1 * s_th1
-                        + grad[9] * dth1 * s_th1),
+                    dx + d
+                        * m
+                        * -(5.0 * grad[3] * dth1 * c_th1
+                            + 3.0 * grad[5] * dth3 * c_th3
+                            + 2.0 * grad[6] * dth4 * c_th4
+                            + grad[7] * dth5 * c_th5
+                            + 4.0 * grad[4] * dth2 * c_th2)
+                        - (grad[9] * dth1 * c_th1
+                            + grad[12] * dth4 * c_th4
+                            + grad[11] * dth3 * c_th3
+                            + grad[13] * dth5 * c_th5
+                            + grad[10] * dth2 * c_th2
+                            + grad[8] * dth0 * c_th0),
+                    dy + d
+                        * m
+                        * -(3.0 * grad[5] * dth3 * s_th3
+                            + 5.0 * grad[3] * dth1 * s_th1
+                            + 4.0 * grad[4] * dth2 * s_th2
+                            + 2.0 * grad[6] * dth4 * s_th4
+                            + grad[7] * dth5 * s_th5)
+                        - (grad[8] * dth0 * s_th0
+                            + grad[11] * dth3 * s_th3
+                            + grad[12] * dth4 * s_th4
+                            + grad[13] * dth5 * s_th5
+                            + grad[10] * dth2 * s_th2
+                            + grad[9] * dth1 * s_th1),
                     dth0 * c_th0,
-                    dth1 * c_th1
-                        - (grad[10] * t_9c1276
-                            + 5.0 * grad[0] * d * m * dth1 * c_th1
-                            + grad[13] * t_498015
-                            + grad[12] * t_2c10e3
-                            + grad[4] * t_e828c3
-                            + grad[11] * t_9b409f
-                            + 5.0 * grad[1] * d * m * dth1 * s_th1
-                            + grad[6] * t_f5458e
-                            + grad[5] * t_031862
-                            + grad[7] * t_d09b75),
-                    dth2 * c_th2
-                        - (grad[7] * t_1ec92d
-                            + grad[5] * t_8e06cb
-                            + 4.0 * grad[1] * d * m * dth2 * s_th2
-                            + grad[3] * t_e828c3
-                            + 4.0 * grad[0] * d * m * dth2 * c_th2
-                            + grad[6] * t_57688b
-                            + grad[12] * t_3b3709
-                            + grad[13] * t_087ebe
-                            + grad[11] * t_2e4019),
-                    dth3 * c_th3
-                        - (grad[3] * t_031862
-                            + grad[4] * t_8e06cb
-                            + grad[7] * t_3260b4
-                            + grad[13] * t_6bf4bb
-                            + grad[6] * t_7e33ee
-                            + grad[12] * t_b445e4
-                            + 3.0 * grad[1] * d * m * dth3 * s_th3
-                            + 3.0 * grad[0] * d * m * dth3 * c_th3),
+                    d * (m * dth1 * -t_566e36
+                        - (grad[13] * t_c1103d
+                            + grad[10] * t_2aaed9
+                            + grad[11] * t_93b47d
+                            + grad[12] * t_b1c000))
+                        + m * (d * d)
+                            * -(grad[6] * t_fb0f08
+                                + grad[5] * t_d19a9f
+                                + grad[7] * t_c1103d
+                                + grad[4] * t_e7e7a6)
+                        + dth1 * c_th1,
+                    m * (d
+                        * d
+                        * -(grad[6] * t_6406df
+                            + grad[7] * t_6d1479
+                            + grad[3] * t_e7e7a6
+                            + grad[5] * t_6a4a56)
+                        + d * dth2 * -(t_236d86 + t_d014f8))
+                        + d * -(grad[13] * t_6d1479 + grad[12] * t_4f1105 + grad[11] * t_09f138)
+                        + dth2 * c_th2,
+                    m * (d
+                        * d
+                        * -(grad[3] * t_d19a9f
+                            + grad[4] * t_6a4a56
+                            + grad[6] * t_0fd1e0
+                            + grad[7] * t_499246)
+                        + d * dth3 * -(t_f137d8 + t_939e92))
+                        + d * -(grad[12] * t_4d201b + grad[13] * t_499246)
+                        + dth3 * c_th3,
                     dth4 * c_th4
-                        - (grad[5] * t_7e33ee
-                            + grad[13] * t_24b605
-                            + 2.0 * grad[1] * d * m * dth4 * s_th4
-                            + grad[4] * t_57688b
-                            + grad[3] * t_f5458e
-                            + 2.0 * grad[0] * d * m * dth4 * c_th4
-                            + grad[7] * t_f5e6e0),
-                    dth5 * c_th5
-                        - (grad[1] * d * m * dth5 * s_th5
-                            + grad[3] * t_d09b75
-                            + grad[5] * t_3260b4
-                            + grad[6] * t_f5e6e0
-                            + grad[4] * t_1ec92d
-                            + grad[0] * d * m * dth5 * c_th5),
-                    -(grad[1] * dth0 * s_th0 + grad[0] * dth0 * c_th0),
-                    -(grad[0] * dth1 * c_th1 + grad[1] * dth1 * s_th1),
-                    -(grad[3] * t_9c1276 + grad[0] * dth2 * c_th2 + grad[1] * dth2 * s_th2),
-                    -(grad[3] * t_9b409f
-                        + grad[1] * dth3 * s_th3
-                        + grad[4] * t_2e4019
-                        + grad[0] * dth3 * c_th3),
-                    -(grad[3] * t_2c10e3
-                        + grad[0] * dth4 * c_th4
-                        + grad[5] * t_b445e4
-                        + grad[4] * t_3b3709
-                        + grad[1] * dth4 * s_th4),
-                    -(grad[5] * t_6bf4bb
-                        + grad[1] * dth5 * s_th5
-                        + grad[6] * t_24b605
-                        + grad[3] * t_498015
-                        + grad[4] * t_087ebe
-                        + grad[0] * dth5 * c_th5),
+                        + m * (d
+                            * d
+                            * -(grad[7] * t_c6cc23
+                                + grad[5] * t_0fd1e0
+                                + grad[3] * t_fb0f08
+                                + grad[4] * t_6406df)
+                            + d * dth4 * -t_c95900)
+                        - grad[13] * d * t_c6cc23,
+                    m * (d * d * t_c0e59e + d * dth5 * t_d6e3d3) + dth5 * c_th5,
+                    dth0 * -(grad[1] * s_th0 + grad[0] * c_th0),
+                    dth1 * -(grad[1] * s_th1 + grad[0] * c_th1),
+                    dth2 * -(grad[0] * c_th2 + grad[1] * s_th2) - grad[3] * d * t_2aaed9,
+                    dth3 * -(grad[1] * s_th3 + grad[0] * c_th3)
+                        + d * -(grad[3] * t_93b47d + grad[4] * t_09f138),
+                    dth4 * -(grad[1] * s_th4 + grad[0] * c_th4)
+                        + d * -(grad[5] * t_4d201b + grad[4] * t_4f1105 + grad[3] * t_b1c000),
+                    d * t_c0e59e + dth5 * t_d6e3d3,
                 ],
                 "KKT",
             )?;
 
-            let t_50e5d5 = grad[4] * t_7ed03a
-                + grad[3] * t_db889f
-                + grad[7] * t_6154fb
-                + grad[0] * d * m * s_th5
-                + grad[6] * t_18606d
-                + grad[5] * t_17f952
-                - grad[1] * d * m * c_th5;
-            let t_61ca69 = grad[5] * (t_ad2976 - t_48364b)
-                + 4.0 * grad[0] * d * m * c_th2
-                + grad[3] * (t_e5e5f6 - t_2bba1a)
-                + 4.0 * grad[1] * d * m * s_th2
-                + grad[6] * (t_f78b8e - t_1a2fd3)
-                + grad[7] * (t_714ad9 - t_8b12b4);
-            let t_ecfdcf = 2.0 * grad[0] * d * m * s_th4
-                + grad[6] * t_5a72ba
-                + grad[3] * t_737b8f
-                + grad[7] * t_18606d
-                + grad[4] * t_371989
-                + grad[5] * t_f5b38b
-                - 2.0 * grad[1] * d * m * c_th4;
-            let t_60ecba = grad[4] * t_684649
-                + grad[3] * t_f49380
-                + grad[7] * t_7ed03a
-                + grad[6] * t_371989
-                + 4.0 * grad[0] * d * m * s_th2
-                + grad[5] * t_f6eef1
-                - 4.0 * grad[1] * d * m * c_th2;
-            let t_1aaefb = 3.0 * grad[0] * d * m * s_th3
-                + grad[4] * t_f6eef1
-                + grad[7] * t_17f952
-                + grad[3] * t_aabb0e
-                + grad[5] * t_7dea4c
-                + grad[6] * t_f5b38b
-                - 3.0 * grad[1] * d * m * c_th3;
-            let t_e9b0c1 = 5.0 * grad[1] * d * m * s_th1
-                + 5.0 * grad[0] * d * m * c_th1
-                + grad[6] * (t_6c3a8a - t_ea7b0f)
-                + grad[4] * (t_2bba1a - t_e5e5f6)
-                + grad[7] * (t_3fefdc - t_15e81d)
-                + grad[5] * (t_4b7f0d - t_740575);
-            let t_63a8b8 = grad[7] * (t_ba0385 - t_330377)
-                + 3.0 * grad[1] * d * m * s_th3
-                + 3.0 * grad[0] * d * m * c_th3
-                + grad[6] * (t_193946 - t_45d4f2)
-                + grad[3] * (t_740575 - t_4b7f0d)
-                + grad[4] * (t_48364b - t_ad2976);
-            let t_00a4e7 = 5.0 * grad[3] * d * m * s_th1
-                + 6.0 * grad[0] * m
-                + 4.0 * grad[4] * d * m * s_th2
-                + grad[7] * d * m * s_th5
-                + 2.0 * grad[6] * d * m * s_th4
-                + 3.0 * grad[5] * d * m * s_th3;
-            let t_3fc748 = 2.0 * grad[0] * d * m * c_th4
-                + grad[3] * (t_ea7b0f - t_6c3a8a)
-                + 2.0 * grad[1] * d * m * s_th4
-                + grad[5] * (t_45d4f2 - t_193946)
-                + grad[7] * (t_aba66f - t_8efd48)
-                + grad[4] * (t_1a2fd3 - t_f78b8e);
-            let t_fdb364 = grad[5] * (t_330377 - t_ba0385)
-                + grad[6] * (t_8efd48 - t_aba66f)
-                + grad[1] * d * m * s_th5
-                + grad[4] * (t_8b12b4 - t_714ad9)
-                + grad[3] * (t_15e81d - t_3fefdc)
-                + grad[0] * d * m * c_th5;
-            let t_dc5b35 = 6.0 * grad[1] * m
-                - (2.0 * grad[6] * d * m * c_th4
-                    + grad[7] * d * m * c_th5
-                    + 5.0 * grad[3] * d * m * c_th1
-                    + 4.0 * grad[4] * d * m * c_th2
-                    + 3.0 * grad[5] * d * m * c_th3);
-            let t_33aeae = grad[6] * t_737b8f
-                + grad[3] * t_b966cf
-                + grad[4] * t_f49380
-                + grad[7] * t_db889f
-                + 5.0 * grad[0] * d * m * s_th1
-                + grad[5] * t_aabb0e
-                - 5.0 * grad[1] * d * m * c_th1;
-            let w_dot = (w_beta * t_dfac48
-                + 0.5
-                    * w_gamma
-                    * (2.0 * d * m * z_dx * s_th5
-                        + 2.0 * z_dth3 * t_17f952
-                        + 2.0 * z_dth2 * t_7ed03a
-                        + 2.0 * z_dth4 * t_18606d
-                        + 2.0 * z_dth1 * t_db889f
-                        + 2.0 * z_dth5 * t_6154fb
-                        - 2.0 * d * m * z_dy * c_th5)
-                + w_sigma * t_50e5d5)
-                * (t_9a90b9 - (zdot[1] * t_a84bb0 * inv_d + t_148c60 + zdot[0] * t_05f82b * inv_d))
-                + dth2
-                    * (w_sigma
-                        * (grad[4] * z_dth5 * (t_714ad9 - t_8b12b4)
-                            + z_dth2 * t_61ca69
-                            + grad[4] * z_dth1 * (t_e5e5f6 - t_2bba1a)
-                            + 4.0 * grad[4] * d * m * z_dx * c_th2
-                            + grad[4] * z_dth4 * (t_f78b8e - t_1a2fd3)
-                            + 4.0 * grad[4] * d * m * z_dy * s_th2
-                            + grad[4] * z_dth3 * (t_ad2976 - t_48364b))
-                        + w_alpha
-                            * (grad[4] * dth3 * (t_ad2976 - t_48364b)
-                                + grad[4] * dth1 * (t_e5e5f6 - t_2bba1a)
-                                + 4.0 * grad[4] * d * m * dx * c_th2
-                                + grad[4] * dth4 * (t_f78b8e - t_1a2fd3)
-                                + grad[4] * dth5 * (t_714ad9 - t_8b12b4)
-                                + dth2 * t_61ca69
-                                + 4.0 * grad[4] * d * m * dy * s_th2)
-                        + 0.5
-                            * w_gamma
-                            * (z_dth2 * z_dth5 * (t_714ad9 - t_8b12b4)
-                                + z_dth2 * t_d26edd
-                                + 4.0 * d * m * z_dth2 * z_dy * s_th2
-                                + z_dth1 * z_dth2 * (t_e5e5f6 - t_2bba1a)
-                                + z_dth2 * z_dth3 * (t_ad2976 - t_48364b)
-                                + 4.0 * d * m * z_dth2 * z_dx * c_th2
-                                + z_dth2 * z_dth4 * (t_f78b8e - t_1a2fd3))
-                        + kp * s_th2
-                        + w_beta
-                            * (t_02b242
-                                + dth2 * z_dth3 * (t_ad2976 - t_48364b)
-                                + z_dth2 * t_4e8912
-                                + dth2 * z_dth1 * (t_e5e5f6 - t_2bba1a)
-                                + dth2 * z_dth4 * (t_f78b8e - t_1a2fd3)
-                                + dth2 * z_dth5 * (t_714ad9 - t_8b12b4)
-                                + t_d8c71c)
-                        + 0.5 * t_77b574)
-                + tangent[1] * (w_sigma * t_455d22 + w_alpha * t_ac4cd4)
-                + (t_d603f1
-                    - (t_e86597 * inv_d + zdot[0] * t_56dd09 * inv_d + zdot[1] * t_515e5f * inv_d))
-                    * (0.5
-                        * w_gamma
-                        * (2.0 * z_dth1 * t_737b8f
-                            + 4.0 * d * m * z_dx * s_th4
-                            + 2.0 * z_dth5 * t_18606d
-                            + 2.0 * z_dth2 * t_371989
-                            + 2.0 * z_dth3 * t_f5b38b
-                            + 2.0 * z_dth4 * t_5a72ba
-                            - 4.0 * d * m * z_dy * c_th4)
-                        + w_beta * t_86d8ca
-                        + w_sigma * t_ecfdcf)
-                + (t_6727ba
-                    - (zdot[1] * t_8a3e25 * inv_d + t_b5e8f6 * inv_d + zdot[0] * t_3e2f4a * inv_d))
-                    * (w_beta * t_18b16d
-                        + 0.5
-                            * w_gamma
-                            * (2.0 * z_dth4 * t_371989
-                                + 8.0 * d * m * z_dx * s_th2
-                                + 2.0 * z_dth3 * t_f6eef1
-                                + 2.0 * z_dth2 * t_684649
-                                + 2.0 * z_dth1 * t_f49380
-                                + 2.0 * z_dth5 * t_7ed03a
-                                - 8.0 * d * m * z_dy * c_th2)
-                        + w_sigma * t_60ecba)
-                + (0.5
-                    * (2.0 * dth5 * t_7ed03a
-                        + 2.0 * dth2 * t_684649
-                        + 2.0 * dth1 * t_f49380
-                        + 2.0 * dth4 * t_371989
-                        + 8.0 * d * m * dx * s_th2
-                        + 2.0 * dth3 * t_f6eef1
-                        - 8.0 * d * m * dy * c_th2)
-                    + w_alpha * t_60ecba
-                    + w_beta * t_8596fe)
-                    * (t_a9e62d
-                        - (t_f9db98 * inv_d
-                            + vdot[0] * t_3e2f4a * inv_d
-                            + vdot[1] * t_8a3e25 * inv_d))
-                + tangent[7] * (w_sigma * t_a3352a + w_alpha * t_dfac48)
-                + kp * y * dy
-                + tangent[2] * (j * dth0 * w_alpha + j * w_sigma * z_dth0)
-                + (t_82ac3a
-                    - (t_17f4fc * inv_d + vdot[0] * t_34285d * inv_d + vdot[1] * t_05b94c * inv_d))
-                    * (w_beta * t_d502ed
-                        + w_alpha * t_1aaefb
-                        + 0.5
-                            * (2.0 * dth2 * t_f6eef1
-                                + 2.0 * dth4 * t_f5b38b
-                                + 6.0 * d * m * dx * s_th3
-                                + 2.0 * dth1 * t_aabb0e
-                                + 2.0 * dth5 * t_17f952
-                                + 2.0 * dth3 * t_7dea4c
-                                - 6.0 * d * m * dy * c_th3))
-                + dth1
-                    * (w_alpha
-                        * (grad[3] * dth5 * (t_3fefdc - t_15e81d)
-                            + grad[3] * dth3 * (t_4b7f0d - t_740575)
-                            + 5.0 * grad[3] * d * m * dy * s_th1
-                            + grad[3] * dth2 * (t_2bba1a - t_e5e5f6)
-                            + grad[3] * dth4 * (t_6c3a8a - t_ea7b0f)
-                            + dth1 * t_e9b0c1
-                            + 5.0 * grad[3] * d * m * dx * c_th1)
-                        + kp * s_th1
-                        + w_sigma
-                            * (grad[3] * z_dth5 * (t_3fefdc - t_15e81d)
-                                + grad[3] * z_dth3 * (t_4b7f0d - t_740575)
-                                + 5.0 * grad[3] * d * m * z_dx * c_th1
-                                + grad[3] * z_dth4 * (t_6c3a8a - t_ea7b0f)
-                                + 5.0 * grad[3] * d * m * z_dy * s_th1
-                                + grad[3] * z_dth2 * (t_2bba1a - t_e5e5f6)
-                                + z_dth1 * t_e9b0c1)
-                        + 0.5 * t_a5590d
-                        + 0.5
-                            * w_gamma
-                            * (z_dth1 * z_dth5 * (t_3fefdc - t_15e81d)
-                                + z_dth1 * z_dth4 * (t_6c3a8a - t_ea7b0f)
-                                + 5.0 * d * m * z_dth1 * z_dy * s_th1
-                                + z_dth1 * z_dth3 * (t_4b7f0d - t_740575)
-                                + z_dth1 * z_dth2 * (t_2bba1a - t_e5e5f6)
-                                + 5.0 * d * m * z_dth1 * z_dx * c_th1
-                                + z_dth1 * t_b12688)
-                        + w_beta
-                            * (t_08515c
-                                + dth1 * z_dth4 * (t_6c3a8a - t_ea7b0f)
-                                + dth1 * z_dth2 * (t_2bba1a - t_e5e5f6)
-                                + z_dth1 * t_555738
-                                + dth1 * z_dth3 * (t_4b7f0d - t_740575)
-                                + t_72b689
-                                + dth1 * z_dth5 * (t_3fefdc - t_15e81d)))
-                + (t_265d4a
-                    - (t_26f3e1 * inv_d + vdot[1] * t_515e5f * inv_d + vdot[0] * t_56dd09 * inv_d))
-                    * (w_alpha * t_ecfdcf
-                        + 0.5
-                            * (4.0 * d * m * dx * s_th4
-                                + 2.0 * dth3 * t_f5b38b
-                                + 2.0 * dth1 * t_737b8f
-                                + 2.0 * dth4 * t_5a72ba
-                                + 2.0 * dth2 * t_371989
-                                + 2.0 * dth5 * t_18606d
-                                - 4.0 * d * m * dy * c_th4)
-                        + w_beta * t_d826a4)
-                + (w_beta * t_bb9b4f
-                    + 0.5
-                        * w_gamma
-                        * (2.0 * z_dth4 * t_f5b38b
-                            + 6.0 * d * m * z_dx * s_th3
-                            + 2.0 * z_dth2 * t_f6eef1
-                            + 2.0 * z_dth5 * t_17f952
-                            + 2.0 * z_dth3 * t_7dea4c
-                            + 2.0 * z_dth1 * t_aabb0e
-                            - 6.0 * d * m * z_dy * c_th3)
-                    + w_sigma * t_1aaefb)
-                    * (t_6e5d7a
-                        - (t_1cf01b * inv_d
-                            + zdot[1] * t_05b94c * inv_d
-                            + zdot[0] * t_34285d * inv_d))
-                + vdot[2] * (j * dth0 + grad[2] * j * w_alpha + j * w_beta * z_dth0)
-                + tangent[0] * (w_alpha * t_72710c + w_sigma * t_6b14fa)
-                + dth3
-                    * (0.5 * t_aa59a8
-                        + w_alpha
-                            * (grad[5] * dth5 * (t_ba0385 - t_330377)
-                                + 3.0 * grad[5] * d * m * dx * c_th3
-                                + 3.0 * grad[5] * d * m * dy * s_th3
-                                + dth3 * t_63a8b8
-                                + grad[5] * dth2 * (t_48364b - t_ad2976)
-                                + grad[5] * dth1 * (t_740575 - t_4b7f0d)
-                                + grad[5] * dth4 * (t_193946 - t_45d4f2))
-                        + w_beta
-                            * (dth3 * z_dth4 * (t_193946 - t_45d4f2)
-                                + dth3 * z_dth5 * (t_ba0385 - t_330377)
-                                + dth3 * z_dth1 * (t_740575 - t_4b7f0d)
-                                + t_5df488
-                                + t_c038ac
-                                + z_dth3 * t_2a853c
-                                + dth3 * z_dth2 * (t_48364b - t_ad2976))
-                        + kp * s_th3
-                        + 0.5
-                            * w_gamma
-                            * (z_dth1 * z_dth3 * (t_740575 - t_4b7f0d)
-                                + z_dth3 * t_535e90
-                                + z_dth3 * z_dth4 * (t_193946 - t_45d4f2)
-                                + z_dth3 * z_dth5 * (t_ba0385 - t_330377)
-                                + 3.0 * d * m * z_dth3 * z_dy * s_th3
-                                + z_dth2 * z_dth3 * (t_48364b - t_ad2976)
-                                + 3.0 * d * m * z_dth3 * z_dx * c_th3)
-                        + w_sigma
-                            * (z_dth3 * t_63a8b8
-                                + grad[5] * z_dth2 * (t_48364b - t_ad2976)
-                                + 3.0 * grad[5] * d * m * z_dy * s_th3
-                                + grad[5] * z_dth4 * (t_193946 - t_45d4f2)
-                                + grad[5] * z_dth1 * (t_740575 - t_4b7f0d)
-                                + 3.0 * grad[5] * d * m * z_dx * c_th3
-                                + grad[5] * z_dth5 * (t_ba0385 - t_330377)))
-                + kp * dth0 * s_th0
-                + vdot[0]
-                    * (w_beta * t_6b14fa
-                        + w_alpha * t_00a4e7
-                        + 0.5
-                            * (6.0 * d * m * dth3 * s_th3
-                                + 2.0 * d * m * dth5 * s_th5
-                                + 10.0 * d * m * dth1 * s_th1
-                                + 8.0 * d * m * dth2 * s_th2
-                                + 4.0 * d * m * dth4 * s_th4
-                                + 12.0 * m * dx))
-                + zdot[0]
-                    * (w_sigma * t_00a4e7
-                        + w_beta * t_72710c
-                        + 0.5
-                            * w_gamma
-                            * (8.0 * d * m * z_dth2 * s_th2
-                                + 2.0 * d * m * z_dth5 * s_th5
-                                + 10.0 * d * m * z_dth1 * s_th1
-                                + 4.0 * d * m * z_dth4 * s_th4
-                                + 12.0 * m * z_dx
-                                + 6.0 * d * m * z_dth3 * s_th3))
+            let t_e9568d = d
+                * d
+                * (grad[3] * (t_f5154e - t_933eab)
+                    + grad[6] * (t_95394a - t_958502)
+                    + grad[5] * (t_407fea - t_473a96)
+                    + grad[7] * t_b8d702)
+                + d * (t_d014f8 + t_236d86);
+            let t_21ec47 = d * t_c95900
+                + d * d
+                    * (grad[3] * (t_1e9217 - t_cfd769)
+                        + grad[5] * (t_e5db2f - t_f9aa00)
+                        + grad[7] * t_609af0
+                        + grad[4] * (t_958502 - t_95394a));
+            let t_2d81ee = d * t_566e36
+                + d * d
+                    * (grad[7] * t_299ab8
+                        + grad[5] * (t_af85d6 - t_a8f548)
+                        + grad[4] * (t_933eab - t_f5154e)
+                        + grad[6] * (t_cfd769 - t_1e9217));
+            let t_7787ed = m
+                * (d * d
+                    * (grad[5] * t_dcdea1
+                        + grad[7] * t_ac7e29
+                        + grad[4] * t_d7e174
+                        + grad[6] * t_c08063)
+                    + d * (5.0 * grad[0] * s_th1 - 5.0 * grad[1] * c_th1))
+                + grad[3] * t_b966cf;
+            let t_123d79 = grad[6] * t_5a72ba
+                + m * (d
+                    * d
+                    * (grad[7] * t_562c22
+                        + grad[3] * t_c08063
+                        + grad[4] * t_d2b908
+                        + grad[5] * t_b5cb68)
+                    + d * (2.0 * grad[0] * s_th4 - 2.0 * grad[1] * c_th4));
+            let t_20ab95 = grad[4] * t_684649
+                + m * (d
+                    * d
+                    * (grad[6] * t_d2b908
+                        + grad[5] * t_18a733
+                        + grad[7] * t_2dc2d2
+                        + grad[3] * t_d7e174)
+                    + d * (4.0 * grad[0] * s_th2 - 4.0 * grad[1] * c_th2));
+            let t_446bf2 = m
+                * (d * (grad[0] * s_th5 - grad[1] * c_th5)
+                    + d * d
+                        * (grad[4] * t_2dc2d2
+                            + grad[6] * t_562c22
+                            + grad[3] * t_ac7e29
+                            + grad[5] * t_b87bdb))
+                + grad[7] * t_6154fb;
+            let t_1e330f = m
+                * (d * d
+                    * (grad[4] * t_18a733
+                        + grad[3] * t_dcdea1
+                        + grad[7] * t_b87bdb
+                        + grad[6] * t_b5cb68)
+                    + d * (3.0 * grad[0] * s_th3 - 3.0 * grad[1] * c_th3))
+                + grad[5] * t_7dea4c;
+            let t_06ad6f = 6.0 * grad[0]
+                + d * (4.0 * grad[4] * s_th2
+                    + 3.0 * grad[5] * s_th3
+                    + 5.0 * grad[3] * s_th1
+                    + grad[7] * s_th5
+                    + 2.0 * grad[6] * s_th4);
+            let t_153e7f = d * -(5.0 * grad[3] * c_th1
+                + 2.0 * grad[6] * c_th4
+                + 3.0 * grad[5] * c_th3
+                + grad[7] * c_th5
+                + 4.0 * grad[4] * c_th2)
+                + 6.0 * grad[1];
+            let t_cc7fc8 = d
+                * d
+                * (grad[5] * t_a7427b
+                    + grad[3] * t_b9b8ab
+                    + grad[6] * t_278488
+                    + grad[4] * t_734f74)
+                + d * (grad[0] * c_th5 + grad[1] * s_th5);
+            let t_0e12f8 = d
+                * d
+                * (grad[4] * (t_473a96 - t_407fea)
+                    + grad[3] * (t_a8f548 - t_af85d6)
+                    + grad[6] * (t_f9aa00 - t_e5db2f)
+                    + grad[7] * t_e96fcf)
+                + d * (t_939e92 + t_f137d8);
+            let w_dot = dth2
+                * (m * (0.5 * dth2 * t_b76e42
+                    + w_beta * t_90916d
+                    + 0.5 * w_gamma * z_dth2 * (2.0 * (d * d) * t_cc0da5 + 2.0 * d * t_0a426e)
+                    + w_sigma * (grad[4] * t_a0de74 + z_dth2 * t_e9568d)
+                    + w_alpha * (dth2 * t_e9568d + grad[4] * t_3238e3))
+                    + kp * s_th2)
+                + tangent[3] * (w_alpha * t_d47272 + w_sigma * t_365652)
+                + tangent[5] * (w_sigma * t_cf4e8e + w_alpha * t_9e2230)
+                + kp * (dth0 * s_th0 + x * dx + y * dy)
                 + dth4
-                    * (0.5 * t_5cfd41
-                        + w_sigma
-                            * (grad[6] * z_dth1 * (t_ea7b0f - t_6c3a8a)
-                                + grad[6] * z_dth5 * (t_aba66f - t_8efd48)
-                                + grad[6] * z_dth2 * (t_1a2fd3 - t_f78b8e)
-                                + z_dth4 * t_3fc748
-                                + 2.0 * grad[6] * d * m * z_dx * c_th4
-                                + 2.0 * grad[6] * d * m * z_dy * s_th4
-                                + grad[6] * z_dth3 * (t_45d4f2 - t_193946))
-                        + 0.5
+                    * (kp * s_th4
+                        + m * (0.5
                             * w_gamma
-                            * (2.0 * d * m * z_dth4 * z_dx * c_th4
-                                + z_dth4 * z_dth5 * (t_aba66f - t_8efd48)
-                                + z_dth4 * t_220c6d
-                                + z_dth3 * z_dth4 * (t_45d4f2 - t_193946)
-                                + z_dth1 * z_dth4 * (t_ea7b0f - t_6c3a8a)
-                                + z_dth2 * z_dth4 * (t_1a2fd3 - t_f78b8e)
-                                + 2.0 * d * m * z_dth4 * z_dy * s_th4)
-                        + w_alpha
-                            * (grad[6] * dth2 * (t_1a2fd3 - t_f78b8e)
-                                + 2.0 * grad[6] * d * m * dx * c_th4
-                                + dth4 * t_3fc748
-                                + grad[6] * dth5 * (t_aba66f - t_8efd48)
-                                + 2.0 * grad[6] * d * m * dy * s_th4
-                                + grad[6] * dth1 * (t_ea7b0f - t_6c3a8a)
-                                + grad[6] * dth3 * (t_45d4f2 - t_193946))
-                        + kp * s_th4
-                        + w_beta
-                            * (dth4 * z_dth2 * (t_1a2fd3 - t_f78b8e)
-                                + z_dth4 * t_836f10
-                                + t_7e957d
-                                + dth4 * z_dth5 * (t_aba66f - t_8efd48)
-                                + dth4 * z_dth1 * (t_ea7b0f - t_6c3a8a)
-                                + t_5562d9
-                                + dth4 * z_dth3 * (t_45d4f2 - t_193946)))
-                + tangent[3] * (w_alpha * t_eb7658 + w_sigma * t_18ef9f)
-                + dth5
-                    * (w_sigma
-                        * (grad[7] * d * m * z_dy * s_th5
-                            + grad[7] * z_dth1 * (t_15e81d - t_3fefdc)
-                            + grad[7] * z_dth4 * (t_8efd48 - t_aba66f)
-                            + grad[7] * z_dth2 * (t_8b12b4 - t_714ad9)
-                            + z_dth5 * t_fdb364
-                            + grad[7] * d * m * z_dx * c_th5
-                            + grad[7] * z_dth3 * (t_330377 - t_ba0385))
-                        + 0.5
-                            * w_gamma
-                            * (z_dth3 * z_dth5 * (t_330377 - t_ba0385)
-                                + z_dth1 * z_dth5 * (t_15e81d - t_3fefdc)
-                                + d * m * z_dth5 * z_dy * s_th5
-                                + d * m * z_dth5 * z_dx * c_th5
-                                + z_dth4 * z_dth5 * (t_8efd48 - t_aba66f)
-                                + z_dth5 * t_e2c0b8
-                                + z_dth2 * z_dth5 * (t_8b12b4 - t_714ad9))
-                        + w_alpha
-                            * (dth5 * t_fdb364
-                                + grad[7] * dth3 * (t_330377 - t_ba0385)
-                                + grad[7] * dth1 * (t_15e81d - t_3fefdc)
-                                + grad[7] * dth2 * (t_8b12b4 - t_714ad9)
-                                + grad[7] * dth4 * (t_8efd48 - t_aba66f)
-                                + grad[7] * d * m * dy * s_th5
-                                + grad[7] * d * m * dx * c_th5)
-                        + w_beta
-                            * (t_433289
-                                + t_5d1ff1
-                                + dth5 * z_dth4 * (t_8efd48 - t_aba66f)
-                                + z_dth5 * t_4efc56
-                                + dth5 * z_dth3 * (t_330377 - t_ba0385)
-                                + dth5 * z_dth1 * (t_15e81d - t_3fefdc)
-                                + dth5 * z_dth2 * (t_8b12b4 - t_714ad9))
-                        + kp * s_th5
-                        + 0.5 * t_3b02c2)
-                + vdot[1]
-                    * (0.5
-                        * (12.0 * m * dy
-                            - (6.0 * d * m * dth3 * c_th3
-                                + 4.0 * d * m * dth4 * c_th4
-                                + 2.0 * d * m * dth5 * c_th5
-                                + 10.0 * d * m * dth1 * c_th1
-                                + 8.0 * d * m * dth2 * c_th2))
-                        + w_alpha * t_dc5b35
-                        + w_beta * t_455d22)
-                + (0.5
-                    * (2.0 * dth3 * t_17f952
-                        + 2.0 * dth4 * t_18606d
-                        + 2.0 * dth5 * t_6154fb
-                        + 2.0 * dth2 * t_7ed03a
-                        + 2.0 * dth1 * t_db889f
-                        + 2.0 * d * m * dx * s_th5
-                        - 2.0 * d * m * dy * c_th5)
-                    + w_alpha * t_50e5d5
-                    + w_beta * t_a3352a)
-                    * (t_845cd0
-                        - (t_026724 + vdot[0] * t_05f82b * inv_d + vdot[1] * t_a84bb0 * inv_d))
-                + (w_beta * t_18ef9f
+                            * z_dth4
+                            * (2.0 * d * t_751ecb + 2.0 * (d * d) * t_c9750b)
+                            + w_beta * t_3a4835
+                            + w_alpha * (dth4 * t_21ec47 + grad[6] * t_4f42e8)
+                            + w_sigma * (z_dth4 * t_21ec47 + grad[6] * t_1c4e61)
+                            + 0.5 * dth4 * t_e6011a))
+                + tangent[7] * (w_sigma * t_3ed59d + w_alpha * t_1bf092)
+                + dth1
+                    * (kp * s_th1
+                        + m * (w_beta * t_333247
+                            + w_alpha * (grad[3] * t_9cb5b3 + dth1 * t_2d81ee)
+                            + 0.5
+                                * w_gamma
+                                * z_dth1
+                                * (2.0 * d * t_310147 + 2.0 * (d * d) * t_b827fa)
+                            + 0.5 * dth1 * t_149941
+                            + w_sigma * (grad[3] * t_d7d09b + z_dth1 * t_2d81ee)))
+                + tangent[6] * (w_alpha * t_9950d4 + w_sigma * t_23501c)
+                + ((w_sigma * t_7787ed
                     + 0.5
-                        * (2.0 * dth4 * t_737b8f
-                            + 2.0 * dth3 * t_aabb0e
-                            + 10.0 * d * m * dx * s_th1
-                            + 2.0 * dth5 * t_db889f
-                            + 2.0 * dth2 * t_f49380
-                            + 2.0 * dth1 * t_b966cf
-                            - 10.0 * d * m * dy * c_th1)
-                    + w_alpha * t_33aeae)
-                    * (vdot[1] * c_th1 * inv_d - (vdot[0] * s_th1 * inv_d + t_d216b2 * inv_d))
-                + zdot[2] * (j * w_gamma * z_dth0 + grad[2] * j * w_sigma + j * dth0 * w_beta)
-                + zdot[1]
-                    * (w_sigma * t_dc5b35
-                        + w_beta * t_ac4cd4
+                        * w_gamma
+                        * (2.0 * z_dth1 * t_b966cf
+                            + m * (d
+                                * d
+                                * (2.0 * z_dth4 * t_c08063
+                                    + 2.0 * z_dth5 * t_ac7e29
+                                    + 2.0 * z_dth2 * t_d7e174
+                                    + 2.0 * z_dth3 * t_dcdea1)
+                                + d * (10.0 * z_dx * s_th1 - 10.0 * z_dy * c_th1)))
+                    + w_beta * t_d47272)
+                    * (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1))
+                    + (w_beta * t_23501c
+                        + w_alpha * t_123d79
+                        + 0.5
+                            * (m * (d
+                                * d
+                                * (2.0 * dth3 * t_b5cb68
+                                    + 2.0 * dth2 * t_d2b908
+                                    + 2.0 * dth5 * t_562c22
+                                    + 2.0 * dth1 * t_c08063)
+                                + d * (4.0 * dx * s_th4 - 4.0 * dy * c_th4))
+                                + 2.0 * dth4 * t_5a72ba))
+                        * (t_033118 - (vdot[1] * t_b27d10 + t_bb39fc + vdot[0] * t_832d87))
+                    + (t_510c5d
+                        - (zdot[0] * (s_th2 - s_th1 * t_dc7f48)
+                            + t_39fac9
+                            + zdot[1] * (c_th1 * t_dc7f48 - c_th2)))
+                        * (w_beta * t_b3f5cd
+                            + 0.5
+                                * w_gamma
+                                * (m * (d * (8.0 * z_dx * s_th2 - 8.0 * z_dy * c_th2)
+                                    + d * d
+                                        * (2.0 * z_dth3 * t_18a733
+                                            + 2.0 * z_dth1 * t_d7e174
+                                            + 2.0 * z_dth4 * t_d2b908
+                                            + 2.0 * z_dth5 * t_2dc2d2))
+                                    + 2.0 * z_dth2 * t_684649)
+                            + w_sigma * t_20ab95)
+                    + (t_7ad416 - (vdot[1] * t_d68f2a + vdot[0] * t_ec624a + t_cb5e10))
+                        * (w_alpha * t_446bf2
+                            + w_beta * t_3ed59d
+                            + 0.5
+                                * (2.0 * dth5 * t_6154fb
+                                    + m * (d * (2.0 * dx * s_th5 - 2.0 * dy * c_th5)
+                                        + d * d
+                                            * (2.0 * dth4 * t_562c22
+                                                + 2.0 * dth3 * t_b87bdb
+                                                + 2.0 * dth2 * t_2dc2d2
+                                                + 2.0 * dth1 * t_ac7e29))))
+                    + (t_cf3cea - (t_550b58 + zdot[0] * t_ec624a + zdot[1] * t_d68f2a))
+                        * (w_sigma * t_446bf2
+                            + w_beta * t_1bf092
+                            + 0.5
+                                * w_gamma
+                                * (m * (d * (2.0 * z_dx * s_th5 - 2.0 * z_dy * c_th5)
+                                    + d * d
+                                        * (2.0 * z_dth1 * t_ac7e29
+                                            + 2.0 * z_dth2 * t_2dc2d2
+                                            + 2.0 * z_dth3 * t_b87bdb
+                                            + 2.0 * z_dth4 * t_562c22))
+                                    + 2.0 * z_dth5 * t_6154fb))
+                    + (w_beta * t_cf4e8e
+                        + w_alpha * t_1e330f
+                        + 0.5
+                            * (m * (d
+                                * d
+                                * (2.0 * dth2 * t_18a733
+                                    + 2.0 * dth4 * t_b5cb68
+                                    + 2.0 * dth5 * t_b87bdb
+                                    + 2.0 * dth1 * t_dcdea1)
+                                + d * (6.0 * dx * s_th3 - 6.0 * dy * c_th3))
+                                + 2.0 * dth3 * t_7dea4c))
+                        * (t_44214e - (vdot[0] * t_f4c69f + vdot[1] * t_655514 + t_700af9))
+                    + (w_alpha * t_7787ed
+                        + w_beta * t_365652
+                        + 0.5
+                            * (2.0 * dth1 * t_b966cf
+                                + m * (d * (10.0 * dx * s_th1 - 10.0 * dy * c_th1)
+                                    + d * d
+                                        * (2.0 * dth5 * t_ac7e29
+                                            + 2.0 * dth3 * t_dcdea1
+                                            + 2.0 * dth4 * t_c08063
+                                            + 2.0 * dth2 * t_d7e174))))
+                        * (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14))
+                    + (t_fdc2e7 - (zdot[0] * t_832d87 + t_573f89 + zdot[1] * t_b27d10))
+                        * (w_beta * t_9950d4
+                            + w_sigma * t_123d79
+                            + 0.5
+                                * w_gamma
+                                * (m * (d * (4.0 * z_dx * s_th4 - 4.0 * z_dy * c_th4)
+                                    + d * d
+                                        * (2.0 * z_dth1 * t_c08063
+                                            + 2.0 * z_dth2 * t_d2b908
+                                            + 2.0 * z_dth5 * t_562c22
+                                            + 2.0 * z_dth3 * t_b5cb68))
+                                    + 2.0 * z_dth4 * t_5a72ba))
+                    + (0.5
+                        * (2.0 * dth2 * t_684649
+                            + m * (d * (8.0 * dx * s_th2 - 8.0 * dy * c_th2)
+                                + d * d
+                                    * (2.0 * dth4 * t_d2b908
+                                        + 2.0 * dth1 * t_d7e174
+                                        + 2.0 * dth5 * t_2dc2d2
+                                        + 2.0 * dth3 * t_18a733)))
+                        + w_alpha * t_20ab95
+                        + w_beta * t_5fdada)
+                        * (t_8871a3
+                            - (vdot[0] * (s_th2 - s_th1 * t_dc7f48)
+                                + t_6da001
+                                + vdot[1] * (c_th1 * t_dc7f48 - c_th2)))
+                    + (w_beta * t_9e2230
                         + 0.5
                             * w_gamma
-                            * (12.0 * m * z_dy
-                                - (4.0 * d * m * z_dth4 * c_th4
-                                    + 6.0 * d * m * z_dth3 * c_th3
-                                    + 2.0 * d * m * z_dth5 * c_th5
-                                    + 8.0 * d * m * z_dth2 * c_th2
-                                    + 10.0 * d * m * z_dth1 * c_th1)))
-                + tangent[5] * (w_sigma * t_d502ed + w_alpha * t_bb9b4f)
-                + tangent[4] * (w_alpha * t_18b16d + w_sigma * t_8596fe)
-                + kp * x * dx
-                + tangent[6] * (w_alpha * t_86d8ca + w_sigma * t_d826a4)
-                + (0.5
-                    * w_gamma
-                    * (2.0 * z_dth5 * t_db889f
-                        + 2.0 * z_dth1 * t_b966cf
-                        + 2.0 * z_dth2 * t_f49380
-                        + 10.0 * d * m * z_dx * s_th1
-                        + 2.0 * z_dth4 * t_737b8f
-                        + 2.0 * z_dth3 * t_aabb0e
-                        - 10.0 * d * m * z_dy * c_th1)
-                    + w_beta * t_eb7658
-                    + w_sigma * t_33aeae)
-                    * (zdot[1] * c_th1 * inv_d - (zdot[0] * s_th1 * inv_d + t_275619 * inv_d));
-            let w = kp
-                * (6.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th5 + c_th4 + c_th0 + c_th1))
-                + w_beta
-                    * (z_dth3 * t_bb9b4f
-                        + z_dy * t_ac4cd4
-                        + z_dth1 * t_eb7658
-                        + z_dth4 * t_86d8ca
-                        + z_dth5 * t_dfac48
-                        + j * dth0 * z_dth0
-                        + z_dx * t_72710c
-                        + z_dth2 * t_18b16d)
-                + w_sigma
-                    * (z_dth2 * t_60ecba
-                        + z_dth3 * t_1aaefb
-                        + z_dy * t_dc5b35
-                        + z_dth4 * t_ecfdcf
-                        + grad[2] * j * z_dth0
-                        + z_dx * t_00a4e7
-                        + z_dth5 * t_50e5d5
-                        + z_dth1 * t_33aeae)
-                + w_alpha
-                    * (dy * t_dc5b35
-                        + dx * t_00a4e7
-                        + dth2 * t_60ecba
-                        + dth1 * t_33aeae
-                        + dth5 * t_50e5d5
-                        + grad[2] * j * dth0
-                        + dth3 * t_1aaefb
-                        + dth4 * t_ecfdcf)
+                            * (m * (d
+                                * d
+                                * (2.0 * z_dth1 * t_dcdea1
+                                    + 2.0 * z_dth2 * t_18a733
+                                    + 2.0 * z_dth4 * t_b5cb68
+                                    + 2.0 * z_dth5 * t_b87bdb)
+                                + d * (6.0 * z_dx * s_th3 - 6.0 * z_dy * c_th3))
+                                + 2.0 * z_dth3 * t_7dea4c)
+                        + w_sigma * t_1e330f)
+                        * (t_de2304 - (t_3744d2 + zdot[1] * t_655514 + zdot[0] * t_f4c69f)))
+                    * inv_d
+                + j * (zdot[2] * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0)
+                    + vdot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
+                    + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha))
+                + m * (zdot[0]
+                    * (w_sigma * t_06ad6f
+                        + w_beta * t_d91158
+                        + 0.5
+                            * w_gamma
+                            * (d * (8.0 * z_dth2 * s_th2
+                                + 6.0 * z_dth3 * s_th3
+                                + 2.0 * z_dth5 * s_th5
+                                + 10.0 * z_dth1 * s_th1
+                                + 4.0 * z_dth4 * s_th4)
+                                + 12.0 * z_dx))
+                    + tangent[0] * (w_sigma * t_bc34ca + w_alpha * t_d91158)
+                    + zdot[1]
+                        * (w_sigma * t_153e7f
+                            + 0.5
+                                * w_gamma
+                                * (12.0 * z_dy
+                                    + d * -(2.0 * z_dth5 * c_th5
+                                        + 10.0 * z_dth1 * c_th1
+                                        + 4.0 * z_dth4 * c_th4
+                                        + 8.0 * z_dth2 * c_th2
+                                        + 6.0 * z_dth3 * c_th3))
+                            + w_beta * t_438bf7)
+                    + vdot[0]
+                        * (0.5
+                            * (d * (4.0 * dth4 * s_th4
+                                + 10.0 * dth1 * s_th1
+                                + 8.0 * dth2 * s_th2
+                                + 6.0 * dth3 * s_th3
+                                + 2.0 * dth5 * s_th5)
+                                + 12.0 * dx)
+                            + w_beta * t_bc34ca
+                            + w_alpha * t_06ad6f)
+                    + tangent[1] * (w_sigma * t_1eb9ee + w_alpha * t_438bf7)
+                    + vdot[1]
+                        * (w_alpha * t_153e7f
+                            + 0.5
+                                * (12.0 * dy
+                                    + d * -(6.0 * dth3 * c_th3
+                                        + 8.0 * dth2 * c_th2
+                                        + 10.0 * dth1 * c_th1
+                                        + 2.0 * dth5 * c_th5
+                                        + 4.0 * dth4 * c_th4))
+                            + w_beta * t_1eb9ee))
+                + dth5
+                    * (m * (w_alpha * (dth5 * t_cc7fc8 + grad[7] * t_9434ec)
+                        + w_beta * t_1639c1
+                        + 0.5
+                            * w_gamma
+                            * z_dth5
+                            * (2.0 * (d * d) * t_f805a4 + 2.0 * d * t_fb457c)
+                        + 0.5 * dth5 * t_58c0f2
+                        + w_sigma * (grad[7] * t_983cd6 + z_dth5 * t_cc7fc8))
+                        + kp * s_th5)
+                + dth3
+                    * (m * (0.5
+                        * w_gamma
+                        * z_dth3
+                        * (2.0 * (d * d) * t_932506 + 2.0 * d * t_98baeb)
+                        + w_beta * t_798d6c
+                        + 0.5 * dth3 * t_82b1ac
+                        + w_sigma * (grad[5] * t_5f7a20 + z_dth3 * t_0e12f8)
+                        + w_alpha * (dth3 * t_0e12f8 + grad[5] * t_ec27dd))
+                        + kp * s_th3)
+                + tangent[4] * (w_alpha * t_b3f5cd + w_sigma * t_5fdada);
+            let w = w_alpha
+                * (dth1 * t_7787ed
+                    + dth5 * t_446bf2
+                    + grad[2] * j * dth0
+                    + m * (dx * t_06ad6f + dy * t_153e7f)
+                    + dth4 * t_123d79
+                    + dth2 * t_20ab95
+                    + dth3 * t_1e330f)
+                + kp * (6.0 + 0.5 * (x * x + y * y)
+                    - (c_th3 + c_th2 + c_th5 + c_th4 + c_th0 + c_th1))
                 + 0.5
                     * w_gamma
-                    * (z_dth1 * t_18ef9f
-                        + z_dy * t_455d22
-                        + z_dth4 * t_d826a4
-                        + z_dx * t_6b14fa
+                    * (z_dth2 * t_5fdada
+                        + z_dth3 * t_cf4e8e
                         + j * (z_dth0 * z_dth0)
-                        + z_dth5 * t_a3352a
-                        + z_dth2 * t_8596fe
-                        + z_dth3 * t_d502ed)
+                        + z_dth4 * t_23501c
+                        + m * (z_dy * t_1eb9ee + z_dx * t_bc34ca)
+                        + z_dth5 * t_3ed59d
+                        + z_dth1 * t_365652)
+                + w_sigma
+                    * (z_dth3 * t_1e330f
+                        + z_dth4 * t_123d79
+                        + z_dth5 * t_446bf2
+                        + grad[2] * j * z_dth0
+                        + z_dth2 * t_20ab95
+                        + z_dth1 * t_7787ed
+                        + m * (z_dx * t_06ad6f + z_dy * t_153e7f))
                 + 0.5
-                    * (dth1 * t_eb7658
-                        + dth5 * t_dfac48
-                        + dth4 * t_86d8ca
-                        + dth3 * t_bb9b4f
+                    * (dth2 * t_b3f5cd
+                        + dth1 * t_d47272
+                        + dth3 * t_9e2230
+                        + m * (dy * t_438bf7 + dx * t_d91158)
                         + j * (dth0 * dth0)
-                        + dx * t_72710c
-                        + dy * t_ac4cd4
-                        + dth2 * t_18b16d);
+                        + dth4 * t_9950d4
+                        + dth5 * t_1bf092)
+                + w_beta
+                    * (z_dth5 * t_1bf092
+                        + m * (z_dy * t_438bf7 + z_dx * t_d91158)
+                        + z_dth1 * t_d47272
+                        + z_dth4 * t_9950d4
+                        + z_dth3 * t_9e2230
+                        + z_dth2 * t_b3f5cd
+                        + j * dth0 * z_dth0);
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
             Ok((w_dot, w))
         }
@@ -7475,7 +7433,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (8-vector), `Av` (6-vector), `Az` (6-vector).
         ///
-        /// Cost: 359 add, 740 mul, 110 div, 12 trig (1779); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 353 add, 553 mul, 21 div, 12 trig (1230); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -7519,169 +7477,170 @@ pub mod ntrailer5 {
             let ki = self.ki;
             let inv_d = 1.0 / d;
 
-            let (s_th2, c_th2) = th2.sin_cos();
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_58fe85 = d * s_th2 * s_th1 + d * c_th2 * c_th1;
-            let t_3e2f4a = s_th2 - s_th1 * t_58fe85 * inv_d;
-            let t_684649 = j + 4.0 * m * (d * d);
-            let t_f49380 = 4.0 * m * (d * d) * s_th2 * s_th1 + 4.0 * m * (d * d) * c_th2 * c_th1;
-            let (s_th5, c_th5) = th5.sin_cos();
-            let (s_th4, c_th4) = th4.sin_cos();
-            let t_0a2580 = d * c_th5 * c_th4 + d * s_th4 * s_th5;
-            let t_efd564 = d * s_th4 * s_th1 + d * c_th4 * c_th1;
-            let t_9c0f63 = d * c_th4 * c_th2 + d * s_th4 * s_th2;
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_4769e0 = d * c_th3 * c_th1 + d * s_th1 * s_th3;
-            let t_640e53 = d * s_th2 * s_th3 + d * c_th3 * c_th2;
-            let t_34285d = s_th3 - (s_th1 * t_4769e0 * inv_d + t_3e2f4a * t_640e53 * inv_d);
-            let t_dc19ce = d * s_th4 * s_th3 + d * c_th3 * c_th4;
-            let t_56dd09 = s_th4
-                - (s_th1 * t_efd564 * inv_d
-                    + t_9c0f63 * t_3e2f4a * inv_d
-                    + t_34285d * t_dc19ce * inv_d);
-            let t_31a8b1 = d * s_th2 * s_th5 + d * c_th5 * c_th2;
-            let t_bc1bb2 = d * s_th1 * s_th5 + d * c_th5 * c_th1;
-            let t_4acb9f = d * c_th5 * c_th3 + d * s_th3 * s_th5;
-            let t_05f82b = s_th5
-                - (t_0a2580 * t_56dd09 * inv_d
-                    + t_31a8b1 * t_3e2f4a * inv_d
-                    + s_th1 * t_bc1bb2 * inv_d
-                    + t_34285d * t_4acb9f * inv_d);
-            let t_7ed03a = m * (d * d) * c_th5 * c_th2 + m * (d * d) * s_th2 * s_th5;
-            let t_371989 = 2.0 * m * (d * d) * c_th4 * c_th2 + 2.0 * m * (d * d) * s_th4 * s_th2;
-            let t_f6eef1 = 3.0 * m * (d * d) * c_th3 * c_th2 + 3.0 * m * (d * d) * s_th2 * s_th3;
-            let t_47de71 = 4.0 * d * m * s_th2
-                - (t_684649 * t_3e2f4a * inv_d
-                    + s_th1 * t_f49380 * inv_d
-                    + t_05f82b * t_7ed03a * inv_d
-                    + t_371989 * t_56dd09 * inv_d
-                    + t_34285d * t_f6eef1 * inv_d);
-            let t_17f952 = m * (d * d) * s_th3 * s_th5 + m * (d * d) * c_th5 * c_th3;
-            let t_18606d = m * (d * d) * c_th5 * c_th4 + m * (d * d) * s_th4 * s_th5;
-            let t_6154fb = j + m * (d * d);
-            let t_db889f = m * (d * d) * s_th1 * s_th5 + m * (d * d) * c_th5 * c_th1;
-            let t_e1675c = d * m * s_th5
-                - (t_34285d * t_17f952 * inv_d
-                    + t_18606d * t_56dd09 * inv_d
-                    + t_05f82b * t_6154fb * inv_d
-                    + t_7ed03a * t_3e2f4a * inv_d
-                    + s_th1 * t_db889f * inv_d);
-            let t_f5b38b = 2.0 * m * (d * d) * c_th3 * c_th4 + 2.0 * m * (d * d) * s_th4 * s_th3;
+            let (s_th4, c_th4) = th4.sin_cos();
+            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
+            let (s_th1, c_th1) = th1.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
+            let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
+            let t_832d87 = s_th4
+                - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_737b8f = 2.0 * m * (d * d) * c_th4 * c_th1 + 2.0 * m * (d * d) * s_th4 * s_th1;
-            let t_e7cbe1 = 2.0 * d * m * s_th4
-                - (t_34285d * t_f5b38b * inv_d
-                    + t_3e2f4a * t_371989 * inv_d
-                    + t_5a72ba * t_56dd09 * inv_d
-                    + t_05f82b * t_18606d * inv_d
-                    + s_th1 * t_737b8f * inv_d);
+            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
+            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
+            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
+            let (s_th5, c_th5) = th5.sin_cos();
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_ec624a = s_th5
+                - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
+                    + t_b87bdb * t_f4c69f
+                    + s_th1 * t_ac7e29
+                    + t_562c22 * t_832d87);
+            let t_de3fac = d
+                * m
+                * (2.0 * s_th4
+                    - ((s_th2 - s_th1 * t_dc7f48) * t_d2b908
+                        + s_th1 * t_c08063
+                        + t_f4c69f * t_b5cb68
+                        + t_562c22 * t_ec624a))
+                - t_5a72ba * t_832d87 * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_b195ed = d * m * t_ec624a - t_6154fb * t_ec624a * inv_d;
+            let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
+            let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
             let t_b966cf = j + 5.0 * m * (d * d);
-            let t_aabb0e = 3.0 * m * (d * d) * s_th1 * s_th3 + 3.0 * m * (d * d) * c_th3 * c_th1;
-            let t_621a73 = 5.0 * d * m * s_th1
-                - (s_th1 * t_b966cf * inv_d
-                    + t_f49380 * t_3e2f4a * inv_d
-                    + t_34285d * t_aabb0e * inv_d
-                    + t_05f82b * t_db889f * inv_d
-                    + t_737b8f * t_56dd09 * inv_d);
+            let t_97773c = d
+                * m
+                * (5.0 * s_th1
+                    - ((s_th2 - s_th1 * t_dc7f48) * t_d7e174
+                        + t_ac7e29 * t_ec624a
+                        + t_f4c69f * t_dcdea1
+                        + t_832d87 * t_c08063))
+                - s_th1 * t_b966cf * inv_d;
+            let t_18a733 = 3.0 * c_th3 * c_th2 + 3.0 * s_th2 * s_th3;
             let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_d56709 = 3.0 * d * m * s_th3
-                - (t_f5b38b * t_56dd09 * inv_d
-                    + t_3e2f4a * t_f6eef1 * inv_d
-                    + t_05f82b * t_17f952 * inv_d
-                    + t_34285d * t_7dea4c * inv_d
-                    + s_th1 * t_aabb0e * inv_d);
-            let t_8a3e25 = c_th1 * t_58fe85 * inv_d - c_th2;
-            let t_05b94c = c_th1 * t_4769e0 * inv_d - (c_th3 + t_640e53 * t_8a3e25 * inv_d);
-            let t_515e5f = c_th1 * t_efd564 * inv_d
-                - (c_th4 + t_9c0f63 * t_8a3e25 * inv_d + t_dc19ce * t_05b94c * inv_d);
-            let t_a84bb0 = c_th1 * t_bc1bb2 * inv_d
-                - (t_4acb9f * t_05b94c * inv_d
+            let t_cdfa49 = d
+                * m
+                * (3.0 * s_th3
+                    - (t_b87bdb * t_ec624a
+                        + s_th1 * t_dcdea1
+                        + (s_th2 - s_th1 * t_dc7f48) * t_18a733
+                        + t_832d87 * t_b5cb68))
+                - t_f4c69f * t_7dea4c * inv_d;
+            let t_684649 = j + 4.0 * m * (d * d);
+            let t_1c6c40 = d
+                * m
+                * (4.0 * s_th2
+                    - (s_th1 * t_d7e174
+                        + t_832d87 * t_d2b908
+                        + t_2dc2d2 * t_ec624a
+                        + t_f4c69f * t_18a733))
+                - (s_th2 - s_th1 * t_dc7f48) * t_684649 * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_b27d10 = c_th1 * t_3429d4
+                - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
+            let t_1e7303 = 5.0 * s_th1 * c_th1;
+            let t_d68f2a = c_th1 * t_ac7e29
+                - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
                     + c_th5
-                    + t_0a2580 * t_515e5f * inv_d
-                    + t_31a8b1 * t_8a3e25 * inv_d);
-            let t_9e7d0f = c_th1 * t_aabb0e * inv_d
-                - (t_7dea4c * t_05b94c * inv_d
-                    + 3.0 * d * m * c_th3
-                    + t_f5b38b * t_515e5f * inv_d
-                    + t_17f952 * t_a84bb0 * inv_d
-                    + t_8a3e25 * t_f6eef1 * inv_d);
-            let t_98221d = c_th1 * t_737b8f * inv_d
-                - (t_5a72ba * t_515e5f * inv_d
-                    + t_a84bb0 * t_18606d * inv_d
-                    + 2.0 * d * m * c_th4
-                    + t_371989 * t_8a3e25 * inv_d
-                    + t_f5b38b * t_05b94c * inv_d);
-            let t_09080b = c_th1 * t_f49380 * inv_d
-                - (t_7ed03a * t_a84bb0 * inv_d
-                    + t_371989 * t_515e5f * inv_d
-                    + t_684649 * t_8a3e25 * inv_d
-                    + 4.0 * d * m * c_th2
-                    + t_05b94c * t_f6eef1 * inv_d);
-            let t_32178b = c_th1 * t_b966cf * inv_d
-                - (t_aabb0e * t_05b94c * inv_d
-                    + t_db889f * t_a84bb0 * inv_d
-                    + t_737b8f * t_515e5f * inv_d
-                    + t_f49380 * t_8a3e25 * inv_d
-                    + 5.0 * d * m * c_th1);
-            let t_068d34 = c_th1 * t_db889f * inv_d
-                - (t_17f952 * t_05b94c * inv_d
-                    + t_6154fb * t_a84bb0 * inv_d
-                    + d * m * c_th5
-                    + t_18606d * t_515e5f * inv_d
-                    + t_7ed03a * t_8a3e25 * inv_d);
-            let t_b200fb = 5.0 * m * s_th1 * c_th1;
+                    + t_562c22 * t_b27d10
+                    + t_655514 * t_b87bdb);
+            let t_88c430 = d
+                * m
+                * (c_th1 * t_c08063
+                    - (2.0 * c_th4
+                        + t_655514 * t_b5cb68
+                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
+                        + t_562c22 * t_d68f2a))
+                - t_b27d10 * t_5a72ba * inv_d;
+            let t_2561d2 = d
+                * m
+                * (c_th1 * t_dcdea1
+                    - (t_b27d10 * t_b5cb68
+                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
+                        + 3.0 * c_th3
+                        + t_b87bdb * t_d68f2a))
+                - t_655514 * t_7dea4c * inv_d;
+            let t_47da97 = c_th1 * t_b966cf * inv_d
+                + d * m
+                    * -(t_ac7e29 * t_d68f2a
+                        + t_b27d10 * t_c08063
+                        + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
+                        + t_655514 * t_dcdea1
+                        + 5.0 * c_th1);
+            let t_9e713c = d
+                * m
+                * (c_th1 * t_d7e174
+                    - (t_655514 * t_18a733
+                        + t_2dc2d2 * t_d68f2a
+                        + 4.0 * c_th2
+                        + t_b27d10 * t_d2b908))
+                - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_0b9824 = d * m * t_d68f2a - t_6154fb * t_d68f2a * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        6.0 * m
-                            - (4.0 * m * s_th2 * t_3e2f4a
-                                + t_47de71 * t_3e2f4a * inv_d
-                                + 5.0 * m * (s_th1 * s_th1)
-                                + 3.0 * m * s_th3 * t_34285d
-                                + t_05f82b * t_e1675c * inv_d
-                                + 2.0 * m * s_th4 * t_56dd09
-                                + t_e7cbe1 * t_56dd09 * inv_d
-                                + s_th1 * t_621a73 * inv_d
-                                + m * s_th5 * t_05f82b
-                                + t_34285d * t_d56709 * inv_d),
-                        t_b200fb
-                            - (t_34285d * t_9e7d0f * inv_d
-                                + 2.0 * m * s_th4 * t_515e5f
-                                + t_98221d * t_56dd09 * inv_d
-                                + 4.0 * m * s_th2 * t_8a3e25
-                                + m * s_th5 * t_a84bb0
-                                + t_09080b * t_3e2f4a * inv_d
-                                + s_th1 * t_32178b * inv_d
-                                + t_05f82b * t_068d34 * inv_d
-                                + 3.0 * m * s_th3 * t_05b94c),
+                        -(t_832d87 * t_de3fac
+                            + t_b195ed * t_ec624a
+                            + s_th1 * t_97773c
+                            + t_cdfa49 * t_f4c69f
+                            + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
+                            * inv_d
+                            + m * (6.0
+                                - (2.0 * s_th4 * t_832d87
+                                    + 5.0 * (s_th1 * s_th1)
+                                    + 3.0 * s_th3 * t_f4c69f
+                                    + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                    + s_th5 * t_ec624a)),
+                        m * (t_1e7303
+                            - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                + 2.0 * s_th4 * t_b27d10
+                                + 3.0 * s_th3 * t_655514
+                                + s_th5 * t_d68f2a))
+                            + -(t_832d87 * t_88c430
+                                + t_f4c69f * t_2561d2
+                                + s_th1 * t_47da97
+                                + (s_th2 - s_th1 * t_dc7f48) * t_9e713c
+                                + t_0b9824 * t_ec624a)
+                                * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * c_th5 * t_05f82b
-                            + 4.0 * m * c_th2 * t_3e2f4a
-                            + 2.0 * m * c_th4 * t_56dd09
-                            + 3.0 * m * c_th3 * t_34285d
-                            + c_th1 * t_621a73 * inv_d
-                            + t_b200fb
-                            - (t_e7cbe1 * t_515e5f * inv_d
-                                + t_d56709 * t_05b94c * inv_d
-                                + t_a84bb0 * t_e1675c * inv_d
-                                + t_47de71 * t_8a3e25 * inv_d),
-                        3.0 * m * c_th3 * t_05b94c
-                            + 4.0 * m * c_th2 * t_8a3e25
-                            + 2.0 * m * c_th4 * t_515e5f
-                            + c_th1 * t_32178b * inv_d
-                            + m * c_th5 * t_a84bb0
-                            + 6.0 * m
-                            - (t_98221d * t_515e5f * inv_d
-                                + t_068d34 * t_a84bb0 * inv_d
-                                + t_9e7d0f * t_05b94c * inv_d
-                                + t_09080b * t_8a3e25 * inv_d
-                                + 5.0 * m * (c_th1 * c_th1)),
+                        (c_th1 * t_97773c
+                            - (t_b195ed * t_d68f2a
+                                + t_655514 * t_cdfa49
+                                + t_b27d10 * t_de3fac
+                                + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
+                            * inv_d
+                            + m * (2.0 * c_th4 * t_832d87
+                                + t_1e7303
+                                + c_th5 * t_ec624a
+                                + 3.0 * c_th3 * t_f4c69f
+                                + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)),
+                        m * (6.0
+                            + c_th5 * t_d68f2a
+                            + 2.0 * c_th4 * t_b27d10
+                            + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                            + 3.0 * c_th3 * t_655514
+                            - 5.0 * (c_th1 * c_th1))
+                            + (c_th1 * t_47da97
+                                - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
+                                    + t_b27d10 * t_88c430
+                                    + t_655514 * t_2561d2
+                                    + t_0b9824 * t_d68f2a))
+                                * inv_d,
                         0.0,
                         -c_th0,
                     ],
@@ -7693,226 +7652,226 @@ pub mod ntrailer5 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x - (s_th2 * t_3e2f4a * inv_d
-                        + s_th1 * s_th1 * inv_d
-                        + s_th5 * t_05f82b * inv_d
-                        + s_th4 * t_56dd09 * inv_d
-                        + s_th3 * t_34285d * inv_d),
-                    y + s_th1 * c_th1 * inv_d
-                        - (s_th5 * t_a84bb0 * inv_d
-                            + s_th3 * t_05b94c * inv_d
-                            + s_th4 * t_515e5f * inv_d
-                            + s_th2 * t_8a3e25 * inv_d),
+                    x + -(s_th1 * s_th1
+                        + s_th3 * t_f4c69f
+                        + s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + s_th4 * t_832d87
+                        + s_th5 * t_ec624a)
+                        * inv_d,
+                    y + (s_th1 * c_th1
+                        - (s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                            + s_th4 * t_b27d10
+                            + s_th3 * t_655514
+                            + s_th5 * t_d68f2a))
+                        * inv_d,
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_eb7658 = dth2 * t_f49380
-                + dth4 * t_737b8f
-                + dth5 * t_db889f
-                + 5.0 * d * m * dx * s_th1
-                + dth1 * t_b966cf
-                + dth3 * t_aabb0e
-                - 5.0 * d * m * dy * c_th1;
-            let t_dfac48 = d * m * dx * s_th5
-                + dth2 * t_7ed03a
-                + dth3 * t_17f952
-                + dth5 * t_6154fb
-                + dth1 * t_db889f
-                + dth4 * t_18606d
-                - d * m * dy * c_th5;
-            let t_86d8ca = dth3 * t_f5b38b
-                + dth2 * t_371989
-                + 2.0 * d * m * dx * s_th4
-                + dth5 * t_18606d
-                + dth1 * t_737b8f
-                + dth4 * t_5a72ba
-                - 2.0 * d * m * dy * c_th4;
-            let t_bb9b4f = dth1 * t_aabb0e
-                + dth5 * t_17f952
-                + dth4 * t_f5b38b
-                + dth3 * t_7dea4c
-                + 3.0 * d * m * dx * s_th3
-                + dth2 * t_f6eef1
-                - 3.0 * d * m * dy * c_th3;
-            let t_72710c = 4.0 * d * m * dth2 * s_th2
-                + 3.0 * d * m * dth3 * s_th3
-                + d * m * dth5 * s_th5
-                + 2.0 * d * m * dth4 * s_th4
-                + 5.0 * d * m * dth1 * s_th1
-                + 6.0 * m * dx;
-            let t_ac4cd4 = 6.0 * m * dy
-                - (2.0 * d * m * dth4 * c_th4
-                    + d * m * dth5 * c_th5
-                    + 5.0 * d * m * dth1 * c_th1
-                    + 3.0 * d * m * dth3 * c_th3
-                    + 4.0 * d * m * dth2 * c_th2);
-            let t_18b16d = 4.0 * d * m * dx * s_th2
-                + dth5 * t_7ed03a
-                + dth3 * t_f6eef1
-                + dth2 * t_684649
-                + dth1 * t_f49380
-                + dth4 * t_371989
-                - 4.0 * d * m * dy * c_th2;
-            let t_9ce6df = -(grad[0] * t_3e2f4a * inv_d + grad[1] * t_8a3e25 * inv_d);
-            let t_670a12 = -(grad[0] * t_56dd09 * inv_d + grad[1] * t_515e5f * inv_d);
-            let t_f9b095 = -(grad[1] * t_a84bb0 * inv_d + grad[0] * t_05f82b * inv_d);
-            let t_072d9b = grad[1] * c_th1 * inv_d - grad[0] * s_th1 * inv_d;
-            let t_1146c1 = -(grad[1] * t_05b94c * inv_d + grad[0] * t_34285d * inv_d);
-            let t_6e457c = d * (s_th1 * s_th1) + d * (c_th1 * c_th1);
-            let t_a597d2 = d * (s_th2 * s_th2) + d * (c_th2 * c_th2);
-            let t_4d84ee = d * (s_th3 * s_th3) + d * (c_th3 * c_th3);
-            let t_30d876 = d * (c_th4 * c_th4) + d * (s_th4 * s_th4);
-            let t_f6b554 = d * (c_th5 * c_th5) + d * (s_th5 * s_th5);
+            let t_b3f5cd = dth2 * t_684649
+                + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
+                    + d * d
+                        * (dth4 * t_d2b908 + dth3 * t_18a733 + dth5 * t_2dc2d2 + dth1 * t_d7e174));
+            let t_d47272 = m
+                * (d * (5.0 * dx * s_th1 - 5.0 * dy * c_th1)
+                    + d * d
+                        * (dth2 * t_d7e174 + dth5 * t_ac7e29 + dth4 * t_c08063 + dth3 * t_dcdea1))
+                + dth1 * t_b966cf;
+            let t_9e2230 = dth3 * t_7dea4c
+                + m * (d * (3.0 * dx * s_th3 - 3.0 * dy * c_th3)
+                    + d * d
+                        * (dth5 * t_b87bdb + dth1 * t_dcdea1 + dth2 * t_18a733 + dth4 * t_b5cb68));
+            let t_438bf7 = 6.0 * dy
+                + d * -(dth5 * c_th5
+                    + 4.0 * dth2 * c_th2
+                    + 3.0 * dth3 * c_th3
+                    + 2.0 * dth4 * c_th4
+                    + 5.0 * dth1 * c_th1);
+            let t_d91158 = d
+                * (2.0 * dth4 * s_th4
+                    + 4.0 * dth2 * s_th2
+                    + dth5 * s_th5
+                    + 3.0 * dth3 * s_th3
+                    + 5.0 * dth1 * s_th1)
+                + 6.0 * dx;
+            let t_9950d4 = m
+                * (d * d * (dth3 * t_b5cb68 + dth2 * t_d2b908 + dth1 * t_c08063 + dth5 * t_562c22)
+                    + d * (2.0 * dx * s_th4 - 2.0 * dy * c_th4))
+                + dth4 * t_5a72ba;
+            let t_1bf092 = m
+                * (d * d * (dth3 * t_b87bdb + dth2 * t_2dc2d2 + dth1 * t_ac7e29 + dth4 * t_562c22)
+                    + d * (dx * s_th5 - dy * c_th5))
+                + dth5 * t_6154fb;
+            let t_275e34 = -(grad[1] * t_b27d10 + grad[0] * t_832d87);
+            let t_9708fe = -(grad[1] * t_d68f2a + grad[0] * t_ec624a);
+            let t_70a88f =
+                -(grad[0] * (s_th2 - s_th1 * t_dc7f48) + grad[1] * (c_th1 * t_dc7f48 - c_th2));
+            let t_9edea0 = -(grad[0] * t_f4c69f + grad[1] * t_655514);
+            let t_ab33fb = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_a03f8a = c_th1 * c_th1 + s_th1 * s_th1;
+            let t_87b134 = c_th2 * c_th2 + s_th2 * s_th2;
+            let t_791ee1 = c_th3 * c_th3 + s_th3 * s_th3;
+            let t_809b9f = c_th4 * c_th4 + s_th4 * s_th4;
+            let t_694674 = s_th5 * s_th5 + c_th5 * c_th5;
             let v_2 = 6.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th5 + c_th4 + c_th0 + c_th1);
             let kinetic = 0.5
-                * (dth1 * t_eb7658
-                    + dth5 * t_dfac48
-                    + dth4 * t_86d8ca
-                    + dth3 * t_bb9b4f
+                * (dth2 * t_b3f5cd
+                    + dth1 * t_d47272
+                    + dth3 * t_9e2230
+                    + m * (dy * t_438bf7 + dx * t_d91158)
                     + j * (dth0 * dth0)
-                    + dx * t_72710c
-                    + dy * t_ac4cd4
-                    + dth2 * t_18b16d);
+                    + dth4 * t_9950d4
+                    + dth5 * t_1bf092);
             let gamma_2 = SVector::from([
-                -(kd * t_72710c
-                    + kp * (4.0 * d * m * s_th2 * t_9ce6df
-                        + 2.0 * d * m * s_th4 * t_670a12
-                        + d * m * s_th5 * t_f9b095
-                        + 5.0 * d * m * s_th1 * t_072d9b
-                        + 3.0 * d * m * s_th3 * t_1146c1
-                        + 6.0 * grad[0] * m)
-                    + ki * (5.0 * d * m * z_dth1 * s_th1
-                        + d * m * z_dth5 * s_th5
-                        + 2.0 * d * m * z_dth4 * s_th4
-                        + 6.0 * m * z_dx
-                        + 3.0 * d * m * z_dth3 * s_th3
-                        + 4.0 * d * m * z_dth2 * s_th2)),
-                -(kd * t_ac4cd4
-                    + kp * (6.0 * grad[1] * m
-                        - (d * m * c_th5 * t_f9b095
-                            + 2.0 * d * m * c_th4 * t_670a12
-                            + 3.0 * d * m * c_th3 * t_1146c1
-                            + 4.0 * d * m * c_th2 * t_9ce6df
-                            + 5.0 * d * m * c_th1 * t_072d9b))
-                    + ki * (6.0 * m * z_dy
-                        - (5.0 * d * m * z_dth1 * c_th1
-                            + 2.0 * d * m * z_dth4 * c_th4
-                            + d * m * z_dth5 * c_th5
-                            + 4.0 * d * m * z_dth2 * c_th2
-                            + 3.0 * d * m * z_dth3 * c_th3))),
-                -(grad[2] * kp * j + ki * j * z_dth0 + kd * j * dth0),
-                -(ki * (z_dth1 * t_b966cf
-                    + z_dth4 * t_737b8f
-                    + z_dth2 * t_f49380
-                    + z_dth5 * t_db889f
-                    + z_dth3 * t_aabb0e
-                    + 5.0 * d * m * z_dx * s_th1
-                    - 5.0 * d * m * z_dy * c_th1)
-                    + kd * t_eb7658
-                    + kp * (t_737b8f * t_670a12
-                        + t_aabb0e * t_1146c1
-                        + 5.0 * grad[0] * d * m * s_th1
-                        + t_072d9b * t_b966cf
-                        + t_f9b095 * t_db889f
-                        + t_f49380 * t_9ce6df
-                        - 5.0 * grad[1] * d * m * c_th1)),
-                -(kp * (t_684649 * t_9ce6df
-                    + t_f9b095 * t_7ed03a
-                    + 4.0 * grad[0] * d * m * s_th2
-                    + t_670a12 * t_371989
-                    + t_072d9b * t_f49380
-                    + t_1146c1 * t_f6eef1
-                    - 4.0 * grad[1] * d * m * c_th2)
-                    + kd * t_18b16d
-                    + ki * (z_dth3 * t_f6eef1
-                        + z_dth1 * t_f49380
-                        + 4.0 * d * m * z_dx * s_th2
-                        + z_dth5 * t_7ed03a
-                        + z_dth2 * t_684649
-                        + z_dth4 * t_371989
-                        - 4.0 * d * m * z_dy * c_th2)),
-                -(ki * (z_dth4 * t_f5b38b
-                    + z_dth5 * t_17f952
-                    + z_dth2 * t_f6eef1
-                    + z_dth3 * t_7dea4c
-                    + 3.0 * d * m * z_dx * s_th3
-                    + z_dth1 * t_aabb0e
-                    - 3.0 * d * m * z_dy * c_th3)
-                    + kd * t_bb9b4f
-                    + kp * (3.0 * grad[0] * d * m * s_th3
-                        + t_9ce6df * t_f6eef1
-                        + t_f5b38b * t_670a12
-                        + t_072d9b * t_aabb0e
-                        + t_f9b095 * t_17f952
-                        + t_1146c1 * t_7dea4c
-                        - 3.0 * grad[1] * d * m * c_th3)),
-                -(kp * (t_072d9b * t_737b8f
-                    + t_5a72ba * t_670a12
-                    + t_f9b095 * t_18606d
-                    + t_9ce6df * t_371989
-                    + 2.0 * grad[0] * d * m * s_th4
-                    + t_f5b38b * t_1146c1
-                    - 2.0 * grad[1] * d * m * c_th4)
-                    + kd * t_86d8ca
-                    + ki * (z_dth3 * t_f5b38b
-                        + 2.0 * d * m * z_dx * s_th4
-                        + z_dth5 * t_18606d
-                        + z_dth4 * t_5a72ba
-                        + z_dth2 * t_371989
-                        + z_dth1 * t_737b8f
-                        - 2.0 * d * m * z_dy * c_th4)),
-                -(ki * (z_dth3 * t_17f952
-                    + z_dth4 * t_18606d
-                    + z_dth1 * t_db889f
-                    + z_dth2 * t_7ed03a
-                    + z_dth5 * t_6154fb
-                    + d * m * z_dx * s_th5
-                    - d * m * z_dy * c_th5)
-                    + kp * (grad[0] * d * m * s_th5
-                        + t_670a12 * t_18606d
-                        + t_6154fb * t_f9b095
-                        + t_7ed03a * t_9ce6df
-                        + t_072d9b * t_db889f
-                        + t_17f952 * t_1146c1
-                        - grad[1] * d * m * c_th5)
-                    + kd * t_dfac48),
+                -(m * (kp
+                    * (2.0 * s_th4 * t_275e34
+                        + s_th5 * t_9708fe
+                        + 4.0 * s_th2 * t_70a88f
+                        + 3.0 * s_th3 * t_9edea0
+                        + 6.0 * grad[0]
+                        + 5.0 * s_th1 * t_ab33fb)
+                    + kd * t_d91158
+                    + ki * (6.0 * z_dx
+                        + d * (3.0 * z_dth3 * s_th3
+                            + 4.0 * z_dth2 * s_th2
+                            + 2.0 * z_dth4 * s_th4
+                            + z_dth5 * s_th5
+                            + 5.0 * z_dth1 * s_th1)))),
+                -(m * (kd * t_438bf7
+                    + kp * (6.0 * grad[1]
+                        - (4.0 * c_th2 * t_70a88f
+                            + c_th5 * t_9708fe
+                            + 3.0 * c_th3 * t_9edea0
+                            + 5.0 * c_th1 * t_ab33fb
+                            + 2.0 * c_th4 * t_275e34))
+                    + ki * (d * -(2.0 * z_dth4 * c_th4
+                        + 4.0 * z_dth2 * c_th2
+                        + 3.0 * z_dth3 * c_th3
+                        + 5.0 * z_dth1 * c_th1
+                        + z_dth5 * c_th5)
+                        + 6.0 * z_dy))),
+                -(j * (kd * dth0 + grad[2] * kp + ki * z_dth0)),
+                -(kd * t_d47272
+                    + ki * (m
+                        * (d * d
+                            * (z_dth2 * t_d7e174
+                                + z_dth4 * t_c08063
+                                + z_dth5 * t_ac7e29
+                                + z_dth3 * t_dcdea1)
+                            + d * (5.0 * z_dx * s_th1 - 5.0 * z_dy * c_th1))
+                        + z_dth1 * t_b966cf)
+                    + kp * (t_ab33fb * t_b966cf * inv_d
+                        + d * m
+                            * (t_ac7e29 * t_9708fe
+                                + 5.0 * grad[0] * s_th1
+                                + t_9edea0 * t_dcdea1
+                                + t_275e34 * t_c08063
+                                + t_70a88f * t_d7e174
+                                - 5.0 * grad[1] * c_th1))),
+                -(ki * (m
+                    * (d * d
+                        * (z_dth3 * t_18a733
+                            + z_dth1 * t_d7e174
+                            + z_dth5 * t_2dc2d2
+                            + z_dth4 * t_d2b908)
+                        + d * (4.0 * z_dx * s_th2 - 4.0 * z_dy * c_th2))
+                    + z_dth2 * t_684649)
+                    + kp * (t_684649 * t_70a88f * inv_d
+                        + d * m
+                            * (t_ab33fb * t_d7e174
+                                + 4.0 * grad[0] * s_th2
+                                + t_9edea0 * t_18a733
+                                + t_2dc2d2 * t_9708fe
+                                + t_275e34 * t_d2b908
+                                - 4.0 * grad[1] * c_th2))
+                    + kd * t_b3f5cd),
+                -(kd * t_9e2230
+                    + kp * (d
+                        * m
+                        * (3.0 * grad[0] * s_th3
+                            + t_18a733 * t_70a88f
+                            + t_275e34 * t_b5cb68
+                            + t_ab33fb * t_dcdea1
+                            + t_b87bdb * t_9708fe
+                            - 3.0 * grad[1] * c_th3)
+                        + t_9edea0 * t_7dea4c * inv_d)
+                    + ki * (m
+                        * (d * (3.0 * z_dx * s_th3 - 3.0 * z_dy * c_th3)
+                            + d * d
+                                * (z_dth4 * t_b5cb68
+                                    + z_dth2 * t_18a733
+                                    + z_dth5 * t_b87bdb
+                                    + z_dth1 * t_dcdea1))
+                        + z_dth3 * t_7dea4c)),
+                -(kp * (t_275e34 * t_5a72ba * inv_d
+                    + d * m
+                        * (2.0 * grad[0] * s_th4
+                            + t_70a88f * t_d2b908
+                            + t_562c22 * t_9708fe
+                            + t_c08063 * t_ab33fb
+                            + t_9edea0 * t_b5cb68
+                            - 2.0 * grad[1] * c_th4))
+                    + ki * (m
+                        * (d * (2.0 * z_dx * s_th4 - 2.0 * z_dy * c_th4)
+                            + d * d
+                                * (z_dth3 * t_b5cb68
+                                    + z_dth1 * t_c08063
+                                    + z_dth5 * t_562c22
+                                    + z_dth2 * t_d2b908))
+                        + z_dth4 * t_5a72ba)
+                    + kd * t_9950d4),
+                -(kd * t_1bf092
+                    + kp * (d
+                        * m
+                        * (grad[0] * s_th5
+                            + t_2dc2d2 * t_70a88f
+                            + t_b87bdb * t_9edea0
+                            + t_562c22 * t_275e34
+                            + t_ac7e29 * t_ab33fb
+                            - grad[1] * c_th5)
+                        + t_6154fb * t_9708fe * inv_d)
+                    + ki * (m
+                        * (d * (z_dx * s_th5 - z_dy * c_th5)
+                            + d * d
+                                * (z_dth4 * t_562c22
+                                    + z_dth2 * t_2dc2d2
+                                    + z_dth3 * t_b87bdb
+                                    + z_dth1 * t_ac7e29))
+                        + z_dth5 * t_6154fb)),
             ]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
-                dx * s_th1 + dth1 * t_6e457c - dy * c_th1,
-                dth2 * t_a597d2 + dth1 * t_58fe85 + dx * s_th2 - dy * c_th2,
-                dx * s_th3 + dth1 * t_4769e0 + dth2 * t_640e53 + dth3 * t_4d84ee - dy * c_th3,
-                dth1 * t_efd564 + dth2 * t_9c0f63 + dx * s_th4 + dth3 * t_dc19ce + dth4 * t_30d876
+                dx * s_th1 + d * dth1 * t_a03f8a - dy * c_th1,
+                d * (dth1 * t_dc7f48 + dth2 * t_87b134) + dx * s_th2 - dy * c_th2,
+                dx * s_th3 + d * (dth1 * t_0cb26f + dth2 * t_77c205 + dth3 * t_791ee1) - dy * c_th3,
+                d * (dth3 * t_1c8951 + dth2 * t_6e8c5f + dth4 * t_809b9f + dth1 * t_3429d4)
+                    + dx * s_th4
                     - dy * c_th4,
-                dth2 * t_31a8b1
-                    + dth3 * t_4acb9f
-                    + dth5 * t_f6b554
-                    + dth1 * t_bc1bb2
+                d * (dth3 * t_b87bdb
+                    + dth5 * t_694674
+                    + dth2 * t_2dc2d2
+                    + dth1 * t_ac7e29
+                    + dth4 * t_562c22)
                     + dx * s_th5
-                    + dth4 * t_0a2580
                     - dy * c_th5,
             ]);
             let az = SVector::from([
                 z_dx * s_th0 - z_dy * c_th0,
-                z_dth1 * t_6e457c + z_dx * s_th1 - z_dy * c_th1,
-                z_dth1 * t_58fe85 + z_dx * s_th2 + z_dth2 * t_a597d2 - z_dy * c_th2,
-                z_dth1 * t_4769e0 + z_dth2 * t_640e53 + z_dx * s_th3 + z_dth3 * t_4d84ee
+                z_dx * s_th1 + d * z_dth1 * t_a03f8a - z_dy * c_th1,
+                z_dx * s_th2 + d * (z_dth1 * t_dc7f48 + z_dth2 * t_87b134) - z_dy * c_th2,
+                d * (z_dth3 * t_791ee1 + z_dth2 * t_77c205 + z_dth1 * t_0cb26f) + z_dx * s_th3
                     - z_dy * c_th3,
-                z_dth4 * t_30d876
-                    + z_dth1 * t_efd564
-                    + z_dth3 * t_dc19ce
+                d * (z_dth4 * t_809b9f + z_dth2 * t_6e8c5f + z_dth1 * t_3429d4 + z_dth3 * t_1c8951)
                     + z_dx * s_th4
-                    + z_dth2 * t_9c0f63
                     - z_dy * c_th4,
-                z_dth4 * t_0a2580
-                    + z_dth3 * t_4acb9f
-                    + z_dx * s_th5
-                    + z_dth5 * t_f6b554
-                    + z_dth2 * t_31a8b1
-                    + z_dth1 * t_bc1bb2
+                z_dx * s_th5
+                    + d * (z_dth4 * t_562c22
+                        + z_dth2 * t_2dc2d2
+                        + z_dth3 * t_b87bdb
+                        + z_dth1 * t_ac7e29
+                        + z_dth5 * t_694674)
                     - z_dy * c_th5,
             ]);
             finite(

@@ -166,7 +166,7 @@ pub mod spherical_robot {
         ///
         /// Returns `Gamma_vv` (5-vector).
         ///
-        /// Cost: 3 add, 21 mul (24).
+        /// Cost: 3 add, 12 mul (15).
         pub fn coriolis(&self, _q: &[f64; 11], v: &[f64; 5]) -> SVector<f64, 5> {
             let w0 = v[0];
             let w1 = v[1];
@@ -176,9 +176,9 @@ pub mod spherical_robot {
             let j2 = self.j2;
 
             SVector::from([
-                0.5 * (2.0 * j2 * w1 * w2 - 2.0 * j1 * w1 * w2),
-                0.5 * (2.0 * j0 * w0 * w2 - 2.0 * j2 * w0 * w2),
-                0.5 * (2.0 * j1 * w0 * w1 - 2.0 * j0 * w0 * w1),
+                0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1),
+                0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2),
+                0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0),
                 0.0,
                 0.0,
             ])
@@ -432,7 +432,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (5-vector), `P_Dstar_dV` (5-vector).
         ///
-        /// Cost: 17 add, 72 mul (89); 1 LU factorisation(s) and 1 solve(s), 36 flops.
+        /// Cost: 17 add, 52 mul (69); 1 LU factorisation(s) and 1 solve(s), 36 flops.
         ///
         /// # Errors
         ///
@@ -456,27 +456,27 @@ pub mod spherical_robot {
             let r = self.r;
             let kx = self.kx;
 
-            let t_9d6eee = q10 * q11 * m * (r * r) + q00 * q01 * m * (r * r);
-            let t_7fb75c = q10 * q12 * m * (r * r) + q00 * q02 * m * (r * r);
-            let t_cac21e = q11 * q12 * m * (r * r) + q01 * q02 * m * (r * r);
+            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        j0 + m * (r * r) * (q10 * q10) + m * (q00 * q00) * (r * r),
-                        t_9d6eee,
-                        t_7fb75c,
+                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
+                        t_978413,
+                        t_ce77f1,
                     ],
                     [
-                        t_9d6eee,
-                        j1 + m * (r * r) * (q11 * q11) + m * (q01 * q01) * (r * r),
-                        t_cac21e,
+                        t_978413,
+                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
+                        t_087900,
                     ],
                     [
-                        t_7fb75c,
-                        t_cac21e,
-                        j2 + m * (q12 * q12) * (r * r) + m * (q02 * q02) * (r * r),
+                        t_ce77f1,
+                        t_087900,
+                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
                     ],
                 ]),
                 "reduced KKT",
@@ -484,22 +484,22 @@ pub mod spherical_robot {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    q10 * kx * r * x - q00 * kx * r * y,
-                    q11 * kx * r * x - q01 * kx * r * y,
-                    q12 * kx * r * x - q02 * kx * r * y,
+                    kx * r * (q10 * x - q00 * y),
+                    kx * r * (q11 * x - q01 * y),
+                    kx * r * (q12 * x - q02 * y),
                 ],
                 "reduced KKT",
             )?;
 
-            let t_9f9fd3 = q11 * grad[1] * r + q10 * grad[0] * r + q12 * grad[2] * r;
-            let t_fe266c = -(q02 * grad[2] * r + q00 * grad[0] * r + q01 * grad[1] * r);
-            let p_d_grad_v = SVector::from([grad[0], grad[1], grad[2], t_9f9fd3, t_fe266c]);
+            let t_0828d4 = q11 * grad[1] + q12 * grad[2] + q10 * grad[0];
+            let t_98289e = -(q01 * grad[1] + q02 * grad[2] + q00 * grad[0]);
+            let p_d_grad_v = SVector::from([grad[0], grad[1], grad[2], r * t_0828d4, r * t_98289e]);
             let p_dstar_d_v = SVector::from([
                 grad[0] * j0,
                 grad[1] * j1,
                 grad[2] * j2,
-                m * t_9f9fd3,
-                m * t_fe266c,
+                m * r * t_0828d4,
+                m * r * t_98289e,
             ]);
             finite(
                 "projected_gradient",
@@ -512,7 +512,7 @@ pub mod spherical_robot {
         ///
         /// Returns `nabla_P_Dstar_perp` (5×5).
         ///
-        /// Cost: 121 add, 39 mul (160); 2 LU factorisation(s) and 20 solve(s), 35 matrix–vector product(s), 3481 flops.
+        /// Cost: 122 add, 36 mul (158); 2 LU factorisation(s) and 20 solve(s), 35 matrix–vector product(s), 3481 flops.
         ///
         /// # Errors
         ///
@@ -583,27 +583,24 @@ pub mod spherical_robot {
                     0.0,
                 ],
             ]);
-            let t_c8f55b = j0 * w2 + j1 * w2;
-            let t_5e8941 = j2 * w1 + j0 * w1;
-            let t_ee2774 = j1 * w0 + j2 * w0;
             let contraction = rows([
                 [
                     0.0,
-                    0.5 * (t_c8f55b - j2 * w2),
-                    0.5 * (j1 * w1 - t_5e8941),
+                    0.5 * w2 * (j0 + j1 - j2),
+                    0.5 * w1 * (j1 - (j0 + j2)),
                     0.0,
                     0.0,
                 ],
                 [
-                    0.5 * (j2 * w2 - t_c8f55b),
+                    0.5 * w2 * (j2 - (j1 + j0)),
                     0.0,
-                    0.5 * (t_ee2774 - j0 * w0),
+                    0.5 * w0 * (j1 + j2 - j0),
                     0.0,
                     0.0,
                 ],
                 [
-                    0.5 * (t_5e8941 - j1 * w1),
-                    0.5 * (j0 * w0 - t_ee2774),
+                    0.5 * w1 * (j0 + j2 - j1),
+                    0.5 * w0 * (j0 - (j1 + j2)),
                     0.0,
                     0.0,
                     0.0,
@@ -841,7 +838,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(paper, multiplier)`: `paper` (5-vector), `multiplier` (5-vector).
         ///
-        /// Cost: 99 add, 142 mul (241); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 996 flops.
+        /// Cost: 100 add, 110 mul (210); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 996 flops.
         ///
         /// # Errors
         ///
@@ -874,51 +871,57 @@ pub mod spherical_robot {
             let gamma_dx = gamma[3];
             let gamma_dy = gamma[4];
 
-            let t_9d6eee = q10 * q11 * m * (r * r) + q00 * q01 * m * (r * r);
-            let t_7fb75c = q10 * q12 * m * (r * r) + q00 * q02 * m * (r * r);
-            let t_cac21e = q11 * q12 * m * (r * r) + q01 * q02 * m * (r * r);
+            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        j0 + m * (r * r) * (q10 * q10) + m * (q00 * q00) * (r * r),
-                        t_9d6eee,
-                        t_7fb75c,
+                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
+                        t_978413,
+                        t_ce77f1,
                     ],
                     [
-                        t_9d6eee,
-                        j1 + m * (r * r) * (q11 * q11) + m * (q01 * q01) * (r * r),
-                        t_cac21e,
+                        t_978413,
+                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
+                        t_087900,
                     ],
                     [
-                        t_7fb75c,
-                        t_cac21e,
-                        j2 + m * (q12 * q12) * (r * r) + m * (q02 * q02) * (r * r),
+                        t_ce77f1,
+                        t_087900,
+                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
                     ],
                 ]),
                 "reduced KKT",
             )?;
-            let t_e9b503 = 0.5 * (2.0 * j2 * w1 * w2 - 2.0 * j1 * w1 * w2);
+            let t_3212e7 = q10 * w1 - q11 * w0;
             let t_ac2b43 = q11 * w2 - q12 * w1;
             let t_9517ba = q12 * w0 - q10 * w2;
-            let t_3212e7 = q10 * w1 - q11 * w0;
-            let t_9c8a67 = -(r * w0 * t_ac2b43 + r * w1 * t_9517ba + r * w2 * t_3212e7);
+            let t_7ac695 = -(w2 * t_3212e7 + w0 * t_ac2b43 + w1 * t_9517ba);
+            let t_5bf46d = q01 * w2 - q02 * w1;
             let t_3aaf39 = q02 * w0 - q00 * w2;
             let t_93cf2f = q00 * w1 - q01 * w0;
-            let t_5bf46d = q01 * w2 - q02 * w1;
-            let t_1773f4 = r * w1 * t_3aaf39 + r * w2 * t_93cf2f + r * w0 * t_5bf46d;
-            let t_d0d0d3 = 0.5 * (2.0 * j0 * w0 * w2 - 2.0 * j2 * w0 * w2);
-            let t_aa3301 = 0.5 * (2.0 * j1 * w0 * w1 - 2.0 * j0 * w0 * w1);
+            let t_ef10b8 = w0 * t_5bf46d + w1 * t_3aaf39 + w2 * t_93cf2f;
+            let t_5202f8 = 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1);
+            let t_93e43a = 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2);
+            let t_827457 = 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0);
             let force = solve(
                 &rkkt_lu,
                 [
-                    gamma_w0 + q10 * r * (gamma_dx + m * t_9c8a67)
-                        - (t_e9b503 + q00 * r * (gamma_dy + m * t_1773f4)),
-                    gamma_w1 + q11 * r * (gamma_dx + m * t_9c8a67)
-                        - (t_d0d0d3 + q01 * r * (gamma_dy + m * t_1773f4)),
-                    gamma_w2 + q12 * r * (gamma_dx + m * t_9c8a67)
-                        - (t_aa3301 + q02 * r * (gamma_dy + m * t_1773f4)),
+                    gamma_w0
+                        + r * (q10 * (gamma_dx + m * r * t_7ac695)
+                            - q00 * (gamma_dy + m * r * t_ef10b8))
+                        - t_5202f8,
+                    gamma_w1
+                        + r * (q11 * (gamma_dx + m * r * t_7ac695)
+                            - q01 * (gamma_dy + m * r * t_ef10b8))
+                        - t_93e43a,
+                    gamma_w2
+                        + r * (q12 * (gamma_dx + m * r * t_7ac695)
+                            - q02 * (gamma_dy + m * r * t_ef10b8))
+                        - t_827457,
                 ],
                 "reduced KKT",
             )?;
@@ -940,27 +943,24 @@ pub mod spherical_robot {
                 [-(r * t_ac2b43), -(r * t_9517ba), -(r * t_3212e7), 0.0, 0.0],
                 [r * t_5bf46d, r * t_3aaf39, r * t_93cf2f, 0.0, 0.0],
             ]);
-            let t_c8f55b = j0 * w2 + j1 * w2;
-            let t_5e8941 = j2 * w1 + j0 * w1;
-            let t_ee2774 = j1 * w0 + j2 * w0;
             let contraction = rows([
                 [
                     0.0,
-                    0.5 * (t_c8f55b - j2 * w2),
-                    0.5 * (j1 * w1 - t_5e8941),
+                    0.5 * w2 * (j0 + j1 - j2),
+                    0.5 * w1 * (j1 - (j0 + j2)),
                     0.0,
                     0.0,
                 ],
                 [
-                    0.5 * (j2 * w2 - t_c8f55b),
+                    0.5 * w2 * (j2 - (j1 + j0)),
                     0.0,
-                    0.5 * (t_ee2774 - j0 * w0),
+                    0.5 * w0 * (j1 + j2 - j0),
                     0.0,
                     0.0,
                 ],
                 [
-                    0.5 * (t_5e8941 - j1 * w1),
-                    0.5 * (j0 * w0 - t_ee2774),
+                    0.5 * w1 * (j0 + j2 - j1),
+                    0.5 * w0 * (j0 - (j1 + j2)),
                     0.0,
                     0.0,
                     0.0,
@@ -1035,13 +1035,11 @@ pub mod spherical_robot {
                 -(c_uy[4] + g_udot_y[4] + gamma_dy - (g_u_c_ginv_y[4] + gdot_uy[4] + g_u_gamma[4])),
             ]);
             let multiplier = SVector::from([
-                force[0] * j0 - (gamma_w0 - t_e9b503),
-                force[1] * j1 - (gamma_w1 - t_d0d0d3),
-                force[2] * j2 - (gamma_w2 - t_aa3301),
-                m * (q10 * force[0] * r + q11 * force[1] * r + q12 * force[2] * r - t_9c8a67)
-                    - gamma_dx,
-                m * -(q01 * force[1] * r + t_1773f4 + q02 * force[2] * r + q00 * force[0] * r)
-                    - gamma_dy,
+                force[0] * j0 - (gamma_w0 - t_5202f8),
+                force[1] * j1 - (gamma_w1 - t_93e43a),
+                force[2] * j2 - (gamma_w2 - t_827457),
+                m * r * (q11 * force[1] + q10 * force[0] + q12 * force[2] - t_7ac695) - gamma_dx,
+                m * r * -(t_ef10b8 + q02 * force[2] + q01 * force[1] + q00 * force[0]) - gamma_dy,
             ]);
             finite(
                 "constraint_force",
@@ -1054,7 +1052,7 @@ pub mod spherical_robot {
         ///
         /// Returns `gamma` (5-vector).
         ///
-        /// Cost: 32 add, 97 mul (129); 1 LU factorisation(s) and 1 solve(s), 36 flops.
+        /// Cost: 32 add, 65 mul (97); 1 LU factorisation(s) and 1 solve(s), 36 flops.
         ///
         /// # Errors
         ///
@@ -1093,27 +1091,27 @@ pub mod spherical_robot {
             let kd = self.kd;
             let ki = self.ki;
 
-            let t_9d6eee = q10 * q11 * m * (r * r) + q00 * q01 * m * (r * r);
-            let t_7fb75c = q10 * q12 * m * (r * r) + q00 * q02 * m * (r * r);
-            let t_cac21e = q11 * q12 * m * (r * r) + q01 * q02 * m * (r * r);
+            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        j0 + m * (r * r) * (q10 * q10) + m * (q00 * q00) * (r * r),
-                        t_9d6eee,
-                        t_7fb75c,
+                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
+                        t_978413,
+                        t_ce77f1,
                     ],
                     [
-                        t_9d6eee,
-                        j1 + m * (r * r) * (q11 * q11) + m * (q01 * q01) * (r * r),
-                        t_cac21e,
+                        t_978413,
+                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
+                        t_087900,
                     ],
                     [
-                        t_7fb75c,
-                        t_cac21e,
-                        j2 + m * (q12 * q12) * (r * r) + m * (q02 * q02) * (r * r),
+                        t_ce77f1,
+                        t_087900,
+                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
                     ],
                 ]),
                 "reduced KKT",
@@ -1121,23 +1119,23 @@ pub mod spherical_robot {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    q10 * kx * r * x - q00 * kx * r * y,
-                    q11 * kx * r * x - q01 * kx * r * y,
-                    q12 * kx * r * x - q02 * kx * r * y,
+                    kx * r * (q10 * x - q00 * y),
+                    kx * r * (q11 * x - q01 * y),
+                    kx * r * (q12 * x - q02 * y),
                 ],
                 "reduced KKT",
             )?;
 
             let gamma_2 = SVector::from([
-                -(ki * j0 * z_w0 + kd * j0 * w0 + grad[0] * kp * j0),
-                -(grad[1] * kp * j1 + kd * j1 * w1 + ki * j1 * z_w1),
-                -(kd * j2 * w2 + grad[2] * kp * j2 + ki * j2 * z_w2),
-                -(kd * m * dx
-                    + kp * m * (q12 * grad[2] * r + q11 * grad[1] * r + q10 * grad[0] * r)
-                    + ki * m * z_dx),
-                -(kp * m * -(q01 * grad[1] * r + q00 * grad[0] * r + q02 * grad[2] * r)
-                    + kd * m * dy
-                    + ki * m * z_dy),
+                -(j0 * (grad[0] * kp + ki * z_w0 + kd * w0)),
+                -(j1 * (ki * z_w1 + kd * w1 + grad[1] * kp)),
+                -(j2 * (grad[2] * kp + kd * w2 + ki * z_w2)),
+                -(m * (kp * r * (q12 * grad[2] + q11 * grad[1] + q10 * grad[0])
+                    + ki * z_dx
+                    + kd * dx)),
+                -(m * (kd * dy
+                    + kp * r * -(q01 * grad[1] + q00 * grad[0] + q02 * grad[2])
+                    + ki * z_dy)),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
             Ok(gamma_2)
@@ -1147,7 +1145,7 @@ pub mod spherical_robot {
         ///
         /// Returns `z_dot` (5-vector).
         ///
-        /// Cost: 50 add, 125 mul (175); 1 LU factorisation(s) and 1 solve(s), 36 flops.
+        /// Cost: 52 add, 84 mul (136); 1 LU factorisation(s) and 1 solve(s), 36 flops.
         ///
         /// # Errors
         ///
@@ -1179,57 +1177,55 @@ pub mod spherical_robot {
             let r = self.r;
             let kx = self.kx;
 
-            let t_9d6eee = q10 * q11 * m * (r * r) + q00 * q01 * m * (r * r);
-            let t_7fb75c = q10 * q12 * m * (r * r) + q00 * q02 * m * (r * r);
-            let t_cac21e = q11 * q12 * m * (r * r) + q01 * q02 * m * (r * r);
+            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        j0 + m * (r * r) * (q10 * q10) + m * (q00 * q00) * (r * r),
-                        t_9d6eee,
-                        t_7fb75c,
+                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
+                        t_978413,
+                        t_ce77f1,
                     ],
                     [
-                        t_9d6eee,
-                        j1 + m * (r * r) * (q11 * q11) + m * (q01 * q01) * (r * r),
-                        t_cac21e,
+                        t_978413,
+                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
+                        t_087900,
                     ],
                     [
-                        t_7fb75c,
-                        t_cac21e,
-                        j2 + m * (q12 * q12) * (r * r) + m * (q02 * q02) * (r * r),
+                        t_ce77f1,
+                        t_087900,
+                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
                     ],
                 ]),
                 "reduced KKT",
             )?;
-            let t_f02230 = -(r * z_w1 * (q12 * w0 - q10 * w2)
-                + r * z_w0 * (q11 * w2 - q12 * w1)
-                + r * z_w2 * (q10 * w1 - q11 * w0));
-            let t_2f6483 = m * t_f02230 + kx * x;
-            let t_6c7f56 = r * z_w1 * (q02 * w0 - q00 * w2)
-                + r * z_w0 * (q01 * w2 - q02 * w1)
-                + r * z_w2 * (q00 * w1 - q01 * w0);
-            let t_fc94a3 = kx * y + m * t_6c7f56;
+            let t_14d191 = z_w1 * (q02 * w0 - q00 * w2)
+                + z_w2 * (q00 * w1 - q01 * w0)
+                + z_w0 * (q01 * w2 - q02 * w1);
+            let t_6f3775 = m * r * t_14d191 + kx * y;
+            let t_1a62d6 = -(z_w1 * (q12 * w0 - q10 * w2)
+                + z_w0 * (q11 * w2 - q12 * w1)
+                + z_w2 * (q10 * w1 - q11 * w0));
+            let t_df86a2 = m * r * t_1a62d6 + kx * x;
+            let t_738446 = w2 * z_w0 + w0 * z_w2;
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    q10 * r * t_2f6483
-                        - (0.5
-                            * (j0 * (w1 * z_w2 - w2 * z_w1) + j2 * w2 * z_w1 + j2 * w1 * z_w2
-                                - (j1 * w1 * z_w2 + j1 * w2 * z_w1))
-                            + q00 * r * t_fc94a3),
-                    q11 * r * t_2f6483
-                        - (0.5
-                            * (j0 * w2 * z_w0 + j1 * (w2 * z_w0 - w0 * z_w2) + j0 * w0 * z_w2
-                                - (j2 * w2 * z_w0 + j2 * w0 * z_w2))
-                            + q01 * r * t_fc94a3),
-                    q12 * r * t_2f6483
-                        - (q02 * r * t_fc94a3
-                            + 0.5
-                                * (j1 * w0 * z_w1 + j2 * (w0 * z_w1 - w1 * z_w0) + j1 * w1 * z_w0
-                                    - (j0 * w1 * z_w0 + j0 * w0 * z_w1))),
+                    r * (q10 * t_df86a2 - q00 * t_6f3775)
+                        - 0.5
+                            * (j0 * (w1 * z_w2 - w2 * z_w1)
+                                + j1 * -(w2 * z_w1 + w1 * z_w2)
+                                + j2 * (w1 * z_w2 + w2 * z_w1)),
+                    r * (q11 * t_df86a2 - q01 * t_6f3775)
+                        - 0.5 * (j0 * t_738446 + j1 * (w2 * z_w0 - w0 * z_w2) + j2 * -t_738446),
+                    r * (q12 * t_df86a2 - q02 * t_6f3775)
+                        - 0.5
+                            * (j0 * -(w1 * z_w0 + w0 * z_w1)
+                                + j1 * (w0 * z_w1 + w1 * z_w0)
+                                + j2 * (w0 * z_w1 - w1 * z_w0)),
                 ],
                 "reduced KKT",
             )?;
@@ -1238,8 +1234,8 @@ pub mod spherical_robot {
                 zdot[0],
                 zdot[1],
                 zdot[2],
-                q12 * zdot[2] * r + q11 * zdot[1] * r + q10 * zdot[0] * r - t_f02230,
-                -(t_6c7f56 + q01 * zdot[1] * r + q02 * zdot[2] * r + q00 * zdot[0] * r),
+                r * (q12 * zdot[2] + q11 * zdot[1] + q10 * zdot[0] - t_1a62d6),
+                r * -(q01 * zdot[1] + q00 * zdot[0] + q02 * zdot[2] + t_14d191),
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -1249,7 +1245,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (5-vector), `z_dot` (5-vector).
         ///
-        /// Cost: 88 add, 208 mul (296); 1 LU factorisation(s) and 2 solve(s), 54 flops.
+        /// Cost: 93 add, 140 mul (233); 1 LU factorisation(s) and 2 solve(s), 54 flops.
         ///
         /// # Errors
         ///
@@ -1293,84 +1289,73 @@ pub mod spherical_robot {
             let d_dx = self.disturbance[3];
             let d_dy = self.disturbance[4];
 
-            let t_9d6eee = q10 * q11 * m * (r * r) + q00 * q01 * m * (r * r);
-            let t_7fb75c = q10 * q12 * m * (r * r) + q00 * q02 * m * (r * r);
-            let t_cac21e = q11 * q12 * m * (r * r) + q01 * q02 * m * (r * r);
+            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        j0 + m * (r * r) * (q10 * q10) + m * (q00 * q00) * (r * r),
-                        t_9d6eee,
-                        t_7fb75c,
+                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
+                        t_978413,
+                        t_ce77f1,
                     ],
                     [
-                        t_9d6eee,
-                        j1 + m * (r * r) * (q11 * q11) + m * (q01 * q01) * (r * r),
-                        t_cac21e,
+                        t_978413,
+                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
+                        t_087900,
                     ],
                     [
-                        t_7fb75c,
-                        t_cac21e,
-                        j2 + m * (q12 * q12) * (r * r) + m * (q02 * q02) * (r * r),
+                        t_ce77f1,
+                        t_087900,
+                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
                     ],
                 ]),
                 "reduced KKT",
             )?;
-            let t_3aaf39 = q02 * w0 - q00 * w2;
-            let t_93cf2f = q00 * w1 - q01 * w0;
-            let t_5bf46d = q01 * w2 - q02 * w1;
-            let t_1773f4 = r * w1 * t_3aaf39 + r * w2 * t_93cf2f + r * w0 * t_5bf46d;
-            let t_b18309 = d_dy + m * t_1773f4 - (ki * m * z_dy + kp * kx * y + kd * m * dy);
+            let t_3212e7 = q10 * w1 - q11 * w0;
             let t_ac2b43 = q11 * w2 - q12 * w1;
             let t_9517ba = q12 * w0 - q10 * w2;
-            let t_3212e7 = q10 * w1 - q11 * w0;
-            let t_9c8a67 = -(r * w0 * t_ac2b43 + r * w1 * t_9517ba + r * w2 * t_3212e7);
-            let t_094eb7 = d_dx + m * t_9c8a67 - (kp * kx * x + kd * m * dx + ki * m * z_dx);
+            let t_7ac695 = -(w2 * t_3212e7 + w0 * t_ac2b43 + w1 * t_9517ba);
+            let t_e67b93 = d_dx + m * (r * t_7ac695 - (kd * dx + ki * z_dx)) - kp * kx * x;
+            let t_5bf46d = q01 * w2 - q02 * w1;
+            let t_3aaf39 = q02 * w0 - q00 * w2;
+            let t_93cf2f = q00 * w1 - q01 * w0;
+            let t_ef10b8 = w0 * t_5bf46d + w1 * t_3aaf39 + w2 * t_93cf2f;
+            let t_227368 = d_dy + m * (r * t_ef10b8 - (ki * z_dy + kd * dy)) - kp * kx * y;
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_w0 + q10 * r * t_094eb7
-                        - (q00 * r * t_b18309
-                            + 0.5 * (2.0 * j2 * w1 * w2 - 2.0 * j1 * w1 * w2)
-                            + kd * j0 * w0
-                            + ki * j0 * z_w0),
-                    d_w1 + q11 * r * t_094eb7
-                        - (kd * j1 * w1
-                            + ki * j1 * z_w1
-                            + 0.5 * (2.0 * j0 * w0 * w2 - 2.0 * j2 * w0 * w2)
-                            + q01 * r * t_b18309),
-                    d_w2 + q12 * r * t_094eb7
-                        - (q02 * r * t_b18309
-                            + 0.5 * (2.0 * j1 * w0 * w1 - 2.0 * j0 * w0 * w1)
-                            + ki * j2 * z_w2
-                            + kd * j2 * w2),
+                    d_w0 + r * (q10 * t_e67b93 - q00 * t_227368) + j0 * -(ki * z_w0 + kd * w0)
+                        - 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1),
+                    d_w1 + j1 * -(ki * z_w1 + kd * w1) + r * (q11 * t_e67b93 - q01 * t_227368)
+                        - 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2),
+                    d_w2 + j2 * -(ki * z_w2 + kd * w2) + r * (q12 * t_e67b93 - q02 * t_227368)
+                        - 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0),
                 ],
                 "reduced KKT",
             )?;
-            let t_f02230 = -(r * z_w1 * t_9517ba + r * z_w0 * t_ac2b43 + r * z_w2 * t_3212e7);
-            let t_2f6483 = m * t_f02230 + kx * x;
-            let t_6c7f56 = r * z_w1 * t_3aaf39 + r * z_w0 * t_5bf46d + r * z_w2 * t_93cf2f;
-            let t_fc94a3 = kx * y + m * t_6c7f56;
+            let t_14d191 = z_w1 * t_3aaf39 + z_w2 * t_93cf2f + z_w0 * t_5bf46d;
+            let t_6f3775 = m * r * t_14d191 + kx * y;
+            let t_1a62d6 = -(z_w1 * t_9517ba + z_w0 * t_ac2b43 + z_w2 * t_3212e7);
+            let t_df86a2 = m * r * t_1a62d6 + kx * x;
+            let t_738446 = w2 * z_w0 + w0 * z_w2;
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    q10 * r * t_2f6483
-                        - (0.5
-                            * (j0 * (w1 * z_w2 - w2 * z_w1) + j2 * w2 * z_w1 + j2 * w1 * z_w2
-                                - (j1 * w1 * z_w2 + j1 * w2 * z_w1))
-                            + q00 * r * t_fc94a3),
-                    q11 * r * t_2f6483
-                        - (0.5
-                            * (j0 * w2 * z_w0 + j1 * (w2 * z_w0 - w0 * z_w2) + j0 * w0 * z_w2
-                                - (j2 * w2 * z_w0 + j2 * w0 * z_w2))
-                            + q01 * r * t_fc94a3),
-                    q12 * r * t_2f6483
-                        - (q02 * r * t_fc94a3
-                            + 0.5
-                                * (j1 * w0 * z_w1 + j2 * (w0 * z_w1 - w1 * z_w0) + j1 * w1 * z_w0
-                                    - (j0 * w1 * z_w0 + j0 * w0 * z_w1))),
+                    r * (q10 * t_df86a2 - q00 * t_6f3775)
+                        - 0.5
+                            * (j0 * (w1 * z_w2 - w2 * z_w1)
+                                + j1 * -(w2 * z_w1 + w1 * z_w2)
+                                + j2 * (w1 * z_w2 + w2 * z_w1)),
+                    r * (q11 * t_df86a2 - q01 * t_6f3775)
+                        - 0.5 * (j0 * t_738446 + j1 * (w2 * z_w0 - w0 * z_w2) + j2 * -t_738446),
+                    r * (q12 * t_df86a2 - q02 * t_6f3775)
+                        - 0.5
+                            * (j0 * -(w1 * z_w0 + w0 * z_w1)
+                                + j1 * (w0 * z_w1 + w1 * z_w0)
+                                + j2 * (w0 * z_w1 - w1 * z_w0)),
                 ],
                 "reduced KKT",
             )?;
@@ -1379,15 +1364,15 @@ pub mod spherical_robot {
                 vdot[0],
                 vdot[1],
                 vdot[2],
-                q11 * vdot[1] * r + q10 * vdot[0] * r + q12 * vdot[2] * r - t_9c8a67,
-                -(q02 * vdot[2] * r + t_1773f4 + q01 * vdot[1] * r + q00 * vdot[0] * r),
+                r * (q12 * vdot[2] + q11 * vdot[1] + q10 * vdot[0] - t_7ac695),
+                r * -(t_ef10b8 + q00 * vdot[0] + q02 * vdot[2] + q01 * vdot[1]),
             ]);
             let z_dot = SVector::from([
                 zdot[0],
                 zdot[1],
                 zdot[2],
-                q11 * zdot[1] * r + q10 * zdot[0] * r + q12 * zdot[2] * r - t_f02230,
-                -(q00 * zdot[0] * r + q01 * zdot[1] * r + t_6c7f56 + q02 * zdot[2] * r),
+                r * (q12 * zdot[2] + q11 * zdot[1] + q10 * zdot[0] - t_1a62d6),
+                r * -(q02 * zdot[2] + q01 * zdot[1] + q00 * zdot[0] + t_14d191),
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -1397,7 +1382,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(kinetic, potential)`: `kinetic` (scalar), `potential` (scalar).
         ///
-        /// Cost: 4 add, 11 mul (15).
+        /// Cost: 4 add, 10 mul (14).
         pub fn energy(&self, _q: &[f64; 11], v: &[f64; 5]) -> (f64, f64) {
             let w0 = v[0];
             let w1 = v[1];
@@ -1409,12 +1394,8 @@ pub mod spherical_robot {
             let j2 = self.j2;
             let m = self.m;
 
-            let kinetic = 0.5
-                * (j1 * (w1 * w1)
-                    + m * (dy * dy)
-                    + j0 * (w0 * w0)
-                    + m * (dx * dx)
-                    + j2 * (w2 * w2));
+            let kinetic =
+                0.5 * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0) + j2 * (w2 * w2));
             let potential = 0.0;
             (kinetic, potential)
         }
@@ -1436,7 +1417,7 @@ pub mod spherical_robot {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 43 add, 128 mul (171); 1 LU factorisation(s) and 1 solve(s), 36 flops.
+        /// Cost: 43 add, 101 mul (144); 1 LU factorisation(s) and 1 solve(s), 36 flops.
         ///
         /// # Errors
         ///
@@ -1478,27 +1459,27 @@ pub mod spherical_robot {
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
 
-            let t_9d6eee = q10 * q11 * m * (r * r) + q00 * q01 * m * (r * r);
-            let t_7fb75c = q10 * q12 * m * (r * r) + q00 * q02 * m * (r * r);
-            let t_cac21e = q11 * q12 * m * (r * r) + q01 * q02 * m * (r * r);
+            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        j0 + m * (r * r) * (q10 * q10) + m * (q00 * q00) * (r * r),
-                        t_9d6eee,
-                        t_7fb75c,
+                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
+                        t_978413,
+                        t_ce77f1,
                     ],
                     [
-                        t_9d6eee,
-                        j1 + m * (r * r) * (q11 * q11) + m * (q01 * q01) * (r * r),
-                        t_cac21e,
+                        t_978413,
+                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
+                        t_087900,
                     ],
                     [
-                        t_7fb75c,
-                        t_cac21e,
-                        j2 + m * (q12 * q12) * (r * r) + m * (q02 * q02) * (r * r),
+                        t_ce77f1,
+                        t_087900,
+                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
                     ],
                 ]),
                 "reduced KKT",
@@ -1506,47 +1487,39 @@ pub mod spherical_robot {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    q10 * kx * r * x - q00 * kx * r * y,
-                    q11 * kx * r * x - q01 * kx * r * y,
-                    q12 * kx * r * x - q02 * kx * r * y,
+                    kx * r * (q10 * x - q00 * y),
+                    kx * r * (q11 * x - q01 * y),
+                    kx * r * (q12 * x - q02 * y),
                 ],
                 "reduced KKT",
             )?;
 
-            let t_d24a3a = -(q01 * grad[1] * r + q00 * grad[0] * r + q02 * grad[2] * r);
-            let t_48f3a6 = q10 * grad[0] * r + q11 * grad[1] * r + q12 * grad[2] * r;
-            let w = w_sigma
-                * (grad[1] * j1 * z_w1
-                    + m * z_dy * t_d24a3a
-                    + m * z_dx * t_48f3a6
-                    + grad[0] * j0 * z_w0
-                    + grad[2] * j2 * z_w2)
-                + w_beta
-                    * (m * dy * z_dy
-                        + j2 * w2 * z_w2
-                        + j0 * w0 * z_w0
-                        + m * dx * z_dx
-                        + j1 * w1 * z_w1)
+            let t_b64540 = -(q02 * grad[2] + q01 * grad[1] + q00 * grad[0]);
+            let t_a8077d = q12 * grad[2] + q11 * grad[1] + q10 * grad[0];
+            let w = w_alpha
+                * (grad[0] * j0 * w0
+                    + m * r * (dy * t_b64540 + dx * t_a8077d)
+                    + grad[2] * j2 * w2
+                    + grad[1] * j1 * w1)
                 + 0.5
-                    * (j1 * (w1 * w1)
-                        + m * (dy * dy)
-                        + j0 * (w0 * w0)
-                        + m * (dx * dx)
-                        + j2 * (w2 * w2))
-                + 0.5 * kp * kx * (x * x + y * y)
+                    * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0) + j2 * (w2 * w2))
                 + 0.5
                     * w_gamma
-                    * (m * (z_dx * z_dx)
+                    * (m * (z_dx * z_dx + z_dy * z_dy)
                         + j2 * (z_w2 * z_w2)
                         + j0 * (z_w0 * z_w0)
-                        + m * (z_dy * z_dy)
                         + j1 * (z_w1 * z_w1))
-                + w_alpha
-                    * (grad[0] * j0 * w0
-                        + m * dy * t_d24a3a
-                        + m * dx * t_48f3a6
-                        + grad[2] * j2 * w2
-                        + grad[1] * j1 * w1);
+                + w_beta
+                    * (j2 * w2 * z_w2
+                        + j0 * w0 * z_w0
+                        + m * (dy * z_dy + dx * z_dx)
+                        + j1 * w1 * z_w1)
+                + 0.5 * kp * kx * (x * x + y * y)
+                + w_sigma
+                    * (grad[1] * j1 * z_w1
+                        + grad[0] * j0 * z_w0
+                        + grad[2] * j2 * z_w2
+                        + m * r * (z_dy * t_b64540 + z_dx * t_a8077d));
             finite("lyapunov", &[&[w]])?;
             Ok(w)
         }
@@ -1555,7 +1528,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 166 add, 397 mul (563); 2 LU factorisation(s) and 4 solve(s), 478 flops.
+        /// Cost: 171 add, 276 mul (447); 2 LU factorisation(s) and 4 solve(s), 478 flops.
         ///
         /// # Errors
         ///
@@ -1604,84 +1577,73 @@ pub mod spherical_robot {
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
 
-            let t_9d6eee = q10 * q11 * m * (r * r) + q00 * q01 * m * (r * r);
-            let t_7fb75c = q10 * q12 * m * (r * r) + q00 * q02 * m * (r * r);
-            let t_cac21e = q11 * q12 * m * (r * r) + q01 * q02 * m * (r * r);
+            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        j0 + m * (r * r) * (q10 * q10) + m * (q00 * q00) * (r * r),
-                        t_9d6eee,
-                        t_7fb75c,
+                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
+                        t_978413,
+                        t_ce77f1,
                     ],
                     [
-                        t_9d6eee,
-                        j1 + m * (r * r) * (q11 * q11) + m * (q01 * q01) * (r * r),
-                        t_cac21e,
+                        t_978413,
+                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
+                        t_087900,
                     ],
                     [
-                        t_7fb75c,
-                        t_cac21e,
-                        j2 + m * (q12 * q12) * (r * r) + m * (q02 * q02) * (r * r),
+                        t_ce77f1,
+                        t_087900,
+                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
                     ],
                 ]),
                 "reduced KKT",
             )?;
-            let t_3aaf39 = q02 * w0 - q00 * w2;
-            let t_93cf2f = q00 * w1 - q01 * w0;
-            let t_5bf46d = q01 * w2 - q02 * w1;
-            let t_1773f4 = r * w1 * t_3aaf39 + r * w2 * t_93cf2f + r * w0 * t_5bf46d;
-            let t_b18309 = d_dy + m * t_1773f4 - (ki * m * z_dy + kp * kx * y + kd * m * dy);
+            let t_3212e7 = q10 * w1 - q11 * w0;
             let t_ac2b43 = q11 * w2 - q12 * w1;
             let t_9517ba = q12 * w0 - q10 * w2;
-            let t_3212e7 = q10 * w1 - q11 * w0;
-            let t_9c8a67 = -(r * w0 * t_ac2b43 + r * w1 * t_9517ba + r * w2 * t_3212e7);
-            let t_094eb7 = d_dx + m * t_9c8a67 - (kp * kx * x + kd * m * dx + ki * m * z_dx);
+            let t_7ac695 = -(w2 * t_3212e7 + w0 * t_ac2b43 + w1 * t_9517ba);
+            let t_e67b93 = d_dx + m * (r * t_7ac695 - (kd * dx + ki * z_dx)) - kp * kx * x;
+            let t_5bf46d = q01 * w2 - q02 * w1;
+            let t_3aaf39 = q02 * w0 - q00 * w2;
+            let t_93cf2f = q00 * w1 - q01 * w0;
+            let t_ef10b8 = w0 * t_5bf46d + w1 * t_3aaf39 + w2 * t_93cf2f;
+            let t_227368 = d_dy + m * (r * t_ef10b8 - (ki * z_dy + kd * dy)) - kp * kx * y;
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_w0 + q10 * r * t_094eb7
-                        - (q00 * r * t_b18309
-                            + 0.5 * (2.0 * j2 * w1 * w2 - 2.0 * j1 * w1 * w2)
-                            + kd * j0 * w0
-                            + ki * j0 * z_w0),
-                    d_w1 + q11 * r * t_094eb7
-                        - (kd * j1 * w1
-                            + ki * j1 * z_w1
-                            + 0.5 * (2.0 * j0 * w0 * w2 - 2.0 * j2 * w0 * w2)
-                            + q01 * r * t_b18309),
-                    d_w2 + q12 * r * t_094eb7
-                        - (q02 * r * t_b18309
-                            + 0.5 * (2.0 * j1 * w0 * w1 - 2.0 * j0 * w0 * w1)
-                            + ki * j2 * z_w2
-                            + kd * j2 * w2),
+                    d_w0 + r * (q10 * t_e67b93 - q00 * t_227368) + j0 * -(ki * z_w0 + kd * w0)
+                        - 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1),
+                    d_w1 + j1 * -(ki * z_w1 + kd * w1) + r * (q11 * t_e67b93 - q01 * t_227368)
+                        - 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2),
+                    d_w2 + j2 * -(ki * z_w2 + kd * w2) + r * (q12 * t_e67b93 - q02 * t_227368)
+                        - 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0),
                 ],
                 "reduced KKT",
             )?;
-            let t_f02230 = -(r * z_w1 * t_9517ba + r * z_w0 * t_ac2b43 + r * z_w2 * t_3212e7);
-            let t_2f6483 = m * t_f02230 + kx * x;
-            let t_6c7f56 = r * z_w1 * t_3aaf39 + r * z_w0 * t_5bf46d + r * z_w2 * t_93cf2f;
-            let t_fc94a3 = kx * y + m * t_6c7f56;
+            let t_14d191 = z_w1 * t_3aaf39 + z_w2 * t_93cf2f + z_w0 * t_5bf46d;
+            let t_6f3775 = m * r * t_14d191 + kx * y;
+            let t_1a62d6 = -(z_w1 * t_9517ba + z_w0 * t_ac2b43 + z_w2 * t_3212e7);
+            let t_df86a2 = m * r * t_1a62d6 + kx * x;
+            let t_738446 = w2 * z_w0 + w0 * z_w2;
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    q10 * r * t_2f6483
-                        - (0.5
-                            * (j0 * (w1 * z_w2 - w2 * z_w1) + j2 * w2 * z_w1 + j2 * w1 * z_w2
-                                - (j1 * w1 * z_w2 + j1 * w2 * z_w1))
-                            + q00 * r * t_fc94a3),
-                    q11 * r * t_2f6483
-                        - (0.5
-                            * (j0 * w2 * z_w0 + j1 * (w2 * z_w0 - w0 * z_w2) + j0 * w0 * z_w2
-                                - (j2 * w2 * z_w0 + j2 * w0 * z_w2))
-                            + q01 * r * t_fc94a3),
-                    q12 * r * t_2f6483
-                        - (q02 * r * t_fc94a3
-                            + 0.5
-                                * (j1 * w0 * z_w1 + j2 * (w0 * z_w1 - w1 * z_w0) + j1 * w1 * z_w0
-                                    - (j0 * w1 * z_w0 + j0 * w0 * z_w1))),
+                    r * (q10 * t_df86a2 - q00 * t_6f3775)
+                        - 0.5
+                            * (j0 * (w1 * z_w2 - w2 * z_w1)
+                                + j1 * -(w2 * z_w1 + w1 * z_w2)
+                                + j2 * (w1 * z_w2 + w2 * z_w1)),
+                    r * (q11 * t_df86a2 - q01 * t_6f3775)
+                        - 0.5 * (j0 * t_738446 + j1 * (w2 * z_w0 - w0 * z_w2) + j2 * -t_738446),
+                    r * (q12 * t_df86a2 - q02 * t_6f3775)
+                        - 0.5
+                            * (j0 * -(w1 * z_w0 + w0 * z_w1)
+                                + j1 * (w0 * z_w1 + w1 * z_w0)
+                                + j2 * (w0 * z_w1 - w1 * z_w0)),
                 ],
                 "reduced KKT",
             )?;
@@ -1703,70 +1665,62 @@ pub mod spherical_robot {
             let tangent = solve(
                 &kkt_lu,
                 [
-                    grad[5] * r * t_ac2b43 - grad[6] * r * t_5bf46d,
-                    grad[5] * r * t_9517ba - grad[6] * r * t_3aaf39,
-                    grad[5] * r * t_3212e7 - grad[6] * r * t_93cf2f,
+                    r * (grad[5] * t_ac2b43 - grad[6] * t_5bf46d),
+                    r * (grad[5] * t_9517ba - grad[6] * t_3aaf39),
+                    r * (grad[5] * t_3212e7 - grad[6] * t_93cf2f),
                     kx * dx,
                     kx * dy,
-                    grad[2] * r * t_3212e7 + grad[0] * r * t_ac2b43 + grad[1] * r * t_9517ba,
-                    -(grad[1] * r * t_3aaf39 + grad[0] * r * t_5bf46d + grad[2] * r * t_93cf2f),
+                    r * (grad[2] * t_3212e7 + grad[0] * t_ac2b43 + grad[1] * t_9517ba),
+                    r * -(grad[1] * t_3aaf39 + grad[2] * t_93cf2f + grad[0] * t_5bf46d),
                 ],
                 "KKT",
             )?;
 
-            let w_dot = (m * w_gamma * z_dy + m * dy * w_beta + grad[4] * m * w_sigma)
-                * -(q01 * zdot[1] * r + t_6c7f56 + q02 * zdot[2] * r + q00 * zdot[0] * r)
-                + vdot[1] * (j1 * w1 + j1 * w_beta * z_w1 + grad[1] * j1 * w_alpha)
-                + kp * kx * x * dx
-                + tangent[0] * (j0 * w_sigma * z_w0 + j0 * w0 * w_alpha)
-                + (q12 * zdot[2] * r + q10 * zdot[0] * r + q11 * zdot[1] * r - t_f02230)
-                    * (m * dx * w_beta + m * w_gamma * z_dx + grad[3] * m * w_sigma)
-                + zdot[1] * (grad[1] * j1 * w_sigma + j1 * w_gamma * z_w1 + j1 * w1 * w_beta)
-                + tangent[2] * (j2 * w2 * w_alpha + j2 * w_sigma * z_w2)
-                + zdot[0] * (j0 * w_gamma * z_w0 + j0 * w0 * w_beta + grad[0] * j0 * w_sigma)
-                + -(q00 * vdot[0] * r + t_1773f4 + q02 * vdot[2] * r + q01 * vdot[1] * r)
-                    * (m * w_beta * z_dy + m * dy + grad[4] * m * w_alpha)
-                + vdot[0] * (j0 * w_beta * z_w0 + j0 * w0 + grad[0] * j0 * w_alpha)
-                + tangent[4] * (m * dy * w_alpha + m * w_sigma * z_dy)
-                + (q11 * vdot[1] * r + q12 * vdot[2] * r + q10 * vdot[0] * r - t_9c8a67)
-                    * (m * w_beta * z_dx + m * dx + grad[3] * m * w_alpha)
-                + zdot[2] * (grad[2] * j2 * w_sigma + j2 * w2 * w_beta + j2 * w_gamma * z_w2)
-                + vdot[2] * (j2 * w2 + grad[2] * j2 * w_alpha + j2 * w_beta * z_w2)
-                + kp * kx * y * dy
-                + tangent[3] * (m * dx * w_alpha + m * w_sigma * z_dx)
-                + tangent[1] * (j1 * w_sigma * z_w1 + j1 * w1 * w_alpha);
-            let w = w_beta
-                * (m * dy * z_dy
-                    + j2 * w2 * z_w2
-                    + j0 * w0 * z_w0
-                    + m * dx * z_dx
-                    + j1 * w1 * z_w1)
+            let w_dot = m
+                * (tangent[3] * (dx * w_alpha + w_sigma * z_dx)
+                    + r * ((grad[3] * w_sigma + dx * w_beta + w_gamma * z_dx)
+                        * (q12 * zdot[2] + q11 * zdot[1] + q10 * zdot[0] - t_1a62d6)
+                        + (dy * w_beta + grad[4] * w_sigma + w_gamma * z_dy)
+                            * -(q02 * zdot[2] + q01 * zdot[1] + q00 * zdot[0] + t_14d191)
+                        + (q10 * vdot[0] + q12 * vdot[2] + q11 * vdot[1] - t_7ac695)
+                            * (dx + w_beta * z_dx + grad[3] * w_alpha)
+                        + -(t_ef10b8 + q02 * vdot[2] + q01 * vdot[1] + q00 * vdot[0])
+                            * (dy + w_beta * z_dy + grad[4] * w_alpha))
+                    + tangent[4] * (dy * w_alpha + w_sigma * z_dy))
+                + kp * kx * (x * dx + y * dy)
+                + j2 * (vdot[2] * (w2 + w_beta * z_w2 + grad[2] * w_alpha)
+                    + tangent[2] * (w_sigma * z_w2 + w2 * w_alpha)
+                    + zdot[2] * (grad[2] * w_sigma + w2 * w_beta + w_gamma * z_w2))
+                + j1 * (tangent[1] * (w_sigma * z_w1 + w1 * w_alpha)
+                    + vdot[1] * (w1 + grad[1] * w_alpha + w_beta * z_w1)
+                    + zdot[1] * (w_gamma * z_w1 + grad[1] * w_sigma + w1 * w_beta))
+                + j0 * (zdot[0] * (w0 * w_beta + grad[0] * w_sigma + w_gamma * z_w0)
+                    + tangent[0] * (w_sigma * z_w0 + w0 * w_alpha)
+                    + vdot[0] * (w0 + grad[0] * w_alpha + w_beta * z_w0));
+            let w = 0.5
+                * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0) + j2 * (w2 * w2))
+                + 0.5
+                    * w_gamma
+                    * (m * (z_dx * z_dx + z_dy * z_dy)
+                        + j2 * (z_w2 * z_w2)
+                        + j0 * (z_w0 * z_w0)
+                        + j1 * (z_w1 * z_w1))
+                + w_beta
+                    * (j2 * w2 * z_w2
+                        + j0 * w0 * z_w0
+                        + m * (dy * z_dy + dx * z_dx)
+                        + j1 * w1 * z_w1)
+                + 0.5 * kp * kx * (x * x + y * y)
+                + w_alpha
+                    * (grad[1] * j1 * w1
+                        + grad[0] * j0 * w0
+                        + grad[2] * j2 * w2
+                        + m * (grad[3] * dx + grad[4] * dy))
                 + w_sigma
                     * (grad[2] * j2 * z_w2
                         + grad[1] * j1 * z_w1
-                        + grad[0] * j0 * z_w0
-                        + grad[3] * m * z_dx
-                        + grad[4] * m * z_dy)
-                + 0.5
-                    * (j1 * (w1 * w1)
-                        + m * (dy * dy)
-                        + j0 * (w0 * w0)
-                        + m * (dx * dx)
-                        + j2 * (w2 * w2))
-                + 0.5 * kp * kx * (x * x + y * y)
-                + 0.5
-                    * w_gamma
-                    * (m * (z_dx * z_dx)
-                        + j2 * (z_w2 * z_w2)
-                        + j0 * (z_w0 * z_w0)
-                        + m * (z_dy * z_dy)
-                        + j1 * (z_w1 * z_w1))
-                + w_alpha
-                    * (grad[1] * j1 * w1
-                        + grad[4] * m * dy
-                        + grad[0] * j0 * w0
-                        + grad[2] * j2 * w2
-                        + grad[3] * m * dx);
+                        + m * (grad[4] * z_dy + grad[3] * z_dx)
+                        + grad[0] * j0 * z_w0);
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
             Ok((w_dot, w))
         }
@@ -1775,7 +1729,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (5-vector), `Av` (2-vector), `Az` (2-vector).
         ///
-        /// Cost: 49 add, 136 mul (185); 1 LU factorisation(s) and 1 solve(s), 36 flops.
+        /// Cost: 51 add, 95 mul (146); 1 LU factorisation(s) and 1 solve(s), 36 flops.
         ///
         /// # Errors
         ///
@@ -1815,27 +1769,27 @@ pub mod spherical_robot {
             let kd = self.kd;
             let ki = self.ki;
 
-            let t_9d6eee = q10 * q11 * m * (r * r) + q00 * q01 * m * (r * r);
-            let t_7fb75c = q10 * q12 * m * (r * r) + q00 * q02 * m * (r * r);
-            let t_cac21e = q11 * q12 * m * (r * r) + q01 * q02 * m * (r * r);
+            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        j0 + m * (r * r) * (q10 * q10) + m * (q00 * q00) * (r * r),
-                        t_9d6eee,
-                        t_7fb75c,
+                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
+                        t_978413,
+                        t_ce77f1,
                     ],
                     [
-                        t_9d6eee,
-                        j1 + m * (r * r) * (q11 * q11) + m * (q01 * q01) * (r * r),
-                        t_cac21e,
+                        t_978413,
+                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
+                        t_087900,
                     ],
                     [
-                        t_7fb75c,
-                        t_cac21e,
-                        j2 + m * (q12 * q12) * (r * r) + m * (q02 * q02) * (r * r),
+                        t_ce77f1,
+                        t_087900,
+                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
                     ],
                 ]),
                 "reduced KKT",
@@ -1843,38 +1797,34 @@ pub mod spherical_robot {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    q10 * kx * r * x - q00 * kx * r * y,
-                    q11 * kx * r * x - q01 * kx * r * y,
-                    q12 * kx * r * x - q02 * kx * r * y,
+                    kx * r * (q10 * x - q00 * y),
+                    kx * r * (q11 * x - q01 * y),
+                    kx * r * (q12 * x - q02 * y),
                 ],
                 "reduced KKT",
             )?;
 
             let v_2 = 0.5 * kx * (x * x + y * y);
-            let kinetic = 0.5
-                * (j1 * (w1 * w1)
-                    + m * (dy * dy)
-                    + j0 * (w0 * w0)
-                    + m * (dx * dx)
-                    + j2 * (w2 * w2));
+            let kinetic =
+                0.5 * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0) + j2 * (w2 * w2));
             let gamma_2 = SVector::from([
-                -(ki * j0 * z_w0 + kd * j0 * w0 + grad[0] * kp * j0),
-                -(grad[1] * kp * j1 + kd * j1 * w1 + ki * j1 * z_w1),
-                -(kd * j2 * w2 + grad[2] * kp * j2 + ki * j2 * z_w2),
-                -(kd * m * dx
-                    + ki * m * z_dx
-                    + kp * m * (q11 * grad[1] * r + q12 * grad[2] * r + q10 * grad[0] * r)),
-                -(kd * m * dy
-                    + ki * m * z_dy
-                    + kp * m * -(q00 * grad[0] * r + q02 * grad[2] * r + q01 * grad[1] * r)),
+                -(j0 * (ki * z_w0 + kd * w0 + grad[0] * kp)),
+                -(j1 * (ki * z_w1 + kd * w1 + grad[1] * kp)),
+                -(j2 * (grad[2] * kp + kd * w2 + ki * z_w2)),
+                -(m * (kp * r * (q12 * grad[2] + q11 * grad[1] + q10 * grad[0])
+                    + ki * z_dx
+                    + kd * dx)),
+                -(m * (kd * dy
+                    + kp * r * -(q01 * grad[1] + q00 * grad[0] + q02 * grad[2])
+                    + ki * z_dy)),
             ]);
             let av = SVector::from([
-                dx - (q10 * r * w0 + q11 * r * w1 + q12 * r * w2),
-                dy + q02 * r * w2 + q00 * r * w0 + q01 * r * w1,
+                dx + r * -(q10 * w0 + q12 * w2 + q11 * w1),
+                dy + r * (q00 * w0 + q01 * w1 + q02 * w2),
             ]);
             let az = SVector::from([
-                z_dx - (q11 * r * z_w1 + q10 * r * z_w0 + q12 * r * z_w2),
-                z_dy + q00 * r * z_w0 + q02 * r * z_w2 + q01 * r * z_w1,
+                z_dx + r * -(q11 * z_w1 + q10 * z_w0 + q12 * z_w2),
+                z_dy + r * (q02 * z_w2 + q00 * z_w0 + q01 * z_w1),
             ]);
             finite(
                 "observe",

@@ -191,7 +191,7 @@ pub mod unicycle {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (3-vector), `P_Dstar_dV` (3-vector).
         ///
-        /// Cost: 3 add, 6 mul, 5 div, 2 trig (69).
+        /// Cost: 3 add, 4 mul, 3 div, 2 trig (59).
         pub fn projected_gradient(&self, q: &[f64; 3]) -> (SVector<f64, 3>, SVector<f64, 3>) {
             let x = q[0];
             let y = q[1];
@@ -201,11 +201,14 @@ pub mod unicycle {
             let inv_m = 1.0 / m;
 
             let (s_theta, c_theta) = theta.sin_cos();
-            let t_a773c5 = x * s_theta * inv_m - y * c_theta * inv_m;
-            let t_5b5df9 = x * inv_m - s_theta * t_a773c5;
-            let t_45af50 = c_theta * t_a773c5 + y * inv_m;
-            let p_d_grad_v = SVector::from([t_5b5df9, t_45af50, s_theta / j]);
-            let p_dstar_d_v = SVector::from([m * t_5b5df9, m * t_45af50, s_theta]);
+            let t_869ca7 = x * s_theta - y * c_theta;
+            let p_d_grad_v = SVector::from([
+                (x - s_theta * t_869ca7) * inv_m,
+                (y + c_theta * t_869ca7) * inv_m,
+                s_theta / j,
+            ]);
+            let p_dstar_d_v =
+                SVector::from([x - s_theta * t_869ca7, y + c_theta * t_869ca7, s_theta]);
             (p_d_grad_v, p_dstar_d_v)
         }
 
@@ -232,7 +235,7 @@ pub mod unicycle {
         ///
         /// Returns `(paper, multiplier)`: `paper` (3-vector), `multiplier` (3-vector).
         ///
-        /// Cost: 16 add, 34 mul, 4 div, 2 trig (106).
+        /// Cost: 16 add, 29 mul, 3 div, 2 trig (97).
         pub fn constraint_force(
             &self,
             q: &[f64; 3],
@@ -250,21 +253,20 @@ pub mod unicycle {
 
             let (s_theta, c_theta) = theta.sin_cos();
             let t_0a87b3 = s_theta * s_theta - c_theta * c_theta;
-            let t_676338 =
-                dtheta * dx * c_theta + dtheta * dy * s_theta + gamma_dx * s_theta * inv_m
-                    - gamma_dy * c_theta * inv_m;
+            let t_24bb25 = dtheta * (dx * c_theta + dy * s_theta)
+                + (gamma_dx * s_theta - gamma_dy * c_theta) * inv_m;
             let paper = SVector::from([
-                -(m * dtheta * dy * t_0a87b3
-                    + 2.0 * m * dtheta * dx * s_theta * c_theta
+                -(m * dtheta * (2.0 * dx * s_theta * c_theta + dy * t_0a87b3)
                     + gamma_dx * (s_theta * s_theta)
                     - gamma_dy * s_theta * c_theta),
-                -(gamma_dy * (c_theta * c_theta) + m * dtheta * dx * t_0a87b3
-                    - (2.0 * m * dtheta * dy * s_theta * c_theta + gamma_dx * s_theta * c_theta)),
+                -(m * dtheta * (dx * t_0a87b3 - 2.0 * dy * s_theta * c_theta)
+                    + gamma_dy * (c_theta * c_theta)
+                    - gamma_dx * s_theta * c_theta),
                 0.0,
             ]);
             let multiplier = SVector::from([
-                m * (gamma_dx * inv_m - s_theta * t_676338) - gamma_dx,
-                m * (c_theta * t_676338 + gamma_dy * inv_m) - gamma_dy,
+                m * (gamma_dx * inv_m - s_theta * t_24bb25) - gamma_dx,
+                m * (gamma_dy * inv_m + c_theta * t_24bb25) - gamma_dy,
                 0.0,
             ]);
             (paper, multiplier)
@@ -274,7 +276,7 @@ pub mod unicycle {
         ///
         /// Returns `gamma` (3-vector).
         ///
-        /// Cost: 12 add, 21 mul, 4 div, 2 trig (89).
+        /// Cost: 12 add, 16 mul, 2 trig (68).
         pub fn pid(&self, q: &[f64; 3], v: &[f64; 3], z: &[f64; 3]) -> SVector<f64, 3> {
             let x = q[0];
             let y = q[1];
@@ -290,14 +292,13 @@ pub mod unicycle {
             let kp = self.kp;
             let kd = self.kd;
             let ki = self.ki;
-            let inv_m = 1.0 / m;
 
             let (s_theta, c_theta) = theta.sin_cos();
-            let t_a773c5 = x * s_theta * inv_m - y * c_theta * inv_m;
+            let t_869ca7 = x * s_theta - y * c_theta;
             SVector::from([
-                -(kp * m * (x * inv_m - s_theta * t_a773c5) + kd * m * dx + ki * m * z_dx),
-                -(kd * m * dy + ki * m * z_dy + kp * m * (c_theta * t_a773c5 + y * inv_m)),
-                -(kd * j * dtheta + ki * j * z_dtheta + kp * s_theta),
+                -(kp * (x - s_theta * t_869ca7) + m * (ki * z_dx + kd * dx)),
+                -(kp * (y + c_theta * t_869ca7) + m * (kd * dy + ki * z_dy)),
+                -(j * (kd * dtheta + ki * z_dtheta) + kp * s_theta),
             ])
         }
 
@@ -305,7 +306,7 @@ pub mod unicycle {
         ///
         /// Returns `z_dot` (3-vector).
         ///
-        /// Cost: 5 add, 8 mul, 5 div, 2 trig (73).
+        /// Cost: 5 add, 7 mul, 4 div, 2 trig (68).
         pub fn integral(&self, q: &[f64; 3], v: &[f64; 3], z: &[f64; 3]) -> SVector<f64, 3> {
             let x = q[0];
             let y = q[1];
@@ -318,11 +319,11 @@ pub mod unicycle {
             let inv_m = 1.0 / m;
 
             let (s_theta, c_theta) = theta.sin_cos();
-            let t_ccc9c8 = dtheta * z_dy * s_theta + x * s_theta * inv_m + dtheta * z_dx * c_theta
-                - y * c_theta * inv_m;
+            let t_e21559 =
+                (x * s_theta - y * c_theta) * inv_m + dtheta * (z_dy * s_theta + z_dx * c_theta);
             SVector::from([
-                x * inv_m - s_theta * t_ccc9c8,
-                c_theta * t_ccc9c8 + y * inv_m,
+                x * inv_m - s_theta * t_e21559,
+                c_theta * t_e21559 + y * inv_m,
                 s_theta / j,
             ])
         }
@@ -331,7 +332,7 @@ pub mod unicycle {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (3-vector), `z_dot` (3-vector).
         ///
-        /// Cost: 19 add, 25 mul, 9 div, 2 trig (120).
+        /// Cost: 19 add, 23 mul, 6 div, 2 trig (106).
         pub fn rhs(
             &self,
             q: &[f64; 3],
@@ -358,25 +359,25 @@ pub mod unicycle {
             let inv_m = 1.0 / m;
             let inv_j = 1.0 / j;
 
-            let vdot_g_0 = d_dx * inv_m - (kp * x * inv_m + kd * dx + ki * z_dx);
-            let vdot_g_1 = d_dy * inv_m - (ki * z_dy + kp * y * inv_m + kd * dy);
+            let vdot_g_0 = (d_dx - kp * x) * inv_m - (kd * dx + ki * z_dx);
+            let vdot_g_1 = (d_dy - kp * y) * inv_m - (ki * z_dy + kd * dy);
             let (s_theta, c_theta) = theta.sin_cos();
-            let vdot_g_2 = d_dtheta * inv_j - (kd * dtheta + kp * s_theta * inv_j + ki * z_dtheta);
+            let vdot_g_2 = (d_dtheta - kp * s_theta) * inv_j - (kd * dtheta + ki * z_dtheta);
             let zdot_g_0 = x * inv_m;
             let zdot_g_1 = y * inv_m;
             let zdot_g_2 = s_theta * inv_j;
-            let t_517c24 = vdot_g_0 * s_theta + dtheta * dx * c_theta + dtheta * dy * s_theta
-                - vdot_g_1 * c_theta;
-            let t_e5fe54 = zdot_g_0 * s_theta + dtheta * z_dy * s_theta + dtheta * z_dx * c_theta
+            let t_2274db =
+                vdot_g_0 * s_theta + dtheta * (dx * c_theta + dy * s_theta) - vdot_g_1 * c_theta;
+            let t_48157d = zdot_g_0 * s_theta + dtheta * (z_dy * s_theta + z_dx * c_theta)
                 - zdot_g_1 * c_theta;
             let v_dot = SVector::from([
-                vdot_g_0 - s_theta * t_517c24,
-                vdot_g_1 + c_theta * t_517c24,
+                vdot_g_0 - s_theta * t_2274db,
+                vdot_g_1 + c_theta * t_2274db,
                 vdot_g_2,
             ]);
             let z_dot = SVector::from([
-                zdot_g_0 - s_theta * t_e5fe54,
-                zdot_g_1 + c_theta * t_e5fe54,
+                zdot_g_0 - s_theta * t_48157d,
+                zdot_g_1 + c_theta * t_48157d,
                 zdot_g_2,
             ]);
             (v_dot, z_dot)
@@ -386,7 +387,7 @@ pub mod unicycle {
         ///
         /// Returns `(kinetic, potential)`: `kinetic` (scalar), `potential` (scalar).
         ///
-        /// Cost: 2 add, 7 mul (9).
+        /// Cost: 2 add, 6 mul (8).
         pub fn energy(&self, _q: &[f64; 3], v: &[f64; 3]) -> (f64, f64) {
             let dx = v[0];
             let dy = v[1];
@@ -394,7 +395,7 @@ pub mod unicycle {
             let m = self.m;
             let j = self.j;
 
-            let kinetic = 0.5 * (j * (dtheta * dtheta) + m * (dy * dy) + m * (dx * dx));
+            let kinetic = 0.5 * (m * (dy * dy + dx * dx) + j * (dtheta * dtheta));
             let potential = 0.0;
             (kinetic, potential)
         }
@@ -417,7 +418,7 @@ pub mod unicycle {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 21 add, 42 mul, 4 div, 2 trig (119).
+        /// Cost: 21 add, 35 mul, 2 trig (96).
         pub fn lyapunov(
             &self,
             q: &[f64; 3],
@@ -441,27 +442,28 @@ pub mod unicycle {
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
-            let inv_m = 1.0 / m;
 
             let (s_theta, c_theta) = theta.sin_cos();
-            let t_a773c5 = x * s_theta * inv_m - y * c_theta * inv_m;
-            let t_45af50 = c_theta * t_a773c5 + y * inv_m;
-            let t_5b5df9 = x * inv_m - s_theta * t_a773c5;
+            let t_869ca7 = x * s_theta - y * c_theta;
             kp * (1.0 + 0.5 * (x * x + y * y) - c_theta)
-                + 0.5 * (j * (dtheta * dtheta) + m * (dy * dy) + m * (dx * dx))
-                + w_beta * (m * dy * z_dy + j * dtheta * z_dtheta + m * dx * z_dx)
-                + w_sigma * (m * z_dy * t_45af50 + z_dtheta * s_theta + m * z_dx * t_5b5df9)
-                + 0.5
-                    * w_gamma
-                    * (m * (z_dx * z_dx) + m * (z_dy * z_dy) + j * (z_dtheta * z_dtheta))
-                + w_alpha * (dtheta * s_theta + m * dx * t_5b5df9 + m * dy * t_45af50)
+                + w_alpha
+                    * (dtheta * s_theta
+                        + dx * (x - s_theta * t_869ca7)
+                        + dy * (y + c_theta * t_869ca7))
+                + 0.5 * (m * (dy * dy + dx * dx) + j * (dtheta * dtheta))
+                + w_beta * (j * dtheta * z_dtheta + m * (dy * z_dy + dx * z_dx))
+                + w_sigma
+                    * (z_dx * (x - s_theta * t_869ca7)
+                        + z_dtheta * s_theta
+                        + z_dy * (y + c_theta * t_869ca7))
+                + 0.5 * w_gamma * (m * (z_dx * z_dx + z_dy * z_dy) + j * (z_dtheta * z_dtheta))
         }
 
         /// The exact time derivative `dW/dt` of the Lyapunov function along the closed loop (eq. `wdot`), with `W` itself.
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 84 add, 143 mul, 16 div, 2 trig (331).
+        /// Cost: 82 add, 120 mul, 10 div, 2 trig (282).
         pub fn lyapunov_rate(
             &self,
             q: &[f64; 3],
@@ -494,53 +496,54 @@ pub mod unicycle {
             let inv_j = 1.0 / j;
 
             let (s_theta, c_theta) = theta.sin_cos();
-            let t_a773c5 = x * s_theta * inv_m - y * c_theta * inv_m;
-            let t_5b5df9 = x * inv_m - s_theta * t_a773c5;
-            let t_ccc9c8 = dtheta * z_dy * s_theta + x * s_theta * inv_m + dtheta * z_dx * c_theta
-                - y * c_theta * inv_m;
+            let t_869ca7 = x * s_theta - y * c_theta;
+            let t_e21559 = t_869ca7 * inv_m + dtheta * (z_dy * s_theta + z_dx * c_theta);
+            let t_8934ce = (d_dx - kp * x) * inv_m;
+            let t_c05e01 = (d_dy - kp * y) * inv_m;
+            let t_c0f45b = ki * z_dy + kd * dy;
+            let t_9ba046 = s_theta * (t_8934ce - (kd * dx + ki * z_dx))
+                + dtheta * (dx * c_theta + dy * s_theta)
+                - c_theta * (t_c05e01 - t_c0f45b);
+            let t_726031 = y * s_theta + x * c_theta;
+            let t_8ac7ef = -(c_theta * t_869ca7 + s_theta * t_726031);
+            let t_8ec03b = c_theta * t_726031 - s_theta * t_869ca7;
             let t_d481e3 = 1.0 * inv_m - s_theta * s_theta * inv_m;
-            let t_cb5a42 = x * c_theta * inv_m + y * s_theta * inv_m;
-            let t_c7318a = -(s_theta * t_cb5a42 + c_theta * t_a773c5);
-            let t_74da78 = c_theta * t_cb5a42 - s_theta * t_a773c5;
             let t_b1c123 = 1.0 * inv_m - c_theta * c_theta * inv_m;
-            let t_179aef = ki * z_dy + kp * y * inv_m + kd * dy;
-            let t_fdb7e5 = dtheta * dx * c_theta
-                + dtheta * dy * s_theta
-                + s_theta * (d_dx * inv_m - (kp * x * inv_m + kd * dx + ki * z_dx))
-                - c_theta * (d_dy * inv_m - t_179aef);
-            let t_45af50 = c_theta * t_a773c5 + y * inv_m;
-            let w_dot = (m * dx * w_beta + m * w_gamma * z_dx + m * w_sigma * t_5b5df9)
-                * (x * inv_m - s_theta * t_ccc9c8)
-                + s_theta
-                    * (j * dtheta * w_beta + w_sigma * s_theta + j * w_gamma * z_dtheta)
-                    * inv_j
+            let w_dot = (x * inv_m - s_theta * t_e21559)
+                * (w_sigma * (x - s_theta * t_869ca7) + m * (dx * w_beta + w_gamma * z_dx))
+                + (t_8934ce - (kd * dx + ki * z_dx + s_theta * t_9ba046))
+                    * (w_alpha * (x - s_theta * t_869ca7) + m * (dx + w_beta * z_dx))
+                + dtheta
+                    * (w_sigma * (z_dx * t_8ac7ef + z_dy * t_8ec03b + z_dtheta * c_theta)
+                        + w_alpha * (dy * t_8ec03b + dx * t_8ac7ef + dtheta * c_theta)
+                        + kp * s_theta)
+                + (t_c05e01 + c_theta * t_9ba046 - t_c0f45b)
+                    * (w_alpha * (y + c_theta * t_869ca7) + m * (dy + w_beta * z_dy))
                 + dx * (w_sigma * (z_dy * s_theta * c_theta + m * z_dx * t_d481e3)
                     + w_alpha * (m * dx * t_d481e3 + dy * s_theta * c_theta)
                     + kp * x)
-                + dtheta
-                    * (w_alpha * (m * dx * t_c7318a + dtheta * c_theta + m * dy * t_74da78)
-                        + w_sigma
-                            * (m * z_dy * t_74da78 + m * z_dx * t_c7318a + z_dtheta * c_theta)
-                        + kp * s_theta)
                 + dy * (kp * y
                     + w_sigma * (m * z_dy * t_b1c123 + z_dx * s_theta * c_theta)
                     + w_alpha * (m * dy * t_b1c123 + dx * s_theta * c_theta))
-                + (m * w_beta * z_dx + m * dx + m * w_alpha * t_5b5df9)
-                    * (d_dx * inv_m - (kp * x * inv_m + kd * dx + ki * z_dx + s_theta * t_fdb7e5))
-                + (m * w_beta * z_dy + m * w_alpha * t_45af50 + m * dy)
-                    * (d_dy * inv_m + c_theta * t_fdb7e5 - t_179aef)
-                + (d_dtheta * inv_j - (kd * dtheta + kp * s_theta * inv_j + ki * z_dtheta))
-                    * (j * dtheta + w_alpha * s_theta + j * w_beta * z_dtheta)
-                + (m * w_sigma * t_45af50 + m * w_gamma * z_dy + m * dy * w_beta)
-                    * (c_theta * t_ccc9c8 + y * inv_m);
+                + s_theta
+                    * (j * (w_gamma * z_dtheta + dtheta * w_beta) + w_sigma * s_theta)
+                    * inv_j
+                + (m * (dy * w_beta + w_gamma * z_dy) + w_sigma * (y + c_theta * t_869ca7))
+                    * (c_theta * t_e21559 + y * inv_m)
+                + (j * (dtheta + w_beta * z_dtheta) + w_alpha * s_theta)
+                    * ((d_dtheta - kp * s_theta) * inv_j - (kd * dtheta + ki * z_dtheta));
             let w = kp * (1.0 + 0.5 * (x * x + y * y) - c_theta)
-                + 0.5 * (j * (dtheta * dtheta) + m * (dy * dy) + m * (dx * dx))
-                + w_beta * (m * dy * z_dy + j * dtheta * z_dtheta + m * dx * z_dx)
-                + w_sigma * (m * z_dy * t_45af50 + z_dtheta * s_theta + m * z_dx * t_5b5df9)
-                + 0.5
-                    * w_gamma
-                    * (m * (z_dx * z_dx) + m * (z_dy * z_dy) + j * (z_dtheta * z_dtheta))
-                + w_alpha * (dtheta * s_theta + m * dx * t_5b5df9 + m * dy * t_45af50);
+                + w_alpha
+                    * (dtheta * s_theta
+                        + dx * (x - s_theta * t_869ca7)
+                        + dy * (y + c_theta * t_869ca7))
+                + 0.5 * (m * (dy * dy + dx * dx) + j * (dtheta * dtheta))
+                + w_beta * (j * dtheta * z_dtheta + m * (dy * z_dy + dx * z_dx))
+                + w_sigma
+                    * (z_dx * (x - s_theta * t_869ca7)
+                        + z_dtheta * s_theta
+                        + z_dy * (y + c_theta * t_869ca7))
+                + 0.5 * w_gamma * (m * (z_dx * z_dx + z_dy * z_dy) + j * (z_dtheta * z_dtheta));
             (w_dot, w)
         }
 
@@ -548,7 +551,7 @@ pub mod unicycle {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (3-vector), `Av` (1-vector), `Az` (1-vector).
         ///
-        /// Cost: 19 add, 35 mul, 4 div, 2 trig (110).
+        /// Cost: 19 add, 29 mul, 2 trig (88).
         pub fn observe(
             &self,
             q: &[f64; 3],
@@ -569,16 +572,15 @@ pub mod unicycle {
             let kp = self.kp;
             let kd = self.kd;
             let ki = self.ki;
-            let inv_m = 1.0 / m;
 
             let (s_theta, c_theta) = theta.sin_cos();
-            let t_a773c5 = x * s_theta * inv_m - y * c_theta * inv_m;
+            let t_869ca7 = x * s_theta - y * c_theta;
             let v_2 = 1.0 + 0.5 * (x * x + y * y) - c_theta;
-            let kinetic = 0.5 * (j * (dtheta * dtheta) + m * (dy * dy) + m * (dx * dx));
+            let kinetic = 0.5 * (m * (dy * dy + dx * dx) + j * (dtheta * dtheta));
             let gamma_2 = SVector::from([
-                -(kp * m * (x * inv_m - s_theta * t_a773c5) + kd * m * dx + ki * m * z_dx),
-                -(kd * m * dy + ki * m * z_dy + kp * m * (c_theta * t_a773c5 + y * inv_m)),
-                -(kd * j * dtheta + ki * j * z_dtheta + kp * s_theta),
+                -(kp * (x - s_theta * t_869ca7) + m * (ki * z_dx + kd * dx)),
+                -(kp * (y + c_theta * t_869ca7) + m * (kd * dy + ki * z_dy)),
+                -(j * (kd * dtheta + ki * z_dtheta) + kp * s_theta),
             ]);
             let av = SVector::from([dx * s_theta - dy * c_theta]);
             let az = SVector::from([z_dx * s_theta - z_dy * c_theta]);

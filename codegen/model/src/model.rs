@@ -19,6 +19,10 @@ pub struct ModelOptions {
     pub route: Option<RouteKind>,
     /// Skip the numeric checks at sample configurations.
     pub skip_checks: bool,
+    /// Leave sums flat instead of pulling common factors out of them ([`Ctx::factor_common`];
+    /// for comparisons: the factored form is the default and never costs more counted flops on
+    /// the shipped specs, which a test checks block by block).
+    pub keep_flat_sums: bool,
 }
 
 /// Counted cost of the closed-loop right-hand side under one route.
@@ -137,6 +141,7 @@ impl Model {
                 syms: &syms,
             }
             .rhs();
+            let rhs = factored(&mut ctx, rhs, !options.keep_flat_sums);
             let cost = block_cost(&ctx, &syms, &rhs);
             route_costs.push(RouteCost {
                 route: *route,
@@ -160,7 +165,10 @@ impl Model {
             frame: &frame,
             syms: &syms,
         }
-        .all();
+        .all()
+        .into_iter()
+        .map(|b| factored(&mut ctx, b, !options.keep_flat_sums))
+        .collect();
         if let Some(err) = ctx.take_error() {
             let d = ModelError::Symbolic {
                 what: "the model".into(),
@@ -238,6 +246,26 @@ pub(crate) fn block_symbols(syms: &StateSymbols, block: &Block) -> Vec<Id> {
         }
     }
     all
+}
+
+/// `block` with common factors pulled out of its sums ([`Ctx::factor_common`]) when `factor`:
+/// `θ̇·ẋ·c + θ̇·ẏ·s` becomes `θ̇·(ẋ·c + ẏ·s)`, as a hand derivation writes it.
+fn factored(ctx: &mut Ctx, mut block: Block, factor: bool) -> Block {
+    if factor {
+        for step in &mut block.plan.steps {
+            if let Step::Compute { exprs, .. } = step {
+                for e in exprs.iter_mut() {
+                    *e = ctx.factor_common(*e);
+                }
+            }
+        }
+        for o in &mut block.outputs {
+            for e in o.exprs.iter_mut() {
+                *e = ctx.factor_common(*e);
+            }
+        }
+    }
+    block
 }
 
 fn block_cost(ctx: &Ctx, syms: &StateSymbols, block: &Block) -> (u64, u64) {

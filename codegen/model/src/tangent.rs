@@ -56,15 +56,13 @@ pub fn time_derivative(ctx: &mut Ctx, pb: &mut PlanBuilder, e: Id, field: &[(Id,
         }
     }
     // Forward pass: tangents of the needed auxiliaries, in step order.
-    let mut rates: Vec<(Id, Id)> = field.to_vec();
     let mut rate_of: HashMap<Id, Id> = field.iter().copied().collect();
     for step in &steps {
         match step {
             Step::Compute { targets, exprs, .. } => {
                 for (t, x) in targets.iter().zip(exprs) {
                     if needed.contains(t) {
-                        let r = ctx.directional(*x, &rates);
-                        rates.push((*t, r));
+                        let r = along(ctx, *x, &rate_of);
                         rate_of.insert(*t, r);
                     }
                 }
@@ -94,7 +92,6 @@ pub fn time_derivative(ctx: &mut Ctx, pb: &mut PlanBuilder, e: Id, field: &[(Id,
                     .collect();
                 let xdot = pb.solve(ctx, *factor, "tangent", &r);
                 for (x, xd) in results.iter().zip(xdot) {
-                    rates.push((*x, xd));
                     rate_of.insert(*x, xd);
                 }
             }
@@ -127,14 +124,24 @@ pub fn time_derivative(ctx: &mut Ctx, pb: &mut PlanBuilder, e: Id, field: &[(Id,
                     *xd = ctx.add(&terms);
                 }
                 for (x, xd) in results.iter().zip(xdot) {
-                    rates.push((*x, xd));
                     rate_of.insert(*x, xd);
                 }
             }
             Step::Factor { .. } | Step::Matrix { .. } => {}
         }
     }
-    ctx.directional(e, &rates)
+    along(ctx, e, &rate_of)
+}
+
+/// `Σ_s ∂e/∂s · ṡ` over the symbols `e` reads (the field holds every auxiliary of the plan;
+/// differentiating by each would be quadratic in the plan's size).
+fn along(ctx: &mut Ctx, e: Id, rate_of: &HashMap<Id, Id>) -> Id {
+    let field: Vec<(Id, Id)> = ctx
+        .symbols_in(e)
+        .into_iter()
+        .filter_map(|s| rate_of.get(&s).map(|&r| (s, r)))
+        .collect();
+    ctx.directional(e, &field)
 }
 
 fn bound_matrix(steps: &[Step], id: MatrixId) -> Option<(usize, Vec<Id>)> {

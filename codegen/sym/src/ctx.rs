@@ -38,6 +38,8 @@ pub struct Ctx {
     symbols: HashMap<Box<str>, Id>,
     pub(crate) diff_memo: HashMap<(Id, Id), Id>,
     pub(crate) simp_memo: HashMap<Id, Id>,
+    /// [`Ctx::factor_common`] results (nodes are immutable, so they never go stale).
+    pub(crate) factor_memo: HashMap<Id, Id>,
     pub(crate) simp_state: crate::simplify::SimpState,
     error: Option<SymError>,
 }
@@ -59,6 +61,7 @@ impl Ctx {
             symbols: HashMap::new(),
             diff_memo: HashMap::new(),
             simp_memo: HashMap::new(),
+            factor_memo: HashMap::new(),
             simp_state: Default::default(),
             error: None,
         }

@@ -46,6 +46,7 @@ mod ctx;
 mod diff;
 mod display;
 mod error;
+mod factor;
 mod flops;
 mod node;
 mod order;

@@ -1,0 +1,103 @@
+//! Common-factor extraction (`Ctx::factor_common`, on by default): never more counted flops than
+//! the flat sums, the same numbers, and the unicycle's multiplier in the hand derivation's shape.
+
+mod common;
+use common::*;
+use nhpid_model::{BlockInputs, BlockKind, Evaluator, Model, ModelOptions};
+
+fn both(spec: &str) -> (Model, Model) {
+    let sys = load(spec);
+    let factored = model(&sys, None);
+    let flat = Model::new(
+        &sys,
+        &ModelOptions {
+            keep_flat_sums: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    (factored, flat)
+}
+
+const SPECS: [&str; 4] = [
+    "unicycle.nhpid",
+    "spherical_robot.nhpid",
+    "ntrailer/ntrailer_3.nhpid",
+    "ntrailer/ntrailer_5.nhpid",
+];
+
+#[test]
+fn factoring_never_costs_more_flops_and_saves_on_every_rhs() {
+    for spec in SPECS {
+        let (factored, flat) = both(spec);
+        assert_eq!(factored.route, flat.route, "{spec}");
+        for (a, b) in factored.blocks.iter().zip(&flat.blocks) {
+            let (ca, cb) = (factored.block_cost(a), flat.block_cost(b));
+            assert!(
+                ca.0 <= cb.0,
+                "{spec} {:?}: factored {ca:?} vs flat {cb:?}",
+                a.kind
+            );
+        }
+        let rhs = |m: &Model| m.block_cost(m.block(BlockKind::Rhs).unwrap()).0;
+        assert!(
+            rhs(&factored) < rhs(&flat),
+            "{spec}: rhs {} vs {}",
+            rhs(&factored),
+            rhs(&flat)
+        );
+    }
+}
+
+#[test]
+fn factored_and_flat_blocks_give_the_same_numbers() {
+    for spec in SPECS {
+        let (factored, flat) = both(spec);
+        let (ea, eb) = (
+            Evaluator::new(&factored).unwrap(),
+            Evaluator::new(&flat).unwrap(),
+        );
+        let (p, g) = defaults(&factored);
+        let n = factored.dim();
+        let mut rng = Lcg(5);
+        for _ in 0..50 {
+            let q = random_config(&factored, &mut rng);
+            let (v, z, d, gam) = (rng.vec(n), rng.vec(n), rng.vec(n), rng.vec(n));
+            let l = [0.1, 0.2, 0.3, 0.4];
+            let inputs = BlockInputs {
+                config: &q,
+                velocity: &v,
+                integral: &z,
+                params: &p,
+                gains: &g,
+                disturbance: &d,
+                covector: &gam,
+                lyapunov: &l,
+            };
+            for kind in BlockKind::ALL {
+                if !ea.has_block(kind) {
+                    continue;
+                }
+                let (x, y) = (eval(&ea, kind, &inputs), eval(&eb, kind, &inputs));
+                assert!(rel_close(&x, &y, 1e-11), "{spec} {kind:?}: {x:?} vs {y:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_unicycle_multiplier_factors_out_the_turn_rate() {
+    let (m, _) = both("unicycle.nhpid");
+    let rhs = m.block(BlockKind::Rhs).unwrap();
+    // λ = θ̇ (ẋ c + ẏ s) + s u₀ − c u₁: the turn rate multiplies the velocity sum once.
+    let shown: Vec<String> = rhs
+        .output_exprs()
+        .iter()
+        .map(|&e| m.ctx.display(e))
+        .collect();
+    let all = shown.join("\n");
+    assert!(
+        all.contains("dtheta*(") && !all.contains("dtheta*dx*cos(theta)"),
+        "{all}"
+    );
+}
