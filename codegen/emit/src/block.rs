@@ -22,9 +22,10 @@ pub fn blank() -> TokenStream {
     quote!(__nhpid_blank!();)
 }
 
-/// The emitted method of one block, with what the rest of the file needs to know about it.
+/// The emitted method of one block, pretty-printed at its place in the file (a method of the
+/// system's `impl` inside its module), with what the rest of the file needs to know about it.
 pub struct BlockCode {
-    pub method: TokenStream,
+    pub text: String,
     /// Whether the method returns `Result` (it has a numeric solve).
     pub fallible: bool,
     pub flops: FlopCount,
@@ -494,7 +495,7 @@ pub fn emit_block(
         }
     };
     Ok(BlockCode {
-        method: tokens,
+        text: crate::print::method_text(tokens),
         fallible,
         flops,
         solve,

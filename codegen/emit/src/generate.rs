@@ -72,11 +72,33 @@ pub fn generate_with(
     spec_label: &str,
     options: &ModelOptions,
 ) -> Result<Generated, Vec<Diagnostic>> {
+    generate_on(src, spec_label, options, Threads::Available)
+}
+
+/// [`generate`] on the calling thread only, for procedural macros: inside one, `proc_macro2`
+/// talks to the compiler, which it can do from the macro's own thread alone. Same bytes.
+pub fn generate_in_proc_macro(src: &str, spec_label: &str) -> Result<Generated, Vec<Diagnostic>> {
+    generate_on(src, spec_label, &ModelOptions::default(), Threads::One)
+}
+
+/// How many threads emission may use (blocks are printed independently).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Threads {
+    One,
+    Available,
+}
+
+fn generate_on(
+    src: &str,
+    spec_label: &str,
+    options: &ModelOptions,
+    threads: Threads,
+) -> Result<Generated, Vec<Diagnostic>> {
     let checked = nhpid_spec::load(src)?;
     let model = Model::new(&checked.system, options)?;
     let mut warnings = checked.warnings;
     warnings.extend(model.warnings.iter().cloned());
-    let (code, stats) = generate_model(&model, spec_label)?;
+    let (code, stats) = generate_model_on(&model, spec_label, threads)?;
     Ok(Generated {
         code,
         warnings,
@@ -86,10 +108,18 @@ pub fn generate_with(
 
 /// Generates from an already built model.
 pub fn generate_model(model: &Model, spec_label: &str) -> Result<(String, Stats), Vec<Diagnostic>> {
+    generate_model_on(model, spec_label, Threads::Available)
+}
+
+fn generate_model_on(
+    model: &Model,
+    spec_label: &str,
+    threads: Threads,
+) -> Result<(String, Stats), Vec<Diagnostic>> {
     if let Some(d) = name_clash(model) {
         return Err(vec![d]);
     }
-    let sys = emit_system(model, spec_label).map_err(|e| {
+    let sys = emit_system(model, spec_label, threads).map_err(|e| {
         vec![
             ModelError::Symbolic {
                 what: "the generated code".into(),
@@ -99,7 +129,8 @@ pub fn generate_model(model: &Model, spec_label: &str) -> Result<(String, Stats)
             .to_diagnostic(),
         ]
     })?;
-    let code = crate::print::to_source(sys.tokens, spec_label);
+    let methods: Vec<&str> = sys.blocks.iter().map(|(_, c)| c.text.as_str()).collect();
+    let code = crate::print::to_source(sys.tokens, &methods, spec_label);
     let stats = Stats {
         lines: code.lines().count(),
         route: model.route,

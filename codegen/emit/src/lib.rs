@@ -32,13 +32,15 @@ mod file;
 mod generate;
 mod layout;
 mod names;
+mod parallel;
 mod print;
 mod shipped;
 mod system;
 
 pub use file::{is_current, is_current_code, rustfmt, same_code, write_if_changed};
 pub use generate::{
-    BlockStats, Generated, Stats, VERSION, generate, generate_model, generate_with,
+    BlockStats, Generated, Stats, VERSION, generate, generate_in_proc_macro, generate_model,
+    generate_with,
 };
 pub use print::header;
 pub use shipped::SHIPPED;

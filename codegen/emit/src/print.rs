@@ -11,10 +11,40 @@ pub fn header(spec_label: &str) -> String {
     )
 }
 
-/// Formats generated tokens as a file.
-pub fn to_source(tokens: TokenStream, spec_label: &str) -> String {
-    let file: syn::File = syn::parse2(tokens).expect("the emitter produces valid Rust");
+/// One method, pretty-printed exactly as it prints inside the file (`pub mod m { impl T { … } }`,
+/// so the same indentation and line breaks), without the wrapper.
+pub fn method_text(method: TokenStream) -> String {
+    let wrapped = quote::quote!(pub mod m { impl T { #method } });
+    let file: syn::File = syn::parse2(wrapped).expect("the emitter produces valid Rust");
     let pretty = prettyplease::unparse(&file);
+    let lines: Vec<&str> = pretty.lines().collect();
+    // Drop `pub mod m {`, `impl T {` and their two closing lines.
+    let mut text = lines[2..lines.len() - 2].join("\n");
+    text.push('\n');
+    text
+}
+
+/// Formats generated tokens as a file, the methods (placeholders `__nhpid_block!(i);` in the
+/// tokens) from their separately printed `methods`.
+pub fn to_source(tokens: TokenStream, methods: &[&str], spec_label: &str) -> String {
+    let file: syn::File = syn::parse2(tokens).expect("the emitter produces valid Rust");
+    let skeleton = prettyplease::unparse(&file);
+    let mut pretty =
+        String::with_capacity(skeleton.len() + methods.iter().map(|m| m.len()).sum::<usize>());
+    for line in skeleton.lines() {
+        let placeholder = line
+            .trim_start()
+            .strip_prefix("__nhpid_block!(")
+            .and_then(|r| r.strip_suffix(");"))
+            .and_then(|i| i.parse::<usize>().ok());
+        match placeholder {
+            Some(i) => pretty.push_str(methods[i]),
+            None => {
+                pretty.push_str(line);
+                pretty.push('\n');
+            }
+        }
+    }
     let mut out = header(spec_label);
     out.push('\n');
     let mut pending: Option<String> = None;

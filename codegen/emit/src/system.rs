@@ -3,7 +3,9 @@
 
 use crate::block::{BlockCode, doc_lines, emit_block};
 use crate::expr::{float_lit, ident};
+use crate::generate::Threads;
 use crate::layout::SystemNames;
+use crate::parallel::parallel_map;
 use nhpid_model::{BlockKind, Model};
 use nhpid_spec::FactorKind;
 use nhpid_sym::SymError;
@@ -16,7 +18,11 @@ pub struct SystemCode {
     pub blocks: Vec<(BlockKind, BlockCode)>,
 }
 
-pub fn emit_system(model: &Model, spec_label: &str) -> Result<SystemCode, SymError> {
+pub fn emit_system(
+    model: &Model,
+    spec_label: &str,
+    threads: Threads,
+) -> Result<SystemCode, SymError> {
     let names = SystemNames::new(model);
     let sys = &model.system;
     let n = model.dim();
@@ -25,15 +31,19 @@ pub fn emit_system(model: &Model, spec_label: &str) -> Result<SystemCode, SymErr
     let ty = ident(&names.type_name);
     let module = ident(&names.module);
 
-    let mut blocks = Vec::new();
-    for kind in BlockKind::ALL {
-        if kind == BlockKind::Christoffel {
-            continue; // n³ entries: for tests, through the model's evaluator
-        }
-        if let Some(b) = model.block(kind) {
-            blocks.push((kind, emit_block(model, &names, b)?));
-        }
-    }
+    let emitted: Vec<&nhpid_model::Block> = BlockKind::ALL
+        .iter()
+        // Christoffel symbols have n³ entries: for tests, through the model's evaluator.
+        .filter(|&&k| k != BlockKind::Christoffel)
+        .filter_map(|&k| model.block(k))
+        .collect();
+    let emit = |b: &&nhpid_model::Block| emit_block(model, &names, b).map(|c| (b.kind, c));
+    let blocks: Vec<(BlockKind, BlockCode)> = match threads {
+        Threads::One => emitted.iter().map(emit).collect::<Result<_, _>>()?,
+        Threads::Available => parallel_map(&emitted, emit)
+            .into_iter()
+            .collect::<Result<_, _>>()?,
+    };
     let fallible = |k: BlockKind| blocks.iter().any(|(b, c)| *b == k && c.fallible);
     let any_factor = blocks.iter().any(|(_, c)| c.fallible);
 
@@ -159,7 +169,11 @@ pub fn emit_system(model: &Model, spec_label: &str) -> Result<SystemCode, SymErr
         .zip(&all_fields)
         .map(|(n, f)| quote!(#n => &mut #f,));
 
-    let methods = blocks.iter().map(|(_, c)| &c.method);
+    // Placeholders for the methods, which are printed on their own (see `print::to_source`).
+    let methods = (0..blocks.len()).map(|i| {
+        let i = Literal::usize_unsuffixed(i);
+        quote!(__nhpid_block!(#i);)
+    });
 
     // Layout.
     let factor_layouts = sys.factors.iter().map(|f| {

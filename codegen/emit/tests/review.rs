@@ -26,6 +26,15 @@ fn same_spec_same_bytes() {
     assert_eq!(generate(&t, "t"), generate(&t, "t"));
 }
 
+#[test]
+fn one_thread_and_many_give_the_same_bytes() {
+    // Blocks are printed in parallel; the proc-macro path prints them on its own thread.
+    for src in [spec("unicycle.nhpid"), nhpid_spec::ntrailer::spec(3)] {
+        let serial = nhpid_emit::generate_in_proc_macro(&src, "x").unwrap().code;
+        assert_eq!(generate(&src, "x"), serial);
+    }
+}
+
 /// Lines of `a` and `b` not in their longest common subsequence: `(removed, added)`.
 fn line_diff(a: &str, b: &str) -> (usize, usize) {
     let (a, b): (Vec<&str>, Vec<&str>) = (a.lines().collect(), b.lines().collect());

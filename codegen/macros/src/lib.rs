@@ -1,4 +1,4 @@
-//! The `nhpid::system!` proc-macro: a shim over [`nhpid_emit::generate`] (as sqlx's macros are
+//! The `nhpid::system!` proc-macro: a shim over [`nhpid_emit::generate_in_proc_macro`] (as sqlx's macros are
 //! over sqlx-core). It reads the spec, calls the generator, and parses the generated source into
 //! tokens, so the expansion and the `nhpid generate` file are the same code by construction.
 //!
@@ -41,7 +41,7 @@ fn expand(input: TokenStream2, manifest_dir: &std::path::Path) -> TokenStream2 {
         }
         Err(_) => (input.to_string(), "<inline>".to_string(), None),
     };
-    let generated = match nhpid_emit::generate(&src, &label) {
+    let generated = match nhpid_emit::generate_in_proc_macro(&src, &label) {
         Ok(g) => g,
         Err(diags) => {
             let text = nhpid_spec::render(&diags, &label, &src);

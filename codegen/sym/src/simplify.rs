@@ -12,7 +12,7 @@
 //! depend on ids.
 
 use std::collections::{BTreeMap, HashMap};
-use std::rc::Rc;
+use std::sync::Arc;
 
 use crate::node::NodeData;
 use crate::poly::{Mono, Poly};
@@ -43,7 +43,7 @@ pub(crate) struct SimpState {
     atom_of: HashMap<Id, u32>,
     /// For the atom `sin u`, the atom `cos u`.
     cos_of_sin: HashMap<u32, u32>,
-    cache: HashMap<Id, Rc<Frac>>,
+    cache: HashMap<Id, Arc<Frac>>,
 }
 
 struct Simp<'c> {
@@ -123,7 +123,7 @@ impl Simp<'_> {
         self.frac_expr(&f)
     }
 
-    fn convert(&mut self, e: Id) -> Result<Rc<Frac>, SymError> {
+    fn convert(&mut self, e: Id) -> Result<Arc<Frac>, SymError> {
         if let Some(f) = self.st.cache.get(&e) {
             return Ok(f.clone());
         }
@@ -185,7 +185,7 @@ impl Simp<'_> {
                 }
             }
         };
-        let f = Rc::new(f);
+        let f = Arc::new(f);
         self.st.cache.insert(e, f.clone());
         Ok(f)
     }

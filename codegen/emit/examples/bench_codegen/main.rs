@@ -1,18 +1,21 @@
-//! Code-generation benchmark (not in CI): `cargo run --release -p nhpid-emit --example bench_codegen`.
+//! Code-generation benchmark (not in CI): `cargo run --release -p nhpid-emit --example bench_codegen`
+//! (`-- --no-build` skips the compile-and-run columns, which take several minutes).
 //!
 //! For the unicycle, the spherical robot and the N-trailer (N = 1…12, specs from
 //! `nhpid_spec::ntrailer::spec`): generation time, generated lines, counted flops of the
-//! closed-loop RHS under each projection route. The committed generated unicycle and sphere are
-//! compiled in (`include!`) and timed per RHS call against the hand-written references of
-//! `nhpid_runtime::reference`; other systems print generation statistics only.
+//! closed-loop RHS under each projection route, and — for each system's generated file compiled
+//! on its own in a scratch crate under the target directory — the `cargo build --release` time of
+//! that crate (dependencies prebuilt) and the median ns per closed-loop RHS call over a fixed
+//! batch of 64 states. The committed generated unicycle is also compiled in here (`include!`)
+//! and timed against the hand-written reference of `nhpid_runtime::reference`.
 
 mod unicycle {
     #![allow(dead_code)]
-    include!("../../../examples/generated/unicycle.rs");
+    include!("../../../../examples/generated/unicycle.rs");
 }
 mod sphere {
     #![allow(dead_code)]
-    include!("../../../examples/generated/spherical_robot.rs");
+    include!("../../../../examples/generated/spherical_robot.rs");
 }
 
 use nhpid_model::BlockKind;
@@ -44,9 +47,15 @@ fn ns_per_rhs(sys: &dyn System, states: &[(Vec<f64>, Vec<f64>, Vec<f64>)]) -> f6
     samples[samples.len() / 2]
 }
 
+mod scratch;
+
 fn main() {
-    println!("| system | gen ms | lines | route | rhs flops (closed / kkt / chosen) |");
-    println!("|---|---|---|---|---|");
+    let compile = !std::env::args().any(|a| a == "--no-build");
+    let scratch = compile.then(scratch::Scratch::new);
+    println!(
+        "| system | gen ms | lines | route | rhs flops (closed / kkt / chosen) | build s | ns/rhs |"
+    );
+    println!("|---|---|---|---|---|---|---|");
     let mut cases = vec![
         ("unicycle".to_string(), spec("unicycle.nhpid")),
         ("spherical_robot".to_string(), spec("spherical_robot.nhpid")),
@@ -67,8 +76,16 @@ fn main() {
                 .unwrap_or_else(|| "–".into())
         };
         let rhs = g.stats.block(BlockKind::Rhs).unwrap();
+        let (build_s, ns) = match &scratch {
+            Some(s) => {
+                let ty = nhpid_spec::load(src).unwrap().system.name;
+                let r = s.run(&g.code, &ty);
+                (format!("{:.1}", r.build_s), format!("{:.0}", r.ns_per_rhs))
+            }
+            None => ("–".into(), "–".into()),
+        };
         println!(
-            "| {name} | {ms:.1} | {} | {} | {} / {} / {} |",
+            "| {name} | {ms:.1} | {} | {} | {} / {} / {} | {build_s} | {ns} |",
             g.stats.lines,
             g.stats.route.name(),
             cost("closed"),

@@ -1,0 +1,143 @@
+//! Compile one generated file on its own and time its closed-loop RHS.
+//!
+//! A scratch workspace under the target directory holds a binary crate whose `src/sys.rs` is the
+//! generated file and a minimal `nhpid` crate re-exporting `nhpid-runtime` as `runtime` (all that
+//! generated code names), so a build compiles the generated code and nothing of the generator.
+//! The first build compiles the dependencies; every timed build after it recompiles only `sys.rs`.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+pub struct Scratch {
+    dir: PathBuf,
+}
+
+pub struct Measured {
+    pub build_s: f64,
+    pub ns_per_rhs: f64,
+}
+
+/// The timing program: 64 states around the spec's initial state (coordinates and velocities
+/// perturbed by a fixed LCG), median over 31 rounds of 200 passes.
+const MAIN: &str = r#"mod sys {
+    #![allow(dead_code)]
+    include!("sys.rs");
+}
+use nhpid::runtime::System;
+use std::hint::black_box;
+use std::time::Instant;
+
+fn main() {
+    let concrete = sys::TYPE::default();
+    // Through the trait object, as simulations and the hand-written comparison call it.
+    let sys: &dyn System = &concrete;
+    let s0 = sys::TYPE::initial_state();
+    let mut seed = 0x1234_5678u64;
+    let mut r = move || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let states: Vec<_> = (0..64)
+        .map(|_| {
+            let q: Vec<f64> = s0.q.iter().map(|x| x + 0.1 * r()).collect();
+            let v: Vec<f64> = s0.v.iter().map(|_| r()).collect();
+            let z: Vec<f64> = s0.z.iter().map(|_| 0.1 * r()).collect();
+            (q, v, z)
+        })
+        .collect();
+    let n = s0.v.len();
+    let (mut vd, mut zd) = (vec![0.0; n], vec![0.0; n]);
+    let mut samples = Vec::new();
+    for _ in 0..31 {
+        let t = Instant::now();
+        for _ in 0..200 {
+            for (q, v, z) in &states {
+                let _ = sys.rhs(black_box(q), black_box(v), black_box(z), &mut vd, &mut zd);
+                black_box(&vd);
+            }
+        }
+        samples.push(t.elapsed().as_nanos() as f64 / (200 * states.len()) as f64);
+    }
+    samples.sort_by(f64::total_cmp);
+    println!("{}", samples[samples.len() / 2]);
+}
+"#;
+
+impl Scratch {
+    /// Creates the scratch workspace and builds its dependencies once.
+    pub fn new() -> Scratch {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let target = std::env::var_os("CARGO_TARGET_DIR")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| root.join("target"));
+        let dir = target.join("bench-codegen-scratch");
+        let runtime = root.join("runtime").canonicalize().expect("runtime crate");
+        let w = |p: &str, text: &str| {
+            let p = dir.join(p);
+            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+            std::fs::write(p, text).unwrap();
+        };
+        w(
+            "Cargo.toml",
+            "[workspace]\nmembers = [\"bench\", \"nhpid\"]\nresolver = \"3\"\n\n\
+             [profile.release]\ndebug = false\n",
+        );
+        w(
+            "nhpid/Cargo.toml",
+            &format!(
+                "[package]\nname = \"nhpid\"\nversion = \"0.0.0\"\nedition = \"2024\"\n\n\
+                 [dependencies]\nnhpid-runtime = {{ path = {:?} }}\n",
+                runtime.display().to_string()
+            ),
+        );
+        w("nhpid/src/lib.rs", "pub use nhpid_runtime as runtime;\n");
+        w(
+            "bench/Cargo.toml",
+            "[package]\nname = \"bench\"\nversion = \"0.0.0\"\nedition = \"2024\"\n\n\
+             [dependencies]\nnhpid = { path = \"../nhpid\" }\n",
+        );
+        let _ = std::fs::copy(root.join("Cargo.lock"), dir.join("Cargo.lock"));
+        let s = Scratch { dir };
+        // Dependencies, with a trivial system.
+        let src = "system Warm { space x: R; metric diag(1); morse 0.5 * x^2; gains kp = 1, kd = 1, ki = 0; }";
+        let g = nhpid_emit::generate(src, "warm.nhpid").unwrap();
+        s.build(&g.code, "Warm");
+        s
+    }
+
+    fn build(&self, code: &str, ty: &str) -> f64 {
+        std::fs::create_dir_all(self.dir.join("bench/src")).unwrap();
+        std::fs::write(self.dir.join("bench/src/sys.rs"), code).unwrap();
+        std::fs::write(self.dir.join("bench/src/main.rs"), MAIN.replace("TYPE", ty)).unwrap();
+        let t = Instant::now();
+        let out = Command::new(env!("CARGO"))
+            .args(["build", "--release", "-q", "-p", "bench"])
+            .current_dir(&self.dir)
+            .env_remove("CARGO_TARGET_DIR")
+            .output()
+            .expect("cargo runs");
+        assert!(
+            out.status.success(),
+            "scratch build failed:\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        t.elapsed().as_secs_f64()
+    }
+
+    /// Builds `code` (whose system type is `ty`) and runs its timing program.
+    pub fn run(&self, code: &str, ty: &str) -> Measured {
+        let build_s = self.build(code, ty);
+        let out = Command::new(self.dir.join("target/release/bench"))
+            .output()
+            .expect("the scratch binary runs");
+        let ns_per_rhs = String::from_utf8_lossy(&out.stdout)
+            .trim()
+            .parse()
+            .expect("the timing program prints ns per rhs");
+        Measured {
+            build_s,
+            ns_per_rhs,
+        }
+    }
+}
