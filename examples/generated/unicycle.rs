@@ -642,9 +642,11 @@ pub mod unicycle {
             z_dot: &mut [f64],
         ) -> Result<(), SystemError> {
             let (v_dot_, z_dot_) = Self::rhs(self, fixed(q)?, fixed(v)?, fixed(z)?);
-            finite("rhs", &[v_dot_.as_slice(), z_dot_.as_slice()])?;
             v_dot.copy_from_slice(v_dot_.as_slice());
             z_dot.copy_from_slice(z_dot_.as_slice());
+            if !v_dot.iter().chain(z_dot.iter()).all(|x| x.is_finite()) {
+                return Err(SystemError::NonFinite { what: "rhs" });
+            }
             Ok(())
         }
 

@@ -196,10 +196,16 @@ pub fn emit_system(
     let z_ = quote!(fixed(z)?);
     let try_ = |k: BlockKind| if fallible(k) { quote!(?) } else { quote!() };
     let rhs_try = try_(BlockKind::Rhs);
+    // Checked after the copy, on the caller's slices: the outputs then stay in registers on the
+    // way out (checking the temporaries first cost the unicycle ~15 % of its rhs time).
     let rhs_check = if fallible(BlockKind::Rhs) {
         quote!()
     } else {
-        quote!(finite("rhs", &[v_dot_.as_slice(), z_dot_.as_slice()])?;)
+        quote!(
+            if !v_dot.iter().chain(z_dot.iter()).all(|x| x.is_finite()) {
+                return Err(SystemError::NonFinite { what: "rhs" });
+            }
+        )
     };
     let obs = model.block(BlockKind::Observe).expect("observe block");
     // Vectors here (`γ`, `A v`, `A z`) are never printed as scalars.
@@ -416,9 +422,9 @@ pub fn emit_system(
 
             fn rhs(&self, q: &[f64], v: &[f64], z: &[f64], v_dot: &mut [f64], z_dot: &mut [f64]) -> Result<(), SystemError> {
                 let (v_dot_, z_dot_) = Self::rhs(self, #q_, #v_, #z_) #rhs_try;
-                #rhs_check
                 v_dot.copy_from_slice(v_dot_.as_slice());
                 z_dot.copy_from_slice(z_dot_.as_slice());
+                #rhs_check
                 Ok(())
             }
 

@@ -2,12 +2,13 @@
 //! (`-- --no-build` skips the compile-and-run columns, which take several minutes).
 //!
 //! For the unicycle, the spherical robot and the N-trailer (N = 1…12, specs from
-//! `nhpid_spec::ntrailer::spec`): generation time, generated lines, counted flops of the
+//! `nhpid_spec::ntrailer::spec`): generation time (median of five), generated lines, counted flops of the
 //! closed-loop RHS under each projection route, and — for each system's generated file compiled
 //! on its own in a scratch crate under the target directory — the `cargo build --release` time of
 //! that crate (dependencies prebuilt) and the median ns per closed-loop RHS call over a fixed
-//! batch of 64 states. The committed generated unicycle is also compiled in here (`include!`)
-//! and timed against the hand-written reference of `nhpid_runtime::reference`.
+//! batch of 64 states. The committed generated unicycle and sphere are also compiled in here
+//! (`include!`) and timed against the hand-written references of `nhpid_runtime::reference`,
+//! interleaved round by round (the ratio is the median of the per-round ratios).
 
 mod unicycle {
     #![allow(dead_code)]
@@ -27,24 +28,39 @@ fn spec(rel: &str) -> String {
     std::fs::read_to_string(format!("{}/../../specs/{rel}", env!("CARGO_MANIFEST_DIR"))).unwrap()
 }
 
-/// Median ns per `rhs` call over a fixed batch of states.
-fn ns_per_rhs(sys: &dyn System, states: &[(Vec<f64>, Vec<f64>, Vec<f64>)]) -> f64 {
+/// ns per `rhs` call of each system over a fixed batch of states: 61 rounds, the systems
+/// interleaved within each round (so a slow phase of a shared machine hits both alike); the median
+/// per system and the median of the per-round ratios `first / other`.
+fn ns_per_rhs(
+    systems: [&dyn System; 2],
+    states: &[(Vec<f64>, Vec<f64>, Vec<f64>)],
+) -> ([f64; 2], f64) {
     let n = states[0].1.len();
     let (mut vd, mut zd) = (vec![0.0; n], vec![0.0; n]);
-    let mut samples = Vec::new();
-    for _ in 0..31 {
-        let t = Instant::now();
-        for _ in 0..200 {
-            for (q, v, z) in states {
-                sys.rhs(black_box(q), black_box(v), black_box(z), &mut vd, &mut zd)
-                    .unwrap();
-                black_box(&vd);
+    let mut samples = [Vec::new(), Vec::new()];
+    let mut ratios = Vec::new();
+    for _ in 0..61 {
+        let mut round = [0.0; 2];
+        for (k, sys) in systems.iter().enumerate() {
+            let t = Instant::now();
+            for _ in 0..200 {
+                for (q, v, z) in states {
+                    sys.rhs(black_box(q), black_box(v), black_box(z), &mut vd, &mut zd)
+                        .unwrap();
+                    black_box(&vd);
+                }
             }
+            round[k] = t.elapsed().as_nanos() as f64 / (200 * states.len()) as f64;
+            samples[k].push(round[k]);
         }
-        samples.push(t.elapsed().as_nanos() as f64 / (200 * states.len()) as f64);
+        ratios.push(round[0] / round[1]);
     }
-    samples.sort_by(f64::total_cmp);
-    samples[samples.len() / 2]
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let [a, b] = &mut samples;
+    ([median(a), median(b)], median(&mut ratios))
 }
 
 mod scratch;
@@ -64,9 +80,16 @@ fn main() {
         cases.push((format!("ntrailer_{n}"), nhpid_spec::ntrailer::spec(n)));
     }
     for (name, src) in &cases {
-        let t = Instant::now();
-        let g = nhpid_emit::generate(src, name).unwrap();
-        let ms = t.elapsed().as_secs_f64() * 1e3;
+        // Median of five generations.
+        let mut times = Vec::new();
+        let mut g = None;
+        for _ in 0..5 {
+            let t = Instant::now();
+            g = Some(nhpid_emit::generate(src, name).unwrap());
+            times.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        times.sort_by(f64::total_cmp);
+        let (g, ms) = (g.expect("generated"), times[2]);
         let cost = |r: &str| {
             g.stats
                 .route_costs
@@ -121,14 +144,28 @@ fn main() {
             (q, vec![a * c, a * sn, w], vec![0.1 * c, 0.1 * sn, 0.0])
         })
         .collect();
-    let gen_u = ns_per_rhs(&unicycle::Unicycle::default(), &uni);
-    let hand_u = ns_per_rhs(&nhpid_runtime::reference::HandUnicycle::default(), &uni);
+    let generated = unicycle::Unicycle::default();
+    let hand = nhpid_runtime::reference::HandUnicycle::default();
+    let ([gen_u, hand_u], ratio) = ns_per_rhs([&generated, &hand], &uni);
     println!();
-    println!("| system | generated ns/rhs | hand-written ns/rhs | ratio |");
+    println!("| system | generated ns/rhs | hand-written ns/rhs | ratio (median of rounds) |");
     println!("|---|---|---|---|");
-    println!(
-        "| unicycle | {gen_u:.1} | {hand_u:.1} | {:.2} |",
-        gen_u / hand_u
-    );
-    let _ = sphere::SphericalRobot::default();
+    println!("| unicycle | {gen_u:.1} | {hand_u:.1} | {ratio:.2} |");
+    // The sphere: q = (Q row-major, x, y), frame (ω, ẋ, ẏ).
+    let ball: Vec<_> = (0..64)
+        .map(|_| {
+            let rot = nhpid_runtime::so3::rotvec(r(), r(), r());
+            let mut q = vec![0.0; 11];
+            nhpid_runtime::so3::write_row_major(&rot, &mut q[..9]);
+            q[9] = r();
+            q[10] = r();
+            let v: Vec<f64> = (0..5).map(|_| r()).collect();
+            let z: Vec<f64> = (0..5).map(|_| 0.1 * r()).collect();
+            (q, v, z)
+        })
+        .collect();
+    let generated = sphere::SphericalRobot::default();
+    let hand = nhpid_runtime::reference::HandSphere::default();
+    let ([gen_s, hand_s], ratio) = ns_per_rhs([&generated, &hand], &ball);
+    println!("| spherical_robot | {gen_s:.1} | {hand_s:.1} | {ratio:.2} |");
 }
