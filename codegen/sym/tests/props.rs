@@ -124,6 +124,21 @@ proptest! {
     }
 
     #[test]
+    fn factoring_preserves_value_and_is_idempotent(t in tree(), p in point()) {
+        let mut cx = Ctx::new();
+        let e = build(&mut cx, &t);
+        // Expanded forms have the most to factor.
+        let s = cx.simplify(e);
+        if cx.take_error().is_some() { return Ok(()); }
+        let f = cx.factor_common(s);
+        let (v, w) = { let env = env(&cx, p); (cx.eval(s, &env), cx.eval(f, &env)) };
+        if tame(v) && tame(w) {
+            prop_assert!(close(v, w, 1e-9), "{} = {v}, factored {} = {w}", cx.display(s), cx.display(f));
+        }
+        prop_assert_eq!(cx.factor_common(f), f, "not idempotent: {}", cx.display(f));
+    }
+
+    #[test]
     fn derivative_matches_central_difference(t in tree(), p in point(), k in 0usize..5) {
         let mut cx = Ctx::new();
         let e = build(&mut cx, &t);
