@@ -1173,7 +1173,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 50 add, 84 mul, 6 div, 4 trig (238); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 33 add, 60 mul, 3 trig (153); calls `projected_gradient` (225 flops).
         ///
         /// # Errors
         ///
@@ -1205,50 +1205,13 @@ pub mod ntrailer1 {
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
-            let inv_d = 1.0 / d;
+
+            // `P_{D*} dV`: the `projected_gradient` block.
+            let (_, p_dstar_d_v) = self.projected_gradient(q)?;
 
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
-            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
-            let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m,
-                        s_th1 * c_th1 * (m - t_10b0d3),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        s_th1 * c_th1 * (m + t_6d10d5),
-                        c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x - s_th1 * s_th1 * inv_d,
-                    y + s_th1 * c_th1 * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-
-            let t_4b9c91 = grad[1] * c_th1 - grad[0] * s_th1;
-            let t_306e89 =
-                t_6154fb * t_4b9c91 * inv_d + d * m * (grad[0] * s_th1 - grad[1] * c_th1);
-            let t_9ea5b7 = 2.0 * grad[1] - c_th1 * t_4b9c91;
-            let t_d73afe = 2.0 * grad[0] + s_th1 * t_4b9c91;
+            let c_th0 = th0.cos();
             let t_e0116f = d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb;
             let t_c4fb4b = 2.0 * dy - d * dth1 * c_th1;
             let t_4e8aee = 2.0 * dx + d * dth1 * s_th1;
@@ -1258,17 +1221,21 @@ pub mod ntrailer1 {
                     + z_dth1 * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
                     + m * (z_dx * (2.0 * z_dx + d * z_dth1 * s_th1)
                         + z_dy * (2.0 * z_dy - d * z_dth1 * c_th1)))
+                + w_alpha
+                    * (p_dstar_d_v[1] * dy
+                        + p_dstar_d_v[2] * dth0
+                        + p_dstar_d_v[3] * dth1
+                        + p_dstar_d_v[0] * dx)
                 + kp * (2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1))
-                + w_sigma
-                    * (z_dth1 * t_306e89
-                        + grad[2] * j * z_dth0
-                        + m * (z_dy * t_9ea5b7 + z_dx * t_d73afe))
                 + w_beta
                     * (z_dth1 * t_e0116f
                         + m * (z_dy * t_c4fb4b + z_dx * t_4e8aee)
                         + j * dth0 * z_dth0)
-                + w_alpha
-                    * (grad[2] * j * dth0 + m * (dx * t_d73afe + dy * t_9ea5b7) + dth1 * t_306e89)
+                + w_sigma
+                    * (p_dstar_d_v[0] * z_dx
+                        + p_dstar_d_v[2] * z_dth0
+                        + p_dstar_d_v[3] * z_dth1
+                        + p_dstar_d_v[1] * z_dy)
                 + 0.5 * (dth1 * t_e0116f + j * (dth0 * dth0) + m * (dx * t_4e8aee + dy * t_c4fb4b));
             finite("lyapunov", &[&[w]])?;
             Ok(w)
@@ -1278,7 +1245,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 158 add, 278 mul, 10 div, 4 trig (556); 2 LU factorisation(s) and 4 solve(s), 394 flops.
+        /// Cost: 108 add, 217 mul, 4 trig (405); 1 LU factorisation(s) and 2 solve(s), 288 flops; calls `rhs` (393 flops).
         ///
         /// # Errors
         ///
@@ -1306,90 +1273,17 @@ pub mod ntrailer1 {
             let m = self.m;
             let j = self.j;
             let kp = self.kp;
-            let kd = self.kd;
-            let ki = self.ki;
-            let d_dx = self.disturbance[0];
-            let d_dy = self.disturbance[1];
-            let d_dth0 = self.disturbance[2];
-            let d_dth1 = self.disturbance[3];
             let w_alpha = c.alpha;
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
-            let inv_d = 1.0 / d;
 
+            // The closed loop `(v̇, ż)`: the `rhs` block.
+            let (v_dot, z_dot) = self.rhs(q, v, z)?;
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_6154fb = j + m * (d * d);
-            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
-            let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m,
-                        s_th1 * c_th1 * (m - t_10b0d3),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        s_th1 * c_th1 * (m + t_6d10d5),
-                        c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
-            let t_06a694 = d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb;
-            let t_e0116f = d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb;
-            let t_d06e38 = d_dth1
-                + dth1 * (t_6154fb * t_7cac14 * inv_d - 0.5 * d * m * (t_5f949a - t_5f949a))
-                - (ki * t_06a694 + kd * t_e0116f + kp * s_th1);
-            let t_003982 = d * z_dth1 * s_th1;
-            let t_4e8aee = 2.0 * dx + d * dth1 * s_th1;
-            let t_08888f = d * z_dth1 * c_th1;
-            let t_c4fb4b = 2.0 * dy - d * dth1 * c_th1;
-            let vdot = solve(
-                &rkkt_lu,
-                [
-                    d_dx + m
-                        * (dth1 * s_th1 * t_7cac14
-                            - (ki * (2.0 * z_dx + t_003982)
-                                + d * (dth1 * dth1) * c_th1
-                                + kd * t_4e8aee))
-                        - (s_th1 * t_d06e38 * inv_d + kp * x),
-                    d_dy + c_th1 * t_d06e38 * inv_d
-                        + m * -(ki * (2.0 * z_dy - t_08888f)
-                            + kd * t_c4fb4b
-                            + dth1 * c_th1 * t_7cac14
-                            + d * (dth1 * dth1) * s_th1)
-                        - kp * y,
-                    d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
-                    -(dth0 * (dy * s_th0 + dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
-            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
-            let t_d5354d = z_dth1 * t_7cac14 + dth1 * t_6528ef;
-            let t_f43e4c =
-                dth1 * t_6154fb * t_6528ef * inv_d + s_th1 - 0.5 * d * m * (t_d5354d - t_d5354d);
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    x + m * dth1 * (s_th1 * t_6528ef - t_08888f) - s_th1 * t_f43e4c * inv_d,
-                    y + m * dth1 * -(c_th1 * t_6528ef + t_003982) + c_th1 * t_f43e4c * inv_d,
-                    s_th0,
-                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
             let t_53ac8b = d * m * s_th1;
+            let (s_th0, c_th0) = th0.sin_cos();
+            let t_6154fb = j + m * (d * d);
             let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
@@ -1420,57 +1314,64 @@ pub mod ntrailer1 {
                 "KKT",
             )?;
 
+            let t_e0116f = d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb;
+            let t_06a694 = d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb;
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_b8a2c2 = grad[0] * c_th1 + grad[1] * s_th1;
             let t_cfcf4e = d * m * (grad[0] * s_th1 - grad[1] * c_th1) + grad[3] * t_6154fb;
-            let t_43a214 = 2.0 * grad[1] - grad[3] * d * c_th1;
+            let t_4e8aee = 2.0 * dx + d * dth1 * s_th1;
             let t_1567cb = grad[3] * d * s_th1 + 2.0 * grad[0];
+            let t_9ab50a = 2.0 * z_dy - d * z_dth1 * c_th1;
+            let t_c4fb4b = 2.0 * dy - d * dth1 * c_th1;
+            let t_43a214 = 2.0 * grad[1] - grad[3] * d * c_th1;
+            let t_b72c7f = 2.0 * z_dx + d * z_dth1 * s_th1;
             let w_dot = tangent[3] * (w_alpha * t_e0116f + w_sigma * t_06a694)
                 + kp * (dth0 * s_th0 + x * dx + y * dy)
                 + dth1
                     * (kp * s_th1
                         + d * m
-                            * (w_beta * t_d5354d
+                            * (w_beta * (z_dth1 * t_7cac14 + dth1 * t_6528ef)
                                 + w_sigma * (grad[3] * t_6528ef + z_dth1 * t_b8a2c2)
                                 + 0.5
                                     * w_gamma
                                     * z_dth1
                                     * (2.0 * z_dy * s_th1 + 2.0 * z_dx * c_th1)
                                 + w_alpha * (dth1 * t_b8a2c2 + grad[3] * t_7cac14)
-                                + 0.5 * dth1 * t_5f949a))
-                + j * (zdot[2] * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0)
-                    + vdot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
-                    + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha))
-                + ((w_sigma * t_cfcf4e
-                    + w_beta * t_e0116f
-                    + 0.5
-                        * w_gamma
-                        * (d * m * (2.0 * z_dx * s_th1 - 2.0 * z_dy * c_th1)
-                            + 2.0 * z_dth1 * t_6154fb))
-                    * (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1))
-                    + (0.5
+                                + 0.5 * dth1 * (2.0 * dy * s_th1 + 2.0 * dx * c_th1)))
+                + z_dot[3]
+                    * (w_sigma * t_cfcf4e
+                        + w_beta * t_e0116f
+                        + 0.5
+                            * w_gamma
+                            * (d * m * (2.0 * z_dx * s_th1 - 2.0 * z_dy * c_th1)
+                                + 2.0 * z_dth1 * t_6154fb))
+                + j * (v_dot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
+                    + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha)
+                    + z_dot[2] * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0))
+                + v_dot[3]
+                    * (0.5
                         * (d * m * (2.0 * dx * s_th1 - 2.0 * dy * c_th1) + 2.0 * dth1 * t_6154fb)
                         + w_beta * t_06a694
                         + w_alpha * t_cfcf4e)
-                        * (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)))
-                    * inv_d
-                + m * (tangent[1] * (w_sigma * (2.0 * z_dy - t_08888f) + w_alpha * t_c4fb4b)
-                    + tangent[0] * (w_alpha * t_4e8aee + w_sigma * (2.0 * z_dx + t_003982))
-                    + zdot[1]
-                        * (0.5 * w_gamma * (4.0 * z_dy - 2.0 * d * z_dth1 * c_th1)
-                            + w_sigma * t_43a214
-                            + w_beta * t_c4fb4b)
-                    + zdot[0]
-                        * (0.5 * w_gamma * (4.0 * z_dx + 2.0 * d * z_dth1 * s_th1)
-                            + w_beta * t_4e8aee
-                            + w_sigma * t_1567cb)
-                    + vdot[0]
-                        * (w_alpha * t_1567cb
-                            + w_beta * (2.0 * z_dx + t_003982)
-                            + 0.5 * (4.0 * dx + 2.0 * d * dth1 * s_th1))
-                    + vdot[1]
+                + m * (z_dot[0]
+                    * (0.5 * w_gamma * (4.0 * z_dx + 2.0 * d * z_dth1 * s_th1)
+                        + w_beta * t_4e8aee
+                        + w_sigma * t_1567cb)
+                    + tangent[1] * (w_sigma * t_9ab50a + w_alpha * t_c4fb4b)
+                    + v_dot[1]
                         * (0.5 * (4.0 * dy - 2.0 * d * dth1 * c_th1)
                             + w_alpha * t_43a214
-                            + w_beta * (2.0 * z_dy - t_08888f)));
+                            + w_beta * t_9ab50a)
+                    + tangent[0] * (w_alpha * t_4e8aee + w_sigma * t_b72c7f)
+                    + v_dot[0]
+                        * (w_alpha * t_1567cb
+                            + w_beta * t_b72c7f
+                            + 0.5 * (4.0 * dx + 2.0 * d * dth1 * s_th1))
+                    + z_dot[1]
+                        * (0.5 * w_gamma * (4.0 * z_dy - 2.0 * d * z_dth1 * c_th1)
+                            + w_sigma * t_43a214
+                            + w_beta * t_c4fb4b));
             let w = w_sigma
                 * (z_dth1 * t_cfcf4e
                     + grad[2] * j * z_dth0
@@ -1479,7 +1380,7 @@ pub mod ntrailer1 {
                     * w_gamma
                     * (j * (z_dth0 * z_dth0)
                         + z_dth1 * t_06a694
-                        + m * (z_dx * (2.0 * z_dx + t_003982) + z_dy * (2.0 * z_dy - t_08888f)))
+                        + m * (z_dx * t_b72c7f + z_dy * t_9ab50a))
                 + kp * (2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1))
                 + w_beta
                     * (z_dth1 * t_e0116f
@@ -1496,7 +1397,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (4-vector), `Av` (2-vector), `Az` (2-vector).
         ///
-        /// Cost: 52 add, 77 mul, 6 div, 4 trig (233); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 19 add, 35 mul, 4 trig (134); calls `pid` (275 flops).
         ///
         /// # Errors
         ///
@@ -1518,74 +1419,24 @@ pub mod ntrailer1 {
             let dth1 = v[3];
             let z_dx = z[0];
             let z_dy = z[1];
-            let z_dth0 = z[2];
             let z_dth1 = z[3];
             let d = self.d;
             let m = self.m;
             let j = self.j;
-            let kp = self.kp;
-            let kd = self.kd;
-            let ki = self.ki;
-            let inv_d = 1.0 / d;
 
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_6154fb = j + m * (d * d);
-            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
+            // The control `γ`: the `pid` block.
+            let gamma_2 = self.pid(q, v, z)?;
+
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m,
-                        s_th1 * c_th1 * (m - t_10b0d3),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        s_th1 * c_th1 * (m + t_6d10d5),
-                        c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x - s_th1 * s_th1 * inv_d,
-                    y + s_th1 * c_th1 * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-
-            let t_e0116f = d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb;
-            let t_4e8aee = 2.0 * dx + d * dth1 * s_th1;
-            let t_c4fb4b = 2.0 * dy - d * dth1 * c_th1;
-            let t_ab33fb = grad[1] * c_th1 - grad[0] * s_th1;
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_a03f8a = c_th1 * c_th1 + s_th1 * s_th1;
             let v_2 = 2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1);
-            let kinetic =
-                0.5 * (dth1 * t_e0116f + j * (dth0 * dth0) + m * (dx * t_4e8aee + dy * t_c4fb4b));
-            let gamma_2 = SVector::from([
-                -(m * (kd * t_4e8aee
-                    + kp * (s_th1 * t_ab33fb + 2.0 * grad[0])
-                    + ki * (2.0 * z_dx + d * z_dth1 * s_th1))),
-                -(m * (kp * (2.0 * grad[1] - c_th1 * t_ab33fb)
-                    + kd * t_c4fb4b
-                    + ki * (2.0 * z_dy - d * z_dth1 * c_th1))),
-                -(j * (kd * dth0 + grad[2] * kp + ki * z_dth0)),
-                -(ki * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
-                    + kp * (t_6154fb * t_ab33fb * inv_d
-                        + d * m * (grad[0] * s_th1 - grad[1] * c_th1))
-                    + kd * t_e0116f),
-            ]);
+            let kinetic = 0.5
+                * (dth1 * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * (j + m * (d * d)))
+                    + j * (dth0 * dth0)
+                    + m * (dx * (2.0 * dx + d * dth1 * s_th1)
+                        + dy * (2.0 * dy - d * dth1 * c_th1)));
+            let gamma_3 = SVector::from([gamma_2[0], gamma_2[1], gamma_2[2], gamma_2[3]]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
                 dx * s_th1 + d * dth1 * t_a03f8a - dy * c_th1,
@@ -1599,12 +1450,12 @@ pub mod ntrailer1 {
                 &[
                     &[v_2],
                     &[kinetic],
-                    gamma_2.as_slice(),
+                    gamma_3.as_slice(),
                     av.as_slice(),
                     az.as_slice(),
                 ],
             )?;
-            Ok((v_2, kinetic, gamma_2, av, az))
+            Ok((v_2, kinetic, gamma_3, av, az))
         }
     }
 

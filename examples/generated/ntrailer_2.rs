@@ -1768,7 +1768,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 99 add, 170 mul, 12 div, 6 trig (437); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 55 add, 99 mul, 5 trig (254); calls `projected_gradient` (373 flops).
         ///
         /// # Errors
         ///
@@ -1803,87 +1803,39 @@ pub mod ntrailer2 {
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
-            let inv_d = 1.0 / d;
 
-            let (s_th1, c_th1) = th1.sin_cos();
+            // `P_{D*} dV`: the `projected_gradient` block.
+            let (_, p_dstar_d_v) = self.projected_gradient(q)?;
+
             let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_ee5aac = s_th2 * (s_th2 - s_th1 * t_dc7f48);
             let t_6154fb = j + m * (d * d);
-            let t_c66bbb =
-                d * m * (s_th2 - s_th1 * t_dc7f48) - (s_th2 - s_th1 * t_dc7f48) * t_6154fb * inv_d;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_5e2e18 = d * m * (2.0 * s_th1 - (s_th2 - s_th1 * t_dc7f48) * t_dc7f48)
-                - s_th1 * t_5a72ba * inv_d;
-            let t_456172 = s_th2 * (c_th1 * t_dc7f48 - c_th2);
-            let t_9e3414 = 2.0 * s_th1 * c_th1;
-            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * (c_th1 * t_dc7f48 - c_th2))
-                + c_th1 * t_5a72ba * inv_d;
-            let t_9a3355 =
-                d * m * (c_th1 * t_dc7f48 - c_th2) - t_6154fb * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (3.0 - (2.0 * (s_th1 * s_th1) + t_ee5aac))
-                            + -((s_th2 - s_th1 * t_dc7f48) * t_c66bbb + s_th1 * t_5e2e18) * inv_d,
-                        m * (t_9e3414 - t_456172)
-                            + -(s_th1 * t_5073f6 + (s_th2 - s_th1 * t_dc7f48) * t_9a3355) * inv_d,
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        (c_th1 * t_5e2e18 - t_c66bbb * (c_th1 * t_dc7f48 - c_th2)) * inv_d
-                            + m * (t_9e3414 + c_th2 * (s_th2 - s_th1 * t_dc7f48)),
-                        (c_th1 * t_5073f6 - (c_th1 * t_dc7f48 - c_th2) * t_9a3355) * inv_d
-                            + m * (3.0 + c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 2.0 * (c_th1 * c_th1)),
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x + -(s_th1 * s_th1 + t_ee5aac) * inv_d,
-                    y + (s_th1 * c_th1 - t_456172) * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-
             let t_bfd74b =
                 m * (dth1 * (d * d) * t_dc7f48 + d * (dx * s_th2 - dy * c_th2)) + dth2 * t_6154fb;
             let t_7891b6 = 3.0 * dx + d * (2.0 * dth1 * s_th1 + dth2 * s_th2);
             let t_8017de = d * -(dth2 * c_th2 + 2.0 * dth1 * c_th1) + 3.0 * dy;
+            let t_5a72ba = j + 2.0 * m * (d * d);
             let t_b78ce7 = dth1 * t_5a72ba
                 + m * (dth2 * (d * d) * t_dc7f48 + d * (2.0 * dx * s_th1 - 2.0 * dy * c_th1));
-            let t_4b9c91 = grad[1] * c_th1 - grad[0] * s_th1;
-            let t_5d5ff5 =
-                -(grad[1] * (c_th1 * t_dc7f48 - c_th2) + grad[0] * (s_th2 - s_th1 * t_dc7f48));
-            let t_f70b5b = t_5a72ba * t_4b9c91 * inv_d
-                + d * m * (2.0 * grad[0] * s_th1 + t_5d5ff5 * t_dc7f48 - 2.0 * grad[1] * c_th1);
-            let t_292c7b = s_th2 * t_5d5ff5 + 3.0 * grad[0] + 2.0 * s_th1 * t_4b9c91;
-            let t_6e9a50 = 3.0 * grad[1] - (c_th2 * t_5d5ff5 + 2.0 * c_th1 * t_4b9c91);
-            let t_2cd303 = d * m * (t_dc7f48 * t_4b9c91 + grad[0] * s_th2 - grad[1] * c_th2)
-                + t_5d5ff5 * t_6154fb * inv_d;
-            let w = 0.5
-                * (dth2 * t_bfd74b
-                    + m * (dx * t_7891b6 + dy * t_8017de)
-                    + dth1 * t_b78ce7
-                    + j * (dth0 * dth0))
-                + w_sigma
-                    * (z_dth1 * t_f70b5b
-                        + m * (z_dx * t_292c7b + z_dy * t_6e9a50)
-                        + grad[2] * j * z_dth0
-                        + z_dth2 * t_2cd303)
+            let c_th0 = th0.cos();
+            let w = w_sigma
+                * (p_dstar_d_v[4] * z_dth2
+                    + p_dstar_d_v[1] * z_dy
+                    + p_dstar_d_v[2] * z_dth0
+                    + p_dstar_d_v[0] * z_dx
+                    + p_dstar_d_v[3] * z_dth1)
+                + 0.5
+                    * (dth2 * t_bfd74b
+                        + m * (dx * t_7891b6 + dy * t_8017de)
+                        + dth1 * t_b78ce7
+                        + j * (dth0 * dth0))
+                + w_alpha
+                    * (p_dstar_d_v[0] * dx
+                        + p_dstar_d_v[4] * dth2
+                        + p_dstar_d_v[3] * dth1
+                        + p_dstar_d_v[1] * dy
+                        + p_dstar_d_v[2] * dth0)
                 + 0.5
                     * w_gamma
                     * (m * (z_dy * (3.0 * z_dy + d * -(z_dth2 * c_th2 + 2.0 * z_dth1 * c_th1))
@@ -1897,11 +1849,6 @@ pub mod ntrailer2 {
                             * (z_dth2 * t_6154fb
                                 + m * (z_dth1 * (d * d) * t_dc7f48
                                     + d * (z_dx * s_th2 - z_dy * c_th2))))
-                + w_alpha
-                    * (grad[2] * j * dth0
-                        + dth1 * t_f70b5b
-                        + dth2 * t_2cd303
-                        + m * (dy * t_6e9a50 + dx * t_292c7b))
                 + kp * (3.0 + 0.5 * (x * x + y * y) - (c_th2 + c_th0 + c_th1))
                 + w_beta
                     * (m * (z_dy * t_8017de + z_dx * t_7891b6)
@@ -1916,7 +1863,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 317 add, 623 mul, 17 div, 6 trig (1128); 2 LU factorisation(s) and 4 solve(s), 703 flops.
+        /// Cost: 199 add, 424 mul, 6 trig (743); 1 LU factorisation(s) and 2 solve(s), 597 flops; calls `rhs` (768 flops).
         ///
         /// # Errors
         ///
@@ -1947,173 +1894,23 @@ pub mod ntrailer2 {
             let m = self.m;
             let j = self.j;
             let kp = self.kp;
-            let kd = self.kd;
-            let ki = self.ki;
-            let d_dx = self.disturbance[0];
-            let d_dy = self.disturbance[1];
-            let d_dth0 = self.disturbance[2];
-            let d_dth1 = self.disturbance[3];
-            let d_dth2 = self.disturbance[4];
             let w_alpha = c.alpha;
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
-            let inv_d = 1.0 / d;
 
+            // The closed loop `(v̇, ż)`: the `rhs` block.
+            let (v_dot, z_dot) = self.rhs(q, v, z)?;
             let (s_th1, c_th1) = th1.sin_cos();
-            let (s_th2, c_th2) = th2.sin_cos();
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_6154fb = j + m * (d * d);
-            let t_c66bbb =
-                d * m * (s_th2 - s_th1 * t_dc7f48) - (s_th2 - s_th1 * t_dc7f48) * t_6154fb * inv_d;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_5e2e18 = d * m * (2.0 * s_th1 - (s_th2 - s_th1 * t_dc7f48) * t_dc7f48)
-                - s_th1 * t_5a72ba * inv_d;
-            let t_9e3414 = 2.0 * s_th1 * c_th1;
-            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * (c_th1 * t_dc7f48 - c_th2))
-                + c_th1 * t_5a72ba * inv_d;
-            let t_9a3355 =
-                d * m * (c_th1 * t_dc7f48 - c_th2) - t_6154fb * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                            + -((s_th2 - s_th1 * t_dc7f48) * t_c66bbb + s_th1 * t_5e2e18) * inv_d,
-                        m * (t_9e3414 - s_th2 * (c_th1 * t_dc7f48 - c_th2))
-                            + -(s_th1 * t_5073f6 + (s_th2 - s_th1 * t_dc7f48) * t_9a3355) * inv_d,
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        (c_th1 * t_5e2e18 - t_c66bbb * (c_th1 * t_dc7f48 - c_th2)) * inv_d
-                            + m * (t_9e3414 + c_th2 * (s_th2 - s_th1 * t_dc7f48)),
-                        (c_th1 * t_5073f6 - (c_th1 * t_dc7f48 - c_th2) * t_9a3355) * inv_d
-                            + m * (3.0 + c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 2.0 * (c_th1 * c_th1)),
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let t_59fc95 = s_th1 * c_th2 - s_th2 * c_th1;
-            let t_35d9a2 = s_th2 * c_th1 - s_th1 * c_th2;
-            let t_2aaed9 = dth2 * t_59fc95 + dth1 * t_35d9a2;
-            let t_71ab20 = dy * s_th2 + dx * c_th2;
-            let t_b7805e = 2.0 * dth1 * (d * d) * t_59fc95 + 2.0 * d * t_71ab20;
-            let t_bfd74b =
-                m * (dth1 * (d * d) * t_dc7f48 + d * (dx * s_th2 - dy * c_th2)) + dth2 * t_6154fb;
-            let t_cbffef = z_dth2 * t_6154fb
-                + m * (z_dth1 * (d * d) * t_dc7f48 + d * (z_dx * s_th2 - z_dy * c_th2));
-            let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let t_6da001 = dth2 * t_71ab20 + d * dth1 * t_2aaed9;
-            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
-            let t_4f37a4 = d_dth2
-                - (0.5
-                    * m
-                    * (2.0 * dth1 * (d * d) * t_2aaed9
-                        + dth2 * (d * (2.0 * dx * c_th2 + 2.0 * dy * s_th2) - t_b7805e))
-                    + kp * s_th2
-                    + kd * t_bfd74b
-                    + ki * t_cbffef
-                    + ((t_8871a3 - t_6da001) * t_6154fb * inv_d
-                        - d * m * dth1 * t_dc7f48 * t_7cac14));
-            let t_b78ce7 = dth1 * t_5a72ba
-                + m * (dth2 * (d * d) * t_dc7f48 + d * (2.0 * dx * s_th1 - 2.0 * dy * c_th1));
-            let t_138eca = m
-                * (z_dth2 * (d * d) * t_dc7f48 + d * (2.0 * z_dx * s_th1 - 2.0 * z_dy * c_th1))
-                + z_dth1 * t_5a72ba;
-            let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
-            let t_6fca34 = 2.0 * dth2 * (d * d) * t_35d9a2 + 2.0 * d * t_5f949a;
-            let t_7fbe99 = d_dth1
-                - (d * m * (t_8871a3 - t_6da001) * t_dc7f48 - dth1 * t_5a72ba * t_7cac14 * inv_d
-                    + kd * t_b78ce7
-                    + ki * t_138eca
-                    + kp * s_th1
-                    + 0.5
-                        * m
-                        * (2.0 * dth2 * (d * d) * t_2aaed9
-                            + dth1 * (d * (4.0 * dx * c_th1 + 4.0 * dy * s_th1) - t_6fca34)));
-            let t_0c1016 = d * (2.0 * z_dth1 * s_th1 + z_dth2 * s_th2) + 3.0 * z_dx;
-            let t_7891b6 = 3.0 * dx + d * (2.0 * dth1 * s_th1 + dth2 * s_th2);
-            let t_8017de = d * -(dth2 * c_th2 + 2.0 * dth1 * c_th1) + 3.0 * dy;
-            let t_0f0d57 = 3.0 * z_dy + d * -(z_dth2 * c_th2 + 2.0 * z_dth1 * c_th1);
-            let vdot = solve(
-                &rkkt_lu,
-                [
-                    d_dx + -((s_th2 - s_th1 * t_dc7f48) * t_4f37a4 + s_th1 * t_7fbe99) * inv_d
-                        + m * -(ki * t_0c1016
-                            + (s_th2 * (t_8871a3 - t_6da001) - 2.0 * dth1 * s_th1 * t_7cac14)
-                            + kd * t_7891b6
-                            + 0.5
-                                * d
-                                * (4.0 * (dth1 * dth1) * c_th1 + 2.0 * (dth2 * dth2) * c_th2))
-                        - kp * x,
-                    d_dy + (c_th1 * t_7fbe99 - (c_th1 * t_dc7f48 - c_th2) * t_4f37a4) * inv_d
-                        + m * -(0.5
-                            * d
-                            * (2.0 * (dth2 * dth2) * s_th2 + 4.0 * (dth1 * dth1) * s_th1)
-                            + kd * t_8017de
-                            + ki * t_0f0d57
-                            + (2.0 * dth1 * c_th1 * t_7cac14 - c_th2 * (t_8871a3 - t_6da001)))
-                        - kp * y,
-                    d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
-                    -(dth0 * (dy * s_th0 + dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
-            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
-            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
-            let t_565045 = z_dy * s_th2 + z_dx * c_th2;
-            let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * t_565045;
-            let t_de88dd = z_dth2 * t_59fc95 + z_dth1 * t_35d9a2;
-            let t_5419ec = d * t_565045 + z_dth1 * (d * d) * t_59fc95;
-            let t_b772f6 = dth1 * (d * d) * t_59fc95 + d * t_71ab20;
-            let t_d65c4e = dth2 * t_5419ec + z_dth2 * t_b772f6;
-            let t_4741c0 = s_th2
-                - (t_6154fb * (t_510c5d - t_39fac9) * inv_d - d * m * dth1 * t_dc7f48 * t_6528ef
-                    + 0.5
-                        * m
-                        * (d * (z_dth2 * t_71ab20 + dth2 * t_565045)
-                            + d * d * (dth1 * t_de88dd + z_dth1 * t_2aaed9)
-                            - t_d65c4e));
-            let t_3c45b2 = 2.0 * z_dy * s_th1 + 2.0 * z_dx * c_th1;
-            let t_c42dc1 = d * t_3c45b2 + z_dth2 * (d * d) * t_35d9a2;
-            let t_18d681 = d * t_5f949a + dth2 * (d * d) * t_35d9a2;
-            let t_f0c95c = dth1 * t_c42dc1 + z_dth1 * t_18d681;
-            let t_809535 = s_th1
-                - (0.5
-                    * m
-                    * (d * d * (z_dth2 * t_2aaed9 + dth2 * t_de88dd)
-                        + d * (dth1 * t_3c45b2 + z_dth1 * t_5f949a)
-                        - t_f0c95c)
-                    + (d * m * t_dc7f48 * (t_510c5d - t_39fac9)
-                        - dth1 * t_5a72ba * t_6528ef * inv_d));
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    x + m * -(0.5
-                        * d
-                        * (2.0 * dth2 * z_dth2 * c_th2 + 4.0 * dth1 * z_dth1 * c_th1)
-                        + (s_th2 * (t_510c5d - t_39fac9) - 2.0 * dth1 * s_th1 * t_6528ef))
-                        + -((s_th2 - s_th1 * t_dc7f48) * t_4741c0 + s_th1 * t_809535) * inv_d,
-                    y + m * -(2.0 * dth1 * c_th1 * t_6528ef - c_th2 * (t_510c5d - t_39fac9)
-                        + 0.5 * d * (2.0 * dth2 * z_dth2 * s_th2 + 4.0 * dth1 * z_dth1 * s_th1))
-                        + (c_th1 * t_809535 - (c_th1 * t_dc7f48 - c_th2) * t_4741c0) * inv_d,
-                    s_th0,
-                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
             let t_bfda62 = 2.0 * d * m * s_th1;
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_95bc9e = d * m * s_th2;
+            let (s_th0, c_th0) = th0.sin_cos();
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_d7dfe2 = m * (d * d) * t_dc7f48;
             let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_6154fb = j + m * (d * d);
             let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
@@ -2158,6 +1955,9 @@ pub mod ntrailer2 {
                 "KKT",
             )?;
             let grad = solve(&kkt_lu, [x, y, s_th0, s_th1, s_th2, 0.0, 0.0, 0.0], "KKT")?;
+            let t_59fc95 = s_th1 * c_th2 - s_th2 * c_th1;
+            let t_35d9a2 = s_th2 * c_th1 - s_th1 * c_th2;
+            let t_2aaed9 = dth2 * t_59fc95 + dth1 * t_35d9a2;
             let t_f87488 = 2.0 * grad[1] * s_th1;
             let t_8211fb = 2.0 * grad[0] * c_th1;
             let t_b6bdc6 = grad[0] * c_th2 + grad[1] * s_th2;
@@ -2183,93 +1983,87 @@ pub mod ntrailer2 {
                 "KKT",
             )?;
 
+            let t_0c1016 = d * (2.0 * z_dth1 * s_th1 + z_dth2 * s_th2) + 3.0 * z_dx;
+            let t_790457 = d * (grad[4] * s_th2 + 2.0 * grad[3] * s_th1) + 3.0 * grad[0];
+            let t_0f0d57 = 3.0 * z_dy + d * -(z_dth2 * c_th2 + 2.0 * z_dth1 * c_th1);
+            let t_37a7e3 = 3.0 * grad[1] + d * -(2.0 * grad[3] * c_th1 + grad[4] * c_th2);
+            let t_7891b6 = 3.0 * dx + d * (2.0 * dth1 * s_th1 + dth2 * s_th2);
+            let t_8017de = d * -(dth2 * c_th2 + 2.0 * dth1 * c_th1) + 3.0 * dy;
+            let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
+            let t_1c1925 = d * (t_8211fb + t_f87488) + grad[4] * (d * d) * t_35d9a2;
+            let t_18d681 = d * t_5f949a + dth2 * (d * d) * t_35d9a2;
+            let t_3c45b2 = 2.0 * z_dy * s_th1 + 2.0 * z_dx * c_th1;
+            let t_c42dc1 = d * t_3c45b2 + z_dth2 * (d * d) * t_35d9a2;
+            let t_cbffef = z_dth2 * t_6154fb
+                + m * (z_dth1 * (d * d) * t_dc7f48 + d * (z_dx * s_th2 - z_dy * c_th2));
             let t_eed900 = m
                 * (grad[3] * (d * d) * t_dc7f48 + d * (grad[0] * s_th2 - grad[1] * c_th2))
                 + grad[4] * t_6154fb;
+            let t_b78ce7 = dth1 * t_5a72ba
+                + m * (dth2 * (d * d) * t_dc7f48 + d * (2.0 * dx * s_th1 - 2.0 * dy * c_th1));
+            let t_138eca = m
+                * (z_dth2 * (d * d) * t_dc7f48 + d * (2.0 * z_dx * s_th1 - 2.0 * z_dy * c_th1))
+                + z_dth1 * t_5a72ba;
+            let t_bfd74b =
+                m * (dth1 * (d * d) * t_dc7f48 + d * (dx * s_th2 - dy * c_th2)) + dth2 * t_6154fb;
+            let t_565045 = z_dy * s_th2 + z_dx * c_th2;
+            let t_5419ec = d * t_565045 + z_dth1 * (d * d) * t_59fc95;
+            let t_71ab20 = dy * s_th2 + dx * c_th2;
+            let t_b772f6 = dth1 * (d * d) * t_59fc95 + d * t_71ab20;
+            let t_d11fc5 = grad[3] * (d * d) * t_59fc95 + d * t_b6bdc6;
             let t_fc738b = m
                 * (grad[4] * (d * d) * t_dc7f48
                     + d * (2.0 * grad[0] * s_th1 - 2.0 * grad[1] * c_th1))
                 + grad[3] * t_5a72ba;
-            let t_1c1925 = d * (t_8211fb + t_f87488) + grad[4] * (d * d) * t_35d9a2;
-            let t_37a7e3 = 3.0 * grad[1] + d * -(2.0 * grad[3] * c_th1 + grad[4] * c_th2);
-            let t_790457 = d * (grad[4] * s_th2 + 2.0 * grad[3] * s_th1) + 3.0 * grad[0];
-            let t_d11fc5 = grad[3] * (d * d) * t_59fc95 + d * t_b6bdc6;
-            let w_dot = ((t_510c5d
-                - (zdot[0] * (s_th2 - s_th1 * t_dc7f48)
-                    + t_39fac9
-                    + zdot[1] * (c_th1 * t_dc7f48 - c_th2)))
-                * (0.5
-                    * w_gamma
-                    * (m * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
-                        + 2.0 * z_dth1 * (d * d) * t_dc7f48)
-                        + 2.0 * z_dth2 * t_6154fb)
-                    + w_sigma * t_eed900
-                    + w_beta * t_bfd74b)
-                + (w_beta * t_cbffef
-                    + w_alpha * t_eed900
-                    + 0.5
-                        * (2.0 * dth2 * t_6154fb
-                            + m * (d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)
-                                + 2.0 * dth1 * (d * d) * t_dc7f48)))
-                    * (t_8871a3
-                        - (vdot[0] * (s_th2 - s_th1 * t_dc7f48)
-                            + t_6da001
-                            + vdot[1] * (c_th1 * t_dc7f48 - c_th2)))
-                + (w_beta * t_138eca
-                    + 0.5
-                        * (2.0 * dth1 * t_5a72ba
-                            + m * (d * (4.0 * dx * s_th1 - 4.0 * dy * c_th1)
-                                + 2.0 * dth2 * (d * d) * t_dc7f48))
-                    + w_alpha * t_fc738b)
-                    * (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14))
-                + (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1))
-                    * (0.5
-                        * w_gamma
-                        * (m * (2.0 * z_dth2 * (d * d) * t_dc7f48
-                            + d * (4.0 * z_dx * s_th1 - 4.0 * z_dy * c_th1))
-                            + 2.0 * z_dth1 * t_5a72ba)
-                        + w_beta * t_b78ce7
-                        + w_sigma * t_fc738b))
-                * inv_d
-                + dth1
-                    * (kp * s_th1
-                        + m * (0.5 * dth1 * t_6fca34
-                            + w_alpha * (dth1 * t_1c1925 + grad[3] * t_18d681)
-                            + w_beta * t_f0c95c
-                            + w_sigma * (grad[3] * t_c42dc1 + z_dth1 * t_1c1925)
-                            + 0.5
-                                * w_gamma
-                                * z_dth1
-                                * (2.0 * z_dth2 * (d * d) * t_35d9a2 + 2.0 * d * t_3c45b2)))
-                + kp * (dth0 * s_th0 + x * dx + y * dy)
-                + tangent[3] * (w_alpha * t_b78ce7 + w_sigma * t_138eca)
-                + m * (vdot[1]
-                    * (0.5 * (6.0 * dy + d * -(2.0 * dth2 * c_th2 + 4.0 * dth1 * c_th1))
-                        + w_beta * t_0f0d57
-                        + w_alpha * t_37a7e3)
+            let w_dot = m
+                * (v_dot[0]
+                    * (w_beta * t_0c1016
+                        + 0.5 * (d * (4.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2) + 6.0 * dx)
+                        + w_alpha * t_790457)
+                    + v_dot[1]
+                        * (0.5 * (6.0 * dy + d * -(2.0 * dth2 * c_th2 + 4.0 * dth1 * c_th1))
+                            + w_beta * t_0f0d57
+                            + w_alpha * t_37a7e3)
                     + tangent[0] * (w_sigma * t_0c1016 + w_alpha * t_7891b6)
-                    + zdot[1]
+                    + tangent[1] * (w_alpha * t_8017de + w_sigma * t_0f0d57)
+                    + z_dot[1]
                         * (w_beta * t_8017de
                             + 0.5
                                 * w_gamma
                                 * (d * -(2.0 * z_dth2 * c_th2 + 4.0 * z_dth1 * c_th1)
                                     + 6.0 * z_dy)
                             + w_sigma * t_37a7e3)
-                    + tangent[1] * (w_alpha * t_8017de + w_sigma * t_0f0d57)
-                    + vdot[0]
-                        * (w_beta * t_0c1016
-                            + 0.5 * (d * (4.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2) + 6.0 * dx)
-                            + w_alpha * t_790457)
-                    + zdot[0]
+                    + z_dot[0]
                         * (0.5
                             * w_gamma
                             * (6.0 * z_dx + d * (4.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2))
                             + w_beta * t_7891b6
                             + w_sigma * t_790457))
+                + dth1
+                    * (kp * s_th1
+                        + m * (0.5
+                            * dth1
+                            * (2.0 * dth2 * (d * d) * t_35d9a2 + 2.0 * d * t_5f949a)
+                            + w_alpha * (dth1 * t_1c1925 + grad[3] * t_18d681)
+                            + w_beta * (dth1 * t_c42dc1 + z_dth1 * t_18d681)
+                            + w_sigma * (grad[3] * t_c42dc1 + z_dth1 * t_1c1925)
+                            + 0.5
+                                * w_gamma
+                                * z_dth1
+                                * (2.0 * z_dth2 * (d * d) * t_35d9a2 + 2.0 * d * t_3c45b2)))
+                + kp * (dth0 * s_th0 + x * dx + y * dy)
+                + v_dot[4]
+                    * (w_beta * t_cbffef
+                        + w_alpha * t_eed900
+                        + 0.5
+                            * (2.0 * dth2 * t_6154fb
+                                + m * (d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)
+                                    + 2.0 * dth1 * (d * d) * t_dc7f48)))
+                + tangent[3] * (w_alpha * t_b78ce7 + w_sigma * t_138eca)
                 + tangent[4] * (w_alpha * t_bfd74b + w_sigma * t_cbffef)
                 + dth2
-                    * (m * (w_beta * t_d65c4e
-                        + 0.5 * dth2 * t_b7805e
+                    * (m * (w_beta * (dth2 * t_5419ec + z_dth2 * t_b772f6)
+                        + 0.5 * dth2 * (2.0 * dth1 * (d * d) * t_59fc95 + 2.0 * d * t_71ab20)
                         + w_alpha * (grad[4] * t_b772f6 + dth2 * t_d11fc5)
                         + w_sigma * (grad[4] * t_5419ec + z_dth2 * t_d11fc5)
                         + 0.5
@@ -2277,9 +2071,32 @@ pub mod ntrailer2 {
                             * z_dth2
                             * (2.0 * d * t_565045 + 2.0 * z_dth1 * (d * d) * t_59fc95))
                         + kp * s_th2)
-                + j * (zdot[2] * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0)
-                    + vdot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
-                    + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha));
+                + z_dot[3]
+                    * (0.5
+                        * w_gamma
+                        * (m * (2.0 * z_dth2 * (d * d) * t_dc7f48
+                            + d * (4.0 * z_dx * s_th1 - 4.0 * z_dy * c_th1))
+                            + 2.0 * z_dth1 * t_5a72ba)
+                        + w_beta * t_b78ce7
+                        + w_sigma * t_fc738b)
+                + j * (v_dot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
+                    + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha)
+                    + z_dot[2] * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0))
+                + v_dot[3]
+                    * (w_beta * t_138eca
+                        + 0.5
+                            * (2.0 * dth1 * t_5a72ba
+                                + m * (d * (4.0 * dx * s_th1 - 4.0 * dy * c_th1)
+                                    + 2.0 * dth2 * (d * d) * t_dc7f48))
+                        + w_alpha * t_fc738b)
+                + z_dot[4]
+                    * (0.5
+                        * w_gamma
+                        * (m * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
+                            + 2.0 * z_dth1 * (d * d) * t_dc7f48)
+                            + 2.0 * z_dth2 * t_6154fb)
+                        + w_sigma * t_eed900
+                        + w_beta * t_bfd74b);
             let w = w_sigma
                 * (z_dth1 * t_fc738b
                     + grad[2] * j * z_dth0
@@ -2315,7 +2132,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (5-vector), `Av` (3-vector), `Az` (3-vector).
         ///
-        /// Cost: 107 add, 174 mul, 12 div, 6 trig (449); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 37 add, 67 mul, 6 trig (224); calls `pid` (469 flops).
         ///
         /// # Errors
         ///
@@ -2339,110 +2156,35 @@ pub mod ntrailer2 {
             let dth2 = v[4];
             let z_dx = z[0];
             let z_dy = z[1];
-            let z_dth0 = z[2];
             let z_dth1 = z[3];
             let z_dth2 = z[4];
             let d = self.d;
             let m = self.m;
             let j = self.j;
-            let kp = self.kp;
-            let kd = self.kd;
-            let ki = self.ki;
-            let inv_d = 1.0 / d;
 
-            let (s_th1, c_th1) = th1.sin_cos();
+            // The control `γ`: the `pid` block.
+            let gamma_2 = self.pid(q, v, z)?;
+
             let (s_th2, c_th2) = th2.sin_cos();
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_ee5aac = s_th2 * (s_th2 - s_th1 * t_dc7f48);
-            let t_6154fb = j + m * (d * d);
-            let t_c66bbb =
-                d * m * (s_th2 - s_th1 * t_dc7f48) - (s_th2 - s_th1 * t_dc7f48) * t_6154fb * inv_d;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_5e2e18 = d * m * (2.0 * s_th1 - (s_th2 - s_th1 * t_dc7f48) * t_dc7f48)
-                - s_th1 * t_5a72ba * inv_d;
-            let t_456172 = s_th2 * (c_th1 * t_dc7f48 - c_th2);
-            let t_9e3414 = 2.0 * s_th1 * c_th1;
-            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * (c_th1 * t_dc7f48 - c_th2))
-                + c_th1 * t_5a72ba * inv_d;
-            let t_9a3355 =
-                d * m * (c_th1 * t_dc7f48 - c_th2) - t_6154fb * (c_th1 * t_dc7f48 - c_th2) * inv_d;
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (3.0 - (2.0 * (s_th1 * s_th1) + t_ee5aac))
-                            + -((s_th2 - s_th1 * t_dc7f48) * t_c66bbb + s_th1 * t_5e2e18) * inv_d,
-                        m * (t_9e3414 - t_456172)
-                            + -(s_th1 * t_5073f6 + (s_th2 - s_th1 * t_dc7f48) * t_9a3355) * inv_d,
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        (c_th1 * t_5e2e18 - t_c66bbb * (c_th1 * t_dc7f48 - c_th2)) * inv_d
-                            + m * (t_9e3414 + c_th2 * (s_th2 - s_th1 * t_dc7f48)),
-                        (c_th1 * t_5073f6 - (c_th1 * t_dc7f48 - c_th2) * t_9a3355) * inv_d
-                            + m * (3.0 + c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 2.0 * (c_th1 * c_th1)),
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x + -(s_th1 * s_th1 + t_ee5aac) * inv_d,
-                    y + (s_th1 * c_th1 - t_456172) * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-
-            let t_bfd74b =
-                m * (dth1 * (d * d) * t_dc7f48 + d * (dx * s_th2 - dy * c_th2)) + dth2 * t_6154fb;
-            let t_7891b6 = 3.0 * dx + d * (2.0 * dth1 * s_th1 + dth2 * s_th2);
-            let t_8017de = d * -(dth2 * c_th2 + 2.0 * dth1 * c_th1) + 3.0 * dy;
-            let t_b78ce7 = dth1 * t_5a72ba
-                + m * (dth2 * (d * d) * t_dc7f48 + d * (2.0 * dx * s_th1 - 2.0 * dy * c_th1));
-            let t_70a88f =
-                -(grad[0] * (s_th2 - s_th1 * t_dc7f48) + grad[1] * (c_th1 * t_dc7f48 - c_th2));
-            let t_ab33fb = grad[1] * c_th1 - grad[0] * s_th1;
+            let (s_th1, c_th1) = th1.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_a03f8a = c_th1 * c_th1 + s_th1 * s_th1;
             let t_87b134 = c_th2 * c_th2 + s_th2 * s_th2;
             let v_2 = 3.0 + 0.5 * (x * x + y * y) - (c_th2 + c_th0 + c_th1);
             let kinetic = 0.5
-                * (dth2 * t_bfd74b
-                    + m * (dx * t_7891b6 + dy * t_8017de)
-                    + dth1 * t_b78ce7
+                * (dth2
+                    * (m * (dth1 * (d * d) * t_dc7f48 + d * (dx * s_th2 - dy * c_th2))
+                        + dth2 * (j + m * (d * d)))
+                    + m * (dx * (3.0 * dx + d * (2.0 * dth1 * s_th1 + dth2 * s_th2))
+                        + dy * (d * -(dth2 * c_th2 + 2.0 * dth1 * c_th1) + 3.0 * dy))
+                    + dth1
+                        * (dth1 * (j + 2.0 * m * (d * d))
+                            + m * (dth2 * (d * d) * t_dc7f48
+                                + d * (2.0 * dx * s_th1 - 2.0 * dy * c_th1)))
                     + j * (dth0 * dth0));
-            let gamma_2 = SVector::from([
-                -(m * (kd * t_7891b6
-                    + kp * (s_th2 * t_70a88f + 2.0 * s_th1 * t_ab33fb + 3.0 * grad[0])
-                    + ki * (d * (2.0 * z_dth1 * s_th1 + z_dth2 * s_th2) + 3.0 * z_dx))),
-                -(m * (kp * (3.0 * grad[1] - (2.0 * c_th1 * t_ab33fb + c_th2 * t_70a88f))
-                    + kd * t_8017de
-                    + ki * (3.0 * z_dy + d * -(z_dth2 * c_th2 + 2.0 * z_dth1 * c_th1)))),
-                -(j * (kd * dth0 + grad[2] * kp + ki * z_dth0)),
-                -(kp * (t_5a72ba * t_ab33fb * inv_d
-                    + d * m
-                        * (2.0 * grad[0] * s_th1 + t_dc7f48 * t_70a88f - 2.0 * grad[1] * c_th1))
-                    + kd * t_b78ce7
-                    + ki * (m
-                        * (z_dth2 * (d * d) * t_dc7f48
-                            + d * (2.0 * z_dx * s_th1 - 2.0 * z_dy * c_th1))
-                        + z_dth1 * t_5a72ba)),
-                -(kp * (d * m * (t_dc7f48 * t_ab33fb + grad[0] * s_th2 - grad[1] * c_th2)
-                    + t_6154fb * t_70a88f * inv_d)
-                    + kd * t_bfd74b
-                    + ki * (z_dth2 * t_6154fb
-                        + m * (z_dth1 * (d * d) * t_dc7f48 + d * (z_dx * s_th2 - z_dy * c_th2)))),
-            ]);
+            let gamma_3 =
+                SVector::from([gamma_2[0], gamma_2[1], gamma_2[2], gamma_2[3], gamma_2[4]]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
                 dx * s_th1 + d * dth1 * t_a03f8a - dy * c_th1,
@@ -2458,12 +2200,12 @@ pub mod ntrailer2 {
                 &[
                     &[v_2],
                     &[kinetic],
-                    gamma_2.as_slice(),
+                    gamma_3.as_slice(),
                     av.as_slice(),
                     az.as_slice(),
                 ],
             )?;
-            Ok((v_2, kinetic, gamma_2, av, az))
+            Ok((v_2, kinetic, gamma_3, av, az))
         }
     }
 

@@ -2821,7 +2821,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 157 add, 266 mul, 15 div, 8 trig (643); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 80 add, 144 mul, 7 trig (364); calls `projected_gradient` (524 flops).
         ///
         /// # Errors
         ///
@@ -2859,92 +2859,19 @@ pub mod ntrailer3 {
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
-            let inv_d = 1.0 / d;
 
+            // `P_{D*} dV`: the `projected_gradient` block.
+            let (_, p_dstar_d_v) = self.projected_gradient(q)?;
+
+            let (s_th2, c_th2) = th2.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_7dea4c = j + 3.0 * m * (d * d);
             let (s_th3, c_th3) = th3.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
-            let (s_th2, c_th2) = th2.sin_cos();
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d
-                * m
-                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
-                - s_th1 * t_7dea4c * inv_d;
+            let t_7dea4c = j + 3.0 * m * (d * d);
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
-                - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let t_6154fb = j + m * (d * d);
-            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_135271 = c_th1 * t_7dea4c * inv_d
-                + d * m
-                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
-            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
-            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_a4f01e = 3.0 * s_th1 * c_th1;
-            let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        -(s_th1 * t_8a449e
-                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
-                            + t_f4c69f * t_2c62c4)
-                            * inv_d
-                            + m * (4.0
-                                - (s_th3 * t_f4c69f
-                                    + 3.0 * (s_th1 * s_th1)
-                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
-                        -(s_th1 * t_135271
-                            + t_f4c69f * t_0e57a5
-                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
-                            * inv_d
-                            + m * (t_a4f01e
-                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m * (c_th3 * t_f4c69f
-                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                            + t_a4f01e)
-                            + (c_th1 * t_8a449e
-                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
-                                * inv_d,
-                        (c_th1 * t_135271
-                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
-                            * inv_d
-                            + m * (4.0
-                                + c_th3 * t_655514
-                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 3.0 * (c_th1 * c_th1)),
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
-                        * inv_d,
-                    y + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514))
-                        * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-
             let t_d4f74f = d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx;
             let t_84ebc4 = 4.0 * dy + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1);
             let t_5c0458 = dth1 * t_7dea4c
@@ -2956,27 +2883,7 @@ pub mod ntrailer3 {
             let t_292889 = m
                 * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205) + d * (dx * s_th3 - dy * c_th3))
                 + dth3 * t_6154fb;
-            let t_4b9c91 = grad[1] * c_th1 - grad[0] * s_th1;
-            let t_08a7f4 = -(grad[0] * t_f4c69f + grad[1] * t_655514);
-            let t_5d5ff5 =
-                -(grad[1] * (c_th1 * t_dc7f48 - c_th2) + grad[0] * (s_th2 - s_th1 * t_dc7f48));
-            let t_f32842 =
-                3.0 * s_th1 * t_4b9c91 + s_th3 * t_08a7f4 + 2.0 * s_th2 * t_5d5ff5 + 4.0 * grad[0];
-            let t_87b3d6 = 4.0 * grad[1]
-                - (2.0 * c_th2 * t_5d5ff5 + 3.0 * c_th1 * t_4b9c91 + c_th3 * t_08a7f4);
-            let t_a14443 = t_5d5ff5 * t_5a72ba * inv_d
-                + d * m
-                    * (2.0 * grad[0] * s_th2 + t_62d425 * t_4b9c91 + t_08a7f4 * t_77c205
-                        - 2.0 * grad[1] * c_th2);
-            let t_8a0e3e = d
-                * m
-                * (grad[0] * s_th3 + t_5d5ff5 * t_77c205 + t_0cb26f * t_4b9c91 - grad[1] * c_th3)
-                + t_6154fb * t_08a7f4 * inv_d;
-            let t_7ebd30 = d
-                * m
-                * (t_0cb26f * t_08a7f4 + 3.0 * grad[0] * s_th1 + t_5d5ff5 * t_62d425
-                    - 3.0 * grad[1] * c_th1)
-                + t_7dea4c * t_4b9c91 * inv_d;
+            let c_th0 = th0.cos();
             let w = 0.5
                 * w_gamma
                 * (m * (z_dy
@@ -3004,24 +2911,26 @@ pub mod ntrailer3 {
                         + j * (dth0 * dth0)
                         + dth2 * t_9b1de1
                         + dth3 * t_292889)
+                + w_sigma
+                    * (p_dstar_d_v[3] * z_dth1
+                        + p_dstar_d_v[2] * z_dth0
+                        + p_dstar_d_v[1] * z_dy
+                        + p_dstar_d_v[5] * z_dth3
+                        + p_dstar_d_v[4] * z_dth2
+                        + p_dstar_d_v[0] * z_dx)
                 + w_beta
                     * (z_dth1 * t_5c0458
                         + z_dth2 * t_9b1de1
                         + z_dth3 * t_292889
                         + m * (z_dx * t_d4f74f + z_dy * t_84ebc4)
                         + j * dth0 * z_dth0)
-                + w_sigma
-                    * (m * (z_dx * t_f32842 + z_dy * t_87b3d6)
-                        + grad[2] * j * z_dth0
-                        + z_dth2 * t_a14443
-                        + z_dth3 * t_8a0e3e
-                        + z_dth1 * t_7ebd30)
                 + w_alpha
-                    * (grad[2] * j * dth0
-                        + dth3 * t_8a0e3e
-                        + dth1 * t_7ebd30
-                        + m * (dy * t_87b3d6 + dx * t_f32842)
-                        + dth2 * t_a14443)
+                    * (p_dstar_d_v[2] * dth0
+                        + p_dstar_d_v[4] * dth2
+                        + p_dstar_d_v[0] * dx
+                        + p_dstar_d_v[3] * dth1
+                        + p_dstar_d_v[1] * dy
+                        + p_dstar_d_v[5] * dth3)
                 + kp * (4.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th0 + c_th1));
             finite("lyapunov", &[&[w]])?;
             Ok(w)
@@ -3031,7 +2940,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 514 add, 973 mul, 21 div, 8 trig (1731); 2 LU factorisation(s) and 4 solve(s), 1172 flops.
+        /// Cost: 314 add, 647 mul, 8 trig (1121); 1 LU factorisation(s) and 2 solve(s), 1066 flops; calls `rhs` (1163 flops).
         ///
         /// # Errors
         ///
@@ -3065,308 +2974,32 @@ pub mod ntrailer3 {
             let m = self.m;
             let j = self.j;
             let kp = self.kp;
-            let kd = self.kd;
-            let ki = self.ki;
-            let d_dx = self.disturbance[0];
-            let d_dy = self.disturbance[1];
-            let d_dth0 = self.disturbance[2];
-            let d_dth1 = self.disturbance[3];
-            let d_dth2 = self.disturbance[4];
-            let d_dth3 = self.disturbance[5];
             let w_alpha = c.alpha;
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
-            let inv_d = 1.0 / d;
 
+            // The closed loop `(v̇, ż)`: the `rhs` block.
+            let (v_dot, z_dot) = self.rhs(q, v, z)?;
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_7dea4c = j + 3.0 * m * (d * d);
-            let (s_th3, c_th3) = th3.sin_cos();
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
-            let (s_th2, c_th2) = th2.sin_cos();
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d
-                * m
-                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
-                - s_th1 * t_7dea4c * inv_d;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
-                - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_135271 = c_th1 * t_7dea4c * inv_d
-                + d * m
-                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
-            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
-            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_a4f01e = 3.0 * s_th1 * c_th1;
-            let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        -(s_th1 * t_8a449e
-                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
-                            + t_f4c69f * t_2c62c4)
-                            * inv_d
-                            + m * (4.0
-                                - (s_th3 * t_f4c69f
-                                    + 3.0 * (s_th1 * s_th1)
-                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
-                        -(s_th1 * t_135271
-                            + t_f4c69f * t_0e57a5
-                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
-                            * inv_d
-                            + m * (t_a4f01e
-                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m * (c_th3 * t_f4c69f
-                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                            + t_a4f01e)
-                            + (c_th1 * t_8a449e
-                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
-                                * inv_d,
-                        (c_th1 * t_135271
-                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
-                            * inv_d
-                            + m * (4.0
-                                + c_th3 * t_655514
-                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 3.0 * (c_th1 * c_th1)),
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let t_2aaed9 =
-                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
-            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
-            let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
-            let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
-            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
-            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
-            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
-            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
-            let t_fa8a93 = dy * s_th3 + dx * c_th3;
-            let t_700af9 = d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * t_fa8a93;
-            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
-            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
-            let t_5c0458 = dth1 * t_7dea4c
-                + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425));
-            let t_43079d = 2.0 * s_th1 * c_th2;
-            let t_2e7c34 = 2.0 * s_th2 * c_th1;
-            let t_f9a469 = dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d);
-            let t_01493c = 3.0 * dx * c_th1 + 3.0 * dy * s_th1;
-            let t_eb689f = 2.0 * (d * d) * t_f9a469 + 2.0 * d * t_01493c;
-            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_952dda = m
-                * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
-                    + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
-                + z_dth1 * t_7dea4c;
-            let t_2529ab = d_dth1
-                - (d * m * (t_0cb26f * (t_44214e - t_700af9) + (t_8871a3 - t_6da001) * t_62d425)
-                    - dth1 * t_7cac14 * t_7dea4c * inv_d
-                    + kd * t_5c0458
-                    + 0.5
-                        * m
-                        * (dth1 * (d * (6.0 * dy * s_th1 + 6.0 * dx * c_th1) - t_eb689f)
-                            + d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5))
-                    + ki * t_952dda
-                    + kp * s_th1);
-            let t_b5bf35 = z_dth3 * t_6154fb
-                + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
-                    + d * (z_dx * s_th3 - z_dy * c_th3));
-            let t_f50b21 = dth1 * t_a5df52 + dth2 * t_963bea;
-            let t_19c904 = 2.0 * (d * d) * t_f50b21 + 2.0 * d * t_fa8a93;
-            let t_292889 = m
-                * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205) + d * (dx * s_th3 - dy * c_th3))
-                + dth3 * t_6154fb;
-            let t_f5351d = d_dth3
-                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
-                    + t_6154fb * (t_44214e - t_700af9) * inv_d
-                    + kp * s_th3
-                    + ki * t_b5bf35
-                    + 0.5
-                        * m
-                        * (d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138)
-                            + dth3 * (d * (2.0 * dx * c_th3 + 2.0 * dy * s_th3) - t_19c904))
-                    + kd * t_292889);
-            let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
-            let t_34d9b7 = 2.0 * dx * c_th2 + 2.0 * dy * s_th2;
-            let t_cdd04a = 2.0 * (d * d) * t_9cb5c6 + 2.0 * d * t_34d9b7;
-            let t_1e3b3a = m
-                * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
-                    + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
-                + z_dth2 * t_5a72ba;
-            let t_9b1de1 = dth2 * t_5a72ba
-                + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2));
-            let t_c0a31b = d_dth2
-                - (0.5
-                    * m
-                    * (dth2 * (d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2) - t_cdd04a)
-                        + d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138))
-                    + kp * s_th2
-                    + ki * t_1e3b3a
-                    + (d * m * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
-                        + (t_8871a3 - t_6da001) * t_5a72ba * inv_d)
-                    + kd * t_9b1de1);
-            let t_d4f74f = d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx;
-            let t_cbb4c1 =
-                4.0 * z_dx + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2);
-            let t_f35428 =
-                d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3) + 4.0 * z_dy;
-            let t_84ebc4 = 4.0 * dy + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1);
-            let vdot = solve(
-                &rkkt_lu,
-                [
-                    d_dx + -(s_th1 * t_2529ab
-                        + t_f4c69f * t_f5351d
-                        + (s_th2 - s_th1 * t_dc7f48) * t_c0a31b)
-                        * inv_d
-                        + m * -(kd * t_d4f74f
-                            + 0.5
-                                * d
-                                * (4.0 * (dth2 * dth2) * c_th2
-                                    + 2.0 * (dth3 * dth3) * c_th3
-                                    + 6.0 * (dth1 * dth1) * c_th1)
-                            + ki * t_cbb4c1
-                            + (2.0 * s_th2 * (t_8871a3 - t_6da001)
-                                + s_th3 * (t_44214e - t_700af9)
-                                - 3.0 * dth1 * s_th1 * t_7cac14))
-                        - kp * x,
-                    d_dy + (c_th1 * t_2529ab
-                        - (t_655514 * t_f5351d + t_c0a31b * (c_th1 * t_dc7f48 - c_th2)))
-                        * inv_d
-                        + m * -(3.0 * dth1 * c_th1 * t_7cac14
-                            - (c_th3 * (t_44214e - t_700af9)
-                                + 2.0 * c_th2 * (t_8871a3 - t_6da001))
-                            + ki * t_f35428
-                            + kd * t_84ebc4
-                            + 0.5
-                                * d
-                                * (4.0 * (dth2 * dth2) * s_th2
-                                    + 2.0 * (dth3 * dth3) * s_th3
-                                    + 6.0 * (dth1 * dth1) * s_th1))
-                        - kp * y,
-                    d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
-                    -(dth0 * (dy * s_th0 + dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
-            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
-            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
-            let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
-            let t_7be574 = z_dy * s_th3 + z_dx * c_th3;
-            let t_3744d2 = dth3 * t_7be574 + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
-            let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
-            let t_bbd2d8 = z_dth3 * t_963bea + z_dth2 * t_e7bb80;
-            let t_4a2d17 = z_dth3 * t_a5df52 + z_dth1 * t_efb0fa;
-            let t_5f2b5e = z_dth2 * t_963bea + z_dth1 * t_a5df52;
-            let t_f12322 = d * d * t_5f2b5e + d * t_7be574;
-            let t_2aa229 = d * d * t_f50b21 + d * t_fa8a93;
-            let t_a69d6e = dth3 * t_f12322 + z_dth3 * t_2aa229;
-            let t_0cd808 = s_th3
-                - (d * m * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
-                    + t_6154fb * (t_de2304 - t_3744d2) * inv_d
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (dth2 * t_bbd2d8
-                                + z_dth1 * t_93b47d
-                                + z_dth2 * t_09f138
-                                + dth1 * t_4a2d17)
-                            + d * (dth3 * t_7be574 + z_dth3 * t_fa8a93)
-                            - t_a69d6e));
-            let t_f3eda5 = 2.0 * z_dy * s_th2 + 2.0 * z_dx * c_th2;
-            let t_fc314f = z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34);
-            let t_b745d6 = d * t_f3eda5 + d * d * t_fc314f;
-            let t_0d1909 = d * t_34d9b7 + d * d * t_9cb5c6;
-            let t_4a0770 = dth2 * t_b745d6 + z_dth2 * t_0d1909;
-            let t_b2b1b9 = z_dth1 * (t_2e7c34 - t_43079d) + z_dth2 * (t_43079d - t_2e7c34);
-            let t_52a97c = s_th2
-                - (d * m * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
-                    + t_5a72ba * (t_510c5d - t_39fac9) * inv_d
-                    + 0.5
-                        * m
-                        * (d * (z_dth2 * t_34d9b7 + dth2 * t_f3eda5)
-                            + d * d
-                                * (dth3 * t_bbd2d8
-                                    + dth1 * t_b2b1b9
-                                    + z_dth1 * t_99b0f5
-                                    + z_dth3 * t_09f138)
-                            - t_4a0770));
-            let t_95dfa4 = d * d * t_f9a469 + d * t_01493c;
-            let t_ea9719 = 3.0 * z_dx * c_th1 + 3.0 * z_dy * s_th1;
-            let t_4d0bfd = z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d);
-            let t_8e88b7 = d * t_ea9719 + d * d * t_4d0bfd;
-            let t_581729 = z_dth1 * t_95dfa4 + dth1 * t_8e88b7;
-            let t_148a32 = s_th1
-                - (0.5
-                    * m
-                    * (d * d
-                        * (z_dth2 * t_99b0f5
-                            + dth2 * t_b2b1b9
-                            + dth3 * t_4a2d17
-                            + z_dth3 * t_93b47d)
-                        + d * (z_dth1 * t_01493c + dth1 * t_ea9719)
-                        - t_581729)
-                    + (d * m
-                        * (t_0cb26f * (t_de2304 - t_3744d2) + (t_510c5d - t_39fac9) * t_62d425)
-                        - dth1 * t_7dea4c * t_6528ef * inv_d));
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    x + -(t_f4c69f * t_0cd808
-                        + (s_th2 - s_th1 * t_dc7f48) * t_52a97c
-                        + s_th1 * t_148a32)
-                        * inv_d
-                        + m * -(s_th3 * (t_de2304 - t_3744d2)
-                            + 2.0 * s_th2 * (t_510c5d - t_39fac9)
-                            - 3.0 * dth1 * s_th1 * t_6528ef
-                            + 0.5
-                                * d
-                                * (2.0 * dth3 * z_dth3 * c_th3
-                                    + 6.0 * dth1 * z_dth1 * c_th1
-                                    + 4.0 * dth2 * z_dth2 * c_th2)),
-                    y + (c_th1 * t_148a32
-                        - (t_655514 * t_0cd808 + t_52a97c * (c_th1 * t_dc7f48 - c_th2)))
-                        * inv_d
-                        + m * -(3.0 * dth1 * c_th1 * t_6528ef
-                            - (c_th3 * (t_de2304 - t_3744d2)
-                                + 2.0 * c_th2 * (t_510c5d - t_39fac9))
-                            + 0.5
-                                * d
-                                * (2.0 * dth3 * z_dth3 * s_th3
-                                    + 6.0 * dth1 * z_dth1 * s_th1
-                                    + 4.0 * dth2 * z_dth2 * s_th2)),
-                    s_th0,
-                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
             let t_008ae4 = 3.0 * d * m * s_th1;
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_83c073 = 2.0 * d * m * s_th2;
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_f4bf88 = d * m * s_th3;
+            let (s_th0, c_th0) = th0.sin_cos();
+            let t_7dea4c = j + 3.0 * m * (d * d);
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_b8bdfb = m * (d * d) * t_62d425;
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let t_e76efe = m * (d * d) * t_0cb26f;
             let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_c3e2ee = d * (s_th2 * s_th1 + c_th2 * c_th1);
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_13e182 = m * (d * d) * t_77c205;
             let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
+            let t_6154fb = j + m * (d * d);
             let t_150bd4 = d * (c_th3 * c_th3 + s_th3 * s_th3);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
@@ -3406,7 +3039,7 @@ pub mod ntrailer3 {
                         t_e76efe,
                         0.0,
                         t_a041c0,
-                        d * t_dc7f48,
+                        t_c3e2ee,
                         d * t_0cb26f,
                     ],
                     [
@@ -3436,16 +3069,7 @@ pub mod ntrailer3 {
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [
-                        s_th2,
-                        -c_th2,
-                        0.0,
-                        d * t_dc7f48,
-                        t_c2ea81,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
+                        s_th2, -c_th2, 0.0, t_c3e2ee, t_c2ea81, 0.0, 0.0, 0.0, 0.0, 0.0,
                     ],
                     [
                         s_th3,
@@ -3467,10 +3091,21 @@ pub mod ntrailer3 {
                 [x, y, s_th0, s_th1, s_th2, s_th3, 0.0, 0.0, 0.0, 0.0],
                 "KKT",
             )?;
+            let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
+            let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
+            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
+            let t_43079d = 2.0 * s_th1 * c_th2;
+            let t_2e7c34 = 2.0 * s_th2 * c_th1;
+            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
             let t_5cb012 = 3.0 * grad[0] * c_th1;
             let t_c4d5f5 = 3.0 * grad[1] * s_th1;
+            let t_2aaed9 =
+                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
             let t_81ceb6 = 2.0 * grad[0] * c_th2;
             let t_91b9a0 = 2.0 * grad[1] * s_th2;
+            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
+            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
+            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
             let t_38a823 = grad[1] * s_th3 + grad[0] * c_th3;
             let t_0bfc35 = -(grad[3] * t_93b47d + grad[4] * t_09f138);
             let tangent = solve(
@@ -3512,39 +3147,83 @@ pub mod ntrailer3 {
                 "KKT",
             )?;
 
+            let t_9b1de1 = dth2 * t_5a72ba
+                + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2));
+            let t_1e3b3a = m
+                * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
+                    + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
+                + z_dth2 * t_5a72ba;
+            let t_fc314f = z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34);
+            let t_f3eda5 = 2.0 * z_dy * s_th2 + 2.0 * z_dx * c_th2;
+            let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
+            let t_34d9b7 = 2.0 * dx * c_th2 + 2.0 * dy * s_th2;
+            let t_b745d6 = d * t_f3eda5 + d * d * t_fc314f;
+            let t_0d1909 = d * t_34d9b7 + d * d * t_9cb5c6;
             let t_f50702 = d * (t_91b9a0 + t_81ceb6)
                 + d * d * (grad[3] * (t_43079d - t_2e7c34) + grad[5] * t_e7bb80);
+            let t_f9a469 = dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d);
+            let t_01493c = 3.0 * dx * c_th1 + 3.0 * dy * s_th1;
+            let t_95dfa4 = d * d * t_f9a469 + d * t_01493c;
+            let t_ea9719 = 3.0 * z_dx * c_th1 + 3.0 * z_dy * s_th1;
+            let t_4d0bfd = z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d);
+            let t_8e88b7 = d * t_ea9719 + d * d * t_4d0bfd;
             let t_67ed4e = d * d * (grad[5] * t_efb0fa + grad[4] * (t_2e7c34 - t_43079d))
                 + d * (t_c4d5f5 + t_5cb012);
-            let t_f3e325 = d * t_38a823 + d * d * (grad[4] * t_963bea + grad[3] * t_a5df52);
-            let t_7a8d86 = grad[4] * t_5a72ba
-                + m * (d * (2.0 * grad[0] * s_th2 - 2.0 * grad[1] * c_th2)
-                    + d * d * (grad[3] * t_62d425 + grad[5] * t_77c205));
+            let t_b5bf35 = z_dth3 * t_6154fb
+                + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
+                    + d * (z_dx * s_th3 - z_dy * c_th3));
             let t_601e05 = grad[5] * t_6154fb
                 + m * (d * d * (grad[3] * t_0cb26f + grad[4] * t_77c205)
                     + d * (grad[0] * s_th3 - grad[1] * c_th3));
+            let t_5f2b5e = z_dth2 * t_963bea + z_dth1 * t_a5df52;
+            let t_7be574 = z_dy * s_th3 + z_dx * c_th3;
+            let t_f12322 = d * d * t_5f2b5e + d * t_7be574;
+            let t_f50b21 = dth1 * t_a5df52 + dth2 * t_963bea;
+            let t_fa8a93 = dy * s_th3 + dx * c_th3;
+            let t_2aa229 = d * d * t_f50b21 + d * t_fa8a93;
+            let t_f3e325 = d * t_38a823 + d * d * (grad[4] * t_963bea + grad[3] * t_a5df52);
+            let t_292889 = m
+                * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205) + d * (dx * s_th3 - dy * c_th3))
+                + dth3 * t_6154fb;
+            let t_952dda = m
+                * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
+                    + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
+                + z_dth1 * t_7dea4c;
+            let t_5c0458 = dth1 * t_7dea4c
+                + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425));
+            let t_7a8d86 = grad[4] * t_5a72ba
+                + m * (d * (2.0 * grad[0] * s_th2 - 2.0 * grad[1] * c_th2)
+                    + d * d * (grad[3] * t_62d425 + grad[5] * t_77c205));
             let t_5615e8 = grad[3] * t_7dea4c
                 + m * (d * d * (grad[5] * t_0cb26f + grad[4] * t_62d425)
                     + d * (3.0 * grad[0] * s_th1 - 3.0 * grad[1] * c_th1));
-            let t_490374 = 4.0 * grad[0]
-                + d * (3.0 * grad[3] * s_th1 + 2.0 * grad[4] * s_th2 + grad[5] * s_th3);
+            let t_f35428 =
+                d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3) + 4.0 * z_dy;
             let t_9c7283 = 4.0 * grad[1]
                 + d * -(3.0 * grad[3] * c_th1 + 2.0 * grad[4] * c_th2 + grad[5] * c_th3);
+            let t_84ebc4 = 4.0 * dy + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1);
+            let t_cbb4c1 =
+                4.0 * z_dx + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2);
+            let t_490374 = 4.0 * grad[0]
+                + d * (3.0 * grad[3] * s_th1 + 2.0 * grad[4] * s_th2 + grad[5] * s_th3);
+            let t_d4f74f = d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx;
             let w_dot = tangent[4] * (w_alpha * t_9b1de1 + w_sigma * t_1e3b3a)
                 + dth2
                     * (m * (0.5
                         * w_gamma
                         * z_dth2
                         * (2.0 * (d * d) * t_fc314f + 2.0 * d * t_f3eda5)
-                        + 0.5 * dth2 * t_cdd04a
-                        + w_beta * t_4a0770
+                        + 0.5 * dth2 * (2.0 * (d * d) * t_9cb5c6 + 2.0 * d * t_34d9b7)
+                        + w_beta * (dth2 * t_b745d6 + z_dth2 * t_0d1909)
                         + w_alpha * (dth2 * t_f50702 + grad[4] * t_0d1909)
                         + w_sigma * (z_dth2 * t_f50702 + grad[4] * t_b745d6))
                         + kp * s_th2)
                 + dth1
                     * (kp * s_th1
-                        + m * (w_beta * t_581729
-                            + 0.5 * dth1 * t_eb689f
+                        + m * (w_beta * (z_dth1 * t_95dfa4 + dth1 * t_8e88b7)
+                            + 0.5 * dth1 * (2.0 * (d * d) * t_f9a469 + 2.0 * d * t_01493c)
                             + 0.5
                                 * w_gamma
                                 * z_dth1
@@ -3552,84 +3231,92 @@ pub mod ntrailer3 {
                             + w_sigma * (grad[3] * t_8e88b7 + z_dth1 * t_67ed4e)
                             + w_alpha * (grad[3] * t_95dfa4 + dth1 * t_67ed4e)))
                 + kp * (dth0 * s_th0 + x * dx + y * dy)
+                + v_dot[5]
+                    * (0.5
+                        * (m * (d * d * (2.0 * dth1 * t_0cb26f + 2.0 * dth2 * t_77c205)
+                            + d * (2.0 * dx * s_th3 - 2.0 * dy * c_th3))
+                            + 2.0 * dth3 * t_6154fb)
+                        + w_beta * t_b5bf35
+                        + w_alpha * t_601e05)
                 + dth3
                     * (kp * s_th3
-                        + m * (w_beta * t_a69d6e
+                        + m * (w_beta * (dth3 * t_f12322 + z_dth3 * t_2aa229)
                             + w_sigma * (z_dth3 * t_f3e325 + grad[5] * t_f12322)
-                            + 0.5 * dth3 * t_19c904
+                            + 0.5 * dth3 * (2.0 * (d * d) * t_f50b21 + 2.0 * d * t_fa8a93)
                             + 0.5
                                 * w_gamma
                                 * z_dth3
                                 * (2.0 * d * t_7be574 + 2.0 * (d * d) * t_5f2b5e)
                             + w_alpha * (dth3 * t_f3e325 + grad[5] * t_2aa229)))
-                + j * (zdot[2] * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0)
-                    + vdot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
-                    + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha))
-                + tangent[3] * (w_sigma * t_952dda + w_alpha * t_5c0458)
-                + ((w_beta * t_1e3b3a
-                    + w_alpha * t_7a8d86
-                    + 0.5
-                        * (2.0 * dth2 * t_5a72ba
-                            + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
-                                + d * d * (2.0 * dth3 * t_77c205 + 2.0 * dth1 * t_62d425))))
-                    * (t_8871a3
-                        - (vdot[0] * (s_th2 - s_th1 * t_dc7f48)
-                            + t_6da001
-                            + vdot[1] * (c_th1 * t_dc7f48 - c_th2)))
-                    + (0.5
+                + z_dot[5]
+                    * (0.5
                         * w_gamma
                         * (m * (d * d * (2.0 * z_dth2 * t_77c205 + 2.0 * z_dth1 * t_0cb26f)
                             + d * (2.0 * z_dx * s_th3 - 2.0 * z_dy * c_th3))
                             + 2.0 * z_dth3 * t_6154fb)
                         + w_sigma * t_601e05
                         + w_beta * t_292889)
-                        * (t_de2304 - (t_3744d2 + zdot[1] * t_655514 + zdot[0] * t_f4c69f))
-                    + (w_beta * t_952dda
-                        + w_alpha * t_5615e8
+                + tangent[3] * (w_sigma * t_952dda + w_alpha * t_5c0458)
+                + v_dot[4]
+                    * (w_beta * t_1e3b3a
+                        + w_alpha * t_7a8d86
                         + 0.5
-                            * (2.0 * dth1 * t_7dea4c
-                                + m * (d * (6.0 * dx * s_th1 - 6.0 * dy * c_th1)
-                                    + d * d * (2.0 * dth3 * t_0cb26f + 2.0 * dth2 * t_62d425))))
-                        * (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14))
-                    + (w_beta * t_5c0458
-                        + 0.5
-                            * w_gamma
-                            * (m * (d * d * (2.0 * z_dth3 * t_0cb26f + 2.0 * z_dth2 * t_62d425)
-                                + d * (6.0 * z_dx * s_th1 - 6.0 * z_dy * c_th1))
-                                + 2.0 * z_dth1 * t_7dea4c)
-                        + w_sigma * t_5615e8)
-                        * (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1))
-                    + (t_44214e - (vdot[0] * t_f4c69f + vdot[1] * t_655514 + t_700af9))
-                        * (0.5
-                            * (m * (d * d * (2.0 * dth1 * t_0cb26f + 2.0 * dth2 * t_77c205)
-                                + d * (2.0 * dx * s_th3 - 2.0 * dy * c_th3))
-                                + 2.0 * dth3 * t_6154fb)
-                            + w_beta * t_b5bf35
-                            + w_alpha * t_601e05)
-                    + (w_sigma * t_7a8d86
+                            * (2.0 * dth2 * t_5a72ba
+                                + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
+                                    + d * d * (2.0 * dth3 * t_77c205 + 2.0 * dth1 * t_62d425))))
+                + tangent[5] * (w_alpha * t_292889 + w_sigma * t_b5bf35)
+                + z_dot[4]
+                    * (w_sigma * t_7a8d86
                         + 0.5
                             * w_gamma
                             * (m * (d * d * (2.0 * z_dth3 * t_77c205 + 2.0 * z_dth1 * t_62d425)
                                 + d * (4.0 * z_dx * s_th2 - 4.0 * z_dy * c_th2))
                                 + 2.0 * z_dth2 * t_5a72ba)
                         + w_beta * t_9b1de1)
-                        * (t_510c5d
-                            - (zdot[0] * (s_th2 - s_th1 * t_dc7f48)
-                                + t_39fac9
-                                + zdot[1] * (c_th1 * t_dc7f48 - c_th2))))
-                    * inv_d
-                + tangent[5] * (w_alpha * t_292889 + w_sigma * t_b5bf35)
-                + m * (zdot[0]
+                + j * (v_dot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
+                    + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha)
+                    + z_dot[2] * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0))
+                + z_dot[3]
+                    * (w_beta * t_5c0458
+                        + 0.5
+                            * w_gamma
+                            * (m * (d * d * (2.0 * z_dth3 * t_0cb26f + 2.0 * z_dth2 * t_62d425)
+                                + d * (6.0 * z_dx * s_th1 - 6.0 * z_dy * c_th1))
+                                + 2.0 * z_dth1 * t_7dea4c)
+                        + w_sigma * t_5615e8)
+                + v_dot[3]
+                    * (w_beta * t_952dda
+                        + w_alpha * t_5615e8
+                        + 0.5
+                            * (2.0 * dth1 * t_7dea4c
+                                + m * (d * (6.0 * dx * s_th1 - 6.0 * dy * c_th1)
+                                    + d * d * (2.0 * dth3 * t_0cb26f + 2.0 * dth2 * t_62d425))))
+                + m * (v_dot[1]
                     * (0.5
-                        * w_gamma
-                        * (8.0 * z_dx
-                            + d * (4.0 * z_dth2 * s_th2
-                                + 2.0 * z_dth3 * s_th3
-                                + 6.0 * z_dth1 * s_th1))
-                        + w_sigma * t_490374
-                        + w_beta * t_d4f74f)
+                        * (d * -(2.0 * dth3 * c_th3 + 4.0 * dth2 * c_th2 + 6.0 * dth1 * c_th1)
+                            + 8.0 * dy)
+                        + w_beta * t_f35428
+                        + w_alpha * t_9c7283)
                     + tangent[1] * (w_alpha * t_84ebc4 + w_sigma * t_f35428)
-                    + zdot[1]
+                    + v_dot[0]
+                        * (w_beta * t_cbb4c1
+                            + 0.5
+                                * (8.0 * dx
+                                    + d * (6.0 * dth1 * s_th1
+                                        + 4.0 * dth2 * s_th2
+                                        + 2.0 * dth3 * s_th3))
+                            + w_alpha * t_490374)
+                    + z_dot[0]
+                        * (0.5
+                            * w_gamma
+                            * (8.0 * z_dx
+                                + d * (4.0 * z_dth2 * s_th2
+                                    + 2.0 * z_dth3 * s_th3
+                                    + 6.0 * z_dth1 * s_th1))
+                            + w_sigma * t_490374
+                            + w_beta * t_d4f74f)
+                    + tangent[0] * (w_alpha * t_d4f74f + w_sigma * t_cbb4c1)
+                    + z_dot[1]
                         * (w_sigma * t_9c7283
                             + 0.5
                                 * w_gamma
@@ -3637,24 +3324,7 @@ pub mod ntrailer3 {
                                     + 2.0 * z_dth3 * c_th3
                                     + 4.0 * z_dth2 * c_th2)
                                     + 8.0 * z_dy)
-                            + w_beta * t_84ebc4)
-                    + tangent[0] * (w_alpha * t_d4f74f + w_sigma * t_cbb4c1)
-                    + vdot[1]
-                        * (0.5
-                            * (d * -(2.0 * dth3 * c_th3
-                                + 4.0 * dth2 * c_th2
-                                + 6.0 * dth1 * c_th1)
-                                + 8.0 * dy)
-                            + w_beta * t_f35428
-                            + w_alpha * t_9c7283)
-                    + vdot[0]
-                        * (w_beta * t_cbb4c1
-                            + 0.5
-                                * (8.0 * dx
-                                    + d * (6.0 * dth1 * s_th1
-                                        + 4.0 * dth2 * s_th2
-                                        + 2.0 * dth3 * s_th3))
-                            + w_alpha * t_490374));
+                            + w_beta * t_84ebc4));
             let w = 0.5
                 * w_gamma
                 * (m * (z_dy * t_f35428 + z_dx * t_cbb4c1)
@@ -3695,7 +3365,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (6-vector), `Av` (4-vector), `Az` (4-vector).
         ///
-        /// Cost: 173 add, 279 mul, 15 div, 8 trig (672); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 60 add, 106 mul, 8 trig (326); calls `pid` (670 flops).
         ///
         /// # Errors
         ///
@@ -3721,169 +3391,48 @@ pub mod ntrailer3 {
             let dth3 = v[5];
             let z_dx = z[0];
             let z_dy = z[1];
-            let z_dth0 = z[2];
             let z_dth1 = z[3];
             let z_dth2 = z[4];
             let z_dth3 = z[5];
             let d = self.d;
             let m = self.m;
             let j = self.j;
-            let kp = self.kp;
-            let kd = self.kd;
-            let ki = self.ki;
-            let inv_d = 1.0 / d;
 
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_7dea4c = j + 3.0 * m * (d * d);
+            // The control `γ`: the `pid` block.
+            let gamma_2 = self.pid(q, v, z)?;
+
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let (s_th2, c_th2) = th2.sin_cos();
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d
-                * m
-                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
-                - s_th1 * t_7dea4c * inv_d;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
-                - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_135271 = c_th1 * t_7dea4c * inv_d
-                + d * m
-                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
-            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
-            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_a4f01e = 3.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        -(s_th1 * t_8a449e
-                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
-                            + t_f4c69f * t_2c62c4)
-                            * inv_d
-                            + m * (4.0
-                                - (s_th3 * t_f4c69f
-                                    + 3.0 * (s_th1 * s_th1)
-                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
-                        -(s_th1 * t_135271
-                            + t_f4c69f * t_0e57a5
-                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
-                            * inv_d
-                            + m * (t_a4f01e
-                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m * (c_th3 * t_f4c69f
-                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                            + t_a4f01e)
-                            + (c_th1 * t_8a449e
-                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
-                                * inv_d,
-                        (c_th1 * t_135271
-                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
-                            * inv_d
-                            + m * (4.0
-                                + c_th3 * t_655514
-                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 3.0 * (c_th1 * c_th1)),
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
-                        * inv_d,
-                    y + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514))
-                        * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-
-            let t_d4f74f = d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx;
-            let t_84ebc4 = 4.0 * dy + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1);
-            let t_5c0458 = dth1 * t_7dea4c
-                + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425));
-            let t_9b1de1 = dth2 * t_5a72ba
-                + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2));
-            let t_292889 = m
-                * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205) + d * (dx * s_th3 - dy * c_th3))
-                + dth3 * t_6154fb;
-            let t_ab33fb = grad[1] * c_th1 - grad[0] * s_th1;
-            let t_70a88f =
-                -(grad[0] * (s_th2 - s_th1 * t_dc7f48) + grad[1] * (c_th1 * t_dc7f48 - c_th2));
-            let t_9edea0 = -(grad[0] * t_f4c69f + grad[1] * t_655514);
+            let (s_th1, c_th1) = th1.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_a03f8a = c_th1 * c_th1 + s_th1 * s_th1;
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_87b134 = c_th2 * c_th2 + s_th2 * s_th2;
             let t_791ee1 = c_th3 * c_th3 + s_th3 * s_th3;
             let v_2 = 4.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th0 + c_th1);
             let kinetic = 0.5
-                * (m * (dx * t_d4f74f + dy * t_84ebc4)
-                    + dth1 * t_5c0458
+                * (m * (dx
+                    * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx)
+                    + dy * (4.0 * dy
+                        + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1)))
+                    + dth1
+                        * (dth1 * (j + 3.0 * m * (d * d))
+                            + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                                + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
                     + j * (dth0 * dth0)
-                    + dth2 * t_9b1de1
-                    + dth3 * t_292889);
-            let gamma_2 = SVector::from([
-                -(m * (ki
-                    * (4.0 * z_dx
-                        + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2))
-                    + kp * (3.0 * s_th1 * t_ab33fb
-                        + 2.0 * s_th2 * t_70a88f
-                        + 4.0 * grad[0]
-                        + s_th3 * t_9edea0)
-                    + kd * t_d4f74f)),
-                -(m * (kd * t_84ebc4
-                    + ki * (d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
-                        + 4.0 * z_dy)
-                    + kp * (4.0 * grad[1]
-                        - (3.0 * c_th1 * t_ab33fb + c_th3 * t_9edea0 + 2.0 * c_th2 * t_70a88f)))),
-                -(j * (kd * dth0 + grad[2] * kp + ki * z_dth0)),
-                -(kp * (t_ab33fb * t_7dea4c * inv_d
-                    + d * m
-                        * (t_62d425 * t_70a88f + t_0cb26f * t_9edea0 + 3.0 * grad[0] * s_th1
-                            - 3.0 * grad[1] * c_th1))
-                    + kd * t_5c0458
-                    + ki * (m
-                        * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
-                            + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
-                        + z_dth1 * t_7dea4c)),
-                -(kp * (d
-                    * m
-                    * (t_ab33fb * t_62d425 + 2.0 * grad[0] * s_th2 + t_9edea0 * t_77c205
-                        - 2.0 * grad[1] * c_th2)
-                    + t_5a72ba * t_70a88f * inv_d)
-                    + kd * t_9b1de1
-                    + ki * (m
-                        * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
-                            + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
-                        + z_dth2 * t_5a72ba)),
-                -(kd * t_292889
-                    + kp * (t_6154fb * t_9edea0 * inv_d
-                        + d * m
-                            * (t_0cb26f * t_ab33fb + grad[0] * s_th3 + t_77c205 * t_70a88f
-                                - grad[1] * c_th3))
-                    + ki * (z_dth3 * t_6154fb
-                        + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
-                            + d * (z_dx * s_th3 - z_dy * c_th3)))),
+                    + dth2
+                        * (dth2 * (j + 2.0 * m * (d * d))
+                            + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                                + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
+                    + dth3
+                        * (m * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                            + d * (dx * s_th3 - dy * c_th3))
+                            + dth3 * (j + m * (d * d))));
+            let gamma_3 = SVector::from([
+                gamma_2[0], gamma_2[1], gamma_2[2], gamma_2[3], gamma_2[4], gamma_2[5],
             ]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
@@ -3903,12 +3452,12 @@ pub mod ntrailer3 {
                 &[
                     &[v_2],
                     &[kinetic],
-                    gamma_2.as_slice(),
+                    gamma_3.as_slice(),
                     av.as_slice(),
                     az.as_slice(),
                 ],
             )?;
-            Ok((v_2, kinetic, gamma_2, av, az))
+            Ok((v_2, kinetic, gamma_3, av, az))
         }
     }
 

@@ -5565,7 +5565,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 315 add, 512 mul, 21 div, 12 trig (1151); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 145 add, 258 mul, 11 trig (623); calls `projected_gradient` (898 flops).
         ///
         /// # Errors
         ///
@@ -5609,201 +5609,31 @@ pub mod ntrailer5 {
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
-            let inv_d = 1.0 / d;
+
+            // `P_{D*} dV`: the `projected_gradient` block.
+            let (_, p_dstar_d_v) = self.projected_gradient(q)?;
 
             let (s_th3, c_th3) = th3.sin_cos();
-            let (s_th4, c_th4) = th4.sin_cos();
-            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let (s_th2, c_th2) = th2.sin_cos();
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
-            let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
-            let t_832d87 = s_th4
-                - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
-            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
-            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
             let (s_th5, c_th5) = th5.sin_cos();
-            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
-            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
-            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
-            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
-            let t_ec624a = s_th5
-                - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
-                    + t_b87bdb * t_f4c69f
-                    + s_th1 * t_ac7e29
-                    + t_562c22 * t_832d87);
-            let t_de3fac = d
-                * m
-                * (2.0 * s_th4
-                    - ((s_th2 - s_th1 * t_dc7f48) * t_d2b908
-                        + s_th1 * t_c08063
-                        + t_f4c69f * t_b5cb68
-                        + t_562c22 * t_ec624a))
-                - t_5a72ba * t_832d87 * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_b195ed = d * m * t_ec624a - t_6154fb * t_ec624a * inv_d;
-            let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
-            let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
-            let t_b966cf = j + 5.0 * m * (d * d);
-            let t_97773c = d
-                * m
-                * (5.0 * s_th1
-                    - ((s_th2 - s_th1 * t_dc7f48) * t_d7e174
-                        + t_ac7e29 * t_ec624a
-                        + t_f4c69f * t_dcdea1
-                        + t_832d87 * t_c08063))
-                - s_th1 * t_b966cf * inv_d;
+            let (s_th4, c_th4) = th4.sin_cos();
+            let c_th0 = th0.cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_18a733 = 3.0 * c_th3 * c_th2 + 3.0 * s_th2 * s_th3;
-            let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_cdfa49 = d
-                * m
-                * (3.0 * s_th3
-                    - (t_b87bdb * t_ec624a
-                        + s_th1 * t_dcdea1
-                        + (s_th2 - s_th1 * t_dc7f48) * t_18a733
-                        + t_832d87 * t_b5cb68))
-                - t_f4c69f * t_7dea4c * inv_d;
+            let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
             let t_684649 = j + 4.0 * m * (d * d);
-            let t_1c6c40 = d
-                * m
-                * (4.0 * s_th2
-                    - (s_th1 * t_d7e174
-                        + t_832d87 * t_d2b908
-                        + t_2dc2d2 * t_ec624a
-                        + t_f4c69f * t_18a733))
-                - (s_th2 - s_th1 * t_dc7f48) * t_684649 * inv_d;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_b27d10 = c_th1 * t_3429d4
-                - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
-            let t_1e7303 = 5.0 * s_th1 * c_th1;
-            let t_d68f2a = c_th1 * t_ac7e29
-                - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
-                    + c_th5
-                    + t_562c22 * t_b27d10
-                    + t_655514 * t_b87bdb);
-            let t_88c430 = d
-                * m
-                * (c_th1 * t_c08063
-                    - (2.0 * c_th4
-                        + t_655514 * t_b5cb68
-                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
-                        + t_562c22 * t_d68f2a))
-                - t_b27d10 * t_5a72ba * inv_d;
-            let t_2561d2 = d
-                * m
-                * (c_th1 * t_dcdea1
-                    - (t_b27d10 * t_b5cb68
-                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
-                        + 3.0 * c_th3
-                        + t_b87bdb * t_d68f2a))
-                - t_655514 * t_7dea4c * inv_d;
-            let t_47da97 = c_th1 * t_b966cf * inv_d
-                + d * m
-                    * -(t_ac7e29 * t_d68f2a
-                        + t_b27d10 * t_c08063
-                        + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
-                        + t_655514 * t_dcdea1
-                        + 5.0 * c_th1);
-            let t_9e713c = d
-                * m
-                * (c_th1 * t_d7e174
-                    - (t_655514 * t_18a733
-                        + t_2dc2d2 * t_d68f2a
-                        + 4.0 * c_th2
-                        + t_b27d10 * t_d2b908))
-                - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_0b9824 = d * m * t_d68f2a - t_6154fb * t_d68f2a * inv_d;
-            let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        -(t_832d87 * t_de3fac
-                            + t_b195ed * t_ec624a
-                            + s_th1 * t_97773c
-                            + t_cdfa49 * t_f4c69f
-                            + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
-                            * inv_d
-                            + m * (6.0
-                                - (2.0 * s_th4 * t_832d87
-                                    + 5.0 * (s_th1 * s_th1)
-                                    + 3.0 * s_th3 * t_f4c69f
-                                    + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                    + s_th5 * t_ec624a)),
-                        m * (t_1e7303
-                            - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                + 2.0 * s_th4 * t_b27d10
-                                + 3.0 * s_th3 * t_655514
-                                + s_th5 * t_d68f2a))
-                            + -(t_832d87 * t_88c430
-                                + t_f4c69f * t_2561d2
-                                + s_th1 * t_47da97
-                                + (s_th2 - s_th1 * t_dc7f48) * t_9e713c
-                                + t_0b9824 * t_ec624a)
-                                * inv_d,
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        (c_th1 * t_97773c
-                            - (t_b195ed * t_d68f2a
-                                + t_655514 * t_cdfa49
-                                + t_b27d10 * t_de3fac
-                                + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
-                            * inv_d
-                            + m * (2.0 * c_th4 * t_832d87
-                                + t_1e7303
-                                + c_th5 * t_ec624a
-                                + 3.0 * c_th3 * t_f4c69f
-                                + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)),
-                        m * (6.0
-                            + c_th5 * t_d68f2a
-                            + 2.0 * c_th4 * t_b27d10
-                            + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + 3.0 * c_th3 * t_655514
-                            - 5.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_47da97
-                                - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
-                                    + t_b27d10 * t_88c430
-                                    + t_655514 * t_2561d2
-                                    + t_0b9824 * t_d68f2a))
-                                * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x + -(s_th1 * s_th1
-                        + s_th3 * t_f4c69f
-                        + s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                        + s_th4 * t_832d87
-                        + s_th5 * t_ec624a)
-                        * inv_d,
-                    y + (s_th1 * c_th1
-                        - (s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + s_th4 * t_b27d10
-                            + s_th3 * t_655514
-                            + s_th5 * t_d68f2a))
-                        * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-
+            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
+            let t_7dea4c = j + 3.0 * m * (d * d);
+            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_6154fb = j + m * (d * d);
+            let t_b966cf = j + 5.0 * m * (d * d);
             let t_b3f5cd = dth2 * t_684649
                 + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
                     + d * d
@@ -5838,70 +5668,17 @@ pub mod ntrailer5 {
                 * (d * d * (dth3 * t_b87bdb + dth2 * t_2dc2d2 + dth1 * t_ac7e29 + dth4 * t_562c22)
                     + d * (dx * s_th5 - dy * c_th5))
                 + dth5 * t_6154fb;
-            let t_4b9c91 = grad[1] * c_th1 - grad[0] * s_th1;
-            let t_5d5ff5 =
-                -(grad[1] * (c_th1 * t_dc7f48 - c_th2) + grad[0] * (s_th2 - s_th1 * t_dc7f48));
-            let t_08a7f4 = -(grad[0] * t_f4c69f + grad[1] * t_655514);
-            let t_7b3b23 = -(grad[1] * t_b27d10 + grad[0] * t_832d87);
-            let t_6fec3a = -(grad[0] * t_ec624a + grad[1] * t_d68f2a);
-            let t_4466c2 = t_b966cf * t_4b9c91 * inv_d
-                + d * m
-                    * (5.0 * grad[0] * s_th1
-                        + t_5d5ff5 * t_d7e174
-                        + t_dcdea1 * t_08a7f4
-                        + t_c08063 * t_7b3b23
-                        + t_ac7e29 * t_6fec3a
-                        - 5.0 * grad[1] * c_th1);
-            let t_e8c256 = d
-                * m
-                * (4.0 * grad[0] * s_th2
-                    + t_7b3b23 * t_d2b908
-                    + t_2dc2d2 * t_6fec3a
-                    + t_4b9c91 * t_d7e174
-                    + t_18a733 * t_08a7f4
-                    - 4.0 * grad[1] * c_th2)
-                + t_5d5ff5 * t_684649 * inv_d;
-            let t_79fb12 = d
-                * m
-                * (t_5d5ff5 * t_18a733
-                    + t_dcdea1 * t_4b9c91
-                    + 3.0 * grad[0] * s_th3
-                    + t_b87bdb * t_6fec3a
-                    + t_b5cb68 * t_7b3b23
-                    - 3.0 * grad[1] * c_th3)
-                + t_08a7f4 * t_7dea4c * inv_d;
-            let t_b15e94 = d
-                * m
-                * (t_c08063 * t_4b9c91
-                    + t_562c22 * t_6fec3a
-                    + 2.0 * grad[0] * s_th4
-                    + t_5d5ff5 * t_d2b908
-                    + t_b5cb68 * t_08a7f4
-                    - 2.0 * grad[1] * c_th4)
-                + t_5a72ba * t_7b3b23 * inv_d;
-            let t_ad436d = d
-                * m
-                * (t_ac7e29 * t_4b9c91
-                    + t_5d5ff5 * t_2dc2d2
-                    + grad[0] * s_th5
-                    + t_b87bdb * t_08a7f4
-                    + t_562c22 * t_7b3b23
-                    - grad[1] * c_th5)
-                + t_6154fb * t_6fec3a * inv_d;
-            let t_08faa4 = 6.0 * grad[1]
-                - (4.0 * c_th2 * t_5d5ff5
-                    + 3.0 * c_th3 * t_08a7f4
-                    + c_th5 * t_6fec3a
-                    + 5.0 * c_th1 * t_4b9c91
-                    + 2.0 * c_th4 * t_7b3b23);
-            let t_fd5d45 = 3.0 * s_th3 * t_08a7f4
-                + 5.0 * s_th1 * t_4b9c91
-                + 2.0 * s_th4 * t_7b3b23
-                + 4.0 * s_th2 * t_5d5ff5
-                + 6.0 * grad[0]
-                + s_th5 * t_6fec3a;
             let w = kp
                 * (6.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th5 + c_th4 + c_th0 + c_th1))
+                + w_sigma
+                    * (p_dstar_d_v[5] * z_dth3
+                        + p_dstar_d_v[2] * z_dth0
+                        + p_dstar_d_v[7] * z_dth5
+                        + p_dstar_d_v[0] * z_dx
+                        + p_dstar_d_v[6] * z_dth4
+                        + p_dstar_d_v[1] * z_dy
+                        + p_dstar_d_v[4] * z_dth2
+                        + p_dstar_d_v[3] * z_dth1)
                 + 0.5
                     * w_gamma
                     * (z_dth2
@@ -5969,22 +5746,15 @@ pub mod ntrailer5 {
                         + j * (dth0 * dth0)
                         + dth4 * t_9950d4
                         + dth5 * t_1bf092)
-                + w_sigma
-                    * (z_dth1 * t_4466c2
-                        + z_dth2 * t_e8c256
-                        + z_dth3 * t_79fb12
-                        + z_dth4 * t_b15e94
-                        + grad[2] * j * z_dth0
-                        + z_dth5 * t_ad436d
-                        + m * (z_dy * t_08faa4 + z_dx * t_fd5d45))
                 + w_alpha
-                    * (dth3 * t_79fb12
-                        + grad[2] * j * dth0
-                        + dth2 * t_e8c256
-                        + m * (dx * t_fd5d45 + dy * t_08faa4)
-                        + dth1 * t_4466c2
-                        + dth5 * t_ad436d
-                        + dth4 * t_b15e94)
+                    * (p_dstar_d_v[0] * dx
+                        + p_dstar_d_v[3] * dth1
+                        + p_dstar_d_v[7] * dth5
+                        + p_dstar_d_v[2] * dth0
+                        + p_dstar_d_v[6] * dth4
+                        + p_dstar_d_v[5] * dth3
+                        + p_dstar_d_v[4] * dth2
+                        + p_dstar_d_v[1] * dy)
                 + w_beta
                     * (z_dth5 * t_1bf092
                         + m * (z_dy * t_438bf7 + z_dx * t_d91158)
@@ -6001,7 +5771,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 1061 add, 1893 mul, 29 div, 12 trig (3310); 2 LU factorisation(s) and 4 solve(s), 2719 flops.
+        /// Cost: 627 add, 1232 mul, 12 trig (2099); 1 LU factorisation(s) and 2 solve(s), 2613 flops; calls `rhs` (2228 flops).
         ///
         /// # Errors
         ///
@@ -6041,743 +5811,59 @@ pub mod ntrailer5 {
             let m = self.m;
             let j = self.j;
             let kp = self.kp;
-            let kd = self.kd;
-            let ki = self.ki;
-            let d_dx = self.disturbance[0];
-            let d_dy = self.disturbance[1];
-            let d_dth0 = self.disturbance[2];
-            let d_dth1 = self.disturbance[3];
-            let d_dth2 = self.disturbance[4];
-            let d_dth3 = self.disturbance[5];
-            let d_dth4 = self.disturbance[6];
-            let d_dth5 = self.disturbance[7];
             let w_alpha = c.alpha;
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
-            let inv_d = 1.0 / d;
 
-            let (s_th3, c_th3) = th3.sin_cos();
-            let (s_th4, c_th4) = th4.sin_cos();
-            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
+            // The closed loop `(v̇, ż)`: the `rhs` block.
+            let (v_dot, z_dot) = self.rhs(q, v, z)?;
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
-            let (s_th2, c_th2) = th2.sin_cos();
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
-            let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
-            let t_832d87 = s_th4
-                - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
-            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
-            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
-            let (s_th5, c_th5) = th5.sin_cos();
-            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
-            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
-            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
-            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
-            let t_ec624a = s_th5
-                - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
-                    + t_b87bdb * t_f4c69f
-                    + s_th1 * t_ac7e29
-                    + t_562c22 * t_832d87);
-            let t_de3fac = d
-                * m
-                * (2.0 * s_th4
-                    - ((s_th2 - s_th1 * t_dc7f48) * t_d2b908
-                        + s_th1 * t_c08063
-                        + t_f4c69f * t_b5cb68
-                        + t_562c22 * t_ec624a))
-                - t_5a72ba * t_832d87 * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_b195ed = d * m * t_ec624a - t_6154fb * t_ec624a * inv_d;
-            let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
-            let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
-            let t_b966cf = j + 5.0 * m * (d * d);
-            let t_97773c = d
-                * m
-                * (5.0 * s_th1
-                    - ((s_th2 - s_th1 * t_dc7f48) * t_d7e174
-                        + t_ac7e29 * t_ec624a
-                        + t_f4c69f * t_dcdea1
-                        + t_832d87 * t_c08063))
-                - s_th1 * t_b966cf * inv_d;
-            let t_18a733 = 3.0 * c_th3 * c_th2 + 3.0 * s_th2 * s_th3;
-            let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_cdfa49 = d
-                * m
-                * (3.0 * s_th3
-                    - (t_b87bdb * t_ec624a
-                        + s_th1 * t_dcdea1
-                        + (s_th2 - s_th1 * t_dc7f48) * t_18a733
-                        + t_832d87 * t_b5cb68))
-                - t_f4c69f * t_7dea4c * inv_d;
-            let t_684649 = j + 4.0 * m * (d * d);
-            let t_1c6c40 = d
-                * m
-                * (4.0 * s_th2
-                    - (s_th1 * t_d7e174
-                        + t_832d87 * t_d2b908
-                        + t_2dc2d2 * t_ec624a
-                        + t_f4c69f * t_18a733))
-                - (s_th2 - s_th1 * t_dc7f48) * t_684649 * inv_d;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_b27d10 = c_th1 * t_3429d4
-                - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
-            let t_1e7303 = 5.0 * s_th1 * c_th1;
-            let t_d68f2a = c_th1 * t_ac7e29
-                - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
-                    + c_th5
-                    + t_562c22 * t_b27d10
-                    + t_655514 * t_b87bdb);
-            let t_88c430 = d
-                * m
-                * (c_th1 * t_c08063
-                    - (2.0 * c_th4
-                        + t_655514 * t_b5cb68
-                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
-                        + t_562c22 * t_d68f2a))
-                - t_b27d10 * t_5a72ba * inv_d;
-            let t_2561d2 = d
-                * m
-                * (c_th1 * t_dcdea1
-                    - (t_b27d10 * t_b5cb68
-                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
-                        + 3.0 * c_th3
-                        + t_b87bdb * t_d68f2a))
-                - t_655514 * t_7dea4c * inv_d;
-            let t_47da97 = c_th1 * t_b966cf * inv_d
-                + d * m
-                    * -(t_ac7e29 * t_d68f2a
-                        + t_b27d10 * t_c08063
-                        + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
-                        + t_655514 * t_dcdea1
-                        + 5.0 * c_th1);
-            let t_9e713c = d
-                * m
-                * (c_th1 * t_d7e174
-                    - (t_655514 * t_18a733
-                        + t_2dc2d2 * t_d68f2a
-                        + 4.0 * c_th2
-                        + t_b27d10 * t_d2b908))
-                - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_0b9824 = d * m * t_d68f2a - t_6154fb * t_d68f2a * inv_d;
-            let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        -(t_832d87 * t_de3fac
-                            + t_b195ed * t_ec624a
-                            + s_th1 * t_97773c
-                            + t_cdfa49 * t_f4c69f
-                            + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
-                            * inv_d
-                            + m * (6.0
-                                - (2.0 * s_th4 * t_832d87
-                                    + 5.0 * (s_th1 * s_th1)
-                                    + 3.0 * s_th3 * t_f4c69f
-                                    + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                    + s_th5 * t_ec624a)),
-                        m * (t_1e7303
-                            - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                + 2.0 * s_th4 * t_b27d10
-                                + 3.0 * s_th3 * t_655514
-                                + s_th5 * t_d68f2a))
-                            + -(t_832d87 * t_88c430
-                                + t_f4c69f * t_2561d2
-                                + s_th1 * t_47da97
-                                + (s_th2 - s_th1 * t_dc7f48) * t_9e713c
-                                + t_0b9824 * t_ec624a)
-                                * inv_d,
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        (c_th1 * t_97773c
-                            - (t_b195ed * t_d68f2a
-                                + t_655514 * t_cdfa49
-                                + t_b27d10 * t_de3fac
-                                + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
-                            * inv_d
-                            + m * (2.0 * c_th4 * t_832d87
-                                + t_1e7303
-                                + c_th5 * t_ec624a
-                                + 3.0 * c_th3 * t_f4c69f
-                                + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)),
-                        m * (6.0
-                            + c_th5 * t_d68f2a
-                            + 2.0 * c_th4 * t_b27d10
-                            + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + 3.0 * c_th3 * t_655514
-                            - 5.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_47da97
-                                - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
-                                    + t_b27d10 * t_88c430
-                                    + t_655514 * t_2561d2
-                                    + t_0b9824 * t_d68f2a))
-                                * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let t_d91158 = d
-                * (2.0 * dth4 * s_th4
-                    + 4.0 * dth2 * s_th2
-                    + dth5 * s_th5
-                    + 3.0 * dth3 * s_th3
-                    + 5.0 * dth1 * s_th1)
-                + 6.0 * dx;
-            let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let t_2aaed9 =
-                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
-            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
-            let t_93b47d =
-                dth3 * (c_th3 * s_th1 - s_th3 * c_th1) + dth1 * (s_th3 * c_th1 - c_th3 * s_th1);
-            let t_09f138 =
-                dth3 * (s_th2 * c_th3 - s_th3 * c_th2) + dth2 * (s_th3 * c_th2 - s_th2 * c_th3);
-            let t_700af9 =
-                d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
-            let t_4f1105 =
-                dth4 * (s_th2 * c_th4 - s_th4 * c_th2) + dth2 * (s_th4 * c_th2 - s_th2 * c_th4);
-            let t_4d201b =
-                dth3 * (s_th4 * c_th3 - c_th4 * s_th3) + dth4 * (c_th4 * s_th3 - s_th4 * c_th3);
-            let t_b1c000 =
-                dth4 * (c_th4 * s_th1 - s_th4 * c_th1) + dth1 * (s_th4 * c_th1 - c_th4 * s_th1);
-            let t_bb39fc = d * (dth2 * t_4f1105 + dth3 * t_4d201b + dth1 * t_b1c000)
-                + dth4 * (dx * c_th4 + dy * s_th4);
-            let t_37c691 =
-                t_3429d4 - (t_dc7f48 * t_6e8c5f + t_1c8951 * (t_0cb26f - t_dc7f48 * t_77c205));
-            let t_033118 = t_6da001 * (t_6e8c5f - t_1c8951 * t_77c205)
-                + t_1c8951 * t_700af9
-                + dth1 * t_7cac14 * t_37c691;
-            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
-            let t_ec4e1c =
-                t_2dc2d2 - (t_562c22 * (t_6e8c5f - t_1c8951 * t_77c205) + t_b87bdb * t_77c205);
-            let t_aa4771 = dy * s_th5 + dx * c_th5;
-            let t_299ab8 = s_th5 * c_th1 - c_th5 * s_th1;
-            let t_b9b8ab = c_th5 * s_th1 - s_th5 * c_th1;
-            let t_c1103d = dth1 * t_299ab8 + dth5 * t_b9b8ab;
-            let t_734f74 = s_th2 * c_th5 - s_th5 * c_th2;
-            let t_b8d702 = s_th5 * c_th2 - s_th2 * c_th5;
-            let t_6d1479 = dth5 * t_734f74 + dth2 * t_b8d702;
-            let t_609af0 = c_th4 * s_th5 - s_th4 * c_th5;
-            let t_278488 = s_th4 * c_th5 - c_th4 * s_th5;
-            let t_c6cc23 = dth4 * t_609af0 + dth5 * t_278488;
-            let t_e96fcf = c_th3 * s_th5 - c_th5 * s_th3;
-            let t_a7427b = c_th5 * s_th3 - c_th3 * s_th5;
-            let t_499246 = dth3 * t_e96fcf + dth5 * t_a7427b;
-            let t_cb5e10 = dth5 * t_aa4771
-                + d * (dth1 * t_c1103d + dth2 * t_6d1479 + dth4 * t_c6cc23 + dth3 * t_499246);
-            let t_4cacbd = t_ac7e29
-                - (t_b87bdb * (t_0cb26f - t_dc7f48 * t_77c205)
-                    + t_562c22 * t_37c691
-                    + t_2dc2d2 * t_dc7f48);
-            let t_7ad416 = t_6da001 * t_ec4e1c
-                + t_562c22 * t_bb39fc
-                + t_700af9 * (t_b87bdb - t_562c22 * t_1c8951)
-                + dth1 * t_7cac14 * t_4cacbd;
-            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
-            let t_bc34ca = 6.0 * z_dx
-                + d * (3.0 * z_dth3 * s_th3
-                    + 4.0 * z_dth2 * s_th2
-                    + 2.0 * z_dth4 * s_th4
-                    + z_dth5 * s_th5
-                    + 5.0 * z_dth1 * s_th1);
-            let t_5fdada = m
-                * (d * d
-                    * (z_dth3 * t_18a733
-                        + z_dth1 * t_d7e174
-                        + z_dth5 * t_2dc2d2
-                        + z_dth4 * t_d2b908)
-                    + d * (4.0 * z_dx * s_th2 - 4.0 * z_dy * c_th2))
-                + z_dth2 * t_684649;
-            let t_407fea = 3.0 * s_th3 * c_th2;
-            let t_473a96 = 3.0 * s_th2 * c_th3;
-            let t_933eab = 4.0 * s_th2 * c_th1;
-            let t_f5154e = 4.0 * s_th1 * c_th2;
-            let t_958502 = 2.0 * s_th2 * c_th4;
-            let t_95394a = 2.0 * s_th4 * c_th2;
-            let t_469dad = dth3 * (t_407fea - t_473a96)
-                + dth1 * (t_f5154e - t_933eab)
-                + dth4 * (t_95394a - t_958502)
-                + dth5 * t_b8d702;
-            let t_aa359e = 4.0 * dy * s_th2 + 4.0 * dx * c_th2;
-            let t_b76e42 = 2.0 * (d * d) * t_469dad + 2.0 * d * t_aa359e;
-            let t_6a4a56 = dth2 * (t_407fea - t_473a96) + dth3 * (t_473a96 - t_407fea);
-            let t_e7e7a6 = dth2 * (t_f5154e - t_933eab) + dth1 * (t_933eab - t_f5154e);
-            let t_6406df = dth4 * (t_958502 - t_95394a) + dth2 * (t_95394a - t_958502);
-            let t_b3f5cd = dth2 * t_684649
-                + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
-                    + d * d
-                        * (dth4 * t_d2b908 + dth3 * t_18a733 + dth5 * t_2dc2d2 + dth1 * t_d7e174));
-            let t_40b8bc = d_dth2
-                - (ki * t_5fdada
-                    + ((t_8871a3 - t_6da001) * t_684649 * inv_d
-                        + d * m
-                            * (t_18a733 * (t_44214e - t_700af9)
-                                + t_2dc2d2 * (t_7ad416 - t_cb5e10)
-                                + (t_033118 - t_bb39fc) * t_d2b908
-                                - dth1 * t_7cac14 * t_d7e174))
-                    + 0.5
-                        * m
-                        * (dth2 * (d * (8.0 * dx * c_th2 + 8.0 * dy * s_th2) - t_b76e42)
-                            + d * d
-                                * (2.0 * dth3 * t_6a4a56
-                                    + 2.0 * dth1 * t_e7e7a6
-                                    + 2.0 * dth5 * t_6d1479
-                                    + 2.0 * dth4 * t_6406df))
-                    + kp * s_th2
-                    + kd * t_b3f5cd);
-            let t_f9aa00 = 2.0 * s_th4 * c_th3;
-            let t_e5db2f = 2.0 * c_th4 * s_th3;
-            let t_af85d6 = 3.0 * s_th3 * c_th1;
-            let t_a8f548 = 3.0 * c_th3 * s_th1;
-            let t_3e6231 = dth4 * (t_f9aa00 - t_e5db2f)
-                + dth2 * (t_473a96 - t_407fea)
-                + dth1 * (t_a8f548 - t_af85d6)
-                + dth5 * t_e96fcf;
-            let t_ee6fcd = 3.0 * dx * c_th3 + 3.0 * dy * s_th3;
-            let t_82b1ac = 2.0 * (d * d) * t_3e6231 + 2.0 * d * t_ee6fcd;
-            let t_d19a9f = dth1 * (t_af85d6 - t_a8f548) + dth3 * (t_a8f548 - t_af85d6);
-            let t_0fd1e0 = dth4 * (t_e5db2f - t_f9aa00) + dth3 * (t_f9aa00 - t_e5db2f);
-            let t_9e2230 = dth3 * t_7dea4c
-                + m * (d * (3.0 * dx * s_th3 - 3.0 * dy * c_th3)
-                    + d * d
-                        * (dth5 * t_b87bdb + dth1 * t_dcdea1 + dth2 * t_18a733 + dth4 * t_b5cb68));
-            let t_cf4e8e = m
-                * (d * (3.0 * z_dx * s_th3 - 3.0 * z_dy * c_th3)
-                    + d * d
-                        * (z_dth4 * t_b5cb68
-                            + z_dth2 * t_18a733
-                            + z_dth5 * t_b87bdb
-                            + z_dth1 * t_dcdea1))
-                + z_dth3 * t_7dea4c;
-            let t_9af1b4 = d_dth3
-                - (kp * s_th3
-                    + 0.5
-                        * m
-                        * (dth3 * (d * (6.0 * dy * s_th3 + 6.0 * dx * c_th3) - t_82b1ac)
-                            + d * d
-                                * (2.0 * dth1 * t_d19a9f
-                                    + 2.0 * dth4 * t_0fd1e0
-                                    + 2.0 * dth2 * t_6a4a56
-                                    + 2.0 * dth5 * t_499246))
-                    + kd * t_9e2230
-                    + (d * m
-                        * (t_b5cb68 * (t_033118 - t_bb39fc)
-                            + t_b87bdb * (t_7ad416 - t_cb5e10)
-                            + (t_8871a3 - t_6da001) * t_18a733
-                            - dth1 * t_7cac14 * t_dcdea1)
-                        + t_7dea4c * (t_44214e - t_700af9) * inv_d)
-                    + ki * t_cf4e8e);
-            let t_511977 = dth4 * t_278488 + dth3 * t_a7427b + dth2 * t_734f74 + dth1 * t_b9b8ab;
-            let t_58c0f2 = 2.0 * (d * d) * t_511977 + 2.0 * d * t_aa4771;
-            let t_1bf092 = m
-                * (d * d * (dth3 * t_b87bdb + dth2 * t_2dc2d2 + dth1 * t_ac7e29 + dth4 * t_562c22)
-                    + d * (dx * s_th5 - dy * c_th5))
-                + dth5 * t_6154fb;
-            let t_3ed59d = m
-                * (d * (z_dx * s_th5 - z_dy * c_th5)
-                    + d * d
-                        * (z_dth4 * t_562c22
-                            + z_dth2 * t_2dc2d2
-                            + z_dth3 * t_b87bdb
-                            + z_dth1 * t_ac7e29))
-                + z_dth5 * t_6154fb;
-            let t_4c94b6 = d_dth5
-                - (kp * s_th5
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (2.0 * dth2 * t_6d1479
-                                + 2.0 * dth3 * t_499246
-                                + 2.0 * dth1 * t_c1103d
-                                + 2.0 * dth4 * t_c6cc23)
-                            + dth5 * (d * (2.0 * dy * s_th5 + 2.0 * dx * c_th5) - t_58c0f2))
-                    + (t_6154fb * (t_7ad416 - t_cb5e10) * inv_d
-                        + d * m
-                            * (t_b87bdb * (t_44214e - t_700af9)
-                                + t_562c22 * (t_033118 - t_bb39fc)
-                                + (t_8871a3 - t_6da001) * t_2dc2d2
-                                - dth1 * t_ac7e29 * t_7cac14))
-                    + kd * t_1bf092
-                    + ki * t_3ed59d);
-            let t_23501c = m
-                * (d * (2.0 * z_dx * s_th4 - 2.0 * z_dy * c_th4)
-                    + d * d
-                        * (z_dth3 * t_b5cb68
-                            + z_dth1 * t_c08063
-                            + z_dth5 * t_562c22
-                            + z_dth2 * t_d2b908))
-                + z_dth4 * t_5a72ba;
-            let t_9950d4 = m
-                * (d * d * (dth3 * t_b5cb68 + dth2 * t_d2b908 + dth1 * t_c08063 + dth5 * t_562c22)
-                    + d * (2.0 * dx * s_th4 - 2.0 * dy * c_th4))
-                + dth4 * t_5a72ba;
-            let t_cfd769 = 2.0 * s_th4 * c_th1;
-            let t_1e9217 = 2.0 * c_th4 * s_th1;
-            let t_fb0f08 = dth1 * (t_cfd769 - t_1e9217) + dth4 * (t_1e9217 - t_cfd769);
-            let t_c648bc = 2.0 * dy * s_th4 + 2.0 * dx * c_th4;
-            let t_2afa47 = dth3 * (t_e5db2f - t_f9aa00)
-                + dth5 * t_609af0
-                + dth2 * (t_958502 - t_95394a)
-                + dth1 * (t_1e9217 - t_cfd769);
-            let t_e6011a = 2.0 * d * t_c648bc + 2.0 * (d * d) * t_2afa47;
-            let t_2019a2 = d_dth4
-                - (ki * t_23501c
-                    + kd * t_9950d4
-                    + kp * s_th4
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (2.0 * dth5 * t_c6cc23
-                                + 2.0 * dth2 * t_6406df
-                                + 2.0 * dth3 * t_0fd1e0
-                                + 2.0 * dth1 * t_fb0f08)
-                            + dth4 * (d * (4.0 * dy * s_th4 + 4.0 * dx * c_th4) - t_e6011a))
-                    + (d * m
-                        * (t_562c22 * (t_7ad416 - t_cb5e10)
-                            + (t_8871a3 - t_6da001) * t_d2b908
-                            + t_b5cb68 * (t_44214e - t_700af9)
-                            - dth1 * t_c08063 * t_7cac14)
-                        + t_5a72ba * (t_033118 - t_bb39fc) * inv_d));
-            let t_365652 = m
-                * (d * d
-                    * (z_dth2 * t_d7e174
-                        + z_dth4 * t_c08063
-                        + z_dth5 * t_ac7e29
-                        + z_dth3 * t_dcdea1)
-                    + d * (5.0 * z_dx * s_th1 - 5.0 * z_dy * c_th1))
-                + z_dth1 * t_b966cf;
-            let t_d47272 = m
-                * (d * (5.0 * dx * s_th1 - 5.0 * dy * c_th1)
-                    + d * d
-                        * (dth2 * t_d7e174 + dth5 * t_ac7e29 + dth4 * t_c08063 + dth3 * t_dcdea1))
-                + dth1 * t_b966cf;
-            let t_61530b = dth4 * (t_cfd769 - t_1e9217)
-                + dth3 * (t_af85d6 - t_a8f548)
-                + dth2 * (t_933eab - t_f5154e)
-                + dth5 * t_299ab8;
-            let t_009b9f = 5.0 * dy * s_th1 + 5.0 * dx * c_th1;
-            let t_149941 = 2.0 * (d * d) * t_61530b + 2.0 * d * t_009b9f;
-            let t_415cdc = d_dth1
-                - (ki * t_365652
-                    + (d * m
-                        * (t_dcdea1 * (t_44214e - t_700af9)
-                            + t_ac7e29 * (t_7ad416 - t_cb5e10)
-                            + (t_8871a3 - t_6da001) * t_d7e174
-                            + t_c08063 * (t_033118 - t_bb39fc))
-                        - dth1 * t_7cac14 * t_b966cf * inv_d)
-                    + kd * t_d47272
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (2.0 * dth2 * t_e7e7a6
-                                + 2.0 * dth4 * t_fb0f08
-                                + 2.0 * dth5 * t_c1103d
-                                + 2.0 * dth3 * t_d19a9f)
-                            + dth1 * (d * (10.0 * dx * c_th1 + 10.0 * dy * s_th1) - t_149941))
-                    + kp * s_th1);
-            let t_438bf7 = 6.0 * dy
-                + d * -(dth5 * c_th5
-                    + 4.0 * dth2 * c_th2
-                    + 3.0 * dth3 * c_th3
-                    + 2.0 * dth4 * c_th4
-                    + 5.0 * dth1 * c_th1);
-            let t_1eb9ee = d * -(2.0 * z_dth4 * c_th4
-                + 4.0 * z_dth2 * c_th2
-                + 3.0 * z_dth3 * c_th3
-                + 5.0 * z_dth1 * c_th1
-                + z_dth5 * c_th5)
-                + 6.0 * z_dy;
-            let vdot = solve(
-                &rkkt_lu,
-                [
-                    d_dx + m * -(kd * t_d91158
-                        + (2.0 * s_th4 * (t_033118 - t_bb39fc)
-                            + 4.0 * s_th2 * (t_8871a3 - t_6da001)
-                            + s_th5 * (t_7ad416 - t_cb5e10)
-                            + 3.0 * s_th3 * (t_44214e - t_700af9)
-                            - 5.0 * dth1 * s_th1 * t_7cac14)
-                        + ki * t_bc34ca
-                        + 0.5
-                            * d
-                            * (8.0 * (dth2 * dth2) * c_th2
-                                + 2.0 * (dth5 * dth5) * c_th5
-                                + 4.0 * (dth4 * dth4) * c_th4
-                                + 6.0 * (dth3 * dth3) * c_th3
-                                + 10.0 * (dth1 * dth1) * c_th1))
-                        + -((s_th2 - s_th1 * t_dc7f48) * t_40b8bc
-                            + t_f4c69f * t_9af1b4
-                            + t_4c94b6 * t_ec624a
-                            + t_2019a2 * t_832d87
-                            + s_th1 * t_415cdc)
-                            * inv_d
-                        - kp * x,
-                    d_dy + m * -(kd * t_438bf7
-                        + ki * t_1eb9ee
-                        + (5.0 * dth1 * c_th1 * t_7cac14
-                            - (4.0 * c_th2 * (t_8871a3 - t_6da001)
-                                + 2.0 * c_th4 * (t_033118 - t_bb39fc)
-                                + 3.0 * c_th3 * (t_44214e - t_700af9)
-                                + c_th5 * (t_7ad416 - t_cb5e10)))
-                        + 0.5
-                            * d
-                            * (6.0 * (dth3 * dth3) * s_th3
-                                + 2.0 * (dth5 * dth5) * s_th5
-                                + 8.0 * (dth2 * dth2) * s_th2
-                                + 10.0 * (dth1 * dth1) * s_th1
-                                + 4.0 * (dth4 * dth4) * s_th4))
-                        + (c_th1 * t_415cdc
-                            - (t_2019a2 * t_b27d10
-                                + t_655514 * t_9af1b4
-                                + t_40b8bc * (c_th1 * t_dc7f48 - c_th2)
-                                + t_4c94b6 * t_d68f2a))
-                            * inv_d
-                        - kp * y,
-                    d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
-                    -(dth0 * (dy * s_th0 + dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
-            let t_3744d2 =
-                dth3 * (z_dy * s_th3 + z_dx * c_th3) + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
-            let t_573f89 = d * (z_dth2 * t_4f1105 + z_dth3 * t_4d201b + z_dth1 * t_b1c000)
-                + dth4 * (z_dx * c_th4 + z_dy * s_th4);
-            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
-            let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
-            let t_fdc2e7 = t_1c8951 * t_3744d2
-                + dth1 * t_37c691 * t_6528ef
-                + (t_6e8c5f - t_1c8951 * t_77c205) * t_39fac9;
-            let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
-            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
-            let t_fb457c = z_dy * s_th5 + z_dx * c_th5;
-            let t_550b58 = d
-                * (z_dth4 * t_c6cc23 + z_dth1 * t_c1103d + z_dth2 * t_6d1479 + z_dth3 * t_499246)
-                + dth5 * t_fb457c;
-            let t_cf3cea = t_ec4e1c * t_39fac9
-                + t_562c22 * t_573f89
-                + t_3744d2 * (t_b87bdb - t_562c22 * t_1c8951)
-                + dth1 * t_4cacbd * t_6528ef;
-            let t_b827fa = z_dth4 * (t_cfd769 - t_1e9217)
-                + z_dth5 * t_299ab8
-                + z_dth2 * (t_933eab - t_f5154e)
-                + z_dth3 * (t_af85d6 - t_a8f548);
-            let t_310147 = 5.0 * z_dx * c_th1 + 5.0 * z_dy * s_th1;
-            let t_d7d09b = d * d * t_b827fa + d * t_310147;
-            let t_9cb5b3 = d * t_009b9f + d * d * t_61530b;
-            let t_333247 = dth1 * t_d7d09b + z_dth1 * t_9cb5b3;
-            let t_4263af = z_dth1 * (t_933eab - t_f5154e) + z_dth2 * (t_f5154e - t_933eab);
-            let t_08ecf6 = z_dth1 * (t_af85d6 - t_a8f548) + z_dth3 * (t_a8f548 - t_af85d6);
-            let t_724211 = z_dth5 * t_b9b8ab + z_dth1 * t_299ab8;
-            let t_0286de = z_dth4 * (t_1e9217 - t_cfd769) + z_dth1 * (t_cfd769 - t_1e9217);
-            let t_6beae6 = s_th1
-                - (d * m
-                    * ((t_510c5d - t_39fac9) * t_d7e174
-                        + t_c08063 * (t_fdc2e7 - t_573f89)
-                        + t_ac7e29 * (t_cf3cea - t_550b58)
-                        + t_dcdea1 * (t_de2304 - t_3744d2))
-                    - dth1 * t_b966cf * t_6528ef * inv_d
-                    + 0.5
-                        * m
-                        * (d * (z_dth1 * t_009b9f + dth1 * t_310147)
-                            + d * d
-                                * (z_dth2 * t_e7e7a6
-                                    + z_dth4 * t_fb0f08
-                                    + dth2 * t_4263af
-                                    + z_dth3 * t_d19a9f
-                                    + dth3 * t_08ecf6
-                                    + z_dth5 * t_c1103d
-                                    + dth5 * t_724211
-                                    + dth4 * t_0286de)
-                            - t_333247));
-            let t_692a6a = z_dth5 * t_734f74 + z_dth2 * t_b8d702;
-            let t_f1f334 = z_dth2 * (t_95394a - t_958502) + z_dth4 * (t_958502 - t_95394a);
-            let t_ebecfe = z_dth3 * (t_473a96 - t_407fea) + z_dth2 * (t_407fea - t_473a96);
-            let t_0a426e = 4.0 * z_dy * s_th2 + 4.0 * z_dx * c_th2;
-            let t_cc0da5 = z_dth3 * (t_407fea - t_473a96)
-                + z_dth4 * (t_95394a - t_958502)
-                + z_dth1 * (t_f5154e - t_933eab)
-                + z_dth5 * t_b8d702;
-            let t_a0de74 = d * t_0a426e + d * d * t_cc0da5;
-            let t_3238e3 = d * t_aa359e + d * d * t_469dad;
-            let t_90916d = dth2 * t_a0de74 + z_dth2 * t_3238e3;
-            let t_0e54f9 = s_th2
-                - (0.5
-                    * m
-                    * (d * d
-                        * (dth5 * t_692a6a
-                            + dth4 * t_f1f334
-                            + dth3 * t_ebecfe
-                            + dth1 * t_4263af
-                            + z_dth5 * t_6d1479
-                            + z_dth4 * t_6406df
-                            + z_dth1 * t_e7e7a6
-                            + z_dth3 * t_6a4a56)
-                        + d * (dth2 * t_0a426e + z_dth2 * t_aa359e)
-                        - t_90916d)
-                    + (d * m
-                        * ((t_fdc2e7 - t_573f89) * t_d2b908
-                            + t_18a733 * (t_de2304 - t_3744d2)
-                            + t_2dc2d2 * (t_cf3cea - t_550b58)
-                            - dth1 * t_d7e174 * t_6528ef)
-                        + t_684649 * (t_510c5d - t_39fac9) * inv_d));
-            let t_258a57 = z_dth5 * t_a7427b + z_dth3 * t_e96fcf;
-            let t_9fcbc3 = z_dth4 * t_609af0 + z_dth5 * t_278488;
-            let t_9434ec = d * d * t_511977 + d * t_aa4771;
-            let t_f805a4 =
-                z_dth2 * t_734f74 + z_dth4 * t_278488 + z_dth1 * t_b9b8ab + z_dth3 * t_a7427b;
-            let t_983cd6 = d * t_fb457c + d * d * t_f805a4;
-            let t_1639c1 = z_dth5 * t_9434ec + dth5 * t_983cd6;
-            let t_4b49e3 = s_th5
-                - (t_6154fb * (t_cf3cea - t_550b58) * inv_d
-                    + d * m
-                        * (t_562c22 * (t_fdc2e7 - t_573f89)
-                            + t_2dc2d2 * (t_510c5d - t_39fac9)
-                            + t_b87bdb * (t_de2304 - t_3744d2)
-                            - dth1 * t_ac7e29 * t_6528ef)
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (z_dth4 * t_c6cc23
-                                + dth2 * t_692a6a
-                                + dth1 * t_724211
-                                + z_dth1 * t_c1103d
-                                + dth3 * t_258a57
-                                + z_dth2 * t_6d1479
-                                + dth4 * t_9fcbc3
-                                + z_dth3 * t_499246)
-                            + d * (z_dth5 * t_aa4771 + dth5 * t_fb457c)
-                            - t_1639c1));
-            let t_94d48a = z_dth4 * (t_e5db2f - t_f9aa00) + z_dth3 * (t_f9aa00 - t_e5db2f);
-            let t_751ecb = 2.0 * z_dy * s_th4 + 2.0 * z_dx * c_th4;
-            let t_4f42e8 = d * d * t_2afa47 + d * t_c648bc;
-            let t_c9750b = z_dth5 * t_609af0
-                + z_dth2 * (t_958502 - t_95394a)
-                + z_dth1 * (t_1e9217 - t_cfd769)
-                + z_dth3 * (t_e5db2f - t_f9aa00);
-            let t_1c4e61 = d * d * t_c9750b + d * t_751ecb;
-            let t_3a4835 = z_dth4 * t_4f42e8 + dth4 * t_1c4e61;
-            let t_ef4b16 = s_th4
-                - (t_5a72ba * (t_fdc2e7 - t_573f89) * inv_d
-                    + d * m
-                        * (t_b5cb68 * (t_de2304 - t_3744d2)
-                            + t_562c22 * (t_cf3cea - t_550b58)
-                            + (t_510c5d - t_39fac9) * t_d2b908
-                            - dth1 * t_c08063 * t_6528ef)
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (z_dth1 * t_fb0f08
-                                + z_dth5 * t_c6cc23
-                                + z_dth3 * t_0fd1e0
-                                + dth5 * t_9fcbc3
-                                + dth1 * t_0286de
-                                + dth2 * t_f1f334
-                                + dth3 * t_94d48a
-                                + z_dth2 * t_6406df)
-                            + d * (z_dth4 * t_c648bc + dth4 * t_751ecb)
-                            - t_3a4835));
-            let t_98baeb = 3.0 * z_dy * s_th3 + 3.0 * z_dx * c_th3;
-            let t_932506 = z_dth2 * (t_473a96 - t_407fea)
-                + z_dth5 * t_e96fcf
-                + z_dth4 * (t_f9aa00 - t_e5db2f)
-                + z_dth1 * (t_a8f548 - t_af85d6);
-            let t_5f7a20 = d * d * t_932506 + d * t_98baeb;
-            let t_ec27dd = d * d * t_3e6231 + d * t_ee6fcd;
-            let t_798d6c = dth3 * t_5f7a20 + z_dth3 * t_ec27dd;
-            let t_ace24d = s_th3
-                - (t_7dea4c * (t_de2304 - t_3744d2) * inv_d
-                    + d * m
-                        * (t_b87bdb * (t_cf3cea - t_550b58)
-                            + t_b5cb68 * (t_fdc2e7 - t_573f89)
-                            + (t_510c5d - t_39fac9) * t_18a733
-                            - dth1 * t_dcdea1 * t_6528ef)
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (dth4 * t_94d48a
-                                + z_dth2 * t_6a4a56
-                                + z_dth5 * t_499246
-                                + z_dth4 * t_0fd1e0
-                                + z_dth1 * t_d19a9f
-                                + dth2 * t_ebecfe
-                                + dth5 * t_258a57
-                                + dth1 * t_08ecf6)
-                            + d * (z_dth3 * t_ee6fcd + dth3 * t_98baeb)
-                            - t_798d6c));
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    x + m * -(2.0 * s_th4 * (t_fdc2e7 - t_573f89)
-                        + 3.0 * s_th3 * (t_de2304 - t_3744d2)
-                        + 4.0 * s_th2 * (t_510c5d - t_39fac9)
-                        + s_th5 * (t_cf3cea - t_550b58)
-                        - 5.0 * dth1 * s_th1 * t_6528ef
-                        + 0.5
-                            * d
-                            * (10.0 * dth1 * z_dth1 * c_th1
-                                + 6.0 * dth3 * z_dth3 * c_th3
-                                + 2.0 * dth5 * z_dth5 * c_th5
-                                + 8.0 * dth2 * z_dth2 * c_th2
-                                + 4.0 * dth4 * z_dth4 * c_th4))
-                        + -(s_th1 * t_6beae6
-                            + (s_th2 - s_th1 * t_dc7f48) * t_0e54f9
-                            + t_4b49e3 * t_ec624a
-                            + t_ef4b16 * t_832d87
-                            + t_f4c69f * t_ace24d)
-                            * inv_d,
-                    y + (c_th1 * t_6beae6
-                        - (t_b27d10 * t_ef4b16
-                            + (c_th1 * t_dc7f48 - c_th2) * t_0e54f9
-                            + t_655514 * t_ace24d
-                            + t_4b49e3 * t_d68f2a))
-                        * inv_d
-                        + m * -(0.5
-                            * d
-                            * (4.0 * dth4 * z_dth4 * s_th4
-                                + 8.0 * dth2 * z_dth2 * s_th2
-                                + 2.0 * dth5 * z_dth5 * s_th5
-                                + 10.0 * dth1 * z_dth1 * s_th1
-                                + 6.0 * dth3 * z_dth3 * s_th3)
-                            + (5.0 * dth1 * c_th1 * t_6528ef
-                                - (c_th5 * (t_cf3cea - t_550b58)
-                                    + 3.0 * c_th3 * (t_de2304 - t_3744d2)
-                                    + 4.0 * c_th2 * (t_510c5d - t_39fac9)
-                                    + 2.0 * c_th4 * (t_fdc2e7 - t_573f89)))),
-                    s_th0,
-                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
             let t_51bbc7 = 5.0 * d * m * s_th1;
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_a413a7 = 4.0 * d * m * s_th2;
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_17c60d = 3.0 * d * m * s_th3;
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_0291aa = 2.0 * d * m * s_th4;
+            let (s_th5, c_th5) = th5.sin_cos();
             let t_056494 = d * m * s_th5;
+            let (s_th0, c_th0) = th0.sin_cos();
+            let t_b966cf = j + 5.0 * m * (d * d);
+            let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
             let t_1ea8fb = m * (d * d) * t_d7e174;
+            let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
             let t_c4e094 = m * (d * d) * t_dcdea1;
+            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
             let t_60efab = m * (d * d) * t_c08063;
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
             let t_191460 = m * (d * d) * t_ac7e29;
             let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_c3e2ee = d * (s_th2 * s_th1 + c_th2 * c_th1);
+            let t_322f9b = d * (c_th3 * c_th1 + s_th1 * s_th3);
+            let t_8a3d9a = d * (c_th4 * c_th1 + s_th4 * s_th1);
+            let t_684649 = j + 4.0 * m * (d * d);
+            let t_18a733 = 3.0 * c_th3 * c_th2 + 3.0 * s_th2 * s_th3;
             let t_532f90 = m * (d * d) * t_18a733;
+            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
             let t_27345f = m * (d * d) * t_d2b908;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
             let t_986127 = m * (d * d) * t_2dc2d2;
             let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
+            let t_a4fd24 = d * (s_th2 * s_th3 + c_th3 * c_th2);
+            let t_ef5916 = d * (s_th4 * s_th2 + c_th4 * c_th2);
+            let t_7dea4c = j + 3.0 * m * (d * d);
+            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
             let t_9b16ba = m * (d * d) * t_b5cb68;
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
             let t_c4855d = m * (d * d) * t_b87bdb;
             let t_150bd4 = d * (c_th3 * c_th3 + s_th3 * s_th3);
+            let t_a7fe9b = d * (c_th3 * c_th4 + s_th4 * s_th3);
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
             let t_114247 = m * (d * d) * t_562c22;
             let t_a62959 = d * (c_th4 * c_th4 + s_th4 * s_th4);
+            let t_6154fb = j + m * (d * d);
             let t_d1ce7f = d * (s_th5 * s_th5 + c_th5 * c_th5);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
@@ -6829,9 +5915,9 @@ pub mod ntrailer5 {
                         t_191460,
                         0.0,
                         t_a041c0,
-                        d * t_dc7f48,
-                        d * t_0cb26f,
-                        d * t_3429d4,
+                        t_c3e2ee,
+                        t_322f9b,
+                        t_8a3d9a,
                         d * t_ac7e29,
                     ],
                     [
@@ -6846,8 +5932,8 @@ pub mod ntrailer5 {
                         0.0,
                         0.0,
                         t_c2ea81,
-                        d * t_77c205,
-                        d * t_6e8c5f,
+                        t_a4fd24,
+                        t_ef5916,
                         d * t_2dc2d2,
                     ],
                     [
@@ -6863,7 +5949,7 @@ pub mod ntrailer5 {
                         0.0,
                         0.0,
                         t_150bd4,
-                        d * t_1c8951,
+                        t_a7fe9b,
                         d * t_b87bdb,
                     ],
                     [
@@ -6906,52 +5992,16 @@ pub mod ntrailer5 {
                         0.0,
                     ],
                     [
-                        s_th2,
-                        -c_th2,
-                        0.0,
-                        d * t_dc7f48,
-                        t_c2ea81,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
+                        s_th2, -c_th2, 0.0, t_c3e2ee, t_c2ea81, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        0.0, 0.0,
                     ],
                     [
-                        s_th3,
-                        -c_th3,
-                        0.0,
-                        d * t_0cb26f,
-                        d * t_77c205,
-                        t_150bd4,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
+                        s_th3, -c_th3, 0.0, t_322f9b, t_a4fd24, t_150bd4, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        0.0, 0.0, 0.0,
                     ],
                     [
-                        s_th4,
-                        -c_th4,
-                        0.0,
-                        d * t_3429d4,
-                        d * t_6e8c5f,
-                        d * t_1c8951,
-                        t_a62959,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
+                        s_th4, -c_th4, 0.0, t_8a3d9a, t_ef5916, t_a7fe9b, t_a62959, 0.0, 0.0, 0.0,
+                        0.0, 0.0, 0.0, 0.0,
                     ],
                     [
                         s_th5,
@@ -6979,11 +6029,53 @@ pub mod ntrailer5 {
                 ],
                 "KKT",
             )?;
+            let t_299ab8 = s_th5 * c_th1 - c_th5 * s_th1;
+            let t_b9b8ab = c_th5 * s_th1 - s_th5 * c_th1;
+            let t_c1103d = dth1 * t_299ab8 + dth5 * t_b9b8ab;
+            let t_2aaed9 =
+                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
             let t_566e36 = 5.0 * grad[0] * c_th1 + 5.0 * grad[1] * s_th1;
+            let t_93b47d =
+                dth3 * (c_th3 * s_th1 - s_th3 * c_th1) + dth1 * (s_th3 * c_th1 - c_th3 * s_th1);
+            let t_b1c000 =
+                dth4 * (c_th4 * s_th1 - s_th4 * c_th1) + dth1 * (s_th4 * c_th1 - c_th4 * s_th1);
+            let t_cfd769 = 2.0 * s_th4 * c_th1;
+            let t_1e9217 = 2.0 * c_th4 * s_th1;
+            let t_fb0f08 = dth1 * (t_cfd769 - t_1e9217) + dth4 * (t_1e9217 - t_cfd769);
+            let t_af85d6 = 3.0 * s_th3 * c_th1;
+            let t_a8f548 = 3.0 * c_th3 * s_th1;
+            let t_d19a9f = dth1 * (t_af85d6 - t_a8f548) + dth3 * (t_a8f548 - t_af85d6);
+            let t_933eab = 4.0 * s_th2 * c_th1;
+            let t_f5154e = 4.0 * s_th1 * c_th2;
+            let t_e7e7a6 = dth2 * (t_f5154e - t_933eab) + dth1 * (t_933eab - t_f5154e);
+            let t_958502 = 2.0 * s_th2 * c_th4;
+            let t_95394a = 2.0 * s_th4 * c_th2;
+            let t_6406df = dth4 * (t_958502 - t_95394a) + dth2 * (t_95394a - t_958502);
+            let t_734f74 = s_th2 * c_th5 - s_th5 * c_th2;
+            let t_b8d702 = s_th5 * c_th2 - s_th2 * c_th5;
+            let t_6d1479 = dth5 * t_734f74 + dth2 * t_b8d702;
+            let t_407fea = 3.0 * s_th3 * c_th2;
+            let t_473a96 = 3.0 * s_th2 * c_th3;
+            let t_6a4a56 = dth2 * (t_407fea - t_473a96) + dth3 * (t_473a96 - t_407fea);
             let t_236d86 = 4.0 * grad[1] * s_th2;
             let t_d014f8 = 4.0 * grad[0] * c_th2;
+            let t_4f1105 =
+                dth4 * (s_th2 * c_th4 - s_th4 * c_th2) + dth2 * (s_th4 * c_th2 - s_th2 * c_th4);
+            let t_09f138 =
+                dth3 * (s_th2 * c_th3 - s_th3 * c_th2) + dth2 * (s_th3 * c_th2 - s_th2 * c_th3);
+            let t_e5db2f = 2.0 * c_th4 * s_th3;
+            let t_f9aa00 = 2.0 * s_th4 * c_th3;
+            let t_0fd1e0 = dth4 * (t_e5db2f - t_f9aa00) + dth3 * (t_f9aa00 - t_e5db2f);
+            let t_e96fcf = c_th3 * s_th5 - c_th5 * s_th3;
+            let t_a7427b = c_th5 * s_th3 - c_th3 * s_th5;
+            let t_499246 = dth3 * t_e96fcf + dth5 * t_a7427b;
             let t_f137d8 = 3.0 * grad[0] * c_th3;
             let t_939e92 = 3.0 * grad[1] * s_th3;
+            let t_4d201b =
+                dth3 * (s_th4 * c_th3 - c_th4 * s_th3) + dth4 * (c_th4 * s_th3 - s_th4 * c_th3);
+            let t_609af0 = c_th4 * s_th5 - s_th4 * c_th5;
+            let t_278488 = s_th4 * c_th5 - c_th4 * s_th5;
+            let t_c6cc23 = dth4 * t_609af0 + dth5 * t_278488;
             let t_c95900 = 2.0 * grad[0] * c_th4 + 2.0 * grad[1] * s_th4;
             let t_c0e59e = -(grad[4] * t_6d1479
                 + grad[3] * t_c1103d
@@ -7071,25 +6163,6 @@ pub mod ntrailer5 {
                 "KKT",
             )?;
 
-            let t_e9568d = d
-                * d
-                * (grad[3] * (t_f5154e - t_933eab)
-                    + grad[6] * (t_95394a - t_958502)
-                    + grad[5] * (t_407fea - t_473a96)
-                    + grad[7] * t_b8d702)
-                + d * (t_d014f8 + t_236d86);
-            let t_21ec47 = d * t_c95900
-                + d * d
-                    * (grad[3] * (t_1e9217 - t_cfd769)
-                        + grad[5] * (t_e5db2f - t_f9aa00)
-                        + grad[7] * t_609af0
-                        + grad[4] * (t_958502 - t_95394a));
-            let t_2d81ee = d * t_566e36
-                + d * d
-                    * (grad[7] * t_299ab8
-                        + grad[5] * (t_af85d6 - t_a8f548)
-                        + grad[4] * (t_933eab - t_f5154e)
-                        + grad[6] * (t_cfd769 - t_1e9217));
             let t_7787ed = m
                 * (d * d
                     * (grad[5] * t_dcdea1
@@ -7098,14 +6171,14 @@ pub mod ntrailer5 {
                         + grad[6] * t_c08063)
                     + d * (5.0 * grad[0] * s_th1 - 5.0 * grad[1] * c_th1))
                 + grad[3] * t_b966cf;
-            let t_123d79 = grad[6] * t_5a72ba
-                + m * (d
-                    * d
-                    * (grad[7] * t_562c22
-                        + grad[3] * t_c08063
-                        + grad[4] * t_d2b908
-                        + grad[5] * t_b5cb68)
-                    + d * (2.0 * grad[0] * s_th4 - 2.0 * grad[1] * c_th4));
+            let t_365652 = m
+                * (d * d
+                    * (z_dth2 * t_d7e174
+                        + z_dth4 * t_c08063
+                        + z_dth5 * t_ac7e29
+                        + z_dth3 * t_dcdea1)
+                    + d * (5.0 * z_dx * s_th1 - 5.0 * z_dy * c_th1))
+                + z_dth1 * t_b966cf;
             let t_20ab95 = grad[4] * t_684649
                 + m * (d
                     * d
@@ -7114,14 +6187,26 @@ pub mod ntrailer5 {
                         + grad[7] * t_2dc2d2
                         + grad[3] * t_d7e174)
                     + d * (4.0 * grad[0] * s_th2 - 4.0 * grad[1] * c_th2));
-            let t_446bf2 = m
-                * (d * (grad[0] * s_th5 - grad[1] * c_th5)
+            let t_5fdada = m
+                * (d * d
+                    * (z_dth3 * t_18a733
+                        + z_dth1 * t_d7e174
+                        + z_dth5 * t_2dc2d2
+                        + z_dth4 * t_d2b908)
+                    + d * (4.0 * z_dx * s_th2 - 4.0 * z_dy * c_th2))
+                + z_dth2 * t_684649;
+            let t_b3f5cd = dth2 * t_684649
+                + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
                     + d * d
-                        * (grad[4] * t_2dc2d2
-                            + grad[6] * t_562c22
-                            + grad[3] * t_ac7e29
-                            + grad[5] * t_b87bdb))
-                + grad[7] * t_6154fb;
+                        * (dth4 * t_d2b908 + dth3 * t_18a733 + dth5 * t_2dc2d2 + dth1 * t_d7e174));
+            let t_cf4e8e = m
+                * (d * (3.0 * z_dx * s_th3 - 3.0 * z_dy * c_th3)
+                    + d * d
+                        * (z_dth4 * t_b5cb68
+                            + z_dth2 * t_18a733
+                            + z_dth5 * t_b87bdb
+                            + z_dth1 * t_dcdea1))
+                + z_dth3 * t_7dea4c;
             let t_1e330f = m
                 * (d * d
                     * (grad[4] * t_18a733
@@ -7130,18 +6215,147 @@ pub mod ntrailer5 {
                         + grad[6] * t_b5cb68)
                     + d * (3.0 * grad[0] * s_th3 - 3.0 * grad[1] * c_th3))
                 + grad[5] * t_7dea4c;
-            let t_06ad6f = 6.0 * grad[0]
-                + d * (4.0 * grad[4] * s_th2
-                    + 3.0 * grad[5] * s_th3
-                    + 5.0 * grad[3] * s_th1
-                    + grad[7] * s_th5
-                    + 2.0 * grad[6] * s_th4);
+            let t_469dad = dth3 * (t_407fea - t_473a96)
+                + dth1 * (t_f5154e - t_933eab)
+                + dth4 * (t_95394a - t_958502)
+                + dth5 * t_b8d702;
+            let t_aa359e = 4.0 * dy * s_th2 + 4.0 * dx * c_th2;
+            let t_0a426e = 4.0 * z_dy * s_th2 + 4.0 * z_dx * c_th2;
+            let t_cc0da5 = z_dth3 * (t_407fea - t_473a96)
+                + z_dth4 * (t_95394a - t_958502)
+                + z_dth1 * (t_f5154e - t_933eab)
+                + z_dth5 * t_b8d702;
+            let t_a0de74 = d * t_0a426e + d * d * t_cc0da5;
+            let t_3238e3 = d * t_aa359e + d * d * t_469dad;
+            let t_e9568d = d
+                * d
+                * (grad[3] * (t_f5154e - t_933eab)
+                    + grad[6] * (t_95394a - t_958502)
+                    + grad[5] * (t_407fea - t_473a96)
+                    + grad[7] * t_b8d702)
+                + d * (t_d014f8 + t_236d86);
+            let t_d47272 = m
+                * (d * (5.0 * dx * s_th1 - 5.0 * dy * c_th1)
+                    + d * d
+                        * (dth2 * t_d7e174 + dth5 * t_ac7e29 + dth4 * t_c08063 + dth3 * t_dcdea1))
+                + dth1 * t_b966cf;
+            let t_9e2230 = dth3 * t_7dea4c
+                + m * (d * (3.0 * dx * s_th3 - 3.0 * dy * c_th3)
+                    + d * d
+                        * (dth5 * t_b87bdb + dth1 * t_dcdea1 + dth2 * t_18a733 + dth4 * t_b5cb68));
+            let t_751ecb = 2.0 * z_dy * s_th4 + 2.0 * z_dx * c_th4;
+            let t_c9750b = z_dth5 * t_609af0
+                + z_dth2 * (t_958502 - t_95394a)
+                + z_dth1 * (t_1e9217 - t_cfd769)
+                + z_dth3 * (t_e5db2f - t_f9aa00);
+            let t_2afa47 = dth3 * (t_e5db2f - t_f9aa00)
+                + dth5 * t_609af0
+                + dth2 * (t_958502 - t_95394a)
+                + dth1 * (t_1e9217 - t_cfd769);
+            let t_c648bc = 2.0 * dy * s_th4 + 2.0 * dx * c_th4;
+            let t_4f42e8 = d * d * t_2afa47 + d * t_c648bc;
+            let t_1c4e61 = d * d * t_c9750b + d * t_751ecb;
+            let t_21ec47 = d * t_c95900
+                + d * d
+                    * (grad[3] * (t_1e9217 - t_cfd769)
+                        + grad[5] * (t_e5db2f - t_f9aa00)
+                        + grad[7] * t_609af0
+                        + grad[4] * (t_958502 - t_95394a));
+            let t_3ed59d = m
+                * (d * (z_dx * s_th5 - z_dy * c_th5)
+                    + d * d
+                        * (z_dth4 * t_562c22
+                            + z_dth2 * t_2dc2d2
+                            + z_dth3 * t_b87bdb
+                            + z_dth1 * t_ac7e29))
+                + z_dth5 * t_6154fb;
+            let t_1bf092 = m
+                * (d * d * (dth3 * t_b87bdb + dth2 * t_2dc2d2 + dth1 * t_ac7e29 + dth4 * t_562c22)
+                    + d * (dx * s_th5 - dy * c_th5))
+                + dth5 * t_6154fb;
+            let t_b827fa = z_dth4 * (t_cfd769 - t_1e9217)
+                + z_dth5 * t_299ab8
+                + z_dth2 * (t_933eab - t_f5154e)
+                + z_dth3 * (t_af85d6 - t_a8f548);
+            let t_310147 = 5.0 * z_dx * c_th1 + 5.0 * z_dy * s_th1;
+            let t_d7d09b = d * d * t_b827fa + d * t_310147;
+            let t_009b9f = 5.0 * dy * s_th1 + 5.0 * dx * c_th1;
+            let t_61530b = dth4 * (t_cfd769 - t_1e9217)
+                + dth3 * (t_af85d6 - t_a8f548)
+                + dth2 * (t_933eab - t_f5154e)
+                + dth5 * t_299ab8;
+            let t_9cb5b3 = d * t_009b9f + d * d * t_61530b;
+            let t_2d81ee = d * t_566e36
+                + d * d
+                    * (grad[7] * t_299ab8
+                        + grad[5] * (t_af85d6 - t_a8f548)
+                        + grad[4] * (t_933eab - t_f5154e)
+                        + grad[6] * (t_cfd769 - t_1e9217));
+            let t_23501c = m
+                * (d * (2.0 * z_dx * s_th4 - 2.0 * z_dy * c_th4)
+                    + d * d
+                        * (z_dth3 * t_b5cb68
+                            + z_dth1 * t_c08063
+                            + z_dth5 * t_562c22
+                            + z_dth2 * t_d2b908))
+                + z_dth4 * t_5a72ba;
+            let t_123d79 = grad[6] * t_5a72ba
+                + m * (d
+                    * d
+                    * (grad[7] * t_562c22
+                        + grad[3] * t_c08063
+                        + grad[4] * t_d2b908
+                        + grad[5] * t_b5cb68)
+                    + d * (2.0 * grad[0] * s_th4 - 2.0 * grad[1] * c_th4));
+            let t_9950d4 = m
+                * (d * d * (dth3 * t_b5cb68 + dth2 * t_d2b908 + dth1 * t_c08063 + dth5 * t_562c22)
+                    + d * (2.0 * dx * s_th4 - 2.0 * dy * c_th4))
+                + dth4 * t_5a72ba;
+            let t_446bf2 = m
+                * (d * (grad[0] * s_th5 - grad[1] * c_th5)
+                    + d * d
+                        * (grad[4] * t_2dc2d2
+                            + grad[6] * t_562c22
+                            + grad[3] * t_ac7e29
+                            + grad[5] * t_b87bdb))
+                + grad[7] * t_6154fb;
+            let t_bc34ca = 6.0 * z_dx
+                + d * (3.0 * z_dth3 * s_th3
+                    + 4.0 * z_dth2 * s_th2
+                    + 2.0 * z_dth4 * s_th4
+                    + z_dth5 * s_th5
+                    + 5.0 * z_dth1 * s_th1);
+            let t_d91158 = d
+                * (2.0 * dth4 * s_th4
+                    + 4.0 * dth2 * s_th2
+                    + dth5 * s_th5
+                    + 3.0 * dth3 * s_th3
+                    + 5.0 * dth1 * s_th1)
+                + 6.0 * dx;
             let t_153e7f = d * -(5.0 * grad[3] * c_th1
                 + 2.0 * grad[6] * c_th4
                 + 3.0 * grad[5] * c_th3
                 + grad[7] * c_th5
                 + 4.0 * grad[4] * c_th2)
                 + 6.0 * grad[1];
+            let t_438bf7 = 6.0 * dy
+                + d * -(dth5 * c_th5
+                    + 4.0 * dth2 * c_th2
+                    + 3.0 * dth3 * c_th3
+                    + 2.0 * dth4 * c_th4
+                    + 5.0 * dth1 * c_th1);
+            let t_1eb9ee = d * -(2.0 * z_dth4 * c_th4
+                + 4.0 * z_dth2 * c_th2
+                + 3.0 * z_dth3 * c_th3
+                + 5.0 * z_dth1 * c_th1
+                + z_dth5 * c_th5)
+                + 6.0 * z_dy;
+            let t_06ad6f = 6.0 * grad[0]
+                + d * (4.0 * grad[4] * s_th2
+                    + 3.0 * grad[5] * s_th3
+                    + 5.0 * grad[3] * s_th1
+                    + grad[7] * s_th5
+                    + 2.0 * grad[6] * s_th4);
             let t_cc7fc8 = d
                 * d
                 * (grad[5] * t_a7427b
@@ -7149,6 +6363,25 @@ pub mod ntrailer5 {
                     + grad[6] * t_278488
                     + grad[4] * t_734f74)
                 + d * (grad[0] * c_th5 + grad[1] * s_th5);
+            let t_511977 = dth4 * t_278488 + dth3 * t_a7427b + dth2 * t_734f74 + dth1 * t_b9b8ab;
+            let t_aa4771 = dy * s_th5 + dx * c_th5;
+            let t_9434ec = d * d * t_511977 + d * t_aa4771;
+            let t_fb457c = z_dy * s_th5 + z_dx * c_th5;
+            let t_f805a4 =
+                z_dth2 * t_734f74 + z_dth4 * t_278488 + z_dth1 * t_b9b8ab + z_dth3 * t_a7427b;
+            let t_983cd6 = d * t_fb457c + d * d * t_f805a4;
+            let t_932506 = z_dth2 * (t_473a96 - t_407fea)
+                + z_dth5 * t_e96fcf
+                + z_dth4 * (t_f9aa00 - t_e5db2f)
+                + z_dth1 * (t_a8f548 - t_af85d6);
+            let t_98baeb = 3.0 * z_dy * s_th3 + 3.0 * z_dx * c_th3;
+            let t_5f7a20 = d * d * t_932506 + d * t_98baeb;
+            let t_3e6231 = dth4 * (t_f9aa00 - t_e5db2f)
+                + dth2 * (t_473a96 - t_407fea)
+                + dth1 * (t_a8f548 - t_af85d6)
+                + dth5 * t_e96fcf;
+            let t_ee6fcd = 3.0 * dx * c_th3 + 3.0 * dy * s_th3;
+            let t_ec27dd = d * d * t_3e6231 + d * t_ee6fcd;
             let t_0e12f8 = d
                 * d
                 * (grad[4] * (t_473a96 - t_407fea)
@@ -7156,102 +6389,42 @@ pub mod ntrailer5 {
                     + grad[6] * (t_f9aa00 - t_e5db2f)
                     + grad[7] * t_e96fcf)
                 + d * (t_939e92 + t_f137d8);
-            let w_dot = dth2
-                * (m * (0.5 * dth2 * t_b76e42
-                    + w_beta * t_90916d
-                    + 0.5 * w_gamma * z_dth2 * (2.0 * (d * d) * t_cc0da5 + 2.0 * d * t_0a426e)
-                    + w_sigma * (grad[4] * t_a0de74 + z_dth2 * t_e9568d)
-                    + w_alpha * (dth2 * t_e9568d + grad[4] * t_3238e3))
-                    + kp * s_th2)
-                + tangent[3] * (w_alpha * t_d47272 + w_sigma * t_365652)
-                + tangent[5] * (w_sigma * t_cf4e8e + w_alpha * t_9e2230)
-                + kp * (dth0 * s_th0 + x * dx + y * dy)
-                + dth4
-                    * (kp * s_th4
-                        + m * (0.5
-                            * w_gamma
-                            * z_dth4
-                            * (2.0 * d * t_751ecb + 2.0 * (d * d) * t_c9750b)
-                            + w_beta * t_3a4835
-                            + w_alpha * (dth4 * t_21ec47 + grad[6] * t_4f42e8)
-                            + w_sigma * (z_dth4 * t_21ec47 + grad[6] * t_1c4e61)
-                            + 0.5 * dth4 * t_e6011a))
-                + tangent[7] * (w_sigma * t_3ed59d + w_alpha * t_1bf092)
-                + dth1
-                    * (kp * s_th1
-                        + m * (w_beta * t_333247
-                            + w_alpha * (grad[3] * t_9cb5b3 + dth1 * t_2d81ee)
-                            + 0.5
-                                * w_gamma
-                                * z_dth1
-                                * (2.0 * d * t_310147 + 2.0 * (d * d) * t_b827fa)
-                            + 0.5 * dth1 * t_149941
-                            + w_sigma * (grad[3] * t_d7d09b + z_dth1 * t_2d81ee)))
-                + tangent[6] * (w_alpha * t_9950d4 + w_sigma * t_23501c)
-                + ((w_sigma * t_7787ed
+            let w_dot = v_dot[3]
+                * (w_alpha * t_7787ed
+                    + w_beta * t_365652
                     + 0.5
-                        * w_gamma
-                        * (2.0 * z_dth1 * t_b966cf
-                            + m * (d
-                                * d
-                                * (2.0 * z_dth4 * t_c08063
-                                    + 2.0 * z_dth5 * t_ac7e29
-                                    + 2.0 * z_dth2 * t_d7e174
-                                    + 2.0 * z_dth3 * t_dcdea1)
-                                + d * (10.0 * z_dx * s_th1 - 10.0 * z_dy * c_th1)))
-                    + w_beta * t_d47272)
-                    * (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1))
-                    + (w_beta * t_23501c
-                        + w_alpha * t_123d79
+                        * (2.0 * dth1 * t_b966cf
+                            + m * (d * (10.0 * dx * s_th1 - 10.0 * dy * c_th1)
+                                + d * d
+                                    * (2.0 * dth5 * t_ac7e29
+                                        + 2.0 * dth3 * t_dcdea1
+                                        + 2.0 * dth4 * t_c08063
+                                        + 2.0 * dth2 * t_d7e174))))
+                + v_dot[4]
+                    * (0.5
+                        * (2.0 * dth2 * t_684649
+                            + m * (d * (8.0 * dx * s_th2 - 8.0 * dy * c_th2)
+                                + d * d
+                                    * (2.0 * dth4 * t_d2b908
+                                        + 2.0 * dth1 * t_d7e174
+                                        + 2.0 * dth5 * t_2dc2d2
+                                        + 2.0 * dth3 * t_18a733)))
+                        + w_alpha * t_20ab95
+                        + w_beta * t_5fdada)
+                + z_dot[4]
+                    * (w_beta * t_b3f5cd
                         + 0.5
-                            * (m * (d
-                                * d
-                                * (2.0 * dth3 * t_b5cb68
-                                    + 2.0 * dth2 * t_d2b908
-                                    + 2.0 * dth5 * t_562c22
-                                    + 2.0 * dth1 * t_c08063)
-                                + d * (4.0 * dx * s_th4 - 4.0 * dy * c_th4))
-                                + 2.0 * dth4 * t_5a72ba))
-                        * (t_033118 - (vdot[1] * t_b27d10 + t_bb39fc + vdot[0] * t_832d87))
-                    + (t_510c5d
-                        - (zdot[0] * (s_th2 - s_th1 * t_dc7f48)
-                            + t_39fac9
-                            + zdot[1] * (c_th1 * t_dc7f48 - c_th2)))
-                        * (w_beta * t_b3f5cd
-                            + 0.5
-                                * w_gamma
-                                * (m * (d * (8.0 * z_dx * s_th2 - 8.0 * z_dy * c_th2)
-                                    + d * d
-                                        * (2.0 * z_dth3 * t_18a733
-                                            + 2.0 * z_dth1 * t_d7e174
-                                            + 2.0 * z_dth4 * t_d2b908
-                                            + 2.0 * z_dth5 * t_2dc2d2))
-                                    + 2.0 * z_dth2 * t_684649)
-                            + w_sigma * t_20ab95)
-                    + (t_7ad416 - (vdot[1] * t_d68f2a + vdot[0] * t_ec624a + t_cb5e10))
-                        * (w_alpha * t_446bf2
-                            + w_beta * t_3ed59d
-                            + 0.5
-                                * (2.0 * dth5 * t_6154fb
-                                    + m * (d * (2.0 * dx * s_th5 - 2.0 * dy * c_th5)
-                                        + d * d
-                                            * (2.0 * dth4 * t_562c22
-                                                + 2.0 * dth3 * t_b87bdb
-                                                + 2.0 * dth2 * t_2dc2d2
-                                                + 2.0 * dth1 * t_ac7e29))))
-                    + (t_cf3cea - (t_550b58 + zdot[0] * t_ec624a + zdot[1] * t_d68f2a))
-                        * (w_sigma * t_446bf2
-                            + w_beta * t_1bf092
-                            + 0.5
-                                * w_gamma
-                                * (m * (d * (2.0 * z_dx * s_th5 - 2.0 * z_dy * c_th5)
-                                    + d * d
-                                        * (2.0 * z_dth1 * t_ac7e29
-                                            + 2.0 * z_dth2 * t_2dc2d2
-                                            + 2.0 * z_dth3 * t_b87bdb
-                                            + 2.0 * z_dth4 * t_562c22))
-                                    + 2.0 * z_dth5 * t_6154fb))
-                    + (w_beta * t_cf4e8e
+                            * w_gamma
+                            * (m * (d * (8.0 * z_dx * s_th2 - 8.0 * z_dy * c_th2)
+                                + d * d
+                                    * (2.0 * z_dth3 * t_18a733
+                                        + 2.0 * z_dth1 * t_d7e174
+                                        + 2.0 * z_dth4 * t_d2b908
+                                        + 2.0 * z_dth5 * t_2dc2d2))
+                                + 2.0 * z_dth2 * t_684649)
+                        + w_sigma * t_20ab95)
+                + v_dot[5]
+                    * (w_beta * t_cf4e8e
                         + w_alpha * t_1e330f
                         + 0.5
                             * (m * (d
@@ -7262,45 +6435,170 @@ pub mod ntrailer5 {
                                     + 2.0 * dth1 * t_dcdea1)
                                 + d * (6.0 * dx * s_th3 - 6.0 * dy * c_th3))
                                 + 2.0 * dth3 * t_7dea4c))
-                        * (t_44214e - (vdot[0] * t_f4c69f + vdot[1] * t_655514 + t_700af9))
-                    + (w_alpha * t_7787ed
-                        + w_beta * t_365652
+                + dth2
+                    * (m * (0.5 * dth2 * (2.0 * (d * d) * t_469dad + 2.0 * d * t_aa359e)
+                        + w_beta * (dth2 * t_a0de74 + z_dth2 * t_3238e3)
                         + 0.5
-                            * (2.0 * dth1 * t_b966cf
-                                + m * (d * (10.0 * dx * s_th1 - 10.0 * dy * c_th1)
-                                    + d * d
-                                        * (2.0 * dth5 * t_ac7e29
-                                            + 2.0 * dth3 * t_dcdea1
-                                            + 2.0 * dth4 * t_c08063
-                                            + 2.0 * dth2 * t_d7e174))))
-                        * (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14))
-                    + (t_fdc2e7 - (zdot[0] * t_832d87 + t_573f89 + zdot[1] * t_b27d10))
-                        * (w_beta * t_9950d4
-                            + w_sigma * t_123d79
+                            * w_gamma
+                            * z_dth2
+                            * (2.0 * (d * d) * t_cc0da5 + 2.0 * d * t_0a426e)
+                        + w_sigma * (grad[4] * t_a0de74 + z_dth2 * t_e9568d)
+                        + w_alpha * (dth2 * t_e9568d + grad[4] * t_3238e3))
+                        + kp * s_th2)
+                + tangent[3] * (w_alpha * t_d47272 + w_sigma * t_365652)
+                + tangent[5] * (w_sigma * t_cf4e8e + w_alpha * t_9e2230)
+                + kp * (dth0 * s_th0 + x * dx + y * dy)
+                + z_dot[3]
+                    * (w_sigma * t_7787ed
+                        + 0.5
+                            * w_gamma
+                            * (2.0 * z_dth1 * t_b966cf
+                                + m * (d
+                                    * d
+                                    * (2.0 * z_dth4 * t_c08063
+                                        + 2.0 * z_dth5 * t_ac7e29
+                                        + 2.0 * z_dth2 * t_d7e174
+                                        + 2.0 * z_dth3 * t_dcdea1)
+                                    + d * (10.0 * z_dx * s_th1 - 10.0 * z_dy * c_th1)))
+                        + w_beta * t_d47272)
+                + dth4
+                    * (kp * s_th4
+                        + m * (0.5
+                            * w_gamma
+                            * z_dth4
+                            * (2.0 * d * t_751ecb + 2.0 * (d * d) * t_c9750b)
+                            + w_beta * (z_dth4 * t_4f42e8 + dth4 * t_1c4e61)
+                            + w_alpha * (dth4 * t_21ec47 + grad[6] * t_4f42e8)
+                            + w_sigma * (z_dth4 * t_21ec47 + grad[6] * t_1c4e61)
+                            + 0.5 * dth4 * (2.0 * d * t_c648bc + 2.0 * (d * d) * t_2afa47)))
+                + j * (z_dot[2] * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0)
+                    + v_dot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
+                    + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha))
+                + tangent[7] * (w_sigma * t_3ed59d + w_alpha * t_1bf092)
+                + dth1
+                    * (kp * s_th1
+                        + m * (w_beta * (dth1 * t_d7d09b + z_dth1 * t_9cb5b3)
+                            + w_alpha * (grad[3] * t_9cb5b3 + dth1 * t_2d81ee)
                             + 0.5
                                 * w_gamma
-                                * (m * (d * (4.0 * z_dx * s_th4 - 4.0 * z_dy * c_th4)
+                                * z_dth1
+                                * (2.0 * d * t_310147 + 2.0 * (d * d) * t_b827fa)
+                            + 0.5 * dth1 * (2.0 * (d * d) * t_61530b + 2.0 * d * t_009b9f)
+                            + w_sigma * (grad[3] * t_d7d09b + z_dth1 * t_2d81ee)))
+                + v_dot[6]
+                    * (w_beta * t_23501c
+                        + w_alpha * t_123d79
+                        + 0.5
+                            * (m * (d
+                                * d
+                                * (2.0 * dth3 * t_b5cb68
+                                    + 2.0 * dth2 * t_d2b908
+                                    + 2.0 * dth5 * t_562c22
+                                    + 2.0 * dth1 * t_c08063)
+                                + d * (4.0 * dx * s_th4 - 4.0 * dy * c_th4))
+                                + 2.0 * dth4 * t_5a72ba))
+                + tangent[6] * (w_alpha * t_9950d4 + w_sigma * t_23501c)
+                + v_dot[7]
+                    * (w_alpha * t_446bf2
+                        + w_beta * t_3ed59d
+                        + 0.5
+                            * (2.0 * dth5 * t_6154fb
+                                + m * (d * (2.0 * dx * s_th5 - 2.0 * dy * c_th5)
                                     + d * d
-                                        * (2.0 * z_dth1 * t_c08063
-                                            + 2.0 * z_dth2 * t_d2b908
-                                            + 2.0 * z_dth5 * t_562c22
-                                            + 2.0 * z_dth3 * t_b5cb68))
-                                    + 2.0 * z_dth4 * t_5a72ba))
-                    + (0.5
-                        * (2.0 * dth2 * t_684649
-                            + m * (d * (8.0 * dx * s_th2 - 8.0 * dy * c_th2)
+                                        * (2.0 * dth4 * t_562c22
+                                            + 2.0 * dth3 * t_b87bdb
+                                            + 2.0 * dth2 * t_2dc2d2
+                                            + 2.0 * dth1 * t_ac7e29))))
+                + z_dot[7]
+                    * (w_sigma * t_446bf2
+                        + w_beta * t_1bf092
+                        + 0.5
+                            * w_gamma
+                            * (m * (d * (2.0 * z_dx * s_th5 - 2.0 * z_dy * c_th5)
                                 + d * d
-                                    * (2.0 * dth4 * t_d2b908
-                                        + 2.0 * dth1 * t_d7e174
-                                        + 2.0 * dth5 * t_2dc2d2
-                                        + 2.0 * dth3 * t_18a733)))
-                        + w_alpha * t_20ab95
-                        + w_beta * t_5fdada)
-                        * (t_8871a3
-                            - (vdot[0] * (s_th2 - s_th1 * t_dc7f48)
-                                + t_6da001
-                                + vdot[1] * (c_th1 * t_dc7f48 - c_th2)))
-                    + (w_beta * t_9e2230
+                                    * (2.0 * z_dth1 * t_ac7e29
+                                        + 2.0 * z_dth2 * t_2dc2d2
+                                        + 2.0 * z_dth3 * t_b87bdb
+                                        + 2.0 * z_dth4 * t_562c22))
+                                + 2.0 * z_dth5 * t_6154fb))
+                + m * (tangent[0] * (w_sigma * t_bc34ca + w_alpha * t_d91158)
+                    + z_dot[1]
+                        * (w_sigma * t_153e7f
+                            + 0.5
+                                * w_gamma
+                                * (12.0 * z_dy
+                                    + d * -(2.0 * z_dth5 * c_th5
+                                        + 10.0 * z_dth1 * c_th1
+                                        + 4.0 * z_dth4 * c_th4
+                                        + 8.0 * z_dth2 * c_th2
+                                        + 6.0 * z_dth3 * c_th3))
+                            + w_beta * t_438bf7)
+                    + tangent[1] * (w_sigma * t_1eb9ee + w_alpha * t_438bf7)
+                    + v_dot[0]
+                        * (0.5
+                            * (d * (4.0 * dth4 * s_th4
+                                + 10.0 * dth1 * s_th1
+                                + 8.0 * dth2 * s_th2
+                                + 6.0 * dth3 * s_th3
+                                + 2.0 * dth5 * s_th5)
+                                + 12.0 * dx)
+                            + w_beta * t_bc34ca
+                            + w_alpha * t_06ad6f)
+                    + z_dot[0]
+                        * (w_sigma * t_06ad6f
+                            + w_beta * t_d91158
+                            + 0.5
+                                * w_gamma
+                                * (d * (8.0 * z_dth2 * s_th2
+                                    + 6.0 * z_dth3 * s_th3
+                                    + 2.0 * z_dth5 * s_th5
+                                    + 10.0 * z_dth1 * s_th1
+                                    + 4.0 * z_dth4 * s_th4)
+                                    + 12.0 * z_dx))
+                    + v_dot[1]
+                        * (w_alpha * t_153e7f
+                            + 0.5
+                                * (12.0 * dy
+                                    + d * -(6.0 * dth3 * c_th3
+                                        + 8.0 * dth2 * c_th2
+                                        + 10.0 * dth1 * c_th1
+                                        + 2.0 * dth5 * c_th5
+                                        + 4.0 * dth4 * c_th4))
+                            + w_beta * t_1eb9ee))
+                + z_dot[6]
+                    * (w_beta * t_9950d4
+                        + w_sigma * t_123d79
+                        + 0.5
+                            * w_gamma
+                            * (m * (d * (4.0 * z_dx * s_th4 - 4.0 * z_dy * c_th4)
+                                + d * d
+                                    * (2.0 * z_dth1 * t_c08063
+                                        + 2.0 * z_dth2 * t_d2b908
+                                        + 2.0 * z_dth5 * t_562c22
+                                        + 2.0 * z_dth3 * t_b5cb68))
+                                + 2.0 * z_dth4 * t_5a72ba))
+                + dth5
+                    * (m * (w_alpha * (dth5 * t_cc7fc8 + grad[7] * t_9434ec)
+                        + w_beta * (z_dth5 * t_9434ec + dth5 * t_983cd6)
+                        + 0.5
+                            * w_gamma
+                            * z_dth5
+                            * (2.0 * (d * d) * t_f805a4 + 2.0 * d * t_fb457c)
+                        + 0.5 * dth5 * (2.0 * (d * d) * t_511977 + 2.0 * d * t_aa4771)
+                        + w_sigma * (grad[7] * t_983cd6 + z_dth5 * t_cc7fc8))
+                        + kp * s_th5)
+                + dth3
+                    * (m * (0.5
+                        * w_gamma
+                        * z_dth3
+                        * (2.0 * (d * d) * t_932506 + 2.0 * d * t_98baeb)
+                        + w_beta * (dth3 * t_5f7a20 + z_dth3 * t_ec27dd)
+                        + 0.5 * dth3 * (2.0 * (d * d) * t_3e6231 + 2.0 * d * t_ee6fcd)
+                        + w_sigma * (grad[5] * t_5f7a20 + z_dth3 * t_0e12f8)
+                        + w_alpha * (dth3 * t_0e12f8 + grad[5] * t_ec27dd))
+                        + kp * s_th3)
+                + z_dot[5]
+                    * (w_beta * t_9e2230
                         + 0.5
                             * w_gamma
                             * (m * (d
@@ -7312,75 +6610,6 @@ pub mod ntrailer5 {
                                 + d * (6.0 * z_dx * s_th3 - 6.0 * z_dy * c_th3))
                                 + 2.0 * z_dth3 * t_7dea4c)
                         + w_sigma * t_1e330f)
-                        * (t_de2304 - (t_3744d2 + zdot[1] * t_655514 + zdot[0] * t_f4c69f)))
-                    * inv_d
-                + j * (zdot[2] * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0)
-                    + vdot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
-                    + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha))
-                + m * (zdot[0]
-                    * (w_sigma * t_06ad6f
-                        + w_beta * t_d91158
-                        + 0.5
-                            * w_gamma
-                            * (d * (8.0 * z_dth2 * s_th2
-                                + 6.0 * z_dth3 * s_th3
-                                + 2.0 * z_dth5 * s_th5
-                                + 10.0 * z_dth1 * s_th1
-                                + 4.0 * z_dth4 * s_th4)
-                                + 12.0 * z_dx))
-                    + tangent[0] * (w_sigma * t_bc34ca + w_alpha * t_d91158)
-                    + zdot[1]
-                        * (w_sigma * t_153e7f
-                            + 0.5
-                                * w_gamma
-                                * (12.0 * z_dy
-                                    + d * -(2.0 * z_dth5 * c_th5
-                                        + 10.0 * z_dth1 * c_th1
-                                        + 4.0 * z_dth4 * c_th4
-                                        + 8.0 * z_dth2 * c_th2
-                                        + 6.0 * z_dth3 * c_th3))
-                            + w_beta * t_438bf7)
-                    + vdot[0]
-                        * (0.5
-                            * (d * (4.0 * dth4 * s_th4
-                                + 10.0 * dth1 * s_th1
-                                + 8.0 * dth2 * s_th2
-                                + 6.0 * dth3 * s_th3
-                                + 2.0 * dth5 * s_th5)
-                                + 12.0 * dx)
-                            + w_beta * t_bc34ca
-                            + w_alpha * t_06ad6f)
-                    + tangent[1] * (w_sigma * t_1eb9ee + w_alpha * t_438bf7)
-                    + vdot[1]
-                        * (w_alpha * t_153e7f
-                            + 0.5
-                                * (12.0 * dy
-                                    + d * -(6.0 * dth3 * c_th3
-                                        + 8.0 * dth2 * c_th2
-                                        + 10.0 * dth1 * c_th1
-                                        + 2.0 * dth5 * c_th5
-                                        + 4.0 * dth4 * c_th4))
-                            + w_beta * t_1eb9ee))
-                + dth5
-                    * (m * (w_alpha * (dth5 * t_cc7fc8 + grad[7] * t_9434ec)
-                        + w_beta * t_1639c1
-                        + 0.5
-                            * w_gamma
-                            * z_dth5
-                            * (2.0 * (d * d) * t_f805a4 + 2.0 * d * t_fb457c)
-                        + 0.5 * dth5 * t_58c0f2
-                        + w_sigma * (grad[7] * t_983cd6 + z_dth5 * t_cc7fc8))
-                        + kp * s_th5)
-                + dth3
-                    * (m * (0.5
-                        * w_gamma
-                        * z_dth3
-                        * (2.0 * (d * d) * t_932506 + 2.0 * d * t_98baeb)
-                        + w_beta * t_798d6c
-                        + 0.5 * dth3 * t_82b1ac
-                        + w_sigma * (grad[5] * t_5f7a20 + z_dth3 * t_0e12f8)
-                        + w_alpha * (dth3 * t_0e12f8 + grad[5] * t_ec27dd))
-                        + kp * s_th3)
                 + tangent[4] * (w_alpha * t_b3f5cd + w_sigma * t_5fdada);
             let w = w_alpha
                 * (dth1 * t_7787ed
@@ -7433,7 +6662,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (8-vector), `Av` (6-vector), `Az` (6-vector).
         ///
-        /// Cost: 353 add, 553 mul, 21 div, 12 trig (1230); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 124 add, 216 mul, 12 trig (580); calls `pid` (1168 flops).
         ///
         /// # Errors
         ///
@@ -7463,7 +6692,6 @@ pub mod ntrailer5 {
             let dth5 = v[7];
             let z_dx = z[0];
             let z_dy = z[1];
-            let z_dth0 = z[2];
             let z_dth1 = z[3];
             let z_dth2 = z[4];
             let z_dth3 = z[5];
@@ -7472,374 +6700,99 @@ pub mod ntrailer5 {
             let d = self.d;
             let m = self.m;
             let j = self.j;
-            let kp = self.kp;
-            let kd = self.kd;
-            let ki = self.ki;
-            let inv_d = 1.0 / d;
+
+            // The control `γ`: the `pid` block.
+            let gamma_2 = self.pid(q, v, z)?;
 
             let (s_th3, c_th3) = th3.sin_cos();
-            let (s_th4, c_th4) = th4.sin_cos();
-            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let (s_th2, c_th2) = th2.sin_cos();
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
-            let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
-            let t_832d87 = s_th4
-                - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
-            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
-            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
             let (s_th5, c_th5) = th5.sin_cos();
-            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
-            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
-            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
-            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
-            let t_ec624a = s_th5
-                - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
-                    + t_b87bdb * t_f4c69f
-                    + s_th1 * t_ac7e29
-                    + t_562c22 * t_832d87);
-            let t_de3fac = d
-                * m
-                * (2.0 * s_th4
-                    - ((s_th2 - s_th1 * t_dc7f48) * t_d2b908
-                        + s_th1 * t_c08063
-                        + t_f4c69f * t_b5cb68
-                        + t_562c22 * t_ec624a))
-                - t_5a72ba * t_832d87 * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_b195ed = d * m * t_ec624a - t_6154fb * t_ec624a * inv_d;
-            let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
-            let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
-            let t_b966cf = j + 5.0 * m * (d * d);
-            let t_97773c = d
-                * m
-                * (5.0 * s_th1
-                    - ((s_th2 - s_th1 * t_dc7f48) * t_d7e174
-                        + t_ac7e29 * t_ec624a
-                        + t_f4c69f * t_dcdea1
-                        + t_832d87 * t_c08063))
-                - s_th1 * t_b966cf * inv_d;
-            let t_18a733 = 3.0 * c_th3 * c_th2 + 3.0 * s_th2 * s_th3;
-            let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_cdfa49 = d
-                * m
-                * (3.0 * s_th3
-                    - (t_b87bdb * t_ec624a
-                        + s_th1 * t_dcdea1
-                        + (s_th2 - s_th1 * t_dc7f48) * t_18a733
-                        + t_832d87 * t_b5cb68))
-                - t_f4c69f * t_7dea4c * inv_d;
-            let t_684649 = j + 4.0 * m * (d * d);
-            let t_1c6c40 = d
-                * m
-                * (4.0 * s_th2
-                    - (s_th1 * t_d7e174
-                        + t_832d87 * t_d2b908
-                        + t_2dc2d2 * t_ec624a
-                        + t_f4c69f * t_18a733))
-                - (s_th2 - s_th1 * t_dc7f48) * t_684649 * inv_d;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_b27d10 = c_th1 * t_3429d4
-                - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
-            let t_1e7303 = 5.0 * s_th1 * c_th1;
-            let t_d68f2a = c_th1 * t_ac7e29
-                - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
-                    + c_th5
-                    + t_562c22 * t_b27d10
-                    + t_655514 * t_b87bdb);
-            let t_88c430 = d
-                * m
-                * (c_th1 * t_c08063
-                    - (2.0 * c_th4
-                        + t_655514 * t_b5cb68
-                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
-                        + t_562c22 * t_d68f2a))
-                - t_b27d10 * t_5a72ba * inv_d;
-            let t_2561d2 = d
-                * m
-                * (c_th1 * t_dcdea1
-                    - (t_b27d10 * t_b5cb68
-                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
-                        + 3.0 * c_th3
-                        + t_b87bdb * t_d68f2a))
-                - t_655514 * t_7dea4c * inv_d;
-            let t_47da97 = c_th1 * t_b966cf * inv_d
-                + d * m
-                    * -(t_ac7e29 * t_d68f2a
-                        + t_b27d10 * t_c08063
-                        + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
-                        + t_655514 * t_dcdea1
-                        + 5.0 * c_th1);
-            let t_9e713c = d
-                * m
-                * (c_th1 * t_d7e174
-                    - (t_655514 * t_18a733
-                        + t_2dc2d2 * t_d68f2a
-                        + 4.0 * c_th2
-                        + t_b27d10 * t_d2b908))
-                - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_0b9824 = d * m * t_d68f2a - t_6154fb * t_d68f2a * inv_d;
+            let (s_th4, c_th4) = th4.sin_cos();
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        -(t_832d87 * t_de3fac
-                            + t_b195ed * t_ec624a
-                            + s_th1 * t_97773c
-                            + t_cdfa49 * t_f4c69f
-                            + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
-                            * inv_d
-                            + m * (6.0
-                                - (2.0 * s_th4 * t_832d87
-                                    + 5.0 * (s_th1 * s_th1)
-                                    + 3.0 * s_th3 * t_f4c69f
-                                    + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                    + s_th5 * t_ec624a)),
-                        m * (t_1e7303
-                            - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                + 2.0 * s_th4 * t_b27d10
-                                + 3.0 * s_th3 * t_655514
-                                + s_th5 * t_d68f2a))
-                            + -(t_832d87 * t_88c430
-                                + t_f4c69f * t_2561d2
-                                + s_th1 * t_47da97
-                                + (s_th2 - s_th1 * t_dc7f48) * t_9e713c
-                                + t_0b9824 * t_ec624a)
-                                * inv_d,
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        (c_th1 * t_97773c
-                            - (t_b195ed * t_d68f2a
-                                + t_655514 * t_cdfa49
-                                + t_b27d10 * t_de3fac
-                                + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
-                            * inv_d
-                            + m * (2.0 * c_th4 * t_832d87
-                                + t_1e7303
-                                + c_th5 * t_ec624a
-                                + 3.0 * c_th3 * t_f4c69f
-                                + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)),
-                        m * (6.0
-                            + c_th5 * t_d68f2a
-                            + 2.0 * c_th4 * t_b27d10
-                            + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + 3.0 * c_th3 * t_655514
-                            - 5.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_47da97
-                                - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
-                                    + t_b27d10 * t_88c430
-                                    + t_655514 * t_2561d2
-                                    + t_0b9824 * t_d68f2a))
-                                * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x + -(s_th1 * s_th1
-                        + s_th3 * t_f4c69f
-                        + s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                        + s_th4 * t_832d87
-                        + s_th5 * t_ec624a)
-                        * inv_d,
-                    y + (s_th1 * c_th1
-                        - (s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + s_th4 * t_b27d10
-                            + s_th3 * t_655514
-                            + s_th5 * t_d68f2a))
-                        * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-
-            let t_b3f5cd = dth2 * t_684649
-                + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
-                    + d * d
-                        * (dth4 * t_d2b908 + dth3 * t_18a733 + dth5 * t_2dc2d2 + dth1 * t_d7e174));
-            let t_d47272 = m
-                * (d * (5.0 * dx * s_th1 - 5.0 * dy * c_th1)
-                    + d * d
-                        * (dth2 * t_d7e174 + dth5 * t_ac7e29 + dth4 * t_c08063 + dth3 * t_dcdea1))
-                + dth1 * t_b966cf;
-            let t_9e2230 = dth3 * t_7dea4c
-                + m * (d * (3.0 * dx * s_th3 - 3.0 * dy * c_th3)
-                    + d * d
-                        * (dth5 * t_b87bdb + dth1 * t_dcdea1 + dth2 * t_18a733 + dth4 * t_b5cb68));
-            let t_438bf7 = 6.0 * dy
-                + d * -(dth5 * c_th5
-                    + 4.0 * dth2 * c_th2
-                    + 3.0 * dth3 * c_th3
-                    + 2.0 * dth4 * c_th4
-                    + 5.0 * dth1 * c_th1);
-            let t_d91158 = d
-                * (2.0 * dth4 * s_th4
-                    + 4.0 * dth2 * s_th2
-                    + dth5 * s_th5
-                    + 3.0 * dth3 * s_th3
-                    + 5.0 * dth1 * s_th1)
-                + 6.0 * dx;
-            let t_9950d4 = m
-                * (d * d * (dth3 * t_b5cb68 + dth2 * t_d2b908 + dth1 * t_c08063 + dth5 * t_562c22)
-                    + d * (2.0 * dx * s_th4 - 2.0 * dy * c_th4))
-                + dth4 * t_5a72ba;
-            let t_1bf092 = m
-                * (d * d * (dth3 * t_b87bdb + dth2 * t_2dc2d2 + dth1 * t_ac7e29 + dth4 * t_562c22)
-                    + d * (dx * s_th5 - dy * c_th5))
-                + dth5 * t_6154fb;
-            let t_275e34 = -(grad[1] * t_b27d10 + grad[0] * t_832d87);
-            let t_9708fe = -(grad[1] * t_d68f2a + grad[0] * t_ec624a);
-            let t_70a88f =
-                -(grad[0] * (s_th2 - s_th1 * t_dc7f48) + grad[1] * (c_th1 * t_dc7f48 - c_th2));
-            let t_9edea0 = -(grad[0] * t_f4c69f + grad[1] * t_655514);
-            let t_ab33fb = grad[1] * c_th1 - grad[0] * s_th1;
+            let (s_th1, c_th1) = th1.sin_cos();
+            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
+            let t_18a733 = 3.0 * c_th3 * c_th2 + 3.0 * s_th2 * s_th3;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
+            let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
             let t_a03f8a = c_th1 * c_th1 + s_th1 * s_th1;
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_87b134 = c_th2 * c_th2 + s_th2 * s_th2;
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_791ee1 = c_th3 * c_th3 + s_th3 * s_th3;
+            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
+            let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
             let t_809b9f = c_th4 * c_th4 + s_th4 * s_th4;
+            let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
             let t_694674 = s_th5 * s_th5 + c_th5 * c_th5;
             let v_2 = 6.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th5 + c_th4 + c_th0 + c_th1);
             let kinetic = 0.5
-                * (dth2 * t_b3f5cd
-                    + dth1 * t_d47272
-                    + dth3 * t_9e2230
-                    + m * (dy * t_438bf7 + dx * t_d91158)
+                * (dth2
+                    * (dth2 * (j + 4.0 * m * (d * d))
+                        + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
+                            + d * d
+                                * (dth4 * t_d2b908
+                                    + dth3 * t_18a733
+                                    + dth5 * t_2dc2d2
+                                    + dth1 * t_d7e174)))
+                    + dth1
+                        * (m * (d * (5.0 * dx * s_th1 - 5.0 * dy * c_th1)
+                            + d * d
+                                * (dth2 * t_d7e174
+                                    + dth5 * t_ac7e29
+                                    + dth4 * t_c08063
+                                    + dth3 * t_dcdea1))
+                            + dth1 * (j + 5.0 * m * (d * d)))
+                    + dth3
+                        * (dth3 * (j + 3.0 * m * (d * d))
+                            + m * (d * (3.0 * dx * s_th3 - 3.0 * dy * c_th3)
+                                + d * d
+                                    * (dth5 * t_b87bdb
+                                        + dth1 * t_dcdea1
+                                        + dth2 * t_18a733
+                                        + dth4 * t_b5cb68)))
+                    + m * (dy
+                        * (6.0 * dy
+                            + d * -(dth5 * c_th5
+                                + 4.0 * dth2 * c_th2
+                                + 3.0 * dth3 * c_th3
+                                + 2.0 * dth4 * c_th4
+                                + 5.0 * dth1 * c_th1))
+                        + dx * (d
+                            * (2.0 * dth4 * s_th4
+                                + 4.0 * dth2 * s_th2
+                                + dth5 * s_th5
+                                + 3.0 * dth3 * s_th3
+                                + 5.0 * dth1 * s_th1)
+                            + 6.0 * dx))
                     + j * (dth0 * dth0)
-                    + dth4 * t_9950d4
-                    + dth5 * t_1bf092);
-            let gamma_2 = SVector::from([
-                -(m * (kp
-                    * (2.0 * s_th4 * t_275e34
-                        + s_th5 * t_9708fe
-                        + 4.0 * s_th2 * t_70a88f
-                        + 3.0 * s_th3 * t_9edea0
-                        + 6.0 * grad[0]
-                        + 5.0 * s_th1 * t_ab33fb)
-                    + kd * t_d91158
-                    + ki * (6.0 * z_dx
-                        + d * (3.0 * z_dth3 * s_th3
-                            + 4.0 * z_dth2 * s_th2
-                            + 2.0 * z_dth4 * s_th4
-                            + z_dth5 * s_th5
-                            + 5.0 * z_dth1 * s_th1)))),
-                -(m * (kd * t_438bf7
-                    + kp * (6.0 * grad[1]
-                        - (4.0 * c_th2 * t_70a88f
-                            + c_th5 * t_9708fe
-                            + 3.0 * c_th3 * t_9edea0
-                            + 5.0 * c_th1 * t_ab33fb
-                            + 2.0 * c_th4 * t_275e34))
-                    + ki * (d * -(2.0 * z_dth4 * c_th4
-                        + 4.0 * z_dth2 * c_th2
-                        + 3.0 * z_dth3 * c_th3
-                        + 5.0 * z_dth1 * c_th1
-                        + z_dth5 * c_th5)
-                        + 6.0 * z_dy))),
-                -(j * (kd * dth0 + grad[2] * kp + ki * z_dth0)),
-                -(kd * t_d47272
-                    + ki * (m
-                        * (d * d
-                            * (z_dth2 * t_d7e174
-                                + z_dth4 * t_c08063
-                                + z_dth5 * t_ac7e29
-                                + z_dth3 * t_dcdea1)
-                            + d * (5.0 * z_dx * s_th1 - 5.0 * z_dy * c_th1))
-                        + z_dth1 * t_b966cf)
-                    + kp * (t_ab33fb * t_b966cf * inv_d
-                        + d * m
-                            * (t_ac7e29 * t_9708fe
-                                + 5.0 * grad[0] * s_th1
-                                + t_9edea0 * t_dcdea1
-                                + t_275e34 * t_c08063
-                                + t_70a88f * t_d7e174
-                                - 5.0 * grad[1] * c_th1))),
-                -(ki * (m
-                    * (d * d
-                        * (z_dth3 * t_18a733
-                            + z_dth1 * t_d7e174
-                            + z_dth5 * t_2dc2d2
-                            + z_dth4 * t_d2b908)
-                        + d * (4.0 * z_dx * s_th2 - 4.0 * z_dy * c_th2))
-                    + z_dth2 * t_684649)
-                    + kp * (t_684649 * t_70a88f * inv_d
-                        + d * m
-                            * (t_ab33fb * t_d7e174
-                                + 4.0 * grad[0] * s_th2
-                                + t_9edea0 * t_18a733
-                                + t_2dc2d2 * t_9708fe
-                                + t_275e34 * t_d2b908
-                                - 4.0 * grad[1] * c_th2))
-                    + kd * t_b3f5cd),
-                -(kd * t_9e2230
-                    + kp * (d
-                        * m
-                        * (3.0 * grad[0] * s_th3
-                            + t_18a733 * t_70a88f
-                            + t_275e34 * t_b5cb68
-                            + t_ab33fb * t_dcdea1
-                            + t_b87bdb * t_9708fe
-                            - 3.0 * grad[1] * c_th3)
-                        + t_9edea0 * t_7dea4c * inv_d)
-                    + ki * (m
-                        * (d * (3.0 * z_dx * s_th3 - 3.0 * z_dy * c_th3)
-                            + d * d
-                                * (z_dth4 * t_b5cb68
-                                    + z_dth2 * t_18a733
-                                    + z_dth5 * t_b87bdb
-                                    + z_dth1 * t_dcdea1))
-                        + z_dth3 * t_7dea4c)),
-                -(kp * (t_275e34 * t_5a72ba * inv_d
-                    + d * m
-                        * (2.0 * grad[0] * s_th4
-                            + t_70a88f * t_d2b908
-                            + t_562c22 * t_9708fe
-                            + t_c08063 * t_ab33fb
-                            + t_9edea0 * t_b5cb68
-                            - 2.0 * grad[1] * c_th4))
-                    + ki * (m
-                        * (d * (2.0 * z_dx * s_th4 - 2.0 * z_dy * c_th4)
-                            + d * d
-                                * (z_dth3 * t_b5cb68
-                                    + z_dth1 * t_c08063
-                                    + z_dth5 * t_562c22
-                                    + z_dth2 * t_d2b908))
-                        + z_dth4 * t_5a72ba)
-                    + kd * t_9950d4),
-                -(kd * t_1bf092
-                    + kp * (d
-                        * m
-                        * (grad[0] * s_th5
-                            + t_2dc2d2 * t_70a88f
-                            + t_b87bdb * t_9edea0
-                            + t_562c22 * t_275e34
-                            + t_ac7e29 * t_ab33fb
-                            - grad[1] * c_th5)
-                        + t_6154fb * t_9708fe * inv_d)
-                    + ki * (m
-                        * (d * (z_dx * s_th5 - z_dy * c_th5)
-                            + d * d
-                                * (z_dth4 * t_562c22
-                                    + z_dth2 * t_2dc2d2
-                                    + z_dth3 * t_b87bdb
-                                    + z_dth1 * t_ac7e29))
-                        + z_dth5 * t_6154fb)),
+                    + dth4
+                        * (m * (d
+                            * d
+                            * (dth3 * t_b5cb68
+                                + dth2 * t_d2b908
+                                + dth1 * t_c08063
+                                + dth5 * t_562c22)
+                            + d * (2.0 * dx * s_th4 - 2.0 * dy * c_th4))
+                            + dth4 * (j + 2.0 * m * (d * d)))
+                    + dth5
+                        * (m * (d
+                            * d
+                            * (dth3 * t_b87bdb
+                                + dth2 * t_2dc2d2
+                                + dth1 * t_ac7e29
+                                + dth4 * t_562c22)
+                            + d * (dx * s_th5 - dy * c_th5))
+                            + dth5 * (j + m * (d * d))));
+            let gamma_3 = SVector::from([
+                gamma_2[0], gamma_2[1], gamma_2[2], gamma_2[3], gamma_2[4], gamma_2[5], gamma_2[6],
+                gamma_2[7],
             ]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
@@ -7879,12 +6832,12 @@ pub mod ntrailer5 {
                 &[
                     &[v_2],
                     &[kinetic],
-                    gamma_2.as_slice(),
+                    gamma_3.as_slice(),
                     av.as_slice(),
                     az.as_slice(),
                 ],
             )?;
-            Ok((v_2, kinetic, gamma_2, av, az))
+            Ok((v_2, kinetic, gamma_3, av, az))
         }
     }
 

@@ -10857,7 +10857,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 657 add, 1016 mul, 30 div, 18 trig (2153); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 280 add, 489 mul, 17 trig (1109); calls `projected_gradient` (1639 flops).
         ///
         /// # Errors
         ///
@@ -10910,523 +10910,26 @@ pub mod ntrailer8 {
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
-            let inv_d = 1.0 / d;
 
-            let (s_th8, c_th8) = th8.sin_cos();
-            let (s_th5, c_th5) = th5.sin_cos();
-            let t_91fd49 = c_th8 * c_th5 + s_th5 * s_th8;
-            let (s_th1, c_th1) = th1.sin_cos();
+            // `P_{D*} dV`: the `projected_gradient` block.
+            let (_, p_dstar_d_v) = self.projected_gradient(q)?;
+
             let (s_th2, c_th2) = th2.sin_cos();
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
-            let (s_th3, c_th3) = th3.sin_cos();
-            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
-            let (s_th4, c_th4) = th4.sin_cos();
-            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
-            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
-            let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
-            let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
-            let t_832d87 = s_th4
-                - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
-            let t_ec624a = s_th5
-                - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
-                    + t_b87bdb * t_f4c69f
-                    + s_th1 * t_ac7e29
-                    + t_562c22 * t_832d87);
-            let t_910e2a = s_th1 * s_th8 + c_th8 * c_th1;
-            let t_e690ea = c_th8 * c_th3 + s_th3 * s_th8;
-            let t_076b3e = c_th8 * c_th2 + s_th2 * s_th8;
-            let t_db5f6c = c_th8 * c_th4 + s_th4 * s_th8;
-            let (s_th7, c_th7) = th7.sin_cos();
-            let t_3de74c = c_th8 * c_th7 + s_th7 * s_th8;
-            let t_fa5ef2 = c_th7 * c_th1 + s_th7 * s_th1;
-            let t_cb0e32 = s_th7 * s_th3 + c_th3 * c_th7;
-            let t_96953f = s_th7 * s_th5 + c_th5 * c_th7;
-            let (s_th6, c_th6) = th6.sin_cos();
-            let t_00adb0 = c_th6 * c_th7 + s_th6 * s_th7;
-            let t_0dcd68 = s_th4 * s_th6 + c_th4 * c_th6;
-            let t_dae04c = s_th6 * s_th5 + c_th5 * c_th6;
-            let t_31fe0b = s_th6 * s_th1 + c_th6 * c_th1;
-            let t_fc006d = s_th6 * s_th2 + c_th6 * c_th2;
-            let t_a3b301 = s_th6 * s_th3 + c_th3 * c_th6;
-            let t_aaaa3a = s_th6
-                - (t_832d87 * t_0dcd68
-                    + t_dae04c * t_ec624a
-                    + s_th1 * t_31fe0b
-                    + (s_th2 - s_th1 * t_dc7f48) * t_fc006d
-                    + t_f4c69f * t_a3b301);
-            let t_a001cc = c_th4 * c_th7 + s_th4 * s_th7;
-            let t_70bf3d = s_th7 * s_th2 + c_th7 * c_th2;
-            let t_261e74 = s_th7
-                - (s_th1 * t_fa5ef2
-                    + t_f4c69f * t_cb0e32
-                    + t_96953f * t_ec624a
-                    + t_00adb0 * t_aaaa3a
-                    + t_832d87 * t_a001cc
-                    + (s_th2 - s_th1 * t_dc7f48) * t_70bf3d);
-            let t_bd4f97 = s_th6 * s_th8 + c_th8 * c_th6;
-            let t_433ec2 = s_th8
-                - (t_91fd49 * t_ec624a
-                    + s_th1 * t_910e2a
-                    + t_e690ea * t_f4c69f
-                    + (s_th2 - s_th1 * t_dc7f48) * t_076b3e
-                    + t_db5f6c * t_832d87
-                    + t_3de74c * t_261e74
-                    + t_aaaa3a * t_bd4f97);
-            let t_3e238c = 2.0 * s_th6 * s_th7 + 2.0 * c_th6 * c_th7;
-            let t_c6f1f7 = 2.0 * c_th4 * c_th7 + 2.0 * s_th4 * s_th7;
-            let t_6721eb = 2.0 * c_th7 * c_th1 + 2.0 * s_th7 * s_th1;
-            let t_e6039d = 2.0 * c_th5 * c_th7 + 2.0 * s_th7 * s_th5;
-            let t_535149 = 2.0 * s_th7 * s_th2 + 2.0 * c_th7 * c_th2;
-            let t_a961be = 2.0 * c_th3 * c_th7 + 2.0 * s_th7 * s_th3;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_b727e2 = d
-                * m
-                * (2.0 * s_th7
-                    - (t_433ec2 * t_3de74c
-                        + t_3e238c * t_aaaa3a
-                        + t_832d87 * t_c6f1f7
-                        + s_th1 * t_6721eb
-                        + t_e6039d * t_ec624a
-                        + (s_th2 - s_th1 * t_dc7f48) * t_535149
-                        + t_f4c69f * t_a961be))
-                - t_5a72ba * t_261e74 * inv_d;
-            let t_39dc12 = 6.0 * c_th3 * c_th2 + 6.0 * s_th2 * s_th3;
-            let t_81a03a = 5.0 * s_th4 * s_th3 + 5.0 * c_th3 * c_th4;
-            let t_883857 = 4.0 * c_th5 * c_th3 + 4.0 * s_th3 * s_th5;
-            let t_f05130 = 3.0 * c_th3 * c_th6 + 3.0 * s_th6 * s_th3;
-            let t_19379c = 6.0 * c_th3 * c_th1 + 6.0 * s_th1 * s_th3;
-            let t_847670 = j + 6.0 * m * (d * d);
-            let t_53c99c = d
-                * m
-                * (6.0 * s_th3
-                    - (t_a961be * t_261e74
-                        + (s_th2 - s_th1 * t_dc7f48) * t_39dc12
-                        + t_832d87 * t_81a03a
-                        + t_883857 * t_ec624a
-                        + t_aaaa3a * t_f05130
-                        + s_th1 * t_19379c
-                        + t_e690ea * t_433ec2))
-                - t_f4c69f * t_847670 * inv_d;
-            let t_661921 = 3.0 * c_th6 * c_th1 + 3.0 * s_th6 * s_th1;
-            let t_8a9171 = 3.0 * s_th4 * s_th6 + 3.0 * c_th4 * c_th6;
-            let t_4d9268 = 3.0 * c_th5 * c_th6 + 3.0 * s_th6 * s_th5;
-            let t_5fa91f = 3.0 * s_th6 * s_th2 + 3.0 * c_th6 * c_th2;
-            let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_983f0a = d
-                * m
-                * (3.0 * s_th6
-                    - (s_th1 * t_661921
-                        + t_832d87 * t_8a9171
-                        + t_3e238c * t_261e74
-                        + t_433ec2 * t_bd4f97
-                        + t_f4c69f * t_f05130
-                        + t_4d9268 * t_ec624a
-                        + (s_th2 - s_th1 * t_dc7f48) * t_5fa91f))
-                - t_7dea4c * t_aaaa3a * inv_d;
-            let t_b74f53 = 5.0 * c_th4 * c_th2 + 5.0 * s_th4 * s_th2;
+            let (s_th5, c_th5) = th5.sin_cos();
             let t_34369f = 4.0 * s_th2 * s_th5 + 4.0 * c_th5 * c_th2;
-            let t_9ec3ad = 7.0 * c_th2 * c_th1 + 7.0 * s_th2 * s_th1;
-            let t_49ee1d = j + 7.0 * m * (d * d);
-            let t_6a7d1c = d
-                * m
-                * (7.0 * s_th2
-                    - (t_261e74 * t_535149
-                        + t_f4c69f * t_39dc12
-                        + t_076b3e * t_433ec2
-                        + t_832d87 * t_b74f53
-                        + t_34369f * t_ec624a
-                        + t_5fa91f * t_aaaa3a
-                        + s_th1 * t_9ec3ad))
-                - (s_th2 - s_th1 * t_dc7f48) * t_49ee1d * inv_d;
-            let t_684649 = j + 4.0 * m * (d * d);
-            let t_1d81d1 = 4.0 * s_th4 * s_th5 + 4.0 * c_th5 * c_th4;
+            let (s_th8, c_th8) = th8.sin_cos();
+            let t_91fd49 = c_th8 * c_th5 + s_th5 * s_th8;
+            let (s_th3, c_th3) = th3.sin_cos();
+            let t_883857 = 4.0 * c_th5 * c_th3 + 4.0 * s_th3 * s_th5;
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_5befca = 4.0 * c_th5 * c_th1 + 4.0 * s_th1 * s_th5;
-            let t_45b052 = d
-                * m
-                * (4.0 * s_th5
-                    - (t_433ec2 * t_91fd49
-                        + t_832d87 * t_1d81d1
-                        + (s_th2 - s_th1 * t_dc7f48) * t_34369f
-                        + s_th1 * t_5befca
-                        + t_e6039d * t_261e74
-                        + t_aaaa3a * t_4d9268
-                        + t_f4c69f * t_883857))
-                - t_684649 * t_ec624a * inv_d;
-            let t_b9a110 = j + 8.0 * m * (d * d);
-            let t_344702 = 5.0 * s_th4 * s_th1 + 5.0 * c_th4 * c_th1;
-            let t_48fae0 = d
-                * m
-                * (8.0 * s_th1
-                    - (t_6721eb * t_261e74
-                        + t_910e2a * t_433ec2
-                        + t_5befca * t_ec624a
-                        + t_f4c69f * t_19379c
-                        + t_661921 * t_aaaa3a
-                        + t_344702 * t_832d87
-                        + (s_th2 - s_th1 * t_dc7f48) * t_9ec3ad))
-                - s_th1 * t_b9a110 * inv_d;
-            let t_b966cf = j + 5.0 * m * (d * d);
-            let t_82bded = d
-                * m
-                * (5.0 * s_th4
-                    - (t_f4c69f * t_81a03a
-                        + t_db5f6c * t_433ec2
-                        + t_8a9171 * t_aaaa3a
-                        + s_th1 * t_344702
-                        + (s_th2 - s_th1 * t_dc7f48) * t_b74f53
-                        + t_c6f1f7 * t_261e74
-                        + t_1d81d1 * t_ec624a))
-                - t_832d87 * t_b966cf * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_6571d0 = d * m * t_433ec2 - t_6154fb * t_433ec2 * inv_d;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_b27d10 = c_th1 * t_3429d4
-                - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
-            let t_d68f2a = c_th1 * t_ac7e29
-                - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
-                    + c_th5
-                    + t_562c22 * t_b27d10
-                    + t_655514 * t_b87bdb);
-            let t_3cdb25 = c_th1 * t_31fe0b
-                - (c_th6
-                    + t_655514 * t_a3b301
-                    + t_dae04c * t_d68f2a
-                    + t_fc006d * (c_th1 * t_dc7f48 - c_th2)
-                    + t_b27d10 * t_0dcd68);
-            let t_bc3f35 = c_th1 * t_fa5ef2
-                - (t_655514 * t_cb0e32
-                    + t_3cdb25 * t_00adb0
-                    + c_th7
-                    + t_b27d10 * t_a001cc
-                    + t_96953f * t_d68f2a
-                    + t_70bf3d * (c_th1 * t_dc7f48 - c_th2));
-            let t_5b535e = c_th1 * t_910e2a
-                - (t_3cdb25 * t_bd4f97
-                    + t_3de74c * t_bc3f35
-                    + t_655514 * t_e690ea
-                    + t_91fd49 * t_d68f2a
-                    + c_th8
-                    + t_b27d10 * t_db5f6c
-                    + t_076b3e * (c_th1 * t_dc7f48 - c_th2));
-            let t_314046 = 8.0 * s_th1 * c_th1;
-            let t_c40034 = d
-                * m
-                * (c_th1 * t_5befca
-                    - (t_b27d10 * t_1d81d1
-                        + t_34369f * (c_th1 * t_dc7f48 - c_th2)
-                        + t_3cdb25 * t_4d9268
-                        + t_5b535e * t_91fd49
-                        + 4.0 * c_th5
-                        + t_e6039d * t_bc3f35
-                        + t_655514 * t_883857))
-                - t_684649 * t_d68f2a * inv_d;
-            let t_8b694c = c_th1 * t_b9a110 * inv_d
-                + d * m
-                    * -(t_5befca * t_d68f2a
-                        + t_6721eb * t_bc3f35
-                        + 8.0 * c_th1
-                        + (c_th1 * t_dc7f48 - c_th2) * t_9ec3ad
-                        + t_3cdb25 * t_661921
-                        + t_655514 * t_19379c
-                        + t_910e2a * t_5b535e
-                        + t_b27d10 * t_344702);
-            let t_a20c76 = d
-                * m
-                * (c_th1 * t_661921
-                    - (3.0 * c_th6
-                        + t_b27d10 * t_8a9171
-                        + t_5b535e * t_bd4f97
-                        + t_5fa91f * (c_th1 * t_dc7f48 - c_th2)
-                        + t_3e238c * t_bc3f35
-                        + t_655514 * t_f05130
-                        + t_4d9268 * t_d68f2a))
-                - t_3cdb25 * t_7dea4c * inv_d;
-            let t_cd3d0b = d
-                * m
-                * (c_th1 * t_6721eb
-                    - (t_3de74c * t_5b535e
-                        + t_655514 * t_a961be
-                        + (c_th1 * t_dc7f48 - c_th2) * t_535149
-                        + t_b27d10 * t_c6f1f7
-                        + t_3cdb25 * t_3e238c
-                        + t_e6039d * t_d68f2a
-                        + 2.0 * c_th7))
-                - t_5a72ba * t_bc3f35 * inv_d;
-            let t_9c1391 = d
-                * m
-                * (c_th1 * t_19379c
-                    - (t_3cdb25 * t_f05130
-                        + t_883857 * t_d68f2a
-                        + t_a961be * t_bc3f35
-                        + (c_th1 * t_dc7f48 - c_th2) * t_39dc12
-                        + t_b27d10 * t_81a03a
-                        + t_e690ea * t_5b535e
-                        + 6.0 * c_th3))
-                - t_655514 * t_847670 * inv_d;
-            let t_559690 = d
-                * m
-                * (c_th1 * t_344702
-                    - ((c_th1 * t_dc7f48 - c_th2) * t_b74f53
-                        + 5.0 * c_th4
-                        + t_3cdb25 * t_8a9171
-                        + t_1d81d1 * t_d68f2a
-                        + t_655514 * t_81a03a
-                        + t_db5f6c * t_5b535e
-                        + t_c6f1f7 * t_bc3f35))
-                - t_b27d10 * t_b966cf * inv_d;
-            let t_3677c6 = d
-                * m
-                * (c_th1 * t_9ec3ad
-                    - (7.0 * c_th2
-                        + t_b27d10 * t_b74f53
-                        + t_535149 * t_bc3f35
-                        + t_655514 * t_39dc12
-                        + t_076b3e * t_5b535e
-                        + t_34369f * t_d68f2a
-                        + t_3cdb25 * t_5fa91f))
-                - t_49ee1d * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_9d25b5 = d * m * t_5b535e - t_6154fb * t_5b535e * inv_d;
-            let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        -(t_b727e2 * t_261e74
-                            + t_f4c69f * t_53c99c
-                            + t_983f0a * t_aaaa3a
-                            + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
-                            + t_45b052 * t_ec624a
-                            + s_th1 * t_48fae0
-                            + t_832d87 * t_82bded
-                            + t_433ec2 * t_6571d0)
-                            * inv_d
-                            + m * (9.0
-                                - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                    + 5.0 * s_th4 * t_832d87
-                                    + 2.0 * s_th7 * t_261e74
-                                    + 3.0 * s_th6 * t_aaaa3a
-                                    + 4.0 * s_th5 * t_ec624a
-                                    + s_th8 * t_433ec2
-                                    + 8.0 * (s_th1 * s_th1)
-                                    + 6.0 * s_th3 * t_f4c69f)),
-                        m * (t_314046
-                            - (s_th8 * t_5b535e
-                                + 5.0 * s_th4 * t_b27d10
-                                + 2.0 * s_th7 * t_bc3f35
-                                + 7.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                + 6.0 * s_th3 * t_655514
-                                + 4.0 * s_th5 * t_d68f2a
-                                + 3.0 * s_th6 * t_3cdb25))
-                            + -(t_c40034 * t_ec624a
-                                + s_th1 * t_8b694c
-                                + t_aaaa3a * t_a20c76
-                                + t_cd3d0b * t_261e74
-                                + t_9c1391 * t_f4c69f
-                                + t_832d87 * t_559690
-                                + (s_th2 - s_th1 * t_dc7f48) * t_3677c6
-                                + t_433ec2 * t_9d25b5)
-                                * inv_d,
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        (c_th1 * t_48fae0
-                            - (t_3cdb25 * t_983f0a
-                                + t_655514 * t_53c99c
-                                + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
-                                + t_45b052 * t_d68f2a
-                                + t_b27d10 * t_82bded
-                                + t_6571d0 * t_5b535e
-                                + t_b727e2 * t_bc3f35))
-                            * inv_d
-                            + m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                + 6.0 * c_th3 * t_f4c69f
-                                + t_314046
-                                + 4.0 * c_th5 * t_ec624a
-                                + 5.0 * c_th4 * t_832d87
-                                + c_th8 * t_433ec2
-                                + 2.0 * c_th7 * t_261e74
-                                + 3.0 * c_th6 * t_aaaa3a),
-                        m * (9.0
-                            + 6.0 * c_th3 * t_655514
-                            + 3.0 * c_th6 * t_3cdb25
-                            + 2.0 * c_th7 * t_bc3f35
-                            + 7.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + 5.0 * c_th4 * t_b27d10
-                            + 4.0 * c_th5 * t_d68f2a
-                            + c_th8 * t_5b535e
-                            - 8.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_8b694c
-                                - (t_5b535e * t_9d25b5
-                                    + t_655514 * t_9c1391
-                                    + t_cd3d0b * t_bc3f35
-                                    + t_c40034 * t_d68f2a
-                                    + t_b27d10 * t_559690
-                                    + t_3cdb25 * t_a20c76
-                                    + (c_th1 * t_dc7f48 - c_th2) * t_3677c6))
-                                * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x + -(s_th1 * s_th1
-                        + s_th8 * t_433ec2
-                        + s_th6 * t_aaaa3a
-                        + s_th7 * t_261e74
-                        + s_th3 * t_f4c69f
-                        + s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                        + s_th4 * t_832d87
-                        + s_th5 * t_ec624a)
-                        * inv_d,
-                    y + (s_th1 * c_th1
-                        - (s_th8 * t_5b535e
-                            + s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + s_th6 * t_3cdb25
-                            + s_th4 * t_b27d10
-                            + s_th3 * t_655514
-                            + s_th7 * t_bc3f35
-                            + s_th5 * t_d68f2a))
-                        * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-
-            let t_31657e = -(grad[0] * t_261e74 + grad[1] * t_bc3f35);
-            let t_08a7f4 = -(grad[0] * t_f4c69f + grad[1] * t_655514);
-            let t_7bceb5 = -(grad[1] * t_3cdb25 + grad[0] * t_aaaa3a);
-            let t_7b3b23 = -(grad[1] * t_b27d10 + grad[0] * t_832d87);
-            let t_5d5ff5 =
-                -(grad[1] * (c_th1 * t_dc7f48 - c_th2) + grad[0] * (s_th2 - s_th1 * t_dc7f48));
-            let t_6fec3a = -(grad[0] * t_ec624a + grad[1] * t_d68f2a);
-            let t_edcfc1 = -(grad[0] * t_433ec2 + grad[1] * t_5b535e);
-            let t_4b9c91 = grad[1] * c_th1 - grad[0] * s_th1;
-            let t_80eaf9 = 2.0 * s_th7 * t_31657e
-                + 6.0 * s_th3 * t_08a7f4
-                + 3.0 * s_th6 * t_7bceb5
-                + 5.0 * s_th4 * t_7b3b23
-                + 9.0 * grad[0]
-                + 7.0 * s_th2 * t_5d5ff5
-                + 4.0 * s_th5 * t_6fec3a
-                + s_th8 * t_edcfc1
-                + 8.0 * s_th1 * t_4b9c91;
-            let t_9e5c72 = 9.0 * grad[1]
-                - (7.0 * c_th2 * t_5d5ff5
-                    + 5.0 * c_th4 * t_7b3b23
-                    + 6.0 * c_th3 * t_08a7f4
-                    + 4.0 * c_th5 * t_6fec3a
-                    + c_th8 * t_edcfc1
-                    + 3.0 * c_th6 * t_7bceb5
-                    + 8.0 * c_th1 * t_4b9c91
-                    + 2.0 * c_th7 * t_31657e);
-            let t_f544cd = d
-                * m
-                * (7.0 * grad[0] * s_th2
-                    + t_7bceb5 * t_5fa91f
-                    + t_9ec3ad * t_4b9c91
-                    + t_08a7f4 * t_39dc12
-                    + t_076b3e * t_edcfc1
-                    + t_34369f * t_6fec3a
-                    + t_31657e * t_535149
-                    + t_7b3b23 * t_b74f53
-                    - 7.0 * grad[1] * c_th2)
-                + t_5d5ff5 * t_49ee1d * inv_d;
-            let t_081026 = d
-                * m
-                * (t_bd4f97 * t_edcfc1
-                    + 3.0 * grad[0] * s_th6
-                    + t_6fec3a * t_4d9268
-                    + t_31657e * t_3e238c
-                    + t_7b3b23 * t_8a9171
-                    + t_5d5ff5 * t_5fa91f
-                    + t_661921 * t_4b9c91
-                    + t_08a7f4 * t_f05130
-                    - 3.0 * grad[1] * c_th6)
-                + t_7bceb5 * t_7dea4c * inv_d;
-            let t_24a9d5 = d
-                * m
-                * (t_31657e * t_6721eb
-                    + t_910e2a * t_edcfc1
-                    + t_344702 * t_7b3b23
-                    + t_08a7f4 * t_19379c
-                    + t_7bceb5 * t_661921
-                    + t_6fec3a * t_5befca
-                    + 8.0 * grad[0] * s_th1
-                    + t_5d5ff5 * t_9ec3ad
-                    - 8.0 * grad[1] * c_th1)
-                + t_4b9c91 * t_b9a110 * inv_d;
-            let t_a77ac1 = t_684649 * t_6fec3a * inv_d
-                + d * m
-                    * (4.0 * grad[0] * s_th5
-                        + t_31657e * t_e6039d
-                        + t_7bceb5 * t_4d9268
-                        + t_883857 * t_08a7f4
-                        + t_7b3b23 * t_1d81d1
-                        + t_91fd49 * t_edcfc1
-                        + t_5befca * t_4b9c91
-                        + t_5d5ff5 * t_34369f
-                        - 4.0 * grad[1] * c_th5);
-            let t_793329 = d
-                * m
-                * (t_344702 * t_4b9c91
-                    + 5.0 * grad[0] * s_th4
-                    + t_6fec3a * t_1d81d1
-                    + t_db5f6c * t_edcfc1
-                    + t_81a03a * t_08a7f4
-                    + t_31657e * t_c6f1f7
-                    + t_5d5ff5 * t_b74f53
-                    + t_7bceb5 * t_8a9171
-                    - 5.0 * grad[1] * c_th4)
-                + t_7b3b23 * t_b966cf * inv_d;
-            let t_4f2dde = d
-                * m
-                * (t_e6039d * t_6fec3a
-                    + t_6721eb * t_4b9c91
-                    + t_5d5ff5 * t_535149
-                    + 2.0 * grad[0] * s_th7
-                    + t_c6f1f7 * t_7b3b23
-                    + t_3de74c * t_edcfc1
-                    + t_7bceb5 * t_3e238c
-                    + t_a961be * t_08a7f4
-                    - 2.0 * grad[1] * c_th7)
-                + t_5a72ba * t_31657e * inv_d;
-            let t_78adfa = t_6154fb * t_edcfc1 * inv_d
-                + d * m
-                    * (t_db5f6c * t_7b3b23
-                        + t_910e2a * t_4b9c91
-                        + t_e690ea * t_08a7f4
-                        + t_6fec3a * t_91fd49
-                        + t_7bceb5 * t_bd4f97
-                        + t_31657e * t_3de74c
-                        + t_5d5ff5 * t_076b3e
-                        + grad[0] * s_th8
-                        - grad[1] * c_th8);
-            let t_07ddf7 = d
-                * m
-                * (t_7bceb5 * t_f05130
-                    + 6.0 * grad[0] * s_th3
-                    + t_81a03a * t_7b3b23
-                    + t_883857 * t_6fec3a
-                    + t_5d5ff5 * t_39dc12
-                    + t_31657e * t_a961be
-                    + t_e690ea * t_edcfc1
-                    + t_4b9c91 * t_19379c
-                    - 6.0 * grad[1] * c_th3)
-                + t_08a7f4 * t_847670 * inv_d;
+            let (s_th7, c_th7) = th7.sin_cos();
+            let t_e6039d = 2.0 * c_th5 * c_th7 + 2.0 * s_th7 * s_th5;
+            let (s_th4, c_th4) = th4.sin_cos();
+            let t_1d81d1 = 4.0 * s_th4 * s_th5 + 4.0 * c_th5 * c_th4;
+            let (s_th6, c_th6) = th6.sin_cos();
+            let t_4d9268 = 3.0 * c_th5 * c_th6 + 3.0 * s_th6 * s_th5;
+            let t_684649 = j + 4.0 * m * (d * d);
             let t_33e654 = m
                 * (d * d
                     * (dth2 * t_34369f
@@ -11438,6 +10941,13 @@ pub mod ntrailer8 {
                         + dth6 * t_4d9268)
                     + d * (4.0 * dx * s_th5 - 4.0 * dy * c_th5))
                 + dth5 * t_684649;
+            let t_bd4f97 = s_th6 * s_th8 + c_th8 * c_th6;
+            let t_db5f6c = c_th8 * c_th4 + s_th4 * s_th8;
+            let t_910e2a = s_th1 * s_th8 + c_th8 * c_th1;
+            let t_e690ea = c_th8 * c_th3 + s_th3 * s_th8;
+            let t_076b3e = c_th8 * c_th2 + s_th2 * s_th8;
+            let t_3de74c = c_th8 * c_th7 + s_th7 * s_th8;
+            let t_6154fb = j + m * (d * d);
             let t_d5570b = m
                 * (d * d
                     * (dth5 * t_91fd49
@@ -11449,6 +10959,12 @@ pub mod ntrailer8 {
                         + dth7 * t_3de74c)
                     + d * (dx * s_th8 - dy * c_th8))
                 + dth8 * t_6154fb;
+            let t_b9a110 = j + 8.0 * m * (d * d);
+            let t_6721eb = 2.0 * c_th7 * c_th1 + 2.0 * s_th7 * s_th1;
+            let t_19379c = 6.0 * c_th3 * c_th1 + 6.0 * s_th1 * s_th3;
+            let t_661921 = 3.0 * c_th6 * c_th1 + 3.0 * s_th6 * s_th1;
+            let t_9ec3ad = 7.0 * c_th2 * c_th1 + 7.0 * s_th2 * s_th1;
+            let t_344702 = 5.0 * s_th4 * s_th1 + 5.0 * c_th4 * c_th1;
             let t_3772b2 = dth1 * t_b9a110
                 + m * (d
                     * d
@@ -11460,6 +10976,11 @@ pub mod ntrailer8 {
                         + dth8 * t_910e2a
                         + dth4 * t_344702)
                     + d * (8.0 * dx * s_th1 - 8.0 * dy * c_th1));
+            let t_8a9171 = 3.0 * s_th4 * s_th6 + 3.0 * c_th4 * c_th6;
+            let t_3e238c = 2.0 * s_th6 * s_th7 + 2.0 * c_th6 * c_th7;
+            let t_5fa91f = 3.0 * s_th6 * s_th2 + 3.0 * c_th6 * c_th2;
+            let t_f05130 = 3.0 * c_th3 * c_th6 + 3.0 * s_th6 * s_th3;
+            let t_7dea4c = j + 3.0 * m * (d * d);
             let t_97b681 = m
                 * (d * (3.0 * dx * s_th6 - 3.0 * dy * c_th6)
                     + d * d
@@ -11471,6 +10992,10 @@ pub mod ntrailer8 {
                             + dth2 * t_5fa91f
                             + dth3 * t_f05130))
                 + dth6 * t_7dea4c;
+            let t_39dc12 = 6.0 * c_th3 * c_th2 + 6.0 * s_th2 * s_th3;
+            let t_a961be = 2.0 * c_th3 * c_th7 + 2.0 * s_th7 * s_th3;
+            let t_81a03a = 5.0 * s_th4 * s_th3 + 5.0 * c_th3 * c_th4;
+            let t_847670 = j + 6.0 * m * (d * d);
             let t_415d0e = m
                 * (d * (6.0 * dx * s_th3 - 6.0 * dy * c_th3)
                     + d * d
@@ -11501,6 +11026,9 @@ pub mod ntrailer8 {
                     + dth8 * s_th8
                     + 3.0 * dth6 * s_th6)
                 + 9.0 * dx;
+            let t_535149 = 2.0 * s_th7 * s_th2 + 2.0 * c_th7 * c_th2;
+            let t_b74f53 = 5.0 * c_th4 * c_th2 + 5.0 * s_th4 * s_th2;
+            let t_49ee1d = j + 7.0 * m * (d * d);
             let t_681205 = m
                 * (d * d
                     * (dth7 * t_535149
@@ -11512,6 +11040,8 @@ pub mod ntrailer8 {
                         + dth1 * t_9ec3ad)
                     + d * (7.0 * dx * s_th2 - 7.0 * dy * c_th2))
                 + dth2 * t_49ee1d;
+            let t_c6f1f7 = 2.0 * c_th4 * c_th7 + 2.0 * s_th4 * s_th7;
+            let t_b966cf = j + 5.0 * m * (d * d);
             let t_43f6ce = m
                 * (d * (5.0 * dx * s_th4 - 5.0 * dy * c_th4)
                     + d * d
@@ -11523,6 +11053,7 @@ pub mod ntrailer8 {
                             + dth8 * t_db5f6c
                             + dth1 * t_344702))
                 + dth4 * t_b966cf;
+            let t_5a72ba = j + 2.0 * m * (d * d);
             let t_399bcc = dth7 * t_5a72ba
                 + m * (d * (2.0 * dx * s_th7 - 2.0 * dy * c_th7)
                     + d * d
@@ -11533,28 +11064,30 @@ pub mod ntrailer8 {
                             + dth4 * t_c6f1f7
                             + dth8 * t_3de74c
                             + dth5 * t_e6039d));
-            let w = w_alpha
-                * (grad[2] * j * dth0
-                    + m * (dx * t_80eaf9 + dy * t_9e5c72)
-                    + dth2 * t_f544cd
-                    + dth6 * t_081026
-                    + dth1 * t_24a9d5
-                    + dth5 * t_a77ac1
-                    + dth4 * t_793329
-                    + dth7 * t_4f2dde
-                    + dth8 * t_78adfa
-                    + dth3 * t_07ddf7)
-                + w_beta
-                    * (z_dth5 * t_33e654
-                        + z_dth8 * t_d5570b
-                        + z_dth1 * t_3772b2
-                        + z_dth6 * t_97b681
-                        + z_dth3 * t_415d0e
-                        + m * (z_dy * t_09958d + z_dx * t_1a805b)
-                        + z_dth2 * t_681205
-                        + z_dth4 * t_43f6ce
-                        + j * dth0 * z_dth0
-                        + z_dth7 * t_399bcc)
+            let c_th0 = th0.cos();
+            let w = w_beta
+                * (z_dth5 * t_33e654
+                    + z_dth8 * t_d5570b
+                    + z_dth1 * t_3772b2
+                    + z_dth6 * t_97b681
+                    + z_dth3 * t_415d0e
+                    + m * (z_dy * t_09958d + z_dx * t_1a805b)
+                    + z_dth2 * t_681205
+                    + z_dth4 * t_43f6ce
+                    + j * dth0 * z_dth0
+                    + z_dth7 * t_399bcc)
+                + w_alpha
+                    * (p_dstar_d_v[7] * dth5
+                        + p_dstar_d_v[0] * dx
+                        + p_dstar_d_v[8] * dth6
+                        + p_dstar_d_v[9] * dth7
+                        + p_dstar_d_v[10] * dth8
+                        + p_dstar_d_v[3] * dth1
+                        + p_dstar_d_v[2] * dth0
+                        + p_dstar_d_v[1] * dy
+                        + p_dstar_d_v[6] * dth4
+                        + p_dstar_d_v[5] * dth3
+                        + p_dstar_d_v[4] * dth2)
                 + 0.5
                     * w_gamma
                     * (j * (z_dth0 * z_dth0)
@@ -11684,16 +11217,17 @@ pub mod ntrailer8 {
                         + dth6 * t_97b681
                         + dth3 * t_415d0e)
                 + w_sigma
-                    * (z_dth3 * t_07ddf7
-                        + z_dth4 * t_793329
-                        + z_dth8 * t_78adfa
-                        + z_dth7 * t_4f2dde
-                        + m * (z_dx * t_80eaf9 + z_dy * t_9e5c72)
-                        + z_dth6 * t_081026
-                        + grad[2] * j * z_dth0
-                        + z_dth5 * t_a77ac1
-                        + z_dth1 * t_24a9d5
-                        + z_dth2 * t_f544cd);
+                    * (p_dstar_d_v[8] * z_dth6
+                        + p_dstar_d_v[4] * z_dth2
+                        + p_dstar_d_v[2] * z_dth0
+                        + p_dstar_d_v[0] * z_dx
+                        + p_dstar_d_v[1] * z_dy
+                        + p_dstar_d_v[7] * z_dth5
+                        + p_dstar_d_v[9] * z_dth7
+                        + p_dstar_d_v[10] * z_dth8
+                        + p_dstar_d_v[5] * z_dth3
+                        + p_dstar_d_v[3] * z_dth1
+                        + p_dstar_d_v[6] * z_dth4);
             finite("lyapunov", &[&[w]])?;
             Ok(w)
         }
@@ -11702,7 +11236,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 2280 add, 3808 mul, 41 div, 18 trig (6612); 2 LU factorisation(s) and 4 solve(s), 7039 flops.
+        /// Cost: 1305 add, 2432 mul, 18 trig (4097); 1 LU factorisation(s) and 2 solve(s), 6933 flops; calls `rhs` (4528 flops).
         ///
         /// # Errors
         ///
@@ -11751,1689 +11285,122 @@ pub mod ntrailer8 {
             let m = self.m;
             let j = self.j;
             let kp = self.kp;
-            let kd = self.kd;
-            let ki = self.ki;
-            let d_dx = self.disturbance[0];
-            let d_dy = self.disturbance[1];
-            let d_dth0 = self.disturbance[2];
-            let d_dth1 = self.disturbance[3];
-            let d_dth2 = self.disturbance[4];
-            let d_dth3 = self.disturbance[5];
-            let d_dth4 = self.disturbance[6];
-            let d_dth5 = self.disturbance[7];
-            let d_dth6 = self.disturbance[8];
-            let d_dth7 = self.disturbance[9];
-            let d_dth8 = self.disturbance[10];
             let w_alpha = c.alpha;
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
-            let inv_d = 1.0 / d;
 
-            let (s_th8, c_th8) = th8.sin_cos();
-            let (s_th5, c_th5) = th5.sin_cos();
-            let t_91fd49 = c_th8 * c_th5 + s_th5 * s_th8;
+            // The closed loop `(v̇, ż)`: the `rhs` block.
+            let (v_dot, z_dot) = self.rhs(q, v, z)?;
             let (s_th1, c_th1) = th1.sin_cos();
-            let (s_th2, c_th2) = th2.sin_cos();
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
-            let (s_th3, c_th3) = th3.sin_cos();
-            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
-            let (s_th4, c_th4) = th4.sin_cos();
-            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
-            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
-            let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
-            let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
-            let t_832d87 = s_th4
-                - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
-            let t_ec624a = s_th5
-                - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
-                    + t_b87bdb * t_f4c69f
-                    + s_th1 * t_ac7e29
-                    + t_562c22 * t_832d87);
-            let t_910e2a = s_th1 * s_th8 + c_th8 * c_th1;
-            let t_e690ea = c_th8 * c_th3 + s_th3 * s_th8;
-            let t_076b3e = c_th8 * c_th2 + s_th2 * s_th8;
-            let t_db5f6c = c_th8 * c_th4 + s_th4 * s_th8;
-            let (s_th7, c_th7) = th7.sin_cos();
-            let t_3de74c = c_th8 * c_th7 + s_th7 * s_th8;
-            let t_fa5ef2 = c_th7 * c_th1 + s_th7 * s_th1;
-            let t_cb0e32 = s_th7 * s_th3 + c_th3 * c_th7;
-            let t_96953f = s_th7 * s_th5 + c_th5 * c_th7;
-            let (s_th6, c_th6) = th6.sin_cos();
-            let t_00adb0 = c_th6 * c_th7 + s_th6 * s_th7;
-            let t_0dcd68 = s_th4 * s_th6 + c_th4 * c_th6;
-            let t_dae04c = s_th6 * s_th5 + c_th5 * c_th6;
-            let t_31fe0b = s_th6 * s_th1 + c_th6 * c_th1;
-            let t_fc006d = s_th6 * s_th2 + c_th6 * c_th2;
-            let t_a3b301 = s_th6 * s_th3 + c_th3 * c_th6;
-            let t_aaaa3a = s_th6
-                - (t_832d87 * t_0dcd68
-                    + t_dae04c * t_ec624a
-                    + s_th1 * t_31fe0b
-                    + (s_th2 - s_th1 * t_dc7f48) * t_fc006d
-                    + t_f4c69f * t_a3b301);
-            let t_a001cc = c_th4 * c_th7 + s_th4 * s_th7;
-            let t_70bf3d = s_th7 * s_th2 + c_th7 * c_th2;
-            let t_261e74 = s_th7
-                - (s_th1 * t_fa5ef2
-                    + t_f4c69f * t_cb0e32
-                    + t_96953f * t_ec624a
-                    + t_00adb0 * t_aaaa3a
-                    + t_832d87 * t_a001cc
-                    + (s_th2 - s_th1 * t_dc7f48) * t_70bf3d);
-            let t_bd4f97 = s_th6 * s_th8 + c_th8 * c_th6;
-            let t_433ec2 = s_th8
-                - (t_91fd49 * t_ec624a
-                    + s_th1 * t_910e2a
-                    + t_e690ea * t_f4c69f
-                    + (s_th2 - s_th1 * t_dc7f48) * t_076b3e
-                    + t_db5f6c * t_832d87
-                    + t_3de74c * t_261e74
-                    + t_aaaa3a * t_bd4f97);
-            let t_3e238c = 2.0 * s_th6 * s_th7 + 2.0 * c_th6 * c_th7;
-            let t_c6f1f7 = 2.0 * c_th4 * c_th7 + 2.0 * s_th4 * s_th7;
-            let t_6721eb = 2.0 * c_th7 * c_th1 + 2.0 * s_th7 * s_th1;
-            let t_e6039d = 2.0 * c_th5 * c_th7 + 2.0 * s_th7 * s_th5;
-            let t_535149 = 2.0 * s_th7 * s_th2 + 2.0 * c_th7 * c_th2;
-            let t_a961be = 2.0 * c_th3 * c_th7 + 2.0 * s_th7 * s_th3;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_b727e2 = d
-                * m
-                * (2.0 * s_th7
-                    - (t_433ec2 * t_3de74c
-                        + t_3e238c * t_aaaa3a
-                        + t_832d87 * t_c6f1f7
-                        + s_th1 * t_6721eb
-                        + t_e6039d * t_ec624a
-                        + (s_th2 - s_th1 * t_dc7f48) * t_535149
-                        + t_f4c69f * t_a961be))
-                - t_5a72ba * t_261e74 * inv_d;
-            let t_39dc12 = 6.0 * c_th3 * c_th2 + 6.0 * s_th2 * s_th3;
-            let t_81a03a = 5.0 * s_th4 * s_th3 + 5.0 * c_th3 * c_th4;
-            let t_883857 = 4.0 * c_th5 * c_th3 + 4.0 * s_th3 * s_th5;
-            let t_f05130 = 3.0 * c_th3 * c_th6 + 3.0 * s_th6 * s_th3;
-            let t_19379c = 6.0 * c_th3 * c_th1 + 6.0 * s_th1 * s_th3;
-            let t_847670 = j + 6.0 * m * (d * d);
-            let t_53c99c = d
-                * m
-                * (6.0 * s_th3
-                    - (t_a961be * t_261e74
-                        + (s_th2 - s_th1 * t_dc7f48) * t_39dc12
-                        + t_832d87 * t_81a03a
-                        + t_883857 * t_ec624a
-                        + t_aaaa3a * t_f05130
-                        + s_th1 * t_19379c
-                        + t_e690ea * t_433ec2))
-                - t_f4c69f * t_847670 * inv_d;
-            let t_661921 = 3.0 * c_th6 * c_th1 + 3.0 * s_th6 * s_th1;
-            let t_8a9171 = 3.0 * s_th4 * s_th6 + 3.0 * c_th4 * c_th6;
-            let t_4d9268 = 3.0 * c_th5 * c_th6 + 3.0 * s_th6 * s_th5;
-            let t_5fa91f = 3.0 * s_th6 * s_th2 + 3.0 * c_th6 * c_th2;
-            let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_983f0a = d
-                * m
-                * (3.0 * s_th6
-                    - (s_th1 * t_661921
-                        + t_832d87 * t_8a9171
-                        + t_3e238c * t_261e74
-                        + t_433ec2 * t_bd4f97
-                        + t_f4c69f * t_f05130
-                        + t_4d9268 * t_ec624a
-                        + (s_th2 - s_th1 * t_dc7f48) * t_5fa91f))
-                - t_7dea4c * t_aaaa3a * inv_d;
-            let t_b74f53 = 5.0 * c_th4 * c_th2 + 5.0 * s_th4 * s_th2;
-            let t_34369f = 4.0 * s_th2 * s_th5 + 4.0 * c_th5 * c_th2;
-            let t_9ec3ad = 7.0 * c_th2 * c_th1 + 7.0 * s_th2 * s_th1;
-            let t_49ee1d = j + 7.0 * m * (d * d);
-            let t_6a7d1c = d
-                * m
-                * (7.0 * s_th2
-                    - (t_261e74 * t_535149
-                        + t_f4c69f * t_39dc12
-                        + t_076b3e * t_433ec2
-                        + t_832d87 * t_b74f53
-                        + t_34369f * t_ec624a
-                        + t_5fa91f * t_aaaa3a
-                        + s_th1 * t_9ec3ad))
-                - (s_th2 - s_th1 * t_dc7f48) * t_49ee1d * inv_d;
-            let t_684649 = j + 4.0 * m * (d * d);
-            let t_1d81d1 = 4.0 * s_th4 * s_th5 + 4.0 * c_th5 * c_th4;
-            let t_5befca = 4.0 * c_th5 * c_th1 + 4.0 * s_th1 * s_th5;
-            let t_45b052 = d
-                * m
-                * (4.0 * s_th5
-                    - (t_433ec2 * t_91fd49
-                        + t_832d87 * t_1d81d1
-                        + (s_th2 - s_th1 * t_dc7f48) * t_34369f
-                        + s_th1 * t_5befca
-                        + t_e6039d * t_261e74
-                        + t_aaaa3a * t_4d9268
-                        + t_f4c69f * t_883857))
-                - t_684649 * t_ec624a * inv_d;
-            let t_b9a110 = j + 8.0 * m * (d * d);
-            let t_344702 = 5.0 * s_th4 * s_th1 + 5.0 * c_th4 * c_th1;
-            let t_48fae0 = d
-                * m
-                * (8.0 * s_th1
-                    - (t_6721eb * t_261e74
-                        + t_910e2a * t_433ec2
-                        + t_5befca * t_ec624a
-                        + t_f4c69f * t_19379c
-                        + t_661921 * t_aaaa3a
-                        + t_344702 * t_832d87
-                        + (s_th2 - s_th1 * t_dc7f48) * t_9ec3ad))
-                - s_th1 * t_b9a110 * inv_d;
-            let t_b966cf = j + 5.0 * m * (d * d);
-            let t_82bded = d
-                * m
-                * (5.0 * s_th4
-                    - (t_f4c69f * t_81a03a
-                        + t_db5f6c * t_433ec2
-                        + t_8a9171 * t_aaaa3a
-                        + s_th1 * t_344702
-                        + (s_th2 - s_th1 * t_dc7f48) * t_b74f53
-                        + t_c6f1f7 * t_261e74
-                        + t_1d81d1 * t_ec624a))
-                - t_832d87 * t_b966cf * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_6571d0 = d * m * t_433ec2 - t_6154fb * t_433ec2 * inv_d;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_b27d10 = c_th1 * t_3429d4
-                - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
-            let t_d68f2a = c_th1 * t_ac7e29
-                - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
-                    + c_th5
-                    + t_562c22 * t_b27d10
-                    + t_655514 * t_b87bdb);
-            let t_3cdb25 = c_th1 * t_31fe0b
-                - (c_th6
-                    + t_655514 * t_a3b301
-                    + t_dae04c * t_d68f2a
-                    + t_fc006d * (c_th1 * t_dc7f48 - c_th2)
-                    + t_b27d10 * t_0dcd68);
-            let t_bc3f35 = c_th1 * t_fa5ef2
-                - (t_655514 * t_cb0e32
-                    + t_3cdb25 * t_00adb0
-                    + c_th7
-                    + t_b27d10 * t_a001cc
-                    + t_96953f * t_d68f2a
-                    + t_70bf3d * (c_th1 * t_dc7f48 - c_th2));
-            let t_5b535e = c_th1 * t_910e2a
-                - (t_3cdb25 * t_bd4f97
-                    + t_3de74c * t_bc3f35
-                    + t_655514 * t_e690ea
-                    + t_91fd49 * t_d68f2a
-                    + c_th8
-                    + t_b27d10 * t_db5f6c
-                    + t_076b3e * (c_th1 * t_dc7f48 - c_th2));
-            let t_314046 = 8.0 * s_th1 * c_th1;
-            let t_c40034 = d
-                * m
-                * (c_th1 * t_5befca
-                    - (t_b27d10 * t_1d81d1
-                        + t_34369f * (c_th1 * t_dc7f48 - c_th2)
-                        + t_3cdb25 * t_4d9268
-                        + t_5b535e * t_91fd49
-                        + 4.0 * c_th5
-                        + t_e6039d * t_bc3f35
-                        + t_655514 * t_883857))
-                - t_684649 * t_d68f2a * inv_d;
-            let t_8b694c = c_th1 * t_b9a110 * inv_d
-                + d * m
-                    * -(t_5befca * t_d68f2a
-                        + t_6721eb * t_bc3f35
-                        + 8.0 * c_th1
-                        + (c_th1 * t_dc7f48 - c_th2) * t_9ec3ad
-                        + t_3cdb25 * t_661921
-                        + t_655514 * t_19379c
-                        + t_910e2a * t_5b535e
-                        + t_b27d10 * t_344702);
-            let t_a20c76 = d
-                * m
-                * (c_th1 * t_661921
-                    - (3.0 * c_th6
-                        + t_b27d10 * t_8a9171
-                        + t_5b535e * t_bd4f97
-                        + t_5fa91f * (c_th1 * t_dc7f48 - c_th2)
-                        + t_3e238c * t_bc3f35
-                        + t_655514 * t_f05130
-                        + t_4d9268 * t_d68f2a))
-                - t_3cdb25 * t_7dea4c * inv_d;
-            let t_cd3d0b = d
-                * m
-                * (c_th1 * t_6721eb
-                    - (t_3de74c * t_5b535e
-                        + t_655514 * t_a961be
-                        + (c_th1 * t_dc7f48 - c_th2) * t_535149
-                        + t_b27d10 * t_c6f1f7
-                        + t_3cdb25 * t_3e238c
-                        + t_e6039d * t_d68f2a
-                        + 2.0 * c_th7))
-                - t_5a72ba * t_bc3f35 * inv_d;
-            let t_9c1391 = d
-                * m
-                * (c_th1 * t_19379c
-                    - (t_3cdb25 * t_f05130
-                        + t_883857 * t_d68f2a
-                        + t_a961be * t_bc3f35
-                        + (c_th1 * t_dc7f48 - c_th2) * t_39dc12
-                        + t_b27d10 * t_81a03a
-                        + t_e690ea * t_5b535e
-                        + 6.0 * c_th3))
-                - t_655514 * t_847670 * inv_d;
-            let t_559690 = d
-                * m
-                * (c_th1 * t_344702
-                    - ((c_th1 * t_dc7f48 - c_th2) * t_b74f53
-                        + 5.0 * c_th4
-                        + t_3cdb25 * t_8a9171
-                        + t_1d81d1 * t_d68f2a
-                        + t_655514 * t_81a03a
-                        + t_db5f6c * t_5b535e
-                        + t_c6f1f7 * t_bc3f35))
-                - t_b27d10 * t_b966cf * inv_d;
-            let t_3677c6 = d
-                * m
-                * (c_th1 * t_9ec3ad
-                    - (7.0 * c_th2
-                        + t_b27d10 * t_b74f53
-                        + t_535149 * t_bc3f35
-                        + t_655514 * t_39dc12
-                        + t_076b3e * t_5b535e
-                        + t_34369f * t_d68f2a
-                        + t_3cdb25 * t_5fa91f))
-                - t_49ee1d * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_9d25b5 = d * m * t_5b535e - t_6154fb * t_5b535e * inv_d;
-            let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        -(t_b727e2 * t_261e74
-                            + t_f4c69f * t_53c99c
-                            + t_983f0a * t_aaaa3a
-                            + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
-                            + t_45b052 * t_ec624a
-                            + s_th1 * t_48fae0
-                            + t_832d87 * t_82bded
-                            + t_433ec2 * t_6571d0)
-                            * inv_d
-                            + m * (9.0
-                                - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                    + 5.0 * s_th4 * t_832d87
-                                    + 2.0 * s_th7 * t_261e74
-                                    + 3.0 * s_th6 * t_aaaa3a
-                                    + 4.0 * s_th5 * t_ec624a
-                                    + s_th8 * t_433ec2
-                                    + 8.0 * (s_th1 * s_th1)
-                                    + 6.0 * s_th3 * t_f4c69f)),
-                        m * (t_314046
-                            - (s_th8 * t_5b535e
-                                + 5.0 * s_th4 * t_b27d10
-                                + 2.0 * s_th7 * t_bc3f35
-                                + 7.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                + 6.0 * s_th3 * t_655514
-                                + 4.0 * s_th5 * t_d68f2a
-                                + 3.0 * s_th6 * t_3cdb25))
-                            + -(t_c40034 * t_ec624a
-                                + s_th1 * t_8b694c
-                                + t_aaaa3a * t_a20c76
-                                + t_cd3d0b * t_261e74
-                                + t_9c1391 * t_f4c69f
-                                + t_832d87 * t_559690
-                                + (s_th2 - s_th1 * t_dc7f48) * t_3677c6
-                                + t_433ec2 * t_9d25b5)
-                                * inv_d,
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        (c_th1 * t_48fae0
-                            - (t_3cdb25 * t_983f0a
-                                + t_655514 * t_53c99c
-                                + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
-                                + t_45b052 * t_d68f2a
-                                + t_b27d10 * t_82bded
-                                + t_6571d0 * t_5b535e
-                                + t_b727e2 * t_bc3f35))
-                            * inv_d
-                            + m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                + 6.0 * c_th3 * t_f4c69f
-                                + t_314046
-                                + 4.0 * c_th5 * t_ec624a
-                                + 5.0 * c_th4 * t_832d87
-                                + c_th8 * t_433ec2
-                                + 2.0 * c_th7 * t_261e74
-                                + 3.0 * c_th6 * t_aaaa3a),
-                        m * (9.0
-                            + 6.0 * c_th3 * t_655514
-                            + 3.0 * c_th6 * t_3cdb25
-                            + 2.0 * c_th7 * t_bc3f35
-                            + 7.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + 5.0 * c_th4 * t_b27d10
-                            + 4.0 * c_th5 * t_d68f2a
-                            + c_th8 * t_5b535e
-                            - 8.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_8b694c
-                                - (t_5b535e * t_9d25b5
-                                    + t_655514 * t_9c1391
-                                    + t_cd3d0b * t_bc3f35
-                                    + t_c40034 * t_d68f2a
-                                    + t_b27d10 * t_559690
-                                    + t_3cdb25 * t_a20c76
-                                    + (c_th1 * t_dc7f48 - c_th2) * t_3677c6))
-                                * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let t_ad48d7 = d
-                * (7.0 * z_dth2 * s_th2
-                    + 5.0 * z_dth4 * s_th4
-                    + 3.0 * z_dth6 * s_th6
-                    + 6.0 * z_dth3 * s_th3
-                    + 2.0 * z_dth7 * s_th7
-                    + 8.0 * z_dth1 * s_th1
-                    + z_dth8 * s_th8
-                    + 4.0 * z_dth5 * s_th5)
-                + 9.0 * z_dx;
-            let t_c20cfe =
-                dth5 * (s_th6 * c_th5 - c_th6 * s_th5) + dth6 * (c_th6 * s_th5 - s_th6 * c_th5);
-            let t_67760a =
-                dth6 * (s_th2 * c_th6 - s_th6 * c_th2) + dth2 * (s_th6 * c_th2 - s_th2 * c_th6);
-            let t_21d893 =
-                dth6 * (s_th4 * c_th6 - s_th6 * c_th4) + dth4 * (s_th6 * c_th4 - s_th4 * c_th6);
-            let t_c10d9a =
-                dth1 * (s_th6 * c_th1 - s_th1 * c_th6) + dth6 * (s_th1 * c_th6 - s_th6 * c_th1);
-            let t_55342f =
-                dth6 * (s_th3 * c_th6 - s_th6 * c_th3) + dth3 * (s_th6 * c_th3 - s_th3 * c_th6);
-            let t_5a27c2 = dth6 * (dy * s_th6 + dx * c_th6)
-                + d * (dth5 * t_c20cfe
-                    + dth2 * t_67760a
-                    + dth4 * t_21d893
-                    + dth1 * t_c10d9a
-                    + dth3 * t_55342f);
-            let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let t_37c691 =
-                t_3429d4 - (t_dc7f48 * t_6e8c5f + t_1c8951 * (t_0cb26f - t_dc7f48 * t_77c205));
-            let t_4cacbd = t_ac7e29
-                - (t_b87bdb * (t_0cb26f - t_dc7f48 * t_77c205)
-                    + t_562c22 * t_37c691
-                    + t_2dc2d2 * t_dc7f48);
-            let t_ffc34d = t_31fe0b
-                - (t_a3b301 * (t_0cb26f - t_dc7f48 * t_77c205)
-                    + t_0dcd68 * t_37c691
-                    + t_fc006d * t_dc7f48
-                    + t_dae04c * t_4cacbd);
-            let t_f3d438 = t_fa5ef2
-                - (t_70bf3d * t_dc7f48
-                    + (t_0cb26f - t_dc7f48 * t_77c205) * t_cb0e32
-                    + t_96953f * t_4cacbd
-                    + t_ffc34d * t_00adb0
-                    + t_a001cc * t_37c691);
-            let t_3b6aa5 =
-                t_a001cc - (t_00adb0 * (t_0dcd68 - t_562c22 * t_dae04c) + t_562c22 * t_96953f);
-            let t_4f1105 =
-                dth4 * (s_th2 * c_th4 - s_th4 * c_th2) + dth2 * (s_th4 * c_th2 - s_th2 * c_th4);
-            let t_4d201b =
-                dth3 * (s_th4 * c_th3 - c_th4 * s_th3) + dth4 * (c_th4 * s_th3 - s_th4 * c_th3);
-            let t_b1c000 =
-                dth4 * (c_th4 * s_th1 - s_th4 * c_th1) + dth1 * (s_th4 * c_th1 - c_th4 * s_th1);
-            let t_bb39fc = d * (dth2 * t_4f1105 + dth3 * t_4d201b + dth1 * t_b1c000)
-                + dth4 * (dx * c_th4 + dy * s_th4);
-            let t_93b47d =
-                dth3 * (c_th3 * s_th1 - s_th3 * c_th1) + dth1 * (s_th3 * c_th1 - c_th3 * s_th1);
-            let t_09f138 =
-                dth3 * (s_th2 * c_th3 - s_th3 * c_th2) + dth2 * (s_th3 * c_th2 - s_th2 * c_th3);
-            let t_700af9 =
-                d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
-            let t_e3a42a =
-                t_a3b301 - ((t_b87bdb - t_562c22 * t_1c8951) * t_dae04c + t_1c8951 * t_0dcd68);
-            let t_4554de = t_cb0e32
-                - (t_00adb0 * t_e3a42a
-                    + t_96953f * (t_b87bdb - t_562c22 * t_1c8951)
-                    + t_1c8951 * t_a001cc);
-            let t_2aaed9 =
-                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
-            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
-            let t_ec4e1c =
-                t_2dc2d2 - (t_562c22 * (t_6e8c5f - t_1c8951 * t_77c205) + t_b87bdb * t_77c205);
-            let t_3b1f2e = t_fc006d
-                - (t_a3b301 * t_77c205
-                    + t_ec4e1c * t_dae04c
-                    + (t_6e8c5f - t_1c8951 * t_77c205) * t_0dcd68);
-            let t_aca153 = t_70bf3d
-                - (t_3b1f2e * t_00adb0
-                    + (t_6e8c5f - t_1c8951 * t_77c205) * t_a001cc
-                    + t_cb0e32 * t_77c205
-                    + t_96953f * t_ec4e1c);
-            let t_8e25fc =
-                dth1 * (s_th7 * c_th1 - s_th1 * c_th7) + dth7 * (s_th1 * c_th7 - s_th7 * c_th1);
-            let t_666c57 =
-                dth7 * (s_th4 * c_th7 - s_th7 * c_th4) + dth4 * (s_th7 * c_th4 - s_th4 * c_th7);
-            let t_b5d570 =
-                dth5 * (s_th7 * c_th5 - c_th7 * s_th5) + dth7 * (c_th7 * s_th5 - s_th7 * c_th5);
-            let t_c0ed91 =
-                dth7 * (s_th6 * c_th7 - s_th7 * c_th6) + dth6 * (s_th7 * c_th6 - s_th6 * c_th7);
-            let t_dad04a =
-                dth2 * (s_th7 * c_th2 - s_th2 * c_th7) + dth7 * (s_th2 * c_th7 - s_th7 * c_th2);
-            let t_ece0c2 =
-                dth7 * (s_th3 * c_th7 - s_th7 * c_th3) + dth3 * (s_th7 * c_th3 - s_th3 * c_th7);
-            let t_c3cea8 = dth7 * (dx * c_th7 + dy * s_th7)
-                + d * (dth1 * t_8e25fc
-                    + dth4 * t_666c57
-                    + dth5 * t_b5d570
-                    + dth6 * t_c0ed91
-                    + dth2 * t_dad04a
-                    + dth3 * t_ece0c2);
-            let t_c1103d =
-                dth1 * (s_th5 * c_th1 - c_th5 * s_th1) + dth5 * (c_th5 * s_th1 - s_th5 * c_th1);
-            let t_6d1479 =
-                dth5 * (s_th2 * c_th5 - s_th5 * c_th2) + dth2 * (s_th5 * c_th2 - s_th2 * c_th5);
-            let t_c6cc23 =
-                dth4 * (c_th4 * s_th5 - s_th4 * c_th5) + dth5 * (s_th4 * c_th5 - c_th4 * s_th5);
-            let t_499246 =
-                dth3 * (c_th3 * s_th5 - c_th5 * s_th3) + dth5 * (c_th5 * s_th3 - c_th3 * s_th5);
-            let t_cb5e10 = dth5 * (dy * s_th5 + dx * c_th5)
-                + d * (dth1 * t_c1103d + dth2 * t_6d1479 + dth4 * t_c6cc23 + dth3 * t_499246);
-            let t_9361a9 = t_5a27c2 * t_00adb0
-                + dth1 * t_7cac14 * t_f3d438
-                + t_3b6aa5 * t_bb39fc
-                + t_700af9 * t_4554de
-                + t_6da001 * t_aca153
-                + t_cb5e10 * (t_96953f - t_00adb0 * t_dae04c);
-            let t_033118 = t_6da001 * (t_6e8c5f - t_1c8951 * t_77c205)
-                + t_1c8951 * t_700af9
-                + dth1 * t_7cac14 * t_37c691;
-            let t_4a2cf3 =
-                t_91fd49 - (t_bd4f97 * t_dae04c + t_3de74c * (t_96953f - t_00adb0 * t_dae04c));
-            let t_b2defb = t_e690ea
-                - (t_4554de * t_3de74c
-                    + t_db5f6c * t_1c8951
-                    + t_e3a42a * t_bd4f97
-                    + t_91fd49 * (t_b87bdb - t_562c22 * t_1c8951));
-            let t_cbb55f = t_db5f6c
-                - (t_562c22 * t_91fd49
-                    + t_3b6aa5 * t_3de74c
-                    + (t_0dcd68 - t_562c22 * t_dae04c) * t_bd4f97);
-            let t_bc2191 = dy * s_th8 + dx * c_th8;
-            let t_08b0e1 = c_th8 * s_th1 - s_th8 * c_th1;
-            let t_ad76ed = s_th8 * c_th1 - c_th8 * s_th1;
-            let t_287ca5 = dth8 * t_08b0e1 + dth1 * t_ad76ed;
-            let t_6a58ca = c_th2 * s_th8 - c_th8 * s_th2;
-            let t_951053 = c_th8 * s_th2 - c_th2 * s_th8;
-            let t_05756b = dth2 * t_6a58ca + dth8 * t_951053;
-            let t_052658 = s_th4 * c_th8 - c_th4 * s_th8;
-            let t_6b8b41 = c_th4 * s_th8 - s_th4 * c_th8;
-            let t_3899f6 = dth8 * t_052658 + dth4 * t_6b8b41;
-            let t_2f2dc7 = c_th8 * s_th6 - c_th6 * s_th8;
-            let t_e018f7 = c_th6 * s_th8 - c_th8 * s_th6;
-            let t_f3ce26 = dth8 * t_2f2dc7 + dth6 * t_e018f7;
-            let t_9a9fc8 = c_th8 * s_th5 - c_th5 * s_th8;
-            let t_39d1b2 = c_th5 * s_th8 - c_th8 * s_th5;
-            let t_7f4db3 = dth8 * t_9a9fc8 + dth5 * t_39d1b2;
-            let t_08de86 = c_th3 * s_th8 - c_th8 * s_th3;
-            let t_b1f7b2 = c_th8 * s_th3 - c_th3 * s_th8;
-            let t_251ac2 = dth3 * t_08de86 + dth8 * t_b1f7b2;
-            let t_57a8ab = c_th8 * s_th7 - c_th7 * s_th8;
-            let t_8dbb62 = c_th7 * s_th8 - c_th8 * s_th7;
-            let t_a7b98a = dth8 * t_57a8ab + dth7 * t_8dbb62;
-            let t_159f51 = dth8 * t_bc2191
-                + d * (dth1 * t_287ca5
-                    + dth2 * t_05756b
-                    + dth4 * t_3899f6
-                    + dth6 * t_f3ce26
-                    + dth5 * t_7f4db3
-                    + dth3 * t_251ac2
-                    + dth7 * t_a7b98a);
-            let t_3e803b = t_910e2a
-                - (t_ffc34d * t_bd4f97
-                    + t_db5f6c * t_37c691
-                    + t_e690ea * (t_0cb26f - t_dc7f48 * t_77c205)
-                    + t_3de74c * t_f3d438
-                    + t_076b3e * t_dc7f48
-                    + t_91fd49 * t_4cacbd);
-            let t_21fe87 = t_076b3e
-                - (t_3b1f2e * t_bd4f97
-                    + t_91fd49 * t_ec4e1c
-                    + t_e690ea * t_77c205
-                    + t_db5f6c * (t_6e8c5f - t_1c8951 * t_77c205)
-                    + t_3de74c * t_aca153);
-            let t_1bdb5b = (t_bd4f97 - t_3de74c * t_00adb0) * t_5a27c2
-                + t_cb5e10 * t_4a2cf3
-                + t_b2defb * t_700af9
-                + t_bb39fc * t_cbb55f
-                + dth1 * t_3e803b * t_7cac14
-                + t_6da001 * t_21fe87
-                + t_3de74c * t_c3cea8;
-            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
-            let t_1cb120 = dth1 * t_ffc34d * t_7cac14
-                + t_700af9 * t_e3a42a
-                + t_cb5e10 * t_dae04c
-                + t_6da001 * t_3b1f2e
-                + t_bb39fc * (t_0dcd68 - t_562c22 * t_dae04c);
-            let t_7ad416 = t_6da001 * t_ec4e1c
-                + t_562c22 * t_bb39fc
-                + t_700af9 * (t_b87bdb - t_562c22 * t_1c8951)
-                + dth1 * t_7cac14 * t_4cacbd;
-            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
-            let t_1a805b = d
-                * (2.0 * dth7 * s_th7
-                    + 6.0 * dth3 * s_th3
-                    + 4.0 * dth5 * s_th5
-                    + 5.0 * dth4 * s_th4
-                    + 8.0 * dth1 * s_th1
-                    + 7.0 * dth2 * s_th2
-                    + dth8 * s_th8
-                    + 3.0 * dth6 * s_th6)
-                + 9.0 * dx;
-            let t_dc2675 = m
-                * (d * (7.0 * z_dx * s_th2 - 7.0 * z_dy * c_th2)
-                    + d * d
-                        * (z_dth1 * t_9ec3ad
-                            + z_dth3 * t_39dc12
-                            + z_dth5 * t_34369f
-                            + z_dth7 * t_535149
-                            + z_dth4 * t_b74f53
-                            + z_dth8 * t_076b3e
-                            + z_dth6 * t_5fa91f))
-                + z_dth2 * t_49ee1d;
-            let t_681205 = m
-                * (d * d
-                    * (dth7 * t_535149
-                        + dth8 * t_076b3e
-                        + dth4 * t_b74f53
-                        + dth3 * t_39dc12
-                        + dth6 * t_5fa91f
-                        + dth5 * t_34369f
-                        + dth1 * t_9ec3ad)
-                    + d * (7.0 * dx * s_th2 - 7.0 * dy * c_th2))
-                + dth2 * t_49ee1d;
-            let t_2157cf = 7.0 * dy * s_th2 + 7.0 * dx * c_th2;
-            let t_be508e = 4.0 * s_th2 * c_th5;
-            let t_638179 = 4.0 * s_th5 * c_th2;
-            let t_ccdcaf = 2.0 * s_th2 * c_th7;
-            let t_8e5c68 = 2.0 * s_th7 * c_th2;
-            let t_2d4ed7 = 6.0 * s_th2 * c_th3;
-            let t_a31331 = 6.0 * s_th3 * c_th2;
-            let t_6e8797 = 5.0 * s_th2 * c_th4;
-            let t_758377 = 5.0 * s_th4 * c_th2;
-            let t_54e214 = 3.0 * s_th6 * c_th2;
-            let t_e3bc4b = 3.0 * s_th2 * c_th6;
-            let t_ef5fe2 = 7.0 * s_th1 * c_th2;
-            let t_780144 = 7.0 * s_th2 * c_th1;
-            let t_89fc9c = dth8 * t_6a58ca
-                + dth5 * (t_638179 - t_be508e)
-                + dth7 * (t_8e5c68 - t_ccdcaf)
-                + dth3 * (t_a31331 - t_2d4ed7)
-                + dth4 * (t_758377 - t_6e8797)
-                + dth6 * (t_54e214 - t_e3bc4b)
-                + dth1 * (t_ef5fe2 - t_780144);
-            let t_1916b8 = 2.0 * d * t_2157cf + 2.0 * (d * d) * t_89fc9c;
-            let t_8d54ef = dth2 * (t_758377 - t_6e8797) + dth4 * (t_6e8797 - t_758377);
-            let t_be8869 = dth7 * (t_ccdcaf - t_8e5c68) + dth2 * (t_8e5c68 - t_ccdcaf);
-            let t_e7097e = dth3 * (t_2d4ed7 - t_a31331) + dth2 * (t_a31331 - t_2d4ed7);
-            let t_6d5785 = dth2 * (t_638179 - t_be508e) + dth5 * (t_be508e - t_638179);
-            let t_89bddd = dth2 * (t_ef5fe2 - t_780144) + dth1 * (t_780144 - t_ef5fe2);
-            let t_3c613a = dth2 * (t_54e214 - t_e3bc4b) + dth6 * (t_e3bc4b - t_54e214);
-            let t_a5f191 = d_dth2
-                - (ki * t_dc2675
-                    + ((t_8871a3 - t_6da001) * t_49ee1d * inv_d
-                        + d * m
-                            * (t_39dc12 * (t_44214e - t_700af9)
-                                + t_34369f * (t_7ad416 - t_cb5e10)
-                                + (t_1cb120 - t_5a27c2) * t_5fa91f
-                                + (t_033118 - t_bb39fc) * t_b74f53
-                                + (t_9361a9 - t_c3cea8) * t_535149
-                                + t_076b3e * (t_1bdb5b - t_159f51)
-                                - dth1 * t_7cac14 * t_9ec3ad))
-                    + kp * s_th2
-                    + kd * t_681205
-                    + 0.5
-                        * m
-                        * (dth2 * (d * (14.0 * dx * c_th2 + 14.0 * dy * s_th2) - t_1916b8)
-                            + d * d
-                                * (2.0 * dth4 * t_8d54ef
-                                    + 2.0 * dth7 * t_be8869
-                                    + 2.0 * dth3 * t_e7097e
-                                    + 2.0 * dth5 * t_6d5785
-                                    + 2.0 * dth8 * t_05756b
-                                    + 2.0 * dth1 * t_89bddd
-                                    + 2.0 * dth6 * t_3c613a)));
-            let t_43f6ce = m
-                * (d * (5.0 * dx * s_th4 - 5.0 * dy * c_th4)
-                    + d * d
-                        * (dth5 * t_1d81d1
-                            + dth2 * t_b74f53
-                            + dth7 * t_c6f1f7
-                            + dth6 * t_8a9171
-                            + dth3 * t_81a03a
-                            + dth8 * t_db5f6c
-                            + dth1 * t_344702))
-                + dth4 * t_b966cf;
-            let t_964fa5 = 3.0 * s_th4 * c_th6;
-            let t_16f12c = 3.0 * s_th6 * c_th4;
-            let t_50c7f8 = dth4 * (t_16f12c - t_964fa5) + dth6 * (t_964fa5 - t_16f12c);
-            let t_98ae1e = 5.0 * c_th4 * s_th3;
-            let t_562e97 = 5.0 * s_th4 * c_th3;
-            let t_572a46 = dth3 * (t_562e97 - t_98ae1e) + dth4 * (t_98ae1e - t_562e97);
-            let t_5f734b = 4.0 * c_th4 * s_th5;
-            let t_7b4fbe = 4.0 * s_th4 * c_th5;
-            let t_b95903 = dth5 * (t_7b4fbe - t_5f734b) + dth4 * (t_5f734b - t_7b4fbe);
-            let t_f8e77a = 2.0 * s_th7 * c_th4;
-            let t_a0f54b = 2.0 * s_th4 * c_th7;
-            let t_3846d1 = dth4 * (t_f8e77a - t_a0f54b) + dth7 * (t_a0f54b - t_f8e77a);
-            let t_158409 = 5.0 * c_th4 * s_th1;
-            let t_78aad8 = 5.0 * s_th4 * c_th1;
-            let t_07d32f = dth1 * (t_78aad8 - t_158409) + dth4 * (t_158409 - t_78aad8);
-            let t_7e731f = dth3 * (t_98ae1e - t_562e97)
-                + dth7 * (t_f8e77a - t_a0f54b)
-                + dth1 * (t_158409 - t_78aad8)
-                + dth8 * t_6b8b41
-                + dth6 * (t_16f12c - t_964fa5)
-                + dth5 * (t_5f734b - t_7b4fbe)
-                + dth2 * (t_6e8797 - t_758377);
-            let t_c20f99 = 5.0 * dx * c_th4 + 5.0 * dy * s_th4;
-            let t_01c278 = 2.0 * (d * d) * t_7e731f + 2.0 * d * t_c20f99;
-            let t_b849fb = m
-                * (d * d
-                    * (z_dth8 * t_db5f6c
-                        + z_dth7 * t_c6f1f7
-                        + z_dth1 * t_344702
-                        + z_dth3 * t_81a03a
-                        + z_dth5 * t_1d81d1
-                        + z_dth6 * t_8a9171
-                        + z_dth2 * t_b74f53)
-                    + d * (5.0 * z_dx * s_th4 - 5.0 * z_dy * c_th4))
-                + z_dth4 * t_b966cf;
-            let t_a44053 = d_dth4
-                - (kd * t_43f6ce
-                    + (t_b966cf * (t_033118 - t_bb39fc) * inv_d
-                        + d * m
-                            * (t_db5f6c * (t_1bdb5b - t_159f51)
-                                + (t_8871a3 - t_6da001) * t_b74f53
-                                + t_81a03a * (t_44214e - t_700af9)
-                                + (t_1cb120 - t_5a27c2) * t_8a9171
-                                + t_1d81d1 * (t_7ad416 - t_cb5e10)
-                                + (t_9361a9 - t_c3cea8) * t_c6f1f7
-                                - dth1 * t_344702 * t_7cac14))
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (2.0 * dth6 * t_50c7f8
-                                + 2.0 * dth3 * t_572a46
-                                + 2.0 * dth2 * t_8d54ef
-                                + 2.0 * dth5 * t_b95903
-                                + 2.0 * dth7 * t_3846d1
-                                + 2.0 * dth8 * t_3899f6
-                                + 2.0 * dth1 * t_07d32f)
-                            + dth4 * (d * (10.0 * dx * c_th4 + 10.0 * dy * s_th4) - t_01c278))
-                    + kp * s_th4
-                    + ki * t_b849fb);
-            let t_97b681 = m
-                * (d * (3.0 * dx * s_th6 - 3.0 * dy * c_th6)
-                    + d * d
-                        * (dth4 * t_8a9171
-                            + dth8 * t_bd4f97
-                            + dth1 * t_661921
-                            + dth7 * t_3e238c
-                            + dth5 * t_4d9268
-                            + dth2 * t_5fa91f
-                            + dth3 * t_f05130))
-                + dth6 * t_7dea4c;
-            let t_1fadbd = z_dth6 * t_7dea4c
-                + m * (d * (3.0 * z_dx * s_th6 - 3.0 * z_dy * c_th6)
-                    + d * d
-                        * (z_dth8 * t_bd4f97
-                            + z_dth4 * t_8a9171
-                            + z_dth3 * t_f05130
-                            + z_dth1 * t_661921
-                            + z_dth7 * t_3e238c
-                            + z_dth5 * t_4d9268
-                            + z_dth2 * t_5fa91f));
-            let t_be575f = 3.0 * c_th6 * s_th5;
-            let t_6f4dcc = 3.0 * s_th6 * c_th5;
-            let t_11d946 = dth5 * (t_6f4dcc - t_be575f) + dth6 * (t_be575f - t_6f4dcc);
-            let t_ae28e1 = 3.0 * s_th6 * c_th3;
-            let t_9519c8 = 3.0 * s_th3 * c_th6;
-            let t_5863df = dth3 * (t_ae28e1 - t_9519c8) + dth6 * (t_9519c8 - t_ae28e1);
-            let t_506998 = 2.0 * s_th7 * c_th6;
-            let t_d19db0 = 2.0 * s_th6 * c_th7;
-            let t_cda1de = dth7 * (t_d19db0 - t_506998) + dth6 * (t_506998 - t_d19db0);
-            let t_f337ac = 3.0 * s_th6 * c_th1;
-            let t_7e7ed0 = 3.0 * s_th1 * c_th6;
-            let t_8715d0 = dth6 * (t_7e7ed0 - t_f337ac) + dth1 * (t_f337ac - t_7e7ed0);
-            let t_438436 = dth1 * (t_7e7ed0 - t_f337ac)
-                + dth8 * t_e018f7
-                + dth3 * (t_9519c8 - t_ae28e1)
-                + dth4 * (t_964fa5 - t_16f12c)
-                + dth2 * (t_e3bc4b - t_54e214)
-                + dth7 * (t_506998 - t_d19db0)
-                + dth5 * (t_be575f - t_6f4dcc);
-            let t_2ea485 = 3.0 * dy * s_th6 + 3.0 * dx * c_th6;
-            let t_37b2d6 = 2.0 * (d * d) * t_438436 + 2.0 * d * t_2ea485;
-            let t_8a1569 = d_dth6
-                - (kd * t_97b681
-                    + ((t_1cb120 - t_5a27c2) * t_7dea4c * inv_d
-                        + d * m
-                            * ((t_7ad416 - t_cb5e10) * t_4d9268
-                                + (t_1bdb5b - t_159f51) * t_bd4f97
-                                + (t_9361a9 - t_c3cea8) * t_3e238c
-                                + t_f05130 * (t_44214e - t_700af9)
-                                + t_8a9171 * (t_033118 - t_bb39fc)
-                                + (t_8871a3 - t_6da001) * t_5fa91f
-                                - dth1 * t_7cac14 * t_661921))
-                    + kp * s_th6
-                    + ki * t_1fadbd
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (2.0 * dth8 * t_f3ce26
-                                + 2.0 * dth4 * t_50c7f8
-                                + 2.0 * dth5 * t_11d946
-                                + 2.0 * dth3 * t_5863df
-                                + 2.0 * dth2 * t_3c613a
-                                + 2.0 * dth7 * t_cda1de
-                                + 2.0 * dth1 * t_8715d0)
-                            + dth6 * (d * (6.0 * dx * c_th6 + 6.0 * dy * s_th6) - t_37b2d6)));
-            let t_52ec4c = 2.0 * s_th7 * c_th5;
-            let t_4b79e8 = 2.0 * c_th7 * s_th5;
-            let t_7b4c5f = 4.0 * c_th5 * s_th3;
-            let t_424e44 = 4.0 * c_th3 * s_th5;
-            let t_c7e73f = 4.0 * c_th5 * s_th1;
-            let t_edee98 = 4.0 * s_th5 * c_th1;
-            let t_978dfb = dth7 * (t_52ec4c - t_4b79e8)
-                + dth2 * (t_be508e - t_638179)
-                + dth8 * t_39d1b2
-                + dth4 * (t_7b4fbe - t_5f734b)
-                + dth3 * (t_7b4c5f - t_424e44)
-                + dth1 * (t_c7e73f - t_edee98)
-                + dth6 * (t_6f4dcc - t_be575f);
-            let t_1b41eb = 4.0 * dy * s_th5 + 4.0 * dx * c_th5;
-            let t_3d9ed8 = 2.0 * (d * d) * t_978dfb + 2.0 * d * t_1b41eb;
-            let t_59c12d = dth5 * (t_52ec4c - t_4b79e8) + dth7 * (t_4b79e8 - t_52ec4c);
-            let t_47c747 = dth1 * (t_edee98 - t_c7e73f) + dth5 * (t_c7e73f - t_edee98);
-            let t_1ffb8b = dth3 * (t_424e44 - t_7b4c5f) + dth5 * (t_7b4c5f - t_424e44);
-            let t_33e654 = m
-                * (d * d
-                    * (dth2 * t_34369f
-                        + dth8 * t_91fd49
-                        + dth3 * t_883857
-                        + dth1 * t_5befca
-                        + dth7 * t_e6039d
-                        + dth4 * t_1d81d1
-                        + dth6 * t_4d9268)
-                    + d * (4.0 * dx * s_th5 - 4.0 * dy * c_th5))
-                + dth5 * t_684649;
-            let t_3b209a = m
-                * (d * (4.0 * z_dx * s_th5 - 4.0 * z_dy * c_th5)
-                    + d * d
-                        * (z_dth3 * t_883857
-                            + z_dth2 * t_34369f
-                            + z_dth1 * t_5befca
-                            + z_dth6 * t_4d9268
-                            + z_dth4 * t_1d81d1
-                            + z_dth7 * t_e6039d
-                            + z_dth8 * t_91fd49))
-                + z_dth5 * t_684649;
-            let t_3b861d = d_dth5
-                - (d * m
-                    * (t_883857 * (t_44214e - t_700af9)
-                        + (t_1bdb5b - t_159f51) * t_91fd49
-                        + (t_8871a3 - t_6da001) * t_34369f
-                        + t_1d81d1 * (t_033118 - t_bb39fc)
-                        + (t_9361a9 - t_c3cea8) * t_e6039d
-                        + (t_1cb120 - t_5a27c2) * t_4d9268
-                        - dth1 * t_7cac14 * t_5befca)
-                    + t_684649 * (t_7ad416 - t_cb5e10) * inv_d
-                    + kp * s_th5
-                    + 0.5
-                        * m
-                        * (dth5 * (d * (8.0 * dy * s_th5 + 8.0 * dx * c_th5) - t_3d9ed8)
-                            + d * d
-                                * (2.0 * dth7 * t_59c12d
-                                    + 2.0 * dth2 * t_6d5785
-                                    + 2.0 * dth6 * t_11d946
-                                    + 2.0 * dth1 * t_47c747
-                                    + 2.0 * dth3 * t_1ffb8b
-                                    + 2.0 * dth4 * t_b95903
-                                    + 2.0 * dth8 * t_7f4db3))
-                    + kd * t_33e654
-                    + ki * t_3b209a);
-            let t_cdcf20 = m
-                * (d * d
-                    * (z_dth5 * t_883857
-                        + z_dth7 * t_a961be
-                        + z_dth6 * t_f05130
-                        + z_dth1 * t_19379c
-                        + z_dth8 * t_e690ea
-                        + z_dth2 * t_39dc12
-                        + z_dth4 * t_81a03a)
-                    + d * (6.0 * z_dx * s_th3 - 6.0 * z_dy * c_th3))
-                + z_dth3 * t_847670;
-            let t_0a9f3a = 6.0 * c_th3 * s_th1;
-            let t_de8d73 = 6.0 * s_th3 * c_th1;
-            let t_077490 = dth3 * (t_0a9f3a - t_de8d73) + dth1 * (t_de8d73 - t_0a9f3a);
-            let t_3d3415 = 2.0 * s_th3 * c_th7;
-            let t_04c970 = 2.0 * s_th7 * c_th3;
-            let t_257f96 = dth3 * (t_04c970 - t_3d3415) + dth7 * (t_3d3415 - t_04c970);
-            let t_e1176a = 6.0 * dy * s_th3 + 6.0 * dx * c_th3;
-            let t_010120 = dth2 * (t_2d4ed7 - t_a31331)
-                + dth6 * (t_ae28e1 - t_9519c8)
-                + dth1 * (t_0a9f3a - t_de8d73)
-                + dth5 * (t_424e44 - t_7b4c5f)
-                + dth7 * (t_04c970 - t_3d3415)
-                + dth8 * t_08de86
-                + dth4 * (t_562e97 - t_98ae1e);
-            let t_bae248 = 2.0 * d * t_e1176a + 2.0 * (d * d) * t_010120;
-            let t_415d0e = m
-                * (d * (6.0 * dx * s_th3 - 6.0 * dy * c_th3)
-                    + d * d
-                        * (dth2 * t_39dc12
-                            + dth5 * t_883857
-                            + dth7 * t_a961be
-                            + dth1 * t_19379c
-                            + dth6 * t_f05130
-                            + dth4 * t_81a03a
-                            + dth8 * t_e690ea))
-                + dth3 * t_847670;
-            let t_1245b4 = d_dth3
-                - (kp * s_th3
-                    + (d * m
-                        * (t_883857 * (t_7ad416 - t_cb5e10)
-                            + (t_1cb120 - t_5a27c2) * t_f05130
-                            + (t_8871a3 - t_6da001) * t_39dc12
-                            + (t_9361a9 - t_c3cea8) * t_a961be
-                            + t_e690ea * (t_1bdb5b - t_159f51)
-                            + t_81a03a * (t_033118 - t_bb39fc)
-                            - dth1 * t_7cac14 * t_19379c)
-                        + t_847670 * (t_44214e - t_700af9) * inv_d)
-                    + ki * t_cdcf20
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (2.0 * dth4 * t_572a46
-                                + 2.0 * dth1 * t_077490
-                                + 2.0 * dth7 * t_257f96
-                                + 2.0 * dth2 * t_e7097e
-                                + 2.0 * dth8 * t_251ac2
-                                + 2.0 * dth6 * t_5863df
-                                + 2.0 * dth5 * t_1ffb8b)
-                            + dth3 * (d * (12.0 * dx * c_th3 + 12.0 * dy * s_th3) - t_bae248))
-                    + kd * t_415d0e);
-            let t_4cdc36 = dth1 * t_08b0e1
-                + dth7 * t_57a8ab
-                + dth6 * t_2f2dc7
-                + dth4 * t_052658
-                + dth5 * t_9a9fc8
-                + dth3 * t_b1f7b2
-                + dth2 * t_951053;
-            let t_c0f1a6 = 2.0 * d * t_bc2191 + 2.0 * (d * d) * t_4cdc36;
-            let t_a6296c = m
-                * (d * d
-                    * (z_dth7 * t_3de74c
-                        + z_dth1 * t_910e2a
-                        + z_dth2 * t_076b3e
-                        + z_dth3 * t_e690ea
-                        + z_dth5 * t_91fd49
-                        + z_dth6 * t_bd4f97
-                        + z_dth4 * t_db5f6c)
-                    + d * (z_dx * s_th8 - z_dy * c_th8))
-                + z_dth8 * t_6154fb;
-            let t_d5570b = m
-                * (d * d
-                    * (dth5 * t_91fd49
-                        + dth6 * t_bd4f97
-                        + dth4 * t_db5f6c
-                        + dth1 * t_910e2a
-                        + dth3 * t_e690ea
-                        + dth2 * t_076b3e
-                        + dth7 * t_3de74c)
-                    + d * (dx * s_th8 - dy * c_th8))
-                + dth8 * t_6154fb;
-            let t_a7f661 = d_dth8
-                - (0.5
-                    * m
-                    * (dth8 * (d * (2.0 * dy * s_th8 + 2.0 * dx * c_th8) - t_c0f1a6)
-                        + d * d
-                            * (2.0 * dth3 * t_251ac2
-                                + 2.0 * dth5 * t_7f4db3
-                                + 2.0 * dth2 * t_05756b
-                                + 2.0 * dth4 * t_3899f6
-                                + 2.0 * dth7 * t_a7b98a
-                                + 2.0 * dth1 * t_287ca5
-                                + 2.0 * dth6 * t_f3ce26))
-                    + kp * s_th8
-                    + ki * t_a6296c
-                    + (d * m
-                        * (t_db5f6c * (t_033118 - t_bb39fc)
-                            + t_91fd49 * (t_7ad416 - t_cb5e10)
-                            + (t_9361a9 - t_c3cea8) * t_3de74c
-                            + (t_8871a3 - t_6da001) * t_076b3e
-                            + t_e690ea * (t_44214e - t_700af9)
-                            + (t_1cb120 - t_5a27c2) * t_bd4f97
-                            - dth1 * t_910e2a * t_7cac14)
-                        + t_6154fb * (t_1bdb5b - t_159f51) * inv_d)
-                    + kd * t_d5570b);
-            let t_630d23 = z_dth7 * t_5a72ba
-                + m * (d
-                    * d
-                    * (z_dth2 * t_535149
-                        + z_dth3 * t_a961be
-                        + z_dth4 * t_c6f1f7
-                        + z_dth1 * t_6721eb
-                        + z_dth5 * t_e6039d
-                        + z_dth8 * t_3de74c
-                        + z_dth6 * t_3e238c)
-                    + d * (2.0 * z_dx * s_th7 - 2.0 * z_dy * c_th7));
-            let t_4d99b2 = 2.0 * dy * s_th7 + 2.0 * dx * c_th7;
-            let t_061fef = 2.0 * s_th7 * c_th1;
-            let t_548a2e = 2.0 * s_th1 * c_th7;
-            let t_a8553d = dth1 * (t_548a2e - t_061fef)
-                + dth3 * (t_3d3415 - t_04c970)
-                + dth2 * (t_ccdcaf - t_8e5c68)
-                + dth5 * (t_4b79e8 - t_52ec4c)
-                + dth8 * t_8dbb62
-                + dth6 * (t_d19db0 - t_506998)
-                + dth4 * (t_a0f54b - t_f8e77a);
-            let t_b92f0e = 2.0 * d * t_4d99b2 + 2.0 * (d * d) * t_a8553d;
-            let t_5d8a28 = dth1 * (t_061fef - t_548a2e) + dth7 * (t_548a2e - t_061fef);
-            let t_399bcc = dth7 * t_5a72ba
-                + m * (d * (2.0 * dx * s_th7 - 2.0 * dy * c_th7)
-                    + d * d
-                        * (dth6 * t_3e238c
-                            + dth1 * t_6721eb
-                            + dth3 * t_a961be
-                            + dth2 * t_535149
-                            + dth4 * t_c6f1f7
-                            + dth8 * t_3de74c
-                            + dth5 * t_e6039d));
-            let t_9bc1f9 = d_dth7
-                - ((t_9361a9 - t_c3cea8) * t_5a72ba * inv_d
-                    + d * m
-                        * ((t_1bdb5b - t_159f51) * t_3de74c
-                            + t_c6f1f7 * (t_033118 - t_bb39fc)
-                            + t_a961be * (t_44214e - t_700af9)
-                            + (t_1cb120 - t_5a27c2) * t_3e238c
-                            + (t_8871a3 - t_6da001) * t_535149
-                            + t_e6039d * (t_7ad416 - t_cb5e10)
-                            - dth1 * t_6721eb * t_7cac14)
-                    + ki * t_630d23
-                    + 0.5
-                        * m
-                        * (dth7 * (d * (4.0 * dy * s_th7 + 4.0 * dx * c_th7) - t_b92f0e)
-                            + d * d
-                                * (2.0 * dth2 * t_be8869
-                                    + 2.0 * dth8 * t_a7b98a
-                                    + 2.0 * dth6 * t_cda1de
-                                    + 2.0 * dth5 * t_59c12d
-                                    + 2.0 * dth1 * t_5d8a28
-                                    + 2.0 * dth4 * t_3846d1
-                                    + 2.0 * dth3 * t_257f96))
-                    + kd * t_399bcc
-                    + kp * s_th7);
-            let t_a4fb8a = 8.0 * dx * c_th1 + 8.0 * dy * s_th1;
-            let t_3a1c37 = dth3 * (t_de8d73 - t_0a9f3a)
-                + dth2 * (t_780144 - t_ef5fe2)
-                + dth8 * t_ad76ed
-                + dth7 * (t_061fef - t_548a2e)
-                + dth4 * (t_78aad8 - t_158409)
-                + dth6 * (t_f337ac - t_7e7ed0)
-                + dth5 * (t_edee98 - t_c7e73f);
-            let t_f83824 = 2.0 * d * t_a4fb8a + 2.0 * (d * d) * t_3a1c37;
-            let t_a21c2d = z_dth1 * t_b9a110
-                + m * (d * (8.0 * z_dx * s_th1 - 8.0 * z_dy * c_th1)
-                    + d * d
-                        * (z_dth7 * t_6721eb
-                            + z_dth2 * t_9ec3ad
-                            + z_dth5 * t_5befca
-                            + z_dth6 * t_661921
-                            + z_dth3 * t_19379c
-                            + z_dth8 * t_910e2a
-                            + z_dth4 * t_344702));
-            let t_3772b2 = dth1 * t_b9a110
-                + m * (d
-                    * d
-                    * (dth7 * t_6721eb
-                        + dth3 * t_19379c
-                        + dth6 * t_661921
-                        + dth5 * t_5befca
-                        + dth2 * t_9ec3ad
-                        + dth8 * t_910e2a
-                        + dth4 * t_344702)
-                    + d * (8.0 * dx * s_th1 - 8.0 * dy * c_th1));
-            let t_675c75 = d_dth1
-                - (0.5
-                    * m
-                    * (d * d
-                        * (2.0 * dth3 * t_077490
-                            + 2.0 * dth4 * t_07d32f
-                            + 2.0 * dth7 * t_5d8a28
-                            + 2.0 * dth2 * t_89bddd
-                            + 2.0 * dth8 * t_287ca5
-                            + 2.0 * dth6 * t_8715d0
-                            + 2.0 * dth5 * t_47c747)
-                        + dth1 * (d * (16.0 * dy * s_th1 + 16.0 * dx * c_th1) - t_f83824))
-                    + (d * m
-                        * (t_5befca * (t_7ad416 - t_cb5e10)
-                            + t_19379c * (t_44214e - t_700af9)
-                            + (t_9361a9 - t_c3cea8) * t_6721eb
-                            + (t_8871a3 - t_6da001) * t_9ec3ad
-                            + (t_1cb120 - t_5a27c2) * t_661921
-                            + t_344702 * (t_033118 - t_bb39fc)
-                            + t_910e2a * (t_1bdb5b - t_159f51))
-                        - dth1 * t_7cac14 * t_b9a110 * inv_d)
-                    + kp * s_th1
-                    + ki * t_a21c2d
-                    + kd * t_3772b2);
-            let t_1f4651 = d * -(8.0 * z_dth1 * c_th1
-                + 3.0 * z_dth6 * c_th6
-                + z_dth8 * c_th8
-                + 2.0 * z_dth7 * c_th7
-                + 4.0 * z_dth5 * c_th5
-                + 6.0 * z_dth3 * c_th3
-                + 5.0 * z_dth4 * c_th4
-                + 7.0 * z_dth2 * c_th2)
-                + 9.0 * z_dy;
-            let t_09958d = 9.0 * dy
-                + d * -(3.0 * dth6 * c_th6
-                    + 6.0 * dth3 * c_th3
-                    + 5.0 * dth4 * c_th4
-                    + 4.0 * dth5 * c_th5
-                    + 8.0 * dth1 * c_th1
-                    + 7.0 * dth2 * c_th2
-                    + 2.0 * dth7 * c_th7
-                    + dth8 * c_th8);
-            let vdot = solve(
-                &rkkt_lu,
-                [
-                    d_dx + m * -(ki * t_ad48d7
-                        + (2.0 * s_th7 * (t_9361a9 - t_c3cea8)
-                            + 5.0 * s_th4 * (t_033118 - t_bb39fc)
-                            + s_th8 * (t_1bdb5b - t_159f51)
-                            + 7.0 * s_th2 * (t_8871a3 - t_6da001)
-                            + 3.0 * s_th6 * (t_1cb120 - t_5a27c2)
-                            + 4.0 * s_th5 * (t_7ad416 - t_cb5e10)
-                            + 6.0 * s_th3 * (t_44214e - t_700af9)
-                            - 8.0 * dth1 * s_th1 * t_7cac14)
-                        + 0.5
-                            * d
-                            * (10.0 * (dth4 * dth4) * c_th4
-                                + 12.0 * (dth3 * dth3) * c_th3
-                                + 6.0 * (dth6 * dth6) * c_th6
-                                + 14.0 * (dth2 * dth2) * c_th2
-                                + 2.0 * (dth8 * dth8) * c_th8
-                                + 4.0 * (dth7 * dth7) * c_th7
-                                + 8.0 * (dth5 * dth5) * c_th5
-                                + 16.0 * (dth1 * dth1) * c_th1)
-                        + kd * t_1a805b)
-                        + -((s_th2 - s_th1 * t_dc7f48) * t_a5f191
-                            + t_832d87 * t_a44053
-                            + t_8a1569 * t_aaaa3a
-                            + t_ec624a * t_3b861d
-                            + t_f4c69f * t_1245b4
-                            + t_433ec2 * t_a7f661
-                            + t_9bc1f9 * t_261e74
-                            + s_th1 * t_675c75)
-                            * inv_d
-                        - kp * x,
-                    d_dy + (c_th1 * t_675c75
-                        - (t_3cdb25 * t_8a1569
-                            + t_b27d10 * t_a44053
-                            + t_a5f191 * (c_th1 * t_dc7f48 - c_th2)
-                            + t_9bc1f9 * t_bc3f35
-                            + t_a7f661 * t_5b535e
-                            + t_d68f2a * t_3b861d
-                            + t_655514 * t_1245b4))
-                        * inv_d
-                        + m * -(0.5
-                            * d
-                            * (16.0 * (dth1 * dth1) * s_th1
-                                + 2.0 * (dth8 * dth8) * s_th8
-                                + 4.0 * (dth7 * dth7) * s_th7
-                                + 14.0 * (dth2 * dth2) * s_th2
-                                + 8.0 * (dth5 * dth5) * s_th5
-                                + 6.0 * (dth6 * dth6) * s_th6
-                                + 12.0 * (dth3 * dth3) * s_th3
-                                + 10.0 * (dth4 * dth4) * s_th4)
-                            + ki * t_1f4651
-                            + kd * t_09958d
-                            + (8.0 * dth1 * c_th1 * t_7cac14
-                                - (5.0 * c_th4 * (t_033118 - t_bb39fc)
-                                    + c_th8 * (t_1bdb5b - t_159f51)
-                                    + 2.0 * c_th7 * (t_9361a9 - t_c3cea8)
-                                    + 4.0 * c_th5 * (t_7ad416 - t_cb5e10)
-                                    + 3.0 * c_th6 * (t_1cb120 - t_5a27c2)
-                                    + 6.0 * c_th3 * (t_44214e - t_700af9)
-                                    + 7.0 * c_th2 * (t_8871a3 - t_6da001))))
-                        - kp * y,
-                    d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
-                    -(dth0 * (dy * s_th0 + dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
-            let t_3744d2 =
-                dth3 * (z_dy * s_th3 + z_dx * c_th3) + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
-            let t_573f89 = d * (z_dth2 * t_4f1105 + z_dth3 * t_4d201b + z_dth1 * t_b1c000)
-                + dth4 * (z_dx * c_th4 + z_dy * s_th4);
-            let t_cacbc3 = d
-                * (z_dth4 * t_21d893
-                    + z_dth1 * t_c10d9a
-                    + z_dth2 * t_67760a
-                    + z_dth5 * t_c20cfe
-                    + z_dth3 * t_55342f)
-                + dth6 * (z_dy * s_th6 + z_dx * c_th6);
-            let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
-            let t_550b58 = d
-                * (z_dth4 * t_c6cc23 + z_dth1 * t_c1103d + z_dth2 * t_6d1479 + z_dth3 * t_499246)
-                + dth5 * (z_dy * s_th5 + z_dx * c_th5);
-            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
-            let t_d02a2d = t_3744d2 * t_e3a42a
-                + t_573f89 * (t_0dcd68 - t_562c22 * t_dae04c)
-                + t_3b1f2e * t_39fac9
-                + t_550b58 * t_dae04c
-                + dth1 * t_ffc34d * t_6528ef;
-            let t_f2df24 = dth7 * (z_dx * c_th7 + z_dy * s_th7)
-                + d * (z_dth2 * t_dad04a
-                    + z_dth3 * t_ece0c2
-                    + z_dth5 * t_b5d570
-                    + z_dth1 * t_8e25fc
-                    + z_dth6 * t_c0ed91
-                    + z_dth4 * t_666c57);
-            let t_f1f7b7 = t_aca153 * t_39fac9
-                + t_550b58 * (t_96953f - t_00adb0 * t_dae04c)
-                + t_00adb0 * t_cacbc3
-                + t_3744d2 * t_4554de
-                + t_3b6aa5 * t_573f89
-                + dth1 * t_f3d438 * t_6528ef;
-            let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
-            let t_fdc2e7 = t_1c8951 * t_3744d2
-                + dth1 * t_37c691 * t_6528ef
-                + (t_6e8c5f - t_1c8951 * t_77c205) * t_39fac9;
-            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
-            let t_cf3cea = t_ec4e1c * t_39fac9
-                + t_562c22 * t_573f89
-                + t_3744d2 * (t_b87bdb - t_562c22 * t_1c8951)
-                + dth1 * t_4cacbd * t_6528ef;
-            let t_9138da = z_dy * s_th8 + z_dx * c_th8;
-            let t_7a913f = d
-                * (z_dth3 * t_251ac2
-                    + z_dth6 * t_f3ce26
-                    + z_dth7 * t_a7b98a
-                    + z_dth5 * t_7f4db3
-                    + z_dth4 * t_3899f6
-                    + z_dth1 * t_287ca5
-                    + z_dth2 * t_05756b)
-                + dth8 * t_9138da;
-            let t_c921ab = t_3744d2 * t_b2defb
-                + t_21fe87 * t_39fac9
-                + t_550b58 * t_4a2cf3
-                + (t_bd4f97 - t_3de74c * t_00adb0) * t_cacbc3
-                + t_3de74c * t_f2df24
-                + t_573f89 * t_cbb55f
-                + dth1 * t_3e803b * t_6528ef;
-            let t_7731a2 = z_dth3 * t_08de86 + z_dth8 * t_b1f7b2;
-            let t_0d0ac5 = z_dth1 * t_ad76ed + z_dth8 * t_08b0e1;
-            let t_e7ea25 = z_dth8 * t_57a8ab + z_dth7 * t_8dbb62;
-            let t_421242 = z_dth8 * t_2f2dc7 + z_dth6 * t_e018f7;
-            let t_9b4d24 = z_dth8 * t_951053 + z_dth2 * t_6a58ca;
-            let t_416577 = z_dth8 * t_9a9fc8 + z_dth5 * t_39d1b2;
-            let t_fe6200 = z_dth4 * t_6b8b41 + z_dth8 * t_052658;
-            let t_d36518 = d * t_bc2191 + d * d * t_4cdc36;
-            let t_74add2 = z_dth6 * t_2f2dc7
-                + z_dth4 * t_052658
-                + z_dth1 * t_08b0e1
-                + z_dth7 * t_57a8ab
-                + z_dth5 * t_9a9fc8
-                + z_dth2 * t_951053
-                + z_dth3 * t_b1f7b2;
-            let t_8cea70 = d * d * t_74add2 + d * t_9138da;
-            let t_3ab22a = z_dth8 * t_d36518 + dth8 * t_8cea70;
-            let t_d779f3 = s_th8
-                - (d * m
-                    * ((t_d02a2d - t_cacbc3) * t_bd4f97
-                        + (t_f1f7b7 - t_f2df24) * t_3de74c
-                        + t_e690ea * (t_de2304 - t_3744d2)
-                        + t_db5f6c * (t_fdc2e7 - t_573f89)
-                        + t_076b3e * (t_510c5d - t_39fac9)
-                        + (t_cf3cea - t_550b58) * t_91fd49
-                        - dth1 * t_910e2a * t_6528ef)
-                    + t_6154fb * (t_c921ab - t_7a913f) * inv_d
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (z_dth3 * t_251ac2
-                                + dth3 * t_7731a2
-                                + dth1 * t_0d0ac5
-                                + dth7 * t_e7ea25
-                                + dth6 * t_421242
-                                + z_dth6 * t_f3ce26
-                                + z_dth7 * t_a7b98a
-                                + dth2 * t_9b4d24
-                                + z_dth5 * t_7f4db3
-                                + dth5 * t_416577
-                                + z_dth4 * t_3899f6
-                                + z_dth1 * t_287ca5
-                                + z_dth2 * t_05756b
-                                + dth4 * t_fe6200)
-                            + d * (z_dth8 * t_bc2191 + dth8 * t_9138da)
-                            - t_3ab22a));
-            let t_b80caa = z_dth1 * (t_548a2e - t_061fef)
-                + z_dth5 * (t_4b79e8 - t_52ec4c)
-                + z_dth8 * t_8dbb62
-                + z_dth6 * (t_d19db0 - t_506998)
-                + z_dth2 * (t_ccdcaf - t_8e5c68)
-                + z_dth4 * (t_a0f54b - t_f8e77a)
-                + z_dth3 * (t_3d3415 - t_04c970);
-            let t_b92c0a = 2.0 * z_dy * s_th7 + 2.0 * z_dx * c_th7;
-            let t_b866fe = d * d * t_b80caa + d * t_b92c0a;
-            let t_466430 = d * d * t_a8553d + d * t_4d99b2;
-            let t_c9f146 = dth7 * t_b866fe + z_dth7 * t_466430;
-            let t_c6966d = z_dth4 * (t_f8e77a - t_a0f54b) + z_dth7 * (t_a0f54b - t_f8e77a);
-            let t_6cbf35 = z_dth7 * (t_4b79e8 - t_52ec4c) + z_dth5 * (t_52ec4c - t_4b79e8);
-            let t_38fe63 = z_dth3 * (t_04c970 - t_3d3415) + z_dth7 * (t_3d3415 - t_04c970);
-            let t_1e4284 = z_dth2 * (t_8e5c68 - t_ccdcaf) + z_dth7 * (t_ccdcaf - t_8e5c68);
-            let t_79a9f5 = z_dth1 * (t_061fef - t_548a2e) + z_dth7 * (t_548a2e - t_061fef);
-            let t_c8ae6c = z_dth6 * (t_506998 - t_d19db0) + z_dth7 * (t_d19db0 - t_506998);
-            let t_63f058 = s_th7
-                - (0.5
-                    * m
-                    * (d * d
-                        * (z_dth5 * t_59c12d
-                            + dth4 * t_c6966d
-                            + dth5 * t_6cbf35
-                            + dth8 * t_e7ea25
-                            + dth3 * t_38fe63
-                            + z_dth1 * t_5d8a28
-                            + z_dth2 * t_be8869
-                            + z_dth4 * t_3846d1
-                            + z_dth3 * t_257f96
-                            + dth2 * t_1e4284
-                            + dth1 * t_79a9f5
-                            + dth6 * t_c8ae6c
-                            + z_dth8 * t_a7b98a
-                            + z_dth6 * t_cda1de)
-                        + d * (z_dth7 * t_4d99b2 + dth7 * t_b92c0a)
-                        - t_c9f146)
-                    + (t_5a72ba * (t_f1f7b7 - t_f2df24) * inv_d
-                        + d * m
-                            * (t_a961be * (t_de2304 - t_3744d2)
-                                + (t_510c5d - t_39fac9) * t_535149
-                                + (t_d02a2d - t_cacbc3) * t_3e238c
-                                + t_3de74c * (t_c921ab - t_7a913f)
-                                + t_e6039d * (t_cf3cea - t_550b58)
-                                + t_c6f1f7 * (t_fdc2e7 - t_573f89)
-                                - dth1 * t_6721eb * t_6528ef)));
-            let t_7b1fbd = z_dth5 * (t_be508e - t_638179) + z_dth2 * (t_638179 - t_be508e);
-            let t_81ba77 = z_dth5 * (t_c7e73f - t_edee98) + z_dth1 * (t_edee98 - t_c7e73f);
-            let t_fa74b5 = z_dth5 * (t_7b4c5f - t_424e44) + z_dth3 * (t_424e44 - t_7b4c5f);
-            let t_f19393 = z_dth5 * (t_7b4fbe - t_5f734b) + z_dth4 * (t_5f734b - t_7b4fbe);
-            let t_219421 = z_dth6 * (t_be575f - t_6f4dcc) + z_dth5 * (t_6f4dcc - t_be575f);
-            let t_ec3259 = 4.0 * z_dx * c_th5 + 4.0 * z_dy * s_th5;
-            let t_76a6bb = z_dth3 * (t_7b4c5f - t_424e44)
-                + z_dth8 * t_39d1b2
-                + z_dth6 * (t_6f4dcc - t_be575f)
-                + z_dth4 * (t_7b4fbe - t_5f734b)
-                + z_dth1 * (t_c7e73f - t_edee98)
-                + z_dth7 * (t_52ec4c - t_4b79e8)
-                + z_dth2 * (t_be508e - t_638179);
-            let t_28171d = d * t_ec3259 + d * d * t_76a6bb;
-            let t_85c2b0 = d * t_1b41eb + d * d * t_978dfb;
-            let t_9fd161 = dth5 * t_28171d + z_dth5 * t_85c2b0;
-            let t_3c6c7e = s_th5
-                - (0.5
-                    * m
-                    * (d * d
-                        * (z_dth8 * t_7f4db3
-                            + z_dth3 * t_1ffb8b
-                            + z_dth1 * t_47c747
-                            + z_dth7 * t_59c12d
-                            + dth2 * t_7b1fbd
-                            + z_dth4 * t_b95903
-                            + z_dth2 * t_6d5785
-                            + dth1 * t_81ba77
-                            + dth3 * t_fa74b5
-                            + dth8 * t_416577
-                            + dth7 * t_6cbf35
-                            + dth4 * t_f19393
-                            + dth6 * t_219421
-                            + z_dth6 * t_11d946)
-                        + d * (z_dth5 * t_1b41eb + dth5 * t_ec3259)
-                        - t_9fd161)
-                    + (t_684649 * (t_cf3cea - t_550b58) * inv_d
-                        + d * m
-                            * (t_34369f * (t_510c5d - t_39fac9)
-                                + (t_c921ab - t_7a913f) * t_91fd49
-                                + (t_fdc2e7 - t_573f89) * t_1d81d1
-                                + (t_d02a2d - t_cacbc3) * t_4d9268
-                                + t_883857 * (t_de2304 - t_3744d2)
-                                + (t_f1f7b7 - t_f2df24) * t_e6039d
-                                - dth1 * t_5befca * t_6528ef)));
-            let t_b1d799 = z_dth3 * (t_0a9f3a - t_de8d73) + z_dth1 * (t_de8d73 - t_0a9f3a);
-            let t_0b9f3d = z_dth1 * (t_780144 - t_ef5fe2) + z_dth2 * (t_ef5fe2 - t_780144);
-            let t_68a0b9 = z_dth6 * (t_7e7ed0 - t_f337ac) + z_dth1 * (t_f337ac - t_7e7ed0);
-            let t_7a9c81 = z_dth4 * (t_158409 - t_78aad8) + z_dth1 * (t_78aad8 - t_158409);
-            let t_d736ea = 8.0 * z_dx * c_th1 + 8.0 * z_dy * s_th1;
-            let t_4ef354 = d * t_a4fb8a + d * d * t_3a1c37;
-            let t_f583f0 = z_dth2 * (t_780144 - t_ef5fe2)
-                + z_dth4 * (t_78aad8 - t_158409)
-                + z_dth5 * (t_edee98 - t_c7e73f)
-                + z_dth6 * (t_f337ac - t_7e7ed0)
-                + z_dth3 * (t_de8d73 - t_0a9f3a)
-                + z_dth7 * (t_061fef - t_548a2e)
-                + z_dth8 * t_ad76ed;
-            let t_3aeed4 = d * t_d736ea + d * d * t_f583f0;
-            let t_fa0389 = z_dth1 * t_4ef354 + dth1 * t_3aeed4;
-            let t_52931b = s_th1
-                - (0.5
-                    * m
-                    * (d * d
-                        * (z_dth3 * t_077490
-                            + z_dth7 * t_5d8a28
-                            + z_dth5 * t_47c747
-                            + dth7 * t_79a9f5
-                            + z_dth4 * t_07d32f
-                            + dth3 * t_b1d799
-                            + dth2 * t_0b9f3d
-                            + dth6 * t_68a0b9
-                            + dth4 * t_7a9c81
-                            + z_dth2 * t_89bddd
-                            + z_dth8 * t_287ca5
-                            + dth8 * t_0d0ac5
-                            + dth5 * t_81ba77
-                            + z_dth6 * t_8715d0)
-                        + d * (z_dth1 * t_a4fb8a + dth1 * t_d736ea)
-                        - t_fa0389)
-                    + (d * m
-                        * (t_344702 * (t_fdc2e7 - t_573f89)
-                            + t_5befca * (t_cf3cea - t_550b58)
-                            + t_19379c * (t_de2304 - t_3744d2)
-                            + t_910e2a * (t_c921ab - t_7a913f)
-                            + (t_d02a2d - t_cacbc3) * t_661921
-                            + t_6721eb * (t_f1f7b7 - t_f2df24)
-                            + (t_510c5d - t_39fac9) * t_9ec3ad)
-                        - dth1 * t_b9a110 * t_6528ef * inv_d));
-            let t_8fe615 = 7.0 * z_dy * s_th2 + 7.0 * z_dx * c_th2;
-            let t_ff0e9d = z_dth7 * (t_8e5c68 - t_ccdcaf)
-                + z_dth1 * (t_ef5fe2 - t_780144)
-                + z_dth8 * t_6a58ca
-                + z_dth4 * (t_758377 - t_6e8797)
-                + z_dth6 * (t_54e214 - t_e3bc4b)
-                + z_dth3 * (t_a31331 - t_2d4ed7)
-                + z_dth5 * (t_638179 - t_be508e);
-            let t_ed67ea = d * t_8fe615 + d * d * t_ff0e9d;
-            let t_a7c066 = d * d * t_89fc9c + d * t_2157cf;
-            let t_dad5e6 = dth2 * t_ed67ea + z_dth2 * t_a7c066;
-            let t_773b65 = z_dth2 * (t_54e214 - t_e3bc4b) + z_dth6 * (t_e3bc4b - t_54e214);
-            let t_16c388 = z_dth4 * (t_6e8797 - t_758377) + z_dth2 * (t_758377 - t_6e8797);
-            let t_723677 = z_dth2 * (t_a31331 - t_2d4ed7) + z_dth3 * (t_2d4ed7 - t_a31331);
-            let t_774c33 = s_th2
-                - (d * m
-                    * ((t_fdc2e7 - t_573f89) * t_b74f53
-                        + t_39dc12 * (t_de2304 - t_3744d2)
-                        + (t_f1f7b7 - t_f2df24) * t_535149
-                        + t_34369f * (t_cf3cea - t_550b58)
-                        + (t_d02a2d - t_cacbc3) * t_5fa91f
-                        + t_076b3e * (t_c921ab - t_7a913f)
-                        - dth1 * t_9ec3ad * t_6528ef)
-                    + t_49ee1d * (t_510c5d - t_39fac9) * inv_d
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (dth7 * t_1e4284
-                                + dth6 * t_773b65
-                                + z_dth3 * t_e7097e
-                                + z_dth1 * t_89bddd
-                                + z_dth8 * t_05756b
-                                + z_dth7 * t_be8869
-                                + dth4 * t_16c388
-                                + dth1 * t_0b9f3d
-                                + dth5 * t_7b1fbd
-                                + dth3 * t_723677
-                                + z_dth5 * t_6d5785
-                                + dth8 * t_9b4d24
-                                + z_dth6 * t_3c613a
-                                + z_dth4 * t_8d54ef)
-                            + d * (z_dth2 * t_2157cf + dth2 * t_8fe615)
-                            - t_dad5e6));
-            let t_531093 = 6.0 * z_dy * s_th3 + 6.0 * z_dx * c_th3;
-            let t_673e2f = d * d * t_010120 + d * t_e1176a;
-            let t_9083b4 = z_dth5 * (t_424e44 - t_7b4c5f)
-                + z_dth7 * (t_04c970 - t_3d3415)
-                + z_dth2 * (t_2d4ed7 - t_a31331)
-                + z_dth6 * (t_ae28e1 - t_9519c8)
-                + z_dth8 * t_08de86
-                + z_dth1 * (t_0a9f3a - t_de8d73)
-                + z_dth4 * (t_562e97 - t_98ae1e);
-            let t_2a4cb9 = d * d * t_9083b4 + d * t_531093;
-            let t_fff668 = z_dth3 * t_673e2f + dth3 * t_2a4cb9;
-            let t_87fa9a = z_dth3 * (t_ae28e1 - t_9519c8) + z_dth6 * (t_9519c8 - t_ae28e1);
-            let t_e693d4 = z_dth3 * (t_562e97 - t_98ae1e) + z_dth4 * (t_98ae1e - t_562e97);
-            let t_9a0bc8 = s_th3
-                - (0.5
-                    * m
-                    * (d * (z_dth3 * t_e1176a + dth3 * t_531093)
-                        + d * d
-                            * (dth6 * t_87fa9a
-                                + z_dth6 * t_5863df
-                                + dth4 * t_e693d4
-                                + z_dth4 * t_572a46
-                                + z_dth7 * t_257f96
-                                + dth2 * t_723677
-                                + z_dth5 * t_1ffb8b
-                                + dth7 * t_38fe63
-                                + dth1 * t_b1d799
-                                + dth8 * t_7731a2
-                                + dth5 * t_fa74b5
-                                + z_dth2 * t_e7097e
-                                + z_dth8 * t_251ac2
-                                + z_dth1 * t_077490)
-                        - t_fff668)
-                    + (t_847670 * (t_de2304 - t_3744d2) * inv_d
-                        + d * m
-                            * (t_81a03a * (t_fdc2e7 - t_573f89)
-                                + t_e690ea * (t_c921ab - t_7a913f)
-                                + (t_d02a2d - t_cacbc3) * t_f05130
-                                + t_883857 * (t_cf3cea - t_550b58)
-                                + (t_510c5d - t_39fac9) * t_39dc12
-                                + (t_f1f7b7 - t_f2df24) * t_a961be
-                                - dth1 * t_19379c * t_6528ef)));
-            let t_8135ea = 3.0 * z_dx * c_th6 + 3.0 * z_dy * s_th6;
-            let t_385fd5 = z_dth5 * (t_be575f - t_6f4dcc)
-                + z_dth8 * t_e018f7
-                + z_dth4 * (t_964fa5 - t_16f12c)
-                + z_dth7 * (t_506998 - t_d19db0)
-                + z_dth1 * (t_7e7ed0 - t_f337ac)
-                + z_dth3 * (t_9519c8 - t_ae28e1)
-                + z_dth2 * (t_e3bc4b - t_54e214);
-            let t_6efcd0 = d * d * t_385fd5 + d * t_8135ea;
-            let t_a78e06 = d * d * t_438436 + d * t_2ea485;
-            let t_9c15d9 = dth6 * t_6efcd0 + z_dth6 * t_a78e06;
-            let t_a82ee4 = z_dth4 * (t_16f12c - t_964fa5) + z_dth6 * (t_964fa5 - t_16f12c);
-            let t_9c0d39 = s_th6
-                - (0.5
-                    * m
-                    * (d * (z_dth6 * t_2ea485 + dth6 * t_8135ea)
-                        + d * d
-                            * (z_dth5 * t_11d946
-                                + z_dth2 * t_3c613a
-                                + z_dth4 * t_50c7f8
-                                + dth3 * t_87fa9a
-                                + dth5 * t_219421
-                                + dth4 * t_a82ee4
-                                + z_dth3 * t_5863df
-                                + dth2 * t_773b65
-                                + dth8 * t_421242
-                                + dth1 * t_68a0b9
-                                + z_dth7 * t_cda1de
-                                + dth7 * t_c8ae6c
-                                + z_dth1 * t_8715d0
-                                + z_dth8 * t_f3ce26)
-                        - t_9c15d9)
-                    + ((t_d02a2d - t_cacbc3) * t_7dea4c * inv_d
-                        + d * m
-                            * (t_f05130 * (t_de2304 - t_3744d2)
-                                + (t_fdc2e7 - t_573f89) * t_8a9171
-                                + (t_510c5d - t_39fac9) * t_5fa91f
-                                + (t_cf3cea - t_550b58) * t_4d9268
-                                + (t_f1f7b7 - t_f2df24) * t_3e238c
-                                + (t_c921ab - t_7a913f) * t_bd4f97
-                                - dth1 * t_661921 * t_6528ef)));
-            let t_fb4128 = 5.0 * z_dx * c_th4 + 5.0 * z_dy * s_th4;
-            let t_1da99a = z_dth8 * t_6b8b41
-                + z_dth6 * (t_16f12c - t_964fa5)
-                + z_dth3 * (t_98ae1e - t_562e97)
-                + z_dth2 * (t_6e8797 - t_758377)
-                + z_dth5 * (t_5f734b - t_7b4fbe)
-                + z_dth7 * (t_f8e77a - t_a0f54b)
-                + z_dth1 * (t_158409 - t_78aad8);
-            let t_69d80d = d * d * t_1da99a + d * t_fb4128;
-            let t_616e24 = d * t_c20f99 + d * d * t_7e731f;
-            let t_07da79 = dth4 * t_69d80d + z_dth4 * t_616e24;
-            let t_ec9656 = s_th4
-                - (0.5
-                    * m
-                    * (d * (dth4 * t_fb4128 + z_dth4 * t_c20f99)
-                        + d * d
-                            * (dth7 * t_c6966d
-                                + dth5 * t_f19393
-                                + z_dth1 * t_07d32f
-                                + dth2 * t_16c388
-                                + z_dth6 * t_50c7f8
-                                + dth1 * t_7a9c81
-                                + dth6 * t_a82ee4
-                                + z_dth8 * t_3899f6
-                                + z_dth7 * t_3846d1
-                                + dth3 * t_e693d4
-                                + z_dth2 * t_8d54ef
-                                + z_dth3 * t_572a46
-                                + z_dth5 * t_b95903
-                                + dth8 * t_fe6200)
-                        - t_07da79)
-                    + (d * m
-                        * (t_db5f6c * (t_c921ab - t_7a913f)
-                            + (t_510c5d - t_39fac9) * t_b74f53
-                            + t_81a03a * (t_de2304 - t_3744d2)
-                            + (t_cf3cea - t_550b58) * t_1d81d1
-                            + t_c6f1f7 * (t_f1f7b7 - t_f2df24)
-                            + (t_d02a2d - t_cacbc3) * t_8a9171
-                            - dth1 * t_344702 * t_6528ef)
-                        + (t_fdc2e7 - t_573f89) * t_b966cf * inv_d));
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    x + -(t_433ec2 * t_d779f3
-                        + t_63f058 * t_261e74
-                        + t_3c6c7e * t_ec624a
-                        + s_th1 * t_52931b
-                        + (s_th2 - s_th1 * t_dc7f48) * t_774c33
-                        + t_f4c69f * t_9a0bc8
-                        + t_9c0d39 * t_aaaa3a
-                        + t_832d87 * t_ec9656)
-                        * inv_d
-                        + m * -(0.5
-                            * d
-                            * (12.0 * dth3 * z_dth3 * c_th3
-                                + 16.0 * dth1 * z_dth1 * c_th1
-                                + 6.0 * dth6 * z_dth6 * c_th6
-                                + 8.0 * dth5 * z_dth5 * c_th5
-                                + 14.0 * dth2 * z_dth2 * c_th2
-                                + 4.0 * dth7 * z_dth7 * c_th7
-                                + 2.0 * dth8 * z_dth8 * c_th8
-                                + 10.0 * dth4 * z_dth4 * c_th4)
-                            + (7.0 * s_th2 * (t_510c5d - t_39fac9)
-                                + s_th8 * (t_c921ab - t_7a913f)
-                                + 6.0 * s_th3 * (t_de2304 - t_3744d2)
-                                + 3.0 * s_th6 * (t_d02a2d - t_cacbc3)
-                                + 2.0 * s_th7 * (t_f1f7b7 - t_f2df24)
-                                + 5.0 * s_th4 * (t_fdc2e7 - t_573f89)
-                                + 4.0 * s_th5 * (t_cf3cea - t_550b58)
-                                - 8.0 * dth1 * s_th1 * t_6528ef)),
-                    y + (c_th1 * t_52931b
-                        - (t_3cdb25 * t_9c0d39
-                            + t_3c6c7e * t_d68f2a
-                            + t_774c33 * (c_th1 * t_dc7f48 - c_th2)
-                            + t_655514 * t_9a0bc8
-                            + t_63f058 * t_bc3f35
-                            + t_5b535e * t_d779f3
-                            + t_b27d10 * t_ec9656))
-                        * inv_d
-                        + m * -(8.0 * dth1 * c_th1 * t_6528ef
-                            - (5.0 * c_th4 * (t_fdc2e7 - t_573f89)
-                                + 3.0 * c_th6 * (t_d02a2d - t_cacbc3)
-                                + c_th8 * (t_c921ab - t_7a913f)
-                                + 7.0 * c_th2 * (t_510c5d - t_39fac9)
-                                + 2.0 * c_th7 * (t_f1f7b7 - t_f2df24)
-                                + 6.0 * c_th3 * (t_de2304 - t_3744d2)
-                                + 4.0 * c_th5 * (t_cf3cea - t_550b58))
-                            + 0.5
-                                * d
-                                * (8.0 * dth5 * z_dth5 * s_th5
-                                    + 4.0 * dth7 * z_dth7 * s_th7
-                                    + 2.0 * dth8 * z_dth8 * s_th8
-                                    + 10.0 * dth4 * z_dth4 * s_th4
-                                    + 14.0 * dth2 * z_dth2 * s_th2
-                                    + 16.0 * dth1 * z_dth1 * s_th1
-                                    + 12.0 * dth3 * z_dth3 * s_th3
-                                    + 6.0 * dth6 * z_dth6 * s_th6)),
-                    s_th0,
-                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
             let t_df25fd = 8.0 * d * m * s_th1;
+            let (s_th2, c_th2) = th2.sin_cos();
             let t_a1472c = 7.0 * d * m * s_th2;
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_b8dfeb = 6.0 * d * m * s_th3;
+            let (s_th4, c_th4) = th4.sin_cos();
             let t_fc1991 = 5.0 * d * m * s_th4;
+            let (s_th5, c_th5) = th5.sin_cos();
             let t_b74fdf = 4.0 * d * m * s_th5;
+            let (s_th6, c_th6) = th6.sin_cos();
             let t_651d50 = 3.0 * d * m * s_th6;
+            let (s_th7, c_th7) = th7.sin_cos();
             let t_1284ba = 2.0 * d * m * s_th7;
+            let (s_th8, c_th8) = th8.sin_cos();
             let t_15340d = d * m * s_th8;
+            let (s_th0, c_th0) = th0.sin_cos();
+            let t_b9a110 = j + 8.0 * m * (d * d);
+            let t_9ec3ad = 7.0 * c_th2 * c_th1 + 7.0 * s_th2 * s_th1;
             let t_23a5cf = m * (d * d) * t_9ec3ad;
+            let t_19379c = 6.0 * c_th3 * c_th1 + 6.0 * s_th1 * s_th3;
             let t_dcf306 = m * (d * d) * t_19379c;
+            let t_344702 = 5.0 * s_th4 * s_th1 + 5.0 * c_th4 * c_th1;
             let t_51c8f4 = m * (d * d) * t_344702;
+            let t_5befca = 4.0 * c_th5 * c_th1 + 4.0 * s_th1 * s_th5;
             let t_062c10 = m * (d * d) * t_5befca;
+            let t_661921 = 3.0 * c_th6 * c_th1 + 3.0 * s_th6 * s_th1;
             let t_0abb70 = m * (d * d) * t_661921;
+            let t_6721eb = 2.0 * c_th7 * c_th1 + 2.0 * s_th7 * s_th1;
             let t_b5dbad = m * (d * d) * t_6721eb;
+            let t_910e2a = s_th1 * s_th8 + c_th8 * c_th1;
             let t_fd0ada = m * (d * d) * t_910e2a;
             let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_c3e2ee = d * (s_th2 * s_th1 + c_th2 * c_th1);
+            let t_322f9b = d * (c_th3 * c_th1 + s_th1 * s_th3);
+            let t_8a3d9a = d * (c_th4 * c_th1 + s_th4 * s_th1);
+            let t_2743fd = d * (c_th5 * c_th1 + s_th1 * s_th5);
+            let t_141b38 = d * (s_th6 * s_th1 + c_th6 * c_th1);
+            let t_001a93 = d * (c_th7 * c_th1 + s_th7 * s_th1);
+            let t_49ee1d = j + 7.0 * m * (d * d);
+            let t_39dc12 = 6.0 * c_th3 * c_th2 + 6.0 * s_th2 * s_th3;
             let t_570938 = m * (d * d) * t_39dc12;
+            let t_b74f53 = 5.0 * c_th4 * c_th2 + 5.0 * s_th4 * s_th2;
             let t_06aa3e = m * (d * d) * t_b74f53;
+            let t_34369f = 4.0 * s_th2 * s_th5 + 4.0 * c_th5 * c_th2;
             let t_5f89c3 = m * (d * d) * t_34369f;
+            let t_5fa91f = 3.0 * s_th6 * s_th2 + 3.0 * c_th6 * c_th2;
             let t_b89f96 = m * (d * d) * t_5fa91f;
+            let t_535149 = 2.0 * s_th7 * s_th2 + 2.0 * c_th7 * c_th2;
             let t_5a0a00 = m * (d * d) * t_535149;
+            let t_076b3e = c_th8 * c_th2 + s_th2 * s_th8;
             let t_daa411 = m * (d * d) * t_076b3e;
             let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
+            let t_a4fd24 = d * (s_th2 * s_th3 + c_th3 * c_th2);
+            let t_ef5916 = d * (s_th4 * s_th2 + c_th4 * c_th2);
+            let t_b814bd = d * (c_th5 * c_th2 + s_th2 * s_th5);
+            let t_b70517 = d * (s_th6 * s_th2 + c_th6 * c_th2);
+            let t_39c0a5 = d * (s_th7 * s_th2 + c_th7 * c_th2);
+            let t_847670 = j + 6.0 * m * (d * d);
+            let t_81a03a = 5.0 * s_th4 * s_th3 + 5.0 * c_th3 * c_th4;
             let t_cc2d37 = m * (d * d) * t_81a03a;
+            let t_883857 = 4.0 * c_th5 * c_th3 + 4.0 * s_th3 * s_th5;
             let t_29b7a7 = m * (d * d) * t_883857;
+            let t_f05130 = 3.0 * c_th3 * c_th6 + 3.0 * s_th6 * s_th3;
             let t_55d222 = m * (d * d) * t_f05130;
+            let t_a961be = 2.0 * c_th3 * c_th7 + 2.0 * s_th7 * s_th3;
             let t_b9eb2d = m * (d * d) * t_a961be;
+            let t_e690ea = c_th8 * c_th3 + s_th3 * s_th8;
             let t_9ef81b = m * (d * d) * t_e690ea;
             let t_150bd4 = d * (c_th3 * c_th3 + s_th3 * s_th3);
+            let t_a7fe9b = d * (c_th3 * c_th4 + s_th4 * s_th3);
+            let t_12a853 = d * (s_th3 * s_th5 + c_th5 * c_th3);
+            let t_2f22c3 = d * (s_th6 * s_th3 + c_th3 * c_th6);
+            let t_daccc4 = d * (s_th7 * s_th3 + c_th3 * c_th7);
+            let t_b966cf = j + 5.0 * m * (d * d);
+            let t_1d81d1 = 4.0 * s_th4 * s_th5 + 4.0 * c_th5 * c_th4;
             let t_27c5cc = m * (d * d) * t_1d81d1;
+            let t_8a9171 = 3.0 * s_th4 * s_th6 + 3.0 * c_th4 * c_th6;
             let t_bf7f1a = m * (d * d) * t_8a9171;
+            let t_c6f1f7 = 2.0 * c_th4 * c_th7 + 2.0 * s_th4 * s_th7;
             let t_ab1836 = m * (d * d) * t_c6f1f7;
+            let t_db5f6c = c_th8 * c_th4 + s_th4 * s_th8;
             let t_543f53 = m * (d * d) * t_db5f6c;
             let t_a62959 = d * (c_th4 * c_th4 + s_th4 * s_th4);
+            let t_337307 = d * (s_th4 * s_th5 + c_th5 * c_th4);
+            let t_4266ad = d * (s_th4 * s_th6 + c_th4 * c_th6);
+            let t_4c99c2 = d * (c_th4 * c_th7 + s_th4 * s_th7);
+            let t_684649 = j + 4.0 * m * (d * d);
+            let t_4d9268 = 3.0 * c_th5 * c_th6 + 3.0 * s_th6 * s_th5;
             let t_c9e74c = m * (d * d) * t_4d9268;
+            let t_e6039d = 2.0 * c_th5 * c_th7 + 2.0 * s_th7 * s_th5;
             let t_bcadbf = m * (d * d) * t_e6039d;
+            let t_91fd49 = c_th8 * c_th5 + s_th5 * s_th8;
             let t_0717c7 = m * (d * d) * t_91fd49;
             let t_d1ce7f = d * (s_th5 * s_th5 + c_th5 * c_th5);
+            let t_c139ef = d * (s_th6 * s_th5 + c_th5 * c_th6);
+            let t_cf7fdd = d * (s_th7 * s_th5 + c_th5 * c_th7);
+            let t_7dea4c = j + 3.0 * m * (d * d);
+            let t_3e238c = 2.0 * s_th6 * s_th7 + 2.0 * c_th6 * c_th7;
             let t_54ec0c = m * (d * d) * t_3e238c;
+            let t_bd4f97 = s_th6 * s_th8 + c_th8 * c_th6;
             let t_174484 = m * (d * d) * t_bd4f97;
             let t_9f2b8a = d * (s_th6 * s_th6 + c_th6 * c_th6);
+            let t_3d2279 = d * (c_th6 * c_th7 + s_th6 * s_th7);
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_3de74c = c_th8 * c_th7 + s_th7 * s_th8;
             let t_b28aa9 = m * (d * d) * t_3de74c;
             let t_4e1b8d = d * (c_th7 * c_th7 + s_th7 * s_th7);
+            let t_6154fb = j + m * (d * d);
             let t_e38a73 = d * (c_th8 * c_th8 + s_th8 * s_th8);
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
@@ -13501,12 +11468,12 @@ pub mod ntrailer8 {
                         t_fd0ada,
                         0.0,
                         t_a041c0,
-                        d * t_dc7f48,
-                        d * t_0cb26f,
-                        d * t_3429d4,
-                        d * t_ac7e29,
-                        d * t_31fe0b,
-                        d * t_fa5ef2,
+                        t_c3e2ee,
+                        t_322f9b,
+                        t_8a3d9a,
+                        t_2743fd,
+                        t_141b38,
+                        t_001a93,
                         d * t_910e2a,
                     ],
                     [
@@ -13524,11 +11491,11 @@ pub mod ntrailer8 {
                         0.0,
                         0.0,
                         t_c2ea81,
-                        d * t_77c205,
-                        d * t_6e8c5f,
-                        d * t_2dc2d2,
-                        d * t_fc006d,
-                        d * t_70bf3d,
+                        t_a4fd24,
+                        t_ef5916,
+                        t_b814bd,
+                        t_b70517,
+                        t_39c0a5,
                         d * t_076b3e,
                     ],
                     [
@@ -13547,10 +11514,10 @@ pub mod ntrailer8 {
                         0.0,
                         0.0,
                         t_150bd4,
-                        d * t_1c8951,
-                        d * t_b87bdb,
-                        d * t_a3b301,
-                        d * t_cb0e32,
+                        t_a7fe9b,
+                        t_12a853,
+                        t_2f22c3,
+                        t_daccc4,
                         d * t_e690ea,
                     ],
                     [
@@ -13570,9 +11537,9 @@ pub mod ntrailer8 {
                         0.0,
                         0.0,
                         t_a62959,
-                        d * t_562c22,
-                        d * t_0dcd68,
-                        d * t_a001cc,
+                        t_337307,
+                        t_4266ad,
+                        t_4c99c2,
                         d * t_db5f6c,
                     ],
                     [
@@ -13593,8 +11560,8 @@ pub mod ntrailer8 {
                         0.0,
                         0.0,
                         t_d1ce7f,
-                        d * t_dae04c,
-                        d * t_96953f,
+                        t_c139ef,
+                        t_cf7fdd,
                         d * t_91fd49,
                     ],
                     [
@@ -13616,7 +11583,7 @@ pub mod ntrailer8 {
                         0.0,
                         0.0,
                         t_9f2b8a,
-                        d * t_00adb0,
+                        t_3d2279,
                         d * t_bd4f97,
                     ],
                     [
@@ -13672,136 +11639,28 @@ pub mod ntrailer8 {
                         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                     ],
                     [
-                        s_th2,
-                        -c_th2,
-                        0.0,
-                        d * t_dc7f48,
-                        t_c2ea81,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
+                        s_th2, -c_th2, 0.0, t_c3e2ee, t_c2ea81, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                     ],
                     [
-                        s_th3,
-                        -c_th3,
-                        0.0,
-                        d * t_0cb26f,
-                        d * t_77c205,
-                        t_150bd4,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
+                        s_th3, -c_th3, 0.0, t_322f9b, t_a4fd24, t_150bd4, 0.0, 0.0, 0.0, 0.0, 0.0,
+                        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                     ],
                     [
-                        s_th4,
-                        -c_th4,
-                        0.0,
-                        d * t_3429d4,
-                        d * t_6e8c5f,
-                        d * t_1c8951,
-                        t_a62959,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
+                        s_th4, -c_th4, 0.0, t_8a3d9a, t_ef5916, t_a7fe9b, t_a62959, 0.0, 0.0, 0.0,
+                        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                     ],
                     [
-                        s_th5,
-                        -c_th5,
-                        0.0,
-                        d * t_ac7e29,
-                        d * t_2dc2d2,
-                        d * t_b87bdb,
-                        d * t_562c22,
-                        t_d1ce7f,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
+                        s_th5, -c_th5, 0.0, t_2743fd, t_b814bd, t_12a853, t_337307, t_d1ce7f, 0.0,
+                        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                     ],
                     [
-                        s_th6,
-                        -c_th6,
-                        0.0,
-                        d * t_31fe0b,
-                        d * t_fc006d,
-                        d * t_a3b301,
-                        d * t_0dcd68,
-                        d * t_dae04c,
-                        t_9f2b8a,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
+                        s_th6, -c_th6, 0.0, t_141b38, t_b70517, t_2f22c3, t_4266ad, t_c139ef,
+                        t_9f2b8a, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                     ],
                     [
-                        s_th7,
-                        -c_th7,
-                        0.0,
-                        d * t_fa5ef2,
-                        d * t_70bf3d,
-                        d * t_cb0e32,
-                        d * t_a001cc,
-                        d * t_96953f,
-                        d * t_00adb0,
-                        t_4e1b8d,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
+                        s_th7, -c_th7, 0.0, t_001a93, t_39c0a5, t_daccc4, t_4c99c2, t_cf7fdd,
+                        t_3d2279, t_4e1b8d, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                     ],
                     [
                         s_th8,
@@ -13836,15 +11695,141 @@ pub mod ntrailer8 {
                 ],
                 "KKT",
             )?;
+            let t_2aaed9 =
+                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
+            let t_93b47d =
+                dth3 * (c_th3 * s_th1 - s_th3 * c_th1) + dth1 * (s_th3 * c_th1 - c_th3 * s_th1);
+            let t_8e25fc =
+                dth1 * (s_th7 * c_th1 - s_th1 * c_th7) + dth7 * (s_th1 * c_th7 - s_th7 * c_th1);
+            let t_c1103d =
+                dth1 * (s_th5 * c_th1 - c_th5 * s_th1) + dth5 * (c_th5 * s_th1 - s_th5 * c_th1);
             let t_909d8a = 8.0 * grad[0] * c_th1 + 8.0 * grad[1] * s_th1;
+            let t_08b0e1 = c_th8 * s_th1 - s_th8 * c_th1;
+            let t_ad76ed = s_th8 * c_th1 - c_th8 * s_th1;
+            let t_287ca5 = dth8 * t_08b0e1 + dth1 * t_ad76ed;
+            let t_b1c000 =
+                dth4 * (c_th4 * s_th1 - s_th4 * c_th1) + dth1 * (s_th4 * c_th1 - c_th4 * s_th1);
+            let t_c10d9a =
+                dth1 * (s_th6 * c_th1 - s_th1 * c_th6) + dth6 * (s_th1 * c_th6 - s_th6 * c_th1);
+            let t_f337ac = 3.0 * s_th6 * c_th1;
+            let t_7e7ed0 = 3.0 * s_th1 * c_th6;
+            let t_8715d0 = dth6 * (t_7e7ed0 - t_f337ac) + dth1 * (t_f337ac - t_7e7ed0);
+            let t_0a9f3a = 6.0 * c_th3 * s_th1;
+            let t_de8d73 = 6.0 * s_th3 * c_th1;
+            let t_077490 = dth3 * (t_0a9f3a - t_de8d73) + dth1 * (t_de8d73 - t_0a9f3a);
+            let t_158409 = 5.0 * c_th4 * s_th1;
+            let t_78aad8 = 5.0 * s_th4 * c_th1;
+            let t_07d32f = dth1 * (t_78aad8 - t_158409) + dth4 * (t_158409 - t_78aad8);
+            let t_ef5fe2 = 7.0 * s_th1 * c_th2;
+            let t_780144 = 7.0 * s_th2 * c_th1;
+            let t_89bddd = dth2 * (t_ef5fe2 - t_780144) + dth1 * (t_780144 - t_ef5fe2);
+            let t_061fef = 2.0 * s_th7 * c_th1;
+            let t_548a2e = 2.0 * s_th1 * c_th7;
+            let t_5d8a28 = dth1 * (t_061fef - t_548a2e) + dth7 * (t_548a2e - t_061fef);
+            let t_c7e73f = 4.0 * c_th5 * s_th1;
+            let t_edee98 = 4.0 * s_th5 * c_th1;
+            let t_47c747 = dth1 * (t_edee98 - t_c7e73f) + dth5 * (t_c7e73f - t_edee98);
+            let t_67760a =
+                dth6 * (s_th2 * c_th6 - s_th6 * c_th2) + dth2 * (s_th6 * c_th2 - s_th2 * c_th6);
+            let t_dad04a =
+                dth2 * (s_th7 * c_th2 - s_th2 * c_th7) + dth7 * (s_th2 * c_th7 - s_th7 * c_th2);
+            let t_6a58ca = c_th2 * s_th8 - c_th8 * s_th2;
+            let t_951053 = c_th8 * s_th2 - c_th2 * s_th8;
+            let t_05756b = dth2 * t_6a58ca + dth8 * t_951053;
+            let t_4f1105 =
+                dth4 * (s_th2 * c_th4 - s_th4 * c_th2) + dth2 * (s_th4 * c_th2 - s_th2 * c_th4);
+            let t_6d1479 =
+                dth5 * (s_th2 * c_th5 - s_th5 * c_th2) + dth2 * (s_th5 * c_th2 - s_th2 * c_th5);
+            let t_09f138 =
+                dth3 * (s_th2 * c_th3 - s_th3 * c_th2) + dth2 * (s_th3 * c_th2 - s_th2 * c_th3);
             let t_87cffb = 7.0 * grad[1] * s_th2;
             let t_1f33d3 = 7.0 * grad[0] * c_th2;
+            let t_54e214 = 3.0 * s_th6 * c_th2;
+            let t_e3bc4b = 3.0 * s_th2 * c_th6;
+            let t_3c613a = dth2 * (t_54e214 - t_e3bc4b) + dth6 * (t_e3bc4b - t_54e214);
+            let t_6e8797 = 5.0 * s_th2 * c_th4;
+            let t_758377 = 5.0 * s_th4 * c_th2;
+            let t_8d54ef = dth2 * (t_758377 - t_6e8797) + dth4 * (t_6e8797 - t_758377);
+            let t_ccdcaf = 2.0 * s_th2 * c_th7;
+            let t_8e5c68 = 2.0 * s_th7 * c_th2;
+            let t_be8869 = dth7 * (t_ccdcaf - t_8e5c68) + dth2 * (t_8e5c68 - t_ccdcaf);
+            let t_a31331 = 6.0 * s_th3 * c_th2;
+            let t_2d4ed7 = 6.0 * s_th2 * c_th3;
+            let t_e7097e = dth3 * (t_2d4ed7 - t_a31331) + dth2 * (t_a31331 - t_2d4ed7);
+            let t_be508e = 4.0 * s_th2 * c_th5;
+            let t_638179 = 4.0 * s_th5 * c_th2;
+            let t_6d5785 = dth2 * (t_638179 - t_be508e) + dth5 * (t_be508e - t_638179);
+            let t_3d3415 = 2.0 * s_th3 * c_th7;
+            let t_04c970 = 2.0 * s_th7 * c_th3;
+            let t_257f96 = dth3 * (t_04c970 - t_3d3415) + dth7 * (t_3d3415 - t_04c970);
+            let t_08de86 = c_th3 * s_th8 - c_th8 * s_th3;
+            let t_b1f7b2 = c_th8 * s_th3 - c_th3 * s_th8;
+            let t_251ac2 = dth3 * t_08de86 + dth8 * t_b1f7b2;
+            let t_98ae1e = 5.0 * c_th4 * s_th3;
+            let t_562e97 = 5.0 * s_th4 * c_th3;
+            let t_572a46 = dth3 * (t_562e97 - t_98ae1e) + dth4 * (t_98ae1e - t_562e97);
+            let t_7b4c5f = 4.0 * c_th5 * s_th3;
+            let t_424e44 = 4.0 * c_th3 * s_th5;
+            let t_1ffb8b = dth3 * (t_424e44 - t_7b4c5f) + dth5 * (t_7b4c5f - t_424e44);
+            let t_ae28e1 = 3.0 * s_th6 * c_th3;
+            let t_9519c8 = 3.0 * s_th3 * c_th6;
+            let t_5863df = dth3 * (t_ae28e1 - t_9519c8) + dth6 * (t_9519c8 - t_ae28e1);
             let t_8a7928 = 6.0 * grad[1] * s_th3 + 6.0 * grad[0] * c_th3;
+            let t_4d201b =
+                dth3 * (s_th4 * c_th3 - c_th4 * s_th3) + dth4 * (c_th4 * s_th3 - s_th4 * c_th3);
+            let t_55342f =
+                dth6 * (s_th3 * c_th6 - s_th6 * c_th3) + dth3 * (s_th6 * c_th3 - s_th3 * c_th6);
+            let t_ece0c2 =
+                dth7 * (s_th3 * c_th7 - s_th7 * c_th3) + dth3 * (s_th7 * c_th3 - s_th3 * c_th7);
+            let t_499246 =
+                dth3 * (c_th3 * s_th5 - c_th5 * s_th3) + dth5 * (c_th5 * s_th3 - c_th3 * s_th5);
+            let t_666c57 =
+                dth7 * (s_th4 * c_th7 - s_th7 * c_th4) + dth4 * (s_th7 * c_th4 - s_th4 * c_th7);
+            let t_052658 = s_th4 * c_th8 - c_th4 * s_th8;
+            let t_6b8b41 = c_th4 * s_th8 - s_th4 * c_th8;
+            let t_3899f6 = dth8 * t_052658 + dth4 * t_6b8b41;
+            let t_c6cc23 =
+                dth4 * (c_th4 * s_th5 - s_th4 * c_th5) + dth5 * (s_th4 * c_th5 - c_th4 * s_th5);
+            let t_21d893 =
+                dth6 * (s_th4 * c_th6 - s_th6 * c_th4) + dth4 * (s_th6 * c_th4 - s_th4 * c_th6);
+            let t_5f734b = 4.0 * c_th4 * s_th5;
+            let t_7b4fbe = 4.0 * s_th4 * c_th5;
+            let t_b95903 = dth5 * (t_7b4fbe - t_5f734b) + dth4 * (t_5f734b - t_7b4fbe);
+            let t_f8e77a = 2.0 * s_th7 * c_th4;
+            let t_a0f54b = 2.0 * s_th4 * c_th7;
+            let t_3846d1 = dth4 * (t_f8e77a - t_a0f54b) + dth7 * (t_a0f54b - t_f8e77a);
+            let t_964fa5 = 3.0 * s_th4 * c_th6;
+            let t_16f12c = 3.0 * s_th6 * c_th4;
+            let t_50c7f8 = dth4 * (t_16f12c - t_964fa5) + dth6 * (t_964fa5 - t_16f12c);
             let t_97a0a0 = 5.0 * grad[1] * s_th4 + 5.0 * grad[0] * c_th4;
+            let t_9a9fc8 = c_th8 * s_th5 - c_th5 * s_th8;
+            let t_39d1b2 = c_th5 * s_th8 - c_th8 * s_th5;
+            let t_7f4db3 = dth8 * t_9a9fc8 + dth5 * t_39d1b2;
+            let t_c20cfe =
+                dth5 * (s_th6 * c_th5 - c_th6 * s_th5) + dth6 * (c_th6 * s_th5 - s_th6 * c_th5);
+            let t_b5d570 =
+                dth5 * (s_th7 * c_th5 - c_th7 * s_th5) + dth7 * (c_th7 * s_th5 - s_th7 * c_th5);
             let t_40a4c6 = 4.0 * grad[0] * c_th5;
             let t_6487fd = 4.0 * grad[1] * s_th5;
+            let t_52ec4c = 2.0 * s_th7 * c_th5;
+            let t_4b79e8 = 2.0 * c_th7 * s_th5;
+            let t_59c12d = dth5 * (t_52ec4c - t_4b79e8) + dth7 * (t_4b79e8 - t_52ec4c);
+            let t_be575f = 3.0 * c_th6 * s_th5;
+            let t_6f4dcc = 3.0 * s_th6 * c_th5;
+            let t_11d946 = dth5 * (t_6f4dcc - t_be575f) + dth6 * (t_be575f - t_6f4dcc);
+            let t_2f2dc7 = c_th8 * s_th6 - c_th6 * s_th8;
+            let t_e018f7 = c_th6 * s_th8 - c_th8 * s_th6;
+            let t_f3ce26 = dth8 * t_2f2dc7 + dth6 * t_e018f7;
+            let t_506998 = 2.0 * s_th7 * c_th6;
+            let t_d19db0 = 2.0 * s_th6 * c_th7;
+            let t_cda1de = dth7 * (t_d19db0 - t_506998) + dth6 * (t_506998 - t_d19db0);
             let t_305738 = 3.0 * grad[0] * c_th6;
             let t_0d2299 = 3.0 * grad[1] * s_th6;
+            let t_c0ed91 =
+                dth7 * (s_th6 * c_th7 - s_th7 * c_th6) + dth6 * (s_th7 * c_th6 - s_th6 * c_th7);
+            let t_57a8ab = c_th8 * s_th7 - c_th7 * s_th8;
+            let t_8dbb62 = c_th7 * s_th8 - c_th8 * s_th7;
+            let t_a7b98a = dth8 * t_57a8ab + dth7 * t_8dbb62;
             let t_dac87c = 2.0 * grad[0] * c_th7 + 2.0 * grad[1] * s_th7;
             let t_cc644d = grad[1] * s_th8 + grad[0] * c_th8;
             let t_e92551 = -(grad[3] * t_287ca5
@@ -14026,44 +12011,6 @@ pub mod ntrailer8 {
                 "KKT",
             )?;
 
-            let t_a9f3ed = d * (t_1f33d3 + t_87cffb)
-                + d * d
-                    * (grad[3] * (t_ef5fe2 - t_780144)
-                        + grad[7] * (t_638179 - t_be508e)
-                        + grad[5] * (t_a31331 - t_2d4ed7)
-                        + grad[8] * (t_54e214 - t_e3bc4b)
-                        + grad[10] * t_6a58ca
-                        + grad[6] * (t_758377 - t_6e8797)
-                        + grad[9] * (t_8e5c68 - t_ccdcaf));
-            let t_ee494c = 9.0 * grad[1]
-                + d * -(2.0 * grad[9] * c_th7
-                    + 7.0 * grad[4] * c_th2
-                    + 5.0 * grad[6] * c_th4
-                    + 4.0 * grad[7] * c_th5
-                    + 8.0 * grad[3] * c_th1
-                    + 3.0 * grad[8] * c_th6
-                    + 6.0 * grad[5] * c_th3
-                    + grad[10] * c_th8);
-            let t_c4f8ef = 9.0 * grad[0]
-                + d * (2.0 * grad[9] * s_th7
-                    + 3.0 * grad[8] * s_th6
-                    + 8.0 * grad[3] * s_th1
-                    + 4.0 * grad[7] * s_th5
-                    + 5.0 * grad[6] * s_th4
-                    + 6.0 * grad[5] * s_th3
-                    + 7.0 * grad[4] * s_th2
-                    + grad[10] * s_th8);
-            let t_a554fa = m
-                * (d * (8.0 * grad[0] * s_th1 - 8.0 * grad[1] * c_th1)
-                    + d * d
-                        * (grad[9] * t_6721eb
-                            + grad[10] * t_910e2a
-                            + grad[6] * t_344702
-                            + grad[7] * t_5befca
-                            + grad[8] * t_661921
-                            + grad[5] * t_19379c
-                            + grad[4] * t_9ec3ad))
-                + grad[3] * t_b9a110;
             let t_00afce = m
                 * (d * d
                     * (grad[9] * t_c6f1f7
@@ -14075,60 +12022,155 @@ pub mod ntrailer8 {
                         + grad[4] * t_b74f53)
                     + d * (5.0 * grad[0] * s_th4 - 5.0 * grad[1] * c_th4))
                 + grad[6] * t_b966cf;
-            let t_2df760 = m
-                * (d * (grad[0] * s_th8 - grad[1] * c_th8)
+            let t_43f6ce = m
+                * (d * (5.0 * dx * s_th4 - 5.0 * dy * c_th4)
                     + d * d
-                        * (grad[6] * t_db5f6c
-                            + grad[8] * t_bd4f97
-                            + grad[4] * t_076b3e
-                            + grad[9] * t_3de74c
-                            + grad[3] * t_910e2a
-                            + grad[5] * t_e690ea
-                            + grad[7] * t_91fd49))
-                + grad[10] * t_6154fb;
-            let t_7a1884 = grad[9] * t_5a72ba
-                + m * (d * (2.0 * grad[0] * s_th7 - 2.0 * grad[1] * c_th7)
+                        * (dth5 * t_1d81d1
+                            + dth2 * t_b74f53
+                            + dth7 * t_c6f1f7
+                            + dth6 * t_8a9171
+                            + dth3 * t_81a03a
+                            + dth8 * t_db5f6c
+                            + dth1 * t_344702))
+                + dth4 * t_b966cf;
+            let t_c4f8ef = 9.0 * grad[0]
+                + d * (2.0 * grad[9] * s_th7
+                    + 3.0 * grad[8] * s_th6
+                    + 8.0 * grad[3] * s_th1
+                    + 4.0 * grad[7] * s_th5
+                    + 5.0 * grad[6] * s_th4
+                    + 6.0 * grad[5] * s_th3
+                    + 7.0 * grad[4] * s_th2
+                    + grad[10] * s_th8);
+            let t_1a805b = d
+                * (2.0 * dth7 * s_th7
+                    + 6.0 * dth3 * s_th3
+                    + 4.0 * dth5 * s_th5
+                    + 5.0 * dth4 * s_th4
+                    + 8.0 * dth1 * s_th1
+                    + 7.0 * dth2 * s_th2
+                    + dth8 * s_th8
+                    + 3.0 * dth6 * s_th6)
+                + 9.0 * dx;
+            let t_1f4651 = d * -(8.0 * z_dth1 * c_th1
+                + 3.0 * z_dth6 * c_th6
+                + z_dth8 * c_th8
+                + 2.0 * z_dth7 * c_th7
+                + 4.0 * z_dth5 * c_th5
+                + 6.0 * z_dth3 * c_th3
+                + 5.0 * z_dth4 * c_th4
+                + 7.0 * z_dth2 * c_th2)
+                + 9.0 * z_dy;
+            let t_09958d = 9.0 * dy
+                + d * -(3.0 * dth6 * c_th6
+                    + 6.0 * dth3 * c_th3
+                    + 5.0 * dth4 * c_th4
+                    + 4.0 * dth5 * c_th5
+                    + 8.0 * dth1 * c_th1
+                    + 7.0 * dth2 * c_th2
+                    + 2.0 * dth7 * c_th7
+                    + dth8 * c_th8);
+            let t_ee494c = 9.0 * grad[1]
+                + d * -(2.0 * grad[9] * c_th7
+                    + 7.0 * grad[4] * c_th2
+                    + 5.0 * grad[6] * c_th4
+                    + 4.0 * grad[7] * c_th5
+                    + 8.0 * grad[3] * c_th1
+                    + 3.0 * grad[8] * c_th6
+                    + 6.0 * grad[5] * c_th3
+                    + grad[10] * c_th8);
+            let t_ad48d7 = d
+                * (7.0 * z_dth2 * s_th2
+                    + 5.0 * z_dth4 * s_th4
+                    + 3.0 * z_dth6 * s_th6
+                    + 6.0 * z_dth3 * s_th3
+                    + 2.0 * z_dth7 * s_th7
+                    + 8.0 * z_dth1 * s_th1
+                    + z_dth8 * s_th8
+                    + 4.0 * z_dth5 * s_th5)
+                + 9.0 * z_dx;
+            let t_b849fb = m
+                * (d * d
+                    * (z_dth8 * t_db5f6c
+                        + z_dth7 * t_c6f1f7
+                        + z_dth1 * t_344702
+                        + z_dth3 * t_81a03a
+                        + z_dth5 * t_1d81d1
+                        + z_dth6 * t_8a9171
+                        + z_dth2 * t_b74f53)
+                    + d * (5.0 * z_dx * s_th4 - 5.0 * z_dy * c_th4))
+                + z_dth4 * t_b966cf;
+            let t_8fe615 = 7.0 * z_dy * s_th2 + 7.0 * z_dx * c_th2;
+            let t_ff0e9d = z_dth7 * (t_8e5c68 - t_ccdcaf)
+                + z_dth1 * (t_ef5fe2 - t_780144)
+                + z_dth8 * t_6a58ca
+                + z_dth4 * (t_758377 - t_6e8797)
+                + z_dth6 * (t_54e214 - t_e3bc4b)
+                + z_dth3 * (t_a31331 - t_2d4ed7)
+                + z_dth5 * (t_638179 - t_be508e);
+            let t_ed67ea = d * t_8fe615 + d * d * t_ff0e9d;
+            let t_a9f3ed = d * (t_1f33d3 + t_87cffb)
+                + d * d
+                    * (grad[3] * (t_ef5fe2 - t_780144)
+                        + grad[7] * (t_638179 - t_be508e)
+                        + grad[5] * (t_a31331 - t_2d4ed7)
+                        + grad[8] * (t_54e214 - t_e3bc4b)
+                        + grad[10] * t_6a58ca
+                        + grad[6] * (t_758377 - t_6e8797)
+                        + grad[9] * (t_8e5c68 - t_ccdcaf));
+            let t_2157cf = 7.0 * dy * s_th2 + 7.0 * dx * c_th2;
+            let t_89fc9c = dth8 * t_6a58ca
+                + dth5 * (t_638179 - t_be508e)
+                + dth7 * (t_8e5c68 - t_ccdcaf)
+                + dth3 * (t_a31331 - t_2d4ed7)
+                + dth4 * (t_758377 - t_6e8797)
+                + dth6 * (t_54e214 - t_e3bc4b)
+                + dth1 * (t_ef5fe2 - t_780144);
+            let t_a7c066 = d * d * t_89fc9c + d * t_2157cf;
+            let t_a6296c = m
+                * (d * d
+                    * (z_dth7 * t_3de74c
+                        + z_dth1 * t_910e2a
+                        + z_dth2 * t_076b3e
+                        + z_dth3 * t_e690ea
+                        + z_dth5 * t_91fd49
+                        + z_dth6 * t_bd4f97
+                        + z_dth4 * t_db5f6c)
+                    + d * (z_dx * s_th8 - z_dy * c_th8))
+                + z_dth8 * t_6154fb;
+            let t_d5570b = m
+                * (d * d
+                    * (dth5 * t_91fd49
+                        + dth6 * t_bd4f97
+                        + dth4 * t_db5f6c
+                        + dth1 * t_910e2a
+                        + dth3 * t_e690ea
+                        + dth2 * t_076b3e
+                        + dth7 * t_3de74c)
+                    + d * (dx * s_th8 - dy * c_th8))
+                + dth8 * t_6154fb;
+            let t_a554fa = m
+                * (d * (8.0 * grad[0] * s_th1 - 8.0 * grad[1] * c_th1)
                     + d * d
-                        * (grad[6] * t_c6f1f7
-                            + grad[8] * t_3e238c
-                            + grad[4] * t_535149
-                            + grad[5] * t_a961be
-                            + grad[7] * t_e6039d
-                            + grad[3] * t_6721eb
-                            + grad[10] * t_3de74c));
-            let t_6e1f04 = m
-                * (d * (4.0 * grad[0] * s_th5 - 4.0 * grad[1] * c_th5)
-                    + d * d
-                        * (grad[5] * t_883857
-                            + grad[6] * t_1d81d1
-                            + grad[3] * t_5befca
-                            + grad[9] * t_e6039d
-                            + grad[4] * t_34369f
-                            + grad[10] * t_91fd49
-                            + grad[8] * t_4d9268))
-                + grad[7] * t_684649;
-            let t_66fe5f = grad[4] * t_49ee1d
+                        * (grad[9] * t_6721eb
+                            + grad[10] * t_910e2a
+                            + grad[6] * t_344702
+                            + grad[7] * t_5befca
+                            + grad[8] * t_661921
+                            + grad[5] * t_19379c
+                            + grad[4] * t_9ec3ad))
+                + grad[3] * t_b9a110;
+            let t_3772b2 = dth1 * t_b9a110
                 + m * (d
                     * d
-                    * (grad[5] * t_39dc12
-                        + grad[8] * t_5fa91f
-                        + grad[6] * t_b74f53
-                        + grad[3] * t_9ec3ad
-                        + grad[7] * t_34369f
-                        + grad[9] * t_535149
-                        + grad[10] * t_076b3e)
-                    + d * (7.0 * grad[0] * s_th2 - 7.0 * grad[1] * c_th2));
-            let t_29e7bd = m
-                * (d * d
-                    * (grad[6] * t_8a9171
-                        + grad[4] * t_5fa91f
-                        + grad[7] * t_4d9268
-                        + grad[9] * t_3e238c
-                        + grad[5] * t_f05130
-                        + grad[10] * t_bd4f97
-                        + grad[3] * t_661921)
-                    + d * (3.0 * grad[0] * s_th6 - 3.0 * grad[1] * c_th6))
-                + grad[8] * t_7dea4c;
+                    * (dth7 * t_6721eb
+                        + dth3 * t_19379c
+                        + dth6 * t_661921
+                        + dth5 * t_5befca
+                        + dth2 * t_9ec3ad
+                        + dth8 * t_910e2a
+                        + dth4 * t_344702)
+                    + d * (8.0 * dx * s_th1 - 8.0 * dy * c_th1));
             let t_f6ce06 = grad[5] * t_847670
                 + m * (d
                     * d
@@ -14140,6 +12182,121 @@ pub mod ntrailer8 {
                         + grad[6] * t_81a03a
                         + grad[7] * t_883857)
                     + d * (6.0 * grad[0] * s_th3 - 6.0 * grad[1] * c_th3));
+            let t_415d0e = m
+                * (d * (6.0 * dx * s_th3 - 6.0 * dy * c_th3)
+                    + d * d
+                        * (dth2 * t_39dc12
+                            + dth5 * t_883857
+                            + dth7 * t_a961be
+                            + dth1 * t_19379c
+                            + dth6 * t_f05130
+                            + dth4 * t_81a03a
+                            + dth8 * t_e690ea))
+                + dth3 * t_847670;
+            let t_1fadbd = z_dth6 * t_7dea4c
+                + m * (d * (3.0 * z_dx * s_th6 - 3.0 * z_dy * c_th6)
+                    + d * d
+                        * (z_dth8 * t_bd4f97
+                            + z_dth4 * t_8a9171
+                            + z_dth3 * t_f05130
+                            + z_dth1 * t_661921
+                            + z_dth7 * t_3e238c
+                            + z_dth5 * t_4d9268
+                            + z_dth2 * t_5fa91f));
+            let t_97b681 = m
+                * (d * (3.0 * dx * s_th6 - 3.0 * dy * c_th6)
+                    + d * d
+                        * (dth4 * t_8a9171
+                            + dth8 * t_bd4f97
+                            + dth1 * t_661921
+                            + dth7 * t_3e238c
+                            + dth5 * t_4d9268
+                            + dth2 * t_5fa91f
+                            + dth3 * t_f05130))
+                + dth6 * t_7dea4c;
+            let t_3b209a = m
+                * (d * (4.0 * z_dx * s_th5 - 4.0 * z_dy * c_th5)
+                    + d * d
+                        * (z_dth3 * t_883857
+                            + z_dth2 * t_34369f
+                            + z_dth1 * t_5befca
+                            + z_dth6 * t_4d9268
+                            + z_dth4 * t_1d81d1
+                            + z_dth7 * t_e6039d
+                            + z_dth8 * t_91fd49))
+                + z_dth5 * t_684649;
+            let t_33e654 = m
+                * (d * d
+                    * (dth2 * t_34369f
+                        + dth8 * t_91fd49
+                        + dth3 * t_883857
+                        + dth1 * t_5befca
+                        + dth7 * t_e6039d
+                        + dth4 * t_1d81d1
+                        + dth6 * t_4d9268)
+                    + d * (4.0 * dx * s_th5 - 4.0 * dy * c_th5))
+                + dth5 * t_684649;
+            let t_630d23 = z_dth7 * t_5a72ba
+                + m * (d
+                    * d
+                    * (z_dth2 * t_535149
+                        + z_dth3 * t_a961be
+                        + z_dth4 * t_c6f1f7
+                        + z_dth1 * t_6721eb
+                        + z_dth5 * t_e6039d
+                        + z_dth8 * t_3de74c
+                        + z_dth6 * t_3e238c)
+                    + d * (2.0 * z_dx * s_th7 - 2.0 * z_dy * c_th7));
+            let t_399bcc = dth7 * t_5a72ba
+                + m * (d * (2.0 * dx * s_th7 - 2.0 * dy * c_th7)
+                    + d * d
+                        * (dth6 * t_3e238c
+                            + dth1 * t_6721eb
+                            + dth3 * t_a961be
+                            + dth2 * t_535149
+                            + dth4 * t_c6f1f7
+                            + dth8 * t_3de74c
+                            + dth5 * t_e6039d));
+            let t_29e7bd = m
+                * (d * d
+                    * (grad[6] * t_8a9171
+                        + grad[4] * t_5fa91f
+                        + grad[7] * t_4d9268
+                        + grad[9] * t_3e238c
+                        + grad[5] * t_f05130
+                        + grad[10] * t_bd4f97
+                        + grad[3] * t_661921)
+                    + d * (3.0 * grad[0] * s_th6 - 3.0 * grad[1] * c_th6))
+                + grad[8] * t_7dea4c;
+            let t_6e1f04 = m
+                * (d * (4.0 * grad[0] * s_th5 - 4.0 * grad[1] * c_th5)
+                    + d * d
+                        * (grad[5] * t_883857
+                            + grad[6] * t_1d81d1
+                            + grad[3] * t_5befca
+                            + grad[9] * t_e6039d
+                            + grad[4] * t_34369f
+                            + grad[10] * t_91fd49
+                            + grad[8] * t_4d9268))
+                + grad[7] * t_684649;
+            let t_1da99a = z_dth8 * t_6b8b41
+                + z_dth6 * (t_16f12c - t_964fa5)
+                + z_dth3 * (t_98ae1e - t_562e97)
+                + z_dth2 * (t_6e8797 - t_758377)
+                + z_dth5 * (t_5f734b - t_7b4fbe)
+                + z_dth7 * (t_f8e77a - t_a0f54b)
+                + z_dth1 * (t_158409 - t_78aad8);
+            let t_fb4128 = 5.0 * z_dx * c_th4 + 5.0 * z_dy * s_th4;
+            let t_69d80d = d * d * t_1da99a + d * t_fb4128;
+            let t_c20f99 = 5.0 * dx * c_th4 + 5.0 * dy * s_th4;
+            let t_7e731f = dth3 * (t_98ae1e - t_562e97)
+                + dth7 * (t_f8e77a - t_a0f54b)
+                + dth1 * (t_158409 - t_78aad8)
+                + dth8 * t_6b8b41
+                + dth6 * (t_16f12c - t_964fa5)
+                + dth5 * (t_5f734b - t_7b4fbe)
+                + dth2 * (t_6e8797 - t_758377);
+            let t_616e24 = d * t_c20f99 + d * d * t_7e731f;
             let t_5c2d84 = d
                 * d
                 * (grad[7] * (t_5f734b - t_7b4fbe)
@@ -14150,6 +12307,14 @@ pub mod ntrailer8 {
                     + grad[8] * (t_16f12c - t_964fa5)
                     + grad[9] * (t_f8e77a - t_a0f54b))
                 + d * t_97a0a0;
+            let t_f583f0 = z_dth2 * (t_780144 - t_ef5fe2)
+                + z_dth4 * (t_78aad8 - t_158409)
+                + z_dth5 * (t_edee98 - t_c7e73f)
+                + z_dth6 * (t_f337ac - t_7e7ed0)
+                + z_dth3 * (t_de8d73 - t_0a9f3a)
+                + z_dth7 * (t_061fef - t_548a2e)
+                + z_dth8 * t_ad76ed;
+            let t_d736ea = 8.0 * z_dx * c_th1 + 8.0 * z_dy * s_th1;
             let t_8bf067 = d * t_909d8a
                 + d * d
                     * (grad[4] * (t_780144 - t_ef5fe2)
@@ -14159,6 +12324,25 @@ pub mod ntrailer8 {
                         + grad[5] * (t_de8d73 - t_0a9f3a)
                         + grad[10] * t_ad76ed
                         + grad[6] * (t_78aad8 - t_158409));
+            let t_a4fb8a = 8.0 * dx * c_th1 + 8.0 * dy * s_th1;
+            let t_3a1c37 = dth3 * (t_de8d73 - t_0a9f3a)
+                + dth2 * (t_780144 - t_ef5fe2)
+                + dth8 * t_ad76ed
+                + dth7 * (t_061fef - t_548a2e)
+                + dth4 * (t_78aad8 - t_158409)
+                + dth6 * (t_f337ac - t_7e7ed0)
+                + dth5 * (t_edee98 - t_c7e73f);
+            let t_4ef354 = d * t_a4fb8a + d * d * t_3a1c37;
+            let t_3aeed4 = d * t_d736ea + d * d * t_f583f0;
+            let t_b80caa = z_dth1 * (t_548a2e - t_061fef)
+                + z_dth5 * (t_4b79e8 - t_52ec4c)
+                + z_dth8 * t_8dbb62
+                + z_dth6 * (t_d19db0 - t_506998)
+                + z_dth2 * (t_ccdcaf - t_8e5c68)
+                + z_dth4 * (t_a0f54b - t_f8e77a)
+                + z_dth3 * (t_3d3415 - t_04c970);
+            let t_b92c0a = 2.0 * z_dy * s_th7 + 2.0 * z_dx * c_th7;
+            let t_b866fe = d * d * t_b80caa + d * t_b92c0a;
             let t_8ceefa = d
                 * d
                 * (grad[6] * (t_a0f54b - t_f8e77a)
@@ -14169,6 +12353,35 @@ pub mod ntrailer8 {
                     + grad[7] * (t_4b79e8 - t_52ec4c)
                     + grad[3] * (t_548a2e - t_061fef))
                 + d * t_dac87c;
+            let t_a8553d = dth1 * (t_548a2e - t_061fef)
+                + dth3 * (t_3d3415 - t_04c970)
+                + dth2 * (t_ccdcaf - t_8e5c68)
+                + dth5 * (t_4b79e8 - t_52ec4c)
+                + dth8 * t_8dbb62
+                + dth6 * (t_d19db0 - t_506998)
+                + dth4 * (t_a0f54b - t_f8e77a);
+            let t_4d99b2 = 2.0 * dy * s_th7 + 2.0 * dx * c_th7;
+            let t_466430 = d * d * t_a8553d + d * t_4d99b2;
+            let t_2df760 = m
+                * (d * (grad[0] * s_th8 - grad[1] * c_th8)
+                    + d * d
+                        * (grad[6] * t_db5f6c
+                            + grad[8] * t_bd4f97
+                            + grad[4] * t_076b3e
+                            + grad[9] * t_3de74c
+                            + grad[3] * t_910e2a
+                            + grad[5] * t_e690ea
+                            + grad[7] * t_91fd49))
+                + grad[10] * t_6154fb;
+            let t_438436 = dth1 * (t_7e7ed0 - t_f337ac)
+                + dth8 * t_e018f7
+                + dth3 * (t_9519c8 - t_ae28e1)
+                + dth4 * (t_964fa5 - t_16f12c)
+                + dth2 * (t_e3bc4b - t_54e214)
+                + dth7 * (t_506998 - t_d19db0)
+                + dth5 * (t_be575f - t_6f4dcc);
+            let t_2ea485 = 3.0 * dy * s_th6 + 3.0 * dx * c_th6;
+            let t_a78e06 = d * d * t_438436 + d * t_2ea485;
             let t_09b69b = d * (t_0d2299 + t_305738)
                 + d * d
                     * (grad[7] * (t_be575f - t_6f4dcc)
@@ -14178,6 +12391,79 @@ pub mod ntrailer8 {
                         + grad[4] * (t_e3bc4b - t_54e214)
                         + grad[5] * (t_9519c8 - t_ae28e1)
                         + grad[10] * t_e018f7);
+            let t_385fd5 = z_dth5 * (t_be575f - t_6f4dcc)
+                + z_dth8 * t_e018f7
+                + z_dth4 * (t_964fa5 - t_16f12c)
+                + z_dth7 * (t_506998 - t_d19db0)
+                + z_dth1 * (t_7e7ed0 - t_f337ac)
+                + z_dth3 * (t_9519c8 - t_ae28e1)
+                + z_dth2 * (t_e3bc4b - t_54e214);
+            let t_8135ea = 3.0 * z_dx * c_th6 + 3.0 * z_dy * s_th6;
+            let t_6efcd0 = d * d * t_385fd5 + d * t_8135ea;
+            let t_7a1884 = grad[9] * t_5a72ba
+                + m * (d * (2.0 * grad[0] * s_th7 - 2.0 * grad[1] * c_th7)
+                    + d * d
+                        * (grad[6] * t_c6f1f7
+                            + grad[8] * t_3e238c
+                            + grad[4] * t_535149
+                            + grad[5] * t_a961be
+                            + grad[7] * t_e6039d
+                            + grad[3] * t_6721eb
+                            + grad[10] * t_3de74c));
+            let t_dc2675 = m
+                * (d * (7.0 * z_dx * s_th2 - 7.0 * z_dy * c_th2)
+                    + d * d
+                        * (z_dth1 * t_9ec3ad
+                            + z_dth3 * t_39dc12
+                            + z_dth5 * t_34369f
+                            + z_dth7 * t_535149
+                            + z_dth4 * t_b74f53
+                            + z_dth8 * t_076b3e
+                            + z_dth6 * t_5fa91f))
+                + z_dth2 * t_49ee1d;
+            let t_681205 = m
+                * (d * d
+                    * (dth7 * t_535149
+                        + dth8 * t_076b3e
+                        + dth4 * t_b74f53
+                        + dth3 * t_39dc12
+                        + dth6 * t_5fa91f
+                        + dth5 * t_34369f
+                        + dth1 * t_9ec3ad)
+                    + d * (7.0 * dx * s_th2 - 7.0 * dy * c_th2))
+                + dth2 * t_49ee1d;
+            let t_a21c2d = z_dth1 * t_b9a110
+                + m * (d * (8.0 * z_dx * s_th1 - 8.0 * z_dy * c_th1)
+                    + d * d
+                        * (z_dth7 * t_6721eb
+                            + z_dth2 * t_9ec3ad
+                            + z_dth5 * t_5befca
+                            + z_dth6 * t_661921
+                            + z_dth3 * t_19379c
+                            + z_dth8 * t_910e2a
+                            + z_dth4 * t_344702));
+            let t_cdcf20 = m
+                * (d * d
+                    * (z_dth5 * t_883857
+                        + z_dth7 * t_a961be
+                        + z_dth6 * t_f05130
+                        + z_dth1 * t_19379c
+                        + z_dth8 * t_e690ea
+                        + z_dth2 * t_39dc12
+                        + z_dth4 * t_81a03a)
+                    + d * (6.0 * z_dx * s_th3 - 6.0 * z_dy * c_th3))
+                + z_dth3 * t_847670;
+            let t_66fe5f = grad[4] * t_49ee1d
+                + m * (d
+                    * d
+                    * (grad[5] * t_39dc12
+                        + grad[8] * t_5fa91f
+                        + grad[6] * t_b74f53
+                        + grad[3] * t_9ec3ad
+                        + grad[7] * t_34369f
+                        + grad[9] * t_535149
+                        + grad[10] * t_076b3e)
+                    + d * (7.0 * grad[0] * s_th2 - 7.0 * grad[1] * c_th2));
             let t_76aed7 = d
                 * d
                 * (grad[3] * (t_0a9f3a - t_de8d73)
@@ -14188,6 +12474,24 @@ pub mod ntrailer8 {
                     + grad[8] * (t_ae28e1 - t_9519c8)
                     + grad[4] * (t_2d4ed7 - t_a31331))
                 + d * t_8a7928;
+            let t_9083b4 = z_dth5 * (t_424e44 - t_7b4c5f)
+                + z_dth7 * (t_04c970 - t_3d3415)
+                + z_dth2 * (t_2d4ed7 - t_a31331)
+                + z_dth6 * (t_ae28e1 - t_9519c8)
+                + z_dth8 * t_08de86
+                + z_dth1 * (t_0a9f3a - t_de8d73)
+                + z_dth4 * (t_562e97 - t_98ae1e);
+            let t_531093 = 6.0 * z_dy * s_th3 + 6.0 * z_dx * c_th3;
+            let t_2a4cb9 = d * d * t_9083b4 + d * t_531093;
+            let t_e1176a = 6.0 * dy * s_th3 + 6.0 * dx * c_th3;
+            let t_010120 = dth2 * (t_2d4ed7 - t_a31331)
+                + dth6 * (t_ae28e1 - t_9519c8)
+                + dth1 * (t_0a9f3a - t_de8d73)
+                + dth5 * (t_424e44 - t_7b4c5f)
+                + dth7 * (t_04c970 - t_3d3415)
+                + dth8 * t_08de86
+                + dth4 * (t_562e97 - t_98ae1e);
+            let t_673e2f = d * d * t_010120 + d * t_e1176a;
             let t_35a073 = d * t_cc644d
                 + d * d
                     * (grad[8] * t_2f2dc7
@@ -14197,6 +12501,42 @@ pub mod ntrailer8 {
                         + grad[9] * t_57a8ab
                         + grad[3] * t_08b0e1
                         + grad[7] * t_9a9fc8);
+            let t_bc2191 = dy * s_th8 + dx * c_th8;
+            let t_4cdc36 = dth1 * t_08b0e1
+                + dth7 * t_57a8ab
+                + dth6 * t_2f2dc7
+                + dth4 * t_052658
+                + dth5 * t_9a9fc8
+                + dth3 * t_b1f7b2
+                + dth2 * t_951053;
+            let t_d36518 = d * t_bc2191 + d * d * t_4cdc36;
+            let t_74add2 = z_dth6 * t_2f2dc7
+                + z_dth4 * t_052658
+                + z_dth1 * t_08b0e1
+                + z_dth7 * t_57a8ab
+                + z_dth5 * t_9a9fc8
+                + z_dth2 * t_951053
+                + z_dth3 * t_b1f7b2;
+            let t_9138da = z_dy * s_th8 + z_dx * c_th8;
+            let t_8cea70 = d * d * t_74add2 + d * t_9138da;
+            let t_ec3259 = 4.0 * z_dx * c_th5 + 4.0 * z_dy * s_th5;
+            let t_76a6bb = z_dth3 * (t_7b4c5f - t_424e44)
+                + z_dth8 * t_39d1b2
+                + z_dth6 * (t_6f4dcc - t_be575f)
+                + z_dth4 * (t_7b4fbe - t_5f734b)
+                + z_dth1 * (t_c7e73f - t_edee98)
+                + z_dth7 * (t_52ec4c - t_4b79e8)
+                + z_dth2 * (t_be508e - t_638179);
+            let t_28171d = d * t_ec3259 + d * d * t_76a6bb;
+            let t_1b41eb = 4.0 * dy * s_th5 + 4.0 * dx * c_th5;
+            let t_978dfb = dth7 * (t_52ec4c - t_4b79e8)
+                + dth2 * (t_be508e - t_638179)
+                + dth8 * t_39d1b2
+                + dth4 * (t_7b4fbe - t_5f734b)
+                + dth3 * (t_7b4c5f - t_424e44)
+                + dth1 * (t_c7e73f - t_edee98)
+                + dth6 * (t_6f4dcc - t_be575f);
+            let t_85c2b0 = d * t_1b41eb + d * d * t_978dfb;
             let t_f6a656 = d
                 * d
                 * (grad[10] * t_39d1b2
@@ -14207,17 +12547,38 @@ pub mod ntrailer8 {
                     + grad[3] * (t_c7e73f - t_edee98)
                     + grad[8] * (t_6f4dcc - t_be575f))
                 + d * (t_6487fd + t_40a4c6);
-            let w_dot = dth2
-                * (m * (w_sigma * (grad[4] * t_ed67ea + z_dth2 * t_a9f3ed)
-                    + 0.5 * dth2 * t_1916b8
-                    + w_alpha * (dth2 * t_a9f3ed + grad[4] * t_a7c066)
-                    + 0.5 * w_gamma * z_dth2 * (2.0 * d * t_8fe615 + 2.0 * (d * d) * t_ff0e9d)
-                    + w_beta * t_dad5e6)
-                    + kp * s_th2)
-                + tangent[10] * (w_sigma * t_a6296c + w_alpha * t_d5570b)
-                + m * (tangent[1] * (w_sigma * t_1f4651 + w_alpha * t_09958d)
-                    + tangent[0] * (w_sigma * t_ad48d7 + w_alpha * t_1a805b)
-                    + vdot[1]
+            let w_dot = z_dot[6]
+                * (w_sigma * t_00afce
+                    + 0.5
+                        * w_gamma
+                        * (m * (d
+                            * d
+                            * (2.0 * z_dth7 * t_c6f1f7
+                                + 2.0 * z_dth2 * t_b74f53
+                                + 2.0 * z_dth5 * t_1d81d1
+                                + 2.0 * z_dth8 * t_db5f6c
+                                + 2.0 * z_dth1 * t_344702
+                                + 2.0 * z_dth6 * t_8a9171
+                                + 2.0 * z_dth3 * t_81a03a)
+                            + d * (10.0 * z_dx * s_th4 - 10.0 * z_dy * c_th4))
+                            + 2.0 * z_dth4 * t_b966cf)
+                    + w_beta * t_43f6ce)
+                + m * (z_dot[0]
+                    * (w_sigma * t_c4f8ef
+                        + w_beta * t_1a805b
+                        + 0.5
+                            * w_gamma
+                            * (d * (4.0 * z_dth7 * s_th7
+                                + 12.0 * z_dth3 * s_th3
+                                + 6.0 * z_dth6 * s_th6
+                                + 10.0 * z_dth4 * s_th4
+                                + 14.0 * z_dth2 * s_th2
+                                + 16.0 * z_dth1 * s_th1
+                                + 2.0 * z_dth8 * s_th8
+                                + 8.0 * z_dth5 * s_th5)
+                                + 18.0 * z_dx))
+                    + tangent[1] * (w_sigma * t_1f4651 + w_alpha * t_09958d)
+                    + v_dot[1]
                         * (w_beta * t_1f4651
                             + 0.5
                                 * (d * -(8.0 * dth5 * c_th5
@@ -14230,21 +12591,21 @@ pub mod ntrailer8 {
                                     + 2.0 * dth8 * c_th8)
                                     + 18.0 * dy)
                             + w_alpha * t_ee494c)
-                    + zdot[0]
-                        * (w_sigma * t_c4f8ef
-                            + w_beta * t_1a805b
-                            + 0.5
-                                * w_gamma
-                                * (d * (4.0 * z_dth7 * s_th7
-                                    + 12.0 * z_dth3 * s_th3
-                                    + 6.0 * z_dth6 * s_th6
-                                    + 10.0 * z_dth4 * s_th4
-                                    + 14.0 * z_dth2 * s_th2
-                                    + 16.0 * z_dth1 * s_th1
-                                    + 2.0 * z_dth8 * s_th8
-                                    + 8.0 * z_dth5 * s_th5)
-                                    + 18.0 * z_dx))
-                    + zdot[1]
+                    + v_dot[0]
+                        * (0.5
+                            * (18.0 * dx
+                                + d * (2.0 * dth8 * s_th8
+                                    + 16.0 * dth1 * s_th1
+                                    + 12.0 * dth3 * s_th3
+                                    + 14.0 * dth2 * s_th2
+                                    + 4.0 * dth7 * s_th7
+                                    + 10.0 * dth4 * s_th4
+                                    + 6.0 * dth6 * s_th6
+                                    + 8.0 * dth5 * s_th5))
+                            + w_beta * t_ad48d7
+                            + w_alpha * t_c4f8ef)
+                    + tangent[0] * (w_sigma * t_ad48d7 + w_alpha * t_1a805b)
+                    + z_dot[1]
                         * (w_beta * t_09958d
                             + w_sigma * t_ee494c
                             + 0.5
@@ -14257,44 +12618,9 @@ pub mod ntrailer8 {
                                     + 4.0 * z_dth7 * c_th7
                                     + 10.0 * z_dth4 * c_th4
                                     + 16.0 * z_dth1 * c_th1)
-                                    + 18.0 * z_dy))
-                    + vdot[0]
-                        * (0.5
-                            * (18.0 * dx
-                                + d * (2.0 * dth8 * s_th8
-                                    + 16.0 * dth1 * s_th1
-                                    + 12.0 * dth3 * s_th3
-                                    + 14.0 * dth2 * s_th2
-                                    + 4.0 * dth7 * s_th7
-                                    + 10.0 * dth4 * s_th4
-                                    + 6.0 * dth6 * s_th6
-                                    + 8.0 * dth5 * s_th5))
-                            + w_beta * t_ad48d7
-                            + w_alpha * t_c4f8ef))
-                + kp * (dth0 * s_th0 + x * dx + y * dy)
-                + tangent[6] * (w_alpha * t_43f6ce + w_sigma * t_b849fb)
-                + tangent[8] * (w_sigma * t_1fadbd + w_alpha * t_97b681)
-                + tangent[7] * (w_sigma * t_3b209a + w_alpha * t_33e654)
-                + tangent[9] * (w_sigma * t_630d23 + w_alpha * t_399bcc)
-                + j * (zdot[2] * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0)
-                    + vdot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
-                    + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha))
-                + ((0.5
-                    * w_gamma
-                    * (m * (d * (16.0 * z_dx * s_th1 - 16.0 * z_dy * c_th1)
-                        + d * d
-                            * (2.0 * z_dth6 * t_661921
-                                + 2.0 * z_dth3 * t_19379c
-                                + 2.0 * z_dth4 * t_344702
-                                + 2.0 * z_dth7 * t_6721eb
-                                + 2.0 * z_dth8 * t_910e2a
-                                + 2.0 * z_dth5 * t_5befca
-                                + 2.0 * z_dth2 * t_9ec3ad))
-                        + 2.0 * z_dth1 * t_b9a110)
-                    + w_sigma * t_a554fa
-                    + w_beta * t_3772b2)
-                    * (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1))
-                    + (w_alpha * t_00afce
+                                    + 18.0 * z_dy)))
+                + v_dot[6]
+                    * (w_alpha * t_00afce
                         + 0.5
                             * (m * (d * (10.0 * dx * s_th4 - 10.0 * dy * c_th4)
                                 + d * d
@@ -14307,117 +12633,35 @@ pub mod ntrailer8 {
                                         + 2.0 * dth5 * t_1d81d1))
                                 + 2.0 * dth4 * t_b966cf)
                         + w_beta * t_b849fb)
-                        * (t_033118 - (vdot[1] * t_b27d10 + t_bb39fc + vdot[0] * t_832d87))
-                    + (t_c921ab - (t_7a913f + zdot[1] * t_5b535e + zdot[0] * t_433ec2))
-                        * (w_beta * t_d5570b
-                            + 0.5
-                                * w_gamma
-                                * (2.0 * z_dth8 * t_6154fb
-                                    + m * (d * (2.0 * z_dx * s_th8 - 2.0 * z_dy * c_th8)
-                                        + d * d
-                                            * (2.0 * z_dth7 * t_3de74c
-                                                + 2.0 * z_dth1 * t_910e2a
-                                                + 2.0 * z_dth6 * t_bd4f97
-                                                + 2.0 * z_dth3 * t_e690ea
-                                                + 2.0 * z_dth5 * t_91fd49
-                                                + 2.0 * z_dth4 * t_db5f6c
-                                                + 2.0 * z_dth2 * t_076b3e)))
-                            + w_sigma * t_2df760)
-                    + (w_beta * t_399bcc
-                        + w_sigma * t_7a1884
+                + dth2
+                    * (m * (w_sigma * (grad[4] * t_ed67ea + z_dth2 * t_a9f3ed)
+                        + 0.5 * dth2 * (2.0 * d * t_2157cf + 2.0 * (d * d) * t_89fc9c)
+                        + w_alpha * (dth2 * t_a9f3ed + grad[4] * t_a7c066)
                         + 0.5
                             * w_gamma
-                            * (2.0 * z_dth7 * t_5a72ba
-                                + m * (d
-                                    * d
-                                    * (2.0 * z_dth1 * t_6721eb
-                                        + 2.0 * z_dth2 * t_535149
-                                        + 2.0 * z_dth3 * t_a961be
-                                        + 2.0 * z_dth6 * t_3e238c
-                                        + 2.0 * z_dth5 * t_e6039d
-                                        + 2.0 * z_dth4 * t_c6f1f7
-                                        + 2.0 * z_dth8 * t_3de74c)
-                                    + d * (4.0 * z_dx * s_th7 - 4.0 * z_dy * c_th7))))
-                        * (t_f1f7b7 - (zdot[0] * t_261e74 + t_f2df24 + zdot[1] * t_bc3f35))
-                    + (t_fdc2e7 - (zdot[0] * t_832d87 + t_573f89 + zdot[1] * t_b27d10))
-                        * (w_sigma * t_00afce
-                            + 0.5
-                                * w_gamma
-                                * (m * (d
-                                    * d
-                                    * (2.0 * z_dth7 * t_c6f1f7
-                                        + 2.0 * z_dth2 * t_b74f53
-                                        + 2.0 * z_dth5 * t_1d81d1
-                                        + 2.0 * z_dth8 * t_db5f6c
-                                        + 2.0 * z_dth1 * t_344702
-                                        + 2.0 * z_dth6 * t_8a9171
-                                        + 2.0 * z_dth3 * t_81a03a)
-                                    + d * (10.0 * z_dx * s_th4 - 10.0 * z_dy * c_th4))
-                                    + 2.0 * z_dth4 * t_b966cf)
-                            + w_beta * t_43f6ce)
-                    + (t_7ad416 - (vdot[1] * t_d68f2a + vdot[0] * t_ec624a + t_cb5e10))
-                        * (w_alpha * t_6e1f04
-                            + w_beta * t_3b209a
-                            + 0.5
-                                * (m * (d * (8.0 * dx * s_th5 - 8.0 * dy * c_th5)
-                                    + d * d
-                                        * (2.0 * dth3 * t_883857
-                                            + 2.0 * dth2 * t_34369f
-                                            + 2.0 * dth8 * t_91fd49
-                                            + 2.0 * dth4 * t_1d81d1
-                                            + 2.0 * dth7 * t_e6039d
-                                            + 2.0 * dth6 * t_4d9268
-                                            + 2.0 * dth1 * t_5befca))
-                                    + 2.0 * dth5 * t_684649))
-                    + (t_8871a3
-                        - (vdot[0] * (s_th2 - s_th1 * t_dc7f48)
-                            + t_6da001
-                            + vdot[1] * (c_th1 * t_dc7f48 - c_th2)))
-                        * (w_alpha * t_66fe5f
-                            + 0.5
-                                * (2.0 * dth2 * t_49ee1d
-                                    + m * (d
-                                        * d
-                                        * (2.0 * dth6 * t_5fa91f
-                                            + 2.0 * dth1 * t_9ec3ad
-                                            + 2.0 * dth5 * t_34369f
-                                            + 2.0 * dth3 * t_39dc12
-                                            + 2.0 * dth4 * t_b74f53
-                                            + 2.0 * dth8 * t_076b3e
-                                            + 2.0 * dth7 * t_535149)
-                                        + d * (14.0 * dx * s_th2 - 14.0 * dy * c_th2)))
-                            + w_beta * t_dc2675)
-                    + (t_1cb120 - (vdot[0] * t_aaaa3a + t_5a27c2 + vdot[1] * t_3cdb25))
-                        * (w_alpha * t_29e7bd
-                            + 0.5
-                                * (2.0 * dth6 * t_7dea4c
-                                    + m * (d
-                                        * d
-                                        * (2.0 * dth3 * t_f05130
-                                            + 2.0 * dth4 * t_8a9171
-                                            + 2.0 * dth8 * t_bd4f97
-                                            + 2.0 * dth2 * t_5fa91f
-                                            + 2.0 * dth5 * t_4d9268
-                                            + 2.0 * dth7 * t_3e238c
-                                            + 2.0 * dth1 * t_661921)
-                                        + d * (6.0 * dx * s_th6 - 6.0 * dy * c_th6)))
-                            + w_beta * t_1fadbd)
-                    + (t_44214e - (vdot[0] * t_f4c69f + vdot[1] * t_655514 + t_700af9))
-                        * (w_alpha * t_f6ce06
-                            + w_beta * t_cdcf20
-                            + 0.5
-                                * (m * (d
-                                    * d
-                                    * (2.0 * dth5 * t_883857
-                                        + 2.0 * dth4 * t_81a03a
-                                        + 2.0 * dth6 * t_f05130
-                                        + 2.0 * dth1 * t_19379c
-                                        + 2.0 * dth7 * t_a961be
-                                        + 2.0 * dth8 * t_e690ea
-                                        + 2.0 * dth2 * t_39dc12)
-                                    + d * (12.0 * dx * s_th3 - 12.0 * dy * c_th3))
-                                    + 2.0 * dth3 * t_847670))
-                    + (w_sigma * t_f6ce06
+                            * z_dth2
+                            * (2.0 * d * t_8fe615 + 2.0 * (d * d) * t_ff0e9d)
+                        + w_beta * (dth2 * t_ed67ea + z_dth2 * t_a7c066))
+                        + kp * s_th2)
+                + tangent[10] * (w_sigma * t_a6296c + w_alpha * t_d5570b)
+                + z_dot[3]
+                    * (0.5
+                        * w_gamma
+                        * (m * (d * (16.0 * z_dx * s_th1 - 16.0 * z_dy * c_th1)
+                            + d * d
+                                * (2.0 * z_dth6 * t_661921
+                                    + 2.0 * z_dth3 * t_19379c
+                                    + 2.0 * z_dth4 * t_344702
+                                    + 2.0 * z_dth7 * t_6721eb
+                                    + 2.0 * z_dth8 * t_910e2a
+                                    + 2.0 * z_dth5 * t_5befca
+                                    + 2.0 * z_dth2 * t_9ec3ad))
+                            + 2.0 * z_dth1 * t_b9a110)
+                        + w_sigma * t_a554fa
+                        + w_beta * t_3772b2)
+                + kp * (dth0 * s_th0 + x * dx + y * dy)
+                + z_dot[5]
+                    * (w_sigma * t_f6ce06
                         + w_beta * t_415d0e
                         + 0.5
                             * w_gamma
@@ -14432,37 +12676,15 @@ pub mod ntrailer8 {
                                         + 2.0 * z_dth8 * t_e690ea
                                         + 2.0 * z_dth7 * t_a961be)
                                     + d * (12.0 * z_dx * s_th3 - 12.0 * z_dy * c_th3))))
-                        * (t_de2304 - (t_3744d2 + zdot[1] * t_655514 + zdot[0] * t_f4c69f))
-                    + (t_9361a9 - (vdot[0] * t_261e74 + vdot[1] * t_bc3f35 + t_c3cea8))
-                        * (0.5
-                            * (2.0 * dth7 * t_5a72ba
-                                + m * (d * (4.0 * dx * s_th7 - 4.0 * dy * c_th7)
-                                    + d * d
-                                        * (2.0 * dth5 * t_e6039d
-                                            + 2.0 * dth2 * t_535149
-                                            + 2.0 * dth1 * t_6721eb
-                                            + 2.0 * dth3 * t_a961be
-                                            + 2.0 * dth8 * t_3de74c
-                                            + 2.0 * dth6 * t_3e238c
-                                            + 2.0 * dth4 * t_c6f1f7)))
-                            + w_alpha * t_7a1884
-                            + w_beta * t_630d23)
-                    + (t_cf3cea - (t_550b58 + zdot[0] * t_ec624a + zdot[1] * t_d68f2a))
-                        * (w_beta * t_33e654
-                            + w_sigma * t_6e1f04
-                            + 0.5
-                                * w_gamma
-                                * (m * (d * (8.0 * z_dx * s_th5 - 8.0 * z_dy * c_th5)
-                                    + d * d
-                                        * (2.0 * z_dth1 * t_5befca
-                                            + 2.0 * z_dth3 * t_883857
-                                            + 2.0 * z_dth2 * t_34369f
-                                            + 2.0 * z_dth6 * t_4d9268
-                                            + 2.0 * z_dth7 * t_e6039d
-                                            + 2.0 * z_dth4 * t_1d81d1
-                                            + 2.0 * z_dth8 * t_91fd49))
-                                    + 2.0 * z_dth5 * t_684649))
-                    + (w_sigma * t_29e7bd
+                + j * (v_dot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
+                    + z_dot[2] * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0)
+                    + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha))
+                + tangent[6] * (w_alpha * t_43f6ce + w_sigma * t_b849fb)
+                + tangent[8] * (w_sigma * t_1fadbd + w_alpha * t_97b681)
+                + tangent[7] * (w_sigma * t_3b209a + w_alpha * t_33e654)
+                + tangent[9] * (w_sigma * t_630d23 + w_alpha * t_399bcc)
+                + z_dot[8]
+                    * (w_sigma * t_29e7bd
                         + 0.5
                             * w_gamma
                             * (m * (d
@@ -14477,23 +12699,167 @@ pub mod ntrailer8 {
                                 + d * (6.0 * z_dx * s_th6 - 6.0 * z_dy * c_th6))
                                 + 2.0 * z_dth6 * t_7dea4c)
                         + w_beta * t_97b681)
-                        * (t_d02a2d - (zdot[0] * t_aaaa3a + t_cacbc3 + zdot[1] * t_3cdb25))
-                    + (t_1bdb5b - (t_159f51 + vdot[0] * t_433ec2 + vdot[1] * t_5b535e))
-                        * (w_beta * t_a6296c
-                            + w_alpha * t_2df760
-                            + 0.5
-                                * (m * (d
+                + v_dot[8]
+                    * (w_alpha * t_29e7bd
+                        + 0.5
+                            * (2.0 * dth6 * t_7dea4c
+                                + m * (d
                                     * d
-                                    * (2.0 * dth6 * t_bd4f97
-                                        + 2.0 * dth4 * t_db5f6c
-                                        + 2.0 * dth2 * t_076b3e
-                                        + 2.0 * dth7 * t_3de74c
-                                        + 2.0 * dth3 * t_e690ea
-                                        + 2.0 * dth1 * t_910e2a
-                                        + 2.0 * dth5 * t_91fd49)
-                                    + d * (2.0 * dx * s_th8 - 2.0 * dy * c_th8))
-                                    + 2.0 * dth8 * t_6154fb))
-                    + (0.5
+                                    * (2.0 * dth3 * t_f05130
+                                        + 2.0 * dth4 * t_8a9171
+                                        + 2.0 * dth8 * t_bd4f97
+                                        + 2.0 * dth2 * t_5fa91f
+                                        + 2.0 * dth5 * t_4d9268
+                                        + 2.0 * dth7 * t_3e238c
+                                        + 2.0 * dth1 * t_661921)
+                                    + d * (6.0 * dx * s_th6 - 6.0 * dy * c_th6)))
+                        + w_beta * t_1fadbd)
+                + v_dot[7]
+                    * (w_alpha * t_6e1f04
+                        + w_beta * t_3b209a
+                        + 0.5
+                            * (m * (d * (8.0 * dx * s_th5 - 8.0 * dy * c_th5)
+                                + d * d
+                                    * (2.0 * dth3 * t_883857
+                                        + 2.0 * dth2 * t_34369f
+                                        + 2.0 * dth8 * t_91fd49
+                                        + 2.0 * dth4 * t_1d81d1
+                                        + 2.0 * dth7 * t_e6039d
+                                        + 2.0 * dth6 * t_4d9268
+                                        + 2.0 * dth1 * t_5befca))
+                                + 2.0 * dth5 * t_684649))
+                + dth4
+                    * (m * (w_beta * (dth4 * t_69d80d + z_dth4 * t_616e24)
+                        + w_alpha * (grad[6] * t_616e24 + dth4 * t_5c2d84)
+                        + 0.5
+                            * w_gamma
+                            * z_dth4
+                            * (2.0 * d * t_fb4128 + 2.0 * (d * d) * t_1da99a)
+                        + w_sigma * (grad[6] * t_69d80d + z_dth4 * t_5c2d84)
+                        + 0.5 * dth4 * (2.0 * (d * d) * t_7e731f + 2.0 * d * t_c20f99))
+                        + kp * s_th4)
+                + dth1
+                    * (kp * s_th1
+                        + m * (0.5
+                            * w_gamma
+                            * z_dth1
+                            * (2.0 * (d * d) * t_f583f0 + 2.0 * d * t_d736ea)
+                            + w_alpha * (dth1 * t_8bf067 + grad[3] * t_4ef354)
+                            + w_sigma * (z_dth1 * t_8bf067 + grad[3] * t_3aeed4)
+                            + w_beta * (z_dth1 * t_4ef354 + dth1 * t_3aeed4)
+                            + 0.5 * dth1 * (2.0 * d * t_a4fb8a + 2.0 * (d * d) * t_3a1c37)))
+                + dth7
+                    * (kp * s_th7
+                        + m * (w_sigma * (grad[9] * t_b866fe + z_dth7 * t_8ceefa)
+                            + 0.5
+                                * w_gamma
+                                * z_dth7
+                                * (2.0 * d * t_b92c0a + 2.0 * (d * d) * t_b80caa)
+                            + w_beta * (dth7 * t_b866fe + z_dth7 * t_466430)
+                            + 0.5 * dth7 * (2.0 * d * t_4d99b2 + 2.0 * (d * d) * t_a8553d)
+                            + w_alpha * (grad[9] * t_466430 + dth7 * t_8ceefa)))
+                + z_dot[10]
+                    * (w_beta * t_d5570b
+                        + 0.5
+                            * w_gamma
+                            * (2.0 * z_dth8 * t_6154fb
+                                + m * (d * (2.0 * z_dx * s_th8 - 2.0 * z_dy * c_th8)
+                                    + d * d
+                                        * (2.0 * z_dth7 * t_3de74c
+                                            + 2.0 * z_dth1 * t_910e2a
+                                            + 2.0 * z_dth6 * t_bd4f97
+                                            + 2.0 * z_dth3 * t_e690ea
+                                            + 2.0 * z_dth5 * t_91fd49
+                                            + 2.0 * z_dth4 * t_db5f6c
+                                            + 2.0 * z_dth2 * t_076b3e)))
+                        + w_sigma * t_2df760)
+                + dth6
+                    * (m * (w_alpha * (grad[8] * t_a78e06 + dth6 * t_09b69b)
+                        + 0.5
+                            * w_gamma
+                            * z_dth6
+                            * (2.0 * (d * d) * t_385fd5 + 2.0 * d * t_8135ea)
+                        + w_beta * (dth6 * t_6efcd0 + z_dth6 * t_a78e06)
+                        + w_sigma * (z_dth6 * t_09b69b + grad[8] * t_6efcd0)
+                        + 0.5 * dth6 * (2.0 * (d * d) * t_438436 + 2.0 * d * t_2ea485))
+                        + kp * s_th6)
+                + v_dot[9]
+                    * (0.5
+                        * (2.0 * dth7 * t_5a72ba
+                            + m * (d * (4.0 * dx * s_th7 - 4.0 * dy * c_th7)
+                                + d * d
+                                    * (2.0 * dth5 * t_e6039d
+                                        + 2.0 * dth2 * t_535149
+                                        + 2.0 * dth1 * t_6721eb
+                                        + 2.0 * dth3 * t_a961be
+                                        + 2.0 * dth8 * t_3de74c
+                                        + 2.0 * dth6 * t_3e238c
+                                        + 2.0 * dth4 * t_c6f1f7)))
+                        + w_alpha * t_7a1884
+                        + w_beta * t_630d23)
+                + tangent[4] * (w_sigma * t_dc2675 + w_alpha * t_681205)
+                + v_dot[3]
+                    * (0.5
+                        * (m * (d * (16.0 * dx * s_th1 - 16.0 * dy * c_th1)
+                            + d * d
+                                * (2.0 * dth7 * t_6721eb
+                                    + 2.0 * dth6 * t_661921
+                                    + 2.0 * dth5 * t_5befca
+                                    + 2.0 * dth8 * t_910e2a
+                                    + 2.0 * dth2 * t_9ec3ad
+                                    + 2.0 * dth3 * t_19379c
+                                    + 2.0 * dth4 * t_344702))
+                            + 2.0 * dth1 * t_b9a110)
+                        + w_beta * t_a21c2d
+                        + w_alpha * t_a554fa)
+                + z_dot[9]
+                    * (w_beta * t_399bcc
+                        + w_sigma * t_7a1884
+                        + 0.5
+                            * w_gamma
+                            * (2.0 * z_dth7 * t_5a72ba
+                                + m * (d
+                                    * d
+                                    * (2.0 * z_dth1 * t_6721eb
+                                        + 2.0 * z_dth2 * t_535149
+                                        + 2.0 * z_dth3 * t_a961be
+                                        + 2.0 * z_dth6 * t_3e238c
+                                        + 2.0 * z_dth5 * t_e6039d
+                                        + 2.0 * z_dth4 * t_c6f1f7
+                                        + 2.0 * z_dth8 * t_3de74c)
+                                    + d * (4.0 * z_dx * s_th7 - 4.0 * z_dy * c_th7))))
+                + v_dot[5]
+                    * (w_alpha * t_f6ce06
+                        + w_beta * t_cdcf20
+                        + 0.5
+                            * (m * (d
+                                * d
+                                * (2.0 * dth5 * t_883857
+                                    + 2.0 * dth4 * t_81a03a
+                                    + 2.0 * dth6 * t_f05130
+                                    + 2.0 * dth1 * t_19379c
+                                    + 2.0 * dth7 * t_a961be
+                                    + 2.0 * dth8 * t_e690ea
+                                    + 2.0 * dth2 * t_39dc12)
+                                + d * (12.0 * dx * s_th3 - 12.0 * dy * c_th3))
+                                + 2.0 * dth3 * t_847670))
+                + v_dot[4]
+                    * (w_alpha * t_66fe5f
+                        + 0.5
+                            * (2.0 * dth2 * t_49ee1d
+                                + m * (d
+                                    * d
+                                    * (2.0 * dth6 * t_5fa91f
+                                        + 2.0 * dth1 * t_9ec3ad
+                                        + 2.0 * dth5 * t_34369f
+                                        + 2.0 * dth3 * t_39dc12
+                                        + 2.0 * dth4 * t_b74f53
+                                        + 2.0 * dth8 * t_076b3e
+                                        + 2.0 * dth7 * t_535149)
+                                    + d * (14.0 * dx * s_th2 - 14.0 * dy * c_th2)))
+                        + w_beta * t_dc2675)
+                + z_dot[4]
+                    * (0.5
                         * w_gamma
                         * (m * (d
                             * d
@@ -14508,66 +12874,6 @@ pub mod ntrailer8 {
                             + 2.0 * z_dth2 * t_49ee1d)
                         + w_beta * t_681205
                         + w_sigma * t_66fe5f)
-                        * (t_510c5d
-                            - (zdot[0] * (s_th2 - s_th1 * t_dc7f48)
-                                + t_39fac9
-                                + zdot[1] * (c_th1 * t_dc7f48 - c_th2)))
-                    + (0.5
-                        * (m * (d * (16.0 * dx * s_th1 - 16.0 * dy * c_th1)
-                            + d * d
-                                * (2.0 * dth7 * t_6721eb
-                                    + 2.0 * dth6 * t_661921
-                                    + 2.0 * dth5 * t_5befca
-                                    + 2.0 * dth8 * t_910e2a
-                                    + 2.0 * dth2 * t_9ec3ad
-                                    + 2.0 * dth3 * t_19379c
-                                    + 2.0 * dth4 * t_344702))
-                            + 2.0 * dth1 * t_b9a110)
-                        + w_beta * t_a21c2d
-                        + w_alpha * t_a554fa)
-                        * (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)))
-                    * inv_d
-                + dth4
-                    * (m * (w_beta * t_07da79
-                        + w_alpha * (grad[6] * t_616e24 + dth4 * t_5c2d84)
-                        + 0.5
-                            * w_gamma
-                            * z_dth4
-                            * (2.0 * d * t_fb4128 + 2.0 * (d * d) * t_1da99a)
-                        + w_sigma * (grad[6] * t_69d80d + z_dth4 * t_5c2d84)
-                        + 0.5 * dth4 * t_01c278)
-                        + kp * s_th4)
-                + dth1
-                    * (kp * s_th1
-                        + m * (0.5
-                            * w_gamma
-                            * z_dth1
-                            * (2.0 * (d * d) * t_f583f0 + 2.0 * d * t_d736ea)
-                            + w_alpha * (dth1 * t_8bf067 + grad[3] * t_4ef354)
-                            + w_sigma * (z_dth1 * t_8bf067 + grad[3] * t_3aeed4)
-                            + w_beta * t_fa0389
-                            + 0.5 * dth1 * t_f83824))
-                + dth7
-                    * (kp * s_th7
-                        + m * (w_sigma * (grad[9] * t_b866fe + z_dth7 * t_8ceefa)
-                            + 0.5
-                                * w_gamma
-                                * z_dth7
-                                * (2.0 * d * t_b92c0a + 2.0 * (d * d) * t_b80caa)
-                            + w_beta * t_c9f146
-                            + 0.5 * dth7 * t_b92f0e
-                            + w_alpha * (grad[9] * t_466430 + dth7 * t_8ceefa)))
-                + dth6
-                    * (m * (w_alpha * (grad[8] * t_a78e06 + dth6 * t_09b69b)
-                        + 0.5
-                            * w_gamma
-                            * z_dth6
-                            * (2.0 * (d * d) * t_385fd5 + 2.0 * d * t_8135ea)
-                        + w_beta * t_9c15d9
-                        + w_sigma * (z_dth6 * t_09b69b + grad[8] * t_6efcd0)
-                        + 0.5 * dth6 * t_37b2d6)
-                        + kp * s_th6)
-                + tangent[4] * (w_sigma * t_dc2675 + w_alpha * t_681205)
                 + dth3
                     * (kp * s_th3
                         + m * (w_sigma * (z_dth3 * t_76aed7 + grad[5] * t_2a4cb9)
@@ -14575,23 +12881,53 @@ pub mod ntrailer8 {
                                 * w_gamma
                                 * z_dth3
                                 * (2.0 * d * t_531093 + 2.0 * (d * d) * t_9083b4)
-                            + 0.5 * dth3 * t_bae248
+                            + 0.5 * dth3 * (2.0 * d * t_e1176a + 2.0 * (d * d) * t_010120)
                             + w_alpha * (dth3 * t_76aed7 + grad[5] * t_673e2f)
-                            + w_beta * t_fff668))
+                            + w_beta * (z_dth3 * t_673e2f + dth3 * t_2a4cb9)))
+                + z_dot[7]
+                    * (w_beta * t_33e654
+                        + w_sigma * t_6e1f04
+                        + 0.5
+                            * w_gamma
+                            * (m * (d * (8.0 * z_dx * s_th5 - 8.0 * z_dy * c_th5)
+                                + d * d
+                                    * (2.0 * z_dth1 * t_5befca
+                                        + 2.0 * z_dth3 * t_883857
+                                        + 2.0 * z_dth2 * t_34369f
+                                        + 2.0 * z_dth6 * t_4d9268
+                                        + 2.0 * z_dth7 * t_e6039d
+                                        + 2.0 * z_dth4 * t_1d81d1
+                                        + 2.0 * z_dth8 * t_91fd49))
+                                + 2.0 * z_dth5 * t_684649))
                 + dth8
                     * (m * (w_alpha * (dth8 * t_35a073 + grad[10] * t_d36518)
                         + w_sigma * (grad[10] * t_8cea70 + z_dth8 * t_35a073)
-                        + w_beta * t_3ab22a
-                        + 0.5 * dth8 * t_c0f1a6
+                        + w_beta * (z_dth8 * t_d36518 + dth8 * t_8cea70)
+                        + 0.5 * dth8 * (2.0 * d * t_bc2191 + 2.0 * (d * d) * t_4cdc36)
                         + 0.5
                             * w_gamma
                             * z_dth8
                             * (2.0 * d * t_9138da + 2.0 * (d * d) * t_74add2))
                         + kp * s_th8)
+                + v_dot[10]
+                    * (w_beta * t_a6296c
+                        + w_alpha * t_2df760
+                        + 0.5
+                            * (m * (d
+                                * d
+                                * (2.0 * dth6 * t_bd4f97
+                                    + 2.0 * dth4 * t_db5f6c
+                                    + 2.0 * dth2 * t_076b3e
+                                    + 2.0 * dth7 * t_3de74c
+                                    + 2.0 * dth3 * t_e690ea
+                                    + 2.0 * dth1 * t_910e2a
+                                    + 2.0 * dth5 * t_91fd49)
+                                + d * (2.0 * dx * s_th8 - 2.0 * dy * c_th8))
+                                + 2.0 * dth8 * t_6154fb))
                 + dth5
-                    * (m * (w_beta * t_9fd161
+                    * (m * (w_beta * (dth5 * t_28171d + z_dth5 * t_85c2b0)
                         + w_alpha * (grad[7] * t_85c2b0 + dth5 * t_f6a656)
-                        + 0.5 * dth5 * t_3d9ed8
+                        + 0.5 * dth5 * (2.0 * (d * d) * t_978dfb + 2.0 * d * t_1b41eb)
                         + 0.5
                             * w_gamma
                             * z_dth5
@@ -14666,7 +13002,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (11-vector), `Av` (9-vector), `Az` (9-vector).
         ///
-        /// Cost: 743 add, 1114 mul, 30 div, 18 trig (2337); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 265 add, 456 mul, 18 trig (1081); calls `pid` (2155 flops).
         ///
         /// # Errors
         ///
@@ -14702,7 +13038,6 @@ pub mod ntrailer8 {
             let dth8 = v[10];
             let z_dx = z[0];
             let z_dy = z[1];
-            let z_dth0 = z[2];
             let z_dth1 = z[3];
             let z_dth2 = z[4];
             let z_dth3 = z[5];
@@ -14714,769 +13049,204 @@ pub mod ntrailer8 {
             let d = self.d;
             let m = self.m;
             let j = self.j;
-            let kp = self.kp;
-            let kd = self.kd;
-            let ki = self.ki;
-            let inv_d = 1.0 / d;
 
-            let (s_th8, c_th8) = th8.sin_cos();
-            let (s_th5, c_th5) = th5.sin_cos();
-            let t_91fd49 = c_th8 * c_th5 + s_th5 * s_th8;
-            let (s_th1, c_th1) = th1.sin_cos();
-            let (s_th2, c_th2) = th2.sin_cos();
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            // The control `γ`: the `pid` block.
+            let gamma_2 = self.pid(q, v, z)?;
+
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
-            let (s_th4, c_th4) = th4.sin_cos();
-            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
-            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
-            let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
-            let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
-            let t_832d87 = s_th4
-                - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
-            let t_ec624a = s_th5
-                - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
-                    + t_b87bdb * t_f4c69f
-                    + s_th1 * t_ac7e29
-                    + t_562c22 * t_832d87);
-            let t_910e2a = s_th1 * s_th8 + c_th8 * c_th1;
-            let t_e690ea = c_th8 * c_th3 + s_th3 * s_th8;
-            let t_076b3e = c_th8 * c_th2 + s_th2 * s_th8;
-            let t_db5f6c = c_th8 * c_th4 + s_th4 * s_th8;
-            let (s_th7, c_th7) = th7.sin_cos();
-            let t_3de74c = c_th8 * c_th7 + s_th7 * s_th8;
-            let t_fa5ef2 = c_th7 * c_th1 + s_th7 * s_th1;
-            let t_cb0e32 = s_th7 * s_th3 + c_th3 * c_th7;
-            let t_96953f = s_th7 * s_th5 + c_th5 * c_th7;
             let (s_th6, c_th6) = th6.sin_cos();
-            let t_00adb0 = c_th6 * c_th7 + s_th6 * s_th7;
-            let t_0dcd68 = s_th4 * s_th6 + c_th4 * c_th6;
-            let t_dae04c = s_th6 * s_th5 + c_th5 * c_th6;
-            let t_31fe0b = s_th6 * s_th1 + c_th6 * c_th1;
-            let t_fc006d = s_th6 * s_th2 + c_th6 * c_th2;
-            let t_a3b301 = s_th6 * s_th3 + c_th3 * c_th6;
-            let t_aaaa3a = s_th6
-                - (t_832d87 * t_0dcd68
-                    + t_dae04c * t_ec624a
-                    + s_th1 * t_31fe0b
-                    + (s_th2 - s_th1 * t_dc7f48) * t_fc006d
-                    + t_f4c69f * t_a3b301);
-            let t_a001cc = c_th4 * c_th7 + s_th4 * s_th7;
-            let t_70bf3d = s_th7 * s_th2 + c_th7 * c_th2;
-            let t_261e74 = s_th7
-                - (s_th1 * t_fa5ef2
-                    + t_f4c69f * t_cb0e32
-                    + t_96953f * t_ec624a
-                    + t_00adb0 * t_aaaa3a
-                    + t_832d87 * t_a001cc
-                    + (s_th2 - s_th1 * t_dc7f48) * t_70bf3d);
-            let t_bd4f97 = s_th6 * s_th8 + c_th8 * c_th6;
-            let t_433ec2 = s_th8
-                - (t_91fd49 * t_ec624a
-                    + s_th1 * t_910e2a
-                    + t_e690ea * t_f4c69f
-                    + (s_th2 - s_th1 * t_dc7f48) * t_076b3e
-                    + t_db5f6c * t_832d87
-                    + t_3de74c * t_261e74
-                    + t_aaaa3a * t_bd4f97);
-            let t_3e238c = 2.0 * s_th6 * s_th7 + 2.0 * c_th6 * c_th7;
-            let t_c6f1f7 = 2.0 * c_th4 * c_th7 + 2.0 * s_th4 * s_th7;
-            let t_6721eb = 2.0 * c_th7 * c_th1 + 2.0 * s_th7 * s_th1;
-            let t_e6039d = 2.0 * c_th5 * c_th7 + 2.0 * s_th7 * s_th5;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th5, c_th5) = th5.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
+            let (s_th0, c_th0) = th0.sin_cos();
+            let (s_th7, c_th7) = th7.sin_cos();
+            let (s_th8, c_th8) = th8.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_535149 = 2.0 * s_th7 * s_th2 + 2.0 * c_th7 * c_th2;
-            let t_a961be = 2.0 * c_th3 * c_th7 + 2.0 * s_th7 * s_th3;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_b727e2 = d
-                * m
-                * (2.0 * s_th7
-                    - (t_433ec2 * t_3de74c
-                        + t_3e238c * t_aaaa3a
-                        + t_832d87 * t_c6f1f7
-                        + s_th1 * t_6721eb
-                        + t_e6039d * t_ec624a
-                        + (s_th2 - s_th1 * t_dc7f48) * t_535149
-                        + t_f4c69f * t_a961be))
-                - t_5a72ba * t_261e74 * inv_d;
-            let t_39dc12 = 6.0 * c_th3 * c_th2 + 6.0 * s_th2 * s_th3;
-            let t_81a03a = 5.0 * s_th4 * s_th3 + 5.0 * c_th3 * c_th4;
-            let t_883857 = 4.0 * c_th5 * c_th3 + 4.0 * s_th3 * s_th5;
-            let t_f05130 = 3.0 * c_th3 * c_th6 + 3.0 * s_th6 * s_th3;
-            let t_19379c = 6.0 * c_th3 * c_th1 + 6.0 * s_th1 * s_th3;
-            let t_847670 = j + 6.0 * m * (d * d);
-            let t_53c99c = d
-                * m
-                * (6.0 * s_th3
-                    - (t_a961be * t_261e74
-                        + (s_th2 - s_th1 * t_dc7f48) * t_39dc12
-                        + t_832d87 * t_81a03a
-                        + t_883857 * t_ec624a
-                        + t_aaaa3a * t_f05130
-                        + s_th1 * t_19379c
-                        + t_e690ea * t_433ec2))
-                - t_f4c69f * t_847670 * inv_d;
-            let t_661921 = 3.0 * c_th6 * c_th1 + 3.0 * s_th6 * s_th1;
-            let t_8a9171 = 3.0 * s_th4 * s_th6 + 3.0 * c_th4 * c_th6;
-            let t_4d9268 = 3.0 * c_th5 * c_th6 + 3.0 * s_th6 * s_th5;
-            let t_5fa91f = 3.0 * s_th6 * s_th2 + 3.0 * c_th6 * c_th2;
-            let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_983f0a = d
-                * m
-                * (3.0 * s_th6
-                    - (s_th1 * t_661921
-                        + t_832d87 * t_8a9171
-                        + t_3e238c * t_261e74
-                        + t_433ec2 * t_bd4f97
-                        + t_f4c69f * t_f05130
-                        + t_4d9268 * t_ec624a
-                        + (s_th2 - s_th1 * t_dc7f48) * t_5fa91f))
-                - t_7dea4c * t_aaaa3a * inv_d;
+            let t_076b3e = c_th8 * c_th2 + s_th2 * s_th8;
             let t_b74f53 = 5.0 * c_th4 * c_th2 + 5.0 * s_th4 * s_th2;
+            let t_39dc12 = 6.0 * c_th3 * c_th2 + 6.0 * s_th2 * s_th3;
+            let t_5fa91f = 3.0 * s_th6 * s_th2 + 3.0 * c_th6 * c_th2;
             let t_34369f = 4.0 * s_th2 * s_th5 + 4.0 * c_th5 * c_th2;
             let t_9ec3ad = 7.0 * c_th2 * c_th1 + 7.0 * s_th2 * s_th1;
-            let t_49ee1d = j + 7.0 * m * (d * d);
-            let t_6a7d1c = d
-                * m
-                * (7.0 * s_th2
-                    - (t_261e74 * t_535149
-                        + t_f4c69f * t_39dc12
-                        + t_076b3e * t_433ec2
-                        + t_832d87 * t_b74f53
-                        + t_34369f * t_ec624a
-                        + t_5fa91f * t_aaaa3a
-                        + s_th1 * t_9ec3ad))
-                - (s_th2 - s_th1 * t_dc7f48) * t_49ee1d * inv_d;
-            let t_684649 = j + 4.0 * m * (d * d);
-            let t_1d81d1 = 4.0 * s_th4 * s_th5 + 4.0 * c_th5 * c_th4;
+            let t_6721eb = 2.0 * c_th7 * c_th1 + 2.0 * s_th7 * s_th1;
+            let t_19379c = 6.0 * c_th3 * c_th1 + 6.0 * s_th1 * s_th3;
+            let t_661921 = 3.0 * c_th6 * c_th1 + 3.0 * s_th6 * s_th1;
             let t_5befca = 4.0 * c_th5 * c_th1 + 4.0 * s_th1 * s_th5;
-            let t_45b052 = d
-                * m
-                * (4.0 * s_th5
-                    - (t_433ec2 * t_91fd49
-                        + t_832d87 * t_1d81d1
-                        + (s_th2 - s_th1 * t_dc7f48) * t_34369f
-                        + s_th1 * t_5befca
-                        + t_e6039d * t_261e74
-                        + t_aaaa3a * t_4d9268
-                        + t_f4c69f * t_883857))
-                - t_684649 * t_ec624a * inv_d;
-            let t_b9a110 = j + 8.0 * m * (d * d);
+            let t_910e2a = s_th1 * s_th8 + c_th8 * c_th1;
             let t_344702 = 5.0 * s_th4 * s_th1 + 5.0 * c_th4 * c_th1;
-            let t_48fae0 = d
-                * m
-                * (8.0 * s_th1
-                    - (t_6721eb * t_261e74
-                        + t_910e2a * t_433ec2
-                        + t_5befca * t_ec624a
-                        + t_f4c69f * t_19379c
-                        + t_661921 * t_aaaa3a
-                        + t_344702 * t_832d87
-                        + (s_th2 - s_th1 * t_dc7f48) * t_9ec3ad))
-                - s_th1 * t_b9a110 * inv_d;
-            let t_b966cf = j + 5.0 * m * (d * d);
-            let t_82bded = d
-                * m
-                * (5.0 * s_th4
-                    - (t_f4c69f * t_81a03a
-                        + t_db5f6c * t_433ec2
-                        + t_8a9171 * t_aaaa3a
-                        + s_th1 * t_344702
-                        + (s_th2 - s_th1 * t_dc7f48) * t_b74f53
-                        + t_c6f1f7 * t_261e74
-                        + t_1d81d1 * t_ec624a))
-                - t_832d87 * t_b966cf * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_6571d0 = d * m * t_433ec2 - t_6154fb * t_433ec2 * inv_d;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_b27d10 = c_th1 * t_3429d4
-                - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
-            let t_d68f2a = c_th1 * t_ac7e29
-                - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
-                    + c_th5
-                    + t_562c22 * t_b27d10
-                    + t_655514 * t_b87bdb);
-            let t_3cdb25 = c_th1 * t_31fe0b
-                - (c_th6
-                    + t_655514 * t_a3b301
-                    + t_dae04c * t_d68f2a
-                    + t_fc006d * (c_th1 * t_dc7f48 - c_th2)
-                    + t_b27d10 * t_0dcd68);
-            let t_bc3f35 = c_th1 * t_fa5ef2
-                - (t_655514 * t_cb0e32
-                    + t_3cdb25 * t_00adb0
-                    + c_th7
-                    + t_b27d10 * t_a001cc
-                    + t_96953f * t_d68f2a
-                    + t_70bf3d * (c_th1 * t_dc7f48 - c_th2));
-            let t_5b535e = c_th1 * t_910e2a
-                - (t_3cdb25 * t_bd4f97
-                    + t_3de74c * t_bc3f35
-                    + t_655514 * t_e690ea
-                    + t_91fd49 * t_d68f2a
-                    + c_th8
-                    + t_b27d10 * t_db5f6c
-                    + t_076b3e * (c_th1 * t_dc7f48 - c_th2));
-            let t_314046 = 8.0 * s_th1 * c_th1;
-            let t_c40034 = d
-                * m
-                * (c_th1 * t_5befca
-                    - (t_b27d10 * t_1d81d1
-                        + t_34369f * (c_th1 * t_dc7f48 - c_th2)
-                        + t_3cdb25 * t_4d9268
-                        + t_5b535e * t_91fd49
-                        + 4.0 * c_th5
-                        + t_e6039d * t_bc3f35
-                        + t_655514 * t_883857))
-                - t_684649 * t_d68f2a * inv_d;
-            let t_8b694c = c_th1 * t_b9a110 * inv_d
-                + d * m
-                    * -(t_5befca * t_d68f2a
-                        + t_6721eb * t_bc3f35
-                        + 8.0 * c_th1
-                        + (c_th1 * t_dc7f48 - c_th2) * t_9ec3ad
-                        + t_3cdb25 * t_661921
-                        + t_655514 * t_19379c
-                        + t_910e2a * t_5b535e
-                        + t_b27d10 * t_344702);
-            let t_a20c76 = d
-                * m
-                * (c_th1 * t_661921
-                    - (3.0 * c_th6
-                        + t_b27d10 * t_8a9171
-                        + t_5b535e * t_bd4f97
-                        + t_5fa91f * (c_th1 * t_dc7f48 - c_th2)
-                        + t_3e238c * t_bc3f35
-                        + t_655514 * t_f05130
-                        + t_4d9268 * t_d68f2a))
-                - t_3cdb25 * t_7dea4c * inv_d;
-            let t_cd3d0b = d
-                * m
-                * (c_th1 * t_6721eb
-                    - (t_3de74c * t_5b535e
-                        + t_655514 * t_a961be
-                        + (c_th1 * t_dc7f48 - c_th2) * t_535149
-                        + t_b27d10 * t_c6f1f7
-                        + t_3cdb25 * t_3e238c
-                        + t_e6039d * t_d68f2a
-                        + 2.0 * c_th7))
-                - t_5a72ba * t_bc3f35 * inv_d;
-            let t_9c1391 = d
-                * m
-                * (c_th1 * t_19379c
-                    - (t_3cdb25 * t_f05130
-                        + t_883857 * t_d68f2a
-                        + t_a961be * t_bc3f35
-                        + (c_th1 * t_dc7f48 - c_th2) * t_39dc12
-                        + t_b27d10 * t_81a03a
-                        + t_e690ea * t_5b535e
-                        + 6.0 * c_th3))
-                - t_655514 * t_847670 * inv_d;
-            let t_559690 = d
-                * m
-                * (c_th1 * t_344702
-                    - ((c_th1 * t_dc7f48 - c_th2) * t_b74f53
-                        + 5.0 * c_th4
-                        + t_3cdb25 * t_8a9171
-                        + t_1d81d1 * t_d68f2a
-                        + t_655514 * t_81a03a
-                        + t_db5f6c * t_5b535e
-                        + t_c6f1f7 * t_bc3f35))
-                - t_b27d10 * t_b966cf * inv_d;
-            let t_3677c6 = d
-                * m
-                * (c_th1 * t_9ec3ad
-                    - (7.0 * c_th2
-                        + t_b27d10 * t_b74f53
-                        + t_535149 * t_bc3f35
-                        + t_655514 * t_39dc12
-                        + t_076b3e * t_5b535e
-                        + t_34369f * t_d68f2a
-                        + t_3cdb25 * t_5fa91f))
-                - t_49ee1d * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_9d25b5 = d * m * t_5b535e - t_6154fb * t_5b535e * inv_d;
-            let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        -(t_b727e2 * t_261e74
-                            + t_f4c69f * t_53c99c
-                            + t_983f0a * t_aaaa3a
-                            + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
-                            + t_45b052 * t_ec624a
-                            + s_th1 * t_48fae0
-                            + t_832d87 * t_82bded
-                            + t_433ec2 * t_6571d0)
-                            * inv_d
-                            + m * (9.0
-                                - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                    + 5.0 * s_th4 * t_832d87
-                                    + 2.0 * s_th7 * t_261e74
-                                    + 3.0 * s_th6 * t_aaaa3a
-                                    + 4.0 * s_th5 * t_ec624a
-                                    + s_th8 * t_433ec2
-                                    + 8.0 * (s_th1 * s_th1)
-                                    + 6.0 * s_th3 * t_f4c69f)),
-                        m * (t_314046
-                            - (s_th8 * t_5b535e
-                                + 5.0 * s_th4 * t_b27d10
-                                + 2.0 * s_th7 * t_bc3f35
-                                + 7.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                + 6.0 * s_th3 * t_655514
-                                + 4.0 * s_th5 * t_d68f2a
-                                + 3.0 * s_th6 * t_3cdb25))
-                            + -(t_c40034 * t_ec624a
-                                + s_th1 * t_8b694c
-                                + t_aaaa3a * t_a20c76
-                                + t_cd3d0b * t_261e74
-                                + t_9c1391 * t_f4c69f
-                                + t_832d87 * t_559690
-                                + (s_th2 - s_th1 * t_dc7f48) * t_3677c6
-                                + t_433ec2 * t_9d25b5)
-                                * inv_d,
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        (c_th1 * t_48fae0
-                            - (t_3cdb25 * t_983f0a
-                                + t_655514 * t_53c99c
-                                + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
-                                + t_45b052 * t_d68f2a
-                                + t_b27d10 * t_82bded
-                                + t_6571d0 * t_5b535e
-                                + t_b727e2 * t_bc3f35))
-                            * inv_d
-                            + m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                + 6.0 * c_th3 * t_f4c69f
-                                + t_314046
-                                + 4.0 * c_th5 * t_ec624a
-                                + 5.0 * c_th4 * t_832d87
-                                + c_th8 * t_433ec2
-                                + 2.0 * c_th7 * t_261e74
-                                + 3.0 * c_th6 * t_aaaa3a),
-                        m * (9.0
-                            + 6.0 * c_th3 * t_655514
-                            + 3.0 * c_th6 * t_3cdb25
-                            + 2.0 * c_th7 * t_bc3f35
-                            + 7.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + 5.0 * c_th4 * t_b27d10
-                            + 4.0 * c_th5 * t_d68f2a
-                            + c_th8 * t_5b535e
-                            - 8.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_8b694c
-                                - (t_5b535e * t_9d25b5
-                                    + t_655514 * t_9c1391
-                                    + t_cd3d0b * t_bc3f35
-                                    + t_c40034 * t_d68f2a
-                                    + t_b27d10 * t_559690
-                                    + t_3cdb25 * t_a20c76
-                                    + (c_th1 * t_dc7f48 - c_th2) * t_3677c6))
-                                * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x + -(s_th1 * s_th1
-                        + s_th8 * t_433ec2
-                        + s_th6 * t_aaaa3a
-                        + s_th7 * t_261e74
-                        + s_th3 * t_f4c69f
-                        + s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                        + s_th4 * t_832d87
-                        + s_th5 * t_ec624a)
-                        * inv_d,
-                    y + (s_th1 * c_th1
-                        - (s_th8 * t_5b535e
-                            + s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + s_th6 * t_3cdb25
-                            + s_th4 * t_b27d10
-                            + s_th3 * t_655514
-                            + s_th7 * t_bc3f35
-                            + s_th5 * t_d68f2a))
-                        * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-
-            let t_681205 = m
-                * (d * d
-                    * (dth7 * t_535149
-                        + dth8 * t_076b3e
-                        + dth4 * t_b74f53
-                        + dth3 * t_39dc12
-                        + dth6 * t_5fa91f
-                        + dth5 * t_34369f
-                        + dth1 * t_9ec3ad)
-                    + d * (7.0 * dx * s_th2 - 7.0 * dy * c_th2))
-                + dth2 * t_49ee1d;
-            let t_3772b2 = dth1 * t_b9a110
-                + m * (d
-                    * d
-                    * (dth7 * t_6721eb
-                        + dth3 * t_19379c
-                        + dth6 * t_661921
-                        + dth5 * t_5befca
-                        + dth2 * t_9ec3ad
-                        + dth8 * t_910e2a
-                        + dth4 * t_344702)
-                    + d * (8.0 * dx * s_th1 - 8.0 * dy * c_th1));
-            let t_43f6ce = m
-                * (d * (5.0 * dx * s_th4 - 5.0 * dy * c_th4)
-                    + d * d
-                        * (dth5 * t_1d81d1
-                            + dth2 * t_b74f53
-                            + dth7 * t_c6f1f7
-                            + dth6 * t_8a9171
-                            + dth3 * t_81a03a
-                            + dth8 * t_db5f6c
-                            + dth1 * t_344702))
-                + dth4 * t_b966cf;
-            let t_33e654 = m
-                * (d * d
-                    * (dth2 * t_34369f
-                        + dth8 * t_91fd49
-                        + dth3 * t_883857
-                        + dth1 * t_5befca
-                        + dth7 * t_e6039d
-                        + dth4 * t_1d81d1
-                        + dth6 * t_4d9268)
-                    + d * (4.0 * dx * s_th5 - 4.0 * dy * c_th5))
-                + dth5 * t_684649;
-            let t_399bcc = dth7 * t_5a72ba
-                + m * (d * (2.0 * dx * s_th7 - 2.0 * dy * c_th7)
-                    + d * d
-                        * (dth6 * t_3e238c
-                            + dth1 * t_6721eb
-                            + dth3 * t_a961be
-                            + dth2 * t_535149
-                            + dth4 * t_c6f1f7
-                            + dth8 * t_3de74c
-                            + dth5 * t_e6039d));
-            let t_d5570b = m
-                * (d * d
-                    * (dth5 * t_91fd49
-                        + dth6 * t_bd4f97
-                        + dth4 * t_db5f6c
-                        + dth1 * t_910e2a
-                        + dth3 * t_e690ea
-                        + dth2 * t_076b3e
-                        + dth7 * t_3de74c)
-                    + d * (dx * s_th8 - dy * c_th8))
-                + dth8 * t_6154fb;
-            let t_09958d = 9.0 * dy
-                + d * -(3.0 * dth6 * c_th6
-                    + 6.0 * dth3 * c_th3
-                    + 5.0 * dth4 * c_th4
-                    + 4.0 * dth5 * c_th5
-                    + 8.0 * dth1 * c_th1
-                    + 7.0 * dth2 * c_th2
-                    + 2.0 * dth7 * c_th7
-                    + dth8 * c_th8);
-            let t_1a805b = d
-                * (2.0 * dth7 * s_th7
-                    + 6.0 * dth3 * s_th3
-                    + 4.0 * dth5 * s_th5
-                    + 5.0 * dth4 * s_th4
-                    + 8.0 * dth1 * s_th1
-                    + 7.0 * dth2 * s_th2
-                    + dth8 * s_th8
-                    + 3.0 * dth6 * s_th6)
-                + 9.0 * dx;
-            let t_97b681 = m
-                * (d * (3.0 * dx * s_th6 - 3.0 * dy * c_th6)
-                    + d * d
-                        * (dth4 * t_8a9171
-                            + dth8 * t_bd4f97
-                            + dth1 * t_661921
-                            + dth7 * t_3e238c
-                            + dth5 * t_4d9268
-                            + dth2 * t_5fa91f
-                            + dth3 * t_f05130))
-                + dth6 * t_7dea4c;
-            let t_415d0e = m
-                * (d * (6.0 * dx * s_th3 - 6.0 * dy * c_th3)
-                    + d * d
-                        * (dth2 * t_39dc12
-                            + dth5 * t_883857
-                            + dth7 * t_a961be
-                            + dth1 * t_19379c
-                            + dth6 * t_f05130
-                            + dth4 * t_81a03a
-                            + dth8 * t_e690ea))
-                + dth3 * t_847670;
-            let t_0f6938 = -(grad[0] * t_261e74 + grad[1] * t_bc3f35);
-            let t_9edea0 = -(grad[0] * t_f4c69f + grad[1] * t_655514);
-            let t_ab33fb = grad[1] * c_th1 - grad[0] * s_th1;
-            let t_aed3f6 = -(grad[0] * t_aaaa3a + grad[1] * t_3cdb25);
-            let t_9708fe = -(grad[1] * t_d68f2a + grad[0] * t_ec624a);
-            let t_275e34 = -(grad[1] * t_b27d10 + grad[0] * t_832d87);
-            let t_70a88f =
-                -(grad[0] * (s_th2 - s_th1 * t_dc7f48) + grad[1] * (c_th1 * t_dc7f48 - c_th2));
-            let t_45b469 = -(grad[0] * t_433ec2 + grad[1] * t_5b535e);
+            let t_1d81d1 = 4.0 * s_th4 * s_th5 + 4.0 * c_th5 * c_th4;
+            let t_c6f1f7 = 2.0 * c_th4 * c_th7 + 2.0 * s_th4 * s_th7;
+            let t_8a9171 = 3.0 * s_th4 * s_th6 + 3.0 * c_th4 * c_th6;
+            let t_81a03a = 5.0 * s_th4 * s_th3 + 5.0 * c_th3 * c_th4;
+            let t_db5f6c = c_th8 * c_th4 + s_th4 * s_th8;
+            let t_91fd49 = c_th8 * c_th5 + s_th5 * s_th8;
+            let t_883857 = 4.0 * c_th5 * c_th3 + 4.0 * s_th3 * s_th5;
+            let t_e6039d = 2.0 * c_th5 * c_th7 + 2.0 * s_th7 * s_th5;
+            let t_4d9268 = 3.0 * c_th5 * c_th6 + 3.0 * s_th6 * s_th5;
+            let t_3e238c = 2.0 * s_th6 * s_th7 + 2.0 * c_th6 * c_th7;
+            let t_a961be = 2.0 * c_th3 * c_th7 + 2.0 * s_th7 * s_th3;
+            let t_3de74c = c_th8 * c_th7 + s_th7 * s_th8;
+            let t_bd4f97 = s_th6 * s_th8 + c_th8 * c_th6;
+            let t_e690ea = c_th8 * c_th3 + s_th3 * s_th8;
+            let t_f05130 = 3.0 * c_th3 * c_th6 + 3.0 * s_th6 * s_th3;
             let t_a03f8a = c_th1 * c_th1 + s_th1 * s_th1;
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_87b134 = c_th2 * c_th2 + s_th2 * s_th2;
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_791ee1 = c_th3 * c_th3 + s_th3 * s_th3;
+            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
+            let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
             let t_809b9f = c_th4 * c_th4 + s_th4 * s_th4;
+            let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
             let t_694674 = s_th5 * s_th5 + c_th5 * c_th5;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
+            let t_31fe0b = s_th6 * s_th1 + c_th6 * c_th1;
+            let t_0dcd68 = s_th4 * s_th6 + c_th4 * c_th6;
+            let t_a3b301 = s_th6 * s_th3 + c_th3 * c_th6;
+            let t_dae04c = s_th6 * s_th5 + c_th5 * c_th6;
+            let t_fc006d = s_th6 * s_th2 + c_th6 * c_th2;
             let t_7e4877 = s_th6 * s_th6 + c_th6 * c_th6;
+            let t_cb0e32 = s_th7 * s_th3 + c_th3 * c_th7;
+            let t_a001cc = c_th4 * c_th7 + s_th4 * s_th7;
+            let t_fa5ef2 = c_th7 * c_th1 + s_th7 * s_th1;
+            let t_96953f = s_th7 * s_th5 + c_th5 * c_th7;
+            let t_70bf3d = s_th7 * s_th2 + c_th7 * c_th2;
             let t_c9821c = c_th7 * c_th7 + s_th7 * s_th7;
+            let t_00adb0 = c_th6 * c_th7 + s_th6 * s_th7;
             let t_9827e5 = c_th8 * c_th8 + s_th8 * s_th8;
             let v_2 = 9.0 + 0.5 * (x * x + y * y)
                 - (c_th3 + c_th6 + c_th2 + c_th5 + c_th4 + c_th0 + c_th7 + c_th8 + c_th1);
             let kinetic = 0.5
-                * (dth2 * t_681205
-                    + dth1 * t_3772b2
-                    + dth4 * t_43f6ce
-                    + dth5 * t_33e654
-                    + dth7 * t_399bcc
-                    + dth8 * t_d5570b
-                    + j * (dth0 * dth0)
-                    + m * (dy * t_09958d + dx * t_1a805b)
-                    + dth6 * t_97b681
-                    + dth3 * t_415d0e);
-            let gamma_2 = SVector::from([
-                -(m * (kp
-                    * (2.0 * s_th7 * t_0f6938
-                        + 9.0 * grad[0]
-                        + 6.0 * s_th3 * t_9edea0
-                        + 8.0 * s_th1 * t_ab33fb
-                        + 3.0 * s_th6 * t_aed3f6
-                        + 4.0 * s_th5 * t_9708fe
-                        + 5.0 * s_th4 * t_275e34
-                        + 7.0 * s_th2 * t_70a88f
-                        + s_th8 * t_45b469)
-                    + kd * t_1a805b
-                    + ki * (d
-                        * (7.0 * z_dth2 * s_th2
-                            + 5.0 * z_dth4 * s_th4
-                            + 3.0 * z_dth6 * s_th6
-                            + 6.0 * z_dth3 * s_th3
-                            + 2.0 * z_dth7 * s_th7
-                            + 8.0 * z_dth1 * s_th1
-                            + z_dth8 * s_th8
-                            + 4.0 * z_dth5 * s_th5)
-                        + 9.0 * z_dx))),
-                -(m * (kd * t_09958d
-                    + kp * (9.0 * grad[1]
-                        - (c_th8 * t_45b469
-                            + 5.0 * c_th4 * t_275e34
-                            + 8.0 * c_th1 * t_ab33fb
-                            + 2.0 * c_th7 * t_0f6938
-                            + 6.0 * c_th3 * t_9edea0
-                            + 7.0 * c_th2 * t_70a88f
-                            + 3.0 * c_th6 * t_aed3f6
-                            + 4.0 * c_th5 * t_9708fe))
-                    + ki * (d * -(8.0 * z_dth1 * c_th1
-                        + 3.0 * z_dth6 * c_th6
-                        + z_dth8 * c_th8
-                        + 2.0 * z_dth7 * c_th7
-                        + 4.0 * z_dth5 * c_th5
-                        + 6.0 * z_dth3 * c_th3
-                        + 5.0 * z_dth4 * c_th4
-                        + 7.0 * z_dth2 * c_th2)
-                        + 9.0 * z_dy))),
-                -(j * (kd * dth0 + grad[2] * kp + ki * z_dth0)),
-                -(kd * t_3772b2
-                    + ki * (z_dth1 * t_b9a110
-                        + m * (d * (8.0 * z_dx * s_th1 - 8.0 * z_dy * c_th1)
-                            + d * d
-                                * (z_dth7 * t_6721eb
-                                    + z_dth2 * t_9ec3ad
-                                    + z_dth5 * t_5befca
-                                    + z_dth6 * t_661921
-                                    + z_dth3 * t_19379c
-                                    + z_dth8 * t_910e2a
-                                    + z_dth4 * t_344702)))
-                    + kp * (t_ab33fb * t_b9a110 * inv_d
-                        + d * m
-                            * (t_275e34 * t_344702
-                                + t_9edea0 * t_19379c
-                                + t_9ec3ad * t_70a88f
-                                + t_6721eb * t_0f6938
-                                + t_5befca * t_9708fe
-                                + t_45b469 * t_910e2a
-                                + t_aed3f6 * t_661921
-                                + 8.0 * grad[0] * s_th1
-                                - 8.0 * grad[1] * c_th1))),
-                -(ki * (m
-                    * (d * (7.0 * z_dx * s_th2 - 7.0 * z_dy * c_th2)
-                        + d * d
-                            * (z_dth1 * t_9ec3ad
-                                + z_dth3 * t_39dc12
-                                + z_dth5 * t_34369f
-                                + z_dth7 * t_535149
-                                + z_dth4 * t_b74f53
-                                + z_dth8 * t_076b3e
-                                + z_dth6 * t_5fa91f))
-                    + z_dth2 * t_49ee1d)
-                    + kd * t_681205
-                    + kp * (d
-                        * m
-                        * (t_aed3f6 * t_5fa91f
-                            + t_ab33fb * t_9ec3ad
-                            + t_34369f * t_9708fe
-                            + 7.0 * grad[0] * s_th2
-                            + t_9edea0 * t_39dc12
-                            + t_45b469 * t_076b3e
-                            + t_275e34 * t_b74f53
-                            + t_0f6938 * t_535149
-                            - 7.0 * grad[1] * c_th2)
-                        + t_49ee1d * t_70a88f * inv_d)),
-                -(ki * (m
-                    * (d * d
-                        * (z_dth5 * t_883857
-                            + z_dth7 * t_a961be
-                            + z_dth6 * t_f05130
-                            + z_dth1 * t_19379c
-                            + z_dth8 * t_e690ea
-                            + z_dth2 * t_39dc12
-                            + z_dth4 * t_81a03a)
-                        + d * (6.0 * z_dx * s_th3 - 6.0 * z_dy * c_th3))
-                    + z_dth3 * t_847670)
-                    + kp * (d
-                        * m
-                        * (t_aed3f6 * t_f05130
-                            + t_45b469 * t_e690ea
-                            + t_883857 * t_9708fe
-                            + t_a961be * t_0f6938
-                            + t_70a88f * t_39dc12
-                            + t_275e34 * t_81a03a
-                            + 6.0 * grad[0] * s_th3
-                            + t_ab33fb * t_19379c
-                            - 6.0 * grad[1] * c_th3)
-                        + t_9edea0 * t_847670 * inv_d)
-                    + kd * t_415d0e),
-                -(kp * (t_275e34 * t_b966cf * inv_d
-                    + d * m
-                        * (t_1d81d1 * t_9708fe
-                            + t_344702 * t_ab33fb
-                            + t_aed3f6 * t_8a9171
-                            + t_70a88f * t_b74f53
-                            + t_45b469 * t_db5f6c
-                            + t_c6f1f7 * t_0f6938
-                            + 5.0 * grad[0] * s_th4
-                            + t_9edea0 * t_81a03a
-                            - 5.0 * grad[1] * c_th4))
-                    + ki * (m
-                        * (d * d
-                            * (z_dth8 * t_db5f6c
-                                + z_dth7 * t_c6f1f7
-                                + z_dth1 * t_344702
-                                + z_dth3 * t_81a03a
-                                + z_dth5 * t_1d81d1
-                                + z_dth6 * t_8a9171
-                                + z_dth2 * t_b74f53)
-                            + d * (5.0 * z_dx * s_th4 - 5.0 * z_dy * c_th4))
-                        + z_dth4 * t_b966cf)
-                    + kd * t_43f6ce),
-                -(kp * (t_684649 * t_9708fe * inv_d
-                    + d * m
-                        * (t_aed3f6 * t_4d9268
-                            + t_9edea0 * t_883857
-                            + 4.0 * grad[0] * s_th5
-                            + t_ab33fb * t_5befca
-                            + t_34369f * t_70a88f
-                            + t_275e34 * t_1d81d1
-                            + t_0f6938 * t_e6039d
-                            + t_45b469 * t_91fd49
-                            - 4.0 * grad[1] * c_th5))
-                    + kd * t_33e654
-                    + ki * (m
-                        * (d * (4.0 * z_dx * s_th5 - 4.0 * z_dy * c_th5)
-                            + d * d
-                                * (z_dth3 * t_883857
-                                    + z_dth2 * t_34369f
-                                    + z_dth1 * t_5befca
-                                    + z_dth6 * t_4d9268
-                                    + z_dth4 * t_1d81d1
-                                    + z_dth7 * t_e6039d
-                                    + z_dth8 * t_91fd49))
-                        + z_dth5 * t_684649)),
-                -(kd * t_97b681
-                    + kp * (t_aed3f6 * t_7dea4c * inv_d
-                        + d * m
-                            * (t_275e34 * t_8a9171
-                                + t_9708fe * t_4d9268
-                                + t_5fa91f * t_70a88f
-                                + t_ab33fb * t_661921
-                                + t_45b469 * t_bd4f97
-                                + 3.0 * grad[0] * s_th6
-                                + t_0f6938 * t_3e238c
-                                + t_9edea0 * t_f05130
-                                - 3.0 * grad[1] * c_th6))
-                    + ki * (z_dth6 * t_7dea4c
-                        + m * (d * (3.0 * z_dx * s_th6 - 3.0 * z_dy * c_th6)
-                            + d * d
-                                * (z_dth8 * t_bd4f97
-                                    + z_dth4 * t_8a9171
-                                    + z_dth3 * t_f05130
-                                    + z_dth1 * t_661921
-                                    + z_dth7 * t_3e238c
-                                    + z_dth5 * t_4d9268
-                                    + z_dth2 * t_5fa91f)))),
-                -(ki * (z_dth7 * t_5a72ba
-                    + m * (d
+                * (dth2
+                    * (m * (d
                         * d
-                        * (z_dth2 * t_535149
-                            + z_dth3 * t_a961be
-                            + z_dth4 * t_c6f1f7
-                            + z_dth1 * t_6721eb
-                            + z_dth5 * t_e6039d
-                            + z_dth8 * t_3de74c
-                            + z_dth6 * t_3e238c)
-                        + d * (2.0 * z_dx * s_th7 - 2.0 * z_dy * c_th7)))
-                    + kp * (d
-                        * m
-                        * (t_e6039d * t_9708fe
-                            + t_aed3f6 * t_3e238c
-                            + t_275e34 * t_c6f1f7
-                            + t_70a88f * t_535149
-                            + 2.0 * grad[0] * s_th7
-                            + t_6721eb * t_ab33fb
-                            + t_9edea0 * t_a961be
-                            + t_45b469 * t_3de74c
-                            - 2.0 * grad[1] * c_th7)
-                        + t_5a72ba * t_0f6938 * inv_d)
-                    + kd * t_399bcc),
-                -(ki * (m
-                    * (d * d
-                        * (z_dth7 * t_3de74c
-                            + z_dth1 * t_910e2a
-                            + z_dth2 * t_076b3e
-                            + z_dth3 * t_e690ea
-                            + z_dth5 * t_91fd49
-                            + z_dth6 * t_bd4f97
-                            + z_dth4 * t_db5f6c)
-                        + d * (z_dx * s_th8 - z_dy * c_th8))
-                    + z_dth8 * t_6154fb)
-                    + kd * t_d5570b
-                    + kp * (d
-                        * m
-                        * (t_910e2a * t_ab33fb
-                            + t_e690ea * t_9edea0
-                            + t_076b3e * t_70a88f
-                            + t_aed3f6 * t_bd4f97
-                            + t_275e34 * t_db5f6c
-                            + t_3de74c * t_0f6938
-                            + t_91fd49 * t_9708fe
-                            + grad[0] * s_th8
-                            - grad[1] * c_th8)
-                        + t_45b469 * t_6154fb * inv_d)),
+                        * (dth7 * t_535149
+                            + dth8 * t_076b3e
+                            + dth4 * t_b74f53
+                            + dth3 * t_39dc12
+                            + dth6 * t_5fa91f
+                            + dth5 * t_34369f
+                            + dth1 * t_9ec3ad)
+                        + d * (7.0 * dx * s_th2 - 7.0 * dy * c_th2))
+                        + dth2 * (j + 7.0 * m * (d * d)))
+                    + dth1
+                        * (dth1 * (j + 8.0 * m * (d * d))
+                            + m * (d
+                                * d
+                                * (dth7 * t_6721eb
+                                    + dth3 * t_19379c
+                                    + dth6 * t_661921
+                                    + dth5 * t_5befca
+                                    + dth2 * t_9ec3ad
+                                    + dth8 * t_910e2a
+                                    + dth4 * t_344702)
+                                + d * (8.0 * dx * s_th1 - 8.0 * dy * c_th1)))
+                    + dth4
+                        * (m * (d * (5.0 * dx * s_th4 - 5.0 * dy * c_th4)
+                            + d * d
+                                * (dth5 * t_1d81d1
+                                    + dth2 * t_b74f53
+                                    + dth7 * t_c6f1f7
+                                    + dth6 * t_8a9171
+                                    + dth3 * t_81a03a
+                                    + dth8 * t_db5f6c
+                                    + dth1 * t_344702))
+                            + dth4 * (j + 5.0 * m * (d * d)))
+                    + dth5
+                        * (m * (d
+                            * d
+                            * (dth2 * t_34369f
+                                + dth8 * t_91fd49
+                                + dth3 * t_883857
+                                + dth1 * t_5befca
+                                + dth7 * t_e6039d
+                                + dth4 * t_1d81d1
+                                + dth6 * t_4d9268)
+                            + d * (4.0 * dx * s_th5 - 4.0 * dy * c_th5))
+                            + dth5 * (j + 4.0 * m * (d * d)))
+                    + dth7
+                        * (dth7 * (j + 2.0 * m * (d * d))
+                            + m * (d * (2.0 * dx * s_th7 - 2.0 * dy * c_th7)
+                                + d * d
+                                    * (dth6 * t_3e238c
+                                        + dth1 * t_6721eb
+                                        + dth3 * t_a961be
+                                        + dth2 * t_535149
+                                        + dth4 * t_c6f1f7
+                                        + dth8 * t_3de74c
+                                        + dth5 * t_e6039d)))
+                    + dth8
+                        * (m * (d
+                            * d
+                            * (dth5 * t_91fd49
+                                + dth6 * t_bd4f97
+                                + dth4 * t_db5f6c
+                                + dth1 * t_910e2a
+                                + dth3 * t_e690ea
+                                + dth2 * t_076b3e
+                                + dth7 * t_3de74c)
+                            + d * (dx * s_th8 - dy * c_th8))
+                            + dth8 * (j + m * (d * d)))
+                    + j * (dth0 * dth0)
+                    + m * (dy
+                        * (9.0 * dy
+                            + d * -(3.0 * dth6 * c_th6
+                                + 6.0 * dth3 * c_th3
+                                + 5.0 * dth4 * c_th4
+                                + 4.0 * dth5 * c_th5
+                                + 8.0 * dth1 * c_th1
+                                + 7.0 * dth2 * c_th2
+                                + 2.0 * dth7 * c_th7
+                                + dth8 * c_th8))
+                        + dx * (d
+                            * (2.0 * dth7 * s_th7
+                                + 6.0 * dth3 * s_th3
+                                + 4.0 * dth5 * s_th5
+                                + 5.0 * dth4 * s_th4
+                                + 8.0 * dth1 * s_th1
+                                + 7.0 * dth2 * s_th2
+                                + dth8 * s_th8
+                                + 3.0 * dth6 * s_th6)
+                            + 9.0 * dx))
+                    + dth6
+                        * (m * (d * (3.0 * dx * s_th6 - 3.0 * dy * c_th6)
+                            + d * d
+                                * (dth4 * t_8a9171
+                                    + dth8 * t_bd4f97
+                                    + dth1 * t_661921
+                                    + dth7 * t_3e238c
+                                    + dth5 * t_4d9268
+                                    + dth2 * t_5fa91f
+                                    + dth3 * t_f05130))
+                            + dth6 * (j + 3.0 * m * (d * d)))
+                    + dth3
+                        * (m * (d * (6.0 * dx * s_th3 - 6.0 * dy * c_th3)
+                            + d * d
+                                * (dth2 * t_39dc12
+                                    + dth5 * t_883857
+                                    + dth7 * t_a961be
+                                    + dth1 * t_19379c
+                                    + dth6 * t_f05130
+                                    + dth4 * t_81a03a
+                                    + dth8 * t_e690ea))
+                            + dth3 * (j + 6.0 * m * (d * d))));
+            let gamma_3 = SVector::from([
+                gamma_2[0],
+                gamma_2[1],
+                gamma_2[2],
+                gamma_2[3],
+                gamma_2[4],
+                gamma_2[5],
+                gamma_2[6],
+                gamma_2[7],
+                gamma_2[8],
+                gamma_2[9],
+                gamma_2[10],
             ]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
@@ -15570,12 +13340,12 @@ pub mod ntrailer8 {
                 &[
                     &[v_2],
                     &[kinetic],
-                    gamma_2.as_slice(),
+                    gamma_3.as_slice(),
                     av.as_slice(),
                     az.as_slice(),
                 ],
             )?;
-            Ok((v_2, kinetic, gamma_2, av, az))
+            Ok((v_2, kinetic, gamma_3, av, az))
         }
     }
 

@@ -1417,7 +1417,7 @@ pub mod spherical_robot {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 43 add, 101 mul (144); 1 LU factorisation(s) and 1 solve(s), 36 flops.
+        /// Cost: 26 add, 48 mul (74); calls `projected_gradient` (105 flops).
         ///
         /// # Errors
         ///
@@ -1429,12 +1429,6 @@ pub mod spherical_robot {
             z: &[f64; 5],
             c: &LyapunovConstants,
         ) -> Result<f64, SystemError> {
-            let q00 = q[0];
-            let q01 = q[1];
-            let q02 = q[2];
-            let q10 = q[3];
-            let q11 = q[4];
-            let q12 = q[5];
             let x = q[9];
             let y = q[10];
             let w0 = v[0];
@@ -1451,7 +1445,6 @@ pub mod spherical_robot {
             let j1 = self.j1;
             let j2 = self.j2;
             let m = self.m;
-            let r = self.r;
             let kx = self.kx;
             let kp = self.kp;
             let w_alpha = c.alpha;
@@ -1459,50 +1452,17 @@ pub mod spherical_robot {
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
 
-            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
-            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
-            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
+            // `P_{D*} dV`: the `projected_gradient` block.
+            let (_, p_dstar_d_v) = self.projected_gradient(q)?;
 
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
-                        t_978413,
-                        t_ce77f1,
-                    ],
-                    [
-                        t_978413,
-                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
-                        t_087900,
-                    ],
-                    [
-                        t_ce77f1,
-                        t_087900,
-                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
-                    ],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    kx * r * (q10 * x - q00 * y),
-                    kx * r * (q11 * x - q01 * y),
-                    kx * r * (q12 * x - q02 * y),
-                ],
-                "reduced KKT",
-            )?;
-
-            let t_b64540 = -(q02 * grad[2] + q01 * grad[1] + q00 * grad[0]);
-            let t_a8077d = q12 * grad[2] + q11 * grad[1] + q10 * grad[0];
-            let w = w_alpha
-                * (grad[0] * j0 * w0
-                    + m * r * (dy * t_b64540 + dx * t_a8077d)
-                    + grad[2] * j2 * w2
-                    + grad[1] * j1 * w1)
-                + 0.5
-                    * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0) + j2 * (w2 * w2))
+            let w = 0.5
+                * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0) + j2 * (w2 * w2))
+                + w_sigma
+                    * (p_dstar_d_v[3] * z_dx
+                        + p_dstar_d_v[1] * z_w1
+                        + p_dstar_d_v[0] * z_w0
+                        + p_dstar_d_v[2] * z_w2
+                        + p_dstar_d_v[4] * z_dy)
                 + 0.5
                     * w_gamma
                     * (m * (z_dx * z_dx + z_dy * z_dy)
@@ -1514,12 +1474,13 @@ pub mod spherical_robot {
                         + j0 * w0 * z_w0
                         + m * (dy * z_dy + dx * z_dx)
                         + j1 * w1 * z_w1)
-                + 0.5 * kp * kx * (x * x + y * y)
-                + w_sigma
-                    * (grad[1] * j1 * z_w1
-                        + grad[0] * j0 * z_w0
-                        + grad[2] * j2 * z_w2
-                        + m * r * (z_dy * t_b64540 + z_dx * t_a8077d));
+                + w_alpha
+                    * (p_dstar_d_v[3] * dx
+                        + p_dstar_d_v[2] * w2
+                        + p_dstar_d_v[0] * w0
+                        + p_dstar_d_v[1] * w1
+                        + p_dstar_d_v[4] * dy)
+                + 0.5 * kp * kx * (x * x + y * y);
             finite("lyapunov", &[&[w]])?;
             Ok(w)
         }
@@ -1528,7 +1489,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 171 add, 276 mul (447); 2 LU factorisation(s) and 4 solve(s), 478 flops.
+        /// Cost: 84 add, 153 mul (237); 1 LU factorisation(s) and 2 solve(s), 424 flops; calls `rhs` (287 flops).
         ///
         /// # Errors
         ///
@@ -1565,88 +1526,13 @@ pub mod spherical_robot {
             let r = self.r;
             let kx = self.kx;
             let kp = self.kp;
-            let kd = self.kd;
-            let ki = self.ki;
-            let d_w0 = self.disturbance[0];
-            let d_w1 = self.disturbance[1];
-            let d_w2 = self.disturbance[2];
-            let d_dx = self.disturbance[3];
-            let d_dy = self.disturbance[4];
             let w_alpha = c.alpha;
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
 
-            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
-            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
-            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
-                        t_978413,
-                        t_ce77f1,
-                    ],
-                    [
-                        t_978413,
-                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
-                        t_087900,
-                    ],
-                    [
-                        t_ce77f1,
-                        t_087900,
-                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
-                    ],
-                ]),
-                "reduced KKT",
-            )?;
-            let t_3212e7 = q10 * w1 - q11 * w0;
-            let t_ac2b43 = q11 * w2 - q12 * w1;
-            let t_9517ba = q12 * w0 - q10 * w2;
-            let t_7ac695 = -(w2 * t_3212e7 + w0 * t_ac2b43 + w1 * t_9517ba);
-            let t_e67b93 = d_dx + m * (r * t_7ac695 - (kd * dx + ki * z_dx)) - kp * kx * x;
-            let t_5bf46d = q01 * w2 - q02 * w1;
-            let t_3aaf39 = q02 * w0 - q00 * w2;
-            let t_93cf2f = q00 * w1 - q01 * w0;
-            let t_ef10b8 = w0 * t_5bf46d + w1 * t_3aaf39 + w2 * t_93cf2f;
-            let t_227368 = d_dy + m * (r * t_ef10b8 - (ki * z_dy + kd * dy)) - kp * kx * y;
-            let vdot = solve(
-                &rkkt_lu,
-                [
-                    d_w0 + r * (q10 * t_e67b93 - q00 * t_227368) + j0 * -(ki * z_w0 + kd * w0)
-                        - 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1),
-                    d_w1 + j1 * -(ki * z_w1 + kd * w1) + r * (q11 * t_e67b93 - q01 * t_227368)
-                        - 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2),
-                    d_w2 + j2 * -(ki * z_w2 + kd * w2) + r * (q12 * t_e67b93 - q02 * t_227368)
-                        - 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0),
-                ],
-                "reduced KKT",
-            )?;
-            let t_14d191 = z_w1 * t_3aaf39 + z_w2 * t_93cf2f + z_w0 * t_5bf46d;
-            let t_6f3775 = m * r * t_14d191 + kx * y;
-            let t_1a62d6 = -(z_w1 * t_9517ba + z_w0 * t_ac2b43 + z_w2 * t_3212e7);
-            let t_df86a2 = m * r * t_1a62d6 + kx * x;
-            let t_738446 = w2 * z_w0 + w0 * z_w2;
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    r * (q10 * t_df86a2 - q00 * t_6f3775)
-                        - 0.5
-                            * (j0 * (w1 * z_w2 - w2 * z_w1)
-                                + j1 * -(w2 * z_w1 + w1 * z_w2)
-                                + j2 * (w1 * z_w2 + w2 * z_w1)),
-                    r * (q11 * t_df86a2 - q01 * t_6f3775)
-                        - 0.5 * (j0 * t_738446 + j1 * (w2 * z_w0 - w0 * z_w2) + j2 * -t_738446),
-                    r * (q12 * t_df86a2 - q02 * t_6f3775)
-                        - 0.5
-                            * (j0 * -(w1 * z_w0 + w0 * z_w1)
-                                + j1 * (w0 * z_w1 + w1 * z_w0)
-                                + j2 * (w0 * z_w1 - w1 * z_w0)),
-                ],
-                "reduced KKT",
-            )?;
+            // The closed loop `(v̇, ż)`: the `rhs` block.
+            let (v_dot, z_dot) = self.rhs(q, v, z)?;
 
             // The KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let kkt_lu = lu(
@@ -1662,6 +1548,12 @@ pub mod spherical_robot {
                 "KKT",
             )?;
             let grad = solve(&kkt_lu, [0.0, 0.0, 0.0, kx * x, kx * y, 0.0, 0.0], "KKT")?;
+            let t_ac2b43 = q11 * w2 - q12 * w1;
+            let t_5bf46d = q01 * w2 - q02 * w1;
+            let t_9517ba = q12 * w0 - q10 * w2;
+            let t_3aaf39 = q02 * w0 - q00 * w2;
+            let t_93cf2f = q00 * w1 - q01 * w0;
+            let t_3212e7 = q10 * w1 - q11 * w0;
             let tangent = solve(
                 &kkt_lu,
                 [
@@ -1676,27 +1568,23 @@ pub mod spherical_robot {
                 "KKT",
             )?;
 
-            let w_dot = m
-                * (tangent[3] * (dx * w_alpha + w_sigma * z_dx)
-                    + r * ((grad[3] * w_sigma + dx * w_beta + w_gamma * z_dx)
-                        * (q12 * zdot[2] + q11 * zdot[1] + q10 * zdot[0] - t_1a62d6)
-                        + (dy * w_beta + grad[4] * w_sigma + w_gamma * z_dy)
-                            * -(q02 * zdot[2] + q01 * zdot[1] + q00 * zdot[0] + t_14d191)
-                        + (q10 * vdot[0] + q12 * vdot[2] + q11 * vdot[1] - t_7ac695)
-                            * (dx + w_beta * z_dx + grad[3] * w_alpha)
-                        + -(t_ef10b8 + q02 * vdot[2] + q01 * vdot[1] + q00 * vdot[0])
-                            * (dy + w_beta * z_dy + grad[4] * w_alpha))
-                    + tangent[4] * (dy * w_alpha + w_sigma * z_dy))
+            let w_dot = j0
+                * (tangent[0] * (w_sigma * z_w0 + w0 * w_alpha)
+                    + z_dot[0] * (w0 * w_beta + grad[0] * w_sigma + w_gamma * z_w0)
+                    + v_dot[0] * (w0 + grad[0] * w_alpha + w_beta * z_w0))
+                + m * (v_dot[3] * (dx + w_beta * z_dx + grad[3] * w_alpha)
+                    + tangent[3] * (dx * w_alpha + w_sigma * z_dx)
+                    + z_dot[4] * (dy * w_beta + grad[4] * w_sigma + w_gamma * z_dy)
+                    + tangent[4] * (dy * w_alpha + w_sigma * z_dy)
+                    + z_dot[3] * (grad[3] * w_sigma + dx * w_beta + w_gamma * z_dx)
+                    + v_dot[4] * (dy + w_beta * z_dy + grad[4] * w_alpha))
                 + kp * kx * (x * dx + y * dy)
-                + j2 * (vdot[2] * (w2 + w_beta * z_w2 + grad[2] * w_alpha)
-                    + tangent[2] * (w_sigma * z_w2 + w2 * w_alpha)
-                    + zdot[2] * (grad[2] * w_sigma + w2 * w_beta + w_gamma * z_w2))
                 + j1 * (tangent[1] * (w_sigma * z_w1 + w1 * w_alpha)
-                    + vdot[1] * (w1 + grad[1] * w_alpha + w_beta * z_w1)
-                    + zdot[1] * (w_gamma * z_w1 + grad[1] * w_sigma + w1 * w_beta))
-                + j0 * (zdot[0] * (w0 * w_beta + grad[0] * w_sigma + w_gamma * z_w0)
-                    + tangent[0] * (w_sigma * z_w0 + w0 * w_alpha)
-                    + vdot[0] * (w0 + grad[0] * w_alpha + w_beta * z_w0));
+                    + v_dot[1] * (w1 + grad[1] * w_alpha + w_beta * z_w1)
+                    + z_dot[1] * (w_gamma * z_w1 + grad[1] * w_sigma + w1 * w_beta))
+                + j2 * (z_dot[2] * (grad[2] * w_sigma + w2 * w_beta + w_gamma * z_w2)
+                    + v_dot[2] * (w2 + w_beta * z_w2 + grad[2] * w_alpha)
+                    + tangent[2] * (w_sigma * z_w2 + w2 * w_alpha));
             let w = 0.5
                 * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0) + j2 * (w2 * w2))
                 + 0.5
@@ -1729,7 +1617,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (5-vector), `Av` (2-vector), `Az` (2-vector).
         ///
-        /// Cost: 51 add, 95 mul (146); 1 LU factorisation(s) and 1 solve(s), 36 flops.
+        /// Cost: 19 add, 30 mul (49); calls `pid` (133 flops).
         ///
         /// # Errors
         ///
@@ -1765,59 +1653,15 @@ pub mod spherical_robot {
             let m = self.m;
             let r = self.r;
             let kx = self.kx;
-            let kp = self.kp;
-            let kd = self.kd;
-            let ki = self.ki;
 
-            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
-            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
-            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
-                        t_978413,
-                        t_ce77f1,
-                    ],
-                    [
-                        t_978413,
-                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
-                        t_087900,
-                    ],
-                    [
-                        t_ce77f1,
-                        t_087900,
-                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
-                    ],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    kx * r * (q10 * x - q00 * y),
-                    kx * r * (q11 * x - q01 * y),
-                    kx * r * (q12 * x - q02 * y),
-                ],
-                "reduced KKT",
-            )?;
+            // The control `γ`: the `pid` block.
+            let gamma_2 = self.pid(q, v, z)?;
 
             let v_2 = 0.5 * kx * (x * x + y * y);
             let kinetic =
                 0.5 * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0) + j2 * (w2 * w2));
-            let gamma_2 = SVector::from([
-                -(j0 * (ki * z_w0 + kd * w0 + grad[0] * kp)),
-                -(j1 * (ki * z_w1 + kd * w1 + grad[1] * kp)),
-                -(j2 * (grad[2] * kp + kd * w2 + ki * z_w2)),
-                -(m * (kp * r * (q12 * grad[2] + q11 * grad[1] + q10 * grad[0])
-                    + ki * z_dx
-                    + kd * dx)),
-                -(m * (kd * dy
-                    + kp * r * -(q01 * grad[1] + q00 * grad[0] + q02 * grad[2])
-                    + ki * z_dy)),
-            ]);
+            let gamma_3 =
+                SVector::from([gamma_2[0], gamma_2[1], gamma_2[2], gamma_2[3], gamma_2[4]]);
             let av = SVector::from([
                 dx + r * -(q10 * w0 + q12 * w2 + q11 * w1),
                 dy + r * (q00 * w0 + q01 * w1 + q02 * w2),
@@ -1831,12 +1675,12 @@ pub mod spherical_robot {
                 &[
                     &[v_2],
                     &[kinetic],
-                    gamma_2.as_slice(),
+                    gamma_3.as_slice(),
                     av.as_slice(),
                     az.as_slice(),
                 ],
             )?;
-            Ok((v_2, kinetic, gamma_2, av, az))
+            Ok((v_2, kinetic, gamma_3, av, az))
         }
     }
 

@@ -418,7 +418,7 @@ pub mod unicycle {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 21 add, 35 mul, 2 trig (96).
+        /// Cost: 18 add, 31 mul, 1 trig (69); calls `projected_gradient` (59 flops).
         pub fn lyapunov(
             &self,
             q: &[f64; 3],
@@ -443,19 +443,15 @@ pub mod unicycle {
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
 
-            let (s_theta, c_theta) = theta.sin_cos();
-            let t_869ca7 = x * s_theta - y * c_theta;
+            // `P_{D*} dV`: the `projected_gradient` block.
+            let (_, p_dstar_d_v) = self.projected_gradient(q);
+            let c_theta = theta.cos();
             kp * (1.0 + 0.5 * (x * x + y * y) - c_theta)
-                + w_alpha
-                    * (dtheta * s_theta
-                        + dx * (x - s_theta * t_869ca7)
-                        + dy * (y + c_theta * t_869ca7))
+                + w_sigma
+                    * (p_dstar_d_v[2] * z_dtheta + p_dstar_d_v[1] * z_dy + p_dstar_d_v[0] * z_dx)
+                + w_alpha * (p_dstar_d_v[2] * dtheta + p_dstar_d_v[1] * dy + p_dstar_d_v[0] * dx)
                 + 0.5 * (m * (dy * dy + dx * dx) + j * (dtheta * dtheta))
                 + w_beta * (j * dtheta * z_dtheta + m * (dy * z_dy + dx * z_dx))
-                + w_sigma
-                    * (z_dx * (x - s_theta * t_869ca7)
-                        + z_dtheta * s_theta
-                        + z_dy * (y + c_theta * t_869ca7))
                 + 0.5 * w_gamma * (m * (z_dx * z_dx + z_dy * z_dy) + j * (z_dtheta * z_dtheta))
         }
 
@@ -463,7 +459,7 @@ pub mod unicycle {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 82 add, 120 mul, 10 div, 2 trig (282).
+        /// Cost: 61 add, 102 mul, 3 div, 2 trig (215); calls `rhs` (106 flops).
         pub fn lyapunov_rate(
             &self,
             q: &[f64; 3],
@@ -483,55 +479,39 @@ pub mod unicycle {
             let m = self.m;
             let j = self.j;
             let kp = self.kp;
-            let kd = self.kd;
-            let ki = self.ki;
-            let d_dx = self.disturbance[0];
-            let d_dy = self.disturbance[1];
-            let d_dtheta = self.disturbance[2];
             let w_alpha = c.alpha;
             let w_beta = c.beta;
             let w_gamma = c.gamma;
             let w_sigma = c.sigma;
             let inv_m = 1.0 / m;
-            let inv_j = 1.0 / j;
 
+            // The closed loop `(v̇, ż)`: the `rhs` block.
+            let (v_dot, z_dot) = self.rhs(q, v, z);
             let (s_theta, c_theta) = theta.sin_cos();
             let t_869ca7 = x * s_theta - y * c_theta;
-            let t_e21559 = t_869ca7 * inv_m + dtheta * (z_dy * s_theta + z_dx * c_theta);
-            let t_8934ce = (d_dx - kp * x) * inv_m;
-            let t_c05e01 = (d_dy - kp * y) * inv_m;
-            let t_c0f45b = ki * z_dy + kd * dy;
-            let t_9ba046 = s_theta * (t_8934ce - (kd * dx + ki * z_dx))
-                + dtheta * (dx * c_theta + dy * s_theta)
-                - c_theta * (t_c05e01 - t_c0f45b);
             let t_726031 = y * s_theta + x * c_theta;
             let t_8ac7ef = -(c_theta * t_869ca7 + s_theta * t_726031);
             let t_8ec03b = c_theta * t_726031 - s_theta * t_869ca7;
-            let t_d481e3 = 1.0 * inv_m - s_theta * s_theta * inv_m;
-            let t_b1c123 = 1.0 * inv_m - c_theta * c_theta * inv_m;
-            let w_dot = (x * inv_m - s_theta * t_e21559)
-                * (w_sigma * (x - s_theta * t_869ca7) + m * (dx * w_beta + w_gamma * z_dx))
-                + (t_8934ce - (kd * dx + ki * z_dx + s_theta * t_9ba046))
-                    * (w_alpha * (x - s_theta * t_869ca7) + m * (dx + w_beta * z_dx))
+            let t_d481e3 = inv_m - s_theta * s_theta * inv_m;
+            let t_b1c123 = inv_m - c_theta * c_theta * inv_m;
+            let w_dot = v_dot[2] * (j * (dtheta + w_beta * z_dtheta) + w_alpha * s_theta)
+                + z_dot[0]
+                    * (w_sigma * (x - s_theta * t_869ca7) + m * (dx * w_beta + w_gamma * z_dx))
+                + z_dot[2] * (j * (w_gamma * z_dtheta + dtheta * w_beta) + w_sigma * s_theta)
+                + v_dot[1] * (w_alpha * (y + c_theta * t_869ca7) + m * (dy + w_beta * z_dy))
+                + v_dot[0] * (w_alpha * (x - s_theta * t_869ca7) + m * (dx + w_beta * z_dx))
                 + dtheta
                     * (w_sigma * (z_dx * t_8ac7ef + z_dy * t_8ec03b + z_dtheta * c_theta)
                         + w_alpha * (dy * t_8ec03b + dx * t_8ac7ef + dtheta * c_theta)
                         + kp * s_theta)
-                + (t_c05e01 + c_theta * t_9ba046 - t_c0f45b)
-                    * (w_alpha * (y + c_theta * t_869ca7) + m * (dy + w_beta * z_dy))
+                + z_dot[1]
+                    * (m * (dy * w_beta + w_gamma * z_dy) + w_sigma * (y + c_theta * t_869ca7))
                 + dx * (w_sigma * (z_dy * s_theta * c_theta + m * z_dx * t_d481e3)
                     + w_alpha * (m * dx * t_d481e3 + dy * s_theta * c_theta)
                     + kp * x)
                 + dy * (kp * y
                     + w_sigma * (m * z_dy * t_b1c123 + z_dx * s_theta * c_theta)
-                    + w_alpha * (m * dy * t_b1c123 + dx * s_theta * c_theta))
-                + s_theta
-                    * (j * (w_gamma * z_dtheta + dtheta * w_beta) + w_sigma * s_theta)
-                    * inv_j
-                + (m * (dy * w_beta + w_gamma * z_dy) + w_sigma * (y + c_theta * t_869ca7))
-                    * (c_theta * t_e21559 + y * inv_m)
-                + (j * (dtheta + w_beta * z_dtheta) + w_alpha * s_theta)
-                    * ((d_dtheta - kp * s_theta) * inv_j - (kd * dtheta + ki * z_dtheta));
+                    + w_alpha * (m * dy * t_b1c123 + dx * s_theta * c_theta));
             let w = kp * (1.0 + 0.5 * (x * x + y * y) - c_theta)
                 + w_alpha
                     * (dtheta * s_theta
@@ -551,7 +531,7 @@ pub mod unicycle {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (3-vector), `Av` (1-vector), `Az` (1-vector).
         ///
-        /// Cost: 19 add, 29 mul, 2 trig (88).
+        /// Cost: 7 add, 13 mul, 2 trig (60); calls `pid` (68 flops).
         pub fn observe(
             &self,
             q: &[f64; 3],
@@ -566,25 +546,18 @@ pub mod unicycle {
             let dtheta = v[2];
             let z_dx = z[0];
             let z_dy = z[1];
-            let z_dtheta = z[2];
             let m = self.m;
             let j = self.j;
-            let kp = self.kp;
-            let kd = self.kd;
-            let ki = self.ki;
 
+            // The control `γ`: the `pid` block.
+            let gamma_2 = self.pid(q, v, z);
             let (s_theta, c_theta) = theta.sin_cos();
-            let t_869ca7 = x * s_theta - y * c_theta;
             let v_2 = 1.0 + 0.5 * (x * x + y * y) - c_theta;
             let kinetic = 0.5 * (m * (dy * dy + dx * dx) + j * (dtheta * dtheta));
-            let gamma_2 = SVector::from([
-                -(kp * (x - s_theta * t_869ca7) + m * (ki * z_dx + kd * dx)),
-                -(kp * (y + c_theta * t_869ca7) + m * (kd * dy + ki * z_dy)),
-                -(j * (kd * dtheta + ki * z_dtheta) + kp * s_theta),
-            ]);
+            let gamma_3 = SVector::from([gamma_2[0], gamma_2[1], gamma_2[2]]);
             let av = SVector::from([dx * s_theta - dy * c_theta]);
             let az = SVector::from([z_dx * s_theta - z_dy * c_theta]);
-            (v_2, kinetic, gamma_2, av, az)
+            (v_2, kinetic, gamma_3, av, az)
         }
     }
 

@@ -142,6 +142,12 @@ pub fn emit_block(
             step: usize,
             i: usize,
         },
+        /// Entry `i` of output `output` of the block a `Step::Call` calls.
+        Called {
+            step: usize,
+            output: usize,
+            i: usize,
+        },
     }
     let mut aux: Vec<Aux> = Vec::new();
     for (si, s) in block.plan.steps.iter().enumerate() {
@@ -165,6 +171,24 @@ pub fn emit_block(
                 for (i, &r) in results.iter().enumerate() {
                     symbols.push(r);
                     aux.push(Aux::Solved { step: si, i });
+                }
+            }
+            Step::Call {
+                block: kind,
+                results,
+            } => {
+                let callee = callee_of(model, *kind);
+                let mut at = 0;
+                for (output, o) in callee.outputs.iter().enumerate() {
+                    for i in 0..o.exprs.len() {
+                        symbols.push(results[at]);
+                        aux.push(Aux::Called {
+                            step: si,
+                            output,
+                            i,
+                        });
+                        at += 1;
+                    }
                 }
             }
             Step::Factor { .. } | Step::Matrix { .. } => {}
@@ -218,7 +242,24 @@ pub fn emit_block(
                 let label = aux_label(ctx, results[0]);
                 step_names.insert(si, scope.claim(&snake_case(&label)));
             }
-            Step::Compute { .. } => {}
+            Step::Compute { .. } | Step::Call { .. } => {}
+        }
+    }
+    // Names of called blocks' outputs (`_` when this block reads none of an output).
+    let mut call_names: HashMap<(usize, usize), String> = HashMap::new();
+    for (j, a) in aux.iter().enumerate() {
+        if let Aux::Called { step, output, .. } = a {
+            let used = input_uses[group_inputs + j] > 0;
+            let entry = call_names
+                .entry((*step, *output))
+                .or_insert_with(|| "_".into());
+            if used && entry == "_" {
+                let Step::Call { block: kind, .. } = &block.plan.steps[*step] else {
+                    unreachable!()
+                };
+                let o = &callee_of(model, *kind).outputs[*output];
+                *entry = scope.claim(&snake_case(&o.name));
+            }
         }
     }
     for (j, a) in aux.iter().enumerate() {
@@ -233,6 +274,17 @@ pub fn emit_block(
                 }
             }
             Aux::Solved { step, i } => InputRef::Solved(step_names[step].clone(), *i),
+            Aux::Called { step, output, i } => {
+                let name = call_names[&(*step, *output)].clone();
+                let Step::Call { block: kind, .. } = &block.plan.steps[*step] else {
+                    unreachable!()
+                };
+                if is_scalar(&callee_of(model, *kind).outputs[*output]) {
+                    InputRef::Local(name)
+                } else {
+                    InputRef::Solved(name, *i)
+                }
+            }
         });
     }
 
@@ -354,6 +406,41 @@ pub fn emit_block(
                     quote!(let #name = #m * #arg;)
                 });
             }
+            Step::Call { block: kind, .. } => {
+                let callee = callee_of(model, *kind);
+                let method = ident(kind.name());
+                let args = callee
+                    .inputs
+                    .iter()
+                    .filter_map(|&g| param_name(g))
+                    .map(ident);
+                let outs: Vec<TokenStream> = (0..callee.outputs.len())
+                    .map(|k| match call_names.get(&(si, k)).map(String::as_str) {
+                        Some("_") | None => quote!(_),
+                        Some(name) => {
+                            let id = ident(name);
+                            quote!(#id)
+                        }
+                    })
+                    .collect();
+                let pat = if outs.len() == 1 {
+                    outs[0].clone()
+                } else {
+                    quote!((#(#outs),*))
+                };
+                let q = if block_fallible(model, callee) {
+                    fallible = true;
+                    quote!(?)
+                } else {
+                    quote!()
+                };
+                body.push(comment(&format!(
+                    "{}: the `{}` block.",
+                    callee_what(*kind),
+                    kind.name()
+                )));
+                body.push(quote!(let #pat = self.#method(#(#args),*) #q;));
+            }
         }
     }
     if fallible {
@@ -424,7 +511,12 @@ pub fn emit_block(
         body.push(ret_value);
     }
 
-    // Signature.
+    // Signature. Groups a called block reads are passed on, so they count as used.
+    for kind in block.callees() {
+        for &g in &callee_of(model, kind).inputs {
+            group_used.insert(g, true);
+        }
+    }
     let mut args = Vec::new();
     for &g in &block.inputs {
         let used = group_used.get(&g).copied().unwrap_or(false);
@@ -475,7 +567,12 @@ pub fn emit_block(
         )
     });
     doc.push(String::new());
-    doc.push(format!("Cost: {}.", flops_text(&flops, &solve)));
+    let mut cost = flops_text(&flops, &solve);
+    for kind in block.callees() {
+        let (p, q) = model.block_cost(callee_of(model, kind));
+        cost.push_str(&format!("; calls `{}` ({} flops)", kind.name(), p + q));
+    }
+    doc.push(format!("Cost: {cost}."));
     if fallible {
         doc.push(String::new());
         doc.push("# Errors".into());
@@ -526,6 +623,45 @@ fn vector_arg(printer: &Printer, ops: &[Operand], lens: &HashMap<String, usize>)
     }
     let es = ops.iter().map(|o| printer.operand(o).0);
     quote!(SVector::from([#(#es),*]))
+}
+
+/// The block a `Step::Call` names (the model builds callees before their callers).
+fn callee_of(model: &Model, kind: nhpid_model::BlockKind) -> &Block {
+    model
+        .block(kind)
+        .expect("a called block is part of the model")
+}
+
+/// Whether a block's method returns `Result`: it factorises, or calls a block that does.
+fn block_fallible(model: &Model, block: &Block) -> bool {
+    block.plan.steps.iter().any(|s| match s {
+        Step::Factor { .. } => true,
+        Step::Call { block: kind, .. } => block_fallible(model, callee_of(model, *kind)),
+        _ => false,
+    })
+}
+
+/// What a called block contributes, for the comment above the call.
+fn callee_what(kind: nhpid_model::BlockKind) -> &'static str {
+    use nhpid_model::BlockKind::*;
+    match kind {
+        Rhs => "The closed loop `(v̇, ż)`",
+        Pid => "The control `γ`",
+        ProjectedGradient => "`P_{D*} dV`",
+        _ => "Values",
+    }
+}
+
+/// The parameter name of an input group in generated signatures (`None`: read from `self`).
+fn param_name(g: InputGroup) -> Option<&'static str> {
+    match g {
+        InputGroup::Config => Some("q"),
+        InputGroup::Velocity => Some("v"),
+        InputGroup::Integral => Some("z"),
+        InputGroup::Covector => Some("gamma"),
+        InputGroup::Lyapunov => Some("c"),
+        InputGroup::Params | InputGroup::Gains | InputGroup::Disturbance => None,
+    }
 }
 
 fn names_list(block: &Block) -> String {

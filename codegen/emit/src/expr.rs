@@ -354,11 +354,15 @@ impl<'a> Printer<'a> {
                 (quote!(#first #(* #rest)*), Prec::Prod)
             }
             Op::Div(a, b) => {
-                let a = self.at(a, Prec::Prod);
                 if let Some((_, inv)) = self.recip.iter().find(|(k, _)| Operand::Input(*k) == *b) {
                     let inv = ident(inv);
+                    if *a == Operand::Const(nhpid_sym::Rational::ONE) {
+                        return (quote!(#inv), Prec::Atom);
+                    }
+                    let a = self.at(a, Prec::Prod);
                     return (quote!(#a * #inv), Prec::Prod);
                 }
+                let a = self.at(a, Prec::Prod);
                 let b = self.at(b, Prec::Unary);
                 (quote!(#a / #b), Prec::Prod)
             }

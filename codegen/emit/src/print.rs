@@ -79,7 +79,7 @@ pub fn to_source(tokens: TokenStream, methods: &[&str], spec_label: &str) -> Str
         {
             out.push_str(indent);
             out.push_str("// ");
-            out.push_str(&c.replace("\\\"", "\"").replace("\\\\", "\\"));
+            out.push_str(&unescape(c));
             out.push('\n');
         } else {
             let item = [
@@ -109,4 +109,41 @@ pub fn to_source(tokens: TokenStream, methods: &[&str], spec_label: &str) -> Str
         }
     }
     out
+}
+
+/// The text of a string literal's body as `quote` escapes it (`\"`, `\\`, `\u{307}`).
+fn unescape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    let mut chars = s.chars();
+    while let Some(c) = chars.next() {
+        if c != '\\' {
+            out.push(c);
+            continue;
+        }
+        match chars.next() {
+            Some('u') => {
+                let code: String = chars.by_ref().skip(1).take_while(|&c| c != '}').collect();
+                match u32::from_str_radix(&code, 16).ok().and_then(char::from_u32) {
+                    Some(ch) => out.push(ch),
+                    None => out.push_str(&format!("\\u{{{code}}}")),
+                }
+            }
+            Some('n') => out.push('\n'),
+            Some('t') => out.push('\t'),
+            Some(other) => out.push(other),
+            None => out.push('\\'),
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn unescapes_what_quote_escapes() {
+        assert_eq!(
+            super::unescape(r#"a \"b\" \\ v\u{307} ż"#),
+            "a \"b\" \\ v\u{307} ż"
+        );
+    }
 }

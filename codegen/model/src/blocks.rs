@@ -129,16 +129,26 @@ impl<'a> Builder<'a> {
         if self.geo.metric_invertible {
             blocks.push(self.nabla_projection());
         }
+        let pid = self.pid();
+        let rhs = self.rhs();
+        let projected = blocks
+            .iter()
+            .find(|b| b.kind == BlockKind::ProjectedGradient)
+            .expect("built above")
+            .clone();
+        blocks.push(self.constraint_force());
+        let lyapunov = self.lyapunov(&projected);
+        let lyapunov_rate = self.lyapunov_rate(&rhs);
+        let observe = self.observe(&pid);
         blocks.extend([
-            self.constraint_force(),
-            self.pid(),
+            pid,
             self.integral(),
-            self.rhs(),
+            rhs,
             self.energy(),
             self.morse(),
-            self.lyapunov(),
-            self.lyapunov_rate(),
-            self.observe(),
+            lyapunov,
+            lyapunov_rate,
+            observe,
         ]);
         blocks
     }
@@ -629,12 +639,12 @@ impl<'a> Builder<'a> {
         self.ctx.add(&[t1, t2, t3, t4, t5, t6])
     }
 
-    pub fn lyapunov(&mut self) -> Block {
+    /// `W`, with `P_{D*} dV` from the `projected_gradient` block.
+    pub fn lyapunov(&mut self, projected_gradient: &Block) -> Block {
+        let n = self.n();
         let mut pb = PlanBuilder::new("lyapunov");
-        let mut solver = self.solver();
-        let dv = self.geo.dv.clone();
-        let (_, pdv) = self.projected(&mut pb, &mut solver, &dv, "grad");
-        let w = self.lyapunov_from(&pdv);
+        let pg = pb.call(self.ctx, projected_gradient);
+        let w = self.lyapunov_from(&pg[n..]);
         Self::block(
             BlockKind::Lyapunov,
             vec![Config, Velocity, Integral, Params, Gains, Lyapunov],
@@ -643,11 +653,13 @@ impl<'a> Builder<'a> {
         )
     }
 
-    /// `dW/dt` along the closed loop, exactly: forward-mode through the plan's solves.
-    pub fn lyapunov_rate(&mut self) -> Block {
+    /// `dW/dt` along the closed loop, exactly: forward-mode through the plan's solves, with
+    /// `(v̇, ż)` from the `rhs` block.
+    pub fn lyapunov_rate(&mut self, rhs: &Block) -> Block {
+        let n = self.n();
         let mut pb = PlanBuilder::new("lyapunov_rate");
-        let mut solver = self.solver();
-        let (vdot, zdot) = self.closed_loop(&mut pb, &mut solver);
+        let closed_loop = pb.call(self.ctx, rhs);
+        let (vdot, zdot) = (closed_loop[..n].to_vec(), closed_loop[n..].to_vec());
         let dv = self.geo.dv.clone();
         let mut full = self.full_solver();
         let (_, pdv) = self.projected(&mut pb, &mut full, &dv, "grad");
@@ -673,11 +685,11 @@ impl<'a> Builder<'a> {
         )
     }
 
-    pub fn observe(&mut self) -> Block {
+    /// Diagnostics, with the control `γ` from the `pid` block.
+    pub fn observe(&mut self, pid: &Block) -> Block {
         let (n, m) = (self.n(), self.m());
         let mut pb = PlanBuilder::new("observe");
-        let mut solver = self.solver();
-        let (gamma, _) = self.pid_law(&mut pb, &mut solver);
+        let gamma = pb.call(self.ctx, pid);
         let k = self.kinetic();
         let a = self.geo.a.clone();
         let av = a.mul_vec(self.ctx, &self.syms.velocity);

@@ -81,6 +81,12 @@ enum Op {
         vector: Vec<Source>,
         first: usize,
     },
+    /// Evaluate the compiled block `callee` into `slots[first..first + len]`.
+    Call {
+        callee: BlockKind,
+        first: usize,
+        len: usize,
+    },
 }
 
 #[derive(Clone, Copy)]
@@ -108,6 +114,8 @@ pub struct Workspace {
     tmp: Vec<f64>,
     lu: Vec<(Vec<f64>, Vec<usize>)>,
     matrices: Vec<Vec<f64>>,
+    /// The workspace of called blocks (one level per nesting depth).
+    nested: Option<Box<Workspace>>,
 }
 
 /// Compiled tapes of every block of a model.
@@ -119,6 +127,8 @@ pub struct Evaluator {
     max_factors: usize,
     max_matrix: usize,
     max_matrices: usize,
+    /// The deepest chain of [`Step::Call`]s.
+    call_depth: usize,
 }
 
 fn source(ctx: &Ctx, slot_of: &HashMap<Id, usize>, e: Id) -> Source {
@@ -220,6 +230,14 @@ fn compile(ctx: &Ctx, model: &Model, block: &Block) -> Result<Compiled, SymError
                 });
                 avail += results.len();
             }
+            Step::Call { block, results } => {
+                ops.push(Op::Call {
+                    callee: *block,
+                    first: avail,
+                    len: results.len(),
+                });
+                avail += results.len();
+            }
         }
     }
     let outs = block.output_exprs();
@@ -234,6 +252,17 @@ fn compile(ctx: &Ctx, model: &Model, block: &Block) -> Result<Compiled, SymError
         outputs: Tape::from_program(&p),
         output_len: outs.len(),
     })
+}
+
+/// How deep `block`'s chain of calls goes (0: it calls nothing).
+fn call_depth(model: &Model, block: &Block) -> usize {
+    block
+        .callees()
+        .into_iter()
+        .filter_map(|k| model.block(k))
+        .map(|c| 1 + call_depth(model, c))
+        .max()
+        .unwrap_or(0)
 }
 
 /// In-place LU with partial pivoting of a row-major `k × k` matrix; `false` when singular.
@@ -338,6 +367,12 @@ impl Evaluator {
             .map(|b| b.matrix_shapes.len())
             .max()
             .unwrap_or(0);
+        let call_depth = model
+            .blocks
+            .iter()
+            .map(|b| call_depth(model, b))
+            .max()
+            .unwrap_or(0);
         Ok(Evaluator {
             blocks,
             max_slots,
@@ -346,13 +381,19 @@ impl Evaluator {
             max_factors,
             max_matrix,
             max_matrices,
+            call_depth,
         })
     }
 
     /// Scratch space sized for every block.
     pub fn workspace(&self) -> Workspace {
+        self.workspace_at(self.call_depth)
+    }
+
+    fn workspace_at(&self, depth: usize) -> Workspace {
         let k = self.max_factor;
         Workspace {
+            nested: (depth > 0).then(|| Box::new(self.workspace_at(depth - 1))),
             slots: vec![0.0; self.max_slots],
             scratch: vec![0.0; self.max_scratch.max(1)],
             tmp: vec![0.0; 2 * k.max(self.max_scratch).max(self.max_matrix).max(1)],
@@ -409,6 +450,7 @@ impl Evaluator {
             tmp,
             lu,
             matrices,
+            nested,
         } = ws;
         let read = |slots: &[f64], s: &Source| match *s {
             Source::Slot(i) => slots[i],
@@ -481,6 +523,10 @@ impl Evaluator {
                         }
                         slots[*first + i] = acc;
                     }
+                }
+                Op::Call { callee, first, len } => {
+                    let inner = nested.as_mut().expect("workspace sized for the call depth");
+                    self.eval(*callee, inputs, inner, &mut slots[*first..*first + len])?;
                 }
             }
         }

@@ -209,9 +209,18 @@ impl Model {
         input_symbols(&self.syms, group)
     }
 
-    /// Counted flops of a block: `(straight-line program after CSE, numeric solves)`.
+    /// Counted flops of a block: `(straight-line program after CSE, numeric solves)`, the
+    /// blocks it calls included (their program flops in the first, their solves in the second).
     pub fn block_cost(&self, block: &Block) -> (u64, u64) {
-        block_cost(&self.ctx, &self.syms, block)
+        let (mut program, mut numeric) = block_cost(&self.ctx, &self.syms, block);
+        for kind in block.callees() {
+            if let Some(callee) = self.block(kind) {
+                let (p, n) = self.block_cost(callee);
+                program += p;
+                numeric += n;
+            }
+        }
+        (program, numeric)
     }
 }
 
@@ -239,9 +248,9 @@ pub(crate) fn block_symbols(syms: &StateSymbols, block: &Block) -> Vec<Id> {
     for s in &block.plan.steps {
         match s {
             Step::Compute { targets, .. } => all.extend_from_slice(targets),
-            Step::Solve { results, .. } | Step::Apply { results, .. } => {
-                all.extend_from_slice(results)
-            }
+            Step::Solve { results, .. }
+            | Step::Apply { results, .. }
+            | Step::Call { results, .. } => all.extend_from_slice(results),
             Step::Factor { .. } | Step::Matrix { .. } => {}
         }
     }

@@ -78,6 +78,10 @@ pub enum Step {
         vector: Vec<Id>,
         results: Vec<Id>,
     },
+    /// Evaluate another block of the model (built earlier, reading a subset of this block's
+    /// input groups): `results` are its outputs, flattened in order. `lyapunov_rate` calls `rhs`
+    /// rather than repeating the closed loop; generated code calls the method.
+    Call { block: BlockKind, results: Vec<Id> },
 }
 
 /// A sequence of steps.
@@ -236,6 +240,18 @@ impl Block {
         self.kind.name()
     }
 
+    /// The blocks this block's plan calls ([`Step::Call`]), in plan order.
+    pub fn callees(&self) -> Vec<BlockKind> {
+        self.plan
+            .steps
+            .iter()
+            .filter_map(|s| match s {
+                Step::Call { block, .. } => Some(*block),
+                _ => None,
+            })
+            .collect()
+    }
+
     pub fn output(&self, name: &str) -> Option<&Output> {
         self.outputs.iter().find(|o| o.name == name)
     }
@@ -254,7 +270,7 @@ impl Block {
     }
 
     /// Counted flops of the numeric steps (LU: `⅔k³`, each solve: `2k²`, a dense `r × c`
-    /// product: `2rc`; multiply-add as 2).
+    /// product: `2rc`; multiply-add as 2), without called blocks.
     pub fn solve_cost(&self) -> SolveCost {
         let mut c = SolveCost::default();
         let mut dims = std::collections::HashMap::new();
@@ -278,7 +294,8 @@ impl Block {
                     c.product_flops += 2 * shapes[matrix] as u64;
                     c.products += 1;
                 }
-                Step::Compute { .. } => {}
+                // The callee's cost is its own (`Model::block_cost` adds it).
+                Step::Compute { .. } | Step::Call { .. } => {}
             }
         }
         c

@@ -189,6 +189,28 @@ impl PlanBuilder {
     }
 }
 
+impl PlanBuilder {
+    /// Evaluate `callee` (an already built block) with this block's inputs; returns the
+    /// auxiliaries of its outputs, flattened. The caller must read every input group the callee
+    /// reads.
+    pub fn call(&mut self, ctx: &mut Ctx, callee: &crate::plan::Block) -> Vec<Id> {
+        let label = self.unique_label(callee.name());
+        let results: Vec<Id> = (0..callee.output_len())
+            .map(|i| {
+                ctx.symbol(
+                    &format!("aux:{}:{label}_{i}", self.block),
+                    SymbolKind::Auxiliary,
+                )
+            })
+            .collect();
+        self.steps.push(Step::Call {
+            block: callee.kind,
+            results: results.clone(),
+        });
+        results
+    }
+}
+
 /// Closed forms shared by every block of a closed-route model.
 #[derive(Clone, Debug)]
 pub struct ClosedForms {

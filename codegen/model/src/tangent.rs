@@ -52,6 +52,14 @@ pub fn time_derivative(ctx: &mut Ctx, pb: &mut PlanBuilder, e: Id, field: &[(Id,
                     }
                 }
             }
+            Step::Call { results, .. } => {
+                // Called blocks are inputs to the derivative (the closed loop's `v̇`, `ż` as
+                // the field), never differentiated themselves.
+                assert!(
+                    !results.iter().any(|r| needed.contains(r)),
+                    "the time derivative does not differentiate through a called block"
+                );
+            }
             Step::Factor { .. } | Step::Matrix { .. } => {}
         }
     }
@@ -127,7 +135,7 @@ pub fn time_derivative(ctx: &mut Ctx, pb: &mut PlanBuilder, e: Id, field: &[(Id,
                     rate_of.insert(*x, xd);
                 }
             }
-            Step::Factor { .. } | Step::Matrix { .. } => {}
+            Step::Factor { .. } | Step::Matrix { .. } | Step::Call { .. } => {}
         }
     }
     along(ctx, e, &rate_of)
