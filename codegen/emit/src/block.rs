@@ -6,10 +6,10 @@ use crate::expr::{InputRef, Printer, ident};
 use crate::layout::SystemNames;
 use crate::names::{Scope, snake_case};
 use nhpid_model::{Block, InputGroup, Model, SolveCost, Step};
+use nhpid_sym::HashMap;
 use nhpid_sym::{FlopCount, Id, Operand, Program, SymError};
 use proc_macro2::{Literal, TokenStream};
 use quote::quote;
-use std::collections::HashMap;
 
 /// A comment line inside a function body: printed as a statement, turned into `// text` after
 /// pretty-printing (syn has no tokens for comments).
@@ -217,7 +217,7 @@ pub fn emit_block(
     let mut scope = Scope::new(RESERVED);
     let mut inputs: Vec<InputRef> = Vec::with_capacity(symbols.len());
     let mut bindings: Vec<TokenStream> = Vec::new();
-    let mut group_used: HashMap<InputGroup, bool> = HashMap::new();
+    let mut group_used: HashMap<InputGroup, bool> = HashMap::default();
     for (k, &(g, i)) in group_of.iter().enumerate() {
         let used = input_uses[k] > 0;
         *group_used.entry(g).or_default() |= used;
@@ -232,7 +232,7 @@ pub fn emit_block(
         }
     }
     // Names of factorisations and solve results, in step order.
-    let mut step_names: HashMap<usize, String> = HashMap::new();
+    let mut step_names: HashMap<usize, String> = HashMap::default();
     for (si, s) in block.plan.steps.iter().enumerate() {
         match s {
             Step::Factor { label, .. } | Step::Matrix { label, .. } => {
@@ -246,7 +246,7 @@ pub fn emit_block(
         }
     }
     // Names of called blocks' outputs (`_` when this block reads none of an output).
-    let mut call_names: HashMap<(usize, usize), String> = HashMap::new();
+    let mut call_names: HashMap<(usize, usize), String> = HashMap::default();
     for (j, a) in aux.iter().enumerate() {
         if let Aux::Called { step, output, .. } = a {
             let used = input_uses[group_inputs + j] > 0;
@@ -316,7 +316,7 @@ pub fn emit_block(
             ),
         }
     };
-    let mut whats: HashMap<usize, &'static str> = HashMap::new();
+    let mut whats: HashMap<usize, &'static str> = HashMap::default();
     let mut fallible = false;
     for (si, s) in block.plan.steps.iter().enumerate() {
         match s {

@@ -4,7 +4,7 @@
 //! otherwise from a temporary's content hash (`t_3fa91c`), never from a counter, so an edit to a
 //! spec renames only what it changes.
 
-use std::collections::HashSet;
+use nhpid_sym::HashSet;
 
 const KEYWORDS: &[&str] = &[
     "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum", "extern",

@@ -9,8 +9,8 @@ use crate::blocks::Geometry;
 use crate::symbols::{FactorSymbols, StateSymbols};
 use nalgebra::{DMatrix, SymmetricEigen};
 use nhpid_spec::{Diagnostic, InitialValue, System, codes};
+use nhpid_sym::HashMap;
 use nhpid_sym::{Ctx, Id};
-use std::collections::HashMap;
 
 /// What the checks found out.
 pub struct Report {

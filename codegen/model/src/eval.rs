@@ -8,8 +8,8 @@
 
 use crate::model::{Model, block_symbols};
 use crate::plan::{Block, BlockKind, FactorId, InputGroup, MatrixId, Step};
+use nhpid_sym::HashMap;
 use nhpid_sym::{Ctx, Id, Program, SymError, Tape};
-use std::collections::HashMap;
 
 /// Numeric inputs of a block; groups a block does not read may be empty.
 #[derive(Clone, Copy, Debug, Default)]

@@ -9,7 +9,7 @@
 use crate::plan::{FactorId, MatrixId, Step};
 use crate::route::PlanBuilder;
 use nhpid_sym::{Ctx, Id};
-use std::collections::{HashMap, HashSet};
+use nhpid_sym::{HashMap, HashSet};
 
 /// `d/dt e` given the rates of the plan's input symbols (`field`: symbol ↦ rate), appending the
 /// solves it needs to `pb`.

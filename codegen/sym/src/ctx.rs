@@ -1,6 +1,6 @@
 //! The arena, hash-consing and construction-time canonicalisation.
 
-use std::collections::HashMap;
+use crate::hash::HashMap;
 
 use crate::node::NodeData;
 use crate::{Func, Id, Node, Rational, SymError, SymbolKind};
@@ -57,11 +57,11 @@ impl Ctx {
             nodes: Vec::new(),
             hashes: Vec::new(),
             has_sym: Vec::new(),
-            intern: HashMap::new(),
-            symbols: HashMap::new(),
-            diff_memo: HashMap::new(),
-            simp_memo: HashMap::new(),
-            factor_memo: HashMap::new(),
+            intern: HashMap::default(),
+            symbols: HashMap::default(),
+            diff_memo: HashMap::default(),
+            simp_memo: HashMap::default(),
+            factor_memo: HashMap::default(),
             simp_state: Default::default(),
             error: None,
         }
@@ -183,7 +183,7 @@ impl Ctx {
     /// The canonical sum of `terms` (like terms collected; empty sum is 0).
     pub fn add(&mut self, terms: &[Id]) -> Id {
         let mut constant = Rational::ZERO;
-        let mut coeffs: HashMap<Id, Rational> = HashMap::new();
+        let mut coeffs: HashMap<Id, Rational> = HashMap::default();
         let mut order: Vec<Id> = Vec::new();
         let mut stack: Vec<Id> = terms.iter().rev().copied().collect();
         while let Some(t) = stack.pop() {
@@ -246,7 +246,7 @@ impl Ctx {
     /// The canonical product of `factors` (powers of equal bases merged; empty product is 1).
     pub fn mul(&mut self, factors: &[Id]) -> Id {
         let mut coeff = Rational::ONE;
-        let mut exps: HashMap<Id, Rational> = HashMap::new();
+        let mut exps: HashMap<Id, Rational> = HashMap::default();
         let mut order: Vec<Id> = Vec::new();
         let mut stack: Vec<Id> = factors.iter().rev().copied().collect();
         while let Some(f) = stack.pop() {
@@ -516,7 +516,7 @@ impl Ctx {
 
     /// The symbols occurring in `e`, sorted by name (deterministic).
     pub fn symbols_in(&self, e: Id) -> Vec<Id> {
-        let mut seen = std::collections::HashSet::new();
+        let mut seen = crate::hash::HashSet::default();
         let mut out = Vec::new();
         let mut stack = vec![e];
         while let Some(x) = stack.pop() {
@@ -586,7 +586,7 @@ impl Ctx {
     /// assert!((v - 0.5f64.sin().powi(2)).abs() < 1e-15);
     /// ```
     pub fn eval(&self, e: Id, env: &dyn Fn(Id) -> f64) -> f64 {
-        let mut memo: HashMap<Id, f64> = HashMap::new();
+        let mut memo: HashMap<Id, f64> = HashMap::default();
         self.eval_memo(e, env, &mut memo)
     }
 

@@ -1,6 +1,6 @@
 //! Derivatives, directional derivatives and substitution.
 
-use std::collections::HashMap;
+use crate::hash::HashMap;
 
 use crate::node::NodeData;
 use crate::{Ctx, Func, Id, Rational, SymError};

@@ -7,9 +7,9 @@
 //! sum and the rest are factored again. Each extraction saves one multiplication per extra term;
 //! construction never expands products of sums, so the factored form survives.
 
+use crate::hash::HashMap;
 use crate::node::NodeData;
 use crate::{Ctx, Id};
-use std::collections::HashMap;
 
 impl Ctx {
     /// `e` with common factors pulled out of every sum (see the module docs).
@@ -66,7 +66,7 @@ impl Ctx {
 
     fn factor_sum(&mut self, terms: Vec<Id>) -> Id {
         let factors: Vec<Vec<Id>> = terms.iter().map(|&t| self.term_factors(t)).collect();
-        let mut count: HashMap<Id, usize> = HashMap::new();
+        let mut count: HashMap<Id, usize> = HashMap::default();
         // A term that is just `f` (times a number) keeps its cost when `f` is taken out, so only
         // terms with other symbolic factors count: taking `f` out of `k` of them saves `k − 1`.
         for fs in factors.iter().filter(|fs| fs.len() >= 2) {

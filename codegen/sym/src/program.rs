@@ -1,6 +1,6 @@
 //! Common-subexpression elimination and scheduling into a straight-line program.
 
-use std::collections::HashMap;
+use crate::hash::HashMap;
 use std::hash::{Hash, Hasher};
 
 use crate::ctx::POISON;
@@ -163,9 +163,9 @@ impl Program {
             ctx,
             inputs: inputs.iter().enumerate().map(|(i, &s)| (s, i)).collect(),
             input_keys: inputs.iter().map(|&s| ctx.content_hash(s)).collect(),
-            memo: HashMap::new(),
+            memo: HashMap::default(),
             temps: Vec::new(),
-            interned: HashMap::new(),
+            interned: HashMap::default(),
         };
         let outs = outputs
             .iter()

@@ -11,7 +11,8 @@
 //! normalised to a leading coefficient of 1, chosen by content hash so the result does not
 //! depend on ids.
 
-use std::collections::{BTreeMap, HashMap};
+use crate::hash::HashMap;
+use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use crate::node::NodeData;

@@ -69,7 +69,7 @@ fn main() {
     let compile = !std::env::args().any(|a| a == "--no-build");
     let scratch = compile.then(scratch::Scratch::new);
     println!(
-        "| system | gen ms | lines | route | rhs flops (closed / kkt / chosen) | build s | ns/rhs |"
+        "| system | gen ms (median / min of 5) | lines | route | rhs flops (closed / kkt / chosen) | build s | ns/rhs |"
     );
     println!("|---|---|---|---|---|---|---|");
     let mut cases = vec![
@@ -89,7 +89,7 @@ fn main() {
             times.push(t.elapsed().as_secs_f64() * 1e3);
         }
         times.sort_by(f64::total_cmp);
-        let (g, ms) = (g.expect("generated"), times[2]);
+        let (g, ms, min_ms) = (g.expect("generated"), times[2], times[0]);
         let cost = |r: &str| {
             g.stats
                 .route_costs
@@ -108,7 +108,7 @@ fn main() {
             None => ("–".into(), "–".into()),
         };
         println!(
-            "| {name} | {ms:.1} | {} | {} | {} / {} / {} | {build_s} | {ns} |",
+            "| {name} | {ms:.1} / {min_ms:.1} | {} | {} | {} / {} / {} | {build_s} | {ns} |",
             g.stats.lines,
             g.stats.route.name(),
             cost("closed"),
