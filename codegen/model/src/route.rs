@@ -119,18 +119,23 @@ impl PlanBuilder {
         id
     }
 
-    /// `M⁻¹ rhs` with a factorisation; returns the auxiliary symbols of the result.
-    pub fn solve(&mut self, ctx: &mut Ctx, factor: FactorId, label: &str, rhs: &[Id]) -> Vec<Id> {
-        let rhs = self.compute(ctx, &format!("{label}_rhs"), rhs);
+    /// `len` fresh auxiliaries `aux:BLOCK:LABEL_i` for a step's results, under a unique label.
+    fn result_symbols(&mut self, ctx: &mut Ctx, label: &str, len: usize) -> Vec<Id> {
         let label = self.unique_label(label);
-        let results: Vec<Id> = (0..rhs.len())
+        (0..len)
             .map(|i| {
                 ctx.symbol(
                     &format!("aux:{}:{label}_{i}", self.block),
                     SymbolKind::Auxiliary,
                 )
             })
-            .collect();
+            .collect()
+    }
+
+    /// `M⁻¹ rhs` with a factorisation; returns the auxiliary symbols of the result.
+    pub fn solve(&mut self, ctx: &mut Ctx, factor: FactorId, label: &str, rhs: &[Id]) -> Vec<Id> {
+        let rhs = self.compute(ctx, &format!("{label}_rhs"), rhs);
+        let results = self.result_symbols(ctx, label, rhs.len());
         self.steps.push(Step::Solve {
             factor,
             rhs,
@@ -138,9 +143,7 @@ impl PlanBuilder {
         });
         results
     }
-}
 
-impl PlanBuilder {
     /// Bind a matrix for dense products ([`Step::Apply`]).
     pub fn matrix(&mut self, ctx: &mut Ctx, label: &str, m: &Mat) -> MatrixId {
         let entries = self.compute(ctx, &format!("{label}_entries"), &m.data);
@@ -170,15 +173,7 @@ impl PlanBuilder {
         let (inner, outer) = if transpose { (r, c) } else { (c, r) };
         assert_eq!(v.len(), inner, "matrix–vector shapes");
         let vector = self.compute(ctx, &format!("{label}_arg"), v);
-        let label = self.unique_label(label);
-        let results: Vec<Id> = (0..outer)
-            .map(|i| {
-                ctx.symbol(
-                    &format!("aux:{}:{label}_{i}", self.block),
-                    SymbolKind::Auxiliary,
-                )
-            })
-            .collect();
+        let results = self.result_symbols(ctx, label, outer);
         self.steps.push(Step::Apply {
             matrix,
             transpose,
@@ -187,22 +182,12 @@ impl PlanBuilder {
         });
         results
     }
-}
 
-impl PlanBuilder {
     /// Evaluate `callee` (an already built block) with this block's inputs; returns the
     /// auxiliaries of its outputs, flattened. The caller must read every input group the callee
     /// reads.
     pub fn call(&mut self, ctx: &mut Ctx, callee: &crate::plan::Block) -> Vec<Id> {
-        let label = self.unique_label(callee.name());
-        let results: Vec<Id> = (0..callee.output_len())
-            .map(|i| {
-                ctx.symbol(
-                    &format!("aux:{}:{label}_{i}", self.block),
-                    SymbolKind::Auxiliary,
-                )
-            })
-            .collect();
+        let results = self.result_symbols(ctx, callee.name(), callee.output_len());
         self.steps.push(Step::Call {
             block: callee.kind,
             results: results.clone(),

@@ -109,3 +109,38 @@ pub fn rel_close(a: &[f64], b: &[f64], tol: f64) -> bool {
     let scale = a.iter().chain(b).fold(1.0f64, |m, x| m.max(x.abs()));
     a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol * scale)
 }
+
+/// Every block both models have gives the same numbers (relative `tol`) at `count` random
+/// admissible states (`v`, `z` projected onto D with `b`'s evaluator).
+#[track_caller]
+pub fn assert_blocks_agree(what: &str, a: &Model, b: &Model, count: usize, tol: f64) {
+    let (ea, eb) = (Evaluator::new(a).unwrap(), Evaluator::new(b).unwrap());
+    let (p, g) = defaults(a);
+    let n = a.dim();
+    let mut rng = Lcg(11);
+    for _ in 0..count {
+        let q = random_config(a, &mut rng);
+        let v = project(&eb, &q, &p, &rng.vec(n));
+        let z = project(&eb, &q, &p, &rng.vec(n));
+        let d = rng.vec(n);
+        let gam = rng.vec(n);
+        let l = [0.1, 0.2, 0.3, 0.4];
+        let inputs = BlockInputs {
+            config: &q,
+            velocity: &v,
+            integral: &z,
+            params: &p,
+            gains: &g,
+            disturbance: &d,
+            covector: &gam,
+            lyapunov: &l,
+        };
+        for kind in BlockKind::ALL {
+            if !ea.has_block(kind) || !eb.has_block(kind) {
+                continue;
+            }
+            let (x, y) = (eval(&ea, kind, &inputs), eval(&eb, kind, &inputs));
+            assert!(rel_close(&x, &y, tol), "{what} {kind:?}: {x:?} vs {y:?}");
+        }
+    }
+}

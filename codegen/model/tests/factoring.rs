@@ -3,7 +3,7 @@
 
 mod common;
 use common::*;
-use nhpid_model::{BlockInputs, BlockKind, Evaluator, Model, ModelOptions};
+use nhpid_model::{BlockKind, Model, ModelOptions};
 
 fn both(spec: &str) -> (Model, Model) {
     let sys = load(spec);
@@ -53,35 +53,13 @@ fn factoring_never_costs_more_flops_and_saves_on_every_rhs() {
 fn factored_and_flat_blocks_give_the_same_numbers() {
     for spec in SPECS {
         let (factored, flat) = both(spec);
-        let (ea, eb) = (
-            Evaluator::new(&factored).unwrap(),
-            Evaluator::new(&flat).unwrap(),
+        assert_blocks_agree(
+            &format!("{spec} factored vs flat"),
+            &factored,
+            &flat,
+            50,
+            1e-11,
         );
-        let (p, g) = defaults(&factored);
-        let n = factored.dim();
-        let mut rng = Lcg(5);
-        for _ in 0..50 {
-            let q = random_config(&factored, &mut rng);
-            let (v, z, d, gam) = (rng.vec(n), rng.vec(n), rng.vec(n), rng.vec(n));
-            let l = [0.1, 0.2, 0.3, 0.4];
-            let inputs = BlockInputs {
-                config: &q,
-                velocity: &v,
-                integral: &z,
-                params: &p,
-                gains: &g,
-                disturbance: &d,
-                covector: &gam,
-                lyapunov: &l,
-            };
-            for kind in BlockKind::ALL {
-                if !ea.has_block(kind) {
-                    continue;
-                }
-                let (x, y) = (eval(&ea, kind, &inputs), eval(&eb, kind, &inputs));
-                assert!(rel_close(&x, &y, 1e-11), "{spec} {kind:?}: {x:?} vs {y:?}");
-            }
-        }
     }
 }
 

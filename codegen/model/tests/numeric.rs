@@ -52,38 +52,7 @@ fn both_constraint_force_forms_agree_at_admissible_states() {
 fn assert_routes_agree(spec: &str, a: RouteKind, b: RouteKind, count: usize, tol: f64) {
     let sys = load(spec);
     let (ma, mb) = (model(&sys, Some(a)), model(&sys, Some(b)));
-    let (ea, eb) = (Evaluator::new(&ma).unwrap(), Evaluator::new(&mb).unwrap());
-    let (p, g) = defaults(&ma);
-    let n = ma.dim();
-    let mut rng = Lcg(11);
-    for _ in 0..count {
-        let q = random_config(&ma, &mut rng);
-        let v = project(&eb, &q, &p, &rng.vec(n));
-        let z = project(&eb, &q, &p, &rng.vec(n));
-        let d = rng.vec(n);
-        let gam = rng.vec(n);
-        let l = [0.1, 0.2, 0.3, 0.4];
-        let inputs = BlockInputs {
-            config: &q,
-            velocity: &v,
-            integral: &z,
-            params: &p,
-            gains: &g,
-            disturbance: &d,
-            covector: &gam,
-            lyapunov: &l,
-        };
-        for kind in BlockKind::ALL {
-            if !ea.has_block(kind) || !eb.has_block(kind) {
-                continue;
-            }
-            let (x, y) = (eval(&ea, kind, &inputs), eval(&eb, kind, &inputs));
-            assert!(
-                rel_close(&x, &y, tol),
-                "{spec} {kind:?}: {a:?} {x:?} vs {b:?} {y:?}"
-            );
-        }
-    }
+    assert_blocks_agree(&format!("{spec} {a:?} vs {b:?}"), &ma, &mb, count, tol);
 }
 
 #[test]
