@@ -188,7 +188,8 @@ pub trait System {
     fn set_disturbance(&mut self, frame_index: usize, value: f64);
 
     /// The closed-loop right-hand side: `v̇` (plant under the PID law plus constraint force) and
-    /// `ż` (integral error dynamics, eq. `interrorcons`), both frame components.
+    /// `ż` (integral error dynamics, eq. `interrorcons`), both frame components. On `Err` the
+    /// contents of `v_dot` and `z_dot` are unspecified.
     fn rhs(
         &self,
         q: &[f64],

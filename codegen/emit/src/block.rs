@@ -280,7 +280,7 @@ pub fn emit_block(
                     unreachable!()
                 };
                 if is_scalar(&callee_of(model, *kind).outputs[*output]) {
-                    InputRef::Local(name)
+                    InputRef::CalledScalar(name)
                 } else {
                     InputRef::Solved(name, *i)
                 }
@@ -348,12 +348,10 @@ pub fn emit_block(
                 printer.emit_needed(&ops, &mut body);
                 let entries = ops.iter().map(|o| printer.operand(o).0);
                 let name = ident(&step_names[&si]);
-                let d = Literal::usize_unsuffixed(*dim);
                 body.push(blank());
                 body.push(comment(&format!(
                     "The {what} matrix, LU-factorised (singular: `SystemError::Singular`)."
                 )));
-                let _ = d;
                 let entries: Vec<TokenStream> = entries.collect();
                 let rows = entries.chunks(*dim).map(|r| quote!([#(#r),*]));
                 body.push(quote!(
@@ -457,11 +455,6 @@ pub fn emit_block(
         let ops = &out_ops[at..at + o.exprs.len()];
         at += o.exprs.len();
         let es: Vec<TokenStream> = ops.iter().map(|op| printer.operand(op).0).collect();
-        let (r, c) = (
-            Literal::usize_unsuffixed(o.rows),
-            Literal::usize_unsuffixed(o.cols),
-        );
-        let _ = (r, c);
         let scalar = is_scalar(o);
         let value = match (o.rows, o.cols) {
             _ if scalar => es[0].clone(),
@@ -520,16 +513,14 @@ pub fn emit_block(
     let mut args = Vec::new();
     for &g in &block.inputs {
         let used = group_used.get(&g).copied().unwrap_or(false);
-        let (name, ty) = match g {
-            InputGroup::Config => ("q", {
+        let Some(name) = param_name(g) else { continue };
+        let ty = match g {
+            InputGroup::Config => {
                 let l = Literal::usize_unsuffixed(model.syms.config.len());
                 quote!(&[f64; #l])
-            }),
-            InputGroup::Velocity => ("v", dim_array(n)),
-            InputGroup::Integral => ("z", dim_array(n)),
-            InputGroup::Covector => ("gamma", dim_array(n)),
-            InputGroup::Lyapunov => ("c", quote!(&LyapunovConstants)),
-            InputGroup::Params | InputGroup::Gains | InputGroup::Disturbance => continue,
+            }
+            InputGroup::Lyapunov => quote!(&LyapunovConstants),
+            _ => dim_array(n),
         };
         let name = ident(&if used {
             name.to_string()
@@ -642,13 +633,13 @@ fn block_fallible(model: &Model, block: &Block) -> bool {
 }
 
 /// What a called block contributes, for the comment above the call.
-fn callee_what(kind: nhpid_model::BlockKind) -> &'static str {
+fn callee_what(kind: nhpid_model::BlockKind) -> String {
     use nhpid_model::BlockKind::*;
     match kind {
-        Rhs => "The closed loop `(v̇, ż)`",
-        Pid => "The control `γ`",
-        ProjectedGradient => "`P_{D*} dV`",
-        _ => "Values",
+        Rhs => "The closed loop `(v̇, ż)`".into(),
+        Pid => "The control `γ`".into(),
+        ProjectedGradient => "`P_{D*} dV`".into(),
+        other => format!("The values of `{}`", other.name()),
     }
 }
 

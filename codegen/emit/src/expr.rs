@@ -26,6 +26,8 @@ pub enum InputRef {
     Computed(usize),
     /// A computed auxiliary bound by its own `let` (used more than once).
     ComputedLocal(String),
+    /// A scalar output of a called block, bound where the call is (so never hoisted above it).
+    CalledScalar(String),
 }
 
 pub fn ident(name: &str) -> Ident {
@@ -143,7 +145,9 @@ impl<'a> Printer<'a> {
             let meaning = |o: &Operand, bound: &[Option<String>]| -> Option<String> {
                 match o {
                     Operand::Input(k) => match &inputs[*k] {
-                        InputRef::Local(s) | InputRef::ComputedLocal(s) => Some(s.clone()),
+                        InputRef::Local(s)
+                        | InputRef::ComputedLocal(s)
+                        | InputRef::CalledScalar(s) => Some(s.clone()),
                         InputRef::Solved(s, j) => Some(format!("{s}{j}")),
                         InputRef::Computed(_) => None,
                     },
@@ -283,7 +287,7 @@ impl<'a> Printer<'a> {
         match o {
             Operand::Const(r) => const_expr(*r),
             Operand::Input(k) => match &self.inputs[*k] {
-                InputRef::Local(s) | InputRef::ComputedLocal(s) => {
+                InputRef::Local(s) | InputRef::ComputedLocal(s) | InputRef::CalledScalar(s) => {
                     let s = ident(s);
                     (quote!(#s), Prec::Atom)
                 }

@@ -37,9 +37,9 @@ pub struct BlockStats {
     pub kind: BlockKind,
     /// Arithmetic of the straight-line code after CSE.
     pub flops: FlopCount,
-    /// Factorisations and solves.
+    /// Factorisations, solves and dense products (of this block; called blocks not included).
     pub solve: SolveCost,
-    /// Whether the method returns `Result` (it factorises a matrix).
+    /// Whether the method returns `Result` (it factorises a matrix, or calls a block that does).
     pub fallible: bool,
 }
 

@@ -471,10 +471,7 @@ impl Evaluator {
                 } => {
                     let (a, piv) = &mut lu[*id];
                     for (dst, s) in a.iter_mut().zip(entries) {
-                        *dst = match *s {
-                            Source::Slot(i) => slots[i],
-                            Source::Const(c) => c,
-                        };
+                        *dst = read(slots, s);
                     }
                     if !lu_factor(&mut a[..dim * dim], &mut piv[..*dim], *dim) {
                         return Err(EvalError::Singular { what });
@@ -484,10 +481,7 @@ impl Evaluator {
                     let k = b.factor_dims[*id];
                     let (rb, xb) = tmp.split_at_mut(k);
                     for (dst, s) in rb.iter_mut().zip(rhs) {
-                        *dst = match *s {
-                            Source::Slot(i) => slots[i],
-                            Source::Const(c) => c,
-                        };
+                        *dst = read(slots, s);
                     }
                     let (a, piv) = &lu[*id];
                     lu_solve(&a[..k * k], &piv[..k], k, rb, &mut xb[..k]);

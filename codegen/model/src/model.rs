@@ -168,7 +168,17 @@ impl Model {
         .all()
         .into_iter()
         .map(|b| factored(&mut ctx, b, !options.keep_flat_sums))
-        .collect();
+        .collect::<Vec<Block>>();
+        for b in &blocks {
+            for kind in b.callees() {
+                let callee = blocks.iter().find(|c| c.kind == kind);
+                assert!(
+                    callee.is_some_and(|c| c.inputs.iter().all(|g| b.inputs.contains(g))),
+                    "{:?} calls {kind:?}, which must exist and read a subset of its inputs",
+                    b.kind
+                );
+            }
+        }
         if let Some(err) = ctx.take_error() {
             let d = ModelError::Symbolic {
                 what: "the model".into(),

@@ -61,9 +61,9 @@ pub enum Step {
         results: Vec<Id>,
     },
     /// Bind the `rows × cols` matrix whose row-major entries are the (already computed)
-    /// auxiliary symbols or constants `entries`, for [`Step::Apply`]. Dense matrix–vector
-    /// products keep blocks that chain many of them (`∇_v P_{D*⊥}` on the numeric routes) at
-    /// `O(n²)` code per product instead of `O(n²)` symbolic terms per *entry* of a matrix product.
+    /// auxiliary symbols or constants `entries`, for [`Step::Apply`]. A dense matrix–vector
+    /// product is one line of code however large `n`; chains of symbolic matrix products
+    /// (`∇_v P_{D*⊥}` on the numeric routes) would have been `O(n⁴)` terms.
     Matrix {
         id: MatrixId,
         label: String,

@@ -144,11 +144,15 @@ impl PlanBuilder {
         results
     }
 
-    /// Bind a matrix for dense products ([`Step::Apply`]).
+    /// Bind a matrix for dense products ([`Step::Apply`]). An empty matrix (no constraints:
+    /// `Ȧ` is `0 × n`) binds nothing; its products are empty or zero.
     pub fn matrix(&mut self, ctx: &mut Ctx, label: &str, m: &Mat) -> MatrixId {
-        let entries = self.compute(ctx, &format!("{label}_entries"), &m.data);
         let id = MatrixId(self.matrices.len());
         self.matrices.push((m.rows, m.cols));
+        if m.rows * m.cols == 0 {
+            return id;
+        }
+        let entries = self.compute(ctx, &format!("{label}_entries"), &m.data);
         let label = self.unique_label(label);
         self.steps.push(Step::Matrix {
             id,
@@ -172,6 +176,9 @@ impl PlanBuilder {
         let (r, c) = self.matrices[matrix.0];
         let (inner, outer) = if transpose { (r, c) } else { (c, r) };
         assert_eq!(v.len(), inner, "matrix–vector shapes");
+        if inner * outer == 0 {
+            return (0..outer).map(|_| ctx.zero()).collect();
+        }
         let vector = self.compute(ctx, &format!("{label}_arg"), v);
         let results = self.result_symbols(ctx, label, outer);
         self.steps.push(Step::Apply {
@@ -187,6 +194,11 @@ impl PlanBuilder {
     /// auxiliaries of its outputs, flattened. The caller must read every input group the callee
     /// reads.
     pub fn call(&mut self, ctx: &mut Ctx, callee: &crate::plan::Block) -> Vec<Id> {
+        // Callers read results entry by entry; matrices would need a layout convention.
+        assert!(
+            callee.outputs.iter().all(|o| o.cols == 1),
+            "a called block returns scalars and vectors"
+        );
         let results = self.result_symbols(ctx, callee.name(), callee.output_len());
         self.steps.push(Step::Call {
             block: callee.kind,

@@ -116,7 +116,14 @@ pub fn time_derivative(ctx: &mut Ctx, pb: &mut PlanBuilder, e: Id, field: &[(Id,
                 let rate =
                     |ctx: &mut Ctx, s: Id| rate_of.get(&s).copied().unwrap_or_else(|| ctx.zero());
                 let ydot: Vec<Id> = vector.iter().map(|&y| rate(ctx, y)).collect();
-                let mut xdot = pb.apply(ctx, *matrix, *transpose, "tangent", &ydot);
+                let mut xdot = if ydot
+                    .iter()
+                    .all(|&y| ctx.as_rational(y).is_some_and(|r| r.is_zero()))
+                {
+                    (0..results.len()).map(|_| ctx.zero()).collect()
+                } else {
+                    pb.apply(ctx, *matrix, *transpose, "tangent", &ydot)
+                };
                 // + Ṁ y, entry by entry (`(Ṁᵀ y)_i = Σ_j Ṁ_ji y_j` when transposed).
                 for (i, xd) in xdot.iter_mut().enumerate() {
                     let mut terms = vec![*xd];
@@ -169,4 +176,94 @@ fn factor_matrix(steps: &[Step], id: FactorId) -> Option<Vec<Id>> {
         Step::Factor { id: f, matrix, .. } if *f == id => Some(matrix.clone()),
         _ => None,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::matrix::Mat;
+    use nhpid_sym::SymbolKind;
+
+    /// The plan's auxiliaries as explicit expressions of the inputs (computes substituted, dense
+    /// products multiplied out), to check a derivative through a plan against the plain one.
+    fn inline(ctx: &mut Ctx, steps: &[Step], e: Id) -> Id {
+        let mut map: Vec<(Id, Id)> = Vec::new();
+        let mut mats: HashMap<MatrixId, (usize, Vec<Id>)> = HashMap::default();
+        for s in steps {
+            match s {
+                Step::Compute { targets, exprs, .. } => {
+                    for (t, x) in targets.iter().zip(exprs) {
+                        let v = ctx.substitute(*x, &map);
+                        map.push((*t, v));
+                    }
+                }
+                Step::Matrix {
+                    id, cols, entries, ..
+                } => {
+                    let es = entries.iter().map(|&x| ctx.substitute(x, &map)).collect();
+                    mats.insert(*id, (*cols, es));
+                }
+                Step::Apply {
+                    matrix,
+                    transpose,
+                    vector,
+                    results,
+                } => {
+                    let (cols, m) = mats[matrix].clone();
+                    let v: Vec<Id> = vector.iter().map(|&x| ctx.substitute(x, &map)).collect();
+                    for (i, r) in results.iter().enumerate() {
+                        let terms: Vec<Id> = v
+                            .iter()
+                            .enumerate()
+                            .map(|(j, &vj)| {
+                                let mij = if *transpose {
+                                    m[j * cols + i]
+                                } else {
+                                    m[i * cols + j]
+                                };
+                                ctx.mul2(mij, vj)
+                            })
+                            .collect();
+                        let sum = ctx.add(&terms);
+                        map.push((*r, sum));
+                    }
+                }
+                _ => unreachable!("no solves in this test"),
+            }
+        }
+        ctx.substitute(e, &map)
+    }
+
+    #[test]
+    fn derivatives_through_dense_products_match_the_multiplied_out_expression() {
+        for transpose in [false, true] {
+            let mut ctx = Ctx::new();
+            let x = ctx.symbol("x", SymbolKind::Coordinate);
+            let y = ctx.symbol("y", SymbolKind::Coordinate);
+            let (sx, xy, two) = (ctx.sin(x), ctx.mul2(x, y), ctx.int(2));
+            let y2 = ctx.powi(y, 2);
+            // A 2 × 3 matrix (3 × 2 when transposed) of functions of x, y.
+            let m = Mat::new(2, 3, vec![x, two, sx, xy, y2, y]);
+            let v: Vec<Id> = if transpose {
+                vec![sx, y]
+            } else {
+                vec![sx, y, xy]
+            };
+            let mut pb = PlanBuilder::new("test");
+            let id = pb.matrix(&mut ctx, "m", &m);
+            let r = pb.apply(&mut ctx, id, transpose, "p", &v);
+            let terms: Vec<Id> = r.iter().map(|&ri| ctx.mul2(ri, y)).collect();
+            let e = ctx.add(&terms);
+            let half = ctx.num(nhpid_sym::Rational::new(1, 2).unwrap());
+            let field = [(x, ctx.one()), (y, half)];
+            let through = time_derivative(&mut ctx, &mut pb, e, &field);
+            let through = inline(&mut ctx, &pb.steps, through);
+            let explicit = inline(&mut ctx, &pb.steps, e);
+            let plain = ctx.directional(explicit, &field);
+            let at = |ctx: &Ctx, f: Id| ctx.eval(f, &|s| if s == x { 0.3 } else { -0.7 });
+            let (a, b) = (at(&ctx, through), at(&ctx, plain));
+            assert!((a - b).abs() < 1e-12, "transpose {transpose}: {a} vs {b}");
+            assert!(b.abs() > 1e-3, "a derivative that could not tell");
+        }
+    }
 }

@@ -53,7 +53,8 @@ fn main() {
         let t = Instant::now();
         for _ in 0..200 {
             for (q, v, z) in &states {
-                let _ = sys.rhs(black_box(q), black_box(v), black_box(z), &mut vd, &mut zd);
+                sys.rhs(black_box(q), black_box(v), black_box(z), &mut vd, &mut zd)
+                    .expect("rhs at a benchmark state");
                 black_box(&vd);
             }
         }
