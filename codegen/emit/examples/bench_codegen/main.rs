@@ -29,8 +29,8 @@ fn spec(rel: &str) -> String {
 }
 
 /// ns per `rhs` call of each system over a fixed batch of states: 61 rounds, the systems
-/// interleaved within each round (so a slow phase of a shared machine hits both alike); the median
-/// per system and the median of the per-round ratios `first / other`.
+/// interleaved within each round, first one then the other (so a slow phase of a shared machine
+/// hits both alike); the median per system and the median of the per-round ratios.
 fn ns_per_rhs(
     systems: [&dyn System; 2],
     states: &[(Vec<f64>, Vec<f64>, Vec<f64>)],
@@ -39,9 +39,12 @@ fn ns_per_rhs(
     let (mut vd, mut zd) = (vec![0.0; n], vec![0.0; n]);
     let mut samples = [Vec::new(), Vec::new()];
     let mut ratios = Vec::new();
-    for _ in 0..61 {
+    for r in 0..61 {
         let mut round = [0.0; 2];
-        for (k, sys) in systems.iter().enumerate() {
+        // Alternate which system goes first, so neither always runs on a cold start.
+        let order = if r % 2 == 0 { [0, 1] } else { [1, 0] };
+        for k in order {
+            let sys = systems[k];
             let t = Instant::now();
             for _ in 0..200 {
                 for (q, v, z) in states {
