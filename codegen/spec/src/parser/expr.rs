@@ -56,31 +56,62 @@ fn deeper(at: Tokens, depth: u32) -> Result<u32, Err<SyntaxError>> {
 }
 
 fn sum(i: Tokens, depth: u32) -> PResult<Expr> {
-    left_assoc(i, depth, term, |i| {
+    left_assoc(i, depth, term, [BinOp::Add, BinOp::Sub], |i| {
         alt((value(BinOp::Add, punct('+')), value(BinOp::Sub, punct('-')))).parse(i)
     })
 }
 
 fn term(i: Tokens, depth: u32) -> PResult<Expr> {
-    left_assoc(i, depth, unary, |i| {
+    left_assoc(i, depth, unary, [BinOp::Mul, BinOp::Div], |i| {
         alt((value(BinOp::Mul, punct('*')), value(BinOp::Div, punct('/')))).parse(i)
     })
 }
 
+/// Chains of more operands than this are built as balanced trees, depth `log₂ n` instead of
+/// `n`, so that every walk over the AST (checker, printer, lowering) stays shallow for a sum of
+/// thousands of terms. Shorter chains keep the left-leaning shape they are written in.
+const BALANCE_FROM: usize = 32;
+
 /// `operand (op operand)*`, folded to the left. The operand after an operator is `cut`, so
-/// `x + ;` reports the missing operand rather than ending the sum at `+`.
+/// `x + ;` reports the missing operand rather than ending the sum at `+`. `[direct, inverse]`
+/// are the chain's two operators (`+ −` or `* /`).
 fn left_assoc<'a>(
     i: Tokens<'a>,
     depth: u32,
     operand: fn(Tokens<'a>, u32) -> PResult<'a, Expr>,
+    ops: [BinOp; 2],
     op: impl Fn(Tokens<'a>) -> PResult<'a, BinOp>,
 ) -> PResult<'a, Expr> {
     let (i, first) = operand(i, depth)?;
     let (i, rest) = many0(pair(op, cut(|i| operand(i, depth)))).parse(i)?;
+    if rest.len() + 1 >= BALANCE_FROM {
+        let mut items = vec![(false, first)];
+        items.extend(rest.into_iter().map(|(op, e)| (op == ops[1], e)));
+        return Ok((i, balanced(items, ops)));
+    }
     let folded = rest
         .into_iter()
         .fold(first, |lhs, (op, rhs)| binary(op, lhs, rhs));
     Ok((i, folded))
+}
+
+/// The chain `x₀ ∘₁ x₁ ∘₂ x₂ …` (each `(inverse, x)`: `∘` is `ops[1]` when `inverse`) as a
+/// balanced tree with the same value: `L ∘ (R)` where, when `R` starts with the inverse
+/// operator, every operator inside `R` is flipped (`a − b + c = a − (b − c)`,
+/// `a / b * c = a / (b / c)`). The first item's flag is ignored.
+fn balanced(mut items: Vec<(bool, Expr)>, ops: [BinOp; 2]) -> Expr {
+    if items.len() == 1 {
+        return items.pop().expect("one item").1;
+    }
+    let mut right = items.split_off(items.len() / 2);
+    let inverse = right[0].0;
+    if inverse {
+        for (flag, _) in &mut right {
+            *flag = !*flag;
+        }
+    }
+    let (l, r) = (balanced(items, ops), balanced(right, ops));
+    binary(ops[usize::from(inverse)], l, r)
 }
 
 fn binary(op: BinOp, lhs: Expr, rhs: Expr) -> Expr {
