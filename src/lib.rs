@@ -3,28 +3,39 @@
 //! controller* (Sharma, Sinha & Banavar's construction on Lie groups) as specialised Rust, and runs
 //! the closed loop.
 //!
-//! This facade re-exports the pieces a user needs:
-//! - [`system!`]: the proc-macro that compiles a `.nhpid` spec into a struct implementing
-//!   [`runtime::System`];
-//! - [`runtime`]: integrators (RK4, Dormand–Prince 5(4), a commutator-free Lie-group method of
-//!   order 4), simulation with diagnostics, JSON/CSV output and SVG plots;
-//! - [`interp::TapeSystem`]: the same closed loop evaluated from the model's tapes, with no
-//!   compile step (what `nhpid simulate` runs);
-//! - [`load`]: reading a spec file and building its model, with rustc-style diagnostics.
+//! This facade re-exports the pieces a user needs, in three tiers of features so that a crate
+//! compiles only what it uses:
+//!
+//! | features | what you get | for |
+//! |---|---|---|
+//! | none (`default-features = false`) | [`controller!`]: the standalone controller; the facade is `#![no_std]` | firmware |
+//! | `runtime` | [`system!`] and [`runtime`]: the simulation module, integrators (RK4, Dormand–Prince 5(4), a commutator-free Lie-group method of order 4), JSON output | simulation in your crate |
+//! | `cli` (default) | the `nhpid` command, `interp::TapeSystem` (the closed loop from the model's tapes, no compile step), `load`, `analysis`, CSV and SVG plots | the toolchain |
 //!
 //! ```
+//! # #[cfg(feature = "cli")] {
 //! use nhpid::runtime::{simulate, SimOptions, System};
 //! let model = nhpid::load::model_from_path("specs/unicycle.nhpid").unwrap();
 //! let sys = nhpid::interp::TapeSystem::new(&model.model).unwrap();
 //! let x0 = nhpid::interp::initial_state(&model.model.system);
 //! let run = simulate(&sys, &x0, &SimOptions::new(1.0)).unwrap();
 //! assert!(run.max_constraint_residual() < 1e-9); // Dopri5 at rtol 1e-10 holds A v = 0 to about its tolerance
+//! # }
 //! ```
 
+#![cfg_attr(not(feature = "runtime"), no_std)]
+
+#[cfg(feature = "cli")]
 pub mod analysis;
+#[cfg(feature = "cli")]
 pub mod cli;
+#[cfg(feature = "cli")]
 pub mod interp;
+#[cfg(feature = "cli")]
 pub mod load;
 
+pub use nhpid_macros::controller;
+#[cfg(feature = "runtime")]
 pub use nhpid_macros::system;
+#[cfg(feature = "runtime")]
 pub use nhpid_runtime as runtime;

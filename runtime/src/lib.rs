@@ -30,12 +30,14 @@ pub mod error;
 pub mod json;
 pub mod method;
 pub mod options;
+#[cfg(feature = "plot")]
 pub mod plot;
 pub mod reference;
 pub mod simulate;
 pub mod so3;
 pub mod state;
 pub mod system;
+#[cfg(feature = "csv")]
 pub mod table;
 pub mod trajectory;
 

@@ -1,4 +1,5 @@
-//! `nhpid generate SPEC [-o FILE] [--check]`: the generated Rust of a spec.
+//! `nhpid generate SPEC [-o FILE] [--check] [--controller [--float f32]]`: the generated Rust of
+//! a spec (the simulation module, or the standalone controller).
 
 use super::CliError;
 use std::io::Write as _;
@@ -15,14 +16,29 @@ pub struct Args {
     /// Do not write: exit 1 when FILE is missing or stale.
     #[arg(long, requires = "output")]
     pub check: bool,
+    /// Emit the standalone controller (`no_std`, no heap; its header names its one dependency)
+    /// instead of the simulation module.
+    #[arg(long)]
+    pub controller: bool,
+    /// Floating-point type of the standalone controller: f64 or f32.
+    #[arg(long, value_name = "TYPE", default_value = "f64", requires = "controller")]
+    pub float: nhpid_emit::Float,
 }
 
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let label = stable_label(&args.spec);
     let source = std::fs::read_to_string(&args.spec)
         .map_err(|e| CliError::new(format!("cannot read `{label}`: {e}")))?;
-    let generated = nhpid_emit::generate(&source, &label)
-        .map_err(|d| CliError::new(nhpid_spec::render(&d, &label, &source)))?;
+    let generated = if args.controller {
+        let options = nhpid_emit::ControllerOptions {
+            float: args.float,
+            ..Default::default()
+        };
+        nhpid_emit::generate_controller(&source, &label, &options)
+    } else {
+        nhpid_emit::generate(&source, &label)
+    }
+    .map_err(|d| CliError::new(nhpid_spec::render(&d, &label, &source)))?;
     if !generated.warnings.is_empty() {
         eprint!(
             "{}",

@@ -13,9 +13,16 @@ fn main() -> ExitCode {
     let check = std::env::args().any(|a| a == "--check");
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let mut stale = 0;
-    for (spec, out) in SHIPPED {
+    let simulation = SHIPPED.iter().map(|s| (s, false));
+    let controllers = nhpid_emit::SHIPPED_CONTROLLERS.iter().map(|s| (s, true));
+    for ((spec, out), controller) in simulation.chain(controllers) {
         let src = std::fs::read_to_string(root.join(spec)).expect("shipped spec");
-        let g = match nhpid_emit::generate(&src, spec) {
+        let generated = if controller {
+            nhpid_emit::generate_controller(&src, spec, &Default::default())
+        } else {
+            nhpid_emit::generate(&src, spec)
+        };
+        let g = match generated {
             Ok(g) => g,
             Err(d) => {
                 eprintln!("{}", nhpid_spec::render(&d, spec, &src));

@@ -27,6 +27,7 @@
 //! ```
 
 mod block;
+mod controller;
 mod expr;
 mod file;
 mod generate;
@@ -34,9 +35,14 @@ mod layout;
 mod names;
 mod parallel;
 mod print;
+mod retype;
 mod shipped;
 mod system;
 
+pub use controller::{
+    ControllerOptions, Float, NALGEBRA_REQUIREMENT, SHIPPED_CONTROLLERS, generate_controller,
+    generate_controller_model,
+};
 pub use file::{is_current, is_current_code, rustfmt, same_code, write_if_changed};
 pub use generate::{
     BlockStats, Generated, Stats, VERSION, generate, generate_in_proc_macro, generate_model,

@@ -18,33 +18,107 @@ use quote::quote;
 /// Generates a geometric PID controller from a spec file or an inline spec; see the crate docs.
 #[proc_macro]
 pub fn system(input: TokenStream) -> TokenStream {
-    let dir = std::env::var("CARGO_MANIFEST_DIR").unwrap_or_else(|_| ".".into());
-    expand(TokenStream2::from(input), std::path::Path::new(&dir)).into()
+    expand(TokenStream2::from(input), &manifest_dir()).into()
+}
+
+/// Generates the standalone controller of a spec file: `controller!("path.nhpid")` or
+/// `controller!("path.nhpid", float = f32)`. The expansion is what `nhpid generate --controller`
+/// writes: a `no_std` module whose one dependency is `nalgebra` without default features and with
+/// its `libm` feature, which the calling crate must list.
+#[proc_macro]
+pub fn controller(input: TokenStream) -> TokenStream {
+    expand_controller(TokenStream2::from(input), &manifest_dir()).into()
+}
+
+fn manifest_dir() -> std::path::PathBuf {
+    std::env::var("CARGO_MANIFEST_DIR")
+        .unwrap_or_else(|_| ".".into())
+        .into()
+}
+
+/// `"path"` or `"path", float = f32`.
+struct ControllerArgs {
+    path: syn::LitStr,
+    float: nhpid_emit::Float,
+}
+
+impl syn::parse::Parse for ControllerArgs {
+    fn parse(input: syn::parse::ParseStream) -> syn::Result<Self> {
+        let path: syn::LitStr = input.parse()?;
+        let mut float = nhpid_emit::Float::F64;
+        if input.parse::<Option<syn::Token![,]>>()?.is_some() && !input.is_empty() {
+            let key: syn::Ident = input.parse()?;
+            if key != "float" {
+                return Err(syn::Error::new(key.span(), "expected `float = f32` or `float = f64`"));
+            }
+            input.parse::<syn::Token![=]>()?;
+            let ty: syn::Ident = input.parse()?;
+            float = ty
+                .to_string()
+                .parse()
+                .map_err(|e: String| syn::Error::new(ty.span(), e))?;
+            input.parse::<Option<syn::Token![,]>>()?;
+        }
+        Ok(ControllerArgs { path, float })
+    }
+}
+
+/// The expansion of `controller!` for a crate rooted at `manifest_dir`.
+fn expand_controller(input: TokenStream2, manifest_dir: &std::path::Path) -> TokenStream2 {
+    let args = match syn::parse2::<ControllerArgs>(input) {
+        Ok(a) => a,
+        Err(e) => return e.to_compile_error(),
+    };
+    let label = args.path.value();
+    let path = manifest_dir.join(&label);
+    let src = match std::fs::read_to_string(&path) {
+        Ok(src) => src,
+        Err(e) => return unreadable(&args.path, &e),
+    };
+    let options = nhpid_emit::ControllerOptions {
+        float: args.float,
+        ..Default::default()
+    };
+    let generated = nhpid_emit::generate_controller(&src, &label, &options);
+    finish(generated, &src, &label, Some(path))
+}
+
+fn unreadable(lit: &syn::LitStr, e: &std::io::Error) -> TokenStream2 {
+    let msg = format!(
+        "cannot read spec `{}` (paths are relative to the crate's CARGO_MANIFEST_DIR): {e}",
+        lit.value()
+    );
+    syn::Error::new(lit.span(), msg).to_compile_error()
 }
 
 /// The expansion of `system!` for a crate rooted at `manifest_dir`.
 fn expand(input: TokenStream2, manifest_dir: &std::path::Path) -> TokenStream2 {
-    let span = Span::call_site();
     let (src, label, path) = match syn::parse2::<syn::LitStr>(input.clone()) {
         Ok(lit) => {
             let path = manifest_dir.join(lit.value());
             match std::fs::read_to_string(&path) {
                 Ok(src) => (src, lit.value(), Some(path)),
-                Err(e) => {
-                    let msg = format!(
-                        "cannot read spec `{}` (paths are relative to the crate's CARGO_MANIFEST_DIR): {e}",
-                        lit.value()
-                    );
-                    return syn::Error::new(lit.span(), msg).to_compile_error();
-                }
+                Err(e) => return unreadable(&lit, &e),
             }
         }
         Err(_) => (input.to_string(), "<inline>".to_string(), None),
     };
-    let generated = match nhpid_emit::generate_in_proc_macro(&src, &label) {
+    let generated = nhpid_emit::generate_in_proc_macro(&src, &label);
+    finish(generated, &src, &label, path)
+}
+
+/// Generated code as tokens that track the spec file, or its diagnostics as a `compile_error!`.
+fn finish(
+    generated: Result<nhpid_emit::Generated, Vec<nhpid_spec::Diagnostic>>,
+    src: &str,
+    label: &str,
+    path: Option<std::path::PathBuf>,
+) -> TokenStream2 {
+    let span = Span::call_site();
+    let generated = match generated {
         Ok(g) => g,
         Err(diags) => {
-            let text = nhpid_spec::render(&diags, &label, &src);
+            let text = nhpid_spec::render(&diags, label, src);
             return syn::Error::new(span, text).to_compile_error();
         }
     };

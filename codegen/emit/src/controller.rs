@@ -1,0 +1,533 @@
+//! The standalone controller: what a robot runs, without the simulator.
+//!
+//! One module per spec holding the parameters and gains, the model blocks the controller needs
+//! (the sampled-data update, the PID law, the metric for anti-windup, `A(q)` and `V(q)` for
+//! monitoring, the actuator map when the spec has inputs) and a `Controller` type whose `update`
+//! is called once per sample. Its only dependency is `nalgebra` without default features and with
+//! its `libm` feature: `#![no_std]`, no heap, no panics (every failure is a `ControlError`).
+//!
+//! The blocks are the same methods the simulation module has, printed by the same block emitter
+//! and retyped ([`Retype`]) for the controller's error type and, optionally, `f32`.
+
+use crate::block::{BlockCode, doc_lines, emit_block};
+use crate::expr::{float_lit, ident};
+use crate::layout::SystemNames;
+use crate::retype::Retype;
+use nhpid_model::{BlockKind, Model, ModelError, ModelOptions};
+use nhpid_spec::Diagnostic;
+use proc_macro2::{Literal, TokenStream};
+use quote::quote;
+
+/// The floating-point type of a standalone controller.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Float {
+    /// Double precision (the default, and the simulator's).
+    #[default]
+    F64,
+    /// Single precision, for microcontrollers with a single-precision FPU.
+    F32,
+}
+
+impl Float {
+    /// The Rust type name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Float::F64 => "f64",
+            Float::F32 => "f32",
+        }
+    }
+}
+
+impl std::str::FromStr for Float {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Float, String> {
+        match s {
+            "f64" => Ok(Float::F64),
+            "f32" => Ok(Float::F32),
+            other => Err(format!("unknown float type `{other}` (expected f64 or f32)")),
+        }
+    }
+}
+
+/// Options of [`generate_controller`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ControllerOptions {
+    pub float: Float,
+    pub model: ModelOptions,
+}
+
+/// The nalgebra requirement the `@generated` header states (the workspace's nalgebra version).
+pub const NALGEBRA_REQUIREMENT: &str =
+    r#"nalgebra = { version = "0.35", default-features = false, features = ["libm"] }"#;
+
+/// The committed standalone controllers: spec and file, relative to the workspace root (the
+/// `regenerate` example writes them; a test checks they are current).
+pub const SHIPPED_CONTROLLERS: &[(&str, &str)] = &[(
+    "specs/unicycle.nhpid",
+    "examples/generated/unicycle_controller.rs",
+)];
+
+/// The blocks a controller carries, in file order.
+const CONTROLLER_BLOCKS: [BlockKind; 5] = [
+    BlockKind::Metric,
+    BlockKind::Constraints,
+    BlockKind::Pid,
+    BlockKind::Integral,
+    BlockKind::Morse,
+];
+
+/// Generates the standalone controller of the spec `src` (labelled `spec_label` in the header).
+///
+/// ```
+/// let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../specs/unicycle.nhpid")).unwrap();
+/// let opts = nhpid_emit::ControllerOptions::default();
+/// let g = nhpid_emit::generate_controller(&src, "specs/unicycle.nhpid", &opts).unwrap();
+/// assert!(g.code.contains("pub struct UnicycleController {"));
+/// assert!(!g.code.contains("std::"), "no std paths");
+/// ```
+pub fn generate_controller(
+    src: &str,
+    spec_label: &str,
+    options: &ControllerOptions,
+) -> Result<crate::Generated, Vec<Diagnostic>> {
+    let checked = nhpid_spec::load(src)?;
+    let model = Model::new(&checked.system, &options.model)?;
+    let mut warnings = checked.warnings;
+    warnings.extend(model.warnings.iter().cloned());
+    let (code, stats) = generate_controller_model(&model, spec_label, options.float)?;
+    Ok(crate::Generated {
+        code,
+        warnings,
+        stats,
+    })
+}
+
+/// [`generate_controller`] from an already built model.
+pub fn generate_controller_model(
+    model: &Model,
+    spec_label: &str,
+    float: Float,
+) -> Result<(String, crate::Stats), Vec<Diagnostic>> {
+    let names = SystemNames::new(model);
+    let symbolic = |e: nhpid_sym::SymError| {
+        vec![
+            ModelError::Symbolic {
+                what: "the generated controller".into(),
+                message: e.to_string(),
+                span: model.system.name_span,
+            }
+            .to_diagnostic(),
+        ]
+    };
+    let retype = Retype {
+        single_precision: float == Float::F32,
+        control_error: true,
+    };
+    let mut blocks: Vec<(BlockKind, BlockCode)> = Vec::new();
+    for kind in CONTROLLER_BLOCKS {
+        let Some(block) = model.block(kind) else {
+            continue;
+        };
+        let mut code = emit_block(model, &names, block).map_err(symbolic)?;
+        code.text = retype.apply(&code.text);
+        blocks.push((kind, code));
+    }
+    let tokens = module_tokens(model, float, &names, spec_label, &blocks);
+    let methods: Vec<&str> = blocks.iter().map(|(_, c)| c.text.as_str()).collect();
+    let skeleton = crate::print::to_source(tokens, &methods, spec_label);
+    let code = with_requirements(&retype.apply(&skeleton));
+    let stats = crate::Stats {
+        lines: code.lines().count(),
+        route: model.route,
+        route_costs: model.route_costs.clone(),
+        blocks: blocks
+            .iter()
+            .map(|(kind, c)| crate::BlockStats {
+                kind: *kind,
+                flops: c.flops,
+                solve: c.solve,
+                fallible: c.fallible,
+            })
+            .collect(),
+    };
+    Ok((code, stats))
+}
+
+/// The header's second paragraph: what the file needs.
+fn with_requirements(code: &str) -> String {
+    let (first, rest) = code.split_once('\n').unwrap_or((code, ""));
+    format!(
+        "{first}\n//\n// A standalone controller: `#![no_std]`, no heap, no panics. Its one dependency:\n//     {NALGEBRA_REQUIREMENT}\n{rest}"
+    )
+}
+
+fn module_tokens(
+    model: &Model,
+    float: Float,
+    names: &SystemNames,
+    spec_label: &str,
+    blocks: &[(BlockKind, BlockCode)],
+) -> TokenStream {
+    let sys = &model.system;
+    let n = model.dim();
+    let cl = model.syms.config.len();
+    let nl = Literal::usize_unsuffixed(n);
+    let cll = Literal::usize_unsuffixed(cl);
+    let ty = ident(&format!("{}Controller", names.type_name));
+    let module = ident(&format!("{}_controller", names.module));
+    let fallible = |k: BlockKind| blocks.iter().any(|(b, c)| *b == k && c.fallible);
+    let try_ = |k: BlockKind| if fallible(k) { quote!(?) } else { quote!() };
+    let any_factor = blocks.iter().any(|(_, c)| c.fallible);
+
+    let fields: Vec<_> = names.param_fields.iter().map(|f| ident(f)).collect();
+    let field_docs = sys.params.iter().map(|p| {
+        let d = format!(
+            " Parameter `{}` (spec default `{}`).",
+            p.name,
+            p.default.to_f64()
+        );
+        quote!(#[doc = #d])
+    });
+    let defaults = sys.params.iter().map(|p| float_lit(p.default.to_f64()));
+    let gains = &sys.gains;
+    let (kp, kd, ki) = (
+        float_lit(gains.kp.to_f64()),
+        float_lit(gains.kd.to_f64()),
+        float_lit(gains.ki.to_f64()),
+    );
+    let all_names: Vec<String> = names
+        .param_names
+        .iter()
+        .cloned()
+        .chain(["kp", "kd", "ki"].map(String::from))
+        .collect();
+    let np = Literal::usize_unsuffixed(all_names.len());
+    let all_fields: Vec<TokenStream> = names
+        .param_fields
+        .iter()
+        .map(|f| {
+            let f = ident(f);
+            quote!(self.#f)
+        })
+        .chain(["kp", "kd", "ki"].map(|g| {
+            let g = ident(g);
+            quote!(self.#g)
+        }))
+        .collect();
+    let set_arms = all_names
+        .iter()
+        .zip(&all_fields)
+        .map(|(n, f)| quote!(#n => &mut #f,));
+    let get_arms = all_names
+        .iter()
+        .zip(&all_fields)
+        .map(|(n, f)| quote!(#n => #f,));
+
+    let methods = (0..blocks.len()).map(|i| {
+        let i = Literal::usize_unsuffixed(i);
+        quote!(__nhpid_block!(#i);)
+    });
+
+    let struct_doc = doc_lines(&[
+        format!(
+            "The geometric PID controller of `{}` (`{spec_label}`), for a fixed-rate loop.",
+            names.type_name
+        ),
+        String::new(),
+        "Call [`update`](Self::update) once per sample with the measured configuration and frame \
+         velocities; it returns the control and advances the integral state `z` over the sample \
+         period."
+            .into(),
+        "`Default` takes the spec's parameters and gains; change them through the public fields \
+         or [`set_param`](Self::set_param)."
+            .into(),
+    ]);
+
+    let pid_try = try_(BlockKind::Pid);
+    let int_try = try_(BlockKind::Integral);
+    let metric_try = try_(BlockKind::Metric);
+
+    let lu_helpers = if any_factor {
+        quote! {
+            /// An LU factorisation of a `K × K` matrix.
+            type Lu<const K: usize> = LU<f64, Const<K>, Const<K>>;
+
+            /// LU with partial pivoting; a pivot below `PIVOT_TOLERANCE` of the largest entry
+            /// means singular.
+            fn lu<const K: usize>(m: SMatrix<f64, K, K>, what: &'static str) -> Result<Lu<K>, ControlError>
+            where
+                Const<K>: DimMin<Const<K>, Output = Const<K>>,
+            {
+                let scale = m.amax().max(f64::MIN_POSITIVE);
+                let lu = m.lu();
+                if lu.u().diagonal().iter().all(|p| p.abs() > PIVOT_TOLERANCE * scale) {
+                    Ok(lu)
+                } else {
+                    Err(ControlError::Singular { what })
+                }
+            }
+
+            /// `M⁻¹ b` with a factorisation from [`lu`].
+            fn solve<const K: usize>(lu: &Lu<K>, b: [f64; K], what: &'static str) -> Result<SVector<f64, K>, ControlError>
+            where
+                Const<K>: DimMin<Const<K>, Output = Const<K>>,
+            {
+                let mut x = SVector::<f64, K>::from(b);
+                if lu.solve_mut(&mut x) {
+                    Ok(x)
+                } else {
+                    Err(ControlError::Singular { what })
+                }
+            }
+        }
+    } else {
+        quote!()
+    };
+    let lu_use = if any_factor {
+        quote!(use nalgebra::{Const, DimMin, linalg::LU};)
+    } else {
+        quote!()
+    };
+
+    let body = quote! {
+        /// Why the controller produced no output. The integral state is left unchanged.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum ControlError {
+            /// A matrix the law factorises is singular at this configuration (a metric that
+            /// is degenerate on D, constraints that lose rank).
+            Singular { what: &'static str },
+            /// A result is not finite (an input far outside the model's domain).
+            NonFinite { what: &'static str },
+            /// An input is not finite, or the sample period is not positive.
+            InvalidInput { what: &'static str },
+            /// `set_param` was given a name the controller does not have.
+            UnknownParam,
+        }
+
+        impl core::fmt::Display for ControlError {
+            fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                match self {
+                    ControlError::Singular { what } => write!(f, "the {what} matrix is singular"),
+                    ControlError::NonFinite { what } => write!(f, "{what}: a result is not finite"),
+                    ControlError::InvalidInput { what } => write!(f, "invalid input `{what}`"),
+                    ControlError::UnknownParam => write!(f, "unknown parameter name"),
+                }
+            }
+        }
+
+        /// What one update returns.
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct Output {
+            /// The control force `γ` (frame components of a covector).
+            pub gamma: [f64; #nl],
+        }
+
+        #struct_doc
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct #ty {
+            #(#field_docs pub #fields: f64,)*
+            /// Proportional gain `k_p`.
+            pub kp: f64,
+            /// Derivative gain `k_d`.
+            pub kd: f64,
+            /// Integral gain `k_i`.
+            pub ki: f64,
+            /// Anti-windup: the largest metric norm `|z|_G = √(zᵀ G z)` the integral state may
+            /// reach (`None`, the default: no limit).
+            pub z_limit: Option<f64>,
+            /// The integral state `z` (frame components, in D).
+            z: [f64; #nl],
+        }
+
+        impl Default for #ty {
+            /// The spec's parameters and gains, `z = 0`, no anti-windup limit.
+            fn default() -> Self {
+                #ty {
+                    #(#fields: #defaults,)*
+                    kp: #kp,
+                    kd: #kd,
+                    ki: #ki,
+                    z_limit: None,
+                    z: [0.0; #nl],
+                }
+            }
+        }
+
+        impl #ty {
+            /// Dimension `n` of the configuration space (length of `v` and `z`).
+            pub const DIM: usize = #nl;
+            /// Length of the configuration array: scalars, then 9 row-major entries per rotation.
+            pub const CONFIG_LEN: usize = #cll;
+            /// Parameter names as [`set_param`](Self::set_param) knows them: the spec's, then the gains.
+            pub const PARAMS: [&'static str; #np] = [#(#all_names),*];
+
+            /// The controller with the spec's values (as `Default`).
+            pub fn new() -> Self {
+                Self::default()
+            }
+
+            /// One sample: the control for the measured configuration `q` and frame velocities
+            /// `v`, then `z` advanced over the sample period `dt` (seconds).
+            ///
+            /// Scheme: `γ = PID(q, v, z)`, then `z ← z + dt·ż(q, v, z)` (explicit Euler, first
+            /// order like the zero-order hold that applies `γ`), clamped to `z_limit` in the
+            /// metric norm when one is set.
+            ///
+            /// # Errors
+            ///
+            /// [`ControlError`] for non-finite inputs, `dt ≤ 0`, a singular matrix or a
+            /// non-finite result; `z` is then unchanged.
+            pub fn update(&mut self, q: &[f64; #cll], v: &[f64; #nl], dt: f64) -> Result<Output, ControlError> {
+                if !q.iter().all(|x| x.is_finite()) {
+                    return Err(ControlError::InvalidInput { what: "q" });
+                }
+                if !v.iter().all(|x| x.is_finite()) {
+                    return Err(ControlError::InvalidInput { what: "v" });
+                }
+                if !(dt.is_finite() && dt > 0.0) {
+                    return Err(ControlError::InvalidInput { what: "dt" });
+                }
+                let gamma = self.pid(q, v, &self.z) #pid_try;
+                let z_dot = self.integral(q, v, &self.z) #int_try;
+                let mut z_next = [0.0; #nl];
+                for (k, z) in z_next.iter_mut().enumerate() {
+                    *z = self.z[k] + dt * z_dot[k];
+                }
+                let gamma: [f64; #nl] = gamma.into();
+                if !gamma.iter().chain(z_next.iter()).all(|x| x.is_finite()) {
+                    return Err(ControlError::NonFinite { what: "update" });
+                }
+                self.z = self.clamp(q, z_next)?;
+                Ok(Output { gamma })
+            }
+
+            /// With anti-windup: `|z|_G` held at most `limit`.
+            pub fn with_z_limit(self, limit: f64) -> Self {
+                #ty { z_limit: Some(limit), ..self }
+            }
+
+            /// Forgets the integral state (`z = 0`).
+            pub fn reset(&mut self) {
+                self.z = [0.0; #nl];
+            }
+
+            /// The integral state `z`.
+            pub fn z(&self) -> &[f64; #nl] {
+                &self.z
+            }
+
+            /// Sets the integral state (for example after a restart).
+            ///
+            /// # Errors
+            ///
+            /// `InvalidInput` when an entry is not finite.
+            pub fn set_z(&mut self, z: [f64; #nl]) -> Result<(), ControlError> {
+                if !z.iter().all(|x| x.is_finite()) {
+                    return Err(ControlError::InvalidInput { what: "z" });
+                }
+                self.z = z;
+                Ok(())
+            }
+
+            /// The value of a parameter or gain by its spec name.
+            pub fn param(&self, name: &str) -> Option<f64> {
+                Some(match name {
+                    #(#get_arms)*
+                    _ => return None,
+                })
+            }
+
+            /// Sets a parameter or gain by its spec name.
+            ///
+            /// # Errors
+            ///
+            /// `UnknownParam` for a name not in [`PARAMS`](Self::PARAMS), `InvalidInput` for a
+            /// value that is not finite.
+            pub fn set_param(&mut self, name: &str, value: f64) -> Result<(), ControlError> {
+                if !value.is_finite() {
+                    return Err(ControlError::InvalidInput { what: "parameter value" });
+                }
+                let slot = match name {
+                    #(#set_arms)*
+                    _ => return Err(ControlError::UnknownParam),
+                };
+                *slot = value;
+                Ok(())
+            }
+
+            /// `z` scaled back to `z_limit` in the metric norm at `q` (unchanged without a limit).
+            fn clamp(&self, q: &[f64; #cll], z: [f64; #nl]) -> Result<[f64; #nl], ControlError> {
+                let Some(limit) = self.z_limit else {
+                    return Ok(z);
+                };
+                let g = self.metric(q) #metric_try;
+                let zv = SVector::from(z);
+                // `G` is a 1-vector for a one-dimensional system; `g * zv` is the product either way.
+                let norm2 = zv.dot(&(g * zv));
+                if !norm2.is_finite() {
+                    return Err(ControlError::NonFinite { what: "anti-windup" });
+                }
+                let norm = norm2.sqrt();
+                if norm <= limit {
+                    return Ok(z);
+                }
+                Ok((zv * (limit / norm)).into())
+            }
+
+            #(#methods)*
+        }
+
+        /// A matrix from its rows (reads like the matrix it builds).
+        #[allow(dead_code)]
+        fn rows<const R: usize, const C: usize>(rows: [[f64; C]; R]) -> SMatrix<f64, R, C> {
+            SMatrix::from_fn(|i, j| rows[i][j])
+        }
+
+        /// `ControlError::NonFinite` unless every value is finite.
+        #[allow(dead_code)]
+        fn finite(what: &'static str, parts: &[&[f64]]) -> Result<(), ControlError> {
+            if parts.iter().all(|p| p.iter().all(|x| x.is_finite())) {
+                Ok(())
+            } else {
+                Err(ControlError::NonFinite { what })
+            }
+        }
+
+        #lu_helpers
+    };
+    // The simulator's threshold in double precision (about 450 ulp); the same margin in single.
+    let tol = match float {
+        Float::F64 => quote!(1e-13),
+        Float::F32 => quote!(5e-5),
+    };
+    let pivot = if any_factor {
+        quote! {
+            /// Relative pivot size below which a factorised matrix counts as singular.
+            const PIVOT_TOLERANCE: f64 = #tol;
+        }
+    } else {
+        quote!()
+    };
+    let mod_doc = format!(
+        " The standalone controller of `{}` (`{spec_label}`).",
+        names.type_name
+    );
+    // In rustfmt's order, so the committed file and the expansion agree in layout too.
+    let mut exports = [ty.to_string(), "ControlError".into(), "Output".into()];
+    exports.sort();
+    let exports = exports.iter().map(|e| ident(e));
+    quote! {
+        #[doc = #mod_doc]
+        pub mod #module {
+            #lu_use
+            #[allow(unused_imports)]
+            use nalgebra::{ComplexField, SMatrix, SVector};
+
+            #pivot
+
+            #body
+        }
+
+        pub use #module::{#(#exports),*};
+    }
+}
