@@ -122,8 +122,7 @@ impl TapeSystem {
             params: &self.params,
             gains: &self.gains,
             disturbance: &self.disturbance,
-            covector: &[],
-            lyapunov: &[],
+            ..Default::default()
         }
     }
 

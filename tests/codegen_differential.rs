@@ -7,6 +7,10 @@ mod unicycle {
     #![allow(dead_code)]
     include!("../examples/generated/unicycle.rs");
 }
+mod diffdrive {
+    #![allow(dead_code)]
+    include!("../examples/generated/diffdrive.rs");
+}
 mod spherical_robot {
     #![allow(dead_code)]
     include!("../examples/generated/spherical_robot.rs");
@@ -85,6 +89,16 @@ struct Fixed {
 /// Generates the per-system test: `$m` is the module, `$ty` the struct, `$spec` the spec path.
 macro_rules! differential {
     ($test:ident, $m:ident :: $ty:ident, $spec:literal, $states:expr) => {
+        differential!(
+            $test,
+            $m::$ty,
+            $spec,
+            $states,
+            |s: &$m::$ty, q, v, g, _u: &[f64]| ok(s.plant(q, v, g)).flat(),
+            |_s: &$m::$ty, _q, _g| -> Option<Vec<f64>> { None }
+        );
+    };
+    ($test:ident, $m:ident :: $ty:ident, $spec:literal, $states:expr, $plant:expr, $actuation:expr) => {
         #[test]
         fn $test() {
             let model = model($spec);
@@ -137,10 +151,14 @@ macro_rules! differential {
                 let v: [f64; N] = (p_d * SVector::<f64, N>::from_column_slice(&rng.vec(N))).into();
                 let z: [f64; N] = (p_d * SVector::<f64, N>::from_column_slice(&rng.vec(N))).into();
                 let gamma: [f64; N] = rng.vec(N).try_into().unwrap();
+                let u = rng.vec(model.syms.actuators.len());
+                let h = [0.01 * (1.0 + rng.next().abs())];
                 let inp = BlockInputs {
                     velocity: &v,
                     integral: &z,
                     covector: &gamma,
+                    actuators: &u,
+                    sample_period: &h,
                     ..base
                 };
 
@@ -172,6 +190,15 @@ macro_rules! differential {
                 check!(Lyapunov, sys.lyapunov(&q, &v, &z, &lc));
                 check!(LyapunovRate, sys.lyapunov_rate(&q, &v, &z, &lc));
                 check!(Observe, sys.observe(&q, &v, &z));
+                check!(ControllerStep, sys.controller_step(&q, &v, &z, h[0]));
+                close(
+                    "Plant",
+                    &$plant(&sys, &q, &v, &gamma, &u),
+                    &eval(BlockKind::Plant, &inp),
+                );
+                if let Some(got) = $actuation(&sys, &q, &gamma) {
+                    close("Actuation", &got, &eval(BlockKind::Actuation, &inp));
+                }
                 let (vd, zd) = ok(sys.rhs(&q, &v, &z));
                 // The trait impl against the direct call.
                 let (mut vd2, mut zd2) = ([0.0; N], [0.0; N]);
@@ -284,6 +311,15 @@ differential!(
     unicycle::Unicycle,
     "specs/unicycle.nhpid",
     STATES
+);
+differential!(
+    diffdrive_blocks_match_tapes,
+    diffdrive::DiffDrive,
+    "specs/diffdrive.nhpid",
+    STATES,
+    |s: &diffdrive::DiffDrive, q, v, g, u: &[f64]| ok(s.plant(q, v, g, u.try_into().unwrap()))
+        .flat(),
+    |s: &diffdrive::DiffDrive, q, g| Some(ok(s.actuation(q, g)).flat())
 );
 differential!(
     sphere_blocks_match_tapes,

@@ -1457,6 +1457,223 @@ pub mod ntrailer1 {
             )?;
             Ok((v_2, kinetic, gamma_3, av, az))
         }
+
+        /// The plant alone under an applied force: `G∇_v v = γ + Σ u_i b_i − dU (+ disturbance) + γ_λ`, no compensation (open loop, and the plant of the sampled-data loop with the force held).
+        ///
+        /// Returns `v_dot` (4-vector).
+        ///
+        /// Cost: 31 add, 42 mul, 7 div, 4 trig (181); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        ///
+        /// # Errors
+        ///
+        /// `SystemError::Singular` when a factorised matrix is singular, `SystemError::NonFinite` when a result is not finite.
+        pub fn plant(
+            &self,
+            q: &[f64; 4],
+            v: &[f64; 4],
+            gamma: &[f64; 4],
+        ) -> Result<SVector<f64, 4>, SystemError> {
+            let th0 = q[2];
+            let th1 = q[3];
+            let dx = v[0];
+            let dy = v[1];
+            let dth0 = v[2];
+            let dth1 = v[3];
+            let d = self.d;
+            let m = self.m;
+            let j = self.j;
+            let d_dx = self.disturbance[0];
+            let d_dy = self.disturbance[1];
+            let d_dth0 = self.disturbance[2];
+            let d_dth1 = self.disturbance[3];
+            let gamma_dx = gamma[0];
+            let gamma_dy = gamma[1];
+            let gamma_dth0 = gamma[2];
+            let gamma_dth1 = gamma[3];
+            let inv_d = 1.0 / d;
+
+            let (s_th1, c_th1) = th1.sin_cos();
+            let t_6154fb = j + m * (d * d);
+            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
+            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
+            let (s_th0, c_th0) = th0.sin_cos();
+
+            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
+            let rkkt_lu = lu(
+                rows([
+                    [
+                        s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m,
+                        s_th1 * c_th1 * (m - t_10b0d3),
+                        0.0,
+                        s_th0,
+                    ],
+                    [
+                        s_th1 * c_th1 * (m + t_6d10d5),
+                        c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m,
+                        0.0,
+                        -c_th0,
+                    ],
+                    [0.0, 0.0, j, 0.0],
+                    [s_th0, -c_th0, 0.0, 0.0],
+                ]),
+                "reduced KKT",
+            )?;
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
+            let t_1e12e3 = d_dth1
+                + gamma_dth1
+                + dth1 * (t_6154fb * t_7cac14 * inv_d - 0.5 * d * m * (t_5f949a - t_5f949a));
+            let vdot = solve(
+                &rkkt_lu,
+                [
+                    d_dx + gamma_dx + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
+                        - s_th1 * t_1e12e3 * inv_d,
+                    d_dy + gamma_dy
+                        + m * -(dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1)
+                        + c_th1 * t_1e12e3 * inv_d,
+                    d_dth0 + gamma_dth0,
+                    -(dth0 * (dy * s_th0 + dx * c_th0)),
+                ],
+                "reduced KKT",
+            )?;
+
+            let v_dot = SVector::from([
+                vdot[0],
+                vdot[1],
+                vdot[2],
+                (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)) * inv_d,
+            ]);
+            finite("plant", &[v_dot.as_slice()])?;
+            Ok(v_dot)
+        }
+
+        /// One sample of the sampled-data controller: `z_p = P_D z` at the measured `q`, `γ = PID(q, v, z_p)`, the actuator commands, and `z_next = z_p + h·ż(q, v, z_p)` (explicit Euler).
+        ///
+        /// Returns `(gamma, z_next)`: `gamma` (4-vector), `z_next` (4-vector).
+        ///
+        /// Cost: 66 add, 105 mul, 13 div, 4 trig (303); 1 LU factorisation(s) and 3 solve(s), 138 flops.
+        ///
+        /// # Errors
+        ///
+        /// `SystemError::Singular` when a factorised matrix is singular, `SystemError::NonFinite` when a result is not finite.
+        pub fn controller_step(
+            &self,
+            q: &[f64; 4],
+            v: &[f64; 4],
+            z: &[f64; 4],
+            h: f64,
+        ) -> Result<(SVector<f64, 4>, SVector<f64, 4>), SystemError> {
+            let x = q[0];
+            let y = q[1];
+            let th0 = q[2];
+            let th1 = q[3];
+            let dx = v[0];
+            let dy = v[1];
+            let dth0 = v[2];
+            let dth1 = v[3];
+            let z_dx = z[0];
+            let z_dy = z[1];
+            let z_dth0 = z[2];
+            let z_dth1 = z[3];
+            let d = self.d;
+            let m = self.m;
+            let j = self.j;
+            let kp = self.kp;
+            let kd = self.kd;
+            let ki = self.ki;
+            let period = h;
+            let inv_d = 1.0 / d;
+
+            let (s_th1, c_th1) = th1.sin_cos();
+            let t_6154fb = j + m * (d * d);
+            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
+            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
+            let (s_th0, c_th0) = th0.sin_cos();
+
+            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
+            let rkkt_lu = lu(
+                rows([
+                    [
+                        s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m,
+                        s_th1 * c_th1 * (m - t_10b0d3),
+                        0.0,
+                        s_th0,
+                    ],
+                    [
+                        s_th1 * c_th1 * (m + t_6d10d5),
+                        c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m,
+                        0.0,
+                        -c_th0,
+                    ],
+                    [0.0, 0.0, j, 0.0],
+                    [s_th0, -c_th0, 0.0, 0.0],
+                ]),
+                "reduced KKT",
+            )?;
+            let t_06a694 = d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb;
+            let z_projected = solve(
+                &rkkt_lu,
+                [
+                    m * (2.0 * z_dx + d * z_dth1 * s_th1) - s_th1 * t_06a694 * inv_d,
+                    m * (2.0 * z_dy - d * z_dth1 * c_th1) + c_th1 * t_06a694 * inv_d,
+                    j * z_dth0,
+                    0.0,
+                ],
+                "reduced KKT",
+            )?;
+            let z_p_0 = z_projected[0];
+            let z_p_1 = z_projected[1];
+            let z_p_2 = z_projected[2];
+            let z_p_3 = (z_projected[1] * c_th1 - z_projected[0] * s_th1) * inv_d;
+            let grad = solve(
+                &rkkt_lu,
+                [
+                    x - s_th1 * s_th1 * inv_d,
+                    y + s_th1 * c_th1 * inv_d,
+                    s_th0,
+                    0.0,
+                ],
+                "reduced KKT",
+            )?;
+            let t_19f6b8 = z_p_0 * c_th1 + z_p_1 * s_th1;
+            let t_2cddf7 = z_p_3 * (dx * c_th1 + dy * s_th1) + dth1 * t_19f6b8;
+            let t_0f03c8 =
+                dth1 * t_6154fb * t_19f6b8 * inv_d + s_th1 - 0.5 * d * m * (t_2cddf7 - t_2cddf7);
+            let t_93ee00 = z_p_3 * d * c_th1;
+            let t_86e75d = z_p_3 * d * s_th1;
+            let zdot = solve(
+                &rkkt_lu,
+                [
+                    x + m * dth1 * (s_th1 * t_19f6b8 - t_93ee00) - s_th1 * t_0f03c8 * inv_d,
+                    y + c_th1 * t_0f03c8 * inv_d + m * dth1 * -(t_86e75d + c_th1 * t_19f6b8),
+                    s_th0,
+                    -(dth0 * (z_p_0 * c_th0 + z_p_1 * s_th0)),
+                ],
+                "reduced KKT",
+            )?;
+
+            let t_631f77 = grad[1] * c_th1 - grad[0] * s_th1;
+            let gamma_2 = SVector::from([
+                -(m * (kd * (2.0 * dx + d * dth1 * s_th1)
+                    + ki * (2.0 * z_p_0 + t_86e75d)
+                    + kp * (s_th1 * t_631f77 + 2.0 * grad[0]))),
+                -(m * (kd * (2.0 * dy - d * dth1 * c_th1)
+                    + ki * (2.0 * z_p_1 - t_93ee00)
+                    + kp * (2.0 * grad[1] - c_th1 * t_631f77))),
+                -(j * (kd * dth0 + z_p_2 * ki + grad[2] * kp)),
+                -(kp * (d * m * (grad[0] * s_th1 - grad[1] * c_th1) + t_6154fb * t_631f77 * inv_d)
+                    + ki * (d * m * (z_p_0 * s_th1 - z_p_1 * c_th1) + z_p_3 * t_6154fb)
+                    + kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)),
+            ]);
+            let z_next = SVector::from([
+                z_p_0 + zdot[0] * period,
+                z_p_1 + zdot[1] * period,
+                z_p_2 + zdot[2] * period,
+                z_p_3 + period * (zdot[1] * c_th1 - (dth1 * t_19f6b8 + zdot[0] * s_th1)) * inv_d,
+            ]);
+            finite("controller_step", &[gamma_2.as_slice(), z_next.as_slice()])?;
+            Ok((gamma_2, z_next))
+        }
     }
 
     impl System for Ntrailer1 {

@@ -2207,6 +2207,352 @@ pub mod ntrailer2 {
             )?;
             Ok((v_2, kinetic, gamma_3, av, az))
         }
+
+        /// The plant alone under an applied force: `G∇_v v = γ + Σ u_i b_i − dU (+ disturbance) + γ_λ`, no compensation (open loop, and the plant of the sampled-data loop with the force held).
+        ///
+        /// Returns `v_dot` (5-vector).
+        ///
+        /// Cost: 78 add, 141 mul, 14 div, 6 trig (395); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        ///
+        /// # Errors
+        ///
+        /// `SystemError::Singular` when a factorised matrix is singular, `SystemError::NonFinite` when a result is not finite.
+        pub fn plant(
+            &self,
+            q: &[f64; 5],
+            v: &[f64; 5],
+            gamma: &[f64; 5],
+        ) -> Result<SVector<f64, 5>, SystemError> {
+            let th0 = q[2];
+            let th1 = q[3];
+            let th2 = q[4];
+            let dx = v[0];
+            let dy = v[1];
+            let dth0 = v[2];
+            let dth1 = v[3];
+            let dth2 = v[4];
+            let d = self.d;
+            let m = self.m;
+            let j = self.j;
+            let d_dx = self.disturbance[0];
+            let d_dy = self.disturbance[1];
+            let d_dth0 = self.disturbance[2];
+            let d_dth1 = self.disturbance[3];
+            let d_dth2 = self.disturbance[4];
+            let gamma_dx = gamma[0];
+            let gamma_dy = gamma[1];
+            let gamma_dth0 = gamma[2];
+            let gamma_dth1 = gamma[3];
+            let gamma_dth2 = gamma[4];
+            let inv_d = 1.0 / d;
+
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_6154fb = j + m * (d * d);
+            let t_c66bbb =
+                d * m * (s_th2 - s_th1 * t_dc7f48) - (s_th2 - s_th1 * t_dc7f48) * t_6154fb * inv_d;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_5e2e18 = d * m * (2.0 * s_th1 - (s_th2 - s_th1 * t_dc7f48) * t_dc7f48)
+                - s_th1 * t_5a72ba * inv_d;
+            let t_9e3414 = 2.0 * s_th1 * c_th1;
+            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * (c_th1 * t_dc7f48 - c_th2))
+                + c_th1 * t_5a72ba * inv_d;
+            let t_9a3355 =
+                d * m * (c_th1 * t_dc7f48 - c_th2) - t_6154fb * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let (s_th0, c_th0) = th0.sin_cos();
+
+            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
+            let rkkt_lu = lu(
+                rows([
+                    [
+                        m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                            + -((s_th2 - s_th1 * t_dc7f48) * t_c66bbb + s_th1 * t_5e2e18) * inv_d,
+                        m * (t_9e3414 - s_th2 * (c_th1 * t_dc7f48 - c_th2))
+                            + -(s_th1 * t_5073f6 + (s_th2 - s_th1 * t_dc7f48) * t_9a3355) * inv_d,
+                        0.0,
+                        s_th0,
+                    ],
+                    [
+                        (c_th1 * t_5e2e18 - t_c66bbb * (c_th1 * t_dc7f48 - c_th2)) * inv_d
+                            + m * (t_9e3414 + c_th2 * (s_th2 - s_th1 * t_dc7f48)),
+                        (c_th1 * t_5073f6 - (c_th1 * t_dc7f48 - c_th2) * t_9a3355) * inv_d
+                            + m * (3.0 + c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                - 2.0 * (c_th1 * c_th1)),
+                        0.0,
+                        -c_th0,
+                    ],
+                    [0.0, 0.0, j, 0.0],
+                    [s_th0, -c_th0, 0.0, 0.0],
+                ]),
+                "reduced KKT",
+            )?;
+            let t_71ab20 = dy * s_th2 + dx * c_th2;
+            let t_59fc95 = s_th1 * c_th2 - s_th2 * c_th1;
+            let t_35d9a2 = s_th2 * c_th1 - s_th1 * c_th2;
+            let t_2aaed9 = dth2 * t_59fc95 + dth1 * t_35d9a2;
+            let t_6da001 = dth2 * t_71ab20 + d * dth1 * t_2aaed9;
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
+            let t_f0f21c = d_dth1 + gamma_dth1
+                - (d * m * (t_8871a3 - t_6da001) * t_dc7f48 - dth1 * t_5a72ba * t_7cac14 * inv_d
+                    + 0.5
+                        * m
+                        * (2.0 * dth2 * (d * d) * t_2aaed9
+                            + dth1
+                                * (d * (4.0 * dx * c_th1 + 4.0 * dy * s_th1)
+                                    - (2.0 * dth2 * (d * d) * t_35d9a2
+                                        + 2.0 * d * (2.0 * dy * s_th1 + 2.0 * dx * c_th1)))));
+            let t_c87c3e = d_dth2 + gamma_dth2
+                - (0.5
+                    * m
+                    * (2.0 * dth1 * (d * d) * t_2aaed9
+                        + dth2
+                            * (d * (2.0 * dx * c_th2 + 2.0 * dy * s_th2)
+                                - (2.0 * dth1 * (d * d) * t_59fc95 + 2.0 * d * t_71ab20)))
+                    + ((t_8871a3 - t_6da001) * t_6154fb * inv_d
+                        - d * m * dth1 * t_dc7f48 * t_7cac14));
+            let vdot = solve(
+                &rkkt_lu,
+                [
+                    d_dx + gamma_dx
+                        + -(s_th1 * t_f0f21c + (s_th2 - s_th1 * t_dc7f48) * t_c87c3e) * inv_d
+                        + m * -(s_th2 * (t_8871a3 - t_6da001) - 2.0 * dth1 * s_th1 * t_7cac14
+                            + 0.5
+                                * d
+                                * (4.0 * (dth1 * dth1) * c_th1 + 2.0 * (dth2 * dth2) * c_th2)),
+                    d_dy + gamma_dy
+                        + m * -(0.5
+                            * d
+                            * (2.0 * (dth2 * dth2) * s_th2 + 4.0 * (dth1 * dth1) * s_th1)
+                            + (2.0 * dth1 * c_th1 * t_7cac14 - c_th2 * (t_8871a3 - t_6da001)))
+                        + (c_th1 * t_f0f21c - t_c87c3e * (c_th1 * t_dc7f48 - c_th2)) * inv_d,
+                    d_dth0 + gamma_dth0,
+                    -(dth0 * (dy * s_th0 + dx * c_th0)),
+                ],
+                "reduced KKT",
+            )?;
+
+            let v_dot = SVector::from([
+                vdot[0],
+                vdot[1],
+                vdot[2],
+                (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)) * inv_d,
+                (t_8871a3
+                    - (vdot[0] * (s_th2 - s_th1 * t_dc7f48)
+                        + vdot[1] * (c_th1 * t_dc7f48 - c_th2)
+                        + t_6da001))
+                    * inv_d,
+            ]);
+            finite("plant", &[v_dot.as_slice()])?;
+            Ok(v_dot)
+        }
+
+        /// One sample of the sampled-data controller: `z_p = P_D z` at the measured `q`, `γ = PID(q, v, z_p)`, the actuator commands, and `z_next = z_p + h·ż(q, v, z_p)` (explicit Euler).
+        ///
+        /// Returns `(gamma, z_next)`: `gamma` (5-vector), `z_next` (5-vector).
+        ///
+        /// Cost: 161 add, 289 mul, 22 div, 6 trig (658); 1 LU factorisation(s) and 3 solve(s), 138 flops.
+        ///
+        /// # Errors
+        ///
+        /// `SystemError::Singular` when a factorised matrix is singular, `SystemError::NonFinite` when a result is not finite.
+        pub fn controller_step(
+            &self,
+            q: &[f64; 5],
+            v: &[f64; 5],
+            z: &[f64; 5],
+            h: f64,
+        ) -> Result<(SVector<f64, 5>, SVector<f64, 5>), SystemError> {
+            let x = q[0];
+            let y = q[1];
+            let th0 = q[2];
+            let th1 = q[3];
+            let th2 = q[4];
+            let dx = v[0];
+            let dy = v[1];
+            let dth0 = v[2];
+            let dth1 = v[3];
+            let dth2 = v[4];
+            let z_dx = z[0];
+            let z_dy = z[1];
+            let z_dth0 = z[2];
+            let z_dth1 = z[3];
+            let z_dth2 = z[4];
+            let d = self.d;
+            let m = self.m;
+            let j = self.j;
+            let kp = self.kp;
+            let kd = self.kd;
+            let ki = self.ki;
+            let period = h;
+            let inv_d = 1.0 / d;
+
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_ee5aac = s_th2 * (s_th2 - s_th1 * t_dc7f48);
+            let t_6154fb = j + m * (d * d);
+            let t_c66bbb =
+                d * m * (s_th2 - s_th1 * t_dc7f48) - (s_th2 - s_th1 * t_dc7f48) * t_6154fb * inv_d;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_5e2e18 = d * m * (2.0 * s_th1 - (s_th2 - s_th1 * t_dc7f48) * t_dc7f48)
+                - s_th1 * t_5a72ba * inv_d;
+            let t_456172 = s_th2 * (c_th1 * t_dc7f48 - c_th2);
+            let t_9e3414 = 2.0 * s_th1 * c_th1;
+            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * (c_th1 * t_dc7f48 - c_th2))
+                + c_th1 * t_5a72ba * inv_d;
+            let t_9a3355 =
+                d * m * (c_th1 * t_dc7f48 - c_th2) - t_6154fb * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let (s_th0, c_th0) = th0.sin_cos();
+
+            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
+            let rkkt_lu = lu(
+                rows([
+                    [
+                        m * (3.0 - (2.0 * (s_th1 * s_th1) + t_ee5aac))
+                            + -((s_th2 - s_th1 * t_dc7f48) * t_c66bbb + s_th1 * t_5e2e18) * inv_d,
+                        m * (t_9e3414 - t_456172)
+                            + -(s_th1 * t_5073f6 + (s_th2 - s_th1 * t_dc7f48) * t_9a3355) * inv_d,
+                        0.0,
+                        s_th0,
+                    ],
+                    [
+                        (c_th1 * t_5e2e18 - t_c66bbb * (c_th1 * t_dc7f48 - c_th2)) * inv_d
+                            + m * (t_9e3414 + c_th2 * (s_th2 - s_th1 * t_dc7f48)),
+                        (c_th1 * t_5073f6 - (c_th1 * t_dc7f48 - c_th2) * t_9a3355) * inv_d
+                            + m * (3.0 + c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                - 2.0 * (c_th1 * c_th1)),
+                        0.0,
+                        -c_th0,
+                    ],
+                    [0.0, 0.0, j, 0.0],
+                    [s_th0, -c_th0, 0.0, 0.0],
+                ]),
+                "reduced KKT",
+            )?;
+            let t_138eca = m
+                * (z_dth2 * (d * d) * t_dc7f48 + d * (2.0 * z_dx * s_th1 - 2.0 * z_dy * c_th1))
+                + z_dth1 * t_5a72ba;
+            let t_cbffef = z_dth2 * t_6154fb
+                + m * (z_dth1 * (d * d) * t_dc7f48 + d * (z_dx * s_th2 - z_dy * c_th2));
+            let z_projected = solve(
+                &rkkt_lu,
+                [
+                    -(s_th1 * t_138eca + (s_th2 - s_th1 * t_dc7f48) * t_cbffef) * inv_d
+                        + m * (d * (2.0 * z_dth1 * s_th1 + z_dth2 * s_th2) + 3.0 * z_dx),
+                    (c_th1 * t_138eca - t_cbffef * (c_th1 * t_dc7f48 - c_th2)) * inv_d
+                        + m * (3.0 * z_dy + d * -(z_dth2 * c_th2 + 2.0 * z_dth1 * c_th1)),
+                    j * z_dth0,
+                    0.0,
+                ],
+                "reduced KKT",
+            )?;
+            let z_p_0 = z_projected[0];
+            let z_p_1 = z_projected[1];
+            let z_p_2 = z_projected[2];
+            let z_p_3 = (z_projected[1] * c_th1 - z_projected[0] * s_th1) * inv_d;
+            let z_p_4 = -(z_projected[0] * (s_th2 - s_th1 * t_dc7f48)
+                + z_projected[1] * (c_th1 * t_dc7f48 - c_th2))
+                * inv_d;
+            let grad = solve(
+                &rkkt_lu,
+                [
+                    x + -(s_th1 * s_th1 + t_ee5aac) * inv_d,
+                    y + (s_th1 * c_th1 - t_456172) * inv_d,
+                    s_th0,
+                    0.0,
+                ],
+                "reduced KKT",
+            )?;
+            let t_19f6b8 = z_p_0 * c_th1 + z_p_1 * s_th1;
+            let t_3eb645 = dth1 * t_dc7f48 * t_19f6b8;
+            let t_59fc95 = s_th1 * c_th2 - s_th2 * c_th1;
+            let t_35d9a2 = s_th2 * c_th1 - s_th1 * c_th2;
+            let t_2aaed9 = dth2 * t_59fc95 + dth1 * t_35d9a2;
+            let t_d14982 = z_p_0 * c_th2 + z_p_1 * s_th2;
+            let t_e72332 = z_p_3 * d * t_2aaed9 + dth2 * t_d14982;
+            let t_db1ec6 = z_p_3 * t_35d9a2 + z_p_4 * t_59fc95;
+            let t_71ab20 = dy * s_th2 + dx * c_th2;
+            let t_dc36fa = s_th2
+                - (0.5
+                    * m
+                    * (d * d * (dth1 * t_db1ec6 + z_p_3 * t_2aaed9)
+                        + d * (dth2 * t_d14982 + z_p_4 * t_71ab20)
+                        - (dth2 * (z_p_3 * (d * d) * t_59fc95 + d * t_d14982)
+                            + z_p_4 * (dth1 * (d * d) * t_59fc95 + d * t_71ab20)))
+                    + ((t_3eb645 - t_e72332) * t_6154fb * inv_d
+                        - d * m * dth1 * t_dc7f48 * t_19f6b8));
+            let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
+            let t_98948a = 2.0 * z_p_1 * s_th1 + 2.0 * z_p_0 * c_th1;
+            let t_8039fd = s_th1
+                - (d * m * (t_3eb645 - t_e72332) * t_dc7f48 - dth1 * t_5a72ba * t_19f6b8 * inv_d
+                    + 0.5
+                        * m
+                        * (d * (z_p_3 * t_5f949a + dth1 * t_98948a)
+                            + d * d * (z_p_4 * t_2aaed9 + dth2 * t_db1ec6)
+                            - (z_p_3 * (d * t_5f949a + dth2 * (d * d) * t_35d9a2)
+                                + dth1 * (d * t_98948a + z_p_4 * (d * d) * t_35d9a2))));
+            let zdot = solve(
+                &rkkt_lu,
+                [
+                    x + m * -(s_th2 * (t_3eb645 - t_e72332) - 2.0 * dth1 * s_th1 * t_19f6b8
+                        + 0.5 * d * (2.0 * z_p_4 * dth2 * c_th2 + 4.0 * z_p_3 * dth1 * c_th1))
+                        + -((s_th2 - s_th1 * t_dc7f48) * t_dc36fa + s_th1 * t_8039fd) * inv_d,
+                    y + (c_th1 * t_8039fd - (c_th1 * t_dc7f48 - c_th2) * t_dc36fa) * inv_d
+                        + m * -(2.0 * dth1 * c_th1 * t_19f6b8 - c_th2 * (t_3eb645 - t_e72332)
+                            + 0.5 * d * (4.0 * z_p_3 * dth1 * s_th1 + 2.0 * z_p_4 * dth2 * s_th2)),
+                    s_th0,
+                    -(dth0 * (z_p_0 * c_th0 + z_p_1 * s_th0)),
+                ],
+                "reduced KKT",
+            )?;
+
+            let t_631f77 = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_319be9 =
+                -(grad[1] * (c_th1 * t_dc7f48 - c_th2) + grad[0] * (s_th2 - s_th1 * t_dc7f48));
+            let gamma_2 = SVector::from([
+                -(m * (kd * (3.0 * dx + d * (2.0 * dth1 * s_th1 + dth2 * s_th2))
+                    + kp * (3.0 * grad[0] + 2.0 * s_th1 * t_631f77 + s_th2 * t_319be9)
+                    + ki * (d * (2.0 * z_p_3 * s_th1 + z_p_4 * s_th2) + 3.0 * z_p_0))),
+                -(m * (kd * (d * -(dth2 * c_th2 + 2.0 * dth1 * c_th1) + 3.0 * dy)
+                    + kp * (3.0 * grad[1] - (c_th2 * t_319be9 + 2.0 * c_th1 * t_631f77))
+                    + ki * (3.0 * z_p_1 + d * -(2.0 * z_p_3 * c_th1 + z_p_4 * c_th2)))),
+                -(j * (kd * dth0 + z_p_2 * ki + grad[2] * kp)),
+                -(kp * (t_631f77 * t_5a72ba * inv_d
+                    + d * m
+                        * (2.0 * grad[0] * s_th1 + t_dc7f48 * t_319be9 - 2.0 * grad[1] * c_th1))
+                    + ki * (m
+                        * (d * (2.0 * z_p_0 * s_th1 - 2.0 * z_p_1 * c_th1)
+                            + z_p_4 * (d * d) * t_dc7f48)
+                        + z_p_3 * t_5a72ba)
+                    + kd * (dth1 * t_5a72ba
+                        + m * (dth2 * (d * d) * t_dc7f48
+                            + d * (2.0 * dx * s_th1 - 2.0 * dy * c_th1)))),
+                -(kd * (m * (dth1 * (d * d) * t_dc7f48 + d * (dx * s_th2 - dy * c_th2))
+                    + dth2 * t_6154fb)
+                    + ki * (m
+                        * (z_p_3 * (d * d) * t_dc7f48 + d * (z_p_0 * s_th2 - z_p_1 * c_th2))
+                        + z_p_4 * t_6154fb)
+                    + kp * (d * m * (grad[0] * s_th2 + t_631f77 * t_dc7f48 - grad[1] * c_th2)
+                        + t_6154fb * t_319be9 * inv_d)),
+            ]);
+            let z_next = SVector::from([
+                z_p_0 + zdot[0] * period,
+                z_p_1 + zdot[1] * period,
+                z_p_2 + zdot[2] * period,
+                z_p_3 + period * (zdot[1] * c_th1 - (dth1 * t_19f6b8 + zdot[0] * s_th1)) * inv_d,
+                z_p_4
+                    + period
+                        * (t_3eb645
+                            - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
+                                + zdot[0] * (s_th2 - s_th1 * t_dc7f48)
+                                + t_e72332))
+                        * inv_d,
+            ]);
+            finite("controller_step", &[gamma_2.as_slice(), z_next.as_slice()])?;
+            Ok((gamma_2, z_next))
+        }
     }
 
     impl System for Ntrailer2 {

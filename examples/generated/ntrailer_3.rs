@@ -3459,6 +3459,568 @@ pub mod ntrailer3 {
             )?;
             Ok((v_2, kinetic, gamma_3, av, az))
         }
+
+        /// The plant alone under an applied force: `G∇_v v = γ + Σ u_i b_i − dU (+ disturbance) + γ_λ`, no compensation (open loop, and the plant of the sampled-data loop with the force held).
+        ///
+        /// Returns `v_dot` (6-vector).
+        ///
+        /// Cost: 144 add, 255 mul, 18 div, 8 trig (631); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        ///
+        /// # Errors
+        ///
+        /// `SystemError::Singular` when a factorised matrix is singular, `SystemError::NonFinite` when a result is not finite.
+        pub fn plant(
+            &self,
+            q: &[f64; 6],
+            v: &[f64; 6],
+            gamma: &[f64; 6],
+        ) -> Result<SVector<f64, 6>, SystemError> {
+            let th0 = q[2];
+            let th1 = q[3];
+            let th2 = q[4];
+            let th3 = q[5];
+            let dx = v[0];
+            let dy = v[1];
+            let dth0 = v[2];
+            let dth1 = v[3];
+            let dth2 = v[4];
+            let dth3 = v[5];
+            let d = self.d;
+            let m = self.m;
+            let j = self.j;
+            let d_dx = self.disturbance[0];
+            let d_dy = self.disturbance[1];
+            let d_dth0 = self.disturbance[2];
+            let d_dth1 = self.disturbance[3];
+            let d_dth2 = self.disturbance[4];
+            let d_dth3 = self.disturbance[5];
+            let gamma_dx = gamma[0];
+            let gamma_dy = gamma[1];
+            let gamma_dth0 = gamma[2];
+            let gamma_dth1 = gamma[3];
+            let gamma_dth2 = gamma[4];
+            let gamma_dth3 = gamma[5];
+            let inv_d = 1.0 / d;
+
+            let (s_th1, c_th1) = th1.sin_cos();
+            let t_7dea4c = j + 3.0 * m * (d * d);
+            let (s_th3, c_th3) = th3.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
+            let t_8a449e = d
+                * m
+                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+                - s_th1 * t_7dea4c * inv_d;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+                - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_135271 = c_th1 * t_7dea4c * inv_d
+                + d * m
+                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
+            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
+            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_a4f01e = 3.0 * s_th1 * c_th1;
+            let (s_th0, c_th0) = th0.sin_cos();
+
+            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
+            let rkkt_lu = lu(
+                rows([
+                    [
+                        -(s_th1 * t_8a449e
+                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
+                            + t_f4c69f * t_2c62c4)
+                            * inv_d
+                            + m * (4.0
+                                - (s_th3 * t_f4c69f
+                                    + 3.0 * (s_th1 * s_th1)
+                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
+                        -(s_th1 * t_135271
+                            + t_f4c69f * t_0e57a5
+                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
+                            * inv_d
+                            + m * (t_a4f01e
+                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
+                        0.0,
+                        s_th0,
+                    ],
+                    [
+                        m * (c_th3 * t_f4c69f
+                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                            + t_a4f01e)
+                            + (c_th1 * t_8a449e
+                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                                * inv_d,
+                        (c_th1 * t_135271
+                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
+                            * inv_d
+                            + m * (4.0
+                                + c_th3 * t_655514
+                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                - 3.0 * (c_th1 * c_th1)),
+                        0.0,
+                        -c_th0,
+                    ],
+                    [0.0, 0.0, j, 0.0],
+                    [s_th0, -c_th0, 0.0, 0.0],
+                ]),
+                "reduced KKT",
+            )?;
+            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
+            let t_43079d = 2.0 * s_th1 * c_th2;
+            let t_2e7c34 = 2.0 * s_th2 * c_th1;
+            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
+            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
+            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2)
+                + d * dth1
+                    * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
+                        + dth1 * (s_th2 * c_th1 - s_th1 * c_th2));
+            let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
+            let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
+            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
+            let t_fa8a93 = dy * s_th3 + dx * c_th3;
+            let t_700af9 = d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * t_fa8a93;
+            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
+            let t_c38713 = d_dth2 + gamma_dth2
+                - (0.5
+                    * m
+                    * (dth2
+                        * (d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2)
+                            - (2.0 * (d * d) * (dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34))
+                                + 2.0 * d * (2.0 * dx * c_th2 + 2.0 * dy * s_th2)))
+                        + d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138))
+                    + (d * m * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
+                        + (t_8871a3 - t_6da001) * t_5a72ba * inv_d));
+            let t_ac02f6 = d_dth1 + gamma_dth1
+                - (d * m * (t_0cb26f * (t_44214e - t_700af9) + (t_8871a3 - t_6da001) * t_62d425)
+                    - dth1 * t_7cac14 * t_7dea4c * inv_d
+                    + 0.5
+                        * m
+                        * (dth1
+                            * (d * (6.0 * dy * s_th1 + 6.0 * dx * c_th1)
+                                - (2.0
+                                    * (d * d)
+                                    * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d))
+                                    + 2.0 * d * (3.0 * dx * c_th1 + 3.0 * dy * s_th1)))
+                            + d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5)));
+            let t_f26dca = d_dth3 + gamma_dth3
+                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
+                    + t_6154fb * (t_44214e - t_700af9) * inv_d
+                    + 0.5
+                        * m
+                        * (d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138)
+                            + dth3
+                                * (d * (2.0 * dx * c_th3 + 2.0 * dy * s_th3)
+                                    - (2.0 * (d * d) * (dth1 * t_a5df52 + dth2 * t_963bea)
+                                        + 2.0 * d * t_fa8a93))));
+            let vdot = solve(
+                &rkkt_lu,
+                [
+                    d_dx + gamma_dx
+                        + -((s_th2 - s_th1 * t_dc7f48) * t_c38713
+                            + s_th1 * t_ac02f6
+                            + t_f4c69f * t_f26dca)
+                            * inv_d
+                        + m * -(0.5
+                            * d
+                            * (4.0 * (dth2 * dth2) * c_th2
+                                + 2.0 * (dth3 * dth3) * c_th3
+                                + 6.0 * (dth1 * dth1) * c_th1)
+                            + (2.0 * s_th2 * (t_8871a3 - t_6da001)
+                                + s_th3 * (t_44214e - t_700af9)
+                                - 3.0 * dth1 * s_th1 * t_7cac14)),
+                    d_dy + gamma_dy
+                        + m * -(3.0 * dth1 * c_th1 * t_7cac14
+                            - (c_th3 * (t_44214e - t_700af9)
+                                + 2.0 * c_th2 * (t_8871a3 - t_6da001))
+                            + 0.5
+                                * d
+                                * (4.0 * (dth2 * dth2) * s_th2
+                                    + 2.0 * (dth3 * dth3) * s_th3
+                                    + 6.0 * (dth1 * dth1) * s_th1))
+                        + (c_th1 * t_ac02f6
+                            - ((c_th1 * t_dc7f48 - c_th2) * t_c38713 + t_655514 * t_f26dca))
+                            * inv_d,
+                    d_dth0 + gamma_dth0,
+                    -(dth0 * (dy * s_th0 + dx * c_th0)),
+                ],
+                "reduced KKT",
+            )?;
+
+            let v_dot = SVector::from([
+                vdot[0],
+                vdot[1],
+                vdot[2],
+                (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)) * inv_d,
+                (t_8871a3
+                    - (vdot[0] * (s_th2 - s_th1 * t_dc7f48)
+                        + vdot[1] * (c_th1 * t_dc7f48 - c_th2)
+                        + t_6da001))
+                    * inv_d,
+                (t_44214e - (vdot[0] * t_f4c69f + vdot[1] * t_655514 + t_700af9)) * inv_d,
+            ]);
+            finite("plant", &[v_dot.as_slice()])?;
+            Ok(v_dot)
+        }
+
+        /// One sample of the sampled-data controller: `z_p = P_D z` at the measured `q`, `γ = PID(q, v, z_p)`, the actuator commands, and `z_next = z_p + h·ż(q, v, z_p)` (explicit Euler).
+        ///
+        /// Returns `(gamma, z_next)`: `gamma` (6-vector), `z_next` (6-vector).
+        ///
+        /// Cost: 282 add, 488 mul, 28 div, 8 trig (1042); 1 LU factorisation(s) and 3 solve(s), 138 flops.
+        ///
+        /// # Errors
+        ///
+        /// `SystemError::Singular` when a factorised matrix is singular, `SystemError::NonFinite` when a result is not finite.
+        pub fn controller_step(
+            &self,
+            q: &[f64; 6],
+            v: &[f64; 6],
+            z: &[f64; 6],
+            h: f64,
+        ) -> Result<(SVector<f64, 6>, SVector<f64, 6>), SystemError> {
+            let x = q[0];
+            let y = q[1];
+            let th0 = q[2];
+            let th1 = q[3];
+            let th2 = q[4];
+            let th3 = q[5];
+            let dx = v[0];
+            let dy = v[1];
+            let dth0 = v[2];
+            let dth1 = v[3];
+            let dth2 = v[4];
+            let dth3 = v[5];
+            let z_dx = z[0];
+            let z_dy = z[1];
+            let z_dth0 = z[2];
+            let z_dth1 = z[3];
+            let z_dth2 = z[4];
+            let z_dth3 = z[5];
+            let d = self.d;
+            let m = self.m;
+            let j = self.j;
+            let kp = self.kp;
+            let kd = self.kd;
+            let ki = self.ki;
+            let period = h;
+            let inv_d = 1.0 / d;
+
+            let (s_th1, c_th1) = th1.sin_cos();
+            let t_7dea4c = j + 3.0 * m * (d * d);
+            let (s_th3, c_th3) = th3.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
+            let t_8a449e = d
+                * m
+                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+                - s_th1 * t_7dea4c * inv_d;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+                - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_135271 = c_th1 * t_7dea4c * inv_d
+                + d * m
+                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
+            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
+            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_a4f01e = 3.0 * s_th1 * c_th1;
+            let (s_th0, c_th0) = th0.sin_cos();
+
+            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
+            let rkkt_lu = lu(
+                rows([
+                    [
+                        -(s_th1 * t_8a449e
+                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
+                            + t_f4c69f * t_2c62c4)
+                            * inv_d
+                            + m * (4.0
+                                - (s_th3 * t_f4c69f
+                                    + 3.0 * (s_th1 * s_th1)
+                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
+                        -(s_th1 * t_135271
+                            + t_f4c69f * t_0e57a5
+                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
+                            * inv_d
+                            + m * (t_a4f01e
+                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
+                        0.0,
+                        s_th0,
+                    ],
+                    [
+                        m * (c_th3 * t_f4c69f
+                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                            + t_a4f01e)
+                            + (c_th1 * t_8a449e
+                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                                * inv_d,
+                        (c_th1 * t_135271
+                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
+                            * inv_d
+                            + m * (4.0
+                                + c_th3 * t_655514
+                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                - 3.0 * (c_th1 * c_th1)),
+                        0.0,
+                        -c_th0,
+                    ],
+                    [0.0, 0.0, j, 0.0],
+                    [s_th0, -c_th0, 0.0, 0.0],
+                ]),
+                "reduced KKT",
+            )?;
+            let t_b5bf35 = z_dth3 * t_6154fb
+                + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
+                    + d * (z_dx * s_th3 - z_dy * c_th3));
+            let t_952dda = m
+                * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
+                    + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
+                + z_dth1 * t_7dea4c;
+            let t_1e3b3a = m
+                * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
+                    + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
+                + z_dth2 * t_5a72ba;
+            let z_projected = solve(
+                &rkkt_lu,
+                [
+                    -(t_f4c69f * t_b5bf35
+                        + s_th1 * t_952dda
+                        + (s_th2 - s_th1 * t_dc7f48) * t_1e3b3a)
+                        * inv_d
+                        + m * (4.0 * z_dx
+                            + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2)),
+                    m * (d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
+                        + 4.0 * z_dy)
+                        + (c_th1 * t_952dda
+                            - (t_655514 * t_b5bf35 + t_1e3b3a * (c_th1 * t_dc7f48 - c_th2)))
+                            * inv_d,
+                    j * z_dth0,
+                    0.0,
+                ],
+                "reduced KKT",
+            )?;
+            let z_p_0 = z_projected[0];
+            let z_p_1 = z_projected[1];
+            let z_p_2 = z_projected[2];
+            let z_p_3 = (z_projected[1] * c_th1 - z_projected[0] * s_th1) * inv_d;
+            let z_p_4 = -(z_projected[0] * (s_th2 - s_th1 * t_dc7f48)
+                + z_projected[1] * (c_th1 * t_dc7f48 - c_th2))
+                * inv_d;
+            let z_p_5 = -(z_projected[0] * t_f4c69f + z_projected[1] * t_655514) * inv_d;
+            let grad = solve(
+                &rkkt_lu,
+                [
+                    x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
+                        * inv_d,
+                    y + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514))
+                        * inv_d,
+                    s_th0,
+                    0.0,
+                ],
+                "reduced KKT",
+            )?;
+            let t_19f6b8 = z_p_0 * c_th1 + z_p_1 * s_th1;
+            let t_e72332 = z_p_3
+                * d
+                * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2))
+                + dth2 * (z_p_0 * c_th2 + z_p_1 * s_th2);
+            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
+            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
+            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
+            let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
+            let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
+            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
+            let t_bd8da0 = z_p_1 * s_th3 + z_p_0 * c_th3;
+            let t_020989 = d * (z_p_4 * t_09f138 + z_p_3 * t_93b47d) + dth3 * t_bd8da0;
+            let t_8f3f1e = t_e72332 * t_77c205 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_19f6b8;
+            let t_3eb645 = dth1 * t_dc7f48 * t_19f6b8;
+            let t_fa8a93 = dy * s_th3 + dx * c_th3;
+            let t_38cda6 = z_p_5 * t_963bea + z_p_4 * t_e7bb80;
+            let t_96a098 = z_p_3 * t_efb0fa + z_p_5 * t_a5df52;
+            let t_2a7ffe = s_th3
+                - ((t_8f3f1e - t_020989) * t_6154fb * inv_d
+                    + d * m * ((t_3eb645 - t_e72332) * t_77c205 - dth1 * t_0cb26f * t_19f6b8)
+                    + 0.5
+                        * m
+                        * (d * (z_p_5 * t_fa8a93 + dth3 * t_bd8da0)
+                            + d * d
+                                * (dth2 * t_38cda6
+                                    + z_p_4 * t_09f138
+                                    + z_p_3 * t_93b47d
+                                    + dth1 * t_96a098)
+                            - (dth3
+                                * (d * t_bd8da0 + d * d * (z_p_3 * t_a5df52 + z_p_4 * t_963bea))
+                                + z_p_5
+                                    * (d * d * (dth1 * t_a5df52 + dth2 * t_963bea)
+                                        + d * t_fa8a93))));
+            let t_34d9b7 = 2.0 * dx * c_th2 + 2.0 * dy * s_th2;
+            let t_43079d = 2.0 * s_th1 * c_th2;
+            let t_2e7c34 = 2.0 * s_th2 * c_th1;
+            let t_ba5d91 = 2.0 * z_p_0 * c_th2 + 2.0 * z_p_1 * s_th2;
+            let t_b5f7d8 = z_p_3 * (t_2e7c34 - t_43079d) + z_p_4 * (t_43079d - t_2e7c34);
+            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
+            let t_554995 = s_th2
+                - (0.5
+                    * m
+                    * (d * (z_p_4 * t_34d9b7 + dth2 * t_ba5d91)
+                        + d * d
+                            * (dth1 * t_b5f7d8
+                                + dth3 * t_38cda6
+                                + z_p_5 * t_09f138
+                                + z_p_3 * t_99b0f5)
+                        - (z_p_4
+                            * (d * t_34d9b7
+                                + d * d * (dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34)))
+                            + dth2
+                                * (d * d * (z_p_5 * t_e7bb80 + z_p_3 * (t_43079d - t_2e7c34))
+                                    + d * t_ba5d91)))
+                    + (d * m * ((t_8f3f1e - t_020989) * t_77c205 - dth1 * t_62d425 * t_19f6b8)
+                        + (t_3eb645 - t_e72332) * t_5a72ba * inv_d));
+            let t_e9065a = 3.0 * z_p_0 * c_th1 + 3.0 * z_p_1 * s_th1;
+            let t_01493c = 3.0 * dx * c_th1 + 3.0 * dy * s_th1;
+            let t_723f79 = s_th1
+                - (0.5
+                    * m
+                    * (d * d
+                        * (z_p_5 * t_93b47d
+                            + z_p_4 * t_99b0f5
+                            + dth3 * t_96a098
+                            + dth2 * t_b5f7d8)
+                        + d * (dth1 * t_e9065a + z_p_3 * t_01493c)
+                        - (z_p_3
+                            * (d * d * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d))
+                                + d * t_01493c)
+                            + dth1
+                                * (d * d * (z_p_4 * (t_2e7c34 - t_43079d) + z_p_5 * t_efb0fa)
+                                    + d * t_e9065a)))
+                    + (d * m
+                        * ((t_8f3f1e - t_020989) * t_0cb26f + (t_3eb645 - t_e72332) * t_62d425)
+                        - dth1 * t_7dea4c * t_19f6b8 * inv_d));
+            let zdot = solve(
+                &rkkt_lu,
+                [
+                    x + m * -(0.5
+                        * d
+                        * (6.0 * z_p_3 * dth1 * c_th1
+                            + 2.0 * z_p_5 * dth3 * c_th3
+                            + 4.0 * z_p_4 * dth2 * c_th2)
+                        + (s_th3 * (t_8f3f1e - t_020989) + 2.0 * s_th2 * (t_3eb645 - t_e72332)
+                            - 3.0 * dth1 * s_th1 * t_19f6b8))
+                        + -(t_f4c69f * t_2a7ffe
+                            + (s_th2 - s_th1 * t_dc7f48) * t_554995
+                            + s_th1 * t_723f79)
+                            * inv_d,
+                    y + m * -(0.5
+                        * d
+                        * (2.0 * z_p_5 * dth3 * s_th3
+                            + 6.0 * z_p_3 * dth1 * s_th1
+                            + 4.0 * z_p_4 * dth2 * s_th2)
+                        + (3.0 * dth1 * c_th1 * t_19f6b8
+                            - (2.0 * c_th2 * (t_3eb645 - t_e72332)
+                                + c_th3 * (t_8f3f1e - t_020989))))
+                        + (c_th1 * t_723f79
+                            - (t_554995 * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_2a7ffe))
+                            * inv_d,
+                    s_th0,
+                    -(dth0 * (z_p_0 * c_th0 + z_p_1 * s_th0)),
+                ],
+                "reduced KKT",
+            )?;
+
+            let t_631f77 = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_319be9 =
+                -(grad[1] * (c_th1 * t_dc7f48 - c_th2) + grad[0] * (s_th2 - s_th1 * t_dc7f48));
+            let t_ba1a56 = -(grad[1] * t_655514 + grad[0] * t_f4c69f);
+            let gamma_2 = SVector::from([
+                -(m * (ki
+                    * (d * (3.0 * z_p_3 * s_th1 + z_p_5 * s_th3 + 2.0 * z_p_4 * s_th2)
+                        + 4.0 * z_p_0)
+                    + kp * (3.0 * s_th1 * t_631f77
+                        + 4.0 * grad[0]
+                        + 2.0 * s_th2 * t_319be9
+                        + s_th3 * t_ba1a56)
+                    + kd * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
+                        + 4.0 * dx))),
+                -(m * (ki
+                    * (4.0 * z_p_1
+                        + d * -(z_p_5 * c_th3 + 3.0 * z_p_3 * c_th1 + 2.0 * z_p_4 * c_th2))
+                    + kp * (4.0 * grad[1]
+                        - (3.0 * c_th1 * t_631f77 + 2.0 * c_th2 * t_319be9 + c_th3 * t_ba1a56))
+                    + kd * (4.0 * dy
+                        + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1)))),
+                -(j * (kd * dth0 + z_p_2 * ki + grad[2] * kp)),
+                -(ki * (m
+                    * (d * (3.0 * z_p_0 * s_th1 - 3.0 * z_p_1 * c_th1)
+                        + d * d * (z_p_4 * t_62d425 + z_p_5 * t_0cb26f))
+                    + z_p_3 * t_7dea4c)
+                    + kd * (dth1 * t_7dea4c
+                        + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                            + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
+                    + kp * (t_631f77 * t_7dea4c * inv_d
+                        + d * m
+                            * (3.0 * grad[0] * s_th1 + t_62d425 * t_319be9 + t_0cb26f * t_ba1a56
+                                - 3.0 * grad[1] * c_th1))),
+                -(kp * (d
+                    * m
+                    * (t_77c205 * t_ba1a56 + t_631f77 * t_62d425 + 2.0 * grad[0] * s_th2
+                        - 2.0 * grad[1] * c_th2)
+                    + t_5a72ba * t_319be9 * inv_d)
+                    + kd * (dth2 * t_5a72ba
+                        + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                            + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
+                    + ki * (z_p_4 * t_5a72ba
+                        + m * (d * d * (z_p_5 * t_77c205 + z_p_3 * t_62d425)
+                            + d * (2.0 * z_p_0 * s_th2 - 2.0 * z_p_1 * c_th2)))),
+                -(ki * (z_p_5 * t_6154fb
+                    + m * (d * d * (z_p_4 * t_77c205 + z_p_3 * t_0cb26f)
+                        + d * (z_p_0 * s_th3 - z_p_1 * c_th3)))
+                    + kd * (m
+                        * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                            + d * (dx * s_th3 - dy * c_th3))
+                        + dth3 * t_6154fb)
+                    + kp * (t_6154fb * t_ba1a56 * inv_d
+                        + d * m
+                            * (grad[0] * s_th3 + t_0cb26f * t_631f77 + t_77c205 * t_319be9
+                                - grad[1] * c_th3))),
+            ]);
+            let z_next = SVector::from([
+                z_p_0 + zdot[0] * period,
+                z_p_1 + zdot[1] * period,
+                z_p_2 + zdot[2] * period,
+                z_p_3 + period * (zdot[1] * c_th1 - (dth1 * t_19f6b8 + zdot[0] * s_th1)) * inv_d,
+                z_p_4
+                    + period
+                        * (t_3eb645
+                            - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
+                                + zdot[0] * (s_th2 - s_th1 * t_dc7f48)
+                                + t_e72332))
+                        * inv_d,
+                z_p_5
+                    + period
+                        * (t_8f3f1e - (t_020989 + zdot[1] * t_655514 + zdot[0] * t_f4c69f))
+                        * inv_d,
+            ]);
+            finite("controller_step", &[gamma_2.as_slice(), z_next.as_slice()])?;
+            Ok((gamma_2, z_next))
+        }
     }
 
     impl System for Ntrailer3 {

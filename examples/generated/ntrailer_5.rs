@@ -6839,6 +6839,1306 @@ pub mod ntrailer5 {
             )?;
             Ok((v_2, kinetic, gamma_3, av, az))
         }
+
+        /// The plant alone under an applied force: `G∇_v v = γ + Σ u_i b_i − dU (+ disturbance) + γ_λ`, no compensation (open loop, and the plant of the sampled-data loop with the force held).
+        ///
+        /// Returns `v_dot` (8-vector).
+        ///
+        /// Cost: 349 add, 586 mul, 26 div, 12 trig (1279); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        ///
+        /// # Errors
+        ///
+        /// `SystemError::Singular` when a factorised matrix is singular, `SystemError::NonFinite` when a result is not finite.
+        pub fn plant(
+            &self,
+            q: &[f64; 8],
+            v: &[f64; 8],
+            gamma: &[f64; 8],
+        ) -> Result<SVector<f64, 8>, SystemError> {
+            let th0 = q[2];
+            let th1 = q[3];
+            let th2 = q[4];
+            let th3 = q[5];
+            let th4 = q[6];
+            let th5 = q[7];
+            let dx = v[0];
+            let dy = v[1];
+            let dth0 = v[2];
+            let dth1 = v[3];
+            let dth2 = v[4];
+            let dth3 = v[5];
+            let dth4 = v[6];
+            let dth5 = v[7];
+            let d = self.d;
+            let m = self.m;
+            let j = self.j;
+            let d_dx = self.disturbance[0];
+            let d_dy = self.disturbance[1];
+            let d_dth0 = self.disturbance[2];
+            let d_dth1 = self.disturbance[3];
+            let d_dth2 = self.disturbance[4];
+            let d_dth3 = self.disturbance[5];
+            let d_dth4 = self.disturbance[6];
+            let d_dth5 = self.disturbance[7];
+            let gamma_dx = gamma[0];
+            let gamma_dy = gamma[1];
+            let gamma_dth0 = gamma[2];
+            let gamma_dth1 = gamma[3];
+            let gamma_dth2 = gamma[4];
+            let gamma_dth3 = gamma[5];
+            let gamma_dth4 = gamma[6];
+            let gamma_dth5 = gamma[7];
+            let inv_d = 1.0 / d;
+
+            let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
+            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
+            let (s_th1, c_th1) = th1.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
+            let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
+            let t_832d87 = s_th4
+                - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
+            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
+            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
+            let (s_th5, c_th5) = th5.sin_cos();
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_ec624a = s_th5
+                - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
+                    + t_b87bdb * t_f4c69f
+                    + s_th1 * t_ac7e29
+                    + t_562c22 * t_832d87);
+            let t_de3fac = d
+                * m
+                * (2.0 * s_th4
+                    - ((s_th2 - s_th1 * t_dc7f48) * t_d2b908
+                        + s_th1 * t_c08063
+                        + t_f4c69f * t_b5cb68
+                        + t_562c22 * t_ec624a))
+                - t_5a72ba * t_832d87 * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_b195ed = d * m * t_ec624a - t_6154fb * t_ec624a * inv_d;
+            let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
+            let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
+            let t_b966cf = j + 5.0 * m * (d * d);
+            let t_97773c = d
+                * m
+                * (5.0 * s_th1
+                    - ((s_th2 - s_th1 * t_dc7f48) * t_d7e174
+                        + t_ac7e29 * t_ec624a
+                        + t_f4c69f * t_dcdea1
+                        + t_832d87 * t_c08063))
+                - s_th1 * t_b966cf * inv_d;
+            let t_18a733 = 3.0 * c_th3 * c_th2 + 3.0 * s_th2 * s_th3;
+            let t_7dea4c = j + 3.0 * m * (d * d);
+            let t_cdfa49 = d
+                * m
+                * (3.0 * s_th3
+                    - (t_b87bdb * t_ec624a
+                        + s_th1 * t_dcdea1
+                        + (s_th2 - s_th1 * t_dc7f48) * t_18a733
+                        + t_832d87 * t_b5cb68))
+                - t_f4c69f * t_7dea4c * inv_d;
+            let t_684649 = j + 4.0 * m * (d * d);
+            let t_1c6c40 = d
+                * m
+                * (4.0 * s_th2
+                    - (s_th1 * t_d7e174
+                        + t_832d87 * t_d2b908
+                        + t_2dc2d2 * t_ec624a
+                        + t_f4c69f * t_18a733))
+                - (s_th2 - s_th1 * t_dc7f48) * t_684649 * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_b27d10 = c_th1 * t_3429d4
+                - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
+            let t_1e7303 = 5.0 * s_th1 * c_th1;
+            let t_d68f2a = c_th1 * t_ac7e29
+                - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
+                    + c_th5
+                    + t_562c22 * t_b27d10
+                    + t_655514 * t_b87bdb);
+            let t_88c430 = d
+                * m
+                * (c_th1 * t_c08063
+                    - (2.0 * c_th4
+                        + t_655514 * t_b5cb68
+                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
+                        + t_562c22 * t_d68f2a))
+                - t_b27d10 * t_5a72ba * inv_d;
+            let t_2561d2 = d
+                * m
+                * (c_th1 * t_dcdea1
+                    - (t_b27d10 * t_b5cb68
+                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
+                        + 3.0 * c_th3
+                        + t_b87bdb * t_d68f2a))
+                - t_655514 * t_7dea4c * inv_d;
+            let t_47da97 = c_th1 * t_b966cf * inv_d
+                + d * m
+                    * -(t_ac7e29 * t_d68f2a
+                        + t_b27d10 * t_c08063
+                        + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
+                        + t_655514 * t_dcdea1
+                        + 5.0 * c_th1);
+            let t_9e713c = d
+                * m
+                * (c_th1 * t_d7e174
+                    - (t_655514 * t_18a733
+                        + t_2dc2d2 * t_d68f2a
+                        + 4.0 * c_th2
+                        + t_b27d10 * t_d2b908))
+                - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_0b9824 = d * m * t_d68f2a - t_6154fb * t_d68f2a * inv_d;
+            let (s_th0, c_th0) = th0.sin_cos();
+
+            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
+            let rkkt_lu = lu(
+                rows([
+                    [
+                        -(t_832d87 * t_de3fac
+                            + t_b195ed * t_ec624a
+                            + s_th1 * t_97773c
+                            + t_cdfa49 * t_f4c69f
+                            + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
+                            * inv_d
+                            + m * (6.0
+                                - (2.0 * s_th4 * t_832d87
+                                    + 5.0 * (s_th1 * s_th1)
+                                    + 3.0 * s_th3 * t_f4c69f
+                                    + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                    + s_th5 * t_ec624a)),
+                        m * (t_1e7303
+                            - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                + 2.0 * s_th4 * t_b27d10
+                                + 3.0 * s_th3 * t_655514
+                                + s_th5 * t_d68f2a))
+                            + -(t_832d87 * t_88c430
+                                + t_f4c69f * t_2561d2
+                                + s_th1 * t_47da97
+                                + (s_th2 - s_th1 * t_dc7f48) * t_9e713c
+                                + t_0b9824 * t_ec624a)
+                                * inv_d,
+                        0.0,
+                        s_th0,
+                    ],
+                    [
+                        (c_th1 * t_97773c
+                            - (t_b195ed * t_d68f2a
+                                + t_655514 * t_cdfa49
+                                + t_b27d10 * t_de3fac
+                                + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
+                            * inv_d
+                            + m * (2.0 * c_th4 * t_832d87
+                                + t_1e7303
+                                + c_th5 * t_ec624a
+                                + 3.0 * c_th3 * t_f4c69f
+                                + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)),
+                        m * (6.0
+                            + c_th5 * t_d68f2a
+                            + 2.0 * c_th4 * t_b27d10
+                            + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                            + 3.0 * c_th3 * t_655514
+                            - 5.0 * (c_th1 * c_th1))
+                            + (c_th1 * t_47da97
+                                - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
+                                    + t_b27d10 * t_88c430
+                                    + t_655514 * t_2561d2
+                                    + t_0b9824 * t_d68f2a))
+                                * inv_d,
+                        0.0,
+                        -c_th0,
+                    ],
+                    [0.0, 0.0, j, 0.0],
+                    [s_th0, -c_th0, 0.0, 0.0],
+                ]),
+                "reduced KKT",
+            )?;
+            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2)
+                + d * dth1
+                    * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
+                        + dth1 * (s_th2 * c_th1 - s_th1 * c_th2));
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
+            let t_700af9 = d
+                * (dth1
+                    * (dth3 * (c_th3 * s_th1 - s_th3 * c_th1)
+                        + dth1 * (s_th3 * c_th1 - c_th3 * s_th1))
+                    + dth2
+                        * (dth3 * (s_th2 * c_th3 - s_th3 * c_th2)
+                            + dth2 * (s_th3 * c_th2 - s_th2 * c_th3)))
+                + dth3 * (dy * s_th3 + dx * c_th3);
+            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
+            let t_bb39fc = d
+                * (dth2
+                    * (dth4 * (s_th2 * c_th4 - s_th4 * c_th2)
+                        + dth2 * (s_th4 * c_th2 - s_th2 * c_th4))
+                    + dth3
+                        * (dth3 * (s_th4 * c_th3 - c_th4 * s_th3)
+                            + dth4 * (c_th4 * s_th3 - s_th4 * c_th3))
+                    + dth1
+                        * (dth4 * (c_th4 * s_th1 - s_th4 * c_th1)
+                            + dth1 * (s_th4 * c_th1 - c_th4 * s_th1)))
+                + dth4 * (dx * c_th4 + dy * s_th4);
+            let t_aa4771 = dy * s_th5 + dx * c_th5;
+            let t_299ab8 = s_th5 * c_th1 - c_th5 * s_th1;
+            let t_b9b8ab = c_th5 * s_th1 - s_th5 * c_th1;
+            let t_c1103d = dth1 * t_299ab8 + dth5 * t_b9b8ab;
+            let t_734f74 = s_th2 * c_th5 - s_th5 * c_th2;
+            let t_b8d702 = s_th5 * c_th2 - s_th2 * c_th5;
+            let t_6d1479 = dth5 * t_734f74 + dth2 * t_b8d702;
+            let t_609af0 = c_th4 * s_th5 - s_th4 * c_th5;
+            let t_278488 = s_th4 * c_th5 - c_th4 * s_th5;
+            let t_c6cc23 = dth4 * t_609af0 + dth5 * t_278488;
+            let t_e96fcf = c_th3 * s_th5 - c_th5 * s_th3;
+            let t_a7427b = c_th5 * s_th3 - c_th3 * s_th5;
+            let t_499246 = dth3 * t_e96fcf + dth5 * t_a7427b;
+            let t_cb5e10 = dth5 * t_aa4771
+                + d * (dth1 * t_c1103d + dth2 * t_6d1479 + dth4 * t_c6cc23 + dth3 * t_499246);
+            let t_37c691 =
+                t_3429d4 - (t_dc7f48 * t_6e8c5f + t_1c8951 * (t_0cb26f - t_dc7f48 * t_77c205));
+            let t_7ad416 = t_6da001
+                * (t_2dc2d2 - (t_562c22 * (t_6e8c5f - t_1c8951 * t_77c205) + t_b87bdb * t_77c205))
+                + t_562c22 * t_bb39fc
+                + t_700af9 * (t_b87bdb - t_562c22 * t_1c8951)
+                + dth1
+                    * t_7cac14
+                    * (t_ac7e29
+                        - (t_b87bdb * (t_0cb26f - t_dc7f48 * t_77c205)
+                            + t_562c22 * t_37c691
+                            + t_2dc2d2 * t_dc7f48));
+            let t_033118 = t_6da001 * (t_6e8c5f - t_1c8951 * t_77c205)
+                + t_1c8951 * t_700af9
+                + dth1 * t_7cac14 * t_37c691;
+            let t_407fea = 3.0 * s_th3 * c_th2;
+            let t_473a96 = 3.0 * s_th2 * c_th3;
+            let t_933eab = 4.0 * s_th2 * c_th1;
+            let t_f5154e = 4.0 * s_th1 * c_th2;
+            let t_958502 = 2.0 * s_th2 * c_th4;
+            let t_95394a = 2.0 * s_th4 * c_th2;
+            let t_6a4a56 = dth2 * (t_407fea - t_473a96) + dth3 * (t_473a96 - t_407fea);
+            let t_e7e7a6 = dth2 * (t_f5154e - t_933eab) + dth1 * (t_933eab - t_f5154e);
+            let t_6406df = dth4 * (t_958502 - t_95394a) + dth2 * (t_95394a - t_958502);
+            let t_1a6788 = d_dth2 + gamma_dth2
+                - ((t_8871a3 - t_6da001) * t_684649 * inv_d
+                    + d * m
+                        * (t_18a733 * (t_44214e - t_700af9)
+                            + t_2dc2d2 * (t_7ad416 - t_cb5e10)
+                            + (t_033118 - t_bb39fc) * t_d2b908
+                            - dth1 * t_7cac14 * t_d7e174)
+                    + 0.5
+                        * m
+                        * (dth2
+                            * (d * (8.0 * dx * c_th2 + 8.0 * dy * s_th2)
+                                - (2.0
+                                    * (d * d)
+                                    * (dth3 * (t_407fea - t_473a96)
+                                        + dth1 * (t_f5154e - t_933eab)
+                                        + dth4 * (t_95394a - t_958502)
+                                        + dth5 * t_b8d702)
+                                    + 2.0 * d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2)))
+                            + d * d
+                                * (2.0 * dth3 * t_6a4a56
+                                    + 2.0 * dth1 * t_e7e7a6
+                                    + 2.0 * dth5 * t_6d1479
+                                    + 2.0 * dth4 * t_6406df)));
+            let t_f9aa00 = 2.0 * s_th4 * c_th3;
+            let t_e5db2f = 2.0 * c_th4 * s_th3;
+            let t_af85d6 = 3.0 * s_th3 * c_th1;
+            let t_a8f548 = 3.0 * c_th3 * s_th1;
+            let t_d19a9f = dth1 * (t_af85d6 - t_a8f548) + dth3 * (t_a8f548 - t_af85d6);
+            let t_0fd1e0 = dth4 * (t_e5db2f - t_f9aa00) + dth3 * (t_f9aa00 - t_e5db2f);
+            let t_8a6931 = d_dth3 + gamma_dth3
+                - (0.5
+                    * m
+                    * (dth3
+                        * (d * (6.0 * dy * s_th3 + 6.0 * dx * c_th3)
+                            - (2.0
+                                * (d * d)
+                                * (dth4 * (t_f9aa00 - t_e5db2f)
+                                    + dth2 * (t_473a96 - t_407fea)
+                                    + dth1 * (t_a8f548 - t_af85d6)
+                                    + dth5 * t_e96fcf)
+                                + 2.0 * d * (3.0 * dx * c_th3 + 3.0 * dy * s_th3)))
+                        + d * d
+                            * (2.0 * dth1 * t_d19a9f
+                                + 2.0 * dth4 * t_0fd1e0
+                                + 2.0 * dth2 * t_6a4a56
+                                + 2.0 * dth5 * t_499246))
+                    + (d * m
+                        * (t_b5cb68 * (t_033118 - t_bb39fc)
+                            + t_b87bdb * (t_7ad416 - t_cb5e10)
+                            + (t_8871a3 - t_6da001) * t_18a733
+                            - dth1 * t_7cac14 * t_dcdea1)
+                        + t_7dea4c * (t_44214e - t_700af9) * inv_d));
+            let t_94f751 = d_dth5 + gamma_dth5
+                - (0.5
+                    * m
+                    * (d * d
+                        * (2.0 * dth2 * t_6d1479
+                            + 2.0 * dth3 * t_499246
+                            + 2.0 * dth1 * t_c1103d
+                            + 2.0 * dth4 * t_c6cc23)
+                        + dth5
+                            * (d * (2.0 * dy * s_th5 + 2.0 * dx * c_th5)
+                                - (2.0
+                                    * (d * d)
+                                    * (dth4 * t_278488
+                                        + dth3 * t_a7427b
+                                        + dth2 * t_734f74
+                                        + dth1 * t_b9b8ab)
+                                    + 2.0 * d * t_aa4771)))
+                    + (t_6154fb * (t_7ad416 - t_cb5e10) * inv_d
+                        + d * m
+                            * (t_b87bdb * (t_44214e - t_700af9)
+                                + t_562c22 * (t_033118 - t_bb39fc)
+                                + (t_8871a3 - t_6da001) * t_2dc2d2
+                                - dth1 * t_ac7e29 * t_7cac14)));
+            let t_cfd769 = 2.0 * s_th4 * c_th1;
+            let t_1e9217 = 2.0 * c_th4 * s_th1;
+            let t_fb0f08 = dth1 * (t_cfd769 - t_1e9217) + dth4 * (t_1e9217 - t_cfd769);
+            let t_74106e = d_dth1 + gamma_dth1
+                - (d * m
+                    * (t_dcdea1 * (t_44214e - t_700af9)
+                        + t_ac7e29 * (t_7ad416 - t_cb5e10)
+                        + (t_8871a3 - t_6da001) * t_d7e174
+                        + t_c08063 * (t_033118 - t_bb39fc))
+                    - dth1 * t_7cac14 * t_b966cf * inv_d
+                    + 0.5
+                        * m
+                        * (d * d
+                            * (2.0 * dth2 * t_e7e7a6
+                                + 2.0 * dth4 * t_fb0f08
+                                + 2.0 * dth5 * t_c1103d
+                                + 2.0 * dth3 * t_d19a9f)
+                            + dth1
+                                * (d * (10.0 * dx * c_th1 + 10.0 * dy * s_th1)
+                                    - (2.0
+                                        * (d * d)
+                                        * (dth4 * (t_cfd769 - t_1e9217)
+                                            + dth3 * (t_af85d6 - t_a8f548)
+                                            + dth2 * (t_933eab - t_f5154e)
+                                            + dth5 * t_299ab8)
+                                        + 2.0 * d * (5.0 * dy * s_th1 + 5.0 * dx * c_th1)))));
+            let t_9e6a2e = d_dth4 + gamma_dth4
+                - (0.5
+                    * m
+                    * (d * d
+                        * (2.0 * dth5 * t_c6cc23
+                            + 2.0 * dth2 * t_6406df
+                            + 2.0 * dth3 * t_0fd1e0
+                            + 2.0 * dth1 * t_fb0f08)
+                        + dth4
+                            * (d * (4.0 * dy * s_th4 + 4.0 * dx * c_th4)
+                                - (2.0 * d * (2.0 * dy * s_th4 + 2.0 * dx * c_th4)
+                                    + 2.0
+                                        * (d * d)
+                                        * (dth3 * (t_e5db2f - t_f9aa00)
+                                            + dth5 * t_609af0
+                                            + dth2 * (t_958502 - t_95394a)
+                                            + dth1 * (t_1e9217 - t_cfd769)))))
+                    + (d * m
+                        * (t_562c22 * (t_7ad416 - t_cb5e10)
+                            + (t_8871a3 - t_6da001) * t_d2b908
+                            + t_b5cb68 * (t_44214e - t_700af9)
+                            - dth1 * t_c08063 * t_7cac14)
+                        + t_5a72ba * (t_033118 - t_bb39fc) * inv_d));
+            let vdot = solve(
+                &rkkt_lu,
+                [
+                    d_dx + gamma_dx
+                        + -((s_th2 - s_th1 * t_dc7f48) * t_1a6788
+                            + t_8a6931 * t_f4c69f
+                            + t_94f751 * t_ec624a
+                            + s_th1 * t_74106e
+                            + t_832d87 * t_9e6a2e)
+                            * inv_d
+                        + m * -(2.0 * s_th4 * (t_033118 - t_bb39fc)
+                            + 4.0 * s_th2 * (t_8871a3 - t_6da001)
+                            + s_th5 * (t_7ad416 - t_cb5e10)
+                            + 3.0 * s_th3 * (t_44214e - t_700af9)
+                            - 5.0 * dth1 * s_th1 * t_7cac14
+                            + 0.5
+                                * d
+                                * (8.0 * (dth2 * dth2) * c_th2
+                                    + 2.0 * (dth5 * dth5) * c_th5
+                                    + 4.0 * (dth4 * dth4) * c_th4
+                                    + 6.0 * (dth3 * dth3) * c_th3
+                                    + 10.0 * (dth1 * dth1) * c_th1)),
+                    d_dy + gamma_dy
+                        + m * -(5.0 * dth1 * c_th1 * t_7cac14
+                            - (4.0 * c_th2 * (t_8871a3 - t_6da001)
+                                + 2.0 * c_th4 * (t_033118 - t_bb39fc)
+                                + 3.0 * c_th3 * (t_44214e - t_700af9)
+                                + c_th5 * (t_7ad416 - t_cb5e10))
+                            + 0.5
+                                * d
+                                * (6.0 * (dth3 * dth3) * s_th3
+                                    + 2.0 * (dth5 * dth5) * s_th5
+                                    + 8.0 * (dth2 * dth2) * s_th2
+                                    + 10.0 * (dth1 * dth1) * s_th1
+                                    + 4.0 * (dth4 * dth4) * s_th4))
+                        + (c_th1 * t_74106e
+                            - (t_b27d10 * t_9e6a2e
+                                + t_8a6931 * t_655514
+                                + t_1a6788 * (c_th1 * t_dc7f48 - c_th2)
+                                + t_94f751 * t_d68f2a))
+                            * inv_d,
+                    d_dth0 + gamma_dth0,
+                    -(dth0 * (dy * s_th0 + dx * c_th0)),
+                ],
+                "reduced KKT",
+            )?;
+
+            let v_dot = SVector::from([
+                vdot[0],
+                vdot[1],
+                vdot[2],
+                (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)) * inv_d,
+                (t_8871a3
+                    - (vdot[0] * (s_th2 - s_th1 * t_dc7f48)
+                        + vdot[1] * (c_th1 * t_dc7f48 - c_th2)
+                        + t_6da001))
+                    * inv_d,
+                (t_44214e - (vdot[0] * t_f4c69f + vdot[1] * t_655514 + t_700af9)) * inv_d,
+                (t_033118 - (t_bb39fc + vdot[0] * t_832d87 + vdot[1] * t_b27d10)) * inv_d,
+                (t_7ad416 - (vdot[1] * t_d68f2a + vdot[0] * t_ec624a + t_cb5e10)) * inv_d,
+            ]);
+            finite("plant", &[v_dot.as_slice()])?;
+            Ok(v_dot)
+        }
+
+        /// One sample of the sampled-data controller: `z_p = P_D z` at the measured `q`, `γ = PID(q, v, z_p)`, the actuator commands, and `z_next = z_p + h·ż(q, v, z_p)` (explicit Euler).
+        ///
+        /// Returns `(gamma, z_next)`: `gamma` (8-vector), `z_next` (8-vector).
+        ///
+        /// Cost: 636 add, 1027 mul, 40 div, 12 trig (2063); 1 LU factorisation(s) and 3 solve(s), 138 flops.
+        ///
+        /// # Errors
+        ///
+        /// `SystemError::Singular` when a factorised matrix is singular, `SystemError::NonFinite` when a result is not finite.
+        pub fn controller_step(
+            &self,
+            q: &[f64; 8],
+            v: &[f64; 8],
+            z: &[f64; 8],
+            h: f64,
+        ) -> Result<(SVector<f64, 8>, SVector<f64, 8>), SystemError> {
+            let x = q[0];
+            let y = q[1];
+            let th0 = q[2];
+            let th1 = q[3];
+            let th2 = q[4];
+            let th3 = q[5];
+            let th4 = q[6];
+            let th5 = q[7];
+            let dx = v[0];
+            let dy = v[1];
+            let dth0 = v[2];
+            let dth1 = v[3];
+            let dth2 = v[4];
+            let dth3 = v[5];
+            let dth4 = v[6];
+            let dth5 = v[7];
+            let z_dx = z[0];
+            let z_dy = z[1];
+            let z_dth0 = z[2];
+            let z_dth1 = z[3];
+            let z_dth2 = z[4];
+            let z_dth3 = z[5];
+            let z_dth4 = z[6];
+            let z_dth5 = z[7];
+            let d = self.d;
+            let m = self.m;
+            let j = self.j;
+            let kp = self.kp;
+            let kd = self.kd;
+            let ki = self.ki;
+            let period = h;
+            let inv_d = 1.0 / d;
+
+            let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th4, c_th4) = th4.sin_cos();
+            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
+            let (s_th1, c_th1) = th1.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
+            let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
+            let t_832d87 = s_th4
+                - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
+            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
+            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
+            let (s_th5, c_th5) = th5.sin_cos();
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_ec624a = s_th5
+                - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
+                    + t_b87bdb * t_f4c69f
+                    + s_th1 * t_ac7e29
+                    + t_562c22 * t_832d87);
+            let t_de3fac = d
+                * m
+                * (2.0 * s_th4
+                    - ((s_th2 - s_th1 * t_dc7f48) * t_d2b908
+                        + s_th1 * t_c08063
+                        + t_f4c69f * t_b5cb68
+                        + t_562c22 * t_ec624a))
+                - t_5a72ba * t_832d87 * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_b195ed = d * m * t_ec624a - t_6154fb * t_ec624a * inv_d;
+            let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
+            let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
+            let t_b966cf = j + 5.0 * m * (d * d);
+            let t_97773c = d
+                * m
+                * (5.0 * s_th1
+                    - ((s_th2 - s_th1 * t_dc7f48) * t_d7e174
+                        + t_ac7e29 * t_ec624a
+                        + t_f4c69f * t_dcdea1
+                        + t_832d87 * t_c08063))
+                - s_th1 * t_b966cf * inv_d;
+            let t_18a733 = 3.0 * c_th3 * c_th2 + 3.0 * s_th2 * s_th3;
+            let t_7dea4c = j + 3.0 * m * (d * d);
+            let t_cdfa49 = d
+                * m
+                * (3.0 * s_th3
+                    - (t_b87bdb * t_ec624a
+                        + s_th1 * t_dcdea1
+                        + (s_th2 - s_th1 * t_dc7f48) * t_18a733
+                        + t_832d87 * t_b5cb68))
+                - t_f4c69f * t_7dea4c * inv_d;
+            let t_684649 = j + 4.0 * m * (d * d);
+            let t_1c6c40 = d
+                * m
+                * (4.0 * s_th2
+                    - (s_th1 * t_d7e174
+                        + t_832d87 * t_d2b908
+                        + t_2dc2d2 * t_ec624a
+                        + t_f4c69f * t_18a733))
+                - (s_th2 - s_th1 * t_dc7f48) * t_684649 * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_b27d10 = c_th1 * t_3429d4
+                - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
+            let t_1e7303 = 5.0 * s_th1 * c_th1;
+            let t_d68f2a = c_th1 * t_ac7e29
+                - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
+                    + c_th5
+                    + t_562c22 * t_b27d10
+                    + t_655514 * t_b87bdb);
+            let t_88c430 = d
+                * m
+                * (c_th1 * t_c08063
+                    - (2.0 * c_th4
+                        + t_655514 * t_b5cb68
+                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
+                        + t_562c22 * t_d68f2a))
+                - t_b27d10 * t_5a72ba * inv_d;
+            let t_2561d2 = d
+                * m
+                * (c_th1 * t_dcdea1
+                    - (t_b27d10 * t_b5cb68
+                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
+                        + 3.0 * c_th3
+                        + t_b87bdb * t_d68f2a))
+                - t_655514 * t_7dea4c * inv_d;
+            let t_47da97 = c_th1 * t_b966cf * inv_d
+                + d * m
+                    * -(t_ac7e29 * t_d68f2a
+                        + t_b27d10 * t_c08063
+                        + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
+                        + t_655514 * t_dcdea1
+                        + 5.0 * c_th1);
+            let t_9e713c = d
+                * m
+                * (c_th1 * t_d7e174
+                    - (t_655514 * t_18a733
+                        + t_2dc2d2 * t_d68f2a
+                        + 4.0 * c_th2
+                        + t_b27d10 * t_d2b908))
+                - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_0b9824 = d * m * t_d68f2a - t_6154fb * t_d68f2a * inv_d;
+            let (s_th0, c_th0) = th0.sin_cos();
+
+            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
+            let rkkt_lu = lu(
+                rows([
+                    [
+                        -(t_832d87 * t_de3fac
+                            + t_b195ed * t_ec624a
+                            + s_th1 * t_97773c
+                            + t_cdfa49 * t_f4c69f
+                            + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
+                            * inv_d
+                            + m * (6.0
+                                - (2.0 * s_th4 * t_832d87
+                                    + 5.0 * (s_th1 * s_th1)
+                                    + 3.0 * s_th3 * t_f4c69f
+                                    + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                    + s_th5 * t_ec624a)),
+                        m * (t_1e7303
+                            - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                + 2.0 * s_th4 * t_b27d10
+                                + 3.0 * s_th3 * t_655514
+                                + s_th5 * t_d68f2a))
+                            + -(t_832d87 * t_88c430
+                                + t_f4c69f * t_2561d2
+                                + s_th1 * t_47da97
+                                + (s_th2 - s_th1 * t_dc7f48) * t_9e713c
+                                + t_0b9824 * t_ec624a)
+                                * inv_d,
+                        0.0,
+                        s_th0,
+                    ],
+                    [
+                        (c_th1 * t_97773c
+                            - (t_b195ed * t_d68f2a
+                                + t_655514 * t_cdfa49
+                                + t_b27d10 * t_de3fac
+                                + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
+                            * inv_d
+                            + m * (2.0 * c_th4 * t_832d87
+                                + t_1e7303
+                                + c_th5 * t_ec624a
+                                + 3.0 * c_th3 * t_f4c69f
+                                + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)),
+                        m * (6.0
+                            + c_th5 * t_d68f2a
+                            + 2.0 * c_th4 * t_b27d10
+                            + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                            + 3.0 * c_th3 * t_655514
+                            - 5.0 * (c_th1 * c_th1))
+                            + (c_th1 * t_47da97
+                                - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
+                                    + t_b27d10 * t_88c430
+                                    + t_655514 * t_2561d2
+                                    + t_0b9824 * t_d68f2a))
+                                * inv_d,
+                        0.0,
+                        -c_th0,
+                    ],
+                    [0.0, 0.0, j, 0.0],
+                    [s_th0, -c_th0, 0.0, 0.0],
+                ]),
+                "reduced KKT",
+            )?;
+            let t_23501c = m
+                * (d * (2.0 * z_dx * s_th4 - 2.0 * z_dy * c_th4)
+                    + d * d
+                        * (z_dth3 * t_b5cb68
+                            + z_dth1 * t_c08063
+                            + z_dth5 * t_562c22
+                            + z_dth2 * t_d2b908))
+                + z_dth4 * t_5a72ba;
+            let t_365652 = m
+                * (d * d
+                    * (z_dth2 * t_d7e174
+                        + z_dth4 * t_c08063
+                        + z_dth5 * t_ac7e29
+                        + z_dth3 * t_dcdea1)
+                    + d * (5.0 * z_dx * s_th1 - 5.0 * z_dy * c_th1))
+                + z_dth1 * t_b966cf;
+            let t_5fdada = m
+                * (d * d
+                    * (z_dth3 * t_18a733
+                        + z_dth1 * t_d7e174
+                        + z_dth5 * t_2dc2d2
+                        + z_dth4 * t_d2b908)
+                    + d * (4.0 * z_dx * s_th2 - 4.0 * z_dy * c_th2))
+                + z_dth2 * t_684649;
+            let t_cf4e8e = m
+                * (d * (3.0 * z_dx * s_th3 - 3.0 * z_dy * c_th3)
+                    + d * d
+                        * (z_dth4 * t_b5cb68
+                            + z_dth2 * t_18a733
+                            + z_dth5 * t_b87bdb
+                            + z_dth1 * t_dcdea1))
+                + z_dth3 * t_7dea4c;
+            let t_3ed59d = m
+                * (d * (z_dx * s_th5 - z_dy * c_th5)
+                    + d * d
+                        * (z_dth4 * t_562c22
+                            + z_dth2 * t_2dc2d2
+                            + z_dth3 * t_b87bdb
+                            + z_dth1 * t_ac7e29))
+                + z_dth5 * t_6154fb;
+            let z_projected = solve(
+                &rkkt_lu,
+                [
+                    m * (6.0 * z_dx
+                        + d * (3.0 * z_dth3 * s_th3
+                            + 4.0 * z_dth2 * s_th2
+                            + 2.0 * z_dth4 * s_th4
+                            + z_dth5 * s_th5
+                            + 5.0 * z_dth1 * s_th1))
+                        + -(t_832d87 * t_23501c
+                            + s_th1 * t_365652
+                            + (s_th2 - s_th1 * t_dc7f48) * t_5fdada
+                            + t_f4c69f * t_cf4e8e
+                            + t_3ed59d * t_ec624a)
+                            * inv_d,
+                    m * (d * -(2.0 * z_dth4 * c_th4
+                        + 4.0 * z_dth2 * c_th2
+                        + 3.0 * z_dth3 * c_th3
+                        + 5.0 * z_dth1 * c_th1
+                        + z_dth5 * c_th5)
+                        + 6.0 * z_dy)
+                        + (c_th1 * t_365652
+                            - (t_3ed59d * t_d68f2a
+                                + t_5fdada * (c_th1 * t_dc7f48 - c_th2)
+                                + t_b27d10 * t_23501c
+                                + t_655514 * t_cf4e8e))
+                            * inv_d,
+                    j * z_dth0,
+                    0.0,
+                ],
+                "reduced KKT",
+            )?;
+            let z_p_0 = z_projected[0];
+            let z_p_1 = z_projected[1];
+            let z_p_2 = z_projected[2];
+            let z_p_3 = (z_projected[1] * c_th1 - z_projected[0] * s_th1) * inv_d;
+            let z_p_4 = -(z_projected[0] * (s_th2 - s_th1 * t_dc7f48)
+                + z_projected[1] * (c_th1 * t_dc7f48 - c_th2))
+                * inv_d;
+            let z_p_5 = -(z_projected[0] * t_f4c69f + z_projected[1] * t_655514) * inv_d;
+            let z_p_6 = -(z_projected[1] * t_b27d10 + z_projected[0] * t_832d87) * inv_d;
+            let z_p_7 = -(z_projected[1] * t_d68f2a + z_projected[0] * t_ec624a) * inv_d;
+            let grad = solve(
+                &rkkt_lu,
+                [
+                    x + -(s_th1 * s_th1
+                        + s_th3 * t_f4c69f
+                        + s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + s_th4 * t_832d87
+                        + s_th5 * t_ec624a)
+                        * inv_d,
+                    y + (s_th1 * c_th1
+                        - (s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                            + s_th4 * t_b27d10
+                            + s_th3 * t_655514
+                            + s_th5 * t_d68f2a))
+                        * inv_d,
+                    s_th0,
+                    0.0,
+                ],
+                "reduced KKT",
+            )?;
+            let t_e72332 = z_p_3
+                * d
+                * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2))
+                + dth2 * (z_p_0 * c_th2 + z_p_1 * s_th2);
+            let t_020989 = d
+                * (z_p_4
+                    * (dth3 * (s_th2 * c_th3 - s_th3 * c_th2)
+                        + dth2 * (s_th3 * c_th2 - s_th2 * c_th3))
+                    + z_p_3
+                        * (dth3 * (c_th3 * s_th1 - s_th3 * c_th1)
+                            + dth1 * (s_th3 * c_th1 - c_th3 * s_th1)))
+                + dth3 * (z_p_1 * s_th3 + z_p_0 * c_th3);
+            let t_37c691 =
+                t_3429d4 - (t_dc7f48 * t_6e8c5f + t_1c8951 * (t_0cb26f - t_dc7f48 * t_77c205));
+            let t_19f6b8 = z_p_0 * c_th1 + z_p_1 * s_th1;
+            let t_b3e64b = d
+                * (z_p_3
+                    * (dth4 * (c_th4 * s_th1 - s_th4 * c_th1)
+                        + dth1 * (s_th4 * c_th1 - c_th4 * s_th1))
+                    + z_p_5
+                        * (dth3 * (s_th4 * c_th3 - c_th4 * s_th3)
+                            + dth4 * (c_th4 * s_th3 - s_th4 * c_th3))
+                    + z_p_4
+                        * (dth4 * (s_th2 * c_th4 - s_th4 * c_th2)
+                            + dth2 * (s_th4 * c_th2 - s_th2 * c_th4)))
+                + dth4 * (z_p_0 * c_th4 + z_p_1 * s_th4);
+            let t_9de178 = t_e72332 * (t_6e8c5f - t_1c8951 * t_77c205)
+                + t_1c8951 * t_020989
+                + dth1 * t_37c691 * t_19f6b8;
+            let t_272cf7 = z_p_0 * c_th5 + z_p_1 * s_th5;
+            let t_609af0 = c_th4 * s_th5 - s_th4 * c_th5;
+            let t_278488 = s_th4 * c_th5 - c_th4 * s_th5;
+            let t_c6cc23 = dth4 * t_609af0 + dth5 * t_278488;
+            let t_299ab8 = s_th5 * c_th1 - c_th5 * s_th1;
+            let t_b9b8ab = c_th5 * s_th1 - s_th5 * c_th1;
+            let t_c1103d = dth1 * t_299ab8 + dth5 * t_b9b8ab;
+            let t_e96fcf = c_th3 * s_th5 - c_th5 * s_th3;
+            let t_a7427b = c_th5 * s_th3 - c_th3 * s_th5;
+            let t_499246 = dth3 * t_e96fcf + dth5 * t_a7427b;
+            let t_734f74 = s_th2 * c_th5 - s_th5 * c_th2;
+            let t_b8d702 = s_th5 * c_th2 - s_th2 * c_th5;
+            let t_6d1479 = dth5 * t_734f74 + dth2 * t_b8d702;
+            let t_352bfe = dth5 * t_272cf7
+                + d * (z_p_6 * t_c6cc23 + z_p_3 * t_c1103d + z_p_5 * t_499246 + z_p_4 * t_6d1479);
+            let t_323efc = t_562c22 * t_b3e64b
+                + t_e72332
+                    * (t_2dc2d2
+                        - (t_562c22 * (t_6e8c5f - t_1c8951 * t_77c205) + t_b87bdb * t_77c205))
+                + dth1
+                    * t_19f6b8
+                    * (t_ac7e29
+                        - (t_b87bdb * (t_0cb26f - t_dc7f48 * t_77c205)
+                            + t_562c22 * t_37c691
+                            + t_2dc2d2 * t_dc7f48))
+                + t_020989 * (t_b87bdb - t_562c22 * t_1c8951);
+            let t_8f3f1e = t_e72332 * t_77c205 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_19f6b8;
+            let t_3eb645 = dth1 * t_dc7f48 * t_19f6b8;
+            let t_cfd769 = 2.0 * s_th4 * c_th1;
+            let t_1e9217 = 2.0 * c_th4 * s_th1;
+            let t_958502 = 2.0 * s_th2 * c_th4;
+            let t_95394a = 2.0 * s_th4 * c_th2;
+            let t_e5db2f = 2.0 * c_th4 * s_th3;
+            let t_f9aa00 = 2.0 * s_th4 * c_th3;
+            let t_ec5326 = 2.0 * z_p_0 * c_th4 + 2.0 * z_p_1 * s_th4;
+            let t_c648bc = 2.0 * dy * s_th4 + 2.0 * dx * c_th4;
+            let t_85e7ce = z_p_4 * (t_95394a - t_958502) + z_p_6 * (t_958502 - t_95394a);
+            let t_3454b1 = z_p_5 * (t_f9aa00 - t_e5db2f) + z_p_6 * (t_e5db2f - t_f9aa00);
+            let t_fb0f08 = dth1 * (t_cfd769 - t_1e9217) + dth4 * (t_1e9217 - t_cfd769);
+            let t_6406df = dth4 * (t_958502 - t_95394a) + dth2 * (t_95394a - t_958502);
+            let t_0fd1e0 = dth4 * (t_e5db2f - t_f9aa00) + dth3 * (t_f9aa00 - t_e5db2f);
+            let t_d97130 = z_p_3 * (t_cfd769 - t_1e9217) + z_p_6 * (t_1e9217 - t_cfd769);
+            let t_9f8ea0 = z_p_7 * t_278488 + z_p_6 * t_609af0;
+            let t_6d0ee8 = s_th4
+                - (0.5
+                    * m
+                    * (d * (z_p_6 * t_c648bc + dth4 * t_ec5326)
+                        + d * d
+                            * (dth2 * t_85e7ce
+                                + z_p_7 * t_c6cc23
+                                + dth3 * t_3454b1
+                                + z_p_3 * t_fb0f08
+                                + z_p_4 * t_6406df
+                                + z_p_5 * t_0fd1e0
+                                + dth1 * t_d97130
+                                + dth5 * t_9f8ea0)
+                        - (dth4
+                            * (d * d
+                                * (z_p_7 * t_609af0
+                                    + z_p_3 * (t_1e9217 - t_cfd769)
+                                    + z_p_4 * (t_958502 - t_95394a)
+                                    + z_p_5 * (t_e5db2f - t_f9aa00))
+                                + d * t_ec5326)
+                            + z_p_6
+                                * (d * d
+                                    * (dth3 * (t_e5db2f - t_f9aa00)
+                                        + dth5 * t_609af0
+                                        + dth2 * (t_958502 - t_95394a)
+                                        + dth1 * (t_1e9217 - t_cfd769))
+                                    + d * t_c648bc)))
+                    + (d * m
+                        * ((t_8f3f1e - t_020989) * t_b5cb68
+                            + (t_3eb645 - t_e72332) * t_d2b908
+                            + t_562c22 * (t_323efc - t_352bfe)
+                            - dth1 * t_c08063 * t_19f6b8)
+                        + t_5a72ba * (t_9de178 - t_b3e64b) * inv_d));
+            let t_2e07c4 = z_p_4 * t_b8d702 + z_p_7 * t_734f74;
+            let t_1cf229 = z_p_5 * t_e96fcf + z_p_7 * t_a7427b;
+            let t_7a9db3 = z_p_3 * t_299ab8 + z_p_7 * t_b9b8ab;
+            let t_aa4771 = dy * s_th5 + dx * c_th5;
+            let t_cf91d0 = s_th5
+                - (0.5
+                    * m
+                    * (d * d
+                        * (dth2 * t_2e07c4
+                            + z_p_6 * t_c6cc23
+                            + dth3 * t_1cf229
+                            + dth1 * t_7a9db3
+                            + z_p_3 * t_c1103d
+                            + dth4 * t_9f8ea0
+                            + z_p_5 * t_499246
+                            + z_p_4 * t_6d1479)
+                        + d * (dth5 * t_272cf7 + z_p_7 * t_aa4771)
+                        - (z_p_7
+                            * (d * d
+                                * (dth4 * t_278488
+                                    + dth3 * t_a7427b
+                                    + dth2 * t_734f74
+                                    + dth1 * t_b9b8ab)
+                                + d * t_aa4771)
+                            + dth5
+                                * (d * d
+                                    * (z_p_5 * t_a7427b
+                                        + z_p_6 * t_278488
+                                        + z_p_3 * t_b9b8ab
+                                        + z_p_4 * t_734f74)
+                                    + d * t_272cf7)))
+                    + (d * m
+                        * (t_562c22 * (t_9de178 - t_b3e64b)
+                            + (t_8f3f1e - t_020989) * t_b87bdb
+                            + (t_3eb645 - t_e72332) * t_2dc2d2
+                            - dth1 * t_ac7e29 * t_19f6b8)
+                        + t_6154fb * (t_323efc - t_352bfe) * inv_d));
+            let t_a9bf2d = 3.0 * z_p_0 * c_th3 + 3.0 * z_p_1 * s_th3;
+            let t_ee6fcd = 3.0 * dx * c_th3 + 3.0 * dy * s_th3;
+            let t_407fea = 3.0 * s_th3 * c_th2;
+            let t_473a96 = 3.0 * s_th2 * c_th3;
+            let t_6a4a56 = dth2 * (t_407fea - t_473a96) + dth3 * (t_473a96 - t_407fea);
+            let t_af85d6 = 3.0 * s_th3 * c_th1;
+            let t_a8f548 = 3.0 * c_th3 * s_th1;
+            let t_16e210 = z_p_3 * (t_af85d6 - t_a8f548) + z_p_5 * (t_a8f548 - t_af85d6);
+            let t_d19a9f = dth1 * (t_af85d6 - t_a8f548) + dth3 * (t_a8f548 - t_af85d6);
+            let t_a6dced = z_p_4 * (t_407fea - t_473a96) + z_p_5 * (t_473a96 - t_407fea);
+            let t_50e083 = s_th3
+                - (d * m
+                    * (t_b87bdb * (t_323efc - t_352bfe)
+                        + t_b5cb68 * (t_9de178 - t_b3e64b)
+                        + (t_3eb645 - t_e72332) * t_18a733
+                        - dth1 * t_dcdea1 * t_19f6b8)
+                    + (t_8f3f1e - t_020989) * t_7dea4c * inv_d
+                    + 0.5
+                        * m
+                        * (d * (dth3 * t_a9bf2d + z_p_5 * t_ee6fcd)
+                            + d * d
+                                * (z_p_4 * t_6a4a56
+                                    + z_p_6 * t_0fd1e0
+                                    + z_p_7 * t_499246
+                                    + dth1 * t_16e210
+                                    + dth5 * t_1cf229
+                                    + z_p_3 * t_d19a9f
+                                    + dth4 * t_3454b1
+                                    + dth2 * t_a6dced)
+                            - (dth3
+                                * (d * t_a9bf2d
+                                    + d * d
+                                        * (z_p_4 * (t_473a96 - t_407fea)
+                                            + z_p_7 * t_e96fcf
+                                            + z_p_6 * (t_f9aa00 - t_e5db2f)
+                                            + z_p_3 * (t_a8f548 - t_af85d6)))
+                                + z_p_5
+                                    * (d * d
+                                        * (dth4 * (t_f9aa00 - t_e5db2f)
+                                            + dth2 * (t_473a96 - t_407fea)
+                                            + dth1 * (t_a8f548 - t_af85d6)
+                                            + dth5 * t_e96fcf)
+                                        + d * t_ee6fcd))));
+            let t_933eab = 4.0 * s_th2 * c_th1;
+            let t_f5154e = 4.0 * s_th1 * c_th2;
+            let t_b6b467 = z_p_4 * (t_f5154e - t_933eab) + z_p_3 * (t_933eab - t_f5154e);
+            let t_e7e7a6 = dth2 * (t_f5154e - t_933eab) + dth1 * (t_933eab - t_f5154e);
+            let t_aa359e = 4.0 * dy * s_th2 + 4.0 * dx * c_th2;
+            let t_2527a2 = 4.0 * z_p_0 * c_th2 + 4.0 * z_p_1 * s_th2;
+            let t_b04999 = s_th2
+                - (0.5
+                    * m
+                    * (d * d
+                        * (dth4 * t_85e7ce
+                            + dth1 * t_b6b467
+                            + z_p_3 * t_e7e7a6
+                            + z_p_7 * t_6d1479
+                            + dth5 * t_2e07c4
+                            + z_p_6 * t_6406df
+                            + z_p_5 * t_6a4a56
+                            + dth3 * t_a6dced)
+                        + d * (z_p_4 * t_aa359e + dth2 * t_2527a2)
+                        - (z_p_4
+                            * (d * t_aa359e
+                                + d * d
+                                    * (dth3 * (t_407fea - t_473a96)
+                                        + dth1 * (t_f5154e - t_933eab)
+                                        + dth4 * (t_95394a - t_958502)
+                                        + dth5 * t_b8d702))
+                            + dth2
+                                * (d * t_2527a2
+                                    + d * d
+                                        * (z_p_3 * (t_f5154e - t_933eab)
+                                            + z_p_6 * (t_95394a - t_958502)
+                                            + z_p_5 * (t_407fea - t_473a96)
+                                            + z_p_7 * t_b8d702))))
+                    + ((t_3eb645 - t_e72332) * t_684649 * inv_d
+                        + d * m
+                            * ((t_9de178 - t_b3e64b) * t_d2b908
+                                + t_2dc2d2 * (t_323efc - t_352bfe)
+                                + (t_8f3f1e - t_020989) * t_18a733
+                                - dth1 * t_d7e174 * t_19f6b8)));
+            let t_702874 = 5.0 * z_p_0 * c_th1 + 5.0 * z_p_1 * s_th1;
+            let t_009b9f = 5.0 * dy * s_th1 + 5.0 * dx * c_th1;
+            let t_ff26f2 = s_th1
+                - (d * m
+                    * (t_ac7e29 * (t_323efc - t_352bfe)
+                        + (t_8f3f1e - t_020989) * t_dcdea1
+                        + t_c08063 * (t_9de178 - t_b3e64b)
+                        + (t_3eb645 - t_e72332) * t_d7e174)
+                    - dth1 * t_b966cf * t_19f6b8 * inv_d
+                    + 0.5
+                        * m
+                        * (d * (dth1 * t_702874 + z_p_3 * t_009b9f)
+                            + d * d
+                                * (dth3 * t_16e210
+                                    + z_p_7 * t_c1103d
+                                    + dth4 * t_d97130
+                                    + dth5 * t_7a9db3
+                                    + z_p_6 * t_fb0f08
+                                    + z_p_4 * t_e7e7a6
+                                    + dth2 * t_b6b467
+                                    + z_p_5 * t_d19a9f)
+                            - (dth1
+                                * (d * d
+                                    * (z_p_7 * t_299ab8
+                                        + z_p_5 * (t_af85d6 - t_a8f548)
+                                        + z_p_4 * (t_933eab - t_f5154e)
+                                        + z_p_6 * (t_cfd769 - t_1e9217))
+                                    + d * t_702874)
+                                + z_p_3
+                                    * (d * t_009b9f
+                                        + d * d
+                                            * (dth4 * (t_cfd769 - t_1e9217)
+                                                + dth3 * (t_af85d6 - t_a8f548)
+                                                + dth2 * (t_933eab - t_f5154e)
+                                                + dth5 * t_299ab8)))));
+            let zdot = solve(
+                &rkkt_lu,
+                [
+                    x + m * -(0.5
+                        * d
+                        * (2.0 * z_p_7 * dth5 * c_th5
+                            + 10.0 * z_p_3 * dth1 * c_th1
+                            + 4.0 * z_p_6 * dth4 * c_th4
+                            + 6.0 * z_p_5 * dth3 * c_th3
+                            + 8.0 * z_p_4 * dth2 * c_th2)
+                        + (2.0 * s_th4 * (t_9de178 - t_b3e64b)
+                            + s_th5 * (t_323efc - t_352bfe)
+                            + 3.0 * s_th3 * (t_8f3f1e - t_020989)
+                            + 4.0 * s_th2 * (t_3eb645 - t_e72332)
+                            - 5.0 * dth1 * s_th1 * t_19f6b8))
+                        + -(t_832d87 * t_6d0ee8
+                            + t_cf91d0 * t_ec624a
+                            + t_f4c69f * t_50e083
+                            + (s_th2 - s_th1 * t_dc7f48) * t_b04999
+                            + s_th1 * t_ff26f2)
+                            * inv_d,
+                    y + (c_th1 * t_ff26f2
+                        - (t_b04999 * (c_th1 * t_dc7f48 - c_th2)
+                            + t_b27d10 * t_6d0ee8
+                            + t_cf91d0 * t_d68f2a
+                            + t_655514 * t_50e083))
+                        * inv_d
+                        + m * -(5.0 * dth1 * c_th1 * t_19f6b8
+                            - (3.0 * c_th3 * (t_8f3f1e - t_020989)
+                                + c_th5 * (t_323efc - t_352bfe)
+                                + 4.0 * c_th2 * (t_3eb645 - t_e72332)
+                                + 2.0 * c_th4 * (t_9de178 - t_b3e64b))
+                            + 0.5
+                                * d
+                                * (10.0 * z_p_3 * dth1 * s_th1
+                                    + 4.0 * z_p_6 * dth4 * s_th4
+                                    + 8.0 * z_p_4 * dth2 * s_th2
+                                    + 2.0 * z_p_7 * dth5 * s_th5
+                                    + 6.0 * z_p_5 * dth3 * s_th3)),
+                    s_th0,
+                    -(dth0 * (z_p_0 * c_th0 + z_p_1 * s_th0)),
+                ],
+                "reduced KKT",
+            )?;
+
+            let t_631f77 = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_319be9 =
+                -(grad[1] * (c_th1 * t_dc7f48 - c_th2) + grad[0] * (s_th2 - s_th1 * t_dc7f48));
+            let t_1219fe = -(grad[0] * t_832d87 + grad[1] * t_b27d10);
+            let t_95c7c0 = -(grad[0] * t_ec624a + grad[1] * t_d68f2a);
+            let t_ba1a56 = -(grad[1] * t_655514 + grad[0] * t_f4c69f);
+            let gamma_2 = SVector::from([
+                -(m * (kp
+                    * (5.0 * s_th1 * t_631f77
+                        + 6.0 * grad[0]
+                        + 4.0 * s_th2 * t_319be9
+                        + 2.0 * s_th4 * t_1219fe
+                        + s_th5 * t_95c7c0
+                        + 3.0 * s_th3 * t_ba1a56)
+                    + ki * (d
+                        * (3.0 * z_p_5 * s_th3
+                            + 2.0 * z_p_6 * s_th4
+                            + 4.0 * z_p_4 * s_th2
+                            + z_p_7 * s_th5
+                            + 5.0 * z_p_3 * s_th1)
+                        + 6.0 * z_p_0)
+                    + kd * (d
+                        * (2.0 * dth4 * s_th4
+                            + 4.0 * dth2 * s_th2
+                            + dth5 * s_th5
+                            + 3.0 * dth3 * s_th3
+                            + 5.0 * dth1 * s_th1)
+                        + 6.0 * dx))),
+                -(m * (kd
+                    * (6.0 * dy
+                        + d * -(dth5 * c_th5
+                            + 4.0 * dth2 * c_th2
+                            + 3.0 * dth3 * c_th3
+                            + 2.0 * dth4 * c_th4
+                            + 5.0 * dth1 * c_th1))
+                    + ki * (d * -(3.0 * z_p_5 * c_th3
+                        + 2.0 * z_p_6 * c_th4
+                        + 5.0 * z_p_3 * c_th1
+                        + 4.0 * z_p_4 * c_th2
+                        + z_p_7 * c_th5)
+                        + 6.0 * z_p_1)
+                    + kp * (6.0 * grad[1]
+                        - (3.0 * c_th3 * t_ba1a56
+                            + 2.0 * c_th4 * t_1219fe
+                            + 4.0 * c_th2 * t_319be9
+                            + c_th5 * t_95c7c0
+                            + 5.0 * c_th1 * t_631f77)))),
+                -(j * (kd * dth0 + z_p_2 * ki + grad[2] * kp)),
+                -(ki * (z_p_3 * t_b966cf
+                    + m * (d
+                        * d
+                        * (z_p_6 * t_c08063
+                            + z_p_4 * t_d7e174
+                            + z_p_5 * t_dcdea1
+                            + z_p_7 * t_ac7e29)
+                        + d * (5.0 * z_p_0 * s_th1 - 5.0 * z_p_1 * c_th1)))
+                    + kp * (d
+                        * m
+                        * (t_d7e174 * t_319be9
+                            + t_ac7e29 * t_95c7c0
+                            + t_dcdea1 * t_ba1a56
+                            + t_c08063 * t_1219fe
+                            + 5.0 * grad[0] * s_th1
+                            - 5.0 * grad[1] * c_th1)
+                        + t_631f77 * t_b966cf * inv_d)
+                    + kd * (m
+                        * (d * (5.0 * dx * s_th1 - 5.0 * dy * c_th1)
+                            + d * d
+                                * (dth2 * t_d7e174
+                                    + dth5 * t_ac7e29
+                                    + dth4 * t_c08063
+                                    + dth3 * t_dcdea1))
+                        + dth1 * t_b966cf)),
+                -(ki * (m
+                    * (d * d
+                        * (z_p_3 * t_d7e174
+                            + z_p_7 * t_2dc2d2
+                            + z_p_5 * t_18a733
+                            + z_p_6 * t_d2b908)
+                        + d * (4.0 * z_p_0 * s_th2 - 4.0 * z_p_1 * c_th2))
+                    + z_p_4 * t_684649)
+                    + kd * (dth2 * t_684649
+                        + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
+                            + d * d
+                                * (dth4 * t_d2b908
+                                    + dth3 * t_18a733
+                                    + dth5 * t_2dc2d2
+                                    + dth1 * t_d7e174)))
+                    + kp * (d
+                        * m
+                        * (t_18a733 * t_ba1a56
+                            + 4.0 * grad[0] * s_th2
+                            + t_631f77 * t_d7e174
+                            + t_2dc2d2 * t_95c7c0
+                            + t_1219fe * t_d2b908
+                            - 4.0 * grad[1] * c_th2)
+                        + t_684649 * t_319be9 * inv_d)),
+                -(kd * (dth3 * t_7dea4c
+                    + m * (d * (3.0 * dx * s_th3 - 3.0 * dy * c_th3)
+                        + d * d
+                            * (dth5 * t_b87bdb
+                                + dth1 * t_dcdea1
+                                + dth2 * t_18a733
+                                + dth4 * t_b5cb68)))
+                    + kp * (t_7dea4c * t_ba1a56 * inv_d
+                        + d * m
+                            * (t_b87bdb * t_95c7c0
+                                + t_b5cb68 * t_1219fe
+                                + t_631f77 * t_dcdea1
+                                + t_18a733 * t_319be9
+                                + 3.0 * grad[0] * s_th3
+                                - 3.0 * grad[1] * c_th3))
+                    + ki * (m
+                        * (d * d
+                            * (z_p_3 * t_dcdea1
+                                + z_p_4 * t_18a733
+                                + z_p_6 * t_b5cb68
+                                + z_p_7 * t_b87bdb)
+                            + d * (3.0 * z_p_0 * s_th3 - 3.0 * z_p_1 * c_th3))
+                        + z_p_5 * t_7dea4c)),
+                -(kp * (t_5a72ba * t_1219fe * inv_d
+                    + d * m
+                        * (t_562c22 * t_95c7c0
+                            + 2.0 * grad[0] * s_th4
+                            + t_d2b908 * t_319be9
+                            + t_631f77 * t_c08063
+                            + t_b5cb68 * t_ba1a56
+                            - 2.0 * grad[1] * c_th4))
+                    + kd * (m
+                        * (d * d
+                            * (dth3 * t_b5cb68
+                                + dth2 * t_d2b908
+                                + dth1 * t_c08063
+                                + dth5 * t_562c22)
+                            + d * (2.0 * dx * s_th4 - 2.0 * dy * c_th4))
+                        + dth4 * t_5a72ba)
+                    + ki * (m
+                        * (d * (2.0 * z_p_0 * s_th4 - 2.0 * z_p_1 * c_th4)
+                            + d * d
+                                * (z_p_5 * t_b5cb68
+                                    + z_p_7 * t_562c22
+                                    + z_p_4 * t_d2b908
+                                    + z_p_3 * t_c08063))
+                        + z_p_6 * t_5a72ba)),
+                -(kd * (m
+                    * (d * d
+                        * (dth3 * t_b87bdb
+                            + dth2 * t_2dc2d2
+                            + dth1 * t_ac7e29
+                            + dth4 * t_562c22)
+                        + d * (dx * s_th5 - dy * c_th5))
+                    + dth5 * t_6154fb)
+                    + ki * (z_p_7 * t_6154fb
+                        + m * (d * (z_p_0 * s_th5 - z_p_1 * c_th5)
+                            + d * d
+                                * (z_p_6 * t_562c22
+                                    + z_p_3 * t_ac7e29
+                                    + z_p_5 * t_b87bdb
+                                    + z_p_4 * t_2dc2d2)))
+                    + kp * (t_6154fb * t_95c7c0 * inv_d
+                        + d * m
+                            * (t_b87bdb * t_ba1a56
+                                + t_2dc2d2 * t_319be9
+                                + grad[0] * s_th5
+                                + t_ac7e29 * t_631f77
+                                + t_562c22 * t_1219fe
+                                - grad[1] * c_th5))),
+            ]);
+            let z_next = SVector::from([
+                z_p_0 + zdot[0] * period,
+                z_p_1 + zdot[1] * period,
+                z_p_2 + zdot[2] * period,
+                z_p_3 + period * (zdot[1] * c_th1 - (dth1 * t_19f6b8 + zdot[0] * s_th1)) * inv_d,
+                z_p_4
+                    + period
+                        * (t_3eb645
+                            - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
+                                + zdot[0] * (s_th2 - s_th1 * t_dc7f48)
+                                + t_e72332))
+                        * inv_d,
+                z_p_5
+                    + period
+                        * (t_8f3f1e - (t_020989 + zdot[1] * t_655514 + zdot[0] * t_f4c69f))
+                        * inv_d,
+                z_p_6
+                    + period
+                        * (t_9de178 - (zdot[1] * t_b27d10 + zdot[0] * t_832d87 + t_b3e64b))
+                        * inv_d,
+                z_p_7
+                    + period
+                        * (t_323efc - (t_352bfe + zdot[1] * t_d68f2a + zdot[0] * t_ec624a))
+                        * inv_d,
+            ]);
+            finite("controller_step", &[gamma_2.as_slice(), z_next.as_slice()])?;
+            Ok((gamma_2, z_next))
+        }
     }
 
     impl System for Ntrailer5 {

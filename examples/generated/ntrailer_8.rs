@@ -13347,6 +13347,2742 @@ pub mod ntrailer8 {
             )?;
             Ok((v_2, kinetic, gamma_3, av, az))
         }
+
+        /// The plant alone under an applied force: `G∇_v v = γ + Σ u_i b_i − dU (+ disturbance) + γ_λ`, no compensation (open loop, and the plant of the sampled-data loop with the force held).
+        ///
+        /// Returns `v_dot` (11-vector).
+        ///
+        /// Cost: 854 add, 1355 mul, 38 div, 18 trig (2721); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        ///
+        /// # Errors
+        ///
+        /// `SystemError::Singular` when a factorised matrix is singular, `SystemError::NonFinite` when a result is not finite.
+        pub fn plant(
+            &self,
+            q: &[f64; 11],
+            v: &[f64; 11],
+            gamma: &[f64; 11],
+        ) -> Result<SVector<f64, 11>, SystemError> {
+            let th0 = q[2];
+            let th1 = q[3];
+            let th2 = q[4];
+            let th3 = q[5];
+            let th4 = q[6];
+            let th5 = q[7];
+            let th6 = q[8];
+            let th7 = q[9];
+            let th8 = q[10];
+            let dx = v[0];
+            let dy = v[1];
+            let dth0 = v[2];
+            let dth1 = v[3];
+            let dth2 = v[4];
+            let dth3 = v[5];
+            let dth4 = v[6];
+            let dth5 = v[7];
+            let dth6 = v[8];
+            let dth7 = v[9];
+            let dth8 = v[10];
+            let d = self.d;
+            let m = self.m;
+            let j = self.j;
+            let d_dx = self.disturbance[0];
+            let d_dy = self.disturbance[1];
+            let d_dth0 = self.disturbance[2];
+            let d_dth1 = self.disturbance[3];
+            let d_dth2 = self.disturbance[4];
+            let d_dth3 = self.disturbance[5];
+            let d_dth4 = self.disturbance[6];
+            let d_dth5 = self.disturbance[7];
+            let d_dth6 = self.disturbance[8];
+            let d_dth7 = self.disturbance[9];
+            let d_dth8 = self.disturbance[10];
+            let gamma_dx = gamma[0];
+            let gamma_dy = gamma[1];
+            let gamma_dth0 = gamma[2];
+            let gamma_dth1 = gamma[3];
+            let gamma_dth2 = gamma[4];
+            let gamma_dth3 = gamma[5];
+            let gamma_dth4 = gamma[6];
+            let gamma_dth5 = gamma[7];
+            let gamma_dth6 = gamma[8];
+            let gamma_dth7 = gamma[9];
+            let gamma_dth8 = gamma[10];
+            let inv_d = 1.0 / d;
+
+            let (s_th8, c_th8) = th8.sin_cos();
+            let (s_th5, c_th5) = th5.sin_cos();
+            let t_91fd49 = c_th8 * c_th5 + s_th5 * s_th8;
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let (s_th3, c_th3) = th3.sin_cos();
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let (s_th4, c_th4) = th4.sin_cos();
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
+            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
+            let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
+            let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
+            let t_832d87 = s_th4
+                - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
+            let t_ec624a = s_th5
+                - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
+                    + t_b87bdb * t_f4c69f
+                    + s_th1 * t_ac7e29
+                    + t_562c22 * t_832d87);
+            let t_910e2a = s_th1 * s_th8 + c_th8 * c_th1;
+            let t_e690ea = c_th8 * c_th3 + s_th3 * s_th8;
+            let t_076b3e = c_th8 * c_th2 + s_th2 * s_th8;
+            let t_db5f6c = c_th8 * c_th4 + s_th4 * s_th8;
+            let (s_th7, c_th7) = th7.sin_cos();
+            let t_3de74c = c_th8 * c_th7 + s_th7 * s_th8;
+            let t_fa5ef2 = c_th7 * c_th1 + s_th7 * s_th1;
+            let t_cb0e32 = s_th7 * s_th3 + c_th3 * c_th7;
+            let t_96953f = s_th7 * s_th5 + c_th5 * c_th7;
+            let (s_th6, c_th6) = th6.sin_cos();
+            let t_00adb0 = c_th6 * c_th7 + s_th6 * s_th7;
+            let t_0dcd68 = s_th4 * s_th6 + c_th4 * c_th6;
+            let t_dae04c = s_th6 * s_th5 + c_th5 * c_th6;
+            let t_31fe0b = s_th6 * s_th1 + c_th6 * c_th1;
+            let t_fc006d = s_th6 * s_th2 + c_th6 * c_th2;
+            let t_a3b301 = s_th6 * s_th3 + c_th3 * c_th6;
+            let t_aaaa3a = s_th6
+                - (t_832d87 * t_0dcd68
+                    + t_dae04c * t_ec624a
+                    + s_th1 * t_31fe0b
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fc006d
+                    + t_f4c69f * t_a3b301);
+            let t_a001cc = c_th4 * c_th7 + s_th4 * s_th7;
+            let t_70bf3d = s_th7 * s_th2 + c_th7 * c_th2;
+            let t_261e74 = s_th7
+                - (s_th1 * t_fa5ef2
+                    + t_f4c69f * t_cb0e32
+                    + t_96953f * t_ec624a
+                    + t_00adb0 * t_aaaa3a
+                    + t_832d87 * t_a001cc
+                    + (s_th2 - s_th1 * t_dc7f48) * t_70bf3d);
+            let t_bd4f97 = s_th6 * s_th8 + c_th8 * c_th6;
+            let t_433ec2 = s_th8
+                - (t_91fd49 * t_ec624a
+                    + s_th1 * t_910e2a
+                    + t_e690ea * t_f4c69f
+                    + (s_th2 - s_th1 * t_dc7f48) * t_076b3e
+                    + t_db5f6c * t_832d87
+                    + t_3de74c * t_261e74
+                    + t_aaaa3a * t_bd4f97);
+            let t_3e238c = 2.0 * s_th6 * s_th7 + 2.0 * c_th6 * c_th7;
+            let t_c6f1f7 = 2.0 * c_th4 * c_th7 + 2.0 * s_th4 * s_th7;
+            let t_6721eb = 2.0 * c_th7 * c_th1 + 2.0 * s_th7 * s_th1;
+            let t_e6039d = 2.0 * c_th5 * c_th7 + 2.0 * s_th7 * s_th5;
+            let t_535149 = 2.0 * s_th7 * s_th2 + 2.0 * c_th7 * c_th2;
+            let t_a961be = 2.0 * c_th3 * c_th7 + 2.0 * s_th7 * s_th3;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_b727e2 = d
+                * m
+                * (2.0 * s_th7
+                    - (t_433ec2 * t_3de74c
+                        + t_3e238c * t_aaaa3a
+                        + t_832d87 * t_c6f1f7
+                        + s_th1 * t_6721eb
+                        + t_e6039d * t_ec624a
+                        + (s_th2 - s_th1 * t_dc7f48) * t_535149
+                        + t_f4c69f * t_a961be))
+                - t_5a72ba * t_261e74 * inv_d;
+            let t_39dc12 = 6.0 * c_th3 * c_th2 + 6.0 * s_th2 * s_th3;
+            let t_81a03a = 5.0 * s_th4 * s_th3 + 5.0 * c_th3 * c_th4;
+            let t_883857 = 4.0 * c_th5 * c_th3 + 4.0 * s_th3 * s_th5;
+            let t_f05130 = 3.0 * c_th3 * c_th6 + 3.0 * s_th6 * s_th3;
+            let t_19379c = 6.0 * c_th3 * c_th1 + 6.0 * s_th1 * s_th3;
+            let t_847670 = j + 6.0 * m * (d * d);
+            let t_53c99c = d
+                * m
+                * (6.0 * s_th3
+                    - (t_a961be * t_261e74
+                        + (s_th2 - s_th1 * t_dc7f48) * t_39dc12
+                        + t_832d87 * t_81a03a
+                        + t_883857 * t_ec624a
+                        + t_aaaa3a * t_f05130
+                        + s_th1 * t_19379c
+                        + t_e690ea * t_433ec2))
+                - t_f4c69f * t_847670 * inv_d;
+            let t_661921 = 3.0 * c_th6 * c_th1 + 3.0 * s_th6 * s_th1;
+            let t_8a9171 = 3.0 * s_th4 * s_th6 + 3.0 * c_th4 * c_th6;
+            let t_4d9268 = 3.0 * c_th5 * c_th6 + 3.0 * s_th6 * s_th5;
+            let t_5fa91f = 3.0 * s_th6 * s_th2 + 3.0 * c_th6 * c_th2;
+            let t_7dea4c = j + 3.0 * m * (d * d);
+            let t_983f0a = d
+                * m
+                * (3.0 * s_th6
+                    - (s_th1 * t_661921
+                        + t_832d87 * t_8a9171
+                        + t_3e238c * t_261e74
+                        + t_433ec2 * t_bd4f97
+                        + t_f4c69f * t_f05130
+                        + t_4d9268 * t_ec624a
+                        + (s_th2 - s_th1 * t_dc7f48) * t_5fa91f))
+                - t_7dea4c * t_aaaa3a * inv_d;
+            let t_b74f53 = 5.0 * c_th4 * c_th2 + 5.0 * s_th4 * s_th2;
+            let t_34369f = 4.0 * s_th2 * s_th5 + 4.0 * c_th5 * c_th2;
+            let t_9ec3ad = 7.0 * c_th2 * c_th1 + 7.0 * s_th2 * s_th1;
+            let t_49ee1d = j + 7.0 * m * (d * d);
+            let t_6a7d1c = d
+                * m
+                * (7.0 * s_th2
+                    - (t_261e74 * t_535149
+                        + t_f4c69f * t_39dc12
+                        + t_076b3e * t_433ec2
+                        + t_832d87 * t_b74f53
+                        + t_34369f * t_ec624a
+                        + t_5fa91f * t_aaaa3a
+                        + s_th1 * t_9ec3ad))
+                - (s_th2 - s_th1 * t_dc7f48) * t_49ee1d * inv_d;
+            let t_684649 = j + 4.0 * m * (d * d);
+            let t_1d81d1 = 4.0 * s_th4 * s_th5 + 4.0 * c_th5 * c_th4;
+            let t_5befca = 4.0 * c_th5 * c_th1 + 4.0 * s_th1 * s_th5;
+            let t_45b052 = d
+                * m
+                * (4.0 * s_th5
+                    - (t_433ec2 * t_91fd49
+                        + t_832d87 * t_1d81d1
+                        + (s_th2 - s_th1 * t_dc7f48) * t_34369f
+                        + s_th1 * t_5befca
+                        + t_e6039d * t_261e74
+                        + t_aaaa3a * t_4d9268
+                        + t_f4c69f * t_883857))
+                - t_684649 * t_ec624a * inv_d;
+            let t_b9a110 = j + 8.0 * m * (d * d);
+            let t_344702 = 5.0 * s_th4 * s_th1 + 5.0 * c_th4 * c_th1;
+            let t_48fae0 = d
+                * m
+                * (8.0 * s_th1
+                    - (t_6721eb * t_261e74
+                        + t_910e2a * t_433ec2
+                        + t_5befca * t_ec624a
+                        + t_f4c69f * t_19379c
+                        + t_661921 * t_aaaa3a
+                        + t_344702 * t_832d87
+                        + (s_th2 - s_th1 * t_dc7f48) * t_9ec3ad))
+                - s_th1 * t_b9a110 * inv_d;
+            let t_b966cf = j + 5.0 * m * (d * d);
+            let t_82bded = d
+                * m
+                * (5.0 * s_th4
+                    - (t_f4c69f * t_81a03a
+                        + t_db5f6c * t_433ec2
+                        + t_8a9171 * t_aaaa3a
+                        + s_th1 * t_344702
+                        + (s_th2 - s_th1 * t_dc7f48) * t_b74f53
+                        + t_c6f1f7 * t_261e74
+                        + t_1d81d1 * t_ec624a))
+                - t_832d87 * t_b966cf * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_6571d0 = d * m * t_433ec2 - t_6154fb * t_433ec2 * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_b27d10 = c_th1 * t_3429d4
+                - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
+            let t_d68f2a = c_th1 * t_ac7e29
+                - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
+                    + c_th5
+                    + t_562c22 * t_b27d10
+                    + t_655514 * t_b87bdb);
+            let t_3cdb25 = c_th1 * t_31fe0b
+                - (c_th6
+                    + t_655514 * t_a3b301
+                    + t_dae04c * t_d68f2a
+                    + t_fc006d * (c_th1 * t_dc7f48 - c_th2)
+                    + t_b27d10 * t_0dcd68);
+            let t_bc3f35 = c_th1 * t_fa5ef2
+                - (t_655514 * t_cb0e32
+                    + t_3cdb25 * t_00adb0
+                    + c_th7
+                    + t_b27d10 * t_a001cc
+                    + t_96953f * t_d68f2a
+                    + t_70bf3d * (c_th1 * t_dc7f48 - c_th2));
+            let t_5b535e = c_th1 * t_910e2a
+                - (t_3cdb25 * t_bd4f97
+                    + t_3de74c * t_bc3f35
+                    + t_655514 * t_e690ea
+                    + t_91fd49 * t_d68f2a
+                    + c_th8
+                    + t_b27d10 * t_db5f6c
+                    + t_076b3e * (c_th1 * t_dc7f48 - c_th2));
+            let t_314046 = 8.0 * s_th1 * c_th1;
+            let t_c40034 = d
+                * m
+                * (c_th1 * t_5befca
+                    - (t_b27d10 * t_1d81d1
+                        + t_34369f * (c_th1 * t_dc7f48 - c_th2)
+                        + t_3cdb25 * t_4d9268
+                        + t_5b535e * t_91fd49
+                        + 4.0 * c_th5
+                        + t_e6039d * t_bc3f35
+                        + t_655514 * t_883857))
+                - t_684649 * t_d68f2a * inv_d;
+            let t_8b694c = c_th1 * t_b9a110 * inv_d
+                + d * m
+                    * -(t_5befca * t_d68f2a
+                        + t_6721eb * t_bc3f35
+                        + 8.0 * c_th1
+                        + (c_th1 * t_dc7f48 - c_th2) * t_9ec3ad
+                        + t_3cdb25 * t_661921
+                        + t_655514 * t_19379c
+                        + t_910e2a * t_5b535e
+                        + t_b27d10 * t_344702);
+            let t_a20c76 = d
+                * m
+                * (c_th1 * t_661921
+                    - (3.0 * c_th6
+                        + t_b27d10 * t_8a9171
+                        + t_5b535e * t_bd4f97
+                        + t_5fa91f * (c_th1 * t_dc7f48 - c_th2)
+                        + t_3e238c * t_bc3f35
+                        + t_655514 * t_f05130
+                        + t_4d9268 * t_d68f2a))
+                - t_3cdb25 * t_7dea4c * inv_d;
+            let t_cd3d0b = d
+                * m
+                * (c_th1 * t_6721eb
+                    - (t_3de74c * t_5b535e
+                        + t_655514 * t_a961be
+                        + (c_th1 * t_dc7f48 - c_th2) * t_535149
+                        + t_b27d10 * t_c6f1f7
+                        + t_3cdb25 * t_3e238c
+                        + t_e6039d * t_d68f2a
+                        + 2.0 * c_th7))
+                - t_5a72ba * t_bc3f35 * inv_d;
+            let t_9c1391 = d
+                * m
+                * (c_th1 * t_19379c
+                    - (t_3cdb25 * t_f05130
+                        + t_883857 * t_d68f2a
+                        + t_a961be * t_bc3f35
+                        + (c_th1 * t_dc7f48 - c_th2) * t_39dc12
+                        + t_b27d10 * t_81a03a
+                        + t_e690ea * t_5b535e
+                        + 6.0 * c_th3))
+                - t_655514 * t_847670 * inv_d;
+            let t_559690 = d
+                * m
+                * (c_th1 * t_344702
+                    - ((c_th1 * t_dc7f48 - c_th2) * t_b74f53
+                        + 5.0 * c_th4
+                        + t_3cdb25 * t_8a9171
+                        + t_1d81d1 * t_d68f2a
+                        + t_655514 * t_81a03a
+                        + t_db5f6c * t_5b535e
+                        + t_c6f1f7 * t_bc3f35))
+                - t_b27d10 * t_b966cf * inv_d;
+            let t_3677c6 = d
+                * m
+                * (c_th1 * t_9ec3ad
+                    - (7.0 * c_th2
+                        + t_b27d10 * t_b74f53
+                        + t_535149 * t_bc3f35
+                        + t_655514 * t_39dc12
+                        + t_076b3e * t_5b535e
+                        + t_34369f * t_d68f2a
+                        + t_3cdb25 * t_5fa91f))
+                - t_49ee1d * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_9d25b5 = d * m * t_5b535e - t_6154fb * t_5b535e * inv_d;
+            let (s_th0, c_th0) = th0.sin_cos();
+
+            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
+            let rkkt_lu = lu(
+                rows([
+                    [
+                        -(t_b727e2 * t_261e74
+                            + t_f4c69f * t_53c99c
+                            + t_983f0a * t_aaaa3a
+                            + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
+                            + t_45b052 * t_ec624a
+                            + s_th1 * t_48fae0
+                            + t_832d87 * t_82bded
+                            + t_433ec2 * t_6571d0)
+                            * inv_d
+                            + m * (9.0
+                                - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                    + 5.0 * s_th4 * t_832d87
+                                    + 2.0 * s_th7 * t_261e74
+                                    + 3.0 * s_th6 * t_aaaa3a
+                                    + 4.0 * s_th5 * t_ec624a
+                                    + s_th8 * t_433ec2
+                                    + 8.0 * (s_th1 * s_th1)
+                                    + 6.0 * s_th3 * t_f4c69f)),
+                        m * (t_314046
+                            - (s_th8 * t_5b535e
+                                + 5.0 * s_th4 * t_b27d10
+                                + 2.0 * s_th7 * t_bc3f35
+                                + 7.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                + 6.0 * s_th3 * t_655514
+                                + 4.0 * s_th5 * t_d68f2a
+                                + 3.0 * s_th6 * t_3cdb25))
+                            + -(t_c40034 * t_ec624a
+                                + s_th1 * t_8b694c
+                                + t_aaaa3a * t_a20c76
+                                + t_cd3d0b * t_261e74
+                                + t_9c1391 * t_f4c69f
+                                + t_832d87 * t_559690
+                                + (s_th2 - s_th1 * t_dc7f48) * t_3677c6
+                                + t_433ec2 * t_9d25b5)
+                                * inv_d,
+                        0.0,
+                        s_th0,
+                    ],
+                    [
+                        (c_th1 * t_48fae0
+                            - (t_3cdb25 * t_983f0a
+                                + t_655514 * t_53c99c
+                                + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
+                                + t_45b052 * t_d68f2a
+                                + t_b27d10 * t_82bded
+                                + t_6571d0 * t_5b535e
+                                + t_b727e2 * t_bc3f35))
+                            * inv_d
+                            + m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                + 6.0 * c_th3 * t_f4c69f
+                                + t_314046
+                                + 4.0 * c_th5 * t_ec624a
+                                + 5.0 * c_th4 * t_832d87
+                                + c_th8 * t_433ec2
+                                + 2.0 * c_th7 * t_261e74
+                                + 3.0 * c_th6 * t_aaaa3a),
+                        m * (9.0
+                            + 6.0 * c_th3 * t_655514
+                            + 3.0 * c_th6 * t_3cdb25
+                            + 2.0 * c_th7 * t_bc3f35
+                            + 7.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                            + 5.0 * c_th4 * t_b27d10
+                            + 4.0 * c_th5 * t_d68f2a
+                            + c_th8 * t_5b535e
+                            - 8.0 * (c_th1 * c_th1))
+                            + (c_th1 * t_8b694c
+                                - (t_5b535e * t_9d25b5
+                                    + t_655514 * t_9c1391
+                                    + t_cd3d0b * t_bc3f35
+                                    + t_c40034 * t_d68f2a
+                                    + t_b27d10 * t_559690
+                                    + t_3cdb25 * t_a20c76
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_3677c6))
+                                * inv_d,
+                        0.0,
+                        -c_th0,
+                    ],
+                    [0.0, 0.0, j, 0.0],
+                    [s_th0, -c_th0, 0.0, 0.0],
+                ]),
+                "reduced KKT",
+            )?;
+            let t_5a27c2 = dth6 * (dy * s_th6 + dx * c_th6)
+                + d * (dth5
+                    * (dth5 * (s_th6 * c_th5 - c_th6 * s_th5)
+                        + dth6 * (c_th6 * s_th5 - s_th6 * c_th5))
+                    + dth2
+                        * (dth6 * (s_th2 * c_th6 - s_th6 * c_th2)
+                            + dth2 * (s_th6 * c_th2 - s_th2 * c_th6))
+                    + dth4
+                        * (dth6 * (s_th4 * c_th6 - s_th6 * c_th4)
+                            + dth4 * (s_th6 * c_th4 - s_th4 * c_th6))
+                    + dth1
+                        * (dth1 * (s_th6 * c_th1 - s_th1 * c_th6)
+                            + dth6 * (s_th1 * c_th6 - s_th6 * c_th1))
+                    + dth3
+                        * (dth6 * (s_th3 * c_th6 - s_th6 * c_th3)
+                            + dth3 * (s_th6 * c_th3 - s_th3 * c_th6)));
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_37c691 =
+                t_3429d4 - (t_dc7f48 * t_6e8c5f + t_1c8951 * (t_0cb26f - t_dc7f48 * t_77c205));
+            let t_4cacbd = t_ac7e29
+                - (t_b87bdb * (t_0cb26f - t_dc7f48 * t_77c205)
+                    + t_562c22 * t_37c691
+                    + t_2dc2d2 * t_dc7f48);
+            let t_ffc34d = t_31fe0b
+                - (t_a3b301 * (t_0cb26f - t_dc7f48 * t_77c205)
+                    + t_0dcd68 * t_37c691
+                    + t_fc006d * t_dc7f48
+                    + t_dae04c * t_4cacbd);
+            let t_f3d438 = t_fa5ef2
+                - (t_70bf3d * t_dc7f48
+                    + (t_0cb26f - t_dc7f48 * t_77c205) * t_cb0e32
+                    + t_96953f * t_4cacbd
+                    + t_ffc34d * t_00adb0
+                    + t_a001cc * t_37c691);
+            let t_3b6aa5 =
+                t_a001cc - (t_00adb0 * (t_0dcd68 - t_562c22 * t_dae04c) + t_562c22 * t_96953f);
+            let t_bb39fc = d
+                * (dth2
+                    * (dth4 * (s_th2 * c_th4 - s_th4 * c_th2)
+                        + dth2 * (s_th4 * c_th2 - s_th2 * c_th4))
+                    + dth3
+                        * (dth3 * (s_th4 * c_th3 - c_th4 * s_th3)
+                            + dth4 * (c_th4 * s_th3 - s_th4 * c_th3))
+                    + dth1
+                        * (dth4 * (c_th4 * s_th1 - s_th4 * c_th1)
+                            + dth1 * (s_th4 * c_th1 - c_th4 * s_th1)))
+                + dth4 * (dx * c_th4 + dy * s_th4);
+            let t_700af9 = d
+                * (dth1
+                    * (dth3 * (c_th3 * s_th1 - s_th3 * c_th1)
+                        + dth1 * (s_th3 * c_th1 - c_th3 * s_th1))
+                    + dth2
+                        * (dth3 * (s_th2 * c_th3 - s_th3 * c_th2)
+                            + dth2 * (s_th3 * c_th2 - s_th2 * c_th3)))
+                + dth3 * (dy * s_th3 + dx * c_th3);
+            let t_e3a42a =
+                t_a3b301 - ((t_b87bdb - t_562c22 * t_1c8951) * t_dae04c + t_1c8951 * t_0dcd68);
+            let t_4554de = t_cb0e32
+                - (t_00adb0 * t_e3a42a
+                    + t_96953f * (t_b87bdb - t_562c22 * t_1c8951)
+                    + t_1c8951 * t_a001cc);
+            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2)
+                + d * dth1
+                    * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
+                        + dth1 * (s_th2 * c_th1 - s_th1 * c_th2));
+            let t_ec4e1c =
+                t_2dc2d2 - (t_562c22 * (t_6e8c5f - t_1c8951 * t_77c205) + t_b87bdb * t_77c205);
+            let t_3b1f2e = t_fc006d
+                - (t_a3b301 * t_77c205
+                    + t_ec4e1c * t_dae04c
+                    + (t_6e8c5f - t_1c8951 * t_77c205) * t_0dcd68);
+            let t_aca153 = t_70bf3d
+                - (t_3b1f2e * t_00adb0
+                    + (t_6e8c5f - t_1c8951 * t_77c205) * t_a001cc
+                    + t_cb0e32 * t_77c205
+                    + t_96953f * t_ec4e1c);
+            let t_c3cea8 = dth7 * (dx * c_th7 + dy * s_th7)
+                + d * (dth1
+                    * (dth1 * (s_th7 * c_th1 - s_th1 * c_th7)
+                        + dth7 * (s_th1 * c_th7 - s_th7 * c_th1))
+                    + dth4
+                        * (dth7 * (s_th4 * c_th7 - s_th7 * c_th4)
+                            + dth4 * (s_th7 * c_th4 - s_th4 * c_th7))
+                    + dth5
+                        * (dth5 * (s_th7 * c_th5 - c_th7 * s_th5)
+                            + dth7 * (c_th7 * s_th5 - s_th7 * c_th5))
+                    + dth6
+                        * (dth7 * (s_th6 * c_th7 - s_th7 * c_th6)
+                            + dth6 * (s_th7 * c_th6 - s_th6 * c_th7))
+                    + dth2
+                        * (dth2 * (s_th7 * c_th2 - s_th2 * c_th7)
+                            + dth7 * (s_th2 * c_th7 - s_th7 * c_th2))
+                    + dth3
+                        * (dth7 * (s_th3 * c_th7 - s_th7 * c_th3)
+                            + dth3 * (s_th7 * c_th3 - s_th3 * c_th7)));
+            let t_cb5e10 = dth5 * (dy * s_th5 + dx * c_th5)
+                + d * (dth1
+                    * (dth1 * (s_th5 * c_th1 - c_th5 * s_th1)
+                        + dth5 * (c_th5 * s_th1 - s_th5 * c_th1))
+                    + dth2
+                        * (dth5 * (s_th2 * c_th5 - s_th5 * c_th2)
+                            + dth2 * (s_th5 * c_th2 - s_th2 * c_th5))
+                    + dth4
+                        * (dth4 * (c_th4 * s_th5 - s_th4 * c_th5)
+                            + dth5 * (s_th4 * c_th5 - c_th4 * s_th5))
+                    + dth3
+                        * (dth3 * (c_th3 * s_th5 - c_th5 * s_th3)
+                            + dth5 * (c_th5 * s_th3 - c_th3 * s_th5)));
+            let t_9361a9 = t_5a27c2 * t_00adb0
+                + dth1 * t_7cac14 * t_f3d438
+                + t_3b6aa5 * t_bb39fc
+                + t_700af9 * t_4554de
+                + t_6da001 * t_aca153
+                + t_cb5e10 * (t_96953f - t_00adb0 * t_dae04c);
+            let t_033118 = t_6da001 * (t_6e8c5f - t_1c8951 * t_77c205)
+                + t_1c8951 * t_700af9
+                + dth1 * t_7cac14 * t_37c691;
+            let t_bc2191 = dy * s_th8 + dx * c_th8;
+            let t_08b0e1 = c_th8 * s_th1 - s_th8 * c_th1;
+            let t_ad76ed = s_th8 * c_th1 - c_th8 * s_th1;
+            let t_287ca5 = dth8 * t_08b0e1 + dth1 * t_ad76ed;
+            let t_6a58ca = c_th2 * s_th8 - c_th8 * s_th2;
+            let t_951053 = c_th8 * s_th2 - c_th2 * s_th8;
+            let t_05756b = dth2 * t_6a58ca + dth8 * t_951053;
+            let t_052658 = s_th4 * c_th8 - c_th4 * s_th8;
+            let t_6b8b41 = c_th4 * s_th8 - s_th4 * c_th8;
+            let t_3899f6 = dth8 * t_052658 + dth4 * t_6b8b41;
+            let t_2f2dc7 = c_th8 * s_th6 - c_th6 * s_th8;
+            let t_e018f7 = c_th6 * s_th8 - c_th8 * s_th6;
+            let t_f3ce26 = dth8 * t_2f2dc7 + dth6 * t_e018f7;
+            let t_9a9fc8 = c_th8 * s_th5 - c_th5 * s_th8;
+            let t_39d1b2 = c_th5 * s_th8 - c_th8 * s_th5;
+            let t_7f4db3 = dth8 * t_9a9fc8 + dth5 * t_39d1b2;
+            let t_08de86 = c_th3 * s_th8 - c_th8 * s_th3;
+            let t_b1f7b2 = c_th8 * s_th3 - c_th3 * s_th8;
+            let t_251ac2 = dth3 * t_08de86 + dth8 * t_b1f7b2;
+            let t_57a8ab = c_th8 * s_th7 - c_th7 * s_th8;
+            let t_8dbb62 = c_th7 * s_th8 - c_th8 * s_th7;
+            let t_a7b98a = dth8 * t_57a8ab + dth7 * t_8dbb62;
+            let t_159f51 = dth8 * t_bc2191
+                + d * (dth1 * t_287ca5
+                    + dth2 * t_05756b
+                    + dth4 * t_3899f6
+                    + dth6 * t_f3ce26
+                    + dth5 * t_7f4db3
+                    + dth3 * t_251ac2
+                    + dth7 * t_a7b98a);
+            let t_1bdb5b = (t_bd4f97 - t_3de74c * t_00adb0) * t_5a27c2
+                + t_cb5e10
+                    * (t_91fd49
+                        - (t_bd4f97 * t_dae04c + t_3de74c * (t_96953f - t_00adb0 * t_dae04c)))
+                + (t_e690ea
+                    - (t_4554de * t_3de74c
+                        + t_db5f6c * t_1c8951
+                        + t_e3a42a * t_bd4f97
+                        + t_91fd49 * (t_b87bdb - t_562c22 * t_1c8951)))
+                    * t_700af9
+                + t_bb39fc
+                    * (t_db5f6c
+                        - (t_562c22 * t_91fd49
+                            + t_3b6aa5 * t_3de74c
+                            + (t_0dcd68 - t_562c22 * t_dae04c) * t_bd4f97))
+                + dth1
+                    * (t_910e2a
+                        - (t_ffc34d * t_bd4f97
+                            + t_db5f6c * t_37c691
+                            + t_e690ea * (t_0cb26f - t_dc7f48 * t_77c205)
+                            + t_3de74c * t_f3d438
+                            + t_076b3e * t_dc7f48
+                            + t_91fd49 * t_4cacbd))
+                    * t_7cac14
+                + t_6da001
+                    * (t_076b3e
+                        - (t_3b1f2e * t_bd4f97
+                            + t_91fd49 * t_ec4e1c
+                            + t_e690ea * t_77c205
+                            + t_db5f6c * (t_6e8c5f - t_1c8951 * t_77c205)
+                            + t_3de74c * t_aca153))
+                + t_3de74c * t_c3cea8;
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
+            let t_1cb120 = dth1 * t_ffc34d * t_7cac14
+                + t_700af9 * t_e3a42a
+                + t_cb5e10 * t_dae04c
+                + t_6da001 * t_3b1f2e
+                + t_bb39fc * (t_0dcd68 - t_562c22 * t_dae04c);
+            let t_7ad416 = t_6da001 * t_ec4e1c
+                + t_562c22 * t_bb39fc
+                + t_700af9 * (t_b87bdb - t_562c22 * t_1c8951)
+                + dth1 * t_7cac14 * t_4cacbd;
+            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
+            let t_061fef = 2.0 * s_th7 * c_th1;
+            let t_548a2e = 2.0 * s_th1 * c_th7;
+            let t_3d3415 = 2.0 * s_th3 * c_th7;
+            let t_04c970 = 2.0 * s_th7 * c_th3;
+            let t_ccdcaf = 2.0 * s_th2 * c_th7;
+            let t_8e5c68 = 2.0 * s_th7 * c_th2;
+            let t_52ec4c = 2.0 * s_th7 * c_th5;
+            let t_4b79e8 = 2.0 * c_th7 * s_th5;
+            let t_506998 = 2.0 * s_th7 * c_th6;
+            let t_d19db0 = 2.0 * s_th6 * c_th7;
+            let t_a0f54b = 2.0 * s_th4 * c_th7;
+            let t_f8e77a = 2.0 * s_th7 * c_th4;
+            let t_be8869 = dth7 * (t_ccdcaf - t_8e5c68) + dth2 * (t_8e5c68 - t_ccdcaf);
+            let t_cda1de = dth7 * (t_d19db0 - t_506998) + dth6 * (t_506998 - t_d19db0);
+            let t_59c12d = dth5 * (t_52ec4c - t_4b79e8) + dth7 * (t_4b79e8 - t_52ec4c);
+            let t_5d8a28 = dth1 * (t_061fef - t_548a2e) + dth7 * (t_548a2e - t_061fef);
+            let t_3846d1 = dth4 * (t_f8e77a - t_a0f54b) + dth7 * (t_a0f54b - t_f8e77a);
+            let t_257f96 = dth3 * (t_04c970 - t_3d3415) + dth7 * (t_3d3415 - t_04c970);
+            let t_9f00a7 = d_dth7 + gamma_dth7
+                - ((t_9361a9 - t_c3cea8) * t_5a72ba * inv_d
+                    + d * m
+                        * ((t_1bdb5b - t_159f51) * t_3de74c
+                            + t_c6f1f7 * (t_033118 - t_bb39fc)
+                            + t_a961be * (t_44214e - t_700af9)
+                            + (t_1cb120 - t_5a27c2) * t_3e238c
+                            + (t_8871a3 - t_6da001) * t_535149
+                            + t_e6039d * (t_7ad416 - t_cb5e10)
+                            - dth1 * t_6721eb * t_7cac14)
+                    + 0.5
+                        * m
+                        * (dth7
+                            * (d * (4.0 * dy * s_th7 + 4.0 * dx * c_th7)
+                                - (2.0 * d * (2.0 * dy * s_th7 + 2.0 * dx * c_th7)
+                                    + 2.0
+                                        * (d * d)
+                                        * (dth1 * (t_548a2e - t_061fef)
+                                            + dth3 * (t_3d3415 - t_04c970)
+                                            + dth2 * (t_ccdcaf - t_8e5c68)
+                                            + dth5 * (t_4b79e8 - t_52ec4c)
+                                            + dth8 * t_8dbb62
+                                            + dth6 * (t_d19db0 - t_506998)
+                                            + dth4 * (t_a0f54b - t_f8e77a))))
+                            + d * d
+                                * (2.0 * dth2 * t_be8869
+                                    + 2.0 * dth8 * t_a7b98a
+                                    + 2.0 * dth6 * t_cda1de
+                                    + 2.0 * dth5 * t_59c12d
+                                    + 2.0 * dth1 * t_5d8a28
+                                    + 2.0 * dth4 * t_3846d1
+                                    + 2.0 * dth3 * t_257f96)));
+            let t_964fa5 = 3.0 * s_th4 * c_th6;
+            let t_16f12c = 3.0 * s_th6 * c_th4;
+            let t_50c7f8 = dth4 * (t_16f12c - t_964fa5) + dth6 * (t_964fa5 - t_16f12c);
+            let t_98ae1e = 5.0 * c_th4 * s_th3;
+            let t_562e97 = 5.0 * s_th4 * c_th3;
+            let t_572a46 = dth3 * (t_562e97 - t_98ae1e) + dth4 * (t_98ae1e - t_562e97);
+            let t_6e8797 = 5.0 * s_th2 * c_th4;
+            let t_758377 = 5.0 * s_th4 * c_th2;
+            let t_8d54ef = dth2 * (t_758377 - t_6e8797) + dth4 * (t_6e8797 - t_758377);
+            let t_5f734b = 4.0 * c_th4 * s_th5;
+            let t_7b4fbe = 4.0 * s_th4 * c_th5;
+            let t_b95903 = dth5 * (t_7b4fbe - t_5f734b) + dth4 * (t_5f734b - t_7b4fbe);
+            let t_158409 = 5.0 * c_th4 * s_th1;
+            let t_78aad8 = 5.0 * s_th4 * c_th1;
+            let t_07d32f = dth1 * (t_78aad8 - t_158409) + dth4 * (t_158409 - t_78aad8);
+            let t_825bbf = d_dth4 + gamma_dth4
+                - (t_b966cf * (t_033118 - t_bb39fc) * inv_d
+                    + d * m
+                        * (t_db5f6c * (t_1bdb5b - t_159f51)
+                            + (t_8871a3 - t_6da001) * t_b74f53
+                            + t_81a03a * (t_44214e - t_700af9)
+                            + (t_1cb120 - t_5a27c2) * t_8a9171
+                            + t_1d81d1 * (t_7ad416 - t_cb5e10)
+                            + (t_9361a9 - t_c3cea8) * t_c6f1f7
+                            - dth1 * t_344702 * t_7cac14)
+                    + 0.5
+                        * m
+                        * (d * d
+                            * (2.0 * dth6 * t_50c7f8
+                                + 2.0 * dth3 * t_572a46
+                                + 2.0 * dth2 * t_8d54ef
+                                + 2.0 * dth5 * t_b95903
+                                + 2.0 * dth7 * t_3846d1
+                                + 2.0 * dth8 * t_3899f6
+                                + 2.0 * dth1 * t_07d32f)
+                            + dth4
+                                * (d * (10.0 * dx * c_th4 + 10.0 * dy * s_th4)
+                                    - (2.0
+                                        * (d * d)
+                                        * (dth3 * (t_98ae1e - t_562e97)
+                                            + dth7 * (t_f8e77a - t_a0f54b)
+                                            + dth1 * (t_158409 - t_78aad8)
+                                            + dth8 * t_6b8b41
+                                            + dth6 * (t_16f12c - t_964fa5)
+                                            + dth5 * (t_5f734b - t_7b4fbe)
+                                            + dth2 * (t_6e8797 - t_758377))
+                                        + 2.0 * d * (5.0 * dx * c_th4 + 5.0 * dy * s_th4)))));
+            let t_be508e = 4.0 * s_th2 * c_th5;
+            let t_638179 = 4.0 * s_th5 * c_th2;
+            let t_2d4ed7 = 6.0 * s_th2 * c_th3;
+            let t_a31331 = 6.0 * s_th3 * c_th2;
+            let t_54e214 = 3.0 * s_th6 * c_th2;
+            let t_e3bc4b = 3.0 * s_th2 * c_th6;
+            let t_ef5fe2 = 7.0 * s_th1 * c_th2;
+            let t_780144 = 7.0 * s_th2 * c_th1;
+            let t_e7097e = dth3 * (t_2d4ed7 - t_a31331) + dth2 * (t_a31331 - t_2d4ed7);
+            let t_6d5785 = dth2 * (t_638179 - t_be508e) + dth5 * (t_be508e - t_638179);
+            let t_89bddd = dth2 * (t_ef5fe2 - t_780144) + dth1 * (t_780144 - t_ef5fe2);
+            let t_3c613a = dth2 * (t_54e214 - t_e3bc4b) + dth6 * (t_e3bc4b - t_54e214);
+            let t_feb64d = d_dth2 + gamma_dth2
+                - ((t_8871a3 - t_6da001) * t_49ee1d * inv_d
+                    + d * m
+                        * (t_39dc12 * (t_44214e - t_700af9)
+                            + t_34369f * (t_7ad416 - t_cb5e10)
+                            + (t_1cb120 - t_5a27c2) * t_5fa91f
+                            + (t_033118 - t_bb39fc) * t_b74f53
+                            + (t_9361a9 - t_c3cea8) * t_535149
+                            + t_076b3e * (t_1bdb5b - t_159f51)
+                            - dth1 * t_7cac14 * t_9ec3ad)
+                    + 0.5
+                        * m
+                        * (dth2
+                            * (d * (14.0 * dx * c_th2 + 14.0 * dy * s_th2)
+                                - (2.0 * d * (7.0 * dy * s_th2 + 7.0 * dx * c_th2)
+                                    + 2.0
+                                        * (d * d)
+                                        * (dth8 * t_6a58ca
+                                            + dth5 * (t_638179 - t_be508e)
+                                            + dth7 * (t_8e5c68 - t_ccdcaf)
+                                            + dth3 * (t_a31331 - t_2d4ed7)
+                                            + dth4 * (t_758377 - t_6e8797)
+                                            + dth6 * (t_54e214 - t_e3bc4b)
+                                            + dth1 * (t_ef5fe2 - t_780144))))
+                            + d * d
+                                * (2.0 * dth4 * t_8d54ef
+                                    + 2.0 * dth7 * t_be8869
+                                    + 2.0 * dth3 * t_e7097e
+                                    + 2.0 * dth5 * t_6d5785
+                                    + 2.0 * dth8 * t_05756b
+                                    + 2.0 * dth1 * t_89bddd
+                                    + 2.0 * dth6 * t_3c613a)));
+            let t_0a9f3a = 6.0 * c_th3 * s_th1;
+            let t_de8d73 = 6.0 * s_th3 * c_th1;
+            let t_077490 = dth3 * (t_0a9f3a - t_de8d73) + dth1 * (t_de8d73 - t_0a9f3a);
+            let t_ae28e1 = 3.0 * s_th6 * c_th3;
+            let t_9519c8 = 3.0 * s_th3 * c_th6;
+            let t_5863df = dth3 * (t_ae28e1 - t_9519c8) + dth6 * (t_9519c8 - t_ae28e1);
+            let t_7b4c5f = 4.0 * c_th5 * s_th3;
+            let t_424e44 = 4.0 * c_th3 * s_th5;
+            let t_1ffb8b = dth3 * (t_424e44 - t_7b4c5f) + dth5 * (t_7b4c5f - t_424e44);
+            let t_cb9e3f = d_dth3 + gamma_dth3
+                - (d * m
+                    * (t_883857 * (t_7ad416 - t_cb5e10)
+                        + (t_1cb120 - t_5a27c2) * t_f05130
+                        + (t_8871a3 - t_6da001) * t_39dc12
+                        + (t_9361a9 - t_c3cea8) * t_a961be
+                        + t_e690ea * (t_1bdb5b - t_159f51)
+                        + t_81a03a * (t_033118 - t_bb39fc)
+                        - dth1 * t_7cac14 * t_19379c)
+                    + t_847670 * (t_44214e - t_700af9) * inv_d
+                    + 0.5
+                        * m
+                        * (d * d
+                            * (2.0 * dth4 * t_572a46
+                                + 2.0 * dth1 * t_077490
+                                + 2.0 * dth7 * t_257f96
+                                + 2.0 * dth2 * t_e7097e
+                                + 2.0 * dth8 * t_251ac2
+                                + 2.0 * dth6 * t_5863df
+                                + 2.0 * dth5 * t_1ffb8b)
+                            + dth3
+                                * (d * (12.0 * dx * c_th3 + 12.0 * dy * s_th3)
+                                    - (2.0 * d * (6.0 * dy * s_th3 + 6.0 * dx * c_th3)
+                                        + 2.0
+                                            * (d * d)
+                                            * (dth2 * (t_2d4ed7 - t_a31331)
+                                                + dth6 * (t_ae28e1 - t_9519c8)
+                                                + dth1 * (t_0a9f3a - t_de8d73)
+                                                + dth5 * (t_424e44 - t_7b4c5f)
+                                                + dth7 * (t_04c970 - t_3d3415)
+                                                + dth8 * t_08de86
+                                                + dth4 * (t_562e97 - t_98ae1e))))));
+            let t_6d2e43 = d_dth8 + gamma_dth8
+                - (0.5
+                    * m
+                    * (dth8
+                        * (d * (2.0 * dy * s_th8 + 2.0 * dx * c_th8)
+                            - (2.0 * d * t_bc2191
+                                + 2.0
+                                    * (d * d)
+                                    * (dth1 * t_08b0e1
+                                        + dth7 * t_57a8ab
+                                        + dth6 * t_2f2dc7
+                                        + dth4 * t_052658
+                                        + dth5 * t_9a9fc8
+                                        + dth3 * t_b1f7b2
+                                        + dth2 * t_951053)))
+                        + d * d
+                            * (2.0 * dth3 * t_251ac2
+                                + 2.0 * dth5 * t_7f4db3
+                                + 2.0 * dth2 * t_05756b
+                                + 2.0 * dth4 * t_3899f6
+                                + 2.0 * dth7 * t_a7b98a
+                                + 2.0 * dth1 * t_287ca5
+                                + 2.0 * dth6 * t_f3ce26))
+                    + (d * m
+                        * (t_db5f6c * (t_033118 - t_bb39fc)
+                            + t_91fd49 * (t_7ad416 - t_cb5e10)
+                            + (t_9361a9 - t_c3cea8) * t_3de74c
+                            + (t_8871a3 - t_6da001) * t_076b3e
+                            + t_e690ea * (t_44214e - t_700af9)
+                            + (t_1cb120 - t_5a27c2) * t_bd4f97
+                            - dth1 * t_910e2a * t_7cac14)
+                        + t_6154fb * (t_1bdb5b - t_159f51) * inv_d));
+            let t_be575f = 3.0 * c_th6 * s_th5;
+            let t_6f4dcc = 3.0 * s_th6 * c_th5;
+            let t_11d946 = dth5 * (t_6f4dcc - t_be575f) + dth6 * (t_be575f - t_6f4dcc);
+            let t_f337ac = 3.0 * s_th6 * c_th1;
+            let t_7e7ed0 = 3.0 * s_th1 * c_th6;
+            let t_8715d0 = dth6 * (t_7e7ed0 - t_f337ac) + dth1 * (t_f337ac - t_7e7ed0);
+            let t_ed8fff = d_dth6 + gamma_dth6
+                - ((t_1cb120 - t_5a27c2) * t_7dea4c * inv_d
+                    + d * m
+                        * ((t_7ad416 - t_cb5e10) * t_4d9268
+                            + (t_1bdb5b - t_159f51) * t_bd4f97
+                            + (t_9361a9 - t_c3cea8) * t_3e238c
+                            + t_f05130 * (t_44214e - t_700af9)
+                            + t_8a9171 * (t_033118 - t_bb39fc)
+                            + (t_8871a3 - t_6da001) * t_5fa91f
+                            - dth1 * t_7cac14 * t_661921)
+                    + 0.5
+                        * m
+                        * (d * d
+                            * (2.0 * dth8 * t_f3ce26
+                                + 2.0 * dth4 * t_50c7f8
+                                + 2.0 * dth5 * t_11d946
+                                + 2.0 * dth3 * t_5863df
+                                + 2.0 * dth2 * t_3c613a
+                                + 2.0 * dth7 * t_cda1de
+                                + 2.0 * dth1 * t_8715d0)
+                            + dth6
+                                * (d * (6.0 * dx * c_th6 + 6.0 * dy * s_th6)
+                                    - (2.0
+                                        * (d * d)
+                                        * (dth1 * (t_7e7ed0 - t_f337ac)
+                                            + dth8 * t_e018f7
+                                            + dth3 * (t_9519c8 - t_ae28e1)
+                                            + dth4 * (t_964fa5 - t_16f12c)
+                                            + dth2 * (t_e3bc4b - t_54e214)
+                                            + dth7 * (t_506998 - t_d19db0)
+                                            + dth5 * (t_be575f - t_6f4dcc))
+                                        + 2.0 * d * (3.0 * dy * s_th6 + 3.0 * dx * c_th6)))));
+            let t_c7e73f = 4.0 * c_th5 * s_th1;
+            let t_edee98 = 4.0 * s_th5 * c_th1;
+            let t_47c747 = dth1 * (t_edee98 - t_c7e73f) + dth5 * (t_c7e73f - t_edee98);
+            let t_7a194a = d_dth5 + gamma_dth5
+                - (d * m
+                    * (t_883857 * (t_44214e - t_700af9)
+                        + (t_1bdb5b - t_159f51) * t_91fd49
+                        + (t_8871a3 - t_6da001) * t_34369f
+                        + t_1d81d1 * (t_033118 - t_bb39fc)
+                        + (t_9361a9 - t_c3cea8) * t_e6039d
+                        + (t_1cb120 - t_5a27c2) * t_4d9268
+                        - dth1 * t_7cac14 * t_5befca)
+                    + t_684649 * (t_7ad416 - t_cb5e10) * inv_d
+                    + 0.5
+                        * m
+                        * (dth5
+                            * (d * (8.0 * dy * s_th5 + 8.0 * dx * c_th5)
+                                - (2.0
+                                    * (d * d)
+                                    * (dth7 * (t_52ec4c - t_4b79e8)
+                                        + dth2 * (t_be508e - t_638179)
+                                        + dth8 * t_39d1b2
+                                        + dth4 * (t_7b4fbe - t_5f734b)
+                                        + dth3 * (t_7b4c5f - t_424e44)
+                                        + dth1 * (t_c7e73f - t_edee98)
+                                        + dth6 * (t_6f4dcc - t_be575f))
+                                    + 2.0 * d * (4.0 * dy * s_th5 + 4.0 * dx * c_th5)))
+                            + d * d
+                                * (2.0 * dth7 * t_59c12d
+                                    + 2.0 * dth2 * t_6d5785
+                                    + 2.0 * dth6 * t_11d946
+                                    + 2.0 * dth1 * t_47c747
+                                    + 2.0 * dth3 * t_1ffb8b
+                                    + 2.0 * dth4 * t_b95903
+                                    + 2.0 * dth8 * t_7f4db3)));
+            let t_fbc5c4 = d_dth1 + gamma_dth1
+                - (0.5
+                    * m
+                    * (d * d
+                        * (2.0 * dth3 * t_077490
+                            + 2.0 * dth4 * t_07d32f
+                            + 2.0 * dth7 * t_5d8a28
+                            + 2.0 * dth2 * t_89bddd
+                            + 2.0 * dth8 * t_287ca5
+                            + 2.0 * dth6 * t_8715d0
+                            + 2.0 * dth5 * t_47c747)
+                        + dth1
+                            * (d * (16.0 * dy * s_th1 + 16.0 * dx * c_th1)
+                                - (2.0 * d * (8.0 * dx * c_th1 + 8.0 * dy * s_th1)
+                                    + 2.0
+                                        * (d * d)
+                                        * (dth3 * (t_de8d73 - t_0a9f3a)
+                                            + dth2 * (t_780144 - t_ef5fe2)
+                                            + dth8 * t_ad76ed
+                                            + dth7 * (t_061fef - t_548a2e)
+                                            + dth4 * (t_78aad8 - t_158409)
+                                            + dth6 * (t_f337ac - t_7e7ed0)
+                                            + dth5 * (t_edee98 - t_c7e73f)))))
+                    + (d * m
+                        * (t_5befca * (t_7ad416 - t_cb5e10)
+                            + t_19379c * (t_44214e - t_700af9)
+                            + (t_9361a9 - t_c3cea8) * t_6721eb
+                            + (t_8871a3 - t_6da001) * t_9ec3ad
+                            + (t_1cb120 - t_5a27c2) * t_661921
+                            + t_344702 * (t_033118 - t_bb39fc)
+                            + t_910e2a * (t_1bdb5b - t_159f51))
+                        - dth1 * t_7cac14 * t_b9a110 * inv_d));
+            let vdot = solve(
+                &rkkt_lu,
+                [
+                    d_dx + gamma_dx
+                        + m * -(2.0 * s_th7 * (t_9361a9 - t_c3cea8)
+                            + 5.0 * s_th4 * (t_033118 - t_bb39fc)
+                            + s_th8 * (t_1bdb5b - t_159f51)
+                            + 7.0 * s_th2 * (t_8871a3 - t_6da001)
+                            + 3.0 * s_th6 * (t_1cb120 - t_5a27c2)
+                            + 4.0 * s_th5 * (t_7ad416 - t_cb5e10)
+                            + 6.0 * s_th3 * (t_44214e - t_700af9)
+                            - 8.0 * dth1 * s_th1 * t_7cac14
+                            + 0.5
+                                * d
+                                * (10.0 * (dth4 * dth4) * c_th4
+                                    + 12.0 * (dth3 * dth3) * c_th3
+                                    + 6.0 * (dth6 * dth6) * c_th6
+                                    + 14.0 * (dth2 * dth2) * c_th2
+                                    + 2.0 * (dth8 * dth8) * c_th8
+                                    + 4.0 * (dth7 * dth7) * c_th7
+                                    + 8.0 * (dth5 * dth5) * c_th5
+                                    + 16.0 * (dth1 * dth1) * c_th1))
+                        + -(t_9f00a7 * t_261e74
+                            + t_832d87 * t_825bbf
+                            + (s_th2 - s_th1 * t_dc7f48) * t_feb64d
+                            + t_f4c69f * t_cb9e3f
+                            + t_433ec2 * t_6d2e43
+                            + t_ed8fff * t_aaaa3a
+                            + t_7a194a * t_ec624a
+                            + s_th1 * t_fbc5c4)
+                            * inv_d,
+                    d_dy + gamma_dy
+                        + (c_th1 * t_fbc5c4
+                            - (t_9f00a7 * t_bc3f35
+                                + t_b27d10 * t_825bbf
+                                + t_655514 * t_cb9e3f
+                                + t_5b535e * t_6d2e43
+                                + t_feb64d * (c_th1 * t_dc7f48 - c_th2)
+                                + t_7a194a * t_d68f2a
+                                + t_3cdb25 * t_ed8fff))
+                            * inv_d
+                        + m * -(0.5
+                            * d
+                            * (16.0 * (dth1 * dth1) * s_th1
+                                + 2.0 * (dth8 * dth8) * s_th8
+                                + 4.0 * (dth7 * dth7) * s_th7
+                                + 14.0 * (dth2 * dth2) * s_th2
+                                + 8.0 * (dth5 * dth5) * s_th5
+                                + 6.0 * (dth6 * dth6) * s_th6
+                                + 12.0 * (dth3 * dth3) * s_th3
+                                + 10.0 * (dth4 * dth4) * s_th4)
+                            + (8.0 * dth1 * c_th1 * t_7cac14
+                                - (5.0 * c_th4 * (t_033118 - t_bb39fc)
+                                    + c_th8 * (t_1bdb5b - t_159f51)
+                                    + 2.0 * c_th7 * (t_9361a9 - t_c3cea8)
+                                    + 4.0 * c_th5 * (t_7ad416 - t_cb5e10)
+                                    + 3.0 * c_th6 * (t_1cb120 - t_5a27c2)
+                                    + 6.0 * c_th3 * (t_44214e - t_700af9)
+                                    + 7.0 * c_th2 * (t_8871a3 - t_6da001)))),
+                    d_dth0 + gamma_dth0,
+                    -(dth0 * (dy * s_th0 + dx * c_th0)),
+                ],
+                "reduced KKT",
+            )?;
+
+            let v_dot = SVector::from([
+                vdot[0],
+                vdot[1],
+                vdot[2],
+                (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)) * inv_d,
+                (t_8871a3
+                    - (vdot[0] * (s_th2 - s_th1 * t_dc7f48)
+                        + vdot[1] * (c_th1 * t_dc7f48 - c_th2)
+                        + t_6da001))
+                    * inv_d,
+                (t_44214e - (vdot[0] * t_f4c69f + vdot[1] * t_655514 + t_700af9)) * inv_d,
+                (t_033118 - (t_bb39fc + vdot[0] * t_832d87 + vdot[1] * t_b27d10)) * inv_d,
+                (t_7ad416 - (vdot[1] * t_d68f2a + vdot[0] * t_ec624a + t_cb5e10)) * inv_d,
+                (t_1cb120 - (vdot[0] * t_aaaa3a + t_5a27c2 + vdot[1] * t_3cdb25)) * inv_d,
+                (t_9361a9 - (vdot[1] * t_bc3f35 + vdot[0] * t_261e74 + t_c3cea8)) * inv_d,
+                (t_1bdb5b - (vdot[0] * t_433ec2 + t_159f51 + vdot[1] * t_5b535e)) * inv_d,
+            ]);
+            finite("plant", &[v_dot.as_slice()])?;
+            Ok(v_dot)
+        }
+
+        /// One sample of the sampled-data controller: `z_p = P_D z` at the measured `q`, `γ = PID(q, v, z_p)`, the actuator commands, and `z_next = z_p + h·ż(q, v, z_p)` (explicit Euler).
+        ///
+        /// Returns `(gamma, z_next)`: `gamma` (11-vector), `z_next` (11-vector).
+        ///
+        /// Cost: 1462 add, 2198 mul, 58 div, 18 trig (4252); 1 LU factorisation(s) and 3 solve(s), 138 flops.
+        ///
+        /// # Errors
+        ///
+        /// `SystemError::Singular` when a factorised matrix is singular, `SystemError::NonFinite` when a result is not finite.
+        pub fn controller_step(
+            &self,
+            q: &[f64; 11],
+            v: &[f64; 11],
+            z: &[f64; 11],
+            h: f64,
+        ) -> Result<(SVector<f64, 11>, SVector<f64, 11>), SystemError> {
+            let x = q[0];
+            let y = q[1];
+            let th0 = q[2];
+            let th1 = q[3];
+            let th2 = q[4];
+            let th3 = q[5];
+            let th4 = q[6];
+            let th5 = q[7];
+            let th6 = q[8];
+            let th7 = q[9];
+            let th8 = q[10];
+            let dx = v[0];
+            let dy = v[1];
+            let dth0 = v[2];
+            let dth1 = v[3];
+            let dth2 = v[4];
+            let dth3 = v[5];
+            let dth4 = v[6];
+            let dth5 = v[7];
+            let dth6 = v[8];
+            let dth7 = v[9];
+            let dth8 = v[10];
+            let z_dx = z[0];
+            let z_dy = z[1];
+            let z_dth0 = z[2];
+            let z_dth1 = z[3];
+            let z_dth2 = z[4];
+            let z_dth3 = z[5];
+            let z_dth4 = z[6];
+            let z_dth5 = z[7];
+            let z_dth6 = z[8];
+            let z_dth7 = z[9];
+            let z_dth8 = z[10];
+            let d = self.d;
+            let m = self.m;
+            let j = self.j;
+            let kp = self.kp;
+            let kd = self.kd;
+            let ki = self.ki;
+            let period = h;
+            let inv_d = 1.0 / d;
+
+            let (s_th8, c_th8) = th8.sin_cos();
+            let (s_th5, c_th5) = th5.sin_cos();
+            let t_91fd49 = c_th8 * c_th5 + s_th5 * s_th8;
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let (s_th3, c_th3) = th3.sin_cos();
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let (s_th4, c_th4) = th4.sin_cos();
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
+            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
+            let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
+            let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
+            let t_832d87 = s_th4
+                - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
+            let t_ec624a = s_th5
+                - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
+                    + t_b87bdb * t_f4c69f
+                    + s_th1 * t_ac7e29
+                    + t_562c22 * t_832d87);
+            let t_910e2a = s_th1 * s_th8 + c_th8 * c_th1;
+            let t_e690ea = c_th8 * c_th3 + s_th3 * s_th8;
+            let t_076b3e = c_th8 * c_th2 + s_th2 * s_th8;
+            let t_db5f6c = c_th8 * c_th4 + s_th4 * s_th8;
+            let (s_th7, c_th7) = th7.sin_cos();
+            let t_3de74c = c_th8 * c_th7 + s_th7 * s_th8;
+            let t_fa5ef2 = c_th7 * c_th1 + s_th7 * s_th1;
+            let t_cb0e32 = s_th7 * s_th3 + c_th3 * c_th7;
+            let t_96953f = s_th7 * s_th5 + c_th5 * c_th7;
+            let (s_th6, c_th6) = th6.sin_cos();
+            let t_00adb0 = c_th6 * c_th7 + s_th6 * s_th7;
+            let t_0dcd68 = s_th4 * s_th6 + c_th4 * c_th6;
+            let t_dae04c = s_th6 * s_th5 + c_th5 * c_th6;
+            let t_31fe0b = s_th6 * s_th1 + c_th6 * c_th1;
+            let t_fc006d = s_th6 * s_th2 + c_th6 * c_th2;
+            let t_a3b301 = s_th6 * s_th3 + c_th3 * c_th6;
+            let t_aaaa3a = s_th6
+                - (t_832d87 * t_0dcd68
+                    + t_dae04c * t_ec624a
+                    + s_th1 * t_31fe0b
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fc006d
+                    + t_f4c69f * t_a3b301);
+            let t_a001cc = c_th4 * c_th7 + s_th4 * s_th7;
+            let t_70bf3d = s_th7 * s_th2 + c_th7 * c_th2;
+            let t_261e74 = s_th7
+                - (s_th1 * t_fa5ef2
+                    + t_f4c69f * t_cb0e32
+                    + t_96953f * t_ec624a
+                    + t_00adb0 * t_aaaa3a
+                    + t_832d87 * t_a001cc
+                    + (s_th2 - s_th1 * t_dc7f48) * t_70bf3d);
+            let t_bd4f97 = s_th6 * s_th8 + c_th8 * c_th6;
+            let t_433ec2 = s_th8
+                - (t_91fd49 * t_ec624a
+                    + s_th1 * t_910e2a
+                    + t_e690ea * t_f4c69f
+                    + (s_th2 - s_th1 * t_dc7f48) * t_076b3e
+                    + t_db5f6c * t_832d87
+                    + t_3de74c * t_261e74
+                    + t_aaaa3a * t_bd4f97);
+            let t_3e238c = 2.0 * s_th6 * s_th7 + 2.0 * c_th6 * c_th7;
+            let t_c6f1f7 = 2.0 * c_th4 * c_th7 + 2.0 * s_th4 * s_th7;
+            let t_6721eb = 2.0 * c_th7 * c_th1 + 2.0 * s_th7 * s_th1;
+            let t_e6039d = 2.0 * c_th5 * c_th7 + 2.0 * s_th7 * s_th5;
+            let t_535149 = 2.0 * s_th7 * s_th2 + 2.0 * c_th7 * c_th2;
+            let t_a961be = 2.0 * c_th3 * c_th7 + 2.0 * s_th7 * s_th3;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_b727e2 = d
+                * m
+                * (2.0 * s_th7
+                    - (t_433ec2 * t_3de74c
+                        + t_3e238c * t_aaaa3a
+                        + t_832d87 * t_c6f1f7
+                        + s_th1 * t_6721eb
+                        + t_e6039d * t_ec624a
+                        + (s_th2 - s_th1 * t_dc7f48) * t_535149
+                        + t_f4c69f * t_a961be))
+                - t_5a72ba * t_261e74 * inv_d;
+            let t_39dc12 = 6.0 * c_th3 * c_th2 + 6.0 * s_th2 * s_th3;
+            let t_81a03a = 5.0 * s_th4 * s_th3 + 5.0 * c_th3 * c_th4;
+            let t_883857 = 4.0 * c_th5 * c_th3 + 4.0 * s_th3 * s_th5;
+            let t_f05130 = 3.0 * c_th3 * c_th6 + 3.0 * s_th6 * s_th3;
+            let t_19379c = 6.0 * c_th3 * c_th1 + 6.0 * s_th1 * s_th3;
+            let t_847670 = j + 6.0 * m * (d * d);
+            let t_53c99c = d
+                * m
+                * (6.0 * s_th3
+                    - (t_a961be * t_261e74
+                        + (s_th2 - s_th1 * t_dc7f48) * t_39dc12
+                        + t_832d87 * t_81a03a
+                        + t_883857 * t_ec624a
+                        + t_aaaa3a * t_f05130
+                        + s_th1 * t_19379c
+                        + t_e690ea * t_433ec2))
+                - t_f4c69f * t_847670 * inv_d;
+            let t_661921 = 3.0 * c_th6 * c_th1 + 3.0 * s_th6 * s_th1;
+            let t_8a9171 = 3.0 * s_th4 * s_th6 + 3.0 * c_th4 * c_th6;
+            let t_4d9268 = 3.0 * c_th5 * c_th6 + 3.0 * s_th6 * s_th5;
+            let t_5fa91f = 3.0 * s_th6 * s_th2 + 3.0 * c_th6 * c_th2;
+            let t_7dea4c = j + 3.0 * m * (d * d);
+            let t_983f0a = d
+                * m
+                * (3.0 * s_th6
+                    - (s_th1 * t_661921
+                        + t_832d87 * t_8a9171
+                        + t_3e238c * t_261e74
+                        + t_433ec2 * t_bd4f97
+                        + t_f4c69f * t_f05130
+                        + t_4d9268 * t_ec624a
+                        + (s_th2 - s_th1 * t_dc7f48) * t_5fa91f))
+                - t_7dea4c * t_aaaa3a * inv_d;
+            let t_b74f53 = 5.0 * c_th4 * c_th2 + 5.0 * s_th4 * s_th2;
+            let t_34369f = 4.0 * s_th2 * s_th5 + 4.0 * c_th5 * c_th2;
+            let t_9ec3ad = 7.0 * c_th2 * c_th1 + 7.0 * s_th2 * s_th1;
+            let t_49ee1d = j + 7.0 * m * (d * d);
+            let t_6a7d1c = d
+                * m
+                * (7.0 * s_th2
+                    - (t_261e74 * t_535149
+                        + t_f4c69f * t_39dc12
+                        + t_076b3e * t_433ec2
+                        + t_832d87 * t_b74f53
+                        + t_34369f * t_ec624a
+                        + t_5fa91f * t_aaaa3a
+                        + s_th1 * t_9ec3ad))
+                - (s_th2 - s_th1 * t_dc7f48) * t_49ee1d * inv_d;
+            let t_684649 = j + 4.0 * m * (d * d);
+            let t_1d81d1 = 4.0 * s_th4 * s_th5 + 4.0 * c_th5 * c_th4;
+            let t_5befca = 4.0 * c_th5 * c_th1 + 4.0 * s_th1 * s_th5;
+            let t_45b052 = d
+                * m
+                * (4.0 * s_th5
+                    - (t_433ec2 * t_91fd49
+                        + t_832d87 * t_1d81d1
+                        + (s_th2 - s_th1 * t_dc7f48) * t_34369f
+                        + s_th1 * t_5befca
+                        + t_e6039d * t_261e74
+                        + t_aaaa3a * t_4d9268
+                        + t_f4c69f * t_883857))
+                - t_684649 * t_ec624a * inv_d;
+            let t_b9a110 = j + 8.0 * m * (d * d);
+            let t_344702 = 5.0 * s_th4 * s_th1 + 5.0 * c_th4 * c_th1;
+            let t_48fae0 = d
+                * m
+                * (8.0 * s_th1
+                    - (t_6721eb * t_261e74
+                        + t_910e2a * t_433ec2
+                        + t_5befca * t_ec624a
+                        + t_f4c69f * t_19379c
+                        + t_661921 * t_aaaa3a
+                        + t_344702 * t_832d87
+                        + (s_th2 - s_th1 * t_dc7f48) * t_9ec3ad))
+                - s_th1 * t_b9a110 * inv_d;
+            let t_b966cf = j + 5.0 * m * (d * d);
+            let t_82bded = d
+                * m
+                * (5.0 * s_th4
+                    - (t_f4c69f * t_81a03a
+                        + t_db5f6c * t_433ec2
+                        + t_8a9171 * t_aaaa3a
+                        + s_th1 * t_344702
+                        + (s_th2 - s_th1 * t_dc7f48) * t_b74f53
+                        + t_c6f1f7 * t_261e74
+                        + t_1d81d1 * t_ec624a))
+                - t_832d87 * t_b966cf * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_6571d0 = d * m * t_433ec2 - t_6154fb * t_433ec2 * inv_d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_b27d10 = c_th1 * t_3429d4
+                - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
+            let t_d68f2a = c_th1 * t_ac7e29
+                - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
+                    + c_th5
+                    + t_562c22 * t_b27d10
+                    + t_655514 * t_b87bdb);
+            let t_3cdb25 = c_th1 * t_31fe0b
+                - (c_th6
+                    + t_655514 * t_a3b301
+                    + t_dae04c * t_d68f2a
+                    + t_fc006d * (c_th1 * t_dc7f48 - c_th2)
+                    + t_b27d10 * t_0dcd68);
+            let t_bc3f35 = c_th1 * t_fa5ef2
+                - (t_655514 * t_cb0e32
+                    + t_3cdb25 * t_00adb0
+                    + c_th7
+                    + t_b27d10 * t_a001cc
+                    + t_96953f * t_d68f2a
+                    + t_70bf3d * (c_th1 * t_dc7f48 - c_th2));
+            let t_5b535e = c_th1 * t_910e2a
+                - (t_3cdb25 * t_bd4f97
+                    + t_3de74c * t_bc3f35
+                    + t_655514 * t_e690ea
+                    + t_91fd49 * t_d68f2a
+                    + c_th8
+                    + t_b27d10 * t_db5f6c
+                    + t_076b3e * (c_th1 * t_dc7f48 - c_th2));
+            let t_314046 = 8.0 * s_th1 * c_th1;
+            let t_c40034 = d
+                * m
+                * (c_th1 * t_5befca
+                    - (t_b27d10 * t_1d81d1
+                        + t_34369f * (c_th1 * t_dc7f48 - c_th2)
+                        + t_3cdb25 * t_4d9268
+                        + t_5b535e * t_91fd49
+                        + 4.0 * c_th5
+                        + t_e6039d * t_bc3f35
+                        + t_655514 * t_883857))
+                - t_684649 * t_d68f2a * inv_d;
+            let t_8b694c = c_th1 * t_b9a110 * inv_d
+                + d * m
+                    * -(t_5befca * t_d68f2a
+                        + t_6721eb * t_bc3f35
+                        + 8.0 * c_th1
+                        + (c_th1 * t_dc7f48 - c_th2) * t_9ec3ad
+                        + t_3cdb25 * t_661921
+                        + t_655514 * t_19379c
+                        + t_910e2a * t_5b535e
+                        + t_b27d10 * t_344702);
+            let t_a20c76 = d
+                * m
+                * (c_th1 * t_661921
+                    - (3.0 * c_th6
+                        + t_b27d10 * t_8a9171
+                        + t_5b535e * t_bd4f97
+                        + t_5fa91f * (c_th1 * t_dc7f48 - c_th2)
+                        + t_3e238c * t_bc3f35
+                        + t_655514 * t_f05130
+                        + t_4d9268 * t_d68f2a))
+                - t_3cdb25 * t_7dea4c * inv_d;
+            let t_cd3d0b = d
+                * m
+                * (c_th1 * t_6721eb
+                    - (t_3de74c * t_5b535e
+                        + t_655514 * t_a961be
+                        + (c_th1 * t_dc7f48 - c_th2) * t_535149
+                        + t_b27d10 * t_c6f1f7
+                        + t_3cdb25 * t_3e238c
+                        + t_e6039d * t_d68f2a
+                        + 2.0 * c_th7))
+                - t_5a72ba * t_bc3f35 * inv_d;
+            let t_9c1391 = d
+                * m
+                * (c_th1 * t_19379c
+                    - (t_3cdb25 * t_f05130
+                        + t_883857 * t_d68f2a
+                        + t_a961be * t_bc3f35
+                        + (c_th1 * t_dc7f48 - c_th2) * t_39dc12
+                        + t_b27d10 * t_81a03a
+                        + t_e690ea * t_5b535e
+                        + 6.0 * c_th3))
+                - t_655514 * t_847670 * inv_d;
+            let t_559690 = d
+                * m
+                * (c_th1 * t_344702
+                    - ((c_th1 * t_dc7f48 - c_th2) * t_b74f53
+                        + 5.0 * c_th4
+                        + t_3cdb25 * t_8a9171
+                        + t_1d81d1 * t_d68f2a
+                        + t_655514 * t_81a03a
+                        + t_db5f6c * t_5b535e
+                        + t_c6f1f7 * t_bc3f35))
+                - t_b27d10 * t_b966cf * inv_d;
+            let t_3677c6 = d
+                * m
+                * (c_th1 * t_9ec3ad
+                    - (7.0 * c_th2
+                        + t_b27d10 * t_b74f53
+                        + t_535149 * t_bc3f35
+                        + t_655514 * t_39dc12
+                        + t_076b3e * t_5b535e
+                        + t_34369f * t_d68f2a
+                        + t_3cdb25 * t_5fa91f))
+                - t_49ee1d * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_9d25b5 = d * m * t_5b535e - t_6154fb * t_5b535e * inv_d;
+            let (s_th0, c_th0) = th0.sin_cos();
+
+            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
+            let rkkt_lu = lu(
+                rows([
+                    [
+                        -(t_b727e2 * t_261e74
+                            + t_f4c69f * t_53c99c
+                            + t_983f0a * t_aaaa3a
+                            + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
+                            + t_45b052 * t_ec624a
+                            + s_th1 * t_48fae0
+                            + t_832d87 * t_82bded
+                            + t_433ec2 * t_6571d0)
+                            * inv_d
+                            + m * (9.0
+                                - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                    + 5.0 * s_th4 * t_832d87
+                                    + 2.0 * s_th7 * t_261e74
+                                    + 3.0 * s_th6 * t_aaaa3a
+                                    + 4.0 * s_th5 * t_ec624a
+                                    + s_th8 * t_433ec2
+                                    + 8.0 * (s_th1 * s_th1)
+                                    + 6.0 * s_th3 * t_f4c69f)),
+                        m * (t_314046
+                            - (s_th8 * t_5b535e
+                                + 5.0 * s_th4 * t_b27d10
+                                + 2.0 * s_th7 * t_bc3f35
+                                + 7.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                + 6.0 * s_th3 * t_655514
+                                + 4.0 * s_th5 * t_d68f2a
+                                + 3.0 * s_th6 * t_3cdb25))
+                            + -(t_c40034 * t_ec624a
+                                + s_th1 * t_8b694c
+                                + t_aaaa3a * t_a20c76
+                                + t_cd3d0b * t_261e74
+                                + t_9c1391 * t_f4c69f
+                                + t_832d87 * t_559690
+                                + (s_th2 - s_th1 * t_dc7f48) * t_3677c6
+                                + t_433ec2 * t_9d25b5)
+                                * inv_d,
+                        0.0,
+                        s_th0,
+                    ],
+                    [
+                        (c_th1 * t_48fae0
+                            - (t_3cdb25 * t_983f0a
+                                + t_655514 * t_53c99c
+                                + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
+                                + t_45b052 * t_d68f2a
+                                + t_b27d10 * t_82bded
+                                + t_6571d0 * t_5b535e
+                                + t_b727e2 * t_bc3f35))
+                            * inv_d
+                            + m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                + 6.0 * c_th3 * t_f4c69f
+                                + t_314046
+                                + 4.0 * c_th5 * t_ec624a
+                                + 5.0 * c_th4 * t_832d87
+                                + c_th8 * t_433ec2
+                                + 2.0 * c_th7 * t_261e74
+                                + 3.0 * c_th6 * t_aaaa3a),
+                        m * (9.0
+                            + 6.0 * c_th3 * t_655514
+                            + 3.0 * c_th6 * t_3cdb25
+                            + 2.0 * c_th7 * t_bc3f35
+                            + 7.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                            + 5.0 * c_th4 * t_b27d10
+                            + 4.0 * c_th5 * t_d68f2a
+                            + c_th8 * t_5b535e
+                            - 8.0 * (c_th1 * c_th1))
+                            + (c_th1 * t_8b694c
+                                - (t_5b535e * t_9d25b5
+                                    + t_655514 * t_9c1391
+                                    + t_cd3d0b * t_bc3f35
+                                    + t_c40034 * t_d68f2a
+                                    + t_b27d10 * t_559690
+                                    + t_3cdb25 * t_a20c76
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_3677c6))
+                                * inv_d,
+                        0.0,
+                        -c_th0,
+                    ],
+                    [0.0, 0.0, j, 0.0],
+                    [s_th0, -c_th0, 0.0, 0.0],
+                ]),
+                "reduced KKT",
+            )?;
+            let t_a6296c = m
+                * (d * d
+                    * (z_dth7 * t_3de74c
+                        + z_dth1 * t_910e2a
+                        + z_dth2 * t_076b3e
+                        + z_dth3 * t_e690ea
+                        + z_dth5 * t_91fd49
+                        + z_dth6 * t_bd4f97
+                        + z_dth4 * t_db5f6c)
+                    + d * (z_dx * s_th8 - z_dy * c_th8))
+                + z_dth8 * t_6154fb;
+            let t_b849fb = m
+                * (d * d
+                    * (z_dth8 * t_db5f6c
+                        + z_dth7 * t_c6f1f7
+                        + z_dth1 * t_344702
+                        + z_dth3 * t_81a03a
+                        + z_dth5 * t_1d81d1
+                        + z_dth6 * t_8a9171
+                        + z_dth2 * t_b74f53)
+                    + d * (5.0 * z_dx * s_th4 - 5.0 * z_dy * c_th4))
+                + z_dth4 * t_b966cf;
+            let t_a21c2d = z_dth1 * t_b9a110
+                + m * (d * (8.0 * z_dx * s_th1 - 8.0 * z_dy * c_th1)
+                    + d * d
+                        * (z_dth7 * t_6721eb
+                            + z_dth2 * t_9ec3ad
+                            + z_dth5 * t_5befca
+                            + z_dth6 * t_661921
+                            + z_dth3 * t_19379c
+                            + z_dth8 * t_910e2a
+                            + z_dth4 * t_344702));
+            let t_630d23 = z_dth7 * t_5a72ba
+                + m * (d
+                    * d
+                    * (z_dth2 * t_535149
+                        + z_dth3 * t_a961be
+                        + z_dth4 * t_c6f1f7
+                        + z_dth1 * t_6721eb
+                        + z_dth5 * t_e6039d
+                        + z_dth8 * t_3de74c
+                        + z_dth6 * t_3e238c)
+                    + d * (2.0 * z_dx * s_th7 - 2.0 * z_dy * c_th7));
+            let t_1fadbd = z_dth6 * t_7dea4c
+                + m * (d * (3.0 * z_dx * s_th6 - 3.0 * z_dy * c_th6)
+                    + d * d
+                        * (z_dth8 * t_bd4f97
+                            + z_dth4 * t_8a9171
+                            + z_dth3 * t_f05130
+                            + z_dth1 * t_661921
+                            + z_dth7 * t_3e238c
+                            + z_dth5 * t_4d9268
+                            + z_dth2 * t_5fa91f));
+            let t_dc2675 = m
+                * (d * (7.0 * z_dx * s_th2 - 7.0 * z_dy * c_th2)
+                    + d * d
+                        * (z_dth1 * t_9ec3ad
+                            + z_dth3 * t_39dc12
+                            + z_dth5 * t_34369f
+                            + z_dth7 * t_535149
+                            + z_dth4 * t_b74f53
+                            + z_dth8 * t_076b3e
+                            + z_dth6 * t_5fa91f))
+                + z_dth2 * t_49ee1d;
+            let t_cdcf20 = m
+                * (d * d
+                    * (z_dth5 * t_883857
+                        + z_dth7 * t_a961be
+                        + z_dth6 * t_f05130
+                        + z_dth1 * t_19379c
+                        + z_dth8 * t_e690ea
+                        + z_dth2 * t_39dc12
+                        + z_dth4 * t_81a03a)
+                    + d * (6.0 * z_dx * s_th3 - 6.0 * z_dy * c_th3))
+                + z_dth3 * t_847670;
+            let t_3b209a = m
+                * (d * (4.0 * z_dx * s_th5 - 4.0 * z_dy * c_th5)
+                    + d * d
+                        * (z_dth3 * t_883857
+                            + z_dth2 * t_34369f
+                            + z_dth1 * t_5befca
+                            + z_dth6 * t_4d9268
+                            + z_dth4 * t_1d81d1
+                            + z_dth7 * t_e6039d
+                            + z_dth8 * t_91fd49))
+                + z_dth5 * t_684649;
+            let z_projected = solve(
+                &rkkt_lu,
+                [
+                    -(t_433ec2 * t_a6296c
+                        + t_832d87 * t_b849fb
+                        + s_th1 * t_a21c2d
+                        + t_630d23 * t_261e74
+                        + t_1fadbd * t_aaaa3a
+                        + (s_th2 - s_th1 * t_dc7f48) * t_dc2675
+                        + t_f4c69f * t_cdcf20
+                        + t_3b209a * t_ec624a)
+                        * inv_d
+                        + m * (d
+                            * (7.0 * z_dth2 * s_th2
+                                + 5.0 * z_dth4 * s_th4
+                                + 3.0 * z_dth6 * s_th6
+                                + 6.0 * z_dth3 * s_th3
+                                + 2.0 * z_dth7 * s_th7
+                                + 8.0 * z_dth1 * s_th1
+                                + z_dth8 * s_th8
+                                + 4.0 * z_dth5 * s_th5)
+                            + 9.0 * z_dx),
+                    m * (d * -(8.0 * z_dth1 * c_th1
+                        + 3.0 * z_dth6 * c_th6
+                        + z_dth8 * c_th8
+                        + 2.0 * z_dth7 * c_th7
+                        + 4.0 * z_dth5 * c_th5
+                        + 6.0 * z_dth3 * c_th3
+                        + 5.0 * z_dth4 * c_th4
+                        + 7.0 * z_dth2 * c_th2)
+                        + 9.0 * z_dy)
+                        + (c_th1 * t_a21c2d
+                            - (t_655514 * t_cdcf20
+                                + t_3cdb25 * t_1fadbd
+                                + t_5b535e * t_a6296c
+                                + t_3b209a * t_d68f2a
+                                + t_b27d10 * t_b849fb
+                                + t_dc2675 * (c_th1 * t_dc7f48 - c_th2)
+                                + t_630d23 * t_bc3f35))
+                            * inv_d,
+                    j * z_dth0,
+                    0.0,
+                ],
+                "reduced KKT",
+            )?;
+            let z_p_0 = z_projected[0];
+            let z_p_1 = z_projected[1];
+            let z_p_2 = z_projected[2];
+            let z_p_3 = (z_projected[1] * c_th1 - z_projected[0] * s_th1) * inv_d;
+            let z_p_4 = -(z_projected[0] * (s_th2 - s_th1 * t_dc7f48)
+                + z_projected[1] * (c_th1 * t_dc7f48 - c_th2))
+                * inv_d;
+            let z_p_5 = -(z_projected[0] * t_f4c69f + z_projected[1] * t_655514) * inv_d;
+            let z_p_6 = -(z_projected[1] * t_b27d10 + z_projected[0] * t_832d87) * inv_d;
+            let z_p_7 = -(z_projected[1] * t_d68f2a + z_projected[0] * t_ec624a) * inv_d;
+            let z_p_8 = -(z_projected[1] * t_3cdb25 + z_projected[0] * t_aaaa3a) * inv_d;
+            let z_p_9 = -(z_projected[0] * t_261e74 + z_projected[1] * t_bc3f35) * inv_d;
+            let z_p_10 = -(z_projected[1] * t_5b535e + z_projected[0] * t_433ec2) * inv_d;
+            let grad = solve(
+                &rkkt_lu,
+                [
+                    x + -(s_th1 * s_th1
+                        + s_th8 * t_433ec2
+                        + s_th6 * t_aaaa3a
+                        + s_th7 * t_261e74
+                        + s_th3 * t_f4c69f
+                        + s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + s_th4 * t_832d87
+                        + s_th5 * t_ec624a)
+                        * inv_d,
+                    y + (s_th1 * c_th1
+                        - (s_th8 * t_5b535e
+                            + s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                            + s_th6 * t_3cdb25
+                            + s_th4 * t_b27d10
+                            + s_th3 * t_655514
+                            + s_th7 * t_bc3f35
+                            + s_th5 * t_d68f2a))
+                        * inv_d,
+                    s_th0,
+                    0.0,
+                ],
+                "reduced KKT",
+            )?;
+            let t_e72332 = z_p_3
+                * d
+                * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2))
+                + dth2 * (z_p_0 * c_th2 + z_p_1 * s_th2);
+            let t_ec4e1c =
+                t_2dc2d2 - (t_562c22 * (t_6e8c5f - t_1c8951 * t_77c205) + t_b87bdb * t_77c205);
+            let t_3b1f2e = t_fc006d
+                - (t_a3b301 * t_77c205
+                    + t_ec4e1c * t_dae04c
+                    + (t_6e8c5f - t_1c8951 * t_77c205) * t_0dcd68);
+            let t_aca153 = t_70bf3d
+                - (t_3b1f2e * t_00adb0
+                    + (t_6e8c5f - t_1c8951 * t_77c205) * t_a001cc
+                    + t_cb0e32 * t_77c205
+                    + t_96953f * t_ec4e1c);
+            let t_37c691 =
+                t_3429d4 - (t_dc7f48 * t_6e8c5f + t_1c8951 * (t_0cb26f - t_dc7f48 * t_77c205));
+            let t_4cacbd = t_ac7e29
+                - (t_b87bdb * (t_0cb26f - t_dc7f48 * t_77c205)
+                    + t_562c22 * t_37c691
+                    + t_2dc2d2 * t_dc7f48);
+            let t_ffc34d = t_31fe0b
+                - (t_a3b301 * (t_0cb26f - t_dc7f48 * t_77c205)
+                    + t_0dcd68 * t_37c691
+                    + t_fc006d * t_dc7f48
+                    + t_dae04c * t_4cacbd);
+            let t_f3d438 = t_fa5ef2
+                - (t_70bf3d * t_dc7f48
+                    + (t_0cb26f - t_dc7f48 * t_77c205) * t_cb0e32
+                    + t_96953f * t_4cacbd
+                    + t_ffc34d * t_00adb0
+                    + t_a001cc * t_37c691);
+            let t_19f6b8 = z_p_0 * c_th1 + z_p_1 * s_th1;
+            let t_e3a42a =
+                t_a3b301 - ((t_b87bdb - t_562c22 * t_1c8951) * t_dae04c + t_1c8951 * t_0dcd68);
+            let t_4554de = t_cb0e32
+                - (t_00adb0 * t_e3a42a
+                    + t_96953f * (t_b87bdb - t_562c22 * t_1c8951)
+                    + t_1c8951 * t_a001cc);
+            let t_020989 = d
+                * (z_p_4
+                    * (dth3 * (s_th2 * c_th3 - s_th3 * c_th2)
+                        + dth2 * (s_th3 * c_th2 - s_th2 * c_th3))
+                    + z_p_3
+                        * (dth3 * (c_th3 * s_th1 - s_th3 * c_th1)
+                            + dth1 * (s_th3 * c_th1 - c_th3 * s_th1)))
+                + dth3 * (z_p_1 * s_th3 + z_p_0 * c_th3);
+            let t_721dd3 = dth7 * (z_p_1 * s_th7 + z_p_0 * c_th7)
+                + d * (z_p_4
+                    * (dth2 * (s_th7 * c_th2 - s_th2 * c_th7)
+                        + dth7 * (s_th2 * c_th7 - s_th7 * c_th2))
+                    + z_p_3
+                        * (dth1 * (s_th7 * c_th1 - s_th1 * c_th7)
+                            + dth7 * (s_th1 * c_th7 - s_th7 * c_th1))
+                    + z_p_6
+                        * (dth7 * (s_th4 * c_th7 - s_th7 * c_th4)
+                            + dth4 * (s_th7 * c_th4 - s_th4 * c_th7))
+                    + z_p_7
+                        * (dth5 * (s_th7 * c_th5 - c_th7 * s_th5)
+                            + dth7 * (c_th7 * s_th5 - s_th7 * c_th5))
+                    + z_p_8
+                        * (dth7 * (s_th6 * c_th7 - s_th7 * c_th6)
+                            + dth6 * (s_th7 * c_th6 - s_th6 * c_th7))
+                    + z_p_5
+                        * (dth7 * (s_th3 * c_th7 - s_th7 * c_th3)
+                            + dth3 * (s_th7 * c_th3 - s_th3 * c_th7)));
+            let t_3d45c0 = dth6 * (z_p_0 * c_th6 + z_p_1 * s_th6)
+                + d * (z_p_4
+                    * (dth6 * (s_th2 * c_th6 - s_th6 * c_th2)
+                        + dth2 * (s_th6 * c_th2 - s_th2 * c_th6))
+                    + z_p_5
+                        * (dth6 * (s_th3 * c_th6 - s_th6 * c_th3)
+                            + dth3 * (s_th6 * c_th3 - s_th3 * c_th6))
+                    + z_p_6
+                        * (dth6 * (s_th4 * c_th6 - s_th6 * c_th4)
+                            + dth4 * (s_th6 * c_th4 - s_th4 * c_th6))
+                    + z_p_7
+                        * (dth5 * (s_th6 * c_th5 - c_th6 * s_th5)
+                            + dth6 * (c_th6 * s_th5 - s_th6 * c_th5))
+                    + z_p_3
+                        * (dth1 * (s_th6 * c_th1 - s_th1 * c_th6)
+                            + dth6 * (s_th1 * c_th6 - s_th6 * c_th1)));
+            let t_3b6aa5 =
+                t_a001cc - (t_00adb0 * (t_0dcd68 - t_562c22 * t_dae04c) + t_562c22 * t_96953f);
+            let t_b3e64b = d
+                * (z_p_3
+                    * (dth4 * (c_th4 * s_th1 - s_th4 * c_th1)
+                        + dth1 * (s_th4 * c_th1 - c_th4 * s_th1))
+                    + z_p_5
+                        * (dth3 * (s_th4 * c_th3 - c_th4 * s_th3)
+                            + dth4 * (c_th4 * s_th3 - s_th4 * c_th3))
+                    + z_p_4
+                        * (dth4 * (s_th2 * c_th4 - s_th4 * c_th2)
+                            + dth2 * (s_th4 * c_th2 - s_th2 * c_th4)))
+                + dth4 * (z_p_0 * c_th4 + z_p_1 * s_th4);
+            let t_352bfe = dth5 * (z_p_0 * c_th5 + z_p_1 * s_th5)
+                + d * (z_p_6
+                    * (dth4 * (c_th4 * s_th5 - s_th4 * c_th5)
+                        + dth5 * (s_th4 * c_th5 - c_th4 * s_th5))
+                    + z_p_3
+                        * (dth1 * (s_th5 * c_th1 - c_th5 * s_th1)
+                            + dth5 * (c_th5 * s_th1 - s_th5 * c_th1))
+                    + z_p_5
+                        * (dth3 * (c_th3 * s_th5 - c_th5 * s_th3)
+                            + dth5 * (c_th5 * s_th3 - c_th3 * s_th5))
+                    + z_p_4
+                        * (dth5 * (s_th2 * c_th5 - s_th5 * c_th2)
+                            + dth2 * (s_th5 * c_th2 - s_th2 * c_th5)));
+            let t_6d1428 = t_e72332 * t_aca153
+                + dth1 * t_f3d438 * t_19f6b8
+                + t_4554de * t_020989
+                + t_3d45c0 * t_00adb0
+                + t_3b6aa5 * t_b3e64b
+                + t_352bfe * (t_96953f - t_00adb0 * t_dae04c);
+            let t_323efc = t_562c22 * t_b3e64b
+                + t_e72332 * t_ec4e1c
+                + dth1 * t_19f6b8 * t_4cacbd
+                + t_020989 * (t_b87bdb - t_562c22 * t_1c8951);
+            let t_9de178 = t_e72332 * (t_6e8c5f - t_1c8951 * t_77c205)
+                + t_1c8951 * t_020989
+                + dth1 * t_37c691 * t_19f6b8;
+            let t_08b0e1 = c_th8 * s_th1 - s_th8 * c_th1;
+            let t_ad76ed = s_th8 * c_th1 - c_th8 * s_th1;
+            let t_287ca5 = dth8 * t_08b0e1 + dth1 * t_ad76ed;
+            let t_052658 = s_th4 * c_th8 - c_th4 * s_th8;
+            let t_6b8b41 = c_th4 * s_th8 - s_th4 * c_th8;
+            let t_3899f6 = dth8 * t_052658 + dth4 * t_6b8b41;
+            let t_2f2dc7 = c_th8 * s_th6 - c_th6 * s_th8;
+            let t_e018f7 = c_th6 * s_th8 - c_th8 * s_th6;
+            let t_f3ce26 = dth8 * t_2f2dc7 + dth6 * t_e018f7;
+            let t_57a8ab = c_th8 * s_th7 - c_th7 * s_th8;
+            let t_8dbb62 = c_th7 * s_th8 - c_th8 * s_th7;
+            let t_a7b98a = dth8 * t_57a8ab + dth7 * t_8dbb62;
+            let t_08de86 = c_th3 * s_th8 - c_th8 * s_th3;
+            let t_b1f7b2 = c_th8 * s_th3 - c_th3 * s_th8;
+            let t_251ac2 = dth3 * t_08de86 + dth8 * t_b1f7b2;
+            let t_6a58ca = c_th2 * s_th8 - c_th8 * s_th2;
+            let t_951053 = c_th8 * s_th2 - c_th2 * s_th8;
+            let t_05756b = dth2 * t_6a58ca + dth8 * t_951053;
+            let t_9a9fc8 = c_th8 * s_th5 - c_th5 * s_th8;
+            let t_39d1b2 = c_th5 * s_th8 - c_th8 * s_th5;
+            let t_7f4db3 = dth8 * t_9a9fc8 + dth5 * t_39d1b2;
+            let t_e85242 = z_p_1 * s_th8 + z_p_0 * c_th8;
+            let t_54cd49 = d
+                * (z_p_3 * t_287ca5
+                    + z_p_6 * t_3899f6
+                    + z_p_8 * t_f3ce26
+                    + z_p_9 * t_a7b98a
+                    + z_p_5 * t_251ac2
+                    + z_p_4 * t_05756b
+                    + z_p_7 * t_7f4db3)
+                + dth8 * t_e85242;
+            let t_f4b0a2 = t_b3e64b
+                * (t_db5f6c
+                    - (t_562c22 * t_91fd49
+                        + t_3b6aa5 * t_3de74c
+                        + (t_0dcd68 - t_562c22 * t_dae04c) * t_bd4f97))
+                + t_352bfe
+                    * (t_91fd49
+                        - (t_bd4f97 * t_dae04c + t_3de74c * (t_96953f - t_00adb0 * t_dae04c)))
+                + (t_bd4f97 - t_3de74c * t_00adb0) * t_3d45c0
+                + t_3de74c * t_721dd3
+                + dth1
+                    * (t_910e2a
+                        - (t_ffc34d * t_bd4f97
+                            + t_db5f6c * t_37c691
+                            + t_e690ea * (t_0cb26f - t_dc7f48 * t_77c205)
+                            + t_3de74c * t_f3d438
+                            + t_076b3e * t_dc7f48
+                            + t_91fd49 * t_4cacbd))
+                    * t_19f6b8
+                + t_e72332
+                    * (t_076b3e
+                        - (t_3b1f2e * t_bd4f97
+                            + t_91fd49 * t_ec4e1c
+                            + t_e690ea * t_77c205
+                            + t_db5f6c * (t_6e8c5f - t_1c8951 * t_77c205)
+                            + t_3de74c * t_aca153))
+                + (t_e690ea
+                    - (t_4554de * t_3de74c
+                        + t_db5f6c * t_1c8951
+                        + t_e3a42a * t_bd4f97
+                        + t_91fd49 * (t_b87bdb - t_562c22 * t_1c8951)))
+                    * t_020989;
+            let t_3eb645 = dth1 * t_dc7f48 * t_19f6b8;
+            let t_8f3f1e = t_e72332 * t_77c205 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_19f6b8;
+            let t_644eaf = t_352bfe * t_dae04c
+                + t_b3e64b * (t_0dcd68 - t_562c22 * t_dae04c)
+                + t_020989 * t_e3a42a
+                + t_e72332 * t_3b1f2e
+                + dth1 * t_ffc34d * t_19f6b8;
+            let t_b5a950 = 2.0 * z_p_0 * c_th7 + 2.0 * z_p_1 * s_th7;
+            let t_4d99b2 = 2.0 * dy * s_th7 + 2.0 * dx * c_th7;
+            let t_506998 = 2.0 * s_th7 * c_th6;
+            let t_d19db0 = 2.0 * s_th6 * c_th7;
+            let t_3d3415 = 2.0 * s_th3 * c_th7;
+            let t_04c970 = 2.0 * s_th7 * c_th3;
+            let t_ccdcaf = 2.0 * s_th2 * c_th7;
+            let t_8e5c68 = 2.0 * s_th7 * c_th2;
+            let t_52ec4c = 2.0 * s_th7 * c_th5;
+            let t_4b79e8 = 2.0 * c_th7 * s_th5;
+            let t_061fef = 2.0 * s_th7 * c_th1;
+            let t_548a2e = 2.0 * s_th1 * c_th7;
+            let t_a0f54b = 2.0 * s_th4 * c_th7;
+            let t_f8e77a = 2.0 * s_th7 * c_th4;
+            let t_be8869 = dth7 * (t_ccdcaf - t_8e5c68) + dth2 * (t_8e5c68 - t_ccdcaf);
+            let t_913feb = z_p_9 * (t_ccdcaf - t_8e5c68) + z_p_4 * (t_8e5c68 - t_ccdcaf);
+            let t_3846d1 = dth4 * (t_f8e77a - t_a0f54b) + dth7 * (t_a0f54b - t_f8e77a);
+            let t_bc806f = z_p_9 * (t_d19db0 - t_506998) + z_p_8 * (t_506998 - t_d19db0);
+            let t_5d8a28 = dth1 * (t_061fef - t_548a2e) + dth7 * (t_548a2e - t_061fef);
+            let t_257f96 = dth3 * (t_04c970 - t_3d3415) + dth7 * (t_3d3415 - t_04c970);
+            let t_cda1de = dth7 * (t_d19db0 - t_506998) + dth6 * (t_506998 - t_d19db0);
+            let t_d2b096 = z_p_7 * (t_52ec4c - t_4b79e8) + z_p_9 * (t_4b79e8 - t_52ec4c);
+            let t_98d1d7 = z_p_9 * (t_548a2e - t_061fef) + z_p_3 * (t_061fef - t_548a2e);
+            let t_f9c585 = z_p_10 * t_57a8ab + z_p_9 * t_8dbb62;
+            let t_5a70b2 = z_p_5 * (t_04c970 - t_3d3415) + z_p_9 * (t_3d3415 - t_04c970);
+            let t_59c12d = dth5 * (t_52ec4c - t_4b79e8) + dth7 * (t_4b79e8 - t_52ec4c);
+            let t_a30a92 = z_p_9 * (t_a0f54b - t_f8e77a) + z_p_6 * (t_f8e77a - t_a0f54b);
+            let t_ae9b1c = s_th7
+                - ((t_6d1428 - t_721dd3) * t_5a72ba * inv_d
+                    + d * m
+                        * ((t_323efc - t_352bfe) * t_e6039d
+                            + t_c6f1f7 * (t_9de178 - t_b3e64b)
+                            + (t_f4b0a2 - t_54cd49) * t_3de74c
+                            + (t_3eb645 - t_e72332) * t_535149
+                            + (t_8f3f1e - t_020989) * t_a961be
+                            + t_3e238c * (t_644eaf - t_3d45c0)
+                            - dth1 * t_6721eb * t_19f6b8)
+                    + 0.5
+                        * m
+                        * (d * (dth7 * t_b5a950 + z_p_9 * t_4d99b2)
+                            + d * d
+                                * (z_p_4 * t_be8869
+                                    + dth2 * t_913feb
+                                    + z_p_6 * t_3846d1
+                                    + dth6 * t_bc806f
+                                    + z_p_3 * t_5d8a28
+                                    + z_p_5 * t_257f96
+                                    + z_p_10 * t_a7b98a
+                                    + z_p_8 * t_cda1de
+                                    + dth5 * t_d2b096
+                                    + dth1 * t_98d1d7
+                                    + dth8 * t_f9c585
+                                    + dth3 * t_5a70b2
+                                    + z_p_7 * t_59c12d
+                                    + dth4 * t_a30a92)
+                            - (dth7
+                                * (d * t_b5a950
+                                    + d * d
+                                        * (z_p_8 * (t_d19db0 - t_506998)
+                                            + z_p_5 * (t_3d3415 - t_04c970)
+                                            + z_p_4 * (t_ccdcaf - t_8e5c68)
+                                            + z_p_7 * (t_4b79e8 - t_52ec4c)
+                                            + z_p_10 * t_8dbb62
+                                            + z_p_3 * (t_548a2e - t_061fef)
+                                            + z_p_6 * (t_a0f54b - t_f8e77a)))
+                                + z_p_9
+                                    * (d * d
+                                        * (dth1 * (t_548a2e - t_061fef)
+                                            + dth3 * (t_3d3415 - t_04c970)
+                                            + dth2 * (t_ccdcaf - t_8e5c68)
+                                            + dth5 * (t_4b79e8 - t_52ec4c)
+                                            + dth8 * t_8dbb62
+                                            + dth6 * (t_d19db0 - t_506998)
+                                            + dth4 * (t_a0f54b - t_f8e77a))
+                                        + d * t_4d99b2))));
+            let t_be575f = 3.0 * c_th6 * s_th5;
+            let t_6f4dcc = 3.0 * s_th6 * c_th5;
+            let t_11d946 = dth5 * (t_6f4dcc - t_be575f) + dth6 * (t_be575f - t_6f4dcc);
+            let t_658bec = z_p_10 * t_2f2dc7 + z_p_8 * t_e018f7;
+            let t_964fa5 = 3.0 * s_th4 * c_th6;
+            let t_16f12c = 3.0 * s_th6 * c_th4;
+            let t_51ee24 = z_p_6 * (t_16f12c - t_964fa5) + z_p_8 * (t_964fa5 - t_16f12c);
+            let t_54e214 = 3.0 * s_th6 * c_th2;
+            let t_e3bc4b = 3.0 * s_th2 * c_th6;
+            let t_3c613a = dth2 * (t_54e214 - t_e3bc4b) + dth6 * (t_e3bc4b - t_54e214);
+            let t_ae28e1 = 3.0 * s_th6 * c_th3;
+            let t_9519c8 = 3.0 * s_th3 * c_th6;
+            let t_39c411 = z_p_5 * (t_ae28e1 - t_9519c8) + z_p_8 * (t_9519c8 - t_ae28e1);
+            let t_ed7cb3 = z_p_4 * (t_54e214 - t_e3bc4b) + z_p_8 * (t_e3bc4b - t_54e214);
+            let t_9cd827 = z_p_8 * (t_be575f - t_6f4dcc) + z_p_7 * (t_6f4dcc - t_be575f);
+            let t_5863df = dth3 * (t_ae28e1 - t_9519c8) + dth6 * (t_9519c8 - t_ae28e1);
+            let t_f337ac = 3.0 * s_th6 * c_th1;
+            let t_7e7ed0 = 3.0 * s_th1 * c_th6;
+            let t_3a0a1e = z_p_8 * (t_7e7ed0 - t_f337ac) + z_p_3 * (t_f337ac - t_7e7ed0);
+            let t_8715d0 = dth6 * (t_7e7ed0 - t_f337ac) + dth1 * (t_f337ac - t_7e7ed0);
+            let t_50c7f8 = dth4 * (t_16f12c - t_964fa5) + dth6 * (t_964fa5 - t_16f12c);
+            let t_3a9121 = 3.0 * z_p_0 * c_th6 + 3.0 * z_p_1 * s_th6;
+            let t_2ea485 = 3.0 * dy * s_th6 + 3.0 * dx * c_th6;
+            let t_055a1f = s_th6
+                - (0.5
+                    * m
+                    * (d * d
+                        * (dth7 * t_bc806f
+                            + z_p_7 * t_11d946
+                            + dth8 * t_658bec
+                            + dth4 * t_51ee24
+                            + z_p_4 * t_3c613a
+                            + z_p_10 * t_f3ce26
+                            + dth3 * t_39c411
+                            + dth2 * t_ed7cb3
+                            + dth5 * t_9cd827
+                            + z_p_5 * t_5863df
+                            + dth1 * t_3a0a1e
+                            + z_p_3 * t_8715d0
+                            + z_p_6 * t_50c7f8
+                            + z_p_9 * t_cda1de)
+                        + d * (dth6 * t_3a9121 + z_p_8 * t_2ea485)
+                        - (dth6
+                            * (d * d
+                                * (z_p_7 * (t_be575f - t_6f4dcc)
+                                    + z_p_5 * (t_9519c8 - t_ae28e1)
+                                    + z_p_9 * (t_506998 - t_d19db0)
+                                    + z_p_10 * t_e018f7
+                                    + z_p_6 * (t_964fa5 - t_16f12c)
+                                    + z_p_3 * (t_7e7ed0 - t_f337ac)
+                                    + z_p_4 * (t_e3bc4b - t_54e214))
+                                + d * t_3a9121)
+                            + z_p_8
+                                * (d * d
+                                    * (dth1 * (t_7e7ed0 - t_f337ac)
+                                        + dth8 * t_e018f7
+                                        + dth3 * (t_9519c8 - t_ae28e1)
+                                        + dth4 * (t_964fa5 - t_16f12c)
+                                        + dth2 * (t_e3bc4b - t_54e214)
+                                        + dth7 * (t_506998 - t_d19db0)
+                                        + dth5 * (t_be575f - t_6f4dcc))
+                                    + d * t_2ea485)))
+                    + (d * m
+                        * ((t_9de178 - t_b3e64b) * t_8a9171
+                            + (t_f4b0a2 - t_54cd49) * t_bd4f97
+                            + (t_3eb645 - t_e72332) * t_5fa91f
+                            + (t_323efc - t_352bfe) * t_4d9268
+                            + (t_8f3f1e - t_020989) * t_f05130
+                            + (t_6d1428 - t_721dd3) * t_3e238c
+                            - dth1 * t_661921 * t_19f6b8)
+                        + t_7dea4c * (t_644eaf - t_3d45c0) * inv_d));
+            let t_758377 = 5.0 * s_th4 * c_th2;
+            let t_6e8797 = 5.0 * s_th2 * c_th4;
+            let t_a07f59 = z_p_6 * (t_6e8797 - t_758377) + z_p_4 * (t_758377 - t_6e8797);
+            let t_5f734b = 4.0 * c_th4 * s_th5;
+            let t_7b4fbe = 4.0 * s_th4 * c_th5;
+            let t_b95903 = dth5 * (t_7b4fbe - t_5f734b) + dth4 * (t_5f734b - t_7b4fbe);
+            let t_98ae1e = 5.0 * c_th4 * s_th3;
+            let t_562e97 = 5.0 * s_th4 * c_th3;
+            let t_572a46 = dth3 * (t_562e97 - t_98ae1e) + dth4 * (t_98ae1e - t_562e97);
+            let t_58b924 = z_p_6 * (t_5f734b - t_7b4fbe) + z_p_7 * (t_7b4fbe - t_5f734b);
+            let t_8d54ef = dth2 * (t_758377 - t_6e8797) + dth4 * (t_6e8797 - t_758377);
+            let t_78aad8 = 5.0 * s_th4 * c_th1;
+            let t_158409 = 5.0 * c_th4 * s_th1;
+            let t_783239 = z_p_6 * (t_158409 - t_78aad8) + z_p_3 * (t_78aad8 - t_158409);
+            let t_03e940 = z_p_5 * (t_562e97 - t_98ae1e) + z_p_6 * (t_98ae1e - t_562e97);
+            let t_07d32f = dth1 * (t_78aad8 - t_158409) + dth4 * (t_158409 - t_78aad8);
+            let t_899cf3 = z_p_10 * t_052658 + z_p_6 * t_6b8b41;
+            let t_540291 = 5.0 * z_p_1 * s_th4 + 5.0 * z_p_0 * c_th4;
+            let t_c20f99 = 5.0 * dx * c_th4 + 5.0 * dy * s_th4;
+            let t_31e64f = s_th4
+                - (t_b966cf * (t_9de178 - t_b3e64b) * inv_d
+                    + d * m
+                        * ((t_3eb645 - t_e72332) * t_b74f53
+                            + (t_6d1428 - t_721dd3) * t_c6f1f7
+                            + t_db5f6c * (t_f4b0a2 - t_54cd49)
+                            + t_8a9171 * (t_644eaf - t_3d45c0)
+                            + (t_8f3f1e - t_020989) * t_81a03a
+                            + (t_323efc - t_352bfe) * t_1d81d1
+                            - dth1 * t_344702 * t_19f6b8)
+                    + 0.5
+                        * m
+                        * (d * d
+                            * (z_p_9 * t_3846d1
+                                + z_p_10 * t_3899f6
+                                + z_p_8 * t_50c7f8
+                                + dth2 * t_a07f59
+                                + dth6 * t_51ee24
+                                + z_p_7 * t_b95903
+                                + z_p_5 * t_572a46
+                                + dth5 * t_58b924
+                                + z_p_4 * t_8d54ef
+                                + dth1 * t_783239
+                                + dth7 * t_a30a92
+                                + dth3 * t_03e940
+                                + z_p_3 * t_07d32f
+                                + dth8 * t_899cf3)
+                            + d * (dth4 * t_540291 + z_p_6 * t_c20f99)
+                            - (dth4
+                                * (d * d
+                                    * (z_p_8 * (t_16f12c - t_964fa5)
+                                        + z_p_5 * (t_98ae1e - t_562e97)
+                                        + z_p_7 * (t_5f734b - t_7b4fbe)
+                                        + z_p_3 * (t_158409 - t_78aad8)
+                                        + z_p_4 * (t_6e8797 - t_758377)
+                                        + z_p_9 * (t_f8e77a - t_a0f54b)
+                                        + z_p_10 * t_6b8b41)
+                                    + d * t_540291)
+                                + z_p_6
+                                    * (d * t_c20f99
+                                        + d * d
+                                            * (dth3 * (t_98ae1e - t_562e97)
+                                                + dth7 * (t_f8e77a - t_a0f54b)
+                                                + dth1 * (t_158409 - t_78aad8)
+                                                + dth8 * t_6b8b41
+                                                + dth6 * (t_16f12c - t_964fa5)
+                                                + dth5 * (t_5f734b - t_7b4fbe)
+                                                + dth2 * (t_6e8797 - t_758377))))));
+            let t_d3aa2d = z_p_7 * t_39d1b2 + z_p_10 * t_9a9fc8;
+            let t_7b4c5f = 4.0 * c_th5 * s_th3;
+            let t_424e44 = 4.0 * c_th3 * s_th5;
+            let t_1ffb8b = dth3 * (t_424e44 - t_7b4c5f) + dth5 * (t_7b4c5f - t_424e44);
+            let t_d3d39c = z_p_7 * (t_7b4c5f - t_424e44) + z_p_5 * (t_424e44 - t_7b4c5f);
+            let t_c7e73f = 4.0 * c_th5 * s_th1;
+            let t_edee98 = 4.0 * s_th5 * c_th1;
+            let t_47c747 = dth1 * (t_edee98 - t_c7e73f) + dth5 * (t_c7e73f - t_edee98);
+            let t_7dee7e = z_p_7 * (t_c7e73f - t_edee98) + z_p_3 * (t_edee98 - t_c7e73f);
+            let t_be508e = 4.0 * s_th2 * c_th5;
+            let t_638179 = 4.0 * s_th5 * c_th2;
+            let t_6d5785 = dth2 * (t_638179 - t_be508e) + dth5 * (t_be508e - t_638179);
+            let t_fdc8f3 = z_p_4 * (t_638179 - t_be508e) + z_p_7 * (t_be508e - t_638179);
+            let t_1b41eb = 4.0 * dy * s_th5 + 4.0 * dx * c_th5;
+            let t_e54417 = 4.0 * z_p_0 * c_th5 + 4.0 * z_p_1 * s_th5;
+            let t_2f4e1c = s_th5
+                - (0.5
+                    * m
+                    * (d * d
+                        * (dth8 * t_d3aa2d
+                            + z_p_5 * t_1ffb8b
+                            + dth4 * t_58b924
+                            + dth6 * t_9cd827
+                            + dth7 * t_d2b096
+                            + dth3 * t_d3d39c
+                            + z_p_3 * t_47c747
+                            + z_p_9 * t_59c12d
+                            + dth1 * t_7dee7e
+                            + z_p_4 * t_6d5785
+                            + z_p_8 * t_11d946
+                            + dth2 * t_fdc8f3
+                            + z_p_6 * t_b95903
+                            + z_p_10 * t_7f4db3)
+                        + d * (dth5 * t_e54417 + z_p_7 * t_1b41eb)
+                        - (z_p_7
+                            * (d * t_1b41eb
+                                + d * d
+                                    * (dth7 * (t_52ec4c - t_4b79e8)
+                                        + dth2 * (t_be508e - t_638179)
+                                        + dth8 * t_39d1b2
+                                        + dth4 * (t_7b4fbe - t_5f734b)
+                                        + dth3 * (t_7b4c5f - t_424e44)
+                                        + dth1 * (t_c7e73f - t_edee98)
+                                        + dth6 * (t_6f4dcc - t_be575f)))
+                            + dth5
+                                * (d * d
+                                    * (z_p_5 * (t_7b4c5f - t_424e44)
+                                        + z_p_10 * t_39d1b2
+                                        + z_p_4 * (t_be508e - t_638179)
+                                        + z_p_6 * (t_7b4fbe - t_5f734b)
+                                        + z_p_3 * (t_c7e73f - t_edee98)
+                                        + z_p_9 * (t_52ec4c - t_4b79e8)
+                                        + z_p_8 * (t_6f4dcc - t_be575f))
+                                    + d * t_e54417)))
+                    + (d * m
+                        * ((t_8f3f1e - t_020989) * t_883857
+                            + (t_6d1428 - t_721dd3) * t_e6039d
+                            + (t_f4b0a2 - t_54cd49) * t_91fd49
+                            + t_1d81d1 * (t_9de178 - t_b3e64b)
+                            + (t_3eb645 - t_e72332) * t_34369f
+                            + (t_644eaf - t_3d45c0) * t_4d9268
+                            - dth1 * t_5befca * t_19f6b8)
+                        + t_684649 * (t_323efc - t_352bfe) * inv_d));
+            let t_8be0bf = z_p_3 * t_ad76ed + z_p_10 * t_08b0e1;
+            let t_780144 = 7.0 * s_th2 * c_th1;
+            let t_ef5fe2 = 7.0 * s_th1 * c_th2;
+            let t_8f7557 = z_p_3 * (t_780144 - t_ef5fe2) + z_p_4 * (t_ef5fe2 - t_780144);
+            let t_89bddd = dth2 * (t_ef5fe2 - t_780144) + dth1 * (t_780144 - t_ef5fe2);
+            let t_0a9f3a = 6.0 * c_th3 * s_th1;
+            let t_de8d73 = 6.0 * s_th3 * c_th1;
+            let t_09847c = z_p_3 * (t_de8d73 - t_0a9f3a) + z_p_5 * (t_0a9f3a - t_de8d73);
+            let t_077490 = dth3 * (t_0a9f3a - t_de8d73) + dth1 * (t_de8d73 - t_0a9f3a);
+            let t_a4fb8a = 8.0 * dx * c_th1 + 8.0 * dy * s_th1;
+            let t_1bce09 = 8.0 * z_p_0 * c_th1 + 8.0 * z_p_1 * s_th1;
+            let t_826376 = s_th1
+                - (0.5
+                    * m
+                    * (d * d
+                        * (dth4 * t_783239
+                            + dth5 * t_7dee7e
+                            + dth8 * t_8be0bf
+                            + dth2 * t_8f7557
+                            + z_p_4 * t_89bddd
+                            + z_p_10 * t_287ca5
+                            + dth7 * t_98d1d7
+                            + dth3 * t_09847c
+                            + z_p_9 * t_5d8a28
+                            + z_p_7 * t_47c747
+                            + z_p_6 * t_07d32f
+                            + dth6 * t_3a0a1e
+                            + z_p_8 * t_8715d0
+                            + z_p_5 * t_077490)
+                        + d * (z_p_3 * t_a4fb8a + dth1 * t_1bce09)
+                        - (dth1
+                            * (d * d
+                                * (z_p_4 * (t_780144 - t_ef5fe2)
+                                    + z_p_10 * t_ad76ed
+                                    + z_p_8 * (t_f337ac - t_7e7ed0)
+                                    + z_p_7 * (t_edee98 - t_c7e73f)
+                                    + z_p_5 * (t_de8d73 - t_0a9f3a)
+                                    + z_p_9 * (t_061fef - t_548a2e)
+                                    + z_p_6 * (t_78aad8 - t_158409))
+                                + d * t_1bce09)
+                            + z_p_3
+                                * (d * t_a4fb8a
+                                    + d * d
+                                        * (dth3 * (t_de8d73 - t_0a9f3a)
+                                            + dth2 * (t_780144 - t_ef5fe2)
+                                            + dth8 * t_ad76ed
+                                            + dth7 * (t_061fef - t_548a2e)
+                                            + dth4 * (t_78aad8 - t_158409)
+                                            + dth6 * (t_f337ac - t_7e7ed0)
+                                            + dth5 * (t_edee98 - t_c7e73f)))))
+                    + (d * m
+                        * ((t_6d1428 - t_721dd3) * t_6721eb
+                            + (t_323efc - t_352bfe) * t_5befca
+                            + t_344702 * (t_9de178 - t_b3e64b)
+                            + (t_8f3f1e - t_020989) * t_19379c
+                            + t_910e2a * (t_f4b0a2 - t_54cd49)
+                            + (t_3eb645 - t_e72332) * t_9ec3ad
+                            + t_661921 * (t_644eaf - t_3d45c0))
+                        - dth1 * t_b9a110 * t_19f6b8 * inv_d));
+            let t_bc2191 = dy * s_th8 + dx * c_th8;
+            let t_35ebeb = z_p_4 * t_6a58ca + z_p_10 * t_951053;
+            let t_4f2b8f = z_p_5 * t_08de86 + z_p_10 * t_b1f7b2;
+            let t_6a4f9a = s_th8
+                - (d * m
+                    * ((t_8f3f1e - t_020989) * t_e690ea
+                        + (t_6d1428 - t_721dd3) * t_3de74c
+                        + t_db5f6c * (t_9de178 - t_b3e64b)
+                        + t_bd4f97 * (t_644eaf - t_3d45c0)
+                        + (t_3eb645 - t_e72332) * t_076b3e
+                        + (t_323efc - t_352bfe) * t_91fd49
+                        - dth1 * t_910e2a * t_19f6b8)
+                    + t_6154fb * (t_f4b0a2 - t_54cd49) * inv_d
+                    + 0.5
+                        * m
+                        * (d * d
+                            * (z_p_3 * t_287ca5
+                                + dth1 * t_8be0bf
+                                + dth5 * t_d3aa2d
+                                + z_p_6 * t_3899f6
+                                + dth7 * t_f9c585
+                                + z_p_8 * t_f3ce26
+                                + z_p_9 * t_a7b98a
+                                + dth4 * t_899cf3
+                                + z_p_5 * t_251ac2
+                                + z_p_4 * t_05756b
+                                + dth2 * t_35ebeb
+                                + z_p_7 * t_7f4db3
+                                + dth6 * t_658bec
+                                + dth3 * t_4f2b8f)
+                            + d * (z_p_10 * t_bc2191 + dth8 * t_e85242)
+                            - (z_p_10
+                                * (d * t_bc2191
+                                    + d * d
+                                        * (dth1 * t_08b0e1
+                                            + dth7 * t_57a8ab
+                                            + dth6 * t_2f2dc7
+                                            + dth4 * t_052658
+                                            + dth5 * t_9a9fc8
+                                            + dth3 * t_b1f7b2
+                                            + dth2 * t_951053))
+                                + dth8
+                                    * (d * t_e85242
+                                        + d * d
+                                            * (z_p_8 * t_2f2dc7
+                                                + z_p_7 * t_9a9fc8
+                                                + z_p_4 * t_951053
+                                                + z_p_3 * t_08b0e1
+                                                + z_p_5 * t_b1f7b2
+                                                + z_p_9 * t_57a8ab
+                                                + z_p_6 * t_052658)))));
+            let t_2d4ed7 = 6.0 * s_th2 * c_th3;
+            let t_a31331 = 6.0 * s_th3 * c_th2;
+            let t_2157cf = 7.0 * dy * s_th2 + 7.0 * dx * c_th2;
+            let t_81a08f = 7.0 * z_p_0 * c_th2 + 7.0 * z_p_1 * s_th2;
+            let t_e7097e = dth3 * (t_2d4ed7 - t_a31331) + dth2 * (t_a31331 - t_2d4ed7);
+            let t_19ecf1 = z_p_4 * (t_a31331 - t_2d4ed7) + z_p_5 * (t_2d4ed7 - t_a31331);
+            let t_9ff13e = s_th2
+                - (0.5
+                    * m
+                    * (d * (z_p_4 * t_2157cf + dth2 * t_81a08f)
+                        + d * d
+                            * (z_p_6 * t_8d54ef
+                                + dth8 * t_35ebeb
+                                + z_p_5 * t_e7097e
+                                + z_p_7 * t_6d5785
+                                + dth3 * t_19ecf1
+                                + z_p_9 * t_be8869
+                                + dth6 * t_ed7cb3
+                                + dth1 * t_8f7557
+                                + z_p_8 * t_3c613a
+                                + dth5 * t_fdc8f3
+                                + z_p_3 * t_89bddd
+                                + z_p_10 * t_05756b
+                                + dth7 * t_913feb
+                                + dth4 * t_a07f59)
+                        - (z_p_4
+                            * (d * d
+                                * (dth8 * t_6a58ca
+                                    + dth5 * (t_638179 - t_be508e)
+                                    + dth7 * (t_8e5c68 - t_ccdcaf)
+                                    + dth3 * (t_a31331 - t_2d4ed7)
+                                    + dth4 * (t_758377 - t_6e8797)
+                                    + dth6 * (t_54e214 - t_e3bc4b)
+                                    + dth1 * (t_ef5fe2 - t_780144))
+                                + d * t_2157cf)
+                            + dth2
+                                * (d * t_81a08f
+                                    + d * d
+                                        * (z_p_10 * t_6a58ca
+                                            + z_p_8 * (t_54e214 - t_e3bc4b)
+                                            + z_p_6 * (t_758377 - t_6e8797)
+                                            + z_p_9 * (t_8e5c68 - t_ccdcaf)
+                                            + z_p_5 * (t_a31331 - t_2d4ed7)
+                                            + z_p_7 * (t_638179 - t_be508e)
+                                            + z_p_3 * (t_ef5fe2 - t_780144)))))
+                    + ((t_3eb645 - t_e72332) * t_49ee1d * inv_d
+                        + d * m
+                            * ((t_6d1428 - t_721dd3) * t_535149
+                                + t_076b3e * (t_f4b0a2 - t_54cd49)
+                                + t_5fa91f * (t_644eaf - t_3d45c0)
+                                + (t_8f3f1e - t_020989) * t_39dc12
+                                + t_34369f * (t_323efc - t_352bfe)
+                                + (t_9de178 - t_b3e64b) * t_b74f53
+                                - dth1 * t_9ec3ad * t_19f6b8)));
+            let t_e1176a = 6.0 * dy * s_th3 + 6.0 * dx * c_th3;
+            let t_54ec85 = 6.0 * z_p_1 * s_th3 + 6.0 * z_p_0 * c_th3;
+            let t_c2c25f = s_th3
+                - (0.5
+                    * m
+                    * (d * d
+                        * (dth4 * t_03e940
+                            + dth6 * t_39c411
+                            + z_p_10 * t_251ac2
+                            + z_p_8 * t_5863df
+                            + z_p_7 * t_1ffb8b
+                            + dth8 * t_4f2b8f
+                            + dth7 * t_5a70b2
+                            + z_p_9 * t_257f96
+                            + z_p_4 * t_e7097e
+                            + dth2 * t_19ecf1
+                            + dth1 * t_09847c
+                            + dth5 * t_d3d39c
+                            + z_p_3 * t_077490
+                            + z_p_6 * t_572a46)
+                        + d * (dth3 * t_54ec85 + z_p_5 * t_e1176a)
+                        - (z_p_5
+                            * (d * d
+                                * (dth2 * (t_2d4ed7 - t_a31331)
+                                    + dth6 * (t_ae28e1 - t_9519c8)
+                                    + dth1 * (t_0a9f3a - t_de8d73)
+                                    + dth5 * (t_424e44 - t_7b4c5f)
+                                    + dth7 * (t_04c970 - t_3d3415)
+                                    + dth8 * t_08de86
+                                    + dth4 * (t_562e97 - t_98ae1e))
+                                + d * t_e1176a)
+                            + dth3
+                                * (d * d
+                                    * (z_p_7 * (t_424e44 - t_7b4c5f)
+                                        + z_p_6 * (t_562e97 - t_98ae1e)
+                                        + z_p_4 * (t_2d4ed7 - t_a31331)
+                                        + z_p_9 * (t_04c970 - t_3d3415)
+                                        + z_p_3 * (t_0a9f3a - t_de8d73)
+                                        + z_p_8 * (t_ae28e1 - t_9519c8)
+                                        + z_p_10 * t_08de86)
+                                    + d * t_54ec85)))
+                    + (d * m
+                        * (t_883857 * (t_323efc - t_352bfe)
+                            + t_f05130 * (t_644eaf - t_3d45c0)
+                            + t_81a03a * (t_9de178 - t_b3e64b)
+                            + t_e690ea * (t_f4b0a2 - t_54cd49)
+                            + (t_6d1428 - t_721dd3) * t_a961be
+                            + (t_3eb645 - t_e72332) * t_39dc12
+                            - dth1 * t_19379c * t_19f6b8)
+                        + (t_8f3f1e - t_020989) * t_847670 * inv_d));
+            let zdot = solve(
+                &rkkt_lu,
+                [
+                    x + -(t_ae9b1c * t_261e74
+                        + t_055a1f * t_aaaa3a
+                        + t_832d87 * t_31e64f
+                        + t_2f4e1c * t_ec624a
+                        + s_th1 * t_826376
+                        + t_6a4f9a * t_433ec2
+                        + t_9ff13e * (s_th2 - s_th1 * t_dc7f48)
+                        + t_f4c69f * t_c2c25f)
+                        * inv_d
+                        + m * -(2.0 * s_th7 * (t_6d1428 - t_721dd3)
+                            + s_th8 * (t_f4b0a2 - t_54cd49)
+                            + 7.0 * s_th2 * (t_3eb645 - t_e72332)
+                            + 3.0 * s_th6 * (t_644eaf - t_3d45c0)
+                            + 4.0 * s_th5 * (t_323efc - t_352bfe)
+                            + 5.0 * s_th4 * (t_9de178 - t_b3e64b)
+                            + 6.0 * s_th3 * (t_8f3f1e - t_020989)
+                            - 8.0 * dth1 * s_th1 * t_19f6b8
+                            + 0.5
+                                * d
+                                * (10.0 * z_p_6 * dth4 * c_th4
+                                    + 12.0 * z_p_5 * dth3 * c_th3
+                                    + 14.0 * z_p_4 * dth2 * c_th2
+                                    + 2.0 * z_p_10 * dth8 * c_th8
+                                    + 6.0 * z_p_8 * dth6 * c_th6
+                                    + 8.0 * z_p_7 * dth5 * c_th5
+                                    + 16.0 * z_p_3 * dth1 * c_th1
+                                    + 4.0 * z_p_9 * dth7 * c_th7)),
+                    y + (c_th1 * t_826376
+                        - (t_2f4e1c * t_d68f2a
+                            + t_655514 * t_c2c25f
+                            + t_b27d10 * t_31e64f
+                            + t_9ff13e * (c_th1 * t_dc7f48 - c_th2)
+                            + t_ae9b1c * t_bc3f35
+                            + t_3cdb25 * t_055a1f
+                            + t_6a4f9a * t_5b535e))
+                        * inv_d
+                        + m * -(0.5
+                            * d
+                            * (12.0 * z_p_5 * dth3 * s_th3
+                                + 2.0 * z_p_10 * dth8 * s_th8
+                                + 14.0 * z_p_4 * dth2 * s_th2
+                                + 6.0 * z_p_8 * dth6 * s_th6
+                                + 8.0 * z_p_7 * dth5 * s_th5
+                                + 10.0 * z_p_6 * dth4 * s_th4
+                                + 16.0 * z_p_3 * dth1 * s_th1
+                                + 4.0 * z_p_9 * dth7 * s_th7)
+                            + (8.0 * dth1 * c_th1 * t_19f6b8
+                                - (c_th8 * (t_f4b0a2 - t_54cd49)
+                                    + 7.0 * c_th2 * (t_3eb645 - t_e72332)
+                                    + 6.0 * c_th3 * (t_8f3f1e - t_020989)
+                                    + 3.0 * c_th6 * (t_644eaf - t_3d45c0)
+                                    + 2.0 * c_th7 * (t_6d1428 - t_721dd3)
+                                    + 5.0 * c_th4 * (t_9de178 - t_b3e64b)
+                                    + 4.0 * c_th5 * (t_323efc - t_352bfe)))),
+                    s_th0,
+                    -(dth0 * (z_p_0 * c_th0 + z_p_1 * s_th0)),
+                ],
+                "reduced KKT",
+            )?;
+
+            let t_ba1a56 = -(grad[1] * t_655514 + grad[0] * t_f4c69f);
+            let t_1219fe = -(grad[0] * t_832d87 + grad[1] * t_b27d10);
+            let t_319be9 =
+                -(grad[1] * (c_th1 * t_dc7f48 - c_th2) + grad[0] * (s_th2 - s_th1 * t_dc7f48));
+            let t_1fbd40 = -(grad[0] * t_aaaa3a + grad[1] * t_3cdb25);
+            let t_95c7c0 = -(grad[0] * t_ec624a + grad[1] * t_d68f2a);
+            let t_dc43e4 = -(grad[0] * t_433ec2 + grad[1] * t_5b535e);
+            let t_d151ff = -(grad[1] * t_bc3f35 + grad[0] * t_261e74);
+            let t_631f77 = grad[1] * c_th1 - grad[0] * s_th1;
+            let gamma_2 = SVector::from([
+                -(m * (kd
+                    * (d * (2.0 * dth7 * s_th7
+                        + 6.0 * dth3 * s_th3
+                        + 4.0 * dth5 * s_th5
+                        + 5.0 * dth4 * s_th4
+                        + 8.0 * dth1 * s_th1
+                        + 7.0 * dth2 * s_th2
+                        + dth8 * s_th8
+                        + 3.0 * dth6 * s_th6)
+                        + 9.0 * dx)
+                    + kp * (6.0 * s_th3 * t_ba1a56
+                        + 5.0 * s_th4 * t_1219fe
+                        + 7.0 * s_th2 * t_319be9
+                        + 9.0 * grad[0]
+                        + 3.0 * s_th6 * t_1fbd40
+                        + 4.0 * s_th5 * t_95c7c0
+                        + s_th8 * t_dc43e4
+                        + 2.0 * s_th7 * t_d151ff
+                        + 8.0 * s_th1 * t_631f77)
+                    + ki * (9.0 * z_p_0
+                        + d * (z_p_10 * s_th8
+                            + 6.0 * z_p_5 * s_th3
+                            + 5.0 * z_p_6 * s_th4
+                            + 8.0 * z_p_3 * s_th1
+                            + 3.0 * z_p_8 * s_th6
+                            + 4.0 * z_p_7 * s_th5
+                            + 2.0 * z_p_9 * s_th7
+                            + 7.0 * z_p_4 * s_th2)))),
+                -(m * (kp
+                    * (9.0 * grad[1]
+                        - (6.0 * c_th3 * t_ba1a56
+                            + 2.0 * c_th7 * t_d151ff
+                            + c_th8 * t_dc43e4
+                            + 8.0 * c_th1 * t_631f77
+                            + 7.0 * c_th2 * t_319be9
+                            + 4.0 * c_th5 * t_95c7c0
+                            + 5.0 * c_th4 * t_1219fe
+                            + 3.0 * c_th6 * t_1fbd40))
+                    + ki * (9.0 * z_p_1
+                        + d * -(z_p_10 * c_th8
+                            + 7.0 * z_p_4 * c_th2
+                            + 2.0 * z_p_9 * c_th7
+                            + 4.0 * z_p_7 * c_th5
+                            + 6.0 * z_p_5 * c_th3
+                            + 8.0 * z_p_3 * c_th1
+                            + 5.0 * z_p_6 * c_th4
+                            + 3.0 * z_p_8 * c_th6))
+                    + kd * (9.0 * dy
+                        + d * -(3.0 * dth6 * c_th6
+                            + 6.0 * dth3 * c_th3
+                            + 5.0 * dth4 * c_th4
+                            + 4.0 * dth5 * c_th5
+                            + 8.0 * dth1 * c_th1
+                            + 7.0 * dth2 * c_th2
+                            + 2.0 * dth7 * c_th7
+                            + dth8 * c_th8)))),
+                -(j * (kd * dth0 + z_p_2 * ki + grad[2] * kp)),
+                -(kp * (d
+                    * m
+                    * (t_344702 * t_1219fe
+                        + t_95c7c0 * t_5befca
+                        + t_ba1a56 * t_19379c
+                        + t_1fbd40 * t_661921
+                        + t_6721eb * t_d151ff
+                        + t_9ec3ad * t_319be9
+                        + t_910e2a * t_dc43e4
+                        + 8.0 * grad[0] * s_th1
+                        - 8.0 * grad[1] * c_th1)
+                    + t_631f77 * t_b9a110 * inv_d)
+                    + ki * (z_p_3 * t_b9a110
+                        + m * (d * (8.0 * z_p_0 * s_th1 - 8.0 * z_p_1 * c_th1)
+                            + d * d
+                                * (z_p_10 * t_910e2a
+                                    + z_p_6 * t_344702
+                                    + z_p_9 * t_6721eb
+                                    + z_p_8 * t_661921
+                                    + z_p_5 * t_19379c
+                                    + z_p_4 * t_9ec3ad
+                                    + z_p_7 * t_5befca)))
+                    + kd * (dth1 * t_b9a110
+                        + m * (d
+                            * d
+                            * (dth7 * t_6721eb
+                                + dth3 * t_19379c
+                                + dth6 * t_661921
+                                + dth5 * t_5befca
+                                + dth2 * t_9ec3ad
+                                + dth8 * t_910e2a
+                                + dth4 * t_344702)
+                            + d * (8.0 * dx * s_th1 - 8.0 * dy * c_th1)))),
+                -(kd * (m
+                    * (d * d
+                        * (dth7 * t_535149
+                            + dth8 * t_076b3e
+                            + dth4 * t_b74f53
+                            + dth3 * t_39dc12
+                            + dth6 * t_5fa91f
+                            + dth5 * t_34369f
+                            + dth1 * t_9ec3ad)
+                        + d * (7.0 * dx * s_th2 - 7.0 * dy * c_th2))
+                    + dth2 * t_49ee1d)
+                    + ki * (m
+                        * (d * (7.0 * z_p_0 * s_th2 - 7.0 * z_p_1 * c_th2)
+                            + d * d
+                                * (z_p_8 * t_5fa91f
+                                    + z_p_3 * t_9ec3ad
+                                    + z_p_6 * t_b74f53
+                                    + z_p_9 * t_535149
+                                    + z_p_5 * t_39dc12
+                                    + z_p_7 * t_34369f
+                                    + z_p_10 * t_076b3e))
+                        + z_p_4 * t_49ee1d)
+                    + kp * (d
+                        * m
+                        * (t_1219fe * t_b74f53
+                            + t_34369f * t_95c7c0
+                            + 7.0 * grad[0] * s_th2
+                            + t_1fbd40 * t_5fa91f
+                            + t_076b3e * t_dc43e4
+                            + t_631f77 * t_9ec3ad
+                            + t_d151ff * t_535149
+                            + t_ba1a56 * t_39dc12
+                            - 7.0 * grad[1] * c_th2)
+                        + t_49ee1d * t_319be9 * inv_d)),
+                -(kp * (t_847670 * t_ba1a56 * inv_d
+                    + d * m
+                        * (t_e690ea * t_dc43e4
+                            + t_883857 * t_95c7c0
+                            + t_1fbd40 * t_f05130
+                            + 6.0 * grad[0] * s_th3
+                            + t_39dc12 * t_319be9
+                            + t_1219fe * t_81a03a
+                            + t_a961be * t_d151ff
+                            + t_631f77 * t_19379c
+                            - 6.0 * grad[1] * c_th3))
+                    + kd * (m
+                        * (d * (6.0 * dx * s_th3 - 6.0 * dy * c_th3)
+                            + d * d
+                                * (dth2 * t_39dc12
+                                    + dth5 * t_883857
+                                    + dth7 * t_a961be
+                                    + dth1 * t_19379c
+                                    + dth6 * t_f05130
+                                    + dth4 * t_81a03a
+                                    + dth8 * t_e690ea))
+                        + dth3 * t_847670)
+                    + ki * (z_p_5 * t_847670
+                        + m * (d * (6.0 * z_p_0 * s_th3 - 6.0 * z_p_1 * c_th3)
+                            + d * d
+                                * (z_p_4 * t_39dc12
+                                    + z_p_7 * t_883857
+                                    + z_p_6 * t_81a03a
+                                    + z_p_9 * t_a961be
+                                    + z_p_3 * t_19379c
+                                    + z_p_8 * t_f05130
+                                    + z_p_10 * t_e690ea)))),
+                -(kp * (d
+                    * m
+                    * (t_db5f6c * t_dc43e4
+                        + t_1fbd40 * t_8a9171
+                        + t_344702 * t_631f77
+                        + t_319be9 * t_b74f53
+                        + t_95c7c0 * t_1d81d1
+                        + t_81a03a * t_ba1a56
+                        + 5.0 * grad[0] * s_th4
+                        + t_c6f1f7 * t_d151ff
+                        - 5.0 * grad[1] * c_th4)
+                    + t_1219fe * t_b966cf * inv_d)
+                    + kd * (m
+                        * (d * (5.0 * dx * s_th4 - 5.0 * dy * c_th4)
+                            + d * d
+                                * (dth5 * t_1d81d1
+                                    + dth2 * t_b74f53
+                                    + dth7 * t_c6f1f7
+                                    + dth6 * t_8a9171
+                                    + dth3 * t_81a03a
+                                    + dth8 * t_db5f6c
+                                    + dth1 * t_344702))
+                        + dth4 * t_b966cf)
+                    + ki * (m
+                        * (d * d
+                            * (z_p_7 * t_1d81d1
+                                + z_p_10 * t_db5f6c
+                                + z_p_3 * t_344702
+                                + z_p_4 * t_b74f53
+                                + z_p_9 * t_c6f1f7
+                                + z_p_8 * t_8a9171
+                                + z_p_5 * t_81a03a)
+                            + d * (5.0 * z_p_0 * s_th4 - 5.0 * z_p_1 * c_th4))
+                        + z_p_6 * t_b966cf)),
+                -(kp * (t_684649 * t_95c7c0 * inv_d
+                    + d * m
+                        * (t_1fbd40 * t_4d9268
+                            + t_34369f * t_319be9
+                            + t_631f77 * t_5befca
+                            + 4.0 * grad[0] * s_th5
+                            + t_e6039d * t_d151ff
+                            + t_1219fe * t_1d81d1
+                            + t_883857 * t_ba1a56
+                            + t_dc43e4 * t_91fd49
+                            - 4.0 * grad[1] * c_th5))
+                    + kd * (m
+                        * (d * d
+                            * (dth2 * t_34369f
+                                + dth8 * t_91fd49
+                                + dth3 * t_883857
+                                + dth1 * t_5befca
+                                + dth7 * t_e6039d
+                                + dth4 * t_1d81d1
+                                + dth6 * t_4d9268)
+                            + d * (4.0 * dx * s_th5 - 4.0 * dy * c_th5))
+                        + dth5 * t_684649)
+                    + ki * (z_p_7 * t_684649
+                        + m * (d
+                            * d
+                            * (z_p_5 * t_883857
+                                + z_p_9 * t_e6039d
+                                + z_p_6 * t_1d81d1
+                                + z_p_3 * t_5befca
+                                + z_p_10 * t_91fd49
+                                + z_p_8 * t_4d9268
+                                + z_p_4 * t_34369f)
+                            + d * (4.0 * z_p_0 * s_th5 - 4.0 * z_p_1 * c_th5)))),
+                -(kp * (t_1fbd40 * t_7dea4c * inv_d
+                    + d * m
+                        * (t_631f77 * t_661921
+                            + t_1219fe * t_8a9171
+                            + t_dc43e4 * t_bd4f97
+                            + t_ba1a56 * t_f05130
+                            + t_95c7c0 * t_4d9268
+                            + t_3e238c * t_d151ff
+                            + t_5fa91f * t_319be9
+                            + 3.0 * grad[0] * s_th6
+                            - 3.0 * grad[1] * c_th6))
+                    + kd * (m
+                        * (d * (3.0 * dx * s_th6 - 3.0 * dy * c_th6)
+                            + d * d
+                                * (dth4 * t_8a9171
+                                    + dth8 * t_bd4f97
+                                    + dth1 * t_661921
+                                    + dth7 * t_3e238c
+                                    + dth5 * t_4d9268
+                                    + dth2 * t_5fa91f
+                                    + dth3 * t_f05130))
+                        + dth6 * t_7dea4c)
+                    + ki * (z_p_8 * t_7dea4c
+                        + m * (d * (3.0 * z_p_0 * s_th6 - 3.0 * z_p_1 * c_th6)
+                            + d * d
+                                * (z_p_4 * t_5fa91f
+                                    + z_p_6 * t_8a9171
+                                    + z_p_7 * t_4d9268
+                                    + z_p_9 * t_3e238c
+                                    + z_p_3 * t_661921
+                                    + z_p_5 * t_f05130
+                                    + z_p_10 * t_bd4f97)))),
+                -(ki * (m
+                    * (d * (2.0 * z_p_0 * s_th7 - 2.0 * z_p_1 * c_th7)
+                        + d * d
+                            * (z_p_7 * t_e6039d
+                                + z_p_10 * t_3de74c
+                                + z_p_4 * t_535149
+                                + z_p_5 * t_a961be
+                                + z_p_3 * t_6721eb
+                                + z_p_6 * t_c6f1f7
+                                + z_p_8 * t_3e238c))
+                    + z_p_9 * t_5a72ba)
+                    + kp * (t_5a72ba * t_d151ff * inv_d
+                        + d * m
+                            * (t_3de74c * t_dc43e4
+                                + 2.0 * grad[0] * s_th7
+                                + t_535149 * t_319be9
+                                + t_95c7c0 * t_e6039d
+                                + t_c6f1f7 * t_1219fe
+                                + t_a961be * t_ba1a56
+                                + t_1fbd40 * t_3e238c
+                                + t_631f77 * t_6721eb
+                                - 2.0 * grad[1] * c_th7))
+                    + kd * (dth7 * t_5a72ba
+                        + m * (d * (2.0 * dx * s_th7 - 2.0 * dy * c_th7)
+                            + d * d
+                                * (dth6 * t_3e238c
+                                    + dth1 * t_6721eb
+                                    + dth3 * t_a961be
+                                    + dth2 * t_535149
+                                    + dth4 * t_c6f1f7
+                                    + dth8 * t_3de74c
+                                    + dth5 * t_e6039d)))),
+                -(kd * (m
+                    * (d * d
+                        * (dth5 * t_91fd49
+                            + dth6 * t_bd4f97
+                            + dth4 * t_db5f6c
+                            + dth1 * t_910e2a
+                            + dth3 * t_e690ea
+                            + dth2 * t_076b3e
+                            + dth7 * t_3de74c)
+                        + d * (dx * s_th8 - dy * c_th8))
+                    + dth8 * t_6154fb)
+                    + kp * (d
+                        * m
+                        * (t_910e2a * t_631f77
+                            + t_db5f6c * t_1219fe
+                            + t_e690ea * t_ba1a56
+                            + t_3de74c * t_d151ff
+                            + t_95c7c0 * t_91fd49
+                            + t_076b3e * t_319be9
+                            + t_1fbd40 * t_bd4f97
+                            + grad[0] * s_th8
+                            - grad[1] * c_th8)
+                        + t_6154fb * t_dc43e4 * inv_d)
+                    + ki * (m
+                        * (d * d
+                            * (z_p_4 * t_076b3e
+                                + z_p_5 * t_e690ea
+                                + z_p_7 * t_91fd49
+                                + z_p_9 * t_3de74c
+                                + z_p_8 * t_bd4f97
+                                + z_p_3 * t_910e2a
+                                + z_p_6 * t_db5f6c)
+                            + d * (z_p_0 * s_th8 - z_p_1 * c_th8))
+                        + z_p_10 * t_6154fb)),
+            ]);
+            let z_next = SVector::from([
+                z_p_0 + zdot[0] * period,
+                z_p_1 + zdot[1] * period,
+                z_p_2 + zdot[2] * period,
+                z_p_3 + period * (zdot[1] * c_th1 - (dth1 * t_19f6b8 + zdot[0] * s_th1)) * inv_d,
+                z_p_4
+                    + period
+                        * (t_3eb645
+                            - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
+                                + zdot[0] * (s_th2 - s_th1 * t_dc7f48)
+                                + t_e72332))
+                        * inv_d,
+                z_p_5
+                    + period
+                        * (t_8f3f1e - (t_020989 + zdot[1] * t_655514 + zdot[0] * t_f4c69f))
+                        * inv_d,
+                z_p_6
+                    + period
+                        * (t_9de178 - (zdot[1] * t_b27d10 + zdot[0] * t_832d87 + t_b3e64b))
+                        * inv_d,
+                z_p_7
+                    + period
+                        * (t_323efc - (t_352bfe + zdot[1] * t_d68f2a + zdot[0] * t_ec624a))
+                        * inv_d,
+                z_p_8
+                    + period
+                        * (t_644eaf - (zdot[0] * t_aaaa3a + t_3d45c0 + zdot[1] * t_3cdb25))
+                        * inv_d,
+                z_p_9
+                    + period
+                        * (t_6d1428 - (zdot[0] * t_261e74 + t_721dd3 + zdot[1] * t_bc3f35))
+                        * inv_d,
+                z_p_10
+                    + period
+                        * (t_f4b0a2 - (zdot[0] * t_433ec2 + zdot[1] * t_5b535e + t_54cd49))
+                        * inv_d,
+            ]);
+            finite("controller_step", &[gamma_2.as_slice(), z_next.as_slice()])?;
+            Ok((gamma_2, z_next))
+        }
     }
 
     impl System for Ntrailer8 {

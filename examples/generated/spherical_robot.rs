@@ -1682,6 +1682,248 @@ pub mod spherical_robot {
             )?;
             Ok((v_2, kinetic, gamma_3, av, az))
         }
+
+        /// The plant alone under an applied force: `G∇_v v = γ + Σ u_i b_i − dU (+ disturbance) + γ_λ`, no compensation (open loop, and the plant of the sampled-data loop with the force held).
+        ///
+        /// Returns `v_dot` (5-vector).
+        ///
+        /// Cost: 46 add, 76 mul (122); 1 LU factorisation(s) and 1 solve(s), 36 flops.
+        ///
+        /// # Errors
+        ///
+        /// `SystemError::Singular` when a factorised matrix is singular, `SystemError::NonFinite` when a result is not finite.
+        pub fn plant(
+            &self,
+            q: &[f64; 11],
+            v: &[f64; 5],
+            gamma: &[f64; 5],
+        ) -> Result<SVector<f64, 5>, SystemError> {
+            let q00 = q[0];
+            let q01 = q[1];
+            let q02 = q[2];
+            let q10 = q[3];
+            let q11 = q[4];
+            let q12 = q[5];
+            let w0 = v[0];
+            let w1 = v[1];
+            let w2 = v[2];
+            let j0 = self.j0;
+            let j1 = self.j1;
+            let j2 = self.j2;
+            let m = self.m;
+            let r = self.r;
+            let d_w0 = self.disturbance[0];
+            let d_w1 = self.disturbance[1];
+            let d_w2 = self.disturbance[2];
+            let d_dx = self.disturbance[3];
+            let d_dy = self.disturbance[4];
+            let gamma_w0 = gamma[0];
+            let gamma_w1 = gamma[1];
+            let gamma_w2 = gamma[2];
+            let gamma_dx = gamma[3];
+            let gamma_dy = gamma[4];
+
+            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
+
+            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
+            let rkkt_lu = lu(
+                rows([
+                    [
+                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
+                        t_978413,
+                        t_ce77f1,
+                    ],
+                    [
+                        t_978413,
+                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
+                        t_087900,
+                    ],
+                    [
+                        t_ce77f1,
+                        t_087900,
+                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
+                    ],
+                ]),
+                "reduced KKT",
+            )?;
+            let t_7ac695 = -(w2 * (q10 * w1 - q11 * w0)
+                + w0 * (q11 * w2 - q12 * w1)
+                + w1 * (q12 * w0 - q10 * w2));
+            let t_947545 = d_dx + gamma_dx + m * r * t_7ac695;
+            let t_ef10b8 = w0 * (q01 * w2 - q02 * w1)
+                + w1 * (q02 * w0 - q00 * w2)
+                + w2 * (q00 * w1 - q01 * w0);
+            let t_fd573a = d_dy + gamma_dy + m * r * t_ef10b8;
+            let vdot = solve(
+                &rkkt_lu,
+                [
+                    d_w0 + gamma_w0 + r * (q10 * t_947545 - q00 * t_fd573a)
+                        - 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1),
+                    d_w1 + gamma_w1 + r * (q11 * t_947545 - q01 * t_fd573a)
+                        - 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2),
+                    d_w2 + gamma_w2 + r * (q12 * t_947545 - q02 * t_fd573a)
+                        - 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0),
+                ],
+                "reduced KKT",
+            )?;
+
+            let v_dot = SVector::from([
+                vdot[0],
+                vdot[1],
+                vdot[2],
+                r * (q11 * vdot[1] + q10 * vdot[0] + q12 * vdot[2] - t_7ac695),
+                r * -(t_ef10b8 + q01 * vdot[1] + q02 * vdot[2] + q00 * vdot[0]),
+            ]);
+            finite("plant", &[v_dot.as_slice()])?;
+            Ok(v_dot)
+        }
+
+        /// One sample of the sampled-data controller: `z_p = P_D z` at the measured `q`, `γ = PID(q, v, z_p)`, the actuator commands, and `z_next = z_p + h·ż(q, v, z_p)` (explicit Euler).
+        ///
+        /// Returns `(gamma, z_next)`: `gamma` (5-vector), `z_next` (5-vector).
+        ///
+        /// Cost: 86 add, 158 mul (244); 1 LU factorisation(s) and 3 solve(s), 72 flops.
+        ///
+        /// # Errors
+        ///
+        /// `SystemError::Singular` when a factorised matrix is singular, `SystemError::NonFinite` when a result is not finite.
+        pub fn controller_step(
+            &self,
+            q: &[f64; 11],
+            v: &[f64; 5],
+            z: &[f64; 5],
+            h: f64,
+        ) -> Result<(SVector<f64, 5>, SVector<f64, 5>), SystemError> {
+            let q00 = q[0];
+            let q01 = q[1];
+            let q02 = q[2];
+            let q10 = q[3];
+            let q11 = q[4];
+            let q12 = q[5];
+            let x = q[9];
+            let y = q[10];
+            let w0 = v[0];
+            let w1 = v[1];
+            let w2 = v[2];
+            let dx = v[3];
+            let dy = v[4];
+            let z_w0 = z[0];
+            let z_w1 = z[1];
+            let z_w2 = z[2];
+            let z_dx = z[3];
+            let z_dy = z[4];
+            let j0 = self.j0;
+            let j1 = self.j1;
+            let j2 = self.j2;
+            let m = self.m;
+            let r = self.r;
+            let kx = self.kx;
+            let kp = self.kp;
+            let kd = self.kd;
+            let ki = self.ki;
+            let period = h;
+
+            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
+
+            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
+            let rkkt_lu = lu(
+                rows([
+                    [
+                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
+                        t_978413,
+                        t_ce77f1,
+                    ],
+                    [
+                        t_978413,
+                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
+                        t_087900,
+                    ],
+                    [
+                        t_ce77f1,
+                        t_087900,
+                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
+                    ],
+                ]),
+                "reduced KKT",
+            )?;
+            let z_projected = solve(
+                &rkkt_lu,
+                [
+                    m * r * (q10 * z_dx - q00 * z_dy) + j0 * z_w0,
+                    m * r * (q11 * z_dx - q01 * z_dy) + j1 * z_w1,
+                    m * r * (q12 * z_dx - q02 * z_dy) + j2 * z_w2,
+                ],
+                "reduced KKT",
+            )?;
+            let z_p_0 = z_projected[0];
+            let z_p_1 = z_projected[1];
+            let z_p_2 = z_projected[2];
+            let z_p_3 = r * (q11 * z_projected[1] + q12 * z_projected[2] + q10 * z_projected[0]);
+            let z_p_4 = r * -(q01 * z_projected[1] + q02 * z_projected[2] + q00 * z_projected[0]);
+            let grad = solve(
+                &rkkt_lu,
+                [
+                    kx * r * (q10 * x - q00 * y),
+                    kx * r * (q11 * x - q01 * y),
+                    kx * r * (q12 * x - q02 * y),
+                ],
+                "reduced KKT",
+            )?;
+            let t_76569b = z_p_0 * (q01 * w2 - q02 * w1)
+                + z_p_1 * (q02 * w0 - q00 * w2)
+                + z_p_2 * (q00 * w1 - q01 * w0);
+            let t_c0245c = kx * y + m * r * t_76569b;
+            let t_57d6dd = -(z_p_0 * (q11 * w2 - q12 * w1)
+                + z_p_1 * (q12 * w0 - q10 * w2)
+                + z_p_2 * (q10 * w1 - q11 * w0));
+            let t_084c7b = m * r * t_57d6dd + kx * x;
+            let zdot = solve(
+                &rkkt_lu,
+                [
+                    r * (q10 * t_084c7b - q00 * t_c0245c)
+                        - 0.5
+                            * (z_p_2 * w1 * (j2 - j1)
+                                + j0 * (z_p_2 * w1 - z_p_1 * w2)
+                                + z_p_1 * w2 * (j2 - j1)),
+                    r * (q11 * t_084c7b - q01 * t_c0245c)
+                        - 0.5
+                            * (z_p_0 * w2 * (j0 - j2)
+                                + j1 * (z_p_0 * w2 - z_p_2 * w0)
+                                + z_p_2 * w0 * (j0 - j2)),
+                    r * (q12 * t_084c7b - q02 * t_c0245c)
+                        - 0.5
+                            * (z_p_0 * w1 * (j1 - j0)
+                                + z_p_1 * w0 * (j1 - j0)
+                                + j2 * (z_p_1 * w0 - z_p_0 * w1)),
+                ],
+                "reduced KKT",
+            )?;
+
+            let gamma_2 = SVector::from([
+                -(j0 * (z_p_0 * ki + kd * w0 + grad[0] * kp)),
+                -(j1 * (z_p_1 * ki + kd * w1 + grad[1] * kp)),
+                -(j2 * (kd * w2 + z_p_2 * ki + grad[2] * kp)),
+                -(m * (kp * r * (q11 * grad[1] + q10 * grad[0] + q12 * grad[2])
+                    + z_p_3 * ki
+                    + kd * dx)),
+                -(m * (kd * dy
+                    + z_p_4 * ki
+                    + kp * r * -(q00 * grad[0] + q01 * grad[1] + q02 * grad[2]))),
+            ]);
+            let z_next = SVector::from([
+                z_p_0 + zdot[0] * period,
+                z_p_1 + zdot[1] * period,
+                z_p_2 + zdot[2] * period,
+                z_p_3 + r * period * (q12 * zdot[2] + q11 * zdot[1] + q10 * zdot[0] - t_57d6dd),
+                z_p_4 + r * period * -(t_76569b + q00 * zdot[0] + q02 * zdot[2] + q01 * zdot[1]),
+            ]);
+            finite("controller_step", &[gamma_2.as_slice(), z_next.as_slice()])?;
+            Ok((gamma_2, z_next))
+        }
     }
 
     impl System for SphericalRobot {

@@ -559,6 +559,85 @@ pub mod unicycle {
             let az = SVector::from([z_dx * s_theta - z_dy * c_theta]);
             (v_2, kinetic, gamma_3, av, az)
         }
+
+        /// The plant alone under an applied force: `G∇_v v = γ + Σ u_i b_i − dU (+ disturbance) + γ_λ`, no compensation (open loop, and the plant of the sampled-data loop with the force held).
+        ///
+        /// Returns `v_dot` (3-vector).
+        ///
+        /// Cost: 8 add, 7 mul, 4 div, 2 trig (71).
+        pub fn plant(&self, q: &[f64; 3], v: &[f64; 3], gamma: &[f64; 3]) -> SVector<f64, 3> {
+            let theta = q[2];
+            let dx = v[0];
+            let dy = v[1];
+            let dtheta = v[2];
+            let m = self.m;
+            let j = self.j;
+            let d_dx = self.disturbance[0];
+            let d_dy = self.disturbance[1];
+            let d_dtheta = self.disturbance[2];
+            let gamma_dx = gamma[0];
+            let gamma_dy = gamma[1];
+            let gamma_dtheta = gamma[2];
+            let inv_m = 1.0 / m;
+
+            let (s_theta, c_theta) = theta.sin_cos();
+            let t_f3f299 = (s_theta * (d_dx + gamma_dx) - c_theta * (d_dy + gamma_dy)) * inv_m
+                + dtheta * (dx * c_theta + dy * s_theta);
+            SVector::from([
+                (d_dx + gamma_dx) * inv_m - s_theta * t_f3f299,
+                c_theta * t_f3f299 + (d_dy + gamma_dy) * inv_m,
+                (d_dtheta + gamma_dtheta) / j,
+            ])
+        }
+
+        /// One sample of the sampled-data controller: `z_p = P_D z` at the measured `q`, `γ = PID(q, v, z_p)`, the actuator commands, and `z_next = z_p + h·ż(q, v, z_p)` (explicit Euler).
+        ///
+        /// Returns `(gamma, z_next)`: `gamma` (3-vector), `z_next` (3-vector).
+        ///
+        /// Cost: 22 add, 28 mul, 4 div, 2 trig (106).
+        pub fn controller_step(
+            &self,
+            q: &[f64; 3],
+            v: &[f64; 3],
+            z: &[f64; 3],
+            h: f64,
+        ) -> (SVector<f64, 3>, SVector<f64, 3>) {
+            let x = q[0];
+            let y = q[1];
+            let theta = q[2];
+            let dx = v[0];
+            let dy = v[1];
+            let dtheta = v[2];
+            let z_dx = z[0];
+            let z_dy = z[1];
+            let z_dtheta = z[2];
+            let m = self.m;
+            let j = self.j;
+            let kp = self.kp;
+            let kd = self.kd;
+            let ki = self.ki;
+            let period = h;
+            let inv_m = 1.0 / m;
+
+            let (s_theta, c_theta) = theta.sin_cos();
+            let t_8f53b9 = z_dx * s_theta - z_dy * c_theta;
+            let z_p_0 = z_dx - s_theta * t_8f53b9;
+            let z_p_1 = z_dy + c_theta * t_8f53b9;
+            let z_p_2 = z_dtheta;
+            let t_869ca7 = x * s_theta - y * c_theta;
+            let t_c52061 = t_869ca7 * inv_m + dtheta * (z_p_0 * c_theta + z_p_1 * s_theta);
+            let gamma_2 = SVector::from([
+                -(kp * (x - s_theta * t_869ca7) + m * (z_p_0 * ki + kd * dx)),
+                -(kp * (y + c_theta * t_869ca7) + m * (z_p_1 * ki + kd * dy)),
+                -(j * (kd * dtheta + z_p_2 * ki) + kp * s_theta),
+            ]);
+            let z_next = SVector::from([
+                z_p_0 + period * (x * inv_m - s_theta * t_c52061),
+                z_p_1 + period * (c_theta * t_c52061 + y * inv_m),
+                z_p_2 + period * s_theta / j,
+            ]);
+            (gamma_2, z_next)
+        }
     }
 
     impl System for Unicycle {

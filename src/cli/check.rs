@@ -56,6 +56,15 @@ pub fn summary(loaded: &crate::load::Loaded) -> String {
         s.frame_names().join(", ")
     );
     let _ = writeln!(out, "  constraints  m = {k}, so D has dimension {}", n - k);
+    if !s.inputs.is_empty() {
+        let names: Vec<&str> = s.inputs.iter().map(|i| i.name.as_str()).collect();
+        let how = if m.geometry.fully_actuated {
+            "fully actuated on D: u solves P_D*(Σ u_i b_i) = P_D* γ exactly"
+        } else {
+            "under-actuated on D (option actuation = partial): least-squares actuation map"
+        };
+        let _ = writeln!(out, "  inputs       {} ({how})", names.join(", "));
+    }
     let _ = writeln!(
         out,
         "  params       {}",

@@ -34,7 +34,8 @@ pub struct BlockCode {
 
 /// Parameter names of the generated methods (and helper functions), reserved in every body.
 pub const RESERVED: &[&str] = &[
-    "q", "v", "z", "gamma", "c", "lu", "solve", "finite", "fixed", "rows", "SMatrix", "SVector",
+    "q", "v", "z", "gamma", "c", "h", "u", "lu", "solve", "finite", "fixed", "rows", "SMatrix",
+    "SVector",
 ];
 
 /// Outputs that are scalars whatever the dimensions (a 1×1 output is otherwise a vector or
@@ -520,6 +521,8 @@ pub fn emit_block(
                 quote!(&[f64; #l])
             }
             InputGroup::Lyapunov => quote!(&LyapunovConstants),
+            InputGroup::SamplePeriod => quote!(f64),
+            InputGroup::Actuators => dim_array(model.syms.actuators.len()),
             _ => dim_array(n),
         };
         let name = ident(&if used {
@@ -651,6 +654,8 @@ fn param_name(g: InputGroup) -> Option<&'static str> {
         InputGroup::Integral => Some("z"),
         InputGroup::Covector => Some("gamma"),
         InputGroup::Lyapunov => Some("c"),
+        InputGroup::SamplePeriod => Some("h"),
+        InputGroup::Actuators => Some("u"),
         InputGroup::Params | InputGroup::Gains | InputGroup::Disturbance => None,
     }
 }
@@ -716,5 +721,7 @@ fn input_source(names: &SystemNames, g: InputGroup, i: usize) -> (String, TokenS
             let f = ident(c);
             (format!("w_{c}"), quote!(c.#f))
         }
+        InputGroup::SamplePeriod => ("period".to_string(), quote!(h)),
+        InputGroup::Actuators => (names.inputs[i].clone(), quote!(u[#idx])),
     }
 }

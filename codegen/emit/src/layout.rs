@@ -18,6 +18,8 @@ pub struct SystemNames {
     pub param_fields: Vec<String>,
     /// The spec's parameter names (`m`, `J0`).
     pub param_names: Vec<String>,
+    /// Locals of the actuator commands (`u_tau_r`), one per `input` item.
+    pub inputs: Vec<String>,
 }
 
 impl SystemNames {
@@ -43,6 +45,11 @@ impl SystemNames {
             .iter()
             .map(|v| scope.claim(&snake_case(v)))
             .collect();
+        let inputs = sys
+            .inputs
+            .iter()
+            .map(|i| scope.claim(&format!("u_{}", snake_case(&i.name))))
+            .collect();
         let mut fields = Scope::new(&["kp", "kd", "ki", "disturbance"]);
         let param_fields = sys
             .params
@@ -56,6 +63,7 @@ impl SystemNames {
             frame,
             param_fields,
             param_names: sys.params.iter().map(|p| p.name.clone()).collect(),
+            inputs,
         }
     }
 }

@@ -3,6 +3,7 @@
 /// The shipped specs and their committed generated files, relative to the workspace root.
 pub const SHIPPED: &[(&str, &str)] = &[
     ("specs/unicycle.nhpid", "examples/generated/unicycle.rs"),
+    ("specs/diffdrive.nhpid", "examples/generated/diffdrive.rs"),
     (
         "specs/spherical_robot.nhpid",
         "examples/generated/spherical_robot.rs",

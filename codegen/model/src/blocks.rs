@@ -14,6 +14,11 @@ use nhpid_sym::{Ctx, Id, Program};
 pub struct Geometry {
     pub g: Mat,
     pub a: Mat,
+    /// The inputs' force covectors `b_i` as rows (`k × n`; `0 × n` without `input` items).
+    pub b: Mat,
+    /// Whether the inputs span `D*` (checked at sample configurations; the spec's
+    /// `option actuation` when checks are skipped): picks the actuation map.
+    pub fully_actuated: bool,
     pub morse: Id,
     pub dv: Vec<Id>,
     pub potential: Option<Id>,
@@ -149,7 +154,12 @@ impl<'a> Builder<'a> {
             lyapunov,
             lyapunov_rate,
             observe,
+            self.plant(),
         ]);
+        if self.geo.b.rows > 0 {
+            blocks.push(self.actuation());
+        }
+        blocks.push(self.controller_step());
         blocks
     }
 
@@ -441,9 +451,19 @@ impl<'a> Builder<'a> {
 
     /// The PID covector `γ` (with potential compensation), given `P_{D*}(k_p dV − dU)` solved in `pb`.
     fn pid_law(&mut self, pb: &mut PlanBuilder, solver: &mut Solver) -> (Vec<Id>, Vec<Id>) {
+        let z = self.syms.integral.clone();
+        self.pid_law_at(pb, solver, &z)
+    }
+
+    /// The PID covector with the integral error `z` given as expressions.
+    fn pid_law_at(
+        &mut self,
+        pb: &mut PlanBuilder,
+        solver: &mut Solver,
+        z: &[Id],
+    ) -> (Vec<Id>, Vec<Id>) {
         let [kp, kd, ki] = self.syms.gains;
         let v = self.syms.velocity.clone();
-        let z = self.syms.integral.clone();
         let dv = self.geo.dv.clone();
         let (_, pdv) = self.projected(pb, solver, &dv, "grad");
         let mut gamma = vscale(self.ctx, kp, &pdv);
@@ -452,7 +472,7 @@ impl<'a> Builder<'a> {
             gamma = vsub(self.ctx, &gamma, &pdu);
         }
         let gv = self.geo.g.mul_vec(self.ctx, &v);
-        let gz = self.geo.g.mul_vec(self.ctx, &z);
+        let gz = self.geo.g.mul_vec(self.ctx, z);
         let kgv = vscale(self.ctx, kd, &gv);
         let kgz = vscale(self.ctx, ki, &gz);
         let s = vadd(self.ctx, &gamma, &kgv);
@@ -476,12 +496,23 @@ impl<'a> Builder<'a> {
 
     /// `ż` from `K [ż; μ] = [P_{D*}dV − Γ(v, z); −(X_v A) z]`.
     fn integral_rate(&mut self, pb: &mut PlanBuilder, solver: &mut Solver, pdv: &[Id]) -> Vec<Id> {
-        let v = self.syms.velocity.clone();
         let z = self.syms.integral.clone();
-        let cor = christoffel::contraction(self.ctx, self.frame, &self.geo.g, &v, &z);
+        self.integral_rate_at(pb, solver, pdv, &z)
+    }
+
+    /// `ż` with the integral error `z` given as expressions.
+    fn integral_rate_at(
+        &mut self,
+        pb: &mut PlanBuilder,
+        solver: &mut Solver,
+        pdv: &[Id],
+        z: &[Id],
+    ) -> Vec<Id> {
+        let v = self.syms.velocity.clone();
+        let cor = christoffel::contraction(self.ctx, self.frame, &self.geo.g, &v, z);
         let rhs = vsub(self.ctx, pdv, &cor);
         let rate = self.rate();
-        let az = rate.mul_vec(self.ctx, &z);
+        let az = rate.mul_vec(self.ctx, z);
         let h: Vec<Id> = az.iter().map(|&e| self.ctx.neg(e)).collect();
         let zdot = solver.primal(self.ctx, pb, "zdot", &rhs, Some(&h));
         zdot
@@ -705,6 +736,156 @@ impl<'a> Builder<'a> {
                 out("Av", m, 1, av),
                 out("Az", m, 1, az),
             ],
+        )
+    }
+}
+
+/// The actuator map and the sampled-data controller (issue 11): built from the same solvers as
+/// the blocks above, so tapes, forward mode and the emitter handle them unchanged.
+impl<'a> Builder<'a> {
+    /// `u` for a control covector `γ` (expressions), inside `pb`.
+    ///
+    /// Fully actuated (the inputs span `D*`): the minimum-`|u|` solution of
+    /// `P_{D*}(Bᵀu) = P_{D*}γ`. `P_{D*}c = 0` exactly when `c ∈ range Aᵀ`, so the condition is
+    /// `Bᵀu + Aᵀμ = γ` for some `μ`; minimising `½|u|²` under it gives `u = B y` with
+    /// `[[BᵀB, Aᵀ], [A, 0]] [y; μ] = [γ; 0]`, a KKT system that is invertible exactly when
+    /// `BᵀB` is positive definite on `D` — when the inputs span `D*`. One LU of size `n + m`,
+    /// redundant inputs included.
+    ///
+    /// Under-actuated (`option actuation = partial;`): the least-squares `u` minimising the
+    /// residual `r = P_{D*}(Bᵀu − γ)` in the metric's norm on `D*`, `|r|² = ⟨U r, G U r⟩ = rᵀ U r`
+    /// (`U` the primal KKT map, so `U r` is the velocity change the residual force would
+    /// produce: the norm is the kinetic energy of the unreached part, coordinate-free). The
+    /// normal equations are `(B U Bᵀ) u = B U γ`, a `k × k` solve (unique when the inputs are
+    /// independent on `D`, which the check ensures).
+    fn actuation_map(&mut self, pb: &mut PlanBuilder, gamma: &[Id]) -> Vec<Id> {
+        let (n, m, k) = (self.n(), self.m(), self.geo.b.rows);
+        let b = self.geo.b.clone();
+        if self.geo.fully_actuated {
+            let btb = b.transpose().mul(self.ctx, &b);
+            let zero = self.ctx.zero();
+            let dim = n + m;
+            let entries: Vec<Id> = (0..dim * dim)
+                .map(|e| {
+                    let (i, j) = (e / dim, e % dim);
+                    match (i < n, j < n) {
+                        (true, true) => btb.get(i, j),
+                        (true, false) => self.geo.a.get(j - n, i),
+                        (false, true) => self.geo.a.get(i - n, j),
+                        (false, false) => zero,
+                    }
+                })
+                .collect();
+            let f = pb.factor(self.ctx, "actuation_kkt", "actuation KKT", dim, &entries);
+            let mut rhs = gamma.to_vec();
+            rhs.extend((0..m).map(|_| zero));
+            let x = pb.solve(self.ctx, f, "actuation_y", &rhs);
+            b.mul_vec(self.ctx, &x[..n])
+        } else {
+            let mut solver = self.solver();
+            let ug = solver.primal(self.ctx, pb, "u_gamma_act", gamma, None);
+            let ub: Vec<Vec<Id>> = (0..k)
+                .map(|i| {
+                    let bi: Vec<Id> = (0..n).map(|c| b.get(i, c)).collect();
+                    solver.primal(self.ctx, pb, "u_input", &bi, None)
+                })
+                .collect();
+            let row = |ctx: &mut Ctx, i: usize, w: &[Id]| {
+                let bi: Vec<Id> = (0..n).map(|c| b.get(i, c)).collect();
+                matrix::dot(ctx, &bi, w)
+            };
+            let mut entries = Vec::with_capacity(k * k);
+            for i in 0..k {
+                for ubj in &ub {
+                    entries.push(row(self.ctx, i, ubj));
+                }
+            }
+            let f = pb.factor(
+                self.ctx,
+                "actuation_normal",
+                "actuation normal-equations",
+                k,
+                &entries,
+            );
+            let rhs: Vec<Id> = (0..k).map(|i| row(self.ctx, i, &ug)).collect();
+            pb.solve(self.ctx, f, "actuation_u", &rhs)
+        }
+    }
+
+    pub fn actuation(&mut self) -> Block {
+        let k = self.geo.b.rows;
+        let mut pb = PlanBuilder::new("actuation");
+        let gamma = self.syms.covector.clone();
+        let u = self.actuation_map(&mut pb, &gamma);
+        Self::block(
+            BlockKind::Actuation,
+            vec![Config, Params, Covector],
+            pb,
+            vec![out("u", k, 1, u)],
+        )
+    }
+
+    /// The plant alone: `G v̇ + Γ(v, v) = γ + Bᵀu + d − dU + Aᵀλ`, `A v̇ + (X_v A) v = 0`.
+    pub fn plant(&mut self) -> Block {
+        let n = self.n();
+        let k = self.geo.b.rows;
+        let mut pb = PlanBuilder::new("plant");
+        let mut solver = self.solver();
+        let v = self.syms.velocity.clone();
+        let mut f = vadd(self.ctx, &self.syms.covector, &self.syms.disturbance);
+        if k > 0 {
+            let bu = self.geo.b.tr_mul_vec(self.ctx, &self.syms.actuators);
+            f = vadd(self.ctx, &f, &bu);
+        }
+        if let Some(du) = self.geo.du.clone() {
+            f = vsub(self.ctx, &f, &du);
+        }
+        let cor = christoffel::contraction(self.ctx, self.frame, &self.geo.g, &v, &v);
+        let f = vsub(self.ctx, &f, &cor);
+        let rate = self.rate();
+        let av = rate.mul_vec(self.ctx, &v);
+        let h: Vec<Id> = av.iter().map(|&e| self.ctx.neg(e)).collect();
+        let vdot = solver.primal(self.ctx, &mut pb, "vdot", &f, Some(&h));
+        let mut inputs = vec![Config, Velocity, Params, Disturbance, Covector];
+        if k > 0 {
+            inputs.push(Actuators);
+        }
+        Self::block(BlockKind::Plant, inputs, pb, vec![out("v_dot", n, 1, vdot)])
+    }
+
+    /// One sample of the controller at the measured `(q, v)` with the held integral error `z`.
+    ///
+    /// `z` was advanced at the previous configuration, so it first goes back into `D(q)` by the
+    /// `G`-orthogonal projection `z_p = P_D z` (the primal part of `K [z_p; μ] = [G z; 0]`); then
+    /// `γ = PID(q, v, z_p)` and `z_next = z_p + h·ż(q, v, z_p)`, explicit Euler — first order,
+    /// like the zero-order hold of `γ` itself.
+    pub fn controller_step(&mut self) -> Block {
+        let n = self.n();
+        let k = self.geo.b.rows;
+        let mut pb = PlanBuilder::new("controller_step");
+        let mut solver = self.solver();
+        let z = self.syms.integral.clone();
+        let gz = self.geo.g.mul_vec(self.ctx, &z);
+        let zp = solver.primal(self.ctx, &mut pb, "z_projected", &gz, None);
+        let zp = pb.compute(self.ctx, "z_p", &zp);
+        let (gamma, _) = self.pid_law_at(&mut pb, &mut solver, &zp);
+        let dv = self.geo.dv.clone();
+        let zdot = self.integral_rate_at(&mut pb, &mut solver, &dv, &zp);
+        let h = self.syms.sample_period[0];
+        let hz = vscale(self.ctx, h, &zdot);
+        let z_next = vadd(self.ctx, &zp, &hz);
+        let mut outputs = vec![out("gamma", n, 1, gamma.clone())];
+        if k > 0 {
+            let gamma = pb.compute(self.ctx, "gamma", &gamma);
+            let u = self.actuation_map(&mut pb, &gamma);
+            outputs.push(out("u", k, 1, u));
+        }
+        outputs.push(out("z_next", n, 1, z_next));
+        Self::block(
+            BlockKind::ControllerStep,
+            vec![Config, Velocity, Integral, Params, Gains, SamplePeriod],
+            pb,
+            outputs,
         )
     }
 }

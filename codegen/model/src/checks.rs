@@ -18,8 +18,8 @@ pub struct Report {
     pub warnings: Vec<Diagnostic>,
 }
 
-const SAMPLES: usize = 24;
-const SEED: u64 = 0x6e68_7069_645f_6368;
+pub(crate) const SAMPLES: usize = 24;
+pub(crate) const SEED: u64 = 0x6e68_7069_645f_6368;
 
 /// SplitMix64: a tiny fixed-seed generator, so checks do not depend on an RNG crate's versioning.
 struct SplitMix(u64);
@@ -119,7 +119,7 @@ pub(crate) fn sample_configs(
     out
 }
 
-fn describe(sys: &System, syms: &StateSymbols, vals: &HashMap<Id, f64>) -> String {
+pub(crate) fn describe(sys: &System, syms: &StateSymbols, vals: &HashMap<Id, f64>) -> String {
     let mut parts = Vec::new();
     for (f, fs) in sys.factors.iter().zip(&syms.factors) {
         match fs {

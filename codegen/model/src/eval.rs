@@ -22,6 +22,9 @@ pub struct BlockInputs<'a> {
     pub disturbance: &'a [f64],
     pub covector: &'a [f64],
     pub lyapunov: &'a [f64],
+    /// `[h]`, the sample period.
+    pub sample_period: &'a [f64],
+    pub actuators: &'a [f64],
 }
 
 impl<'a> BlockInputs<'a> {
@@ -35,6 +38,8 @@ impl<'a> BlockInputs<'a> {
             InputGroup::Disturbance => self.disturbance,
             InputGroup::Covector => self.covector,
             InputGroup::Lyapunov => self.lyapunov,
+            InputGroup::SamplePeriod => self.sample_period,
+            InputGroup::Actuators => self.actuators,
         }
     }
 }

@@ -10,6 +10,7 @@
 //! Conventions (see `DESIGN.md` §2): frame components everywhere, lowered Christoffel symbols by the
 //! Koszul formula, `(G∇_v w)_k = Σ_j g_kj ẇ_j + Σ_ij Γ_ijk v_i w_j`.
 
+mod actuation;
 mod blocks;
 mod checks;
 mod christoffel;

@@ -73,6 +73,9 @@ impl Model {
             let report = checks::run(&mut ctx, system, &syms, &geometry)?;
             geometry.metric_invertible = report.metric_invertible;
             warnings = report.warnings;
+            let actuated = crate::actuation::check(&mut ctx, system, &syms, &geometry)?;
+            geometry.fully_actuated = actuated.full;
+            warnings.extend(actuated.warnings);
         }
         let requested = options.route.or(match system.options.projection {
             ProjectionRoute::Auto => None,
@@ -245,6 +248,8 @@ pub(crate) fn input_symbols(syms: &StateSymbols, group: crate::plan::InputGroup)
         Disturbance => &syms.disturbance,
         Covector => &syms.covector,
         Lyapunov => &syms.lyapunov,
+        SamplePeriod => &syms.sample_period,
+        Actuators => &syms.actuators,
     }
 }
 
@@ -353,6 +358,15 @@ fn lower_geometry(
             a.data[r * n + k] = d;
         }
     }
+    let k = sys.inputs.len();
+    let mut b = Mat::zeros(ctx, k, n);
+    for (r, input) in sys.inputs.iter().enumerate() {
+        let l = low("an input", input.form.span);
+        let e = l.lower(ctx, &input.form.value)?;
+        for (c, &v) in syms.velocity.iter().enumerate() {
+            b.data[r * n + c] = ctx.diff(e, v);
+        }
+    }
     let morse = low("the Morse function", sys.morse.span).lower(ctx, &sys.morse.value)?;
     let dv: Vec<Id> = (0..n).map(|k| frame.derivative(ctx, morse, k)).collect();
     let (potential, du) = match &sys.potential {
@@ -366,6 +380,8 @@ fn lower_geometry(
     Ok(Geometry {
         g,
         a,
+        b,
+        fully_actuated: sys.options.actuation == nhpid_spec::Actuation::Full,
         morse,
         dv,
         potential,

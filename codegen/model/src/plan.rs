@@ -26,6 +26,10 @@ pub enum InputGroup {
     Covector,
     /// `α, β, γ, σ` of the Lyapunov function.
     Lyapunov,
+    /// The sample period `h` of the sampled-data controller (one scalar).
+    SamplePeriod,
+    /// Actuator commands `u`, one per `input` item.
+    Actuators,
 }
 
 /// Names a factorisation within one plan.
@@ -120,11 +124,14 @@ pub enum BlockKind {
     Lyapunov,
     LyapunovRate,
     Observe,
+    Plant,
+    Actuation,
+    ControllerStep,
 }
 
 impl BlockKind {
     /// All kinds, in the fixed order blocks appear in generated code.
-    pub const ALL: [BlockKind; 18] = [
+    pub const ALL: [BlockKind; 21] = [
         BlockKind::Metric,
         BlockKind::Christoffel,
         BlockKind::Coriolis,
@@ -143,6 +150,9 @@ impl BlockKind {
         BlockKind::Lyapunov,
         BlockKind::LyapunovRate,
         BlockKind::Observe,
+        BlockKind::Plant,
+        BlockKind::Actuation,
+        BlockKind::ControllerStep,
     ];
 
     /// The method name emitters use.
@@ -166,6 +176,9 @@ impl BlockKind {
             BlockKind::Lyapunov => "lyapunov",
             BlockKind::LyapunovRate => "lyapunov_rate",
             BlockKind::Observe => "observe",
+            BlockKind::Plant => "plant",
+            BlockKind::Actuation => "actuation",
+            BlockKind::ControllerStep => "controller_step",
         }
     }
 
@@ -221,6 +234,15 @@ impl BlockKind {
             }
             BlockKind::Observe => {
                 "Diagnostics at one state: `V`, kinetic energy, the control `γ`, and the residuals `A v`, `A z`."
+            }
+            BlockKind::Plant => {
+                "The plant alone under an applied force: `G∇_v v = γ + Σ u_i b_i − dU (+ disturbance) + γ_λ`, no compensation (open loop, and the plant of the sampled-data loop with the force held)."
+            }
+            BlockKind::Actuation => {
+                "The actuator commands `u` for a control covector `γ`: `P_{D*}(Σ u_i b_i) = P_{D*} γ`, exactly with minimum `|u|` when the inputs span `D*`, otherwise the least-squares `u` in the metric's norm on `D*`."
+            }
+            BlockKind::ControllerStep => {
+                "One sample of the sampled-data controller: `z_p = P_D z` at the measured `q`, `γ = PID(q, v, z_p)`, the actuator commands, and `z_next = z_p + h·ż(q, v, z_p)` (explicit Euler)."
             }
         }
     }

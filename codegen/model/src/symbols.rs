@@ -31,6 +31,10 @@ pub struct StateSymbols {
     pub covector: Vec<Id>,
     /// `α, β, γ, σ` of the Lyapunov function.
     pub lyapunov: [Id; 4],
+    /// The sample period `h` of the sampled-data controller (a one-element group).
+    pub sample_period: Vec<Id>,
+    /// Actuator commands `u`, one per `input` item.
+    pub actuators: Vec<Id>,
 }
 
 impl StateSymbols {
@@ -89,6 +93,12 @@ impl StateSymbols {
             ["kp", "kd", "ki"].map(|g| ctx.symbol(&format!("g:{g}"), SymbolKind::Parameter));
         let lyapunov = ["alpha", "beta", "gamma", "sigma"]
             .map(|g| ctx.symbol(&format!("w:{g}"), SymbolKind::Parameter));
+        let sample_period = vec![ctx.symbol("t:h", SymbolKind::Parameter)];
+        let actuators = sys
+            .inputs
+            .iter()
+            .map(|i| ctx.symbol(&format!("u:{}", i.name), SymbolKind::Parameter))
+            .collect();
         StateSymbols {
             factors,
             config,
@@ -99,6 +109,8 @@ impl StateSymbols {
             disturbance,
             covector,
             lyapunov,
+            sample_period,
+            actuators,
         }
     }
 

@@ -125,6 +125,7 @@ pub fn assert_blocks_agree(what: &str, a: &Model, b: &Model, count: usize, tol: 
         let d = rng.vec(n);
         let gam = rng.vec(n);
         let l = [0.1, 0.2, 0.3, 0.4];
+        let u = rng.vec(a.syms.actuators.len());
         let inputs = BlockInputs {
             config: &q,
             velocity: &v,
@@ -134,6 +135,8 @@ pub fn assert_blocks_agree(what: &str, a: &Model, b: &Model, count: usize, tol: 
             disturbance: &d,
             covector: &gam,
             lyapunov: &l,
+            sample_period: &[0.01],
+            actuators: &u,
         };
         for kind in BlockKind::ALL {
             if !ea.has_block(kind) || !eb.has_block(kind) {

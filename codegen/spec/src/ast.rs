@@ -47,6 +47,9 @@ pub enum ItemKind {
     Kinetic(Expr),
     /// `constraint EXPR;`
     Constraint(Expr),
+    /// `input NAME = EXPR;`: an actuator's force covector, linear in the velocities like a
+    /// constraint.
+    Input(Ident, Expr),
     /// `morse EXPR;`
     Morse(Expr),
     /// `potential EXPR;`
@@ -71,6 +74,7 @@ impl ItemKind {
             ItemKind::Metric(_) => "metric",
             ItemKind::Kinetic(_) => "kinetic",
             ItemKind::Constraint(_) => "constraint",
+            ItemKind::Input(..) => "input",
             ItemKind::Morse(_) => "morse",
             ItemKind::Potential(_) => "potential",
             ItemKind::Gains(_) => "gains",
@@ -246,6 +250,7 @@ impl SpecFile {
                     }
                     ItemKind::Kinetic(e) => ItemKind::Kinetic(e.without_spans()),
                     ItemKind::Constraint(e) => ItemKind::Constraint(e.without_spans()),
+                    ItemKind::Input(n, e) => ItemKind::Input(zi(n), e.without_spans()),
                     ItemKind::Morse(e) => ItemKind::Morse(e.without_spans()),
                     ItemKind::Potential(e) => ItemKind::Potential(e.without_spans()),
                     ItemKind::Gains(v) => ItemKind::Gains(v.iter().map(na).collect()),

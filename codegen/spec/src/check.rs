@@ -219,6 +219,7 @@ impl Cx {
         // ---- everything else, in order ----
         let mut metric: Option<(Metric, &Item)> = None;
         let mut constraints = Vec::new();
+        let mut inputs: Vec<Input> = Vec::new();
         let mut morse: Option<(Spanned<Expr>, &Item)> = None;
         let mut potential: Option<(Spanned<Expr>, &Item)> = None;
         let mut gains: Option<&Item> = None;
@@ -253,6 +254,11 @@ impl Cx {
                             value: c,
                             span: e.span,
                         });
+                    }
+                }
+                ItemKind::Input(name, e) => {
+                    if let Some(input) = self.input(name, e, &inputs) {
+                        inputs.push(input);
                     }
                 }
                 ItemKind::Morse(e) | ItemKind::Potential(e) => {
@@ -356,6 +362,7 @@ impl Cx {
             params: self.params.iter().map(|(p, _)| p.clone()).collect(),
             metric: metric?.0,
             constraints,
+            inputs,
             morse: morse?.0,
             potential: potential.map(|p| p.0),
             gains: gains?,
@@ -741,7 +748,7 @@ impl Cx {
                         )
                         .with_label("time derivative here")
                         .with_help(
-                            "`dot(...)` may appear only in `kinetic` and `constraint` items",
+                            "`dot(...)` may appear only in `kinetic`, `constraint` and `input` items",
                         ),
                     );
                     return None;
@@ -904,21 +911,72 @@ impl Cx {
     }
 
     fn constraint(&mut self, e: &ast::Expr) -> Option<Expr> {
-        let value = self.resolve(e, WITH_VELOCITIES("a constraint"))?;
+        self.one_form(
+            e,
+            "constraint",
+            WITH_VELOCITIES("a constraint"),
+            "a constraint is a one-form ω(v) = 0, linear in the velocities",
+        )
+    }
+
+    /// `input NAME = EXPR;`: the same linear-in-velocities form as a constraint (the covector
+    /// `b_i` is read off the coefficients), with a name unique among the inputs.
+    fn input(&mut self, name: &Ident, e: &ast::Expr, seen: &[Input]) -> Option<Input> {
+        if let Some(why) = vocab::reserved(&name.name) {
+            self.err(
+                Diagnostic::error(
+                    codes::RESERVED_NAME,
+                    format!("`{}` is reserved: it is {why}", name.name),
+                    name.span,
+                )
+                .with_label("cannot be used as an input name")
+                .with_help(&format!("choose another name, e.g. `{}_`", name.name)),
+            );
+            return None;
+        }
+        if let Some(first) = seen.iter().find(|i| i.name == name.name) {
+            self.err(
+                Diagnostic::error(
+                    codes::DUPLICATE_NAME,
+                    format!("the input `{}` is defined twice", name.name),
+                    name.span,
+                )
+                .with_label("redefined here")
+                .with_secondary(first.name_span, "first defined here")
+                .with_help("every input needs its own name"),
+            );
+            return None;
+        }
+        let value = self.one_form(
+            e,
+            "input",
+            WITH_VELOCITIES("an input"),
+            "an input is a force covector written as a one-form b(v), linear in the velocities",
+        )?;
+        Some(Input {
+            name: name.name.clone(),
+            name_span: name.span,
+            form: Spanned {
+                value,
+                span: e.span,
+            },
+        })
+    }
+
+    /// A one-form: linear (homogeneous of degree 1) in the frame velocities.
+    fn one_form(&mut self, e: &ast::Expr, noun: &str, ctx: Ctx, shape: &str) -> Option<Expr> {
+        let value = self.resolve(e, ctx)?;
         match degree(&value) {
             Deg::Poly(1, 1) => Some(value),
             Deg::Zero | Deg::Poly(0, 0) => {
                 self.err(
                     Diagnostic::error(
                         codes::NO_VELOCITY,
-                        "the constraint names no velocity",
+                        format!("the {noun} names no velocity"),
                         e.span,
                     )
                     .with_label("no frame velocity in here")
-                    .with_help(&format!(
-                        "a constraint is a one-form ω(v) = 0, linear in the velocities {}",
-                        self.frame_list()
-                    )),
+                    .with_help(&format!("{shape} {}", self.frame_list())),
                 );
                 None
             }
@@ -927,7 +985,7 @@ impl Cx {
                 self.err(
                     Diagnostic::error(
                         codes::NOT_LINEAR,
-                        "the constraint is not linear in the frame velocities",
+                        format!("the {noun} is not linear in the frame velocities"),
                         span,
                     )
                     .with_label(&label)
@@ -1082,6 +1140,13 @@ impl Cx {
                 options.projection = vocab::projection_route(&value.name).unwrap_or_default()
             }
             "compensate_potential" => options.compensate_potential = value.name == "true",
+            "actuation" => {
+                options.actuation = if value.name == "partial" {
+                    Actuation::Partial
+                } else {
+                    Actuation::Full
+                }
+            }
             _ => {}
         }
     }

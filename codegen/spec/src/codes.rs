@@ -109,6 +109,13 @@ pub const MORSE_NOT_CRITICAL: &str = "W0903";
 /// The metric is degenerate but a quantity needing `G⁻¹` (closed-form projection) was requested.
 pub const DEGENERATE_METRIC: &str = "E0904";
 
+/// The `input` items do not span `D*` at a sample configuration (under-actuated on `D`) and the
+/// spec does not say `option actuation = partial;`.
+pub const UNDER_ACTUATED: &str = "E0930";
+/// `option actuation = partial;` on a system its inputs do not fully actuate: the paper's theorem
+/// does not cover the least-squares law (warning).
+pub const PARTIAL_ACTUATION: &str = "W0931";
+
 /// [`METRIC_NOT_PD_ON_D`], pointing at the metric (or kinetic) item.
 pub fn metric_not_pd_on_d(metric: Span, detail: &str) -> Diagnostic {
     Diagnostic::error(

@@ -33,8 +33,8 @@ pub use parser::{MAX_NESTING, parse};
 pub use printer::print;
 pub use span::Span;
 pub use system::{
-    BinOp, Expr, Factor, FactorKind, Func, Gains, Initial, InitialValue, Metric, Number, Options,
-    Param, ProjectionRoute, Spanned, System,
+    Actuation, BinOp, Expr, Factor, FactorKind, Func, Gains, Initial, InitialValue, Input, Metric,
+    Number, Options, Param, ProjectionRoute, Spanned, System,
 };
 
 /// Parses and checks: the usual entry point.

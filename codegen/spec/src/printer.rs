@@ -51,7 +51,7 @@ fn item_text(kind: &ItemKind) -> String {
             .collect::<Vec<_>>()
             .join(", "),
         ItemKind::Param(v) | ItemKind::Gains(v) | ItemKind::Disturbance(v) => num_list(v),
-        ItemKind::Let(n, e) => format!("{} = {}", n.name, expr(e)),
+        ItemKind::Let(n, e) | ItemKind::Input(n, e) => format!("{} = {}", n.name, expr(e)),
         ItemKind::Metric(MetricExpr::Diag(es, _)) => format!("diag({})", list(es)),
         ItemKind::Metric(MetricExpr::Matrix(rows, _)) => {
             let rows: Vec<String> = rows.iter().map(|(r, _)| format!("[{}]", list(r))).collect();

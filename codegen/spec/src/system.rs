@@ -20,6 +20,10 @@ pub struct System {
     pub metric: Metric,
     /// Constraint one-forms, each linear in the frame velocities (`Expr::Vel`).
     pub constraints: Vec<Spanned<Expr>>,
+    /// Actuator inputs (`input NAME = ONE_FORM;`): each a force covector `b_i(q)`, written as a
+    /// one-form linear in the frame velocities; the applied force is `Σ u_i b_i`. Empty: the
+    /// control is the force covector itself.
+    pub inputs: Vec<Input>,
     /// The Morse (error) function, a function of the configuration and parameters.
     pub morse: Spanned<Expr>,
     /// Optional plant potential energy.
@@ -42,6 +46,8 @@ pub struct Options {
     /// `option compensate_potential = true | false;` (default `true`): whether the controller
     /// cancels the plant potential's force.
     pub compensate_potential: bool,
+    /// `option actuation = full | partial;` (default `full`).
+    pub actuation: Actuation,
 }
 
 impl Default for Options {
@@ -49,8 +55,31 @@ impl Default for Options {
         Options {
             projection: ProjectionRoute::Auto,
             compensate_potential: true,
+            actuation: Actuation::Full,
         }
     }
+}
+
+/// What the `input` items must reach (`option actuation`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Actuation {
+    /// The inputs must span `D*` at every sample configuration (an error otherwise): the
+    /// actuation map reproduces `P_{D*} γ` exactly.
+    #[default]
+    Full,
+    /// Directions of `D*` may be unreached: the law is applied through the least-squares map
+    /// (a warning says the paper's theorem does not cover it).
+    Partial,
+}
+
+/// One actuator input: its name and its force covector, a one-form linear in the frame
+/// velocities (the coefficient of each velocity is the covector's component).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Input {
+    pub name: String,
+    /// The name as written.
+    pub name_span: Span,
+    pub form: Spanned<Expr>,
 }
 
 /// How the geometry layer computes the projections `P_D`, `P_{D*}`, `P_{D*⊥}`.

@@ -12,6 +12,7 @@ pub const ITEM_KEYWORDS: &[&str] = &[
     "metric",
     "kinetic",
     "constraint",
+    "input",
     "morse",
     "potential",
     "gains",
@@ -135,6 +136,11 @@ pub const OPTIONS: &[OptionInfo] = &[
         name: "compensate_potential",
         values: &["true", "false"],
         description: "whether the controller cancels the plant potential's force",
+    },
+    OptionInfo {
+        name: "actuation",
+        values: &["full", "partial"],
+        description: "whether the `input` items must span D* (fully actuated on D), or may leave directions unreached (the law is then applied through a least-squares map, outside the paper's theorem)",
     },
 ];
 

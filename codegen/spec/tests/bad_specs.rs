@@ -295,6 +295,34 @@ fn cases() -> Vec<(&'static str, String)> {
             "disturbance_on_coordinate",
             u(&[("    initial", "    disturbance x = 0.1;\n    initial")]),
         ),
+        // ---- actuator inputs ----
+        (
+            "input_no_velocity",
+            u(&[("    morse", "    input tau = cos(theta);\n    morse")]),
+        ),
+        (
+            "input_quadratic",
+            u(&[("    morse", "    input tau = dx * dtheta;\n    morse")]),
+        ),
+        (
+            "input_defined_twice",
+            u(&[(
+                "    morse",
+                "    input tau = dx;\n    input tau = dtheta;\n    morse",
+            )]),
+        ),
+        (
+            "input_reserved_name",
+            u(&[("    morse", "    input kp = dx;\n    morse")]),
+        ),
+        (
+            "input_missing_equals",
+            u(&[("    morse", "    input dx + dtheta;\n    morse")]),
+        ),
+        (
+            "actuation_bad_value",
+            u(&[("    morse", "    option actuation = under;\n    morse")]),
+        ),
         (
             "several_check_errors",
             u(&[

@@ -113,6 +113,12 @@ fn item_body(i: Tokens) -> PResult<ItemKind> {
                 |(n, _, v)| ItemKind::Option(n, v),
             ),
         ),
+        kw(
+            "input",
+            map((ident("an input name"), punct('='), expr), |(n, _, e)| {
+                ItemKind::Input(n, e)
+            }),
+        ),
         kw("metric", map(metric, ItemKind::Metric)),
         kw("kinetic", map(expr, ItemKind::Kinetic)),
         kw("constraint", map(expr, ItemKind::Constraint)),
