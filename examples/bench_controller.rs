@@ -144,7 +144,14 @@ macro_rules! rhs_case {
                 for k in 0..calls {
                     let (q, v) = &states[k % STATES];
                     let z = [0.0; 16];
-                    let _ = System::rhs(&sys, black_box(&q[..]), black_box(&v[..]), &z[..n], &mut vd[..n], &mut zd[..n]);
+                    let _ = System::rhs(
+                        &sys,
+                        black_box(&q[..]),
+                        black_box(&v[..]),
+                        &z[..n],
+                        &mut vd[..n],
+                        &mut zd[..n],
+                    );
                     black_box((&vd, &zd));
                 }
             }),
@@ -170,15 +177,57 @@ fn cases() -> Vec<Case> {
         |s, q| rows(s.projections(q).expect("projections").0),
     );
     vec![
-        controller_case!("unicycle update f64", ctl::unicycle::UnicycleController, f64, uni),
-        controller_case!("unicycle update f32", ctl::unicycle_f32::UnicycleController, f32, uni),
-        rhs_case!("unicycle rhs (simulation)", sim::unicycle::Unicycle::default(), uni),
-        controller_case!("spherical_robot update f64", ctl::sphere::SphericalRobotController, f64, ball),
-        controller_case!("spherical_robot update f32", ctl::sphere_f32::SphericalRobotController, f32, ball),
-        rhs_case!("spherical_robot rhs (simulation)", sim::sphere::SphericalRobot::default(), ball),
-        controller_case!("ntrailer_3 update f64", ctl::trailer3::Ntrailer3Controller, f64, tr),
-        controller_case!("ntrailer_3 update f32", ctl::trailer3_f32::Ntrailer3Controller, f32, tr),
-        rhs_case!("ntrailer_3 rhs (simulation)", sim::trailer3::Ntrailer3::default(), tr),
+        controller_case!(
+            "unicycle update f64",
+            ctl::unicycle::UnicycleController,
+            f64,
+            uni
+        ),
+        controller_case!(
+            "unicycle update f32",
+            ctl::unicycle_f32::UnicycleController,
+            f32,
+            uni
+        ),
+        rhs_case!(
+            "unicycle rhs (simulation)",
+            sim::unicycle::Unicycle::default(),
+            uni
+        ),
+        controller_case!(
+            "spherical_robot update f64",
+            ctl::sphere::SphericalRobotController,
+            f64,
+            ball
+        ),
+        controller_case!(
+            "spherical_robot update f32",
+            ctl::sphere_f32::SphericalRobotController,
+            f32,
+            ball
+        ),
+        rhs_case!(
+            "spherical_robot rhs (simulation)",
+            sim::sphere::SphericalRobot::default(),
+            ball
+        ),
+        controller_case!(
+            "ntrailer_3 update f64",
+            ctl::trailer3::Ntrailer3Controller,
+            f64,
+            tr
+        ),
+        controller_case!(
+            "ntrailer_3 update f32",
+            ctl::trailer3_f32::Ntrailer3Controller,
+            f32,
+            tr
+        ),
+        rhs_case!(
+            "ntrailer_3 rhs (simulation)",
+            sim::trailer3::Ntrailer3::default(),
+            tr
+        ),
     ]
 }
 

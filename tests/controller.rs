@@ -9,6 +9,9 @@ mod sim {
     pub mod sphere {
         include!("../examples/generated/spherical_robot.rs");
     }
+    pub mod diffdrive {
+        include!("../examples/generated/diffdrive.rs");
+    }
 }
 mod ctl {
     pub mod unicycle {
@@ -22,6 +25,9 @@ mod ctl {
     }
     pub mod unicycle_f32 {
         nhpid::controller!("specs/unicycle.nhpid", float = f32);
+    }
+    pub mod diffdrive {
+        nhpid::controller!("specs/diffdrive.nhpid");
     }
 }
 mod from_file {
@@ -100,7 +106,12 @@ fn update_is_the_simulation_modules_pid_and_integral_step() {
         let mut c = ctl::unicycle::UnicycleController::default();
         c.set_z(z).unwrap();
         let out = c.update(&q, &v, dt).unwrap();
-        close("unicycle γ", &out.gamma, sys.pid(&q, &v, &z).as_slice(), 1e-12);
+        close(
+            "unicycle γ",
+            &out.gamma,
+            sys.pid(&q, &v, &z).as_slice(),
+            1e-12,
+        );
         let zdot = sys.integral(&q, &v, &z);
         let want: Vec<f64> = (0..3).map(|k| z[k] + dt * zdot[k]).collect();
         close("unicycle z", c.z(), &want, 1e-12);
@@ -115,7 +126,10 @@ fn committed_file_and_macro_agree() {
     let mut b = from_file::UnicycleController::default();
     for _ in 0..50 {
         let (q, v, _) = unicycle_state(&mut rng);
-        let (x, y) = (a.update(&q, &v, 0.02).unwrap(), b.update(&q, &v, 0.02).unwrap());
+        let (x, y) = (
+            a.update(&q, &v, 0.02).unwrap(),
+            b.update(&q, &v, 0.02).unwrap(),
+        );
         assert_eq!(x.gamma, y.gamma);
         assert_eq!(a.z(), b.z());
     }
@@ -137,7 +151,9 @@ fn single_precision_stays_within_1e_4_of_double() {
         let o32 = c32
             .update(&q.map(|x| x as f32), &v.map(|x| x as f32), 0.01)
             .unwrap();
-        worst = worst.max(rel(&o32.gamma, &o64.gamma)).max(rel(c32.z(), c64.z()));
+        worst = worst
+            .max(rel(&o32.gamma, &o64.gamma))
+            .max(rel(c32.z(), c64.z()));
 
         let (q, v, z) = unicycle_state(&mut rng);
         let mut c64 = ctl::unicycle::UnicycleController::default();
@@ -148,7 +164,9 @@ fn single_precision_stays_within_1e_4_of_double() {
         let o32 = c32
             .update(&q.map(|x| x as f32), &v.map(|x| x as f32), 0.01)
             .unwrap();
-        worst = worst.max(rel(&o32.gamma, &o64.gamma)).max(rel(c32.z(), c64.z()));
+        worst = worst
+            .max(rel(&o32.gamma, &o64.gamma))
+            .max(rel(c32.z(), c64.z()));
     }
     eprintln!("f32 vs f64 controller: largest relative difference {worst:.2e} over 1000 states");
     assert!(worst < 1e-4, "f32 vs f64: {worst:e}");
@@ -199,10 +217,7 @@ fn bad_inputs_are_errors_and_leave_z_alone() {
         assert!(out.gamma.iter().all(|x| x.is_finite()));
     }
     assert!(c.set_z([f64::NAN; 5]).is_err());
-    assert_eq!(
-        c.set_param("nope", 1.0),
-        Err(ControlError::UnknownParam)
-    );
+    assert_eq!(c.set_param("nope", 1.0), Err(ControlError::UnknownParam));
     c.set_param("kp", 7.0).unwrap();
     assert_eq!(c.param("kp"), Some(7.0));
     c.reset();
@@ -227,8 +242,15 @@ fn anti_windup_clamps_the_metric_norm_of_z() {
         held.update(&q, &v, 0.01).unwrap();
         assert!(norm(held.z()) <= 0.05 * (1.0 + 1e-12));
     }
-    assert!(norm(free.z()) > 0.1, "the unclamped z grows: {}", norm(free.z()));
-    assert!(norm(held.z()) > 0.05 * (1.0 - 1e-9), "the clamp holds z at its limit");
+    assert!(
+        norm(free.z()) > 0.1,
+        "the unclamped z grows: {}",
+        norm(free.z())
+    );
+    assert!(
+        norm(held.z()) > 0.05 * (1.0 - 1e-9),
+        "the clamp holds z at its limit"
+    );
 }
 
 #[test]
@@ -242,4 +264,50 @@ fn committed_controller_files_are_current() {
             "stale {file}: regenerate with `cargo run -p nhpid-emit --example regenerate`"
         );
     }
+}
+
+/// The differential-drive robot run as firmware runs it: the generated controller at 100 Hz on
+/// sampled states, its wheel torques held between samples (zero-order hold), the plant integrated
+/// by RK4 in between (10 substeps a sample) from the simulation module's `plant` block with the
+/// torques as the only force. The torques reproduce `P_{D*} γ` (the constraint force carries the
+/// rest), so the robot converges like the paper's unicycle.
+#[test]
+fn wheel_torques_at_100_hz_drive_the_robot_to_the_critical_line() {
+    let plant = sim::diffdrive::DiffDrive::default();
+    let mut ctl = ctl::diffdrive::DiffDriveController::default();
+    assert_eq!(
+        ctl::diffdrive::DiffDriveController::INPUTS,
+        ["tau_r", "tau_l"]
+    );
+    let (mut q, mut v) = ([1.0, -0.1, 0.6], [0.0; 3]);
+    let (rate, substeps) = (100.0, 10);
+    let h = 1.0 / rate;
+    let accel = |q: &[f64; 3], v: &[f64; 3], u: &[f64; 2]| -> [f64; 3] {
+        plant.plant(q, v, &[0.0; 3], u).into()
+    };
+    let mut max_residual = 0.0f64;
+    for _ in 0..(30.0 * rate) as usize {
+        let out = ctl.update(&q, &v, h).unwrap();
+        // The torques carry the control: the constraint's share of γ is the constraint force's.
+        let applied = plant.actuation(&q, &out.gamma).unwrap();
+        close("u", &out.u, applied.as_slice(), 1e-12);
+        let dt = h / substeps as f64;
+        for _ in 0..substeps {
+            let k = |q: [f64; 3], v: [f64; 3]| (v, accel(&q, &v, &out.u));
+            let add = |a: [f64; 3], b: [f64; 3], s: f64| std::array::from_fn(|i| a[i] + s * b[i]);
+            let (q1, v1) = k(q, v);
+            let (q2, v2) = k(add(q, q1, dt / 2.0), add(v, v1, dt / 2.0));
+            let (q3, v3) = k(add(q, q2, dt / 2.0), add(v, v2, dt / 2.0));
+            let (q4, v4) = k(add(q, q3, dt), add(v, v3, dt));
+            for i in 0..3 {
+                q[i] += dt / 6.0 * (q1[i] + 2.0 * q2[i] + 2.0 * q3[i] + q4[i]);
+                v[i] += dt / 6.0 * (v1[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
+            }
+        }
+        let a = plant.constraints(&q);
+        max_residual = max_residual.max((a * SVector::from(v))[0].abs());
+    }
+    assert!(q[0].abs() < 5e-3, "x = {} at t = 30", q[0]);
+    assert!(q[2].sin().abs() < 5e-3, "sin θ = {} at t = 30", q[2].sin());
+    assert!(max_residual < 1e-6, "|A v| up to {max_residual:e}");
 }

@@ -13,7 +13,14 @@ fn cargo() -> Command {
 /// `cargo tree` lines `name version [features]` of a package's normal, non-proc-macro graph.
 fn tree(args: &[&str]) -> Vec<String> {
     let out = cargo()
-        .args(["tree", "--offline", "-e", "normal,no-proc-macro", "--prefix", "none"])
+        .args([
+            "tree",
+            "--offline",
+            "-e",
+            "normal,no-proc-macro",
+            "--prefix",
+            "none",
+        ])
         .args(["-f", "{p} [{f}]"])
         .args(args)
         .output()
@@ -32,11 +39,16 @@ fn tree(args: &[&str]) -> Vec<String> {
 #[test]
 fn the_firmware_crate_has_no_std_on_its_graph() {
     let lines = tree(&["-p", "nhpid-firmware-example"]);
-    assert!(lines.iter().any(|l| l.starts_with("nalgebra ")), "{lines:?}");
+    assert!(
+        lines.iter().any(|l| l.starts_with("nalgebra ")),
+        "{lines:?}"
+    );
     for l in &lines {
         let features = l.rsplit_once('[').map(|(_, f)| f).unwrap_or("");
         assert!(
-            !features.split([',', ']']).any(|f| f == "std" || f == "alloc"),
+            !features
+                .split([',', ']'])
+                .any(|f| f == "std" || f == "alloc"),
             "a crate with std or alloc enabled on the firmware graph: {l}"
         );
         assert!(!l.starts_with("nhpid-runtime "), "{l}");
@@ -60,9 +72,25 @@ fn the_firmware_crate_builds_with_a_panic_handler() {
 
 #[test]
 fn a_simulation_user_does_not_compile_the_cli() {
-    let lines = tree(&["-p", "nhpid", "--no-default-features", "--features", "runtime"]);
-    assert!(lines.iter().any(|l| l.starts_with("nhpid-runtime ")), "{lines:?}");
-    for banned in ["clap", "rayon", "indicatif", "plotters", "csv", "nhpid-emit"] {
+    let lines = tree(&[
+        "-p",
+        "nhpid",
+        "--no-default-features",
+        "--features",
+        "runtime",
+    ]);
+    assert!(
+        lines.iter().any(|l| l.starts_with("nhpid-runtime ")),
+        "{lines:?}"
+    );
+    for banned in [
+        "clap",
+        "rayon",
+        "indicatif",
+        "plotters",
+        "csv",
+        "nhpid-emit",
+    ] {
         // nhpid-emit is a proc-macro dependency (through nhpid-macros), never linked.
         assert!(
             !lines.iter().any(|l| l.starts_with(&format!("{banned} "))),

@@ -94,6 +94,9 @@ pub mod unicycle_controller {
         /// Parameter names as [`set_param`](Self::set_param) knows them: the spec's, then the gains.
         pub const PARAMS: [&'static str; 5] = ["m", "J", "kp", "kd", "ki"];
 
+        /// The spec's actuator inputs, in the order of `Output::u`.
+        pub const INPUTS: [&'static str; 0] = [];
+
         /// The controller with the spec's values (as `Default`).
         pub fn new() -> Self {
             Self::default()
@@ -102,9 +105,11 @@ pub mod unicycle_controller {
         /// One sample: the control for the measured configuration `q` and frame velocities
         /// `v`, then `z` advanced over the sample period `dt` (seconds).
         ///
-        /// Scheme: `γ = PID(q, v, z)`, then `z ← z + dt·ż(q, v, z)` (explicit Euler, first
-        /// order like the zero-order hold that applies `γ`), clamped to `z_limit` in the
-        /// metric norm when one is set.
+        /// Scheme (the `controller_step` block): `z_p = P_D(q) z` (the held `z` was advanced
+        /// at the previous configuration; the G-orthogonal projection puts it back in `D(q)`),
+        /// `γ = PID(q, v, z_p)`, then `z ← z_p + dt·ż(q, v, z_p)` (explicit Euler, first order
+        /// like the zero-order hold that applies `γ`), clamped to `z_limit` in the metric norm
+        /// when one is set.
         ///
         /// # Errors
         ///
@@ -125,18 +130,12 @@ pub mod unicycle_controller {
             if !(dt.is_finite() && dt > 0.0) {
                 return Err(ControlError::InvalidInput { what: "dt" });
             }
-            let gamma = self.pid(q, v, &self.z);
-            let z_dot = self.integral(q, v, &self.z);
-            let mut z_next = [0.0; 3];
-            for (k, z) in z_next.iter_mut().enumerate() {
-                *z = self.z[k] + dt * z_dot[k];
-            }
-            let gamma: [f64; 3] = gamma.into();
-            if !gamma.iter().chain(z_next.iter()).all(|x| x.is_finite()) {
-                return Err(ControlError::NonFinite { what: "update" });
-            }
-            self.z = self.clamp(q, z_next)?;
-            Ok(Output { gamma })
+            let (gamma, z_next) = self.controller_step(q, v, &self.z, dt);
+            finite("controller_step", &[gamma.as_slice(), z_next.as_slice()])?;
+            self.z = self.clamp(q, z_next.into())?;
+            Ok(Output {
+                gamma: gamma.into(),
+            })
         }
 
         /// With anti-windup: `|z|_G` held at most `limit`.
@@ -280,32 +279,6 @@ pub mod unicycle_controller {
             ])
         }
 
-        /// The integral-error dynamics `G∇_v z = P_{D*} dV − (∇_v P_{D*⊥}) G z` (eq. `interrorcons`), keeping `z` in D.
-        ///
-        /// Returns `z_dot` (3-vector).
-        ///
-        /// Cost: 5 add, 7 mul, 4 div, 2 trig (68).
-        pub fn integral(&self, q: &[f64; 3], v: &[f64; 3], z: &[f64; 3]) -> SVector<f64, 3> {
-            let x = q[0];
-            let y = q[1];
-            let theta = q[2];
-            let dtheta = v[2];
-            let z_dx = z[0];
-            let z_dy = z[1];
-            let m = self.m;
-            let j = self.j;
-            let inv_m = 1.0 / m;
-
-            let (s_theta, c_theta) = theta.sin_cos();
-            let t_e21559 =
-                (x * s_theta - y * c_theta) * inv_m + dtheta * (z_dy * s_theta + z_dx * c_theta);
-            SVector::from([
-                x * inv_m - s_theta * t_e21559,
-                c_theta * t_e21559 + y * inv_m,
-                s_theta / j,
-            ])
-        }
-
         /// The Morse (error) function `V(q)`.
         ///
         /// Returns `V` (scalar).
@@ -318,6 +291,55 @@ pub mod unicycle_controller {
 
             let c_theta = theta.cos();
             1.0 + 0.5 * (x * x + y * y) - c_theta
+        }
+
+        /// One sample of the sampled-data controller: `z_p = P_D z` at the measured `q`, `γ = PID(q, v, z_p)`, the actuator commands, and `z_next = z_p + h·ż(q, v, z_p)` (explicit Euler).
+        ///
+        /// Returns `(gamma, z_next)`: `gamma` (3-vector), `z_next` (3-vector).
+        ///
+        /// Cost: 22 add, 28 mul, 4 div, 2 trig (106).
+        pub fn controller_step(
+            &self,
+            q: &[f64; 3],
+            v: &[f64; 3],
+            z: &[f64; 3],
+            h: f64,
+        ) -> (SVector<f64, 3>, SVector<f64, 3>) {
+            let x = q[0];
+            let y = q[1];
+            let theta = q[2];
+            let dx = v[0];
+            let dy = v[1];
+            let dtheta = v[2];
+            let z_dx = z[0];
+            let z_dy = z[1];
+            let z_dtheta = z[2];
+            let m = self.m;
+            let j = self.j;
+            let kp = self.kp;
+            let kd = self.kd;
+            let ki = self.ki;
+            let period = h;
+            let inv_m = 1.0 / m;
+
+            let (s_theta, c_theta) = theta.sin_cos();
+            let t_8f53b9 = z_dx * s_theta - z_dy * c_theta;
+            let z_p_0 = z_dx - s_theta * t_8f53b9;
+            let z_p_1 = z_dy + c_theta * t_8f53b9;
+            let z_p_2 = z_dtheta;
+            let t_869ca7 = x * s_theta - y * c_theta;
+            let t_c52061 = t_869ca7 * inv_m + dtheta * (z_p_0 * c_theta + z_p_1 * s_theta);
+            let gamma_2 = SVector::from([
+                -(kp * (x - s_theta * t_869ca7) + m * (z_p_0 * ki + kd * dx)),
+                -(kp * (y + c_theta * t_869ca7) + m * (z_p_1 * ki + kd * dy)),
+                -(j * (kd * dtheta + z_p_2 * ki) + kp * s_theta),
+            ]);
+            let z_next = SVector::from([
+                z_p_0 + period * (x * inv_m - s_theta * t_c52061),
+                z_p_1 + period * (c_theta * t_c52061 + y * inv_m),
+                z_p_2 + period * s_theta / j,
+            ]);
+            (gamma_2, z_next)
         }
     }
 

@@ -21,7 +21,12 @@ pub struct Args {
     #[arg(long)]
     pub controller: bool,
     /// Floating-point type of the standalone controller: f64 or f32.
-    #[arg(long, value_name = "TYPE", default_value = "f64", requires = "controller")]
+    #[arg(
+        long,
+        value_name = "TYPE",
+        default_value = "f64",
+        requires = "controller"
+    )]
     pub float: nhpid_emit::Float,
 }
 

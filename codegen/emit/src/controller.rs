@@ -44,7 +44,9 @@ impl std::str::FromStr for Float {
         match s {
             "f64" => Ok(Float::F64),
             "f32" => Ok(Float::F32),
-            other => Err(format!("unknown float type `{other}` (expected f64 or f32)")),
+            other => Err(format!(
+                "unknown float type `{other}` (expected f64 or f32)"
+            )),
         }
     }
 }
@@ -62,18 +64,25 @@ pub const NALGEBRA_REQUIREMENT: &str =
 
 /// The committed standalone controllers: spec and file, relative to the workspace root (the
 /// `regenerate` example writes them; a test checks they are current).
-pub const SHIPPED_CONTROLLERS: &[(&str, &str)] = &[(
-    "specs/unicycle.nhpid",
-    "examples/generated/unicycle_controller.rs",
-)];
+pub const SHIPPED_CONTROLLERS: &[(&str, &str)] = &[
+    (
+        "specs/unicycle.nhpid",
+        "examples/generated/unicycle_controller.rs",
+    ),
+    (
+        "specs/diffdrive.nhpid",
+        "examples/generated/diffdrive_controller.rs",
+    ),
+];
 
 /// The blocks a controller carries, in file order.
-const CONTROLLER_BLOCKS: [BlockKind; 5] = [
+const CONTROLLER_BLOCKS: [BlockKind; 6] = [
     BlockKind::Metric,
     BlockKind::Constraints,
     BlockKind::Pid,
-    BlockKind::Integral,
+    BlockKind::Actuation,
     BlockKind::Morse,
+    BlockKind::ControllerStep,
 ];
 
 /// Generates the standalone controller of the spec `src` (labelled `spec_label` in the header).
@@ -243,9 +252,39 @@ fn module_tokens(
             .into(),
     ]);
 
-    let pid_try = try_(BlockKind::Pid);
-    let int_try = try_(BlockKind::Integral);
     let metric_try = try_(BlockKind::Metric);
+    let step_try = try_(BlockKind::ControllerStep);
+    let k = model.syms.actuators.len();
+    let kl = Literal::usize_unsuffixed(k);
+    let (step_pattern, output_fields, output_u) = if k > 0 {
+        (
+            quote!((gamma, u, z_next)),
+            quote!(gamma: gamma.into(), u: u.into()),
+            quote! {
+                /// The actuator commands `u` (in the order of [`INPUTS`](#ty::INPUTS)), with
+                /// `P_{D*}(Σ u_i b_i) = P_{D*} γ`.
+                pub u: [f64; #kl],
+            },
+        )
+    } else {
+        (
+            quote!((gamma, z_next)),
+            quote!(gamma: gamma.into()),
+            quote!(),
+        )
+    };
+    // A fallible block checks its outputs itself; otherwise check them here.
+    let step_check = if fallible(BlockKind::ControllerStep) {
+        quote!()
+    } else {
+        let u_part = if k > 0 {
+            quote!(u.as_slice(),)
+        } else {
+            quote!()
+        };
+        quote!(finite("controller_step", &[gamma.as_slice(), #u_part z_next.as_slice()])?;)
+    };
+    let input_names = sys.inputs.iter().map(|i| i.name.as_str());
 
     let lu_helpers = if any_factor {
         quote! {
@@ -284,7 +323,9 @@ fn module_tokens(
         quote!()
     };
     let lu_use = if any_factor {
-        quote!(use nalgebra::{Const, DimMin, linalg::LU};)
+        quote!(
+            use nalgebra::{Const, DimMin, linalg::LU};
+        )
     } else {
         quote!()
     };
@@ -320,6 +361,7 @@ fn module_tokens(
         pub struct Output {
             /// The control force `γ` (frame components of a covector).
             pub gamma: [f64; #nl],
+            #output_u
         }
 
         #struct_doc
@@ -360,6 +402,8 @@ fn module_tokens(
             pub const CONFIG_LEN: usize = #cll;
             /// Parameter names as [`set_param`](Self::set_param) knows them: the spec's, then the gains.
             pub const PARAMS: [&'static str; #np] = [#(#all_names),*];
+            /// The spec's actuator inputs, in the order of `Output::u`.
+            pub const INPUTS: [&'static str; #kl] = [#(#input_names),*];
 
             /// The controller with the spec's values (as `Default`).
             pub fn new() -> Self {
@@ -369,9 +413,11 @@ fn module_tokens(
             /// One sample: the control for the measured configuration `q` and frame velocities
             /// `v`, then `z` advanced over the sample period `dt` (seconds).
             ///
-            /// Scheme: `γ = PID(q, v, z)`, then `z ← z + dt·ż(q, v, z)` (explicit Euler, first
-            /// order like the zero-order hold that applies `γ`), clamped to `z_limit` in the
-            /// metric norm when one is set.
+            /// Scheme (the `controller_step` block): `z_p = P_D(q) z` (the held `z` was advanced
+            /// at the previous configuration; the G-orthogonal projection puts it back in `D(q)`),
+            /// `γ = PID(q, v, z_p)`, then `z ← z_p + dt·ż(q, v, z_p)` (explicit Euler, first order
+            /// like the zero-order hold that applies `γ`), clamped to `z_limit` in the metric norm
+            /// when one is set.
             ///
             /// # Errors
             ///
@@ -387,18 +433,10 @@ fn module_tokens(
                 if !(dt.is_finite() && dt > 0.0) {
                     return Err(ControlError::InvalidInput { what: "dt" });
                 }
-                let gamma = self.pid(q, v, &self.z) #pid_try;
-                let z_dot = self.integral(q, v, &self.z) #int_try;
-                let mut z_next = [0.0; #nl];
-                for (k, z) in z_next.iter_mut().enumerate() {
-                    *z = self.z[k] + dt * z_dot[k];
-                }
-                let gamma: [f64; #nl] = gamma.into();
-                if !gamma.iter().chain(z_next.iter()).all(|x| x.is_finite()) {
-                    return Err(ControlError::NonFinite { what: "update" });
-                }
-                self.z = self.clamp(q, z_next)?;
-                Ok(Output { gamma })
+                let #step_pattern = self.controller_step(q, v, &self.z, dt) #step_try;
+                #step_check
+                self.z = self.clamp(q, z_next.into())?;
+                Ok(Output { #output_fields })
             }
 
             /// With anti-windup: `|z|_G` held at most `limit`.

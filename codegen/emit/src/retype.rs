@@ -24,7 +24,10 @@ impl Retype {
         let mut out = String::with_capacity(text.len());
         let mut word = String::new();
         for c in text.chars() {
-            if c.is_ascii_alphanumeric() || c == '_' || (c == '.' && word_is_number(&word)) {
+            // A `.` belongs to a number only after its integer digits (`2.0f64`, not the `.` of
+            // `2.0f64.sin()`).
+            let decimal_point = c == '.' && word_is_integer(&word);
+            if c.is_ascii_alphanumeric() || c == '_' || decimal_point {
                 word.push(c);
             } else {
                 self.flush(&mut word, &mut out);
@@ -50,9 +53,14 @@ impl Retype {
     }
 }
 
-/// A word that began as a number literal (so its `.` and suffix belong to it).
+/// A word that began as a number literal (so its suffix belongs to it).
 fn word_is_number(word: &str) -> bool {
     word.starts_with(|c: char| c.is_ascii_digit())
+}
+
+/// The integer digits of a number literal so far.
+fn word_is_integer(word: &str) -> bool {
+    word_is_number(word) && word.chars().all(|c| c.is_ascii_digit() || c == '_')
 }
 
 #[cfg(test)]
@@ -85,7 +93,10 @@ mod tests {
 
     #[test]
     fn untyped_literals_and_method_calls_on_numbers_keep_their_shape() {
-        assert_eq!(BOTH.apply("0.5 * x + 10.0f64.ln()"), "0.5 * x + 10.0f32.ln()");
+        assert_eq!(
+            BOTH.apply("0.5 * x + 10.0f64.ln()"),
+            "0.5 * x + 10.0f32.ln()"
+        );
         let none = Retype {
             single_precision: false,
             control_error: false,

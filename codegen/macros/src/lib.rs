@@ -49,7 +49,10 @@ impl syn::parse::Parse for ControllerArgs {
         if input.parse::<Option<syn::Token![,]>>()?.is_some() && !input.is_empty() {
             let key: syn::Ident = input.parse()?;
             if key != "float" {
-                return Err(syn::Error::new(key.span(), "expected `float = f32` or `float = f64`"));
+                return Err(syn::Error::new(
+                    key.span(),
+                    "expected `float = f32` or `float = f64`",
+                ));
             }
             input.parse::<syn::Token![=]>()?;
             let ty: syn::Ident = input.parse()?;

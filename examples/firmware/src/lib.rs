@@ -1,7 +1,9 @@
 //! Generated geometric PID controllers in a `#![no_std]` crate, as firmware carries them.
 //!
-//! * [`unicycle`]: the file `nhpid generate specs/unicycle.nhpid --controller` writes, committed
-//!   as `examples/generated/unicycle_controller.rs` and included here as a user drops it in.
+//! * [`diffdrive`]: the differential-drive robot with its two wheel torques as inputs, the file
+//!   `nhpid generate specs/diffdrive.nhpid --controller` writes, committed as
+//!   `examples/generated/diffdrive_controller.rs` and included here as a user drops it in.
+//! * [`unicycle`]: the paper's unicycle (the control as a force covector), likewise.
 //! * [`sphere`]: the spherical robot through the macro, `nhpid::controller!(…)`.
 //! * [`sphere_f32`]: the same controller in single precision (`float = f32`).
 //!
@@ -9,14 +11,21 @@
 //! `update` once per sample:
 //!
 //! ```
-//! use nhpid_firmware_example::unicycle::UnicycleController;
-//! let mut ctl = UnicycleController::default();
+//! use nhpid_firmware_example::diffdrive::DiffDriveController;
+//! let mut ctl = DiffDriveController::default().with_z_limit(1.0);
+//! // Each sample (here 100 Hz): measured x, y, θ and body-frame velocities in, torques out.
 //! let (q, v) = ([1.0, -0.1, 0.6], [0.0; 3]);
 //! let out = ctl.update(&q, &v, 0.01).unwrap();
-//! assert!(out.gamma.iter().all(|g| g.is_finite()));
+//! let [tau_r, tau_l] = out.u;
+//! assert!(tau_r.is_finite() && tau_l.is_finite());
 //! ```
 
 #![no_std]
+
+/// The differential-drive robot (wheel torques), from the committed generated file.
+pub mod diffdrive {
+    include!("../../generated/diffdrive_controller.rs");
+}
 
 /// The paper's unicycle, from the committed generated file.
 pub mod unicycle {
