@@ -26,7 +26,28 @@ fn small(probe: &Probe) -> CertifyOptions {
     o.direct_samples = 40;
     o.runs = 1;
     o.t_end = 3.0;
+    o.critical_starts = 16;
+    o.starts = 4;
     o
+}
+
+fn knife_edge() -> String {
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/specs/knife_edge_incline.nhpid"
+    ))
+    .expect("spec")
+}
+
+/// The stable branch: `θ` near 0, `x, y ∈ [-1, 1]`.
+fn stable_branch(probe: &Probe) -> Domain {
+    let b = |name: &str, lo: f64, hi: f64| (name.to_string(), nhpid::analysis::Range::new(lo, hi));
+    Domain::with_ranges(
+        probe.system().layout(),
+        &[b("x", -1.0, 1.0), b("y", -1.0, 1.0), b("theta", -0.7, 0.7)],
+        false,
+    )
+    .unwrap()
 }
 
 #[test]
@@ -71,6 +92,155 @@ fn unicycle_constants_and_the_papers_gains() {
             .iter()
             .all(|r| r.error.is_none() && r.w_monotone)
     );
+    // The proof's constants: α = k_I/k_D², β = k_I/k_D, γ = k_I(k_I + k_P k_D)/k_D², σ = 2κk_I.
+    let k = &c.direct.constants;
+    assert!(c.direct.derived);
+    assert_eq!((k.alpha, k.beta, k.gamma), (0.125, 0.25, 5.0625));
+    assert!((k.sigma - 2.0 * c.check.kappa * 0.5).abs() < 1e-15);
+    // The saddle (0, 0, π) of C is in the default χ₀: B = diag(1, −1) there, and no constants
+    // make Ẇ's (v, z) form negative definite, so the targeted search finds Ẇ > 0, confirmed.
+    assert!(c.lemma_counterexample(), "{}", certify::report(&c));
+    let f = c.direct.findings.iter().find(|f| f.confirmed).unwrap();
+    assert!(
+        f.w_dot > 1e3 * f.tolerance
+            && (f.w_dot_fd - f.w_dot).abs() < 1e-6 * f.w_dot.abs().max(1e-3)
+    );
+    assert_eq!(c.verdict, certify::Verdict::Violation);
+    let report = certify::report(&c);
+    assert!(
+        report
+            .lines()
+            .last()
+            .unwrap()
+            .starts_with("verdict: VIOLATION (exit 1)"),
+        "{report}"
+    );
+}
+
+#[test]
+fn knife_edge_on_the_stable_branch_is_certified_and_the_search_finds_constants() {
+    let (probe, x0) = spec(&knife_edge());
+    let mut o = small(&probe);
+    o.domain = stable_branch(&probe);
+    o.search = Some(certify::SearchOptions {
+        samples: 150,
+        rounds: 8,
+        verify_samples: 120,
+        ..Default::default()
+    });
+    let c = certify::certify(&probe, &x0, &o).unwrap();
+    let report = certify::report(&c);
+    assert_eq!(c.verdict, certify::Verdict::Certified, "{report}");
+    assert!(
+        c.direct.critical.iter().all(|t| t.top_eigenvalue < 0.0),
+        "{report}"
+    );
+    // The spec's start (θ = 0.6) is inside this χ₀; where it comes to rest is a point of C.
+    let rest = c.direct.runs[0].rest.as_ref().unwrap();
+    assert!(rest.residual <= 1e-8 && rest.q[0].abs() < 1e-6 && rest.q[2].abs() < 1e-6);
+    let s = c.search.as_ref().unwrap();
+    assert!(s.found && s.margin > 0.0, "{report}");
+    let v = s.verification.as_ref().unwrap();
+    assert!(
+        v.holds && v.samples == 120 && !v.critical.is_empty(),
+        "{report}"
+    );
+}
+
+#[test]
+fn knife_edge_on_the_default_box_has_no_constants() {
+    let (probe, x0) = spec(&knife_edge());
+    let mut o = small(&probe);
+    o.search = Some(certify::SearchOptions {
+        samples: 80,
+        rounds: 3,
+        verify_samples: 80,
+        ..Default::default()
+    });
+    let c = certify::certify(&probe, &x0, &o).unwrap();
+    let report = certify::report(&c);
+    assert!(c.check.pass && c.lemma_counterexample(), "{report}");
+    // The worst D-critical point is on the unstable branch θ = π.
+    let t = c
+        .direct
+        .critical
+        .iter()
+        .max_by(|a, b| a.top_eigenvalue.total_cmp(&b.top_eigenvalue))
+        .unwrap();
+    assert!(t.top_eigenvalue > 0.0 && (t.q[2].abs() - std::f64::consts::PI).abs() < 1e-6);
+    let s = c.search.as_ref().unwrap();
+    assert!(!s.found && !s.obstruction.is_empty(), "{report}");
+    assert!(report.contains("NO constants found on this χ₀"), "{report}");
+}
+
+#[test]
+fn exponential_decay_of_w_is_obstructed_by_the_critical_line() {
+    let (probe, x0) = spec(&unicycle());
+    let mut o = small(&probe);
+    o.domain = stable_branch(&probe);
+    o.direct_samples = 10;
+    o.search = Some(certify::SearchOptions {
+        decay: certify::Decay::W(0.01),
+        samples: 40,
+        rounds: 2,
+        verify_samples: 40,
+        ..Default::default()
+    });
+    let c = certify::certify(&probe, &x0, &o).unwrap();
+    let s = c.search.as_ref().unwrap();
+    // At rest on C away from the minimum, Ẇ = 0 < −ε k_P V for every candidate.
+    assert!(!s.found && s.constants.is_none());
+    assert!(
+        s.obstruction
+            .iter()
+            .all(|o| o.reason == "every candidate" && o.n < 1e-12)
+    );
+    assert!(s.obstruction.iter().any(|o| o.w_coeffs.w0 > 0.0));
+}
+
+#[test]
+fn uncompensated_potential_is_not_applicable_but_still_checked() {
+    let text = knife_edge().replace(
+        "initial",
+        "option compensate_potential = false;\n    initial",
+    );
+    let (probe, x0) = spec(&text);
+    let mut o = small(&probe);
+    o.domain = stable_branch(&probe);
+    let c = certify::certify(&probe, &x0, &o).unwrap();
+    let report = certify::report(&c);
+    assert_eq!(c.verdict, certify::Verdict::NotApplicable, "{report}");
+    assert_eq!(c.verdict.exit_code(), 2);
+    assert!(!report.contains("=> PASS"), "{report}");
+    assert!(report.contains("compensate_potential"), "{report}");
+    assert!(c.direct.samples > 0 && !c.direct.runs.is_empty());
+}
+
+#[test]
+fn certify_flags_out_of_range_are_errors() {
+    let spec = concat!(env!("CARGO_MANIFEST_DIR"), "/specs/unicycle.nhpid");
+    for args in [
+        &["--radius=-1"][..],
+        &["--radius", "-1"],
+        &["--samples", "0"],
+        &["--direct-samples", "0"],
+        &["--t-end", "0"],
+        &["--search", "--decay", "w:-1"],
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_nhpid"))
+            .arg("certify")
+            .arg(spec)
+            .args(args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("range") || err.contains("needs a rate"),
+            "{args:?}: {err}"
+        );
+        assert!(out.stdout.is_empty(), "{args:?}");
+    }
 }
 
 #[test]
@@ -135,4 +305,37 @@ fn exact_w_dot_matches_a_central_difference() {
             "{exact} vs {fd}"
         );
     }
+}
+
+#[test]
+fn where_a_run_comes_to_rest() {
+    let (probe, _) = spec(&unicycle());
+    // Near the origin: the nearest point of C is the minimum of V.
+    let r = certify::rest_point(&probe, &[1e-3, 0.0, 1e-3]);
+    assert!(
+        r.residual <= 1e-8 && r.minimum_of_v && r.morse < 1e-10,
+        "{r:?}"
+    );
+    // Near (0, 0.3, 0): a point of C, not a minimum of V (dV = (0, y, 0) ≠ 0 there).
+    let r = certify::rest_point(&probe, &[1e-3, 0.3, 2e-3]);
+    assert!(
+        r.residual <= 1e-8 && !r.minimum_of_v && r.q[0].abs() < 1e-8,
+        "{r:?}"
+    );
+    assert!(r.describe().contains("NOT a minimum of V"));
+    // Near the saddle (0, 0, π): dV = 0 but V has no minimum there.
+    let r = certify::rest_point(&probe, &[1e-3, 1e-3, 3.1]);
+    assert!(!r.minimum_of_v && r.hessian_min < 0.0, "{r:?}");
+    // simulate says it too.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_nhpid"))
+        .args(["simulate", "specs/unicycle.nhpid", "--t-end", "5"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("comes to rest: nearest D-critical point")
+            && text.contains("NOT a minimum of V"),
+        "{text}"
+    );
 }

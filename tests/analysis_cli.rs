@@ -39,13 +39,35 @@ fn certify_text_and_json() {
     ];
     let (code, out, err) = nhpid(
         &[
-            &["certify", "specs/unicycle.nhpid", "--compare", "4,1"],
+            &["certify", "specs/unicycle.nhpid", "--compare", "4,1"][..],
+            &[
+                "--box",
+                "x=-1:1",
+                "--box",
+                "y=-1:1",
+                "--box",
+                "theta=-0.7:0.7",
+            ][..],
             &quick[..],
         ]
         .concat(),
     );
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("λ = sup") && out.contains("=> PASS"), "{out}");
+    assert!(
+        out.lines()
+            .last()
+            .unwrap()
+            .starts_with("verdict: CERTIFIED (exit 0)"),
+        "{out}"
+    );
+    // The default box holds the saddle θ = π of C: a confirmed counterexample, exit 1.
+    let (code, out, _) = nhpid(&[&["certify", "specs/unicycle.nhpid"], &quick[..]].concat());
+    assert_eq!(code, 1, "{out}");
+    assert!(
+        out.contains("verdict: VIOLATION") && out.contains("CONFIRMED"),
+        "{out}"
+    );
     let (code, out, _) = nhpid(
         &[
             &[
@@ -59,8 +81,9 @@ fn certify_text_and_json() {
         ]
         .concat(),
     );
-    assert_eq!(code, 2, "failing gains exit with 2");
+    assert_eq!(code, 1, "failing gains exit with 1");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["verdict"], "violation");
     assert_eq!(v["check"]["pass"], false);
     assert_eq!(v["proposal"]["pass"], true);
     let (code, _, err) = nhpid(&["certify", "specs/unicycle.nhpid", "--box", "nope=0:1"]);

@@ -3,7 +3,7 @@
 
 use super::overrides::{apply_overrides, parse_override};
 use super::{CliError, Override, Route, print_warnings};
-use crate::analysis::certify::{self, CertifyOptions};
+use crate::analysis::certify::{self, CertifyOptions, Decay, SearchOptions};
 use crate::analysis::domain::{Range, parse_range};
 use crate::analysis::{Domain, Probe};
 use crate::interp::{TapeSystem, initial_state};
@@ -24,7 +24,7 @@ pub struct Args {
     /// Override a parameter, gain or initial value: NAME=VALUE.
     #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_override)]
     pub set: Vec<Override>,
-    /// Deterministic samples of χ₀ for each supremum.
+    /// Deterministic samples of χ₀ for each supremum (at least 1).
     #[arg(long, default_value_t = 300)]
     pub samples: usize,
     /// Nelder–Mead refinements from the best samples.
@@ -41,14 +41,36 @@ pub struct Args {
     /// Samples of χ₀ × D × D for the direct check.
     #[arg(long, default_value_t = 200)]
     pub direct_samples: usize,
-    /// Largest metric norm of the sampled velocities and integral errors.
-    #[arg(long, default_value_t = 1.0)]
+    /// Largest metric norm of the sampled velocities and integral errors (> 0).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub radius: f64,
+    /// Starts of the search for the D-critical points of χ₀ (the targeted check).
+    #[arg(long, default_value_t = 32)]
+    pub critical_starts: usize,
+    /// Nelder–Mead starts of the targeted search for the largest Ẇ.
+    #[arg(long, default_value_t = 8)]
+    pub starts: usize,
+    /// Search for constants of W that work (an LP over samples, refined by the optimiser).
+    #[arg(long)]
+    pub search: bool,
+    /// The decay the search asks: `n` (Ẇ ≤ −εN, N = |P_D grad V|² + |v|² + |z|²) or `w:E`
+    /// (Ẇ ≤ −E·W − εN).
+    #[arg(long, default_value = "n", value_parser = parse_decay)]
+    pub decay: Decay,
+    /// Initial samples of the search.
+    #[arg(long, default_value_t = 200)]
+    pub search_samples: usize,
+    /// Counterexample-guided rounds of the search at most.
+    #[arg(long, default_value_t = 8)]
+    pub search_rounds: usize,
+    /// Fresh samples of the search's verification.
+    #[arg(long, default_value_t = 1000)]
+    pub verify_samples: usize,
     /// Simulated runs for the direct check.
     #[arg(long, default_value_t = 3)]
     pub runs: usize,
-    /// Final time of those runs.
-    #[arg(long, default_value_t = 10.0)]
+    /// Final time of those runs (> 0).
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     pub t_end: f64,
     /// Print the certificate as JSON.
     #[arg(long)]
@@ -86,12 +108,73 @@ pub(super) fn domain(
         .map_err(|e| CliError::new(e.to_string()))
 }
 
+/// `n` or `w:E` (E > 0).
+fn parse_decay(s: &str) -> Result<Decay, String> {
+    match s.split_once(':') {
+        None if s == "n" => Ok(Decay::Norm),
+        Some(("w", e)) => match e.parse::<f64>() {
+            Ok(e) if e > 0.0 && e.is_finite() => Ok(Decay::W(e)),
+            _ => Err(format!("`w:E` needs a rate E > 0, got `{e}`")),
+        },
+        _ => Err(format!("expected `n` or `w:E` (E > 0), got `{s}`")),
+    }
+}
+
+/// A range error for a certify flag.
+fn range(flag: &str, value: impl std::fmt::Display, need: &str) -> CliError {
+    CliError {
+        message: format!("error: {flag} {value} is out of range: {need}"),
+        code: 2,
+    }
+}
+
+/// Range checks of the numeric flags (clap checks only their types).
+fn validate(args: &Args) -> Result<(), CliError> {
+    let positive = |flag: &str, x: f64| {
+        if x > 0.0 && x.is_finite() {
+            Ok(())
+        } else {
+            Err(range(flag, x, "it must be a finite number > 0"))
+        }
+    };
+    positive("--radius", args.radius)?;
+    positive("--t-end", args.t_end)?;
+    for (flag, n) in [
+        ("--samples", args.samples),
+        ("--direct-samples", args.direct_samples),
+        ("--search-samples", args.search_samples),
+        ("--verify-samples", args.verify_samples),
+    ] {
+        if n == 0 {
+            return Err(range(flag, n, "at least 1 sample is needed"));
+        }
+    }
+    for (flag, xs) in [("--lyapunov", &args.lyapunov), ("--compare", &args.compare)] {
+        if let Some(x) = xs.iter().find(|x| !x.is_finite()) {
+            return Err(range(flag, x, "every value must be finite"));
+        }
+    }
+    Ok(())
+}
+
 /// The options `run` derives from the arguments.
 pub fn options(args: &Args, probe: &Probe) -> Result<CertifyOptions, CliError> {
     count("--lyapunov", &args.lyapunov, 4)?;
     count("--compare", &args.compare, 2)?;
+    validate(args)?;
     let mut o = CertifyOptions::new(domain(probe, &args.boxes, false)?);
-    o.samples = args.samples.max(1);
+    o.samples = args.samples;
+    o.critical_starts = args.critical_starts;
+    o.starts = args.starts;
+    if args.search {
+        o.search = Some(SearchOptions {
+            decay: args.decay,
+            samples: args.search_samples,
+            rounds: args.search_rounds,
+            verify_samples: args.verify_samples,
+            ..Default::default()
+        });
+    }
     o.refine = args.refine;
     o.seed = args.seed;
     o.direct_samples = args.direct_samples;
@@ -134,11 +217,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     } else {
         print!("{}", certify::report(&cert));
     }
-    // Exit status 2: the gains are not certified (the theorem does not apply, or its conditions
-    // fail with μ = μ_op).
-    Ok(if cert.certified() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(2)
-    })
+    // One verdict, one exit status: 0 certified, 1 a violation (or the conditions fail),
+    // 2 the theorem does not apply.
+    Ok(ExitCode::from(cert.verdict.exit_code()))
 }

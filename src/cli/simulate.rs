@@ -263,5 +263,14 @@ pub fn report(sys: &TapeSystem, traj: &Trajectory, elapsed: std::time::Duration)
             "  |P_D* dV|    {res:.3e}   (the D-critical residual: 0 on the set the closed loop converges to)"
         );
     }
+    out.push_str(&rest_line(sys, &last.state.q));
     out
+}
+
+/// Where the run comes to rest: the nearest D-critical point and whether `V` has a minimum
+/// there (the theorem promises convergence to the D-critical set, not to the minimum of `V`).
+fn rest_line(sys: &TapeSystem, q: &[f64]) -> String {
+    let probe = crate::analysis::Probe::from_system(sys.clone());
+    let rest = crate::analysis::certify::rest_point(&probe, q);
+    format!("  comes to rest: {}\n", rest.describe())
 }
