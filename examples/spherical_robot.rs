@@ -1,4 +1,4 @@
-//! A ball rolling without slipping on the plane, driven to the origin by geometric PID control on
+//! A ball rolling without slipping on the plane, regulated towards the origin (to the D-critical set x = y = 0) by geometric PID control on
 //! SO(3) × R², run through the code `nhpid::system!` generates from `specs/spherical_robot.nhpid`.
 //!
 //! `cargo run --release --example spherical_robot` prints where the ball came to rest (its

@@ -214,6 +214,23 @@ fn uncompensated_potential_is_not_applicable_but_still_checked() {
     assert!(!report.contains("=> PASS"), "{report}");
     assert!(report.contains("compensate_potential"), "{report}");
     assert!(c.direct.samples > 0 && !c.direct.runs.is_empty());
+    // The command line too (it once printed `=> PASS` and exited 0 here).
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("uncompensated.nhpid");
+    std::fs::write(&path, &text).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_nhpid"))
+        .args([
+            "certify",
+            path.to_str().unwrap(),
+            "--json",
+            "--samples",
+            "40",
+        ])
+        .args(["--direct-samples", "10", "--runs", "1", "--t-end", "1"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["verdict"], "not_applicable");
 }
 
 #[test]

@@ -53,6 +53,16 @@ impl Probe {
         out
     }
 
+    /// Wrap a tape system compiled from `model` (with its current parameters and gains),
+    /// keeping what the model says about the theorem's hypotheses (see
+    /// [`Self::theorem_exceptions`]).
+    pub fn from_model_system(model: &Model, sys: TapeSystem) -> Probe {
+        let mut p = Probe::from_system(sys);
+        p.uncompensated_potential =
+            model.geometry.potential.is_some() && !model.geometry.compensate_potential;
+        p
+    }
+
     /// Wrap an existing tape system (with its current parameters and gains).
     pub fn from_system(sys: TapeSystem) -> Probe {
         let layout = sys.layout().clone();
