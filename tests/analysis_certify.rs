@@ -356,3 +356,43 @@ fn where_a_run_comes_to_rest() {
         "{text}"
     );
 }
+
+#[test]
+fn unicycle_search_finds_constants_on_the_stable_branch_only() {
+    let (probe, x0) = spec(&unicycle());
+    let search = certify::SearchOptions {
+        samples: 200,
+        rounds: 10,
+        verify_samples: 120,
+        ..Default::default()
+    };
+    let mut o = small(&probe);
+    o.domain = stable_branch(&probe);
+    o.starts = 8;
+    o.refine_iters = 200;
+    o.search = Some(search.clone());
+    let c = certify::certify(&probe, &x0, &o).unwrap();
+    let s = c.search.as_ref().unwrap();
+    assert!(s.found && s.margin > 0.0, "{}", certify::report(&c));
+    let k = s.constants.unwrap();
+    assert!(
+        [k.alpha, k.beta, k.gamma, k.sigma]
+            .iter()
+            .all(|x| *x >= 0.0 && *x <= 100.0)
+    );
+    // On the default box the saddle branch θ = π defeats every candidate.
+    let mut o = small(&probe);
+    o.search = Some(certify::SearchOptions {
+        samples: 80,
+        rounds: 3,
+        verify_samples: 80,
+        ..search
+    });
+    let c = certify::certify(&probe, &x0, &o).unwrap();
+    let s = c.search.as_ref().unwrap();
+    assert!(
+        !s.found && !s.obstruction.is_empty(),
+        "{}",
+        certify::report(&c)
+    );
+}
