@@ -189,7 +189,7 @@ fn name_clash(model: &Model) -> Option<Diagnostic> {
     let name = &model.system.name;
     TYPE_NAMES_IN_USE.contains(&name.as_str()).then(|| {
         Diagnostic::error(
-            "E0920",
+            nhpid_spec::codes::NAME_CLASH,
             format!("the system name `{name}` clashes with a name the generated Rust uses"),
             model.system.name_span,
         )

@@ -170,7 +170,7 @@ pub fn run(
             let at = describe(sys, syms, &vals);
             if !norm.is_finite() || !v0.is_finite() {
                 errors.push(
-                    Diagnostic::error("E0914", "the Morse function or its differential is not finite at the origin / identity", sys.morse.span)
+                    Diagnostic::error(nhpid_spec::codes::MORSE_NOT_FINITE, "the Morse function or its differential is not finite at the origin / identity", sys.morse.span)
                         .with_label("not finite at q = 0")
                         .with_note(&format!("V = {v0}, |dV| = {norm} at {at}; the set point must be a smooth minimum of V"))
                         .with_help("write V so that it is smooth at the set point, e.g. `x^2 + y^2` instead of `sqrt(x^2 + y^2)`"),

@@ -25,9 +25,13 @@ impl ModelError {
     /// The error as a diagnostic on the spec text.
     pub fn to_diagnostic(&self) -> Diagnostic {
         let (span, code) = match self {
-            ModelError::Symbolic { span, .. } => (*span, "E0910"),
-            ModelError::NonConstantExponent { span, .. } => (*span, "E0911"),
-            ModelError::ClosedFormUnavailable { span } => (*span, "E0912"),
+            ModelError::Symbolic { span, .. } => (*span, nhpid_spec::codes::SYMBOLIC),
+            ModelError::NonConstantExponent { span, .. } => {
+                (*span, nhpid_spec::codes::NON_CONSTANT_EXPONENT)
+            }
+            ModelError::ClosedFormUnavailable { span } => {
+                (*span, nhpid_spec::codes::CLOSED_ROUTE_UNAVAILABLE)
+            }
         };
         let d = Diagnostic::error(code, &self.to_string(), span);
         match self {

@@ -7,7 +7,7 @@
 //! code is tested against, and the interpreter behind `nhpid simulate`) and turned into Rust by
 //! `nhpid-emit`. No Rust syntax lives in this crate.
 //!
-//! Conventions (see `DESIGN.md` §2): frame components everywhere, lowered Christoffel symbols by the
+//! Conventions (see `docs/model.md`, "Conventions"): frame components everywhere, lowered Christoffel symbols by the
 //! Koszul formula, `(G∇_v w)_k = Σ_j g_kj ẇ_j + Σ_ij Γ_ijk v_i w_j`.
 
 mod blocks;

@@ -110,7 +110,7 @@ impl Model {
         };
         let elimination = Elimination::try_new(&mut ctx, &geometry.a, &nonzero);
         if requested == Some(RouteKind::Reduced) && elimination.is_none() {
-            let d = Diagnostic::error("E0913", "the reduced projection route needs a constraint with a constant pivot", system.name_span)
+            let d = Diagnostic::error(nhpid_spec::codes::REDUCED_ROUTE_UNAVAILABLE, "the reduced projection route needs a constraint with a constant pivot", system.name_span)
                 .with_note("no constraint has a coefficient that is a nonzero constant (or a parameter) on a velocity")
                 .with_help("choose the `kkt` or `auto` route (`option projection` in the spec, `--route` on the command line)");
             return Err(vec![d]);

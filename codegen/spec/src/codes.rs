@@ -3,6 +3,8 @@
 //! `E00xx` come from the parser, `E01xx`–`E04xx` from the checker, `W0xxx` are warnings, and
 //! `E09xx`/`W09xx` are reserved for the geometry layer's numeric checks, which it emits with
 //! spans taken from [`crate::System`] through the constructors at the bottom of this module.
+//! Code outside this module names codes by these constants, never as string literals (a test
+//! scans the sources), so [`ALL`] is every code the project can emit.
 
 use crate::diagnostic::Diagnostic;
 use crate::span::Span;
@@ -108,6 +110,72 @@ pub const CONSTRAINTS_RANK: &str = "E0902";
 pub const MORSE_NOT_CRITICAL: &str = "W0903";
 /// The metric is degenerate but a quantity needing `G⁻¹` (closed-form projection) was requested.
 pub const DEGENERATE_METRIC: &str = "E0904";
+/// Exact arithmetic failed (128-bit overflow, division by zero) while deriving the model.
+pub const SYMBOLIC: &str = "E0910";
+/// An exponent that is not a constant number.
+pub const NON_CONSTANT_EXPONENT: &str = "E0911";
+/// The closed projection route was forced where it does not exist.
+pub const CLOSED_ROUTE_UNAVAILABLE: &str = "E0912";
+/// The reduced projection route was forced where no constraint has a constant pivot.
+pub const REDUCED_ROUTE_UNAVAILABLE: &str = "E0913";
+/// The Morse function or its differential is not finite at the set point.
+pub const MORSE_NOT_FINITE: &str = "E0914";
+/// (emitter) The system name would shadow a type name the generated Rust uses.
+pub const NAME_CLASH: &str = "E0920";
+
+/// Every code above, in order: the one list the docs' code tables are checked against
+/// (`docs/spec-language.md` lists them all, `docs/model.md` the `E09xx`/`W09xx` ones).
+pub const ALL: &[&str] = &[
+    UNEXPECTED_CHAR,
+    EXPECTED,
+    UNKNOWN_NAME,
+    UNCLOSED,
+    BAD_NUMBER,
+    UNKNOWN_ITEM,
+    TRAILING,
+    TOO_DEEP,
+    DUPLICATE_NAME,
+    RESERVED_NAME,
+    UNKNOWN_FACTOR,
+    FACTOR_ARITY,
+    INDEX_RANGE,
+    NOT_A_MATRIX,
+    MATRIX_AS_SCALAR,
+    UNKNOWN_FUNCTION,
+    ARITY,
+    USE_BEFORE_DEF,
+    DIV_BY_ZERO,
+    MISPLACED_FORM,
+    MISSING_ITEM,
+    DUPLICATE_ITEM,
+    SPACE_NOT_FIRST,
+    UNKNOWN_OPTION,
+    BAD_OPTION_VALUE,
+    BAD_GAINS,
+    METRIC_SIZE,
+    METRIC_ASYMMETRIC,
+    NOT_LINEAR,
+    NO_VELOCITY,
+    NOT_QUADRATIC,
+    VELOCITY_NOT_ALLOWED,
+    BAD_TARGET,
+    NOT_CONSTANT,
+    NOT_FINITE,
+    INADMISSIBLE_INITIAL,
+    DUPLICATE_VALUE,
+    UNUSED_PARAM,
+    UNUSED_LET,
+    METRIC_NOT_PD_ON_D,
+    CONSTRAINTS_RANK,
+    MORSE_NOT_CRITICAL,
+    DEGENERATE_METRIC,
+    SYMBOLIC,
+    NON_CONSTANT_EXPONENT,
+    CLOSED_ROUTE_UNAVAILABLE,
+    REDUCED_ROUTE_UNAVAILABLE,
+    MORSE_NOT_FINITE,
+    NAME_CLASH,
+];
 
 /// [`METRIC_NOT_PD_ON_D`], pointing at the metric (or kinetic) item.
 pub fn metric_not_pd_on_d(metric: Span, detail: &str) -> Diagnostic {
