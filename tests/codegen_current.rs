@@ -1,22 +1,32 @@
-//! The committed generated files are current: each is what the generator makes of its spec now
-//! (token for token; the committed layout is rustfmt's), and is rustfmt-clean.
+//! The committed generated files (`nhpid_emit::SHIPPED`) are the one golden of the generated
+//! artefact: each holds exactly, byte for byte, what the generator prints for its spec now.
+//! Where rustfmt is installed, its reformatting of them changes layout only.
 
 const REGENERATE: &str = "cargo run -p nhpid-emit --example regenerate";
 
 use nhpid_emit::SHIPPED;
+use std::io::Write as _;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
 
 fn root(rel: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
 
 #[track_caller]
-fn current(index: usize) {
-    let (spec, file) = SHIPPED[index];
+fn generated(index: usize) -> String {
+    let (spec, _) = SHIPPED[index];
     let src = std::fs::read_to_string(root(spec)).expect("spec");
-    let g = nhpid_emit::generate(&src, spec)
-        .unwrap_or_else(|d| panic!("{}", nhpid_spec::render(&d, spec, &src)));
+    nhpid_emit::generate(&src, spec)
+        .unwrap_or_else(|d| panic!("{}", nhpid_spec::render(&d, spec, &src)))
+        .code
+}
+
+#[track_caller]
+fn current(index: usize) {
+    let file = SHIPPED[index].1;
     assert!(
-        nhpid_emit::is_current_code(root(file), &g.code).expect("read"),
+        nhpid_emit::is_current(root(file), &generated(index)).expect("read"),
         "stale generated file {file}: regenerate with `{REGENERATE}`"
     );
 }
@@ -31,37 +41,85 @@ fn spherical_robot_is_current() {
     current(1);
 }
 #[test]
-fn ntrailer_1_2_3_are_current() {
-    (2..5).for_each(current);
-}
-#[test]
-fn ntrailer_5_8_are_current() {
-    (5..7).for_each(current);
-}
-#[test]
-fn ntrailer_12_is_current() {
-    current(7);
+fn ntrailer_1_3_are_current() {
+    (2..4).for_each(current);
 }
 
 #[test]
-fn generated_files_are_rustfmt_clean() {
-    let probe = std::process::Command::new("rustfmt")
-        .arg("--version")
-        .output();
-    if !probe.is_ok_and(|o| o.status.success()) {
-        eprintln!("rustfmt not available: skipped");
-        return;
-    }
-    for (_, file) in &SHIPPED[..3] {
-        let out = std::process::Command::new("rustfmt")
-            .args(["--edition", "2024", "--check"])
-            .arg(root(file))
-            .output()
-            .expect("rustfmt");
+fn only_the_listed_files_are_committed() {
+    let mut on_disk: Vec<String> = std::fs::read_dir(root("examples/generated"))
+        .expect("examples/generated")
+        .map(|e| {
+            format!(
+                "examples/generated/{}",
+                e.unwrap().file_name().to_string_lossy()
+            )
+        })
+        .collect();
+    on_disk.sort();
+    let mut listed: Vec<String> = SHIPPED.iter().map(|(_, f)| f.to_string()).collect();
+    listed.sort();
+    assert_eq!(
+        on_disk, listed,
+        "examples/generated/ vs nhpid_emit::SHIPPED"
+    );
+}
+
+/// `rustfmt --edition 2024` of `code`, or `None` when rustfmt is not installed. A run past
+/// `deadline` is killed and reaped (no orphan) and reported as an error.
+fn rustfmt(code: &str, deadline: Duration) -> Option<Result<String, String>> {
+    let mut child = Command::new("rustfmt")
+        .args(["--edition", "2024", "--emit", "stdout", "--quiet"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .ok()?;
+    let mut stdin = child.stdin.take().expect("piped stdin");
+    let input = code.to_string();
+    let writer = std::thread::spawn(move || stdin.write_all(input.as_bytes()));
+    let mut stdout = child.stdout.take().expect("piped stdout");
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        std::io::Read::read_to_string(&mut stdout, &mut s).map(|_| s)
+    });
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("wait on rustfmt") {
+            break status;
+        }
+        if start.elapsed() > deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            return Some(Err(format!("rustfmt ran past {deadline:?}: killed")));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let _ = writer.join();
+    let out = reader.join().expect("reader").map_err(|e| e.to_string());
+    Some(out.and_then(|s| {
+        if status.success() {
+            Ok(s)
+        } else {
+            Err(format!("rustfmt failed: {status}"))
+        }
+    }))
+}
+
+#[test]
+fn rustfmt_changes_the_committed_files_in_layout_only() {
+    for (i, (_, file)) in SHIPPED.iter().enumerate() {
+        let code = generated(i);
+        let Some(formatted) = rustfmt(&code, Duration::from_secs(120)) else {
+            eprintln!(
+                "rustfmt is not installed: skipped (install it with `rustup component add rustfmt`)"
+            );
+            return;
+        };
+        let formatted = formatted.unwrap_or_else(|e| panic!("{file}: {e}"));
         assert!(
-            out.status.success(),
-            "{file} is not rustfmt-clean:\n{}",
-            String::from_utf8_lossy(&out.stdout)
+            nhpid_emit::same_code(&formatted, &code),
+            "rustfmt changed more than the layout of {file}"
         );
     }
 }

@@ -5,7 +5,8 @@ pub mod ntrailer1 {
     use ::nhpid::runtime::nalgebra::{Const, DimMin, linalg::LU};
     use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::{
-        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System, SystemError,
+        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System,
+        SystemError,
     };
     use std::sync::LazyLock;
 
@@ -100,10 +101,7 @@ pub mod ntrailer1 {
 
         /// With the constant disturbance covector (frame components) set to `disturbance`.
         pub fn with_disturbance(self, disturbance: [f64; 4]) -> Self {
-            Ntrailer1 {
-                disturbance,
-                ..self
-            }
+            Ntrailer1 { disturbance, ..self }
         }
 
         /// The metric `G(q)` (the inertia tensor 𝕀) in the frame.
@@ -215,8 +213,10 @@ pub mod ntrailer1 {
         pub fn projections(
             &self,
             q: &[f64; 4],
-        ) -> Result<(SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>), SystemError>
-        {
+        ) -> Result<
+            (SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>),
+            SystemError,
+        > {
             let th0 = q[2];
             let th1 = q[3];
             let d = self.d;
@@ -257,56 +257,16 @@ pub mod ntrailer1 {
             let p_dstar_col4 = metric_matrix * kinv4.fixed_rows::<4>(0);
 
             let p_d = rows([
-                [
-                    p_dstar_col[0],
-                    p_dstar_col[1],
-                    p_dstar_col[2],
-                    p_dstar_col[3],
-                ],
-                [
-                    p_dstar_col2[0],
-                    p_dstar_col2[1],
-                    p_dstar_col2[2],
-                    p_dstar_col2[3],
-                ],
-                [
-                    p_dstar_col3[0],
-                    p_dstar_col3[1],
-                    p_dstar_col3[2],
-                    p_dstar_col3[3],
-                ],
-                [
-                    p_dstar_col4[0],
-                    p_dstar_col4[1],
-                    p_dstar_col4[2],
-                    p_dstar_col4[3],
-                ],
+                [p_dstar_col[0], p_dstar_col[1], p_dstar_col[2], p_dstar_col[3]],
+                [p_dstar_col2[0], p_dstar_col2[1], p_dstar_col2[2], p_dstar_col2[3]],
+                [p_dstar_col3[0], p_dstar_col3[1], p_dstar_col3[2], p_dstar_col3[3]],
+                [p_dstar_col4[0], p_dstar_col4[1], p_dstar_col4[2], p_dstar_col4[3]],
             ]);
             let p_dstar = rows([
-                [
-                    p_dstar_col[0],
-                    p_dstar_col2[0],
-                    p_dstar_col3[0],
-                    p_dstar_col4[0],
-                ],
-                [
-                    p_dstar_col[1],
-                    p_dstar_col2[1],
-                    p_dstar_col3[1],
-                    p_dstar_col4[1],
-                ],
-                [
-                    p_dstar_col[2],
-                    p_dstar_col2[2],
-                    p_dstar_col3[2],
-                    p_dstar_col4[2],
-                ],
-                [
-                    p_dstar_col[3],
-                    p_dstar_col2[3],
-                    p_dstar_col3[3],
-                    p_dstar_col4[3],
-                ],
+                [p_dstar_col[0], p_dstar_col2[0], p_dstar_col3[0], p_dstar_col4[0]],
+                [p_dstar_col[1], p_dstar_col2[1], p_dstar_col3[1], p_dstar_col4[1]],
+                [p_dstar_col[2], p_dstar_col2[2], p_dstar_col3[2], p_dstar_col4[2]],
+                [p_dstar_col[3], p_dstar_col2[3], p_dstar_col3[3], p_dstar_col4[3]],
             ]);
             let p_dstar_perp = rows([
                 [
@@ -391,17 +351,17 @@ pub mod ntrailer1 {
             )?;
             let grad = solve(
                 &rkkt_lu,
-                [
-                    x - s_th1 * s_th1 * inv_d,
-                    y + s_th1 * c_th1 * inv_d,
-                    s_th0,
-                    0.0,
-                ],
+                [x - s_th1 * s_th1 * inv_d, y + s_th1 * c_th1 * inv_d, s_th0, 0.0],
                 "reduced KKT",
             )?;
 
             let t_46dbeb = grad[1] * c_th1 - grad[0] * s_th1;
-            let p_d_grad_v = SVector::from([grad[0], grad[1], grad[2], t_46dbeb * inv_d]);
+            let p_d_grad_v = SVector::from([
+                grad[0],
+                grad[1],
+                grad[2],
+                t_46dbeb * inv_d,
+            ]);
             let p_dstar_d_v = SVector::from([
                 m * (s_th1 * t_46dbeb + 2.0 * grad[0]),
                 m * (2.0 * grad[1] - c_th1 * t_46dbeb),
@@ -543,14 +503,7 @@ pub mod ntrailer1 {
             let c_ginv_y2 = contraction * ginv2;
             let u_c_ginv_y2 = solve(
                 &kkt_lu,
-                [
-                    c_ginv_y2[0],
-                    c_ginv_y2[1],
-                    c_ginv_y2[2],
-                    c_ginv_y2[3],
-                    0.0,
-                    0.0,
-                ],
+                [c_ginv_y2[0], c_ginv_y2[1], c_ginv_y2[2], c_ginv_y2[3], 0.0, 0.0],
                 "KKT",
             )?;
             let g_u_c_ginv_y2 = metric_matrix * u_c_ginv_y2.fixed_rows::<4>(0);
@@ -575,14 +528,7 @@ pub mod ntrailer1 {
             let c_ginv_y3 = contraction * ginv3;
             let u_c_ginv_y3 = solve(
                 &kkt_lu,
-                [
-                    c_ginv_y3[0],
-                    c_ginv_y3[1],
-                    c_ginv_y3[2],
-                    c_ginv_y3[3],
-                    0.0,
-                    0.0,
-                ],
+                [c_ginv_y3[0], c_ginv_y3[1], c_ginv_y3[2], c_ginv_y3[3], 0.0, 0.0],
                 "KKT",
             )?;
             let g_u_c_ginv_y3 = metric_matrix * u_c_ginv_y3.fixed_rows::<4>(0);
@@ -607,14 +553,7 @@ pub mod ntrailer1 {
             let c_ginv_y4 = contraction * ginv4;
             let u_c_ginv_y4 = solve(
                 &kkt_lu,
-                [
-                    c_ginv_y4[0],
-                    c_ginv_y4[1],
-                    c_ginv_y4[2],
-                    c_ginv_y4[3],
-                    0.0,
-                    0.0,
-                ],
+                [c_ginv_y4[0], c_ginv_y4[1], c_ginv_y4[2], c_ginv_y4[3], 0.0, 0.0],
                 "KKT",
             )?;
             let g_u_c_ginv_y4 = metric_matrix * u_c_ginv_y4.fixed_rows::<4>(0);
@@ -708,14 +647,15 @@ pub mod ntrailer1 {
             let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
             let t_6ed299 = gamma_dth1
-                + dth1 * (t_6154fb * t_7cac14 * inv_d - 0.5 * d * m * (t_5f949a - t_5f949a));
+                + dth1
+                    * (t_6154fb * t_7cac14 * inv_d
+                        - 0.5 * d * m * (t_5f949a - t_5f949a));
             let force = solve(
                 &rkkt_lu,
                 [
                     gamma_dx + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
                         - s_th1 * t_6ed299 * inv_d,
-                    gamma_dy
-                        + c_th1 * t_6ed299 * inv_d
+                    gamma_dy + c_th1 * t_6ed299 * inv_d
                         + m * -(dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1),
                     gamma_dth0,
                     -(dth0 * (dy * s_th0 + dx * c_th0)),
@@ -806,8 +746,10 @@ pub mod ntrailer1 {
 
             let t_653fb4 = force[1] * c_th1 - (force[0] * s_th1 + dth1 * t_7cac14);
             let paper = SVector::from([
-                -(c_uy[0] + g_udot_y[0] + gamma_dx - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
-                -(c_uy[1] + g_udot_y[1] + gamma_dy - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
+                -(c_uy[0] + g_udot_y[0] + gamma_dx
+                    - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
+                -(c_uy[1] + g_udot_y[1] + gamma_dy
+                    - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
                 -(c_uy[2] + g_udot_y[2] + gamma_dth0
                     - (g_u_c_ginv_y[2] + g_u_gamma[2] + gdot_uy[2])),
                 -(c_uy[3] + g_udot_y[3] + gamma_dth1
@@ -819,13 +761,11 @@ pub mod ntrailer1 {
                 m * (2.0 * force[1] - c_th1 * t_653fb4)
                     - (gamma_dy - d * m * (dth1 * dth1) * s_th1),
                 force[2] * j - gamma_dth0,
-                t_6154fb * t_653fb4 * inv_d + d * m * (force[0] * s_th1 - force[1] * c_th1)
+                t_6154fb * t_653fb4 * inv_d
+                    + d * m * (force[0] * s_th1 - force[1] * c_th1)
                     - (gamma_dth1 - 0.5 * d * m * dth1 * (t_5f949a - t_5f949a)),
             ]);
-            finite(
-                "constraint_force",
-                &[paper.as_slice(), multiplier.as_slice()],
-            )?;
+            finite("constraint_force", &[paper.as_slice(), multiplier.as_slice()])?;
             Ok((paper, multiplier))
         }
 
@@ -892,27 +832,25 @@ pub mod ntrailer1 {
             )?;
             let grad = solve(
                 &rkkt_lu,
-                [
-                    x - s_th1 * s_th1 * inv_d,
-                    y + s_th1 * c_th1 * inv_d,
-                    s_th0,
-                    0.0,
-                ],
+                [x - s_th1 * s_th1 * inv_d, y + s_th1 * c_th1 * inv_d, s_th0, 0.0],
                 "reduced KKT",
             )?;
 
             let t_dafe39 = grad[1] * c_th1 - grad[0] * s_th1;
             let gamma_2 = SVector::from([
-                -(m * (kd * (2.0 * dx + d * dth1 * s_th1)
-                    + kp * (s_th1 * t_dafe39 + 2.0 * grad[0])
-                    + ki * (2.0 * z_dx + d * z_dth1 * s_th1))),
-                -(m * (kd * (2.0 * dy - d * dth1 * c_th1)
-                    + kp * (2.0 * grad[1] - c_th1 * t_dafe39)
-                    + ki * (2.0 * z_dy - d * z_dth1 * c_th1))),
+                -(m
+                    * (kd * (2.0 * dx + d * dth1 * s_th1)
+                        + kp * (s_th1 * t_dafe39 + 2.0 * grad[0])
+                        + ki * (2.0 * z_dx + d * z_dth1 * s_th1))),
+                -(m
+                    * (kd * (2.0 * dy - d * dth1 * c_th1)
+                        + kp * (2.0 * grad[1] - c_th1 * t_dafe39)
+                        + ki * (2.0 * z_dy - d * z_dth1 * c_th1))),
                 -(j * (grad[2] * kp + kd * dth0 + ki * z_dth0)),
                 -(ki * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
-                    + kp * (d * m * (grad[0] * s_th1 - grad[1] * c_th1)
-                        + t_6154fb * t_dafe39 * inv_d)
+                    + kp
+                        * (d * m * (grad[0] * s_th1 - grad[1] * c_th1)
+                            + t_6154fb * t_dafe39 * inv_d)
                     + kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
@@ -978,8 +916,8 @@ pub mod ntrailer1 {
             )?;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_d5354d = z_dth1 * (dx * c_th1 + dy * s_th1) + dth1 * t_6528ef;
-            let t_f43e4c =
-                dth1 * t_6154fb * t_6528ef * inv_d + s_th1 - 0.5 * d * m * (t_d5354d - t_d5354d);
+            let t_f43e4c = dth1 * t_6154fb * t_6528ef * inv_d + s_th1
+                - 0.5 * d * m * (t_d5354d - t_d5354d);
             let zdot = solve(
                 &rkkt_lu,
                 [
@@ -1071,7 +1009,8 @@ pub mod ntrailer1 {
             let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
             let t_d06e38 = d_dth1
-                + dth1 * (t_6154fb * t_7cac14 * inv_d - 0.5 * d * m * (t_5f949a - t_5f949a))
+                + dth1
+                    * (t_6154fb * t_7cac14 * inv_d - 0.5 * d * m * (t_5f949a - t_5f949a))
                 - (ki * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
                     + kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)
                     + kp * s_th1);
@@ -1080,17 +1019,17 @@ pub mod ntrailer1 {
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx + m
-                        * (dth1 * s_th1 * t_7cac14
-                            - (ki * (2.0 * z_dx + t_003982)
-                                + d * (dth1 * dth1) * c_th1
-                                + kd * (2.0 * dx + d * dth1 * s_th1)))
+                    d_dx
+                        + m
+                            * (dth1 * s_th1 * t_7cac14
+                                - (ki * (2.0 * z_dx + t_003982) + d * (dth1 * dth1) * c_th1
+                                    + kd * (2.0 * dx + d * dth1 * s_th1)))
                         - (s_th1 * t_d06e38 * inv_d + kp * x),
                     d_dy + c_th1 * t_d06e38 * inv_d
-                        + m * -(ki * (2.0 * z_dy - t_08888f)
-                            + kd * (2.0 * dy - d * dth1 * c_th1)
-                            + dth1 * c_th1 * t_7cac14
-                            + d * (dth1 * dth1) * s_th1)
+                        + m
+                            * -(ki * (2.0 * z_dy - t_08888f)
+                                + kd * (2.0 * dy - d * dth1 * c_th1)
+                                + dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1)
                         - kp * y,
                     d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
                     -(dth0 * (dy * s_th0 + dx * c_th0)),
@@ -1099,13 +1038,15 @@ pub mod ntrailer1 {
             )?;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_d5354d = z_dth1 * t_7cac14 + dth1 * t_6528ef;
-            let t_f43e4c =
-                dth1 * t_6154fb * t_6528ef * inv_d + s_th1 - 0.5 * d * m * (t_d5354d - t_d5354d);
+            let t_f43e4c = dth1 * t_6154fb * t_6528ef * inv_d + s_th1
+                - 0.5 * d * m * (t_d5354d - t_d5354d);
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x + m * dth1 * (s_th1 * t_6528ef - t_08888f) - s_th1 * t_f43e4c * inv_d,
-                    y + m * dth1 * -(c_th1 * t_6528ef + t_003982) + c_th1 * t_f43e4c * inv_d,
+                    x + m * dth1 * (s_th1 * t_6528ef - t_08888f)
+                        - s_th1 * t_f43e4c * inv_d,
+                    y + m * dth1 * -(c_th1 * t_6528ef + t_003982)
+                        + c_th1 * t_f43e4c * inv_d,
                     s_th0,
                     -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
                 ],
@@ -1147,8 +1088,9 @@ pub mod ntrailer1 {
             let kinetic = 0.5
                 * (dth1 * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * (j + m * (d * d)))
                     + j * (dth0 * dth0)
-                    + m * (dx * (2.0 * dx + d * dth1 * s_th1)
-                        + dy * (2.0 * dy - d * dth1 * c_th1)));
+                    + m
+                        * (dx * (2.0 * dx + d * dth1 * s_th1)
+                            + dy * (2.0 * dy - d * dth1 * c_th1)));
             let potential = 0.0;
             (kinetic, potential)
         }
@@ -1215,28 +1157,26 @@ pub mod ntrailer1 {
             let t_e0116f = d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb;
             let t_c4fb4b = 2.0 * dy - d * dth1 * c_th1;
             let t_4e8aee = 2.0 * dx + d * dth1 * s_th1;
-            let w = 0.5
-                * w_gamma
+            let w = 0.5 * w_gamma
                 * (j * (z_dth0 * z_dth0)
-                    + z_dth1 * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
-                    + m * (z_dx * (2.0 * z_dx + d * z_dth1 * s_th1)
-                        + z_dy * (2.0 * z_dy - d * z_dth1 * c_th1)))
+                    + z_dth1
+                        * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
+                    + m
+                        * (z_dx * (2.0 * z_dx + d * z_dth1 * s_th1)
+                            + z_dy * (2.0 * z_dy - d * z_dth1 * c_th1)))
                 + w_alpha
-                    * (p_dstar_d_v[1] * dy
-                        + p_dstar_d_v[2] * dth0
-                        + p_dstar_d_v[3] * dth1
-                        + p_dstar_d_v[0] * dx)
+                    * (p_dstar_d_v[1] * dy + p_dstar_d_v[2] * dth0
+                        + p_dstar_d_v[3] * dth1 + p_dstar_d_v[0] * dx)
                 + kp * (2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1))
                 + w_beta
-                    * (z_dth1 * t_e0116f
-                        + m * (z_dy * t_c4fb4b + z_dx * t_4e8aee)
+                    * (z_dth1 * t_e0116f + m * (z_dy * t_c4fb4b + z_dx * t_4e8aee)
                         + j * dth0 * z_dth0)
                 + w_sigma
-                    * (p_dstar_d_v[0] * z_dx
-                        + p_dstar_d_v[2] * z_dth0
-                        + p_dstar_d_v[3] * z_dth1
-                        + p_dstar_d_v[1] * z_dy)
-                + 0.5 * (dth1 * t_e0116f + j * (dth0 * dth0) + m * (dx * t_4e8aee + dy * t_c4fb4b));
+                    * (p_dstar_d_v[0] * z_dx + p_dstar_d_v[2] * z_dth0
+                        + p_dstar_d_v[3] * z_dth1 + p_dstar_d_v[1] * z_dy)
+                + 0.5
+                    * (dth1 * t_e0116f + j * (dth0 * dth0)
+                        + m * (dx * t_4e8aee + dy * t_c4fb4b));
             finite("lyapunov", &[&[w]])?;
             Ok(w)
         }
@@ -1319,7 +1259,8 @@ pub mod ntrailer1 {
             let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_b8a2c2 = grad[0] * c_th1 + grad[1] * s_th1;
-            let t_cfcf4e = d * m * (grad[0] * s_th1 - grad[1] * c_th1) + grad[3] * t_6154fb;
+            let t_cfcf4e = d * m * (grad[0] * s_th1 - grad[1] * c_th1)
+                + grad[3] * t_6154fb;
             let t_4e8aee = 2.0 * dx + d * dth1 * s_th1;
             let t_1567cb = grad[3] * d * s_th1 + 2.0 * grad[0];
             let t_9ab50a = 2.0 * z_dy - d * z_dth1 * c_th1;
@@ -1333,62 +1274,56 @@ pub mod ntrailer1 {
                         + d * m
                             * (w_beta * (z_dth1 * t_7cac14 + dth1 * t_6528ef)
                                 + w_sigma * (grad[3] * t_6528ef + z_dth1 * t_b8a2c2)
-                                + 0.5
-                                    * w_gamma
-                                    * z_dth1
+                                + 0.5 * w_gamma * z_dth1
                                     * (2.0 * z_dy * s_th1 + 2.0 * z_dx * c_th1)
                                 + w_alpha * (dth1 * t_b8a2c2 + grad[3] * t_7cac14)
                                 + 0.5 * dth1 * (2.0 * dy * s_th1 + 2.0 * dx * c_th1)))
                 + z_dot[3]
-                    * (w_sigma * t_cfcf4e
-                        + w_beta * t_e0116f
-                        + 0.5
-                            * w_gamma
+                    * (w_sigma * t_cfcf4e + w_beta * t_e0116f
+                        + 0.5 * w_gamma
                             * (d * m * (2.0 * z_dx * s_th1 - 2.0 * z_dy * c_th1)
                                 + 2.0 * z_dth1 * t_6154fb))
-                + j * (v_dot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
-                    + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha)
-                    + z_dot[2] * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0))
+                + j
+                    * (v_dot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
+                        + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha)
+                        + z_dot[2]
+                            * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0))
                 + v_dot[3]
                     * (0.5
-                        * (d * m * (2.0 * dx * s_th1 - 2.0 * dy * c_th1) + 2.0 * dth1 * t_6154fb)
-                        + w_beta * t_06a694
+                        * (d * m * (2.0 * dx * s_th1 - 2.0 * dy * c_th1)
+                            + 2.0 * dth1 * t_6154fb) + w_beta * t_06a694
                         + w_alpha * t_cfcf4e)
-                + m * (z_dot[0]
-                    * (0.5 * w_gamma * (4.0 * z_dx + 2.0 * d * z_dth1 * s_th1)
-                        + w_beta * t_4e8aee
-                        + w_sigma * t_1567cb)
-                    + tangent[1] * (w_sigma * t_9ab50a + w_alpha * t_c4fb4b)
-                    + v_dot[1]
-                        * (0.5 * (4.0 * dy - 2.0 * d * dth1 * c_th1)
-                            + w_alpha * t_43a214
-                            + w_beta * t_9ab50a)
-                    + tangent[0] * (w_alpha * t_4e8aee + w_sigma * t_b72c7f)
-                    + v_dot[0]
-                        * (w_alpha * t_1567cb
-                            + w_beta * t_b72c7f
-                            + 0.5 * (4.0 * dx + 2.0 * d * dth1 * s_th1))
-                    + z_dot[1]
-                        * (0.5 * w_gamma * (4.0 * z_dy - 2.0 * d * z_dth1 * c_th1)
-                            + w_sigma * t_43a214
-                            + w_beta * t_c4fb4b));
+                + m
+                    * (z_dot[0]
+                        * (0.5 * w_gamma * (4.0 * z_dx + 2.0 * d * z_dth1 * s_th1)
+                            + w_beta * t_4e8aee + w_sigma * t_1567cb)
+                        + tangent[1] * (w_sigma * t_9ab50a + w_alpha * t_c4fb4b)
+                        + v_dot[1]
+                            * (0.5 * (4.0 * dy - 2.0 * d * dth1 * c_th1)
+                                + w_alpha * t_43a214 + w_beta * t_9ab50a)
+                        + tangent[0] * (w_alpha * t_4e8aee + w_sigma * t_b72c7f)
+                        + v_dot[0]
+                            * (w_alpha * t_1567cb + w_beta * t_b72c7f
+                                + 0.5 * (4.0 * dx + 2.0 * d * dth1 * s_th1))
+                        + z_dot[1]
+                            * (0.5 * w_gamma * (4.0 * z_dy - 2.0 * d * z_dth1 * c_th1)
+                                + w_sigma * t_43a214 + w_beta * t_c4fb4b));
             let w = w_sigma
-                * (z_dth1 * t_cfcf4e
-                    + grad[2] * j * z_dth0
+                * (z_dth1 * t_cfcf4e + grad[2] * j * z_dth0
                     + m * (z_dy * t_43a214 + z_dx * t_1567cb))
-                + 0.5
-                    * w_gamma
-                    * (j * (z_dth0 * z_dth0)
-                        + z_dth1 * t_06a694
+                + 0.5 * w_gamma
+                    * (j * (z_dth0 * z_dth0) + z_dth1 * t_06a694
                         + m * (z_dx * t_b72c7f + z_dy * t_9ab50a))
                 + kp * (2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1))
                 + w_beta
-                    * (z_dth1 * t_e0116f
-                        + m * (z_dy * t_c4fb4b + z_dx * t_4e8aee)
+                    * (z_dth1 * t_e0116f + m * (z_dy * t_c4fb4b + z_dx * t_4e8aee)
                         + j * dth0 * z_dth0)
                 + w_alpha
-                    * (m * (dx * t_1567cb + dy * t_43a214) + grad[2] * j * dth0 + dth1 * t_cfcf4e)
-                + 0.5 * (dth1 * t_e0116f + j * (dth0 * dth0) + m * (dx * t_4e8aee + dy * t_c4fb4b));
+                    * (m * (dx * t_1567cb + dy * t_43a214) + grad[2] * j * dth0
+                        + dth1 * t_cfcf4e)
+                + 0.5
+                    * (dth1 * t_e0116f + j * (dth0 * dth0)
+                        + m * (dx * t_4e8aee + dy * t_c4fb4b));
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
             Ok((w_dot, w))
         }
@@ -1407,8 +1342,10 @@ pub mod ntrailer1 {
             q: &[f64; 4],
             v: &[f64; 4],
             z: &[f64; 4],
-        ) -> Result<(f64, f64, SVector<f64, 4>, SVector<f64, 2>, SVector<f64, 2>), SystemError>
-        {
+        ) -> Result<
+            (f64, f64, SVector<f64, 4>, SVector<f64, 2>, SVector<f64, 2>),
+            SystemError,
+        > {
             let x = q[0];
             let y = q[1];
             let th0 = q[2];
@@ -1434,9 +1371,15 @@ pub mod ntrailer1 {
             let kinetic = 0.5
                 * (dth1 * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * (j + m * (d * d)))
                     + j * (dth0 * dth0)
-                    + m * (dx * (2.0 * dx + d * dth1 * s_th1)
-                        + dy * (2.0 * dy - d * dth1 * c_th1)));
-            let gamma_3 = SVector::from([gamma_2[0], gamma_2[1], gamma_2[2], gamma_2[3]]);
+                    + m
+                        * (dx * (2.0 * dx + d * dth1 * s_th1)
+                            + dy * (2.0 * dy - d * dth1 * c_th1)));
+            let gamma_3 = SVector::from([
+                gamma_2[0],
+                gamma_2[1],
+                gamma_2[2],
+                gamma_2[3],
+            ]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
                 dx * s_th1 + d * dth1 * t_a03f8a - dy * c_th1,
@@ -1447,13 +1390,7 @@ pub mod ntrailer1 {
             ]);
             finite(
                 "observe",
-                &[
-                    &[v_2],
-                    &[kinetic],
-                    gamma_3.as_slice(),
-                    av.as_slice(),
-                    az.as_slice(),
-                ],
+                &[&[v_2], &[kinetic], gamma_3.as_slice(), av.as_slice(), az.as_slice()],
             )?;
             Ok((v_2, kinetic, gamma_3, av, az))
         }
@@ -1471,11 +1408,7 @@ pub mod ntrailer1 {
 
         fn params(&self) -> Vec<(String, f64)> {
             let values = [self.d, self.m, self.j, self.kp, self.kd, self.ki];
-            Self::PARAMS
-                .iter()
-                .zip(values)
-                .map(|(n, x)| (n.to_string(), x))
-                .collect()
+            Self::PARAMS.iter().zip(values).map(|(n, x)| (n.to_string(), x)).collect()
         }
 
         fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
@@ -1519,9 +1452,18 @@ pub mod ntrailer1 {
             Ok(())
         }
 
-        fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
-            let (morse, kinetic, gamma, av, az) =
-                Self::observe(self, fixed(q)?, fixed(v)?, fixed(z)?)?;
+        fn observe(
+            &self,
+            q: &[f64],
+            v: &[f64],
+            z: &[f64],
+        ) -> Result<Observation, SystemError> {
+            let (morse, kinetic, gamma, av, az) = Self::observe(
+                self,
+                fixed(q)?,
+                fixed(v)?,
+                fixed(z)?,
+            )?;
             Ok(Observation {
                 morse,
                 kinetic_energy: kinetic,
@@ -1555,26 +1497,12 @@ pub mod ntrailer1 {
     fn state_layout() -> Layout {
         Layout::new(
             vec![
-                FactorLayout {
-                    name: "x".into(),
-                    kind: FactorKind::R,
-                    velocities: vec!["dx".into()],
-                },
-                FactorLayout {
-                    name: "y".into(),
-                    kind: FactorKind::R,
-                    velocities: vec!["dy".into()],
-                },
-                FactorLayout {
-                    name: "th0".into(),
-                    kind: FactorKind::S1,
-                    velocities: vec!["dth0".into()],
-                },
-                FactorLayout {
-                    name: "th1".into(),
-                    kind: FactorKind::S1,
-                    velocities: vec!["dth1".into()],
-                },
+                FactorLayout { name : "x".into(), kind : FactorKind::R, velocities :
+                vec!["dx".into()], }, FactorLayout { name : "y".into(), kind :
+                FactorKind::R, velocities : vec!["dy".into()], }, FactorLayout { name :
+                "th0".into(), kind : FactorKind::S1, velocities : vec!["dth0".into()], },
+                FactorLayout { name : "th1".into(), kind : FactorKind::S1, velocities :
+                vec!["dth1".into()], }
             ],
             2,
         )
@@ -1582,9 +1510,10 @@ pub mod ntrailer1 {
 
     /// A slice as a fixed-size array; a wrong length is reported as the interpreter does.
     fn fixed<const K: usize>(x: &[f64]) -> Result<&[f64; K], SystemError> {
-        x.try_into().map_err(|_| SystemError::NonFinite {
-            what: "block inputs",
-        })
+        x.try_into()
+            .map_err(|_| SystemError::NonFinite {
+                what: "block inputs",
+            })
     }
 
     /// A matrix from its rows (reads like the matrix it builds).
@@ -1606,7 +1535,10 @@ pub mod ntrailer1 {
 
     /// LU with partial pivoting; a pivot below `1e-13` of the largest entry means singular
     /// (the test of the model's tape evaluator).
-    fn lu<const K: usize>(m: SMatrix<f64, K, K>, what: &'static str) -> Result<Lu<K>, SystemError>
+    fn lu<const K: usize>(
+        m: SMatrix<f64, K, K>,
+        what: &'static str,
+    ) -> Result<Lu<K>, SystemError>
     where
         Const<K>: DimMin<Const<K>, Output = Const<K>>,
     {
@@ -1628,8 +1560,7 @@ pub mod ntrailer1 {
     where
         Const<K>: DimMin<Const<K>, Output = Const<K>>,
     {
-        lu.solve(&SVector::from(b))
-            .ok_or(SystemError::Singular { what })
+        lu.solve(&SVector::from(b)).ok_or(SystemError::Singular { what })
     }
 }
 

@@ -5,7 +5,8 @@ pub mod ntrailer3 {
     use ::nhpid::runtime::nalgebra::{Const, DimMin, linalg::LU};
     use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::{
-        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System, SystemError,
+        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System,
+        SystemError,
     };
     use std::sync::LazyLock;
 
@@ -100,10 +101,7 @@ pub mod ntrailer3 {
 
         /// With the constant disturbance covector (frame components) set to `disturbance`.
         pub fn with_disturbance(self, disturbance: [f64; 6]) -> Self {
-            Ntrailer3 {
-                disturbance,
-                ..self
-            }
+            Ntrailer3 { disturbance, ..self }
         }
 
         /// The metric `G(q)` (the inertia tensor 𝕀) in the frame.
@@ -155,14 +153,7 @@ pub mod ntrailer3 {
                     j + 2.0 * m * (d * d),
                     t_13e182,
                 ],
-                [
-                    t_f4bf88,
-                    -(d * m * c_th3),
-                    0.0,
-                    t_e76efe,
-                    t_13e182,
-                    j + m * (d * d),
-                ],
+                [t_f4bf88, -(d * m * c_th3), 0.0, t_e76efe, t_13e182, j + m * (d * d)],
             ])
         }
 
@@ -196,27 +187,25 @@ pub mod ntrailer3 {
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
             let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
             SVector::from([
-                0.5 * d
-                    * m
-                    * (4.0 * (dth2 * dth2) * c_th2
-                        + 2.0 * (dth3 * dth3) * c_th3
+                0.5 * d * m
+                    * (4.0 * (dth2 * dth2) * c_th2 + 2.0 * (dth3 * dth3) * c_th3
                         + 6.0 * (dth1 * dth1) * c_th1),
-                0.5 * d
-                    * m
-                    * (4.0 * (dth2 * dth2) * s_th2
-                        + 2.0 * (dth3 * dth3) * s_th3
+                0.5 * d * m
+                    * (4.0 * (dth2 * dth2) * s_th2 + 2.0 * (dth3 * dth3) * s_th3
                         + 6.0 * (dth1 * dth1) * s_th1),
                 0.0,
                 0.5 * m
                     * (dth1
                         * (d * (6.0 * dy * s_th1 + 6.0 * dx * c_th1)
-                            - (2.0 * (d * d) * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d))
+                            - (2.0 * (d * d)
+                                * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d))
                                 + 2.0 * d * (3.0 * dx * c_th1 + 3.0 * dy * s_th1)))
                         + d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5)),
                 0.5 * m
                     * (dth2
                         * (d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2)
-                            - (2.0 * (d * d) * (dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34))
+                            - (2.0 * (d * d)
+                                * (dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34))
                                 + 2.0 * d * (2.0 * dx * c_th2 + 2.0 * dy * s_th2)))
                         + d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138)),
                 0.5 * m
@@ -246,14 +235,7 @@ pub mod ntrailer3 {
             let (s_th3, c_th3) = th3.sin_cos();
             rows([
                 [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0],
-                [
-                    s_th1,
-                    -c_th1,
-                    0.0,
-                    d * (c_th1 * c_th1 + s_th1 * s_th1),
-                    0.0,
-                    0.0,
-                ],
+                [s_th1, -c_th1, 0.0, d * (c_th1 * c_th1 + s_th1 * s_th1), 0.0, 0.0],
                 [
                     s_th2,
                     -c_th2,
@@ -300,8 +282,9 @@ pub mod ntrailer3 {
                     dth2 * c_th2,
                     dth2 * s_th2,
                     0.0,
-                    d * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
-                        + dth1 * (s_th2 * c_th1 - s_th1 * c_th2)),
+                    d
+                        * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
+                            + dth1 * (s_th2 * c_th1 - s_th1 * c_th2)),
                     0.0,
                     0.0,
                 ],
@@ -309,10 +292,12 @@ pub mod ntrailer3 {
                     dth3 * c_th3,
                     dth3 * s_th3,
                     0.0,
-                    d * (dth3 * (c_th3 * s_th1 - s_th3 * c_th1)
-                        + dth1 * (s_th3 * c_th1 - c_th3 * s_th1)),
-                    d * (dth3 * (s_th2 * c_th3 - s_th3 * c_th2)
-                        + dth2 * (s_th3 * c_th2 - s_th2 * c_th3)),
+                    d
+                        * (dth3 * (c_th3 * s_th1 - s_th3 * c_th1)
+                            + dth1 * (s_th3 * c_th1 - c_th3 * s_th1)),
+                    d
+                        * (dth3 * (s_th2 * c_th3 - s_th3 * c_th2)
+                            + dth2 * (s_th3 * c_th2 - s_th2 * c_th3)),
                     0.0,
                 ],
             ])
@@ -350,8 +335,10 @@ pub mod ntrailer3 {
         pub fn projections(
             &self,
             q: &[f64; 6],
-        ) -> Result<(SMatrix<f64, 6, 6>, SMatrix<f64, 6, 6>, SMatrix<f64, 6, 6>), SystemError>
-        {
+        ) -> Result<
+            (SMatrix<f64, 6, 6>, SMatrix<f64, 6, 6>, SMatrix<f64, 6, 6>),
+            SystemError,
+        > {
             let th0 = q[2];
             let th1 = q[3];
             let th2 = q[4];
@@ -385,30 +372,9 @@ pub mod ntrailer3 {
                     -(d * m * c_th3),
                 ],
                 [0.0, 0.0, j, 0.0, 0.0, 0.0],
-                [
-                    t_008ae4,
-                    -(3.0 * d * m * c_th1),
-                    0.0,
-                    t_7dea4c,
-                    t_b8bdfb,
-                    t_e76efe,
-                ],
-                [
-                    t_83c073,
-                    -(2.0 * d * m * c_th2),
-                    0.0,
-                    t_b8bdfb,
-                    t_5a72ba,
-                    t_13e182,
-                ],
-                [
-                    t_f4bf88,
-                    -(d * m * c_th3),
-                    0.0,
-                    t_e76efe,
-                    t_13e182,
-                    t_6154fb,
-                ],
+                [t_008ae4, -(3.0 * d * m * c_th1), 0.0, t_7dea4c, t_b8bdfb, t_e76efe],
+                [t_83c073, -(2.0 * d * m * c_th2), 0.0, t_b8bdfb, t_5a72ba, t_13e182],
+                [t_f4bf88, -(d * m * c_th3), 0.0, t_e76efe, t_13e182, t_6154fb],
             ]);
             let (s_th0, c_th0) = th0.sin_cos();
             let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
@@ -482,9 +448,7 @@ pub mod ntrailer3 {
                     ],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                    [
-                        s_th2, -c_th2, 0.0, t_c3e2ee, t_c2ea81, 0.0, 0.0, 0.0, 0.0, 0.0,
-                    ],
+                    [s_th2, -c_th2, 0.0, t_c3e2ee, t_c2ea81, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [
                         s_th3,
                         -c_th3,
@@ -725,23 +689,28 @@ pub mod ntrailer3 {
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_f4c69f = s_th3
+                - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d
-                * m
-                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+            let t_8a449e = d * m
+                * (3.0 * s_th1
+                    - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+            let t_fb5247 = d * m
+                * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let t_6154fb = j + m * (d * d);
             let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_655514 = c_th1 * t_0cb26f
+                - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_135271 = c_th1 * t_7dea4c * inv_d
                 + d * m
-                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
+                    * -(3.0 * c_th1 + t_655514 * t_0cb26f
+                        + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
             let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
-            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+            let t_7301f5 = d * m
+                * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
                 - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
             let t_a4f01e = 3.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
@@ -750,37 +719,35 @@ pub mod ntrailer3 {
             let rkkt_lu = lu(
                 rows([
                     [
-                        -(s_th1 * t_8a449e
-                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
-                            + t_f4c69f * t_2c62c4)
-                            * inv_d
-                            + m * (4.0
-                                - (s_th3 * t_f4c69f
-                                    + 3.0 * (s_th1 * s_th1)
-                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
-                        -(s_th1 * t_135271
-                            + t_f4c69f * t_0e57a5
-                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
-                            * inv_d
-                            + m * (t_a4f01e
-                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
+                        -(s_th1 * t_8a449e + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
+                            + t_f4c69f * t_2c62c4) * inv_d
+                            + m
+                                * (4.0
+                                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
+                                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
+                        -(s_th1 * t_135271 + t_f4c69f * t_0e57a5
+                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5) * inv_d
+                            + m
+                                * (t_a4f01e
+                                    - (s_th3 * t_655514
+                                        + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * (c_th3 * t_f4c69f
-                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                            + t_a4f01e)
+                        m
+                            * (c_th3 * t_f4c69f
+                                + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48) + t_a4f01e)
                             + (c_th1 * t_8a449e
-                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
-                                * inv_d,
+                                - (t_655514 * t_2c62c4
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d,
                         (c_th1 * t_135271
-                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
-                            * inv_d
-                            + m * (4.0
-                                + c_th3 * t_655514
-                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 3.0 * (c_th1 * c_th1)),
+                            - (t_655514 * t_0e57a5
+                                + t_7301f5 * (c_th1 * t_dc7f48 - c_th2))) * inv_d
+                            + m
+                                * (4.0 + c_th3 * t_655514
+                                    + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                    - 3.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -792,10 +759,13 @@ pub mod ntrailer3 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
-                        * inv_d,
-                    y + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514))
-                        * inv_d,
+                    x
+                        + -(s_th1 * s_th1 + s_th3 * t_f4c69f
+                            + s_th2 * (s_th2 - s_th1 * t_dc7f48)) * inv_d,
+                    y
+                        + (s_th1 * c_th1
+                            - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514))
+                            * inv_d,
                     s_th0,
                     0.0,
                 ],
@@ -803,8 +773,8 @@ pub mod ntrailer3 {
             )?;
 
             let t_46dbeb = grad[1] * c_th1 - grad[0] * s_th1;
-            let t_97deb2 =
-                -(grad[0] * (s_th2 - s_th1 * t_dc7f48) + grad[1] * (c_th1 * t_dc7f48 - c_th2));
+            let t_97deb2 = -(grad[0] * (s_th2 - s_th1 * t_dc7f48)
+                + grad[1] * (c_th1 * t_dc7f48 - c_th2));
             let t_c12e6a = -(grad[0] * t_f4c69f + grad[1] * t_655514);
             let p_d_grad_v = SVector::from([
                 grad[0],
@@ -815,25 +785,24 @@ pub mod ntrailer3 {
                 t_c12e6a * inv_d,
             ]);
             let p_dstar_d_v = SVector::from([
-                m * (2.0 * s_th2 * t_97deb2
-                    + 3.0 * s_th1 * t_46dbeb
-                    + s_th3 * t_c12e6a
-                    + 4.0 * grad[0]),
-                m * (4.0 * grad[1]
-                    - (2.0 * c_th2 * t_97deb2 + 3.0 * c_th1 * t_46dbeb + c_th3 * t_c12e6a)),
+                m
+                    * (2.0 * s_th2 * t_97deb2 + 3.0 * s_th1 * t_46dbeb + s_th3 * t_c12e6a
+                        + 4.0 * grad[0]),
+                m
+                    * (4.0 * grad[1]
+                        - (2.0 * c_th2 * t_97deb2 + 3.0 * c_th1 * t_46dbeb
+                            + c_th3 * t_c12e6a)),
                 grad[2] * j,
                 t_7dea4c * t_46dbeb * inv_d
                     + d * m
-                        * (t_0cb26f * t_c12e6a + t_62d425 * t_97deb2 + 3.0 * grad[0] * s_th1
-                            - 3.0 * grad[1] * c_th1),
+                        * (t_0cb26f * t_c12e6a + t_62d425 * t_97deb2
+                            + 3.0 * grad[0] * s_th1 - 3.0 * grad[1] * c_th1),
                 d * m
                     * (t_c12e6a * t_77c205 + 2.0 * grad[0] * s_th2 + t_62d425 * t_46dbeb
-                        - 2.0 * grad[1] * c_th2)
-                    + t_5a72ba * t_97deb2 * inv_d,
+                        - 2.0 * grad[1] * c_th2) + t_5a72ba * t_97deb2 * inv_d,
                 d * m
                     * (t_97deb2 * t_77c205 + grad[0] * s_th3 + t_0cb26f * t_46dbeb
-                        - grad[1] * c_th3)
-                    + t_6154fb * t_c12e6a * inv_d,
+                        - grad[1] * c_th3) + t_6154fb * t_c12e6a * inv_d,
             ]);
             finite(
                 "projected_gradient",
@@ -914,14 +883,7 @@ pub mod ntrailer3 {
                         t_5a72ba,
                         t_13e182,
                     ],
-                    [
-                        t_f4bf88,
-                        -(d * m * c_th3),
-                        0.0,
-                        t_e76efe,
-                        t_13e182,
-                        t_6154fb,
-                    ],
+                    [t_f4bf88, -(d * m * c_th3), 0.0, t_e76efe, t_13e182, t_6154fb],
                 ]),
                 "metric",
             )?;
@@ -942,30 +904,9 @@ pub mod ntrailer3 {
                     -(d * m * c_th3),
                 ],
                 [0.0, 0.0, j, 0.0, 0.0, 0.0],
-                [
-                    t_008ae4,
-                    -(3.0 * d * m * c_th1),
-                    0.0,
-                    t_7dea4c,
-                    t_b8bdfb,
-                    t_e76efe,
-                ],
-                [
-                    t_83c073,
-                    -(2.0 * d * m * c_th2),
-                    0.0,
-                    t_b8bdfb,
-                    t_5a72ba,
-                    t_13e182,
-                ],
-                [
-                    t_f4bf88,
-                    -(d * m * c_th3),
-                    0.0,
-                    t_e76efe,
-                    t_13e182,
-                    t_6154fb,
-                ],
+                [t_008ae4, -(3.0 * d * m * c_th1), 0.0, t_7dea4c, t_b8bdfb, t_e76efe],
+                [t_83c073, -(2.0 * d * m * c_th2), 0.0, t_b8bdfb, t_5a72ba, t_13e182],
+                [t_f4bf88, -(d * m * c_th3), 0.0, t_e76efe, t_13e182, t_6154fb],
             ]);
             let t_2632d2 = 3.0 * d * m * dth1 * c_th1;
             let t_77fa1c = 2.0 * d * m * dth2 * c_th2;
@@ -975,8 +916,8 @@ pub mod ntrailer3 {
             let t_08124a = d * m * dth3 * s_th3;
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
-            let t_13088b =
-                m * (d * d) * (dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34));
+            let t_13088b = m * (d * d)
+                * (dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34));
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
             let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
@@ -1001,26 +942,20 @@ pub mod ntrailer3 {
                     dth2 * c_th2,
                     dth2 * s_th2,
                     0.0,
-                    d * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
-                        + dth1 * (s_th2 * c_th1 - s_th1 * c_th2)),
+                    d
+                        * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
+                            + dth1 * (s_th2 * c_th1 - s_th1 * c_th2)),
                     0.0,
                     0.0,
                 ],
-                [
-                    dth3 * c_th3,
-                    dth3 * s_th3,
-                    0.0,
-                    d * t_93b47d,
-                    d * t_09f138,
-                    0.0,
-                ],
+                [dth3 * c_th3, dth3 * s_th3, 0.0, d * t_93b47d, d * t_09f138, 0.0],
             ]);
             let t_95dfa4 = d * d * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d))
                 + d * (3.0 * dx * c_th1 + 3.0 * dy * s_th1);
             let t_0d1909 = d * (2.0 * dx * c_th2 + 2.0 * dy * s_th2)
                 + d * d * (dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34));
-            let t_2aa229 =
-                d * d * (dth1 * t_a5df52 + dth2 * t_963bea) + d * (dy * s_th3 + dx * c_th3);
+            let t_2aa229 = d * d * (dth1 * t_a5df52 + dth2 * t_963bea)
+                + d * (dy * s_th3 + dx * c_th3);
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -1121,9 +1056,7 @@ pub mod ntrailer3 {
                     ],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                    [
-                        s_th2, -c_th2, 0.0, t_c3e2ee, t_c2ea81, 0.0, 0.0, 0.0, 0.0, 0.0,
-                    ],
+                    [s_th2, -c_th2, 0.0, t_c3e2ee, t_c2ea81, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [
                         s_th3,
                         -c_th3,
@@ -1501,23 +1434,28 @@ pub mod ntrailer3 {
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_f4c69f = s_th3
+                - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d
-                * m
-                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+            let t_8a449e = d * m
+                * (3.0 * s_th1
+                    - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+            let t_fb5247 = d * m
+                * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let t_6154fb = j + m * (d * d);
             let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_655514 = c_th1 * t_0cb26f
+                - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_135271 = c_th1 * t_7dea4c * inv_d
                 + d * m
-                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
+                    * -(3.0 * c_th1 + t_655514 * t_0cb26f
+                        + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
             let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
-            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+            let t_7301f5 = d * m
+                * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
                 - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
             let t_a4f01e = 3.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
@@ -1526,37 +1464,35 @@ pub mod ntrailer3 {
             let rkkt_lu = lu(
                 rows([
                     [
-                        -(s_th1 * t_8a449e
-                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
-                            + t_f4c69f * t_2c62c4)
-                            * inv_d
-                            + m * (4.0
-                                - (s_th3 * t_f4c69f
-                                    + 3.0 * (s_th1 * s_th1)
-                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
-                        -(s_th1 * t_135271
-                            + t_f4c69f * t_0e57a5
-                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
-                            * inv_d
-                            + m * (t_a4f01e
-                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
+                        -(s_th1 * t_8a449e + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
+                            + t_f4c69f * t_2c62c4) * inv_d
+                            + m
+                                * (4.0
+                                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
+                                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
+                        -(s_th1 * t_135271 + t_f4c69f * t_0e57a5
+                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5) * inv_d
+                            + m
+                                * (t_a4f01e
+                                    - (s_th3 * t_655514
+                                        + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * (c_th3 * t_f4c69f
-                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                            + t_a4f01e)
+                        m
+                            * (c_th3 * t_f4c69f
+                                + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48) + t_a4f01e)
                             + (c_th1 * t_8a449e
-                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
-                                * inv_d,
+                                - (t_655514 * t_2c62c4
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d,
                         (c_th1 * t_135271
-                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
-                            * inv_d
-                            + m * (4.0
-                                + c_th3 * t_655514
-                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 3.0 * (c_th1 * c_th1)),
+                            - (t_655514 * t_0e57a5
+                                + t_7301f5 * (c_th1 * t_dc7f48 - c_th2))) * inv_d
+                            + m
+                                * (4.0 + c_th3 * t_655514
+                                    + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                    - 3.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -1565,11 +1501,10 @@ pub mod ntrailer3 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_5b9ef5 = 4.0 * (dth2 * dth2) * c_th2
-                + 2.0 * (dth3 * dth3) * c_th3
+            let t_5b9ef5 = 4.0 * (dth2 * dth2) * c_th2 + 2.0 * (dth3 * dth3) * c_th3
                 + 6.0 * (dth1 * dth1) * c_th1;
-            let t_2aaed9 =
-                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
+            let t_2aaed9 = dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
+                + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
             let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
@@ -1581,68 +1516,66 @@ pub mod ntrailer3 {
             let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
             let t_fa8a93 = dy * s_th3 + dx * c_th3;
             let t_700af9 = d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * t_fa8a93;
-            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
+            let t_44214e = t_6da001 * t_77c205
+                + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
             let t_f50b21 = dth1 * t_a5df52 + dth2 * t_963bea;
-            let t_30b57c = 0.5
-                * m
+            let t_30b57c = 0.5 * m
                 * (d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138)
                     + dth3
                         * (d * (2.0 * dx * c_th3 + 2.0 * dy * s_th3)
                             - (2.0 * (d * d) * t_f50b21 + 2.0 * d * t_fa8a93)));
             let t_691e9c = gamma_dth3
-                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
-                    + t_6154fb * (t_44214e - t_700af9) * inv_d
-                    + t_30b57c);
+                - (d * m
+                    * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
+                    + t_6154fb * (t_44214e - t_700af9) * inv_d + t_30b57c);
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
             let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
             let t_34d9b7 = 2.0 * dx * c_th2 + 2.0 * dy * s_th2;
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_64f74c = 0.5
-                * m
+            let t_64f74c = 0.5 * m
                 * (dth2
                     * (d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2)
                         - (2.0 * (d * d) * t_9cb5c6 + 2.0 * d * t_34d9b7))
                     + d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138));
             let t_e39969 = gamma_dth2
                 - (t_64f74c
-                    + (d * m * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
+                    + (d * m
+                        * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
                         + (t_8871a3 - t_6da001) * t_5a72ba * inv_d));
             let t_f9a469 = dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d);
             let t_01493c = 3.0 * dx * c_th1 + 3.0 * dy * s_th1;
-            let t_fe6513 = 0.5
-                * m
+            let t_fe6513 = 0.5 * m
                 * (dth1
                     * (d * (6.0 * dy * s_th1 + 6.0 * dx * c_th1)
                         - (2.0 * (d * d) * t_f9a469 + 2.0 * d * t_01493c))
                     + d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5));
             let t_027181 = gamma_dth1
-                - (d * m * (t_0cb26f * (t_44214e - t_700af9) + (t_8871a3 - t_6da001) * t_62d425)
-                    - dth1 * t_7cac14 * t_7dea4c * inv_d
-                    + t_fe6513);
-            let t_e5c971 = 4.0 * (dth2 * dth2) * s_th2
-                + 2.0 * (dth3 * dth3) * s_th3
+                - (d * m
+                    * (t_0cb26f * (t_44214e - t_700af9)
+                        + (t_8871a3 - t_6da001) * t_62d425)
+                    - dth1 * t_7cac14 * t_7dea4c * inv_d + t_fe6513);
+            let t_e5c971 = 4.0 * (dth2 * dth2) * s_th2 + 2.0 * (dth3 * dth3) * s_th3
                 + 6.0 * (dth1 * dth1) * s_th1;
             let force = solve(
                 &rkkt_lu,
                 [
                     gamma_dx
-                        + m * -(0.5 * d * t_5b9ef5
-                            + (2.0 * s_th2 * (t_8871a3 - t_6da001)
-                                + s_th3 * (t_44214e - t_700af9)
-                                - 3.0 * dth1 * s_th1 * t_7cac14))
-                        + -(t_f4c69f * t_691e9c
-                            + (s_th2 - s_th1 * t_dc7f48) * t_e39969
-                            + s_th1 * t_027181)
-                            * inv_d,
+                        + m
+                            * -(0.5 * d * t_5b9ef5
+                                + (2.0 * s_th2 * (t_8871a3 - t_6da001)
+                                    + s_th3 * (t_44214e - t_700af9)
+                                    - 3.0 * dth1 * s_th1 * t_7cac14))
+                        + -(t_f4c69f * t_691e9c + (s_th2 - s_th1 * t_dc7f48) * t_e39969
+                            + s_th1 * t_027181) * inv_d,
                     gamma_dy
-                        + m * -(3.0 * dth1 * c_th1 * t_7cac14
-                            - (c_th3 * (t_44214e - t_700af9)
-                                + 2.0 * c_th2 * (t_8871a3 - t_6da001))
-                            + 0.5 * d * t_e5c971)
+                        + m
+                            * -(3.0 * dth1 * c_th1 * t_7cac14
+                                - (c_th3 * (t_44214e - t_700af9)
+                                    + 2.0 * c_th2 * (t_8871a3 - t_6da001)) + 0.5 * d * t_e5c971)
                         + (c_th1 * t_027181
-                            - ((c_th1 * t_dc7f48 - c_th2) * t_e39969 + t_655514 * t_691e9c))
-                            * inv_d,
+                            - ((c_th1 * t_dc7f48 - c_th2) * t_e39969
+                                + t_655514 * t_691e9c)) * inv_d,
                     gamma_dth0,
                     -(dth0 * (dy * s_th0 + dx * c_th0)),
                 ],
@@ -1665,30 +1598,9 @@ pub mod ntrailer3 {
                     -(d * m * c_th3),
                 ],
                 [0.0, 0.0, j, 0.0, 0.0, 0.0],
-                [
-                    t_008ae4,
-                    -(3.0 * d * m * c_th1),
-                    0.0,
-                    t_7dea4c,
-                    t_b8bdfb,
-                    t_e76efe,
-                ],
-                [
-                    t_83c073,
-                    -(2.0 * d * m * c_th2),
-                    0.0,
-                    t_b8bdfb,
-                    t_5a72ba,
-                    t_13e182,
-                ],
-                [
-                    t_f4bf88,
-                    -(d * m * c_th3),
-                    0.0,
-                    t_e76efe,
-                    t_13e182,
-                    t_6154fb,
-                ],
+                [t_008ae4, -(3.0 * d * m * c_th1), 0.0, t_7dea4c, t_b8bdfb, t_e76efe],
+                [t_83c073, -(2.0 * d * m * c_th2), 0.0, t_b8bdfb, t_5a72ba, t_13e182],
+                [t_f4bf88, -(d * m * c_th3), 0.0, t_e76efe, t_13e182, t_6154fb],
             ]);
             let t_2632d2 = 3.0 * d * m * dth1 * c_th1;
             let t_77fa1c = 2.0 * d * m * dth2 * c_th2;
@@ -1711,14 +1623,7 @@ pub mod ntrailer3 {
                 [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0, 0.0, 0.0],
                 [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0, 0.0, 0.0],
                 [dth2 * c_th2, dth2 * s_th2, 0.0, d * t_2aaed9, 0.0, 0.0],
-                [
-                    dth3 * c_th3,
-                    dth3 * s_th3,
-                    0.0,
-                    d * t_93b47d,
-                    d * t_09f138,
-                    0.0,
-                ],
+                [dth3 * c_th3, dth3 * s_th3, 0.0, d * t_93b47d, d * t_09f138, 0.0],
             ]);
             let t_95dfa4 = d * d * t_f9a469 + d * t_01493c;
             let t_0d1909 = d * t_34d9b7 + d * d * t_9cb5c6;
@@ -1852,8 +1757,16 @@ pub mod ntrailer3 {
             let u_gamma = solve(
                 &kkt_lu,
                 [
-                    gamma_dx, gamma_dy, gamma_dth0, gamma_dth1, gamma_dth2, gamma_dth3, 0.0, 0.0,
-                    0.0, 0.0,
+                    gamma_dx,
+                    gamma_dy,
+                    gamma_dth0,
+                    gamma_dth1,
+                    gamma_dth2,
+                    gamma_dth3,
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
                 ],
                 "KKT",
             )?;
@@ -1861,18 +1774,26 @@ pub mod ntrailer3 {
             let kinv_y = solve(
                 &kkt_lu,
                 [
-                    m * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx),
-                    m * (4.0 * dy + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1)),
+                    m
+                        * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
+                            + 4.0 * dx),
+                    m
+                        * (4.0 * dy
+                            + d
+                                * -(2.0 * dth2 * c_th2 + dth3 * c_th3
+                                    + 3.0 * dth1 * c_th1)),
                     j * dth0,
                     dth1 * t_7dea4c
-                        + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                            + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)),
+                        + m
+                            * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                                + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)),
                     dth2 * t_5a72ba
-                        + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                            + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)),
-                    m * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                        + d * (dx * s_th3 - dy * c_th3))
-                        + dth3 * t_6154fb,
+                        + m
+                            * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                                + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)),
+                    m
+                        * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                            + d * (dx * s_th3 - dy * c_th3)) + dth3 * t_6154fb,
                     0.0,
                     0.0,
                     0.0,
@@ -1922,13 +1843,15 @@ pub mod ntrailer3 {
 
             let t_6029b3 = t_8871a3
                 - (force[0] * (s_th2 - s_th1 * t_dc7f48)
-                    + force[1] * (c_th1 * t_dc7f48 - c_th2)
-                    + t_6da001);
+                    + force[1] * (c_th1 * t_dc7f48 - c_th2) + t_6da001);
             let t_653fb4 = force[1] * c_th1 - (force[0] * s_th1 + dth1 * t_7cac14);
-            let t_7c709b = t_44214e - (force[0] * t_f4c69f + force[1] * t_655514 + t_700af9);
+            let t_7c709b = t_44214e
+                - (force[0] * t_f4c69f + force[1] * t_655514 + t_700af9);
             let paper = SVector::from([
-                -(c_uy[0] + g_udot_y[0] + gamma_dx - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
-                -(c_uy[1] + g_udot_y[1] + gamma_dy - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
+                -(c_uy[0] + g_udot_y[0] + gamma_dx
+                    - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
+                -(c_uy[1] + g_udot_y[1] + gamma_dy
+                    - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
                 -(c_uy[2] + g_udot_y[2] + gamma_dth0
                     - (g_u_c_ginv_y[2] + g_u_gamma[2] + gdot_uy[2])),
                 -(c_uy[3] + g_udot_y[3] + gamma_dth1
@@ -1939,35 +1862,30 @@ pub mod ntrailer3 {
                     - (g_u_gamma[5] + gdot_uy[5] + g_u_c_ginv_y[5])),
             ]);
             let multiplier = SVector::from([
-                m * (2.0 * s_th2 * t_6029b3
-                    + 3.0 * s_th1 * t_653fb4
-                    + s_th3 * t_7c709b
-                    + 4.0 * force[0])
-                    - (gamma_dx - 0.5 * d * m * t_5b9ef5),
-                m * (4.0 * force[1]
-                    - (2.0 * c_th2 * t_6029b3 + c_th3 * t_7c709b + 3.0 * c_th1 * t_653fb4))
+                m
+                    * (2.0 * s_th2 * t_6029b3 + 3.0 * s_th1 * t_653fb4 + s_th3 * t_7c709b
+                        + 4.0 * force[0]) - (gamma_dx - 0.5 * d * m * t_5b9ef5),
+                m
+                    * (4.0 * force[1]
+                        - (2.0 * c_th2 * t_6029b3 + c_th3 * t_7c709b
+                            + 3.0 * c_th1 * t_653fb4))
                     - (gamma_dy - 0.5 * d * m * t_e5c971),
                 force[2] * j - gamma_dth0,
                 d * m
                     * (t_6029b3 * t_62d425 + t_0cb26f * t_7c709b + 3.0 * force[0] * s_th1
-                        - 3.0 * force[1] * c_th1)
-                    + t_653fb4 * t_7dea4c * inv_d
+                        - 3.0 * force[1] * c_th1) + t_653fb4 * t_7dea4c * inv_d
                     - (gamma_dth1 - t_fe6513),
                 t_5a72ba * t_6029b3 * inv_d
                     + d * m
-                        * (t_653fb4 * t_62d425 + 2.0 * force[0] * s_th2 + t_77c205 * t_7c709b
-                            - 2.0 * force[1] * c_th2)
+                        * (t_653fb4 * t_62d425 + 2.0 * force[0] * s_th2
+                            + t_77c205 * t_7c709b - 2.0 * force[1] * c_th2)
                     - (gamma_dth2 - t_64f74c),
                 t_6154fb * t_7c709b * inv_d
                     + d * m
                         * (t_0cb26f * t_653fb4 + force[0] * s_th3 + t_6029b3 * t_77c205
-                            - force[1] * c_th3)
-                    - (gamma_dth3 - t_30b57c),
+                            - force[1] * c_th3) - (gamma_dth3 - t_30b57c),
             ]);
-            finite(
-                "constraint_force",
-                &[paper.as_slice(), multiplier.as_slice()],
-            )?;
+            finite("constraint_force", &[paper.as_slice(), multiplier.as_slice()])?;
             Ok((paper, multiplier))
         }
 
@@ -2019,23 +1937,28 @@ pub mod ntrailer3 {
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_f4c69f = s_th3
+                - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d
-                * m
-                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+            let t_8a449e = d * m
+                * (3.0 * s_th1
+                    - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+            let t_fb5247 = d * m
+                * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let t_6154fb = j + m * (d * d);
             let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_655514 = c_th1 * t_0cb26f
+                - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_135271 = c_th1 * t_7dea4c * inv_d
                 + d * m
-                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
+                    * -(3.0 * c_th1 + t_655514 * t_0cb26f
+                        + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
             let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
-            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+            let t_7301f5 = d * m
+                * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
                 - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
             let t_a4f01e = 3.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
@@ -2044,37 +1967,35 @@ pub mod ntrailer3 {
             let rkkt_lu = lu(
                 rows([
                     [
-                        -(s_th1 * t_8a449e
-                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
-                            + t_f4c69f * t_2c62c4)
-                            * inv_d
-                            + m * (4.0
-                                - (s_th3 * t_f4c69f
-                                    + 3.0 * (s_th1 * s_th1)
-                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
-                        -(s_th1 * t_135271
-                            + t_f4c69f * t_0e57a5
-                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
-                            * inv_d
-                            + m * (t_a4f01e
-                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
+                        -(s_th1 * t_8a449e + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
+                            + t_f4c69f * t_2c62c4) * inv_d
+                            + m
+                                * (4.0
+                                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
+                                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
+                        -(s_th1 * t_135271 + t_f4c69f * t_0e57a5
+                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5) * inv_d
+                            + m
+                                * (t_a4f01e
+                                    - (s_th3 * t_655514
+                                        + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * (c_th3 * t_f4c69f
-                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                            + t_a4f01e)
+                        m
+                            * (c_th3 * t_f4c69f
+                                + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48) + t_a4f01e)
                             + (c_th1 * t_8a449e
-                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
-                                * inv_d,
+                                - (t_655514 * t_2c62c4
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d,
                         (c_th1 * t_135271
-                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
-                            * inv_d
-                            + m * (4.0
-                                + c_th3 * t_655514
-                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 3.0 * (c_th1 * c_th1)),
+                            - (t_655514 * t_0e57a5
+                                + t_7301f5 * (c_th1 * t_dc7f48 - c_th2))) * inv_d
+                            + m
+                                * (4.0 + c_th3 * t_655514
+                                    + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                    - 3.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -2086,72 +2007,94 @@ pub mod ntrailer3 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
-                        * inv_d,
-                    y + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514))
-                        * inv_d,
+                    x
+                        + -(s_th1 * s_th1 + s_th3 * t_f4c69f
+                            + s_th2 * (s_th2 - s_th1 * t_dc7f48)) * inv_d,
+                    y
+                        + (s_th1 * c_th1
+                            - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514))
+                            * inv_d,
                     s_th0,
                     0.0,
                 ],
                 "reduced KKT",
             )?;
 
-            let t_fbca58 =
-                -(grad[1] * (c_th1 * t_dc7f48 - c_th2) + grad[0] * (s_th2 - s_th1 * t_dc7f48));
+            let t_fbca58 = -(grad[1] * (c_th1 * t_dc7f48 - c_th2)
+                + grad[0] * (s_th2 - s_th1 * t_dc7f48));
             let t_e1ddd3 = -(grad[0] * t_f4c69f + grad[1] * t_655514);
             let t_dafe39 = grad[1] * c_th1 - grad[0] * s_th1;
             let gamma_2 = SVector::from([
-                -(m * (ki
-                    * (4.0 * z_dx
-                        + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2))
-                    + kp * (4.0 * grad[0]
-                        + 2.0 * s_th2 * t_fbca58
-                        + s_th3 * t_e1ddd3
-                        + 3.0 * s_th1 * t_dafe39)
-                    + kd * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
-                        + 4.0 * dx))),
-                -(m * (kp
-                    * (4.0 * grad[1]
-                        - (3.0 * c_th1 * t_dafe39 + c_th3 * t_e1ddd3 + 2.0 * c_th2 * t_fbca58))
-                    + kd * (4.0 * dy
-                        + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1))
-                    + ki * (d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
-                        + 4.0 * z_dy))),
+                -(m
+                    * (ki
+                        * (4.0 * z_dx
+                            + d
+                                * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1
+                                    + 2.0 * z_dth2 * s_th2))
+                        + kp
+                            * (4.0 * grad[0] + 2.0 * s_th2 * t_fbca58 + s_th3 * t_e1ddd3
+                                + 3.0 * s_th1 * t_dafe39)
+                        + kd
+                            * (d
+                                * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
+                                + 4.0 * dx))),
+                -(m
+                    * (kp
+                        * (4.0 * grad[1]
+                            - (3.0 * c_th1 * t_dafe39 + c_th3 * t_e1ddd3
+                                + 2.0 * c_th2 * t_fbca58))
+                        + kd
+                            * (4.0 * dy
+                                + d
+                                    * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1))
+                        + ki
+                            * (d
+                                * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1
+                                    + z_dth3 * c_th3) + 4.0 * z_dy))),
                 -(j * (grad[2] * kp + kd * dth0 + ki * z_dth0)),
-                -(kp * (t_dafe39 * t_7dea4c * inv_d
-                    + d * m
-                        * (t_62d425 * t_fbca58 + 3.0 * grad[0] * s_th1 + t_e1ddd3 * t_0cb26f
-                            - 3.0 * grad[1] * c_th1))
-                    + kd * (dth1 * t_7dea4c
-                        + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                            + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
-                    + ki * (m
-                        * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
-                            + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
-                        + z_dth1 * t_7dea4c)),
-                -(kd * (dth2 * t_5a72ba
-                    + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                        + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
-                    + kp * (t_5a72ba * t_fbca58 * inv_d
+                -(kp
+                    * (t_dafe39 * t_7dea4c * inv_d
                         + d * m
-                            * (t_dafe39 * t_62d425 + t_e1ddd3 * t_77c205 + 2.0 * grad[0] * s_th2
-                                - 2.0 * grad[1] * c_th2))
-                    + ki * (m
-                        * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
-                            + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
-                        + z_dth2 * t_5a72ba)),
-                -(kp * (d
-                    * m
-                    * (t_0cb26f * t_dafe39 + grad[0] * s_th3 + t_77c205 * t_fbca58
-                        - grad[1] * c_th3)
-                    + t_e1ddd3 * t_6154fb * inv_d)
-                    + kd * (m
-                        * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                            + d * (dx * s_th3 - dy * c_th3))
-                        + dth3 * t_6154fb)
-                    + ki * (z_dth3 * t_6154fb
-                        + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
-                            + d * (z_dx * s_th3 - z_dy * c_th3)))),
+                            * (t_62d425 * t_fbca58 + 3.0 * grad[0] * s_th1
+                                + t_e1ddd3 * t_0cb26f - 3.0 * grad[1] * c_th1))
+                    + kd
+                        * (dth1 * t_7dea4c
+                            + m
+                                * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
+                    + ki
+                        * (m
+                            * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
+                                + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
+                            + z_dth1 * t_7dea4c)),
+                -(kd
+                    * (dth2 * t_5a72ba
+                        + m
+                            * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                                + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
+                    + kp
+                        * (t_5a72ba * t_fbca58 * inv_d
+                            + d * m
+                                * (t_dafe39 * t_62d425 + t_e1ddd3 * t_77c205
+                                    + 2.0 * grad[0] * s_th2 - 2.0 * grad[1] * c_th2))
+                    + ki
+                        * (m
+                            * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
+                                + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
+                            + z_dth2 * t_5a72ba)),
+                -(kp
+                    * (d * m
+                        * (t_0cb26f * t_dafe39 + grad[0] * s_th3 + t_77c205 * t_fbca58
+                            - grad[1] * c_th3) + t_e1ddd3 * t_6154fb * inv_d)
+                    + kd
+                        * (m
+                            * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                                + d * (dx * s_th3 - dy * c_th3)) + dth3 * t_6154fb)
+                    + ki
+                        * (z_dth3 * t_6154fb
+                            + m
+                                * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
+                                    + d * (z_dx * s_th3 - z_dy * c_th3)))),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
             Ok(gamma_2)
@@ -2201,23 +2144,28 @@ pub mod ntrailer3 {
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_f4c69f = s_th3
+                - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d
-                * m
-                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+            let t_8a449e = d * m
+                * (3.0 * s_th1
+                    - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+            let t_fb5247 = d * m
+                * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let t_6154fb = j + m * (d * d);
             let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_655514 = c_th1 * t_0cb26f
+                - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_135271 = c_th1 * t_7dea4c * inv_d
                 + d * m
-                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
+                    * -(3.0 * c_th1 + t_655514 * t_0cb26f
+                        + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
             let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
-            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+            let t_7301f5 = d * m
+                * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
                 - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
             let t_a4f01e = 3.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
@@ -2226,37 +2174,35 @@ pub mod ntrailer3 {
             let rkkt_lu = lu(
                 rows([
                     [
-                        -(s_th1 * t_8a449e
-                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
-                            + t_f4c69f * t_2c62c4)
-                            * inv_d
-                            + m * (4.0
-                                - (s_th3 * t_f4c69f
-                                    + 3.0 * (s_th1 * s_th1)
-                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
-                        -(s_th1 * t_135271
-                            + t_f4c69f * t_0e57a5
-                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
-                            * inv_d
-                            + m * (t_a4f01e
-                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
+                        -(s_th1 * t_8a449e + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
+                            + t_f4c69f * t_2c62c4) * inv_d
+                            + m
+                                * (4.0
+                                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
+                                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
+                        -(s_th1 * t_135271 + t_f4c69f * t_0e57a5
+                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5) * inv_d
+                            + m
+                                * (t_a4f01e
+                                    - (s_th3 * t_655514
+                                        + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * (c_th3 * t_f4c69f
-                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                            + t_a4f01e)
+                        m
+                            * (c_th3 * t_f4c69f
+                                + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48) + t_a4f01e)
                             + (c_th1 * t_8a449e
-                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
-                                * inv_d,
+                                - (t_655514 * t_2c62c4
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d,
                         (c_th1 * t_135271
-                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
-                            * inv_d
-                            + m * (4.0
-                                + c_th3 * t_655514
-                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 3.0 * (c_th1 * c_th1)),
+                            - (t_655514 * t_0e57a5
+                                + t_7301f5 * (c_th1 * t_dc7f48 - c_th2))) * inv_d
+                            + m
+                                * (4.0 + c_th3 * t_655514
+                                    + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                    - 3.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -2267,9 +2213,9 @@ pub mod ntrailer3 {
             )?;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
-            let t_39fac9 = d
-                * z_dth1
-                * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2))
+            let t_39fac9 = d * z_dth1
+                * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
+                    + dth1 * (s_th2 * c_th1 - s_th1 * c_th2))
                 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
             let t_7be574 = z_dy * s_th3 + z_dx * c_th3;
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
@@ -2279,19 +2225,18 @@ pub mod ntrailer3 {
             let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
             let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
             let t_3744d2 = dth3 * t_7be574 + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
-            let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
+            let t_de2304 = t_77c205 * t_39fac9
+                + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
             let t_bbd2d8 = z_dth3 * t_963bea + z_dth2 * t_e7bb80;
             let t_4a2d17 = z_dth3 * t_a5df52 + z_dth1 * t_efb0fa;
             let t_fa8a93 = dy * s_th3 + dx * c_th3;
             let t_0cd808 = s_th3
-                - (d * m * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
+                - (d * m
+                    * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
                     + t_6154fb * (t_de2304 - t_3744d2) * inv_d
-                    + 0.5
-                        * m
+                    + 0.5 * m
                         * (d * d
-                            * (dth2 * t_bbd2d8
-                                + z_dth1 * t_93b47d
-                                + z_dth2 * t_09f138
+                            * (dth2 * t_bbd2d8 + z_dth1 * t_93b47d + z_dth2 * t_09f138
                                 + dth1 * t_4a2d17)
                             + d * (dth3 * t_7be574 + z_dth3 * t_fa8a93)
                             - (dth3
@@ -2304,18 +2249,17 @@ pub mod ntrailer3 {
             let t_f3eda5 = 2.0 * z_dy * s_th2 + 2.0 * z_dx * c_th2;
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
-            let t_b2b1b9 = z_dth1 * (t_2e7c34 - t_43079d) + z_dth2 * (t_43079d - t_2e7c34);
+            let t_b2b1b9 = z_dth1 * (t_2e7c34 - t_43079d)
+                + z_dth2 * (t_43079d - t_2e7c34);
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
             let t_52a97c = s_th2
-                - (d * m * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
+                - (d * m
+                    * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
                     + t_5a72ba * (t_510c5d - t_39fac9) * inv_d
-                    + 0.5
-                        * m
+                    + 0.5 * m
                         * (d * (z_dth2 * t_34d9b7 + dth2 * t_f3eda5)
                             + d * d
-                                * (dth3 * t_bbd2d8
-                                    + dth1 * t_b2b1b9
-                                    + z_dth1 * t_99b0f5
+                                * (dth3 * t_bbd2d8 + dth1 * t_b2b1b9 + z_dth1 * t_99b0f5
                                     + z_dth3 * t_09f138)
                             - (dth2
                                 * (d * t_f3eda5
@@ -2328,12 +2272,9 @@ pub mod ntrailer3 {
             let t_01493c = 3.0 * dx * c_th1 + 3.0 * dy * s_th1;
             let t_ea9719 = 3.0 * z_dx * c_th1 + 3.0 * z_dy * s_th1;
             let t_148a32 = s_th1
-                - (0.5
-                    * m
+                - (0.5 * m
                     * (d * d
-                        * (z_dth2 * t_99b0f5
-                            + dth2 * t_b2b1b9
-                            + dth3 * t_4a2d17
+                        * (z_dth2 * t_99b0f5 + dth2 * t_b2b1b9 + dth3 * t_4a2d17
                             + z_dth3 * t_93b47d)
                         + d * (z_dth1 * t_01493c + dth1 * t_ea9719)
                         - (z_dth1
@@ -2344,34 +2285,33 @@ pub mod ntrailer3 {
                                     + d * d
                                         * (z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d)))))
                     + (d * m
-                        * (t_0cb26f * (t_de2304 - t_3744d2) + (t_510c5d - t_39fac9) * t_62d425)
+                        * (t_0cb26f * (t_de2304 - t_3744d2)
+                            + (t_510c5d - t_39fac9) * t_62d425)
                         - dth1 * t_7dea4c * t_6528ef * inv_d));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x + -(t_f4c69f * t_0cd808
-                        + (s_th2 - s_th1 * t_dc7f48) * t_52a97c
-                        + s_th1 * t_148a32)
-                        * inv_d
-                        + m * -(s_th3 * (t_de2304 - t_3744d2)
-                            + 2.0 * s_th2 * (t_510c5d - t_39fac9)
-                            - 3.0 * dth1 * s_th1 * t_6528ef
-                            + 0.5
-                                * d
-                                * (2.0 * dth3 * z_dth3 * c_th3
-                                    + 6.0 * dth1 * z_dth1 * c_th1
-                                    + 4.0 * dth2 * z_dth2 * c_th2)),
-                    y + (c_th1 * t_148a32
-                        - (t_655514 * t_0cd808 + t_52a97c * (c_th1 * t_dc7f48 - c_th2)))
-                        * inv_d
-                        + m * -(3.0 * dth1 * c_th1 * t_6528ef
-                            - (c_th3 * (t_de2304 - t_3744d2)
-                                + 2.0 * c_th2 * (t_510c5d - t_39fac9))
-                            + 0.5
-                                * d
-                                * (2.0 * dth3 * z_dth3 * s_th3
-                                    + 6.0 * dth1 * z_dth1 * s_th1
-                                    + 4.0 * dth2 * z_dth2 * s_th2)),
+                    x
+                        + -(t_f4c69f * t_0cd808 + (s_th2 - s_th1 * t_dc7f48) * t_52a97c
+                            + s_th1 * t_148a32) * inv_d
+                        + m
+                            * -(s_th3 * (t_de2304 - t_3744d2)
+                                + 2.0 * s_th2 * (t_510c5d - t_39fac9)
+                                - 3.0 * dth1 * s_th1 * t_6528ef
+                                + 0.5 * d
+                                    * (2.0 * dth3 * z_dth3 * c_th3 + 6.0 * dth1 * z_dth1 * c_th1
+                                        + 4.0 * dth2 * z_dth2 * c_th2)),
+                    y
+                        + (c_th1 * t_148a32
+                            - (t_655514 * t_0cd808
+                                + t_52a97c * (c_th1 * t_dc7f48 - c_th2))) * inv_d
+                        + m
+                            * -(3.0 * dth1 * c_th1 * t_6528ef
+                                - (c_th3 * (t_de2304 - t_3744d2)
+                                    + 2.0 * c_th2 * (t_510c5d - t_39fac9))
+                                + 0.5 * d
+                                    * (2.0 * dth3 * z_dth3 * s_th3 + 6.0 * dth1 * z_dth1 * s_th1
+                                        + 4.0 * dth2 * z_dth2 * s_th2)),
                     s_th0,
                     -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
                 ],
@@ -2384,10 +2324,8 @@ pub mod ntrailer3 {
                 zdot[2],
                 (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
                 (t_510c5d
-                    - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
-                        + t_39fac9
-                        + zdot[0] * (s_th2 - s_th1 * t_dc7f48)))
-                    * inv_d,
+                    - (zdot[1] * (c_th1 * t_dc7f48 - c_th2) + t_39fac9
+                        + zdot[0] * (s_th2 - s_th1 * t_dc7f48))) * inv_d,
                 (t_de2304 - (t_3744d2 + zdot[0] * t_f4c69f + zdot[1] * t_655514)) * inv_d,
             ]);
             finite("integral", &[z_dot.as_slice()])?;
@@ -2448,23 +2386,28 @@ pub mod ntrailer3 {
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_f4c69f = s_th3
+                - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d
-                * m
-                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+            let t_8a449e = d * m
+                * (3.0 * s_th1
+                    - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+            let t_fb5247 = d * m
+                * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let t_6154fb = j + m * (d * d);
             let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_655514 = c_th1 * t_0cb26f
+                - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_135271 = c_th1 * t_7dea4c * inv_d
                 + d * m
-                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
+                    * -(3.0 * c_th1 + t_655514 * t_0cb26f
+                        + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
             let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
-            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+            let t_7301f5 = d * m
+                * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
                 - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
             let t_a4f01e = 3.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
@@ -2473,37 +2416,35 @@ pub mod ntrailer3 {
             let rkkt_lu = lu(
                 rows([
                     [
-                        -(s_th1 * t_8a449e
-                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
-                            + t_f4c69f * t_2c62c4)
-                            * inv_d
-                            + m * (4.0
-                                - (s_th3 * t_f4c69f
-                                    + 3.0 * (s_th1 * s_th1)
-                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
-                        -(s_th1 * t_135271
-                            + t_f4c69f * t_0e57a5
-                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
-                            * inv_d
-                            + m * (t_a4f01e
-                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
+                        -(s_th1 * t_8a449e + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
+                            + t_f4c69f * t_2c62c4) * inv_d
+                            + m
+                                * (4.0
+                                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
+                                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
+                        -(s_th1 * t_135271 + t_f4c69f * t_0e57a5
+                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5) * inv_d
+                            + m
+                                * (t_a4f01e
+                                    - (s_th3 * t_655514
+                                        + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
                         0.0,
                         s_th0,
                     ],
                     [
-                        m * (c_th3 * t_f4c69f
-                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                            + t_a4f01e)
+                        m
+                            * (c_th3 * t_f4c69f
+                                + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48) + t_a4f01e)
                             + (c_th1 * t_8a449e
-                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
-                                * inv_d,
+                                - (t_655514 * t_2c62c4
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d,
                         (c_th1 * t_135271
-                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
-                            * inv_d
-                            + m * (4.0
-                                + c_th3 * t_655514
-                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 3.0 * (c_th1 * c_th1)),
+                            - (t_655514 * t_0e57a5
+                                + t_7301f5 * (c_th1 * t_dc7f48 - c_th2))) * inv_d
+                            + m
+                                * (4.0 + c_th3 * t_655514
+                                    + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                    - 3.0 * (c_th1 * c_th1)),
                         0.0,
                         -c_th0,
                     ],
@@ -2513,8 +2454,8 @@ pub mod ntrailer3 {
                 "reduced KKT",
             )?;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let t_2aaed9 =
-                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
+            let t_2aaed9 = dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
+                + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
             let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
@@ -2524,7 +2465,8 @@ pub mod ntrailer3 {
             let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
             let t_fa8a93 = dy * s_th3 + dx * c_th3;
             let t_700af9 = d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * t_fa8a93;
-            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
+            let t_44214e = t_6da001 * t_77c205
+                + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
             let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
@@ -2532,100 +2474,107 @@ pub mod ntrailer3 {
             let t_01493c = 3.0 * dx * c_th1 + 3.0 * dy * s_th1;
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
             let t_2529ab = d_dth1
-                - (d * m * (t_0cb26f * (t_44214e - t_700af9) + (t_8871a3 - t_6da001) * t_62d425)
+                - (d * m
+                    * (t_0cb26f * (t_44214e - t_700af9)
+                        + (t_8871a3 - t_6da001) * t_62d425)
                     - dth1 * t_7cac14 * t_7dea4c * inv_d
-                    + kd * (dth1 * t_7dea4c
-                        + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                            + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
-                    + 0.5
-                        * m
+                    + kd
+                        * (dth1 * t_7dea4c
+                            + m
+                                * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
+                    + 0.5 * m
                         * (dth1
                             * (d * (6.0 * dy * s_th1 + 6.0 * dx * c_th1)
                                 - (2.0 * (d * d) * t_f9a469 + 2.0 * d * t_01493c))
                             + d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5))
-                    + ki * (m
-                        * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
-                            + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
-                        + z_dth1 * t_7dea4c)
-                    + kp * s_th1);
+                    + ki
+                        * (m
+                            * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
+                                + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
+                            + z_dth1 * t_7dea4c) + kp * s_th1);
             let t_f50b21 = dth1 * t_a5df52 + dth2 * t_963bea;
             let t_f5351d = d_dth3
-                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
-                    + t_6154fb * (t_44214e - t_700af9) * inv_d
-                    + kp * s_th3
-                    + ki * (z_dth3 * t_6154fb
-                        + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
-                            + d * (z_dx * s_th3 - z_dy * c_th3)))
-                    + 0.5
-                        * m
+                - (d * m
+                    * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
+                    + t_6154fb * (t_44214e - t_700af9) * inv_d + kp * s_th3
+                    + ki
+                        * (z_dth3 * t_6154fb
+                            + m
+                                * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
+                                    + d * (z_dx * s_th3 - z_dy * c_th3)))
+                    + 0.5 * m
                         * (d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138)
                             + dth3
                                 * (d * (2.0 * dx * c_th3 + 2.0 * dy * s_th3)
                                     - (2.0 * (d * d) * t_f50b21 + 2.0 * d * t_fa8a93)))
-                    + kd * (m
-                        * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                            + d * (dx * s_th3 - dy * c_th3))
-                        + dth3 * t_6154fb));
+                    + kd
+                        * (m
+                            * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                                + d * (dx * s_th3 - dy * c_th3)) + dth3 * t_6154fb));
             let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
             let t_34d9b7 = 2.0 * dx * c_th2 + 2.0 * dy * s_th2;
             let t_c0a31b = d_dth2
-                - (0.5
-                    * m
+                - (0.5 * m
                     * (dth2
                         * (d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2)
                             - (2.0 * (d * d) * t_9cb5c6 + 2.0 * d * t_34d9b7))
                         + d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138))
                     + kp * s_th2
-                    + ki * (m
-                        * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
-                            + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
-                        + z_dth2 * t_5a72ba)
-                    + (d * m * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
+                    + ki
+                        * (m
+                            * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
+                                + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
+                            + z_dth2 * t_5a72ba)
+                    + (d * m
+                        * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
                         + (t_8871a3 - t_6da001) * t_5a72ba * inv_d)
-                    + kd * (dth2 * t_5a72ba
-                        + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                            + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2))));
+                    + kd
+                        * (dth2 * t_5a72ba
+                            + m
+                                * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2))));
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx + -(s_th1 * t_2529ab
-                        + t_f4c69f * t_f5351d
-                        + (s_th2 - s_th1 * t_dc7f48) * t_c0a31b)
-                        * inv_d
-                        + m * -(kd
-                            * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
-                                + 4.0 * dx)
-                            + 0.5
-                                * d
-                                * (4.0 * (dth2 * dth2) * c_th2
-                                    + 2.0 * (dth3 * dth3) * c_th3
-                                    + 6.0 * (dth1 * dth1) * c_th1)
-                            + ki * (4.0 * z_dx
-                                + d * (z_dth3 * s_th3
-                                    + 3.0 * z_dth1 * s_th1
-                                    + 2.0 * z_dth2 * s_th2))
-                            + (2.0 * s_th2 * (t_8871a3 - t_6da001)
-                                + s_th3 * (t_44214e - t_700af9)
-                                - 3.0 * dth1 * s_th1 * t_7cac14))
-                        - kp * x,
-                    d_dy + (c_th1 * t_2529ab
-                        - (t_655514 * t_f5351d + t_c0a31b * (c_th1 * t_dc7f48 - c_th2)))
-                        * inv_d
-                        + m * -(3.0 * dth1 * c_th1 * t_7cac14
-                            - (c_th3 * (t_44214e - t_700af9)
-                                + 2.0 * c_th2 * (t_8871a3 - t_6da001))
-                            + ki * (d * -(2.0 * z_dth2 * c_th2
-                                + 3.0 * z_dth1 * c_th1
-                                + z_dth3 * c_th3)
-                                + 4.0 * z_dy)
-                            + kd * (4.0 * dy
-                                + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1))
-                            + 0.5
-                                * d
-                                * (4.0 * (dth2 * dth2) * s_th2
-                                    + 2.0 * (dth3 * dth3) * s_th3
-                                    + 6.0 * (dth1 * dth1) * s_th1))
-                        - kp * y,
+                    d_dx
+                        + -(s_th1 * t_2529ab + t_f4c69f * t_f5351d
+                            + (s_th2 - s_th1 * t_dc7f48) * t_c0a31b) * inv_d
+                        + m
+                            * -(kd
+                                * (d
+                                    * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
+                                    + 4.0 * dx)
+                                + 0.5 * d
+                                    * (4.0 * (dth2 * dth2) * c_th2 + 2.0 * (dth3 * dth3) * c_th3
+                                        + 6.0 * (dth1 * dth1) * c_th1)
+                                + ki
+                                    * (4.0 * z_dx
+                                        + d
+                                            * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1
+                                                + 2.0 * z_dth2 * s_th2))
+                                + (2.0 * s_th2 * (t_8871a3 - t_6da001)
+                                    + s_th3 * (t_44214e - t_700af9)
+                                    - 3.0 * dth1 * s_th1 * t_7cac14)) - kp * x,
+                    d_dy
+                        + (c_th1 * t_2529ab
+                            - (t_655514 * t_f5351d
+                                + t_c0a31b * (c_th1 * t_dc7f48 - c_th2))) * inv_d
+                        + m
+                            * -(3.0 * dth1 * c_th1 * t_7cac14
+                                - (c_th3 * (t_44214e - t_700af9)
+                                    + 2.0 * c_th2 * (t_8871a3 - t_6da001))
+                                + ki
+                                    * (d
+                                        * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1
+                                            + z_dth3 * c_th3) + 4.0 * z_dy)
+                                + kd
+                                    * (4.0 * dy
+                                        + d
+                                            * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1))
+                                + 0.5 * d
+                                    * (4.0 * (dth2 * dth2) * s_th2 + 2.0 * (dth3 * dth3) * s_th3
+                                        + 6.0 * (dth1 * dth1) * s_th1)) - kp * y,
                     d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
                     -(dth0 * (dy * s_th0 + dx * c_th0)),
                 ],
@@ -2636,18 +2585,17 @@ pub mod ntrailer3 {
             let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
             let t_7be574 = z_dy * s_th3 + z_dx * c_th3;
             let t_3744d2 = dth3 * t_7be574 + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
-            let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
+            let t_de2304 = t_77c205 * t_39fac9
+                + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
             let t_bbd2d8 = z_dth3 * t_963bea + z_dth2 * t_e7bb80;
             let t_4a2d17 = z_dth3 * t_a5df52 + z_dth1 * t_efb0fa;
             let t_0cd808 = s_th3
-                - (d * m * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
+                - (d * m
+                    * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
                     + t_6154fb * (t_de2304 - t_3744d2) * inv_d
-                    + 0.5
-                        * m
+                    + 0.5 * m
                         * (d * d
-                            * (dth2 * t_bbd2d8
-                                + z_dth1 * t_93b47d
-                                + z_dth2 * t_09f138
+                            * (dth2 * t_bbd2d8 + z_dth1 * t_93b47d + z_dth2 * t_09f138
                                 + dth1 * t_4a2d17)
                             + d * (dth3 * t_7be574 + z_dth3 * t_fa8a93)
                             - (dth3
@@ -2655,17 +2603,16 @@ pub mod ntrailer3 {
                                     + d * t_7be574)
                                 + z_dth3 * (d * d * t_f50b21 + d * t_fa8a93))));
             let t_f3eda5 = 2.0 * z_dy * s_th2 + 2.0 * z_dx * c_th2;
-            let t_b2b1b9 = z_dth1 * (t_2e7c34 - t_43079d) + z_dth2 * (t_43079d - t_2e7c34);
+            let t_b2b1b9 = z_dth1 * (t_2e7c34 - t_43079d)
+                + z_dth2 * (t_43079d - t_2e7c34);
             let t_52a97c = s_th2
-                - (d * m * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
+                - (d * m
+                    * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
                     + t_5a72ba * (t_510c5d - t_39fac9) * inv_d
-                    + 0.5
-                        * m
+                    + 0.5 * m
                         * (d * (z_dth2 * t_34d9b7 + dth2 * t_f3eda5)
                             + d * d
-                                * (dth3 * t_bbd2d8
-                                    + dth1 * t_b2b1b9
-                                    + z_dth1 * t_99b0f5
+                                * (dth3 * t_bbd2d8 + dth1 * t_b2b1b9 + z_dth1 * t_99b0f5
                                     + z_dth3 * t_09f138)
                             - (dth2
                                 * (d * t_f3eda5
@@ -2674,12 +2621,9 @@ pub mod ntrailer3 {
                                 + z_dth2 * (d * t_34d9b7 + d * d * t_9cb5c6))));
             let t_ea9719 = 3.0 * z_dx * c_th1 + 3.0 * z_dy * s_th1;
             let t_148a32 = s_th1
-                - (0.5
-                    * m
+                - (0.5 * m
                     * (d * d
-                        * (z_dth2 * t_99b0f5
-                            + dth2 * t_b2b1b9
-                            + dth3 * t_4a2d17
+                        * (z_dth2 * t_99b0f5 + dth2 * t_b2b1b9 + dth3 * t_4a2d17
                             + z_dth3 * t_93b47d)
                         + d * (z_dth1 * t_01493c + dth1 * t_ea9719)
                         - (z_dth1 * (d * d * t_f9a469 + d * t_01493c)
@@ -2688,34 +2632,33 @@ pub mod ntrailer3 {
                                     + d * d
                                         * (z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d)))))
                     + (d * m
-                        * (t_0cb26f * (t_de2304 - t_3744d2) + (t_510c5d - t_39fac9) * t_62d425)
+                        * (t_0cb26f * (t_de2304 - t_3744d2)
+                            + (t_510c5d - t_39fac9) * t_62d425)
                         - dth1 * t_7dea4c * t_6528ef * inv_d));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x + -(t_f4c69f * t_0cd808
-                        + (s_th2 - s_th1 * t_dc7f48) * t_52a97c
-                        + s_th1 * t_148a32)
-                        * inv_d
-                        + m * -(s_th3 * (t_de2304 - t_3744d2)
-                            + 2.0 * s_th2 * (t_510c5d - t_39fac9)
-                            - 3.0 * dth1 * s_th1 * t_6528ef
-                            + 0.5
-                                * d
-                                * (2.0 * dth3 * z_dth3 * c_th3
-                                    + 6.0 * dth1 * z_dth1 * c_th1
-                                    + 4.0 * dth2 * z_dth2 * c_th2)),
-                    y + (c_th1 * t_148a32
-                        - (t_655514 * t_0cd808 + t_52a97c * (c_th1 * t_dc7f48 - c_th2)))
-                        * inv_d
-                        + m * -(3.0 * dth1 * c_th1 * t_6528ef
-                            - (c_th3 * (t_de2304 - t_3744d2)
-                                + 2.0 * c_th2 * (t_510c5d - t_39fac9))
-                            + 0.5
-                                * d
-                                * (2.0 * dth3 * z_dth3 * s_th3
-                                    + 6.0 * dth1 * z_dth1 * s_th1
-                                    + 4.0 * dth2 * z_dth2 * s_th2)),
+                    x
+                        + -(t_f4c69f * t_0cd808 + (s_th2 - s_th1 * t_dc7f48) * t_52a97c
+                            + s_th1 * t_148a32) * inv_d
+                        + m
+                            * -(s_th3 * (t_de2304 - t_3744d2)
+                                + 2.0 * s_th2 * (t_510c5d - t_39fac9)
+                                - 3.0 * dth1 * s_th1 * t_6528ef
+                                + 0.5 * d
+                                    * (2.0 * dth3 * z_dth3 * c_th3 + 6.0 * dth1 * z_dth1 * c_th1
+                                        + 4.0 * dth2 * z_dth2 * c_th2)),
+                    y
+                        + (c_th1 * t_148a32
+                            - (t_655514 * t_0cd808
+                                + t_52a97c * (c_th1 * t_dc7f48 - c_th2))) * inv_d
+                        + m
+                            * -(3.0 * dth1 * c_th1 * t_6528ef
+                                - (c_th3 * (t_de2304 - t_3744d2)
+                                    + 2.0 * c_th2 * (t_510c5d - t_39fac9))
+                                + 0.5 * d
+                                    * (2.0 * dth3 * z_dth3 * s_th3 + 6.0 * dth1 * z_dth1 * s_th1
+                                        + 4.0 * dth2 * z_dth2 * s_th2)),
                     s_th0,
                     -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
                 ],
@@ -2728,10 +2671,8 @@ pub mod ntrailer3 {
                 vdot[2],
                 (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)) * inv_d,
                 (t_8871a3
-                    - (vdot[0] * (s_th2 - s_th1 * t_dc7f48)
-                        + t_6da001
-                        + vdot[1] * (c_th1 * t_dc7f48 - c_th2)))
-                    * inv_d,
+                    - (vdot[0] * (s_th2 - s_th1 * t_dc7f48) + t_6da001
+                        + vdot[1] * (c_th1 * t_dc7f48 - c_th2))) * inv_d,
                 (t_44214e - (vdot[0] * t_f4c69f + vdot[1] * t_655514 + t_700af9)) * inv_d,
             ]);
             let z_dot = SVector::from([
@@ -2740,10 +2681,8 @@ pub mod ntrailer3 {
                 zdot[2],
                 (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
                 (t_510c5d
-                    - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
-                        + t_39fac9
-                        + zdot[0] * (s_th2 - s_th1 * t_dc7f48)))
-                    * inv_d,
+                    - (zdot[1] * (c_th1 * t_dc7f48 - c_th2) + t_39fac9
+                        + zdot[0] * (s_th2 - s_th1 * t_dc7f48))) * inv_d,
                 (t_de2304 - (t_3744d2 + zdot[0] * t_f4c69f + zdot[1] * t_655514)) * inv_d,
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
@@ -2776,22 +2715,30 @@ pub mod ntrailer3 {
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let kinetic = 0.5
-                * (m * (dx
-                    * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx)
-                    + dy * (4.0 * dy
-                        + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1)))
+                * (m
+                    * (dx
+                        * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
+                            + 4.0 * dx)
+                        + dy
+                            * (4.0 * dy
+                                + d
+                                    * -(2.0 * dth2 * c_th2 + dth3 * c_th3
+                                        + 3.0 * dth1 * c_th1)))
                     + dth1
                         * (dth1 * (j + 3.0 * m * (d * d))
-                            + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                                + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
+                            + m
+                                * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
                     + j * (dth0 * dth0)
                     + dth2
                         * (dth2 * (j + 2.0 * m * (d * d))
-                            + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                                + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
+                            + m
+                                * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
                     + dth3
-                        * (m * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                            + d * (dx * s_th3 - dy * c_th3))
+                        * (m
+                            * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                                + d * (dx * s_th3 - dy * c_th3))
                             + dth3 * (j + m * (d * d))));
             let potential = 0.0;
             (kinetic, potential)
@@ -2872,65 +2819,62 @@ pub mod ntrailer3 {
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_6154fb = j + m * (d * d);
-            let t_d4f74f = d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx;
-            let t_84ebc4 = 4.0 * dy + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1);
+            let t_d4f74f = d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
+                + 4.0 * dx;
+            let t_84ebc4 = 4.0 * dy
+                + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1);
             let t_5c0458 = dth1 * t_7dea4c
-                + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425));
+                + m
+                    * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                        + d * d * (dth3 * t_0cb26f + dth2 * t_62d425));
             let t_9b1de1 = dth2 * t_5a72ba
-                + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2));
+                + m
+                    * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                        + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2));
             let t_292889 = m
-                * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205) + d * (dx * s_th3 - dy * c_th3))
-                + dth3 * t_6154fb;
+                * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                    + d * (dx * s_th3 - dy * c_th3)) + dth3 * t_6154fb;
             let c_th0 = th0.cos();
-            let w = 0.5
-                * w_gamma
-                * (m * (z_dy
-                    * (d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
-                        + 4.0 * z_dy)
-                    + z_dx
-                        * (4.0 * z_dx
-                            + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2)))
+            let w = 0.5 * w_gamma
+                * (m
+                    * (z_dy
+                        * (d
+                            * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1
+                                + z_dth3 * c_th3) + 4.0 * z_dy)
+                        + z_dx
+                            * (4.0 * z_dx
+                                + d
+                                    * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1
+                                        + 2.0 * z_dth2 * s_th2)))
                     + z_dth1
-                        * (m * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
-                            + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
-                            + z_dth1 * t_7dea4c)
-                    + j * (z_dth0 * z_dth0)
+                        * (m
+                            * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
+                                + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
+                            + z_dth1 * t_7dea4c) + j * (z_dth0 * z_dth0)
                     + z_dth2
-                        * (m * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
-                            + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
+                        * (m
+                            * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
+                                + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
                             + z_dth2 * t_5a72ba)
                     + z_dth3
                         * (z_dth3 * t_6154fb
-                            + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
-                                + d * (z_dx * s_th3 - z_dy * c_th3))))
+                            + m
+                                * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
+                                    + d * (z_dx * s_th3 - z_dy * c_th3))))
                 + 0.5
-                    * (m * (dx * t_d4f74f + dy * t_84ebc4)
-                        + dth1 * t_5c0458
-                        + j * (dth0 * dth0)
-                        + dth2 * t_9b1de1
-                        + dth3 * t_292889)
+                    * (m * (dx * t_d4f74f + dy * t_84ebc4) + dth1 * t_5c0458
+                        + j * (dth0 * dth0) + dth2 * t_9b1de1 + dth3 * t_292889)
                 + w_sigma
-                    * (p_dstar_d_v[3] * z_dth1
-                        + p_dstar_d_v[2] * z_dth0
-                        + p_dstar_d_v[1] * z_dy
-                        + p_dstar_d_v[5] * z_dth3
-                        + p_dstar_d_v[4] * z_dth2
-                        + p_dstar_d_v[0] * z_dx)
+                    * (p_dstar_d_v[3] * z_dth1 + p_dstar_d_v[2] * z_dth0
+                        + p_dstar_d_v[1] * z_dy + p_dstar_d_v[5] * z_dth3
+                        + p_dstar_d_v[4] * z_dth2 + p_dstar_d_v[0] * z_dx)
                 + w_beta
-                    * (z_dth1 * t_5c0458
-                        + z_dth2 * t_9b1de1
-                        + z_dth3 * t_292889
-                        + m * (z_dx * t_d4f74f + z_dy * t_84ebc4)
-                        + j * dth0 * z_dth0)
+                    * (z_dth1 * t_5c0458 + z_dth2 * t_9b1de1 + z_dth3 * t_292889
+                        + m * (z_dx * t_d4f74f + z_dy * t_84ebc4) + j * dth0 * z_dth0)
                 + w_alpha
-                    * (p_dstar_d_v[2] * dth0
-                        + p_dstar_d_v[4] * dth2
-                        + p_dstar_d_v[0] * dx
-                        + p_dstar_d_v[3] * dth1
-                        + p_dstar_d_v[1] * dy
-                        + p_dstar_d_v[5] * dth3)
+                    * (p_dstar_d_v[2] * dth0 + p_dstar_d_v[4] * dth2
+                        + p_dstar_d_v[0] * dx + p_dstar_d_v[3] * dth1
+                        + p_dstar_d_v[1] * dy + p_dstar_d_v[5] * dth3)
                 + kp * (4.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th0 + c_th1));
             finite("lyapunov", &[&[w]])?;
             Ok(w)
@@ -3068,9 +3012,7 @@ pub mod ntrailer3 {
                     ],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                    [
-                        s_th2, -c_th2, 0.0, t_c3e2ee, t_c2ea81, 0.0, 0.0, 0.0, 0.0, 0.0,
-                    ],
+                    [s_th2, -c_th2, 0.0, t_c3e2ee, t_c2ea81, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [
                         s_th3,
                         -c_th3,
@@ -3099,8 +3041,8 @@ pub mod ntrailer3 {
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
             let t_5cb012 = 3.0 * grad[0] * c_th1;
             let t_c4d5f5 = 3.0 * grad[1] * s_th1;
-            let t_2aaed9 =
-                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
+            let t_2aaed9 = dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
+                + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
             let t_81ceb6 = 2.0 * grad[0] * c_th2;
             let t_91b9a0 = 2.0 * grad[1] * s_th2;
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
@@ -3111,33 +3053,28 @@ pub mod ntrailer3 {
             let tangent = solve(
                 &kkt_lu,
                 [
-                    dx + d
-                        * m
-                        * -(grad[5] * dth3 * c_th3
-                            + 3.0 * grad[3] * dth1 * c_th1
-                            + 2.0 * grad[4] * dth2 * c_th2)
-                        - (grad[8] * dth2 * c_th2
-                            + grad[7] * dth1 * c_th1
-                            + grad[9] * dth3 * c_th3
-                            + grad[6] * dth0 * c_th0),
-                    dy + d
-                        * m
-                        * -(grad[5] * dth3 * s_th3
-                            + 3.0 * grad[3] * dth1 * s_th1
-                            + 2.0 * grad[4] * dth2 * s_th2)
-                        - (grad[9] * dth3 * s_th3
-                            + grad[7] * dth1 * s_th1
-                            + grad[6] * dth0 * s_th0
-                            + grad[8] * dth2 * s_th2),
+                    dx
+                        + d * m
+                            * -(grad[5] * dth3 * c_th3 + 3.0 * grad[3] * dth1 * c_th1
+                                + 2.0 * grad[4] * dth2 * c_th2)
+                        - (grad[8] * dth2 * c_th2 + grad[7] * dth1 * c_th1
+                            + grad[9] * dth3 * c_th3 + grad[6] * dth0 * c_th0),
+                    dy
+                        + d * m
+                            * -(grad[5] * dth3 * s_th3 + 3.0 * grad[3] * dth1 * s_th1
+                                + 2.0 * grad[4] * dth2 * s_th2)
+                        - (grad[9] * dth3 * s_th3 + grad[7] * dth1 * s_th1
+                            + grad[6] * dth0 * s_th0 + grad[8] * dth2 * s_th2),
                     dth0 * c_th0,
                     m * (d * d) * -(grad[5] * t_93b47d + grad[4] * t_99b0f5)
                         + dth1 * c_th1
-                        + d * (m * dth1 * -(t_5cb012 + t_c4d5f5)
-                            - (grad[8] * t_2aaed9 + grad[9] * t_93b47d)),
-                    m * (d * dth2 * -(t_81ceb6 + t_91b9a0)
-                        + d * d * -(grad[5] * t_09f138 + grad[3] * t_99b0f5))
-                        + dth2 * c_th2
-                        - grad[9] * d * t_09f138,
+                        + d
+                            * (m * dth1 * -(t_5cb012 + t_c4d5f5)
+                                - (grad[8] * t_2aaed9 + grad[9] * t_93b47d)),
+                    m
+                        * (d * dth2 * -(t_81ceb6 + t_91b9a0)
+                            + d * d * -(grad[5] * t_09f138 + grad[3] * t_99b0f5))
+                        + dth2 * c_th2 - grad[9] * d * t_09f138,
                     m * (d * dth3 * -t_38a823 + d * d * t_0bfc35) + dth3 * c_th3,
                     dth0 * -(grad[1] * s_th0 + grad[0] * c_th0),
                     dth1 * -(grad[1] * s_th1 + grad[0] * c_th1),
@@ -3148,8 +3085,9 @@ pub mod ntrailer3 {
             )?;
 
             let t_9b1de1 = dth2 * t_5a72ba
-                + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2));
+                + m
+                    * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                        + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2));
             let t_1e3b3a = m
                 * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
                     + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
@@ -3171,190 +3109,181 @@ pub mod ntrailer3 {
             let t_67ed4e = d * d * (grad[5] * t_efb0fa + grad[4] * (t_2e7c34 - t_43079d))
                 + d * (t_c4d5f5 + t_5cb012);
             let t_b5bf35 = z_dth3 * t_6154fb
-                + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
-                    + d * (z_dx * s_th3 - z_dy * c_th3));
+                + m
+                    * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
+                        + d * (z_dx * s_th3 - z_dy * c_th3));
             let t_601e05 = grad[5] * t_6154fb
-                + m * (d * d * (grad[3] * t_0cb26f + grad[4] * t_77c205)
-                    + d * (grad[0] * s_th3 - grad[1] * c_th3));
+                + m
+                    * (d * d * (grad[3] * t_0cb26f + grad[4] * t_77c205)
+                        + d * (grad[0] * s_th3 - grad[1] * c_th3));
             let t_5f2b5e = z_dth2 * t_963bea + z_dth1 * t_a5df52;
             let t_7be574 = z_dy * s_th3 + z_dx * c_th3;
             let t_f12322 = d * d * t_5f2b5e + d * t_7be574;
             let t_f50b21 = dth1 * t_a5df52 + dth2 * t_963bea;
             let t_fa8a93 = dy * s_th3 + dx * c_th3;
             let t_2aa229 = d * d * t_f50b21 + d * t_fa8a93;
-            let t_f3e325 = d * t_38a823 + d * d * (grad[4] * t_963bea + grad[3] * t_a5df52);
+            let t_f3e325 = d * t_38a823
+                + d * d * (grad[4] * t_963bea + grad[3] * t_a5df52);
             let t_292889 = m
-                * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205) + d * (dx * s_th3 - dy * c_th3))
-                + dth3 * t_6154fb;
+                * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                    + d * (dx * s_th3 - dy * c_th3)) + dth3 * t_6154fb;
             let t_952dda = m
                 * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
                     + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
                 + z_dth1 * t_7dea4c;
             let t_5c0458 = dth1 * t_7dea4c
-                + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425));
+                + m
+                    * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                        + d * d * (dth3 * t_0cb26f + dth2 * t_62d425));
             let t_7a8d86 = grad[4] * t_5a72ba
-                + m * (d * (2.0 * grad[0] * s_th2 - 2.0 * grad[1] * c_th2)
-                    + d * d * (grad[3] * t_62d425 + grad[5] * t_77c205));
+                + m
+                    * (d * (2.0 * grad[0] * s_th2 - 2.0 * grad[1] * c_th2)
+                        + d * d * (grad[3] * t_62d425 + grad[5] * t_77c205));
             let t_5615e8 = grad[3] * t_7dea4c
-                + m * (d * d * (grad[5] * t_0cb26f + grad[4] * t_62d425)
-                    + d * (3.0 * grad[0] * s_th1 - 3.0 * grad[1] * c_th1));
-            let t_f35428 =
-                d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3) + 4.0 * z_dy;
+                + m
+                    * (d * d * (grad[5] * t_0cb26f + grad[4] * t_62d425)
+                        + d * (3.0 * grad[0] * s_th1 - 3.0 * grad[1] * c_th1));
+            let t_f35428 = d
+                * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
+                + 4.0 * z_dy;
             let t_9c7283 = 4.0 * grad[1]
                 + d * -(3.0 * grad[3] * c_th1 + 2.0 * grad[4] * c_th2 + grad[5] * c_th3);
-            let t_84ebc4 = 4.0 * dy + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1);
-            let t_cbb4c1 =
-                4.0 * z_dx + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2);
+            let t_84ebc4 = 4.0 * dy
+                + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1);
+            let t_cbb4c1 = 4.0 * z_dx
+                + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2);
             let t_490374 = 4.0 * grad[0]
                 + d * (3.0 * grad[3] * s_th1 + 2.0 * grad[4] * s_th2 + grad[5] * s_th3);
-            let t_d4f74f = d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx;
+            let t_d4f74f = d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
+                + 4.0 * dx;
             let w_dot = tangent[4] * (w_alpha * t_9b1de1 + w_sigma * t_1e3b3a)
                 + dth2
-                    * (m * (0.5
-                        * w_gamma
-                        * z_dth2
-                        * (2.0 * (d * d) * t_fc314f + 2.0 * d * t_f3eda5)
-                        + 0.5 * dth2 * (2.0 * (d * d) * t_9cb5c6 + 2.0 * d * t_34d9b7)
-                        + w_beta * (dth2 * t_b745d6 + z_dth2 * t_0d1909)
-                        + w_alpha * (dth2 * t_f50702 + grad[4] * t_0d1909)
-                        + w_sigma * (z_dth2 * t_f50702 + grad[4] * t_b745d6))
+                    * (m
+                        * (0.5 * w_gamma * z_dth2
+                            * (2.0 * (d * d) * t_fc314f + 2.0 * d * t_f3eda5)
+                            + 0.5 * dth2
+                                * (2.0 * (d * d) * t_9cb5c6 + 2.0 * d * t_34d9b7)
+                            + w_beta * (dth2 * t_b745d6 + z_dth2 * t_0d1909)
+                            + w_alpha * (dth2 * t_f50702 + grad[4] * t_0d1909)
+                            + w_sigma * (z_dth2 * t_f50702 + grad[4] * t_b745d6))
                         + kp * s_th2)
                 + dth1
                     * (kp * s_th1
-                        + m * (w_beta * (z_dth1 * t_95dfa4 + dth1 * t_8e88b7)
-                            + 0.5 * dth1 * (2.0 * (d * d) * t_f9a469 + 2.0 * d * t_01493c)
-                            + 0.5
-                                * w_gamma
-                                * z_dth1
-                                * (2.0 * (d * d) * t_4d0bfd + 2.0 * d * t_ea9719)
-                            + w_sigma * (grad[3] * t_8e88b7 + z_dth1 * t_67ed4e)
-                            + w_alpha * (grad[3] * t_95dfa4 + dth1 * t_67ed4e)))
+                        + m
+                            * (w_beta * (z_dth1 * t_95dfa4 + dth1 * t_8e88b7)
+                                + 0.5 * dth1
+                                    * (2.0 * (d * d) * t_f9a469 + 2.0 * d * t_01493c)
+                                + 0.5 * w_gamma * z_dth1
+                                    * (2.0 * (d * d) * t_4d0bfd + 2.0 * d * t_ea9719)
+                                + w_sigma * (grad[3] * t_8e88b7 + z_dth1 * t_67ed4e)
+                                + w_alpha * (grad[3] * t_95dfa4 + dth1 * t_67ed4e)))
                 + kp * (dth0 * s_th0 + x * dx + y * dy)
                 + v_dot[5]
                     * (0.5
-                        * (m * (d * d * (2.0 * dth1 * t_0cb26f + 2.0 * dth2 * t_77c205)
-                            + d * (2.0 * dx * s_th3 - 2.0 * dy * c_th3))
-                            + 2.0 * dth3 * t_6154fb)
-                        + w_beta * t_b5bf35
+                        * (m
+                            * (d * d * (2.0 * dth1 * t_0cb26f + 2.0 * dth2 * t_77c205)
+                                + d * (2.0 * dx * s_th3 - 2.0 * dy * c_th3))
+                            + 2.0 * dth3 * t_6154fb) + w_beta * t_b5bf35
                         + w_alpha * t_601e05)
                 + dth3
                     * (kp * s_th3
-                        + m * (w_beta * (dth3 * t_f12322 + z_dth3 * t_2aa229)
-                            + w_sigma * (z_dth3 * t_f3e325 + grad[5] * t_f12322)
-                            + 0.5 * dth3 * (2.0 * (d * d) * t_f50b21 + 2.0 * d * t_fa8a93)
-                            + 0.5
-                                * w_gamma
-                                * z_dth3
-                                * (2.0 * d * t_7be574 + 2.0 * (d * d) * t_5f2b5e)
-                            + w_alpha * (dth3 * t_f3e325 + grad[5] * t_2aa229)))
+                        + m
+                            * (w_beta * (dth3 * t_f12322 + z_dth3 * t_2aa229)
+                                + w_sigma * (z_dth3 * t_f3e325 + grad[5] * t_f12322)
+                                + 0.5 * dth3
+                                    * (2.0 * (d * d) * t_f50b21 + 2.0 * d * t_fa8a93)
+                                + 0.5 * w_gamma * z_dth3
+                                    * (2.0 * d * t_7be574 + 2.0 * (d * d) * t_5f2b5e)
+                                + w_alpha * (dth3 * t_f3e325 + grad[5] * t_2aa229)))
                 + z_dot[5]
-                    * (0.5
-                        * w_gamma
-                        * (m * (d * d * (2.0 * z_dth2 * t_77c205 + 2.0 * z_dth1 * t_0cb26f)
-                            + d * (2.0 * z_dx * s_th3 - 2.0 * z_dy * c_th3))
-                            + 2.0 * z_dth3 * t_6154fb)
-                        + w_sigma * t_601e05
+                    * (0.5 * w_gamma
+                        * (m
+                            * (d * d
+                                * (2.0 * z_dth2 * t_77c205 + 2.0 * z_dth1 * t_0cb26f)
+                                + d * (2.0 * z_dx * s_th3 - 2.0 * z_dy * c_th3))
+                            + 2.0 * z_dth3 * t_6154fb) + w_sigma * t_601e05
                         + w_beta * t_292889)
                 + tangent[3] * (w_sigma * t_952dda + w_alpha * t_5c0458)
                 + v_dot[4]
-                    * (w_beta * t_1e3b3a
-                        + w_alpha * t_7a8d86
+                    * (w_beta * t_1e3b3a + w_alpha * t_7a8d86
                         + 0.5
                             * (2.0 * dth2 * t_5a72ba
-                                + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
-                                    + d * d * (2.0 * dth3 * t_77c205 + 2.0 * dth1 * t_62d425))))
+                                + m
+                                    * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
+                                        + d * d * (2.0 * dth3 * t_77c205 + 2.0 * dth1 * t_62d425))))
                 + tangent[5] * (w_alpha * t_292889 + w_sigma * t_b5bf35)
                 + z_dot[4]
                     * (w_sigma * t_7a8d86
-                        + 0.5
-                            * w_gamma
-                            * (m * (d * d * (2.0 * z_dth3 * t_77c205 + 2.0 * z_dth1 * t_62d425)
-                                + d * (4.0 * z_dx * s_th2 - 4.0 * z_dy * c_th2))
-                                + 2.0 * z_dth2 * t_5a72ba)
-                        + w_beta * t_9b1de1)
-                + j * (v_dot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
-                    + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha)
-                    + z_dot[2] * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0))
+                        + 0.5 * w_gamma
+                            * (m
+                                * (d * d
+                                    * (2.0 * z_dth3 * t_77c205 + 2.0 * z_dth1 * t_62d425)
+                                    + d * (4.0 * z_dx * s_th2 - 4.0 * z_dy * c_th2))
+                                + 2.0 * z_dth2 * t_5a72ba) + w_beta * t_9b1de1)
+                + j
+                    * (v_dot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
+                        + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha)
+                        + z_dot[2]
+                            * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0))
                 + z_dot[3]
                     * (w_beta * t_5c0458
-                        + 0.5
-                            * w_gamma
-                            * (m * (d * d * (2.0 * z_dth3 * t_0cb26f + 2.0 * z_dth2 * t_62d425)
-                                + d * (6.0 * z_dx * s_th1 - 6.0 * z_dy * c_th1))
-                                + 2.0 * z_dth1 * t_7dea4c)
-                        + w_sigma * t_5615e8)
+                        + 0.5 * w_gamma
+                            * (m
+                                * (d * d
+                                    * (2.0 * z_dth3 * t_0cb26f + 2.0 * z_dth2 * t_62d425)
+                                    + d * (6.0 * z_dx * s_th1 - 6.0 * z_dy * c_th1))
+                                + 2.0 * z_dth1 * t_7dea4c) + w_sigma * t_5615e8)
                 + v_dot[3]
-                    * (w_beta * t_952dda
-                        + w_alpha * t_5615e8
+                    * (w_beta * t_952dda + w_alpha * t_5615e8
                         + 0.5
                             * (2.0 * dth1 * t_7dea4c
-                                + m * (d * (6.0 * dx * s_th1 - 6.0 * dy * c_th1)
-                                    + d * d * (2.0 * dth3 * t_0cb26f + 2.0 * dth2 * t_62d425))))
-                + m * (v_dot[1]
-                    * (0.5
-                        * (d * -(2.0 * dth3 * c_th3 + 4.0 * dth2 * c_th2 + 6.0 * dth1 * c_th1)
-                            + 8.0 * dy)
-                        + w_beta * t_f35428
-                        + w_alpha * t_9c7283)
-                    + tangent[1] * (w_alpha * t_84ebc4 + w_sigma * t_f35428)
-                    + v_dot[0]
-                        * (w_beta * t_cbb4c1
-                            + 0.5
-                                * (8.0 * dx
-                                    + d * (6.0 * dth1 * s_th1
-                                        + 4.0 * dth2 * s_th2
-                                        + 2.0 * dth3 * s_th3))
-                            + w_alpha * t_490374)
-                    + z_dot[0]
+                                + m
+                                    * (d * (6.0 * dx * s_th1 - 6.0 * dy * c_th1)
+                                        + d * d * (2.0 * dth3 * t_0cb26f + 2.0 * dth2 * t_62d425))))
+                + m
+                    * (v_dot[1]
                         * (0.5
-                            * w_gamma
-                            * (8.0 * z_dx
-                                + d * (4.0 * z_dth2 * s_th2
-                                    + 2.0 * z_dth3 * s_th3
-                                    + 6.0 * z_dth1 * s_th1))
-                            + w_sigma * t_490374
-                            + w_beta * t_d4f74f)
-                    + tangent[0] * (w_alpha * t_d4f74f + w_sigma * t_cbb4c1)
-                    + z_dot[1]
-                        * (w_sigma * t_9c7283
-                            + 0.5
-                                * w_gamma
-                                * (d * -(6.0 * z_dth1 * c_th1
-                                    + 2.0 * z_dth3 * c_th3
-                                    + 4.0 * z_dth2 * c_th2)
-                                    + 8.0 * z_dy)
-                            + w_beta * t_84ebc4));
-            let w = 0.5
-                * w_gamma
-                * (m * (z_dy * t_f35428 + z_dx * t_cbb4c1)
-                    + z_dth1 * t_952dda
-                    + j * (z_dth0 * z_dth0)
-                    + z_dth2 * t_1e3b3a
-                    + z_dth3 * t_b5bf35)
+                            * (d
+                                * -(2.0 * dth3 * c_th3 + 4.0 * dth2 * c_th2
+                                    + 6.0 * dth1 * c_th1) + 8.0 * dy) + w_beta * t_f35428
+                            + w_alpha * t_9c7283)
+                        + tangent[1] * (w_alpha * t_84ebc4 + w_sigma * t_f35428)
+                        + v_dot[0]
+                            * (w_beta * t_cbb4c1
+                                + 0.5
+                                    * (8.0 * dx
+                                        + d
+                                            * (6.0 * dth1 * s_th1 + 4.0 * dth2 * s_th2
+                                                + 2.0 * dth3 * s_th3)) + w_alpha * t_490374)
+                        + z_dot[0]
+                            * (0.5 * w_gamma
+                                * (8.0 * z_dx
+                                    + d
+                                        * (4.0 * z_dth2 * s_th2 + 2.0 * z_dth3 * s_th3
+                                            + 6.0 * z_dth1 * s_th1)) + w_sigma * t_490374
+                                + w_beta * t_d4f74f)
+                        + tangent[0] * (w_alpha * t_d4f74f + w_sigma * t_cbb4c1)
+                        + z_dot[1]
+                            * (w_sigma * t_9c7283
+                                + 0.5 * w_gamma
+                                    * (d
+                                        * -(6.0 * z_dth1 * c_th1 + 2.0 * z_dth3 * c_th3
+                                            + 4.0 * z_dth2 * c_th2) + 8.0 * z_dy) + w_beta * t_84ebc4));
+            let w = 0.5 * w_gamma
+                * (m * (z_dy * t_f35428 + z_dx * t_cbb4c1) + z_dth1 * t_952dda
+                    + j * (z_dth0 * z_dth0) + z_dth2 * t_1e3b3a + z_dth3 * t_b5bf35)
                 + w_sigma
-                    * (m * (z_dx * t_490374 + z_dy * t_9c7283)
-                        + grad[2] * j * z_dth0
-                        + z_dth3 * t_601e05
-                        + z_dth1 * t_5615e8
-                        + z_dth2 * t_7a8d86)
+                    * (m * (z_dx * t_490374 + z_dy * t_9c7283) + grad[2] * j * z_dth0
+                        + z_dth3 * t_601e05 + z_dth1 * t_5615e8 + z_dth2 * t_7a8d86)
                 + 0.5
-                    * (m * (dx * t_d4f74f + dy * t_84ebc4)
-                        + dth1 * t_5c0458
-                        + j * (dth0 * dth0)
-                        + dth2 * t_9b1de1
-                        + dth3 * t_292889)
+                    * (m * (dx * t_d4f74f + dy * t_84ebc4) + dth1 * t_5c0458
+                        + j * (dth0 * dth0) + dth2 * t_9b1de1 + dth3 * t_292889)
                 + w_beta
-                    * (z_dth1 * t_5c0458
-                        + z_dth2 * t_9b1de1
-                        + z_dth3 * t_292889
-                        + m * (z_dx * t_d4f74f + z_dy * t_84ebc4)
-                        + j * dth0 * z_dth0)
+                    * (z_dth1 * t_5c0458 + z_dth2 * t_9b1de1 + z_dth3 * t_292889
+                        + m * (z_dx * t_d4f74f + z_dy * t_84ebc4) + j * dth0 * z_dth0)
                 + w_alpha
-                    * (dth3 * t_601e05
-                        + grad[2] * j * dth0
-                        + m * (dx * t_490374 + dy * t_9c7283)
-                        + dth1 * t_5615e8
+                    * (dth3 * t_601e05 + grad[2] * j * dth0
+                        + m * (dx * t_490374 + dy * t_9c7283) + dth1 * t_5615e8
                         + dth2 * t_7a8d86)
                 + kp * (4.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th0 + c_th1));
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
@@ -3375,8 +3304,10 @@ pub mod ntrailer3 {
             q: &[f64; 6],
             v: &[f64; 6],
             z: &[f64; 6],
-        ) -> Result<(f64, f64, SVector<f64, 6>, SVector<f64, 4>, SVector<f64, 4>), SystemError>
-        {
+        ) -> Result<
+            (f64, f64, SVector<f64, 6>, SVector<f64, 4>, SVector<f64, 4>),
+            SystemError,
+        > {
             let x = q[0];
             let y = q[1];
             let th0 = q[2];
@@ -3414,48 +3345,57 @@ pub mod ntrailer3 {
             let t_791ee1 = c_th3 * c_th3 + s_th3 * s_th3;
             let v_2 = 4.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th0 + c_th1);
             let kinetic = 0.5
-                * (m * (dx
-                    * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx)
-                    + dy * (4.0 * dy
-                        + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1)))
+                * (m
+                    * (dx
+                        * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
+                            + 4.0 * dx)
+                        + dy
+                            * (4.0 * dy
+                                + d
+                                    * -(2.0 * dth2 * c_th2 + dth3 * c_th3
+                                        + 3.0 * dth1 * c_th1)))
                     + dth1
                         * (dth1 * (j + 3.0 * m * (d * d))
-                            + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                                + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
+                            + m
+                                * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
                     + j * (dth0 * dth0)
                     + dth2
                         * (dth2 * (j + 2.0 * m * (d * d))
-                            + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                                + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
+                            + m
+                                * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
                     + dth3
-                        * (m * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                            + d * (dx * s_th3 - dy * c_th3))
+                        * (m
+                            * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                                + d * (dx * s_th3 - dy * c_th3))
                             + dth3 * (j + m * (d * d))));
             let gamma_3 = SVector::from([
-                gamma_2[0], gamma_2[1], gamma_2[2], gamma_2[3], gamma_2[4], gamma_2[5],
+                gamma_2[0],
+                gamma_2[1],
+                gamma_2[2],
+                gamma_2[3],
+                gamma_2[4],
+                gamma_2[5],
             ]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
                 dx * s_th1 + d * dth1 * t_a03f8a - dy * c_th1,
                 d * (dth1 * t_dc7f48 + dth2 * t_87b134) + dx * s_th2 - dy * c_th2,
-                dx * s_th3 + d * (dth1 * t_0cb26f + dth2 * t_77c205 + dth3 * t_791ee1) - dy * c_th3,
+                dx * s_th3 + d * (dth1 * t_0cb26f + dth2 * t_77c205 + dth3 * t_791ee1)
+                    - dy * c_th3,
             ]);
             let az = SVector::from([
                 z_dx * s_th0 - z_dy * c_th0,
                 z_dx * s_th1 + d * z_dth1 * t_a03f8a - z_dy * c_th1,
-                z_dx * s_th2 + d * (z_dth1 * t_dc7f48 + z_dth2 * t_87b134) - z_dy * c_th2,
-                d * (z_dth3 * t_791ee1 + z_dth2 * t_77c205 + z_dth1 * t_0cb26f) + z_dx * s_th3
-                    - z_dy * c_th3,
+                z_dx * s_th2 + d * (z_dth1 * t_dc7f48 + z_dth2 * t_87b134)
+                    - z_dy * c_th2,
+                d * (z_dth3 * t_791ee1 + z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
+                    + z_dx * s_th3 - z_dy * c_th3,
             ]);
             finite(
                 "observe",
-                &[
-                    &[v_2],
-                    &[kinetic],
-                    gamma_3.as_slice(),
-                    av.as_slice(),
-                    az.as_slice(),
-                ],
+                &[&[v_2], &[kinetic], gamma_3.as_slice(), av.as_slice(), az.as_slice()],
             )?;
             Ok((v_2, kinetic, gamma_3, av, az))
         }
@@ -3473,11 +3413,7 @@ pub mod ntrailer3 {
 
         fn params(&self) -> Vec<(String, f64)> {
             let values = [self.d, self.m, self.j, self.kp, self.kd, self.ki];
-            Self::PARAMS
-                .iter()
-                .zip(values)
-                .map(|(n, x)| (n.to_string(), x))
-                .collect()
+            Self::PARAMS.iter().zip(values).map(|(n, x)| (n.to_string(), x)).collect()
         }
 
         fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
@@ -3521,9 +3457,18 @@ pub mod ntrailer3 {
             Ok(())
         }
 
-        fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
-            let (morse, kinetic, gamma, av, az) =
-                Self::observe(self, fixed(q)?, fixed(v)?, fixed(z)?)?;
+        fn observe(
+            &self,
+            q: &[f64],
+            v: &[f64],
+            z: &[f64],
+        ) -> Result<Observation, SystemError> {
+            let (morse, kinetic, gamma, av, az) = Self::observe(
+                self,
+                fixed(q)?,
+                fixed(v)?,
+                fixed(z)?,
+            )?;
             Ok(Observation {
                 morse,
                 kinetic_energy: kinetic,
@@ -3557,36 +3502,15 @@ pub mod ntrailer3 {
     fn state_layout() -> Layout {
         Layout::new(
             vec![
-                FactorLayout {
-                    name: "x".into(),
-                    kind: FactorKind::R,
-                    velocities: vec!["dx".into()],
-                },
-                FactorLayout {
-                    name: "y".into(),
-                    kind: FactorKind::R,
-                    velocities: vec!["dy".into()],
-                },
-                FactorLayout {
-                    name: "th0".into(),
-                    kind: FactorKind::S1,
-                    velocities: vec!["dth0".into()],
-                },
-                FactorLayout {
-                    name: "th1".into(),
-                    kind: FactorKind::S1,
-                    velocities: vec!["dth1".into()],
-                },
-                FactorLayout {
-                    name: "th2".into(),
-                    kind: FactorKind::S1,
-                    velocities: vec!["dth2".into()],
-                },
-                FactorLayout {
-                    name: "th3".into(),
-                    kind: FactorKind::S1,
-                    velocities: vec!["dth3".into()],
-                },
+                FactorLayout { name : "x".into(), kind : FactorKind::R, velocities :
+                vec!["dx".into()], }, FactorLayout { name : "y".into(), kind :
+                FactorKind::R, velocities : vec!["dy".into()], }, FactorLayout { name :
+                "th0".into(), kind : FactorKind::S1, velocities : vec!["dth0".into()], },
+                FactorLayout { name : "th1".into(), kind : FactorKind::S1, velocities :
+                vec!["dth1".into()], }, FactorLayout { name : "th2".into(), kind :
+                FactorKind::S1, velocities : vec!["dth2".into()], }, FactorLayout { name
+                : "th3".into(), kind : FactorKind::S1, velocities : vec!["dth3".into()],
+                }
             ],
             4,
         )
@@ -3594,9 +3518,10 @@ pub mod ntrailer3 {
 
     /// A slice as a fixed-size array; a wrong length is reported as the interpreter does.
     fn fixed<const K: usize>(x: &[f64]) -> Result<&[f64; K], SystemError> {
-        x.try_into().map_err(|_| SystemError::NonFinite {
-            what: "block inputs",
-        })
+        x.try_into()
+            .map_err(|_| SystemError::NonFinite {
+                what: "block inputs",
+            })
     }
 
     /// A matrix from its rows (reads like the matrix it builds).
@@ -3618,7 +3543,10 @@ pub mod ntrailer3 {
 
     /// LU with partial pivoting; a pivot below `1e-13` of the largest entry means singular
     /// (the test of the model's tape evaluator).
-    fn lu<const K: usize>(m: SMatrix<f64, K, K>, what: &'static str) -> Result<Lu<K>, SystemError>
+    fn lu<const K: usize>(
+        m: SMatrix<f64, K, K>,
+        what: &'static str,
+    ) -> Result<Lu<K>, SystemError>
     where
         Const<K>: DimMin<Const<K>, Output = Const<K>>,
     {
@@ -3640,8 +3568,7 @@ pub mod ntrailer3 {
     where
         Const<K>: DimMin<Const<K>, Output = Const<K>>,
     {
-        lu.solve(&SVector::from(b))
-            .ok_or(SystemError::Singular { what })
+        lu.solve(&SVector::from(b)).ok_or(SystemError::Singular { what })
     }
 }
 

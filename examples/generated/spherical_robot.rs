@@ -5,7 +5,8 @@ pub mod spherical_robot {
     use ::nhpid::runtime::nalgebra::{Const, DimMin, linalg::LU};
     use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::{
-        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System, SystemError,
+        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System,
+        SystemError,
     };
     use std::sync::LazyLock;
 
@@ -66,23 +67,25 @@ pub mod spherical_robot {
         pub const CONFIG_LEN: usize = 11;
 
         /// Parameter names as `System::set_param` knows them: the spec's, then the gains.
-        pub const PARAMS: [&'static str; 9] = ["J0", "J1", "J2", "m", "r", "kx", "kp", "kd", "ki"];
+        pub const PARAMS: [&'static str; 9] = [
+            "J0",
+            "J1",
+            "J2",
+            "m",
+            "r",
+            "kx",
+            "kp",
+            "kd",
+            "ki",
+        ];
 
         /// The spec's `initial` state: configuration, frame velocities, and `z = 0`.
         pub fn initial_state() -> ::nhpid::runtime::State {
             ::nhpid::runtime::State {
                 q: vec![
-                    0.8369663260114285,
-                    -0.516903981634633,
-                    -0.17971544978992254,
-                    0.40182138823093544,
-                    0.8034005696020167,
-                    -0.4394167688235383,
-                    0.3715197721294185,
-                    0.2955635270689164,
-                    0.880122298537815,
-                    0.6,
-                    -0.4,
+                    0.8369663260114285, - 0.516903981634633, - 0.17971544978992254,
+                    0.40182138823093544, 0.8034005696020167, - 0.4394167688235383,
+                    0.3715197721294185, 0.2955635270689164, 0.880122298537815, 0.6, - 0.4
                 ],
                 v: vec![0.0, 0.0, 0.0, 0.0, 0.0],
                 z: vec![0.0; 5],
@@ -209,7 +212,11 @@ pub mod spherical_robot {
         /// Returns `XvA` (2×5).
         ///
         /// Cost: 9 add, 18 mul (27).
-        pub fn constraint_rate(&self, q: &[f64; 11], v: &[f64; 5]) -> SMatrix<f64, 2, 5> {
+        pub fn constraint_rate(
+            &self,
+            q: &[f64; 11],
+            v: &[f64; 5],
+        ) -> SMatrix<f64, 2, 5> {
             let q00 = q[0];
             let q01 = q[1];
             let q02 = q[2];
@@ -264,8 +271,10 @@ pub mod spherical_robot {
         pub fn projections(
             &self,
             q: &[f64; 11],
-        ) -> Result<(SMatrix<f64, 5, 5>, SMatrix<f64, 5, 5>, SMatrix<f64, 5, 5>), SystemError>
-        {
+        ) -> Result<
+            (SMatrix<f64, 5, 5>, SMatrix<f64, 5, 5>, SMatrix<f64, 5, 5>),
+            SystemError,
+        > {
             let q00 = q[0];
             let q01 = q[1];
             let q02 = q[2];
@@ -463,21 +472,9 @@ pub mod spherical_robot {
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
-                    [
-                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
-                        t_978413,
-                        t_ce77f1,
-                    ],
-                    [
-                        t_978413,
-                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
-                        t_087900,
-                    ],
-                    [
-                        t_ce77f1,
-                        t_087900,
-                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
-                    ],
+                    [j0 + m * (r * r) * (q00 * q00 + q10 * q10), t_978413, t_ce77f1],
+                    [t_978413, j1 + m * (r * r) * (q01 * q01 + q11 * q11), t_087900],
+                    [t_ce77f1, t_087900, j2 + m * (r * r) * (q02 * q02 + q12 * q12)],
                 ]),
                 "reduced KKT",
             )?;
@@ -493,7 +490,13 @@ pub mod spherical_robot {
 
             let t_0828d4 = q11 * grad[1] + q12 * grad[2] + q10 * grad[0];
             let t_98289e = -(q01 * grad[1] + q02 * grad[2] + q00 * grad[0]);
-            let p_d_grad_v = SVector::from([grad[0], grad[1], grad[2], r * t_0828d4, r * t_98289e]);
+            let p_d_grad_v = SVector::from([
+                grad[0],
+                grad[1],
+                grad[2],
+                r * t_0828d4,
+                r * t_98289e,
+            ]);
             let p_dstar_d_v = SVector::from([
                 grad[0] * j0,
                 grad[1] * j1,
@@ -584,27 +587,9 @@ pub mod spherical_robot {
                 ],
             ]);
             let contraction = rows([
-                [
-                    0.0,
-                    0.5 * w2 * (j0 + j1 - j2),
-                    0.5 * w1 * (j1 - (j0 + j2)),
-                    0.0,
-                    0.0,
-                ],
-                [
-                    0.5 * w2 * (j2 - (j1 + j0)),
-                    0.0,
-                    0.5 * w0 * (j1 + j2 - j0),
-                    0.0,
-                    0.0,
-                ],
-                [
-                    0.5 * w1 * (j0 + j2 - j1),
-                    0.5 * w0 * (j0 - (j1 + j2)),
-                    0.0,
-                    0.0,
-                    0.0,
-                ],
+                [0.0, 0.5 * w2 * (j0 + j1 - j2), 0.5 * w1 * (j1 - (j0 + j2)), 0.0, 0.0],
+                [0.5 * w2 * (j2 - (j1 + j0)), 0.0, 0.5 * w0 * (j1 + j2 - j0), 0.0, 0.0],
+                [0.5 * w1 * (j0 + j2 - j1), 0.5 * w0 * (j0 - (j1 + j2)), 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0],
             ]);
@@ -878,21 +863,9 @@ pub mod spherical_robot {
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
-                    [
-                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
-                        t_978413,
-                        t_ce77f1,
-                    ],
-                    [
-                        t_978413,
-                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
-                        t_087900,
-                    ],
-                    [
-                        t_ce77f1,
-                        t_087900,
-                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
-                    ],
+                    [j0 + m * (r * r) * (q00 * q00 + q10 * q10), t_978413, t_ce77f1],
+                    [t_978413, j1 + m * (r * r) * (q01 * q01 + q11 * q11), t_087900],
+                    [t_ce77f1, t_087900, j2 + m * (r * r) * (q02 * q02 + q12 * q12)],
                 ]),
                 "reduced KKT",
             )?;
@@ -911,17 +884,17 @@ pub mod spherical_robot {
                 &rkkt_lu,
                 [
                     gamma_w0
-                        + r * (q10 * (gamma_dx + m * r * t_7ac695)
-                            - q00 * (gamma_dy + m * r * t_ef10b8))
-                        - t_5202f8,
+                        + r
+                            * (q10 * (gamma_dx + m * r * t_7ac695)
+                                - q00 * (gamma_dy + m * r * t_ef10b8)) - t_5202f8,
                     gamma_w1
-                        + r * (q11 * (gamma_dx + m * r * t_7ac695)
-                            - q01 * (gamma_dy + m * r * t_ef10b8))
-                        - t_93e43a,
+                        + r
+                            * (q11 * (gamma_dx + m * r * t_7ac695)
+                                - q01 * (gamma_dy + m * r * t_ef10b8)) - t_93e43a,
                     gamma_w2
-                        + r * (q12 * (gamma_dx + m * r * t_7ac695)
-                            - q02 * (gamma_dy + m * r * t_ef10b8))
-                        - t_827457,
+                        + r
+                            * (q12 * (gamma_dx + m * r * t_7ac695)
+                                - q02 * (gamma_dy + m * r * t_ef10b8)) - t_827457,
                 ],
                 "reduced KKT",
             )?;
@@ -944,27 +917,9 @@ pub mod spherical_robot {
                 [r * t_5bf46d, r * t_3aaf39, r * t_93cf2f, 0.0, 0.0],
             ]);
             let contraction = rows([
-                [
-                    0.0,
-                    0.5 * w2 * (j0 + j1 - j2),
-                    0.5 * w1 * (j1 - (j0 + j2)),
-                    0.0,
-                    0.0,
-                ],
-                [
-                    0.5 * w2 * (j2 - (j1 + j0)),
-                    0.0,
-                    0.5 * w0 * (j1 + j2 - j0),
-                    0.0,
-                    0.0,
-                ],
-                [
-                    0.5 * w1 * (j0 + j2 - j1),
-                    0.5 * w0 * (j0 - (j1 + j2)),
-                    0.0,
-                    0.0,
-                    0.0,
-                ],
+                [0.0, 0.5 * w2 * (j0 + j1 - j2), 0.5 * w1 * (j1 - (j0 + j2)), 0.0, 0.0],
+                [0.5 * w2 * (j2 - (j1 + j0)), 0.0, 0.5 * w0 * (j1 + j2 - j0), 0.0, 0.0],
+                [0.5 * w1 * (j0 + j2 - j1), 0.5 * w0 * (j0 - (j1 + j2)), 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0],
             ]);
@@ -1028,23 +983,27 @@ pub mod spherical_robot {
             let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<5>(0);
 
             let paper = SVector::from([
-                -(c_uy[0] + g_udot_y[0] + gamma_w0 - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
-                -(c_uy[1] + g_udot_y[1] + gamma_w1 - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
-                -(c_uy[2] + g_udot_y[2] + gamma_w2 - (g_u_c_ginv_y[2] + g_u_gamma[2] + gdot_uy[2])),
-                -(c_uy[3] + g_udot_y[3] + gamma_dx - (gdot_uy[3] + g_u_gamma[3] + g_u_c_ginv_y[3])),
-                -(c_uy[4] + g_udot_y[4] + gamma_dy - (g_u_c_ginv_y[4] + gdot_uy[4] + g_u_gamma[4])),
+                -(c_uy[0] + g_udot_y[0] + gamma_w0
+                    - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
+                -(c_uy[1] + g_udot_y[1] + gamma_w1
+                    - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
+                -(c_uy[2] + g_udot_y[2] + gamma_w2
+                    - (g_u_c_ginv_y[2] + g_u_gamma[2] + gdot_uy[2])),
+                -(c_uy[3] + g_udot_y[3] + gamma_dx
+                    - (gdot_uy[3] + g_u_gamma[3] + g_u_c_ginv_y[3])),
+                -(c_uy[4] + g_udot_y[4] + gamma_dy
+                    - (g_u_c_ginv_y[4] + gdot_uy[4] + g_u_gamma[4])),
             ]);
             let multiplier = SVector::from([
                 force[0] * j0 - (gamma_w0 - t_5202f8),
                 force[1] * j1 - (gamma_w1 - t_93e43a),
                 force[2] * j2 - (gamma_w2 - t_827457),
-                m * r * (q11 * force[1] + q10 * force[0] + q12 * force[2] - t_7ac695) - gamma_dx,
-                m * r * -(t_ef10b8 + q02 * force[2] + q01 * force[1] + q00 * force[0]) - gamma_dy,
+                m * r * (q11 * force[1] + q10 * force[0] + q12 * force[2] - t_7ac695)
+                    - gamma_dx,
+                m * r * -(t_ef10b8 + q02 * force[2] + q01 * force[1] + q00 * force[0])
+                    - gamma_dy,
             ]);
-            finite(
-                "constraint_force",
-                &[paper.as_slice(), multiplier.as_slice()],
-            )?;
+            finite("constraint_force", &[paper.as_slice(), multiplier.as_slice()])?;
             Ok((paper, multiplier))
         }
 
@@ -1098,21 +1057,9 @@ pub mod spherical_robot {
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
-                    [
-                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
-                        t_978413,
-                        t_ce77f1,
-                    ],
-                    [
-                        t_978413,
-                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
-                        t_087900,
-                    ],
-                    [
-                        t_ce77f1,
-                        t_087900,
-                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
-                    ],
+                    [j0 + m * (r * r) * (q00 * q00 + q10 * q10), t_978413, t_ce77f1],
+                    [t_978413, j1 + m * (r * r) * (q01 * q01 + q11 * q11), t_087900],
+                    [t_ce77f1, t_087900, j2 + m * (r * r) * (q02 * q02 + q12 * q12)],
                 ]),
                 "reduced KKT",
             )?;
@@ -1130,12 +1077,13 @@ pub mod spherical_robot {
                 -(j0 * (grad[0] * kp + ki * z_w0 + kd * w0)),
                 -(j1 * (ki * z_w1 + kd * w1 + grad[1] * kp)),
                 -(j2 * (grad[2] * kp + kd * w2 + ki * z_w2)),
-                -(m * (kp * r * (q12 * grad[2] + q11 * grad[1] + q10 * grad[0])
-                    + ki * z_dx
-                    + kd * dx)),
-                -(m * (kd * dy
-                    + kp * r * -(q01 * grad[1] + q00 * grad[0] + q02 * grad[2])
-                    + ki * z_dy)),
+                -(m
+                    * (kp * r * (q12 * grad[2] + q11 * grad[1] + q10 * grad[0])
+                        + ki * z_dx + kd * dx)),
+                -(m
+                    * (kd * dy
+                        + kp * r * -(q01 * grad[1] + q00 * grad[0] + q02 * grad[2])
+                        + ki * z_dy)),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
             Ok(gamma_2)
@@ -1184,30 +1132,16 @@ pub mod spherical_robot {
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
-                    [
-                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
-                        t_978413,
-                        t_ce77f1,
-                    ],
-                    [
-                        t_978413,
-                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
-                        t_087900,
-                    ],
-                    [
-                        t_ce77f1,
-                        t_087900,
-                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
-                    ],
+                    [j0 + m * (r * r) * (q00 * q00 + q10 * q10), t_978413, t_ce77f1],
+                    [t_978413, j1 + m * (r * r) * (q01 * q01 + q11 * q11), t_087900],
+                    [t_ce77f1, t_087900, j2 + m * (r * r) * (q02 * q02 + q12 * q12)],
                 ]),
                 "reduced KKT",
             )?;
-            let t_14d191 = z_w1 * (q02 * w0 - q00 * w2)
-                + z_w2 * (q00 * w1 - q01 * w0)
+            let t_14d191 = z_w1 * (q02 * w0 - q00 * w2) + z_w2 * (q00 * w1 - q01 * w0)
                 + z_w0 * (q01 * w2 - q02 * w1);
             let t_6f3775 = m * r * t_14d191 + kx * y;
-            let t_1a62d6 = -(z_w1 * (q12 * w0 - q10 * w2)
-                + z_w0 * (q11 * w2 - q12 * w1)
+            let t_1a62d6 = -(z_w1 * (q12 * w0 - q10 * w2) + z_w0 * (q11 * w2 - q12 * w1)
                 + z_w2 * (q10 * w1 - q11 * w0));
             let t_df86a2 = m * r * t_1a62d6 + kx * x;
             let t_738446 = w2 * z_w0 + w0 * z_w2;
@@ -1220,7 +1154,9 @@ pub mod spherical_robot {
                                 + j1 * -(w2 * z_w1 + w1 * z_w2)
                                 + j2 * (w1 * z_w2 + w2 * z_w1)),
                     r * (q11 * t_df86a2 - q01 * t_6f3775)
-                        - 0.5 * (j0 * t_738446 + j1 * (w2 * z_w0 - w0 * z_w2) + j2 * -t_738446),
+                        - 0.5
+                            * (j0 * t_738446 + j1 * (w2 * z_w0 - w0 * z_w2)
+                                + j2 * -t_738446),
                     r * (q12 * t_df86a2 - q02 * t_6f3775)
                         - 0.5
                             * (j0 * -(w1 * z_w0 + w0 * z_w1)
@@ -1296,21 +1232,9 @@ pub mod spherical_robot {
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
-                    [
-                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
-                        t_978413,
-                        t_ce77f1,
-                    ],
-                    [
-                        t_978413,
-                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
-                        t_087900,
-                    ],
-                    [
-                        t_ce77f1,
-                        t_087900,
-                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
-                    ],
+                    [j0 + m * (r * r) * (q00 * q00 + q10 * q10), t_978413, t_ce77f1],
+                    [t_978413, j1 + m * (r * r) * (q01 * q01 + q11 * q11), t_087900],
+                    [t_ce77f1, t_087900, j2 + m * (r * r) * (q02 * q02 + q12 * q12)],
                 ]),
                 "reduced KKT",
             )?;
@@ -1318,20 +1242,25 @@ pub mod spherical_robot {
             let t_ac2b43 = q11 * w2 - q12 * w1;
             let t_9517ba = q12 * w0 - q10 * w2;
             let t_7ac695 = -(w2 * t_3212e7 + w0 * t_ac2b43 + w1 * t_9517ba);
-            let t_e67b93 = d_dx + m * (r * t_7ac695 - (kd * dx + ki * z_dx)) - kp * kx * x;
+            let t_e67b93 = d_dx + m * (r * t_7ac695 - (kd * dx + ki * z_dx))
+                - kp * kx * x;
             let t_5bf46d = q01 * w2 - q02 * w1;
             let t_3aaf39 = q02 * w0 - q00 * w2;
             let t_93cf2f = q00 * w1 - q01 * w0;
             let t_ef10b8 = w0 * t_5bf46d + w1 * t_3aaf39 + w2 * t_93cf2f;
-            let t_227368 = d_dy + m * (r * t_ef10b8 - (ki * z_dy + kd * dy)) - kp * kx * y;
+            let t_227368 = d_dy + m * (r * t_ef10b8 - (ki * z_dy + kd * dy))
+                - kp * kx * y;
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_w0 + r * (q10 * t_e67b93 - q00 * t_227368) + j0 * -(ki * z_w0 + kd * w0)
+                    d_w0 + r * (q10 * t_e67b93 - q00 * t_227368)
+                        + j0 * -(ki * z_w0 + kd * w0)
                         - 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1),
-                    d_w1 + j1 * -(ki * z_w1 + kd * w1) + r * (q11 * t_e67b93 - q01 * t_227368)
+                    d_w1 + j1 * -(ki * z_w1 + kd * w1)
+                        + r * (q11 * t_e67b93 - q01 * t_227368)
                         - 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2),
-                    d_w2 + j2 * -(ki * z_w2 + kd * w2) + r * (q12 * t_e67b93 - q02 * t_227368)
+                    d_w2 + j2 * -(ki * z_w2 + kd * w2)
+                        + r * (q12 * t_e67b93 - q02 * t_227368)
                         - 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0),
                 ],
                 "reduced KKT",
@@ -1350,7 +1279,9 @@ pub mod spherical_robot {
                                 + j1 * -(w2 * z_w1 + w1 * z_w2)
                                 + j2 * (w1 * z_w2 + w2 * z_w1)),
                     r * (q11 * t_df86a2 - q01 * t_6f3775)
-                        - 0.5 * (j0 * t_738446 + j1 * (w2 * z_w0 - w0 * z_w2) + j2 * -t_738446),
+                        - 0.5
+                            * (j0 * t_738446 + j1 * (w2 * z_w0 - w0 * z_w2)
+                                + j2 * -t_738446),
                     r * (q12 * t_df86a2 - q02 * t_6f3775)
                         - 0.5
                             * (j0 * -(w1 * z_w0 + w0 * z_w1)
@@ -1394,8 +1325,9 @@ pub mod spherical_robot {
             let j2 = self.j2;
             let m = self.m;
 
-            let kinetic =
-                0.5 * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0) + j2 * (w2 * w2));
+            let kinetic = 0.5
+                * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0)
+                    + j2 * (w2 * w2));
             let potential = 0.0;
             (kinetic, potential)
         }
@@ -1456,30 +1388,21 @@ pub mod spherical_robot {
             let (_, p_dstar_d_v) = self.projected_gradient(q)?;
 
             let w = 0.5
-                * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0) + j2 * (w2 * w2))
+                * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0)
+                    + j2 * (w2 * w2))
                 + w_sigma
-                    * (p_dstar_d_v[3] * z_dx
-                        + p_dstar_d_v[1] * z_w1
-                        + p_dstar_d_v[0] * z_w0
-                        + p_dstar_d_v[2] * z_w2
+                    * (p_dstar_d_v[3] * z_dx + p_dstar_d_v[1] * z_w1
+                        + p_dstar_d_v[0] * z_w0 + p_dstar_d_v[2] * z_w2
                         + p_dstar_d_v[4] * z_dy)
-                + 0.5
-                    * w_gamma
-                    * (m * (z_dx * z_dx + z_dy * z_dy)
-                        + j2 * (z_w2 * z_w2)
-                        + j0 * (z_w0 * z_w0)
-                        + j1 * (z_w1 * z_w1))
+                + 0.5 * w_gamma
+                    * (m * (z_dx * z_dx + z_dy * z_dy) + j2 * (z_w2 * z_w2)
+                        + j0 * (z_w0 * z_w0) + j1 * (z_w1 * z_w1))
                 + w_beta
-                    * (j2 * w2 * z_w2
-                        + j0 * w0 * z_w0
-                        + m * (dy * z_dy + dx * z_dx)
+                    * (j2 * w2 * z_w2 + j0 * w0 * z_w0 + m * (dy * z_dy + dx * z_dx)
                         + j1 * w1 * z_w1)
                 + w_alpha
-                    * (p_dstar_d_v[3] * dx
-                        + p_dstar_d_v[2] * w2
-                        + p_dstar_d_v[0] * w0
-                        + p_dstar_d_v[1] * w1
-                        + p_dstar_d_v[4] * dy)
+                    * (p_dstar_d_v[3] * dx + p_dstar_d_v[2] * w2 + p_dstar_d_v[0] * w0
+                        + p_dstar_d_v[1] * w1 + p_dstar_d_v[4] * dy)
                 + 0.5 * kp * kx * (x * x + y * y);
             finite("lyapunov", &[&[w]])?;
             Ok(w)
@@ -1572,43 +1495,37 @@ pub mod spherical_robot {
                 * (tangent[0] * (w_sigma * z_w0 + w0 * w_alpha)
                     + z_dot[0] * (w0 * w_beta + grad[0] * w_sigma + w_gamma * z_w0)
                     + v_dot[0] * (w0 + grad[0] * w_alpha + w_beta * z_w0))
-                + m * (v_dot[3] * (dx + w_beta * z_dx + grad[3] * w_alpha)
-                    + tangent[3] * (dx * w_alpha + w_sigma * z_dx)
-                    + z_dot[4] * (dy * w_beta + grad[4] * w_sigma + w_gamma * z_dy)
-                    + tangent[4] * (dy * w_alpha + w_sigma * z_dy)
-                    + z_dot[3] * (grad[3] * w_sigma + dx * w_beta + w_gamma * z_dx)
-                    + v_dot[4] * (dy + w_beta * z_dy + grad[4] * w_alpha))
+                + m
+                    * (v_dot[3] * (dx + w_beta * z_dx + grad[3] * w_alpha)
+                        + tangent[3] * (dx * w_alpha + w_sigma * z_dx)
+                        + z_dot[4] * (dy * w_beta + grad[4] * w_sigma + w_gamma * z_dy)
+                        + tangent[4] * (dy * w_alpha + w_sigma * z_dy)
+                        + z_dot[3] * (grad[3] * w_sigma + dx * w_beta + w_gamma * z_dx)
+                        + v_dot[4] * (dy + w_beta * z_dy + grad[4] * w_alpha))
                 + kp * kx * (x * dx + y * dy)
-                + j1 * (tangent[1] * (w_sigma * z_w1 + w1 * w_alpha)
-                    + v_dot[1] * (w1 + grad[1] * w_alpha + w_beta * z_w1)
-                    + z_dot[1] * (w_gamma * z_w1 + grad[1] * w_sigma + w1 * w_beta))
-                + j2 * (z_dot[2] * (grad[2] * w_sigma + w2 * w_beta + w_gamma * z_w2)
-                    + v_dot[2] * (w2 + w_beta * z_w2 + grad[2] * w_alpha)
-                    + tangent[2] * (w_sigma * z_w2 + w2 * w_alpha));
+                + j1
+                    * (tangent[1] * (w_sigma * z_w1 + w1 * w_alpha)
+                        + v_dot[1] * (w1 + grad[1] * w_alpha + w_beta * z_w1)
+                        + z_dot[1] * (w_gamma * z_w1 + grad[1] * w_sigma + w1 * w_beta))
+                + j2
+                    * (z_dot[2] * (grad[2] * w_sigma + w2 * w_beta + w_gamma * z_w2)
+                        + v_dot[2] * (w2 + w_beta * z_w2 + grad[2] * w_alpha)
+                        + tangent[2] * (w_sigma * z_w2 + w2 * w_alpha));
             let w = 0.5
-                * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0) + j2 * (w2 * w2))
-                + 0.5
-                    * w_gamma
-                    * (m * (z_dx * z_dx + z_dy * z_dy)
-                        + j2 * (z_w2 * z_w2)
-                        + j0 * (z_w0 * z_w0)
-                        + j1 * (z_w1 * z_w1))
+                * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0)
+                    + j2 * (w2 * w2))
+                + 0.5 * w_gamma
+                    * (m * (z_dx * z_dx + z_dy * z_dy) + j2 * (z_w2 * z_w2)
+                        + j0 * (z_w0 * z_w0) + j1 * (z_w1 * z_w1))
                 + w_beta
-                    * (j2 * w2 * z_w2
-                        + j0 * w0 * z_w0
-                        + m * (dy * z_dy + dx * z_dx)
-                        + j1 * w1 * z_w1)
-                + 0.5 * kp * kx * (x * x + y * y)
+                    * (j2 * w2 * z_w2 + j0 * w0 * z_w0 + m * (dy * z_dy + dx * z_dx)
+                        + j1 * w1 * z_w1) + 0.5 * kp * kx * (x * x + y * y)
                 + w_alpha
-                    * (grad[1] * j1 * w1
-                        + grad[0] * j0 * w0
-                        + grad[2] * j2 * w2
+                    * (grad[1] * j1 * w1 + grad[0] * j0 * w0 + grad[2] * j2 * w2
                         + m * (grad[3] * dx + grad[4] * dy))
                 + w_sigma
-                    * (grad[2] * j2 * z_w2
-                        + grad[1] * j1 * z_w1
-                        + m * (grad[4] * z_dy + grad[3] * z_dx)
-                        + grad[0] * j0 * z_w0);
+                    * (grad[2] * j2 * z_w2 + grad[1] * j1 * z_w1
+                        + m * (grad[4] * z_dy + grad[3] * z_dx) + grad[0] * j0 * z_w0);
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
             Ok((w_dot, w))
         }
@@ -1627,8 +1544,10 @@ pub mod spherical_robot {
             q: &[f64; 11],
             v: &[f64; 5],
             z: &[f64; 5],
-        ) -> Result<(f64, f64, SVector<f64, 5>, SVector<f64, 2>, SVector<f64, 2>), SystemError>
-        {
+        ) -> Result<
+            (f64, f64, SVector<f64, 5>, SVector<f64, 2>, SVector<f64, 2>),
+            SystemError,
+        > {
             let q00 = q[0];
             let q01 = q[1];
             let q02 = q[2];
@@ -1658,10 +1577,16 @@ pub mod spherical_robot {
             let gamma_2 = self.pid(q, v, z)?;
 
             let v_2 = 0.5 * kx * (x * x + y * y);
-            let kinetic =
-                0.5 * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0) + j2 * (w2 * w2));
-            let gamma_3 =
-                SVector::from([gamma_2[0], gamma_2[1], gamma_2[2], gamma_2[3], gamma_2[4]]);
+            let kinetic = 0.5
+                * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0)
+                    + j2 * (w2 * w2));
+            let gamma_3 = SVector::from([
+                gamma_2[0],
+                gamma_2[1],
+                gamma_2[2],
+                gamma_2[3],
+                gamma_2[4],
+            ]);
             let av = SVector::from([
                 dx + r * -(q10 * w0 + q12 * w2 + q11 * w1),
                 dy + r * (q00 * w0 + q01 * w1 + q02 * w2),
@@ -1672,13 +1597,7 @@ pub mod spherical_robot {
             ]);
             finite(
                 "observe",
-                &[
-                    &[v_2],
-                    &[kinetic],
-                    gamma_3.as_slice(),
-                    av.as_slice(),
-                    az.as_slice(),
-                ],
+                &[&[v_2], &[kinetic], gamma_3.as_slice(), av.as_slice(), az.as_slice()],
             )?;
             Ok((v_2, kinetic, gamma_3, av, az))
         }
@@ -1696,13 +1615,17 @@ pub mod spherical_robot {
 
         fn params(&self) -> Vec<(String, f64)> {
             let values = [
-                self.j0, self.j1, self.j2, self.m, self.r, self.kx, self.kp, self.kd, self.ki,
+                self.j0,
+                self.j1,
+                self.j2,
+                self.m,
+                self.r,
+                self.kx,
+                self.kp,
+                self.kd,
+                self.ki,
             ];
-            Self::PARAMS
-                .iter()
-                .zip(values)
-                .map(|(n, x)| (n.to_string(), x))
-                .collect()
+            Self::PARAMS.iter().zip(values).map(|(n, x)| (n.to_string(), x)).collect()
         }
 
         fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
@@ -1749,9 +1672,18 @@ pub mod spherical_robot {
             Ok(())
         }
 
-        fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
-            let (morse, kinetic, gamma, av, az) =
-                Self::observe(self, fixed(q)?, fixed(v)?, fixed(z)?)?;
+        fn observe(
+            &self,
+            q: &[f64],
+            v: &[f64],
+            z: &[f64],
+        ) -> Result<Observation, SystemError> {
+            let (morse, kinetic, gamma, av, az) = Self::observe(
+                self,
+                fixed(q)?,
+                fixed(v)?,
+                fixed(z)?,
+            )?;
             Ok(Observation {
                 morse,
                 kinetic_energy: kinetic,
@@ -1785,21 +1717,11 @@ pub mod spherical_robot {
     fn state_layout() -> Layout {
         Layout::new(
             vec![
-                FactorLayout {
-                    name: "Q".into(),
-                    kind: FactorKind::SO3,
-                    velocities: vec!["w0".into(), "w1".into(), "w2".into()],
-                },
-                FactorLayout {
-                    name: "x".into(),
-                    kind: FactorKind::R,
-                    velocities: vec!["dx".into()],
-                },
-                FactorLayout {
-                    name: "y".into(),
-                    kind: FactorKind::R,
-                    velocities: vec!["dy".into()],
-                },
+                FactorLayout { name : "Q".into(), kind : FactorKind::SO3, velocities :
+                vec!["w0".into(), "w1".into(), "w2".into()], }, FactorLayout { name : "x"
+                .into(), kind : FactorKind::R, velocities : vec!["dx".into()], },
+                FactorLayout { name : "y".into(), kind : FactorKind::R, velocities :
+                vec!["dy".into()], }
             ],
             2,
         )
@@ -1807,9 +1729,10 @@ pub mod spherical_robot {
 
     /// A slice as a fixed-size array; a wrong length is reported as the interpreter does.
     fn fixed<const K: usize>(x: &[f64]) -> Result<&[f64; K], SystemError> {
-        x.try_into().map_err(|_| SystemError::NonFinite {
-            what: "block inputs",
-        })
+        x.try_into()
+            .map_err(|_| SystemError::NonFinite {
+                what: "block inputs",
+            })
     }
 
     /// A matrix from its rows (reads like the matrix it builds).
@@ -1831,7 +1754,10 @@ pub mod spherical_robot {
 
     /// LU with partial pivoting; a pivot below `1e-13` of the largest entry means singular
     /// (the test of the model's tape evaluator).
-    fn lu<const K: usize>(m: SMatrix<f64, K, K>, what: &'static str) -> Result<Lu<K>, SystemError>
+    fn lu<const K: usize>(
+        m: SMatrix<f64, K, K>,
+        what: &'static str,
+    ) -> Result<Lu<K>, SystemError>
     where
         Const<K>: DimMin<Const<K>, Output = Const<K>>,
     {
@@ -1853,8 +1779,7 @@ pub mod spherical_robot {
     where
         Const<K>: DimMin<Const<K>, Output = Const<K>>,
     {
-        lu.solve(&SVector::from(b))
-            .ok_or(SystemError::Singular { what })
+        lu.solve(&SVector::from(b)).ok_or(SystemError::Singular { what })
     }
 }
 

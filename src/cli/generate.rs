@@ -29,30 +29,35 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             nhpid_spec::render(&generated.warnings, &label, &source)
         );
     }
-    // Files meant for review go through rustfmt when it is installed (layout only: the code is
-    // the macro's expansion token for token); the staleness check ignores layout.
-    let formatted = nhpid_emit::rustfmt(&generated.code).unwrap_or_else(|_| generated.code.clone());
+    // The generator's printer makes the layout: no external formatter runs, so `generate` cannot
+    // hang in one and `--check` is a byte comparison.
+    let code = &generated.code;
     match (&args.output, args.check) {
         (None, _) => {
             std::io::stdout()
-                .write_all(formatted.as_bytes())
+                .write_all(code.as_bytes())
                 .map_err(|e| CliError::new(e.to_string()))?;
         }
         (Some(path), true) => {
-            let current = nhpid_emit::is_current_code(path, &generated.code)
+            let regenerate = format!("nhpid generate {label} -o {}", path.display());
+            if !path.exists() {
+                return Err(CliError::new(format!(
+                    "{} does not exist: generate it with `{regenerate}`",
+                    path.display()
+                )));
+            }
+            let current = nhpid_emit::is_current(path, code)
                 .map_err(|e| CliError::new(format!("cannot read {}: {e}", path.display())))?;
             if !current {
                 return Err(CliError::new(format!(
-                    "{} is stale: regenerate it with `nhpid generate {} -o {}`",
-                    path.display(),
-                    label,
+                    "{} is stale: regenerate it with `{regenerate}`",
                     path.display()
                 )));
             }
             eprintln!("{} is current", path.display());
         }
         (Some(path), false) => {
-            let changed = nhpid_emit::write_if_changed(path, &formatted)
+            let changed = nhpid_emit::write_if_changed(path, code)
                 .map_err(|e| CliError::new(format!("cannot write {}: {e}", path.display())))?;
             eprintln!(
                 "{} {}",

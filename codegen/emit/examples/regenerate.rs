@@ -1,8 +1,6 @@
-//! Regenerates the committed files in `examples/generated/` from the shipped specs:
-//! `cargo run -p nhpid-emit --example regenerate` (add `--check` to only report stale files).
-//!
-//! Files are passed through `rustfmt` when it is installed (layout only: the code is the
-//! generator's, token for token); `--check` compares code up to layout.
+//! Regenerates the committed files in `examples/generated/` from their specs
+//! (`nhpid_emit::SHIPPED`): `cargo run -p nhpid-emit --example regenerate` (add `--check` to only
+//! report stale files). A file holds exactly what the generator prints; no formatter runs.
 
 use std::path::Path;
 use std::process::ExitCode;
@@ -24,11 +22,11 @@ fn main() -> ExitCode {
         };
         let path = root.join(out);
         if check {
-            if !nhpid_emit::is_current_code(&path, &g.code).expect("read") {
+            if !nhpid_emit::is_current(&path, &g.code).expect("read") {
                 println!("stale: {out}");
                 stale += 1;
             }
-        } else if nhpid_emit::write_if_changed(&path, &formatted(&g.code)).expect("write") {
+        } else if nhpid_emit::write_if_changed(&path, &g.code).expect("write") {
             println!("wrote {out} ({} lines)", g.stats.lines);
         } else {
             println!("unchanged {out}");
@@ -39,12 +37,4 @@ fn main() -> ExitCode {
     } else {
         ExitCode::SUCCESS
     }
-}
-
-/// `code` through rustfmt, or as generated when rustfmt is not installed.
-fn formatted(code: &str) -> String {
-    nhpid_emit::rustfmt(code).unwrap_or_else(|e| {
-        eprintln!("rustfmt unavailable ({e}); writing the generator's layout");
-        code.to_string()
-    })
 }

@@ -1,5 +1,9 @@
 //! The thin file layer over [`generate`](crate::generate): write only when the bytes change, so
 //! timestamps (and rebuilds) stay quiet, and check whether a committed file is current.
+//!
+//! No external process is involved: a file is current when it holds exactly the generator's
+//! bytes, and the generator's own printer makes the layout (no `rustfmt` pass, which took most of
+//! the time on large systems and could run for minutes on deeply nested expressions).
 
 use std::io;
 use std::path::Path;
@@ -29,53 +33,9 @@ pub fn write_if_changed(path: impl AsRef<Path>, code: &str) -> io::Result<bool> 
     Ok(true)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn writes_only_on_change() {
-        let dir = std::env::temp_dir().join(format!("nhpid-emit-file-{}", std::process::id()));
-        let path = dir.join("sub/out.rs");
-        assert!(!is_current(&path, "a").unwrap());
-        assert!(write_if_changed(&path, "a").unwrap());
-        assert!(is_current(&path, "a").unwrap());
-        assert!(!write_if_changed(&path, "a").unwrap());
-        assert!(write_if_changed(&path, "b").unwrap());
-        assert_eq!(std::fs::read_to_string(&path).unwrap(), "b");
-        std::fs::remove_dir_all(dir).unwrap();
-    }
-}
-
-/// `code` formatted by `rustfmt --edition 2024` (read from stdin), for files meant for review.
-///
-/// [`generate`](crate::generate) stays a pure function: its `prettyplease` output is what the
-/// proc-macro expands to; the CLI and the `regenerate` example pass committed files through
-/// rustfmt when it is installed, which changes layout only ([`same_code`] holds).
-pub fn rustfmt(code: &str) -> io::Result<String> {
-    use std::io::Write;
-    use std::process::{Command, Stdio};
-    let mut child = Command::new("rustfmt")
-        .args(["--edition", "2024", "--emit", "stdout", "--quiet"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()?;
-    let mut stdin = child.stdin.take().expect("piped stdin");
-    let input = code.to_string();
-    let writer = std::thread::spawn(move || stdin.write_all(input.as_bytes()));
-    let out = child.wait_with_output()?;
-    writer.join().expect("writer thread")?;
-    if !out.status.success() {
-        return Err(io::Error::other(
-            String::from_utf8_lossy(&out.stderr).into_owned(),
-        ));
-    }
-    String::from_utf8(out.stdout).map_err(io::Error::other)
-}
-
 /// Whether two sources are the same code up to layout: equal after dropping `//` comment lines
-/// (not `///` docs) and all whitespace and commas — what rustfmt changes in generated code.
+/// (not `///` docs) and all whitespace and commas — what a formatter such as rustfmt changes in
+/// generated code (tests use it to check that reformatting a generated file changes layout only).
 pub fn same_code(a: &str, b: &str) -> bool {
     fn normal(s: &str) -> String {
         let mut out = String::with_capacity(s.len());
@@ -95,11 +55,20 @@ pub fn same_code(a: &str, b: &str) -> bool {
     normal(a) == normal(b)
 }
 
-/// Whether the file at `path` holds `code` up to layout ([`same_code`]); a missing file is not.
-pub fn is_current_code(path: impl AsRef<Path>, code: &str) -> io::Result<bool> {
-    match std::fs::read_to_string(path.as_ref()) {
-        Ok(text) => Ok(same_code(&text, code)),
-        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(false),
-        Err(e) => Err(e),
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn writes_only_on_change() {
+        let dir = std::env::temp_dir().join(format!("nhpid-emit-file-{}", std::process::id()));
+        let path = dir.join("sub/out.rs");
+        assert!(!is_current(&path, "a").unwrap());
+        assert!(write_if_changed(&path, "a").unwrap());
+        assert!(is_current(&path, "a").unwrap());
+        assert!(!write_if_changed(&path, "a").unwrap());
+        assert!(write_if_changed(&path, "b").unwrap());
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "b");
+        std::fs::remove_dir_all(dir).unwrap();
     }
 }

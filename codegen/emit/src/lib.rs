@@ -37,7 +37,7 @@ mod print;
 mod shipped;
 mod system;
 
-pub use file::{is_current, is_current_code, rustfmt, same_code, write_if_changed};
+pub use file::{is_current, same_code, write_if_changed};
 pub use generate::{
     BlockStats, Generated, Stats, VERSION, generate, generate_in_proc_macro, generate_model,
     generate_with,

@@ -1,6 +1,12 @@
-//! The files `nhpid generate` keeps committed for the shipped specs.
+//! The generated files committed for review: the paper's two examples and two small N-trailers.
+//!
+//! Only files a reviewer reads are committed (a generator change shows up in them as a diff of a
+//! few thousand lines at most); the larger N-trailers are generated from their specs wherever they
+//! are needed (`bench_codegen` builds them in process, `nhpid generate` writes any of them).
 
-/// The shipped specs and their committed generated files, relative to the workspace root.
+/// The committed `(spec, generated file)` pairs, relative to the workspace root. They are the one
+/// golden of the generated artefact: `tests/codegen_current.rs` checks each is what the generator
+/// prints now, byte for byte.
 pub const SHIPPED: &[(&str, &str)] = &[
     ("specs/unicycle.nhpid", "examples/generated/unicycle.rs"),
     (
@@ -12,23 +18,7 @@ pub const SHIPPED: &[(&str, &str)] = &[
         "examples/generated/ntrailer_1.rs",
     ),
     (
-        "specs/ntrailer/ntrailer_2.nhpid",
-        "examples/generated/ntrailer_2.rs",
-    ),
-    (
         "specs/ntrailer/ntrailer_3.nhpid",
         "examples/generated/ntrailer_3.rs",
-    ),
-    (
-        "specs/ntrailer/ntrailer_5.nhpid",
-        "examples/generated/ntrailer_5.rs",
-    ),
-    (
-        "specs/ntrailer/ntrailer_8.nhpid",
-        "examples/generated/ntrailer_8.rs",
-    ),
-    (
-        "specs/ntrailer/ntrailer_12.nhpid",
-        "examples/generated/ntrailer_12.rs",
     ),
 ];
