@@ -1497,12 +1497,26 @@ pub mod ntrailer1 {
     fn state_layout() -> Layout {
         Layout::new(
             vec![
-                FactorLayout { name : "x".into(), kind : FactorKind::R, velocities :
-                vec!["dx".into()], }, FactorLayout { name : "y".into(), kind :
-                FactorKind::R, velocities : vec!["dy".into()], }, FactorLayout { name :
-                "th0".into(), kind : FactorKind::S1, velocities : vec!["dth0".into()], },
-                FactorLayout { name : "th1".into(), kind : FactorKind::S1, velocities :
-                vec!["dth1".into()], }
+                FactorLayout {
+                    name: "x".into(),
+                    kind: FactorKind::R,
+                    velocities: vec!["dx".into()],
+                },
+                FactorLayout {
+                    name: "y".into(),
+                    kind: FactorKind::R,
+                    velocities: vec!["dy".into()],
+                },
+                FactorLayout {
+                    name: "th0".into(),
+                    kind: FactorKind::S1,
+                    velocities: vec!["dth0".into()],
+                },
+                FactorLayout {
+                    name: "th1".into(),
+                    kind: FactorKind::S1,
+                    velocities: vec!["dth1".into()],
+                },
             ],
             2,
         )

@@ -3502,15 +3502,36 @@ pub mod ntrailer3 {
     fn state_layout() -> Layout {
         Layout::new(
             vec![
-                FactorLayout { name : "x".into(), kind : FactorKind::R, velocities :
-                vec!["dx".into()], }, FactorLayout { name : "y".into(), kind :
-                FactorKind::R, velocities : vec!["dy".into()], }, FactorLayout { name :
-                "th0".into(), kind : FactorKind::S1, velocities : vec!["dth0".into()], },
-                FactorLayout { name : "th1".into(), kind : FactorKind::S1, velocities :
-                vec!["dth1".into()], }, FactorLayout { name : "th2".into(), kind :
-                FactorKind::S1, velocities : vec!["dth2".into()], }, FactorLayout { name
-                : "th3".into(), kind : FactorKind::S1, velocities : vec!["dth3".into()],
-                }
+                FactorLayout {
+                    name: "x".into(),
+                    kind: FactorKind::R,
+                    velocities: vec!["dx".into()],
+                },
+                FactorLayout {
+                    name: "y".into(),
+                    kind: FactorKind::R,
+                    velocities: vec!["dy".into()],
+                },
+                FactorLayout {
+                    name: "th0".into(),
+                    kind: FactorKind::S1,
+                    velocities: vec!["dth0".into()],
+                },
+                FactorLayout {
+                    name: "th1".into(),
+                    kind: FactorKind::S1,
+                    velocities: vec!["dth1".into()],
+                },
+                FactorLayout {
+                    name: "th2".into(),
+                    kind: FactorKind::S1,
+                    velocities: vec!["dth2".into()],
+                },
+                FactorLayout {
+                    name: "th3".into(),
+                    kind: FactorKind::S1,
+                    velocities: vec!["dth3".into()],
+                },
             ],
             4,
         )

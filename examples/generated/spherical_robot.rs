@@ -83,9 +83,17 @@ pub mod spherical_robot {
         pub fn initial_state() -> ::nhpid::runtime::State {
             ::nhpid::runtime::State {
                 q: vec![
-                    0.8369663260114285, - 0.516903981634633, - 0.17971544978992254,
-                    0.40182138823093544, 0.8034005696020167, - 0.4394167688235383,
-                    0.3715197721294185, 0.2955635270689164, 0.880122298537815, 0.6, - 0.4
+                    0.8369663260114285,
+                    -0.516903981634633,
+                    -0.17971544978992254,
+                    0.40182138823093544,
+                    0.8034005696020167,
+                    -0.4394167688235383,
+                    0.3715197721294185,
+                    0.2955635270689164,
+                    0.880122298537815,
+                    0.6,
+                    -0.4,
                 ],
                 v: vec![0.0, 0.0, 0.0, 0.0, 0.0],
                 z: vec![0.0; 5],
@@ -1717,11 +1725,21 @@ pub mod spherical_robot {
     fn state_layout() -> Layout {
         Layout::new(
             vec![
-                FactorLayout { name : "Q".into(), kind : FactorKind::SO3, velocities :
-                vec!["w0".into(), "w1".into(), "w2".into()], }, FactorLayout { name : "x"
-                .into(), kind : FactorKind::R, velocities : vec!["dx".into()], },
-                FactorLayout { name : "y".into(), kind : FactorKind::R, velocities :
-                vec!["dy".into()], }
+                FactorLayout {
+                    name: "Q".into(),
+                    kind: FactorKind::SO3,
+                    velocities: vec!["w0".into(), "w1".into(), "w2".into()],
+                },
+                FactorLayout {
+                    name: "x".into(),
+                    kind: FactorKind::R,
+                    velocities: vec!["dx".into()],
+                },
+                FactorLayout {
+                    name: "y".into(),
+                    kind: FactorKind::R,
+                    velocities: vec!["dy".into()],
+                },
             ],
             2,
         )

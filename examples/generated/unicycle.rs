@@ -59,7 +59,7 @@ pub mod unicycle {
         /// The spec's `initial` state: configuration, frame velocities, and `z = 0`.
         pub fn initial_state() -> ::nhpid::runtime::State {
             ::nhpid::runtime::State {
-                q: vec![1.0, - 0.1, 0.6],
+                q: vec![1.0, -0.1, 0.6],
                 v: vec![0.0, 0.0, 0.0],
                 z: vec![0.0; 3],
             }
@@ -693,11 +693,21 @@ pub mod unicycle {
     fn state_layout() -> Layout {
         Layout::new(
             vec![
-                FactorLayout { name : "x".into(), kind : FactorKind::R, velocities :
-                vec!["dx".into()], }, FactorLayout { name : "y".into(), kind :
-                FactorKind::R, velocities : vec!["dy".into()], }, FactorLayout { name :
-                "theta".into(), kind : FactorKind::S1, velocities : vec!["dtheta"
-                .into()], }
+                FactorLayout {
+                    name: "x".into(),
+                    kind: FactorKind::R,
+                    velocities: vec!["dx".into()],
+                },
+                FactorLayout {
+                    name: "y".into(),
+                    kind: FactorKind::R,
+                    velocities: vec!["dy".into()],
+                },
+                FactorLayout {
+                    name: "theta".into(),
+                    kind: FactorKind::S1,
+                    velocities: vec!["dtheta".into()],
+                },
             ],
             1,
         )
