@@ -260,7 +260,7 @@ fn committed_controller_files_are_current() {
         let src = std::fs::read_to_string(root.join(spec)).unwrap();
         let g = nhpid_emit::generate_controller(&src, spec, &Default::default()).unwrap();
         assert!(
-            nhpid_emit::is_current_code(root.join(file), &g.code).unwrap(),
+            nhpid_emit::is_current(root.join(file), &g.code).unwrap(),
             "stale {file}: regenerate with `cargo run -p nhpid-emit --example regenerate`"
         );
     }

@@ -43,7 +43,7 @@ pub use controller::{
     ControllerOptions, Float, NALGEBRA_REQUIREMENT, SHIPPED_CONTROLLERS, generate_controller,
     generate_controller_model,
 };
-pub use file::{is_current, is_current_code, rustfmt, same_code, write_if_changed};
+pub use file::{is_current, same_code, write_if_changed};
 pub use generate::{
     BlockStats, Generated, Stats, VERSION, generate, generate_in_proc_macro, generate_model,
     generate_with,
