@@ -5,7 +5,8 @@
 
 use nhpid_model::{BlockInputs, BlockKind, Evaluator, Model};
 use nhpid_runtime::{
-    FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, State, System, SystemError,
+    FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem, State, System,
+    SystemError,
 };
 use nhpid_spec::InitialValue;
 use std::cell::RefCell;
@@ -17,6 +18,7 @@ pub struct TapeSystem {
     eval: Arc<Evaluator>,
     layout: Layout,
     param_names: Vec<String>,
+    input_names: Vec<String>,
     params: Vec<f64>,
     gains: [f64; 3],
     disturbance: Vec<f64>,
@@ -30,6 +32,7 @@ impl Clone for TapeSystem {
             eval: self.eval.clone(),
             layout: self.layout.clone(),
             param_names: self.param_names.clone(),
+            input_names: self.input_names.clone(),
             params: self.params.clone(),
             gains: self.gains,
             disturbance: self.disturbance.clone(),
@@ -97,6 +100,7 @@ impl TapeSystem {
             name: sys.name.clone(),
             layout: layout_of(sys),
             param_names: sys.params.iter().map(|p| p.name.clone()).collect(),
+            input_names: sys.inputs.iter().map(|i| i.name.clone()).collect(),
             params: sys.params.iter().map(|p| p.default.to_f64()).collect(),
             gains,
             disturbance: if sys.disturbance.len() == n {
@@ -288,5 +292,75 @@ impl System for TapeSystem {
                 *o = (0..n).map(|k| a[r * n + k] * w[k]).sum();
             }
         });
+    }
+
+    fn potential_energy(&self, q: &[f64]) -> Result<f64, SystemError> {
+        let v = vec![0.0; self.layout.dim()];
+        let mut u = 0.0;
+        self.run(BlockKind::Energy, &self.inputs(q, &v, &[]), |out| {
+            u = out[1]
+        })?;
+        Ok(u)
+    }
+
+    fn actuator_commands(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Vec<f64>, SystemError> {
+        if self.input_names.is_empty() {
+            return Ok(Vec::new());
+        }
+        let mut gamma = Vec::new();
+        self.run(BlockKind::Pid, &self.inputs(q, v, z), |out| {
+            gamma = out.to_vec()
+        })?;
+        let inputs = BlockInputs {
+            covector: &gamma,
+            ..self.inputs(q, v, z)
+        };
+        let mut u = Vec::new();
+        self.run(BlockKind::Actuation, &inputs, |out| u = out.to_vec())?;
+        Ok(u)
+    }
+}
+
+impl SampledSystem for TapeSystem {
+    fn input_names(&self) -> Vec<String> {
+        self.input_names.clone()
+    }
+
+    fn controller_step(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        z: &[f64],
+        h: f64,
+        gamma: &mut [f64],
+        u: &mut [f64],
+        z_next: &mut [f64],
+    ) -> Result<(), SystemError> {
+        let (n, k) = (v.len(), u.len());
+        let inputs = BlockInputs {
+            sample_period: &[h],
+            ..self.inputs(q, v, z)
+        };
+        self.run(BlockKind::ControllerStep, &inputs, |out| {
+            gamma.copy_from_slice(&out[..n]);
+            u.copy_from_slice(&out[n..n + k]);
+            z_next.copy_from_slice(&out[n + k..2 * n + k]);
+        })
+    }
+
+    fn plant(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        gamma: &[f64],
+        u: &[f64],
+        v_dot: &mut [f64],
+    ) -> Result<(), SystemError> {
+        let inputs = BlockInputs {
+            covector: gamma,
+            actuators: u,
+            ..self.inputs(q, v, &[])
+        };
+        self.run(BlockKind::Plant, &inputs, |out| v_dot.copy_from_slice(out))
     }
 }

@@ -41,6 +41,14 @@ pub enum SimError {
         t: f64,
         state: Box<State>,
     },
+    /// The sampled-data loop diverged: the controller or the plant failed, or the energy left
+    /// every physical scale. The period is usually too long for the loop's bandwidth.
+    #[error(
+        "the sampled-data loop diverged at t = {t} with sample period h = {period} s \
+         ({rate:.4} Hz): {cause}; the loop is unstable at this rate — try a higher --sample-rate",
+        rate = 1.0 / period
+    )]
+    SampledDiverged { period: f64, t: f64, cause: String },
     /// The system could not evaluate its right-hand side or diagnostics.
     #[error("system error at t = {t}: {source}; state {state}")]
     System {

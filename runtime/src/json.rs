@@ -19,6 +19,9 @@
 //!       "constraint_residual": 0.0,            // |A v|
 //!       "integral_residual": 0.0,              // |A z|
 //!       "kinetic_energy": 0.0,                 // ½⟨v, v⟩
+//!       "potential_energy": 0.0,               // U(q) (0 without `potential`)
+//!       "total_energy": 0.0,                   // kinetic + potential
+//!       "inputs": [1.2, -0.4],                 // actuator commands u (only with `input` items)
 //!       "orthogonality_error": 0.0             // max |QᵀQ − I|_F over SO3 factors
 //!     }
 //!   ],
@@ -64,6 +67,10 @@ struct SampleDoc<'a> {
     constraint_residual: f64,
     integral_residual: f64,
     kinetic_energy: f64,
+    potential_energy: f64,
+    total_energy: f64,
+    #[serde(skip_serializing_if = "<[f64]>::is_empty")]
+    inputs: &'a [f64],
     orthogonality_error: f64,
 }
 
@@ -110,6 +117,9 @@ fn doc(traj: &Trajectory) -> Doc<'_> {
                 constraint_residual: s.constraint_residual,
                 integral_residual: s.integral_residual,
                 kinetic_energy: s.kinetic_energy,
+                potential_energy: s.potential_energy,
+                total_energy: s.total_energy(),
+                inputs: &s.inputs,
                 orthogonality_error: s.orthogonality_error,
             })
             .collect(),

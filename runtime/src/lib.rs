@@ -32,6 +32,7 @@ pub mod method;
 pub mod options;
 pub mod plot;
 pub mod reference;
+pub mod sampled;
 pub mod simulate;
 pub mod so3;
 pub mod state;
@@ -49,6 +50,9 @@ pub use nalgebra;
 pub use error::SimError;
 pub use method::Method;
 pub use options::SimOptions;
+pub use sampled::{
+    SampledOptions, SampledSystem, Saturation, simulate_open_loop, simulate_sampled,
+};
 pub use simulate::simulate;
 pub use state::State;
 pub use system::{

@@ -184,11 +184,19 @@ impl<S: System + ?Sized> Run<'_, '_, S> {
             ),
             None => None,
         };
+        let potential_energy = sys
+            .potential_energy(&state.q)
+            .map_err(|e| self.sys_err(e, t, y))?;
+        let inputs = sys
+            .actuator_commands(&state.q, &state.v, &state.z)
+            .map_err(|e| self.sys_err(e, t, y))?;
         let sample = Sample {
             t,
             morse: obs.morse,
             lyapunov,
             kinetic_energy: obs.kinetic_energy,
+            potential_energy,
+            inputs,
             control_norm: norm(&obs.control),
             control: obs.control,
             constraint_residual: obs.constraint_residual,
@@ -204,6 +212,11 @@ impl<S: System + ?Sized> Run<'_, '_, S> {
                 sample.lyapunov.is_none_or(f64::is_finite),
             ),
             ("kinetic energy", sample.kinetic_energy.is_finite()),
+            ("potential energy", sample.potential_energy.is_finite()),
+            (
+                "actuator commands u",
+                sample.inputs.iter().all(|x| x.is_finite()),
+            ),
             ("control γ", sample.control_norm.is_finite()),
             (
                 "constraint residual |A v|",

@@ -213,4 +213,21 @@ pub trait System {
 
     /// `A(q) w` for a frame vector `w`, length `m` (admissibility checks).
     fn constraint_apply(&self, q: &[f64], w: &[f64], out: &mut [f64]);
+
+    /// The plant's potential energy `U(q)` (0 for a system without `potential`; systems with one
+    /// override this, so energies in outputs are total energies).
+    fn potential_energy(&self, _q: &[f64]) -> Result<f64, SystemError> {
+        Ok(0.0)
+    }
+
+    /// The actuator commands `u` the controller applies at a state (empty without `input`
+    /// items: the control is the force covector itself).
+    fn actuator_commands(
+        &self,
+        _q: &[f64],
+        _v: &[f64],
+        _z: &[f64],
+    ) -> Result<Vec<f64>, SystemError> {
+        Ok(Vec::new())
+    }
 }

@@ -14,6 +14,10 @@ pub struct Sample {
     pub lyapunov: Option<f64>,
     /// `½⟨v, v⟩`.
     pub kinetic_energy: f64,
+    /// The plant's potential energy `U(q)` (0 without `potential`).
+    pub potential_energy: f64,
+    /// The actuator commands `u` (empty without `input` items).
+    pub inputs: Vec<f64>,
     /// The PID control covector `γ` (frame components).
     pub control: Vec<f64>,
     /// `|γ|` (Euclidean norm of the frame components).
@@ -45,6 +49,13 @@ pub struct Trajectory {
     pub layout: Layout,
     pub samples: Vec<Sample>,
     pub stats: Stats,
+}
+
+impl Sample {
+    /// Kinetic plus potential energy.
+    pub fn total_energy(&self) -> f64 {
+        self.kinetic_energy + self.potential_energy
+    }
 }
 
 impl Trajectory {

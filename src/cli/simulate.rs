@@ -6,7 +6,8 @@ use crate::interp::{TapeSystem, initial_state};
 use crate::load::model_from_path_with;
 use nhpid_model::{BlockInputs, BlockKind, ModelOptions};
 use nhpid_runtime::{
-    FactorKind, LyapunovConstants, Method, SimOptions, System, Trajectory, json, plot, table,
+    FactorKind, LyapunovConstants, Method, SampledOptions, SampledSystem, Saturation, SimOptions,
+    System, Trajectory, json, plot, table,
 };
 use std::fmt::Write as _;
 use std::io::{IsTerminal, Write as _};
@@ -66,6 +67,57 @@ pub struct Args {
     /// Projection route of the model.
     #[arg(long, value_enum)]
     pub route: Option<Route>,
+    /// Run the controller as firmware does: sampled at HZ, its output held between samples
+    /// (zero-order hold) while the plant is integrated continuously.
+    #[arg(long, value_name = "HZ")]
+    pub sample_rate: Option<f64>,
+    /// Clip an actuator command (an `input` name; without inputs, a force component by frame
+    /// velocity name) to |c| ≤ LIMIT; needs --sample-rate.
+    #[arg(long = "saturate", value_name = "NAME=LIMIT", value_parser = parse_override)]
+    pub saturate: Vec<Override>,
+    /// The plant alone: no controller, no compensation, no z (potential forces act).
+    #[arg(long)]
+    pub open_loop: bool,
+    /// A constant actuator command NAME=VALUE (an `input` name); needs --open-loop.
+    #[arg(long = "input", value_name = "NAME=VALUE", value_parser = parse_override)]
+    pub input: Vec<Override>,
+}
+
+/// The number of an override, or a usage error.
+fn number(o: &Override, flag: &str) -> Result<f64, String> {
+    match o.value {
+        super::overrides::OverrideValue::Number(x) => Ok(x),
+        _ => Err(format!("{flag} {}=…: give a number", o.name)),
+    }
+}
+
+/// The index of `name` in `names`, or a usage error listing them.
+fn index_of(names: &[String], name: &str, flag: &str, what: &str) -> Result<usize, String> {
+    names.iter().position(|n| n == name).ok_or_else(|| {
+        format!(
+            "{flag} {name}=…: `{name}` is not {what}; the system has: {}",
+            names.join(", ")
+        )
+    })
+}
+
+/// The spec's rule for gains (`kp > 0`, `kd > 0`, `ki ≥ 0`), applied to run-time values: a
+/// closed loop without them is not the paper's controller; `--open-loop` runs the plant alone.
+fn check_gains(sys: &TapeSystem) -> Result<(), String> {
+    for (name, value) in sys.params() {
+        let ok = match name.as_str() {
+            "kp" | "kd" => value > 0.0,
+            "ki" => value >= 0.0,
+            _ => true,
+        };
+        if !ok || !value.is_finite() {
+            let rule = if name == "ki" { "≥ 0" } else { "> 0" };
+            return Err(format!(
+                "the gain {name} = {value} is not allowed: {name} must be {rule} (as in the spec, E0206); to run the plant without control use --open-loop"
+            ));
+        }
+    }
+    Ok(())
 }
 
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
@@ -93,6 +145,11 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     if args.no_integral {
         sys.set_param("ki", 0.0)
             .map_err(|e| CliError::new(e.to_string()))?;
+    }
+    check_gains(&sys).map_err(usage)?;
+    let mode = mode(&args, &sys).map_err(usage)?;
+    if matches!(mode, Mode::OpenLoop { .. }) {
+        x0.z.iter_mut().for_each(|z| *z = 0.0);
     }
     let mut opts = SimOptions::new(args.t_end)
         .with_dt(args.dt)
@@ -135,8 +192,14 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         opts = opts.with_progress(&tick);
     }
     let started = std::time::Instant::now();
-    let traj = nhpid_runtime::simulate(&sys, &x0, &opts)
-        .map_err(|e| CliError::new(format!("error: the simulation failed: {e}")))?;
+    let traj = match &mode {
+        Mode::Continuous => nhpid_runtime::simulate(&sys, &x0, &opts),
+        Mode::Sampled(s) => nhpid_runtime::simulate_sampled(&sys, &x0, &opts, s),
+        Mode::OpenLoop { gamma, u } => {
+            nhpid_runtime::simulate_open_loop(&sys, &x0, &opts, gamma, u)
+        }
+    }
+    .map_err(|e| CliError::new(format!("error: the simulation failed: {e}")))?;
     let elapsed = started.elapsed();
     if let Some(b) = &bar {
         b.finish_and_clear();
@@ -146,6 +209,83 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         print!("{}", report(&sys, &traj, elapsed));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// How the run drives the plant.
+enum Mode {
+    /// The continuous closed loop (the paper's).
+    Continuous,
+    /// The sampled-data controller with a zero-order hold.
+    Sampled(SampledOptions),
+    /// The plant alone with constant commands.
+    OpenLoop { gamma: Vec<f64>, u: Vec<f64> },
+}
+
+fn mode(args: &Args, sys: &TapeSystem) -> Result<Mode, String> {
+    let inputs = sys.input_names();
+    if args.open_loop && args.sample_rate.is_some() {
+        return Err(
+            "--open-loop runs no controller: it cannot be combined with --sample-rate".into(),
+        );
+    }
+    if !args.input.is_empty() && !args.open_loop {
+        return Err(
+            "--input sets constant actuator commands of the plant alone: add --open-loop".into(),
+        );
+    }
+    if !args.saturate.is_empty() && args.sample_rate.is_none() {
+        return Err(
+            "--saturate clips the sampled controller's commands: add --sample-rate HZ".into(),
+        );
+    }
+    if args.open_loop {
+        if inputs.is_empty() && !args.input.is_empty() {
+            return Err("--input: the spec has no `input` items".into());
+        }
+        let mut u = vec![0.0; inputs.len()];
+        for o in &args.input {
+            u[index_of(&inputs, &o.name, "--input", "an input")?] = number(o, "--input")?;
+        }
+        return Ok(Mode::OpenLoop {
+            gamma: vec![0.0; sys.layout().dim()],
+            u,
+        });
+    }
+    let Some(rate) = args.sample_rate else {
+        return Ok(Mode::Continuous);
+    };
+    if !(rate.is_finite() && rate > 0.0) {
+        return Err(format!(
+            "--sample-rate must be a positive number of Hz, got {rate}"
+        ));
+    }
+    let (names, what) = if inputs.is_empty() {
+        let frame = sys
+            .layout()
+            .frame_names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        (frame, "a frame velocity (the spec has no `input` items)")
+    } else {
+        (inputs, "an input")
+    };
+    let mut saturation = Saturation::default();
+    for o in &args.saturate {
+        let limit = number(o, "--saturate")?;
+        if !(limit >= 0.0 && limit.is_finite()) {
+            return Err(format!(
+                "--saturate {}={limit}: the limit must be a non-negative number",
+                o.name
+            ));
+        }
+        saturation
+            .limits
+            .push((index_of(&names, &o.name, "--saturate", what)?, limit));
+    }
+    let mut s = SampledOptions::new(rate);
+    s.saturation = saturation;
+    Ok(Mode::Sampled(s))
 }
 
 fn progress_bar(t_end: f64) -> Option<indicatif::ProgressBar> {
@@ -250,6 +390,30 @@ pub fn report(sys: &TapeSystem, traj: &Trajectory, elapsed: std::time::Duration)
     );
     if !layout.is_vector_space() {
         let _ = writeln!(out, "  max |QᵀQ−I|  {:.3e}", traj.max_orthogonality_error());
+    }
+    let first = &traj.samples[0];
+    let e0 = first.total_energy();
+    let drift = traj
+        .samples
+        .iter()
+        .map(|s| (s.total_energy() - e0).abs())
+        .fold(0.0, f64::max)
+        / e0.abs().max(f64::MIN_POSITIVE);
+    let _ = writeln!(
+        out,
+        "  energy       kinetic {:.6e}, potential {:.6e}, total {:.6e} (t = 0: {e0:.6e}; max relative change {drift:.3e})",
+        last.kinetic_energy,
+        last.potential_energy,
+        last.total_energy()
+    );
+    if !last.inputs.is_empty() {
+        let u: Vec<String> = sys
+            .input_names()
+            .iter()
+            .zip(&last.inputs)
+            .map(|(n, u)| format!("{n} = {u:.6e}"))
+            .collect();
+        let _ = writeln!(out, "  final inputs {}", u.join(", "));
     }
     let inputs = BlockInputs {
         config: &last.state.q,

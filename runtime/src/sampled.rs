@@ -1,0 +1,307 @@
+//! The plant under a sampled-data controller, and the plant on its own.
+//!
+//! Firmware runs the controller at a fixed rate on sampled measurements and holds its output
+//! between samples (zero-order hold). [`simulate_sampled`] does the same: at each sample instant
+//! `t_k = k h` it calls [`SampledSystem::controller_step`] on the measured `(q, v)` and the
+//! controller's own integral state `z`, clips the commands ([`Saturation`]), and integrates the
+//! plant continuously with the held force — with the runtime's integrators, restarted at every
+//! sample so no step straddles the jump of the force — exactly to `t_{k+1}`. With `input` items
+//! the commands `u` are held (a held wheel torque keeps pushing along the current heading);
+//! without, the force covector `γ` is.
+//!
+//! [`simulate_open_loop`] integrates the plant with a constant applied force (potential forces
+//! act, no compensation, no `z`): free motion, energy conservation, comparison with other tools.
+
+use crate::error::SimError;
+use crate::options::SimOptions;
+use crate::simulate::simulate;
+use crate::state::State;
+use crate::system::{Layout, LyapunovConstants, Observation, System, SystemError};
+use crate::trajectory::{Stats, Trajectory};
+
+/// What the sampled-data loop and the open-loop plant need beyond [`System`]. The tape-backed
+/// system of the `nhpid` crate implements it from the model's `controller_step` and `plant`
+/// blocks; generated code has the same blocks as methods.
+pub trait SampledSystem: System {
+    /// Names of the actuator inputs (`input` items), in order; empty when the control is the
+    /// force covector itself.
+    fn input_names(&self) -> Vec<String>;
+
+    /// One controller sample at the measured `(q, v)` with its integral state `z` and period
+    /// `h`: writes the control covector `γ`, the commands `u` (length [`Self::input_names`]) and
+    /// the integral state for the next sample.
+    fn controller_step(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        z: &[f64],
+        h: f64,
+        gamma: &mut [f64],
+        u: &mut [f64],
+        z_next: &mut [f64],
+    ) -> Result<(), SystemError>;
+
+    /// The plant's `v̇` under the applied covector `γ` and commands `u` (`Σ u_i b_i` is added).
+    fn plant(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        gamma: &[f64],
+        u: &[f64],
+        v_dot: &mut [f64],
+    ) -> Result<(), SystemError>;
+}
+
+/// Symmetric limits `|c| ≤ limit` on commands: actuator inputs by index, or (without inputs)
+/// force covector components by frame index.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Saturation {
+    pub limits: Vec<(usize, f64)>,
+}
+
+impl Saturation {
+    fn apply(&self, c: &mut [f64]) {
+        for &(i, l) in &self.limits {
+            c[i] = c[i].clamp(-l, l);
+        }
+    }
+}
+
+/// The plant with a force held constant: what the integrators see between two samples.
+struct Held<'s, S: SampledSystem + ?Sized> {
+    sys: &'s S,
+    gamma: Vec<f64>,
+    u: Vec<f64>,
+}
+
+impl<S: SampledSystem + ?Sized> System for Held<'_, S> {
+    fn name(&self) -> &str {
+        self.sys.name()
+    }
+    fn layout(&self) -> &Layout {
+        self.sys.layout()
+    }
+    fn params(&self) -> Vec<(String, f64)> {
+        self.sys.params()
+    }
+    fn set_param(&mut self, name: &str, _value: f64) -> Result<(), SystemError> {
+        Err(SystemError::UnknownParam {
+            name: name.to_string(),
+            known: "none (the held plant is read-only)".into(),
+        })
+    }
+    fn disturbance(&self) -> Vec<f64> {
+        self.sys.disturbance()
+    }
+    fn set_disturbance(&mut self, _frame_index: usize, _value: f64) {}
+    fn rhs(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        _z: &[f64],
+        v_dot: &mut [f64],
+        z_dot: &mut [f64],
+    ) -> Result<(), SystemError> {
+        // The controller's z changes only at samples.
+        z_dot.fill(0.0);
+        self.sys.plant(q, v, &self.gamma, &self.u, v_dot)
+    }
+    fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
+        let mut obs = self.sys.observe(q, v, z)?;
+        obs.control = self.gamma.clone();
+        Ok(obs)
+    }
+    fn lyapunov(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        z: &[f64],
+        c: &LyapunovConstants,
+    ) -> Result<f64, SystemError> {
+        self.sys.lyapunov(q, v, z, c)
+    }
+    fn constraint_apply(&self, q: &[f64], w: &[f64], out: &mut [f64]) {
+        self.sys.constraint_apply(q, w, out)
+    }
+    fn potential_energy(&self, q: &[f64]) -> Result<f64, SystemError> {
+        self.sys.potential_energy(q)
+    }
+    fn actuator_commands(&self, _: &[f64], _: &[f64], _: &[f64]) -> Result<Vec<f64>, SystemError> {
+        Ok(self.u.clone())
+    }
+}
+
+/// Options of the sampled-data loop.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SampledOptions {
+    /// Sample rate in Hz (the period is `h = 1 / rate`).
+    pub rate: f64,
+    pub saturation: Saturation,
+    /// The loop counts as diverged when the kinetic energy exceeds this (a finite state that
+    /// has left every physical scale; default 1e12).
+    pub energy_limit: f64,
+}
+
+impl SampledOptions {
+    pub fn new(rate: f64) -> Self {
+        SampledOptions {
+            rate,
+            saturation: Saturation::default(),
+            energy_limit: 1e12,
+        }
+    }
+}
+
+/// Simulate the plant under the sampled-data controller (module docs). The report times of
+/// `opts` are kept; each period is integrated with `opts`' method and tolerances. A loop that
+/// diverges ends with [`SimError::SampledDiverged`], naming the period.
+pub fn simulate_sampled<S: SampledSystem + ?Sized>(
+    sys: &S,
+    initial: &State,
+    opts: &SimOptions<'_>,
+    sampled: &SampledOptions,
+) -> Result<Trajectory, SimError> {
+    if !(sampled.rate.is_finite() && sampled.rate > 0.0) {
+        return Err(SimError::Invalid(format!(
+            "the sample rate must be positive and finite, got {}",
+            sampled.rate
+        )));
+    }
+    let h = 1.0 / sampled.rate;
+    let layout = sys.layout();
+    let n = layout.dim();
+    let k = sys.input_names().len();
+    let width = if k > 0 { k } else { n };
+    if let Some(&(i, l)) = sampled
+        .saturation
+        .limits
+        .iter()
+        .find(|(i, l)| *i >= width || !(*l >= 0.0))
+    {
+        return Err(SimError::Invalid(format!(
+            "saturation limit {l} on command {i}: limits must be non-negative, on one of {width} commands"
+        )));
+    }
+    let at = opts.report_times();
+    let t_end = opts.t_end;
+    let periods = (t_end / h * (1.0 - 1e-12)).ceil().max(1.0) as u64;
+    let mut state = initial.clone();
+    let mut samples = Vec::with_capacity(at.len());
+    let mut stats = Stats::default();
+    let mut next = 0;
+    let (mut gamma, mut u, mut z_next) = (vec![0.0; n], vec![0.0; k], vec![0.0; n]);
+    for p in 0..periods {
+        let t0 = p as f64 * h;
+        let t1 = if p + 1 == periods {
+            t_end
+        } else {
+            (p + 1) as f64 * h
+        };
+        let diverged = |cause: String| SimError::SampledDiverged {
+            period: h,
+            t: t0,
+            cause,
+        };
+        sys.controller_step(
+            &state.q,
+            &state.v,
+            &state.z,
+            h,
+            &mut gamma,
+            &mut u,
+            &mut z_next,
+        )
+        .map_err(|e| diverged(format!("the controller failed: {e}")))?;
+        if !gamma.iter().chain(&u).chain(&z_next).all(|x| x.is_finite()) {
+            return Err(diverged("the controller's output is not finite".into()));
+        }
+        if k > 0 {
+            sampled.saturation.apply(&mut u);
+            gamma.fill(0.0);
+        } else {
+            sampled.saturation.apply(&mut gamma);
+        }
+        let held = Held {
+            sys,
+            gamma: gamma.clone(),
+            u: u.clone(),
+        };
+        // Report times in (t0, t1] (and 0 itself in the first period), relative to t0.
+        let mut inner_at = Vec::new();
+        let mut reported = Vec::new();
+        while next < at.len() && at[next] <= t1 {
+            let r = (at[next] - t0).clamp(0.0, t1 - t0);
+            if p == 0 || r > 0.0 {
+                inner_at.push(r);
+                reported.push(at[next]);
+            }
+            next += 1;
+        }
+        let end_reported = inner_at.last() == Some(&(t1 - t0));
+        if !end_reported {
+            inner_at.push(t1 - t0);
+        }
+        inner_at.dedup();
+        let mut inner = opts.clone().with_at(inner_at);
+        inner.t_end = t1 - t0;
+        inner.progress = None;
+        if p > 0 {
+            // v stays in D along the plant's flow; z is projected by the controller at the next
+            // sample, so neither is re-checked against the tolerance within the run.
+            inner.admissibility_tol = f64::INFINITY;
+        }
+        let z_held = std::mem::replace(&mut state.z, z_next.clone());
+        let start = State {
+            z: z_held,
+            ..state.clone()
+        };
+        let traj = match simulate(&held, &start, &inner) {
+            Ok(t) => t,
+            Err(e @ (SimError::Invalid(_) | SimError::NotAdmissible { .. })) if p == 0 => {
+                return Err(e);
+            }
+            Err(e) => return Err(diverged(format!("the plant's integration failed: {e}"))),
+        };
+        stats.steps += traj.stats.steps;
+        stats.rhs_evals += traj.stats.rhs_evals;
+        stats.rejected += traj.stats.rejected;
+        let last = traj.last().clone();
+        for (s, &t) in traj.samples.into_iter().zip(&reported) {
+            samples.push(crate::trajectory::Sample { t, ..s });
+        }
+        if last.kinetic_energy > sampled.energy_limit {
+            return Err(diverged(format!(
+                "the kinetic energy reached {:.3e}",
+                last.kinetic_energy
+            )));
+        }
+        state.q = last.state.q;
+        state.v = last.state.v;
+        if let Some(f) = opts.progress {
+            f(t1);
+        }
+    }
+    Ok(Trajectory {
+        system: sys.name().to_string(),
+        layout: layout.clone(),
+        samples,
+        stats,
+    })
+}
+
+/// Integrate the plant alone with the applied covector `gamma` and constant commands `u`
+/// (potential forces act; no compensation; `z` stays as given, normally zero).
+pub fn simulate_open_loop<S: SampledSystem + ?Sized>(
+    sys: &S,
+    initial: &State,
+    opts: &SimOptions<'_>,
+    gamma: &[f64],
+    u: &[f64],
+) -> Result<Trajectory, SimError> {
+    let held = Held {
+        sys,
+        gamma: gamma.to_vec(),
+        u: u.to_vec(),
+    };
+    simulate(&held, initial, opts)
+}
