@@ -3,6 +3,11 @@
 //! wheel torques with saturation, a diverging rate named in the error, and energy conservation
 //! of the plant on its own.
 
+mod generated {
+    #![allow(dead_code)]
+    include!("../examples/generated/diffdrive.rs");
+}
+
 use nhpid::interp::{TapeSystem, initial_state};
 use nhpid::runtime::{
     Method, SampledOptions, SampledSystem, SimError, SimOptions, State, System, Trajectory,
@@ -184,4 +189,22 @@ fn constant_wheel_torques_accelerate_the_open_loop_robot() {
     // Force 2·0.1/r along the heading on a unit mass for 2 s: speed 4.
     assert!(((dx * dx + dy * dy).sqrt() - 4.0).abs() < 1e-9);
     assert_eq!(last.inputs, vec![0.1, 0.1]);
+}
+
+#[test]
+fn generated_code_runs_the_same_sampled_loop_as_the_tapes() {
+    let (tape_sys, x0) = tape("specs/diffdrive.nhpid");
+    let generated = generated::DiffDrive::default();
+    assert_eq!(SampledSystem::input_names(&generated), ["tau_r", "tau_l"]);
+    let opts = SimOptions::new(5.0).with_samples(26);
+    let mut s = SampledOptions::new(50.0);
+    s.saturation.limits = vec![(1, 0.4)];
+    let a = simulate_sampled(&tape_sys, &x0, &opts, &s).unwrap();
+    let b = simulate_sampled(&generated, &x0, &opts, &s).unwrap();
+    assert!(max_config_gap(&a, &b) < 1e-9);
+    for (x, y) in a.samples.iter().zip(&b.samples) {
+        for (u, w) in x.inputs.iter().zip(&y.inputs) {
+            assert!((u - w).abs() < 1e-9 * (1.0 + u.abs()));
+        }
+    }
 }

@@ -5,7 +5,8 @@ pub mod diff_drive {
     use ::nhpid::runtime::nalgebra::{Const, DimMin, linalg::LU};
     use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::{
-        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System, SystemError,
+        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem, System,
+        SystemError,
     };
     use std::sync::LazyLock;
 
@@ -858,6 +859,45 @@ pub mod diff_drive {
             };
             let a = Self::constraints(self, q);
             out.copy_from_slice((a * SVector::from(*w)).as_slice());
+        }
+    }
+
+    impl SampledSystem for DiffDrive {
+        fn input_names(&self) -> Vec<String> {
+            vec!["tau_r".to_string(), "tau_l".to_string()]
+        }
+
+        fn controller_step(
+            &self,
+            q: &[f64],
+            v: &[f64],
+            z: &[f64],
+            h: f64,
+            gamma: &mut [f64],
+            u: &mut [f64],
+            z_next: &mut [f64],
+        ) -> Result<(), SystemError> {
+            let (gamma_, u_, z_next_) =
+                Self::controller_step(self, fixed(q)?, fixed(v)?, fixed(z)?, h)?;
+            gamma.copy_from_slice(gamma_.as_slice());
+            u.copy_from_slice(u_.as_slice());
+            z_next.copy_from_slice(z_next_.as_slice());
+            Ok(())
+        }
+
+        fn plant(
+            &self,
+            q: &[f64],
+            v: &[f64],
+            gamma: &[f64],
+            u: &[f64],
+            v_dot: &mut [f64],
+        ) -> Result<(), SystemError> {
+            let _ = u;
+            let v_dot_ = Self::plant(self, fixed(q)?, fixed(v)?, fixed(gamma)?, fixed(u)?);
+            finite("plant", &[v_dot_.as_slice()])?;
+            v_dot.copy_from_slice(v_dot_.as_slice());
+            Ok(())
         }
     }
 

@@ -5,7 +5,8 @@ pub mod ntrailer8 {
     use ::nhpid::runtime::nalgebra::{Const, DimMin, linalg::LU};
     use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::{
-        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System, SystemError,
+        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem, System,
+        SystemError,
     };
     use std::sync::LazyLock;
 
@@ -16174,6 +16175,43 @@ pub mod ntrailer8 {
             };
             let a = Self::constraints(self, q);
             out.copy_from_slice((a * SVector::from(*w)).as_slice());
+        }
+    }
+
+    impl SampledSystem for Ntrailer8 {
+        fn input_names(&self) -> Vec<String> {
+            vec![]
+        }
+
+        fn controller_step(
+            &self,
+            q: &[f64],
+            v: &[f64],
+            z: &[f64],
+            h: f64,
+            gamma: &mut [f64],
+            u: &mut [f64],
+            z_next: &mut [f64],
+        ) -> Result<(), SystemError> {
+            let (gamma_, z_next_) =
+                Self::controller_step(self, fixed(q)?, fixed(v)?, fixed(z)?, h)?;
+            gamma.copy_from_slice(gamma_.as_slice());
+            z_next.copy_from_slice(z_next_.as_slice());
+            Ok(())
+        }
+
+        fn plant(
+            &self,
+            q: &[f64],
+            v: &[f64],
+            gamma: &[f64],
+            u: &[f64],
+            v_dot: &mut [f64],
+        ) -> Result<(), SystemError> {
+            let _ = u;
+            let v_dot_ = Self::plant(self, fixed(q)?, fixed(v)?, fixed(gamma)?)?;
+            v_dot.copy_from_slice(v_dot_.as_slice());
+            Ok(())
         }
     }
 

@@ -4,7 +4,8 @@
 pub mod unicycle {
     use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::{
-        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System, SystemError,
+        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem, System,
+        SystemError,
     };
     use std::sync::LazyLock;
 
@@ -742,6 +743,44 @@ pub mod unicycle {
             };
             let a = Self::constraints(self, q);
             out.copy_from_slice((a * SVector::from(*w)).as_slice());
+        }
+    }
+
+    impl SampledSystem for Unicycle {
+        fn input_names(&self) -> Vec<String> {
+            vec![]
+        }
+
+        fn controller_step(
+            &self,
+            q: &[f64],
+            v: &[f64],
+            z: &[f64],
+            h: f64,
+            gamma: &mut [f64],
+            u: &mut [f64],
+            z_next: &mut [f64],
+        ) -> Result<(), SystemError> {
+            let (gamma_, z_next_) = Self::controller_step(self, fixed(q)?, fixed(v)?, fixed(z)?, h);
+            finite("controller_step", &[gamma_.as_slice(), z_next_.as_slice()])?;
+            gamma.copy_from_slice(gamma_.as_slice());
+            z_next.copy_from_slice(z_next_.as_slice());
+            Ok(())
+        }
+
+        fn plant(
+            &self,
+            q: &[f64],
+            v: &[f64],
+            gamma: &[f64],
+            u: &[f64],
+            v_dot: &mut [f64],
+        ) -> Result<(), SystemError> {
+            let _ = u;
+            let v_dot_ = Self::plant(self, fixed(q)?, fixed(v)?, fixed(gamma)?);
+            finite("plant", &[v_dot_.as_slice()])?;
+            v_dot.copy_from_slice(v_dot_.as_slice());
+            Ok(())
         }
     }
 

@@ -313,6 +313,66 @@ pub fn emit_system(
         quote!()
     };
 
+    // The plant alone and the sampled controller, for the runtime's sampled-data loop.
+    let k = model.syms.actuators.len();
+    let input_names = sys.inputs.iter().map(|i| i.name.as_str());
+    let step_try = try_(BlockKind::ControllerStep);
+    let plant_try = try_(BlockKind::Plant);
+    let (u_pat, u_copy, u_arg) = if k > 0 {
+        (
+            quote!(u_,),
+            quote!(u.copy_from_slice(u_.as_slice());),
+            quote!(, fixed(u)?),
+        )
+    } else {
+        (quote!(), quote!(), quote!())
+    };
+    let step_check = if fallible(BlockKind::ControllerStep) {
+        quote!()
+    } else {
+        quote!(finite("controller_step", &[gamma_.as_slice(), z_next_.as_slice()])?;)
+    };
+    let plant_check = if fallible(BlockKind::Plant) {
+        quote!()
+    } else {
+        quote!(finite("plant", &[v_dot_.as_slice()])?;)
+    };
+    let potential_override = if sys.potential.is_some() {
+        quote! {
+            fn potential_energy(&self, q: &[f64]) -> Result<f64, SystemError> {
+                let (_, potential) = Self::energy(self, fixed(q)?, &[0.0; #nl]);
+                finite("energy", &[&[potential]])?;
+                Ok(potential)
+            }
+        }
+    } else {
+        quote!()
+    };
+    let sampled_impl = quote! {
+        impl SampledSystem for #ty {
+            fn input_names(&self) -> Vec<String> {
+                vec![#(#input_names.to_string()),*]
+            }
+
+            fn controller_step(&self, q: &[f64], v: &[f64], z: &[f64], h: f64, gamma: &mut [f64], u: &mut [f64], z_next: &mut [f64]) -> Result<(), SystemError> {
+                let (gamma_, #u_pat z_next_) = Self::controller_step(self, #q_, #v_, #z_, h) #step_try;
+                #step_check
+                gamma.copy_from_slice(gamma_.as_slice());
+                #u_copy
+                z_next.copy_from_slice(z_next_.as_slice());
+                Ok(())
+            }
+
+            fn plant(&self, q: &[f64], v: &[f64], gamma: &[f64], u: &[f64], v_dot: &mut [f64]) -> Result<(), SystemError> {
+                let _ = u;
+                let v_dot_ = Self::plant(self, #q_, #v_, fixed(gamma)? #u_arg) #plant_try;
+                #plant_check
+                v_dot.copy_from_slice(v_dot_.as_slice());
+                Ok(())
+            }
+        }
+    };
+
     let initial_q: Vec<TokenStream> = model
         .system
         .initial
@@ -453,7 +513,11 @@ pub fn emit_system(
                 #cons_call
                 #apply
             }
+
+            #potential_override
         }
+
+        #sampled_impl
 
         /// The factors (in frame order) and the number of constraints.
         fn state_layout() -> Layout {
@@ -493,7 +557,7 @@ pub fn emit_system(
         pub mod #module {
             #lu_use
             use ::nhpid::runtime::nalgebra::{#smatrix SVector};
-            use ::nhpid::runtime::{FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System, SystemError};
+            use ::nhpid::runtime::{FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem, System, SystemError};
             use std::sync::LazyLock;
 
             #body
