@@ -3,12 +3,15 @@
 //!
 //! `cargo run --release --example unicycle` prints where the robot came to rest and writes the
 //! paper's figure (time response of the states and magnitude of the control force) to
-//! `out/unicycle-example.svg`, with the path in the plane and the residuals beside it.
+//! `out/unicycle-example.svg`, with the path in the plane and the residuals beside it. Then it
+//! drives the same robot with its wheel torques (`specs/diffdrive.nhpid`) from a 100 Hz
+//! sampled-data controller, and writes `out/unicycle-example-wheels.svg`.
 
-use nhpid::runtime::{SimOptions, plot, simulate};
+use nhpid::runtime::{SampledOptions, SimOptions, plot, simulate, simulate_sampled};
 use std::error::Error;
 
 nhpid::system!("specs/unicycle.nhpid");
+nhpid::system!("specs/diffdrive.nhpid");
 
 fn main() -> Result<(), Box<dyn Error>> {
     // The spec's gains k_P = 20, k_D = 2, k_I = 0.5 and its initial state x = 1, y = −0.1, θ = 0.6.
@@ -48,5 +51,35 @@ fn main() -> Result<(), Box<dyn Error>> {
         std::fs::write(path, svg)?;
         println!("plot: {path}");
     }
+    wheel_torques()
+}
+
+// ---- The same robot on its wheels, as firmware runs it (issue 11) ----
+
+/// The controller sampled at 100 Hz, its wheel torques held between samples and clipped to
+/// ±1.5 N·m, the plant integrated continuously.
+fn wheel_torques() -> Result<(), Box<dyn Error>> {
+    let robot = DiffDrive::default();
+    let x0 = DiffDrive::initial_state();
+    let mut rate = SampledOptions::new(100.0);
+    rate.saturation.limits = vec![(0, 1.5), (1, 1.5)];
+    let run = simulate_sampled(&robot, &x0, &SimOptions::new(30.0), &rate)?;
+    let last = run.last();
+    let peak = run
+        .samples
+        .iter()
+        .flat_map(|s| s.inputs.iter().map(|u| u.abs()))
+        .fold(0.0, f64::max);
+    println!(
+        "DiffDrive on its wheel torques, 100 Hz sampled controller, t = {}:",
+        last.t
+    );
+    println!(
+        "  x = {:.3e}, y = {:.4}, θ = {:.3e}; peak |τ| = {peak:.3} N·m (limit 1.5)",
+        last.state.q[0], last.state.q[1], last.state.q[2]
+    );
+    let path = "out/unicycle-example-wheels.svg";
+    std::fs::write(path, plot::time_response(&run)?)?;
+    println!("plot: {path}");
     Ok(())
 }

@@ -19,6 +19,9 @@ pub struct TapeSystem {
     layout: Layout,
     param_names: Vec<String>,
     input_names: Vec<String>,
+    /// Under-actuated (`option actuation = partial;`): the closed loop applies the PID force
+    /// through the least-squares actuation map, `Σ u_i b_i` with `u = actuation(q, γ)`.
+    through_inputs: bool,
     params: Vec<f64>,
     gains: [f64; 3],
     disturbance: Vec<f64>,
@@ -33,6 +36,7 @@ impl Clone for TapeSystem {
             layout: self.layout.clone(),
             param_names: self.param_names.clone(),
             input_names: self.input_names.clone(),
+            through_inputs: self.through_inputs,
             params: self.params.clone(),
             gains: self.gains,
             disturbance: self.disturbance.clone(),
@@ -101,6 +105,7 @@ impl TapeSystem {
             layout: layout_of(sys),
             param_names: sys.params.iter().map(|p| p.name.clone()).collect(),
             input_names: sys.inputs.iter().map(|i| i.name.clone()).collect(),
+            through_inputs: !sys.inputs.is_empty() && !model.geometry.fully_actuated,
             params: sys.params.iter().map(|p| p.default.to_f64()).collect(),
             gains,
             disturbance: if sys.disturbance.len() == n {
@@ -245,6 +250,15 @@ impl System for TapeSystem {
         z_dot: &mut [f64],
     ) -> Result<(), SystemError> {
         let n = v.len();
+        if self.through_inputs {
+            // Under-actuated: the plant gets what the inputs can apply, not γ itself.
+            let u = self.actuator_commands(q, v, z)?;
+            let zero = vec![0.0; n];
+            SampledSystem::plant(self, q, v, &zero, &u, v_dot)?;
+            return self.run(BlockKind::Integral, &self.inputs(q, v, z), |out| {
+                z_dot.copy_from_slice(out)
+            });
+        }
         self.run(BlockKind::Rhs, &self.inputs(q, v, z), |out| {
             v_dot.copy_from_slice(&out[..n]);
             z_dot.copy_from_slice(&out[n..2 * n]);

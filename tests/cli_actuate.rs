@@ -140,3 +140,28 @@ fn misused_flags_are_refused_with_a_hint() {
         assert!(err.contains(want), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn the_plot_gains_an_inputs_panel_when_the_spec_has_inputs() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli_actuate");
+    std::fs::create_dir_all(&dir).unwrap();
+    for (spec, panel) in [
+        ("specs/diffdrive.nhpid", true),
+        ("specs/unicycle.nhpid", false),
+    ] {
+        let svg = dir.join("run.svg");
+        let o = nhpid(&[
+            "simulate",
+            spec,
+            "--t-end",
+            "1",
+            "--sample-rate",
+            "50",
+            "--plot",
+            svg.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o).1);
+        let body = std::fs::read_to_string(&svg).unwrap();
+        assert_eq!(body.contains("Actuator commands"), panel, "{spec}");
+    }
+}

@@ -208,3 +208,40 @@ fn generated_code_runs_the_same_sampled_loop_as_the_tapes() {
         }
     }
 }
+
+#[test]
+fn an_under_actuated_closed_loop_applies_only_what_its_inputs_reach() {
+    // One wheel only: the continuous loop pushes with the least-squares torque, so the plant's
+    // force is a multiple of that wheel's covector at every sample.
+    let src = std::fs::read_to_string(format!(
+        "{}/specs/diffdrive.nhpid",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let start = src.find("    input tau_l").unwrap();
+    let end = src.find("    morse").unwrap();
+    let src = format!(
+        "{}    option actuation = partial;\n{}",
+        &src[..start],
+        &src[end..]
+    );
+    let checked = nhpid_spec::load(&src).unwrap();
+    let model = nhpid_model::Model::new(&checked.system, &Default::default()).unwrap();
+    assert!(!model.warnings.is_empty(), "W0931 expected");
+    let sys = TapeSystem::new(&model).unwrap();
+    let x0 = initial_state(&model.system);
+    let traj = simulate(&sys, &x0, &SimOptions::new(2.0).with_samples(5)).unwrap();
+    let n = 3;
+    let (mut vd, mut zd) = (vec![0.0; n], vec![0.0; n]);
+    for s in &traj.samples[1..] {
+        let (q, v, z) = (&s.state.q, &s.state.v, &s.state.z);
+        sys.rhs(q, v, z, &mut vd, &mut zd).unwrap();
+        let mut want = vec![0.0; n];
+        sys.plant(q, v, &[0.0; 3], &s.inputs, &mut want).unwrap();
+        assert_eq!(s.inputs.len(), 1);
+        for (a, b) in vd.iter().zip(&want) {
+            assert!((a - b).abs() < 1e-12);
+        }
+    }
+    assert!(traj.max_constraint_residual() < 1e-9);
+}

@@ -172,7 +172,8 @@ fn lines(
     Ok(())
 }
 
-/// The paper's figure: states (configuration and velocities) and `|γ|` against time.
+/// The paper's figure: states (configuration and velocities) and `|γ|` against time, and a third
+/// panel with the actuator commands `u` when the run has them (`input` items).
 ///
 /// ```
 /// use nhpid_runtime::{plot, simulate, SimOptions, State, System, reference::HandUnicycle};
@@ -186,7 +187,9 @@ fn lines(
 pub fn time_response(traj: &Trajectory) -> Result<String, PlotError> {
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (900, 800)).into_drawing_area();
+        let k = traj.samples.first().map_or(0, |s| s.inputs.len());
+        let height = if k > 0 { 1080 } else { 800 };
+        let root = SVGBackend::with_string(&mut svg, (900, height)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
         let root = root
             .titled(
@@ -206,6 +209,12 @@ pub fn time_response(traj: &Trajectory) -> Result<String, PlotError> {
             t,
             &state_series(traj),
         )?;
+        let (lower, inputs) = if k > 0 {
+            let (a, b) = lower.split_vertically(280);
+            (a, Some(b))
+        } else {
+            (lower, None)
+        };
         let gamma = traj.samples.iter().map(|s| (s.t, s.control_norm)).collect();
         lines(
             &lower,
@@ -214,6 +223,19 @@ pub fn time_response(traj: &Trajectory) -> Result<String, PlotError> {
             t,
             &[("|γ|".into(), gamma)],
         )?;
+        if let Some(area) = inputs {
+            let series: Vec<Series> = (0..k)
+                .map(|i| {
+                    let pts = traj
+                        .samples
+                        .iter()
+                        .map(|s| (s.t, s.inputs.get(i).copied().unwrap_or(f64::NAN)))
+                        .collect();
+                    (format!("u[{i}]"), pts)
+                })
+                .collect();
+            lines(&area, "Actuator commands", "u", t, &series)?;
+        }
         root.present().map_err(draw_err)?;
     }
     Ok(svg)
