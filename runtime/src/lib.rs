@@ -33,6 +33,7 @@ pub mod options;
 #[cfg(feature = "plot")]
 pub mod plot;
 pub mod reference;
+pub mod sampled;
 pub mod simulate;
 pub mod so3;
 pub mod state;
@@ -51,6 +52,9 @@ pub use nalgebra;
 pub use error::SimError;
 pub use method::Method;
 pub use options::SimOptions;
+pub use sampled::{
+    SampledOptions, SampledSystem, Saturation, simulate_open_loop, simulate_sampled,
+};
 pub use simulate::simulate;
 pub use state::State;
 pub use system::{
