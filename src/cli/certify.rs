@@ -74,6 +74,7 @@ pub(super) fn setup(
         .map_err(|e| CliError::new(format!("cannot compile the model's tapes: {e}")))?;
     let mut x0 = initial_state(&loaded.model.system);
     apply_overrides(&mut sys, &mut x0, set).map_err(CliError::new)?;
+    super::overrides::check_run_values(&loaded, &sys).map_err(CliError::new)?;
     Ok((loaded, Probe::from_system(sys), x0))
 }
 

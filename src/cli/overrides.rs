@@ -1,5 +1,6 @@
 //! `--set NAME=VALUE` and `--disturbance NAME=VALUE`: run-time overrides of a spec's values.
 
+use crate::load::Loaded;
 use nhpid_runtime::{FactorKind, State, System, so3};
 
 /// One parsed `NAME=VALUE`; the value is a number or `rotvec(a, b, c)`.
@@ -15,7 +16,8 @@ pub enum OverrideValue {
     Rotvec([f64; 3]),
 }
 
-/// Parse `NAME=VALUE` (the value a number or `rotvec(a,b,c)`).
+/// Parse `NAME=VALUE`: the value a constant expression of the spec grammar (`0.3`, `cos(0.6)`,
+/// `-2^-3`) or `rotvec(a, b, c)` of three of them.
 pub fn parse_override(s: &str) -> Result<Override, String> {
     let (name, value) = s
         .split_once('=')
@@ -25,31 +27,128 @@ pub fn parse_override(s: &str) -> Result<Override, String> {
     if name.is_empty() {
         return Err(format!("`{s}`: missing name before `=`"));
     }
+    let label = format!("the value of {name}");
+    let constant = |text: &str| -> Result<f64, String> {
+        if let Ok(x) = text.parse::<f64>() {
+            return if x.is_finite() {
+                Ok(x)
+            } else {
+                Err(format!("`{s}`: the value must be finite"))
+            };
+        }
+        nhpid_spec::eval_constant(text, &label, &[]).map_err(|e| {
+            format!(
+                "`{s}`: `{text}` is not a number (or rotvec(a, b, c)):\n{}",
+                e.trim_end()
+            )
+        })
+    };
     if let Some(args) = value
         .strip_prefix("rotvec(")
         .and_then(|r| r.strip_suffix(')'))
     {
         let parts: Vec<&str> = args.split(',').map(str::trim).collect();
-        let nums: Result<Vec<f64>, _> = parts.iter().map(|p| p.parse::<f64>()).collect();
-        return match nums {
-            Ok(v) if v.len() == 3 => Ok(Override {
-                name,
-                value: OverrideValue::Rotvec([v[0], v[1], v[2]]),
-            }),
-            _ => Err(format!(
+        if parts.len() != 3 {
+            return Err(format!(
                 "`{s}`: rotvec takes three numbers, e.g. rotvec(0.1, 0, -0.2)"
-            )),
-        };
-    }
-    let x: f64 = value
-        .parse()
-        .map_err(|_| format!("`{s}`: `{value}` is not a number (or rotvec(a, b, c))"))?;
-    if !x.is_finite() {
-        return Err(format!("`{s}`: the value must be finite"));
+            ));
+        }
+        let w = [
+            constant(parts[0])?,
+            constant(parts[1])?,
+            constant(parts[2])?,
+        ];
+        return Ok(Override {
+            name,
+            value: OverrideValue::Rotvec(w),
+        });
     }
     Ok(Override {
         name,
-        value: OverrideValue::Number(x),
+        value: OverrideValue::Number(constant(value)?),
+    })
+}
+
+/// The spec's numeric checks (metric positive definite on `D`, constraints of full rank) with
+/// the run-time parameter values of `sys`: a value the checker would refuse in the spec is
+/// refused here, with the same diagnostic on the spec's text. Skipped when nothing changed.
+pub fn check_run_values<S: System + ?Sized>(loaded: &Loaded, sys: &S) -> Result<(), String> {
+    check_param_values(loaded, &sys.params())
+}
+
+/// `sweep --gain-box NAME=LO:HI`: each gain's range within the gain rule (both ends), and the
+/// numeric checks at every corner of the box of sampled parameters (at most 2⁸ corners; beyond
+/// that the all-low and all-high corners), on top of the current values of `sys`.
+pub fn check_gain_box<S: System + ?Sized>(
+    loaded: &Loaded,
+    sys: &S,
+    boxes: &[(String, crate::analysis::domain::Range)],
+) -> Result<(), String> {
+    for (name, r) in boxes {
+        for x in [r.lo, r.hi] {
+            nhpid_spec::rules::check_gain(name, x).map_err(|e| {
+                e.replacen(
+                    '\n',
+                    &format!(" (--gain-box {name}={}:{})\n", r.lo, r.hi),
+                    1,
+                )
+            })?;
+        }
+    }
+    let params: Vec<_> = boxes
+        .iter()
+        .filter(|(n, _)| nhpid_spec::rules::gain_bound(n).is_none())
+        .collect();
+    let corners: Vec<u32> = if params.len() <= 8 {
+        (0..1u32 << params.len()).collect()
+    } else {
+        vec![0, u32::MAX]
+    };
+    for c in corners {
+        let mut values = sys.params();
+        for (k, (name, r)) in params.iter().enumerate() {
+            let x = if (c >> k.min(31)) & 1 == 1 {
+                r.hi
+            } else {
+                r.lo
+            };
+            if let Some(v) = values.iter_mut().find(|(n, _)| n == name) {
+                v.1 = x;
+            }
+        }
+        check_param_values(loaded, &values)?;
+    }
+    Ok(())
+}
+
+fn check_param_values(loaded: &Loaded, current: &[(String, f64)]) -> Result<(), String> {
+    let spec = &loaded.model.system.params;
+    let values: Vec<f64> = spec
+        .iter()
+        .map(|p| {
+            current
+                .iter()
+                .find(|(n, _)| *n == p.name)
+                .map_or(p.default.to_f64(), |(_, x)| *x)
+        })
+        .collect();
+    let changed: Vec<String> = spec
+        .iter()
+        .zip(&values)
+        .filter(|(p, x)| p.default.to_f64() != **x)
+        .map(|(p, x)| format!("{} = {x}", p.name))
+        .collect();
+    if changed.is_empty() {
+        return Ok(());
+    }
+    loaded.model.check_parameters(&values).map_err(|diags| {
+        let diags: Vec<_> = diags
+            .into_iter()
+            .map(|d| d.with_note(&format!("with the run-time values {}", changed.join(", "))))
+            .collect();
+        nhpid_spec::render(&diags, &loaded.label, &loaded.source)
+            .trim_end()
+            .to_string()
     })
 }
 
@@ -103,6 +202,8 @@ pub fn apply_overrides<S: System + ?Sized>(
         }
         match o.value {
             OverrideValue::Number(x) if sys.params().iter().any(|(n, _)| *n == o.name) => {
+                nhpid_spec::rules::check_gain(&o.name, x)
+                    .map_err(|e| e.replacen('\n', &format!(" (--set {}={x})\n", o.name), 1))?;
                 sys.set_param(&o.name, x).map_err(|e| e.to_string())?;
             }
             _ => {

@@ -1,6 +1,6 @@
 //! `nhpid simulate SPEC`: run the closed loop from the model's tapes and report, write, plot.
 
-use super::overrides::{apply_disturbances, apply_overrides, parse_override};
+use super::overrides::{apply_disturbances, apply_overrides, check_run_values, parse_override};
 use super::{CliError, Override, Route, print_warnings};
 use crate::interp::{TapeSystem, initial_state};
 use crate::load::model_from_path_with;
@@ -79,9 +79,16 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let mut sys = TapeSystem::new(model)
         .map_err(|e| CliError::new(format!("cannot compile the model's tapes: {e}")))?;
     let mut x0 = initial_state(&model.system);
-    let usage = |e: String| CliError::new(format!("error: {e}"));
+    let usage = |e: String| {
+        if e.starts_with("error") {
+            CliError::new(e)
+        } else {
+            CliError::new(format!("error: {e}"))
+        }
+    };
     apply_overrides(&mut sys, &mut x0, &args.set).map_err(usage)?;
     apply_disturbances(&mut sys, &args.disturbance).map_err(usage)?;
+    check_run_values(&loaded, &sys).map_err(usage)?;
     if let Some(p) = &args.plot {
         if p.extension().and_then(|e| e.to_str()) != Some("svg") {
             return Err(usage(format!(

@@ -120,6 +120,8 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             .expect("clap requires SPEC without --merge");
         let (loaded, probe, _) = setup(spec, None::<Route>, &args.set)?;
         let opts = options(&args, &probe)?;
+        super::overrides::check_gain_box(&loaded, probe.system(), &args.gain_box)
+            .map_err(CliError::new)?;
         let count = match args.shard {
             Some(s) => (s.index..opts.samples).step_by(s.count).count(),
             None => opts.samples,

@@ -133,28 +133,84 @@ fn describe(sys: &System, syms: &StateSymbols, vals: &HashMap<Id, f64>) -> Strin
     parts.join(", ")
 }
 
+/// The checks with the spec's parameter defaults (warnings included).
 pub fn run(
-    ctx: &mut Ctx,
+    ctx: &Ctx,
     sys: &System,
     syms: &StateSymbols,
     geo: &Geometry,
+) -> Result<Report, Vec<Diagnostic>> {
+    let params: Vec<f64> = sys.params.iter().map(|p| p.default.to_f64()).collect();
+    run_with(ctx, sys, syms, geo, &params)
+}
+
+impl crate::Model {
+    /// The spec's numeric checks (metric positive definite on `D`, constraints of full rank, `D`
+    /// not `{0}`) with other parameter values, in the order of `system.params`: run-time values
+    /// (`--set`, sampled parameters) must pass the same rules as the spec's defaults. Returns the
+    /// errors, pointing at the spec items the values break.
+    pub fn check_parameters(&self, values: &[f64]) -> Result<(), Vec<Diagnostic>> {
+        run_with(&self.ctx, &self.system, &self.syms, &self.geometry, values).map(|_| ())
+    }
+}
+
+/// An orthonormal basis of `D = ker A` (columns), from the eigenvectors of the Euclidean
+/// projector onto it; `None` when `A Aᵀ` is singular.
+fn d_basis(a: &DMatrix<f64>, n: usize) -> Option<DMatrix<f64>> {
+    if a.nrows() == 0 {
+        return Some(DMatrix::identity(n, n));
+    }
+    let inv = (a * a.transpose()).try_inverse()?;
+    let p = DMatrix::identity(n, n) - a.transpose() * inv * a;
+    let p = (&p + p.transpose()) * 0.5;
+    let eig = SymmetricEigen::new(p);
+    let cols: Vec<_> = (0..n)
+        .filter(|&k| eig.eigenvalues[k] > 0.5)
+        .map(|k| eig.eigenvectors.column(k).into_owned())
+        .collect();
+    Some(DMatrix::from_columns(&cols).resize(n, cols.len(), 0.0))
+}
+
+fn run_with(
+    ctx: &Ctx,
+    sys: &System,
+    syms: &StateSymbols,
+    geo: &Geometry,
+    param_values: &[f64],
 ) -> Result<Report, Vec<Diagnostic>> {
     let n = geo.g.rows;
     let m = geo.a.rows;
     let mut errors = Vec::new();
     let mut warnings = Vec::new();
     let mut metric_invertible = true;
+    // |P_D* dV| at each sample: if it vanishes at all of them, no point is a nondegenerate
+    // critical point of V on D (every point is D-critical, `morse 0;` for instance).
+    let mut max_projected_dv = 0.0f64;
     let params: Vec<(Id, f64)> = syms
         .params
         .iter()
-        .zip(&sys.params)
-        .map(|(s, p)| (*s, p.default.to_f64()))
+        .zip(param_values)
+        .map(|(s, x)| (*s, *x))
         .collect();
     let constraint_span = sys
         .constraints
         .first()
         .map(|c| c.span)
         .unwrap_or(sys.name_span);
+    if m > 0 && m == n {
+        let mut d = Diagnostic::error(
+            codes::NO_ADMISSIBLE_VELOCITY,
+            format!("the constraints leave no admissible velocity: {m} constraints on a {n}-dimensional frame"),
+            constraint_span,
+        )
+        .with_label("with these constraints D = {0}")
+        .with_note("the controller acts on velocities in D; with D = {0} the system cannot move")
+        .with_help("remove a constraint (each one removes a direction of motion)");
+        for c in sys.constraints.iter().skip(1) {
+            d = d.with_secondary(c.span, "");
+        }
+        return Err(vec![d]);
+    }
     for (k, sample) in sample_configs(sys, syms, SAMPLES, SEED)
         .into_iter()
         .enumerate()
@@ -163,8 +219,8 @@ pub fn run(
         let env = |s: Id| vals.get(&s).copied().unwrap_or(0.0);
         let g = DMatrix::from_fn(n, n, |i, j| ctx.eval(geo.g.get(i, j), &env));
         let a = DMatrix::from_fn(m, n, |i, j| ctx.eval(geo.a.get(i, j), &env));
+        let dv: Vec<f64> = geo.dv.iter().map(|&e| ctx.eval(e, &env)).collect();
         if k == 0 {
-            let dv: Vec<f64> = geo.dv.iter().map(|&e| ctx.eval(e, &env)).collect();
             let norm = dv.iter().map(|x| x * x).sum::<f64>().sqrt();
             let v0 = ctx.eval(geo.morse, &env);
             let at = describe(sys, syms, &vals);
@@ -177,19 +233,12 @@ pub fn run(
                 );
                 break;
             }
-            if norm > 1e-9 {
+            if (norm > 1e-9 || v0.abs() > 1e-9) && !parametrised_set_point(ctx, syms, geo, &vals) {
                 warnings.push(
-                    Diagnostic::warning(codes::MORSE_NOT_CRITICAL, "the Morse function's differential is not zero at the origin / identity", sys.morse.span)
-                        .with_label("dV ≠ 0 here at q = 0")
-                        .with_note(&format!("|dV| = {norm:.3e} at {at}; the closed loop regulates to where P_D* dV = 0, which may not contain the origin")),
-                );
-            }
-            if v0.abs() > 1e-9 {
-                warnings.push(
-                    Diagnostic::warning(codes::MORSE_NOT_CRITICAL, "the Morse function is not zero at the origin / identity", sys.morse.span)
-                        .with_label("V ≠ 0 here at q = 0")
-                        .with_note(&format!("V = {v0:.6e} at {at}; the paper's error function vanishes at the set point (and λ = sup |P_D grad V|²/(2V) needs V > 0 elsewhere)"))
-                        .with_help("subtract the constant, or shift the set point"),
+                    Diagnostic::warning(codes::MORSE_NOT_CRITICAL, "the origin / identity is not a zero and critical point of the Morse function", sys.morse.span)
+                        .with_label("V ≠ 0 or dV ≠ 0 at q = 0")
+                        .with_note(&format!("V = {v0:.6e}, |dV| = {norm:.3e} at {at}; the closed loop regulates to where P_D* dV = 0, which may not contain the origin, and the paper's error function vanishes at the set point (λ = sup |P_D grad V|²/(2V) needs V > 0 elsewhere)"))
+                        .with_help("subtract the constant or shift the set point; a set point given by parameters (`(x - xr)^2`) is recognised when V and dV vanish at q = 0 with those parameters 0"),
                 );
             }
         }
@@ -227,49 +276,63 @@ pub fn run(
                 break;
             }
         }
-        // Euclidean projector onto D = ker A; the non-zero spectrum of P G P is that of G on D.
-        let p = if m > 0 {
-            let aat = &a * a.transpose();
-            match aat.try_inverse() {
-                Some(inv) => DMatrix::identity(n, n) - a.transpose() * inv * &a,
-                None => DMatrix::identity(n, n),
-            }
-        } else {
-            DMatrix::identity(n, n)
-        };
-        let gd = &p * &g * &p;
+        // G restricted to D is Nᵀ G N for an orthonormal basis N of D = ker A.
+        let basis = d_basis(&a, n).unwrap_or_else(|| DMatrix::identity(n, n));
+        let gd = basis.transpose() * &g * &basis;
         let gd = (&gd + gd.transpose()) * 0.5;
-        let mut ev: Vec<f64> = SymmetricEigen::new(gd)
+        let on_d = SymmetricEigen::new(gd)
             .eigenvalues
             .iter()
             .copied()
-            .collect();
-        ev.sort_by(|x, y| y.total_cmp(x));
+            .fold(f64::INFINITY, f64::min);
         let scale = g.amax().max(1e-300);
-        let on_d = ev.get(n - m - 1).copied().unwrap_or(f64::INFINITY);
-        if n > m && on_d <= 1e-10 * scale {
-            errors.push(
-                Diagnostic::error(
-                    codes::METRIC_NOT_PD_ON_D,
-                    "the metric is not positive definite on the constraint distribution D",
-                    sys.metric.span(),
+        if on_d <= 1e-10 * scale {
+            let indefinite = on_d < -1e-10 * scale;
+            let (message, label, what) = if indefinite {
+                (
+                    "the metric is indefinite on the constraint distribution D",
+                    "indefinite on D",
+                    "negative",
                 )
-                .with_label("singular on D")
-                .with_note(&format!(
-                    "at {} the smallest eigenvalue of G restricted to D is {on_d:.3e}",
-                    describe(sys, syms, &vals)
-                ))
-                .with_help(
-                    "every admissible velocity needs positive kinetic energy: check the inertias",
-                ),
+            } else {
+                (
+                    "the metric is not positive definite on the constraint distribution D",
+                    "singular on D",
+                    "zero",
+                )
+            };
+            errors.push(
+                Diagnostic::error(codes::METRIC_NOT_PD_ON_D, message, sys.metric.span())
+                    .with_label(label)
+                    .with_note(&format!(
+                        "at {} the smallest eigenvalue of G restricted to D is {on_d:.3e} ({what}): some admissible velocity has {} kinetic energy",
+                        describe(sys, syms, &vals),
+                        if indefinite { "negative" } else { "zero" }
+                    ))
+                    .with_help(
+                        "every admissible velocity needs positive kinetic energy: check the inertias",
+                    ),
             );
             break;
+        }
+        let dv = DMatrix::from_column_slice(n, 1, &dv);
+        let projected = (basis.transpose() * dv).norm();
+        if projected.is_finite() {
+            max_projected_dv = max_projected_dv.max(projected);
         }
         let gs = (&g + g.transpose()) * 0.5;
         let gmin = SymmetricEigen::new(gs).eigenvalues.min();
         if gmin <= 1e-10 * scale {
             metric_invertible = false;
         }
+    }
+    if errors.is_empty() && max_projected_dv <= 1e-12 {
+        warnings.push(
+            Diagnostic::warning(codes::MORSE_NO_CRITICAL_POINT, "the Morse function has no nondegenerate critical point on D", sys.morse.span)
+                .with_label("P_D* dV = 0 at every sample configuration")
+                .with_note(&format!("|P_D* dV| ≤ {max_projected_dv:.1e} at all {SAMPLES} sample configurations: every configuration is D-critical, so the proportional term never acts and `certify` cannot bound λ"))
+                .with_help("give the Morse function a nondegenerate minimum at the set point, e.g. `0.5*(x^2 + y^2) + (1 - cos(theta))`"),
+        );
     }
     if !metric_invertible {
         warnings.push(
@@ -286,4 +349,39 @@ pub fn run(
     } else {
         Err(errors)
     }
+}
+
+/// Whether a Morse function that is not zero and critical at q = 0 depends on parameters that
+/// place its set point: with those parameters 0 it is (`(x - xr)^2` is at the origin for
+/// `xr = 0`), so its set point is the parameters' choice, normal use and no mistake.
+fn parametrised_set_point(
+    ctx: &Ctx,
+    syms: &StateSymbols,
+    geo: &Geometry,
+    vals: &HashMap<Id, f64>,
+) -> bool {
+    let used: Vec<Id> = syms
+        .params
+        .iter()
+        .copied()
+        .filter(|p| ctx.depends_on(geo.morse, *p))
+        .collect();
+    if used.is_empty() {
+        return false;
+    }
+    let env = |s: Id| {
+        if used.contains(&s) {
+            0.0
+        } else {
+            vals.get(&s).copied().unwrap_or(0.0)
+        }
+    };
+    let v0 = ctx.eval(geo.morse, &env);
+    let norm = geo
+        .dv
+        .iter()
+        .map(|&e| ctx.eval(e, &env).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    v0.abs() <= 1e-9 && norm <= 1e-9
 }

@@ -35,6 +35,20 @@ impl Lowerer<'_> {
                 let a = self.lower(ctx, a)?;
                 ctx.neg(a)
             }
+            Expr::Binary(BinOp::Mul, a, b) => {
+                // A product with an exact zero factor is zero even when the other factor's
+                // exact value overflows (`0*1e38^5`): the overflow is no error of the product.
+                match (self.lower(ctx, a), self.lower(ctx, b)) {
+                    (Ok(a), Ok(b)) => ctx.mul2(a, b),
+                    (Ok(z), Err(ModelError::Symbolic { .. }))
+                    | (Err(ModelError::Symbolic { .. }), Ok(z))
+                        if ctx.as_rational(z).is_some_and(|r| r.is_zero()) =>
+                    {
+                        z
+                    }
+                    (Err(e), _) | (_, Err(e)) => return Err(e),
+                }
+            }
             Expr::Binary(op, a, b) => {
                 let a = self.lower(ctx, a)?;
                 let b = self.lower(ctx, b)?;

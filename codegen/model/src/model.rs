@@ -180,10 +180,12 @@ impl Model {
             }
         }
         if let Some(err) = ctx.take_error() {
+            let (what, span) = locate_overflow(system)
+                .unwrap_or_else(|| ("the model".to_string(), system.name_span));
             let d = ModelError::Symbolic {
-                what: "the model".into(),
+                what,
                 message: err.to_string(),
-                span: system.name_span,
+                span,
             };
             return Err(vec![d.to_diagnostic()]);
         }
@@ -355,10 +357,12 @@ fn lower_geometry(
     }
     let morse = low("the Morse function", sys.morse.span).lower(ctx, &sys.morse.value)?;
     let dv: Vec<Id> = (0..n).map(|k| frame.derivative(ctx, morse, k)).collect();
+    derivative_error(ctx, "the Morse function's differential", sys.morse.span)?;
     let (potential, du) = match &sys.potential {
         Some(p) => {
             let u = low("the potential", p.span).lower(ctx, &p.value)?;
             let du = (0..n).map(|k| frame.derivative(ctx, u, k)).collect();
+            derivative_error(ctx, "the potential's differential", p.span)?;
             (Some(u), Some(du))
         }
         None => (None, None),
@@ -375,4 +379,62 @@ fn lower_geometry(
         elimination: None,
         metric_invertible: true,
     })
+}
+
+/// An exact-arithmetic failure while differentiating an item, located at that item (not at the
+/// system's name, where the model-wide check would put it).
+fn derivative_error(ctx: &mut Ctx, what: &str, span: nhpid_spec::Span) -> Result<(), ModelError> {
+    match ctx.take_error() {
+        Some(err) => Err(ModelError::Symbolic {
+            what: what.to_string(),
+            message: err.to_string(),
+            span,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// On an exact-arithmetic failure somewhere in the model, find the item that causes it: each
+/// scalar item is lowered alone and differentiated twice along the frame (the order the model
+/// needs), in a fresh context. Runs only on the failure path, so its cost does not matter.
+fn locate_overflow(sys: &System) -> Option<(String, nhpid_spec::Span)> {
+    let mut items: Vec<(&str, &nhpid_spec::Expr, nhpid_spec::Span)> = Vec::new();
+    items.push(("the Morse function", &sys.morse.value, sys.morse.span));
+    if let Some(p) = &sys.potential {
+        items.push(("the potential", &p.value, p.span));
+    }
+    for c in &sys.constraints {
+        items.push(("a constraint", &c.value, c.span));
+    }
+    match &sys.metric {
+        Metric::Matrix { entries, span } => {
+            items.extend(entries.iter().flatten().map(|e| ("the metric", e, *span)))
+        }
+        Metric::Kinetic(t) => items.push(("the kinetic energy", &t.value, t.span)),
+    }
+    for (what, e, span) in items {
+        let mut ctx = Ctx::new();
+        let syms = StateSymbols::new(&mut ctx, sys);
+        let frame = Frame::new(&mut ctx, &syms);
+        let low = Lowerer {
+            syms: &syms,
+            frame: &frame,
+            what,
+            span,
+        };
+        let Ok(e) = low.lower(&mut ctx, e) else {
+            return Some((what.to_string(), span));
+        };
+        let n = syms.dim();
+        for a in 0..n {
+            let d = frame.derivative(&mut ctx, e, a);
+            for b in 0..n {
+                frame.derivative(&mut ctx, d, b);
+            }
+            if ctx.take_error().is_some() {
+                return Some((format!("the derivatives of {what}"), span));
+            }
+        }
+    }
+    None
 }

@@ -360,7 +360,7 @@ fn morse_not_critical_at_the_origin_warns() {
     assert!(
         m.warnings
             .iter()
-            .any(|w| w.message.contains("not zero at the origin")),
+            .any(|w| w.code == "W0903" && w.notes.iter().any(|n| n.contains("|dV| = 1.000e0"))),
         "{:?}",
         m.warnings
     );
@@ -390,7 +390,7 @@ fn a_morse_function_not_zero_or_not_smooth_at_the_origin_is_reported() {
     assert!(
         m.warnings
             .iter()
-            .any(|w| w.message.contains("is not zero at the origin")),
+            .any(|w| w.code == "W0903" && w.notes.iter().any(|n| n.contains("V = -1.000000e-1"))),
         "{:?}",
         m.warnings
     );

@@ -977,23 +977,19 @@ impl Cx {
                 );
                 continue;
             }
-            let positive_needed = k < 2;
-            let bad = if positive_needed {
-                a.value.num <= 0
-            } else {
-                a.value.num < 0
-            };
-            if bad {
+            let bound =
+                crate::rules::gain_bound(&a.name.name).unwrap_or(crate::rules::GainBound::Positive);
+            if !bound.admits_sign(a.value.num.signum() as i32) {
                 ok = false;
-                let need = if positive_needed {
-                    "positive"
-                } else {
-                    "non-negative"
-                };
+                let need = bound.word();
                 self.err(
-                    Diagnostic::error(codes::BAD_GAINS, format!("the gain `{}` must be {need}", a.name.name), a.value_span)
-                        .with_label(&format!("{} is not {need}", a.value))
-                        .with_note("the closed loop is stable only for kp > 0, kd > 0, ki ≥ 0 (and the paper's bounds)"),
+                    Diagnostic::error(
+                        codes::BAD_GAINS,
+                        format!("the gain `{}` must be {need}", a.name.name),
+                        a.value_span,
+                    )
+                    .with_label(&format!("{} is not {need}", a.value))
+                    .with_note(crate::rules::GAIN_NOTE),
                 );
             }
             values[k] = Some((a.value, a.name.span));

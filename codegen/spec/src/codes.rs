@@ -108,6 +108,12 @@ pub const CONSTRAINTS_RANK: &str = "E0902";
 pub const MORSE_NOT_CRITICAL: &str = "W0903";
 /// The metric is degenerate but a quantity needing `G⁻¹` (closed-form projection) was requested.
 pub const DEGENERATE_METRIC: &str = "E0904";
+/// The constraints leave no admissible velocity (`D = {0}`: as many constraints as frame
+/// directions), so there is nothing to control.
+pub const NO_ADMISSIBLE_VELOCITY: &str = "E0905";
+/// The Morse function has no nondegenerate critical point on `D`: `P_D* dV` vanishes at every
+/// sample configuration (`morse 0;`), so the proportional term never acts.
+pub const MORSE_NO_CRITICAL_POINT: &str = "W0906";
 
 /// [`METRIC_NOT_PD_ON_D`], pointing at the metric (or kinetic) item.
 pub fn metric_not_pd_on_d(metric: Span, detail: &str) -> Diagnostic {

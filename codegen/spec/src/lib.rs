@@ -13,6 +13,7 @@
 pub mod ast;
 mod check;
 pub mod codes;
+mod constant;
 mod degree;
 mod diagnostic;
 mod eval;
@@ -21,15 +22,17 @@ mod lexer;
 pub mod ntrailer;
 mod parser;
 mod printer;
+pub mod rules;
 pub mod span;
 mod suggest;
 pub mod system;
 pub mod vocab;
 
 pub use check::{Checked, check};
+pub use constant::eval_constant;
 pub use diagnostic::{Diagnostic, Severity, render};
 pub use eval::{EvalEnv, rotvec};
-pub use parser::{MAX_NESTING, parse};
+pub use parser::{MAX_NESTING, parse, parse_expr};
 pub use printer::print;
 pub use span::Span;
 pub use system::{

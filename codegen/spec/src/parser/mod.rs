@@ -50,6 +50,38 @@ pub fn parse(src: &str) -> Result<SpecFile, Vec<Diagnostic>> {
     }
 }
 
+/// Parses a lone expression, such as a command-line value (`cos(0.6)`): the whole text must be
+/// one expression of the spec grammar.
+///
+/// ```
+/// assert!(nhpid_spec::parse_expr("2*cos(0.6)").is_ok());
+/// assert!(nhpid_spec::parse_expr("2*").is_err());
+/// ```
+pub fn parse_expr(src: &str) -> Result<Expr, Vec<Diagnostic>> {
+    let (toks, _, diags) = lex(src);
+    if !diags.is_empty() {
+        return Err(diags);
+    }
+    match expr::expr(Tokens(&toks)) {
+        Ok((rest, e)) if rest.peek().tok == Tok::Eof => Ok(e),
+        Ok((rest, _)) => Err(vec![
+            Diagnostic::error(
+                codes::TRAILING,
+                "unexpected text after the expression",
+                rest.peek().span,
+            )
+            .with_label("the expression ends before this"),
+        ]),
+        Err(e) => Err(reported(e).map(|e| vec![*e.diag]).unwrap_or_else(|| {
+            vec![Diagnostic::error(
+                codes::EXPECTED,
+                "could not parse the expression",
+                Span::new(0, src.len()),
+            )]
+        })),
+    }
+}
+
 /// The diagnostic of a failed parse. Every parser here works on complete input, so there is no
 /// `Incomplete`; should one appear, `parse`'s safety net reports it.
 fn reported(e: Err<SyntaxError>) -> Option<SyntaxError> {
