@@ -21,7 +21,7 @@ use crate::vocab::{self, FuncKind};
 pub fn eval_constant(text: &str, label: &str, names: &[(&str, f64)]) -> Result<f64, String> {
     let fail = |d: Vec<Diagnostic>| render(&d, label, text);
     let e = crate::parse_expr(text).map_err(fail)?;
-    let e = lower(&e, names).map_err(|d| fail(vec![d]))?;
+    let e = lower(&e, names).map_err(|d| fail(vec![*d]))?;
     let env = EvalEnv {
         config: Vec::new(),
         velocity: Vec::new(),
@@ -36,7 +36,7 @@ pub fn eval_constant(text: &str, label: &str, names: &[(&str, f64)]) -> Result<f
     }
 }
 
-fn lower(e: &ast::Expr, names: &[(&str, f64)]) -> Result<Expr, Diagnostic> {
+fn lower(e: &ast::Expr, names: &[(&str, f64)]) -> Result<Expr, Box<Diagnostic>> {
     let sub = |a: &ast::Expr| lower(a, names).map(Box::new);
     Ok(match &e.kind {
         ExprKind::Num(n) => Expr::Num(*n),
@@ -49,13 +49,15 @@ fn lower(e: &ast::Expr, names: &[(&str, f64)]) -> Result<Expr, Diagnostic> {
                 } else {
                     format!("the names allowed here: {}", known.join(", "))
                 };
-                return Err(Diagnostic::error(
-                    codes::UNKNOWN_NAME,
-                    format!("unknown name `{}`", id.name),
-                    id.span,
-                )
-                .with_label("not defined here")
-                .with_note(&note));
+                return Err(Box::new(
+                    Diagnostic::error(
+                        codes::UNKNOWN_NAME,
+                        format!("unknown name `{}`", id.name),
+                        id.span,
+                    )
+                    .with_label("not defined here")
+                    .with_note(&note),
+                ));
             }
         },
         ExprKind::Neg(a) => Expr::Neg(sub(a)?),
@@ -63,27 +65,29 @@ fn lower(e: &ast::Expr, names: &[(&str, f64)]) -> Result<Expr, Diagnostic> {
         ExprKind::Call(f, args) => match vocab::function(&f.name).map(|i| i.kind) {
             Some(FuncKind::Math(func)) if args.len() == 1 => Expr::Call(func, sub(&args[0])?),
             Some(FuncKind::Math(_)) => {
-                return Err(Diagnostic::error(
+                return Err(Box::new(Diagnostic::error(
                     codes::ARITY,
                     format!("`{}` takes one argument", f.name),
                     e.span,
-                ));
+                )));
             }
             _ => {
-                return Err(Diagnostic::error(
-                    codes::UNKNOWN_FUNCTION,
-                    format!("`{}` is not a function of numbers", f.name),
-                    f.span,
-                )
-                .with_help("use sin, cos, tan, exp, ln, sqrt"));
+                return Err(Box::new(
+                    Diagnostic::error(
+                        codes::UNKNOWN_FUNCTION,
+                        format!("`{}` is not a function of numbers", f.name),
+                        f.span,
+                    )
+                    .with_help("use sin, cos, tan, exp, ln, sqrt"),
+                ));
             }
         },
         ExprKind::Index { base, .. } => {
-            return Err(Diagnostic::error(
+            return Err(Box::new(Diagnostic::error(
                 codes::NOT_A_MATRIX,
                 format!("`{}[…]` is not a constant", base.name),
                 e.span,
-            ));
+            )));
         }
     })
 }

@@ -1,9 +1,10 @@
 //! Diagnostics with spans, and their rustc-style plain-text rendering.
 
 use crate::span::Span;
+use crate::view::{View, escape, line_starts};
 use codespan_reporting::diagnostic as cs;
-use codespan_reporting::files::SimpleFile;
 use codespan_reporting::term::{self, Chars, Config};
+use std::fmt::Write as _;
 
 /// How bad a diagnostic is. Errors make [`crate::check`] fail; warnings ride along in
 /// [`crate::Checked::warnings`].
@@ -90,8 +91,15 @@ impl Diagnostic {
     }
 }
 
+/// At most this many diagnostics are rendered; the rest are counted in a last line.
+pub const MAX_RENDERED: usize = 50;
+
 /// Renders diagnostics rustc-style as plain text (ASCII, no colour), one after another, each
 /// followed by a blank line. Deterministic: the same input gives the same bytes.
+///
+/// Hostile input stays cheap and harmless: at most [`MAX_RENDERED`] diagnostics are shown and
+/// the rest counted ("and N more"), a long line is cut to a window around the carets, and control
+/// characters from the spec are escaped (`\u{1b}`), in the source lines and the messages alike.
 ///
 /// ```
 /// use nhpid_spec::{Diagnostic, Span, render};
@@ -101,25 +109,46 @@ impl Diagnostic {
 /// assert!(text.starts_with("error[E0003]: unknown name `thetta`\n  --> s.nhpid:2:11\n"));
 /// ```
 pub fn render(diags: &[Diagnostic], file_name: &str, src: &str) -> String {
-    let file = SimpleFile::new(file_name, src);
     let config = Config {
         chars: Chars::ascii(),
         ..Config::default()
     };
+    let starts = line_starts(src);
+    let line_of = |b: usize| starts.partition_point(|s| *s <= b).saturating_sub(1);
     let mut out = String::new();
-    for d in diags {
+    for d in diags.iter().take(MAX_RENDERED) {
         let clamp = |s: Span| {
-            let end = s.end.min(src.len());
-            let start = s.start.min(end);
+            let mut end = s.end.min(src.len());
+            while !src.is_char_boundary(end) {
+                end -= 1;
+            }
+            let mut start = s.start.min(end);
+            while !src.is_char_boundary(start) {
+                start -= 1;
+            }
             start..end
         };
-        let mut labels = vec![cs::Label::primary((), clamp(d.primary)).with_message(&d.label)];
-        for (span, label) in &d.secondary {
-            labels.push(cs::Label::secondary((), clamp(*span)).with_message(label));
+        let spans: Vec<_> = std::iter::once(clamp(d.primary))
+            .chain(d.secondary.iter().map(|(s, _)| clamp(*s)))
+            .collect();
+        let first = spans.iter().map(|s| line_of(s.start)).min().unwrap_or(0);
+        let last = spans.iter().map(|s| line_of(s.end)).max().unwrap_or(0);
+        let view = View::new(file_name, src, &starts, first..last + 1, &spans);
+        let to_view = |s: &std::ops::Range<usize>| {
+            view.to_view(line_of(s.start), s.start)..view.to_view(line_of(s.end), s.end)
+        };
+        let mut labels =
+            vec![cs::Label::primary((), to_view(&spans[0])).with_message(escape(&d.label))];
+        for ((_, label), span) in d.secondary.iter().zip(&spans[1..]) {
+            labels.push(cs::Label::secondary((), to_view(span)).with_message(escape(label)));
         }
-        let mut notes: Vec<String> = d.notes.iter().map(|n| format!("note: {n}")).collect();
+        let mut notes: Vec<String> = d
+            .notes
+            .iter()
+            .map(|n| format!("note: {}", escape(n)))
+            .collect();
         if let Some(h) = &d.help {
-            notes.push(format!("help: {h}"));
+            notes.push(format!("help: {}", escape(h)));
         }
         let severity = match d.severity {
             Severity::Error => cs::Severity::Error,
@@ -127,18 +156,28 @@ pub fn render(diags: &[Diagnostic], file_name: &str, src: &str) -> String {
         };
         let diag = cs::Diagnostic::new(severity)
             .with_code(d.code)
-            .with_message(&d.message)
+            .with_message(escape(&d.message))
             .with_labels(labels)
             .with_notes(notes);
-        match term::emit_into_string(&config, &file, &diag) {
+        match term::emit_into_string(&config, &view, &diag) {
             Ok(s) => out.push_str(&s),
             Err(e) => out.push_str(&format!(
                 "{}[{}]: {} (could not render: {e})\n",
                 sev_word(d.severity),
                 d.code,
-                d.message
+                escape(&d.message)
             )),
         }
+    }
+    if diags.len() > MAX_RENDERED {
+        let rest = &diags[MAX_RENDERED..];
+        let errors = rest.iter().filter(|d| d.is_error()).count();
+        let _ = writeln!(
+            out,
+            "... and {} more ({errors} errors, {} warnings) not shown\n",
+            rest.len(),
+            rest.len() - errors
+        );
     }
     out
 }

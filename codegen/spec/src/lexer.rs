@@ -69,6 +69,8 @@ struct Lexed {
     toks: Vec<Token>,
     header: Vec<String>,
     diags: Vec<Diagnostic>,
+    /// The character of the last bad-character diagnostic, to merge a run of it.
+    bad_run: Option<char>,
 }
 
 impl Lexed {
@@ -91,7 +93,23 @@ impl Lexed {
                     span,
                 });
             }
-            Lexeme::BadChar(ch, span) => self.diags.push(bad_char(ch, span)),
+            Lexeme::BadChar(ch, span) => match self.diags.last_mut() {
+                // a run of one bad character is one diagnostic: a megabyte of NUL bytes must
+                // not become a million of them
+                Some(last)
+                    if last.code == codes::UNEXPECTED_CHAR
+                        && last.primary.end == span.start
+                        && self.bad_run == Some(ch) =>
+                {
+                    last.primary.end = span.end;
+                    let n = (last.primary.end - last.primary.start) / ch.len_utf8();
+                    last.message = format!("{n} unexpected characters `{ch}`");
+                }
+                _ => {
+                    self.diags.push(bad_char(ch, span));
+                    self.bad_run = Some(ch);
+                }
+            },
         }
         self
     }

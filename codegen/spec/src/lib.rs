@@ -26,6 +26,7 @@ pub mod rules;
 pub mod span;
 mod suggest;
 pub mod system;
+mod view;
 pub mod vocab;
 
 pub use check::{Checked, check};
