@@ -36,7 +36,11 @@ fn check_prints_a_summary_of_every_shipped_spec() {
         assert!(o.status.success(), "{spec}: {err}");
         assert!(out.contains(&format!("(n = {n})")), "{out}");
         assert!(
-            out.contains(&format!("m = {m}, so D has dimension {}", n - m)),
+            out.contains(&format!(
+                "constraints  {m} one-form{}, so D has dimension {}",
+                if m == 1 { "" } else { "s" },
+                n - m
+            )),
             "{out}"
         );
     }

@@ -7,7 +7,7 @@ use crate::method::Method;
 use crate::options::SimOptions;
 use crate::rhs::Rhs;
 use crate::rk4::Rk4;
-use crate::state::State;
+use crate::state::{State, reduce_angles};
 use crate::system::{System, SystemError};
 use crate::trajectory::{Sample, Stats, Trajectory};
 
@@ -48,6 +48,7 @@ pub fn simulate<S: System + ?Sized>(
         stats: Stats::default(),
     };
     let mut y = [&initial.q[..], &initial.v, &initial.z].concat();
+    reduce_angles(layout, &mut y[..layout.config_len()]);
     let mut next = 0;
     while next < at.len() && at[next] <= 0.0 {
         run.sample(0.0, &y)?;
@@ -266,6 +267,7 @@ impl<S: System + ?Sized> Run<'_, '_, S> {
                         state: self.rhs.boxed_state(&prev),
                     });
                 }
+                reduce_angles(self.rhs.layout, &mut y[..self.rhs.layout.config_len()]);
                 t = if i + 1 == n { target } else { t + h };
             }
             if report {
@@ -317,6 +319,8 @@ impl<S: System + ?Sized> Run<'_, '_, S> {
                     }
                     next += 1;
                 }
+                // after the dense output of this step is used: the next step starts afresh
+                reduce_angles(self.rhs.layout, &mut y[..self.rhs.layout.config_len()]);
                 t = t_new;
                 h *= dp.factor(err, rejected_last);
                 rejected_last = false;

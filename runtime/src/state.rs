@@ -184,3 +184,25 @@ pub fn config_rate(layout: &Layout, q: &[f64], v: &[f64], q_dot: &mut [f64]) {
         }
     }
 }
+
+/// Reduces each `S1` coordinate to `[-π, π)` (exactly: `rem_euclid` is exact in floating point),
+/// so an angle never grows until updates fall below its ulp (`θ₀ = 1e15` lost every step).
+/// Functions of an `S1` coordinate are 2π-periodic, so the closed loop does not see it.
+///
+/// ```
+/// use nhpid_runtime::{state::reduce_angles, reference::HandUnicycle, System};
+/// let sys = HandUnicycle::default();
+/// let mut q = vec![1e15, 0.0, 7.0];
+/// reduce_angles(sys.layout(), &mut q);
+/// assert_eq!(q[0], 1e15); // x is on R: untouched
+/// assert!((q[2] - (7.0 - std::f64::consts::TAU)).abs() < 1e-15);
+/// ```
+pub fn reduce_angles(layout: &Layout, q: &mut [f64]) {
+    use std::f64::consts::{PI, TAU};
+    for (c, _, f) in layout.offsets() {
+        if f.kind == FactorKind::S1 && !(-PI..PI).contains(&q[c]) && q[c].is_finite() {
+            let r = q[c].rem_euclid(TAU);
+            q[c] = if r >= PI { r - TAU } else { r };
+        }
+    }
+}

@@ -219,6 +219,15 @@ fn inside(domain: &Domain, q: &[f64]) -> bool {
 
 /// Characterise the D-critical set over a domain.
 pub fn critical_set(probe: &Probe, opts: &CriticalOptions) -> Result<CriticalSet, AnalysisError> {
+    if opts.starts == 0 {
+        return Err(AnalysisError::Invalid("--starts must be at least 1".into()));
+    }
+    if !(opts.tol > 0.0 && opts.tol.is_finite()) {
+        return Err(AnalysisError::Invalid(format!(
+            "--tol must be a positive number, got {}",
+            opts.tol
+        )));
+    }
     let layout = probe.layout().clone();
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
     let mut found: Vec<(Vec<f64>, f64, DMatrix<f64>, usize)> = Vec::new();
@@ -299,7 +308,7 @@ pub fn critical_set(probe: &Probe, opts: &CriticalOptions) -> Result<CriticalSet
     dimensions.sort();
     let coordinates = layout
         .offsets()
-        .filter(|(_, _, f)| f.kind != FactorKind::SO3)
+        .filter(|(_, _, f)| f.kind != FactorKind::SO3 && !points.is_empty())
         .map(|(c, _, f)| summarize(&f.name, points.iter().map(|p| p.q[c]).collect()))
         .collect();
     Ok(CriticalSet {
@@ -351,6 +360,13 @@ pub fn report(c: &CriticalSet) -> String {
         c.converged,
         c.points.len()
     );
+    if c.points.is_empty() {
+        let _ = writeln!(
+            out,
+            "  no point of C found in χ₀: widen the box (--box NAME=LO:HI) or add starts (--starts N)"
+        );
+        return out;
+    }
     for (d, k) in &c.dimensions {
         let _ = writeln!(out, "  local dimension {d}: {k} points");
     }

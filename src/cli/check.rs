@@ -55,7 +55,12 @@ pub fn summary(loaded: &crate::load::Loaded) -> String {
         "  frame        {}   (n = {n})",
         s.frame_names().join(", ")
     );
-    let _ = writeln!(out, "  constraints  m = {k}, so D has dimension {}", n - k);
+    let _ = writeln!(
+        out,
+        "  constraints  {k} one-form{}, so D has dimension {}",
+        if k == 1 { "" } else { "s" },
+        n - k
+    );
     let _ = writeln!(
         out,
         "  params       {}",
@@ -83,7 +88,13 @@ pub fn summary(loaded: &crate::load::Loaded) -> String {
     );
     let _ = writeln!(
         out,
-        "  metric       {}",
+        "  metric       {}{}, {}",
+        metric_text(m),
+        if matches!(s.metric, nhpid_spec::Metric::Kinetic(_)) {
+            " (derived from `kinetic`)"
+        } else {
+            ""
+        },
         if m.geometry.metric_invertible {
             "positive definite"
         } else {
@@ -91,4 +102,56 @@ pub fn summary(loaded: &crate::load::Loaded) -> String {
         }
     );
     out
+}
+
+/// Longest metric text shown; beyond it the entries are counted.
+const METRIC_TEXT: usize = 240;
+
+/// The metric `G` the model uses, compactly: `diag(…)` when diagonal, else its nonzero entries
+/// on and above the diagonal by frame velocity, cut at [`METRIC_TEXT`] characters.
+fn metric_text(m: &nhpid_model::Model) -> String {
+    let g = &m.geometry.g;
+    let names = m.system.frame_names();
+    let n = g.rows;
+    let zero = |e| m.ctx.as_rational(e).is_some_and(|r| r.is_zero());
+    let diagonal = (0..n).all(|i| (0..n).all(|j| i == j || zero(g.get(i, j))));
+    // the model's symbols are named `q:x`, `p:m`, `Q:Q[0,1]`: print them as the spec writes them
+    let show = |e| {
+        let text = m.ctx.display(e);
+        let mut out = String::with_capacity(text.len());
+        let mut rest = text.as_str();
+        while let Some(k) = rest.find(':') {
+            let word_start = rest[..k]
+                .rfind(|c: char| !c.is_ascii_alphanumeric() && c != '_')
+                .map_or(0, |i| i + 1);
+            out.push_str(&rest[..word_start]);
+            rest = &rest[k + 1..];
+        }
+        out.push_str(rest);
+        out
+    };
+    let entries: Vec<String> = if diagonal {
+        (0..n).map(|i| show(g.get(i, i))).collect()
+    } else {
+        (0..n)
+            .flat_map(|i| (i..n).map(move |j| (i, j)))
+            .filter(|&(i, j)| !zero(g.get(i, j)))
+            .map(|(i, j)| format!("g[{},{}] = {}", names[i], names[j], show(g.get(i, j))))
+            .collect()
+    };
+    let mut text = String::new();
+    for (k, e) in entries.iter().enumerate() {
+        let sep = if k == 0 { "" } else { ", " };
+        if text.len() + sep.len() + e.len() > METRIC_TEXT {
+            text.push_str(&format!("{sep}… {} more", entries.len() - k));
+            break;
+        }
+        text.push_str(sep);
+        text.push_str(e);
+    }
+    if diagonal {
+        format!("G = diag({text})")
+    } else {
+        format!("G: {text}")
+    }
 }

@@ -2,13 +2,14 @@
 
 use super::certify::{domain, setup};
 use super::overrides::parse_override;
-use super::{CliError, Override, Route};
+use super::{CliError, Override, Route, ranges};
 use crate::analysis::critical::{self, CriticalOptions};
 use crate::analysis::domain::{Range, parse_range};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// The spec file (`.nhpid`).
     pub spec: PathBuf,
@@ -19,12 +20,12 @@ pub struct Args {
     #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_override)]
     pub set: Vec<Override>,
     /// Number of Levenberg–Marquardt starts.
-    #[arg(long, default_value_t = 64)]
+    #[arg(long, default_value_t = 64, value_parser = ranges::count)]
     pub starts: usize,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Residual tolerance |P_D* dV| of a point of C.
-    #[arg(long, default_value_t = 1e-10)]
+    #[arg(long, default_value_t = 1e-10, value_parser = ranges::positive)]
     pub tol: f64,
     /// Print the result as JSON.
     #[arg(long)]

@@ -39,6 +39,14 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
                 .map_err(|e| CliError::new(e.to_string()))?;
         }
         (Some(path), true) => {
+            if !path.exists() {
+                return Err(CliError::new(format!(
+                    "{} does not exist: generate it with `nhpid generate {} -o {}`",
+                    path.display(),
+                    label,
+                    path.display()
+                )));
+            }
             let current = nhpid_emit::is_current_code(path, &generated.code)
                 .map_err(|e| CliError::new(format!("cannot read {}: {e}", path.display())))?;
             if !current {

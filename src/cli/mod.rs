@@ -5,13 +5,14 @@ mod check;
 mod critical;
 mod generate;
 mod overrides;
+mod ranges;
 mod simulate;
 mod sweep;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;
 
-pub use overrides::{Override, apply_overrides, parse_override};
+pub use overrides::{Override, apply_overrides, check_gain_box, check_run_values, parse_override};
 
 /// Geometric PID controllers for nonholonomic mechanical systems, generated as Rust.
 #[derive(Debug, Parser)]

@@ -1,7 +1,7 @@
 //! `nhpid simulate SPEC`: run the closed loop from the model's tapes and report, write, plot.
 
 use super::overrides::{apply_disturbances, apply_overrides, check_run_values, parse_override};
-use super::{CliError, Override, Route, print_warnings};
+use super::{CliError, Override, Route, print_warnings, ranges};
 use crate::interp::{TapeSystem, initial_state};
 use crate::load::model_from_path_with;
 use nhpid_model::{BlockInputs, BlockKind, ModelOptions};
@@ -21,15 +21,17 @@ pub enum MethodArg {
 }
 
 #[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// The spec file (`.nhpid`).
     pub spec: PathBuf,
     /// Final time.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, value_parser = ranges::positive)]
     pub t_end: f64,
-    /// Report times, comma-separated (default: 201 evenly spaced).
-    #[arg(long, value_delimiter = ',')]
-    pub at: Vec<f64>,
+    /// Report times: comma-separated times and START:STEP:END grids, e.g. `0:0.1:30` (default:
+    /// 201 evenly spaced, which aliases oscillations faster than t_end/200).
+    #[arg(long, value_delimiter = ',', value_parser = ranges::at)]
+    pub at: Vec<ranges::At>,
     /// Override a parameter, gain, initial coordinate or velocity: NAME=VALUE, Q=rotvec(a,b,c).
     #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_override)]
     pub set: Vec<Override>,
@@ -43,16 +45,16 @@ pub struct Args {
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
     /// Step of the fixed-step methods.
-    #[arg(long, default_value_t = 1e-3)]
+    #[arg(long, default_value_t = 1e-3, value_parser = ranges::positive)]
     pub dt: f64,
     /// Relative tolerance of dopri5.
-    #[arg(long, default_value_t = 1e-10)]
+    #[arg(long, default_value_t = 1e-10, value_parser = ranges::positive)]
     pub rtol: f64,
     /// Absolute tolerance of dopri5.
-    #[arg(long, default_value_t = 1e-12)]
+    #[arg(long, default_value_t = 1e-12, value_parser = ranges::positive)]
     pub atol: f64,
-    /// Monitor the Lyapunov function W with constants ALPHA,BETA,GAMMA,SIGMA.
-    #[arg(long, value_delimiter = ',', value_name = "A,B,G,S")]
+    /// Monitor the Lyapunov function W with constants ALPHA,BETA,GAMMA,SIGMA (all positive).
+    #[arg(long, value_delimiter = ',', value_name = "A,B,G,S", value_parser = ranges::positive)]
     pub lyapunov: Vec<f64>,
     /// Write the trajectory as JSON to FILE (`-` for stdout).
     #[arg(long, value_name = "FILE")]
@@ -66,7 +68,16 @@ pub struct Args {
     /// Projection route of the model.
     #[arg(long, value_enum)]
     pub route: Option<Route>,
+    /// Replace the initial velocity by its G-orthogonal projection onto D (reported), instead of
+    /// refusing a velocity that is not admissible.
+    #[arg(long)]
+    pub project_initial: bool,
 }
+
+/// A run whose constraint residual `|A v|` (or `|A z|`) exceeds this times `1 + |v|` (`1 + |z|`)
+/// has left `D`: its trajectory is not a solution of the constrained system, and the run fails.
+/// The shipped specs stay below `1e-9` with the default tolerances.
+pub const RESIDUAL_TOL: f64 = 1e-6;
 
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let options = ModelOptions {
@@ -89,6 +100,9 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     apply_overrides(&mut sys, &mut x0, &args.set).map_err(usage)?;
     apply_disturbances(&mut sys, &args.disturbance).map_err(usage)?;
     check_run_values(&loaded, &sys).map_err(usage)?;
+    if args.project_initial {
+        project_initial(&sys, &mut x0)?;
+    }
     if let Some(p) = &args.plot {
         if p.extension().and_then(|e| e.to_str()) != Some("svg") {
             return Err(usage(format!(
@@ -105,7 +119,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         .with_dt(args.dt)
         .with_tolerances(args.rtol, args.atol);
     if !args.at.is_empty() {
-        opts = opts.with_at(args.at.clone());
+        opts = opts.with_at(ranges::report_times(&args.at));
     }
     if let Some(m) = args.method {
         opts = opts.with_method(match m {
@@ -152,7 +166,58 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     if args.json.as_deref() != Some(Path::new("-")) {
         print!("{}", report(&sys, &traj, elapsed));
     }
+    residual_check(&traj)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// Fails a run that left `D` (see [`RESIDUAL_TOL`]), naming the first time it did.
+pub fn residual_check(traj: &Trajectory) -> Result<(), CliError> {
+    let norm = |x: &[f64]| x.iter().map(|a| a * a).sum::<f64>().sqrt();
+    for s in &traj.samples {
+        for (what, r, w) in [
+            ("|A v|", s.constraint_residual, norm(&s.state.v)),
+            ("|A z|", s.integral_residual, norm(&s.state.z)),
+        ] {
+            if r > RESIDUAL_TOL * (1.0 + w) {
+                return Err(CliError::new(format!(
+                    "error: the run left the constraint distribution: {what} = {r:.3e} at t = {} \
+                     (tolerance {RESIDUAL_TOL:.0e}·(1 + {w:.3e})); the trajectory is not a solution of \
+                     the constrained system\n  = help: tighten --rtol/--atol (dopri5) or --dt (rk4, lie4)",
+                    s.t
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `--project-initial`: `v₀ ← P_D v₀` (the G-orthogonal projection), reported on stderr.
+fn project_initial(sys: &TapeSystem, x0: &mut nhpid_runtime::State) -> Result<(), CliError> {
+    let probe = crate::analysis::Probe::from_system(sys.clone());
+    let fail =
+        |e: &dyn std::fmt::Display| CliError::new(format!("error: cannot project v₀ onto D: {e}"));
+    let v = probe.project(&x0.q, &x0.v).map_err(|e| fail(&e))?;
+    let moved =
+        x0.v.iter()
+            .zip(&v)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt();
+    if !v.iter().all(|x| x.is_finite()) {
+        return Err(fail(&"the projection is not finite"));
+    }
+    let names = sys.layout().frame_names();
+    let shown: Vec<String> = names
+        .iter()
+        .zip(&v)
+        .map(|(n, x)| format!("{n} = {x:.6}"))
+        .collect();
+    eprintln!(
+        "projected v₀ onto D (G-orthogonally, |Δv| = {moved:.3e}): {}",
+        shown.join(", ")
+    );
+    x0.v = v;
+    Ok(())
 }
 
 fn progress_bar(t_end: f64) -> Option<indicatif::ProgressBar> {

@@ -4,7 +4,7 @@
 use super::certify::{count, domain, setup};
 use super::overrides::parse_override;
 use super::simulate::MethodArg;
-use super::{CliError, Override, Route};
+use super::{CliError, Override, Route, ranges};
 use crate::analysis::domain::{Range, parse_range};
 use crate::analysis::sweep::{self, Shard, SweepOptions, SweepReport};
 use nhpid_runtime::{LyapunovConstants, Method};
@@ -13,12 +13,13 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// The spec file (`.nhpid`); not needed with `--merge`.
     #[arg(required_unless_present = "merge")]
     pub spec: Option<PathBuf>,
     /// Number of samples of the whole sweep (a shard runs its share).
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = ranges::count)]
     pub samples: usize,
     /// Range of a coordinate or frame velocity: NAME=LO:HI (velocities are projected onto D).
     #[arg(long = "box", value_name = "NAME=LO:HI", value_parser = parse_range)]
@@ -29,7 +30,7 @@ pub struct Args {
     /// Override a parameter or gain: NAME=VALUE.
     #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_override)]
     pub set: Vec<Override>,
-    #[arg(long, default_value_t = 20.0)]
+    #[arg(long, default_value_t = 20.0, value_parser = ranges::positive)]
     pub t_end: f64,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -37,22 +38,22 @@ pub struct Args {
     #[arg(long, value_name = "I/N", value_parser = Shard::parse)]
     pub shard: Option<Shard>,
     /// Converged: |P_D* dV| ≤ TOL and |v| ≤ TOL at t_end.
-    #[arg(long, default_value_t = 1e-2)]
+    #[arg(long, default_value_t = 1e-2, value_parser = ranges::positive)]
     pub tol: f64,
     /// Integrator (default: dopri5 on vector spaces, lie4 with a rotation factor).
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
-    #[arg(long, default_value_t = 1e-2)]
+    #[arg(long, default_value_t = 1e-2, value_parser = ranges::positive)]
     pub dt: f64,
-    #[arg(long, default_value_t = 1e-6)]
+    #[arg(long, default_value_t = 1e-6, value_parser = ranges::positive)]
     pub rtol: f64,
-    #[arg(long, default_value_t = 1e-9)]
+    #[arg(long, default_value_t = 1e-9, value_parser = ranges::positive)]
     pub atol: f64,
     /// Constants of the monitored W (default: derived from λ, μ and each sample's gains).
-    #[arg(long, value_delimiter = ',', value_name = "A,B,G,S")]
+    #[arg(long, value_delimiter = ',', value_name = "A,B,G,S", value_parser = ranges::positive)]
     pub lyapunov: Vec<f64>,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = ranges::count)]
     pub threads: Option<usize>,
     /// Write the report (summary and per-sample results) as JSON.
     #[arg(long, value_name = "FILE")]
