@@ -196,7 +196,8 @@ proptest! {
         if apply_overrides(&mut sys, &mut x0, &parsed).is_err() || check_run_values(&loaded, &sys).is_err() {
             return Ok(());
         }
-        let opts = SimOptions::new(1.0).with_samples(11).with_dt(1e-2);
+        // a step budget bounds a stiff case (kp = 1e15) to a refused run instead of minutes
+        let opts = SimOptions::new(1.0).with_samples(11).with_dt(1e-2).with_max_steps(20_000);
         let Ok(traj) = simulate(&sys, &x0, &opts) else { return Ok(()) };
         for s in &traj.samples {
             let numbers = s.state.q.iter().chain(&s.state.v).chain(&s.state.z).chain(&s.control)
