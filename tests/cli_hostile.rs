@@ -223,7 +223,7 @@ fn a_huge_angle_is_reduced_and_the_run_stays_on_d() {
 
 #[test]
 fn a_run_that_leaves_d_fails_loudly() {
-    // rk4 with a step of a whole second on a stiff gain drifts off D
+    // rk4 with a coarse step on a stiff gain drifts off D (|A v| ~ 2e-4) long before it blows up
     let o = nhpid(&[
         "simulate",
         "specs/unicycle.nhpid",
