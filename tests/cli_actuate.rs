@@ -109,10 +109,10 @@ fn misused_flags_are_refused_with_a_hint() {
     for (args, want) in [
         (
             vec!["--set", "kp=0"],
-            "kp must be > 0 (as in the spec, E0206); to run the plant without control use --open-loop",
+            "to run the plant without control, use --open-loop",
         ),
-        (vec!["--set", "kd=-1"], "kd must be > 0"),
-        (vec!["--set", "ki=-1"], "ki must be ≥ 0"),
+        (vec!["--set", "kd=-1"], "the gain `kd` must be positive"),
+        (vec!["--set", "ki=-1"], "the gain `ki`"),
         (vec!["--input", "tau_r=1"], "add --open-loop"),
         (vec!["--saturate", "tau_r=1"], "add --sample-rate HZ"),
         (

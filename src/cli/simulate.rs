@@ -1,7 +1,7 @@
 //! `nhpid simulate SPEC`: run the closed loop from the model's tapes and report, write, plot.
 
-use super::overrides::{apply_disturbances, apply_overrides, parse_override};
-use super::{CliError, Override, Route, print_warnings};
+use super::overrides::{apply_disturbances, apply_overrides, check_run_values, parse_override};
+use super::{CliError, Override, Route, print_warnings, ranges};
 use crate::interp::{TapeSystem, initial_state};
 use crate::load::model_from_path_with;
 use nhpid_model::{BlockInputs, BlockKind, ModelOptions};
@@ -22,15 +22,17 @@ pub enum MethodArg {
 }
 
 #[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// The spec file (`.nhpid`).
     pub spec: PathBuf,
     /// Final time.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, value_parser = ranges::positive)]
     pub t_end: f64,
-    /// Report times, comma-separated (default: 201 evenly spaced).
-    #[arg(long, value_delimiter = ',')]
-    pub at: Vec<f64>,
+    /// Report times: comma-separated times and START:STEP:END grids, e.g. `0:0.1:30` (default:
+    /// 201 evenly spaced, which aliases oscillations faster than t_end/200).
+    #[arg(long, value_delimiter = ',', value_parser = ranges::at)]
+    pub at: Vec<ranges::At>,
     /// Override a parameter, gain, initial coordinate or velocity: NAME=VALUE, Q=rotvec(a,b,c).
     #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_override)]
     pub set: Vec<Override>,
@@ -44,16 +46,16 @@ pub struct Args {
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
     /// Step of the fixed-step methods.
-    #[arg(long, default_value_t = 1e-3)]
+    #[arg(long, default_value_t = 1e-3, value_parser = ranges::positive)]
     pub dt: f64,
     /// Relative tolerance of dopri5.
-    #[arg(long, default_value_t = 1e-10)]
+    #[arg(long, default_value_t = 1e-10, value_parser = ranges::positive)]
     pub rtol: f64,
     /// Absolute tolerance of dopri5.
-    #[arg(long, default_value_t = 1e-12)]
+    #[arg(long, default_value_t = 1e-12, value_parser = ranges::positive)]
     pub atol: f64,
-    /// Monitor the Lyapunov function W with constants ALPHA,BETA,GAMMA,SIGMA.
-    #[arg(long, value_delimiter = ',', value_name = "A,B,G,S")]
+    /// Monitor the Lyapunov function W with constants ALPHA,BETA,GAMMA,SIGMA (all positive).
+    #[arg(long, value_delimiter = ',', value_name = "A,B,G,S", value_parser = ranges::positive)]
     pub lyapunov: Vec<f64>,
     /// Write the trajectory as JSON to FILE (`-` for stdout).
     #[arg(long, value_name = "FILE")]
@@ -67,6 +69,10 @@ pub struct Args {
     /// Projection route of the model.
     #[arg(long, value_enum)]
     pub route: Option<Route>,
+    /// Replace the initial velocity by its G-orthogonal projection onto D (reported), instead of
+    /// refusing a velocity that is not admissible.
+    #[arg(long)]
+    pub project_initial: bool,
     /// Run the controller as firmware does: sampled at HZ, its output held between samples
     /// (zero-order hold) while the plant is integrated continuously.
     #[arg(long, value_name = "HZ")]
@@ -101,24 +107,10 @@ fn index_of(names: &[String], name: &str, flag: &str, what: &str) -> Result<usiz
     })
 }
 
-/// The spec's rule for gains (`kp > 0`, `kd > 0`, `ki ≥ 0`), applied to run-time values: a
-/// closed loop without them is not the paper's controller; `--open-loop` runs the plant alone.
-fn check_gains(sys: &TapeSystem) -> Result<(), String> {
-    for (name, value) in sys.params() {
-        let ok = match name.as_str() {
-            "kp" | "kd" => value > 0.0,
-            "ki" => value >= 0.0,
-            _ => true,
-        };
-        if !ok || !value.is_finite() {
-            let rule = if name == "ki" { "≥ 0" } else { "> 0" };
-            return Err(format!(
-                "the gain {name} = {value} is not allowed: {name} must be {rule} (as in the spec, E0206); to run the plant without control use --open-loop"
-            ));
-        }
-    }
-    Ok(())
-}
+/// A run whose constraint residual `|A v|` (or `|A z|`) exceeds this times `1 + |v|` (`1 + |z|`)
+/// has left `D`: its trajectory is not a solution of the constrained system, and the run fails.
+/// The shipped specs stay below `1e-9` with the default tolerances.
+pub const RESIDUAL_TOL: f64 = 1e-6;
 
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let options = ModelOptions {
@@ -131,9 +123,28 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let mut sys = TapeSystem::new(model)
         .map_err(|e| CliError::new(format!("cannot compile the model's tapes: {e}")))?;
     let mut x0 = initial_state(&model.system);
-    let usage = |e: String| CliError::new(format!("error: {e}"));
+    let usage = |e: String| {
+        // A gain outside the rule usually means "no control": say how to get that.
+        let e = if e.contains(nhpid_spec::codes::BAD_GAINS) {
+            format!(
+                "{}\n  = help: to run the plant without control, use --open-loop",
+                e.trim_end()
+            )
+        } else {
+            e
+        };
+        if e.starts_with("error") {
+            CliError::new(e)
+        } else {
+            CliError::new(format!("error: {e}"))
+        }
+    };
     apply_overrides(&mut sys, &mut x0, &args.set).map_err(usage)?;
     apply_disturbances(&mut sys, &args.disturbance).map_err(usage)?;
+    check_run_values(&loaded, &sys).map_err(usage)?;
+    if args.project_initial {
+        project_initial(&sys, &mut x0)?;
+    }
     if let Some(p) = &args.plot {
         if p.extension().and_then(|e| e.to_str()) != Some("svg") {
             return Err(usage(format!(
@@ -146,7 +157,6 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         sys.set_param("ki", 0.0)
             .map_err(|e| CliError::new(e.to_string()))?;
     }
-    check_gains(&sys).map_err(usage)?;
     let mode = mode(&args, &sys).map_err(usage)?;
     if matches!(mode, Mode::OpenLoop { .. }) {
         x0.z.iter_mut().for_each(|z| *z = 0.0);
@@ -155,7 +165,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         .with_dt(args.dt)
         .with_tolerances(args.rtol, args.atol);
     if !args.at.is_empty() {
-        opts = opts.with_at(args.at.clone());
+        opts = opts.with_at(ranges::report_times(&args.at));
     }
     if let Some(m) = args.method {
         opts = opts.with_method(match m {
@@ -208,6 +218,9 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     if args.json.as_deref() != Some(Path::new("-")) {
         print!("{}", report(&sys, &traj, elapsed));
     }
+    // The sampled controller holds `z` between samples while `q` moves (it is projected back
+    // onto D at the next sample), so only the continuous loop keeps `A z = 0` at every instant.
+    residual_check(&traj, matches!(mode, Mode::Continuous))?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -286,6 +299,59 @@ fn mode(args: &Args, sys: &TapeSystem) -> Result<Mode, String> {
     let mut s = SampledOptions::new(rate);
     s.saturation = saturation;
     Ok(Mode::Sampled(s))
+}
+
+/// Fails a run that left `D` (see [`RESIDUAL_TOL`]), naming the first time it did.
+/// `|A z|` is checked only when `integral` is set (the continuous closed loop).
+pub fn residual_check(traj: &Trajectory, integral: bool) -> Result<(), CliError> {
+    let norm = |x: &[f64]| x.iter().map(|a| a * a).sum::<f64>().sqrt();
+    for s in &traj.samples {
+        let checks = [
+            ("|A v|", s.constraint_residual, norm(&s.state.v)),
+            ("|A z|", s.integral_residual, norm(&s.state.z)),
+        ];
+        for (what, r, w) in &checks[..if integral { 2 } else { 1 }] {
+            let (r, w) = (*r, *w);
+            if r > RESIDUAL_TOL * (1.0 + w) {
+                return Err(CliError::new(format!(
+                    "error: the run left the constraint distribution: {what} = {r:.3e} at t = {} \
+                     (tolerance {RESIDUAL_TOL:.0e}·(1 + {w:.3e})); the trajectory is not a solution of \
+                     the constrained system\n  = help: tighten --rtol/--atol (dopri5) or --dt (rk4, lie4)",
+                    s.t
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `--project-initial`: `v₀ ← P_D v₀` (the G-orthogonal projection), reported on stderr.
+fn project_initial(sys: &TapeSystem, x0: &mut nhpid_runtime::State) -> Result<(), CliError> {
+    let probe = crate::analysis::Probe::from_system(sys.clone());
+    let fail =
+        |e: &dyn std::fmt::Display| CliError::new(format!("error: cannot project v₀ onto D: {e}"));
+    let v = probe.project(&x0.q, &x0.v).map_err(|e| fail(&e))?;
+    let moved =
+        x0.v.iter()
+            .zip(&v)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt();
+    if !v.iter().all(|x| x.is_finite()) {
+        return Err(fail(&"the projection is not finite"));
+    }
+    let names = sys.layout().frame_names();
+    let shown: Vec<String> = names
+        .iter()
+        .zip(&v)
+        .map(|(n, x)| format!("{n} = {x:.6}"))
+        .collect();
+    eprintln!(
+        "projected v₀ onto D (G-orthogonally, |Δv| = {moved:.3e}): {}",
+        shown.join(", ")
+    );
+    x0.v = v;
+    Ok(())
 }
 
 fn progress_bar(t_end: f64) -> Option<indicatif::ProgressBar> {

@@ -129,6 +129,13 @@ pub const UNDER_ACTUATED: &str = "E0930";
 /// does not cover the least-squares law (warning).
 pub const PARTIAL_ACTUATION: &str = "W0931";
 
+/// The constraints leave no admissible velocity (`D = {0}`: as many constraints as frame
+/// directions), so there is nothing to control.
+pub const NO_ADMISSIBLE_VELOCITY: &str = "E0905";
+/// The Morse function has no nondegenerate critical point on `D`: `P_D* dV` vanishes at every
+/// sample configuration (`morse 0;`), so the proportional term never acts.
+pub const MORSE_NO_CRITICAL_POINT: &str = "W0906";
+
 /// Every code above, in order: the one list the docs' code tables are checked against
 /// (`docs/spec-language.md` lists them all, `docs/model.md` the `E09xx`/`W09xx` ones).
 pub const ALL: &[&str] = &[
@@ -175,6 +182,8 @@ pub const ALL: &[&str] = &[
     CONSTRAINTS_RANK,
     MORSE_NOT_CRITICAL,
     DEGENERATE_METRIC,
+    NO_ADMISSIBLE_VELOCITY,
+    MORSE_NO_CRITICAL_POINT,
     SYMBOLIC,
     NON_CONSTANT_EXPONENT,
     CLOSED_ROUTE_UNAVAILABLE,
