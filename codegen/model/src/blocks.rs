@@ -4,7 +4,7 @@ use crate::christoffel;
 use crate::frame::Frame;
 use crate::matrix::{self, Mat, vadd, vscale, vsub};
 use crate::plan::{Block, BlockKind, InputGroup, MatrixId, Output, Plan};
-use crate::route::{ClosedForms, PlanBuilder, Solver, metric_inverse};
+use crate::route::{ClosedForms, PlanBuilder, Route, Solver, metric_inverse};
 use crate::symbols::StateSymbols;
 use crate::tangent;
 use nhpid_sym::{Ctx, Id, Program};
@@ -19,10 +19,6 @@ pub struct Geometry {
     pub potential: Option<Id>,
     pub du: Option<Vec<Id>>,
     pub compensate_potential: bool,
-    /// Closed forms, when the model uses the closed route.
-    pub closed: Option<ClosedForms>,
-    /// Symbolic elimination, when the model uses the reduced route.
-    pub elimination: Option<crate::route::Elimination>,
     /// Whether `G` itself is invertible (blocks that need `G⁻¹` exist only then).
     pub metric_invertible: bool,
 }
@@ -35,10 +31,12 @@ struct NablaMatrices {
     c: MatrixId,
 }
 
-/// Builds blocks for one model.
+/// Builds blocks for one model, on one projection route (passed explicitly, so a block can only
+/// be built with the route the model reports).
 pub struct Builder<'a> {
     pub ctx: &'a mut Ctx,
     pub geo: &'a Geometry,
+    pub route: &'a Route,
     pub frame: &'a Frame,
     pub syms: &'a StateSymbols,
 }
@@ -70,9 +68,17 @@ impl<'a> Builder<'a> {
         self.geo.a.rows
     }
 
+    /// The closed forms, on the closed route.
+    fn closed(&self) -> Option<&'a ClosedForms> {
+        match self.route {
+            Route::Closed(forms) => Some(forms),
+            Route::Kkt | Route::Reduced(_) => None,
+        }
+    }
+
     fn solver(&self) -> Solver<'a> {
         let geo: &'a Geometry = self.geo;
-        if let (None, Some(elim)) = (&geo.closed, &geo.elimination) {
+        if let Route::Reduced(elim) = self.route {
             return Solver::Reduced {
                 elim,
                 g: &geo.g,
@@ -86,7 +92,7 @@ impl<'a> Builder<'a> {
     /// A solver that also returns multipliers (closed forms or the full KKT system).
     fn full_solver(&self) -> Solver<'a> {
         let geo: &'a Geometry = self.geo;
-        match &geo.closed {
+        match self.closed() {
             Some(forms) => Solver::Closed {
                 forms,
                 a: &geo.a,
@@ -114,8 +120,10 @@ impl<'a> Builder<'a> {
         }
     }
 
-    /// Build every block this system supports, in [`BlockKind::ALL`] order.
-    pub fn all(&mut self) -> Vec<Block> {
+    /// Build every block this system supports, in [`BlockKind::ALL`] order, around the `rhs`
+    /// block already built on this route (the route choice builds it to cost it).
+    pub fn all(&mut self, rhs: Block) -> Vec<Block> {
+        debug_assert_eq!(rhs.kind, BlockKind::Rhs);
         let mut blocks = vec![
             self.metric(),
             self.christoffel(),
@@ -130,7 +138,6 @@ impl<'a> Builder<'a> {
             blocks.push(self.nabla_projection());
         }
         let pid = self.pid();
-        let rhs = self.rhs();
         let projected = blocks
             .iter()
             .find(|b| b.kind == BlockKind::ProjectedGradient)
@@ -236,9 +243,9 @@ impl<'a> Builder<'a> {
         let n = self.n();
         let mut pb = PlanBuilder::new("projections");
         let id = Mat::identity(self.ctx, n);
-        let (pd, pds, perp) = match self.geo.closed.clone() {
+        let (pd, pds, perp) = match self.closed() {
             Some(forms) => {
-                let perp = self.closed_perp(&forms);
+                let perp = self.closed_perp(forms);
                 let pds = id.sub(self.ctx, &perp);
                 // P_D = I − G⁻¹ Aᵀ S⁻¹ A
                 let gat = forms.ginv.mul(self.ctx, &self.geo.a.transpose());
@@ -369,8 +376,8 @@ impl<'a> Builder<'a> {
     pub fn nabla_projection(&mut self) -> Block {
         let n = self.n();
         let mut pb = PlanBuilder::new("nabla_projection");
-        let nab = if let Some(forms) = self.geo.closed.clone() {
-            self.nabla_perp(&forms).1
+        let nab = if let Some(forms) = self.closed() {
+            self.nabla_perp(forms).1
         } else {
             // Column by column: `(∇_v P_{D*⊥}) e_l`, with `G⁻¹ e_l` from one metric factorisation.
             let ginv = metric_inverse(self.ctx, &mut pb, &self.geo.g, None);
@@ -413,8 +420,8 @@ impl<'a> Builder<'a> {
         if self.geo.metric_invertible {
             // Paper form (eq. cf): γ_λ = −P_{D*⊥}γ − (∇_v P_{D*⊥}) G v.
             let gv = self.geo.g.mul_vec(self.ctx, &v);
-            let (tg, ngv) = if let Some(forms) = self.geo.closed.clone() {
-                let (t, nab) = self.nabla_perp(&forms);
+            let (tg, ngv) = if let Some(forms) = self.closed() {
+                let (t, nab) = self.nabla_perp(forms);
                 (t.mul_vec(self.ctx, &gamma), nab.mul_vec(self.ctx, &gv))
             } else {
                 // P_{D*⊥}γ = γ − G U γ; (∇_v P_{D*⊥}) applied to G v, whose G⁻¹-image is v.

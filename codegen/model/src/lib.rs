@@ -13,6 +13,7 @@
 mod blocks;
 mod checks;
 mod christoffel;
+mod cost;
 mod error;
 mod eval;
 mod frame;
@@ -25,6 +26,7 @@ mod symbols;
 mod tangent;
 
 pub use blocks::Geometry;
+pub use cost::CostModel;
 pub use error::ModelError;
 pub use eval::{BlockInputs, EvalError, Evaluator, Workspace};
 pub use frame::Frame;

@@ -2,12 +2,13 @@
 
 use crate::blocks::{Builder, Geometry};
 use crate::checks;
+use crate::cost::CostModel;
 use crate::error::ModelError;
 use crate::frame::Frame;
 use crate::lower::Lowerer;
 use crate::matrix::Mat;
 use crate::plan::{Block, BlockKind, Step};
-use crate::route::{ClosedForms, Elimination, RouteKind};
+use crate::route::{ClosedForms, Elimination, Route, RouteKind};
 use crate::symbols::StateSymbols;
 use nhpid_spec::{Diagnostic, Metric, ProjectionRoute, System};
 use nhpid_sym::{Ctx, Id, Program};
@@ -23,6 +24,8 @@ pub struct ModelOptions {
     /// for comparisons: the factored form is the default and never costs more counted flops on
     /// the shipped specs, which a test checks block by block).
     pub keep_flat_sums: bool,
+    /// How `auto` weighs the operations of each route.
+    pub cost: CostModel,
 }
 
 /// Counted cost of the closed-loop right-hand side under one route.
@@ -33,6 +36,8 @@ pub struct RouteCost {
     pub program_flops: u64,
     /// Flops of numeric factorisations and solves.
     pub solve_flops: u64,
+    /// The estimate `auto` minimises: both parts weighed by the cost model, rounded.
+    pub estimate: u64,
 }
 
 impl RouteCost {
@@ -115,28 +120,25 @@ impl Model {
                 .with_help("choose the `kkt` or `auto` route (`option projection` in the spec, `--route` on the command line)");
             return Err(vec![d]);
         }
-        let mut route_costs = Vec::new();
-        let mut candidates = Vec::new();
         let allowed = |r: RouteKind| requested.is_none() || requested == Some(r);
-        if allowed(RouteKind::Closed) {
-            if let Some(c) = &closed {
-                candidates.push((RouteKind::Closed, Some(c.clone()), None));
-            }
+        let mut candidates = Vec::new();
+        if let (true, Some(c)) = (allowed(RouteKind::Closed), closed) {
+            candidates.push(Route::Closed(c));
         }
         if allowed(RouteKind::Kkt) {
-            candidates.push((RouteKind::Kkt, None, None));
+            candidates.push(Route::Kkt);
         }
-        if allowed(RouteKind::Reduced) {
-            if let Some(e) = &elimination {
-                candidates.push((RouteKind::Reduced, None, Some(e.clone())));
-            }
+        if let (true, Some(e)) = (allowed(RouteKind::Reduced), elimination) {
+            candidates.push(Route::Reduced(e));
         }
-        for (route, forms, elim) in &candidates {
-            geometry.closed = forms.clone();
-            geometry.elimination = elim.clone();
+        // Each candidate's right-hand side, built once: the chosen one is the model's `rhs`.
+        let mut route_costs = Vec::new();
+        let mut rhs_blocks = Vec::new();
+        for route in &candidates {
             let rhs = Builder {
                 ctx: &mut ctx,
                 geo: &geometry,
+                route,
                 frame: &frame,
                 syms: &syms,
             }
@@ -144,28 +146,30 @@ impl Model {
             let rhs = factored(&mut ctx, rhs, !options.keep_flat_sums);
             let cost = block_cost(&ctx, &syms, &rhs);
             route_costs.push(RouteCost {
-                route: *route,
+                route: route.kind(),
                 program_flops: cost.0,
                 solve_flops: cost.1,
+                estimate: weighed(&ctx, &syms, &rhs, &options.cost),
             });
+            rhs_blocks.push(rhs);
         }
-        let best = route_costs
-            .iter()
-            .min_by_key(|c| (c.total(), c.route != RouteKind::Closed))
-            .expect("a route");
-        let route = best.route;
-        geometry.closed = if route == RouteKind::Closed {
-            closed
-        } else {
-            None
-        };
+        let best = (0..candidates.len())
+            .min_by_key(|&i| {
+                let c = &route_costs[i];
+                (c.estimate, c.route != RouteKind::Closed)
+            })
+            .expect("the KKT route is always a candidate unless another was forced");
+        let chosen = candidates.swap_remove(best);
+        let rhs = rhs_blocks.swap_remove(best);
+        let route = chosen.kind();
         let blocks = Builder {
             ctx: &mut ctx,
             geo: &geometry,
+            route: &chosen,
             frame: &frame,
             syms: &syms,
         }
-        .all()
+        .all(rhs)
         .into_iter()
         .map(|b| factored(&mut ctx, b, !options.keep_flat_sums))
         .collect::<Vec<Block>>();
@@ -287,6 +291,22 @@ fn factored(ctx: &mut Ctx, mut block: Block, factor: bool) -> Block {
     block
 }
 
+/// A block's cost under `model` (program and numeric parts weighed by class).
+fn weighed(ctx: &Ctx, syms: &StateSymbols, block: &Block, model: &CostModel) -> u64 {
+    let inputs = block_symbols(syms, block);
+    let mut outs: Vec<Id> = Vec::new();
+    for s in &block.plan.steps {
+        if let Step::Compute { exprs, .. } = s {
+            outs.extend_from_slice(exprs);
+        }
+    }
+    outs.extend(block.output_exprs());
+    let program = Program::new(ctx, &inputs, &outs)
+        .map(|p| model.program(&p.flops()))
+        .unwrap_or(f64::MAX / 4.0);
+    (program + model.numeric(&block.solve_cost())).round() as u64
+}
+
 fn block_cost(ctx: &Ctx, syms: &StateSymbols, block: &Block) -> (u64, u64) {
     let inputs = block_symbols(syms, block);
     let mut outs: Vec<Id> = Vec::new();
@@ -371,8 +391,6 @@ fn lower_geometry(
         potential,
         du,
         compensate_potential: sys.options.compensate_potential,
-        closed: None,
-        elimination: None,
         metric_invertible: true,
     })
 }

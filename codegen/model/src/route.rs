@@ -32,6 +32,25 @@ impl RouteKind {
     }
 }
 
+/// The route a model's blocks are built with, carrying its data: the closed forms, nothing
+/// (the full KKT system), or the symbolic elimination.
+#[derive(Clone, Debug)]
+pub enum Route {
+    Closed(ClosedForms),
+    Kkt,
+    Reduced(Elimination),
+}
+
+impl Route {
+    pub fn kind(&self) -> RouteKind {
+        match self {
+            Route::Closed(_) => RouteKind::Closed,
+            Route::Kkt => RouteKind::Kkt,
+            Route::Reduced(_) => RouteKind::Reduced,
+        }
+    }
+}
+
 /// Accumulates the steps of one block's plan, naming auxiliary symbols stably (`aux:BLOCK:LABELi`).
 pub struct PlanBuilder {
     block: &'static str,
@@ -352,11 +371,6 @@ impl Elimination {
     /// Number of free variables `k`.
     pub fn free(&self) -> usize {
         self.e.cols
-    }
-
-    /// Size of the reduced KKT system.
-    pub fn reduced_dim(&self) -> usize {
-        self.e.cols + self.remaining.len()
     }
 }
 

@@ -1,0 +1,65 @@
+//! The cost model that chooses a projection route: weights per operation class.
+//!
+//! Counted flops (`nhpid_sym::FlopCount::total`, `SolveCost::total`) stay what the summaries
+//! print; the route choice weighs each class by its measured cost instead, so that a numeric
+//! LU flop (out of line, with loops, branches and pivot search) is not taken for a straight-line
+//! multiply.
+
+use crate::plan::SolveCost;
+use nhpid_sym::FlopCount;
+
+/// Estimated cost of each operation class, in units of one straight-line add.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CostModel {
+    pub add: f64,
+    pub mul: f64,
+    pub div: f64,
+    pub sqrt: f64,
+    /// `sin`, `cos`, `tan`.
+    pub trig: f64,
+    pub exp_ln: f64,
+    pub pow: f64,
+    /// One counted flop of a numeric LU factorisation or solve ([`SolveCost`]).
+    pub numeric: f64,
+    /// One counted flop of a dense matrix–vector product ([`SolveCost::product_flops`]).
+    pub product: f64,
+}
+
+impl CostModel {
+    /// The plain flop count (every numeric flop worth a straight-line one): the model before
+    /// calibration, for comparisons.
+    pub const COUNTED: CostModel = CostModel {
+        add: 1.0,
+        mul: 1.0,
+        div: 4.0,
+        sqrt: 4.0,
+        trig: 20.0,
+        exp_ln: 20.0,
+        pow: 40.0,
+        numeric: 1.0,
+        product: 1.0,
+    };
+
+    /// Estimated cost of a straight-line program's operations.
+    pub fn program(&self, f: &FlopCount) -> f64 {
+        self.add * f64::from(f.add)
+            + self.mul * f64::from(f.mul)
+            + self.div * f64::from(f.div)
+            + self.sqrt * f64::from(f.sqrt)
+            + self.trig * f64::from(f.trig)
+            + self.exp_ln * f64::from(f.exp_ln)
+            + self.pow * f64::from(f.pow)
+    }
+
+    /// Estimated cost of numeric factorisations, solves and dense products.
+    pub fn numeric(&self, s: &SolveCost) -> f64 {
+        self.numeric * (s.factor_flops + s.solve_flops) as f64
+            + self.product * s.product_flops as f64
+    }
+}
+
+impl Default for CostModel {
+    fn default() -> Self {
+        CostModel::COUNTED
+    }
+}

@@ -1,0 +1,68 @@
+//! The route `auto` chooses is the route every block is built with.
+
+mod common;
+
+use common::*;
+use nhpid_model::{CostModel, Model, ModelOptions, RouteKind, Step};
+
+/// Labels of every step of every block (factorisations, computed entries, ...).
+fn labels(m: &Model) -> Vec<String> {
+    let mut out = Vec::new();
+    for b in &m.blocks {
+        for s in &b.plan.steps {
+            match s {
+                Step::Compute { label, .. }
+                | Step::Factor { label, .. }
+                | Step::Matrix { label, .. } => out.push(format!("{}:{label}", b.name())),
+                Step::Solve { .. } | Step::Apply { .. } | Step::Call { .. } => {}
+            }
+        }
+    }
+    out
+}
+
+fn uses_reduced(m: &Model) -> bool {
+    labels(m).iter().any(|l| l.contains(":rkkt"))
+}
+
+/// A cost model under which numeric solves are free, so `auto` prefers the full KKT system on
+/// the sphere although its constraints can be eliminated.
+const FREE_SOLVES: CostModel = CostModel {
+    numeric: 0.0,
+    product: 0.0,
+    ..CostModel::COUNTED
+};
+
+#[test]
+fn auto_choosing_kkt_builds_no_block_on_the_reduced_elimination() {
+    let sys = load("spherical_robot.nhpid");
+    let m = Model::new(
+        &sys,
+        &ModelOptions {
+            cost: FREE_SOLVES,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        m.route_costs.iter().any(|c| c.route == RouteKind::Reduced),
+        "the reduced route is a candidate: {:?}",
+        m.route_costs
+    );
+    assert_eq!(m.route, RouteKind::Kkt, "{:?}", m.route_costs);
+    assert!(
+        !uses_reduced(&m),
+        "the header says kkt but blocks use the reduced solver: {:?}",
+        labels(&m)
+    );
+}
+
+#[test]
+fn every_forced_route_is_the_route_of_every_block() {
+    let sys = load("spherical_robot.nhpid");
+    for route in [RouteKind::Closed, RouteKind::Kkt, RouteKind::Reduced] {
+        let m = model(&sys, Some(route));
+        assert_eq!(m.route, route);
+        assert_eq!(uses_reduced(&m), route == RouteKind::Reduced, "{route:?}");
+    }
+}
