@@ -131,22 +131,19 @@ pub mod ntrailer1 {
         ///
         /// Returns `Gamma_vv` (4-vector).
         ///
-        /// Cost: 2 add, 15 mul, 2 trig (57).
+        /// Cost: 7 mul, 2 trig (47).
         pub fn coriolis(&self, q: &[f64; 4], v: &[f64; 4]) -> SVector<f64, 4> {
             let th1 = q[3];
-            let dx = v[0];
-            let dy = v[1];
             let dth1 = v[3];
             let d = self.d;
             let m = self.m;
 
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
             SVector::from([
                 d * m * (dth1 * dth1) * c_th1,
                 d * m * (dth1 * dth1) * s_th1,
                 0.0,
-                0.5 * d * m * dth1 * (t_5f949a - t_5f949a),
+                0.0,
             ])
         }
 
@@ -419,7 +416,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `nabla_P_Dstar_perp` (4×4).
         ///
-        /// Cost: 71 add, 25 mul, 4 trig (176); 2 LU factorisation(s) and 16 solve(s), 28 matrix–vector product(s), 1946 flops.
+        /// Cost: 69 add, 20 mul, 4 trig (169); 2 LU factorisation(s) and 16 solve(s), 28 matrix–vector product(s), 1946 flops.
         ///
         /// # Errors
         ///
@@ -431,8 +428,6 @@ pub mod ntrailer1 {
         ) -> Result<SMatrix<f64, 4, 4>, SystemError> {
             let th0 = q[2];
             let th1 = q[3];
-            let dx = v[0];
-            let dy = v[1];
             let dth0 = v[2];
             let dth1 = v[3];
             let d = self.d;
@@ -476,12 +471,11 @@ pub mod ntrailer1 {
                 [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0],
                 [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0],
             ]);
-            let t_7cac14 = dx * c_th1 + dy * s_th1;
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0],
-                [t_2d1d23, t_c380c5, 0.0, 0.5 * d * m * (t_7cac14 - t_7cac14)],
+                [t_2d1d23, t_c380c5, 0.0, 0.0],
             ]);
             let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
 
@@ -653,7 +647,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (4-vector), `multiplier` (4-vector).
         ///
-        /// Cost: 74 add, 94 mul, 7 div, 4 trig (276); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 730 flops.
+        /// Cost: 69 add, 80 mul, 7 div, 4 trig (257); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 730 flops.
         ///
         /// # Errors
         ///
@@ -706,16 +700,14 @@ pub mod ntrailer1 {
                 "reduced KKT",
             )?;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
-            let t_6ed299 = gamma_dth1
-                + dth1 * (t_6154fb * t_7cac14 * inv_d - 0.5 * d * m * (t_5f949a - t_5f949a));
+            let t_aa2e9d = gamma_dth1 + dth1 * t_6154fb * t_7cac14 * inv_d;
             let force = solve(
                 &rkkt_lu,
                 [
                     gamma_dx + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
-                        - s_th1 * t_6ed299 * inv_d,
+                        - s_th1 * t_aa2e9d * inv_d,
                     gamma_dy
-                        + c_th1 * t_6ed299 * inv_d
+                        + c_th1 * t_aa2e9d * inv_d
                         + m * -(dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1),
                     gamma_dth0,
                     -(dth0 * (dy * s_th0 + dx * c_th0)),
@@ -745,7 +737,7 @@ pub mod ntrailer1 {
                 [0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0],
-                [t_2d1d23, t_c380c5, 0.0, 0.5 * d * m * (t_7cac14 - t_7cac14)],
+                [t_2d1d23, t_c380c5, 0.0, 0.0],
             ]);
             let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
 
@@ -820,7 +812,7 @@ pub mod ntrailer1 {
                     - (gamma_dy - d * m * (dth1 * dth1) * s_th1),
                 force[2] * j - gamma_dth0,
                 t_6154fb * t_653fb4 * inv_d + d * m * (force[0] * s_th1 - force[1] * c_th1)
-                    - (gamma_dth1 - 0.5 * d * m * dth1 * (t_5f949a - t_5f949a)),
+                    - gamma_dth1,
             ]);
             finite(
                 "constraint_force",
@@ -923,7 +915,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `z_dot` (4-vector).
         ///
-        /// Cost: 28 add, 40 mul, 7 div, 4 trig (176); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 24 add, 34 mul, 7 div, 4 trig (166); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -938,8 +930,6 @@ pub mod ntrailer1 {
             let y = q[1];
             let th0 = q[2];
             let th1 = q[3];
-            let dx = v[0];
-            let dy = v[1];
             let dth0 = v[2];
             let dth1 = v[3];
             let z_dx = z[0];
@@ -977,16 +967,14 @@ pub mod ntrailer1 {
                 "reduced KKT",
             )?;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
-            let t_d5354d = z_dth1 * (dx * c_th1 + dy * s_th1) + dth1 * t_6528ef;
-            let t_f43e4c =
-                dth1 * t_6154fb * t_6528ef * inv_d + s_th1 - 0.5 * d * m * (t_d5354d - t_d5354d);
+            let t_4c73a2 = dth1 * t_6154fb * t_6528ef * inv_d + s_th1;
             let zdot = solve(
                 &rkkt_lu,
                 [
                     x + m * dth1 * (s_th1 * t_6528ef - d * z_dth1 * c_th1)
-                        - s_th1 * t_f43e4c * inv_d,
+                        - s_th1 * t_4c73a2 * inv_d,
                     y + m * dth1 * -(c_th1 * t_6528ef + d * z_dth1 * s_th1)
-                        + c_th1 * t_f43e4c * inv_d,
+                        + c_th1 * t_4c73a2 * inv_d,
                     s_th0,
                     -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
                 ],
@@ -1007,7 +995,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (4-vector), `z_dot` (4-vector).
         ///
-        /// Cost: 64 add, 99 mul, 11 div, 4 trig (287); 1 LU factorisation(s) and 2 solve(s), 106 flops.
+        /// Cost: 58 add, 88 mul, 11 div, 4 trig (270); 1 LU factorisation(s) and 2 solve(s), 106 flops.
         ///
         /// # Errors
         ///
@@ -1068,14 +1056,12 @@ pub mod ntrailer1 {
                 ]),
                 "reduced KKT",
             )?;
+            let t_003982 = d * z_dth1 * s_th1;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
-            let t_d06e38 = d_dth1
-                + dth1 * (t_6154fb * t_7cac14 * inv_d - 0.5 * d * m * (t_5f949a - t_5f949a))
+            let t_edeef5 = d_dth1 + dth1 * t_6154fb * t_7cac14 * inv_d
                 - (ki * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
                     + kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)
                     + kp * s_th1);
-            let t_003982 = d * z_dth1 * s_th1;
             let t_08888f = d * z_dth1 * c_th1;
             let vdot = solve(
                 &rkkt_lu,
@@ -1085,8 +1071,8 @@ pub mod ntrailer1 {
                             - (ki * (2.0 * z_dx + t_003982)
                                 + d * (dth1 * dth1) * c_th1
                                 + kd * (2.0 * dx + d * dth1 * s_th1)))
-                        - (s_th1 * t_d06e38 * inv_d + kp * x),
-                    d_dy + c_th1 * t_d06e38 * inv_d
+                        - (kp * x + s_th1 * t_edeef5 * inv_d),
+                    d_dy + c_th1 * t_edeef5 * inv_d
                         + m * -(ki * (2.0 * z_dy - t_08888f)
                             + kd * (2.0 * dy - d * dth1 * c_th1)
                             + dth1 * c_th1 * t_7cac14
@@ -1098,14 +1084,12 @@ pub mod ntrailer1 {
                 "reduced KKT",
             )?;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
-            let t_d5354d = z_dth1 * t_7cac14 + dth1 * t_6528ef;
-            let t_f43e4c =
-                dth1 * t_6154fb * t_6528ef * inv_d + s_th1 - 0.5 * d * m * (t_d5354d - t_d5354d);
+            let t_4c73a2 = dth1 * t_6154fb * t_6528ef * inv_d + s_th1;
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x + m * dth1 * (s_th1 * t_6528ef - t_08888f) - s_th1 * t_f43e4c * inv_d,
-                    y + m * dth1 * -(c_th1 * t_6528ef + t_003982) + c_th1 * t_f43e4c * inv_d,
+                    x + m * dth1 * (s_th1 * t_6528ef - t_08888f) - s_th1 * t_4c73a2 * inv_d,
+                    y + m * dth1 * -(c_th1 * t_6528ef + t_003982) + c_th1 * t_4c73a2 * inv_d,
                     s_th0,
                     -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
                 ],
@@ -1245,7 +1229,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 108 add, 217 mul, 4 trig (405); 1 LU factorisation(s) and 2 solve(s), 288 flops; calls `rhs` (393 flops).
+        /// Cost: 108 add, 217 mul, 4 trig (405); 1 LU factorisation(s) and 2 solve(s), 288 flops; calls `rhs` (376 flops).
         ///
         /// # Errors
         ///

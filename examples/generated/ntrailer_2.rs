@@ -142,12 +142,10 @@ pub mod ntrailer2 {
         ///
         /// Returns `Gamma_vv` (5-vector).
         ///
-        /// Cost: 15 add, 59 mul, 4 trig (154).
+        /// Cost: 7 add, 39 mul, 4 trig (126).
         pub fn coriolis(&self, q: &[f64; 5], v: &[f64; 5]) -> SVector<f64, 5> {
             let th1 = q[3];
             let th2 = q[4];
-            let dx = v[0];
-            let dy = v[1];
             let dth1 = v[3];
             let dth2 = v[4];
             let d = self.d;
@@ -155,25 +153,17 @@ pub mod ntrailer2 {
 
             let (s_th1, c_th1) = th1.sin_cos();
             let (s_th2, c_th2) = th2.sin_cos();
-            let t_59fc95 = s_th1 * c_th2 - s_th2 * c_th1;
             let t_35d9a2 = s_th2 * c_th1 - s_th1 * c_th2;
+            let t_59fc95 = s_th1 * c_th2 - s_th2 * c_th1;
             let t_2aaed9 = dth2 * t_59fc95 + dth1 * t_35d9a2;
             SVector::from([
                 0.5 * d * m * (4.0 * (dth1 * dth1) * c_th1 + 2.0 * (dth2 * dth2) * c_th2),
                 0.5 * d * m * (2.0 * (dth2 * dth2) * s_th2 + 4.0 * (dth1 * dth1) * s_th1),
                 0.0,
                 0.5 * m
-                    * (2.0 * dth2 * (d * d) * t_2aaed9
-                        + dth1
-                            * (d * (4.0 * dx * c_th1 + 4.0 * dy * s_th1)
-                                - (2.0 * dth2 * (d * d) * t_35d9a2
-                                    + 2.0 * d * (2.0 * dy * s_th1 + 2.0 * dx * c_th1)))),
+                    * (2.0 * dth2 * (d * d) * t_2aaed9 - 2.0 * dth1 * dth2 * (d * d) * t_35d9a2),
                 0.5 * m
-                    * (2.0 * dth1 * (d * d) * t_2aaed9
-                        + dth2
-                            * (d * (2.0 * dx * c_th2 + 2.0 * dy * s_th2)
-                                - (2.0 * dth1 * (d * d) * t_59fc95
-                                    + 2.0 * d * (dy * s_th2 + dx * c_th2)))),
+                    * (2.0 * dth1 * (d * d) * t_2aaed9 - 2.0 * dth1 * dth2 * (d * d) * t_59fc95),
             ])
         }
 
@@ -467,7 +457,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (5-vector), `P_Dstar_dV` (5-vector).
         ///
-        /// Cost: 47 add, 76 mul, 14 div, 6 trig (299); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 46 add, 73 mul, 13 div, 6 trig (291); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -489,38 +479,31 @@ pub mod ntrailer2 {
             let (s_th1, c_th1) = th1.sin_cos();
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_ee5aac = s_th2 * (s_th2 - s_th1 * t_dc7f48);
+            let t_22f759 = s_th2 - s_th1 * t_dc7f48;
             let t_6154fb = j + m * (d * d);
-            let t_c66bbb =
-                d * m * (s_th2 - s_th1 * t_dc7f48) - (s_th2 - s_th1 * t_dc7f48) * t_6154fb * inv_d;
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_5e2e18 = d * m * (2.0 * s_th1 - (s_th2 - s_th1 * t_dc7f48) * t_dc7f48)
-                - s_th1 * t_5a72ba * inv_d;
-            let t_456172 = s_th2 * (c_th1 * t_dc7f48 - c_th2);
+            let t_5e2e18 = d * m * (2.0 * s_th1 - t_22f759 * t_dc7f48) - s_th1 * t_5a72ba * inv_d;
+            let t_85b3c9 = c_th1 * t_dc7f48 - c_th2;
             let t_9e3414 = 2.0 * s_th1 * c_th1;
-            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * (c_th1 * t_dc7f48 - c_th2))
-                + c_th1 * t_5a72ba * inv_d;
-            let t_9a3355 =
-                d * m * (c_th1 * t_dc7f48 - c_th2) - t_6154fb * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * t_85b3c9) + c_th1 * t_5a72ba * inv_d;
+            let t_6e1b6e = t_22f759 * t_bce9b1 * t_85b3c9;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        m * (3.0 - (2.0 * (s_th1 * s_th1) + t_ee5aac))
-                            + -((s_th2 - s_th1 * t_dc7f48) * t_c66bbb + s_th1 * t_5e2e18) * inv_d,
-                        m * (t_9e3414 - t_456172)
-                            + -(s_th1 * t_5073f6 + (s_th2 - s_th1 * t_dc7f48) * t_9a3355) * inv_d,
+                        m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * t_22f759))
+                            + -(t_22f759 * t_22f759 * t_bce9b1 + s_th1 * t_5e2e18) * inv_d,
+                        m * (t_9e3414 - s_th2 * t_85b3c9) + -(s_th1 * t_5073f6 + t_6e1b6e) * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        (c_th1 * t_5e2e18 - t_c66bbb * (c_th1 * t_dc7f48 - c_th2)) * inv_d
-                            + m * (t_9e3414 + c_th2 * (s_th2 - s_th1 * t_dc7f48)),
-                        (c_th1 * t_5073f6 - (c_th1 * t_dc7f48 - c_th2) * t_9a3355) * inv_d
-                            + m * (3.0 + c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 2.0 * (c_th1 * c_th1)),
+                        m * (t_9e3414 + c_th2 * t_22f759) + (c_th1 * t_5e2e18 - t_6e1b6e) * inv_d,
+                        m * (3.0 + c_th2 * t_85b3c9 - 2.0 * (c_th1 * c_th1))
+                            + (c_th1 * t_5073f6 - t_85b3c9 * t_85b3c9 * t_bce9b1) * inv_d,
                         0.0,
                         -c_th0,
                     ],
@@ -532,8 +515,8 @@ pub mod ntrailer2 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x + -(s_th1 * s_th1 + t_ee5aac) * inv_d,
-                    y + (s_th1 * c_th1 - t_456172) * inv_d,
+                    x + -(s_th1 * s_th1 + s_th2 * t_22f759) * inv_d,
+                    y + (s_th1 * c_th1 - s_th2 * t_85b3c9) * inv_d,
                     s_th0,
                     0.0,
                 ],
@@ -541,8 +524,7 @@ pub mod ntrailer2 {
             )?;
 
             let t_46dbeb = grad[1] * c_th1 - grad[0] * s_th1;
-            let t_97deb2 =
-                -(grad[0] * (s_th2 - s_th1 * t_dc7f48) + grad[1] * (c_th1 * t_dc7f48 - c_th2));
+            let t_97deb2 = -(grad[0] * t_22f759 + grad[1] * t_85b3c9);
             let p_d_grad_v = SVector::from([
                 grad[0],
                 grad[1],
@@ -570,7 +552,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `nabla_P_Dstar_perp` (5×5).
         ///
-        /// Cost: 119 add, 75 mul, 6 trig (314); 2 LU factorisation(s) and 20 solve(s), 35 matrix–vector product(s), 4144 flops.
+        /// Cost: 113 add, 59 mul, 6 trig (292); 2 LU factorisation(s) and 20 solve(s), 35 matrix–vector product(s), 4144 flops.
         ///
         /// # Errors
         ///
@@ -583,8 +565,6 @@ pub mod ntrailer2 {
             let th0 = q[2];
             let th1 = q[3];
             let th2 = q[4];
-            let dx = v[0];
-            let dy = v[1];
             let dth0 = v[2];
             let dth1 = v[3];
             let dth2 = v[4];
@@ -645,26 +625,12 @@ pub mod ntrailer2 {
                 [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0, 0.0],
                 [dth2 * c_th2, dth2 * s_th2, 0.0, d * t_2aaed9, 0.0],
             ]);
-            let t_18d681 = d * (2.0 * dy * s_th1 + 2.0 * dx * c_th1) + dth2 * (d * d) * t_35d9a2;
-            let t_b772f6 = dth1 * (d * d) * t_59fc95 + d * (dy * s_th2 + dx * c_th2);
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0],
-                [
-                    t_66d369,
-                    t_92248e,
-                    0.0,
-                    0.5 * m * (t_18d681 - t_18d681),
-                    m * dth1 * (d * d) * t_35d9a2,
-                ],
-                [
-                    t_cf6d82,
-                    t_a673c9,
-                    0.0,
-                    m * dth2 * (d * d) * t_59fc95,
-                    0.5 * m * (t_b772f6 - t_b772f6),
-                ],
+                [t_66d369, t_92248e, 0.0, 0.0, m * dth1 * (d * d) * t_35d9a2],
+                [t_cf6d82, t_a673c9, 0.0, m * dth2 * (d * d) * t_59fc95, 0.0],
             ]);
             let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
             let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
@@ -936,7 +902,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (5-vector), `multiplier` (5-vector).
         ///
-        /// Cost: 148 add, 256 mul, 14 div, 6 trig (580); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 1287 flops.
+        /// Cost: 136 add, 225 mul, 13 div, 6 trig (533); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 1287 flops.
         ///
         /// # Errors
         ///
@@ -968,36 +934,31 @@ pub mod ntrailer2 {
             let (s_th1, c_th1) = th1.sin_cos();
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_22f759 = s_th2 - s_th1 * t_dc7f48;
             let t_6154fb = j + m * (d * d);
-            let t_c66bbb =
-                d * m * (s_th2 - s_th1 * t_dc7f48) - (s_th2 - s_th1 * t_dc7f48) * t_6154fb * inv_d;
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_5e2e18 = d * m * (2.0 * s_th1 - (s_th2 - s_th1 * t_dc7f48) * t_dc7f48)
-                - s_th1 * t_5a72ba * inv_d;
+            let t_5e2e18 = d * m * (2.0 * s_th1 - t_22f759 * t_dc7f48) - s_th1 * t_5a72ba * inv_d;
+            let t_85b3c9 = c_th1 * t_dc7f48 - c_th2;
             let t_9e3414 = 2.0 * s_th1 * c_th1;
-            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * (c_th1 * t_dc7f48 - c_th2))
-                + c_th1 * t_5a72ba * inv_d;
-            let t_9a3355 =
-                d * m * (c_th1 * t_dc7f48 - c_th2) - t_6154fb * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * t_85b3c9) + c_th1 * t_5a72ba * inv_d;
+            let t_6e1b6e = t_22f759 * t_bce9b1 * t_85b3c9;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                            + -((s_th2 - s_th1 * t_dc7f48) * t_c66bbb + s_th1 * t_5e2e18) * inv_d,
-                        m * (t_9e3414 - s_th2 * (c_th1 * t_dc7f48 - c_th2))
-                            + -(s_th1 * t_5073f6 + (s_th2 - s_th1 * t_dc7f48) * t_9a3355) * inv_d,
+                        m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * t_22f759))
+                            + -(t_22f759 * t_22f759 * t_bce9b1 + s_th1 * t_5e2e18) * inv_d,
+                        m * (t_9e3414 - s_th2 * t_85b3c9) + -(s_th1 * t_5073f6 + t_6e1b6e) * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        (c_th1 * t_5e2e18 - t_c66bbb * (c_th1 * t_dc7f48 - c_th2)) * inv_d
-                            + m * (t_9e3414 + c_th2 * (s_th2 - s_th1 * t_dc7f48)),
-                        (c_th1 * t_5073f6 - (c_th1 * t_dc7f48 - c_th2) * t_9a3355) * inv_d
-                            + m * (3.0 + c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 2.0 * (c_th1 * c_th1)),
+                        m * (t_9e3414 + c_th2 * t_22f759) + (c_th1 * t_5e2e18 - t_6e1b6e) * inv_d,
+                        m * (3.0 + c_th2 * t_85b3c9 - 2.0 * (c_th1 * c_th1))
+                            + (c_th1 * t_5073f6 - t_85b3c9 * t_85b3c9 * t_bce9b1) * inv_d,
                         0.0,
                         -c_th0,
                     ],
@@ -1009,43 +970,35 @@ pub mod ntrailer2 {
             let t_59fc95 = s_th1 * c_th2 - s_th2 * c_th1;
             let t_35d9a2 = s_th2 * c_th1 - s_th1 * c_th2;
             let t_2aaed9 = dth2 * t_59fc95 + dth1 * t_35d9a2;
-            let t_71ab20 = dy * s_th2 + dx * c_th2;
-            let t_d039a5 = 0.5
-                * m
-                * (2.0 * dth1 * (d * d) * t_2aaed9
-                    + dth2
-                        * (d * (2.0 * dx * c_th2 + 2.0 * dy * s_th2)
-                            - (2.0 * dth1 * (d * d) * t_59fc95 + 2.0 * d * t_71ab20)));
+            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let t_6da001 = dth2 * t_71ab20 + d * dth1 * t_2aaed9;
             let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
-            let t_8881a5 = gamma_dth2
-                - (t_d039a5
+            let t_55780c = 0.5
+                * m
+                * (2.0 * dth2 * (d * d) * t_2aaed9 - 2.0 * dth1 * dth2 * (d * d) * t_35d9a2);
+            let t_e82813 = gamma_dth1
+                - (d * m * (t_8871a3 - t_6da001) * t_dc7f48 - dth1 * t_5a72ba * t_7cac14 * inv_d
+                    + t_55780c);
+            let t_ed149b = 0.5
+                * m
+                * (2.0 * dth1 * (d * d) * t_2aaed9 - 2.0 * dth1 * dth2 * (d * d) * t_59fc95);
+            let t_21d02f = gamma_dth2
+                - (t_ed149b
                     + ((t_8871a3 - t_6da001) * t_6154fb * inv_d
                         - d * m * dth1 * t_dc7f48 * t_7cac14));
-            let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
-            let t_4bd2f8 = 0.5
-                * m
-                * (2.0 * dth2 * (d * d) * t_2aaed9
-                    + dth1
-                        * (d * (4.0 * dx * c_th1 + 4.0 * dy * s_th1)
-                            - (2.0 * dth2 * (d * d) * t_35d9a2 + 2.0 * d * t_5f949a)));
-            let t_dadcc6 = gamma_dth1
-                - (d * m * (t_8871a3 - t_6da001) * t_dc7f48 - dth1 * t_5a72ba * t_7cac14 * inv_d
-                    + t_4bd2f8);
             let t_9a56b6 = 4.0 * (dth1 * dth1) * c_th1 + 2.0 * (dth2 * dth2) * c_th2;
             let t_00b003 = 2.0 * (dth2 * dth2) * s_th2 + 4.0 * (dth1 * dth1) * s_th1;
             let force = solve(
                 &rkkt_lu,
                 [
                     gamma_dx
-                        + -((s_th2 - s_th1 * t_dc7f48) * t_8881a5 + s_th1 * t_dadcc6) * inv_d
+                        + -(s_th1 * t_e82813 + t_21d02f * t_22f759) * inv_d
                         + m * -(s_th2 * (t_8871a3 - t_6da001) - 2.0 * dth1 * s_th1 * t_7cac14
                             + 0.5 * d * t_9a56b6),
                     gamma_dy
                         + m * -(0.5 * d * t_00b003
                             + (2.0 * dth1 * c_th1 * t_7cac14 - c_th2 * (t_8871a3 - t_6da001)))
-                        + (c_th1 * t_dadcc6 - (c_th1 * t_dc7f48 - c_th2) * t_8881a5) * inv_d,
+                        + (c_th1 * t_e82813 - t_21d02f * t_85b3c9) * inv_d,
                     gamma_dth0,
                     -(dth0 * (dy * s_th0 + dx * c_th0)),
                 ],
@@ -1078,26 +1031,12 @@ pub mod ntrailer2 {
                 [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0, 0.0],
                 [dth2 * c_th2, dth2 * s_th2, 0.0, d * t_2aaed9, 0.0],
             ]);
-            let t_18d681 = d * t_5f949a + dth2 * (d * d) * t_35d9a2;
-            let t_b772f6 = dth1 * (d * d) * t_59fc95 + d * t_71ab20;
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0],
-                [
-                    t_66d369,
-                    t_92248e,
-                    0.0,
-                    0.5 * m * (t_18d681 - t_18d681),
-                    m * dth1 * (d * d) * t_35d9a2,
-                ],
-                [
-                    t_cf6d82,
-                    t_a673c9,
-                    0.0,
-                    m * dth2 * (d * d) * t_59fc95,
-                    0.5 * m * (t_b772f6 - t_b772f6),
-                ],
+                [t_66d369, t_92248e, 0.0, 0.0, m * dth1 * (d * d) * t_35d9a2],
+                [t_cf6d82, t_a673c9, 0.0, m * dth2 * (d * d) * t_59fc95, 0.0],
             ]);
             let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
             let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
@@ -1204,10 +1143,7 @@ pub mod ntrailer2 {
             )?;
             let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<5>(0);
 
-            let t_6029b3 = t_8871a3
-                - (force[0] * (s_th2 - s_th1 * t_dc7f48)
-                    + force[1] * (c_th1 * t_dc7f48 - c_th2)
-                    + t_6da001);
+            let t_6029b3 = t_8871a3 - (force[0] * t_22f759 + force[1] * t_85b3c9 + t_6da001);
             let t_653fb4 = force[1] * c_th1 - (force[0] * s_th1 + dth1 * t_7cac14);
             let paper = SVector::from([
                 -(c_uy[0] + g_udot_y[0] + gamma_dx - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
@@ -1228,10 +1164,10 @@ pub mod ntrailer2 {
                 t_5a72ba * t_653fb4 * inv_d
                     + d * m
                         * (t_dc7f48 * t_6029b3 + 2.0 * force[0] * s_th1 - 2.0 * force[1] * c_th1)
-                    - (gamma_dth1 - t_4bd2f8),
+                    - (gamma_dth1 - t_55780c),
                 d * m * (force[0] * s_th2 + t_dc7f48 * t_653fb4 - force[1] * c_th2)
                     + t_6154fb * t_6029b3 * inv_d
-                    - (gamma_dth2 - t_d039a5),
+                    - (gamma_dth2 - t_ed149b),
             ]);
             finite(
                 "constraint_force",
@@ -1244,7 +1180,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `gamma` (5-vector).
         ///
-        /// Cost: 84 add, 143 mul, 12 div, 6 trig (395); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 83 add, 140 mul, 11 div, 6 trig (387); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -1281,38 +1217,31 @@ pub mod ntrailer2 {
             let (s_th1, c_th1) = th1.sin_cos();
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_ee5aac = s_th2 * (s_th2 - s_th1 * t_dc7f48);
+            let t_22f759 = s_th2 - s_th1 * t_dc7f48;
             let t_6154fb = j + m * (d * d);
-            let t_c66bbb =
-                d * m * (s_th2 - s_th1 * t_dc7f48) - (s_th2 - s_th1 * t_dc7f48) * t_6154fb * inv_d;
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_5e2e18 = d * m * (2.0 * s_th1 - (s_th2 - s_th1 * t_dc7f48) * t_dc7f48)
-                - s_th1 * t_5a72ba * inv_d;
-            let t_456172 = s_th2 * (c_th1 * t_dc7f48 - c_th2);
+            let t_5e2e18 = d * m * (2.0 * s_th1 - t_22f759 * t_dc7f48) - s_th1 * t_5a72ba * inv_d;
+            let t_85b3c9 = c_th1 * t_dc7f48 - c_th2;
             let t_9e3414 = 2.0 * s_th1 * c_th1;
-            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * (c_th1 * t_dc7f48 - c_th2))
-                + c_th1 * t_5a72ba * inv_d;
-            let t_9a3355 =
-                d * m * (c_th1 * t_dc7f48 - c_th2) - t_6154fb * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * t_85b3c9) + c_th1 * t_5a72ba * inv_d;
+            let t_6e1b6e = t_22f759 * t_bce9b1 * t_85b3c9;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        m * (3.0 - (2.0 * (s_th1 * s_th1) + t_ee5aac))
-                            + -((s_th2 - s_th1 * t_dc7f48) * t_c66bbb + s_th1 * t_5e2e18) * inv_d,
-                        m * (t_9e3414 - t_456172)
-                            + -(s_th1 * t_5073f6 + (s_th2 - s_th1 * t_dc7f48) * t_9a3355) * inv_d,
+                        m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * t_22f759))
+                            + -(t_22f759 * t_22f759 * t_bce9b1 + s_th1 * t_5e2e18) * inv_d,
+                        m * (t_9e3414 - s_th2 * t_85b3c9) + -(s_th1 * t_5073f6 + t_6e1b6e) * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        (c_th1 * t_5e2e18 - t_c66bbb * (c_th1 * t_dc7f48 - c_th2)) * inv_d
-                            + m * (t_9e3414 + c_th2 * (s_th2 - s_th1 * t_dc7f48)),
-                        (c_th1 * t_5073f6 - (c_th1 * t_dc7f48 - c_th2) * t_9a3355) * inv_d
-                            + m * (3.0 + c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 2.0 * (c_th1 * c_th1)),
+                        m * (t_9e3414 + c_th2 * t_22f759) + (c_th1 * t_5e2e18 - t_6e1b6e) * inv_d,
+                        m * (3.0 + c_th2 * t_85b3c9 - 2.0 * (c_th1 * c_th1))
+                            + (c_th1 * t_5073f6 - t_85b3c9 * t_85b3c9 * t_bce9b1) * inv_d,
                         0.0,
                         -c_th0,
                     ],
@@ -1324,8 +1253,8 @@ pub mod ntrailer2 {
             let grad = solve(
                 &rkkt_lu,
                 [
-                    x + -(s_th1 * s_th1 + t_ee5aac) * inv_d,
-                    y + (s_th1 * c_th1 - t_456172) * inv_d,
+                    x + -(s_th1 * s_th1 + s_th2 * t_22f759) * inv_d,
+                    y + (s_th1 * c_th1 - s_th2 * t_85b3c9) * inv_d,
                     s_th0,
                     0.0,
                 ],
@@ -1333,8 +1262,7 @@ pub mod ntrailer2 {
             )?;
 
             let t_dafe39 = grad[1] * c_th1 - grad[0] * s_th1;
-            let t_fbca58 =
-                -(grad[1] * (c_th1 * t_dc7f48 - c_th2) + grad[0] * (s_th2 - s_th1 * t_dc7f48));
+            let t_fbca58 = -(grad[1] * t_85b3c9 + grad[0] * t_22f759);
             let gamma_2 = SVector::from([
                 -(m * (kp * (3.0 * grad[0] + 2.0 * s_th1 * t_dafe39 + s_th2 * t_fbca58)
                     + kd * (3.0 * dx + d * (2.0 * dth1 * s_th1 + dth2 * s_th2))
@@ -1368,7 +1296,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `z_dot` (5-vector).
         ///
-        /// Cost: 82 add, 150 mul, 14 div, 6 trig (408); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 67 add, 122 mul, 13 div, 6 trig (361); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -1384,8 +1312,6 @@ pub mod ntrailer2 {
             let th0 = q[2];
             let th1 = q[3];
             let th2 = q[4];
-            let dx = v[0];
-            let dy = v[1];
             let dth0 = v[2];
             let dth1 = v[3];
             let dth2 = v[4];
@@ -1401,36 +1327,31 @@ pub mod ntrailer2 {
             let (s_th1, c_th1) = th1.sin_cos();
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_22f759 = s_th2 - s_th1 * t_dc7f48;
             let t_6154fb = j + m * (d * d);
-            let t_c66bbb =
-                d * m * (s_th2 - s_th1 * t_dc7f48) - (s_th2 - s_th1 * t_dc7f48) * t_6154fb * inv_d;
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_5e2e18 = d * m * (2.0 * s_th1 - (s_th2 - s_th1 * t_dc7f48) * t_dc7f48)
-                - s_th1 * t_5a72ba * inv_d;
+            let t_5e2e18 = d * m * (2.0 * s_th1 - t_22f759 * t_dc7f48) - s_th1 * t_5a72ba * inv_d;
+            let t_85b3c9 = c_th1 * t_dc7f48 - c_th2;
             let t_9e3414 = 2.0 * s_th1 * c_th1;
-            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * (c_th1 * t_dc7f48 - c_th2))
-                + c_th1 * t_5a72ba * inv_d;
-            let t_9a3355 =
-                d * m * (c_th1 * t_dc7f48 - c_th2) - t_6154fb * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * t_85b3c9) + c_th1 * t_5a72ba * inv_d;
+            let t_6e1b6e = t_22f759 * t_bce9b1 * t_85b3c9;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                            + -((s_th2 - s_th1 * t_dc7f48) * t_c66bbb + s_th1 * t_5e2e18) * inv_d,
-                        m * (t_9e3414 - s_th2 * (c_th1 * t_dc7f48 - c_th2))
-                            + -(s_th1 * t_5073f6 + (s_th2 - s_th1 * t_dc7f48) * t_9a3355) * inv_d,
+                        m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * t_22f759))
+                            + -(t_22f759 * t_22f759 * t_bce9b1 + s_th1 * t_5e2e18) * inv_d,
+                        m * (t_9e3414 - s_th2 * t_85b3c9) + -(s_th1 * t_5073f6 + t_6e1b6e) * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        (c_th1 * t_5e2e18 - t_c66bbb * (c_th1 * t_dc7f48 - c_th2)) * inv_d
-                            + m * (t_9e3414 + c_th2 * (s_th2 - s_th1 * t_dc7f48)),
-                        (c_th1 * t_5073f6 - (c_th1 * t_dc7f48 - c_th2) * t_9a3355) * inv_d
-                            + m * (3.0 + c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 2.0 * (c_th1 * c_th1)),
+                        m * (t_9e3414 + c_th2 * t_22f759) + (c_th1 * t_5e2e18 - t_6e1b6e) * inv_d,
+                        m * (3.0 + c_th2 * t_85b3c9 - 2.0 * (c_th1 * c_th1))
+                            + (c_th1 * t_5073f6 - t_85b3c9 * t_85b3c9 * t_bce9b1) * inv_d,
                         0.0,
                         -c_th0,
                     ],
@@ -1444,29 +1365,19 @@ pub mod ntrailer2 {
             let t_59fc95 = s_th1 * c_th2 - s_th2 * c_th1;
             let t_35d9a2 = s_th2 * c_th1 - s_th1 * c_th2;
             let t_2aaed9 = dth2 * t_59fc95 + dth1 * t_35d9a2;
-            let t_565045 = z_dy * s_th2 + z_dx * c_th2;
-            let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * t_565045;
-            let t_71ab20 = dy * s_th2 + dx * c_th2;
-            let t_de88dd = z_dth2 * t_59fc95 + z_dth1 * t_35d9a2;
-            let t_4741c0 = s_th2
+            let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
+            let t_03e117 = s_th1
+                - (d * m * t_dc7f48 * (t_510c5d - t_39fac9) - dth1 * t_5a72ba * t_6528ef * inv_d
+                    + 0.5
+                        * m
+                        * (d * d * (z_dth2 * t_2aaed9 + dth2 * z_dth2 * t_59fc95)
+                            - dth1 * z_dth2 * (d * d) * t_35d9a2));
+            let t_e5fb10 = s_th2
                 - (t_6154fb * (t_510c5d - t_39fac9) * inv_d - d * m * dth1 * t_dc7f48 * t_6528ef
                     + 0.5
                         * m
-                        * (d * (z_dth2 * t_71ab20 + dth2 * t_565045)
-                            + d * d * (dth1 * t_de88dd + z_dth1 * t_2aaed9)
-                            - (dth2 * (d * t_565045 + z_dth1 * (d * d) * t_59fc95)
-                                + z_dth2 * (dth1 * (d * d) * t_59fc95 + d * t_71ab20))));
-            let t_3c45b2 = 2.0 * z_dy * s_th1 + 2.0 * z_dx * c_th1;
-            let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
-            let t_809535 = s_th1
-                - (0.5
-                    * m
-                    * (d * d * (z_dth2 * t_2aaed9 + dth2 * t_de88dd)
-                        + d * (dth1 * t_3c45b2 + z_dth1 * t_5f949a)
-                        - (dth1 * (d * t_3c45b2 + z_dth2 * (d * d) * t_35d9a2)
-                            + z_dth1 * (d * t_5f949a + dth2 * (d * d) * t_35d9a2)))
-                    + (d * m * t_dc7f48 * (t_510c5d - t_39fac9)
-                        - dth1 * t_5a72ba * t_6528ef * inv_d));
+                        * (d * d * (dth1 * z_dth1 * t_35d9a2 + z_dth1 * t_2aaed9)
+                            - dth2 * z_dth1 * (d * d) * t_59fc95));
             let zdot = solve(
                 &rkkt_lu,
                 [
@@ -1474,10 +1385,10 @@ pub mod ntrailer2 {
                         * d
                         * (2.0 * dth2 * z_dth2 * c_th2 + 4.0 * dth1 * z_dth1 * c_th1)
                         + (s_th2 * (t_510c5d - t_39fac9) - 2.0 * dth1 * s_th1 * t_6528ef))
-                        + -((s_th2 - s_th1 * t_dc7f48) * t_4741c0 + s_th1 * t_809535) * inv_d,
+                        + -(s_th1 * t_03e117 + t_22f759 * t_e5fb10) * inv_d,
                     y + m * -(2.0 * dth1 * c_th1 * t_6528ef - c_th2 * (t_510c5d - t_39fac9)
                         + 0.5 * d * (2.0 * dth2 * z_dth2 * s_th2 + 4.0 * dth1 * z_dth1 * s_th1))
-                        + (c_th1 * t_809535 - (c_th1 * t_dc7f48 - c_th2) * t_4741c0) * inv_d,
+                        + (c_th1 * t_03e117 - t_e5fb10 * t_85b3c9) * inv_d,
                     s_th0,
                     -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
                 ],
@@ -1489,11 +1400,7 @@ pub mod ntrailer2 {
                 zdot[1],
                 zdot[2],
                 (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
-                (t_510c5d
-                    - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
-                        + t_39fac9
-                        + zdot[0] * (s_th2 - s_th1 * t_dc7f48)))
-                    * inv_d,
+                (t_510c5d - (zdot[1] * t_85b3c9 + t_39fac9 + zdot[0] * t_22f759)) * inv_d,
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -1503,7 +1410,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (5-vector), `z_dot` (5-vector).
         ///
-        /// Cost: 159 add, 303 mul, 20 div, 6 trig (662); 1 LU factorisation(s) and 2 solve(s), 106 flops.
+        /// Cost: 133 add, 241 mul, 19 div, 6 trig (570); 1 LU factorisation(s) and 2 solve(s), 106 flops.
         ///
         /// # Errors
         ///
@@ -1545,36 +1452,31 @@ pub mod ntrailer2 {
             let (s_th1, c_th1) = th1.sin_cos();
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_22f759 = s_th2 - s_th1 * t_dc7f48;
             let t_6154fb = j + m * (d * d);
-            let t_c66bbb =
-                d * m * (s_th2 - s_th1 * t_dc7f48) - (s_th2 - s_th1 * t_dc7f48) * t_6154fb * inv_d;
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_5e2e18 = d * m * (2.0 * s_th1 - (s_th2 - s_th1 * t_dc7f48) * t_dc7f48)
-                - s_th1 * t_5a72ba * inv_d;
+            let t_5e2e18 = d * m * (2.0 * s_th1 - t_22f759 * t_dc7f48) - s_th1 * t_5a72ba * inv_d;
+            let t_85b3c9 = c_th1 * t_dc7f48 - c_th2;
             let t_9e3414 = 2.0 * s_th1 * c_th1;
-            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * (c_th1 * t_dc7f48 - c_th2))
-                + c_th1 * t_5a72ba * inv_d;
-            let t_9a3355 =
-                d * m * (c_th1 * t_dc7f48 - c_th2) - t_6154fb * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * t_85b3c9) + c_th1 * t_5a72ba * inv_d;
+            let t_6e1b6e = t_22f759 * t_bce9b1 * t_85b3c9;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                            + -((s_th2 - s_th1 * t_dc7f48) * t_c66bbb + s_th1 * t_5e2e18) * inv_d,
-                        m * (t_9e3414 - s_th2 * (c_th1 * t_dc7f48 - c_th2))
-                            + -(s_th1 * t_5073f6 + (s_th2 - s_th1 * t_dc7f48) * t_9a3355) * inv_d,
+                        m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * t_22f759))
+                            + -(t_22f759 * t_22f759 * t_bce9b1 + s_th1 * t_5e2e18) * inv_d,
+                        m * (t_9e3414 - s_th2 * t_85b3c9) + -(s_th1 * t_5073f6 + t_6e1b6e) * inv_d,
                         0.0,
                         s_th0,
                     ],
                     [
-                        (c_th1 * t_5e2e18 - t_c66bbb * (c_th1 * t_dc7f48 - c_th2)) * inv_d
-                            + m * (t_9e3414 + c_th2 * (s_th2 - s_th1 * t_dc7f48)),
-                        (c_th1 * t_5073f6 - (c_th1 * t_dc7f48 - c_th2) * t_9a3355) * inv_d
-                            + m * (3.0 + c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 2.0 * (c_th1 * c_th1)),
+                        m * (t_9e3414 + c_th2 * t_22f759) + (c_th1 * t_5e2e18 - t_6e1b6e) * inv_d,
+                        m * (3.0 + c_th2 * t_85b3c9 - 2.0 * (c_th1 * c_th1))
+                            + (c_th1 * t_5073f6 - t_85b3c9 * t_85b3c9 * t_bce9b1) * inv_d,
                         0.0,
                         -c_th0,
                     ],
@@ -1586,26 +1488,10 @@ pub mod ntrailer2 {
             let t_59fc95 = s_th1 * c_th2 - s_th2 * c_th1;
             let t_35d9a2 = s_th2 * c_th1 - s_th1 * c_th2;
             let t_2aaed9 = dth2 * t_59fc95 + dth1 * t_35d9a2;
-            let t_71ab20 = dy * s_th2 + dx * c_th2;
+            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let t_6da001 = dth2 * t_71ab20 + d * dth1 * t_2aaed9;
             let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
-            let t_4f37a4 = d_dth2
-                - (0.5
-                    * m
-                    * (2.0 * dth1 * (d * d) * t_2aaed9
-                        + dth2
-                            * (d * (2.0 * dx * c_th2 + 2.0 * dy * s_th2)
-                                - (2.0 * dth1 * (d * d) * t_59fc95 + 2.0 * d * t_71ab20)))
-                    + kp * s_th2
-                    + kd * (m * (dth1 * (d * d) * t_dc7f48 + d * (dx * s_th2 - dy * c_th2))
-                        + dth2 * t_6154fb)
-                    + ki * (z_dth2 * t_6154fb
-                        + m * (z_dth1 * (d * d) * t_dc7f48 + d * (z_dx * s_th2 - z_dy * c_th2)))
-                    + ((t_8871a3 - t_6da001) * t_6154fb * inv_d
-                        - d * m * dth1 * t_dc7f48 * t_7cac14));
-            let t_5f949a = 2.0 * dy * s_th1 + 2.0 * dx * c_th1;
-            let t_7fbe99 = d_dth1
+            let t_32ab2e = d_dth1
                 - (d * m * (t_8871a3 - t_6da001) * t_dc7f48 - dth1 * t_5a72ba * t_7cac14 * inv_d
                     + kd * (dth1 * t_5a72ba
                         + m * (dth2 * (d * d) * t_dc7f48
@@ -1615,16 +1501,20 @@ pub mod ntrailer2 {
                             + d * (2.0 * z_dx * s_th1 - 2.0 * z_dy * c_th1))
                         + z_dth1 * t_5a72ba)
                     + kp * s_th1
-                    + 0.5
-                        * m
-                        * (2.0 * dth2 * (d * d) * t_2aaed9
-                            + dth1
-                                * (d * (4.0 * dx * c_th1 + 4.0 * dy * s_th1)
-                                    - (2.0 * dth2 * (d * d) * t_35d9a2 + 2.0 * d * t_5f949a))));
+                    + m * (dth2 * dth2) * (d * d) * t_59fc95);
+            let t_56d2ff = d_dth2
+                - (m * (dth1 * dth1) * (d * d) * t_35d9a2
+                    + kp * s_th2
+                    + kd * (m * (dth1 * (d * d) * t_dc7f48 + d * (dx * s_th2 - dy * c_th2))
+                        + dth2 * t_6154fb)
+                    + ki * (z_dth2 * t_6154fb
+                        + m * (z_dth1 * (d * d) * t_dc7f48 + d * (z_dx * s_th2 - z_dy * c_th2)))
+                    + ((t_8871a3 - t_6da001) * t_6154fb * inv_d
+                        - d * m * dth1 * t_dc7f48 * t_7cac14));
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx + -((s_th2 - s_th1 * t_dc7f48) * t_4f37a4 + s_th1 * t_7fbe99) * inv_d
+                    d_dx + -(s_th1 * t_32ab2e + t_22f759 * t_56d2ff) * inv_d
                         + m * -(ki * (d * (2.0 * z_dth1 * s_th1 + z_dth2 * s_th2) + 3.0 * z_dx)
                             + (s_th2 * (t_8871a3 - t_6da001) - 2.0 * dth1 * s_th1 * t_7cac14)
                             + kd * (3.0 * dx + d * (2.0 * dth1 * s_th1 + dth2 * s_th2))
@@ -1632,7 +1522,7 @@ pub mod ntrailer2 {
                                 * d
                                 * (4.0 * (dth1 * dth1) * c_th1 + 2.0 * (dth2 * dth2) * c_th2))
                         - kp * x,
-                    d_dy + (c_th1 * t_7fbe99 - (c_th1 * t_dc7f48 - c_th2) * t_4f37a4) * inv_d
+                    d_dy + (c_th1 * t_32ab2e - t_56d2ff * t_85b3c9) * inv_d
                         + m * -(0.5
                             * d
                             * (2.0 * (dth2 * dth2) * s_th2 + 4.0 * (dth1 * dth1) * s_th1)
@@ -1647,27 +1537,14 @@ pub mod ntrailer2 {
             )?;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
-            let t_565045 = z_dy * s_th2 + z_dx * c_th2;
-            let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * t_565045;
-            let t_de88dd = z_dth2 * t_59fc95 + z_dth1 * t_35d9a2;
-            let t_4741c0 = s_th2
-                - (t_6154fb * (t_510c5d - t_39fac9) * inv_d - d * m * dth1 * t_dc7f48 * t_6528ef
-                    + 0.5
-                        * m
-                        * (d * (z_dth2 * t_71ab20 + dth2 * t_565045)
-                            + d * d * (dth1 * t_de88dd + z_dth1 * t_2aaed9)
-                            - (dth2 * (d * t_565045 + z_dth1 * (d * d) * t_59fc95)
-                                + z_dth2 * (dth1 * (d * d) * t_59fc95 + d * t_71ab20))));
-            let t_3c45b2 = 2.0 * z_dy * s_th1 + 2.0 * z_dx * c_th1;
-            let t_809535 = s_th1
-                - (0.5
-                    * m
-                    * (d * d * (z_dth2 * t_2aaed9 + dth2 * t_de88dd)
-                        + d * (dth1 * t_3c45b2 + z_dth1 * t_5f949a)
-                        - (dth1 * (d * t_3c45b2 + z_dth2 * (d * d) * t_35d9a2)
-                            + z_dth1 * (d * t_5f949a + dth2 * (d * d) * t_35d9a2)))
-                    + (d * m * t_dc7f48 * (t_510c5d - t_39fac9)
-                        - dth1 * t_5a72ba * t_6528ef * inv_d));
+            let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
+            let t_128769 = s_th2
+                - (m * dth1 * z_dth1 * (d * d) * t_35d9a2
+                    + (t_6154fb * (t_510c5d - t_39fac9) * inv_d
+                        - d * m * dth1 * t_dc7f48 * t_6528ef));
+            let t_0d0b33 = s_th1
+                - (d * m * t_dc7f48 * (t_510c5d - t_39fac9) - dth1 * t_5a72ba * t_6528ef * inv_d
+                    + m * dth2 * z_dth2 * (d * d) * t_59fc95);
             let zdot = solve(
                 &rkkt_lu,
                 [
@@ -1675,10 +1552,10 @@ pub mod ntrailer2 {
                         * d
                         * (2.0 * dth2 * z_dth2 * c_th2 + 4.0 * dth1 * z_dth1 * c_th1)
                         + (s_th2 * (t_510c5d - t_39fac9) - 2.0 * dth1 * s_th1 * t_6528ef))
-                        + -((s_th2 - s_th1 * t_dc7f48) * t_4741c0 + s_th1 * t_809535) * inv_d,
+                        + -(t_22f759 * t_128769 + s_th1 * t_0d0b33) * inv_d,
                     y + m * -(2.0 * dth1 * c_th1 * t_6528ef - c_th2 * (t_510c5d - t_39fac9)
                         + 0.5 * d * (2.0 * dth2 * z_dth2 * s_th2 + 4.0 * dth1 * z_dth1 * s_th1))
-                        + (c_th1 * t_809535 - (c_th1 * t_dc7f48 - c_th2) * t_4741c0) * inv_d,
+                        + (c_th1 * t_0d0b33 - t_128769 * t_85b3c9) * inv_d,
                     s_th0,
                     -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
                 ],
@@ -1690,22 +1567,14 @@ pub mod ntrailer2 {
                 vdot[1],
                 vdot[2],
                 (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)) * inv_d,
-                (t_8871a3
-                    - (vdot[0] * (s_th2 - s_th1 * t_dc7f48)
-                        + t_6da001
-                        + vdot[1] * (c_th1 * t_dc7f48 - c_th2)))
-                    * inv_d,
+                (t_8871a3 - (vdot[0] * t_22f759 + t_6da001 + vdot[1] * t_85b3c9)) * inv_d,
             ]);
             let z_dot = SVector::from([
                 zdot[0],
                 zdot[1],
                 zdot[2],
                 (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
-                (t_510c5d
-                    - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
-                        + t_39fac9
-                        + zdot[0] * (s_th2 - s_th1 * t_dc7f48)))
-                    * inv_d,
+                (t_510c5d - (zdot[1] * t_85b3c9 + t_39fac9 + zdot[0] * t_22f759)) * inv_d,
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -1768,7 +1637,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 55 add, 99 mul, 5 trig (254); calls `projected_gradient` (373 flops).
+        /// Cost: 55 add, 99 mul, 5 trig (254); calls `projected_gradient` (365 flops).
         ///
         /// # Errors
         ///
@@ -1863,7 +1732,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 199 add, 424 mul, 6 trig (743); 1 LU factorisation(s) and 2 solve(s), 597 flops; calls `rhs` (768 flops).
+        /// Cost: 199 add, 424 mul, 6 trig (743); 1 LU factorisation(s) and 2 solve(s), 597 flops; calls `rhs` (676 flops).
         ///
         /// # Errors
         ///
@@ -2132,7 +2001,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (5-vector), `Av` (3-vector), `Az` (3-vector).
         ///
-        /// Cost: 37 add, 67 mul, 6 trig (224); calls `pid` (469 flops).
+        /// Cost: 37 add, 67 mul, 6 trig (224); calls `pid` (461 flops).
         ///
         /// # Errors
         ///

@@ -170,13 +170,11 @@ pub mod ntrailer3 {
         ///
         /// Returns `Gamma_vv` (6-vector).
         ///
-        /// Cost: 34 add, 103 mul, 6 trig (257).
+        /// Cost: 30 add, 72 mul, 6 trig (222).
         pub fn coriolis(&self, q: &[f64; 6], v: &[f64; 6]) -> SVector<f64, 6> {
             let th1 = q[3];
             let th2 = q[4];
             let th3 = q[5];
-            let dx = v[0];
-            let dy = v[1];
             let dth1 = v[3];
             let dth2 = v[4];
             let dth3 = v[5];
@@ -186,15 +184,16 @@ pub mod ntrailer3 {
             let (s_th2, c_th2) = th2.sin_cos();
             let (s_th3, c_th3) = th3.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
+            let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
+            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
-            let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
-            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
+            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
             let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
+            let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
             SVector::from([
                 0.5 * d
                     * m
@@ -208,23 +207,18 @@ pub mod ntrailer3 {
                         + 6.0 * (dth1 * dth1) * s_th1),
                 0.0,
                 0.5 * m
-                    * (dth1
-                        * (d * (6.0 * dy * s_th1 + 6.0 * dx * c_th1)
-                            - (2.0 * (d * d) * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d))
-                                + 2.0 * d * (3.0 * dx * c_th1 + 3.0 * dy * s_th1)))
-                        + d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5)),
+                    * (d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5)
+                        + dth1
+                            * (d * d * -(dth2 * (t_2e7c34 - t_43079d) + dth3 * t_efb0fa)
+                                - d * d * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d)))),
                 0.5 * m
-                    * (dth2
-                        * (d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2)
-                            - (2.0 * (d * d) * (dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34))
-                                + 2.0 * d * (2.0 * dx * c_th2 + 2.0 * dy * s_th2)))
-                        + d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138)),
+                    * (d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138)
+                        + dth2 * (d * d * -t_9cb5c6 - d * d * t_9cb5c6)),
                 0.5 * m
-                    * (d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138)
-                        + dth3
-                            * (d * (2.0 * dx * c_th3 + 2.0 * dy * s_th3)
-                                - (2.0 * (d * d) * (dth1 * t_a5df52 + dth2 * t_963bea)
-                                    + 2.0 * d * (dy * s_th3 + dx * c_th3)))),
+                    * (dth3
+                        * (d * d * -(dth2 * t_963bea + dth1 * t_a5df52)
+                            - d * d * (dth1 * t_a5df52 + dth2 * t_963bea))
+                        + d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138)),
             ])
         }
 
@@ -698,7 +692,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (6-vector), `P_Dstar_dV` (6-vector).
         ///
-        /// Cost: 83 add, 135 mul, 18 div, 8 trig (450); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 82 add, 132 mul, 17 div, 8 trig (442); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -718,52 +712,52 @@ pub mod ntrailer3 {
             let j = self.j;
             let inv_d = 1.0 / d;
 
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_7dea4c = j + 3.0 * m * (d * d);
             let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_7dea4c = j + 3.0 * m * (d * d);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_8a449e = d
                 * m
                 * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_a4f01e = 3.0 * s_th1 * c_th1;
+            let t_41c584 = t_655514 * t_f4c69f * t_bce9b1;
             let t_135271 = c_th1 * t_7dea4c * inv_d
                 + d * m
                     * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
-            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
             let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
                 - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_a4f01e = 3.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        -(s_th1 * t_8a449e
-                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
-                            + t_f4c69f * t_2c62c4)
-                            * inv_d
-                            + m * (4.0
-                                - (s_th3 * t_f4c69f
-                                    + 3.0 * (s_th1 * s_th1)
-                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
-                        -(s_th1 * t_135271
-                            + t_f4c69f * t_0e57a5
-                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
-                            * inv_d
-                            + m * (t_a4f01e
-                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
+                        m * (4.0
+                            - (s_th3 * t_f4c69f
+                                + 3.0 * (s_th1 * s_th1)
+                                + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                            + -(s_th1 * t_8a449e
+                                + t_f4c69f * t_f4c69f * t_bce9b1
+                                + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
+                                * inv_d,
+                        m * (t_a4f01e
+                            - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)))
+                            + -(t_41c584
+                                + s_th1 * t_135271
+                                + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
+                                * inv_d,
                         0.0,
                         s_th0,
                     ],
@@ -772,10 +766,11 @@ pub mod ntrailer3 {
                             + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
                             + t_a4f01e)
                             + (c_th1 * t_8a449e
-                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                                - (t_41c584 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
                                 * inv_d,
                         (c_th1 * t_135271
-                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
+                            - (t_7301f5 * (c_th1 * t_dc7f48 - c_th2)
+                                + t_655514 * t_655514 * t_bce9b1))
                             * inv_d
                             + m * (4.0
                                 + c_th3 * t_655514
@@ -846,7 +841,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `nabla_P_Dstar_perp` (6×6).
         ///
-        /// Cost: 185 add, 154 mul, 8 trig (499); 2 LU factorisation(s) and 24 solve(s), 42 matrix–vector product(s), 7578 flops.
+        /// Cost: 173 add, 126 mul, 8 trig (459); 2 LU factorisation(s) and 24 solve(s), 42 matrix–vector product(s), 7578 flops.
         ///
         /// # Errors
         ///
@@ -860,8 +855,6 @@ pub mod ntrailer3 {
             let th1 = q[3];
             let th2 = q[4];
             let th3 = q[5];
-            let dx = v[0];
-            let dy = v[1];
             let dth0 = v[2];
             let dth1 = v[3];
             let dth2 = v[4];
@@ -1015,12 +1008,6 @@ pub mod ntrailer3 {
                     0.0,
                 ],
             ]);
-            let t_95dfa4 = d * d * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d))
-                + d * (3.0 * dx * c_th1 + 3.0 * dy * s_th1);
-            let t_0d1909 = d * (2.0 * dx * c_th2 + 2.0 * dy * s_th2)
-                + d * d * (dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34));
-            let t_2aa229 =
-                d * d * (dth1 * t_a5df52 + dth2 * t_963bea) + d * (dy * s_th3 + dx * c_th3);
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -1029,7 +1016,7 @@ pub mod ntrailer3 {
                     t_2632d2,
                     t_b4536b,
                     0.0,
-                    0.5 * m * (t_95dfa4 - t_95dfa4),
+                    0.0,
                     m * dth1 * (d * d) * (t_2e7c34 - t_43079d),
                     m * dth1 * (d * d) * t_efb0fa,
                 ],
@@ -1038,7 +1025,7 @@ pub mod ntrailer3 {
                     t_d756fe,
                     0.0,
                     m * dth2 * (d * d) * (t_43079d - t_2e7c34),
-                    0.5 * m * (t_0d1909 - t_0d1909),
+                    0.0,
                     m * dth2 * (d * d) * t_e7bb80,
                 ],
                 [
@@ -1047,7 +1034,7 @@ pub mod ntrailer3 {
                     0.0,
                     m * dth3 * (d * d) * t_a5df52,
                     m * dth3 * (d * d) * t_963bea,
-                    0.5 * m * (t_2aa229 - t_2aa229),
+                    0.0,
                 ],
             ]);
             let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
@@ -1462,7 +1449,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (6-vector), `multiplier` (6-vector).
         ///
-        /// Cost: 243 add, 446 mul, 18 div, 8 trig (921); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 2068 flops.
+        /// Cost: 233 add, 402 mul, 17 div, 8 trig (863); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 2068 flops.
         ///
         /// # Errors
         ///
@@ -1494,52 +1481,52 @@ pub mod ntrailer3 {
             let gamma_dth3 = gamma[5];
             let inv_d = 1.0 / d;
 
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_7dea4c = j + 3.0 * m * (d * d);
             let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_7dea4c = j + 3.0 * m * (d * d);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_8a449e = d
                 * m
                 * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_a4f01e = 3.0 * s_th1 * c_th1;
+            let t_41c584 = t_655514 * t_f4c69f * t_bce9b1;
             let t_135271 = c_th1 * t_7dea4c * inv_d
                 + d * m
                     * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
-            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
             let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
                 - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_a4f01e = 3.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        -(s_th1 * t_8a449e
-                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
-                            + t_f4c69f * t_2c62c4)
-                            * inv_d
-                            + m * (4.0
-                                - (s_th3 * t_f4c69f
-                                    + 3.0 * (s_th1 * s_th1)
-                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
-                        -(s_th1 * t_135271
-                            + t_f4c69f * t_0e57a5
-                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
-                            * inv_d
-                            + m * (t_a4f01e
-                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
+                        m * (4.0
+                            - (s_th3 * t_f4c69f
+                                + 3.0 * (s_th1 * s_th1)
+                                + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                            + -(s_th1 * t_8a449e
+                                + t_f4c69f * t_f4c69f * t_bce9b1
+                                + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
+                                * inv_d,
+                        m * (t_a4f01e
+                            - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)))
+                            + -(t_41c584
+                                + s_th1 * t_135271
+                                + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
+                                * inv_d,
                         0.0,
                         s_th0,
                     ],
@@ -1548,10 +1535,11 @@ pub mod ntrailer3 {
                             + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
                             + t_a4f01e)
                             + (c_th1 * t_8a449e
-                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                                - (t_41c584 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
                                 * inv_d,
                         (c_th1 * t_135271
-                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
+                            - (t_7301f5 * (c_th1 * t_dc7f48 - c_th2)
+                                + t_655514 * t_655514 * t_bce9b1))
                             * inv_d
                             + m * (4.0
                                 + c_th3 * t_655514
@@ -1565,61 +1553,55 @@ pub mod ntrailer3 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_5b9ef5 = 4.0 * (dth2 * dth2) * c_th2
-                + 2.0 * (dth3 * dth3) * c_th3
-                + 6.0 * (dth1 * dth1) * c_th1;
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_2aaed9 =
                 dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
             let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
-            let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
             let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
             let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
             let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
-            let t_fa8a93 = dy * s_th3 + dx * c_th3;
-            let t_700af9 = d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * t_fa8a93;
+            let t_700af9 =
+                d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
             let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
-            let t_f50b21 = dth1 * t_a5df52 + dth2 * t_963bea;
-            let t_30b57c = 0.5
-                * m
-                * (d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138)
-                    + dth3
-                        * (d * (2.0 * dx * c_th3 + 2.0 * dy * s_th3)
-                            - (2.0 * (d * d) * t_f50b21 + 2.0 * d * t_fa8a93)));
-            let t_691e9c = gamma_dth3
-                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
-                    + t_6154fb * (t_44214e - t_700af9) * inv_d
-                    + t_30b57c);
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
-            let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
-            let t_34d9b7 = 2.0 * dx * c_th2 + 2.0 * dy * s_th2;
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_64f74c = 0.5
+            let t_ef74fe = 0.5
                 * m
-                * (dth2
-                    * (d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2)
-                        - (2.0 * (d * d) * t_9cb5c6 + 2.0 * d * t_34d9b7))
-                    + d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138));
-            let t_e39969 = gamma_dth2
-                - (t_64f74c
-                    + (d * m * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
-                        + (t_8871a3 - t_6da001) * t_5a72ba * inv_d));
-            let t_f9a469 = dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d);
-            let t_01493c = 3.0 * dx * c_th1 + 3.0 * dy * s_th1;
-            let t_fe6513 = 0.5
-                * m
-                * (dth1
-                    * (d * (6.0 * dy * s_th1 + 6.0 * dx * c_th1)
-                        - (2.0 * (d * d) * t_f9a469 + 2.0 * d * t_01493c))
-                    + d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5));
-            let t_027181 = gamma_dth1
+                * (d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5)
+                    + dth1
+                        * (d * d * -(dth2 * (t_2e7c34 - t_43079d) + dth3 * t_efb0fa)
+                            - d * d * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d))));
+            let t_b61ffb = gamma_dth1
                 - (d * m * (t_0cb26f * (t_44214e - t_700af9) + (t_8871a3 - t_6da001) * t_62d425)
                     - dth1 * t_7cac14 * t_7dea4c * inv_d
-                    + t_fe6513);
+                    + t_ef74fe);
+            let t_11bbdc = 0.5
+                * m
+                * (dth3
+                    * (d * d * -(dth2 * t_963bea + dth1 * t_a5df52)
+                        - d * d * (dth1 * t_a5df52 + dth2 * t_963bea))
+                    + d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138));
+            let t_ad431f = gamma_dth3
+                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
+                    + t_6154fb * (t_44214e - t_700af9) * inv_d
+                    + t_11bbdc);
+            let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
+            let t_be5abe = 0.5
+                * m
+                * (d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138)
+                    + dth2 * (d * d * -t_9cb5c6 - d * d * t_9cb5c6));
+            let t_393f0e = gamma_dth2
+                - (t_be5abe
+                    + (d * m * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
+                        + (t_8871a3 - t_6da001) * t_5a72ba * inv_d));
+            let t_5b9ef5 = 4.0 * (dth2 * dth2) * c_th2
+                + 2.0 * (dth3 * dth3) * c_th3
+                + 6.0 * (dth1 * dth1) * c_th1;
             let t_e5c971 = 4.0 * (dth2 * dth2) * s_th2
                 + 2.0 * (dth3 * dth3) * s_th3
                 + 6.0 * (dth1 * dth1) * s_th1;
@@ -1627,21 +1609,21 @@ pub mod ntrailer3 {
                 &rkkt_lu,
                 [
                     gamma_dx
+                        + -(s_th1 * t_b61ffb
+                            + t_ad431f * t_f4c69f
+                            + (s_th2 - s_th1 * t_dc7f48) * t_393f0e)
+                            * inv_d
                         + m * -(0.5 * d * t_5b9ef5
                             + (2.0 * s_th2 * (t_8871a3 - t_6da001)
                                 + s_th3 * (t_44214e - t_700af9)
-                                - 3.0 * dth1 * s_th1 * t_7cac14))
-                        + -(t_f4c69f * t_691e9c
-                            + (s_th2 - s_th1 * t_dc7f48) * t_e39969
-                            + s_th1 * t_027181)
-                            * inv_d,
+                                - 3.0 * dth1 * s_th1 * t_7cac14)),
                     gamma_dy
                         + m * -(3.0 * dth1 * c_th1 * t_7cac14
                             - (c_th3 * (t_44214e - t_700af9)
                                 + 2.0 * c_th2 * (t_8871a3 - t_6da001))
                             + 0.5 * d * t_e5c971)
-                        + (c_th1 * t_027181
-                            - ((c_th1 * t_dc7f48 - c_th2) * t_e39969 + t_655514 * t_691e9c))
+                        + (c_th1 * t_b61ffb
+                            - (t_393f0e * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_ad431f))
                             * inv_d,
                     gamma_dth0,
                     -(dth0 * (dy * s_th0 + dx * c_th0)),
@@ -1720,9 +1702,6 @@ pub mod ntrailer3 {
                     0.0,
                 ],
             ]);
-            let t_95dfa4 = d * d * t_f9a469 + d * t_01493c;
-            let t_0d1909 = d * t_34d9b7 + d * d * t_9cb5c6;
-            let t_2aa229 = d * d * t_f50b21 + d * t_fa8a93;
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -1731,7 +1710,7 @@ pub mod ntrailer3 {
                     t_2632d2,
                     t_b4536b,
                     0.0,
-                    0.5 * m * (t_95dfa4 - t_95dfa4),
+                    0.0,
                     m * dth1 * (d * d) * (t_2e7c34 - t_43079d),
                     m * dth1 * (d * d) * t_efb0fa,
                 ],
@@ -1740,7 +1719,7 @@ pub mod ntrailer3 {
                     t_d756fe,
                     0.0,
                     m * dth2 * (d * d) * (t_43079d - t_2e7c34),
-                    0.5 * m * (t_0d1909 - t_0d1909),
+                    0.0,
                     m * dth2 * (d * d) * t_e7bb80,
                 ],
                 [
@@ -1749,7 +1728,7 @@ pub mod ntrailer3 {
                     0.0,
                     m * dth3 * (d * d) * t_a5df52,
                     m * dth3 * (d * d) * t_963bea,
-                    0.5 * m * (t_2aa229 - t_2aa229),
+                    0.0,
                 ],
             ]);
             let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
@@ -1952,17 +1931,17 @@ pub mod ntrailer3 {
                     * (t_6029b3 * t_62d425 + t_0cb26f * t_7c709b + 3.0 * force[0] * s_th1
                         - 3.0 * force[1] * c_th1)
                     + t_653fb4 * t_7dea4c * inv_d
-                    - (gamma_dth1 - t_fe6513),
+                    - (gamma_dth1 - t_ef74fe),
                 t_5a72ba * t_6029b3 * inv_d
                     + d * m
                         * (t_653fb4 * t_62d425 + 2.0 * force[0] * s_th2 + t_77c205 * t_7c709b
                             - 2.0 * force[1] * c_th2)
-                    - (gamma_dth2 - t_64f74c),
+                    - (gamma_dth2 - t_be5abe),
                 t_6154fb * t_7c709b * inv_d
                     + d * m
                         * (t_0cb26f * t_653fb4 + force[0] * s_th3 + t_6029b3 * t_77c205
                             - force[1] * c_th3)
-                    - (gamma_dth3 - t_30b57c),
+                    - (gamma_dth3 - t_11bbdc),
             ]);
             finite(
                 "constraint_force",
@@ -1975,7 +1954,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `gamma` (6-vector).
         ///
-        /// Cost: 139 add, 237 mul, 15 div, 8 trig (596); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 138 add, 234 mul, 14 div, 8 trig (588); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -2012,52 +1991,52 @@ pub mod ntrailer3 {
             let ki = self.ki;
             let inv_d = 1.0 / d;
 
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_7dea4c = j + 3.0 * m * (d * d);
             let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_7dea4c = j + 3.0 * m * (d * d);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_8a449e = d
                 * m
                 * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_a4f01e = 3.0 * s_th1 * c_th1;
+            let t_41c584 = t_655514 * t_f4c69f * t_bce9b1;
             let t_135271 = c_th1 * t_7dea4c * inv_d
                 + d * m
                     * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
-            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
             let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
                 - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_a4f01e = 3.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        -(s_th1 * t_8a449e
-                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
-                            + t_f4c69f * t_2c62c4)
-                            * inv_d
-                            + m * (4.0
-                                - (s_th3 * t_f4c69f
-                                    + 3.0 * (s_th1 * s_th1)
-                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
-                        -(s_th1 * t_135271
-                            + t_f4c69f * t_0e57a5
-                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
-                            * inv_d
-                            + m * (t_a4f01e
-                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
+                        m * (4.0
+                            - (s_th3 * t_f4c69f
+                                + 3.0 * (s_th1 * s_th1)
+                                + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                            + -(s_th1 * t_8a449e
+                                + t_f4c69f * t_f4c69f * t_bce9b1
+                                + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
+                                * inv_d,
+                        m * (t_a4f01e
+                            - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)))
+                            + -(t_41c584
+                                + s_th1 * t_135271
+                                + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
+                                * inv_d,
                         0.0,
                         s_th0,
                     ],
@@ -2066,10 +2045,11 @@ pub mod ntrailer3 {
                             + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
                             + t_a4f01e)
                             + (c_th1 * t_8a449e
-                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                                - (t_41c584 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
                                 * inv_d,
                         (c_th1 * t_135271
-                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
+                            - (t_7301f5 * (c_th1 * t_dc7f48 - c_th2)
+                                + t_655514 * t_655514 * t_bce9b1))
                             * inv_d
                             + m * (4.0
                                 + c_th3 * t_655514
@@ -2161,7 +2141,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `z_dot` (6-vector).
         ///
-        /// Cost: 159 add, 274 mul, 18 div, 8 trig (665); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 132 add, 227 mul, 17 div, 8 trig (587); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -2178,8 +2158,6 @@ pub mod ntrailer3 {
             let th1 = q[3];
             let th2 = q[4];
             let th3 = q[5];
-            let dx = v[0];
-            let dy = v[1];
             let dth0 = v[2];
             let dth1 = v[3];
             let dth2 = v[4];
@@ -2194,52 +2172,52 @@ pub mod ntrailer3 {
             let j = self.j;
             let inv_d = 1.0 / d;
 
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_7dea4c = j + 3.0 * m * (d * d);
             let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_7dea4c = j + 3.0 * m * (d * d);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_8a449e = d
                 * m
                 * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_a4f01e = 3.0 * s_th1 * c_th1;
+            let t_41c584 = t_655514 * t_f4c69f * t_bce9b1;
             let t_135271 = c_th1 * t_7dea4c * inv_d
                 + d * m
                     * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
-            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
             let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
                 - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_a4f01e = 3.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        -(s_th1 * t_8a449e
-                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
-                            + t_f4c69f * t_2c62c4)
-                            * inv_d
-                            + m * (4.0
-                                - (s_th3 * t_f4c69f
-                                    + 3.0 * (s_th1 * s_th1)
-                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
-                        -(s_th1 * t_135271
-                            + t_f4c69f * t_0e57a5
-                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
-                            * inv_d
-                            + m * (t_a4f01e
-                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
+                        m * (4.0
+                            - (s_th3 * t_f4c69f
+                                + 3.0 * (s_th1 * s_th1)
+                                + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                            + -(s_th1 * t_8a449e
+                                + t_f4c69f * t_f4c69f * t_bce9b1
+                                + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
+                                * inv_d,
+                        m * (t_a4f01e
+                            - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)))
+                            + -(t_41c584
+                                + s_th1 * t_135271
+                                + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
+                                * inv_d,
                         0.0,
                         s_th0,
                     ],
@@ -2248,10 +2226,11 @@ pub mod ntrailer3 {
                             + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
                             + t_a4f01e)
                             + (c_th1 * t_8a449e
-                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                                - (t_41c584 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
                                 * inv_d,
                         (c_th1 * t_135271
-                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
+                            - (t_7301f5 * (c_th1 * t_dc7f48 - c_th2)
+                                + t_655514 * t_655514 * t_bce9b1))
                             * inv_d
                             + m * (4.0
                                 + c_th3 * t_655514
@@ -2265,93 +2244,64 @@ pub mod ntrailer3 {
                 ]),
                 "reduced KKT",
             )?;
+            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
+            let t_43079d = 2.0 * s_th1 * c_th2;
+            let t_2e7c34 = 2.0 * s_th2 * c_th1;
+            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
+            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
+            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
-            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
             let t_39fac9 = d
                 * z_dth1
                 * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2))
                 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
-            let t_7be574 = z_dy * s_th3 + z_dx * c_th3;
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
             let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
-            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
-            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
-            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
-            let t_3744d2 = dth3 * t_7be574 + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
+            let t_3744d2 =
+                dth3 * (z_dy * s_th3 + z_dx * c_th3) + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
             let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
-            let t_bbd2d8 = z_dth3 * t_963bea + z_dth2 * t_e7bb80;
-            let t_4a2d17 = z_dth3 * t_a5df52 + z_dth1 * t_efb0fa;
-            let t_fa8a93 = dy * s_th3 + dx * c_th3;
-            let t_0cd808 = s_th3
+            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
+            let t_4ce094 = s_th2
+                - (0.5
+                    * m
+                    * (d * d
+                        * (dth3 * z_dth3 * t_963bea
+                            + z_dth1 * t_99b0f5
+                            + dth1 * z_dth1 * (t_2e7c34 - t_43079d)
+                            + z_dth3 * t_09f138)
+                        - dth2 * (d * d) * (z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34)))
+                    + (d * m * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
+                        + t_5a72ba * (t_510c5d - t_39fac9) * inv_d));
+            let t_4ba326 = s_th1
+                - (0.5
+                    * m
+                    * (d * d
+                        * (z_dth2 * t_99b0f5
+                            + dth2 * z_dth2 * (t_43079d - t_2e7c34)
+                            + dth3 * z_dth3 * t_a5df52
+                            + z_dth3 * t_93b47d)
+                        - dth1 * (d * d) * (z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d)))
+                    + (d * m
+                        * (t_0cb26f * (t_de2304 - t_3744d2) + (t_510c5d - t_39fac9) * t_62d425)
+                        - dth1 * t_7dea4c * t_6528ef * inv_d));
+            let t_da4782 = s_th3
                 - (d * m * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
                     + t_6154fb * (t_de2304 - t_3744d2) * inv_d
                     + 0.5
                         * m
                         * (d * d
-                            * (dth2 * t_bbd2d8
+                            * (dth1 * z_dth1 * t_efb0fa
                                 + z_dth1 * t_93b47d
-                                + z_dth2 * t_09f138
-                                + dth1 * t_4a2d17)
-                            + d * (dth3 * t_7be574 + z_dth3 * t_fa8a93)
-                            - (dth3
-                                * (d * d * (z_dth2 * t_963bea + z_dth1 * t_a5df52)
-                                    + d * t_7be574)
-                                + z_dth3
-                                    * (d * d * (dth1 * t_a5df52 + dth2 * t_963bea)
-                                        + d * t_fa8a93))));
-            let t_34d9b7 = 2.0 * dx * c_th2 + 2.0 * dy * s_th2;
-            let t_f3eda5 = 2.0 * z_dy * s_th2 + 2.0 * z_dx * c_th2;
-            let t_43079d = 2.0 * s_th1 * c_th2;
-            let t_2e7c34 = 2.0 * s_th2 * c_th1;
-            let t_b2b1b9 = z_dth1 * (t_2e7c34 - t_43079d) + z_dth2 * (t_43079d - t_2e7c34);
-            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_52a97c = s_th2
-                - (d * m * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
-                    + t_5a72ba * (t_510c5d - t_39fac9) * inv_d
-                    + 0.5
-                        * m
-                        * (d * (z_dth2 * t_34d9b7 + dth2 * t_f3eda5)
-                            + d * d
-                                * (dth3 * t_bbd2d8
-                                    + dth1 * t_b2b1b9
-                                    + z_dth1 * t_99b0f5
-                                    + z_dth3 * t_09f138)
-                            - (dth2
-                                * (d * t_f3eda5
-                                    + d * d
-                                        * (z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34)))
-                                + z_dth2
-                                    * (d * t_34d9b7
-                                        + d * d
-                                            * (dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34))))));
-            let t_01493c = 3.0 * dx * c_th1 + 3.0 * dy * s_th1;
-            let t_ea9719 = 3.0 * z_dx * c_th1 + 3.0 * z_dy * s_th1;
-            let t_148a32 = s_th1
-                - (0.5
-                    * m
-                    * (d * d
-                        * (z_dth2 * t_99b0f5
-                            + dth2 * t_b2b1b9
-                            + dth3 * t_4a2d17
-                            + z_dth3 * t_93b47d)
-                        + d * (z_dth1 * t_01493c + dth1 * t_ea9719)
-                        - (z_dth1
-                            * (d * d * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d))
-                                + d * t_01493c)
-                            + dth1
-                                * (d * t_ea9719
-                                    + d * d
-                                        * (z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d)))))
-                    + (d * m
-                        * (t_0cb26f * (t_de2304 - t_3744d2) + (t_510c5d - t_39fac9) * t_62d425)
-                        - dth1 * t_7dea4c * t_6528ef * inv_d));
+                                + dth2 * z_dth2 * t_e7bb80
+                                + z_dth2 * t_09f138)
+                            - dth3 * (d * d) * (z_dth2 * t_963bea + z_dth1 * t_a5df52)));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x + -(t_f4c69f * t_0cd808
-                        + (s_th2 - s_th1 * t_dc7f48) * t_52a97c
-                        + s_th1 * t_148a32)
+                    x + -((s_th2 - s_th1 * t_dc7f48) * t_4ce094
+                        + s_th1 * t_4ba326
+                        + t_f4c69f * t_da4782)
                         * inv_d
                         + m * -(s_th3 * (t_de2304 - t_3744d2)
                             + 2.0 * s_th2 * (t_510c5d - t_39fac9)
@@ -2361,8 +2311,8 @@ pub mod ntrailer3 {
                                 * (2.0 * dth3 * z_dth3 * c_th3
                                     + 6.0 * dth1 * z_dth1 * c_th1
                                     + 4.0 * dth2 * z_dth2 * c_th2)),
-                    y + (c_th1 * t_148a32
-                        - (t_655514 * t_0cd808 + t_52a97c * (c_th1 * t_dc7f48 - c_th2)))
+                    y + (c_th1 * t_4ba326
+                        - ((c_th1 * t_dc7f48 - c_th2) * t_4ce094 + t_655514 * t_da4782))
                         * inv_d
                         + m * -(3.0 * dth1 * c_th1 * t_6528ef
                             - (c_th3 * (t_de2304 - t_3744d2)
@@ -2398,7 +2348,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (6-vector), `z_dot` (6-vector).
         ///
-        /// Cost: 282 add, 511 mul, 26 div, 8 trig (1057); 1 LU factorisation(s) and 2 solve(s), 106 flops.
+        /// Cost: 253 add, 450 mul, 25 div, 8 trig (963); 1 LU factorisation(s) and 2 solve(s), 106 flops.
         ///
         /// # Errors
         ///
@@ -2441,52 +2391,52 @@ pub mod ntrailer3 {
             let d_dth3 = self.disturbance[5];
             let inv_d = 1.0 / d;
 
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_7dea4c = j + 3.0 * m * (d * d);
             let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_7dea4c = j + 3.0 * m * (d * d);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_8a449e = d
                 * m
                 * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_a4f01e = 3.0 * s_th1 * c_th1;
+            let t_41c584 = t_655514 * t_f4c69f * t_bce9b1;
             let t_135271 = c_th1 * t_7dea4c * inv_d
                 + d * m
                     * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
-            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
             let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
                 - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_a4f01e = 3.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        -(s_th1 * t_8a449e
-                            + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
-                            + t_f4c69f * t_2c62c4)
-                            * inv_d
-                            + m * (4.0
-                                - (s_th3 * t_f4c69f
-                                    + 3.0 * (s_th1 * s_th1)
-                                    + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
-                        -(s_th1 * t_135271
-                            + t_f4c69f * t_0e57a5
-                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
-                            * inv_d
-                            + m * (t_a4f01e
-                                - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
+                        m * (4.0
+                            - (s_th3 * t_f4c69f
+                                + 3.0 * (s_th1 * s_th1)
+                                + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                            + -(s_th1 * t_8a449e
+                                + t_f4c69f * t_f4c69f * t_bce9b1
+                                + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
+                                * inv_d,
+                        m * (t_a4f01e
+                            - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)))
+                            + -(t_41c584
+                                + s_th1 * t_135271
+                                + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
+                                * inv_d,
                         0.0,
                         s_th0,
                     ],
@@ -2495,10 +2445,11 @@ pub mod ntrailer3 {
                             + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
                             + t_a4f01e)
                             + (c_th1 * t_8a449e
-                                - (t_655514 * t_2c62c4 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                                - (t_41c584 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
                                 * inv_d,
                         (c_th1 * t_135271
-                            - (t_655514 * t_0e57a5 + t_7301f5 * (c_th1 * t_dc7f48 - c_th2)))
+                            - (t_7301f5 * (c_th1 * t_dc7f48 - c_th2)
+                                + t_655514 * t_655514 * t_bce9b1))
                             * inv_d
                             + m * (4.0
                                 + c_th3 * t_655514
@@ -2512,26 +2463,41 @@ pub mod ntrailer3 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_2aaed9 =
                 dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
             let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
             let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
             let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
             let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
-            let t_fa8a93 = dy * s_th3 + dx * c_th3;
-            let t_700af9 = d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * t_fa8a93;
+            let t_700af9 =
+                d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
             let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
-            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
+            let t_6d2931 = d_dth3
+                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
+                    + t_6154fb * (t_44214e - t_700af9) * inv_d
+                    + 0.5
+                        * m
+                        * (d * d)
+                        * (2.0 * dth1 * t_93b47d
+                            + dth3 * -(2.0 * dth2 * t_963bea + 2.0 * dth1 * t_a5df52)
+                            + 2.0 * dth2 * t_09f138)
+                    + kp * s_th3
+                    + ki * (z_dth3 * t_6154fb
+                        + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
+                            + d * (z_dx * s_th3 - z_dy * c_th3)))
+                    + kd * (m
+                        * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                            + d * (dx * s_th3 - dy * c_th3))
+                        + dth3 * t_6154fb));
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
-            let t_f9a469 = dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d);
-            let t_01493c = 3.0 * dx * c_th1 + 3.0 * dy * s_th1;
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_2529ab = d_dth1
+            let t_179b8f = d_dth1
                 - (d * m * (t_0cb26f * (t_44214e - t_700af9) + (t_8871a3 - t_6da001) * t_62d425)
                     - dth1 * t_7cac14 * t_7dea4c * inv_d
                     + kd * (dth1 * t_7dea4c
@@ -2539,43 +2505,18 @@ pub mod ntrailer3 {
                             + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
                     + 0.5
                         * m
-                        * (dth1
-                            * (d * (6.0 * dy * s_th1 + 6.0 * dx * c_th1)
-                                - (2.0 * (d * d) * t_f9a469 + 2.0 * d * t_01493c))
-                            + d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5))
+                        * (d * d)
+                        * (2.0 * dth3 * t_93b47d
+                            + 2.0 * dth2 * t_99b0f5
+                            + dth1
+                                * -(2.0 * dth2 * (t_2e7c34 - t_43079d) + 2.0 * dth3 * t_efb0fa))
                     + ki * (m
                         * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
                             + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
                         + z_dth1 * t_7dea4c)
                     + kp * s_th1);
-            let t_f50b21 = dth1 * t_a5df52 + dth2 * t_963bea;
-            let t_f5351d = d_dth3
-                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
-                    + t_6154fb * (t_44214e - t_700af9) * inv_d
-                    + kp * s_th3
-                    + ki * (z_dth3 * t_6154fb
-                        + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
-                            + d * (z_dx * s_th3 - z_dy * c_th3)))
-                    + 0.5
-                        * m
-                        * (d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138)
-                            + dth3
-                                * (d * (2.0 * dx * c_th3 + 2.0 * dy * s_th3)
-                                    - (2.0 * (d * d) * t_f50b21 + 2.0 * d * t_fa8a93)))
-                    + kd * (m
-                        * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                            + d * (dx * s_th3 - dy * c_th3))
-                        + dth3 * t_6154fb));
-            let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
-            let t_34d9b7 = 2.0 * dx * c_th2 + 2.0 * dy * s_th2;
-            let t_c0a31b = d_dth2
-                - (0.5
-                    * m
-                    * (dth2
-                        * (d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2)
-                            - (2.0 * (d * d) * t_9cb5c6 + 2.0 * d * t_34d9b7))
-                        + d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138))
-                    + kp * s_th2
+            let t_a176a0 = d_dth2
+                - (kp * s_th2
                     + ki * (m
                         * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
                             + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
@@ -2584,13 +2525,20 @@ pub mod ntrailer3 {
                         + (t_8871a3 - t_6da001) * t_5a72ba * inv_d)
                     + kd * (dth2 * t_5a72ba
                         + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                            + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2))));
+                            + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
+                    + 0.5
+                        * m
+                        * (d * d)
+                        * (2.0 * dth1 * t_99b0f5
+                            + 2.0 * dth3 * t_09f138
+                            + dth2
+                                * -(2.0 * dth3 * t_e7bb80 + 2.0 * dth1 * (t_43079d - t_2e7c34))));
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx + -(s_th1 * t_2529ab
-                        + t_f4c69f * t_f5351d
-                        + (s_th2 - s_th1 * t_dc7f48) * t_c0a31b)
+                    d_dx + -(t_f4c69f * t_6d2931
+                        + s_th1 * t_179b8f
+                        + (s_th2 - s_th1 * t_dc7f48) * t_a176a0)
                         * inv_d
                         + m * -(kd
                             * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
@@ -2608,8 +2556,8 @@ pub mod ntrailer3 {
                                 + s_th3 * (t_44214e - t_700af9)
                                 - 3.0 * dth1 * s_th1 * t_7cac14))
                         - kp * x,
-                    d_dy + (c_th1 * t_2529ab
-                        - (t_655514 * t_f5351d + t_c0a31b * (c_th1 * t_dc7f48 - c_th2)))
+                    d_dy + (c_th1 * t_179b8f
+                        - (t_a176a0 * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_6d2931))
                         * inv_d
                         + m * -(3.0 * dth1 * c_th1 * t_7cac14
                             - (c_th3 * (t_44214e - t_700af9)
@@ -2632,81 +2580,57 @@ pub mod ntrailer3 {
                 "reduced KKT",
             )?;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
-            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
             let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
-            let t_7be574 = z_dy * s_th3 + z_dx * c_th3;
-            let t_3744d2 = dth3 * t_7be574 + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
+            let t_3744d2 =
+                dth3 * (z_dy * s_th3 + z_dx * c_th3) + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
             let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
-            let t_bbd2d8 = z_dth3 * t_963bea + z_dth2 * t_e7bb80;
-            let t_4a2d17 = z_dth3 * t_a5df52 + z_dth1 * t_efb0fa;
-            let t_0cd808 = s_th3
-                - (d * m * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
-                    + t_6154fb * (t_de2304 - t_3744d2) * inv_d
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (dth2 * t_bbd2d8
-                                + z_dth1 * t_93b47d
-                                + z_dth2 * t_09f138
-                                + dth1 * t_4a2d17)
-                            + d * (dth3 * t_7be574 + z_dth3 * t_fa8a93)
-                            - (dth3
-                                * (d * d * (z_dth2 * t_963bea + z_dth1 * t_a5df52)
-                                    + d * t_7be574)
-                                + z_dth3 * (d * d * t_f50b21 + d * t_fa8a93))));
-            let t_f3eda5 = 2.0 * z_dy * s_th2 + 2.0 * z_dx * c_th2;
-            let t_b2b1b9 = z_dth1 * (t_2e7c34 - t_43079d) + z_dth2 * (t_43079d - t_2e7c34);
-            let t_52a97c = s_th2
+            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
+            let t_3d1560 = s_th1
+                - (0.5
+                    * m
+                    * (d * d)
+                    * (z_dth2
+                        * (dth1 * (t_2e7c34 - t_43079d) + 2.0 * dth2 * (t_43079d - t_2e7c34))
+                        + z_dth3 * (2.0 * dth3 * t_a5df52 + dth1 * t_efb0fa)
+                        - dth1 * (z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d)))
+                    + (d * m
+                        * (t_0cb26f * (t_de2304 - t_3744d2) + (t_510c5d - t_39fac9) * t_62d425)
+                        - dth1 * t_7dea4c * t_6528ef * inv_d));
+            let t_513093 = s_th2
                 - (d * m * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
                     + t_5a72ba * (t_510c5d - t_39fac9) * inv_d
                     + 0.5
                         * m
-                        * (d * (z_dth2 * t_34d9b7 + dth2 * t_f3eda5)
-                            + d * d
-                                * (dth3 * t_bbd2d8
-                                    + dth1 * t_b2b1b9
-                                    + z_dth1 * t_99b0f5
-                                    + z_dth3 * t_09f138)
-                            - (dth2
-                                * (d * t_f3eda5
-                                    + d * d
-                                        * (z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34)))
-                                + z_dth2 * (d * t_34d9b7 + d * d * t_9cb5c6))));
-            let t_ea9719 = 3.0 * z_dx * c_th1 + 3.0 * z_dy * s_th1;
-            let t_148a32 = s_th1
-                - (0.5
-                    * m
-                    * (d * d
-                        * (z_dth2 * t_99b0f5
-                            + dth2 * t_b2b1b9
-                            + dth3 * t_4a2d17
-                            + z_dth3 * t_93b47d)
-                        + d * (z_dth1 * t_01493c + dth1 * t_ea9719)
-                        - (z_dth1 * (d * d * t_f9a469 + d * t_01493c)
-                            + dth1
-                                * (d * t_ea9719
-                                    + d * d
-                                        * (z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d)))))
-                    + (d * m
-                        * (t_0cb26f * (t_de2304 - t_3744d2) + (t_510c5d - t_39fac9) * t_62d425)
-                        - dth1 * t_7dea4c * t_6528ef * inv_d));
+                        * (d * d)
+                        * (z_dth1
+                            * (dth2 * (t_43079d - t_2e7c34) + 2.0 * dth1 * (t_2e7c34 - t_43079d))
+                            + z_dth3 * (2.0 * dth3 * t_963bea + dth2 * t_e7bb80)
+                            - dth2 * (z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34))));
+            let t_f67f31 = s_th3
+                - (d * m * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
+                    + t_6154fb * (t_de2304 - t_3744d2) * inv_d
+                    + 0.5
+                        * m
+                        * (d * d)
+                        * (z_dth2 * (dth3 * t_963bea + 2.0 * dth2 * t_e7bb80)
+                            + z_dth1 * (dth3 * t_a5df52 + 2.0 * dth1 * t_efb0fa)
+                            - dth3 * (z_dth2 * t_963bea + z_dth1 * t_a5df52)));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x + -(t_f4c69f * t_0cd808
-                        + (s_th2 - s_th1 * t_dc7f48) * t_52a97c
-                        + s_th1 * t_148a32)
-                        * inv_d
-                        + m * -(s_th3 * (t_de2304 - t_3744d2)
-                            + 2.0 * s_th2 * (t_510c5d - t_39fac9)
-                            - 3.0 * dth1 * s_th1 * t_6528ef
-                            + 0.5
-                                * d
-                                * (2.0 * dth3 * z_dth3 * c_th3
-                                    + 6.0 * dth1 * z_dth1 * c_th1
-                                    + 4.0 * dth2 * z_dth2 * c_th2)),
-                    y + (c_th1 * t_148a32
-                        - (t_655514 * t_0cd808 + t_52a97c * (c_th1 * t_dc7f48 - c_th2)))
+                    x + m * -(s_th3 * (t_de2304 - t_3744d2) + 2.0 * s_th2 * (t_510c5d - t_39fac9)
+                        - 3.0 * dth1 * s_th1 * t_6528ef
+                        + 0.5
+                            * d
+                            * (2.0 * dth3 * z_dth3 * c_th3
+                                + 6.0 * dth1 * z_dth1 * c_th1
+                                + 4.0 * dth2 * z_dth2 * c_th2))
+                        + -(s_th1 * t_3d1560
+                            + (s_th2 - s_th1 * t_dc7f48) * t_513093
+                            + t_f4c69f * t_f67f31)
+                            * inv_d,
+                    y + (c_th1 * t_3d1560
+                        - (t_655514 * t_f67f31 + t_513093 * (c_th1 * t_dc7f48 - c_th2)))
                         * inv_d
                         + m * -(3.0 * dth1 * c_th1 * t_6528ef
                             - (c_th3 * (t_de2304 - t_3744d2)
@@ -2821,7 +2745,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 80 add, 144 mul, 7 trig (364); calls `projected_gradient` (524 flops).
+        /// Cost: 80 add, 144 mul, 7 trig (364); calls `projected_gradient` (516 flops).
         ///
         /// # Errors
         ///
@@ -2940,7 +2864,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 314 add, 647 mul, 8 trig (1121); 1 LU factorisation(s) and 2 solve(s), 1066 flops; calls `rhs` (1163 flops).
+        /// Cost: 314 add, 647 mul, 8 trig (1121); 1 LU factorisation(s) and 2 solve(s), 1066 flops; calls `rhs` (1069 flops).
         ///
         /// # Errors
         ///
@@ -3365,7 +3289,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (6-vector), `Av` (4-vector), `Az` (4-vector).
         ///
-        /// Cost: 60 add, 106 mul, 8 trig (326); calls `pid` (670 flops).
+        /// Cost: 60 add, 106 mul, 8 trig (326); calls `pid` (662 flops).
         ///
         /// # Errors
         ///

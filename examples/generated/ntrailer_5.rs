@@ -220,15 +220,13 @@ pub mod ntrailer5 {
         ///
         /// Returns `Gamma_vv` (8-vector).
         ///
-        /// Cost: 93 add, 227 mul, 10 trig (520).
+        /// Cost: 98 add, 174 mul, 10 trig (472).
         pub fn coriolis(&self, q: &[f64; 8], v: &[f64; 8]) -> SVector<f64, 8> {
             let th1 = q[3];
             let th2 = q[4];
             let th3 = q[5];
             let th4 = q[6];
             let th5 = q[7];
-            let dx = v[0];
-            let dy = v[1];
             let dth1 = v[3];
             let dth2 = v[4];
             let dth3 = v[5];
@@ -242,17 +240,17 @@ pub mod ntrailer5 {
             let (s_th4, c_th4) = th4.sin_cos();
             let (s_th3, c_th3) = th3.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_933eab = 4.0 * s_th2 * c_th1;
-            let t_f5154e = 4.0 * s_th1 * c_th2;
-            let t_e7e7a6 = dth2 * (t_f5154e - t_933eab) + dth1 * (t_933eab - t_f5154e);
             let t_cfd769 = 2.0 * s_th4 * c_th1;
             let t_1e9217 = 2.0 * c_th4 * s_th1;
-            let t_fb0f08 = dth1 * (t_cfd769 - t_1e9217) + dth4 * (t_1e9217 - t_cfd769);
-            let t_299ab8 = s_th5 * c_th1 - c_th5 * s_th1;
-            let t_b9b8ab = c_th5 * s_th1 - s_th5 * c_th1;
-            let t_c1103d = dth1 * t_299ab8 + dth5 * t_b9b8ab;
             let t_af85d6 = 3.0 * s_th3 * c_th1;
             let t_a8f548 = 3.0 * c_th3 * s_th1;
+            let t_f5154e = 4.0 * s_th1 * c_th2;
+            let t_933eab = 4.0 * s_th2 * c_th1;
+            let t_299ab8 = s_th5 * c_th1 - c_th5 * s_th1;
+            let t_e7e7a6 = dth2 * (t_f5154e - t_933eab) + dth1 * (t_933eab - t_f5154e);
+            let t_fb0f08 = dth1 * (t_cfd769 - t_1e9217) + dth4 * (t_1e9217 - t_cfd769);
+            let t_b9b8ab = c_th5 * s_th1 - s_th5 * c_th1;
+            let t_c1103d = dth1 * t_299ab8 + dth5 * t_b9b8ab;
             let t_d19a9f = dth1 * (t_af85d6 - t_a8f548) + dth3 * (t_a8f548 - t_af85d6);
             let t_407fea = 3.0 * s_th3 * c_th2;
             let t_473a96 = 3.0 * s_th2 * c_th3;
@@ -291,78 +289,88 @@ pub mod ntrailer5 {
                 0.5 * m
                     * (d * d
                         * (2.0 * dth2 * t_e7e7a6
+                            + dth1
+                                * -(dth3 * (t_af85d6 - t_a8f548)
+                                    + dth5 * t_299ab8
+                                    + dth4 * (t_cfd769 - t_1e9217)
+                                    + dth2 * (t_933eab - t_f5154e))
                             + 2.0 * dth4 * t_fb0f08
                             + 2.0 * dth5 * t_c1103d
                             + 2.0 * dth3 * t_d19a9f)
-                        + dth1
-                            * (d * (10.0 * dx * c_th1 + 10.0 * dy * s_th1)
-                                - (2.0
-                                    * (d * d)
-                                    * (dth4 * (t_cfd769 - t_1e9217)
-                                        + dth3 * (t_af85d6 - t_a8f548)
-                                        + dth2 * (t_933eab - t_f5154e)
-                                        + dth5 * t_299ab8)
-                                    + 2.0 * d * (5.0 * dy * s_th1 + 5.0 * dx * c_th1)))),
-                0.5 * m
-                    * (dth2
-                        * (d * (8.0 * dx * c_th2 + 8.0 * dy * s_th2)
-                            - (2.0
-                                * (d * d)
-                                * (dth3 * (t_407fea - t_473a96)
-                                    + dth1 * (t_f5154e - t_933eab)
-                                    + dth4 * (t_95394a - t_958502)
-                                    + dth5 * t_b8d702)
-                                + 2.0 * d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2)))
-                        + d * d
-                            * (2.0 * dth3 * t_6a4a56
-                                + 2.0 * dth1 * t_e7e7a6
-                                + 2.0 * dth5 * t_6d1479
-                                + 2.0 * dth4 * t_6406df)),
-                0.5 * m
-                    * (dth3
-                        * (d * (6.0 * dy * s_th3 + 6.0 * dx * c_th3)
-                            - (2.0
-                                * (d * d)
-                                * (dth4 * (t_f9aa00 - t_e5db2f)
-                                    + dth2 * (t_473a96 - t_407fea)
-                                    + dth1 * (t_a8f548 - t_af85d6)
-                                    + dth5 * t_e96fcf)
-                                + 2.0 * d * (3.0 * dx * c_th3 + 3.0 * dy * s_th3)))
-                        + d * d
-                            * (2.0 * dth1 * t_d19a9f
-                                + 2.0 * dth4 * t_0fd1e0
-                                + 2.0 * dth2 * t_6a4a56
-                                + 2.0 * dth5 * t_499246)),
+                        - dth1
+                            * (d * d)
+                            * (dth4 * (t_cfd769 - t_1e9217)
+                                + dth3 * (t_af85d6 - t_a8f548)
+                                + dth2 * (t_933eab - t_f5154e)
+                                + dth5 * t_299ab8)),
                 0.5 * m
                     * (d * d
-                        * (2.0 * dth5 * t_c6cc23
+                        * (2.0 * dth3 * t_6a4a56
+                            + 2.0 * dth1 * t_e7e7a6
+                            + dth2
+                                * -(dth1 * (t_f5154e - t_933eab)
+                                    + dth4 * (t_95394a - t_958502)
+                                    + dth3 * (t_407fea - t_473a96)
+                                    + dth5 * t_b8d702)
+                            + 2.0 * dth5 * t_6d1479
+                            + 2.0 * dth4 * t_6406df)
+                        - dth2
+                            * (d * d)
+                            * (dth3 * (t_407fea - t_473a96)
+                                + dth1 * (t_f5154e - t_933eab)
+                                + dth4 * (t_95394a - t_958502)
+                                + dth5 * t_b8d702)),
+                0.5 * m
+                    * (d * d
+                        * (dth3
+                            * -(dth4 * (t_f9aa00 - t_e5db2f)
+                                + dth1 * (t_a8f548 - t_af85d6)
+                                + dth5 * t_e96fcf
+                                + dth2 * (t_473a96 - t_407fea))
+                            + 2.0 * dth1 * t_d19a9f
+                            + 2.0 * dth4 * t_0fd1e0
+                            + 2.0 * dth2 * t_6a4a56
+                            + 2.0 * dth5 * t_499246)
+                        - dth3
+                            * (d * d)
+                            * (dth4 * (t_f9aa00 - t_e5db2f)
+                                + dth2 * (t_473a96 - t_407fea)
+                                + dth1 * (t_a8f548 - t_af85d6)
+                                + dth5 * t_e96fcf)),
+                0.5 * m
+                    * (d * d
+                        * (dth4
+                            * -(dth5 * t_609af0
+                                + dth1 * (t_1e9217 - t_cfd769)
+                                + dth2 * (t_958502 - t_95394a)
+                                + dth3 * (t_e5db2f - t_f9aa00))
+                            + 2.0 * dth5 * t_c6cc23
                             + 2.0 * dth2 * t_6406df
                             + 2.0 * dth3 * t_0fd1e0
                             + 2.0 * dth1 * t_fb0f08)
-                        + dth4
-                            * (d * (4.0 * dy * s_th4 + 4.0 * dx * c_th4)
-                                - (2.0 * d * (2.0 * dy * s_th4 + 2.0 * dx * c_th4)
-                                    + 2.0
-                                        * (d * d)
-                                        * (dth3 * (t_e5db2f - t_f9aa00)
-                                            + dth5 * t_609af0
-                                            + dth2 * (t_958502 - t_95394a)
-                                            + dth1 * (t_1e9217 - t_cfd769))))),
+                        - dth4
+                            * (d * d)
+                            * (dth3 * (t_e5db2f - t_f9aa00)
+                                + dth5 * t_609af0
+                                + dth2 * (t_958502 - t_95394a)
+                                + dth1 * (t_1e9217 - t_cfd769))),
                 0.5 * m
                     * (d * d
                         * (2.0 * dth2 * t_6d1479
                             + 2.0 * dth3 * t_499246
+                            + dth5
+                                * -(dth4 * t_278488
+                                    + dth1 * t_b9b8ab
+                                    + dth3 * t_a7427b
+                                    + dth2 * t_734f74)
                             + 2.0 * dth1 * t_c1103d
                             + 2.0 * dth4 * t_c6cc23)
-                        + dth5
-                            * (d * (2.0 * dy * s_th5 + 2.0 * dx * c_th5)
-                                - (2.0
-                                    * (d * d)
-                                    * (dth4 * t_278488
-                                        + dth3 * t_a7427b
-                                        + dth2 * t_734f74
-                                        + dth1 * t_b9b8ab)
-                                    + 2.0 * d * (dy * s_th5 + dx * c_th5)))),
+                        - dth5
+                            * (d * d)
+                            * (dth4 * t_278488
+                                + dth3 * t_a7427b
+                                + dth2 * t_734f74
+                                + dth1 * t_b9b8ab)),
             ])
         }
 
@@ -1164,7 +1172,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (8-vector), `P_Dstar_dV` (8-vector).
         ///
-        /// Cost: 185 add, 295 mul, 26 div, 12 trig (824); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 184 add, 292 mul, 25 div, 12 trig (816); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -1186,8 +1194,8 @@ pub mod ntrailer5 {
             let j = self.j;
             let inv_d = 1.0 / d;
 
-            let (s_th3, c_th3) = th3.sin_cos();
             let (s_th4, c_th4) = th4.sin_cos();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
             let (s_th1, c_th1) = th1.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
@@ -1199,20 +1207,20 @@ pub mod ntrailer5 {
             let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
             let t_832d87 = s_th4
                 - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
-            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
-            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
             let (s_th5, c_th5) = th5.sin_cos();
-            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
             let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
             let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
             let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
             let t_ec624a = s_th5
                 - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
                     + t_b87bdb * t_f4c69f
                     + s_th1 * t_ac7e29
                     + t_562c22 * t_832d87);
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
+            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
+            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
             let t_de3fac = d
                 * m
                 * (2.0 * s_th4
@@ -1221,8 +1229,6 @@ pub mod ntrailer5 {
                         + t_f4c69f * t_b5cb68
                         + t_562c22 * t_ec624a))
                 - t_5a72ba * t_832d87 * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_b195ed = d * m * t_ec624a - t_6154fb * t_ec624a * inv_d;
             let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
             let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
             let t_b966cf = j + 5.0 * m * (d * d);
@@ -1244,6 +1250,8 @@ pub mod ntrailer5 {
                         + (s_th2 - s_th1 * t_dc7f48) * t_18a733
                         + t_832d87 * t_b5cb68))
                 - t_f4c69f * t_7dea4c * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_684649 = j + 4.0 * m * (d * d);
             let t_1c6c40 = d
                 * m
@@ -1256,7 +1264,6 @@ pub mod ntrailer5 {
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_b27d10 = c_th1 * t_3429d4
                 - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
-            let t_1e7303 = 5.0 * s_th1 * c_th1;
             let t_d68f2a = c_th1 * t_ac7e29
                 - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
                     + c_th5
@@ -1278,6 +1285,7 @@ pub mod ntrailer5 {
                         + 3.0 * c_th3
                         + t_b87bdb * t_d68f2a))
                 - t_655514 * t_7dea4c * inv_d;
+            let t_0b7924 = t_bce9b1 * t_d68f2a * t_ec624a;
             let t_47da97 = c_th1 * t_b966cf * inv_d
                 + d * m
                     * -(t_ac7e29 * t_d68f2a
@@ -1293,44 +1301,44 @@ pub mod ntrailer5 {
                         + 4.0 * c_th2
                         + t_b27d10 * t_d2b908))
                 - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_0b9824 = d * m * t_d68f2a - t_6154fb * t_d68f2a * inv_d;
+            let t_1e7303 = 5.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        -(t_832d87 * t_de3fac
-                            + t_b195ed * t_ec624a
-                            + s_th1 * t_97773c
-                            + t_cdfa49 * t_f4c69f
-                            + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
-                            * inv_d
-                            + m * (6.0
-                                - (2.0 * s_th4 * t_832d87
-                                    + 5.0 * (s_th1 * s_th1)
-                                    + 3.0 * s_th3 * t_f4c69f
-                                    + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                    + s_th5 * t_ec624a)),
-                        m * (t_1e7303
-                            - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                + 2.0 * s_th4 * t_b27d10
-                                + 3.0 * s_th3 * t_655514
-                                + s_th5 * t_d68f2a))
-                            + -(t_832d87 * t_88c430
-                                + t_f4c69f * t_2561d2
-                                + s_th1 * t_47da97
-                                + (s_th2 - s_th1 * t_dc7f48) * t_9e713c
-                                + t_0b9824 * t_ec624a)
+                        m * (6.0
+                            - (2.0 * s_th4 * t_832d87
+                                + 5.0 * (s_th1 * s_th1)
+                                + 3.0 * s_th3 * t_f4c69f
+                                + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                + s_th5 * t_ec624a))
+                            + -(t_832d87 * t_de3fac
+                                + s_th1 * t_97773c
+                                + t_cdfa49 * t_f4c69f
+                                + t_ec624a * t_ec624a * t_bce9b1
+                                + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
                                 * inv_d,
+                        -(t_832d87 * t_88c430
+                            + t_f4c69f * t_2561d2
+                            + t_0b7924
+                            + s_th1 * t_47da97
+                            + (s_th2 - s_th1 * t_dc7f48) * t_9e713c)
+                            * inv_d
+                            + m * (t_1e7303
+                                - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                    + 2.0 * s_th4 * t_b27d10
+                                    + 3.0 * s_th3 * t_655514
+                                    + s_th5 * t_d68f2a)),
                         0.0,
                         s_th0,
                     ],
                     [
                         (c_th1 * t_97773c
-                            - (t_b195ed * t_d68f2a
-                                + t_655514 * t_cdfa49
+                            - (t_655514 * t_cdfa49
                                 + t_b27d10 * t_de3fac
+                                + t_0b7924
                                 + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
                             * inv_d
                             + m * (2.0 * c_th4 * t_832d87
@@ -1348,7 +1356,7 @@ pub mod ntrailer5 {
                                 - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
                                     + t_b27d10 * t_88c430
                                     + t_655514 * t_2561d2
-                                    + t_0b9824 * t_d68f2a))
+                                    + t_d68f2a * t_d68f2a * t_bce9b1))
                                 * inv_d,
                         0.0,
                         -c_th0,
@@ -1461,7 +1469,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `nabla_P_Dstar_perp` (8×8).
         ///
-        /// Cost: 371 add, 402 mul, 12 trig (1013); 2 LU factorisation(s) and 32 solve(s), 56 matrix–vector product(s), 19258 flops.
+        /// Cost: 341 add, 344 mul, 12 trig (925); 2 LU factorisation(s) and 32 solve(s), 56 matrix–vector product(s), 19258 flops.
         ///
         /// # Errors
         ///
@@ -1477,8 +1485,6 @@ pub mod ntrailer5 {
             let th3 = q[5];
             let th4 = q[6];
             let th5 = q[7];
-            let dx = v[0];
-            let dy = v[1];
             let dth0 = v[2];
             let dth1 = v[3];
             let dth2 = v[4];
@@ -1834,35 +1840,6 @@ pub mod ntrailer5 {
                     0.0,
                 ],
             ]);
-            let t_9cb5b3 = d * (5.0 * dy * s_th1 + 5.0 * dx * c_th1)
-                + d * d
-                    * (dth4 * (t_cfd769 - t_1e9217)
-                        + dth3 * (t_af85d6 - t_a8f548)
-                        + dth2 * (t_933eab - t_f5154e)
-                        + dth5 * t_299ab8);
-            let t_3238e3 = d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2)
-                + d * d
-                    * (dth3 * (t_407fea - t_473a96)
-                        + dth1 * (t_f5154e - t_933eab)
-                        + dth4 * (t_95394a - t_958502)
-                        + dth5 * t_b8d702);
-            let t_ec27dd = d
-                * d
-                * (dth4 * (t_f9aa00 - t_e5db2f)
-                    + dth2 * (t_473a96 - t_407fea)
-                    + dth1 * (t_a8f548 - t_af85d6)
-                    + dth5 * t_e96fcf)
-                + d * (3.0 * dx * c_th3 + 3.0 * dy * s_th3);
-            let t_4f42e8 = d
-                * d
-                * (dth3 * (t_e5db2f - t_f9aa00)
-                    + dth5 * t_609af0
-                    + dth2 * (t_958502 - t_95394a)
-                    + dth1 * (t_1e9217 - t_cfd769))
-                + d * (2.0 * dy * s_th4 + 2.0 * dx * c_th4);
-            let t_9434ec =
-                d * d * (dth4 * t_278488 + dth3 * t_a7427b + dth2 * t_734f74 + dth1 * t_b9b8ab)
-                    + d * (dy * s_th5 + dx * c_th5);
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -1871,7 +1848,7 @@ pub mod ntrailer5 {
                     t_b84403,
                     t_10d3d6,
                     0.0,
-                    0.5 * m * (t_9cb5b3 - t_9cb5b3),
+                    0.0,
                     m * dth1 * (d * d) * (t_933eab - t_f5154e),
                     m * dth1 * (d * d) * (t_af85d6 - t_a8f548),
                     m * dth1 * (d * d) * (t_cfd769 - t_1e9217),
@@ -1882,7 +1859,7 @@ pub mod ntrailer5 {
                     t_e56eff,
                     0.0,
                     m * dth2 * (d * d) * (t_f5154e - t_933eab),
-                    0.5 * m * (t_3238e3 - t_3238e3),
+                    0.0,
                     m * dth2 * (d * d) * (t_407fea - t_473a96),
                     m * dth2 * (d * d) * (t_95394a - t_958502),
                     m * dth2 * (d * d) * t_b8d702,
@@ -1893,7 +1870,7 @@ pub mod ntrailer5 {
                     0.0,
                     m * dth3 * (d * d) * (t_a8f548 - t_af85d6),
                     m * dth3 * (d * d) * (t_473a96 - t_407fea),
-                    0.5 * m * (t_ec27dd - t_ec27dd),
+                    0.0,
                     m * dth3 * (d * d) * (t_f9aa00 - t_e5db2f),
                     m * dth3 * (d * d) * t_e96fcf,
                 ],
@@ -1904,7 +1881,7 @@ pub mod ntrailer5 {
                     m * dth4 * (d * d) * (t_1e9217 - t_cfd769),
                     m * dth4 * (d * d) * (t_958502 - t_95394a),
                     m * dth4 * (d * d) * (t_e5db2f - t_f9aa00),
-                    0.5 * m * (t_4f42e8 - t_4f42e8),
+                    0.0,
                     m * dth4 * (d * d) * t_609af0,
                 ],
                 [
@@ -1915,7 +1892,7 @@ pub mod ntrailer5 {
                     m * dth5 * (d * d) * t_734f74,
                     m * dth5 * (d * d) * t_a7427b,
                     m * dth5 * (d * d) * t_278488,
-                    0.5 * m * (t_9434ec - t_9434ec),
+                    0.0,
                 ],
             ]);
             let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
@@ -2609,7 +2586,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (8-vector), `multiplier` (8-vector).
         ///
-        /// Cost: 518 add, 981 mul, 26 div, 12 trig (1843); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 4431 flops.
+        /// Cost: 513 add, 907 mul, 25 div, 12 trig (1760); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 4431 flops.
         ///
         /// # Errors
         ///
@@ -2647,8 +2624,8 @@ pub mod ntrailer5 {
             let gamma_dth5 = gamma[7];
             let inv_d = 1.0 / d;
 
-            let (s_th3, c_th3) = th3.sin_cos();
             let (s_th4, c_th4) = th4.sin_cos();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
             let (s_th1, c_th1) = th1.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
@@ -2660,20 +2637,20 @@ pub mod ntrailer5 {
             let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
             let t_832d87 = s_th4
                 - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
-            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
-            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
             let (s_th5, c_th5) = th5.sin_cos();
-            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
             let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
             let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
             let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
             let t_ec624a = s_th5
                 - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
                     + t_b87bdb * t_f4c69f
                     + s_th1 * t_ac7e29
                     + t_562c22 * t_832d87);
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
+            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
+            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
             let t_de3fac = d
                 * m
                 * (2.0 * s_th4
@@ -2682,8 +2659,6 @@ pub mod ntrailer5 {
                         + t_f4c69f * t_b5cb68
                         + t_562c22 * t_ec624a))
                 - t_5a72ba * t_832d87 * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_b195ed = d * m * t_ec624a - t_6154fb * t_ec624a * inv_d;
             let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
             let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
             let t_b966cf = j + 5.0 * m * (d * d);
@@ -2705,6 +2680,8 @@ pub mod ntrailer5 {
                         + (s_th2 - s_th1 * t_dc7f48) * t_18a733
                         + t_832d87 * t_b5cb68))
                 - t_f4c69f * t_7dea4c * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_684649 = j + 4.0 * m * (d * d);
             let t_1c6c40 = d
                 * m
@@ -2717,7 +2694,6 @@ pub mod ntrailer5 {
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_b27d10 = c_th1 * t_3429d4
                 - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
-            let t_1e7303 = 5.0 * s_th1 * c_th1;
             let t_d68f2a = c_th1 * t_ac7e29
                 - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
                     + c_th5
@@ -2739,6 +2715,7 @@ pub mod ntrailer5 {
                         + 3.0 * c_th3
                         + t_b87bdb * t_d68f2a))
                 - t_655514 * t_7dea4c * inv_d;
+            let t_0b7924 = t_bce9b1 * t_d68f2a * t_ec624a;
             let t_47da97 = c_th1 * t_b966cf * inv_d
                 + d * m
                     * -(t_ac7e29 * t_d68f2a
@@ -2754,44 +2731,44 @@ pub mod ntrailer5 {
                         + 4.0 * c_th2
                         + t_b27d10 * t_d2b908))
                 - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_0b9824 = d * m * t_d68f2a - t_6154fb * t_d68f2a * inv_d;
+            let t_1e7303 = 5.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        -(t_832d87 * t_de3fac
-                            + t_b195ed * t_ec624a
-                            + s_th1 * t_97773c
-                            + t_cdfa49 * t_f4c69f
-                            + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
-                            * inv_d
-                            + m * (6.0
-                                - (2.0 * s_th4 * t_832d87
-                                    + 5.0 * (s_th1 * s_th1)
-                                    + 3.0 * s_th3 * t_f4c69f
-                                    + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                    + s_th5 * t_ec624a)),
-                        m * (t_1e7303
-                            - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                + 2.0 * s_th4 * t_b27d10
-                                + 3.0 * s_th3 * t_655514
-                                + s_th5 * t_d68f2a))
-                            + -(t_832d87 * t_88c430
-                                + t_f4c69f * t_2561d2
-                                + s_th1 * t_47da97
-                                + (s_th2 - s_th1 * t_dc7f48) * t_9e713c
-                                + t_0b9824 * t_ec624a)
+                        m * (6.0
+                            - (2.0 * s_th4 * t_832d87
+                                + 5.0 * (s_th1 * s_th1)
+                                + 3.0 * s_th3 * t_f4c69f
+                                + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                + s_th5 * t_ec624a))
+                            + -(t_832d87 * t_de3fac
+                                + s_th1 * t_97773c
+                                + t_cdfa49 * t_f4c69f
+                                + t_ec624a * t_ec624a * t_bce9b1
+                                + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
                                 * inv_d,
+                        -(t_832d87 * t_88c430
+                            + t_f4c69f * t_2561d2
+                            + t_0b7924
+                            + s_th1 * t_47da97
+                            + (s_th2 - s_th1 * t_dc7f48) * t_9e713c)
+                            * inv_d
+                            + m * (t_1e7303
+                                - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                    + 2.0 * s_th4 * t_b27d10
+                                    + 3.0 * s_th3 * t_655514
+                                    + s_th5 * t_d68f2a)),
                         0.0,
                         s_th0,
                     ],
                     [
                         (c_th1 * t_97773c
-                            - (t_b195ed * t_d68f2a
-                                + t_655514 * t_cdfa49
+                            - (t_655514 * t_cdfa49
                                 + t_b27d10 * t_de3fac
+                                + t_0b7924
                                 + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
                             * inv_d
                             + m * (2.0 * c_th4 * t_832d87
@@ -2809,7 +2786,7 @@ pub mod ntrailer5 {
                                 - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
                                     + t_b27d10 * t_88c430
                                     + t_655514 * t_2561d2
-                                    + t_0b9824 * t_d68f2a))
+                                    + t_d68f2a * t_d68f2a * t_bce9b1))
                                 * inv_d,
                         0.0,
                         -c_th0,
@@ -2819,17 +2796,45 @@ pub mod ntrailer5 {
                 ]),
                 "reduced KKT",
             )?;
+            let t_f9aa00 = 2.0 * s_th4 * c_th3;
+            let t_e5db2f = 2.0 * c_th4 * s_th3;
+            let t_af85d6 = 3.0 * s_th3 * c_th1;
+            let t_a8f548 = 3.0 * c_th3 * s_th1;
+            let t_e96fcf = c_th3 * s_th5 - c_th5 * s_th3;
+            let t_407fea = 3.0 * s_th3 * c_th2;
+            let t_473a96 = 3.0 * s_th2 * c_th3;
+            let t_d19a9f = dth1 * (t_af85d6 - t_a8f548) + dth3 * (t_a8f548 - t_af85d6);
+            let t_0fd1e0 = dth4 * (t_e5db2f - t_f9aa00) + dth3 * (t_f9aa00 - t_e5db2f);
+            let t_6a4a56 = dth2 * (t_407fea - t_473a96) + dth3 * (t_473a96 - t_407fea);
+            let t_a7427b = c_th5 * s_th3 - c_th3 * s_th5;
+            let t_499246 = dth3 * t_e96fcf + dth5 * t_a7427b;
+            let t_364a59 = 0.5
+                * m
+                * (d * d
+                    * (dth3
+                        * -(dth4 * (t_f9aa00 - t_e5db2f)
+                            + dth1 * (t_a8f548 - t_af85d6)
+                            + dth5 * t_e96fcf
+                            + dth2 * (t_473a96 - t_407fea))
+                        + 2.0 * dth1 * t_d19a9f
+                        + 2.0 * dth4 * t_0fd1e0
+                        + 2.0 * dth2 * t_6a4a56
+                        + 2.0 * dth5 * t_499246)
+                    - dth3
+                        * (d * d)
+                        * (dth4 * (t_f9aa00 - t_e5db2f)
+                            + dth2 * (t_473a96 - t_407fea)
+                            + dth1 * (t_a8f548 - t_af85d6)
+                            + dth5 * t_e96fcf));
             let t_2aaed9 =
                 dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
             let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
-            let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_93b47d =
                 dth3 * (c_th3 * s_th1 - s_th3 * c_th1) + dth1 * (s_th3 * c_th1 - c_th3 * s_th1);
             let t_09f138 =
                 dth3 * (s_th2 * c_th3 - s_th3 * c_th2) + dth2 * (s_th3 * c_th2 - s_th2 * c_th3);
             let t_700af9 =
                 d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
-            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
             let t_4f1105 =
                 dth4 * (s_th2 * c_th4 - s_th4 * c_th2) + dth2 * (s_th4 * c_th2 - s_th2 * c_th4);
             let t_4d201b =
@@ -2838,7 +2843,12 @@ pub mod ntrailer5 {
                 dth4 * (c_th4 * s_th1 - s_th4 * c_th1) + dth1 * (s_th4 * c_th1 - c_th4 * s_th1);
             let t_bb39fc = d * (dth2 * t_4f1105 + dth3 * t_4d201b + dth1 * t_b1c000)
                 + dth4 * (dx * c_th4 + dy * s_th4);
-            let t_aa4771 = dy * s_th5 + dx * c_th5;
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_37c691 =
+                t_3429d4 - (t_dc7f48 * t_6e8c5f + t_1c8951 * (t_0cb26f - t_dc7f48 * t_77c205));
+            let t_033118 = t_6da001 * (t_6e8c5f - t_1c8951 * t_77c205)
+                + t_1c8951 * t_700af9
+                + dth1 * t_7cac14 * t_37c691;
             let t_299ab8 = s_th5 * c_th1 - c_th5 * s_th1;
             let t_b9b8ab = c_th5 * s_th1 - s_th5 * c_th1;
             let t_c1103d = dth1 * t_299ab8 + dth5 * t_b9b8ab;
@@ -2848,13 +2858,8 @@ pub mod ntrailer5 {
             let t_609af0 = c_th4 * s_th5 - s_th4 * c_th5;
             let t_278488 = s_th4 * c_th5 - c_th4 * s_th5;
             let t_c6cc23 = dth4 * t_609af0 + dth5 * t_278488;
-            let t_e96fcf = c_th3 * s_th5 - c_th5 * s_th3;
-            let t_a7427b = c_th5 * s_th3 - c_th3 * s_th5;
-            let t_499246 = dth3 * t_e96fcf + dth5 * t_a7427b;
-            let t_cb5e10 = dth5 * t_aa4771
+            let t_cb5e10 = dth5 * (dy * s_th5 + dx * c_th5)
                 + d * (dth1 * t_c1103d + dth2 * t_6d1479 + dth4 * t_c6cc23 + dth3 * t_499246);
-            let t_37c691 =
-                t_3429d4 - (t_dc7f48 * t_6e8c5f + t_1c8951 * (t_0cb26f - t_dc7f48 * t_77c205));
             let t_7ad416 = t_6da001
                 * (t_2dc2d2 - (t_562c22 * (t_6e8c5f - t_1c8951 * t_77c205) + t_b87bdb * t_77c205))
                 + t_562c22 * t_bb39fc
@@ -2866,138 +2871,125 @@ pub mod ntrailer5 {
                             + t_562c22 * t_37c691
                             + t_2dc2d2 * t_dc7f48));
             let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
-            let t_033118 = t_6da001 * (t_6e8c5f - t_1c8951 * t_77c205)
-                + t_1c8951 * t_700af9
-                + dth1 * t_7cac14 * t_37c691;
-            let t_933eab = 4.0 * s_th2 * c_th1;
-            let t_f5154e = 4.0 * s_th1 * c_th2;
-            let t_e7e7a6 = dth2 * (t_f5154e - t_933eab) + dth1 * (t_933eab - t_f5154e);
-            let t_cfd769 = 2.0 * s_th4 * c_th1;
-            let t_1e9217 = 2.0 * c_th4 * s_th1;
-            let t_fb0f08 = dth1 * (t_cfd769 - t_1e9217) + dth4 * (t_1e9217 - t_cfd769);
-            let t_af85d6 = 3.0 * s_th3 * c_th1;
-            let t_a8f548 = 3.0 * c_th3 * s_th1;
-            let t_d19a9f = dth1 * (t_af85d6 - t_a8f548) + dth3 * (t_a8f548 - t_af85d6);
-            let t_61530b = dth4 * (t_cfd769 - t_1e9217)
-                + dth3 * (t_af85d6 - t_a8f548)
-                + dth2 * (t_933eab - t_f5154e)
-                + dth5 * t_299ab8;
-            let t_009b9f = 5.0 * dy * s_th1 + 5.0 * dx * c_th1;
-            let t_68596a = 0.5
-                * m
-                * (d * d
-                    * (2.0 * dth2 * t_e7e7a6
-                        + 2.0 * dth4 * t_fb0f08
-                        + 2.0 * dth5 * t_c1103d
-                        + 2.0 * dth3 * t_d19a9f)
-                    + dth1
-                        * (d * (10.0 * dx * c_th1 + 10.0 * dy * s_th1)
-                            - (2.0 * (d * d) * t_61530b + 2.0 * d * t_009b9f)));
-            let t_5e4d62 = gamma_dth1
-                - (d * m
-                    * (t_dcdea1 * (t_44214e - t_700af9)
-                        + t_ac7e29 * (t_7ad416 - t_cb5e10)
-                        + (t_8871a3 - t_6da001) * t_d7e174
-                        + t_c08063 * (t_033118 - t_bb39fc))
-                    - dth1 * t_7cac14 * t_b966cf * inv_d
-                    + t_68596a);
-            let t_958502 = 2.0 * s_th2 * c_th4;
-            let t_95394a = 2.0 * s_th4 * c_th2;
-            let t_6406df = dth4 * (t_958502 - t_95394a) + dth2 * (t_95394a - t_958502);
-            let t_e5db2f = 2.0 * c_th4 * s_th3;
-            let t_f9aa00 = 2.0 * s_th4 * c_th3;
-            let t_0fd1e0 = dth4 * (t_e5db2f - t_f9aa00) + dth3 * (t_f9aa00 - t_e5db2f);
-            let t_c648bc = 2.0 * dy * s_th4 + 2.0 * dx * c_th4;
-            let t_2afa47 = dth3 * (t_e5db2f - t_f9aa00)
-                + dth5 * t_609af0
-                + dth2 * (t_958502 - t_95394a)
-                + dth1 * (t_1e9217 - t_cfd769);
-            let t_d1434c = 0.5
-                * m
-                * (d * d
-                    * (2.0 * dth5 * t_c6cc23
-                        + 2.0 * dth2 * t_6406df
-                        + 2.0 * dth3 * t_0fd1e0
-                        + 2.0 * dth1 * t_fb0f08)
-                    + dth4
-                        * (d * (4.0 * dy * s_th4 + 4.0 * dx * c_th4)
-                            - (2.0 * d * t_c648bc + 2.0 * (d * d) * t_2afa47)));
-            let t_692ee6 = gamma_dth4
-                - (t_d1434c
-                    + (d * m
-                        * (t_562c22 * (t_7ad416 - t_cb5e10)
-                            + (t_8871a3 - t_6da001) * t_d2b908
-                            + t_b5cb68 * (t_44214e - t_700af9)
-                            - dth1 * t_c08063 * t_7cac14)
-                        + t_5a72ba * (t_033118 - t_bb39fc) * inv_d));
-            let t_511977 = dth4 * t_278488 + dth3 * t_a7427b + dth2 * t_734f74 + dth1 * t_b9b8ab;
-            let t_687aa7 = 0.5
-                * m
-                * (d * d
-                    * (2.0 * dth2 * t_6d1479
-                        + 2.0 * dth3 * t_499246
-                        + 2.0 * dth1 * t_c1103d
-                        + 2.0 * dth4 * t_c6cc23)
-                    + dth5
-                        * (d * (2.0 * dy * s_th5 + 2.0 * dx * c_th5)
-                            - (2.0 * (d * d) * t_511977 + 2.0 * d * t_aa4771)));
-            let t_fc60d2 = gamma_dth5
-                - (t_687aa7
-                    + (t_6154fb * (t_7ad416 - t_cb5e10) * inv_d
-                        + d * m
-                            * (t_b87bdb * (t_44214e - t_700af9)
-                                + t_562c22 * (t_033118 - t_bb39fc)
-                                + (t_8871a3 - t_6da001) * t_2dc2d2
-                                - dth1 * t_ac7e29 * t_7cac14)));
-            let t_407fea = 3.0 * s_th3 * c_th2;
-            let t_473a96 = 3.0 * s_th2 * c_th3;
-            let t_469dad = dth3 * (t_407fea - t_473a96)
-                + dth1 * (t_f5154e - t_933eab)
-                + dth4 * (t_95394a - t_958502)
-                + dth5 * t_b8d702;
-            let t_aa359e = 4.0 * dy * s_th2 + 4.0 * dx * c_th2;
-            let t_6a4a56 = dth2 * (t_407fea - t_473a96) + dth3 * (t_473a96 - t_407fea);
-            let t_63ea54 = 0.5
-                * m
-                * (dth2
-                    * (d * (8.0 * dx * c_th2 + 8.0 * dy * s_th2)
-                        - (2.0 * (d * d) * t_469dad + 2.0 * d * t_aa359e))
-                    + d * d
-                        * (2.0 * dth3 * t_6a4a56
-                            + 2.0 * dth1 * t_e7e7a6
-                            + 2.0 * dth5 * t_6d1479
-                            + 2.0 * dth4 * t_6406df));
-            let t_105779 = gamma_dth2
-                - ((t_8871a3 - t_6da001) * t_684649 * inv_d
-                    + d * m
-                        * (t_18a733 * (t_44214e - t_700af9)
-                            + t_2dc2d2 * (t_7ad416 - t_cb5e10)
-                            + (t_033118 - t_bb39fc) * t_d2b908
-                            - dth1 * t_7cac14 * t_d7e174)
-                    + t_63ea54);
-            let t_3e6231 = dth4 * (t_f9aa00 - t_e5db2f)
-                + dth2 * (t_473a96 - t_407fea)
-                + dth1 * (t_a8f548 - t_af85d6)
-                + dth5 * t_e96fcf;
-            let t_ee6fcd = 3.0 * dx * c_th3 + 3.0 * dy * s_th3;
-            let t_d9209f = 0.5
-                * m
-                * (dth3
-                    * (d * (6.0 * dy * s_th3 + 6.0 * dx * c_th3)
-                        - (2.0 * (d * d) * t_3e6231 + 2.0 * d * t_ee6fcd))
-                    + d * d
-                        * (2.0 * dth1 * t_d19a9f
-                            + 2.0 * dth4 * t_0fd1e0
-                            + 2.0 * dth2 * t_6a4a56
-                            + 2.0 * dth5 * t_499246));
-            let t_ac8e8e = gamma_dth3
-                - (t_d9209f
+            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
+            let t_b911a6 = gamma_dth3
+                - (t_364a59
                     + (d * m
                         * (t_b5cb68 * (t_033118 - t_bb39fc)
                             + t_b87bdb * (t_7ad416 - t_cb5e10)
                             + (t_8871a3 - t_6da001) * t_18a733
                             - dth1 * t_7cac14 * t_dcdea1)
                         + t_7dea4c * (t_44214e - t_700af9) * inv_d));
+            let t_933eab = 4.0 * s_th2 * c_th1;
+            let t_f5154e = 4.0 * s_th1 * c_th2;
+            let t_958502 = 2.0 * s_th2 * c_th4;
+            let t_95394a = 2.0 * s_th4 * c_th2;
+            let t_e7e7a6 = dth2 * (t_f5154e - t_933eab) + dth1 * (t_933eab - t_f5154e);
+            let t_6406df = dth4 * (t_958502 - t_95394a) + dth2 * (t_95394a - t_958502);
+            let t_7f374f = 0.5
+                * m
+                * (d * d
+                    * (2.0 * dth3 * t_6a4a56
+                        + 2.0 * dth1 * t_e7e7a6
+                        + dth2
+                            * -(dth1 * (t_f5154e - t_933eab)
+                                + dth4 * (t_95394a - t_958502)
+                                + dth3 * (t_407fea - t_473a96)
+                                + dth5 * t_b8d702)
+                        + 2.0 * dth5 * t_6d1479
+                        + 2.0 * dth4 * t_6406df)
+                    - dth2
+                        * (d * d)
+                        * (dth3 * (t_407fea - t_473a96)
+                            + dth1 * (t_f5154e - t_933eab)
+                            + dth4 * (t_95394a - t_958502)
+                            + dth5 * t_b8d702));
+            let t_d8bcfa = gamma_dth2
+                - (t_7f374f
+                    + ((t_8871a3 - t_6da001) * t_684649 * inv_d
+                        + d * m
+                            * (t_18a733 * (t_44214e - t_700af9)
+                                + t_2dc2d2 * (t_7ad416 - t_cb5e10)
+                                + (t_033118 - t_bb39fc) * t_d2b908
+                                - dth1 * t_7cac14 * t_d7e174)));
+            let t_cfd769 = 2.0 * s_th4 * c_th1;
+            let t_1e9217 = 2.0 * c_th4 * s_th1;
+            let t_fb0f08 = dth1 * (t_cfd769 - t_1e9217) + dth4 * (t_1e9217 - t_cfd769);
+            let t_5e67b4 = 0.5
+                * m
+                * (d * d
+                    * (2.0 * dth2 * t_e7e7a6
+                        + dth1
+                            * -(dth3 * (t_af85d6 - t_a8f548)
+                                + dth5 * t_299ab8
+                                + dth4 * (t_cfd769 - t_1e9217)
+                                + dth2 * (t_933eab - t_f5154e))
+                        + 2.0 * dth4 * t_fb0f08
+                        + 2.0 * dth5 * t_c1103d
+                        + 2.0 * dth3 * t_d19a9f)
+                    - dth1
+                        * (d * d)
+                        * (dth4 * (t_cfd769 - t_1e9217)
+                            + dth3 * (t_af85d6 - t_a8f548)
+                            + dth2 * (t_933eab - t_f5154e)
+                            + dth5 * t_299ab8));
+            let t_ae86d0 = gamma_dth1
+                - (d * m
+                    * (t_dcdea1 * (t_44214e - t_700af9)
+                        + t_ac7e29 * (t_7ad416 - t_cb5e10)
+                        + (t_8871a3 - t_6da001) * t_d7e174
+                        + t_c08063 * (t_033118 - t_bb39fc))
+                    - dth1 * t_7cac14 * t_b966cf * inv_d
+                    + t_5e67b4);
+            let t_40544b = 0.5
+                * m
+                * (d * d
+                    * (dth4
+                        * -(dth5 * t_609af0
+                            + dth1 * (t_1e9217 - t_cfd769)
+                            + dth2 * (t_958502 - t_95394a)
+                            + dth3 * (t_e5db2f - t_f9aa00))
+                        + 2.0 * dth5 * t_c6cc23
+                        + 2.0 * dth2 * t_6406df
+                        + 2.0 * dth3 * t_0fd1e0
+                        + 2.0 * dth1 * t_fb0f08)
+                    - dth4
+                        * (d * d)
+                        * (dth3 * (t_e5db2f - t_f9aa00)
+                            + dth5 * t_609af0
+                            + dth2 * (t_958502 - t_95394a)
+                            + dth1 * (t_1e9217 - t_cfd769)));
+            let t_0bb42f = gamma_dth4
+                - (t_40544b
+                    + (d * m
+                        * (t_562c22 * (t_7ad416 - t_cb5e10)
+                            + (t_8871a3 - t_6da001) * t_d2b908
+                            + t_b5cb68 * (t_44214e - t_700af9)
+                            - dth1 * t_c08063 * t_7cac14)
+                        + t_5a72ba * (t_033118 - t_bb39fc) * inv_d));
+            let t_0a4c70 = 0.5
+                * m
+                * (d * d
+                    * (2.0 * dth2 * t_6d1479
+                        + 2.0 * dth3 * t_499246
+                        + dth5
+                            * -(dth4 * t_278488
+                                + dth1 * t_b9b8ab
+                                + dth3 * t_a7427b
+                                + dth2 * t_734f74)
+                        + 2.0 * dth1 * t_c1103d
+                        + 2.0 * dth4 * t_c6cc23)
+                    - dth5
+                        * (d * d)
+                        * (dth4 * t_278488 + dth3 * t_a7427b + dth2 * t_734f74 + dth1 * t_b9b8ab));
+            let t_a1a7b7 = gamma_dth5
+                - (t_0a4c70
+                    + (t_6154fb * (t_7ad416 - t_cb5e10) * inv_d
+                        + d * m
+                            * (t_b87bdb * (t_44214e - t_700af9)
+                                + t_562c22 * (t_033118 - t_bb39fc)
+                                + (t_8871a3 - t_6da001) * t_2dc2d2
+                                - dth1 * t_ac7e29 * t_7cac14)));
             let t_1bba34 = 8.0 * (dth2 * dth2) * c_th2
                 + 2.0 * (dth5 * dth5) * c_th5
                 + 4.0 * (dth4 * dth4) * c_th4
@@ -3012,11 +3004,11 @@ pub mod ntrailer5 {
                 &rkkt_lu,
                 [
                     gamma_dx
-                        + -(s_th1 * t_5e4d62
-                            + t_832d87 * t_692ee6
-                            + t_fc60d2 * t_ec624a
-                            + t_105779 * (s_th2 - s_th1 * t_dc7f48)
-                            + t_f4c69f * t_ac8e8e)
+                        + -(t_f4c69f * t_b911a6
+                            + (s_th2 - s_th1 * t_dc7f48) * t_d8bcfa
+                            + s_th1 * t_ae86d0
+                            + t_832d87 * t_0bb42f
+                            + t_a1a7b7 * t_ec624a)
                             * inv_d
                         + m * -(2.0 * s_th4 * (t_033118 - t_bb39fc)
                             + 4.0 * s_th2 * (t_8871a3 - t_6da001)
@@ -3031,11 +3023,11 @@ pub mod ntrailer5 {
                                 + 3.0 * c_th3 * (t_44214e - t_700af9)
                                 + c_th5 * (t_7ad416 - t_cb5e10))
                             + 0.5 * d * t_510bba)
-                        + (c_th1 * t_5e4d62
-                            - (t_b27d10 * t_692ee6
-                                + t_655514 * t_ac8e8e
-                                + t_105779 * (c_th1 * t_dc7f48 - c_th2)
-                                + t_fc60d2 * t_d68f2a))
+                        + (c_th1 * t_ae86d0
+                            - (t_b27d10 * t_0bb42f
+                                + t_d8bcfa * (c_th1 * t_dc7f48 - c_th2)
+                                + t_a1a7b7 * t_d68f2a
+                                + t_655514 * t_b911a6))
                             * inv_d,
                     gamma_dth0,
                     -(dth0 * (dy * s_th0 + dx * c_th0)),
@@ -3218,11 +3210,6 @@ pub mod ntrailer5 {
                     0.0,
                 ],
             ]);
-            let t_9cb5b3 = d * t_009b9f + d * d * t_61530b;
-            let t_3238e3 = d * t_aa359e + d * d * t_469dad;
-            let t_ec27dd = d * d * t_3e6231 + d * t_ee6fcd;
-            let t_4f42e8 = d * d * t_2afa47 + d * t_c648bc;
-            let t_9434ec = d * d * t_511977 + d * t_aa4771;
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -3231,7 +3218,7 @@ pub mod ntrailer5 {
                     t_b84403,
                     t_10d3d6,
                     0.0,
-                    0.5 * m * (t_9cb5b3 - t_9cb5b3),
+                    0.0,
                     m * dth1 * (d * d) * (t_933eab - t_f5154e),
                     m * dth1 * (d * d) * (t_af85d6 - t_a8f548),
                     m * dth1 * (d * d) * (t_cfd769 - t_1e9217),
@@ -3242,7 +3229,7 @@ pub mod ntrailer5 {
                     t_e56eff,
                     0.0,
                     m * dth2 * (d * d) * (t_f5154e - t_933eab),
-                    0.5 * m * (t_3238e3 - t_3238e3),
+                    0.0,
                     m * dth2 * (d * d) * (t_407fea - t_473a96),
                     m * dth2 * (d * d) * (t_95394a - t_958502),
                     m * dth2 * (d * d) * t_b8d702,
@@ -3253,7 +3240,7 @@ pub mod ntrailer5 {
                     0.0,
                     m * dth3 * (d * d) * (t_a8f548 - t_af85d6),
                     m * dth3 * (d * d) * (t_473a96 - t_407fea),
-                    0.5 * m * (t_ec27dd - t_ec27dd),
+                    0.0,
                     m * dth3 * (d * d) * (t_f9aa00 - t_e5db2f),
                     m * dth3 * (d * d) * t_e96fcf,
                 ],
@@ -3264,7 +3251,7 @@ pub mod ntrailer5 {
                     m * dth4 * (d * d) * (t_1e9217 - t_cfd769),
                     m * dth4 * (d * d) * (t_958502 - t_95394a),
                     m * dth4 * (d * d) * (t_e5db2f - t_f9aa00),
-                    0.5 * m * (t_4f42e8 - t_4f42e8),
+                    0.0,
                     m * dth4 * (d * d) * t_609af0,
                 ],
                 [
@@ -3275,7 +3262,7 @@ pub mod ntrailer5 {
                     m * dth5 * (d * d) * t_734f74,
                     m * dth5 * (d * d) * t_a7427b,
                     m * dth5 * (d * d) * t_278488,
-                    0.5 * m * (t_9434ec - t_9434ec),
+                    0.0,
                 ],
             ]);
             let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
@@ -3639,7 +3626,7 @@ pub mod ntrailer5 {
                         + t_c08063 * t_892294
                         - 5.0 * force[1] * c_th1)
                     + t_653fb4 * t_b966cf * inv_d
-                    - (gamma_dth1 - t_68596a),
+                    - (gamma_dth1 - t_5e67b4),
                 t_684649 * t_6029b3 * inv_d
                     + d * m
                         * (4.0 * force[0] * s_th2
@@ -3648,7 +3635,7 @@ pub mod ntrailer5 {
                             + t_2dc2d2 * t_c446f7
                             + t_892294 * t_d2b908
                             - 4.0 * force[1] * c_th2)
-                    - (gamma_dth2 - t_63ea54),
+                    - (gamma_dth2 - t_7f374f),
                 d * m
                     * (t_b87bdb * t_c446f7
                         + t_6029b3 * t_18a733
@@ -3657,7 +3644,7 @@ pub mod ntrailer5 {
                         + t_b5cb68 * t_892294
                         - 3.0 * force[1] * c_th3)
                     + t_7dea4c * t_7c709b * inv_d
-                    - (gamma_dth3 - t_d9209f),
+                    - (gamma_dth3 - t_364a59),
                 d * m
                     * (t_b5cb68 * t_7c709b
                         + t_c08063 * t_653fb4
@@ -3666,7 +3653,7 @@ pub mod ntrailer5 {
                         + 2.0 * force[0] * s_th4
                         - 2.0 * force[1] * c_th4)
                     + t_5a72ba * t_892294 * inv_d
-                    - (gamma_dth4 - t_d1434c),
+                    - (gamma_dth4 - t_40544b),
                 t_6154fb * t_c446f7 * inv_d
                     + d * m
                         * (t_b87bdb * t_7c709b
@@ -3675,7 +3662,7 @@ pub mod ntrailer5 {
                             + force[0] * s_th5
                             + t_ac7e29 * t_653fb4
                             - force[1] * c_th5)
-                    - (gamma_dth5 - t_687aa7),
+                    - (gamma_dth5 - t_0a4c70),
             ]);
             finite(
                 "constraint_force",
@@ -3688,7 +3675,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `gamma` (8-vector).
         ///
-        /// Cost: 291 add, 479 mul, 21 div, 12 trig (1094); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 290 add, 476 mul, 20 div, 12 trig (1086); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -3731,8 +3718,8 @@ pub mod ntrailer5 {
             let ki = self.ki;
             let inv_d = 1.0 / d;
 
-            let (s_th3, c_th3) = th3.sin_cos();
             let (s_th4, c_th4) = th4.sin_cos();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
             let (s_th1, c_th1) = th1.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
@@ -3744,20 +3731,20 @@ pub mod ntrailer5 {
             let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
             let t_832d87 = s_th4
                 - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
-            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
-            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
             let (s_th5, c_th5) = th5.sin_cos();
-            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
             let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
             let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
             let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
             let t_ec624a = s_th5
                 - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
                     + t_b87bdb * t_f4c69f
                     + s_th1 * t_ac7e29
                     + t_562c22 * t_832d87);
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
+            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
+            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
             let t_de3fac = d
                 * m
                 * (2.0 * s_th4
@@ -3766,8 +3753,6 @@ pub mod ntrailer5 {
                         + t_f4c69f * t_b5cb68
                         + t_562c22 * t_ec624a))
                 - t_5a72ba * t_832d87 * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_b195ed = d * m * t_ec624a - t_6154fb * t_ec624a * inv_d;
             let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
             let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
             let t_b966cf = j + 5.0 * m * (d * d);
@@ -3789,6 +3774,8 @@ pub mod ntrailer5 {
                         + (s_th2 - s_th1 * t_dc7f48) * t_18a733
                         + t_832d87 * t_b5cb68))
                 - t_f4c69f * t_7dea4c * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_684649 = j + 4.0 * m * (d * d);
             let t_1c6c40 = d
                 * m
@@ -3801,7 +3788,6 @@ pub mod ntrailer5 {
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_b27d10 = c_th1 * t_3429d4
                 - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
-            let t_1e7303 = 5.0 * s_th1 * c_th1;
             let t_d68f2a = c_th1 * t_ac7e29
                 - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
                     + c_th5
@@ -3823,6 +3809,7 @@ pub mod ntrailer5 {
                         + 3.0 * c_th3
                         + t_b87bdb * t_d68f2a))
                 - t_655514 * t_7dea4c * inv_d;
+            let t_0b7924 = t_bce9b1 * t_d68f2a * t_ec624a;
             let t_47da97 = c_th1 * t_b966cf * inv_d
                 + d * m
                     * -(t_ac7e29 * t_d68f2a
@@ -3838,44 +3825,44 @@ pub mod ntrailer5 {
                         + 4.0 * c_th2
                         + t_b27d10 * t_d2b908))
                 - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_0b9824 = d * m * t_d68f2a - t_6154fb * t_d68f2a * inv_d;
+            let t_1e7303 = 5.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        -(t_832d87 * t_de3fac
-                            + t_b195ed * t_ec624a
-                            + s_th1 * t_97773c
-                            + t_cdfa49 * t_f4c69f
-                            + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
-                            * inv_d
-                            + m * (6.0
-                                - (2.0 * s_th4 * t_832d87
-                                    + 5.0 * (s_th1 * s_th1)
-                                    + 3.0 * s_th3 * t_f4c69f
-                                    + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                    + s_th5 * t_ec624a)),
-                        m * (t_1e7303
-                            - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                + 2.0 * s_th4 * t_b27d10
-                                + 3.0 * s_th3 * t_655514
-                                + s_th5 * t_d68f2a))
-                            + -(t_832d87 * t_88c430
-                                + t_f4c69f * t_2561d2
-                                + s_th1 * t_47da97
-                                + (s_th2 - s_th1 * t_dc7f48) * t_9e713c
-                                + t_0b9824 * t_ec624a)
+                        m * (6.0
+                            - (2.0 * s_th4 * t_832d87
+                                + 5.0 * (s_th1 * s_th1)
+                                + 3.0 * s_th3 * t_f4c69f
+                                + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                + s_th5 * t_ec624a))
+                            + -(t_832d87 * t_de3fac
+                                + s_th1 * t_97773c
+                                + t_cdfa49 * t_f4c69f
+                                + t_ec624a * t_ec624a * t_bce9b1
+                                + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
                                 * inv_d,
+                        -(t_832d87 * t_88c430
+                            + t_f4c69f * t_2561d2
+                            + t_0b7924
+                            + s_th1 * t_47da97
+                            + (s_th2 - s_th1 * t_dc7f48) * t_9e713c)
+                            * inv_d
+                            + m * (t_1e7303
+                                - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                    + 2.0 * s_th4 * t_b27d10
+                                    + 3.0 * s_th3 * t_655514
+                                    + s_th5 * t_d68f2a)),
                         0.0,
                         s_th0,
                     ],
                     [
                         (c_th1 * t_97773c
-                            - (t_b195ed * t_d68f2a
-                                + t_655514 * t_cdfa49
+                            - (t_655514 * t_cdfa49
                                 + t_b27d10 * t_de3fac
+                                + t_0b7924
                                 + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
                             * inv_d
                             + m * (2.0 * c_th4 * t_832d87
@@ -3893,7 +3880,7 @@ pub mod ntrailer5 {
                                 - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
                                     + t_b27d10 * t_88c430
                                     + t_655514 * t_2561d2
-                                    + t_0b9824 * t_d68f2a))
+                                    + t_d68f2a * t_d68f2a * t_bce9b1))
                                 * inv_d,
                         0.0,
                         -c_th0,
@@ -4101,7 +4088,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `z_dot` (8-vector).
         ///
-        /// Cost: 401 add, 639 mul, 26 div, 12 trig (1384); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 376 add, 573 mul, 25 div, 12 trig (1289); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -4120,8 +4107,6 @@ pub mod ntrailer5 {
             let th3 = q[5];
             let th4 = q[6];
             let th5 = q[7];
-            let dx = v[0];
-            let dy = v[1];
             let dth0 = v[2];
             let dth1 = v[3];
             let dth2 = v[4];
@@ -4140,8 +4125,8 @@ pub mod ntrailer5 {
             let j = self.j;
             let inv_d = 1.0 / d;
 
-            let (s_th3, c_th3) = th3.sin_cos();
             let (s_th4, c_th4) = th4.sin_cos();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
             let (s_th1, c_th1) = th1.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
@@ -4153,20 +4138,20 @@ pub mod ntrailer5 {
             let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
             let t_832d87 = s_th4
                 - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
-            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
-            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
             let (s_th5, c_th5) = th5.sin_cos();
-            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
             let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
             let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
             let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
             let t_ec624a = s_th5
                 - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
                     + t_b87bdb * t_f4c69f
                     + s_th1 * t_ac7e29
                     + t_562c22 * t_832d87);
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
+            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
+            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
             let t_de3fac = d
                 * m
                 * (2.0 * s_th4
@@ -4175,8 +4160,6 @@ pub mod ntrailer5 {
                         + t_f4c69f * t_b5cb68
                         + t_562c22 * t_ec624a))
                 - t_5a72ba * t_832d87 * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_b195ed = d * m * t_ec624a - t_6154fb * t_ec624a * inv_d;
             let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
             let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
             let t_b966cf = j + 5.0 * m * (d * d);
@@ -4198,6 +4181,8 @@ pub mod ntrailer5 {
                         + (s_th2 - s_th1 * t_dc7f48) * t_18a733
                         + t_832d87 * t_b5cb68))
                 - t_f4c69f * t_7dea4c * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_684649 = j + 4.0 * m * (d * d);
             let t_1c6c40 = d
                 * m
@@ -4210,7 +4195,6 @@ pub mod ntrailer5 {
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_b27d10 = c_th1 * t_3429d4
                 - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
-            let t_1e7303 = 5.0 * s_th1 * c_th1;
             let t_d68f2a = c_th1 * t_ac7e29
                 - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
                     + c_th5
@@ -4232,6 +4216,7 @@ pub mod ntrailer5 {
                         + 3.0 * c_th3
                         + t_b87bdb * t_d68f2a))
                 - t_655514 * t_7dea4c * inv_d;
+            let t_0b7924 = t_bce9b1 * t_d68f2a * t_ec624a;
             let t_47da97 = c_th1 * t_b966cf * inv_d
                 + d * m
                     * -(t_ac7e29 * t_d68f2a
@@ -4247,44 +4232,44 @@ pub mod ntrailer5 {
                         + 4.0 * c_th2
                         + t_b27d10 * t_d2b908))
                 - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_0b9824 = d * m * t_d68f2a - t_6154fb * t_d68f2a * inv_d;
+            let t_1e7303 = 5.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        -(t_832d87 * t_de3fac
-                            + t_b195ed * t_ec624a
-                            + s_th1 * t_97773c
-                            + t_cdfa49 * t_f4c69f
-                            + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
-                            * inv_d
-                            + m * (6.0
-                                - (2.0 * s_th4 * t_832d87
-                                    + 5.0 * (s_th1 * s_th1)
-                                    + 3.0 * s_th3 * t_f4c69f
-                                    + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                    + s_th5 * t_ec624a)),
-                        m * (t_1e7303
-                            - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                + 2.0 * s_th4 * t_b27d10
-                                + 3.0 * s_th3 * t_655514
-                                + s_th5 * t_d68f2a))
-                            + -(t_832d87 * t_88c430
-                                + t_f4c69f * t_2561d2
-                                + s_th1 * t_47da97
-                                + (s_th2 - s_th1 * t_dc7f48) * t_9e713c
-                                + t_0b9824 * t_ec624a)
+                        m * (6.0
+                            - (2.0 * s_th4 * t_832d87
+                                + 5.0 * (s_th1 * s_th1)
+                                + 3.0 * s_th3 * t_f4c69f
+                                + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                + s_th5 * t_ec624a))
+                            + -(t_832d87 * t_de3fac
+                                + s_th1 * t_97773c
+                                + t_cdfa49 * t_f4c69f
+                                + t_ec624a * t_ec624a * t_bce9b1
+                                + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
                                 * inv_d,
+                        -(t_832d87 * t_88c430
+                            + t_f4c69f * t_2561d2
+                            + t_0b7924
+                            + s_th1 * t_47da97
+                            + (s_th2 - s_th1 * t_dc7f48) * t_9e713c)
+                            * inv_d
+                            + m * (t_1e7303
+                                - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                    + 2.0 * s_th4 * t_b27d10
+                                    + 3.0 * s_th3 * t_655514
+                                    + s_th5 * t_d68f2a)),
                         0.0,
                         s_th0,
                     ],
                     [
                         (c_th1 * t_97773c
-                            - (t_b195ed * t_d68f2a
-                                + t_655514 * t_cdfa49
+                            - (t_655514 * t_cdfa49
                                 + t_b27d10 * t_de3fac
+                                + t_0b7924
                                 + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
                             * inv_d
                             + m * (2.0 * c_th4 * t_832d87
@@ -4302,7 +4287,7 @@ pub mod ntrailer5 {
                                 - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
                                     + t_b27d10 * t_88c430
                                     + t_655514 * t_2561d2
-                                    + t_0b9824 * t_d68f2a))
+                                    + t_d68f2a * t_d68f2a * t_bce9b1))
                                 * inv_d,
                         0.0,
                         -c_th0,
@@ -4312,13 +4297,29 @@ pub mod ntrailer5 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_3744d2 = dth3 * (z_dy * s_th3 + z_dx * c_th3)
-                + d * (z_dth1
-                    * (dth3 * (c_th3 * s_th1 - s_th3 * c_th1)
-                        + dth1 * (s_th3 * c_th1 - c_th3 * s_th1))
-                    + z_dth2
-                        * (dth3 * (s_th2 * c_th3 - s_th3 * c_th2)
-                            + dth2 * (s_th3 * c_th2 - s_th2 * c_th3)));
+            let t_734f74 = s_th2 * c_th5 - s_th5 * c_th2;
+            let t_278488 = s_th4 * c_th5 - c_th4 * s_th5;
+            let t_b9b8ab = c_th5 * s_th1 - s_th5 * c_th1;
+            let t_a7427b = c_th5 * s_th3 - c_th3 * s_th5;
+            let t_609af0 = c_th4 * s_th5 - s_th4 * c_th5;
+            let t_c6cc23 = dth4 * t_609af0 + dth5 * t_278488;
+            let t_b8d702 = s_th5 * c_th2 - s_th2 * c_th5;
+            let t_692a6a = z_dth5 * t_734f74 + z_dth2 * t_b8d702;
+            let t_299ab8 = s_th5 * c_th1 - c_th5 * s_th1;
+            let t_724211 = z_dth5 * t_b9b8ab + z_dth1 * t_299ab8;
+            let t_c1103d = dth1 * t_299ab8 + dth5 * t_b9b8ab;
+            let t_e96fcf = c_th3 * s_th5 - c_th5 * s_th3;
+            let t_258a57 = z_dth5 * t_a7427b + z_dth3 * t_e96fcf;
+            let t_6d1479 = dth5 * t_734f74 + dth2 * t_b8d702;
+            let t_9fcbc3 = z_dth4 * t_609af0 + z_dth5 * t_278488;
+            let t_499246 = dth3 * t_e96fcf + dth5 * t_a7427b;
+            let t_550b58 = d
+                * (z_dth4 * t_c6cc23 + z_dth1 * t_c1103d + z_dth2 * t_6d1479 + z_dth3 * t_499246)
+                + dth5 * (z_dy * s_th5 + z_dx * c_th5);
+            let t_39fac9 = d
+                * z_dth1
+                * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2))
+                + dth2 * (z_dy * s_th2 + z_dx * c_th2);
             let t_573f89 = d
                 * (z_dth2
                     * (dth4 * (s_th2 * c_th4 - s_th4 * c_th2)
@@ -4330,34 +4331,16 @@ pub mod ntrailer5 {
                         * (dth4 * (c_th4 * s_th1 - s_th4 * c_th1)
                             + dth1 * (s_th4 * c_th1 - c_th4 * s_th1)))
                 + dth4 * (z_dx * c_th4 + z_dy * s_th4);
+            let t_3744d2 = dth3 * (z_dy * s_th3 + z_dx * c_th3)
+                + d * (z_dth1
+                    * (dth3 * (c_th3 * s_th1 - s_th3 * c_th1)
+                        + dth1 * (s_th3 * c_th1 - c_th3 * s_th1))
+                    + z_dth2
+                        * (dth3 * (s_th2 * c_th3 - s_th3 * c_th2)
+                            + dth2 * (s_th3 * c_th2 - s_th2 * c_th3)));
             let t_37c691 =
                 t_3429d4 - (t_dc7f48 * t_6e8c5f + t_1c8951 * (t_0cb26f - t_dc7f48 * t_77c205));
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
-            let t_39fac9 = d
-                * z_dth1
-                * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2))
-                + dth2 * (z_dy * s_th2 + z_dx * c_th2);
-            let t_fdc2e7 = t_1c8951 * t_3744d2
-                + dth1 * t_37c691 * t_6528ef
-                + (t_6e8c5f - t_1c8951 * t_77c205) * t_39fac9;
-            let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
-            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
-            let t_609af0 = c_th4 * s_th5 - s_th4 * c_th5;
-            let t_278488 = s_th4 * c_th5 - c_th4 * s_th5;
-            let t_c6cc23 = dth4 * t_609af0 + dth5 * t_278488;
-            let t_299ab8 = s_th5 * c_th1 - c_th5 * s_th1;
-            let t_b9b8ab = c_th5 * s_th1 - s_th5 * c_th1;
-            let t_c1103d = dth1 * t_299ab8 + dth5 * t_b9b8ab;
-            let t_734f74 = s_th2 * c_th5 - s_th5 * c_th2;
-            let t_b8d702 = s_th5 * c_th2 - s_th2 * c_th5;
-            let t_6d1479 = dth5 * t_734f74 + dth2 * t_b8d702;
-            let t_e96fcf = c_th3 * s_th5 - c_th5 * s_th3;
-            let t_a7427b = c_th5 * s_th3 - c_th3 * s_th5;
-            let t_499246 = dth3 * t_e96fcf + dth5 * t_a7427b;
-            let t_fb457c = z_dy * s_th5 + z_dx * c_th5;
-            let t_550b58 = d
-                * (z_dth4 * t_c6cc23 + z_dth1 * t_c1103d + z_dth2 * t_6d1479 + z_dth3 * t_499246)
-                + dth5 * t_fb457c;
             let t_cf3cea = (t_2dc2d2
                 - (t_562c22 * (t_6e8c5f - t_1c8951 * t_77c205) + t_b87bdb * t_77c205))
                 * t_39fac9
@@ -4369,22 +4352,53 @@ pub mod ntrailer5 {
                             + t_562c22 * t_37c691
                             + t_2dc2d2 * t_dc7f48))
                     * t_6528ef;
+            let t_fdc2e7 = t_1c8951 * t_3744d2
+                + dth1 * t_37c691 * t_6528ef
+                + (t_6e8c5f - t_1c8951 * t_77c205) * t_39fac9;
+            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
+            let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
+            let t_7a8c12 = s_th5
+                - (0.5
+                    * m
+                    * (d * d
+                        * (z_dth4 * t_c6cc23
+                            + dth2 * t_692a6a
+                            + dth1 * t_724211
+                            + z_dth1 * t_c1103d
+                            + z_dth5
+                                * -(dth4 * t_278488
+                                    + dth1 * t_b9b8ab
+                                    + dth3 * t_a7427b
+                                    + dth2 * t_734f74)
+                            + dth3 * t_258a57
+                            + z_dth2 * t_6d1479
+                            + dth4 * t_9fcbc3
+                            + z_dth3 * t_499246)
+                        - dth5
+                            * (d * d)
+                            * (z_dth2 * t_734f74
+                                + z_dth4 * t_278488
+                                + z_dth1 * t_b9b8ab
+                                + z_dth3 * t_a7427b))
+                    + (t_6154fb * (t_cf3cea - t_550b58) * inv_d
+                        + d * m
+                            * (t_562c22 * (t_fdc2e7 - t_573f89)
+                                + t_2dc2d2 * (t_510c5d - t_39fac9)
+                                + t_b87bdb * (t_de2304 - t_3744d2)
+                                - dth1 * t_ac7e29 * t_6528ef)));
+            let t_af85d6 = 3.0 * s_th3 * c_th1;
+            let t_a8f548 = 3.0 * c_th3 * s_th1;
             let t_cfd769 = 2.0 * s_th4 * c_th1;
             let t_1e9217 = 2.0 * c_th4 * s_th1;
             let t_f5154e = 4.0 * s_th1 * c_th2;
             let t_933eab = 4.0 * s_th2 * c_th1;
-            let t_af85d6 = 3.0 * s_th3 * c_th1;
-            let t_a8f548 = 3.0 * c_th3 * s_th1;
-            let t_310147 = 5.0 * z_dx * c_th1 + 5.0 * z_dy * s_th1;
-            let t_009b9f = 5.0 * dy * s_th1 + 5.0 * dx * c_th1;
             let t_e7e7a6 = dth2 * (t_f5154e - t_933eab) + dth1 * (t_933eab - t_f5154e);
             let t_fb0f08 = dth1 * (t_cfd769 - t_1e9217) + dth4 * (t_1e9217 - t_cfd769);
             let t_4263af = z_dth1 * (t_933eab - t_f5154e) + z_dth2 * (t_f5154e - t_933eab);
             let t_d19a9f = dth1 * (t_af85d6 - t_a8f548) + dth3 * (t_a8f548 - t_af85d6);
             let t_08ecf6 = z_dth1 * (t_af85d6 - t_a8f548) + z_dth3 * (t_a8f548 - t_af85d6);
-            let t_724211 = z_dth5 * t_b9b8ab + z_dth1 * t_299ab8;
             let t_0286de = z_dth4 * (t_1e9217 - t_cfd769) + z_dth1 * (t_cfd769 - t_1e9217);
-            let t_6beae6 = s_th1
+            let t_d00e8d = s_th1
                 - (d * m
                     * ((t_510c5d - t_39fac9) * t_d7e174
                         + t_c08063 * (t_fdc2e7 - t_573f89)
@@ -4393,152 +4407,35 @@ pub mod ntrailer5 {
                     - dth1 * t_b966cf * t_6528ef * inv_d
                     + 0.5
                         * m
-                        * (d * (z_dth1 * t_009b9f + dth1 * t_310147)
-                            + d * d
-                                * (z_dth2 * t_e7e7a6
-                                    + z_dth4 * t_fb0f08
-                                    + dth2 * t_4263af
-                                    + z_dth3 * t_d19a9f
-                                    + dth3 * t_08ecf6
-                                    + z_dth5 * t_c1103d
-                                    + dth5 * t_724211
-                                    + dth4 * t_0286de)
-                            - (dth1
-                                * (d * d
-                                    * (z_dth4 * (t_cfd769 - t_1e9217)
-                                        + z_dth5 * t_299ab8
-                                        + z_dth2 * (t_933eab - t_f5154e)
-                                        + z_dth3 * (t_af85d6 - t_a8f548))
-                                    + d * t_310147)
-                                + z_dth1
-                                    * (d * t_009b9f
-                                        + d * d
-                                            * (dth4 * (t_cfd769 - t_1e9217)
-                                                + dth3 * (t_af85d6 - t_a8f548)
-                                                + dth2 * (t_933eab - t_f5154e)
-                                                + dth5 * t_299ab8)))));
-            let t_692a6a = z_dth5 * t_734f74 + z_dth2 * t_b8d702;
-            let t_958502 = 2.0 * s_th2 * c_th4;
-            let t_95394a = 2.0 * s_th4 * c_th2;
-            let t_f1f334 = z_dth2 * (t_95394a - t_958502) + z_dth4 * (t_958502 - t_95394a);
+                        * (d * d
+                            * (z_dth1
+                                * -(dth3 * (t_af85d6 - t_a8f548)
+                                    + dth5 * t_299ab8
+                                    + dth4 * (t_cfd769 - t_1e9217)
+                                    + dth2 * (t_933eab - t_f5154e))
+                                + z_dth2 * t_e7e7a6
+                                + z_dth4 * t_fb0f08
+                                + dth2 * t_4263af
+                                + z_dth3 * t_d19a9f
+                                + dth3 * t_08ecf6
+                                + z_dth5 * t_c1103d
+                                + dth5 * t_724211
+                                + dth4 * t_0286de)
+                            - dth1
+                                * (d * d)
+                                * (z_dth4 * (t_cfd769 - t_1e9217)
+                                    + z_dth5 * t_299ab8
+                                    + z_dth2 * (t_933eab - t_f5154e)
+                                    + z_dth3 * (t_af85d6 - t_a8f548))));
             let t_407fea = 3.0 * s_th3 * c_th2;
             let t_473a96 = 3.0 * s_th2 * c_th3;
-            let t_ebecfe = z_dth3 * (t_473a96 - t_407fea) + z_dth2 * (t_407fea - t_473a96);
-            let t_6406df = dth4 * (t_958502 - t_95394a) + dth2 * (t_95394a - t_958502);
-            let t_6a4a56 = dth2 * (t_407fea - t_473a96) + dth3 * (t_473a96 - t_407fea);
-            let t_0a426e = 4.0 * z_dy * s_th2 + 4.0 * z_dx * c_th2;
-            let t_aa359e = 4.0 * dy * s_th2 + 4.0 * dx * c_th2;
-            let t_0e54f9 = s_th2
-                - (0.5
-                    * m
-                    * (d * d
-                        * (dth5 * t_692a6a
-                            + dth4 * t_f1f334
-                            + dth3 * t_ebecfe
-                            + dth1 * t_4263af
-                            + z_dth5 * t_6d1479
-                            + z_dth4 * t_6406df
-                            + z_dth1 * t_e7e7a6
-                            + z_dth3 * t_6a4a56)
-                        + d * (dth2 * t_0a426e + z_dth2 * t_aa359e)
-                        - (dth2
-                            * (d * t_0a426e
-                                + d * d
-                                    * (z_dth3 * (t_407fea - t_473a96)
-                                        + z_dth4 * (t_95394a - t_958502)
-                                        + z_dth1 * (t_f5154e - t_933eab)
-                                        + z_dth5 * t_b8d702))
-                            + z_dth2
-                                * (d * t_aa359e
-                                    + d * d
-                                        * (dth3 * (t_407fea - t_473a96)
-                                            + dth1 * (t_f5154e - t_933eab)
-                                            + dth4 * (t_95394a - t_958502)
-                                            + dth5 * t_b8d702))))
-                    + (d * m
-                        * ((t_fdc2e7 - t_573f89) * t_d2b908
-                            + t_18a733 * (t_de2304 - t_3744d2)
-                            + t_2dc2d2 * (t_cf3cea - t_550b58)
-                            - dth1 * t_d7e174 * t_6528ef)
-                        + t_684649 * (t_510c5d - t_39fac9) * inv_d));
-            let t_258a57 = z_dth5 * t_a7427b + z_dth3 * t_e96fcf;
-            let t_9fcbc3 = z_dth4 * t_609af0 + z_dth5 * t_278488;
-            let t_aa4771 = dy * s_th5 + dx * c_th5;
-            let t_4b49e3 = s_th5
-                - (t_6154fb * (t_cf3cea - t_550b58) * inv_d
-                    + d * m
-                        * (t_562c22 * (t_fdc2e7 - t_573f89)
-                            + t_2dc2d2 * (t_510c5d - t_39fac9)
-                            + t_b87bdb * (t_de2304 - t_3744d2)
-                            - dth1 * t_ac7e29 * t_6528ef)
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (z_dth4 * t_c6cc23
-                                + dth2 * t_692a6a
-                                + dth1 * t_724211
-                                + z_dth1 * t_c1103d
-                                + dth3 * t_258a57
-                                + z_dth2 * t_6d1479
-                                + dth4 * t_9fcbc3
-                                + z_dth3 * t_499246)
-                            + d * (z_dth5 * t_aa4771 + dth5 * t_fb457c)
-                            - (z_dth5
-                                * (d * d
-                                    * (dth4 * t_278488
-                                        + dth3 * t_a7427b
-                                        + dth2 * t_734f74
-                                        + dth1 * t_b9b8ab)
-                                    + d * t_aa4771)
-                                + dth5
-                                    * (d * t_fb457c
-                                        + d * d
-                                            * (z_dth2 * t_734f74
-                                                + z_dth4 * t_278488
-                                                + z_dth1 * t_b9b8ab
-                                                + z_dth3 * t_a7427b)))));
-            let t_e5db2f = 2.0 * c_th4 * s_th3;
             let t_f9aa00 = 2.0 * s_th4 * c_th3;
-            let t_0fd1e0 = dth4 * (t_e5db2f - t_f9aa00) + dth3 * (t_f9aa00 - t_e5db2f);
+            let t_e5db2f = 2.0 * c_th4 * s_th3;
             let t_94d48a = z_dth4 * (t_e5db2f - t_f9aa00) + z_dth3 * (t_f9aa00 - t_e5db2f);
-            let t_c648bc = 2.0 * dy * s_th4 + 2.0 * dx * c_th4;
-            let t_751ecb = 2.0 * z_dy * s_th4 + 2.0 * z_dx * c_th4;
-            let t_ef4b16 = s_th4
-                - (t_5a72ba * (t_fdc2e7 - t_573f89) * inv_d
-                    + d * m
-                        * (t_b5cb68 * (t_de2304 - t_3744d2)
-                            + t_562c22 * (t_cf3cea - t_550b58)
-                            + (t_510c5d - t_39fac9) * t_d2b908
-                            - dth1 * t_c08063 * t_6528ef)
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (z_dth1 * t_fb0f08
-                                + z_dth5 * t_c6cc23
-                                + z_dth3 * t_0fd1e0
-                                + dth5 * t_9fcbc3
-                                + dth1 * t_0286de
-                                + dth2 * t_f1f334
-                                + dth3 * t_94d48a
-                                + z_dth2 * t_6406df)
-                            + d * (z_dth4 * t_c648bc + dth4 * t_751ecb)
-                            - (z_dth4
-                                * (d * d
-                                    * (dth3 * (t_e5db2f - t_f9aa00)
-                                        + dth5 * t_609af0
-                                        + dth2 * (t_958502 - t_95394a)
-                                        + dth1 * (t_1e9217 - t_cfd769))
-                                    + d * t_c648bc)
-                                + dth4
-                                    * (d * d
-                                        * (z_dth5 * t_609af0
-                                            + z_dth2 * (t_958502 - t_95394a)
-                                            + z_dth1 * (t_1e9217 - t_cfd769)
-                                            + z_dth3 * (t_e5db2f - t_f9aa00))
-                                        + d * t_751ecb))));
-            let t_ee6fcd = 3.0 * dx * c_th3 + 3.0 * dy * s_th3;
-            let t_98baeb = 3.0 * z_dy * s_th3 + 3.0 * z_dx * c_th3;
-            let t_ace24d = s_th3
+            let t_6a4a56 = dth2 * (t_407fea - t_473a96) + dth3 * (t_473a96 - t_407fea);
+            let t_0fd1e0 = dth4 * (t_e5db2f - t_f9aa00) + dth3 * (t_f9aa00 - t_e5db2f);
+            let t_ebecfe = z_dth3 * (t_473a96 - t_407fea) + z_dth2 * (t_407fea - t_473a96);
+            let t_1c9799 = s_th3
                 - (t_7dea4c * (t_de2304 - t_3744d2) * inv_d
                     + d * m
                         * (t_b87bdb * (t_cf3cea - t_550b58)
@@ -4549,6 +4446,11 @@ pub mod ntrailer5 {
                         * m
                         * (d * d
                             * (dth4 * t_94d48a
+                                + z_dth3
+                                    * -(dth4 * (t_f9aa00 - t_e5db2f)
+                                        + dth1 * (t_a8f548 - t_af85d6)
+                                        + dth5 * t_e96fcf
+                                        + dth2 * (t_473a96 - t_407fea))
                                 + z_dth2 * t_6a4a56
                                 + z_dth5 * t_499246
                                 + z_dth4 * t_0fd1e0
@@ -4556,47 +4458,100 @@ pub mod ntrailer5 {
                                 + dth2 * t_ebecfe
                                 + dth5 * t_258a57
                                 + dth1 * t_08ecf6)
-                            + d * (z_dth3 * t_ee6fcd + dth3 * t_98baeb)
-                            - (dth3
-                                * (d * d
-                                    * (z_dth2 * (t_473a96 - t_407fea)
-                                        + z_dth5 * t_e96fcf
-                                        + z_dth4 * (t_f9aa00 - t_e5db2f)
-                                        + z_dth1 * (t_a8f548 - t_af85d6))
-                                    + d * t_98baeb)
-                                + z_dth3
-                                    * (d * d
-                                        * (dth4 * (t_f9aa00 - t_e5db2f)
-                                            + dth2 * (t_473a96 - t_407fea)
-                                            + dth1 * (t_a8f548 - t_af85d6)
-                                            + dth5 * t_e96fcf)
-                                        + d * t_ee6fcd))));
+                            - dth3
+                                * (d * d)
+                                * (z_dth2 * (t_473a96 - t_407fea)
+                                    + z_dth5 * t_e96fcf
+                                    + z_dth4 * (t_f9aa00 - t_e5db2f)
+                                    + z_dth1 * (t_a8f548 - t_af85d6))));
+            let t_958502 = 2.0 * s_th2 * c_th4;
+            let t_95394a = 2.0 * s_th4 * c_th2;
+            let t_f1f334 = z_dth2 * (t_95394a - t_958502) + z_dth4 * (t_958502 - t_95394a);
+            let t_6406df = dth4 * (t_958502 - t_95394a) + dth2 * (t_95394a - t_958502);
+            let t_c1306e = s_th2
+                - (0.5
+                    * m
+                    * (d * d
+                        * (dth5 * t_692a6a
+                            + dth4 * t_f1f334
+                            + dth3 * t_ebecfe
+                            + dth1 * t_4263af
+                            + z_dth5 * t_6d1479
+                            + z_dth4 * t_6406df
+                            + z_dth1 * t_e7e7a6
+                            + z_dth2
+                                * -(dth1 * (t_f5154e - t_933eab)
+                                    + dth4 * (t_95394a - t_958502)
+                                    + dth3 * (t_407fea - t_473a96)
+                                    + dth5 * t_b8d702)
+                            + z_dth3 * t_6a4a56)
+                        - dth2
+                            * (d * d)
+                            * (z_dth3 * (t_407fea - t_473a96)
+                                + z_dth4 * (t_95394a - t_958502)
+                                + z_dth1 * (t_f5154e - t_933eab)
+                                + z_dth5 * t_b8d702))
+                    + (d * m
+                        * ((t_fdc2e7 - t_573f89) * t_d2b908
+                            + t_18a733 * (t_de2304 - t_3744d2)
+                            + t_2dc2d2 * (t_cf3cea - t_550b58)
+                            - dth1 * t_d7e174 * t_6528ef)
+                        + t_684649 * (t_510c5d - t_39fac9) * inv_d));
+            let t_eef8ff = s_th4
+                - (t_5a72ba * (t_fdc2e7 - t_573f89) * inv_d
+                    + d * m
+                        * (t_b5cb68 * (t_de2304 - t_3744d2)
+                            + t_562c22 * (t_cf3cea - t_550b58)
+                            + (t_510c5d - t_39fac9) * t_d2b908
+                            - dth1 * t_c08063 * t_6528ef)
+                    + 0.5
+                        * m
+                        * (d * d
+                            * (z_dth4
+                                * -(dth5 * t_609af0
+                                    + dth1 * (t_1e9217 - t_cfd769)
+                                    + dth2 * (t_958502 - t_95394a)
+                                    + dth3 * (t_e5db2f - t_f9aa00))
+                                + z_dth1 * t_fb0f08
+                                + z_dth5 * t_c6cc23
+                                + z_dth3 * t_0fd1e0
+                                + dth5 * t_9fcbc3
+                                + dth1 * t_0286de
+                                + dth2 * t_f1f334
+                                + dth3 * t_94d48a
+                                + z_dth2 * t_6406df)
+                            - dth4
+                                * (d * d)
+                                * (z_dth5 * t_609af0
+                                    + z_dth2 * (t_958502 - t_95394a)
+                                    + z_dth1 * (t_1e9217 - t_cfd769)
+                                    + z_dth3 * (t_e5db2f - t_f9aa00))));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x + m * -(2.0 * s_th4 * (t_fdc2e7 - t_573f89)
-                        + 3.0 * s_th3 * (t_de2304 - t_3744d2)
-                        + 4.0 * s_th2 * (t_510c5d - t_39fac9)
-                        + s_th5 * (t_cf3cea - t_550b58)
-                        - 5.0 * dth1 * s_th1 * t_6528ef
-                        + 0.5
-                            * d
-                            * (10.0 * dth1 * z_dth1 * c_th1
-                                + 6.0 * dth3 * z_dth3 * c_th3
-                                + 2.0 * dth5 * z_dth5 * c_th5
-                                + 8.0 * dth2 * z_dth2 * c_th2
-                                + 4.0 * dth4 * z_dth4 * c_th4))
-                        + -(s_th1 * t_6beae6
-                            + (s_th2 - s_th1 * t_dc7f48) * t_0e54f9
-                            + t_4b49e3 * t_ec624a
-                            + t_ef4b16 * t_832d87
-                            + t_f4c69f * t_ace24d)
-                            * inv_d,
-                    y + (c_th1 * t_6beae6
-                        - (t_b27d10 * t_ef4b16
-                            + (c_th1 * t_dc7f48 - c_th2) * t_0e54f9
-                            + t_655514 * t_ace24d
-                            + t_4b49e3 * t_d68f2a))
+                    x + -(t_7a8c12 * t_ec624a
+                        + s_th1 * t_d00e8d
+                        + t_1c9799 * t_f4c69f
+                        + (s_th2 - s_th1 * t_dc7f48) * t_c1306e
+                        + t_832d87 * t_eef8ff)
+                        * inv_d
+                        + m * -(2.0 * s_th4 * (t_fdc2e7 - t_573f89)
+                            + 3.0 * s_th3 * (t_de2304 - t_3744d2)
+                            + 4.0 * s_th2 * (t_510c5d - t_39fac9)
+                            + s_th5 * (t_cf3cea - t_550b58)
+                            - 5.0 * dth1 * s_th1 * t_6528ef
+                            + 0.5
+                                * d
+                                * (10.0 * dth1 * z_dth1 * c_th1
+                                    + 6.0 * dth3 * z_dth3 * c_th3
+                                    + 2.0 * dth5 * z_dth5 * c_th5
+                                    + 8.0 * dth2 * z_dth2 * c_th2
+                                    + 4.0 * dth4 * z_dth4 * c_th4)),
+                    y + (c_th1 * t_d00e8d
+                        - (t_655514 * t_1c9799
+                            + (c_th1 * t_dc7f48 - c_th2) * t_c1306e
+                            + t_b27d10 * t_eef8ff
+                            + t_7a8c12 * t_d68f2a))
                         * inv_d
                         + m * -(0.5
                             * d
@@ -4638,7 +4593,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (8-vector), `z_dot` (8-vector).
         ///
-        /// Cost: 646 add, 1084 mul, 38 div, 12 trig (2122); 1 LU factorisation(s) and 2 solve(s), 106 flops.
+        /// Cost: 627 add, 975 mul, 37 div, 12 trig (1990); 1 LU factorisation(s) and 2 solve(s), 106 flops.
         ///
         /// # Errors
         ///
@@ -4689,8 +4644,8 @@ pub mod ntrailer5 {
             let d_dth5 = self.disturbance[7];
             let inv_d = 1.0 / d;
 
-            let (s_th3, c_th3) = th3.sin_cos();
             let (s_th4, c_th4) = th4.sin_cos();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
             let (s_th1, c_th1) = th1.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
@@ -4702,20 +4657,20 @@ pub mod ntrailer5 {
             let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
             let t_832d87 = s_th4
                 - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
-            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
-            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
             let (s_th5, c_th5) = th5.sin_cos();
-            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
             let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
             let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
             let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
             let t_ec624a = s_th5
                 - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
                     + t_b87bdb * t_f4c69f
                     + s_th1 * t_ac7e29
                     + t_562c22 * t_832d87);
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_d2b908 = 2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2;
+            let t_c08063 = 2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1;
+            let t_b5cb68 = 2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4;
             let t_de3fac = d
                 * m
                 * (2.0 * s_th4
@@ -4724,8 +4679,6 @@ pub mod ntrailer5 {
                         + t_f4c69f * t_b5cb68
                         + t_562c22 * t_ec624a))
                 - t_5a72ba * t_832d87 * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_b195ed = d * m * t_ec624a - t_6154fb * t_ec624a * inv_d;
             let t_d7e174 = 4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1;
             let t_dcdea1 = 3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1;
             let t_b966cf = j + 5.0 * m * (d * d);
@@ -4747,6 +4700,8 @@ pub mod ntrailer5 {
                         + (s_th2 - s_th1 * t_dc7f48) * t_18a733
                         + t_832d87 * t_b5cb68))
                 - t_f4c69f * t_7dea4c * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_684649 = j + 4.0 * m * (d * d);
             let t_1c6c40 = d
                 * m
@@ -4759,7 +4714,6 @@ pub mod ntrailer5 {
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_b27d10 = c_th1 * t_3429d4
                 - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
-            let t_1e7303 = 5.0 * s_th1 * c_th1;
             let t_d68f2a = c_th1 * t_ac7e29
                 - (t_2dc2d2 * (c_th1 * t_dc7f48 - c_th2)
                     + c_th5
@@ -4781,6 +4735,7 @@ pub mod ntrailer5 {
                         + 3.0 * c_th3
                         + t_b87bdb * t_d68f2a))
                 - t_655514 * t_7dea4c * inv_d;
+            let t_0b7924 = t_bce9b1 * t_d68f2a * t_ec624a;
             let t_47da97 = c_th1 * t_b966cf * inv_d
                 + d * m
                     * -(t_ac7e29 * t_d68f2a
@@ -4796,44 +4751,44 @@ pub mod ntrailer5 {
                         + 4.0 * c_th2
                         + t_b27d10 * t_d2b908))
                 - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_0b9824 = d * m * t_d68f2a - t_6154fb * t_d68f2a * inv_d;
+            let t_1e7303 = 5.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        -(t_832d87 * t_de3fac
-                            + t_b195ed * t_ec624a
-                            + s_th1 * t_97773c
-                            + t_cdfa49 * t_f4c69f
-                            + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
-                            * inv_d
-                            + m * (6.0
-                                - (2.0 * s_th4 * t_832d87
-                                    + 5.0 * (s_th1 * s_th1)
-                                    + 3.0 * s_th3 * t_f4c69f
-                                    + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                    + s_th5 * t_ec624a)),
-                        m * (t_1e7303
-                            - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                + 2.0 * s_th4 * t_b27d10
-                                + 3.0 * s_th3 * t_655514
-                                + s_th5 * t_d68f2a))
-                            + -(t_832d87 * t_88c430
-                                + t_f4c69f * t_2561d2
-                                + s_th1 * t_47da97
-                                + (s_th2 - s_th1 * t_dc7f48) * t_9e713c
-                                + t_0b9824 * t_ec624a)
+                        m * (6.0
+                            - (2.0 * s_th4 * t_832d87
+                                + 5.0 * (s_th1 * s_th1)
+                                + 3.0 * s_th3 * t_f4c69f
+                                + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                + s_th5 * t_ec624a))
+                            + -(t_832d87 * t_de3fac
+                                + s_th1 * t_97773c
+                                + t_cdfa49 * t_f4c69f
+                                + t_ec624a * t_ec624a * t_bce9b1
+                                + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
                                 * inv_d,
+                        -(t_832d87 * t_88c430
+                            + t_f4c69f * t_2561d2
+                            + t_0b7924
+                            + s_th1 * t_47da97
+                            + (s_th2 - s_th1 * t_dc7f48) * t_9e713c)
+                            * inv_d
+                            + m * (t_1e7303
+                                - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                    + 2.0 * s_th4 * t_b27d10
+                                    + 3.0 * s_th3 * t_655514
+                                    + s_th5 * t_d68f2a)),
                         0.0,
                         s_th0,
                     ],
                     [
                         (c_th1 * t_97773c
-                            - (t_b195ed * t_d68f2a
-                                + t_655514 * t_cdfa49
+                            - (t_655514 * t_cdfa49
                                 + t_b27d10 * t_de3fac
+                                + t_0b7924
                                 + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
                             * inv_d
                             + m * (2.0 * c_th4 * t_832d87
@@ -4851,7 +4806,7 @@ pub mod ntrailer5 {
                                 - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
                                     + t_b27d10 * t_88c430
                                     + t_655514 * t_2561d2
-                                    + t_0b9824 * t_d68f2a))
+                                    + t_d68f2a * t_d68f2a * t_bce9b1))
                                 * inv_d,
                         0.0,
                         -c_th0,
@@ -4887,7 +4842,6 @@ pub mod ntrailer5 {
             let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
             let t_ec4e1c =
                 t_2dc2d2 - (t_562c22 * (t_6e8c5f - t_1c8951 * t_77c205) + t_b87bdb * t_77c205);
-            let t_aa4771 = dy * s_th5 + dx * c_th5;
             let t_299ab8 = s_th5 * c_th1 - c_th5 * s_th1;
             let t_b9b8ab = c_th5 * s_th1 - s_th5 * c_th1;
             let t_c1103d = dth1 * t_299ab8 + dth5 * t_b9b8ab;
@@ -4900,7 +4854,7 @@ pub mod ntrailer5 {
             let t_e96fcf = c_th3 * s_th5 - c_th5 * s_th3;
             let t_a7427b = c_th5 * s_th3 - c_th3 * s_th5;
             let t_499246 = dth3 * t_e96fcf + dth5 * t_a7427b;
-            let t_cb5e10 = dth5 * t_aa4771
+            let t_cb5e10 = dth5 * (dy * s_th5 + dx * c_th5)
                 + d * (dth1 * t_c1103d + dth2 * t_6d1479 + dth4 * t_c6cc23 + dth3 * t_499246);
             let t_4cacbd = t_ac7e29
                 - (t_b87bdb * (t_0cb26f - t_dc7f48 * t_77c205)
@@ -4911,111 +4865,22 @@ pub mod ntrailer5 {
                 + t_700af9 * (t_b87bdb - t_562c22 * t_1c8951)
                 + dth1 * t_7cac14 * t_4cacbd;
             let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
-            let t_407fea = 3.0 * s_th3 * c_th2;
-            let t_473a96 = 3.0 * s_th2 * c_th3;
-            let t_933eab = 4.0 * s_th2 * c_th1;
-            let t_f5154e = 4.0 * s_th1 * c_th2;
-            let t_958502 = 2.0 * s_th2 * c_th4;
-            let t_95394a = 2.0 * s_th4 * c_th2;
-            let t_469dad = dth3 * (t_407fea - t_473a96)
-                + dth1 * (t_f5154e - t_933eab)
-                + dth4 * (t_95394a - t_958502)
-                + dth5 * t_b8d702;
-            let t_aa359e = 4.0 * dy * s_th2 + 4.0 * dx * c_th2;
-            let t_6a4a56 = dth2 * (t_407fea - t_473a96) + dth3 * (t_473a96 - t_407fea);
-            let t_e7e7a6 = dth2 * (t_f5154e - t_933eab) + dth1 * (t_933eab - t_f5154e);
-            let t_6406df = dth4 * (t_958502 - t_95394a) + dth2 * (t_95394a - t_958502);
-            let t_40b8bc = d_dth2
-                - (ki
-                    * (m * (d
-                        * d
-                        * (z_dth3 * t_18a733
-                            + z_dth1 * t_d7e174
-                            + z_dth5 * t_2dc2d2
-                            + z_dth4 * t_d2b908)
-                        + d * (4.0 * z_dx * s_th2 - 4.0 * z_dy * c_th2))
-                        + z_dth2 * t_684649)
-                    + ((t_8871a3 - t_6da001) * t_684649 * inv_d
-                        + d * m
-                            * (t_18a733 * (t_44214e - t_700af9)
-                                + t_2dc2d2 * (t_7ad416 - t_cb5e10)
-                                + (t_033118 - t_bb39fc) * t_d2b908
-                                - dth1 * t_7cac14 * t_d7e174))
-                    + 0.5
-                        * m
-                        * (dth2
-                            * (d * (8.0 * dx * c_th2 + 8.0 * dy * s_th2)
-                                - (2.0 * (d * d) * t_469dad + 2.0 * d * t_aa359e))
-                            + d * d
-                                * (2.0 * dth3 * t_6a4a56
-                                    + 2.0 * dth1 * t_e7e7a6
-                                    + 2.0 * dth5 * t_6d1479
-                                    + 2.0 * dth4 * t_6406df))
-                    + kp * s_th2
-                    + kd * (dth2 * t_684649
-                        + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
-                            + d * d
-                                * (dth4 * t_d2b908
-                                    + dth3 * t_18a733
-                                    + dth5 * t_2dc2d2
-                                    + dth1 * t_d7e174))));
-            let t_f9aa00 = 2.0 * s_th4 * c_th3;
-            let t_e5db2f = 2.0 * c_th4 * s_th3;
-            let t_af85d6 = 3.0 * s_th3 * c_th1;
-            let t_a8f548 = 3.0 * c_th3 * s_th1;
-            let t_3e6231 = dth4 * (t_f9aa00 - t_e5db2f)
-                + dth2 * (t_473a96 - t_407fea)
-                + dth1 * (t_a8f548 - t_af85d6)
-                + dth5 * t_e96fcf;
-            let t_ee6fcd = 3.0 * dx * c_th3 + 3.0 * dy * s_th3;
-            let t_d19a9f = dth1 * (t_af85d6 - t_a8f548) + dth3 * (t_a8f548 - t_af85d6);
-            let t_0fd1e0 = dth4 * (t_e5db2f - t_f9aa00) + dth3 * (t_f9aa00 - t_e5db2f);
-            let t_9af1b4 = d_dth3
-                - (kp * s_th3
-                    + 0.5
-                        * m
-                        * (dth3
-                            * (d * (6.0 * dy * s_th3 + 6.0 * dx * c_th3)
-                                - (2.0 * (d * d) * t_3e6231 + 2.0 * d * t_ee6fcd))
-                            + d * d
-                                * (2.0 * dth1 * t_d19a9f
-                                    + 2.0 * dth4 * t_0fd1e0
-                                    + 2.0 * dth2 * t_6a4a56
-                                    + 2.0 * dth5 * t_499246))
-                    + kd * (dth3 * t_7dea4c
-                        + m * (d * (3.0 * dx * s_th3 - 3.0 * dy * c_th3)
-                            + d * d
-                                * (dth5 * t_b87bdb
-                                    + dth1 * t_dcdea1
-                                    + dth2 * t_18a733
-                                    + dth4 * t_b5cb68)))
-                    + (d * m
-                        * (t_b5cb68 * (t_033118 - t_bb39fc)
-                            + t_b87bdb * (t_7ad416 - t_cb5e10)
-                            + (t_8871a3 - t_6da001) * t_18a733
-                            - dth1 * t_7cac14 * t_dcdea1)
-                        + t_7dea4c * (t_44214e - t_700af9) * inv_d)
-                    + ki * (m
-                        * (d * (3.0 * z_dx * s_th3 - 3.0 * z_dy * c_th3)
-                            + d * d
-                                * (z_dth4 * t_b5cb68
-                                    + z_dth2 * t_18a733
-                                    + z_dth5 * t_b87bdb
-                                    + z_dth1 * t_dcdea1))
-                        + z_dth3 * t_7dea4c));
-            let t_511977 = dth4 * t_278488 + dth3 * t_a7427b + dth2 * t_734f74 + dth1 * t_b9b8ab;
-            let t_4c94b6 = d_dth5
-                - (kp * s_th5
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (2.0 * dth2 * t_6d1479
-                                + 2.0 * dth3 * t_499246
-                                + 2.0 * dth1 * t_c1103d
-                                + 2.0 * dth4 * t_c6cc23)
-                            + dth5
-                                * (d * (2.0 * dy * s_th5 + 2.0 * dx * c_th5)
-                                    - (2.0 * (d * d) * t_511977 + 2.0 * d * t_aa4771)))
+            let t_bf288d = -(dth4 * t_278488 + dth1 * t_b9b8ab + dth3 * t_a7427b + dth2 * t_734f74);
+            let t_e065bc = d_dth5
+                - (0.5
+                    * m
+                    * (d * d)
+                    * (2.0 * dth2 * t_6d1479
+                        + 2.0 * dth3 * t_499246
+                        + dth5 * t_bf288d
+                        + 2.0 * dth1 * t_c1103d
+                        + 2.0 * dth4 * t_c6cc23
+                        - dth5
+                            * (dth4 * t_278488
+                                + dth3 * t_a7427b
+                                + dth2 * t_734f74
+                                + dth1 * t_b9b8ab))
+                    + kp * s_th5
                     + (t_6154fb * (t_7ad416 - t_cb5e10) * inv_d
                         + d * m
                             * (t_b87bdb * (t_44214e - t_700af9)
@@ -5038,54 +4903,110 @@ pub mod ntrailer5 {
                                     + z_dth3 * t_b87bdb
                                     + z_dth1 * t_ac7e29))
                         + z_dth5 * t_6154fb));
-            let t_cfd769 = 2.0 * s_th4 * c_th1;
-            let t_1e9217 = 2.0 * c_th4 * s_th1;
-            let t_fb0f08 = dth1 * (t_cfd769 - t_1e9217) + dth4 * (t_1e9217 - t_cfd769);
-            let t_c648bc = 2.0 * dy * s_th4 + 2.0 * dx * c_th4;
-            let t_2afa47 = dth3 * (t_e5db2f - t_f9aa00)
-                + dth5 * t_609af0
-                + dth2 * (t_958502 - t_95394a)
-                + dth1 * (t_1e9217 - t_cfd769);
-            let t_2019a2 = d_dth4
-                - (ki
-                    * (m * (d * (2.0 * z_dx * s_th4 - 2.0 * z_dy * c_th4)
-                        + d * d
-                            * (z_dth3 * t_b5cb68
-                                + z_dth1 * t_c08063
-                                + z_dth5 * t_562c22
-                                + z_dth2 * t_d2b908))
-                        + z_dth4 * t_5a72ba)
-                    + kd * (m
-                        * (d * d
-                            * (dth3 * t_b5cb68
-                                + dth2 * t_d2b908
-                                + dth1 * t_c08063
-                                + dth5 * t_562c22)
-                            + d * (2.0 * dx * s_th4 - 2.0 * dy * c_th4))
-                        + dth4 * t_5a72ba)
-                    + kp * s_th4
+            let t_f9aa00 = 2.0 * s_th4 * c_th3;
+            let t_e5db2f = 2.0 * c_th4 * s_th3;
+            let t_af85d6 = 3.0 * s_th3 * c_th1;
+            let t_a8f548 = 3.0 * c_th3 * s_th1;
+            let t_407fea = 3.0 * s_th3 * c_th2;
+            let t_473a96 = 3.0 * s_th2 * c_th3;
+            let t_3dbf2f = -(dth4 * (t_f9aa00 - t_e5db2f)
+                + dth1 * (t_a8f548 - t_af85d6)
+                + dth5 * t_e96fcf
+                + dth2 * (t_473a96 - t_407fea));
+            let t_d19a9f = dth1 * (t_af85d6 - t_a8f548) + dth3 * (t_a8f548 - t_af85d6);
+            let t_0fd1e0 = dth4 * (t_e5db2f - t_f9aa00) + dth3 * (t_f9aa00 - t_e5db2f);
+            let t_6a4a56 = dth2 * (t_407fea - t_473a96) + dth3 * (t_473a96 - t_407fea);
+            let t_0f577b = d_dth3
+                - (kp * s_th3
+                    + kd * (dth3 * t_7dea4c
+                        + m * (d * (3.0 * dx * s_th3 - 3.0 * dy * c_th3)
+                            + d * d
+                                * (dth5 * t_b87bdb
+                                    + dth1 * t_dcdea1
+                                    + dth2 * t_18a733
+                                    + dth4 * t_b5cb68)))
+                    + (d * m
+                        * (t_b5cb68 * (t_033118 - t_bb39fc)
+                            + t_b87bdb * (t_7ad416 - t_cb5e10)
+                            + (t_8871a3 - t_6da001) * t_18a733
+                            - dth1 * t_7cac14 * t_dcdea1)
+                        + t_7dea4c * (t_44214e - t_700af9) * inv_d)
+                    + ki * (m
+                        * (d * (3.0 * z_dx * s_th3 - 3.0 * z_dy * c_th3)
+                            + d * d
+                                * (z_dth4 * t_b5cb68
+                                    + z_dth2 * t_18a733
+                                    + z_dth5 * t_b87bdb
+                                    + z_dth1 * t_dcdea1))
+                        + z_dth3 * t_7dea4c)
                     + 0.5
                         * m
-                        * (d * d
-                            * (2.0 * dth5 * t_c6cc23
-                                + 2.0 * dth2 * t_6406df
-                                + 2.0 * dth3 * t_0fd1e0
-                                + 2.0 * dth1 * t_fb0f08)
-                            + dth4
-                                * (d * (4.0 * dy * s_th4 + 4.0 * dx * c_th4)
-                                    - (2.0 * d * t_c648bc + 2.0 * (d * d) * t_2afa47)))
-                    + (d * m
-                        * (t_562c22 * (t_7ad416 - t_cb5e10)
-                            + (t_8871a3 - t_6da001) * t_d2b908
-                            + t_b5cb68 * (t_44214e - t_700af9)
-                            - dth1 * t_c08063 * t_7cac14)
-                        + t_5a72ba * (t_033118 - t_bb39fc) * inv_d));
-            let t_61530b = dth4 * (t_cfd769 - t_1e9217)
-                + dth3 * (t_af85d6 - t_a8f548)
-                + dth2 * (t_933eab - t_f5154e)
-                + dth5 * t_299ab8;
-            let t_009b9f = 5.0 * dy * s_th1 + 5.0 * dx * c_th1;
-            let t_415cdc = d_dth1
+                        * (d * d)
+                        * (dth3 * t_3dbf2f
+                            + 2.0 * dth1 * t_d19a9f
+                            + 2.0 * dth4 * t_0fd1e0
+                            + 2.0 * dth2 * t_6a4a56
+                            + 2.0 * dth5 * t_499246
+                            - dth3
+                                * (dth4 * (t_f9aa00 - t_e5db2f)
+                                    + dth2 * (t_473a96 - t_407fea)
+                                    + dth1 * (t_a8f548 - t_af85d6)
+                                    + dth5 * t_e96fcf)));
+            let t_933eab = 4.0 * s_th2 * c_th1;
+            let t_f5154e = 4.0 * s_th1 * c_th2;
+            let t_e7e7a6 = dth2 * (t_f5154e - t_933eab) + dth1 * (t_933eab - t_f5154e);
+            let t_958502 = 2.0 * s_th2 * c_th4;
+            let t_95394a = 2.0 * s_th4 * c_th2;
+            let t_bacff4 = -(dth1 * (t_f5154e - t_933eab)
+                + dth4 * (t_95394a - t_958502)
+                + dth3 * (t_407fea - t_473a96)
+                + dth5 * t_b8d702);
+            let t_6406df = dth4 * (t_958502 - t_95394a) + dth2 * (t_95394a - t_958502);
+            let t_8de65c = d_dth2
+                - (ki
+                    * (m * (d
+                        * d
+                        * (z_dth3 * t_18a733
+                            + z_dth1 * t_d7e174
+                            + z_dth5 * t_2dc2d2
+                            + z_dth4 * t_d2b908)
+                        + d * (4.0 * z_dx * s_th2 - 4.0 * z_dy * c_th2))
+                        + z_dth2 * t_684649)
+                    + ((t_8871a3 - t_6da001) * t_684649 * inv_d
+                        + d * m
+                            * (t_18a733 * (t_44214e - t_700af9)
+                                + t_2dc2d2 * (t_7ad416 - t_cb5e10)
+                                + (t_033118 - t_bb39fc) * t_d2b908
+                                - dth1 * t_7cac14 * t_d7e174))
+                    + kp * s_th2
+                    + 0.5
+                        * m
+                        * (d * d)
+                        * (2.0 * dth3 * t_6a4a56
+                            + 2.0 * dth1 * t_e7e7a6
+                            + dth2 * t_bacff4
+                            + 2.0 * dth5 * t_6d1479
+                            + 2.0 * dth4 * t_6406df
+                            - dth2
+                                * (dth3 * (t_407fea - t_473a96)
+                                    + dth1 * (t_f5154e - t_933eab)
+                                    + dth4 * (t_95394a - t_958502)
+                                    + dth5 * t_b8d702))
+                    + kd * (dth2 * t_684649
+                        + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
+                            + d * d
+                                * (dth4 * t_d2b908
+                                    + dth3 * t_18a733
+                                    + dth5 * t_2dc2d2
+                                    + dth1 * t_d7e174))));
+            let t_cfd769 = 2.0 * s_th4 * c_th1;
+            let t_1e9217 = 2.0 * c_th4 * s_th1;
+            let t_edf821 = -(dth3 * (t_af85d6 - t_a8f548)
+                + dth5 * t_299ab8
+                + dth4 * (t_cfd769 - t_1e9217)
+                + dth2 * (t_933eab - t_f5154e));
+            let t_fb0f08 = dth1 * (t_cfd769 - t_1e9217) + dth4 * (t_1e9217 - t_cfd769);
+            let t_b42602 = d_dth1
                 - (ki
                     * (m * (d
                         * d
@@ -5111,15 +5032,59 @@ pub mod ntrailer5 {
                         + dth1 * t_b966cf)
                     + 0.5
                         * m
-                        * (d * d
-                            * (2.0 * dth2 * t_e7e7a6
-                                + 2.0 * dth4 * t_fb0f08
-                                + 2.0 * dth5 * t_c1103d
-                                + 2.0 * dth3 * t_d19a9f)
-                            + dth1
-                                * (d * (10.0 * dx * c_th1 + 10.0 * dy * s_th1)
-                                    - (2.0 * (d * d) * t_61530b + 2.0 * d * t_009b9f)))
+                        * (d * d)
+                        * (2.0 * dth2 * t_e7e7a6
+                            + dth1 * t_edf821
+                            + 2.0 * dth4 * t_fb0f08
+                            + 2.0 * dth5 * t_c1103d
+                            + 2.0 * dth3 * t_d19a9f
+                            - dth1
+                                * (dth4 * (t_cfd769 - t_1e9217)
+                                    + dth3 * (t_af85d6 - t_a8f548)
+                                    + dth2 * (t_933eab - t_f5154e)
+                                    + dth5 * t_299ab8))
                     + kp * s_th1);
+            let t_184773 = -(dth5 * t_609af0
+                + dth1 * (t_1e9217 - t_cfd769)
+                + dth2 * (t_958502 - t_95394a)
+                + dth3 * (t_e5db2f - t_f9aa00));
+            let t_3a2d90 = d_dth4
+                - (ki
+                    * (m * (d * (2.0 * z_dx * s_th4 - 2.0 * z_dy * c_th4)
+                        + d * d
+                            * (z_dth3 * t_b5cb68
+                                + z_dth1 * t_c08063
+                                + z_dth5 * t_562c22
+                                + z_dth2 * t_d2b908))
+                        + z_dth4 * t_5a72ba)
+                    + kd * (m
+                        * (d * d
+                            * (dth3 * t_b5cb68
+                                + dth2 * t_d2b908
+                                + dth1 * t_c08063
+                                + dth5 * t_562c22)
+                            + d * (2.0 * dx * s_th4 - 2.0 * dy * c_th4))
+                        + dth4 * t_5a72ba)
+                    + 0.5
+                        * m
+                        * (d * d)
+                        * (dth4 * t_184773
+                            + 2.0 * dth5 * t_c6cc23
+                            + 2.0 * dth2 * t_6406df
+                            + 2.0 * dth3 * t_0fd1e0
+                            + 2.0 * dth1 * t_fb0f08
+                            - dth4
+                                * (dth3 * (t_e5db2f - t_f9aa00)
+                                    + dth5 * t_609af0
+                                    + dth2 * (t_958502 - t_95394a)
+                                    + dth1 * (t_1e9217 - t_cfd769)))
+                    + kp * s_th4
+                    + (d * m
+                        * (t_562c22 * (t_7ad416 - t_cb5e10)
+                            + (t_8871a3 - t_6da001) * t_d2b908
+                            + t_b5cb68 * (t_44214e - t_700af9)
+                            - dth1 * t_c08063 * t_7cac14)
+                        + t_5a72ba * (t_033118 - t_bb39fc) * inv_d));
             let vdot = solve(
                 &rkkt_lu,
                 [
@@ -5148,44 +5113,44 @@ pub mod ntrailer5 {
                                 + 4.0 * (dth4 * dth4) * c_th4
                                 + 6.0 * (dth3 * dth3) * c_th3
                                 + 10.0 * (dth1 * dth1) * c_th1))
-                        + -((s_th2 - s_th1 * t_dc7f48) * t_40b8bc
-                            + t_f4c69f * t_9af1b4
-                            + t_4c94b6 * t_ec624a
-                            + t_2019a2 * t_832d87
-                            + s_th1 * t_415cdc)
+                        + -(t_e065bc * t_ec624a
+                            + t_f4c69f * t_0f577b
+                            + (s_th2 - s_th1 * t_dc7f48) * t_8de65c
+                            + s_th1 * t_b42602
+                            + t_832d87 * t_3a2d90)
                             * inv_d
                         - kp * x,
-                    d_dy + m * -(kd
-                        * (6.0 * dy
-                            + d * -(dth5 * c_th5
-                                + 4.0 * dth2 * c_th2
-                                + 3.0 * dth3 * c_th3
-                                + 2.0 * dth4 * c_th4
-                                + 5.0 * dth1 * c_th1))
-                        + ki * (d * -(2.0 * z_dth4 * c_th4
-                            + 4.0 * z_dth2 * c_th2
-                            + 3.0 * z_dth3 * c_th3
-                            + 5.0 * z_dth1 * c_th1
-                            + z_dth5 * c_th5)
-                            + 6.0 * z_dy)
-                        + (5.0 * dth1 * c_th1 * t_7cac14
-                            - (4.0 * c_th2 * (t_8871a3 - t_6da001)
-                                + 2.0 * c_th4 * (t_033118 - t_bb39fc)
-                                + 3.0 * c_th3 * (t_44214e - t_700af9)
-                                + c_th5 * (t_7ad416 - t_cb5e10)))
-                        + 0.5
-                            * d
-                            * (6.0 * (dth3 * dth3) * s_th3
-                                + 2.0 * (dth5 * dth5) * s_th5
-                                + 8.0 * (dth2 * dth2) * s_th2
-                                + 10.0 * (dth1 * dth1) * s_th1
-                                + 4.0 * (dth4 * dth4) * s_th4))
-                        + (c_th1 * t_415cdc
-                            - (t_2019a2 * t_b27d10
-                                + t_655514 * t_9af1b4
-                                + t_40b8bc * (c_th1 * t_dc7f48 - c_th2)
-                                + t_4c94b6 * t_d68f2a))
-                            * inv_d
+                    d_dy + (c_th1 * t_b42602
+                        - (t_e065bc * t_d68f2a
+                            + t_b27d10 * t_3a2d90
+                            + t_655514 * t_0f577b
+                            + t_8de65c * (c_th1 * t_dc7f48 - c_th2)))
+                        * inv_d
+                        + m * -(kd
+                            * (6.0 * dy
+                                + d * -(dth5 * c_th5
+                                    + 4.0 * dth2 * c_th2
+                                    + 3.0 * dth3 * c_th3
+                                    + 2.0 * dth4 * c_th4
+                                    + 5.0 * dth1 * c_th1))
+                            + ki * (d * -(2.0 * z_dth4 * c_th4
+                                + 4.0 * z_dth2 * c_th2
+                                + 3.0 * z_dth3 * c_th3
+                                + 5.0 * z_dth1 * c_th1
+                                + z_dth5 * c_th5)
+                                + 6.0 * z_dy)
+                            + (5.0 * dth1 * c_th1 * t_7cac14
+                                - (4.0 * c_th2 * (t_8871a3 - t_6da001)
+                                    + 2.0 * c_th4 * (t_033118 - t_bb39fc)
+                                    + 3.0 * c_th3 * (t_44214e - t_700af9)
+                                    + c_th5 * (t_7ad416 - t_cb5e10)))
+                            + 0.5
+                                * d
+                                * (6.0 * (dth3 * dth3) * s_th3
+                                    + 2.0 * (dth5 * dth5) * s_th5
+                                    + 8.0 * (dth2 * dth2) * s_th2
+                                    + 10.0 * (dth1 * dth1) * s_th1
+                                    + 4.0 * (dth4 * dth4) * s_th4))
                         - kp * y,
                     d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
                     -(dth0 * (dy * s_th0 + dx * c_th0)),
@@ -5203,80 +5168,71 @@ pub mod ntrailer5 {
                 + (t_6e8c5f - t_1c8951 * t_77c205) * t_39fac9;
             let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
             let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
-            let t_fb457c = z_dy * s_th5 + z_dx * c_th5;
             let t_550b58 = d
                 * (z_dth4 * t_c6cc23 + z_dth1 * t_c1103d + z_dth2 * t_6d1479 + z_dth3 * t_499246)
-                + dth5 * t_fb457c;
+                + dth5 * (z_dy * s_th5 + z_dx * c_th5);
             let t_cf3cea = t_ec4e1c * t_39fac9
                 + t_562c22 * t_573f89
                 + t_3744d2 * (t_b87bdb - t_562c22 * t_1c8951)
                 + dth1 * t_4cacbd * t_6528ef;
-            let t_310147 = 5.0 * z_dx * c_th1 + 5.0 * z_dy * s_th1;
-            let t_4263af = z_dth1 * (t_933eab - t_f5154e) + z_dth2 * (t_f5154e - t_933eab);
-            let t_08ecf6 = z_dth1 * (t_af85d6 - t_a8f548) + z_dth3 * (t_a8f548 - t_af85d6);
-            let t_724211 = z_dth5 * t_b9b8ab + z_dth1 * t_299ab8;
-            let t_0286de = z_dth4 * (t_1e9217 - t_cfd769) + z_dth1 * (t_cfd769 - t_1e9217);
-            let t_6beae6 = s_th1
-                - (d * m
-                    * ((t_510c5d - t_39fac9) * t_d7e174
-                        + t_c08063 * (t_fdc2e7 - t_573f89)
-                        + t_ac7e29 * (t_cf3cea - t_550b58)
-                        + t_dcdea1 * (t_de2304 - t_3744d2))
-                    - dth1 * t_b966cf * t_6528ef * inv_d
-                    + 0.5
-                        * m
-                        * (d * (z_dth1 * t_009b9f + dth1 * t_310147)
-                            + d * d
-                                * (z_dth2 * t_e7e7a6
-                                    + z_dth4 * t_fb0f08
-                                    + dth2 * t_4263af
-                                    + z_dth3 * t_d19a9f
-                                    + dth3 * t_08ecf6
-                                    + z_dth5 * t_c1103d
-                                    + dth5 * t_724211
-                                    + dth4 * t_0286de)
-                            - (dth1
-                                * (d * d
-                                    * (z_dth4 * (t_cfd769 - t_1e9217)
-                                        + z_dth5 * t_299ab8
-                                        + z_dth2 * (t_933eab - t_f5154e)
-                                        + z_dth3 * (t_af85d6 - t_a8f548))
-                                    + d * t_310147)
-                                + z_dth1 * (d * t_009b9f + d * d * t_61530b))));
-            let t_692a6a = z_dth5 * t_734f74 + z_dth2 * t_b8d702;
-            let t_f1f334 = z_dth2 * (t_95394a - t_958502) + z_dth4 * (t_958502 - t_95394a);
+            let t_94d48a = z_dth4 * (t_e5db2f - t_f9aa00) + z_dth3 * (t_f9aa00 - t_e5db2f);
             let t_ebecfe = z_dth3 * (t_473a96 - t_407fea) + z_dth2 * (t_407fea - t_473a96);
-            let t_0a426e = 4.0 * z_dy * s_th2 + 4.0 * z_dx * c_th2;
-            let t_0e54f9 = s_th2
+            let t_258a57 = z_dth5 * t_a7427b + z_dth3 * t_e96fcf;
+            let t_08ecf6 = z_dth1 * (t_af85d6 - t_a8f548) + z_dth3 * (t_a8f548 - t_af85d6);
+            let t_63fdaa = s_th3
                 - (0.5
                     * m
-                    * (d * d
-                        * (dth5 * t_692a6a
-                            + dth4 * t_f1f334
-                            + dth3 * t_ebecfe
-                            + dth1 * t_4263af
-                            + z_dth5 * t_6d1479
-                            + z_dth4 * t_6406df
-                            + z_dth1 * t_e7e7a6
-                            + z_dth3 * t_6a4a56)
-                        + d * (dth2 * t_0a426e + z_dth2 * t_aa359e)
-                        - (dth2
-                            * (d * t_0a426e
-                                + d * d
-                                    * (z_dth3 * (t_407fea - t_473a96)
-                                        + z_dth4 * (t_95394a - t_958502)
-                                        + z_dth1 * (t_f5154e - t_933eab)
-                                        + z_dth5 * t_b8d702))
-                            + z_dth2 * (d * t_aa359e + d * d * t_469dad)))
+                    * (d * d)
+                    * (dth4 * t_94d48a
+                        + z_dth3 * t_3dbf2f
+                        + z_dth2 * t_6a4a56
+                        + z_dth5 * t_499246
+                        + z_dth4 * t_0fd1e0
+                        + z_dth1 * t_d19a9f
+                        + dth2 * t_ebecfe
+                        + dth5 * t_258a57
+                        + dth1 * t_08ecf6
+                        - dth3
+                            * (z_dth2 * (t_473a96 - t_407fea)
+                                + z_dth5 * t_e96fcf
+                                + z_dth4 * (t_f9aa00 - t_e5db2f)
+                                + z_dth1 * (t_a8f548 - t_af85d6)))
+                    + (t_7dea4c * (t_de2304 - t_3744d2) * inv_d
+                        + d * m
+                            * (t_b87bdb * (t_cf3cea - t_550b58)
+                                + t_b5cb68 * (t_fdc2e7 - t_573f89)
+                                + (t_510c5d - t_39fac9) * t_18a733
+                                - dth1 * t_dcdea1 * t_6528ef)));
+            let t_4263af = z_dth1 * (t_933eab - t_f5154e) + z_dth2 * (t_f5154e - t_933eab);
+            let t_724211 = z_dth5 * t_b9b8ab + z_dth1 * t_299ab8;
+            let t_0286de = z_dth4 * (t_1e9217 - t_cfd769) + z_dth1 * (t_cfd769 - t_1e9217);
+            let t_cadac2 = s_th1
+                - (0.5
+                    * m
+                    * (d * d)
+                    * (z_dth1 * t_edf821
+                        + z_dth2 * t_e7e7a6
+                        + z_dth4 * t_fb0f08
+                        + dth2 * t_4263af
+                        + z_dth3 * t_d19a9f
+                        + dth3 * t_08ecf6
+                        + z_dth5 * t_c1103d
+                        + dth5 * t_724211
+                        + dth4 * t_0286de
+                        - dth1
+                            * (z_dth4 * (t_cfd769 - t_1e9217)
+                                + z_dth5 * t_299ab8
+                                + z_dth2 * (t_933eab - t_f5154e)
+                                + z_dth3 * (t_af85d6 - t_a8f548)))
                     + (d * m
-                        * ((t_fdc2e7 - t_573f89) * t_d2b908
-                            + t_18a733 * (t_de2304 - t_3744d2)
-                            + t_2dc2d2 * (t_cf3cea - t_550b58)
-                            - dth1 * t_d7e174 * t_6528ef)
-                        + t_684649 * (t_510c5d - t_39fac9) * inv_d));
-            let t_258a57 = z_dth5 * t_a7427b + z_dth3 * t_e96fcf;
+                        * ((t_510c5d - t_39fac9) * t_d7e174
+                            + t_c08063 * (t_fdc2e7 - t_573f89)
+                            + t_ac7e29 * (t_cf3cea - t_550b58)
+                            + t_dcdea1 * (t_de2304 - t_3744d2))
+                        - dth1 * t_b966cf * t_6528ef * inv_d));
+            let t_692a6a = z_dth5 * t_734f74 + z_dth2 * t_b8d702;
             let t_9fcbc3 = z_dth4 * t_609af0 + z_dth5 * t_278488;
-            let t_4b49e3 = s_th5
+            let t_beb02a = s_th5
                 - (t_6154fb * (t_cf3cea - t_550b58) * inv_d
                     + d * m
                         * (t_562c22 * (t_fdc2e7 - t_573f89)
@@ -5285,27 +5241,23 @@ pub mod ntrailer5 {
                             - dth1 * t_ac7e29 * t_6528ef)
                     + 0.5
                         * m
-                        * (d * d
-                            * (z_dth4 * t_c6cc23
-                                + dth2 * t_692a6a
-                                + dth1 * t_724211
-                                + z_dth1 * t_c1103d
-                                + dth3 * t_258a57
-                                + z_dth2 * t_6d1479
-                                + dth4 * t_9fcbc3
-                                + z_dth3 * t_499246)
-                            + d * (z_dth5 * t_aa4771 + dth5 * t_fb457c)
-                            - (z_dth5 * (d * d * t_511977 + d * t_aa4771)
-                                + dth5
-                                    * (d * t_fb457c
-                                        + d * d
-                                            * (z_dth2 * t_734f74
-                                                + z_dth4 * t_278488
-                                                + z_dth1 * t_b9b8ab
-                                                + z_dth3 * t_a7427b)))));
-            let t_94d48a = z_dth4 * (t_e5db2f - t_f9aa00) + z_dth3 * (t_f9aa00 - t_e5db2f);
-            let t_751ecb = 2.0 * z_dy * s_th4 + 2.0 * z_dx * c_th4;
-            let t_ef4b16 = s_th4
+                        * (d * d)
+                        * (z_dth4 * t_c6cc23
+                            + dth2 * t_692a6a
+                            + dth1 * t_724211
+                            + z_dth1 * t_c1103d
+                            + z_dth5 * t_bf288d
+                            + dth3 * t_258a57
+                            + z_dth2 * t_6d1479
+                            + dth4 * t_9fcbc3
+                            + z_dth3 * t_499246
+                            - dth5
+                                * (z_dth2 * t_734f74
+                                    + z_dth4 * t_278488
+                                    + z_dth1 * t_b9b8ab
+                                    + z_dth3 * t_a7427b)));
+            let t_f1f334 = z_dth2 * (t_95394a - t_958502) + z_dth4 * (t_958502 - t_95394a);
+            let t_c14252 = s_th4
                 - (t_5a72ba * (t_fdc2e7 - t_573f89) * inv_d
                     + d * m
                         * (t_b5cb68 * (t_de2304 - t_3744d2)
@@ -5314,52 +5266,45 @@ pub mod ntrailer5 {
                             - dth1 * t_c08063 * t_6528ef)
                     + 0.5
                         * m
-                        * (d * d
-                            * (z_dth1 * t_fb0f08
-                                + z_dth5 * t_c6cc23
-                                + z_dth3 * t_0fd1e0
-                                + dth5 * t_9fcbc3
-                                + dth1 * t_0286de
-                                + dth2 * t_f1f334
-                                + dth3 * t_94d48a
-                                + z_dth2 * t_6406df)
-                            + d * (z_dth4 * t_c648bc + dth4 * t_751ecb)
-                            - (z_dth4 * (d * d * t_2afa47 + d * t_c648bc)
-                                + dth4
-                                    * (d * d
-                                        * (z_dth5 * t_609af0
-                                            + z_dth2 * (t_958502 - t_95394a)
-                                            + z_dth1 * (t_1e9217 - t_cfd769)
-                                            + z_dth3 * (t_e5db2f - t_f9aa00))
-                                        + d * t_751ecb))));
-            let t_98baeb = 3.0 * z_dy * s_th3 + 3.0 * z_dx * c_th3;
-            let t_ace24d = s_th3
-                - (t_7dea4c * (t_de2304 - t_3744d2) * inv_d
-                    + d * m
-                        * (t_b87bdb * (t_cf3cea - t_550b58)
-                            + t_b5cb68 * (t_fdc2e7 - t_573f89)
-                            + (t_510c5d - t_39fac9) * t_18a733
-                            - dth1 * t_dcdea1 * t_6528ef)
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (dth4 * t_94d48a
-                                + z_dth2 * t_6a4a56
-                                + z_dth5 * t_499246
-                                + z_dth4 * t_0fd1e0
-                                + z_dth1 * t_d19a9f
-                                + dth2 * t_ebecfe
-                                + dth5 * t_258a57
-                                + dth1 * t_08ecf6)
-                            + d * (z_dth3 * t_ee6fcd + dth3 * t_98baeb)
-                            - (dth3
-                                * (d * d
-                                    * (z_dth2 * (t_473a96 - t_407fea)
-                                        + z_dth5 * t_e96fcf
-                                        + z_dth4 * (t_f9aa00 - t_e5db2f)
-                                        + z_dth1 * (t_a8f548 - t_af85d6))
-                                    + d * t_98baeb)
-                                + z_dth3 * (d * d * t_3e6231 + d * t_ee6fcd))));
+                        * (d * d)
+                        * (z_dth4 * t_184773
+                            + z_dth1 * t_fb0f08
+                            + z_dth5 * t_c6cc23
+                            + z_dth3 * t_0fd1e0
+                            + dth5 * t_9fcbc3
+                            + dth1 * t_0286de
+                            + dth2 * t_f1f334
+                            + dth3 * t_94d48a
+                            + z_dth2 * t_6406df
+                            - dth4
+                                * (z_dth5 * t_609af0
+                                    + z_dth2 * (t_958502 - t_95394a)
+                                    + z_dth1 * (t_1e9217 - t_cfd769)
+                                    + z_dth3 * (t_e5db2f - t_f9aa00))));
+            let t_72d648 = s_th2
+                - (0.5
+                    * m
+                    * (d * d)
+                    * (dth5 * t_692a6a
+                        + dth4 * t_f1f334
+                        + dth3 * t_ebecfe
+                        + dth1 * t_4263af
+                        + z_dth5 * t_6d1479
+                        + z_dth4 * t_6406df
+                        + z_dth1 * t_e7e7a6
+                        + z_dth2 * t_bacff4
+                        + z_dth3 * t_6a4a56
+                        - dth2
+                            * (z_dth3 * (t_407fea - t_473a96)
+                                + z_dth4 * (t_95394a - t_958502)
+                                + z_dth1 * (t_f5154e - t_933eab)
+                                + z_dth5 * t_b8d702))
+                    + (d * m
+                        * ((t_fdc2e7 - t_573f89) * t_d2b908
+                            + t_18a733 * (t_de2304 - t_3744d2)
+                            + t_2dc2d2 * (t_cf3cea - t_550b58)
+                            - dth1 * t_d7e174 * t_6528ef)
+                        + t_684649 * (t_510c5d - t_39fac9) * inv_d));
             let zdot = solve(
                 &rkkt_lu,
                 [
@@ -5375,17 +5320,17 @@ pub mod ntrailer5 {
                                 + 2.0 * dth5 * z_dth5 * c_th5
                                 + 8.0 * dth2 * z_dth2 * c_th2
                                 + 4.0 * dth4 * z_dth4 * c_th4))
-                        + -(s_th1 * t_6beae6
-                            + (s_th2 - s_th1 * t_dc7f48) * t_0e54f9
-                            + t_4b49e3 * t_ec624a
-                            + t_ef4b16 * t_832d87
-                            + t_f4c69f * t_ace24d)
+                        + -(t_f4c69f * t_63fdaa
+                            + s_th1 * t_cadac2
+                            + t_beb02a * t_ec624a
+                            + t_c14252 * t_832d87
+                            + (s_th2 - s_th1 * t_dc7f48) * t_72d648)
                             * inv_d,
-                    y + (c_th1 * t_6beae6
-                        - (t_b27d10 * t_ef4b16
-                            + (c_th1 * t_dc7f48 - c_th2) * t_0e54f9
-                            + t_655514 * t_ace24d
-                            + t_4b49e3 * t_d68f2a))
+                    y + (c_th1 * t_cadac2
+                        - (t_c14252 * t_b27d10
+                            + t_72d648 * (c_th1 * t_dc7f48 - c_th2)
+                            + t_655514 * t_63fdaa
+                            + t_beb02a * t_d68f2a))
                         * inv_d
                         + m * -(0.5
                             * d
@@ -5565,7 +5510,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 145 add, 258 mul, 11 trig (623); calls `projected_gradient` (898 flops).
+        /// Cost: 145 add, 258 mul, 11 trig (623); calls `projected_gradient` (890 flops).
         ///
         /// # Errors
         ///
@@ -5771,7 +5716,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 627 add, 1232 mul, 12 trig (2099); 1 LU factorisation(s) and 2 solve(s), 2613 flops; calls `rhs` (2228 flops).
+        /// Cost: 627 add, 1232 mul, 12 trig (2099); 1 LU factorisation(s) and 2 solve(s), 2613 flops; calls `rhs` (2096 flops).
         ///
         /// # Errors
         ///
@@ -6662,7 +6607,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (8-vector), `Av` (6-vector), `Az` (6-vector).
         ///
-        /// Cost: 124 add, 216 mul, 12 trig (580); calls `pid` (1168 flops).
+        /// Cost: 124 add, 216 mul, 12 trig (580); calls `pid` (1160 flops).
         ///
         /// # Errors
         ///

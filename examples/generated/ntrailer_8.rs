@@ -307,7 +307,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `Gamma_vv` (11-vector).
         ///
-        /// Cost: 234 add, 503 mul, 16 trig (1057).
+        /// Cost: 266 add, 417 mul, 16 trig (1003).
         pub fn coriolis(&self, q: &[f64; 11], v: &[f64; 11]) -> SVector<f64, 11> {
             let th1 = q[3];
             let th2 = q[4];
@@ -317,8 +317,6 @@ pub mod ntrailer8 {
             let th6 = q[8];
             let th7 = q[9];
             let th8 = q[10];
-            let dx = v[0];
-            let dy = v[1];
             let dth1 = v[3];
             let dth2 = v[4];
             let dth3 = v[5];
@@ -341,33 +339,33 @@ pub mod ntrailer8 {
             let t_0a9f3a = 6.0 * c_th3 * s_th1;
             let t_de8d73 = 6.0 * s_th3 * c_th1;
             let t_077490 = dth3 * (t_0a9f3a - t_de8d73) + dth1 * (t_de8d73 - t_0a9f3a);
-            let t_158409 = 5.0 * c_th4 * s_th1;
-            let t_78aad8 = 5.0 * s_th4 * c_th1;
-            let t_07d32f = dth1 * (t_78aad8 - t_158409) + dth4 * (t_158409 - t_78aad8);
-            let t_061fef = 2.0 * s_th7 * c_th1;
-            let t_548a2e = 2.0 * s_th1 * c_th7;
-            let t_5d8a28 = dth1 * (t_061fef - t_548a2e) + dth7 * (t_548a2e - t_061fef);
-            let t_ef5fe2 = 7.0 * s_th1 * c_th2;
-            let t_780144 = 7.0 * s_th2 * c_th1;
-            let t_89bddd = dth2 * (t_ef5fe2 - t_780144) + dth1 * (t_780144 - t_ef5fe2);
-            let t_08b0e1 = c_th8 * s_th1 - s_th8 * c_th1;
-            let t_ad76ed = s_th8 * c_th1 - c_th8 * s_th1;
-            let t_287ca5 = dth8 * t_08b0e1 + dth1 * t_ad76ed;
             let t_f337ac = 3.0 * s_th6 * c_th1;
             let t_7e7ed0 = 3.0 * s_th1 * c_th6;
-            let t_8715d0 = dth6 * (t_7e7ed0 - t_f337ac) + dth1 * (t_f337ac - t_7e7ed0);
+            let t_780144 = 7.0 * s_th2 * c_th1;
+            let t_ef5fe2 = 7.0 * s_th1 * c_th2;
             let t_c7e73f = 4.0 * c_th5 * s_th1;
             let t_edee98 = 4.0 * s_th5 * c_th1;
+            let t_ad76ed = s_th8 * c_th1 - c_th8 * s_th1;
+            let t_158409 = 5.0 * c_th4 * s_th1;
+            let t_78aad8 = 5.0 * s_th4 * c_th1;
+            let t_061fef = 2.0 * s_th7 * c_th1;
+            let t_548a2e = 2.0 * s_th1 * c_th7;
+            let t_07d32f = dth1 * (t_78aad8 - t_158409) + dth4 * (t_158409 - t_78aad8);
+            let t_5d8a28 = dth1 * (t_061fef - t_548a2e) + dth7 * (t_548a2e - t_061fef);
+            let t_89bddd = dth2 * (t_ef5fe2 - t_780144) + dth1 * (t_780144 - t_ef5fe2);
+            let t_08b0e1 = c_th8 * s_th1 - s_th8 * c_th1;
+            let t_287ca5 = dth8 * t_08b0e1 + dth1 * t_ad76ed;
+            let t_8715d0 = dth6 * (t_7e7ed0 - t_f337ac) + dth1 * (t_f337ac - t_7e7ed0);
             let t_47c747 = dth1 * (t_edee98 - t_c7e73f) + dth5 * (t_c7e73f - t_edee98);
             let t_6a58ca = c_th2 * s_th8 - c_th8 * s_th2;
-            let t_be508e = 4.0 * s_th2 * c_th5;
-            let t_638179 = 4.0 * s_th5 * c_th2;
-            let t_ccdcaf = 2.0 * s_th2 * c_th7;
-            let t_8e5c68 = 2.0 * s_th7 * c_th2;
             let t_2d4ed7 = 6.0 * s_th2 * c_th3;
             let t_a31331 = 6.0 * s_th3 * c_th2;
             let t_6e8797 = 5.0 * s_th2 * c_th4;
             let t_758377 = 5.0 * s_th4 * c_th2;
+            let t_be508e = 4.0 * s_th2 * c_th5;
+            let t_638179 = 4.0 * s_th5 * c_th2;
+            let t_ccdcaf = 2.0 * s_th2 * c_th7;
+            let t_8e5c68 = 2.0 * s_th7 * c_th2;
             let t_54e214 = 3.0 * s_th6 * c_th2;
             let t_e3bc4b = 3.0 * s_th2 * c_th6;
             let t_8d54ef = dth2 * (t_758377 - t_6e8797) + dth4 * (t_6e8797 - t_758377);
@@ -380,29 +378,29 @@ pub mod ntrailer8 {
             let t_98ae1e = 5.0 * c_th4 * s_th3;
             let t_562e97 = 5.0 * s_th4 * c_th3;
             let t_572a46 = dth3 * (t_562e97 - t_98ae1e) + dth4 * (t_98ae1e - t_562e97);
+            let t_ae28e1 = 3.0 * s_th6 * c_th3;
+            let t_9519c8 = 3.0 * s_th3 * c_th6;
+            let t_08de86 = c_th3 * s_th8 - c_th8 * s_th3;
+            let t_7b4c5f = 4.0 * c_th5 * s_th3;
+            let t_424e44 = 4.0 * c_th3 * s_th5;
             let t_3d3415 = 2.0 * s_th3 * c_th7;
             let t_04c970 = 2.0 * s_th7 * c_th3;
             let t_257f96 = dth3 * (t_04c970 - t_3d3415) + dth7 * (t_3d3415 - t_04c970);
-            let t_08de86 = c_th3 * s_th8 - c_th8 * s_th3;
             let t_b1f7b2 = c_th8 * s_th3 - c_th3 * s_th8;
             let t_251ac2 = dth3 * t_08de86 + dth8 * t_b1f7b2;
-            let t_ae28e1 = 3.0 * s_th6 * c_th3;
-            let t_9519c8 = 3.0 * s_th3 * c_th6;
             let t_5863df = dth3 * (t_ae28e1 - t_9519c8) + dth6 * (t_9519c8 - t_ae28e1);
-            let t_7b4c5f = 4.0 * c_th5 * s_th3;
-            let t_424e44 = 4.0 * c_th3 * s_th5;
             let t_1ffb8b = dth3 * (t_424e44 - t_7b4c5f) + dth5 * (t_7b4c5f - t_424e44);
             let t_964fa5 = 3.0 * s_th4 * c_th6;
             let t_16f12c = 3.0 * s_th6 * c_th4;
             let t_50c7f8 = dth4 * (t_16f12c - t_964fa5) + dth6 * (t_964fa5 - t_16f12c);
-            let t_5f734b = 4.0 * c_th4 * s_th5;
-            let t_7b4fbe = 4.0 * s_th4 * c_th5;
-            let t_b95903 = dth5 * (t_7b4fbe - t_5f734b) + dth4 * (t_5f734b - t_7b4fbe);
             let t_f8e77a = 2.0 * s_th7 * c_th4;
             let t_a0f54b = 2.0 * s_th4 * c_th7;
+            let t_6b8b41 = c_th4 * s_th8 - s_th4 * c_th8;
+            let t_7b4fbe = 4.0 * s_th4 * c_th5;
+            let t_5f734b = 4.0 * c_th4 * s_th5;
+            let t_b95903 = dth5 * (t_7b4fbe - t_5f734b) + dth4 * (t_5f734b - t_7b4fbe);
             let t_3846d1 = dth4 * (t_f8e77a - t_a0f54b) + dth7 * (t_a0f54b - t_f8e77a);
             let t_052658 = s_th4 * c_th8 - c_th4 * s_th8;
-            let t_6b8b41 = c_th4 * s_th8 - s_th4 * c_th8;
             let t_3899f6 = dth8 * t_052658 + dth4 * t_6b8b41;
             let t_52ec4c = 2.0 * s_th7 * c_th5;
             let t_4b79e8 = 2.0 * c_th7 * s_th5;
@@ -416,8 +414,8 @@ pub mod ntrailer8 {
             let t_2f2dc7 = c_th8 * s_th6 - c_th6 * s_th8;
             let t_e018f7 = c_th6 * s_th8 - c_th8 * s_th6;
             let t_f3ce26 = dth8 * t_2f2dc7 + dth6 * t_e018f7;
-            let t_506998 = 2.0 * s_th7 * c_th6;
             let t_d19db0 = 2.0 * s_th6 * c_th7;
+            let t_506998 = 2.0 * s_th7 * c_th6;
             let t_cda1de = dth7 * (t_d19db0 - t_506998) + dth6 * (t_506998 - t_d19db0);
             let t_8dbb62 = c_th7 * s_th8 - c_th8 * s_th7;
             let t_57a8ab = c_th8 * s_th7 - c_th7 * s_th8;
@@ -447,171 +445,211 @@ pub mod ntrailer8 {
                 0.5 * m
                     * (d * d
                         * (2.0 * dth3 * t_077490
+                            + dth1
+                                * -(dth6 * (t_f337ac - t_7e7ed0)
+                                    + dth2 * (t_780144 - t_ef5fe2)
+                                    + dth5 * (t_edee98 - t_c7e73f)
+                                    + dth8 * t_ad76ed
+                                    + dth3 * (t_de8d73 - t_0a9f3a)
+                                    + dth4 * (t_78aad8 - t_158409)
+                                    + dth7 * (t_061fef - t_548a2e))
                             + 2.0 * dth4 * t_07d32f
                             + 2.0 * dth7 * t_5d8a28
                             + 2.0 * dth2 * t_89bddd
                             + 2.0 * dth8 * t_287ca5
                             + 2.0 * dth6 * t_8715d0
                             + 2.0 * dth5 * t_47c747)
-                        + dth1
-                            * (d * (16.0 * dy * s_th1 + 16.0 * dx * c_th1)
-                                - (2.0 * d * (8.0 * dx * c_th1 + 8.0 * dy * s_th1)
-                                    + 2.0
-                                        * (d * d)
-                                        * (dth3 * (t_de8d73 - t_0a9f3a)
-                                            + dth2 * (t_780144 - t_ef5fe2)
-                                            + dth8 * t_ad76ed
-                                            + dth7 * (t_061fef - t_548a2e)
-                                            + dth4 * (t_78aad8 - t_158409)
-                                            + dth6 * (t_f337ac - t_7e7ed0)
-                                            + dth5 * (t_edee98 - t_c7e73f))))),
+                        - dth1
+                            * (d * d)
+                            * (dth3 * (t_de8d73 - t_0a9f3a)
+                                + dth2 * (t_780144 - t_ef5fe2)
+                                + dth8 * t_ad76ed
+                                + dth7 * (t_061fef - t_548a2e)
+                                + dth4 * (t_78aad8 - t_158409)
+                                + dth6 * (t_f337ac - t_7e7ed0)
+                                + dth5 * (t_edee98 - t_c7e73f))),
                 0.5 * m
-                    * (dth2
-                        * (d * (14.0 * dx * c_th2 + 14.0 * dy * s_th2)
-                            - (2.0 * d * (7.0 * dy * s_th2 + 7.0 * dx * c_th2)
-                                + 2.0
-                                    * (d * d)
-                                    * (dth8 * t_6a58ca
-                                        + dth5 * (t_638179 - t_be508e)
-                                        + dth7 * (t_8e5c68 - t_ccdcaf)
-                                        + dth3 * (t_a31331 - t_2d4ed7)
-                                        + dth4 * (t_758377 - t_6e8797)
-                                        + dth6 * (t_54e214 - t_e3bc4b)
-                                        + dth1 * (t_ef5fe2 - t_780144))))
-                        + d * d
-                            * (2.0 * dth4 * t_8d54ef
-                                + 2.0 * dth7 * t_be8869
-                                + 2.0 * dth3 * t_e7097e
-                                + 2.0 * dth5 * t_6d5785
-                                + 2.0 * dth8 * t_05756b
-                                + 2.0 * dth1 * t_89bddd
-                                + 2.0 * dth6 * t_3c613a)),
+                    * (d * d
+                        * (dth2
+                            * -(dth8 * t_6a58ca
+                                + dth3 * (t_a31331 - t_2d4ed7)
+                                + dth4 * (t_758377 - t_6e8797)
+                                + dth5 * (t_638179 - t_be508e)
+                                + dth7 * (t_8e5c68 - t_ccdcaf)
+                                + dth1 * (t_ef5fe2 - t_780144)
+                                + dth6 * (t_54e214 - t_e3bc4b))
+                            + 2.0 * dth4 * t_8d54ef
+                            + 2.0 * dth7 * t_be8869
+                            + 2.0 * dth3 * t_e7097e
+                            + 2.0 * dth5 * t_6d5785
+                            + 2.0 * dth8 * t_05756b
+                            + 2.0 * dth1 * t_89bddd
+                            + 2.0 * dth6 * t_3c613a)
+                        - dth2
+                            * (d * d)
+                            * (dth8 * t_6a58ca
+                                + dth5 * (t_638179 - t_be508e)
+                                + dth7 * (t_8e5c68 - t_ccdcaf)
+                                + dth3 * (t_a31331 - t_2d4ed7)
+                                + dth4 * (t_758377 - t_6e8797)
+                                + dth6 * (t_54e214 - t_e3bc4b)
+                                + dth1 * (t_ef5fe2 - t_780144))),
                 0.5 * m
                     * (d * d
                         * (2.0 * dth4 * t_572a46
                             + 2.0 * dth1 * t_077490
+                            + dth3
+                                * -(dth6 * (t_ae28e1 - t_9519c8)
+                                    + dth4 * (t_562e97 - t_98ae1e)
+                                    + dth8 * t_08de86
+                                    + dth5 * (t_424e44 - t_7b4c5f)
+                                    + dth7 * (t_04c970 - t_3d3415)
+                                    + dth2 * (t_2d4ed7 - t_a31331)
+                                    + dth1 * (t_0a9f3a - t_de8d73))
                             + 2.0 * dth7 * t_257f96
                             + 2.0 * dth2 * t_e7097e
                             + 2.0 * dth8 * t_251ac2
                             + 2.0 * dth6 * t_5863df
                             + 2.0 * dth5 * t_1ffb8b)
-                        + dth3
-                            * (d * (12.0 * dx * c_th3 + 12.0 * dy * s_th3)
-                                - (2.0 * d * (6.0 * dy * s_th3 + 6.0 * dx * c_th3)
-                                    + 2.0
-                                        * (d * d)
-                                        * (dth2 * (t_2d4ed7 - t_a31331)
-                                            + dth6 * (t_ae28e1 - t_9519c8)
-                                            + dth1 * (t_0a9f3a - t_de8d73)
-                                            + dth5 * (t_424e44 - t_7b4c5f)
-                                            + dth7 * (t_04c970 - t_3d3415)
-                                            + dth8 * t_08de86
-                                            + dth4 * (t_562e97 - t_98ae1e))))),
+                        - dth3
+                            * (d * d)
+                            * (dth2 * (t_2d4ed7 - t_a31331)
+                                + dth6 * (t_ae28e1 - t_9519c8)
+                                + dth1 * (t_0a9f3a - t_de8d73)
+                                + dth5 * (t_424e44 - t_7b4c5f)
+                                + dth7 * (t_04c970 - t_3d3415)
+                                + dth8 * t_08de86
+                                + dth4 * (t_562e97 - t_98ae1e))),
                 0.5 * m
                     * (d * d
                         * (2.0 * dth6 * t_50c7f8
+                            + dth4
+                                * -(dth3 * (t_98ae1e - t_562e97)
+                                    + dth7 * (t_f8e77a - t_a0f54b)
+                                    + dth1 * (t_158409 - t_78aad8)
+                                    + dth8 * t_6b8b41
+                                    + dth2 * (t_6e8797 - t_758377)
+                                    + dth6 * (t_16f12c - t_964fa5)
+                                    + dth5 * (t_5f734b - t_7b4fbe))
                             + 2.0 * dth3 * t_572a46
                             + 2.0 * dth2 * t_8d54ef
                             + 2.0 * dth5 * t_b95903
                             + 2.0 * dth7 * t_3846d1
                             + 2.0 * dth8 * t_3899f6
                             + 2.0 * dth1 * t_07d32f)
-                        + dth4
-                            * (d * (10.0 * dx * c_th4 + 10.0 * dy * s_th4)
-                                - (2.0
-                                    * (d * d)
-                                    * (dth3 * (t_98ae1e - t_562e97)
-                                        + dth7 * (t_f8e77a - t_a0f54b)
-                                        + dth1 * (t_158409 - t_78aad8)
-                                        + dth8 * t_6b8b41
-                                        + dth6 * (t_16f12c - t_964fa5)
-                                        + dth5 * (t_5f734b - t_7b4fbe)
-                                        + dth2 * (t_6e8797 - t_758377))
-                                    + 2.0 * d * (5.0 * dx * c_th4 + 5.0 * dy * s_th4)))),
+                        - dth4
+                            * (d * d)
+                            * (dth3 * (t_98ae1e - t_562e97)
+                                + dth7 * (t_f8e77a - t_a0f54b)
+                                + dth1 * (t_158409 - t_78aad8)
+                                + dth8 * t_6b8b41
+                                + dth6 * (t_16f12c - t_964fa5)
+                                + dth5 * (t_5f734b - t_7b4fbe)
+                                + dth2 * (t_6e8797 - t_758377))),
                 0.5 * m
-                    * (dth5
-                        * (d * (8.0 * dy * s_th5 + 8.0 * dx * c_th5)
-                            - (2.0
-                                * (d * d)
-                                * (dth7 * (t_52ec4c - t_4b79e8)
-                                    + dth2 * (t_be508e - t_638179)
+                    * (d * d
+                        * (2.0 * dth7 * t_59c12d
+                            + 2.0 * dth2 * t_6d5785
+                            + 2.0 * dth6 * t_11d946
+                            + 2.0 * dth1 * t_47c747
+                            + 2.0 * dth3 * t_1ffb8b
+                            + 2.0 * dth4 * t_b95903
+                            + 2.0 * dth8 * t_7f4db3
+                            + dth5
+                                * -(dth1 * (t_c7e73f - t_edee98)
+                                    + dth7 * (t_52ec4c - t_4b79e8)
+                                    + dth6 * (t_6f4dcc - t_be575f)
                                     + dth8 * t_39d1b2
-                                    + dth4 * (t_7b4fbe - t_5f734b)
+                                    + dth2 * (t_be508e - t_638179)
                                     + dth3 * (t_7b4c5f - t_424e44)
-                                    + dth1 * (t_c7e73f - t_edee98)
-                                    + dth6 * (t_6f4dcc - t_be575f))
-                                + 2.0 * d * (4.0 * dy * s_th5 + 4.0 * dx * c_th5)))
-                        + d * d
-                            * (2.0 * dth7 * t_59c12d
-                                + 2.0 * dth2 * t_6d5785
-                                + 2.0 * dth6 * t_11d946
-                                + 2.0 * dth1 * t_47c747
-                                + 2.0 * dth3 * t_1ffb8b
-                                + 2.0 * dth4 * t_b95903
-                                + 2.0 * dth8 * t_7f4db3)),
+                                    + dth4 * (t_7b4fbe - t_5f734b)))
+                        - dth5
+                            * (d * d)
+                            * (dth7 * (t_52ec4c - t_4b79e8)
+                                + dth2 * (t_be508e - t_638179)
+                                + dth8 * t_39d1b2
+                                + dth4 * (t_7b4fbe - t_5f734b)
+                                + dth3 * (t_7b4c5f - t_424e44)
+                                + dth1 * (t_c7e73f - t_edee98)
+                                + dth6 * (t_6f4dcc - t_be575f))),
                 0.5 * m
                     * (d * d
                         * (2.0 * dth8 * t_f3ce26
                             + 2.0 * dth4 * t_50c7f8
                             + 2.0 * dth5 * t_11d946
+                            + dth6
+                                * -(dth1 * (t_7e7ed0 - t_f337ac)
+                                    + dth3 * (t_9519c8 - t_ae28e1)
+                                    + dth8 * t_e018f7
+                                    + dth2 * (t_e3bc4b - t_54e214)
+                                    + dth7 * (t_506998 - t_d19db0)
+                                    + dth4 * (t_964fa5 - t_16f12c)
+                                    + dth5 * (t_be575f - t_6f4dcc))
                             + 2.0 * dth3 * t_5863df
                             + 2.0 * dth2 * t_3c613a
                             + 2.0 * dth7 * t_cda1de
                             + 2.0 * dth1 * t_8715d0)
-                        + dth6
-                            * (d * (6.0 * dx * c_th6 + 6.0 * dy * s_th6)
-                                - (2.0
-                                    * (d * d)
-                                    * (dth1 * (t_7e7ed0 - t_f337ac)
-                                        + dth8 * t_e018f7
-                                        + dth3 * (t_9519c8 - t_ae28e1)
-                                        + dth4 * (t_964fa5 - t_16f12c)
-                                        + dth2 * (t_e3bc4b - t_54e214)
-                                        + dth7 * (t_506998 - t_d19db0)
-                                        + dth5 * (t_be575f - t_6f4dcc))
-                                    + 2.0 * d * (3.0 * dy * s_th6 + 3.0 * dx * c_th6)))),
+                        - dth6
+                            * (d * d)
+                            * (dth1 * (t_7e7ed0 - t_f337ac)
+                                + dth8 * t_e018f7
+                                + dth3 * (t_9519c8 - t_ae28e1)
+                                + dth4 * (t_964fa5 - t_16f12c)
+                                + dth2 * (t_e3bc4b - t_54e214)
+                                + dth7 * (t_506998 - t_d19db0)
+                                + dth5 * (t_be575f - t_6f4dcc))),
                 0.5 * m
-                    * (dth7
-                        * (d * (4.0 * dy * s_th7 + 4.0 * dx * c_th7)
-                            - (2.0 * d * (2.0 * dy * s_th7 + 2.0 * dx * c_th7)
-                                + 2.0
-                                    * (d * d)
-                                    * (dth1 * (t_548a2e - t_061fef)
-                                        + dth3 * (t_3d3415 - t_04c970)
-                                        + dth2 * (t_ccdcaf - t_8e5c68)
-                                        + dth5 * (t_4b79e8 - t_52ec4c)
-                                        + dth8 * t_8dbb62
-                                        + dth6 * (t_d19db0 - t_506998)
-                                        + dth4 * (t_a0f54b - t_f8e77a))))
-                        + d * d
-                            * (2.0 * dth2 * t_be8869
-                                + 2.0 * dth8 * t_a7b98a
-                                + 2.0 * dth6 * t_cda1de
-                                + 2.0 * dth5 * t_59c12d
-                                + 2.0 * dth1 * t_5d8a28
-                                + 2.0 * dth4 * t_3846d1
-                                + 2.0 * dth3 * t_257f96)),
+                    * (d * d
+                        * (dth7
+                            * -(dth1 * (t_548a2e - t_061fef)
+                                + dth6 * (t_d19db0 - t_506998)
+                                + dth8 * t_8dbb62
+                                + dth4 * (t_a0f54b - t_f8e77a)
+                                + dth5 * (t_4b79e8 - t_52ec4c)
+                                + dth3 * (t_3d3415 - t_04c970)
+                                + dth2 * (t_ccdcaf - t_8e5c68))
+                            + 2.0 * dth2 * t_be8869
+                            + 2.0 * dth8 * t_a7b98a
+                            + 2.0 * dth6 * t_cda1de
+                            + 2.0 * dth5 * t_59c12d
+                            + 2.0 * dth1 * t_5d8a28
+                            + 2.0 * dth4 * t_3846d1
+                            + 2.0 * dth3 * t_257f96)
+                        - dth7
+                            * (d * d)
+                            * (dth1 * (t_548a2e - t_061fef)
+                                + dth3 * (t_3d3415 - t_04c970)
+                                + dth2 * (t_ccdcaf - t_8e5c68)
+                                + dth5 * (t_4b79e8 - t_52ec4c)
+                                + dth8 * t_8dbb62
+                                + dth6 * (t_d19db0 - t_506998)
+                                + dth4 * (t_a0f54b - t_f8e77a))),
                 0.5 * m
-                    * (dth8
-                        * (d * (2.0 * dy * s_th8 + 2.0 * dx * c_th8)
-                            - (2.0 * d * (dy * s_th8 + dx * c_th8)
-                                + 2.0
-                                    * (d * d)
-                                    * (dth1 * t_08b0e1
-                                        + dth7 * t_57a8ab
-                                        + dth6 * t_2f2dc7
-                                        + dth4 * t_052658
-                                        + dth5 * t_9a9fc8
-                                        + dth3 * t_b1f7b2
-                                        + dth2 * t_951053)))
-                        + d * d
-                            * (2.0 * dth3 * t_251ac2
-                                + 2.0 * dth5 * t_7f4db3
-                                + 2.0 * dth2 * t_05756b
-                                + 2.0 * dth4 * t_3899f6
-                                + 2.0 * dth7 * t_a7b98a
-                                + 2.0 * dth1 * t_287ca5
-                                + 2.0 * dth6 * t_f3ce26)),
+                    * (d * d
+                        * (2.0 * dth3 * t_251ac2
+                            + 2.0 * dth5 * t_7f4db3
+                            + 2.0 * dth2 * t_05756b
+                            + 2.0 * dth4 * t_3899f6
+                            + 2.0 * dth7 * t_a7b98a
+                            + 2.0 * dth1 * t_287ca5
+                            + 2.0 * dth6 * t_f3ce26
+                            + dth8
+                                * -(dth3 * t_b1f7b2
+                                    + dth2 * t_951053
+                                    + dth1 * t_08b0e1
+                                    + dth7 * t_57a8ab
+                                    + dth5 * t_9a9fc8
+                                    + dth4 * t_052658
+                                    + dth6 * t_2f2dc7))
+                        - dth8
+                            * (d * d)
+                            * (dth1 * t_08b0e1
+                                + dth7 * t_57a8ab
+                                + dth6 * t_2f2dc7
+                                + dth4 * t_052658
+                                + dth5 * t_9a9fc8
+                                + dth3 * t_b1f7b2
+                                + dth2 * t_951053)),
             ])
         }
 
@@ -2052,7 +2090,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (11-vector), `P_Dstar_dV` (11-vector).
         ///
-        /// Cost: 413 add, 640 mul, 38 div, 18 trig (1565); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 412 add, 637 mul, 37 div, 18 trig (1557); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -2077,40 +2115,33 @@ pub mod ntrailer8 {
             let j = self.j;
             let inv_d = 1.0 / d;
 
-            let (s_th8, c_th8) = th8.sin_cos();
-            let (s_th5, c_th5) = th5.sin_cos();
-            let t_91fd49 = c_th8 * c_th5 + s_th5 * s_th8;
-            let (s_th1, c_th1) = th1.sin_cos();
             let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let (s_th4, c_th4) = th4.sin_cos();
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
-            let (s_th4, c_th4) = th4.sin_cos();
-            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
-            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
             let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
             let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
             let t_832d87 = s_th4
                 - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
+            let (s_th7, c_th7) = th7.sin_cos();
+            let t_fa5ef2 = c_th7 * c_th1 + s_th7 * s_th1;
+            let t_cb0e32 = s_th7 * s_th3 + c_th3 * c_th7;
+            let (s_th5, c_th5) = th5.sin_cos();
+            let t_96953f = s_th7 * s_th5 + c_th5 * c_th7;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
             let t_ec624a = s_th5
                 - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
                     + t_b87bdb * t_f4c69f
                     + s_th1 * t_ac7e29
                     + t_562c22 * t_832d87);
-            let t_910e2a = s_th1 * s_th8 + c_th8 * c_th1;
-            let t_e690ea = c_th8 * c_th3 + s_th3 * s_th8;
-            let t_076b3e = c_th8 * c_th2 + s_th2 * s_th8;
-            let t_db5f6c = c_th8 * c_th4 + s_th4 * s_th8;
-            let (s_th7, c_th7) = th7.sin_cos();
-            let t_3de74c = c_th8 * c_th7 + s_th7 * s_th8;
-            let t_fa5ef2 = c_th7 * c_th1 + s_th7 * s_th1;
-            let t_cb0e32 = s_th7 * s_th3 + c_th3 * c_th7;
-            let t_96953f = s_th7 * s_th5 + c_th5 * c_th7;
             let (s_th6, c_th6) = th6.sin_cos();
             let t_00adb0 = c_th6 * c_th7 + s_th6 * s_th7;
             let t_0dcd68 = s_th4 * s_th6 + c_th4 * c_th6;
@@ -2133,6 +2164,13 @@ pub mod ntrailer8 {
                     + t_00adb0 * t_aaaa3a
                     + t_832d87 * t_a001cc
                     + (s_th2 - s_th1 * t_dc7f48) * t_70bf3d);
+            let (s_th8, c_th8) = th8.sin_cos();
+            let t_91fd49 = c_th8 * c_th5 + s_th5 * s_th8;
+            let t_910e2a = s_th1 * s_th8 + c_th8 * c_th1;
+            let t_e690ea = c_th8 * c_th3 + s_th3 * s_th8;
+            let t_076b3e = c_th8 * c_th2 + s_th2 * s_th8;
+            let t_db5f6c = c_th8 * c_th4 + s_th4 * s_th8;
+            let t_3de74c = c_th8 * c_th7 + s_th7 * s_th8;
             let t_bd4f97 = s_th6 * s_th8 + c_th8 * c_th6;
             let t_433ec2 = s_th8
                 - (t_91fd49 * t_ec624a
@@ -2248,7 +2286,7 @@ pub mod ntrailer8 {
                         + t_1d81d1 * t_ec624a))
                 - t_832d87 * t_b966cf * inv_d;
             let t_6154fb = j + m * (d * d);
-            let t_6571d0 = d * m * t_433ec2 - t_6154fb * t_433ec2 * inv_d;
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_b27d10 = c_th1 * t_3429d4
                 - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
@@ -2278,7 +2316,6 @@ pub mod ntrailer8 {
                     + c_th8
                     + t_b27d10 * t_db5f6c
                     + t_076b3e * (c_th1 * t_dc7f48 - c_th2));
-            let t_314046 = 8.0 * s_th1 * c_th1;
             let t_c40034 = d
                 * m
                 * (c_th1 * t_5befca
@@ -2344,6 +2381,7 @@ pub mod ntrailer8 {
                         + t_db5f6c * t_5b535e
                         + t_c6f1f7 * t_bc3f35))
                 - t_b27d10 * t_b966cf * inv_d;
+            let t_282c35 = t_433ec2 * t_bce9b1 * t_5b535e;
             let t_3677c6 = d
                 * m
                 * (c_th1 * t_9ec3ad
@@ -2355,69 +2393,69 @@ pub mod ntrailer8 {
                         + t_34369f * t_d68f2a
                         + t_3cdb25 * t_5fa91f))
                 - t_49ee1d * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_9d25b5 = d * m * t_5b535e - t_6154fb * t_5b535e * inv_d;
+            let t_314046 = 8.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        -(t_b727e2 * t_261e74
-                            + t_f4c69f * t_53c99c
-                            + t_983f0a * t_aaaa3a
-                            + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
-                            + t_45b052 * t_ec624a
-                            + s_th1 * t_48fae0
-                            + t_832d87 * t_82bded
-                            + t_433ec2 * t_6571d0)
-                            * inv_d
-                            + m * (9.0
-                                - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                    + 5.0 * s_th4 * t_832d87
-                                    + 2.0 * s_th7 * t_261e74
-                                    + 3.0 * s_th6 * t_aaaa3a
-                                    + 4.0 * s_th5 * t_ec624a
-                                    + s_th8 * t_433ec2
-                                    + 8.0 * (s_th1 * s_th1)
-                                    + 6.0 * s_th3 * t_f4c69f)),
-                        m * (t_314046
-                            - (s_th8 * t_5b535e
-                                + 5.0 * s_th4 * t_b27d10
-                                + 2.0 * s_th7 * t_bc3f35
-                                + 7.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                + 6.0 * s_th3 * t_655514
-                                + 4.0 * s_th5 * t_d68f2a
-                                + 3.0 * s_th6 * t_3cdb25))
-                            + -(t_c40034 * t_ec624a
-                                + s_th1 * t_8b694c
-                                + t_aaaa3a * t_a20c76
-                                + t_cd3d0b * t_261e74
-                                + t_9c1391 * t_f4c69f
-                                + t_832d87 * t_559690
-                                + (s_th2 - s_th1 * t_dc7f48) * t_3677c6
-                                + t_433ec2 * t_9d25b5)
+                        m * (9.0
+                            - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                + 5.0 * s_th4 * t_832d87
+                                + 2.0 * s_th7 * t_261e74
+                                + 3.0 * s_th6 * t_aaaa3a
+                                + 4.0 * s_th5 * t_ec624a
+                                + s_th8 * t_433ec2
+                                + 8.0 * (s_th1 * s_th1)
+                                + 6.0 * s_th3 * t_f4c69f))
+                            + -(t_b727e2 * t_261e74
+                                + t_f4c69f * t_53c99c
+                                + t_983f0a * t_aaaa3a
+                                + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
+                                + t_45b052 * t_ec624a
+                                + s_th1 * t_48fae0
+                                + t_832d87 * t_82bded
+                                + t_433ec2 * t_433ec2 * t_bce9b1)
                                 * inv_d,
+                        -(t_c40034 * t_ec624a
+                            + s_th1 * t_8b694c
+                            + t_aaaa3a * t_a20c76
+                            + t_cd3d0b * t_261e74
+                            + t_9c1391 * t_f4c69f
+                            + t_832d87 * t_559690
+                            + t_282c35
+                            + (s_th2 - s_th1 * t_dc7f48) * t_3677c6)
+                            * inv_d
+                            + m * (t_314046
+                                - (s_th8 * t_5b535e
+                                    + 5.0 * s_th4 * t_b27d10
+                                    + 2.0 * s_th7 * t_bc3f35
+                                    + 7.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                    + 6.0 * s_th3 * t_655514
+                                    + 4.0 * s_th5 * t_d68f2a
+                                    + 3.0 * s_th6 * t_3cdb25)),
                         0.0,
                         s_th0,
                     ],
                     [
-                        (c_th1 * t_48fae0
-                            - (t_3cdb25 * t_983f0a
-                                + t_655514 * t_53c99c
-                                + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
-                                + t_45b052 * t_d68f2a
-                                + t_b27d10 * t_82bded
-                                + t_6571d0 * t_5b535e
-                                + t_b727e2 * t_bc3f35))
-                            * inv_d
-                            + m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                + 6.0 * c_th3 * t_f4c69f
-                                + t_314046
-                                + 4.0 * c_th5 * t_ec624a
-                                + 5.0 * c_th4 * t_832d87
-                                + c_th8 * t_433ec2
-                                + 2.0 * c_th7 * t_261e74
-                                + 3.0 * c_th6 * t_aaaa3a),
+                        m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                            + 6.0 * c_th3 * t_f4c69f
+                            + t_314046
+                            + 4.0 * c_th5 * t_ec624a
+                            + 5.0 * c_th4 * t_832d87
+                            + c_th8 * t_433ec2
+                            + 2.0 * c_th7 * t_261e74
+                            + 3.0 * c_th6 * t_aaaa3a)
+                            + (c_th1 * t_48fae0
+                                - (t_3cdb25 * t_983f0a
+                                    + t_655514 * t_53c99c
+                                    + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
+                                    + t_282c35
+                                    + t_45b052 * t_d68f2a
+                                    + t_b27d10 * t_82bded
+                                    + t_b727e2 * t_bc3f35))
+                                * inv_d,
                         m * (9.0
                             + 6.0 * c_th3 * t_655514
                             + 3.0 * c_th6 * t_3cdb25
@@ -2428,13 +2466,13 @@ pub mod ntrailer8 {
                             + c_th8 * t_5b535e
                             - 8.0 * (c_th1 * c_th1))
                             + (c_th1 * t_8b694c
-                                - (t_5b535e * t_9d25b5
-                                    + t_655514 * t_9c1391
+                                - (t_655514 * t_9c1391
                                     + t_cd3d0b * t_bc3f35
                                     + t_c40034 * t_d68f2a
                                     + t_b27d10 * t_559690
                                     + t_3cdb25 * t_a20c76
-                                    + (c_th1 * t_dc7f48 - c_th2) * t_3677c6))
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_3677c6
+                                    + t_5b535e * t_5b535e * t_bce9b1))
                                 * inv_d,
                         0.0,
                         -c_th0,
@@ -2613,7 +2651,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `nabla_P_Dstar_perp` (11×11).
         ///
-        /// Cost: 785 add, 999 mul, 18 trig (2144); 2 LU factorisation(s) and 44 solve(s), 77 matrix–vector product(s), 52948 flops.
+        /// Cost: 713 add, 881 mul, 18 trig (1954); 2 LU factorisation(s) and 44 solve(s), 77 matrix–vector product(s), 52948 flops.
         ///
         /// # Errors
         ///
@@ -2632,8 +2670,6 @@ pub mod ntrailer8 {
             let th6 = q[8];
             let th7 = q[9];
             let th8 = q[10];
-            let dx = v[0];
-            let dy = v[1];
             let dth0 = v[2];
             let dth1 = v[3];
             let dth2 = v[4];
@@ -3344,82 +3380,6 @@ pub mod ntrailer8 {
                     0.0,
                 ],
             ]);
-            let t_4ef354 = d * (8.0 * dx * c_th1 + 8.0 * dy * s_th1)
-                + d * d
-                    * (dth3 * (t_de8d73 - t_0a9f3a)
-                        + dth2 * (t_780144 - t_ef5fe2)
-                        + dth8 * t_ad76ed
-                        + dth7 * (t_061fef - t_548a2e)
-                        + dth4 * (t_78aad8 - t_158409)
-                        + dth6 * (t_f337ac - t_7e7ed0)
-                        + dth5 * (t_edee98 - t_c7e73f));
-            let t_a7c066 = d
-                * d
-                * (dth8 * t_6a58ca
-                    + dth5 * (t_638179 - t_be508e)
-                    + dth7 * (t_8e5c68 - t_ccdcaf)
-                    + dth3 * (t_a31331 - t_2d4ed7)
-                    + dth4 * (t_758377 - t_6e8797)
-                    + dth6 * (t_54e214 - t_e3bc4b)
-                    + dth1 * (t_ef5fe2 - t_780144))
-                + d * (7.0 * dy * s_th2 + 7.0 * dx * c_th2);
-            let t_673e2f = d
-                * d
-                * (dth2 * (t_2d4ed7 - t_a31331)
-                    + dth6 * (t_ae28e1 - t_9519c8)
-                    + dth1 * (t_0a9f3a - t_de8d73)
-                    + dth5 * (t_424e44 - t_7b4c5f)
-                    + dth7 * (t_04c970 - t_3d3415)
-                    + dth8 * t_08de86
-                    + dth4 * (t_562e97 - t_98ae1e))
-                + d * (6.0 * dy * s_th3 + 6.0 * dx * c_th3);
-            let t_616e24 = d * (5.0 * dx * c_th4 + 5.0 * dy * s_th4)
-                + d * d
-                    * (dth3 * (t_98ae1e - t_562e97)
-                        + dth7 * (t_f8e77a - t_a0f54b)
-                        + dth1 * (t_158409 - t_78aad8)
-                        + dth8 * t_6b8b41
-                        + dth6 * (t_16f12c - t_964fa5)
-                        + dth5 * (t_5f734b - t_7b4fbe)
-                        + dth2 * (t_6e8797 - t_758377));
-            let t_85c2b0 = d * (4.0 * dy * s_th5 + 4.0 * dx * c_th5)
-                + d * d
-                    * (dth7 * (t_52ec4c - t_4b79e8)
-                        + dth2 * (t_be508e - t_638179)
-                        + dth8 * t_39d1b2
-                        + dth4 * (t_7b4fbe - t_5f734b)
-                        + dth3 * (t_7b4c5f - t_424e44)
-                        + dth1 * (t_c7e73f - t_edee98)
-                        + dth6 * (t_6f4dcc - t_be575f));
-            let t_a78e06 = d
-                * d
-                * (dth1 * (t_7e7ed0 - t_f337ac)
-                    + dth8 * t_e018f7
-                    + dth3 * (t_9519c8 - t_ae28e1)
-                    + dth4 * (t_964fa5 - t_16f12c)
-                    + dth2 * (t_e3bc4b - t_54e214)
-                    + dth7 * (t_506998 - t_d19db0)
-                    + dth5 * (t_be575f - t_6f4dcc))
-                + d * (3.0 * dy * s_th6 + 3.0 * dx * c_th6);
-            let t_466430 = d
-                * d
-                * (dth1 * (t_548a2e - t_061fef)
-                    + dth3 * (t_3d3415 - t_04c970)
-                    + dth2 * (t_ccdcaf - t_8e5c68)
-                    + dth5 * (t_4b79e8 - t_52ec4c)
-                    + dth8 * t_8dbb62
-                    + dth6 * (t_d19db0 - t_506998)
-                    + dth4 * (t_a0f54b - t_f8e77a))
-                + d * (2.0 * dy * s_th7 + 2.0 * dx * c_th7);
-            let t_d36518 = d * (dy * s_th8 + dx * c_th8)
-                + d * d
-                    * (dth1 * t_08b0e1
-                        + dth7 * t_57a8ab
-                        + dth6 * t_2f2dc7
-                        + dth4 * t_052658
-                        + dth5 * t_9a9fc8
-                        + dth3 * t_b1f7b2
-                        + dth2 * t_951053);
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -3428,7 +3388,7 @@ pub mod ntrailer8 {
                     t_2e499d,
                     t_2cd0d3,
                     0.0,
-                    0.5 * m * (t_4ef354 - t_4ef354),
+                    0.0,
                     m * dth1 * (d * d) * (t_780144 - t_ef5fe2),
                     m * dth1 * (d * d) * (t_de8d73 - t_0a9f3a),
                     m * dth1 * (d * d) * (t_78aad8 - t_158409),
@@ -3442,7 +3402,7 @@ pub mod ntrailer8 {
                     t_818d4d,
                     0.0,
                     m * dth2 * (d * d) * (t_ef5fe2 - t_780144),
-                    0.5 * m * (t_a7c066 - t_a7c066),
+                    0.0,
                     m * dth2 * (d * d) * (t_a31331 - t_2d4ed7),
                     m * dth2 * (d * d) * (t_758377 - t_6e8797),
                     m * dth2 * (d * d) * (t_638179 - t_be508e),
@@ -3456,7 +3416,7 @@ pub mod ntrailer8 {
                     0.0,
                     m * dth3 * (d * d) * (t_0a9f3a - t_de8d73),
                     m * dth3 * (d * d) * (t_2d4ed7 - t_a31331),
-                    0.5 * m * (t_673e2f - t_673e2f),
+                    0.0,
                     m * dth3 * (d * d) * (t_562e97 - t_98ae1e),
                     m * dth3 * (d * d) * (t_424e44 - t_7b4c5f),
                     m * dth3 * (d * d) * (t_ae28e1 - t_9519c8),
@@ -3470,7 +3430,7 @@ pub mod ntrailer8 {
                     m * dth4 * (d * d) * (t_158409 - t_78aad8),
                     m * dth4 * (d * d) * (t_6e8797 - t_758377),
                     m * dth4 * (d * d) * (t_98ae1e - t_562e97),
-                    0.5 * m * (t_616e24 - t_616e24),
+                    0.0,
                     m * dth4 * (d * d) * (t_5f734b - t_7b4fbe),
                     m * dth4 * (d * d) * (t_16f12c - t_964fa5),
                     m * dth4 * (d * d) * (t_f8e77a - t_a0f54b),
@@ -3484,7 +3444,7 @@ pub mod ntrailer8 {
                     m * dth5 * (d * d) * (t_be508e - t_638179),
                     m * dth5 * (d * d) * (t_7b4c5f - t_424e44),
                     m * dth5 * (d * d) * (t_7b4fbe - t_5f734b),
-                    0.5 * m * (t_85c2b0 - t_85c2b0),
+                    0.0,
                     m * dth5 * (d * d) * (t_6f4dcc - t_be575f),
                     m * dth5 * (d * d) * (t_52ec4c - t_4b79e8),
                     m * dth5 * (d * d) * t_39d1b2,
@@ -3498,7 +3458,7 @@ pub mod ntrailer8 {
                     m * dth6 * (d * d) * (t_9519c8 - t_ae28e1),
                     m * dth6 * (d * d) * (t_964fa5 - t_16f12c),
                     m * dth6 * (d * d) * (t_be575f - t_6f4dcc),
-                    0.5 * m * (t_a78e06 - t_a78e06),
+                    0.0,
                     m * dth6 * (d * d) * (t_506998 - t_d19db0),
                     m * dth6 * (d * d) * t_e018f7,
                 ],
@@ -3512,7 +3472,7 @@ pub mod ntrailer8 {
                     m * dth7 * (d * d) * (t_a0f54b - t_f8e77a),
                     m * dth7 * (d * d) * (t_4b79e8 - t_52ec4c),
                     m * dth7 * (d * d) * (t_d19db0 - t_506998),
-                    0.5 * m * (t_466430 - t_466430),
+                    0.0,
                     m * dth7 * (d * d) * t_8dbb62,
                 ],
                 [
@@ -3526,7 +3486,7 @@ pub mod ntrailer8 {
                     m * dth8 * (d * d) * t_9a9fc8,
                     m * dth8 * (d * d) * t_2f2dc7,
                     m * dth8 * (d * d) * t_57a8ab,
-                    0.5 * m * (t_d36518 - t_d36518),
+                    0.0,
                 ],
             ]);
             let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
@@ -4734,7 +4694,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (11-vector), `multiplier` (11-vector).
         ///
-        /// Cost: 1158 add, 2176 mul, 38 div, 18 trig (3846); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 10455 flops.
+        /// Cost: 1174 add, 2057 mul, 37 div, 18 trig (3739); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 10455 flops.
         ///
         /// # Errors
         ///
@@ -4781,40 +4741,33 @@ pub mod ntrailer8 {
             let gamma_dth8 = gamma[10];
             let inv_d = 1.0 / d;
 
-            let (s_th8, c_th8) = th8.sin_cos();
-            let (s_th5, c_th5) = th5.sin_cos();
-            let t_91fd49 = c_th8 * c_th5 + s_th5 * s_th8;
-            let (s_th1, c_th1) = th1.sin_cos();
             let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let (s_th4, c_th4) = th4.sin_cos();
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
-            let (s_th4, c_th4) = th4.sin_cos();
-            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
-            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
             let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
             let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
             let t_832d87 = s_th4
                 - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
+            let (s_th7, c_th7) = th7.sin_cos();
+            let t_fa5ef2 = c_th7 * c_th1 + s_th7 * s_th1;
+            let t_cb0e32 = s_th7 * s_th3 + c_th3 * c_th7;
+            let (s_th5, c_th5) = th5.sin_cos();
+            let t_96953f = s_th7 * s_th5 + c_th5 * c_th7;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
             let t_ec624a = s_th5
                 - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
                     + t_b87bdb * t_f4c69f
                     + s_th1 * t_ac7e29
                     + t_562c22 * t_832d87);
-            let t_910e2a = s_th1 * s_th8 + c_th8 * c_th1;
-            let t_e690ea = c_th8 * c_th3 + s_th3 * s_th8;
-            let t_076b3e = c_th8 * c_th2 + s_th2 * s_th8;
-            let t_db5f6c = c_th8 * c_th4 + s_th4 * s_th8;
-            let (s_th7, c_th7) = th7.sin_cos();
-            let t_3de74c = c_th8 * c_th7 + s_th7 * s_th8;
-            let t_fa5ef2 = c_th7 * c_th1 + s_th7 * s_th1;
-            let t_cb0e32 = s_th7 * s_th3 + c_th3 * c_th7;
-            let t_96953f = s_th7 * s_th5 + c_th5 * c_th7;
             let (s_th6, c_th6) = th6.sin_cos();
             let t_00adb0 = c_th6 * c_th7 + s_th6 * s_th7;
             let t_0dcd68 = s_th4 * s_th6 + c_th4 * c_th6;
@@ -4837,6 +4790,13 @@ pub mod ntrailer8 {
                     + t_00adb0 * t_aaaa3a
                     + t_832d87 * t_a001cc
                     + (s_th2 - s_th1 * t_dc7f48) * t_70bf3d);
+            let (s_th8, c_th8) = th8.sin_cos();
+            let t_91fd49 = c_th8 * c_th5 + s_th5 * s_th8;
+            let t_910e2a = s_th1 * s_th8 + c_th8 * c_th1;
+            let t_e690ea = c_th8 * c_th3 + s_th3 * s_th8;
+            let t_076b3e = c_th8 * c_th2 + s_th2 * s_th8;
+            let t_db5f6c = c_th8 * c_th4 + s_th4 * s_th8;
+            let t_3de74c = c_th8 * c_th7 + s_th7 * s_th8;
             let t_bd4f97 = s_th6 * s_th8 + c_th8 * c_th6;
             let t_433ec2 = s_th8
                 - (t_91fd49 * t_ec624a
@@ -4952,7 +4912,7 @@ pub mod ntrailer8 {
                         + t_1d81d1 * t_ec624a))
                 - t_832d87 * t_b966cf * inv_d;
             let t_6154fb = j + m * (d * d);
-            let t_6571d0 = d * m * t_433ec2 - t_6154fb * t_433ec2 * inv_d;
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_b27d10 = c_th1 * t_3429d4
                 - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
@@ -4982,7 +4942,6 @@ pub mod ntrailer8 {
                     + c_th8
                     + t_b27d10 * t_db5f6c
                     + t_076b3e * (c_th1 * t_dc7f48 - c_th2));
-            let t_314046 = 8.0 * s_th1 * c_th1;
             let t_c40034 = d
                 * m
                 * (c_th1 * t_5befca
@@ -5048,6 +5007,7 @@ pub mod ntrailer8 {
                         + t_db5f6c * t_5b535e
                         + t_c6f1f7 * t_bc3f35))
                 - t_b27d10 * t_b966cf * inv_d;
+            let t_282c35 = t_433ec2 * t_bce9b1 * t_5b535e;
             let t_3677c6 = d
                 * m
                 * (c_th1 * t_9ec3ad
@@ -5059,69 +5019,69 @@ pub mod ntrailer8 {
                         + t_34369f * t_d68f2a
                         + t_3cdb25 * t_5fa91f))
                 - t_49ee1d * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_9d25b5 = d * m * t_5b535e - t_6154fb * t_5b535e * inv_d;
+            let t_314046 = 8.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        -(t_b727e2 * t_261e74
-                            + t_f4c69f * t_53c99c
-                            + t_983f0a * t_aaaa3a
-                            + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
-                            + t_45b052 * t_ec624a
-                            + s_th1 * t_48fae0
-                            + t_832d87 * t_82bded
-                            + t_433ec2 * t_6571d0)
-                            * inv_d
-                            + m * (9.0
-                                - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                    + 5.0 * s_th4 * t_832d87
-                                    + 2.0 * s_th7 * t_261e74
-                                    + 3.0 * s_th6 * t_aaaa3a
-                                    + 4.0 * s_th5 * t_ec624a
-                                    + s_th8 * t_433ec2
-                                    + 8.0 * (s_th1 * s_th1)
-                                    + 6.0 * s_th3 * t_f4c69f)),
-                        m * (t_314046
-                            - (s_th8 * t_5b535e
-                                + 5.0 * s_th4 * t_b27d10
-                                + 2.0 * s_th7 * t_bc3f35
-                                + 7.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                + 6.0 * s_th3 * t_655514
-                                + 4.0 * s_th5 * t_d68f2a
-                                + 3.0 * s_th6 * t_3cdb25))
-                            + -(t_c40034 * t_ec624a
-                                + s_th1 * t_8b694c
-                                + t_aaaa3a * t_a20c76
-                                + t_cd3d0b * t_261e74
-                                + t_9c1391 * t_f4c69f
-                                + t_832d87 * t_559690
-                                + (s_th2 - s_th1 * t_dc7f48) * t_3677c6
-                                + t_433ec2 * t_9d25b5)
+                        m * (9.0
+                            - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                + 5.0 * s_th4 * t_832d87
+                                + 2.0 * s_th7 * t_261e74
+                                + 3.0 * s_th6 * t_aaaa3a
+                                + 4.0 * s_th5 * t_ec624a
+                                + s_th8 * t_433ec2
+                                + 8.0 * (s_th1 * s_th1)
+                                + 6.0 * s_th3 * t_f4c69f))
+                            + -(t_b727e2 * t_261e74
+                                + t_f4c69f * t_53c99c
+                                + t_983f0a * t_aaaa3a
+                                + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
+                                + t_45b052 * t_ec624a
+                                + s_th1 * t_48fae0
+                                + t_832d87 * t_82bded
+                                + t_433ec2 * t_433ec2 * t_bce9b1)
                                 * inv_d,
+                        -(t_c40034 * t_ec624a
+                            + s_th1 * t_8b694c
+                            + t_aaaa3a * t_a20c76
+                            + t_cd3d0b * t_261e74
+                            + t_9c1391 * t_f4c69f
+                            + t_832d87 * t_559690
+                            + t_282c35
+                            + (s_th2 - s_th1 * t_dc7f48) * t_3677c6)
+                            * inv_d
+                            + m * (t_314046
+                                - (s_th8 * t_5b535e
+                                    + 5.0 * s_th4 * t_b27d10
+                                    + 2.0 * s_th7 * t_bc3f35
+                                    + 7.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                    + 6.0 * s_th3 * t_655514
+                                    + 4.0 * s_th5 * t_d68f2a
+                                    + 3.0 * s_th6 * t_3cdb25)),
                         0.0,
                         s_th0,
                     ],
                     [
-                        (c_th1 * t_48fae0
-                            - (t_3cdb25 * t_983f0a
-                                + t_655514 * t_53c99c
-                                + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
-                                + t_45b052 * t_d68f2a
-                                + t_b27d10 * t_82bded
-                                + t_6571d0 * t_5b535e
-                                + t_b727e2 * t_bc3f35))
-                            * inv_d
-                            + m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                + 6.0 * c_th3 * t_f4c69f
-                                + t_314046
-                                + 4.0 * c_th5 * t_ec624a
-                                + 5.0 * c_th4 * t_832d87
-                                + c_th8 * t_433ec2
-                                + 2.0 * c_th7 * t_261e74
-                                + 3.0 * c_th6 * t_aaaa3a),
+                        m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                            + 6.0 * c_th3 * t_f4c69f
+                            + t_314046
+                            + 4.0 * c_th5 * t_ec624a
+                            + 5.0 * c_th4 * t_832d87
+                            + c_th8 * t_433ec2
+                            + 2.0 * c_th7 * t_261e74
+                            + 3.0 * c_th6 * t_aaaa3a)
+                            + (c_th1 * t_48fae0
+                                - (t_3cdb25 * t_983f0a
+                                    + t_655514 * t_53c99c
+                                    + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
+                                    + t_282c35
+                                    + t_45b052 * t_d68f2a
+                                    + t_b27d10 * t_82bded
+                                    + t_b727e2 * t_bc3f35))
+                                * inv_d,
                         m * (9.0
                             + 6.0 * c_th3 * t_655514
                             + 3.0 * c_th6 * t_3cdb25
@@ -5132,13 +5092,13 @@ pub mod ntrailer8 {
                             + c_th8 * t_5b535e
                             - 8.0 * (c_th1 * c_th1))
                             + (c_th1 * t_8b694c
-                                - (t_5b535e * t_9d25b5
-                                    + t_655514 * t_9c1391
+                                - (t_655514 * t_9c1391
                                     + t_cd3d0b * t_bc3f35
                                     + t_c40034 * t_d68f2a
                                     + t_b27d10 * t_559690
                                     + t_3cdb25 * t_a20c76
-                                    + (c_th1 * t_dc7f48 - c_th2) * t_3677c6))
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_3677c6
+                                    + t_5b535e * t_5b535e * t_bce9b1))
                                 * inv_d,
                         0.0,
                         -c_th0,
@@ -5148,51 +5108,24 @@ pub mod ntrailer8 {
                 ]),
                 "reduced KKT",
             )?;
-            let t_2aaed9 =
-                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
-            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
-            let t_ec4e1c =
-                t_2dc2d2 - (t_562c22 * (t_6e8c5f - t_1c8951 * t_77c205) + t_b87bdb * t_77c205);
-            let t_4f1105 =
-                dth4 * (s_th2 * c_th4 - s_th4 * c_th2) + dth2 * (s_th4 * c_th2 - s_th2 * c_th4);
-            let t_4d201b =
-                dth3 * (s_th4 * c_th3 - c_th4 * s_th3) + dth4 * (c_th4 * s_th3 - s_th4 * c_th3);
-            let t_b1c000 =
-                dth4 * (c_th4 * s_th1 - s_th4 * c_th1) + dth1 * (s_th4 * c_th1 - c_th4 * s_th1);
-            let t_bb39fc = d * (dth2 * t_4f1105 + dth3 * t_4d201b + dth1 * t_b1c000)
-                + dth4 * (dx * c_th4 + dy * s_th4);
-            let t_93b47d =
-                dth3 * (c_th3 * s_th1 - s_th3 * c_th1) + dth1 * (s_th3 * c_th1 - c_th3 * s_th1);
-            let t_09f138 =
-                dth3 * (s_th2 * c_th3 - s_th3 * c_th2) + dth2 * (s_th3 * c_th2 - s_th2 * c_th3);
-            let t_700af9 =
-                d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
-            let t_c1103d =
-                dth1 * (s_th5 * c_th1 - c_th5 * s_th1) + dth5 * (c_th5 * s_th1 - s_th5 * c_th1);
-            let t_6d1479 =
-                dth5 * (s_th2 * c_th5 - s_th5 * c_th2) + dth2 * (s_th5 * c_th2 - s_th2 * c_th5);
-            let t_c6cc23 =
-                dth4 * (c_th4 * s_th5 - s_th4 * c_th5) + dth5 * (s_th4 * c_th5 - c_th4 * s_th5);
-            let t_499246 =
-                dth3 * (c_th3 * s_th5 - c_th5 * s_th3) + dth5 * (c_th5 * s_th3 - c_th3 * s_th5);
-            let t_cb5e10 = dth5 * (dy * s_th5 + dx * c_th5)
-                + d * (dth1 * t_c1103d + dth2 * t_6d1479 + dth4 * t_c6cc23 + dth3 * t_499246);
-            let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_37c691 =
                 t_3429d4 - (t_dc7f48 * t_6e8c5f + t_1c8951 * (t_0cb26f - t_dc7f48 * t_77c205));
             let t_4cacbd = t_ac7e29
                 - (t_b87bdb * (t_0cb26f - t_dc7f48 * t_77c205)
                     + t_562c22 * t_37c691
                     + t_2dc2d2 * t_dc7f48);
-            let t_7ad416 = t_6da001 * t_ec4e1c
-                + t_562c22 * t_bb39fc
-                + t_700af9 * (t_b87bdb - t_562c22 * t_1c8951)
-                + dth1 * t_7cac14 * t_4cacbd;
             let t_ffc34d = t_31fe0b
                 - (t_a3b301 * (t_0cb26f - t_dc7f48 * t_77c205)
                     + t_0dcd68 * t_37c691
                     + t_fc006d * t_dc7f48
                     + t_dae04c * t_4cacbd);
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_93b47d =
+                dth3 * (c_th3 * s_th1 - s_th3 * c_th1) + dth1 * (s_th3 * c_th1 - c_th3 * s_th1);
+            let t_09f138 =
+                dth3 * (s_th2 * c_th3 - s_th3 * c_th2) + dth2 * (s_th3 * c_th2 - s_th2 * c_th3);
+            let t_700af9 =
+                d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
             let t_e3a42a =
                 t_a3b301 - ((t_b87bdb - t_562c22 * t_1c8951) * t_dae04c + t_1c8951 * t_0dcd68);
             let t_c20cfe =
@@ -5211,28 +5144,83 @@ pub mod ntrailer8 {
                     + dth4 * t_21d893
                     + dth1 * t_c10d9a
                     + dth3 * t_55342f);
+            let t_c1103d =
+                dth1 * (s_th5 * c_th1 - c_th5 * s_th1) + dth5 * (c_th5 * s_th1 - s_th5 * c_th1);
+            let t_6d1479 =
+                dth5 * (s_th2 * c_th5 - s_th5 * c_th2) + dth2 * (s_th5 * c_th2 - s_th2 * c_th5);
+            let t_c6cc23 =
+                dth4 * (c_th4 * s_th5 - s_th4 * c_th5) + dth5 * (s_th4 * c_th5 - c_th4 * s_th5);
+            let t_499246 =
+                dth3 * (c_th3 * s_th5 - c_th5 * s_th3) + dth5 * (c_th5 * s_th3 - c_th3 * s_th5);
+            let t_cb5e10 = dth5 * (dy * s_th5 + dx * c_th5)
+                + d * (dth1 * t_c1103d + dth2 * t_6d1479 + dth4 * t_c6cc23 + dth3 * t_499246);
+            let t_2aaed9 =
+                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
+            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
+            let t_ec4e1c =
+                t_2dc2d2 - (t_562c22 * (t_6e8c5f - t_1c8951 * t_77c205) + t_b87bdb * t_77c205);
             let t_3b1f2e = t_fc006d
                 - (t_a3b301 * t_77c205
                     + t_ec4e1c * t_dae04c
                     + (t_6e8c5f - t_1c8951 * t_77c205) * t_0dcd68);
+            let t_4f1105 =
+                dth4 * (s_th2 * c_th4 - s_th4 * c_th2) + dth2 * (s_th4 * c_th2 - s_th2 * c_th4);
+            let t_4d201b =
+                dth3 * (s_th4 * c_th3 - c_th4 * s_th3) + dth4 * (c_th4 * s_th3 - s_th4 * c_th3);
+            let t_b1c000 =
+                dth4 * (c_th4 * s_th1 - s_th4 * c_th1) + dth1 * (s_th4 * c_th1 - c_th4 * s_th1);
+            let t_bb39fc = d * (dth2 * t_4f1105 + dth3 * t_4d201b + dth1 * t_b1c000)
+                + dth4 * (dx * c_th4 + dy * s_th4);
             let t_1cb120 = dth1 * t_ffc34d * t_7cac14
                 + t_700af9 * t_e3a42a
                 + t_cb5e10 * t_dae04c
                 + t_6da001 * t_3b1f2e
                 + t_bb39fc * (t_0dcd68 - t_562c22 * t_dae04c);
-            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
+            let t_7ad416 = t_6da001 * t_ec4e1c
+                + t_562c22 * t_bb39fc
+                + t_700af9 * (t_b87bdb - t_562c22 * t_1c8951)
+                + dth1 * t_7cac14 * t_4cacbd;
+            let t_4554de = t_cb0e32
+                - (t_00adb0 * t_e3a42a
+                    + t_96953f * (t_b87bdb - t_562c22 * t_1c8951)
+                    + t_1c8951 * t_a001cc);
+            let t_3b6aa5 =
+                t_a001cc - (t_00adb0 * (t_0dcd68 - t_562c22 * t_dae04c) + t_562c22 * t_96953f);
+            let t_08b0e1 = c_th8 * s_th1 - s_th8 * c_th1;
+            let t_ad76ed = s_th8 * c_th1 - c_th8 * s_th1;
+            let t_287ca5 = dth8 * t_08b0e1 + dth1 * t_ad76ed;
+            let t_6a58ca = c_th2 * s_th8 - c_th8 * s_th2;
+            let t_951053 = c_th8 * s_th2 - c_th2 * s_th8;
+            let t_05756b = dth2 * t_6a58ca + dth8 * t_951053;
+            let t_052658 = s_th4 * c_th8 - c_th4 * s_th8;
+            let t_6b8b41 = c_th4 * s_th8 - s_th4 * c_th8;
+            let t_3899f6 = dth8 * t_052658 + dth4 * t_6b8b41;
+            let t_2f2dc7 = c_th8 * s_th6 - c_th6 * s_th8;
+            let t_e018f7 = c_th6 * s_th8 - c_th8 * s_th6;
+            let t_f3ce26 = dth8 * t_2f2dc7 + dth6 * t_e018f7;
+            let t_9a9fc8 = c_th8 * s_th5 - c_th5 * s_th8;
+            let t_39d1b2 = c_th5 * s_th8 - c_th8 * s_th5;
+            let t_7f4db3 = dth8 * t_9a9fc8 + dth5 * t_39d1b2;
+            let t_08de86 = c_th3 * s_th8 - c_th8 * s_th3;
+            let t_b1f7b2 = c_th8 * s_th3 - c_th3 * s_th8;
+            let t_251ac2 = dth3 * t_08de86 + dth8 * t_b1f7b2;
+            let t_57a8ab = c_th8 * s_th7 - c_th7 * s_th8;
+            let t_8dbb62 = c_th7 * s_th8 - c_th8 * s_th7;
+            let t_a7b98a = dth8 * t_57a8ab + dth7 * t_8dbb62;
+            let t_159f51 = dth8 * (dy * s_th8 + dx * c_th8)
+                + d * (dth1 * t_287ca5
+                    + dth2 * t_05756b
+                    + dth4 * t_3899f6
+                    + dth6 * t_f3ce26
+                    + dth5 * t_7f4db3
+                    + dth3 * t_251ac2
+                    + dth7 * t_a7b98a);
             let t_f3d438 = t_fa5ef2
                 - (t_70bf3d * t_dc7f48
                     + (t_0cb26f - t_dc7f48 * t_77c205) * t_cb0e32
                     + t_96953f * t_4cacbd
                     + t_ffc34d * t_00adb0
                     + t_a001cc * t_37c691);
-            let t_3b6aa5 =
-                t_a001cc - (t_00adb0 * (t_0dcd68 - t_562c22 * t_dae04c) + t_562c22 * t_96953f);
-            let t_4554de = t_cb0e32
-                - (t_00adb0 * t_e3a42a
-                    + t_96953f * (t_b87bdb - t_562c22 * t_1c8951)
-                    + t_1c8951 * t_a001cc);
             let t_aca153 = t_70bf3d
                 - (t_3b1f2e * t_00adb0
                     + (t_6e8c5f - t_1c8951 * t_77c205) * t_a001cc
@@ -5257,42 +5245,6 @@ pub mod ntrailer8 {
                     + dth6 * t_c0ed91
                     + dth2 * t_dad04a
                     + dth3 * t_ece0c2);
-            let t_9361a9 = t_5a27c2 * t_00adb0
-                + dth1 * t_7cac14 * t_f3d438
-                + t_3b6aa5 * t_bb39fc
-                + t_700af9 * t_4554de
-                + t_6da001 * t_aca153
-                + t_cb5e10 * (t_96953f - t_00adb0 * t_dae04c);
-            let t_bc2191 = dy * s_th8 + dx * c_th8;
-            let t_08b0e1 = c_th8 * s_th1 - s_th8 * c_th1;
-            let t_ad76ed = s_th8 * c_th1 - c_th8 * s_th1;
-            let t_287ca5 = dth8 * t_08b0e1 + dth1 * t_ad76ed;
-            let t_6a58ca = c_th2 * s_th8 - c_th8 * s_th2;
-            let t_951053 = c_th8 * s_th2 - c_th2 * s_th8;
-            let t_05756b = dth2 * t_6a58ca + dth8 * t_951053;
-            let t_052658 = s_th4 * c_th8 - c_th4 * s_th8;
-            let t_6b8b41 = c_th4 * s_th8 - s_th4 * c_th8;
-            let t_3899f6 = dth8 * t_052658 + dth4 * t_6b8b41;
-            let t_2f2dc7 = c_th8 * s_th6 - c_th6 * s_th8;
-            let t_e018f7 = c_th6 * s_th8 - c_th8 * s_th6;
-            let t_f3ce26 = dth8 * t_2f2dc7 + dth6 * t_e018f7;
-            let t_9a9fc8 = c_th8 * s_th5 - c_th5 * s_th8;
-            let t_39d1b2 = c_th5 * s_th8 - c_th8 * s_th5;
-            let t_7f4db3 = dth8 * t_9a9fc8 + dth5 * t_39d1b2;
-            let t_08de86 = c_th3 * s_th8 - c_th8 * s_th3;
-            let t_b1f7b2 = c_th8 * s_th3 - c_th3 * s_th8;
-            let t_251ac2 = dth3 * t_08de86 + dth8 * t_b1f7b2;
-            let t_57a8ab = c_th8 * s_th7 - c_th7 * s_th8;
-            let t_8dbb62 = c_th7 * s_th8 - c_th8 * s_th7;
-            let t_a7b98a = dth8 * t_57a8ab + dth7 * t_8dbb62;
-            let t_159f51 = dth8 * t_bc2191
-                + d * (dth1 * t_287ca5
-                    + dth2 * t_05756b
-                    + dth4 * t_3899f6
-                    + dth6 * t_f3ce26
-                    + dth5 * t_7f4db3
-                    + dth3 * t_251ac2
-                    + dth7 * t_a7b98a);
             let t_1bdb5b = (t_bd4f97 - t_3de74c * t_00adb0) * t_5a27c2
                 + t_cb5e10
                     * (t_91fd49
@@ -5325,141 +5277,63 @@ pub mod ntrailer8 {
                             + t_db5f6c * (t_6e8c5f - t_1c8951 * t_77c205)
                             + t_3de74c * t_aca153))
                 + t_3de74c * t_c3cea8;
+            let t_9361a9 = t_5a27c2 * t_00adb0
+                + dth1 * t_7cac14 * t_f3d438
+                + t_3b6aa5 * t_bb39fc
+                + t_700af9 * t_4554de
+                + t_6da001 * t_aca153
+                + t_cb5e10 * (t_96953f - t_00adb0 * t_dae04c);
+            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
             let t_033118 = t_6da001 * (t_6e8c5f - t_1c8951 * t_77c205)
                 + t_1c8951 * t_700af9
                 + dth1 * t_7cac14 * t_37c691;
-            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
-            let t_98ae1e = 5.0 * c_th4 * s_th3;
-            let t_562e97 = 5.0 * s_th4 * c_th3;
-            let t_572a46 = dth3 * (t_562e97 - t_98ae1e) + dth4 * (t_98ae1e - t_562e97);
-            let t_0a9f3a = 6.0 * c_th3 * s_th1;
-            let t_de8d73 = 6.0 * s_th3 * c_th1;
-            let t_077490 = dth3 * (t_0a9f3a - t_de8d73) + dth1 * (t_de8d73 - t_0a9f3a);
-            let t_3d3415 = 2.0 * s_th3 * c_th7;
-            let t_04c970 = 2.0 * s_th7 * c_th3;
-            let t_257f96 = dth3 * (t_04c970 - t_3d3415) + dth7 * (t_3d3415 - t_04c970);
-            let t_a31331 = 6.0 * s_th3 * c_th2;
-            let t_2d4ed7 = 6.0 * s_th2 * c_th3;
-            let t_e7097e = dth3 * (t_2d4ed7 - t_a31331) + dth2 * (t_a31331 - t_2d4ed7);
-            let t_ae28e1 = 3.0 * s_th6 * c_th3;
-            let t_9519c8 = 3.0 * s_th3 * c_th6;
-            let t_5863df = dth3 * (t_ae28e1 - t_9519c8) + dth6 * (t_9519c8 - t_ae28e1);
-            let t_7b4c5f = 4.0 * c_th5 * s_th3;
-            let t_424e44 = 4.0 * c_th3 * s_th5;
-            let t_1ffb8b = dth3 * (t_424e44 - t_7b4c5f) + dth5 * (t_7b4c5f - t_424e44);
-            let t_e1176a = 6.0 * dy * s_th3 + 6.0 * dx * c_th3;
-            let t_010120 = dth2 * (t_2d4ed7 - t_a31331)
-                + dth6 * (t_ae28e1 - t_9519c8)
-                + dth1 * (t_0a9f3a - t_de8d73)
-                + dth5 * (t_424e44 - t_7b4c5f)
-                + dth7 * (t_04c970 - t_3d3415)
-                + dth8 * t_08de86
-                + dth4 * (t_562e97 - t_98ae1e);
-            let t_e9bc0c = 0.5
-                * m
-                * (d * d
-                    * (2.0 * dth4 * t_572a46
-                        + 2.0 * dth1 * t_077490
-                        + 2.0 * dth7 * t_257f96
-                        + 2.0 * dth2 * t_e7097e
-                        + 2.0 * dth8 * t_251ac2
-                        + 2.0 * dth6 * t_5863df
-                        + 2.0 * dth5 * t_1ffb8b)
-                    + dth3
-                        * (d * (12.0 * dx * c_th3 + 12.0 * dy * s_th3)
-                            - (2.0 * d * t_e1176a + 2.0 * (d * d) * t_010120)));
-            let t_1149f5 = gamma_dth3
-                - (d * m
-                    * (t_883857 * (t_7ad416 - t_cb5e10)
-                        + (t_1cb120 - t_5a27c2) * t_f05130
-                        + (t_8871a3 - t_6da001) * t_39dc12
-                        + (t_9361a9 - t_c3cea8) * t_a961be
-                        + t_e690ea * (t_1bdb5b - t_159f51)
-                        + t_81a03a * (t_033118 - t_bb39fc)
-                        - dth1 * t_7cac14 * t_19379c)
-                    + t_847670 * (t_44214e - t_700af9) * inv_d
-                    + t_e9bc0c);
-            let t_4d99b2 = 2.0 * dy * s_th7 + 2.0 * dx * c_th7;
-            let t_061fef = 2.0 * s_th7 * c_th1;
-            let t_548a2e = 2.0 * s_th1 * c_th7;
-            let t_ccdcaf = 2.0 * s_th2 * c_th7;
-            let t_8e5c68 = 2.0 * s_th7 * c_th2;
-            let t_52ec4c = 2.0 * s_th7 * c_th5;
-            let t_4b79e8 = 2.0 * c_th7 * s_th5;
-            let t_506998 = 2.0 * s_th7 * c_th6;
-            let t_d19db0 = 2.0 * s_th6 * c_th7;
-            let t_a0f54b = 2.0 * s_th4 * c_th7;
-            let t_f8e77a = 2.0 * s_th7 * c_th4;
-            let t_a8553d = dth1 * (t_548a2e - t_061fef)
-                + dth3 * (t_3d3415 - t_04c970)
-                + dth2 * (t_ccdcaf - t_8e5c68)
-                + dth5 * (t_4b79e8 - t_52ec4c)
-                + dth8 * t_8dbb62
-                + dth6 * (t_d19db0 - t_506998)
-                + dth4 * (t_a0f54b - t_f8e77a);
-            let t_be8869 = dth7 * (t_ccdcaf - t_8e5c68) + dth2 * (t_8e5c68 - t_ccdcaf);
-            let t_cda1de = dth7 * (t_d19db0 - t_506998) + dth6 * (t_506998 - t_d19db0);
-            let t_59c12d = dth5 * (t_52ec4c - t_4b79e8) + dth7 * (t_4b79e8 - t_52ec4c);
-            let t_5d8a28 = dth1 * (t_061fef - t_548a2e) + dth7 * (t_548a2e - t_061fef);
-            let t_3846d1 = dth4 * (t_f8e77a - t_a0f54b) + dth7 * (t_a0f54b - t_f8e77a);
-            let t_10e3cd = 0.5
-                * m
-                * (dth7
-                    * (d * (4.0 * dy * s_th7 + 4.0 * dx * c_th7)
-                        - (2.0 * d * t_4d99b2 + 2.0 * (d * d) * t_a8553d))
-                    + d * d
-                        * (2.0 * dth2 * t_be8869
-                            + 2.0 * dth8 * t_a7b98a
-                            + 2.0 * dth6 * t_cda1de
-                            + 2.0 * dth5 * t_59c12d
-                            + 2.0 * dth1 * t_5d8a28
-                            + 2.0 * dth4 * t_3846d1
-                            + 2.0 * dth3 * t_257f96));
-            let t_17f5c8 = gamma_dth7
-                - ((t_9361a9 - t_c3cea8) * t_5a72ba * inv_d
-                    + d * m
-                        * ((t_1bdb5b - t_159f51) * t_3de74c
-                            + t_c6f1f7 * (t_033118 - t_bb39fc)
-                            + t_a961be * (t_44214e - t_700af9)
-                            + (t_1cb120 - t_5a27c2) * t_3e238c
-                            + (t_8871a3 - t_6da001) * t_535149
-                            + t_e6039d * (t_7ad416 - t_cb5e10)
-                            - dth1 * t_6721eb * t_7cac14)
-                    + t_10e3cd);
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
             let t_964fa5 = 3.0 * s_th4 * c_th6;
             let t_16f12c = 3.0 * s_th6 * c_th4;
             let t_50c7f8 = dth4 * (t_16f12c - t_964fa5) + dth6 * (t_964fa5 - t_16f12c);
             let t_be575f = 3.0 * c_th6 * s_th5;
             let t_6f4dcc = 3.0 * s_th6 * c_th5;
             let t_11d946 = dth5 * (t_6f4dcc - t_be575f) + dth6 * (t_be575f - t_6f4dcc);
-            let t_54e214 = 3.0 * s_th6 * c_th2;
-            let t_e3bc4b = 3.0 * s_th2 * c_th6;
-            let t_3c613a = dth2 * (t_54e214 - t_e3bc4b) + dth6 * (t_e3bc4b - t_54e214);
             let t_f337ac = 3.0 * s_th6 * c_th1;
             let t_7e7ed0 = 3.0 * s_th1 * c_th6;
+            let t_ae28e1 = 3.0 * s_th6 * c_th3;
+            let t_9519c8 = 3.0 * s_th3 * c_th6;
+            let t_e3bc4b = 3.0 * s_th2 * c_th6;
+            let t_54e214 = 3.0 * s_th6 * c_th2;
+            let t_d19db0 = 2.0 * s_th6 * c_th7;
+            let t_506998 = 2.0 * s_th7 * c_th6;
+            let t_5863df = dth3 * (t_ae28e1 - t_9519c8) + dth6 * (t_9519c8 - t_ae28e1);
+            let t_3c613a = dth2 * (t_54e214 - t_e3bc4b) + dth6 * (t_e3bc4b - t_54e214);
+            let t_cda1de = dth7 * (t_d19db0 - t_506998) + dth6 * (t_506998 - t_d19db0);
             let t_8715d0 = dth6 * (t_7e7ed0 - t_f337ac) + dth1 * (t_f337ac - t_7e7ed0);
-            let t_438436 = dth1 * (t_7e7ed0 - t_f337ac)
-                + dth8 * t_e018f7
-                + dth3 * (t_9519c8 - t_ae28e1)
-                + dth4 * (t_964fa5 - t_16f12c)
-                + dth2 * (t_e3bc4b - t_54e214)
-                + dth7 * (t_506998 - t_d19db0)
-                + dth5 * (t_be575f - t_6f4dcc);
-            let t_2ea485 = 3.0 * dy * s_th6 + 3.0 * dx * c_th6;
-            let t_ef3874 = 0.5
+            let t_311b80 = 0.5
                 * m
                 * (d * d
                     * (2.0 * dth8 * t_f3ce26
                         + 2.0 * dth4 * t_50c7f8
                         + 2.0 * dth5 * t_11d946
+                        + dth6
+                            * -(dth1 * (t_7e7ed0 - t_f337ac)
+                                + dth3 * (t_9519c8 - t_ae28e1)
+                                + dth8 * t_e018f7
+                                + dth2 * (t_e3bc4b - t_54e214)
+                                + dth7 * (t_506998 - t_d19db0)
+                                + dth4 * (t_964fa5 - t_16f12c)
+                                + dth5 * (t_be575f - t_6f4dcc))
                         + 2.0 * dth3 * t_5863df
                         + 2.0 * dth2 * t_3c613a
                         + 2.0 * dth7 * t_cda1de
                         + 2.0 * dth1 * t_8715d0)
-                    + dth6
-                        * (d * (6.0 * dx * c_th6 + 6.0 * dy * s_th6)
-                            - (2.0 * (d * d) * t_438436 + 2.0 * d * t_2ea485)));
-            let t_344442 = gamma_dth6
+                    - dth6
+                        * (d * d)
+                        * (dth1 * (t_7e7ed0 - t_f337ac)
+                            + dth8 * t_e018f7
+                            + dth3 * (t_9519c8 - t_ae28e1)
+                            + dth4 * (t_964fa5 - t_16f12c)
+                            + dth2 * (t_e3bc4b - t_54e214)
+                            + dth7 * (t_506998 - t_d19db0)
+                            + dth5 * (t_be575f - t_6f4dcc)));
+            let t_5e9257 = gamma_dth6
                 - ((t_1cb120 - t_5a27c2) * t_7dea4c * inv_d
                     + d * m
                         * ((t_7ad416 - t_cb5e10) * t_4d9268
@@ -5469,77 +5343,51 @@ pub mod ntrailer8 {
                             + t_8a9171 * (t_033118 - t_bb39fc)
                             + (t_8871a3 - t_6da001) * t_5fa91f
                             - dth1 * t_7cac14 * t_661921)
-                    + t_ef3874);
-            let t_be508e = 4.0 * s_th2 * c_th5;
-            let t_638179 = 4.0 * s_th5 * c_th2;
-            let t_5f734b = 4.0 * c_th4 * s_th5;
-            let t_7b4fbe = 4.0 * s_th4 * c_th5;
+                    + t_311b80);
+            let t_0a9f3a = 6.0 * c_th3 * s_th1;
+            let t_de8d73 = 6.0 * s_th3 * c_th1;
+            let t_077490 = dth3 * (t_0a9f3a - t_de8d73) + dth1 * (t_de8d73 - t_0a9f3a);
+            let t_780144 = 7.0 * s_th2 * c_th1;
+            let t_ef5fe2 = 7.0 * s_th1 * c_th2;
             let t_c7e73f = 4.0 * c_th5 * s_th1;
             let t_edee98 = 4.0 * s_th5 * c_th1;
-            let t_978dfb = dth7 * (t_52ec4c - t_4b79e8)
-                + dth2 * (t_be508e - t_638179)
-                + dth8 * t_39d1b2
-                + dth4 * (t_7b4fbe - t_5f734b)
-                + dth3 * (t_7b4c5f - t_424e44)
-                + dth1 * (t_c7e73f - t_edee98)
-                + dth6 * (t_6f4dcc - t_be575f);
-            let t_1b41eb = 4.0 * dy * s_th5 + 4.0 * dx * c_th5;
-            let t_6d5785 = dth2 * (t_638179 - t_be508e) + dth5 * (t_be508e - t_638179);
-            let t_47c747 = dth1 * (t_edee98 - t_c7e73f) + dth5 * (t_c7e73f - t_edee98);
-            let t_b95903 = dth5 * (t_7b4fbe - t_5f734b) + dth4 * (t_5f734b - t_7b4fbe);
-            let t_4bd50d = 0.5
-                * m
-                * (dth5
-                    * (d * (8.0 * dy * s_th5 + 8.0 * dx * c_th5)
-                        - (2.0 * (d * d) * t_978dfb + 2.0 * d * t_1b41eb))
-                    + d * d
-                        * (2.0 * dth7 * t_59c12d
-                            + 2.0 * dth2 * t_6d5785
-                            + 2.0 * dth6 * t_11d946
-                            + 2.0 * dth1 * t_47c747
-                            + 2.0 * dth3 * t_1ffb8b
-                            + 2.0 * dth4 * t_b95903
-                            + 2.0 * dth8 * t_7f4db3));
-            let t_e9f4cd = gamma_dth5
-                - (d * m
-                    * (t_883857 * (t_44214e - t_700af9)
-                        + (t_1bdb5b - t_159f51) * t_91fd49
-                        + (t_8871a3 - t_6da001) * t_34369f
-                        + t_1d81d1 * (t_033118 - t_bb39fc)
-                        + (t_9361a9 - t_c3cea8) * t_e6039d
-                        + (t_1cb120 - t_5a27c2) * t_4d9268
-                        - dth1 * t_7cac14 * t_5befca)
-                    + t_684649 * (t_7ad416 - t_cb5e10) * inv_d
-                    + t_4bd50d);
             let t_158409 = 5.0 * c_th4 * s_th1;
             let t_78aad8 = 5.0 * s_th4 * c_th1;
+            let t_061fef = 2.0 * s_th7 * c_th1;
+            let t_548a2e = 2.0 * s_th1 * c_th7;
             let t_07d32f = dth1 * (t_78aad8 - t_158409) + dth4 * (t_158409 - t_78aad8);
-            let t_ef5fe2 = 7.0 * s_th1 * c_th2;
-            let t_780144 = 7.0 * s_th2 * c_th1;
+            let t_5d8a28 = dth1 * (t_061fef - t_548a2e) + dth7 * (t_548a2e - t_061fef);
             let t_89bddd = dth2 * (t_ef5fe2 - t_780144) + dth1 * (t_780144 - t_ef5fe2);
-            let t_a4fb8a = 8.0 * dx * c_th1 + 8.0 * dy * s_th1;
-            let t_3a1c37 = dth3 * (t_de8d73 - t_0a9f3a)
-                + dth2 * (t_780144 - t_ef5fe2)
-                + dth8 * t_ad76ed
-                + dth7 * (t_061fef - t_548a2e)
-                + dth4 * (t_78aad8 - t_158409)
-                + dth6 * (t_f337ac - t_7e7ed0)
-                + dth5 * (t_edee98 - t_c7e73f);
-            let t_5e7bb2 = 0.5
+            let t_47c747 = dth1 * (t_edee98 - t_c7e73f) + dth5 * (t_c7e73f - t_edee98);
+            let t_2dc304 = 0.5
                 * m
                 * (d * d
                     * (2.0 * dth3 * t_077490
+                        + dth1
+                            * -(dth6 * (t_f337ac - t_7e7ed0)
+                                + dth2 * (t_780144 - t_ef5fe2)
+                                + dth5 * (t_edee98 - t_c7e73f)
+                                + dth8 * t_ad76ed
+                                + dth3 * (t_de8d73 - t_0a9f3a)
+                                + dth4 * (t_78aad8 - t_158409)
+                                + dth7 * (t_061fef - t_548a2e))
                         + 2.0 * dth4 * t_07d32f
                         + 2.0 * dth7 * t_5d8a28
                         + 2.0 * dth2 * t_89bddd
                         + 2.0 * dth8 * t_287ca5
                         + 2.0 * dth6 * t_8715d0
                         + 2.0 * dth5 * t_47c747)
-                    + dth1
-                        * (d * (16.0 * dy * s_th1 + 16.0 * dx * c_th1)
-                            - (2.0 * d * t_a4fb8a + 2.0 * (d * d) * t_3a1c37)));
-            let t_ebb8d0 = gamma_dth1
-                - (t_5e7bb2
+                    - dth1
+                        * (d * d)
+                        * (dth3 * (t_de8d73 - t_0a9f3a)
+                            + dth2 * (t_780144 - t_ef5fe2)
+                            + dth8 * t_ad76ed
+                            + dth7 * (t_061fef - t_548a2e)
+                            + dth4 * (t_78aad8 - t_158409)
+                            + dth6 * (t_f337ac - t_7e7ed0)
+                            + dth5 * (t_edee98 - t_c7e73f)));
+            let t_6b0ace = gamma_dth1
+                - (t_2dc304
                     + (d * m
                         * (t_5befca * (t_7ad416 - t_cb5e10)
                             + t_19379c * (t_44214e - t_700af9)
@@ -5549,31 +5397,131 @@ pub mod ntrailer8 {
                             + t_344702 * (t_033118 - t_bb39fc)
                             + t_910e2a * (t_1bdb5b - t_159f51))
                         - dth1 * t_7cac14 * t_b9a110 * inv_d));
-            let t_2157cf = 7.0 * dy * s_th2 + 7.0 * dx * c_th2;
+            let t_98ae1e = 5.0 * c_th4 * s_th3;
+            let t_562e97 = 5.0 * s_th4 * c_th3;
+            let t_572a46 = dth3 * (t_562e97 - t_98ae1e) + dth4 * (t_98ae1e - t_562e97);
+            let t_7b4c5f = 4.0 * c_th5 * s_th3;
+            let t_424e44 = 4.0 * c_th3 * s_th5;
+            let t_3d3415 = 2.0 * s_th3 * c_th7;
+            let t_04c970 = 2.0 * s_th7 * c_th3;
+            let t_a31331 = 6.0 * s_th3 * c_th2;
+            let t_2d4ed7 = 6.0 * s_th2 * c_th3;
+            let t_257f96 = dth3 * (t_04c970 - t_3d3415) + dth7 * (t_3d3415 - t_04c970);
+            let t_e7097e = dth3 * (t_2d4ed7 - t_a31331) + dth2 * (t_a31331 - t_2d4ed7);
+            let t_1ffb8b = dth3 * (t_424e44 - t_7b4c5f) + dth5 * (t_7b4c5f - t_424e44);
+            let t_7af040 = 0.5
+                * m
+                * (d * d
+                    * (2.0 * dth4 * t_572a46
+                        + 2.0 * dth1 * t_077490
+                        + dth3
+                            * -(dth6 * (t_ae28e1 - t_9519c8)
+                                + dth4 * (t_562e97 - t_98ae1e)
+                                + dth8 * t_08de86
+                                + dth5 * (t_424e44 - t_7b4c5f)
+                                + dth7 * (t_04c970 - t_3d3415)
+                                + dth2 * (t_2d4ed7 - t_a31331)
+                                + dth1 * (t_0a9f3a - t_de8d73))
+                        + 2.0 * dth7 * t_257f96
+                        + 2.0 * dth2 * t_e7097e
+                        + 2.0 * dth8 * t_251ac2
+                        + 2.0 * dth6 * t_5863df
+                        + 2.0 * dth5 * t_1ffb8b)
+                    - dth3
+                        * (d * d)
+                        * (dth2 * (t_2d4ed7 - t_a31331)
+                            + dth6 * (t_ae28e1 - t_9519c8)
+                            + dth1 * (t_0a9f3a - t_de8d73)
+                            + dth5 * (t_424e44 - t_7b4c5f)
+                            + dth7 * (t_04c970 - t_3d3415)
+                            + dth8 * t_08de86
+                            + dth4 * (t_562e97 - t_98ae1e)));
+            let t_9e6d61 = gamma_dth3
+                - (d * m
+                    * (t_883857 * (t_7ad416 - t_cb5e10)
+                        + (t_1cb120 - t_5a27c2) * t_f05130
+                        + (t_8871a3 - t_6da001) * t_39dc12
+                        + (t_9361a9 - t_c3cea8) * t_a961be
+                        + t_e690ea * (t_1bdb5b - t_159f51)
+                        + t_81a03a * (t_033118 - t_bb39fc)
+                        - dth1 * t_7cac14 * t_19379c)
+                    + t_847670 * (t_44214e - t_700af9) * inv_d
+                    + t_7af040);
+            let t_12ee1a = 0.5
+                * m
+                * (d * d
+                    * (2.0 * dth3 * t_251ac2
+                        + 2.0 * dth5 * t_7f4db3
+                        + 2.0 * dth2 * t_05756b
+                        + 2.0 * dth4 * t_3899f6
+                        + 2.0 * dth7 * t_a7b98a
+                        + 2.0 * dth1 * t_287ca5
+                        + 2.0 * dth6 * t_f3ce26
+                        + dth8
+                            * -(dth3 * t_b1f7b2
+                                + dth2 * t_951053
+                                + dth1 * t_08b0e1
+                                + dth7 * t_57a8ab
+                                + dth5 * t_9a9fc8
+                                + dth4 * t_052658
+                                + dth6 * t_2f2dc7))
+                    - dth8
+                        * (d * d)
+                        * (dth1 * t_08b0e1
+                            + dth7 * t_57a8ab
+                            + dth6 * t_2f2dc7
+                            + dth4 * t_052658
+                            + dth5 * t_9a9fc8
+                            + dth3 * t_b1f7b2
+                            + dth2 * t_951053));
+            let t_44d621 = gamma_dth8
+                - (d * m
+                    * (t_db5f6c * (t_033118 - t_bb39fc)
+                        + t_91fd49 * (t_7ad416 - t_cb5e10)
+                        + (t_9361a9 - t_c3cea8) * t_3de74c
+                        + (t_8871a3 - t_6da001) * t_076b3e
+                        + t_e690ea * (t_44214e - t_700af9)
+                        + (t_1cb120 - t_5a27c2) * t_bd4f97
+                        - dth1 * t_910e2a * t_7cac14)
+                    + t_6154fb * (t_1bdb5b - t_159f51) * inv_d
+                    + t_12ee1a);
             let t_6e8797 = 5.0 * s_th2 * c_th4;
             let t_758377 = 5.0 * s_th4 * c_th2;
-            let t_89fc9c = dth8 * t_6a58ca
-                + dth5 * (t_638179 - t_be508e)
-                + dth7 * (t_8e5c68 - t_ccdcaf)
-                + dth3 * (t_a31331 - t_2d4ed7)
-                + dth4 * (t_758377 - t_6e8797)
-                + dth6 * (t_54e214 - t_e3bc4b)
-                + dth1 * (t_ef5fe2 - t_780144);
+            let t_be508e = 4.0 * s_th2 * c_th5;
+            let t_638179 = 4.0 * s_th5 * c_th2;
+            let t_ccdcaf = 2.0 * s_th2 * c_th7;
+            let t_8e5c68 = 2.0 * s_th7 * c_th2;
             let t_8d54ef = dth2 * (t_758377 - t_6e8797) + dth4 * (t_6e8797 - t_758377);
-            let t_a263e4 = 0.5
+            let t_be8869 = dth7 * (t_ccdcaf - t_8e5c68) + dth2 * (t_8e5c68 - t_ccdcaf);
+            let t_6d5785 = dth2 * (t_638179 - t_be508e) + dth5 * (t_be508e - t_638179);
+            let t_9b59c2 = 0.5
                 * m
-                * (dth2
-                    * (d * (14.0 * dx * c_th2 + 14.0 * dy * s_th2)
-                        - (2.0 * d * t_2157cf + 2.0 * (d * d) * t_89fc9c))
-                    + d * d
-                        * (2.0 * dth4 * t_8d54ef
-                            + 2.0 * dth7 * t_be8869
-                            + 2.0 * dth3 * t_e7097e
-                            + 2.0 * dth5 * t_6d5785
-                            + 2.0 * dth8 * t_05756b
-                            + 2.0 * dth1 * t_89bddd
-                            + 2.0 * dth6 * t_3c613a));
-            let t_9f523b = gamma_dth2
+                * (d * d
+                    * (dth2
+                        * -(dth8 * t_6a58ca
+                            + dth3 * (t_a31331 - t_2d4ed7)
+                            + dth4 * (t_758377 - t_6e8797)
+                            + dth5 * (t_638179 - t_be508e)
+                            + dth7 * (t_8e5c68 - t_ccdcaf)
+                            + dth1 * (t_ef5fe2 - t_780144)
+                            + dth6 * (t_54e214 - t_e3bc4b))
+                        + 2.0 * dth4 * t_8d54ef
+                        + 2.0 * dth7 * t_be8869
+                        + 2.0 * dth3 * t_e7097e
+                        + 2.0 * dth5 * t_6d5785
+                        + 2.0 * dth8 * t_05756b
+                        + 2.0 * dth1 * t_89bddd
+                        + 2.0 * dth6 * t_3c613a)
+                    - dth2
+                        * (d * d)
+                        * (dth8 * t_6a58ca
+                            + dth5 * (t_638179 - t_be508e)
+                            + dth7 * (t_8e5c68 - t_ccdcaf)
+                            + dth3 * (t_a31331 - t_2d4ed7)
+                            + dth4 * (t_758377 - t_6e8797)
+                            + dth6 * (t_54e214 - t_e3bc4b)
+                            + dth1 * (t_ef5fe2 - t_780144)));
+            let t_b32406 = gamma_dth2
                 - ((t_8871a3 - t_6da001) * t_49ee1d * inv_d
                     + d * m
                         * (t_39dc12 * (t_44214e - t_700af9)
@@ -5583,29 +5531,41 @@ pub mod ntrailer8 {
                             + (t_9361a9 - t_c3cea8) * t_535149
                             + t_076b3e * (t_1bdb5b - t_159f51)
                             - dth1 * t_7cac14 * t_9ec3ad)
-                    + t_a263e4);
-            let t_7e731f = dth3 * (t_98ae1e - t_562e97)
-                + dth7 * (t_f8e77a - t_a0f54b)
-                + dth1 * (t_158409 - t_78aad8)
-                + dth8 * t_6b8b41
-                + dth6 * (t_16f12c - t_964fa5)
-                + dth5 * (t_5f734b - t_7b4fbe)
-                + dth2 * (t_6e8797 - t_758377);
-            let t_c20f99 = 5.0 * dx * c_th4 + 5.0 * dy * s_th4;
-            let t_2d107c = 0.5
+                    + t_9b59c2);
+            let t_f8e77a = 2.0 * s_th7 * c_th4;
+            let t_a0f54b = 2.0 * s_th4 * c_th7;
+            let t_7b4fbe = 4.0 * s_th4 * c_th5;
+            let t_5f734b = 4.0 * c_th4 * s_th5;
+            let t_b95903 = dth5 * (t_7b4fbe - t_5f734b) + dth4 * (t_5f734b - t_7b4fbe);
+            let t_3846d1 = dth4 * (t_f8e77a - t_a0f54b) + dth7 * (t_a0f54b - t_f8e77a);
+            let t_d4e87b = 0.5
                 * m
                 * (d * d
                     * (2.0 * dth6 * t_50c7f8
+                        + dth4
+                            * -(dth3 * (t_98ae1e - t_562e97)
+                                + dth7 * (t_f8e77a - t_a0f54b)
+                                + dth1 * (t_158409 - t_78aad8)
+                                + dth8 * t_6b8b41
+                                + dth2 * (t_6e8797 - t_758377)
+                                + dth6 * (t_16f12c - t_964fa5)
+                                + dth5 * (t_5f734b - t_7b4fbe))
                         + 2.0 * dth3 * t_572a46
                         + 2.0 * dth2 * t_8d54ef
                         + 2.0 * dth5 * t_b95903
                         + 2.0 * dth7 * t_3846d1
                         + 2.0 * dth8 * t_3899f6
                         + 2.0 * dth1 * t_07d32f)
-                    + dth4
-                        * (d * (10.0 * dx * c_th4 + 10.0 * dy * s_th4)
-                            - (2.0 * (d * d) * t_7e731f + 2.0 * d * t_c20f99)));
-            let t_749460 = gamma_dth4
+                    - dth4
+                        * (d * d)
+                        * (dth3 * (t_98ae1e - t_562e97)
+                            + dth7 * (t_f8e77a - t_a0f54b)
+                            + dth1 * (t_158409 - t_78aad8)
+                            + dth8 * t_6b8b41
+                            + dth6 * (t_16f12c - t_964fa5)
+                            + dth5 * (t_5f734b - t_7b4fbe)
+                            + dth2 * (t_6e8797 - t_758377)));
+            let t_9f4ad5 = gamma_dth4
                 - (t_b966cf * (t_033118 - t_bb39fc) * inv_d
                     + d * m
                         * (t_db5f6c * (t_1bdb5b - t_159f51)
@@ -5615,38 +5575,86 @@ pub mod ntrailer8 {
                             + t_1d81d1 * (t_7ad416 - t_cb5e10)
                             + (t_9361a9 - t_c3cea8) * t_c6f1f7
                             - dth1 * t_344702 * t_7cac14)
-                    + t_2d107c);
-            let t_4cdc36 = dth1 * t_08b0e1
-                + dth7 * t_57a8ab
-                + dth6 * t_2f2dc7
-                + dth4 * t_052658
-                + dth5 * t_9a9fc8
-                + dth3 * t_b1f7b2
-                + dth2 * t_951053;
-            let t_da35a9 = 0.5
+                    + t_d4e87b);
+            let t_52ec4c = 2.0 * s_th7 * c_th5;
+            let t_4b79e8 = 2.0 * c_th7 * s_th5;
+            let t_59c12d = dth5 * (t_52ec4c - t_4b79e8) + dth7 * (t_4b79e8 - t_52ec4c);
+            let t_f682c3 = 0.5
                 * m
-                * (dth8
-                    * (d * (2.0 * dy * s_th8 + 2.0 * dx * c_th8)
-                        - (2.0 * d * t_bc2191 + 2.0 * (d * d) * t_4cdc36))
-                    + d * d
-                        * (2.0 * dth3 * t_251ac2
-                            + 2.0 * dth5 * t_7f4db3
-                            + 2.0 * dth2 * t_05756b
-                            + 2.0 * dth4 * t_3899f6
-                            + 2.0 * dth7 * t_a7b98a
-                            + 2.0 * dth1 * t_287ca5
-                            + 2.0 * dth6 * t_f3ce26));
-            let t_057052 = gamma_dth8
-                - (t_da35a9
-                    + (d * m
-                        * (t_db5f6c * (t_033118 - t_bb39fc)
-                            + t_91fd49 * (t_7ad416 - t_cb5e10)
-                            + (t_9361a9 - t_c3cea8) * t_3de74c
-                            + (t_8871a3 - t_6da001) * t_076b3e
-                            + t_e690ea * (t_44214e - t_700af9)
-                            + (t_1cb120 - t_5a27c2) * t_bd4f97
-                            - dth1 * t_910e2a * t_7cac14)
-                        + t_6154fb * (t_1bdb5b - t_159f51) * inv_d));
+                * (d * d
+                    * (dth7
+                        * -(dth1 * (t_548a2e - t_061fef)
+                            + dth6 * (t_d19db0 - t_506998)
+                            + dth8 * t_8dbb62
+                            + dth4 * (t_a0f54b - t_f8e77a)
+                            + dth5 * (t_4b79e8 - t_52ec4c)
+                            + dth3 * (t_3d3415 - t_04c970)
+                            + dth2 * (t_ccdcaf - t_8e5c68))
+                        + 2.0 * dth2 * t_be8869
+                        + 2.0 * dth8 * t_a7b98a
+                        + 2.0 * dth6 * t_cda1de
+                        + 2.0 * dth5 * t_59c12d
+                        + 2.0 * dth1 * t_5d8a28
+                        + 2.0 * dth4 * t_3846d1
+                        + 2.0 * dth3 * t_257f96)
+                    - dth7
+                        * (d * d)
+                        * (dth1 * (t_548a2e - t_061fef)
+                            + dth3 * (t_3d3415 - t_04c970)
+                            + dth2 * (t_ccdcaf - t_8e5c68)
+                            + dth5 * (t_4b79e8 - t_52ec4c)
+                            + dth8 * t_8dbb62
+                            + dth6 * (t_d19db0 - t_506998)
+                            + dth4 * (t_a0f54b - t_f8e77a)));
+            let t_4a4696 = gamma_dth7
+                - ((t_9361a9 - t_c3cea8) * t_5a72ba * inv_d
+                    + d * m
+                        * ((t_1bdb5b - t_159f51) * t_3de74c
+                            + t_c6f1f7 * (t_033118 - t_bb39fc)
+                            + t_a961be * (t_44214e - t_700af9)
+                            + (t_1cb120 - t_5a27c2) * t_3e238c
+                            + (t_8871a3 - t_6da001) * t_535149
+                            + t_e6039d * (t_7ad416 - t_cb5e10)
+                            - dth1 * t_6721eb * t_7cac14)
+                    + t_f682c3);
+            let t_4992d6 = 0.5
+                * m
+                * (d * d
+                    * (2.0 * dth7 * t_59c12d
+                        + 2.0 * dth2 * t_6d5785
+                        + 2.0 * dth6 * t_11d946
+                        + 2.0 * dth1 * t_47c747
+                        + 2.0 * dth3 * t_1ffb8b
+                        + 2.0 * dth4 * t_b95903
+                        + 2.0 * dth8 * t_7f4db3
+                        + dth5
+                            * -(dth1 * (t_c7e73f - t_edee98)
+                                + dth7 * (t_52ec4c - t_4b79e8)
+                                + dth6 * (t_6f4dcc - t_be575f)
+                                + dth8 * t_39d1b2
+                                + dth2 * (t_be508e - t_638179)
+                                + dth3 * (t_7b4c5f - t_424e44)
+                                + dth4 * (t_7b4fbe - t_5f734b)))
+                    - dth5
+                        * (d * d)
+                        * (dth7 * (t_52ec4c - t_4b79e8)
+                            + dth2 * (t_be508e - t_638179)
+                            + dth8 * t_39d1b2
+                            + dth4 * (t_7b4fbe - t_5f734b)
+                            + dth3 * (t_7b4c5f - t_424e44)
+                            + dth1 * (t_c7e73f - t_edee98)
+                            + dth6 * (t_6f4dcc - t_be575f)));
+            let t_450241 = gamma_dth5
+                - (d * m
+                    * (t_883857 * (t_44214e - t_700af9)
+                        + (t_1bdb5b - t_159f51) * t_91fd49
+                        + (t_8871a3 - t_6da001) * t_34369f
+                        + t_1d81d1 * (t_033118 - t_bb39fc)
+                        + (t_9361a9 - t_c3cea8) * t_e6039d
+                        + (t_1cb120 - t_5a27c2) * t_4d9268
+                        - dth1 * t_7cac14 * t_5befca)
+                    + t_684649 * (t_7ad416 - t_cb5e10) * inv_d
+                    + t_4992d6);
             let t_b410fa = 10.0 * (dth4 * dth4) * c_th4
                 + 12.0 * (dth3 * dth3) * c_th3
                 + 6.0 * (dth6 * dth6) * c_th6
@@ -5667,14 +5675,14 @@ pub mod ntrailer8 {
                 &rkkt_lu,
                 [
                     gamma_dx
-                        + -(t_f4c69f * t_1149f5
-                            + t_261e74 * t_17f5c8
-                            + t_344442 * t_aaaa3a
-                            + t_e9f4cd * t_ec624a
-                            + s_th1 * t_ebb8d0
-                            + (s_th2 - s_th1 * t_dc7f48) * t_9f523b
-                            + t_749460 * t_832d87
-                            + t_057052 * t_433ec2)
+                        + -(t_5e9257 * t_aaaa3a
+                            + s_th1 * t_6b0ace
+                            + t_9e6d61 * t_f4c69f
+                            + t_433ec2 * t_44d621
+                            + (s_th2 - s_th1 * t_dc7f48) * t_b32406
+                            + t_832d87 * t_9f4ad5
+                            + t_4a4696 * t_261e74
+                            + t_450241 * t_ec624a)
                             * inv_d
                         + m * -(2.0 * s_th7 * (t_9361a9 - t_c3cea8)
                             + 5.0 * s_th4 * (t_033118 - t_bb39fc)
@@ -5686,6 +5694,15 @@ pub mod ntrailer8 {
                             - 8.0 * dth1 * s_th1 * t_7cac14
                             + 0.5 * d * t_b410fa),
                     gamma_dy
+                        + (c_th1 * t_6b0ace
+                            - (t_5b535e * t_44d621
+                                + t_b32406 * (c_th1 * t_dc7f48 - c_th2)
+                                + t_655514 * t_9e6d61
+                                + t_4a4696 * t_bc3f35
+                                + t_3cdb25 * t_5e9257
+                                + t_450241 * t_d68f2a
+                                + t_b27d10 * t_9f4ad5))
+                            * inv_d
                         + m * -(0.5 * d * t_104e10
                             + (8.0 * dth1 * c_th1 * t_7cac14
                                 - (5.0 * c_th4 * (t_033118 - t_bb39fc)
@@ -5694,16 +5711,7 @@ pub mod ntrailer8 {
                                     + 4.0 * c_th5 * (t_7ad416 - t_cb5e10)
                                     + 3.0 * c_th6 * (t_1cb120 - t_5a27c2)
                                     + 6.0 * c_th3 * (t_44214e - t_700af9)
-                                    + 7.0 * c_th2 * (t_8871a3 - t_6da001))))
-                        + (c_th1 * t_ebb8d0
-                            - (t_749460 * t_b27d10
-                                + t_e9f4cd * t_d68f2a
-                                + t_057052 * t_5b535e
-                                + t_bc3f35 * t_17f5c8
-                                + t_9f523b * (c_th1 * t_dc7f48 - c_th2)
-                                + t_3cdb25 * t_344442
-                                + t_655514 * t_1149f5))
-                            * inv_d,
+                                    + 7.0 * c_th2 * (t_8871a3 - t_6da001)))),
                     gamma_dth0,
                     -(dth0 * (dy * s_th0 + dx * c_th0)),
                 ],
@@ -6084,14 +6092,6 @@ pub mod ntrailer8 {
                     0.0,
                 ],
             ]);
-            let t_4ef354 = d * t_a4fb8a + d * d * t_3a1c37;
-            let t_a7c066 = d * d * t_89fc9c + d * t_2157cf;
-            let t_673e2f = d * d * t_010120 + d * t_e1176a;
-            let t_616e24 = d * t_c20f99 + d * d * t_7e731f;
-            let t_85c2b0 = d * t_1b41eb + d * d * t_978dfb;
-            let t_a78e06 = d * d * t_438436 + d * t_2ea485;
-            let t_466430 = d * d * t_a8553d + d * t_4d99b2;
-            let t_d36518 = d * t_bc2191 + d * d * t_4cdc36;
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -6100,7 +6100,7 @@ pub mod ntrailer8 {
                     t_2e499d,
                     t_2cd0d3,
                     0.0,
-                    0.5 * m * (t_4ef354 - t_4ef354),
+                    0.0,
                     m * dth1 * (d * d) * (t_780144 - t_ef5fe2),
                     m * dth1 * (d * d) * (t_de8d73 - t_0a9f3a),
                     m * dth1 * (d * d) * (t_78aad8 - t_158409),
@@ -6114,7 +6114,7 @@ pub mod ntrailer8 {
                     t_818d4d,
                     0.0,
                     m * dth2 * (d * d) * (t_ef5fe2 - t_780144),
-                    0.5 * m * (t_a7c066 - t_a7c066),
+                    0.0,
                     m * dth2 * (d * d) * (t_a31331 - t_2d4ed7),
                     m * dth2 * (d * d) * (t_758377 - t_6e8797),
                     m * dth2 * (d * d) * (t_638179 - t_be508e),
@@ -6128,7 +6128,7 @@ pub mod ntrailer8 {
                     0.0,
                     m * dth3 * (d * d) * (t_0a9f3a - t_de8d73),
                     m * dth3 * (d * d) * (t_2d4ed7 - t_a31331),
-                    0.5 * m * (t_673e2f - t_673e2f),
+                    0.0,
                     m * dth3 * (d * d) * (t_562e97 - t_98ae1e),
                     m * dth3 * (d * d) * (t_424e44 - t_7b4c5f),
                     m * dth3 * (d * d) * (t_ae28e1 - t_9519c8),
@@ -6142,7 +6142,7 @@ pub mod ntrailer8 {
                     m * dth4 * (d * d) * (t_158409 - t_78aad8),
                     m * dth4 * (d * d) * (t_6e8797 - t_758377),
                     m * dth4 * (d * d) * (t_98ae1e - t_562e97),
-                    0.5 * m * (t_616e24 - t_616e24),
+                    0.0,
                     m * dth4 * (d * d) * (t_5f734b - t_7b4fbe),
                     m * dth4 * (d * d) * (t_16f12c - t_964fa5),
                     m * dth4 * (d * d) * (t_f8e77a - t_a0f54b),
@@ -6156,7 +6156,7 @@ pub mod ntrailer8 {
                     m * dth5 * (d * d) * (t_be508e - t_638179),
                     m * dth5 * (d * d) * (t_7b4c5f - t_424e44),
                     m * dth5 * (d * d) * (t_7b4fbe - t_5f734b),
-                    0.5 * m * (t_85c2b0 - t_85c2b0),
+                    0.0,
                     m * dth5 * (d * d) * (t_6f4dcc - t_be575f),
                     m * dth5 * (d * d) * (t_52ec4c - t_4b79e8),
                     m * dth5 * (d * d) * t_39d1b2,
@@ -6170,7 +6170,7 @@ pub mod ntrailer8 {
                     m * dth6 * (d * d) * (t_9519c8 - t_ae28e1),
                     m * dth6 * (d * d) * (t_964fa5 - t_16f12c),
                     m * dth6 * (d * d) * (t_be575f - t_6f4dcc),
-                    0.5 * m * (t_a78e06 - t_a78e06),
+                    0.0,
                     m * dth6 * (d * d) * (t_506998 - t_d19db0),
                     m * dth6 * (d * d) * t_e018f7,
                 ],
@@ -6184,7 +6184,7 @@ pub mod ntrailer8 {
                     m * dth7 * (d * d) * (t_a0f54b - t_f8e77a),
                     m * dth7 * (d * d) * (t_4b79e8 - t_52ec4c),
                     m * dth7 * (d * d) * (t_d19db0 - t_506998),
-                    0.5 * m * (t_466430 - t_466430),
+                    0.0,
                     m * dth7 * (d * d) * t_8dbb62,
                 ],
                 [
@@ -6198,7 +6198,7 @@ pub mod ntrailer8 {
                     m * dth8 * (d * d) * t_9a9fc8,
                     m * dth8 * (d * d) * t_2f2dc7,
                     m * dth8 * (d * d) * t_57a8ab,
-                    0.5 * m * (t_d36518 - t_d36518),
+                    0.0,
                 ],
             ]);
             let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
@@ -6858,7 +6858,7 @@ pub mod ntrailer8 {
                             + t_cc87dc * t_661921
                             + t_5befca * t_c446f7
                             - 8.0 * force[1] * c_th1)
-                    - (gamma_dth1 - t_5e7bb2),
+                    - (gamma_dth1 - t_2dc304),
                 d * m
                     * (t_39dc12 * t_7c709b
                         + t_892294 * t_b74f53
@@ -6870,7 +6870,7 @@ pub mod ntrailer8 {
                         + t_cc87dc * t_5fa91f
                         - 7.0 * force[1] * c_th2)
                     + t_49ee1d * t_6029b3 * inv_d
-                    - (gamma_dth2 - t_a263e4),
+                    - (gamma_dth2 - t_9b59c2),
                 t_847670 * t_7c709b * inv_d
                     + d * m
                         * (t_e690ea * t_679b9f
@@ -6882,7 +6882,7 @@ pub mod ntrailer8 {
                             + t_892294 * t_81a03a
                             + 6.0 * force[0] * s_th3
                             - 6.0 * force[1] * c_th3)
-                    - (gamma_dth3 - t_e9bc0c),
+                    - (gamma_dth3 - t_7af040),
                 t_892294 * t_b966cf * inv_d
                     + d * m
                         * (t_1d81d1 * t_c446f7
@@ -6894,7 +6894,7 @@ pub mod ntrailer8 {
                             + 5.0 * force[0] * s_th4
                             + t_81a03a * t_7c709b
                             - 5.0 * force[1] * c_th4)
-                    - (gamma_dth4 - t_2d107c),
+                    - (gamma_dth4 - t_d4e87b),
                 d * m
                     * (t_653fb4 * t_5befca
                         + t_679b9f * t_91fd49
@@ -6906,7 +6906,7 @@ pub mod ntrailer8 {
                         + t_cc87dc * t_4d9268
                         - 4.0 * force[1] * c_th5)
                     + t_684649 * t_c446f7 * inv_d
-                    - (gamma_dth5 - t_4bd50d),
+                    - (gamma_dth5 - t_4992d6),
                 d * m
                     * (t_679b9f * t_bd4f97
                         + t_cfd88d * t_3e238c
@@ -6918,7 +6918,7 @@ pub mod ntrailer8 {
                         + t_6029b3 * t_5fa91f
                         - 3.0 * force[1] * c_th6)
                     + t_cc87dc * t_7dea4c * inv_d
-                    - (gamma_dth6 - t_ef3874),
+                    - (gamma_dth6 - t_311b80),
                 d * m
                     * (2.0 * force[0] * s_th7
                         + t_6029b3 * t_535149
@@ -6930,7 +6930,7 @@ pub mod ntrailer8 {
                         + t_c6f1f7 * t_892294
                         - 2.0 * force[1] * c_th7)
                     + t_5a72ba * t_cfd88d * inv_d
-                    - (gamma_dth7 - t_10e3cd),
+                    - (gamma_dth7 - t_f682c3),
                 d * m
                     * (t_91fd49 * t_c446f7
                         + force[0] * s_th8
@@ -6942,7 +6942,7 @@ pub mod ntrailer8 {
                         + t_910e2a * t_653fb4
                         - force[1] * c_th8)
                     + t_6154fb * t_679b9f * inv_d
-                    - (gamma_dth8 - t_da35a9),
+                    - (gamma_dth8 - t_12ee1a),
             ]);
             finite(
                 "constraint_force",
@@ -6955,7 +6955,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `gamma` (11-vector).
         ///
-        /// Cost: 624 add, 977 mul, 30 div, 18 trig (2081); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 623 add, 974 mul, 29 div, 18 trig (2073); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -7007,40 +7007,33 @@ pub mod ntrailer8 {
             let ki = self.ki;
             let inv_d = 1.0 / d;
 
-            let (s_th8, c_th8) = th8.sin_cos();
-            let (s_th5, c_th5) = th5.sin_cos();
-            let t_91fd49 = c_th8 * c_th5 + s_th5 * s_th8;
-            let (s_th1, c_th1) = th1.sin_cos();
             let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let (s_th4, c_th4) = th4.sin_cos();
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
-            let (s_th4, c_th4) = th4.sin_cos();
-            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
-            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
             let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
             let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
             let t_832d87 = s_th4
                 - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
+            let (s_th7, c_th7) = th7.sin_cos();
+            let t_fa5ef2 = c_th7 * c_th1 + s_th7 * s_th1;
+            let t_cb0e32 = s_th7 * s_th3 + c_th3 * c_th7;
+            let (s_th5, c_th5) = th5.sin_cos();
+            let t_96953f = s_th7 * s_th5 + c_th5 * c_th7;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
             let t_ec624a = s_th5
                 - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
                     + t_b87bdb * t_f4c69f
                     + s_th1 * t_ac7e29
                     + t_562c22 * t_832d87);
-            let t_910e2a = s_th1 * s_th8 + c_th8 * c_th1;
-            let t_e690ea = c_th8 * c_th3 + s_th3 * s_th8;
-            let t_076b3e = c_th8 * c_th2 + s_th2 * s_th8;
-            let t_db5f6c = c_th8 * c_th4 + s_th4 * s_th8;
-            let (s_th7, c_th7) = th7.sin_cos();
-            let t_3de74c = c_th8 * c_th7 + s_th7 * s_th8;
-            let t_fa5ef2 = c_th7 * c_th1 + s_th7 * s_th1;
-            let t_cb0e32 = s_th7 * s_th3 + c_th3 * c_th7;
-            let t_96953f = s_th7 * s_th5 + c_th5 * c_th7;
             let (s_th6, c_th6) = th6.sin_cos();
             let t_00adb0 = c_th6 * c_th7 + s_th6 * s_th7;
             let t_0dcd68 = s_th4 * s_th6 + c_th4 * c_th6;
@@ -7063,6 +7056,13 @@ pub mod ntrailer8 {
                     + t_00adb0 * t_aaaa3a
                     + t_832d87 * t_a001cc
                     + (s_th2 - s_th1 * t_dc7f48) * t_70bf3d);
+            let (s_th8, c_th8) = th8.sin_cos();
+            let t_91fd49 = c_th8 * c_th5 + s_th5 * s_th8;
+            let t_910e2a = s_th1 * s_th8 + c_th8 * c_th1;
+            let t_e690ea = c_th8 * c_th3 + s_th3 * s_th8;
+            let t_076b3e = c_th8 * c_th2 + s_th2 * s_th8;
+            let t_db5f6c = c_th8 * c_th4 + s_th4 * s_th8;
+            let t_3de74c = c_th8 * c_th7 + s_th7 * s_th8;
             let t_bd4f97 = s_th6 * s_th8 + c_th8 * c_th6;
             let t_433ec2 = s_th8
                 - (t_91fd49 * t_ec624a
@@ -7178,7 +7178,7 @@ pub mod ntrailer8 {
                         + t_1d81d1 * t_ec624a))
                 - t_832d87 * t_b966cf * inv_d;
             let t_6154fb = j + m * (d * d);
-            let t_6571d0 = d * m * t_433ec2 - t_6154fb * t_433ec2 * inv_d;
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_b27d10 = c_th1 * t_3429d4
                 - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
@@ -7208,7 +7208,6 @@ pub mod ntrailer8 {
                     + c_th8
                     + t_b27d10 * t_db5f6c
                     + t_076b3e * (c_th1 * t_dc7f48 - c_th2));
-            let t_314046 = 8.0 * s_th1 * c_th1;
             let t_c40034 = d
                 * m
                 * (c_th1 * t_5befca
@@ -7274,6 +7273,7 @@ pub mod ntrailer8 {
                         + t_db5f6c * t_5b535e
                         + t_c6f1f7 * t_bc3f35))
                 - t_b27d10 * t_b966cf * inv_d;
+            let t_282c35 = t_433ec2 * t_bce9b1 * t_5b535e;
             let t_3677c6 = d
                 * m
                 * (c_th1 * t_9ec3ad
@@ -7285,69 +7285,69 @@ pub mod ntrailer8 {
                         + t_34369f * t_d68f2a
                         + t_3cdb25 * t_5fa91f))
                 - t_49ee1d * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_9d25b5 = d * m * t_5b535e - t_6154fb * t_5b535e * inv_d;
+            let t_314046 = 8.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        -(t_b727e2 * t_261e74
-                            + t_f4c69f * t_53c99c
-                            + t_983f0a * t_aaaa3a
-                            + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
-                            + t_45b052 * t_ec624a
-                            + s_th1 * t_48fae0
-                            + t_832d87 * t_82bded
-                            + t_433ec2 * t_6571d0)
-                            * inv_d
-                            + m * (9.0
-                                - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                    + 5.0 * s_th4 * t_832d87
-                                    + 2.0 * s_th7 * t_261e74
-                                    + 3.0 * s_th6 * t_aaaa3a
-                                    + 4.0 * s_th5 * t_ec624a
-                                    + s_th8 * t_433ec2
-                                    + 8.0 * (s_th1 * s_th1)
-                                    + 6.0 * s_th3 * t_f4c69f)),
-                        m * (t_314046
-                            - (s_th8 * t_5b535e
-                                + 5.0 * s_th4 * t_b27d10
-                                + 2.0 * s_th7 * t_bc3f35
-                                + 7.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                + 6.0 * s_th3 * t_655514
-                                + 4.0 * s_th5 * t_d68f2a
-                                + 3.0 * s_th6 * t_3cdb25))
-                            + -(t_c40034 * t_ec624a
-                                + s_th1 * t_8b694c
-                                + t_aaaa3a * t_a20c76
-                                + t_cd3d0b * t_261e74
-                                + t_9c1391 * t_f4c69f
-                                + t_832d87 * t_559690
-                                + (s_th2 - s_th1 * t_dc7f48) * t_3677c6
-                                + t_433ec2 * t_9d25b5)
+                        m * (9.0
+                            - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                + 5.0 * s_th4 * t_832d87
+                                + 2.0 * s_th7 * t_261e74
+                                + 3.0 * s_th6 * t_aaaa3a
+                                + 4.0 * s_th5 * t_ec624a
+                                + s_th8 * t_433ec2
+                                + 8.0 * (s_th1 * s_th1)
+                                + 6.0 * s_th3 * t_f4c69f))
+                            + -(t_b727e2 * t_261e74
+                                + t_f4c69f * t_53c99c
+                                + t_983f0a * t_aaaa3a
+                                + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
+                                + t_45b052 * t_ec624a
+                                + s_th1 * t_48fae0
+                                + t_832d87 * t_82bded
+                                + t_433ec2 * t_433ec2 * t_bce9b1)
                                 * inv_d,
+                        -(t_c40034 * t_ec624a
+                            + s_th1 * t_8b694c
+                            + t_aaaa3a * t_a20c76
+                            + t_cd3d0b * t_261e74
+                            + t_9c1391 * t_f4c69f
+                            + t_832d87 * t_559690
+                            + t_282c35
+                            + (s_th2 - s_th1 * t_dc7f48) * t_3677c6)
+                            * inv_d
+                            + m * (t_314046
+                                - (s_th8 * t_5b535e
+                                    + 5.0 * s_th4 * t_b27d10
+                                    + 2.0 * s_th7 * t_bc3f35
+                                    + 7.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                    + 6.0 * s_th3 * t_655514
+                                    + 4.0 * s_th5 * t_d68f2a
+                                    + 3.0 * s_th6 * t_3cdb25)),
                         0.0,
                         s_th0,
                     ],
                     [
-                        (c_th1 * t_48fae0
-                            - (t_3cdb25 * t_983f0a
-                                + t_655514 * t_53c99c
-                                + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
-                                + t_45b052 * t_d68f2a
-                                + t_b27d10 * t_82bded
-                                + t_6571d0 * t_5b535e
-                                + t_b727e2 * t_bc3f35))
-                            * inv_d
-                            + m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                + 6.0 * c_th3 * t_f4c69f
-                                + t_314046
-                                + 4.0 * c_th5 * t_ec624a
-                                + 5.0 * c_th4 * t_832d87
-                                + c_th8 * t_433ec2
-                                + 2.0 * c_th7 * t_261e74
-                                + 3.0 * c_th6 * t_aaaa3a),
+                        m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                            + 6.0 * c_th3 * t_f4c69f
+                            + t_314046
+                            + 4.0 * c_th5 * t_ec624a
+                            + 5.0 * c_th4 * t_832d87
+                            + c_th8 * t_433ec2
+                            + 2.0 * c_th7 * t_261e74
+                            + 3.0 * c_th6 * t_aaaa3a)
+                            + (c_th1 * t_48fae0
+                                - (t_3cdb25 * t_983f0a
+                                    + t_655514 * t_53c99c
+                                    + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
+                                    + t_282c35
+                                    + t_45b052 * t_d68f2a
+                                    + t_b27d10 * t_82bded
+                                    + t_b727e2 * t_bc3f35))
+                                * inv_d,
                         m * (9.0
                             + 6.0 * c_th3 * t_655514
                             + 3.0 * c_th6 * t_3cdb25
@@ -7358,13 +7358,13 @@ pub mod ntrailer8 {
                             + c_th8 * t_5b535e
                             - 8.0 * (c_th1 * c_th1))
                             + (c_th1 * t_8b694c
-                                - (t_5b535e * t_9d25b5
-                                    + t_655514 * t_9c1391
+                                - (t_655514 * t_9c1391
                                     + t_cd3d0b * t_bc3f35
                                     + t_c40034 * t_d68f2a
                                     + t_b27d10 * t_559690
                                     + t_3cdb25 * t_a20c76
-                                    + (c_th1 * t_dc7f48 - c_th2) * t_3677c6))
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_3677c6
+                                    + t_5b535e * t_5b535e * t_bce9b1))
                                 * inv_d,
                         0.0,
                         -c_th0,
@@ -7743,7 +7743,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `z_dot` (11-vector).
         ///
-        /// Cost: 999 add, 1489 mul, 38 div, 18 trig (3000); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 959 add, 1381 mul, 37 div, 18 trig (2848); 1 LU factorisation(s) and 1 solve(s), 74 flops.
         ///
         /// # Errors
         ///
@@ -7765,8 +7765,6 @@ pub mod ntrailer8 {
             let th6 = q[8];
             let th7 = q[9];
             let th8 = q[10];
-            let dx = v[0];
-            let dy = v[1];
             let dth0 = v[2];
             let dth1 = v[3];
             let dth2 = v[4];
@@ -7791,40 +7789,33 @@ pub mod ntrailer8 {
             let j = self.j;
             let inv_d = 1.0 / d;
 
-            let (s_th8, c_th8) = th8.sin_cos();
-            let (s_th5, c_th5) = th5.sin_cos();
-            let t_91fd49 = c_th8 * c_th5 + s_th5 * s_th8;
-            let (s_th1, c_th1) = th1.sin_cos();
             let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let (s_th4, c_th4) = th4.sin_cos();
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
-            let (s_th4, c_th4) = th4.sin_cos();
-            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
-            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
             let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
             let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
             let t_832d87 = s_th4
                 - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
+            let (s_th7, c_th7) = th7.sin_cos();
+            let t_fa5ef2 = c_th7 * c_th1 + s_th7 * s_th1;
+            let t_cb0e32 = s_th7 * s_th3 + c_th3 * c_th7;
+            let (s_th5, c_th5) = th5.sin_cos();
+            let t_96953f = s_th7 * s_th5 + c_th5 * c_th7;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
             let t_ec624a = s_th5
                 - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
                     + t_b87bdb * t_f4c69f
                     + s_th1 * t_ac7e29
                     + t_562c22 * t_832d87);
-            let t_910e2a = s_th1 * s_th8 + c_th8 * c_th1;
-            let t_e690ea = c_th8 * c_th3 + s_th3 * s_th8;
-            let t_076b3e = c_th8 * c_th2 + s_th2 * s_th8;
-            let t_db5f6c = c_th8 * c_th4 + s_th4 * s_th8;
-            let (s_th7, c_th7) = th7.sin_cos();
-            let t_3de74c = c_th8 * c_th7 + s_th7 * s_th8;
-            let t_fa5ef2 = c_th7 * c_th1 + s_th7 * s_th1;
-            let t_cb0e32 = s_th7 * s_th3 + c_th3 * c_th7;
-            let t_96953f = s_th7 * s_th5 + c_th5 * c_th7;
             let (s_th6, c_th6) = th6.sin_cos();
             let t_00adb0 = c_th6 * c_th7 + s_th6 * s_th7;
             let t_0dcd68 = s_th4 * s_th6 + c_th4 * c_th6;
@@ -7847,6 +7838,13 @@ pub mod ntrailer8 {
                     + t_00adb0 * t_aaaa3a
                     + t_832d87 * t_a001cc
                     + (s_th2 - s_th1 * t_dc7f48) * t_70bf3d);
+            let (s_th8, c_th8) = th8.sin_cos();
+            let t_91fd49 = c_th8 * c_th5 + s_th5 * s_th8;
+            let t_910e2a = s_th1 * s_th8 + c_th8 * c_th1;
+            let t_e690ea = c_th8 * c_th3 + s_th3 * s_th8;
+            let t_076b3e = c_th8 * c_th2 + s_th2 * s_th8;
+            let t_db5f6c = c_th8 * c_th4 + s_th4 * s_th8;
+            let t_3de74c = c_th8 * c_th7 + s_th7 * s_th8;
             let t_bd4f97 = s_th6 * s_th8 + c_th8 * c_th6;
             let t_433ec2 = s_th8
                 - (t_91fd49 * t_ec624a
@@ -7962,7 +7960,7 @@ pub mod ntrailer8 {
                         + t_1d81d1 * t_ec624a))
                 - t_832d87 * t_b966cf * inv_d;
             let t_6154fb = j + m * (d * d);
-            let t_6571d0 = d * m * t_433ec2 - t_6154fb * t_433ec2 * inv_d;
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_b27d10 = c_th1 * t_3429d4
                 - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
@@ -7992,7 +7990,6 @@ pub mod ntrailer8 {
                     + c_th8
                     + t_b27d10 * t_db5f6c
                     + t_076b3e * (c_th1 * t_dc7f48 - c_th2));
-            let t_314046 = 8.0 * s_th1 * c_th1;
             let t_c40034 = d
                 * m
                 * (c_th1 * t_5befca
@@ -8058,6 +8055,7 @@ pub mod ntrailer8 {
                         + t_db5f6c * t_5b535e
                         + t_c6f1f7 * t_bc3f35))
                 - t_b27d10 * t_b966cf * inv_d;
+            let t_282c35 = t_433ec2 * t_bce9b1 * t_5b535e;
             let t_3677c6 = d
                 * m
                 * (c_th1 * t_9ec3ad
@@ -8069,69 +8067,69 @@ pub mod ntrailer8 {
                         + t_34369f * t_d68f2a
                         + t_3cdb25 * t_5fa91f))
                 - t_49ee1d * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_9d25b5 = d * m * t_5b535e - t_6154fb * t_5b535e * inv_d;
+            let t_314046 = 8.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        -(t_b727e2 * t_261e74
-                            + t_f4c69f * t_53c99c
-                            + t_983f0a * t_aaaa3a
-                            + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
-                            + t_45b052 * t_ec624a
-                            + s_th1 * t_48fae0
-                            + t_832d87 * t_82bded
-                            + t_433ec2 * t_6571d0)
-                            * inv_d
-                            + m * (9.0
-                                - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                    + 5.0 * s_th4 * t_832d87
-                                    + 2.0 * s_th7 * t_261e74
-                                    + 3.0 * s_th6 * t_aaaa3a
-                                    + 4.0 * s_th5 * t_ec624a
-                                    + s_th8 * t_433ec2
-                                    + 8.0 * (s_th1 * s_th1)
-                                    + 6.0 * s_th3 * t_f4c69f)),
-                        m * (t_314046
-                            - (s_th8 * t_5b535e
-                                + 5.0 * s_th4 * t_b27d10
-                                + 2.0 * s_th7 * t_bc3f35
-                                + 7.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                + 6.0 * s_th3 * t_655514
-                                + 4.0 * s_th5 * t_d68f2a
-                                + 3.0 * s_th6 * t_3cdb25))
-                            + -(t_c40034 * t_ec624a
-                                + s_th1 * t_8b694c
-                                + t_aaaa3a * t_a20c76
-                                + t_cd3d0b * t_261e74
-                                + t_9c1391 * t_f4c69f
-                                + t_832d87 * t_559690
-                                + (s_th2 - s_th1 * t_dc7f48) * t_3677c6
-                                + t_433ec2 * t_9d25b5)
+                        m * (9.0
+                            - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                + 5.0 * s_th4 * t_832d87
+                                + 2.0 * s_th7 * t_261e74
+                                + 3.0 * s_th6 * t_aaaa3a
+                                + 4.0 * s_th5 * t_ec624a
+                                + s_th8 * t_433ec2
+                                + 8.0 * (s_th1 * s_th1)
+                                + 6.0 * s_th3 * t_f4c69f))
+                            + -(t_b727e2 * t_261e74
+                                + t_f4c69f * t_53c99c
+                                + t_983f0a * t_aaaa3a
+                                + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
+                                + t_45b052 * t_ec624a
+                                + s_th1 * t_48fae0
+                                + t_832d87 * t_82bded
+                                + t_433ec2 * t_433ec2 * t_bce9b1)
                                 * inv_d,
+                        -(t_c40034 * t_ec624a
+                            + s_th1 * t_8b694c
+                            + t_aaaa3a * t_a20c76
+                            + t_cd3d0b * t_261e74
+                            + t_9c1391 * t_f4c69f
+                            + t_832d87 * t_559690
+                            + t_282c35
+                            + (s_th2 - s_th1 * t_dc7f48) * t_3677c6)
+                            * inv_d
+                            + m * (t_314046
+                                - (s_th8 * t_5b535e
+                                    + 5.0 * s_th4 * t_b27d10
+                                    + 2.0 * s_th7 * t_bc3f35
+                                    + 7.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                    + 6.0 * s_th3 * t_655514
+                                    + 4.0 * s_th5 * t_d68f2a
+                                    + 3.0 * s_th6 * t_3cdb25)),
                         0.0,
                         s_th0,
                     ],
                     [
-                        (c_th1 * t_48fae0
-                            - (t_3cdb25 * t_983f0a
-                                + t_655514 * t_53c99c
-                                + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
-                                + t_45b052 * t_d68f2a
-                                + t_b27d10 * t_82bded
-                                + t_6571d0 * t_5b535e
-                                + t_b727e2 * t_bc3f35))
-                            * inv_d
-                            + m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                + 6.0 * c_th3 * t_f4c69f
-                                + t_314046
-                                + 4.0 * c_th5 * t_ec624a
-                                + 5.0 * c_th4 * t_832d87
-                                + c_th8 * t_433ec2
-                                + 2.0 * c_th7 * t_261e74
-                                + 3.0 * c_th6 * t_aaaa3a),
+                        m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                            + 6.0 * c_th3 * t_f4c69f
+                            + t_314046
+                            + 4.0 * c_th5 * t_ec624a
+                            + 5.0 * c_th4 * t_832d87
+                            + c_th8 * t_433ec2
+                            + 2.0 * c_th7 * t_261e74
+                            + 3.0 * c_th6 * t_aaaa3a)
+                            + (c_th1 * t_48fae0
+                                - (t_3cdb25 * t_983f0a
+                                    + t_655514 * t_53c99c
+                                    + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
+                                    + t_282c35
+                                    + t_45b052 * t_d68f2a
+                                    + t_b27d10 * t_82bded
+                                    + t_b727e2 * t_bc3f35))
+                                * inv_d,
                         m * (9.0
                             + 6.0 * c_th3 * t_655514
                             + 3.0 * c_th6 * t_3cdb25
@@ -8142,13 +8140,13 @@ pub mod ntrailer8 {
                             + c_th8 * t_5b535e
                             - 8.0 * (c_th1 * c_th1))
                             + (c_th1 * t_8b694c
-                                - (t_5b535e * t_9d25b5
-                                    + t_655514 * t_9c1391
+                                - (t_655514 * t_9c1391
                                     + t_cd3d0b * t_bc3f35
                                     + t_c40034 * t_d68f2a
                                     + t_b27d10 * t_559690
                                     + t_3cdb25 * t_a20c76
-                                    + (c_th1 * t_dc7f48 - c_th2) * t_3677c6))
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_3677c6
+                                    + t_5b535e * t_5b535e * t_bce9b1))
                                 * inv_d,
                         0.0,
                         -c_th0,
@@ -8158,6 +8156,7 @@ pub mod ntrailer8 {
                 ]),
                 "reduced KKT",
             )?;
+            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_3744d2 = dth3 * (z_dy * s_th3 + z_dx * c_th3)
                 + d * (z_dth1
                     * (dth3 * (c_th3 * s_th1 - s_th3 * c_th1)
@@ -8165,8 +8164,6 @@ pub mod ntrailer8 {
                     + z_dth2
                         * (dth3 * (s_th2 * c_th3 - s_th3 * c_th2)
                             + dth2 * (s_th3 * c_th2 - s_th2 * c_th3)));
-            let t_e3a42a =
-                t_a3b301 - ((t_b87bdb - t_562c22 * t_1c8951) * t_dae04c + t_1c8951 * t_0dcd68);
             let t_573f89 = d
                 * (z_dth2
                     * (dth4 * (s_th2 * c_th4 - s_th4 * c_th2)
@@ -8178,6 +8175,55 @@ pub mod ntrailer8 {
                         * (dth4 * (c_th4 * s_th1 - s_th4 * c_th1)
                             + dth1 * (s_th4 * c_th1 - c_th4 * s_th1)))
                 + dth4 * (z_dx * c_th4 + z_dy * s_th4);
+            let t_37c691 =
+                t_3429d4 - (t_dc7f48 * t_6e8c5f + t_1c8951 * (t_0cb26f - t_dc7f48 * t_77c205));
+            let t_39fac9 = d
+                * z_dth1
+                * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2))
+                + dth2 * (z_dy * s_th2 + z_dx * c_th2);
+            let t_fdc2e7 = t_1c8951 * t_3744d2
+                + dth1 * t_37c691 * t_6528ef
+                + (t_6e8c5f - t_1c8951 * t_77c205) * t_39fac9;
+            let t_550b58 = d
+                * (z_dth4
+                    * (dth4 * (c_th4 * s_th5 - s_th4 * c_th5)
+                        + dth5 * (s_th4 * c_th5 - c_th4 * s_th5))
+                    + z_dth1
+                        * (dth1 * (s_th5 * c_th1 - c_th5 * s_th1)
+                            + dth5 * (c_th5 * s_th1 - s_th5 * c_th1))
+                    + z_dth2
+                        * (dth5 * (s_th2 * c_th5 - s_th5 * c_th2)
+                            + dth2 * (s_th5 * c_th2 - s_th2 * c_th5))
+                    + z_dth3
+                        * (dth3 * (c_th3 * s_th5 - c_th5 * s_th3)
+                            + dth5 * (c_th5 * s_th3 - c_th3 * s_th5)))
+                + dth5 * (z_dy * s_th5 + z_dx * c_th5);
+            let t_ec4e1c =
+                t_2dc2d2 - (t_562c22 * (t_6e8c5f - t_1c8951 * t_77c205) + t_b87bdb * t_77c205);
+            let t_4cacbd = t_ac7e29
+                - (t_b87bdb * (t_0cb26f - t_dc7f48 * t_77c205)
+                    + t_562c22 * t_37c691
+                    + t_2dc2d2 * t_dc7f48);
+            let t_cf3cea = t_ec4e1c * t_39fac9
+                + t_562c22 * t_573f89
+                + t_3744d2 * (t_b87bdb - t_562c22 * t_1c8951)
+                + dth1 * t_4cacbd * t_6528ef;
+            let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
+            let t_e3a42a =
+                t_a3b301 - ((t_b87bdb - t_562c22 * t_1c8951) * t_dae04c + t_1c8951 * t_0dcd68);
+            let t_4554de = t_cb0e32
+                - (t_00adb0 * t_e3a42a
+                    + t_96953f * (t_b87bdb - t_562c22 * t_1c8951)
+                    + t_1c8951 * t_a001cc);
+            let t_3b1f2e = t_fc006d
+                - (t_a3b301 * t_77c205
+                    + t_ec4e1c * t_dae04c
+                    + (t_6e8c5f - t_1c8951 * t_77c205) * t_0dcd68);
+            let t_aca153 = t_70bf3d
+                - (t_3b1f2e * t_00adb0
+                    + (t_6e8c5f - t_1c8951 * t_77c205) * t_a001cc
+                    + t_cb0e32 * t_77c205
+                    + t_96953f * t_ec4e1c);
             let t_cacbc3 = d
                 * (z_dth4
                     * (dth6 * (s_th4 * c_th6 - s_th6 * c_th4)
@@ -8195,52 +8241,6 @@ pub mod ntrailer8 {
                         * (dth6 * (s_th3 * c_th6 - s_th6 * c_th3)
                             + dth3 * (s_th6 * c_th3 - s_th3 * c_th6)))
                 + dth6 * (z_dy * s_th6 + z_dx * c_th6);
-            let t_ec4e1c =
-                t_2dc2d2 - (t_562c22 * (t_6e8c5f - t_1c8951 * t_77c205) + t_b87bdb * t_77c205);
-            let t_3b1f2e = t_fc006d
-                - (t_a3b301 * t_77c205
-                    + t_ec4e1c * t_dae04c
-                    + (t_6e8c5f - t_1c8951 * t_77c205) * t_0dcd68);
-            let t_39fac9 = d
-                * z_dth1
-                * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2))
-                + dth2 * (z_dy * s_th2 + z_dx * c_th2);
-            let t_550b58 = d
-                * (z_dth4
-                    * (dth4 * (c_th4 * s_th5 - s_th4 * c_th5)
-                        + dth5 * (s_th4 * c_th5 - c_th4 * s_th5))
-                    + z_dth1
-                        * (dth1 * (s_th5 * c_th1 - c_th5 * s_th1)
-                            + dth5 * (c_th5 * s_th1 - s_th5 * c_th1))
-                    + z_dth2
-                        * (dth5 * (s_th2 * c_th5 - s_th5 * c_th2)
-                            + dth2 * (s_th5 * c_th2 - s_th2 * c_th5))
-                    + z_dth3
-                        * (dth3 * (c_th3 * s_th5 - c_th5 * s_th3)
-                            + dth5 * (c_th5 * s_th3 - c_th3 * s_th5)))
-                + dth5 * (z_dy * s_th5 + z_dx * c_th5);
-            let t_37c691 =
-                t_3429d4 - (t_dc7f48 * t_6e8c5f + t_1c8951 * (t_0cb26f - t_dc7f48 * t_77c205));
-            let t_4cacbd = t_ac7e29
-                - (t_b87bdb * (t_0cb26f - t_dc7f48 * t_77c205)
-                    + t_562c22 * t_37c691
-                    + t_2dc2d2 * t_dc7f48);
-            let t_ffc34d = t_31fe0b
-                - (t_a3b301 * (t_0cb26f - t_dc7f48 * t_77c205)
-                    + t_0dcd68 * t_37c691
-                    + t_fc006d * t_dc7f48
-                    + t_dae04c * t_4cacbd);
-            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
-            let t_d02a2d = t_3744d2 * t_e3a42a
-                + t_573f89 * (t_0dcd68 - t_562c22 * t_dae04c)
-                + t_3b1f2e * t_39fac9
-                + t_550b58 * t_dae04c
-                + dth1 * t_ffc34d * t_6528ef;
-            let t_aca153 = t_70bf3d
-                - (t_3b1f2e * t_00adb0
-                    + (t_6e8c5f - t_1c8951 * t_77c205) * t_a001cc
-                    + t_cb0e32 * t_77c205
-                    + t_96953f * t_ec4e1c);
             let t_f2df24 = dth7 * (z_dx * c_th7 + z_dy * s_th7)
                 + d * (z_dth2
                     * (dth2 * (s_th7 * c_th2 - s_th2 * c_th7)
@@ -8260,33 +8260,6 @@ pub mod ntrailer8 {
                     + z_dth4
                         * (dth7 * (s_th4 * c_th7 - s_th7 * c_th4)
                             + dth4 * (s_th7 * c_th4 - s_th4 * c_th7)));
-            let t_4554de = t_cb0e32
-                - (t_00adb0 * t_e3a42a
-                    + t_96953f * (t_b87bdb - t_562c22 * t_1c8951)
-                    + t_1c8951 * t_a001cc);
-            let t_3b6aa5 =
-                t_a001cc - (t_00adb0 * (t_0dcd68 - t_562c22 * t_dae04c) + t_562c22 * t_96953f);
-            let t_f3d438 = t_fa5ef2
-                - (t_70bf3d * t_dc7f48
-                    + (t_0cb26f - t_dc7f48 * t_77c205) * t_cb0e32
-                    + t_96953f * t_4cacbd
-                    + t_ffc34d * t_00adb0
-                    + t_a001cc * t_37c691);
-            let t_f1f7b7 = t_aca153 * t_39fac9
-                + t_550b58 * (t_96953f - t_00adb0 * t_dae04c)
-                + t_00adb0 * t_cacbc3
-                + t_3744d2 * t_4554de
-                + t_3b6aa5 * t_573f89
-                + dth1 * t_f3d438 * t_6528ef;
-            let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
-            let t_fdc2e7 = t_1c8951 * t_3744d2
-                + dth1 * t_37c691 * t_6528ef
-                + (t_6e8c5f - t_1c8951 * t_77c205) * t_39fac9;
-            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
-            let t_cf3cea = t_ec4e1c * t_39fac9
-                + t_562c22 * t_573f89
-                + t_3744d2 * (t_b87bdb - t_562c22 * t_1c8951)
-                + dth1 * t_4cacbd * t_6528ef;
             let t_08de86 = c_th3 * s_th8 - c_th8 * s_th3;
             let t_b1f7b2 = c_th8 * s_th3 - c_th3 * s_th8;
             let t_251ac2 = dth3 * t_08de86 + dth8 * t_b1f7b2;
@@ -8308,7 +8281,6 @@ pub mod ntrailer8 {
             let t_6a58ca = c_th2 * s_th8 - c_th8 * s_th2;
             let t_951053 = c_th8 * s_th2 - c_th2 * s_th8;
             let t_05756b = dth2 * t_6a58ca + dth8 * t_951053;
-            let t_9138da = z_dy * s_th8 + z_dx * c_th8;
             let t_7a913f = d
                 * (z_dth3 * t_251ac2
                     + z_dth6 * t_f3ce26
@@ -8317,7 +8289,20 @@ pub mod ntrailer8 {
                     + z_dth4 * t_3899f6
                     + z_dth1 * t_287ca5
                     + z_dth2 * t_05756b)
-                + dth8 * t_9138da;
+                + dth8 * (z_dy * s_th8 + z_dx * c_th8);
+            let t_3b6aa5 =
+                t_a001cc - (t_00adb0 * (t_0dcd68 - t_562c22 * t_dae04c) + t_562c22 * t_96953f);
+            let t_ffc34d = t_31fe0b
+                - (t_a3b301 * (t_0cb26f - t_dc7f48 * t_77c205)
+                    + t_0dcd68 * t_37c691
+                    + t_fc006d * t_dc7f48
+                    + t_dae04c * t_4cacbd);
+            let t_f3d438 = t_fa5ef2
+                - (t_70bf3d * t_dc7f48
+                    + (t_0cb26f - t_dc7f48 * t_77c205) * t_cb0e32
+                    + t_96953f * t_4cacbd
+                    + t_ffc34d * t_00adb0
+                    + t_a001cc * t_37c691);
             let t_c921ab = t_3744d2
                 * (t_e690ea
                     - (t_4554de * t_3de74c
@@ -8350,287 +8335,109 @@ pub mod ntrailer8 {
                             + t_076b3e * t_dc7f48
                             + t_91fd49 * t_4cacbd))
                     * t_6528ef;
-            let t_7731a2 = z_dth3 * t_08de86 + z_dth8 * t_b1f7b2;
-            let t_0d0ac5 = z_dth1 * t_ad76ed + z_dth8 * t_08b0e1;
-            let t_e7ea25 = z_dth8 * t_57a8ab + z_dth7 * t_8dbb62;
-            let t_421242 = z_dth8 * t_2f2dc7 + z_dth6 * t_e018f7;
-            let t_9b4d24 = z_dth8 * t_951053 + z_dth2 * t_6a58ca;
-            let t_416577 = z_dth8 * t_9a9fc8 + z_dth5 * t_39d1b2;
-            let t_fe6200 = z_dth4 * t_6b8b41 + z_dth8 * t_052658;
-            let t_bc2191 = dy * s_th8 + dx * c_th8;
-            let t_d779f3 = s_th8
-                - (d * m
-                    * ((t_d02a2d - t_cacbc3) * t_bd4f97
-                        + (t_f1f7b7 - t_f2df24) * t_3de74c
-                        + t_e690ea * (t_de2304 - t_3744d2)
-                        + t_db5f6c * (t_fdc2e7 - t_573f89)
-                        + t_076b3e * (t_510c5d - t_39fac9)
-                        + (t_cf3cea - t_550b58) * t_91fd49
-                        - dth1 * t_910e2a * t_6528ef)
-                    + t_6154fb * (t_c921ab - t_7a913f) * inv_d
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (z_dth3 * t_251ac2
-                                + dth3 * t_7731a2
-                                + dth1 * t_0d0ac5
-                                + dth7 * t_e7ea25
-                                + dth6 * t_421242
-                                + z_dth6 * t_f3ce26
-                                + z_dth7 * t_a7b98a
-                                + dth2 * t_9b4d24
-                                + z_dth5 * t_7f4db3
-                                + dth5 * t_416577
-                                + z_dth4 * t_3899f6
-                                + z_dth1 * t_287ca5
-                                + z_dth2 * t_05756b
-                                + dth4 * t_fe6200)
-                            + d * (z_dth8 * t_bc2191 + dth8 * t_9138da)
-                            - (z_dth8
-                                * (d * t_bc2191
-                                    + d * d
-                                        * (dth1 * t_08b0e1
-                                            + dth7 * t_57a8ab
-                                            + dth6 * t_2f2dc7
-                                            + dth4 * t_052658
-                                            + dth5 * t_9a9fc8
-                                            + dth3 * t_b1f7b2
-                                            + dth2 * t_951053))
-                                + dth8
-                                    * (d * d
-                                        * (z_dth6 * t_2f2dc7
-                                            + z_dth4 * t_052658
-                                            + z_dth1 * t_08b0e1
-                                            + z_dth7 * t_57a8ab
-                                            + z_dth5 * t_9a9fc8
-                                            + z_dth2 * t_951053
-                                            + z_dth3 * t_b1f7b2)
-                                        + d * t_9138da))));
-            let t_061fef = 2.0 * s_th7 * c_th1;
-            let t_548a2e = 2.0 * s_th1 * c_th7;
-            let t_52ec4c = 2.0 * s_th7 * c_th5;
-            let t_4b79e8 = 2.0 * c_th7 * s_th5;
-            let t_506998 = 2.0 * s_th7 * c_th6;
-            let t_d19db0 = 2.0 * s_th6 * c_th7;
-            let t_ccdcaf = 2.0 * s_th2 * c_th7;
-            let t_8e5c68 = 2.0 * s_th7 * c_th2;
-            let t_a0f54b = 2.0 * s_th4 * c_th7;
-            let t_f8e77a = 2.0 * s_th7 * c_th4;
-            let t_3d3415 = 2.0 * s_th3 * c_th7;
-            let t_04c970 = 2.0 * s_th7 * c_th3;
-            let t_b92c0a = 2.0 * z_dy * s_th7 + 2.0 * z_dx * c_th7;
-            let t_4d99b2 = 2.0 * dy * s_th7 + 2.0 * dx * c_th7;
-            let t_59c12d = dth5 * (t_52ec4c - t_4b79e8) + dth7 * (t_4b79e8 - t_52ec4c);
-            let t_c6966d = z_dth4 * (t_f8e77a - t_a0f54b) + z_dth7 * (t_a0f54b - t_f8e77a);
-            let t_6cbf35 = z_dth7 * (t_4b79e8 - t_52ec4c) + z_dth5 * (t_52ec4c - t_4b79e8);
-            let t_38fe63 = z_dth3 * (t_04c970 - t_3d3415) + z_dth7 * (t_3d3415 - t_04c970);
-            let t_5d8a28 = dth1 * (t_061fef - t_548a2e) + dth7 * (t_548a2e - t_061fef);
-            let t_be8869 = dth7 * (t_ccdcaf - t_8e5c68) + dth2 * (t_8e5c68 - t_ccdcaf);
-            let t_3846d1 = dth4 * (t_f8e77a - t_a0f54b) + dth7 * (t_a0f54b - t_f8e77a);
-            let t_257f96 = dth3 * (t_04c970 - t_3d3415) + dth7 * (t_3d3415 - t_04c970);
-            let t_1e4284 = z_dth2 * (t_8e5c68 - t_ccdcaf) + z_dth7 * (t_ccdcaf - t_8e5c68);
-            let t_79a9f5 = z_dth1 * (t_061fef - t_548a2e) + z_dth7 * (t_548a2e - t_061fef);
-            let t_c8ae6c = z_dth6 * (t_506998 - t_d19db0) + z_dth7 * (t_d19db0 - t_506998);
-            let t_cda1de = dth7 * (t_d19db0 - t_506998) + dth6 * (t_506998 - t_d19db0);
-            let t_63f058 = s_th7
-                - (0.5
-                    * m
-                    * (d * d
-                        * (z_dth5 * t_59c12d
-                            + dth4 * t_c6966d
-                            + dth5 * t_6cbf35
-                            + dth8 * t_e7ea25
-                            + dth3 * t_38fe63
-                            + z_dth1 * t_5d8a28
-                            + z_dth2 * t_be8869
-                            + z_dth4 * t_3846d1
-                            + z_dth3 * t_257f96
-                            + dth2 * t_1e4284
-                            + dth1 * t_79a9f5
-                            + dth6 * t_c8ae6c
-                            + z_dth8 * t_a7b98a
-                            + z_dth6 * t_cda1de)
-                        + d * (z_dth7 * t_4d99b2 + dth7 * t_b92c0a)
-                        - (dth7
-                            * (d * d
-                                * (z_dth1 * (t_548a2e - t_061fef)
-                                    + z_dth5 * (t_4b79e8 - t_52ec4c)
-                                    + z_dth8 * t_8dbb62
-                                    + z_dth6 * (t_d19db0 - t_506998)
-                                    + z_dth2 * (t_ccdcaf - t_8e5c68)
-                                    + z_dth4 * (t_a0f54b - t_f8e77a)
-                                    + z_dth3 * (t_3d3415 - t_04c970))
-                                + d * t_b92c0a)
-                            + z_dth7
-                                * (d * d
-                                    * (dth1 * (t_548a2e - t_061fef)
-                                        + dth3 * (t_3d3415 - t_04c970)
-                                        + dth2 * (t_ccdcaf - t_8e5c68)
-                                        + dth5 * (t_4b79e8 - t_52ec4c)
-                                        + dth8 * t_8dbb62
-                                        + dth6 * (t_d19db0 - t_506998)
-                                        + dth4 * (t_a0f54b - t_f8e77a))
-                                    + d * t_4d99b2)))
-                    + (t_5a72ba * (t_f1f7b7 - t_f2df24) * inv_d
-                        + d * m
-                            * (t_a961be * (t_de2304 - t_3744d2)
-                                + (t_510c5d - t_39fac9) * t_535149
-                                + (t_d02a2d - t_cacbc3) * t_3e238c
-                                + t_3de74c * (t_c921ab - t_7a913f)
-                                + t_e6039d * (t_cf3cea - t_550b58)
-                                + t_c6f1f7 * (t_fdc2e7 - t_573f89)
-                                - dth1 * t_6721eb * t_6528ef)));
-            let t_7b4c5f = 4.0 * c_th5 * s_th3;
-            let t_424e44 = 4.0 * c_th3 * s_th5;
-            let t_1ffb8b = dth3 * (t_424e44 - t_7b4c5f) + dth5 * (t_7b4c5f - t_424e44);
-            let t_c7e73f = 4.0 * c_th5 * s_th1;
-            let t_edee98 = 4.0 * s_th5 * c_th1;
-            let t_47c747 = dth1 * (t_edee98 - t_c7e73f) + dth5 * (t_c7e73f - t_edee98);
-            let t_be508e = 4.0 * s_th2 * c_th5;
-            let t_638179 = 4.0 * s_th5 * c_th2;
-            let t_7b1fbd = z_dth5 * (t_be508e - t_638179) + z_dth2 * (t_638179 - t_be508e);
-            let t_5f734b = 4.0 * c_th4 * s_th5;
-            let t_7b4fbe = 4.0 * s_th4 * c_th5;
-            let t_b95903 = dth5 * (t_7b4fbe - t_5f734b) + dth4 * (t_5f734b - t_7b4fbe);
-            let t_6d5785 = dth2 * (t_638179 - t_be508e) + dth5 * (t_be508e - t_638179);
-            let t_81ba77 = z_dth5 * (t_c7e73f - t_edee98) + z_dth1 * (t_edee98 - t_c7e73f);
-            let t_fa74b5 = z_dth5 * (t_7b4c5f - t_424e44) + z_dth3 * (t_424e44 - t_7b4c5f);
-            let t_f19393 = z_dth5 * (t_7b4fbe - t_5f734b) + z_dth4 * (t_5f734b - t_7b4fbe);
-            let t_be575f = 3.0 * c_th6 * s_th5;
-            let t_6f4dcc = 3.0 * s_th6 * c_th5;
-            let t_219421 = z_dth6 * (t_be575f - t_6f4dcc) + z_dth5 * (t_6f4dcc - t_be575f);
-            let t_11d946 = dth5 * (t_6f4dcc - t_be575f) + dth6 * (t_be575f - t_6f4dcc);
-            let t_ec3259 = 4.0 * z_dx * c_th5 + 4.0 * z_dy * s_th5;
-            let t_1b41eb = 4.0 * dy * s_th5 + 4.0 * dx * c_th5;
-            let t_3c6c7e = s_th5
-                - (0.5
-                    * m
-                    * (d * d
-                        * (z_dth8 * t_7f4db3
-                            + z_dth3 * t_1ffb8b
-                            + z_dth1 * t_47c747
-                            + z_dth7 * t_59c12d
-                            + dth2 * t_7b1fbd
-                            + z_dth4 * t_b95903
-                            + z_dth2 * t_6d5785
-                            + dth1 * t_81ba77
-                            + dth3 * t_fa74b5
-                            + dth8 * t_416577
-                            + dth7 * t_6cbf35
-                            + dth4 * t_f19393
-                            + dth6 * t_219421
-                            + z_dth6 * t_11d946)
-                        + d * (z_dth5 * t_1b41eb + dth5 * t_ec3259)
-                        - (dth5
-                            * (d * t_ec3259
-                                + d * d
-                                    * (z_dth3 * (t_7b4c5f - t_424e44)
-                                        + z_dth8 * t_39d1b2
-                                        + z_dth6 * (t_6f4dcc - t_be575f)
-                                        + z_dth4 * (t_7b4fbe - t_5f734b)
-                                        + z_dth1 * (t_c7e73f - t_edee98)
-                                        + z_dth7 * (t_52ec4c - t_4b79e8)
-                                        + z_dth2 * (t_be508e - t_638179)))
-                            + z_dth5
-                                * (d * t_1b41eb
-                                    + d * d
-                                        * (dth7 * (t_52ec4c - t_4b79e8)
-                                            + dth2 * (t_be508e - t_638179)
-                                            + dth8 * t_39d1b2
-                                            + dth4 * (t_7b4fbe - t_5f734b)
-                                            + dth3 * (t_7b4c5f - t_424e44)
-                                            + dth1 * (t_c7e73f - t_edee98)
-                                            + dth6 * (t_6f4dcc - t_be575f)))))
-                    + (t_684649 * (t_cf3cea - t_550b58) * inv_d
-                        + d * m
-                            * (t_34369f * (t_510c5d - t_39fac9)
-                                + (t_c921ab - t_7a913f) * t_91fd49
-                                + (t_fdc2e7 - t_573f89) * t_1d81d1
-                                + (t_d02a2d - t_cacbc3) * t_4d9268
-                                + t_883857 * (t_de2304 - t_3744d2)
-                                + (t_f1f7b7 - t_f2df24) * t_e6039d
-                                - dth1 * t_5befca * t_6528ef)));
-            let t_0a9f3a = 6.0 * c_th3 * s_th1;
-            let t_de8d73 = 6.0 * s_th3 * c_th1;
-            let t_077490 = dth3 * (t_0a9f3a - t_de8d73) + dth1 * (t_de8d73 - t_0a9f3a);
-            let t_158409 = 5.0 * c_th4 * s_th1;
-            let t_78aad8 = 5.0 * s_th4 * c_th1;
-            let t_07d32f = dth1 * (t_78aad8 - t_158409) + dth4 * (t_158409 - t_78aad8);
-            let t_b1d799 = z_dth3 * (t_0a9f3a - t_de8d73) + z_dth1 * (t_de8d73 - t_0a9f3a);
+            let t_d02a2d = t_3744d2 * t_e3a42a
+                + t_573f89 * (t_0dcd68 - t_562c22 * t_dae04c)
+                + t_3b1f2e * t_39fac9
+                + t_550b58 * t_dae04c
+                + dth1 * t_ffc34d * t_6528ef;
+            let t_f1f7b7 = t_aca153 * t_39fac9
+                + t_550b58 * (t_96953f - t_00adb0 * t_dae04c)
+                + t_00adb0 * t_cacbc3
+                + t_3744d2 * t_4554de
+                + t_3b6aa5 * t_573f89
+                + dth1 * t_f3d438 * t_6528ef;
+            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
             let t_780144 = 7.0 * s_th2 * c_th1;
             let t_ef5fe2 = 7.0 * s_th1 * c_th2;
-            let t_0b9f3d = z_dth1 * (t_780144 - t_ef5fe2) + z_dth2 * (t_ef5fe2 - t_780144);
+            let t_158409 = 5.0 * c_th4 * s_th1;
+            let t_78aad8 = 5.0 * s_th4 * c_th1;
+            let t_c7e73f = 4.0 * c_th5 * s_th1;
+            let t_edee98 = 4.0 * s_th5 * c_th1;
             let t_f337ac = 3.0 * s_th6 * c_th1;
             let t_7e7ed0 = 3.0 * s_th1 * c_th6;
+            let t_0a9f3a = 6.0 * c_th3 * s_th1;
+            let t_de8d73 = 6.0 * s_th3 * c_th1;
+            let t_061fef = 2.0 * s_th7 * c_th1;
+            let t_548a2e = 2.0 * s_th1 * c_th7;
+            let t_077490 = dth3 * (t_0a9f3a - t_de8d73) + dth1 * (t_de8d73 - t_0a9f3a);
+            let t_5d8a28 = dth1 * (t_061fef - t_548a2e) + dth7 * (t_548a2e - t_061fef);
+            let t_47c747 = dth1 * (t_edee98 - t_c7e73f) + dth5 * (t_c7e73f - t_edee98);
+            let t_79a9f5 = z_dth1 * (t_061fef - t_548a2e) + z_dth7 * (t_548a2e - t_061fef);
+            let t_07d32f = dth1 * (t_78aad8 - t_158409) + dth4 * (t_158409 - t_78aad8);
+            let t_b1d799 = z_dth3 * (t_0a9f3a - t_de8d73) + z_dth1 * (t_de8d73 - t_0a9f3a);
+            let t_0b9f3d = z_dth1 * (t_780144 - t_ef5fe2) + z_dth2 * (t_ef5fe2 - t_780144);
             let t_68a0b9 = z_dth6 * (t_7e7ed0 - t_f337ac) + z_dth1 * (t_f337ac - t_7e7ed0);
             let t_7a9c81 = z_dth4 * (t_158409 - t_78aad8) + z_dth1 * (t_78aad8 - t_158409);
             let t_89bddd = dth2 * (t_ef5fe2 - t_780144) + dth1 * (t_780144 - t_ef5fe2);
+            let t_0d0ac5 = z_dth1 * t_ad76ed + z_dth8 * t_08b0e1;
+            let t_81ba77 = z_dth5 * (t_c7e73f - t_edee98) + z_dth1 * (t_edee98 - t_c7e73f);
             let t_8715d0 = dth6 * (t_7e7ed0 - t_f337ac) + dth1 * (t_f337ac - t_7e7ed0);
-            let t_a4fb8a = 8.0 * dx * c_th1 + 8.0 * dy * s_th1;
-            let t_d736ea = 8.0 * z_dx * c_th1 + 8.0 * z_dy * s_th1;
-            let t_52931b = s_th1
-                - (0.5
-                    * m
-                    * (d * d
-                        * (z_dth3 * t_077490
-                            + z_dth7 * t_5d8a28
-                            + z_dth5 * t_47c747
-                            + dth7 * t_79a9f5
-                            + z_dth4 * t_07d32f
-                            + dth3 * t_b1d799
-                            + dth2 * t_0b9f3d
-                            + dth6 * t_68a0b9
-                            + dth4 * t_7a9c81
-                            + z_dth2 * t_89bddd
-                            + z_dth8 * t_287ca5
-                            + dth8 * t_0d0ac5
-                            + dth5 * t_81ba77
-                            + z_dth6 * t_8715d0)
-                        + d * (z_dth1 * t_a4fb8a + dth1 * t_d736ea)
-                        - (z_dth1
-                            * (d * t_a4fb8a
-                                + d * d
-                                    * (dth3 * (t_de8d73 - t_0a9f3a)
+            let t_d225c4 = s_th1
+                - (d * m
+                    * (t_344702 * (t_fdc2e7 - t_573f89)
+                        + t_5befca * (t_cf3cea - t_550b58)
+                        + t_19379c * (t_de2304 - t_3744d2)
+                        + t_910e2a * (t_c921ab - t_7a913f)
+                        + (t_d02a2d - t_cacbc3) * t_661921
+                        + t_6721eb * (t_f1f7b7 - t_f2df24)
+                        + (t_510c5d - t_39fac9) * t_9ec3ad)
+                    - dth1 * t_b9a110 * t_6528ef * inv_d
+                    + 0.5
+                        * m
+                        * (d * d
+                            * (z_dth3 * t_077490
+                                + z_dth7 * t_5d8a28
+                                + z_dth5 * t_47c747
+                                + dth7 * t_79a9f5
+                                + z_dth4 * t_07d32f
+                                + dth3 * t_b1d799
+                                + dth2 * t_0b9f3d
+                                + dth6 * t_68a0b9
+                                + z_dth1
+                                    * -(dth6 * (t_f337ac - t_7e7ed0)
                                         + dth2 * (t_780144 - t_ef5fe2)
+                                        + dth5 * (t_edee98 - t_c7e73f)
                                         + dth8 * t_ad76ed
-                                        + dth7 * (t_061fef - t_548a2e)
+                                        + dth3 * (t_de8d73 - t_0a9f3a)
                                         + dth4 * (t_78aad8 - t_158409)
-                                        + dth6 * (t_f337ac - t_7e7ed0)
-                                        + dth5 * (t_edee98 - t_c7e73f)))
-                            + dth1
-                                * (d * t_d736ea
-                                    + d * d
-                                        * (z_dth2 * (t_780144 - t_ef5fe2)
-                                            + z_dth4 * (t_78aad8 - t_158409)
-                                            + z_dth5 * (t_edee98 - t_c7e73f)
-                                            + z_dth6 * (t_f337ac - t_7e7ed0)
-                                            + z_dth3 * (t_de8d73 - t_0a9f3a)
-                                            + z_dth7 * (t_061fef - t_548a2e)
-                                            + z_dth8 * t_ad76ed))))
-                    + (d * m
-                        * (t_344702 * (t_fdc2e7 - t_573f89)
-                            + t_5befca * (t_cf3cea - t_550b58)
-                            + t_19379c * (t_de2304 - t_3744d2)
-                            + t_910e2a * (t_c921ab - t_7a913f)
-                            + (t_d02a2d - t_cacbc3) * t_661921
-                            + t_6721eb * (t_f1f7b7 - t_f2df24)
-                            + (t_510c5d - t_39fac9) * t_9ec3ad)
-                        - dth1 * t_b9a110 * t_6528ef * inv_d));
-            let t_8fe615 = 7.0 * z_dy * s_th2 + 7.0 * z_dx * c_th2;
+                                        + dth7 * (t_061fef - t_548a2e))
+                                + dth4 * t_7a9c81
+                                + z_dth2 * t_89bddd
+                                + z_dth8 * t_287ca5
+                                + dth8 * t_0d0ac5
+                                + dth5 * t_81ba77
+                                + z_dth6 * t_8715d0)
+                            - dth1
+                                * (d * d)
+                                * (z_dth2 * (t_780144 - t_ef5fe2)
+                                    + z_dth4 * (t_78aad8 - t_158409)
+                                    + z_dth5 * (t_edee98 - t_c7e73f)
+                                    + z_dth6 * (t_f337ac - t_7e7ed0)
+                                    + z_dth3 * (t_de8d73 - t_0a9f3a)
+                                    + z_dth7 * (t_061fef - t_548a2e)
+                                    + z_dth8 * t_ad76ed)));
+            let t_ccdcaf = 2.0 * s_th2 * c_th7;
+            let t_8e5c68 = 2.0 * s_th7 * c_th2;
             let t_6e8797 = 5.0 * s_th2 * c_th4;
             let t_758377 = 5.0 * s_th4 * c_th2;
             let t_54e214 = 3.0 * s_th6 * c_th2;
             let t_e3bc4b = 3.0 * s_th2 * c_th6;
             let t_2d4ed7 = 6.0 * s_th2 * c_th3;
             let t_a31331 = 6.0 * s_th3 * c_th2;
-            let t_2157cf = 7.0 * dy * s_th2 + 7.0 * dx * c_th2;
+            let t_be508e = 4.0 * s_th2 * c_th5;
+            let t_638179 = 4.0 * s_th5 * c_th2;
+            let t_1e4284 = z_dth2 * (t_8e5c68 - t_ccdcaf) + z_dth7 * (t_ccdcaf - t_8e5c68);
             let t_773b65 = z_dth2 * (t_54e214 - t_e3bc4b) + z_dth6 * (t_e3bc4b - t_54e214);
             let t_e7097e = dth3 * (t_2d4ed7 - t_a31331) + dth2 * (t_a31331 - t_2d4ed7);
+            let t_be8869 = dth7 * (t_ccdcaf - t_8e5c68) + dth2 * (t_8e5c68 - t_ccdcaf);
             let t_16c388 = z_dth4 * (t_6e8797 - t_758377) + z_dth2 * (t_758377 - t_6e8797);
+            let t_7b1fbd = z_dth5 * (t_be508e - t_638179) + z_dth2 * (t_638179 - t_be508e);
             let t_723677 = z_dth2 * (t_a31331 - t_2d4ed7) + z_dth3 * (t_2d4ed7 - t_a31331);
+            let t_6d5785 = dth2 * (t_638179 - t_be508e) + dth5 * (t_be508e - t_638179);
+            let t_9b4d24 = z_dth8 * t_951053 + z_dth2 * t_6a58ca;
             let t_3c613a = dth2 * (t_54e214 - t_e3bc4b) + dth6 * (t_e3bc4b - t_54e214);
             let t_8d54ef = dth2 * (t_758377 - t_6e8797) + dth4 * (t_6e8797 - t_758377);
-            let t_774c33 = s_th2
+            let t_18d56a = s_th2
                 - (d * m
                     * ((t_fdc2e7 - t_573f89) * t_b74f53
                         + t_39dc12 * (t_de2304 - t_3744d2)
@@ -8654,183 +8461,126 @@ pub mod ntrailer8 {
                                 + dth5 * t_7b1fbd
                                 + dth3 * t_723677
                                 + z_dth5 * t_6d5785
+                                + z_dth2
+                                    * -(dth8 * t_6a58ca
+                                        + dth3 * (t_a31331 - t_2d4ed7)
+                                        + dth4 * (t_758377 - t_6e8797)
+                                        + dth5 * (t_638179 - t_be508e)
+                                        + dth7 * (t_8e5c68 - t_ccdcaf)
+                                        + dth1 * (t_ef5fe2 - t_780144)
+                                        + dth6 * (t_54e214 - t_e3bc4b))
                                 + dth8 * t_9b4d24
                                 + z_dth6 * t_3c613a
                                 + z_dth4 * t_8d54ef)
-                            + d * (z_dth2 * t_2157cf + dth2 * t_8fe615)
-                            - (dth2
-                                * (d * t_8fe615
-                                    + d * d
-                                        * (z_dth7 * (t_8e5c68 - t_ccdcaf)
-                                            + z_dth1 * (t_ef5fe2 - t_780144)
-                                            + z_dth8 * t_6a58ca
-                                            + z_dth4 * (t_758377 - t_6e8797)
-                                            + z_dth6 * (t_54e214 - t_e3bc4b)
-                                            + z_dth3 * (t_a31331 - t_2d4ed7)
-                                            + z_dth5 * (t_638179 - t_be508e)))
-                                + z_dth2
-                                    * (d * d
-                                        * (dth8 * t_6a58ca
-                                            + dth5 * (t_638179 - t_be508e)
-                                            + dth7 * (t_8e5c68 - t_ccdcaf)
-                                            + dth3 * (t_a31331 - t_2d4ed7)
-                                            + dth4 * (t_758377 - t_6e8797)
-                                            + dth6 * (t_54e214 - t_e3bc4b)
-                                            + dth1 * (t_ef5fe2 - t_780144))
-                                        + d * t_2157cf))));
-            let t_e1176a = 6.0 * dy * s_th3 + 6.0 * dx * c_th3;
-            let t_531093 = 6.0 * z_dy * s_th3 + 6.0 * z_dx * c_th3;
-            let t_ae28e1 = 3.0 * s_th6 * c_th3;
-            let t_9519c8 = 3.0 * s_th3 * c_th6;
-            let t_98ae1e = 5.0 * c_th4 * s_th3;
-            let t_562e97 = 5.0 * s_th4 * c_th3;
-            let t_87fa9a = z_dth3 * (t_ae28e1 - t_9519c8) + z_dth6 * (t_9519c8 - t_ae28e1);
-            let t_5863df = dth3 * (t_ae28e1 - t_9519c8) + dth6 * (t_9519c8 - t_ae28e1);
-            let t_e693d4 = z_dth3 * (t_562e97 - t_98ae1e) + z_dth4 * (t_98ae1e - t_562e97);
-            let t_572a46 = dth3 * (t_562e97 - t_98ae1e) + dth4 * (t_98ae1e - t_562e97);
-            let t_9a0bc8 = s_th3
-                - (0.5
-                    * m
-                    * (d * (z_dth3 * t_e1176a + dth3 * t_531093)
-                        + d * d
-                            * (dth6 * t_87fa9a
-                                + z_dth6 * t_5863df
-                                + dth4 * t_e693d4
-                                + z_dth4 * t_572a46
-                                + z_dth7 * t_257f96
-                                + dth2 * t_723677
-                                + z_dth5 * t_1ffb8b
-                                + dth7 * t_38fe63
-                                + dth1 * t_b1d799
-                                + dth8 * t_7731a2
-                                + dth5 * t_fa74b5
-                                + z_dth2 * t_e7097e
-                                + z_dth8 * t_251ac2
-                                + z_dth1 * t_077490)
-                        - (z_dth3
-                            * (d * d
-                                * (dth2 * (t_2d4ed7 - t_a31331)
-                                    + dth6 * (t_ae28e1 - t_9519c8)
-                                    + dth1 * (t_0a9f3a - t_de8d73)
-                                    + dth5 * (t_424e44 - t_7b4c5f)
-                                    + dth7 * (t_04c970 - t_3d3415)
-                                    + dth8 * t_08de86
-                                    + dth4 * (t_562e97 - t_98ae1e))
-                                + d * t_e1176a)
-                            + dth3
-                                * (d * d
-                                    * (z_dth5 * (t_424e44 - t_7b4c5f)
-                                        + z_dth7 * (t_04c970 - t_3d3415)
-                                        + z_dth2 * (t_2d4ed7 - t_a31331)
-                                        + z_dth6 * (t_ae28e1 - t_9519c8)
-                                        + z_dth8 * t_08de86
-                                        + z_dth1 * (t_0a9f3a - t_de8d73)
-                                        + z_dth4 * (t_562e97 - t_98ae1e))
-                                    + d * t_531093)))
-                    + (t_847670 * (t_de2304 - t_3744d2) * inv_d
-                        + d * m
-                            * (t_81a03a * (t_fdc2e7 - t_573f89)
-                                + t_e690ea * (t_c921ab - t_7a913f)
-                                + (t_d02a2d - t_cacbc3) * t_f05130
-                                + t_883857 * (t_cf3cea - t_550b58)
-                                + (t_510c5d - t_39fac9) * t_39dc12
-                                + (t_f1f7b7 - t_f2df24) * t_a961be
-                                - dth1 * t_19379c * t_6528ef)));
-            let t_2ea485 = 3.0 * dy * s_th6 + 3.0 * dx * c_th6;
-            let t_8135ea = 3.0 * z_dx * c_th6 + 3.0 * z_dy * s_th6;
+                            - dth2
+                                * (d * d)
+                                * (z_dth7 * (t_8e5c68 - t_ccdcaf)
+                                    + z_dth1 * (t_ef5fe2 - t_780144)
+                                    + z_dth8 * t_6a58ca
+                                    + z_dth4 * (t_758377 - t_6e8797)
+                                    + z_dth6 * (t_54e214 - t_e3bc4b)
+                                    + z_dth3 * (t_a31331 - t_2d4ed7)
+                                    + z_dth5 * (t_638179 - t_be508e))));
+            let t_7731a2 = z_dth3 * t_08de86 + z_dth8 * t_b1f7b2;
+            let t_e7ea25 = z_dth8 * t_57a8ab + z_dth7 * t_8dbb62;
+            let t_421242 = z_dth8 * t_2f2dc7 + z_dth6 * t_e018f7;
+            let t_416577 = z_dth8 * t_9a9fc8 + z_dth5 * t_39d1b2;
+            let t_fe6200 = z_dth4 * t_6b8b41 + z_dth8 * t_052658;
+            let t_304626 = s_th8
+                - (d * m
+                    * ((t_d02a2d - t_cacbc3) * t_bd4f97
+                        + (t_f1f7b7 - t_f2df24) * t_3de74c
+                        + t_e690ea * (t_de2304 - t_3744d2)
+                        + t_db5f6c * (t_fdc2e7 - t_573f89)
+                        + t_076b3e * (t_510c5d - t_39fac9)
+                        + (t_cf3cea - t_550b58) * t_91fd49
+                        - dth1 * t_910e2a * t_6528ef)
+                    + t_6154fb * (t_c921ab - t_7a913f) * inv_d
+                    + 0.5
+                        * m
+                        * (d * d
+                            * (z_dth3 * t_251ac2
+                                + dth3 * t_7731a2
+                                + dth1 * t_0d0ac5
+                                + dth7 * t_e7ea25
+                                + dth6 * t_421242
+                                + z_dth8
+                                    * -(dth3 * t_b1f7b2
+                                        + dth2 * t_951053
+                                        + dth1 * t_08b0e1
+                                        + dth7 * t_57a8ab
+                                        + dth5 * t_9a9fc8
+                                        + dth4 * t_052658
+                                        + dth6 * t_2f2dc7)
+                                + z_dth6 * t_f3ce26
+                                + z_dth7 * t_a7b98a
+                                + dth2 * t_9b4d24
+                                + z_dth5 * t_7f4db3
+                                + dth5 * t_416577
+                                + z_dth4 * t_3899f6
+                                + z_dth1 * t_287ca5
+                                + z_dth2 * t_05756b
+                                + dth4 * t_fe6200)
+                            - dth8
+                                * (d * d)
+                                * (z_dth6 * t_2f2dc7
+                                    + z_dth4 * t_052658
+                                    + z_dth1 * t_08b0e1
+                                    + z_dth7 * t_57a8ab
+                                    + z_dth5 * t_9a9fc8
+                                    + z_dth2 * t_951053
+                                    + z_dth3 * t_b1f7b2)));
             let t_964fa5 = 3.0 * s_th4 * c_th6;
             let t_16f12c = 3.0 * s_th6 * c_th4;
+            let t_98ae1e = 5.0 * c_th4 * s_th3;
+            let t_562e97 = 5.0 * s_th4 * c_th3;
+            let t_7b4fbe = 4.0 * s_th4 * c_th5;
+            let t_5f734b = 4.0 * c_th4 * s_th5;
+            let t_f8e77a = 2.0 * s_th7 * c_th4;
+            let t_a0f54b = 2.0 * s_th4 * c_th7;
+            let t_c6966d = z_dth4 * (t_f8e77a - t_a0f54b) + z_dth7 * (t_a0f54b - t_f8e77a);
+            let t_f19393 = z_dth5 * (t_7b4fbe - t_5f734b) + z_dth4 * (t_5f734b - t_7b4fbe);
             let t_50c7f8 = dth4 * (t_16f12c - t_964fa5) + dth6 * (t_964fa5 - t_16f12c);
             let t_a82ee4 = z_dth4 * (t_16f12c - t_964fa5) + z_dth6 * (t_964fa5 - t_16f12c);
-            let t_9c0d39 = s_th6
+            let t_3846d1 = dth4 * (t_f8e77a - t_a0f54b) + dth7 * (t_a0f54b - t_f8e77a);
+            let t_e693d4 = z_dth3 * (t_562e97 - t_98ae1e) + z_dth4 * (t_98ae1e - t_562e97);
+            let t_572a46 = dth3 * (t_562e97 - t_98ae1e) + dth4 * (t_98ae1e - t_562e97);
+            let t_b95903 = dth5 * (t_7b4fbe - t_5f734b) + dth4 * (t_5f734b - t_7b4fbe);
+            let t_e6b656 = s_th4
                 - (0.5
                     * m
-                    * (d * (z_dth6 * t_2ea485 + dth6 * t_8135ea)
-                        + d * d
-                            * (z_dth5 * t_11d946
-                                + z_dth2 * t_3c613a
-                                + z_dth4 * t_50c7f8
-                                + dth3 * t_87fa9a
-                                + dth5 * t_219421
-                                + dth4 * t_a82ee4
-                                + z_dth3 * t_5863df
-                                + dth2 * t_773b65
-                                + dth8 * t_421242
-                                + dth1 * t_68a0b9
-                                + z_dth7 * t_cda1de
-                                + dth7 * t_c8ae6c
-                                + z_dth1 * t_8715d0
-                                + z_dth8 * t_f3ce26)
-                        - (dth6
-                            * (d * d
-                                * (z_dth5 * (t_be575f - t_6f4dcc)
-                                    + z_dth8 * t_e018f7
-                                    + z_dth4 * (t_964fa5 - t_16f12c)
-                                    + z_dth7 * (t_506998 - t_d19db0)
-                                    + z_dth1 * (t_7e7ed0 - t_f337ac)
-                                    + z_dth3 * (t_9519c8 - t_ae28e1)
-                                    + z_dth2 * (t_e3bc4b - t_54e214))
-                                + d * t_8135ea)
-                            + z_dth6
-                                * (d * d
-                                    * (dth1 * (t_7e7ed0 - t_f337ac)
-                                        + dth8 * t_e018f7
-                                        + dth3 * (t_9519c8 - t_ae28e1)
-                                        + dth4 * (t_964fa5 - t_16f12c)
-                                        + dth2 * (t_e3bc4b - t_54e214)
-                                        + dth7 * (t_506998 - t_d19db0)
-                                        + dth5 * (t_be575f - t_6f4dcc))
-                                    + d * t_2ea485)))
-                    + ((t_d02a2d - t_cacbc3) * t_7dea4c * inv_d
-                        + d * m
-                            * (t_f05130 * (t_de2304 - t_3744d2)
-                                + (t_fdc2e7 - t_573f89) * t_8a9171
-                                + (t_510c5d - t_39fac9) * t_5fa91f
-                                + (t_cf3cea - t_550b58) * t_4d9268
-                                + (t_f1f7b7 - t_f2df24) * t_3e238c
-                                + (t_c921ab - t_7a913f) * t_bd4f97
-                                - dth1 * t_661921 * t_6528ef)));
-            let t_fb4128 = 5.0 * z_dx * c_th4 + 5.0 * z_dy * s_th4;
-            let t_c20f99 = 5.0 * dx * c_th4 + 5.0 * dy * s_th4;
-            let t_ec9656 = s_th4
-                - (0.5
-                    * m
-                    * (d * (dth4 * t_fb4128 + z_dth4 * t_c20f99)
-                        + d * d
-                            * (dth7 * t_c6966d
-                                + dth5 * t_f19393
-                                + z_dth1 * t_07d32f
-                                + dth2 * t_16c388
-                                + z_dth6 * t_50c7f8
-                                + dth1 * t_7a9c81
-                                + dth6 * t_a82ee4
-                                + z_dth8 * t_3899f6
-                                + z_dth7 * t_3846d1
-                                + dth3 * t_e693d4
-                                + z_dth2 * t_8d54ef
-                                + z_dth3 * t_572a46
-                                + z_dth5 * t_b95903
-                                + dth8 * t_fe6200)
-                        - (dth4
-                            * (d * d
-                                * (z_dth8 * t_6b8b41
-                                    + z_dth6 * (t_16f12c - t_964fa5)
-                                    + z_dth3 * (t_98ae1e - t_562e97)
-                                    + z_dth2 * (t_6e8797 - t_758377)
-                                    + z_dth5 * (t_5f734b - t_7b4fbe)
-                                    + z_dth7 * (t_f8e77a - t_a0f54b)
-                                    + z_dth1 * (t_158409 - t_78aad8))
-                                + d * t_fb4128)
+                    * (d * d
+                        * (dth7 * t_c6966d
+                            + dth5 * t_f19393
+                            + z_dth1 * t_07d32f
+                            + dth2 * t_16c388
                             + z_dth4
-                                * (d * t_c20f99
-                                    + d * d
-                                        * (dth3 * (t_98ae1e - t_562e97)
-                                            + dth7 * (t_f8e77a - t_a0f54b)
-                                            + dth1 * (t_158409 - t_78aad8)
-                                            + dth8 * t_6b8b41
-                                            + dth6 * (t_16f12c - t_964fa5)
-                                            + dth5 * (t_5f734b - t_7b4fbe)
-                                            + dth2 * (t_6e8797 - t_758377)))))
+                                * -(dth3 * (t_98ae1e - t_562e97)
+                                    + dth7 * (t_f8e77a - t_a0f54b)
+                                    + dth1 * (t_158409 - t_78aad8)
+                                    + dth8 * t_6b8b41
+                                    + dth2 * (t_6e8797 - t_758377)
+                                    + dth6 * (t_16f12c - t_964fa5)
+                                    + dth5 * (t_5f734b - t_7b4fbe))
+                            + z_dth6 * t_50c7f8
+                            + dth1 * t_7a9c81
+                            + dth6 * t_a82ee4
+                            + z_dth8 * t_3899f6
+                            + z_dth7 * t_3846d1
+                            + dth3 * t_e693d4
+                            + z_dth2 * t_8d54ef
+                            + z_dth3 * t_572a46
+                            + z_dth5 * t_b95903
+                            + dth8 * t_fe6200)
+                        - dth4
+                            * (d * d)
+                            * (z_dth8 * t_6b8b41
+                                + z_dth6 * (t_16f12c - t_964fa5)
+                                + z_dth3 * (t_98ae1e - t_562e97)
+                                + z_dth2 * (t_6e8797 - t_758377)
+                                + z_dth5 * (t_5f734b - t_7b4fbe)
+                                + z_dth7 * (t_f8e77a - t_a0f54b)
+                                + z_dth1 * (t_158409 - t_78aad8)))
                     + (d * m
                         * (t_db5f6c * (t_c921ab - t_7a913f)
                             + (t_510c5d - t_39fac9) * t_b74f53
@@ -8840,17 +8590,217 @@ pub mod ntrailer8 {
                             + (t_d02a2d - t_cacbc3) * t_8a9171
                             - dth1 * t_344702 * t_6528ef)
                         + (t_fdc2e7 - t_573f89) * t_b966cf * inv_d));
+            let t_7b4c5f = 4.0 * c_th5 * s_th3;
+            let t_424e44 = 4.0 * c_th3 * s_th5;
+            let t_1ffb8b = dth3 * (t_424e44 - t_7b4c5f) + dth5 * (t_7b4c5f - t_424e44);
+            let t_52ec4c = 2.0 * s_th7 * c_th5;
+            let t_4b79e8 = 2.0 * c_th7 * s_th5;
+            let t_59c12d = dth5 * (t_52ec4c - t_4b79e8) + dth7 * (t_4b79e8 - t_52ec4c);
+            let t_be575f = 3.0 * c_th6 * s_th5;
+            let t_6f4dcc = 3.0 * s_th6 * c_th5;
+            let t_fa74b5 = z_dth5 * (t_7b4c5f - t_424e44) + z_dth3 * (t_424e44 - t_7b4c5f);
+            let t_6cbf35 = z_dth7 * (t_4b79e8 - t_52ec4c) + z_dth5 * (t_52ec4c - t_4b79e8);
+            let t_219421 = z_dth6 * (t_be575f - t_6f4dcc) + z_dth5 * (t_6f4dcc - t_be575f);
+            let t_11d946 = dth5 * (t_6f4dcc - t_be575f) + dth6 * (t_be575f - t_6f4dcc);
+            let t_2c478c = s_th5
+                - (0.5
+                    * m
+                    * (d * d
+                        * (z_dth8 * t_7f4db3
+                            + z_dth3 * t_1ffb8b
+                            + z_dth1 * t_47c747
+                            + z_dth7 * t_59c12d
+                            + dth2 * t_7b1fbd
+                            + z_dth4 * t_b95903
+                            + z_dth2 * t_6d5785
+                            + dth1 * t_81ba77
+                            + z_dth5
+                                * -(dth1 * (t_c7e73f - t_edee98)
+                                    + dth7 * (t_52ec4c - t_4b79e8)
+                                    + dth6 * (t_6f4dcc - t_be575f)
+                                    + dth8 * t_39d1b2
+                                    + dth2 * (t_be508e - t_638179)
+                                    + dth3 * (t_7b4c5f - t_424e44)
+                                    + dth4 * (t_7b4fbe - t_5f734b))
+                            + dth3 * t_fa74b5
+                            + dth8 * t_416577
+                            + dth7 * t_6cbf35
+                            + dth4 * t_f19393
+                            + dth6 * t_219421
+                            + z_dth6 * t_11d946)
+                        - dth5
+                            * (d * d)
+                            * (z_dth3 * (t_7b4c5f - t_424e44)
+                                + z_dth8 * t_39d1b2
+                                + z_dth6 * (t_6f4dcc - t_be575f)
+                                + z_dth4 * (t_7b4fbe - t_5f734b)
+                                + z_dth1 * (t_c7e73f - t_edee98)
+                                + z_dth7 * (t_52ec4c - t_4b79e8)
+                                + z_dth2 * (t_be508e - t_638179)))
+                    + (t_684649 * (t_cf3cea - t_550b58) * inv_d
+                        + d * m
+                            * (t_34369f * (t_510c5d - t_39fac9)
+                                + (t_c921ab - t_7a913f) * t_91fd49
+                                + (t_fdc2e7 - t_573f89) * t_1d81d1
+                                + (t_d02a2d - t_cacbc3) * t_4d9268
+                                + t_883857 * (t_de2304 - t_3744d2)
+                                + (t_f1f7b7 - t_f2df24) * t_e6039d
+                                - dth1 * t_5befca * t_6528ef)));
+            let t_3d3415 = 2.0 * s_th3 * c_th7;
+            let t_04c970 = 2.0 * s_th7 * c_th3;
+            let t_38fe63 = z_dth3 * (t_04c970 - t_3d3415) + z_dth7 * (t_3d3415 - t_04c970);
+            let t_257f96 = dth3 * (t_04c970 - t_3d3415) + dth7 * (t_3d3415 - t_04c970);
+            let t_d19db0 = 2.0 * s_th6 * c_th7;
+            let t_506998 = 2.0 * s_th7 * c_th6;
+            let t_c8ae6c = z_dth6 * (t_506998 - t_d19db0) + z_dth7 * (t_d19db0 - t_506998);
+            let t_cda1de = dth7 * (t_d19db0 - t_506998) + dth6 * (t_506998 - t_d19db0);
+            let t_192c8f = s_th7
+                - (t_5a72ba * (t_f1f7b7 - t_f2df24) * inv_d
+                    + d * m
+                        * (t_a961be * (t_de2304 - t_3744d2)
+                            + (t_510c5d - t_39fac9) * t_535149
+                            + (t_d02a2d - t_cacbc3) * t_3e238c
+                            + t_3de74c * (t_c921ab - t_7a913f)
+                            + t_e6039d * (t_cf3cea - t_550b58)
+                            + t_c6f1f7 * (t_fdc2e7 - t_573f89)
+                            - dth1 * t_6721eb * t_6528ef)
+                    + 0.5
+                        * m
+                        * (d * d
+                            * (z_dth5 * t_59c12d
+                                + dth4 * t_c6966d
+                                + dth5 * t_6cbf35
+                                + dth8 * t_e7ea25
+                                + dth3 * t_38fe63
+                                + z_dth1 * t_5d8a28
+                                + z_dth2 * t_be8869
+                                + z_dth4 * t_3846d1
+                                + z_dth3 * t_257f96
+                                + dth2 * t_1e4284
+                                + dth1 * t_79a9f5
+                                + dth6 * t_c8ae6c
+                                + z_dth8 * t_a7b98a
+                                + z_dth6 * t_cda1de
+                                + z_dth7
+                                    * -(dth1 * (t_548a2e - t_061fef)
+                                        + dth6 * (t_d19db0 - t_506998)
+                                        + dth8 * t_8dbb62
+                                        + dth4 * (t_a0f54b - t_f8e77a)
+                                        + dth5 * (t_4b79e8 - t_52ec4c)
+                                        + dth3 * (t_3d3415 - t_04c970)
+                                        + dth2 * (t_ccdcaf - t_8e5c68)))
+                            - dth7
+                                * (d * d)
+                                * (z_dth1 * (t_548a2e - t_061fef)
+                                    + z_dth5 * (t_4b79e8 - t_52ec4c)
+                                    + z_dth8 * t_8dbb62
+                                    + z_dth6 * (t_d19db0 - t_506998)
+                                    + z_dth2 * (t_ccdcaf - t_8e5c68)
+                                    + z_dth4 * (t_a0f54b - t_f8e77a)
+                                    + z_dth3 * (t_3d3415 - t_04c970))));
+            let t_ae28e1 = 3.0 * s_th6 * c_th3;
+            let t_9519c8 = 3.0 * s_th3 * c_th6;
+            let t_87fa9a = z_dth3 * (t_ae28e1 - t_9519c8) + z_dth6 * (t_9519c8 - t_ae28e1);
+            let t_5863df = dth3 * (t_ae28e1 - t_9519c8) + dth6 * (t_9519c8 - t_ae28e1);
+            let t_e74b1f = s_th3
+                - (0.5
+                    * m
+                    * (d * d
+                        * (dth6 * t_87fa9a
+                            + z_dth6 * t_5863df
+                            + dth4 * t_e693d4
+                            + z_dth4 * t_572a46
+                            + z_dth7 * t_257f96
+                            + z_dth3
+                                * -(dth6 * (t_ae28e1 - t_9519c8)
+                                    + dth4 * (t_562e97 - t_98ae1e)
+                                    + dth8 * t_08de86
+                                    + dth5 * (t_424e44 - t_7b4c5f)
+                                    + dth7 * (t_04c970 - t_3d3415)
+                                    + dth2 * (t_2d4ed7 - t_a31331)
+                                    + dth1 * (t_0a9f3a - t_de8d73))
+                            + dth2 * t_723677
+                            + z_dth5 * t_1ffb8b
+                            + dth7 * t_38fe63
+                            + dth1 * t_b1d799
+                            + dth8 * t_7731a2
+                            + dth5 * t_fa74b5
+                            + z_dth2 * t_e7097e
+                            + z_dth8 * t_251ac2
+                            + z_dth1 * t_077490)
+                        - dth3
+                            * (d * d)
+                            * (z_dth5 * (t_424e44 - t_7b4c5f)
+                                + z_dth7 * (t_04c970 - t_3d3415)
+                                + z_dth2 * (t_2d4ed7 - t_a31331)
+                                + z_dth6 * (t_ae28e1 - t_9519c8)
+                                + z_dth8 * t_08de86
+                                + z_dth1 * (t_0a9f3a - t_de8d73)
+                                + z_dth4 * (t_562e97 - t_98ae1e)))
+                    + (t_847670 * (t_de2304 - t_3744d2) * inv_d
+                        + d * m
+                            * (t_81a03a * (t_fdc2e7 - t_573f89)
+                                + t_e690ea * (t_c921ab - t_7a913f)
+                                + (t_d02a2d - t_cacbc3) * t_f05130
+                                + t_883857 * (t_cf3cea - t_550b58)
+                                + (t_510c5d - t_39fac9) * t_39dc12
+                                + (t_f1f7b7 - t_f2df24) * t_a961be
+                                - dth1 * t_19379c * t_6528ef)));
+            let t_2c5612 = s_th6
+                - (0.5
+                    * m
+                    * (d * d
+                        * (z_dth5 * t_11d946
+                            + z_dth2 * t_3c613a
+                            + z_dth4 * t_50c7f8
+                            + dth3 * t_87fa9a
+                            + dth5 * t_219421
+                            + dth4 * t_a82ee4
+                            + z_dth3 * t_5863df
+                            + dth2 * t_773b65
+                            + dth8 * t_421242
+                            + dth1 * t_68a0b9
+                            + z_dth7 * t_cda1de
+                            + dth7 * t_c8ae6c
+                            + z_dth1 * t_8715d0
+                            + z_dth8 * t_f3ce26
+                            + z_dth6
+                                * -(dth1 * (t_7e7ed0 - t_f337ac)
+                                    + dth3 * (t_9519c8 - t_ae28e1)
+                                    + dth8 * t_e018f7
+                                    + dth2 * (t_e3bc4b - t_54e214)
+                                    + dth7 * (t_506998 - t_d19db0)
+                                    + dth4 * (t_964fa5 - t_16f12c)
+                                    + dth5 * (t_be575f - t_6f4dcc)))
+                        - dth6
+                            * (d * d)
+                            * (z_dth5 * (t_be575f - t_6f4dcc)
+                                + z_dth8 * t_e018f7
+                                + z_dth4 * (t_964fa5 - t_16f12c)
+                                + z_dth7 * (t_506998 - t_d19db0)
+                                + z_dth1 * (t_7e7ed0 - t_f337ac)
+                                + z_dth3 * (t_9519c8 - t_ae28e1)
+                                + z_dth2 * (t_e3bc4b - t_54e214)))
+                    + ((t_d02a2d - t_cacbc3) * t_7dea4c * inv_d
+                        + d * m
+                            * (t_f05130 * (t_de2304 - t_3744d2)
+                                + (t_fdc2e7 - t_573f89) * t_8a9171
+                                + (t_510c5d - t_39fac9) * t_5fa91f
+                                + (t_cf3cea - t_550b58) * t_4d9268
+                                + (t_f1f7b7 - t_f2df24) * t_3e238c
+                                + (t_c921ab - t_7a913f) * t_bd4f97
+                                - dth1 * t_661921 * t_6528ef)));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x + -(t_433ec2 * t_d779f3
-                        + t_63f058 * t_261e74
-                        + t_3c6c7e * t_ec624a
-                        + s_th1 * t_52931b
-                        + (s_th2 - s_th1 * t_dc7f48) * t_774c33
-                        + t_f4c69f * t_9a0bc8
-                        + t_9c0d39 * t_aaaa3a
-                        + t_832d87 * t_ec9656)
+                    x + -(s_th1 * t_d225c4
+                        + (s_th2 - s_th1 * t_dc7f48) * t_18d56a
+                        + t_433ec2 * t_304626
+                        + t_e6b656 * t_832d87
+                        + t_2c478c * t_ec624a
+                        + t_192c8f * t_261e74
+                        + t_e74b1f * t_f4c69f
+                        + t_2c5612 * t_aaaa3a)
                         * inv_d
                         + m * -(0.5
                             * d
@@ -8870,14 +8820,14 @@ pub mod ntrailer8 {
                                 + 5.0 * s_th4 * (t_fdc2e7 - t_573f89)
                                 + 4.0 * s_th5 * (t_cf3cea - t_550b58)
                                 - 8.0 * dth1 * s_th1 * t_6528ef)),
-                    y + (c_th1 * t_52931b
-                        - (t_3cdb25 * t_9c0d39
-                            + t_3c6c7e * t_d68f2a
-                            + t_774c33 * (c_th1 * t_dc7f48 - c_th2)
-                            + t_655514 * t_9a0bc8
-                            + t_63f058 * t_bc3f35
-                            + t_5b535e * t_d779f3
-                            + t_b27d10 * t_ec9656))
+                    y + (c_th1 * t_d225c4
+                        - (t_3cdb25 * t_2c5612
+                            + t_5b535e * t_304626
+                            + t_655514 * t_e74b1f
+                            + t_18d56a * (c_th1 * t_dc7f48 - c_th2)
+                            + t_2c478c * t_d68f2a
+                            + t_192c8f * t_bc3f35
+                            + t_b27d10 * t_e6b656))
                         * inv_d
                         + m * -(8.0 * dth1 * c_th1 * t_6528ef
                             - (5.0 * c_th4 * (t_fdc2e7 - t_573f89)
@@ -8928,7 +8878,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (11-vector), `z_dot` (11-vector).
         ///
-        /// Cost: 1502 add, 2336 mul, 56 div, 18 trig (4422); 1 LU factorisation(s) and 2 solve(s), 106 flops.
+        /// Cost: 1495 add, 2158 mul, 55 div, 18 trig (4233); 1 LU factorisation(s) and 2 solve(s), 106 flops.
         ///
         /// # Errors
         ///
@@ -8991,40 +8941,33 @@ pub mod ntrailer8 {
             let d_dth8 = self.disturbance[10];
             let inv_d = 1.0 / d;
 
-            let (s_th8, c_th8) = th8.sin_cos();
-            let (s_th5, c_th5) = th5.sin_cos();
-            let t_91fd49 = c_th8 * c_th5 + s_th5 * s_th8;
-            let (s_th1, c_th1) = th1.sin_cos();
             let (s_th2, c_th2) = th2.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let (s_th4, c_th4) = th4.sin_cos();
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
-            let (s_th4, c_th4) = th4.sin_cos();
-            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
-            let t_1c8951 = c_th3 * c_th4 + s_th4 * s_th3;
             let t_3429d4 = c_th4 * c_th1 + s_th4 * s_th1;
             let t_6e8c5f = s_th4 * s_th2 + c_th4 * c_th2;
             let t_832d87 = s_th4
                 - (t_1c8951 * t_f4c69f + s_th1 * t_3429d4 + (s_th2 - s_th1 * t_dc7f48) * t_6e8c5f);
+            let (s_th7, c_th7) = th7.sin_cos();
+            let t_fa5ef2 = c_th7 * c_th1 + s_th7 * s_th1;
+            let t_cb0e32 = s_th7 * s_th3 + c_th3 * c_th7;
+            let (s_th5, c_th5) = th5.sin_cos();
+            let t_96953f = s_th7 * s_th5 + c_th5 * c_th7;
+            let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
+            let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
+            let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
+            let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
             let t_ec624a = s_th5
                 - ((s_th2 - s_th1 * t_dc7f48) * t_2dc2d2
                     + t_b87bdb * t_f4c69f
                     + s_th1 * t_ac7e29
                     + t_562c22 * t_832d87);
-            let t_910e2a = s_th1 * s_th8 + c_th8 * c_th1;
-            let t_e690ea = c_th8 * c_th3 + s_th3 * s_th8;
-            let t_076b3e = c_th8 * c_th2 + s_th2 * s_th8;
-            let t_db5f6c = c_th8 * c_th4 + s_th4 * s_th8;
-            let (s_th7, c_th7) = th7.sin_cos();
-            let t_3de74c = c_th8 * c_th7 + s_th7 * s_th8;
-            let t_fa5ef2 = c_th7 * c_th1 + s_th7 * s_th1;
-            let t_cb0e32 = s_th7 * s_th3 + c_th3 * c_th7;
-            let t_96953f = s_th7 * s_th5 + c_th5 * c_th7;
             let (s_th6, c_th6) = th6.sin_cos();
             let t_00adb0 = c_th6 * c_th7 + s_th6 * s_th7;
             let t_0dcd68 = s_th4 * s_th6 + c_th4 * c_th6;
@@ -9047,6 +8990,13 @@ pub mod ntrailer8 {
                     + t_00adb0 * t_aaaa3a
                     + t_832d87 * t_a001cc
                     + (s_th2 - s_th1 * t_dc7f48) * t_70bf3d);
+            let (s_th8, c_th8) = th8.sin_cos();
+            let t_91fd49 = c_th8 * c_th5 + s_th5 * s_th8;
+            let t_910e2a = s_th1 * s_th8 + c_th8 * c_th1;
+            let t_e690ea = c_th8 * c_th3 + s_th3 * s_th8;
+            let t_076b3e = c_th8 * c_th2 + s_th2 * s_th8;
+            let t_db5f6c = c_th8 * c_th4 + s_th4 * s_th8;
+            let t_3de74c = c_th8 * c_th7 + s_th7 * s_th8;
             let t_bd4f97 = s_th6 * s_th8 + c_th8 * c_th6;
             let t_433ec2 = s_th8
                 - (t_91fd49 * t_ec624a
@@ -9162,7 +9112,7 @@ pub mod ntrailer8 {
                         + t_1d81d1 * t_ec624a))
                 - t_832d87 * t_b966cf * inv_d;
             let t_6154fb = j + m * (d * d);
-            let t_6571d0 = d * m * t_433ec2 - t_6154fb * t_433ec2 * inv_d;
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_b27d10 = c_th1 * t_3429d4
                 - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
@@ -9192,7 +9142,6 @@ pub mod ntrailer8 {
                     + c_th8
                     + t_b27d10 * t_db5f6c
                     + t_076b3e * (c_th1 * t_dc7f48 - c_th2));
-            let t_314046 = 8.0 * s_th1 * c_th1;
             let t_c40034 = d
                 * m
                 * (c_th1 * t_5befca
@@ -9258,6 +9207,7 @@ pub mod ntrailer8 {
                         + t_db5f6c * t_5b535e
                         + t_c6f1f7 * t_bc3f35))
                 - t_b27d10 * t_b966cf * inv_d;
+            let t_282c35 = t_433ec2 * t_bce9b1 * t_5b535e;
             let t_3677c6 = d
                 * m
                 * (c_th1 * t_9ec3ad
@@ -9269,69 +9219,69 @@ pub mod ntrailer8 {
                         + t_34369f * t_d68f2a
                         + t_3cdb25 * t_5fa91f))
                 - t_49ee1d * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_9d25b5 = d * m * t_5b535e - t_6154fb * t_5b535e * inv_d;
+            let t_314046 = 8.0 * s_th1 * c_th1;
             let (s_th0, c_th0) = th0.sin_cos();
 
             // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
             let rkkt_lu = lu(
                 rows([
                     [
-                        -(t_b727e2 * t_261e74
-                            + t_f4c69f * t_53c99c
-                            + t_983f0a * t_aaaa3a
-                            + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
-                            + t_45b052 * t_ec624a
-                            + s_th1 * t_48fae0
-                            + t_832d87 * t_82bded
-                            + t_433ec2 * t_6571d0)
-                            * inv_d
-                            + m * (9.0
-                                - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                    + 5.0 * s_th4 * t_832d87
-                                    + 2.0 * s_th7 * t_261e74
-                                    + 3.0 * s_th6 * t_aaaa3a
-                                    + 4.0 * s_th5 * t_ec624a
-                                    + s_th8 * t_433ec2
-                                    + 8.0 * (s_th1 * s_th1)
-                                    + 6.0 * s_th3 * t_f4c69f)),
-                        m * (t_314046
-                            - (s_th8 * t_5b535e
-                                + 5.0 * s_th4 * t_b27d10
-                                + 2.0 * s_th7 * t_bc3f35
-                                + 7.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                + 6.0 * s_th3 * t_655514
-                                + 4.0 * s_th5 * t_d68f2a
-                                + 3.0 * s_th6 * t_3cdb25))
-                            + -(t_c40034 * t_ec624a
-                                + s_th1 * t_8b694c
-                                + t_aaaa3a * t_a20c76
-                                + t_cd3d0b * t_261e74
-                                + t_9c1391 * t_f4c69f
-                                + t_832d87 * t_559690
-                                + (s_th2 - s_th1 * t_dc7f48) * t_3677c6
-                                + t_433ec2 * t_9d25b5)
+                        m * (9.0
+                            - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                                + 5.0 * s_th4 * t_832d87
+                                + 2.0 * s_th7 * t_261e74
+                                + 3.0 * s_th6 * t_aaaa3a
+                                + 4.0 * s_th5 * t_ec624a
+                                + s_th8 * t_433ec2
+                                + 8.0 * (s_th1 * s_th1)
+                                + 6.0 * s_th3 * t_f4c69f))
+                            + -(t_b727e2 * t_261e74
+                                + t_f4c69f * t_53c99c
+                                + t_983f0a * t_aaaa3a
+                                + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
+                                + t_45b052 * t_ec624a
+                                + s_th1 * t_48fae0
+                                + t_832d87 * t_82bded
+                                + t_433ec2 * t_433ec2 * t_bce9b1)
                                 * inv_d,
+                        -(t_c40034 * t_ec624a
+                            + s_th1 * t_8b694c
+                            + t_aaaa3a * t_a20c76
+                            + t_cd3d0b * t_261e74
+                            + t_9c1391 * t_f4c69f
+                            + t_832d87 * t_559690
+                            + t_282c35
+                            + (s_th2 - s_th1 * t_dc7f48) * t_3677c6)
+                            * inv_d
+                            + m * (t_314046
+                                - (s_th8 * t_5b535e
+                                    + 5.0 * s_th4 * t_b27d10
+                                    + 2.0 * s_th7 * t_bc3f35
+                                    + 7.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                                    + 6.0 * s_th3 * t_655514
+                                    + 4.0 * s_th5 * t_d68f2a
+                                    + 3.0 * s_th6 * t_3cdb25)),
                         0.0,
                         s_th0,
                     ],
                     [
-                        (c_th1 * t_48fae0
-                            - (t_3cdb25 * t_983f0a
-                                + t_655514 * t_53c99c
-                                + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
-                                + t_45b052 * t_d68f2a
-                                + t_b27d10 * t_82bded
-                                + t_6571d0 * t_5b535e
-                                + t_b727e2 * t_bc3f35))
-                            * inv_d
-                            + m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                + 6.0 * c_th3 * t_f4c69f
-                                + t_314046
-                                + 4.0 * c_th5 * t_ec624a
-                                + 5.0 * c_th4 * t_832d87
-                                + c_th8 * t_433ec2
-                                + 2.0 * c_th7 * t_261e74
-                                + 3.0 * c_th6 * t_aaaa3a),
+                        m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                            + 6.0 * c_th3 * t_f4c69f
+                            + t_314046
+                            + 4.0 * c_th5 * t_ec624a
+                            + 5.0 * c_th4 * t_832d87
+                            + c_th8 * t_433ec2
+                            + 2.0 * c_th7 * t_261e74
+                            + 3.0 * c_th6 * t_aaaa3a)
+                            + (c_th1 * t_48fae0
+                                - (t_3cdb25 * t_983f0a
+                                    + t_655514 * t_53c99c
+                                    + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
+                                    + t_282c35
+                                    + t_45b052 * t_d68f2a
+                                    + t_b27d10 * t_82bded
+                                    + t_b727e2 * t_bc3f35))
+                                * inv_d,
                         m * (9.0
                             + 6.0 * c_th3 * t_655514
                             + 3.0 * c_th6 * t_3cdb25
@@ -9342,13 +9292,13 @@ pub mod ntrailer8 {
                             + c_th8 * t_5b535e
                             - 8.0 * (c_th1 * c_th1))
                             + (c_th1 * t_8b694c
-                                - (t_5b535e * t_9d25b5
-                                    + t_655514 * t_9c1391
+                                - (t_655514 * t_9c1391
                                     + t_cd3d0b * t_bc3f35
                                     + t_c40034 * t_d68f2a
                                     + t_b27d10 * t_559690
                                     + t_3cdb25 * t_a20c76
-                                    + (c_th1 * t_dc7f48 - c_th2) * t_3677c6))
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_3677c6
+                                    + t_5b535e * t_5b535e * t_bce9b1))
                                 * inv_d,
                         0.0,
                         -c_th0,
@@ -9358,6 +9308,29 @@ pub mod ntrailer8 {
                 ]),
                 "reduced KKT",
             )?;
+            let t_2aaed9 =
+                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
+            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
+            let t_93b47d =
+                dth3 * (c_th3 * s_th1 - s_th3 * c_th1) + dth1 * (s_th3 * c_th1 - c_th3 * s_th1);
+            let t_09f138 =
+                dth3 * (s_th2 * c_th3 - s_th3 * c_th2) + dth2 * (s_th3 * c_th2 - s_th2 * c_th3);
+            let t_700af9 =
+                d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
+            let t_4f1105 =
+                dth4 * (s_th2 * c_th4 - s_th4 * c_th2) + dth2 * (s_th4 * c_th2 - s_th2 * c_th4);
+            let t_4d201b =
+                dth3 * (s_th4 * c_th3 - c_th4 * s_th3) + dth4 * (c_th4 * s_th3 - s_th4 * c_th3);
+            let t_b1c000 =
+                dth4 * (c_th4 * s_th1 - s_th4 * c_th1) + dth1 * (s_th4 * c_th1 - c_th4 * s_th1);
+            let t_bb39fc = d * (dth2 * t_4f1105 + dth3 * t_4d201b + dth1 * t_b1c000)
+                + dth4 * (dx * c_th4 + dy * s_th4);
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_37c691 =
+                t_3429d4 - (t_dc7f48 * t_6e8c5f + t_1c8951 * (t_0cb26f - t_dc7f48 * t_77c205));
+            let t_033118 = t_6da001 * (t_6e8c5f - t_1c8951 * t_77c205)
+                + t_1c8951 * t_700af9
+                + dth1 * t_7cac14 * t_37c691;
             let t_c20cfe =
                 dth5 * (s_th6 * c_th5 - c_th6 * s_th5) + dth6 * (c_th6 * s_th5 - s_th6 * c_th5);
             let t_67760a =
@@ -9374,79 +9347,6 @@ pub mod ntrailer8 {
                     + dth4 * t_21d893
                     + dth1 * t_c10d9a
                     + dth3 * t_55342f);
-            let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let t_37c691 =
-                t_3429d4 - (t_dc7f48 * t_6e8c5f + t_1c8951 * (t_0cb26f - t_dc7f48 * t_77c205));
-            let t_4cacbd = t_ac7e29
-                - (t_b87bdb * (t_0cb26f - t_dc7f48 * t_77c205)
-                    + t_562c22 * t_37c691
-                    + t_2dc2d2 * t_dc7f48);
-            let t_ffc34d = t_31fe0b
-                - (t_a3b301 * (t_0cb26f - t_dc7f48 * t_77c205)
-                    + t_0dcd68 * t_37c691
-                    + t_fc006d * t_dc7f48
-                    + t_dae04c * t_4cacbd);
-            let t_f3d438 = t_fa5ef2
-                - (t_70bf3d * t_dc7f48
-                    + (t_0cb26f - t_dc7f48 * t_77c205) * t_cb0e32
-                    + t_96953f * t_4cacbd
-                    + t_ffc34d * t_00adb0
-                    + t_a001cc * t_37c691);
-            let t_3b6aa5 =
-                t_a001cc - (t_00adb0 * (t_0dcd68 - t_562c22 * t_dae04c) + t_562c22 * t_96953f);
-            let t_4f1105 =
-                dth4 * (s_th2 * c_th4 - s_th4 * c_th2) + dth2 * (s_th4 * c_th2 - s_th2 * c_th4);
-            let t_4d201b =
-                dth3 * (s_th4 * c_th3 - c_th4 * s_th3) + dth4 * (c_th4 * s_th3 - s_th4 * c_th3);
-            let t_b1c000 =
-                dth4 * (c_th4 * s_th1 - s_th4 * c_th1) + dth1 * (s_th4 * c_th1 - c_th4 * s_th1);
-            let t_bb39fc = d * (dth2 * t_4f1105 + dth3 * t_4d201b + dth1 * t_b1c000)
-                + dth4 * (dx * c_th4 + dy * s_th4);
-            let t_93b47d =
-                dth3 * (c_th3 * s_th1 - s_th3 * c_th1) + dth1 * (s_th3 * c_th1 - c_th3 * s_th1);
-            let t_09f138 =
-                dth3 * (s_th2 * c_th3 - s_th3 * c_th2) + dth2 * (s_th3 * c_th2 - s_th2 * c_th3);
-            let t_700af9 =
-                d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
-            let t_e3a42a =
-                t_a3b301 - ((t_b87bdb - t_562c22 * t_1c8951) * t_dae04c + t_1c8951 * t_0dcd68);
-            let t_4554de = t_cb0e32
-                - (t_00adb0 * t_e3a42a
-                    + t_96953f * (t_b87bdb - t_562c22 * t_1c8951)
-                    + t_1c8951 * t_a001cc);
-            let t_2aaed9 =
-                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
-            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
-            let t_ec4e1c =
-                t_2dc2d2 - (t_562c22 * (t_6e8c5f - t_1c8951 * t_77c205) + t_b87bdb * t_77c205);
-            let t_3b1f2e = t_fc006d
-                - (t_a3b301 * t_77c205
-                    + t_ec4e1c * t_dae04c
-                    + (t_6e8c5f - t_1c8951 * t_77c205) * t_0dcd68);
-            let t_aca153 = t_70bf3d
-                - (t_3b1f2e * t_00adb0
-                    + (t_6e8c5f - t_1c8951 * t_77c205) * t_a001cc
-                    + t_cb0e32 * t_77c205
-                    + t_96953f * t_ec4e1c);
-            let t_8e25fc =
-                dth1 * (s_th7 * c_th1 - s_th1 * c_th7) + dth7 * (s_th1 * c_th7 - s_th7 * c_th1);
-            let t_666c57 =
-                dth7 * (s_th4 * c_th7 - s_th7 * c_th4) + dth4 * (s_th7 * c_th4 - s_th4 * c_th7);
-            let t_b5d570 =
-                dth5 * (s_th7 * c_th5 - c_th7 * s_th5) + dth7 * (c_th7 * s_th5 - s_th7 * c_th5);
-            let t_c0ed91 =
-                dth7 * (s_th6 * c_th7 - s_th7 * c_th6) + dth6 * (s_th7 * c_th6 - s_th6 * c_th7);
-            let t_dad04a =
-                dth2 * (s_th7 * c_th2 - s_th2 * c_th7) + dth7 * (s_th2 * c_th7 - s_th7 * c_th2);
-            let t_ece0c2 =
-                dth7 * (s_th3 * c_th7 - s_th7 * c_th3) + dth3 * (s_th7 * c_th3 - s_th3 * c_th7);
-            let t_c3cea8 = dth7 * (dx * c_th7 + dy * s_th7)
-                + d * (dth1 * t_8e25fc
-                    + dth4 * t_666c57
-                    + dth5 * t_b5d570
-                    + dth6 * t_c0ed91
-                    + dth2 * t_dad04a
-                    + dth3 * t_ece0c2);
             let t_c1103d =
                 dth1 * (s_th5 * c_th1 - c_th5 * s_th1) + dth5 * (c_th5 * s_th1 - s_th5 * c_th1);
             let t_6d1479 =
@@ -9457,27 +9357,25 @@ pub mod ntrailer8 {
                 dth3 * (c_th3 * s_th5 - c_th5 * s_th3) + dth5 * (c_th5 * s_th3 - c_th3 * s_th5);
             let t_cb5e10 = dth5 * (dy * s_th5 + dx * c_th5)
                 + d * (dth1 * t_c1103d + dth2 * t_6d1479 + dth4 * t_c6cc23 + dth3 * t_499246);
-            let t_9361a9 = t_5a27c2 * t_00adb0
-                + dth1 * t_7cac14 * t_f3d438
-                + t_3b6aa5 * t_bb39fc
-                + t_700af9 * t_4554de
-                + t_6da001 * t_aca153
-                + t_cb5e10 * (t_96953f - t_00adb0 * t_dae04c);
-            let t_033118 = t_6da001 * (t_6e8c5f - t_1c8951 * t_77c205)
-                + t_1c8951 * t_700af9
-                + dth1 * t_7cac14 * t_37c691;
             let t_4a2cf3 =
                 t_91fd49 - (t_bd4f97 * t_dae04c + t_3de74c * (t_96953f - t_00adb0 * t_dae04c));
+            let t_e3a42a =
+                t_a3b301 - ((t_b87bdb - t_562c22 * t_1c8951) * t_dae04c + t_1c8951 * t_0dcd68);
+            let t_4554de = t_cb0e32
+                - (t_00adb0 * t_e3a42a
+                    + t_96953f * (t_b87bdb - t_562c22 * t_1c8951)
+                    + t_1c8951 * t_a001cc);
             let t_b2defb = t_e690ea
                 - (t_4554de * t_3de74c
                     + t_db5f6c * t_1c8951
                     + t_e3a42a * t_bd4f97
                     + t_91fd49 * (t_b87bdb - t_562c22 * t_1c8951));
+            let t_3b6aa5 =
+                t_a001cc - (t_00adb0 * (t_0dcd68 - t_562c22 * t_dae04c) + t_562c22 * t_96953f);
             let t_cbb55f = t_db5f6c
                 - (t_562c22 * t_91fd49
                     + t_3b6aa5 * t_3de74c
                     + (t_0dcd68 - t_562c22 * t_dae04c) * t_bd4f97);
-            let t_bc2191 = dy * s_th8 + dx * c_th8;
             let t_08b0e1 = c_th8 * s_th1 - s_th8 * c_th1;
             let t_ad76ed = s_th8 * c_th1 - c_th8 * s_th1;
             let t_287ca5 = dth8 * t_08b0e1 + dth1 * t_ad76ed;
@@ -9499,7 +9397,7 @@ pub mod ntrailer8 {
             let t_57a8ab = c_th8 * s_th7 - c_th7 * s_th8;
             let t_8dbb62 = c_th7 * s_th8 - c_th8 * s_th7;
             let t_a7b98a = dth8 * t_57a8ab + dth7 * t_8dbb62;
-            let t_159f51 = dth8 * t_bc2191
+            let t_159f51 = dth8 * (dy * s_th8 + dx * c_th8)
                 + d * (dth1 * t_287ca5
                     + dth2 * t_05756b
                     + dth4 * t_3899f6
@@ -9507,6 +9405,21 @@ pub mod ntrailer8 {
                     + dth5 * t_7f4db3
                     + dth3 * t_251ac2
                     + dth7 * t_a7b98a);
+            let t_4cacbd = t_ac7e29
+                - (t_b87bdb * (t_0cb26f - t_dc7f48 * t_77c205)
+                    + t_562c22 * t_37c691
+                    + t_2dc2d2 * t_dc7f48);
+            let t_ffc34d = t_31fe0b
+                - (t_a3b301 * (t_0cb26f - t_dc7f48 * t_77c205)
+                    + t_0dcd68 * t_37c691
+                    + t_fc006d * t_dc7f48
+                    + t_dae04c * t_4cacbd);
+            let t_f3d438 = t_fa5ef2
+                - (t_70bf3d * t_dc7f48
+                    + (t_0cb26f - t_dc7f48 * t_77c205) * t_cb0e32
+                    + t_96953f * t_4cacbd
+                    + t_ffc34d * t_00adb0
+                    + t_a001cc * t_37c691);
             let t_3e803b = t_910e2a
                 - (t_ffc34d * t_bd4f97
                     + t_db5f6c * t_37c691
@@ -9514,12 +9427,42 @@ pub mod ntrailer8 {
                     + t_3de74c * t_f3d438
                     + t_076b3e * t_dc7f48
                     + t_91fd49 * t_4cacbd);
+            let t_ec4e1c =
+                t_2dc2d2 - (t_562c22 * (t_6e8c5f - t_1c8951 * t_77c205) + t_b87bdb * t_77c205);
+            let t_3b1f2e = t_fc006d
+                - (t_a3b301 * t_77c205
+                    + t_ec4e1c * t_dae04c
+                    + (t_6e8c5f - t_1c8951 * t_77c205) * t_0dcd68);
+            let t_aca153 = t_70bf3d
+                - (t_3b1f2e * t_00adb0
+                    + (t_6e8c5f - t_1c8951 * t_77c205) * t_a001cc
+                    + t_cb0e32 * t_77c205
+                    + t_96953f * t_ec4e1c);
             let t_21fe87 = t_076b3e
                 - (t_3b1f2e * t_bd4f97
                     + t_91fd49 * t_ec4e1c
                     + t_e690ea * t_77c205
                     + t_db5f6c * (t_6e8c5f - t_1c8951 * t_77c205)
                     + t_3de74c * t_aca153);
+            let t_8e25fc =
+                dth1 * (s_th7 * c_th1 - s_th1 * c_th7) + dth7 * (s_th1 * c_th7 - s_th7 * c_th1);
+            let t_666c57 =
+                dth7 * (s_th4 * c_th7 - s_th7 * c_th4) + dth4 * (s_th7 * c_th4 - s_th4 * c_th7);
+            let t_b5d570 =
+                dth5 * (s_th7 * c_th5 - c_th7 * s_th5) + dth7 * (c_th7 * s_th5 - s_th7 * c_th5);
+            let t_c0ed91 =
+                dth7 * (s_th6 * c_th7 - s_th7 * c_th6) + dth6 * (s_th7 * c_th6 - s_th6 * c_th7);
+            let t_dad04a =
+                dth2 * (s_th7 * c_th2 - s_th2 * c_th7) + dth7 * (s_th2 * c_th7 - s_th7 * c_th2);
+            let t_ece0c2 =
+                dth7 * (s_th3 * c_th7 - s_th7 * c_th3) + dth3 * (s_th7 * c_th3 - s_th3 * c_th7);
+            let t_c3cea8 = dth7 * (dx * c_th7 + dy * s_th7)
+                + d * (dth1 * t_8e25fc
+                    + dth4 * t_666c57
+                    + dth5 * t_b5d570
+                    + dth6 * t_c0ed91
+                    + dth2 * t_dad04a
+                    + dth3 * t_ece0c2);
             let t_1bdb5b = (t_bd4f97 - t_3de74c * t_00adb0) * t_5a27c2
                 + t_cb5e10 * t_4a2cf3
                 + t_b2defb * t_700af9
@@ -9528,6 +9471,7 @@ pub mod ntrailer8 {
                 + t_6da001 * t_21fe87
                 + t_3de74c * t_c3cea8;
             let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
+            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
             let t_1cb120 = dth1 * t_ffc34d * t_7cac14
                 + t_700af9 * t_e3a42a
                 + t_cb5e10 * t_dae04c
@@ -9537,103 +9481,38 @@ pub mod ntrailer8 {
                 + t_562c22 * t_bb39fc
                 + t_700af9 * (t_b87bdb - t_562c22 * t_1c8951)
                 + dth1 * t_7cac14 * t_4cacbd;
-            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
-            let t_2157cf = 7.0 * dy * s_th2 + 7.0 * dx * c_th2;
-            let t_be508e = 4.0 * s_th2 * c_th5;
-            let t_638179 = 4.0 * s_th5 * c_th2;
-            let t_ccdcaf = 2.0 * s_th2 * c_th7;
-            let t_8e5c68 = 2.0 * s_th7 * c_th2;
-            let t_2d4ed7 = 6.0 * s_th2 * c_th3;
-            let t_a31331 = 6.0 * s_th3 * c_th2;
-            let t_6e8797 = 5.0 * s_th2 * c_th4;
-            let t_758377 = 5.0 * s_th4 * c_th2;
-            let t_54e214 = 3.0 * s_th6 * c_th2;
-            let t_e3bc4b = 3.0 * s_th2 * c_th6;
-            let t_ef5fe2 = 7.0 * s_th1 * c_th2;
-            let t_780144 = 7.0 * s_th2 * c_th1;
-            let t_89fc9c = dth8 * t_6a58ca
-                + dth5 * (t_638179 - t_be508e)
-                + dth7 * (t_8e5c68 - t_ccdcaf)
-                + dth3 * (t_a31331 - t_2d4ed7)
-                + dth4 * (t_758377 - t_6e8797)
-                + dth6 * (t_54e214 - t_e3bc4b)
-                + dth1 * (t_ef5fe2 - t_780144);
-            let t_8d54ef = dth2 * (t_758377 - t_6e8797) + dth4 * (t_6e8797 - t_758377);
-            let t_be8869 = dth7 * (t_ccdcaf - t_8e5c68) + dth2 * (t_8e5c68 - t_ccdcaf);
-            let t_e7097e = dth3 * (t_2d4ed7 - t_a31331) + dth2 * (t_a31331 - t_2d4ed7);
-            let t_6d5785 = dth2 * (t_638179 - t_be508e) + dth5 * (t_be508e - t_638179);
-            let t_89bddd = dth2 * (t_ef5fe2 - t_780144) + dth1 * (t_780144 - t_ef5fe2);
-            let t_3c613a = dth2 * (t_54e214 - t_e3bc4b) + dth6 * (t_e3bc4b - t_54e214);
-            let t_a5f191 = d_dth2
-                - (ki
-                    * (m * (d * (7.0 * z_dx * s_th2 - 7.0 * z_dy * c_th2)
-                        + d * d
-                            * (z_dth1 * t_9ec3ad
-                                + z_dth3 * t_39dc12
-                                + z_dth5 * t_34369f
-                                + z_dth7 * t_535149
-                                + z_dth4 * t_b74f53
-                                + z_dth8 * t_076b3e
-                                + z_dth6 * t_5fa91f))
-                        + z_dth2 * t_49ee1d)
-                    + ((t_8871a3 - t_6da001) * t_49ee1d * inv_d
-                        + d * m
-                            * (t_39dc12 * (t_44214e - t_700af9)
-                                + t_34369f * (t_7ad416 - t_cb5e10)
-                                + (t_1cb120 - t_5a27c2) * t_5fa91f
-                                + (t_033118 - t_bb39fc) * t_b74f53
-                                + (t_9361a9 - t_c3cea8) * t_535149
-                                + t_076b3e * (t_1bdb5b - t_159f51)
-                                - dth1 * t_7cac14 * t_9ec3ad))
-                    + kp * s_th2
-                    + kd * (m
-                        * (d * d
-                            * (dth7 * t_535149
-                                + dth8 * t_076b3e
-                                + dth4 * t_b74f53
-                                + dth3 * t_39dc12
-                                + dth6 * t_5fa91f
-                                + dth5 * t_34369f
-                                + dth1 * t_9ec3ad)
-                            + d * (7.0 * dx * s_th2 - 7.0 * dy * c_th2))
-                        + dth2 * t_49ee1d)
-                    + 0.5
-                        * m
-                        * (dth2
-                            * (d * (14.0 * dx * c_th2 + 14.0 * dy * s_th2)
-                                - (2.0 * d * t_2157cf + 2.0 * (d * d) * t_89fc9c))
-                            + d * d
-                                * (2.0 * dth4 * t_8d54ef
-                                    + 2.0 * dth7 * t_be8869
-                                    + 2.0 * dth3 * t_e7097e
-                                    + 2.0 * dth5 * t_6d5785
-                                    + 2.0 * dth8 * t_05756b
-                                    + 2.0 * dth1 * t_89bddd
-                                    + 2.0 * dth6 * t_3c613a)));
+            let t_9361a9 = t_5a27c2 * t_00adb0
+                + dth1 * t_7cac14 * t_f3d438
+                + t_3b6aa5 * t_bb39fc
+                + t_700af9 * t_4554de
+                + t_6da001 * t_aca153
+                + t_cb5e10 * (t_96953f - t_00adb0 * t_dae04c);
             let t_964fa5 = 3.0 * s_th4 * c_th6;
             let t_16f12c = 3.0 * s_th6 * c_th4;
             let t_50c7f8 = dth4 * (t_16f12c - t_964fa5) + dth6 * (t_964fa5 - t_16f12c);
             let t_98ae1e = 5.0 * c_th4 * s_th3;
             let t_562e97 = 5.0 * s_th4 * c_th3;
-            let t_572a46 = dth3 * (t_562e97 - t_98ae1e) + dth4 * (t_98ae1e - t_562e97);
-            let t_5f734b = 4.0 * c_th4 * s_th5;
-            let t_7b4fbe = 4.0 * s_th4 * c_th5;
-            let t_b95903 = dth5 * (t_7b4fbe - t_5f734b) + dth4 * (t_5f734b - t_7b4fbe);
             let t_f8e77a = 2.0 * s_th7 * c_th4;
             let t_a0f54b = 2.0 * s_th4 * c_th7;
-            let t_3846d1 = dth4 * (t_f8e77a - t_a0f54b) + dth7 * (t_a0f54b - t_f8e77a);
-            let t_158409 = 5.0 * c_th4 * s_th1;
             let t_78aad8 = 5.0 * s_th4 * c_th1;
-            let t_07d32f = dth1 * (t_78aad8 - t_158409) + dth4 * (t_158409 - t_78aad8);
-            let t_7e731f = dth3 * (t_98ae1e - t_562e97)
+            let t_158409 = 5.0 * c_th4 * s_th1;
+            let t_758377 = 5.0 * s_th4 * c_th2;
+            let t_6e8797 = 5.0 * s_th2 * c_th4;
+            let t_7b4fbe = 4.0 * s_th4 * c_th5;
+            let t_5f734b = 4.0 * c_th4 * s_th5;
+            let t_2d9655 = -(dth3 * (t_98ae1e - t_562e97)
                 + dth7 * (t_f8e77a - t_a0f54b)
                 + dth1 * (t_158409 - t_78aad8)
                 + dth8 * t_6b8b41
+                + dth2 * (t_6e8797 - t_758377)
                 + dth6 * (t_16f12c - t_964fa5)
-                + dth5 * (t_5f734b - t_7b4fbe)
-                + dth2 * (t_6e8797 - t_758377);
-            let t_c20f99 = 5.0 * dx * c_th4 + 5.0 * dy * s_th4;
-            let t_a44053 = d_dth4
+                + dth5 * (t_5f734b - t_7b4fbe));
+            let t_572a46 = dth3 * (t_562e97 - t_98ae1e) + dth4 * (t_98ae1e - t_562e97);
+            let t_8d54ef = dth2 * (t_758377 - t_6e8797) + dth4 * (t_6e8797 - t_758377);
+            let t_b95903 = dth5 * (t_7b4fbe - t_5f734b) + dth4 * (t_5f734b - t_7b4fbe);
+            let t_3846d1 = dth4 * (t_f8e77a - t_a0f54b) + dth7 * (t_a0f54b - t_f8e77a);
+            let t_07d32f = dth1 * (t_78aad8 - t_158409) + dth4 * (t_158409 - t_78aad8);
+            let t_c7a07d = d_dth4
                 - (kd
                     * (m * (d * (5.0 * dx * s_th4 - 5.0 * dy * c_th4)
                         + d * d
@@ -9656,17 +9535,23 @@ pub mod ntrailer8 {
                                 - dth1 * t_344702 * t_7cac14))
                     + 0.5
                         * m
-                        * (d * d
-                            * (2.0 * dth6 * t_50c7f8
-                                + 2.0 * dth3 * t_572a46
-                                + 2.0 * dth2 * t_8d54ef
-                                + 2.0 * dth5 * t_b95903
-                                + 2.0 * dth7 * t_3846d1
-                                + 2.0 * dth8 * t_3899f6
-                                + 2.0 * dth1 * t_07d32f)
-                            + dth4
-                                * (d * (10.0 * dx * c_th4 + 10.0 * dy * s_th4)
-                                    - (2.0 * (d * d) * t_7e731f + 2.0 * d * t_c20f99)))
+                        * (d * d)
+                        * (2.0 * dth6 * t_50c7f8
+                            + dth4 * t_2d9655
+                            + 2.0 * dth3 * t_572a46
+                            + 2.0 * dth2 * t_8d54ef
+                            + 2.0 * dth5 * t_b95903
+                            + 2.0 * dth7 * t_3846d1
+                            + 2.0 * dth8 * t_3899f6
+                            + 2.0 * dth1 * t_07d32f
+                            - dth4
+                                * (dth3 * (t_98ae1e - t_562e97)
+                                    + dth7 * (t_f8e77a - t_a0f54b)
+                                    + dth1 * (t_158409 - t_78aad8)
+                                    + dth8 * t_6b8b41
+                                    + dth6 * (t_16f12c - t_964fa5)
+                                    + dth5 * (t_5f734b - t_7b4fbe)
+                                    + dth2 * (t_6e8797 - t_758377)))
                     + kp * s_th4
                     + ki * (m
                         * (d * d
@@ -9679,27 +9564,168 @@ pub mod ntrailer8 {
                                 + z_dth2 * t_b74f53)
                             + d * (5.0 * z_dx * s_th4 - 5.0 * z_dy * c_th4))
                         + z_dth4 * t_b966cf));
+            let t_52ec4c = 2.0 * s_th7 * c_th5;
+            let t_4b79e8 = 2.0 * c_th7 * s_th5;
+            let t_59c12d = dth5 * (t_52ec4c - t_4b79e8) + dth7 * (t_4b79e8 - t_52ec4c);
+            let t_be508e = 4.0 * s_th2 * c_th5;
+            let t_638179 = 4.0 * s_th5 * c_th2;
+            let t_7b4c5f = 4.0 * c_th5 * s_th3;
+            let t_424e44 = 4.0 * c_th3 * s_th5;
+            let t_c7e73f = 4.0 * c_th5 * s_th1;
+            let t_edee98 = 4.0 * s_th5 * c_th1;
             let t_be575f = 3.0 * c_th6 * s_th5;
             let t_6f4dcc = 3.0 * s_th6 * c_th5;
+            let t_6d5785 = dth2 * (t_638179 - t_be508e) + dth5 * (t_be508e - t_638179);
             let t_11d946 = dth5 * (t_6f4dcc - t_be575f) + dth6 * (t_be575f - t_6f4dcc);
+            let t_47c747 = dth1 * (t_edee98 - t_c7e73f) + dth5 * (t_c7e73f - t_edee98);
+            let t_1ffb8b = dth3 * (t_424e44 - t_7b4c5f) + dth5 * (t_7b4c5f - t_424e44);
+            let t_4f705d = -(dth1 * (t_c7e73f - t_edee98)
+                + dth7 * (t_52ec4c - t_4b79e8)
+                + dth6 * (t_6f4dcc - t_be575f)
+                + dth8 * t_39d1b2
+                + dth2 * (t_be508e - t_638179)
+                + dth3 * (t_7b4c5f - t_424e44)
+                + dth4 * (t_7b4fbe - t_5f734b));
+            let t_6fe180 = d_dth5
+                - (d * m
+                    * (t_883857 * (t_44214e - t_700af9)
+                        + (t_1bdb5b - t_159f51) * t_91fd49
+                        + (t_8871a3 - t_6da001) * t_34369f
+                        + t_1d81d1 * (t_033118 - t_bb39fc)
+                        + (t_9361a9 - t_c3cea8) * t_e6039d
+                        + (t_1cb120 - t_5a27c2) * t_4d9268
+                        - dth1 * t_7cac14 * t_5befca)
+                    + t_684649 * (t_7ad416 - t_cb5e10) * inv_d
+                    + 0.5
+                        * m
+                        * (d * d)
+                        * (2.0 * dth7 * t_59c12d
+                            + 2.0 * dth2 * t_6d5785
+                            + 2.0 * dth6 * t_11d946
+                            + 2.0 * dth1 * t_47c747
+                            + 2.0 * dth3 * t_1ffb8b
+                            + 2.0 * dth4 * t_b95903
+                            + 2.0 * dth8 * t_7f4db3
+                            + dth5 * t_4f705d
+                            - dth5
+                                * (dth7 * (t_52ec4c - t_4b79e8)
+                                    + dth2 * (t_be508e - t_638179)
+                                    + dth8 * t_39d1b2
+                                    + dth4 * (t_7b4fbe - t_5f734b)
+                                    + dth3 * (t_7b4c5f - t_424e44)
+                                    + dth1 * (t_c7e73f - t_edee98)
+                                    + dth6 * (t_6f4dcc - t_be575f)))
+                    + kp * s_th5
+                    + kd * (m
+                        * (d * d
+                            * (dth2 * t_34369f
+                                + dth8 * t_91fd49
+                                + dth3 * t_883857
+                                + dth1 * t_5befca
+                                + dth7 * t_e6039d
+                                + dth4 * t_1d81d1
+                                + dth6 * t_4d9268)
+                            + d * (4.0 * dx * s_th5 - 4.0 * dy * c_th5))
+                        + dth5 * t_684649)
+                    + ki * (m
+                        * (d * (4.0 * z_dx * s_th5 - 4.0 * z_dy * c_th5)
+                            + d * d
+                                * (z_dth3 * t_883857
+                                    + z_dth2 * t_34369f
+                                    + z_dth1 * t_5befca
+                                    + z_dth6 * t_4d9268
+                                    + z_dth4 * t_1d81d1
+                                    + z_dth7 * t_e6039d
+                                    + z_dth8 * t_91fd49))
+                        + z_dth5 * t_684649));
+            let t_a31331 = 6.0 * s_th3 * c_th2;
+            let t_2d4ed7 = 6.0 * s_th2 * c_th3;
             let t_ae28e1 = 3.0 * s_th6 * c_th3;
             let t_9519c8 = 3.0 * s_th3 * c_th6;
+            let t_0a9f3a = 6.0 * c_th3 * s_th1;
+            let t_de8d73 = 6.0 * s_th3 * c_th1;
+            let t_3d3415 = 2.0 * s_th3 * c_th7;
+            let t_04c970 = 2.0 * s_th7 * c_th3;
+            let t_077490 = dth3 * (t_0a9f3a - t_de8d73) + dth1 * (t_de8d73 - t_0a9f3a);
+            let t_f71089 = -(dth6 * (t_ae28e1 - t_9519c8)
+                + dth4 * (t_562e97 - t_98ae1e)
+                + dth8 * t_08de86
+                + dth5 * (t_424e44 - t_7b4c5f)
+                + dth7 * (t_04c970 - t_3d3415)
+                + dth2 * (t_2d4ed7 - t_a31331)
+                + dth1 * (t_0a9f3a - t_de8d73));
+            let t_257f96 = dth3 * (t_04c970 - t_3d3415) + dth7 * (t_3d3415 - t_04c970);
+            let t_e7097e = dth3 * (t_2d4ed7 - t_a31331) + dth2 * (t_a31331 - t_2d4ed7);
             let t_5863df = dth3 * (t_ae28e1 - t_9519c8) + dth6 * (t_9519c8 - t_ae28e1);
-            let t_506998 = 2.0 * s_th7 * c_th6;
-            let t_d19db0 = 2.0 * s_th6 * c_th7;
-            let t_cda1de = dth7 * (t_d19db0 - t_506998) + dth6 * (t_506998 - t_d19db0);
+            let t_cf2c60 = d_dth3
+                - (kp * s_th3
+                    + (d * m
+                        * (t_883857 * (t_7ad416 - t_cb5e10)
+                            + (t_1cb120 - t_5a27c2) * t_f05130
+                            + (t_8871a3 - t_6da001) * t_39dc12
+                            + (t_9361a9 - t_c3cea8) * t_a961be
+                            + t_e690ea * (t_1bdb5b - t_159f51)
+                            + t_81a03a * (t_033118 - t_bb39fc)
+                            - dth1 * t_7cac14 * t_19379c)
+                        + t_847670 * (t_44214e - t_700af9) * inv_d)
+                    + 0.5
+                        * m
+                        * (d * d)
+                        * (2.0 * dth4 * t_572a46
+                            + 2.0 * dth1 * t_077490
+                            + dth3 * t_f71089
+                            + 2.0 * dth7 * t_257f96
+                            + 2.0 * dth2 * t_e7097e
+                            + 2.0 * dth8 * t_251ac2
+                            + 2.0 * dth6 * t_5863df
+                            + 2.0 * dth5 * t_1ffb8b
+                            - dth3
+                                * (dth2 * (t_2d4ed7 - t_a31331)
+                                    + dth6 * (t_ae28e1 - t_9519c8)
+                                    + dth1 * (t_0a9f3a - t_de8d73)
+                                    + dth5 * (t_424e44 - t_7b4c5f)
+                                    + dth7 * (t_04c970 - t_3d3415)
+                                    + dth8 * t_08de86
+                                    + dth4 * (t_562e97 - t_98ae1e)))
+                    + ki * (m
+                        * (d * d
+                            * (z_dth5 * t_883857
+                                + z_dth7 * t_a961be
+                                + z_dth6 * t_f05130
+                                + z_dth1 * t_19379c
+                                + z_dth8 * t_e690ea
+                                + z_dth2 * t_39dc12
+                                + z_dth4 * t_81a03a)
+                            + d * (6.0 * z_dx * s_th3 - 6.0 * z_dy * c_th3))
+                        + z_dth3 * t_847670)
+                    + kd * (m
+                        * (d * (6.0 * dx * s_th3 - 6.0 * dy * c_th3)
+                            + d * d
+                                * (dth2 * t_39dc12
+                                    + dth5 * t_883857
+                                    + dth7 * t_a961be
+                                    + dth1 * t_19379c
+                                    + dth6 * t_f05130
+                                    + dth4 * t_81a03a
+                                    + dth8 * t_e690ea))
+                        + dth3 * t_847670));
             let t_f337ac = 3.0 * s_th6 * c_th1;
             let t_7e7ed0 = 3.0 * s_th1 * c_th6;
-            let t_8715d0 = dth6 * (t_7e7ed0 - t_f337ac) + dth1 * (t_f337ac - t_7e7ed0);
-            let t_438436 = dth1 * (t_7e7ed0 - t_f337ac)
-                + dth8 * t_e018f7
+            let t_e3bc4b = 3.0 * s_th2 * c_th6;
+            let t_54e214 = 3.0 * s_th6 * c_th2;
+            let t_d19db0 = 2.0 * s_th6 * c_th7;
+            let t_506998 = 2.0 * s_th7 * c_th6;
+            let t_5ddf86 = -(dth1 * (t_7e7ed0 - t_f337ac)
                 + dth3 * (t_9519c8 - t_ae28e1)
-                + dth4 * (t_964fa5 - t_16f12c)
+                + dth8 * t_e018f7
                 + dth2 * (t_e3bc4b - t_54e214)
                 + dth7 * (t_506998 - t_d19db0)
-                + dth5 * (t_be575f - t_6f4dcc);
-            let t_2ea485 = 3.0 * dy * s_th6 + 3.0 * dx * c_th6;
-            let t_8a1569 = d_dth6
+                + dth4 * (t_964fa5 - t_16f12c)
+                + dth5 * (t_be575f - t_6f4dcc));
+            let t_3c613a = dth2 * (t_54e214 - t_e3bc4b) + dth6 * (t_e3bc4b - t_54e214);
+            let t_cda1de = dth7 * (t_d19db0 - t_506998) + dth6 * (t_506998 - t_d19db0);
+            let t_8715d0 = dth6 * (t_7e7ed0 - t_f337ac) + dth1 * (t_f337ac - t_7e7ed0);
+            let t_6ba57c = d_dth6
                 - (kd
                     * (m * (d * (3.0 * dx * s_th6 - 3.0 * dy * c_th6)
                         + d * d
@@ -9733,161 +9759,50 @@ pub mod ntrailer8 {
                                     + z_dth2 * t_5fa91f)))
                     + 0.5
                         * m
-                        * (d * d
-                            * (2.0 * dth8 * t_f3ce26
-                                + 2.0 * dth4 * t_50c7f8
-                                + 2.0 * dth5 * t_11d946
-                                + 2.0 * dth3 * t_5863df
-                                + 2.0 * dth2 * t_3c613a
-                                + 2.0 * dth7 * t_cda1de
-                                + 2.0 * dth1 * t_8715d0)
-                            + dth6
-                                * (d * (6.0 * dx * c_th6 + 6.0 * dy * s_th6)
-                                    - (2.0 * (d * d) * t_438436 + 2.0 * d * t_2ea485))));
-            let t_52ec4c = 2.0 * s_th7 * c_th5;
-            let t_4b79e8 = 2.0 * c_th7 * s_th5;
-            let t_7b4c5f = 4.0 * c_th5 * s_th3;
-            let t_424e44 = 4.0 * c_th3 * s_th5;
-            let t_c7e73f = 4.0 * c_th5 * s_th1;
-            let t_edee98 = 4.0 * s_th5 * c_th1;
-            let t_978dfb = dth7 * (t_52ec4c - t_4b79e8)
-                + dth2 * (t_be508e - t_638179)
-                + dth8 * t_39d1b2
-                + dth4 * (t_7b4fbe - t_5f734b)
-                + dth3 * (t_7b4c5f - t_424e44)
-                + dth1 * (t_c7e73f - t_edee98)
-                + dth6 * (t_6f4dcc - t_be575f);
-            let t_1b41eb = 4.0 * dy * s_th5 + 4.0 * dx * c_th5;
-            let t_59c12d = dth5 * (t_52ec4c - t_4b79e8) + dth7 * (t_4b79e8 - t_52ec4c);
-            let t_47c747 = dth1 * (t_edee98 - t_c7e73f) + dth5 * (t_c7e73f - t_edee98);
-            let t_1ffb8b = dth3 * (t_424e44 - t_7b4c5f) + dth5 * (t_7b4c5f - t_424e44);
-            let t_3b861d = d_dth5
-                - (d * m
-                    * (t_883857 * (t_44214e - t_700af9)
-                        + (t_1bdb5b - t_159f51) * t_91fd49
-                        + (t_8871a3 - t_6da001) * t_34369f
-                        + t_1d81d1 * (t_033118 - t_bb39fc)
-                        + (t_9361a9 - t_c3cea8) * t_e6039d
-                        + (t_1cb120 - t_5a27c2) * t_4d9268
-                        - dth1 * t_7cac14 * t_5befca)
-                    + t_684649 * (t_7ad416 - t_cb5e10) * inv_d
-                    + kp * s_th5
-                    + 0.5
-                        * m
-                        * (dth5
-                            * (d * (8.0 * dy * s_th5 + 8.0 * dx * c_th5)
-                                - (2.0 * (d * d) * t_978dfb + 2.0 * d * t_1b41eb))
-                            + d * d
-                                * (2.0 * dth7 * t_59c12d
-                                    + 2.0 * dth2 * t_6d5785
-                                    + 2.0 * dth6 * t_11d946
-                                    + 2.0 * dth1 * t_47c747
-                                    + 2.0 * dth3 * t_1ffb8b
-                                    + 2.0 * dth4 * t_b95903
-                                    + 2.0 * dth8 * t_7f4db3))
-                    + kd * (m
-                        * (d * d
-                            * (dth2 * t_34369f
-                                + dth8 * t_91fd49
-                                + dth3 * t_883857
-                                + dth1 * t_5befca
-                                + dth7 * t_e6039d
-                                + dth4 * t_1d81d1
-                                + dth6 * t_4d9268)
-                            + d * (4.0 * dx * s_th5 - 4.0 * dy * c_th5))
-                        + dth5 * t_684649)
-                    + ki * (m
-                        * (d * (4.0 * z_dx * s_th5 - 4.0 * z_dy * c_th5)
-                            + d * d
-                                * (z_dth3 * t_883857
-                                    + z_dth2 * t_34369f
-                                    + z_dth1 * t_5befca
-                                    + z_dth6 * t_4d9268
-                                    + z_dth4 * t_1d81d1
-                                    + z_dth7 * t_e6039d
-                                    + z_dth8 * t_91fd49))
-                        + z_dth5 * t_684649));
-            let t_0a9f3a = 6.0 * c_th3 * s_th1;
-            let t_de8d73 = 6.0 * s_th3 * c_th1;
-            let t_077490 = dth3 * (t_0a9f3a - t_de8d73) + dth1 * (t_de8d73 - t_0a9f3a);
-            let t_3d3415 = 2.0 * s_th3 * c_th7;
-            let t_04c970 = 2.0 * s_th7 * c_th3;
-            let t_257f96 = dth3 * (t_04c970 - t_3d3415) + dth7 * (t_3d3415 - t_04c970);
-            let t_e1176a = 6.0 * dy * s_th3 + 6.0 * dx * c_th3;
-            let t_010120 = dth2 * (t_2d4ed7 - t_a31331)
-                + dth6 * (t_ae28e1 - t_9519c8)
-                + dth1 * (t_0a9f3a - t_de8d73)
-                + dth5 * (t_424e44 - t_7b4c5f)
-                + dth7 * (t_04c970 - t_3d3415)
-                + dth8 * t_08de86
-                + dth4 * (t_562e97 - t_98ae1e);
-            let t_1245b4 = d_dth3
-                - (kp * s_th3
-                    + (d * m
-                        * (t_883857 * (t_7ad416 - t_cb5e10)
-                            + (t_1cb120 - t_5a27c2) * t_f05130
-                            + (t_8871a3 - t_6da001) * t_39dc12
-                            + (t_9361a9 - t_c3cea8) * t_a961be
-                            + t_e690ea * (t_1bdb5b - t_159f51)
-                            + t_81a03a * (t_033118 - t_bb39fc)
-                            - dth1 * t_7cac14 * t_19379c)
-                        + t_847670 * (t_44214e - t_700af9) * inv_d)
-                    + ki * (m
-                        * (d * d
-                            * (z_dth5 * t_883857
-                                + z_dth7 * t_a961be
-                                + z_dth6 * t_f05130
-                                + z_dth1 * t_19379c
-                                + z_dth8 * t_e690ea
-                                + z_dth2 * t_39dc12
-                                + z_dth4 * t_81a03a)
-                            + d * (6.0 * z_dx * s_th3 - 6.0 * z_dy * c_th3))
-                        + z_dth3 * t_847670)
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (2.0 * dth4 * t_572a46
-                                + 2.0 * dth1 * t_077490
-                                + 2.0 * dth7 * t_257f96
-                                + 2.0 * dth2 * t_e7097e
-                                + 2.0 * dth8 * t_251ac2
-                                + 2.0 * dth6 * t_5863df
-                                + 2.0 * dth5 * t_1ffb8b)
-                            + dth3
-                                * (d * (12.0 * dx * c_th3 + 12.0 * dy * s_th3)
-                                    - (2.0 * d * t_e1176a + 2.0 * (d * d) * t_010120)))
-                    + kd * (m
-                        * (d * (6.0 * dx * s_th3 - 6.0 * dy * c_th3)
-                            + d * d
-                                * (dth2 * t_39dc12
-                                    + dth5 * t_883857
-                                    + dth7 * t_a961be
-                                    + dth1 * t_19379c
-                                    + dth6 * t_f05130
-                                    + dth4 * t_81a03a
-                                    + dth8 * t_e690ea))
-                        + dth3 * t_847670));
-            let t_4cdc36 = dth1 * t_08b0e1
+                        * (d * d)
+                        * (2.0 * dth8 * t_f3ce26
+                            + 2.0 * dth4 * t_50c7f8
+                            + 2.0 * dth5 * t_11d946
+                            + dth6 * t_5ddf86
+                            + 2.0 * dth3 * t_5863df
+                            + 2.0 * dth2 * t_3c613a
+                            + 2.0 * dth7 * t_cda1de
+                            + 2.0 * dth1 * t_8715d0
+                            - dth6
+                                * (dth1 * (t_7e7ed0 - t_f337ac)
+                                    + dth8 * t_e018f7
+                                    + dth3 * (t_9519c8 - t_ae28e1)
+                                    + dth4 * (t_964fa5 - t_16f12c)
+                                    + dth2 * (t_e3bc4b - t_54e214)
+                                    + dth7 * (t_506998 - t_d19db0)
+                                    + dth5 * (t_be575f - t_6f4dcc))));
+            let t_69b7ce = -(dth3 * t_b1f7b2
+                + dth2 * t_951053
+                + dth1 * t_08b0e1
                 + dth7 * t_57a8ab
-                + dth6 * t_2f2dc7
-                + dth4 * t_052658
                 + dth5 * t_9a9fc8
-                + dth3 * t_b1f7b2
-                + dth2 * t_951053;
-            let t_a7f661 = d_dth8
+                + dth4 * t_052658
+                + dth6 * t_2f2dc7);
+            let t_fc0914 = d_dth8
                 - (0.5
                     * m
-                    * (dth8
-                        * (d * (2.0 * dy * s_th8 + 2.0 * dx * c_th8)
-                            - (2.0 * d * t_bc2191 + 2.0 * (d * d) * t_4cdc36))
-                        + d * d
-                            * (2.0 * dth3 * t_251ac2
-                                + 2.0 * dth5 * t_7f4db3
-                                + 2.0 * dth2 * t_05756b
-                                + 2.0 * dth4 * t_3899f6
-                                + 2.0 * dth7 * t_a7b98a
-                                + 2.0 * dth1 * t_287ca5
-                                + 2.0 * dth6 * t_f3ce26))
+                    * (d * d)
+                    * (2.0 * dth3 * t_251ac2
+                        + 2.0 * dth5 * t_7f4db3
+                        + 2.0 * dth2 * t_05756b
+                        + 2.0 * dth4 * t_3899f6
+                        + 2.0 * dth7 * t_a7b98a
+                        + 2.0 * dth1 * t_287ca5
+                        + 2.0 * dth6 * t_f3ce26
+                        + dth8 * t_69b7ce
+                        - dth8
+                            * (dth1 * t_08b0e1
+                                + dth7 * t_57a8ab
+                                + dth6 * t_2f2dc7
+                                + dth4 * t_052658
+                                + dth5 * t_9a9fc8
+                                + dth3 * t_b1f7b2
+                                + dth2 * t_951053))
                     + kp * s_th8
                     + ki * (m
                         * (d * d
@@ -9920,84 +9835,39 @@ pub mod ntrailer8 {
                                 + dth7 * t_3de74c)
                             + d * (dx * s_th8 - dy * c_th8))
                         + dth8 * t_6154fb));
-            let t_4d99b2 = 2.0 * dy * s_th7 + 2.0 * dx * c_th7;
+            let t_780144 = 7.0 * s_th2 * c_th1;
+            let t_ef5fe2 = 7.0 * s_th1 * c_th2;
             let t_061fef = 2.0 * s_th7 * c_th1;
             let t_548a2e = 2.0 * s_th1 * c_th7;
-            let t_a8553d = dth1 * (t_548a2e - t_061fef)
-                + dth3 * (t_3d3415 - t_04c970)
-                + dth2 * (t_ccdcaf - t_8e5c68)
-                + dth5 * (t_4b79e8 - t_52ec4c)
-                + dth8 * t_8dbb62
-                + dth6 * (t_d19db0 - t_506998)
-                + dth4 * (t_a0f54b - t_f8e77a);
-            let t_5d8a28 = dth1 * (t_061fef - t_548a2e) + dth7 * (t_548a2e - t_061fef);
-            let t_9bc1f9 = d_dth7
-                - ((t_9361a9 - t_c3cea8) * t_5a72ba * inv_d
-                    + d * m
-                        * ((t_1bdb5b - t_159f51) * t_3de74c
-                            + t_c6f1f7 * (t_033118 - t_bb39fc)
-                            + t_a961be * (t_44214e - t_700af9)
-                            + (t_1cb120 - t_5a27c2) * t_3e238c
-                            + (t_8871a3 - t_6da001) * t_535149
-                            + t_e6039d * (t_7ad416 - t_cb5e10)
-                            - dth1 * t_6721eb * t_7cac14)
-                    + ki * (z_dth7 * t_5a72ba
-                        + m * (d
-                            * d
-                            * (z_dth2 * t_535149
-                                + z_dth3 * t_a961be
-                                + z_dth4 * t_c6f1f7
-                                + z_dth1 * t_6721eb
-                                + z_dth5 * t_e6039d
-                                + z_dth8 * t_3de74c
-                                + z_dth6 * t_3e238c)
-                            + d * (2.0 * z_dx * s_th7 - 2.0 * z_dy * c_th7)))
-                    + 0.5
-                        * m
-                        * (dth7
-                            * (d * (4.0 * dy * s_th7 + 4.0 * dx * c_th7)
-                                - (2.0 * d * t_4d99b2 + 2.0 * (d * d) * t_a8553d))
-                            + d * d
-                                * (2.0 * dth2 * t_be8869
-                                    + 2.0 * dth8 * t_a7b98a
-                                    + 2.0 * dth6 * t_cda1de
-                                    + 2.0 * dth5 * t_59c12d
-                                    + 2.0 * dth1 * t_5d8a28
-                                    + 2.0 * dth4 * t_3846d1
-                                    + 2.0 * dth3 * t_257f96))
-                    + kd * (dth7 * t_5a72ba
-                        + m * (d * (2.0 * dx * s_th7 - 2.0 * dy * c_th7)
-                            + d * d
-                                * (dth6 * t_3e238c
-                                    + dth1 * t_6721eb
-                                    + dth3 * t_a961be
-                                    + dth2 * t_535149
-                                    + dth4 * t_c6f1f7
-                                    + dth8 * t_3de74c
-                                    + dth5 * t_e6039d)))
-                    + kp * s_th7);
-            let t_a4fb8a = 8.0 * dx * c_th1 + 8.0 * dy * s_th1;
-            let t_3a1c37 = dth3 * (t_de8d73 - t_0a9f3a)
+            let t_ee7f78 = -(dth6 * (t_f337ac - t_7e7ed0)
                 + dth2 * (t_780144 - t_ef5fe2)
+                + dth5 * (t_edee98 - t_c7e73f)
                 + dth8 * t_ad76ed
-                + dth7 * (t_061fef - t_548a2e)
+                + dth3 * (t_de8d73 - t_0a9f3a)
                 + dth4 * (t_78aad8 - t_158409)
-                + dth6 * (t_f337ac - t_7e7ed0)
-                + dth5 * (t_edee98 - t_c7e73f);
-            let t_675c75 = d_dth1
+                + dth7 * (t_061fef - t_548a2e));
+            let t_5d8a28 = dth1 * (t_061fef - t_548a2e) + dth7 * (t_548a2e - t_061fef);
+            let t_89bddd = dth2 * (t_ef5fe2 - t_780144) + dth1 * (t_780144 - t_ef5fe2);
+            let t_2c736e = d_dth1
                 - (0.5
                     * m
-                    * (d * d
-                        * (2.0 * dth3 * t_077490
-                            + 2.0 * dth4 * t_07d32f
-                            + 2.0 * dth7 * t_5d8a28
-                            + 2.0 * dth2 * t_89bddd
-                            + 2.0 * dth8 * t_287ca5
-                            + 2.0 * dth6 * t_8715d0
-                            + 2.0 * dth5 * t_47c747)
-                        + dth1
-                            * (d * (16.0 * dy * s_th1 + 16.0 * dx * c_th1)
-                                - (2.0 * d * t_a4fb8a + 2.0 * (d * d) * t_3a1c37)))
+                    * (d * d)
+                    * (2.0 * dth3 * t_077490
+                        + dth1 * t_ee7f78
+                        + 2.0 * dth4 * t_07d32f
+                        + 2.0 * dth7 * t_5d8a28
+                        + 2.0 * dth2 * t_89bddd
+                        + 2.0 * dth8 * t_287ca5
+                        + 2.0 * dth6 * t_8715d0
+                        + 2.0 * dth5 * t_47c747
+                        - dth1
+                            * (dth3 * (t_de8d73 - t_0a9f3a)
+                                + dth2 * (t_780144 - t_ef5fe2)
+                                + dth8 * t_ad76ed
+                                + dth7 * (t_061fef - t_548a2e)
+                                + dth4 * (t_78aad8 - t_158409)
+                                + dth6 * (t_f337ac - t_7e7ed0)
+                                + dth5 * (t_edee98 - t_c7e73f)))
                     + (d * m
                         * (t_5befca * (t_7ad416 - t_cb5e10)
                             + t_19379c * (t_44214e - t_700af9)
@@ -10029,65 +9899,185 @@ pub mod ntrailer8 {
                                 + dth8 * t_910e2a
                                 + dth4 * t_344702)
                             + d * (8.0 * dx * s_th1 - 8.0 * dy * c_th1))));
+            let t_ccdcaf = 2.0 * s_th2 * c_th7;
+            let t_8e5c68 = 2.0 * s_th7 * c_th2;
+            let t_b79a1a = -(dth8 * t_6a58ca
+                + dth3 * (t_a31331 - t_2d4ed7)
+                + dth4 * (t_758377 - t_6e8797)
+                + dth5 * (t_638179 - t_be508e)
+                + dth7 * (t_8e5c68 - t_ccdcaf)
+                + dth1 * (t_ef5fe2 - t_780144)
+                + dth6 * (t_54e214 - t_e3bc4b));
+            let t_be8869 = dth7 * (t_ccdcaf - t_8e5c68) + dth2 * (t_8e5c68 - t_ccdcaf);
+            let t_e5177f = d_dth2
+                - (0.5
+                    * m
+                    * (d * d)
+                    * (dth2 * t_b79a1a
+                        + 2.0 * dth4 * t_8d54ef
+                        + 2.0 * dth7 * t_be8869
+                        + 2.0 * dth3 * t_e7097e
+                        + 2.0 * dth5 * t_6d5785
+                        + 2.0 * dth8 * t_05756b
+                        + 2.0 * dth1 * t_89bddd
+                        + 2.0 * dth6 * t_3c613a
+                        - dth2
+                            * (dth8 * t_6a58ca
+                                + dth5 * (t_638179 - t_be508e)
+                                + dth7 * (t_8e5c68 - t_ccdcaf)
+                                + dth3 * (t_a31331 - t_2d4ed7)
+                                + dth4 * (t_758377 - t_6e8797)
+                                + dth6 * (t_54e214 - t_e3bc4b)
+                                + dth1 * (t_ef5fe2 - t_780144)))
+                    + ki * (m
+                        * (d * (7.0 * z_dx * s_th2 - 7.0 * z_dy * c_th2)
+                            + d * d
+                                * (z_dth1 * t_9ec3ad
+                                    + z_dth3 * t_39dc12
+                                    + z_dth5 * t_34369f
+                                    + z_dth7 * t_535149
+                                    + z_dth4 * t_b74f53
+                                    + z_dth8 * t_076b3e
+                                    + z_dth6 * t_5fa91f))
+                        + z_dth2 * t_49ee1d)
+                    + ((t_8871a3 - t_6da001) * t_49ee1d * inv_d
+                        + d * m
+                            * (t_39dc12 * (t_44214e - t_700af9)
+                                + t_34369f * (t_7ad416 - t_cb5e10)
+                                + (t_1cb120 - t_5a27c2) * t_5fa91f
+                                + (t_033118 - t_bb39fc) * t_b74f53
+                                + (t_9361a9 - t_c3cea8) * t_535149
+                                + t_076b3e * (t_1bdb5b - t_159f51)
+                                - dth1 * t_7cac14 * t_9ec3ad))
+                    + kp * s_th2
+                    + kd * (m
+                        * (d * d
+                            * (dth7 * t_535149
+                                + dth8 * t_076b3e
+                                + dth4 * t_b74f53
+                                + dth3 * t_39dc12
+                                + dth6 * t_5fa91f
+                                + dth5 * t_34369f
+                                + dth1 * t_9ec3ad)
+                            + d * (7.0 * dx * s_th2 - 7.0 * dy * c_th2))
+                        + dth2 * t_49ee1d));
+            let t_61c833 = -(dth1 * (t_548a2e - t_061fef)
+                + dth6 * (t_d19db0 - t_506998)
+                + dth8 * t_8dbb62
+                + dth4 * (t_a0f54b - t_f8e77a)
+                + dth5 * (t_4b79e8 - t_52ec4c)
+                + dth3 * (t_3d3415 - t_04c970)
+                + dth2 * (t_ccdcaf - t_8e5c68));
+            let t_b271f6 = d_dth7
+                - ((t_9361a9 - t_c3cea8) * t_5a72ba * inv_d
+                    + d * m
+                        * ((t_1bdb5b - t_159f51) * t_3de74c
+                            + t_c6f1f7 * (t_033118 - t_bb39fc)
+                            + t_a961be * (t_44214e - t_700af9)
+                            + (t_1cb120 - t_5a27c2) * t_3e238c
+                            + (t_8871a3 - t_6da001) * t_535149
+                            + t_e6039d * (t_7ad416 - t_cb5e10)
+                            - dth1 * t_6721eb * t_7cac14)
+                    + ki * (z_dth7 * t_5a72ba
+                        + m * (d
+                            * d
+                            * (z_dth2 * t_535149
+                                + z_dth3 * t_a961be
+                                + z_dth4 * t_c6f1f7
+                                + z_dth1 * t_6721eb
+                                + z_dth5 * t_e6039d
+                                + z_dth8 * t_3de74c
+                                + z_dth6 * t_3e238c)
+                            + d * (2.0 * z_dx * s_th7 - 2.0 * z_dy * c_th7)))
+                    + 0.5
+                        * m
+                        * (d * d)
+                        * (dth7 * t_61c833
+                            + 2.0 * dth2 * t_be8869
+                            + 2.0 * dth8 * t_a7b98a
+                            + 2.0 * dth6 * t_cda1de
+                            + 2.0 * dth5 * t_59c12d
+                            + 2.0 * dth1 * t_5d8a28
+                            + 2.0 * dth4 * t_3846d1
+                            + 2.0 * dth3 * t_257f96
+                            - dth7
+                                * (dth1 * (t_548a2e - t_061fef)
+                                    + dth3 * (t_3d3415 - t_04c970)
+                                    + dth2 * (t_ccdcaf - t_8e5c68)
+                                    + dth5 * (t_4b79e8 - t_52ec4c)
+                                    + dth8 * t_8dbb62
+                                    + dth6 * (t_d19db0 - t_506998)
+                                    + dth4 * (t_a0f54b - t_f8e77a)))
+                    + kd * (dth7 * t_5a72ba
+                        + m * (d * (2.0 * dx * s_th7 - 2.0 * dy * c_th7)
+                            + d * d
+                                * (dth6 * t_3e238c
+                                    + dth1 * t_6721eb
+                                    + dth3 * t_a961be
+                                    + dth2 * t_535149
+                                    + dth4 * t_c6f1f7
+                                    + dth8 * t_3de74c
+                                    + dth5 * t_e6039d)))
+                    + kp * s_th7);
             let vdot = solve(
                 &rkkt_lu,
                 [
-                    d_dx + m * -(ki
-                        * (d * (7.0 * z_dth2 * s_th2
-                            + 5.0 * z_dth4 * s_th4
-                            + 3.0 * z_dth6 * s_th6
-                            + 6.0 * z_dth3 * s_th3
-                            + 2.0 * z_dth7 * s_th7
-                            + 8.0 * z_dth1 * s_th1
-                            + z_dth8 * s_th8
-                            + 4.0 * z_dth5 * s_th5)
-                            + 9.0 * z_dx)
-                        + (2.0 * s_th7 * (t_9361a9 - t_c3cea8)
-                            + 5.0 * s_th4 * (t_033118 - t_bb39fc)
-                            + s_th8 * (t_1bdb5b - t_159f51)
-                            + 7.0 * s_th2 * (t_8871a3 - t_6da001)
-                            + 3.0 * s_th6 * (t_1cb120 - t_5a27c2)
-                            + 4.0 * s_th5 * (t_7ad416 - t_cb5e10)
-                            + 6.0 * s_th3 * (t_44214e - t_700af9)
-                            - 8.0 * dth1 * s_th1 * t_7cac14)
-                        + 0.5
-                            * d
-                            * (10.0 * (dth4 * dth4) * c_th4
-                                + 12.0 * (dth3 * dth3) * c_th3
-                                + 6.0 * (dth6 * dth6) * c_th6
-                                + 14.0 * (dth2 * dth2) * c_th2
-                                + 2.0 * (dth8 * dth8) * c_th8
-                                + 4.0 * (dth7 * dth7) * c_th7
-                                + 8.0 * (dth5 * dth5) * c_th5
-                                + 16.0 * (dth1 * dth1) * c_th1)
-                        + kd * (d
-                            * (2.0 * dth7 * s_th7
-                                + 6.0 * dth3 * s_th3
-                                + 4.0 * dth5 * s_th5
-                                + 5.0 * dth4 * s_th4
-                                + 8.0 * dth1 * s_th1
-                                + 7.0 * dth2 * s_th2
-                                + dth8 * s_th8
-                                + 3.0 * dth6 * s_th6)
-                            + 9.0 * dx))
-                        + -((s_th2 - s_th1 * t_dc7f48) * t_a5f191
-                            + t_832d87 * t_a44053
-                            + t_8a1569 * t_aaaa3a
-                            + t_ec624a * t_3b861d
-                            + t_f4c69f * t_1245b4
-                            + t_433ec2 * t_a7f661
-                            + t_9bc1f9 * t_261e74
-                            + s_th1 * t_675c75)
-                            * inv_d
+                    d_dx + -(t_832d87 * t_c7a07d
+                        + t_6fe180 * t_ec624a
+                        + t_f4c69f * t_cf2c60
+                        + t_aaaa3a * t_6ba57c
+                        + t_433ec2 * t_fc0914
+                        + s_th1 * t_2c736e
+                        + (s_th2 - s_th1 * t_dc7f48) * t_e5177f
+                        + t_261e74 * t_b271f6)
+                        * inv_d
+                        + m * -(ki
+                            * (d * (7.0 * z_dth2 * s_th2
+                                + 5.0 * z_dth4 * s_th4
+                                + 3.0 * z_dth6 * s_th6
+                                + 6.0 * z_dth3 * s_th3
+                                + 2.0 * z_dth7 * s_th7
+                                + 8.0 * z_dth1 * s_th1
+                                + z_dth8 * s_th8
+                                + 4.0 * z_dth5 * s_th5)
+                                + 9.0 * z_dx)
+                            + (2.0 * s_th7 * (t_9361a9 - t_c3cea8)
+                                + 5.0 * s_th4 * (t_033118 - t_bb39fc)
+                                + s_th8 * (t_1bdb5b - t_159f51)
+                                + 7.0 * s_th2 * (t_8871a3 - t_6da001)
+                                + 3.0 * s_th6 * (t_1cb120 - t_5a27c2)
+                                + 4.0 * s_th5 * (t_7ad416 - t_cb5e10)
+                                + 6.0 * s_th3 * (t_44214e - t_700af9)
+                                - 8.0 * dth1 * s_th1 * t_7cac14)
+                            + 0.5
+                                * d
+                                * (10.0 * (dth4 * dth4) * c_th4
+                                    + 12.0 * (dth3 * dth3) * c_th3
+                                    + 6.0 * (dth6 * dth6) * c_th6
+                                    + 14.0 * (dth2 * dth2) * c_th2
+                                    + 2.0 * (dth8 * dth8) * c_th8
+                                    + 4.0 * (dth7 * dth7) * c_th7
+                                    + 8.0 * (dth5 * dth5) * c_th5
+                                    + 16.0 * (dth1 * dth1) * c_th1)
+                            + kd * (d
+                                * (2.0 * dth7 * s_th7
+                                    + 6.0 * dth3 * s_th3
+                                    + 4.0 * dth5 * s_th5
+                                    + 5.0 * dth4 * s_th4
+                                    + 8.0 * dth1 * s_th1
+                                    + 7.0 * dth2 * s_th2
+                                    + dth8 * s_th8
+                                    + 3.0 * dth6 * s_th6)
+                                + 9.0 * dx))
                         - kp * x,
-                    d_dy + (c_th1 * t_675c75
-                        - (t_3cdb25 * t_8a1569
-                            + t_b27d10 * t_a44053
-                            + t_a5f191 * (c_th1 * t_dc7f48 - c_th2)
-                            + t_9bc1f9 * t_bc3f35
-                            + t_a7f661 * t_5b535e
-                            + t_d68f2a * t_3b861d
-                            + t_655514 * t_1245b4))
+                    d_dy + (c_th1 * t_2c736e
+                        - (t_3cdb25 * t_6ba57c
+                            + t_6fe180 * t_d68f2a
+                            + t_5b535e * t_fc0914
+                            + t_655514 * t_cf2c60
+                            + t_bc3f35 * t_b271f6
+                            + t_e5177f * (c_th1 * t_dc7f48 - c_th2)
+                            + t_b27d10 * t_c7a07d))
                         * inv_d
                         + m * -(0.5
                             * d
@@ -10131,27 +10121,7 @@ pub mod ntrailer8 {
                 ],
                 "reduced KKT",
             )?;
-            let t_3744d2 =
-                dth3 * (z_dy * s_th3 + z_dx * c_th3) + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
-            let t_573f89 = d * (z_dth2 * t_4f1105 + z_dth3 * t_4d201b + z_dth1 * t_b1c000)
-                + dth4 * (z_dx * c_th4 + z_dy * s_th4);
-            let t_cacbc3 = d
-                * (z_dth4 * t_21d893
-                    + z_dth1 * t_c10d9a
-                    + z_dth2 * t_67760a
-                    + z_dth5 * t_c20cfe
-                    + z_dth3 * t_55342f)
-                + dth6 * (z_dy * s_th6 + z_dx * c_th6);
             let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
-            let t_550b58 = d
-                * (z_dth4 * t_c6cc23 + z_dth1 * t_c1103d + z_dth2 * t_6d1479 + z_dth3 * t_499246)
-                + dth5 * (z_dy * s_th5 + z_dx * c_th5);
-            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
-            let t_d02a2d = t_3744d2 * t_e3a42a
-                + t_573f89 * (t_0dcd68 - t_562c22 * t_dae04c)
-                + t_3b1f2e * t_39fac9
-                + t_550b58 * t_dae04c
-                + dth1 * t_ffc34d * t_6528ef;
             let t_f2df24 = dth7 * (z_dx * c_th7 + z_dy * s_th7)
                 + d * (z_dth2 * t_dad04a
                     + z_dth3 * t_ece0c2
@@ -10159,6 +10129,21 @@ pub mod ntrailer8 {
                     + z_dth1 * t_8e25fc
                     + z_dth6 * t_c0ed91
                     + z_dth4 * t_666c57);
+            let t_550b58 = d
+                * (z_dth4 * t_c6cc23 + z_dth1 * t_c1103d + z_dth2 * t_6d1479 + z_dth3 * t_499246)
+                + dth5 * (z_dy * s_th5 + z_dx * c_th5);
+            let t_cacbc3 = d
+                * (z_dth4 * t_21d893
+                    + z_dth1 * t_c10d9a
+                    + z_dth2 * t_67760a
+                    + z_dth5 * t_c20cfe
+                    + z_dth3 * t_55342f)
+                + dth6 * (z_dy * s_th6 + z_dx * c_th6);
+            let t_3744d2 =
+                dth3 * (z_dy * s_th3 + z_dx * c_th3) + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
+            let t_573f89 = d * (z_dth2 * t_4f1105 + z_dth3 * t_4d201b + z_dth1 * t_b1c000)
+                + dth4 * (z_dx * c_th4 + z_dy * s_th4);
+            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_f1f7b7 = t_aca153 * t_39fac9
                 + t_550b58 * (t_96953f - t_00adb0 * t_dae04c)
                 + t_00adb0 * t_cacbc3
@@ -10166,15 +10151,12 @@ pub mod ntrailer8 {
                 + t_3b6aa5 * t_573f89
                 + dth1 * t_f3d438 * t_6528ef;
             let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
-            let t_fdc2e7 = t_1c8951 * t_3744d2
-                + dth1 * t_37c691 * t_6528ef
-                + (t_6e8c5f - t_1c8951 * t_77c205) * t_39fac9;
             let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
-            let t_cf3cea = t_ec4e1c * t_39fac9
-                + t_562c22 * t_573f89
-                + t_3744d2 * (t_b87bdb - t_562c22 * t_1c8951)
-                + dth1 * t_4cacbd * t_6528ef;
-            let t_9138da = z_dy * s_th8 + z_dx * c_th8;
+            let t_d02a2d = t_3744d2 * t_e3a42a
+                + t_573f89 * (t_0dcd68 - t_562c22 * t_dae04c)
+                + t_3b1f2e * t_39fac9
+                + t_550b58 * t_dae04c
+                + dth1 * t_ffc34d * t_6528ef;
             let t_7a913f = d
                 * (z_dth3 * t_251ac2
                     + z_dth6 * t_f3ce26
@@ -10183,7 +10165,7 @@ pub mod ntrailer8 {
                     + z_dth4 * t_3899f6
                     + z_dth1 * t_287ca5
                     + z_dth2 * t_05756b)
-                + dth8 * t_9138da;
+                + dth8 * (z_dy * s_th8 + z_dx * c_th8);
             let t_c921ab = t_3744d2 * t_b2defb
                 + t_21fe87 * t_39fac9
                 + t_550b58 * t_4a2cf3
@@ -10191,63 +10173,33 @@ pub mod ntrailer8 {
                 + t_3de74c * t_f2df24
                 + t_573f89 * t_cbb55f
                 + dth1 * t_3e803b * t_6528ef;
-            let t_7731a2 = z_dth3 * t_08de86 + z_dth8 * t_b1f7b2;
-            let t_0d0ac5 = z_dth1 * t_ad76ed + z_dth8 * t_08b0e1;
-            let t_e7ea25 = z_dth8 * t_57a8ab + z_dth7 * t_8dbb62;
-            let t_421242 = z_dth8 * t_2f2dc7 + z_dth6 * t_e018f7;
-            let t_9b4d24 = z_dth8 * t_951053 + z_dth2 * t_6a58ca;
-            let t_416577 = z_dth8 * t_9a9fc8 + z_dth5 * t_39d1b2;
-            let t_fe6200 = z_dth4 * t_6b8b41 + z_dth8 * t_052658;
-            let t_d779f3 = s_th8
-                - (d * m
-                    * ((t_d02a2d - t_cacbc3) * t_bd4f97
-                        + (t_f1f7b7 - t_f2df24) * t_3de74c
-                        + t_e690ea * (t_de2304 - t_3744d2)
-                        + t_db5f6c * (t_fdc2e7 - t_573f89)
-                        + t_076b3e * (t_510c5d - t_39fac9)
-                        + (t_cf3cea - t_550b58) * t_91fd49
-                        - dth1 * t_910e2a * t_6528ef)
-                    + t_6154fb * (t_c921ab - t_7a913f) * inv_d
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (z_dth3 * t_251ac2
-                                + dth3 * t_7731a2
-                                + dth1 * t_0d0ac5
-                                + dth7 * t_e7ea25
-                                + dth6 * t_421242
-                                + z_dth6 * t_f3ce26
-                                + z_dth7 * t_a7b98a
-                                + dth2 * t_9b4d24
-                                + z_dth5 * t_7f4db3
-                                + dth5 * t_416577
-                                + z_dth4 * t_3899f6
-                                + z_dth1 * t_287ca5
-                                + z_dth2 * t_05756b
-                                + dth4 * t_fe6200)
-                            + d * (z_dth8 * t_bc2191 + dth8 * t_9138da)
-                            - (z_dth8 * (d * t_bc2191 + d * d * t_4cdc36)
-                                + dth8
-                                    * (d * d
-                                        * (z_dth6 * t_2f2dc7
-                                            + z_dth4 * t_052658
-                                            + z_dth1 * t_08b0e1
-                                            + z_dth7 * t_57a8ab
-                                            + z_dth5 * t_9a9fc8
-                                            + z_dth2 * t_951053
-                                            + z_dth3 * t_b1f7b2)
-                                        + d * t_9138da))));
-            let t_b92c0a = 2.0 * z_dy * s_th7 + 2.0 * z_dx * c_th7;
+            let t_cf3cea = t_ec4e1c * t_39fac9
+                + t_562c22 * t_573f89
+                + t_3744d2 * (t_b87bdb - t_562c22 * t_1c8951)
+                + dth1 * t_4cacbd * t_6528ef;
+            let t_fdc2e7 = t_1c8951 * t_3744d2
+                + dth1 * t_37c691 * t_6528ef
+                + (t_6e8c5f - t_1c8951 * t_77c205) * t_39fac9;
             let t_c6966d = z_dth4 * (t_f8e77a - t_a0f54b) + z_dth7 * (t_a0f54b - t_f8e77a);
             let t_6cbf35 = z_dth7 * (t_4b79e8 - t_52ec4c) + z_dth5 * (t_52ec4c - t_4b79e8);
+            let t_e7ea25 = z_dth8 * t_57a8ab + z_dth7 * t_8dbb62;
             let t_38fe63 = z_dth3 * (t_04c970 - t_3d3415) + z_dth7 * (t_3d3415 - t_04c970);
             let t_1e4284 = z_dth2 * (t_8e5c68 - t_ccdcaf) + z_dth7 * (t_ccdcaf - t_8e5c68);
             let t_79a9f5 = z_dth1 * (t_061fef - t_548a2e) + z_dth7 * (t_548a2e - t_061fef);
             let t_c8ae6c = z_dth6 * (t_506998 - t_d19db0) + z_dth7 * (t_d19db0 - t_506998);
-            let t_63f058 = s_th7
-                - (0.5
-                    * m
-                    * (d * d
+            let t_a38a2a = s_th7
+                - (t_5a72ba * (t_f1f7b7 - t_f2df24) * inv_d
+                    + d * m
+                        * (t_a961be * (t_de2304 - t_3744d2)
+                            + (t_510c5d - t_39fac9) * t_535149
+                            + (t_d02a2d - t_cacbc3) * t_3e238c
+                            + t_3de74c * (t_c921ab - t_7a913f)
+                            + t_e6039d * (t_cf3cea - t_550b58)
+                            + t_c6f1f7 * (t_fdc2e7 - t_573f89)
+                            - dth1 * t_6721eb * t_6528ef)
+                    + 0.5
+                        * m
+                        * (d * d)
                         * (z_dth5 * t_59c12d
                             + dth4 * t_c6966d
                             + dth5 * t_6cbf35
@@ -10261,64 +10213,49 @@ pub mod ntrailer8 {
                             + dth1 * t_79a9f5
                             + dth6 * t_c8ae6c
                             + z_dth8 * t_a7b98a
-                            + z_dth6 * t_cda1de)
-                        + d * (z_dth7 * t_4d99b2 + dth7 * t_b92c0a)
-                        - (dth7
-                            * (d * d
+                            + z_dth6 * t_cda1de
+                            + z_dth7 * t_61c833
+                            - dth7
                                 * (z_dth1 * (t_548a2e - t_061fef)
                                     + z_dth5 * (t_4b79e8 - t_52ec4c)
                                     + z_dth8 * t_8dbb62
                                     + z_dth6 * (t_d19db0 - t_506998)
                                     + z_dth2 * (t_ccdcaf - t_8e5c68)
                                     + z_dth4 * (t_a0f54b - t_f8e77a)
-                                    + z_dth3 * (t_3d3415 - t_04c970))
-                                + d * t_b92c0a)
-                            + z_dth7 * (d * d * t_a8553d + d * t_4d99b2)))
-                    + (t_5a72ba * (t_f1f7b7 - t_f2df24) * inv_d
-                        + d * m
-                            * (t_a961be * (t_de2304 - t_3744d2)
-                                + (t_510c5d - t_39fac9) * t_535149
-                                + (t_d02a2d - t_cacbc3) * t_3e238c
-                                + t_3de74c * (t_c921ab - t_7a913f)
-                                + t_e6039d * (t_cf3cea - t_550b58)
-                                + t_c6f1f7 * (t_fdc2e7 - t_573f89)
-                                - dth1 * t_6721eb * t_6528ef)));
+                                    + z_dth3 * (t_3d3415 - t_04c970))));
             let t_7b1fbd = z_dth5 * (t_be508e - t_638179) + z_dth2 * (t_638179 - t_be508e);
             let t_81ba77 = z_dth5 * (t_c7e73f - t_edee98) + z_dth1 * (t_edee98 - t_c7e73f);
             let t_fa74b5 = z_dth5 * (t_7b4c5f - t_424e44) + z_dth3 * (t_424e44 - t_7b4c5f);
+            let t_416577 = z_dth8 * t_9a9fc8 + z_dth5 * t_39d1b2;
             let t_f19393 = z_dth5 * (t_7b4fbe - t_5f734b) + z_dth4 * (t_5f734b - t_7b4fbe);
             let t_219421 = z_dth6 * (t_be575f - t_6f4dcc) + z_dth5 * (t_6f4dcc - t_be575f);
-            let t_ec3259 = 4.0 * z_dx * c_th5 + 4.0 * z_dy * s_th5;
-            let t_3c6c7e = s_th5
+            let t_c53eab = s_th5
                 - (0.5
                     * m
-                    * (d * d
-                        * (z_dth8 * t_7f4db3
-                            + z_dth3 * t_1ffb8b
-                            + z_dth1 * t_47c747
-                            + z_dth7 * t_59c12d
-                            + dth2 * t_7b1fbd
-                            + z_dth4 * t_b95903
-                            + z_dth2 * t_6d5785
-                            + dth1 * t_81ba77
-                            + dth3 * t_fa74b5
-                            + dth8 * t_416577
-                            + dth7 * t_6cbf35
-                            + dth4 * t_f19393
-                            + dth6 * t_219421
-                            + z_dth6 * t_11d946)
-                        + d * (z_dth5 * t_1b41eb + dth5 * t_ec3259)
-                        - (dth5
-                            * (d * t_ec3259
-                                + d * d
-                                    * (z_dth3 * (t_7b4c5f - t_424e44)
-                                        + z_dth8 * t_39d1b2
-                                        + z_dth6 * (t_6f4dcc - t_be575f)
-                                        + z_dth4 * (t_7b4fbe - t_5f734b)
-                                        + z_dth1 * (t_c7e73f - t_edee98)
-                                        + z_dth7 * (t_52ec4c - t_4b79e8)
-                                        + z_dth2 * (t_be508e - t_638179)))
-                            + z_dth5 * (d * t_1b41eb + d * d * t_978dfb)))
+                    * (d * d)
+                    * (z_dth8 * t_7f4db3
+                        + z_dth3 * t_1ffb8b
+                        + z_dth1 * t_47c747
+                        + z_dth7 * t_59c12d
+                        + dth2 * t_7b1fbd
+                        + z_dth4 * t_b95903
+                        + z_dth2 * t_6d5785
+                        + dth1 * t_81ba77
+                        + z_dth5 * t_4f705d
+                        + dth3 * t_fa74b5
+                        + dth8 * t_416577
+                        + dth7 * t_6cbf35
+                        + dth4 * t_f19393
+                        + dth6 * t_219421
+                        + z_dth6 * t_11d946
+                        - dth5
+                            * (z_dth3 * (t_7b4c5f - t_424e44)
+                                + z_dth8 * t_39d1b2
+                                + z_dth6 * (t_6f4dcc - t_be575f)
+                                + z_dth4 * (t_7b4fbe - t_5f734b)
+                                + z_dth1 * (t_c7e73f - t_edee98)
+                                + z_dth7 * (t_52ec4c - t_4b79e8)
+                                + z_dth2 * (t_be508e - t_638179)))
                     + (t_684649 * (t_cf3cea - t_550b58) * inv_d
                         + d * m
                             * (t_34369f * (t_510c5d - t_39fac9)
@@ -10328,55 +10265,52 @@ pub mod ntrailer8 {
                                 + t_883857 * (t_de2304 - t_3744d2)
                                 + (t_f1f7b7 - t_f2df24) * t_e6039d
                                 - dth1 * t_5befca * t_6528ef)));
+            let t_87fa9a = z_dth3 * (t_ae28e1 - t_9519c8) + z_dth6 * (t_9519c8 - t_ae28e1);
+            let t_e693d4 = z_dth3 * (t_562e97 - t_98ae1e) + z_dth4 * (t_98ae1e - t_562e97);
+            let t_723677 = z_dth2 * (t_a31331 - t_2d4ed7) + z_dth3 * (t_2d4ed7 - t_a31331);
             let t_b1d799 = z_dth3 * (t_0a9f3a - t_de8d73) + z_dth1 * (t_de8d73 - t_0a9f3a);
-            let t_0b9f3d = z_dth1 * (t_780144 - t_ef5fe2) + z_dth2 * (t_ef5fe2 - t_780144);
-            let t_68a0b9 = z_dth6 * (t_7e7ed0 - t_f337ac) + z_dth1 * (t_f337ac - t_7e7ed0);
-            let t_7a9c81 = z_dth4 * (t_158409 - t_78aad8) + z_dth1 * (t_78aad8 - t_158409);
-            let t_d736ea = 8.0 * z_dx * c_th1 + 8.0 * z_dy * s_th1;
-            let t_52931b = s_th1
+            let t_7731a2 = z_dth3 * t_08de86 + z_dth8 * t_b1f7b2;
+            let t_e2e498 = s_th3
                 - (0.5
                     * m
-                    * (d * d
-                        * (z_dth3 * t_077490
-                            + z_dth7 * t_5d8a28
-                            + z_dth5 * t_47c747
-                            + dth7 * t_79a9f5
-                            + z_dth4 * t_07d32f
-                            + dth3 * t_b1d799
-                            + dth2 * t_0b9f3d
-                            + dth6 * t_68a0b9
-                            + dth4 * t_7a9c81
-                            + z_dth2 * t_89bddd
-                            + z_dth8 * t_287ca5
-                            + dth8 * t_0d0ac5
-                            + dth5 * t_81ba77
-                            + z_dth6 * t_8715d0)
-                        + d * (z_dth1 * t_a4fb8a + dth1 * t_d736ea)
-                        - (z_dth1 * (d * t_a4fb8a + d * d * t_3a1c37)
-                            + dth1
-                                * (d * t_d736ea
-                                    + d * d
-                                        * (z_dth2 * (t_780144 - t_ef5fe2)
-                                            + z_dth4 * (t_78aad8 - t_158409)
-                                            + z_dth5 * (t_edee98 - t_c7e73f)
-                                            + z_dth6 * (t_f337ac - t_7e7ed0)
-                                            + z_dth3 * (t_de8d73 - t_0a9f3a)
-                                            + z_dth7 * (t_061fef - t_548a2e)
-                                            + z_dth8 * t_ad76ed))))
-                    + (d * m
-                        * (t_344702 * (t_fdc2e7 - t_573f89)
-                            + t_5befca * (t_cf3cea - t_550b58)
-                            + t_19379c * (t_de2304 - t_3744d2)
-                            + t_910e2a * (t_c921ab - t_7a913f)
-                            + (t_d02a2d - t_cacbc3) * t_661921
-                            + t_6721eb * (t_f1f7b7 - t_f2df24)
-                            + (t_510c5d - t_39fac9) * t_9ec3ad)
-                        - dth1 * t_b9a110 * t_6528ef * inv_d));
-            let t_8fe615 = 7.0 * z_dy * s_th2 + 7.0 * z_dx * c_th2;
+                    * (d * d)
+                    * (dth6 * t_87fa9a
+                        + z_dth6 * t_5863df
+                        + dth4 * t_e693d4
+                        + z_dth4 * t_572a46
+                        + z_dth7 * t_257f96
+                        + z_dth3 * t_f71089
+                        + dth2 * t_723677
+                        + z_dth5 * t_1ffb8b
+                        + dth7 * t_38fe63
+                        + dth1 * t_b1d799
+                        + dth8 * t_7731a2
+                        + dth5 * t_fa74b5
+                        + z_dth2 * t_e7097e
+                        + z_dth8 * t_251ac2
+                        + z_dth1 * t_077490
+                        - dth3
+                            * (z_dth5 * (t_424e44 - t_7b4c5f)
+                                + z_dth7 * (t_04c970 - t_3d3415)
+                                + z_dth2 * (t_2d4ed7 - t_a31331)
+                                + z_dth6 * (t_ae28e1 - t_9519c8)
+                                + z_dth8 * t_08de86
+                                + z_dth1 * (t_0a9f3a - t_de8d73)
+                                + z_dth4 * (t_562e97 - t_98ae1e)))
+                    + (t_847670 * (t_de2304 - t_3744d2) * inv_d
+                        + d * m
+                            * (t_81a03a * (t_fdc2e7 - t_573f89)
+                                + t_e690ea * (t_c921ab - t_7a913f)
+                                + (t_d02a2d - t_cacbc3) * t_f05130
+                                + t_883857 * (t_cf3cea - t_550b58)
+                                + (t_510c5d - t_39fac9) * t_39dc12
+                                + (t_f1f7b7 - t_f2df24) * t_a961be
+                                - dth1 * t_19379c * t_6528ef)));
             let t_773b65 = z_dth2 * (t_54e214 - t_e3bc4b) + z_dth6 * (t_e3bc4b - t_54e214);
             let t_16c388 = z_dth4 * (t_6e8797 - t_758377) + z_dth2 * (t_758377 - t_6e8797);
-            let t_723677 = z_dth2 * (t_a31331 - t_2d4ed7) + z_dth3 * (t_2d4ed7 - t_a31331);
-            let t_774c33 = s_th2
+            let t_0b9f3d = z_dth1 * (t_780144 - t_ef5fe2) + z_dth2 * (t_ef5fe2 - t_780144);
+            let t_9b4d24 = z_dth8 * t_951053 + z_dth2 * t_6a58ca;
+            let t_c74bac = s_th2
                 - (d * m
                     * ((t_fdc2e7 - t_573f89) * t_b74f53
                         + t_39dc12 * (t_de2304 - t_3744d2)
@@ -10388,147 +10322,98 @@ pub mod ntrailer8 {
                     + t_49ee1d * (t_510c5d - t_39fac9) * inv_d
                     + 0.5
                         * m
-                        * (d * d
-                            * (dth7 * t_1e4284
-                                + dth6 * t_773b65
-                                + z_dth3 * t_e7097e
-                                + z_dth1 * t_89bddd
-                                + z_dth8 * t_05756b
-                                + z_dth7 * t_be8869
-                                + dth4 * t_16c388
-                                + dth1 * t_0b9f3d
-                                + dth5 * t_7b1fbd
-                                + dth3 * t_723677
-                                + z_dth5 * t_6d5785
-                                + dth8 * t_9b4d24
-                                + z_dth6 * t_3c613a
-                                + z_dth4 * t_8d54ef)
-                            + d * (z_dth2 * t_2157cf + dth2 * t_8fe615)
-                            - (dth2
-                                * (d * t_8fe615
-                                    + d * d
-                                        * (z_dth7 * (t_8e5c68 - t_ccdcaf)
-                                            + z_dth1 * (t_ef5fe2 - t_780144)
-                                            + z_dth8 * t_6a58ca
-                                            + z_dth4 * (t_758377 - t_6e8797)
-                                            + z_dth6 * (t_54e214 - t_e3bc4b)
-                                            + z_dth3 * (t_a31331 - t_2d4ed7)
-                                            + z_dth5 * (t_638179 - t_be508e)))
-                                + z_dth2 * (d * d * t_89fc9c + d * t_2157cf))));
-            let t_531093 = 6.0 * z_dy * s_th3 + 6.0 * z_dx * c_th3;
-            let t_87fa9a = z_dth3 * (t_ae28e1 - t_9519c8) + z_dth6 * (t_9519c8 - t_ae28e1);
-            let t_e693d4 = z_dth3 * (t_562e97 - t_98ae1e) + z_dth4 * (t_98ae1e - t_562e97);
-            let t_9a0bc8 = s_th3
+                        * (d * d)
+                        * (dth7 * t_1e4284
+                            + dth6 * t_773b65
+                            + z_dth3 * t_e7097e
+                            + z_dth1 * t_89bddd
+                            + z_dth8 * t_05756b
+                            + z_dth7 * t_be8869
+                            + dth4 * t_16c388
+                            + dth1 * t_0b9f3d
+                            + dth5 * t_7b1fbd
+                            + dth3 * t_723677
+                            + z_dth5 * t_6d5785
+                            + z_dth2 * t_b79a1a
+                            + dth8 * t_9b4d24
+                            + z_dth6 * t_3c613a
+                            + z_dth4 * t_8d54ef
+                            - dth2
+                                * (z_dth7 * (t_8e5c68 - t_ccdcaf)
+                                    + z_dth1 * (t_ef5fe2 - t_780144)
+                                    + z_dth8 * t_6a58ca
+                                    + z_dth4 * (t_758377 - t_6e8797)
+                                    + z_dth6 * (t_54e214 - t_e3bc4b)
+                                    + z_dth3 * (t_a31331 - t_2d4ed7)
+                                    + z_dth5 * (t_638179 - t_be508e))));
+            let t_0d0ac5 = z_dth1 * t_ad76ed + z_dth8 * t_08b0e1;
+            let t_421242 = z_dth8 * t_2f2dc7 + z_dth6 * t_e018f7;
+            let t_fe6200 = z_dth4 * t_6b8b41 + z_dth8 * t_052658;
+            let t_ab516d = s_th8
                 - (0.5
                     * m
-                    * (d * (z_dth3 * t_e1176a + dth3 * t_531093)
-                        + d * d
-                            * (dth6 * t_87fa9a
-                                + z_dth6 * t_5863df
-                                + dth4 * t_e693d4
-                                + z_dth4 * t_572a46
-                                + z_dth7 * t_257f96
-                                + dth2 * t_723677
-                                + z_dth5 * t_1ffb8b
-                                + dth7 * t_38fe63
-                                + dth1 * t_b1d799
-                                + dth8 * t_7731a2
-                                + dth5 * t_fa74b5
-                                + z_dth2 * t_e7097e
-                                + z_dth8 * t_251ac2
-                                + z_dth1 * t_077490)
-                        - (z_dth3 * (d * d * t_010120 + d * t_e1176a)
-                            + dth3
-                                * (d * d
-                                    * (z_dth5 * (t_424e44 - t_7b4c5f)
-                                        + z_dth7 * (t_04c970 - t_3d3415)
-                                        + z_dth2 * (t_2d4ed7 - t_a31331)
-                                        + z_dth6 * (t_ae28e1 - t_9519c8)
-                                        + z_dth8 * t_08de86
-                                        + z_dth1 * (t_0a9f3a - t_de8d73)
-                                        + z_dth4 * (t_562e97 - t_98ae1e))
-                                    + d * t_531093)))
-                    + (t_847670 * (t_de2304 - t_3744d2) * inv_d
-                        + d * m
-                            * (t_81a03a * (t_fdc2e7 - t_573f89)
-                                + t_e690ea * (t_c921ab - t_7a913f)
-                                + (t_d02a2d - t_cacbc3) * t_f05130
-                                + t_883857 * (t_cf3cea - t_550b58)
-                                + (t_510c5d - t_39fac9) * t_39dc12
-                                + (t_f1f7b7 - t_f2df24) * t_a961be
-                                - dth1 * t_19379c * t_6528ef)));
-            let t_8135ea = 3.0 * z_dx * c_th6 + 3.0 * z_dy * s_th6;
+                    * (d * d)
+                    * (z_dth3 * t_251ac2
+                        + dth3 * t_7731a2
+                        + dth1 * t_0d0ac5
+                        + dth7 * t_e7ea25
+                        + dth6 * t_421242
+                        + z_dth8 * t_69b7ce
+                        + z_dth6 * t_f3ce26
+                        + z_dth7 * t_a7b98a
+                        + dth2 * t_9b4d24
+                        + z_dth5 * t_7f4db3
+                        + dth5 * t_416577
+                        + z_dth4 * t_3899f6
+                        + z_dth1 * t_287ca5
+                        + z_dth2 * t_05756b
+                        + dth4 * t_fe6200
+                        - dth8
+                            * (z_dth6 * t_2f2dc7
+                                + z_dth4 * t_052658
+                                + z_dth1 * t_08b0e1
+                                + z_dth7 * t_57a8ab
+                                + z_dth5 * t_9a9fc8
+                                + z_dth2 * t_951053
+                                + z_dth3 * t_b1f7b2))
+                    + (d * m
+                        * ((t_d02a2d - t_cacbc3) * t_bd4f97
+                            + (t_f1f7b7 - t_f2df24) * t_3de74c
+                            + t_e690ea * (t_de2304 - t_3744d2)
+                            + t_db5f6c * (t_fdc2e7 - t_573f89)
+                            + t_076b3e * (t_510c5d - t_39fac9)
+                            + (t_cf3cea - t_550b58) * t_91fd49
+                            - dth1 * t_910e2a * t_6528ef)
+                        + t_6154fb * (t_c921ab - t_7a913f) * inv_d));
+            let t_7a9c81 = z_dth4 * (t_158409 - t_78aad8) + z_dth1 * (t_78aad8 - t_158409);
             let t_a82ee4 = z_dth4 * (t_16f12c - t_964fa5) + z_dth6 * (t_964fa5 - t_16f12c);
-            let t_9c0d39 = s_th6
+            let t_ce38fd = s_th4
                 - (0.5
                     * m
-                    * (d * (z_dth6 * t_2ea485 + dth6 * t_8135ea)
-                        + d * d
-                            * (z_dth5 * t_11d946
-                                + z_dth2 * t_3c613a
-                                + z_dth4 * t_50c7f8
-                                + dth3 * t_87fa9a
-                                + dth5 * t_219421
-                                + dth4 * t_a82ee4
-                                + z_dth3 * t_5863df
-                                + dth2 * t_773b65
-                                + dth8 * t_421242
-                                + dth1 * t_68a0b9
-                                + z_dth7 * t_cda1de
-                                + dth7 * t_c8ae6c
-                                + z_dth1 * t_8715d0
-                                + z_dth8 * t_f3ce26)
-                        - (dth6
-                            * (d * d
-                                * (z_dth5 * (t_be575f - t_6f4dcc)
-                                    + z_dth8 * t_e018f7
-                                    + z_dth4 * (t_964fa5 - t_16f12c)
-                                    + z_dth7 * (t_506998 - t_d19db0)
-                                    + z_dth1 * (t_7e7ed0 - t_f337ac)
-                                    + z_dth3 * (t_9519c8 - t_ae28e1)
-                                    + z_dth2 * (t_e3bc4b - t_54e214))
-                                + d * t_8135ea)
-                            + z_dth6 * (d * d * t_438436 + d * t_2ea485)))
-                    + ((t_d02a2d - t_cacbc3) * t_7dea4c * inv_d
-                        + d * m
-                            * (t_f05130 * (t_de2304 - t_3744d2)
-                                + (t_fdc2e7 - t_573f89) * t_8a9171
-                                + (t_510c5d - t_39fac9) * t_5fa91f
-                                + (t_cf3cea - t_550b58) * t_4d9268
-                                + (t_f1f7b7 - t_f2df24) * t_3e238c
-                                + (t_c921ab - t_7a913f) * t_bd4f97
-                                - dth1 * t_661921 * t_6528ef)));
-            let t_fb4128 = 5.0 * z_dx * c_th4 + 5.0 * z_dy * s_th4;
-            let t_ec9656 = s_th4
-                - (0.5
-                    * m
-                    * (d * (dth4 * t_fb4128 + z_dth4 * t_c20f99)
-                        + d * d
-                            * (dth7 * t_c6966d
-                                + dth5 * t_f19393
-                                + z_dth1 * t_07d32f
-                                + dth2 * t_16c388
-                                + z_dth6 * t_50c7f8
-                                + dth1 * t_7a9c81
-                                + dth6 * t_a82ee4
-                                + z_dth8 * t_3899f6
-                                + z_dth7 * t_3846d1
-                                + dth3 * t_e693d4
-                                + z_dth2 * t_8d54ef
-                                + z_dth3 * t_572a46
-                                + z_dth5 * t_b95903
-                                + dth8 * t_fe6200)
-                        - (dth4
-                            * (d * d
-                                * (z_dth8 * t_6b8b41
-                                    + z_dth6 * (t_16f12c - t_964fa5)
-                                    + z_dth3 * (t_98ae1e - t_562e97)
-                                    + z_dth2 * (t_6e8797 - t_758377)
-                                    + z_dth5 * (t_5f734b - t_7b4fbe)
-                                    + z_dth7 * (t_f8e77a - t_a0f54b)
-                                    + z_dth1 * (t_158409 - t_78aad8))
-                                + d * t_fb4128)
-                            + z_dth4 * (d * t_c20f99 + d * d * t_7e731f)))
+                    * (d * d)
+                    * (dth7 * t_c6966d
+                        + dth5 * t_f19393
+                        + z_dth1 * t_07d32f
+                        + dth2 * t_16c388
+                        + z_dth4 * t_2d9655
+                        + z_dth6 * t_50c7f8
+                        + dth1 * t_7a9c81
+                        + dth6 * t_a82ee4
+                        + z_dth8 * t_3899f6
+                        + z_dth7 * t_3846d1
+                        + dth3 * t_e693d4
+                        + z_dth2 * t_8d54ef
+                        + z_dth3 * t_572a46
+                        + z_dth5 * t_b95903
+                        + dth8 * t_fe6200
+                        - dth4
+                            * (z_dth8 * t_6b8b41
+                                + z_dth6 * (t_16f12c - t_964fa5)
+                                + z_dth3 * (t_98ae1e - t_562e97)
+                                + z_dth2 * (t_6e8797 - t_758377)
+                                + z_dth5 * (t_5f734b - t_7b4fbe)
+                                + z_dth7 * (t_f8e77a - t_a0f54b)
+                                + z_dth1 * (t_158409 - t_78aad8)))
                     + (d * m
                         * (t_db5f6c * (t_c921ab - t_7a913f)
                             + (t_510c5d - t_39fac9) * t_b74f53
@@ -10538,17 +10423,90 @@ pub mod ntrailer8 {
                             + (t_d02a2d - t_cacbc3) * t_8a9171
                             - dth1 * t_344702 * t_6528ef)
                         + (t_fdc2e7 - t_573f89) * t_b966cf * inv_d));
+            let t_68a0b9 = z_dth6 * (t_7e7ed0 - t_f337ac) + z_dth1 * (t_f337ac - t_7e7ed0);
+            let t_83560e = s_th1
+                - (d * m
+                    * (t_344702 * (t_fdc2e7 - t_573f89)
+                        + t_5befca * (t_cf3cea - t_550b58)
+                        + t_19379c * (t_de2304 - t_3744d2)
+                        + t_910e2a * (t_c921ab - t_7a913f)
+                        + (t_d02a2d - t_cacbc3) * t_661921
+                        + t_6721eb * (t_f1f7b7 - t_f2df24)
+                        + (t_510c5d - t_39fac9) * t_9ec3ad)
+                    - dth1 * t_b9a110 * t_6528ef * inv_d
+                    + 0.5
+                        * m
+                        * (d * d)
+                        * (z_dth3 * t_077490
+                            + z_dth7 * t_5d8a28
+                            + z_dth5 * t_47c747
+                            + dth7 * t_79a9f5
+                            + z_dth4 * t_07d32f
+                            + dth3 * t_b1d799
+                            + dth2 * t_0b9f3d
+                            + dth6 * t_68a0b9
+                            + z_dth1 * t_ee7f78
+                            + dth4 * t_7a9c81
+                            + z_dth2 * t_89bddd
+                            + z_dth8 * t_287ca5
+                            + dth8 * t_0d0ac5
+                            + dth5 * t_81ba77
+                            + z_dth6 * t_8715d0
+                            - dth1
+                                * (z_dth2 * (t_780144 - t_ef5fe2)
+                                    + z_dth4 * (t_78aad8 - t_158409)
+                                    + z_dth5 * (t_edee98 - t_c7e73f)
+                                    + z_dth6 * (t_f337ac - t_7e7ed0)
+                                    + z_dth3 * (t_de8d73 - t_0a9f3a)
+                                    + z_dth7 * (t_061fef - t_548a2e)
+                                    + z_dth8 * t_ad76ed)));
+            let t_34b1ec = s_th6
+                - (0.5
+                    * m
+                    * (d * d)
+                    * (z_dth5 * t_11d946
+                        + z_dth2 * t_3c613a
+                        + z_dth4 * t_50c7f8
+                        + dth3 * t_87fa9a
+                        + dth5 * t_219421
+                        + dth4 * t_a82ee4
+                        + z_dth3 * t_5863df
+                        + dth2 * t_773b65
+                        + dth8 * t_421242
+                        + dth1 * t_68a0b9
+                        + z_dth7 * t_cda1de
+                        + dth7 * t_c8ae6c
+                        + z_dth1 * t_8715d0
+                        + z_dth8 * t_f3ce26
+                        + z_dth6 * t_5ddf86
+                        - dth6
+                            * (z_dth5 * (t_be575f - t_6f4dcc)
+                                + z_dth8 * t_e018f7
+                                + z_dth4 * (t_964fa5 - t_16f12c)
+                                + z_dth7 * (t_506998 - t_d19db0)
+                                + z_dth1 * (t_7e7ed0 - t_f337ac)
+                                + z_dth3 * (t_9519c8 - t_ae28e1)
+                                + z_dth2 * (t_e3bc4b - t_54e214)))
+                    + ((t_d02a2d - t_cacbc3) * t_7dea4c * inv_d
+                        + d * m
+                            * (t_f05130 * (t_de2304 - t_3744d2)
+                                + (t_fdc2e7 - t_573f89) * t_8a9171
+                                + (t_510c5d - t_39fac9) * t_5fa91f
+                                + (t_cf3cea - t_550b58) * t_4d9268
+                                + (t_f1f7b7 - t_f2df24) * t_3e238c
+                                + (t_c921ab - t_7a913f) * t_bd4f97
+                                - dth1 * t_661921 * t_6528ef)));
             let zdot = solve(
                 &rkkt_lu,
                 [
-                    x + -(t_433ec2 * t_d779f3
-                        + t_63f058 * t_261e74
-                        + t_3c6c7e * t_ec624a
-                        + s_th1 * t_52931b
-                        + (s_th2 - s_th1 * t_dc7f48) * t_774c33
-                        + t_f4c69f * t_9a0bc8
-                        + t_9c0d39 * t_aaaa3a
-                        + t_832d87 * t_ec9656)
+                    x + -(t_a38a2a * t_261e74
+                        + t_c53eab * t_ec624a
+                        + t_f4c69f * t_e2e498
+                        + (s_th2 - s_th1 * t_dc7f48) * t_c74bac
+                        + t_ab516d * t_433ec2
+                        + t_832d87 * t_ce38fd
+                        + s_th1 * t_83560e
+                        + t_aaaa3a * t_34b1ec)
                         * inv_d
                         + m * -(0.5
                             * d
@@ -10568,14 +10526,14 @@ pub mod ntrailer8 {
                                 + 5.0 * s_th4 * (t_fdc2e7 - t_573f89)
                                 + 4.0 * s_th5 * (t_cf3cea - t_550b58)
                                 - 8.0 * dth1 * s_th1 * t_6528ef)),
-                    y + (c_th1 * t_52931b
-                        - (t_3cdb25 * t_9c0d39
-                            + t_3c6c7e * t_d68f2a
-                            + t_774c33 * (c_th1 * t_dc7f48 - c_th2)
-                            + t_655514 * t_9a0bc8
-                            + t_63f058 * t_bc3f35
-                            + t_5b535e * t_d779f3
-                            + t_b27d10 * t_ec9656))
+                    y + (c_th1 * t_83560e
+                        - (t_3cdb25 * t_34b1ec
+                            + t_a38a2a * t_bc3f35
+                            + t_c74bac * (c_th1 * t_dc7f48 - c_th2)
+                            + t_b27d10 * t_ce38fd
+                            + t_655514 * t_e2e498
+                            + t_ab516d * t_5b535e
+                            + t_c53eab * t_d68f2a))
                         * inv_d
                         + m * -(8.0 * dth1 * c_th1 * t_6528ef
                             - (5.0 * c_th4 * (t_fdc2e7 - t_573f89)
@@ -10857,7 +10815,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 280 add, 489 mul, 17 trig (1109); calls `projected_gradient` (1639 flops).
+        /// Cost: 280 add, 489 mul, 17 trig (1109); calls `projected_gradient` (1631 flops).
         ///
         /// # Errors
         ///
@@ -11236,7 +11194,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 1305 add, 2432 mul, 18 trig (4097); 1 LU factorisation(s) and 2 solve(s), 6933 flops; calls `rhs` (4528 flops).
+        /// Cost: 1305 add, 2432 mul, 18 trig (4097); 1 LU factorisation(s) and 2 solve(s), 6933 flops; calls `rhs` (4339 flops).
         ///
         /// # Errors
         ///
@@ -13002,7 +12960,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (11-vector), `Av` (9-vector), `Az` (9-vector).
         ///
-        /// Cost: 265 add, 456 mul, 18 trig (1081); calls `pid` (2155 flops).
+        /// Cost: 265 add, 456 mul, 18 trig (1081); calls `pid` (2147 flops).
         ///
         /// # Errors
         ///

@@ -208,6 +208,9 @@ impl Ctx {
                 }
             }
         }
+        if let Err(e) = self.distribute_overlapping(&mut coeffs, &mut order, &mut constant) {
+            return self.fail(e);
+        }
         let mut out: Vec<Id> = Vec::with_capacity(order.len() + 1);
         for rest in order {
             let c = coeffs[&rest];
@@ -223,6 +226,80 @@ impl Ctx {
             0 => self.zero(),
             1 => out[0],
             _ => self.intern(NodeData::Add(out.into())),
+        }
+    }
+
+    /// Distributes the coefficient of a nested sum (`c·(x + y)`, a term of the sum being built)
+    /// over its terms when one of them is like a term outside it, so like terms meet and cancel:
+    /// `x + y − (x + y)` is `0`, not a sum whose two halves a scheduler then prints as `t − t`.
+    /// Nested sums that share nothing stay whole (`2·(x + y)` costs one multiplication fewer
+    /// than `2x + 2y`).
+    fn distribute_overlapping(
+        &mut self,
+        coeffs: &mut HashMap<Id, Rational>,
+        order: &mut Vec<Id>,
+        constant: &mut Rational,
+    ) -> Result<(), SymError> {
+        loop {
+            let live = |coeffs: &HashMap<Id, Rational>, r: &Id| !coeffs[r].is_zero();
+            let nested: Vec<Id> = order
+                .iter()
+                .copied()
+                .filter(|r| live(coeffs, r) && matches!(self.data(*r), NodeData::Add(_)))
+                .collect();
+            if nested.is_empty() {
+                return Ok(());
+            }
+            // Term rests of each nested sum, and how many live entries (terms of this sum, nested
+            // sums among them, or terms of nested sums) mention each rest.
+            let mut parts: Vec<Vec<(Rational, Id)>> = Vec::with_capacity(nested.len());
+            let mut seen: HashMap<Id, usize> = HashMap::default();
+            for r in order.iter().filter(|r| live(coeffs, r)) {
+                *seen.entry(*r).or_default() += 1;
+            }
+            for &s in &nested {
+                let NodeData::Add(ts) = self.data(s).clone() else {
+                    unreachable!("filtered to sums")
+                };
+                let mut split: Vec<(Rational, Id)> = Vec::with_capacity(ts.len());
+                for &t in ts.iter() {
+                    if !matches!(self.data(t), NodeData::Num(_)) {
+                        split.push(self.split_coeff(t));
+                    }
+                }
+                for (_, r) in &split {
+                    *seen.entry(*r).or_default() += 1;
+                }
+                parts.push(split);
+            }
+            let Some(k) = parts
+                .iter()
+                .position(|p| p.iter().any(|(_, r)| seen[r] >= 2))
+            else {
+                return Ok(());
+            };
+            let s = nested[k];
+            let c = coeffs[&s];
+            coeffs.insert(s, Rational::ZERO);
+            let NodeData::Add(ts) = self.data(s).clone() else {
+                unreachable!("filtered to sums")
+            };
+            if let Some(&first) = ts.first()
+                && let NodeData::Num(k0) = self.data(first)
+            {
+                // The nested sum's constant joins the outer one.
+                *constant = constant.checked_add(c.checked_mul(*k0)?)?;
+            }
+            for (ci, r) in std::mem::take(&mut parts[k]) {
+                let add = c.checked_mul(ci)?;
+                match coeffs.get_mut(&r) {
+                    Some(acc) => *acc = acc.checked_add(add)?,
+                    None => {
+                        coeffs.insert(r, add);
+                        order.push(r);
+                    }
+                }
+            }
         }
     }
 

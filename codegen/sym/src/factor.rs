@@ -32,7 +32,18 @@ impl Ctx {
             NodeData::Num(_) | NodeData::Sym(..) => e,
             NodeData::Add(ts) => {
                 let new: Vec<Id> = ts.iter().map(|&t| self.factor_common(t)).collect();
-                self.factor_sum(new)
+                let mut r = self.factor_sum(new);
+                // Grouping can make a factor common that was not (`x·C + y·C` once `C` is
+                // collected from `x·c₁ + x·c₂ + y·c₁ + y·c₂`): again until nothing changes, so
+                // factoring is idempotent. Each round saves a multiplication, so this ends.
+                while let NodeData::Add(ts) = self.data(r).clone() {
+                    let again = self.factor_sum(ts.to_vec());
+                    if again == r {
+                        break;
+                    }
+                    r = again;
+                }
+                r
             }
             NodeData::Mul(fs) => {
                 let new: Vec<Id> = fs.iter().map(|&f| self.factor_common(f)).collect();

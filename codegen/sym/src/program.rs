@@ -216,6 +216,20 @@ impl Program {
         s
     }
 
+    /// The first temp that cancels itself — `a − a`, or a sum holding both `a` and `−a` — if
+    /// any. Canonical sums collect like terms (nested sums included), so none should exist; a
+    /// property test and the emitter's tests check it.
+    pub fn self_cancelling(&self) -> Option<usize> {
+        self.temps.iter().position(|t| match &t.op {
+            Op::Sub(a, b) => a == b,
+            Op::Add(v) => v.iter().any(|o| match o {
+                Operand::Temp(i) => matches!(&self.temps[*i].op, Op::Neg(x) if v.contains(x)),
+                _ => false,
+            }),
+            _ => false,
+        })
+    }
+
     /// How many times each temp is referenced (by other temps and by the outputs).
     pub fn use_counts(&self) -> Vec<u32> {
         let mut n = vec![0u32; self.temps.len()];

@@ -181,6 +181,27 @@ proptest! {
     }
 
     #[test]
+    fn no_scheduled_expression_cancels_itself(t in tree(), u in tree(), c in -3i8..=3) {
+        let mut cx = Ctx::new();
+        let (e, f) = (build(&mut cx, &t), build(&mut cx, &u));
+        // A sum minus itself is zero, and a nested copy of a sum's terms cancels against them.
+        let s = cx.add2(e, f);
+        let d = cx.sub(s, s);
+        prop_assert!(cx.as_rational(d).is_some_and(|r| r.is_zero()), "{}", cx.display(d));
+        let k = cx.int(i64::from(c));
+        let ks = cx.mul2(k, s);
+        let ke = cx.mul2(k, e);
+        let kf = cx.mul2(k, f);
+        let flat = cx.add2(ke, kf);
+        let r = cx.sub(flat, ks);
+        let inputs: Vec<Id> = NAMES.iter().map(|(n, k)| cx.symbol(n, *k)).collect();
+        let outs = [e, f, s, r, cx.factor_common(e), cx.factor_common(r)];
+        if cx.take_error().is_some() { return Ok(()); }
+        let prog = Program::new(&cx, &inputs, &outs).unwrap();
+        prop_assert_eq!(prog.self_cancelling(), None, "{}", prog.to_text(&cx));
+    }
+
+    #[test]
     fn program_text_is_independent_of_build_order(ts in prop::collection::vec(tree(), 1..5)) {
         let mut a = Ctx::new();
         let outs_a: Vec<Id> = ts.iter().map(|t| build(&mut a, t)).collect();

@@ -3,7 +3,7 @@
 mod common;
 
 use common::{parse, value_of};
-use nhpid_sym::Ctx;
+use nhpid_sym::{Ctx, SymbolKind};
 
 /// Simplifies `input` and `expected` separately; both must give the same node, and the
 /// simplified form must be a fixed point.
@@ -113,4 +113,25 @@ fn simplify_preserves_value_on_table() {
         }
         assert_eq!(cx.simplify(r), r, "idempotence on {s}");
     }
+}
+
+/// `x + y − (x + y)` used to keep the nested sum whole and print as `t − t`.
+#[test]
+fn a_nested_sum_cancels_against_its_own_terms() {
+    let mut cx = Ctx::new();
+    let x = cx.symbol("x", SymbolKind::Coordinate);
+    let y = cx.symbol("y", SymbolKind::Coordinate);
+    let z = cx.symbol("z", SymbolKind::Coordinate);
+    let s = cx.add2(x, y);
+    let d = cx.sub(s, s);
+    assert_eq!(cx.display(d), "0");
+    // A nested sum overlapping flat terms is distributed: `z + x + y − (x + y)` is `z`.
+    let zs = cx.add2(z, s);
+    let e = cx.sub(zs, s);
+    assert_eq!(cx.display(e), "z");
+    // One sharing nothing stays whole: `z + 2(x + y)`.
+    let two = cx.int(2);
+    let ts = cx.mul2(two, s);
+    let f = cx.add2(z, ts);
+    assert_eq!(cx.display(f), "z + 2*(x + y)");
 }
