@@ -342,7 +342,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (4-vector), `P_Dstar_dV` (4-vector).
         ///
-        /// Cost: 18 add, 25 mul, 7 div, 4 trig (151); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 27 add, 46 mul, 11 div, 4 trig (197).
         ///
         /// # Errors
         ///
@@ -363,47 +363,39 @@ pub mod ntrailer1 {
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
             let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
+            let rkkt_d0_0 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
+            let rkkt_l0_0 = rkkt_dinv0_0 * s_th1 * c_th1 * (m + t_6d10d5);
             let (s_th0, c_th0) = th0.sin_cos();
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m) + 2.0 * m
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1 + c_th0);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let t_6a3358 = x - s_th1 * s_th1 * inv_d;
+            let grad_fwd_0 = t_6a3358;
+            let t_b2ba68 = y + s_th1 * c_th1 * inv_d - rkkt_l0_0 * t_6a3358;
+            let grad_fwd_1 = t_b2ba68;
+            let grad_fwd_2 = s_th0;
+            let grad_fwd_3 = -(rkkt_l1_0 * t_b2ba68 + rkkt_l0_1 * t_6a3358);
+            let t_b53e81 = grad_fwd_1 * rkkt_dinv1_0 - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let grad_0 = grad_fwd_0 * rkkt_dinv0_0
+                - (rkkt_l0_0 * t_b53e81 + grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1);
+            let grad_1 = t_b53e81;
+            let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
 
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m,
-                        s_th1 * c_th1 * (m - t_10b0d3),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        s_th1 * c_th1 * (m + t_6d10d5),
-                        c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x - s_th1 * s_th1 * inv_d,
-                    y + s_th1 * c_th1 * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-
-            let t_46dbeb = grad[1] * c_th1 - grad[0] * s_th1;
-            let p_d_grad_v = SVector::from([grad[0], grad[1], grad[2], t_46dbeb * inv_d]);
+            let t_46dbeb = grad_1 * c_th1 - grad_0 * s_th1;
+            let p_d_grad_v = SVector::from([grad_0, grad_1, grad_2, t_46dbeb * inv_d]);
             let p_dstar_d_v = SVector::from([
-                m * (s_th1 * t_46dbeb + 2.0 * grad[0]),
-                m * (2.0 * grad[1] - c_th1 * t_46dbeb),
-                grad[2] * j,
-                d * m * (grad[0] * s_th1 - grad[1] * c_th1) + t_6154fb * t_46dbeb * inv_d,
+                m * (s_th1 * t_46dbeb + 2.0 * grad_0),
+                m * (2.0 * grad_1 - c_th1 * t_46dbeb),
+                grad_2 * j,
+                d * m * (grad_0 * s_th1 - grad_1 * c_th1) + t_6154fb * t_46dbeb * inv_d,
             ]);
             finite(
                 "projected_gradient",
@@ -416,7 +408,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `nabla_P_Dstar_perp` (4×4).
         ///
-        /// Cost: 69 add, 20 mul, 4 trig (169); 2 LU factorisation(s) and 16 solve(s), 28 matrix–vector product(s), 1946 flops.
+        /// Cost: 80 add, 42 mul, 4 div, 4 trig (218); 1 LU factorisation(s) and 12 solve(s), 28 matrix–vector product(s), 1776 flops.
         ///
         /// # Errors
         ///
@@ -434,24 +426,33 @@ pub mod ntrailer1 {
             let m = self.m;
             let j = self.j;
 
+            let metric_d0_0 = 2.0 * m;
+            let metric_dinv0_0 = 1.0 / metric_d0_0;
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_53ac8b = d * m * s_th1;
+            let metric_l0_0 = metric_dinv0_0 * d * m * s_th1;
+            let metric_d1_0 = 2.0 * m;
+            let metric_dinv1_0 = 1.0 / metric_d1_0;
+            let metric_l1_0 = -(metric_dinv1_0 * d * m * c_th1);
+            let metric_d2_0 = j;
+            let metric_dinv2_0 = 1.0 / metric_d2_0;
             let t_6154fb = j + m * (d * d);
-
-            // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
-            let metric_lu = lu(
-                rows([
-                    [2.0 * m, 0.0, 0.0, t_53ac8b],
-                    [0.0, 2.0 * m, 0.0, -(d * m * c_th1)],
-                    [0.0, 0.0, j, 0.0],
-                    [t_53ac8b, -(d * m * c_th1), 0.0, t_6154fb],
-                ]),
-                "metric",
-            )?;
-            let ginv = solve(&metric_lu, [1.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv2 = solve(&metric_lu, [0.0, 1.0, 0.0, 0.0], "metric")?;
-            let ginv3 = solve(&metric_lu, [0.0, 0.0, 1.0, 0.0], "metric")?;
-            let ginv4 = solve(&metric_lu, [0.0, 0.0, 0.0, 1.0], "metric")?;
+            let metric_d3_0 = t_6154fb
+                - (metric_d1_0 * (metric_l1_0 * metric_l1_0)
+                    + metric_d0_0 * (metric_l0_0 * metric_l0_0));
+            let metric_dinv3_0 = 1.0 / metric_d3_0;
+            let ginv_fwd_0 = -metric_l0_0;
+            let ginv_0 = metric_dinv0_0 - ginv_fwd_0 * metric_dinv3_0 * metric_l0_0;
+            let ginv_1 = -(ginv_fwd_0 * metric_dinv3_0 * metric_l1_0);
+            let ginv_2 = ginv_fwd_0 * metric_dinv3_0;
+            let ginv_fwd2_0 = -metric_l1_0;
+            let ginv2_0 = -(ginv_fwd2_0 * metric_dinv3_0 * metric_l0_0);
+            let ginv2_1 = metric_dinv1_0 - ginv_fwd2_0 * metric_dinv3_0 * metric_l1_0;
+            let ginv2_2 = ginv_fwd2_0 * metric_dinv3_0;
+            let ginv3_0 = metric_dinv2_0;
+            let ginv4_0 = -(metric_dinv3_0 * metric_l0_0);
+            let ginv4_1 = -(metric_dinv3_0 * metric_l1_0);
+            let ginv4_2 = metric_dinv3_0;
+            let t_53ac8b = d * m * s_th1;
             let metric_matrix = rows([
                 [2.0 * m, 0.0, 0.0, t_53ac8b],
                 [0.0, 2.0 * m, 0.0, -(d * m * c_th1)],
@@ -509,7 +510,7 @@ pub mod ntrailer1 {
             )?;
             let g_udot_y = metric_matrix * udot_y.fixed_rows::<4>(0);
             let c_uy = contraction * kinv_y.fixed_rows::<4>(0);
-            let c_ginv_y = contraction * ginv;
+            let c_ginv_y = contraction * SVector::from([ginv_0, ginv_1, 0.0, ginv_2]);
             let u_c_ginv_y = solve(
                 &kkt_lu,
                 [c_ginv_y[0], c_ginv_y[1], c_ginv_y[2], c_ginv_y[3], 0.0, 0.0],
@@ -534,7 +535,7 @@ pub mod ntrailer1 {
             )?;
             let g_udot_y2 = metric_matrix * udot_y2.fixed_rows::<4>(0);
             let c_uy2 = contraction * kinv_y2.fixed_rows::<4>(0);
-            let c_ginv_y2 = contraction * ginv2;
+            let c_ginv_y2 = contraction * SVector::from([ginv2_0, ginv2_1, 0.0, ginv2_2]);
             let u_c_ginv_y2 = solve(
                 &kkt_lu,
                 [
@@ -566,7 +567,7 @@ pub mod ntrailer1 {
             )?;
             let g_udot_y3 = metric_matrix * udot_y3.fixed_rows::<4>(0);
             let c_uy3 = contraction * kinv_y3.fixed_rows::<4>(0);
-            let c_ginv_y3 = contraction * ginv3;
+            let c_ginv_y3 = contraction * SVector::from([0.0, 0.0, ginv3_0, 0.0]);
             let u_c_ginv_y3 = solve(
                 &kkt_lu,
                 [
@@ -598,7 +599,7 @@ pub mod ntrailer1 {
             )?;
             let g_udot_y4 = metric_matrix * udot_y4.fixed_rows::<4>(0);
             let c_uy4 = contraction * kinv_y4.fixed_rows::<4>(0);
-            let c_ginv_y4 = contraction * ginv4;
+            let c_ginv_y4 = contraction * SVector::from([ginv4_0, ginv4_1, 0.0, ginv4_2]);
             let u_c_ginv_y4 = solve(
                 &kkt_lu,
                 [
@@ -647,7 +648,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (4-vector), `multiplier` (4-vector).
         ///
-        /// Cost: 69 add, 80 mul, 7 div, 4 trig (257); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 730 flops.
+        /// Cost: 79 add, 101 mul, 11 div, 4 trig (304); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 656 flops.
         ///
         /// # Errors
         ///
@@ -676,44 +677,38 @@ pub mod ntrailer1 {
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
             let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
+            let rkkt_d0_0 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
+            let rkkt_l0_0 = rkkt_dinv0_0 * s_th1 * c_th1 * (m + t_6d10d5);
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m,
-                        s_th1 * c_th1 * (m - t_10b0d3),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        s_th1 * c_th1 * (m + t_6d10d5),
-                        c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m) + 2.0 * m
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_aa2e9d = gamma_dth1 + dth1 * t_6154fb * t_7cac14 * inv_d;
-            let force = solve(
-                &rkkt_lu,
-                [
-                    gamma_dx + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
-                        - s_th1 * t_aa2e9d * inv_d,
-                    gamma_dy
-                        + c_th1 * t_aa2e9d * inv_d
-                        + m * -(dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1),
-                    gamma_dth0,
-                    -(dth0 * (dy * s_th0 + dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_601369 = gamma_dx + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
+                - s_th1 * t_aa2e9d * inv_d;
+            let force_fwd_0 = t_601369;
+            let t_6e21d5 = gamma_dy
+                + c_th1 * t_aa2e9d * inv_d
+                + m * -(dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1)
+                - rkkt_l0_0 * t_601369;
+            let force_fwd_1 = t_6e21d5;
+            let force_fwd_2 = gamma_dth0;
+            let force_fwd_3 =
+                -(rkkt_l1_0 * t_6e21d5 + dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l0_1 * t_601369);
+            let t_010956 = force_fwd_1 * rkkt_dinv1_0 - force_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let force_0 = force_fwd_0 * rkkt_dinv0_0
+                - (force_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1 + rkkt_l0_0 * t_010956);
+            let force_1 = t_010956;
+            let force_2 = force_fwd_2 * rkkt_dinv2_0;
             let t_53ac8b = d * m * s_th1;
             let metric_matrix = rows([
                 [2.0 * m, 0.0, 0.0, t_53ac8b],
@@ -796,7 +791,7 @@ pub mod ntrailer1 {
             )?;
             let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<4>(0);
 
-            let t_653fb4 = force[1] * c_th1 - (force[0] * s_th1 + dth1 * t_7cac14);
+            let t_653fb4 = force_1 * c_th1 - (force_0 * s_th1 + dth1 * t_7cac14);
             let paper = SVector::from([
                 -(c_uy[0] + g_udot_y[0] + gamma_dx - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
                 -(c_uy[1] + g_udot_y[1] + gamma_dy - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
@@ -806,12 +801,10 @@ pub mod ntrailer1 {
                     - (gdot_uy[3] + g_u_gamma[3] + g_u_c_ginv_y[3])),
             ]);
             let multiplier = SVector::from([
-                m * (2.0 * force[0] + s_th1 * t_653fb4)
-                    - (gamma_dx - d * m * (dth1 * dth1) * c_th1),
-                m * (2.0 * force[1] - c_th1 * t_653fb4)
-                    - (gamma_dy - d * m * (dth1 * dth1) * s_th1),
-                force[2] * j - gamma_dth0,
-                t_6154fb * t_653fb4 * inv_d + d * m * (force[0] * s_th1 - force[1] * c_th1)
+                m * (2.0 * force_0 + s_th1 * t_653fb4) - (gamma_dx - d * m * (dth1 * dth1) * c_th1),
+                m * (2.0 * force_1 - c_th1 * t_653fb4) - (gamma_dy - d * m * (dth1 * dth1) * s_th1),
+                force_2 * j - gamma_dth0,
+                t_6154fb * t_653fb4 * inv_d + d * m * (force_0 * s_th1 - force_1 * c_th1)
                     - gamma_dth1,
             ]);
             finite(
@@ -825,7 +818,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `gamma` (4-vector).
         ///
-        /// Cost: 38 add, 59 mul, 6 div, 4 trig (201); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 47 add, 80 mul, 10 div, 4 trig (247).
         ///
         /// # Errors
         ///
@@ -859,51 +852,43 @@ pub mod ntrailer1 {
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
             let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
+            let rkkt_d0_0 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
+            let rkkt_l0_0 = rkkt_dinv0_0 * s_th1 * c_th1 * (m + t_6d10d5);
             let (s_th0, c_th0) = th0.sin_cos();
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m) + 2.0 * m
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let t_6a3358 = x - s_th1 * s_th1 * inv_d;
+            let grad_fwd_0 = t_6a3358;
+            let t_d55ac4 = y + s_th1 * c_th1 * inv_d - rkkt_l0_0 * t_6a3358;
+            let grad_fwd_1 = t_d55ac4;
+            let grad_fwd_2 = s_th0;
+            let grad_fwd_3 = -(rkkt_l0_1 * t_6a3358 + rkkt_l1_0 * t_d55ac4);
+            let t_489e99 = grad_fwd_1 * rkkt_dinv1_0 - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let grad_0 = grad_fwd_0 * rkkt_dinv0_0
+                - (rkkt_l0_0 * t_489e99 + grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1);
+            let grad_1 = t_489e99;
+            let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
 
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m,
-                        s_th1 * c_th1 * (m - t_10b0d3),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        s_th1 * c_th1 * (m + t_6d10d5),
-                        c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x - s_th1 * s_th1 * inv_d,
-                    y + s_th1 * c_th1 * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-
-            let t_dafe39 = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_dafe39 = grad_1 * c_th1 - grad_0 * s_th1;
             let gamma_2 = SVector::from([
                 -(m * (kd * (2.0 * dx + d * dth1 * s_th1)
-                    + kp * (s_th1 * t_dafe39 + 2.0 * grad[0])
+                    + kp * (s_th1 * t_dafe39 + 2.0 * grad_0)
                     + ki * (2.0 * z_dx + d * z_dth1 * s_th1))),
                 -(m * (kd * (2.0 * dy - d * dth1 * c_th1)
-                    + kp * (2.0 * grad[1] - c_th1 * t_dafe39)
+                    + kp * (2.0 * grad_1 - c_th1 * t_dafe39)
                     + ki * (2.0 * z_dy - d * z_dth1 * c_th1))),
-                -(j * (grad[2] * kp + kd * dth0 + ki * z_dth0)),
+                -(j * (grad_2 * kp + kd * dth0 + ki * z_dth0)),
                 -(ki * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
-                    + kp * (d * m * (grad[0] * s_th1 - grad[1] * c_th1)
+                    + kp * (d * m * (grad_0 * s_th1 - grad_1 * c_th1)
                         + t_6154fb * t_dafe39 * inv_d)
                     + kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)),
             ]);
@@ -915,7 +900,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `z_dot` (4-vector).
         ///
-        /// Cost: 24 add, 34 mul, 7 div, 4 trig (166); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 33 add, 55 mul, 11 div, 4 trig (212).
         ///
         /// # Errors
         ///
@@ -943,49 +928,44 @@ pub mod ntrailer1 {
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
             let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
+            let rkkt_d0_0 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
+            let rkkt_l0_0 = rkkt_dinv0_0 * s_th1 * c_th1 * (m + t_6d10d5);
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m,
-                        s_th1 * c_th1 * (m - t_10b0d3),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        s_th1 * c_th1 * (m + t_6d10d5),
-                        c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m) + 2.0 * m
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_4c73a2 = dth1 * t_6154fb * t_6528ef * inv_d + s_th1;
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    x + m * dth1 * (s_th1 * t_6528ef - d * z_dth1 * c_th1)
-                        - s_th1 * t_4c73a2 * inv_d,
-                    y + m * dth1 * -(c_th1 * t_6528ef + d * z_dth1 * s_th1)
-                        + c_th1 * t_4c73a2 * inv_d,
-                    s_th0,
-                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_c23b0d =
+                x + m * dth1 * (s_th1 * t_6528ef - d * z_dth1 * c_th1) - s_th1 * t_4c73a2 * inv_d;
+            let zdot_fwd_0 = t_c23b0d;
+            let t_f32f52 =
+                y + m * dth1 * -(c_th1 * t_6528ef + d * z_dth1 * s_th1) + c_th1 * t_4c73a2 * inv_d
+                    - rkkt_l0_0 * t_c23b0d;
+            let zdot_fwd_1 = t_f32f52;
+            let zdot_fwd_2 = s_th0;
+            let zdot_fwd_3 = -(rkkt_l1_0 * t_f32f52
+                + rkkt_l0_1 * t_c23b0d
+                + dth0 * (z_dy * s_th0 + z_dx * c_th0));
+            let t_ac9df6 = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
+            let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
+                - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_ac9df6);
+            let zdot_1 = t_ac9df6;
+            let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
 
             let z_dot = SVector::from([
-                zdot[0],
-                zdot[1],
-                zdot[2],
-                (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
+                zdot_0,
+                zdot_1,
+                zdot_2,
+                (zdot_1 * c_th1 - (dth1 * t_6528ef + zdot_0 * s_th1)) * inv_d,
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -995,7 +975,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (4-vector), `z_dot` (4-vector).
         ///
-        /// Cost: 58 add, 88 mul, 11 div, 4 trig (270); 1 LU factorisation(s) and 2 solve(s), 106 flops.
+        /// Cost: 73 add, 121 mul, 15 div, 4 trig (334).
         ///
         /// # Errors
         ///
@@ -1033,80 +1013,78 @@ pub mod ntrailer1 {
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
             let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
+            let rkkt_d0_0 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
+            let rkkt_l0_0 = rkkt_dinv0_0 * s_th1 * c_th1 * (m + t_6d10d5);
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m,
-                        s_th1 * c_th1 * (m - t_10b0d3),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        s_th1 * c_th1 * (m + t_6d10d5),
-                        c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m) + 2.0 * m
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_003982 = d * z_dth1 * s_th1;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_edeef5 = d_dth1 + dth1 * t_6154fb * t_7cac14 * inv_d
                 - (ki * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
                     + kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)
                     + kp * s_th1);
+            let t_4bcb25 = d_dx
+                + m * (dth1 * s_th1 * t_7cac14
+                    - (ki * (2.0 * z_dx + t_003982)
+                        + d * (dth1 * dth1) * c_th1
+                        + kd * (2.0 * dx + d * dth1 * s_th1)))
+                - (kp * x + s_th1 * t_edeef5 * inv_d);
+            let vdot_fwd_0 = t_4bcb25;
             let t_08888f = d * z_dth1 * c_th1;
-            let vdot = solve(
-                &rkkt_lu,
-                [
-                    d_dx + m
-                        * (dth1 * s_th1 * t_7cac14
-                            - (ki * (2.0 * z_dx + t_003982)
-                                + d * (dth1 * dth1) * c_th1
-                                + kd * (2.0 * dx + d * dth1 * s_th1)))
-                        - (kp * x + s_th1 * t_edeef5 * inv_d),
-                    d_dy + c_th1 * t_edeef5 * inv_d
-                        + m * -(ki * (2.0 * z_dy - t_08888f)
-                            + kd * (2.0 * dy - d * dth1 * c_th1)
-                            + dth1 * c_th1 * t_7cac14
-                            + d * (dth1 * dth1) * s_th1)
-                        - kp * y,
-                    d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
-                    -(dth0 * (dy * s_th0 + dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_543929 = d_dy
+                + c_th1 * t_edeef5 * inv_d
+                + m * -(ki * (2.0 * z_dy - t_08888f)
+                    + kd * (2.0 * dy - d * dth1 * c_th1)
+                    + dth1 * c_th1 * t_7cac14
+                    + d * (dth1 * dth1) * s_th1)
+                - (rkkt_l0_0 * t_4bcb25 + kp * y);
+            let vdot_fwd_1 = t_543929;
+            let vdot_fwd_2 = d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0;
+            let vdot_fwd_3 =
+                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l0_1 * t_4bcb25 + rkkt_l1_0 * t_543929);
+            let t_2589d8 = rkkt_dinv1_0 * vdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
+            let vdot_0 = rkkt_dinv0_0 * vdot_fwd_0
+                - (rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3 + rkkt_l0_0 * t_2589d8);
+            let vdot_1 = t_2589d8;
+            let vdot_2 = rkkt_dinv2_0 * vdot_fwd_2;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_4c73a2 = dth1 * t_6154fb * t_6528ef * inv_d + s_th1;
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    x + m * dth1 * (s_th1 * t_6528ef - t_08888f) - s_th1 * t_4c73a2 * inv_d,
-                    y + m * dth1 * -(c_th1 * t_6528ef + t_003982) + c_th1 * t_4c73a2 * inv_d,
-                    s_th0,
-                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_c23b0d = x + m * dth1 * (s_th1 * t_6528ef - t_08888f) - s_th1 * t_4c73a2 * inv_d;
+            let zdot_fwd_0 = t_c23b0d;
+            let t_05fe2e = y + m * dth1 * -(c_th1 * t_6528ef + t_003982) + c_th1 * t_4c73a2 * inv_d
+                - rkkt_l0_0 * t_c23b0d;
+            let zdot_fwd_1 = t_05fe2e;
+            let zdot_fwd_2 = s_th0;
+            let zdot_fwd_3 = -(rkkt_l1_0 * t_05fe2e
+                + rkkt_l0_1 * t_c23b0d
+                + dth0 * (z_dy * s_th0 + z_dx * c_th0));
+            let t_84e563 = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
+            let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
+                - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_84e563);
+            let zdot_1 = t_84e563;
+            let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
 
             let v_dot = SVector::from([
-                vdot[0],
-                vdot[1],
-                vdot[2],
-                (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)) * inv_d,
+                vdot_0,
+                vdot_1,
+                vdot_2,
+                (vdot_1 * c_th1 - (vdot_0 * s_th1 + dth1 * t_7cac14)) * inv_d,
             ]);
             let z_dot = SVector::from([
-                zdot[0],
-                zdot[1],
-                zdot[2],
-                (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
+                zdot_0,
+                zdot_1,
+                zdot_2,
+                (zdot_1 * c_th1 - (dth1 * t_6528ef + zdot_0 * s_th1)) * inv_d,
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -1157,7 +1135,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 33 add, 60 mul, 3 trig (153); calls `projected_gradient` (225 flops).
+        /// Cost: 33 add, 60 mul, 3 trig (153); calls `projected_gradient` (197 flops).
         ///
         /// # Errors
         ///
@@ -1229,7 +1207,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 108 add, 217 mul, 4 trig (405); 1 LU factorisation(s) and 2 solve(s), 288 flops; calls `rhs` (376 flops).
+        /// Cost: 108 add, 217 mul, 4 trig (405); 1 LU factorisation(s) and 2 solve(s), 288 flops; calls `rhs` (334 flops).
         ///
         /// # Errors
         ///
@@ -1381,7 +1359,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (4-vector), `Av` (2-vector), `Az` (2-vector).
         ///
-        /// Cost: 19 add, 35 mul, 4 trig (134); calls `pid` (275 flops).
+        /// Cost: 19 add, 35 mul, 4 trig (134); calls `pid` (247 flops).
         ///
         /// # Errors
         ///

@@ -457,7 +457,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (5-vector), `P_Dstar_dV` (5-vector).
         ///
-        /// Cost: 46 add, 73 mul, 13 div, 6 trig (291); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 52 add, 94 mul, 16 div, 6 trig (330).
         ///
         /// # Errors
         ///
@@ -484,62 +484,52 @@ pub mod ntrailer2 {
             let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_5e2e18 = d * m * (2.0 * s_th1 - t_22f759 * t_dc7f48) - s_th1 * t_5a72ba * inv_d;
+            let rkkt_d0_0 = m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * t_22f759))
+                + -(t_22f759 * t_22f759 * t_bce9b1 + s_th1 * t_5e2e18) * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_85b3c9 = c_th1 * t_dc7f48 - c_th2;
-            let t_9e3414 = 2.0 * s_th1 * c_th1;
-            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * t_85b3c9) + c_th1 * t_5a72ba * inv_d;
-            let t_6e1b6e = t_22f759 * t_bce9b1 * t_85b3c9;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m * (2.0 * s_th1 * c_th1 + c_th2 * t_22f759)
+                    + (c_th1 * t_5e2e18 - t_22f759 * t_bce9b1 * t_85b3c9) * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = m * (3.0 + c_th2 * t_85b3c9 - 2.0 * (c_th1 * c_th1))
+                + (c_th1
+                    * (d * m * -(2.0 * c_th1 + t_dc7f48 * t_85b3c9) + c_th1 * t_5a72ba * inv_d)
+                    - t_85b3c9 * t_85b3c9 * t_bce9b1)
+                    * inv_d
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1 + c_th0);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let t_f7a995 = x + -(s_th1 * s_th1 + s_th2 * t_22f759) * inv_d;
+            let grad_fwd_0 = t_f7a995;
+            let t_64bf24 = y + (s_th1 * c_th1 - s_th2 * t_85b3c9) * inv_d - rkkt_l0_0 * t_f7a995;
+            let grad_fwd_1 = t_64bf24;
+            let grad_fwd_2 = s_th0;
+            let grad_fwd_3 = -(rkkt_l0_1 * t_f7a995 + rkkt_l1_0 * t_64bf24);
+            let t_b53e81 = grad_fwd_1 * rkkt_dinv1_0 - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let grad_0 = grad_fwd_0 * rkkt_dinv0_0
+                - (rkkt_l0_0 * t_b53e81 + grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1);
+            let grad_1 = t_b53e81;
+            let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
 
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * t_22f759))
-                            + -(t_22f759 * t_22f759 * t_bce9b1 + s_th1 * t_5e2e18) * inv_d,
-                        m * (t_9e3414 - s_th2 * t_85b3c9) + -(s_th1 * t_5073f6 + t_6e1b6e) * inv_d,
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m * (t_9e3414 + c_th2 * t_22f759) + (c_th1 * t_5e2e18 - t_6e1b6e) * inv_d,
-                        m * (3.0 + c_th2 * t_85b3c9 - 2.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_5073f6 - t_85b3c9 * t_85b3c9 * t_bce9b1) * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x + -(s_th1 * s_th1 + s_th2 * t_22f759) * inv_d,
-                    y + (s_th1 * c_th1 - s_th2 * t_85b3c9) * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-
-            let t_46dbeb = grad[1] * c_th1 - grad[0] * s_th1;
-            let t_97deb2 = -(grad[0] * t_22f759 + grad[1] * t_85b3c9);
-            let p_d_grad_v = SVector::from([
-                grad[0],
-                grad[1],
-                grad[2],
-                t_46dbeb * inv_d,
-                t_97deb2 * inv_d,
-            ]);
+            let t_46dbeb = grad_1 * c_th1 - grad_0 * s_th1;
+            let t_97deb2 = -(grad_0 * t_22f759 + grad_1 * t_85b3c9);
+            let p_d_grad_v =
+                SVector::from([grad_0, grad_1, grad_2, t_46dbeb * inv_d, t_97deb2 * inv_d]);
             let p_dstar_d_v = SVector::from([
-                m * (2.0 * s_th1 * t_46dbeb + 3.0 * grad[0] + s_th2 * t_97deb2),
-                m * (3.0 * grad[1] - (2.0 * c_th1 * t_46dbeb + c_th2 * t_97deb2)),
-                grad[2] * j,
+                m * (2.0 * s_th1 * t_46dbeb + 3.0 * grad_0 + s_th2 * t_97deb2),
+                m * (3.0 * grad_1 - (2.0 * c_th1 * t_46dbeb + c_th2 * t_97deb2)),
+                grad_2 * j,
                 t_5a72ba * t_46dbeb * inv_d
-                    + d * m * (2.0 * grad[0] * s_th1 + t_dc7f48 * t_97deb2 - 2.0 * grad[1] * c_th1),
+                    + d * m * (2.0 * grad_0 * s_th1 + t_dc7f48 * t_97deb2 - 2.0 * grad_1 * c_th1),
                 t_6154fb * t_97deb2 * inv_d
-                    + d * m * (grad[0] * s_th2 + t_dc7f48 * t_46dbeb - grad[1] * c_th2),
+                    + d * m * (grad_0 * s_th2 + t_dc7f48 * t_46dbeb - grad_1 * c_th2),
             ]);
             finite(
                 "projected_gradient",
@@ -552,7 +542,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `nabla_P_Dstar_perp` (5×5).
         ///
-        /// Cost: 113 add, 59 mul, 6 trig (292); 2 LU factorisation(s) and 20 solve(s), 35 matrix–vector product(s), 4144 flops.
+        /// Cost: 143 add, 122 mul, 5 div, 6 trig (405); 1 LU factorisation(s) and 15 solve(s), 35 matrix–vector product(s), 3811 flops.
         ///
         /// # Errors
         ///
@@ -572,31 +562,67 @@ pub mod ntrailer2 {
             let m = self.m;
             let j = self.j;
 
+            let metric_d0_0 = 3.0 * m;
+            let metric_dinv0_0 = 1.0 / metric_d0_0;
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_bfda62 = 2.0 * d * m * s_th1;
+            let metric_l0_0 = 2.0 * metric_dinv0_0 * d * m * s_th1;
             let (s_th2, c_th2) = th2.sin_cos();
-            let t_95bc9e = d * m * s_th2;
+            let metric_l0_1 = metric_dinv0_0 * d * m * s_th2;
+            let metric_d1_0 = 3.0 * m;
+            let metric_dinv1_0 = 1.0 / metric_d1_0;
+            let metric_l1_0 = -(2.0 * metric_dinv1_0 * d * m * c_th1);
+            let metric_l1_1 = -(metric_dinv1_0 * d * m * c_th2);
+            let metric_d2_0 = j;
+            let metric_dinv2_0 = 1.0 / metric_d2_0;
             let t_5a72ba = j + 2.0 * m * (d * d);
+            let metric_d3_0 = t_5a72ba
+                - (metric_d1_0 * (metric_l1_0 * metric_l1_0)
+                    + metric_d0_0 * (metric_l0_0 * metric_l0_0));
+            let metric_dinv3_0 = 1.0 / metric_d3_0;
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_d7dfe2 = m * (d * d) * t_dc7f48;
+            let metric_l3_0 = metric_dinv3_0
+                * (t_d7dfe2
+                    - (metric_d0_0 * metric_l0_0 * metric_l0_1
+                        + metric_d1_0 * metric_l1_0 * metric_l1_1));
             let t_6154fb = j + m * (d * d);
-
-            // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
-            let metric_lu = lu(
-                rows([
-                    [3.0 * m, 0.0, 0.0, t_bfda62, t_95bc9e],
-                    [0.0, 3.0 * m, 0.0, -(2.0 * d * m * c_th1), -(d * m * c_th2)],
-                    [0.0, 0.0, j, 0.0, 0.0],
-                    [t_bfda62, -(2.0 * d * m * c_th1), 0.0, t_5a72ba, t_d7dfe2],
-                    [t_95bc9e, -(d * m * c_th2), 0.0, t_d7dfe2, t_6154fb],
-                ]),
-                "metric",
-            )?;
-            let ginv = solve(&metric_lu, [1.0, 0.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv2 = solve(&metric_lu, [0.0, 1.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv3 = solve(&metric_lu, [0.0, 0.0, 1.0, 0.0, 0.0], "metric")?;
-            let ginv4 = solve(&metric_lu, [0.0, 0.0, 0.0, 1.0, 0.0], "metric")?;
-            let ginv5 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 1.0], "metric")?;
+            let metric_d4_0 = t_6154fb
+                - (metric_d0_0 * (metric_l0_1 * metric_l0_1)
+                    + metric_d3_0 * (metric_l3_0 * metric_l3_0)
+                    + metric_d1_0 * (metric_l1_1 * metric_l1_1));
+            let metric_dinv4_0 = 1.0 / metric_d4_0;
+            let ginv_fwd_0 = -metric_l0_0;
+            let ginv_fwd_1 = metric_l0_0 * metric_l3_0 - metric_l0_1;
+            let t_4ab4d2 = ginv_fwd_0 * metric_dinv3_0 - ginv_fwd_1 * metric_dinv4_0 * metric_l3_0;
+            let ginv_0 = metric_dinv0_0
+                - (ginv_fwd_1 * metric_dinv4_0 * metric_l0_1 + metric_l0_0 * t_4ab4d2);
+            let ginv_1 = -(metric_l1_0 * t_4ab4d2 + ginv_fwd_1 * metric_dinv4_0 * metric_l1_1);
+            let ginv_2 = t_4ab4d2;
+            let ginv_3 = ginv_fwd_1 * metric_dinv4_0;
+            let ginv_fwd2_0 = -metric_l1_0;
+            let ginv_fwd2_1 = metric_l1_0 * metric_l3_0 - metric_l1_1;
+            let t_c565df =
+                ginv_fwd2_0 * metric_dinv3_0 - ginv_fwd2_1 * metric_dinv4_0 * metric_l3_0;
+            let ginv2_0 = -(ginv_fwd2_1 * metric_dinv4_0 * metric_l0_1 + metric_l0_0 * t_c565df);
+            let ginv2_1 = metric_dinv1_0
+                - (metric_l1_0 * t_c565df + ginv_fwd2_1 * metric_dinv4_0 * metric_l1_1);
+            let ginv2_2 = t_c565df;
+            let ginv2_3 = ginv_fwd2_1 * metric_dinv4_0;
+            let ginv3_0 = metric_dinv2_0;
+            let ginv_fwd4_0 = -metric_l3_0;
+            let ginv4_0 = -(metric_l0_0
+                * (metric_dinv3_0 - ginv_fwd4_0 * metric_dinv4_0 * metric_l3_0)
+                + ginv_fwd4_0 * metric_dinv4_0 * metric_l0_1);
+            let ginv4_1 = -(ginv_fwd4_0 * metric_dinv4_0 * metric_l1_1
+                + metric_l1_0 * (metric_dinv3_0 - ginv_fwd4_0 * metric_dinv4_0 * metric_l3_0));
+            let ginv4_2 = metric_dinv3_0 - ginv_fwd4_0 * metric_dinv4_0 * metric_l3_0;
+            let ginv4_3 = ginv_fwd4_0 * metric_dinv4_0;
+            let ginv5_0 = metric_dinv4_0 * (metric_l0_0 * metric_l3_0 - metric_l0_1);
+            let ginv5_1 = metric_dinv4_0 * (metric_l1_0 * metric_l3_0 - metric_l1_1);
+            let ginv5_2 = -(metric_dinv4_0 * metric_l3_0);
+            let ginv5_3 = metric_dinv4_0;
+            let t_bfda62 = 2.0 * d * m * s_th1;
+            let t_95bc9e = d * m * s_th2;
             let metric_matrix = rows([
                 [3.0 * m, 0.0, 0.0, t_bfda62, t_95bc9e],
                 [0.0, 3.0 * m, 0.0, -(2.0 * d * m * c_th1), -(d * m * c_th2)],
@@ -696,7 +722,7 @@ pub mod ntrailer2 {
             )?;
             let g_udot_y = metric_matrix * udot_y.fixed_rows::<5>(0);
             let c_uy = contraction * kinv_y.fixed_rows::<5>(0);
-            let c_ginv_y = contraction * ginv;
+            let c_ginv_y = contraction * SVector::from([ginv_0, ginv_1, 0.0, ginv_2, ginv_3]);
             let u_c_ginv_y = solve(
                 &kkt_lu,
                 [
@@ -732,7 +758,7 @@ pub mod ntrailer2 {
             )?;
             let g_udot_y2 = metric_matrix * udot_y2.fixed_rows::<5>(0);
             let c_uy2 = contraction * kinv_y2.fixed_rows::<5>(0);
-            let c_ginv_y2 = contraction * ginv2;
+            let c_ginv_y2 = contraction * SVector::from([ginv2_0, ginv2_1, 0.0, ginv2_2, ginv2_3]);
             let u_c_ginv_y2 = solve(
                 &kkt_lu,
                 [
@@ -768,7 +794,7 @@ pub mod ntrailer2 {
             )?;
             let g_udot_y3 = metric_matrix * udot_y3.fixed_rows::<5>(0);
             let c_uy3 = contraction * kinv_y3.fixed_rows::<5>(0);
-            let c_ginv_y3 = contraction * ginv3;
+            let c_ginv_y3 = contraction * SVector::from([0.0, 0.0, ginv3_0, 0.0, 0.0]);
             let u_c_ginv_y3 = solve(
                 &kkt_lu,
                 [
@@ -804,7 +830,7 @@ pub mod ntrailer2 {
             )?;
             let g_udot_y4 = metric_matrix * udot_y4.fixed_rows::<5>(0);
             let c_uy4 = contraction * kinv_y4.fixed_rows::<5>(0);
-            let c_ginv_y4 = contraction * ginv4;
+            let c_ginv_y4 = contraction * SVector::from([ginv4_0, ginv4_1, 0.0, ginv4_2, ginv4_3]);
             let u_c_ginv_y4 = solve(
                 &kkt_lu,
                 [
@@ -840,7 +866,7 @@ pub mod ntrailer2 {
             )?;
             let g_udot_y5 = metric_matrix * udot_y5.fixed_rows::<5>(0);
             let c_uy5 = contraction * kinv_y5.fixed_rows::<5>(0);
-            let c_ginv_y5 = contraction * ginv5;
+            let c_ginv_y5 = contraction * SVector::from([ginv5_0, ginv5_1, 0.0, ginv5_2, ginv5_3]);
             let u_c_ginv_y5 = solve(
                 &kkt_lu,
                 [
@@ -902,7 +928,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (5-vector), `multiplier` (5-vector).
         ///
-        /// Cost: 136 add, 225 mul, 13 div, 6 trig (533); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 1287 flops.
+        /// Cost: 143 add, 245 mul, 16 div, 6 trig (572); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 1213 flops.
         ///
         /// # Errors
         ///
@@ -939,34 +965,28 @@ pub mod ntrailer2 {
             let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_5e2e18 = d * m * (2.0 * s_th1 - t_22f759 * t_dc7f48) - s_th1 * t_5a72ba * inv_d;
+            let rkkt_d0_0 = m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * t_22f759))
+                + -(t_22f759 * t_22f759 * t_bce9b1 + s_th1 * t_5e2e18) * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_85b3c9 = c_th1 * t_dc7f48 - c_th2;
-            let t_9e3414 = 2.0 * s_th1 * c_th1;
-            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * t_85b3c9) + c_th1 * t_5a72ba * inv_d;
-            let t_6e1b6e = t_22f759 * t_bce9b1 * t_85b3c9;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m * (2.0 * s_th1 * c_th1 + c_th2 * t_22f759)
+                    + (c_th1 * t_5e2e18 - t_22f759 * t_bce9b1 * t_85b3c9) * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * t_22f759))
-                            + -(t_22f759 * t_22f759 * t_bce9b1 + s_th1 * t_5e2e18) * inv_d,
-                        m * (t_9e3414 - s_th2 * t_85b3c9) + -(s_th1 * t_5073f6 + t_6e1b6e) * inv_d,
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m * (t_9e3414 + c_th2 * t_22f759) + (c_th1 * t_5e2e18 - t_6e1b6e) * inv_d,
-                        m * (3.0 + c_th2 * t_85b3c9 - 2.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_5073f6 - t_85b3c9 * t_85b3c9 * t_bce9b1) * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = m * (3.0 + c_th2 * t_85b3c9 - 2.0 * (c_th1 * c_th1))
+                + (c_th1
+                    * (d * m * -(2.0 * c_th1 + t_dc7f48 * t_85b3c9) + c_th1 * t_5a72ba * inv_d)
+                    - t_85b3c9 * t_85b3c9 * t_bce9b1)
+                    * inv_d
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_59fc95 = s_th1 * c_th2 - s_th2 * c_th1;
             let t_35d9a2 = s_th2 * c_th1 - s_th1 * c_th2;
             let t_2aaed9 = dth2 * t_59fc95 + dth1 * t_35d9a2;
@@ -987,23 +1007,26 @@ pub mod ntrailer2 {
                     + ((t_8871a3 - t_6da001) * t_6154fb * inv_d
                         - d * m * dth1 * t_dc7f48 * t_7cac14));
             let t_9a56b6 = 4.0 * (dth1 * dth1) * c_th1 + 2.0 * (dth2 * dth2) * c_th2;
+            let t_4356f9 = gamma_dx
+                + -(s_th1 * t_e82813 + t_21d02f * t_22f759) * inv_d
+                + m * -(s_th2 * (t_8871a3 - t_6da001) - 2.0 * dth1 * s_th1 * t_7cac14
+                    + 0.5 * d * t_9a56b6);
+            let force_fwd_0 = t_4356f9;
             let t_00b003 = 2.0 * (dth2 * dth2) * s_th2 + 4.0 * (dth1 * dth1) * s_th1;
-            let force = solve(
-                &rkkt_lu,
-                [
-                    gamma_dx
-                        + -(s_th1 * t_e82813 + t_21d02f * t_22f759) * inv_d
-                        + m * -(s_th2 * (t_8871a3 - t_6da001) - 2.0 * dth1 * s_th1 * t_7cac14
-                            + 0.5 * d * t_9a56b6),
-                    gamma_dy
-                        + m * -(0.5 * d * t_00b003
-                            + (2.0 * dth1 * c_th1 * t_7cac14 - c_th2 * (t_8871a3 - t_6da001)))
-                        + (c_th1 * t_e82813 - t_21d02f * t_85b3c9) * inv_d,
-                    gamma_dth0,
-                    -(dth0 * (dy * s_th0 + dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_ceb7dc = gamma_dy
+                + m * -(0.5 * d * t_00b003
+                    + (2.0 * dth1 * c_th1 * t_7cac14 - c_th2 * (t_8871a3 - t_6da001)))
+                + (c_th1 * t_e82813 - t_21d02f * t_85b3c9) * inv_d
+                - rkkt_l0_0 * t_4356f9;
+            let force_fwd_1 = t_ceb7dc;
+            let force_fwd_2 = gamma_dth0;
+            let force_fwd_3 =
+                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l0_1 * t_4356f9 + rkkt_l1_0 * t_ceb7dc);
+            let t_010956 = force_fwd_1 * rkkt_dinv1_0 - force_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let force_0 = force_fwd_0 * rkkt_dinv0_0
+                - (force_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1 + rkkt_l0_0 * t_010956);
+            let force_1 = t_010956;
+            let force_2 = force_fwd_2 * rkkt_dinv2_0;
             let t_bfda62 = 2.0 * d * m * s_th1;
             let t_95bc9e = d * m * s_th2;
             let t_d7dfe2 = m * (d * d) * t_dc7f48;
@@ -1143,8 +1166,8 @@ pub mod ntrailer2 {
             )?;
             let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<5>(0);
 
-            let t_6029b3 = t_8871a3 - (force[0] * t_22f759 + force[1] * t_85b3c9 + t_6da001);
-            let t_653fb4 = force[1] * c_th1 - (force[0] * s_th1 + dth1 * t_7cac14);
+            let t_6029b3 = t_8871a3 - (force_0 * t_22f759 + force_1 * t_85b3c9 + t_6da001);
+            let t_653fb4 = force_1 * c_th1 - (force_0 * s_th1 + dth1 * t_7cac14);
             let paper = SVector::from([
                 -(c_uy[0] + g_udot_y[0] + gamma_dx - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
                 -(c_uy[1] + g_udot_y[1] + gamma_dy - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
@@ -1156,16 +1179,15 @@ pub mod ntrailer2 {
                     - (g_u_c_ginv_y[4] + gdot_uy[4] + g_u_gamma[4])),
             ]);
             let multiplier = SVector::from([
-                m * (s_th2 * t_6029b3 + 3.0 * force[0] + 2.0 * s_th1 * t_653fb4)
+                m * (s_th2 * t_6029b3 + 3.0 * force_0 + 2.0 * s_th1 * t_653fb4)
                     - (gamma_dx - 0.5 * d * m * t_9a56b6),
-                m * (3.0 * force[1] - (c_th2 * t_6029b3 + 2.0 * c_th1 * t_653fb4))
+                m * (3.0 * force_1 - (c_th2 * t_6029b3 + 2.0 * c_th1 * t_653fb4))
                     - (gamma_dy - 0.5 * d * m * t_00b003),
-                force[2] * j - gamma_dth0,
+                force_2 * j - gamma_dth0,
                 t_5a72ba * t_653fb4 * inv_d
-                    + d * m
-                        * (t_dc7f48 * t_6029b3 + 2.0 * force[0] * s_th1 - 2.0 * force[1] * c_th1)
+                    + d * m * (t_dc7f48 * t_6029b3 + 2.0 * force_0 * s_th1 - 2.0 * force_1 * c_th1)
                     - (gamma_dth1 - t_55780c),
-                d * m * (force[0] * s_th2 + t_dc7f48 * t_653fb4 - force[1] * c_th2)
+                d * m * (force_0 * s_th2 + t_dc7f48 * t_653fb4 - force_1 * c_th2)
                     + t_6154fb * t_6029b3 * inv_d
                     - (gamma_dth2 - t_ed149b),
             ]);
@@ -1180,7 +1202,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `gamma` (5-vector).
         ///
-        /// Cost: 83 add, 140 mul, 11 div, 6 trig (387); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 89 add, 161 mul, 14 div, 6 trig (426).
         ///
         /// # Errors
         ///
@@ -1222,66 +1244,60 @@ pub mod ntrailer2 {
             let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_5e2e18 = d * m * (2.0 * s_th1 - t_22f759 * t_dc7f48) - s_th1 * t_5a72ba * inv_d;
+            let rkkt_d0_0 = m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * t_22f759))
+                + -(t_22f759 * t_22f759 * t_bce9b1 + s_th1 * t_5e2e18) * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_85b3c9 = c_th1 * t_dc7f48 - c_th2;
-            let t_9e3414 = 2.0 * s_th1 * c_th1;
-            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * t_85b3c9) + c_th1 * t_5a72ba * inv_d;
-            let t_6e1b6e = t_22f759 * t_bce9b1 * t_85b3c9;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m * (2.0 * s_th1 * c_th1 + c_th2 * t_22f759)
+                    + (c_th1 * t_5e2e18 - t_22f759 * t_bce9b1 * t_85b3c9) * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = m * (3.0 + c_th2 * t_85b3c9 - 2.0 * (c_th1 * c_th1))
+                + (c_th1
+                    * (d * m * -(2.0 * c_th1 + t_dc7f48 * t_85b3c9) + c_th1 * t_5a72ba * inv_d)
+                    - t_85b3c9 * t_85b3c9 * t_bce9b1)
+                    * inv_d
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let t_f7a995 = x + -(s_th1 * s_th1 + s_th2 * t_22f759) * inv_d;
+            let grad_fwd_0 = t_f7a995;
+            let t_35eba9 = y + (s_th1 * c_th1 - s_th2 * t_85b3c9) * inv_d - rkkt_l0_0 * t_f7a995;
+            let grad_fwd_1 = t_35eba9;
+            let grad_fwd_2 = s_th0;
+            let grad_fwd_3 = -(rkkt_l0_1 * t_f7a995 + rkkt_l1_0 * t_35eba9);
+            let t_489e99 = grad_fwd_1 * rkkt_dinv1_0 - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let grad_0 = grad_fwd_0 * rkkt_dinv0_0
+                - (rkkt_l0_0 * t_489e99 + grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1);
+            let grad_1 = t_489e99;
+            let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
 
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * t_22f759))
-                            + -(t_22f759 * t_22f759 * t_bce9b1 + s_th1 * t_5e2e18) * inv_d,
-                        m * (t_9e3414 - s_th2 * t_85b3c9) + -(s_th1 * t_5073f6 + t_6e1b6e) * inv_d,
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m * (t_9e3414 + c_th2 * t_22f759) + (c_th1 * t_5e2e18 - t_6e1b6e) * inv_d,
-                        m * (3.0 + c_th2 * t_85b3c9 - 2.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_5073f6 - t_85b3c9 * t_85b3c9 * t_bce9b1) * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x + -(s_th1 * s_th1 + s_th2 * t_22f759) * inv_d,
-                    y + (s_th1 * c_th1 - s_th2 * t_85b3c9) * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-
-            let t_dafe39 = grad[1] * c_th1 - grad[0] * s_th1;
-            let t_fbca58 = -(grad[1] * t_85b3c9 + grad[0] * t_22f759);
+            let t_dafe39 = grad_1 * c_th1 - grad_0 * s_th1;
+            let t_fbca58 = -(grad_1 * t_85b3c9 + grad_0 * t_22f759);
             let gamma_2 = SVector::from([
-                -(m * (kp * (3.0 * grad[0] + 2.0 * s_th1 * t_dafe39 + s_th2 * t_fbca58)
+                -(m * (kp * (3.0 * grad_0 + 2.0 * s_th1 * t_dafe39 + s_th2 * t_fbca58)
                     + kd * (3.0 * dx + d * (2.0 * dth1 * s_th1 + dth2 * s_th2))
                     + ki * (d * (2.0 * z_dth1 * s_th1 + z_dth2 * s_th2) + 3.0 * z_dx))),
                 -(m * (kd * (d * -(dth2 * c_th2 + 2.0 * dth1 * c_th1) + 3.0 * dy)
                     + ki * (3.0 * z_dy + d * -(z_dth2 * c_th2 + 2.0 * z_dth1 * c_th1))
-                    + kp * (3.0 * grad[1] - (2.0 * c_th1 * t_dafe39 + c_th2 * t_fbca58)))),
-                -(j * (grad[2] * kp + kd * dth0 + ki * z_dth0)),
+                    + kp * (3.0 * grad_1 - (2.0 * c_th1 * t_dafe39 + c_th2 * t_fbca58)))),
+                -(j * (grad_2 * kp + kd * dth0 + ki * z_dth0)),
                 -(kd * (dth1 * t_5a72ba
                     + m * (dth2 * (d * d) * t_dc7f48 + d * (2.0 * dx * s_th1 - 2.0 * dy * c_th1)))
                     + kp * (t_5a72ba * t_dafe39 * inv_d
                         + d * m
-                            * (2.0 * grad[0] * s_th1 + t_dc7f48 * t_fbca58
-                                - 2.0 * grad[1] * c_th1))
+                            * (2.0 * grad_0 * s_th1 + t_dc7f48 * t_fbca58 - 2.0 * grad_1 * c_th1))
                     + ki * (m
                         * (z_dth2 * (d * d) * t_dc7f48
                             + d * (2.0 * z_dx * s_th1 - 2.0 * z_dy * c_th1))
                         + z_dth1 * t_5a72ba)),
-                -(kp * (d * m * (t_dc7f48 * t_dafe39 + grad[0] * s_th2 - grad[1] * c_th2)
+                -(kp * (d * m * (t_dc7f48 * t_dafe39 + grad_0 * s_th2 - grad_1 * c_th2)
                     + t_6154fb * t_fbca58 * inv_d)
                     + kd * (m * (dth1 * (d * d) * t_dc7f48 + d * (dx * s_th2 - dy * c_th2))
                         + dth2 * t_6154fb)
@@ -1296,7 +1312,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `z_dot` (5-vector).
         ///
-        /// Cost: 67 add, 122 mul, 13 div, 6 trig (361); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 73 add, 142 mul, 16 div, 6 trig (399).
         ///
         /// # Errors
         ///
@@ -1332,34 +1348,28 @@ pub mod ntrailer2 {
             let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_5e2e18 = d * m * (2.0 * s_th1 - t_22f759 * t_dc7f48) - s_th1 * t_5a72ba * inv_d;
+            let rkkt_d0_0 = m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * t_22f759))
+                + -(t_22f759 * t_22f759 * t_bce9b1 + s_th1 * t_5e2e18) * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_85b3c9 = c_th1 * t_dc7f48 - c_th2;
-            let t_9e3414 = 2.0 * s_th1 * c_th1;
-            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * t_85b3c9) + c_th1 * t_5a72ba * inv_d;
-            let t_6e1b6e = t_22f759 * t_bce9b1 * t_85b3c9;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m * (2.0 * s_th1 * c_th1 + c_th2 * t_22f759)
+                    + (c_th1 * t_5e2e18 - t_22f759 * t_bce9b1 * t_85b3c9) * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * t_22f759))
-                            + -(t_22f759 * t_22f759 * t_bce9b1 + s_th1 * t_5e2e18) * inv_d,
-                        m * (t_9e3414 - s_th2 * t_85b3c9) + -(s_th1 * t_5073f6 + t_6e1b6e) * inv_d,
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m * (t_9e3414 + c_th2 * t_22f759) + (c_th1 * t_5e2e18 - t_6e1b6e) * inv_d,
-                        m * (3.0 + c_th2 * t_85b3c9 - 2.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_5073f6 - t_85b3c9 * t_85b3c9 * t_bce9b1) * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = m * (3.0 + c_th2 * t_85b3c9 - 2.0 * (c_th1 * c_th1))
+                + (c_th1
+                    * (d * m * -(2.0 * c_th1 + t_dc7f48 * t_85b3c9) + c_th1 * t_5a72ba * inv_d)
+                    - t_85b3c9 * t_85b3c9 * t_bce9b1)
+                    * inv_d
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
             let t_59fc95 = s_th1 * c_th2 - s_th2 * c_th1;
@@ -1378,29 +1388,33 @@ pub mod ntrailer2 {
                         * m
                         * (d * d * (dth1 * z_dth1 * t_35d9a2 + z_dth1 * t_2aaed9)
                             - dth2 * z_dth1 * (d * d) * t_59fc95));
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    x + m * -(0.5
-                        * d
-                        * (2.0 * dth2 * z_dth2 * c_th2 + 4.0 * dth1 * z_dth1 * c_th1)
-                        + (s_th2 * (t_510c5d - t_39fac9) - 2.0 * dth1 * s_th1 * t_6528ef))
-                        + -(s_th1 * t_03e117 + t_22f759 * t_e5fb10) * inv_d,
-                    y + m * -(2.0 * dth1 * c_th1 * t_6528ef - c_th2 * (t_510c5d - t_39fac9)
-                        + 0.5 * d * (2.0 * dth2 * z_dth2 * s_th2 + 4.0 * dth1 * z_dth1 * s_th1))
-                        + (c_th1 * t_03e117 - t_e5fb10 * t_85b3c9) * inv_d,
-                    s_th0,
-                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_659f4f = x
+                + m * -(0.5 * d * (2.0 * dth2 * z_dth2 * c_th2 + 4.0 * dth1 * z_dth1 * c_th1)
+                    + (s_th2 * (t_510c5d - t_39fac9) - 2.0 * dth1 * s_th1 * t_6528ef))
+                + -(s_th1 * t_03e117 + t_22f759 * t_e5fb10) * inv_d;
+            let zdot_fwd_0 = t_659f4f;
+            let t_5db3f4 = y
+                + m * -(2.0 * dth1 * c_th1 * t_6528ef - c_th2 * (t_510c5d - t_39fac9)
+                    + 0.5 * d * (2.0 * dth2 * z_dth2 * s_th2 + 4.0 * dth1 * z_dth1 * s_th1))
+                + (c_th1 * t_03e117 - t_e5fb10 * t_85b3c9) * inv_d
+                - rkkt_l0_0 * t_659f4f;
+            let zdot_fwd_1 = t_5db3f4;
+            let zdot_fwd_2 = s_th0;
+            let zdot_fwd_3 = -(rkkt_l0_1 * t_659f4f
+                + rkkt_l1_0 * t_5db3f4
+                + dth0 * (z_dy * s_th0 + z_dx * c_th0));
+            let t_ac9df6 = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
+            let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
+                - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_ac9df6);
+            let zdot_1 = t_ac9df6;
+            let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
 
             let z_dot = SVector::from([
-                zdot[0],
-                zdot[1],
-                zdot[2],
-                (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
-                (t_510c5d - (zdot[1] * t_85b3c9 + t_39fac9 + zdot[0] * t_22f759)) * inv_d,
+                zdot_0,
+                zdot_1,
+                zdot_2,
+                (zdot_1 * c_th1 - (dth1 * t_6528ef + zdot_0 * s_th1)) * inv_d,
+                (t_510c5d - (zdot_1 * t_85b3c9 + t_39fac9 + zdot_0 * t_22f759)) * inv_d,
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -1410,7 +1424,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (5-vector), `z_dot` (5-vector).
         ///
-        /// Cost: 133 add, 241 mul, 19 div, 6 trig (570); 1 LU factorisation(s) and 2 solve(s), 106 flops.
+        /// Cost: 145 add, 273 mul, 22 div, 6 trig (626).
         ///
         /// # Errors
         ///
@@ -1457,34 +1471,28 @@ pub mod ntrailer2 {
             let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_5e2e18 = d * m * (2.0 * s_th1 - t_22f759 * t_dc7f48) - s_th1 * t_5a72ba * inv_d;
+            let rkkt_d0_0 = m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * t_22f759))
+                + -(t_22f759 * t_22f759 * t_bce9b1 + s_th1 * t_5e2e18) * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_85b3c9 = c_th1 * t_dc7f48 - c_th2;
-            let t_9e3414 = 2.0 * s_th1 * c_th1;
-            let t_5073f6 = d * m * -(2.0 * c_th1 + t_dc7f48 * t_85b3c9) + c_th1 * t_5a72ba * inv_d;
-            let t_6e1b6e = t_22f759 * t_bce9b1 * t_85b3c9;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m * (2.0 * s_th1 * c_th1 + c_th2 * t_22f759)
+                    + (c_th1 * t_5e2e18 - t_22f759 * t_bce9b1 * t_85b3c9) * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (3.0 - (2.0 * (s_th1 * s_th1) + s_th2 * t_22f759))
-                            + -(t_22f759 * t_22f759 * t_bce9b1 + s_th1 * t_5e2e18) * inv_d,
-                        m * (t_9e3414 - s_th2 * t_85b3c9) + -(s_th1 * t_5073f6 + t_6e1b6e) * inv_d,
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m * (t_9e3414 + c_th2 * t_22f759) + (c_th1 * t_5e2e18 - t_6e1b6e) * inv_d,
-                        m * (3.0 + c_th2 * t_85b3c9 - 2.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_5073f6 - t_85b3c9 * t_85b3c9 * t_bce9b1) * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = m * (3.0 + c_th2 * t_85b3c9 - 2.0 * (c_th1 * c_th1))
+                + (c_th1
+                    * (d * m * -(2.0 * c_th1 + t_dc7f48 * t_85b3c9) + c_th1 * t_5a72ba * inv_d)
+                    - t_85b3c9 * t_85b3c9 * t_bce9b1)
+                    * inv_d
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_59fc95 = s_th1 * c_th2 - s_th2 * c_th1;
             let t_35d9a2 = s_th2 * c_th1 - s_th1 * c_th2;
             let t_2aaed9 = dth2 * t_59fc95 + dth1 * t_35d9a2;
@@ -1511,30 +1519,30 @@ pub mod ntrailer2 {
                         + m * (z_dth1 * (d * d) * t_dc7f48 + d * (z_dx * s_th2 - z_dy * c_th2)))
                     + ((t_8871a3 - t_6da001) * t_6154fb * inv_d
                         - d * m * dth1 * t_dc7f48 * t_7cac14));
-            let vdot = solve(
-                &rkkt_lu,
-                [
-                    d_dx + -(s_th1 * t_32ab2e + t_22f759 * t_56d2ff) * inv_d
-                        + m * -(ki * (d * (2.0 * z_dth1 * s_th1 + z_dth2 * s_th2) + 3.0 * z_dx)
-                            + (s_th2 * (t_8871a3 - t_6da001) - 2.0 * dth1 * s_th1 * t_7cac14)
-                            + kd * (3.0 * dx + d * (2.0 * dth1 * s_th1 + dth2 * s_th2))
-                            + 0.5
-                                * d
-                                * (4.0 * (dth1 * dth1) * c_th1 + 2.0 * (dth2 * dth2) * c_th2))
-                        - kp * x,
-                    d_dy + (c_th1 * t_32ab2e - t_56d2ff * t_85b3c9) * inv_d
-                        + m * -(0.5
-                            * d
-                            * (2.0 * (dth2 * dth2) * s_th2 + 4.0 * (dth1 * dth1) * s_th1)
-                            + kd * (d * -(dth2 * c_th2 + 2.0 * dth1 * c_th1) + 3.0 * dy)
-                            + ki * (3.0 * z_dy + d * -(z_dth2 * c_th2 + 2.0 * z_dth1 * c_th1))
-                            + (2.0 * dth1 * c_th1 * t_7cac14 - c_th2 * (t_8871a3 - t_6da001)))
-                        - kp * y,
-                    d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
-                    -(dth0 * (dy * s_th0 + dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_c35575 = d_dx
+                + -(s_th1 * t_32ab2e + t_22f759 * t_56d2ff) * inv_d
+                + m * -(ki * (d * (2.0 * z_dth1 * s_th1 + z_dth2 * s_th2) + 3.0 * z_dx)
+                    + (s_th2 * (t_8871a3 - t_6da001) - 2.0 * dth1 * s_th1 * t_7cac14)
+                    + kd * (3.0 * dx + d * (2.0 * dth1 * s_th1 + dth2 * s_th2))
+                    + 0.5 * d * (4.0 * (dth1 * dth1) * c_th1 + 2.0 * (dth2 * dth2) * c_th2))
+                - kp * x;
+            let vdot_fwd_0 = t_c35575;
+            let t_20675c = d_dy
+                + (c_th1 * t_32ab2e - t_56d2ff * t_85b3c9) * inv_d
+                + m * -(0.5 * d * (2.0 * (dth2 * dth2) * s_th2 + 4.0 * (dth1 * dth1) * s_th1)
+                    + kd * (d * -(dth2 * c_th2 + 2.0 * dth1 * c_th1) + 3.0 * dy)
+                    + ki * (3.0 * z_dy + d * -(z_dth2 * c_th2 + 2.0 * z_dth1 * c_th1))
+                    + (2.0 * dth1 * c_th1 * t_7cac14 - c_th2 * (t_8871a3 - t_6da001)))
+                - (rkkt_l0_0 * t_c35575 + kp * y);
+            let vdot_fwd_1 = t_20675c;
+            let vdot_fwd_2 = d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0;
+            let vdot_fwd_3 =
+                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l0_1 * t_c35575 + rkkt_l1_0 * t_20675c);
+            let t_2589d8 = rkkt_dinv1_0 * vdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
+            let vdot_0 = rkkt_dinv0_0 * vdot_fwd_0
+                - (rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3 + rkkt_l0_0 * t_2589d8);
+            let vdot_1 = t_2589d8;
+            let vdot_2 = rkkt_dinv2_0 * vdot_fwd_2;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
             let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
@@ -1545,36 +1553,40 @@ pub mod ntrailer2 {
             let t_0d0b33 = s_th1
                 - (d * m * t_dc7f48 * (t_510c5d - t_39fac9) - dth1 * t_5a72ba * t_6528ef * inv_d
                     + m * dth2 * z_dth2 * (d * d) * t_59fc95);
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    x + m * -(0.5
-                        * d
-                        * (2.0 * dth2 * z_dth2 * c_th2 + 4.0 * dth1 * z_dth1 * c_th1)
-                        + (s_th2 * (t_510c5d - t_39fac9) - 2.0 * dth1 * s_th1 * t_6528ef))
-                        + -(t_22f759 * t_128769 + s_th1 * t_0d0b33) * inv_d,
-                    y + m * -(2.0 * dth1 * c_th1 * t_6528ef - c_th2 * (t_510c5d - t_39fac9)
-                        + 0.5 * d * (2.0 * dth2 * z_dth2 * s_th2 + 4.0 * dth1 * z_dth1 * s_th1))
-                        + (c_th1 * t_0d0b33 - t_128769 * t_85b3c9) * inv_d,
-                    s_th0,
-                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_91dd64 = x
+                + m * -(0.5 * d * (2.0 * dth2 * z_dth2 * c_th2 + 4.0 * dth1 * z_dth1 * c_th1)
+                    + (s_th2 * (t_510c5d - t_39fac9) - 2.0 * dth1 * s_th1 * t_6528ef))
+                + -(t_22f759 * t_128769 + s_th1 * t_0d0b33) * inv_d;
+            let zdot_fwd_0 = t_91dd64;
+            let t_a52749 = y
+                + m * -(2.0 * dth1 * c_th1 * t_6528ef - c_th2 * (t_510c5d - t_39fac9)
+                    + 0.5 * d * (2.0 * dth2 * z_dth2 * s_th2 + 4.0 * dth1 * z_dth1 * s_th1))
+                + (c_th1 * t_0d0b33 - t_128769 * t_85b3c9) * inv_d
+                - rkkt_l0_0 * t_91dd64;
+            let zdot_fwd_1 = t_a52749;
+            let zdot_fwd_2 = s_th0;
+            let zdot_fwd_3 = -(rkkt_l0_1 * t_91dd64
+                + rkkt_l1_0 * t_a52749
+                + dth0 * (z_dy * s_th0 + z_dx * c_th0));
+            let t_84e563 = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
+            let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
+                - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_84e563);
+            let zdot_1 = t_84e563;
+            let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
 
             let v_dot = SVector::from([
-                vdot[0],
-                vdot[1],
-                vdot[2],
-                (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)) * inv_d,
-                (t_8871a3 - (vdot[0] * t_22f759 + t_6da001 + vdot[1] * t_85b3c9)) * inv_d,
+                vdot_0,
+                vdot_1,
+                vdot_2,
+                (vdot_1 * c_th1 - (vdot_0 * s_th1 + dth1 * t_7cac14)) * inv_d,
+                (t_8871a3 - (vdot_0 * t_22f759 + t_6da001 + vdot_1 * t_85b3c9)) * inv_d,
             ]);
             let z_dot = SVector::from([
-                zdot[0],
-                zdot[1],
-                zdot[2],
-                (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
-                (t_510c5d - (zdot[1] * t_85b3c9 + t_39fac9 + zdot[0] * t_22f759)) * inv_d,
+                zdot_0,
+                zdot_1,
+                zdot_2,
+                (zdot_1 * c_th1 - (dth1 * t_6528ef + zdot_0 * s_th1)) * inv_d,
+                (t_510c5d - (zdot_1 * t_85b3c9 + t_39fac9 + zdot_0 * t_22f759)) * inv_d,
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -1637,7 +1649,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 55 add, 99 mul, 5 trig (254); calls `projected_gradient` (365 flops).
+        /// Cost: 55 add, 99 mul, 5 trig (254); calls `projected_gradient` (330 flops).
         ///
         /// # Errors
         ///
@@ -1732,7 +1744,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 199 add, 424 mul, 6 trig (743); 1 LU factorisation(s) and 2 solve(s), 597 flops; calls `rhs` (676 flops).
+        /// Cost: 199 add, 424 mul, 6 trig (743); 1 LU factorisation(s) and 2 solve(s), 597 flops; calls `rhs` (626 flops).
         ///
         /// # Errors
         ///
@@ -2001,7 +2013,7 @@ pub mod ntrailer2 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (5-vector), `Av` (3-vector), `Az` (3-vector).
         ///
-        /// Cost: 37 add, 67 mul, 6 trig (224); calls `pid` (461 flops).
+        /// Cost: 37 add, 67 mul, 6 trig (224); calls `pid` (426 flops).
         ///
         /// # Errors
         ///

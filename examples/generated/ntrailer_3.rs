@@ -692,7 +692,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (6-vector), `P_Dstar_dV` (6-vector).
         ///
-        /// Cost: 82 add, 132 mul, 17 div, 8 trig (442); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 86 add, 150 mul, 20 div, 8 trig (476).
         ///
         /// # Errors
         ///
@@ -730,81 +730,72 @@ pub mod ntrailer3 {
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
+            let rkkt_d0_0 = m
+                * (4.0
+                    - (s_th3 * t_f4c69f
+                        + 3.0 * (s_th1 * s_th1)
+                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                + -(s_th1 * t_8a449e
+                    + t_f4c69f * t_f4c69f * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
+                    * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_a4f01e = 3.0 * s_th1 * c_th1;
-            let t_41c584 = t_655514 * t_f4c69f * t_bce9b1;
-            let t_135271 = c_th1 * t_7dea4c * inv_d
-                + d * m
-                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
-            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m * (c_th3 * t_f4c69f
+                    + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                    + 3.0 * s_th1 * c_th1)
+                    + (c_th1 * t_8a449e
+                        - (t_655514 * t_f4c69f * t_bce9b1
+                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                        * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = (c_th1
+                * (c_th1 * t_7dea4c * inv_d
+                    + d * m
+                        * -(3.0 * c_th1
+                            + t_655514 * t_0cb26f
+                            + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
+                - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                    - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                    * (c_th1 * t_dc7f48 - c_th2)
+                    + t_655514 * t_655514 * t_bce9b1))
+                * inv_d
+                + m * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    - 3.0 * (c_th1 * c_th1))
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1 + c_th0);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let t_fd9232 =
+                x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
+                    * inv_d;
+            let grad_fwd_0 = t_fd9232;
+            let t_03b435 = y
+                + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514)) * inv_d
+                - rkkt_l0_0 * t_fd9232;
+            let grad_fwd_1 = t_03b435;
+            let grad_fwd_2 = s_th0;
+            let grad_fwd_3 = -(rkkt_l0_1 * t_fd9232 + rkkt_l1_0 * t_03b435);
+            let t_b53e81 = grad_fwd_1 * rkkt_dinv1_0 - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let grad_0 = grad_fwd_0 * rkkt_dinv0_0
+                - (rkkt_l0_0 * t_b53e81 + grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1);
+            let grad_1 = t_b53e81;
+            let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
 
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (4.0
-                            - (s_th3 * t_f4c69f
-                                + 3.0 * (s_th1 * s_th1)
-                                + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                            + -(s_th1 * t_8a449e
-                                + t_f4c69f * t_f4c69f * t_bce9b1
-                                + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
-                                * inv_d,
-                        m * (t_a4f01e
-                            - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)))
-                            + -(t_41c584
-                                + s_th1 * t_135271
-                                + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
-                                * inv_d,
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m * (c_th3 * t_f4c69f
-                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                            + t_a4f01e)
-                            + (c_th1 * t_8a449e
-                                - (t_41c584 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
-                                * inv_d,
-                        (c_th1 * t_135271
-                            - (t_7301f5 * (c_th1 * t_dc7f48 - c_th2)
-                                + t_655514 * t_655514 * t_bce9b1))
-                            * inv_d
-                            + m * (4.0
-                                + c_th3 * t_655514
-                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 3.0 * (c_th1 * c_th1)),
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
-                        * inv_d,
-                    y + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514))
-                        * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-
-            let t_46dbeb = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_46dbeb = grad_1 * c_th1 - grad_0 * s_th1;
             let t_97deb2 =
-                -(grad[0] * (s_th2 - s_th1 * t_dc7f48) + grad[1] * (c_th1 * t_dc7f48 - c_th2));
-            let t_c12e6a = -(grad[0] * t_f4c69f + grad[1] * t_655514);
+                -(grad_0 * (s_th2 - s_th1 * t_dc7f48) + grad_1 * (c_th1 * t_dc7f48 - c_th2));
+            let t_c12e6a = -(grad_0 * t_f4c69f + grad_1 * t_655514);
             let p_d_grad_v = SVector::from([
-                grad[0],
-                grad[1],
-                grad[2],
+                grad_0,
+                grad_1,
+                grad_2,
                 t_46dbeb * inv_d,
                 t_97deb2 * inv_d,
                 t_c12e6a * inv_d,
@@ -813,21 +804,20 @@ pub mod ntrailer3 {
                 m * (2.0 * s_th2 * t_97deb2
                     + 3.0 * s_th1 * t_46dbeb
                     + s_th3 * t_c12e6a
-                    + 4.0 * grad[0]),
-                m * (4.0 * grad[1]
+                    + 4.0 * grad_0),
+                m * (4.0 * grad_1
                     - (2.0 * c_th2 * t_97deb2 + 3.0 * c_th1 * t_46dbeb + c_th3 * t_c12e6a)),
-                grad[2] * j,
+                grad_2 * j,
                 t_7dea4c * t_46dbeb * inv_d
                     + d * m
-                        * (t_0cb26f * t_c12e6a + t_62d425 * t_97deb2 + 3.0 * grad[0] * s_th1
-                            - 3.0 * grad[1] * c_th1),
+                        * (t_0cb26f * t_c12e6a + t_62d425 * t_97deb2 + 3.0 * grad_0 * s_th1
+                            - 3.0 * grad_1 * c_th1),
                 d * m
-                    * (t_c12e6a * t_77c205 + 2.0 * grad[0] * s_th2 + t_62d425 * t_46dbeb
-                        - 2.0 * grad[1] * c_th2)
+                    * (t_c12e6a * t_77c205 + 2.0 * grad_0 * s_th2 + t_62d425 * t_46dbeb
+                        - 2.0 * grad_1 * c_th2)
                     + t_5a72ba * t_97deb2 * inv_d,
                 d * m
-                    * (t_97deb2 * t_77c205 + grad[0] * s_th3 + t_0cb26f * t_46dbeb
-                        - grad[1] * c_th3)
+                    * (t_97deb2 * t_77c205 + grad_0 * s_th3 + t_0cb26f * t_46dbeb - grad_1 * c_th3)
                     + t_6154fb * t_c12e6a * inv_d,
             ]);
             finite(
@@ -841,7 +831,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `nabla_P_Dstar_perp` (6×6).
         ///
-        /// Cost: 173 add, 126 mul, 8 trig (459); 2 LU factorisation(s) and 24 solve(s), 42 matrix–vector product(s), 7578 flops.
+        /// Cost: 244 add, 259 mul, 6 div, 8 trig (687); 1 LU factorisation(s) and 18 solve(s), 42 matrix–vector product(s), 7002 flops.
         ///
         /// # Errors
         ///
@@ -863,67 +853,134 @@ pub mod ntrailer3 {
             let m = self.m;
             let j = self.j;
 
+            let metric_d0_0 = 4.0 * m;
+            let metric_dinv0_0 = 1.0 / metric_d0_0;
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_008ae4 = 3.0 * d * m * s_th1;
+            let metric_l0_0 = 3.0 * metric_dinv0_0 * d * m * s_th1;
             let (s_th2, c_th2) = th2.sin_cos();
-            let t_83c073 = 2.0 * d * m * s_th2;
+            let metric_l0_1 = 2.0 * metric_dinv0_0 * d * m * s_th2;
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_f4bf88 = d * m * s_th3;
+            let metric_l0_2 = metric_dinv0_0 * d * m * s_th3;
+            let metric_d1_0 = 4.0 * m;
+            let metric_dinv1_0 = 1.0 / metric_d1_0;
+            let metric_l1_0 = -(3.0 * metric_dinv1_0 * d * m * c_th1);
+            let metric_l1_1 = -(2.0 * metric_dinv1_0 * d * m * c_th2);
+            let metric_l1_2 = -(metric_dinv1_0 * d * m * c_th3);
+            let metric_d2_0 = j;
+            let metric_dinv2_0 = 1.0 / metric_d2_0;
             let t_7dea4c = j + 3.0 * m * (d * d);
+            let metric_d3_0 = t_7dea4c
+                - (metric_d1_0 * (metric_l1_0 * metric_l1_0)
+                    + metric_d0_0 * (metric_l0_0 * metric_l0_0));
+            let metric_dinv3_0 = 1.0 / metric_d3_0;
             let t_b8bdfb = m * (d * d) * (2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1);
+            let metric_l3_0 = metric_dinv3_0
+                * (t_b8bdfb
+                    - (metric_d0_0 * metric_l0_0 * metric_l0_1
+                        + metric_d1_0 * metric_l1_0 * metric_l1_1));
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let t_e76efe = m * (d * d) * t_0cb26f;
+            let metric_l3_1 = metric_dinv3_0
+                * (t_e76efe
+                    - (metric_d0_0 * metric_l0_0 * metric_l0_2
+                        + metric_d1_0 * metric_l1_0 * metric_l1_2));
             let t_5a72ba = j + 2.0 * m * (d * d);
+            let metric_d4_0 = t_5a72ba
+                - (metric_d0_0 * (metric_l0_1 * metric_l0_1)
+                    + metric_d3_0 * (metric_l3_0 * metric_l3_0)
+                    + metric_d1_0 * (metric_l1_1 * metric_l1_1));
+            let metric_dinv4_0 = 1.0 / metric_d4_0;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_13e182 = m * (d * d) * t_77c205;
+            let metric_l4_0 = metric_dinv4_0
+                * (t_13e182
+                    - (metric_d1_0 * metric_l1_1 * metric_l1_2
+                        + metric_d0_0 * metric_l0_1 * metric_l0_2
+                        + metric_d3_0 * metric_l3_0 * metric_l3_1));
             let t_6154fb = j + m * (d * d);
-
-            // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
-            let metric_lu = lu(
-                rows([
-                    [4.0 * m, 0.0, 0.0, t_008ae4, t_83c073, t_f4bf88],
-                    [
-                        0.0,
-                        4.0 * m,
-                        0.0,
-                        -(3.0 * d * m * c_th1),
-                        -(2.0 * d * m * c_th2),
-                        -(d * m * c_th3),
-                    ],
-                    [0.0, 0.0, j, 0.0, 0.0, 0.0],
-                    [
-                        t_008ae4,
-                        -(3.0 * d * m * c_th1),
-                        0.0,
-                        t_7dea4c,
-                        t_b8bdfb,
-                        t_e76efe,
-                    ],
-                    [
-                        t_83c073,
-                        -(2.0 * d * m * c_th2),
-                        0.0,
-                        t_b8bdfb,
-                        t_5a72ba,
-                        t_13e182,
-                    ],
-                    [
-                        t_f4bf88,
-                        -(d * m * c_th3),
-                        0.0,
-                        t_e76efe,
-                        t_13e182,
-                        t_6154fb,
-                    ],
-                ]),
-                "metric",
-            )?;
-            let ginv = solve(&metric_lu, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv2 = solve(&metric_lu, [0.0, 1.0, 0.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv3 = solve(&metric_lu, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv4 = solve(&metric_lu, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0], "metric")?;
-            let ginv5 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 1.0, 0.0], "metric")?;
-            let ginv6 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 0.0, 1.0], "metric")?;
+            let metric_d5_0 = t_6154fb
+                - (metric_d0_0 * (metric_l0_2 * metric_l0_2)
+                    + metric_d3_0 * (metric_l3_1 * metric_l3_1)
+                    + metric_d1_0 * (metric_l1_2 * metric_l1_2)
+                    + metric_d4_0 * (metric_l4_0 * metric_l4_0));
+            let metric_dinv5_0 = 1.0 / metric_d5_0;
+            let ginv_fwd_0 = -metric_l0_0;
+            let ginv_fwd_1 = metric_l0_0 * metric_l3_0 - metric_l0_1;
+            let ginv_fwd_2 = metric_l0_0 * metric_l3_1
+                - (metric_l0_2 + metric_l4_0 * (metric_l0_0 * metric_l3_0 - metric_l0_1));
+            let t_443e06 = ginv_fwd_1 * metric_dinv4_0 - ginv_fwd_2 * metric_dinv5_0 * metric_l4_0;
+            let t_36a4f7 = ginv_fwd_0 * metric_dinv3_0
+                - (metric_l3_0 * t_443e06 + ginv_fwd_2 * metric_dinv5_0 * metric_l3_1);
+            let ginv_0 = metric_dinv0_0
+                - (metric_l0_1 * t_443e06
+                    + metric_l0_0 * t_36a4f7
+                    + ginv_fwd_2 * metric_dinv5_0 * metric_l0_2);
+            let ginv_1 = -(metric_l1_0 * t_36a4f7
+                + metric_l1_1 * t_443e06
+                + ginv_fwd_2 * metric_dinv5_0 * metric_l1_2);
+            let ginv_2 = t_36a4f7;
+            let ginv_3 = t_443e06;
+            let ginv_4 = ginv_fwd_2 * metric_dinv5_0;
+            let ginv_fwd2_0 = -metric_l1_0;
+            let ginv_fwd2_1 = metric_l1_0 * metric_l3_0 - metric_l1_1;
+            let ginv_fwd2_2 = metric_l1_0 * metric_l3_1
+                - (metric_l4_0 * (metric_l1_0 * metric_l3_0 - metric_l1_1) + metric_l1_2);
+            let t_b117b5 =
+                ginv_fwd2_1 * metric_dinv4_0 - ginv_fwd2_2 * metric_dinv5_0 * metric_l4_0;
+            let t_24c1e8 = ginv_fwd2_0 * metric_dinv3_0
+                - (metric_l3_0 * t_b117b5 + ginv_fwd2_2 * metric_dinv5_0 * metric_l3_1);
+            let ginv2_0 = -(ginv_fwd2_2 * metric_dinv5_0 * metric_l0_2
+                + metric_l0_0 * t_24c1e8
+                + metric_l0_1 * t_b117b5);
+            let ginv2_1 = metric_dinv1_0
+                - (metric_l1_0 * t_24c1e8
+                    + metric_l1_1 * t_b117b5
+                    + ginv_fwd2_2 * metric_dinv5_0 * metric_l1_2);
+            let ginv2_2 = t_24c1e8;
+            let ginv2_3 = t_b117b5;
+            let ginv2_4 = ginv_fwd2_2 * metric_dinv5_0;
+            let ginv3_0 = metric_dinv2_0;
+            let ginv_fwd4_0 = -metric_l3_0;
+            let ginv_fwd4_1 = metric_l3_0 * metric_l4_0 - metric_l3_1;
+            let t_a5f5c3 =
+                ginv_fwd4_0 * metric_dinv4_0 - ginv_fwd4_1 * metric_dinv5_0 * metric_l4_0;
+            let t_9edd1b = metric_dinv3_0
+                - (ginv_fwd4_1 * metric_dinv5_0 * metric_l3_1 + metric_l3_0 * t_a5f5c3);
+            let ginv4_0 = -(ginv_fwd4_1 * metric_dinv5_0 * metric_l0_2
+                + metric_l0_1 * t_a5f5c3
+                + metric_l0_0 * t_9edd1b);
+            let ginv4_1 = -(metric_l1_1 * t_a5f5c3
+                + ginv_fwd4_1 * metric_dinv5_0 * metric_l1_2
+                + metric_l1_0 * t_9edd1b);
+            let ginv4_2 = t_9edd1b;
+            let ginv4_3 = t_a5f5c3;
+            let ginv4_4 = ginv_fwd4_1 * metric_dinv5_0;
+            let ginv_fwd5_0 = -metric_l4_0;
+            let t_79a87a = -(metric_l3_0
+                * (metric_dinv4_0 - ginv_fwd5_0 * metric_dinv5_0 * metric_l4_0)
+                + ginv_fwd5_0 * metric_dinv5_0 * metric_l3_1);
+            let ginv5_0 = -(metric_l0_1
+                * (metric_dinv4_0 - ginv_fwd5_0 * metric_dinv5_0 * metric_l4_0)
+                + metric_l0_0 * t_79a87a
+                + ginv_fwd5_0 * metric_dinv5_0 * metric_l0_2);
+            let ginv5_1 = -(ginv_fwd5_0 * metric_dinv5_0 * metric_l1_2
+                + metric_l1_0 * t_79a87a
+                + metric_l1_1 * (metric_dinv4_0 - ginv_fwd5_0 * metric_dinv5_0 * metric_l4_0));
+            let ginv5_2 = t_79a87a;
+            let ginv5_3 = metric_dinv4_0 - ginv_fwd5_0 * metric_dinv5_0 * metric_l4_0;
+            let ginv5_4 = ginv_fwd5_0 * metric_dinv5_0;
+            let ginv6_0 = metric_dinv5_0
+                * (metric_l0_1 * metric_l4_0
+                    - (metric_l0_0 * (metric_l3_0 * metric_l4_0 - metric_l3_1) + metric_l0_2));
+            let ginv6_1 = metric_dinv5_0
+                * (metric_l1_1 * metric_l4_0
+                    - (metric_l1_0 * (metric_l3_0 * metric_l4_0 - metric_l3_1) + metric_l1_2));
+            let ginv6_2 = metric_dinv5_0 * (metric_l3_0 * metric_l4_0 - metric_l3_1);
+            let ginv6_3 = -(metric_dinv5_0 * metric_l4_0);
+            let ginv6_4 = metric_dinv5_0;
+            let t_008ae4 = 3.0 * d * m * s_th1;
+            let t_83c073 = 2.0 * d * m * s_th2;
+            let t_f4bf88 = d * m * s_th3;
             let metric_matrix = rows([
                 [4.0 * m, 0.0, 0.0, t_008ae4, t_83c073, t_f4bf88],
                 [
@@ -1152,7 +1209,8 @@ pub mod ntrailer3 {
             )?;
             let g_udot_y = metric_matrix * udot_y.fixed_rows::<6>(0);
             let c_uy = contraction * kinv_y.fixed_rows::<6>(0);
-            let c_ginv_y = contraction * ginv;
+            let c_ginv_y =
+                contraction * SVector::from([ginv_0, ginv_1, 0.0, ginv_2, ginv_3, ginv_4]);
             let u_c_ginv_y = solve(
                 &kkt_lu,
                 [
@@ -1196,7 +1254,8 @@ pub mod ntrailer3 {
             )?;
             let g_udot_y2 = metric_matrix * udot_y2.fixed_rows::<6>(0);
             let c_uy2 = contraction * kinv_y2.fixed_rows::<6>(0);
-            let c_ginv_y2 = contraction * ginv2;
+            let c_ginv_y2 =
+                contraction * SVector::from([ginv2_0, ginv2_1, 0.0, ginv2_2, ginv2_3, ginv2_4]);
             let u_c_ginv_y2 = solve(
                 &kkt_lu,
                 [
@@ -1240,7 +1299,7 @@ pub mod ntrailer3 {
             )?;
             let g_udot_y3 = metric_matrix * udot_y3.fixed_rows::<6>(0);
             let c_uy3 = contraction * kinv_y3.fixed_rows::<6>(0);
-            let c_ginv_y3 = contraction * ginv3;
+            let c_ginv_y3 = contraction * SVector::from([0.0, 0.0, ginv3_0, 0.0, 0.0, 0.0]);
             let u_c_ginv_y3 = solve(
                 &kkt_lu,
                 [
@@ -1284,7 +1343,8 @@ pub mod ntrailer3 {
             )?;
             let g_udot_y4 = metric_matrix * udot_y4.fixed_rows::<6>(0);
             let c_uy4 = contraction * kinv_y4.fixed_rows::<6>(0);
-            let c_ginv_y4 = contraction * ginv4;
+            let c_ginv_y4 =
+                contraction * SVector::from([ginv4_0, ginv4_1, 0.0, ginv4_2, ginv4_3, ginv4_4]);
             let u_c_ginv_y4 = solve(
                 &kkt_lu,
                 [
@@ -1328,7 +1388,8 @@ pub mod ntrailer3 {
             )?;
             let g_udot_y5 = metric_matrix * udot_y5.fixed_rows::<6>(0);
             let c_uy5 = contraction * kinv_y5.fixed_rows::<6>(0);
-            let c_ginv_y5 = contraction * ginv5;
+            let c_ginv_y5 =
+                contraction * SVector::from([ginv5_0, ginv5_1, 0.0, ginv5_2, ginv5_3, ginv5_4]);
             let u_c_ginv_y5 = solve(
                 &kkt_lu,
                 [
@@ -1372,7 +1433,8 @@ pub mod ntrailer3 {
             )?;
             let g_udot_y6 = metric_matrix * udot_y6.fixed_rows::<6>(0);
             let c_uy6 = contraction * kinv_y6.fixed_rows::<6>(0);
-            let c_ginv_y6 = contraction * ginv6;
+            let c_ginv_y6 =
+                contraction * SVector::from([ginv6_0, ginv6_1, 0.0, ginv6_2, ginv6_3, ginv6_4]);
             let u_c_ginv_y6 = solve(
                 &kkt_lu,
                 [
@@ -1449,7 +1511,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (6-vector), `multiplier` (6-vector).
         ///
-        /// Cost: 233 add, 402 mul, 17 div, 8 trig (863); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 2068 flops.
+        /// Cost: 238 add, 419 mul, 20 div, 8 trig (897); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 1994 flops.
         ///
         /// # Errors
         ///
@@ -1499,60 +1561,48 @@ pub mod ntrailer3 {
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
+            let rkkt_d0_0 = m
+                * (4.0
+                    - (s_th3 * t_f4c69f
+                        + 3.0 * (s_th1 * s_th1)
+                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                + -(s_th1 * t_8a449e
+                    + t_f4c69f * t_f4c69f * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
+                    * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_a4f01e = 3.0 * s_th1 * c_th1;
-            let t_41c584 = t_655514 * t_f4c69f * t_bce9b1;
-            let t_135271 = c_th1 * t_7dea4c * inv_d
-                + d * m
-                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
-            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m * (c_th3 * t_f4c69f
+                    + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                    + 3.0 * s_th1 * c_th1)
+                    + (c_th1 * t_8a449e
+                        - (t_655514 * t_f4c69f * t_bce9b1
+                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                        * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (4.0
-                            - (s_th3 * t_f4c69f
-                                + 3.0 * (s_th1 * s_th1)
-                                + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                            + -(s_th1 * t_8a449e
-                                + t_f4c69f * t_f4c69f * t_bce9b1
-                                + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
-                                * inv_d,
-                        m * (t_a4f01e
-                            - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)))
-                            + -(t_41c584
-                                + s_th1 * t_135271
-                                + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
-                                * inv_d,
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m * (c_th3 * t_f4c69f
-                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                            + t_a4f01e)
-                            + (c_th1 * t_8a449e
-                                - (t_41c584 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
-                                * inv_d,
-                        (c_th1 * t_135271
-                            - (t_7301f5 * (c_th1 * t_dc7f48 - c_th2)
-                                + t_655514 * t_655514 * t_bce9b1))
-                            * inv_d
-                            + m * (4.0
-                                + c_th3 * t_655514
-                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 3.0 * (c_th1 * c_th1)),
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = (c_th1
+                * (c_th1 * t_7dea4c * inv_d
+                    + d * m
+                        * -(3.0 * c_th1
+                            + t_655514 * t_0cb26f
+                            + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
+                - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                    - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                    * (c_th1 * t_dc7f48 - c_th2)
+                    + t_655514 * t_655514 * t_bce9b1))
+                * inv_d
+                + m * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    - 3.0 * (c_th1 * c_th1))
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_2aaed9 =
                 dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
@@ -1602,34 +1652,33 @@ pub mod ntrailer3 {
             let t_5b9ef5 = 4.0 * (dth2 * dth2) * c_th2
                 + 2.0 * (dth3 * dth3) * c_th3
                 + 6.0 * (dth1 * dth1) * c_th1;
+            let t_d8e1ad = gamma_dx
+                + -(s_th1 * t_b61ffb + t_ad431f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_393f0e)
+                    * inv_d
+                + m * -(0.5 * d * t_5b9ef5
+                    + (2.0 * s_th2 * (t_8871a3 - t_6da001) + s_th3 * (t_44214e - t_700af9)
+                        - 3.0 * dth1 * s_th1 * t_7cac14));
+            let force_fwd_0 = t_d8e1ad;
             let t_e5c971 = 4.0 * (dth2 * dth2) * s_th2
                 + 2.0 * (dth3 * dth3) * s_th3
                 + 6.0 * (dth1 * dth1) * s_th1;
-            let force = solve(
-                &rkkt_lu,
-                [
-                    gamma_dx
-                        + -(s_th1 * t_b61ffb
-                            + t_ad431f * t_f4c69f
-                            + (s_th2 - s_th1 * t_dc7f48) * t_393f0e)
-                            * inv_d
-                        + m * -(0.5 * d * t_5b9ef5
-                            + (2.0 * s_th2 * (t_8871a3 - t_6da001)
-                                + s_th3 * (t_44214e - t_700af9)
-                                - 3.0 * dth1 * s_th1 * t_7cac14)),
-                    gamma_dy
-                        + m * -(3.0 * dth1 * c_th1 * t_7cac14
-                            - (c_th3 * (t_44214e - t_700af9)
-                                + 2.0 * c_th2 * (t_8871a3 - t_6da001))
-                            + 0.5 * d * t_e5c971)
-                        + (c_th1 * t_b61ffb
-                            - (t_393f0e * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_ad431f))
-                            * inv_d,
-                    gamma_dth0,
-                    -(dth0 * (dy * s_th0 + dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_a54c2f = gamma_dy
+                + m * -(3.0 * dth1 * c_th1 * t_7cac14
+                    - (c_th3 * (t_44214e - t_700af9) + 2.0 * c_th2 * (t_8871a3 - t_6da001))
+                    + 0.5 * d * t_e5c971)
+                + (c_th1 * t_b61ffb
+                    - (t_393f0e * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_ad431f))
+                    * inv_d
+                - rkkt_l0_0 * t_d8e1ad;
+            let force_fwd_1 = t_a54c2f;
+            let force_fwd_2 = gamma_dth0;
+            let force_fwd_3 =
+                -(rkkt_l0_1 * t_d8e1ad + dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l1_0 * t_a54c2f);
+            let t_010956 = force_fwd_1 * rkkt_dinv1_0 - force_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let force_0 = force_fwd_0 * rkkt_dinv0_0
+                - (force_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1 + rkkt_l0_0 * t_010956);
+            let force_1 = t_010956;
+            let force_2 = force_fwd_2 * rkkt_dinv2_0;
             let t_008ae4 = 3.0 * d * m * s_th1;
             let t_83c073 = 2.0 * d * m * s_th2;
             let t_f4bf88 = d * m * s_th3;
@@ -1900,11 +1949,11 @@ pub mod ntrailer3 {
             let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<6>(0);
 
             let t_6029b3 = t_8871a3
-                - (force[0] * (s_th2 - s_th1 * t_dc7f48)
-                    + force[1] * (c_th1 * t_dc7f48 - c_th2)
+                - (force_0 * (s_th2 - s_th1 * t_dc7f48)
+                    + force_1 * (c_th1 * t_dc7f48 - c_th2)
                     + t_6da001);
-            let t_653fb4 = force[1] * c_th1 - (force[0] * s_th1 + dth1 * t_7cac14);
-            let t_7c709b = t_44214e - (force[0] * t_f4c69f + force[1] * t_655514 + t_700af9);
+            let t_653fb4 = force_1 * c_th1 - (force_0 * s_th1 + dth1 * t_7cac14);
+            let t_7c709b = t_44214e - (force_0 * t_f4c69f + force_1 * t_655514 + t_700af9);
             let paper = SVector::from([
                 -(c_uy[0] + g_udot_y[0] + gamma_dx - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
                 -(c_uy[1] + g_udot_y[1] + gamma_dy - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
@@ -1921,26 +1970,26 @@ pub mod ntrailer3 {
                 m * (2.0 * s_th2 * t_6029b3
                     + 3.0 * s_th1 * t_653fb4
                     + s_th3 * t_7c709b
-                    + 4.0 * force[0])
+                    + 4.0 * force_0)
                     - (gamma_dx - 0.5 * d * m * t_5b9ef5),
-                m * (4.0 * force[1]
+                m * (4.0 * force_1
                     - (2.0 * c_th2 * t_6029b3 + c_th3 * t_7c709b + 3.0 * c_th1 * t_653fb4))
                     - (gamma_dy - 0.5 * d * m * t_e5c971),
-                force[2] * j - gamma_dth0,
+                force_2 * j - gamma_dth0,
                 d * m
-                    * (t_6029b3 * t_62d425 + t_0cb26f * t_7c709b + 3.0 * force[0] * s_th1
-                        - 3.0 * force[1] * c_th1)
+                    * (t_6029b3 * t_62d425 + t_0cb26f * t_7c709b + 3.0 * force_0 * s_th1
+                        - 3.0 * force_1 * c_th1)
                     + t_653fb4 * t_7dea4c * inv_d
                     - (gamma_dth1 - t_ef74fe),
                 t_5a72ba * t_6029b3 * inv_d
                     + d * m
-                        * (t_653fb4 * t_62d425 + 2.0 * force[0] * s_th2 + t_77c205 * t_7c709b
-                            - 2.0 * force[1] * c_th2)
+                        * (t_653fb4 * t_62d425 + 2.0 * force_0 * s_th2 + t_77c205 * t_7c709b
+                            - 2.0 * force_1 * c_th2)
                     - (gamma_dth2 - t_be5abe),
                 t_6154fb * t_7c709b * inv_d
                     + d * m
-                        * (t_0cb26f * t_653fb4 + force[0] * s_th3 + t_6029b3 * t_77c205
-                            - force[1] * c_th3)
+                        * (t_0cb26f * t_653fb4 + force_0 * s_th3 + t_6029b3 * t_77c205
+                            - force_1 * c_th3)
                     - (gamma_dth3 - t_11bbdc),
             ]);
             finite(
@@ -1954,7 +2003,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `gamma` (6-vector).
         ///
-        /// Cost: 138 add, 234 mul, 14 div, 8 trig (588); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 142 add, 252 mul, 17 div, 8 trig (622).
         ///
         /// # Errors
         ///
@@ -2009,99 +2058,90 @@ pub mod ntrailer3 {
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
+            let rkkt_d0_0 = m
+                * (4.0
+                    - (s_th3 * t_f4c69f
+                        + 3.0 * (s_th1 * s_th1)
+                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                + -(s_th1 * t_8a449e
+                    + t_f4c69f * t_f4c69f * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
+                    * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_a4f01e = 3.0 * s_th1 * c_th1;
-            let t_41c584 = t_655514 * t_f4c69f * t_bce9b1;
-            let t_135271 = c_th1 * t_7dea4c * inv_d
-                + d * m
-                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
-            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m * (c_th3 * t_f4c69f
+                    + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                    + 3.0 * s_th1 * c_th1)
+                    + (c_th1 * t_8a449e
+                        - (t_655514 * t_f4c69f * t_bce9b1
+                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                        * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (4.0
-                            - (s_th3 * t_f4c69f
-                                + 3.0 * (s_th1 * s_th1)
-                                + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                            + -(s_th1 * t_8a449e
-                                + t_f4c69f * t_f4c69f * t_bce9b1
-                                + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
-                                * inv_d,
-                        m * (t_a4f01e
-                            - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)))
-                            + -(t_41c584
-                                + s_th1 * t_135271
-                                + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
-                                * inv_d,
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m * (c_th3 * t_f4c69f
-                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                            + t_a4f01e)
-                            + (c_th1 * t_8a449e
-                                - (t_41c584 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
-                                * inv_d,
-                        (c_th1 * t_135271
-                            - (t_7301f5 * (c_th1 * t_dc7f48 - c_th2)
-                                + t_655514 * t_655514 * t_bce9b1))
-                            * inv_d
-                            + m * (4.0
-                                + c_th3 * t_655514
-                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 3.0 * (c_th1 * c_th1)),
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
-                        * inv_d,
-                    y + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514))
-                        * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = (c_th1
+                * (c_th1 * t_7dea4c * inv_d
+                    + d * m
+                        * -(3.0 * c_th1
+                            + t_655514 * t_0cb26f
+                            + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
+                - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                    - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                    * (c_th1 * t_dc7f48 - c_th2)
+                    + t_655514 * t_655514 * t_bce9b1))
+                * inv_d
+                + m * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    - 3.0 * (c_th1 * c_th1))
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let t_fd9232 =
+                x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
+                    * inv_d;
+            let grad_fwd_0 = t_fd9232;
+            let t_901005 = y
+                + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514)) * inv_d
+                - rkkt_l0_0 * t_fd9232;
+            let grad_fwd_1 = t_901005;
+            let grad_fwd_2 = s_th0;
+            let grad_fwd_3 = -(rkkt_l0_1 * t_fd9232 + rkkt_l1_0 * t_901005);
+            let t_489e99 = grad_fwd_1 * rkkt_dinv1_0 - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let grad_0 = grad_fwd_0 * rkkt_dinv0_0
+                - (rkkt_l0_0 * t_489e99 + grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1);
+            let grad_1 = t_489e99;
+            let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
 
             let t_fbca58 =
-                -(grad[1] * (c_th1 * t_dc7f48 - c_th2) + grad[0] * (s_th2 - s_th1 * t_dc7f48));
-            let t_e1ddd3 = -(grad[0] * t_f4c69f + grad[1] * t_655514);
-            let t_dafe39 = grad[1] * c_th1 - grad[0] * s_th1;
+                -(grad_1 * (c_th1 * t_dc7f48 - c_th2) + grad_0 * (s_th2 - s_th1 * t_dc7f48));
+            let t_e1ddd3 = -(grad_0 * t_f4c69f + grad_1 * t_655514);
+            let t_dafe39 = grad_1 * c_th1 - grad_0 * s_th1;
             let gamma_2 = SVector::from([
                 -(m * (ki
                     * (4.0 * z_dx
                         + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2))
-                    + kp * (4.0 * grad[0]
+                    + kp * (4.0 * grad_0
                         + 2.0 * s_th2 * t_fbca58
                         + s_th3 * t_e1ddd3
                         + 3.0 * s_th1 * t_dafe39)
                     + kd * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
                         + 4.0 * dx))),
                 -(m * (kp
-                    * (4.0 * grad[1]
+                    * (4.0 * grad_1
                         - (3.0 * c_th1 * t_dafe39 + c_th3 * t_e1ddd3 + 2.0 * c_th2 * t_fbca58))
                     + kd * (4.0 * dy
                         + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1))
                     + ki * (d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
                         + 4.0 * z_dy))),
-                -(j * (grad[2] * kp + kd * dth0 + ki * z_dth0)),
+                -(j * (grad_2 * kp + kd * dth0 + ki * z_dth0)),
                 -(kp * (t_dafe39 * t_7dea4c * inv_d
                     + d * m
-                        * (t_62d425 * t_fbca58 + 3.0 * grad[0] * s_th1 + t_e1ddd3 * t_0cb26f
-                            - 3.0 * grad[1] * c_th1))
+                        * (t_62d425 * t_fbca58 + 3.0 * grad_0 * s_th1 + t_e1ddd3 * t_0cb26f
+                            - 3.0 * grad_1 * c_th1))
                     + kd * (dth1 * t_7dea4c
                         + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
                             + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
@@ -2114,16 +2154,16 @@ pub mod ntrailer3 {
                         + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
                     + kp * (t_5a72ba * t_fbca58 * inv_d
                         + d * m
-                            * (t_dafe39 * t_62d425 + t_e1ddd3 * t_77c205 + 2.0 * grad[0] * s_th2
-                                - 2.0 * grad[1] * c_th2))
+                            * (t_dafe39 * t_62d425 + t_e1ddd3 * t_77c205 + 2.0 * grad_0 * s_th2
+                                - 2.0 * grad_1 * c_th2))
                     + ki * (m
                         * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
                             + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
                         + z_dth2 * t_5a72ba)),
                 -(kp * (d
                     * m
-                    * (t_0cb26f * t_dafe39 + grad[0] * s_th3 + t_77c205 * t_fbca58
-                        - grad[1] * c_th3)
+                    * (t_0cb26f * t_dafe39 + grad_0 * s_th3 + t_77c205 * t_fbca58
+                        - grad_1 * c_th3)
                     + t_e1ddd3 * t_6154fb * inv_d)
                     + kd * (m
                         * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
@@ -2141,7 +2181,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `z_dot` (6-vector).
         ///
-        /// Cost: 132 add, 227 mul, 17 div, 8 trig (587); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 136 add, 244 mul, 20 div, 8 trig (620).
         ///
         /// # Errors
         ///
@@ -2190,60 +2230,48 @@ pub mod ntrailer3 {
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
+            let rkkt_d0_0 = m
+                * (4.0
+                    - (s_th3 * t_f4c69f
+                        + 3.0 * (s_th1 * s_th1)
+                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                + -(s_th1 * t_8a449e
+                    + t_f4c69f * t_f4c69f * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
+                    * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_a4f01e = 3.0 * s_th1 * c_th1;
-            let t_41c584 = t_655514 * t_f4c69f * t_bce9b1;
-            let t_135271 = c_th1 * t_7dea4c * inv_d
-                + d * m
-                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
-            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m * (c_th3 * t_f4c69f
+                    + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                    + 3.0 * s_th1 * c_th1)
+                    + (c_th1 * t_8a449e
+                        - (t_655514 * t_f4c69f * t_bce9b1
+                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                        * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (4.0
-                            - (s_th3 * t_f4c69f
-                                + 3.0 * (s_th1 * s_th1)
-                                + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                            + -(s_th1 * t_8a449e
-                                + t_f4c69f * t_f4c69f * t_bce9b1
-                                + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
-                                * inv_d,
-                        m * (t_a4f01e
-                            - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)))
-                            + -(t_41c584
-                                + s_th1 * t_135271
-                                + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
-                                * inv_d,
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m * (c_th3 * t_f4c69f
-                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                            + t_a4f01e)
-                            + (c_th1 * t_8a449e
-                                - (t_41c584 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
-                                * inv_d,
-                        (c_th1 * t_135271
-                            - (t_7301f5 * (c_th1 * t_dc7f48 - c_th2)
-                                + t_655514 * t_655514 * t_bce9b1))
-                            * inv_d
-                            + m * (4.0
-                                + c_th3 * t_655514
-                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 3.0 * (c_th1 * c_th1)),
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = (c_th1
+                * (c_th1 * t_7dea4c * inv_d
+                    + d * m
+                        * -(3.0 * c_th1
+                            + t_655514 * t_0cb26f
+                            + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
+                - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                    - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                    * (c_th1 * t_dc7f48 - c_th2)
+                    + t_655514 * t_655514 * t_bce9b1))
+                * inv_d
+                + m * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    - 3.0 * (c_th1 * c_th1))
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
@@ -2296,49 +2324,51 @@ pub mod ntrailer3 {
                                 + dth2 * z_dth2 * t_e7bb80
                                 + z_dth2 * t_09f138)
                             - dth3 * (d * d) * (z_dth2 * t_963bea + z_dth1 * t_a5df52)));
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    x + -((s_th2 - s_th1 * t_dc7f48) * t_4ce094
-                        + s_th1 * t_4ba326
-                        + t_f4c69f * t_da4782)
-                        * inv_d
-                        + m * -(s_th3 * (t_de2304 - t_3744d2)
-                            + 2.0 * s_th2 * (t_510c5d - t_39fac9)
-                            - 3.0 * dth1 * s_th1 * t_6528ef
-                            + 0.5
-                                * d
-                                * (2.0 * dth3 * z_dth3 * c_th3
-                                    + 6.0 * dth1 * z_dth1 * c_th1
-                                    + 4.0 * dth2 * z_dth2 * c_th2)),
-                    y + (c_th1 * t_4ba326
-                        - ((c_th1 * t_dc7f48 - c_th2) * t_4ce094 + t_655514 * t_da4782))
-                        * inv_d
-                        + m * -(3.0 * dth1 * c_th1 * t_6528ef
-                            - (c_th3 * (t_de2304 - t_3744d2)
-                                + 2.0 * c_th2 * (t_510c5d - t_39fac9))
-                            + 0.5
-                                * d
-                                * (2.0 * dth3 * z_dth3 * s_th3
-                                    + 6.0 * dth1 * z_dth1 * s_th1
-                                    + 4.0 * dth2 * z_dth2 * s_th2)),
-                    s_th0,
-                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_216f40 = x
+                + -((s_th2 - s_th1 * t_dc7f48) * t_4ce094 + s_th1 * t_4ba326 + t_f4c69f * t_da4782)
+                    * inv_d
+                + m * -(s_th3 * (t_de2304 - t_3744d2) + 2.0 * s_th2 * (t_510c5d - t_39fac9)
+                    - 3.0 * dth1 * s_th1 * t_6528ef
+                    + 0.5
+                        * d
+                        * (2.0 * dth3 * z_dth3 * c_th3
+                            + 6.0 * dth1 * z_dth1 * c_th1
+                            + 4.0 * dth2 * z_dth2 * c_th2));
+            let zdot_fwd_0 = t_216f40;
+            let t_527462 = y
+                + (c_th1 * t_4ba326
+                    - ((c_th1 * t_dc7f48 - c_th2) * t_4ce094 + t_655514 * t_da4782))
+                    * inv_d
+                + m * -(3.0 * dth1 * c_th1 * t_6528ef
+                    - (c_th3 * (t_de2304 - t_3744d2) + 2.0 * c_th2 * (t_510c5d - t_39fac9))
+                    + 0.5
+                        * d
+                        * (2.0 * dth3 * z_dth3 * s_th3
+                            + 6.0 * dth1 * z_dth1 * s_th1
+                            + 4.0 * dth2 * z_dth2 * s_th2))
+                - rkkt_l0_0 * t_216f40;
+            let zdot_fwd_1 = t_527462;
+            let zdot_fwd_2 = s_th0;
+            let zdot_fwd_3 = -(rkkt_l1_0 * t_527462
+                + rkkt_l0_1 * t_216f40
+                + dth0 * (z_dy * s_th0 + z_dx * c_th0));
+            let t_ac9df6 = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
+            let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
+                - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_ac9df6);
+            let zdot_1 = t_ac9df6;
+            let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
 
             let z_dot = SVector::from([
-                zdot[0],
-                zdot[1],
-                zdot[2],
-                (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
+                zdot_0,
+                zdot_1,
+                zdot_2,
+                (zdot_1 * c_th1 - (dth1 * t_6528ef + zdot_0 * s_th1)) * inv_d,
                 (t_510c5d
-                    - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
+                    - (zdot_1 * (c_th1 * t_dc7f48 - c_th2)
                         + t_39fac9
-                        + zdot[0] * (s_th2 - s_th1 * t_dc7f48)))
+                        + zdot_0 * (s_th2 - s_th1 * t_dc7f48)))
                     * inv_d,
-                (t_de2304 - (t_3744d2 + zdot[0] * t_f4c69f + zdot[1] * t_655514)) * inv_d,
+                (t_de2304 - (t_3744d2 + zdot_0 * t_f4c69f + zdot_1 * t_655514)) * inv_d,
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -2348,7 +2378,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (6-vector), `z_dot` (6-vector).
         ///
-        /// Cost: 253 add, 450 mul, 25 div, 8 trig (963); 1 LU factorisation(s) and 2 solve(s), 106 flops.
+        /// Cost: 263 add, 479 mul, 28 div, 8 trig (1014).
         ///
         /// # Errors
         ///
@@ -2409,60 +2439,48 @@ pub mod ntrailer3 {
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
+            let rkkt_d0_0 = m
+                * (4.0
+                    - (s_th3 * t_f4c69f
+                        + 3.0 * (s_th1 * s_th1)
+                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                + -(s_th1 * t_8a449e
+                    + t_f4c69f * t_f4c69f * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
+                    * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_a4f01e = 3.0 * s_th1 * c_th1;
-            let t_41c584 = t_655514 * t_f4c69f * t_bce9b1;
-            let t_135271 = c_th1 * t_7dea4c * inv_d
-                + d * m
-                    * -(3.0 * c_th1 + t_655514 * t_0cb26f + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
-            let t_7301f5 = d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m * (c_th3 * t_f4c69f
+                    + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                    + 3.0 * s_th1 * c_th1)
+                    + (c_th1 * t_8a449e
+                        - (t_655514 * t_f4c69f * t_bce9b1
+                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                        * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (4.0
-                            - (s_th3 * t_f4c69f
-                                + 3.0 * (s_th1 * s_th1)
-                                + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                            + -(s_th1 * t_8a449e
-                                + t_f4c69f * t_f4c69f * t_bce9b1
-                                + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
-                                * inv_d,
-                        m * (t_a4f01e
-                            - (s_th3 * t_655514 + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)))
-                            + -(t_41c584
-                                + s_th1 * t_135271
-                                + (s_th2 - s_th1 * t_dc7f48) * t_7301f5)
-                                * inv_d,
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m * (c_th3 * t_f4c69f
-                            + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                            + t_a4f01e)
-                            + (c_th1 * t_8a449e
-                                - (t_41c584 + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
-                                * inv_d,
-                        (c_th1 * t_135271
-                            - (t_7301f5 * (c_th1 * t_dc7f48 - c_th2)
-                                + t_655514 * t_655514 * t_bce9b1))
-                            * inv_d
-                            + m * (4.0
-                                + c_th3 * t_655514
-                                + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                - 3.0 * (c_th1 * c_th1)),
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = (c_th1
+                * (c_th1 * t_7dea4c * inv_d
+                    + d * m
+                        * -(3.0 * c_th1
+                            + t_655514 * t_0cb26f
+                            + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
+                - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                    - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                    * (c_th1 * t_dc7f48 - c_th2)
+                    + t_655514 * t_655514 * t_bce9b1))
+                * inv_d
+                + m * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    - 3.0 * (c_th1 * c_th1))
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_2aaed9 =
                 dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
             let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
@@ -2533,52 +2551,47 @@ pub mod ntrailer3 {
                             + 2.0 * dth3 * t_09f138
                             + dth2
                                 * -(2.0 * dth3 * t_e7bb80 + 2.0 * dth1 * (t_43079d - t_2e7c34))));
-            let vdot = solve(
-                &rkkt_lu,
-                [
-                    d_dx + -(t_f4c69f * t_6d2931
-                        + s_th1 * t_179b8f
-                        + (s_th2 - s_th1 * t_dc7f48) * t_a176a0)
-                        * inv_d
-                        + m * -(kd
-                            * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
-                                + 4.0 * dx)
-                            + 0.5
-                                * d
-                                * (4.0 * (dth2 * dth2) * c_th2
-                                    + 2.0 * (dth3 * dth3) * c_th3
-                                    + 6.0 * (dth1 * dth1) * c_th1)
-                            + ki * (4.0 * z_dx
-                                + d * (z_dth3 * s_th3
-                                    + 3.0 * z_dth1 * s_th1
-                                    + 2.0 * z_dth2 * s_th2))
-                            + (2.0 * s_th2 * (t_8871a3 - t_6da001)
-                                + s_th3 * (t_44214e - t_700af9)
-                                - 3.0 * dth1 * s_th1 * t_7cac14))
-                        - kp * x,
-                    d_dy + (c_th1 * t_179b8f
-                        - (t_a176a0 * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_6d2931))
-                        * inv_d
-                        + m * -(3.0 * dth1 * c_th1 * t_7cac14
-                            - (c_th3 * (t_44214e - t_700af9)
-                                + 2.0 * c_th2 * (t_8871a3 - t_6da001))
-                            + ki * (d * -(2.0 * z_dth2 * c_th2
-                                + 3.0 * z_dth1 * c_th1
-                                + z_dth3 * c_th3)
-                                + 4.0 * z_dy)
-                            + kd * (4.0 * dy
-                                + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1))
-                            + 0.5
-                                * d
-                                * (4.0 * (dth2 * dth2) * s_th2
-                                    + 2.0 * (dth3 * dth3) * s_th3
-                                    + 6.0 * (dth1 * dth1) * s_th1))
-                        - kp * y,
-                    d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
-                    -(dth0 * (dy * s_th0 + dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_d3a3bd = d_dx
+                + -(t_f4c69f * t_6d2931 + s_th1 * t_179b8f + (s_th2 - s_th1 * t_dc7f48) * t_a176a0)
+                    * inv_d
+                + m * -(kd
+                    * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx)
+                    + 0.5
+                        * d
+                        * (4.0 * (dth2 * dth2) * c_th2
+                            + 2.0 * (dth3 * dth3) * c_th3
+                            + 6.0 * (dth1 * dth1) * c_th1)
+                    + ki * (4.0 * z_dx
+                        + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2))
+                    + (2.0 * s_th2 * (t_8871a3 - t_6da001) + s_th3 * (t_44214e - t_700af9)
+                        - 3.0 * dth1 * s_th1 * t_7cac14))
+                - kp * x;
+            let vdot_fwd_0 = t_d3a3bd;
+            let t_0fe5b7 = d_dy
+                + (c_th1 * t_179b8f
+                    - (t_a176a0 * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_6d2931))
+                    * inv_d
+                + m * -(3.0 * dth1 * c_th1 * t_7cac14
+                    - (c_th3 * (t_44214e - t_700af9) + 2.0 * c_th2 * (t_8871a3 - t_6da001))
+                    + ki * (d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
+                        + 4.0 * z_dy)
+                    + kd * (4.0 * dy
+                        + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1))
+                    + 0.5
+                        * d
+                        * (4.0 * (dth2 * dth2) * s_th2
+                            + 2.0 * (dth3 * dth3) * s_th3
+                            + 6.0 * (dth1 * dth1) * s_th1))
+                - (kp * y + rkkt_l0_0 * t_d3a3bd);
+            let vdot_fwd_1 = t_0fe5b7;
+            let vdot_fwd_2 = d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0;
+            let vdot_fwd_3 =
+                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l0_1 * t_d3a3bd + rkkt_l1_0 * t_0fe5b7);
+            let t_2589d8 = rkkt_dinv1_0 * vdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
+            let vdot_0 = rkkt_dinv0_0 * vdot_fwd_0
+                - (rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3 + rkkt_l0_0 * t_2589d8);
+            let vdot_1 = t_2589d8;
+            let vdot_2 = rkkt_dinv2_0 * vdot_fwd_2;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
             let t_3744d2 =
@@ -2615,60 +2628,63 @@ pub mod ntrailer3 {
                         * (z_dth2 * (dth3 * t_963bea + 2.0 * dth2 * t_e7bb80)
                             + z_dth1 * (dth3 * t_a5df52 + 2.0 * dth1 * t_efb0fa)
                             - dth3 * (z_dth2 * t_963bea + z_dth1 * t_a5df52)));
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    x + m * -(s_th3 * (t_de2304 - t_3744d2) + 2.0 * s_th2 * (t_510c5d - t_39fac9)
-                        - 3.0 * dth1 * s_th1 * t_6528ef
-                        + 0.5
-                            * d
-                            * (2.0 * dth3 * z_dth3 * c_th3
-                                + 6.0 * dth1 * z_dth1 * c_th1
-                                + 4.0 * dth2 * z_dth2 * c_th2))
-                        + -(s_th1 * t_3d1560
-                            + (s_th2 - s_th1 * t_dc7f48) * t_513093
-                            + t_f4c69f * t_f67f31)
-                            * inv_d,
-                    y + (c_th1 * t_3d1560
-                        - (t_655514 * t_f67f31 + t_513093 * (c_th1 * t_dc7f48 - c_th2)))
-                        * inv_d
-                        + m * -(3.0 * dth1 * c_th1 * t_6528ef
-                            - (c_th3 * (t_de2304 - t_3744d2)
-                                + 2.0 * c_th2 * (t_510c5d - t_39fac9))
-                            + 0.5
-                                * d
-                                * (2.0 * dth3 * z_dth3 * s_th3
-                                    + 6.0 * dth1 * z_dth1 * s_th1
-                                    + 4.0 * dth2 * z_dth2 * s_th2)),
-                    s_th0,
-                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_7cdd6f = x
+                + m * -(s_th3 * (t_de2304 - t_3744d2) + 2.0 * s_th2 * (t_510c5d - t_39fac9)
+                    - 3.0 * dth1 * s_th1 * t_6528ef
+                    + 0.5
+                        * d
+                        * (2.0 * dth3 * z_dth3 * c_th3
+                            + 6.0 * dth1 * z_dth1 * c_th1
+                            + 4.0 * dth2 * z_dth2 * c_th2))
+                + -(s_th1 * t_3d1560 + (s_th2 - s_th1 * t_dc7f48) * t_513093 + t_f4c69f * t_f67f31)
+                    * inv_d;
+            let zdot_fwd_0 = t_7cdd6f;
+            let t_c8afba = y
+                + (c_th1 * t_3d1560
+                    - (t_655514 * t_f67f31 + t_513093 * (c_th1 * t_dc7f48 - c_th2)))
+                    * inv_d
+                + m * -(3.0 * dth1 * c_th1 * t_6528ef
+                    - (c_th3 * (t_de2304 - t_3744d2) + 2.0 * c_th2 * (t_510c5d - t_39fac9))
+                    + 0.5
+                        * d
+                        * (2.0 * dth3 * z_dth3 * s_th3
+                            + 6.0 * dth1 * z_dth1 * s_th1
+                            + 4.0 * dth2 * z_dth2 * s_th2))
+                - rkkt_l0_0 * t_7cdd6f;
+            let zdot_fwd_1 = t_c8afba;
+            let zdot_fwd_2 = s_th0;
+            let zdot_fwd_3 = -(rkkt_l1_0 * t_c8afba
+                + rkkt_l0_1 * t_7cdd6f
+                + dth0 * (z_dy * s_th0 + z_dx * c_th0));
+            let t_84e563 = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
+            let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
+                - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_84e563);
+            let zdot_1 = t_84e563;
+            let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
 
             let v_dot = SVector::from([
-                vdot[0],
-                vdot[1],
-                vdot[2],
-                (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)) * inv_d,
+                vdot_0,
+                vdot_1,
+                vdot_2,
+                (vdot_1 * c_th1 - (vdot_0 * s_th1 + dth1 * t_7cac14)) * inv_d,
                 (t_8871a3
-                    - (vdot[0] * (s_th2 - s_th1 * t_dc7f48)
+                    - (vdot_0 * (s_th2 - s_th1 * t_dc7f48)
                         + t_6da001
-                        + vdot[1] * (c_th1 * t_dc7f48 - c_th2)))
+                        + vdot_1 * (c_th1 * t_dc7f48 - c_th2)))
                     * inv_d,
-                (t_44214e - (vdot[0] * t_f4c69f + vdot[1] * t_655514 + t_700af9)) * inv_d,
+                (t_44214e - (vdot_0 * t_f4c69f + vdot_1 * t_655514 + t_700af9)) * inv_d,
             ]);
             let z_dot = SVector::from([
-                zdot[0],
-                zdot[1],
-                zdot[2],
-                (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
+                zdot_0,
+                zdot_1,
+                zdot_2,
+                (zdot_1 * c_th1 - (dth1 * t_6528ef + zdot_0 * s_th1)) * inv_d,
                 (t_510c5d
-                    - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
+                    - (zdot_1 * (c_th1 * t_dc7f48 - c_th2)
                         + t_39fac9
-                        + zdot[0] * (s_th2 - s_th1 * t_dc7f48)))
+                        + zdot_0 * (s_th2 - s_th1 * t_dc7f48)))
                     * inv_d,
-                (t_de2304 - (t_3744d2 + zdot[0] * t_f4c69f + zdot[1] * t_655514)) * inv_d,
+                (t_de2304 - (t_3744d2 + zdot_0 * t_f4c69f + zdot_1 * t_655514)) * inv_d,
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -2745,7 +2761,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 80 add, 144 mul, 7 trig (364); calls `projected_gradient` (516 flops).
+        /// Cost: 80 add, 144 mul, 7 trig (364); calls `projected_gradient` (476 flops).
         ///
         /// # Errors
         ///
@@ -2864,7 +2880,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 314 add, 647 mul, 8 trig (1121); 1 LU factorisation(s) and 2 solve(s), 1066 flops; calls `rhs` (1069 flops).
+        /// Cost: 314 add, 647 mul, 8 trig (1121); 1 LU factorisation(s) and 2 solve(s), 1066 flops; calls `rhs` (1014 flops).
         ///
         /// # Errors
         ///
@@ -3289,7 +3305,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (6-vector), `Av` (4-vector), `Az` (4-vector).
         ///
-        /// Cost: 60 add, 106 mul, 8 trig (326); calls `pid` (662 flops).
+        /// Cost: 60 add, 106 mul, 8 trig (326); calls `pid` (622 flops).
         ///
         /// # Errors
         ///

@@ -1172,7 +1172,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (8-vector), `P_Dstar_dV` (8-vector).
         ///
-        /// Cost: 184 add, 292 mul, 25 div, 12 trig (816); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 184 add, 304 mul, 28 div, 12 trig (840).
         ///
         /// # Errors
         ///
@@ -1261,6 +1261,20 @@ pub mod ntrailer5 {
                         + t_2dc2d2 * t_ec624a
                         + t_f4c69f * t_18a733))
                 - (s_th2 - s_th1 * t_dc7f48) * t_684649 * inv_d;
+            let rkkt_d0_0 = m
+                * (6.0
+                    - (2.0 * s_th4 * t_832d87
+                        + 5.0 * (s_th1 * s_th1)
+                        + 3.0 * s_th3 * t_f4c69f
+                        + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + s_th5 * t_ec624a))
+                + -(t_832d87 * t_de3fac
+                    + s_th1 * t_97773c
+                    + t_cdfa49 * t_f4c69f
+                    + t_ec624a * t_ec624a * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
+                    * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_b27d10 = c_th1 * t_3429d4
                 - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
@@ -1269,134 +1283,104 @@ pub mod ntrailer5 {
                     + c_th5
                     + t_562c22 * t_b27d10
                     + t_655514 * t_b87bdb);
-            let t_88c430 = d
-                * m
-                * (c_th1 * t_c08063
-                    - (2.0 * c_th4
-                        + t_655514 * t_b5cb68
-                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
-                        + t_562c22 * t_d68f2a))
-                - t_b27d10 * t_5a72ba * inv_d;
-            let t_2561d2 = d
-                * m
-                * (c_th1 * t_dcdea1
-                    - (t_b27d10 * t_b5cb68
-                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
-                        + 3.0 * c_th3
-                        + t_b87bdb * t_d68f2a))
-                - t_655514 * t_7dea4c * inv_d;
-            let t_0b7924 = t_bce9b1 * t_d68f2a * t_ec624a;
-            let t_47da97 = c_th1 * t_b966cf * inv_d
-                + d * m
-                    * -(t_ac7e29 * t_d68f2a
-                        + t_b27d10 * t_c08063
-                        + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
-                        + t_655514 * t_dcdea1
-                        + 5.0 * c_th1);
-            let t_9e713c = d
-                * m
-                * (c_th1 * t_d7e174
-                    - (t_655514 * t_18a733
-                        + t_2dc2d2 * t_d68f2a
-                        + 4.0 * c_th2
-                        + t_b27d10 * t_d2b908))
-                - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_1e7303 = 5.0 * s_th1 * c_th1;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * ((c_th1 * t_97773c
+                    - (t_655514 * t_cdfa49
+                        + t_b27d10 * t_de3fac
+                        + t_bce9b1 * t_d68f2a * t_ec624a
+                        + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
+                    * inv_d
+                    + m * (2.0 * c_th4 * t_832d87
+                        + 5.0 * s_th1 * c_th1
+                        + c_th5 * t_ec624a
+                        + 3.0 * c_th3 * t_f4c69f
+                        + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)));
             let (s_th0, c_th0) = th0.sin_cos();
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = m
+                * (6.0
+                    + c_th5 * t_d68f2a
+                    + 2.0 * c_th4 * t_b27d10
+                    + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    + 3.0 * c_th3 * t_655514
+                    - 5.0 * (c_th1 * c_th1))
+                + (c_th1
+                    * (c_th1 * t_b966cf * inv_d
+                        + d * m
+                            * -(t_ac7e29 * t_d68f2a
+                                + t_b27d10 * t_c08063
+                                + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
+                                + t_655514 * t_dcdea1
+                                + 5.0 * c_th1))
+                    - ((d
+                        * m
+                        * (c_th1 * t_d7e174
+                            - (t_655514 * t_18a733
+                                + t_2dc2d2 * t_d68f2a
+                                + 4.0 * c_th2
+                                + t_b27d10 * t_d2b908))
+                        - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                        * (c_th1 * t_dc7f48 - c_th2)
+                        + t_b27d10
+                            * (d * m
+                                * (c_th1 * t_c08063
+                                    - (2.0 * c_th4
+                                        + t_655514 * t_b5cb68
+                                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
+                                        + t_562c22 * t_d68f2a))
+                                - t_b27d10 * t_5a72ba * inv_d)
+                        + t_655514
+                            * (d * m
+                                * (c_th1 * t_dcdea1
+                                    - (t_b27d10 * t_b5cb68
+                                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
+                                        + 3.0 * c_th3
+                                        + t_b87bdb * t_d68f2a))
+                                - t_655514 * t_7dea4c * inv_d)
+                        + t_d68f2a * t_d68f2a * t_bce9b1))
+                    * inv_d
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1 + c_th0);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let t_f437db = x + -(s_th1 * s_th1
+                + s_th3 * t_f4c69f
+                + s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                + s_th4 * t_832d87
+                + s_th5 * t_ec624a)
+                * inv_d;
+            let grad_fwd_0 = t_f437db;
+            let t_1755da = y
+                + (s_th1 * c_th1
+                    - (s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                        + s_th4 * t_b27d10
+                        + s_th3 * t_655514
+                        + s_th5 * t_d68f2a))
+                    * inv_d
+                - rkkt_l0_0 * t_f437db;
+            let grad_fwd_1 = t_1755da;
+            let grad_fwd_2 = s_th0;
+            let grad_fwd_3 = -(rkkt_l0_1 * t_f437db + rkkt_l1_0 * t_1755da);
+            let t_b53e81 = grad_fwd_1 * rkkt_dinv1_0 - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let grad_0 = grad_fwd_0 * rkkt_dinv0_0
+                - (rkkt_l0_0 * t_b53e81 + grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1);
+            let grad_1 = t_b53e81;
+            let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
 
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (6.0
-                            - (2.0 * s_th4 * t_832d87
-                                + 5.0 * (s_th1 * s_th1)
-                                + 3.0 * s_th3 * t_f4c69f
-                                + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                + s_th5 * t_ec624a))
-                            + -(t_832d87 * t_de3fac
-                                + s_th1 * t_97773c
-                                + t_cdfa49 * t_f4c69f
-                                + t_ec624a * t_ec624a * t_bce9b1
-                                + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
-                                * inv_d,
-                        -(t_832d87 * t_88c430
-                            + t_f4c69f * t_2561d2
-                            + t_0b7924
-                            + s_th1 * t_47da97
-                            + (s_th2 - s_th1 * t_dc7f48) * t_9e713c)
-                            * inv_d
-                            + m * (t_1e7303
-                                - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                    + 2.0 * s_th4 * t_b27d10
-                                    + 3.0 * s_th3 * t_655514
-                                    + s_th5 * t_d68f2a)),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        (c_th1 * t_97773c
-                            - (t_655514 * t_cdfa49
-                                + t_b27d10 * t_de3fac
-                                + t_0b7924
-                                + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
-                            * inv_d
-                            + m * (2.0 * c_th4 * t_832d87
-                                + t_1e7303
-                                + c_th5 * t_ec624a
-                                + 3.0 * c_th3 * t_f4c69f
-                                + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)),
-                        m * (6.0
-                            + c_th5 * t_d68f2a
-                            + 2.0 * c_th4 * t_b27d10
-                            + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + 3.0 * c_th3 * t_655514
-                            - 5.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_47da97
-                                - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
-                                    + t_b27d10 * t_88c430
-                                    + t_655514 * t_2561d2
-                                    + t_d68f2a * t_d68f2a * t_bce9b1))
-                                * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x + -(s_th1 * s_th1
-                        + s_th3 * t_f4c69f
-                        + s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                        + s_th4 * t_832d87
-                        + s_th5 * t_ec624a)
-                        * inv_d,
-                    y + (s_th1 * c_th1
-                        - (s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + s_th4 * t_b27d10
-                            + s_th3 * t_655514
-                            + s_th5 * t_d68f2a))
-                        * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-
-            let t_46dbeb = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_46dbeb = grad_1 * c_th1 - grad_0 * s_th1;
             let t_97deb2 =
-                -(grad[0] * (s_th2 - s_th1 * t_dc7f48) + grad[1] * (c_th1 * t_dc7f48 - c_th2));
-            let t_c12e6a = -(grad[0] * t_f4c69f + grad[1] * t_655514);
-            let t_78e953 = -(grad[0] * t_832d87 + grad[1] * t_b27d10);
-            let t_56b381 = -(grad[1] * t_d68f2a + grad[0] * t_ec624a);
+                -(grad_0 * (s_th2 - s_th1 * t_dc7f48) + grad_1 * (c_th1 * t_dc7f48 - c_th2));
+            let t_c12e6a = -(grad_0 * t_f4c69f + grad_1 * t_655514);
+            let t_78e953 = -(grad_0 * t_832d87 + grad_1 * t_b27d10);
+            let t_56b381 = -(grad_1 * t_d68f2a + grad_0 * t_ec624a);
             let p_d_grad_v = SVector::from([
-                grad[0],
-                grad[1],
-                grad[2],
+                grad_0,
+                grad_1,
+                grad_2,
                 t_46dbeb * inv_d,
                 t_97deb2 * inv_d,
                 t_c12e6a * inv_d,
@@ -1404,59 +1388,59 @@ pub mod ntrailer5 {
                 t_56b381 * inv_d,
             ]);
             let p_dstar_d_v = SVector::from([
-                m * (6.0 * grad[0]
+                m * (6.0 * grad_0
                     + 2.0 * s_th4 * t_78e953
                     + s_th5 * t_56b381
                     + 4.0 * s_th2 * t_97deb2
                     + 3.0 * s_th3 * t_c12e6a
                     + 5.0 * s_th1 * t_46dbeb),
-                m * (6.0 * grad[1]
+                m * (6.0 * grad_1
                     - (4.0 * c_th2 * t_97deb2
                         + 5.0 * c_th1 * t_46dbeb
                         + 3.0 * c_th3 * t_c12e6a
                         + 2.0 * c_th4 * t_78e953
                         + c_th5 * t_56b381)),
-                grad[2] * j,
+                grad_2 * j,
                 d * m
                     * (t_78e953 * t_c08063
                         + t_c12e6a * t_dcdea1
-                        + 5.0 * grad[0] * s_th1
+                        + 5.0 * grad_0 * s_th1
                         + t_97deb2 * t_d7e174
                         + t_ac7e29 * t_56b381
-                        - 5.0 * grad[1] * c_th1)
+                        - 5.0 * grad_1 * c_th1)
                     + t_b966cf * t_46dbeb * inv_d,
                 d * m
-                    * (4.0 * grad[0] * s_th2
+                    * (4.0 * grad_0 * s_th2
                         + t_78e953 * t_d2b908
                         + t_2dc2d2 * t_56b381
                         + t_46dbeb * t_d7e174
                         + t_c12e6a * t_18a733
-                        - 4.0 * grad[1] * c_th2)
+                        - 4.0 * grad_1 * c_th2)
                     + t_684649 * t_97deb2 * inv_d,
                 d * m
                     * (t_78e953 * t_b5cb68
                         + t_b87bdb * t_56b381
-                        + 3.0 * grad[0] * s_th3
+                        + 3.0 * grad_0 * s_th3
                         + t_18a733 * t_97deb2
                         + t_dcdea1 * t_46dbeb
-                        - 3.0 * grad[1] * c_th3)
+                        - 3.0 * grad_1 * c_th3)
                     + t_c12e6a * t_7dea4c * inv_d,
                 t_5a72ba * t_78e953 * inv_d
                     + d * m
                         * (t_c08063 * t_46dbeb
                             + t_b5cb68 * t_c12e6a
-                            + 2.0 * grad[0] * s_th4
+                            + 2.0 * grad_0 * s_th4
                             + t_562c22 * t_56b381
                             + t_97deb2 * t_d2b908
-                            - 2.0 * grad[1] * c_th4),
+                            - 2.0 * grad_1 * c_th4),
                 t_6154fb * t_56b381 * inv_d
                     + d * m
                         * (t_b87bdb * t_c12e6a
-                            + grad[0] * s_th5
+                            + grad_0 * s_th5
                             + t_2dc2d2 * t_97deb2
                             + t_562c22 * t_78e953
                             + t_ac7e29 * t_46dbeb
-                            - grad[1] * c_th5),
+                            - grad_1 * c_th5),
             ]);
             finite(
                 "projected_gradient",
@@ -1469,7 +1453,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `nabla_P_Dstar_perp` (8×8).
         ///
-        /// Cost: 341 add, 344 mul, 12 trig (925); 2 LU factorisation(s) and 32 solve(s), 56 matrix–vector product(s), 19258 flops.
+        /// Cost: 566 add, 717 mul, 8 div, 12 trig (1555); 1 LU factorisation(s) and 24 solve(s), 56 matrix–vector product(s), 17893 flops.
         ///
         /// # Errors
         ///
@@ -1495,153 +1479,363 @@ pub mod ntrailer5 {
             let m = self.m;
             let j = self.j;
 
+            let metric_d0_0 = 6.0 * m;
+            let metric_dinv0_0 = 1.0 / metric_d0_0;
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_51bbc7 = 5.0 * d * m * s_th1;
+            let metric_l0_0 = 5.0 * metric_dinv0_0 * d * m * s_th1;
             let (s_th2, c_th2) = th2.sin_cos();
-            let t_a413a7 = 4.0 * d * m * s_th2;
+            let metric_l0_1 = 4.0 * metric_dinv0_0 * d * m * s_th2;
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_17c60d = 3.0 * d * m * s_th3;
+            let metric_l0_2 = 3.0 * metric_dinv0_0 * d * m * s_th3;
             let (s_th4, c_th4) = th4.sin_cos();
-            let t_0291aa = 2.0 * d * m * s_th4;
+            let metric_l0_3 = 2.0 * metric_dinv0_0 * d * m * s_th4;
             let (s_th5, c_th5) = th5.sin_cos();
-            let t_056494 = d * m * s_th5;
+            let metric_l0_4 = metric_dinv0_0 * d * m * s_th5;
+            let metric_d1_0 = 6.0 * m;
+            let metric_dinv1_0 = 1.0 / metric_d1_0;
+            let metric_l1_0 = -(5.0 * metric_dinv1_0 * d * m * c_th1);
+            let metric_l1_1 = -(4.0 * metric_dinv1_0 * d * m * c_th2);
+            let metric_l1_2 = -(3.0 * metric_dinv1_0 * d * m * c_th3);
+            let metric_l1_3 = -(2.0 * metric_dinv1_0 * d * m * c_th4);
+            let metric_l1_4 = -(metric_dinv1_0 * d * m * c_th5);
+            let metric_d2_0 = j;
+            let metric_dinv2_0 = 1.0 / metric_d2_0;
             let t_b966cf = j + 5.0 * m * (d * d);
+            let metric_d3_0 = t_b966cf
+                - (metric_d1_0 * (metric_l1_0 * metric_l1_0)
+                    + metric_d0_0 * (metric_l0_0 * metric_l0_0));
+            let metric_dinv3_0 = 1.0 / metric_d3_0;
             let t_1ea8fb = m * (d * d) * (4.0 * s_th2 * s_th1 + 4.0 * c_th2 * c_th1);
+            let metric_l3_0 = metric_dinv3_0
+                * (t_1ea8fb
+                    - (metric_d0_0 * metric_l0_0 * metric_l0_1
+                        + metric_d1_0 * metric_l1_0 * metric_l1_1));
             let t_c4e094 = m * (d * d) * (3.0 * s_th1 * s_th3 + 3.0 * c_th3 * c_th1);
+            let metric_l3_1 = metric_dinv3_0
+                * (t_c4e094
+                    - (metric_d0_0 * metric_l0_0 * metric_l0_2
+                        + metric_d1_0 * metric_l1_0 * metric_l1_2));
             let t_60efab = m * (d * d) * (2.0 * s_th4 * s_th1 + 2.0 * c_th4 * c_th1);
+            let metric_l3_2 = metric_dinv3_0
+                * (t_60efab
+                    - (metric_d0_0 * metric_l0_0 * metric_l0_3
+                        + metric_d1_0 * metric_l1_0 * metric_l1_3));
             let t_ac7e29 = c_th5 * c_th1 + s_th1 * s_th5;
             let t_191460 = m * (d * d) * t_ac7e29;
+            let metric_l3_3 = metric_dinv3_0
+                * (t_191460
+                    - (metric_d0_0 * metric_l0_0 * metric_l0_4
+                        + metric_d1_0 * metric_l1_0 * metric_l1_4));
             let t_684649 = j + 4.0 * m * (d * d);
+            let metric_d4_0 = t_684649
+                - (metric_d0_0 * (metric_l0_1 * metric_l0_1)
+                    + metric_d3_0 * (metric_l3_0 * metric_l3_0)
+                    + metric_d1_0 * (metric_l1_1 * metric_l1_1));
+            let metric_dinv4_0 = 1.0 / metric_d4_0;
             let t_532f90 = m * (d * d) * (3.0 * c_th3 * c_th2 + 3.0 * s_th2 * s_th3);
+            let metric_l4_0 = metric_dinv4_0
+                * (t_532f90
+                    - (metric_d1_0 * metric_l1_1 * metric_l1_2
+                        + metric_d0_0 * metric_l0_1 * metric_l0_2
+                        + metric_d3_0 * metric_l3_0 * metric_l3_1));
             let t_27345f = m * (d * d) * (2.0 * c_th4 * c_th2 + 2.0 * s_th4 * s_th2);
+            let metric_l4_1 = metric_dinv4_0
+                * (t_27345f
+                    - (metric_d0_0 * metric_l0_1 * metric_l0_3
+                        + metric_d3_0 * metric_l3_0 * metric_l3_2
+                        + metric_d1_0 * metric_l1_1 * metric_l1_3));
             let t_2dc2d2 = c_th5 * c_th2 + s_th2 * s_th5;
             let t_986127 = m * (d * d) * t_2dc2d2;
+            let metric_l4_2 = metric_dinv4_0
+                * (t_986127
+                    - (metric_d3_0 * metric_l3_0 * metric_l3_3
+                        + metric_d1_0 * metric_l1_1 * metric_l1_4
+                        + metric_d0_0 * metric_l0_1 * metric_l0_4));
             let t_7dea4c = j + 3.0 * m * (d * d);
+            let metric_d5_0 = t_7dea4c
+                - (metric_d0_0 * (metric_l0_2 * metric_l0_2)
+                    + metric_d3_0 * (metric_l3_1 * metric_l3_1)
+                    + metric_d1_0 * (metric_l1_2 * metric_l1_2)
+                    + metric_d4_0 * (metric_l4_0 * metric_l4_0));
+            let metric_dinv5_0 = 1.0 / metric_d5_0;
             let t_9b16ba = m * (d * d) * (2.0 * s_th4 * s_th3 + 2.0 * c_th3 * c_th4);
+            let metric_l5_0 = metric_dinv5_0
+                * (t_9b16ba
+                    - (metric_d0_0 * metric_l0_2 * metric_l0_3
+                        + metric_d1_0 * metric_l1_2 * metric_l1_3
+                        + metric_d4_0 * metric_l4_0 * metric_l4_1
+                        + metric_d3_0 * metric_l3_1 * metric_l3_2));
             let t_b87bdb = s_th3 * s_th5 + c_th5 * c_th3;
             let t_c4855d = m * (d * d) * t_b87bdb;
+            let metric_l5_1 = metric_dinv5_0
+                * (t_c4855d
+                    - (metric_d1_0 * metric_l1_2 * metric_l1_4
+                        + metric_d3_0 * metric_l3_1 * metric_l3_3
+                        + metric_d4_0 * metric_l4_0 * metric_l4_2
+                        + metric_d0_0 * metric_l0_2 * metric_l0_4));
             let t_5a72ba = j + 2.0 * m * (d * d);
+            let metric_d6_0 = t_5a72ba
+                - (metric_d3_0 * (metric_l3_2 * metric_l3_2)
+                    + metric_d0_0 * (metric_l0_3 * metric_l0_3)
+                    + metric_d1_0 * (metric_l1_3 * metric_l1_3)
+                    + metric_d4_0 * (metric_l4_1 * metric_l4_1)
+                    + metric_d5_0 * (metric_l5_0 * metric_l5_0));
+            let metric_dinv6_0 = 1.0 / metric_d6_0;
             let t_562c22 = s_th4 * s_th5 + c_th5 * c_th4;
             let t_114247 = m * (d * d) * t_562c22;
+            let metric_l6_0 = metric_dinv6_0
+                * (t_114247
+                    - (metric_d4_0 * metric_l4_1 * metric_l4_2
+                        + metric_d0_0 * metric_l0_3 * metric_l0_4
+                        + metric_d1_0 * metric_l1_3 * metric_l1_4
+                        + metric_d5_0 * metric_l5_0 * metric_l5_1
+                        + metric_d3_0 * metric_l3_2 * metric_l3_3));
             let t_6154fb = j + m * (d * d);
-
-            // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
-            let metric_lu = lu(
-                rows([
-                    [
-                        6.0 * m,
-                        0.0,
-                        0.0,
-                        t_51bbc7,
-                        t_a413a7,
-                        t_17c60d,
-                        t_0291aa,
-                        t_056494,
-                    ],
-                    [
-                        0.0,
-                        6.0 * m,
-                        0.0,
-                        -(5.0 * d * m * c_th1),
-                        -(4.0 * d * m * c_th2),
-                        -(3.0 * d * m * c_th3),
-                        -(2.0 * d * m * c_th4),
-                        -(d * m * c_th5),
-                    ],
-                    [0.0, 0.0, j, 0.0, 0.0, 0.0, 0.0, 0.0],
-                    [
-                        t_51bbc7,
-                        -(5.0 * d * m * c_th1),
-                        0.0,
-                        t_b966cf,
-                        t_1ea8fb,
-                        t_c4e094,
-                        t_60efab,
-                        t_191460,
-                    ],
-                    [
-                        t_a413a7,
-                        -(4.0 * d * m * c_th2),
-                        0.0,
-                        t_1ea8fb,
-                        t_684649,
-                        t_532f90,
-                        t_27345f,
-                        t_986127,
-                    ],
-                    [
-                        t_17c60d,
-                        -(3.0 * d * m * c_th3),
-                        0.0,
-                        t_c4e094,
-                        t_532f90,
-                        t_7dea4c,
-                        t_9b16ba,
-                        t_c4855d,
-                    ],
-                    [
-                        t_0291aa,
-                        -(2.0 * d * m * c_th4),
-                        0.0,
-                        t_60efab,
-                        t_27345f,
-                        t_9b16ba,
-                        t_5a72ba,
-                        t_114247,
-                    ],
-                    [
-                        t_056494,
-                        -(d * m * c_th5),
-                        0.0,
-                        t_191460,
-                        t_986127,
-                        t_c4855d,
-                        t_114247,
-                        t_6154fb,
-                    ],
-                ]),
-                "metric",
-            )?;
-            let ginv = solve(
-                &metric_lu,
-                [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                "metric",
-            )?;
-            let ginv2 = solve(
-                &metric_lu,
-                [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                "metric",
-            )?;
-            let ginv3 = solve(
-                &metric_lu,
-                [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                "metric",
-            )?;
-            let ginv4 = solve(
-                &metric_lu,
-                [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
-                "metric",
-            )?;
-            let ginv5 = solve(
-                &metric_lu,
-                [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
-                "metric",
-            )?;
-            let ginv6 = solve(
-                &metric_lu,
-                [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
-                "metric",
-            )?;
-            let ginv7 = solve(
-                &metric_lu,
-                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
-                "metric",
-            )?;
-            let ginv8 = solve(
-                &metric_lu,
-                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
-                "metric",
-            )?;
+            let metric_d7_0 = t_6154fb
+                - (metric_d6_0 * (metric_l6_0 * metric_l6_0)
+                    + metric_d3_0 * (metric_l3_3 * metric_l3_3)
+                    + metric_d1_0 * (metric_l1_4 * metric_l1_4)
+                    + metric_d4_0 * (metric_l4_2 * metric_l4_2)
+                    + metric_d5_0 * (metric_l5_1 * metric_l5_1)
+                    + metric_d0_0 * (metric_l0_4 * metric_l0_4));
+            let metric_dinv7_0 = 1.0 / metric_d7_0;
+            let ginv_fwd_0 = -metric_l0_0;
+            let ginv_fwd_1 = metric_l0_0 * metric_l3_0 - metric_l0_1;
+            let t_cab5af = metric_l0_0 * metric_l3_1
+                - (metric_l0_2 + metric_l4_0 * (metric_l0_0 * metric_l3_0 - metric_l0_1));
+            let ginv_fwd_2 = t_cab5af;
+            let t_a46524 = metric_l0_0 * metric_l3_2
+                - (metric_l5_0 * t_cab5af
+                    + metric_l4_1 * (metric_l0_0 * metric_l3_0 - metric_l0_1)
+                    + metric_l0_3);
+            let ginv_fwd_3 = t_a46524;
+            let ginv_fwd_4 = metric_l0_0 * metric_l3_3
+                - (metric_l4_2 * (metric_l0_0 * metric_l3_0 - metric_l0_1)
+                    + metric_l5_1 * t_cab5af
+                    + metric_l6_0 * t_a46524
+                    + metric_l0_4);
+            let t_84a0d2 = ginv_fwd_3 * metric_dinv6_0 - ginv_fwd_4 * metric_dinv7_0 * metric_l6_0;
+            let t_a08b89 = ginv_fwd_2 * metric_dinv5_0
+                - (ginv_fwd_4 * metric_dinv7_0 * metric_l5_1 + metric_l5_0 * t_84a0d2);
+            let t_b58e0c = ginv_fwd_1 * metric_dinv4_0
+                - (metric_l4_1 * t_84a0d2
+                    + ginv_fwd_4 * metric_dinv7_0 * metric_l4_2
+                    + metric_l4_0 * t_a08b89);
+            let t_d55540 = ginv_fwd_0 * metric_dinv3_0
+                - (metric_l3_1 * t_a08b89
+                    + metric_l3_0 * t_b58e0c
+                    + metric_l3_2 * t_84a0d2
+                    + ginv_fwd_4 * metric_dinv7_0 * metric_l3_3);
+            let ginv_0 = metric_dinv0_0
+                - (metric_l0_1 * t_b58e0c
+                    + ginv_fwd_4 * metric_dinv7_0 * metric_l0_4
+                    + metric_l0_2 * t_a08b89
+                    + metric_l0_0 * t_d55540
+                    + metric_l0_3 * t_84a0d2);
+            let ginv_1 = -(metric_l1_0 * t_d55540
+                + ginv_fwd_4 * metric_dinv7_0 * metric_l1_4
+                + metric_l1_3 * t_84a0d2
+                + metric_l1_2 * t_a08b89
+                + metric_l1_1 * t_b58e0c);
+            let ginv_2 = t_d55540;
+            let ginv_3 = t_b58e0c;
+            let ginv_4 = t_a08b89;
+            let ginv_5 = t_84a0d2;
+            let ginv_6 = ginv_fwd_4 * metric_dinv7_0;
+            let ginv_fwd2_0 = -metric_l1_0;
+            let ginv_fwd2_1 = metric_l1_0 * metric_l3_0 - metric_l1_1;
+            let t_077d91 = metric_l1_0 * metric_l3_1
+                - (metric_l4_0 * (metric_l1_0 * metric_l3_0 - metric_l1_1) + metric_l1_2);
+            let ginv_fwd2_2 = t_077d91;
+            let t_21c01d = metric_l1_0 * metric_l3_2
+                - (metric_l1_3
+                    + metric_l4_1 * (metric_l1_0 * metric_l3_0 - metric_l1_1)
+                    + metric_l5_0 * t_077d91);
+            let ginv_fwd2_3 = t_21c01d;
+            let ginv_fwd2_4 = metric_l1_0 * metric_l3_3
+                - (metric_l6_0 * t_21c01d
+                    + metric_l1_4
+                    + metric_l4_2 * (metric_l1_0 * metric_l3_0 - metric_l1_1)
+                    + metric_l5_1 * t_077d91);
+            let t_16aca7 =
+                ginv_fwd2_3 * metric_dinv6_0 - ginv_fwd2_4 * metric_dinv7_0 * metric_l6_0;
+            let t_5d243f = ginv_fwd2_2 * metric_dinv5_0
+                - (ginv_fwd2_4 * metric_dinv7_0 * metric_l5_1 + metric_l5_0 * t_16aca7);
+            let t_d4ba30 = ginv_fwd2_1 * metric_dinv4_0
+                - (metric_l4_1 * t_16aca7
+                    + ginv_fwd2_4 * metric_dinv7_0 * metric_l4_2
+                    + metric_l4_0 * t_5d243f);
+            let t_7e0660 = ginv_fwd2_0 * metric_dinv3_0
+                - (ginv_fwd2_4 * metric_dinv7_0 * metric_l3_3
+                    + metric_l3_2 * t_16aca7
+                    + metric_l3_0 * t_d4ba30
+                    + metric_l3_1 * t_5d243f);
+            let ginv2_0 = -(metric_l0_0 * t_7e0660
+                + metric_l0_1 * t_d4ba30
+                + metric_l0_3 * t_16aca7
+                + metric_l0_2 * t_5d243f
+                + ginv_fwd2_4 * metric_dinv7_0 * metric_l0_4);
+            let ginv2_1 = metric_dinv1_0
+                - (metric_l1_2 * t_5d243f
+                    + metric_l1_3 * t_16aca7
+                    + metric_l1_1 * t_d4ba30
+                    + metric_l1_0 * t_7e0660
+                    + ginv_fwd2_4 * metric_dinv7_0 * metric_l1_4);
+            let ginv2_2 = t_7e0660;
+            let ginv2_3 = t_d4ba30;
+            let ginv2_4 = t_5d243f;
+            let ginv2_5 = t_16aca7;
+            let ginv2_6 = ginv_fwd2_4 * metric_dinv7_0;
+            let ginv3_0 = metric_dinv2_0;
+            let ginv_fwd4_0 = -metric_l3_0;
+            let ginv_fwd4_1 = metric_l3_0 * metric_l4_0 - metric_l3_1;
+            let t_ec80dc = metric_l3_0 * metric_l4_1
+                - (metric_l3_2 + metric_l5_0 * (metric_l3_0 * metric_l4_0 - metric_l3_1));
+            let ginv_fwd4_2 = t_ec80dc;
+            let ginv_fwd4_3 = metric_l3_0 * metric_l4_2
+                - (metric_l3_3
+                    + metric_l6_0 * t_ec80dc
+                    + metric_l5_1 * (metric_l3_0 * metric_l4_0 - metric_l3_1));
+            let t_5075b6 =
+                ginv_fwd4_2 * metric_dinv6_0 - ginv_fwd4_3 * metric_dinv7_0 * metric_l6_0;
+            let t_7aff00 = ginv_fwd4_1 * metric_dinv5_0
+                - (ginv_fwd4_3 * metric_dinv7_0 * metric_l5_1 + metric_l5_0 * t_5075b6);
+            let t_1ca8d4 = ginv_fwd4_0 * metric_dinv4_0
+                - (metric_l4_0 * t_7aff00
+                    + ginv_fwd4_3 * metric_dinv7_0 * metric_l4_2
+                    + metric_l4_1 * t_5075b6);
+            let t_211d96 = metric_dinv3_0
+                - (ginv_fwd4_3 * metric_dinv7_0 * metric_l3_3
+                    + metric_l3_1 * t_7aff00
+                    + metric_l3_0 * t_1ca8d4
+                    + metric_l3_2 * t_5075b6);
+            let ginv4_0 = -(metric_l0_3 * t_5075b6
+                + metric_l0_2 * t_7aff00
+                + metric_l0_1 * t_1ca8d4
+                + ginv_fwd4_3 * metric_dinv7_0 * metric_l0_4
+                + metric_l0_0 * t_211d96);
+            let ginv4_1 = -(metric_l1_0 * t_211d96
+                + ginv_fwd4_3 * metric_dinv7_0 * metric_l1_4
+                + metric_l1_1 * t_1ca8d4
+                + metric_l1_2 * t_7aff00
+                + metric_l1_3 * t_5075b6);
+            let ginv4_2 = t_211d96;
+            let ginv4_3 = t_1ca8d4;
+            let ginv4_4 = t_7aff00;
+            let ginv4_5 = t_5075b6;
+            let ginv4_6 = ginv_fwd4_3 * metric_dinv7_0;
+            let ginv_fwd5_0 = -metric_l4_0;
+            let ginv_fwd5_1 = metric_l4_0 * metric_l5_0 - metric_l4_1;
+            let ginv_fwd5_2 = metric_l4_0 * metric_l5_1
+                - (metric_l4_2 + metric_l6_0 * (metric_l4_0 * metric_l5_0 - metric_l4_1));
+            let t_86e90c =
+                ginv_fwd5_1 * metric_dinv6_0 - ginv_fwd5_2 * metric_dinv7_0 * metric_l6_0;
+            let t_b92154 = ginv_fwd5_0 * metric_dinv5_0
+                - (ginv_fwd5_2 * metric_dinv7_0 * metric_l5_1 + metric_l5_0 * t_86e90c);
+            let t_e5e0ba = metric_dinv4_0
+                - (ginv_fwd5_2 * metric_dinv7_0 * metric_l4_2
+                    + metric_l4_1 * t_86e90c
+                    + metric_l4_0 * t_b92154);
+            let t_f5500f = -(metric_l3_0 * t_e5e0ba
+                + metric_l3_1 * t_b92154
+                + metric_l3_2 * t_86e90c
+                + ginv_fwd5_2 * metric_dinv7_0 * metric_l3_3);
+            let ginv5_0 = -(metric_l0_0 * t_f5500f
+                + ginv_fwd5_2 * metric_dinv7_0 * metric_l0_4
+                + metric_l0_3 * t_86e90c
+                + metric_l0_2 * t_b92154
+                + metric_l0_1 * t_e5e0ba);
+            let ginv5_1 = -(metric_l1_1 * t_e5e0ba
+                + metric_l1_3 * t_86e90c
+                + ginv_fwd5_2 * metric_dinv7_0 * metric_l1_4
+                + metric_l1_0 * t_f5500f
+                + metric_l1_2 * t_b92154);
+            let ginv5_2 = t_f5500f;
+            let ginv5_3 = t_e5e0ba;
+            let ginv5_4 = t_b92154;
+            let ginv5_5 = t_86e90c;
+            let ginv5_6 = ginv_fwd5_2 * metric_dinv7_0;
+            let ginv_fwd6_0 = -metric_l5_0;
+            let ginv_fwd6_1 = metric_l5_0 * metric_l6_0 - metric_l5_1;
+            let t_554868 =
+                ginv_fwd6_0 * metric_dinv6_0 - ginv_fwd6_1 * metric_dinv7_0 * metric_l6_0;
+            let t_b1e8ea = metric_dinv5_0
+                - (ginv_fwd6_1 * metric_dinv7_0 * metric_l5_1 + metric_l5_0 * t_554868);
+            let t_f71950 = -(metric_l4_0 * t_b1e8ea
+                + metric_l4_1 * t_554868
+                + ginv_fwd6_1 * metric_dinv7_0 * metric_l4_2);
+            let t_3a99d9 = -(metric_l3_1 * t_b1e8ea
+                + metric_l3_2 * t_554868
+                + metric_l3_0 * t_f71950
+                + ginv_fwd6_1 * metric_dinv7_0 * metric_l3_3);
+            let ginv6_0 = -(metric_l0_3 * t_554868
+                + metric_l0_1 * t_f71950
+                + metric_l0_0 * t_3a99d9
+                + metric_l0_2 * t_b1e8ea
+                + ginv_fwd6_1 * metric_dinv7_0 * metric_l0_4);
+            let ginv6_1 = -(metric_l1_3 * t_554868
+                + ginv_fwd6_1 * metric_dinv7_0 * metric_l1_4
+                + metric_l1_2 * t_b1e8ea
+                + metric_l1_0 * t_3a99d9
+                + metric_l1_1 * t_f71950);
+            let ginv6_2 = t_3a99d9;
+            let ginv6_3 = t_f71950;
+            let ginv6_4 = t_b1e8ea;
+            let ginv6_5 = t_554868;
+            let ginv6_6 = ginv_fwd6_1 * metric_dinv7_0;
+            let ginv_fwd7_0 = -metric_l6_0;
+            let t_26d01d = -(ginv_fwd7_0 * metric_dinv7_0 * metric_l5_1
+                + metric_l5_0 * (metric_dinv6_0 - ginv_fwd7_0 * metric_dinv7_0 * metric_l6_0));
+            let t_cb55ae = -(metric_l4_0 * t_26d01d
+                + metric_l4_1 * (metric_dinv6_0 - ginv_fwd7_0 * metric_dinv7_0 * metric_l6_0)
+                + ginv_fwd7_0 * metric_dinv7_0 * metric_l4_2);
+            let t_132bf2 = -(metric_l3_0 * t_cb55ae
+                + metric_l3_2 * (metric_dinv6_0 - ginv_fwd7_0 * metric_dinv7_0 * metric_l6_0)
+                + metric_l3_1 * t_26d01d
+                + ginv_fwd7_0 * metric_dinv7_0 * metric_l3_3);
+            let ginv7_0 = -(metric_l0_2 * t_26d01d
+                + metric_l0_0 * t_132bf2
+                + metric_l0_3 * (metric_dinv6_0 - ginv_fwd7_0 * metric_dinv7_0 * metric_l6_0)
+                + metric_l0_1 * t_cb55ae
+                + ginv_fwd7_0 * metric_dinv7_0 * metric_l0_4);
+            let ginv7_1 = -(ginv_fwd7_0 * metric_dinv7_0 * metric_l1_4
+                + metric_l1_3 * (metric_dinv6_0 - ginv_fwd7_0 * metric_dinv7_0 * metric_l6_0)
+                + metric_l1_2 * t_26d01d
+                + metric_l1_1 * t_cb55ae
+                + metric_l1_0 * t_132bf2);
+            let ginv7_2 = t_132bf2;
+            let ginv7_3 = t_cb55ae;
+            let ginv7_4 = t_26d01d;
+            let ginv7_5 = metric_dinv6_0 - ginv_fwd7_0 * metric_dinv7_0 * metric_l6_0;
+            let ginv7_6 = ginv_fwd7_0 * metric_dinv7_0;
+            let t_ad2492 = metric_l4_1 * metric_l6_0
+                - (metric_l4_2 + metric_l4_0 * (metric_l5_0 * metric_l6_0 - metric_l5_1));
+            let t_be8d91 = metric_l3_2 * metric_l6_0
+                - (metric_l3_1 * (metric_l5_0 * metric_l6_0 - metric_l5_1)
+                    + metric_l3_3
+                    + metric_l3_0 * t_ad2492);
+            let ginv8_0 = metric_dinv7_0
+                * (metric_l0_3 * metric_l6_0
+                    - (metric_l0_0 * t_be8d91
+                        + metric_l0_2 * (metric_l5_0 * metric_l6_0 - metric_l5_1)
+                        + metric_l0_1 * t_ad2492
+                        + metric_l0_4));
+            let ginv8_1 = metric_dinv7_0
+                * (metric_l1_3 * metric_l6_0
+                    - (metric_l1_4
+                        + metric_l1_2 * (metric_l5_0 * metric_l6_0 - metric_l5_1)
+                        + metric_l1_0 * t_be8d91
+                        + metric_l1_1 * t_ad2492));
+            let ginv8_2 = metric_dinv7_0 * t_be8d91;
+            let ginv8_3 = metric_dinv7_0 * t_ad2492;
+            let ginv8_4 = metric_dinv7_0 * (metric_l5_0 * metric_l6_0 - metric_l5_1);
+            let ginv8_5 = -(metric_dinv7_0 * metric_l6_0);
+            let ginv8_6 = metric_dinv7_0;
+            let t_51bbc7 = 5.0 * d * m * s_th1;
+            let t_a413a7 = 4.0 * d * m * s_th2;
+            let t_17c60d = 3.0 * d * m * s_th3;
+            let t_0291aa = 2.0 * d * m * s_th4;
+            let t_056494 = d * m * s_th5;
             let metric_matrix = rows([
                 [
                     6.0 * m,
@@ -2095,7 +2289,8 @@ pub mod ntrailer5 {
             )?;
             let g_udot_y = metric_matrix * udot_y.fixed_rows::<8>(0);
             let c_uy = contraction * kinv_y.fixed_rows::<8>(0);
-            let c_ginv_y = contraction * ginv;
+            let c_ginv_y = contraction
+                * SVector::from([ginv_0, ginv_1, 0.0, ginv_2, ginv_3, ginv_4, ginv_5, ginv_6]);
             let u_c_ginv_y = solve(
                 &kkt_lu,
                 [
@@ -2149,7 +2344,10 @@ pub mod ntrailer5 {
             )?;
             let g_udot_y2 = metric_matrix * udot_y2.fixed_rows::<8>(0);
             let c_uy2 = contraction * kinv_y2.fixed_rows::<8>(0);
-            let c_ginv_y2 = contraction * ginv2;
+            let c_ginv_y2 = contraction
+                * SVector::from([
+                    ginv2_0, ginv2_1, 0.0, ginv2_2, ginv2_3, ginv2_4, ginv2_5, ginv2_6,
+                ]);
             let u_c_ginv_y2 = solve(
                 &kkt_lu,
                 [
@@ -2203,7 +2401,8 @@ pub mod ntrailer5 {
             )?;
             let g_udot_y3 = metric_matrix * udot_y3.fixed_rows::<8>(0);
             let c_uy3 = contraction * kinv_y3.fixed_rows::<8>(0);
-            let c_ginv_y3 = contraction * ginv3;
+            let c_ginv_y3 =
+                contraction * SVector::from([0.0, 0.0, ginv3_0, 0.0, 0.0, 0.0, 0.0, 0.0]);
             let u_c_ginv_y3 = solve(
                 &kkt_lu,
                 [
@@ -2257,7 +2456,10 @@ pub mod ntrailer5 {
             )?;
             let g_udot_y4 = metric_matrix * udot_y4.fixed_rows::<8>(0);
             let c_uy4 = contraction * kinv_y4.fixed_rows::<8>(0);
-            let c_ginv_y4 = contraction * ginv4;
+            let c_ginv_y4 = contraction
+                * SVector::from([
+                    ginv4_0, ginv4_1, 0.0, ginv4_2, ginv4_3, ginv4_4, ginv4_5, ginv4_6,
+                ]);
             let u_c_ginv_y4 = solve(
                 &kkt_lu,
                 [
@@ -2311,7 +2513,10 @@ pub mod ntrailer5 {
             )?;
             let g_udot_y5 = metric_matrix * udot_y5.fixed_rows::<8>(0);
             let c_uy5 = contraction * kinv_y5.fixed_rows::<8>(0);
-            let c_ginv_y5 = contraction * ginv5;
+            let c_ginv_y5 = contraction
+                * SVector::from([
+                    ginv5_0, ginv5_1, 0.0, ginv5_2, ginv5_3, ginv5_4, ginv5_5, ginv5_6,
+                ]);
             let u_c_ginv_y5 = solve(
                 &kkt_lu,
                 [
@@ -2365,7 +2570,10 @@ pub mod ntrailer5 {
             )?;
             let g_udot_y6 = metric_matrix * udot_y6.fixed_rows::<8>(0);
             let c_uy6 = contraction * kinv_y6.fixed_rows::<8>(0);
-            let c_ginv_y6 = contraction * ginv6;
+            let c_ginv_y6 = contraction
+                * SVector::from([
+                    ginv6_0, ginv6_1, 0.0, ginv6_2, ginv6_3, ginv6_4, ginv6_5, ginv6_6,
+                ]);
             let u_c_ginv_y6 = solve(
                 &kkt_lu,
                 [
@@ -2419,7 +2627,10 @@ pub mod ntrailer5 {
             )?;
             let g_udot_y7 = metric_matrix * udot_y7.fixed_rows::<8>(0);
             let c_uy7 = contraction * kinv_y7.fixed_rows::<8>(0);
-            let c_ginv_y7 = contraction * ginv7;
+            let c_ginv_y7 = contraction
+                * SVector::from([
+                    ginv7_0, ginv7_1, 0.0, ginv7_2, ginv7_3, ginv7_4, ginv7_5, ginv7_6,
+                ]);
             let u_c_ginv_y7 = solve(
                 &kkt_lu,
                 [
@@ -2473,7 +2684,10 @@ pub mod ntrailer5 {
             )?;
             let g_udot_y8 = metric_matrix * udot_y8.fixed_rows::<8>(0);
             let c_uy8 = contraction * kinv_y8.fixed_rows::<8>(0);
-            let c_ginv_y8 = contraction * ginv8;
+            let c_ginv_y8 = contraction
+                * SVector::from([
+                    ginv8_0, ginv8_1, 0.0, ginv8_2, ginv8_3, ginv8_4, ginv8_5, ginv8_6,
+                ]);
             let u_c_ginv_y8 = solve(
                 &kkt_lu,
                 [
@@ -2586,7 +2800,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (8-vector), `multiplier` (8-vector).
         ///
-        /// Cost: 513 add, 907 mul, 25 div, 12 trig (1760); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 4431 flops.
+        /// Cost: 514 add, 918 mul, 28 div, 12 trig (1784); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 4357 flops.
         ///
         /// # Errors
         ///
@@ -2691,6 +2905,20 @@ pub mod ntrailer5 {
                         + t_2dc2d2 * t_ec624a
                         + t_f4c69f * t_18a733))
                 - (s_th2 - s_th1 * t_dc7f48) * t_684649 * inv_d;
+            let rkkt_d0_0 = m
+                * (6.0
+                    - (2.0 * s_th4 * t_832d87
+                        + 5.0 * (s_th1 * s_th1)
+                        + 3.0 * s_th3 * t_f4c69f
+                        + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + s_th5 * t_ec624a))
+                + -(t_832d87 * t_de3fac
+                    + s_th1 * t_97773c
+                    + t_cdfa49 * t_f4c69f
+                    + t_ec624a * t_ec624a * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
+                    * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_b27d10 = c_th1 * t_3429d4
                 - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
@@ -2699,103 +2927,70 @@ pub mod ntrailer5 {
                     + c_th5
                     + t_562c22 * t_b27d10
                     + t_655514 * t_b87bdb);
-            let t_88c430 = d
-                * m
-                * (c_th1 * t_c08063
-                    - (2.0 * c_th4
-                        + t_655514 * t_b5cb68
-                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
-                        + t_562c22 * t_d68f2a))
-                - t_b27d10 * t_5a72ba * inv_d;
-            let t_2561d2 = d
-                * m
-                * (c_th1 * t_dcdea1
-                    - (t_b27d10 * t_b5cb68
-                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
-                        + 3.0 * c_th3
-                        + t_b87bdb * t_d68f2a))
-                - t_655514 * t_7dea4c * inv_d;
-            let t_0b7924 = t_bce9b1 * t_d68f2a * t_ec624a;
-            let t_47da97 = c_th1 * t_b966cf * inv_d
-                + d * m
-                    * -(t_ac7e29 * t_d68f2a
-                        + t_b27d10 * t_c08063
-                        + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
-                        + t_655514 * t_dcdea1
-                        + 5.0 * c_th1);
-            let t_9e713c = d
-                * m
-                * (c_th1 * t_d7e174
-                    - (t_655514 * t_18a733
-                        + t_2dc2d2 * t_d68f2a
-                        + 4.0 * c_th2
-                        + t_b27d10 * t_d2b908))
-                - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_1e7303 = 5.0 * s_th1 * c_th1;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * ((c_th1 * t_97773c
+                    - (t_655514 * t_cdfa49
+                        + t_b27d10 * t_de3fac
+                        + t_bce9b1 * t_d68f2a * t_ec624a
+                        + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
+                    * inv_d
+                    + m * (2.0 * c_th4 * t_832d87
+                        + 5.0 * s_th1 * c_th1
+                        + c_th5 * t_ec624a
+                        + 3.0 * c_th3 * t_f4c69f
+                        + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)));
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (6.0
-                            - (2.0 * s_th4 * t_832d87
-                                + 5.0 * (s_th1 * s_th1)
-                                + 3.0 * s_th3 * t_f4c69f
-                                + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                + s_th5 * t_ec624a))
-                            + -(t_832d87 * t_de3fac
-                                + s_th1 * t_97773c
-                                + t_cdfa49 * t_f4c69f
-                                + t_ec624a * t_ec624a * t_bce9b1
-                                + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
-                                * inv_d,
-                        -(t_832d87 * t_88c430
-                            + t_f4c69f * t_2561d2
-                            + t_0b7924
-                            + s_th1 * t_47da97
-                            + (s_th2 - s_th1 * t_dc7f48) * t_9e713c)
-                            * inv_d
-                            + m * (t_1e7303
-                                - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                    + 2.0 * s_th4 * t_b27d10
-                                    + 3.0 * s_th3 * t_655514
-                                    + s_th5 * t_d68f2a)),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        (c_th1 * t_97773c
-                            - (t_655514 * t_cdfa49
-                                + t_b27d10 * t_de3fac
-                                + t_0b7924
-                                + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
-                            * inv_d
-                            + m * (2.0 * c_th4 * t_832d87
-                                + t_1e7303
-                                + c_th5 * t_ec624a
-                                + 3.0 * c_th3 * t_f4c69f
-                                + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)),
-                        m * (6.0
-                            + c_th5 * t_d68f2a
-                            + 2.0 * c_th4 * t_b27d10
-                            + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + 3.0 * c_th3 * t_655514
-                            - 5.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_47da97
-                                - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
-                                    + t_b27d10 * t_88c430
-                                    + t_655514 * t_2561d2
-                                    + t_d68f2a * t_d68f2a * t_bce9b1))
-                                * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = m
+                * (6.0
+                    + c_th5 * t_d68f2a
+                    + 2.0 * c_th4 * t_b27d10
+                    + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    + 3.0 * c_th3 * t_655514
+                    - 5.0 * (c_th1 * c_th1))
+                + (c_th1
+                    * (c_th1 * t_b966cf * inv_d
+                        + d * m
+                            * -(t_ac7e29 * t_d68f2a
+                                + t_b27d10 * t_c08063
+                                + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
+                                + t_655514 * t_dcdea1
+                                + 5.0 * c_th1))
+                    - ((d
+                        * m
+                        * (c_th1 * t_d7e174
+                            - (t_655514 * t_18a733
+                                + t_2dc2d2 * t_d68f2a
+                                + 4.0 * c_th2
+                                + t_b27d10 * t_d2b908))
+                        - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                        * (c_th1 * t_dc7f48 - c_th2)
+                        + t_b27d10
+                            * (d * m
+                                * (c_th1 * t_c08063
+                                    - (2.0 * c_th4
+                                        + t_655514 * t_b5cb68
+                                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
+                                        + t_562c22 * t_d68f2a))
+                                - t_b27d10 * t_5a72ba * inv_d)
+                        + t_655514
+                            * (d * m
+                                * (c_th1 * t_dcdea1
+                                    - (t_b27d10 * t_b5cb68
+                                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
+                                        + 3.0 * c_th3
+                                        + t_b87bdb * t_d68f2a))
+                                - t_655514 * t_7dea4c * inv_d)
+                        + t_d68f2a * t_d68f2a * t_bce9b1))
+                    * inv_d
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_f9aa00 = 2.0 * s_th4 * c_th3;
             let t_e5db2f = 2.0 * c_th4 * s_th3;
             let t_af85d6 = 3.0 * s_th3 * c_th1;
@@ -2995,45 +3190,48 @@ pub mod ntrailer5 {
                 + 4.0 * (dth4 * dth4) * c_th4
                 + 6.0 * (dth3 * dth3) * c_th3
                 + 10.0 * (dth1 * dth1) * c_th1;
+            let t_5e8e9b = gamma_dx
+                + -(t_f4c69f * t_b911a6
+                    + (s_th2 - s_th1 * t_dc7f48) * t_d8bcfa
+                    + s_th1 * t_ae86d0
+                    + t_832d87 * t_0bb42f
+                    + t_a1a7b7 * t_ec624a)
+                    * inv_d
+                + m * -(2.0 * s_th4 * (t_033118 - t_bb39fc)
+                    + 4.0 * s_th2 * (t_8871a3 - t_6da001)
+                    + s_th5 * (t_7ad416 - t_cb5e10)
+                    + 3.0 * s_th3 * (t_44214e - t_700af9)
+                    - 5.0 * dth1 * s_th1 * t_7cac14
+                    + 0.5 * d * t_1bba34);
+            let force_fwd_0 = t_5e8e9b;
             let t_510bba = 6.0 * (dth3 * dth3) * s_th3
                 + 2.0 * (dth5 * dth5) * s_th5
                 + 8.0 * (dth2 * dth2) * s_th2
                 + 10.0 * (dth1 * dth1) * s_th1
                 + 4.0 * (dth4 * dth4) * s_th4;
-            let force = solve(
-                &rkkt_lu,
-                [
-                    gamma_dx
-                        + -(t_f4c69f * t_b911a6
-                            + (s_th2 - s_th1 * t_dc7f48) * t_d8bcfa
-                            + s_th1 * t_ae86d0
-                            + t_832d87 * t_0bb42f
-                            + t_a1a7b7 * t_ec624a)
-                            * inv_d
-                        + m * -(2.0 * s_th4 * (t_033118 - t_bb39fc)
-                            + 4.0 * s_th2 * (t_8871a3 - t_6da001)
-                            + s_th5 * (t_7ad416 - t_cb5e10)
-                            + 3.0 * s_th3 * (t_44214e - t_700af9)
-                            - 5.0 * dth1 * s_th1 * t_7cac14
-                            + 0.5 * d * t_1bba34),
-                    gamma_dy
-                        + m * -(5.0 * dth1 * c_th1 * t_7cac14
-                            - (4.0 * c_th2 * (t_8871a3 - t_6da001)
-                                + 2.0 * c_th4 * (t_033118 - t_bb39fc)
-                                + 3.0 * c_th3 * (t_44214e - t_700af9)
-                                + c_th5 * (t_7ad416 - t_cb5e10))
-                            + 0.5 * d * t_510bba)
-                        + (c_th1 * t_ae86d0
-                            - (t_b27d10 * t_0bb42f
-                                + t_d8bcfa * (c_th1 * t_dc7f48 - c_th2)
-                                + t_a1a7b7 * t_d68f2a
-                                + t_655514 * t_b911a6))
-                            * inv_d,
-                    gamma_dth0,
-                    -(dth0 * (dy * s_th0 + dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_e8c9e9 = gamma_dy
+                + m * -(5.0 * dth1 * c_th1 * t_7cac14
+                    - (4.0 * c_th2 * (t_8871a3 - t_6da001)
+                        + 2.0 * c_th4 * (t_033118 - t_bb39fc)
+                        + 3.0 * c_th3 * (t_44214e - t_700af9)
+                        + c_th5 * (t_7ad416 - t_cb5e10))
+                    + 0.5 * d * t_510bba)
+                + (c_th1 * t_ae86d0
+                    - (t_b27d10 * t_0bb42f
+                        + t_d8bcfa * (c_th1 * t_dc7f48 - c_th2)
+                        + t_a1a7b7 * t_d68f2a
+                        + t_655514 * t_b911a6))
+                    * inv_d
+                - rkkt_l0_0 * t_5e8e9b;
+            let force_fwd_1 = t_e8c9e9;
+            let force_fwd_2 = gamma_dth0;
+            let force_fwd_3 =
+                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l0_1 * t_5e8e9b + rkkt_l1_0 * t_e8c9e9);
+            let t_010956 = force_fwd_1 * rkkt_dinv1_0 - force_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let force_0 = force_fwd_0 * rkkt_dinv0_0
+                - (force_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1 + rkkt_l0_0 * t_010956);
+            let force_1 = t_010956;
+            let force_2 = force_fwd_2 * rkkt_dinv2_0;
             let t_51bbc7 = 5.0 * d * m * s_th1;
             let t_a413a7 = 4.0 * d * m * s_th2;
             let t_17c60d = 3.0 * d * m * s_th3;
@@ -3578,13 +3776,13 @@ pub mod ntrailer5 {
             )?;
             let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<8>(0);
 
-            let t_892294 = t_033118 - (force[1] * t_b27d10 + force[0] * t_832d87 + t_bb39fc);
-            let t_7c709b = t_44214e - (force[0] * t_f4c69f + force[1] * t_655514 + t_700af9);
-            let t_c446f7 = t_7ad416 - (force[0] * t_ec624a + force[1] * t_d68f2a + t_cb5e10);
-            let t_653fb4 = force[1] * c_th1 - (force[0] * s_th1 + dth1 * t_7cac14);
+            let t_892294 = t_033118 - (force_1 * t_b27d10 + force_0 * t_832d87 + t_bb39fc);
+            let t_7c709b = t_44214e - (force_0 * t_f4c69f + force_1 * t_655514 + t_700af9);
+            let t_c446f7 = t_7ad416 - (force_0 * t_ec624a + force_1 * t_d68f2a + t_cb5e10);
+            let t_653fb4 = force_1 * c_th1 - (force_0 * s_th1 + dth1 * t_7cac14);
             let t_6029b3 = t_8871a3
-                - (force[0] * (s_th2 - s_th1 * t_dc7f48)
-                    + force[1] * (c_th1 * t_dc7f48 - c_th2)
+                - (force_0 * (s_th2 - s_th1 * t_dc7f48)
+                    + force_1 * (c_th1 * t_dc7f48 - c_th2)
                     + t_6da001);
             let paper = SVector::from([
                 -(c_uy[0] + g_udot_y[0] + gamma_dx - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
@@ -3607,42 +3805,42 @@ pub mod ntrailer5 {
                     + 3.0 * s_th3 * t_7c709b
                     + s_th5 * t_c446f7
                     + 5.0 * s_th1 * t_653fb4
-                    + 6.0 * force[0]
+                    + 6.0 * force_0
                     + 4.0 * s_th2 * t_6029b3)
                     - (gamma_dx - 0.5 * d * m * t_1bba34),
-                m * (6.0 * force[1]
+                m * (6.0 * force_1
                     - (4.0 * c_th2 * t_6029b3
                         + c_th5 * t_c446f7
                         + 3.0 * c_th3 * t_7c709b
                         + 5.0 * c_th1 * t_653fb4
                         + 2.0 * c_th4 * t_892294))
                     - (gamma_dy - 0.5 * d * m * t_510bba),
-                force[2] * j - gamma_dth0,
+                force_2 * j - gamma_dth0,
                 d * m
                     * (t_ac7e29 * t_c446f7
                         + t_6029b3 * t_d7e174
                         + t_dcdea1 * t_7c709b
-                        + 5.0 * force[0] * s_th1
+                        + 5.0 * force_0 * s_th1
                         + t_c08063 * t_892294
-                        - 5.0 * force[1] * c_th1)
+                        - 5.0 * force_1 * c_th1)
                     + t_653fb4 * t_b966cf * inv_d
                     - (gamma_dth1 - t_5e67b4),
                 t_684649 * t_6029b3 * inv_d
                     + d * m
-                        * (4.0 * force[0] * s_th2
+                        * (4.0 * force_0 * s_th2
                             + t_18a733 * t_7c709b
                             + t_653fb4 * t_d7e174
                             + t_2dc2d2 * t_c446f7
                             + t_892294 * t_d2b908
-                            - 4.0 * force[1] * c_th2)
+                            - 4.0 * force_1 * c_th2)
                     - (gamma_dth2 - t_7f374f),
                 d * m
                     * (t_b87bdb * t_c446f7
                         + t_6029b3 * t_18a733
                         + t_653fb4 * t_dcdea1
-                        + 3.0 * force[0] * s_th3
+                        + 3.0 * force_0 * s_th3
                         + t_b5cb68 * t_892294
-                        - 3.0 * force[1] * c_th3)
+                        - 3.0 * force_1 * c_th3)
                     + t_7dea4c * t_7c709b * inv_d
                     - (gamma_dth3 - t_364a59),
                 d * m
@@ -3650,8 +3848,8 @@ pub mod ntrailer5 {
                         + t_c08063 * t_653fb4
                         + t_562c22 * t_c446f7
                         + t_6029b3 * t_d2b908
-                        + 2.0 * force[0] * s_th4
-                        - 2.0 * force[1] * c_th4)
+                        + 2.0 * force_0 * s_th4
+                        - 2.0 * force_1 * c_th4)
                     + t_5a72ba * t_892294 * inv_d
                     - (gamma_dth4 - t_40544b),
                 t_6154fb * t_c446f7 * inv_d
@@ -3659,9 +3857,9 @@ pub mod ntrailer5 {
                         * (t_b87bdb * t_7c709b
                             + t_2dc2d2 * t_6029b3
                             + t_562c22 * t_892294
-                            + force[0] * s_th5
+                            + force_0 * s_th5
                             + t_ac7e29 * t_653fb4
-                            - force[1] * c_th5)
+                            - force_1 * c_th5)
                     - (gamma_dth5 - t_0a4c70),
             ]);
             finite(
@@ -3675,7 +3873,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `gamma` (8-vector).
         ///
-        /// Cost: 290 add, 476 mul, 20 div, 12 trig (1086); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 290 add, 488 mul, 23 div, 12 trig (1110).
         ///
         /// # Errors
         ///
@@ -3785,6 +3983,20 @@ pub mod ntrailer5 {
                         + t_2dc2d2 * t_ec624a
                         + t_f4c69f * t_18a733))
                 - (s_th2 - s_th1 * t_dc7f48) * t_684649 * inv_d;
+            let rkkt_d0_0 = m
+                * (6.0
+                    - (2.0 * s_th4 * t_832d87
+                        + 5.0 * (s_th1 * s_th1)
+                        + 3.0 * s_th3 * t_f4c69f
+                        + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + s_th5 * t_ec624a))
+                + -(t_832d87 * t_de3fac
+                    + s_th1 * t_97773c
+                    + t_cdfa49 * t_f4c69f
+                    + t_ec624a * t_ec624a * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
+                    * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_b27d10 = c_th1 * t_3429d4
                 - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
@@ -3793,133 +4005,103 @@ pub mod ntrailer5 {
                     + c_th5
                     + t_562c22 * t_b27d10
                     + t_655514 * t_b87bdb);
-            let t_88c430 = d
-                * m
-                * (c_th1 * t_c08063
-                    - (2.0 * c_th4
-                        + t_655514 * t_b5cb68
-                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
-                        + t_562c22 * t_d68f2a))
-                - t_b27d10 * t_5a72ba * inv_d;
-            let t_2561d2 = d
-                * m
-                * (c_th1 * t_dcdea1
-                    - (t_b27d10 * t_b5cb68
-                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
-                        + 3.0 * c_th3
-                        + t_b87bdb * t_d68f2a))
-                - t_655514 * t_7dea4c * inv_d;
-            let t_0b7924 = t_bce9b1 * t_d68f2a * t_ec624a;
-            let t_47da97 = c_th1 * t_b966cf * inv_d
-                + d * m
-                    * -(t_ac7e29 * t_d68f2a
-                        + t_b27d10 * t_c08063
-                        + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
-                        + t_655514 * t_dcdea1
-                        + 5.0 * c_th1);
-            let t_9e713c = d
-                * m
-                * (c_th1 * t_d7e174
-                    - (t_655514 * t_18a733
-                        + t_2dc2d2 * t_d68f2a
-                        + 4.0 * c_th2
-                        + t_b27d10 * t_d2b908))
-                - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_1e7303 = 5.0 * s_th1 * c_th1;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * ((c_th1 * t_97773c
+                    - (t_655514 * t_cdfa49
+                        + t_b27d10 * t_de3fac
+                        + t_bce9b1 * t_d68f2a * t_ec624a
+                        + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
+                    * inv_d
+                    + m * (2.0 * c_th4 * t_832d87
+                        + 5.0 * s_th1 * c_th1
+                        + c_th5 * t_ec624a
+                        + 3.0 * c_th3 * t_f4c69f
+                        + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)));
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (6.0
-                            - (2.0 * s_th4 * t_832d87
-                                + 5.0 * (s_th1 * s_th1)
-                                + 3.0 * s_th3 * t_f4c69f
-                                + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                + s_th5 * t_ec624a))
-                            + -(t_832d87 * t_de3fac
-                                + s_th1 * t_97773c
-                                + t_cdfa49 * t_f4c69f
-                                + t_ec624a * t_ec624a * t_bce9b1
-                                + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
-                                * inv_d,
-                        -(t_832d87 * t_88c430
-                            + t_f4c69f * t_2561d2
-                            + t_0b7924
-                            + s_th1 * t_47da97
-                            + (s_th2 - s_th1 * t_dc7f48) * t_9e713c)
-                            * inv_d
-                            + m * (t_1e7303
-                                - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                    + 2.0 * s_th4 * t_b27d10
-                                    + 3.0 * s_th3 * t_655514
-                                    + s_th5 * t_d68f2a)),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        (c_th1 * t_97773c
-                            - (t_655514 * t_cdfa49
-                                + t_b27d10 * t_de3fac
-                                + t_0b7924
-                                + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
-                            * inv_d
-                            + m * (2.0 * c_th4 * t_832d87
-                                + t_1e7303
-                                + c_th5 * t_ec624a
-                                + 3.0 * c_th3 * t_f4c69f
-                                + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)),
-                        m * (6.0
-                            + c_th5 * t_d68f2a
-                            + 2.0 * c_th4 * t_b27d10
-                            + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + 3.0 * c_th3 * t_655514
-                            - 5.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_47da97
-                                - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
-                                    + t_b27d10 * t_88c430
-                                    + t_655514 * t_2561d2
-                                    + t_d68f2a * t_d68f2a * t_bce9b1))
-                                * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x + -(s_th1 * s_th1
-                        + s_th3 * t_f4c69f
-                        + s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                        + s_th4 * t_832d87
-                        + s_th5 * t_ec624a)
-                        * inv_d,
-                    y + (s_th1 * c_th1
-                        - (s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + s_th4 * t_b27d10
-                            + s_th3 * t_655514
-                            + s_th5 * t_d68f2a))
-                        * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = m
+                * (6.0
+                    + c_th5 * t_d68f2a
+                    + 2.0 * c_th4 * t_b27d10
+                    + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    + 3.0 * c_th3 * t_655514
+                    - 5.0 * (c_th1 * c_th1))
+                + (c_th1
+                    * (c_th1 * t_b966cf * inv_d
+                        + d * m
+                            * -(t_ac7e29 * t_d68f2a
+                                + t_b27d10 * t_c08063
+                                + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
+                                + t_655514 * t_dcdea1
+                                + 5.0 * c_th1))
+                    - ((d
+                        * m
+                        * (c_th1 * t_d7e174
+                            - (t_655514 * t_18a733
+                                + t_2dc2d2 * t_d68f2a
+                                + 4.0 * c_th2
+                                + t_b27d10 * t_d2b908))
+                        - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                        * (c_th1 * t_dc7f48 - c_th2)
+                        + t_b27d10
+                            * (d * m
+                                * (c_th1 * t_c08063
+                                    - (2.0 * c_th4
+                                        + t_655514 * t_b5cb68
+                                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
+                                        + t_562c22 * t_d68f2a))
+                                - t_b27d10 * t_5a72ba * inv_d)
+                        + t_655514
+                            * (d * m
+                                * (c_th1 * t_dcdea1
+                                    - (t_b27d10 * t_b5cb68
+                                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
+                                        + 3.0 * c_th3
+                                        + t_b87bdb * t_d68f2a))
+                                - t_655514 * t_7dea4c * inv_d)
+                        + t_d68f2a * t_d68f2a * t_bce9b1))
+                    * inv_d
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let t_f437db = x + -(s_th1 * s_th1
+                + s_th3 * t_f4c69f
+                + s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                + s_th4 * t_832d87
+                + s_th5 * t_ec624a)
+                * inv_d;
+            let grad_fwd_0 = t_f437db;
+            let t_62ea6d = y
+                + (s_th1 * c_th1
+                    - (s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                        + s_th4 * t_b27d10
+                        + s_th3 * t_655514
+                        + s_th5 * t_d68f2a))
+                    * inv_d
+                - rkkt_l0_0 * t_f437db;
+            let grad_fwd_1 = t_62ea6d;
+            let grad_fwd_2 = s_th0;
+            let grad_fwd_3 = -(rkkt_l0_1 * t_f437db + rkkt_l1_0 * t_62ea6d);
+            let t_489e99 = grad_fwd_1 * rkkt_dinv1_0 - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let grad_0 = grad_fwd_0 * rkkt_dinv0_0
+                - (rkkt_l0_0 * t_489e99 + grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1);
+            let grad_1 = t_489e99;
+            let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
 
             let t_fbca58 =
-                -(grad[1] * (c_th1 * t_dc7f48 - c_th2) + grad[0] * (s_th2 - s_th1 * t_dc7f48));
-            let t_dafe39 = grad[1] * c_th1 - grad[0] * s_th1;
-            let t_e1ddd3 = -(grad[0] * t_f4c69f + grad[1] * t_655514);
-            let t_3f31e4 = -(grad[0] * t_832d87 + grad[1] * t_b27d10);
-            let t_0a1d3f = -(grad[1] * t_d68f2a + grad[0] * t_ec624a);
+                -(grad_1 * (c_th1 * t_dc7f48 - c_th2) + grad_0 * (s_th2 - s_th1 * t_dc7f48));
+            let t_dafe39 = grad_1 * c_th1 - grad_0 * s_th1;
+            let t_e1ddd3 = -(grad_0 * t_f4c69f + grad_1 * t_655514);
+            let t_3f31e4 = -(grad_0 * t_832d87 + grad_1 * t_b27d10);
+            let t_0a1d3f = -(grad_1 * t_d68f2a + grad_0 * t_ec624a);
             let gamma_2 = SVector::from([
                 -(m * (kp
-                    * (6.0 * grad[0]
+                    * (6.0 * grad_0
                         + 4.0 * s_th2 * t_fbca58
                         + 5.0 * s_th1 * t_dafe39
                         + 3.0 * s_th3 * t_e1ddd3
@@ -3951,13 +4133,13 @@ pub mod ntrailer5 {
                         + 5.0 * z_dth1 * c_th1
                         + z_dth5 * c_th5)
                         + 6.0 * z_dy)
-                    + kp * (6.0 * grad[1]
+                    + kp * (6.0 * grad_1
                         - (5.0 * c_th1 * t_dafe39
                             + 4.0 * c_th2 * t_fbca58
                             + c_th5 * t_0a1d3f
                             + 2.0 * c_th4 * t_3f31e4
                             + 3.0 * c_th3 * t_e1ddd3)))),
-                -(j * (grad[2] * kp + kd * dth0 + ki * z_dth0)),
+                -(j * (grad_2 * kp + kd * dth0 + ki * z_dth0)),
                 -(kd * (m
                     * (d * (5.0 * dx * s_th1 - 5.0 * dy * c_th1)
                         + d * d
@@ -3980,8 +4162,8 @@ pub mod ntrailer5 {
                                 + t_ac7e29 * t_0a1d3f
                                 + t_e1ddd3 * t_dcdea1
                                 + t_c08063 * t_3f31e4
-                                + 5.0 * grad[0] * s_th1
-                                - 5.0 * grad[1] * c_th1))),
+                                + 5.0 * grad_0 * s_th1
+                                - 5.0 * grad_1 * c_th1))),
                 -(ki * (m
                     * (d * d
                         * (z_dth3 * t_18a733
@@ -3996,8 +4178,8 @@ pub mod ntrailer5 {
                             + t_dafe39 * t_d7e174
                             + t_2dc2d2 * t_0a1d3f
                             + t_e1ddd3 * t_18a733
-                            + 4.0 * grad[0] * s_th2
-                            - 4.0 * grad[1] * c_th2)
+                            + 4.0 * grad_0 * s_th2
+                            - 4.0 * grad_1 * c_th2)
                         + t_684649 * t_fbca58 * inv_d)
                     + kd * (dth2 * t_684649
                         + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
@@ -4018,9 +4200,9 @@ pub mod ntrailer5 {
                             * (t_18a733 * t_fbca58
                                 + t_dafe39 * t_dcdea1
                                 + t_b87bdb * t_0a1d3f
-                                + 3.0 * grad[0] * s_th3
+                                + 3.0 * grad_0 * s_th3
                                 + t_b5cb68 * t_3f31e4
-                                - 3.0 * grad[1] * c_th3))
+                                - 3.0 * grad_1 * c_th3))
                     + ki * (m
                         * (d * (3.0 * z_dx * s_th3 - 3.0 * z_dy * c_th3)
                             + d * d
@@ -4051,8 +4233,8 @@ pub mod ntrailer5 {
                             + t_562c22 * t_0a1d3f
                             + t_c08063 * t_dafe39
                             + t_d2b908 * t_fbca58
-                            + 2.0 * grad[0] * s_th4
-                            - 2.0 * grad[1] * c_th4)
+                            + 2.0 * grad_0 * s_th4
+                            - 2.0 * grad_1 * c_th4)
                         + t_5a72ba * t_3f31e4 * inv_d)),
                 -(kd * (m
                     * (d * d
@@ -4073,11 +4255,11 @@ pub mod ntrailer5 {
                     + kp * (d
                         * m
                         * (t_b87bdb * t_e1ddd3
-                            + grad[0] * s_th5
+                            + grad_0 * s_th5
                             + t_2dc2d2 * t_fbca58
                             + t_ac7e29 * t_dafe39
                             + t_562c22 * t_3f31e4
-                            - grad[1] * c_th5)
+                            - grad_1 * c_th5)
                         + t_6154fb * t_0a1d3f * inv_d)),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
@@ -4088,7 +4270,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `z_dot` (8-vector).
         ///
-        /// Cost: 376 add, 573 mul, 25 div, 12 trig (1289); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 376 add, 584 mul, 28 div, 12 trig (1312).
         ///
         /// # Errors
         ///
@@ -4192,6 +4374,20 @@ pub mod ntrailer5 {
                         + t_2dc2d2 * t_ec624a
                         + t_f4c69f * t_18a733))
                 - (s_th2 - s_th1 * t_dc7f48) * t_684649 * inv_d;
+            let rkkt_d0_0 = m
+                * (6.0
+                    - (2.0 * s_th4 * t_832d87
+                        + 5.0 * (s_th1 * s_th1)
+                        + 3.0 * s_th3 * t_f4c69f
+                        + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + s_th5 * t_ec624a))
+                + -(t_832d87 * t_de3fac
+                    + s_th1 * t_97773c
+                    + t_cdfa49 * t_f4c69f
+                    + t_ec624a * t_ec624a * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
+                    * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_b27d10 = c_th1 * t_3429d4
                 - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
@@ -4200,103 +4396,70 @@ pub mod ntrailer5 {
                     + c_th5
                     + t_562c22 * t_b27d10
                     + t_655514 * t_b87bdb);
-            let t_88c430 = d
-                * m
-                * (c_th1 * t_c08063
-                    - (2.0 * c_th4
-                        + t_655514 * t_b5cb68
-                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
-                        + t_562c22 * t_d68f2a))
-                - t_b27d10 * t_5a72ba * inv_d;
-            let t_2561d2 = d
-                * m
-                * (c_th1 * t_dcdea1
-                    - (t_b27d10 * t_b5cb68
-                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
-                        + 3.0 * c_th3
-                        + t_b87bdb * t_d68f2a))
-                - t_655514 * t_7dea4c * inv_d;
-            let t_0b7924 = t_bce9b1 * t_d68f2a * t_ec624a;
-            let t_47da97 = c_th1 * t_b966cf * inv_d
-                + d * m
-                    * -(t_ac7e29 * t_d68f2a
-                        + t_b27d10 * t_c08063
-                        + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
-                        + t_655514 * t_dcdea1
-                        + 5.0 * c_th1);
-            let t_9e713c = d
-                * m
-                * (c_th1 * t_d7e174
-                    - (t_655514 * t_18a733
-                        + t_2dc2d2 * t_d68f2a
-                        + 4.0 * c_th2
-                        + t_b27d10 * t_d2b908))
-                - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_1e7303 = 5.0 * s_th1 * c_th1;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * ((c_th1 * t_97773c
+                    - (t_655514 * t_cdfa49
+                        + t_b27d10 * t_de3fac
+                        + t_bce9b1 * t_d68f2a * t_ec624a
+                        + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
+                    * inv_d
+                    + m * (2.0 * c_th4 * t_832d87
+                        + 5.0 * s_th1 * c_th1
+                        + c_th5 * t_ec624a
+                        + 3.0 * c_th3 * t_f4c69f
+                        + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)));
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (6.0
-                            - (2.0 * s_th4 * t_832d87
-                                + 5.0 * (s_th1 * s_th1)
-                                + 3.0 * s_th3 * t_f4c69f
-                                + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                + s_th5 * t_ec624a))
-                            + -(t_832d87 * t_de3fac
-                                + s_th1 * t_97773c
-                                + t_cdfa49 * t_f4c69f
-                                + t_ec624a * t_ec624a * t_bce9b1
-                                + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
-                                * inv_d,
-                        -(t_832d87 * t_88c430
-                            + t_f4c69f * t_2561d2
-                            + t_0b7924
-                            + s_th1 * t_47da97
-                            + (s_th2 - s_th1 * t_dc7f48) * t_9e713c)
-                            * inv_d
-                            + m * (t_1e7303
-                                - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                    + 2.0 * s_th4 * t_b27d10
-                                    + 3.0 * s_th3 * t_655514
-                                    + s_th5 * t_d68f2a)),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        (c_th1 * t_97773c
-                            - (t_655514 * t_cdfa49
-                                + t_b27d10 * t_de3fac
-                                + t_0b7924
-                                + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
-                            * inv_d
-                            + m * (2.0 * c_th4 * t_832d87
-                                + t_1e7303
-                                + c_th5 * t_ec624a
-                                + 3.0 * c_th3 * t_f4c69f
-                                + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)),
-                        m * (6.0
-                            + c_th5 * t_d68f2a
-                            + 2.0 * c_th4 * t_b27d10
-                            + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + 3.0 * c_th3 * t_655514
-                            - 5.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_47da97
-                                - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
-                                    + t_b27d10 * t_88c430
-                                    + t_655514 * t_2561d2
-                                    + t_d68f2a * t_d68f2a * t_bce9b1))
-                                * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = m
+                * (6.0
+                    + c_th5 * t_d68f2a
+                    + 2.0 * c_th4 * t_b27d10
+                    + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    + 3.0 * c_th3 * t_655514
+                    - 5.0 * (c_th1 * c_th1))
+                + (c_th1
+                    * (c_th1 * t_b966cf * inv_d
+                        + d * m
+                            * -(t_ac7e29 * t_d68f2a
+                                + t_b27d10 * t_c08063
+                                + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
+                                + t_655514 * t_dcdea1
+                                + 5.0 * c_th1))
+                    - ((d
+                        * m
+                        * (c_th1 * t_d7e174
+                            - (t_655514 * t_18a733
+                                + t_2dc2d2 * t_d68f2a
+                                + 4.0 * c_th2
+                                + t_b27d10 * t_d2b908))
+                        - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                        * (c_th1 * t_dc7f48 - c_th2)
+                        + t_b27d10
+                            * (d * m
+                                * (c_th1 * t_c08063
+                                    - (2.0 * c_th4
+                                        + t_655514 * t_b5cb68
+                                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
+                                        + t_562c22 * t_d68f2a))
+                                - t_b27d10 * t_5a72ba * inv_d)
+                        + t_655514
+                            * (d * m
+                                * (c_th1 * t_dcdea1
+                                    - (t_b27d10 * t_b5cb68
+                                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
+                                        + 3.0 * c_th3
+                                        + t_b87bdb * t_d68f2a))
+                                - t_655514 * t_7dea4c * inv_d)
+                        + t_d68f2a * t_d68f2a * t_bce9b1))
+                    * inv_d
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_734f74 = s_th2 * c_th5 - s_th5 * c_th2;
             let t_278488 = s_th4 * c_th5 - c_th4 * s_th5;
             let t_b9b8ab = c_th5 * s_th1 - s_th5 * c_th1;
@@ -4526,64 +4689,70 @@ pub mod ntrailer5 {
                                     + z_dth2 * (t_958502 - t_95394a)
                                     + z_dth1 * (t_1e9217 - t_cfd769)
                                     + z_dth3 * (t_e5db2f - t_f9aa00))));
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    x + -(t_7a8c12 * t_ec624a
-                        + s_th1 * t_d00e8d
-                        + t_1c9799 * t_f4c69f
-                        + (s_th2 - s_th1 * t_dc7f48) * t_c1306e
-                        + t_832d87 * t_eef8ff)
-                        * inv_d
-                        + m * -(2.0 * s_th4 * (t_fdc2e7 - t_573f89)
-                            + 3.0 * s_th3 * (t_de2304 - t_3744d2)
-                            + 4.0 * s_th2 * (t_510c5d - t_39fac9)
-                            + s_th5 * (t_cf3cea - t_550b58)
-                            - 5.0 * dth1 * s_th1 * t_6528ef
-                            + 0.5
-                                * d
-                                * (10.0 * dth1 * z_dth1 * c_th1
-                                    + 6.0 * dth3 * z_dth3 * c_th3
-                                    + 2.0 * dth5 * z_dth5 * c_th5
-                                    + 8.0 * dth2 * z_dth2 * c_th2
-                                    + 4.0 * dth4 * z_dth4 * c_th4)),
-                    y + (c_th1 * t_d00e8d
-                        - (t_655514 * t_1c9799
-                            + (c_th1 * t_dc7f48 - c_th2) * t_c1306e
-                            + t_b27d10 * t_eef8ff
-                            + t_7a8c12 * t_d68f2a))
-                        * inv_d
-                        + m * -(0.5
-                            * d
-                            * (4.0 * dth4 * z_dth4 * s_th4
-                                + 8.0 * dth2 * z_dth2 * s_th2
-                                + 2.0 * dth5 * z_dth5 * s_th5
-                                + 10.0 * dth1 * z_dth1 * s_th1
-                                + 6.0 * dth3 * z_dth3 * s_th3)
-                            + (5.0 * dth1 * c_th1 * t_6528ef
-                                - (c_th5 * (t_cf3cea - t_550b58)
-                                    + 3.0 * c_th3 * (t_de2304 - t_3744d2)
-                                    + 4.0 * c_th2 * (t_510c5d - t_39fac9)
-                                    + 2.0 * c_th4 * (t_fdc2e7 - t_573f89)))),
-                    s_th0,
-                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_26dee7 = x
+                + -(t_7a8c12 * t_ec624a
+                    + s_th1 * t_d00e8d
+                    + t_1c9799 * t_f4c69f
+                    + (s_th2 - s_th1 * t_dc7f48) * t_c1306e
+                    + t_832d87 * t_eef8ff)
+                    * inv_d
+                + m * -(2.0 * s_th4 * (t_fdc2e7 - t_573f89)
+                    + 3.0 * s_th3 * (t_de2304 - t_3744d2)
+                    + 4.0 * s_th2 * (t_510c5d - t_39fac9)
+                    + s_th5 * (t_cf3cea - t_550b58)
+                    - 5.0 * dth1 * s_th1 * t_6528ef
+                    + 0.5
+                        * d
+                        * (10.0 * dth1 * z_dth1 * c_th1
+                            + 6.0 * dth3 * z_dth3 * c_th3
+                            + 2.0 * dth5 * z_dth5 * c_th5
+                            + 8.0 * dth2 * z_dth2 * c_th2
+                            + 4.0 * dth4 * z_dth4 * c_th4));
+            let zdot_fwd_0 = t_26dee7;
+            let t_598d0c = y
+                + (c_th1 * t_d00e8d
+                    - (t_655514 * t_1c9799
+                        + (c_th1 * t_dc7f48 - c_th2) * t_c1306e
+                        + t_b27d10 * t_eef8ff
+                        + t_7a8c12 * t_d68f2a))
+                    * inv_d
+                + m * -(0.5
+                    * d
+                    * (4.0 * dth4 * z_dth4 * s_th4
+                        + 8.0 * dth2 * z_dth2 * s_th2
+                        + 2.0 * dth5 * z_dth5 * s_th5
+                        + 10.0 * dth1 * z_dth1 * s_th1
+                        + 6.0 * dth3 * z_dth3 * s_th3)
+                    + (5.0 * dth1 * c_th1 * t_6528ef
+                        - (c_th5 * (t_cf3cea - t_550b58)
+                            + 3.0 * c_th3 * (t_de2304 - t_3744d2)
+                            + 4.0 * c_th2 * (t_510c5d - t_39fac9)
+                            + 2.0 * c_th4 * (t_fdc2e7 - t_573f89))))
+                - rkkt_l0_0 * t_26dee7;
+            let zdot_fwd_1 = t_598d0c;
+            let zdot_fwd_2 = s_th0;
+            let zdot_fwd_3 = -(rkkt_l1_0 * t_598d0c
+                + rkkt_l0_1 * t_26dee7
+                + dth0 * (z_dy * s_th0 + z_dx * c_th0));
+            let t_ac9df6 = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
+            let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
+                - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_ac9df6);
+            let zdot_1 = t_ac9df6;
+            let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
 
             let z_dot = SVector::from([
-                zdot[0],
-                zdot[1],
-                zdot[2],
-                (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
+                zdot_0,
+                zdot_1,
+                zdot_2,
+                (zdot_1 * c_th1 - (dth1 * t_6528ef + zdot_0 * s_th1)) * inv_d,
                 (t_510c5d
-                    - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
+                    - (zdot_1 * (c_th1 * t_dc7f48 - c_th2)
                         + t_39fac9
-                        + zdot[0] * (s_th2 - s_th1 * t_dc7f48)))
+                        + zdot_0 * (s_th2 - s_th1 * t_dc7f48)))
                     * inv_d,
-                (t_de2304 - (t_3744d2 + zdot[0] * t_f4c69f + zdot[1] * t_655514)) * inv_d,
-                (t_fdc2e7 - (zdot[1] * t_b27d10 + t_573f89 + zdot[0] * t_832d87)) * inv_d,
-                (t_cf3cea - (t_550b58 + zdot[0] * t_ec624a + zdot[1] * t_d68f2a)) * inv_d,
+                (t_de2304 - (t_3744d2 + zdot_0 * t_f4c69f + zdot_1 * t_655514)) * inv_d,
+                (t_fdc2e7 - (zdot_1 * t_b27d10 + t_573f89 + zdot_0 * t_832d87)) * inv_d,
+                (t_cf3cea - (t_550b58 + zdot_0 * t_ec624a + zdot_1 * t_d68f2a)) * inv_d,
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -4593,7 +4762,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (8-vector), `z_dot` (8-vector).
         ///
-        /// Cost: 627 add, 975 mul, 37 div, 12 trig (1990); 1 LU factorisation(s) and 2 solve(s), 106 flops.
+        /// Cost: 633 add, 998 mul, 40 div, 12 trig (2031).
         ///
         /// # Errors
         ///
@@ -4711,6 +4880,20 @@ pub mod ntrailer5 {
                         + t_2dc2d2 * t_ec624a
                         + t_f4c69f * t_18a733))
                 - (s_th2 - s_th1 * t_dc7f48) * t_684649 * inv_d;
+            let rkkt_d0_0 = m
+                * (6.0
+                    - (2.0 * s_th4 * t_832d87
+                        + 5.0 * (s_th1 * s_th1)
+                        + 3.0 * s_th3 * t_f4c69f
+                        + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + s_th5 * t_ec624a))
+                + -(t_832d87 * t_de3fac
+                    + s_th1 * t_97773c
+                    + t_cdfa49 * t_f4c69f
+                    + t_ec624a * t_ec624a * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
+                    * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_b27d10 = c_th1 * t_3429d4
                 - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
@@ -4719,103 +4902,70 @@ pub mod ntrailer5 {
                     + c_th5
                     + t_562c22 * t_b27d10
                     + t_655514 * t_b87bdb);
-            let t_88c430 = d
-                * m
-                * (c_th1 * t_c08063
-                    - (2.0 * c_th4
-                        + t_655514 * t_b5cb68
-                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
-                        + t_562c22 * t_d68f2a))
-                - t_b27d10 * t_5a72ba * inv_d;
-            let t_2561d2 = d
-                * m
-                * (c_th1 * t_dcdea1
-                    - (t_b27d10 * t_b5cb68
-                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
-                        + 3.0 * c_th3
-                        + t_b87bdb * t_d68f2a))
-                - t_655514 * t_7dea4c * inv_d;
-            let t_0b7924 = t_bce9b1 * t_d68f2a * t_ec624a;
-            let t_47da97 = c_th1 * t_b966cf * inv_d
-                + d * m
-                    * -(t_ac7e29 * t_d68f2a
-                        + t_b27d10 * t_c08063
-                        + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
-                        + t_655514 * t_dcdea1
-                        + 5.0 * c_th1);
-            let t_9e713c = d
-                * m
-                * (c_th1 * t_d7e174
-                    - (t_655514 * t_18a733
-                        + t_2dc2d2 * t_d68f2a
-                        + 4.0 * c_th2
-                        + t_b27d10 * t_d2b908))
-                - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_1e7303 = 5.0 * s_th1 * c_th1;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * ((c_th1 * t_97773c
+                    - (t_655514 * t_cdfa49
+                        + t_b27d10 * t_de3fac
+                        + t_bce9b1 * t_d68f2a * t_ec624a
+                        + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
+                    * inv_d
+                    + m * (2.0 * c_th4 * t_832d87
+                        + 5.0 * s_th1 * c_th1
+                        + c_th5 * t_ec624a
+                        + 3.0 * c_th3 * t_f4c69f
+                        + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)));
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (6.0
-                            - (2.0 * s_th4 * t_832d87
-                                + 5.0 * (s_th1 * s_th1)
-                                + 3.0 * s_th3 * t_f4c69f
-                                + 4.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                + s_th5 * t_ec624a))
-                            + -(t_832d87 * t_de3fac
-                                + s_th1 * t_97773c
-                                + t_cdfa49 * t_f4c69f
-                                + t_ec624a * t_ec624a * t_bce9b1
-                                + (s_th2 - s_th1 * t_dc7f48) * t_1c6c40)
-                                * inv_d,
-                        -(t_832d87 * t_88c430
-                            + t_f4c69f * t_2561d2
-                            + t_0b7924
-                            + s_th1 * t_47da97
-                            + (s_th2 - s_th1 * t_dc7f48) * t_9e713c)
-                            * inv_d
-                            + m * (t_1e7303
-                                - (4.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                    + 2.0 * s_th4 * t_b27d10
-                                    + 3.0 * s_th3 * t_655514
-                                    + s_th5 * t_d68f2a)),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        (c_th1 * t_97773c
-                            - (t_655514 * t_cdfa49
-                                + t_b27d10 * t_de3fac
-                                + t_0b7924
-                                + (c_th1 * t_dc7f48 - c_th2) * t_1c6c40))
-                            * inv_d
-                            + m * (2.0 * c_th4 * t_832d87
-                                + t_1e7303
-                                + c_th5 * t_ec624a
-                                + 3.0 * c_th3 * t_f4c69f
-                                + 4.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)),
-                        m * (6.0
-                            + c_th5 * t_d68f2a
-                            + 2.0 * c_th4 * t_b27d10
-                            + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + 3.0 * c_th3 * t_655514
-                            - 5.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_47da97
-                                - (t_9e713c * (c_th1 * t_dc7f48 - c_th2)
-                                    + t_b27d10 * t_88c430
-                                    + t_655514 * t_2561d2
-                                    + t_d68f2a * t_d68f2a * t_bce9b1))
-                                * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = m
+                * (6.0
+                    + c_th5 * t_d68f2a
+                    + 2.0 * c_th4 * t_b27d10
+                    + 4.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    + 3.0 * c_th3 * t_655514
+                    - 5.0 * (c_th1 * c_th1))
+                + (c_th1
+                    * (c_th1 * t_b966cf * inv_d
+                        + d * m
+                            * -(t_ac7e29 * t_d68f2a
+                                + t_b27d10 * t_c08063
+                                + (c_th1 * t_dc7f48 - c_th2) * t_d7e174
+                                + t_655514 * t_dcdea1
+                                + 5.0 * c_th1))
+                    - ((d
+                        * m
+                        * (c_th1 * t_d7e174
+                            - (t_655514 * t_18a733
+                                + t_2dc2d2 * t_d68f2a
+                                + 4.0 * c_th2
+                                + t_b27d10 * t_d2b908))
+                        - t_684649 * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                        * (c_th1 * t_dc7f48 - c_th2)
+                        + t_b27d10
+                            * (d * m
+                                * (c_th1 * t_c08063
+                                    - (2.0 * c_th4
+                                        + t_655514 * t_b5cb68
+                                        + (c_th1 * t_dc7f48 - c_th2) * t_d2b908
+                                        + t_562c22 * t_d68f2a))
+                                - t_b27d10 * t_5a72ba * inv_d)
+                        + t_655514
+                            * (d * m
+                                * (c_th1 * t_dcdea1
+                                    - (t_b27d10 * t_b5cb68
+                                        + t_18a733 * (c_th1 * t_dc7f48 - c_th2)
+                                        + 3.0 * c_th3
+                                        + t_b87bdb * t_d68f2a))
+                                - t_655514 * t_7dea4c * inv_d)
+                        + t_d68f2a * t_d68f2a * t_bce9b1))
+                    * inv_d
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_2aaed9 =
                 dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
@@ -5085,78 +5235,82 @@ pub mod ntrailer5 {
                             + t_b5cb68 * (t_44214e - t_700af9)
                             - dth1 * t_c08063 * t_7cac14)
                         + t_5a72ba * (t_033118 - t_bb39fc) * inv_d));
-            let vdot = solve(
-                &rkkt_lu,
-                [
-                    d_dx + m * -(kd
-                        * (d * (2.0 * dth4 * s_th4
-                            + 4.0 * dth2 * s_th2
-                            + dth5 * s_th5
-                            + 3.0 * dth3 * s_th3
-                            + 5.0 * dth1 * s_th1)
-                            + 6.0 * dx)
-                        + (2.0 * s_th4 * (t_033118 - t_bb39fc)
-                            + 4.0 * s_th2 * (t_8871a3 - t_6da001)
-                            + s_th5 * (t_7ad416 - t_cb5e10)
-                            + 3.0 * s_th3 * (t_44214e - t_700af9)
-                            - 5.0 * dth1 * s_th1 * t_7cac14)
-                        + ki * (6.0 * z_dx
-                            + d * (3.0 * z_dth3 * s_th3
-                                + 4.0 * z_dth2 * s_th2
-                                + 2.0 * z_dth4 * s_th4
-                                + z_dth5 * s_th5
-                                + 5.0 * z_dth1 * s_th1))
-                        + 0.5
-                            * d
-                            * (8.0 * (dth2 * dth2) * c_th2
-                                + 2.0 * (dth5 * dth5) * c_th5
-                                + 4.0 * (dth4 * dth4) * c_th4
-                                + 6.0 * (dth3 * dth3) * c_th3
-                                + 10.0 * (dth1 * dth1) * c_th1))
-                        + -(t_e065bc * t_ec624a
-                            + t_f4c69f * t_0f577b
-                            + (s_th2 - s_th1 * t_dc7f48) * t_8de65c
-                            + s_th1 * t_b42602
-                            + t_832d87 * t_3a2d90)
-                            * inv_d
-                        - kp * x,
-                    d_dy + (c_th1 * t_b42602
-                        - (t_e065bc * t_d68f2a
-                            + t_b27d10 * t_3a2d90
-                            + t_655514 * t_0f577b
-                            + t_8de65c * (c_th1 * t_dc7f48 - c_th2)))
-                        * inv_d
-                        + m * -(kd
-                            * (6.0 * dy
-                                + d * -(dth5 * c_th5
-                                    + 4.0 * dth2 * c_th2
-                                    + 3.0 * dth3 * c_th3
-                                    + 2.0 * dth4 * c_th4
-                                    + 5.0 * dth1 * c_th1))
-                            + ki * (d * -(2.0 * z_dth4 * c_th4
-                                + 4.0 * z_dth2 * c_th2
-                                + 3.0 * z_dth3 * c_th3
-                                + 5.0 * z_dth1 * c_th1
-                                + z_dth5 * c_th5)
-                                + 6.0 * z_dy)
-                            + (5.0 * dth1 * c_th1 * t_7cac14
-                                - (4.0 * c_th2 * (t_8871a3 - t_6da001)
-                                    + 2.0 * c_th4 * (t_033118 - t_bb39fc)
-                                    + 3.0 * c_th3 * (t_44214e - t_700af9)
-                                    + c_th5 * (t_7ad416 - t_cb5e10)))
-                            + 0.5
-                                * d
-                                * (6.0 * (dth3 * dth3) * s_th3
-                                    + 2.0 * (dth5 * dth5) * s_th5
-                                    + 8.0 * (dth2 * dth2) * s_th2
-                                    + 10.0 * (dth1 * dth1) * s_th1
-                                    + 4.0 * (dth4 * dth4) * s_th4))
-                        - kp * y,
-                    d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
-                    -(dth0 * (dy * s_th0 + dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_bfb29b = d_dx
+                + m * -(kd
+                    * (d * (2.0 * dth4 * s_th4
+                        + 4.0 * dth2 * s_th2
+                        + dth5 * s_th5
+                        + 3.0 * dth3 * s_th3
+                        + 5.0 * dth1 * s_th1)
+                        + 6.0 * dx)
+                    + (2.0 * s_th4 * (t_033118 - t_bb39fc)
+                        + 4.0 * s_th2 * (t_8871a3 - t_6da001)
+                        + s_th5 * (t_7ad416 - t_cb5e10)
+                        + 3.0 * s_th3 * (t_44214e - t_700af9)
+                        - 5.0 * dth1 * s_th1 * t_7cac14)
+                    + ki * (6.0 * z_dx
+                        + d * (3.0 * z_dth3 * s_th3
+                            + 4.0 * z_dth2 * s_th2
+                            + 2.0 * z_dth4 * s_th4
+                            + z_dth5 * s_th5
+                            + 5.0 * z_dth1 * s_th1))
+                    + 0.5
+                        * d
+                        * (8.0 * (dth2 * dth2) * c_th2
+                            + 2.0 * (dth5 * dth5) * c_th5
+                            + 4.0 * (dth4 * dth4) * c_th4
+                            + 6.0 * (dth3 * dth3) * c_th3
+                            + 10.0 * (dth1 * dth1) * c_th1))
+                + -(t_e065bc * t_ec624a
+                    + t_f4c69f * t_0f577b
+                    + (s_th2 - s_th1 * t_dc7f48) * t_8de65c
+                    + s_th1 * t_b42602
+                    + t_832d87 * t_3a2d90)
+                    * inv_d
+                - kp * x;
+            let vdot_fwd_0 = t_bfb29b;
+            let t_02c644 = d_dy
+                + (c_th1 * t_b42602
+                    - (t_e065bc * t_d68f2a
+                        + t_b27d10 * t_3a2d90
+                        + t_655514 * t_0f577b
+                        + t_8de65c * (c_th1 * t_dc7f48 - c_th2)))
+                    * inv_d
+                + m * -(kd
+                    * (6.0 * dy
+                        + d * -(dth5 * c_th5
+                            + 4.0 * dth2 * c_th2
+                            + 3.0 * dth3 * c_th3
+                            + 2.0 * dth4 * c_th4
+                            + 5.0 * dth1 * c_th1))
+                    + ki * (d * -(2.0 * z_dth4 * c_th4
+                        + 4.0 * z_dth2 * c_th2
+                        + 3.0 * z_dth3 * c_th3
+                        + 5.0 * z_dth1 * c_th1
+                        + z_dth5 * c_th5)
+                        + 6.0 * z_dy)
+                    + (5.0 * dth1 * c_th1 * t_7cac14
+                        - (4.0 * c_th2 * (t_8871a3 - t_6da001)
+                            + 2.0 * c_th4 * (t_033118 - t_bb39fc)
+                            + 3.0 * c_th3 * (t_44214e - t_700af9)
+                            + c_th5 * (t_7ad416 - t_cb5e10)))
+                    + 0.5
+                        * d
+                        * (6.0 * (dth3 * dth3) * s_th3
+                            + 2.0 * (dth5 * dth5) * s_th5
+                            + 8.0 * (dth2 * dth2) * s_th2
+                            + 10.0 * (dth1 * dth1) * s_th1
+                            + 4.0 * (dth4 * dth4) * s_th4))
+                - (rkkt_l0_0 * t_bfb29b + kp * y);
+            let vdot_fwd_1 = t_02c644;
+            let vdot_fwd_2 = d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0;
+            let vdot_fwd_3 =
+                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l1_0 * t_02c644 + rkkt_l0_1 * t_bfb29b);
+            let t_2589d8 = rkkt_dinv1_0 * vdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
+            let vdot_0 = rkkt_dinv0_0 * vdot_fwd_0
+                - (rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3 + rkkt_l0_0 * t_2589d8);
+            let vdot_1 = t_2589d8;
+            let vdot_2 = rkkt_dinv2_0 * vdot_fwd_2;
             let t_3744d2 =
                 dth3 * (z_dy * s_th3 + z_dx * c_th3) + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
             let t_573f89 = d * (z_dth2 * t_4f1105 + z_dth3 * t_4d201b + z_dth1 * t_b1c000)
@@ -5305,78 +5459,84 @@ pub mod ntrailer5 {
                             + t_2dc2d2 * (t_cf3cea - t_550b58)
                             - dth1 * t_d7e174 * t_6528ef)
                         + t_684649 * (t_510c5d - t_39fac9) * inv_d));
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    x + m * -(2.0 * s_th4 * (t_fdc2e7 - t_573f89)
-                        + 3.0 * s_th3 * (t_de2304 - t_3744d2)
-                        + 4.0 * s_th2 * (t_510c5d - t_39fac9)
-                        + s_th5 * (t_cf3cea - t_550b58)
-                        - 5.0 * dth1 * s_th1 * t_6528ef
-                        + 0.5
-                            * d
-                            * (10.0 * dth1 * z_dth1 * c_th1
-                                + 6.0 * dth3 * z_dth3 * c_th3
-                                + 2.0 * dth5 * z_dth5 * c_th5
-                                + 8.0 * dth2 * z_dth2 * c_th2
-                                + 4.0 * dth4 * z_dth4 * c_th4))
-                        + -(t_f4c69f * t_63fdaa
-                            + s_th1 * t_cadac2
-                            + t_beb02a * t_ec624a
-                            + t_c14252 * t_832d87
-                            + (s_th2 - s_th1 * t_dc7f48) * t_72d648)
-                            * inv_d,
-                    y + (c_th1 * t_cadac2
-                        - (t_c14252 * t_b27d10
-                            + t_72d648 * (c_th1 * t_dc7f48 - c_th2)
-                            + t_655514 * t_63fdaa
-                            + t_beb02a * t_d68f2a))
-                        * inv_d
-                        + m * -(0.5
-                            * d
-                            * (4.0 * dth4 * z_dth4 * s_th4
-                                + 8.0 * dth2 * z_dth2 * s_th2
-                                + 2.0 * dth5 * z_dth5 * s_th5
-                                + 10.0 * dth1 * z_dth1 * s_th1
-                                + 6.0 * dth3 * z_dth3 * s_th3)
-                            + (5.0 * dth1 * c_th1 * t_6528ef
-                                - (c_th5 * (t_cf3cea - t_550b58)
-                                    + 3.0 * c_th3 * (t_de2304 - t_3744d2)
-                                    + 4.0 * c_th2 * (t_510c5d - t_39fac9)
-                                    + 2.0 * c_th4 * (t_fdc2e7 - t_573f89)))),
-                    s_th0,
-                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_b39da2 = x
+                + m * -(2.0 * s_th4 * (t_fdc2e7 - t_573f89)
+                    + 3.0 * s_th3 * (t_de2304 - t_3744d2)
+                    + 4.0 * s_th2 * (t_510c5d - t_39fac9)
+                    + s_th5 * (t_cf3cea - t_550b58)
+                    - 5.0 * dth1 * s_th1 * t_6528ef
+                    + 0.5
+                        * d
+                        * (10.0 * dth1 * z_dth1 * c_th1
+                            + 6.0 * dth3 * z_dth3 * c_th3
+                            + 2.0 * dth5 * z_dth5 * c_th5
+                            + 8.0 * dth2 * z_dth2 * c_th2
+                            + 4.0 * dth4 * z_dth4 * c_th4))
+                + -(t_f4c69f * t_63fdaa
+                    + s_th1 * t_cadac2
+                    + t_beb02a * t_ec624a
+                    + t_c14252 * t_832d87
+                    + (s_th2 - s_th1 * t_dc7f48) * t_72d648)
+                    * inv_d;
+            let zdot_fwd_0 = t_b39da2;
+            let t_7a99c2 = y
+                + (c_th1 * t_cadac2
+                    - (t_c14252 * t_b27d10
+                        + t_72d648 * (c_th1 * t_dc7f48 - c_th2)
+                        + t_655514 * t_63fdaa
+                        + t_beb02a * t_d68f2a))
+                    * inv_d
+                + m * -(0.5
+                    * d
+                    * (4.0 * dth4 * z_dth4 * s_th4
+                        + 8.0 * dth2 * z_dth2 * s_th2
+                        + 2.0 * dth5 * z_dth5 * s_th5
+                        + 10.0 * dth1 * z_dth1 * s_th1
+                        + 6.0 * dth3 * z_dth3 * s_th3)
+                    + (5.0 * dth1 * c_th1 * t_6528ef
+                        - (c_th5 * (t_cf3cea - t_550b58)
+                            + 3.0 * c_th3 * (t_de2304 - t_3744d2)
+                            + 4.0 * c_th2 * (t_510c5d - t_39fac9)
+                            + 2.0 * c_th4 * (t_fdc2e7 - t_573f89))))
+                - rkkt_l0_0 * t_b39da2;
+            let zdot_fwd_1 = t_7a99c2;
+            let zdot_fwd_2 = s_th0;
+            let zdot_fwd_3 = -(rkkt_l0_1 * t_b39da2
+                + rkkt_l1_0 * t_7a99c2
+                + dth0 * (z_dy * s_th0 + z_dx * c_th0));
+            let t_84e563 = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
+            let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
+                - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_84e563);
+            let zdot_1 = t_84e563;
+            let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
 
             let v_dot = SVector::from([
-                vdot[0],
-                vdot[1],
-                vdot[2],
-                (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)) * inv_d,
+                vdot_0,
+                vdot_1,
+                vdot_2,
+                (vdot_1 * c_th1 - (vdot_0 * s_th1 + dth1 * t_7cac14)) * inv_d,
                 (t_8871a3
-                    - (vdot[0] * (s_th2 - s_th1 * t_dc7f48)
+                    - (vdot_0 * (s_th2 - s_th1 * t_dc7f48)
                         + t_6da001
-                        + vdot[1] * (c_th1 * t_dc7f48 - c_th2)))
+                        + vdot_1 * (c_th1 * t_dc7f48 - c_th2)))
                     * inv_d,
-                (t_44214e - (vdot[0] * t_f4c69f + vdot[1] * t_655514 + t_700af9)) * inv_d,
-                (t_033118 - (vdot[0] * t_832d87 + vdot[1] * t_b27d10 + t_bb39fc)) * inv_d,
-                (t_7ad416 - (vdot[0] * t_ec624a + vdot[1] * t_d68f2a + t_cb5e10)) * inv_d,
+                (t_44214e - (vdot_0 * t_f4c69f + vdot_1 * t_655514 + t_700af9)) * inv_d,
+                (t_033118 - (vdot_0 * t_832d87 + vdot_1 * t_b27d10 + t_bb39fc)) * inv_d,
+                (t_7ad416 - (vdot_0 * t_ec624a + vdot_1 * t_d68f2a + t_cb5e10)) * inv_d,
             ]);
             let z_dot = SVector::from([
-                zdot[0],
-                zdot[1],
-                zdot[2],
-                (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
+                zdot_0,
+                zdot_1,
+                zdot_2,
+                (zdot_1 * c_th1 - (dth1 * t_6528ef + zdot_0 * s_th1)) * inv_d,
                 (t_510c5d
-                    - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
+                    - (zdot_1 * (c_th1 * t_dc7f48 - c_th2)
                         + t_39fac9
-                        + zdot[0] * (s_th2 - s_th1 * t_dc7f48)))
+                        + zdot_0 * (s_th2 - s_th1 * t_dc7f48)))
                     * inv_d,
-                (t_de2304 - (t_3744d2 + zdot[0] * t_f4c69f + zdot[1] * t_655514)) * inv_d,
-                (t_fdc2e7 - (zdot[1] * t_b27d10 + zdot[0] * t_832d87 + t_573f89)) * inv_d,
-                (t_cf3cea - (t_550b58 + zdot[1] * t_d68f2a + zdot[0] * t_ec624a)) * inv_d,
+                (t_de2304 - (t_3744d2 + zdot_0 * t_f4c69f + zdot_1 * t_655514)) * inv_d,
+                (t_fdc2e7 - (zdot_1 * t_b27d10 + zdot_0 * t_832d87 + t_573f89)) * inv_d,
+                (t_cf3cea - (t_550b58 + zdot_1 * t_d68f2a + zdot_0 * t_ec624a)) * inv_d,
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -5510,7 +5670,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 145 add, 258 mul, 11 trig (623); calls `projected_gradient` (890 flops).
+        /// Cost: 145 add, 258 mul, 11 trig (623); calls `projected_gradient` (840 flops).
         ///
         /// # Errors
         ///
@@ -5716,7 +5876,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 627 add, 1232 mul, 12 trig (2099); 1 LU factorisation(s) and 2 solve(s), 2613 flops; calls `rhs` (2096 flops).
+        /// Cost: 627 add, 1232 mul, 12 trig (2099); 1 LU factorisation(s) and 2 solve(s), 2613 flops; calls `rhs` (2031 flops).
         ///
         /// # Errors
         ///
@@ -6607,7 +6767,7 @@ pub mod ntrailer5 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (8-vector), `Av` (6-vector), `Az` (6-vector).
         ///
-        /// Cost: 124 add, 216 mul, 12 trig (580); calls `pid` (1160 flops).
+        /// Cost: 124 add, 216 mul, 12 trig (580); calls `pid` (1110 flops).
         ///
         /// # Errors
         ///

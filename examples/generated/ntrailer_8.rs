@@ -2090,7 +2090,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (11-vector), `P_Dstar_dV` (11-vector).
         ///
-        /// Cost: 412 add, 637 mul, 37 div, 18 trig (1557); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 406 add, 640 mul, 40 div, 18 trig (1566).
         ///
         /// # Errors
         ///
@@ -2287,6 +2287,26 @@ pub mod ntrailer8 {
                 - t_832d87 * t_b966cf * inv_d;
             let t_6154fb = j + m * (d * d);
             let t_bce9b1 = d * m - t_6154fb * inv_d;
+            let rkkt_d0_0 = m
+                * (9.0
+                    - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + 5.0 * s_th4 * t_832d87
+                        + 2.0 * s_th7 * t_261e74
+                        + 3.0 * s_th6 * t_aaaa3a
+                        + 4.0 * s_th5 * t_ec624a
+                        + s_th8 * t_433ec2
+                        + 8.0 * (s_th1 * s_th1)
+                        + 6.0 * s_th3 * t_f4c69f))
+                + -(t_b727e2 * t_261e74
+                    + t_f4c69f * t_53c99c
+                    + t_983f0a * t_aaaa3a
+                    + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
+                    + t_45b052 * t_ec624a
+                    + s_th1 * t_48fae0
+                    + t_832d87 * t_82bded
+                    + t_433ec2 * t_433ec2 * t_bce9b1)
+                    * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_b27d10 = c_th1 * t_3429d4
                 - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
@@ -2316,212 +2336,166 @@ pub mod ntrailer8 {
                     + c_th8
                     + t_b27d10 * t_db5f6c
                     + t_076b3e * (c_th1 * t_dc7f48 - c_th2));
-            let t_c40034 = d
-                * m
-                * (c_th1 * t_5befca
-                    - (t_b27d10 * t_1d81d1
-                        + t_34369f * (c_th1 * t_dc7f48 - c_th2)
-                        + t_3cdb25 * t_4d9268
-                        + t_5b535e * t_91fd49
-                        + 4.0 * c_th5
-                        + t_e6039d * t_bc3f35
-                        + t_655514 * t_883857))
-                - t_684649 * t_d68f2a * inv_d;
-            let t_8b694c = c_th1 * t_b9a110 * inv_d
-                + d * m
-                    * -(t_5befca * t_d68f2a
-                        + t_6721eb * t_bc3f35
-                        + 8.0 * c_th1
-                        + (c_th1 * t_dc7f48 - c_th2) * t_9ec3ad
-                        + t_3cdb25 * t_661921
-                        + t_655514 * t_19379c
-                        + t_910e2a * t_5b535e
-                        + t_b27d10 * t_344702);
-            let t_a20c76 = d
-                * m
-                * (c_th1 * t_661921
-                    - (3.0 * c_th6
-                        + t_b27d10 * t_8a9171
-                        + t_5b535e * t_bd4f97
-                        + t_5fa91f * (c_th1 * t_dc7f48 - c_th2)
-                        + t_3e238c * t_bc3f35
-                        + t_655514 * t_f05130
-                        + t_4d9268 * t_d68f2a))
-                - t_3cdb25 * t_7dea4c * inv_d;
-            let t_cd3d0b = d
-                * m
-                * (c_th1 * t_6721eb
-                    - (t_3de74c * t_5b535e
-                        + t_655514 * t_a961be
-                        + (c_th1 * t_dc7f48 - c_th2) * t_535149
-                        + t_b27d10 * t_c6f1f7
-                        + t_3cdb25 * t_3e238c
-                        + t_e6039d * t_d68f2a
-                        + 2.0 * c_th7))
-                - t_5a72ba * t_bc3f35 * inv_d;
-            let t_9c1391 = d
-                * m
-                * (c_th1 * t_19379c
-                    - (t_3cdb25 * t_f05130
-                        + t_883857 * t_d68f2a
-                        + t_a961be * t_bc3f35
-                        + (c_th1 * t_dc7f48 - c_th2) * t_39dc12
-                        + t_b27d10 * t_81a03a
-                        + t_e690ea * t_5b535e
-                        + 6.0 * c_th3))
-                - t_655514 * t_847670 * inv_d;
-            let t_559690 = d
-                * m
-                * (c_th1 * t_344702
-                    - ((c_th1 * t_dc7f48 - c_th2) * t_b74f53
-                        + 5.0 * c_th4
-                        + t_3cdb25 * t_8a9171
-                        + t_1d81d1 * t_d68f2a
-                        + t_655514 * t_81a03a
-                        + t_db5f6c * t_5b535e
-                        + t_c6f1f7 * t_bc3f35))
-                - t_b27d10 * t_b966cf * inv_d;
-            let t_282c35 = t_433ec2 * t_bce9b1 * t_5b535e;
-            let t_3677c6 = d
-                * m
-                * (c_th1 * t_9ec3ad
-                    - (7.0 * c_th2
-                        + t_b27d10 * t_b74f53
-                        + t_535149 * t_bc3f35
-                        + t_655514 * t_39dc12
-                        + t_076b3e * t_5b535e
-                        + t_34369f * t_d68f2a
-                        + t_3cdb25 * t_5fa91f))
-                - t_49ee1d * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_314046 = 8.0 * s_th1 * c_th1;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                    + 6.0 * c_th3 * t_f4c69f
+                    + 8.0 * s_th1 * c_th1
+                    + 4.0 * c_th5 * t_ec624a
+                    + 5.0 * c_th4 * t_832d87
+                    + c_th8 * t_433ec2
+                    + 2.0 * c_th7 * t_261e74
+                    + 3.0 * c_th6 * t_aaaa3a)
+                    + (c_th1 * t_48fae0
+                        - (t_3cdb25 * t_983f0a
+                            + t_655514 * t_53c99c
+                            + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
+                            + t_433ec2 * t_bce9b1 * t_5b535e
+                            + t_45b052 * t_d68f2a
+                            + t_b27d10 * t_82bded
+                            + t_b727e2 * t_bc3f35))
+                        * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = m
+                * (9.0
+                    + 6.0 * c_th3 * t_655514
+                    + 3.0 * c_th6 * t_3cdb25
+                    + 2.0 * c_th7 * t_bc3f35
+                    + 7.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    + 5.0 * c_th4 * t_b27d10
+                    + 4.0 * c_th5 * t_d68f2a
+                    + c_th8 * t_5b535e
+                    - 8.0 * (c_th1 * c_th1))
+                + (c_th1
+                    * (c_th1 * t_b9a110 * inv_d
+                        + d * m
+                            * -(t_5befca * t_d68f2a
+                                + t_6721eb * t_bc3f35
+                                + 8.0 * c_th1
+                                + (c_th1 * t_dc7f48 - c_th2) * t_9ec3ad
+                                + t_3cdb25 * t_661921
+                                + t_655514 * t_19379c
+                                + t_910e2a * t_5b535e
+                                + t_b27d10 * t_344702))
+                    - (t_655514
+                        * (d * m
+                            * (c_th1 * t_19379c
+                                - (t_3cdb25 * t_f05130
+                                    + t_883857 * t_d68f2a
+                                    + t_a961be * t_bc3f35
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_39dc12
+                                    + t_b27d10 * t_81a03a
+                                    + t_e690ea * t_5b535e
+                                    + 6.0 * c_th3))
+                            - t_655514 * t_847670 * inv_d)
+                        + (d * m
+                            * (c_th1 * t_6721eb
+                                - (t_3de74c * t_5b535e
+                                    + t_655514 * t_a961be
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_535149
+                                    + t_b27d10 * t_c6f1f7
+                                    + t_3cdb25 * t_3e238c
+                                    + t_e6039d * t_d68f2a
+                                    + 2.0 * c_th7))
+                            - t_5a72ba * t_bc3f35 * inv_d)
+                            * t_bc3f35
+                        + (d * m
+                            * (c_th1 * t_5befca
+                                - (t_b27d10 * t_1d81d1
+                                    + t_34369f * (c_th1 * t_dc7f48 - c_th2)
+                                    + t_3cdb25 * t_4d9268
+                                    + t_5b535e * t_91fd49
+                                    + 4.0 * c_th5
+                                    + t_e6039d * t_bc3f35
+                                    + t_655514 * t_883857))
+                            - t_684649 * t_d68f2a * inv_d)
+                            * t_d68f2a
+                        + t_b27d10
+                            * (d * m
+                                * (c_th1 * t_344702
+                                    - ((c_th1 * t_dc7f48 - c_th2) * t_b74f53
+                                        + 5.0 * c_th4
+                                        + t_3cdb25 * t_8a9171
+                                        + t_1d81d1 * t_d68f2a
+                                        + t_655514 * t_81a03a
+                                        + t_db5f6c * t_5b535e
+                                        + t_c6f1f7 * t_bc3f35))
+                                - t_b27d10 * t_b966cf * inv_d)
+                        + t_3cdb25
+                            * (d * m
+                                * (c_th1 * t_661921
+                                    - (3.0 * c_th6
+                                        + t_b27d10 * t_8a9171
+                                        + t_5b535e * t_bd4f97
+                                        + t_5fa91f * (c_th1 * t_dc7f48 - c_th2)
+                                        + t_3e238c * t_bc3f35
+                                        + t_655514 * t_f05130
+                                        + t_4d9268 * t_d68f2a))
+                                - t_3cdb25 * t_7dea4c * inv_d)
+                        + (c_th1 * t_dc7f48 - c_th2)
+                            * (d * m
+                                * (c_th1 * t_9ec3ad
+                                    - (7.0 * c_th2
+                                        + t_b27d10 * t_b74f53
+                                        + t_535149 * t_bc3f35
+                                        + t_655514 * t_39dc12
+                                        + t_076b3e * t_5b535e
+                                        + t_34369f * t_d68f2a
+                                        + t_3cdb25 * t_5fa91f))
+                                - t_49ee1d * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                        + t_5b535e * t_5b535e * t_bce9b1))
+                    * inv_d
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1 + c_th0);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let t_8f4078 = x + -(s_th1 * s_th1
+                + s_th8 * t_433ec2
+                + s_th6 * t_aaaa3a
+                + s_th7 * t_261e74
+                + s_th3 * t_f4c69f
+                + s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                + s_th4 * t_832d87
+                + s_th5 * t_ec624a)
+                * inv_d;
+            let grad_fwd_0 = t_8f4078;
+            let t_104591 = y
+                + (s_th1 * c_th1
+                    - (s_th8 * t_5b535e
+                        + s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                        + s_th6 * t_3cdb25
+                        + s_th4 * t_b27d10
+                        + s_th3 * t_655514
+                        + s_th7 * t_bc3f35
+                        + s_th5 * t_d68f2a))
+                    * inv_d
+                - rkkt_l0_0 * t_8f4078;
+            let grad_fwd_1 = t_104591;
+            let grad_fwd_2 = s_th0;
+            let grad_fwd_3 = -(rkkt_l0_1 * t_8f4078 + rkkt_l1_0 * t_104591);
+            let t_b53e81 = grad_fwd_1 * rkkt_dinv1_0 - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let grad_0 = grad_fwd_0 * rkkt_dinv0_0
+                - (rkkt_l0_0 * t_b53e81 + grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1);
+            let grad_1 = t_b53e81;
+            let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
 
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (9.0
-                            - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                + 5.0 * s_th4 * t_832d87
-                                + 2.0 * s_th7 * t_261e74
-                                + 3.0 * s_th6 * t_aaaa3a
-                                + 4.0 * s_th5 * t_ec624a
-                                + s_th8 * t_433ec2
-                                + 8.0 * (s_th1 * s_th1)
-                                + 6.0 * s_th3 * t_f4c69f))
-                            + -(t_b727e2 * t_261e74
-                                + t_f4c69f * t_53c99c
-                                + t_983f0a * t_aaaa3a
-                                + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
-                                + t_45b052 * t_ec624a
-                                + s_th1 * t_48fae0
-                                + t_832d87 * t_82bded
-                                + t_433ec2 * t_433ec2 * t_bce9b1)
-                                * inv_d,
-                        -(t_c40034 * t_ec624a
-                            + s_th1 * t_8b694c
-                            + t_aaaa3a * t_a20c76
-                            + t_cd3d0b * t_261e74
-                            + t_9c1391 * t_f4c69f
-                            + t_832d87 * t_559690
-                            + t_282c35
-                            + (s_th2 - s_th1 * t_dc7f48) * t_3677c6)
-                            * inv_d
-                            + m * (t_314046
-                                - (s_th8 * t_5b535e
-                                    + 5.0 * s_th4 * t_b27d10
-                                    + 2.0 * s_th7 * t_bc3f35
-                                    + 7.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                    + 6.0 * s_th3 * t_655514
-                                    + 4.0 * s_th5 * t_d68f2a
-                                    + 3.0 * s_th6 * t_3cdb25)),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                            + 6.0 * c_th3 * t_f4c69f
-                            + t_314046
-                            + 4.0 * c_th5 * t_ec624a
-                            + 5.0 * c_th4 * t_832d87
-                            + c_th8 * t_433ec2
-                            + 2.0 * c_th7 * t_261e74
-                            + 3.0 * c_th6 * t_aaaa3a)
-                            + (c_th1 * t_48fae0
-                                - (t_3cdb25 * t_983f0a
-                                    + t_655514 * t_53c99c
-                                    + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
-                                    + t_282c35
-                                    + t_45b052 * t_d68f2a
-                                    + t_b27d10 * t_82bded
-                                    + t_b727e2 * t_bc3f35))
-                                * inv_d,
-                        m * (9.0
-                            + 6.0 * c_th3 * t_655514
-                            + 3.0 * c_th6 * t_3cdb25
-                            + 2.0 * c_th7 * t_bc3f35
-                            + 7.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + 5.0 * c_th4 * t_b27d10
-                            + 4.0 * c_th5 * t_d68f2a
-                            + c_th8 * t_5b535e
-                            - 8.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_8b694c
-                                - (t_655514 * t_9c1391
-                                    + t_cd3d0b * t_bc3f35
-                                    + t_c40034 * t_d68f2a
-                                    + t_b27d10 * t_559690
-                                    + t_3cdb25 * t_a20c76
-                                    + (c_th1 * t_dc7f48 - c_th2) * t_3677c6
-                                    + t_5b535e * t_5b535e * t_bce9b1))
-                                * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x + -(s_th1 * s_th1
-                        + s_th8 * t_433ec2
-                        + s_th6 * t_aaaa3a
-                        + s_th7 * t_261e74
-                        + s_th3 * t_f4c69f
-                        + s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                        + s_th4 * t_832d87
-                        + s_th5 * t_ec624a)
-                        * inv_d,
-                    y + (s_th1 * c_th1
-                        - (s_th8 * t_5b535e
-                            + s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + s_th6 * t_3cdb25
-                            + s_th4 * t_b27d10
-                            + s_th3 * t_655514
-                            + s_th7 * t_bc3f35
-                            + s_th5 * t_d68f2a))
-                        * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-
-            let t_46dbeb = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_46dbeb = grad_1 * c_th1 - grad_0 * s_th1;
             let t_97deb2 =
-                -(grad[0] * (s_th2 - s_th1 * t_dc7f48) + grad[1] * (c_th1 * t_dc7f48 - c_th2));
-            let t_c12e6a = -(grad[0] * t_f4c69f + grad[1] * t_655514);
-            let t_78e953 = -(grad[0] * t_832d87 + grad[1] * t_b27d10);
-            let t_56b381 = -(grad[1] * t_d68f2a + grad[0] * t_ec624a);
-            let t_279167 = -(grad[1] * t_3cdb25 + grad[0] * t_aaaa3a);
-            let t_ae6b48 = -(grad[0] * t_261e74 + grad[1] * t_bc3f35);
-            let t_a1d40a = -(grad[0] * t_433ec2 + grad[1] * t_5b535e);
+                -(grad_0 * (s_th2 - s_th1 * t_dc7f48) + grad_1 * (c_th1 * t_dc7f48 - c_th2));
+            let t_c12e6a = -(grad_0 * t_f4c69f + grad_1 * t_655514);
+            let t_78e953 = -(grad_0 * t_832d87 + grad_1 * t_b27d10);
+            let t_56b381 = -(grad_1 * t_d68f2a + grad_0 * t_ec624a);
+            let t_279167 = -(grad_1 * t_3cdb25 + grad_0 * t_aaaa3a);
+            let t_ae6b48 = -(grad_0 * t_261e74 + grad_1 * t_bc3f35);
+            let t_a1d40a = -(grad_0 * t_433ec2 + grad_1 * t_5b535e);
             let p_d_grad_v = SVector::from([
-                grad[0],
-                grad[1],
-                grad[2],
+                grad_0,
+                grad_1,
+                grad_2,
                 t_46dbeb * inv_d,
                 t_97deb2 * inv_d,
                 t_c12e6a * inv_d,
@@ -2540,8 +2514,8 @@ pub mod ntrailer8 {
                     + 2.0 * s_th7 * t_ae6b48
                     + 8.0 * s_th1 * t_46dbeb
                     + 3.0 * s_th6 * t_279167
-                    + 9.0 * grad[0]),
-                m * (9.0 * grad[1]
+                    + 9.0 * grad_0),
+                m * (9.0 * grad_1
                     - (c_th8 * t_a1d40a
                         + 7.0 * c_th2 * t_97deb2
                         + 2.0 * c_th7 * t_ae6b48
@@ -2550,42 +2524,42 @@ pub mod ntrailer8 {
                         + 6.0 * c_th3 * t_c12e6a
                         + 5.0 * c_th4 * t_78e953
                         + 4.0 * c_th5 * t_56b381)),
-                grad[2] * j,
+                grad_2 * j,
                 d * m
                     * (t_661921 * t_279167
-                        + 8.0 * grad[0] * s_th1
+                        + 8.0 * grad_0 * s_th1
                         + t_c12e6a * t_19379c
                         + t_910e2a * t_a1d40a
                         + t_9ec3ad * t_97deb2
                         + t_6721eb * t_ae6b48
                         + t_344702 * t_78e953
                         + t_56b381 * t_5befca
-                        - 8.0 * grad[1] * c_th1)
+                        - 8.0 * grad_1 * c_th1)
                     + t_46dbeb * t_b9a110 * inv_d,
                 d * m
                     * (t_076b3e * t_a1d40a
                         + t_34369f * t_56b381
-                        + 7.0 * grad[0] * s_th2
+                        + 7.0 * grad_0 * s_th2
                         + t_78e953 * t_b74f53
                         + t_9ec3ad * t_46dbeb
                         + t_c12e6a * t_39dc12
                         + t_5fa91f * t_279167
                         + t_ae6b48 * t_535149
-                        - 7.0 * grad[1] * c_th2)
+                        - 7.0 * grad_1 * c_th2)
                     + t_49ee1d * t_97deb2 * inv_d,
                 t_c12e6a * t_847670 * inv_d
                     + d * m
                         * (t_a961be * t_ae6b48
                             + t_279167 * t_f05130
-                            + 6.0 * grad[0] * s_th3
+                            + 6.0 * grad_0 * s_th3
                             + t_e690ea * t_a1d40a
                             + t_46dbeb * t_19379c
                             + t_78e953 * t_81a03a
                             + t_56b381 * t_883857
                             + t_97deb2 * t_39dc12
-                            - 6.0 * grad[1] * c_th3),
+                            - 6.0 * grad_1 * c_th3),
                 d * m
-                    * (5.0 * grad[0] * s_th4
+                    * (5.0 * grad_0 * s_th4
                         + t_c12e6a * t_81a03a
                         + t_344702 * t_46dbeb
                         + t_56b381 * t_1d81d1
@@ -2593,7 +2567,7 @@ pub mod ntrailer8 {
                         + t_279167 * t_8a9171
                         + t_c6f1f7 * t_ae6b48
                         + t_db5f6c * t_a1d40a
-                        - 5.0 * grad[1] * c_th4)
+                        - 5.0 * grad_1 * c_th4)
                     + t_78e953 * t_b966cf * inv_d,
                 t_684649 * t_56b381 * inv_d
                     + d * m
@@ -2601,32 +2575,32 @@ pub mod ntrailer8 {
                             + t_279167 * t_4d9268
                             + t_e6039d * t_ae6b48
                             + t_883857 * t_c12e6a
-                            + 4.0 * grad[0] * s_th5
+                            + 4.0 * grad_0 * s_th5
                             + t_a1d40a * t_91fd49
                             + t_5befca * t_46dbeb
                             + t_78e953 * t_1d81d1
-                            - 4.0 * grad[1] * c_th5),
+                            - 4.0 * grad_1 * c_th5),
                 t_279167 * t_7dea4c * inv_d
                     + d * m
                         * (t_56b381 * t_4d9268
                             + t_5fa91f * t_97deb2
                             + t_a1d40a * t_bd4f97
                             + t_661921 * t_46dbeb
-                            + 3.0 * grad[0] * s_th6
+                            + 3.0 * grad_0 * s_th6
                             + t_78e953 * t_8a9171
                             + t_c12e6a * t_f05130
                             + t_ae6b48 * t_3e238c
-                            - 3.0 * grad[1] * c_th6),
+                            - 3.0 * grad_1 * c_th6),
                 d * m
                     * (t_6721eb * t_46dbeb
-                        + 2.0 * grad[0] * s_th7
+                        + 2.0 * grad_0 * s_th7
                         + t_279167 * t_3e238c
                         + t_78e953 * t_c6f1f7
                         + t_97deb2 * t_535149
                         + t_a961be * t_c12e6a
                         + t_a1d40a * t_3de74c
                         + t_56b381 * t_e6039d
-                        - 2.0 * grad[1] * c_th7)
+                        - 2.0 * grad_1 * c_th7)
                     + t_5a72ba * t_ae6b48 * inv_d,
                 d * m
                     * (t_56b381 * t_91fd49
@@ -2636,8 +2610,8 @@ pub mod ntrailer8 {
                         + t_910e2a * t_46dbeb
                         + t_db5f6c * t_78e953
                         + t_279167 * t_bd4f97
-                        + grad[0] * s_th8
-                        - grad[1] * c_th8)
+                        + grad_0 * s_th8
+                        - grad_1 * c_th8)
                     + t_6154fb * t_a1d40a * inv_d,
             ]);
             finite(
@@ -4694,7 +4668,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (11-vector), `multiplier` (11-vector).
         ///
-        /// Cost: 1174 add, 2057 mul, 37 div, 18 trig (3739); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 10455 flops.
+        /// Cost: 1169 add, 2059 mul, 40 div, 18 trig (3748); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 10381 flops.
         ///
         /// # Errors
         ///
@@ -4913,6 +4887,26 @@ pub mod ntrailer8 {
                 - t_832d87 * t_b966cf * inv_d;
             let t_6154fb = j + m * (d * d);
             let t_bce9b1 = d * m - t_6154fb * inv_d;
+            let rkkt_d0_0 = m
+                * (9.0
+                    - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + 5.0 * s_th4 * t_832d87
+                        + 2.0 * s_th7 * t_261e74
+                        + 3.0 * s_th6 * t_aaaa3a
+                        + 4.0 * s_th5 * t_ec624a
+                        + s_th8 * t_433ec2
+                        + 8.0 * (s_th1 * s_th1)
+                        + 6.0 * s_th3 * t_f4c69f))
+                + -(t_b727e2 * t_261e74
+                    + t_f4c69f * t_53c99c
+                    + t_983f0a * t_aaaa3a
+                    + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
+                    + t_45b052 * t_ec624a
+                    + s_th1 * t_48fae0
+                    + t_832d87 * t_82bded
+                    + t_433ec2 * t_433ec2 * t_bce9b1)
+                    * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_b27d10 = c_th1 * t_3429d4
                 - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
@@ -4942,172 +4936,123 @@ pub mod ntrailer8 {
                     + c_th8
                     + t_b27d10 * t_db5f6c
                     + t_076b3e * (c_th1 * t_dc7f48 - c_th2));
-            let t_c40034 = d
-                * m
-                * (c_th1 * t_5befca
-                    - (t_b27d10 * t_1d81d1
-                        + t_34369f * (c_th1 * t_dc7f48 - c_th2)
-                        + t_3cdb25 * t_4d9268
-                        + t_5b535e * t_91fd49
-                        + 4.0 * c_th5
-                        + t_e6039d * t_bc3f35
-                        + t_655514 * t_883857))
-                - t_684649 * t_d68f2a * inv_d;
-            let t_8b694c = c_th1 * t_b9a110 * inv_d
-                + d * m
-                    * -(t_5befca * t_d68f2a
-                        + t_6721eb * t_bc3f35
-                        + 8.0 * c_th1
-                        + (c_th1 * t_dc7f48 - c_th2) * t_9ec3ad
-                        + t_3cdb25 * t_661921
-                        + t_655514 * t_19379c
-                        + t_910e2a * t_5b535e
-                        + t_b27d10 * t_344702);
-            let t_a20c76 = d
-                * m
-                * (c_th1 * t_661921
-                    - (3.0 * c_th6
-                        + t_b27d10 * t_8a9171
-                        + t_5b535e * t_bd4f97
-                        + t_5fa91f * (c_th1 * t_dc7f48 - c_th2)
-                        + t_3e238c * t_bc3f35
-                        + t_655514 * t_f05130
-                        + t_4d9268 * t_d68f2a))
-                - t_3cdb25 * t_7dea4c * inv_d;
-            let t_cd3d0b = d
-                * m
-                * (c_th1 * t_6721eb
-                    - (t_3de74c * t_5b535e
-                        + t_655514 * t_a961be
-                        + (c_th1 * t_dc7f48 - c_th2) * t_535149
-                        + t_b27d10 * t_c6f1f7
-                        + t_3cdb25 * t_3e238c
-                        + t_e6039d * t_d68f2a
-                        + 2.0 * c_th7))
-                - t_5a72ba * t_bc3f35 * inv_d;
-            let t_9c1391 = d
-                * m
-                * (c_th1 * t_19379c
-                    - (t_3cdb25 * t_f05130
-                        + t_883857 * t_d68f2a
-                        + t_a961be * t_bc3f35
-                        + (c_th1 * t_dc7f48 - c_th2) * t_39dc12
-                        + t_b27d10 * t_81a03a
-                        + t_e690ea * t_5b535e
-                        + 6.0 * c_th3))
-                - t_655514 * t_847670 * inv_d;
-            let t_559690 = d
-                * m
-                * (c_th1 * t_344702
-                    - ((c_th1 * t_dc7f48 - c_th2) * t_b74f53
-                        + 5.0 * c_th4
-                        + t_3cdb25 * t_8a9171
-                        + t_1d81d1 * t_d68f2a
-                        + t_655514 * t_81a03a
-                        + t_db5f6c * t_5b535e
-                        + t_c6f1f7 * t_bc3f35))
-                - t_b27d10 * t_b966cf * inv_d;
-            let t_282c35 = t_433ec2 * t_bce9b1 * t_5b535e;
-            let t_3677c6 = d
-                * m
-                * (c_th1 * t_9ec3ad
-                    - (7.0 * c_th2
-                        + t_b27d10 * t_b74f53
-                        + t_535149 * t_bc3f35
-                        + t_655514 * t_39dc12
-                        + t_076b3e * t_5b535e
-                        + t_34369f * t_d68f2a
-                        + t_3cdb25 * t_5fa91f))
-                - t_49ee1d * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_314046 = 8.0 * s_th1 * c_th1;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                    + 6.0 * c_th3 * t_f4c69f
+                    + 8.0 * s_th1 * c_th1
+                    + 4.0 * c_th5 * t_ec624a
+                    + 5.0 * c_th4 * t_832d87
+                    + c_th8 * t_433ec2
+                    + 2.0 * c_th7 * t_261e74
+                    + 3.0 * c_th6 * t_aaaa3a)
+                    + (c_th1 * t_48fae0
+                        - (t_3cdb25 * t_983f0a
+                            + t_655514 * t_53c99c
+                            + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
+                            + t_433ec2 * t_bce9b1 * t_5b535e
+                            + t_45b052 * t_d68f2a
+                            + t_b27d10 * t_82bded
+                            + t_b727e2 * t_bc3f35))
+                        * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (9.0
-                            - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                + 5.0 * s_th4 * t_832d87
-                                + 2.0 * s_th7 * t_261e74
-                                + 3.0 * s_th6 * t_aaaa3a
-                                + 4.0 * s_th5 * t_ec624a
-                                + s_th8 * t_433ec2
-                                + 8.0 * (s_th1 * s_th1)
-                                + 6.0 * s_th3 * t_f4c69f))
-                            + -(t_b727e2 * t_261e74
-                                + t_f4c69f * t_53c99c
-                                + t_983f0a * t_aaaa3a
-                                + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
-                                + t_45b052 * t_ec624a
-                                + s_th1 * t_48fae0
-                                + t_832d87 * t_82bded
-                                + t_433ec2 * t_433ec2 * t_bce9b1)
-                                * inv_d,
-                        -(t_c40034 * t_ec624a
-                            + s_th1 * t_8b694c
-                            + t_aaaa3a * t_a20c76
-                            + t_cd3d0b * t_261e74
-                            + t_9c1391 * t_f4c69f
-                            + t_832d87 * t_559690
-                            + t_282c35
-                            + (s_th2 - s_th1 * t_dc7f48) * t_3677c6)
-                            * inv_d
-                            + m * (t_314046
-                                - (s_th8 * t_5b535e
-                                    + 5.0 * s_th4 * t_b27d10
-                                    + 2.0 * s_th7 * t_bc3f35
-                                    + 7.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                    + 6.0 * s_th3 * t_655514
-                                    + 4.0 * s_th5 * t_d68f2a
-                                    + 3.0 * s_th6 * t_3cdb25)),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                            + 6.0 * c_th3 * t_f4c69f
-                            + t_314046
-                            + 4.0 * c_th5 * t_ec624a
-                            + 5.0 * c_th4 * t_832d87
-                            + c_th8 * t_433ec2
-                            + 2.0 * c_th7 * t_261e74
-                            + 3.0 * c_th6 * t_aaaa3a)
-                            + (c_th1 * t_48fae0
-                                - (t_3cdb25 * t_983f0a
-                                    + t_655514 * t_53c99c
-                                    + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
-                                    + t_282c35
-                                    + t_45b052 * t_d68f2a
-                                    + t_b27d10 * t_82bded
-                                    + t_b727e2 * t_bc3f35))
-                                * inv_d,
-                        m * (9.0
-                            + 6.0 * c_th3 * t_655514
-                            + 3.0 * c_th6 * t_3cdb25
-                            + 2.0 * c_th7 * t_bc3f35
-                            + 7.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + 5.0 * c_th4 * t_b27d10
-                            + 4.0 * c_th5 * t_d68f2a
-                            + c_th8 * t_5b535e
-                            - 8.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_8b694c
-                                - (t_655514 * t_9c1391
-                                    + t_cd3d0b * t_bc3f35
-                                    + t_c40034 * t_d68f2a
-                                    + t_b27d10 * t_559690
-                                    + t_3cdb25 * t_a20c76
-                                    + (c_th1 * t_dc7f48 - c_th2) * t_3677c6
-                                    + t_5b535e * t_5b535e * t_bce9b1))
-                                * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = m
+                * (9.0
+                    + 6.0 * c_th3 * t_655514
+                    + 3.0 * c_th6 * t_3cdb25
+                    + 2.0 * c_th7 * t_bc3f35
+                    + 7.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    + 5.0 * c_th4 * t_b27d10
+                    + 4.0 * c_th5 * t_d68f2a
+                    + c_th8 * t_5b535e
+                    - 8.0 * (c_th1 * c_th1))
+                + (c_th1
+                    * (c_th1 * t_b9a110 * inv_d
+                        + d * m
+                            * -(t_5befca * t_d68f2a
+                                + t_6721eb * t_bc3f35
+                                + 8.0 * c_th1
+                                + (c_th1 * t_dc7f48 - c_th2) * t_9ec3ad
+                                + t_3cdb25 * t_661921
+                                + t_655514 * t_19379c
+                                + t_910e2a * t_5b535e
+                                + t_b27d10 * t_344702))
+                    - (t_655514
+                        * (d * m
+                            * (c_th1 * t_19379c
+                                - (t_3cdb25 * t_f05130
+                                    + t_883857 * t_d68f2a
+                                    + t_a961be * t_bc3f35
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_39dc12
+                                    + t_b27d10 * t_81a03a
+                                    + t_e690ea * t_5b535e
+                                    + 6.0 * c_th3))
+                            - t_655514 * t_847670 * inv_d)
+                        + (d * m
+                            * (c_th1 * t_6721eb
+                                - (t_3de74c * t_5b535e
+                                    + t_655514 * t_a961be
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_535149
+                                    + t_b27d10 * t_c6f1f7
+                                    + t_3cdb25 * t_3e238c
+                                    + t_e6039d * t_d68f2a
+                                    + 2.0 * c_th7))
+                            - t_5a72ba * t_bc3f35 * inv_d)
+                            * t_bc3f35
+                        + (d * m
+                            * (c_th1 * t_5befca
+                                - (t_b27d10 * t_1d81d1
+                                    + t_34369f * (c_th1 * t_dc7f48 - c_th2)
+                                    + t_3cdb25 * t_4d9268
+                                    + t_5b535e * t_91fd49
+                                    + 4.0 * c_th5
+                                    + t_e6039d * t_bc3f35
+                                    + t_655514 * t_883857))
+                            - t_684649 * t_d68f2a * inv_d)
+                            * t_d68f2a
+                        + t_b27d10
+                            * (d * m
+                                * (c_th1 * t_344702
+                                    - ((c_th1 * t_dc7f48 - c_th2) * t_b74f53
+                                        + 5.0 * c_th4
+                                        + t_3cdb25 * t_8a9171
+                                        + t_1d81d1 * t_d68f2a
+                                        + t_655514 * t_81a03a
+                                        + t_db5f6c * t_5b535e
+                                        + t_c6f1f7 * t_bc3f35))
+                                - t_b27d10 * t_b966cf * inv_d)
+                        + t_3cdb25
+                            * (d * m
+                                * (c_th1 * t_661921
+                                    - (3.0 * c_th6
+                                        + t_b27d10 * t_8a9171
+                                        + t_5b535e * t_bd4f97
+                                        + t_5fa91f * (c_th1 * t_dc7f48 - c_th2)
+                                        + t_3e238c * t_bc3f35
+                                        + t_655514 * t_f05130
+                                        + t_4d9268 * t_d68f2a))
+                                - t_3cdb25 * t_7dea4c * inv_d)
+                        + (c_th1 * t_dc7f48 - c_th2)
+                            * (d * m
+                                * (c_th1 * t_9ec3ad
+                                    - (7.0 * c_th2
+                                        + t_b27d10 * t_b74f53
+                                        + t_535149 * t_bc3f35
+                                        + t_655514 * t_39dc12
+                                        + t_076b3e * t_5b535e
+                                        + t_34369f * t_d68f2a
+                                        + t_3cdb25 * t_5fa91f))
+                                - t_49ee1d * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                        + t_5b535e * t_5b535e * t_bce9b1))
+                    * inv_d
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_37c691 =
                 t_3429d4 - (t_dc7f48 * t_6e8c5f + t_1c8951 * (t_0cb26f - t_dc7f48 * t_77c205));
             let t_4cacbd = t_ac7e29
@@ -5663,6 +5608,26 @@ pub mod ntrailer8 {
                 + 4.0 * (dth7 * dth7) * c_th7
                 + 8.0 * (dth5 * dth5) * c_th5
                 + 16.0 * (dth1 * dth1) * c_th1;
+            let t_a8cc6e = gamma_dx
+                + -(t_5e9257 * t_aaaa3a
+                    + s_th1 * t_6b0ace
+                    + t_9e6d61 * t_f4c69f
+                    + t_433ec2 * t_44d621
+                    + (s_th2 - s_th1 * t_dc7f48) * t_b32406
+                    + t_832d87 * t_9f4ad5
+                    + t_4a4696 * t_261e74
+                    + t_450241 * t_ec624a)
+                    * inv_d
+                + m * -(2.0 * s_th7 * (t_9361a9 - t_c3cea8)
+                    + 5.0 * s_th4 * (t_033118 - t_bb39fc)
+                    + s_th8 * (t_1bdb5b - t_159f51)
+                    + 7.0 * s_th2 * (t_8871a3 - t_6da001)
+                    + 3.0 * s_th6 * (t_1cb120 - t_5a27c2)
+                    + 4.0 * s_th5 * (t_7ad416 - t_cb5e10)
+                    + 6.0 * s_th3 * (t_44214e - t_700af9)
+                    - 8.0 * dth1 * s_th1 * t_7cac14
+                    + 0.5 * d * t_b410fa);
+            let force_fwd_0 = t_a8cc6e;
             let t_104e10 = 16.0 * (dth1 * dth1) * s_th1
                 + 2.0 * (dth8 * dth8) * s_th8
                 + 4.0 * (dth7 * dth7) * s_th7
@@ -5671,52 +5636,35 @@ pub mod ntrailer8 {
                 + 6.0 * (dth6 * dth6) * s_th6
                 + 12.0 * (dth3 * dth3) * s_th3
                 + 10.0 * (dth4 * dth4) * s_th4;
-            let force = solve(
-                &rkkt_lu,
-                [
-                    gamma_dx
-                        + -(t_5e9257 * t_aaaa3a
-                            + s_th1 * t_6b0ace
-                            + t_9e6d61 * t_f4c69f
-                            + t_433ec2 * t_44d621
-                            + (s_th2 - s_th1 * t_dc7f48) * t_b32406
-                            + t_832d87 * t_9f4ad5
-                            + t_4a4696 * t_261e74
-                            + t_450241 * t_ec624a)
-                            * inv_d
-                        + m * -(2.0 * s_th7 * (t_9361a9 - t_c3cea8)
-                            + 5.0 * s_th4 * (t_033118 - t_bb39fc)
-                            + s_th8 * (t_1bdb5b - t_159f51)
-                            + 7.0 * s_th2 * (t_8871a3 - t_6da001)
-                            + 3.0 * s_th6 * (t_1cb120 - t_5a27c2)
-                            + 4.0 * s_th5 * (t_7ad416 - t_cb5e10)
-                            + 6.0 * s_th3 * (t_44214e - t_700af9)
-                            - 8.0 * dth1 * s_th1 * t_7cac14
-                            + 0.5 * d * t_b410fa),
-                    gamma_dy
-                        + (c_th1 * t_6b0ace
-                            - (t_5b535e * t_44d621
-                                + t_b32406 * (c_th1 * t_dc7f48 - c_th2)
-                                + t_655514 * t_9e6d61
-                                + t_4a4696 * t_bc3f35
-                                + t_3cdb25 * t_5e9257
-                                + t_450241 * t_d68f2a
-                                + t_b27d10 * t_9f4ad5))
-                            * inv_d
-                        + m * -(0.5 * d * t_104e10
-                            + (8.0 * dth1 * c_th1 * t_7cac14
-                                - (5.0 * c_th4 * (t_033118 - t_bb39fc)
-                                    + c_th8 * (t_1bdb5b - t_159f51)
-                                    + 2.0 * c_th7 * (t_9361a9 - t_c3cea8)
-                                    + 4.0 * c_th5 * (t_7ad416 - t_cb5e10)
-                                    + 3.0 * c_th6 * (t_1cb120 - t_5a27c2)
-                                    + 6.0 * c_th3 * (t_44214e - t_700af9)
-                                    + 7.0 * c_th2 * (t_8871a3 - t_6da001)))),
-                    gamma_dth0,
-                    -(dth0 * (dy * s_th0 + dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_fda60d = gamma_dy
+                + (c_th1 * t_6b0ace
+                    - (t_5b535e * t_44d621
+                        + t_b32406 * (c_th1 * t_dc7f48 - c_th2)
+                        + t_655514 * t_9e6d61
+                        + t_4a4696 * t_bc3f35
+                        + t_3cdb25 * t_5e9257
+                        + t_450241 * t_d68f2a
+                        + t_b27d10 * t_9f4ad5))
+                    * inv_d
+                + m * -(0.5 * d * t_104e10
+                    + (8.0 * dth1 * c_th1 * t_7cac14
+                        - (5.0 * c_th4 * (t_033118 - t_bb39fc)
+                            + c_th8 * (t_1bdb5b - t_159f51)
+                            + 2.0 * c_th7 * (t_9361a9 - t_c3cea8)
+                            + 4.0 * c_th5 * (t_7ad416 - t_cb5e10)
+                            + 3.0 * c_th6 * (t_1cb120 - t_5a27c2)
+                            + 6.0 * c_th3 * (t_44214e - t_700af9)
+                            + 7.0 * c_th2 * (t_8871a3 - t_6da001))))
+                - rkkt_l0_0 * t_a8cc6e;
+            let force_fwd_1 = t_fda60d;
+            let force_fwd_2 = gamma_dth0;
+            let force_fwd_3 =
+                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l1_0 * t_fda60d + rkkt_l0_1 * t_a8cc6e);
+            let t_010956 = force_fwd_1 * rkkt_dinv1_0 - force_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let force_0 = force_fwd_0 * rkkt_dinv0_0
+                - (force_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1 + rkkt_l0_0 * t_010956);
+            let force_1 = t_010956;
+            let force_2 = force_fwd_2 * rkkt_dinv2_0;
             let t_df25fd = 8.0 * d * m * s_th1;
             let t_a1472c = 7.0 * d * m * s_th2;
             let t_b8dfeb = 6.0 * d * m * s_th3;
@@ -6792,17 +6740,17 @@ pub mod ntrailer8 {
             )?;
             let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<11>(0);
 
-            let t_892294 = t_033118 - (force[1] * t_b27d10 + force[0] * t_832d87 + t_bb39fc);
-            let t_679b9f = t_1bdb5b - (force[0] * t_433ec2 + force[1] * t_5b535e + t_159f51);
-            let t_7c709b = t_44214e - (force[0] * t_f4c69f + force[1] * t_655514 + t_700af9);
-            let t_cfd88d = t_9361a9 - (force[1] * t_bc3f35 + force[0] * t_261e74 + t_c3cea8);
+            let t_892294 = t_033118 - (force_1 * t_b27d10 + force_0 * t_832d87 + t_bb39fc);
+            let t_679b9f = t_1bdb5b - (force_0 * t_433ec2 + force_1 * t_5b535e + t_159f51);
+            let t_7c709b = t_44214e - (force_0 * t_f4c69f + force_1 * t_655514 + t_700af9);
+            let t_cfd88d = t_9361a9 - (force_1 * t_bc3f35 + force_0 * t_261e74 + t_c3cea8);
             let t_6029b3 = t_8871a3
-                - (force[0] * (s_th2 - s_th1 * t_dc7f48)
-                    + force[1] * (c_th1 * t_dc7f48 - c_th2)
+                - (force_0 * (s_th2 - s_th1 * t_dc7f48)
+                    + force_1 * (c_th1 * t_dc7f48 - c_th2)
                     + t_6da001);
-            let t_cc87dc = t_1cb120 - (force[0] * t_aaaa3a + force[1] * t_3cdb25 + t_5a27c2);
-            let t_653fb4 = force[1] * c_th1 - (force[0] * s_th1 + dth1 * t_7cac14);
-            let t_c446f7 = t_7ad416 - (force[0] * t_ec624a + force[1] * t_d68f2a + t_cb5e10);
+            let t_cc87dc = t_1cb120 - (force_0 * t_aaaa3a + force_1 * t_3cdb25 + t_5a27c2);
+            let t_653fb4 = force_1 * c_th1 - (force_0 * s_th1 + dth1 * t_7cac14);
+            let t_c446f7 = t_7ad416 - (force_0 * t_ec624a + force_1 * t_d68f2a + t_cb5e10);
             let paper = SVector::from([
                 -(c_uy[0] + g_udot_y[0] + gamma_dx - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
                 -(c_uy[1] + g_udot_y[1] + gamma_dy - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
@@ -6828,7 +6776,7 @@ pub mod ntrailer8 {
             let multiplier = SVector::from([
                 m * (5.0 * s_th4 * t_892294
                     + s_th8 * t_679b9f
-                    + 9.0 * force[0]
+                    + 9.0 * force_0
                     + 6.0 * s_th3 * t_7c709b
                     + 2.0 * s_th7 * t_cfd88d
                     + 7.0 * s_th2 * t_6029b3
@@ -6836,7 +6784,7 @@ pub mod ntrailer8 {
                     + 8.0 * s_th1 * t_653fb4
                     + 4.0 * s_th5 * t_c446f7)
                     - (gamma_dx - 0.5 * d * m * t_b410fa),
-                m * (9.0 * force[1]
+                m * (9.0 * force_1
                     - (5.0 * c_th4 * t_892294
                         + 7.0 * c_th2 * t_6029b3
                         + 4.0 * c_th5 * t_c446f7
@@ -6846,7 +6794,7 @@ pub mod ntrailer8 {
                         + 6.0 * c_th3 * t_7c709b
                         + c_th8 * t_679b9f))
                     - (gamma_dy - 0.5 * d * m * t_104e10),
-                force[2] * j - gamma_dth0,
+                force_2 * j - gamma_dth0,
                 t_653fb4 * t_b9a110 * inv_d
                     + d * m
                         * (t_344702 * t_892294
@@ -6854,21 +6802,21 @@ pub mod ntrailer8 {
                             + t_19379c * t_7c709b
                             + t_6721eb * t_cfd88d
                             + t_6029b3 * t_9ec3ad
-                            + 8.0 * force[0] * s_th1
+                            + 8.0 * force_0 * s_th1
                             + t_cc87dc * t_661921
                             + t_5befca * t_c446f7
-                            - 8.0 * force[1] * c_th1)
+                            - 8.0 * force_1 * c_th1)
                     - (gamma_dth1 - t_2dc304),
                 d * m
                     * (t_39dc12 * t_7c709b
                         + t_892294 * t_b74f53
                         + t_cfd88d * t_535149
-                        + 7.0 * force[0] * s_th2
+                        + 7.0 * force_0 * s_th2
                         + t_653fb4 * t_9ec3ad
                         + t_34369f * t_c446f7
                         + t_076b3e * t_679b9f
                         + t_cc87dc * t_5fa91f
-                        - 7.0 * force[1] * c_th2)
+                        - 7.0 * force_1 * c_th2)
                     + t_49ee1d * t_6029b3 * inv_d
                     - (gamma_dth2 - t_9b59c2),
                 t_847670 * t_7c709b * inv_d
@@ -6880,8 +6828,8 @@ pub mod ntrailer8 {
                             + t_883857 * t_c446f7
                             + t_cc87dc * t_f05130
                             + t_892294 * t_81a03a
-                            + 6.0 * force[0] * s_th3
-                            - 6.0 * force[1] * c_th3)
+                            + 6.0 * force_0 * s_th3
+                            - 6.0 * force_1 * c_th3)
                     - (gamma_dth3 - t_7af040),
                 t_892294 * t_b966cf * inv_d
                     + d * m
@@ -6891,20 +6839,20 @@ pub mod ntrailer8 {
                             + t_6029b3 * t_b74f53
                             + t_c6f1f7 * t_cfd88d
                             + t_344702 * t_653fb4
-                            + 5.0 * force[0] * s_th4
+                            + 5.0 * force_0 * s_th4
                             + t_81a03a * t_7c709b
-                            - 5.0 * force[1] * c_th4)
+                            - 5.0 * force_1 * c_th4)
                     - (gamma_dth4 - t_d4e87b),
                 d * m
                     * (t_653fb4 * t_5befca
                         + t_679b9f * t_91fd49
                         + t_892294 * t_1d81d1
-                        + 4.0 * force[0] * s_th5
+                        + 4.0 * force_0 * s_th5
                         + t_e6039d * t_cfd88d
                         + t_34369f * t_6029b3
                         + t_883857 * t_7c709b
                         + t_cc87dc * t_4d9268
-                        - 4.0 * force[1] * c_th5)
+                        - 4.0 * force_1 * c_th5)
                     + t_684649 * t_c446f7 * inv_d
                     - (gamma_dth5 - t_4992d6),
                 d * m
@@ -6912,15 +6860,15 @@ pub mod ntrailer8 {
                         + t_cfd88d * t_3e238c
                         + t_f05130 * t_7c709b
                         + t_892294 * t_8a9171
-                        + 3.0 * force[0] * s_th6
+                        + 3.0 * force_0 * s_th6
                         + t_c446f7 * t_4d9268
                         + t_661921 * t_653fb4
                         + t_6029b3 * t_5fa91f
-                        - 3.0 * force[1] * c_th6)
+                        - 3.0 * force_1 * c_th6)
                     + t_cc87dc * t_7dea4c * inv_d
                     - (gamma_dth6 - t_311b80),
                 d * m
-                    * (2.0 * force[0] * s_th7
+                    * (2.0 * force_0 * s_th7
                         + t_6029b3 * t_535149
                         + t_e6039d * t_c446f7
                         + t_3de74c * t_679b9f
@@ -6928,19 +6876,19 @@ pub mod ntrailer8 {
                         + t_cc87dc * t_3e238c
                         + t_a961be * t_7c709b
                         + t_c6f1f7 * t_892294
-                        - 2.0 * force[1] * c_th7)
+                        - 2.0 * force_1 * c_th7)
                     + t_5a72ba * t_cfd88d * inv_d
                     - (gamma_dth7 - t_f682c3),
                 d * m
                     * (t_91fd49 * t_c446f7
-                        + force[0] * s_th8
+                        + force_0 * s_th8
                         + t_076b3e * t_6029b3
                         + t_e690ea * t_7c709b
                         + t_cc87dc * t_bd4f97
                         + t_db5f6c * t_892294
                         + t_3de74c * t_cfd88d
                         + t_910e2a * t_653fb4
-                        - force[1] * c_th8)
+                        - force_1 * c_th8)
                     + t_6154fb * t_679b9f * inv_d
                     - (gamma_dth8 - t_12ee1a),
             ]);
@@ -6955,7 +6903,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `gamma` (11-vector).
         ///
-        /// Cost: 623 add, 974 mul, 29 div, 18 trig (2073); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 617 add, 977 mul, 32 div, 18 trig (2082).
         ///
         /// # Errors
         ///
@@ -7179,6 +7127,26 @@ pub mod ntrailer8 {
                 - t_832d87 * t_b966cf * inv_d;
             let t_6154fb = j + m * (d * d);
             let t_bce9b1 = d * m - t_6154fb * inv_d;
+            let rkkt_d0_0 = m
+                * (9.0
+                    - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + 5.0 * s_th4 * t_832d87
+                        + 2.0 * s_th7 * t_261e74
+                        + 3.0 * s_th6 * t_aaaa3a
+                        + 4.0 * s_th5 * t_ec624a
+                        + s_th8 * t_433ec2
+                        + 8.0 * (s_th1 * s_th1)
+                        + 6.0 * s_th3 * t_f4c69f))
+                + -(t_b727e2 * t_261e74
+                    + t_f4c69f * t_53c99c
+                    + t_983f0a * t_aaaa3a
+                    + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
+                    + t_45b052 * t_ec624a
+                    + s_th1 * t_48fae0
+                    + t_832d87 * t_82bded
+                    + t_433ec2 * t_433ec2 * t_bce9b1)
+                    * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_b27d10 = c_th1 * t_3429d4
                 - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
@@ -7208,208 +7176,162 @@ pub mod ntrailer8 {
                     + c_th8
                     + t_b27d10 * t_db5f6c
                     + t_076b3e * (c_th1 * t_dc7f48 - c_th2));
-            let t_c40034 = d
-                * m
-                * (c_th1 * t_5befca
-                    - (t_b27d10 * t_1d81d1
-                        + t_34369f * (c_th1 * t_dc7f48 - c_th2)
-                        + t_3cdb25 * t_4d9268
-                        + t_5b535e * t_91fd49
-                        + 4.0 * c_th5
-                        + t_e6039d * t_bc3f35
-                        + t_655514 * t_883857))
-                - t_684649 * t_d68f2a * inv_d;
-            let t_8b694c = c_th1 * t_b9a110 * inv_d
-                + d * m
-                    * -(t_5befca * t_d68f2a
-                        + t_6721eb * t_bc3f35
-                        + 8.0 * c_th1
-                        + (c_th1 * t_dc7f48 - c_th2) * t_9ec3ad
-                        + t_3cdb25 * t_661921
-                        + t_655514 * t_19379c
-                        + t_910e2a * t_5b535e
-                        + t_b27d10 * t_344702);
-            let t_a20c76 = d
-                * m
-                * (c_th1 * t_661921
-                    - (3.0 * c_th6
-                        + t_b27d10 * t_8a9171
-                        + t_5b535e * t_bd4f97
-                        + t_5fa91f * (c_th1 * t_dc7f48 - c_th2)
-                        + t_3e238c * t_bc3f35
-                        + t_655514 * t_f05130
-                        + t_4d9268 * t_d68f2a))
-                - t_3cdb25 * t_7dea4c * inv_d;
-            let t_cd3d0b = d
-                * m
-                * (c_th1 * t_6721eb
-                    - (t_3de74c * t_5b535e
-                        + t_655514 * t_a961be
-                        + (c_th1 * t_dc7f48 - c_th2) * t_535149
-                        + t_b27d10 * t_c6f1f7
-                        + t_3cdb25 * t_3e238c
-                        + t_e6039d * t_d68f2a
-                        + 2.0 * c_th7))
-                - t_5a72ba * t_bc3f35 * inv_d;
-            let t_9c1391 = d
-                * m
-                * (c_th1 * t_19379c
-                    - (t_3cdb25 * t_f05130
-                        + t_883857 * t_d68f2a
-                        + t_a961be * t_bc3f35
-                        + (c_th1 * t_dc7f48 - c_th2) * t_39dc12
-                        + t_b27d10 * t_81a03a
-                        + t_e690ea * t_5b535e
-                        + 6.0 * c_th3))
-                - t_655514 * t_847670 * inv_d;
-            let t_559690 = d
-                * m
-                * (c_th1 * t_344702
-                    - ((c_th1 * t_dc7f48 - c_th2) * t_b74f53
-                        + 5.0 * c_th4
-                        + t_3cdb25 * t_8a9171
-                        + t_1d81d1 * t_d68f2a
-                        + t_655514 * t_81a03a
-                        + t_db5f6c * t_5b535e
-                        + t_c6f1f7 * t_bc3f35))
-                - t_b27d10 * t_b966cf * inv_d;
-            let t_282c35 = t_433ec2 * t_bce9b1 * t_5b535e;
-            let t_3677c6 = d
-                * m
-                * (c_th1 * t_9ec3ad
-                    - (7.0 * c_th2
-                        + t_b27d10 * t_b74f53
-                        + t_535149 * t_bc3f35
-                        + t_655514 * t_39dc12
-                        + t_076b3e * t_5b535e
-                        + t_34369f * t_d68f2a
-                        + t_3cdb25 * t_5fa91f))
-                - t_49ee1d * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_314046 = 8.0 * s_th1 * c_th1;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                    + 6.0 * c_th3 * t_f4c69f
+                    + 8.0 * s_th1 * c_th1
+                    + 4.0 * c_th5 * t_ec624a
+                    + 5.0 * c_th4 * t_832d87
+                    + c_th8 * t_433ec2
+                    + 2.0 * c_th7 * t_261e74
+                    + 3.0 * c_th6 * t_aaaa3a)
+                    + (c_th1 * t_48fae0
+                        - (t_3cdb25 * t_983f0a
+                            + t_655514 * t_53c99c
+                            + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
+                            + t_433ec2 * t_bce9b1 * t_5b535e
+                            + t_45b052 * t_d68f2a
+                            + t_b27d10 * t_82bded
+                            + t_b727e2 * t_bc3f35))
+                        * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = m
+                * (9.0
+                    + 6.0 * c_th3 * t_655514
+                    + 3.0 * c_th6 * t_3cdb25
+                    + 2.0 * c_th7 * t_bc3f35
+                    + 7.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    + 5.0 * c_th4 * t_b27d10
+                    + 4.0 * c_th5 * t_d68f2a
+                    + c_th8 * t_5b535e
+                    - 8.0 * (c_th1 * c_th1))
+                + (c_th1
+                    * (c_th1 * t_b9a110 * inv_d
+                        + d * m
+                            * -(t_5befca * t_d68f2a
+                                + t_6721eb * t_bc3f35
+                                + 8.0 * c_th1
+                                + (c_th1 * t_dc7f48 - c_th2) * t_9ec3ad
+                                + t_3cdb25 * t_661921
+                                + t_655514 * t_19379c
+                                + t_910e2a * t_5b535e
+                                + t_b27d10 * t_344702))
+                    - (t_655514
+                        * (d * m
+                            * (c_th1 * t_19379c
+                                - (t_3cdb25 * t_f05130
+                                    + t_883857 * t_d68f2a
+                                    + t_a961be * t_bc3f35
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_39dc12
+                                    + t_b27d10 * t_81a03a
+                                    + t_e690ea * t_5b535e
+                                    + 6.0 * c_th3))
+                            - t_655514 * t_847670 * inv_d)
+                        + (d * m
+                            * (c_th1 * t_6721eb
+                                - (t_3de74c * t_5b535e
+                                    + t_655514 * t_a961be
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_535149
+                                    + t_b27d10 * t_c6f1f7
+                                    + t_3cdb25 * t_3e238c
+                                    + t_e6039d * t_d68f2a
+                                    + 2.0 * c_th7))
+                            - t_5a72ba * t_bc3f35 * inv_d)
+                            * t_bc3f35
+                        + (d * m
+                            * (c_th1 * t_5befca
+                                - (t_b27d10 * t_1d81d1
+                                    + t_34369f * (c_th1 * t_dc7f48 - c_th2)
+                                    + t_3cdb25 * t_4d9268
+                                    + t_5b535e * t_91fd49
+                                    + 4.0 * c_th5
+                                    + t_e6039d * t_bc3f35
+                                    + t_655514 * t_883857))
+                            - t_684649 * t_d68f2a * inv_d)
+                            * t_d68f2a
+                        + t_b27d10
+                            * (d * m
+                                * (c_th1 * t_344702
+                                    - ((c_th1 * t_dc7f48 - c_th2) * t_b74f53
+                                        + 5.0 * c_th4
+                                        + t_3cdb25 * t_8a9171
+                                        + t_1d81d1 * t_d68f2a
+                                        + t_655514 * t_81a03a
+                                        + t_db5f6c * t_5b535e
+                                        + t_c6f1f7 * t_bc3f35))
+                                - t_b27d10 * t_b966cf * inv_d)
+                        + t_3cdb25
+                            * (d * m
+                                * (c_th1 * t_661921
+                                    - (3.0 * c_th6
+                                        + t_b27d10 * t_8a9171
+                                        + t_5b535e * t_bd4f97
+                                        + t_5fa91f * (c_th1 * t_dc7f48 - c_th2)
+                                        + t_3e238c * t_bc3f35
+                                        + t_655514 * t_f05130
+                                        + t_4d9268 * t_d68f2a))
+                                - t_3cdb25 * t_7dea4c * inv_d)
+                        + (c_th1 * t_dc7f48 - c_th2)
+                            * (d * m
+                                * (c_th1 * t_9ec3ad
+                                    - (7.0 * c_th2
+                                        + t_b27d10 * t_b74f53
+                                        + t_535149 * t_bc3f35
+                                        + t_655514 * t_39dc12
+                                        + t_076b3e * t_5b535e
+                                        + t_34369f * t_d68f2a
+                                        + t_3cdb25 * t_5fa91f))
+                                - t_49ee1d * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                        + t_5b535e * t_5b535e * t_bce9b1))
+                    * inv_d
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let t_8f4078 = x + -(s_th1 * s_th1
+                + s_th8 * t_433ec2
+                + s_th6 * t_aaaa3a
+                + s_th7 * t_261e74
+                + s_th3 * t_f4c69f
+                + s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                + s_th4 * t_832d87
+                + s_th5 * t_ec624a)
+                * inv_d;
+            let grad_fwd_0 = t_8f4078;
+            let t_27ee48 = y
+                + (s_th1 * c_th1
+                    - (s_th8 * t_5b535e
+                        + s_th2 * (c_th1 * t_dc7f48 - c_th2)
+                        + s_th6 * t_3cdb25
+                        + s_th4 * t_b27d10
+                        + s_th3 * t_655514
+                        + s_th7 * t_bc3f35
+                        + s_th5 * t_d68f2a))
+                    * inv_d
+                - rkkt_l0_0 * t_8f4078;
+            let grad_fwd_1 = t_27ee48;
+            let grad_fwd_2 = s_th0;
+            let grad_fwd_3 = -(rkkt_l1_0 * t_27ee48 + rkkt_l0_1 * t_8f4078);
+            let t_489e99 = grad_fwd_1 * rkkt_dinv1_0 - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let grad_0 = grad_fwd_0 * rkkt_dinv0_0
+                - (rkkt_l0_0 * t_489e99 + grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1);
+            let grad_1 = t_489e99;
+            let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
 
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (9.0
-                            - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                + 5.0 * s_th4 * t_832d87
-                                + 2.0 * s_th7 * t_261e74
-                                + 3.0 * s_th6 * t_aaaa3a
-                                + 4.0 * s_th5 * t_ec624a
-                                + s_th8 * t_433ec2
-                                + 8.0 * (s_th1 * s_th1)
-                                + 6.0 * s_th3 * t_f4c69f))
-                            + -(t_b727e2 * t_261e74
-                                + t_f4c69f * t_53c99c
-                                + t_983f0a * t_aaaa3a
-                                + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
-                                + t_45b052 * t_ec624a
-                                + s_th1 * t_48fae0
-                                + t_832d87 * t_82bded
-                                + t_433ec2 * t_433ec2 * t_bce9b1)
-                                * inv_d,
-                        -(t_c40034 * t_ec624a
-                            + s_th1 * t_8b694c
-                            + t_aaaa3a * t_a20c76
-                            + t_cd3d0b * t_261e74
-                            + t_9c1391 * t_f4c69f
-                            + t_832d87 * t_559690
-                            + t_282c35
-                            + (s_th2 - s_th1 * t_dc7f48) * t_3677c6)
-                            * inv_d
-                            + m * (t_314046
-                                - (s_th8 * t_5b535e
-                                    + 5.0 * s_th4 * t_b27d10
-                                    + 2.0 * s_th7 * t_bc3f35
-                                    + 7.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                    + 6.0 * s_th3 * t_655514
-                                    + 4.0 * s_th5 * t_d68f2a
-                                    + 3.0 * s_th6 * t_3cdb25)),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                            + 6.0 * c_th3 * t_f4c69f
-                            + t_314046
-                            + 4.0 * c_th5 * t_ec624a
-                            + 5.0 * c_th4 * t_832d87
-                            + c_th8 * t_433ec2
-                            + 2.0 * c_th7 * t_261e74
-                            + 3.0 * c_th6 * t_aaaa3a)
-                            + (c_th1 * t_48fae0
-                                - (t_3cdb25 * t_983f0a
-                                    + t_655514 * t_53c99c
-                                    + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
-                                    + t_282c35
-                                    + t_45b052 * t_d68f2a
-                                    + t_b27d10 * t_82bded
-                                    + t_b727e2 * t_bc3f35))
-                                * inv_d,
-                        m * (9.0
-                            + 6.0 * c_th3 * t_655514
-                            + 3.0 * c_th6 * t_3cdb25
-                            + 2.0 * c_th7 * t_bc3f35
-                            + 7.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + 5.0 * c_th4 * t_b27d10
-                            + 4.0 * c_th5 * t_d68f2a
-                            + c_th8 * t_5b535e
-                            - 8.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_8b694c
-                                - (t_655514 * t_9c1391
-                                    + t_cd3d0b * t_bc3f35
-                                    + t_c40034 * t_d68f2a
-                                    + t_b27d10 * t_559690
-                                    + t_3cdb25 * t_a20c76
-                                    + (c_th1 * t_dc7f48 - c_th2) * t_3677c6
-                                    + t_5b535e * t_5b535e * t_bce9b1))
-                                * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x + -(s_th1 * s_th1
-                        + s_th8 * t_433ec2
-                        + s_th6 * t_aaaa3a
-                        + s_th7 * t_261e74
-                        + s_th3 * t_f4c69f
-                        + s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                        + s_th4 * t_832d87
-                        + s_th5 * t_ec624a)
-                        * inv_d,
-                    y + (s_th1 * c_th1
-                        - (s_th8 * t_5b535e
-                            + s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + s_th6 * t_3cdb25
-                            + s_th4 * t_b27d10
-                            + s_th3 * t_655514
-                            + s_th7 * t_bc3f35
-                            + s_th5 * t_d68f2a))
-                        * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-
-            let t_3f31e4 = -(grad[0] * t_832d87 + grad[1] * t_b27d10);
-            let t_03e2eb = -(grad[0] * t_aaaa3a + grad[1] * t_3cdb25);
-            let t_0a1d3f = -(grad[1] * t_d68f2a + grad[0] * t_ec624a);
+            let t_3f31e4 = -(grad_0 * t_832d87 + grad_1 * t_b27d10);
+            let t_03e2eb = -(grad_0 * t_aaaa3a + grad_1 * t_3cdb25);
+            let t_0a1d3f = -(grad_1 * t_d68f2a + grad_0 * t_ec624a);
             let t_fbca58 =
-                -(grad[1] * (c_th1 * t_dc7f48 - c_th2) + grad[0] * (s_th2 - s_th1 * t_dc7f48));
-            let t_9997ca = -(grad[1] * t_bc3f35 + grad[0] * t_261e74);
-            let t_0c7cbb = -(grad[0] * t_433ec2 + grad[1] * t_5b535e);
-            let t_e1ddd3 = -(grad[0] * t_f4c69f + grad[1] * t_655514);
-            let t_dafe39 = grad[1] * c_th1 - grad[0] * s_th1;
+                -(grad_1 * (c_th1 * t_dc7f48 - c_th2) + grad_0 * (s_th2 - s_th1 * t_dc7f48));
+            let t_9997ca = -(grad_1 * t_bc3f35 + grad_0 * t_261e74);
+            let t_0c7cbb = -(grad_0 * t_433ec2 + grad_1 * t_5b535e);
+            let t_e1ddd3 = -(grad_0 * t_f4c69f + grad_1 * t_655514);
+            let t_dafe39 = grad_1 * c_th1 - grad_0 * s_th1;
             let gamma_2 = SVector::from([
                 -(m * (kd
                     * (d * (2.0 * dth7 * s_th7
@@ -7431,7 +7353,7 @@ pub mod ntrailer8 {
                             + z_dth8 * s_th8
                             + 4.0 * z_dth5 * s_th5)
                         + 9.0 * z_dx)
-                    + kp * (9.0 * grad[0]
+                    + kp * (9.0 * grad_0
                         + 5.0 * s_th4 * t_3f31e4
                         + 3.0 * s_th6 * t_03e2eb
                         + 4.0 * s_th5 * t_0a1d3f
@@ -7441,7 +7363,7 @@ pub mod ntrailer8 {
                         + 6.0 * s_th3 * t_e1ddd3
                         + 8.0 * s_th1 * t_dafe39))),
                 -(m * (kp
-                    * (9.0 * grad[1]
+                    * (9.0 * grad_1
                         - (5.0 * c_th4 * t_3f31e4
                             + 3.0 * c_th6 * t_03e2eb
                             + c_th8 * t_0c7cbb
@@ -7468,7 +7390,7 @@ pub mod ntrailer8 {
                         + 5.0 * z_dth4 * c_th4
                         + 7.0 * z_dth2 * c_th2)
                         + 9.0 * z_dy))),
-                -(j * (grad[2] * kp + kd * dth0 + ki * z_dth0)),
+                -(j * (grad_2 * kp + kd * dth0 + ki * z_dth0)),
                 -(kp * (d
                     * m
                     * (t_0a1d3f * t_5befca
@@ -7476,10 +7398,10 @@ pub mod ntrailer8 {
                         + t_6721eb * t_9997ca
                         + t_9ec3ad * t_fbca58
                         + t_03e2eb * t_661921
-                        + 8.0 * grad[0] * s_th1
+                        + 8.0 * grad_0 * s_th1
                         + t_910e2a * t_0c7cbb
                         + t_e1ddd3 * t_19379c
-                        - 8.0 * grad[1] * c_th1)
+                        - 8.0 * grad_1 * c_th1)
                     + t_dafe39 * t_b9a110 * inv_d)
                     + kd * (dth1 * t_b9a110
                         + m * (d
@@ -7530,11 +7452,11 @@ pub mod ntrailer8 {
                                 + t_076b3e * t_0c7cbb
                                 + t_e1ddd3 * t_39dc12
                                 + t_3f31e4 * t_b74f53
-                                + 7.0 * grad[0] * s_th2
+                                + 7.0 * grad_0 * s_th2
                                 + t_535149 * t_9997ca
                                 + t_34369f * t_0a1d3f
                                 + t_dafe39 * t_9ec3ad
-                                - 7.0 * grad[1] * c_th2))),
+                                - 7.0 * grad_1 * c_th2))),
                 -(ki * (m
                     * (d * d
                         * (z_dth5 * t_883857
@@ -7550,13 +7472,13 @@ pub mod ntrailer8 {
                         + d * m
                             * (t_a961be * t_9997ca
                                 + t_81a03a * t_3f31e4
-                                + 6.0 * grad[0] * s_th3
+                                + 6.0 * grad_0 * s_th3
                                 + t_03e2eb * t_f05130
                                 + t_883857 * t_0a1d3f
                                 + t_e690ea * t_0c7cbb
                                 + t_39dc12 * t_fbca58
                                 + t_dafe39 * t_19379c
-                                - 6.0 * grad[1] * c_th3))
+                                - 6.0 * grad_1 * c_th3))
                     + kd * (m
                         * (d * (6.0 * dx * s_th3 - 6.0 * dy * c_th3)
                             + d * d
@@ -7581,7 +7503,7 @@ pub mod ntrailer8 {
                     + z_dth4 * t_b966cf)
                     + kp * (d
                         * m
-                        * (5.0 * grad[0] * s_th4
+                        * (5.0 * grad_0 * s_th4
                             + t_03e2eb * t_8a9171
                             + t_b74f53 * t_fbca58
                             + t_db5f6c * t_0c7cbb
@@ -7589,7 +7511,7 @@ pub mod ntrailer8 {
                             + t_c6f1f7 * t_9997ca
                             + t_344702 * t_dafe39
                             + t_0a1d3f * t_1d81d1
-                            - 5.0 * grad[1] * c_th4)
+                            - 5.0 * grad_1 * c_th4)
                         + t_b966cf * t_3f31e4 * inv_d)
                     + kd * (m
                         * (d * (5.0 * dx * s_th4 - 5.0 * dy * c_th4)
@@ -7615,7 +7537,7 @@ pub mod ntrailer8 {
                     + dth5 * t_684649)
                     + kp * (t_684649 * t_0a1d3f * inv_d
                         + d * m
-                            * (4.0 * grad[0] * s_th5
+                            * (4.0 * grad_0 * s_th5
                                 + t_e6039d * t_9997ca
                                 + t_1d81d1 * t_3f31e4
                                 + t_03e2eb * t_4d9268
@@ -7623,7 +7545,7 @@ pub mod ntrailer8 {
                                 + t_e1ddd3 * t_883857
                                 + t_34369f * t_fbca58
                                 + t_0c7cbb * t_91fd49
-                                - 4.0 * grad[1] * c_th5))
+                                - 4.0 * grad_1 * c_th5))
                     + ki * (m
                         * (d * (4.0 * z_dx * s_th5 - 4.0 * z_dy * c_th5)
                             + d * d
@@ -7653,10 +7575,10 @@ pub mod ntrailer8 {
                             + t_3e238c * t_9997ca
                             + t_0a1d3f * t_4d9268
                             + t_0c7cbb * t_bd4f97
-                            + 3.0 * grad[0] * s_th6
+                            + 3.0 * grad_0 * s_th6
                             + t_e1ddd3 * t_f05130
                             + t_5fa91f * t_fbca58
-                            - 3.0 * grad[1] * c_th6)
+                            - 3.0 * grad_1 * c_th6)
                         + t_03e2eb * t_7dea4c * inv_d)
                     + ki * (z_dth6 * t_7dea4c
                         + m * (d * (3.0 * z_dx * s_th6 - 3.0 * z_dy * c_th6)
@@ -7687,9 +7609,9 @@ pub mod ntrailer8 {
                                 + t_0c7cbb * t_3de74c
                                 + t_0a1d3f * t_e6039d
                                 + t_c6f1f7 * t_3f31e4
-                                + 2.0 * grad[0] * s_th7
+                                + 2.0 * grad_0 * s_th7
                                 + t_e1ddd3 * t_a961be
-                                - 2.0 * grad[1] * c_th7))
+                                - 2.0 * grad_1 * c_th7))
                     + kd * (dth7 * t_5a72ba
                         + m * (d * (2.0 * dx * s_th7 - 2.0 * dy * c_th7)
                             + d * d
@@ -7713,7 +7635,7 @@ pub mod ntrailer8 {
                     + z_dth8 * t_6154fb)
                     + kp * (d
                         * m
-                        * (grad[0] * s_th8
+                        * (grad_0 * s_th8
                             + t_03e2eb * t_bd4f97
                             + t_3de74c * t_9997ca
                             + t_e1ddd3 * t_e690ea
@@ -7721,7 +7643,7 @@ pub mod ntrailer8 {
                             + t_db5f6c * t_3f31e4
                             + t_0a1d3f * t_91fd49
                             + t_910e2a * t_dafe39
-                            - grad[1] * c_th8)
+                            - grad_1 * c_th8)
                         + t_6154fb * t_0c7cbb * inv_d)
                     + kd * (m
                         * (d * d
@@ -7743,7 +7665,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `z_dot` (11-vector).
         ///
-        /// Cost: 959 add, 1381 mul, 37 div, 18 trig (2848); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 953 add, 1383 mul, 40 div, 18 trig (2856).
         ///
         /// # Errors
         ///
@@ -7961,6 +7883,26 @@ pub mod ntrailer8 {
                 - t_832d87 * t_b966cf * inv_d;
             let t_6154fb = j + m * (d * d);
             let t_bce9b1 = d * m - t_6154fb * inv_d;
+            let rkkt_d0_0 = m
+                * (9.0
+                    - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + 5.0 * s_th4 * t_832d87
+                        + 2.0 * s_th7 * t_261e74
+                        + 3.0 * s_th6 * t_aaaa3a
+                        + 4.0 * s_th5 * t_ec624a
+                        + s_th8 * t_433ec2
+                        + 8.0 * (s_th1 * s_th1)
+                        + 6.0 * s_th3 * t_f4c69f))
+                + -(t_b727e2 * t_261e74
+                    + t_f4c69f * t_53c99c
+                    + t_983f0a * t_aaaa3a
+                    + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
+                    + t_45b052 * t_ec624a
+                    + s_th1 * t_48fae0
+                    + t_832d87 * t_82bded
+                    + t_433ec2 * t_433ec2 * t_bce9b1)
+                    * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_b27d10 = c_th1 * t_3429d4
                 - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
@@ -7990,172 +7932,123 @@ pub mod ntrailer8 {
                     + c_th8
                     + t_b27d10 * t_db5f6c
                     + t_076b3e * (c_th1 * t_dc7f48 - c_th2));
-            let t_c40034 = d
-                * m
-                * (c_th1 * t_5befca
-                    - (t_b27d10 * t_1d81d1
-                        + t_34369f * (c_th1 * t_dc7f48 - c_th2)
-                        + t_3cdb25 * t_4d9268
-                        + t_5b535e * t_91fd49
-                        + 4.0 * c_th5
-                        + t_e6039d * t_bc3f35
-                        + t_655514 * t_883857))
-                - t_684649 * t_d68f2a * inv_d;
-            let t_8b694c = c_th1 * t_b9a110 * inv_d
-                + d * m
-                    * -(t_5befca * t_d68f2a
-                        + t_6721eb * t_bc3f35
-                        + 8.0 * c_th1
-                        + (c_th1 * t_dc7f48 - c_th2) * t_9ec3ad
-                        + t_3cdb25 * t_661921
-                        + t_655514 * t_19379c
-                        + t_910e2a * t_5b535e
-                        + t_b27d10 * t_344702);
-            let t_a20c76 = d
-                * m
-                * (c_th1 * t_661921
-                    - (3.0 * c_th6
-                        + t_b27d10 * t_8a9171
-                        + t_5b535e * t_bd4f97
-                        + t_5fa91f * (c_th1 * t_dc7f48 - c_th2)
-                        + t_3e238c * t_bc3f35
-                        + t_655514 * t_f05130
-                        + t_4d9268 * t_d68f2a))
-                - t_3cdb25 * t_7dea4c * inv_d;
-            let t_cd3d0b = d
-                * m
-                * (c_th1 * t_6721eb
-                    - (t_3de74c * t_5b535e
-                        + t_655514 * t_a961be
-                        + (c_th1 * t_dc7f48 - c_th2) * t_535149
-                        + t_b27d10 * t_c6f1f7
-                        + t_3cdb25 * t_3e238c
-                        + t_e6039d * t_d68f2a
-                        + 2.0 * c_th7))
-                - t_5a72ba * t_bc3f35 * inv_d;
-            let t_9c1391 = d
-                * m
-                * (c_th1 * t_19379c
-                    - (t_3cdb25 * t_f05130
-                        + t_883857 * t_d68f2a
-                        + t_a961be * t_bc3f35
-                        + (c_th1 * t_dc7f48 - c_th2) * t_39dc12
-                        + t_b27d10 * t_81a03a
-                        + t_e690ea * t_5b535e
-                        + 6.0 * c_th3))
-                - t_655514 * t_847670 * inv_d;
-            let t_559690 = d
-                * m
-                * (c_th1 * t_344702
-                    - ((c_th1 * t_dc7f48 - c_th2) * t_b74f53
-                        + 5.0 * c_th4
-                        + t_3cdb25 * t_8a9171
-                        + t_1d81d1 * t_d68f2a
-                        + t_655514 * t_81a03a
-                        + t_db5f6c * t_5b535e
-                        + t_c6f1f7 * t_bc3f35))
-                - t_b27d10 * t_b966cf * inv_d;
-            let t_282c35 = t_433ec2 * t_bce9b1 * t_5b535e;
-            let t_3677c6 = d
-                * m
-                * (c_th1 * t_9ec3ad
-                    - (7.0 * c_th2
-                        + t_b27d10 * t_b74f53
-                        + t_535149 * t_bc3f35
-                        + t_655514 * t_39dc12
-                        + t_076b3e * t_5b535e
-                        + t_34369f * t_d68f2a
-                        + t_3cdb25 * t_5fa91f))
-                - t_49ee1d * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_314046 = 8.0 * s_th1 * c_th1;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                    + 6.0 * c_th3 * t_f4c69f
+                    + 8.0 * s_th1 * c_th1
+                    + 4.0 * c_th5 * t_ec624a
+                    + 5.0 * c_th4 * t_832d87
+                    + c_th8 * t_433ec2
+                    + 2.0 * c_th7 * t_261e74
+                    + 3.0 * c_th6 * t_aaaa3a)
+                    + (c_th1 * t_48fae0
+                        - (t_3cdb25 * t_983f0a
+                            + t_655514 * t_53c99c
+                            + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
+                            + t_433ec2 * t_bce9b1 * t_5b535e
+                            + t_45b052 * t_d68f2a
+                            + t_b27d10 * t_82bded
+                            + t_b727e2 * t_bc3f35))
+                        * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (9.0
-                            - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                + 5.0 * s_th4 * t_832d87
-                                + 2.0 * s_th7 * t_261e74
-                                + 3.0 * s_th6 * t_aaaa3a
-                                + 4.0 * s_th5 * t_ec624a
-                                + s_th8 * t_433ec2
-                                + 8.0 * (s_th1 * s_th1)
-                                + 6.0 * s_th3 * t_f4c69f))
-                            + -(t_b727e2 * t_261e74
-                                + t_f4c69f * t_53c99c
-                                + t_983f0a * t_aaaa3a
-                                + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
-                                + t_45b052 * t_ec624a
-                                + s_th1 * t_48fae0
-                                + t_832d87 * t_82bded
-                                + t_433ec2 * t_433ec2 * t_bce9b1)
-                                * inv_d,
-                        -(t_c40034 * t_ec624a
-                            + s_th1 * t_8b694c
-                            + t_aaaa3a * t_a20c76
-                            + t_cd3d0b * t_261e74
-                            + t_9c1391 * t_f4c69f
-                            + t_832d87 * t_559690
-                            + t_282c35
-                            + (s_th2 - s_th1 * t_dc7f48) * t_3677c6)
-                            * inv_d
-                            + m * (t_314046
-                                - (s_th8 * t_5b535e
-                                    + 5.0 * s_th4 * t_b27d10
-                                    + 2.0 * s_th7 * t_bc3f35
-                                    + 7.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                    + 6.0 * s_th3 * t_655514
-                                    + 4.0 * s_th5 * t_d68f2a
-                                    + 3.0 * s_th6 * t_3cdb25)),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                            + 6.0 * c_th3 * t_f4c69f
-                            + t_314046
-                            + 4.0 * c_th5 * t_ec624a
-                            + 5.0 * c_th4 * t_832d87
-                            + c_th8 * t_433ec2
-                            + 2.0 * c_th7 * t_261e74
-                            + 3.0 * c_th6 * t_aaaa3a)
-                            + (c_th1 * t_48fae0
-                                - (t_3cdb25 * t_983f0a
-                                    + t_655514 * t_53c99c
-                                    + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
-                                    + t_282c35
-                                    + t_45b052 * t_d68f2a
-                                    + t_b27d10 * t_82bded
-                                    + t_b727e2 * t_bc3f35))
-                                * inv_d,
-                        m * (9.0
-                            + 6.0 * c_th3 * t_655514
-                            + 3.0 * c_th6 * t_3cdb25
-                            + 2.0 * c_th7 * t_bc3f35
-                            + 7.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + 5.0 * c_th4 * t_b27d10
-                            + 4.0 * c_th5 * t_d68f2a
-                            + c_th8 * t_5b535e
-                            - 8.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_8b694c
-                                - (t_655514 * t_9c1391
-                                    + t_cd3d0b * t_bc3f35
-                                    + t_c40034 * t_d68f2a
-                                    + t_b27d10 * t_559690
-                                    + t_3cdb25 * t_a20c76
-                                    + (c_th1 * t_dc7f48 - c_th2) * t_3677c6
-                                    + t_5b535e * t_5b535e * t_bce9b1))
-                                * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = m
+                * (9.0
+                    + 6.0 * c_th3 * t_655514
+                    + 3.0 * c_th6 * t_3cdb25
+                    + 2.0 * c_th7 * t_bc3f35
+                    + 7.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    + 5.0 * c_th4 * t_b27d10
+                    + 4.0 * c_th5 * t_d68f2a
+                    + c_th8 * t_5b535e
+                    - 8.0 * (c_th1 * c_th1))
+                + (c_th1
+                    * (c_th1 * t_b9a110 * inv_d
+                        + d * m
+                            * -(t_5befca * t_d68f2a
+                                + t_6721eb * t_bc3f35
+                                + 8.0 * c_th1
+                                + (c_th1 * t_dc7f48 - c_th2) * t_9ec3ad
+                                + t_3cdb25 * t_661921
+                                + t_655514 * t_19379c
+                                + t_910e2a * t_5b535e
+                                + t_b27d10 * t_344702))
+                    - (t_655514
+                        * (d * m
+                            * (c_th1 * t_19379c
+                                - (t_3cdb25 * t_f05130
+                                    + t_883857 * t_d68f2a
+                                    + t_a961be * t_bc3f35
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_39dc12
+                                    + t_b27d10 * t_81a03a
+                                    + t_e690ea * t_5b535e
+                                    + 6.0 * c_th3))
+                            - t_655514 * t_847670 * inv_d)
+                        + (d * m
+                            * (c_th1 * t_6721eb
+                                - (t_3de74c * t_5b535e
+                                    + t_655514 * t_a961be
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_535149
+                                    + t_b27d10 * t_c6f1f7
+                                    + t_3cdb25 * t_3e238c
+                                    + t_e6039d * t_d68f2a
+                                    + 2.0 * c_th7))
+                            - t_5a72ba * t_bc3f35 * inv_d)
+                            * t_bc3f35
+                        + (d * m
+                            * (c_th1 * t_5befca
+                                - (t_b27d10 * t_1d81d1
+                                    + t_34369f * (c_th1 * t_dc7f48 - c_th2)
+                                    + t_3cdb25 * t_4d9268
+                                    + t_5b535e * t_91fd49
+                                    + 4.0 * c_th5
+                                    + t_e6039d * t_bc3f35
+                                    + t_655514 * t_883857))
+                            - t_684649 * t_d68f2a * inv_d)
+                            * t_d68f2a
+                        + t_b27d10
+                            * (d * m
+                                * (c_th1 * t_344702
+                                    - ((c_th1 * t_dc7f48 - c_th2) * t_b74f53
+                                        + 5.0 * c_th4
+                                        + t_3cdb25 * t_8a9171
+                                        + t_1d81d1 * t_d68f2a
+                                        + t_655514 * t_81a03a
+                                        + t_db5f6c * t_5b535e
+                                        + t_c6f1f7 * t_bc3f35))
+                                - t_b27d10 * t_b966cf * inv_d)
+                        + t_3cdb25
+                            * (d * m
+                                * (c_th1 * t_661921
+                                    - (3.0 * c_th6
+                                        + t_b27d10 * t_8a9171
+                                        + t_5b535e * t_bd4f97
+                                        + t_5fa91f * (c_th1 * t_dc7f48 - c_th2)
+                                        + t_3e238c * t_bc3f35
+                                        + t_655514 * t_f05130
+                                        + t_4d9268 * t_d68f2a))
+                                - t_3cdb25 * t_7dea4c * inv_d)
+                        + (c_th1 * t_dc7f48 - c_th2)
+                            * (d * m
+                                * (c_th1 * t_9ec3ad
+                                    - (7.0 * c_th2
+                                        + t_b27d10 * t_b74f53
+                                        + t_535149 * t_bc3f35
+                                        + t_655514 * t_39dc12
+                                        + t_076b3e * t_5b535e
+                                        + t_34369f * t_d68f2a
+                                        + t_3cdb25 * t_5fa91f))
+                                - t_49ee1d * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                        + t_5b535e * t_5b535e * t_bce9b1))
+                    * inv_d
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_3744d2 = dth3 * (z_dy * s_th3 + z_dx * c_th3)
                 + d * (z_dth1
@@ -8790,85 +8683,91 @@ pub mod ntrailer8 {
                                 + (t_f1f7b7 - t_f2df24) * t_3e238c
                                 + (t_c921ab - t_7a913f) * t_bd4f97
                                 - dth1 * t_661921 * t_6528ef)));
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    x + -(s_th1 * t_d225c4
-                        + (s_th2 - s_th1 * t_dc7f48) * t_18d56a
-                        + t_433ec2 * t_304626
-                        + t_e6b656 * t_832d87
-                        + t_2c478c * t_ec624a
-                        + t_192c8f * t_261e74
-                        + t_e74b1f * t_f4c69f
-                        + t_2c5612 * t_aaaa3a)
-                        * inv_d
-                        + m * -(0.5
-                            * d
-                            * (12.0 * dth3 * z_dth3 * c_th3
-                                + 16.0 * dth1 * z_dth1 * c_th1
-                                + 6.0 * dth6 * z_dth6 * c_th6
-                                + 8.0 * dth5 * z_dth5 * c_th5
-                                + 14.0 * dth2 * z_dth2 * c_th2
-                                + 4.0 * dth7 * z_dth7 * c_th7
-                                + 2.0 * dth8 * z_dth8 * c_th8
-                                + 10.0 * dth4 * z_dth4 * c_th4)
-                            + (7.0 * s_th2 * (t_510c5d - t_39fac9)
-                                + s_th8 * (t_c921ab - t_7a913f)
-                                + 6.0 * s_th3 * (t_de2304 - t_3744d2)
-                                + 3.0 * s_th6 * (t_d02a2d - t_cacbc3)
-                                + 2.0 * s_th7 * (t_f1f7b7 - t_f2df24)
-                                + 5.0 * s_th4 * (t_fdc2e7 - t_573f89)
-                                + 4.0 * s_th5 * (t_cf3cea - t_550b58)
-                                - 8.0 * dth1 * s_th1 * t_6528ef)),
-                    y + (c_th1 * t_d225c4
-                        - (t_3cdb25 * t_2c5612
-                            + t_5b535e * t_304626
-                            + t_655514 * t_e74b1f
-                            + t_18d56a * (c_th1 * t_dc7f48 - c_th2)
-                            + t_2c478c * t_d68f2a
-                            + t_192c8f * t_bc3f35
-                            + t_b27d10 * t_e6b656))
-                        * inv_d
-                        + m * -(8.0 * dth1 * c_th1 * t_6528ef
-                            - (5.0 * c_th4 * (t_fdc2e7 - t_573f89)
-                                + 3.0 * c_th6 * (t_d02a2d - t_cacbc3)
-                                + c_th8 * (t_c921ab - t_7a913f)
-                                + 7.0 * c_th2 * (t_510c5d - t_39fac9)
-                                + 2.0 * c_th7 * (t_f1f7b7 - t_f2df24)
-                                + 6.0 * c_th3 * (t_de2304 - t_3744d2)
-                                + 4.0 * c_th5 * (t_cf3cea - t_550b58))
-                            + 0.5
-                                * d
-                                * (8.0 * dth5 * z_dth5 * s_th5
-                                    + 4.0 * dth7 * z_dth7 * s_th7
-                                    + 2.0 * dth8 * z_dth8 * s_th8
-                                    + 10.0 * dth4 * z_dth4 * s_th4
-                                    + 14.0 * dth2 * z_dth2 * s_th2
-                                    + 16.0 * dth1 * z_dth1 * s_th1
-                                    + 12.0 * dth3 * z_dth3 * s_th3
-                                    + 6.0 * dth6 * z_dth6 * s_th6)),
-                    s_th0,
-                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_ab8a64 = x
+                + -(s_th1 * t_d225c4
+                    + (s_th2 - s_th1 * t_dc7f48) * t_18d56a
+                    + t_433ec2 * t_304626
+                    + t_e6b656 * t_832d87
+                    + t_2c478c * t_ec624a
+                    + t_192c8f * t_261e74
+                    + t_e74b1f * t_f4c69f
+                    + t_2c5612 * t_aaaa3a)
+                    * inv_d
+                + m * -(0.5
+                    * d
+                    * (12.0 * dth3 * z_dth3 * c_th3
+                        + 16.0 * dth1 * z_dth1 * c_th1
+                        + 6.0 * dth6 * z_dth6 * c_th6
+                        + 8.0 * dth5 * z_dth5 * c_th5
+                        + 14.0 * dth2 * z_dth2 * c_th2
+                        + 4.0 * dth7 * z_dth7 * c_th7
+                        + 2.0 * dth8 * z_dth8 * c_th8
+                        + 10.0 * dth4 * z_dth4 * c_th4)
+                    + (7.0 * s_th2 * (t_510c5d - t_39fac9)
+                        + s_th8 * (t_c921ab - t_7a913f)
+                        + 6.0 * s_th3 * (t_de2304 - t_3744d2)
+                        + 3.0 * s_th6 * (t_d02a2d - t_cacbc3)
+                        + 2.0 * s_th7 * (t_f1f7b7 - t_f2df24)
+                        + 5.0 * s_th4 * (t_fdc2e7 - t_573f89)
+                        + 4.0 * s_th5 * (t_cf3cea - t_550b58)
+                        - 8.0 * dth1 * s_th1 * t_6528ef));
+            let zdot_fwd_0 = t_ab8a64;
+            let t_4ed053 = y
+                + (c_th1 * t_d225c4
+                    - (t_3cdb25 * t_2c5612
+                        + t_5b535e * t_304626
+                        + t_655514 * t_e74b1f
+                        + t_18d56a * (c_th1 * t_dc7f48 - c_th2)
+                        + t_2c478c * t_d68f2a
+                        + t_192c8f * t_bc3f35
+                        + t_b27d10 * t_e6b656))
+                    * inv_d
+                + m * -(8.0 * dth1 * c_th1 * t_6528ef
+                    - (5.0 * c_th4 * (t_fdc2e7 - t_573f89)
+                        + 3.0 * c_th6 * (t_d02a2d - t_cacbc3)
+                        + c_th8 * (t_c921ab - t_7a913f)
+                        + 7.0 * c_th2 * (t_510c5d - t_39fac9)
+                        + 2.0 * c_th7 * (t_f1f7b7 - t_f2df24)
+                        + 6.0 * c_th3 * (t_de2304 - t_3744d2)
+                        + 4.0 * c_th5 * (t_cf3cea - t_550b58))
+                    + 0.5
+                        * d
+                        * (8.0 * dth5 * z_dth5 * s_th5
+                            + 4.0 * dth7 * z_dth7 * s_th7
+                            + 2.0 * dth8 * z_dth8 * s_th8
+                            + 10.0 * dth4 * z_dth4 * s_th4
+                            + 14.0 * dth2 * z_dth2 * s_th2
+                            + 16.0 * dth1 * z_dth1 * s_th1
+                            + 12.0 * dth3 * z_dth3 * s_th3
+                            + 6.0 * dth6 * z_dth6 * s_th6))
+                - rkkt_l0_0 * t_ab8a64;
+            let zdot_fwd_1 = t_4ed053;
+            let zdot_fwd_2 = s_th0;
+            let zdot_fwd_3 = -(rkkt_l1_0 * t_4ed053
+                + dth0 * (z_dy * s_th0 + z_dx * c_th0)
+                + rkkt_l0_1 * t_ab8a64);
+            let t_ac9df6 = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
+            let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
+                - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_ac9df6);
+            let zdot_1 = t_ac9df6;
+            let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
 
             let z_dot = SVector::from([
-                zdot[0],
-                zdot[1],
-                zdot[2],
-                (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
+                zdot_0,
+                zdot_1,
+                zdot_2,
+                (zdot_1 * c_th1 - (dth1 * t_6528ef + zdot_0 * s_th1)) * inv_d,
                 (t_510c5d
-                    - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
+                    - (zdot_1 * (c_th1 * t_dc7f48 - c_th2)
                         + t_39fac9
-                        + zdot[0] * (s_th2 - s_th1 * t_dc7f48)))
+                        + zdot_0 * (s_th2 - s_th1 * t_dc7f48)))
                     * inv_d,
-                (t_de2304 - (t_3744d2 + zdot[0] * t_f4c69f + zdot[1] * t_655514)) * inv_d,
-                (t_fdc2e7 - (zdot[1] * t_b27d10 + t_573f89 + zdot[0] * t_832d87)) * inv_d,
-                (t_cf3cea - (t_550b58 + zdot[0] * t_ec624a + zdot[1] * t_d68f2a)) * inv_d,
-                (t_d02a2d - (t_cacbc3 + zdot[1] * t_3cdb25 + zdot[0] * t_aaaa3a)) * inv_d,
-                (t_f1f7b7 - (t_f2df24 + zdot[0] * t_261e74 + zdot[1] * t_bc3f35)) * inv_d,
-                (t_c921ab - (zdot[0] * t_433ec2 + zdot[1] * t_5b535e + t_7a913f)) * inv_d,
+                (t_de2304 - (t_3744d2 + zdot_0 * t_f4c69f + zdot_1 * t_655514)) * inv_d,
+                (t_fdc2e7 - (zdot_1 * t_b27d10 + t_573f89 + zdot_0 * t_832d87)) * inv_d,
+                (t_cf3cea - (t_550b58 + zdot_0 * t_ec624a + zdot_1 * t_d68f2a)) * inv_d,
+                (t_d02a2d - (t_cacbc3 + zdot_1 * t_3cdb25 + zdot_0 * t_aaaa3a)) * inv_d,
+                (t_f1f7b7 - (t_f2df24 + zdot_0 * t_261e74 + zdot_1 * t_bc3f35)) * inv_d,
+                (t_c921ab - (zdot_0 * t_433ec2 + zdot_1 * t_5b535e + t_7a913f)) * inv_d,
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -8878,7 +8777,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (11-vector), `z_dot` (11-vector).
         ///
-        /// Cost: 1495 add, 2158 mul, 55 div, 18 trig (4233); 1 LU factorisation(s) and 2 solve(s), 106 flops.
+        /// Cost: 1495 add, 2172 mul, 58 div, 18 trig (4259).
         ///
         /// # Errors
         ///
@@ -9113,6 +9012,26 @@ pub mod ntrailer8 {
                 - t_832d87 * t_b966cf * inv_d;
             let t_6154fb = j + m * (d * d);
             let t_bce9b1 = d * m - t_6154fb * inv_d;
+            let rkkt_d0_0 = m
+                * (9.0
+                    - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + 5.0 * s_th4 * t_832d87
+                        + 2.0 * s_th7 * t_261e74
+                        + 3.0 * s_th6 * t_aaaa3a
+                        + 4.0 * s_th5 * t_ec624a
+                        + s_th8 * t_433ec2
+                        + 8.0 * (s_th1 * s_th1)
+                        + 6.0 * s_th3 * t_f4c69f))
+                + -(t_b727e2 * t_261e74
+                    + t_f4c69f * t_53c99c
+                    + t_983f0a * t_aaaa3a
+                    + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
+                    + t_45b052 * t_ec624a
+                    + s_th1 * t_48fae0
+                    + t_832d87 * t_82bded
+                    + t_433ec2 * t_433ec2 * t_bce9b1)
+                    * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_b27d10 = c_th1 * t_3429d4
                 - (t_655514 * t_1c8951 + t_6e8c5f * (c_th1 * t_dc7f48 - c_th2) + c_th4);
@@ -9142,172 +9061,123 @@ pub mod ntrailer8 {
                     + c_th8
                     + t_b27d10 * t_db5f6c
                     + t_076b3e * (c_th1 * t_dc7f48 - c_th2));
-            let t_c40034 = d
-                * m
-                * (c_th1 * t_5befca
-                    - (t_b27d10 * t_1d81d1
-                        + t_34369f * (c_th1 * t_dc7f48 - c_th2)
-                        + t_3cdb25 * t_4d9268
-                        + t_5b535e * t_91fd49
-                        + 4.0 * c_th5
-                        + t_e6039d * t_bc3f35
-                        + t_655514 * t_883857))
-                - t_684649 * t_d68f2a * inv_d;
-            let t_8b694c = c_th1 * t_b9a110 * inv_d
-                + d * m
-                    * -(t_5befca * t_d68f2a
-                        + t_6721eb * t_bc3f35
-                        + 8.0 * c_th1
-                        + (c_th1 * t_dc7f48 - c_th2) * t_9ec3ad
-                        + t_3cdb25 * t_661921
-                        + t_655514 * t_19379c
-                        + t_910e2a * t_5b535e
-                        + t_b27d10 * t_344702);
-            let t_a20c76 = d
-                * m
-                * (c_th1 * t_661921
-                    - (3.0 * c_th6
-                        + t_b27d10 * t_8a9171
-                        + t_5b535e * t_bd4f97
-                        + t_5fa91f * (c_th1 * t_dc7f48 - c_th2)
-                        + t_3e238c * t_bc3f35
-                        + t_655514 * t_f05130
-                        + t_4d9268 * t_d68f2a))
-                - t_3cdb25 * t_7dea4c * inv_d;
-            let t_cd3d0b = d
-                * m
-                * (c_th1 * t_6721eb
-                    - (t_3de74c * t_5b535e
-                        + t_655514 * t_a961be
-                        + (c_th1 * t_dc7f48 - c_th2) * t_535149
-                        + t_b27d10 * t_c6f1f7
-                        + t_3cdb25 * t_3e238c
-                        + t_e6039d * t_d68f2a
-                        + 2.0 * c_th7))
-                - t_5a72ba * t_bc3f35 * inv_d;
-            let t_9c1391 = d
-                * m
-                * (c_th1 * t_19379c
-                    - (t_3cdb25 * t_f05130
-                        + t_883857 * t_d68f2a
-                        + t_a961be * t_bc3f35
-                        + (c_th1 * t_dc7f48 - c_th2) * t_39dc12
-                        + t_b27d10 * t_81a03a
-                        + t_e690ea * t_5b535e
-                        + 6.0 * c_th3))
-                - t_655514 * t_847670 * inv_d;
-            let t_559690 = d
-                * m
-                * (c_th1 * t_344702
-                    - ((c_th1 * t_dc7f48 - c_th2) * t_b74f53
-                        + 5.0 * c_th4
-                        + t_3cdb25 * t_8a9171
-                        + t_1d81d1 * t_d68f2a
-                        + t_655514 * t_81a03a
-                        + t_db5f6c * t_5b535e
-                        + t_c6f1f7 * t_bc3f35))
-                - t_b27d10 * t_b966cf * inv_d;
-            let t_282c35 = t_433ec2 * t_bce9b1 * t_5b535e;
-            let t_3677c6 = d
-                * m
-                * (c_th1 * t_9ec3ad
-                    - (7.0 * c_th2
-                        + t_b27d10 * t_b74f53
-                        + t_535149 * t_bc3f35
-                        + t_655514 * t_39dc12
-                        + t_076b3e * t_5b535e
-                        + t_34369f * t_d68f2a
-                        + t_3cdb25 * t_5fa91f))
-                - t_49ee1d * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_314046 = 8.0 * s_th1 * c_th1;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                    + 6.0 * c_th3 * t_f4c69f
+                    + 8.0 * s_th1 * c_th1
+                    + 4.0 * c_th5 * t_ec624a
+                    + 5.0 * c_th4 * t_832d87
+                    + c_th8 * t_433ec2
+                    + 2.0 * c_th7 * t_261e74
+                    + 3.0 * c_th6 * t_aaaa3a)
+                    + (c_th1 * t_48fae0
+                        - (t_3cdb25 * t_983f0a
+                            + t_655514 * t_53c99c
+                            + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
+                            + t_433ec2 * t_bce9b1 * t_5b535e
+                            + t_45b052 * t_d68f2a
+                            + t_b27d10 * t_82bded
+                            + t_b727e2 * t_bc3f35))
+                        * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        m * (9.0
-                            - (7.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)
-                                + 5.0 * s_th4 * t_832d87
-                                + 2.0 * s_th7 * t_261e74
-                                + 3.0 * s_th6 * t_aaaa3a
-                                + 4.0 * s_th5 * t_ec624a
-                                + s_th8 * t_433ec2
-                                + 8.0 * (s_th1 * s_th1)
-                                + 6.0 * s_th3 * t_f4c69f))
-                            + -(t_b727e2 * t_261e74
-                                + t_f4c69f * t_53c99c
-                                + t_983f0a * t_aaaa3a
-                                + (s_th2 - s_th1 * t_dc7f48) * t_6a7d1c
-                                + t_45b052 * t_ec624a
-                                + s_th1 * t_48fae0
-                                + t_832d87 * t_82bded
-                                + t_433ec2 * t_433ec2 * t_bce9b1)
-                                * inv_d,
-                        -(t_c40034 * t_ec624a
-                            + s_th1 * t_8b694c
-                            + t_aaaa3a * t_a20c76
-                            + t_cd3d0b * t_261e74
-                            + t_9c1391 * t_f4c69f
-                            + t_832d87 * t_559690
-                            + t_282c35
-                            + (s_th2 - s_th1 * t_dc7f48) * t_3677c6)
-                            * inv_d
-                            + m * (t_314046
-                                - (s_th8 * t_5b535e
-                                    + 5.0 * s_th4 * t_b27d10
-                                    + 2.0 * s_th7 * t_bc3f35
-                                    + 7.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                    + 6.0 * s_th3 * t_655514
-                                    + 4.0 * s_th5 * t_d68f2a
-                                    + 3.0 * s_th6 * t_3cdb25)),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m * (7.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                            + 6.0 * c_th3 * t_f4c69f
-                            + t_314046
-                            + 4.0 * c_th5 * t_ec624a
-                            + 5.0 * c_th4 * t_832d87
-                            + c_th8 * t_433ec2
-                            + 2.0 * c_th7 * t_261e74
-                            + 3.0 * c_th6 * t_aaaa3a)
-                            + (c_th1 * t_48fae0
-                                - (t_3cdb25 * t_983f0a
-                                    + t_655514 * t_53c99c
-                                    + t_6a7d1c * (c_th1 * t_dc7f48 - c_th2)
-                                    + t_282c35
-                                    + t_45b052 * t_d68f2a
-                                    + t_b27d10 * t_82bded
-                                    + t_b727e2 * t_bc3f35))
-                                * inv_d,
-                        m * (9.0
-                            + 6.0 * c_th3 * t_655514
-                            + 3.0 * c_th6 * t_3cdb25
-                            + 2.0 * c_th7 * t_bc3f35
-                            + 7.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                            + 5.0 * c_th4 * t_b27d10
-                            + 4.0 * c_th5 * t_d68f2a
-                            + c_th8 * t_5b535e
-                            - 8.0 * (c_th1 * c_th1))
-                            + (c_th1 * t_8b694c
-                                - (t_655514 * t_9c1391
-                                    + t_cd3d0b * t_bc3f35
-                                    + t_c40034 * t_d68f2a
-                                    + t_b27d10 * t_559690
-                                    + t_3cdb25 * t_a20c76
-                                    + (c_th1 * t_dc7f48 - c_th2) * t_3677c6
-                                    + t_5b535e * t_5b535e * t_bce9b1))
-                                * inv_d,
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = m
+                * (9.0
+                    + 6.0 * c_th3 * t_655514
+                    + 3.0 * c_th6 * t_3cdb25
+                    + 2.0 * c_th7 * t_bc3f35
+                    + 7.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    + 5.0 * c_th4 * t_b27d10
+                    + 4.0 * c_th5 * t_d68f2a
+                    + c_th8 * t_5b535e
+                    - 8.0 * (c_th1 * c_th1))
+                + (c_th1
+                    * (c_th1 * t_b9a110 * inv_d
+                        + d * m
+                            * -(t_5befca * t_d68f2a
+                                + t_6721eb * t_bc3f35
+                                + 8.0 * c_th1
+                                + (c_th1 * t_dc7f48 - c_th2) * t_9ec3ad
+                                + t_3cdb25 * t_661921
+                                + t_655514 * t_19379c
+                                + t_910e2a * t_5b535e
+                                + t_b27d10 * t_344702))
+                    - (t_655514
+                        * (d * m
+                            * (c_th1 * t_19379c
+                                - (t_3cdb25 * t_f05130
+                                    + t_883857 * t_d68f2a
+                                    + t_a961be * t_bc3f35
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_39dc12
+                                    + t_b27d10 * t_81a03a
+                                    + t_e690ea * t_5b535e
+                                    + 6.0 * c_th3))
+                            - t_655514 * t_847670 * inv_d)
+                        + (d * m
+                            * (c_th1 * t_6721eb
+                                - (t_3de74c * t_5b535e
+                                    + t_655514 * t_a961be
+                                    + (c_th1 * t_dc7f48 - c_th2) * t_535149
+                                    + t_b27d10 * t_c6f1f7
+                                    + t_3cdb25 * t_3e238c
+                                    + t_e6039d * t_d68f2a
+                                    + 2.0 * c_th7))
+                            - t_5a72ba * t_bc3f35 * inv_d)
+                            * t_bc3f35
+                        + (d * m
+                            * (c_th1 * t_5befca
+                                - (t_b27d10 * t_1d81d1
+                                    + t_34369f * (c_th1 * t_dc7f48 - c_th2)
+                                    + t_3cdb25 * t_4d9268
+                                    + t_5b535e * t_91fd49
+                                    + 4.0 * c_th5
+                                    + t_e6039d * t_bc3f35
+                                    + t_655514 * t_883857))
+                            - t_684649 * t_d68f2a * inv_d)
+                            * t_d68f2a
+                        + t_b27d10
+                            * (d * m
+                                * (c_th1 * t_344702
+                                    - ((c_th1 * t_dc7f48 - c_th2) * t_b74f53
+                                        + 5.0 * c_th4
+                                        + t_3cdb25 * t_8a9171
+                                        + t_1d81d1 * t_d68f2a
+                                        + t_655514 * t_81a03a
+                                        + t_db5f6c * t_5b535e
+                                        + t_c6f1f7 * t_bc3f35))
+                                - t_b27d10 * t_b966cf * inv_d)
+                        + t_3cdb25
+                            * (d * m
+                                * (c_th1 * t_661921
+                                    - (3.0 * c_th6
+                                        + t_b27d10 * t_8a9171
+                                        + t_5b535e * t_bd4f97
+                                        + t_5fa91f * (c_th1 * t_dc7f48 - c_th2)
+                                        + t_3e238c * t_bc3f35
+                                        + t_655514 * t_f05130
+                                        + t_4d9268 * t_d68f2a))
+                                - t_3cdb25 * t_7dea4c * inv_d)
+                        + (c_th1 * t_dc7f48 - c_th2)
+                            * (d * m
+                                * (c_th1 * t_9ec3ad
+                                    - (7.0 * c_th2
+                                        + t_b27d10 * t_b74f53
+                                        + t_535149 * t_bc3f35
+                                        + t_655514 * t_39dc12
+                                        + t_076b3e * t_5b535e
+                                        + t_34369f * t_d68f2a
+                                        + t_3cdb25 * t_5fa91f))
+                                - t_49ee1d * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                        + t_5b535e * t_5b535e * t_bce9b1))
+                    * inv_d
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_2aaed9 =
                 dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
             let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
@@ -10019,108 +9889,112 @@ pub mod ntrailer8 {
                                     + dth8 * t_3de74c
                                     + dth5 * t_e6039d)))
                     + kp * s_th7);
-            let vdot = solve(
-                &rkkt_lu,
-                [
-                    d_dx + -(t_832d87 * t_c7a07d
-                        + t_6fe180 * t_ec624a
-                        + t_f4c69f * t_cf2c60
-                        + t_aaaa3a * t_6ba57c
-                        + t_433ec2 * t_fc0914
-                        + s_th1 * t_2c736e
-                        + (s_th2 - s_th1 * t_dc7f48) * t_e5177f
-                        + t_261e74 * t_b271f6)
-                        * inv_d
-                        + m * -(ki
-                            * (d * (7.0 * z_dth2 * s_th2
-                                + 5.0 * z_dth4 * s_th4
-                                + 3.0 * z_dth6 * s_th6
-                                + 6.0 * z_dth3 * s_th3
-                                + 2.0 * z_dth7 * s_th7
-                                + 8.0 * z_dth1 * s_th1
-                                + z_dth8 * s_th8
-                                + 4.0 * z_dth5 * s_th5)
-                                + 9.0 * z_dx)
-                            + (2.0 * s_th7 * (t_9361a9 - t_c3cea8)
-                                + 5.0 * s_th4 * (t_033118 - t_bb39fc)
-                                + s_th8 * (t_1bdb5b - t_159f51)
-                                + 7.0 * s_th2 * (t_8871a3 - t_6da001)
-                                + 3.0 * s_th6 * (t_1cb120 - t_5a27c2)
-                                + 4.0 * s_th5 * (t_7ad416 - t_cb5e10)
-                                + 6.0 * s_th3 * (t_44214e - t_700af9)
-                                - 8.0 * dth1 * s_th1 * t_7cac14)
-                            + 0.5
-                                * d
-                                * (10.0 * (dth4 * dth4) * c_th4
-                                    + 12.0 * (dth3 * dth3) * c_th3
-                                    + 6.0 * (dth6 * dth6) * c_th6
-                                    + 14.0 * (dth2 * dth2) * c_th2
-                                    + 2.0 * (dth8 * dth8) * c_th8
-                                    + 4.0 * (dth7 * dth7) * c_th7
-                                    + 8.0 * (dth5 * dth5) * c_th5
-                                    + 16.0 * (dth1 * dth1) * c_th1)
-                            + kd * (d
-                                * (2.0 * dth7 * s_th7
-                                    + 6.0 * dth3 * s_th3
-                                    + 4.0 * dth5 * s_th5
-                                    + 5.0 * dth4 * s_th4
-                                    + 8.0 * dth1 * s_th1
-                                    + 7.0 * dth2 * s_th2
-                                    + dth8 * s_th8
-                                    + 3.0 * dth6 * s_th6)
-                                + 9.0 * dx))
-                        - kp * x,
-                    d_dy + (c_th1 * t_2c736e
-                        - (t_3cdb25 * t_6ba57c
-                            + t_6fe180 * t_d68f2a
-                            + t_5b535e * t_fc0914
-                            + t_655514 * t_cf2c60
-                            + t_bc3f35 * t_b271f6
-                            + t_e5177f * (c_th1 * t_dc7f48 - c_th2)
-                            + t_b27d10 * t_c7a07d))
-                        * inv_d
-                        + m * -(0.5
-                            * d
-                            * (16.0 * (dth1 * dth1) * s_th1
-                                + 2.0 * (dth8 * dth8) * s_th8
-                                + 4.0 * (dth7 * dth7) * s_th7
-                                + 14.0 * (dth2 * dth2) * s_th2
-                                + 8.0 * (dth5 * dth5) * s_th5
-                                + 6.0 * (dth6 * dth6) * s_th6
-                                + 12.0 * (dth3 * dth3) * s_th3
-                                + 10.0 * (dth4 * dth4) * s_th4)
-                            + ki * (d * -(8.0 * z_dth1 * c_th1
-                                + 3.0 * z_dth6 * c_th6
-                                + z_dth8 * c_th8
-                                + 2.0 * z_dth7 * c_th7
-                                + 4.0 * z_dth5 * c_th5
-                                + 6.0 * z_dth3 * c_th3
-                                + 5.0 * z_dth4 * c_th4
-                                + 7.0 * z_dth2 * c_th2)
-                                + 9.0 * z_dy)
-                            + kd * (9.0 * dy
-                                + d * -(3.0 * dth6 * c_th6
-                                    + 6.0 * dth3 * c_th3
-                                    + 5.0 * dth4 * c_th4
-                                    + 4.0 * dth5 * c_th5
-                                    + 8.0 * dth1 * c_th1
-                                    + 7.0 * dth2 * c_th2
-                                    + 2.0 * dth7 * c_th7
-                                    + dth8 * c_th8))
-                            + (8.0 * dth1 * c_th1 * t_7cac14
-                                - (5.0 * c_th4 * (t_033118 - t_bb39fc)
-                                    + c_th8 * (t_1bdb5b - t_159f51)
-                                    + 2.0 * c_th7 * (t_9361a9 - t_c3cea8)
-                                    + 4.0 * c_th5 * (t_7ad416 - t_cb5e10)
-                                    + 3.0 * c_th6 * (t_1cb120 - t_5a27c2)
-                                    + 6.0 * c_th3 * (t_44214e - t_700af9)
-                                    + 7.0 * c_th2 * (t_8871a3 - t_6da001))))
-                        - kp * y,
-                    d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
-                    -(dth0 * (dy * s_th0 + dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_9d7a62 = d_dx
+                + -(t_832d87 * t_c7a07d
+                    + t_6fe180 * t_ec624a
+                    + t_f4c69f * t_cf2c60
+                    + t_aaaa3a * t_6ba57c
+                    + t_433ec2 * t_fc0914
+                    + s_th1 * t_2c736e
+                    + (s_th2 - s_th1 * t_dc7f48) * t_e5177f
+                    + t_261e74 * t_b271f6)
+                    * inv_d
+                + m * -(ki
+                    * (d * (7.0 * z_dth2 * s_th2
+                        + 5.0 * z_dth4 * s_th4
+                        + 3.0 * z_dth6 * s_th6
+                        + 6.0 * z_dth3 * s_th3
+                        + 2.0 * z_dth7 * s_th7
+                        + 8.0 * z_dth1 * s_th1
+                        + z_dth8 * s_th8
+                        + 4.0 * z_dth5 * s_th5)
+                        + 9.0 * z_dx)
+                    + (2.0 * s_th7 * (t_9361a9 - t_c3cea8)
+                        + 5.0 * s_th4 * (t_033118 - t_bb39fc)
+                        + s_th8 * (t_1bdb5b - t_159f51)
+                        + 7.0 * s_th2 * (t_8871a3 - t_6da001)
+                        + 3.0 * s_th6 * (t_1cb120 - t_5a27c2)
+                        + 4.0 * s_th5 * (t_7ad416 - t_cb5e10)
+                        + 6.0 * s_th3 * (t_44214e - t_700af9)
+                        - 8.0 * dth1 * s_th1 * t_7cac14)
+                    + 0.5
+                        * d
+                        * (10.0 * (dth4 * dth4) * c_th4
+                            + 12.0 * (dth3 * dth3) * c_th3
+                            + 6.0 * (dth6 * dth6) * c_th6
+                            + 14.0 * (dth2 * dth2) * c_th2
+                            + 2.0 * (dth8 * dth8) * c_th8
+                            + 4.0 * (dth7 * dth7) * c_th7
+                            + 8.0 * (dth5 * dth5) * c_th5
+                            + 16.0 * (dth1 * dth1) * c_th1)
+                    + kd * (d
+                        * (2.0 * dth7 * s_th7
+                            + 6.0 * dth3 * s_th3
+                            + 4.0 * dth5 * s_th5
+                            + 5.0 * dth4 * s_th4
+                            + 8.0 * dth1 * s_th1
+                            + 7.0 * dth2 * s_th2
+                            + dth8 * s_th8
+                            + 3.0 * dth6 * s_th6)
+                        + 9.0 * dx))
+                - kp * x;
+            let vdot_fwd_0 = t_9d7a62;
+            let t_4ba06a = d_dy
+                + (c_th1 * t_2c736e
+                    - (t_3cdb25 * t_6ba57c
+                        + t_6fe180 * t_d68f2a
+                        + t_5b535e * t_fc0914
+                        + t_655514 * t_cf2c60
+                        + t_bc3f35 * t_b271f6
+                        + t_e5177f * (c_th1 * t_dc7f48 - c_th2)
+                        + t_b27d10 * t_c7a07d))
+                    * inv_d
+                + m * -(0.5
+                    * d
+                    * (16.0 * (dth1 * dth1) * s_th1
+                        + 2.0 * (dth8 * dth8) * s_th8
+                        + 4.0 * (dth7 * dth7) * s_th7
+                        + 14.0 * (dth2 * dth2) * s_th2
+                        + 8.0 * (dth5 * dth5) * s_th5
+                        + 6.0 * (dth6 * dth6) * s_th6
+                        + 12.0 * (dth3 * dth3) * s_th3
+                        + 10.0 * (dth4 * dth4) * s_th4)
+                    + ki * (d * -(8.0 * z_dth1 * c_th1
+                        + 3.0 * z_dth6 * c_th6
+                        + z_dth8 * c_th8
+                        + 2.0 * z_dth7 * c_th7
+                        + 4.0 * z_dth5 * c_th5
+                        + 6.0 * z_dth3 * c_th3
+                        + 5.0 * z_dth4 * c_th4
+                        + 7.0 * z_dth2 * c_th2)
+                        + 9.0 * z_dy)
+                    + kd * (9.0 * dy
+                        + d * -(3.0 * dth6 * c_th6
+                            + 6.0 * dth3 * c_th3
+                            + 5.0 * dth4 * c_th4
+                            + 4.0 * dth5 * c_th5
+                            + 8.0 * dth1 * c_th1
+                            + 7.0 * dth2 * c_th2
+                            + 2.0 * dth7 * c_th7
+                            + dth8 * c_th8))
+                    + (8.0 * dth1 * c_th1 * t_7cac14
+                        - (5.0 * c_th4 * (t_033118 - t_bb39fc)
+                            + c_th8 * (t_1bdb5b - t_159f51)
+                            + 2.0 * c_th7 * (t_9361a9 - t_c3cea8)
+                            + 4.0 * c_th5 * (t_7ad416 - t_cb5e10)
+                            + 3.0 * c_th6 * (t_1cb120 - t_5a27c2)
+                            + 6.0 * c_th3 * (t_44214e - t_700af9)
+                            + 7.0 * c_th2 * (t_8871a3 - t_6da001))))
+                - (rkkt_l0_0 * t_9d7a62 + kp * y);
+            let vdot_fwd_1 = t_4ba06a;
+            let vdot_fwd_2 = d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0;
+            let vdot_fwd_3 =
+                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l1_0 * t_4ba06a + rkkt_l0_1 * t_9d7a62);
+            let t_2589d8 = rkkt_dinv1_0 * vdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
+            let vdot_0 = rkkt_dinv0_0 * vdot_fwd_0
+                - (rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3 + rkkt_l0_0 * t_2589d8);
+            let vdot_1 = t_2589d8;
+            let vdot_2 = rkkt_dinv2_0 * vdot_fwd_2;
             let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
             let t_f2df24 = dth7 * (z_dx * c_th7 + z_dy * s_th7)
                 + d * (z_dth2 * t_dad04a
@@ -10496,102 +10370,108 @@ pub mod ntrailer8 {
                                 + (t_f1f7b7 - t_f2df24) * t_3e238c
                                 + (t_c921ab - t_7a913f) * t_bd4f97
                                 - dth1 * t_661921 * t_6528ef)));
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    x + -(t_a38a2a * t_261e74
-                        + t_c53eab * t_ec624a
-                        + t_f4c69f * t_e2e498
-                        + (s_th2 - s_th1 * t_dc7f48) * t_c74bac
-                        + t_ab516d * t_433ec2
-                        + t_832d87 * t_ce38fd
-                        + s_th1 * t_83560e
-                        + t_aaaa3a * t_34b1ec)
-                        * inv_d
-                        + m * -(0.5
-                            * d
-                            * (12.0 * dth3 * z_dth3 * c_th3
-                                + 16.0 * dth1 * z_dth1 * c_th1
-                                + 6.0 * dth6 * z_dth6 * c_th6
-                                + 8.0 * dth5 * z_dth5 * c_th5
-                                + 14.0 * dth2 * z_dth2 * c_th2
-                                + 4.0 * dth7 * z_dth7 * c_th7
-                                + 2.0 * dth8 * z_dth8 * c_th8
-                                + 10.0 * dth4 * z_dth4 * c_th4)
-                            + (7.0 * s_th2 * (t_510c5d - t_39fac9)
-                                + s_th8 * (t_c921ab - t_7a913f)
-                                + 6.0 * s_th3 * (t_de2304 - t_3744d2)
-                                + 3.0 * s_th6 * (t_d02a2d - t_cacbc3)
-                                + 2.0 * s_th7 * (t_f1f7b7 - t_f2df24)
-                                + 5.0 * s_th4 * (t_fdc2e7 - t_573f89)
-                                + 4.0 * s_th5 * (t_cf3cea - t_550b58)
-                                - 8.0 * dth1 * s_th1 * t_6528ef)),
-                    y + (c_th1 * t_83560e
-                        - (t_3cdb25 * t_34b1ec
-                            + t_a38a2a * t_bc3f35
-                            + t_c74bac * (c_th1 * t_dc7f48 - c_th2)
-                            + t_b27d10 * t_ce38fd
-                            + t_655514 * t_e2e498
-                            + t_ab516d * t_5b535e
-                            + t_c53eab * t_d68f2a))
-                        * inv_d
-                        + m * -(8.0 * dth1 * c_th1 * t_6528ef
-                            - (5.0 * c_th4 * (t_fdc2e7 - t_573f89)
-                                + 3.0 * c_th6 * (t_d02a2d - t_cacbc3)
-                                + c_th8 * (t_c921ab - t_7a913f)
-                                + 7.0 * c_th2 * (t_510c5d - t_39fac9)
-                                + 2.0 * c_th7 * (t_f1f7b7 - t_f2df24)
-                                + 6.0 * c_th3 * (t_de2304 - t_3744d2)
-                                + 4.0 * c_th5 * (t_cf3cea - t_550b58))
-                            + 0.5
-                                * d
-                                * (8.0 * dth5 * z_dth5 * s_th5
-                                    + 4.0 * dth7 * z_dth7 * s_th7
-                                    + 2.0 * dth8 * z_dth8 * s_th8
-                                    + 10.0 * dth4 * z_dth4 * s_th4
-                                    + 14.0 * dth2 * z_dth2 * s_th2
-                                    + 16.0 * dth1 * z_dth1 * s_th1
-                                    + 12.0 * dth3 * z_dth3 * s_th3
-                                    + 6.0 * dth6 * z_dth6 * s_th6)),
-                    s_th0,
-                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_5116ab = x
+                + -(t_a38a2a * t_261e74
+                    + t_c53eab * t_ec624a
+                    + t_f4c69f * t_e2e498
+                    + (s_th2 - s_th1 * t_dc7f48) * t_c74bac
+                    + t_ab516d * t_433ec2
+                    + t_832d87 * t_ce38fd
+                    + s_th1 * t_83560e
+                    + t_aaaa3a * t_34b1ec)
+                    * inv_d
+                + m * -(0.5
+                    * d
+                    * (12.0 * dth3 * z_dth3 * c_th3
+                        + 16.0 * dth1 * z_dth1 * c_th1
+                        + 6.0 * dth6 * z_dth6 * c_th6
+                        + 8.0 * dth5 * z_dth5 * c_th5
+                        + 14.0 * dth2 * z_dth2 * c_th2
+                        + 4.0 * dth7 * z_dth7 * c_th7
+                        + 2.0 * dth8 * z_dth8 * c_th8
+                        + 10.0 * dth4 * z_dth4 * c_th4)
+                    + (7.0 * s_th2 * (t_510c5d - t_39fac9)
+                        + s_th8 * (t_c921ab - t_7a913f)
+                        + 6.0 * s_th3 * (t_de2304 - t_3744d2)
+                        + 3.0 * s_th6 * (t_d02a2d - t_cacbc3)
+                        + 2.0 * s_th7 * (t_f1f7b7 - t_f2df24)
+                        + 5.0 * s_th4 * (t_fdc2e7 - t_573f89)
+                        + 4.0 * s_th5 * (t_cf3cea - t_550b58)
+                        - 8.0 * dth1 * s_th1 * t_6528ef));
+            let zdot_fwd_0 = t_5116ab;
+            let t_3079be = y
+                + (c_th1 * t_83560e
+                    - (t_3cdb25 * t_34b1ec
+                        + t_a38a2a * t_bc3f35
+                        + t_c74bac * (c_th1 * t_dc7f48 - c_th2)
+                        + t_b27d10 * t_ce38fd
+                        + t_655514 * t_e2e498
+                        + t_ab516d * t_5b535e
+                        + t_c53eab * t_d68f2a))
+                    * inv_d
+                + m * -(8.0 * dth1 * c_th1 * t_6528ef
+                    - (5.0 * c_th4 * (t_fdc2e7 - t_573f89)
+                        + 3.0 * c_th6 * (t_d02a2d - t_cacbc3)
+                        + c_th8 * (t_c921ab - t_7a913f)
+                        + 7.0 * c_th2 * (t_510c5d - t_39fac9)
+                        + 2.0 * c_th7 * (t_f1f7b7 - t_f2df24)
+                        + 6.0 * c_th3 * (t_de2304 - t_3744d2)
+                        + 4.0 * c_th5 * (t_cf3cea - t_550b58))
+                    + 0.5
+                        * d
+                        * (8.0 * dth5 * z_dth5 * s_th5
+                            + 4.0 * dth7 * z_dth7 * s_th7
+                            + 2.0 * dth8 * z_dth8 * s_th8
+                            + 10.0 * dth4 * z_dth4 * s_th4
+                            + 14.0 * dth2 * z_dth2 * s_th2
+                            + 16.0 * dth1 * z_dth1 * s_th1
+                            + 12.0 * dth3 * z_dth3 * s_th3
+                            + 6.0 * dth6 * z_dth6 * s_th6))
+                - rkkt_l0_0 * t_5116ab;
+            let zdot_fwd_1 = t_3079be;
+            let zdot_fwd_2 = s_th0;
+            let zdot_fwd_3 = -(rkkt_l1_0 * t_3079be
+                + rkkt_l0_1 * t_5116ab
+                + dth0 * (z_dy * s_th0 + z_dx * c_th0));
+            let t_84e563 = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
+            let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
+                - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_84e563);
+            let zdot_1 = t_84e563;
+            let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
 
             let v_dot = SVector::from([
-                vdot[0],
-                vdot[1],
-                vdot[2],
-                (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)) * inv_d,
+                vdot_0,
+                vdot_1,
+                vdot_2,
+                (vdot_1 * c_th1 - (vdot_0 * s_th1 + dth1 * t_7cac14)) * inv_d,
                 (t_8871a3
-                    - (vdot[0] * (s_th2 - s_th1 * t_dc7f48)
+                    - (vdot_0 * (s_th2 - s_th1 * t_dc7f48)
                         + t_6da001
-                        + vdot[1] * (c_th1 * t_dc7f48 - c_th2)))
+                        + vdot_1 * (c_th1 * t_dc7f48 - c_th2)))
                     * inv_d,
-                (t_44214e - (vdot[0] * t_f4c69f + vdot[1] * t_655514 + t_700af9)) * inv_d,
-                (t_033118 - (vdot[0] * t_832d87 + vdot[1] * t_b27d10 + t_bb39fc)) * inv_d,
-                (t_7ad416 - (vdot[0] * t_ec624a + vdot[1] * t_d68f2a + t_cb5e10)) * inv_d,
-                (t_1cb120 - (t_5a27c2 + vdot[1] * t_3cdb25 + vdot[0] * t_aaaa3a)) * inv_d,
-                (t_9361a9 - (vdot[0] * t_261e74 + vdot[1] * t_bc3f35 + t_c3cea8)) * inv_d,
-                (t_1bdb5b - (vdot[0] * t_433ec2 + t_159f51 + vdot[1] * t_5b535e)) * inv_d,
+                (t_44214e - (vdot_0 * t_f4c69f + vdot_1 * t_655514 + t_700af9)) * inv_d,
+                (t_033118 - (vdot_0 * t_832d87 + vdot_1 * t_b27d10 + t_bb39fc)) * inv_d,
+                (t_7ad416 - (vdot_0 * t_ec624a + vdot_1 * t_d68f2a + t_cb5e10)) * inv_d,
+                (t_1cb120 - (t_5a27c2 + vdot_1 * t_3cdb25 + vdot_0 * t_aaaa3a)) * inv_d,
+                (t_9361a9 - (vdot_0 * t_261e74 + vdot_1 * t_bc3f35 + t_c3cea8)) * inv_d,
+                (t_1bdb5b - (vdot_0 * t_433ec2 + t_159f51 + vdot_1 * t_5b535e)) * inv_d,
             ]);
             let z_dot = SVector::from([
-                zdot[0],
-                zdot[1],
-                zdot[2],
-                (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
+                zdot_0,
+                zdot_1,
+                zdot_2,
+                (zdot_1 * c_th1 - (dth1 * t_6528ef + zdot_0 * s_th1)) * inv_d,
                 (t_510c5d
-                    - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
+                    - (zdot_1 * (c_th1 * t_dc7f48 - c_th2)
                         + t_39fac9
-                        + zdot[0] * (s_th2 - s_th1 * t_dc7f48)))
+                        + zdot_0 * (s_th2 - s_th1 * t_dc7f48)))
                     * inv_d,
-                (t_de2304 - (t_3744d2 + zdot[0] * t_f4c69f + zdot[1] * t_655514)) * inv_d,
-                (t_fdc2e7 - (zdot[1] * t_b27d10 + zdot[0] * t_832d87 + t_573f89)) * inv_d,
-                (t_cf3cea - (t_550b58 + zdot[1] * t_d68f2a + zdot[0] * t_ec624a)) * inv_d,
-                (t_d02a2d - (zdot[0] * t_aaaa3a + t_cacbc3 + zdot[1] * t_3cdb25)) * inv_d,
-                (t_f1f7b7 - (t_f2df24 + zdot[0] * t_261e74 + zdot[1] * t_bc3f35)) * inv_d,
-                (t_c921ab - (zdot[1] * t_5b535e + zdot[0] * t_433ec2 + t_7a913f)) * inv_d,
+                (t_de2304 - (t_3744d2 + zdot_0 * t_f4c69f + zdot_1 * t_655514)) * inv_d,
+                (t_fdc2e7 - (zdot_1 * t_b27d10 + zdot_0 * t_832d87 + t_573f89)) * inv_d,
+                (t_cf3cea - (t_550b58 + zdot_1 * t_d68f2a + zdot_0 * t_ec624a)) * inv_d,
+                (t_d02a2d - (zdot_0 * t_aaaa3a + t_cacbc3 + zdot_1 * t_3cdb25)) * inv_d,
+                (t_f1f7b7 - (t_f2df24 + zdot_0 * t_261e74 + zdot_1 * t_bc3f35)) * inv_d,
+                (t_c921ab - (zdot_1 * t_5b535e + zdot_0 * t_433ec2 + t_7a913f)) * inv_d,
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -10815,7 +10695,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 280 add, 489 mul, 17 trig (1109); calls `projected_gradient` (1631 flops).
+        /// Cost: 280 add, 489 mul, 17 trig (1109); calls `projected_gradient` (1566 flops).
         ///
         /// # Errors
         ///
@@ -11194,7 +11074,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 1305 add, 2432 mul, 18 trig (4097); 1 LU factorisation(s) and 2 solve(s), 6933 flops; calls `rhs` (4339 flops).
+        /// Cost: 1305 add, 2432 mul, 18 trig (4097); 1 LU factorisation(s) and 2 solve(s), 6933 flops; calls `rhs` (4259 flops).
         ///
         /// # Errors
         ///
@@ -12960,7 +12840,7 @@ pub mod ntrailer8 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (11-vector), `Av` (9-vector), `Az` (9-vector).
         ///
-        /// Cost: 265 add, 456 mul, 18 trig (1081); calls `pid` (2147 flops).
+        /// Cost: 265 add, 456 mul, 18 trig (1081); calls `pid` (2082 flops).
         ///
         /// # Errors
         ///

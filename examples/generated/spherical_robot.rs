@@ -432,7 +432,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (5-vector), `P_Dstar_dV` (5-vector).
         ///
-        /// Cost: 17 add, 52 mul (69); 1 LU factorisation(s) and 1 solve(s), 36 flops.
+        /// Cost: 34 add, 82 mul, 9 div (152).
         ///
         /// # Errors
         ///
@@ -456,48 +456,48 @@ pub mod spherical_robot {
             let r = self.r;
             let kx = self.kx;
 
+            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
             let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let rkkt_1 = t_978413;
             let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let rkkt_2 = t_ce77f1;
+            let rkkt_3 = t_978413;
+            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
             let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
+            let rkkt_5 = t_087900;
+            let rkkt_6 = t_ce77f1;
+            let rkkt_7 = t_087900;
+            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
+            let t_4dc6ac = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
+            let t_ff84ca = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
+            let t_0af69b = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
+            let t_f45d1a = rkkt_2 * t_4dc6ac + rkkt_1 * t_ff84ca + rkkt_0 * t_0af69b;
+            let rkkt_inv_0 = t_0af69b / t_f45d1a;
+            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_f45d1a;
+            let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_f45d1a;
+            let rkkt_inv_3 = t_ff84ca / t_f45d1a;
+            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_f45d1a;
+            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_f45d1a;
+            let rkkt_inv_6 = t_4dc6ac / t_f45d1a;
+            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_f45d1a;
+            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_f45d1a;
+            let t_4c03b5 = q10 * x - q00 * y;
+            let t_44a0fb = q11 * x - q01 * y;
+            let t_e5b2ae = q12 * x - q02 * y;
+            let grad_0 =
+                kx * r * (rkkt_inv_0 * t_4c03b5 + rkkt_inv_1 * t_44a0fb + rkkt_inv_2 * t_e5b2ae);
+            let grad_1 =
+                kx * r * (rkkt_inv_3 * t_4c03b5 + rkkt_inv_5 * t_e5b2ae + rkkt_inv_4 * t_44a0fb);
+            let grad_2 =
+                kx * r * (rkkt_inv_7 * t_44a0fb + rkkt_inv_8 * t_e5b2ae + rkkt_inv_6 * t_4c03b5);
 
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
-                        t_978413,
-                        t_ce77f1,
-                    ],
-                    [
-                        t_978413,
-                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
-                        t_087900,
-                    ],
-                    [
-                        t_ce77f1,
-                        t_087900,
-                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
-                    ],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    kx * r * (q10 * x - q00 * y),
-                    kx * r * (q11 * x - q01 * y),
-                    kx * r * (q12 * x - q02 * y),
-                ],
-                "reduced KKT",
-            )?;
-
-            let t_0828d4 = q11 * grad[1] + q12 * grad[2] + q10 * grad[0];
-            let t_98289e = -(q01 * grad[1] + q02 * grad[2] + q00 * grad[0]);
-            let p_d_grad_v = SVector::from([grad[0], grad[1], grad[2], r * t_0828d4, r * t_98289e]);
+            let t_0828d4 = q11 * grad_1 + q12 * grad_2 + q10 * grad_0;
+            let t_98289e = -(q01 * grad_1 + q02 * grad_2 + q00 * grad_0);
+            let p_d_grad_v = SVector::from([grad_0, grad_1, grad_2, r * t_0828d4, r * t_98289e]);
             let p_dstar_d_v = SVector::from([
-                grad[0] * j0,
-                grad[1] * j1,
-                grad[2] * j2,
+                grad_0 * j0,
+                grad_1 * j1,
+                grad_2 * j2,
                 m * r * t_0828d4,
                 m * r * t_98289e,
             ]);
@@ -512,7 +512,7 @@ pub mod spherical_robot {
         ///
         /// Returns `nabla_P_Dstar_perp` (5×5).
         ///
-        /// Cost: 122 add, 36 mul (158); 2 LU factorisation(s) and 20 solve(s), 35 matrix–vector product(s), 3481 flops.
+        /// Cost: 122 add, 36 mul, 5 div (178); 1 LU factorisation(s) and 15 solve(s), 35 matrix–vector product(s), 3148 flops.
         ///
         /// # Errors
         ///
@@ -537,22 +537,21 @@ pub mod spherical_robot {
             let m = self.m;
             let r = self.r;
 
-            // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
-            let metric_lu = lu(
-                rows([
-                    [j0, 0.0, 0.0, 0.0, 0.0],
-                    [0.0, j1, 0.0, 0.0, 0.0],
-                    [0.0, 0.0, j2, 0.0, 0.0],
-                    [0.0, 0.0, 0.0, m, 0.0],
-                    [0.0, 0.0, 0.0, 0.0, m],
-                ]),
-                "metric",
-            )?;
-            let ginv = solve(&metric_lu, [1.0, 0.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv2 = solve(&metric_lu, [0.0, 1.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv3 = solve(&metric_lu, [0.0, 0.0, 1.0, 0.0, 0.0], "metric")?;
-            let ginv4 = solve(&metric_lu, [0.0, 0.0, 0.0, 1.0, 0.0], "metric")?;
-            let ginv5 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 1.0], "metric")?;
+            let metric_d0_0 = j0;
+            let metric_dinv0_0 = 1.0 / metric_d0_0;
+            let metric_d1_0 = j1;
+            let metric_dinv1_0 = 1.0 / metric_d1_0;
+            let metric_d2_0 = j2;
+            let metric_dinv2_0 = 1.0 / metric_d2_0;
+            let metric_d3_0 = m;
+            let metric_dinv3_0 = 1.0 / metric_d3_0;
+            let metric_d4_0 = m;
+            let metric_dinv4_0 = 1.0 / metric_d4_0;
+            let ginv_0 = metric_dinv0_0;
+            let ginv2_0 = metric_dinv1_0;
+            let ginv3_0 = metric_dinv2_0;
+            let ginv4_0 = metric_dinv3_0;
+            let ginv5_0 = metric_dinv4_0;
             let metric_matrix = rows([
                 [j0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, j1, 0.0, 0.0, 0.0],
@@ -641,7 +640,7 @@ pub mod spherical_robot {
             )?;
             let g_udot_y = metric_matrix * udot_y.fixed_rows::<5>(0);
             let c_uy = contraction * kinv_y.fixed_rows::<5>(0);
-            let c_ginv_y = contraction * ginv;
+            let c_ginv_y = contraction * SVector::from([ginv_0, 0.0, 0.0, 0.0, 0.0]);
             let u_c_ginv_y = solve(
                 &kkt_lu,
                 [
@@ -675,7 +674,7 @@ pub mod spherical_robot {
             )?;
             let g_udot_y2 = metric_matrix * udot_y2.fixed_rows::<5>(0);
             let c_uy2 = contraction * kinv_y2.fixed_rows::<5>(0);
-            let c_ginv_y2 = contraction * ginv2;
+            let c_ginv_y2 = contraction * SVector::from([0.0, ginv2_0, 0.0, 0.0, 0.0]);
             let u_c_ginv_y2 = solve(
                 &kkt_lu,
                 [
@@ -709,7 +708,7 @@ pub mod spherical_robot {
             )?;
             let g_udot_y3 = metric_matrix * udot_y3.fixed_rows::<5>(0);
             let c_uy3 = contraction * kinv_y3.fixed_rows::<5>(0);
-            let c_ginv_y3 = contraction * ginv3;
+            let c_ginv_y3 = contraction * SVector::from([0.0, 0.0, ginv3_0, 0.0, 0.0]);
             let u_c_ginv_y3 = solve(
                 &kkt_lu,
                 [
@@ -743,7 +742,7 @@ pub mod spherical_robot {
             )?;
             let g_udot_y4 = metric_matrix * udot_y4.fixed_rows::<5>(0);
             let c_uy4 = contraction * kinv_y4.fixed_rows::<5>(0);
-            let c_ginv_y4 = contraction * ginv4;
+            let c_ginv_y4 = contraction * SVector::from([0.0, 0.0, 0.0, ginv4_0, 0.0]);
             let u_c_ginv_y4 = solve(
                 &kkt_lu,
                 [
@@ -777,7 +776,7 @@ pub mod spherical_robot {
             )?;
             let g_udot_y5 = metric_matrix * udot_y5.fixed_rows::<5>(0);
             let c_uy5 = contraction * kinv_y5.fixed_rows::<5>(0);
-            let c_ginv_y5 = contraction * ginv5;
+            let c_ginv_y5 = contraction * SVector::from([0.0, 0.0, 0.0, 0.0, ginv5_0]);
             let u_c_ginv_y5 = solve(
                 &kkt_lu,
                 [
@@ -838,7 +837,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(paper, multiplier)`: `paper` (5-vector), `multiplier` (5-vector).
         ///
-        /// Cost: 100 add, 110 mul (210); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 996 flops.
+        /// Cost: 117 add, 140 mul, 9 div (293); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 960 flops.
         ///
         /// # Errors
         ///
@@ -871,60 +870,54 @@ pub mod spherical_robot {
             let gamma_dx = gamma[3];
             let gamma_dy = gamma[4];
 
+            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
             let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let rkkt_1 = t_978413;
             let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let rkkt_2 = t_ce77f1;
+            let rkkt_3 = t_978413;
+            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
             let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
-                        t_978413,
-                        t_ce77f1,
-                    ],
-                    [
-                        t_978413,
-                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
-                        t_087900,
-                    ],
-                    [
-                        t_ce77f1,
-                        t_087900,
-                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
-                    ],
-                ]),
-                "reduced KKT",
-            )?;
-            let t_3212e7 = q10 * w1 - q11 * w0;
-            let t_ac2b43 = q11 * w2 - q12 * w1;
-            let t_9517ba = q12 * w0 - q10 * w2;
-            let t_7ac695 = -(w2 * t_3212e7 + w0 * t_ac2b43 + w1 * t_9517ba);
+            let rkkt_5 = t_087900;
+            let rkkt_6 = t_ce77f1;
+            let rkkt_7 = t_087900;
+            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
+            let t_d501c1 = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
+            let t_32e29a = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
+            let t_2e7d30 = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
+            let t_80d3d3 = rkkt_1 * t_d501c1 + rkkt_2 * t_32e29a + rkkt_0 * t_2e7d30;
+            let rkkt_inv_0 = t_2e7d30 / t_80d3d3;
+            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_80d3d3;
+            let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_80d3d3;
+            let rkkt_inv_3 = t_d501c1 / t_80d3d3;
+            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_80d3d3;
+            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_80d3d3;
+            let rkkt_inv_6 = t_32e29a / t_80d3d3;
+            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_80d3d3;
+            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_80d3d3;
+            let t_93e43a = 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2);
             let t_5bf46d = q01 * w2 - q02 * w1;
             let t_3aaf39 = q02 * w0 - q00 * w2;
             let t_93cf2f = q00 * w1 - q01 * w0;
             let t_ef10b8 = w0 * t_5bf46d + w1 * t_3aaf39 + w2 * t_93cf2f;
+            let t_3212e7 = q10 * w1 - q11 * w0;
+            let t_ac2b43 = q11 * w2 - q12 * w1;
+            let t_9517ba = q12 * w0 - q10 * w2;
+            let t_7ac695 = -(w2 * t_3212e7 + w0 * t_ac2b43 + w1 * t_9517ba);
+            let t_da68b8 = gamma_w1
+                + r * (q11 * (gamma_dx + m * r * t_7ac695) - q01 * (gamma_dy + m * r * t_ef10b8))
+                - t_93e43a;
             let t_5202f8 = 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1);
-            let t_93e43a = 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2);
+            let t_121ec0 = gamma_w0
+                + r * (q10 * (gamma_dx + m * r * t_7ac695) - q00 * (gamma_dy + m * r * t_ef10b8))
+                - t_5202f8;
             let t_827457 = 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0);
-            let force = solve(
-                &rkkt_lu,
-                [
-                    gamma_w0
-                        + r * (q10 * (gamma_dx + m * r * t_7ac695)
-                            - q00 * (gamma_dy + m * r * t_ef10b8))
-                        - t_5202f8,
-                    gamma_w1
-                        + r * (q11 * (gamma_dx + m * r * t_7ac695)
-                            - q01 * (gamma_dy + m * r * t_ef10b8))
-                        - t_93e43a,
-                    gamma_w2
-                        + r * (q12 * (gamma_dx + m * r * t_7ac695)
-                            - q02 * (gamma_dy + m * r * t_ef10b8))
-                        - t_827457,
-                ],
-                "reduced KKT",
-            )?;
+            let t_65791a = gamma_w2
+                + r * (q12 * (gamma_dx + m * r * t_7ac695) - q02 * (gamma_dy + m * r * t_ef10b8))
+                - t_827457;
+            let force_0 = rkkt_inv_1 * t_da68b8 + rkkt_inv_0 * t_121ec0 + rkkt_inv_2 * t_65791a;
+            let force_1 = rkkt_inv_3 * t_121ec0 + rkkt_inv_4 * t_da68b8 + rkkt_inv_5 * t_65791a;
+            let force_2 = rkkt_inv_8 * t_65791a + rkkt_inv_6 * t_121ec0 + rkkt_inv_7 * t_da68b8;
             let metric_matrix = rows([
                 [j0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, j1, 0.0, 0.0, 0.0],
@@ -1035,11 +1028,11 @@ pub mod spherical_robot {
                 -(c_uy[4] + g_udot_y[4] + gamma_dy - (g_u_c_ginv_y[4] + gdot_uy[4] + g_u_gamma[4])),
             ]);
             let multiplier = SVector::from([
-                force[0] * j0 - (gamma_w0 - t_5202f8),
-                force[1] * j1 - (gamma_w1 - t_93e43a),
-                force[2] * j2 - (gamma_w2 - t_827457),
-                m * r * (q11 * force[1] + q10 * force[0] + q12 * force[2] - t_7ac695) - gamma_dx,
-                m * r * -(t_ef10b8 + q02 * force[2] + q01 * force[1] + q00 * force[0]) - gamma_dy,
+                force_0 * j0 - (gamma_w0 - t_5202f8),
+                force_1 * j1 - (gamma_w1 - t_93e43a),
+                force_2 * j2 - (gamma_w2 - t_827457),
+                m * r * (q11 * force_1 + q10 * force_0 + q12 * force_2 - t_7ac695) - gamma_dx,
+                m * r * -(t_ef10b8 + q02 * force_2 + q01 * force_1 + q00 * force_0) - gamma_dy,
             ]);
             finite(
                 "constraint_force",
@@ -1052,7 +1045,7 @@ pub mod spherical_robot {
         ///
         /// Returns `gamma` (5-vector).
         ///
-        /// Cost: 32 add, 65 mul (97); 1 LU factorisation(s) and 1 solve(s), 36 flops.
+        /// Cost: 49 add, 95 mul, 9 div (180).
         ///
         /// # Errors
         ///
@@ -1091,50 +1084,50 @@ pub mod spherical_robot {
             let kd = self.kd;
             let ki = self.ki;
 
+            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
             let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let rkkt_1 = t_978413;
             let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let rkkt_2 = t_ce77f1;
+            let rkkt_3 = t_978413;
+            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
             let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
-                        t_978413,
-                        t_ce77f1,
-                    ],
-                    [
-                        t_978413,
-                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
-                        t_087900,
-                    ],
-                    [
-                        t_ce77f1,
-                        t_087900,
-                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
-                    ],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    kx * r * (q10 * x - q00 * y),
-                    kx * r * (q11 * x - q01 * y),
-                    kx * r * (q12 * x - q02 * y),
-                ],
-                "reduced KKT",
-            )?;
+            let rkkt_5 = t_087900;
+            let rkkt_6 = t_ce77f1;
+            let rkkt_7 = t_087900;
+            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
+            let t_6963bc = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
+            let t_f95ec0 = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
+            let t_ecc39a = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
+            let t_d51a43 = rkkt_1 * t_6963bc + rkkt_0 * t_f95ec0 + rkkt_2 * t_ecc39a;
+            let rkkt_inv_0 = t_f95ec0 / t_d51a43;
+            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_d51a43;
+            let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_d51a43;
+            let rkkt_inv_3 = t_6963bc / t_d51a43;
+            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_d51a43;
+            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_d51a43;
+            let rkkt_inv_6 = t_ecc39a / t_d51a43;
+            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_d51a43;
+            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_d51a43;
+            let t_e5b2ae = q12 * x - q02 * y;
+            let t_44a0fb = q11 * x - q01 * y;
+            let t_4c03b5 = q10 * x - q00 * y;
+            let grad_0 =
+                kx * r * (rkkt_inv_2 * t_e5b2ae + rkkt_inv_1 * t_44a0fb + rkkt_inv_0 * t_4c03b5);
+            let grad_1 =
+                kx * r * (rkkt_inv_4 * t_44a0fb + rkkt_inv_5 * t_e5b2ae + rkkt_inv_3 * t_4c03b5);
+            let grad_2 =
+                kx * r * (rkkt_inv_7 * t_44a0fb + rkkt_inv_8 * t_e5b2ae + rkkt_inv_6 * t_4c03b5);
 
             let gamma_2 = SVector::from([
-                -(j0 * (grad[0] * kp + ki * z_w0 + kd * w0)),
-                -(j1 * (ki * z_w1 + kd * w1 + grad[1] * kp)),
-                -(j2 * (grad[2] * kp + kd * w2 + ki * z_w2)),
-                -(m * (kp * r * (q12 * grad[2] + q11 * grad[1] + q10 * grad[0])
+                -(j0 * (grad_0 * kp + ki * z_w0 + kd * w0)),
+                -(j1 * (ki * z_w1 + kd * w1 + grad_1 * kp)),
+                -(j2 * (grad_2 * kp + kd * w2 + ki * z_w2)),
+                -(m * (kp * r * (q12 * grad_2 + q11 * grad_1 + q10 * grad_0)
                     + ki * z_dx
                     + kd * dx)),
                 -(m * (kd * dy
-                    + kp * r * -(q01 * grad[1] + q00 * grad[0] + q02 * grad[2])
+                    + kp * r * -(q01 * grad_1 + q00 * grad_0 + q02 * grad_2)
                     + ki * z_dy)),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
@@ -1145,7 +1138,7 @@ pub mod spherical_robot {
         ///
         /// Returns `z_dot` (5-vector).
         ///
-        /// Cost: 52 add, 84 mul (136); 1 LU factorisation(s) and 1 solve(s), 36 flops.
+        /// Cost: 69 add, 114 mul, 9 div (219).
         ///
         /// # Errors
         ///
@@ -1177,65 +1170,62 @@ pub mod spherical_robot {
             let r = self.r;
             let kx = self.kx;
 
+            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
             let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let rkkt_1 = t_978413;
             let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let rkkt_2 = t_ce77f1;
+            let rkkt_3 = t_978413;
+            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
             let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
-                        t_978413,
-                        t_ce77f1,
-                    ],
-                    [
-                        t_978413,
-                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
-                        t_087900,
-                    ],
-                    [
-                        t_ce77f1,
-                        t_087900,
-                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
-                    ],
-                ]),
-                "reduced KKT",
-            )?;
-            let t_14d191 = z_w1 * (q02 * w0 - q00 * w2)
-                + z_w2 * (q00 * w1 - q01 * w0)
-                + z_w0 * (q01 * w2 - q02 * w1);
-            let t_6f3775 = m * r * t_14d191 + kx * y;
+            let rkkt_5 = t_087900;
+            let rkkt_6 = t_ce77f1;
+            let rkkt_7 = t_087900;
+            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
+            let t_7c64ec = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
+            let t_a176e4 = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
+            let t_2ece23 = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
+            let t_d706b5 = rkkt_2 * t_7c64ec + rkkt_0 * t_a176e4 + rkkt_1 * t_2ece23;
+            let rkkt_inv_0 = t_a176e4 / t_d706b5;
+            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_d706b5;
+            let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_d706b5;
+            let rkkt_inv_3 = t_2ece23 / t_d706b5;
+            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_d706b5;
+            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_d706b5;
+            let rkkt_inv_6 = t_7c64ec / t_d706b5;
+            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_d706b5;
+            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_d706b5;
             let t_1a62d6 = -(z_w1 * (q12 * w0 - q10 * w2)
                 + z_w0 * (q11 * w2 - q12 * w1)
                 + z_w2 * (q10 * w1 - q11 * w0));
             let t_df86a2 = m * r * t_1a62d6 + kx * x;
+            let t_14d191 = z_w1 * (q02 * w0 - q00 * w2)
+                + z_w2 * (q00 * w1 - q01 * w0)
+                + z_w0 * (q01 * w2 - q02 * w1);
+            let t_6f3775 = m * r * t_14d191 + kx * y;
+            let t_fbc11c = r * (q12 * t_df86a2 - q02 * t_6f3775)
+                - 0.5
+                    * (j0 * -(w1 * z_w0 + w0 * z_w1)
+                        + j1 * (w0 * z_w1 + w1 * z_w0)
+                        + j2 * (w0 * z_w1 - w1 * z_w0));
             let t_738446 = w2 * z_w0 + w0 * z_w2;
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    r * (q10 * t_df86a2 - q00 * t_6f3775)
-                        - 0.5
-                            * (j0 * (w1 * z_w2 - w2 * z_w1)
-                                + j1 * -(w2 * z_w1 + w1 * z_w2)
-                                + j2 * (w1 * z_w2 + w2 * z_w1)),
-                    r * (q11 * t_df86a2 - q01 * t_6f3775)
-                        - 0.5 * (j0 * t_738446 + j1 * (w2 * z_w0 - w0 * z_w2) + j2 * -t_738446),
-                    r * (q12 * t_df86a2 - q02 * t_6f3775)
-                        - 0.5
-                            * (j0 * -(w1 * z_w0 + w0 * z_w1)
-                                + j1 * (w0 * z_w1 + w1 * z_w0)
-                                + j2 * (w0 * z_w1 - w1 * z_w0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_95741a = r * (q11 * t_df86a2 - q01 * t_6f3775)
+                - 0.5 * (j0 * t_738446 + j1 * (w2 * z_w0 - w0 * z_w2) + j2 * -t_738446);
+            let t_03e678 = r * (q10 * t_df86a2 - q00 * t_6f3775)
+                - 0.5
+                    * (j0 * (w1 * z_w2 - w2 * z_w1)
+                        + j1 * -(w2 * z_w1 + w1 * z_w2)
+                        + j2 * (w1 * z_w2 + w2 * z_w1));
+            let zdot_0 = rkkt_inv_2 * t_fbc11c + rkkt_inv_1 * t_95741a + rkkt_inv_0 * t_03e678;
+            let zdot_1 = rkkt_inv_3 * t_03e678 + rkkt_inv_4 * t_95741a + rkkt_inv_5 * t_fbc11c;
+            let zdot_2 = rkkt_inv_7 * t_95741a + rkkt_inv_8 * t_fbc11c + rkkt_inv_6 * t_03e678;
 
             let z_dot = SVector::from([
-                zdot[0],
-                zdot[1],
-                zdot[2],
-                r * (q12 * zdot[2] + q11 * zdot[1] + q10 * zdot[0] - t_1a62d6),
-                r * -(q01 * zdot[1] + q00 * zdot[0] + q02 * zdot[2] + t_14d191),
+                zdot_0,
+                zdot_1,
+                zdot_2,
+                r * (q12 * zdot_2 + q11 * zdot_1 + q10 * zdot_0 - t_1a62d6),
+                r * -(q01 * zdot_1 + q00 * zdot_0 + q02 * zdot_2 + t_14d191),
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -1245,7 +1235,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (5-vector), `z_dot` (5-vector).
         ///
-        /// Cost: 93 add, 140 mul (233); 1 LU factorisation(s) and 2 solve(s), 54 flops.
+        /// Cost: 116 add, 179 mul, 9 div (331).
         ///
         /// # Errors
         ///
@@ -1289,31 +1279,31 @@ pub mod spherical_robot {
             let d_dx = self.disturbance[3];
             let d_dy = self.disturbance[4];
 
+            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
             let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let rkkt_1 = t_978413;
             let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let rkkt_2 = t_ce77f1;
+            let rkkt_3 = t_978413;
+            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
             let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        j0 + m * (r * r) * (q00 * q00 + q10 * q10),
-                        t_978413,
-                        t_ce77f1,
-                    ],
-                    [
-                        t_978413,
-                        j1 + m * (r * r) * (q01 * q01 + q11 * q11),
-                        t_087900,
-                    ],
-                    [
-                        t_ce77f1,
-                        t_087900,
-                        j2 + m * (r * r) * (q02 * q02 + q12 * q12),
-                    ],
-                ]),
-                "reduced KKT",
-            )?;
+            let rkkt_5 = t_087900;
+            let rkkt_6 = t_ce77f1;
+            let rkkt_7 = t_087900;
+            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
+            let t_65e529 = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
+            let t_0b659f = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
+            let t_96ba8e = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
+            let t_539a97 = rkkt_1 * t_65e529 + rkkt_0 * t_0b659f + rkkt_2 * t_96ba8e;
+            let rkkt_inv_0 = t_0b659f / t_539a97;
+            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_539a97;
+            let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_539a97;
+            let rkkt_inv_3 = t_65e529 / t_539a97;
+            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_539a97;
+            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_539a97;
+            let rkkt_inv_6 = t_96ba8e / t_539a97;
+            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_539a97;
+            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_539a97;
             let t_3212e7 = q10 * w1 - q11 * w0;
             let t_ac2b43 = q11 * w2 - q12 * w1;
             let t_9517ba = q12 * w0 - q10 * w2;
@@ -1324,55 +1314,52 @@ pub mod spherical_robot {
             let t_93cf2f = q00 * w1 - q01 * w0;
             let t_ef10b8 = w0 * t_5bf46d + w1 * t_3aaf39 + w2 * t_93cf2f;
             let t_227368 = d_dy + m * (r * t_ef10b8 - (ki * z_dy + kd * dy)) - kp * kx * y;
-            let vdot = solve(
-                &rkkt_lu,
-                [
-                    d_w0 + r * (q10 * t_e67b93 - q00 * t_227368) + j0 * -(ki * z_w0 + kd * w0)
-                        - 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1),
-                    d_w1 + j1 * -(ki * z_w1 + kd * w1) + r * (q11 * t_e67b93 - q01 * t_227368)
-                        - 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2),
-                    d_w2 + j2 * -(ki * z_w2 + kd * w2) + r * (q12 * t_e67b93 - q02 * t_227368)
-                        - 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0),
-                ],
-                "reduced KKT",
-            )?;
+            let t_cbbdd2 =
+                d_w2 + j2 * -(ki * z_w2 + kd * w2) + r * (q12 * t_e67b93 - q02 * t_227368)
+                    - 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0);
+            let t_f47e20 =
+                d_w1 + j1 * -(ki * z_w1 + kd * w1) + r * (q11 * t_e67b93 - q01 * t_227368)
+                    - 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2);
+            let t_988aae =
+                d_w0 + r * (q10 * t_e67b93 - q00 * t_227368) + j0 * -(ki * z_w0 + kd * w0)
+                    - 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1);
+            let vdot_0 = rkkt_inv_2 * t_cbbdd2 + rkkt_inv_1 * t_f47e20 + rkkt_inv_0 * t_988aae;
+            let vdot_1 = rkkt_inv_4 * t_f47e20 + rkkt_inv_3 * t_988aae + rkkt_inv_5 * t_cbbdd2;
+            let vdot_2 = rkkt_inv_7 * t_f47e20 + rkkt_inv_6 * t_988aae + rkkt_inv_8 * t_cbbdd2;
             let t_14d191 = z_w1 * t_3aaf39 + z_w2 * t_93cf2f + z_w0 * t_5bf46d;
             let t_6f3775 = m * r * t_14d191 + kx * y;
             let t_1a62d6 = -(z_w1 * t_9517ba + z_w0 * t_ac2b43 + z_w2 * t_3212e7);
             let t_df86a2 = m * r * t_1a62d6 + kx * x;
+            let t_03e678 = r * (q10 * t_df86a2 - q00 * t_6f3775)
+                - 0.5
+                    * (j0 * (w1 * z_w2 - w2 * z_w1)
+                        + j1 * -(w2 * z_w1 + w1 * z_w2)
+                        + j2 * (w1 * z_w2 + w2 * z_w1));
+            let t_fbc11c = r * (q12 * t_df86a2 - q02 * t_6f3775)
+                - 0.5
+                    * (j0 * -(w1 * z_w0 + w0 * z_w1)
+                        + j1 * (w0 * z_w1 + w1 * z_w0)
+                        + j2 * (w0 * z_w1 - w1 * z_w0));
             let t_738446 = w2 * z_w0 + w0 * z_w2;
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    r * (q10 * t_df86a2 - q00 * t_6f3775)
-                        - 0.5
-                            * (j0 * (w1 * z_w2 - w2 * z_w1)
-                                + j1 * -(w2 * z_w1 + w1 * z_w2)
-                                + j2 * (w1 * z_w2 + w2 * z_w1)),
-                    r * (q11 * t_df86a2 - q01 * t_6f3775)
-                        - 0.5 * (j0 * t_738446 + j1 * (w2 * z_w0 - w0 * z_w2) + j2 * -t_738446),
-                    r * (q12 * t_df86a2 - q02 * t_6f3775)
-                        - 0.5
-                            * (j0 * -(w1 * z_w0 + w0 * z_w1)
-                                + j1 * (w0 * z_w1 + w1 * z_w0)
-                                + j2 * (w0 * z_w1 - w1 * z_w0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_95741a = r * (q11 * t_df86a2 - q01 * t_6f3775)
+                - 0.5 * (j0 * t_738446 + j1 * (w2 * z_w0 - w0 * z_w2) + j2 * -t_738446);
+            let zdot_0 = rkkt_inv_0 * t_03e678 + rkkt_inv_2 * t_fbc11c + rkkt_inv_1 * t_95741a;
+            let zdot_1 = rkkt_inv_5 * t_fbc11c + rkkt_inv_4 * t_95741a + rkkt_inv_3 * t_03e678;
+            let zdot_2 = rkkt_inv_8 * t_fbc11c + rkkt_inv_6 * t_03e678 + rkkt_inv_7 * t_95741a;
 
             let v_dot = SVector::from([
-                vdot[0],
-                vdot[1],
-                vdot[2],
-                r * (q12 * vdot[2] + q11 * vdot[1] + q10 * vdot[0] - t_7ac695),
-                r * -(t_ef10b8 + q00 * vdot[0] + q02 * vdot[2] + q01 * vdot[1]),
+                vdot_0,
+                vdot_1,
+                vdot_2,
+                r * (q12 * vdot_2 + q11 * vdot_1 + q10 * vdot_0 - t_7ac695),
+                r * -(t_ef10b8 + q00 * vdot_0 + q02 * vdot_2 + q01 * vdot_1),
             ]);
             let z_dot = SVector::from([
-                zdot[0],
-                zdot[1],
-                zdot[2],
-                r * (q12 * zdot[2] + q11 * zdot[1] + q10 * zdot[0] - t_1a62d6),
-                r * -(q02 * zdot[2] + q01 * zdot[1] + q00 * zdot[0] + t_14d191),
+                zdot_0,
+                zdot_1,
+                zdot_2,
+                r * (q12 * zdot_2 + q11 * zdot_1 + q10 * zdot_0 - t_1a62d6),
+                r * -(q02 * zdot_2 + q01 * zdot_1 + q00 * zdot_0 + t_14d191),
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -1417,7 +1404,7 @@ pub mod spherical_robot {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 26 add, 48 mul (74); calls `projected_gradient` (105 flops).
+        /// Cost: 26 add, 48 mul (74); calls `projected_gradient` (152 flops).
         ///
         /// # Errors
         ///
@@ -1489,7 +1476,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 84 add, 153 mul (237); 1 LU factorisation(s) and 2 solve(s), 424 flops; calls `rhs` (287 flops).
+        /// Cost: 84 add, 153 mul (237); 1 LU factorisation(s) and 2 solve(s), 424 flops; calls `rhs` (331 flops).
         ///
         /// # Errors
         ///
@@ -1617,7 +1604,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (5-vector), `Av` (2-vector), `Az` (2-vector).
         ///
-        /// Cost: 19 add, 30 mul (49); calls `pid` (133 flops).
+        /// Cost: 19 add, 30 mul (49); calls `pid` (180 flops).
         ///
         /// # Errors
         ///

@@ -317,7 +317,8 @@ pub fn emit_block(
         }
     };
     let mut whats: HashMap<usize, &'static str> = HashMap::default();
-    let mut fallible = false;
+    // A straight-line factorisation's pivots can vanish: results are checked like a numeric one's.
+    let mut fallible = block.plan.straight_solves > 0;
     for (si, s) in block.plan.steps.iter().enumerate() {
         match s {
             Step::Compute { targets, .. } => {
@@ -623,13 +624,15 @@ fn callee_of(model: &Model, kind: nhpid_model::BlockKind) -> &Block {
         .expect("a called block is part of the model")
 }
 
-/// Whether a block's method returns `Result`: it factorises, or calls a block that does.
+/// Whether a block's method returns `Result`: it factorises (numerically or straight-line), or
+/// calls a block that does.
 fn block_fallible(model: &Model, block: &Block) -> bool {
-    block.plan.steps.iter().any(|s| match s {
-        Step::Factor { .. } => true,
-        Step::Call { block: kind, .. } => block_fallible(model, callee_of(model, *kind)),
-        _ => false,
-    })
+    block.plan.straight_solves > 0
+        || block.plan.steps.iter().any(|s| match s {
+            Step::Factor { .. } => true,
+            Step::Call { block: kind, .. } => block_fallible(model, callee_of(model, *kind)),
+            _ => false,
+        })
 }
 
 /// What a called block contributes, for the comment above the call.

@@ -83,6 +83,7 @@ impl<'a> Builder<'a> {
                 elim,
                 g: &geo.g,
                 a: &geo.a,
+                definite: geo.metric_invertible,
                 factor: None,
             };
         }
@@ -101,6 +102,7 @@ impl<'a> Builder<'a> {
             None => Solver::Kkt {
                 g: &geo.g,
                 a: &geo.a,
+                definite: geo.metric_invertible,
                 factor: None,
             },
         }
@@ -115,7 +117,10 @@ impl<'a> Builder<'a> {
         Block {
             kind,
             inputs,
-            plan: Plan { steps: pb.steps },
+            plan: Plan {
+                steps: pb.steps,
+                straight_solves: pb.straight_solves,
+            },
             outputs,
         }
     }

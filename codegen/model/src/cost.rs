@@ -1,4 +1,5 @@
-//! The cost model that chooses a projection route: weights per operation class.
+//! The cost model that chooses a projection route: weights per operation class, calibrated by
+//! measurement (`cargo run --release -p nhpid-model --example calibrate_cost` prints them).
 //!
 //! Counted flops (`nhpid_sym::FlopCount::total`, `SolveCost::total`) stay what the summaries
 //! print; the route choice weighs each class by its measured cost instead, so that a numeric
@@ -26,6 +27,23 @@ pub struct CostModel {
 }
 
 impl CostModel {
+    /// Weights measured on the project's 2-core x86-64 build machine by
+    /// `cargo run --release -p nhpid-model --example calibrate_cost` on 2026-12-15 (shared,
+    /// loaded machine; ns per operation in four independent chains, relative to the mean of an
+    /// add and a multiply; the numeric weight is per counted flop of nalgebra's pivoted LU and
+    /// its solves, `k = 3…12`). Re-run and update when the shape of the emitted code changes.
+    pub const CALIBRATED: CostModel = CostModel {
+        add: 0.7,
+        mul: 1.3,
+        div: 9.0,
+        sqrt: 13.7,
+        trig: 34.6,
+        exp_ln: 37.8,
+        pow: 101.6,
+        numeric: 5.0,
+        product: 1.0,
+    };
+
     /// The plain flop count (every numeric flop worth a straight-line one): the model before
     /// calibration, for comparisons.
     pub const COUNTED: CostModel = CostModel {
@@ -60,6 +78,6 @@ impl CostModel {
 
 impl Default for CostModel {
     fn default() -> Self {
-        CostModel::COUNTED
+        CostModel::CALIBRATED
     }
 }

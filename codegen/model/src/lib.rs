@@ -17,6 +17,7 @@ mod cost;
 mod error;
 mod eval;
 mod frame;
+mod ldl;
 mod lower;
 mod matrix;
 mod model;

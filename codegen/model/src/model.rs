@@ -24,7 +24,7 @@ pub struct ModelOptions {
     /// for comparisons: the factored form is the default and never costs more counted flops on
     /// the shipped specs, which a test checks block by block).
     pub keep_flat_sums: bool,
-    /// How `auto` weighs the operations of each route.
+    /// How `auto` weighs the operations of each route ([`CostModel::CALIBRATED`] by default).
     pub cost: CostModel,
 }
 

@@ -88,6 +88,17 @@ pub enum Step {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Plan {
     pub steps: Vec<Step>,
+    /// Straight-line factorisations among the compute steps (`crate::ldl`): their pivots can
+    /// still vanish, so the block's results are checked (non-finite is an error, as a
+    /// singular [`Step::Factor`] is).
+    pub straight_solves: usize,
+}
+
+impl Plan {
+    /// Whether evaluating the plan can fail: a numeric factorisation, or a straight-line one.
+    pub fn solves(&self) -> bool {
+        self.straight_solves > 0 || self.steps.iter().any(|s| matches!(s, Step::Factor { .. }))
+    }
 }
 
 /// One named output of a block: a scalar, vector or matrix (row-major), as expressions.

@@ -6,6 +6,7 @@
 //! `μ = S⁻¹(A G⁻¹ g − h)`, `u = G⁻¹(g − Aᵀμ)` with `S = A G⁻¹ Aᵀ` is used where `G⁻¹` and `S⁻¹`
 //! are cheap (a diagonal metric, at most three constraints); otherwise the plan factorises `K`.
 
+use crate::ldl::{ADJUGATE_MAX, Ldl, STRAIGHT_LINE_MAX, SmallInverse};
 use crate::matrix::Mat;
 use crate::plan::{FactorId, MatrixId, Step};
 use nhpid_sym::{Ctx, Id, SymbolKind};
@@ -59,6 +60,8 @@ pub struct PlanBuilder {
     factors: usize,
     /// `(rows, cols)` of each bound matrix.
     matrices: Vec<(usize, usize)>,
+    /// Straight-line factorisations written into the steps ([`Factorisation`]).
+    pub straight_solves: usize,
 }
 
 impl PlanBuilder {
@@ -69,6 +72,7 @@ impl PlanBuilder {
             labels: Vec::new(),
             factors: 0,
             matrices: Vec::new(),
+            straight_solves: 0,
         }
     }
 
@@ -374,7 +378,58 @@ impl Elimination {
     }
 }
 
+/// A factorisation in a plan: numeric (a [`Step::Factor`], pivoted LU at run time) or written
+/// out straight-line ([`Ldl`]).
+#[derive(Clone, Debug)]
+pub enum Factorisation {
+    Numeric(FactorId),
+    Straight(Ldl),
+    Inverse(SmallInverse),
+}
+
+impl Factorisation {
+    /// Factorise the symmetric matrix `entries`: straight-line when `definite` (every leading
+    /// principal minor is nonzero: `G` positive definite, see [`crate::ldl`]) and at most
+    /// `straight_max` square, otherwise a numeric pivoted LU.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        ctx: &mut Ctx,
+        pb: &mut PlanBuilder,
+        label: &str,
+        what: &'static str,
+        dim: usize,
+        entries: &[Id],
+        definite: bool,
+        straight_max: usize,
+    ) -> Factorisation {
+        if definite && dim <= straight_max {
+            pb.straight_solves += 1;
+        }
+        if definite
+            && dim <= ADJUGATE_MAX
+            && let Some(inv) = SmallInverse::new(ctx, pb, label, dim, entries)
+        {
+            Factorisation::Inverse(inv)
+        } else if definite && dim <= straight_max {
+            Factorisation::Straight(Ldl::new(ctx, pb, label, dim, entries))
+        } else {
+            Factorisation::Numeric(pb.factor(ctx, label, what, dim, entries))
+        }
+    }
+
+    /// `M⁻¹ rhs`, as auxiliaries of the plan.
+    pub fn solve(&self, ctx: &mut Ctx, pb: &mut PlanBuilder, label: &str, rhs: &[Id]) -> Vec<Id> {
+        match self {
+            Factorisation::Numeric(f) => pb.solve(ctx, *f, label, rhs),
+            Factorisation::Straight(ldl) => ldl.solve(ctx, pb, label, rhs),
+            Factorisation::Inverse(inv) => inv.solve(ctx, pb, label, rhs),
+        }
+    }
+}
+
 /// The KKT solver of one block: closed forms, or a lazily created factorisation in the plan.
+/// `definite`: `G` is positive definite (not only on `D`), so small systems are factorised
+/// straight-line.
 pub enum Solver<'a> {
     /// `name_terms`: bind `G⁻¹g` as auxiliaries (one `let` each in generated code) so the
     /// solution `u = G⁻¹g − G⁻¹Aᵀμ` shares them instead of re-expanding the flattened sums.
@@ -386,14 +441,16 @@ pub enum Solver<'a> {
     Kkt {
         g: &'a Mat,
         a: &'a Mat,
-        factor: Option<FactorId>,
+        definite: bool,
+        factor: Option<Factorisation>,
     },
     /// Reduced after symbolic elimination; the reduced factorisation is created lazily.
     Reduced {
         elim: &'a Elimination,
         g: &'a Mat,
         a: &'a Mat,
-        factor: Option<(FactorId, Mat, Mat)>,
+        definite: bool,
+        factor: Option<(Factorisation, Mat)>,
     },
 }
 
@@ -411,33 +468,36 @@ impl Solver<'_> {
             elim,
             g: gm,
             a,
+            definite,
             factor,
         } = self
         else {
             return self.kkt(ctx, pb, label, g, h).0;
         };
         let k = elim.free();
-        let (f, ehat, ahat) = match factor {
-            Some((f, e, ah)) => (*f, e.clone(), ah.clone()),
-            None => {
-                // Ĝ = EᵀGE, Â = A_S E, reduced K = [[Ĝ, Âᵀ], [Â, 0]].
-                let ge = gm.mul(ctx, &elim.e);
-                let ghat = elim.e.transpose().mul(ctx, &ge);
-                let s = elim.remaining.len();
-                let a_s = Mat::from_fn(s, a.cols, |i, j| a.get(elim.remaining[i], j));
-                let ahat = a_s.mul(ctx, &elim.e);
-                let dim = k + s;
-                let entries = kkt_entries(ctx, &ghat, &ahat);
-                let f = pb.factor(ctx, "rkkt", "reduced KKT", dim, &entries);
-                *factor = Some((f, elim.e.clone(), a_s));
-                (
-                    f,
-                    elim.e.clone(),
-                    factor.as_ref().expect("just set").2.clone(),
-                )
-            }
-        };
-        let a_s = ahat;
+        if factor.is_none() {
+            // Ĝ = EᵀGE, Â = A_S E, reduced K = [[Ĝ, Âᵀ], [Â, 0]].
+            let ge = gm.mul(ctx, &elim.e);
+            let ghat = elim.e.transpose().mul(ctx, &ge);
+            let s = elim.remaining.len();
+            let a_s = Mat::from_fn(s, a.cols, |i, j| a.get(elim.remaining[i], j));
+            let ahat = a_s.mul(ctx, &elim.e);
+            let entries = kkt_entries(ctx, &ghat, &ahat);
+            let dim = k + s;
+            let f = Factorisation::new(
+                ctx,
+                pb,
+                "rkkt",
+                "reduced KKT",
+                dim,
+                &entries,
+                *definite,
+                STRAIGHT_LINE_MAX,
+            );
+            *factor = Some((f, a_s));
+        }
+        let (f, a_s) = factor.as_ref().expect("just set");
+        let ehat = &elim.e;
         // e0 = F h_R; ĝ = Eᵀ(g − G e0); reduced rhs [ĝ; h_S − A_S e0]; u = E w + e0.
         let n = gm.rows;
         let e0: Vec<Id> = match h {
@@ -458,7 +518,7 @@ impl Solver<'_> {
             };
             rhs.push(ctx.sub(hs, ae0[r]));
         }
-        let x = pb.solve(ctx, f, label, &rhs);
+        let x = f.solve(ctx, pb, label, &rhs);
         let ew = ehat.mul_vec(ctx, &x[..k]);
         crate::matrix::vadd(ctx, &ew, &e0)
     }
@@ -507,34 +567,52 @@ impl Solver<'_> {
                     .collect();
                 (u, mu)
             }
-            Solver::Reduced { g: gm, a, .. } => {
+            Solver::Reduced {
+                g: gm, a, definite, ..
+            } => {
                 // Multipliers are not available from the reduced system: solve the full one
                 // (blocks that need multipliers ask for a full solver up front).
                 let mut full = Solver::Kkt {
                     g: gm,
                     a,
+                    definite: *definite,
                     factor: None,
                 };
                 full.kkt(ctx, pb, label, g, h)
             }
-            Solver::Kkt { g: gm, a, factor } => {
+            Solver::Kkt {
+                g: gm,
+                a,
+                definite,
+                factor,
+            } => {
                 let n = gm.rows;
                 let m = a.rows;
-                let f = match factor {
-                    Some(f) => *f,
-                    None => {
-                        let entries = kkt_entries(ctx, gm, a);
-                        let f = pb.factor(ctx, "kkt", "KKT", n + m, &entries);
-                        *factor = Some(f);
-                        f
-                    }
-                };
+                if factor.is_none() {
+                    let entries = kkt_entries(ctx, gm, a);
+                    // The full system stays numeric beyond the adjugate's size: its
+                    // straight-line `LDLᵀ` is a chain of `n + m` dependent divisions, measured
+                    // slower than the closed and reduced routes it competes with (the sphere:
+                    // 80 ns against 40 closed), and the reduced route is the small system.
+                    let f = Factorisation::new(
+                        ctx,
+                        pb,
+                        "kkt",
+                        "KKT",
+                        n + m,
+                        &entries,
+                        *definite,
+                        ADJUGATE_MAX,
+                    );
+                    *factor = Some(f);
+                }
+                let f = factor.as_ref().expect("just set");
                 let mut rhs = g.to_vec();
                 match h {
                     Some(h) => rhs.extend_from_slice(h),
                     None => rhs.extend((0..m).map(|_| ctx.zero())),
                 }
-                let x = pb.solve(ctx, f, label, &rhs);
+                let x = f.solve(ctx, pb, label, &rhs);
                 (x[..n].to_vec(), x[n..].to_vec())
             }
         }
@@ -552,13 +630,23 @@ pub fn metric_inverse(
         return c.ginv.clone();
     }
     let n = g.rows;
-    let f = pb.factor(ctx, "metric", "metric", n, &g.data);
+    // Only systems with an invertible (so positive definite) metric build this block.
+    let f = Factorisation::new(
+        ctx,
+        pb,
+        "metric",
+        "metric",
+        n,
+        &g.data,
+        true,
+        STRAIGHT_LINE_MAX,
+    );
     let mut cols = Vec::with_capacity(n);
     for j in 0..n {
         let e: Vec<Id> = (0..n)
             .map(|i| if i == j { ctx.one() } else { ctx.zero() })
             .collect();
-        cols.push(pb.solve(ctx, f, "ginv", &e));
+        cols.push(f.solve(ctx, pb, "ginv", &e));
     }
     Mat::from_fn(n, n, |i, j| cols[j][i])
 }

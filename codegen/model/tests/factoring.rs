@@ -8,10 +8,12 @@ use nhpid_model::{BlockKind, Model, ModelOptions};
 fn both(spec: &str) -> (Model, Model) {
     let sys = load(spec);
     let factored = model(&sys, None);
+    // On the same route, so the blocks compare one to one.
     let flat = Model::new(
         &sys,
         &ModelOptions {
             keep_flat_sums: true,
+            route: Some(factored.route),
             ..Default::default()
         },
     )
@@ -30,7 +32,6 @@ const SPECS: [&str; 4] = [
 fn factoring_never_costs_more_flops_and_saves_on_every_rhs() {
     for spec in SPECS {
         let (factored, flat) = both(spec);
-        assert_eq!(factored.route, flat.route, "{spec}");
         for (a, b) in factored.blocks.iter().zip(&flat.blocks) {
             let (ca, cb) = (factored.block_cost(a), flat.block_cost(b));
             assert!(

@@ -1,12 +1,16 @@
 //! Code-generation benchmark (not in CI): `cargo run --release -p nhpid-emit --example bench_codegen`
-//! (`-- --no-build` skips the compile-and-run columns, which take several minutes).
+//! (`-- --no-build` skips the compile-and-run columns, which take several minutes; `--n 12,16,24`
+//! picks the N-trailer sizes, default 1…12; `--only NAME,...` the systems; `--routes` measures
+//! every candidate route, not only the chosen one).
 //!
-//! For the unicycle, the spherical robot and the N-trailer (N = 1…12, specs from
+//! For the unicycle, the spherical robot and the N-trailer (specs from
 //! `nhpid_spec::ntrailer::spec`): generation time (median of five), generated lines, counted flops of the
-//! closed-loop RHS under each projection route, and — for each system's generated file compiled
+//! closed-loop RHS and the cost model's estimate, and — for each system's generated file compiled
 //! on its own in a scratch crate under the target directory — the `cargo build --release` time of
-//! that crate (dependencies prebuilt) and the median ns per closed-loop RHS call over a fixed
-//! batch of 64 states. The committed generated unicycle and sphere are also compiled in here
+//! that crate (dependencies prebuilt), the median ns per closed-loop RHS call over a fixed
+//! batch of 64 states, and instructions per RHS call by callgrind (the difference of 11 and 1
+//! passes over the states, so start-up cancels; needs `valgrind`), for the hand-written
+//! references too. The unicycle and the sphere are measured on every route. The committed generated unicycle and sphere are also compiled in here
 //! (`include!`) and timed against the hand-written references of `nhpid_runtime::reference`,
 //! interleaved round by round (the ratio is the median of the per-round ratios).
 
@@ -19,7 +23,6 @@ mod sphere {
     include!("../../../../examples/generated/spherical_robot.rs");
 }
 
-use nhpid_model::BlockKind;
 use nhpid_runtime::System;
 use std::hint::black_box;
 use std::time::Instant;
@@ -68,56 +71,115 @@ fn ns_per_rhs(
 
 mod scratch;
 
+/// Instructions per evaluation of CasADi 3.x (`SX`, symbolic LDL of the KKT matrix,
+/// `cse=True`, gcc -O3) measured in the performance issue, for the target column.
+fn casadi_instructions(name: &str) -> Option<u32> {
+    match name {
+        "unicycle" => Some(222),
+        "ntrailer_1" => Some(656),
+        "ntrailer_3" => Some(1941),
+        "ntrailer_12" => Some(19260),
+        _ => None,
+    }
+}
+
+/// `--flag a,b,c` as a list.
+fn list_arg(flag: &str) -> Option<Vec<String>> {
+    let args: Vec<String> = std::env::args().collect();
+    let i = args.iter().position(|a| a == flag)?;
+    Some(args.get(i + 1)?.split(',').map(str::to_string).collect())
+}
+
 fn main() {
     let compile = !std::env::args().any(|a| a == "--no-build");
+    let every_route = std::env::args().any(|a| a == "--routes");
     let scratch = compile.then(scratch::Scratch::new);
     println!(
-        "| system | gen ms (median / min of 5) | lines | route | rhs flops (closed / kkt / chosen) | build s | ns/rhs |"
+        "| system | route | gen ms (median / min of 5) | lines | rhs flops (counted) | estimate | build s | ns/rhs | instr/rhs | hand instr/rhs | CasADi instr/rhs (issue) |"
     );
-    println!("|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     let mut cases = vec![
-        ("unicycle".to_string(), spec("unicycle.nhpid")),
-        ("spherical_robot".to_string(), spec("spherical_robot.nhpid")),
+        (
+            "unicycle".to_string(),
+            spec("unicycle.nhpid"),
+            Some("HandUnicycle"),
+        ),
+        (
+            "spherical_robot".to_string(),
+            spec("spherical_robot.nhpid"),
+            Some("HandSphere"),
+        ),
     ];
-    for n in 1..=12 {
-        cases.push((format!("ntrailer_{n}"), nhpid_spec::ntrailer::spec(n)));
+    let sizes: Vec<usize> = list_arg("--n")
+        .map(|v| v.iter().map(|n| n.parse().expect("--n N,N,...")).collect())
+        .unwrap_or_else(|| (1..=12).collect());
+    for n in sizes {
+        cases.push((format!("ntrailer_{n}"), nhpid_spec::ntrailer::spec(n), None));
     }
-    for (name, src) in &cases {
-        // Median of five generations.
-        let mut times = Vec::new();
-        let mut g = None;
-        for _ in 0..5 {
-            let t = Instant::now();
-            g = Some(nhpid_emit::generate(src, name).unwrap());
-            times.push(t.elapsed().as_secs_f64() * 1e3);
+    if let Some(only) = list_arg("--only") {
+        cases.retain(|(name, _, _)| only.contains(name));
+    }
+    for (name, src, hand) in &cases {
+        let auto = nhpid_emit::generate(src, name).unwrap();
+        // The chosen route first; the others too for the two reference systems (or `--routes`).
+        let mut routes = vec![None];
+        if every_route || hand.is_some() {
+            routes.extend(
+                auto.stats
+                    .route_costs
+                    .iter()
+                    .filter(|c| c.route != auto.stats.route)
+                    .map(|c| Some(c.route)),
+            );
         }
-        times.sort_by(f64::total_cmp);
-        let (g, ms, min_ms) = (g.expect("generated"), times[2], times[0]);
-        let cost = |r: &str| {
-            g.stats
+        for route in routes {
+            let options = nhpid_model::ModelOptions {
+                route,
+                ..Default::default()
+            };
+            // Median of five generations.
+            let mut times = Vec::new();
+            let mut g = None;
+            for _ in 0..5 {
+                let t = Instant::now();
+                g = Some(nhpid_emit::generate_with(src, name, &options).unwrap());
+                times.push(t.elapsed().as_secs_f64() * 1e3);
+            }
+            times.sort_by(f64::total_cmp);
+            let (g, ms, min_ms) = (g.expect("generated"), times[2], times[0]);
+            let chosen = g.stats.route;
+            let cost = g
+                .stats
                 .route_costs
                 .iter()
-                .find(|c| c.route.name() == r)
-                .map(|c| c.total().to_string())
-                .unwrap_or_else(|| "–".into())
-        };
-        let rhs = g.stats.block(BlockKind::Rhs).unwrap();
-        let (build_s, ns) = match &scratch {
-            Some(s) => {
-                let ty = nhpid_spec::load(src).unwrap().system.name;
-                let r = s.run(&g.code, &ty);
-                (format!("{:.1}", r.build_s), format!("{:.0}", r.ns_per_rhs))
-            }
-            None => ("–".into(), "–".into()),
-        };
-        println!(
-            "| {name} | {ms:.1} / {min_ms:.1} | {} | {} | {} / {} / {} | {build_s} | {ns} |",
-            g.stats.lines,
-            g.stats.route.name(),
-            cost("closed"),
-            cost("kkt"),
-            rhs.flops.total() as u64 + rhs.solve.total()
-        );
+                .find(|c| c.route == chosen)
+                .expect("the chosen route is costed");
+            let label = match route {
+                None => format!("{} (auto)", chosen.name()),
+                Some(r) => r.name().to_string(),
+            };
+            let (build_s, ns, instr, hand_instr) = match &scratch {
+                Some(s) => {
+                    let ty = nhpid_spec::load(src).unwrap().system.name;
+                    let r = s.run(&g.code, &ty, if route.is_none() { *hand } else { None });
+                    let f = |x: Option<f64>| x.map_or("–".into(), |x| format!("{x:.0}"));
+                    (
+                        format!("{:.1}", r.build_s),
+                        format!("{:.0}", r.ns_per_rhs),
+                        f(r.instr_per_rhs),
+                        f(r.hand_instr_per_rhs),
+                    )
+                }
+                None => ("–".into(), "–".into(), "–".into(), "–".into()),
+            };
+            let casadi = casadi_instructions(name).map_or("–".into(), |c| c.to_string());
+            println!(
+                "| {name} | {label} | {ms:.1} / {min_ms:.1} | {} | {} | {} | {build_s} | {ns} | {instr} | {hand_instr} | {casadi} |",
+                g.stats.lines,
+                cost.total(),
+                cost.estimate,
+            );
+        }
     }
     // Where the time goes for the largest system: the model (symbolic derivation, route choice)
     // versus emission (CSE programs, tokens, pretty-printing).

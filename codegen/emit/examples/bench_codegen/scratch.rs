@@ -16,6 +16,10 @@ pub struct Scratch {
 pub struct Measured {
     pub build_s: f64,
     pub ns_per_rhs: f64,
+    /// Instructions per `rhs` call (callgrind), when valgrind is installed.
+    pub instr_per_rhs: Option<f64>,
+    /// The same for the hand-written reference of this system, when there is one.
+    pub hand_instr_per_rhs: Option<f64>,
 }
 
 /// The timing program: 64 states around the spec's initial state (coordinates and velocities
@@ -30,8 +34,15 @@ use std::time::Instant;
 
 fn main() {
     let concrete = sys::TYPE::default();
+    // `bench calls K [hand]`: K passes over the states and no timing, for callgrind; `hand`
+    // runs the hand-written reference of the same system instead.
+    let args: Vec<String> = std::env::args().collect();
+    let hand: Option<Box<dyn System>> = HAND;
     // Through the trait object, as simulations and the hand-written comparison call it.
-    let sys: &dyn System = &concrete;
+    let sys: &dyn System = match (args.get(3).map(String::as_str), &hand) {
+        (Some("hand"), Some(h)) => h.as_ref(),
+        _ => &concrete,
+    };
     let s0 = sys::TYPE::initial_state();
     let mut seed = 0x1234_5678u64;
     let mut r = move || {
@@ -48,6 +59,17 @@ fn main() {
         .collect();
     let n = s0.v.len();
     let (mut vd, mut zd) = (vec![0.0; n], vec![0.0; n]);
+    if args.get(1).map(String::as_str) == Some("calls") {
+        let k: usize = args[2].parse().expect("a pass count");
+        for _ in 0..k {
+            for (q, v, z) in &states {
+                sys.rhs(black_box(q), black_box(v), black_box(z), &mut vd, &mut zd)
+                    .expect("rhs at a benchmark state");
+                black_box(&vd);
+            }
+        }
+        return;
+    }
     let mut samples = Vec::new();
     for _ in 0..31 {
         let t = Instant::now();
@@ -103,14 +125,19 @@ impl Scratch {
         // Dependencies, with a trivial system.
         let src = "system Warm { space x: R; metric diag(1); morse 0.5 * x^2; gains kp = 1, kd = 1, ki = 0; }";
         let g = nhpid_emit::generate(src, "warm.nhpid").unwrap();
-        s.build(&g.code, "Warm");
+        s.build(&g.code, "Warm", None);
         s
     }
 
-    fn build(&self, code: &str, ty: &str) -> f64 {
+    fn build(&self, code: &str, ty: &str, hand: Option<&str>) -> f64 {
         std::fs::create_dir_all(self.dir.join("bench/src")).unwrap();
         std::fs::write(self.dir.join("bench/src/sys.rs"), code).unwrap();
-        std::fs::write(self.dir.join("bench/src/main.rs"), MAIN.replace("TYPE", ty)).unwrap();
+        let hand = match hand {
+            Some(h) => format!("Some(Box::new(nhpid::runtime::reference::{h}::default()))"),
+            None => "None".into(),
+        };
+        let main = MAIN.replace("TYPE", ty).replace("HAND", &hand);
+        std::fs::write(self.dir.join("bench/src/main.rs"), main).unwrap();
         let t = Instant::now();
         let out = Command::new(env!("CARGO"))
             .args(["build", "--release", "-q", "-p", "bench"])
@@ -126,10 +153,12 @@ impl Scratch {
         t.elapsed().as_secs_f64()
     }
 
-    /// Builds `code` (whose system type is `ty`) and runs its timing program.
-    pub fn run(&self, code: &str, ty: &str) -> Measured {
-        let build_s = self.build(code, ty);
-        let out = Command::new(self.dir.join("target/release/bench"))
+    /// Builds `code` (whose system type is `ty`; `hand` names its hand-written reference in
+    /// `nhpid_runtime::reference`, if any) and runs its timing program, then callgrind.
+    pub fn run(&self, code: &str, ty: &str, hand: Option<&str>) -> Measured {
+        let build_s = self.build(code, ty, hand);
+        let bin = self.dir.join("target/release/bench");
+        let out = Command::new(&bin)
             .output()
             .expect("the scratch binary runs");
         let ns_per_rhs = String::from_utf8_lossy(&out.stdout)
@@ -139,6 +168,34 @@ impl Scratch {
         Measured {
             build_s,
             ns_per_rhs,
+            instr_per_rhs: instructions_per_rhs(&bin, false),
+            hand_instr_per_rhs: hand.and_then(|_| instructions_per_rhs(&bin, true)),
         }
     }
+}
+
+/// Instructions per `rhs` call by callgrind: the difference between runs of 11 and 1 passes
+/// over the 64 states, so start-up and state construction cancel. `None` without valgrind.
+pub fn instructions_per_rhs(bin: &Path, hand: bool) -> Option<f64> {
+    let collected = |passes: u32| -> Option<f64> {
+        let mut c = Command::new("valgrind");
+        c.args(["--tool=callgrind", "--callgrind-out-file=/dev/null"])
+            .arg(bin)
+            .args(["calls", &passes.to_string()]);
+        if hand {
+            c.arg("hand");
+        }
+        let out = c.output().ok()?;
+        let err = String::from_utf8_lossy(&out.stderr);
+        // `==PID== Collected : N`
+        err.lines()
+            .find_map(|l| {
+                l.split_once("Collected :")
+                    .map(|(_, n)| n.trim().to_string())
+            })?
+            .parse()
+            .ok()
+    };
+    let (one, eleven) = (collected(1)?, collected(11)?);
+    Some((eleven - one) / (10.0 * 64.0))
 }
