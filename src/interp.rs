@@ -174,7 +174,10 @@ impl TapeSystem {
 fn to_system_error(e: nhpid_model::EvalError) -> SystemError {
     match e {
         nhpid_model::EvalError::Singular { what } => SystemError::Singular { what },
-        _ => SystemError::NonFinite {
+        nhpid_model::EvalError::InputLength { expected, got, .. } => {
+            SystemError::Shape { expected, got }
+        }
+        nhpid_model::EvalError::MissingBlock(_) => SystemError::NonFinite {
             what: "block inputs",
         },
     }

@@ -692,8 +692,9 @@ pub mod unicycle {
 
     /// A slice as a fixed-size array; a wrong length is reported as the interpreter does.
     fn fixed<const K: usize>(x: &[f64]) -> Result<&[f64; K], SystemError> {
-        x.try_into().map_err(|_| SystemError::NonFinite {
-            what: "block inputs",
+        x.try_into().map_err(|_| SystemError::Shape {
+            expected: K,
+            got: x.len(),
         })
     }
 

@@ -137,6 +137,9 @@ pub enum SystemError {
     /// `set_param` was given a name the system does not have.
     #[error("unknown parameter `{name}`; the system has: {known}")]
     UnknownParam { name: String, known: String },
+    /// A state slice (`q`, `v`, `z`) of the wrong length for this system.
+    #[error("state slice of length {got}, expected {expected}")]
+    Shape { expected: usize, got: usize },
 }
 
 /// Quantities observed at one state, for diagnostics and output.

@@ -37,13 +37,10 @@ pub const RESERVED: &[&str] = &[
     "q", "v", "z", "gamma", "c", "lu", "solve", "finite", "fixed", "rows", "SMatrix", "SVector",
 ];
 
-/// Outputs that are scalars whatever the dimensions (a 1×1 output is otherwise a vector or
-/// matrix of a one-dimensional system).
-const SCALARS: &[&str] = &["V", "kinetic", "potential", "W", "W_dot"];
-
-/// Whether an output is printed as an `f64`.
+/// Whether an output is printed as an `f64` (the model says so: a 1×1 output is otherwise a
+/// vector or matrix of a one-dimensional system).
 pub fn is_scalar(o: &nhpid_model::Output) -> bool {
-    o.rows * o.cols == 1 && SCALARS.contains(&o.name.as_str())
+    o.scalar
 }
 
 fn shape_ty(scalar: bool, rows: usize, cols: usize) -> TokenStream {

@@ -47,9 +47,18 @@ fn out(name: &str, rows: usize, cols: usize, exprs: Vec<Id>) -> Output {
     assert_eq!(exprs.len(), rows * cols);
     Output {
         name: name.to_string(),
+        scalar: false,
         rows,
         cols,
         exprs,
+    }
+}
+
+/// A scalar output (`V`, `W`, an energy): an `f64`, never a 1-vector of a one-dimensional system.
+fn scalar(name: &str, e: Id) -> Output {
+    Output {
+        scalar: true,
+        ..out(name, 1, 1, vec![e])
     }
 }
 
@@ -611,10 +620,7 @@ impl<'a> Builder<'a> {
             BlockKind::Energy,
             vec![Config, Velocity, Params],
             PlanBuilder::new("energy"),
-            vec![
-                out("kinetic", 1, 1, vec![k]),
-                out("potential", 1, 1, vec![p]),
-            ],
+            vec![scalar("kinetic", k), scalar("potential", p)],
         )
     }
 
@@ -623,7 +629,7 @@ impl<'a> Builder<'a> {
             BlockKind::Morse,
             vec![Config, Params],
             PlanBuilder::new("morse"),
-            vec![out("V", 1, 1, vec![self.geo.morse])],
+            vec![scalar("V", self.geo.morse)],
         )
     }
 
@@ -661,7 +667,7 @@ impl<'a> Builder<'a> {
             BlockKind::Lyapunov,
             vec![Config, Velocity, Integral, Params, Gains, Lyapunov],
             pb,
-            vec![out("W", 1, 1, vec![w])],
+            vec![scalar("W", w)],
         )
     }
 
@@ -693,7 +699,7 @@ impl<'a> Builder<'a> {
                 Lyapunov,
             ],
             pb,
-            vec![out("W_dot", 1, 1, vec![wdot]), out("W", 1, 1, vec![w])],
+            vec![scalar("W_dot", wdot), scalar("W", w)],
         )
     }
 
@@ -711,8 +717,8 @@ impl<'a> Builder<'a> {
             vec![Config, Velocity, Integral, Params, Gains],
             pb,
             vec![
-                out("V", 1, 1, vec![self.geo.morse]),
-                out("kinetic", 1, 1, vec![k]),
+                scalar("V", self.geo.morse),
+                scalar("kinetic", k),
                 out("gamma", n, 1, gamma),
                 out("Av", m, 1, av),
                 out("Az", m, 1, az),

@@ -104,6 +104,9 @@ impl Plan {
 /// One named output of a block: a scalar, vector or matrix (row-major), as expressions.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Output {
+    /// A scalar quantity (printed as `f64`), as opposed to a 1×1 vector or matrix of a
+    /// one-dimensional system.
+    pub scalar: bool,
     pub name: String,
     pub rows: usize,
     pub cols: usize,

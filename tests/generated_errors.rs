@@ -1,6 +1,7 @@
-//! A straight-line solve keeps the failure semantics of the numeric LU it replaced: a singular
-//! system is an error value, never NaN — in the generated code (inherent methods and the
-//! `System` adapter) and in the tape-backed interpreter.
+//! Error values of the generated code and the interpreter. A straight-line solve keeps the
+//! failure semantics of the numeric LU it replaced: a singular system is an error value, never
+//! NaN — in the generated code (inherent methods and the `System` adapter) and in the
+//! tape-backed interpreter. A state slice of the wrong length is a shape error.
 
 mod sphere {
     nhpid_macros::system!("specs/spherical_robot.nhpid");
@@ -56,4 +57,37 @@ fn a_vanishing_pivot_is_an_error_in_the_interpreter() {
     let (mut vd, mut zd) = ([0.0; 5], [0.0; 5]);
     let err = tapes.rhs(&q, &v, &z, &mut vd, &mut zd);
     assert!(matches!(err, Err(SystemError::NonFinite { .. })), "{err:?}");
+}
+
+#[test]
+fn a_wrong_slice_length_is_a_shape_error() {
+    let (q, v, z) = state();
+    let (mut vd, mut zd) = ([0.0; 5], [0.0; 5]);
+    let sys = sphere::SphericalRobot::default();
+    let err = System::rhs(&sys, &q[..10], &v, &z, &mut vd, &mut zd);
+    assert!(
+        matches!(
+            err,
+            Err(SystemError::Shape {
+                expected: 11,
+                got: 10
+            })
+        ),
+        "{err:?}"
+    );
+    let src = std::fs::read_to_string("specs/spherical_robot.nhpid").unwrap();
+    let spec = nhpid_spec::load(&src).unwrap().system;
+    let model = nhpid_model::Model::new(&spec, &Default::default()).unwrap();
+    let tapes = nhpid::interp::TapeSystem::new(&model).unwrap();
+    let err = tapes.rhs(&q, &v[..4], &z, &mut vd, &mut zd);
+    assert!(
+        matches!(
+            err,
+            Err(SystemError::Shape {
+                expected: 5,
+                got: 4
+            })
+        ),
+        "{err:?}"
+    );
 }
