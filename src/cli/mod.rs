@@ -51,13 +51,10 @@ pub enum Route {
 }
 
 impl Route {
+    /// The model's route of the same name (`None` for auto): no hand-written table to drift.
     pub fn to_model(self) -> Option<nhpid_model::RouteKind> {
-        match self {
-            Route::Auto => None,
-            Route::Closed => Some(nhpid_model::RouteKind::Closed),
-            Route::Kkt => Some(nhpid_model::RouteKind::Kkt),
-            Route::Reduced => Some(nhpid_model::RouteKind::Reduced),
-        }
+        let value = self.to_possible_value()?;
+        value.get_name().parse().ok()
     }
 }
 
@@ -113,5 +110,19 @@ pub fn run(cli: Cli) -> ExitCode {
 fn print_warnings(loaded: &crate::load::Loaded) {
     if !loaded.warnings.is_empty() {
         eprint!("{}", loaded.warnings);
+    }
+}
+
+#[cfg(test)]
+mod route_tests {
+    use super::Route;
+    use clap::ValueEnum;
+
+    #[test]
+    fn every_cli_route_but_auto_is_a_model_route() {
+        for r in Route::value_variants() {
+            assert_eq!(r.to_model().is_none(), *r == Route::Auto, "{r:?}");
+        }
+        assert_eq!(Route::Kkt.to_model(), Some(nhpid_model::RouteKind::Kkt));
     }
 }

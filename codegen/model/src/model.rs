@@ -10,7 +10,7 @@ use crate::matrix::Mat;
 use crate::plan::{Block, BlockKind, Step};
 use crate::route::{ClosedForms, Elimination, Route, RouteKind};
 use crate::symbols::StateSymbols;
-use nhpid_spec::{Diagnostic, Metric, ProjectionRoute, System};
+use nhpid_spec::{Diagnostic, Metric, System};
 use nhpid_sym::{Ctx, Id, Program};
 
 /// Options that override the spec's.
@@ -79,12 +79,9 @@ impl Model {
             geometry.metric_invertible = report.metric_invertible;
             warnings = report.warnings;
         }
-        let requested = options.route.or(match system.options.projection {
-            ProjectionRoute::Auto => None,
-            ProjectionRoute::Closed => Some(RouteKind::Closed),
-            ProjectionRoute::Kkt => Some(RouteKind::Kkt),
-            ProjectionRoute::Reduced => Some(RouteKind::Reduced),
-        });
+        let requested = options
+            .route
+            .or(RouteKind::requested(system.options.projection));
         let closed = if geometry.metric_invertible {
             ClosedForms::try_new(&mut ctx, &geometry.g, &geometry.a)
         } else {

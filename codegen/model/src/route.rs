@@ -24,12 +24,35 @@ pub enum RouteKind {
 }
 
 impl RouteKind {
+    pub const ALL: [RouteKind; 3] = [RouteKind::Closed, RouteKind::Kkt, RouteKind::Reduced];
+
+    /// The spec language's word for the route (`option projection = …`, `--route`).
     pub fn name(self) -> &'static str {
         match self {
             RouteKind::Closed => "closed",
             RouteKind::Kkt => "kkt",
             RouteKind::Reduced => "reduced",
         }
+    }
+
+    /// The route a spec's `option projection` asks for (`None`: auto), derived from the spec
+    /// language's vocabulary so the two enums cannot drift apart.
+    pub fn requested(p: nhpid_spec::ProjectionRoute) -> Option<RouteKind> {
+        RouteKind::ALL
+            .into_iter()
+            .find(|r| nhpid_spec::vocab::projection_route(r.name()) == Some(p))
+    }
+}
+
+impl std::str::FromStr for RouteKind {
+    type Err = String;
+
+    /// `closed`, `kkt` or `reduced`.
+    fn from_str(s: &str) -> Result<RouteKind, String> {
+        RouteKind::ALL
+            .into_iter()
+            .find(|r| r.name() == s)
+            .ok_or_else(|| format!("unknown projection route `{s}` (closed, kkt, reduced)"))
     }
 }
 

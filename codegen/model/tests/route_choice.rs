@@ -72,3 +72,17 @@ fn every_forced_route_is_the_route_of_every_block() {
         assert_eq!(uses_reduced(&m), route == RouteKind::Reduced, "{route:?}");
     }
 }
+
+/// One vocabulary: the model's routes are the spec language's words, both ways.
+#[test]
+fn route_names_are_the_spec_vocabulary() {
+    use nhpid_spec::ProjectionRoute;
+    for r in RouteKind::ALL {
+        assert_eq!(r.name().parse::<RouteKind>(), Ok(r));
+        assert!(
+            RouteKind::requested(nhpid_spec::vocab::projection_route(r.name()).unwrap()) == Some(r)
+        );
+    }
+    assert_eq!(RouteKind::requested(ProjectionRoute::Auto), None);
+    assert!("auto".parse::<RouteKind>().is_err());
+}

@@ -1,7 +1,8 @@
 //! Code-generation benchmark (not in CI): `cargo run --release -p nhpid-emit --example bench_codegen`
 //! (`-- --no-build` skips the compile-and-run columns, which take several minutes; `--n 12,16,24`
 //! picks the N-trailer sizes, default 1…12; `--only NAME,...` the systems; `--routes` measures
-//! every candidate route, not only the chosen one).
+//! every candidate route, not only the chosen one; `BENCH_RUSTFLAGS="-C target-cpu=x86-64-v3"`
+//! builds the measured crates for that CPU level).
 //!
 //! For the unicycle, the spherical robot and the N-trailer (specs from
 //! `nhpid_spec::ntrailer::spec`): generation time (median of five), generated lines, counted flops of the

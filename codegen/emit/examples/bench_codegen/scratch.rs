@@ -139,12 +139,17 @@ impl Scratch {
         let main = MAIN.replace("TYPE", ty).replace("HAND", &hand);
         std::fs::write(self.dir.join("bench/src/main.rs"), main).unwrap();
         let t = Instant::now();
-        let out = Command::new(env!("CARGO"))
+        let mut cargo = Command::new(env!("CARGO"));
+        cargo
             .args(["build", "--release", "-q", "-p", "bench"])
             .current_dir(&self.dir)
-            .env_remove("CARGO_TARGET_DIR")
-            .output()
-            .expect("cargo runs");
+            .env_remove("CARGO_TARGET_DIR");
+        // `BENCH_RUSTFLAGS="-C target-cpu=x86-64-v3"` builds the scratch crate alone for a CPU
+        // level (FMA fuses multiply–adds: fewer instructions), as the C harness was.
+        if let Some(flags) = std::env::var_os("BENCH_RUSTFLAGS") {
+            cargo.env("RUSTFLAGS", flags);
+        }
+        let out = cargo.output().expect("cargo runs");
         assert!(
             out.status.success(),
             "scratch build failed:\n{}",
