@@ -121,8 +121,8 @@ impl Ldl {
         let k = self.dim;
         assert_eq!(b.len(), k, "rhs length");
         let mut y: Vec<Id> = Vec::with_capacity(k);
-        for i in 0..k {
-            let mut terms = vec![b[i]];
+        for (i, &bi) in b.iter().enumerate() {
+            let mut terms = vec![bi];
             for (j, &yj) in y.iter().enumerate() {
                 let t = ctx.mul2(self.l[i * k + j], yj);
                 terms.push(ctx.neg(t));
