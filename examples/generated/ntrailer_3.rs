@@ -161,13 +161,11 @@ pub mod ntrailer3 {
         ///
         /// Returns `Gamma_vv` (6-vector).
         ///
-        /// Cost: 34 add, 103 mul, 6 trig (257).
+        /// Cost: 30 add, 72 mul, 6 trig (222).
         pub fn coriolis(&self, q: &[f64; 6], v: &[f64; 6]) -> SVector<f64, 6> {
             let th1 = q[3];
             let th2 = q[4];
             let th3 = q[5];
-            let dx = v[0];
-            let dy = v[1];
             let dth1 = v[3];
             let dth2 = v[4];
             let dth3 = v[5];
@@ -177,15 +175,16 @@ pub mod ntrailer3 {
             let (s_th2, c_th2) = th2.sin_cos();
             let (s_th3, c_th3) = th3.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
+            let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
+            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
-            let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
-            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
+            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
             let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
+            let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
             SVector::from([
                 0.5 * d * m
                     * (4.0 * (dth2 * dth2) * c_th2 + 2.0 * (dth3 * dth3) * c_th3
@@ -195,25 +194,19 @@ pub mod ntrailer3 {
                         + 6.0 * (dth1 * dth1) * s_th1),
                 0.0,
                 0.5 * m
-                    * (dth1
-                        * (d * (6.0 * dy * s_th1 + 6.0 * dx * c_th1)
-                            - (2.0 * (d * d)
-                                * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d))
-                                + 2.0 * d * (3.0 * dx * c_th1 + 3.0 * dy * s_th1)))
-                        + d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5)),
+                    * (d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5)
+                        + dth1
+                            * (d * d * -(dth2 * (t_2e7c34 - t_43079d) + dth3 * t_efb0fa)
+                                - d * d
+                                    * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d)))),
                 0.5 * m
-                    * (dth2
-                        * (d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2)
-                            - (2.0 * (d * d)
-                                * (dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34))
-                                + 2.0 * d * (2.0 * dx * c_th2 + 2.0 * dy * s_th2)))
-                        + d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138)),
+                    * (d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138)
+                        + dth2 * (d * d * -t_9cb5c6 - d * d * t_9cb5c6)),
                 0.5 * m
-                    * (d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138)
-                        + dth3
-                            * (d * (2.0 * dx * c_th3 + 2.0 * dy * s_th3)
-                                - (2.0 * (d * d) * (dth1 * t_a5df52 + dth2 * t_963bea)
-                                    + 2.0 * d * (dy * s_th3 + dx * c_th3)))),
+                    * (dth3
+                        * (d * d * -(dth2 * t_963bea + dth1 * t_a5df52)
+                            - d * d * (dth1 * t_a5df52 + dth2 * t_963bea))
+                        + d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138)),
             ])
         }
 
@@ -662,7 +655,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (6-vector), `P_Dstar_dV` (6-vector).
         ///
-        /// Cost: 83 add, 135 mul, 18 div, 8 trig (450); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 86 add, 150 mul, 20 div, 8 trig (476).
         ///
         /// # Errors
         ///
@@ -682,104 +675,89 @@ pub mod ntrailer3 {
             let j = self.j;
             let inv_d = 1.0 / d;
 
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_7dea4c = j + 3.0 * m * (d * d);
             let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_f4c69f = s_th3
                 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_7dea4c = j + 3.0 * m * (d * d);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_8a449e = d * m
                 * (3.0 * s_th1
                     - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_fb5247 = d * m
                 * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
+            let rkkt_d0_0 = m
+                * (4.0
+                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
+                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                + -(s_th1 * t_8a449e + t_f4c69f * t_f4c69f * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247) * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f
                 - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_135271 = c_th1 * t_7dea4c * inv_d
-                + d * m
-                    * -(3.0 * c_th1 + t_655514 * t_0cb26f
-                        + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
-            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
-            let t_7301f5 = d * m
-                * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_a4f01e = 3.0 * s_th1 * c_th1;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m
+                    * (c_th3 * t_f4c69f + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + 3.0 * s_th1 * c_th1)
+                    + (c_th1 * t_8a449e
+                        - (t_655514 * t_f4c69f * t_bce9b1
+                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = (c_th1
+                * (c_th1 * t_7dea4c * inv_d
+                    + d * m
+                        * -(3.0 * c_th1 + t_655514 * t_0cb26f
+                            + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
+                - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                    - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                    * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_655514 * t_bce9b1))
+                * inv_d
+                + m
+                    * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                        - 3.0 * (c_th1 * c_th1)) - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1 + c_th0);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 = -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0)
+                + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let t_fd9232 = x
+                + -(s_th1 * s_th1 + s_th3 * t_f4c69f
+                    + s_th2 * (s_th2 - s_th1 * t_dc7f48)) * inv_d;
+            let grad_fwd_0 = t_fd9232;
+            let t_03b435 = y
+                + (s_th1 * c_th1
+                    - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514)) * inv_d
+                - rkkt_l0_0 * t_fd9232;
+            let grad_fwd_1 = t_03b435;
+            let grad_fwd_2 = s_th0;
+            let grad_fwd_3 = -(rkkt_l0_1 * t_fd9232 + rkkt_l1_0 * t_03b435);
+            let t_b53e81 = grad_fwd_1 * rkkt_dinv1_0
+                - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let grad_0 = grad_fwd_0 * rkkt_dinv0_0
+                - (rkkt_l0_0 * t_b53e81 + grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1);
+            let grad_1 = t_b53e81;
+            let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
 
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        -(s_th1 * t_8a449e + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
-                            + t_f4c69f * t_2c62c4) * inv_d
-                            + m
-                                * (4.0
-                                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
-                                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
-                        -(s_th1 * t_135271 + t_f4c69f * t_0e57a5
-                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5) * inv_d
-                            + m
-                                * (t_a4f01e
-                                    - (s_th3 * t_655514
-                                        + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m
-                            * (c_th3 * t_f4c69f
-                                + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48) + t_a4f01e)
-                            + (c_th1 * t_8a449e
-                                - (t_655514 * t_2c62c4
-                                    + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d,
-                        (c_th1 * t_135271
-                            - (t_655514 * t_0e57a5
-                                + t_7301f5 * (c_th1 * t_dc7f48 - c_th2))) * inv_d
-                            + m
-                                * (4.0 + c_th3 * t_655514
-                                    + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                    - 3.0 * (c_th1 * c_th1)),
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x
-                        + -(s_th1 * s_th1 + s_th3 * t_f4c69f
-                            + s_th2 * (s_th2 - s_th1 * t_dc7f48)) * inv_d,
-                    y
-                        + (s_th1 * c_th1
-                            - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514))
-                            * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-
-            let t_46dbeb = grad[1] * c_th1 - grad[0] * s_th1;
-            let t_97deb2 = -(grad[0] * (s_th2 - s_th1 * t_dc7f48)
-                + grad[1] * (c_th1 * t_dc7f48 - c_th2));
-            let t_c12e6a = -(grad[0] * t_f4c69f + grad[1] * t_655514);
+            let t_46dbeb = grad_1 * c_th1 - grad_0 * s_th1;
+            let t_97deb2 = -(grad_0 * (s_th2 - s_th1 * t_dc7f48)
+                + grad_1 * (c_th1 * t_dc7f48 - c_th2));
+            let t_c12e6a = -(grad_0 * t_f4c69f + grad_1 * t_655514);
             let p_d_grad_v = SVector::from([
-                grad[0],
-                grad[1],
-                grad[2],
+                grad_0,
+                grad_1,
+                grad_2,
                 t_46dbeb * inv_d,
                 t_97deb2 * inv_d,
                 t_c12e6a * inv_d,
@@ -787,22 +765,22 @@ pub mod ntrailer3 {
             let p_dstar_d_v = SVector::from([
                 m
                     * (2.0 * s_th2 * t_97deb2 + 3.0 * s_th1 * t_46dbeb + s_th3 * t_c12e6a
-                        + 4.0 * grad[0]),
+                        + 4.0 * grad_0),
                 m
-                    * (4.0 * grad[1]
+                    * (4.0 * grad_1
                         - (2.0 * c_th2 * t_97deb2 + 3.0 * c_th1 * t_46dbeb
                             + c_th3 * t_c12e6a)),
-                grad[2] * j,
+                grad_2 * j,
                 t_7dea4c * t_46dbeb * inv_d
                     + d * m
                         * (t_0cb26f * t_c12e6a + t_62d425 * t_97deb2
-                            + 3.0 * grad[0] * s_th1 - 3.0 * grad[1] * c_th1),
+                            + 3.0 * grad_0 * s_th1 - 3.0 * grad_1 * c_th1),
                 d * m
-                    * (t_c12e6a * t_77c205 + 2.0 * grad[0] * s_th2 + t_62d425 * t_46dbeb
-                        - 2.0 * grad[1] * c_th2) + t_5a72ba * t_97deb2 * inv_d,
+                    * (t_c12e6a * t_77c205 + 2.0 * grad_0 * s_th2 + t_62d425 * t_46dbeb
+                        - 2.0 * grad_1 * c_th2) + t_5a72ba * t_97deb2 * inv_d,
                 d * m
-                    * (t_97deb2 * t_77c205 + grad[0] * s_th3 + t_0cb26f * t_46dbeb
-                        - grad[1] * c_th3) + t_6154fb * t_c12e6a * inv_d,
+                    * (t_97deb2 * t_77c205 + grad_0 * s_th3 + t_0cb26f * t_46dbeb
+                        - grad_1 * c_th3) + t_6154fb * t_c12e6a * inv_d,
             ]);
             finite(
                 "projected_gradient",
@@ -815,7 +793,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `nabla_P_Dstar_perp` (6×6).
         ///
-        /// Cost: 185 add, 154 mul, 8 trig (499); 2 LU factorisation(s) and 24 solve(s), 42 matrix–vector product(s), 7578 flops.
+        /// Cost: 244 add, 259 mul, 6 div, 8 trig (687); 1 LU factorisation(s) and 18 solve(s), 42 matrix–vector product(s), 7002 flops.
         ///
         /// # Errors
         ///
@@ -829,8 +807,6 @@ pub mod ntrailer3 {
             let th1 = q[3];
             let th2 = q[4];
             let th3 = q[5];
-            let dx = v[0];
-            let dy = v[1];
             let dth0 = v[2];
             let dth1 = v[3];
             let dth2 = v[4];
@@ -839,60 +815,133 @@ pub mod ntrailer3 {
             let m = self.m;
             let j = self.j;
 
+            let metric_d0_0 = 4.0 * m;
+            let metric_dinv0_0 = 1.0 / metric_d0_0;
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_008ae4 = 3.0 * d * m * s_th1;
+            let metric_l0_0 = 3.0 * metric_dinv0_0 * d * m * s_th1;
             let (s_th2, c_th2) = th2.sin_cos();
-            let t_83c073 = 2.0 * d * m * s_th2;
+            let metric_l0_1 = 2.0 * metric_dinv0_0 * d * m * s_th2;
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_f4bf88 = d * m * s_th3;
+            let metric_l0_2 = metric_dinv0_0 * d * m * s_th3;
+            let metric_d1_0 = 4.0 * m;
+            let metric_dinv1_0 = 1.0 / metric_d1_0;
+            let metric_l1_0 = -(3.0 * metric_dinv1_0 * d * m * c_th1);
+            let metric_l1_1 = -(2.0 * metric_dinv1_0 * d * m * c_th2);
+            let metric_l1_2 = -(metric_dinv1_0 * d * m * c_th3);
+            let metric_d2_0 = j;
+            let metric_dinv2_0 = 1.0 / metric_d2_0;
             let t_7dea4c = j + 3.0 * m * (d * d);
+            let metric_d3_0 = t_7dea4c
+                - (metric_d1_0 * (metric_l1_0 * metric_l1_0)
+                    + metric_d0_0 * (metric_l0_0 * metric_l0_0));
+            let metric_dinv3_0 = 1.0 / metric_d3_0;
             let t_b8bdfb = m * (d * d) * (2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1);
+            let metric_l3_0 = metric_dinv3_0
+                * (t_b8bdfb
+                    - (metric_d0_0 * metric_l0_0 * metric_l0_1
+                        + metric_d1_0 * metric_l1_0 * metric_l1_1));
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let t_e76efe = m * (d * d) * t_0cb26f;
+            let metric_l3_1 = metric_dinv3_0
+                * (t_e76efe
+                    - (metric_d0_0 * metric_l0_0 * metric_l0_2
+                        + metric_d1_0 * metric_l1_0 * metric_l1_2));
             let t_5a72ba = j + 2.0 * m * (d * d);
+            let metric_d4_0 = t_5a72ba
+                - (metric_d0_0 * (metric_l0_1 * metric_l0_1)
+                    + metric_d3_0 * (metric_l3_0 * metric_l3_0)
+                    + metric_d1_0 * (metric_l1_1 * metric_l1_1));
+            let metric_dinv4_0 = 1.0 / metric_d4_0;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_13e182 = m * (d * d) * t_77c205;
+            let metric_l4_0 = metric_dinv4_0
+                * (t_13e182
+                    - (metric_d1_0 * metric_l1_1 * metric_l1_2
+                        + metric_d0_0 * metric_l0_1 * metric_l0_2
+                        + metric_d3_0 * metric_l3_0 * metric_l3_1));
             let t_6154fb = j + m * (d * d);
-
-            // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
-            let metric_lu = lu(
-                rows([
-                    [4.0 * m, 0.0, 0.0, t_008ae4, t_83c073, t_f4bf88],
-                    [
-                        0.0,
-                        4.0 * m,
-                        0.0,
-                        -(3.0 * d * m * c_th1),
-                        -(2.0 * d * m * c_th2),
-                        -(d * m * c_th3),
-                    ],
-                    [0.0, 0.0, j, 0.0, 0.0, 0.0],
-                    [
-                        t_008ae4,
-                        -(3.0 * d * m * c_th1),
-                        0.0,
-                        t_7dea4c,
-                        t_b8bdfb,
-                        t_e76efe,
-                    ],
-                    [
-                        t_83c073,
-                        -(2.0 * d * m * c_th2),
-                        0.0,
-                        t_b8bdfb,
-                        t_5a72ba,
-                        t_13e182,
-                    ],
-                    [t_f4bf88, -(d * m * c_th3), 0.0, t_e76efe, t_13e182, t_6154fb],
-                ]),
-                "metric",
-            )?;
-            let ginv = solve(&metric_lu, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv2 = solve(&metric_lu, [0.0, 1.0, 0.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv3 = solve(&metric_lu, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv4 = solve(&metric_lu, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0], "metric")?;
-            let ginv5 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 1.0, 0.0], "metric")?;
-            let ginv6 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 0.0, 1.0], "metric")?;
+            let metric_d5_0 = t_6154fb
+                - (metric_d0_0 * (metric_l0_2 * metric_l0_2)
+                    + metric_d3_0 * (metric_l3_1 * metric_l3_1)
+                    + metric_d1_0 * (metric_l1_2 * metric_l1_2)
+                    + metric_d4_0 * (metric_l4_0 * metric_l4_0));
+            let metric_dinv5_0 = 1.0 / metric_d5_0;
+            let ginv_fwd_0 = -metric_l0_0;
+            let ginv_fwd_1 = metric_l0_0 * metric_l3_0 - metric_l0_1;
+            let ginv_fwd_2 = metric_l0_0 * metric_l3_1
+                - (metric_l0_2
+                    + metric_l4_0 * (metric_l0_0 * metric_l3_0 - metric_l0_1));
+            let t_443e06 = ginv_fwd_1 * metric_dinv4_0
+                - ginv_fwd_2 * metric_dinv5_0 * metric_l4_0;
+            let t_36a4f7 = ginv_fwd_0 * metric_dinv3_0
+                - (metric_l3_0 * t_443e06 + ginv_fwd_2 * metric_dinv5_0 * metric_l3_1);
+            let ginv_0 = metric_dinv0_0
+                - (metric_l0_1 * t_443e06 + metric_l0_0 * t_36a4f7
+                    + ginv_fwd_2 * metric_dinv5_0 * metric_l0_2);
+            let ginv_1 = -(metric_l1_0 * t_36a4f7 + metric_l1_1 * t_443e06
+                + ginv_fwd_2 * metric_dinv5_0 * metric_l1_2);
+            let ginv_2 = t_36a4f7;
+            let ginv_3 = t_443e06;
+            let ginv_4 = ginv_fwd_2 * metric_dinv5_0;
+            let ginv_fwd2_0 = -metric_l1_0;
+            let ginv_fwd2_1 = metric_l1_0 * metric_l3_0 - metric_l1_1;
+            let ginv_fwd2_2 = metric_l1_0 * metric_l3_1
+                - (metric_l4_0 * (metric_l1_0 * metric_l3_0 - metric_l1_1)
+                    + metric_l1_2);
+            let t_b117b5 = ginv_fwd2_1 * metric_dinv4_0
+                - ginv_fwd2_2 * metric_dinv5_0 * metric_l4_0;
+            let t_24c1e8 = ginv_fwd2_0 * metric_dinv3_0
+                - (metric_l3_0 * t_b117b5 + ginv_fwd2_2 * metric_dinv5_0 * metric_l3_1);
+            let ginv2_0 = -(ginv_fwd2_2 * metric_dinv5_0 * metric_l0_2
+                + metric_l0_0 * t_24c1e8 + metric_l0_1 * t_b117b5);
+            let ginv2_1 = metric_dinv1_0
+                - (metric_l1_0 * t_24c1e8 + metric_l1_1 * t_b117b5
+                    + ginv_fwd2_2 * metric_dinv5_0 * metric_l1_2);
+            let ginv2_2 = t_24c1e8;
+            let ginv2_3 = t_b117b5;
+            let ginv2_4 = ginv_fwd2_2 * metric_dinv5_0;
+            let ginv3_0 = metric_dinv2_0;
+            let ginv_fwd4_0 = -metric_l3_0;
+            let ginv_fwd4_1 = metric_l3_0 * metric_l4_0 - metric_l3_1;
+            let t_a5f5c3 = ginv_fwd4_0 * metric_dinv4_0
+                - ginv_fwd4_1 * metric_dinv5_0 * metric_l4_0;
+            let t_9edd1b = metric_dinv3_0
+                - (ginv_fwd4_1 * metric_dinv5_0 * metric_l3_1 + metric_l3_0 * t_a5f5c3);
+            let ginv4_0 = -(ginv_fwd4_1 * metric_dinv5_0 * metric_l0_2
+                + metric_l0_1 * t_a5f5c3 + metric_l0_0 * t_9edd1b);
+            let ginv4_1 = -(metric_l1_1 * t_a5f5c3
+                + ginv_fwd4_1 * metric_dinv5_0 * metric_l1_2 + metric_l1_0 * t_9edd1b);
+            let ginv4_2 = t_9edd1b;
+            let ginv4_3 = t_a5f5c3;
+            let ginv4_4 = ginv_fwd4_1 * metric_dinv5_0;
+            let ginv_fwd5_0 = -metric_l4_0;
+            let t_79a87a = -(metric_l3_0
+                * (metric_dinv4_0 - ginv_fwd5_0 * metric_dinv5_0 * metric_l4_0)
+                + ginv_fwd5_0 * metric_dinv5_0 * metric_l3_1);
+            let ginv5_0 = -(metric_l0_1
+                * (metric_dinv4_0 - ginv_fwd5_0 * metric_dinv5_0 * metric_l4_0)
+                + metric_l0_0 * t_79a87a + ginv_fwd5_0 * metric_dinv5_0 * metric_l0_2);
+            let ginv5_1 = -(ginv_fwd5_0 * metric_dinv5_0 * metric_l1_2
+                + metric_l1_0 * t_79a87a
+                + metric_l1_1
+                    * (metric_dinv4_0 - ginv_fwd5_0 * metric_dinv5_0 * metric_l4_0));
+            let ginv5_2 = t_79a87a;
+            let ginv5_3 = metric_dinv4_0 - ginv_fwd5_0 * metric_dinv5_0 * metric_l4_0;
+            let ginv5_4 = ginv_fwd5_0 * metric_dinv5_0;
+            let ginv6_0 = metric_dinv5_0
+                * (metric_l0_1 * metric_l4_0
+                    - (metric_l0_0 * (metric_l3_0 * metric_l4_0 - metric_l3_1)
+                        + metric_l0_2));
+            let ginv6_1 = metric_dinv5_0
+                * (metric_l1_1 * metric_l4_0
+                    - (metric_l1_0 * (metric_l3_0 * metric_l4_0 - metric_l3_1)
+                        + metric_l1_2));
+            let ginv6_2 = metric_dinv5_0 * (metric_l3_0 * metric_l4_0 - metric_l3_1);
+            let ginv6_3 = -(metric_dinv5_0 * metric_l4_0);
+            let ginv6_4 = metric_dinv5_0;
+            let t_008ae4 = 3.0 * d * m * s_th1;
+            let t_83c073 = 2.0 * d * m * s_th2;
+            let t_f4bf88 = d * m * s_th3;
             let metric_matrix = rows([
                 [4.0 * m, 0.0, 0.0, t_008ae4, t_83c073, t_f4bf88],
                 [
@@ -950,12 +999,6 @@ pub mod ntrailer3 {
                 ],
                 [dth3 * c_th3, dth3 * s_th3, 0.0, d * t_93b47d, d * t_09f138, 0.0],
             ]);
-            let t_95dfa4 = d * d * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d))
-                + d * (3.0 * dx * c_th1 + 3.0 * dy * s_th1);
-            let t_0d1909 = d * (2.0 * dx * c_th2 + 2.0 * dy * s_th2)
-                + d * d * (dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34));
-            let t_2aa229 = d * d * (dth1 * t_a5df52 + dth2 * t_963bea)
-                + d * (dy * s_th3 + dx * c_th3);
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -964,7 +1007,7 @@ pub mod ntrailer3 {
                     t_2632d2,
                     t_b4536b,
                     0.0,
-                    0.5 * m * (t_95dfa4 - t_95dfa4),
+                    0.0,
                     m * dth1 * (d * d) * (t_2e7c34 - t_43079d),
                     m * dth1 * (d * d) * t_efb0fa,
                 ],
@@ -973,7 +1016,7 @@ pub mod ntrailer3 {
                     t_d756fe,
                     0.0,
                     m * dth2 * (d * d) * (t_43079d - t_2e7c34),
-                    0.5 * m * (t_0d1909 - t_0d1909),
+                    0.0,
                     m * dth2 * (d * d) * t_e7bb80,
                 ],
                 [
@@ -982,7 +1025,7 @@ pub mod ntrailer3 {
                     0.0,
                     m * dth3 * (d * d) * t_a5df52,
                     m * dth3 * (d * d) * t_963bea,
-                    0.5 * m * (t_2aa229 - t_2aa229),
+                    0.0,
                 ],
             ]);
             let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
@@ -1098,7 +1141,8 @@ pub mod ntrailer3 {
             )?;
             let g_udot_y = metric_matrix * udot_y.fixed_rows::<6>(0);
             let c_uy = contraction * kinv_y.fixed_rows::<6>(0);
-            let c_ginv_y = contraction * ginv;
+            let c_ginv_y = contraction
+                * SVector::from([ginv_0, ginv_1, 0.0, ginv_2, ginv_3, ginv_4]);
             let u_c_ginv_y = solve(
                 &kkt_lu,
                 [
@@ -1142,7 +1186,8 @@ pub mod ntrailer3 {
             )?;
             let g_udot_y2 = metric_matrix * udot_y2.fixed_rows::<6>(0);
             let c_uy2 = contraction * kinv_y2.fixed_rows::<6>(0);
-            let c_ginv_y2 = contraction * ginv2;
+            let c_ginv_y2 = contraction
+                * SVector::from([ginv2_0, ginv2_1, 0.0, ginv2_2, ginv2_3, ginv2_4]);
             let u_c_ginv_y2 = solve(
                 &kkt_lu,
                 [
@@ -1186,7 +1231,8 @@ pub mod ntrailer3 {
             )?;
             let g_udot_y3 = metric_matrix * udot_y3.fixed_rows::<6>(0);
             let c_uy3 = contraction * kinv_y3.fixed_rows::<6>(0);
-            let c_ginv_y3 = contraction * ginv3;
+            let c_ginv_y3 = contraction
+                * SVector::from([0.0, 0.0, ginv3_0, 0.0, 0.0, 0.0]);
             let u_c_ginv_y3 = solve(
                 &kkt_lu,
                 [
@@ -1230,7 +1276,8 @@ pub mod ntrailer3 {
             )?;
             let g_udot_y4 = metric_matrix * udot_y4.fixed_rows::<6>(0);
             let c_uy4 = contraction * kinv_y4.fixed_rows::<6>(0);
-            let c_ginv_y4 = contraction * ginv4;
+            let c_ginv_y4 = contraction
+                * SVector::from([ginv4_0, ginv4_1, 0.0, ginv4_2, ginv4_3, ginv4_4]);
             let u_c_ginv_y4 = solve(
                 &kkt_lu,
                 [
@@ -1274,7 +1321,8 @@ pub mod ntrailer3 {
             )?;
             let g_udot_y5 = metric_matrix * udot_y5.fixed_rows::<6>(0);
             let c_uy5 = contraction * kinv_y5.fixed_rows::<6>(0);
-            let c_ginv_y5 = contraction * ginv5;
+            let c_ginv_y5 = contraction
+                * SVector::from([ginv5_0, ginv5_1, 0.0, ginv5_2, ginv5_3, ginv5_4]);
             let u_c_ginv_y5 = solve(
                 &kkt_lu,
                 [
@@ -1318,7 +1366,8 @@ pub mod ntrailer3 {
             )?;
             let g_udot_y6 = metric_matrix * udot_y6.fixed_rows::<6>(0);
             let c_uy6 = contraction * kinv_y6.fixed_rows::<6>(0);
-            let c_ginv_y6 = contraction * ginv6;
+            let c_ginv_y6 = contraction
+                * SVector::from([ginv6_0, ginv6_1, 0.0, ginv6_2, ginv6_3, ginv6_4]);
             let u_c_ginv_y6 = solve(
                 &kkt_lu,
                 [
@@ -1395,7 +1444,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (6-vector), `multiplier` (6-vector).
         ///
-        /// Cost: 243 add, 446 mul, 18 div, 8 trig (921); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 2068 flops.
+        /// Cost: 238 add, 419 mul, 20 div, 8 trig (897); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 1994 flops.
         ///
         /// # Errors
         ///
@@ -1427,160 +1476,140 @@ pub mod ntrailer3 {
             let gamma_dth3 = gamma[5];
             let inv_d = 1.0 / d;
 
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_7dea4c = j + 3.0 * m * (d * d);
             let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_f4c69f = s_th3
                 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_7dea4c = j + 3.0 * m * (d * d);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_8a449e = d * m
                 * (3.0 * s_th1
                     - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_fb5247 = d * m
                 * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
+            let rkkt_d0_0 = m
+                * (4.0
+                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
+                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                + -(s_th1 * t_8a449e + t_f4c69f * t_f4c69f * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247) * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f
                 - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_135271 = c_th1 * t_7dea4c * inv_d
-                + d * m
-                    * -(3.0 * c_th1 + t_655514 * t_0cb26f
-                        + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
-            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
-            let t_7301f5 = d * m
-                * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_a4f01e = 3.0 * s_th1 * c_th1;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m
+                    * (c_th3 * t_f4c69f + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + 3.0 * s_th1 * c_th1)
+                    + (c_th1 * t_8a449e
+                        - (t_655514 * t_f4c69f * t_bce9b1
+                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        -(s_th1 * t_8a449e + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
-                            + t_f4c69f * t_2c62c4) * inv_d
-                            + m
-                                * (4.0
-                                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
-                                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
-                        -(s_th1 * t_135271 + t_f4c69f * t_0e57a5
-                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5) * inv_d
-                            + m
-                                * (t_a4f01e
-                                    - (s_th3 * t_655514
-                                        + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m
-                            * (c_th3 * t_f4c69f
-                                + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48) + t_a4f01e)
-                            + (c_th1 * t_8a449e
-                                - (t_655514 * t_2c62c4
-                                    + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d,
-                        (c_th1 * t_135271
-                            - (t_655514 * t_0e57a5
-                                + t_7301f5 * (c_th1 * t_dc7f48 - c_th2))) * inv_d
-                            + m
-                                * (4.0 + c_th3 * t_655514
-                                    + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                    - 3.0 * (c_th1 * c_th1)),
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let t_5b9ef5 = 4.0 * (dth2 * dth2) * c_th2 + 2.0 * (dth3 * dth3) * c_th3
-                + 6.0 * (dth1 * dth1) * c_th1;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = (c_th1
+                * (c_th1 * t_7dea4c * inv_d
+                    + d * m
+                        * -(3.0 * c_th1 + t_655514 * t_0cb26f
+                            + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
+                - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                    - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                    * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_655514 * t_bce9b1))
+                * inv_d
+                + m
+                    * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                        - 3.0 * (c_th1 * c_th1)) - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 = -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1)
+                + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_2aaed9 = dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
                 + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
             let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
-            let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
             let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
             let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
             let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
-            let t_fa8a93 = dy * s_th3 + dx * c_th3;
-            let t_700af9 = d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * t_fa8a93;
+            let t_700af9 = d * (dth1 * t_93b47d + dth2 * t_09f138)
+                + dth3 * (dy * s_th3 + dx * c_th3);
             let t_44214e = t_6da001 * t_77c205
                 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
-            let t_f50b21 = dth1 * t_a5df52 + dth2 * t_963bea;
-            let t_30b57c = 0.5 * m
-                * (d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138)
-                    + dth3
-                        * (d * (2.0 * dx * c_th3 + 2.0 * dy * s_th3)
-                            - (2.0 * (d * d) * t_f50b21 + 2.0 * d * t_fa8a93)));
-            let t_691e9c = gamma_dth3
-                - (d * m
-                    * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
-                    + t_6154fb * (t_44214e - t_700af9) * inv_d + t_30b57c);
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
-            let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
-            let t_34d9b7 = 2.0 * dx * c_th2 + 2.0 * dy * s_th2;
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_64f74c = 0.5 * m
-                * (dth2
-                    * (d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2)
-                        - (2.0 * (d * d) * t_9cb5c6 + 2.0 * d * t_34d9b7))
-                    + d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138));
-            let t_e39969 = gamma_dth2
-                - (t_64f74c
-                    + (d * m
-                        * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
-                        + (t_8871a3 - t_6da001) * t_5a72ba * inv_d));
-            let t_f9a469 = dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d);
-            let t_01493c = 3.0 * dx * c_th1 + 3.0 * dy * s_th1;
-            let t_fe6513 = 0.5 * m
-                * (dth1
-                    * (d * (6.0 * dy * s_th1 + 6.0 * dx * c_th1)
-                        - (2.0 * (d * d) * t_f9a469 + 2.0 * d * t_01493c))
-                    + d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5));
-            let t_027181 = gamma_dth1
+            let t_ef74fe = 0.5 * m
+                * (d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5)
+                    + dth1
+                        * (d * d * -(dth2 * (t_2e7c34 - t_43079d) + dth3 * t_efb0fa)
+                            - d * d * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d))));
+            let t_b61ffb = gamma_dth1
                 - (d * m
                     * (t_0cb26f * (t_44214e - t_700af9)
                         + (t_8871a3 - t_6da001) * t_62d425)
-                    - dth1 * t_7cac14 * t_7dea4c * inv_d + t_fe6513);
+                    - dth1 * t_7cac14 * t_7dea4c * inv_d + t_ef74fe);
+            let t_11bbdc = 0.5 * m
+                * (dth3
+                    * (d * d * -(dth2 * t_963bea + dth1 * t_a5df52)
+                        - d * d * (dth1 * t_a5df52 + dth2 * t_963bea))
+                    + d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138));
+            let t_ad431f = gamma_dth3
+                - (d * m
+                    * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
+                    + t_6154fb * (t_44214e - t_700af9) * inv_d + t_11bbdc);
+            let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
+            let t_be5abe = 0.5 * m
+                * (d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138)
+                    + dth2 * (d * d * -t_9cb5c6 - d * d * t_9cb5c6));
+            let t_393f0e = gamma_dth2
+                - (t_be5abe
+                    + (d * m
+                        * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
+                        + (t_8871a3 - t_6da001) * t_5a72ba * inv_d));
+            let t_5b9ef5 = 4.0 * (dth2 * dth2) * c_th2 + 2.0 * (dth3 * dth3) * c_th3
+                + 6.0 * (dth1 * dth1) * c_th1;
+            let t_d8e1ad = gamma_dx
+                + -(s_th1 * t_b61ffb + t_ad431f * t_f4c69f
+                    + (s_th2 - s_th1 * t_dc7f48) * t_393f0e) * inv_d
+                + m
+                    * -(0.5 * d * t_5b9ef5
+                        + (2.0 * s_th2 * (t_8871a3 - t_6da001)
+                            + s_th3 * (t_44214e - t_700af9)
+                            - 3.0 * dth1 * s_th1 * t_7cac14));
+            let force_fwd_0 = t_d8e1ad;
             let t_e5c971 = 4.0 * (dth2 * dth2) * s_th2 + 2.0 * (dth3 * dth3) * s_th3
                 + 6.0 * (dth1 * dth1) * s_th1;
-            let force = solve(
-                &rkkt_lu,
-                [
-                    gamma_dx
-                        + m
-                            * -(0.5 * d * t_5b9ef5
-                                + (2.0 * s_th2 * (t_8871a3 - t_6da001)
-                                    + s_th3 * (t_44214e - t_700af9)
-                                    - 3.0 * dth1 * s_th1 * t_7cac14))
-                        + -(t_f4c69f * t_691e9c + (s_th2 - s_th1 * t_dc7f48) * t_e39969
-                            + s_th1 * t_027181) * inv_d,
-                    gamma_dy
-                        + m
-                            * -(3.0 * dth1 * c_th1 * t_7cac14
-                                - (c_th3 * (t_44214e - t_700af9)
-                                    + 2.0 * c_th2 * (t_8871a3 - t_6da001)) + 0.5 * d * t_e5c971)
-                        + (c_th1 * t_027181
-                            - ((c_th1 * t_dc7f48 - c_th2) * t_e39969
-                                + t_655514 * t_691e9c)) * inv_d,
-                    gamma_dth0,
-                    -(dth0 * (dy * s_th0 + dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_a54c2f = gamma_dy
+                + m
+                    * -(3.0 * dth1 * c_th1 * t_7cac14
+                        - (c_th3 * (t_44214e - t_700af9)
+                            + 2.0 * c_th2 * (t_8871a3 - t_6da001)) + 0.5 * d * t_e5c971)
+                + (c_th1 * t_b61ffb
+                    - (t_393f0e * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_ad431f))
+                    * inv_d - rkkt_l0_0 * t_d8e1ad;
+            let force_fwd_1 = t_a54c2f;
+            let force_fwd_2 = gamma_dth0;
+            let force_fwd_3 = -(rkkt_l0_1 * t_d8e1ad + dth0 * (dy * s_th0 + dx * c_th0)
+                + rkkt_l1_0 * t_a54c2f);
+            let t_010956 = force_fwd_1 * rkkt_dinv1_0
+                - force_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let force_0 = force_fwd_0 * rkkt_dinv0_0
+                - (force_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1 + rkkt_l0_0 * t_010956);
+            let force_1 = t_010956;
+            let force_2 = force_fwd_2 * rkkt_dinv2_0;
             let t_008ae4 = 3.0 * d * m * s_th1;
             let t_83c073 = 2.0 * d * m * s_th2;
             let t_f4bf88 = d * m * s_th3;
@@ -1625,9 +1654,6 @@ pub mod ntrailer3 {
                 [dth2 * c_th2, dth2 * s_th2, 0.0, d * t_2aaed9, 0.0, 0.0],
                 [dth3 * c_th3, dth3 * s_th3, 0.0, d * t_93b47d, d * t_09f138, 0.0],
             ]);
-            let t_95dfa4 = d * d * t_f9a469 + d * t_01493c;
-            let t_0d1909 = d * t_34d9b7 + d * d * t_9cb5c6;
-            let t_2aa229 = d * d * t_f50b21 + d * t_fa8a93;
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -1636,7 +1662,7 @@ pub mod ntrailer3 {
                     t_2632d2,
                     t_b4536b,
                     0.0,
-                    0.5 * m * (t_95dfa4 - t_95dfa4),
+                    0.0,
                     m * dth1 * (d * d) * (t_2e7c34 - t_43079d),
                     m * dth1 * (d * d) * t_efb0fa,
                 ],
@@ -1645,7 +1671,7 @@ pub mod ntrailer3 {
                     t_d756fe,
                     0.0,
                     m * dth2 * (d * d) * (t_43079d - t_2e7c34),
-                    0.5 * m * (t_0d1909 - t_0d1909),
+                    0.0,
                     m * dth2 * (d * d) * t_e7bb80,
                 ],
                 [
@@ -1654,7 +1680,7 @@ pub mod ntrailer3 {
                     0.0,
                     m * dth3 * (d * d) * t_a5df52,
                     m * dth3 * (d * d) * t_963bea,
-                    0.5 * m * (t_2aa229 - t_2aa229),
+                    0.0,
                 ],
             ]);
             let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
@@ -1842,11 +1868,11 @@ pub mod ntrailer3 {
             let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<6>(0);
 
             let t_6029b3 = t_8871a3
-                - (force[0] * (s_th2 - s_th1 * t_dc7f48)
-                    + force[1] * (c_th1 * t_dc7f48 - c_th2) + t_6da001);
-            let t_653fb4 = force[1] * c_th1 - (force[0] * s_th1 + dth1 * t_7cac14);
+                - (force_0 * (s_th2 - s_th1 * t_dc7f48)
+                    + force_1 * (c_th1 * t_dc7f48 - c_th2) + t_6da001);
+            let t_653fb4 = force_1 * c_th1 - (force_0 * s_th1 + dth1 * t_7cac14);
             let t_7c709b = t_44214e
-                - (force[0] * t_f4c69f + force[1] * t_655514 + t_700af9);
+                - (force_0 * t_f4c69f + force_1 * t_655514 + t_700af9);
             let paper = SVector::from([
                 -(c_uy[0] + g_udot_y[0] + gamma_dx
                     - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
@@ -1864,26 +1890,26 @@ pub mod ntrailer3 {
             let multiplier = SVector::from([
                 m
                     * (2.0 * s_th2 * t_6029b3 + 3.0 * s_th1 * t_653fb4 + s_th3 * t_7c709b
-                        + 4.0 * force[0]) - (gamma_dx - 0.5 * d * m * t_5b9ef5),
+                        + 4.0 * force_0) - (gamma_dx - 0.5 * d * m * t_5b9ef5),
                 m
-                    * (4.0 * force[1]
+                    * (4.0 * force_1
                         - (2.0 * c_th2 * t_6029b3 + c_th3 * t_7c709b
                             + 3.0 * c_th1 * t_653fb4))
                     - (gamma_dy - 0.5 * d * m * t_e5c971),
-                force[2] * j - gamma_dth0,
+                force_2 * j - gamma_dth0,
                 d * m
-                    * (t_6029b3 * t_62d425 + t_0cb26f * t_7c709b + 3.0 * force[0] * s_th1
-                        - 3.0 * force[1] * c_th1) + t_653fb4 * t_7dea4c * inv_d
-                    - (gamma_dth1 - t_fe6513),
+                    * (t_6029b3 * t_62d425 + t_0cb26f * t_7c709b + 3.0 * force_0 * s_th1
+                        - 3.0 * force_1 * c_th1) + t_653fb4 * t_7dea4c * inv_d
+                    - (gamma_dth1 - t_ef74fe),
                 t_5a72ba * t_6029b3 * inv_d
                     + d * m
-                        * (t_653fb4 * t_62d425 + 2.0 * force[0] * s_th2
-                            + t_77c205 * t_7c709b - 2.0 * force[1] * c_th2)
-                    - (gamma_dth2 - t_64f74c),
+                        * (t_653fb4 * t_62d425 + 2.0 * force_0 * s_th2
+                            + t_77c205 * t_7c709b - 2.0 * force_1 * c_th2)
+                    - (gamma_dth2 - t_be5abe),
                 t_6154fb * t_7c709b * inv_d
                     + d * m
-                        * (t_0cb26f * t_653fb4 + force[0] * s_th3 + t_6029b3 * t_77c205
-                            - force[1] * c_th3) - (gamma_dth3 - t_30b57c),
+                        * (t_0cb26f * t_653fb4 + force_0 * s_th3 + t_6029b3 * t_77c205
+                            - force_1 * c_th3) - (gamma_dth3 - t_11bbdc),
             ]);
             finite("constraint_force", &[paper.as_slice(), multiplier.as_slice()])?;
             Ok((paper, multiplier))
@@ -1893,7 +1919,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `gamma` (6-vector).
         ///
-        /// Cost: 139 add, 237 mul, 15 div, 8 trig (596); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 142 add, 252 mul, 17 div, 8 trig (622).
         ///
         /// # Errors
         ///
@@ -1930,100 +1956,85 @@ pub mod ntrailer3 {
             let ki = self.ki;
             let inv_d = 1.0 / d;
 
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_7dea4c = j + 3.0 * m * (d * d);
             let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_f4c69f = s_th3
                 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_7dea4c = j + 3.0 * m * (d * d);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_8a449e = d * m
                 * (3.0 * s_th1
                     - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_fb5247 = d * m
                 * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
+            let rkkt_d0_0 = m
+                * (4.0
+                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
+                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                + -(s_th1 * t_8a449e + t_f4c69f * t_f4c69f * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247) * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f
                 - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_135271 = c_th1 * t_7dea4c * inv_d
-                + d * m
-                    * -(3.0 * c_th1 + t_655514 * t_0cb26f
-                        + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
-            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
-            let t_7301f5 = d * m
-                * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_a4f01e = 3.0 * s_th1 * c_th1;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m
+                    * (c_th3 * t_f4c69f + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + 3.0 * s_th1 * c_th1)
+                    + (c_th1 * t_8a449e
+                        - (t_655514 * t_f4c69f * t_bce9b1
+                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = (c_th1
+                * (c_th1 * t_7dea4c * inv_d
+                    + d * m
+                        * -(3.0 * c_th1 + t_655514 * t_0cb26f
+                            + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
+                - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                    - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                    * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_655514 * t_bce9b1))
+                * inv_d
+                + m
+                    * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                        - 3.0 * (c_th1 * c_th1)) - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 = -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1)
+                + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let t_fd9232 = x
+                + -(s_th1 * s_th1 + s_th3 * t_f4c69f
+                    + s_th2 * (s_th2 - s_th1 * t_dc7f48)) * inv_d;
+            let grad_fwd_0 = t_fd9232;
+            let t_901005 = y
+                + (s_th1 * c_th1
+                    - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514)) * inv_d
+                - rkkt_l0_0 * t_fd9232;
+            let grad_fwd_1 = t_901005;
+            let grad_fwd_2 = s_th0;
+            let grad_fwd_3 = -(rkkt_l0_1 * t_fd9232 + rkkt_l1_0 * t_901005);
+            let t_489e99 = grad_fwd_1 * rkkt_dinv1_0
+                - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let grad_0 = grad_fwd_0 * rkkt_dinv0_0
+                - (rkkt_l0_0 * t_489e99 + grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1);
+            let grad_1 = t_489e99;
+            let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
 
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        -(s_th1 * t_8a449e + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
-                            + t_f4c69f * t_2c62c4) * inv_d
-                            + m
-                                * (4.0
-                                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
-                                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
-                        -(s_th1 * t_135271 + t_f4c69f * t_0e57a5
-                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5) * inv_d
-                            + m
-                                * (t_a4f01e
-                                    - (s_th3 * t_655514
-                                        + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m
-                            * (c_th3 * t_f4c69f
-                                + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48) + t_a4f01e)
-                            + (c_th1 * t_8a449e
-                                - (t_655514 * t_2c62c4
-                                    + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d,
-                        (c_th1 * t_135271
-                            - (t_655514 * t_0e57a5
-                                + t_7301f5 * (c_th1 * t_dc7f48 - c_th2))) * inv_d
-                            + m
-                                * (4.0 + c_th3 * t_655514
-                                    + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                    - 3.0 * (c_th1 * c_th1)),
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x
-                        + -(s_th1 * s_th1 + s_th3 * t_f4c69f
-                            + s_th2 * (s_th2 - s_th1 * t_dc7f48)) * inv_d,
-                    y
-                        + (s_th1 * c_th1
-                            - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514))
-                            * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-
-            let t_fbca58 = -(grad[1] * (c_th1 * t_dc7f48 - c_th2)
-                + grad[0] * (s_th2 - s_th1 * t_dc7f48));
-            let t_e1ddd3 = -(grad[0] * t_f4c69f + grad[1] * t_655514);
-            let t_dafe39 = grad[1] * c_th1 - grad[0] * s_th1;
+            let t_fbca58 = -(grad_1 * (c_th1 * t_dc7f48 - c_th2)
+                + grad_0 * (s_th2 - s_th1 * t_dc7f48));
+            let t_e1ddd3 = -(grad_0 * t_f4c69f + grad_1 * t_655514);
+            let t_dafe39 = grad_1 * c_th1 - grad_0 * s_th1;
             let gamma_2 = SVector::from([
                 -(m
                     * (ki
@@ -2032,7 +2043,7 @@ pub mod ntrailer3 {
                                 * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1
                                     + 2.0 * z_dth2 * s_th2))
                         + kp
-                            * (4.0 * grad[0] + 2.0 * s_th2 * t_fbca58 + s_th3 * t_e1ddd3
+                            * (4.0 * grad_0 + 2.0 * s_th2 * t_fbca58 + s_th3 * t_e1ddd3
                                 + 3.0 * s_th1 * t_dafe39)
                         + kd
                             * (d
@@ -2040,7 +2051,7 @@ pub mod ntrailer3 {
                                 + 4.0 * dx))),
                 -(m
                     * (kp
-                        * (4.0 * grad[1]
+                        * (4.0 * grad_1
                             - (3.0 * c_th1 * t_dafe39 + c_th3 * t_e1ddd3
                                 + 2.0 * c_th2 * t_fbca58))
                         + kd
@@ -2051,12 +2062,12 @@ pub mod ntrailer3 {
                             * (d
                                 * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1
                                     + z_dth3 * c_th3) + 4.0 * z_dy))),
-                -(j * (grad[2] * kp + kd * dth0 + ki * z_dth0)),
+                -(j * (grad_2 * kp + kd * dth0 + ki * z_dth0)),
                 -(kp
                     * (t_dafe39 * t_7dea4c * inv_d
                         + d * m
-                            * (t_62d425 * t_fbca58 + 3.0 * grad[0] * s_th1
-                                + t_e1ddd3 * t_0cb26f - 3.0 * grad[1] * c_th1))
+                            * (t_62d425 * t_fbca58 + 3.0 * grad_0 * s_th1
+                                + t_e1ddd3 * t_0cb26f - 3.0 * grad_1 * c_th1))
                     + kd
                         * (dth1 * t_7dea4c
                             + m
@@ -2076,7 +2087,7 @@ pub mod ntrailer3 {
                         * (t_5a72ba * t_fbca58 * inv_d
                             + d * m
                                 * (t_dafe39 * t_62d425 + t_e1ddd3 * t_77c205
-                                    + 2.0 * grad[0] * s_th2 - 2.0 * grad[1] * c_th2))
+                                    + 2.0 * grad_0 * s_th2 - 2.0 * grad_1 * c_th2))
                     + ki
                         * (m
                             * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
@@ -2084,8 +2095,8 @@ pub mod ntrailer3 {
                             + z_dth2 * t_5a72ba)),
                 -(kp
                     * (d * m
-                        * (t_0cb26f * t_dafe39 + grad[0] * s_th3 + t_77c205 * t_fbca58
-                            - grad[1] * c_th3) + t_e1ddd3 * t_6154fb * inv_d)
+                        * (t_0cb26f * t_dafe39 + grad_0 * s_th3 + t_77c205 * t_fbca58
+                            - grad_1 * c_th3) + t_e1ddd3 * t_6154fb * inv_d)
                     + kd
                         * (m
                             * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
@@ -2104,7 +2115,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `z_dot` (6-vector).
         ///
-        /// Cost: 159 add, 274 mul, 18 div, 8 trig (665); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 136 add, 244 mul, 20 div, 8 trig (620).
         ///
         /// # Errors
         ///
@@ -2121,8 +2132,6 @@ pub mod ntrailer3 {
             let th1 = q[3];
             let th2 = q[4];
             let th3 = q[5];
-            let dx = v[0];
-            let dy = v[1];
             let dth0 = v[2];
             let dth1 = v[3];
             let dth2 = v[4];
@@ -2137,196 +2146,154 @@ pub mod ntrailer3 {
             let j = self.j;
             let inv_d = 1.0 / d;
 
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_7dea4c = j + 3.0 * m * (d * d);
             let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_f4c69f = s_th3
                 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_7dea4c = j + 3.0 * m * (d * d);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_8a449e = d * m
                 * (3.0 * s_th1
                     - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_fb5247 = d * m
                 * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
+            let rkkt_d0_0 = m
+                * (4.0
+                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
+                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                + -(s_th1 * t_8a449e + t_f4c69f * t_f4c69f * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247) * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f
                 - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_135271 = c_th1 * t_7dea4c * inv_d
-                + d * m
-                    * -(3.0 * c_th1 + t_655514 * t_0cb26f
-                        + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
-            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
-            let t_7301f5 = d * m
-                * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_a4f01e = 3.0 * s_th1 * c_th1;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m
+                    * (c_th3 * t_f4c69f + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + 3.0 * s_th1 * c_th1)
+                    + (c_th1 * t_8a449e
+                        - (t_655514 * t_f4c69f * t_bce9b1
+                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        -(s_th1 * t_8a449e + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
-                            + t_f4c69f * t_2c62c4) * inv_d
-                            + m
-                                * (4.0
-                                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
-                                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
-                        -(s_th1 * t_135271 + t_f4c69f * t_0e57a5
-                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5) * inv_d
-                            + m
-                                * (t_a4f01e
-                                    - (s_th3 * t_655514
-                                        + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m
-                            * (c_th3 * t_f4c69f
-                                + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48) + t_a4f01e)
-                            + (c_th1 * t_8a449e
-                                - (t_655514 * t_2c62c4
-                                    + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d,
-                        (c_th1 * t_135271
-                            - (t_655514 * t_0e57a5
-                                + t_7301f5 * (c_th1 * t_dc7f48 - c_th2))) * inv_d
-                            + m
-                                * (4.0 + c_th3 * t_655514
-                                    + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                    - 3.0 * (c_th1 * c_th1)),
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = (c_th1
+                * (c_th1 * t_7dea4c * inv_d
+                    + d * m
+                        * -(3.0 * c_th1 + t_655514 * t_0cb26f
+                            + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
+                - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                    - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                    * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_655514 * t_bce9b1))
+                * inv_d
+                + m
+                    * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                        - 3.0 * (c_th1 * c_th1)) - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 = -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0)
+                + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
+            let t_43079d = 2.0 * s_th1 * c_th2;
+            let t_2e7c34 = 2.0 * s_th2 * c_th1;
+            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
+            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
+            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
-            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
             let t_39fac9 = d * z_dth1
                 * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
                     + dth1 * (s_th2 * c_th1 - s_th1 * c_th2))
                 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
-            let t_7be574 = z_dy * s_th3 + z_dx * c_th3;
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
             let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
-            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
-            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
-            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
-            let t_3744d2 = dth3 * t_7be574 + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
+            let t_3744d2 = dth3 * (z_dy * s_th3 + z_dx * c_th3)
+                + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
             let t_de2304 = t_77c205 * t_39fac9
                 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
-            let t_bbd2d8 = z_dth3 * t_963bea + z_dth2 * t_e7bb80;
-            let t_4a2d17 = z_dth3 * t_a5df52 + z_dth1 * t_efb0fa;
-            let t_fa8a93 = dy * s_th3 + dx * c_th3;
-            let t_0cd808 = s_th3
+            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
+            let t_4ce094 = s_th2
+                - (0.5 * m
+                    * (d * d
+                        * (dth3 * z_dth3 * t_963bea + z_dth1 * t_99b0f5
+                            + dth1 * z_dth1 * (t_2e7c34 - t_43079d) + z_dth3 * t_09f138)
+                        - dth2 * (d * d)
+                            * (z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34)))
+                    + (d * m
+                        * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
+                        + t_5a72ba * (t_510c5d - t_39fac9) * inv_d));
+            let t_4ba326 = s_th1
+                - (0.5 * m
+                    * (d * d
+                        * (z_dth2 * t_99b0f5 + dth2 * z_dth2 * (t_43079d - t_2e7c34)
+                            + dth3 * z_dth3 * t_a5df52 + z_dth3 * t_93b47d)
+                        - dth1 * (d * d)
+                            * (z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d)))
+                    + (d * m
+                        * (t_0cb26f * (t_de2304 - t_3744d2)
+                            + (t_510c5d - t_39fac9) * t_62d425)
+                        - dth1 * t_7dea4c * t_6528ef * inv_d));
+            let t_da4782 = s_th3
                 - (d * m
                     * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
                     + t_6154fb * (t_de2304 - t_3744d2) * inv_d
                     + 0.5 * m
                         * (d * d
-                            * (dth2 * t_bbd2d8 + z_dth1 * t_93b47d + z_dth2 * t_09f138
-                                + dth1 * t_4a2d17)
-                            + d * (dth3 * t_7be574 + z_dth3 * t_fa8a93)
-                            - (dth3
-                                * (d * d * (z_dth2 * t_963bea + z_dth1 * t_a5df52)
-                                    + d * t_7be574)
-                                + z_dth3
-                                    * (d * d * (dth1 * t_a5df52 + dth2 * t_963bea)
-                                        + d * t_fa8a93))));
-            let t_34d9b7 = 2.0 * dx * c_th2 + 2.0 * dy * s_th2;
-            let t_f3eda5 = 2.0 * z_dy * s_th2 + 2.0 * z_dx * c_th2;
-            let t_43079d = 2.0 * s_th1 * c_th2;
-            let t_2e7c34 = 2.0 * s_th2 * c_th1;
-            let t_b2b1b9 = z_dth1 * (t_2e7c34 - t_43079d)
-                + z_dth2 * (t_43079d - t_2e7c34);
-            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_52a97c = s_th2
-                - (d * m
-                    * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
-                    + t_5a72ba * (t_510c5d - t_39fac9) * inv_d
-                    + 0.5 * m
-                        * (d * (z_dth2 * t_34d9b7 + dth2 * t_f3eda5)
-                            + d * d
-                                * (dth3 * t_bbd2d8 + dth1 * t_b2b1b9 + z_dth1 * t_99b0f5
-                                    + z_dth3 * t_09f138)
-                            - (dth2
-                                * (d * t_f3eda5
-                                    + d * d
-                                        * (z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34)))
-                                + z_dth2
-                                    * (d * t_34d9b7
-                                        + d * d
-                                            * (dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34))))));
-            let t_01493c = 3.0 * dx * c_th1 + 3.0 * dy * s_th1;
-            let t_ea9719 = 3.0 * z_dx * c_th1 + 3.0 * z_dy * s_th1;
-            let t_148a32 = s_th1
-                - (0.5 * m
-                    * (d * d
-                        * (z_dth2 * t_99b0f5 + dth2 * t_b2b1b9 + dth3 * t_4a2d17
-                            + z_dth3 * t_93b47d)
-                        + d * (z_dth1 * t_01493c + dth1 * t_ea9719)
-                        - (z_dth1
-                            * (d * d * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d))
-                                + d * t_01493c)
-                            + dth1
-                                * (d * t_ea9719
-                                    + d * d
-                                        * (z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d)))))
-                    + (d * m
-                        * (t_0cb26f * (t_de2304 - t_3744d2)
-                            + (t_510c5d - t_39fac9) * t_62d425)
-                        - dth1 * t_7dea4c * t_6528ef * inv_d));
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    x
-                        + -(t_f4c69f * t_0cd808 + (s_th2 - s_th1 * t_dc7f48) * t_52a97c
-                            + s_th1 * t_148a32) * inv_d
-                        + m
-                            * -(s_th3 * (t_de2304 - t_3744d2)
-                                + 2.0 * s_th2 * (t_510c5d - t_39fac9)
-                                - 3.0 * dth1 * s_th1 * t_6528ef
-                                + 0.5 * d
-                                    * (2.0 * dth3 * z_dth3 * c_th3 + 6.0 * dth1 * z_dth1 * c_th1
-                                        + 4.0 * dth2 * z_dth2 * c_th2)),
-                    y
-                        + (c_th1 * t_148a32
-                            - (t_655514 * t_0cd808
-                                + t_52a97c * (c_th1 * t_dc7f48 - c_th2))) * inv_d
-                        + m
-                            * -(3.0 * dth1 * c_th1 * t_6528ef
-                                - (c_th3 * (t_de2304 - t_3744d2)
-                                    + 2.0 * c_th2 * (t_510c5d - t_39fac9))
-                                + 0.5 * d
-                                    * (2.0 * dth3 * z_dth3 * s_th3 + 6.0 * dth1 * z_dth1 * s_th1
-                                        + 4.0 * dth2 * z_dth2 * s_th2)),
-                    s_th0,
-                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+                            * (dth1 * z_dth1 * t_efb0fa + z_dth1 * t_93b47d
+                                + dth2 * z_dth2 * t_e7bb80 + z_dth2 * t_09f138)
+                            - dth3 * (d * d) * (z_dth2 * t_963bea + z_dth1 * t_a5df52)));
+            let t_216f40 = x
+                + -((s_th2 - s_th1 * t_dc7f48) * t_4ce094 + s_th1 * t_4ba326
+                    + t_f4c69f * t_da4782) * inv_d
+                + m
+                    * -(s_th3 * (t_de2304 - t_3744d2)
+                        + 2.0 * s_th2 * (t_510c5d - t_39fac9)
+                        - 3.0 * dth1 * s_th1 * t_6528ef
+                        + 0.5 * d
+                            * (2.0 * dth3 * z_dth3 * c_th3 + 6.0 * dth1 * z_dth1 * c_th1
+                                + 4.0 * dth2 * z_dth2 * c_th2));
+            let zdot_fwd_0 = t_216f40;
+            let t_527462 = y
+                + (c_th1 * t_4ba326
+                    - ((c_th1 * t_dc7f48 - c_th2) * t_4ce094 + t_655514 * t_da4782))
+                    * inv_d
+                + m
+                    * -(3.0 * dth1 * c_th1 * t_6528ef
+                        - (c_th3 * (t_de2304 - t_3744d2)
+                            + 2.0 * c_th2 * (t_510c5d - t_39fac9))
+                        + 0.5 * d
+                            * (2.0 * dth3 * z_dth3 * s_th3 + 6.0 * dth1 * z_dth1 * s_th1
+                                + 4.0 * dth2 * z_dth2 * s_th2)) - rkkt_l0_0 * t_216f40;
+            let zdot_fwd_1 = t_527462;
+            let zdot_fwd_2 = s_th0;
+            let zdot_fwd_3 = -(rkkt_l1_0 * t_527462 + rkkt_l0_1 * t_216f40
+                + dth0 * (z_dy * s_th0 + z_dx * c_th0));
+            let t_ac9df6 = rkkt_dinv1_0 * zdot_fwd_1
+                - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
+            let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
+                - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_ac9df6);
+            let zdot_1 = t_ac9df6;
+            let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
 
             let z_dot = SVector::from([
-                zdot[0],
-                zdot[1],
-                zdot[2],
-                (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
+                zdot_0,
+                zdot_1,
+                zdot_2,
+                (zdot_1 * c_th1 - (dth1 * t_6528ef + zdot_0 * s_th1)) * inv_d,
                 (t_510c5d
-                    - (zdot[1] * (c_th1 * t_dc7f48 - c_th2) + t_39fac9
-                        + zdot[0] * (s_th2 - s_th1 * t_dc7f48))) * inv_d,
-                (t_de2304 - (t_3744d2 + zdot[0] * t_f4c69f + zdot[1] * t_655514)) * inv_d,
+                    - (zdot_1 * (c_th1 * t_dc7f48 - c_th2) + t_39fac9
+                        + zdot_0 * (s_th2 - s_th1 * t_dc7f48))) * inv_d,
+                (t_de2304 - (t_3744d2 + zdot_0 * t_f4c69f + zdot_1 * t_655514)) * inv_d,
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -2336,7 +2303,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (6-vector), `z_dot` (6-vector).
         ///
-        /// Cost: 282 add, 511 mul, 26 div, 8 trig (1057); 1 LU factorisation(s) and 2 solve(s), 106 flops.
+        /// Cost: 263 add, 479 mul, 28 div, 8 trig (1014).
         ///
         /// # Errors
         ///
@@ -2379,101 +2346,99 @@ pub mod ntrailer3 {
             let d_dth3 = self.disturbance[5];
             let inv_d = 1.0 / d;
 
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_7dea4c = j + 3.0 * m * (d * d);
             let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_f4c69f = s_th3
                 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_7dea4c = j + 3.0 * m * (d * d);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_8a449e = d * m
                 * (3.0 * s_th1
                     - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_fb5247 = d * m
                 * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
+            let rkkt_d0_0 = m
+                * (4.0
+                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
+                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                + -(s_th1 * t_8a449e + t_f4c69f * t_f4c69f * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247) * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f
                 - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_135271 = c_th1 * t_7dea4c * inv_d
-                + d * m
-                    * -(3.0 * c_th1 + t_655514 * t_0cb26f
-                        + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
-            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
-            let t_7301f5 = d * m
-                * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_a4f01e = 3.0 * s_th1 * c_th1;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m
+                    * (c_th3 * t_f4c69f + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + 3.0 * s_th1 * c_th1)
+                    + (c_th1 * t_8a449e
+                        - (t_655514 * t_f4c69f * t_bce9b1
+                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        -(s_th1 * t_8a449e + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
-                            + t_f4c69f * t_2c62c4) * inv_d
-                            + m
-                                * (4.0
-                                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
-                                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
-                        -(s_th1 * t_135271 + t_f4c69f * t_0e57a5
-                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5) * inv_d
-                            + m
-                                * (t_a4f01e
-                                    - (s_th3 * t_655514
-                                        + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m
-                            * (c_th3 * t_f4c69f
-                                + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48) + t_a4f01e)
-                            + (c_th1 * t_8a449e
-                                - (t_655514 * t_2c62c4
-                                    + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d,
-                        (c_th1 * t_135271
-                            - (t_655514 * t_0e57a5
-                                + t_7301f5 * (c_th1 * t_dc7f48 - c_th2))) * inv_d
-                            + m
-                                * (4.0 + c_th3 * t_655514
-                                    + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                    - 3.0 * (c_th1 * c_th1)),
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = (c_th1
+                * (c_th1 * t_7dea4c * inv_d
+                    + d * m
+                        * -(3.0 * c_th1 + t_655514 * t_0cb26f
+                            + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
+                - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                    - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                    * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_655514 * t_bce9b1))
+                * inv_d
+                + m
+                    * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                        - 3.0 * (c_th1 * c_th1)) - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 = -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0)
+                + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_2aaed9 = dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
                 + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
             let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
             let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
             let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
             let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
-            let t_fa8a93 = dy * s_th3 + dx * c_th3;
-            let t_700af9 = d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * t_fa8a93;
+            let t_700af9 = d * (dth1 * t_93b47d + dth2 * t_09f138)
+                + dth3 * (dy * s_th3 + dx * c_th3);
             let t_44214e = t_6da001 * t_77c205
                 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
-            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
+            let t_6d2931 = d_dth3
+                - (d * m
+                    * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
+                    + t_6154fb * (t_44214e - t_700af9) * inv_d
+                    + 0.5 * m * (d * d)
+                        * (2.0 * dth1 * t_93b47d
+                            + dth3 * -(2.0 * dth2 * t_963bea + 2.0 * dth1 * t_a5df52)
+                            + 2.0 * dth2 * t_09f138) + kp * s_th3
+                    + ki
+                        * (z_dth3 * t_6154fb
+                            + m
+                                * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
+                                    + d * (z_dx * s_th3 - z_dy * c_th3)))
+                    + kd
+                        * (m
+                            * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                                + d * (dx * s_th3 - dy * c_th3)) + dth3 * t_6154fb));
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
-            let t_f9a469 = dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d);
-            let t_01493c = 3.0 * dx * c_th1 + 3.0 * dy * s_th1;
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_2529ab = d_dth1
+            let t_179b8f = d_dth1
                 - (d * m
                     * (t_0cb26f * (t_44214e - t_700af9)
                         + (t_8871a3 - t_6da001) * t_62d425)
@@ -2483,44 +2448,18 @@ pub mod ntrailer3 {
                             + m
                                 * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
                                     + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
-                    + 0.5 * m
-                        * (dth1
-                            * (d * (6.0 * dy * s_th1 + 6.0 * dx * c_th1)
-                                - (2.0 * (d * d) * t_f9a469 + 2.0 * d * t_01493c))
-                            + d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5))
+                    + 0.5 * m * (d * d)
+                        * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5
+                            + dth1
+                                * -(2.0 * dth2 * (t_2e7c34 - t_43079d)
+                                    + 2.0 * dth3 * t_efb0fa))
                     + ki
                         * (m
                             * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
                                 + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
                             + z_dth1 * t_7dea4c) + kp * s_th1);
-            let t_f50b21 = dth1 * t_a5df52 + dth2 * t_963bea;
-            let t_f5351d = d_dth3
-                - (d * m
-                    * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
-                    + t_6154fb * (t_44214e - t_700af9) * inv_d + kp * s_th3
-                    + ki
-                        * (z_dth3 * t_6154fb
-                            + m
-                                * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
-                                    + d * (z_dx * s_th3 - z_dy * c_th3)))
-                    + 0.5 * m
-                        * (d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138)
-                            + dth3
-                                * (d * (2.0 * dx * c_th3 + 2.0 * dy * s_th3)
-                                    - (2.0 * (d * d) * t_f50b21 + 2.0 * d * t_fa8a93)))
-                    + kd
-                        * (m
-                            * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                                + d * (dx * s_th3 - dy * c_th3)) + dth3 * t_6154fb));
-            let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
-            let t_34d9b7 = 2.0 * dx * c_th2 + 2.0 * dy * s_th2;
-            let t_c0a31b = d_dth2
-                - (0.5 * m
-                    * (dth2
-                        * (d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2)
-                            - (2.0 * (d * d) * t_9cb5c6 + 2.0 * d * t_34d9b7))
-                        + d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138))
-                    + kp * s_th2
+            let t_a176a0 = d_dth2
+                - (kp * s_th2
                     + ki
                         * (m
                             * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
@@ -2533,157 +2472,150 @@ pub mod ntrailer3 {
                         * (dth2 * t_5a72ba
                             + m
                                 * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2))));
-            let vdot = solve(
-                &rkkt_lu,
-                [
-                    d_dx
-                        + -(s_th1 * t_2529ab + t_f4c69f * t_f5351d
-                            + (s_th2 - s_th1 * t_dc7f48) * t_c0a31b) * inv_d
-                        + m
-                            * -(kd
-                                * (d
-                                    * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
-                                    + 4.0 * dx)
-                                + 0.5 * d
-                                    * (4.0 * (dth2 * dth2) * c_th2 + 2.0 * (dth3 * dth3) * c_th3
-                                        + 6.0 * (dth1 * dth1) * c_th1)
-                                + ki
-                                    * (4.0 * z_dx
-                                        + d
-                                            * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1
-                                                + 2.0 * z_dth2 * s_th2))
-                                + (2.0 * s_th2 * (t_8871a3 - t_6da001)
-                                    + s_th3 * (t_44214e - t_700af9)
-                                    - 3.0 * dth1 * s_th1 * t_7cac14)) - kp * x,
-                    d_dy
-                        + (c_th1 * t_2529ab
-                            - (t_655514 * t_f5351d
-                                + t_c0a31b * (c_th1 * t_dc7f48 - c_th2))) * inv_d
-                        + m
-                            * -(3.0 * dth1 * c_th1 * t_7cac14
-                                - (c_th3 * (t_44214e - t_700af9)
-                                    + 2.0 * c_th2 * (t_8871a3 - t_6da001))
-                                + ki
-                                    * (d
-                                        * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1
-                                            + z_dth3 * c_th3) + 4.0 * z_dy)
-                                + kd
-                                    * (4.0 * dy
-                                        + d
-                                            * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1))
-                                + 0.5 * d
-                                    * (4.0 * (dth2 * dth2) * s_th2 + 2.0 * (dth3 * dth3) * s_th3
-                                        + 6.0 * (dth1 * dth1) * s_th1)) - kp * y,
-                    d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0,
-                    -(dth0 * (dy * s_th0 + dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+                                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
+                    + 0.5 * m * (d * d)
+                        * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138
+                            + dth2
+                                * -(2.0 * dth3 * t_e7bb80
+                                    + 2.0 * dth1 * (t_43079d - t_2e7c34))));
+            let t_d3a3bd = d_dx
+                + -(t_f4c69f * t_6d2931 + s_th1 * t_179b8f
+                    + (s_th2 - s_th1 * t_dc7f48) * t_a176a0) * inv_d
+                + m
+                    * -(kd
+                        * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
+                            + 4.0 * dx)
+                        + 0.5 * d
+                            * (4.0 * (dth2 * dth2) * c_th2 + 2.0 * (dth3 * dth3) * c_th3
+                                + 6.0 * (dth1 * dth1) * c_th1)
+                        + ki
+                            * (4.0 * z_dx
+                                + d
+                                    * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1
+                                        + 2.0 * z_dth2 * s_th2))
+                        + (2.0 * s_th2 * (t_8871a3 - t_6da001)
+                            + s_th3 * (t_44214e - t_700af9)
+                            - 3.0 * dth1 * s_th1 * t_7cac14)) - kp * x;
+            let vdot_fwd_0 = t_d3a3bd;
+            let t_0fe5b7 = d_dy
+                + (c_th1 * t_179b8f
+                    - (t_a176a0 * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_6d2931))
+                    * inv_d
+                + m
+                    * -(3.0 * dth1 * c_th1 * t_7cac14
+                        - (c_th3 * (t_44214e - t_700af9)
+                            + 2.0 * c_th2 * (t_8871a3 - t_6da001))
+                        + ki
+                            * (d
+                                * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1
+                                    + z_dth3 * c_th3) + 4.0 * z_dy)
+                        + kd
+                            * (4.0 * dy
+                                + d
+                                    * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1))
+                        + 0.5 * d
+                            * (4.0 * (dth2 * dth2) * s_th2 + 2.0 * (dth3 * dth3) * s_th3
+                                + 6.0 * (dth1 * dth1) * s_th1))
+                - (kp * y + rkkt_l0_0 * t_d3a3bd);
+            let vdot_fwd_1 = t_0fe5b7;
+            let vdot_fwd_2 = d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0;
+            let vdot_fwd_3 = -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l0_1 * t_d3a3bd
+                + rkkt_l1_0 * t_0fe5b7);
+            let t_2589d8 = rkkt_dinv1_0 * vdot_fwd_1
+                - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
+            let vdot_0 = rkkt_dinv0_0 * vdot_fwd_0
+                - (rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3 + rkkt_l0_0 * t_2589d8);
+            let vdot_1 = t_2589d8;
+            let vdot_2 = rkkt_dinv2_0 * vdot_fwd_2;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
-            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
             let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
-            let t_7be574 = z_dy * s_th3 + z_dx * c_th3;
-            let t_3744d2 = dth3 * t_7be574 + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
+            let t_3744d2 = dth3 * (z_dy * s_th3 + z_dx * c_th3)
+                + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
             let t_de2304 = t_77c205 * t_39fac9
                 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
-            let t_bbd2d8 = z_dth3 * t_963bea + z_dth2 * t_e7bb80;
-            let t_4a2d17 = z_dth3 * t_a5df52 + z_dth1 * t_efb0fa;
-            let t_0cd808 = s_th3
-                - (d * m
-                    * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
-                    + t_6154fb * (t_de2304 - t_3744d2) * inv_d
-                    + 0.5 * m
-                        * (d * d
-                            * (dth2 * t_bbd2d8 + z_dth1 * t_93b47d + z_dth2 * t_09f138
-                                + dth1 * t_4a2d17)
-                            + d * (dth3 * t_7be574 + z_dth3 * t_fa8a93)
-                            - (dth3
-                                * (d * d * (z_dth2 * t_963bea + z_dth1 * t_a5df52)
-                                    + d * t_7be574)
-                                + z_dth3 * (d * d * t_f50b21 + d * t_fa8a93))));
-            let t_f3eda5 = 2.0 * z_dy * s_th2 + 2.0 * z_dx * c_th2;
-            let t_b2b1b9 = z_dth1 * (t_2e7c34 - t_43079d)
-                + z_dth2 * (t_43079d - t_2e7c34);
-            let t_52a97c = s_th2
-                - (d * m
-                    * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
-                    + t_5a72ba * (t_510c5d - t_39fac9) * inv_d
-                    + 0.5 * m
-                        * (d * (z_dth2 * t_34d9b7 + dth2 * t_f3eda5)
-                            + d * d
-                                * (dth3 * t_bbd2d8 + dth1 * t_b2b1b9 + z_dth1 * t_99b0f5
-                                    + z_dth3 * t_09f138)
-                            - (dth2
-                                * (d * t_f3eda5
-                                    + d * d
-                                        * (z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34)))
-                                + z_dth2 * (d * t_34d9b7 + d * d * t_9cb5c6))));
-            let t_ea9719 = 3.0 * z_dx * c_th1 + 3.0 * z_dy * s_th1;
-            let t_148a32 = s_th1
-                - (0.5 * m
-                    * (d * d
-                        * (z_dth2 * t_99b0f5 + dth2 * t_b2b1b9 + dth3 * t_4a2d17
-                            + z_dth3 * t_93b47d)
-                        + d * (z_dth1 * t_01493c + dth1 * t_ea9719)
-                        - (z_dth1 * (d * d * t_f9a469 + d * t_01493c)
-                            + dth1
-                                * (d * t_ea9719
-                                    + d * d
-                                        * (z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d)))))
+            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
+            let t_3d1560 = s_th1
+                - (0.5 * m * (d * d)
+                    * (z_dth2
+                        * (dth1 * (t_2e7c34 - t_43079d)
+                            + 2.0 * dth2 * (t_43079d - t_2e7c34))
+                        + z_dth3 * (2.0 * dth3 * t_a5df52 + dth1 * t_efb0fa)
+                        - dth1 * (z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d)))
                     + (d * m
                         * (t_0cb26f * (t_de2304 - t_3744d2)
                             + (t_510c5d - t_39fac9) * t_62d425)
                         - dth1 * t_7dea4c * t_6528ef * inv_d));
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    x
-                        + -(t_f4c69f * t_0cd808 + (s_th2 - s_th1 * t_dc7f48) * t_52a97c
-                            + s_th1 * t_148a32) * inv_d
-                        + m
-                            * -(s_th3 * (t_de2304 - t_3744d2)
-                                + 2.0 * s_th2 * (t_510c5d - t_39fac9)
-                                - 3.0 * dth1 * s_th1 * t_6528ef
-                                + 0.5 * d
-                                    * (2.0 * dth3 * z_dth3 * c_th3 + 6.0 * dth1 * z_dth1 * c_th1
-                                        + 4.0 * dth2 * z_dth2 * c_th2)),
-                    y
-                        + (c_th1 * t_148a32
-                            - (t_655514 * t_0cd808
-                                + t_52a97c * (c_th1 * t_dc7f48 - c_th2))) * inv_d
-                        + m
-                            * -(3.0 * dth1 * c_th1 * t_6528ef
-                                - (c_th3 * (t_de2304 - t_3744d2)
-                                    + 2.0 * c_th2 * (t_510c5d - t_39fac9))
-                                + 0.5 * d
-                                    * (2.0 * dth3 * z_dth3 * s_th3 + 6.0 * dth1 * z_dth1 * s_th1
-                                        + 4.0 * dth2 * z_dth2 * s_th2)),
-                    s_th0,
-                    -(dth0 * (z_dy * s_th0 + z_dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_513093 = s_th2
+                - (d * m
+                    * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
+                    + t_5a72ba * (t_510c5d - t_39fac9) * inv_d
+                    + 0.5 * m * (d * d)
+                        * (z_dth1
+                            * (dth2 * (t_43079d - t_2e7c34)
+                                + 2.0 * dth1 * (t_2e7c34 - t_43079d))
+                            + z_dth3 * (2.0 * dth3 * t_963bea + dth2 * t_e7bb80)
+                            - dth2
+                                * (z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34))));
+            let t_f67f31 = s_th3
+                - (d * m
+                    * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
+                    + t_6154fb * (t_de2304 - t_3744d2) * inv_d
+                    + 0.5 * m * (d * d)
+                        * (z_dth2 * (dth3 * t_963bea + 2.0 * dth2 * t_e7bb80)
+                            + z_dth1 * (dth3 * t_a5df52 + 2.0 * dth1 * t_efb0fa)
+                            - dth3 * (z_dth2 * t_963bea + z_dth1 * t_a5df52)));
+            let t_7cdd6f = x
+                + m
+                    * -(s_th3 * (t_de2304 - t_3744d2)
+                        + 2.0 * s_th2 * (t_510c5d - t_39fac9)
+                        - 3.0 * dth1 * s_th1 * t_6528ef
+                        + 0.5 * d
+                            * (2.0 * dth3 * z_dth3 * c_th3 + 6.0 * dth1 * z_dth1 * c_th1
+                                + 4.0 * dth2 * z_dth2 * c_th2))
+                + -(s_th1 * t_3d1560 + (s_th2 - s_th1 * t_dc7f48) * t_513093
+                    + t_f4c69f * t_f67f31) * inv_d;
+            let zdot_fwd_0 = t_7cdd6f;
+            let t_c8afba = y
+                + (c_th1 * t_3d1560
+                    - (t_655514 * t_f67f31 + t_513093 * (c_th1 * t_dc7f48 - c_th2)))
+                    * inv_d
+                + m
+                    * -(3.0 * dth1 * c_th1 * t_6528ef
+                        - (c_th3 * (t_de2304 - t_3744d2)
+                            + 2.0 * c_th2 * (t_510c5d - t_39fac9))
+                        + 0.5 * d
+                            * (2.0 * dth3 * z_dth3 * s_th3 + 6.0 * dth1 * z_dth1 * s_th1
+                                + 4.0 * dth2 * z_dth2 * s_th2)) - rkkt_l0_0 * t_7cdd6f;
+            let zdot_fwd_1 = t_c8afba;
+            let zdot_fwd_2 = s_th0;
+            let zdot_fwd_3 = -(rkkt_l1_0 * t_c8afba + rkkt_l0_1 * t_7cdd6f
+                + dth0 * (z_dy * s_th0 + z_dx * c_th0));
+            let t_84e563 = rkkt_dinv1_0 * zdot_fwd_1
+                - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
+            let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
+                - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_84e563);
+            let zdot_1 = t_84e563;
+            let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
 
             let v_dot = SVector::from([
-                vdot[0],
-                vdot[1],
-                vdot[2],
-                (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)) * inv_d,
+                vdot_0,
+                vdot_1,
+                vdot_2,
+                (vdot_1 * c_th1 - (vdot_0 * s_th1 + dth1 * t_7cac14)) * inv_d,
                 (t_8871a3
-                    - (vdot[0] * (s_th2 - s_th1 * t_dc7f48) + t_6da001
-                        + vdot[1] * (c_th1 * t_dc7f48 - c_th2))) * inv_d,
-                (t_44214e - (vdot[0] * t_f4c69f + vdot[1] * t_655514 + t_700af9)) * inv_d,
+                    - (vdot_0 * (s_th2 - s_th1 * t_dc7f48) + t_6da001
+                        + vdot_1 * (c_th1 * t_dc7f48 - c_th2))) * inv_d,
+                (t_44214e - (vdot_0 * t_f4c69f + vdot_1 * t_655514 + t_700af9)) * inv_d,
             ]);
             let z_dot = SVector::from([
-                zdot[0],
-                zdot[1],
-                zdot[2],
-                (zdot[1] * c_th1 - (dth1 * t_6528ef + zdot[0] * s_th1)) * inv_d,
+                zdot_0,
+                zdot_1,
+                zdot_2,
+                (zdot_1 * c_th1 - (dth1 * t_6528ef + zdot_0 * s_th1)) * inv_d,
                 (t_510c5d
-                    - (zdot[1] * (c_th1 * t_dc7f48 - c_th2) + t_39fac9
-                        + zdot[0] * (s_th2 - s_th1 * t_dc7f48))) * inv_d,
-                (t_de2304 - (t_3744d2 + zdot[0] * t_f4c69f + zdot[1] * t_655514)) * inv_d,
+                    - (zdot_1 * (c_th1 * t_dc7f48 - c_th2) + t_39fac9
+                        + zdot_0 * (s_th2 - s_th1 * t_dc7f48))) * inv_d,
+                (t_de2304 - (t_3744d2 + zdot_0 * t_f4c69f + zdot_1 * t_655514)) * inv_d,
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -2768,7 +2700,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 80 add, 144 mul, 7 trig (364); calls `projected_gradient` (524 flops).
+        /// Cost: 80 add, 144 mul, 7 trig (364); calls `projected_gradient` (476 flops).
         ///
         /// # Errors
         ///
@@ -2884,7 +2816,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 314 add, 647 mul, 8 trig (1121); 1 LU factorisation(s) and 2 solve(s), 1066 flops; calls `rhs` (1163 flops).
+        /// Cost: 314 add, 647 mul, 8 trig (1121); 1 LU factorisation(s) and 2 solve(s), 1066 flops; calls `rhs` (1014 flops).
         ///
         /// # Errors
         ///
@@ -3294,7 +3226,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (6-vector), `Av` (4-vector), `Az` (4-vector).
         ///
-        /// Cost: 60 add, 106 mul, 8 trig (326); calls `pid` (670 flops).
+        /// Cost: 60 add, 106 mul, 8 trig (326); calls `pid` (622 flops).
         ///
         /// # Errors
         ///
@@ -3404,7 +3336,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `v_dot` (6-vector).
         ///
-        /// Cost: 144 add, 255 mul, 18 div, 8 trig (631); 1 LU factorisation(s) and 1 solve(s), 74 flops.
+        /// Cost: 144 add, 240 mul, 20 div, 8 trig (624).
         ///
         /// # Errors
         ///
@@ -3442,171 +3374,152 @@ pub mod ntrailer3 {
             let gamma_dth3 = gamma[5];
             let inv_d = 1.0 / d;
 
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_7dea4c = j + 3.0 * m * (d * d);
             let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_f4c69f = s_th3
                 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_7dea4c = j + 3.0 * m * (d * d);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_8a449e = d * m
                 * (3.0 * s_th1
                     - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_fb5247 = d * m
                 * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
+            let rkkt_d0_0 = m
+                * (4.0
+                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
+                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                + -(s_th1 * t_8a449e + t_f4c69f * t_f4c69f * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247) * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f
                 - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_135271 = c_th1 * t_7dea4c * inv_d
-                + d * m
-                    * -(3.0 * c_th1 + t_655514 * t_0cb26f
-                        + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
-            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
-            let t_7301f5 = d * m
-                * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_a4f01e = 3.0 * s_th1 * c_th1;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m
+                    * (c_th3 * t_f4c69f + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + 3.0 * s_th1 * c_th1)
+                    + (c_th1 * t_8a449e
+                        - (t_655514 * t_f4c69f * t_bce9b1
+                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        -(s_th1 * t_8a449e + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
-                            + t_f4c69f * t_2c62c4) * inv_d
-                            + m
-                                * (4.0
-                                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
-                                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
-                        -(s_th1 * t_135271 + t_f4c69f * t_0e57a5
-                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5) * inv_d
-                            + m
-                                * (t_a4f01e
-                                    - (s_th3 * t_655514
-                                        + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m
-                            * (c_th3 * t_f4c69f
-                                + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48) + t_a4f01e)
-                            + (c_th1 * t_8a449e
-                                - (t_655514 * t_2c62c4
-                                    + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d,
-                        (c_th1 * t_135271
-                            - (t_655514 * t_0e57a5
-                                + t_7301f5 * (c_th1 * t_dc7f48 - c_th2))) * inv_d
-                            + m
-                                * (4.0 + c_th3 * t_655514
-                                    + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                    - 3.0 * (c_th1 * c_th1)),
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
-            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
-            let t_43079d = 2.0 * s_th1 * c_th2;
-            let t_2e7c34 = 2.0 * s_th2 * c_th1;
-            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
-            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
-            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = (c_th1
+                * (c_th1 * t_7dea4c * inv_d
+                    + d * m
+                        * -(3.0 * c_th1 + t_655514 * t_0cb26f
+                            + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
+                - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                    - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                    * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_655514 * t_bce9b1))
+                * inv_d
+                + m
+                    * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                        - 3.0 * (c_th1 * c_th1)) - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 = -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1)
+                + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2)
                 + d * dth1
                     * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
                         + dth1 * (s_th2 * c_th1 - s_th1 * c_th2));
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
             let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
-            let t_fa8a93 = dy * s_th3 + dx * c_th3;
-            let t_700af9 = d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * t_fa8a93;
+            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
+            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
+            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
+            let t_700af9 = d * (dth1 * t_93b47d + dth2 * t_09f138)
+                + dth3 * (dy * s_th3 + dx * c_th3);
             let t_44214e = t_6da001 * t_77c205
                 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
-            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
-            let t_c38713 = d_dth2 + gamma_dth2
-                - (0.5 * m
-                    * (dth2
-                        * (d * (4.0 * dy * s_th2 + 4.0 * dx * c_th2)
-                            - (2.0 * (d * d)
-                                * (dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34))
-                                + 2.0 * d * (2.0 * dx * c_th2 + 2.0 * dy * s_th2)))
-                        + d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138))
-                    + (d * m
-                        * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
-                        + (t_8871a3 - t_6da001) * t_5a72ba * inv_d));
-            let t_ac02f6 = d_dth1 + gamma_dth1
+            let t_950cf2 = d_dth3 + gamma_dth3
+                - (d * m
+                    * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
+                    + t_6154fb * (t_44214e - t_700af9) * inv_d
+                    + 0.5 * m
+                        * (dth3
+                            * (d * d * -(dth2 * t_963bea + dth1 * t_a5df52)
+                                - d * d * (dth1 * t_a5df52 + dth2 * t_963bea))
+                            + d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138)));
+            let t_43079d = 2.0 * s_th1 * c_th2;
+            let t_2e7c34 = 2.0 * s_th2 * c_th1;
+            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
+            let t_26b069 = d_dth1 + gamma_dth1
                 - (d * m
                     * (t_0cb26f * (t_44214e - t_700af9)
                         + (t_8871a3 - t_6da001) * t_62d425)
                     - dth1 * t_7cac14 * t_7dea4c * inv_d
                     + 0.5 * m
-                        * (dth1
-                            * (d * (6.0 * dy * s_th1 + 6.0 * dx * c_th1)
-                                - (2.0 * (d * d)
-                                    * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d))
-                                    + 2.0 * d * (3.0 * dx * c_th1 + 3.0 * dy * s_th1)))
-                            + d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5)));
-            let t_f26dca = d_dth3 + gamma_dth3
-                - (d * m
-                    * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
-                    + t_6154fb * (t_44214e - t_700af9) * inv_d
-                    + 0.5 * m
-                        * (d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138)
-                            + dth3
-                                * (d * (2.0 * dx * c_th3 + 2.0 * dy * s_th3)
-                                    - (2.0 * (d * d) * (dth1 * t_a5df52 + dth2 * t_963bea)
-                                        + 2.0 * d * t_fa8a93))));
-            let vdot = solve(
-                &rkkt_lu,
-                [
-                    d_dx + gamma_dx
-                        + -((s_th2 - s_th1 * t_dc7f48) * t_c38713 + s_th1 * t_ac02f6
-                            + t_f4c69f * t_f26dca) * inv_d
-                        + m
-                            * -(0.5 * d
-                                * (4.0 * (dth2 * dth2) * c_th2 + 2.0 * (dth3 * dth3) * c_th3
-                                    + 6.0 * (dth1 * dth1) * c_th1)
-                                + (2.0 * s_th2 * (t_8871a3 - t_6da001)
-                                    + s_th3 * (t_44214e - t_700af9)
-                                    - 3.0 * dth1 * s_th1 * t_7cac14)),
-                    d_dy + gamma_dy
-                        + m
-                            * -(3.0 * dth1 * c_th1 * t_7cac14
-                                - (c_th3 * (t_44214e - t_700af9)
-                                    + 2.0 * c_th2 * (t_8871a3 - t_6da001))
-                                + 0.5 * d
-                                    * (4.0 * (dth2 * dth2) * s_th2 + 2.0 * (dth3 * dth3) * s_th3
-                                        + 6.0 * (dth1 * dth1) * s_th1))
-                        + (c_th1 * t_ac02f6
-                            - ((c_th1 * t_dc7f48 - c_th2) * t_c38713
-                                + t_655514 * t_f26dca)) * inv_d,
-                    d_dth0 + gamma_dth0,
-                    -(dth0 * (dy * s_th0 + dx * c_th0)),
-                ],
-                "reduced KKT",
-            )?;
+                        * (d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5)
+                            + dth1
+                                * (d * d * -(dth2 * (t_2e7c34 - t_43079d) + dth3 * t_efb0fa)
+                                    - d * d
+                                        * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d)))));
+            let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
+            let t_71c85e = d_dth2 + gamma_dth2
+                - (0.5 * m
+                    * (d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138)
+                        + dth2 * (d * d * -t_9cb5c6 - d * d * t_9cb5c6))
+                    + (d * m
+                        * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
+                        + (t_8871a3 - t_6da001) * t_5a72ba * inv_d));
+            let t_652a3d = d_dx + gamma_dx
+                + -(t_950cf2 * t_f4c69f + s_th1 * t_26b069
+                    + t_71c85e * (s_th2 - s_th1 * t_dc7f48)) * inv_d
+                + m
+                    * -(0.5 * d
+                        * (4.0 * (dth2 * dth2) * c_th2 + 2.0 * (dth3 * dth3) * c_th3
+                            + 6.0 * (dth1 * dth1) * c_th1)
+                        + (2.0 * s_th2 * (t_8871a3 - t_6da001)
+                            + s_th3 * (t_44214e - t_700af9)
+                            - 3.0 * dth1 * s_th1 * t_7cac14));
+            let vdot_fwd_0 = t_652a3d;
+            let t_7c785b = d_dy + gamma_dy
+                + m
+                    * -(3.0 * dth1 * c_th1 * t_7cac14
+                        - (c_th3 * (t_44214e - t_700af9)
+                            + 2.0 * c_th2 * (t_8871a3 - t_6da001))
+                        + 0.5 * d
+                            * (4.0 * (dth2 * dth2) * s_th2 + 2.0 * (dth3 * dth3) * s_th3
+                                + 6.0 * (dth1 * dth1) * s_th1))
+                + (c_th1 * t_26b069
+                    - (t_71c85e * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_950cf2))
+                    * inv_d - rkkt_l0_0 * t_652a3d;
+            let vdot_fwd_1 = t_7c785b;
+            let vdot_fwd_2 = d_dth0 + gamma_dth0;
+            let vdot_fwd_3 = -(rkkt_l0_1 * t_652a3d + rkkt_l1_0 * t_7c785b
+                + dth0 * (dy * s_th0 + dx * c_th0));
+            let t_98cc4d = rkkt_dinv1_0 * vdot_fwd_1
+                - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
+            let vdot_0 = rkkt_dinv0_0 * vdot_fwd_0
+                - (rkkt_l0_0 * t_98cc4d + rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3);
+            let vdot_1 = t_98cc4d;
+            let vdot_2 = rkkt_dinv2_0 * vdot_fwd_2;
 
             let v_dot = SVector::from([
-                vdot[0],
-                vdot[1],
-                vdot[2],
-                (vdot[1] * c_th1 - (vdot[0] * s_th1 + dth1 * t_7cac14)) * inv_d,
+                vdot_0,
+                vdot_1,
+                vdot_2,
+                (vdot_1 * c_th1 - (vdot_0 * s_th1 + dth1 * t_7cac14)) * inv_d,
                 (t_8871a3
-                    - (vdot[0] * (s_th2 - s_th1 * t_dc7f48)
-                        + vdot[1] * (c_th1 * t_dc7f48 - c_th2) + t_6da001)) * inv_d,
-                (t_44214e - (vdot[0] * t_f4c69f + vdot[1] * t_655514 + t_700af9)) * inv_d,
+                    - (vdot_0 * (s_th2 - s_th1 * t_dc7f48)
+                        + vdot_1 * (c_th1 * t_dc7f48 - c_th2) + t_6da001)) * inv_d,
+                (t_44214e - (vdot_0 * t_f4c69f + vdot_1 * t_655514 + t_700af9)) * inv_d,
             ]);
             finite("plant", &[v_dot.as_slice()])?;
             Ok(v_dot)
@@ -3616,7 +3529,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(gamma, z_next)`: `gamma` (6-vector), `z_next` (6-vector).
         ///
-        /// Cost: 282 add, 488 mul, 28 div, 8 trig (1042); 1 LU factorisation(s) and 3 solve(s), 138 flops.
+        /// Cost: 283 add, 492 mul, 30 div, 8 trig (1055).
         ///
         /// # Errors
         ///
@@ -3655,80 +3568,63 @@ pub mod ntrailer3 {
             let period = h;
             let inv_d = 1.0 / d;
 
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_7dea4c = j + 3.0 * m * (d * d);
             let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_f4c69f = s_th3
                 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_7dea4c = j + 3.0 * m * (d * d);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_8a449e = d * m
                 * (3.0 * s_th1
                     - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
+            let t_6154fb = j + m * (d * d);
+            let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_fb5247 = d * m
                 * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_2c62c4 = d * m * t_f4c69f - t_6154fb * t_f4c69f * inv_d;
+            let rkkt_d0_0 = m
+                * (4.0
+                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
+                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
+                + -(s_th1 * t_8a449e + t_f4c69f * t_f4c69f * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247) * inv_d;
+            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
             let t_655514 = c_th1 * t_0cb26f
                 - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_135271 = c_th1 * t_7dea4c * inv_d
-                + d * m
-                    * -(3.0 * c_th1 + t_655514 * t_0cb26f
-                        + t_62d425 * (c_th1 * t_dc7f48 - c_th2));
-            let t_0e57a5 = d * m * t_655514 - t_655514 * t_6154fb * inv_d;
-            let t_7301f5 = d * m
-                * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d;
-            let t_a4f01e = 3.0 * s_th1 * c_th1;
+            let rkkt_l0_0 = rkkt_dinv0_0
+                * (m
+                    * (c_th3 * t_f4c69f + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                        + 3.0 * s_th1 * c_th1)
+                    + (c_th1 * t_8a449e
+                        - (t_655514 * t_f4c69f * t_bce9b1
+                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [
-                        -(s_th1 * t_8a449e + (s_th2 - s_th1 * t_dc7f48) * t_fb5247
-                            + t_f4c69f * t_2c62c4) * inv_d
-                            + m
-                                * (4.0
-                                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
-                                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48))),
-                        -(s_th1 * t_135271 + t_f4c69f * t_0e57a5
-                            + (s_th2 - s_th1 * t_dc7f48) * t_7301f5) * inv_d
-                            + m
-                                * (t_a4f01e
-                                    - (s_th3 * t_655514
-                                        + 2.0 * s_th2 * (c_th1 * t_dc7f48 - c_th2))),
-                        0.0,
-                        s_th0,
-                    ],
-                    [
-                        m
-                            * (c_th3 * t_f4c69f
-                                + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48) + t_a4f01e)
-                            + (c_th1 * t_8a449e
-                                - (t_655514 * t_2c62c4
-                                    + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d,
-                        (c_th1 * t_135271
-                            - (t_655514 * t_0e57a5
-                                + t_7301f5 * (c_th1 * t_dc7f48 - c_th2))) * inv_d
-                            + m
-                                * (4.0 + c_th3 * t_655514
-                                    + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                                    - 3.0 * (c_th1 * c_th1)),
-                        0.0,
-                        -c_th0,
-                    ],
-                    [0.0, 0.0, j, 0.0],
-                    [s_th0, -c_th0, 0.0, 0.0],
-                ]),
-                "reduced KKT",
-            )?;
+            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
+            let rkkt_d1_0 = (c_th1
+                * (c_th1 * t_7dea4c * inv_d
+                    + d * m
+                        * -(3.0 * c_th1 + t_655514 * t_0cb26f
+                            + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
+                - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
+                    - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
+                    * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_655514 * t_bce9b1))
+                * inv_d
+                + m
+                    * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                        - 3.0 * (c_th1 * c_th1)) - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
+            let rkkt_l1_0 = rkkt_dinv1_0 * -(rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1 + c_th0);
+            let rkkt_d2_0 = j;
+            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
+            let rkkt_d3_0 = -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0)
+                + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_b5bf35 = z_dth3 * t_6154fb
                 + m
                     * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
@@ -3741,50 +3637,53 @@ pub mod ntrailer3 {
                 * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
                     + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
                 + z_dth2 * t_5a72ba;
-            let z_projected = solve(
-                &rkkt_lu,
-                [
-                    -(t_f4c69f * t_b5bf35 + s_th1 * t_952dda
-                        + (s_th2 - s_th1 * t_dc7f48) * t_1e3b3a) * inv_d
-                        + m
-                            * (4.0 * z_dx
-                                + d
-                                    * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1
-                                        + 2.0 * z_dth2 * s_th2)),
-                    m
-                        * (d
-                            * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1
-                                + z_dth3 * c_th3) + 4.0 * z_dy)
-                        + (c_th1 * t_952dda
-                            - (t_655514 * t_b5bf35
-                                + t_1e3b3a * (c_th1 * t_dc7f48 - c_th2))) * inv_d,
-                    j * z_dth0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
-            let z_p_0 = z_projected[0];
-            let z_p_1 = z_projected[1];
-            let z_p_2 = z_projected[2];
-            let z_p_3 = (z_projected[1] * c_th1 - z_projected[0] * s_th1) * inv_d;
-            let z_p_4 = -(z_projected[0] * (s_th2 - s_th1 * t_dc7f48)
-                + z_projected[1] * (c_th1 * t_dc7f48 - c_th2)) * inv_d;
-            let z_p_5 = -(z_projected[0] * t_f4c69f + z_projected[1] * t_655514) * inv_d;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    x
-                        + -(s_th1 * s_th1 + s_th3 * t_f4c69f
-                            + s_th2 * (s_th2 - s_th1 * t_dc7f48)) * inv_d,
-                    y
-                        + (s_th1 * c_th1
-                            - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514))
-                            * inv_d,
-                    s_th0,
-                    0.0,
-                ],
-                "reduced KKT",
-            )?;
+            let t_15bd4d = -(t_f4c69f * t_b5bf35 + s_th1 * t_952dda
+                + (s_th2 - s_th1 * t_dc7f48) * t_1e3b3a) * inv_d
+                + m
+                    * (4.0 * z_dx
+                        + d
+                            * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1
+                                + 2.0 * z_dth2 * s_th2));
+            let z_projected_fwd_0 = t_15bd4d;
+            let t_78ceb1 = m
+                * (d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
+                    + 4.0 * z_dy)
+                + (c_th1 * t_952dda
+                    - (t_655514 * t_b5bf35 + t_1e3b3a * (c_th1 * t_dc7f48 - c_th2)))
+                    * inv_d - rkkt_l0_0 * t_15bd4d;
+            let z_projected_fwd_1 = t_78ceb1;
+            let z_projected_fwd_2 = j * z_dth0;
+            let z_projected_fwd_3 = -(rkkt_l1_0 * t_78ceb1 + rkkt_l0_1 * t_15bd4d);
+            let t_3b5c01 = rkkt_dinv1_0 * z_projected_fwd_1
+                - rkkt_dinv3_0 * rkkt_l1_0 * z_projected_fwd_3;
+            let z_projected_0 = rkkt_dinv0_0 * z_projected_fwd_0
+                - (rkkt_l0_0 * t_3b5c01 + rkkt_dinv3_0 * rkkt_l0_1 * z_projected_fwd_3);
+            let z_projected_1 = t_3b5c01;
+            let z_projected_2 = rkkt_dinv2_0 * z_projected_fwd_2;
+            let z_p_0 = z_projected_0;
+            let z_p_1 = z_projected_1;
+            let z_p_2 = z_projected_2;
+            let z_p_3 = (z_projected_1 * c_th1 - z_projected_0 * s_th1) * inv_d;
+            let z_p_4 = -(z_projected_0 * (s_th2 - s_th1 * t_dc7f48)
+                + z_projected_1 * (c_th1 * t_dc7f48 - c_th2)) * inv_d;
+            let z_p_5 = -(z_projected_0 * t_f4c69f + z_projected_1 * t_655514) * inv_d;
+            let t_fd9232 = x
+                + -(s_th1 * s_th1 + s_th3 * t_f4c69f
+                    + s_th2 * (s_th2 - s_th1 * t_dc7f48)) * inv_d;
+            let grad_fwd_0 = t_fd9232;
+            let t_9ad3a0 = y
+                + (s_th1 * c_th1
+                    - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514)) * inv_d
+                - rkkt_l0_0 * t_fd9232;
+            let grad_fwd_1 = t_9ad3a0;
+            let grad_fwd_2 = s_th0;
+            let grad_fwd_3 = -(rkkt_l0_1 * t_fd9232 + rkkt_l1_0 * t_9ad3a0);
+            let t_b3dedb = grad_fwd_1 * rkkt_dinv1_0
+                - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let grad_0 = grad_fwd_0 * rkkt_dinv0_0
+                - (grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1 + rkkt_l0_0 * t_b3dedb);
+            let grad_1 = t_b3dedb;
+            let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
             let t_19f6b8 = z_p_0 * c_th1 + z_p_1 * s_th1;
             let t_e72332 = z_p_3 * d
                 * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
@@ -3796,103 +3695,87 @@ pub mod ntrailer3 {
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
             let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
-            let t_bd8da0 = z_p_1 * s_th3 + z_p_0 * c_th3;
-            let t_020989 = d * (z_p_4 * t_09f138 + z_p_3 * t_93b47d) + dth3 * t_bd8da0;
+            let t_020989 = d * (z_p_4 * t_09f138 + z_p_3 * t_93b47d)
+                + dth3 * (z_p_1 * s_th3 + z_p_0 * c_th3);
             let t_8f3f1e = t_e72332 * t_77c205
                 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_19f6b8;
             let t_3eb645 = dth1 * t_dc7f48 * t_19f6b8;
-            let t_fa8a93 = dy * s_th3 + dx * c_th3;
-            let t_38cda6 = z_p_5 * t_963bea + z_p_4 * t_e7bb80;
-            let t_96a098 = z_p_3 * t_efb0fa + z_p_5 * t_a5df52;
-            let t_2a7ffe = s_th3
-                - ((t_8f3f1e - t_020989) * t_6154fb * inv_d
-                    + d * m
-                        * ((t_3eb645 - t_e72332) * t_77c205 - dth1 * t_0cb26f * t_19f6b8)
-                    + 0.5 * m
-                        * (d * (z_p_5 * t_fa8a93 + dth3 * t_bd8da0)
-                            + d * d
-                                * (dth2 * t_38cda6 + z_p_4 * t_09f138 + z_p_3 * t_93b47d
-                                    + dth1 * t_96a098)
-                            - (dth3
-                                * (d * t_bd8da0
-                                    + d * d * (z_p_3 * t_a5df52 + z_p_4 * t_963bea))
-                                + z_p_5
-                                    * (d * d * (dth1 * t_a5df52 + dth2 * t_963bea)
-                                        + d * t_fa8a93))));
-            let t_34d9b7 = 2.0 * dx * c_th2 + 2.0 * dy * s_th2;
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
-            let t_ba5d91 = 2.0 * z_p_0 * c_th2 + 2.0 * z_p_1 * s_th2;
-            let t_b5f7d8 = z_p_3 * (t_2e7c34 - t_43079d) + z_p_4 * (t_43079d - t_2e7c34);
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_554995 = s_th2
-                - (0.5 * m
-                    * (d * (z_p_4 * t_34d9b7 + dth2 * t_ba5d91)
-                        + d * d
-                            * (dth1 * t_b5f7d8 + dth3 * t_38cda6 + z_p_5 * t_09f138
-                                + z_p_3 * t_99b0f5)
-                        - (z_p_4
-                            * (d * t_34d9b7
-                                + d * d * (dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34)))
-                            + dth2
-                                * (d * d
-                                    * (z_p_5 * t_e7bb80 + z_p_3 * (t_43079d - t_2e7c34))
-                                    + d * t_ba5d91)))
-                    + (d * m
-                        * ((t_8f3f1e - t_020989) * t_77c205 - dth1 * t_62d425 * t_19f6b8)
-                        + (t_3eb645 - t_e72332) * t_5a72ba * inv_d));
-            let t_e9065a = 3.0 * z_p_0 * c_th1 + 3.0 * z_p_1 * s_th1;
-            let t_01493c = 3.0 * dx * c_th1 + 3.0 * dy * s_th1;
-            let t_723f79 = s_th1
+            let t_96a098 = z_p_3 * t_efb0fa + z_p_5 * t_a5df52;
+            let t_b5f7d8 = z_p_3 * (t_2e7c34 - t_43079d) + z_p_4 * (t_43079d - t_2e7c34);
+            let t_64f75d = s_th1
                 - (0.5 * m
                     * (d * d
                         * (z_p_5 * t_93b47d + z_p_4 * t_99b0f5 + dth3 * t_96a098
-                            + dth2 * t_b5f7d8) + d * (dth1 * t_e9065a + z_p_3 * t_01493c)
-                        - (z_p_3
-                            * (d * d * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d))
-                                + d * t_01493c)
-                            + dth1
-                                * (d * d
-                                    * (z_p_4 * (t_2e7c34 - t_43079d) + z_p_5 * t_efb0fa)
-                                    + d * t_e9065a)))
+                            + z_p_3 * -(dth2 * (t_2e7c34 - t_43079d) + dth3 * t_efb0fa)
+                            + dth2 * t_b5f7d8)
+                        - dth1 * (d * d)
+                            * (z_p_4 * (t_2e7c34 - t_43079d) + z_p_5 * t_efb0fa))
                     + (d * m
                         * ((t_8f3f1e - t_020989) * t_0cb26f
                             + (t_3eb645 - t_e72332) * t_62d425)
                         - dth1 * t_7dea4c * t_19f6b8 * inv_d));
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    x
-                        + m
-                            * -(0.5 * d
-                                * (6.0 * z_p_3 * dth1 * c_th1 + 2.0 * z_p_5 * dth3 * c_th3
-                                    + 4.0 * z_p_4 * dth2 * c_th2)
-                                + (s_th3 * (t_8f3f1e - t_020989)
-                                    + 2.0 * s_th2 * (t_3eb645 - t_e72332)
-                                    - 3.0 * dth1 * s_th1 * t_19f6b8))
-                        + -(t_f4c69f * t_2a7ffe + (s_th2 - s_th1 * t_dc7f48) * t_554995
-                            + s_th1 * t_723f79) * inv_d,
-                    y
-                        + m
-                            * -(0.5 * d
-                                * (2.0 * z_p_5 * dth3 * s_th3 + 6.0 * z_p_3 * dth1 * s_th1
-                                    + 4.0 * z_p_4 * dth2 * s_th2)
-                                + (3.0 * dth1 * c_th1 * t_19f6b8
-                                    - (2.0 * c_th2 * (t_3eb645 - t_e72332)
-                                        + c_th3 * (t_8f3f1e - t_020989))))
-                        + (c_th1 * t_723f79
-                            - (t_554995 * (c_th1 * t_dc7f48 - c_th2)
-                                + t_655514 * t_2a7ffe)) * inv_d,
-                    s_th0,
-                    -(dth0 * (z_p_0 * c_th0 + z_p_1 * s_th0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_38cda6 = z_p_5 * t_963bea + z_p_4 * t_e7bb80;
+            let t_43e755 = s_th2
+                - (d * m
+                    * ((t_8f3f1e - t_020989) * t_77c205 - dth1 * t_62d425 * t_19f6b8)
+                    + (t_3eb645 - t_e72332) * t_5a72ba * inv_d
+                    + 0.5 * m
+                        * (d * d
+                            * (z_p_4 * -(dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34))
+                                + dth1 * t_b5f7d8 + dth3 * t_38cda6 + z_p_5 * t_09f138
+                                + z_p_3 * t_99b0f5)
+                            - dth2 * (d * d)
+                                * (z_p_5 * t_e7bb80 + z_p_3 * (t_43079d - t_2e7c34))));
+            let t_e95b96 = s_th3
+                - ((t_8f3f1e - t_020989) * t_6154fb * inv_d
+                    + d * m
+                        * ((t_3eb645 - t_e72332) * t_77c205 - dth1 * t_0cb26f * t_19f6b8)
+                    + 0.5 * m
+                        * (d * d
+                            * (dth2 * t_38cda6
+                                + z_p_5 * -(dth2 * t_963bea + dth1 * t_a5df52)
+                                + z_p_4 * t_09f138 + z_p_3 * t_93b47d + dth1 * t_96a098)
+                            - dth3 * (d * d) * (z_p_3 * t_a5df52 + z_p_4 * t_963bea)));
+            let t_ff6588 = x
+                + m
+                    * -(0.5 * d
+                        * (6.0 * z_p_3 * dth1 * c_th1 + 2.0 * z_p_5 * dth3 * c_th3
+                            + 4.0 * z_p_4 * dth2 * c_th2)
+                        + (s_th3 * (t_8f3f1e - t_020989)
+                            + 2.0 * s_th2 * (t_3eb645 - t_e72332)
+                            - 3.0 * dth1 * s_th1 * t_19f6b8))
+                + -(s_th1 * t_64f75d + (s_th2 - s_th1 * t_dc7f48) * t_43e755
+                    + t_f4c69f * t_e95b96) * inv_d;
+            let zdot_fwd_0 = t_ff6588;
+            let t_b7c5f0 = y
+                + m
+                    * -(0.5 * d
+                        * (2.0 * z_p_5 * dth3 * s_th3 + 6.0 * z_p_3 * dth1 * s_th1
+                            + 4.0 * z_p_4 * dth2 * s_th2)
+                        + (3.0 * dth1 * c_th1 * t_19f6b8
+                            - (2.0 * c_th2 * (t_3eb645 - t_e72332)
+                                + c_th3 * (t_8f3f1e - t_020989))))
+                + (c_th1 * t_64f75d
+                    - (t_655514 * t_e95b96 + (c_th1 * t_dc7f48 - c_th2) * t_43e755))
+                    * inv_d - rkkt_l0_0 * t_ff6588;
+            let zdot_fwd_1 = t_b7c5f0;
+            let zdot_fwd_2 = s_th0;
+            let zdot_fwd_3 = -(dth0 * (z_p_0 * c_th0 + z_p_1 * s_th0)
+                + rkkt_l1_0 * t_b7c5f0 + rkkt_l0_1 * t_ff6588);
+            let t_a52d1e = rkkt_dinv1_0 * zdot_fwd_1
+                - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
+            let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
+                - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_a52d1e);
+            let zdot_1 = t_a52d1e;
+            let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
 
-            let t_631f77 = grad[1] * c_th1 - grad[0] * s_th1;
-            let t_319be9 = -(grad[1] * (c_th1 * t_dc7f48 - c_th2)
-                + grad[0] * (s_th2 - s_th1 * t_dc7f48));
-            let t_ba1a56 = -(grad[1] * t_655514 + grad[0] * t_f4c69f);
+            let t_631f77 = grad_1 * c_th1 - grad_0 * s_th1;
+            let t_319be9 = -(grad_1 * (c_th1 * t_dc7f48 - c_th2)
+                + grad_0 * (s_th2 - s_th1 * t_dc7f48));
+            let t_ba1a56 = -(grad_1 * t_655514 + grad_0 * t_f4c69f);
             let gamma_2 = SVector::from([
                 -(m
                     * (ki
@@ -3900,7 +3783,7 @@ pub mod ntrailer3 {
                             * (3.0 * z_p_3 * s_th1 + z_p_5 * s_th3 + 2.0 * z_p_4 * s_th2)
                             + 4.0 * z_p_0)
                         + kp
-                            * (3.0 * s_th1 * t_631f77 + 4.0 * grad[0]
+                            * (3.0 * s_th1 * t_631f77 + 4.0 * grad_0
                                 + 2.0 * s_th2 * t_319be9 + s_th3 * t_ba1a56)
                         + kd
                             * (d
@@ -3913,7 +3796,7 @@ pub mod ntrailer3 {
                                 * -(z_p_5 * c_th3 + 3.0 * z_p_3 * c_th1
                                     + 2.0 * z_p_4 * c_th2))
                         + kp
-                            * (4.0 * grad[1]
+                            * (4.0 * grad_1
                                 - (3.0 * c_th1 * t_631f77 + 2.0 * c_th2 * t_319be9
                                     + c_th3 * t_ba1a56))
                         + kd
@@ -3921,7 +3804,7 @@ pub mod ntrailer3 {
                                 + d
                                     * -(2.0 * dth2 * c_th2 + dth3 * c_th3
                                         + 3.0 * dth1 * c_th1)))),
-                -(j * (kd * dth0 + z_p_2 * ki + grad[2] * kp)),
+                -(j * (kd * dth0 + z_p_2 * ki + grad_2 * kp)),
                 -(ki
                     * (m
                         * (d * (3.0 * z_p_0 * s_th1 - 3.0 * z_p_1 * c_th1)
@@ -3935,12 +3818,12 @@ pub mod ntrailer3 {
                     + kp
                         * (t_631f77 * t_7dea4c * inv_d
                             + d * m
-                                * (3.0 * grad[0] * s_th1 + t_62d425 * t_319be9
-                                    + t_0cb26f * t_ba1a56 - 3.0 * grad[1] * c_th1))),
+                                * (3.0 * grad_0 * s_th1 + t_62d425 * t_319be9
+                                    + t_0cb26f * t_ba1a56 - 3.0 * grad_1 * c_th1))),
                 -(kp
                     * (d * m
                         * (t_77c205 * t_ba1a56 + t_631f77 * t_62d425
-                            + 2.0 * grad[0] * s_th2 - 2.0 * grad[1] * c_th2)
+                            + 2.0 * grad_0 * s_th2 - 2.0 * grad_1 * c_th2)
                         + t_5a72ba * t_319be9 * inv_d)
                     + kd
                         * (dth2 * t_5a72ba
@@ -3964,25 +3847,24 @@ pub mod ntrailer3 {
                     + kp
                         * (t_6154fb * t_ba1a56 * inv_d
                             + d * m
-                                * (grad[0] * s_th3 + t_0cb26f * t_631f77
-                                    + t_77c205 * t_319be9 - grad[1] * c_th3))),
+                                * (grad_0 * s_th3 + t_0cb26f * t_631f77
+                                    + t_77c205 * t_319be9 - grad_1 * c_th3))),
             ]);
             let z_next = SVector::from([
-                z_p_0 + zdot[0] * period,
-                z_p_1 + zdot[1] * period,
-                z_p_2 + zdot[2] * period,
+                z_p_0 + zdot_0 * period,
+                z_p_1 + zdot_1 * period,
+                z_p_2 + zdot_2 * period,
                 z_p_3
-                    + period * (zdot[1] * c_th1 - (dth1 * t_19f6b8 + zdot[0] * s_th1))
+                    + period * (zdot_1 * c_th1 - (dth1 * t_19f6b8 + zdot_0 * s_th1))
                         * inv_d,
                 z_p_4
                     + period
                         * (t_3eb645
-                            - (zdot[1] * (c_th1 * t_dc7f48 - c_th2)
-                                + zdot[0] * (s_th2 - s_th1 * t_dc7f48) + t_e72332)) * inv_d,
+                            - (zdot_1 * (c_th1 * t_dc7f48 - c_th2)
+                                + zdot_0 * (s_th2 - s_th1 * t_dc7f48) + t_e72332)) * inv_d,
                 z_p_5
                     + period
-                        * (t_8f3f1e
-                            - (t_020989 + zdot[1] * t_655514 + zdot[0] * t_f4c69f))
+                        * (t_8f3f1e - (t_020989 + zdot_1 * t_655514 + zdot_0 * t_f4c69f))
                         * inv_d,
             ]);
             finite("controller_step", &[gamma_2.as_slice(), z_next.as_slice()])?;
@@ -4171,8 +4053,9 @@ pub mod ntrailer3 {
     /// A slice as a fixed-size array; a wrong length is reported as the interpreter does.
     fn fixed<const K: usize>(x: &[f64]) -> Result<&[f64; K], SystemError> {
         x.try_into()
-            .map_err(|_| SystemError::NonFinite {
-                what: "block inputs",
+            .map_err(|_| SystemError::Shape {
+                expected: K,
+                got: x.len(),
             })
     }
 

@@ -449,7 +449,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (5-vector), `P_Dstar_dV` (5-vector).
         ///
-        /// Cost: 17 add, 52 mul (69); 1 LU factorisation(s) and 1 solve(s), 36 flops.
+        /// Cost: 34 add, 82 mul, 9 div (152).
         ///
         /// # Errors
         ///
@@ -473,42 +473,57 @@ pub mod spherical_robot {
             let r = self.r;
             let kx = self.kx;
 
+            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
             let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let rkkt_1 = t_978413;
             let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let rkkt_2 = t_ce77f1;
+            let rkkt_3 = t_978413;
+            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
             let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
+            let rkkt_5 = t_087900;
+            let rkkt_6 = t_ce77f1;
+            let rkkt_7 = t_087900;
+            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
+            let t_4dc6ac = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
+            let t_ff84ca = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
+            let t_0af69b = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
+            let t_f45d1a = rkkt_2 * t_4dc6ac + rkkt_1 * t_ff84ca + rkkt_0 * t_0af69b;
+            let rkkt_inv_0 = t_0af69b / t_f45d1a;
+            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_f45d1a;
+            let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_f45d1a;
+            let rkkt_inv_3 = t_ff84ca / t_f45d1a;
+            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_f45d1a;
+            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_f45d1a;
+            let rkkt_inv_6 = t_4dc6ac / t_f45d1a;
+            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_f45d1a;
+            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_f45d1a;
+            let t_4c03b5 = q10 * x - q00 * y;
+            let t_44a0fb = q11 * x - q01 * y;
+            let t_e5b2ae = q12 * x - q02 * y;
+            let grad_0 = kx * r
+                * (rkkt_inv_0 * t_4c03b5 + rkkt_inv_1 * t_44a0fb
+                    + rkkt_inv_2 * t_e5b2ae);
+            let grad_1 = kx * r
+                * (rkkt_inv_3 * t_4c03b5 + rkkt_inv_5 * t_e5b2ae
+                    + rkkt_inv_4 * t_44a0fb);
+            let grad_2 = kx * r
+                * (rkkt_inv_7 * t_44a0fb + rkkt_inv_8 * t_e5b2ae
+                    + rkkt_inv_6 * t_4c03b5);
 
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [j0 + m * (r * r) * (q00 * q00 + q10 * q10), t_978413, t_ce77f1],
-                    [t_978413, j1 + m * (r * r) * (q01 * q01 + q11 * q11), t_087900],
-                    [t_ce77f1, t_087900, j2 + m * (r * r) * (q02 * q02 + q12 * q12)],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    kx * r * (q10 * x - q00 * y),
-                    kx * r * (q11 * x - q01 * y),
-                    kx * r * (q12 * x - q02 * y),
-                ],
-                "reduced KKT",
-            )?;
-
-            let t_0828d4 = q11 * grad[1] + q12 * grad[2] + q10 * grad[0];
-            let t_98289e = -(q01 * grad[1] + q02 * grad[2] + q00 * grad[0]);
+            let t_0828d4 = q11 * grad_1 + q12 * grad_2 + q10 * grad_0;
+            let t_98289e = -(q01 * grad_1 + q02 * grad_2 + q00 * grad_0);
             let p_d_grad_v = SVector::from([
-                grad[0],
-                grad[1],
-                grad[2],
+                grad_0,
+                grad_1,
+                grad_2,
                 r * t_0828d4,
                 r * t_98289e,
             ]);
             let p_dstar_d_v = SVector::from([
-                grad[0] * j0,
-                grad[1] * j1,
-                grad[2] * j2,
+                grad_0 * j0,
+                grad_1 * j1,
+                grad_2 * j2,
                 m * r * t_0828d4,
                 m * r * t_98289e,
             ]);
@@ -523,7 +538,7 @@ pub mod spherical_robot {
         ///
         /// Returns `nabla_P_Dstar_perp` (5×5).
         ///
-        /// Cost: 122 add, 36 mul (158); 2 LU factorisation(s) and 20 solve(s), 35 matrix–vector product(s), 3481 flops.
+        /// Cost: 122 add, 36 mul, 5 div (178); 1 LU factorisation(s) and 15 solve(s), 35 matrix–vector product(s), 3148 flops.
         ///
         /// # Errors
         ///
@@ -548,22 +563,21 @@ pub mod spherical_robot {
             let m = self.m;
             let r = self.r;
 
-            // The metric matrix, LU-factorised (singular: `SystemError::Singular`).
-            let metric_lu = lu(
-                rows([
-                    [j0, 0.0, 0.0, 0.0, 0.0],
-                    [0.0, j1, 0.0, 0.0, 0.0],
-                    [0.0, 0.0, j2, 0.0, 0.0],
-                    [0.0, 0.0, 0.0, m, 0.0],
-                    [0.0, 0.0, 0.0, 0.0, m],
-                ]),
-                "metric",
-            )?;
-            let ginv = solve(&metric_lu, [1.0, 0.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv2 = solve(&metric_lu, [0.0, 1.0, 0.0, 0.0, 0.0], "metric")?;
-            let ginv3 = solve(&metric_lu, [0.0, 0.0, 1.0, 0.0, 0.0], "metric")?;
-            let ginv4 = solve(&metric_lu, [0.0, 0.0, 0.0, 1.0, 0.0], "metric")?;
-            let ginv5 = solve(&metric_lu, [0.0, 0.0, 0.0, 0.0, 1.0], "metric")?;
+            let metric_d0_0 = j0;
+            let metric_dinv0_0 = 1.0 / metric_d0_0;
+            let metric_d1_0 = j1;
+            let metric_dinv1_0 = 1.0 / metric_d1_0;
+            let metric_d2_0 = j2;
+            let metric_dinv2_0 = 1.0 / metric_d2_0;
+            let metric_d3_0 = m;
+            let metric_dinv3_0 = 1.0 / metric_d3_0;
+            let metric_d4_0 = m;
+            let metric_dinv4_0 = 1.0 / metric_d4_0;
+            let ginv_0 = metric_dinv0_0;
+            let ginv2_0 = metric_dinv1_0;
+            let ginv3_0 = metric_dinv2_0;
+            let ginv4_0 = metric_dinv3_0;
+            let ginv5_0 = metric_dinv4_0;
             let metric_matrix = rows([
                 [j0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, j1, 0.0, 0.0, 0.0],
@@ -634,7 +648,7 @@ pub mod spherical_robot {
             )?;
             let g_udot_y = metric_matrix * udot_y.fixed_rows::<5>(0);
             let c_uy = contraction * kinv_y.fixed_rows::<5>(0);
-            let c_ginv_y = contraction * ginv;
+            let c_ginv_y = contraction * SVector::from([ginv_0, 0.0, 0.0, 0.0, 0.0]);
             let u_c_ginv_y = solve(
                 &kkt_lu,
                 [
@@ -668,7 +682,7 @@ pub mod spherical_robot {
             )?;
             let g_udot_y2 = metric_matrix * udot_y2.fixed_rows::<5>(0);
             let c_uy2 = contraction * kinv_y2.fixed_rows::<5>(0);
-            let c_ginv_y2 = contraction * ginv2;
+            let c_ginv_y2 = contraction * SVector::from([0.0, ginv2_0, 0.0, 0.0, 0.0]);
             let u_c_ginv_y2 = solve(
                 &kkt_lu,
                 [
@@ -702,7 +716,7 @@ pub mod spherical_robot {
             )?;
             let g_udot_y3 = metric_matrix * udot_y3.fixed_rows::<5>(0);
             let c_uy3 = contraction * kinv_y3.fixed_rows::<5>(0);
-            let c_ginv_y3 = contraction * ginv3;
+            let c_ginv_y3 = contraction * SVector::from([0.0, 0.0, ginv3_0, 0.0, 0.0]);
             let u_c_ginv_y3 = solve(
                 &kkt_lu,
                 [
@@ -736,7 +750,7 @@ pub mod spherical_robot {
             )?;
             let g_udot_y4 = metric_matrix * udot_y4.fixed_rows::<5>(0);
             let c_uy4 = contraction * kinv_y4.fixed_rows::<5>(0);
-            let c_ginv_y4 = contraction * ginv4;
+            let c_ginv_y4 = contraction * SVector::from([0.0, 0.0, 0.0, ginv4_0, 0.0]);
             let u_c_ginv_y4 = solve(
                 &kkt_lu,
                 [
@@ -770,7 +784,7 @@ pub mod spherical_robot {
             )?;
             let g_udot_y5 = metric_matrix * udot_y5.fixed_rows::<5>(0);
             let c_uy5 = contraction * kinv_y5.fixed_rows::<5>(0);
-            let c_ginv_y5 = contraction * ginv5;
+            let c_ginv_y5 = contraction * SVector::from([0.0, 0.0, 0.0, 0.0, ginv5_0]);
             let u_c_ginv_y5 = solve(
                 &kkt_lu,
                 [
@@ -831,7 +845,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(paper, multiplier)`: `paper` (5-vector), `multiplier` (5-vector).
         ///
-        /// Cost: 100 add, 110 mul (210); 2 LU factorisation(s) and 5 solve(s), 8 matrix–vector product(s), 996 flops.
+        /// Cost: 117 add, 140 mul, 9 div (293); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 960 flops.
         ///
         /// # Errors
         ///
@@ -864,48 +878,60 @@ pub mod spherical_robot {
             let gamma_dx = gamma[3];
             let gamma_dy = gamma[4];
 
+            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
             let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let rkkt_1 = t_978413;
             let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let rkkt_2 = t_ce77f1;
+            let rkkt_3 = t_978413;
+            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
             let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [j0 + m * (r * r) * (q00 * q00 + q10 * q10), t_978413, t_ce77f1],
-                    [t_978413, j1 + m * (r * r) * (q01 * q01 + q11 * q11), t_087900],
-                    [t_ce77f1, t_087900, j2 + m * (r * r) * (q02 * q02 + q12 * q12)],
-                ]),
-                "reduced KKT",
-            )?;
-            let t_3212e7 = q10 * w1 - q11 * w0;
-            let t_ac2b43 = q11 * w2 - q12 * w1;
-            let t_9517ba = q12 * w0 - q10 * w2;
-            let t_7ac695 = -(w2 * t_3212e7 + w0 * t_ac2b43 + w1 * t_9517ba);
+            let rkkt_5 = t_087900;
+            let rkkt_6 = t_ce77f1;
+            let rkkt_7 = t_087900;
+            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
+            let t_d501c1 = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
+            let t_32e29a = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
+            let t_2e7d30 = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
+            let t_80d3d3 = rkkt_1 * t_d501c1 + rkkt_2 * t_32e29a + rkkt_0 * t_2e7d30;
+            let rkkt_inv_0 = t_2e7d30 / t_80d3d3;
+            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_80d3d3;
+            let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_80d3d3;
+            let rkkt_inv_3 = t_d501c1 / t_80d3d3;
+            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_80d3d3;
+            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_80d3d3;
+            let rkkt_inv_6 = t_32e29a / t_80d3d3;
+            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_80d3d3;
+            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_80d3d3;
+            let t_93e43a = 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2);
             let t_5bf46d = q01 * w2 - q02 * w1;
             let t_3aaf39 = q02 * w0 - q00 * w2;
             let t_93cf2f = q00 * w1 - q01 * w0;
             let t_ef10b8 = w0 * t_5bf46d + w1 * t_3aaf39 + w2 * t_93cf2f;
+            let t_3212e7 = q10 * w1 - q11 * w0;
+            let t_ac2b43 = q11 * w2 - q12 * w1;
+            let t_9517ba = q12 * w0 - q10 * w2;
+            let t_7ac695 = -(w2 * t_3212e7 + w0 * t_ac2b43 + w1 * t_9517ba);
+            let t_da68b8 = gamma_w1
+                + r
+                    * (q11 * (gamma_dx + m * r * t_7ac695)
+                        - q01 * (gamma_dy + m * r * t_ef10b8)) - t_93e43a;
             let t_5202f8 = 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1);
-            let t_93e43a = 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2);
+            let t_121ec0 = gamma_w0
+                + r
+                    * (q10 * (gamma_dx + m * r * t_7ac695)
+                        - q00 * (gamma_dy + m * r * t_ef10b8)) - t_5202f8;
             let t_827457 = 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0);
-            let force = solve(
-                &rkkt_lu,
-                [
-                    gamma_w0
-                        + r
-                            * (q10 * (gamma_dx + m * r * t_7ac695)
-                                - q00 * (gamma_dy + m * r * t_ef10b8)) - t_5202f8,
-                    gamma_w1
-                        + r
-                            * (q11 * (gamma_dx + m * r * t_7ac695)
-                                - q01 * (gamma_dy + m * r * t_ef10b8)) - t_93e43a,
-                    gamma_w2
-                        + r
-                            * (q12 * (gamma_dx + m * r * t_7ac695)
-                                - q02 * (gamma_dy + m * r * t_ef10b8)) - t_827457,
-                ],
-                "reduced KKT",
-            )?;
+            let t_65791a = gamma_w2
+                + r
+                    * (q12 * (gamma_dx + m * r * t_7ac695)
+                        - q02 * (gamma_dy + m * r * t_ef10b8)) - t_827457;
+            let force_0 = rkkt_inv_1 * t_da68b8 + rkkt_inv_0 * t_121ec0
+                + rkkt_inv_2 * t_65791a;
+            let force_1 = rkkt_inv_3 * t_121ec0 + rkkt_inv_4 * t_da68b8
+                + rkkt_inv_5 * t_65791a;
+            let force_2 = rkkt_inv_8 * t_65791a + rkkt_inv_6 * t_121ec0
+                + rkkt_inv_7 * t_da68b8;
             let metric_matrix = rows([
                 [j0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, j1, 0.0, 0.0, 0.0],
@@ -1003,12 +1029,12 @@ pub mod spherical_robot {
                     - (g_u_c_ginv_y[4] + gdot_uy[4] + g_u_gamma[4])),
             ]);
             let multiplier = SVector::from([
-                force[0] * j0 - (gamma_w0 - t_5202f8),
-                force[1] * j1 - (gamma_w1 - t_93e43a),
-                force[2] * j2 - (gamma_w2 - t_827457),
-                m * r * (q11 * force[1] + q10 * force[0] + q12 * force[2] - t_7ac695)
+                force_0 * j0 - (gamma_w0 - t_5202f8),
+                force_1 * j1 - (gamma_w1 - t_93e43a),
+                force_2 * j2 - (gamma_w2 - t_827457),
+                m * r * (q11 * force_1 + q10 * force_0 + q12 * force_2 - t_7ac695)
                     - gamma_dx,
-                m * r * -(t_ef10b8 + q02 * force[2] + q01 * force[1] + q00 * force[0])
+                m * r * -(t_ef10b8 + q02 * force_2 + q01 * force_1 + q00 * force_0)
                     - gamma_dy,
             ]);
             finite("constraint_force", &[paper.as_slice(), multiplier.as_slice()])?;
@@ -1019,7 +1045,7 @@ pub mod spherical_robot {
         ///
         /// Returns `gamma` (5-vector).
         ///
-        /// Cost: 32 add, 65 mul (97); 1 LU factorisation(s) and 1 solve(s), 36 flops.
+        /// Cost: 49 add, 95 mul, 9 div (180).
         ///
         /// # Errors
         ///
@@ -1058,39 +1084,53 @@ pub mod spherical_robot {
             let kd = self.kd;
             let ki = self.ki;
 
+            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
             let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let rkkt_1 = t_978413;
             let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let rkkt_2 = t_ce77f1;
+            let rkkt_3 = t_978413;
+            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
             let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [j0 + m * (r * r) * (q00 * q00 + q10 * q10), t_978413, t_ce77f1],
-                    [t_978413, j1 + m * (r * r) * (q01 * q01 + q11 * q11), t_087900],
-                    [t_ce77f1, t_087900, j2 + m * (r * r) * (q02 * q02 + q12 * q12)],
-                ]),
-                "reduced KKT",
-            )?;
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    kx * r * (q10 * x - q00 * y),
-                    kx * r * (q11 * x - q01 * y),
-                    kx * r * (q12 * x - q02 * y),
-                ],
-                "reduced KKT",
-            )?;
+            let rkkt_5 = t_087900;
+            let rkkt_6 = t_ce77f1;
+            let rkkt_7 = t_087900;
+            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
+            let t_6963bc = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
+            let t_f95ec0 = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
+            let t_ecc39a = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
+            let t_d51a43 = rkkt_1 * t_6963bc + rkkt_0 * t_f95ec0 + rkkt_2 * t_ecc39a;
+            let rkkt_inv_0 = t_f95ec0 / t_d51a43;
+            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_d51a43;
+            let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_d51a43;
+            let rkkt_inv_3 = t_6963bc / t_d51a43;
+            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_d51a43;
+            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_d51a43;
+            let rkkt_inv_6 = t_ecc39a / t_d51a43;
+            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_d51a43;
+            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_d51a43;
+            let t_e5b2ae = q12 * x - q02 * y;
+            let t_44a0fb = q11 * x - q01 * y;
+            let t_4c03b5 = q10 * x - q00 * y;
+            let grad_0 = kx * r
+                * (rkkt_inv_2 * t_e5b2ae + rkkt_inv_1 * t_44a0fb
+                    + rkkt_inv_0 * t_4c03b5);
+            let grad_1 = kx * r
+                * (rkkt_inv_4 * t_44a0fb + rkkt_inv_5 * t_e5b2ae
+                    + rkkt_inv_3 * t_4c03b5);
+            let grad_2 = kx * r
+                * (rkkt_inv_7 * t_44a0fb + rkkt_inv_8 * t_e5b2ae
+                    + rkkt_inv_6 * t_4c03b5);
 
             let gamma_2 = SVector::from([
-                -(j0 * (grad[0] * kp + ki * z_w0 + kd * w0)),
-                -(j1 * (ki * z_w1 + kd * w1 + grad[1] * kp)),
-                -(j2 * (grad[2] * kp + kd * w2 + ki * z_w2)),
+                -(j0 * (grad_0 * kp + ki * z_w0 + kd * w0)),
+                -(j1 * (ki * z_w1 + kd * w1 + grad_1 * kp)),
+                -(j2 * (grad_2 * kp + kd * w2 + ki * z_w2)),
                 -(m
-                    * (kp * r * (q12 * grad[2] + q11 * grad[1] + q10 * grad[0])
-                        + ki * z_dx + kd * dx)),
+                    * (kp * r * (q12 * grad_2 + q11 * grad_1 + q10 * grad_0) + ki * z_dx
+                        + kd * dx)),
                 -(m
-                    * (kd * dy
-                        + kp * r * -(q01 * grad[1] + q00 * grad[0] + q02 * grad[2])
+                    * (kd * dy + kp * r * -(q01 * grad_1 + q00 * grad_0 + q02 * grad_2)
                         + ki * z_dy)),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
@@ -1101,7 +1141,7 @@ pub mod spherical_robot {
         ///
         /// Returns `z_dot` (5-vector).
         ///
-        /// Cost: 52 add, 84 mul (136); 1 LU factorisation(s) and 1 solve(s), 36 flops.
+        /// Cost: 69 add, 114 mul, 9 div (219).
         ///
         /// # Errors
         ///
@@ -1133,53 +1173,61 @@ pub mod spherical_robot {
             let r = self.r;
             let kx = self.kx;
 
+            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
             let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let rkkt_1 = t_978413;
             let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let rkkt_2 = t_ce77f1;
+            let rkkt_3 = t_978413;
+            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
             let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [j0 + m * (r * r) * (q00 * q00 + q10 * q10), t_978413, t_ce77f1],
-                    [t_978413, j1 + m * (r * r) * (q01 * q01 + q11 * q11), t_087900],
-                    [t_ce77f1, t_087900, j2 + m * (r * r) * (q02 * q02 + q12 * q12)],
-                ]),
-                "reduced KKT",
-            )?;
-            let t_14d191 = z_w1 * (q02 * w0 - q00 * w2) + z_w2 * (q00 * w1 - q01 * w0)
-                + z_w0 * (q01 * w2 - q02 * w1);
-            let t_6f3775 = m * r * t_14d191 + kx * y;
+            let rkkt_5 = t_087900;
+            let rkkt_6 = t_ce77f1;
+            let rkkt_7 = t_087900;
+            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
+            let t_7c64ec = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
+            let t_a176e4 = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
+            let t_2ece23 = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
+            let t_d706b5 = rkkt_2 * t_7c64ec + rkkt_0 * t_a176e4 + rkkt_1 * t_2ece23;
+            let rkkt_inv_0 = t_a176e4 / t_d706b5;
+            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_d706b5;
+            let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_d706b5;
+            let rkkt_inv_3 = t_2ece23 / t_d706b5;
+            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_d706b5;
+            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_d706b5;
+            let rkkt_inv_6 = t_7c64ec / t_d706b5;
+            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_d706b5;
+            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_d706b5;
             let t_1a62d6 = -(z_w1 * (q12 * w0 - q10 * w2) + z_w0 * (q11 * w2 - q12 * w1)
                 + z_w2 * (q10 * w1 - q11 * w0));
             let t_df86a2 = m * r * t_1a62d6 + kx * x;
+            let t_14d191 = z_w1 * (q02 * w0 - q00 * w2) + z_w2 * (q00 * w1 - q01 * w0)
+                + z_w0 * (q01 * w2 - q02 * w1);
+            let t_6f3775 = m * r * t_14d191 + kx * y;
+            let t_fbc11c = r * (q12 * t_df86a2 - q02 * t_6f3775)
+                - 0.5
+                    * (j0 * -(w1 * z_w0 + w0 * z_w1) + j1 * (w0 * z_w1 + w1 * z_w0)
+                        + j2 * (w0 * z_w1 - w1 * z_w0));
             let t_738446 = w2 * z_w0 + w0 * z_w2;
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    r * (q10 * t_df86a2 - q00 * t_6f3775)
-                        - 0.5
-                            * (j0 * (w1 * z_w2 - w2 * z_w1)
-                                + j1 * -(w2 * z_w1 + w1 * z_w2)
-                                + j2 * (w1 * z_w2 + w2 * z_w1)),
-                    r * (q11 * t_df86a2 - q01 * t_6f3775)
-                        - 0.5
-                            * (j0 * t_738446 + j1 * (w2 * z_w0 - w0 * z_w2)
-                                + j2 * -t_738446),
-                    r * (q12 * t_df86a2 - q02 * t_6f3775)
-                        - 0.5
-                            * (j0 * -(w1 * z_w0 + w0 * z_w1)
-                                + j1 * (w0 * z_w1 + w1 * z_w0)
-                                + j2 * (w0 * z_w1 - w1 * z_w0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_95741a = r * (q11 * t_df86a2 - q01 * t_6f3775)
+                - 0.5 * (j0 * t_738446 + j1 * (w2 * z_w0 - w0 * z_w2) + j2 * -t_738446);
+            let t_03e678 = r * (q10 * t_df86a2 - q00 * t_6f3775)
+                - 0.5
+                    * (j0 * (w1 * z_w2 - w2 * z_w1) + j1 * -(w2 * z_w1 + w1 * z_w2)
+                        + j2 * (w1 * z_w2 + w2 * z_w1));
+            let zdot_0 = rkkt_inv_2 * t_fbc11c + rkkt_inv_1 * t_95741a
+                + rkkt_inv_0 * t_03e678;
+            let zdot_1 = rkkt_inv_3 * t_03e678 + rkkt_inv_4 * t_95741a
+                + rkkt_inv_5 * t_fbc11c;
+            let zdot_2 = rkkt_inv_7 * t_95741a + rkkt_inv_8 * t_fbc11c
+                + rkkt_inv_6 * t_03e678;
 
             let z_dot = SVector::from([
-                zdot[0],
-                zdot[1],
-                zdot[2],
-                r * (q12 * zdot[2] + q11 * zdot[1] + q10 * zdot[0] - t_1a62d6),
-                r * -(q01 * zdot[1] + q00 * zdot[0] + q02 * zdot[2] + t_14d191),
+                zdot_0,
+                zdot_1,
+                zdot_2,
+                r * (q12 * zdot_2 + q11 * zdot_1 + q10 * zdot_0 - t_1a62d6),
+                r * -(q01 * zdot_1 + q00 * zdot_0 + q02 * zdot_2 + t_14d191),
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -1189,7 +1237,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (5-vector), `z_dot` (5-vector).
         ///
-        /// Cost: 93 add, 140 mul (233); 1 LU factorisation(s) and 2 solve(s), 54 flops.
+        /// Cost: 116 add, 179 mul, 9 div (331).
         ///
         /// # Errors
         ///
@@ -1233,19 +1281,31 @@ pub mod spherical_robot {
             let d_dx = self.disturbance[3];
             let d_dy = self.disturbance[4];
 
+            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
             let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let rkkt_1 = t_978413;
             let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let rkkt_2 = t_ce77f1;
+            let rkkt_3 = t_978413;
+            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
             let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [j0 + m * (r * r) * (q00 * q00 + q10 * q10), t_978413, t_ce77f1],
-                    [t_978413, j1 + m * (r * r) * (q01 * q01 + q11 * q11), t_087900],
-                    [t_ce77f1, t_087900, j2 + m * (r * r) * (q02 * q02 + q12 * q12)],
-                ]),
-                "reduced KKT",
-            )?;
+            let rkkt_5 = t_087900;
+            let rkkt_6 = t_ce77f1;
+            let rkkt_7 = t_087900;
+            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
+            let t_65e529 = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
+            let t_0b659f = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
+            let t_96ba8e = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
+            let t_539a97 = rkkt_1 * t_65e529 + rkkt_0 * t_0b659f + rkkt_2 * t_96ba8e;
+            let rkkt_inv_0 = t_0b659f / t_539a97;
+            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_539a97;
+            let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_539a97;
+            let rkkt_inv_3 = t_65e529 / t_539a97;
+            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_539a97;
+            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_539a97;
+            let rkkt_inv_6 = t_96ba8e / t_539a97;
+            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_539a97;
+            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_539a97;
             let t_3212e7 = q10 * w1 - q11 * w0;
             let t_ac2b43 = q11 * w2 - q12 * w1;
             let t_9517ba = q12 * w0 - q10 * w2;
@@ -1258,60 +1318,55 @@ pub mod spherical_robot {
             let t_ef10b8 = w0 * t_5bf46d + w1 * t_3aaf39 + w2 * t_93cf2f;
             let t_227368 = d_dy + m * (r * t_ef10b8 - (ki * z_dy + kd * dy))
                 - kp * kx * y;
-            let vdot = solve(
-                &rkkt_lu,
-                [
-                    d_w0 + r * (q10 * t_e67b93 - q00 * t_227368)
-                        + j0 * -(ki * z_w0 + kd * w0)
-                        - 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1),
-                    d_w1 + j1 * -(ki * z_w1 + kd * w1)
-                        + r * (q11 * t_e67b93 - q01 * t_227368)
-                        - 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2),
-                    d_w2 + j2 * -(ki * z_w2 + kd * w2)
-                        + r * (q12 * t_e67b93 - q02 * t_227368)
-                        - 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0),
-                ],
-                "reduced KKT",
-            )?;
+            let t_cbbdd2 = d_w2 + j2 * -(ki * z_w2 + kd * w2)
+                + r * (q12 * t_e67b93 - q02 * t_227368)
+                - 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0);
+            let t_f47e20 = d_w1 + j1 * -(ki * z_w1 + kd * w1)
+                + r * (q11 * t_e67b93 - q01 * t_227368)
+                - 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2);
+            let t_988aae = d_w0 + r * (q10 * t_e67b93 - q00 * t_227368)
+                + j0 * -(ki * z_w0 + kd * w0) - 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1);
+            let vdot_0 = rkkt_inv_2 * t_cbbdd2 + rkkt_inv_1 * t_f47e20
+                + rkkt_inv_0 * t_988aae;
+            let vdot_1 = rkkt_inv_4 * t_f47e20 + rkkt_inv_3 * t_988aae
+                + rkkt_inv_5 * t_cbbdd2;
+            let vdot_2 = rkkt_inv_7 * t_f47e20 + rkkt_inv_6 * t_988aae
+                + rkkt_inv_8 * t_cbbdd2;
             let t_14d191 = z_w1 * t_3aaf39 + z_w2 * t_93cf2f + z_w0 * t_5bf46d;
             let t_6f3775 = m * r * t_14d191 + kx * y;
             let t_1a62d6 = -(z_w1 * t_9517ba + z_w0 * t_ac2b43 + z_w2 * t_3212e7);
             let t_df86a2 = m * r * t_1a62d6 + kx * x;
+            let t_03e678 = r * (q10 * t_df86a2 - q00 * t_6f3775)
+                - 0.5
+                    * (j0 * (w1 * z_w2 - w2 * z_w1) + j1 * -(w2 * z_w1 + w1 * z_w2)
+                        + j2 * (w1 * z_w2 + w2 * z_w1));
+            let t_fbc11c = r * (q12 * t_df86a2 - q02 * t_6f3775)
+                - 0.5
+                    * (j0 * -(w1 * z_w0 + w0 * z_w1) + j1 * (w0 * z_w1 + w1 * z_w0)
+                        + j2 * (w0 * z_w1 - w1 * z_w0));
             let t_738446 = w2 * z_w0 + w0 * z_w2;
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    r * (q10 * t_df86a2 - q00 * t_6f3775)
-                        - 0.5
-                            * (j0 * (w1 * z_w2 - w2 * z_w1)
-                                + j1 * -(w2 * z_w1 + w1 * z_w2)
-                                + j2 * (w1 * z_w2 + w2 * z_w1)),
-                    r * (q11 * t_df86a2 - q01 * t_6f3775)
-                        - 0.5
-                            * (j0 * t_738446 + j1 * (w2 * z_w0 - w0 * z_w2)
-                                + j2 * -t_738446),
-                    r * (q12 * t_df86a2 - q02 * t_6f3775)
-                        - 0.5
-                            * (j0 * -(w1 * z_w0 + w0 * z_w1)
-                                + j1 * (w0 * z_w1 + w1 * z_w0)
-                                + j2 * (w0 * z_w1 - w1 * z_w0)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_95741a = r * (q11 * t_df86a2 - q01 * t_6f3775)
+                - 0.5 * (j0 * t_738446 + j1 * (w2 * z_w0 - w0 * z_w2) + j2 * -t_738446);
+            let zdot_0 = rkkt_inv_0 * t_03e678 + rkkt_inv_2 * t_fbc11c
+                + rkkt_inv_1 * t_95741a;
+            let zdot_1 = rkkt_inv_5 * t_fbc11c + rkkt_inv_4 * t_95741a
+                + rkkt_inv_3 * t_03e678;
+            let zdot_2 = rkkt_inv_8 * t_fbc11c + rkkt_inv_6 * t_03e678
+                + rkkt_inv_7 * t_95741a;
 
             let v_dot = SVector::from([
-                vdot[0],
-                vdot[1],
-                vdot[2],
-                r * (q12 * vdot[2] + q11 * vdot[1] + q10 * vdot[0] - t_7ac695),
-                r * -(t_ef10b8 + q00 * vdot[0] + q02 * vdot[2] + q01 * vdot[1]),
+                vdot_0,
+                vdot_1,
+                vdot_2,
+                r * (q12 * vdot_2 + q11 * vdot_1 + q10 * vdot_0 - t_7ac695),
+                r * -(t_ef10b8 + q00 * vdot_0 + q02 * vdot_2 + q01 * vdot_1),
             ]);
             let z_dot = SVector::from([
-                zdot[0],
-                zdot[1],
-                zdot[2],
-                r * (q12 * zdot[2] + q11 * zdot[1] + q10 * zdot[0] - t_1a62d6),
-                r * -(q02 * zdot[2] + q01 * zdot[1] + q00 * zdot[0] + t_14d191),
+                zdot_0,
+                zdot_1,
+                zdot_2,
+                r * (q12 * zdot_2 + q11 * zdot_1 + q10 * zdot_0 - t_1a62d6),
+                r * -(q02 * zdot_2 + q01 * zdot_1 + q00 * zdot_0 + t_14d191),
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -1357,7 +1412,7 @@ pub mod spherical_robot {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 26 add, 48 mul (74); calls `projected_gradient` (105 flops).
+        /// Cost: 26 add, 48 mul (74); calls `projected_gradient` (152 flops).
         ///
         /// # Errors
         ///
@@ -1420,7 +1475,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 84 add, 153 mul (237); 1 LU factorisation(s) and 2 solve(s), 424 flops; calls `rhs` (287 flops).
+        /// Cost: 84 add, 153 mul (237); 1 LU factorisation(s) and 2 solve(s), 424 flops; calls `rhs` (331 flops).
         ///
         /// # Errors
         ///
@@ -1542,7 +1597,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (5-vector), `Av` (2-vector), `Az` (2-vector).
         ///
-        /// Cost: 19 add, 30 mul (49); calls `pid` (133 flops).
+        /// Cost: 19 add, 30 mul (49); calls `pid` (180 flops).
         ///
         /// # Errors
         ///
@@ -1614,7 +1669,7 @@ pub mod spherical_robot {
         ///
         /// Returns `v_dot` (5-vector).
         ///
-        /// Cost: 46 add, 76 mul (122); 1 LU factorisation(s) and 1 solve(s), 36 flops.
+        /// Cost: 63 add, 106 mul, 9 div (205).
         ///
         /// # Errors
         ///
@@ -1650,44 +1705,56 @@ pub mod spherical_robot {
             let gamma_dx = gamma[3];
             let gamma_dy = gamma[4];
 
+            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
             let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let rkkt_1 = t_978413;
             let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let rkkt_2 = t_ce77f1;
+            let rkkt_3 = t_978413;
+            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
             let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [j0 + m * (r * r) * (q00 * q00 + q10 * q10), t_978413, t_ce77f1],
-                    [t_978413, j1 + m * (r * r) * (q01 * q01 + q11 * q11), t_087900],
-                    [t_ce77f1, t_087900, j2 + m * (r * r) * (q02 * q02 + q12 * q12)],
-                ]),
-                "reduced KKT",
-            )?;
+            let rkkt_5 = t_087900;
+            let rkkt_6 = t_ce77f1;
+            let rkkt_7 = t_087900;
+            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
+            let t_b670b7 = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
+            let t_057d0f = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
+            let t_6bbad2 = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
+            let t_429c6b = rkkt_0 * t_b670b7 + rkkt_2 * t_057d0f + rkkt_1 * t_6bbad2;
+            let rkkt_inv_0 = t_b670b7 / t_429c6b;
+            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_429c6b;
+            let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_429c6b;
+            let rkkt_inv_3 = t_6bbad2 / t_429c6b;
+            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_429c6b;
+            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_429c6b;
+            let rkkt_inv_6 = t_057d0f / t_429c6b;
+            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_429c6b;
+            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_429c6b;
             let t_7ac695 = -(w2 * (q10 * w1 - q11 * w0) + w0 * (q11 * w2 - q12 * w1)
                 + w1 * (q12 * w0 - q10 * w2));
             let t_947545 = d_dx + gamma_dx + m * r * t_7ac695;
             let t_ef10b8 = w0 * (q01 * w2 - q02 * w1) + w1 * (q02 * w0 - q00 * w2)
                 + w2 * (q00 * w1 - q01 * w0);
             let t_fd573a = d_dy + gamma_dy + m * r * t_ef10b8;
-            let vdot = solve(
-                &rkkt_lu,
-                [
-                    d_w0 + gamma_w0 + r * (q10 * t_947545 - q00 * t_fd573a)
-                        - 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1),
-                    d_w1 + gamma_w1 + r * (q11 * t_947545 - q01 * t_fd573a)
-                        - 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2),
-                    d_w2 + gamma_w2 + r * (q12 * t_947545 - q02 * t_fd573a)
-                        - 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0),
-                ],
-                "reduced KKT",
-            )?;
+            let t_1945d4 = d_w0 + gamma_w0 + r * (q10 * t_947545 - q00 * t_fd573a)
+                - 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1);
+            let t_444eff = d_w1 + gamma_w1 + r * (q11 * t_947545 - q01 * t_fd573a)
+                - 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2);
+            let t_ba69d4 = d_w2 + gamma_w2 + r * (q12 * t_947545 - q02 * t_fd573a)
+                - 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0);
+            let vdot_0 = rkkt_inv_0 * t_1945d4 + rkkt_inv_1 * t_444eff
+                + rkkt_inv_2 * t_ba69d4;
+            let vdot_1 = rkkt_inv_3 * t_1945d4 + rkkt_inv_4 * t_444eff
+                + rkkt_inv_5 * t_ba69d4;
+            let vdot_2 = rkkt_inv_8 * t_ba69d4 + rkkt_inv_6 * t_1945d4
+                + rkkt_inv_7 * t_444eff;
 
             let v_dot = SVector::from([
-                vdot[0],
-                vdot[1],
-                vdot[2],
-                r * (q11 * vdot[1] + q10 * vdot[0] + q12 * vdot[2] - t_7ac695),
-                r * -(t_ef10b8 + q01 * vdot[1] + q02 * vdot[2] + q00 * vdot[0]),
+                vdot_0,
+                vdot_1,
+                vdot_2,
+                r * (q11 * vdot_1 + q10 * vdot_0 + q12 * vdot_2 - t_7ac695),
+                r * -(t_ef10b8 + q01 * vdot_1 + q02 * vdot_2 + q00 * vdot_0),
             ]);
             finite("plant", &[v_dot.as_slice()])?;
             Ok(v_dot)
@@ -1697,7 +1764,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(gamma, z_next)`: `gamma` (5-vector), `z_next` (5-vector).
         ///
-        /// Cost: 86 add, 158 mul (244); 1 LU factorisation(s) and 3 solve(s), 72 flops.
+        /// Cost: 115 add, 197 mul, 9 div (348).
         ///
         /// # Errors
         ///
@@ -1738,90 +1805,105 @@ pub mod spherical_robot {
             let ki = self.ki;
             let period = h;
 
+            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
             let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let rkkt_1 = t_978413;
             let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let rkkt_2 = t_ce77f1;
+            let rkkt_3 = t_978413;
+            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
             let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
-
-            // The reduced KKT matrix, LU-factorised (singular: `SystemError::Singular`).
-            let rkkt_lu = lu(
-                rows([
-                    [j0 + m * (r * r) * (q00 * q00 + q10 * q10), t_978413, t_ce77f1],
-                    [t_978413, j1 + m * (r * r) * (q01 * q01 + q11 * q11), t_087900],
-                    [t_ce77f1, t_087900, j2 + m * (r * r) * (q02 * q02 + q12 * q12)],
-                ]),
-                "reduced KKT",
-            )?;
-            let z_projected = solve(
-                &rkkt_lu,
-                [
-                    m * r * (q10 * z_dx - q00 * z_dy) + j0 * z_w0,
-                    m * r * (q11 * z_dx - q01 * z_dy) + j1 * z_w1,
-                    m * r * (q12 * z_dx - q02 * z_dy) + j2 * z_w2,
-                ],
-                "reduced KKT",
-            )?;
-            let z_p_0 = z_projected[0];
-            let z_p_1 = z_projected[1];
-            let z_p_2 = z_projected[2];
+            let rkkt_5 = t_087900;
+            let rkkt_6 = t_ce77f1;
+            let rkkt_7 = t_087900;
+            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
+            let t_d31dff = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
+            let t_37ecd0 = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
+            let t_274ede = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
+            let t_226315 = rkkt_2 * t_d31dff + rkkt_1 * t_37ecd0 + rkkt_0 * t_274ede;
+            let rkkt_inv_0 = t_274ede / t_226315;
+            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_226315;
+            let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_226315;
+            let rkkt_inv_3 = t_37ecd0 / t_226315;
+            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_226315;
+            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_226315;
+            let rkkt_inv_6 = t_d31dff / t_226315;
+            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_226315;
+            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_226315;
+            let t_a090dc = m * r * (q10 * z_dx - q00 * z_dy) + j0 * z_w0;
+            let t_9e6610 = m * r * (q12 * z_dx - q02 * z_dy) + j2 * z_w2;
+            let t_a5310b = m * r * (q11 * z_dx - q01 * z_dy) + j1 * z_w1;
+            let z_projected_0 = rkkt_inv_0 * t_a090dc + rkkt_inv_2 * t_9e6610
+                + rkkt_inv_1 * t_a5310b;
+            let z_projected_1 = rkkt_inv_3 * t_a090dc + rkkt_inv_5 * t_9e6610
+                + rkkt_inv_4 * t_a5310b;
+            let z_projected_2 = rkkt_inv_6 * t_a090dc + rkkt_inv_7 * t_a5310b
+                + rkkt_inv_8 * t_9e6610;
+            let z_p_0 = z_projected_0;
+            let z_p_1 = z_projected_1;
+            let z_p_2 = z_projected_2;
             let z_p_3 = r
-                * (q11 * z_projected[1] + q12 * z_projected[2] + q10 * z_projected[0]);
+                * (q11 * z_projected_1 + q12 * z_projected_2 + q10 * z_projected_0);
             let z_p_4 = r
-                * -(q01 * z_projected[1] + q02 * z_projected[2] + q00 * z_projected[0]);
-            let grad = solve(
-                &rkkt_lu,
-                [
-                    kx * r * (q10 * x - q00 * y),
-                    kx * r * (q11 * x - q01 * y),
-                    kx * r * (q12 * x - q02 * y),
-                ],
-                "reduced KKT",
-            )?;
+                * -(q01 * z_projected_1 + q02 * z_projected_2 + q00 * z_projected_0);
+            let t_4c03b5 = q10 * x - q00 * y;
+            let t_e5b2ae = q12 * x - q02 * y;
+            let t_44a0fb = q11 * x - q01 * y;
+            let grad_0 = kx * r
+                * (rkkt_inv_0 * t_4c03b5 + rkkt_inv_2 * t_e5b2ae
+                    + rkkt_inv_1 * t_44a0fb);
+            let grad_1 = kx * r
+                * (rkkt_inv_3 * t_4c03b5 + rkkt_inv_5 * t_e5b2ae
+                    + rkkt_inv_4 * t_44a0fb);
+            let grad_2 = kx * r
+                * (rkkt_inv_6 * t_4c03b5 + rkkt_inv_7 * t_44a0fb
+                    + rkkt_inv_8 * t_e5b2ae);
             let t_76569b = z_p_0 * (q01 * w2 - q02 * w1) + z_p_1 * (q02 * w0 - q00 * w2)
                 + z_p_2 * (q00 * w1 - q01 * w0);
             let t_c0245c = kx * y + m * r * t_76569b;
             let t_57d6dd = -(z_p_0 * (q11 * w2 - q12 * w1)
                 + z_p_1 * (q12 * w0 - q10 * w2) + z_p_2 * (q10 * w1 - q11 * w0));
             let t_084c7b = m * r * t_57d6dd + kx * x;
-            let zdot = solve(
-                &rkkt_lu,
-                [
-                    r * (q10 * t_084c7b - q00 * t_c0245c)
-                        - 0.5
-                            * (z_p_2 * w1 * (j2 - j1) + j0 * (z_p_2 * w1 - z_p_1 * w2)
-                                + z_p_1 * w2 * (j2 - j1)),
-                    r * (q11 * t_084c7b - q01 * t_c0245c)
-                        - 0.5
-                            * (z_p_0 * w2 * (j0 - j2) + j1 * (z_p_0 * w2 - z_p_2 * w0)
-                                + z_p_2 * w0 * (j0 - j2)),
-                    r * (q12 * t_084c7b - q02 * t_c0245c)
-                        - 0.5
-                            * (z_p_0 * w1 * (j1 - j0) + z_p_1 * w0 * (j1 - j0)
-                                + j2 * (z_p_1 * w0 - z_p_0 * w1)),
-                ],
-                "reduced KKT",
-            )?;
+            let t_6ec9a6 = r * (q10 * t_084c7b - q00 * t_c0245c)
+                - 0.5
+                    * ((z_p_1 * w2 + z_p_2 * w1) * (j2 - j1)
+                        + j0 * (z_p_2 * w1 - z_p_1 * w2));
+            let t_acd20d = r * (q11 * t_084c7b - q01 * t_c0245c)
+                - 0.5
+                    * ((j0 - j2) * (z_p_0 * w2 + z_p_2 * w0)
+                        + j1 * (z_p_0 * w2 - z_p_2 * w0));
+            let t_974405 = r * (q12 * t_084c7b - q02 * t_c0245c)
+                - 0.5
+                    * ((z_p_1 * w0 + z_p_0 * w1) * (j1 - j0)
+                        + j2 * (z_p_1 * w0 - z_p_0 * w1));
+            let zdot_0 = rkkt_inv_0 * t_6ec9a6 + rkkt_inv_1 * t_acd20d
+                + rkkt_inv_2 * t_974405;
+            let zdot_1 = rkkt_inv_5 * t_974405 + rkkt_inv_3 * t_6ec9a6
+                + rkkt_inv_4 * t_acd20d;
+            let zdot_2 = rkkt_inv_8 * t_974405 + rkkt_inv_7 * t_acd20d
+                + rkkt_inv_6 * t_6ec9a6;
 
             let gamma_2 = SVector::from([
-                -(j0 * (z_p_0 * ki + kd * w0 + grad[0] * kp)),
-                -(j1 * (z_p_1 * ki + kd * w1 + grad[1] * kp)),
-                -(j2 * (kd * w2 + z_p_2 * ki + grad[2] * kp)),
+                -(j0 * (z_p_0 * ki + kd * w0 + grad_0 * kp)),
+                -(j1 * (z_p_1 * ki + kd * w1 + grad_1 * kp)),
+                -(j2 * (kd * w2 + z_p_2 * ki + grad_2 * kp)),
                 -(m
-                    * (kp * r * (q11 * grad[1] + q10 * grad[0] + q12 * grad[2])
-                        + z_p_3 * ki + kd * dx)),
+                    * (kp * r * (q11 * grad_1 + q10 * grad_0 + q12 * grad_2) + z_p_3 * ki
+                        + kd * dx)),
                 -(m
                     * (kd * dy + z_p_4 * ki
-                        + kp * r * -(q00 * grad[0] + q01 * grad[1] + q02 * grad[2]))),
+                        + kp * r * -(q00 * grad_0 + q01 * grad_1 + q02 * grad_2))),
             ]);
             let z_next = SVector::from([
-                z_p_0 + zdot[0] * period,
-                z_p_1 + zdot[1] * period,
-                z_p_2 + zdot[2] * period,
+                z_p_0 + zdot_0 * period,
+                z_p_1 + zdot_1 * period,
+                z_p_2 + zdot_2 * period,
                 z_p_3
                     + r * period
-                        * (q12 * zdot[2] + q11 * zdot[1] + q10 * zdot[0] - t_57d6dd),
+                        * (q12 * zdot_2 + q11 * zdot_1 + q10 * zdot_0 - t_57d6dd),
                 z_p_4
                     + r * period
-                        * -(t_76569b + q00 * zdot[0] + q02 * zdot[2] + q01 * zdot[1]),
+                        * -(t_76569b + q00 * zdot_0 + q02 * zdot_2 + q01 * zdot_1),
             ]);
             finite("controller_step", &[gamma_2.as_slice(), z_next.as_slice()])?;
             Ok((gamma_2, z_next))
@@ -2007,8 +2089,9 @@ pub mod spherical_robot {
     /// A slice as a fixed-size array; a wrong length is reported as the interpreter does.
     fn fixed<const K: usize>(x: &[f64]) -> Result<&[f64; K], SystemError> {
         x.try_into()
-            .map_err(|_| SystemError::NonFinite {
-                what: "block inputs",
+            .map_err(|_| SystemError::Shape {
+                expected: K,
+                got: x.len(),
             })
     }
 

@@ -38,13 +38,10 @@ pub const RESERVED: &[&str] = &[
     "SVector",
 ];
 
-/// Outputs that are scalars whatever the dimensions (a 1×1 output is otherwise a vector or
-/// matrix of a one-dimensional system).
-const SCALARS: &[&str] = &["V", "kinetic", "potential", "W", "W_dot"];
-
-/// Whether an output is printed as an `f64`.
+/// Whether an output is printed as an `f64` (the model says so: a 1×1 output is otherwise a
+/// vector or matrix of a one-dimensional system).
 pub fn is_scalar(o: &nhpid_model::Output) -> bool {
-    o.rows * o.cols == 1 && SCALARS.contains(&o.name.as_str())
+    o.scalar
 }
 
 fn shape_ty(scalar: bool, rows: usize, cols: usize) -> TokenStream {
@@ -318,7 +315,8 @@ pub fn emit_block(
         }
     };
     let mut whats: HashMap<usize, &'static str> = HashMap::default();
-    let mut fallible = false;
+    // A straight-line factorisation's pivots can vanish: results are checked like a numeric one's.
+    let mut fallible = block.plan.straight_solves > 0;
     for (si, s) in block.plan.steps.iter().enumerate() {
         match s {
             Step::Compute { targets, .. } => {
@@ -626,13 +624,15 @@ fn callee_of(model: &Model, kind: nhpid_model::BlockKind) -> &Block {
         .expect("a called block is part of the model")
 }
 
-/// Whether a block's method returns `Result`: it factorises, or calls a block that does.
+/// Whether a block's method returns `Result`: it factorises (numerically or straight-line), or
+/// calls a block that does.
 fn block_fallible(model: &Model, block: &Block) -> bool {
-    block.plan.steps.iter().any(|s| match s {
-        Step::Factor { .. } => true,
-        Step::Call { block: kind, .. } => block_fallible(model, callee_of(model, *kind)),
-        _ => false,
-    })
+    block.plan.straight_solves > 0
+        || block.plan.steps.iter().any(|s| match s {
+            Step::Factor { .. } => true,
+            Step::Call { block: kind, .. } => block_fallible(model, callee_of(model, *kind)),
+            _ => false,
+        })
 }
 
 /// What a called block contributes, for the comment above the call.

@@ -4,7 +4,7 @@ use crate::christoffel;
 use crate::frame::Frame;
 use crate::matrix::{self, Mat, vadd, vscale, vsub};
 use crate::plan::{Block, BlockKind, InputGroup, MatrixId, Output, Plan};
-use crate::route::{ClosedForms, PlanBuilder, Solver, metric_inverse};
+use crate::route::{ClosedForms, PlanBuilder, Route, Solver, metric_inverse};
 use crate::symbols::StateSymbols;
 use crate::tangent;
 use nhpid_sym::{Ctx, Id, Program};
@@ -24,10 +24,6 @@ pub struct Geometry {
     pub potential: Option<Id>,
     pub du: Option<Vec<Id>>,
     pub compensate_potential: bool,
-    /// Closed forms, when the model uses the closed route.
-    pub closed: Option<ClosedForms>,
-    /// Symbolic elimination, when the model uses the reduced route.
-    pub elimination: Option<crate::route::Elimination>,
     /// Whether `G` itself is invertible (blocks that need `G⁻¹` exist only then).
     pub metric_invertible: bool,
 }
@@ -40,10 +36,12 @@ struct NablaMatrices {
     c: MatrixId,
 }
 
-/// Builds blocks for one model.
+/// Builds blocks for one model, on one projection route (passed explicitly, so a block can only
+/// be built with the route the model reports).
 pub struct Builder<'a> {
     pub ctx: &'a mut Ctx,
     pub geo: &'a Geometry,
+    pub route: &'a Route,
     pub frame: &'a Frame,
     pub syms: &'a StateSymbols,
 }
@@ -54,9 +52,18 @@ fn out(name: &str, rows: usize, cols: usize, exprs: Vec<Id>) -> Output {
     assert_eq!(exprs.len(), rows * cols);
     Output {
         name: name.to_string(),
+        scalar: false,
         rows,
         cols,
         exprs,
+    }
+}
+
+/// A scalar output (`V`, `W`, an energy): an `f64`, never a 1-vector of a one-dimensional system.
+fn scalar(name: &str, e: Id) -> Output {
+    Output {
+        scalar: true,
+        ..out(name, 1, 1, vec![e])
     }
 }
 
@@ -75,13 +82,22 @@ impl<'a> Builder<'a> {
         self.geo.a.rows
     }
 
+    /// The closed forms, on the closed route.
+    fn closed(&self) -> Option<&'a ClosedForms> {
+        match self.route {
+            Route::Closed(forms) => Some(forms),
+            Route::Kkt | Route::Reduced(_) => None,
+        }
+    }
+
     fn solver(&self) -> Solver<'a> {
         let geo: &'a Geometry = self.geo;
-        if let (None, Some(elim)) = (&geo.closed, &geo.elimination) {
+        if let Route::Reduced(elim) = self.route {
             return Solver::Reduced {
                 elim,
                 g: &geo.g,
                 a: &geo.a,
+                definite: geo.metric_invertible,
                 factor: None,
             };
         }
@@ -91,7 +107,7 @@ impl<'a> Builder<'a> {
     /// A solver that also returns multipliers (closed forms or the full KKT system).
     fn full_solver(&self) -> Solver<'a> {
         let geo: &'a Geometry = self.geo;
-        match &geo.closed {
+        match self.closed() {
             Some(forms) => Solver::Closed {
                 forms,
                 a: &geo.a,
@@ -100,6 +116,7 @@ impl<'a> Builder<'a> {
             None => Solver::Kkt {
                 g: &geo.g,
                 a: &geo.a,
+                definite: geo.metric_invertible,
                 factor: None,
             },
         }
@@ -114,13 +131,18 @@ impl<'a> Builder<'a> {
         Block {
             kind,
             inputs,
-            plan: Plan { steps: pb.steps },
+            plan: Plan {
+                steps: pb.steps,
+                straight_solves: pb.straight_solves,
+            },
             outputs,
         }
     }
 
-    /// Build every block this system supports, in [`BlockKind::ALL`] order.
-    pub fn all(&mut self) -> Vec<Block> {
+    /// Build every block this system supports, in [`BlockKind::ALL`] order, around the `rhs`
+    /// block already built on this route (the route choice builds it to cost it).
+    pub fn all(&mut self, rhs: Block) -> Vec<Block> {
+        debug_assert_eq!(rhs.kind, BlockKind::Rhs);
         let mut blocks = vec![
             self.metric(),
             self.christoffel(),
@@ -135,7 +157,6 @@ impl<'a> Builder<'a> {
             blocks.push(self.nabla_projection());
         }
         let pid = self.pid();
-        let rhs = self.rhs();
         let projected = blocks
             .iter()
             .find(|b| b.kind == BlockKind::ProjectedGradient)
@@ -246,9 +267,9 @@ impl<'a> Builder<'a> {
         let n = self.n();
         let mut pb = PlanBuilder::new("projections");
         let id = Mat::identity(self.ctx, n);
-        let (pd, pds, perp) = match self.geo.closed.clone() {
+        let (pd, pds, perp) = match self.closed() {
             Some(forms) => {
-                let perp = self.closed_perp(&forms);
+                let perp = self.closed_perp(forms);
                 let pds = id.sub(self.ctx, &perp);
                 // P_D = I − G⁻¹ Aᵀ S⁻¹ A
                 let gat = forms.ginv.mul(self.ctx, &self.geo.a.transpose());
@@ -379,8 +400,8 @@ impl<'a> Builder<'a> {
     pub fn nabla_projection(&mut self) -> Block {
         let n = self.n();
         let mut pb = PlanBuilder::new("nabla_projection");
-        let nab = if let Some(forms) = self.geo.closed.clone() {
-            self.nabla_perp(&forms).1
+        let nab = if let Some(forms) = self.closed() {
+            self.nabla_perp(forms).1
         } else {
             // Column by column: `(∇_v P_{D*⊥}) e_l`, with `G⁻¹ e_l` from one metric factorisation.
             let ginv = metric_inverse(self.ctx, &mut pb, &self.geo.g, None);
@@ -423,8 +444,8 @@ impl<'a> Builder<'a> {
         if self.geo.metric_invertible {
             // Paper form (eq. cf): γ_λ = −P_{D*⊥}γ − (∇_v P_{D*⊥}) G v.
             let gv = self.geo.g.mul_vec(self.ctx, &v);
-            let (tg, ngv) = if let Some(forms) = self.geo.closed.clone() {
-                let (t, nab) = self.nabla_perp(&forms);
+            let (tg, ngv) = if let Some(forms) = self.closed() {
+                let (t, nab) = self.nabla_perp(forms);
                 (t.mul_vec(self.ctx, &gamma), nab.mul_vec(self.ctx, &gv))
             } else {
                 // P_{D*⊥}γ = γ − G U γ; (∇_v P_{D*⊥}) applied to G v, whose G⁻¹-image is v.
@@ -630,10 +651,7 @@ impl<'a> Builder<'a> {
             BlockKind::Energy,
             vec![Config, Velocity, Params],
             PlanBuilder::new("energy"),
-            vec![
-                out("kinetic", 1, 1, vec![k]),
-                out("potential", 1, 1, vec![p]),
-            ],
+            vec![scalar("kinetic", k), scalar("potential", p)],
         )
     }
 
@@ -642,7 +660,7 @@ impl<'a> Builder<'a> {
             BlockKind::Morse,
             vec![Config, Params],
             PlanBuilder::new("morse"),
-            vec![out("V", 1, 1, vec![self.geo.morse])],
+            vec![scalar("V", self.geo.morse)],
         )
     }
 
@@ -680,7 +698,7 @@ impl<'a> Builder<'a> {
             BlockKind::Lyapunov,
             vec![Config, Velocity, Integral, Params, Gains, Lyapunov],
             pb,
-            vec![out("W", 1, 1, vec![w])],
+            vec![scalar("W", w)],
         )
     }
 
@@ -712,7 +730,7 @@ impl<'a> Builder<'a> {
                 Lyapunov,
             ],
             pb,
-            vec![out("W_dot", 1, 1, vec![wdot]), out("W", 1, 1, vec![w])],
+            vec![scalar("W_dot", wdot), scalar("W", w)],
         )
     }
 
@@ -730,8 +748,8 @@ impl<'a> Builder<'a> {
             vec![Config, Velocity, Integral, Params, Gains],
             pb,
             vec![
-                out("V", 1, 1, vec![self.geo.morse]),
-                out("kinetic", 1, 1, vec![k]),
+                scalar("V", self.geo.morse),
+                scalar("kinetic", k),
                 out("gamma", n, 1, gamma),
                 out("Av", m, 1, av),
                 out("Az", m, 1, az),

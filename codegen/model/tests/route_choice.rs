@@ -1,0 +1,88 @@
+//! The route `auto` chooses is the route every block is built with.
+
+mod common;
+
+use common::*;
+use nhpid_model::{CostModel, Model, ModelOptions, RouteKind, Step};
+
+/// Labels of every step of every block (factorisations, computed entries, ...).
+fn labels(m: &Model) -> Vec<String> {
+    let mut out = Vec::new();
+    for b in &m.blocks {
+        for s in &b.plan.steps {
+            match s {
+                Step::Compute { label, .. }
+                | Step::Factor { label, .. }
+                | Step::Matrix { label, .. } => out.push(format!("{}:{label}", b.name())),
+                Step::Solve { .. } | Step::Apply { .. } | Step::Call { .. } => {}
+            }
+        }
+    }
+    out
+}
+
+fn uses_reduced(m: &Model) -> bool {
+    labels(m).iter().any(|l| l.contains(":rkkt"))
+}
+
+/// A cost model under which numeric solves are free.
+const FREE_SOLVES: CostModel = CostModel {
+    numeric: 0.0,
+    product: 0.0,
+    ..CostModel::COUNTED
+};
+
+/// A degenerate metric (so every KKT system is solved numerically) with a constraint, `ds`,
+/// that the reduced route eliminates.
+const SLIDER: &str = "system Slider {\n    space x: R, y: R, theta: S1, s: R;\n    metric diag(1, 1, 1, 0);\n    constraint sin(theta) * dx - cos(theta) * dy;\n    constraint ds + x * dx + y * dy + theta * dtheta;\n    morse 0.5 * (x^2 + y^2) + (1 - cos(theta)) + 0.5 * s^2;\n    gains kp = 20, kd = 2, ki = 0.5;\n}\n";
+
+/// With free solves `auto` prefers the full KKT system (fewer straight-line flops than forming
+/// the reduced one) although a reduced candidate exists; the old builder then built every
+/// block on the leftover elimination while the header said kkt.
+#[test]
+fn auto_choosing_kkt_builds_no_block_on_the_reduced_elimination() {
+    let sys = load_src(SLIDER);
+    let m = Model::new(
+        &sys,
+        &ModelOptions {
+            cost: FREE_SOLVES,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        m.route_costs.iter().any(|c| c.route == RouteKind::Reduced),
+        "the reduced route is a candidate: {:?}",
+        m.route_costs
+    );
+    assert_eq!(m.route, RouteKind::Kkt, "{:?}", m.route_costs);
+    assert!(
+        !uses_reduced(&m),
+        "the header says kkt but blocks use the reduced solver: {:?}",
+        labels(&m)
+    );
+}
+
+#[test]
+fn every_forced_route_is_the_route_of_every_block() {
+    let sys = load("spherical_robot.nhpid");
+    for route in [RouteKind::Closed, RouteKind::Kkt, RouteKind::Reduced] {
+        let m = model(&sys, Some(route));
+        assert_eq!(m.route, route);
+        assert_eq!(uses_reduced(&m), route == RouteKind::Reduced, "{route:?}");
+    }
+}
+
+/// One vocabulary: the model's routes are the spec language's words, both ways.
+#[test]
+fn route_names_are_the_spec_vocabulary() {
+    use nhpid_spec::ProjectionRoute;
+    for r in RouteKind::ALL {
+        assert_eq!(r.name().parse::<RouteKind>(), Ok(r));
+        assert!(
+            RouteKind::requested(nhpid_spec::vocab::projection_route(r.name()).unwrap()) == Some(r)
+        );
+    }
+    assert_eq!(RouteKind::requested(ProjectionRoute::Auto), None);
+    assert!("auto".parse::<RouteKind>().is_err());
+}
