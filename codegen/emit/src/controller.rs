@@ -145,20 +145,7 @@ pub fn generate_controller_model(
     let methods: Vec<&str> = blocks.iter().map(|(_, c)| c.text.as_str()).collect();
     let skeleton = crate::print::to_source(tokens, &methods, spec_label);
     let code = with_requirements(&retype.apply(&skeleton));
-    let stats = crate::Stats {
-        lines: code.lines().count(),
-        route: model.route,
-        route_costs: model.route_costs.clone(),
-        blocks: blocks
-            .iter()
-            .map(|(kind, c)| crate::BlockStats {
-                kind: *kind,
-                flops: c.flops,
-                solve: c.solve,
-                fallible: c.fallible,
-            })
-            .collect(),
-    };
+    let stats = crate::Stats::new(model, &code, &blocks);
     Ok((code, stats))
 }
 
@@ -204,25 +191,8 @@ fn module_tokens(
         float_lit(gains.kd.to_f64()),
         float_lit(gains.ki.to_f64()),
     );
-    let all_names: Vec<String> = names
-        .param_names
-        .iter()
-        .cloned()
-        .chain(["kp", "kd", "ki"].map(String::from))
-        .collect();
+    let (all_names, all_fields) = names.settable();
     let np = Literal::usize_unsuffixed(all_names.len());
-    let all_fields: Vec<TokenStream> = names
-        .param_fields
-        .iter()
-        .map(|f| {
-            let f = ident(f);
-            quote!(self.#f)
-        })
-        .chain(["kp", "kd", "ki"].map(|g| {
-            let g = ident(g);
-            quote!(self.#g)
-        }))
-        .collect();
     let set_arms = all_names
         .iter()
         .zip(&all_fields)

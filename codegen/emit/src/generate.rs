@@ -1,5 +1,6 @@
 //! The generator: spec text in, formatted Rust out. A pure function, no file system.
 
+use crate::block::BlockCode;
 use crate::system::emit_system;
 use nhpid_model::{BlockKind, Model, ModelError, ModelOptions, RouteCost, RouteKind, SolveCost};
 use nhpid_spec::Diagnostic;
@@ -44,6 +45,24 @@ pub struct BlockStats {
 }
 
 impl Stats {
+    /// The stats of `code`, generated from `model` with the emitted `blocks`.
+    pub(crate) fn new(model: &Model, code: &str, blocks: &[(BlockKind, BlockCode)]) -> Stats {
+        Stats {
+            lines: code.lines().count(),
+            route: model.route,
+            route_costs: model.route_costs.clone(),
+            blocks: blocks
+                .iter()
+                .map(|(kind, c)| BlockStats {
+                    kind: *kind,
+                    flops: c.flops,
+                    solve: c.solve,
+                    fallible: c.fallible,
+                })
+                .collect(),
+        }
+    }
+
     /// The stats of one block, if it was emitted.
     pub fn block(&self, kind: BlockKind) -> Option<&BlockStats> {
         self.blocks.iter().find(|b| b.kind == kind)
@@ -131,21 +150,7 @@ fn generate_model_on(
     })?;
     let methods: Vec<&str> = sys.blocks.iter().map(|(_, c)| c.text.as_str()).collect();
     let code = crate::print::to_source(sys.tokens, &methods, spec_label);
-    let stats = Stats {
-        lines: code.lines().count(),
-        route: model.route,
-        route_costs: model.route_costs.clone(),
-        blocks: sys
-            .blocks
-            .iter()
-            .map(|(kind, c)| BlockStats {
-                kind: *kind,
-                flops: c.flops,
-                solve: c.solve,
-                fallible: c.fallible,
-            })
-            .collect(),
-    };
+    let stats = Stats::new(model, &code, &sys.blocks);
     Ok((code, stats))
 }
 

@@ -67,3 +67,28 @@ impl SystemNames {
         }
     }
 }
+
+impl SystemNames {
+    /// The names `set_param` knows (the spec's parameters, then the gains) with the struct
+    /// field each one reads (`self.j`, `self.kp`), in that order.
+    pub fn settable(&self) -> (Vec<String>, Vec<proc_macro2::TokenStream>) {
+        let gains = ["kp", "kd", "ki"];
+        let names = self
+            .param_names
+            .iter()
+            .cloned()
+            .chain(gains.map(String::from))
+            .collect();
+        let fields = self
+            .param_fields
+            .iter()
+            .map(String::as_str)
+            .chain(gains)
+            .map(|f| {
+                let f = crate::expr::ident(f);
+                quote::quote!(self.#f)
+            })
+            .collect();
+        (names, fields)
+    }
+}

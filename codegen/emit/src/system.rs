@@ -145,25 +145,8 @@ pub fn emit_system(
         }
     });
 
-    let all_names: Vec<String> = names
-        .param_names
-        .iter()
-        .cloned()
-        .chain(["kp", "kd", "ki"].map(String::from))
-        .collect();
+    let (all_names, all_fields) = names.settable();
     let np = Literal::usize_unsuffixed(all_names.len());
-    let all_fields: Vec<TokenStream> = names
-        .param_fields
-        .iter()
-        .map(|f| {
-            let f = ident(f);
-            quote!(self.#f)
-        })
-        .chain(["kp", "kd", "ki"].map(|g| {
-            let g = ident(g);
-            quote!(self.#g)
-        }))
-        .collect();
     let set_arms = all_names
         .iter()
         .zip(&all_fields)
