@@ -165,3 +165,13 @@ fn the_plot_gains_an_inputs_panel_when_the_spec_has_inputs() {
         assert_eq!(body.contains("Actuator commands"), panel, "{spec}");
     }
 }
+
+/// A run from rest has zero initial energy: the report gives the absolute change, never `inf`.
+#[test]
+fn energy_change_from_rest_is_absolute_not_infinite() {
+    let o = nhpid(&["simulate", "specs/diffdrive.nhpid", "--t-end", "1"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    let line = out.lines().find(|l| l.contains("energy")).expect("energy line");
+    assert!(line.contains("max change") && !line.contains("inf"), "{line}");
+}

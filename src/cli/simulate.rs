@@ -459,15 +459,20 @@ pub fn report(sys: &TapeSystem, traj: &Trajectory, elapsed: std::time::Duration)
     }
     let first = &traj.samples[0];
     let e0 = first.total_energy();
-    let drift = traj
+    let change = traj
         .samples
         .iter()
         .map(|s| (s.total_energy() - e0).abs())
-        .fold(0.0, f64::max)
-        / e0.abs().max(f64::MIN_POSITIVE);
+        .fold(0.0, f64::max);
+    // Relative to the initial energy when there is one; a run from rest has none to compare to.
+    let drift = if e0.abs() > 0.0 {
+        format!("max relative change {:.3e}", change / e0.abs())
+    } else {
+        format!("max change {change:.3e}")
+    };
     let _ = writeln!(
         out,
-        "  energy       kinetic {:.6e}, potential {:.6e}, total {:.6e} (t = 0: {e0:.6e}; max relative change {drift:.3e})",
+        "  energy       kinetic {:.6e}, potential {:.6e}, total {:.6e} (t = 0: {e0:.6e}; {drift})",
         last.kinetic_energy,
         last.potential_energy,
         last.total_energy()
