@@ -396,3 +396,38 @@ fn unicycle_search_finds_constants_on_the_stable_branch_only() {
         certify::report(&c)
     );
 }
+
+/// One wheel of the differential drive under `option actuation = partial`: the theorem assumes
+/// the control force is applied as computed, so the verdict is "does not apply", naming why.
+#[test]
+fn an_under_actuated_spec_is_not_applicable() {
+    let src = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/specs/diffdrive.nhpid"
+    ))
+    .unwrap();
+    let text = src
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("input tau_l"))
+        .collect::<Vec<_>>()
+        .join("\n")
+        .replace(
+            "    initial",
+            "    option actuation = partial;\n    initial",
+        );
+    let (probe, x0) = spec(&text);
+    assert!(
+        probe
+            .theorem_exceptions()
+            .iter()
+            .any(|e| e.contains("do not span D*")),
+        "{:?}",
+        probe.theorem_exceptions()
+    );
+    let mut o = small(&probe);
+    o.domain = stable_branch(&probe);
+    let c = certify::certify(&probe, &x0, &o).unwrap();
+    let report = certify::report(&c);
+    assert_eq!(c.verdict, certify::Verdict::NotApplicable, "{report}");
+    assert!(!report.contains("=> PASS"), "{report}");
+}

@@ -172,6 +172,12 @@ fn energy_change_from_rest_is_absolute_not_infinite() {
     let o = nhpid(&["simulate", "specs/diffdrive.nhpid", "--t-end", "1"]);
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
-    let line = out.lines().find(|l| l.contains("energy")).expect("energy line");
-    assert!(line.contains("max change") && !line.contains("inf"), "{line}");
+    let line = out
+        .lines()
+        .find(|l| l.contains("energy"))
+        .expect("energy line");
+    assert!(
+        line.contains("max change") && !line.contains("inf"),
+        "{line}"
+    );
 }

@@ -17,6 +17,9 @@ pub struct Probe {
     layout: Layout,
     /// The plant has a potential the controller does not compensate (outside the theorem).
     uncompensated_potential: bool,
+    /// The spec's inputs do not span `D*` (`option actuation = partial`): the law acts through
+    /// a least-squares map, which the theorem does not cover.
+    under_actuated: bool,
 }
 
 /// Where `Ẇ` comes from (see [`Probe::lyapunov_rate`]).
@@ -31,10 +34,7 @@ pub enum RateSource {
 impl Probe {
     /// Compile a model's tapes.
     pub fn new(model: &Model) -> Result<Probe, nhpid_sym::SymError> {
-        let mut p = Probe::from_system(TapeSystem::new(model)?);
-        p.uncompensated_potential =
-            model.geometry.potential.is_some() && !model.geometry.compensate_potential;
-        Ok(p)
+        Ok(Probe::from_model_system(model, TapeSystem::new(model)?))
     }
 
     /// What puts the closed loop outside the main theorem's assumptions (regulation with no
@@ -50,6 +50,13 @@ impl Probe {
         if self.sys.disturbance().iter().any(|d| *d != 0.0) {
             out.push("a constant disturbance acts on the plant".to_string());
         }
+        if self.under_actuated {
+            out.push(
+                "the inputs do not span D* (`option actuation = partial`): the law acts through \
+                 a least-squares actuation map"
+                    .to_string(),
+            );
+        }
         out
     }
 
@@ -60,6 +67,7 @@ impl Probe {
         let mut p = Probe::from_system(sys);
         p.uncompensated_potential =
             model.geometry.potential.is_some() && !model.geometry.compensate_potential;
+        p.under_actuated = model.geometry.b.rows > 0 && !model.geometry.fully_actuated;
         p
     }
 
@@ -70,6 +78,7 @@ impl Probe {
             sys,
             layout,
             uncompensated_potential: false,
+            under_actuated: false,
         }
     }
 
