@@ -554,6 +554,18 @@ impl<'a> Builder<'a> {
         )
     }
 
+    /// `v̇` of the plant under the applied covector `f`: `G v̇ + Γ(v,v) = f + Aᵀλ` with
+    /// `A v̇ + (X_v A) v = 0` (one KKT solve; shared by the closed loop and the plant alone).
+    fn plant_rate(&mut self, pb: &mut PlanBuilder, solver: &mut Solver, f: &[Id]) -> Vec<Id> {
+        let v = self.syms.velocity.clone();
+        let cor = christoffel::contraction(self.ctx, self.frame, &self.geo.g, &v, &v);
+        let f = vsub(self.ctx, f, &cor);
+        let rate = self.rate();
+        let av = rate.mul_vec(self.ctx, &v);
+        let h: Vec<Id> = av.iter().map(|&e| self.ctx.neg(e)).collect();
+        solver.primal(self.ctx, pb, "vdot", &f, Some(&h))
+    }
+
     /// The closed loop inside a plan: `(v̇, ż)`.
     ///
     /// `v̇` and `ż` are the primal parts of KKT solves, which do not change when a covector in
@@ -584,13 +596,7 @@ impl<'a> Builder<'a> {
         if let (Some(du), false) = (self.geo.du.clone(), self.geo.compensate_potential) {
             f = vsub(self.ctx, &f, &du);
         }
-        // Plant: G v̇ + Γ(v,v) = f + Aᵀλ with A v̇ + (X_v A) v = 0.
-        let cor = christoffel::contraction(self.ctx, self.frame, &self.geo.g, &v, &v);
-        let f = vsub(self.ctx, &f, &cor);
-        let rate = self.rate();
-        let av = rate.mul_vec(self.ctx, &v);
-        let h: Vec<Id> = av.iter().map(|&e| self.ctx.neg(e)).collect();
-        let vdot = solver.primal(self.ctx, pb, "vdot", &f, Some(&h));
+        let vdot = self.plant_rate(pb, solver, &f);
         let zdot = self.integral_rate(pb, solver, &dv);
         (vdot, zdot)
     }
@@ -849,7 +855,6 @@ impl<'a> Builder<'a> {
         let k = self.geo.b.rows;
         let mut pb = PlanBuilder::new("plant");
         let mut solver = self.solver();
-        let v = self.syms.velocity.clone();
         let mut f = vadd(self.ctx, &self.syms.covector, &self.syms.disturbance);
         if k > 0 {
             let bu = self.geo.b.tr_mul_vec(self.ctx, &self.syms.actuators);
@@ -858,12 +863,7 @@ impl<'a> Builder<'a> {
         if let Some(du) = self.geo.du.clone() {
             f = vsub(self.ctx, &f, &du);
         }
-        let cor = christoffel::contraction(self.ctx, self.frame, &self.geo.g, &v, &v);
-        let f = vsub(self.ctx, &f, &cor);
-        let rate = self.rate();
-        let av = rate.mul_vec(self.ctx, &v);
-        let h: Vec<Id> = av.iter().map(|&e| self.ctx.neg(e)).collect();
-        let vdot = solver.primal(self.ctx, &mut pb, "vdot", &f, Some(&h));
+        let vdot = self.plant_rate(&mut pb, &mut solver, &f);
         let mut inputs = vec![Config, Velocity, Params, Disturbance, Covector];
         if k > 0 {
             inputs.push(Actuators);

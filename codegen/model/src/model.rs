@@ -297,21 +297,18 @@ fn factored(ctx: &mut Ctx, mut block: Block, factor: bool) -> Block {
 
 /// A block's cost under `model` (program and numeric parts weighed by class).
 fn weighed(ctx: &Ctx, syms: &StateSymbols, block: &Block, model: &CostModel) -> u64 {
-    let inputs = block_symbols(syms, block);
-    let mut outs: Vec<Id> = Vec::new();
-    for s in &block.plan.steps {
-        if let Step::Compute { exprs, .. } = s {
-            outs.extend_from_slice(exprs);
-        }
-    }
-    outs.extend(block.output_exprs());
-    let program = Program::new(ctx, &inputs, &outs)
+    let program = block_program(ctx, syms, block)
         .map(|p| model.program(&p.flops()))
         .unwrap_or(f64::MAX / 4.0);
     (program + model.numeric(&block.solve_cost())).round() as u64
 }
 
-fn block_cost(ctx: &Ctx, syms: &StateSymbols, block: &Block) -> (u64, u64) {
+/// The straight-line program of a block's compute steps and outputs (what its costs count).
+fn block_program(
+    ctx: &Ctx,
+    syms: &StateSymbols,
+    block: &Block,
+) -> Result<Program, nhpid_sym::SymError> {
     let inputs = block_symbols(syms, block);
     let mut outs: Vec<Id> = Vec::new();
     for s in &block.plan.steps {
@@ -320,7 +317,11 @@ fn block_cost(ctx: &Ctx, syms: &StateSymbols, block: &Block) -> (u64, u64) {
         }
     }
     outs.extend(block.output_exprs());
-    let flops = Program::new(ctx, &inputs, &outs)
+    Program::new(ctx, &inputs, &outs)
+}
+
+fn block_cost(ctx: &Ctx, syms: &StateSymbols, block: &Block) -> (u64, u64) {
+    let flops = block_program(ctx, syms, block)
         .map(|p| p.flops().total() as u64)
         .unwrap_or(u64::MAX / 4);
     (flops, block.solve_cost().total())
