@@ -12,7 +12,7 @@ pub mod ntrailer1 {
 
     /// The `Ntrailer1` closed loop of `specs/ntrailer/ntrailer_1.nhpid`: a geometric PID controller for a nonholonomic system, with its parameters, gains and constant disturbance.
     ///
-    /// Configuration space `x: R` × `y: R` × `th0: S1` × `th1: S1`; 4 frame velocities, 2 constraints; projections by the reduced route.
+    /// Configuration space `x: R` × `y: R` × `th0: S1` × `th1: S1`; 4 frame velocities, 2 constraints; projections by the nullspace route.
     /// `Default` takes the spec's values; the `with_*` methods change one.
     #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Ntrailer1 {
@@ -302,7 +302,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (4-vector), `P_Dstar_dV` (4-vector).
         ///
-        /// Cost: 27 add, 46 mul, 11 div, 4 trig (197).
+        /// Cost: 21 add, 41 mul, 9 div, 4 trig (178).
         ///
         /// # Errors
         ///
@@ -320,43 +320,39 @@ pub mod ntrailer1 {
             let j = self.j;
             let inv_d = 1.0 / d;
 
+            let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
             let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let rkkt_d0_0 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
-            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let rkkt_l0_0 = rkkt_dinv0_0 * s_th1 * c_th1 * (m + t_6d10d5);
-            let (s_th0, c_th0) = th0.sin_cos();
-            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m)
-                + 2.0 * m - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
-            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
-            let rkkt_l1_0 = rkkt_dinv1_0 * -(rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1 + c_th0);
-            let rkkt_d2_0 = j;
-            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0)
-                + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
-            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
-            let t_6a3358 = x - s_th1 * s_th1 * inv_d;
-            let grad_fwd_0 = t_6a3358;
-            let t_b2ba68 = y + s_th1 * c_th1 * inv_d - rkkt_l0_0 * t_6a3358;
-            let grad_fwd_1 = t_b2ba68;
-            let grad_fwd_2 = s_th0;
-            let grad_fwd_3 = -(rkkt_l1_0 * t_b2ba68 + rkkt_l0_1 * t_6a3358);
-            let t_b53e81 = grad_fwd_1 * rkkt_dinv1_0
-                - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
-            let grad_0 = grad_fwd_0 * rkkt_dinv0_0
-                - (rkkt_l0_0 * t_b53e81 + grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1);
-            let grad_1 = t_b53e81;
-            let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
+            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
+            let basis_0 = s_th0
+                * (c_th0 * s_th1 * c_th1 * (m + t_6d10d5)
+                    + s_th0 * (c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m))
+                + c_th0
+                    * (c_th0 * (s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m)
+                        + s_th0 * s_th1 * c_th1 * (m - t_10b0d3));
+            let basis_1 = j;
+            let basis_inv_0 = 1.0 / basis_0;
+            let basis_inv_1 = 1.0 / basis_1;
+            let grad_0 = basis_inv_0
+                * (s_th0 * (y + s_th1 * c_th1 * inv_d)
+                    + c_th0 * (x - s_th1 * s_th1 * inv_d));
+            let grad_1 = basis_inv_1 * s_th0;
 
-            let t_46dbeb = grad_1 * c_th1 - grad_0 * s_th1;
-            let p_d_grad_v = SVector::from([grad_0, grad_1, grad_2, t_46dbeb * inv_d]);
+            let t_84471c = s_th0 * c_th1 - c_th0 * s_th1;
+            let p_d_grad_v = SVector::from([
+                grad_0 * c_th0,
+                grad_0 * s_th0,
+                grad_1,
+                grad_0 * t_84471c * inv_d,
+            ]);
             let p_dstar_d_v = SVector::from([
-                m * (s_th1 * t_46dbeb + 2.0 * grad_0),
-                m * (2.0 * grad_1 - c_th1 * t_46dbeb),
-                grad_2 * j,
-                d * m * (grad_0 * s_th1 - grad_1 * c_th1) + t_6154fb * t_46dbeb * inv_d,
+                grad_0 * m * (2.0 * c_th0 + s_th1 * t_84471c),
+                grad_0 * m * (2.0 * s_th0 - c_th1 * t_84471c),
+                grad_1 * j,
+                grad_0
+                    * (t_84471c * t_6154fb * inv_d
+                        + d * m * (c_th0 * s_th1 - s_th0 * c_th1)),
             ]);
             finite(
                 "projected_gradient",
@@ -590,7 +586,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (4-vector), `multiplier` (4-vector).
         ///
-        /// Cost: 79 add, 101 mul, 11 div, 4 trig (304); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 656 flops.
+        /// Cost: 78 add, 107 mul, 9 div, 4 trig (301); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 656 flops.
         ///
         /// # Errors
         ///
@@ -616,42 +612,36 @@ pub mod ntrailer1 {
             let gamma_dth1 = gamma[3];
             let inv_d = 1.0 / d;
 
+            let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
             let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let rkkt_d0_0 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
-            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let rkkt_l0_0 = rkkt_dinv0_0 * s_th1 * c_th1 * (m + t_6d10d5);
-            let (s_th0, c_th0) = th0.sin_cos();
-            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m)
-                + 2.0 * m - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
-            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
-            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
-            let rkkt_d2_0 = j;
-            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1)
-                + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
-            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
+            let t_9ae479 = c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m;
+            let t_9866a8 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
+            let basis_0 = s_th0
+                * (c_th0 * s_th1 * c_th1 * (m + t_6d10d5) + s_th0 * t_9ae479)
+                + c_th0 * (c_th0 * t_9866a8 + s_th0 * s_th1 * c_th1 * (m - t_10b0d3));
+            let basis_1 = j;
+            let basis_inv_0 = 1.0 / basis_0;
+            let basis_inv_1 = 1.0 / basis_1;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_44d8dd = dy * s_th0 + dx * c_th0;
             let t_aa2e9d = gamma_dth1 + dth1 * t_6154fb * t_7cac14 * inv_d;
-            let t_601369 = gamma_dx
-                + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
-                - s_th1 * t_aa2e9d * inv_d;
-            let force_fwd_0 = t_601369;
-            let t_6e21d5 = gamma_dy + c_th1 * t_aa2e9d * inv_d
-                + m * -(dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1)
-                - rkkt_l0_0 * t_601369;
-            let force_fwd_1 = t_6e21d5;
-            let force_fwd_2 = gamma_dth0;
-            let force_fwd_3 = -(rkkt_l1_0 * t_6e21d5 + dth0 * (dy * s_th0 + dx * c_th0)
-                + rkkt_l0_1 * t_601369);
-            let t_010956 = force_fwd_1 * rkkt_dinv1_0
-                - force_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
-            let force_0 = force_fwd_0 * rkkt_dinv0_0
-                - (force_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1 + rkkt_l0_0 * t_010956);
-            let force_1 = t_010956;
-            let force_2 = force_fwd_2 * rkkt_dinv2_0;
+            let force_0 = basis_inv_0
+                * (c_th0
+                    * (gamma_dx
+                        + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
+                        - (dth0
+                            * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3) - s_th0 * t_9866a8)
+                            * t_44d8dd + s_th1 * t_aa2e9d * inv_d))
+                    + s_th0
+                        * (gamma_dy + c_th1 * t_aa2e9d * inv_d
+                            + m * -(dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1)
+                            - dth0
+                                * (c_th0 * t_9ae479
+                                    - s_th0 * s_th1 * c_th1 * (m + t_6d10d5)) * t_44d8dd));
+            let force_1 = basis_inv_1 * gamma_dth0;
             let t_53ac8b = d * m * s_th1;
             let metric_matrix = rows([
                 [2.0 * m, 0.0, 0.0, t_53ac8b],
@@ -734,7 +724,9 @@ pub mod ntrailer1 {
             )?;
             let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<4>(0);
 
-            let t_653fb4 = force_1 * c_th1 - (force_0 * s_th1 + dth1 * t_7cac14);
+            let t_e509db = force_0 * c_th0 - dth0 * s_th0 * t_44d8dd;
+            let t_5de85a = force_0 * s_th0 + dth0 * c_th0 * t_44d8dd;
+            let t_753e51 = c_th1 * t_5de85a - (s_th1 * t_e509db + dth1 * t_7cac14);
             let paper = SVector::from([
                 -(c_uy[0] + g_udot_y[0] + gamma_dx
                     - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
@@ -746,13 +738,13 @@ pub mod ntrailer1 {
                     - (gdot_uy[3] + g_u_gamma[3] + g_u_c_ginv_y[3])),
             ]);
             let multiplier = SVector::from([
-                m * (2.0 * force_0 + s_th1 * t_653fb4)
+                m * (2.0 * t_e509db + s_th1 * t_753e51)
                     - (gamma_dx - d * m * (dth1 * dth1) * c_th1),
-                m * (2.0 * force_1 - c_th1 * t_653fb4)
+                m * (2.0 * t_5de85a - c_th1 * t_753e51)
                     - (gamma_dy - d * m * (dth1 * dth1) * s_th1),
-                force_2 * j - gamma_dth0,
-                t_6154fb * t_653fb4 * inv_d + d * m * (force_0 * s_th1 - force_1 * c_th1)
-                    - gamma_dth1,
+                force_1 * j - gamma_dth0,
+                t_6154fb * t_753e51 * inv_d
+                    + d * m * (s_th1 * t_e509db - c_th1 * t_5de85a) - gamma_dth1,
             ]);
             finite("constraint_force", &[paper.as_slice(), multiplier.as_slice()])?;
             Ok((paper, multiplier))
@@ -762,7 +754,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `gamma` (4-vector).
         ///
-        /// Cost: 47 add, 80 mul, 10 div, 4 trig (247).
+        /// Cost: 41 add, 72 mul, 8 div, 4 trig (225).
         ///
         /// # Errors
         ///
@@ -793,51 +785,40 @@ pub mod ntrailer1 {
             let ki = self.ki;
             let inv_d = 1.0 / d;
 
+            let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
             let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let rkkt_d0_0 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
-            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let rkkt_l0_0 = rkkt_dinv0_0 * s_th1 * c_th1 * (m + t_6d10d5);
-            let (s_th0, c_th0) = th0.sin_cos();
-            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m)
-                + 2.0 * m - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
-            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
-            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
-            let rkkt_d2_0 = j;
-            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1)
-                + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
-            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
-            let t_6a3358 = x - s_th1 * s_th1 * inv_d;
-            let grad_fwd_0 = t_6a3358;
-            let t_d55ac4 = y + s_th1 * c_th1 * inv_d - rkkt_l0_0 * t_6a3358;
-            let grad_fwd_1 = t_d55ac4;
-            let grad_fwd_2 = s_th0;
-            let grad_fwd_3 = -(rkkt_l0_1 * t_6a3358 + rkkt_l1_0 * t_d55ac4);
-            let t_489e99 = grad_fwd_1 * rkkt_dinv1_0
-                - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
-            let grad_0 = grad_fwd_0 * rkkt_dinv0_0
-                - (rkkt_l0_0 * t_489e99 + grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1);
-            let grad_1 = t_489e99;
-            let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
+            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
+            let basis_0 = s_th0
+                * (c_th0 * s_th1 * c_th1 * (m + t_6d10d5)
+                    + s_th0 * (c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m))
+                + c_th0
+                    * (c_th0 * (s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m)
+                        + s_th0 * s_th1 * c_th1 * (m - t_10b0d3));
+            let basis_1 = j;
+            let basis_inv_0 = 1.0 / basis_0;
+            let basis_inv_1 = 1.0 / basis_1;
+            let grad_0 = basis_inv_0
+                * (s_th0 * (y + s_th1 * c_th1 * inv_d)
+                    + c_th0 * (x - s_th1 * s_th1 * inv_d));
+            let grad_1 = basis_inv_1 * s_th0;
 
-            let t_dafe39 = grad_1 * c_th1 - grad_0 * s_th1;
+            let t_84471c = s_th0 * c_th1 - c_th0 * s_th1;
             let gamma_2 = SVector::from([
                 -(m
                     * (kd * (2.0 * dx + d * dth1 * s_th1)
-                        + kp * (s_th1 * t_dafe39 + 2.0 * grad_0)
+                        + grad_0 * kp * (2.0 * c_th0 + s_th1 * t_84471c)
                         + ki * (2.0 * z_dx + d * z_dth1 * s_th1))),
                 -(m
                     * (kd * (2.0 * dy - d * dth1 * c_th1)
-                        + kp * (2.0 * grad_1 - c_th1 * t_dafe39)
-                        + ki * (2.0 * z_dy - d * z_dth1 * c_th1))),
-                -(j * (grad_2 * kp + kd * dth0 + ki * z_dth0)),
+                        + ki * (2.0 * z_dy - d * z_dth1 * c_th1)
+                        + grad_0 * kp * (2.0 * s_th0 - c_th1 * t_84471c))),
+                -(j * (kd * dth0 + ki * z_dth0 + grad_1 * kp)),
                 -(ki * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
-                    + kp
-                        * (d * m * (grad_0 * s_th1 - grad_1 * c_th1)
-                            + t_6154fb * t_dafe39 * inv_d)
+                    + grad_0 * kp
+                        * (t_84471c * t_6154fb * inv_d
+                            + d * m * (c_th0 * s_th1 - s_th0 * c_th1))
                     + kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
@@ -848,7 +829,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `z_dot` (4-vector).
         ///
-        /// Cost: 33 add, 55 mul, 11 div, 4 trig (212).
+        /// Cost: 32 add, 61 mul, 9 div, 4 trig (209).
         ///
         /// # Errors
         ///
@@ -873,46 +854,44 @@ pub mod ntrailer1 {
             let j = self.j;
             let inv_d = 1.0 / d;
 
+            let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
             let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let rkkt_d0_0 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
-            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let rkkt_l0_0 = rkkt_dinv0_0 * s_th1 * c_th1 * (m + t_6d10d5);
-            let (s_th0, c_th0) = th0.sin_cos();
-            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m)
-                + 2.0 * m - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
-            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
-            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
-            let rkkt_d2_0 = j;
-            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0)
-                + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
-            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
+            let t_9ae479 = c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m;
+            let t_9866a8 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
+            let basis_0 = s_th0
+                * (c_th0 * s_th1 * c_th1 * (m + t_6d10d5) + s_th0 * t_9ae479)
+                + c_th0 * (c_th0 * t_9866a8 + s_th0 * s_th1 * c_th1 * (m - t_10b0d3));
+            let basis_1 = j;
+            let basis_inv_0 = 1.0 / basis_0;
+            let basis_inv_1 = 1.0 / basis_1;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_4c73a2 = dth1 * t_6154fb * t_6528ef * inv_d + s_th1;
-            let t_c23b0d = x + m * dth1 * (s_th1 * t_6528ef - d * z_dth1 * c_th1)
-                - s_th1 * t_4c73a2 * inv_d;
-            let zdot_fwd_0 = t_c23b0d;
-            let t_f32f52 = y + m * dth1 * -(c_th1 * t_6528ef + d * z_dth1 * s_th1)
-                + c_th1 * t_4c73a2 * inv_d - rkkt_l0_0 * t_c23b0d;
-            let zdot_fwd_1 = t_f32f52;
-            let zdot_fwd_2 = s_th0;
-            let zdot_fwd_3 = -(rkkt_l1_0 * t_f32f52 + rkkt_l0_1 * t_c23b0d
-                + dth0 * (z_dy * s_th0 + z_dx * c_th0));
-            let t_ac9df6 = rkkt_dinv1_0 * zdot_fwd_1
-                - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
-            let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
-                - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_ac9df6);
-            let zdot_1 = t_ac9df6;
-            let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
+            let t_75582b = z_dy * s_th0 + z_dx * c_th0;
+            let zdot_0 = basis_inv_0
+                * (s_th0
+                    * (y + m * dth1 * -(c_th1 * t_6528ef + d * z_dth1 * s_th1)
+                        + c_th1 * t_4c73a2 * inv_d
+                        - dth0
+                            * (c_th0 * t_9ae479 - s_th0 * s_th1 * c_th1 * (m + t_6d10d5))
+                            * t_75582b)
+                    + c_th0
+                        * (x + m * dth1 * (s_th1 * t_6528ef - d * z_dth1 * c_th1)
+                            - (dth0
+                                * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3)
+                                    - s_th0 * t_9866a8) * t_75582b
+                                + s_th1 * t_4c73a2 * inv_d)));
+            let zdot_1 = basis_inv_1 * s_th0;
 
+            let t_98063b = zdot_0 * c_th0 - dth0 * s_th0 * t_75582b;
+            let t_163b65 = zdot_0 * s_th0 + dth0 * c_th0 * t_75582b;
             let z_dot = SVector::from([
-                zdot_0,
+                t_98063b,
+                t_163b65,
                 zdot_1,
-                zdot_2,
-                (zdot_1 * c_th1 - (dth1 * t_6528ef + zdot_0 * s_th1)) * inv_d,
+                (c_th1 * t_163b65 - (s_th1 * t_98063b + dth1 * t_6528ef)) * inv_d,
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -922,7 +901,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (4-vector), `z_dot` (4-vector).
         ///
-        /// Cost: 73 add, 121 mul, 15 div, 4 trig (334).
+        /// Cost: 70 add, 128 mul, 13 div, 4 trig (330).
         ///
         /// # Errors
         ///
@@ -957,81 +936,74 @@ pub mod ntrailer1 {
             let d_dth1 = self.disturbance[3];
             let inv_d = 1.0 / d;
 
+            let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
             let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let rkkt_d0_0 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
-            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let rkkt_l0_0 = rkkt_dinv0_0 * s_th1 * c_th1 * (m + t_6d10d5);
-            let (s_th0, c_th0) = th0.sin_cos();
-            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m)
-                + 2.0 * m - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
-            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
-            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
-            let rkkt_d2_0 = j;
-            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0)
-                + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
-            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
+            let t_9ae479 = c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m;
+            let t_9866a8 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
+            let basis_0 = s_th0
+                * (c_th0 * s_th1 * c_th1 * (m + t_6d10d5) + s_th0 * t_9ae479)
+                + c_th0 * (c_th0 * t_9866a8 + s_th0 * s_th1 * c_th1 * (m - t_10b0d3));
+            let basis_1 = j;
+            let basis_inv_0 = 1.0 / basis_0;
+            let basis_inv_1 = 1.0 / basis_1;
+            let t_9d4179 = c_th0 * s_th1 * c_th1 * (m - t_10b0d3) - s_th0 * t_9866a8;
+            let t_44d8dd = dy * s_th0 + dx * c_th0;
             let t_003982 = d * z_dth1 * s_th1;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_edeef5 = d_dth1 + dth1 * t_6154fb * t_7cac14 * inv_d
                 - (ki * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
                     + kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)
                     + kp * s_th1);
-            let t_4bcb25 = d_dx
-                + m
-                    * (dth1 * s_th1 * t_7cac14
-                        - (ki * (2.0 * z_dx + t_003982) + d * (dth1 * dth1) * c_th1
-                            + kd * (2.0 * dx + d * dth1 * s_th1)))
-                - (kp * x + s_th1 * t_edeef5 * inv_d);
-            let vdot_fwd_0 = t_4bcb25;
+            let t_efbe85 = c_th0 * t_9ae479 - s_th0 * s_th1 * c_th1 * (m + t_6d10d5);
             let t_08888f = d * z_dth1 * c_th1;
-            let t_543929 = d_dy + c_th1 * t_edeef5 * inv_d
-                + m
-                    * -(ki * (2.0 * z_dy - t_08888f) + kd * (2.0 * dy - d * dth1 * c_th1)
-                        + dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1)
-                - (rkkt_l0_0 * t_4bcb25 + kp * y);
-            let vdot_fwd_1 = t_543929;
-            let vdot_fwd_2 = d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0;
-            let vdot_fwd_3 = -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l0_1 * t_4bcb25
-                + rkkt_l1_0 * t_543929);
-            let t_2589d8 = rkkt_dinv1_0 * vdot_fwd_1
-                - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
-            let vdot_0 = rkkt_dinv0_0 * vdot_fwd_0
-                - (rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3 + rkkt_l0_0 * t_2589d8);
-            let vdot_1 = t_2589d8;
-            let vdot_2 = rkkt_dinv2_0 * vdot_fwd_2;
+            let vdot_0 = basis_inv_0
+                * (c_th0
+                    * (d_dx
+                        + m
+                            * (dth1 * s_th1 * t_7cac14
+                                - (ki * (2.0 * z_dx + t_003982) + d * (dth1 * dth1) * c_th1
+                                    + kd * (2.0 * dx + d * dth1 * s_th1)))
+                        - (dth0 * t_9d4179 * t_44d8dd + kp * x
+                            + s_th1 * t_edeef5 * inv_d))
+                    + s_th0
+                        * (d_dy + c_th1 * t_edeef5 * inv_d
+                            + m
+                                * -(ki * (2.0 * z_dy - t_08888f)
+                                    + kd * (2.0 * dy - d * dth1 * c_th1)
+                                    + dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1)
+                            - (dth0 * t_efbe85 * t_44d8dd + kp * y)));
+            let vdot_1 = basis_inv_1
+                * (d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0);
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_4c73a2 = dth1 * t_6154fb * t_6528ef * inv_d + s_th1;
-            let t_c23b0d = x + m * dth1 * (s_th1 * t_6528ef - t_08888f)
-                - s_th1 * t_4c73a2 * inv_d;
-            let zdot_fwd_0 = t_c23b0d;
-            let t_05fe2e = y + m * dth1 * -(c_th1 * t_6528ef + t_003982)
-                + c_th1 * t_4c73a2 * inv_d - rkkt_l0_0 * t_c23b0d;
-            let zdot_fwd_1 = t_05fe2e;
-            let zdot_fwd_2 = s_th0;
-            let zdot_fwd_3 = -(rkkt_l1_0 * t_05fe2e + rkkt_l0_1 * t_c23b0d
-                + dth0 * (z_dy * s_th0 + z_dx * c_th0));
-            let t_84e563 = rkkt_dinv1_0 * zdot_fwd_1
-                - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
-            let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
-                - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_84e563);
-            let zdot_1 = t_84e563;
-            let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
+            let t_75582b = z_dy * s_th0 + z_dx * c_th0;
+            let zdot_0 = basis_inv_0
+                * (s_th0
+                    * (y + m * dth1 * -(c_th1 * t_6528ef + t_003982)
+                        + c_th1 * t_4c73a2 * inv_d - dth0 * t_efbe85 * t_75582b)
+                    + c_th0
+                        * (x + m * dth1 * (s_th1 * t_6528ef - t_08888f)
+                            - (dth0 * t_9d4179 * t_75582b + s_th1 * t_4c73a2 * inv_d)));
+            let zdot_1 = basis_inv_1 * s_th0;
 
+            let t_d781d6 = vdot_0 * c_th0 - dth0 * s_th0 * t_44d8dd;
+            let t_8cca8f = vdot_0 * s_th0 + dth0 * c_th0 * t_44d8dd;
+            let t_c858cf = zdot_0 * c_th0 - dth0 * s_th0 * t_75582b;
+            let t_ffce1c = dth0 * c_th0 * t_75582b + zdot_0 * s_th0;
             let v_dot = SVector::from([
-                vdot_0,
+                t_d781d6,
+                t_8cca8f,
                 vdot_1,
-                vdot_2,
-                (vdot_1 * c_th1 - (vdot_0 * s_th1 + dth1 * t_7cac14)) * inv_d,
+                (c_th1 * t_8cca8f - (s_th1 * t_d781d6 + dth1 * t_7cac14)) * inv_d,
             ]);
             let z_dot = SVector::from([
-                zdot_0,
+                t_c858cf,
+                t_ffce1c,
                 zdot_1,
-                zdot_2,
-                (zdot_1 * c_th1 - (dth1 * t_6528ef + zdot_0 * s_th1)) * inv_d,
+                (c_th1 * t_ffce1c - (dth1 * t_6528ef + s_th1 * t_c858cf)) * inv_d,
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -1083,7 +1055,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 33 add, 60 mul, 3 trig (153); calls `projected_gradient` (197 flops).
+        /// Cost: 33 add, 60 mul, 3 trig (153); calls `projected_gradient` (178 flops).
         ///
         /// # Errors
         ///
@@ -1153,7 +1125,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 108 add, 217 mul, 4 trig (405); 1 LU factorisation(s) and 2 solve(s), 288 flops; calls `rhs` (334 flops).
+        /// Cost: 108 add, 217 mul, 4 trig (405); 1 LU factorisation(s) and 2 solve(s), 288 flops; calls `rhs` (330 flops).
         ///
         /// # Errors
         ///
@@ -1300,7 +1272,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (4-vector), `Av` (2-vector), `Az` (2-vector).
         ///
-        /// Cost: 19 add, 35 mul, 4 trig (134); calls `pid` (247 flops).
+        /// Cost: 19 add, 35 mul, 4 trig (134); calls `pid` (225 flops).
         ///
         /// # Errors
         ///
@@ -1367,7 +1339,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `v_dot` (4-vector).
         ///
-        /// Cost: 37 add, 56 mul, 11 div, 4 trig (217).
+        /// Cost: 36 add, 62 mul, 9 div, 4 trig (214).
         ///
         /// # Errors
         ///
@@ -1397,48 +1369,45 @@ pub mod ntrailer1 {
             let gamma_dth1 = gamma[3];
             let inv_d = 1.0 / d;
 
+            let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
             let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let rkkt_d0_0 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
-            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let rkkt_l0_0 = rkkt_dinv0_0 * s_th1 * c_th1 * (m + t_6d10d5);
-            let (s_th0, c_th0) = th0.sin_cos();
-            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m)
-                + 2.0 * m - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
-            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
-            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
-            let rkkt_d2_0 = j;
-            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1)
-                + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
-            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
+            let t_9ae479 = c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m;
+            let t_9866a8 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
+            let basis_0 = s_th0
+                * (c_th0 * s_th1 * c_th1 * (m + t_6d10d5) + s_th0 * t_9ae479)
+                + c_th0 * (c_th0 * t_9866a8 + s_th0 * s_th1 * c_th1 * (m - t_10b0d3));
+            let basis_1 = j;
+            let basis_inv_0 = 1.0 / basis_0;
+            let basis_inv_1 = 1.0 / basis_1;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_bd1ff8 = d_dth1 + gamma_dth1 + dth1 * t_6154fb * t_7cac14 * inv_d;
-            let t_42fb6b = d_dx + gamma_dx
-                + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
-                - s_th1 * t_bd1ff8 * inv_d;
-            let vdot_fwd_0 = t_42fb6b;
-            let t_eea17e = d_dy + gamma_dy + c_th1 * t_bd1ff8 * inv_d
-                + m * -(dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1)
-                - rkkt_l0_0 * t_42fb6b;
-            let vdot_fwd_1 = t_eea17e;
-            let vdot_fwd_2 = d_dth0 + gamma_dth0;
-            let vdot_fwd_3 = -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l1_0 * t_eea17e
-                + rkkt_l0_1 * t_42fb6b);
-            let t_98cc4d = rkkt_dinv1_0 * vdot_fwd_1
-                - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
-            let vdot_0 = rkkt_dinv0_0 * vdot_fwd_0
-                - (rkkt_l0_0 * t_98cc4d + rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3);
-            let vdot_1 = t_98cc4d;
-            let vdot_2 = rkkt_dinv2_0 * vdot_fwd_2;
+            let t_44d8dd = dy * s_th0 + dx * c_th0;
+            let vdot_0 = basis_inv_0
+                * (s_th0
+                    * (d_dy + gamma_dy + c_th1 * t_bd1ff8 * inv_d
+                        + m * -(dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1)
+                        - dth0
+                            * (c_th0 * t_9ae479 - s_th0 * s_th1 * c_th1 * (m + t_6d10d5))
+                            * t_44d8dd)
+                    + c_th0
+                        * (d_dx + gamma_dx
+                            + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
+                            - (dth0
+                                * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3)
+                                    - s_th0 * t_9866a8) * t_44d8dd
+                                + s_th1 * t_bd1ff8 * inv_d)));
+            let vdot_1 = basis_inv_1 * (d_dth0 + gamma_dth0);
 
+            let t_942bc5 = vdot_0 * c_th0 - dth0 * s_th0 * t_44d8dd;
+            let t_2ed7d5 = vdot_0 * s_th0 + dth0 * c_th0 * t_44d8dd;
             let v_dot = SVector::from([
-                vdot_0,
+                t_942bc5,
+                t_2ed7d5,
                 vdot_1,
-                vdot_2,
-                (vdot_1 * c_th1 - (vdot_0 * s_th1 + dth1 * t_7cac14)) * inv_d,
+                (c_th1 * t_2ed7d5 - (s_th1 * t_942bc5 + dth1 * t_7cac14)) * inv_d,
             ]);
             finite("plant", &[v_dot.as_slice()])?;
             Ok(v_dot)
@@ -1448,7 +1417,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(gamma, z_next)`: `gamma` (4-vector), `z_next` (4-vector).
         ///
-        /// Cost: 83 add, 144 mul, 17 div, 4 trig (375).
+        /// Cost: 71 add, 137 mul, 15 div, 4 trig (348).
         ///
         /// # Errors
         ///
@@ -1481,95 +1450,78 @@ pub mod ntrailer1 {
             let period = h;
             let inv_d = 1.0 / d;
 
+            let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
             let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let rkkt_d0_0 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
-            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let rkkt_l0_0 = rkkt_dinv0_0 * s_th1 * c_th1 * (m + t_6d10d5);
-            let (s_th0, c_th0) = th0.sin_cos();
-            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m)
-                + 2.0 * m - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
-            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
-            let rkkt_l1_0 = rkkt_dinv1_0 * -(rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1 + c_th0);
-            let rkkt_d2_0 = j;
-            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0)
-                + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
-            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
+            let t_9ae479 = c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m;
+            let t_9866a8 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
+            let basis_0 = s_th0
+                * (c_th0 * s_th1 * c_th1 * (m + t_6d10d5) + s_th0 * t_9ae479)
+                + c_th0 * (c_th0 * t_9866a8 + s_th0 * s_th1 * c_th1 * (m - t_10b0d3));
+            let basis_1 = j;
+            let basis_inv_0 = 1.0 / basis_0;
+            let basis_inv_1 = 1.0 / basis_1;
             let t_06a694 = d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb;
-            let t_49d9ae = m * (2.0 * z_dx + d * z_dth1 * s_th1)
-                - s_th1 * t_06a694 * inv_d;
-            let z_projected_fwd_0 = t_49d9ae;
-            let t_8acd9e = m * (2.0 * z_dy - d * z_dth1 * c_th1)
-                + c_th1 * t_06a694 * inv_d - rkkt_l0_0 * t_49d9ae;
-            let z_projected_fwd_1 = t_8acd9e;
-            let z_projected_fwd_2 = j * z_dth0;
-            let z_projected_fwd_3 = -(rkkt_l0_1 * t_49d9ae + rkkt_l1_0 * t_8acd9e);
-            let t_3b5c01 = rkkt_dinv1_0 * z_projected_fwd_1
-                - rkkt_dinv3_0 * rkkt_l1_0 * z_projected_fwd_3;
-            let z_projected_0 = rkkt_dinv0_0 * z_projected_fwd_0
-                - (rkkt_l0_0 * t_3b5c01 + rkkt_dinv3_0 * rkkt_l0_1 * z_projected_fwd_3);
-            let z_projected_1 = t_3b5c01;
-            let z_projected_2 = rkkt_dinv2_0 * z_projected_fwd_2;
-            let z_p_0 = z_projected_0;
-            let z_p_1 = z_projected_1;
-            let z_p_2 = z_projected_2;
-            let z_p_3 = (z_projected_1 * c_th1 - z_projected_0 * s_th1) * inv_d;
-            let t_6a3358 = x - s_th1 * s_th1 * inv_d;
-            let grad_fwd_0 = t_6a3358;
-            let t_b124db = y + s_th1 * c_th1 * inv_d - rkkt_l0_0 * t_6a3358;
-            let grad_fwd_1 = t_b124db;
-            let grad_fwd_2 = s_th0;
-            let grad_fwd_3 = -(rkkt_l1_0 * t_b124db + rkkt_l0_1 * t_6a3358);
-            let t_b3dedb = grad_fwd_1 * rkkt_dinv1_0
-                - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
-            let grad_0 = grad_fwd_0 * rkkt_dinv0_0
-                - (grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1 + rkkt_l0_0 * t_b3dedb);
-            let grad_1 = t_b3dedb;
-            let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
+            let z_projected_0 = basis_inv_0
+                * (c_th0
+                    * (m * (2.0 * z_dx + d * z_dth1 * s_th1) - s_th1 * t_06a694 * inv_d)
+                    + s_th0
+                        * (m * (2.0 * z_dy - d * z_dth1 * c_th1)
+                            + c_th1 * t_06a694 * inv_d));
+            let z_projected_1 = basis_inv_1 * j * z_dth0;
+            let z_p_0 = z_projected_0 * c_th0;
+            let z_p_1 = z_projected_0 * s_th0;
+            let z_p_2 = z_projected_1;
+            let t_84471c = s_th0 * c_th1 - c_th0 * s_th1;
+            let z_p_3 = z_projected_0 * t_84471c * inv_d;
+            let grad_0 = basis_inv_0
+                * (s_th0 * (y + s_th1 * c_th1 * inv_d)
+                    + c_th0 * (x - s_th1 * s_th1 * inv_d));
+            let grad_1 = basis_inv_1 * s_th0;
             let t_19f6b8 = z_p_0 * c_th1 + z_p_1 * s_th1;
             let t_2fe808 = dth1 * t_6154fb * t_19f6b8 * inv_d + s_th1;
-            let t_93ee00 = z_p_3 * d * c_th1;
-            let t_5f27c0 = x + m * dth1 * (s_th1 * t_19f6b8 - t_93ee00)
-                - s_th1 * t_2fe808 * inv_d;
-            let zdot_fwd_0 = t_5f27c0;
             let t_86e75d = z_p_3 * d * s_th1;
-            let t_e28358 = y + c_th1 * t_2fe808 * inv_d
-                + m * dth1 * -(t_86e75d + c_th1 * t_19f6b8) - rkkt_l0_0 * t_5f27c0;
-            let zdot_fwd_1 = t_e28358;
-            let zdot_fwd_2 = s_th0;
-            let zdot_fwd_3 = -(dth0 * (z_p_0 * c_th0 + z_p_1 * s_th0)
-                + rkkt_l0_1 * t_5f27c0 + rkkt_l1_0 * t_e28358);
-            let t_a52d1e = rkkt_dinv1_0 * zdot_fwd_1
-                - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
-            let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
-                - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_a52d1e);
-            let zdot_1 = t_a52d1e;
-            let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
+            let t_82095b = z_p_0 * c_th0 + z_p_1 * s_th0;
+            let t_93ee00 = z_p_3 * d * c_th1;
+            let zdot_0 = basis_inv_0
+                * (s_th0
+                    * (y + c_th1 * t_2fe808 * inv_d
+                        + m * dth1 * -(t_86e75d + c_th1 * t_19f6b8)
+                        - dth0
+                            * (c_th0 * t_9ae479 - s_th0 * s_th1 * c_th1 * (m + t_6d10d5))
+                            * t_82095b)
+                    + c_th0
+                        * (x + m * dth1 * (s_th1 * t_19f6b8 - t_93ee00)
+                            - (dth0 * t_82095b
+                                * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3)
+                                    - s_th0 * t_9866a8) + s_th1 * t_2fe808 * inv_d)));
+            let zdot_1 = basis_inv_1 * s_th0;
 
-            let t_631f77 = grad_1 * c_th1 - grad_0 * s_th1;
+            let t_2fec57 = zdot_0 * c_th0 - dth0 * s_th0 * t_82095b;
+            let t_4533c4 = zdot_0 * s_th0 + dth0 * c_th0 * t_82095b;
             let gamma_2 = SVector::from([
                 -(m
                     * (kd * (2.0 * dx + d * dth1 * s_th1) + ki * (2.0 * z_p_0 + t_86e75d)
-                        + kp * (s_th1 * t_631f77 + 2.0 * grad_0))),
+                        + grad_0 * kp * (2.0 * c_th0 + s_th1 * t_84471c))),
                 -(m
-                    * (kd * (2.0 * dy - d * dth1 * c_th1) + ki * (2.0 * z_p_1 - t_93ee00)
-                        + kp * (2.0 * grad_1 - c_th1 * t_631f77))),
-                -(j * (kd * dth0 + z_p_2 * ki + grad_2 * kp)),
-                -(kp
-                    * (d * m * (grad_0 * s_th1 - grad_1 * c_th1)
-                        + t_6154fb * t_631f77 * inv_d)
-                    + ki * (d * m * (z_p_0 * s_th1 - z_p_1 * c_th1) + z_p_3 * t_6154fb)
+                    * (kd * (2.0 * dy - d * dth1 * c_th1)
+                        + grad_0 * kp * (2.0 * s_th0 - c_th1 * t_84471c)
+                        + ki * (2.0 * z_p_1 - t_93ee00))),
+                -(j * (kd * dth0 + grad_1 * kp + z_p_2 * ki)),
+                -(ki * (d * m * (z_p_0 * s_th1 - z_p_1 * c_th1) + z_p_3 * t_6154fb)
+                    + grad_0 * kp
+                        * (t_84471c * t_6154fb * inv_d
+                            + d * m * (c_th0 * s_th1 - s_th0 * c_th1))
                     + kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)),
             ]);
             let z_next = SVector::from([
-                z_p_0 + zdot_0 * period,
-                z_p_1 + zdot_1 * period,
-                z_p_2 + zdot_2 * period,
+                z_p_0 + period * t_2fec57,
+                z_p_1 + period * t_4533c4,
+                z_p_2 + zdot_1 * period,
                 z_p_3
-                    + period * (zdot_1 * c_th1 - (dth1 * t_19f6b8 + zdot_0 * s_th1))
+                    + period * (c_th1 * t_4533c4 - (s_th1 * t_2fec57 + dth1 * t_19f6b8))
                         * inv_d,
             ]);
             finite("controller_step", &[gamma_2.as_slice(), z_next.as_slice()])?;

@@ -49,6 +49,8 @@ pub enum Route {
     Kkt,
     /// Constraints with constant pivots eliminated symbolically, then a small numeric KKT solve.
     Reduced,
+    /// Every constraint eliminated: a symbolic basis of D and the small metric on it.
+    Nullspace,
 }
 
 impl Route {

@@ -86,20 +86,31 @@ impl<'a> Builder<'a> {
     fn closed(&self) -> Option<&'a ClosedForms> {
         match self.route {
             Route::Closed(forms) => Some(forms),
-            Route::Kkt | Route::Reduced(_) => None,
+            Route::Kkt | Route::Reduced(_) | Route::NullSpace(_) => None,
         }
     }
 
     fn solver(&self) -> Solver<'a> {
         let geo: &'a Geometry = self.geo;
-        if let Route::Reduced(elim) = self.route {
-            return Solver::Reduced {
-                elim,
-                g: &geo.g,
-                a: &geo.a,
-                definite: geo.metric_invertible,
-                factor: None,
-            };
+        match self.route {
+            Route::Reduced(elim) => {
+                return Solver::Reduced {
+                    elim,
+                    g: &geo.g,
+                    a: &geo.a,
+                    definite: geo.metric_invertible,
+                    factor: None,
+                };
+            }
+            Route::NullSpace(basis) => {
+                return Solver::Basis {
+                    basis,
+                    g: &geo.g,
+                    a: &geo.a,
+                    factor: None,
+                };
+            }
+            Route::Closed(_) | Route::Kkt => {}
         }
         self.full_solver()
     }

@@ -22,6 +22,7 @@ mod ldl;
 mod lower;
 mod matrix;
 mod model;
+mod nullspace;
 mod plan;
 mod route;
 mod symbols;

@@ -120,6 +120,14 @@ impl Model {
                 .with_help("choose the `kkt` or `auto` route (`option projection` in the spec, `--route` on the command line)");
             return Err(vec![d]);
         }
+        let basis =
+            crate::nullspace::Basis::try_new(&mut ctx, &geometry.a, elimination.as_ref(), &nonzero);
+        if requested == Some(RouteKind::NullSpace) && basis.is_none() {
+            let d = Diagnostic::error(nhpid_spec::codes::NULL_SPACE_ROUTE_UNAVAILABLE, "the null-space projection route needs a symbolic basis of the distribution", system.name_span)
+                .with_note("every constraint must be solvable for a velocity through a constant (or parameter) pivot, or have exactly two coefficients (a, b) with a² + b² constant, like sin θ·dx − cos θ·dy")
+                .with_help("choose the `reduced`, `kkt` or `auto` route (`option projection` in the spec, `--route` on the command line)");
+            return Err(vec![d]);
+        }
         let allowed = |r: RouteKind| requested.is_none() || requested == Some(r);
         let mut candidates = Vec::new();
         if let (true, Some(c)) = (allowed(RouteKind::Closed), closed) {
@@ -130,6 +138,9 @@ impl Model {
         }
         if let (true, Some(e)) = (allowed(RouteKind::Reduced), elimination) {
             candidates.push(Route::Reduced(e));
+        }
+        if let (true, Some(b)) = (allowed(RouteKind::NullSpace), basis) {
+            candidates.push(Route::NullSpace(b));
         }
         // Each candidate's right-hand side, built once: the chosen one is the model's `rhs`.
         let mut route_costs = Vec::new();

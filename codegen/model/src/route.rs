@@ -8,6 +8,7 @@
 
 use crate::ldl::{ADJUGATE_MAX, Ldl, STRAIGHT_LINE_MAX, SmallInverse};
 use crate::matrix::Mat;
+use crate::nullspace::{self, Basis};
 use crate::plan::{FactorId, MatrixId, Step};
 use nhpid_sym::{Ctx, Id, SymbolKind};
 
@@ -21,10 +22,18 @@ pub enum RouteKind {
     /// Constraints with constant pivots eliminated symbolically (`u = E w + F h`), then a small
     /// numeric KKT solve of the reduced system for the rest.
     Reduced,
+    /// Every constraint eliminated: a symbolic basis `S` of `D` (`u = S w + F h`), and the
+    /// `k × k` reduced metric `SᵀGS` solved in closed form ([`crate::nullspace`]).
+    NullSpace,
 }
 
 impl RouteKind {
-    pub const ALL: [RouteKind; 3] = [RouteKind::Closed, RouteKind::Kkt, RouteKind::Reduced];
+    pub const ALL: [RouteKind; 4] = [
+        RouteKind::Closed,
+        RouteKind::Kkt,
+        RouteKind::Reduced,
+        RouteKind::NullSpace,
+    ];
 
     /// The spec language's word for the route (`option projection = …`, `--route`).
     pub fn name(self) -> &'static str {
@@ -32,6 +41,7 @@ impl RouteKind {
             RouteKind::Closed => "closed",
             RouteKind::Kkt => "kkt",
             RouteKind::Reduced => "reduced",
+            RouteKind::NullSpace => "nullspace",
         }
     }
 
@@ -47,22 +57,25 @@ impl RouteKind {
 impl std::str::FromStr for RouteKind {
     type Err = String;
 
-    /// `closed`, `kkt` or `reduced`.
+    /// `closed`, `kkt`, `reduced` or `nullspace`.
     fn from_str(s: &str) -> Result<RouteKind, String> {
         RouteKind::ALL
             .into_iter()
             .find(|r| r.name() == s)
-            .ok_or_else(|| format!("unknown projection route `{s}` (closed, kkt, reduced)"))
+            .ok_or_else(|| {
+                format!("unknown projection route `{s}` (closed, kkt, reduced, nullspace)")
+            })
     }
 }
 
 /// The route a model's blocks are built with, carrying its data: the closed forms, nothing
-/// (the full KKT system), or the symbolic elimination.
+/// (the full KKT system), or the symbolic elimination (partial, or of every row: a basis of `D`).
 #[derive(Clone, Debug)]
 pub enum Route {
     Closed(ClosedForms),
     Kkt,
     Reduced(Elimination),
+    NullSpace(Basis),
 }
 
 impl Route {
@@ -71,6 +84,7 @@ impl Route {
             Route::Closed(_) => RouteKind::Closed,
             Route::Kkt => RouteKind::Kkt,
             Route::Reduced(_) => RouteKind::Reduced,
+            Route::NullSpace(_) => RouteKind::NullSpace,
         }
     }
 }
@@ -408,6 +422,9 @@ pub enum Factorisation {
     Numeric(FactorId),
     Straight(Ldl),
     Inverse(SmallInverse),
+    /// A diagonal matrix of parameters: `M⁻¹ b` is `b_i / m_i`, distributed over the terms of
+    /// `b_i` so the canonical forms cancel `m⁻¹·m` (as a hand derivation does); no plan step.
+    Diagonal(Vec<Id>),
 }
 
 impl Factorisation {
@@ -446,6 +463,15 @@ impl Factorisation {
             Factorisation::Numeric(f) => pb.solve(ctx, *f, label, rhs),
             Factorisation::Straight(ldl) => ldl.solve(ctx, pb, label, rhs),
             Factorisation::Inverse(inv) => inv.solve(ctx, pb, label, rhs),
+            Factorisation::Diagonal(d) => d
+                .iter()
+                .zip(rhs)
+                .map(|(&di, &bi)| {
+                    let one = ctx.one();
+                    let inv = ctx.div(one, di);
+                    distribute(ctx, inv, bi)
+                })
+                .collect(),
         }
     }
 }
@@ -475,6 +501,14 @@ pub enum Solver<'a> {
         definite: bool,
         factor: Option<(Factorisation, Mat)>,
     },
+    /// A basis `S = E T` of `D` (the null-space route); the `k × k` reduced metric `TᵀĜT` is
+    /// factorised lazily, kept with `Ĝ = EᵀGE` and `A_S`.
+    Basis {
+        basis: &'a Basis,
+        g: &'a Mat,
+        a: &'a Mat,
+        factor: Option<(Factorisation, Mat, Mat)>,
+    },
 }
 
 impl Solver<'_> {
@@ -487,6 +521,15 @@ impl Solver<'_> {
         g: &[Id],
         h: Option<&[Id]>,
     ) -> Vec<Id> {
+        if let Solver::Basis {
+            basis,
+            g: gm,
+            a,
+            factor,
+        } = self
+        {
+            return basis_primal(ctx, pb, label, basis, gm, a, factor, g, h);
+        }
         let Solver::Reduced {
             elim,
             g: gm,
@@ -590,6 +633,17 @@ impl Solver<'_> {
                     .collect();
                 (u, mu)
             }
+            Solver::Basis { g: gm, a, .. } => {
+                // Multipliers need the full system; G may be degenerate here.
+                let definite = false;
+                let mut full = Solver::Kkt {
+                    g: gm,
+                    a,
+                    definite,
+                    factor: None,
+                };
+                full.kkt(ctx, pb, label, g, h)
+            }
             Solver::Reduced {
                 g: gm, a, definite, ..
             } => {
@@ -640,6 +694,107 @@ impl Solver<'_> {
             }
         }
     }
+}
+
+/// The primal part of a KKT solve through a basis `S = E T` of `D`:
+/// `e0 = F h_R`, `r_S = h_S − A_S e0`, `w0 = P r_S`, then `TᵀĜT y = Tᵀ(Eᵀ(g − G e0) − Ĝ w0)`,
+/// `u = E (T y + w0) + e0`.
+#[allow(clippy::too_many_arguments)]
+fn basis_primal(
+    ctx: &mut Ctx,
+    pb: &mut PlanBuilder,
+    label: &str,
+    basis: &Basis,
+    gm: &Mat,
+    a: &Mat,
+    factor: &mut Option<(Factorisation, Mat, Mat)>,
+    g: &[Id],
+    h: Option<&[Id]>,
+) -> Vec<Id> {
+    let (outer, inner) = (&basis.outer, &basis.inner);
+    if factor.is_none() {
+        let ge = gm.mul(ctx, &outer.e);
+        let ghat = outer.e.transpose().mul(ctx, &ge);
+        let gt = ghat.mul(ctx, &inner.e);
+        // Small, and its entries often simplify (the unicycle's `m cos²θ + m sin²θ = m`). The
+        // trig normal form expands products, which for long entries (the N-trailer's, 400
+        // flops at N = 3) costs more time than it saves, and flops: keep the cheaper, and try
+        // only short entries.
+        let m = inner.e.transpose().mul(ctx, &gt);
+        let plain = flops(ctx, &m.data);
+        let m = if plain <= SIMPLIFY_MAX_FLOPS {
+            let simple = m.map(|e| ctx.simplify(e));
+            if flops(ctx, &simple.data) < plain {
+                simple
+            } else {
+                m
+            }
+        } else {
+            m
+        };
+        let s = outer.remaining.len();
+        let a_s = Mat::from_fn(s, a.cols, |i, j| a.get(outer.remaining[i], j));
+        let k = m.rows;
+        let diagonal_params =
+            m.is_diagonal(ctx) && (0..k).all(|i| nullspace::param_only(ctx, m.get(i, i)));
+        let f = if diagonal_params {
+            Factorisation::Diagonal((0..k).map(|i| m.get(i, i)).collect())
+        } else {
+            Factorisation::new(
+                ctx,
+                pb,
+                "basis",
+                "reduced metric",
+                k,
+                &m.data,
+                true,
+                STRAIGHT_LINE_MAX,
+            )
+        };
+        *factor = Some((f, ghat, a_s));
+    }
+    let (f, ghat, a_s) = factor.as_ref().expect("just set");
+    let n = gm.rows;
+    let zero = ctx.zero();
+    let (e0, w0) = match h {
+        Some(h) => {
+            let hr: Vec<Id> = outer.eliminated.iter().map(|&i| h[i]).collect();
+            let e0 = outer.f.mul_vec(ctx, &hr);
+            let ae0 = a_s.mul_vec(ctx, &e0);
+            let rs: Vec<Id> = inner
+                .eliminated
+                .iter()
+                .map(|&r| ctx.sub(h[outer.remaining[r]], ae0[r]))
+                .collect();
+            (e0, inner.f.mul_vec(ctx, &rs))
+        }
+        None => (vec![zero; n], vec![zero; outer.e.cols]),
+    };
+    let ge0 = gm.mul_vec(ctx, &e0);
+    let gr = crate::matrix::vsub(ctx, g, &ge0);
+    let ghat_r = outer.e.tr_mul_vec(ctx, &gr);
+    let gw0 = ghat.mul_vec(ctx, &w0);
+    let red = crate::matrix::vsub(ctx, &ghat_r, &gw0);
+    let rhs = inner.e.tr_mul_vec(ctx, &red);
+    let y = f.solve(ctx, pb, label, &rhs);
+    let ty = inner.e.mul_vec(ctx, &y);
+    let w = crate::matrix::vadd(ctx, &ty, &w0);
+    let ew = outer.e.mul_vec(ctx, &w);
+    crate::matrix::vadd(ctx, &ew, &e0)
+}
+
+/// Reduced metrics up to this many flops are simplified (see [`basis_primal`]).
+const SIMPLIFY_MAX_FLOPS: u32 = 64;
+
+/// Counted flops of straight-line code computing `exprs` (CSE over them together).
+fn flops(ctx: &Ctx, exprs: &[Id]) -> u32 {
+    let mut inputs: Vec<Id> = Vec::new();
+    for s in exprs.iter().flat_map(|&e| ctx.symbols_in(e)) {
+        if !inputs.contains(&s) {
+            inputs.push(s);
+        }
+    }
+    nhpid_sym::Program::new(ctx, &inputs, exprs).map_or(u32::MAX, |p| p.flops().total())
 }
 
 /// `G⁻¹` for the blocks that need it (the explicit `∇_v P_{D*⊥}`): closed or a numeric solve.

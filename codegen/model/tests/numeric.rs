@@ -73,15 +73,28 @@ fn reduced_and_full_kkt_routes_give_the_same_numbers() {
     }
 }
 
+/// Both elimination routes are candidates for every trailer, one of them is chosen, and it
+/// is cheaper than the full KKT system.
 #[test]
-fn the_reduced_route_is_chosen_for_trailers_and_is_cheaper() {
+fn an_elimination_route_is_chosen_for_trailers_and_is_cheaper() {
     for n in [1, 3, 12] {
         let m = model(&load(&format!("ntrailer/ntrailer_{n}.nhpid")), None);
-        assert_eq!(m.route, RouteKind::Reduced, "N = {n}: {:?}", m.route_costs);
+        assert!(
+            matches!(m.route, RouteKind::Reduced | RouteKind::NullSpace),
+            "N = {n}: {:?}",
+            m.route_costs
+        );
         let cost = |r| m.route_costs.iter().find(|c| c.route == r).unwrap().total();
         assert!(
-            cost(RouteKind::Reduced) < cost(RouteKind::Kkt),
+            cost(m.route) < cost(RouteKind::Kkt),
             "N = {n}: {:?}",
+            m.route_costs
+        );
+        assert!(
+            m.route_costs
+                .iter()
+                .any(|c| c.route == RouteKind::NullSpace),
+            "N = {n}: every trailer has a basis of D: {:?}",
             m.route_costs
         );
     }

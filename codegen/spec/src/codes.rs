@@ -120,6 +120,8 @@ pub const CLOSED_ROUTE_UNAVAILABLE: &str = "E0912";
 pub const REDUCED_ROUTE_UNAVAILABLE: &str = "E0913";
 /// The Morse function or its differential is not finite at the set point.
 pub const MORSE_NOT_FINITE: &str = "E0914";
+/// The null-space projection route was forced where no symbolic basis of `D` is found.
+pub const NULL_SPACE_ROUTE_UNAVAILABLE: &str = "E0915";
 /// (emitter) The system name would shadow a type name the generated Rust uses.
 pub const NAME_CLASH: &str = "E0920";
 /// The `input` items do not span `D*` at a sample configuration (under-actuated on `D`) and the
@@ -189,6 +191,7 @@ pub const ALL: &[&str] = &[
     CLOSED_ROUTE_UNAVAILABLE,
     REDUCED_ROUTE_UNAVAILABLE,
     MORSE_NOT_FINITE,
+    NULL_SPACE_ROUTE_UNAVAILABLE,
     NAME_CLASH,
     UNDER_ACTUATED,
     PARTIAL_ACTUATION,

@@ -96,6 +96,10 @@ pub enum ProjectionRoute {
     /// symbolically, then a numeric solve of the small KKT system that remains; needs at least
     /// one such constraint.
     Reduced,
+    /// Every constraint eliminated symbolically (constant pivots, and pairs `a·dx + b·dy` with
+    /// `a² + b²` constant): a basis `S` of `D` and the small positive definite `SᵀGS` solved in
+    /// closed form.
+    NullSpace,
 }
 
 /// A value with the span of the spec text it came from.

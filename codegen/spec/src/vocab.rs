@@ -129,8 +129,8 @@ pub struct OptionInfo {
 pub const OPTIONS: &[OptionInfo] = &[
     OptionInfo {
         name: "projection",
-        values: &["auto", "closed", "kkt", "reduced"],
-        description: "how the geometry computes projections: closed-form symbolic, a numeric KKT solve, symbolic elimination of constant-pivot constraints then a small KKT solve, or its own choice",
+        values: &["auto", "closed", "kkt", "reduced", "nullspace"],
+        description: "how the geometry computes projections: closed-form symbolic, a numeric KKT solve, symbolic elimination of constant-pivot constraints then a small KKT solve, a symbolic basis of D with the small metric on it, or its own choice",
     },
     OptionInfo {
         name: "compensate_potential",
@@ -155,6 +155,7 @@ pub fn projection_route(value: &str) -> Option<ProjectionRoute> {
         "closed" => Some(ProjectionRoute::Closed),
         "kkt" => Some(ProjectionRoute::Kkt),
         "reduced" => Some(ProjectionRoute::Reduced),
+        "nullspace" => Some(ProjectionRoute::NullSpace),
         _ => None,
     }
 }

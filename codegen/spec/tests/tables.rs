@@ -151,6 +151,7 @@ fn options_reach_the_system() {
         ("closed", nhpid_spec::ProjectionRoute::Closed),
         ("kkt", nhpid_spec::ProjectionRoute::Kkt),
         ("reduced", nhpid_spec::ProjectionRoute::Reduced),
+        ("nullspace", nhpid_spec::ProjectionRoute::NullSpace),
     ] {
         let src = base.replace(
             "    gains",
