@@ -12,14 +12,16 @@
 //! ```
 //!
 //! four evaluations and five exponentials per step, no commutators. On a vector space it is
-//! exactly RK4. Rotations stay on SO(3) to round-off.
+//! exactly RK4. Rotations stay on SO(3) (and rigid motions on SE(2), SE(3)) to round-off.
 
-use crate::rhs::Rhs;
+use crate::method::Stepper;
+use crate::rhs::Field;
 use crate::state::retract;
-use crate::system::{System, SystemError};
+use crate::system::{Layout, SystemError};
 
 /// Work space for one CF4 step.
 pub(crate) struct Lie4 {
+    layout: Layout,
     f: [Vec<f64>; 4],
     comb: Vec<f64>,
     y2: Vec<f64>,
@@ -27,25 +29,31 @@ pub(crate) struct Lie4 {
 }
 
 impl Lie4 {
-    pub fn new(len: usize, n: usize) -> Self {
+    pub fn new(layout: &Layout) -> Self {
+        let (n, len) = (layout.dim(), layout.config_len() + 2 * layout.dim());
         Lie4 {
+            // a copy, so the retraction can read it while the field is borrowed mutably
+            layout: layout.clone(),
             f: std::array::from_fn(|_| vec![0.0; 3 * n]),
             comb: vec![0.0; 3 * n],
             y2: vec![0.0; len],
             stage: vec![0.0; len],
         }
     }
+}
 
-    /// Advance `y` by one step of size `h`.
-    pub fn step<S: System + ?Sized>(
-        &mut self,
-        rhs: &mut Rhs<'_, S>,
-        y: &mut [f64],
-        h: f64,
-    ) -> Result<(), SystemError> {
-        let Lie4 { f, comb, y2, stage } = self;
+impl Stepper for Lie4 {
+    fn step(&mut self, rhs: &mut dyn Field, y: &mut [f64], h: f64) -> Result<(), SystemError> {
+        let Lie4 {
+            layout,
+            f,
+            comb,
+            y2,
+            stage,
+        } = self;
         let [f1, f2, f3, f4] = f;
-        let (layout, nq, n) = (rhs.layout, rhs.nq, rhs.n);
+        let layout = &*layout;
+        let (nq, n) = (layout.config_len(), layout.dim());
         // `out = from·exp(a·g)` on the product group.
         let act = |out: &mut [f64], from: &[f64], a: f64, g: &[f64]| {
             out.copy_from_slice(from);

@@ -1,6 +1,9 @@
 //! The choice of integrator.
 
-use crate::system::Layout;
+use crate::lie4::Lie4;
+use crate::rhs::Field;
+use crate::rk4::Rk4;
+use crate::system::{Layout, SystemError};
 
 /// The integration method of a simulation.
 ///
@@ -19,6 +22,50 @@ pub enum Method {
     Lie4,
 }
 
+/// A fixed-step method: advance the flat state `y = [q | v | z]` by one step of size `h`.
+/// A new fixed-step integrator is a file implementing this and one row of [`METHODS`].
+pub(crate) trait Stepper {
+    fn step(&mut self, field: &mut dyn Field, y: &mut [f64], h: f64) -> Result<(), SystemError>;
+}
+
+/// How a method steps.
+#[derive(Clone, Copy)]
+pub(crate) enum Stepping {
+    /// Equal steps `≤ dt` between report times, by a [`Stepper`] built for the layout.
+    Fixed(fn(&Layout) -> Box<dyn Stepper>),
+    /// Dormand–Prince 5(4) with its own step control and dense output.
+    Adaptive,
+}
+
+/// One row per method: its name, the other spellings `--method` accepts, and how it steps.
+pub(crate) struct MethodInfo {
+    pub method: Method,
+    pub name: &'static str,
+    pub aliases: &'static [&'static str],
+    pub stepping: Stepping,
+}
+
+pub(crate) const METHODS: &[MethodInfo] = &[
+    MethodInfo {
+        method: Method::Rk4,
+        name: "rk4",
+        aliases: &[],
+        stepping: Stepping::Fixed(|l| Box::new(Rk4::new(l))),
+    },
+    MethodInfo {
+        method: Method::Dopri5,
+        name: "dopri5",
+        aliases: &["dp5", "rk45"],
+        stepping: Stepping::Adaptive,
+    },
+    MethodInfo {
+        method: Method::Lie4,
+        name: "lie4",
+        aliases: &["cf4"],
+        stepping: Stepping::Fixed(|l| Box::new(Lie4::new(l))),
+    },
+];
+
 impl Method {
     /// `Dopri5` for vector spaces, `Lie4` as soon as one factor is a rotation group.
     ///
@@ -35,31 +82,40 @@ impl Method {
         }
     }
 
+    /// The method's row of [`METHODS`].
+    pub(crate) fn info(self) -> &'static MethodInfo {
+        METHODS
+            .iter()
+            .find(|m| m.method == self)
+            .expect("every Method has a METHODS row")
+    }
+
     /// Whether the method chooses its own step size.
     pub fn is_adaptive(self) -> bool {
-        matches!(self, Method::Dopri5)
+        matches!(self.info().stepping, Stepping::Adaptive)
     }
 
     /// Lower-case name (`rk4`, `dopri5`, `lie4`).
     pub fn name(self) -> &'static str {
-        match self {
-            Method::Rk4 => "rk4",
-            Method::Dopri5 => "dopri5",
-            Method::Lie4 => "lie4",
-        }
+        self.info().name
     }
 }
 
 impl std::str::FromStr for Method {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s.to_ascii_lowercase().as_str() {
-            "rk4" => Ok(Method::Rk4),
-            "dopri5" | "dp5" | "rk45" => Ok(Method::Dopri5),
-            "lie4" | "cf4" => Ok(Method::Lie4),
-            other => Err(format!(
-                "unknown method `{other}` (expected rk4, dopri5 or lie4)"
-            )),
-        }
+        let s = s.to_ascii_lowercase();
+        METHODS
+            .iter()
+            .find(|m| m.name == s || m.aliases.contains(&s.as_str()))
+            .map(|m| m.method)
+            .ok_or_else(|| {
+                let names: Vec<&str> = METHODS.iter().map(|m| m.name).collect();
+                let (last, rest) = names.split_last().expect("METHODS is not empty");
+                format!(
+                    "unknown method `{s}` (expected {} or {last})",
+                    rest.join(", ")
+                )
+            })
     }
 }

@@ -4,6 +4,24 @@
 use crate::state::{State, config_rate};
 use crate::system::{Layout, System, SystemError};
 
+/// The closed-loop vector field as a fixed-step method sees it (object-safe, so the method table
+/// can hold constructors of boxed [`crate::method::Stepper`]s; one virtual call per stage).
+pub(crate) trait Field {
+    /// See [`Rhs::tangent`].
+    fn tangent(&mut self, y: &[f64], out: &mut [f64]) -> Result<(), SystemError>;
+    /// See [`Rhs::embedded`].
+    fn embedded(&mut self, y: &[f64], out: &mut [f64]) -> Result<(), SystemError>;
+}
+
+impl<S: System + ?Sized> Field for Rhs<'_, S> {
+    fn tangent(&mut self, y: &[f64], out: &mut [f64]) -> Result<(), SystemError> {
+        Rhs::tangent(self, y, out)
+    }
+    fn embedded(&mut self, y: &[f64], out: &mut [f64]) -> Result<(), SystemError> {
+        Rhs::embedded(self, y, out)
+    }
+}
+
 /// A system seen by an integrator. `y` is `[q | v | z]` (lengths `nq`, `n`, `n`).
 pub(crate) struct Rhs<'s, S: System + ?Sized> {
     pub sys: &'s S,

@@ -4,8 +4,9 @@
 //! by the local truncation error, `O(h⁵)` per step; use [`Method::Lie4`](crate::Method::Lie4)
 //! (the default for such systems) to keep it on the group to round-off.
 
-use crate::rhs::Rhs;
-use crate::system::{System, SystemError};
+use crate::method::Stepper;
+use crate::rhs::Field;
+use crate::system::{Layout, SystemError};
 
 /// Work space for one RK4 step.
 pub(crate) struct Rk4 {
@@ -14,20 +15,17 @@ pub(crate) struct Rk4 {
 }
 
 impl Rk4 {
-    pub fn new(len: usize) -> Self {
+    pub fn new(layout: &Layout) -> Self {
+        let len = layout.config_len() + 2 * layout.dim();
         Rk4 {
             k: std::array::from_fn(|_| vec![0.0; len]),
             tmp: vec![0.0; len],
         }
     }
+}
 
-    /// Advance `y` by one step of size `h`.
-    pub fn step<S: System + ?Sized>(
-        &mut self,
-        rhs: &mut Rhs<'_, S>,
-        y: &mut [f64],
-        h: f64,
-    ) -> Result<(), SystemError> {
+impl Stepper for Rk4 {
+    fn step(&mut self, rhs: &mut dyn Field, y: &mut [f64], h: f64) -> Result<(), SystemError> {
         let [k1, k2, k3, k4] = &mut self.k;
         let tmp = &mut self.tmp;
         rhs.embedded(y, k1)?;

@@ -2,11 +2,9 @@
 
 use crate::dopri5::Dopri5;
 use crate::error::SimError;
-use crate::lie4::Lie4;
-use crate::method::Method;
+use crate::method::{Method, Stepper, Stepping};
 use crate::options::SimOptions;
 use crate::rhs::Rhs;
-use crate::rk4::Rk4;
 use crate::state::{State, reduce_angles};
 use crate::system::{System, SystemError};
 use crate::trajectory::{Sample, Stats, Trajectory};
@@ -54,9 +52,9 @@ pub fn simulate<S: System + ?Sized>(
         run.sample(0.0, &y)?;
         next += 1;
     }
-    match method {
-        Method::Rk4 | Method::Lie4 => run.fixed(method, &mut y, &at[next..])?,
-        Method::Dopri5 => run.adaptive(&mut y, &at[next..])?,
+    match method.info().stepping {
+        Stepping::Fixed(new) => run.fixed(new(layout), &mut y, &at[next..])?,
+        Stepping::Adaptive => run.adaptive(&mut y, &at[next..])?,
     }
     Ok(Trajectory {
         system: system.name().to_string(),
@@ -246,11 +244,14 @@ impl<S: System + ?Sized> Run<'_, '_, S> {
         Ok(())
     }
 
-    /// RK4 or CF4 with equal steps `≤ dt` between report times, then on to `t_end`.
-    fn fixed(&mut self, method: Method, y: &mut [f64], at: &[f64]) -> Result<(), SimError> {
+    /// A fixed-step method with equal steps `≤ dt` between report times, then on to `t_end`.
+    fn fixed(
+        &mut self,
+        mut stepper: Box<dyn Stepper>,
+        y: &mut [f64],
+        at: &[f64],
+    ) -> Result<(), SimError> {
         let len = self.rhs.len();
-        let mut rk4 = (method == Method::Rk4).then(|| Rk4::new(len));
-        let mut lie4 = (method == Method::Lie4).then(|| Lie4::new(len, self.rhs.n));
         let mut prev = vec![0.0; len];
         let mut t = 0.0;
         let t_end = self.opts.t_end;
@@ -266,11 +267,7 @@ impl<S: System + ?Sized> Run<'_, '_, S> {
             for i in 0..n {
                 self.budget(t, y)?;
                 prev.copy_from_slice(y);
-                let r = match (&mut rk4, &mut lie4) {
-                    (Some(m), _) => m.step(&mut self.rhs, y, h),
-                    (_, Some(m)) => m.step(&mut self.rhs, y, h),
-                    _ => unreachable!("one fixed-step method is chosen"),
-                };
+                let r = stepper.step(&mut self.rhs, y, h);
                 r.map_err(|e| self.sys_err(e, t, &prev))?;
                 self.stats.steps += 1;
                 if !y.iter().all(|x| x.is_finite()) {
