@@ -55,15 +55,18 @@ pub fn layout_of(sys: &nhpid_spec::System) -> Layout {
         .iter()
         .map(|f| FactorLayout {
             name: f.name.clone(),
-            kind: match f.kind {
-                nhpid_spec::FactorKind::R => FactorKind::R,
-                nhpid_spec::FactorKind::S1 => FactorKind::S1,
-                nhpid_spec::FactorKind::SO3 => FactorKind::SO3,
-            },
+            kind: runtime_kind(f.kind),
             velocities: f.velocities.clone(),
         })
         .collect();
     Layout::new(factors, sys.constraints.len())
+}
+
+/// The runtime's kind of a spec factor kind: the same keyword (a test checks that every spec
+/// kind has one, with the same slot and frame counts).
+pub fn runtime_kind(kind: nhpid_spec::FactorKind) -> FactorKind {
+    FactorKind::from_keyword(kind.keyword())
+        .unwrap_or_else(|| panic!("the runtime has no factor kind `{}`", kind.keyword()))
 }
 
 /// The spec's initial state (`z = 0`).
@@ -73,7 +76,7 @@ pub fn initial_state(sys: &nhpid_spec::System) -> State {
     for v in &sys.initial.config {
         match v {
             InitialValue::Scalar(x) => q.push(*x),
-            InitialValue::Rotation(r) => q.extend(r.iter().flatten()),
+            InitialValue::Group(s) => q.extend(s),
         }
     }
     let n = layout.dim();

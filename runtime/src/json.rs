@@ -35,8 +35,6 @@
 use serde::Serialize;
 use serde::ser::SerializeMap;
 
-use crate::so3;
-use crate::system::FactorKind;
 use crate::trajectory::{Sample, Trajectory};
 
 #[derive(Serialize)]
@@ -85,14 +83,10 @@ impl Serialize for QDoc<'_> {
         let q = &self.sample.state.q;
         let mut map = ser.serialize_map(Some(layout.factors().len()))?;
         for (c, _, f) in layout.offsets() {
-            match f.kind {
-                FactorKind::R | FactorKind::S1 => map.serialize_entry(&f.name, &q[c])?,
-                FactorKind::SO3 => {
-                    let m = so3::from_row_slice(&q[c..]);
-                    let rows: [[f64; 3]; 3] =
-                        std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]));
-                    map.serialize_entry(&f.name, &rows)?
-                }
+            let slots = &q[c..c + f.kind.config_len()];
+            match f.kind.ops().matrix(slots) {
+                None => map.serialize_entry(&f.name, &slots[0])?,
+                Some(rows) => map.serialize_entry(&f.name, &rows)?,
             }
         }
         map.end()

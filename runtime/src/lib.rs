@@ -9,7 +9,8 @@
 //! |---|---|
 //! | [`system`] | the contract: [`System`], [`Layout`], [`Observation`], [`SystemError`] |
 //! | [`state`] | [`State`] `(q, v, z)`, the retraction and the kinematics `q̇ = Σ v_a X_a(q)` |
-//! | [`so3`] | `hat`, `vee`, `exp` (Rodrigues), `log`, `rotvec`, `orthogonality_error` |
+//! | [`factor`] | [`KindOps`](factor::KindOps): each factor kind's operations (retraction, kinematics, outputs) |
+//! | [`so3`], [`se2`], [`se3`] | the groups: `hat`, `vee`, `exp` (Rodrigues), `log`, `rotvec`, `orthogonality_error`; SE(2) and SE(3) `exp`, `compose`, `inverse` |
 //! | [`method`] | [`Method`]: `Rk4`, `Dopri5` (adaptive, dense output), `Lie4` (CF4 on SO(3)) |
 //! | [`options`], [`mod@simulate`] | [`SimOptions`] and the entry point [`simulate()`] |
 //! | [`trajectory`], [`error`] | results ([`Trajectory`], [`Sample`], [`Stats`]) and [`SimError`] |
@@ -27,6 +28,7 @@
 //! ```
 
 pub mod error;
+pub mod factor;
 pub mod json;
 pub mod method;
 pub mod options;
@@ -34,6 +36,8 @@ pub mod options;
 pub mod plot;
 pub mod reference;
 pub mod sampled;
+pub mod se2;
+pub mod se3;
 pub mod simulate;
 pub mod so3;
 pub mod state;
@@ -58,6 +62,6 @@ pub use sampled::{
 pub use simulate::simulate;
 pub use state::State;
 pub use system::{
-    FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, System, SystemError,
+    FactorKind, FactorLayout, KindOps, Layout, LyapunovConstants, Observation, System, SystemError,
 };
 pub use trajectory::{Sample, Stats, Trajectory};

@@ -14,8 +14,6 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::so3;
-use crate::system::FactorKind;
 use crate::trajectory::Trajectory;
 
 /// A plot could not be drawn or saved.
@@ -74,24 +72,25 @@ fn state_series(traj: &Trajectory) -> Vec<Series> {
     let layout = &traj.layout;
     let mut out: Vec<Series> = Vec::new();
     for (c, _, f) in layout.offsets() {
-        match f.kind {
-            FactorKind::R | FactorKind::S1 => out.push((
-                f.name.clone(),
-                traj.samples.iter().map(|s| (s.t, s.state.q[c])).collect(),
-            )),
-            FactorKind::SO3 => {
-                let logs: Vec<_> = traj
-                    .samples
-                    .iter()
-                    .map(|s| (s.t, so3::log(&so3::from_row_slice(&s.state.q[c..]))))
-                    .collect();
-                for k in 0..3 {
-                    out.push((
-                        format!("(log {})_{k}", f.name),
-                        logs.iter().map(|(t, w)| (*t, w[k])).collect(),
-                    ));
-                }
-            }
+        let ops = f.kind.ops();
+        let per_sample: Vec<_> = traj
+            .samples
+            .iter()
+            .map(|s| {
+                (
+                    s.t,
+                    ops.plot_series(&f.name, &s.state.q[c..c + ops.config_len()]),
+                )
+            })
+            .collect();
+        let Some((_, first)) = per_sample.first() else {
+            continue;
+        };
+        for (k, (name, _)) in first.iter().enumerate() {
+            out.push((
+                name.clone(),
+                per_sample.iter().map(|(t, vals)| (*t, vals[k].1)).collect(),
+            ));
         }
     }
     for (a, name) in layout.frame_names().into_iter().enumerate() {
@@ -340,7 +339,7 @@ pub fn residuals(traj: &Trajectory) -> Result<String, PlotError> {
         .layout
         .factors()
         .iter()
-        .any(|f| f.kind == FactorKind::SO3)
+        .any(|f| f.kind.ops().can_leave_group())
     {
         series.push((
             "|QᵀQ − I|  (orthogonality)".into(),

@@ -141,3 +141,56 @@ pub fn write_row_major(m: &Matrix3<f64>, s: &mut [f64]) {
         }
     }
 }
+
+/// The runtime's `SO3` kind: nine slots, `Q ← Q·exp(hat(h·ω))`.
+pub struct So3;
+
+impl crate::factor::KindOps for So3 {
+    fn keyword(&self) -> &'static str {
+        "SO3"
+    }
+    fn config_len(&self) -> usize {
+        9
+    }
+    fn frame_dim(&self) -> usize {
+        3
+    }
+    fn identity(&self, q: &mut [f64]) {
+        write_row_major(&Matrix3::identity(), q);
+    }
+    fn retract(&self, q: &mut [f64], xi: &[f64], h: f64) {
+        let w = Vector3::new(xi[0], xi[1], xi[2]) * h;
+        let r = from_row_slice(q) * exp(&w);
+        write_row_major(&r, q);
+    }
+    fn config_rate(&self, q: &[f64], v: &[f64], q_dot: &mut [f64]) {
+        let r = from_row_slice(q) * hat(&Vector3::new(v[0], v[1], v[2]));
+        write_row_major(&r, q_dot);
+    }
+    fn group_error(&self, q: &[f64]) -> f64 {
+        orthogonality_error(&from_row_slice(q))
+    }
+    fn can_leave_group(&self) -> bool {
+        true
+    }
+    fn matrix(&self, q: &[f64]) -> Option<Vec<Vec<f64>>> {
+        Some(q[..9].chunks(3).map(<[f64]>::to_vec).collect())
+    }
+    fn columns(&self, name: &str) -> Vec<String> {
+        (0..9)
+            .map(|k| format!("{name}_{}{}", k / 3, k % 3))
+            .collect()
+    }
+    fn column_values(&self, q: &[f64]) -> Vec<f64> {
+        q[..9].to_vec()
+    }
+    fn plot_series(&self, name: &str, q: &[f64]) -> Vec<(String, f64)> {
+        let w = log(&from_row_slice(q));
+        (0..3)
+            .map(|k| (format!("(log {name})_{k}"), w[k]))
+            .collect()
+    }
+    fn axes(&self, name: &str) -> Vec<crate::factor::Axis> {
+        vec![crate::factor::Axis::rotation(name.to_string(), 0)]
+    }
+}

@@ -3,7 +3,7 @@
 
 use std::fmt;
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Matrix3;
 
 use crate::so3;
 use crate::system::{FactorKind, Layout};
@@ -30,9 +30,7 @@ impl State {
     pub fn zeros(layout: &Layout) -> Self {
         let mut q = vec![0.0; layout.config_len()];
         for (c, _, f) in layout.offsets() {
-            if f.kind == FactorKind::SO3 {
-                so3::write_row_major(&Matrix3::identity(), &mut q[c..]);
-            }
+            f.kind.ops().identity(&mut q[c..c + f.kind.config_len()]);
         }
         State {
             q,
@@ -59,6 +57,22 @@ impl State {
         let (c, _, _) = find(layout, name, true)?;
         so3::write_row_major(r, &mut self.q[c..]);
         Some(self)
+    }
+
+    /// Set the slots of the factor `name` (any kind: `(x, y, θ)` for `SE2`, …); `None` if there
+    /// is no such factor or the length does not match.
+    pub fn with_slots(mut self, layout: &Layout, name: &str, slots: &[f64]) -> Option<Self> {
+        let (c, _, f) = layout.offsets().find(|(_, _, f)| f.name == name)?;
+        (slots.len() == f.kind.config_len()).then(|| {
+            self.q[c..c + slots.len()].copy_from_slice(slots);
+            self
+        })
+    }
+
+    /// The slots of the factor `name`.
+    pub fn slots(&self, layout: &Layout, name: &str) -> Option<&[f64]> {
+        let (c, _, f) = layout.offsets().find(|(_, _, f)| f.name == name)?;
+        Some(&self.q[c..c + f.kind.config_len()])
     }
 
     /// Set the frame velocity `v`; `None` on a length mismatch.
@@ -88,12 +102,17 @@ impl State {
             .all(|x| x.is_finite())
     }
 
-    /// The largest `|QᵀQ − I|_F` over the `SO3` factors (0 without rotations).
+    /// The largest distance of a factor from its group: `|QᵀQ − I|_F` over the rotation blocks of
+    /// `SO3` and `SE3` factors (0 without them; `SE2` is stored on the group exactly, and the
+    /// homogeneous row of `SE3` is not stored).
     pub fn orthogonality_error(&self, layout: &Layout) -> f64 {
         layout
             .offsets()
-            .filter(|(_, _, f)| f.kind == FactorKind::SO3)
-            .map(|(c, _, _)| so3::orthogonality_error(&so3::from_row_slice(&self.q[c..])))
+            .map(|(c, _, f)| {
+                f.kind
+                    .ops()
+                    .group_error(&self.q[c..c + f.kind.config_len()])
+            })
             .fold(0.0, f64::max)
     }
 }
@@ -102,7 +121,14 @@ impl State {
 fn find(layout: &Layout, name: &str, rotation: bool) -> Option<(usize, usize, FactorKind)> {
     layout
         .offsets()
-        .find(|(_, _, f)| f.name == name && (f.kind == FactorKind::SO3) == rotation)
+        .find(|(_, _, f)| {
+            let is = if rotation {
+                f.kind == FactorKind::SO3
+            } else {
+                f.kind.config_len() == 1
+            };
+            f.name == name && is
+        })
         .map(|(c, o, f)| (c, o, f.kind))
 }
 
@@ -158,14 +184,9 @@ impl fmt::Display for State {
 /// ```
 pub fn retract(layout: &Layout, q: &mut [f64], xi: &[f64], h: f64) {
     for (c, o, f) in layout.offsets() {
-        match f.kind {
-            FactorKind::R | FactorKind::S1 => q[c] += h * xi[o],
-            FactorKind::SO3 => {
-                let w = Vector3::new(xi[o], xi[o + 1], xi[o + 2]) * h;
-                let r = so3::from_row_slice(&q[c..]) * so3::exp(&w);
-                so3::write_row_major(&r, &mut q[c..]);
-            }
-        }
+        let k = f.kind;
+        k.ops()
+            .retract(&mut q[c..c + k.config_len()], &xi[o..o + k.frame_dim()], h);
     }
 }
 
@@ -174,18 +195,16 @@ pub fn retract(layout: &Layout, q: &mut [f64], xi: &[f64], h: f64) {
 /// which integrate rotations in R⁹.
 pub fn config_rate(layout: &Layout, q: &[f64], v: &[f64], q_dot: &mut [f64]) {
     for (c, o, f) in layout.offsets() {
-        match f.kind {
-            FactorKind::R | FactorKind::S1 => q_dot[c] = v[o],
-            FactorKind::SO3 => {
-                let w = Vector3::new(v[o], v[o + 1], v[o + 2]);
-                let r = so3::from_row_slice(&q[c..]) * so3::hat(&w);
-                so3::write_row_major(&r, &mut q_dot[c..]);
-            }
-        }
+        let (k, nq) = (f.kind, f.kind.config_len());
+        k.ops().config_rate(
+            &q[c..c + nq],
+            &v[o..o + k.frame_dim()],
+            &mut q_dot[c..c + nq],
+        );
     }
 }
 
-/// Reduces each `S1` coordinate to `[-π, π)` (exactly: `rem_euclid` is exact in floating point),
+/// Reduces each angle (`S1` coordinates, the heading of `SE2`) to `[-π, π)` (exactly: `rem_euclid` is exact in floating point),
 /// so an angle never grows until updates fall below its ulp (`θ₀ = 1e15` lost every step).
 /// Functions of an `S1` coordinate are 2π-periodic, so the closed loop does not see it.
 ///
@@ -198,11 +217,7 @@ pub fn config_rate(layout: &Layout, q: &[f64], v: &[f64], q_dot: &mut [f64]) {
 /// assert!((q[2] - (7.0 - std::f64::consts::TAU)).abs() < 1e-15);
 /// ```
 pub fn reduce_angles(layout: &Layout, q: &mut [f64]) {
-    use std::f64::consts::{PI, TAU};
     for (c, _, f) in layout.offsets() {
-        if f.kind == FactorKind::S1 && !(-PI..PI).contains(&q[c]) && q[c].is_finite() {
-            let r = q[c].rem_euclid(TAU);
-            q[c] = if r >= PI { r - TAU } else { r };
-        }
+        f.kind.ops().reduce(&mut q[c..c + f.kind.config_len()]);
     }
 }

@@ -7,44 +7,71 @@
 //!
 //! # State layout
 //!
-//! A configuration `q` is a flat slice laid out by [`Layout`]: one slot for each scalar factor
-//! (`R`, `S1`), nine slots (row-major) for each rotation factor (`SO3`). Velocities `v` and the
+//! A configuration `q` is a flat slice laid out by [`Layout`]: each factor's slots in turn
+//! ([`KindOps::config_len`]): one for a scalar (`R`, `S1`), nine (row-major) for a rotation
+//! (`SO3`), `(x, y, θ)` for `SE2`, the rotation then the position (twelve) for `SE3`. Velocities `v` and the
 //! integral error `z` are frame components, length [`Layout::dim`]; the configuration moves by
-//! `q̇ = Σ_a v_a X_a(q)`, i.e. scalars by `ṡ = v_a` and rotations by `Q̇ = Q·hat(ω)`.
+//! `q̇ = Σ_a v_a X_a(q)`, i.e. scalars by `ṡ = v_a` and rotations by `Q̇ = Q·hat(ω)` ([`KindOps::config_rate`]).
 
 use thiserror::Error;
 
-/// The kind of one factor of the configuration space, as the runtime sees it.
+pub use crate::factor::KindOps;
+
+/// The kind of one factor of the configuration space, as the runtime sees it; its operations
+/// are [`FactorKind::ops`]. The variants are named by the spec keywords.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum FactorKind {
     /// A real coordinate: one config slot, one frame velocity, additive update.
     R,
-    /// An angle: one config slot, one frame velocity, additive update (not wrapped).
+    /// An angle: one config slot, one frame velocity, additive update, reduced to `[-π, π)`.
     S1,
     /// A rotation matrix: nine config slots, three body rates, update `Q ← Q·exp(hat(h·ω))`.
     SO3,
+    /// A planar rigid motion: slots `(x, y, θ)`, body velocities `(vx, vy, w)`.
+    SE2,
+    /// A rigid motion in space: slots `R` (row-major) then `p`, body velocities `(ω, v)`.
+    SE3,
 }
 
+/// Every kind.
+pub const KINDS: &[FactorKind] = &[
+    FactorKind::R,
+    FactorKind::S1,
+    FactorKind::SO3,
+    FactorKind::SE2,
+    FactorKind::SE3,
+];
+
 impl FactorKind {
-    /// Number of configuration slots.
-    pub const fn config_len(self) -> usize {
+    /// The kind's operations (the one place that matches on the kind).
+    pub fn ops(self) -> &'static dyn KindOps {
         match self {
-            FactorKind::R | FactorKind::S1 => 1,
-            FactorKind::SO3 => 9,
+            FactorKind::R => &crate::factor::Real,
+            FactorKind::S1 => &crate::factor::Circle,
+            FactorKind::SO3 => &crate::so3::So3,
+            FactorKind::SE2 => &crate::se2::Se2,
+            FactorKind::SE3 => &crate::se3::Se3,
         }
+    }
+
+    /// The kind of a spec keyword (`SO3`).
+    pub fn from_keyword(keyword: &str) -> Option<FactorKind> {
+        KINDS.iter().copied().find(|k| k.ops().keyword() == keyword)
+    }
+
+    /// Number of configuration slots.
+    pub fn config_len(self) -> usize {
+        self.ops().config_len()
     }
 
     /// Number of frame velocities.
-    pub const fn frame_dim(self) -> usize {
-        match self {
-            FactorKind::R | FactorKind::S1 => 1,
-            FactorKind::SO3 => 3,
-        }
+    pub fn frame_dim(self) -> usize {
+        self.ops().frame_dim()
     }
 
     /// Whether the factor is a vector space (so plain Runge–Kutta methods apply to it).
-    pub const fn is_vector_space(self) -> bool {
-        !matches!(self, FactorKind::SO3)
+    pub fn is_vector_space(self) -> bool {
+        self.ops().is_vector_space()
     }
 }
 

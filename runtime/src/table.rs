@@ -5,7 +5,6 @@
 //! `control_norm` (`|γ|`); `constraint_residual` (`|A v|`); `integral_residual` (`|A z|`);
 //! `orthogonality_error`; `kinetic_energy`.
 
-use crate::system::FactorKind;
 use crate::trajectory::Trajectory;
 
 /// The column names (see the [module documentation](self)).
@@ -22,12 +21,7 @@ pub fn header(traj: &Trajectory) -> Vec<String> {
     let layout = &traj.layout;
     let mut h = vec!["t".to_string()];
     for f in layout.factors() {
-        match f.kind {
-            FactorKind::R | FactorKind::S1 => h.push(f.name.clone()),
-            FactorKind::SO3 => {
-                h.extend((0..9).map(|k| format!("{}_{}{}", f.name, k / 3, k % 3)));
-            }
-        }
+        h.extend(f.kind.ops().columns(&f.name));
     }
     let frame = layout.frame_names();
     h.extend(frame.iter().map(|n| n.to_string()));
@@ -55,8 +49,17 @@ pub fn write<W: std::io::Write>(traj: &Trajectory, w: W) -> csv::Result<()> {
     let mut row: Vec<String> = Vec::new();
     for s in &traj.samples {
         row.clear();
+        let q: Vec<f64> = traj
+            .layout
+            .offsets()
+            .flat_map(|(c, _, f)| {
+                f.kind
+                    .ops()
+                    .column_values(&s.state.q[c..c + f.kind.config_len()])
+            })
+            .collect();
         let nums = std::iter::once(s.t)
-            .chain(s.state.q.iter().copied())
+            .chain(q)
             .chain(s.state.v.iter().copied())
             .chain(s.state.z.iter().copied())
             .chain(std::iter::once(s.morse))

@@ -9,7 +9,7 @@ use super::certify::describe_config;
 use super::domain::{Axis, Domain};
 use super::probe::Probe;
 use nalgebra::{DMatrix, DVector};
-use nhpid_runtime::{FactorKind, System};
+use nhpid_runtime::System;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::fmt::Write as _;
@@ -139,14 +139,12 @@ pub fn solve(probe: &Probe, q0: &[f64], tol: f64, max_iters: usize) -> (Vec<f64>
 
 fn wrap_angles(probe: &Probe, q: &mut [f64]) {
     let pi = std::f64::consts::PI;
-    for (c, _, f) in probe.layout().offsets() {
-        if f.kind == FactorKind::S1 {
-            let mut a = (q[c] + pi).rem_euclid(2.0 * pi) - pi;
-            if a <= -pi + 1e-6 {
-                a += 2.0 * pi;
-            }
-            q[c] = a;
+    for c in Domain::angle_slots(probe.layout()) {
+        let mut a = (q[c] + pi).rem_euclid(2.0 * pi) - pi;
+        if a <= -pi + 1e-6 {
+            a += 2.0 * pi;
         }
+        q[c] = a;
     }
 }
 
@@ -306,10 +304,15 @@ pub fn critical_set(probe: &Probe, opts: &CriticalOptions) -> Result<CriticalSet
         }
     }
     dimensions.sort();
-    let coordinates = layout
-        .offsets()
-        .filter(|(_, _, f)| f.kind != FactorKind::SO3 && !points.is_empty())
-        .map(|(c, _, f)| summarize(&f.name, points.iter().map(|p| p.q[c]).collect()))
+    // every scalar axis (coordinates, positions and headings of rigid motions), not rotations
+    let coordinates = Domain::default_for(&layout)
+        .axes
+        .iter()
+        .filter_map(|a| match a {
+            Axis::Scalar { name, slot, .. } if !points.is_empty() => Some((name, *slot)),
+            _ => None,
+        })
+        .map(|(name, c)| summarize(name, points.iter().map(|p| p.q[c]).collect()))
         .collect();
     Ok(CriticalSet {
         system: probe.system().name().to_string(),

@@ -2,7 +2,8 @@
 //! whole group) in each rotation, and optionally ranges of frame velocities.
 
 use super::AnalysisError;
-use nhpid_runtime::{FactorKind, Layout, so3};
+use nhpid_runtime::factor::AxisShape;
+use nhpid_runtime::{Layout, so3};
 use rand::RngExt;
 
 /// A closed interval `[lo, hi]`.
@@ -87,28 +88,30 @@ pub fn parse_range(s: &str) -> Result<(String, Range), String> {
 }
 
 impl Domain {
-    /// The default `χ₀`: `[-2, 2]` for `R`, `[-π, π]` for `S1`, the whole group for `SO3`, and
-    /// velocities at rest.
+    /// The default `χ₀`, from each factor kind's axes ([`KindOps::axes`](nhpid_runtime::KindOps::axes)): `[-2, 2]` for
+    /// positions (`R`, the position of `SE2`/`SE3`), `[-π, π]` for angles (`S1`, the heading of
+    /// `SE2`), the whole group for rotations (`SO3`, the rotation of `SE3`), and velocities at
+    /// rest.
     pub fn default_for(layout: &Layout) -> Domain {
-        let pi = std::f64::consts::PI;
         let axes = layout
             .offsets()
-            .map(|(c, _, f)| match f.kind {
-                FactorKind::R => Axis::Scalar {
-                    name: f.name.clone(),
-                    slot: c,
-                    range: Range::new(-2.0, 2.0),
-                },
-                FactorKind::S1 => Axis::Scalar {
-                    name: f.name.clone(),
-                    slot: c,
-                    range: Range::new(-pi, pi),
-                },
-                FactorKind::SO3 => Axis::Rotation {
-                    name: f.name.clone(),
-                    slot: c,
-                    max_angle: None,
-                },
+            .flat_map(|(c, _, f)| {
+                f.kind
+                    .ops()
+                    .axes(&f.name)
+                    .into_iter()
+                    .map(move |a| match a.shape {
+                        AxisShape::Scalar { lo, hi, .. } => Axis::Scalar {
+                            name: a.name,
+                            slot: c + a.offset,
+                            range: Range::new(lo, hi),
+                        },
+                        AxisShape::Rotation => Axis::Rotation {
+                            name: a.name,
+                            slot: c + a.offset,
+                            max_angle: None,
+                        },
+                    })
             })
             .collect();
         Domain { axes }
@@ -139,8 +142,12 @@ impl Domain {
                     range: *r,
                 }),
                 _ => {
-                    let mut known: Vec<&str> =
-                        layout.factors().iter().map(|f| f.name.as_str()).collect();
+                    let mut known: Vec<&str> = d
+                        .axes
+                        .iter()
+                        .filter(|a| !matches!(a, Axis::Velocity { .. }))
+                        .map(Axis::name)
+                        .collect();
                     if velocities {
                         known.extend(layout.frame_names());
                     }
@@ -233,6 +240,18 @@ impl Domain {
                 q[*slot] = range.clamp(q[*slot]);
             }
         }
+    }
+
+    /// The slots of `layout` that hold angles (compared modulo 2π).
+    pub fn angle_slots(layout: &Layout) -> Vec<usize> {
+        layout
+            .offsets()
+            .flat_map(|(c, _, f)| {
+                f.kind.ops().axes(&f.name).into_iter().filter_map(move |a| {
+                    matches!(a.shape, AxisShape::Scalar { angle: true, .. }).then_some(c + a.offset)
+                })
+            })
+            .collect()
     }
 
     /// One line per axis, e.g. `x ∈ [-2, 2]`, `Q ∈ SO(3)`.

@@ -3,7 +3,7 @@
 use super::{CliError, Route, print_warnings};
 use crate::load::model_from_path_with;
 use nhpid_model::ModelOptions;
-use nhpid_spec::FactorKind;
+use nhpid_spec::factors::VelocityNames;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -36,10 +36,14 @@ pub fn summary(loaded: &crate::load::Loaded) -> String {
     let factors: Vec<String> = s
         .factors
         .iter()
-        .map(|f| match f.kind {
-            FactorKind::R => format!("{}: R", f.name),
-            FactorKind::S1 => format!("{}: S1", f.name),
-            FactorKind::SO3 => format!("{}: SO3({})", f.name, f.velocities.join(", ")),
+        .map(|f| match f.kind.desc().velocities() {
+            VelocityNames::Prefixed => format!("{}: {}", f.name, f.kind.keyword()),
+            VelocityNames::Listed(_) => format!(
+                "{}: {}({})",
+                f.name,
+                f.kind.keyword(),
+                f.velocities.join(", ")
+            ),
         })
         .collect();
     let params: Vec<String> = s

@@ -1,9 +1,10 @@
 //! `--set NAME=VALUE` and `--disturbance NAME=VALUE`: run-time overrides of a spec's values.
 
 use crate::load::Loaded;
-use nhpid_runtime::{FactorKind, State, System, so3};
+use nhpid_runtime::{State, System};
 
-/// One parsed `NAME=VALUE`; the value is a number or `rotvec(a, b, c)`.
+/// One parsed `NAME=VALUE`; the value is a number or a factor kind's form (`rotvec(a, b, c)`,
+/// `se2(x, y, theta)`, `se3(a, b, c, px, py, pz)`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Override {
     pub name: String,
@@ -13,7 +14,11 @@ pub struct Override {
 #[derive(Clone, Debug, PartialEq)]
 pub enum OverrideValue {
     Number(f64),
-    Rotvec([f64; 3]),
+    /// `FORM(args…)`, the initial-value form of the spec factor kind `kind`.
+    Form {
+        kind: nhpid_spec::FactorKind,
+        args: Vec<f64>,
+    },
 }
 
 /// Parse `NAME=VALUE`: the value a constant expression of the spec grammar (`0.3`, `cos(0.6)`,
@@ -38,29 +43,38 @@ pub fn parse_override(s: &str) -> Result<Override, String> {
         }
         nhpid_spec::eval_constant(text, &label, &[]).map_err(|e| {
             format!(
-                "`{s}`: `{text}` is not a number (or rotvec(a, b, c)):\n{}",
+                "`{s}`: `{text}` is not a number (or a form such as rotvec(a, b, c)):\n{}",
                 e.trim_end()
             )
         })
     };
-    if let Some(args) = value
-        .strip_prefix("rotvec(")
-        .and_then(|r| r.strip_suffix(')'))
+    let call = value
+        .split_once('(')
+        .and_then(|(f, rest)| Some((f.trim(), rest.strip_suffix(')')?)));
+    if let Some((f, args)) = call
+        && let Some(kind) = nhpid_spec::FactorKind::from_form(f)
     {
+        let form = kind
+            .desc()
+            .form()
+            .expect("a kind found by its form has one");
         let parts: Vec<&str> = args.split(',').map(str::trim).collect();
-        if parts.len() != 3 {
+        if parts.len() != form.args.len() {
             return Err(format!(
-                "`{s}`: rotvec takes three numbers, e.g. rotvec(0.1, 0, -0.2)"
+                "`{s}`: {} takes {} numbers ({}), e.g. {}",
+                form.name,
+                form.args.len(),
+                form.args.join(", "),
+                form.example
             ));
         }
-        let w = [
-            constant(parts[0])?,
-            constant(parts[1])?,
-            constant(parts[2])?,
-        ];
+        let args = parts
+            .iter()
+            .map(|p| constant(p))
+            .collect::<Result<_, _>>()?;
         return Ok(Override {
             name,
-            value: OverrideValue::Rotvec(w),
+            value: OverrideValue::Form { kind, args },
         });
     }
     Ok(Override {
@@ -167,19 +181,25 @@ pub fn apply_overrides<S: System + ?Sized>(
             known.push(fac.name.clone());
             known.extend(fac.velocities.iter().cloned());
             if fac.name == o.name {
-                match (fac.kind, &o.value) {
-                    (FactorKind::SO3, OverrideValue::Rotvec(w)) => {
-                        let r = so3::rotvec(w[0], w[1], w[2]);
-                        so3::write_row_major(&r, &mut state.q[c..c + 9]);
+                let spec_kind = nhpid_spec::FactorKind::from_keyword(fac.kind.ops().keyword());
+                let form = spec_kind.and_then(|k| k.desc().form());
+                let nq = fac.kind.config_len();
+                match (&o.value, form) {
+                    (OverrideValue::Form { kind, args }, Some(_)) if Some(*kind) == spec_kind => {
+                        state.q[c..c + nq].copy_from_slice(&kind.desc().from_form(args));
                     }
-                    (FactorKind::SO3, OverrideValue::Number(_)) => {
+                    (OverrideValue::Number(x), None) => state.q[c] = *x,
+                    (_, Some(form)) => {
                         return Err(format!(
-                            "`{}` is a rotation: set it with {}=rotvec(a, b, c)",
-                            o.name, o.name
+                            "`{}` is a {}: set it with {}={}({})",
+                            o.name,
+                            form.noun,
+                            o.name,
+                            form.name,
+                            form.args.join(", ")
                         ));
                     }
-                    (_, OverrideValue::Number(x)) => state.q[c] = *x,
-                    (_, OverrideValue::Rotvec(_)) => {
+                    (OverrideValue::Form { .. }, None) => {
                         return Err(format!(
                             "`{}` is a scalar coordinate: give a number",
                             o.name
@@ -190,7 +210,7 @@ pub fn apply_overrides<S: System + ?Sized>(
             } else if let Some(k) = fac.velocities.iter().position(|v| *v == o.name) {
                 match o.value {
                     OverrideValue::Number(x) => state.v[f + k] = x,
-                    OverrideValue::Rotvec(_) => {
+                    OverrideValue::Form { .. } => {
                         return Err(format!("`{}` is a velocity: give a number", o.name));
                     }
                 }
@@ -241,7 +261,7 @@ pub fn apply_disturbances<S: System + ?Sized>(
         };
         match o.value {
             OverrideValue::Number(x) => sys.set_disturbance(k, x),
-            OverrideValue::Rotvec(_) => {
+            OverrideValue::Form { .. } => {
                 return Err(format!("--disturbance {}: give a number", o.name));
             }
         }

@@ -6,8 +6,8 @@ use crate::interp::{TapeSystem, initial_state};
 use crate::load::model_from_path_with;
 use nhpid_model::{BlockInputs, BlockKind, ModelOptions};
 use nhpid_runtime::{
-    FactorKind, LyapunovConstants, Method, SampledOptions, SampledSystem, Saturation, SimOptions,
-    System, Trajectory, json, plot, table,
+    LyapunovConstants, Method, SampledOptions, SampledSystem, Saturation, SimOptions, System,
+    Trajectory, json, plot, table,
 };
 use std::fmt::Write as _;
 use std::io::{IsTerminal, Write as _};
@@ -432,15 +432,19 @@ pub fn report(sys: &TapeSystem, traj: &Trajectory, elapsed: std::time::Duration)
     );
     let mut coords = Vec::new();
     for (c, _, f) in layout.offsets() {
-        match f.kind {
-            FactorKind::SO3 => {
-                let q = &last.state.q[c..c + 9];
-                coords.push(format!(
-                    "{} = [[{:.4}, {:.4}, {:.4}], [{:.4}, {:.4}, {:.4}], [{:.4}, {:.4}, {:.4}]]",
-                    f.name, q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8]
-                ));
+        let slots = &last.state.q[c..c + f.kind.config_len()];
+        match f.kind.ops().matrix(slots) {
+            Some(rows) => {
+                let rows: Vec<String> = rows
+                    .iter()
+                    .map(|r| {
+                        let r: Vec<String> = r.iter().map(|x| format!("{x:.4}")).collect();
+                        format!("[{}]", r.join(", "))
+                    })
+                    .collect();
+                coords.push(format!("{} = [{}]", f.name, rows.join(", ")));
             }
-            _ => coords.push(format!("{} = {:.6e}", f.name, last.state.q[c])),
+            None => coords.push(format!("{} = {:.6e}", f.name, slots[0])),
         }
     }
     let _ = writeln!(out, "  final q      {}", coords.join(", "));

@@ -2,7 +2,6 @@
 
 use crate::names::{Scope, snake_case};
 use nhpid_model::Model;
-use nhpid_spec::FactorKind;
 
 /// Names shared by the struct, its methods and the `System` impl.
 pub struct SystemNames {
@@ -29,15 +28,9 @@ impl SystemNames {
         let mut scope = Scope::new(crate::block::RESERVED);
         for f in &sys.factors {
             let base = snake_case(&f.name);
-            match f.kind {
-                FactorKind::R | FactorKind::S1 => config_locals.push(scope.claim(&base)),
-                FactorKind::SO3 => {
-                    for i in 0..3 {
-                        for j in 0..3 {
-                            config_locals.push(scope.claim(&format!("{base}{i}{j}")));
-                        }
-                    }
-                }
+            // one local per slot of the kind: `x`, `q01`, `p_theta`
+            for slot in f.kind.desc().slots() {
+                config_locals.push(scope.claim(&format!("{base}{}", slot.local)));
             }
         }
         let frame = sys

@@ -7,7 +7,6 @@ use crate::generate::Threads;
 use crate::layout::SystemNames;
 use crate::parallel::parallel_map;
 use nhpid_model::{BlockKind, Model};
-use nhpid_spec::FactorKind;
 use nhpid_sym::SymError;
 use proc_macro2::{Literal, TokenStream};
 use quote::quote;
@@ -93,15 +92,7 @@ pub fn emit_system(
             "Configuration space {}; {n} frame velocities, {m} constraint{}; projections by the {} route.",
             sys.factors
                 .iter()
-                .map(|f| format!(
-                    "`{}: {}`",
-                    f.name,
-                    match f.kind {
-                        FactorKind::R => "R",
-                        FactorKind::S1 => "S1",
-                        FactorKind::SO3 => "SO3",
-                    }
-                ))
+                .map(|f| format!("`{}: {}`", f.name, f.kind.keyword()))
                 .collect::<Vec<_>>()
                 .join(" × "),
             if m == 1 { "" } else { "s" },
@@ -161,11 +152,8 @@ pub fn emit_system(
     // Layout.
     let factor_layouts = sys.factors.iter().map(|f| {
         let name = &f.name;
-        let kind = ident(match f.kind {
-            FactorKind::R => "R",
-            FactorKind::S1 => "S1",
-            FactorKind::SO3 => "SO3",
-        });
+        // the runtime's kinds are named by their keywords
+        let kind = ident(f.kind.keyword());
         let vels = f.velocities.iter();
         quote!(FactorLayout {
             name: #name.into(),
@@ -365,7 +353,7 @@ pub fn emit_system(
         .iter()
         .flat_map(|v| match v {
             nhpid_spec::InitialValue::Scalar(x) => vec![*x],
-            nhpid_spec::InitialValue::Rotation(r) => r.iter().flatten().copied().collect(),
+            nhpid_spec::InitialValue::Group(s) => s.clone(),
         })
         .map(crate::expr::float_lit)
         .collect();

@@ -6,7 +6,7 @@
 //! pseudo-random ones from a fixed seed.
 
 use crate::blocks::Geometry;
-use crate::symbols::{FactorSymbols, StateSymbols};
+use crate::symbols::StateSymbols;
 use nalgebra::{DMatrix, SymmetricEigen};
 use nhpid_spec::{Diagnostic, InitialValue, System, codes};
 use nhpid_sym::HashMap;
@@ -39,29 +39,8 @@ impl SplitMix {
     }
 }
 
-/// Rodrigues' formula `exp(hat(w))`, row-major.
-pub(crate) fn rotvec(w: [f64; 3]) -> [f64; 9] {
-    let th = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
-    let (a, b) = if th < 1e-8 {
-        (1.0 - th * th / 6.0, 0.5 - th * th / 24.0)
-    } else {
-        (th.sin() / th, (1.0 - th.cos()) / (th * th))
-    };
-    let k = [[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]];
-    let mut r = [0.0; 9];
-    for i in 0..3 {
-        for j in 0..3 {
-            let mut k2 = 0.0;
-            for l in 0..3 {
-                k2 += k[i][l] * k[l][j];
-            }
-            r[3 * i + j] = if i == j { 1.0 } else { 0.0 } + a * k[i][j] + b * k2;
-        }
-    }
-    r
-}
-
-/// Sample configurations as symbol values (origin, initial, then pseudo-random).
+/// Sample configurations as symbol values (origin, initial, then pseudo-random draws that
+/// each factor kind makes for itself).
 pub(crate) fn sample_configs(
     sys: &System,
     syms: &StateSymbols,
@@ -72,47 +51,16 @@ pub(crate) fn sample_configs(
     let mut out = Vec::with_capacity(count);
     for k in 0..count {
         let mut vals = Vec::new();
-        for (f, fs) in sys.factors.iter().zip(&syms.factors) {
-            match (fs, k) {
-                (FactorSymbols::Scalar(s), 0) => vals.push((*s, 0.0)),
-                (FactorSymbols::Rotation(q), 0) => {
-                    vals.extend(q.iter().zip(rotvec([0.0; 3])).map(|(a, b)| (*a, b)))
-                }
-                (fs, 1) => {
-                    let idx = sys
-                        .factors
-                        .iter()
-                        .position(|g| g.name == f.name)
-                        .expect("factor");
-                    match (fs, &sys.initial.config[idx]) {
-                        (FactorSymbols::Scalar(s), InitialValue::Scalar(x)) => vals.push((*s, *x)),
-                        (FactorSymbols::Rotation(q), InitialValue::Rotation(r)) => {
-                            vals.extend(q.iter().zip(r.iter().flatten()).map(|(a, b)| (*a, *b)))
-                        }
-                        (FactorSymbols::Scalar(s), _) => vals.push((*s, 0.0)),
-                        (FactorSymbols::Rotation(q), _) => {
-                            vals.extend(q.iter().zip(rotvec([0.0; 3])).map(|(a, b)| (*a, b)))
-                        }
-                    }
-                }
-                (FactorSymbols::Scalar(s), _) => {
-                    let x = match f.kind {
-                        nhpid_spec::FactorKind::S1 => {
-                            rng.uniform(-std::f64::consts::PI, std::f64::consts::PI)
-                        }
-                        _ => rng.uniform(-2.0, 2.0),
-                    };
-                    vals.push((*s, x));
-                }
-                (FactorSymbols::Rotation(q), _) => {
-                    let w = [
-                        rng.uniform(-1.8, 1.8),
-                        rng.uniform(-1.8, 1.8),
-                        rng.uniform(-1.8, 1.8),
-                    ];
-                    vals.extend(q.iter().zip(rotvec(w)).map(|(a, b)| (*a, b)));
-                }
-            }
+        for (idx, fs) in syms.factors.iter().enumerate() {
+            let desc = fs.kind.desc();
+            let values = match (k, &sys.initial.config[idx]) {
+                (0, _) => desc.identity(),
+                (1, InitialValue::Scalar(x)) if fs.slots.len() == 1 => vec![*x],
+                (1, InitialValue::Group(s)) if s.len() == fs.slots.len() => s.clone(),
+                (1, _) => desc.identity(),
+                _ => desc.sample(&mut |lo, hi| rng.uniform(lo, hi)),
+            };
+            vals.extend(fs.slots.iter().copied().zip(values));
         }
         out.push(vals);
     }
@@ -122,10 +70,10 @@ pub(crate) fn sample_configs(
 pub(crate) fn describe(sys: &System, syms: &StateSymbols, vals: &HashMap<Id, f64>) -> String {
     let mut parts = Vec::new();
     for (f, fs) in sys.factors.iter().zip(&syms.factors) {
-        match fs {
-            FactorSymbols::Scalar(s) => parts.push(format!("{} = {:.4}", f.name, vals[s])),
-            FactorSymbols::Rotation(q) => {
-                let r: Vec<String> = q.iter().map(|s| format!("{:.3}", vals[s])).collect();
+        match fs.slots.as_slice() {
+            [s] => parts.push(format!("{} = {:.4}", f.name, vals[s])),
+            slots => {
+                let r: Vec<String> = slots.iter().map(|s| format!("{:.3}", vals[s])).collect();
                 parts.push(format!("{} = [{}]", f.name, r.join(", ")))
             }
         }

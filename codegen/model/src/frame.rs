@@ -1,11 +1,13 @@
 //! The frame `X_a` of the configuration space, as the action of each vector field on the symbols.
 //!
-//! One table entry per factor kind: a scalar coordinate `s` has `X(s) = 1`; a rotation `Q` has the
-//! body frame `X_a(Q) = Q·hat(e_a)` with structure constants `[X_a, X_b] = Σ_l ε_abl X_l`.
-//! A new factor (`SO2`, `SE2`, ...) adds its symbols, its field action and its constants here.
+//! Built from each factor kind's description ([`nhpid_spec::factors::KindDesc`]): the action of
+//! each left-invariant field on the kind's slots, and its structure constants (a scalar coordinate
+//! `s` has `X(s) = 1`; a rotation `Q` has `X_a(Q) = Q·hat(e_a)` and `[X_a, X_b] = Σ_l ε_abl X_l`).
+//! Nothing here depends on the kind.
 
 use crate::matrix::Mat;
-use crate::symbols::{FactorSymbols, StateSymbols};
+use crate::symbols::StateSymbols;
+use nhpid_spec::factors::{Atom, Term};
 use nhpid_sym::{Ctx, Id};
 
 /// The frame: for each frame index `a`, the pairs `(symbol, X_a(symbol))` with a non-zero action,
@@ -17,51 +19,41 @@ pub struct Frame {
     structure: Vec<(usize, usize, usize, i64)>,
 }
 
-/// `hat(e_a)` as a 3×3 integer matrix (0-based): `hat(w) = [[0,-w2,w1],[w2,0,-w0],[-w1,w0,0]]`.
-pub fn hat_unit(a: usize) -> [[i64; 3]; 3] {
-    let mut w = [0i64; 3];
-    w[a] = 1;
-    [[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]]
-}
-
 impl Frame {
     pub fn new(ctx: &mut Ctx, syms: &StateSymbols) -> Self {
         let mut fields = Vec::new();
         let mut structure = Vec::new();
         for f in &syms.factors {
-            match f {
-                FactorSymbols::Scalar(s) => {
-                    let one = ctx.one();
-                    fields.push(vec![(*s, one)]);
-                }
-                FactorSymbols::Rotation(q) => {
-                    let base = fields.len();
-                    for a in 0..3 {
-                        let h = hat_unit(a);
-                        let mut field = Vec::new();
-                        for i in 0..3 {
-                            for j in 0..3 {
-                                // (Q·hat(e_a))[i][j] = Σ_l Q[i][l]·hat[l][j]
-                                let terms: Vec<Id> = (0..3)
-                                    .filter(|&l| h[l][j] != 0)
-                                    .map(|l| {
-                                        let c = ctx.int(h[l][j]);
-                                        ctx.mul2(c, q[3 * i + l])
-                                    })
-                                    .collect();
-                                if !terms.is_empty() {
-                                    let e = ctx.add(&terms);
-                                    field.push((q[3 * i + j], e));
-                                }
-                            }
-                        }
-                        fields.push(field);
-                    }
-                    // [X_a, X_b] = X_{e_a × e_b}: c^l_ab = ε_abl.
-                    structure.push((base, base + 1, base + 2, 1));
-                    structure.push((base + 1, base + 2, base, 1));
-                    structure.push((base, base + 2, base + 1, -1));
-                }
+            let desc = f.kind.desc();
+            let base = fields.len();
+            for a in 0..f.kind.frame_dim() {
+                let field = desc
+                    .field(a)
+                    .into_iter()
+                    .map(|(k, terms)| {
+                        let ts: Vec<Id> = terms
+                            .iter()
+                            .map(|t| field_term(ctx, *t, &f.slots))
+                            .collect();
+                        // a lone constant is the action itself (`X(s) = 1`); sums are canonical
+                        let e = match (terms.as_slice(), ts.as_slice()) {
+                            (
+                                [
+                                    Term {
+                                        atom: Atom::One, ..
+                                    },
+                                ],
+                                [t],
+                            ) => *t,
+                            _ => ctx.add(&ts),
+                        };
+                        (f.slots[k], e)
+                    })
+                    .collect();
+                fields.push(field);
+            }
+            for &(a, b, l, c) in desc.structure() {
+                structure.push((base + a, base + b, base + l, c));
             }
         }
         Frame { fields, structure }
@@ -143,5 +135,18 @@ impl Frame {
     /// Whether the frame has any non-zero structure constants (a non-abelian factor).
     pub fn is_abelian(&self) -> bool {
         self.structure.is_empty()
+    }
+}
+
+/// One term of a field's action: `c·slot` as a product with an explicit integer coefficient
+/// (the form the rotation fields have always been built in, which the generated code's
+/// determinism depends on), trig atoms and constants as [`crate::symbols::term`] builds them.
+fn field_term(ctx: &mut Ctx, t: Term, slots: &[Id]) -> Id {
+    match t.atom {
+        Atom::Slot(k) => {
+            let c = ctx.int(t.coef);
+            ctx.mul2(c, slots[k])
+        }
+        _ => crate::symbols::term(ctx, t, slots),
     }
 }

@@ -2,7 +2,7 @@
 
 use crate::error::ModelError;
 use crate::frame::Frame;
-use crate::symbols::{FactorSymbols, StateSymbols};
+use crate::symbols::StateSymbols;
 use nhpid_spec::{BinOp, Expr, Func, Span};
 use nhpid_sym::{Ctx, Func as SymFunc, Id, Rational};
 
@@ -21,14 +21,11 @@ impl Lowerer<'_> {
                 let r = Rational::new(n.num, n.den).map_err(|err| self.sym_err(err))?;
                 ctx.num(r)
             }
-            Expr::Coord(f) => match &self.syms.factors[*f] {
-                FactorSymbols::Scalar(s) => *s,
-                FactorSymbols::Rotation(_) => unreachable!("checker resolves coordinates"),
-            },
-            Expr::RotEntry { factor, i, j } => match &self.syms.factors[*factor] {
-                FactorSymbols::Rotation(q) => q[3 * *i as usize + *j as usize],
-                FactorSymbols::Scalar(_) => unreachable!("checker resolves rotation entries"),
-            },
+            // The checker binds `Coord` to scalar factors and `Entry` to matrix factors only.
+            Expr::Coord(f) => self.syms.factors[*f].scalar(),
+            Expr::Entry { factor, i, j } => {
+                self.syms.factors[*factor].entry(ctx, *i as usize, *j as usize)
+            }
             Expr::Vel(a) => self.syms.velocity[*a],
             Expr::Param(p) => self.syms.params[*p],
             Expr::Neg(a) => {

@@ -3,16 +3,45 @@
 //! Names are namespaced (`q:x`, `Q:Q[0,1]`, `v:dx`, `z:dx`, `p:m`, `g:kp`, `d:dx`, `in:gamma0`) so
 //! user names never collide with internal ones; emitters map them to identifiers of their own.
 
+use nhpid_spec::factors::{Atom, SlotKind, Term};
 use nhpid_spec::{FactorKind, System};
 use nhpid_sym::{Ctx, Id, SymbolKind};
 
-/// The symbols of one factor's configuration.
+/// The symbols of one factor's configuration: one per slot of its kind
+/// ([`nhpid_spec::factors::KindDesc::slots`]), in the runtime's layout order.
 #[derive(Clone, Debug)]
-pub enum FactorSymbols {
-    /// A scalar coordinate (`R` or `S1`).
-    Scalar(Id),
-    /// The nine entries of a rotation matrix, row-major.
-    Rotation([Id; 9]),
+pub struct FactorSymbols {
+    pub kind: FactorKind,
+    pub slots: Vec<Id>,
+}
+
+impl FactorSymbols {
+    /// The scalar of an `R` or `S1` factor (its only slot).
+    pub fn scalar(&self) -> Id {
+        self.slots[0]
+    }
+
+    /// Entry `[i][j]` of a matrix factor, as an expression in its slots.
+    pub fn entry(&self, ctx: &mut Ctx, i: usize, j: usize) -> Id {
+        term(ctx, self.kind.desc().entry(i, j), &self.slots)
+    }
+}
+
+/// `coef · atom` of a factor's description, over the factor's slot symbols. A bare slot and an
+/// integer are returned as they are (no product node).
+pub fn term(ctx: &mut Ctx, t: Term, slots: &[Id]) -> Id {
+    let atom = match t.atom {
+        Atom::One => return ctx.int(t.coef),
+        Atom::Slot(k) if t.coef == 1 => return slots[k],
+        Atom::Slot(k) => slots[k],
+        Atom::Cos(k) => ctx.cos(slots[k]),
+        Atom::Sin(k) => ctx.sin(slots[k]),
+    };
+    if t.coef == 1 {
+        return atom;
+    }
+    let c = ctx.int(t.coef);
+    ctx.mul2(c, atom)
 }
 
 /// All symbols a model's blocks may take as inputs.
@@ -42,31 +71,25 @@ impl StateSymbols {
         let mut factors = Vec::new();
         let mut config = Vec::new();
         for f in &sys.factors {
-            match f.kind {
-                FactorKind::R | FactorKind::S1 => {
-                    let kind = if f.kind == FactorKind::S1 {
-                        SymbolKind::Angle
-                    } else {
-                        SymbolKind::Coordinate
+            let slots: Vec<Id> = f
+                .kind
+                .desc()
+                .slots()
+                .iter()
+                .map(|slot| {
+                    let (prefix, kind) = match slot.kind {
+                        SlotKind::Coordinate => ("q", SymbolKind::Coordinate),
+                        SlotKind::Angle => ("q", SymbolKind::Angle),
+                        SlotKind::RotationEntry => ("Q", SymbolKind::RotationEntry),
                     };
-                    let s = ctx.symbol(&format!("q:{}", f.name), kind);
-                    config.push(s);
-                    factors.push(FactorSymbols::Scalar(s));
-                }
-                FactorKind::SO3 => {
-                    let mut e = [ctx.zero(); 9];
-                    for i in 0..3 {
-                        for j in 0..3 {
-                            e[3 * i + j] = ctx.symbol(
-                                &format!("Q:{}[{i},{j}]", f.name),
-                                SymbolKind::RotationEntry,
-                            );
-                        }
-                    }
-                    config.extend_from_slice(&e);
-                    factors.push(FactorSymbols::Rotation(e));
-                }
-            }
+                    ctx.symbol(&format!("{prefix}:{}{}", f.name, slot.suffix), kind)
+                })
+                .collect();
+            config.extend_from_slice(&slots);
+            factors.push(FactorSymbols {
+                kind: f.kind,
+                slots,
+            });
         }
         let names = sys.frame_names();
         let velocity = names

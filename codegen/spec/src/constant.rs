@@ -27,6 +27,7 @@ pub fn eval_constant(text: &str, label: &str, names: &[(&str, f64)]) -> Result<f
         velocity: Vec::new(),
         params: names.iter().map(|(_, x)| *x).collect(),
         offsets: Vec::new(),
+        kinds: Vec::new(),
     };
     let x = e.eval(&env);
     if x.is_finite() {

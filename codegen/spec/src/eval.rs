@@ -2,7 +2,10 @@
 //! available to tests and tools. `dot(e)` is evaluated exactly, by forward-mode
 //! differentiation of `e` along the curve with `q̇ = Σ_a v_a X_a(q)`.
 
+use crate::factors;
 use crate::system::{BinOp, Expr, Func, InitialValue, System};
+
+pub use crate::factors::rotvec;
 
 /// Values for every symbol an [`Expr`] can mention.
 #[derive(Clone, Debug, PartialEq)]
@@ -15,6 +18,9 @@ pub struct EvalEnv {
     pub params: Vec<f64>,
     /// Each factor's first index into `velocity`.
     pub offsets: Vec<usize>,
+    /// Each group factor's kind (`None` for scalars or when unknown), for matrix entries and
+    /// their rates; [`EvalEnv::initial`] fills it.
+    pub kinds: Vec<Option<factors::FactorKind>>,
 }
 
 impl EvalEnv {
@@ -25,6 +31,7 @@ impl EvalEnv {
             velocity: system.initial.velocity.clone(),
             params: system.params.iter().map(|p| p.default.to_f64()).collect(),
             offsets: system.factors.iter().map(|f| f.frame_offset).collect(),
+            kinds: system.factors.iter().map(|f| Some(f.kind)).collect(),
         }
     }
 
@@ -35,11 +42,33 @@ impl EvalEnv {
         }
     }
 
-    fn rot(&self, factor: usize) -> Option<&[[f64; 3]; 3]> {
+    /// The slots and kind of group factor `factor`; an `SO3` when the kind is not given.
+    fn group(&self, factor: usize) -> Option<(&[f64], factors::FactorKind)> {
         match self.config.get(factor) {
-            Some(InitialValue::Rotation(r)) => Some(r),
+            Some(InitialValue::Group(s)) => {
+                let kind = self.kinds.get(factor).copied().flatten();
+                Some((s, kind.unwrap_or(factors::FactorKind::SO3)))
+            }
             _ => None,
         }
+    }
+
+    /// Entry `[i][j]` of group factor `factor`, and its time derivative along the frame.
+    fn entry(&self, factor: usize, i: u8, j: u8) -> (f64, f64) {
+        let Some((s, kind)) = self.group(factor) else {
+            return (f64::NAN, f64::NAN);
+        };
+        let factors::SymbolKind::Matrix { dim } = kind.desc().symbol() else {
+            return (f64::NAN, f64::NAN);
+        };
+        let (i, j) = (i as usize % dim as usize, j as usize % dim as usize);
+        let term = kind.desc().entry(i, j);
+        let Some(&o) = self.offsets.get(factor) else {
+            return (term.eval(s), f64::NAN);
+        };
+        let v: Vec<f64> = (0..kind.frame_dim()).map(|a| self.vel(o + a)).collect();
+        let ds = factors::slot_rates(kind, s, &v);
+        (term.eval(s), term.rate(s, &ds))
     }
 
     fn vel(&self, a: usize) -> f64 {
@@ -53,16 +82,23 @@ impl Expr {
     /// ```
     /// use nhpid_spec::{EvalEnv, Expr, InitialValue, Func};
     /// let e = Expr::Dot(Box::new(Expr::Call(Func::Sin, Box::new(Expr::Coord(0)))));
-    /// let env = EvalEnv { config: vec![InitialValue::Scalar(0.0)], velocity: vec![2.0], params: vec![], offsets: vec![0] };
+    /// let env = EvalEnv { config: vec![InitialValue::Scalar(0.0)], velocity: vec![2.0], params: vec![], offsets: vec![0], kinds: vec![None] };
     /// assert_eq!(e.eval(&env), 2.0); // d/dt sin(x) = cos(x)·ẋ
     /// ```
     pub fn eval(&self, env: &EvalEnv) -> f64 {
         match self {
             Expr::Num(n) => n.to_f64(),
             Expr::Coord(k) => env.scalar(*k),
-            Expr::RotEntry { factor, i, j } => env
-                .rot(*factor)
-                .map_or(f64::NAN, |r| r[*i as usize % 3][*j as usize % 3]),
+            Expr::Entry { factor, i, j } => match env.group(*factor) {
+                Some((s, kind)) => match kind.desc().symbol() {
+                    crate::factors::SymbolKind::Matrix { dim } => kind
+                        .desc()
+                        .entry(*i as usize % dim as usize, *j as usize % dim as usize)
+                        .eval(s),
+                    _ => f64::NAN,
+                },
+                None => f64::NAN,
+            },
             Expr::Vel(a) => env.vel(*a),
             Expr::Param(p) => env.params.get(*p).copied().unwrap_or(f64::NAN),
             Expr::Neg(e) => -e.eval(env),
@@ -89,15 +125,7 @@ impl Expr {
                 env.scalar(*k),
                 env.offsets.get(*k).map_or(f64::NAN, |&o| env.vel(o)),
             ),
-            Expr::RotEntry { factor, i, j } => {
-                let (Some(r), Some(&o)) = (env.rot(*factor), env.offsets.get(*factor)) else {
-                    return (f64::NAN, f64::NAN);
-                };
-                let (i, j) = (*i as usize % 3, *j as usize % 3);
-                let h = hat([env.vel(o), env.vel(o + 1), env.vel(o + 2)]);
-                // Ṙ = R·hat(Ω)
-                (r[i][j], (0..3).map(|k| r[i][k] * h[k][j]).sum())
-            }
+            Expr::Entry { factor, i, j } => env.entry(*factor, *i, *j),
             Expr::Vel(_) | Expr::Param(_) => (self.eval(env), 0.0),
             Expr::Neg(e) => {
                 let (a, da) = e.dual(env);
@@ -152,36 +180,4 @@ fn apply(f: Func, a: f64) -> f64 {
         Func::Ln => a.ln(),
         Func::Sqrt => a.sqrt(),
     }
-}
-
-/// `hat(w) = [[0, -w2, w1], [w2, 0, -w0], [-w1, w0, 0]]`.
-fn hat(w: [f64; 3]) -> [[f64; 3]; 3] {
-    [[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]]
-}
-
-/// The rotation `exp(hat(w))` (Rodrigues' formula), row-major.
-///
-/// ```
-/// let r = nhpid_spec::rotvec([0.0, 0.0, std::f64::consts::FRAC_PI_2]);
-/// assert!((r[1][0] - 1.0).abs() < 1e-15 && (r[0][1] + 1.0).abs() < 1e-15);
-/// assert_eq!(nhpid_spec::rotvec([0.0; 3]), [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
-/// ```
-pub fn rotvec(w: [f64; 3]) -> [[f64; 3]; 3] {
-    let t2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
-    let t = t2.sqrt();
-    // sin(t)/t and (1 - cos t)/t², by series near 0
-    let (a, b) = if t < 1e-6 {
-        (1.0 - t2 / 6.0, 0.5 - t2 / 24.0)
-    } else {
-        (t.sin() / t, (1.0 - t.cos()) / t2)
-    };
-    let k = hat(w);
-    let mut r = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            let k2: f64 = (0..3).map(|l| k[i][l] * k[l][j]).sum();
-            r[i][j] = if i == j { 1.0 } else { 0.0 } + a * k[i][j] + b * k2;
-        }
-    }
-    r
 }

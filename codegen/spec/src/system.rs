@@ -118,26 +118,7 @@ pub struct Factor {
     pub span: Span,
 }
 
-/// The kinds of factor the language knows. Each is one row of [`crate::factors::FACTOR_TABLE`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum FactorKind {
-    /// The real line: a scalar coordinate, frame `∂/∂s`.
-    R,
-    /// The circle: a scalar angle, frame `∂/∂θ`; its symbol is an angle (trig atoms apply).
-    S1,
-    /// The rotation group: a 3×3 rotation matrix, body frame `X_a(Q) = Q·hat(e_a)`.
-    SO3,
-}
-
-impl FactorKind {
-    /// Number of frame velocities this factor contributes.
-    pub fn frame_dim(self) -> usize {
-        match self {
-            FactorKind::R | FactorKind::S1 => 1,
-            FactorKind::SO3 => 3,
-        }
-    }
-}
+pub use crate::factors::FactorKind;
 
 /// A named parameter.
 #[derive(Clone, Debug, PartialEq)]
@@ -279,9 +260,12 @@ pub struct Initial {
 /// The initial value of one factor.
 #[derive(Clone, Debug, PartialEq)]
 pub enum InitialValue {
+    /// The value of an `R` or `S1` factor.
     Scalar(f64),
-    /// Row-major rotation matrix.
-    Rotation([[f64; 3]; 3]),
+    /// The configuration slots of a group factor (`SO3`: the rotation row-major; `SE2`:
+    /// `(x, y, θ)`; `SE3`: the rotation row-major, then the position), see
+    /// [`crate::factors::KindDesc::slots`].
+    Group(Vec<f64>),
 }
 
 /// A resolved expression: names are indices into the [`System`]'s tables, `let`s are inlined.
@@ -290,8 +274,9 @@ pub enum Expr {
     Num(Number),
     /// The scalar coordinate of factor `.0` (an `R` or `S1` factor).
     Coord(usize),
-    /// Entry `[i][j]` of the rotation matrix of factor `factor` (an `SO3` factor).
-    RotEntry {
+    /// Entry `[i][j]` of the matrix of factor `factor` (a matrix kind: `SO3`, `SE2`, `SE3`),
+    /// written in its slots by [`crate::factors::KindDesc::entry`].
+    Entry {
         factor: usize,
         i: u8,
         j: u8,

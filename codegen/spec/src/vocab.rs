@@ -1,7 +1,7 @@
 //! The language's fixed vocabulary: item keywords, functions, gains and options. The parser, the
 //! checker, the reserved-name check and the docs test all read these tables.
 
-use crate::factors::FACTOR_TABLE;
+use crate::factors::{self, FactorKind};
 use crate::system::{Func, ProjectionRoute};
 
 /// Item keywords, in the order the docs describe them.
@@ -28,8 +28,6 @@ pub enum FuncKind {
     Math(Func),
     /// `dot(e)`: time derivative along the frame; only in `kinetic` and `constraint`.
     Dot,
-    /// `rotvec(a, b, c)`: a rotation from a rotation vector; only as an SO3 factor's `initial`.
-    Rotvec,
     /// `diag(...)`: only as the whole `metric`.
     Diag,
 }
@@ -86,12 +84,6 @@ pub const FUNCTIONS: &[FunctionInfo] = &[
         arity: Some(1),
         kind: FuncKind::Dot,
         description: "time derivative along the frame, Σ_a X_a(e)·v_a",
-    },
-    FunctionInfo {
-        name: "rotvec",
-        arity: Some(3),
-        kind: FuncKind::Rotvec,
-        description: "the rotation exp(hat(a, b, c)) (Rodrigues)",
     },
     FunctionInfo {
         name: "diag",
@@ -163,11 +155,11 @@ pub fn projection_route(value: &str) -> Option<ProjectionRoute> {
 pub fn reserved(name: &str) -> Option<&'static str> {
     if name == "system" || ITEM_KEYWORDS.contains(&name) {
         Some("a keyword")
-    } else if function(name).is_some() {
+    } else if function(name).is_some() || FactorKind::from_form(name).is_some() {
         Some("a function")
     } else if GAIN_NAMES.contains(&name) {
         Some("a gain name")
-    } else if FACTOR_TABLE.iter().any(|f| f.keyword == name) {
+    } else if factors::lookup(name).is_some() {
         Some("a factor kind")
     } else {
         None

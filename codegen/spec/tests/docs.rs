@@ -18,8 +18,11 @@ fn every_keyword_function_factor_option_and_code_is_documented() {
     for f in nhpid_spec::vocab::FUNCTIONS {
         documented(f.name, "function");
     }
-    for f in nhpid_spec::factors::FACTOR_TABLE {
-        documented(f.keyword, "factor kind");
+    for f in nhpid_spec::factors::all() {
+        documented(f.keyword(), "factor kind");
+        if let Some(form) = f.form() {
+            documented(form.name, "initial-value form");
+        }
     }
     for o in nhpid_spec::vocab::OPTIONS {
         documented(o.name, "option");

@@ -58,9 +58,11 @@ fn spherical_robot_summary() {
     let s = &c.system;
     assert_eq!((s.dim(), s.constraint_count()), (5, 2));
     assert_eq!(s.frame_names(), ["w0", "w1", "w2", "dx", "dy"]);
-    let InitialValue::Rotation(r) = s.initial.config[0] else {
+    let InitialValue::Group(q) = &s.initial.config[0] else {
         panic!("Q is a rotation")
     };
+    let r = |i: usize, j: usize| q[3 * i + j];
+    let r: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| r(i, j)));
     let det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1])
         - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
         + r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);

@@ -196,14 +196,14 @@ fn dot_matches_a_finite_difference() {
         BinOp::Add,
         Box::new(Expr::Binary(
             BinOp::Mul,
-            Box::new(Expr::RotEntry {
+            Box::new(Expr::Entry {
                 factor: 0,
                 i: 1,
                 j: 0,
             }),
             Box::new(Expr::Coord(1)),
         )),
-        Box::new(Expr::RotEntry {
+        Box::new(Expr::Entry {
             factor: 0,
             i: 2,
             j: 2,
@@ -214,9 +214,10 @@ fn dot_matches_a_finite_difference() {
     let exact = Expr::Dot(Box::new(v_expr.clone())).eval(&env);
     let at = |h: f64| {
         let mut e = env.clone();
-        let InitialValue::Rotation(r) = env.config[0] else {
+        let InitialValue::Group(r) = &env.config[0] else {
             panic!()
         };
+        let r: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| r[3 * i + j]));
         let step = rotvec([0.3 * h, -0.2 * h, 0.7 * h]);
         let mut q = [[0.0; 3]; 3];
         for i in 0..3 {
@@ -224,7 +225,7 @@ fn dot_matches_a_finite_difference() {
                 q[i][j] = (0..3).map(|k| r[i][k] * step[k][j]).sum();
             }
         }
-        e.config[0] = InitialValue::Rotation(q);
+        e.config[0] = InitialValue::Group(q.iter().flatten().copied().collect());
         if let InitialValue::Scalar(x) = env.config[1] {
             e.config[1] = InitialValue::Scalar(x + 0.5 * h);
         }

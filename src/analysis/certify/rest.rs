@@ -3,9 +3,10 @@
 //! to `C`, not to the minimum of `V`.
 
 use super::super::critical::solve;
+use super::super::domain::{Axis, Domain};
 use super::super::probe::Probe;
 use super::sup::describe_config;
-use nhpid_runtime::{FactorKind, so3};
+use nhpid_runtime::so3;
 
 /// The point of `C` a run came to rest at (or near).
 #[derive(Clone, Debug, serde::Serialize)]
@@ -59,15 +60,19 @@ impl RestPoint {
 /// Frame distance between two configurations.
 fn distance(probe: &Probe, a: &[f64], b: &[f64]) -> f64 {
     let mut d2 = 0.0;
-    for (c, _, f) in probe.layout().offsets() {
-        match f.kind {
-            FactorKind::SO3 => {
+    let angles = Domain::angle_slots(probe.layout());
+    for axis in Domain::default_for(probe.layout()).axes {
+        match axis {
+            Axis::Rotation { slot: c, .. } => {
                 let qa = so3::from_row_slice(&a[c..c + 9]);
                 let qb = so3::from_row_slice(&b[c..c + 9]);
                 d2 += so3::log(&(qa.transpose() * qb)).norm_squared();
             }
-            FactorKind::S1 => d2 += super::states::wrap(a[c] - b[c]).powi(2),
-            _ => d2 += (a[c] - b[c]).powi(2),
+            Axis::Scalar { slot: c, .. } if angles.contains(&c) => {
+                d2 += super::states::wrap(a[c] - b[c]).powi(2)
+            }
+            Axis::Scalar { slot: c, .. } => d2 += (a[c] - b[c]).powi(2),
+            Axis::Velocity { .. } => {}
         }
     }
     d2.sqrt()
@@ -82,10 +87,8 @@ pub fn rest_point(probe: &Probe, q: &[f64]) -> RestPoint {
             .unwrap_or(f64::NAN)
     };
     let (mut qc, residual) = solve(probe, q, 1e-12, 100);
-    for (c, _, f) in probe.layout().offsets() {
-        if f.kind == FactorKind::S1 {
-            qc[c] = super::states::wrap(qc[c]);
-        }
+    for c in Domain::angle_slots(probe.layout()) {
+        qc[c] = super::states::wrap(qc[c]);
     }
     let morse = probe.morse(&qc).unwrap_or(f64::NAN);
     let dv_norm = probe

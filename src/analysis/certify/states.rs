@@ -5,7 +5,7 @@ use super::super::AnalysisError;
 use super::super::domain::{Axis, Domain};
 use super::super::probe::Probe;
 use nalgebra::DVector;
-use nhpid_runtime::{FactorKind, LyapunovConstants, System, so3};
+use nhpid_runtime::{LyapunovConstants, System, so3};
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
@@ -128,10 +128,8 @@ pub fn random_state(
 /// Whether a configuration lies in `χ₀` (angles compared after wrapping into `(−π, π]`).
 pub fn config_inside(probe: &Probe, domain: &Domain, q: &[f64]) -> bool {
     let mut q = q.to_vec();
-    for (c, _, f) in probe.layout().offsets() {
-        if f.kind == FactorKind::S1 {
-            q[c] = wrap(q[c]);
-        }
+    for c in Domain::angle_slots(probe.layout()) {
+        q[c] = wrap(q[c]);
     }
     domain.axes.iter().all(|a| match a {
         Axis::Scalar { slot, range, .. } => {

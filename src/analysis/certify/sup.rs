@@ -1,9 +1,10 @@
 //! The suprema `λ` and `μ` over `χ₀` (samples, then Nelder–Mead) and readable states.
 
+use super::super::domain::{Axis, Domain};
 use super::super::optimize::maximize;
 use super::super::probe::Probe;
 use super::CertifyOptions;
-use nhpid_runtime::{FactorKind, so3};
+use nhpid_runtime::so3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -20,16 +21,17 @@ pub struct Extremum {
 /// A configuration in readable form.
 pub fn describe_config(probe: &Probe, q: &[f64]) -> String {
     let mut parts = Vec::new();
-    for (c, _, f) in probe.layout().offsets() {
-        match f.kind {
-            FactorKind::SO3 => {
+    for axis in Domain::default_for(probe.layout()).axes {
+        match axis {
+            Axis::Rotation { name, slot: c, .. } => {
                 let w = so3::log(&so3::from_row_slice(&q[c..c + 9]));
                 parts.push(format!(
-                    "{} = rotvec({:.4}, {:.4}, {:.4})",
-                    f.name, w[0], w[1], w[2]
+                    "{name} = rotvec({:.4}, {:.4}, {:.4})",
+                    w[0], w[1], w[2]
                 ));
             }
-            _ => parts.push(format!("{} = {:.6}", f.name, q[c])),
+            Axis::Scalar { name, slot: c, .. } => parts.push(format!("{name} = {:.6}", q[c])),
+            Axis::Velocity { .. } => {}
         }
     }
     parts.join(", ")
