@@ -21,10 +21,16 @@ fn load_ok(name: &str, src: &str) -> nhpid_spec::Checked {
 }
 
 fn all_shipped() -> Vec<(String, String)> {
-    let mut v = vec![
-        "unicycle.nhpid".to_string(),
-        "spherical_robot.nhpid".to_string(),
-    ];
+    let mut v: Vec<String> = [
+        "unicycle.nhpid",
+        "spherical_robot.nhpid",
+        "unicycle_se2.nhpid",
+        "spherical_robot_se3.nhpid",
+        "chaplygin_sleigh.nhpid",
+        "spherical_pendulum.nhpid",
+    ]
+    .map(String::from)
+    .to_vec();
     v.extend(
         nhpid_spec::ntrailer::SHIPPED
             .iter()
