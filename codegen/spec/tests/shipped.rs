@@ -28,6 +28,7 @@ fn all_shipped() -> Vec<(String, String)> {
         "spherical_robot_se3.nhpid",
         "chaplygin_sleigh.nhpid",
         "spherical_pendulum.nhpid",
+        "segway.nhpid",
     ]
     .map(String::from)
     .to_vec();
