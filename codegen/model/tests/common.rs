@@ -68,6 +68,11 @@ pub fn random_config(m: &Model, rng: &mut Lcg) -> Vec<f64> {
                 2.0 * rng.next(),
                 2.0 * rng.next(),
             ])),
+            // other group kinds sample themselves (rotations in a cube of rotation vectors)
+            k if k.config_len() > 1 => q.extend(
+                k.desc()
+                    .sample(&mut |lo, hi| lo + (hi - lo) * 0.5 * (rng.next() + 1.0)),
+            ),
             _ => q.push(2.0 * rng.next()),
         }
     }
