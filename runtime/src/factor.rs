@@ -30,6 +30,10 @@ pub trait KindOps: Sync {
     fn config_rate(&self, q: &[f64], v: &[f64], q_dot: &mut [f64]);
     /// Reduce angle slots to `[-π, π)` (functions of them are 2π-periodic).
     fn reduce(&self, _q: &mut [f64]) {}
+    /// Whether [`Self::reduce`] has anything to do.
+    fn has_angles(&self) -> bool {
+        false
+    }
     /// The distance of the slots from the group (`|RᵀR − I|_F` of a rotation block; 0 where the
     /// slots are on the group by construction).
     fn group_error(&self, _q: &[f64]) -> f64 {
@@ -111,7 +115,7 @@ pub struct Real;
 pub struct Circle;
 
 macro_rules! scalar_ops {
-    ($t:ty, $kw:literal, $reduce:expr, $axis:path) => {
+    ($t:ty, $kw:literal, $reduce:expr, $angles:literal, $axis:path) => {
         impl KindOps for $t {
             fn keyword(&self) -> &'static str {
                 $kw
@@ -138,6 +142,9 @@ macro_rules! scalar_ops {
                 let f: fn(&mut f64) = $reduce;
                 f(&mut q[0]);
             }
+            fn has_angles(&self) -> bool {
+                $angles
+            }
             fn columns(&self, name: &str) -> Vec<String> {
                 vec![name.to_string()]
             }
@@ -154,8 +161,8 @@ macro_rules! scalar_ops {
     };
 }
 
-scalar_ops!(Real, "R", |_| {}, Axis::position);
-scalar_ops!(Circle, "S1", wrap_angle, Axis::angle);
+scalar_ops!(Real, "R", |_| {}, false, Axis::position);
+scalar_ops!(Circle, "S1", wrap_angle, true, Axis::angle);
 
 /// Reduce an angle to `[-π, π)` exactly (`rem_euclid` is exact in floating point), so an angle
 /// never grows until updates fall below its ulp; non-finite values are left alone.

@@ -62,6 +62,7 @@ pub use sampled::{
 pub use simulate::simulate;
 pub use state::State;
 pub use system::{
-    FactorKind, FactorLayout, KindOps, Layout, LyapunovConstants, Observation, System, SystemError,
+    FactorKind, FactorLayout, FactorSpan, KindOps, Layout, LyapunovConstants, Observation, System,
+    SystemError,
 };
 pub use trajectory::{Sample, Stats, Trajectory};

@@ -100,6 +100,9 @@ impl KindOps for Se2 {
     fn reduce(&self, q: &mut [f64]) {
         wrap_angle(&mut q[2]);
     }
+    fn has_angles(&self) -> bool {
+        true
+    }
     fn matrix(&self, q: &[f64]) -> Option<Vec<Vec<f64>>> {
         Some(
             matrix([q[0], q[1], q[2]])

@@ -183,10 +183,16 @@ impl fmt::Display for State {
 /// assert_eq!(q[9], 1.0);
 /// ```
 pub fn retract(layout: &Layout, q: &mut [f64], xi: &[f64], h: f64) {
-    for (c, o, f) in layout.offsets() {
-        let k = f.kind;
-        k.ops()
-            .retract(&mut q[c..c + k.config_len()], &xi[o..o + k.frame_dim()], h);
+    for s in layout.spans() {
+        let (c, o) = (s.config, s.frame);
+        if s.additive {
+            for i in 0..s.frame_dim {
+                q[c + i] += h * xi[o + i];
+            }
+        } else {
+            let (q, xi) = (&mut q[c..c + s.config_len], &xi[o..o + s.frame_dim]);
+            s.kind.ops().retract(q, xi, h);
+        }
     }
 }
 
@@ -194,13 +200,16 @@ pub fn retract(layout: &Layout, q: &mut [f64], xi: &[f64], h: f64) {
 /// `Q̇ = Q·hat(ω)` (nine slots, row-major) for rotations. Used by the Runge–Kutta methods,
 /// which integrate rotations in R⁹.
 pub fn config_rate(layout: &Layout, q: &[f64], v: &[f64], q_dot: &mut [f64]) {
-    for (c, o, f) in layout.offsets() {
-        let (k, nq) = (f.kind, f.kind.config_len());
-        k.ops().config_rate(
-            &q[c..c + nq],
-            &v[o..o + k.frame_dim()],
-            &mut q_dot[c..c + nq],
-        );
+    for s in layout.spans() {
+        let (c, o, nq) = (s.config, s.frame, s.config_len);
+        if s.additive {
+            q_dot[c..c + nq].copy_from_slice(&v[o..o + nq]);
+        } else {
+            let v = &v[o..o + s.frame_dim];
+            s.kind
+                .ops()
+                .config_rate(&q[c..c + nq], v, &mut q_dot[c..c + nq]);
+        }
     }
 }
 
@@ -217,7 +226,11 @@ pub fn config_rate(layout: &Layout, q: &[f64], v: &[f64], q_dot: &mut [f64]) {
 /// assert!((q[2] - (7.0 - std::f64::consts::TAU)).abs() < 1e-15);
 /// ```
 pub fn reduce_angles(layout: &Layout, q: &mut [f64]) {
-    for (c, _, f) in layout.offsets() {
-        f.kind.ops().reduce(&mut q[c..c + f.kind.config_len()]);
+    for s in layout.spans() {
+        if s.angles {
+            s.kind
+                .ops()
+                .reduce(&mut q[s.config..s.config + s.config_len]);
+        }
     }
 }

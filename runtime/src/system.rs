@@ -85,24 +85,82 @@ pub struct FactorLayout {
 
 /// The shape of a system's state: factors in frame order and the number of constraints.
 #[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(from = "LayoutFields")]
 pub struct Layout {
     factors: Vec<FactorLayout>,
     constraints: usize,
     dim: usize,
     config_len: usize,
+    /// Where each factor sits, computed once: the integrators walk this every stage, and asking
+    /// each kind for its sizes there cost the unicycle's `lie4` step more than half its time.
+    #[serde(skip_serializing)]
+    spans: Vec<FactorSpan>,
+}
+
+/// The serialised fields of a [`Layout`] (the spans are recomputed on reading).
+#[derive(serde::Deserialize)]
+struct LayoutFields {
+    factors: Vec<FactorLayout>,
+    constraints: usize,
+}
+
+impl From<LayoutFields> for Layout {
+    fn from(f: LayoutFields) -> Layout {
+        Layout::new(f.factors, f.constraints)
+    }
+}
+
+/// Where one factor sits in `q` and in the frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FactorSpan {
+    pub kind: FactorKind,
+    /// First configuration slot and number of slots.
+    pub config: usize,
+    pub config_len: usize,
+    /// First frame velocity and number of them.
+    pub frame: usize,
+    pub frame_dim: usize,
+    /// A vector space whose slots are its frame coordinates (`R`, `S1`): the retraction is
+    /// `q += h·ξ` and `q̇ = v`, done inline without asking the kind.
+    pub additive: bool,
+    /// Whether it has angle slots to reduce ([`KindOps::has_angles`]).
+    pub angles: bool,
 }
 
 impl Layout {
     /// A layout from its factors (in frame order) and the number `m` of constraint one-forms.
     pub fn new(factors: Vec<FactorLayout>, constraints: usize) -> Self {
-        let dim = factors.iter().map(|f| f.kind.frame_dim()).sum();
-        let config_len = factors.iter().map(|f| f.kind.config_len()).sum();
+        let (mut c, mut o) = (0, 0);
+        let spans: Vec<FactorSpan> = factors
+            .iter()
+            .map(|f| {
+                let ops = f.kind.ops();
+                let s = FactorSpan {
+                    kind: f.kind,
+                    config: c,
+                    config_len: ops.config_len(),
+                    frame: o,
+                    frame_dim: ops.frame_dim(),
+                    additive: ops.is_vector_space() && ops.config_len() == ops.frame_dim(),
+                    angles: ops.has_angles(),
+                };
+                c += s.config_len;
+                o += s.frame_dim;
+                s
+            })
+            .collect();
         Layout {
             factors,
             constraints,
-            dim,
-            config_len,
+            dim: o,
+            config_len: c,
+            spans,
         }
+    }
+
+    /// Where each factor sits, in frame order.
+    pub fn spans(&self) -> &[FactorSpan] {
+        &self.spans
     }
 
     pub fn factors(&self) -> &[FactorLayout] {
@@ -126,14 +184,10 @@ impl Layout {
 
     /// Offsets `(config_offset, frame_offset)` of each factor, in order.
     pub fn offsets(&self) -> impl Iterator<Item = (usize, usize, &FactorLayout)> + '_ {
-        let mut c = 0;
-        let mut f = 0;
-        self.factors.iter().map(move |fac| {
-            let out = (c, f, fac);
-            c += fac.kind.config_len();
-            f += fac.kind.frame_dim();
-            out
-        })
+        self.spans
+            .iter()
+            .zip(&self.factors)
+            .map(|(s, f)| (s.config, s.frame, f))
     }
 
     /// Frame velocity names in frame order.
