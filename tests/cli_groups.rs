@@ -21,6 +21,8 @@ fn scratch(name: &str) -> PathBuf {
 #[test]
 fn se2_set_json_and_csv() {
     let csv = scratch("se2.csv");
+    let svg = scratch("se2.svg");
+    let _ = std::fs::remove_file(scratch("se2-path.svg"));
     let o = nhpid(&[
         "simulate",
         "specs/unicycle_se2.nhpid",
@@ -34,9 +36,14 @@ fn se2_set_json_and_csv() {
         "-",
         "--csv",
         csv.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
     ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
+    // the path in the plane is the rigid motion's position
+    let path = std::fs::read_to_string(scratch("se2-path.svg")).expect("path plot");
+    assert!(path.contains("<svg"));
     let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let q0 = &doc["samples"][0]["q"]["P"];
     let m: Vec<Vec<f64>> = serde_json::from_value(q0.clone()).unwrap();

@@ -53,6 +53,10 @@ pub trait KindOps: Sync {
     fn column_values(&self, q: &[f64]) -> Vec<f64>;
     /// The named series the state plot shows for the factor `name` (one value per series).
     fn plot_series(&self, name: &str, q: &[f64]) -> Vec<(String, f64)>;
+    /// The position in the horizontal plane, for the path plot (`SE2`, `SE3`: `(x, y)`).
+    fn plane_position(&self, _q: &[f64]) -> Option<(f64, f64)> {
+        None
+    }
     /// How the analyses sample, compare and print the factor `name`: one [`Axis`] per scalar
     /// slot (`x`; `P.x`, `P.theta`) and per rotation block (`Q`; `P.rot`).
     fn axes(&self, name: &str) -> Vec<Axis>;

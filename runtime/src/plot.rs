@@ -4,7 +4,7 @@
 //!   control force": configuration and velocities against time in the upper panel (an SO3
 //!   factor `Q` as its rotation vector `log Q`), `|γ|` in the lower one;
 //! - [`path`]: the path of the point `(x, y)` in the plane, for mobile robots (layouts with
-//!   scalar factors named `x` and `y`);
+//!   scalar factors named `x` and `y`, or an `SE2`/`SE3` factor's position);
 //! - [`residuals`]: `|A v|`, `|A z|` and `|QᵀQ − I|` on a logarithmic scale.
 //!
 //! Each returns the SVG document as a `String`; [`write_all`] saves them next to each other.
@@ -241,15 +241,29 @@ pub fn time_response(traj: &Trajectory) -> Result<String, PlotError> {
 }
 
 /// The path `(x(t), y(t))` in the plane, with start and end marked. Needs scalar factors named
-/// `x` and `y`.
+/// `x` and `y`, or a factor with a position in the plane (`SE2`, `SE3`).
 pub fn path(traj: &Trajectory) -> Result<String, PlotError> {
-    let xs = traj
-        .scalar_series("x")
-        .ok_or(PlotError::Missing("scalar factor `x`"))?;
-    let ys = traj
-        .scalar_series("y")
-        .ok_or(PlotError::Missing("scalar factor `y`"))?;
-    let pts: Vec<(f64, f64)> = xs.iter().zip(&ys).map(|(a, b)| (a.1, b.1)).collect();
+    let pts: Vec<(f64, f64)> = match (traj.scalar_series("x"), traj.scalar_series("y")) {
+        (Some(xs), Some(ys)) => xs.iter().zip(&ys).map(|(a, b)| (a.1, b.1)).collect(),
+        _ => {
+            let missing = PlotError::Missing("scalar factors `x`, `y` or a rigid motion");
+            let first = traj.samples.first().ok_or(PlotError::Missing("samples"))?;
+            let slots = |q: &[f64], c: usize, n: usize| q[c..c + n].to_vec();
+            let (c, _, f) = traj
+                .layout
+                .offsets()
+                .find(|(c, _, f)| {
+                    let q = slots(&first.state.q, *c, f.kind.config_len());
+                    f.kind.ops().plane_position(&q).is_some()
+                })
+                .ok_or(missing)?;
+            let ops = f.kind.ops();
+            traj.samples
+                .iter()
+                .filter_map(|s| ops.plane_position(&slots(&s.state.q, c, ops.config_len())))
+                .collect()
+        }
+    };
     let (mut x0, mut x1) = range(pts.iter().map(|p| p.0));
     let (mut y0, mut y1) = range(pts.iter().map(|p| p.1));
     // Equal scales on both axes: widen the narrower range.

@@ -127,6 +127,9 @@ impl KindOps for Se2 {
             .map(|(c, x)| (format!("{name}.{c}"), *x))
             .collect()
     }
+    fn plane_position(&self, q: &[f64]) -> Option<(f64, f64)> {
+        Some((q[0], q[1]))
+    }
     fn axes(&self, name: &str) -> Vec<Axis> {
         vec![
             Axis::position(format!("{name}.x"), 0),

@@ -125,6 +125,9 @@ impl KindOps for Se3 {
             .zip(c)
             .collect()
     }
+    fn plane_position(&self, q: &[f64]) -> Option<(f64, f64)> {
+        Some((q[9], q[10]))
+    }
     fn axes(&self, name: &str) -> Vec<Axis> {
         vec![
             Axis::rotation(format!("{name}.rot"), 0),

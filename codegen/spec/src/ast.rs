@@ -85,8 +85,8 @@ impl ItemKind {
     }
 }
 
-/// `NAME: KIND` or `NAME: KIND(v0, v1, ...)`. The kind is looked up in
-/// [`crate::factors::FACTOR_TABLE`] by the checker, not the parser.
+/// `NAME: KIND` or `NAME: KIND(v0, v1, ...)`. The kind is looked up among
+/// [`crate::factors::KINDS`] by the checker, not the parser.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FactorDecl {
     pub name: Ident,
