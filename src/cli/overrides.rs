@@ -186,7 +186,7 @@ pub fn apply_overrides<S: System + ?Sized>(
                 let nq = fac.kind.config_len();
                 match (&o.value, form) {
                     (OverrideValue::Form { kind, args }, Some(_)) if Some(*kind) == spec_kind => {
-                        state.q[c..c + nq].copy_from_slice(&kind.desc().from_form(args));
+                        state.q[c..c + nq].copy_from_slice(&kind.desc().form_slots(args));
                     }
                     (OverrideValue::Number(x), None) => state.q[c] = *x,
                     (_, Some(form)) => {

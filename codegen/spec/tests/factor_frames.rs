@@ -182,7 +182,7 @@ fn forms_build_the_identity_and_the_documented_values() {
         let d = kind.desc();
         assert_eq!(d.identity().len(), d.slots().len(), "{kind:?}");
         if let Some(form) = d.form() {
-            let zero = d.from_form(&vec![0.0; form.args.len()]);
+            let zero = d.form_slots(&vec![0.0; form.args.len()]);
             assert_eq!(
                 zero,
                 d.identity(),
@@ -193,7 +193,7 @@ fn forms_build_the_identity_and_the_documented_values() {
     }
     let g = matrix(
         FactorKind::SE2,
-        &FactorKind::SE2.desc().from_form(&[1.0, -2.0, FRAC_PI_2]),
+        &FactorKind::SE2.desc().form_slots(&[1.0, -2.0, FRAC_PI_2]),
     );
     let want = [0.0, -1.0, 1.0, 1.0, 0.0, -2.0, 0.0, 0.0, 1.0];
     assert!(
@@ -204,7 +204,7 @@ fn forms_build_the_identity_and_the_documented_values() {
         FactorKind::SE3,
         &FactorKind::SE3
             .desc()
-            .from_form(&[0.0, 0.0, FRAC_PI_2, 1.0, 2.0, 3.0]),
+            .form_slots(&[0.0, 0.0, FRAC_PI_2, 1.0, 2.0, 3.0]),
     );
     let want = [
         0.0, -1.0, 0.0, 1.0, 1.0, 0.0, 0.0, 2.0, 0.0, 0.0, 1.0, 3.0, 0.0, 0.0, 0.0, 1.0,

@@ -81,7 +81,7 @@ impl Cx {
             ExprKind::Call(f, args) if f.name == form.name && args.len() == form.args.len() => {
                 let w: Vec<Option<f64>> = args.iter().map(|x| self.constant(x)).collect();
                 let w: Option<Vec<f64>> = w.into_iter().collect();
-                Some(kind.desc().from_form(&w?))
+                Some(kind.desc().form_slots(&w?))
             }
             _ => {
                 self.err(

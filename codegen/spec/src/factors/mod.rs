@@ -243,7 +243,7 @@ pub trait KindDesc: Sync {
         None
     }
     /// The slots of `form(args…)` (`args.len()` is the form's arity).
-    fn from_form(&self, args: &[f64]) -> Vec<f64> {
+    fn form_slots(&self, args: &[f64]) -> Vec<f64> {
         args.to_vec()
     }
     /// The slots of the identity (the default initial value).

@@ -87,7 +87,7 @@ impl KindDesc for Se3 {
             var: "P",
         })
     }
-    fn from_form(&self, args: &[f64]) -> Vec<f64> {
+    fn form_slots(&self, args: &[f64]) -> Vec<f64> {
         let mut s: Vec<f64> = rotvec([args[0], args[1], args[2]])
             .iter()
             .flatten()
@@ -97,7 +97,7 @@ impl KindDesc for Se3 {
         s
     }
     fn identity(&self) -> Vec<f64> {
-        self.from_form(&[0.0; 6])
+        self.form_slots(&[0.0; 6])
     }
     fn sample(&self, uniform: &mut dyn FnMut(f64, f64) -> f64) -> Vec<f64> {
         let mut s = sample_rotation(uniform);

@@ -147,7 +147,7 @@ impl KindDesc for So3 {
             var: "Q",
         })
     }
-    fn from_form(&self, args: &[f64]) -> Vec<f64> {
+    fn form_slots(&self, args: &[f64]) -> Vec<f64> {
         rotvec([args[0], args[1], args[2]])
             .iter()
             .flatten()
@@ -155,7 +155,7 @@ impl KindDesc for So3 {
             .collect()
     }
     fn identity(&self) -> Vec<f64> {
-        self.from_form(&[0.0; 3])
+        self.form_slots(&[0.0; 3])
     }
     fn sample(&self, uniform: &mut dyn FnMut(f64, f64) -> f64) -> Vec<f64> {
         sample_rotation(uniform)
