@@ -4,7 +4,7 @@
 //!   control force": configuration and velocities against time in the upper panel (an SO3
 //!   factor `Q` as its rotation vector `log Q`), `|γ|` in the lower one;
 //! - [`path`]: the path of the point `(x, y)` in the plane, for mobile robots (layouts with
-//!   scalar factors named `x` and `y`);
+//!   scalar factors named `x` and `y`, or an `SE2`/`SE3` factor's position);
 //! - [`residuals`]: `|A v|`, `|A z|` and `|QᵀQ − I|` on a logarithmic scale.
 //!
 //! Each returns the SVG document as a `String`; [`write_all`] saves them next to each other.
@@ -14,8 +14,6 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::so3;
-use crate::system::FactorKind;
 use crate::trajectory::Trajectory;
 
 /// A plot could not be drawn or saved.
@@ -74,24 +72,25 @@ fn state_series(traj: &Trajectory) -> Vec<Series> {
     let layout = &traj.layout;
     let mut out: Vec<Series> = Vec::new();
     for (c, _, f) in layout.offsets() {
-        match f.kind {
-            FactorKind::R | FactorKind::S1 => out.push((
-                f.name.clone(),
-                traj.samples.iter().map(|s| (s.t, s.state.q[c])).collect(),
-            )),
-            FactorKind::SO3 => {
-                let logs: Vec<_> = traj
-                    .samples
-                    .iter()
-                    .map(|s| (s.t, so3::log(&so3::from_row_slice(&s.state.q[c..]))))
-                    .collect();
-                for k in 0..3 {
-                    out.push((
-                        format!("(log {})_{k}", f.name),
-                        logs.iter().map(|(t, w)| (*t, w[k])).collect(),
-                    ));
-                }
-            }
+        let ops = f.kind.ops();
+        let per_sample: Vec<_> = traj
+            .samples
+            .iter()
+            .map(|s| {
+                (
+                    s.t,
+                    ops.plot_series(&f.name, &s.state.q[c..c + ops.config_len()]),
+                )
+            })
+            .collect();
+        let Some((_, first)) = per_sample.first() else {
+            continue;
+        };
+        for (k, (name, _)) in first.iter().enumerate() {
+            out.push((
+                name.clone(),
+                per_sample.iter().map(|(t, vals)| (*t, vals[k].1)).collect(),
+            ));
         }
     }
     for (a, name) in layout.frame_names().into_iter().enumerate() {
@@ -242,15 +241,29 @@ pub fn time_response(traj: &Trajectory) -> Result<String, PlotError> {
 }
 
 /// The path `(x(t), y(t))` in the plane, with start and end marked. Needs scalar factors named
-/// `x` and `y`.
+/// `x` and `y`, or a factor with a position in the plane (`SE2`, `SE3`).
 pub fn path(traj: &Trajectory) -> Result<String, PlotError> {
-    let xs = traj
-        .scalar_series("x")
-        .ok_or(PlotError::Missing("scalar factor `x`"))?;
-    let ys = traj
-        .scalar_series("y")
-        .ok_or(PlotError::Missing("scalar factor `y`"))?;
-    let pts: Vec<(f64, f64)> = xs.iter().zip(&ys).map(|(a, b)| (a.1, b.1)).collect();
+    let pts: Vec<(f64, f64)> = match (traj.scalar_series("x"), traj.scalar_series("y")) {
+        (Some(xs), Some(ys)) => xs.iter().zip(&ys).map(|(a, b)| (a.1, b.1)).collect(),
+        _ => {
+            let missing = PlotError::Missing("scalar factors `x`, `y` or a rigid motion");
+            let first = traj.samples.first().ok_or(PlotError::Missing("samples"))?;
+            let slots = |q: &[f64], c: usize, n: usize| q[c..c + n].to_vec();
+            let (c, _, f) = traj
+                .layout
+                .offsets()
+                .find(|(c, _, f)| {
+                    let q = slots(&first.state.q, *c, f.kind.config_len());
+                    f.kind.ops().plane_position(&q).is_some()
+                })
+                .ok_or(missing)?;
+            let ops = f.kind.ops();
+            traj.samples
+                .iter()
+                .filter_map(|s| ops.plane_position(&slots(&s.state.q, c, ops.config_len())))
+                .collect()
+        }
+    };
     let (mut x0, mut x1) = range(pts.iter().map(|p| p.0));
     let (mut y0, mut y1) = range(pts.iter().map(|p| p.1));
     // Equal scales on both axes: widen the narrower range.
@@ -340,7 +353,7 @@ pub fn residuals(traj: &Trajectory) -> Result<String, PlotError> {
         .layout
         .factors()
         .iter()
-        .any(|f| f.kind == FactorKind::SO3)
+        .any(|f| f.kind.ops().can_leave_group())
     {
         series.push((
             "|QᵀQ − I|  (orthogonality)".into(),

@@ -7,44 +7,71 @@
 //!
 //! # State layout
 //!
-//! A configuration `q` is a flat slice laid out by [`Layout`]: one slot for each scalar factor
-//! (`R`, `S1`), nine slots (row-major) for each rotation factor (`SO3`). Velocities `v` and the
+//! A configuration `q` is a flat slice laid out by [`Layout`]: each factor's slots in turn
+//! ([`KindOps::config_len`]): one for a scalar (`R`, `S1`), nine (row-major) for a rotation
+//! (`SO3`), `(x, y, θ)` for `SE2`, the rotation then the position (twelve) for `SE3`. Velocities `v` and the
 //! integral error `z` are frame components, length [`Layout::dim`]; the configuration moves by
-//! `q̇ = Σ_a v_a X_a(q)`, i.e. scalars by `ṡ = v_a` and rotations by `Q̇ = Q·hat(ω)`.
+//! `q̇ = Σ_a v_a X_a(q)`, i.e. scalars by `ṡ = v_a` and rotations by `Q̇ = Q·hat(ω)` ([`KindOps::config_rate`]).
 
 use thiserror::Error;
 
-/// The kind of one factor of the configuration space, as the runtime sees it.
+pub use crate::factor::KindOps;
+
+/// The kind of one factor of the configuration space, as the runtime sees it; its operations
+/// are [`FactorKind::ops`]. The variants are named by the spec keywords.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum FactorKind {
     /// A real coordinate: one config slot, one frame velocity, additive update.
     R,
-    /// An angle: one config slot, one frame velocity, additive update (not wrapped).
+    /// An angle: one config slot, one frame velocity, additive update, reduced to `[-π, π)`.
     S1,
     /// A rotation matrix: nine config slots, three body rates, update `Q ← Q·exp(hat(h·ω))`.
     SO3,
+    /// A planar rigid motion: slots `(x, y, θ)`, body velocities `(vx, vy, w)`.
+    SE2,
+    /// A rigid motion in space: slots `R` (row-major) then `p`, body velocities `(ω, v)`.
+    SE3,
 }
 
+/// Every kind.
+pub const KINDS: &[FactorKind] = &[
+    FactorKind::R,
+    FactorKind::S1,
+    FactorKind::SO3,
+    FactorKind::SE2,
+    FactorKind::SE3,
+];
+
 impl FactorKind {
-    /// Number of configuration slots.
-    pub const fn config_len(self) -> usize {
+    /// The kind's operations (the one place that matches on the kind).
+    pub fn ops(self) -> &'static dyn KindOps {
         match self {
-            FactorKind::R | FactorKind::S1 => 1,
-            FactorKind::SO3 => 9,
+            FactorKind::R => &crate::factor::Real,
+            FactorKind::S1 => &crate::factor::Circle,
+            FactorKind::SO3 => &crate::so3::So3,
+            FactorKind::SE2 => &crate::se2::Se2,
+            FactorKind::SE3 => &crate::se3::Se3,
         }
+    }
+
+    /// The kind of a spec keyword (`SO3`).
+    pub fn from_keyword(keyword: &str) -> Option<FactorKind> {
+        KINDS.iter().copied().find(|k| k.ops().keyword() == keyword)
+    }
+
+    /// Number of configuration slots.
+    pub fn config_len(self) -> usize {
+        self.ops().config_len()
     }
 
     /// Number of frame velocities.
-    pub const fn frame_dim(self) -> usize {
-        match self {
-            FactorKind::R | FactorKind::S1 => 1,
-            FactorKind::SO3 => 3,
-        }
+    pub fn frame_dim(self) -> usize {
+        self.ops().frame_dim()
     }
 
     /// Whether the factor is a vector space (so plain Runge–Kutta methods apply to it).
-    pub const fn is_vector_space(self) -> bool {
-        !matches!(self, FactorKind::SO3)
+    pub fn is_vector_space(self) -> bool {
+        self.ops().is_vector_space()
     }
 }
 
@@ -58,24 +85,82 @@ pub struct FactorLayout {
 
 /// The shape of a system's state: factors in frame order and the number of constraints.
 #[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(from = "LayoutFields")]
 pub struct Layout {
     factors: Vec<FactorLayout>,
     constraints: usize,
     dim: usize,
     config_len: usize,
+    /// Where each factor sits, computed once: the integrators walk this every stage, and asking
+    /// each kind for its sizes there cost the unicycle's `lie4` step more than half its time.
+    #[serde(skip_serializing)]
+    spans: Vec<FactorSpan>,
+}
+
+/// The serialised fields of a [`Layout`] (the spans are recomputed on reading).
+#[derive(serde::Deserialize)]
+struct LayoutFields {
+    factors: Vec<FactorLayout>,
+    constraints: usize,
+}
+
+impl From<LayoutFields> for Layout {
+    fn from(f: LayoutFields) -> Layout {
+        Layout::new(f.factors, f.constraints)
+    }
+}
+
+/// Where one factor sits in `q` and in the frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FactorSpan {
+    pub kind: FactorKind,
+    /// First configuration slot and number of slots.
+    pub config: usize,
+    pub config_len: usize,
+    /// First frame velocity and number of them.
+    pub frame: usize,
+    pub frame_dim: usize,
+    /// A vector space whose slots are its frame coordinates (`R`, `S1`): the retraction is
+    /// `q += h·ξ` and `q̇ = v`, done inline without asking the kind.
+    pub additive: bool,
+    /// Whether it has angle slots to reduce ([`KindOps::has_angles`]).
+    pub angles: bool,
 }
 
 impl Layout {
     /// A layout from its factors (in frame order) and the number `m` of constraint one-forms.
     pub fn new(factors: Vec<FactorLayout>, constraints: usize) -> Self {
-        let dim = factors.iter().map(|f| f.kind.frame_dim()).sum();
-        let config_len = factors.iter().map(|f| f.kind.config_len()).sum();
+        let (mut c, mut o) = (0, 0);
+        let spans: Vec<FactorSpan> = factors
+            .iter()
+            .map(|f| {
+                let ops = f.kind.ops();
+                let s = FactorSpan {
+                    kind: f.kind,
+                    config: c,
+                    config_len: ops.config_len(),
+                    frame: o,
+                    frame_dim: ops.frame_dim(),
+                    additive: ops.is_vector_space() && ops.config_len() == ops.frame_dim(),
+                    angles: ops.has_angles(),
+                };
+                c += s.config_len;
+                o += s.frame_dim;
+                s
+            })
+            .collect();
         Layout {
             factors,
             constraints,
-            dim,
-            config_len,
+            dim: o,
+            config_len: c,
+            spans,
         }
+    }
+
+    /// Where each factor sits, in frame order.
+    pub fn spans(&self) -> &[FactorSpan] {
+        &self.spans
     }
 
     pub fn factors(&self) -> &[FactorLayout] {
@@ -99,14 +184,10 @@ impl Layout {
 
     /// Offsets `(config_offset, frame_offset)` of each factor, in order.
     pub fn offsets(&self) -> impl Iterator<Item = (usize, usize, &FactorLayout)> + '_ {
-        let mut c = 0;
-        let mut f = 0;
-        self.factors.iter().map(move |fac| {
-            let out = (c, f, fac);
-            c += fac.kind.config_len();
-            f += fac.kind.frame_dim();
-            out
-        })
+        self.spans
+            .iter()
+            .zip(&self.factors)
+            .map(|(s, f)| (s.config, s.frame, f))
     }
 
     /// Frame velocity names in frame order.

@@ -21,10 +21,17 @@ fn load_ok(name: &str, src: &str) -> nhpid_spec::Checked {
 }
 
 fn all_shipped() -> Vec<(String, String)> {
-    let mut v = vec![
-        "unicycle.nhpid".to_string(),
-        "spherical_robot.nhpid".to_string(),
-    ];
+    let mut v: Vec<String> = [
+        "unicycle.nhpid",
+        "spherical_robot.nhpid",
+        "unicycle_se2.nhpid",
+        "spherical_robot_se3.nhpid",
+        "chaplygin_sleigh.nhpid",
+        "spherical_pendulum.nhpid",
+        "segway.nhpid",
+    ]
+    .map(String::from)
+    .to_vec();
     v.extend(
         nhpid_spec::ntrailer::SHIPPED
             .iter()
@@ -58,9 +65,11 @@ fn spherical_robot_summary() {
     let s = &c.system;
     assert_eq!((s.dim(), s.constraint_count()), (5, 2));
     assert_eq!(s.frame_names(), ["w0", "w1", "w2", "dx", "dy"]);
-    let InitialValue::Rotation(r) = s.initial.config[0] else {
+    let InitialValue::Group(q) = &s.initial.config[0] else {
         panic!("Q is a rotation")
     };
+    let r = |i: usize, j: usize| q[3 * i + j];
+    let r: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| r(i, j)));
     let det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1])
         - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
         + r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
