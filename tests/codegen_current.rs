@@ -1,6 +1,8 @@
 //! The committed generated files (`nhpid_emit::SHIPPED`) are the one golden of the generated
 //! artefact: each holds exactly, byte for byte, what the generator prints for its spec now.
-//! Where rustfmt is installed, its reformatting of them changes layout only.
+//! Where rustfmt is installed, everything the generator prints (every spec in `specs/`, the
+//! standalone controllers in f64 and f32, the N-trailers) is exactly what rustfmt would print:
+//! the generator's own printer reproduces rustfmt's layout, so no formatter is ever run.
 
 const REGENERATE: &str = "cargo run -p nhpid-emit --example regenerate";
 
@@ -126,20 +128,89 @@ fn rustfmt(code: &str, deadline: Duration) -> Option<Result<String, String>> {
     }))
 }
 
-#[test]
-fn rustfmt_changes_the_committed_files_in_layout_only() {
-    for (i, (_, file)) in SHIPPED.iter().enumerate() {
-        let code = generated(i);
-        let Some(formatted) = rustfmt(&code, Duration::from_secs(120)) else {
-            eprintln!(
-                "rustfmt is not installed: skipped (install it with `rustup component add rustfmt`)"
-            );
-            return;
+/// Every spec in `specs/` (name, text), sorted.
+fn shipped_specs() -> Vec<(String, String)> {
+    let mut specs: Vec<(String, String)> = std::fs::read_dir(root("specs"))
+        .expect("specs/")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|x| x == "nhpid"))
+        .map(|p| {
+            let name = format!("specs/{}", p.file_name().unwrap().to_string_lossy());
+            (name, std::fs::read_to_string(&p).expect("spec"))
+        })
+        .collect();
+    specs.sort();
+    specs
+}
+
+/// What the generator prints for `src`: the simulation module and the standalone controller in
+/// f64 and f32, each with a name for messages.
+fn outputs(label: &str, src: &str) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    let g = nhpid_emit::generate(src, label)
+        .unwrap_or_else(|d| panic!("{}", nhpid_spec::render(&d, label, src)));
+    out.push((label.to_string(), g.code));
+    for float in [nhpid_emit::Float::F64, nhpid_emit::Float::F32] {
+        let options = nhpid_emit::ControllerOptions {
+            float,
+            ..Default::default()
         };
-        let formatted = formatted.unwrap_or_else(|e| panic!("{file}: {e}"));
-        assert!(
-            nhpid_emit::same_code(&formatted, &code),
-            "rustfmt changed more than the layout of {file}"
-        );
+        let g = nhpid_emit::generate_controller(src, label, &options)
+            .unwrap_or_else(|d| panic!("{}", nhpid_spec::render(&d, label, src)));
+        out.push((format!("{label} (controller, {float:?})"), g.code));
     }
+    out
+}
+
+/// Asserts rustfmt leaves every output of `specs` unchanged, byte for byte; the first differing
+/// line is reported. Skips (with a note) where rustfmt is not installed.
+fn assert_rustfmt_clean(specs: &[(String, String)]) {
+    for (label, src) in specs {
+        for (name, code) in outputs(label, src) {
+            let Some(formatted) = rustfmt(&code, Duration::from_secs(300)) else {
+                eprintln!(
+                    "rustfmt is not installed: skipped (install it with `rustup component add rustfmt`)"
+                );
+                return;
+            };
+            let formatted = formatted.unwrap_or_else(|e| panic!("{name}: {e}"));
+            if formatted != code {
+                let line = code
+                    .lines()
+                    .zip(formatted.lines())
+                    .position(|(a, b)| a != b)
+                    .unwrap_or(code.lines().count().min(formatted.lines().count()));
+                panic!(
+                    "{name}: rustfmt would change the layout from line {}:\n  printed: {:?}\n  rustfmt: {:?}",
+                    line + 1,
+                    code.lines().nth(line),
+                    formatted.lines().nth(line)
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn every_spec_and_controller_is_exactly_what_rustfmt_prints() {
+    assert_rustfmt_clean(&shipped_specs());
+}
+
+#[test]
+fn small_ntrailers_are_exactly_what_rustfmt_prints() {
+    let specs: Vec<_> = (1..=4)
+        .map(|n| (format!("ntrailer_{n}.nhpid"), nhpid_spec::ntrailer::spec(n)))
+        .collect();
+    assert_rustfmt_clean(&specs);
+}
+
+/// The larger N-trailers (long return types, arrays and sums that break differently): slow in a
+/// debug build, so run on demand (`cargo test --test codegen_current -- --ignored`).
+#[test]
+#[ignore]
+fn ntrailers_to_12_are_exactly_what_rustfmt_prints() {
+    let specs: Vec<_> = (5..=12)
+        .map(|n| (format!("ntrailer_{n}.nhpid"), nhpid_spec::ntrailer::spec(n)))
+        .collect();
+    assert_rustfmt_clean(&specs);
 }

@@ -30,15 +30,9 @@ pub mod diff_drive_controller {
     impl core::fmt::Display for ControlError {
         fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
             match self {
-                ControlError::Singular { what } => {
-                    write!(f, "the {what} matrix is singular")
-                }
-                ControlError::NonFinite { what } => {
-                    write!(f, "{what}: a result is not finite")
-                }
-                ControlError::InvalidInput { what } => {
-                    write!(f, "invalid input `{what}`")
-                }
+                ControlError::Singular { what } => write!(f, "the {what} matrix is singular"),
+                ControlError::NonFinite { what } => write!(f, "{what}: a result is not finite"),
+                ControlError::InvalidInput { what } => write!(f, "invalid input `{what}`"),
                 ControlError::UnknownParam => write!(f, "unknown parameter name"),
             }
         }
@@ -136,19 +130,13 @@ pub mod diff_drive_controller {
             dt: f64,
         ) -> Result<Output, ControlError> {
             if !q.iter().all(|x| x.is_finite()) {
-                return Err(ControlError::InvalidInput {
-                    what: "q",
-                });
+                return Err(ControlError::InvalidInput { what: "q" });
             }
             if !v.iter().all(|x| x.is_finite()) {
-                return Err(ControlError::InvalidInput {
-                    what: "v",
-                });
+                return Err(ControlError::InvalidInput { what: "v" });
             }
             if !(dt.is_finite() && dt > 0.0) {
-                return Err(ControlError::InvalidInput {
-                    what: "dt",
-                });
+                return Err(ControlError::InvalidInput { what: "dt" });
             }
             let (gamma, u, z_next) = self.controller_step(q, v, &self.z, dt)?;
             self.z = self.clamp(q, z_next.into())?;
@@ -183,9 +171,7 @@ pub mod diff_drive_controller {
         /// `InvalidInput` when an entry is not finite.
         pub fn set_z(&mut self, z: [f64; 3]) -> Result<(), ControlError> {
             if !z.iter().all(|x| x.is_finite()) {
-                return Err(ControlError::InvalidInput {
-                    what: "z",
-                });
+                return Err(ControlError::InvalidInput { what: "z" });
             }
             self.z = z;
             Ok(())
@@ -193,18 +179,16 @@ pub mod diff_drive_controller {
 
         /// The value of a parameter or gain by its spec name.
         pub fn param(&self, name: &str) -> Option<f64> {
-            Some(
-                match name {
-                    "m" => self.m,
-                    "J" => self.j,
-                    "r" => self.r,
-                    "b" => self.b,
-                    "kp" => self.kp,
-                    "kd" => self.kd,
-                    "ki" => self.ki,
-                    _ => return None,
-                },
-            )
+            Some(match name {
+                "m" => self.m,
+                "J" => self.j,
+                "r" => self.r,
+                "b" => self.b,
+                "kp" => self.kp,
+                "kd" => self.kd,
+                "ki" => self.ki,
+                _ => return None,
+            })
         }
 
         /// Sets a parameter or gain by its spec name.
@@ -349,10 +333,8 @@ pub mod diff_drive_controller {
             )?;
 
             let u_2 = SVector::from([
-                (actuation_y[2] * b + actuation_y[1] * s_theta
-                    + actuation_y[0] * c_theta) * inv_r,
-                (actuation_y[1] * s_theta + actuation_y[0] * c_theta
-                    - actuation_y[2] * b) * inv_r,
+                (actuation_y[2] * b + actuation_y[1] * s_theta + actuation_y[0] * c_theta) * inv_r,
+                (actuation_y[1] * s_theta + actuation_y[0] * c_theta - actuation_y[2] * b) * inv_r,
             ]);
             finite("actuation", &[u_2.as_slice()])?;
             Ok(u_2)
@@ -438,14 +420,11 @@ pub mod diff_drive_controller {
                 "actuation KKT",
             )?;
 
-            let t_c52061 = t_869ca7 * inv_m
-                + dtheta * (z_p_0 * c_theta + z_p_1 * s_theta);
+            let t_c52061 = t_869ca7 * inv_m + dtheta * (z_p_0 * c_theta + z_p_1 * s_theta);
             let gamma_3 = SVector::from([t_bd1540, t_73be5e, t_0c334c]);
             let u_2 = SVector::from([
-                (actuation_y[1] * s_theta + actuation_y[0] * c_theta
-                    + actuation_y[2] * b) * inv_r,
-                (actuation_y[1] * s_theta + actuation_y[0] * c_theta
-                    - actuation_y[2] * b) * inv_r,
+                (actuation_y[1] * s_theta + actuation_y[0] * c_theta + actuation_y[2] * b) * inv_r,
+                (actuation_y[1] * s_theta + actuation_y[0] * c_theta - actuation_y[2] * b) * inv_r,
             ]);
             let z_next = SVector::from([
                 z_p_0 + period * (x * inv_m - s_theta * t_c52061),
@@ -481,16 +460,18 @@ pub mod diff_drive_controller {
 
     /// LU with partial pivoting; a pivot below `PIVOT_TOLERANCE` of the largest entry
     /// means singular.
-    fn lu<const K: usize>(
-        m: SMatrix<f64, K, K>,
-        what: &'static str,
-    ) -> Result<Lu<K>, ControlError>
+    fn lu<const K: usize>(m: SMatrix<f64, K, K>, what: &'static str) -> Result<Lu<K>, ControlError>
     where
         Const<K>: DimMin<Const<K>, Output = Const<K>>,
     {
         let scale = m.amax().max(f64::MIN_POSITIVE);
         let lu = m.lu();
-        if lu.u().diagonal().iter().all(|p| p.abs() > PIVOT_TOLERANCE * scale) {
+        if lu
+            .u()
+            .diagonal()
+            .iter()
+            .all(|p| p.abs() > PIVOT_TOLERANCE * scale)
+        {
             Ok(lu)
         } else {
             Err(ControlError::Singular { what })
@@ -507,7 +488,11 @@ pub mod diff_drive_controller {
         Const<K>: DimMin<Const<K>, Output = Const<K>>,
     {
         let mut x = SVector::<f64, K>::from(b);
-        if lu.solve_mut(&mut x) { Ok(x) } else { Err(ControlError::Singular { what }) }
+        if lu.solve_mut(&mut x) {
+            Ok(x)
+        } else {
+            Err(ControlError::Singular { what })
+        }
     }
 }
 

@@ -5,8 +5,8 @@ pub mod ntrailer1 {
     use ::nhpid::runtime::nalgebra::{Const, DimMin, linalg::LU};
     use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::{
-        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem,
-        System, SystemError,
+        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem, System,
+        SystemError,
     };
     use std::sync::LazyLock;
 
@@ -101,7 +101,10 @@ pub mod ntrailer1 {
 
         /// With the constant disturbance covector (frame components) set to `disturbance`.
         pub fn with_disturbance(self, disturbance: [f64; 4]) -> Self {
-            Ntrailer1 { disturbance, ..self }
+            Ntrailer1 {
+                disturbance,
+                ..self
+            }
         }
 
         /// The metric `G(q)` (the inertia tensor 𝕀) in the frame.
@@ -210,10 +213,8 @@ pub mod ntrailer1 {
         pub fn projections(
             &self,
             q: &[f64; 4],
-        ) -> Result<
-            (SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>),
-            SystemError,
-        > {
+        ) -> Result<(SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>), SystemError>
+        {
             let th0 = q[2];
             let th1 = q[3];
             let d = self.d;
@@ -254,16 +255,56 @@ pub mod ntrailer1 {
             let p_dstar_col4 = metric_matrix * kinv4.fixed_rows::<4>(0);
 
             let p_d = rows([
-                [p_dstar_col[0], p_dstar_col[1], p_dstar_col[2], p_dstar_col[3]],
-                [p_dstar_col2[0], p_dstar_col2[1], p_dstar_col2[2], p_dstar_col2[3]],
-                [p_dstar_col3[0], p_dstar_col3[1], p_dstar_col3[2], p_dstar_col3[3]],
-                [p_dstar_col4[0], p_dstar_col4[1], p_dstar_col4[2], p_dstar_col4[3]],
+                [
+                    p_dstar_col[0],
+                    p_dstar_col[1],
+                    p_dstar_col[2],
+                    p_dstar_col[3],
+                ],
+                [
+                    p_dstar_col2[0],
+                    p_dstar_col2[1],
+                    p_dstar_col2[2],
+                    p_dstar_col2[3],
+                ],
+                [
+                    p_dstar_col3[0],
+                    p_dstar_col3[1],
+                    p_dstar_col3[2],
+                    p_dstar_col3[3],
+                ],
+                [
+                    p_dstar_col4[0],
+                    p_dstar_col4[1],
+                    p_dstar_col4[2],
+                    p_dstar_col4[3],
+                ],
             ]);
             let p_dstar = rows([
-                [p_dstar_col[0], p_dstar_col2[0], p_dstar_col3[0], p_dstar_col4[0]],
-                [p_dstar_col[1], p_dstar_col2[1], p_dstar_col3[1], p_dstar_col4[1]],
-                [p_dstar_col[2], p_dstar_col2[2], p_dstar_col3[2], p_dstar_col4[2]],
-                [p_dstar_col[3], p_dstar_col2[3], p_dstar_col3[3], p_dstar_col4[3]],
+                [
+                    p_dstar_col[0],
+                    p_dstar_col2[0],
+                    p_dstar_col3[0],
+                    p_dstar_col4[0],
+                ],
+                [
+                    p_dstar_col[1],
+                    p_dstar_col2[1],
+                    p_dstar_col3[1],
+                    p_dstar_col4[1],
+                ],
+                [
+                    p_dstar_col[2],
+                    p_dstar_col2[2],
+                    p_dstar_col3[2],
+                    p_dstar_col4[2],
+                ],
+                [
+                    p_dstar_col[3],
+                    p_dstar_col2[3],
+                    p_dstar_col3[3],
+                    p_dstar_col4[3],
+                ],
             ]);
             let p_dstar_perp = rows([
                 [
@@ -328,14 +369,14 @@ pub mod ntrailer1 {
             let rkkt_l0_0 = rkkt_dinv0_0 * s_th1 * c_th1 * (m + t_6d10d5);
             let (s_th0, c_th0) = th0.sin_cos();
             let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m)
-                + 2.0 * m - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m) + 2.0 * m
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
             let rkkt_l1_0 = rkkt_dinv1_0 * -(rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1 + c_th0);
             let rkkt_d2_0 = j;
             let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0)
-                + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_6a3358 = x - s_th1 * s_th1 * inv_d;
             let grad_fwd_0 = t_6a3358;
@@ -343,8 +384,7 @@ pub mod ntrailer1 {
             let grad_fwd_1 = t_b2ba68;
             let grad_fwd_2 = s_th0;
             let grad_fwd_3 = -(rkkt_l1_0 * t_b2ba68 + rkkt_l0_1 * t_6a3358);
-            let t_b53e81 = grad_fwd_1 * rkkt_dinv1_0
-                - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let t_b53e81 = grad_fwd_1 * rkkt_dinv1_0 - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
             let grad_0 = grad_fwd_0 * rkkt_dinv0_0
                 - (rkkt_l0_0 * t_b53e81 + grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1);
             let grad_1 = t_b53e81;
@@ -496,11 +536,17 @@ pub mod ntrailer1 {
             )?;
             let g_udot_y2 = metric_matrix * udot_y2.fixed_rows::<4>(0);
             let c_uy2 = contraction * kinv_y2.fixed_rows::<4>(0);
-            let c_ginv_y2 = contraction
-                * SVector::from([ginv2_0, ginv2_1, 0.0, ginv2_2]);
+            let c_ginv_y2 = contraction * SVector::from([ginv2_0, ginv2_1, 0.0, ginv2_2]);
             let u_c_ginv_y2 = solve(
                 &kkt_lu,
-                [c_ginv_y2[0], c_ginv_y2[1], c_ginv_y2[2], c_ginv_y2[3], 0.0, 0.0],
+                [
+                    c_ginv_y2[0],
+                    c_ginv_y2[1],
+                    c_ginv_y2[2],
+                    c_ginv_y2[3],
+                    0.0,
+                    0.0,
+                ],
                 "KKT",
             )?;
             let g_u_c_ginv_y2 = metric_matrix * u_c_ginv_y2.fixed_rows::<4>(0);
@@ -525,7 +571,14 @@ pub mod ntrailer1 {
             let c_ginv_y3 = contraction * SVector::from([0.0, 0.0, ginv3_0, 0.0]);
             let u_c_ginv_y3 = solve(
                 &kkt_lu,
-                [c_ginv_y3[0], c_ginv_y3[1], c_ginv_y3[2], c_ginv_y3[3], 0.0, 0.0],
+                [
+                    c_ginv_y3[0],
+                    c_ginv_y3[1],
+                    c_ginv_y3[2],
+                    c_ginv_y3[3],
+                    0.0,
+                    0.0,
+                ],
                 "KKT",
             )?;
             let g_u_c_ginv_y3 = metric_matrix * u_c_ginv_y3.fixed_rows::<4>(0);
@@ -547,11 +600,17 @@ pub mod ntrailer1 {
             )?;
             let g_udot_y4 = metric_matrix * udot_y4.fixed_rows::<4>(0);
             let c_uy4 = contraction * kinv_y4.fixed_rows::<4>(0);
-            let c_ginv_y4 = contraction
-                * SVector::from([ginv4_0, ginv4_1, 0.0, ginv4_2]);
+            let c_ginv_y4 = contraction * SVector::from([ginv4_0, ginv4_1, 0.0, ginv4_2]);
             let u_c_ginv_y4 = solve(
                 &kkt_lu,
-                [c_ginv_y4[0], c_ginv_y4[1], c_ginv_y4[2], c_ginv_y4[3], 0.0, 0.0],
+                [
+                    c_ginv_y4[0],
+                    c_ginv_y4[1],
+                    c_ginv_y4[2],
+                    c_ginv_y4[3],
+                    0.0,
+                    0.0,
+                ],
                 "KKT",
             )?;
             let g_u_c_ginv_y4 = metric_matrix * u_c_ginv_y4.fixed_rows::<4>(0);
@@ -624,30 +683,29 @@ pub mod ntrailer1 {
             let rkkt_l0_0 = rkkt_dinv0_0 * s_th1 * c_th1 * (m + t_6d10d5);
             let (s_th0, c_th0) = th0.sin_cos();
             let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m)
-                + 2.0 * m - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m) + 2.0 * m
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
             let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
             let rkkt_d2_0 = j;
             let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1)
-                + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
+            let rkkt_d3_0 =
+                -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_aa2e9d = gamma_dth1 + dth1 * t_6154fb * t_7cac14 * inv_d;
-            let t_601369 = gamma_dx
-                + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
+            let t_601369 = gamma_dx + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
                 - s_th1 * t_aa2e9d * inv_d;
             let force_fwd_0 = t_601369;
-            let t_6e21d5 = gamma_dy + c_th1 * t_aa2e9d * inv_d
+            let t_6e21d5 = gamma_dy
+                + c_th1 * t_aa2e9d * inv_d
                 + m * -(dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1)
                 - rkkt_l0_0 * t_601369;
             let force_fwd_1 = t_6e21d5;
             let force_fwd_2 = gamma_dth0;
-            let force_fwd_3 = -(rkkt_l1_0 * t_6e21d5 + dth0 * (dy * s_th0 + dx * c_th0)
-                + rkkt_l0_1 * t_601369);
-            let t_010956 = force_fwd_1 * rkkt_dinv1_0
-                - force_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let force_fwd_3 =
+                -(rkkt_l1_0 * t_6e21d5 + dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l0_1 * t_601369);
+            let t_010956 = force_fwd_1 * rkkt_dinv1_0 - force_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
             let force_0 = force_fwd_0 * rkkt_dinv0_0
                 - (force_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1 + rkkt_l0_0 * t_010956);
             let force_1 = t_010956;
@@ -736,25 +794,24 @@ pub mod ntrailer1 {
 
             let t_653fb4 = force_1 * c_th1 - (force_0 * s_th1 + dth1 * t_7cac14);
             let paper = SVector::from([
-                -(c_uy[0] + g_udot_y[0] + gamma_dx
-                    - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
-                -(c_uy[1] + g_udot_y[1] + gamma_dy
-                    - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
+                -(c_uy[0] + g_udot_y[0] + gamma_dx - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
+                -(c_uy[1] + g_udot_y[1] + gamma_dy - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
                 -(c_uy[2] + g_udot_y[2] + gamma_dth0
                     - (g_u_c_ginv_y[2] + g_u_gamma[2] + gdot_uy[2])),
                 -(c_uy[3] + g_udot_y[3] + gamma_dth1
                     - (gdot_uy[3] + g_u_gamma[3] + g_u_c_ginv_y[3])),
             ]);
             let multiplier = SVector::from([
-                m * (2.0 * force_0 + s_th1 * t_653fb4)
-                    - (gamma_dx - d * m * (dth1 * dth1) * c_th1),
-                m * (2.0 * force_1 - c_th1 * t_653fb4)
-                    - (gamma_dy - d * m * (dth1 * dth1) * s_th1),
+                m * (2.0 * force_0 + s_th1 * t_653fb4) - (gamma_dx - d * m * (dth1 * dth1) * c_th1),
+                m * (2.0 * force_1 - c_th1 * t_653fb4) - (gamma_dy - d * m * (dth1 * dth1) * s_th1),
                 force_2 * j - gamma_dth0,
                 t_6154fb * t_653fb4 * inv_d + d * m * (force_0 * s_th1 - force_1 * c_th1)
                     - gamma_dth1,
             ]);
-            finite("constraint_force", &[paper.as_slice(), multiplier.as_slice()])?;
+            finite(
+                "constraint_force",
+                &[paper.as_slice(), multiplier.as_slice()],
+            )?;
             Ok((paper, multiplier))
         }
 
@@ -801,14 +858,14 @@ pub mod ntrailer1 {
             let rkkt_l0_0 = rkkt_dinv0_0 * s_th1 * c_th1 * (m + t_6d10d5);
             let (s_th0, c_th0) = th0.sin_cos();
             let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m)
-                + 2.0 * m - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m) + 2.0 * m
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
             let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
             let rkkt_d2_0 = j;
             let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1)
-                + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
+            let rkkt_d3_0 =
+                -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_6a3358 = x - s_th1 * s_th1 * inv_d;
             let grad_fwd_0 = t_6a3358;
@@ -816,8 +873,7 @@ pub mod ntrailer1 {
             let grad_fwd_1 = t_d55ac4;
             let grad_fwd_2 = s_th0;
             let grad_fwd_3 = -(rkkt_l0_1 * t_6a3358 + rkkt_l1_0 * t_d55ac4);
-            let t_489e99 = grad_fwd_1 * rkkt_dinv1_0
-                - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let t_489e99 = grad_fwd_1 * rkkt_dinv1_0 - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
             let grad_0 = grad_fwd_0 * rkkt_dinv0_0
                 - (rkkt_l0_0 * t_489e99 + grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1);
             let grad_1 = t_489e99;
@@ -825,19 +881,16 @@ pub mod ntrailer1 {
 
             let t_dafe39 = grad_1 * c_th1 - grad_0 * s_th1;
             let gamma_2 = SVector::from([
-                -(m
-                    * (kd * (2.0 * dx + d * dth1 * s_th1)
-                        + kp * (s_th1 * t_dafe39 + 2.0 * grad_0)
-                        + ki * (2.0 * z_dx + d * z_dth1 * s_th1))),
-                -(m
-                    * (kd * (2.0 * dy - d * dth1 * c_th1)
-                        + kp * (2.0 * grad_1 - c_th1 * t_dafe39)
-                        + ki * (2.0 * z_dy - d * z_dth1 * c_th1))),
+                -(m * (kd * (2.0 * dx + d * dth1 * s_th1)
+                    + kp * (s_th1 * t_dafe39 + 2.0 * grad_0)
+                    + ki * (2.0 * z_dx + d * z_dth1 * s_th1))),
+                -(m * (kd * (2.0 * dy - d * dth1 * c_th1)
+                    + kp * (2.0 * grad_1 - c_th1 * t_dafe39)
+                    + ki * (2.0 * z_dy - d * z_dth1 * c_th1))),
                 -(j * (grad_2 * kp + kd * dth0 + ki * z_dth0)),
                 -(ki * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
-                    + kp
-                        * (d * m * (grad_0 * s_th1 - grad_1 * c_th1)
-                            + t_6154fb * t_dafe39 * inv_d)
+                    + kp * (d * m * (grad_0 * s_th1 - grad_1 * c_th1)
+                        + t_6154fb * t_dafe39 * inv_d)
                     + kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
@@ -881,28 +934,29 @@ pub mod ntrailer1 {
             let rkkt_l0_0 = rkkt_dinv0_0 * s_th1 * c_th1 * (m + t_6d10d5);
             let (s_th0, c_th0) = th0.sin_cos();
             let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m)
-                + 2.0 * m - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m) + 2.0 * m
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
             let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
             let rkkt_d2_0 = j;
             let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0)
-                + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_4c73a2 = dth1 * t_6154fb * t_6528ef * inv_d + s_th1;
-            let t_c23b0d = x + m * dth1 * (s_th1 * t_6528ef - d * z_dth1 * c_th1)
-                - s_th1 * t_4c73a2 * inv_d;
+            let t_c23b0d =
+                x + m * dth1 * (s_th1 * t_6528ef - d * z_dth1 * c_th1) - s_th1 * t_4c73a2 * inv_d;
             let zdot_fwd_0 = t_c23b0d;
-            let t_f32f52 = y + m * dth1 * -(c_th1 * t_6528ef + d * z_dth1 * s_th1)
-                + c_th1 * t_4c73a2 * inv_d - rkkt_l0_0 * t_c23b0d;
+            let t_f32f52 =
+                y + m * dth1 * -(c_th1 * t_6528ef + d * z_dth1 * s_th1) + c_th1 * t_4c73a2 * inv_d
+                    - rkkt_l0_0 * t_c23b0d;
             let zdot_fwd_1 = t_f32f52;
             let zdot_fwd_2 = s_th0;
-            let zdot_fwd_3 = -(rkkt_l1_0 * t_f32f52 + rkkt_l0_1 * t_c23b0d
+            let zdot_fwd_3 = -(rkkt_l1_0 * t_f32f52
+                + rkkt_l0_1 * t_c23b0d
                 + dth0 * (z_dy * s_th0 + z_dx * c_th0));
-            let t_ac9df6 = rkkt_dinv1_0 * zdot_fwd_1
-                - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
+            let t_ac9df6 = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
             let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
                 - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_ac9df6);
             let zdot_1 = t_ac9df6;
@@ -965,14 +1019,14 @@ pub mod ntrailer1 {
             let rkkt_l0_0 = rkkt_dinv0_0 * s_th1 * c_th1 * (m + t_6d10d5);
             let (s_th0, c_th0) = th0.sin_cos();
             let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m)
-                + 2.0 * m - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m) + 2.0 * m
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
             let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
             let rkkt_d2_0 = j;
             let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0)
-                + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_003982 = d * z_dth1 * s_th1;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
@@ -981,41 +1035,41 @@ pub mod ntrailer1 {
                     + kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)
                     + kp * s_th1);
             let t_4bcb25 = d_dx
-                + m
-                    * (dth1 * s_th1 * t_7cac14
-                        - (ki * (2.0 * z_dx + t_003982) + d * (dth1 * dth1) * c_th1
-                            + kd * (2.0 * dx + d * dth1 * s_th1)))
+                + m * (dth1 * s_th1 * t_7cac14
+                    - (ki * (2.0 * z_dx + t_003982)
+                        + d * (dth1 * dth1) * c_th1
+                        + kd * (2.0 * dx + d * dth1 * s_th1)))
                 - (kp * x + s_th1 * t_edeef5 * inv_d);
             let vdot_fwd_0 = t_4bcb25;
             let t_08888f = d * z_dth1 * c_th1;
-            let t_543929 = d_dy + c_th1 * t_edeef5 * inv_d
-                + m
-                    * -(ki * (2.0 * z_dy - t_08888f) + kd * (2.0 * dy - d * dth1 * c_th1)
-                        + dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1)
+            let t_543929 = d_dy
+                + c_th1 * t_edeef5 * inv_d
+                + m * -(ki * (2.0 * z_dy - t_08888f)
+                    + kd * (2.0 * dy - d * dth1 * c_th1)
+                    + dth1 * c_th1 * t_7cac14
+                    + d * (dth1 * dth1) * s_th1)
                 - (rkkt_l0_0 * t_4bcb25 + kp * y);
             let vdot_fwd_1 = t_543929;
             let vdot_fwd_2 = d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0;
-            let vdot_fwd_3 = -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l0_1 * t_4bcb25
-                + rkkt_l1_0 * t_543929);
-            let t_2589d8 = rkkt_dinv1_0 * vdot_fwd_1
-                - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
+            let vdot_fwd_3 =
+                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l0_1 * t_4bcb25 + rkkt_l1_0 * t_543929);
+            let t_2589d8 = rkkt_dinv1_0 * vdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
             let vdot_0 = rkkt_dinv0_0 * vdot_fwd_0
                 - (rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3 + rkkt_l0_0 * t_2589d8);
             let vdot_1 = t_2589d8;
             let vdot_2 = rkkt_dinv2_0 * vdot_fwd_2;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_4c73a2 = dth1 * t_6154fb * t_6528ef * inv_d + s_th1;
-            let t_c23b0d = x + m * dth1 * (s_th1 * t_6528ef - t_08888f)
-                - s_th1 * t_4c73a2 * inv_d;
+            let t_c23b0d = x + m * dth1 * (s_th1 * t_6528ef - t_08888f) - s_th1 * t_4c73a2 * inv_d;
             let zdot_fwd_0 = t_c23b0d;
-            let t_05fe2e = y + m * dth1 * -(c_th1 * t_6528ef + t_003982)
-                + c_th1 * t_4c73a2 * inv_d - rkkt_l0_0 * t_c23b0d;
+            let t_05fe2e = y + m * dth1 * -(c_th1 * t_6528ef + t_003982) + c_th1 * t_4c73a2 * inv_d
+                - rkkt_l0_0 * t_c23b0d;
             let zdot_fwd_1 = t_05fe2e;
             let zdot_fwd_2 = s_th0;
-            let zdot_fwd_3 = -(rkkt_l1_0 * t_05fe2e + rkkt_l0_1 * t_c23b0d
+            let zdot_fwd_3 = -(rkkt_l1_0 * t_05fe2e
+                + rkkt_l0_1 * t_c23b0d
                 + dth0 * (z_dy * s_th0 + z_dx * c_th0));
-            let t_84e563 = rkkt_dinv1_0 * zdot_fwd_1
-                - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
+            let t_84e563 = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
             let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
                 - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_84e563);
             let zdot_1 = t_84e563;
@@ -1056,9 +1110,8 @@ pub mod ntrailer1 {
             let kinetic = 0.5
                 * (dth1 * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * (j + m * (d * d)))
                     + j * (dth0 * dth0)
-                    + m
-                        * (dx * (2.0 * dx + d * dth1 * s_th1)
-                            + dy * (2.0 * dy - d * dth1 * c_th1)));
+                    + m * (dx * (2.0 * dx + d * dth1 * s_th1)
+                        + dy * (2.0 * dy - d * dth1 * c_th1)));
             let potential = 0.0;
             (kinetic, potential)
         }
@@ -1125,26 +1178,28 @@ pub mod ntrailer1 {
             let t_e0116f = d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb;
             let t_c4fb4b = 2.0 * dy - d * dth1 * c_th1;
             let t_4e8aee = 2.0 * dx + d * dth1 * s_th1;
-            let w = 0.5 * w_gamma
+            let w = 0.5
+                * w_gamma
                 * (j * (z_dth0 * z_dth0)
-                    + z_dth1
-                        * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
-                    + m
-                        * (z_dx * (2.0 * z_dx + d * z_dth1 * s_th1)
-                            + z_dy * (2.0 * z_dy - d * z_dth1 * c_th1)))
+                    + z_dth1 * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
+                    + m * (z_dx * (2.0 * z_dx + d * z_dth1 * s_th1)
+                        + z_dy * (2.0 * z_dy - d * z_dth1 * c_th1)))
                 + w_alpha
-                    * (p_dstar_d_v[1] * dy + p_dstar_d_v[2] * dth0
-                        + p_dstar_d_v[3] * dth1 + p_dstar_d_v[0] * dx)
+                    * (p_dstar_d_v[1] * dy
+                        + p_dstar_d_v[2] * dth0
+                        + p_dstar_d_v[3] * dth1
+                        + p_dstar_d_v[0] * dx)
                 + kp * (2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1))
                 + w_beta
-                    * (z_dth1 * t_e0116f + m * (z_dy * t_c4fb4b + z_dx * t_4e8aee)
+                    * (z_dth1 * t_e0116f
+                        + m * (z_dy * t_c4fb4b + z_dx * t_4e8aee)
                         + j * dth0 * z_dth0)
                 + w_sigma
-                    * (p_dstar_d_v[0] * z_dx + p_dstar_d_v[2] * z_dth0
-                        + p_dstar_d_v[3] * z_dth1 + p_dstar_d_v[1] * z_dy)
-                + 0.5
-                    * (dth1 * t_e0116f + j * (dth0 * dth0)
-                        + m * (dx * t_4e8aee + dy * t_c4fb4b));
+                    * (p_dstar_d_v[0] * z_dx
+                        + p_dstar_d_v[2] * z_dth0
+                        + p_dstar_d_v[3] * z_dth1
+                        + p_dstar_d_v[1] * z_dy)
+                + 0.5 * (dth1 * t_e0116f + j * (dth0 * dth0) + m * (dx * t_4e8aee + dy * t_c4fb4b));
             finite("lyapunov", &[&[w]])?;
             Ok(w)
         }
@@ -1227,8 +1282,7 @@ pub mod ntrailer1 {
             let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_b8a2c2 = grad[0] * c_th1 + grad[1] * s_th1;
-            let t_cfcf4e = d * m * (grad[0] * s_th1 - grad[1] * c_th1)
-                + grad[3] * t_6154fb;
+            let t_cfcf4e = d * m * (grad[0] * s_th1 - grad[1] * c_th1) + grad[3] * t_6154fb;
             let t_4e8aee = 2.0 * dx + d * dth1 * s_th1;
             let t_1567cb = grad[3] * d * s_th1 + 2.0 * grad[0];
             let t_9ab50a = 2.0 * z_dy - d * z_dth1 * c_th1;
@@ -1242,56 +1296,62 @@ pub mod ntrailer1 {
                         + d * m
                             * (w_beta * (z_dth1 * t_7cac14 + dth1 * t_6528ef)
                                 + w_sigma * (grad[3] * t_6528ef + z_dth1 * t_b8a2c2)
-                                + 0.5 * w_gamma * z_dth1
+                                + 0.5
+                                    * w_gamma
+                                    * z_dth1
                                     * (2.0 * z_dy * s_th1 + 2.0 * z_dx * c_th1)
                                 + w_alpha * (dth1 * t_b8a2c2 + grad[3] * t_7cac14)
                                 + 0.5 * dth1 * (2.0 * dy * s_th1 + 2.0 * dx * c_th1)))
                 + z_dot[3]
-                    * (w_sigma * t_cfcf4e + w_beta * t_e0116f
-                        + 0.5 * w_gamma
+                    * (w_sigma * t_cfcf4e
+                        + w_beta * t_e0116f
+                        + 0.5
+                            * w_gamma
                             * (d * m * (2.0 * z_dx * s_th1 - 2.0 * z_dy * c_th1)
                                 + 2.0 * z_dth1 * t_6154fb))
-                + j
-                    * (v_dot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
-                        + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha)
-                        + z_dot[2]
-                            * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0))
+                + j * (v_dot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
+                    + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha)
+                    + z_dot[2] * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0))
                 + v_dot[3]
                     * (0.5
-                        * (d * m * (2.0 * dx * s_th1 - 2.0 * dy * c_th1)
-                            + 2.0 * dth1 * t_6154fb) + w_beta * t_06a694
+                        * (d * m * (2.0 * dx * s_th1 - 2.0 * dy * c_th1) + 2.0 * dth1 * t_6154fb)
+                        + w_beta * t_06a694
                         + w_alpha * t_cfcf4e)
-                + m
-                    * (z_dot[0]
-                        * (0.5 * w_gamma * (4.0 * z_dx + 2.0 * d * z_dth1 * s_th1)
-                            + w_beta * t_4e8aee + w_sigma * t_1567cb)
-                        + tangent[1] * (w_sigma * t_9ab50a + w_alpha * t_c4fb4b)
-                        + v_dot[1]
-                            * (0.5 * (4.0 * dy - 2.0 * d * dth1 * c_th1)
-                                + w_alpha * t_43a214 + w_beta * t_9ab50a)
-                        + tangent[0] * (w_alpha * t_4e8aee + w_sigma * t_b72c7f)
-                        + v_dot[0]
-                            * (w_alpha * t_1567cb + w_beta * t_b72c7f
-                                + 0.5 * (4.0 * dx + 2.0 * d * dth1 * s_th1))
-                        + z_dot[1]
-                            * (0.5 * w_gamma * (4.0 * z_dy - 2.0 * d * z_dth1 * c_th1)
-                                + w_sigma * t_43a214 + w_beta * t_c4fb4b));
+                + m * (z_dot[0]
+                    * (0.5 * w_gamma * (4.0 * z_dx + 2.0 * d * z_dth1 * s_th1)
+                        + w_beta * t_4e8aee
+                        + w_sigma * t_1567cb)
+                    + tangent[1] * (w_sigma * t_9ab50a + w_alpha * t_c4fb4b)
+                    + v_dot[1]
+                        * (0.5 * (4.0 * dy - 2.0 * d * dth1 * c_th1)
+                            + w_alpha * t_43a214
+                            + w_beta * t_9ab50a)
+                    + tangent[0] * (w_alpha * t_4e8aee + w_sigma * t_b72c7f)
+                    + v_dot[0]
+                        * (w_alpha * t_1567cb
+                            + w_beta * t_b72c7f
+                            + 0.5 * (4.0 * dx + 2.0 * d * dth1 * s_th1))
+                    + z_dot[1]
+                        * (0.5 * w_gamma * (4.0 * z_dy - 2.0 * d * z_dth1 * c_th1)
+                            + w_sigma * t_43a214
+                            + w_beta * t_c4fb4b));
             let w = w_sigma
-                * (z_dth1 * t_cfcf4e + grad[2] * j * z_dth0
+                * (z_dth1 * t_cfcf4e
+                    + grad[2] * j * z_dth0
                     + m * (z_dy * t_43a214 + z_dx * t_1567cb))
-                + 0.5 * w_gamma
-                    * (j * (z_dth0 * z_dth0) + z_dth1 * t_06a694
+                + 0.5
+                    * w_gamma
+                    * (j * (z_dth0 * z_dth0)
+                        + z_dth1 * t_06a694
                         + m * (z_dx * t_b72c7f + z_dy * t_9ab50a))
                 + kp * (2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1))
                 + w_beta
-                    * (z_dth1 * t_e0116f + m * (z_dy * t_c4fb4b + z_dx * t_4e8aee)
+                    * (z_dth1 * t_e0116f
+                        + m * (z_dy * t_c4fb4b + z_dx * t_4e8aee)
                         + j * dth0 * z_dth0)
                 + w_alpha
-                    * (m * (dx * t_1567cb + dy * t_43a214) + grad[2] * j * dth0
-                        + dth1 * t_cfcf4e)
-                + 0.5
-                    * (dth1 * t_e0116f + j * (dth0 * dth0)
-                        + m * (dx * t_4e8aee + dy * t_c4fb4b));
+                    * (m * (dx * t_1567cb + dy * t_43a214) + grad[2] * j * dth0 + dth1 * t_cfcf4e)
+                + 0.5 * (dth1 * t_e0116f + j * (dth0 * dth0) + m * (dx * t_4e8aee + dy * t_c4fb4b));
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
             Ok((w_dot, w))
         }
@@ -1310,10 +1370,8 @@ pub mod ntrailer1 {
             q: &[f64; 4],
             v: &[f64; 4],
             z: &[f64; 4],
-        ) -> Result<
-            (f64, f64, SVector<f64, 4>, SVector<f64, 2>, SVector<f64, 2>),
-            SystemError,
-        > {
+        ) -> Result<(f64, f64, SVector<f64, 4>, SVector<f64, 2>, SVector<f64, 2>), SystemError>
+        {
             let x = q[0];
             let y = q[1];
             let th0 = q[2];
@@ -1339,15 +1397,9 @@ pub mod ntrailer1 {
             let kinetic = 0.5
                 * (dth1 * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * (j + m * (d * d)))
                     + j * (dth0 * dth0)
-                    + m
-                        * (dx * (2.0 * dx + d * dth1 * s_th1)
-                            + dy * (2.0 * dy - d * dth1 * c_th1)));
-            let gamma_3 = SVector::from([
-                gamma_2[0],
-                gamma_2[1],
-                gamma_2[2],
-                gamma_2[3],
-            ]);
+                    + m * (dx * (2.0 * dx + d * dth1 * s_th1)
+                        + dy * (2.0 * dy - d * dth1 * c_th1)));
+            let gamma_3 = SVector::from([gamma_2[0], gamma_2[1], gamma_2[2], gamma_2[3]]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
                 dx * s_th1 + d * dth1 * t_a03f8a - dy * c_th1,
@@ -1358,7 +1410,13 @@ pub mod ntrailer1 {
             ]);
             finite(
                 "observe",
-                &[&[v_2], &[kinetic], gamma_3.as_slice(), av.as_slice(), az.as_slice()],
+                &[
+                    &[v_2],
+                    &[kinetic],
+                    gamma_3.as_slice(),
+                    av.as_slice(),
+                    az.as_slice(),
+                ],
             )?;
             Ok((v_2, kinetic, gamma_3, av, az))
         }
@@ -1405,30 +1463,31 @@ pub mod ntrailer1 {
             let rkkt_l0_0 = rkkt_dinv0_0 * s_th1 * c_th1 * (m + t_6d10d5);
             let (s_th0, c_th0) = th0.sin_cos();
             let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m)
-                + 2.0 * m - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m) + 2.0 * m
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
             let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
             let rkkt_d2_0 = j;
             let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1)
-                + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
+            let rkkt_d3_0 =
+                -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_bd1ff8 = d_dth1 + gamma_dth1 + dth1 * t_6154fb * t_7cac14 * inv_d;
-            let t_42fb6b = d_dx + gamma_dx
-                + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
-                - s_th1 * t_bd1ff8 * inv_d;
+            let t_42fb6b =
+                d_dx + gamma_dx + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
+                    - s_th1 * t_bd1ff8 * inv_d;
             let vdot_fwd_0 = t_42fb6b;
-            let t_eea17e = d_dy + gamma_dy + c_th1 * t_bd1ff8 * inv_d
+            let t_eea17e = d_dy
+                + gamma_dy
+                + c_th1 * t_bd1ff8 * inv_d
                 + m * -(dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1)
                 - rkkt_l0_0 * t_42fb6b;
             let vdot_fwd_1 = t_eea17e;
             let vdot_fwd_2 = d_dth0 + gamma_dth0;
-            let vdot_fwd_3 = -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l1_0 * t_eea17e
-                + rkkt_l0_1 * t_42fb6b);
-            let t_98cc4d = rkkt_dinv1_0 * vdot_fwd_1
-                - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
+            let vdot_fwd_3 =
+                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l1_0 * t_eea17e + rkkt_l0_1 * t_42fb6b);
+            let t_98cc4d = rkkt_dinv1_0 * vdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
             let vdot_0 = rkkt_dinv0_0 * vdot_fwd_0
                 - (rkkt_l0_0 * t_98cc4d + rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3);
             let vdot_1 = t_98cc4d;
@@ -1489,26 +1548,25 @@ pub mod ntrailer1 {
             let rkkt_l0_0 = rkkt_dinv0_0 * s_th1 * c_th1 * (m + t_6d10d5);
             let (s_th0, c_th0) = th0.sin_cos();
             let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m)
-                + 2.0 * m - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_d1_0 = c_th1 * c_th1 * ((t_6154fb * inv_d - d * m) * inv_d - m) + 2.0 * m
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
             let rkkt_l1_0 = rkkt_dinv1_0 * -(rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1 + c_th0);
             let rkkt_d2_0 = j;
             let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0)
-                + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_06a694 = d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb;
-            let t_49d9ae = m * (2.0 * z_dx + d * z_dth1 * s_th1)
-                - s_th1 * t_06a694 * inv_d;
+            let t_49d9ae = m * (2.0 * z_dx + d * z_dth1 * s_th1) - s_th1 * t_06a694 * inv_d;
             let z_projected_fwd_0 = t_49d9ae;
-            let t_8acd9e = m * (2.0 * z_dy - d * z_dth1 * c_th1)
-                + c_th1 * t_06a694 * inv_d - rkkt_l0_0 * t_49d9ae;
+            let t_8acd9e = m * (2.0 * z_dy - d * z_dth1 * c_th1) + c_th1 * t_06a694 * inv_d
+                - rkkt_l0_0 * t_49d9ae;
             let z_projected_fwd_1 = t_8acd9e;
             let z_projected_fwd_2 = j * z_dth0;
             let z_projected_fwd_3 = -(rkkt_l0_1 * t_49d9ae + rkkt_l1_0 * t_8acd9e);
-            let t_3b5c01 = rkkt_dinv1_0 * z_projected_fwd_1
-                - rkkt_dinv3_0 * rkkt_l1_0 * z_projected_fwd_3;
+            let t_3b5c01 =
+                rkkt_dinv1_0 * z_projected_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * z_projected_fwd_3;
             let z_projected_0 = rkkt_dinv0_0 * z_projected_fwd_0
                 - (rkkt_l0_0 * t_3b5c01 + rkkt_dinv3_0 * rkkt_l0_1 * z_projected_fwd_3);
             let z_projected_1 = t_3b5c01;
@@ -1523,8 +1581,7 @@ pub mod ntrailer1 {
             let grad_fwd_1 = t_b124db;
             let grad_fwd_2 = s_th0;
             let grad_fwd_3 = -(rkkt_l1_0 * t_b124db + rkkt_l0_1 * t_6a3358);
-            let t_b3dedb = grad_fwd_1 * rkkt_dinv1_0
-                - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let t_b3dedb = grad_fwd_1 * rkkt_dinv1_0 - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
             let grad_0 = grad_fwd_0 * rkkt_dinv0_0
                 - (grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1 + rkkt_l0_0 * t_b3dedb);
             let grad_1 = t_b3dedb;
@@ -1532,18 +1589,17 @@ pub mod ntrailer1 {
             let t_19f6b8 = z_p_0 * c_th1 + z_p_1 * s_th1;
             let t_2fe808 = dth1 * t_6154fb * t_19f6b8 * inv_d + s_th1;
             let t_93ee00 = z_p_3 * d * c_th1;
-            let t_5f27c0 = x + m * dth1 * (s_th1 * t_19f6b8 - t_93ee00)
-                - s_th1 * t_2fe808 * inv_d;
+            let t_5f27c0 = x + m * dth1 * (s_th1 * t_19f6b8 - t_93ee00) - s_th1 * t_2fe808 * inv_d;
             let zdot_fwd_0 = t_5f27c0;
             let t_86e75d = z_p_3 * d * s_th1;
-            let t_e28358 = y + c_th1 * t_2fe808 * inv_d
-                + m * dth1 * -(t_86e75d + c_th1 * t_19f6b8) - rkkt_l0_0 * t_5f27c0;
+            let t_e28358 = y + c_th1 * t_2fe808 * inv_d + m * dth1 * -(t_86e75d + c_th1 * t_19f6b8)
+                - rkkt_l0_0 * t_5f27c0;
             let zdot_fwd_1 = t_e28358;
             let zdot_fwd_2 = s_th0;
             let zdot_fwd_3 = -(dth0 * (z_p_0 * c_th0 + z_p_1 * s_th0)
-                + rkkt_l0_1 * t_5f27c0 + rkkt_l1_0 * t_e28358);
-            let t_a52d1e = rkkt_dinv1_0 * zdot_fwd_1
-                - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
+                + rkkt_l0_1 * t_5f27c0
+                + rkkt_l1_0 * t_e28358);
+            let t_a52d1e = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
             let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
                 - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_a52d1e);
             let zdot_1 = t_a52d1e;
@@ -1551,16 +1607,14 @@ pub mod ntrailer1 {
 
             let t_631f77 = grad_1 * c_th1 - grad_0 * s_th1;
             let gamma_2 = SVector::from([
-                -(m
-                    * (kd * (2.0 * dx + d * dth1 * s_th1) + ki * (2.0 * z_p_0 + t_86e75d)
-                        + kp * (s_th1 * t_631f77 + 2.0 * grad_0))),
-                -(m
-                    * (kd * (2.0 * dy - d * dth1 * c_th1) + ki * (2.0 * z_p_1 - t_93ee00)
-                        + kp * (2.0 * grad_1 - c_th1 * t_631f77))),
+                -(m * (kd * (2.0 * dx + d * dth1 * s_th1)
+                    + ki * (2.0 * z_p_0 + t_86e75d)
+                    + kp * (s_th1 * t_631f77 + 2.0 * grad_0))),
+                -(m * (kd * (2.0 * dy - d * dth1 * c_th1)
+                    + ki * (2.0 * z_p_1 - t_93ee00)
+                    + kp * (2.0 * grad_1 - c_th1 * t_631f77))),
                 -(j * (kd * dth0 + z_p_2 * ki + grad_2 * kp)),
-                -(kp
-                    * (d * m * (grad_0 * s_th1 - grad_1 * c_th1)
-                        + t_6154fb * t_631f77 * inv_d)
+                -(kp * (d * m * (grad_0 * s_th1 - grad_1 * c_th1) + t_6154fb * t_631f77 * inv_d)
                     + ki * (d * m * (z_p_0 * s_th1 - z_p_1 * c_th1) + z_p_3 * t_6154fb)
                     + kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)),
             ]);
@@ -1568,9 +1622,7 @@ pub mod ntrailer1 {
                 z_p_0 + zdot_0 * period,
                 z_p_1 + zdot_1 * period,
                 z_p_2 + zdot_2 * period,
-                z_p_3
-                    + period * (zdot_1 * c_th1 - (dth1 * t_19f6b8 + zdot_0 * s_th1))
-                        * inv_d,
+                z_p_3 + period * (zdot_1 * c_th1 - (dth1 * t_19f6b8 + zdot_0 * s_th1)) * inv_d,
             ]);
             finite("controller_step", &[gamma_2.as_slice(), z_next.as_slice()])?;
             Ok((gamma_2, z_next))
@@ -1589,7 +1641,11 @@ pub mod ntrailer1 {
 
         fn params(&self) -> Vec<(String, f64)> {
             let values = [self.d, self.m, self.j, self.kp, self.kd, self.ki];
-            Self::PARAMS.iter().zip(values).map(|(n, x)| (n.to_string(), x)).collect()
+            Self::PARAMS
+                .iter()
+                .zip(values)
+                .map(|(n, x)| (n.to_string(), x))
+                .collect()
         }
 
         fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
@@ -1633,18 +1689,9 @@ pub mod ntrailer1 {
             Ok(())
         }
 
-        fn observe(
-            &self,
-            q: &[f64],
-            v: &[f64],
-            z: &[f64],
-        ) -> Result<Observation, SystemError> {
-            let (morse, kinetic, gamma, av, az) = Self::observe(
-                self,
-                fixed(q)?,
-                fixed(v)?,
-                fixed(z)?,
-            )?;
+        fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
+            let (morse, kinetic, gamma, av, az) =
+                Self::observe(self, fixed(q)?, fixed(v)?, fixed(z)?)?;
             Ok(Observation {
                 morse,
                 kinetic_energy: kinetic,
@@ -1689,13 +1736,8 @@ pub mod ntrailer1 {
             _u: &mut [f64],
             z_next: &mut [f64],
         ) -> Result<(), SystemError> {
-            let (gamma_, z_next_) = Self::controller_step(
-                self,
-                fixed(q)?,
-                fixed(v)?,
-                fixed(z)?,
-                h,
-            )?;
+            let (gamma_, z_next_) =
+                Self::controller_step(self, fixed(q)?, fixed(v)?, fixed(z)?, h)?;
             gamma.copy_from_slice(gamma_.as_slice());
             z_next.copy_from_slice(z_next_.as_slice());
             Ok(())
@@ -1747,11 +1789,10 @@ pub mod ntrailer1 {
 
     /// A slice as a fixed-size array; a wrong length is reported as the interpreter does.
     fn fixed<const K: usize>(x: &[f64]) -> Result<&[f64; K], SystemError> {
-        x.try_into()
-            .map_err(|_| SystemError::Shape {
-                expected: K,
-                got: x.len(),
-            })
+        x.try_into().map_err(|_| SystemError::Shape {
+            expected: K,
+            got: x.len(),
+        })
     }
 
     /// A matrix from its rows (reads like the matrix it builds).
@@ -1773,10 +1814,7 @@ pub mod ntrailer1 {
 
     /// LU with partial pivoting; a pivot below `1e-13` of the largest entry means singular
     /// (the test of the model's tape evaluator).
-    fn lu<const K: usize>(
-        m: SMatrix<f64, K, K>,
-        what: &'static str,
-    ) -> Result<Lu<K>, SystemError>
+    fn lu<const K: usize>(m: SMatrix<f64, K, K>, what: &'static str) -> Result<Lu<K>, SystemError>
     where
         Const<K>: DimMin<Const<K>, Output = Const<K>>,
     {
@@ -1798,7 +1836,8 @@ pub mod ntrailer1 {
     where
         Const<K>: DimMin<Const<K>, Output = Const<K>>,
     {
-        lu.solve(&SVector::from(b)).ok_or(SystemError::Singular { what })
+        lu.solve(&SVector::from(b))
+            .ok_or(SystemError::Singular { what })
     }
 }
 

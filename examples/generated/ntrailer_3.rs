@@ -5,8 +5,8 @@ pub mod ntrailer3 {
     use ::nhpid::runtime::nalgebra::{Const, DimMin, linalg::LU};
     use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::{
-        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem,
-        System, SystemError,
+        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem, System,
+        SystemError,
     };
     use std::sync::LazyLock;
 
@@ -101,7 +101,10 @@ pub mod ntrailer3 {
 
         /// With the constant disturbance covector (frame components) set to `disturbance`.
         pub fn with_disturbance(self, disturbance: [f64; 6]) -> Self {
-            Ntrailer3 { disturbance, ..self }
+            Ntrailer3 {
+                disturbance,
+                ..self
+            }
         }
 
         /// The metric `G(q)` (the inertia tensor 𝕀) in the frame.
@@ -153,7 +156,14 @@ pub mod ntrailer3 {
                     j + 2.0 * m * (d * d),
                     t_13e182,
                 ],
-                [t_f4bf88, -(d * m * c_th3), 0.0, t_e76efe, t_13e182, j + m * (d * d)],
+                [
+                    t_f4bf88,
+                    -(d * m * c_th3),
+                    0.0,
+                    t_e76efe,
+                    t_13e182,
+                    j + m * (d * d),
+                ],
             ])
         }
 
@@ -186,19 +196,22 @@ pub mod ntrailer3 {
             let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
             let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
             SVector::from([
-                0.5 * d * m
-                    * (4.0 * (dth2 * dth2) * c_th2 + 2.0 * (dth3 * dth3) * c_th3
+                0.5 * d
+                    * m
+                    * (4.0 * (dth2 * dth2) * c_th2
+                        + 2.0 * (dth3 * dth3) * c_th3
                         + 6.0 * (dth1 * dth1) * c_th1),
-                0.5 * d * m
-                    * (4.0 * (dth2 * dth2) * s_th2 + 2.0 * (dth3 * dth3) * s_th3
+                0.5 * d
+                    * m
+                    * (4.0 * (dth2 * dth2) * s_th2
+                        + 2.0 * (dth3 * dth3) * s_th3
                         + 6.0 * (dth1 * dth1) * s_th1),
                 0.0,
                 0.5 * m
                     * (d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5)
                         + dth1
                             * (d * d * -(dth2 * (t_2e7c34 - t_43079d) + dth3 * t_efb0fa)
-                                - d * d
-                                    * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d)))),
+                                - d * d * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d)))),
                 0.5 * m
                     * (d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138)
                         + dth2 * (d * d * -t_9cb5c6 - d * d * t_9cb5c6)),
@@ -228,7 +241,14 @@ pub mod ntrailer3 {
             let (s_th3, c_th3) = th3.sin_cos();
             rows([
                 [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0],
-                [s_th1, -c_th1, 0.0, d * (c_th1 * c_th1 + s_th1 * s_th1), 0.0, 0.0],
+                [
+                    s_th1,
+                    -c_th1,
+                    0.0,
+                    d * (c_th1 * c_th1 + s_th1 * s_th1),
+                    0.0,
+                    0.0,
+                ],
                 [
                     s_th2,
                     -c_th2,
@@ -275,9 +295,8 @@ pub mod ntrailer3 {
                     dth2 * c_th2,
                     dth2 * s_th2,
                     0.0,
-                    d
-                        * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
-                            + dth1 * (s_th2 * c_th1 - s_th1 * c_th2)),
+                    d * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
+                        + dth1 * (s_th2 * c_th1 - s_th1 * c_th2)),
                     0.0,
                     0.0,
                 ],
@@ -285,12 +304,10 @@ pub mod ntrailer3 {
                     dth3 * c_th3,
                     dth3 * s_th3,
                     0.0,
-                    d
-                        * (dth3 * (c_th3 * s_th1 - s_th3 * c_th1)
-                            + dth1 * (s_th3 * c_th1 - c_th3 * s_th1)),
-                    d
-                        * (dth3 * (s_th2 * c_th3 - s_th3 * c_th2)
-                            + dth2 * (s_th3 * c_th2 - s_th2 * c_th3)),
+                    d * (dth3 * (c_th3 * s_th1 - s_th3 * c_th1)
+                        + dth1 * (s_th3 * c_th1 - c_th3 * s_th1)),
+                    d * (dth3 * (s_th2 * c_th3 - s_th3 * c_th2)
+                        + dth2 * (s_th3 * c_th2 - s_th2 * c_th3)),
                     0.0,
                 ],
             ])
@@ -328,10 +345,8 @@ pub mod ntrailer3 {
         pub fn projections(
             &self,
             q: &[f64; 6],
-        ) -> Result<
-            (SMatrix<f64, 6, 6>, SMatrix<f64, 6, 6>, SMatrix<f64, 6, 6>),
-            SystemError,
-        > {
+        ) -> Result<(SMatrix<f64, 6, 6>, SMatrix<f64, 6, 6>, SMatrix<f64, 6, 6>), SystemError>
+        {
             let th0 = q[2];
             let th1 = q[3];
             let th2 = q[4];
@@ -365,9 +380,30 @@ pub mod ntrailer3 {
                     -(d * m * c_th3),
                 ],
                 [0.0, 0.0, j, 0.0, 0.0, 0.0],
-                [t_008ae4, -(3.0 * d * m * c_th1), 0.0, t_7dea4c, t_b8bdfb, t_e76efe],
-                [t_83c073, -(2.0 * d * m * c_th2), 0.0, t_b8bdfb, t_5a72ba, t_13e182],
-                [t_f4bf88, -(d * m * c_th3), 0.0, t_e76efe, t_13e182, t_6154fb],
+                [
+                    t_008ae4,
+                    -(3.0 * d * m * c_th1),
+                    0.0,
+                    t_7dea4c,
+                    t_b8bdfb,
+                    t_e76efe,
+                ],
+                [
+                    t_83c073,
+                    -(2.0 * d * m * c_th2),
+                    0.0,
+                    t_b8bdfb,
+                    t_5a72ba,
+                    t_13e182,
+                ],
+                [
+                    t_f4bf88,
+                    -(d * m * c_th3),
+                    0.0,
+                    t_e76efe,
+                    t_13e182,
+                    t_6154fb,
+                ],
             ]);
             let (s_th0, c_th0) = th0.sin_cos();
             let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
@@ -441,7 +477,9 @@ pub mod ntrailer3 {
                     ],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                    [s_th2, -c_th2, 0.0, t_c3e2ee, t_c2ea81, 0.0, 0.0, 0.0, 0.0, 0.0],
+                    [
+                        s_th2, -c_th2, 0.0, t_c3e2ee, t_c2ea81, 0.0, 0.0, 0.0, 0.0, 0.0,
+                    ],
                     [
                         s_th3,
                         -c_th3,
@@ -681,78 +719,79 @@ pub mod ntrailer3 {
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3
-                - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d * m
-                * (3.0 * s_th1
-                    - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+            let t_8a449e = d
+                * m
+                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
             let t_6154fb = j + m * (d * d);
             let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m
-                * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let rkkt_d0_0 = m
                 * (4.0
-                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
+                    - (s_th3 * t_f4c69f
+                        + 3.0 * (s_th1 * s_th1)
                         + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                + -(s_th1 * t_8a449e + t_f4c69f * t_f4c69f * t_bce9b1
-                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247) * inv_d;
+                + -(s_th1 * t_8a449e
+                    + t_f4c69f * t_f4c69f * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
+                    * inv_d;
             let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let t_655514 = c_th1 * t_0cb26f
-                - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let rkkt_l0_0 = rkkt_dinv0_0
-                * (m
-                    * (c_th3 * t_f4c69f + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                        + 3.0 * s_th1 * c_th1)
+                * (m * (c_th3 * t_f4c69f
+                    + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                    + 3.0 * s_th1 * c_th1)
                     + (c_th1 * t_8a449e
                         - (t_655514 * t_f4c69f * t_bce9b1
-                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d);
+                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                        * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
             let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
             let rkkt_d1_0 = (c_th1
                 * (c_th1 * t_7dea4c * inv_d
                     + d * m
-                        * -(3.0 * c_th1 + t_655514 * t_0cb26f
+                        * -(3.0 * c_th1
+                            + t_655514 * t_0cb26f
                             + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
                 - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
                     - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
-                    * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_655514 * t_bce9b1))
+                    * (c_th1 * t_dc7f48 - c_th2)
+                    + t_655514 * t_655514 * t_bce9b1))
                 * inv_d
-                + m
-                    * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                        - 3.0 * (c_th1 * c_th1)) - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+                + m * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    - 3.0 * (c_th1 * c_th1))
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
             let rkkt_l1_0 = rkkt_dinv1_0 * -(rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1 + c_th0);
             let rkkt_d2_0 = j;
             let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0)
-                + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
-            let t_fd9232 = x
-                + -(s_th1 * s_th1 + s_th3 * t_f4c69f
-                    + s_th2 * (s_th2 - s_th1 * t_dc7f48)) * inv_d;
+            let t_fd9232 =
+                x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
+                    * inv_d;
             let grad_fwd_0 = t_fd9232;
             let t_03b435 = y
-                + (s_th1 * c_th1
-                    - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514)) * inv_d
+                + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514)) * inv_d
                 - rkkt_l0_0 * t_fd9232;
             let grad_fwd_1 = t_03b435;
             let grad_fwd_2 = s_th0;
             let grad_fwd_3 = -(rkkt_l0_1 * t_fd9232 + rkkt_l1_0 * t_03b435);
-            let t_b53e81 = grad_fwd_1 * rkkt_dinv1_0
-                - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let t_b53e81 = grad_fwd_1 * rkkt_dinv1_0 - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
             let grad_0 = grad_fwd_0 * rkkt_dinv0_0
                 - (rkkt_l0_0 * t_b53e81 + grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1);
             let grad_1 = t_b53e81;
             let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
 
             let t_46dbeb = grad_1 * c_th1 - grad_0 * s_th1;
-            let t_97deb2 = -(grad_0 * (s_th2 - s_th1 * t_dc7f48)
-                + grad_1 * (c_th1 * t_dc7f48 - c_th2));
+            let t_97deb2 =
+                -(grad_0 * (s_th2 - s_th1 * t_dc7f48) + grad_1 * (c_th1 * t_dc7f48 - c_th2));
             let t_c12e6a = -(grad_0 * t_f4c69f + grad_1 * t_655514);
             let p_d_grad_v = SVector::from([
                 grad_0,
@@ -763,24 +802,24 @@ pub mod ntrailer3 {
                 t_c12e6a * inv_d,
             ]);
             let p_dstar_d_v = SVector::from([
-                m
-                    * (2.0 * s_th2 * t_97deb2 + 3.0 * s_th1 * t_46dbeb + s_th3 * t_c12e6a
-                        + 4.0 * grad_0),
-                m
-                    * (4.0 * grad_1
-                        - (2.0 * c_th2 * t_97deb2 + 3.0 * c_th1 * t_46dbeb
-                            + c_th3 * t_c12e6a)),
+                m * (2.0 * s_th2 * t_97deb2
+                    + 3.0 * s_th1 * t_46dbeb
+                    + s_th3 * t_c12e6a
+                    + 4.0 * grad_0),
+                m * (4.0 * grad_1
+                    - (2.0 * c_th2 * t_97deb2 + 3.0 * c_th1 * t_46dbeb + c_th3 * t_c12e6a)),
                 grad_2 * j,
                 t_7dea4c * t_46dbeb * inv_d
                     + d * m
-                        * (t_0cb26f * t_c12e6a + t_62d425 * t_97deb2
-                            + 3.0 * grad_0 * s_th1 - 3.0 * grad_1 * c_th1),
+                        * (t_0cb26f * t_c12e6a + t_62d425 * t_97deb2 + 3.0 * grad_0 * s_th1
+                            - 3.0 * grad_1 * c_th1),
                 d * m
                     * (t_c12e6a * t_77c205 + 2.0 * grad_0 * s_th2 + t_62d425 * t_46dbeb
-                        - 2.0 * grad_1 * c_th2) + t_5a72ba * t_97deb2 * inv_d,
+                        - 2.0 * grad_1 * c_th2)
+                    + t_5a72ba * t_97deb2 * inv_d,
                 d * m
-                    * (t_97deb2 * t_77c205 + grad_0 * s_th3 + t_0cb26f * t_46dbeb
-                        - grad_1 * c_th3) + t_6154fb * t_c12e6a * inv_d,
+                    * (t_97deb2 * t_77c205 + grad_0 * s_th3 + t_0cb26f * t_46dbeb - grad_1 * c_th3)
+                    + t_6154fb * t_c12e6a * inv_d,
             ]);
             finite(
                 "projected_gradient",
@@ -869,16 +908,16 @@ pub mod ntrailer3 {
             let ginv_fwd_0 = -metric_l0_0;
             let ginv_fwd_1 = metric_l0_0 * metric_l3_0 - metric_l0_1;
             let ginv_fwd_2 = metric_l0_0 * metric_l3_1
-                - (metric_l0_2
-                    + metric_l4_0 * (metric_l0_0 * metric_l3_0 - metric_l0_1));
-            let t_443e06 = ginv_fwd_1 * metric_dinv4_0
-                - ginv_fwd_2 * metric_dinv5_0 * metric_l4_0;
+                - (metric_l0_2 + metric_l4_0 * (metric_l0_0 * metric_l3_0 - metric_l0_1));
+            let t_443e06 = ginv_fwd_1 * metric_dinv4_0 - ginv_fwd_2 * metric_dinv5_0 * metric_l4_0;
             let t_36a4f7 = ginv_fwd_0 * metric_dinv3_0
                 - (metric_l3_0 * t_443e06 + ginv_fwd_2 * metric_dinv5_0 * metric_l3_1);
             let ginv_0 = metric_dinv0_0
-                - (metric_l0_1 * t_443e06 + metric_l0_0 * t_36a4f7
+                - (metric_l0_1 * t_443e06
+                    + metric_l0_0 * t_36a4f7
                     + ginv_fwd_2 * metric_dinv5_0 * metric_l0_2);
-            let ginv_1 = -(metric_l1_0 * t_36a4f7 + metric_l1_1 * t_443e06
+            let ginv_1 = -(metric_l1_0 * t_36a4f7
+                + metric_l1_1 * t_443e06
                 + ginv_fwd_2 * metric_dinv5_0 * metric_l1_2);
             let ginv_2 = t_36a4f7;
             let ginv_3 = t_443e06;
@@ -886,16 +925,17 @@ pub mod ntrailer3 {
             let ginv_fwd2_0 = -metric_l1_0;
             let ginv_fwd2_1 = metric_l1_0 * metric_l3_0 - metric_l1_1;
             let ginv_fwd2_2 = metric_l1_0 * metric_l3_1
-                - (metric_l4_0 * (metric_l1_0 * metric_l3_0 - metric_l1_1)
-                    + metric_l1_2);
-            let t_b117b5 = ginv_fwd2_1 * metric_dinv4_0
-                - ginv_fwd2_2 * metric_dinv5_0 * metric_l4_0;
+                - (metric_l4_0 * (metric_l1_0 * metric_l3_0 - metric_l1_1) + metric_l1_2);
+            let t_b117b5 =
+                ginv_fwd2_1 * metric_dinv4_0 - ginv_fwd2_2 * metric_dinv5_0 * metric_l4_0;
             let t_24c1e8 = ginv_fwd2_0 * metric_dinv3_0
                 - (metric_l3_0 * t_b117b5 + ginv_fwd2_2 * metric_dinv5_0 * metric_l3_1);
             let ginv2_0 = -(ginv_fwd2_2 * metric_dinv5_0 * metric_l0_2
-                + metric_l0_0 * t_24c1e8 + metric_l0_1 * t_b117b5);
+                + metric_l0_0 * t_24c1e8
+                + metric_l0_1 * t_b117b5);
             let ginv2_1 = metric_dinv1_0
-                - (metric_l1_0 * t_24c1e8 + metric_l1_1 * t_b117b5
+                - (metric_l1_0 * t_24c1e8
+                    + metric_l1_1 * t_b117b5
                     + ginv_fwd2_2 * metric_dinv5_0 * metric_l1_2);
             let ginv2_2 = t_24c1e8;
             let ginv2_3 = t_b117b5;
@@ -903,14 +943,16 @@ pub mod ntrailer3 {
             let ginv3_0 = metric_dinv2_0;
             let ginv_fwd4_0 = -metric_l3_0;
             let ginv_fwd4_1 = metric_l3_0 * metric_l4_0 - metric_l3_1;
-            let t_a5f5c3 = ginv_fwd4_0 * metric_dinv4_0
-                - ginv_fwd4_1 * metric_dinv5_0 * metric_l4_0;
+            let t_a5f5c3 =
+                ginv_fwd4_0 * metric_dinv4_0 - ginv_fwd4_1 * metric_dinv5_0 * metric_l4_0;
             let t_9edd1b = metric_dinv3_0
                 - (ginv_fwd4_1 * metric_dinv5_0 * metric_l3_1 + metric_l3_0 * t_a5f5c3);
             let ginv4_0 = -(ginv_fwd4_1 * metric_dinv5_0 * metric_l0_2
-                + metric_l0_1 * t_a5f5c3 + metric_l0_0 * t_9edd1b);
+                + metric_l0_1 * t_a5f5c3
+                + metric_l0_0 * t_9edd1b);
             let ginv4_1 = -(metric_l1_1 * t_a5f5c3
-                + ginv_fwd4_1 * metric_dinv5_0 * metric_l1_2 + metric_l1_0 * t_9edd1b);
+                + ginv_fwd4_1 * metric_dinv5_0 * metric_l1_2
+                + metric_l1_0 * t_9edd1b);
             let ginv4_2 = t_9edd1b;
             let ginv4_3 = t_a5f5c3;
             let ginv4_4 = ginv_fwd4_1 * metric_dinv5_0;
@@ -920,22 +962,20 @@ pub mod ntrailer3 {
                 + ginv_fwd5_0 * metric_dinv5_0 * metric_l3_1);
             let ginv5_0 = -(metric_l0_1
                 * (metric_dinv4_0 - ginv_fwd5_0 * metric_dinv5_0 * metric_l4_0)
-                + metric_l0_0 * t_79a87a + ginv_fwd5_0 * metric_dinv5_0 * metric_l0_2);
+                + metric_l0_0 * t_79a87a
+                + ginv_fwd5_0 * metric_dinv5_0 * metric_l0_2);
             let ginv5_1 = -(ginv_fwd5_0 * metric_dinv5_0 * metric_l1_2
                 + metric_l1_0 * t_79a87a
-                + metric_l1_1
-                    * (metric_dinv4_0 - ginv_fwd5_0 * metric_dinv5_0 * metric_l4_0));
+                + metric_l1_1 * (metric_dinv4_0 - ginv_fwd5_0 * metric_dinv5_0 * metric_l4_0));
             let ginv5_2 = t_79a87a;
             let ginv5_3 = metric_dinv4_0 - ginv_fwd5_0 * metric_dinv5_0 * metric_l4_0;
             let ginv5_4 = ginv_fwd5_0 * metric_dinv5_0;
             let ginv6_0 = metric_dinv5_0
                 * (metric_l0_1 * metric_l4_0
-                    - (metric_l0_0 * (metric_l3_0 * metric_l4_0 - metric_l3_1)
-                        + metric_l0_2));
+                    - (metric_l0_0 * (metric_l3_0 * metric_l4_0 - metric_l3_1) + metric_l0_2));
             let ginv6_1 = metric_dinv5_0
                 * (metric_l1_1 * metric_l4_0
-                    - (metric_l1_0 * (metric_l3_0 * metric_l4_0 - metric_l3_1)
-                        + metric_l1_2));
+                    - (metric_l1_0 * (metric_l3_0 * metric_l4_0 - metric_l3_1) + metric_l1_2));
             let ginv6_2 = metric_dinv5_0 * (metric_l3_0 * metric_l4_0 - metric_l3_1);
             let ginv6_3 = -(metric_dinv5_0 * metric_l4_0);
             let ginv6_4 = metric_dinv5_0;
@@ -953,9 +993,30 @@ pub mod ntrailer3 {
                     -(d * m * c_th3),
                 ],
                 [0.0, 0.0, j, 0.0, 0.0, 0.0],
-                [t_008ae4, -(3.0 * d * m * c_th1), 0.0, t_7dea4c, t_b8bdfb, t_e76efe],
-                [t_83c073, -(2.0 * d * m * c_th2), 0.0, t_b8bdfb, t_5a72ba, t_13e182],
-                [t_f4bf88, -(d * m * c_th3), 0.0, t_e76efe, t_13e182, t_6154fb],
+                [
+                    t_008ae4,
+                    -(3.0 * d * m * c_th1),
+                    0.0,
+                    t_7dea4c,
+                    t_b8bdfb,
+                    t_e76efe,
+                ],
+                [
+                    t_83c073,
+                    -(2.0 * d * m * c_th2),
+                    0.0,
+                    t_b8bdfb,
+                    t_5a72ba,
+                    t_13e182,
+                ],
+                [
+                    t_f4bf88,
+                    -(d * m * c_th3),
+                    0.0,
+                    t_e76efe,
+                    t_13e182,
+                    t_6154fb,
+                ],
             ]);
             let t_2632d2 = 3.0 * d * m * dth1 * c_th1;
             let t_77fa1c = 2.0 * d * m * dth2 * c_th2;
@@ -965,8 +1026,8 @@ pub mod ntrailer3 {
             let t_08124a = d * m * dth3 * s_th3;
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
-            let t_13088b = m * (d * d)
-                * (dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34));
+            let t_13088b =
+                m * (d * d) * (dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34));
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
             let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
@@ -991,13 +1052,19 @@ pub mod ntrailer3 {
                     dth2 * c_th2,
                     dth2 * s_th2,
                     0.0,
-                    d
-                        * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
-                            + dth1 * (s_th2 * c_th1 - s_th1 * c_th2)),
+                    d * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
+                        + dth1 * (s_th2 * c_th1 - s_th1 * c_th2)),
                     0.0,
                     0.0,
                 ],
-                [dth3 * c_th3, dth3 * s_th3, 0.0, d * t_93b47d, d * t_09f138, 0.0],
+                [
+                    dth3 * c_th3,
+                    dth3 * s_th3,
+                    0.0,
+                    d * t_93b47d,
+                    d * t_09f138,
+                    0.0,
+                ],
             ]);
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -1099,7 +1166,9 @@ pub mod ntrailer3 {
                     ],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                    [s_th2, -c_th2, 0.0, t_c3e2ee, t_c2ea81, 0.0, 0.0, 0.0, 0.0, 0.0],
+                    [
+                        s_th2, -c_th2, 0.0, t_c3e2ee, t_c2ea81, 0.0, 0.0, 0.0, 0.0, 0.0,
+                    ],
                     [
                         s_th3,
                         -c_th3,
@@ -1141,8 +1210,8 @@ pub mod ntrailer3 {
             )?;
             let g_udot_y = metric_matrix * udot_y.fixed_rows::<6>(0);
             let c_uy = contraction * kinv_y.fixed_rows::<6>(0);
-            let c_ginv_y = contraction
-                * SVector::from([ginv_0, ginv_1, 0.0, ginv_2, ginv_3, ginv_4]);
+            let c_ginv_y =
+                contraction * SVector::from([ginv_0, ginv_1, 0.0, ginv_2, ginv_3, ginv_4]);
             let u_c_ginv_y = solve(
                 &kkt_lu,
                 [
@@ -1186,8 +1255,8 @@ pub mod ntrailer3 {
             )?;
             let g_udot_y2 = metric_matrix * udot_y2.fixed_rows::<6>(0);
             let c_uy2 = contraction * kinv_y2.fixed_rows::<6>(0);
-            let c_ginv_y2 = contraction
-                * SVector::from([ginv2_0, ginv2_1, 0.0, ginv2_2, ginv2_3, ginv2_4]);
+            let c_ginv_y2 =
+                contraction * SVector::from([ginv2_0, ginv2_1, 0.0, ginv2_2, ginv2_3, ginv2_4]);
             let u_c_ginv_y2 = solve(
                 &kkt_lu,
                 [
@@ -1231,8 +1300,7 @@ pub mod ntrailer3 {
             )?;
             let g_udot_y3 = metric_matrix * udot_y3.fixed_rows::<6>(0);
             let c_uy3 = contraction * kinv_y3.fixed_rows::<6>(0);
-            let c_ginv_y3 = contraction
-                * SVector::from([0.0, 0.0, ginv3_0, 0.0, 0.0, 0.0]);
+            let c_ginv_y3 = contraction * SVector::from([0.0, 0.0, ginv3_0, 0.0, 0.0, 0.0]);
             let u_c_ginv_y3 = solve(
                 &kkt_lu,
                 [
@@ -1276,8 +1344,8 @@ pub mod ntrailer3 {
             )?;
             let g_udot_y4 = metric_matrix * udot_y4.fixed_rows::<6>(0);
             let c_uy4 = contraction * kinv_y4.fixed_rows::<6>(0);
-            let c_ginv_y4 = contraction
-                * SVector::from([ginv4_0, ginv4_1, 0.0, ginv4_2, ginv4_3, ginv4_4]);
+            let c_ginv_y4 =
+                contraction * SVector::from([ginv4_0, ginv4_1, 0.0, ginv4_2, ginv4_3, ginv4_4]);
             let u_c_ginv_y4 = solve(
                 &kkt_lu,
                 [
@@ -1321,8 +1389,8 @@ pub mod ntrailer3 {
             )?;
             let g_udot_y5 = metric_matrix * udot_y5.fixed_rows::<6>(0);
             let c_uy5 = contraction * kinv_y5.fixed_rows::<6>(0);
-            let c_ginv_y5 = contraction
-                * SVector::from([ginv5_0, ginv5_1, 0.0, ginv5_2, ginv5_3, ginv5_4]);
+            let c_ginv_y5 =
+                contraction * SVector::from([ginv5_0, ginv5_1, 0.0, ginv5_2, ginv5_3, ginv5_4]);
             let u_c_ginv_y5 = solve(
                 &kkt_lu,
                 [
@@ -1366,8 +1434,8 @@ pub mod ntrailer3 {
             )?;
             let g_udot_y6 = metric_matrix * udot_y6.fixed_rows::<6>(0);
             let c_uy6 = contraction * kinv_y6.fixed_rows::<6>(0);
-            let c_ginv_y6 = contraction
-                * SVector::from([ginv6_0, ginv6_1, 0.0, ginv6_2, ginv6_3, ginv6_4]);
+            let c_ginv_y6 =
+                contraction * SVector::from([ginv6_0, ginv6_1, 0.0, ginv6_2, ginv6_3, ginv6_4]);
             let u_c_ginv_y6 = solve(
                 &kkt_lu,
                 [
@@ -1482,60 +1550,63 @@ pub mod ntrailer3 {
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3
-                - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d * m
-                * (3.0 * s_th1
-                    - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+            let t_8a449e = d
+                * m
+                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
             let t_6154fb = j + m * (d * d);
             let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m
-                * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let rkkt_d0_0 = m
                 * (4.0
-                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
+                    - (s_th3 * t_f4c69f
+                        + 3.0 * (s_th1 * s_th1)
                         + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                + -(s_th1 * t_8a449e + t_f4c69f * t_f4c69f * t_bce9b1
-                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247) * inv_d;
+                + -(s_th1 * t_8a449e
+                    + t_f4c69f * t_f4c69f * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
+                    * inv_d;
             let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let t_655514 = c_th1 * t_0cb26f
-                - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let rkkt_l0_0 = rkkt_dinv0_0
-                * (m
-                    * (c_th3 * t_f4c69f + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                        + 3.0 * s_th1 * c_th1)
+                * (m * (c_th3 * t_f4c69f
+                    + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                    + 3.0 * s_th1 * c_th1)
                     + (c_th1 * t_8a449e
                         - (t_655514 * t_f4c69f * t_bce9b1
-                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d);
+                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                        * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
             let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
             let rkkt_d1_0 = (c_th1
                 * (c_th1 * t_7dea4c * inv_d
                     + d * m
-                        * -(3.0 * c_th1 + t_655514 * t_0cb26f
+                        * -(3.0 * c_th1
+                            + t_655514 * t_0cb26f
                             + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
                 - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
                     - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
-                    * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_655514 * t_bce9b1))
+                    * (c_th1 * t_dc7f48 - c_th2)
+                    + t_655514 * t_655514 * t_bce9b1))
                 * inv_d
-                + m
-                    * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                        - 3.0 * (c_th1 * c_th1)) - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+                + m * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    - 3.0 * (c_th1 * c_th1))
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
             let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
             let rkkt_d2_0 = j;
             let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1)
-                + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
+            let rkkt_d3_0 =
+                -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let t_2aaed9 = dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
-                + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
+            let t_2aaed9 =
+                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
             let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
@@ -1543,69 +1614,68 @@ pub mod ntrailer3 {
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
             let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
             let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
-            let t_700af9 = d * (dth1 * t_93b47d + dth2 * t_09f138)
-                + dth3 * (dy * s_th3 + dx * c_th3);
-            let t_44214e = t_6da001 * t_77c205
-                + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
+            let t_700af9 =
+                d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
+            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
             let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_ef74fe = 0.5 * m
+            let t_ef74fe = 0.5
+                * m
                 * (d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5)
                     + dth1
                         * (d * d * -(dth2 * (t_2e7c34 - t_43079d) + dth3 * t_efb0fa)
                             - d * d * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d))));
             let t_b61ffb = gamma_dth1
-                - (d * m
-                    * (t_0cb26f * (t_44214e - t_700af9)
-                        + (t_8871a3 - t_6da001) * t_62d425)
-                    - dth1 * t_7cac14 * t_7dea4c * inv_d + t_ef74fe);
-            let t_11bbdc = 0.5 * m
+                - (d * m * (t_0cb26f * (t_44214e - t_700af9) + (t_8871a3 - t_6da001) * t_62d425)
+                    - dth1 * t_7cac14 * t_7dea4c * inv_d
+                    + t_ef74fe);
+            let t_11bbdc = 0.5
+                * m
                 * (dth3
                     * (d * d * -(dth2 * t_963bea + dth1 * t_a5df52)
                         - d * d * (dth1 * t_a5df52 + dth2 * t_963bea))
                     + d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138));
             let t_ad431f = gamma_dth3
-                - (d * m
-                    * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
-                    + t_6154fb * (t_44214e - t_700af9) * inv_d + t_11bbdc);
+                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
+                    + t_6154fb * (t_44214e - t_700af9) * inv_d
+                    + t_11bbdc);
             let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
-            let t_be5abe = 0.5 * m
+            let t_be5abe = 0.5
+                * m
                 * (d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138)
                     + dth2 * (d * d * -t_9cb5c6 - d * d * t_9cb5c6));
             let t_393f0e = gamma_dth2
                 - (t_be5abe
-                    + (d * m
-                        * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
+                    + (d * m * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
                         + (t_8871a3 - t_6da001) * t_5a72ba * inv_d));
-            let t_5b9ef5 = 4.0 * (dth2 * dth2) * c_th2 + 2.0 * (dth3 * dth3) * c_th3
+            let t_5b9ef5 = 4.0 * (dth2 * dth2) * c_th2
+                + 2.0 * (dth3 * dth3) * c_th3
                 + 6.0 * (dth1 * dth1) * c_th1;
             let t_d8e1ad = gamma_dx
-                + -(s_th1 * t_b61ffb + t_ad431f * t_f4c69f
-                    + (s_th2 - s_th1 * t_dc7f48) * t_393f0e) * inv_d
-                + m
-                    * -(0.5 * d * t_5b9ef5
-                        + (2.0 * s_th2 * (t_8871a3 - t_6da001)
-                            + s_th3 * (t_44214e - t_700af9)
-                            - 3.0 * dth1 * s_th1 * t_7cac14));
+                + -(s_th1 * t_b61ffb + t_ad431f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_393f0e)
+                    * inv_d
+                + m * -(0.5 * d * t_5b9ef5
+                    + (2.0 * s_th2 * (t_8871a3 - t_6da001) + s_th3 * (t_44214e - t_700af9)
+                        - 3.0 * dth1 * s_th1 * t_7cac14));
             let force_fwd_0 = t_d8e1ad;
-            let t_e5c971 = 4.0 * (dth2 * dth2) * s_th2 + 2.0 * (dth3 * dth3) * s_th3
+            let t_e5c971 = 4.0 * (dth2 * dth2) * s_th2
+                + 2.0 * (dth3 * dth3) * s_th3
                 + 6.0 * (dth1 * dth1) * s_th1;
             let t_a54c2f = gamma_dy
-                + m
-                    * -(3.0 * dth1 * c_th1 * t_7cac14
-                        - (c_th3 * (t_44214e - t_700af9)
-                            + 2.0 * c_th2 * (t_8871a3 - t_6da001)) + 0.5 * d * t_e5c971)
+                + m * -(3.0 * dth1 * c_th1 * t_7cac14
+                    - (c_th3 * (t_44214e - t_700af9) + 2.0 * c_th2 * (t_8871a3 - t_6da001))
+                    + 0.5 * d * t_e5c971)
                 + (c_th1 * t_b61ffb
                     - (t_393f0e * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_ad431f))
-                    * inv_d - rkkt_l0_0 * t_d8e1ad;
+                    * inv_d
+                - rkkt_l0_0 * t_d8e1ad;
             let force_fwd_1 = t_a54c2f;
             let force_fwd_2 = gamma_dth0;
-            let force_fwd_3 = -(rkkt_l0_1 * t_d8e1ad + dth0 * (dy * s_th0 + dx * c_th0)
-                + rkkt_l1_0 * t_a54c2f);
-            let t_010956 = force_fwd_1 * rkkt_dinv1_0
-                - force_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let force_fwd_3 =
+                -(rkkt_l0_1 * t_d8e1ad + dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l1_0 * t_a54c2f);
+            let t_010956 = force_fwd_1 * rkkt_dinv1_0 - force_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
             let force_0 = force_fwd_0 * rkkt_dinv0_0
                 - (force_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1 + rkkt_l0_0 * t_010956);
             let force_1 = t_010956;
@@ -1627,9 +1697,30 @@ pub mod ntrailer3 {
                     -(d * m * c_th3),
                 ],
                 [0.0, 0.0, j, 0.0, 0.0, 0.0],
-                [t_008ae4, -(3.0 * d * m * c_th1), 0.0, t_7dea4c, t_b8bdfb, t_e76efe],
-                [t_83c073, -(2.0 * d * m * c_th2), 0.0, t_b8bdfb, t_5a72ba, t_13e182],
-                [t_f4bf88, -(d * m * c_th3), 0.0, t_e76efe, t_13e182, t_6154fb],
+                [
+                    t_008ae4,
+                    -(3.0 * d * m * c_th1),
+                    0.0,
+                    t_7dea4c,
+                    t_b8bdfb,
+                    t_e76efe,
+                ],
+                [
+                    t_83c073,
+                    -(2.0 * d * m * c_th2),
+                    0.0,
+                    t_b8bdfb,
+                    t_5a72ba,
+                    t_13e182,
+                ],
+                [
+                    t_f4bf88,
+                    -(d * m * c_th3),
+                    0.0,
+                    t_e76efe,
+                    t_13e182,
+                    t_6154fb,
+                ],
             ]);
             let t_2632d2 = 3.0 * d * m * dth1 * c_th1;
             let t_77fa1c = 2.0 * d * m * dth2 * c_th2;
@@ -1652,7 +1743,14 @@ pub mod ntrailer3 {
                 [dth0 * c_th0, dth0 * s_th0, 0.0, 0.0, 0.0, 0.0],
                 [dth1 * c_th1, dth1 * s_th1, 0.0, 0.0, 0.0, 0.0],
                 [dth2 * c_th2, dth2 * s_th2, 0.0, d * t_2aaed9, 0.0, 0.0],
-                [dth3 * c_th3, dth3 * s_th3, 0.0, d * t_93b47d, d * t_09f138, 0.0],
+                [
+                    dth3 * c_th3,
+                    dth3 * s_th3,
+                    0.0,
+                    d * t_93b47d,
+                    d * t_09f138,
+                    0.0,
+                ],
             ]);
             let contraction = rows([
                 [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -1783,16 +1881,8 @@ pub mod ntrailer3 {
             let u_gamma = solve(
                 &kkt_lu,
                 [
-                    gamma_dx,
-                    gamma_dy,
-                    gamma_dth0,
-                    gamma_dth1,
-                    gamma_dth2,
-                    gamma_dth3,
-                    0.0,
-                    0.0,
-                    0.0,
-                    0.0,
+                    gamma_dx, gamma_dy, gamma_dth0, gamma_dth1, gamma_dth2, gamma_dth3, 0.0, 0.0,
+                    0.0, 0.0,
                 ],
                 "KKT",
             )?;
@@ -1800,26 +1890,18 @@ pub mod ntrailer3 {
             let kinv_y = solve(
                 &kkt_lu,
                 [
-                    m
-                        * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
-                            + 4.0 * dx),
-                    m
-                        * (4.0 * dy
-                            + d
-                                * -(2.0 * dth2 * c_th2 + dth3 * c_th3
-                                    + 3.0 * dth1 * c_th1)),
+                    m * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx),
+                    m * (4.0 * dy + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1)),
                     j * dth0,
                     dth1 * t_7dea4c
-                        + m
-                            * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                                + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)),
+                        + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                            + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)),
                     dth2 * t_5a72ba
-                        + m
-                            * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                                + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)),
-                    m
-                        * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                            + d * (dx * s_th3 - dy * c_th3)) + dth3 * t_6154fb,
+                        + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                            + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)),
+                    m * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                        + d * (dx * s_th3 - dy * c_th3))
+                        + dth3 * t_6154fb,
                     0.0,
                     0.0,
                     0.0,
@@ -1869,15 +1951,13 @@ pub mod ntrailer3 {
 
             let t_6029b3 = t_8871a3
                 - (force_0 * (s_th2 - s_th1 * t_dc7f48)
-                    + force_1 * (c_th1 * t_dc7f48 - c_th2) + t_6da001);
+                    + force_1 * (c_th1 * t_dc7f48 - c_th2)
+                    + t_6da001);
             let t_653fb4 = force_1 * c_th1 - (force_0 * s_th1 + dth1 * t_7cac14);
-            let t_7c709b = t_44214e
-                - (force_0 * t_f4c69f + force_1 * t_655514 + t_700af9);
+            let t_7c709b = t_44214e - (force_0 * t_f4c69f + force_1 * t_655514 + t_700af9);
             let paper = SVector::from([
-                -(c_uy[0] + g_udot_y[0] + gamma_dx
-                    - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
-                -(c_uy[1] + g_udot_y[1] + gamma_dy
-                    - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
+                -(c_uy[0] + g_udot_y[0] + gamma_dx - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
+                -(c_uy[1] + g_udot_y[1] + gamma_dy - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
                 -(c_uy[2] + g_udot_y[2] + gamma_dth0
                     - (g_u_c_ginv_y[2] + g_u_gamma[2] + gdot_uy[2])),
                 -(c_uy[3] + g_udot_y[3] + gamma_dth1
@@ -1888,30 +1968,35 @@ pub mod ntrailer3 {
                     - (g_u_gamma[5] + gdot_uy[5] + g_u_c_ginv_y[5])),
             ]);
             let multiplier = SVector::from([
-                m
-                    * (2.0 * s_th2 * t_6029b3 + 3.0 * s_th1 * t_653fb4 + s_th3 * t_7c709b
-                        + 4.0 * force_0) - (gamma_dx - 0.5 * d * m * t_5b9ef5),
-                m
-                    * (4.0 * force_1
-                        - (2.0 * c_th2 * t_6029b3 + c_th3 * t_7c709b
-                            + 3.0 * c_th1 * t_653fb4))
+                m * (2.0 * s_th2 * t_6029b3
+                    + 3.0 * s_th1 * t_653fb4
+                    + s_th3 * t_7c709b
+                    + 4.0 * force_0)
+                    - (gamma_dx - 0.5 * d * m * t_5b9ef5),
+                m * (4.0 * force_1
+                    - (2.0 * c_th2 * t_6029b3 + c_th3 * t_7c709b + 3.0 * c_th1 * t_653fb4))
                     - (gamma_dy - 0.5 * d * m * t_e5c971),
                 force_2 * j - gamma_dth0,
                 d * m
                     * (t_6029b3 * t_62d425 + t_0cb26f * t_7c709b + 3.0 * force_0 * s_th1
-                        - 3.0 * force_1 * c_th1) + t_653fb4 * t_7dea4c * inv_d
+                        - 3.0 * force_1 * c_th1)
+                    + t_653fb4 * t_7dea4c * inv_d
                     - (gamma_dth1 - t_ef74fe),
                 t_5a72ba * t_6029b3 * inv_d
                     + d * m
-                        * (t_653fb4 * t_62d425 + 2.0 * force_0 * s_th2
-                            + t_77c205 * t_7c709b - 2.0 * force_1 * c_th2)
+                        * (t_653fb4 * t_62d425 + 2.0 * force_0 * s_th2 + t_77c205 * t_7c709b
+                            - 2.0 * force_1 * c_th2)
                     - (gamma_dth2 - t_be5abe),
                 t_6154fb * t_7c709b * inv_d
                     + d * m
                         * (t_0cb26f * t_653fb4 + force_0 * s_th3 + t_6029b3 * t_77c205
-                            - force_1 * c_th3) - (gamma_dth3 - t_11bbdc),
+                            - force_1 * c_th3)
+                    - (gamma_dth3 - t_11bbdc),
             ]);
-            finite("constraint_force", &[paper.as_slice(), multiplier.as_slice()])?;
+            finite(
+                "constraint_force",
+                &[paper.as_slice(), multiplier.as_slice()],
+            )?;
             Ok((paper, multiplier))
         }
 
@@ -1962,150 +2047,132 @@ pub mod ntrailer3 {
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3
-                - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d * m
-                * (3.0 * s_th1
-                    - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+            let t_8a449e = d
+                * m
+                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
             let t_6154fb = j + m * (d * d);
             let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m
-                * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let rkkt_d0_0 = m
                 * (4.0
-                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
+                    - (s_th3 * t_f4c69f
+                        + 3.0 * (s_th1 * s_th1)
                         + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                + -(s_th1 * t_8a449e + t_f4c69f * t_f4c69f * t_bce9b1
-                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247) * inv_d;
+                + -(s_th1 * t_8a449e
+                    + t_f4c69f * t_f4c69f * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
+                    * inv_d;
             let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let t_655514 = c_th1 * t_0cb26f
-                - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let rkkt_l0_0 = rkkt_dinv0_0
-                * (m
-                    * (c_th3 * t_f4c69f + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                        + 3.0 * s_th1 * c_th1)
+                * (m * (c_th3 * t_f4c69f
+                    + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                    + 3.0 * s_th1 * c_th1)
                     + (c_th1 * t_8a449e
                         - (t_655514 * t_f4c69f * t_bce9b1
-                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d);
+                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                        * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
             let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
             let rkkt_d1_0 = (c_th1
                 * (c_th1 * t_7dea4c * inv_d
                     + d * m
-                        * -(3.0 * c_th1 + t_655514 * t_0cb26f
+                        * -(3.0 * c_th1
+                            + t_655514 * t_0cb26f
                             + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
                 - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
                     - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
-                    * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_655514 * t_bce9b1))
+                    * (c_th1 * t_dc7f48 - c_th2)
+                    + t_655514 * t_655514 * t_bce9b1))
                 * inv_d
-                + m
-                    * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                        - 3.0 * (c_th1 * c_th1)) - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+                + m * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    - 3.0 * (c_th1 * c_th1))
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
             let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
             let rkkt_d2_0 = j;
             let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1)
-                + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
+            let rkkt_d3_0 =
+                -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
-            let t_fd9232 = x
-                + -(s_th1 * s_th1 + s_th3 * t_f4c69f
-                    + s_th2 * (s_th2 - s_th1 * t_dc7f48)) * inv_d;
+            let t_fd9232 =
+                x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
+                    * inv_d;
             let grad_fwd_0 = t_fd9232;
             let t_901005 = y
-                + (s_th1 * c_th1
-                    - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514)) * inv_d
+                + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514)) * inv_d
                 - rkkt_l0_0 * t_fd9232;
             let grad_fwd_1 = t_901005;
             let grad_fwd_2 = s_th0;
             let grad_fwd_3 = -(rkkt_l0_1 * t_fd9232 + rkkt_l1_0 * t_901005);
-            let t_489e99 = grad_fwd_1 * rkkt_dinv1_0
-                - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let t_489e99 = grad_fwd_1 * rkkt_dinv1_0 - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
             let grad_0 = grad_fwd_0 * rkkt_dinv0_0
                 - (rkkt_l0_0 * t_489e99 + grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1);
             let grad_1 = t_489e99;
             let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
 
-            let t_fbca58 = -(grad_1 * (c_th1 * t_dc7f48 - c_th2)
-                + grad_0 * (s_th2 - s_th1 * t_dc7f48));
+            let t_fbca58 =
+                -(grad_1 * (c_th1 * t_dc7f48 - c_th2) + grad_0 * (s_th2 - s_th1 * t_dc7f48));
             let t_e1ddd3 = -(grad_0 * t_f4c69f + grad_1 * t_655514);
             let t_dafe39 = grad_1 * c_th1 - grad_0 * s_th1;
             let gamma_2 = SVector::from([
-                -(m
-                    * (ki
-                        * (4.0 * z_dx
-                            + d
-                                * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1
-                                    + 2.0 * z_dth2 * s_th2))
-                        + kp
-                            * (4.0 * grad_0 + 2.0 * s_th2 * t_fbca58 + s_th3 * t_e1ddd3
-                                + 3.0 * s_th1 * t_dafe39)
-                        + kd
-                            * (d
-                                * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
-                                + 4.0 * dx))),
-                -(m
-                    * (kp
-                        * (4.0 * grad_1
-                            - (3.0 * c_th1 * t_dafe39 + c_th3 * t_e1ddd3
-                                + 2.0 * c_th2 * t_fbca58))
-                        + kd
-                            * (4.0 * dy
-                                + d
-                                    * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1))
-                        + ki
-                            * (d
-                                * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1
-                                    + z_dth3 * c_th3) + 4.0 * z_dy))),
+                -(m * (ki
+                    * (4.0 * z_dx
+                        + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2))
+                    + kp * (4.0 * grad_0
+                        + 2.0 * s_th2 * t_fbca58
+                        + s_th3 * t_e1ddd3
+                        + 3.0 * s_th1 * t_dafe39)
+                    + kd * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
+                        + 4.0 * dx))),
+                -(m * (kp
+                    * (4.0 * grad_1
+                        - (3.0 * c_th1 * t_dafe39 + c_th3 * t_e1ddd3 + 2.0 * c_th2 * t_fbca58))
+                    + kd * (4.0 * dy
+                        + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1))
+                    + ki * (d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
+                        + 4.0 * z_dy))),
                 -(j * (grad_2 * kp + kd * dth0 + ki * z_dth0)),
-                -(kp
-                    * (t_dafe39 * t_7dea4c * inv_d
+                -(kp * (t_dafe39 * t_7dea4c * inv_d
+                    + d * m
+                        * (t_62d425 * t_fbca58 + 3.0 * grad_0 * s_th1 + t_e1ddd3 * t_0cb26f
+                            - 3.0 * grad_1 * c_th1))
+                    + kd * (dth1 * t_7dea4c
+                        + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                            + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
+                    + ki * (m
+                        * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
+                            + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
+                        + z_dth1 * t_7dea4c)),
+                -(kd * (dth2 * t_5a72ba
+                    + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                        + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
+                    + kp * (t_5a72ba * t_fbca58 * inv_d
                         + d * m
-                            * (t_62d425 * t_fbca58 + 3.0 * grad_0 * s_th1
-                                + t_e1ddd3 * t_0cb26f - 3.0 * grad_1 * c_th1))
-                    + kd
-                        * (dth1 * t_7dea4c
-                            + m
-                                * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
-                    + ki
-                        * (m
-                            * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
-                                + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
-                            + z_dth1 * t_7dea4c)),
-                -(kd
-                    * (dth2 * t_5a72ba
-                        + m
-                            * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                                + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
-                    + kp
-                        * (t_5a72ba * t_fbca58 * inv_d
-                            + d * m
-                                * (t_dafe39 * t_62d425 + t_e1ddd3 * t_77c205
-                                    + 2.0 * grad_0 * s_th2 - 2.0 * grad_1 * c_th2))
-                    + ki
-                        * (m
-                            * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
-                                + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
-                            + z_dth2 * t_5a72ba)),
-                -(kp
-                    * (d * m
-                        * (t_0cb26f * t_dafe39 + grad_0 * s_th3 + t_77c205 * t_fbca58
-                            - grad_1 * c_th3) + t_e1ddd3 * t_6154fb * inv_d)
-                    + kd
-                        * (m
-                            * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                                + d * (dx * s_th3 - dy * c_th3)) + dth3 * t_6154fb)
-                    + ki
-                        * (z_dth3 * t_6154fb
-                            + m
-                                * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
-                                    + d * (z_dx * s_th3 - z_dy * c_th3)))),
+                            * (t_dafe39 * t_62d425 + t_e1ddd3 * t_77c205 + 2.0 * grad_0 * s_th2
+                                - 2.0 * grad_1 * c_th2))
+                    + ki * (m
+                        * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
+                            + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
+                        + z_dth2 * t_5a72ba)),
+                -(kp * (d
+                    * m
+                    * (t_0cb26f * t_dafe39 + grad_0 * s_th3 + t_77c205 * t_fbca58
+                        - grad_1 * c_th3)
+                    + t_e1ddd3 * t_6154fb * inv_d)
+                    + kd * (m
+                        * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                            + d * (dx * s_th3 - dy * c_th3))
+                        + dth3 * t_6154fb)
+                    + ki * (z_dth3 * t_6154fb
+                        + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
+                            + d * (z_dx * s_th3 - z_dy * c_th3)))),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
             Ok(gamma_2)
@@ -2152,56 +2219,59 @@ pub mod ntrailer3 {
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3
-                - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d * m
-                * (3.0 * s_th1
-                    - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+            let t_8a449e = d
+                * m
+                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
             let t_6154fb = j + m * (d * d);
             let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m
-                * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let rkkt_d0_0 = m
                 * (4.0
-                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
+                    - (s_th3 * t_f4c69f
+                        + 3.0 * (s_th1 * s_th1)
                         + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                + -(s_th1 * t_8a449e + t_f4c69f * t_f4c69f * t_bce9b1
-                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247) * inv_d;
+                + -(s_th1 * t_8a449e
+                    + t_f4c69f * t_f4c69f * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
+                    * inv_d;
             let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let t_655514 = c_th1 * t_0cb26f
-                - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let rkkt_l0_0 = rkkt_dinv0_0
-                * (m
-                    * (c_th3 * t_f4c69f + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                        + 3.0 * s_th1 * c_th1)
+                * (m * (c_th3 * t_f4c69f
+                    + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                    + 3.0 * s_th1 * c_th1)
                     + (c_th1 * t_8a449e
                         - (t_655514 * t_f4c69f * t_bce9b1
-                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d);
+                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                        * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
             let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
             let rkkt_d1_0 = (c_th1
                 * (c_th1 * t_7dea4c * inv_d
                     + d * m
-                        * -(3.0 * c_th1 + t_655514 * t_0cb26f
+                        * -(3.0 * c_th1
+                            + t_655514 * t_0cb26f
                             + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
                 - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
                     - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
-                    * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_655514 * t_bce9b1))
+                    * (c_th1 * t_dc7f48 - c_th2)
+                    + t_655514 * t_655514 * t_bce9b1))
                 * inv_d
-                + m
-                    * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                        - 3.0 * (c_th1 * c_th1)) - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+                + m * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    - 3.0 * (c_th1 * c_th1))
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
             let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
             let rkkt_d2_0 = j;
             let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0)
-                + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
             let t_43079d = 2.0 * s_th1 * c_th2;
@@ -2210,76 +2280,80 @@ pub mod ntrailer3 {
             let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
             let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
-            let t_39fac9 = d * z_dth1
-                * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
-                    + dth1 * (s_th2 * c_th1 - s_th1 * c_th2))
+            let t_39fac9 = d
+                * z_dth1
+                * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2))
                 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
             let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
-            let t_3744d2 = dth3 * (z_dy * s_th3 + z_dx * c_th3)
-                + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
-            let t_de2304 = t_77c205 * t_39fac9
-                + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
+            let t_3744d2 =
+                dth3 * (z_dy * s_th3 + z_dx * c_th3) + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
+            let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
             let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
             let t_4ce094 = s_th2
-                - (0.5 * m
+                - (0.5
+                    * m
                     * (d * d
-                        * (dth3 * z_dth3 * t_963bea + z_dth1 * t_99b0f5
-                            + dth1 * z_dth1 * (t_2e7c34 - t_43079d) + z_dth3 * t_09f138)
-                        - dth2 * (d * d)
-                            * (z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34)))
-                    + (d * m
-                        * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
+                        * (dth3 * z_dth3 * t_963bea
+                            + z_dth1 * t_99b0f5
+                            + dth1 * z_dth1 * (t_2e7c34 - t_43079d)
+                            + z_dth3 * t_09f138)
+                        - dth2 * (d * d) * (z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34)))
+                    + (d * m * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
                         + t_5a72ba * (t_510c5d - t_39fac9) * inv_d));
             let t_4ba326 = s_th1
-                - (0.5 * m
+                - (0.5
+                    * m
                     * (d * d
-                        * (z_dth2 * t_99b0f5 + dth2 * z_dth2 * (t_43079d - t_2e7c34)
-                            + dth3 * z_dth3 * t_a5df52 + z_dth3 * t_93b47d)
-                        - dth1 * (d * d)
-                            * (z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d)))
+                        * (z_dth2 * t_99b0f5
+                            + dth2 * z_dth2 * (t_43079d - t_2e7c34)
+                            + dth3 * z_dth3 * t_a5df52
+                            + z_dth3 * t_93b47d)
+                        - dth1 * (d * d) * (z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d)))
                     + (d * m
-                        * (t_0cb26f * (t_de2304 - t_3744d2)
-                            + (t_510c5d - t_39fac9) * t_62d425)
+                        * (t_0cb26f * (t_de2304 - t_3744d2) + (t_510c5d - t_39fac9) * t_62d425)
                         - dth1 * t_7dea4c * t_6528ef * inv_d));
             let t_da4782 = s_th3
-                - (d * m
-                    * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
+                - (d * m * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
                     + t_6154fb * (t_de2304 - t_3744d2) * inv_d
-                    + 0.5 * m
+                    + 0.5
+                        * m
                         * (d * d
-                            * (dth1 * z_dth1 * t_efb0fa + z_dth1 * t_93b47d
-                                + dth2 * z_dth2 * t_e7bb80 + z_dth2 * t_09f138)
+                            * (dth1 * z_dth1 * t_efb0fa
+                                + z_dth1 * t_93b47d
+                                + dth2 * z_dth2 * t_e7bb80
+                                + z_dth2 * t_09f138)
                             - dth3 * (d * d) * (z_dth2 * t_963bea + z_dth1 * t_a5df52)));
             let t_216f40 = x
-                + -((s_th2 - s_th1 * t_dc7f48) * t_4ce094 + s_th1 * t_4ba326
-                    + t_f4c69f * t_da4782) * inv_d
-                + m
-                    * -(s_th3 * (t_de2304 - t_3744d2)
-                        + 2.0 * s_th2 * (t_510c5d - t_39fac9)
-                        - 3.0 * dth1 * s_th1 * t_6528ef
-                        + 0.5 * d
-                            * (2.0 * dth3 * z_dth3 * c_th3 + 6.0 * dth1 * z_dth1 * c_th1
-                                + 4.0 * dth2 * z_dth2 * c_th2));
+                + -((s_th2 - s_th1 * t_dc7f48) * t_4ce094 + s_th1 * t_4ba326 + t_f4c69f * t_da4782)
+                    * inv_d
+                + m * -(s_th3 * (t_de2304 - t_3744d2) + 2.0 * s_th2 * (t_510c5d - t_39fac9)
+                    - 3.0 * dth1 * s_th1 * t_6528ef
+                    + 0.5
+                        * d
+                        * (2.0 * dth3 * z_dth3 * c_th3
+                            + 6.0 * dth1 * z_dth1 * c_th1
+                            + 4.0 * dth2 * z_dth2 * c_th2));
             let zdot_fwd_0 = t_216f40;
             let t_527462 = y
                 + (c_th1 * t_4ba326
                     - ((c_th1 * t_dc7f48 - c_th2) * t_4ce094 + t_655514 * t_da4782))
                     * inv_d
-                + m
-                    * -(3.0 * dth1 * c_th1 * t_6528ef
-                        - (c_th3 * (t_de2304 - t_3744d2)
-                            + 2.0 * c_th2 * (t_510c5d - t_39fac9))
-                        + 0.5 * d
-                            * (2.0 * dth3 * z_dth3 * s_th3 + 6.0 * dth1 * z_dth1 * s_th1
-                                + 4.0 * dth2 * z_dth2 * s_th2)) - rkkt_l0_0 * t_216f40;
+                + m * -(3.0 * dth1 * c_th1 * t_6528ef
+                    - (c_th3 * (t_de2304 - t_3744d2) + 2.0 * c_th2 * (t_510c5d - t_39fac9))
+                    + 0.5
+                        * d
+                        * (2.0 * dth3 * z_dth3 * s_th3
+                            + 6.0 * dth1 * z_dth1 * s_th1
+                            + 4.0 * dth2 * z_dth2 * s_th2))
+                - rkkt_l0_0 * t_216f40;
             let zdot_fwd_1 = t_527462;
             let zdot_fwd_2 = s_th0;
-            let zdot_fwd_3 = -(rkkt_l1_0 * t_527462 + rkkt_l0_1 * t_216f40
+            let zdot_fwd_3 = -(rkkt_l1_0 * t_527462
+                + rkkt_l0_1 * t_216f40
                 + dth0 * (z_dy * s_th0 + z_dx * c_th0));
-            let t_ac9df6 = rkkt_dinv1_0 * zdot_fwd_1
-                - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
+            let t_ac9df6 = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
             let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
                 - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_ac9df6);
             let zdot_1 = t_ac9df6;
@@ -2291,8 +2365,10 @@ pub mod ntrailer3 {
                 zdot_2,
                 (zdot_1 * c_th1 - (dth1 * t_6528ef + zdot_0 * s_th1)) * inv_d,
                 (t_510c5d
-                    - (zdot_1 * (c_th1 * t_dc7f48 - c_th2) + t_39fac9
-                        + zdot_0 * (s_th2 - s_th1 * t_dc7f48))) * inv_d,
+                    - (zdot_1 * (c_th1 * t_dc7f48 - c_th2)
+                        + t_39fac9
+                        + zdot_0 * (s_th2 - s_th1 * t_dc7f48)))
+                    * inv_d,
                 (t_de2304 - (t_3744d2 + zdot_0 * t_f4c69f + zdot_1 * t_655514)) * inv_d,
             ]);
             finite("integral", &[z_dot.as_slice()])?;
@@ -2352,59 +2428,62 @@ pub mod ntrailer3 {
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3
-                - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d * m
-                * (3.0 * s_th1
-                    - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+            let t_8a449e = d
+                * m
+                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
             let t_6154fb = j + m * (d * d);
             let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m
-                * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let rkkt_d0_0 = m
                 * (4.0
-                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
+                    - (s_th3 * t_f4c69f
+                        + 3.0 * (s_th1 * s_th1)
                         + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                + -(s_th1 * t_8a449e + t_f4c69f * t_f4c69f * t_bce9b1
-                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247) * inv_d;
+                + -(s_th1 * t_8a449e
+                    + t_f4c69f * t_f4c69f * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
+                    * inv_d;
             let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let t_655514 = c_th1 * t_0cb26f
-                - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let rkkt_l0_0 = rkkt_dinv0_0
-                * (m
-                    * (c_th3 * t_f4c69f + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                        + 3.0 * s_th1 * c_th1)
+                * (m * (c_th3 * t_f4c69f
+                    + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                    + 3.0 * s_th1 * c_th1)
                     + (c_th1 * t_8a449e
                         - (t_655514 * t_f4c69f * t_bce9b1
-                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d);
+                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                        * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
             let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
             let rkkt_d1_0 = (c_th1
                 * (c_th1 * t_7dea4c * inv_d
                     + d * m
-                        * -(3.0 * c_th1 + t_655514 * t_0cb26f
+                        * -(3.0 * c_th1
+                            + t_655514 * t_0cb26f
                             + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
                 - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
                     - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
-                    * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_655514 * t_bce9b1))
+                    * (c_th1 * t_dc7f48 - c_th2)
+                    + t_655514 * t_655514 * t_bce9b1))
                 * inv_d
-                + m
-                    * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                        - 3.0 * (c_th1 * c_th1)) - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+                + m * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    - 3.0 * (c_th1 * c_th1))
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
             let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
             let rkkt_d2_0 = j;
             let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0)
-                + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
-            let t_2aaed9 = dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
-                + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
+            let t_2aaed9 =
+                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
             let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
@@ -2414,184 +2493,171 @@ pub mod ntrailer3 {
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
             let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
             let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
-            let t_700af9 = d * (dth1 * t_93b47d + dth2 * t_09f138)
-                + dth3 * (dy * s_th3 + dx * c_th3);
-            let t_44214e = t_6da001 * t_77c205
-                + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
+            let t_700af9 =
+                d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
+            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
             let t_6d2931 = d_dth3
-                - (d * m
-                    * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
+                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
                     + t_6154fb * (t_44214e - t_700af9) * inv_d
-                    + 0.5 * m * (d * d)
+                    + 0.5
+                        * m
+                        * (d * d)
                         * (2.0 * dth1 * t_93b47d
                             + dth3 * -(2.0 * dth2 * t_963bea + 2.0 * dth1 * t_a5df52)
-                            + 2.0 * dth2 * t_09f138) + kp * s_th3
-                    + ki
-                        * (z_dth3 * t_6154fb
-                            + m
-                                * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
-                                    + d * (z_dx * s_th3 - z_dy * c_th3)))
-                    + kd
-                        * (m
-                            * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                                + d * (dx * s_th3 - dy * c_th3)) + dth3 * t_6154fb));
+                            + 2.0 * dth2 * t_09f138)
+                    + kp * s_th3
+                    + ki * (z_dth3 * t_6154fb
+                        + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
+                            + d * (z_dx * s_th3 - z_dy * c_th3)))
+                    + kd * (m
+                        * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                            + d * (dx * s_th3 - dy * c_th3))
+                        + dth3 * t_6154fb));
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
             let t_179b8f = d_dth1
-                - (d * m
-                    * (t_0cb26f * (t_44214e - t_700af9)
-                        + (t_8871a3 - t_6da001) * t_62d425)
+                - (d * m * (t_0cb26f * (t_44214e - t_700af9) + (t_8871a3 - t_6da001) * t_62d425)
                     - dth1 * t_7cac14 * t_7dea4c * inv_d
-                    + kd
-                        * (dth1 * t_7dea4c
-                            + m
-                                * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
-                    + 0.5 * m * (d * d)
-                        * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5
+                    + kd * (dth1 * t_7dea4c
+                        + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                            + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
+                    + 0.5
+                        * m
+                        * (d * d)
+                        * (2.0 * dth3 * t_93b47d
+                            + 2.0 * dth2 * t_99b0f5
                             + dth1
-                                * -(2.0 * dth2 * (t_2e7c34 - t_43079d)
-                                    + 2.0 * dth3 * t_efb0fa))
-                    + ki
-                        * (m
-                            * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
-                                + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
-                            + z_dth1 * t_7dea4c) + kp * s_th1);
+                                * -(2.0 * dth2 * (t_2e7c34 - t_43079d) + 2.0 * dth3 * t_efb0fa))
+                    + ki * (m
+                        * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
+                            + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
+                        + z_dth1 * t_7dea4c)
+                    + kp * s_th1);
             let t_a176a0 = d_dth2
                 - (kp * s_th2
-                    + ki
-                        * (m
-                            * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
-                                + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
-                            + z_dth2 * t_5a72ba)
-                    + (d * m
-                        * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
+                    + ki * (m
+                        * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
+                            + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
+                        + z_dth2 * t_5a72ba)
+                    + (d * m * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
                         + (t_8871a3 - t_6da001) * t_5a72ba * inv_d)
-                    + kd
-                        * (dth2 * t_5a72ba
-                            + m
-                                * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
-                    + 0.5 * m * (d * d)
-                        * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138
+                    + kd * (dth2 * t_5a72ba
+                        + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                            + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
+                    + 0.5
+                        * m
+                        * (d * d)
+                        * (2.0 * dth1 * t_99b0f5
+                            + 2.0 * dth3 * t_09f138
                             + dth2
-                                * -(2.0 * dth3 * t_e7bb80
-                                    + 2.0 * dth1 * (t_43079d - t_2e7c34))));
+                                * -(2.0 * dth3 * t_e7bb80 + 2.0 * dth1 * (t_43079d - t_2e7c34))));
             let t_d3a3bd = d_dx
-                + -(t_f4c69f * t_6d2931 + s_th1 * t_179b8f
-                    + (s_th2 - s_th1 * t_dc7f48) * t_a176a0) * inv_d
-                + m
-                    * -(kd
-                        * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
-                            + 4.0 * dx)
-                        + 0.5 * d
-                            * (4.0 * (dth2 * dth2) * c_th2 + 2.0 * (dth3 * dth3) * c_th3
-                                + 6.0 * (dth1 * dth1) * c_th1)
-                        + ki
-                            * (4.0 * z_dx
-                                + d
-                                    * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1
-                                        + 2.0 * z_dth2 * s_th2))
-                        + (2.0 * s_th2 * (t_8871a3 - t_6da001)
-                            + s_th3 * (t_44214e - t_700af9)
-                            - 3.0 * dth1 * s_th1 * t_7cac14)) - kp * x;
+                + -(t_f4c69f * t_6d2931 + s_th1 * t_179b8f + (s_th2 - s_th1 * t_dc7f48) * t_a176a0)
+                    * inv_d
+                + m * -(kd
+                    * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx)
+                    + 0.5
+                        * d
+                        * (4.0 * (dth2 * dth2) * c_th2
+                            + 2.0 * (dth3 * dth3) * c_th3
+                            + 6.0 * (dth1 * dth1) * c_th1)
+                    + ki * (4.0 * z_dx
+                        + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2))
+                    + (2.0 * s_th2 * (t_8871a3 - t_6da001) + s_th3 * (t_44214e - t_700af9)
+                        - 3.0 * dth1 * s_th1 * t_7cac14))
+                - kp * x;
             let vdot_fwd_0 = t_d3a3bd;
             let t_0fe5b7 = d_dy
                 + (c_th1 * t_179b8f
                     - (t_a176a0 * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_6d2931))
                     * inv_d
-                + m
-                    * -(3.0 * dth1 * c_th1 * t_7cac14
-                        - (c_th3 * (t_44214e - t_700af9)
-                            + 2.0 * c_th2 * (t_8871a3 - t_6da001))
-                        + ki
-                            * (d
-                                * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1
-                                    + z_dth3 * c_th3) + 4.0 * z_dy)
-                        + kd
-                            * (4.0 * dy
-                                + d
-                                    * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1))
-                        + 0.5 * d
-                            * (4.0 * (dth2 * dth2) * s_th2 + 2.0 * (dth3 * dth3) * s_th3
-                                + 6.0 * (dth1 * dth1) * s_th1))
+                + m * -(3.0 * dth1 * c_th1 * t_7cac14
+                    - (c_th3 * (t_44214e - t_700af9) + 2.0 * c_th2 * (t_8871a3 - t_6da001))
+                    + ki * (d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
+                        + 4.0 * z_dy)
+                    + kd * (4.0 * dy
+                        + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1))
+                    + 0.5
+                        * d
+                        * (4.0 * (dth2 * dth2) * s_th2
+                            + 2.0 * (dth3 * dth3) * s_th3
+                            + 6.0 * (dth1 * dth1) * s_th1))
                 - (kp * y + rkkt_l0_0 * t_d3a3bd);
             let vdot_fwd_1 = t_0fe5b7;
             let vdot_fwd_2 = d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0;
-            let vdot_fwd_3 = -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l0_1 * t_d3a3bd
-                + rkkt_l1_0 * t_0fe5b7);
-            let t_2589d8 = rkkt_dinv1_0 * vdot_fwd_1
-                - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
+            let vdot_fwd_3 =
+                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l0_1 * t_d3a3bd + rkkt_l1_0 * t_0fe5b7);
+            let t_2589d8 = rkkt_dinv1_0 * vdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
             let vdot_0 = rkkt_dinv0_0 * vdot_fwd_0
                 - (rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3 + rkkt_l0_0 * t_2589d8);
             let vdot_1 = t_2589d8;
             let vdot_2 = rkkt_dinv2_0 * vdot_fwd_2;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
-            let t_3744d2 = dth3 * (z_dy * s_th3 + z_dx * c_th3)
-                + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
-            let t_de2304 = t_77c205 * t_39fac9
-                + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
+            let t_3744d2 =
+                dth3 * (z_dy * s_th3 + z_dx * c_th3) + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
+            let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
             let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
             let t_3d1560 = s_th1
-                - (0.5 * m * (d * d)
+                - (0.5
+                    * m
+                    * (d * d)
                     * (z_dth2
-                        * (dth1 * (t_2e7c34 - t_43079d)
-                            + 2.0 * dth2 * (t_43079d - t_2e7c34))
+                        * (dth1 * (t_2e7c34 - t_43079d) + 2.0 * dth2 * (t_43079d - t_2e7c34))
                         + z_dth3 * (2.0 * dth3 * t_a5df52 + dth1 * t_efb0fa)
                         - dth1 * (z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d)))
                     + (d * m
-                        * (t_0cb26f * (t_de2304 - t_3744d2)
-                            + (t_510c5d - t_39fac9) * t_62d425)
+                        * (t_0cb26f * (t_de2304 - t_3744d2) + (t_510c5d - t_39fac9) * t_62d425)
                         - dth1 * t_7dea4c * t_6528ef * inv_d));
             let t_513093 = s_th2
-                - (d * m
-                    * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
+                - (d * m * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
                     + t_5a72ba * (t_510c5d - t_39fac9) * inv_d
-                    + 0.5 * m * (d * d)
+                    + 0.5
+                        * m
+                        * (d * d)
                         * (z_dth1
-                            * (dth2 * (t_43079d - t_2e7c34)
-                                + 2.0 * dth1 * (t_2e7c34 - t_43079d))
+                            * (dth2 * (t_43079d - t_2e7c34) + 2.0 * dth1 * (t_2e7c34 - t_43079d))
                             + z_dth3 * (2.0 * dth3 * t_963bea + dth2 * t_e7bb80)
-                            - dth2
-                                * (z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34))));
+                            - dth2 * (z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34))));
             let t_f67f31 = s_th3
-                - (d * m
-                    * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
+                - (d * m * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
                     + t_6154fb * (t_de2304 - t_3744d2) * inv_d
-                    + 0.5 * m * (d * d)
+                    + 0.5
+                        * m
+                        * (d * d)
                         * (z_dth2 * (dth3 * t_963bea + 2.0 * dth2 * t_e7bb80)
                             + z_dth1 * (dth3 * t_a5df52 + 2.0 * dth1 * t_efb0fa)
                             - dth3 * (z_dth2 * t_963bea + z_dth1 * t_a5df52)));
             let t_7cdd6f = x
-                + m
-                    * -(s_th3 * (t_de2304 - t_3744d2)
-                        + 2.0 * s_th2 * (t_510c5d - t_39fac9)
-                        - 3.0 * dth1 * s_th1 * t_6528ef
-                        + 0.5 * d
-                            * (2.0 * dth3 * z_dth3 * c_th3 + 6.0 * dth1 * z_dth1 * c_th1
-                                + 4.0 * dth2 * z_dth2 * c_th2))
-                + -(s_th1 * t_3d1560 + (s_th2 - s_th1 * t_dc7f48) * t_513093
-                    + t_f4c69f * t_f67f31) * inv_d;
+                + m * -(s_th3 * (t_de2304 - t_3744d2) + 2.0 * s_th2 * (t_510c5d - t_39fac9)
+                    - 3.0 * dth1 * s_th1 * t_6528ef
+                    + 0.5
+                        * d
+                        * (2.0 * dth3 * z_dth3 * c_th3
+                            + 6.0 * dth1 * z_dth1 * c_th1
+                            + 4.0 * dth2 * z_dth2 * c_th2))
+                + -(s_th1 * t_3d1560 + (s_th2 - s_th1 * t_dc7f48) * t_513093 + t_f4c69f * t_f67f31)
+                    * inv_d;
             let zdot_fwd_0 = t_7cdd6f;
             let t_c8afba = y
                 + (c_th1 * t_3d1560
                     - (t_655514 * t_f67f31 + t_513093 * (c_th1 * t_dc7f48 - c_th2)))
                     * inv_d
-                + m
-                    * -(3.0 * dth1 * c_th1 * t_6528ef
-                        - (c_th3 * (t_de2304 - t_3744d2)
-                            + 2.0 * c_th2 * (t_510c5d - t_39fac9))
-                        + 0.5 * d
-                            * (2.0 * dth3 * z_dth3 * s_th3 + 6.0 * dth1 * z_dth1 * s_th1
-                                + 4.0 * dth2 * z_dth2 * s_th2)) - rkkt_l0_0 * t_7cdd6f;
+                + m * -(3.0 * dth1 * c_th1 * t_6528ef
+                    - (c_th3 * (t_de2304 - t_3744d2) + 2.0 * c_th2 * (t_510c5d - t_39fac9))
+                    + 0.5
+                        * d
+                        * (2.0 * dth3 * z_dth3 * s_th3
+                            + 6.0 * dth1 * z_dth1 * s_th1
+                            + 4.0 * dth2 * z_dth2 * s_th2))
+                - rkkt_l0_0 * t_7cdd6f;
             let zdot_fwd_1 = t_c8afba;
             let zdot_fwd_2 = s_th0;
-            let zdot_fwd_3 = -(rkkt_l1_0 * t_c8afba + rkkt_l0_1 * t_7cdd6f
+            let zdot_fwd_3 = -(rkkt_l1_0 * t_c8afba
+                + rkkt_l0_1 * t_7cdd6f
                 + dth0 * (z_dy * s_th0 + z_dx * c_th0));
-            let t_84e563 = rkkt_dinv1_0 * zdot_fwd_1
-                - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
+            let t_84e563 = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
             let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
                 - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_84e563);
             let zdot_1 = t_84e563;
@@ -2603,8 +2669,10 @@ pub mod ntrailer3 {
                 vdot_2,
                 (vdot_1 * c_th1 - (vdot_0 * s_th1 + dth1 * t_7cac14)) * inv_d,
                 (t_8871a3
-                    - (vdot_0 * (s_th2 - s_th1 * t_dc7f48) + t_6da001
-                        + vdot_1 * (c_th1 * t_dc7f48 - c_th2))) * inv_d,
+                    - (vdot_0 * (s_th2 - s_th1 * t_dc7f48)
+                        + t_6da001
+                        + vdot_1 * (c_th1 * t_dc7f48 - c_th2)))
+                    * inv_d,
                 (t_44214e - (vdot_0 * t_f4c69f + vdot_1 * t_655514 + t_700af9)) * inv_d,
             ]);
             let z_dot = SVector::from([
@@ -2613,8 +2681,10 @@ pub mod ntrailer3 {
                 zdot_2,
                 (zdot_1 * c_th1 - (dth1 * t_6528ef + zdot_0 * s_th1)) * inv_d,
                 (t_510c5d
-                    - (zdot_1 * (c_th1 * t_dc7f48 - c_th2) + t_39fac9
-                        + zdot_0 * (s_th2 - s_th1 * t_dc7f48))) * inv_d,
+                    - (zdot_1 * (c_th1 * t_dc7f48 - c_th2)
+                        + t_39fac9
+                        + zdot_0 * (s_th2 - s_th1 * t_dc7f48)))
+                    * inv_d,
                 (t_de2304 - (t_3744d2 + zdot_0 * t_f4c69f + zdot_1 * t_655514)) * inv_d,
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
@@ -2647,30 +2717,22 @@ pub mod ntrailer3 {
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let kinetic = 0.5
-                * (m
-                    * (dx
-                        * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
-                            + 4.0 * dx)
-                        + dy
-                            * (4.0 * dy
-                                + d
-                                    * -(2.0 * dth2 * c_th2 + dth3 * c_th3
-                                        + 3.0 * dth1 * c_th1)))
+                * (m * (dx
+                    * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx)
+                    + dy * (4.0 * dy
+                        + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1)))
                     + dth1
                         * (dth1 * (j + 3.0 * m * (d * d))
-                            + m
-                                * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
+                            + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                                + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
                     + j * (dth0 * dth0)
                     + dth2
                         * (dth2 * (j + 2.0 * m * (d * d))
-                            + m
-                                * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
+                            + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                                + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
                     + dth3
-                        * (m
-                            * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                                + d * (dx * s_th3 - dy * c_th3))
+                        * (m * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                            + d * (dx * s_th3 - dy * c_th3))
                             + dth3 * (j + m * (d * d))));
             let potential = 0.0;
             (kinetic, potential)
@@ -2751,62 +2813,65 @@ pub mod ntrailer3 {
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_6154fb = j + m * (d * d);
-            let t_d4f74f = d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
-                + 4.0 * dx;
-            let t_84ebc4 = 4.0 * dy
-                + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1);
+            let t_d4f74f = d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx;
+            let t_84ebc4 = 4.0 * dy + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1);
             let t_5c0458 = dth1 * t_7dea4c
-                + m
-                    * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                        + d * d * (dth3 * t_0cb26f + dth2 * t_62d425));
+                + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425));
             let t_9b1de1 = dth2 * t_5a72ba
-                + m
-                    * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                        + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2));
+                + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2));
             let t_292889 = m
-                * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                    + d * (dx * s_th3 - dy * c_th3)) + dth3 * t_6154fb;
+                * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205) + d * (dx * s_th3 - dy * c_th3))
+                + dth3 * t_6154fb;
             let c_th0 = th0.cos();
-            let w = 0.5 * w_gamma
-                * (m
-                    * (z_dy
-                        * (d
-                            * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1
-                                + z_dth3 * c_th3) + 4.0 * z_dy)
-                        + z_dx
-                            * (4.0 * z_dx
-                                + d
-                                    * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1
-                                        + 2.0 * z_dth2 * s_th2)))
+            let w = 0.5
+                * w_gamma
+                * (m * (z_dy
+                    * (d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
+                        + 4.0 * z_dy)
+                    + z_dx
+                        * (4.0 * z_dx
+                            + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2)))
                     + z_dth1
-                        * (m
-                            * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
-                                + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
-                            + z_dth1 * t_7dea4c) + j * (z_dth0 * z_dth0)
+                        * (m * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
+                            + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
+                            + z_dth1 * t_7dea4c)
+                    + j * (z_dth0 * z_dth0)
                     + z_dth2
-                        * (m
-                            * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
-                                + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
+                        * (m * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
+                            + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
                             + z_dth2 * t_5a72ba)
                     + z_dth3
                         * (z_dth3 * t_6154fb
-                            + m
-                                * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
-                                    + d * (z_dx * s_th3 - z_dy * c_th3))))
+                            + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
+                                + d * (z_dx * s_th3 - z_dy * c_th3))))
                 + 0.5
-                    * (m * (dx * t_d4f74f + dy * t_84ebc4) + dth1 * t_5c0458
-                        + j * (dth0 * dth0) + dth2 * t_9b1de1 + dth3 * t_292889)
+                    * (m * (dx * t_d4f74f + dy * t_84ebc4)
+                        + dth1 * t_5c0458
+                        + j * (dth0 * dth0)
+                        + dth2 * t_9b1de1
+                        + dth3 * t_292889)
                 + w_sigma
-                    * (p_dstar_d_v[3] * z_dth1 + p_dstar_d_v[2] * z_dth0
-                        + p_dstar_d_v[1] * z_dy + p_dstar_d_v[5] * z_dth3
-                        + p_dstar_d_v[4] * z_dth2 + p_dstar_d_v[0] * z_dx)
+                    * (p_dstar_d_v[3] * z_dth1
+                        + p_dstar_d_v[2] * z_dth0
+                        + p_dstar_d_v[1] * z_dy
+                        + p_dstar_d_v[5] * z_dth3
+                        + p_dstar_d_v[4] * z_dth2
+                        + p_dstar_d_v[0] * z_dx)
                 + w_beta
-                    * (z_dth1 * t_5c0458 + z_dth2 * t_9b1de1 + z_dth3 * t_292889
-                        + m * (z_dx * t_d4f74f + z_dy * t_84ebc4) + j * dth0 * z_dth0)
+                    * (z_dth1 * t_5c0458
+                        + z_dth2 * t_9b1de1
+                        + z_dth3 * t_292889
+                        + m * (z_dx * t_d4f74f + z_dy * t_84ebc4)
+                        + j * dth0 * z_dth0)
                 + w_alpha
-                    * (p_dstar_d_v[2] * dth0 + p_dstar_d_v[4] * dth2
-                        + p_dstar_d_v[0] * dx + p_dstar_d_v[3] * dth1
-                        + p_dstar_d_v[1] * dy + p_dstar_d_v[5] * dth3)
+                    * (p_dstar_d_v[2] * dth0
+                        + p_dstar_d_v[4] * dth2
+                        + p_dstar_d_v[0] * dx
+                        + p_dstar_d_v[3] * dth1
+                        + p_dstar_d_v[1] * dy
+                        + p_dstar_d_v[5] * dth3)
                 + kp * (4.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th0 + c_th1));
             finite("lyapunov", &[&[w]])?;
             Ok(w)
@@ -2944,7 +3009,9 @@ pub mod ntrailer3 {
                     ],
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                    [s_th2, -c_th2, 0.0, t_c3e2ee, t_c2ea81, 0.0, 0.0, 0.0, 0.0, 0.0],
+                    [
+                        s_th2, -c_th2, 0.0, t_c3e2ee, t_c2ea81, 0.0, 0.0, 0.0, 0.0, 0.0,
+                    ],
                     [
                         s_th3,
                         -c_th3,
@@ -2973,8 +3040,8 @@ pub mod ntrailer3 {
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
             let t_5cb012 = 3.0 * grad[0] * c_th1;
             let t_c4d5f5 = 3.0 * grad[1] * s_th1;
-            let t_2aaed9 = dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
-                + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
+            let t_2aaed9 =
+                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
             let t_81ceb6 = 2.0 * grad[0] * c_th2;
             let t_91b9a0 = 2.0 * grad[1] * s_th2;
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
@@ -2985,28 +3052,33 @@ pub mod ntrailer3 {
             let tangent = solve(
                 &kkt_lu,
                 [
-                    dx
-                        + d * m
-                            * -(grad[5] * dth3 * c_th3 + 3.0 * grad[3] * dth1 * c_th1
-                                + 2.0 * grad[4] * dth2 * c_th2)
-                        - (grad[8] * dth2 * c_th2 + grad[7] * dth1 * c_th1
-                            + grad[9] * dth3 * c_th3 + grad[6] * dth0 * c_th0),
-                    dy
-                        + d * m
-                            * -(grad[5] * dth3 * s_th3 + 3.0 * grad[3] * dth1 * s_th1
-                                + 2.0 * grad[4] * dth2 * s_th2)
-                        - (grad[9] * dth3 * s_th3 + grad[7] * dth1 * s_th1
-                            + grad[6] * dth0 * s_th0 + grad[8] * dth2 * s_th2),
+                    dx + d
+                        * m
+                        * -(grad[5] * dth3 * c_th3
+                            + 3.0 * grad[3] * dth1 * c_th1
+                            + 2.0 * grad[4] * dth2 * c_th2)
+                        - (grad[8] * dth2 * c_th2
+                            + grad[7] * dth1 * c_th1
+                            + grad[9] * dth3 * c_th3
+                            + grad[6] * dth0 * c_th0),
+                    dy + d
+                        * m
+                        * -(grad[5] * dth3 * s_th3
+                            + 3.0 * grad[3] * dth1 * s_th1
+                            + 2.0 * grad[4] * dth2 * s_th2)
+                        - (grad[9] * dth3 * s_th3
+                            + grad[7] * dth1 * s_th1
+                            + grad[6] * dth0 * s_th0
+                            + grad[8] * dth2 * s_th2),
                     dth0 * c_th0,
                     m * (d * d) * -(grad[5] * t_93b47d + grad[4] * t_99b0f5)
                         + dth1 * c_th1
-                        + d
-                            * (m * dth1 * -(t_5cb012 + t_c4d5f5)
-                                - (grad[8] * t_2aaed9 + grad[9] * t_93b47d)),
-                    m
-                        * (d * dth2 * -(t_81ceb6 + t_91b9a0)
-                            + d * d * -(grad[5] * t_09f138 + grad[3] * t_99b0f5))
-                        + dth2 * c_th2 - grad[9] * d * t_09f138,
+                        + d * (m * dth1 * -(t_5cb012 + t_c4d5f5)
+                            - (grad[8] * t_2aaed9 + grad[9] * t_93b47d)),
+                    m * (d * dth2 * -(t_81ceb6 + t_91b9a0)
+                        + d * d * -(grad[5] * t_09f138 + grad[3] * t_99b0f5))
+                        + dth2 * c_th2
+                        - grad[9] * d * t_09f138,
                     m * (d * dth3 * -t_38a823 + d * d * t_0bfc35) + dth3 * c_th3,
                     dth0 * -(grad[1] * s_th0 + grad[0] * c_th0),
                     dth1 * -(grad[1] * s_th1 + grad[0] * c_th1),
@@ -3017,9 +3089,8 @@ pub mod ntrailer3 {
             )?;
 
             let t_9b1de1 = dth2 * t_5a72ba
-                + m
-                    * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                        + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2));
+                + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2));
             let t_1e3b3a = m
                 * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
                     + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
@@ -3041,181 +3112,190 @@ pub mod ntrailer3 {
             let t_67ed4e = d * d * (grad[5] * t_efb0fa + grad[4] * (t_2e7c34 - t_43079d))
                 + d * (t_c4d5f5 + t_5cb012);
             let t_b5bf35 = z_dth3 * t_6154fb
-                + m
-                    * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
-                        + d * (z_dx * s_th3 - z_dy * c_th3));
+                + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
+                    + d * (z_dx * s_th3 - z_dy * c_th3));
             let t_601e05 = grad[5] * t_6154fb
-                + m
-                    * (d * d * (grad[3] * t_0cb26f + grad[4] * t_77c205)
-                        + d * (grad[0] * s_th3 - grad[1] * c_th3));
+                + m * (d * d * (grad[3] * t_0cb26f + grad[4] * t_77c205)
+                    + d * (grad[0] * s_th3 - grad[1] * c_th3));
             let t_5f2b5e = z_dth2 * t_963bea + z_dth1 * t_a5df52;
             let t_7be574 = z_dy * s_th3 + z_dx * c_th3;
             let t_f12322 = d * d * t_5f2b5e + d * t_7be574;
             let t_f50b21 = dth1 * t_a5df52 + dth2 * t_963bea;
             let t_fa8a93 = dy * s_th3 + dx * c_th3;
             let t_2aa229 = d * d * t_f50b21 + d * t_fa8a93;
-            let t_f3e325 = d * t_38a823
-                + d * d * (grad[4] * t_963bea + grad[3] * t_a5df52);
+            let t_f3e325 = d * t_38a823 + d * d * (grad[4] * t_963bea + grad[3] * t_a5df52);
             let t_292889 = m
-                * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                    + d * (dx * s_th3 - dy * c_th3)) + dth3 * t_6154fb;
+                * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205) + d * (dx * s_th3 - dy * c_th3))
+                + dth3 * t_6154fb;
             let t_952dda = m
                 * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
                     + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
                 + z_dth1 * t_7dea4c;
             let t_5c0458 = dth1 * t_7dea4c
-                + m
-                    * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                        + d * d * (dth3 * t_0cb26f + dth2 * t_62d425));
+                + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425));
             let t_7a8d86 = grad[4] * t_5a72ba
-                + m
-                    * (d * (2.0 * grad[0] * s_th2 - 2.0 * grad[1] * c_th2)
-                        + d * d * (grad[3] * t_62d425 + grad[5] * t_77c205));
+                + m * (d * (2.0 * grad[0] * s_th2 - 2.0 * grad[1] * c_th2)
+                    + d * d * (grad[3] * t_62d425 + grad[5] * t_77c205));
             let t_5615e8 = grad[3] * t_7dea4c
-                + m
-                    * (d * d * (grad[5] * t_0cb26f + grad[4] * t_62d425)
-                        + d * (3.0 * grad[0] * s_th1 - 3.0 * grad[1] * c_th1));
-            let t_f35428 = d
-                * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
-                + 4.0 * z_dy;
+                + m * (d * d * (grad[5] * t_0cb26f + grad[4] * t_62d425)
+                    + d * (3.0 * grad[0] * s_th1 - 3.0 * grad[1] * c_th1));
+            let t_f35428 =
+                d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3) + 4.0 * z_dy;
             let t_9c7283 = 4.0 * grad[1]
                 + d * -(3.0 * grad[3] * c_th1 + 2.0 * grad[4] * c_th2 + grad[5] * c_th3);
-            let t_84ebc4 = 4.0 * dy
-                + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1);
-            let t_cbb4c1 = 4.0 * z_dx
-                + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2);
+            let t_84ebc4 = 4.0 * dy + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1);
+            let t_cbb4c1 =
+                4.0 * z_dx + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2);
             let t_490374 = 4.0 * grad[0]
                 + d * (3.0 * grad[3] * s_th1 + 2.0 * grad[4] * s_th2 + grad[5] * s_th3);
-            let t_d4f74f = d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
-                + 4.0 * dx;
+            let t_d4f74f = d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx;
             let w_dot = tangent[4] * (w_alpha * t_9b1de1 + w_sigma * t_1e3b3a)
                 + dth2
-                    * (m
-                        * (0.5 * w_gamma * z_dth2
-                            * (2.0 * (d * d) * t_fc314f + 2.0 * d * t_f3eda5)
-                            + 0.5 * dth2
-                                * (2.0 * (d * d) * t_9cb5c6 + 2.0 * d * t_34d9b7)
-                            + w_beta * (dth2 * t_b745d6 + z_dth2 * t_0d1909)
-                            + w_alpha * (dth2 * t_f50702 + grad[4] * t_0d1909)
-                            + w_sigma * (z_dth2 * t_f50702 + grad[4] * t_b745d6))
+                    * (m * (0.5
+                        * w_gamma
+                        * z_dth2
+                        * (2.0 * (d * d) * t_fc314f + 2.0 * d * t_f3eda5)
+                        + 0.5 * dth2 * (2.0 * (d * d) * t_9cb5c6 + 2.0 * d * t_34d9b7)
+                        + w_beta * (dth2 * t_b745d6 + z_dth2 * t_0d1909)
+                        + w_alpha * (dth2 * t_f50702 + grad[4] * t_0d1909)
+                        + w_sigma * (z_dth2 * t_f50702 + grad[4] * t_b745d6))
                         + kp * s_th2)
                 + dth1
                     * (kp * s_th1
-                        + m
-                            * (w_beta * (z_dth1 * t_95dfa4 + dth1 * t_8e88b7)
-                                + 0.5 * dth1
-                                    * (2.0 * (d * d) * t_f9a469 + 2.0 * d * t_01493c)
-                                + 0.5 * w_gamma * z_dth1
-                                    * (2.0 * (d * d) * t_4d0bfd + 2.0 * d * t_ea9719)
-                                + w_sigma * (grad[3] * t_8e88b7 + z_dth1 * t_67ed4e)
-                                + w_alpha * (grad[3] * t_95dfa4 + dth1 * t_67ed4e)))
+                        + m * (w_beta * (z_dth1 * t_95dfa4 + dth1 * t_8e88b7)
+                            + 0.5 * dth1 * (2.0 * (d * d) * t_f9a469 + 2.0 * d * t_01493c)
+                            + 0.5
+                                * w_gamma
+                                * z_dth1
+                                * (2.0 * (d * d) * t_4d0bfd + 2.0 * d * t_ea9719)
+                            + w_sigma * (grad[3] * t_8e88b7 + z_dth1 * t_67ed4e)
+                            + w_alpha * (grad[3] * t_95dfa4 + dth1 * t_67ed4e)))
                 + kp * (dth0 * s_th0 + x * dx + y * dy)
                 + v_dot[5]
                     * (0.5
-                        * (m
-                            * (d * d * (2.0 * dth1 * t_0cb26f + 2.0 * dth2 * t_77c205)
-                                + d * (2.0 * dx * s_th3 - 2.0 * dy * c_th3))
-                            + 2.0 * dth3 * t_6154fb) + w_beta * t_b5bf35
+                        * (m * (d * d * (2.0 * dth1 * t_0cb26f + 2.0 * dth2 * t_77c205)
+                            + d * (2.0 * dx * s_th3 - 2.0 * dy * c_th3))
+                            + 2.0 * dth3 * t_6154fb)
+                        + w_beta * t_b5bf35
                         + w_alpha * t_601e05)
                 + dth3
                     * (kp * s_th3
-                        + m
-                            * (w_beta * (dth3 * t_f12322 + z_dth3 * t_2aa229)
-                                + w_sigma * (z_dth3 * t_f3e325 + grad[5] * t_f12322)
-                                + 0.5 * dth3
-                                    * (2.0 * (d * d) * t_f50b21 + 2.0 * d * t_fa8a93)
-                                + 0.5 * w_gamma * z_dth3
-                                    * (2.0 * d * t_7be574 + 2.0 * (d * d) * t_5f2b5e)
-                                + w_alpha * (dth3 * t_f3e325 + grad[5] * t_2aa229)))
+                        + m * (w_beta * (dth3 * t_f12322 + z_dth3 * t_2aa229)
+                            + w_sigma * (z_dth3 * t_f3e325 + grad[5] * t_f12322)
+                            + 0.5 * dth3 * (2.0 * (d * d) * t_f50b21 + 2.0 * d * t_fa8a93)
+                            + 0.5
+                                * w_gamma
+                                * z_dth3
+                                * (2.0 * d * t_7be574 + 2.0 * (d * d) * t_5f2b5e)
+                            + w_alpha * (dth3 * t_f3e325 + grad[5] * t_2aa229)))
                 + z_dot[5]
-                    * (0.5 * w_gamma
-                        * (m
-                            * (d * d
-                                * (2.0 * z_dth2 * t_77c205 + 2.0 * z_dth1 * t_0cb26f)
-                                + d * (2.0 * z_dx * s_th3 - 2.0 * z_dy * c_th3))
-                            + 2.0 * z_dth3 * t_6154fb) + w_sigma * t_601e05
+                    * (0.5
+                        * w_gamma
+                        * (m * (d * d * (2.0 * z_dth2 * t_77c205 + 2.0 * z_dth1 * t_0cb26f)
+                            + d * (2.0 * z_dx * s_th3 - 2.0 * z_dy * c_th3))
+                            + 2.0 * z_dth3 * t_6154fb)
+                        + w_sigma * t_601e05
                         + w_beta * t_292889)
                 + tangent[3] * (w_sigma * t_952dda + w_alpha * t_5c0458)
                 + v_dot[4]
-                    * (w_beta * t_1e3b3a + w_alpha * t_7a8d86
+                    * (w_beta * t_1e3b3a
+                        + w_alpha * t_7a8d86
                         + 0.5
                             * (2.0 * dth2 * t_5a72ba
-                                + m
-                                    * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
-                                        + d * d * (2.0 * dth3 * t_77c205 + 2.0 * dth1 * t_62d425))))
+                                + m * (d * (4.0 * dx * s_th2 - 4.0 * dy * c_th2)
+                                    + d * d * (2.0 * dth3 * t_77c205 + 2.0 * dth1 * t_62d425))))
                 + tangent[5] * (w_alpha * t_292889 + w_sigma * t_b5bf35)
                 + z_dot[4]
                     * (w_sigma * t_7a8d86
-                        + 0.5 * w_gamma
-                            * (m
-                                * (d * d
-                                    * (2.0 * z_dth3 * t_77c205 + 2.0 * z_dth1 * t_62d425)
-                                    + d * (4.0 * z_dx * s_th2 - 4.0 * z_dy * c_th2))
-                                + 2.0 * z_dth2 * t_5a72ba) + w_beta * t_9b1de1)
-                + j
-                    * (v_dot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
-                        + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha)
-                        + z_dot[2]
-                            * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0))
+                        + 0.5
+                            * w_gamma
+                            * (m * (d * d * (2.0 * z_dth3 * t_77c205 + 2.0 * z_dth1 * t_62d425)
+                                + d * (4.0 * z_dx * s_th2 - 4.0 * z_dy * c_th2))
+                                + 2.0 * z_dth2 * t_5a72ba)
+                        + w_beta * t_9b1de1)
+                + j * (v_dot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
+                    + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha)
+                    + z_dot[2] * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0))
                 + z_dot[3]
                     * (w_beta * t_5c0458
-                        + 0.5 * w_gamma
-                            * (m
-                                * (d * d
-                                    * (2.0 * z_dth3 * t_0cb26f + 2.0 * z_dth2 * t_62d425)
-                                    + d * (6.0 * z_dx * s_th1 - 6.0 * z_dy * c_th1))
-                                + 2.0 * z_dth1 * t_7dea4c) + w_sigma * t_5615e8)
+                        + 0.5
+                            * w_gamma
+                            * (m * (d * d * (2.0 * z_dth3 * t_0cb26f + 2.0 * z_dth2 * t_62d425)
+                                + d * (6.0 * z_dx * s_th1 - 6.0 * z_dy * c_th1))
+                                + 2.0 * z_dth1 * t_7dea4c)
+                        + w_sigma * t_5615e8)
                 + v_dot[3]
-                    * (w_beta * t_952dda + w_alpha * t_5615e8
+                    * (w_beta * t_952dda
+                        + w_alpha * t_5615e8
                         + 0.5
                             * (2.0 * dth1 * t_7dea4c
-                                + m
-                                    * (d * (6.0 * dx * s_th1 - 6.0 * dy * c_th1)
-                                        + d * d * (2.0 * dth3 * t_0cb26f + 2.0 * dth2 * t_62d425))))
-                + m
-                    * (v_dot[1]
+                                + m * (d * (6.0 * dx * s_th1 - 6.0 * dy * c_th1)
+                                    + d * d * (2.0 * dth3 * t_0cb26f + 2.0 * dth2 * t_62d425))))
+                + m * (v_dot[1]
+                    * (0.5
+                        * (d * -(2.0 * dth3 * c_th3 + 4.0 * dth2 * c_th2 + 6.0 * dth1 * c_th1)
+                            + 8.0 * dy)
+                        + w_beta * t_f35428
+                        + w_alpha * t_9c7283)
+                    + tangent[1] * (w_alpha * t_84ebc4 + w_sigma * t_f35428)
+                    + v_dot[0]
+                        * (w_beta * t_cbb4c1
+                            + 0.5
+                                * (8.0 * dx
+                                    + d * (6.0 * dth1 * s_th1
+                                        + 4.0 * dth2 * s_th2
+                                        + 2.0 * dth3 * s_th3))
+                            + w_alpha * t_490374)
+                    + z_dot[0]
                         * (0.5
-                            * (d
-                                * -(2.0 * dth3 * c_th3 + 4.0 * dth2 * c_th2
-                                    + 6.0 * dth1 * c_th1) + 8.0 * dy) + w_beta * t_f35428
-                            + w_alpha * t_9c7283)
-                        + tangent[1] * (w_alpha * t_84ebc4 + w_sigma * t_f35428)
-                        + v_dot[0]
-                            * (w_beta * t_cbb4c1
-                                + 0.5
-                                    * (8.0 * dx
-                                        + d
-                                            * (6.0 * dth1 * s_th1 + 4.0 * dth2 * s_th2
-                                                + 2.0 * dth3 * s_th3)) + w_alpha * t_490374)
-                        + z_dot[0]
-                            * (0.5 * w_gamma
-                                * (8.0 * z_dx
-                                    + d
-                                        * (4.0 * z_dth2 * s_th2 + 2.0 * z_dth3 * s_th3
-                                            + 6.0 * z_dth1 * s_th1)) + w_sigma * t_490374
-                                + w_beta * t_d4f74f)
-                        + tangent[0] * (w_alpha * t_d4f74f + w_sigma * t_cbb4c1)
-                        + z_dot[1]
-                            * (w_sigma * t_9c7283
-                                + 0.5 * w_gamma
-                                    * (d
-                                        * -(6.0 * z_dth1 * c_th1 + 2.0 * z_dth3 * c_th3
-                                            + 4.0 * z_dth2 * c_th2) + 8.0 * z_dy) + w_beta * t_84ebc4));
-            let w = 0.5 * w_gamma
-                * (m * (z_dy * t_f35428 + z_dx * t_cbb4c1) + z_dth1 * t_952dda
-                    + j * (z_dth0 * z_dth0) + z_dth2 * t_1e3b3a + z_dth3 * t_b5bf35)
+                            * w_gamma
+                            * (8.0 * z_dx
+                                + d * (4.0 * z_dth2 * s_th2
+                                    + 2.0 * z_dth3 * s_th3
+                                    + 6.0 * z_dth1 * s_th1))
+                            + w_sigma * t_490374
+                            + w_beta * t_d4f74f)
+                    + tangent[0] * (w_alpha * t_d4f74f + w_sigma * t_cbb4c1)
+                    + z_dot[1]
+                        * (w_sigma * t_9c7283
+                            + 0.5
+                                * w_gamma
+                                * (d * -(6.0 * z_dth1 * c_th1
+                                    + 2.0 * z_dth3 * c_th3
+                                    + 4.0 * z_dth2 * c_th2)
+                                    + 8.0 * z_dy)
+                            + w_beta * t_84ebc4));
+            let w = 0.5
+                * w_gamma
+                * (m * (z_dy * t_f35428 + z_dx * t_cbb4c1)
+                    + z_dth1 * t_952dda
+                    + j * (z_dth0 * z_dth0)
+                    + z_dth2 * t_1e3b3a
+                    + z_dth3 * t_b5bf35)
                 + w_sigma
-                    * (m * (z_dx * t_490374 + z_dy * t_9c7283) + grad[2] * j * z_dth0
-                        + z_dth3 * t_601e05 + z_dth1 * t_5615e8 + z_dth2 * t_7a8d86)
+                    * (m * (z_dx * t_490374 + z_dy * t_9c7283)
+                        + grad[2] * j * z_dth0
+                        + z_dth3 * t_601e05
+                        + z_dth1 * t_5615e8
+                        + z_dth2 * t_7a8d86)
                 + 0.5
-                    * (m * (dx * t_d4f74f + dy * t_84ebc4) + dth1 * t_5c0458
-                        + j * (dth0 * dth0) + dth2 * t_9b1de1 + dth3 * t_292889)
+                    * (m * (dx * t_d4f74f + dy * t_84ebc4)
+                        + dth1 * t_5c0458
+                        + j * (dth0 * dth0)
+                        + dth2 * t_9b1de1
+                        + dth3 * t_292889)
                 + w_beta
-                    * (z_dth1 * t_5c0458 + z_dth2 * t_9b1de1 + z_dth3 * t_292889
-                        + m * (z_dx * t_d4f74f + z_dy * t_84ebc4) + j * dth0 * z_dth0)
+                    * (z_dth1 * t_5c0458
+                        + z_dth2 * t_9b1de1
+                        + z_dth3 * t_292889
+                        + m * (z_dx * t_d4f74f + z_dy * t_84ebc4)
+                        + j * dth0 * z_dth0)
                 + w_alpha
-                    * (dth3 * t_601e05 + grad[2] * j * dth0
-                        + m * (dx * t_490374 + dy * t_9c7283) + dth1 * t_5615e8
+                    * (dth3 * t_601e05
+                        + grad[2] * j * dth0
+                        + m * (dx * t_490374 + dy * t_9c7283)
+                        + dth1 * t_5615e8
                         + dth2 * t_7a8d86)
                 + kp * (4.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th0 + c_th1));
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
@@ -3236,10 +3316,8 @@ pub mod ntrailer3 {
             q: &[f64; 6],
             v: &[f64; 6],
             z: &[f64; 6],
-        ) -> Result<
-            (f64, f64, SVector<f64, 6>, SVector<f64, 4>, SVector<f64, 4>),
-            SystemError,
-        > {
+        ) -> Result<(f64, f64, SVector<f64, 6>, SVector<f64, 4>, SVector<f64, 4>), SystemError>
+        {
             let x = q[0];
             let y = q[1];
             let th0 = q[2];
@@ -3277,57 +3355,48 @@ pub mod ntrailer3 {
             let t_791ee1 = c_th3 * c_th3 + s_th3 * s_th3;
             let v_2 = 4.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th0 + c_th1);
             let kinetic = 0.5
-                * (m
-                    * (dx
-                        * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
-                            + 4.0 * dx)
-                        + dy
-                            * (4.0 * dy
-                                + d
-                                    * -(2.0 * dth2 * c_th2 + dth3 * c_th3
-                                        + 3.0 * dth1 * c_th1)))
+                * (m * (dx
+                    * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx)
+                    + dy * (4.0 * dy
+                        + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1)))
                     + dth1
                         * (dth1 * (j + 3.0 * m * (d * d))
-                            + m
-                                * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
+                            + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                                + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
                     + j * (dth0 * dth0)
                     + dth2
                         * (dth2 * (j + 2.0 * m * (d * d))
-                            + m
-                                * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
+                            + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                                + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
                     + dth3
-                        * (m
-                            * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                                + d * (dx * s_th3 - dy * c_th3))
+                        * (m * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                            + d * (dx * s_th3 - dy * c_th3))
                             + dth3 * (j + m * (d * d))));
             let gamma_3 = SVector::from([
-                gamma_2[0],
-                gamma_2[1],
-                gamma_2[2],
-                gamma_2[3],
-                gamma_2[4],
-                gamma_2[5],
+                gamma_2[0], gamma_2[1], gamma_2[2], gamma_2[3], gamma_2[4], gamma_2[5],
             ]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
                 dx * s_th1 + d * dth1 * t_a03f8a - dy * c_th1,
                 d * (dth1 * t_dc7f48 + dth2 * t_87b134) + dx * s_th2 - dy * c_th2,
-                dx * s_th3 + d * (dth1 * t_0cb26f + dth2 * t_77c205 + dth3 * t_791ee1)
-                    - dy * c_th3,
+                dx * s_th3 + d * (dth1 * t_0cb26f + dth2 * t_77c205 + dth3 * t_791ee1) - dy * c_th3,
             ]);
             let az = SVector::from([
                 z_dx * s_th0 - z_dy * c_th0,
                 z_dx * s_th1 + d * z_dth1 * t_a03f8a - z_dy * c_th1,
-                z_dx * s_th2 + d * (z_dth1 * t_dc7f48 + z_dth2 * t_87b134)
-                    - z_dy * c_th2,
-                d * (z_dth3 * t_791ee1 + z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
-                    + z_dx * s_th3 - z_dy * c_th3,
+                z_dx * s_th2 + d * (z_dth1 * t_dc7f48 + z_dth2 * t_87b134) - z_dy * c_th2,
+                d * (z_dth3 * t_791ee1 + z_dth2 * t_77c205 + z_dth1 * t_0cb26f) + z_dx * s_th3
+                    - z_dy * c_th3,
             ]);
             finite(
                 "observe",
-                &[&[v_2], &[kinetic], gamma_3.as_slice(), av.as_slice(), az.as_slice()],
+                &[
+                    &[v_2],
+                    &[kinetic],
+                    gamma_3.as_slice(),
+                    av.as_slice(),
+                    az.as_slice(),
+                ],
             )?;
             Ok((v_2, kinetic, gamma_3, av, az))
         }
@@ -3380,56 +3449,59 @@ pub mod ntrailer3 {
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3
-                - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d * m
-                * (3.0 * s_th1
-                    - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+            let t_8a449e = d
+                * m
+                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
             let t_6154fb = j + m * (d * d);
             let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m
-                * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let rkkt_d0_0 = m
                 * (4.0
-                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
+                    - (s_th3 * t_f4c69f
+                        + 3.0 * (s_th1 * s_th1)
                         + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                + -(s_th1 * t_8a449e + t_f4c69f * t_f4c69f * t_bce9b1
-                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247) * inv_d;
+                + -(s_th1 * t_8a449e
+                    + t_f4c69f * t_f4c69f * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
+                    * inv_d;
             let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let t_655514 = c_th1 * t_0cb26f
-                - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let rkkt_l0_0 = rkkt_dinv0_0
-                * (m
-                    * (c_th3 * t_f4c69f + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                        + 3.0 * s_th1 * c_th1)
+                * (m * (c_th3 * t_f4c69f
+                    + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                    + 3.0 * s_th1 * c_th1)
                     + (c_th1 * t_8a449e
                         - (t_655514 * t_f4c69f * t_bce9b1
-                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d);
+                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                        * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
             let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
             let rkkt_d1_0 = (c_th1
                 * (c_th1 * t_7dea4c * inv_d
                     + d * m
-                        * -(3.0 * c_th1 + t_655514 * t_0cb26f
+                        * -(3.0 * c_th1
+                            + t_655514 * t_0cb26f
                             + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
                 - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
                     - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
-                    * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_655514 * t_bce9b1))
+                    * (c_th1 * t_dc7f48 - c_th2)
+                    + t_655514 * t_655514 * t_bce9b1))
                 * inv_d
-                + m
-                    * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                        - 3.0 * (c_th1 * c_th1)) - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+                + m * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    - 3.0 * (c_th1 * c_th1))
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
             let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
             let rkkt_d2_0 = j;
             let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1)
-                + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
+            let rkkt_d3_0 =
+                -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2)
                 + d * dth1
@@ -3443,15 +3515,14 @@ pub mod ntrailer3 {
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
             let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
             let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
-            let t_700af9 = d * (dth1 * t_93b47d + dth2 * t_09f138)
-                + dth3 * (dy * s_th3 + dx * c_th3);
-            let t_44214e = t_6da001 * t_77c205
-                + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
+            let t_700af9 =
+                d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
+            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
             let t_950cf2 = d_dth3 + gamma_dth3
-                - (d * m
-                    * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
+                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
                     + t_6154fb * (t_44214e - t_700af9) * inv_d
-                    + 0.5 * m
+                    + 0.5
+                        * m
                         * (dth3
                             * (d * d * -(dth2 * t_963bea + dth1 * t_a5df52)
                                 - d * d * (dth1 * t_a5df52 + dth2 * t_963bea))
@@ -3460,52 +3531,52 @@ pub mod ntrailer3 {
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
             let t_26b069 = d_dth1 + gamma_dth1
-                - (d * m
-                    * (t_0cb26f * (t_44214e - t_700af9)
-                        + (t_8871a3 - t_6da001) * t_62d425)
+                - (d * m * (t_0cb26f * (t_44214e - t_700af9) + (t_8871a3 - t_6da001) * t_62d425)
                     - dth1 * t_7cac14 * t_7dea4c * inv_d
-                    + 0.5 * m
+                    + 0.5
+                        * m
                         * (d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5)
                             + dth1
                                 * (d * d * -(dth2 * (t_2e7c34 - t_43079d) + dth3 * t_efb0fa)
-                                    - d * d
-                                        * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d)))));
+                                    - d * d * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d)))));
             let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
             let t_71c85e = d_dth2 + gamma_dth2
-                - (0.5 * m
+                - (0.5
+                    * m
                     * (d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138)
                         + dth2 * (d * d * -t_9cb5c6 - d * d * t_9cb5c6))
-                    + (d * m
-                        * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
+                    + (d * m * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
                         + (t_8871a3 - t_6da001) * t_5a72ba * inv_d));
-            let t_652a3d = d_dx + gamma_dx
-                + -(t_950cf2 * t_f4c69f + s_th1 * t_26b069
-                    + t_71c85e * (s_th2 - s_th1 * t_dc7f48)) * inv_d
-                + m
-                    * -(0.5 * d
-                        * (4.0 * (dth2 * dth2) * c_th2 + 2.0 * (dth3 * dth3) * c_th3
-                            + 6.0 * (dth1 * dth1) * c_th1)
-                        + (2.0 * s_th2 * (t_8871a3 - t_6da001)
-                            + s_th3 * (t_44214e - t_700af9)
-                            - 3.0 * dth1 * s_th1 * t_7cac14));
+            let t_652a3d = d_dx
+                + gamma_dx
+                + -(t_950cf2 * t_f4c69f + s_th1 * t_26b069 + t_71c85e * (s_th2 - s_th1 * t_dc7f48))
+                    * inv_d
+                + m * -(0.5
+                    * d
+                    * (4.0 * (dth2 * dth2) * c_th2
+                        + 2.0 * (dth3 * dth3) * c_th3
+                        + 6.0 * (dth1 * dth1) * c_th1)
+                    + (2.0 * s_th2 * (t_8871a3 - t_6da001) + s_th3 * (t_44214e - t_700af9)
+                        - 3.0 * dth1 * s_th1 * t_7cac14));
             let vdot_fwd_0 = t_652a3d;
-            let t_7c785b = d_dy + gamma_dy
-                + m
-                    * -(3.0 * dth1 * c_th1 * t_7cac14
-                        - (c_th3 * (t_44214e - t_700af9)
-                            + 2.0 * c_th2 * (t_8871a3 - t_6da001))
-                        + 0.5 * d
-                            * (4.0 * (dth2 * dth2) * s_th2 + 2.0 * (dth3 * dth3) * s_th3
-                                + 6.0 * (dth1 * dth1) * s_th1))
+            let t_7c785b = d_dy
+                + gamma_dy
+                + m * -(3.0 * dth1 * c_th1 * t_7cac14
+                    - (c_th3 * (t_44214e - t_700af9) + 2.0 * c_th2 * (t_8871a3 - t_6da001))
+                    + 0.5
+                        * d
+                        * (4.0 * (dth2 * dth2) * s_th2
+                            + 2.0 * (dth3 * dth3) * s_th3
+                            + 6.0 * (dth1 * dth1) * s_th1))
                 + (c_th1 * t_26b069
                     - (t_71c85e * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_950cf2))
-                    * inv_d - rkkt_l0_0 * t_652a3d;
+                    * inv_d
+                - rkkt_l0_0 * t_652a3d;
             let vdot_fwd_1 = t_7c785b;
             let vdot_fwd_2 = d_dth0 + gamma_dth0;
-            let vdot_fwd_3 = -(rkkt_l0_1 * t_652a3d + rkkt_l1_0 * t_7c785b
-                + dth0 * (dy * s_th0 + dx * c_th0));
-            let t_98cc4d = rkkt_dinv1_0 * vdot_fwd_1
-                - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
+            let vdot_fwd_3 =
+                -(rkkt_l0_1 * t_652a3d + rkkt_l1_0 * t_7c785b + dth0 * (dy * s_th0 + dx * c_th0));
+            let t_98cc4d = rkkt_dinv1_0 * vdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
             let vdot_0 = rkkt_dinv0_0 * vdot_fwd_0
                 - (rkkt_l0_0 * t_98cc4d + rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3);
             let vdot_1 = t_98cc4d;
@@ -3518,7 +3589,9 @@ pub mod ntrailer3 {
                 (vdot_1 * c_th1 - (vdot_0 * s_th1 + dth1 * t_7cac14)) * inv_d,
                 (t_8871a3
                     - (vdot_0 * (s_th2 - s_th1 * t_dc7f48)
-                        + vdot_1 * (c_th1 * t_dc7f48 - c_th2) + t_6da001)) * inv_d,
+                        + vdot_1 * (c_th1 * t_dc7f48 - c_th2)
+                        + t_6da001))
+                    * inv_d,
                 (t_44214e - (vdot_0 * t_f4c69f + vdot_1 * t_655514 + t_700af9)) * inv_d,
             ]);
             finite("plant", &[v_dot.as_slice()])?;
@@ -3574,61 +3647,63 @@ pub mod ntrailer3 {
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3
-                - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
             let t_7dea4c = j + 3.0 * m * (d * d);
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d * m
-                * (3.0 * s_th1
-                    - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
+            let t_8a449e = d
+                * m
+                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
             let t_6154fb = j + m * (d * d);
             let t_bce9b1 = d * m - t_6154fb * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m
-                * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
+            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
             let rkkt_d0_0 = m
                 * (4.0
-                    - (s_th3 * t_f4c69f + 3.0 * (s_th1 * s_th1)
+                    - (s_th3 * t_f4c69f
+                        + 3.0 * (s_th1 * s_th1)
                         + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                + -(s_th1 * t_8a449e + t_f4c69f * t_f4c69f * t_bce9b1
-                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247) * inv_d;
+                + -(s_th1 * t_8a449e
+                    + t_f4c69f * t_f4c69f * t_bce9b1
+                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
+                    * inv_d;
             let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let t_655514 = c_th1 * t_0cb26f
-                - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let rkkt_l0_0 = rkkt_dinv0_0
-                * (m
-                    * (c_th3 * t_f4c69f + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                        + 3.0 * s_th1 * c_th1)
+                * (m * (c_th3 * t_f4c69f
+                    + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
+                    + 3.0 * s_th1 * c_th1)
                     + (c_th1 * t_8a449e
                         - (t_655514 * t_f4c69f * t_bce9b1
-                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247)) * inv_d);
+                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
+                        * inv_d);
             let (s_th0, c_th0) = th0.sin_cos();
             let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
             let rkkt_d1_0 = (c_th1
                 * (c_th1 * t_7dea4c * inv_d
                     + d * m
-                        * -(3.0 * c_th1 + t_655514 * t_0cb26f
+                        * -(3.0 * c_th1
+                            + t_655514 * t_0cb26f
                             + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
                 - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
                     - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
-                    * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_655514 * t_bce9b1))
+                    * (c_th1 * t_dc7f48 - c_th2)
+                    + t_655514 * t_655514 * t_bce9b1))
                 * inv_d
-                + m
-                    * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                        - 3.0 * (c_th1 * c_th1)) - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+                + m * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
+                    - 3.0 * (c_th1 * c_th1))
+                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
             let rkkt_l1_0 = rkkt_dinv1_0 * -(rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1 + c_th0);
             let rkkt_d2_0 = j;
             let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 = -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0)
-                + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+            let rkkt_d3_0 =
+                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_b5bf35 = z_dth3 * t_6154fb
-                + m
-                    * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
-                        + d * (z_dx * s_th3 - z_dy * c_th3));
+                + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
+                    + d * (z_dx * s_th3 - z_dy * c_th3));
             let t_952dda = m
                 * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
                     + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
@@ -3637,25 +3712,24 @@ pub mod ntrailer3 {
                 * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
                     + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
                 + z_dth2 * t_5a72ba;
-            let t_15bd4d = -(t_f4c69f * t_b5bf35 + s_th1 * t_952dda
-                + (s_th2 - s_th1 * t_dc7f48) * t_1e3b3a) * inv_d
-                + m
-                    * (4.0 * z_dx
-                        + d
-                            * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1
-                                + 2.0 * z_dth2 * s_th2));
+            let t_15bd4d =
+                -(t_f4c69f * t_b5bf35 + s_th1 * t_952dda + (s_th2 - s_th1 * t_dc7f48) * t_1e3b3a)
+                    * inv_d
+                    + m * (4.0 * z_dx
+                        + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2));
             let z_projected_fwd_0 = t_15bd4d;
             let t_78ceb1 = m
                 * (d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
                     + 4.0 * z_dy)
                 + (c_th1 * t_952dda
                     - (t_655514 * t_b5bf35 + t_1e3b3a * (c_th1 * t_dc7f48 - c_th2)))
-                    * inv_d - rkkt_l0_0 * t_15bd4d;
+                    * inv_d
+                - rkkt_l0_0 * t_15bd4d;
             let z_projected_fwd_1 = t_78ceb1;
             let z_projected_fwd_2 = j * z_dth0;
             let z_projected_fwd_3 = -(rkkt_l1_0 * t_78ceb1 + rkkt_l0_1 * t_15bd4d);
-            let t_3b5c01 = rkkt_dinv1_0 * z_projected_fwd_1
-                - rkkt_dinv3_0 * rkkt_l1_0 * z_projected_fwd_3;
+            let t_3b5c01 =
+                rkkt_dinv1_0 * z_projected_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * z_projected_fwd_3;
             let z_projected_0 = rkkt_dinv0_0 * z_projected_fwd_0
                 - (rkkt_l0_0 * t_3b5c01 + rkkt_dinv3_0 * rkkt_l0_1 * z_projected_fwd_3);
             let z_projected_1 = t_3b5c01;
@@ -3665,29 +3739,28 @@ pub mod ntrailer3 {
             let z_p_2 = z_projected_2;
             let z_p_3 = (z_projected_1 * c_th1 - z_projected_0 * s_th1) * inv_d;
             let z_p_4 = -(z_projected_0 * (s_th2 - s_th1 * t_dc7f48)
-                + z_projected_1 * (c_th1 * t_dc7f48 - c_th2)) * inv_d;
+                + z_projected_1 * (c_th1 * t_dc7f48 - c_th2))
+                * inv_d;
             let z_p_5 = -(z_projected_0 * t_f4c69f + z_projected_1 * t_655514) * inv_d;
-            let t_fd9232 = x
-                + -(s_th1 * s_th1 + s_th3 * t_f4c69f
-                    + s_th2 * (s_th2 - s_th1 * t_dc7f48)) * inv_d;
+            let t_fd9232 =
+                x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
+                    * inv_d;
             let grad_fwd_0 = t_fd9232;
             let t_9ad3a0 = y
-                + (s_th1 * c_th1
-                    - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514)) * inv_d
+                + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514)) * inv_d
                 - rkkt_l0_0 * t_fd9232;
             let grad_fwd_1 = t_9ad3a0;
             let grad_fwd_2 = s_th0;
             let grad_fwd_3 = -(rkkt_l0_1 * t_fd9232 + rkkt_l1_0 * t_9ad3a0);
-            let t_b3dedb = grad_fwd_1 * rkkt_dinv1_0
-                - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
+            let t_b3dedb = grad_fwd_1 * rkkt_dinv1_0 - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
             let grad_0 = grad_fwd_0 * rkkt_dinv0_0
                 - (grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1 + rkkt_l0_0 * t_b3dedb);
             let grad_1 = t_b3dedb;
             let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
             let t_19f6b8 = z_p_0 * c_th1 + z_p_1 * s_th1;
-            let t_e72332 = z_p_3 * d
-                * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
-                    + dth1 * (s_th2 * c_th1 - s_th1 * c_th2))
+            let t_e72332 = z_p_3
+                * d
+                * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2))
                 + dth2 * (z_p_0 * c_th2 + z_p_1 * s_th2);
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
             let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
@@ -3695,10 +3768,9 @@ pub mod ntrailer3 {
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
             let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
-            let t_020989 = d * (z_p_4 * t_09f138 + z_p_3 * t_93b47d)
-                + dth3 * (z_p_1 * s_th3 + z_p_0 * c_th3);
-            let t_8f3f1e = t_e72332 * t_77c205
-                + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_19f6b8;
+            let t_020989 =
+                d * (z_p_4 * t_09f138 + z_p_3 * t_93b47d) + dth3 * (z_p_1 * s_th3 + z_p_0 * c_th3);
+            let t_8f3f1e = t_e72332 * t_77c205 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_19f6b8;
             let t_3eb645 = dth1 * t_dc7f48 * t_19f6b8;
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
@@ -3706,162 +3778,145 @@ pub mod ntrailer3 {
             let t_96a098 = z_p_3 * t_efb0fa + z_p_5 * t_a5df52;
             let t_b5f7d8 = z_p_3 * (t_2e7c34 - t_43079d) + z_p_4 * (t_43079d - t_2e7c34);
             let t_64f75d = s_th1
-                - (0.5 * m
+                - (0.5
+                    * m
                     * (d * d
-                        * (z_p_5 * t_93b47d + z_p_4 * t_99b0f5 + dth3 * t_96a098
+                        * (z_p_5 * t_93b47d
+                            + z_p_4 * t_99b0f5
+                            + dth3 * t_96a098
                             + z_p_3 * -(dth2 * (t_2e7c34 - t_43079d) + dth3 * t_efb0fa)
                             + dth2 * t_b5f7d8)
-                        - dth1 * (d * d)
-                            * (z_p_4 * (t_2e7c34 - t_43079d) + z_p_5 * t_efb0fa))
+                        - dth1 * (d * d) * (z_p_4 * (t_2e7c34 - t_43079d) + z_p_5 * t_efb0fa))
                     + (d * m
-                        * ((t_8f3f1e - t_020989) * t_0cb26f
-                            + (t_3eb645 - t_e72332) * t_62d425)
+                        * ((t_8f3f1e - t_020989) * t_0cb26f + (t_3eb645 - t_e72332) * t_62d425)
                         - dth1 * t_7dea4c * t_19f6b8 * inv_d));
             let t_38cda6 = z_p_5 * t_963bea + z_p_4 * t_e7bb80;
             let t_43e755 = s_th2
-                - (d * m
-                    * ((t_8f3f1e - t_020989) * t_77c205 - dth1 * t_62d425 * t_19f6b8)
+                - (d * m * ((t_8f3f1e - t_020989) * t_77c205 - dth1 * t_62d425 * t_19f6b8)
                     + (t_3eb645 - t_e72332) * t_5a72ba * inv_d
-                    + 0.5 * m
+                    + 0.5
+                        * m
                         * (d * d
                             * (z_p_4 * -(dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34))
-                                + dth1 * t_b5f7d8 + dth3 * t_38cda6 + z_p_5 * t_09f138
+                                + dth1 * t_b5f7d8
+                                + dth3 * t_38cda6
+                                + z_p_5 * t_09f138
                                 + z_p_3 * t_99b0f5)
-                            - dth2 * (d * d)
-                                * (z_p_5 * t_e7bb80 + z_p_3 * (t_43079d - t_2e7c34))));
+                            - dth2 * (d * d) * (z_p_5 * t_e7bb80 + z_p_3 * (t_43079d - t_2e7c34))));
             let t_e95b96 = s_th3
                 - ((t_8f3f1e - t_020989) * t_6154fb * inv_d
-                    + d * m
-                        * ((t_3eb645 - t_e72332) * t_77c205 - dth1 * t_0cb26f * t_19f6b8)
-                    + 0.5 * m
+                    + d * m * ((t_3eb645 - t_e72332) * t_77c205 - dth1 * t_0cb26f * t_19f6b8)
+                    + 0.5
+                        * m
                         * (d * d
                             * (dth2 * t_38cda6
                                 + z_p_5 * -(dth2 * t_963bea + dth1 * t_a5df52)
-                                + z_p_4 * t_09f138 + z_p_3 * t_93b47d + dth1 * t_96a098)
+                                + z_p_4 * t_09f138
+                                + z_p_3 * t_93b47d
+                                + dth1 * t_96a098)
                             - dth3 * (d * d) * (z_p_3 * t_a5df52 + z_p_4 * t_963bea)));
             let t_ff6588 = x
-                + m
-                    * -(0.5 * d
-                        * (6.0 * z_p_3 * dth1 * c_th1 + 2.0 * z_p_5 * dth3 * c_th3
-                            + 4.0 * z_p_4 * dth2 * c_th2)
-                        + (s_th3 * (t_8f3f1e - t_020989)
-                            + 2.0 * s_th2 * (t_3eb645 - t_e72332)
-                            - 3.0 * dth1 * s_th1 * t_19f6b8))
-                + -(s_th1 * t_64f75d + (s_th2 - s_th1 * t_dc7f48) * t_43e755
-                    + t_f4c69f * t_e95b96) * inv_d;
+                + m * -(0.5
+                    * d
+                    * (6.0 * z_p_3 * dth1 * c_th1
+                        + 2.0 * z_p_5 * dth3 * c_th3
+                        + 4.0 * z_p_4 * dth2 * c_th2)
+                    + (s_th3 * (t_8f3f1e - t_020989) + 2.0 * s_th2 * (t_3eb645 - t_e72332)
+                        - 3.0 * dth1 * s_th1 * t_19f6b8))
+                + -(s_th1 * t_64f75d + (s_th2 - s_th1 * t_dc7f48) * t_43e755 + t_f4c69f * t_e95b96)
+                    * inv_d;
             let zdot_fwd_0 = t_ff6588;
             let t_b7c5f0 = y
-                + m
-                    * -(0.5 * d
-                        * (2.0 * z_p_5 * dth3 * s_th3 + 6.0 * z_p_3 * dth1 * s_th1
-                            + 4.0 * z_p_4 * dth2 * s_th2)
-                        + (3.0 * dth1 * c_th1 * t_19f6b8
-                            - (2.0 * c_th2 * (t_3eb645 - t_e72332)
-                                + c_th3 * (t_8f3f1e - t_020989))))
+                + m * -(0.5
+                    * d
+                    * (2.0 * z_p_5 * dth3 * s_th3
+                        + 6.0 * z_p_3 * dth1 * s_th1
+                        + 4.0 * z_p_4 * dth2 * s_th2)
+                    + (3.0 * dth1 * c_th1 * t_19f6b8
+                        - (2.0 * c_th2 * (t_3eb645 - t_e72332) + c_th3 * (t_8f3f1e - t_020989))))
                 + (c_th1 * t_64f75d
                     - (t_655514 * t_e95b96 + (c_th1 * t_dc7f48 - c_th2) * t_43e755))
-                    * inv_d - rkkt_l0_0 * t_ff6588;
+                    * inv_d
+                - rkkt_l0_0 * t_ff6588;
             let zdot_fwd_1 = t_b7c5f0;
             let zdot_fwd_2 = s_th0;
             let zdot_fwd_3 = -(dth0 * (z_p_0 * c_th0 + z_p_1 * s_th0)
-                + rkkt_l1_0 * t_b7c5f0 + rkkt_l0_1 * t_ff6588);
-            let t_a52d1e = rkkt_dinv1_0 * zdot_fwd_1
-                - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
+                + rkkt_l1_0 * t_b7c5f0
+                + rkkt_l0_1 * t_ff6588);
+            let t_a52d1e = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
             let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
                 - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_a52d1e);
             let zdot_1 = t_a52d1e;
             let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
 
             let t_631f77 = grad_1 * c_th1 - grad_0 * s_th1;
-            let t_319be9 = -(grad_1 * (c_th1 * t_dc7f48 - c_th2)
-                + grad_0 * (s_th2 - s_th1 * t_dc7f48));
+            let t_319be9 =
+                -(grad_1 * (c_th1 * t_dc7f48 - c_th2) + grad_0 * (s_th2 - s_th1 * t_dc7f48));
             let t_ba1a56 = -(grad_1 * t_655514 + grad_0 * t_f4c69f);
             let gamma_2 = SVector::from([
-                -(m
-                    * (ki
-                        * (d
-                            * (3.0 * z_p_3 * s_th1 + z_p_5 * s_th3 + 2.0 * z_p_4 * s_th2)
-                            + 4.0 * z_p_0)
-                        + kp
-                            * (3.0 * s_th1 * t_631f77 + 4.0 * grad_0
-                                + 2.0 * s_th2 * t_319be9 + s_th3 * t_ba1a56)
-                        + kd
-                            * (d
-                                * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
-                                + 4.0 * dx))),
-                -(m
-                    * (ki
-                        * (4.0 * z_p_1
-                            + d
-                                * -(z_p_5 * c_th3 + 3.0 * z_p_3 * c_th1
-                                    + 2.0 * z_p_4 * c_th2))
-                        + kp
-                            * (4.0 * grad_1
-                                - (3.0 * c_th1 * t_631f77 + 2.0 * c_th2 * t_319be9
-                                    + c_th3 * t_ba1a56))
-                        + kd
-                            * (4.0 * dy
-                                + d
-                                    * -(2.0 * dth2 * c_th2 + dth3 * c_th3
-                                        + 3.0 * dth1 * c_th1)))),
+                -(m * (ki
+                    * (d * (3.0 * z_p_3 * s_th1 + z_p_5 * s_th3 + 2.0 * z_p_4 * s_th2)
+                        + 4.0 * z_p_0)
+                    + kp * (3.0 * s_th1 * t_631f77
+                        + 4.0 * grad_0
+                        + 2.0 * s_th2 * t_319be9
+                        + s_th3 * t_ba1a56)
+                    + kd * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
+                        + 4.0 * dx))),
+                -(m * (ki
+                    * (4.0 * z_p_1
+                        + d * -(z_p_5 * c_th3 + 3.0 * z_p_3 * c_th1 + 2.0 * z_p_4 * c_th2))
+                    + kp * (4.0 * grad_1
+                        - (3.0 * c_th1 * t_631f77 + 2.0 * c_th2 * t_319be9 + c_th3 * t_ba1a56))
+                    + kd * (4.0 * dy
+                        + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1)))),
                 -(j * (kd * dth0 + z_p_2 * ki + grad_2 * kp)),
-                -(ki
-                    * (m
-                        * (d * (3.0 * z_p_0 * s_th1 - 3.0 * z_p_1 * c_th1)
-                            + d * d * (z_p_4 * t_62d425 + z_p_5 * t_0cb26f))
-                        + z_p_3 * t_7dea4c)
-                    + kd
-                        * (dth1 * t_7dea4c
-                            + m
-                                * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
-                    + kp
-                        * (t_631f77 * t_7dea4c * inv_d
-                            + d * m
-                                * (3.0 * grad_0 * s_th1 + t_62d425 * t_319be9
-                                    + t_0cb26f * t_ba1a56 - 3.0 * grad_1 * c_th1))),
-                -(kp
-                    * (d * m
-                        * (t_77c205 * t_ba1a56 + t_631f77 * t_62d425
-                            + 2.0 * grad_0 * s_th2 - 2.0 * grad_1 * c_th2)
-                        + t_5a72ba * t_319be9 * inv_d)
-                    + kd
-                        * (dth2 * t_5a72ba
-                            + m
-                                * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
-                    + ki
-                        * (z_p_4 * t_5a72ba
-                            + m
-                                * (d * d * (z_p_5 * t_77c205 + z_p_3 * t_62d425)
-                                    + d * (2.0 * z_p_0 * s_th2 - 2.0 * z_p_1 * c_th2)))),
-                -(ki
-                    * (z_p_5 * t_6154fb
-                        + m
-                            * (d * d * (z_p_4 * t_77c205 + z_p_3 * t_0cb26f)
-                                + d * (z_p_0 * s_th3 - z_p_1 * c_th3)))
-                    + kd
-                        * (m
-                            * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                                + d * (dx * s_th3 - dy * c_th3)) + dth3 * t_6154fb)
-                    + kp
-                        * (t_6154fb * t_ba1a56 * inv_d
-                            + d * m
-                                * (grad_0 * s_th3 + t_0cb26f * t_631f77
-                                    + t_77c205 * t_319be9 - grad_1 * c_th3))),
+                -(ki * (m
+                    * (d * (3.0 * z_p_0 * s_th1 - 3.0 * z_p_1 * c_th1)
+                        + d * d * (z_p_4 * t_62d425 + z_p_5 * t_0cb26f))
+                    + z_p_3 * t_7dea4c)
+                    + kd * (dth1 * t_7dea4c
+                        + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
+                            + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
+                    + kp * (t_631f77 * t_7dea4c * inv_d
+                        + d * m
+                            * (3.0 * grad_0 * s_th1 + t_62d425 * t_319be9 + t_0cb26f * t_ba1a56
+                                - 3.0 * grad_1 * c_th1))),
+                -(kp * (d
+                    * m
+                    * (t_77c205 * t_ba1a56 + t_631f77 * t_62d425 + 2.0 * grad_0 * s_th2
+                        - 2.0 * grad_1 * c_th2)
+                    + t_5a72ba * t_319be9 * inv_d)
+                    + kd * (dth2 * t_5a72ba
+                        + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
+                            + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
+                    + ki * (z_p_4 * t_5a72ba
+                        + m * (d * d * (z_p_5 * t_77c205 + z_p_3 * t_62d425)
+                            + d * (2.0 * z_p_0 * s_th2 - 2.0 * z_p_1 * c_th2)))),
+                -(ki * (z_p_5 * t_6154fb
+                    + m * (d * d * (z_p_4 * t_77c205 + z_p_3 * t_0cb26f)
+                        + d * (z_p_0 * s_th3 - z_p_1 * c_th3)))
+                    + kd * (m
+                        * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
+                            + d * (dx * s_th3 - dy * c_th3))
+                        + dth3 * t_6154fb)
+                    + kp * (t_6154fb * t_ba1a56 * inv_d
+                        + d * m
+                            * (grad_0 * s_th3 + t_0cb26f * t_631f77 + t_77c205 * t_319be9
+                                - grad_1 * c_th3))),
             ]);
             let z_next = SVector::from([
                 z_p_0 + zdot_0 * period,
                 z_p_1 + zdot_1 * period,
                 z_p_2 + zdot_2 * period,
-                z_p_3
-                    + period * (zdot_1 * c_th1 - (dth1 * t_19f6b8 + zdot_0 * s_th1))
-                        * inv_d,
+                z_p_3 + period * (zdot_1 * c_th1 - (dth1 * t_19f6b8 + zdot_0 * s_th1)) * inv_d,
                 z_p_4
                     + period
                         * (t_3eb645
                             - (zdot_1 * (c_th1 * t_dc7f48 - c_th2)
-                                + zdot_0 * (s_th2 - s_th1 * t_dc7f48) + t_e72332)) * inv_d,
+                                + zdot_0 * (s_th2 - s_th1 * t_dc7f48)
+                                + t_e72332))
+                        * inv_d,
                 z_p_5
                     + period
                         * (t_8f3f1e - (t_020989 + zdot_1 * t_655514 + zdot_0 * t_f4c69f))
@@ -3884,7 +3939,11 @@ pub mod ntrailer3 {
 
         fn params(&self) -> Vec<(String, f64)> {
             let values = [self.d, self.m, self.j, self.kp, self.kd, self.ki];
-            Self::PARAMS.iter().zip(values).map(|(n, x)| (n.to_string(), x)).collect()
+            Self::PARAMS
+                .iter()
+                .zip(values)
+                .map(|(n, x)| (n.to_string(), x))
+                .collect()
         }
 
         fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
@@ -3928,18 +3987,9 @@ pub mod ntrailer3 {
             Ok(())
         }
 
-        fn observe(
-            &self,
-            q: &[f64],
-            v: &[f64],
-            z: &[f64],
-        ) -> Result<Observation, SystemError> {
-            let (morse, kinetic, gamma, av, az) = Self::observe(
-                self,
-                fixed(q)?,
-                fixed(v)?,
-                fixed(z)?,
-            )?;
+        fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
+            let (morse, kinetic, gamma, av, az) =
+                Self::observe(self, fixed(q)?, fixed(v)?, fixed(z)?)?;
             Ok(Observation {
                 morse,
                 kinetic_energy: kinetic,
@@ -3984,13 +4034,8 @@ pub mod ntrailer3 {
             _u: &mut [f64],
             z_next: &mut [f64],
         ) -> Result<(), SystemError> {
-            let (gamma_, z_next_) = Self::controller_step(
-                self,
-                fixed(q)?,
-                fixed(v)?,
-                fixed(z)?,
-                h,
-            )?;
+            let (gamma_, z_next_) =
+                Self::controller_step(self, fixed(q)?, fixed(v)?, fixed(z)?, h)?;
             gamma.copy_from_slice(gamma_.as_slice());
             z_next.copy_from_slice(z_next_.as_slice());
             Ok(())
@@ -4052,11 +4097,10 @@ pub mod ntrailer3 {
 
     /// A slice as a fixed-size array; a wrong length is reported as the interpreter does.
     fn fixed<const K: usize>(x: &[f64]) -> Result<&[f64; K], SystemError> {
-        x.try_into()
-            .map_err(|_| SystemError::Shape {
-                expected: K,
-                got: x.len(),
-            })
+        x.try_into().map_err(|_| SystemError::Shape {
+            expected: K,
+            got: x.len(),
+        })
     }
 
     /// A matrix from its rows (reads like the matrix it builds).
@@ -4078,10 +4122,7 @@ pub mod ntrailer3 {
 
     /// LU with partial pivoting; a pivot below `1e-13` of the largest entry means singular
     /// (the test of the model's tape evaluator).
-    fn lu<const K: usize>(
-        m: SMatrix<f64, K, K>,
-        what: &'static str,
-    ) -> Result<Lu<K>, SystemError>
+    fn lu<const K: usize>(m: SMatrix<f64, K, K>, what: &'static str) -> Result<Lu<K>, SystemError>
     where
         Const<K>: DimMin<Const<K>, Output = Const<K>>,
     {
@@ -4103,7 +4144,8 @@ pub mod ntrailer3 {
     where
         Const<K>: DimMin<Const<K>, Output = Const<K>>,
     {
-        lu.solve(&SVector::from(b)).ok_or(SystemError::Singular { what })
+        lu.solve(&SVector::from(b))
+            .ok_or(SystemError::Singular { what })
     }
 }
 

@@ -25,15 +25,9 @@ pub mod unicycle_controller {
     impl core::fmt::Display for ControlError {
         fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
             match self {
-                ControlError::Singular { what } => {
-                    write!(f, "the {what} matrix is singular")
-                }
-                ControlError::NonFinite { what } => {
-                    write!(f, "{what}: a result is not finite")
-                }
-                ControlError::InvalidInput { what } => {
-                    write!(f, "invalid input `{what}`")
-                }
+                ControlError::Singular { what } => write!(f, "the {what} matrix is singular"),
+                ControlError::NonFinite { what } => write!(f, "{what}: a result is not finite"),
+                ControlError::InvalidInput { what } => write!(f, "invalid input `{what}`"),
                 ControlError::UnknownParam => write!(f, "unknown parameter name"),
             }
         }
@@ -122,24 +116,20 @@ pub mod unicycle_controller {
             dt: f64,
         ) -> Result<Output, ControlError> {
             if !q.iter().all(|x| x.is_finite()) {
-                return Err(ControlError::InvalidInput {
-                    what: "q",
-                });
+                return Err(ControlError::InvalidInput { what: "q" });
             }
             if !v.iter().all(|x| x.is_finite()) {
-                return Err(ControlError::InvalidInput {
-                    what: "v",
-                });
+                return Err(ControlError::InvalidInput { what: "v" });
             }
             if !(dt.is_finite() && dt > 0.0) {
-                return Err(ControlError::InvalidInput {
-                    what: "dt",
-                });
+                return Err(ControlError::InvalidInput { what: "dt" });
             }
             let (gamma, z_next) = self.controller_step(q, v, &self.z, dt);
             finite("controller_step", &[gamma.as_slice(), z_next.as_slice()])?;
             self.z = self.clamp(q, z_next.into())?;
-            Ok(Output { gamma: gamma.into() })
+            Ok(Output {
+                gamma: gamma.into(),
+            })
         }
 
         /// With anti-windup: `|z|_G` held at most `limit`.
@@ -167,9 +157,7 @@ pub mod unicycle_controller {
         /// `InvalidInput` when an entry is not finite.
         pub fn set_z(&mut self, z: [f64; 3]) -> Result<(), ControlError> {
             if !z.iter().all(|x| x.is_finite()) {
-                return Err(ControlError::InvalidInput {
-                    what: "z",
-                });
+                return Err(ControlError::InvalidInput { what: "z" });
             }
             self.z = z;
             Ok(())
@@ -177,16 +165,14 @@ pub mod unicycle_controller {
 
         /// The value of a parameter or gain by its spec name.
         pub fn param(&self, name: &str) -> Option<f64> {
-            Some(
-                match name {
-                    "m" => self.m,
-                    "J" => self.j,
-                    "kp" => self.kp,
-                    "kd" => self.kd,
-                    "ki" => self.ki,
-                    _ => return None,
-                },
-            )
+            Some(match name {
+                "m" => self.m,
+                "J" => self.j,
+                "kp" => self.kp,
+                "kd" => self.kd,
+                "ki" => self.ki,
+                _ => return None,
+            })
         }
 
         /// Sets a parameter or gain by its spec name.
@@ -336,8 +322,7 @@ pub mod unicycle_controller {
             let z_p_1 = z_dy + c_theta * t_8f53b9;
             let z_p_2 = z_dtheta;
             let t_869ca7 = x * s_theta - y * c_theta;
-            let t_c52061 = t_869ca7 * inv_m
-                + dtheta * (z_p_0 * c_theta + z_p_1 * s_theta);
+            let t_c52061 = t_869ca7 * inv_m + dtheta * (z_p_0 * c_theta + z_p_1 * s_theta);
             let gamma_2 = SVector::from([
                 -(kp * (x - s_theta * t_869ca7) + m * (z_p_0 * ki + kd * dx)),
                 -(kp * (y + c_theta * t_869ca7) + m * (z_p_1 * ki + kd * dy)),

@@ -36,6 +36,7 @@ mod names;
 mod parallel;
 mod print;
 mod retype;
+mod rustfmt;
 mod shipped;
 mod system;
 

@@ -1,4 +1,4 @@
-//! Tokens to text: `prettyplease`, then the comments and blank lines syn cannot carry, then the
+//! Tokens to text: the rustfmt-exact printer ([`crate::rustfmt`]), then the comments and blank lines syn cannot carry, then the
 //! `@generated` header.
 
 use proc_macro2::TokenStream;
@@ -11,15 +11,12 @@ pub fn header(spec_label: &str) -> String {
     )
 }
 
-/// One method, pretty-printed exactly as it prints inside the file (`pub mod m { impl T { … } }`,
-/// so the same indentation and line breaks), without the wrapper.
+/// One method, printed exactly as it prints inside the file (`pub mod m { impl T { … } }`, so
+/// at block indent 8), each line indented, ending in a newline.
 pub fn method_text(method: TokenStream) -> String {
-    let wrapped = quote::quote!(pub mod m { impl T { #method } });
-    let file: syn::File = syn::parse2(wrapped).expect("the emitter produces valid Rust");
-    let pretty = prettyplease::unparse(&file);
-    let lines: Vec<&str> = pretty.lines().collect();
-    // Drop `pub mod m {`, `impl T {` and their two closing lines.
-    let mut text = lines[2..lines.len() - 2].join("\n");
+    let f: syn::ImplItemFn = syn::parse2(method).expect("the emitter produces valid Rust");
+    let mut text = String::from("        ");
+    text.push_str(&crate::rustfmt::impl_fn(&f, 8));
     text.push('\n');
     text
 }
@@ -28,7 +25,7 @@ pub fn method_text(method: TokenStream) -> String {
 /// tokens) from their separately printed `methods`.
 pub fn to_source(tokens: TokenStream, methods: &[&str], spec_label: &str) -> String {
     let file: syn::File = syn::parse2(tokens).expect("the emitter produces valid Rust");
-    let skeleton = prettyplease::unparse(&file);
+    let skeleton = crate::rustfmt::file(&file);
     let mut pretty =
         String::with_capacity(skeleton.len() + methods.iter().map(|m| m.len()).sum::<usize>());
     for line in skeleton.lines() {
