@@ -137,14 +137,13 @@ pub fn generate_controller_model(
         let Some(block) = model.block(kind) else {
             continue;
         };
-        let mut code = emit_block(model, &names, block).map_err(symbolic)?;
-        code.text = retype.apply(&code.text);
+        let code = emit_block(model, &names, block).map_err(symbolic)?;
         blocks.push((kind, code));
     }
     let tokens = module_tokens(model, float, &names, spec_label, &blocks);
     let methods: Vec<&str> = blocks.iter().map(|(_, c)| c.text.as_str()).collect();
-    let skeleton = crate::print::to_source(tokens, &methods, spec_label);
-    let code = with_requirements(&retype.apply(&skeleton));
+    let skeleton = crate::print::to_source_retyped(tokens, &methods, spec_label, retype);
+    let code = with_requirements(&skeleton);
     let stats = crate::Stats::new(model, &code, &blocks);
     Ok((code, stats))
 }

@@ -14,6 +14,9 @@ pub fn header(spec_label: &str) -> String {
 /// One method, printed exactly as it prints inside the file (`pub mod m { impl T { … } }`, so
 /// at block indent 8), each line indented, ending in a newline.
 pub fn method_text(method: TokenStream) -> String {
+    if cfg!(feature = "bench-unformatted") {
+        return format!("{method}\n");
+    }
     let f: syn::ImplItemFn = syn::parse2(method).expect("the emitter produces valid Rust");
     let mut text = String::from("        ");
     text.push_str(&crate::rustfmt::impl_fn(&f, 8));
@@ -21,9 +24,46 @@ pub fn method_text(method: TokenStream) -> String {
     text
 }
 
+/// [`to_source`] for another target (the standalone controller): `retype` is applied to the
+/// tokens and to the methods *before* layout, so every line is laid out at its final width (the
+/// error type's name is one character longer than the simulator's).
+pub fn to_source_retyped(
+    tokens: TokenStream,
+    methods: &[&str],
+    spec_label: &str,
+    retype: crate::retype::Retype,
+) -> String {
+    let tokens: TokenStream = retype
+        .apply(&tokens.to_string())
+        .parse()
+        .expect("retyping keeps the tokens valid");
+    let methods: Vec<String> = methods
+        .iter()
+        .map(|m| relayout_method(&retype.apply(m)))
+        .collect();
+    let methods: Vec<&str> = methods.iter().map(String::as_str).collect();
+    to_source(tokens, &methods, spec_label)
+}
+
+/// A method's text (from [`method_text`], still holding the comment and blank-line markers)
+/// printed again, after a textual rewrite that may have changed the width of its lines.
+fn relayout_method(text: &str) -> String {
+    if cfg!(feature = "bench-unformatted") {
+        return text.to_string();
+    }
+    let f: syn::ImplItemFn = syn::parse_str(text).expect("a printed method parses back");
+    let mut out = String::from("        ");
+    out.push_str(&crate::rustfmt::impl_fn(&f, 8));
+    out.push('\n');
+    out
+}
+
 /// Formats generated tokens as a file, the methods (placeholders `__nhpid_block!(i);` in the
 /// tokens) from their separately printed `methods`.
 pub fn to_source(tokens: TokenStream, methods: &[&str], spec_label: &str) -> String {
+    if cfg!(feature = "bench-unformatted") {
+        return unformatted(tokens, methods, spec_label);
+    }
     let file: syn::File = syn::parse2(tokens).expect("the emitter produces valid Rust");
     let skeleton = crate::rustfmt::file(&file);
     let mut pretty =
@@ -108,6 +148,20 @@ pub fn to_source(tokens: TokenStream, methods: &[&str], spec_label: &str) -> Str
     out
 }
 
+/// The benchmark baseline (feature `bench-unformatted`): the tokens as `TokenStream::to_string`
+/// prints them, no layout at all, the methods spliced in the same way.
+fn unformatted(tokens: TokenStream, methods: &[&str], spec_label: &str) -> String {
+    let mut text = tokens.to_string();
+    for (i, m) in methods.iter().enumerate() {
+        text = text.replacen(&format!("__nhpid_block ! ({i}) ;"), m, 1);
+    }
+    let mut out = header(spec_label);
+    out.push('\n');
+    out.push_str(&text);
+    out.push('\n');
+    out
+}
+
 /// The text of a string literal's body as `quote` escapes it (`\"`, `\\`, `\u{307}`).
 fn unescape(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
@@ -136,6 +190,42 @@ fn unescape(s: &str) -> String {
 
 #[cfg(test)]
 mod tests {
+    use crate::retype::Retype;
+    use quote::quote;
+
+    const CONTROLLER: Retype = Retype {
+        single_precision: true,
+        control_error: true,
+    };
+
+    /// A signature of exactly 100 columns with `SystemError` is 101 with `ControlError`:
+    /// retyping the printed text would leave a line rustfmt breaks; retyping before layout gives
+    /// rustfmt's layout (golden from rustfmt 1.9, edition 2024).
+    #[test]
+    fn retyping_happens_before_layout() {
+        let method = quote! {
+            pub fn controller_step(&self, q: &[f64; 3], v: &[f64; 3]) -> Result<[f64; 3], SystemError> {
+                Err(SystemError::Singular { what: "kkt" })
+            }
+        };
+        let printed = super::method_text(method);
+        assert_eq!(printed.lines().next().unwrap().len(), 100);
+        let old = CONTROLLER.apply(&printed);
+        assert_eq!(old.lines().next().unwrap().len(), 101);
+        let new = super::relayout_method(&old);
+        assert_eq!(
+            new,
+            "        pub fn controller_step(
+            &self,
+            q: &[f32; 3],
+            v: &[f32; 3],
+        ) -> Result<[f32; 3], ControlError> {
+            Err(ControlError::Singular { what: \"kkt\" })
+        }
+"
+        );
+    }
+
     #[test]
     fn unescapes_what_quote_escapes() {
         assert_eq!(

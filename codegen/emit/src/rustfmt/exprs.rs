@@ -7,8 +7,9 @@ use super::overflow::{self, Arg, Kind};
 use super::shape::Shape;
 use super::{MAX_WIDTH, STRUCT_LIT_WIDTH, TAB, chains, pairs, stmts, types};
 use super::{first_line_width, last_line_width, wrap_str};
+use nhpid_sym::HashMap;
 use quote::ToTokens;
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use syn::Expr;
 
 thread_local! {
@@ -25,8 +26,240 @@ pub fn expr(e: &Expr, shape: Shape) -> Option<String> {
     format_expr(e, false, shape)
 }
 
+/// The key of a memoised rewrite: the node (by address, valid while its tree is printed), the
+/// shape and the flags that change a rewrite.
+type Key = (usize, bool, usize, usize, usize, usize, bool, bool);
+
+thread_local! {
+    /// Rewrites already made while printing the current tree. rustfmt rewrites a sub-expression
+    /// once per layout it tries, so nested sums cost a factor per level; every rewrite is a pure
+    /// function of the node and the key, so remembering it changes no output.
+    static MEMO: RefCell<HashMap<Key, Option<String>>> = RefCell::new(HashMap::default());
+    /// Inside a tree built while printing (a macro's parsed arguments): its nodes live only
+    /// for the call, so their addresses are no key.
+    static NO_MEMO: Cell<usize> = const { Cell::new(0) };
+}
+
+/// `f` on a temporary tree: nothing in it is memoised.
+pub fn without_memo<R>(f: impl FnOnce() -> R) -> R {
+    NO_MEMO.with(|c| c.set(c.get() + 1));
+    let r = f();
+    NO_MEMO.with(|c| c.set(c.get() - 1));
+    r
+}
+
+/// Forgets the memoised rewrites (at the start and end of printing a tree, whose node addresses
+/// the keys hold).
+pub fn clear_memo() {
+    MEMO.with(|m| m.borrow_mut().clear());
+    FLAT.with(|m| m.borrow_mut().clear());
+    LOWER.with(|m| m.borrow_mut().clear());
+}
+
+thread_local! {
+    /// The one-line width of "plain" expressions (see [`plain_width`]), by node address.
+    static FLAT: RefCell<HashMap<usize, Option<usize>>> = RefCell::new(HashMap::default());
+}
+
+/// The one-line width of a plain expression — literals, paths, and operators, parentheses,
+/// indexing, field access, casts, references and argument-less method calls over plain
+/// expressions — or `None` for any other. For these, every rustfmt rewrite in a shape at least
+/// as wide as the text is exactly the text (no width heuristic applies below `chain_width`), so
+/// the printer writes it without trying layouts: most sub-expressions of a long sum fit.
+fn plain_width(e: &Expr) -> Option<usize> {
+    let key = e as *const Expr as usize;
+    if let Some(hit) = FLAT.with(|m| m.borrow().get(&key).copied()) {
+        return hit;
+    }
+    let w = plain_width_uncached(e);
+    FLAT.with(|m| m.borrow_mut().insert(key, w));
+    w
+}
+
+fn innermost(mut e: &Expr) -> &Expr {
+    while let Expr::Paren(q) = e {
+        e = &q.expr;
+    }
+    e
+}
+
+fn plain_width_uncached(e: &Expr) -> Option<usize> {
+    Some(match e {
+        Expr::Lit(l) => match &l.lit {
+            syn::Lit::Str(_) => return None,
+            other => lit_text(other).len(),
+        },
+        Expr::Path(p) => {
+            let s = types::expr_path(p);
+            if !s.is_ascii() {
+                return None;
+            }
+            s.len()
+        }
+        Expr::Paren(p) => plain_width(innermost(&p.expr))? + 2,
+        Expr::Unary(u) => plain_width(&u.expr)? + 1,
+        Expr::Reference(r) if r.mutability.is_none() => plain_width(&r.expr)? + 1,
+        Expr::Binary(b) => {
+            plain_width(&b.left)? + pairs::op_str(&b.op).len() + 2 + plain_width(&b.right)?
+        }
+        Expr::Index(i) => plain_width(&i.expr)? + plain_width(&i.index)? + 2,
+        Expr::Field(f) => match &f.member {
+            syn::Member::Named(n) => plain_width(&f.base)? + 1 + n.to_string().len(),
+            syn::Member::Unnamed(_) => return None,
+        },
+        Expr::Cast(c) if matches!(&*c.ty, syn::Type::Path(_)) => {
+            plain_width(&c.expr)? + 4 + types::ty_flat(&c.ty).len()
+        }
+        Expr::MethodCall(m) if m.args.is_empty() && m.turbofish.is_none() => {
+            let w = plain_width(&m.receiver)? + m.method.to_string().len() + 3;
+            if w > super::CHAIN_WIDTH {
+                return None;
+            }
+            w
+        }
+        _ => return None,
+    })
+}
+
+thread_local! {
+    /// [`flat_lower_bound`] by node address.
+    static LOWER: RefCell<HashMap<usize, usize>> = RefCell::new(HashMap::default());
+}
+
+/// A lower bound on the width of any one-line rewrite of `e` (its flat text, counted from the
+/// parts that are known; 0 when nothing is). A rewrite that must stay on one line cannot fit a
+/// shape narrower than this, so the printer need not try it.
+pub fn flat_lower_bound(e: &Expr) -> usize {
+    if NO_MEMO.with(|c| c.get() > 0) {
+        return 0;
+    }
+    if let Some(w) = plain_width(e) {
+        return w;
+    }
+    let key = e as *const Expr as usize;
+    if let Some(hit) = LOWER.with(|m| m.borrow().get(&key).copied()) {
+        return hit;
+    }
+    let list = |items: &mut dyn Iterator<Item = &Expr>| {
+        let (mut w, mut n) = (0usize, 0usize);
+        for i in items {
+            w += flat_lower_bound(i);
+            n += 1;
+        }
+        w + 2 * n.saturating_sub(1)
+    };
+    let w = match e {
+        Expr::Binary(b) => {
+            flat_lower_bound(&b.left) + pairs::op_str(&b.op).len() + 2 + flat_lower_bound(&b.right)
+        }
+        Expr::Paren(p) => flat_lower_bound(innermost(&p.expr)) + 2,
+        Expr::Unary(u) => flat_lower_bound(&u.expr) + 1,
+        Expr::Reference(r) => flat_lower_bound(&r.expr) + 1,
+        Expr::Call(c) => flat_lower_bound(&c.func) + 2 + list(&mut c.args.iter()),
+        Expr::MethodCall(m) => {
+            flat_lower_bound(&m.receiver)
+                + m.method.to_string().len()
+                + 3
+                + list(&mut m.args.iter())
+        }
+        Expr::Array(a) => 2 + list(&mut a.elems.iter()),
+        Expr::Tuple(t) => 2 + list(&mut t.elems.iter()),
+        Expr::Index(i) => flat_lower_bound(&i.expr) + flat_lower_bound(&i.index) + 2,
+        Expr::Try(t) => flat_lower_bound(&t.expr) + 1,
+        _ => 0,
+    };
+    LOWER.with(|m| m.borrow_mut().insert(key, w));
+    w
+}
+
+/// Writes the one-line text of a plain expression.
+fn write_plain(e: &Expr, out: &mut String) {
+    match e {
+        Expr::Lit(l) => out.push_str(&lit_text(&l.lit)),
+        Expr::Path(p) => out.push_str(&types::expr_path(p)),
+        Expr::Paren(p) => {
+            out.push('(');
+            write_plain(innermost(&p.expr), out);
+            out.push(')');
+        }
+        Expr::Unary(u) => {
+            out.push_str(match u.op {
+                syn::UnOp::Neg(_) => "-",
+                syn::UnOp::Not(_) => "!",
+                _ => "*",
+            });
+            write_plain(&u.expr, out);
+        }
+        Expr::Reference(r) => {
+            out.push('&');
+            write_plain(&r.expr, out);
+        }
+        Expr::Binary(b) => {
+            write_plain(&b.left, out);
+            out.push(' ');
+            out.push_str(pairs::op_str(&b.op));
+            out.push(' ');
+            write_plain(&b.right, out);
+        }
+        Expr::Index(i) => {
+            write_plain(&i.expr, out);
+            out.push('[');
+            write_plain(&i.index, out);
+            out.push(']');
+        }
+        Expr::Field(f) => {
+            write_plain(&f.base, out);
+            if let syn::Member::Named(n) = &f.member {
+                out.push('.');
+                out.push_str(&n.to_string());
+            }
+        }
+        Expr::Cast(c) => {
+            write_plain(&c.expr, out);
+            out.push_str(" as ");
+            out.push_str(&types::ty_flat(&c.ty));
+        }
+        Expr::MethodCall(m) => {
+            write_plain(&m.receiver, out);
+            out.push('.');
+            out.push_str(&m.method.to_string());
+            out.push_str("()");
+        }
+        _ => unreachable!("only plain expressions"),
+    }
+}
+
 /// rustfmt's `format_expr`; `statement`: the expression is a statement of a block.
 pub fn format_expr(e: &Expr, statement: bool, shape: Shape) -> Option<String> {
+    if matches!(e, Expr::Lit(_) | Expr::Path(_) | Expr::Macro(_)) || NO_MEMO.with(|c| c.get() > 0) {
+        return format_expr_uncached(e, statement, shape);
+    }
+    if let Some(w) = plain_width(e)
+        && w <= shape.width
+    {
+        let mut out = String::with_capacity(w);
+        write_plain(e, &mut out);
+        return Some(out);
+    }
+    let key: Key = (
+        e as *const Expr as usize,
+        statement,
+        shape.width,
+        shape.indent.block,
+        shape.indent.alignment,
+        shape.offset,
+        overflow::FORCE_ONE_LINE_CHAIN.with(|c| c.get()),
+        inside_macro(),
+    );
+    if let Some(hit) = MEMO.with(|m| m.borrow().get(&key).cloned()) {
+        return hit;
+    }
+    let r = format_expr_uncached(e, statement, shape);
+    MEMO.with(|m| m.borrow_mut().insert(key, r.clone()));
+    r
+}
+
+fn format_expr_uncached(e: &Expr, statement: bool, shape: Shape) -> Option<String> {
     match e {
         Expr::Lit(l) => literal(&l.lit, shape),
         Expr::Path(p) => Some(types::expr_path(p)),
@@ -124,8 +357,17 @@ pub fn flat(e: &impl ToTokens) -> String {
     e.to_token_stream().to_string()
 }
 
+/// A literal's source text.
+fn lit_text(l: &syn::Lit) -> String {
+    match l {
+        syn::Lit::Int(i) => i.token().to_string(),
+        syn::Lit::Float(f) => f.token().to_string(),
+        other => other.to_token_stream().to_string(),
+    }
+}
+
 fn literal(l: &syn::Lit, shape: Shape) -> Option<String> {
-    let s = l.to_token_stream().to_string();
+    let s = lit_text(l);
     match l {
         // rustfmt (edition 2024, `format_strings = false`) never breaks a string.
         syn::Lit::Str(_) => Some(s),
@@ -486,6 +728,10 @@ pub fn rewrite_last_closure(e: &Expr, shape: Shape) -> Option<String> {
 }
 
 fn mac(m: &syn::Macro, shape: Shape) -> Option<String> {
+    without_memo(|| mac_uncached(m, shape))
+}
+
+fn mac_uncached(m: &syn::Macro, shape: Shape) -> Option<String> {
     let name = format!("{}!", types::path(&m.path, false));
     let m_tokens = &m.tokens;
     if let syn::MacroDelimiter::Bracket(_) = m.delimiter

@@ -12,6 +12,13 @@ use syn::{Attribute, Visibility};
 
 /// A whole file: its items, each at column 0, one per line group.
 pub fn file(f: &syn::File) -> String {
+    super::exprs::clear_memo();
+    let out = file_text(f);
+    super::exprs::clear_memo();
+    out
+}
+
+fn file_text(f: &syn::File) -> String {
     let mut out = String::new();
     for a in &f.attrs {
         out.push_str(&attr(a));
@@ -27,8 +34,10 @@ pub fn file(f: &syn::File) -> String {
 /// One method at block indent `indent` (its first line not indented).
 pub fn impl_fn(f: &syn::ImplItemFn, indent: usize) -> String {
     let indent = Indent::new(indent, 0);
+    super::exprs::clear_memo();
     let mut out = attrs_text(&f.attrs, indent);
     out.push_str(&fn_text(&f.vis, &f.sig, Some(&f.block), indent));
+    super::exprs::clear_memo();
     out
 }
 

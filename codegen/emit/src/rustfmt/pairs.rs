@@ -111,8 +111,23 @@ fn rewrite_pairs_one_line(list: &PairList, shape: Shape) -> Option<String> {
         result.push(' ');
     }
     let prefix_len = result.len();
+    // The first line holds the prefix: past the width, no rewrite of the last operand can help.
+    if prefix_len > shape.width {
+        return None;
+    }
     let last = list.list.last()?.0;
     let cur_shape = base_shape.offset_left(last_line_width(&result))?;
+    // The checks below reject a broken last operand unless it starts with `{`; one starting with
+    // `(`, or after a prefix wider than a tab, must then fit on the line, which its flat width
+    // may already rule out (this prunes the retries of nested parenthesised sums).
+    let starts_brace = matches!(last, Expr::Block(_) | Expr::Unsafe(_));
+    let starts_paren = matches!(last, Expr::Paren(_) | Expr::Tuple(_));
+    if !starts_brace
+        && (starts_paren || prefix_len > TAB)
+        && super::exprs::flat_lower_bound(last) > cur_shape.width
+    {
+        return None;
+    }
     let last_rewrite = expr(last, cur_shape)?;
     result.push_str(&last_rewrite);
     if first_line_width(&result) > shape.width {

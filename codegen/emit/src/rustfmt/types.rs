@@ -93,6 +93,10 @@ pub fn generic_args(a: &syn::AngleBracketedGenericArguments) -> String {
 }
 
 fn const_arg(e: &syn::Expr) -> String {
+    exprs::without_memo(|| const_arg_uncached(e))
+}
+
+fn const_arg_uncached(e: &syn::Expr) -> String {
     match e {
         syn::Expr::Block(b) => format!(
             "{{ {} }}",
