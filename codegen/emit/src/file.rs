@@ -34,8 +34,8 @@ pub fn write_if_changed(path: impl AsRef<Path>, code: &str) -> io::Result<bool> 
 }
 
 /// Whether two sources are the same code up to layout: equal after dropping `//` comment lines
-/// (not `///` docs) and all whitespace and commas — what a formatter such as rustfmt changes in
-/// generated code (tests use it to check that reformatting a generated file changes layout only).
+/// (not `///` docs) and all whitespace and commas — what a formatter changes in generated code
+/// (tests use it to compare generated sources up to layout).
 pub fn same_code(a: &str, b: &str) -> bool {
     fn normal(s: &str) -> String {
         let mut out = String::with_capacity(s.len());
