@@ -1,12 +1,16 @@
 //! The items of one generated system: the struct with its parameters, the block methods, the
-//! `System` impl and the private helpers, all inside one module.
+//! `System` and `SampledSystem` impls, and the layout, all inside one module.
+//!
+//! [`emit_system`] runs in phases on a [`SystemEmitter`]: collect (emit every block's method),
+//! then one method per group of items (the struct and its inherent impl, the `System` impl, the
+//! `SampledSystem` impl, the module-level helpers), then the module around them.
 
 use crate::block::{BlockCode, doc_lines, emit_block};
 use crate::expr::{float_lit, ident};
 use crate::generate::Threads;
 use crate::layout::SystemNames;
 use crate::parallel::parallel_map;
-use nhpid_model::{BlockKind, Model};
+use nhpid_model::{Block, BlockKind, Model};
 use nhpid_spec::FactorKind;
 use nhpid_sym::SymError;
 use proc_macro2::{Literal, TokenStream};
@@ -18,464 +22,417 @@ pub struct SystemCode {
     pub blocks: Vec<(BlockKind, BlockCode)>,
 }
 
+/// Emits the module of `model`'s system (labelled `spec_label` in docs).
 pub fn emit_system(
     model: &Model,
     spec_label: &str,
     threads: Threads,
 ) -> Result<SystemCode, SymError> {
-    let names = SystemNames::new(model);
-    let sys = &model.system;
-    let n = model.dim();
-    let m = model.constraint_count();
-    let cl = model.syms.config.len();
-    let ty = ident(&names.type_name);
-    let module = ident(&names.module);
-
-    let emitted: Vec<&nhpid_model::Block> = BlockKind::ALL
-        .iter()
-        // Christoffel symbols have n³ entries: for tests, through the model's evaluator.
-        .filter(|&&k| k != BlockKind::Christoffel)
-        .filter_map(|&k| model.block(k))
-        .collect();
-    let emit = |b: &&nhpid_model::Block| emit_block(model, &names, b).map(|c| (b.kind, c));
-    let blocks: Vec<(BlockKind, BlockCode)> = match threads {
-        Threads::One => emitted.iter().map(emit).collect::<Result<_, _>>()?,
-        Threads::Available => parallel_map(&emitted, emit)
-            .into_iter()
-            .collect::<Result<_, _>>()?,
-    };
-    let fallible = |k: BlockKind| blocks.iter().any(|(b, c)| *b == k && c.fallible);
-    let any_factor = blocks.iter().any(|(_, c)| c.fallible);
-
-    // The struct.
-    let fields = names.param_fields.iter().map(|f| ident(f));
-    let field_docs = sys.params.iter().map(|p| {
-        let d = format!(
-            " Parameter `{}` (spec default `{}`).",
-            p.name,
-            p.default.to_f64()
-        );
-        quote!(#[doc = #d])
-    });
-    let gains = &sys.gains;
-    let (kp, kd, ki) = (
-        float_lit(gains.kp.to_f64()),
-        float_lit(gains.kd.to_f64()),
-        float_lit(gains.ki.to_f64()),
-    );
-    let defaults = sys.params.iter().map(|p| float_lit(p.default.to_f64()));
-    let dist: Vec<f64> = if sys.disturbance.len() == n {
-        sys.disturbance.clone()
-    } else {
-        vec![0.0; n]
-    };
-    let dist_default = if dist.iter().all(|&x| x == 0.0) {
-        let nl = Literal::usize_unsuffixed(n);
-        quote!([0.0; #nl])
-    } else {
-        let d = dist.iter().map(|&x| float_lit(x));
-        quote!([#(#d),*])
-    };
-    let fields2 = names.param_fields.iter().map(|f| ident(f));
-    let nl = Literal::usize_unsuffixed(n);
-    let ml = Literal::usize_unsuffixed(m);
-    let cll = Literal::usize_unsuffixed(cl);
-    let name_str = &names.type_name;
-
-    let struct_doc = doc_lines(&[
-        format!(
-            "The `{}` closed loop of `{spec_label}`: a geometric PID controller for a \
-             nonholonomic system, with its parameters, gains and constant disturbance.",
-            names.type_name
-        ),
-        String::new(),
-        format!(
-            "Configuration space {}; {n} frame velocities, {m} constraint{}; projections by the {} route.",
-            sys.factors
-                .iter()
-                .map(|f| format!(
-                    "`{}: {}`",
-                    f.name,
-                    match f.kind {
-                        FactorKind::R => "R",
-                        FactorKind::S1 => "S1",
-                        FactorKind::SO3 => "SO3",
-                    }
-                ))
-                .collect::<Vec<_>>()
-                .join(" × "),
-            if m == 1 { "" } else { "s" },
-            model.route.name()
-        ),
-        "`Default` takes the spec's values; the `with_*` methods change one.".to_string(),
-    ]);
-
-    // Setters.
-    let mut setters = Vec::new();
-    for (f, p) in names.param_fields.iter().zip(&sys.params) {
-        let fi = ident(f);
-        let with = ident(&format!("with_{f}"));
-        let d = format!(" With parameter `{}` set to `{f}`.", p.name);
-        setters.push(quote! {
-            #[doc = #d]
-            pub fn #with(self, #fi: f64) -> Self {
-                #ty { #fi, ..self }
-            }
-        });
-    }
-    for (g, what) in [
-        ("kp", "proportional gain `k_p`"),
-        ("kd", "derivative gain `k_d`"),
-        ("ki", "integral gain `k_i`"),
-    ] {
-        let fi = ident(g);
-        let with = ident(&format!("with_{g}"));
-        let d = format!(" With the {what} set to `{g}`.");
-        setters.push(quote! {
-            #[doc = #d]
-            pub fn #with(self, #fi: f64) -> Self {
-                #ty { #fi, ..self }
-            }
-        });
-    }
-    setters.push(quote! {
-        /// With the constant disturbance covector (frame components) set to `disturbance`.
-        pub fn with_disturbance(self, disturbance: [f64; #nl]) -> Self {
-            #ty { disturbance, ..self }
-        }
-    });
-
-    let (all_names, all_fields) = names.settable();
-    let np = Literal::usize_unsuffixed(all_names.len());
-    let set_arms = all_names
-        .iter()
-        .zip(&all_fields)
-        .map(|(n, f)| quote!(#n => &mut #f,));
-
-    // Placeholders for the methods, which are printed on their own (see `print::to_source`).
-    let methods = (0..blocks.len()).map(|i| {
-        let i = Literal::usize_unsuffixed(i);
-        quote!(__nhpid_block!(#i);)
-    });
-
-    // Layout.
-    let factor_layouts = sys.factors.iter().map(|f| {
-        let name = &f.name;
-        let kind = ident(match f.kind {
-            FactorKind::R => "R",
-            FactorKind::S1 => "S1",
-            FactorKind::SO3 => "SO3",
-        });
-        let vels = f.velocities.iter();
-        quote!(FactorLayout {
-            name: #name.into(),
-            kind: FactorKind::#kind,
-            velocities: vec![#(#vels.into()),*],
-        })
-    });
-
-    let q_ = quote!(fixed(q)?);
-    let v_ = quote!(fixed(v)?);
-    let z_ = quote!(fixed(z)?);
-    let try_ = |k: BlockKind| if fallible(k) { quote!(?) } else { quote!() };
-    let rhs_try = try_(BlockKind::Rhs);
-    // Checked after the copy, on the caller's slices: the outputs then stay in registers on the
-    // way out (checking the temporaries first cost the unicycle ~15 % of its rhs time).
-    let rhs_check = if fallible(BlockKind::Rhs) {
-        quote!()
-    } else {
-        quote!(
-            if !v_dot.iter().chain(z_dot.iter()).all(|x| x.is_finite()) {
-                return Err(SystemError::NonFinite { what: "rhs" });
-            }
-        )
-    };
-    let obs = model.block(BlockKind::Observe).expect("observe block");
-    // Vectors here (`γ`, `A v`, `A z`) are never printed as scalars.
-    let shape = |name: &str| {
-        let o = obs.output(name).expect("observe output");
-        if crate::block::is_scalar(o) { 1 } else { 2 }
-    };
-    let obs_try = try_(BlockKind::Observe);
-    let slice = |id: TokenStream, len: usize| {
-        if len == 1 {
-            quote!(&[#id])
-        } else {
-            quote!(#id.as_slice())
-        }
-    };
-    let (gl, al) = (shape("gamma"), shape("Av"));
-    let obs_parts = [
-        quote!(&[morse]),
-        quote!(&[kinetic]),
-        slice(quote!(gamma), gl),
-        slice(quote!(av), al),
-        slice(quote!(az), al),
+    let e = SystemEmitter::collect(model, spec_label, threads)?;
+    let body = [
+        e.struct_items(),
+        e.system_impl(),
+        e.sampled_impl(),
+        e.helpers(),
     ];
-    let obs_check = if fallible(BlockKind::Observe) {
-        quote!()
-    } else {
-        quote!(finite("observe", &[#(#obs_parts),*])?;)
-    };
-    let control = if gl == 1 {
-        quote!(vec![gamma])
-    } else {
-        quote!(gamma.as_slice().to_vec())
-    };
-    let (res_v, res_z) = if al == 1 {
-        (quote!(av.abs()), quote!(az.abs()))
-    } else {
-        (quote!(av.norm()), quote!(az.norm()))
-    };
-    let lyap_try = try_(BlockKind::Lyapunov);
-    let lyap_check = if fallible(BlockKind::Lyapunov) {
-        quote!()
-    } else {
-        quote!(finite("lyapunov", &[&[w]])?;)
-    };
-    let cons = model
-        .block(BlockKind::Constraints)
-        .expect("constraints block");
-    let a_len = if cons.outputs.iter().all(crate::block::is_scalar) {
-        1
-    } else {
-        2
-    };
-    let cons_try = if fallible(BlockKind::Constraints) {
-        quote!(else { return })
-    } else {
-        quote!()
-    };
-    let apply = if a_len == 1 {
-        quote!(out[0] = a * w[0];)
-    } else {
-        quote!(out.copy_from_slice((a * SVector::from(*w)).as_slice());)
-    };
-    let cons_call = if fallible(BlockKind::Constraints) {
-        quote!(let Ok(a) = Self::constraints(self, q) #cons_try;)
-    } else {
-        quote!(let a = Self::constraints(self, q);)
-    };
+    let tokens = e.module(quote!(#(#body)*));
+    Ok(SystemCode {
+        tokens,
+        blocks: e.blocks,
+    })
+}
 
-    let lu_helpers = if any_factor {
-        quote! {
-            /// An LU factorisation of a `K × K` matrix.
-            type Lu<const K: usize> = LU<f64, Const<K>, Const<K>>;
+/// One system on its way to a module: the model, its names and its emitted blocks.
+pub struct SystemEmitter<'a> {
+    model: &'a Model,
+    names: SystemNames,
+    spec_label: &'a str,
+    /// The emitted methods, in file order.
+    blocks: Vec<(BlockKind, BlockCode)>,
+}
 
-            /// LU with partial pivoting; a pivot below `1e-13` of the largest entry means singular
-            /// (the test of the model's tape evaluator).
-            fn lu<const K: usize>(m: SMatrix<f64, K, K>, what: &'static str) -> Result<Lu<K>, SystemError>
-            where
-                Const<K>: DimMin<Const<K>, Output = Const<K>>,
-            {
-                let scale = m.amax().max(f64::MIN_POSITIVE);
-                let lu = m.lu();
-                if lu.u().diagonal().iter().all(|p| p.abs() > 1e-13 * scale) {
-                    Ok(lu)
-                } else {
-                    Err(SystemError::Singular { what })
-                }
-            }
+/// How a block method's result is reached from a trait method: `?` when it returns `Result`.
+fn try_op(fallible: bool) -> TokenStream {
+    if fallible { quote!(?) } else { quote!() }
+}
 
-            /// `M⁻¹ b` with a factorisation from [`lu`].
-            fn solve<const K: usize>(lu: &Lu<K>, b: [f64; K], what: &'static str) -> Result<SVector<f64, K>, SystemError>
-            where
-                Const<K>: DimMin<Const<K>, Output = Const<K>>,
-            {
-                lu.solve(&SVector::from(b)).ok_or(SystemError::Singular { what })
-            }
-        }
-    } else {
-        quote!()
-    };
-    let lu_use = if any_factor {
-        quote!(
-            use ::nhpid::runtime::nalgebra::{Const, DimMin, linalg::LU};
-        )
-    } else {
-        quote!()
-    };
-
-    // The plant alone and the sampled controller, for the runtime's sampled-data loop.
-    let k = model.syms.actuators.len();
-    let input_names = sys.inputs.iter().map(|i| i.name.as_str());
-    let step_try = try_(BlockKind::ControllerStep);
-    let plant_try = try_(BlockKind::Plant);
-    let (u_pat, u_copy, u_arg, u_param) = if k > 0 {
-        (
-            quote!(u_,),
-            quote!(u.copy_from_slice(u_.as_slice());),
-            quote!(, fixed(u)?),
-            quote!(u),
-        )
-    } else {
-        // No inputs: the slice is empty and unused.
-        (quote!(), quote!(), quote!(), quote!(_u))
-    };
-    let step_check = if fallible(BlockKind::ControllerStep) {
-        quote!()
-    } else {
-        quote!(finite("controller_step", &[gamma_.as_slice(), z_next_.as_slice()])?;)
-    };
-    let plant_check = if fallible(BlockKind::Plant) {
-        quote!()
-    } else {
-        quote!(finite("plant", &[v_dot_.as_slice()])?;)
-    };
-    let potential_override = if sys.potential.is_some() {
-        quote! {
-            fn potential_energy(&self, q: &[f64]) -> Result<f64, SystemError> {
-                let (_, potential) = Self::energy(self, fixed(q)?, &[0.0; #nl]);
-                finite("energy", &[&[potential]])?;
-                Ok(potential)
-            }
-        }
-    } else {
-        quote!()
-    };
-    let sampled_impl = quote! {
-        impl SampledSystem for #ty {
-            fn input_names(&self) -> Vec<String> {
-                vec![#(#input_names.to_string()),*]
-            }
-
-            fn controller_step(&self, q: &[f64], v: &[f64], z: &[f64], h: f64, gamma: &mut [f64], #u_param: &mut [f64], z_next: &mut [f64]) -> Result<(), SystemError> {
-                let (gamma_, #u_pat z_next_) = Self::controller_step(self, #q_, #v_, #z_, h) #step_try;
-                #step_check
-                gamma.copy_from_slice(gamma_.as_slice());
-                #u_copy
-                z_next.copy_from_slice(z_next_.as_slice());
-                Ok(())
-            }
-
-            fn plant(&self, q: &[f64], v: &[f64], gamma: &[f64], u: &[f64], v_dot: &mut [f64]) -> Result<(), SystemError> {
-                let _ = u;
-                let v_dot_ = Self::plant(self, #q_, #v_, fixed(gamma)? #u_arg) #plant_try;
-                #plant_check
-                v_dot.copy_from_slice(v_dot_.as_slice());
-                Ok(())
-            }
-        }
-    };
-
-    let initial_q: Vec<TokenStream> = model
-        .system
-        .initial
-        .config
-        .iter()
-        .flat_map(|v| match v {
-            nhpid_spec::InitialValue::Scalar(x) => vec![*x],
-            nhpid_spec::InitialValue::Rotation(r) => r.iter().flatten().copied().collect(),
+impl<'a> SystemEmitter<'a> {
+    /// Phase 1, collect: every block's method (Christoffel symbols, with `n³` entries, are left
+    /// to the model's evaluator), on `threads`.
+    pub fn collect(
+        model: &'a Model,
+        spec_label: &'a str,
+        threads: Threads,
+    ) -> Result<SystemEmitter<'a>, SymError> {
+        let names = SystemNames::new(model);
+        let emitted: Vec<&Block> = BlockKind::ALL
+            .iter()
+            .filter(|&&k| k != BlockKind::Christoffel)
+            .filter_map(|&k| model.block(k))
+            .collect();
+        let emit = |b: &&Block| emit_block(model, &names, b).map(|c| (b.kind, c));
+        let blocks: Vec<(BlockKind, BlockCode)> = match threads {
+            Threads::One => emitted.iter().map(emit).collect::<Result<_, _>>()?,
+            Threads::Available => parallel_map(&emitted, emit)
+                .into_iter()
+                .collect::<Result<_, _>>()?,
+        };
+        Ok(SystemEmitter {
+            model,
+            names,
+            spec_label,
+            blocks,
         })
-        .map(crate::expr::float_lit)
-        .collect();
-    let initial_v: Vec<TokenStream> = model
-        .system
-        .initial
-        .velocity
-        .iter()
-        .map(|x| crate::expr::float_lit(*x))
-        .collect();
-    let body = quote! {
-        #struct_doc
-        #[derive(Clone, Copy, Debug, PartialEq)]
-        pub struct #ty {
-            #(#field_docs pub #fields: f64,)*
-            /// Proportional gain `k_p`.
-            pub kp: f64,
-            /// Derivative gain `k_d`.
-            pub kd: f64,
-            /// Integral gain `k_i`.
-            pub ki: f64,
-            /// Constant disturbance covector on the plant, frame components.
-            pub disturbance: [f64; #nl],
-        }
+    }
 
-        impl Default for #ty {
-            /// The spec's parameter defaults and gains, no disturbance unless the spec sets one.
-            fn default() -> Self {
-                #ty {
-                    #(#fields2: #defaults,)*
-                    kp: #kp,
-                    kd: #kd,
-                    ki: #ki,
-                    disturbance: #dist_default,
-                }
+    /// Whether the method of block `k` returns `Result`.
+    fn fallible(&self, k: BlockKind) -> bool {
+        self.blocks.iter().any(|(b, c)| *b == k && c.fallible)
+    }
+
+    fn try_(&self, k: BlockKind) -> TokenStream {
+        try_op(self.fallible(k))
+    }
+
+    fn ty(&self) -> proc_macro2::Ident {
+        ident(&self.names.type_name)
+    }
+
+    fn dim(&self) -> Literal {
+        Literal::usize_unsuffixed(self.model.dim())
+    }
+
+    /// Whether an output of a block the adapters read is a scalar (`f64`) rather than a vector.
+    fn scalar(&self, kind: BlockKind, output: &str) -> bool {
+        self.model
+            .block(kind)
+            .and_then(|b| b.output(output))
+            .is_some_and(|o| o.scalar)
+    }
+
+    /// The struct's doc comment.
+    fn struct_doc(&self) -> TokenStream {
+        let (model, sys) = (self.model, &self.model.system);
+        let (n, m) = (model.dim(), model.constraint_count());
+        let space = sys
+            .factors
+            .iter()
+            .map(|f| format!("`{}: {}`", f.name, factor_kind(f.kind)))
+            .collect::<Vec<_>>()
+            .join(" × ");
+        doc_lines(&[
+            format!(
+                "The `{}` closed loop of `{}`: a geometric PID controller for a \
+                 nonholonomic system, with its parameters, gains and constant disturbance.",
+                self.names.type_name, self.spec_label
+            ),
+            String::new(),
+            format!(
+                "Configuration space {space}; {n} frame velocities, {m} constraint{}; projections by the {} route.",
+                if m == 1 { "" } else { "s" },
+                model.route.name()
+            ),
+            "`Default` takes the spec's values; the `with_*` methods change one.".to_string(),
+        ])
+    }
+
+    /// Phase 2: the struct, its `Default`, and its inherent impl (constants, the initial state,
+    /// the `with_*` setters and the block methods, whose placeholders `__nhpid_block!(i)` the
+    /// printer replaces with their separately printed text).
+    pub fn struct_items(&self) -> TokenStream {
+        let (sys, names) = (&self.model.system, &self.names);
+        let ty = self.ty();
+        let nl = self.dim();
+        let fields: Vec<_> = names.param_fields.iter().map(|f| ident(f)).collect();
+        let field_docs = sys.params.iter().map(|p| {
+            let d = format!(
+                " Parameter `{}` (spec default `{}`).",
+                p.name,
+                p.default.to_f64()
+            );
+            quote!(#[doc = #d])
+        });
+        let gains = &sys.gains;
+        let (kp, kd, ki) = (
+            float_lit(gains.kp.to_f64()),
+            float_lit(gains.kd.to_f64()),
+            float_lit(gains.ki.to_f64()),
+        );
+        let defaults = sys.params.iter().map(|p| float_lit(p.default.to_f64()));
+        let dist_default = self.disturbance_default();
+        let struct_doc = self.struct_doc();
+        let ml = Literal::usize_unsuffixed(self.model.constraint_count());
+        let cll = Literal::usize_unsuffixed(self.model.syms.config.len());
+        let (all_names, _) = names.settable();
+        let np = Literal::usize_unsuffixed(all_names.len());
+        let initial_q = sys
+            .initial
+            .config
+            .iter()
+            .flat_map(|v| match v {
+                nhpid_spec::InitialValue::Scalar(x) => vec![*x],
+                nhpid_spec::InitialValue::Rotation(r) => r.iter().flatten().copied().collect(),
+            })
+            .map(float_lit);
+        let initial_v = sys.initial.velocity.iter().map(|x| float_lit(*x));
+        let setters = self.setters();
+        // Placeholders for the methods, which are printed on their own (see `print::to_source`).
+        let methods = (0..self.blocks.len()).map(|i| {
+            let i = Literal::usize_unsuffixed(i);
+            quote!(__nhpid_block!(#i);)
+        });
+        quote! {
+            #struct_doc
+            #[derive(Clone, Copy, Debug, PartialEq)]
+            pub struct #ty {
+                #(#field_docs pub #fields: f64,)*
+                /// Proportional gain `k_p`.
+                pub kp: f64,
+                /// Derivative gain `k_d`.
+                pub kd: f64,
+                /// Integral gain `k_i`.
+                pub ki: f64,
+                /// Constant disturbance covector on the plant, frame components.
+                pub disturbance: [f64; #nl],
             }
-        }
 
-        impl #ty {
-            /// Dimension `n` of the configuration space (length of `v` and `z`).
-            pub const DIM: usize = #nl;
-            /// Number `m` of constraint one-forms.
-            pub const CONSTRAINTS: usize = #ml;
-            /// Length of the configuration array: scalars, then 9 row-major entries per rotation.
-            pub const CONFIG_LEN: usize = #cll;
-            /// Parameter names as `System::set_param` knows them: the spec's, then the gains.
-            pub const PARAMS: [&'static str; #np] = [#(#all_names),*];
-
-            /// The spec's `initial` state: configuration, frame velocities, and `z = 0`.
-            pub fn initial_state() -> ::nhpid::runtime::State {
-                ::nhpid::runtime::State {
-                    q: vec![#(#initial_q),*],
-                    v: vec![#(#initial_v),*],
-                    z: vec![0.0; #nl],
-                }
-            }
-
-            #(#setters)*
-
-            #(#methods)*
-        }
-
-        impl System for #ty {
-            fn name(&self) -> &str {
-                #name_str
-            }
-
-            fn layout(&self) -> &Layout {
-                static LAYOUT: LazyLock<Layout> = LazyLock::new(state_layout);
-                &LAYOUT
-            }
-
-            fn params(&self) -> Vec<(String, f64)> {
-                let values = [#(#all_fields),*];
-                Self::PARAMS.iter().zip(values).map(|(n, x)| (n.to_string(), x)).collect()
-            }
-
-            fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
-                let slot = match name {
-                    #(#set_arms)*
-                    _ => {
-                        return Err(SystemError::UnknownParam {
-                            name: name.to_string(),
-                            known: Self::PARAMS.join(", "),
-                        });
+            impl Default for #ty {
+                /// The spec's parameter defaults and gains, no disturbance unless the spec sets one.
+                fn default() -> Self {
+                    #ty {
+                        #(#fields: #defaults,)*
+                        kp: #kp,
+                        kd: #kd,
+                        ki: #ki,
+                        disturbance: #dist_default,
                     }
-                };
-                *slot = value;
-                Ok(())
+                }
             }
 
-            fn disturbance(&self) -> Vec<f64> {
-                self.disturbance.to_vec()
-            }
+            impl #ty {
+                /// Dimension `n` of the configuration space (length of `v` and `z`).
+                pub const DIM: usize = #nl;
+                /// Number `m` of constraint one-forms.
+                pub const CONSTRAINTS: usize = #ml;
+                /// Length of the configuration array: scalars, then 9 row-major entries per rotation.
+                pub const CONFIG_LEN: usize = #cll;
+                /// Parameter names as `System::set_param` knows them: the spec's, then the gains.
+                pub const PARAMS: [&'static str; #np] = [#(#all_names),*];
 
-            fn set_disturbance(&mut self, frame_index: usize, value: f64) {
-                self.disturbance[frame_index] = value;
-            }
+                /// The spec's `initial` state: configuration, frame velocities, and `z = 0`.
+                pub fn initial_state() -> ::nhpid::runtime::State {
+                    ::nhpid::runtime::State {
+                        q: vec![#(#initial_q),*],
+                        v: vec![#(#initial_v),*],
+                        z: vec![0.0; #nl],
+                    }
+                }
 
-            fn rhs(&self, q: &[f64], v: &[f64], z: &[f64], v_dot: &mut [f64], z_dot: &mut [f64]) -> Result<(), SystemError> {
-                let (v_dot_, z_dot_) = Self::rhs(self, #q_, #v_, #z_) #rhs_try;
-                v_dot.copy_from_slice(v_dot_.as_slice());
-                z_dot.copy_from_slice(z_dot_.as_slice());
-                #rhs_check
-                Ok(())
-            }
+                #(#setters)*
 
+                #(#methods)*
+            }
+        }
+    }
+
+    /// The spec's disturbance (`[0.0; n]` when it sets none).
+    fn disturbance_default(&self) -> TokenStream {
+        let n = self.model.dim();
+        let dist = &self.model.system.disturbance;
+        if dist.len() != n || dist.iter().all(|&x| x == 0.0) {
+            let nl = self.dim();
+            quote!([0.0; #nl])
+        } else {
+            let d = dist.iter().map(|&x| float_lit(x));
+            quote!([#(#d),*])
+        }
+    }
+
+    /// `with_*` for each parameter, gain and the disturbance.
+    fn setters(&self) -> Vec<TokenStream> {
+        let ty = self.ty();
+        let nl = self.dim();
+        let params = self
+            .names
+            .param_fields
+            .iter()
+            .zip(&self.model.system.params)
+            .map(|(f, p)| {
+                (
+                    f.as_str(),
+                    format!(" With parameter `{}` set to `{f}`.", p.name),
+                )
+            });
+        let gains = [
+            ("kp", "proportional gain `k_p`"),
+            ("kd", "derivative gain `k_d`"),
+            ("ki", "integral gain `k_i`"),
+        ]
+        .map(|(g, what)| (g, format!(" With the {what} set to `{g}`.")));
+        let mut setters: Vec<TokenStream> = params
+            .chain(gains)
+            .map(|(f, d)| {
+                let fi = ident(f);
+                let with = ident(&format!("with_{f}"));
+                quote! {
+                    #[doc = #d]
+                    pub fn #with(self, #fi: f64) -> Self {
+                        #ty { #fi, ..self }
+                    }
+                }
+            })
+            .collect();
+        setters.push(quote! {
+            /// With the constant disturbance covector (frame components) set to `disturbance`.
+            pub fn with_disturbance(self, disturbance: [f64; #nl]) -> Self {
+                #ty { disturbance, ..self }
+            }
+        });
+        setters
+    }
+
+    /// Phase 3: the `System` impl, slices in and out around the typed block methods.
+    pub fn system_impl(&self) -> TokenStream {
+        let ty = self.ty();
+        let nl = self.dim();
+        let name_str = &self.names.type_name;
+        let (all_names, all_fields) = self.names.settable();
+        let set_arms = all_names
+            .iter()
+            .zip(&all_fields)
+            .map(|(n, f)| quote!(#n => &mut #f,));
+        let (q_, v_, z_) = (quote!(fixed(q)?), quote!(fixed(v)?), quote!(fixed(z)?));
+        let rhs_try = self.try_(BlockKind::Rhs);
+        // Checked after the copy, on the caller's slices: the outputs then stay in registers on
+        // the way out (checking the temporaries first cost the unicycle ~15 % of its rhs time).
+        let rhs_check = if self.fallible(BlockKind::Rhs) {
+            quote!()
+        } else {
+            quote!(
+                if !v_dot.iter().chain(z_dot.iter()).all(|x| x.is_finite()) {
+                    return Err(SystemError::NonFinite { what: "rhs" });
+                }
+            )
+        };
+        let observe = self.observe_method();
+        let lyap_try = self.try_(BlockKind::Lyapunov);
+        let lyap_check = if self.fallible(BlockKind::Lyapunov) {
+            quote!()
+        } else {
+            quote!(finite("lyapunov", &[&[w]])?;)
+        };
+        let constraint_apply = self.constraint_apply();
+        let potential = if self.model.system.potential.is_some() {
+            quote! {
+                fn potential_energy(&self, q: &[f64]) -> Result<f64, SystemError> {
+                    let (_, potential) = Self::energy(self, fixed(q)?, &[0.0; #nl]);
+                    finite("energy", &[&[potential]])?;
+                    Ok(potential)
+                }
+            }
+        } else {
+            quote!()
+        };
+        quote! {
+            impl System for #ty {
+                fn name(&self) -> &str {
+                    #name_str
+                }
+
+                fn layout(&self) -> &Layout {
+                    static LAYOUT: LazyLock<Layout> = LazyLock::new(state_layout);
+                    &LAYOUT
+                }
+
+                fn params(&self) -> Vec<(String, f64)> {
+                    let values = [#(#all_fields),*];
+                    Self::PARAMS.iter().zip(values).map(|(n, x)| (n.to_string(), x)).collect()
+                }
+
+                fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
+                    let slot = match name {
+                        #(#set_arms)*
+                        _ => {
+                            return Err(SystemError::UnknownParam {
+                                name: name.to_string(),
+                                known: Self::PARAMS.join(", "),
+                            });
+                        }
+                    };
+                    *slot = value;
+                    Ok(())
+                }
+
+                fn disturbance(&self) -> Vec<f64> {
+                    self.disturbance.to_vec()
+                }
+
+                fn set_disturbance(&mut self, frame_index: usize, value: f64) {
+                    self.disturbance[frame_index] = value;
+                }
+
+                fn rhs(&self, q: &[f64], v: &[f64], z: &[f64], v_dot: &mut [f64], z_dot: &mut [f64]) -> Result<(), SystemError> {
+                    let (v_dot_, z_dot_) = Self::rhs(self, #q_, #v_, #z_) #rhs_try;
+                    v_dot.copy_from_slice(v_dot_.as_slice());
+                    z_dot.copy_from_slice(z_dot_.as_slice());
+                    #rhs_check
+                    Ok(())
+                }
+
+                #observe
+
+                fn lyapunov(&self, q: &[f64], v: &[f64], z: &[f64], c: &LyapunovConstants) -> Result<f64, SystemError> {
+                    let w = Self::lyapunov(self, #q_, #v_, #z_, c) #lyap_try;
+                    #lyap_check
+                    Ok(w)
+                }
+
+                #constraint_apply
+
+                #potential
+            }
+        }
+    }
+
+    /// `System::observe`: `V`, kinetic energy, `γ` and the residuals `|A v|`, `|A z|`.
+    fn observe_method(&self) -> TokenStream {
+        // Vectors here (`γ`, `A v`, `A z`) are never printed as scalars.
+        let gamma_scalar = self.scalar(BlockKind::Observe, "gamma");
+        let residual_scalar = self.scalar(BlockKind::Observe, "Av");
+        let slice = |id: TokenStream, scalar: bool| {
+            if scalar {
+                quote!(&[#id])
+            } else {
+                quote!(#id.as_slice())
+            }
+        };
+        let parts = [
+            quote!(&[morse]),
+            quote!(&[kinetic]),
+            slice(quote!(gamma), gamma_scalar),
+            slice(quote!(av), residual_scalar),
+            slice(quote!(az), residual_scalar),
+        ];
+        let obs_try = self.try_(BlockKind::Observe);
+        let check = if self.fallible(BlockKind::Observe) {
+            quote!()
+        } else {
+            quote!(finite("observe", &[#(#parts),*])?;)
+        };
+        let control = if gamma_scalar {
+            quote!(vec![gamma])
+        } else {
+            quote!(gamma.as_slice().to_vec())
+        };
+        let (res_v, res_z) = if residual_scalar {
+            (quote!(av.abs()), quote!(az.abs()))
+        } else {
+            (quote!(av.norm()), quote!(az.norm()))
+        };
+        quote! {
             fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
-                let (morse, kinetic, gamma, av, az) = Self::observe(self, #q_, #v_, #z_) #obs_try;
-                #obs_check
+                let (morse, kinetic, gamma, av, az) = Self::observe(self, fixed(q)?, fixed(v)?, fixed(z)?) #obs_try;
+                #check
                 Ok(Observation {
                     morse,
                     kinetic_energy: kinetic,
@@ -484,71 +441,281 @@ pub fn emit_system(
                     integral_residual: #res_z,
                 })
             }
+        }
+    }
 
-            fn lyapunov(&self, q: &[f64], v: &[f64], z: &[f64], c: &LyapunovConstants) -> Result<f64, SystemError> {
-                let w = Self::lyapunov(self, #q_, #v_, #z_, c) #lyap_try;
-                #lyap_check
-                Ok(w)
-            }
-
+    /// `System::constraint_apply`: `out = A(q) w` (left unchanged on a wrong length or a
+    /// singular evaluation, as the trait documents).
+    fn constraint_apply(&self) -> TokenStream {
+        let nl = self.dim();
+        let scalar = self
+            .model
+            .block(BlockKind::Constraints)
+            .is_some_and(|b| b.outputs.iter().all(|o| o.scalar));
+        let call = if self.fallible(BlockKind::Constraints) {
+            quote!(let Ok(a) = Self::constraints(self, q) else { return };)
+        } else {
+            quote!(let a = Self::constraints(self, q);)
+        };
+        let apply = if scalar {
+            quote!(out[0] = a * w[0];)
+        } else {
+            quote!(out.copy_from_slice((a * SVector::from(*w)).as_slice());)
+        };
+        quote! {
             fn constraint_apply(&self, q: &[f64], w: &[f64], out: &mut [f64]) {
                 let (Ok(q), Ok(w)) = (fixed(q), fixed::<#nl>(w)) else {
                     return;
                 };
-                #cons_call
+                #call
                 #apply
             }
-
-            #potential_override
         }
+    }
 
-        #sampled_impl
+    /// Phase 4: the `SampledSystem` impl (the plant alone and the sampled controller, for the
+    /// runtime's sampled-data loop).
+    pub fn sampled_impl(&self) -> TokenStream {
+        let ty = self.ty();
+        let input_names = self.model.system.inputs.iter().map(|i| i.name.as_str());
+        let step_try = self.try_(BlockKind::ControllerStep);
+        let plant_try = self.try_(BlockKind::Plant);
+        let (u_pat, u_copy, u_arg, u_param) = if self.model.syms.actuators.is_empty() {
+            // No inputs: the slice is empty and unused.
+            (quote!(), quote!(), quote!(), quote!(_u))
+        } else {
+            (
+                quote!(u_,),
+                quote!(u.copy_from_slice(u_.as_slice());),
+                quote!(, fixed(u)?),
+                quote!(u),
+            )
+        };
+        let step_check = if self.fallible(BlockKind::ControllerStep) {
+            quote!()
+        } else {
+            quote!(finite("controller_step", &[gamma_.as_slice(), z_next_.as_slice()])?;)
+        };
+        let plant_check = if self.fallible(BlockKind::Plant) {
+            quote!()
+        } else {
+            quote!(finite("plant", &[v_dot_.as_slice()])?;)
+        };
+        quote! {
+            impl SampledSystem for #ty {
+                fn input_names(&self) -> Vec<String> {
+                    vec![#(#input_names.to_string()),*]
+                }
 
-        /// The factors (in frame order) and the number of constraints.
-        fn state_layout() -> Layout {
-            Layout::new(vec![#(#factor_layouts),*], #ml)
-        }
+                fn controller_step(&self, q: &[f64], v: &[f64], z: &[f64], h: f64, gamma: &mut [f64], #u_param: &mut [f64], z_next: &mut [f64]) -> Result<(), SystemError> {
+                    let (gamma_, #u_pat z_next_) = Self::controller_step(self, fixed(q)?, fixed(v)?, fixed(z)?, h) #step_try;
+                    #step_check
+                    gamma.copy_from_slice(gamma_.as_slice());
+                    #u_copy
+                    z_next.copy_from_slice(z_next_.as_slice());
+                    Ok(())
+                }
 
-        /// A slice as a fixed-size array; a wrong length is reported as the interpreter does.
-        fn fixed<const K: usize>(x: &[f64]) -> Result<&[f64; K], SystemError> {
-            x.try_into().map_err(|_| SystemError::Shape { expected: K, got: x.len() })
-        }
-
-        /// A matrix from its rows (reads like the matrix it builds).
-        fn rows<const R: usize, const C: usize>(rows: [[f64; C]; R]) -> SMatrix<f64, R, C> {
-            SMatrix::from_fn(|i, j| rows[i][j])
-        }
-
-        /// `SystemError::NonFinite` unless every value is finite.
-        fn finite(what: &'static str, parts: &[&[f64]]) -> Result<(), SystemError> {
-            if parts.iter().all(|p| p.iter().all(|x| x.is_finite())) {
-                Ok(())
-            } else {
-                Err(SystemError::NonFinite { what })
+                fn plant(&self, q: &[f64], v: &[f64], gamma: &[f64], u: &[f64], v_dot: &mut [f64]) -> Result<(), SystemError> {
+                    let _ = u;
+                    let v_dot_ = Self::plant(self, fixed(q)?, fixed(v)?, fixed(gamma)? #u_arg) #plant_try;
+                    #plant_check
+                    v_dot.copy_from_slice(v_dot_.as_slice());
+                    Ok(())
+                }
             }
         }
+    }
 
-        #lu_helpers
-    };
-    let text = body.to_string();
-    let smatrix = if text.contains("SMatrix") {
-        quote!(SMatrix,)
-    } else {
-        quote!()
-    };
-    let mod_doc = format!(" The `{}` system of `{spec_label}`.", names.type_name);
-    let tokens = quote! {
-        #[doc = #mod_doc]
-        pub mod #module {
-            #lu_use
-            use ::nhpid::runtime::nalgebra::{#smatrix SVector};
-            use ::nhpid::runtime::{FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem, System, SystemError};
-            use std::sync::LazyLock;
+    /// Whether any emitted method factorises (and so needs `lu` and `solve`).
+    fn factorises(&self) -> bool {
+        self.blocks.iter().any(|(_, c)| c.fallible)
+    }
 
-            #body
+    /// Phase 5: the module-level items the impls use: the state layout and the helpers.
+    pub fn helpers(&self) -> TokenStream {
+        let ml = Literal::usize_unsuffixed(self.model.constraint_count());
+        let factor_layouts = self.model.system.factors.iter().map(|f| {
+            let name = &f.name;
+            let kind = ident(factor_kind(f.kind));
+            let vels = f.velocities.iter();
+            quote!(FactorLayout {
+                name: #name.into(),
+                kind: FactorKind::#kind,
+                velocities: vec![#(#vels.into()),*],
+            })
+        });
+        let lu_helpers = if self.factorises() {
+            quote! {
+                /// An LU factorisation of a `K × K` matrix.
+                type Lu<const K: usize> = LU<f64, Const<K>, Const<K>>;
+
+                /// LU with partial pivoting; a pivot below `1e-13` of the largest entry means singular
+                /// (the test of the model's tape evaluator).
+                fn lu<const K: usize>(m: SMatrix<f64, K, K>, what: &'static str) -> Result<Lu<K>, SystemError>
+                where
+                    Const<K>: DimMin<Const<K>, Output = Const<K>>,
+                {
+                    let scale = m.amax().max(f64::MIN_POSITIVE);
+                    let lu = m.lu();
+                    if lu.u().diagonal().iter().all(|p| p.abs() > 1e-13 * scale) {
+                        Ok(lu)
+                    } else {
+                        Err(SystemError::Singular { what })
+                    }
+                }
+
+                /// `M⁻¹ b` with a factorisation from [`lu`].
+                fn solve<const K: usize>(lu: &Lu<K>, b: [f64; K], what: &'static str) -> Result<SVector<f64, K>, SystemError>
+                where
+                    Const<K>: DimMin<Const<K>, Output = Const<K>>,
+                {
+                    lu.solve(&SVector::from(b)).ok_or(SystemError::Singular { what })
+                }
+            }
+        } else {
+            quote!()
+        };
+        quote! {
+            /// The factors (in frame order) and the number of constraints.
+            fn state_layout() -> Layout {
+                Layout::new(vec![#(#factor_layouts),*], #ml)
+            }
+
+            /// A slice as a fixed-size array; a wrong length is reported as the interpreter does.
+            fn fixed<const K: usize>(x: &[f64]) -> Result<&[f64; K], SystemError> {
+                x.try_into().map_err(|_| SystemError::Shape { expected: K, got: x.len() })
+            }
+
+            /// A matrix from its rows (reads like the matrix it builds).
+            fn rows<const R: usize, const C: usize>(rows: [[f64; C]; R]) -> SMatrix<f64, R, C> {
+                SMatrix::from_fn(|i, j| rows[i][j])
+            }
+
+            /// `SystemError::NonFinite` unless every value is finite.
+            fn finite(what: &'static str, parts: &[&[f64]]) -> Result<(), SystemError> {
+                if parts.iter().all(|p| p.iter().all(|x| x.is_finite())) {
+                    Ok(())
+                } else {
+                    Err(SystemError::NonFinite { what })
+                }
+            }
+
+            #lu_helpers
         }
+    }
 
-        pub use #module::#ty;
-    };
-    Ok(SystemCode { tokens, blocks })
+    /// Phase 6: the module around `body`, with the imports it uses, and the re-export of the
+    /// struct.
+    pub fn module(&self, body: TokenStream) -> TokenStream {
+        let lu_use = if self.factorises() {
+            quote!(
+                use ::nhpid::runtime::nalgebra::{Const, DimMin, linalg::LU};
+            )
+        } else {
+            quote!()
+        };
+        // The methods are printed apart from the skeleton: look for `SMatrix` in both.
+        let uses_smatrix = body.to_string().contains("SMatrix")
+            || self.blocks.iter().any(|(_, c)| c.text.contains("SMatrix"));
+        let smatrix = if uses_smatrix {
+            quote!(SMatrix,)
+        } else {
+            quote!()
+        };
+        let ty = self.ty();
+        let module = ident(&self.names.module);
+        let mod_doc = format!(
+            " The `{}` system of `{}`.",
+            self.names.type_name, self.spec_label
+        );
+        quote! {
+            #[doc = #mod_doc]
+            pub mod #module {
+                #lu_use
+                use ::nhpid::runtime::nalgebra::{#smatrix SVector};
+                use ::nhpid::runtime::{FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem, System, SystemError};
+                use std::sync::LazyLock;
+
+                #body
+            }
+
+            pub use #module::#ty;
+        }
+    }
+}
+
+/// The spec keyword of a factor kind.
+fn factor_kind(kind: FactorKind) -> &'static str {
+    match kind {
+        FactorKind::R => "R",
+        FactorKind::S1 => "S1",
+        FactorKind::SO3 => "SO3",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::block::tests::model;
+
+    fn emitter(m: &Model) -> SystemEmitter<'_> {
+        SystemEmitter::collect(m, "s.nhpid", Threads::One).unwrap()
+    }
+
+    #[test]
+    fn collects_every_block_but_the_christoffel_symbols() {
+        let m = model("unicycle");
+        let e = emitter(&m);
+        let kinds: Vec<BlockKind> = e.blocks.iter().map(|(k, _)| *k).collect();
+        assert!(!kinds.contains(&BlockKind::Christoffel));
+        assert_eq!(kinds.len(), m.blocks.len() - 1);
+        // In file order.
+        let mut sorted = kinds.clone();
+        sorted.sort();
+        assert_eq!(kinds, sorted);
+    }
+
+    #[test]
+    fn the_struct_has_a_field_per_parameter_and_placeholders_per_block() {
+        let m = model("unicycle");
+        let e = emitter(&m);
+        let s = e.struct_items().to_string();
+        assert!(s.contains("pub m : f64"), "{s}");
+        assert!(s.contains("pub j : f64"), "{s}");
+        assert!(s.contains("pub fn with_j (self , j : f64)"), "{s}");
+        let placeholders = s.matches("__nhpid_block !").count();
+        assert_eq!(placeholders, e.blocks.len());
+    }
+
+    #[test]
+    fn a_fallible_rhs_propagates_instead_of_checking_again() {
+        let m = model("unicycle");
+        let s = emitter(&m).system_impl().to_string();
+        assert!(s.contains("return Err (SystemError :: NonFinite { what : \"rhs\" })"));
+        let m = model("ntrailer/ntrailer_1");
+        let s = emitter(&m).system_impl().to_string();
+        assert!(s.contains("Self :: rhs (self , fixed (q) ? , fixed (v) ? , fixed (z) ?) ?"));
+        assert!(!s.contains("what : \"rhs\""), "{s}");
+    }
+
+    #[test]
+    fn lu_helpers_only_where_a_block_factorises() {
+        let m = model("unicycle");
+        let e = emitter(&m);
+        assert!(!e.factorises());
+        assert!(!e.helpers().to_string().contains("fn lu"));
+        let m = model("ntrailer/ntrailer_1");
+        let e = emitter(&m);
+        assert!(e.factorises());
+        assert!(e.helpers().to_string().contains("fn lu"));
+    }
+
+    #[test]
+    fn inputs_are_copied_only_when_the_spec_has_some() {
+        let s = emitter(&model("unicycle")).sampled_impl().to_string();
+        assert!(s.contains("_u : & mut [f64]"), "{s}");
+        let s = emitter(&model("diffdrive")).sampled_impl().to_string();
+        assert!(s.contains("u . copy_from_slice (u_ . as_slice ())"), "{s}");
+    }
 }

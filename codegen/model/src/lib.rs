@@ -23,6 +23,7 @@ mod lower;
 mod matrix;
 mod model;
 mod plan;
+mod programs;
 mod route;
 mod symbols;
 mod tangent;

@@ -8,6 +8,7 @@ use crate::frame::Frame;
 use crate::lower::Lowerer;
 use crate::matrix::Mat;
 use crate::plan::{Block, BlockKind, Step};
+use crate::programs::{Programs, block_program};
 use crate::route::{ClosedForms, Elimination, Route, RouteKind};
 use crate::symbols::StateSymbols;
 use nhpid_spec::{Diagnostic, Metric, System};
@@ -59,6 +60,8 @@ pub struct Model {
     pub blocks: Vec<Block>,
     /// Warnings from the numeric checks (errors abort construction).
     pub warnings: Vec<Diagnostic>,
+    /// Each block's straight-line program, built once ([`Model::program`]).
+    programs: Programs,
 }
 
 impl Model {
@@ -134,6 +137,7 @@ impl Model {
         // Each candidate's right-hand side, built once: the chosen one is the model's `rhs`.
         let mut route_costs = Vec::new();
         let mut rhs_blocks = Vec::new();
+        let mut rhs_programs = Vec::new();
         for route in &candidates {
             let rhs = Builder {
                 ctx: &mut ctx,
@@ -143,15 +147,23 @@ impl Model {
                 syms: &syms,
             }
             .rhs();
-            let rhs = factored(&mut ctx, rhs, !options.keep_flat_sums);
-            let cost = block_cost(&ctx, &syms, &rhs);
+            // Factored twice, as every block was before the route choice kept its `rhs`:
+            // `factor_common` is not idempotent on every sum (a second pass can still pull a
+            // factor out), and the emitted right-hand side must be the one costed here.
+            let once = factored(&mut ctx, rhs, !options.keep_flat_sums);
+            let rhs = factored(&mut ctx, once, !options.keep_flat_sums);
+            // One CSE per candidate: both costs read it, and the chosen one is kept for the
+            // emitter (`Model::program`).
+            let program = block_program(&ctx, &syms, &rhs);
+            let cost = block_cost(program.as_ref().ok(), &rhs);
             route_costs.push(RouteCost {
                 route: route.kind(),
                 program_flops: cost.0,
                 solve_flops: cost.1,
-                estimate: weighed(&ctx, &syms, &rhs, &options.cost),
+                estimate: weighed(program.as_ref().ok(), &rhs, &options.cost),
             });
             rhs_blocks.push(rhs);
+            rhs_programs.push(program);
         }
         let best = (0..candidates.len())
             .min_by_key(|&i| {
@@ -161,6 +173,7 @@ impl Model {
             .expect("the KKT route is always a candidate unless another was forced");
         let chosen = candidates.swap_remove(best);
         let rhs = rhs_blocks.swap_remove(best);
+        let rhs_program = rhs_programs.swap_remove(best);
         let route = chosen.kind();
         let blocks = Builder {
             ctx: &mut ctx,
@@ -171,7 +184,10 @@ impl Model {
         }
         .all(rhs)
         .into_iter()
-        .map(|b| factored(&mut ctx, b, !options.keep_flat_sums))
+        .map(|b| match b.kind {
+            BlockKind::Rhs => b,
+            _ => factored(&mut ctx, b, !options.keep_flat_sums),
+        })
         .collect::<Vec<Block>>();
         for b in &blocks {
             for kind in b.callees() {
@@ -193,6 +209,13 @@ impl Model {
             };
             return Err(vec![d.to_diagnostic()]);
         }
+        // The chosen `rhs` is the block its program was built from (a test checks the cached
+        // program against a fresh one).
+        let seeds = rhs_program
+            .into_iter()
+            .map(|p| (BlockKind::Rhs, p))
+            .collect();
+        let programs = Programs::new(&blocks, seeds);
         Ok(Model {
             system: system.clone(),
             ctx,
@@ -203,6 +226,7 @@ impl Model {
             route_costs,
             blocks,
             warnings,
+            programs,
         })
     }
 
@@ -228,7 +252,13 @@ impl Model {
     /// Counted flops of a block: `(straight-line program after CSE, numeric solves)`, the
     /// blocks it calls included (their program flops in the first, their solves in the second).
     pub fn block_cost(&self, block: &Block) -> (u64, u64) {
-        let (mut program, mut numeric) = block_cost(&self.ctx, &self.syms, block);
+        let own = match self.programs.get(&self.ctx, &self.syms, block) {
+            Some(p) => p.ok().map(|p| p.flops()),
+            None => block_program(&self.ctx, &self.syms, block)
+                .ok()
+                .map(|p| p.flops()),
+        };
+        let (mut program, mut numeric) = flop_cost(own.as_ref(), block);
         for kind in block.callees() {
             if let Some(callee) = self.block(kind) {
                 let (p, n) = self.block_cost(callee);
@@ -237,6 +267,14 @@ impl Model {
             }
         }
         (program, numeric)
+    }
+
+    /// The straight-line program of the block `kind` (its compute steps and outputs after CSE,
+    /// the program the route choice costed and the emitter prints), built on first use and then
+    /// kept; `None` when the model has no such block.
+    pub fn program(&self, kind: BlockKind) -> Option<Result<&Program, nhpid_sym::SymError>> {
+        let block = self.block(kind)?;
+        self.programs.get(&self.ctx, &self.syms, block)
     }
 }
 
@@ -295,35 +333,22 @@ fn factored(ctx: &mut Ctx, mut block: Block, factor: bool) -> Block {
     block
 }
 
-/// A block's cost under `model` (program and numeric parts weighed by class).
-fn weighed(ctx: &Ctx, syms: &StateSymbols, block: &Block, model: &CostModel) -> u64 {
-    let program = block_program(ctx, syms, block)
+/// A block's cost under `model` (program and numeric parts weighed by class), from its program
+/// (`None`: it could not be built, which no route choice prefers).
+fn weighed(program: Option<&Program>, block: &Block, model: &CostModel) -> u64 {
+    let program = program
         .map(|p| model.program(&p.flops()))
         .unwrap_or(f64::MAX / 4.0);
     (program + model.numeric(&block.solve_cost())).round() as u64
 }
 
-/// The straight-line program of a block's compute steps and outputs (what its costs count).
-fn block_program(
-    ctx: &Ctx,
-    syms: &StateSymbols,
-    block: &Block,
-) -> Result<Program, nhpid_sym::SymError> {
-    let inputs = block_symbols(syms, block);
-    let mut outs: Vec<Id> = Vec::new();
-    for s in &block.plan.steps {
-        if let Step::Compute { exprs, .. } = s {
-            outs.extend_from_slice(exprs);
-        }
-    }
-    outs.extend(block.output_exprs());
-    Program::new(ctx, &inputs, &outs)
+/// A block's counted flops `(program, numeric)` from its program (`None`: not buildable).
+fn block_cost(program: Option<&Program>, block: &Block) -> (u64, u64) {
+    flop_cost(program.map(|p| p.flops()).as_ref(), block)
 }
 
-fn block_cost(ctx: &Ctx, syms: &StateSymbols, block: &Block) -> (u64, u64) {
-    let flops = block_program(ctx, syms, block)
-        .map(|p| p.flops().total() as u64)
-        .unwrap_or(u64::MAX / 4);
+fn flop_cost(flops: Option<&nhpid_sym::FlopCount>, block: &Block) -> (u64, u64) {
+    let flops = flops.map_or(u64::MAX / 4, |f| f.total() as u64);
     (flops, block.solve_cost().total())
 }
 
