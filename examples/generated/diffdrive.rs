@@ -2,7 +2,9 @@
 
 /// The `DiffDrive` system of `specs/diffdrive.nhpid`.
 pub mod diff_drive {
-    use ::nhpid::runtime::nalgebra::{Const, DimMin, linalg::LU};
+    use ::nhpid::runtime::generated::{
+        copy_checked, finite, fixed, lu, observation, params, rows, set_param, solve,
+    };
     use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::{
         FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem,
@@ -792,28 +794,28 @@ pub mod diff_drive {
         }
 
         fn params(&self) -> Vec<(String, f64)> {
-            let values = [self.m, self.j, self.r, self.b, self.kp, self.kd, self.ki];
-            Self::PARAMS.iter().zip(values).map(|(n, x)| (n.to_string(), x)).collect()
+            params(
+                &Self::PARAMS,
+                [self.m, self.j, self.r, self.b, self.kp, self.kd, self.ki],
+            )
         }
 
         fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
-            let slot = match name {
-                "m" => &mut self.m,
-                "J" => &mut self.j,
-                "r" => &mut self.r,
-                "b" => &mut self.b,
-                "kp" => &mut self.kp,
-                "kd" => &mut self.kd,
-                "ki" => &mut self.ki,
-                _ => {
-                    return Err(SystemError::UnknownParam {
-                        name: name.to_string(),
-                        known: Self::PARAMS.join(", "),
-                    });
-                }
-            };
-            *slot = value;
-            Ok(())
+            set_param(
+                &Self::PARAMS,
+                [
+                    &mut self.m,
+                    &mut self.j,
+                    &mut self.r,
+                    &mut self.b,
+                    &mut self.kp,
+                    &mut self.kd,
+                    &mut self.ki,
+                ],
+                &[],
+                name,
+                value,
+            )
         }
 
         fn disturbance(&self) -> Vec<f64> {
@@ -833,14 +835,7 @@ pub mod diff_drive {
             z_dot: &mut [f64],
         ) -> Result<(), SystemError> {
             let (v_dot_, z_dot_) = Self::rhs(self, fixed(q)?, fixed(v)?, fixed(z)?);
-            v_dot.copy_from_slice(v_dot_.as_slice());
-            z_dot.copy_from_slice(z_dot_.as_slice());
-            if !v_dot.iter().chain(z_dot.iter()).all(|x| x.is_finite()) {
-                return Err(SystemError::NonFinite {
-                    what: "rhs",
-                });
-            }
-            Ok(())
+            copy_checked(v_dot_.as_slice(), z_dot_.as_slice(), v_dot, z_dot)
         }
 
         fn observe(
@@ -855,17 +850,7 @@ pub mod diff_drive {
                 fixed(v)?,
                 fixed(z)?,
             );
-            finite(
-                "observe",
-                &[&[morse], &[kinetic], gamma.as_slice(), av.as_slice(), az.as_slice()],
-            )?;
-            Ok(Observation {
-                morse,
-                kinetic_energy: kinetic,
-                control: gamma.as_slice().to_vec(),
-                constraint_residual: av.norm(),
-                integral_residual: az.norm(),
-            })
+            observation(morse, kinetic, gamma.as_slice(), av.as_slice(), az.as_slice())
         }
 
         fn lyapunov(
@@ -961,62 +946,6 @@ pub mod diff_drive {
             ],
             1,
         )
-    }
-
-    /// A slice as a fixed-size array; a wrong length is reported as the interpreter does.
-    fn fixed<const K: usize>(x: &[f64]) -> Result<&[f64; K], SystemError> {
-        x.try_into()
-            .map_err(|_| SystemError::Shape {
-                expected: K,
-                got: x.len(),
-            })
-    }
-
-    /// A matrix from its rows (reads like the matrix it builds).
-    fn rows<const R: usize, const C: usize>(rows: [[f64; C]; R]) -> SMatrix<f64, R, C> {
-        SMatrix::from_fn(|i, j| rows[i][j])
-    }
-
-    /// `SystemError::NonFinite` unless every value is finite.
-    fn finite(what: &'static str, parts: &[&[f64]]) -> Result<(), SystemError> {
-        if parts.iter().all(|p| p.iter().all(|x| x.is_finite())) {
-            Ok(())
-        } else {
-            Err(SystemError::NonFinite { what })
-        }
-    }
-
-    /// An LU factorisation of a `K × K` matrix.
-    type Lu<const K: usize> = LU<f64, Const<K>, Const<K>>;
-
-    /// LU with partial pivoting; a pivot below `1e-13` of the largest entry means singular
-    /// (the test of the model's tape evaluator).
-    fn lu<const K: usize>(
-        m: SMatrix<f64, K, K>,
-        what: &'static str,
-    ) -> Result<Lu<K>, SystemError>
-    where
-        Const<K>: DimMin<Const<K>, Output = Const<K>>,
-    {
-        let scale = m.amax().max(f64::MIN_POSITIVE);
-        let lu = m.lu();
-        if lu.u().diagonal().iter().all(|p| p.abs() > 1e-13 * scale) {
-            Ok(lu)
-        } else {
-            Err(SystemError::Singular { what })
-        }
-    }
-
-    /// `M⁻¹ b` with a factorisation from [`lu`].
-    fn solve<const K: usize>(
-        lu: &Lu<K>,
-        b: [f64; K],
-        what: &'static str,
-    ) -> Result<SVector<f64, K>, SystemError>
-    where
-        Const<K>: DimMin<Const<K>, Output = Const<K>>,
-    {
-        lu.solve(&SVector::from(b)).ok_or(SystemError::Singular { what })
     }
 }
 

@@ -2,7 +2,9 @@
 
 /// The `Ntrailer1` system of `specs/ntrailer/ntrailer_1.nhpid`.
 pub mod ntrailer1 {
-    use ::nhpid::runtime::nalgebra::{Const, DimMin, linalg::LU};
+    use ::nhpid::runtime::generated::{
+        finite, fixed, lu, observation, params, rows, set_param, solve,
+    };
     use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::{
         FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem,
@@ -1588,27 +1590,24 @@ pub mod ntrailer1 {
         }
 
         fn params(&self) -> Vec<(String, f64)> {
-            let values = [self.d, self.m, self.j, self.kp, self.kd, self.ki];
-            Self::PARAMS.iter().zip(values).map(|(n, x)| (n.to_string(), x)).collect()
+            params(&Self::PARAMS, [self.d, self.m, self.j, self.kp, self.kd, self.ki])
         }
 
         fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
-            let slot = match name {
-                "d" => &mut self.d,
-                "m" => &mut self.m,
-                "J" => &mut self.j,
-                "kp" => &mut self.kp,
-                "kd" => &mut self.kd,
-                "ki" => &mut self.ki,
-                _ => {
-                    return Err(SystemError::UnknownParam {
-                        name: name.to_string(),
-                        known: Self::PARAMS.join(", "),
-                    });
-                }
-            };
-            *slot = value;
-            Ok(())
+            set_param(
+                &Self::PARAMS,
+                [
+                    &mut self.d,
+                    &mut self.m,
+                    &mut self.j,
+                    &mut self.kp,
+                    &mut self.kd,
+                    &mut self.ki,
+                ],
+                &[],
+                name,
+                value,
+            )
         }
 
         fn disturbance(&self) -> Vec<f64> {
@@ -1645,13 +1644,7 @@ pub mod ntrailer1 {
                 fixed(v)?,
                 fixed(z)?,
             )?;
-            Ok(Observation {
-                morse,
-                kinetic_energy: kinetic,
-                control: gamma.as_slice().to_vec(),
-                constraint_residual: av.norm(),
-                integral_residual: az.norm(),
-            })
+            observation(morse, kinetic, gamma.as_slice(), av.as_slice(), az.as_slice())
         }
 
         fn lyapunov(
@@ -1743,62 +1736,6 @@ pub mod ntrailer1 {
             ],
             2,
         )
-    }
-
-    /// A slice as a fixed-size array; a wrong length is reported as the interpreter does.
-    fn fixed<const K: usize>(x: &[f64]) -> Result<&[f64; K], SystemError> {
-        x.try_into()
-            .map_err(|_| SystemError::Shape {
-                expected: K,
-                got: x.len(),
-            })
-    }
-
-    /// A matrix from its rows (reads like the matrix it builds).
-    fn rows<const R: usize, const C: usize>(rows: [[f64; C]; R]) -> SMatrix<f64, R, C> {
-        SMatrix::from_fn(|i, j| rows[i][j])
-    }
-
-    /// `SystemError::NonFinite` unless every value is finite.
-    fn finite(what: &'static str, parts: &[&[f64]]) -> Result<(), SystemError> {
-        if parts.iter().all(|p| p.iter().all(|x| x.is_finite())) {
-            Ok(())
-        } else {
-            Err(SystemError::NonFinite { what })
-        }
-    }
-
-    /// An LU factorisation of a `K × K` matrix.
-    type Lu<const K: usize> = LU<f64, Const<K>, Const<K>>;
-
-    /// LU with partial pivoting; a pivot below `1e-13` of the largest entry means singular
-    /// (the test of the model's tape evaluator).
-    fn lu<const K: usize>(
-        m: SMatrix<f64, K, K>,
-        what: &'static str,
-    ) -> Result<Lu<K>, SystemError>
-    where
-        Const<K>: DimMin<Const<K>, Output = Const<K>>,
-    {
-        let scale = m.amax().max(f64::MIN_POSITIVE);
-        let lu = m.lu();
-        if lu.u().diagonal().iter().all(|p| p.abs() > 1e-13 * scale) {
-            Ok(lu)
-        } else {
-            Err(SystemError::Singular { what })
-        }
-    }
-
-    /// `M⁻¹ b` with a factorisation from [`lu`].
-    fn solve<const K: usize>(
-        lu: &Lu<K>,
-        b: [f64; K],
-        what: &'static str,
-    ) -> Result<SVector<f64, K>, SystemError>
-    where
-        Const<K>: DimMin<Const<K>, Output = Const<K>>,
-    {
-        lu.solve(&SVector::from(b)).ok_or(SystemError::Singular { what })
     }
 }
 

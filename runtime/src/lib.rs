@@ -14,6 +14,7 @@
 //! | [`options`], [`mod@simulate`] | [`SimOptions`] and the entry point [`simulate()`] |
 //! | [`trajectory`], [`error`] | results ([`Trajectory`], [`Sample`], [`Stats`]) and [`SimError`] |
 //! | [`json`], [`table`], [`plot`] | JSON (schema in [`json`]), CSV, SVG plots |
+//! | [`generated`] | the helpers generated simulation modules call (`fixed`, `rows`, `finite`, `lu`, `solve`, the `System` adapters) |
 //! | [`reference`](mod@reference) | hand-written [`HandUnicycle`](crate::reference::HandUnicycle) and [`HandSphere`](crate::reference::HandSphere) |
 //!
 //! ```
@@ -27,6 +28,7 @@
 //! ```
 
 pub mod error;
+pub mod generated;
 pub mod json;
 pub mod method;
 pub mod options;

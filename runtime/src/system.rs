@@ -140,6 +140,12 @@ pub enum SystemError {
     /// A state slice (`q`, `v`, `z`) of the wrong length for this system.
     #[error("state slice of length {got}, expected {expected}")]
     Shape { expected: usize, got: usize },
+    /// `set_param` named a parameter the generated code holds as a constant (generated with
+    /// `option parameters = fixed;` or `nhpid generate --fixed-params`).
+    #[error(
+        "parameter `{name}` is fixed in this system: it was generated with its parameters as constants (`option parameters = fixed;` or `--fixed-params`); generate it without them to change `{name}`"
+    )]
+    FixedParam { name: String },
 }
 
 /// Quantities observed at one state, for diagnostics and output.

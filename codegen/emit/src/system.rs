@@ -10,7 +10,7 @@ use crate::expr::{float_lit, ident};
 use crate::generate::Threads;
 use crate::layout::SystemNames;
 use crate::parallel::parallel_map;
-use nhpid_model::{Block, BlockKind, Model};
+use nhpid_model::{Block, BlockKind, Model, Step};
 use nhpid_spec::FactorKind;
 use nhpid_sym::SymError;
 use proc_macro2::{Literal, TokenStream};
@@ -296,23 +296,21 @@ impl<'a> SystemEmitter<'a> {
         let ty = self.ty();
         let nl = self.dim();
         let name_str = &self.names.type_name;
-        let (all_names, all_fields) = self.names.settable();
-        let set_arms = all_names
-            .iter()
-            .zip(&all_fields)
-            .map(|(n, f)| quote!(#n => &mut #f,));
+        let (_, all_fields) = self.names.settable();
         let (q_, v_, z_) = (quote!(fixed(q)?), quote!(fixed(v)?), quote!(fixed(z)?));
-        let rhs_try = self.try_(BlockKind::Rhs);
-        // Checked after the copy, on the caller's slices: the outputs then stay in registers on
-        // the way out (checking the temporaries first cost the unicycle ~15 % of its rhs time).
-        let rhs_check = if self.fallible(BlockKind::Rhs) {
-            quote!()
+        let rhs = if self.fallible(BlockKind::Rhs) {
+            // The block checked its results.
+            quote! {
+                let (v_dot_, z_dot_) = Self::rhs(self, #q_, #v_, #z_)?;
+                v_dot.copy_from_slice(v_dot_.as_slice());
+                z_dot.copy_from_slice(z_dot_.as_slice());
+                Ok(())
+            }
         } else {
-            quote!(
-                if !v_dot.iter().chain(z_dot.iter()).all(|x| x.is_finite()) {
-                    return Err(SystemError::NonFinite { what: "rhs" });
-                }
-            )
+            quote! {
+                let (v_dot_, z_dot_) = Self::rhs(self, #q_, #v_, #z_);
+                copy_checked(v_dot_.as_slice(), z_dot_.as_slice(), v_dot, z_dot)
+            }
         };
         let observe = self.observe_method();
         let lyap_try = self.try_(BlockKind::Lyapunov);
@@ -345,22 +343,11 @@ impl<'a> SystemEmitter<'a> {
                 }
 
                 fn params(&self) -> Vec<(String, f64)> {
-                    let values = [#(#all_fields),*];
-                    Self::PARAMS.iter().zip(values).map(|(n, x)| (n.to_string(), x)).collect()
+                    params(&Self::PARAMS, [#(#all_fields),*])
                 }
 
                 fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
-                    let slot = match name {
-                        #(#set_arms)*
-                        _ => {
-                            return Err(SystemError::UnknownParam {
-                                name: name.to_string(),
-                                known: Self::PARAMS.join(", "),
-                            });
-                        }
-                    };
-                    *slot = value;
-                    Ok(())
+                    set_param(&Self::PARAMS, [#(&mut #all_fields),*], &[], name, value)
                 }
 
                 fn disturbance(&self) -> Vec<f64> {
@@ -372,11 +359,7 @@ impl<'a> SystemEmitter<'a> {
                 }
 
                 fn rhs(&self, q: &[f64], v: &[f64], z: &[f64], v_dot: &mut [f64], z_dot: &mut [f64]) -> Result<(), SystemError> {
-                    let (v_dot_, z_dot_) = Self::rhs(self, #q_, #v_, #z_) #rhs_try;
-                    v_dot.copy_from_slice(v_dot_.as_slice());
-                    z_dot.copy_from_slice(z_dot_.as_slice());
-                    #rhs_check
-                    Ok(())
+                    #rhs
                 }
 
                 #observe
@@ -394,52 +377,24 @@ impl<'a> SystemEmitter<'a> {
         }
     }
 
-    /// `System::observe`: `V`, kinetic energy, `γ` and the residuals `|A v|`, `|A z|`.
+    /// `System::observe`: `V`, kinetic energy, `γ` and `A v`, `A z` (the runtime takes the
+    /// residuals' norms and checks the values).
     fn observe_method(&self) -> TokenStream {
-        // Vectors here (`γ`, `A v`, `A z`) are never printed as scalars.
-        let gamma_scalar = self.scalar(BlockKind::Observe, "gamma");
-        let residual_scalar = self.scalar(BlockKind::Observe, "Av");
-        let slice = |id: TokenStream, scalar: bool| {
-            if scalar {
+        let slice = |id: TokenStream, output: &str| {
+            if self.scalar(BlockKind::Observe, output) {
                 quote!(&[#id])
             } else {
                 quote!(#id.as_slice())
             }
         };
-        let parts = [
-            quote!(&[morse]),
-            quote!(&[kinetic]),
-            slice(quote!(gamma), gamma_scalar),
-            slice(quote!(av), residual_scalar),
-            slice(quote!(az), residual_scalar),
-        ];
+        let gamma = slice(quote!(gamma), "gamma");
+        let av = slice(quote!(av), "Av");
+        let az = slice(quote!(az), "Az");
         let obs_try = self.try_(BlockKind::Observe);
-        let check = if self.fallible(BlockKind::Observe) {
-            quote!()
-        } else {
-            quote!(finite("observe", &[#(#parts),*])?;)
-        };
-        let control = if gamma_scalar {
-            quote!(vec![gamma])
-        } else {
-            quote!(gamma.as_slice().to_vec())
-        };
-        let (res_v, res_z) = if residual_scalar {
-            (quote!(av.abs()), quote!(az.abs()))
-        } else {
-            (quote!(av.norm()), quote!(az.norm()))
-        };
         quote! {
             fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
                 let (morse, kinetic, gamma, av, az) = Self::observe(self, fixed(q)?, fixed(v)?, fixed(z)?) #obs_try;
-                #check
-                Ok(Observation {
-                    morse,
-                    kinetic_energy: kinetic,
-                    control: #control,
-                    constraint_residual: #res_v,
-                    integral_residual: #res_z,
-                })
+                observation(morse, kinetic, #gamma, #av, #az)
             }
         }
     }
@@ -527,12 +482,32 @@ impl<'a> SystemEmitter<'a> {
         }
     }
 
-    /// Whether any emitted method factorises (and so needs `lu` and `solve`).
-    fn factorises(&self) -> bool {
-        self.blocks.iter().any(|(_, c)| c.fallible)
+    /// Whether an emitted method's text contains `pattern`.
+    fn methods_contain(&self, pattern: &str) -> bool {
+        self.blocks.iter().any(|(_, c)| c.text.contains(pattern))
     }
 
-    /// Phase 5: the module-level items the impls use: the state layout and the helpers.
+    /// Whether a plan step of an emitted block satisfies `f`.
+    fn any_step(&self, f: impl Fn(&Step) -> bool) -> bool {
+        self.blocks
+            .iter()
+            .filter_map(|(k, _)| self.model.block(*k))
+            .any(|b| b.plan.steps.iter().any(&f))
+    }
+
+    /// Whether an emitted method builds a matrix with `rows`: a factorised or bound matrix, or a
+    /// matrix-shaped output (see `block::body`).
+    fn uses_rows(&self) -> bool {
+        self.any_step(|s| matches!(s, Step::Factor { .. } | Step::Matrix { .. }))
+            || self
+                .blocks
+                .iter()
+                .filter_map(|(k, _)| self.model.block(*k))
+                .any(|b| b.outputs.iter().any(|o| !o.scalar && o.cols != 1))
+    }
+
+    /// Phase 5: the module-level items the impls use: the state layout (the helpers are the
+    /// runtime's, `nhpid::runtime::generated`).
     pub fn helpers(&self) -> TokenStream {
         let ml = Literal::usize_unsuffixed(self.model.constraint_count());
         let factor_layouts = self.model.system.factors.iter().map(|f| {
@@ -545,84 +520,41 @@ impl<'a> SystemEmitter<'a> {
                 velocities: vec![#(#vels.into()),*],
             })
         });
-        let lu_helpers = if self.factorises() {
-            quote! {
-                /// An LU factorisation of a `K × K` matrix.
-                type Lu<const K: usize> = LU<f64, Const<K>, Const<K>>;
-
-                /// LU with partial pivoting; a pivot below `1e-13` of the largest entry means singular
-                /// (the test of the model's tape evaluator).
-                fn lu<const K: usize>(m: SMatrix<f64, K, K>, what: &'static str) -> Result<Lu<K>, SystemError>
-                where
-                    Const<K>: DimMin<Const<K>, Output = Const<K>>,
-                {
-                    let scale = m.amax().max(f64::MIN_POSITIVE);
-                    let lu = m.lu();
-                    if lu.u().diagonal().iter().all(|p| p.abs() > 1e-13 * scale) {
-                        Ok(lu)
-                    } else {
-                        Err(SystemError::Singular { what })
-                    }
-                }
-
-                /// `M⁻¹ b` with a factorisation from [`lu`].
-                fn solve<const K: usize>(lu: &Lu<K>, b: [f64; K], what: &'static str) -> Result<SVector<f64, K>, SystemError>
-                where
-                    Const<K>: DimMin<Const<K>, Output = Const<K>>,
-                {
-                    lu.solve(&SVector::from(b)).ok_or(SystemError::Singular { what })
-                }
-            }
-        } else {
-            quote!()
-        };
         quote! {
             /// The factors (in frame order) and the number of constraints.
             fn state_layout() -> Layout {
                 Layout::new(vec![#(#factor_layouts),*], #ml)
             }
-
-            /// A slice as a fixed-size array; a wrong length is reported as the interpreter does.
-            fn fixed<const K: usize>(x: &[f64]) -> Result<&[f64; K], SystemError> {
-                x.try_into().map_err(|_| SystemError::Shape { expected: K, got: x.len() })
-            }
-
-            /// A matrix from its rows (reads like the matrix it builds).
-            fn rows<const R: usize, const C: usize>(rows: [[f64; C]; R]) -> SMatrix<f64, R, C> {
-                SMatrix::from_fn(|i, j| rows[i][j])
-            }
-
-            /// `SystemError::NonFinite` unless every value is finite.
-            fn finite(what: &'static str, parts: &[&[f64]]) -> Result<(), SystemError> {
-                if parts.iter().all(|p| p.iter().all(|x| x.is_finite())) {
-                    Ok(())
-                } else {
-                    Err(SystemError::NonFinite { what })
-                }
-            }
-
-            #lu_helpers
         }
     }
 
     /// Phase 6: the module around `body`, with the imports it uses, and the re-export of the
     /// struct.
     pub fn module(&self, body: TokenStream) -> TokenStream {
-        let lu_use = if self.factorises() {
-            quote!(
-                use ::nhpid::runtime::nalgebra::{Const, DimMin, linalg::LU};
-            )
-        } else {
-            quote!()
-        };
-        // The methods are printed apart from the skeleton: look for `SMatrix` in both.
-        let uses_smatrix = body.to_string().contains("SMatrix")
-            || self.blocks.iter().any(|(_, c)| c.text.contains("SMatrix"));
-        let smatrix = if uses_smatrix {
+        // The methods are printed apart from the skeleton: look in both for what they use.
+        let skeleton = body.to_string();
+        let smatrix = if self.methods_contain("SMatrix") || skeleton.contains("SMatrix") {
             quote!(SMatrix,)
         } else {
             quote!()
         };
+        let mut helpers = vec![quote!(finite), quote!(fixed)];
+        let factorises = self.any_step(|s| matches!(s, Step::Factor { .. }));
+        if factorises {
+            helpers.push(quote!(lu));
+        }
+        helpers.push(quote!(observation));
+        helpers.push(quote!(params));
+        if self.uses_rows() {
+            helpers.push(quote!(rows));
+        }
+        helpers.push(quote!(set_param));
+        if factorises {
+            helpers.push(quote!(solve));
+        }
+        if skeleton.contains("copy_checked") {
+            helpers.insert(0, quote!(copy_checked));
+        }
         let ty = self.ty();
         let module = ident(&self.names.module);
         let mod_doc = format!(
@@ -632,7 +564,7 @@ impl<'a> SystemEmitter<'a> {
         quote! {
             #[doc = #mod_doc]
             pub mod #module {
-                #lu_use
+                use ::nhpid::runtime::generated::{#(#helpers),*};
                 use ::nhpid::runtime::nalgebra::{#smatrix SVector};
                 use ::nhpid::runtime::{FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem, System, SystemError};
                 use std::sync::LazyLock;
@@ -692,23 +624,26 @@ mod tests {
     fn a_fallible_rhs_propagates_instead_of_checking_again() {
         let m = model("unicycle");
         let s = emitter(&m).system_impl().to_string();
-        assert!(s.contains("return Err (SystemError :: NonFinite { what : \"rhs\" })"));
+        assert!(s.contains("copy_checked (v_dot_ . as_slice ()"), "{s}");
         let m = model("ntrailer/ntrailer_1");
         let s = emitter(&m).system_impl().to_string();
         assert!(s.contains("Self :: rhs (self , fixed (q) ? , fixed (v) ? , fixed (z) ?) ?"));
-        assert!(!s.contains("what : \"rhs\""), "{s}");
+        assert!(!s.contains("copy_checked"), "{s}");
     }
 
     #[test]
-    fn lu_helpers_only_where_a_block_factorises() {
-        let m = model("unicycle");
-        let e = emitter(&m);
-        assert!(!e.factorises());
-        assert!(!e.helpers().to_string().contains("fn lu"));
-        let m = model("ntrailer/ntrailer_1");
-        let e = emitter(&m);
-        assert!(e.factorises());
-        assert!(e.helpers().to_string().contains("fn lu"));
+    fn imports_only_the_helpers_in_use() {
+        let imports = |spec: &str| {
+            let m = model(spec);
+            let e = emitter(&m);
+            let t = e.module(quote!()).to_string();
+            let start = t.find("generated :: {").unwrap();
+            t[start..start + t[start..].find('}').unwrap()].to_string()
+        };
+        let u = imports("unicycle");
+        assert!(!u.contains("lu") && !u.contains("solve"), "{u}");
+        let n = imports("ntrailer/ntrailer_1");
+        assert!(n.contains("lu ,") && n.contains("solve"), "{n}");
     }
 
     #[test]
