@@ -22,6 +22,9 @@ pub struct TapeSystem {
     /// Under-actuated (`option actuation = partial;`): the closed loop applies the PID force
     /// through the least-squares actuation map, `Σ u_i b_i` with `u = actuation(q, γ)`.
     through_inputs: bool,
+    /// `option parameters = fixed;`: `set_param` refuses the spec's parameters, as the
+    /// generated code (where they are constants) does.
+    params_fixed: bool,
     params: Vec<f64>,
     gains: [f64; 3],
     disturbance: Vec<f64>,
@@ -37,6 +40,7 @@ impl Clone for TapeSystem {
             param_names: self.param_names.clone(),
             input_names: self.input_names.clone(),
             through_inputs: self.through_inputs,
+            params_fixed: self.params_fixed,
             params: self.params.clone(),
             gains: self.gains,
             disturbance: self.disturbance.clone(),
@@ -106,6 +110,7 @@ impl TapeSystem {
             param_names: sys.params.iter().map(|p| p.name.clone()).collect(),
             input_names: sys.inputs.iter().map(|i| i.name.clone()).collect(),
             through_inputs: !sys.inputs.is_empty() && !model.geometry.fully_actuated,
+            params_fixed: sys.options.parameters == nhpid_spec::Parameters::Fixed,
             params: sys.params.iter().map(|p| p.default.to_f64()).collect(),
             gains,
             disturbance: if sys.disturbance.len() == n {
@@ -222,6 +227,11 @@ impl System for TapeSystem {
 
     fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
         if let Some(i) = self.param_names.iter().position(|p| p == name) {
+            if self.params_fixed {
+                return Err(SystemError::FixedParam {
+                    name: name.to_string(),
+                });
+            }
             self.params[i] = value;
             return Ok(());
         }

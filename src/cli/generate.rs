@@ -1,4 +1,4 @@
-//! `nhpid generate SPEC [-o FILE] [--check] [--controller [--float f32]]`: the generated Rust of
+//! `nhpid generate SPEC [-o FILE] [--check] [--controller [--float f32]] [--fixed-params]`: the generated Rust of
 //! a spec (the simulation module, or the standalone controller).
 
 use super::CliError;
@@ -28,13 +28,19 @@ pub struct Args {
         requires = "controller"
     )]
     pub float: nhpid_emit::Float,
+    /// Compile the spec's parameters in as constants, as `option parameters = fixed;` does
+    /// (the compiler folds them; `set_param` of one is then an error; gains stay settable).
+    #[arg(long)]
+    pub fixed_params: bool,
 }
 
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let label = stable_label(&args.spec);
     let source = std::fs::read_to_string(&args.spec)
         .map_err(|e| CliError::new(format!("cannot read `{label}`: {e}")))?;
-    let generated = if args.controller {
+    let generated = if args.fixed_params {
+        generate_fixed(&source, &label, &args)
+    } else if args.controller {
         let options = nhpid_emit::ControllerOptions {
             float: args.float,
             ..Default::default()
@@ -88,6 +94,30 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `--fixed-params`: the spec checked, its `option parameters` set to `fixed`, then generated
+/// from the model (the same code as the option in the spec gives).
+fn generate_fixed(
+    source: &str,
+    label: &str,
+    args: &Args,
+) -> Result<nhpid_emit::Generated, Vec<nhpid_spec::Diagnostic>> {
+    let mut checked = nhpid_spec::load(source)?;
+    checked.system.options.parameters = nhpid_spec::Parameters::Fixed;
+    let model = nhpid_model::Model::new(&checked.system, &Default::default())?;
+    let mut warnings = checked.warnings;
+    warnings.extend(model.warnings.iter().cloned());
+    let (code, stats) = if args.controller {
+        nhpid_emit::generate_controller_model(&model, label, args.float)?
+    } else {
+        nhpid_emit::generate_model(&model, label)?
+    };
+    Ok(nhpid_emit::Generated {
+        code,
+        warnings,
+        stats,
+    })
 }
 
 /// The spec's name in the generated header and docs, independent of how the path was typed and

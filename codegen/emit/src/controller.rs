@@ -175,8 +175,13 @@ fn module_tokens(
     let try_ = |k: BlockKind| if fallible(k) { quote!(?) } else { quote!() };
     let any_factor = blocks.iter().any(|(_, c)| c.fallible);
 
-    let fields: Vec<_> = names.param_fields.iter().map(|f| ident(f)).collect();
-    let field_docs = sys.params.iter().map(|p| {
+    // Fixed parameters (`option parameters = fixed;`) are constants in the blocks, not fields.
+    let fields: Vec<_> = names
+        .param_struct_fields()
+        .iter()
+        .map(|f| ident(f))
+        .collect();
+    let field_docs = sys.params[..fields.len()].iter().map(|p| {
         let d = format!(
             " Parameter `{}` (spec default `{}`).",
             p.name,
@@ -184,7 +189,9 @@ fn module_tokens(
         );
         quote!(#[doc = #d])
     });
-    let defaults = sys.params.iter().map(|p| float_lit(p.default.to_f64()));
+    let defaults = sys.params[..fields.len()]
+        .iter()
+        .map(|p| float_lit(p.default.to_f64()));
     let gains = &sys.gains;
     let (kp, kd, ki) = (
         float_lit(gains.kp.to_f64()),
@@ -197,9 +204,10 @@ fn module_tokens(
         .iter()
         .zip(&all_fields)
         .map(|(n, f)| quote!(#n => &mut #f,));
-    let get_arms = all_names
+    let (every_name, every_value) = names.all_params();
+    let get_arms = every_name
         .iter()
-        .zip(&all_fields)
+        .zip(&every_value)
         .map(|(n, f)| quote!(#n => #f,));
 
     let methods = (0..blocks.len()).map(|i| {

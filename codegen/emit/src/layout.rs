@@ -3,6 +3,8 @@
 use crate::names::{Scope, snake_case};
 use nhpid_model::Model;
 use nhpid_spec::FactorKind;
+use proc_macro2::TokenStream;
+use quote::quote;
 
 /// Names shared by the struct, its methods and the `System` impl.
 pub struct SystemNames {
@@ -20,6 +22,9 @@ pub struct SystemNames {
     pub param_names: Vec<String>,
     /// Locals of the actuator commands (`u_tau_r`), one per `input` item.
     pub inputs: Vec<String>,
+    /// The spec's parameter values when they are compiled in as constants
+    /// (`option parameters = fixed;`), `None` when they are struct fields.
+    pub fixed_params: Option<Vec<f64>>,
 }
 
 impl SystemNames {
@@ -64,14 +69,63 @@ impl SystemNames {
             param_fields,
             param_names: sys.params.iter().map(|p| p.name.clone()).collect(),
             inputs,
+            fixed_params: (sys.options.parameters == nhpid_spec::Parameters::Fixed)
+                .then(|| sys.params.iter().map(|p| p.default.to_f64()).collect()),
         }
     }
 }
 
 impl SystemNames {
-    /// The names `set_param` knows (the spec's parameters, then the gains) with the struct
-    /// field each one reads (`self.j`, `self.kp`), in that order.
-    pub fn settable(&self) -> (Vec<String>, Vec<proc_macro2::TokenStream>) {
+    /// Whether the spec's parameters are constants rather than struct fields.
+    pub fn params_fixed(&self) -> bool {
+        self.fixed_params.is_some()
+    }
+
+    /// The struct fields of the spec's parameters (none when they are fixed).
+    pub fn param_struct_fields(&self) -> &[String] {
+        if self.params_fixed() {
+            &[]
+        } else {
+            &self.param_fields
+        }
+    }
+
+    /// How generated code reads parameter `i`: its field (`self.m`) or its constant (`1.0`).
+    pub fn param_value(&self, i: usize) -> TokenStream {
+        match &self.fixed_params {
+            Some(values) => crate::expr::float_lit(values[i]),
+            None => {
+                let f = crate::expr::ident(&self.param_fields[i]);
+                quote!(self.#f)
+            }
+        }
+    }
+
+    /// The names `set_param` can change (the spec's parameters unless they are fixed, then the
+    /// gains) with the struct field each one writes (`self.j`, `self.kp`), in that order.
+    pub fn settable(&self) -> (Vec<String>, Vec<TokenStream>) {
+        let gains = ["kp", "kd", "ki"];
+        let params = self.param_struct_fields();
+        let names = self.param_names[..params.len()]
+            .iter()
+            .cloned()
+            .chain(gains.map(String::from))
+            .collect();
+        let fields = params
+            .iter()
+            .map(String::as_str)
+            .chain(gains)
+            .map(|f| {
+                let f = crate::expr::ident(f);
+                quote!(self.#f)
+            })
+            .collect();
+        (names, fields)
+    }
+
+    /// Every parameter name (the spec's, then the gains) with how its value is read: a field,
+    /// or the constant of a fixed parameter.
+    pub fn all_params(&self) -> (Vec<String>, Vec<TokenStream>) {
         let gains = ["kp", "kd", "ki"];
         let names = self
             .param_names
@@ -79,16 +133,22 @@ impl SystemNames {
             .cloned()
             .chain(gains.map(String::from))
             .collect();
-        let fields = self
-            .param_fields
-            .iter()
-            .map(String::as_str)
-            .chain(gains)
-            .map(|f| {
-                let f = crate::expr::ident(f);
-                quote::quote!(self.#f)
-            })
+        let values = (0..self.param_names.len())
+            .map(|i| self.param_value(i))
+            .chain(gains.map(|g| {
+                let f = crate::expr::ident(g);
+                quote!(self.#f)
+            }))
             .collect();
-        (names, fields)
+        (names, values)
+    }
+
+    /// The spec's parameter names when they are fixed (what `set_param` refuses), else none.
+    pub fn fixed_names(&self) -> &[String] {
+        if self.params_fixed() {
+            &self.param_names
+        } else {
+            &[]
+        }
     }
 }

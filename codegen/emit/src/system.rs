@@ -112,6 +112,19 @@ impl<'a> SystemEmitter<'a> {
 
     /// The struct's doc comment.
     fn struct_doc(&self) -> TokenStream {
+        let fixed = self.names.fixed_params.as_ref().map(|values| {
+            let each: Vec<String> = self
+                .names
+                .param_names
+                .iter()
+                .zip(values)
+                .map(|(n, x)| format!("`{n} = {x}`"))
+                .collect();
+            format!(
+                "Parameters compiled in as constants (`option parameters = fixed;`): {}.",
+                each.join(", ")
+            )
+        });
         let (model, sys) = (self.model, &self.model.system);
         let (n, m) = (model.dim(), model.constraint_count());
         let space = sys
@@ -120,7 +133,7 @@ impl<'a> SystemEmitter<'a> {
             .map(|f| format!("`{}: {}`", f.name, factor_kind(f.kind)))
             .collect::<Vec<_>>()
             .join(" × ");
-        doc_lines(&[
+        let mut lines = vec![
             format!(
                 "The `{}` closed loop of `{}`: a geometric PID controller for a \
                  nonholonomic system, with its parameters, gains and constant disturbance.",
@@ -133,7 +146,9 @@ impl<'a> SystemEmitter<'a> {
                 model.route.name()
             ),
             "`Default` takes the spec's values; the `with_*` methods change one.".to_string(),
-        ])
+        ];
+        lines.extend(fixed);
+        doc_lines(&lines)
     }
 
     /// Phase 2: the struct, its `Default`, and its inherent impl (constants, the initial state,
@@ -143,8 +158,12 @@ impl<'a> SystemEmitter<'a> {
         let (sys, names) = (&self.model.system, &self.names);
         let ty = self.ty();
         let nl = self.dim();
-        let fields: Vec<_> = names.param_fields.iter().map(|f| ident(f)).collect();
-        let field_docs = sys.params.iter().map(|p| {
+        let fields: Vec<_> = names
+            .param_struct_fields()
+            .iter()
+            .map(|f| ident(f))
+            .collect();
+        let field_docs = sys.params[..fields.len()].iter().map(|p| {
             let d = format!(
                 " Parameter `{}` (spec default `{}`).",
                 p.name,
@@ -158,13 +177,26 @@ impl<'a> SystemEmitter<'a> {
             float_lit(gains.kd.to_f64()),
             float_lit(gains.ki.to_f64()),
         );
-        let defaults = sys.params.iter().map(|p| float_lit(p.default.to_f64()));
+        let defaults = sys.params[..fields.len()]
+            .iter()
+            .map(|p| float_lit(p.default.to_f64()));
         let dist_default = self.disturbance_default();
         let struct_doc = self.struct_doc();
         let ml = Literal::usize_unsuffixed(self.model.constraint_count());
         let cll = Literal::usize_unsuffixed(self.model.syms.config.len());
-        let (all_names, _) = names.settable();
+        let (all_names, _) = names.all_params();
         let np = Literal::usize_unsuffixed(all_names.len());
+        let fixed_const = if names.params_fixed() {
+            let fixed = names.fixed_names();
+            let k = Literal::usize_unsuffixed(fixed.len());
+            quote! {
+                /// The spec's parameters, compiled in as constants (`option parameters = fixed;`):
+                /// `System::set_param` refuses them.
+                pub const FIXED_PARAMS: [&'static str; #k] = [#(#fixed),*];
+            }
+        } else {
+            quote!()
+        };
         let initial_q = sys
             .initial
             .config
@@ -218,6 +250,7 @@ impl<'a> SystemEmitter<'a> {
                 pub const CONFIG_LEN: usize = #cll;
                 /// Parameter names as `System::set_param` knows them: the spec's, then the gains.
                 pub const PARAMS: [&'static str; #np] = [#(#all_names),*];
+                #fixed_const
 
                 /// The spec's `initial` state: configuration, frame velocities, and `z = 0`.
                 pub fn initial_state() -> ::nhpid::runtime::State {
@@ -254,7 +287,7 @@ impl<'a> SystemEmitter<'a> {
         let nl = self.dim();
         let params = self
             .names
-            .param_fields
+            .param_struct_fields()
             .iter()
             .zip(&self.model.system.params)
             .map(|(f, p)| {
@@ -296,7 +329,14 @@ impl<'a> SystemEmitter<'a> {
         let ty = self.ty();
         let nl = self.dim();
         let name_str = &self.names.type_name;
-        let (_, all_fields) = self.names.settable();
+        let (_, all_values) = self.names.all_params();
+        let set_param = if self.names.params_fixed() {
+            let (names, fields) = self.names.settable();
+            quote!(set_param(&[#(#names),*], [#(&mut #fields),*], &Self::FIXED_PARAMS, name, value))
+        } else {
+            let (_, fields) = self.names.settable();
+            quote!(set_param(&Self::PARAMS, [#(&mut #fields),*], &[], name, value))
+        };
         let (q_, v_, z_) = (quote!(fixed(q)?), quote!(fixed(v)?), quote!(fixed(z)?));
         let rhs = if self.fallible(BlockKind::Rhs) {
             // The block checked its results.
@@ -343,11 +383,11 @@ impl<'a> SystemEmitter<'a> {
                 }
 
                 fn params(&self) -> Vec<(String, f64)> {
-                    params(&Self::PARAMS, [#(#all_fields),*])
+                    params(&Self::PARAMS, [#(#all_values),*])
                 }
 
                 fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
-                    set_param(&Self::PARAMS, [#(&mut #all_fields),*], &[], name, value)
+                    #set_param
                 }
 
                 fn disturbance(&self) -> Vec<f64> {

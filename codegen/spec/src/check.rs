@@ -300,6 +300,19 @@ impl Cx {
                 }
             }
         }
+        if options.parameters == Parameters::Fixed && self.params.is_empty() {
+            if let Some(&span) = option_spans.get("parameters") {
+                self.diags.push(
+                    Diagnostic::warning(
+                        codes::NOTHING_TO_FIX,
+                        "`option parameters = fixed;` but the spec has no `param`",
+                        span,
+                    )
+                    .with_label("nothing to fix")
+                    .with_note("gains stay overridable either way"),
+                );
+            }
+        }
         // ---- required items ----
         let missing = |what: &str, example: &str| {
             Diagnostic::error(
@@ -1136,6 +1149,13 @@ impl Cx {
                 options.projection = vocab::projection_route(&value.name).unwrap_or_default()
             }
             "compensate_potential" => options.compensate_potential = value.name == "true",
+            "parameters" => {
+                options.parameters = if value.name == "fixed" {
+                    Parameters::Fixed
+                } else {
+                    Parameters::Overridable
+                }
+            }
             "actuation" => {
                 options.actuation = if value.name == "partial" {
                     Actuation::Partial

@@ -98,6 +98,8 @@ pub const DUPLICATE_VALUE: &str = "E0405";
 pub const UNUSED_PARAM: &str = "W0501";
 /// A `let` that is never used.
 pub const UNUSED_LET: &str = "W0502";
+/// `option parameters = fixed;` in a spec without `param` items: there is nothing to fix.
+pub const NOTHING_TO_FIX: &str = "W0503";
 
 // ---- reserved for the geometry layer (numeric checks on a System) ----
 /// The metric is not positive definite on the constraint distribution `D`
@@ -178,6 +180,7 @@ pub const ALL: &[&str] = &[
     DUPLICATE_VALUE,
     UNUSED_PARAM,
     UNUSED_LET,
+    NOTHING_TO_FIX,
     METRIC_NOT_PD_ON_D,
     CONSTRAINTS_RANK,
     MORSE_NOT_CRITICAL,

@@ -38,7 +38,7 @@ pub use printer::print;
 pub use span::Span;
 pub use system::{
     Actuation, BinOp, Expr, Factor, FactorKind, Func, Gains, Initial, InitialValue, Input, Metric,
-    Number, Options, Param, ProjectionRoute, Spanned, System,
+    Number, Options, Param, Parameters, ProjectionRoute, Spanned, System,
 };
 
 /// Parses and checks: the usual entry point.

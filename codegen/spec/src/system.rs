@@ -48,6 +48,8 @@ pub struct Options {
     pub compensate_potential: bool,
     /// `option actuation = full | partial;` (default `full`).
     pub actuation: Actuation,
+    /// `option parameters = overridable | fixed;` (default `overridable`).
+    pub parameters: Parameters,
 }
 
 impl Default for Options {
@@ -56,8 +58,20 @@ impl Default for Options {
             projection: ProjectionRoute::Auto,
             compensate_potential: true,
             actuation: Actuation::Full,
+            parameters: Parameters::Overridable,
         }
     }
+}
+
+/// Whether generated code may change the spec's `param`s at run time (`option parameters`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Parameters {
+    /// Struct fields with the spec's values as defaults, changed by `with_*` and `set_param`.
+    #[default]
+    Overridable,
+    /// The spec's values compiled in as constants (the compiler folds them: firmware,
+    /// benchmarks); `set_param` of one is an error. Gains stay overridable.
+    Fixed,
 }
 
 /// What the `input` items must reach (`option actuation`).

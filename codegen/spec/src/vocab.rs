@@ -142,6 +142,11 @@ pub const OPTIONS: &[OptionInfo] = &[
         values: &["full", "partial"],
         description: "whether the `input` items must span D* (fully actuated on D), or may leave directions unreached (the law is then applied through a least-squares map, outside the paper's theorem)",
     },
+    OptionInfo {
+        name: "parameters",
+        values: &["overridable", "fixed"],
+        description: "whether generated code keeps the `param`s as fields that `with_*` and `--set` change, or compiles their spec values in as constants (firmware, benchmarks; gains stay overridable)",
+    },
 ];
 
 pub fn option(name: &str) -> Option<&'static OptionInfo> {

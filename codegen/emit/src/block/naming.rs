@@ -154,10 +154,9 @@ pub fn input_source(names: &SystemNames, g: InputGroup, i: usize) -> (String, To
         InputGroup::Config => (names.config_locals[i].clone(), quote!(q[#idx])),
         InputGroup::Velocity => (names.frame[i].clone(), quote!(v[#idx])),
         InputGroup::Integral => (format!("z_{}", names.frame[i]), quote!(z[#idx])),
-        InputGroup::Params => {
-            let f = ident(&names.param_fields[i]);
-            (names.param_fields[i].clone(), quote!(self.#f))
-        }
+        // A field, or the spec's value when the parameters are fixed (`let m = 1.0;`, which the
+        // compiler folds into every use).
+        InputGroup::Params => (names.param_fields[i].clone(), names.param_value(i)),
         InputGroup::Gains => {
             let g = ["kp", "kd", "ki"][i];
             let f = ident(g);
