@@ -12,10 +12,28 @@ use crate::system::Layout;
 ///
 /// [`Method::default_for`] picks `Dopri5` when every factor is a vector space and `Lie4`
 /// otherwise.
+///
+/// The one integrator enum: [`FromStr`](std::str::FromStr) parses the names (and aliases), and
+/// with the `clap` feature it is a `clap::ValueEnum`, so a command line takes it directly (the
+/// `nhpid` CLI's `--method`); no other enum translates to it.
+///
+/// ```
+/// use nhpid_runtime::Method;
+/// assert_eq!("dopri5".parse::<Method>(), Ok(Method::Dopri5));
+/// assert_eq!("CF4".parse::<Method>(), Ok(Method::Lie4));
+/// assert_eq!(Method::Rk4.name().parse::<Method>(), Ok(Method::Rk4));
+/// assert!("euler".parse::<Method>().is_err());
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Method {
+    /// Classical Runge–Kutta of order 4, fixed step (rotations embedded in R⁹).
     Rk4,
+    /// Dormand–Prince 5(4), adaptive, dense output (rotations embedded in R⁹).
+    #[cfg_attr(feature = "clap", value(alias = "dp5", alias = "rk45"))]
     Dopri5,
+    /// Commutator-free Lie-group method of order 4 (CF4): rotations stay on SO(3).
+    #[cfg_attr(feature = "clap", value(alias = "cf4"))]
     Lie4,
 }
 

@@ -14,13 +14,6 @@ use std::io::{IsTerminal, Write as _};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum MethodArg {
-    Rk4,
-    Dopri5,
-    Lie4,
-}
-
 #[derive(Debug, clap::Args)]
 #[command(allow_negative_numbers = true)]
 pub struct Args {
@@ -44,7 +37,7 @@ pub struct Args {
     pub no_integral: bool,
     /// Integrator (default: dopri5 on vector spaces, lie4 with a rotation factor).
     #[arg(long, value_enum)]
-    pub method: Option<MethodArg>,
+    pub method: Option<Method>,
     /// Step of the fixed-step methods.
     #[arg(long, default_value_t = 1e-3, value_parser = ranges::positive)]
     pub dt: f64,
@@ -168,11 +161,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         opts = opts.with_at(ranges::report_times(&args.at));
     }
     if let Some(m) = args.method {
-        opts = opts.with_method(match m {
-            MethodArg::Rk4 => Method::Rk4,
-            MethodArg::Dopri5 => Method::Dopri5,
-            MethodArg::Lie4 => Method::Lie4,
-        });
+        opts = opts.with_method(m);
     }
     match args.lyapunov[..] {
         [] => {}

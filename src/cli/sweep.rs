@@ -3,7 +3,6 @@
 
 use super::certify::{count, domain, setup};
 use super::overrides::parse_override;
-use super::simulate::MethodArg;
 use super::{CliError, Override, Route, ranges};
 use crate::analysis::domain::{Range, parse_range};
 use crate::analysis::sweep::{self, Shard, SweepOptions, SweepReport};
@@ -42,7 +41,7 @@ pub struct Args {
     pub tol: f64,
     /// Integrator (default: dopri5 on vector spaces, lie4 with a rotation factor).
     #[arg(long, value_enum)]
-    pub method: Option<MethodArg>,
+    pub method: Option<Method>,
     #[arg(long, default_value_t = 1e-2, value_parser = ranges::positive)]
     pub dt: f64,
     #[arg(long, default_value_t = 1e-6, value_parser = ranges::positive)]
@@ -69,14 +68,6 @@ pub struct Args {
     pub merge: Vec<PathBuf>,
 }
 
-fn method(m: MethodArg) -> Method {
-    match m {
-        MethodArg::Rk4 => Method::Rk4,
-        MethodArg::Dopri5 => Method::Dopri5,
-        MethodArg::Lie4 => Method::Lie4,
-    }
-}
-
 /// The sweep options the arguments describe, for a loaded probe.
 pub fn options(args: &Args, probe: &crate::analysis::Probe) -> Result<SweepOptions, CliError> {
     count("--lyapunov", &args.lyapunov, 4)?;
@@ -86,7 +77,7 @@ pub fn options(args: &Args, probe: &crate::analysis::Probe) -> Result<SweepOptio
     o.seed = args.seed;
     o.t_end = args.t_end;
     o.tol = args.tol;
-    o.method = args.method.map(method);
+    o.method = args.method;
     o.dt = args.dt;
     o.rtol = args.rtol;
     o.atol = args.atol;
