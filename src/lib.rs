@@ -27,7 +27,10 @@
 
 #[cfg(feature = "cli")]
 pub mod analysis;
+// The `nhpid` binary's implementation: public only because the binary is its own crate target
+// and the integration tests drive its argument handling; not part of the library's API.
 #[cfg(feature = "cli")]
+#[doc(hidden)]
 pub mod cli;
 #[cfg(feature = "cli")]
 pub mod interp;

@@ -12,17 +12,24 @@ use nhpid_sym::{Ctx, Id, Program};
 /// The geometric data of a system, as expressions over the configuration and parameters.
 #[derive(Clone, Debug)]
 pub struct Geometry {
+    /// The metric `G(q)` in the frame, `n × n`.
     pub g: Mat,
+    /// The constraint matrix `A(q)`, `m × n` (rows are the one-forms).
     pub a: Mat,
     /// The inputs' force covectors `b_i` as rows (`k × n`; `0 × n` without `input` items).
     pub b: Mat,
     /// Whether the inputs span `D*` (checked at sample configurations; the spec's
     /// `option actuation` when checks are skipped): picks the actuation map.
     pub fully_actuated: bool,
+    /// The Morse function `V(q)`.
     pub morse: Id,
+    /// Its differential in the coframe, `dV_a = X_a(V)`.
     pub dv: Vec<Id>,
+    /// The plant's potential energy `U(q)`, when the spec has one.
     pub potential: Option<Id>,
+    /// Its differential `dU_a = X_a(U)`.
     pub du: Option<Vec<Id>>,
+    /// Whether the controller cancels the potential's force (`option compensate_potential`).
     pub compensate_potential: bool,
     /// Whether `G` itself is invertible (blocks that need `G⁻¹` exist only then).
     pub metric_invertible: bool,

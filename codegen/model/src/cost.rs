@@ -12,13 +12,19 @@ use nhpid_sym::FlopCount;
 /// Estimated cost of each operation class, in units of one straight-line add.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CostModel {
+    /// An addition or subtraction.
     pub add: f64,
+    /// A multiplication.
     pub mul: f64,
+    /// A division.
     pub div: f64,
+    /// A square root.
     pub sqrt: f64,
     /// `sin`, `cos`, `tan`.
     pub trig: f64,
+    /// `exp`, `ln`.
     pub exp_ln: f64,
+    /// A power with a non-integer exponent.
     pub pow: f64,
     /// One counted flop of a numeric LU factorisation or solve ([`SolveCost`]).
     pub numeric: f64,
@@ -59,6 +65,15 @@ impl CostModel {
     };
 
     /// Estimated cost of a straight-line program's operations.
+    ///
+    /// Three adds and a sine under the plain count:
+    ///
+    /// ```
+    /// use nhpid_model::CostModel;
+    /// let f = nhpid_sym::FlopCount { add: 3, trig: 1, ..Default::default() };
+    /// assert_eq!(CostModel::COUNTED.program(&f), 23.0);
+    /// assert!(CostModel::CALIBRATED.program(&f) > CostModel::CALIBRATED.program(&nhpid_sym::FlopCount { add: 3, ..Default::default() }));
+    /// ```
     pub fn program(&self, f: &FlopCount) -> f64 {
         self.add * f64::from(f.add)
             + self.mul * f64::from(f.mul)

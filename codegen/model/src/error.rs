@@ -9,16 +9,27 @@ pub enum ModelError {
     /// The symbolic core reported an exact-arithmetic failure (overflow, division by zero).
     #[error("symbolic arithmetic failed in {what}: {message}")]
     Symbolic {
+        /// The item being derived (`the Morse function`, `a constraint`).
         what: String,
+        /// The symbolic core's message.
         message: String,
+        /// Where the item is in the spec.
         span: Span,
     },
     /// An exponent that is not a constant.
     #[error("exponent in {what} is not a constant number")]
-    NonConstantExponent { what: String, span: Span },
+    NonConstantExponent {
+        /// The item with the exponent.
+        what: String,
+        /// Where it is in the spec.
+        span: Span,
+    },
     /// Forcing the closed-form route on a system where it is not available.
     #[error("the closed-form projection route needs a diagonal metric and at most 3 constraints")]
-    ClosedFormUnavailable { span: Span },
+    ClosedFormUnavailable {
+        /// The metric in the spec.
+        span: Span,
+    },
 }
 
 impl ModelError {

@@ -14,16 +14,25 @@ use nhpid_sym::{Ctx, Id, Program, SymError, Tape};
 /// Numeric inputs of a block; groups a block does not read may be empty.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct BlockInputs<'a> {
+    /// The configuration, in the runtime's layout.
     pub config: &'a [f64],
+    /// Frame velocities `v`.
     pub velocity: &'a [f64],
+    /// The integral error `z`.
     pub integral: &'a [f64],
+    /// The spec's parameters, in declaration order.
     pub params: &'a [f64],
+    /// `[kp, kd, ki]`.
     pub gains: &'a [f64],
+    /// The constant disturbance covector.
     pub disturbance: &'a [f64],
+    /// An applied covector `γ` (constraint force, plant, actuation).
     pub covector: &'a [f64],
+    /// `[α, β, γ, σ]` of the Lyapunov function.
     pub lyapunov: &'a [f64],
     /// `[h]`, the sample period.
     pub sample_period: &'a [f64],
+    /// Actuator commands `u`, one per `input` item.
     pub actuators: &'a [f64],
 }
 
@@ -47,14 +56,26 @@ impl<'a> BlockInputs<'a> {
 /// A numeric failure while evaluating a block.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum EvalError {
+    /// A factorised matrix is singular (pivot below the tolerance).
     #[error("singular {what} matrix")]
-    Singular { what: &'static str },
+    Singular {
+        /// The matrix (`KKT`, …).
+        what: &'static str,
+    },
+    /// The model has no block of this kind.
     #[error("block `{0}` is not part of this model")]
-    MissingBlock(&'static str),
+    MissingBlock(
+        /// The block's name.
+        &'static str,
+    ),
+    /// An input slice of the wrong length.
     #[error("input group {group:?} has length {got}, expected {expected}")]
     InputLength {
+        /// The group.
         group: InputGroup,
+        /// Its length.
         got: usize,
+        /// The length the block reads.
         expected: usize,
     },
 }
@@ -328,6 +349,21 @@ fn lu_solve(a: &[f64], piv: &[usize], k: usize, b: &[f64], x: &mut [f64]) {
 
 impl Evaluator {
     /// Compile every block of the model.
+    ///
+    /// Evaluating the unicycle's Morse function at its initial
+    /// configuration:
+    ///
+    /// ```
+    /// use nhpid_model::{BlockInputs, BlockKind, Evaluator, Model};
+    /// let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../specs/unicycle.nhpid")).unwrap();
+    /// let model = Model::new(&nhpid_spec::load(&src).unwrap().system, &Default::default()).unwrap();
+    /// let eval = Evaluator::new(&model).unwrap();
+    /// let mut ws = eval.workspace();
+    /// let mut v = [0.0];
+    /// let q = [1.0, -0.1, 0.6];
+    /// eval.eval(BlockKind::Morse, &BlockInputs { config: &q, params: &[1.0, 1.0], ..Default::default() }, &mut ws, &mut v).unwrap();
+    /// assert!((v[0] - (0.5 * (1.0 + 0.01) + 1.0 - 0.6f64.cos())).abs() < 1e-15);
+    /// ```
     pub fn new(model: &Model) -> Result<Evaluator, SymError> {
         let blocks: Vec<Compiled> = model
             .blocks
@@ -411,6 +447,7 @@ impl Evaluator {
         }
     }
 
+    /// Whether the model has (and this evaluator compiled) a block of `kind`.
     pub fn has_block(&self, kind: BlockKind) -> bool {
         self.blocks.iter().any(|b| b.kind == kind)
     }

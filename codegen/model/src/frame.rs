@@ -25,6 +25,22 @@ pub fn hat_unit(a: usize) -> [[i64; 3]; 3] {
 }
 
 impl Frame {
+    /// The frame of the factors of `syms`: `X(s) = 1` for a scalar coordinate, the body frame
+    /// `X_a(Q) = Q·hat(e_a)` for a rotation.
+    ///
+    /// ```
+    /// let src = "system S { space x: R, theta: S1; metric diag(1, 1); morse 1 - cos(theta); gains kp = 1, kd = 1, ki = 0; }";
+    /// let sys = nhpid_spec::load(src).unwrap().system;
+    /// let mut cx = nhpid_sym::Ctx::new();
+    /// let syms = nhpid_model::StateSymbols::new(&mut cx, &sys);
+    /// let frame = nhpid_model::Frame::new(&mut cx, &syms);
+    /// assert_eq!(frame.dim(), 2);
+    /// let c = cx.cos(syms.config[1]);
+    /// let d = frame.derivative(&mut cx, c, 1); // X_theta(cos θ) = −sin θ
+    /// let minus_sin = { let s = cx.sin(syms.config[1]); cx.neg(s) };
+    /// assert_eq!(cx.simplify(d), cx.simplify(minus_sin));
+    /// assert_eq!(frame.derivative(&mut cx, c, 0), cx.zero());
+    /// ```
     pub fn new(ctx: &mut Ctx, syms: &StateSymbols) -> Self {
         let mut fields = Vec::new();
         let mut structure = Vec::new();
@@ -67,6 +83,7 @@ impl Frame {
         Frame { fields, structure }
     }
 
+    /// The frame dimension `n` (the number of fields).
     pub fn dim(&self) -> usize {
         self.fields.len()
     }

@@ -10,6 +10,8 @@
 //! Conventions (see `docs/model.md`, "Conventions"): frame components everywhere, lowered Christoffel symbols by the
 //! Koszul formula, `(G∇_v w)_k = Σ_j g_kj ẇ_j + Σ_ij Γ_ijk v_i w_j`.
 
+#![warn(missing_docs)]
+
 mod actuation;
 mod blocks;
 mod checks;

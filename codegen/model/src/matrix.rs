@@ -5,22 +5,50 @@ use nhpid_sym::{Ctx, Id};
 /// A `rows × cols` matrix of expressions, row-major.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mat {
+    /// Number of rows.
     pub rows: usize,
+    /// Number of columns.
     pub cols: usize,
+    /// The entries, row-major (`rows · cols` of them).
     pub data: Vec<Id>,
 }
 
 impl Mat {
+    /// A matrix from its row-major entries.
+    ///
+    /// # Panics
+    ///
+    /// When `data` does not have `rows · cols` entries.
+    ///
+    /// ```
+    /// use nhpid_model::Mat;
+    /// let mut cx = nhpid_sym::Ctx::new();
+    /// let (a, b) = (cx.int(1), cx.int(2));
+    /// let m = Mat::new(1, 2, vec![a, b]);
+    /// assert_eq!(m.get(0, 1), b);
+    /// assert_eq!(m.transpose().row(1), &[b]);
+    /// ```
     pub fn new(rows: usize, cols: usize, data: Vec<Id>) -> Self {
         assert_eq!(data.len(), rows * cols, "matrix data length");
         Mat { rows, cols, data }
     }
 
+    /// The `rows × cols` zero matrix.
     pub fn zeros(ctx: &mut Ctx, rows: usize, cols: usize) -> Self {
         let z = ctx.zero();
         Mat::new(rows, cols, vec![z; rows * cols])
     }
 
+    /// The `n × n` identity.
+    ///
+    /// ```
+    /// use nhpid_model::Mat;
+    /// let mut cx = nhpid_sym::Ctx::new();
+    /// let i = Mat::identity(&mut cx, 2);
+    /// let x = cx.symbol("x", nhpid_sym::SymbolKind::Coordinate);
+    /// let m = Mat::from_fn(2, 2, |r, c| if r == c { x } else { cx.zero() });
+    /// assert_eq!(i.mul(&mut cx, &m), m);
+    /// ```
     pub fn identity(ctx: &mut Ctx, n: usize) -> Self {
         let z = ctx.zero();
         let o = ctx.one();
@@ -33,6 +61,7 @@ impl Mat {
         )
     }
 
+    /// The matrix whose entry `(i, j)` is `f(i, j)`.
     pub fn from_fn(rows: usize, cols: usize, mut f: impl FnMut(usize, usize) -> Id) -> Self {
         let mut data = Vec::with_capacity(rows * cols);
         for i in 0..rows {
@@ -43,18 +72,22 @@ impl Mat {
         Mat::new(rows, cols, data)
     }
 
+    /// Entry `(i, j)`.
     pub fn get(&self, i: usize, j: usize) -> Id {
         self.data[i * self.cols + j]
     }
 
+    /// Row `i`.
     pub fn row(&self, i: usize) -> &[Id] {
         &self.data[i * self.cols..(i + 1) * self.cols]
     }
 
+    /// The transpose.
     pub fn transpose(&self) -> Mat {
         Mat::from_fn(self.cols, self.rows, |i, j| self.get(j, i))
     }
 
+    /// Each entry mapped by `f` (same shape).
     pub fn map(&self, mut f: impl FnMut(Id) -> Id) -> Mat {
         Mat::new(
             self.rows,
@@ -63,6 +96,7 @@ impl Mat {
         )
     }
 
+    /// The product `self · o`.
     pub fn mul(&self, ctx: &mut Ctx, o: &Mat) -> Mat {
         assert_eq!(self.cols, o.rows, "matrix product shapes");
         let mut data = Vec::with_capacity(self.rows * o.cols);
@@ -77,6 +111,7 @@ impl Mat {
         Mat::new(self.rows, o.cols, data)
     }
 
+    /// The product with a column vector, `self · v`.
     pub fn mul_vec(&self, ctx: &mut Ctx, v: &[Id]) -> Vec<Id> {
         assert_eq!(self.cols, v.len(), "matrix-vector shapes");
         (0..self.rows)
@@ -102,18 +137,21 @@ impl Mat {
             .collect()
     }
 
+    /// The sum `self + o` (same shape).
     pub fn add(&self, ctx: &mut Ctx, o: &Mat) -> Mat {
         Mat::from_fn(self.rows, self.cols, |i, j| {
             ctx.add2(self.get(i, j), o.get(i, j))
         })
     }
 
+    /// The difference `self − o` (same shape).
     pub fn sub(&self, ctx: &mut Ctx, o: &Mat) -> Mat {
         Mat::from_fn(self.rows, self.cols, |i, j| {
             ctx.sub(self.get(i, j), o.get(i, j))
         })
     }
 
+    /// Every entry times `s`.
     pub fn scale(&self, ctx: &mut Ctx, s: Id) -> Mat {
         self.map(|e| ctx.mul2(s, e))
     }

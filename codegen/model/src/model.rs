@@ -32,6 +32,7 @@ pub struct ModelOptions {
 /// Counted cost of the closed-loop right-hand side under one route.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RouteCost {
+    /// The route.
     pub route: RouteKind,
     /// Flops of the straight-line program after CSE (the sym cost model).
     pub program_flops: u64,
@@ -42,6 +43,7 @@ pub struct RouteCost {
 }
 
 impl RouteCost {
+    /// Counted flops of both parts (what the summaries print; `estimate` is what `auto` compares).
     pub fn total(&self) -> u64 {
         self.program_flops + self.solve_flops
     }
@@ -49,14 +51,21 @@ impl RouteCost {
 
 /// The closed-loop model of one system.
 pub struct Model {
+    /// The checked system the model was built from.
     pub system: System,
+    /// The expression arena every block's expressions live in.
     pub ctx: Ctx,
+    /// The symbols of the state, parameters and inputs (the blocks' input groups).
     pub syms: StateSymbols,
+    /// The frame `X_a` of the configuration space.
     pub frame: Frame,
+    /// The lowered geometry: metric, constraints, inputs, Morse function and potential.
     pub geometry: Geometry,
+    /// The projection route the blocks are built with.
     pub route: RouteKind,
     /// The right-hand side's cost under each route that was built (the chosen one included).
     pub route_costs: Vec<RouteCost>,
+    /// Every block of the model, in [`BlockKind::ALL`] order (the Christoffel symbols included).
     pub blocks: Vec<Block>,
     /// Warnings from the numeric checks (errors abort construction).
     pub warnings: Vec<Diagnostic>,
@@ -66,6 +75,18 @@ pub struct Model {
 
 impl Model {
     /// Derive the model of a checked system. Errors are spec diagnostics.
+    ///
+    /// ```
+    /// use nhpid_model::{Model, ModelOptions, RouteKind};
+    /// let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../specs/unicycle.nhpid")).unwrap();
+    /// let sys = nhpid_spec::load(&src).unwrap().system;
+    /// let model = Model::new(&sys, &ModelOptions::default()).unwrap();
+    /// assert_eq!((model.dim(), model.constraint_count()), (3, 1));
+    /// assert_eq!(model.route, RouteKind::Closed);
+    /// // A forced route is honoured, or refused with a diagnostic.
+    /// let kkt = ModelOptions { route: Some(RouteKind::Kkt), ..Default::default() };
+    /// assert_eq!(Model::new(&sys, &kkt).unwrap().route, RouteKind::Kkt);
+    /// ```
     pub fn new(system: &System, options: &ModelOptions) -> Result<Model, Vec<Diagnostic>> {
         Self::build(system, options)
     }
@@ -230,6 +251,17 @@ impl Model {
         })
     }
 
+    /// The block of `kind`, if the model has one (`nabla_projection` needs an invertible metric,
+    /// `actuation` an `input`).
+    ///
+    /// ```
+    /// let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../specs/unicycle.nhpid")).unwrap();
+    /// let sys = nhpid_spec::load(&src).unwrap().system;
+    /// let model = nhpid_model::Model::new(&sys, &Default::default()).unwrap();
+    /// let rhs = model.block(nhpid_model::BlockKind::Rhs).unwrap();
+    /// assert_eq!(rhs.output_len(), 2 * model.dim());
+    /// assert!(model.block(nhpid_model::BlockKind::Actuation).is_none(), "the unicycle has no input");
+    /// ```
     pub fn block(&self, kind: BlockKind) -> Option<&Block> {
         self.blocks.iter().find(|b| b.kind == kind)
     }
@@ -272,6 +304,18 @@ impl Model {
     /// The straight-line program of the block `kind` (its compute steps and outputs after CSE,
     /// the program the route choice costed and the emitter prints), built on first use and then
     /// kept; `None` when the model has no such block.
+    ///
+    /// ```
+    /// use nhpid_model::{BlockKind, Model};
+    /// let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../specs/unicycle.nhpid")).unwrap();
+    /// let model = Model::new(&nhpid_spec::load(&src).unwrap().system, &Default::default()).unwrap();
+    /// let p = model.program(BlockKind::Rhs).unwrap().unwrap();
+    /// // The program the route choice costed.
+    /// let cost = model.route_costs.iter().find(|c| c.route == model.route).unwrap();
+    /// assert_eq!(p.flops().total() as u64, cost.program_flops);
+    /// // Built once: asked again, the same program.
+    /// assert!(std::ptr::eq(p, model.program(BlockKind::Rhs).unwrap().unwrap()));
+    /// ```
     pub fn program(&self, kind: BlockKind) -> Option<Result<&Program, nhpid_sym::SymError>> {
         let block = self.block(kind)?;
         self.programs.get(&self.ctx, &self.syms, block)

@@ -34,34 +34,51 @@ pub enum InputGroup {
 
 /// Names a factorisation within one plan.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct FactorId(pub usize);
+pub struct FactorId(
+    /// The index, unique within one plan.
+    pub usize,
+);
 
 /// Names a bound numeric matrix within one plan.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct MatrixId(pub usize);
+pub struct MatrixId(
+    /// The index, unique within one plan.
+    pub usize,
+);
 
 /// One step of a plan.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Step {
     /// Evaluate `exprs` into the auxiliary symbols `targets` (same length).
     Compute {
+        /// What the values are (names the emitted locals).
         label: String,
+        /// The auxiliary symbols the values are bound to.
         targets: Vec<Id>,
+        /// The values, one per target.
         exprs: Vec<Id>,
     },
     /// LU-factorise the `dim × dim` matrix whose row-major entries are the (already computed)
     /// auxiliary symbols or constants `matrix`.
     Factor {
+        /// Names the factorisation for [`Step::Solve`].
         id: FactorId,
+        /// Names the emitted local.
         label: String,
+        /// The matrix in errors (`SystemError::Singular { what }`): `KKT`, `reduced KKT`, …
         what: &'static str,
+        /// The matrix dimension.
         dim: usize,
+        /// The `dim²` entries, row-major.
         matrix: Vec<Id>,
     },
     /// Solve with a factorisation: `results = M⁻¹ rhs`.
     Solve {
+        /// The factorisation to solve with (an earlier [`Step::Factor`]).
         factor: FactorId,
+        /// The right-hand side `b`, `dim` entries.
         rhs: Vec<Id>,
+        /// The auxiliary symbols of `M⁻¹ b`.
         results: Vec<Id>,
     },
     /// Bind the `rows × cols` matrix whose row-major entries are the (already computed)
@@ -69,28 +86,43 @@ pub enum Step {
     /// product is one line of code however large `n`; chains of symbolic matrix products
     /// (`∇_v P_{D*⊥}` on the numeric routes) would have been `O(n⁴)` terms.
     Matrix {
+        /// Names the matrix for [`Step::Apply`].
         id: MatrixId,
+        /// Names the emitted local.
         label: String,
+        /// Rows.
         rows: usize,
+        /// Columns.
         cols: usize,
+        /// The `rows · cols` entries, row-major.
         entries: Vec<Id>,
     },
     /// `results = M vector`, or `Mᵀ vector` when `transpose`, with a bound matrix.
     Apply {
+        /// The bound matrix (an earlier [`Step::Matrix`]).
         matrix: MatrixId,
+        /// Multiply by the transpose.
         transpose: bool,
+        /// The vector multiplied.
         vector: Vec<Id>,
+        /// The auxiliary symbols of the product.
         results: Vec<Id>,
     },
     /// Evaluate another block of the model (built earlier, reading a subset of this block's
     /// input groups): `results` are its outputs, flattened in order. `lyapunov_rate` calls `rhs`
     /// rather than repeating the closed loop; generated code calls the method.
-    Call { block: BlockKind, results: Vec<Id> },
+    Call {
+        /// The block called.
+        block: BlockKind,
+        /// The auxiliary symbols of its outputs, flattened in order.
+        results: Vec<Id>,
+    },
 }
 
 /// A sequence of steps.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Plan {
+    /// The steps, in evaluation order.
     pub steps: Vec<Step>,
     /// Straight-line factorisations among the compute steps (`crate::ldl`): their pivots can
     /// still vanish, so the block's results are checked (non-finite is an error, as a
@@ -111,35 +143,60 @@ pub struct Output {
     /// A scalar quantity (printed as `f64`), as opposed to a 1×1 vector or matrix of a
     /// one-dimensional system.
     pub scalar: bool,
+    /// The output's name (`v_dot`, `P_Dstar`), also the emitted local's.
     pub name: String,
+    /// Rows (the length of a vector output).
     pub rows: usize,
+    /// Columns (1 for a vector).
     pub cols: usize,
+    /// The `rows × cols` entries, row-major.
     pub exprs: Vec<Id>,
 }
 
 /// Which paper quantity a block computes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum BlockKind {
+    /// `metric`: the metric `G(q)`.
     Metric,
+    /// `christoffel`: the lowered Christoffel symbols.
     Christoffel,
+    /// `coriolis`: `Γ(v, v)`.
     Coriolis,
+    /// `constraints`: `A(q)`.
     Constraints,
+    /// `constraint_rate`: `X_v A`.
     ConstraintRate,
+    /// `morse_differential`: `dV`.
     MorseDifferential,
+    /// `projections`: `P_D`, `P_{D*}`, `P_{D*⊥}`.
     Projections,
+    /// `projected_gradient`: `P_D grad V`, `P_{D*} dV`.
     ProjectedGradient,
+    /// `nabla_projection`: `∇_v P_{D*⊥}` (needs `G⁻¹`).
     NablaProjection,
+    /// `constraint_force`: `γ_λ` for an applied `γ`.
     ConstraintForce,
+    /// `pid`: the PID law `γ`.
     Pid,
+    /// `integral`: `ż`.
     Integral,
+    /// `rhs`: the closed loop `(v̇, ż)`.
     Rhs,
+    /// `energy`: kinetic (and potential) energy.
     Energy,
+    /// `morse`: `V(q)`.
     Morse,
+    /// `lyapunov`: `W`.
     Lyapunov,
+    /// `lyapunov_rate`: `dW/dt` and `W`.
     LyapunovRate,
+    /// `observe`: the diagnostics of one state.
     Observe,
+    /// `plant`: the plant under an applied force.
     Plant,
+    /// `actuation`: actuator commands for a `γ`.
     Actuation,
+    /// `controller_step`: one sample of the sampled-data controller.
     ControllerStep,
 }
 
@@ -265,13 +322,18 @@ impl BlockKind {
 /// One block of the model.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Block {
+    /// Which paper quantity it computes.
     pub kind: BlockKind,
+    /// The input groups it reads, in the order evaluators pass them.
     pub inputs: Vec<InputGroup>,
+    /// How it computes its auxiliaries (symbolic steps, solves, calls).
     pub plan: Plan,
+    /// Its named outputs, as expressions over the inputs and auxiliaries.
     pub outputs: Vec<Output>,
 }
 
 impl Block {
+    /// The method name of its kind ([`BlockKind::name`]).
     pub fn name(&self) -> &'static str {
         self.kind.name()
     }
@@ -288,6 +350,16 @@ impl Block {
             .collect()
     }
 
+    /// The output called `name`.
+    ///
+    /// ```
+    /// let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../specs/unicycle.nhpid")).unwrap();
+    /// let model = nhpid_model::Model::new(&nhpid_spec::load(&src).unwrap().system, &Default::default()).unwrap();
+    /// let observe = model.block(nhpid_model::BlockKind::Observe).unwrap();
+    /// assert!(observe.output("V").unwrap().scalar);
+    /// assert_eq!(observe.output("gamma").unwrap().rows, 3);
+    /// assert!(observe.output("nothing").is_none());
+    /// ```
     pub fn output(&self, name: &str) -> Option<&Output> {
         self.outputs.iter().find(|o| o.name == name)
     }
@@ -341,16 +413,27 @@ impl Block {
 /// Flops of a block's numeric factorisations and solves.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct SolveCost {
+    /// LU factorisations.
     pub factors: u32,
+    /// Solves with a factorisation.
     pub solves: u32,
     /// Dense matrix–vector products ([`Step::Apply`]).
     pub products: u32,
+    /// Counted flops of the factorisations (`⅔k³` each).
     pub factor_flops: u64,
+    /// Counted flops of the solves (`2k²` each).
     pub solve_flops: u64,
+    /// Counted flops of the products (`2rc` each).
     pub product_flops: u64,
 }
 
 impl SolveCost {
+    /// All counted flops.
+    ///
+    /// ```
+    /// let c = nhpid_model::SolveCost { factors: 1, solves: 2, factor_flops: 42, solve_flops: 64, ..Default::default() };
+    /// assert_eq!(c.total(), 106);
+    /// ```
     pub fn total(&self) -> u64 {
         self.factor_flops + self.solve_flops + self.product_flops
     }

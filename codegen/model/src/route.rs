@@ -24,6 +24,16 @@ pub enum RouteKind {
 }
 
 impl RouteKind {
+    /// Every route, in the order `auto` breaks ties in (closed first).
+    ///
+    /// ```
+    /// use nhpid_model::RouteKind;
+    /// for r in RouteKind::ALL {
+    ///     assert_eq!(r.name().parse::<RouteKind>(), Ok(r));
+    /// }
+    /// assert!("fastest".parse::<RouteKind>().is_err());
+    /// assert_eq!(RouteKind::requested(nhpid_spec::ProjectionRoute::Auto), None);
+    /// ```
     pub const ALL: [RouteKind; 3] = [RouteKind::Closed, RouteKind::Kkt, RouteKind::Reduced];
 
     /// The spec language's word for the route (`option projection = …`, `--route`).

@@ -18,14 +18,19 @@ pub enum FactorSymbols {
 /// All symbols a model's blocks may take as inputs.
 #[derive(Clone, Debug)]
 pub struct StateSymbols {
+    /// Each factor's configuration symbols, in spec order.
     pub factors: Vec<FactorSymbols>,
     /// Configuration symbols flattened in the runtime's layout order.
     pub config: Vec<Id>,
+    /// Frame velocities `v`.
     pub velocity: Vec<Id>,
+    /// The integral error `z` (frame components).
     pub integral: Vec<Id>,
+    /// The spec's parameters, in declaration order.
     pub params: Vec<Id>,
     /// `kp, kd, ki`.
     pub gains: [Id; 3],
+    /// The constant disturbance covector (frame components).
     pub disturbance: Vec<Id>,
     /// An applied covector `γ` (input of the constraint-force block).
     pub covector: Vec<Id>,
@@ -38,6 +43,16 @@ pub struct StateSymbols {
 }
 
 impl StateSymbols {
+    /// The symbols of `sys`, created in `ctx` (names are namespaced, see the module doc).
+    ///
+    /// ```
+    /// let src = "system S { space x: R, theta: S1; param m = 1; metric diag(m, 1); morse 0.5 * x^2; gains kp = 1, kd = 1, ki = 0; }";
+    /// let sys = nhpid_spec::load(src).unwrap().system;
+    /// let mut ctx = nhpid_sym::Ctx::new();
+    /// let s = nhpid_model::StateSymbols::new(&mut ctx, &sys);
+    /// assert_eq!((s.config.len(), s.velocity.len(), s.params.len()), (2, 2, 1));
+    /// assert_eq!(s.dim(), 2);
+    /// ```
     pub fn new(ctx: &mut Ctx, sys: &System) -> Self {
         let mut factors = Vec::new();
         let mut config = Vec::new();

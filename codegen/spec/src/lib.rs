@@ -19,6 +19,9 @@ mod diagnostic;
 mod eval;
 pub mod factors;
 mod lexer;
+// The N-trailer family of example specs, for benchmarks, tests and `write_ntrailer_specs`: not
+// part of the language's API.
+#[doc(hidden)]
 pub mod ntrailer;
 mod parser;
 mod printer;

@@ -60,7 +60,10 @@ mod tape;
 pub use ctx::Ctx;
 pub use error::SymError;
 pub use flops::FlopCount;
-pub use hash::{FxHasher, HashMap, HashSet};
+// The deterministic (seedless) hash maps the nhpid crates share: an implementation detail, not
+// part of the CAS's API (the hasher itself stays private).
+#[doc(hidden)]
+pub use hash::{HashMap, HashSet};
 pub use node::{Func, Id, Node, SymbolKind};
 pub use program::{Op, Operand, Program, Temp};
 pub use rational::Rational;
