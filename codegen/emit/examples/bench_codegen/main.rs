@@ -1,8 +1,9 @@
 //! Code-generation benchmark (not in CI): `cargo run --release -p nhpid-emit --example bench_codegen`
 //! (`-- --no-build` skips the compile-and-run columns, which take several minutes; `--n 12,16,24`
 //! picks the N-trailer sizes, default 1…12; `--only NAME,...` the systems; `--routes` measures
-//! every candidate route, not only the chosen one; `BENCH_RUSTFLAGS="-C target-cpu=x86-64-v3"`
-//! builds the measured crates for that CPU level).
+//! every candidate route, not only the chosen one; `--fixed-params` generates every system with
+//! `option parameters = fixed;`, its parameters compiled in as constants;
+//! `BENCH_RUSTFLAGS="-C target-cpu=x86-64-v3"` builds the measured crates for that CPU level).
 //!
 //! For the unicycle, the spherical robot and the N-trailer (specs from
 //! `nhpid_spec::ntrailer::spec`): generation time (median of five), generated lines, counted flops of the
@@ -119,6 +120,13 @@ fn main() {
     }
     if let Some(only) = list_arg("--only") {
         cases.retain(|(name, _, _)| only.contains(name));
+    }
+    if std::env::args().any(|a| a == "--fixed-params") {
+        println!("(every system generated with `option parameters = fixed;`)");
+        for (_, src, _) in &mut cases {
+            let end = src.rfind('}').expect("a spec ends with `}`");
+            src.insert_str(end, "    option parameters = fixed;\n");
+        }
     }
     for (name, src, hand) in &cases {
         let auto = nhpid_emit::generate(src, name).unwrap();
