@@ -10,7 +10,7 @@
 //! and retyped ([`Retype`]) for the controller's error type and, optionally, `f32`.
 
 use crate::block::{BlockCode, doc_lines, emit_block};
-use crate::expr::{float_lit, ident};
+use crate::expr::ident;
 use crate::layout::SystemNames;
 use crate::retype::Retype;
 use nhpid_model::{BlockKind, Model, ModelError, ModelOptions};
@@ -176,28 +176,12 @@ fn module_tokens(
     let any_factor = blocks.iter().any(|(_, c)| c.fallible);
 
     // Fixed parameters (`option parameters = fixed;`) are constants in the blocks, not fields.
-    let fields: Vec<_> = names
-        .param_struct_fields()
-        .iter()
-        .map(|f| ident(f))
-        .collect();
-    let field_docs = sys.params[..fields.len()].iter().map(|p| {
-        let d = format!(
-            " Parameter `{}` (spec default `{}`).",
-            p.name,
-            p.default.to_f64()
-        );
-        quote!(#[doc = #d])
-    });
-    let defaults = sys.params[..fields.len()]
-        .iter()
-        .map(|p| float_lit(p.default.to_f64()));
-    let gains = &sys.gains;
-    let (kp, kd, ki) = (
-        float_lit(gains.kp.to_f64()),
-        float_lit(gains.kd.to_f64()),
-        float_lit(gains.ki.to_f64()),
-    );
+    let crate::layout::StructParts {
+        fields,
+        docs: field_docs,
+        defaults,
+        gains: [kp, kd, ki],
+    } = names.struct_parts(sys);
     let (all_names, all_fields) = names.settable();
     let np = Literal::usize_unsuffixed(all_names.len());
     let set_arms = all_names

@@ -151,4 +151,91 @@ impl SystemNames {
             &[]
         }
     }
+
+    /// What a generated struct declares for the spec's parameters and gains (the simulation
+    /// module's and the controller's alike): one field per overridable parameter with its doc
+    /// and default, and the gains' defaults.
+    pub fn struct_parts(&self, sys: &nhpid_spec::System) -> StructParts {
+        let fields: Vec<proc_macro2::Ident> = self
+            .param_struct_fields()
+            .iter()
+            .map(|f| crate::expr::ident(f))
+            .collect();
+        let params = &sys.params[..fields.len()];
+        let docs = params
+            .iter()
+            .map(|p| {
+                let d = format!(
+                    " Parameter `{}` (spec default `{}`).",
+                    p.name,
+                    p.default.to_f64()
+                );
+                quote!(#[doc = #d])
+            })
+            .collect();
+        let defaults = params
+            .iter()
+            .map(|p| crate::expr::float_lit(p.default.to_f64()))
+            .collect();
+        let g = &sys.gains;
+        let gains = [g.kp, g.kd, g.ki].map(|x| crate::expr::float_lit(x.to_f64()));
+        StructParts {
+            fields,
+            docs,
+            defaults,
+            gains,
+        }
+    }
+}
+
+/// See [`SystemNames::struct_parts`].
+pub struct StructParts {
+    /// The parameters' fields (none when they are fixed).
+    pub fields: Vec<proc_macro2::Ident>,
+    /// A `#[doc]` per field.
+    pub docs: Vec<TokenStream>,
+    /// The spec's value per field.
+    pub defaults: Vec<TokenStream>,
+    /// The defaults of `kp`, `kd`, `ki`.
+    pub gains: [TokenStream; 3],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(option: &str) -> SystemNames {
+        let src = format!(
+            "system S {{ space x: R; param m = 2; metric diag(m); morse 0.5 * x^2; \
+             gains kp = 1, kd = 1, ki = 0; {option} }}"
+        );
+        let sys = nhpid_spec::load(&src).unwrap().system;
+        SystemNames::new(&Model::new(&sys, &Default::default()).unwrap())
+    }
+
+    #[test]
+    fn overridable_parameters_are_fields() {
+        let n = names("");
+        assert!(!n.params_fixed());
+        assert_eq!(n.param_value(0).to_string(), "self . m");
+        assert_eq!(n.settable().0, ["m", "kp", "kd", "ki"]);
+        assert!(n.fixed_names().is_empty());
+    }
+
+    #[test]
+    fn fixed_parameters_are_constants() {
+        let n = names("option parameters = fixed;");
+        assert!(n.params_fixed());
+        assert_eq!(n.param_value(0).to_string(), "2.0");
+        assert_eq!(n.settable().0, ["kp", "kd", "ki"]);
+        assert_eq!(n.all_params().0, ["m", "kp", "kd", "ki"]);
+        assert_eq!(n.fixed_names(), ["m"]);
+        let sys = nhpid_spec::load(
+            "system S { space x: R; param m = 2; metric diag(m); morse 0.5 * x^2; \
+             gains kp = 1, kd = 1, ki = 0; option parameters = fixed; }",
+        )
+        .unwrap()
+        .system;
+        assert!(n.struct_parts(&sys).fields.is_empty());
+    }
 }

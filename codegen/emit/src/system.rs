@@ -8,7 +8,7 @@
 use crate::block::{BlockCode, doc_lines, emit_block};
 use crate::expr::{float_lit, ident};
 use crate::generate::Threads;
-use crate::layout::SystemNames;
+use crate::layout::{StructParts, SystemNames};
 use crate::parallel::parallel_map;
 use nhpid_model::{Block, BlockKind, Model, Step};
 use nhpid_spec::FactorKind;
@@ -158,28 +158,12 @@ impl<'a> SystemEmitter<'a> {
         let (sys, names) = (&self.model.system, &self.names);
         let ty = self.ty();
         let nl = self.dim();
-        let fields: Vec<_> = names
-            .param_struct_fields()
-            .iter()
-            .map(|f| ident(f))
-            .collect();
-        let field_docs = sys.params[..fields.len()].iter().map(|p| {
-            let d = format!(
-                " Parameter `{}` (spec default `{}`).",
-                p.name,
-                p.default.to_f64()
-            );
-            quote!(#[doc = #d])
-        });
-        let gains = &sys.gains;
-        let (kp, kd, ki) = (
-            float_lit(gains.kp.to_f64()),
-            float_lit(gains.kd.to_f64()),
-            float_lit(gains.ki.to_f64()),
-        );
-        let defaults = sys.params[..fields.len()]
-            .iter()
-            .map(|p| float_lit(p.default.to_f64()));
+        let StructParts {
+            fields,
+            docs: field_docs,
+            defaults,
+            gains: [kp, kd, ki],
+        } = names.struct_parts(sys);
         let dist_default = self.disturbance_default();
         let struct_doc = self.struct_doc();
         let ml = Literal::usize_unsuffixed(self.model.constraint_count());

@@ -112,34 +112,35 @@ impl<'p, 'a> Body<'p, 'a> {
         (ops, printed)
     }
 
-    /// The local and the `what` of the factorisation `id` (a factor step precedes its solves).
-    fn factor_of(&self, id: FactorId, naming: &Naming) -> (String, &'static str) {
+    /// The local of the first plan step `f` accepts, with what `f` returns for it.
+    fn local_of<T>(&self, naming: &Naming, f: impl Fn(&Step) -> Option<T>) -> Option<(String, T)> {
         self.block
             .plan
             .steps
             .iter()
             .enumerate()
-            .find_map(|(si, s)| match s {
-                Step::Factor { id: f, what, .. } if *f == id => {
-                    Some((naming.steps[&si].clone(), *what))
-                }
-                _ => None,
+            .find_map(|(si, s)| {
+                let t = f(s)?;
+                Some((naming.steps[&si].clone(), t))
             })
-            .expect("factor before solve")
+    }
+
+    /// The local and the `what` of the factorisation `id` (a factor step precedes its solves).
+    fn factor_of(&self, id: FactorId, naming: &Naming) -> (String, &'static str) {
+        self.local_of(naming, |s| match s {
+            Step::Factor { id: f, what, .. } if *f == id => Some(*what),
+            _ => None,
+        })
+        .expect("factor before solve")
     }
 
     /// The local of the bound matrix `id` (a matrix step precedes its products).
     fn matrix_of(&self, id: MatrixId, naming: &Naming) -> String {
-        self.block
-            .plan
-            .steps
-            .iter()
-            .enumerate()
-            .find_map(|(si, s)| match s {
-                Step::Matrix { id: m, .. } if *m == id => Some(naming.steps[&si].clone()),
-                _ => None,
-            })
-            .expect("matrix before product")
+        self.local_of(naming, |s| {
+            matches!(s, Step::Matrix { id: m, .. } if *m == id).then_some(())
+        })
+        .expect("matrix before product")
+        .0
     }
 
     /// Computed auxiliaries read more than once get their `let` where the step is.
