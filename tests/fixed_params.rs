@@ -23,6 +23,13 @@ mod ntrailer_3 {
     include!("../examples/generated/ntrailer_3.rs");
 }
 
+mod fixed_controller {
+    nhpid::controller!("tests/data/unicycle_fixed.nhpid");
+}
+mod controller {
+    nhpid::controller!("specs/unicycle.nhpid");
+}
+
 use nhpid::runtime::{LyapunovConstants, System, SystemError};
 use std::path::Path;
 use std::process::Command;
@@ -234,4 +241,31 @@ fn fixing_nothing_is_a_warning() {
     let with_param = "system S { space x: R; param k = 2; metric diag(k); morse 0.5 * x^2; \
                       gains kp = 1, kd = 1, ki = 0; option parameters = fixed; }";
     assert!(nhpid_spec::load(with_param).unwrap().warnings.is_empty());
+}
+
+#[test]
+fn a_fixed_controller_agrees_with_the_default_one() {
+    let mut a = fixed_controller::UnicycleController::new();
+    let mut b = controller::UnicycleController::new();
+    assert_eq!(
+        fixed_controller::UnicycleController::PARAMS,
+        ["kp", "kd", "ki"]
+    );
+    assert_eq!(a.param("m"), Some(1.0));
+    assert_eq!(
+        a.set_param("m", 2.0),
+        Err(fixed_controller::ControlError::UnknownParam)
+    );
+    let mut r = Lcg(7);
+    for _ in 0..50 {
+        let q = [r.next(), r.next(), 3.0 * r.next()];
+        let v = [r.next(), r.next(), r.next()];
+        let (ya, yb) = (
+            a.update(&q, &v, 0.01).unwrap(),
+            b.update(&q, &v, 0.01).unwrap(),
+        );
+        for (x, y) in ya.gamma.iter().zip(&yb.gamma) {
+            assert!((x - y).abs() <= 1e-12 * (1.0 + x.abs()), "{x} vs {y}");
+        }
+    }
 }
