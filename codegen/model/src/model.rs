@@ -8,6 +8,7 @@ use crate::frame::Frame;
 use crate::lower::Lowerer;
 use crate::matrix::Mat;
 use crate::plan::{Block, BlockKind, Step};
+use crate::programs::{Programs, block_program};
 use crate::route::{ClosedForms, Elimination, Route, RouteKind};
 use crate::symbols::StateSymbols;
 use nhpid_spec::{Diagnostic, Metric, System};
@@ -31,6 +32,7 @@ pub struct ModelOptions {
 /// Counted cost of the closed-loop right-hand side under one route.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RouteCost {
+    /// The route.
     pub route: RouteKind,
     /// Flops of the straight-line program after CSE (the sym cost model).
     pub program_flops: u64,
@@ -41,6 +43,7 @@ pub struct RouteCost {
 }
 
 impl RouteCost {
+    /// Counted flops of both parts (what the summaries print; `estimate` is what `auto` compares).
     pub fn total(&self) -> u64 {
         self.program_flops + self.solve_flops
     }
@@ -48,21 +51,42 @@ impl RouteCost {
 
 /// The closed-loop model of one system.
 pub struct Model {
+    /// The checked system the model was built from.
     pub system: System,
+    /// The expression arena every block's expressions live in.
     pub ctx: Ctx,
+    /// The symbols of the state, parameters and inputs (the blocks' input groups).
     pub syms: StateSymbols,
+    /// The frame `X_a` of the configuration space.
     pub frame: Frame,
+    /// The lowered geometry: metric, constraints, inputs, Morse function and potential.
     pub geometry: Geometry,
+    /// The projection route the blocks are built with.
     pub route: RouteKind,
     /// The right-hand side's cost under each route that was built (the chosen one included).
     pub route_costs: Vec<RouteCost>,
+    /// Every block of the model, in [`BlockKind::ALL`] order (the Christoffel symbols included).
     pub blocks: Vec<Block>,
     /// Warnings from the numeric checks (errors abort construction).
     pub warnings: Vec<Diagnostic>,
+    /// Each block's straight-line program, built once ([`Model::program`]).
+    programs: Programs,
 }
 
 impl Model {
     /// Derive the model of a checked system. Errors are spec diagnostics.
+    ///
+    /// ```
+    /// use nhpid_model::{Model, ModelOptions, RouteKind};
+    /// let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../specs/unicycle.nhpid")).unwrap();
+    /// let sys = nhpid_spec::load(&src).unwrap().system;
+    /// let model = Model::new(&sys, &ModelOptions::default()).unwrap();
+    /// assert_eq!((model.dim(), model.constraint_count()), (3, 1));
+    /// assert_eq!(model.route, RouteKind::Closed);
+    /// // A forced route is honoured, or refused with a diagnostic.
+    /// let kkt = ModelOptions { route: Some(RouteKind::Kkt), ..Default::default() };
+    /// assert_eq!(Model::new(&sys, &kkt).unwrap().route, RouteKind::Kkt);
+    /// ```
     pub fn new(system: &System, options: &ModelOptions) -> Result<Model, Vec<Diagnostic>> {
         Self::build(system, options)
     }
@@ -145,6 +169,7 @@ impl Model {
         // Each candidate's right-hand side, built once: the chosen one is the model's `rhs`.
         let mut route_costs = Vec::new();
         let mut rhs_blocks = Vec::new();
+        let mut rhs_programs = Vec::new();
         for route in &candidates {
             let rhs = Builder {
                 ctx: &mut ctx,
@@ -154,15 +179,23 @@ impl Model {
                 syms: &syms,
             }
             .rhs();
-            let rhs = factored(&mut ctx, rhs, !options.keep_flat_sums);
-            let cost = block_cost(&ctx, &syms, &rhs);
+            // Factored twice, as every block was before the route choice kept its `rhs`:
+            // `factor_common` is not idempotent on every sum (a second pass can still pull a
+            // factor out), and the emitted right-hand side must be the one costed here.
+            let once = factored(&mut ctx, rhs, !options.keep_flat_sums);
+            let rhs = factored(&mut ctx, once, !options.keep_flat_sums);
+            // One CSE per candidate: both costs read it, and the chosen one is kept for the
+            // emitter (`Model::program`).
+            let program = block_program(&ctx, &syms, &rhs);
+            let cost = block_cost(program.as_ref().ok(), &rhs);
             route_costs.push(RouteCost {
                 route: route.kind(),
                 program_flops: cost.0,
                 solve_flops: cost.1,
-                estimate: weighed(&ctx, &syms, &rhs, &options.cost),
+                estimate: weighed(program.as_ref().ok(), &rhs, &options.cost),
             });
             rhs_blocks.push(rhs);
+            rhs_programs.push(program);
         }
         let best = (0..candidates.len())
             .min_by_key(|&i| {
@@ -172,6 +205,7 @@ impl Model {
             .expect("the KKT route is always a candidate unless another was forced");
         let chosen = candidates.swap_remove(best);
         let rhs = rhs_blocks.swap_remove(best);
+        let rhs_program = rhs_programs.swap_remove(best);
         let route = chosen.kind();
         let blocks = Builder {
             ctx: &mut ctx,
@@ -182,7 +216,10 @@ impl Model {
         }
         .all(rhs)
         .into_iter()
-        .map(|b| factored(&mut ctx, b, !options.keep_flat_sums))
+        .map(|b| match b.kind {
+            BlockKind::Rhs => b,
+            _ => factored(&mut ctx, b, !options.keep_flat_sums),
+        })
         .collect::<Vec<Block>>();
         for b in &blocks {
             for kind in b.callees() {
@@ -204,6 +241,13 @@ impl Model {
             };
             return Err(vec![d.to_diagnostic()]);
         }
+        // The chosen `rhs` is the block its program was built from (a test checks the cached
+        // program against a fresh one).
+        let seeds = rhs_program
+            .into_iter()
+            .map(|p| (BlockKind::Rhs, p))
+            .collect();
+        let programs = Programs::new(&blocks, seeds);
         Ok(Model {
             system: system.clone(),
             ctx,
@@ -214,9 +258,21 @@ impl Model {
             route_costs,
             blocks,
             warnings,
+            programs,
         })
     }
 
+    /// The block of `kind`, if the model has one (`nabla_projection` needs an invertible metric,
+    /// `actuation` an `input`).
+    ///
+    /// ```
+    /// let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../specs/unicycle.nhpid")).unwrap();
+    /// let sys = nhpid_spec::load(&src).unwrap().system;
+    /// let model = nhpid_model::Model::new(&sys, &Default::default()).unwrap();
+    /// let rhs = model.block(nhpid_model::BlockKind::Rhs).unwrap();
+    /// assert_eq!(rhs.output_len(), 2 * model.dim());
+    /// assert!(model.block(nhpid_model::BlockKind::Actuation).is_none(), "the unicycle has no input");
+    /// ```
     pub fn block(&self, kind: BlockKind) -> Option<&Block> {
         self.blocks.iter().find(|b| b.kind == kind)
     }
@@ -239,7 +295,13 @@ impl Model {
     /// Counted flops of a block: `(straight-line program after CSE, numeric solves)`, the
     /// blocks it calls included (their program flops in the first, their solves in the second).
     pub fn block_cost(&self, block: &Block) -> (u64, u64) {
-        let (mut program, mut numeric) = block_cost(&self.ctx, &self.syms, block);
+        let own = match self.programs.get(&self.ctx, &self.syms, block) {
+            Some(p) => p.ok().map(|p| p.flops()),
+            None => block_program(&self.ctx, &self.syms, block)
+                .ok()
+                .map(|p| p.flops()),
+        };
+        let (mut program, mut numeric) = flop_cost(own.as_ref(), block);
         for kind in block.callees() {
             if let Some(callee) = self.block(kind) {
                 let (p, n) = self.block_cost(callee);
@@ -248,6 +310,26 @@ impl Model {
             }
         }
         (program, numeric)
+    }
+
+    /// The straight-line program of the block `kind` (its compute steps and outputs after CSE,
+    /// the program the route choice costed and the emitter prints), built on first use and then
+    /// kept; `None` when the model has no such block.
+    ///
+    /// ```
+    /// use nhpid_model::{BlockKind, Model};
+    /// let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../specs/unicycle.nhpid")).unwrap();
+    /// let model = Model::new(&nhpid_spec::load(&src).unwrap().system, &Default::default()).unwrap();
+    /// let p = model.program(BlockKind::Rhs).unwrap().unwrap();
+    /// // The program the route choice costed.
+    /// let cost = model.route_costs.iter().find(|c| c.route == model.route).unwrap();
+    /// assert_eq!(p.flops().total() as u64, cost.program_flops);
+    /// // Built once: asked again, the same program.
+    /// assert!(std::ptr::eq(p, model.program(BlockKind::Rhs).unwrap().unwrap()));
+    /// ```
+    pub fn program(&self, kind: BlockKind) -> Option<Result<&Program, nhpid_sym::SymError>> {
+        let block = self.block(kind)?;
+        self.programs.get(&self.ctx, &self.syms, block)
     }
 }
 
@@ -306,35 +388,22 @@ fn factored(ctx: &mut Ctx, mut block: Block, factor: bool) -> Block {
     block
 }
 
-/// A block's cost under `model` (program and numeric parts weighed by class).
-fn weighed(ctx: &Ctx, syms: &StateSymbols, block: &Block, model: &CostModel) -> u64 {
-    let program = block_program(ctx, syms, block)
+/// A block's cost under `model` (program and numeric parts weighed by class), from its program
+/// (`None`: it could not be built, which no route choice prefers).
+fn weighed(program: Option<&Program>, block: &Block, model: &CostModel) -> u64 {
+    let program = program
         .map(|p| model.program(&p.flops()))
         .unwrap_or(f64::MAX / 4.0);
     (program + model.numeric(&block.solve_cost())).round() as u64
 }
 
-/// The straight-line program of a block's compute steps and outputs (what its costs count).
-fn block_program(
-    ctx: &Ctx,
-    syms: &StateSymbols,
-    block: &Block,
-) -> Result<Program, nhpid_sym::SymError> {
-    let inputs = block_symbols(syms, block);
-    let mut outs: Vec<Id> = Vec::new();
-    for s in &block.plan.steps {
-        if let Step::Compute { exprs, .. } = s {
-            outs.extend_from_slice(exprs);
-        }
-    }
-    outs.extend(block.output_exprs());
-    Program::new(ctx, &inputs, &outs)
+/// A block's counted flops `(program, numeric)` from its program (`None`: not buildable).
+fn block_cost(program: Option<&Program>, block: &Block) -> (u64, u64) {
+    flop_cost(program.map(|p| p.flops()).as_ref(), block)
 }
 
-fn block_cost(ctx: &Ctx, syms: &StateSymbols, block: &Block) -> (u64, u64) {
-    let flops = block_program(ctx, syms, block)
-        .map(|p| p.flops().total() as u64)
-        .unwrap_or(u64::MAX / 4);
+fn flop_cost(flops: Option<&nhpid_sym::FlopCount>, block: &Block) -> (u64, u64) {
+    let flops = flops.map_or(u64::MAX / 4, |f| f.total() as u64);
     (flops, block.solve_cost().total())
 }
 

@@ -19,6 +19,9 @@ mod diagnostic;
 mod eval;
 pub mod factors;
 mod lexer;
+// The N-trailer family of example specs, for benchmarks, tests and `write_ntrailer_specs`: not
+// part of the language's API.
+#[doc(hidden)]
 pub mod ntrailer;
 mod parser;
 mod printer;
@@ -38,7 +41,7 @@ pub use printer::print;
 pub use span::Span;
 pub use system::{
     Actuation, BinOp, Expr, Factor, FactorKind, Func, Gains, Initial, InitialValue, Input, Metric,
-    Number, Options, Param, ProjectionRoute, Spanned, System,
+    Number, Options, Param, Parameters, ProjectionRoute, Spanned, System,
 };
 
 /// Parses and checks: the usual entry point.

@@ -317,6 +317,19 @@ impl Cx {
                 }
             }
         }
+        if options.parameters == Parameters::Fixed && self.params.is_empty() {
+            if let Some(&span) = option_spans.get("parameters") {
+                self.diags.push(
+                    Diagnostic::warning(
+                        codes::NOTHING_TO_FIX,
+                        "`option parameters = fixed;` but the spec has no `param`",
+                        span,
+                    )
+                    .with_label("nothing to fix")
+                    .with_note("gains stay overridable either way"),
+                );
+            }
+        }
         // ---- required items ----
         let missing = |what: &str, example: &str| {
             Diagnostic::error(

@@ -139,6 +139,13 @@ impl Cx {
                 options.projection = vocab::projection_route(&value.name).unwrap_or_default()
             }
             "compensate_potential" => options.compensate_potential = value.name == "true",
+            "parameters" => {
+                options.parameters = if value.name == "fixed" {
+                    Parameters::Fixed
+                } else {
+                    Parameters::Overridable
+                }
+            }
             "actuation" => {
                 options.actuation = if value.name == "partial" {
                     Actuation::Partial
