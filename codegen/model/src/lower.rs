@@ -28,6 +28,7 @@ impl Lowerer<'_> {
             }
             Expr::Vel(a) => self.syms.velocity[*a],
             Expr::Param(p) => self.syms.params[*p],
+            Expr::Time => self.syms.time[0],
             Expr::Neg(a) => {
                 let a = self.lower(ctx, a)?;
                 ctx.neg(a)

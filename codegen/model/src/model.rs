@@ -92,6 +92,18 @@ impl Model {
     }
 
     fn build(system: &System, options: &ModelOptions) -> Result<Model, Vec<Diagnostic>> {
+        if let Some(reference) = &system.reference {
+            return Err(vec![
+                Diagnostic::error(
+                    nhpid_spec::codes::TRACKING_NOT_BUILT,
+                    "the model does not derive tracking blocks yet",
+                    reference.span,
+                )
+                .with_label("a reference to track")
+                .with_note("`check` accepts the reference; simulation and generation need the tracking law")
+                .with_help("remove the `reference` item to regulate to the identity / origin"),
+            ]);
+        }
         let mut ctx = Ctx::new();
         let syms = StateSymbols::new(&mut ctx, system);
         let frame = Frame::new(&mut ctx, &syms);

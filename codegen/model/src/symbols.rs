@@ -69,6 +69,9 @@ pub struct StateSymbols {
     pub sample_period: Vec<Id>,
     /// Actuator commands `u`, one per `input` item.
     pub actuators: Vec<Id>,
+    /// The time `t` of the `reference` item (a one-element group; created last, so systems
+    /// without a reference keep their symbol numbering).
+    pub time: Vec<Id>,
 }
 
 impl StateSymbols {
@@ -137,6 +140,7 @@ impl StateSymbols {
             .iter()
             .map(|i| ctx.symbol(&format!("u:{}", i.name), SymbolKind::Parameter))
             .collect();
+        let time = vec![ctx.symbol("t:t", SymbolKind::Parameter)];
         StateSymbols {
             factors,
             config,
@@ -149,6 +153,7 @@ impl StateSymbols {
             lyapunov,
             sample_period,
             actuators,
+            time,
         }
     }
 

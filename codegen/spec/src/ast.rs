@@ -60,6 +60,9 @@ pub enum ItemKind {
     Initial(Vec<Assign>),
     /// `disturbance dx = 0.1;`
     Disturbance(Vec<NumAssign>),
+    /// `reference x = cos(0.2*t), Q = rotvec(0, 0, 0.3*t);`: the reference configuration as
+    /// functions of the time `t`.
+    Reference(Vec<Assign>),
     /// `option projection = kkt;`
     Option(Ident, Ident),
 }
@@ -80,6 +83,7 @@ impl ItemKind {
             ItemKind::Gains(_) => "gains",
             ItemKind::Initial(_) => "initial",
             ItemKind::Disturbance(_) => "disturbance",
+            ItemKind::Reference(_) => "reference",
             ItemKind::Option(..) => "option",
         }
     }
@@ -255,6 +259,15 @@ impl SpecFile {
                     ItemKind::Potential(e) => ItemKind::Potential(e.without_spans()),
                     ItemKind::Gains(v) => ItemKind::Gains(v.iter().map(na).collect()),
                     ItemKind::Initial(v) => ItemKind::Initial(
+                        v.iter()
+                            .map(|a| Assign {
+                                name: zi(&a.name),
+                                value: a.value.without_spans(),
+                                span: z,
+                            })
+                            .collect(),
+                    ),
+                    ItemKind::Reference(v) => ItemKind::Reference(
                         v.iter()
                             .map(|a| Assign {
                                 name: zi(&a.name),

@@ -92,6 +92,10 @@ pub const NOT_FINITE: &str = "E0403";
 pub const INADMISSIBLE_INITIAL: &str = "E0404";
 /// A name given a value twice in `initial` / `disturbance`.
 pub const DUPLICATE_VALUE: &str = "E0405";
+/// A `reference` value that depends on the configuration (it may use only `t` and parameters).
+pub const REFERENCE_NOT_OF_TIME: &str = "E0406";
+/// The time `t` outside a `reference` item.
+pub const TIME_OUTSIDE_REFERENCE: &str = "E0407";
 
 // ---- warnings ----
 /// A parameter that is never used.
@@ -132,6 +136,9 @@ pub const UNDER_ACTUATED: &str = "E0930";
 /// `option actuation = partial;` on a system its inputs do not fully actuate: the paper's theorem
 /// does not cover the least-squares law (warning).
 pub const PARTIAL_ACTUATION: &str = "W0931";
+/// A spec with a `reference` item: the model does not derive the tracking blocks yet, and
+/// regulating instead would silently ignore the reference.
+pub const TRACKING_NOT_BUILT: &str = "E0940";
 
 /// The constraints leave no admissible velocity (`D = {0}`: as many constraints as frame
 /// directions), so there is nothing to control.
@@ -180,6 +187,8 @@ pub const ALL: &[&str] = &[
     NOT_FINITE,
     INADMISSIBLE_INITIAL,
     DUPLICATE_VALUE,
+    REFERENCE_NOT_OF_TIME,
+    TIME_OUTSIDE_REFERENCE,
     UNUSED_PARAM,
     UNUSED_LET,
     NOTHING_TO_FIX,
@@ -198,6 +207,7 @@ pub const ALL: &[&str] = &[
     NAME_CLASH,
     UNDER_ACTUATED,
     PARTIAL_ACTUATION,
+    TRACKING_NOT_BUILT,
 ];
 
 /// [`METRIC_NOT_PD_ON_D`], pointing at the metric (or kinetic) item.

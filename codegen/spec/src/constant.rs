@@ -28,6 +28,7 @@ pub fn eval_constant(text: &str, label: &str, names: &[(&str, f64)]) -> Result<f
         params: names.iter().map(|(_, x)| *x).collect(),
         offsets: Vec::new(),
         kinds: Vec::new(),
+        time: 0.0,
     };
     let x = e.eval(&env);
     if x.is_finite() {

@@ -25,7 +25,9 @@ impl Deg {
 pub fn degree(e: &Expr) -> Deg {
     match e {
         Expr::Num(n) if n.is_zero() => Deg::Zero,
-        Expr::Num(_) | Expr::Coord(_) | Expr::Entry { .. } | Expr::Param(_) => Deg::Poly(0, 0),
+        Expr::Num(_) | Expr::Coord(_) | Expr::Entry { .. } | Expr::Param(_) | Expr::Time => {
+            Deg::Poly(0, 0)
+        }
         Expr::Vel(_) | Expr::Dot(_) => Deg::Poly(1, 1),
         Expr::Neg(a) => degree(a),
         Expr::Call(_, a) => match degree(a) {

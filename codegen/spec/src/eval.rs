@@ -21,6 +21,8 @@ pub struct EvalEnv {
     /// Each group factor's kind (`None` for scalars or when unknown), for matrix entries and
     /// their rates; [`EvalEnv::initial`] fills it.
     pub kinds: Vec<Option<factors::FactorKind>>,
+    /// The time `t` of [`Expr::Time`] (reference values).
+    pub time: f64,
 }
 
 impl EvalEnv {
@@ -32,6 +34,7 @@ impl EvalEnv {
             params: system.params.iter().map(|p| p.default.to_f64()).collect(),
             offsets: system.factors.iter().map(|f| f.frame_offset).collect(),
             kinds: system.factors.iter().map(|f| Some(f.kind)).collect(),
+            time: 0.0,
         }
     }
 
@@ -82,7 +85,7 @@ impl Expr {
     /// ```
     /// use nhpid_spec::{EvalEnv, Expr, InitialValue, Func};
     /// let e = Expr::Dot(Box::new(Expr::Call(Func::Sin, Box::new(Expr::Coord(0)))));
-    /// let env = EvalEnv { config: vec![InitialValue::Scalar(0.0)], velocity: vec![2.0], params: vec![], offsets: vec![0], kinds: vec![None] };
+    /// let env = EvalEnv { config: vec![InitialValue::Scalar(0.0)], velocity: vec![2.0], params: vec![], offsets: vec![0], kinds: vec![None], time: 0.0 };
     /// assert_eq!(e.eval(&env), 2.0); // d/dt sin(x) = cos(x)·ẋ
     /// ```
     pub fn eval(&self, env: &EvalEnv) -> f64 {
@@ -114,6 +117,7 @@ impl Expr {
             }
             Expr::Call(f, e) => apply(*f, e.eval(env)),
             Expr::Dot(e) => e.dual(env).1,
+            Expr::Time => env.time,
         }
     }
 
@@ -126,7 +130,8 @@ impl Expr {
                 env.offsets.get(*k).map_or(f64::NAN, |&o| env.vel(o)),
             ),
             Expr::Entry { factor, i, j } => env.entry(*factor, *i, *j),
-            Expr::Vel(_) | Expr::Param(_) => (self.eval(env), 0.0),
+            // `dot` differentiates along the frame at fixed time
+            Expr::Vel(_) | Expr::Param(_) | Expr::Time => (self.eval(env), 0.0),
             Expr::Neg(e) => {
                 let (a, da) = e.dual(env);
                 (-a, -da)

@@ -41,7 +41,8 @@ pub use printer::print;
 pub use span::Span;
 pub use system::{
     Actuation, BinOp, Expr, Factor, FactorKind, Func, Gains, Initial, InitialValue, Input, Metric,
-    Number, Options, Param, Parameters, ProjectionRoute, Spanned, System,
+    Number, Options, Param, Parameters, ProjectionRoute, Reference, ReferenceValue, Spanned,
+    System,
 };
 
 /// Parses and checks: the usual entry point.

@@ -34,6 +34,9 @@ pub struct System {
     pub initial: Initial,
     /// Constant disturbance covector on the plant, one entry per frame velocity (0 when unset).
     pub disturbance: Vec<f64>,
+    /// The `reference` item: the reference configuration `g_r(t)` to track (`None`: regulate to
+    /// the identity / origin).
+    pub reference: Option<Reference>,
     /// `option` items, with defaults for those not set.
     pub options: Options,
 }
@@ -286,6 +289,28 @@ pub enum InitialValue {
     Group(Vec<f64>),
 }
 
+/// The reference configuration `g_r(t)`, one value per factor, as expressions of [`Expr::Time`]
+/// and the parameters (never of the configuration or velocities).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reference {
+    /// One value per factor, in factor order; factors the item does not set are at the identity.
+    pub config: Vec<ReferenceValue>,
+    /// The `reference` item.
+    pub span: Span,
+}
+
+/// The reference value of one factor.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ReferenceValue {
+    /// The value of an `R` or `S1` factor (`Num(0)` when unset).
+    Scalar(Expr),
+    /// The arguments of a group factor's form (`rotvec(a, b, c)`, `se2(x, y, theta)`, …, see
+    /// [`crate::factors::KindDesc::form`]); all zero (the identity) when unset. Kept as the
+    /// form's arguments rather than matrix slots so that the model can build `g_r` and its
+    /// derivatives without the removable singularity of `sin|w|/|w|` at `w = 0`.
+    Form(Vec<Expr>),
+}
+
 /// A resolved expression: names are indices into the [`System`]'s tables, `let`s are inlined.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Expr {
@@ -308,6 +333,8 @@ pub enum Expr {
     Call(Func, Box<Expr>),
     /// Time derivative along the frame: `Σ_a X_a(e)·v_a`.
     Dot(Box<Expr>),
+    /// The time `t`; only in [`Reference`] values.
+    Time,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

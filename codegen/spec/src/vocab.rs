@@ -18,8 +18,12 @@ pub const ITEM_KEYWORDS: &[&str] = &[
     "gains",
     "initial",
     "disturbance",
+    "reference",
     "option",
 ];
+
+/// The reserved time symbol of `reference` items.
+pub const TIME: &str = "t";
 
 /// What a function-call form means.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -163,6 +167,8 @@ pub fn reserved(name: &str) -> Option<&'static str> {
         Some("a keyword")
     } else if function(name).is_some() || FactorKind::from_form(name).is_some() {
         Some("a function")
+    } else if name == TIME {
+        Some("the time of `reference` items")
     } else if GAIN_NAMES.contains(&name) {
         Some("a gain name")
     } else if factors::lookup(name).is_some() {

@@ -114,6 +114,8 @@ const TOKENS: &[&str] = &[
     "kd",
     "ki",
     "initial",
+    "reference",
+    "t",
     "rotvec",
     "option",
     "projection",
@@ -281,6 +283,15 @@ fn item() -> impl Strategy<Value = Item> {
             1..3
         )
         .prop_map(ItemKind::Initial),
+        proptest::collection::vec(
+            (ident(), expr()).prop_map(move |(name, value)| Assign {
+                name,
+                value,
+                span: z
+            }),
+            1..3
+        )
+        .prop_map(ItemKind::Reference),
         (ident(), ident()).prop_map(|(a, b)| ItemKind::Option(a, b)),
     ];
     kind.prop_map(move |kind| Item {

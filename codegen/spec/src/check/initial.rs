@@ -25,6 +25,7 @@ impl Cx {
             Ctx {
                 velocities: false,
                 dot: false,
+                time: false,
                 what: "an initial value",
             },
         )?;
@@ -51,6 +52,7 @@ impl Cx {
             params,
             offsets: Vec::new(),
             kinds: Vec::new(),
+            time: 0.0,
         };
         let v = value.eval(&env);
         if !v.is_finite() {

@@ -19,6 +19,7 @@ use std::collections::HashMap;
 
 mod initial;
 mod metric;
+mod reference;
 mod resolve;
 mod settings;
 mod space;
@@ -84,6 +85,8 @@ struct LetInfo {
 struct Ctx {
     velocities: bool,
     dot: bool,
+    /// Whether the time `t` may appear (only in `reference`).
+    time: bool,
     /// For messages: "the metric", "the Morse function", ...
     what: &'static str,
 }
@@ -91,11 +94,13 @@ struct Ctx {
 const CONFIG_ONLY: fn(&'static str) -> Ctx = |what| Ctx {
     velocities: false,
     dot: false,
+    time: false,
     what,
 };
 const WITH_VELOCITIES: fn(&'static str) -> Ctx = |what| Ctx {
     velocities: true,
     dot: true,
+    time: false,
     what,
 };
 
@@ -242,6 +247,7 @@ impl Cx {
         let mut gains: Option<&Item> = None;
         let mut initial: Option<&Item> = None;
         let mut disturbance: Option<&Item> = None;
+        let mut reference: Option<&Item> = None;
         let mut options = Options::default();
         let mut option_spans: HashMap<String, Span> = HashMap::new();
         for item in &file.items {
@@ -298,10 +304,14 @@ impl Cx {
                         None => *slot = value.map(|v| (v, item)),
                     }
                 }
-                ItemKind::Gains(_) | ItemKind::Initial(_) | ItemKind::Disturbance(_) => {
+                ItemKind::Gains(_)
+                | ItemKind::Initial(_)
+                | ItemKind::Disturbance(_)
+                | ItemKind::Reference(_) => {
                     let slot = match item.kind {
                         ItemKind::Gains(_) => &mut gains,
                         ItemKind::Initial(_) => &mut initial,
+                        ItemKind::Reference(_) => &mut reference,
                         _ => &mut disturbance,
                     };
                     match slot {
@@ -381,6 +391,15 @@ impl Cx {
             }) => self.disturbance(v),
             _ => vec![0.0; self.n()],
         };
+        let reference = match reference {
+            Some(
+                item @ Item {
+                    kind: ItemKind::Reference(assigns),
+                    ..
+                },
+            ) => self.reference(assigns, item.span).map(Some),
+            _ => Some(None),
+        };
         self.warn_unused();
         if self.diags.iter().any(Diagnostic::is_error) {
             return None;
@@ -398,6 +417,7 @@ impl Cx {
             gains: gains?,
             initial: init?,
             disturbance: dist,
+            reference: reference?,
             options,
         };
         if let Some(item) = init_item {

@@ -70,6 +70,23 @@ impl Cx {
     pub(super) fn resolve(&mut self, e: &ast::Expr, ctx: Ctx) -> Option<Expr> {
         match &e.kind {
             ExprKind::Num(n) => Some(Expr::Num(*n)),
+            ExprKind::Name(id) if id.name == vocab::TIME => {
+                if ctx.time {
+                    return Some(Expr::Time);
+                }
+                self.err(
+                    Diagnostic::error(
+                        codes::TIME_OUTSIDE_REFERENCE,
+                        format!("the time `t` is not allowed in {}", ctx.what),
+                        e.span,
+                    )
+                    .with_label("time here")
+                    .with_help(
+                        "only `reference` values depend on time; the rest of a spec is autonomous",
+                    ),
+                );
+                None
+            }
             ExprKind::Name(id) => {
                 let Some(def) = self.names.get(&id.name) else {
                     self.unknown_name(id, e.span);

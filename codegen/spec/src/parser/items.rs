@@ -96,6 +96,7 @@ fn item_body(i: Tokens) -> PResult<ItemKind> {
         kw("gains", map(list(num_assign), ItemKind::Gains)),
         kw("disturbance", map(list(num_assign), ItemKind::Disturbance)),
         kw("initial", map(list(assign), ItemKind::Initial)),
+        kw("reference", map(list(assign), ItemKind::Reference)),
         kw(
             "let",
             map((ident("a name"), punct('='), expr), |(n, _, e)| {
