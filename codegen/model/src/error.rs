@@ -30,6 +30,16 @@ pub enum ModelError {
         /// The metric in the spec.
         span: Span,
     },
+    /// A `reference` on a factor kind whose reference motion is not derived (rotations).
+    #[error("a reference for the {kind} factor `{factor}` is not supported yet")]
+    ReferenceKind {
+        /// The factor's name.
+        factor: String,
+        /// Its kind's keyword.
+        kind: String,
+        /// The `reference` item.
+        span: Span,
+    },
 }
 
 impl ModelError {
@@ -43,6 +53,9 @@ impl ModelError {
             ModelError::ClosedFormUnavailable { span } => {
                 (*span, nhpid_spec::codes::CLOSED_ROUTE_UNAVAILABLE)
             }
+            ModelError::ReferenceKind { span, .. } => {
+                (*span, nhpid_spec::codes::REFERENCE_KIND_UNSUPPORTED)
+            }
         };
         let d = Diagnostic::error(code, &self.to_string(), span);
         match self {
@@ -53,6 +66,9 @@ impl ModelError {
                 d.with_help("choose the `kkt`, `reduced` or `auto` route (`option projection` in the spec, `--route` on the command line)")
             }
             ModelError::Symbolic { .. } => d,
+            ModelError::ReferenceKind { .. } => d.with_note(
+                "a rotation reference needs `exp(hat w)` without the 0/0 of `sin|w|/|w|` at w = 0; references on R, S1 and SE2 factors are derived",
+            ),
         }
     }
 }

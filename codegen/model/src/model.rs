@@ -92,8 +92,25 @@ impl Model {
     }
 
     fn build(system: &System, options: &ModelOptions) -> Result<Model, Vec<Diagnostic>> {
+        let mut ctx = Ctx::new();
+        let syms = StateSymbols::new(&mut ctx, system);
+        let frame = Frame::new(&mut ctx, &syms);
+        let mut geometry =
+            lower_geometry(&mut ctx, system, &syms, &frame).map_err(|e| vec![e.to_diagnostic()])?;
+        let mut warnings = Vec::new();
         if let Some(reference) = &system.reference {
-            return Err(vec![
+            // the reference is checked (its motion derived, its feasibility measured) before
+            // the refusal, so `check` reports what is wrong with it
+            let motion = crate::reference::ReferenceMotion::new(&mut ctx, system, &syms, &frame)
+                .map_err(|e| vec![e.to_diagnostic()])?;
+            let mut diags: Vec<Diagnostic> = motion
+                .and_then(|motion| {
+                    crate::feasibility::worst_violation(&ctx, system, &syms, &geometry.a, &motion)
+                })
+                .and_then(|v| crate::feasibility::diagnostic(system, v))
+                .into_iter()
+                .collect();
+            diags.push(
                 Diagnostic::error(
                     nhpid_spec::codes::TRACKING_NOT_BUILT,
                     "the model does not derive tracking blocks yet",
@@ -102,14 +119,9 @@ impl Model {
                 .with_label("a reference to track")
                 .with_note("`check` accepts the reference; simulation and generation need the tracking law")
                 .with_help("remove the `reference` item to regulate to the identity / origin"),
-            ]);
+            );
+            return Err(diags);
         }
-        let mut ctx = Ctx::new();
-        let syms = StateSymbols::new(&mut ctx, system);
-        let frame = Frame::new(&mut ctx, &syms);
-        let mut geometry =
-            lower_geometry(&mut ctx, system, &syms, &frame).map_err(|e| vec![e.to_diagnostic()])?;
-        let mut warnings = Vec::new();
         if !options.skip_checks {
             let report = checks::run(&mut ctx, system, &syms, &geometry)?;
             geometry.metric_invertible = report.metric_invertible;

@@ -1,29 +1,183 @@
-//! Specs with a `reference` item: until the tracking blocks are derived, the model refuses them
-//! with a located error instead of silently regulating.
+//! Specs with a `reference` item: the reference motion `ζ_r`, `ζ̇_r` derived in `t`, the
+//! feasibility check `A(g_r) ζ_r = 0` on a window, and, until the tracking blocks are derived, a
+//! located refusal instead of silent regulation.
 
-use nhpid_model::{Model, ModelOptions};
+use nhpid_model::{Frame, Model, ModelOptions, ReferenceMotion, StateSymbols};
+use nhpid_spec::{Severity, System, codes};
+use nhpid_sym::Ctx;
 
 const UNICYCLE: &str = include_str!("../../../specs/unicycle.nhpid");
+const UNICYCLE_SE2: &str = include_str!("../../../specs/unicycle_se2.nhpid");
+const SPHERE: &str = include_str!("../../../specs/spherical_robot.nhpid");
+
+/// `base` with `line` inserted before the closing `}`.
+fn with(base: &str, line: &str) -> String {
+    let end = base.rfind('}').unwrap();
+    format!("{}    {line}\n{}", &base[..end], &base[end..])
+}
+
+fn system(src: &str) -> System {
+    nhpid_spec::load(src).unwrap().system
+}
+
+/// The model's diagnostics for `src`, as (code, severity, text under the primary span).
+fn refusal(src: &str) -> Vec<(&'static str, Severity, String)> {
+    let errs = Model::new(&system(src), &ModelOptions::default())
+        .err()
+        .expect("a reference is refused");
+    errs.iter()
+        .map(|d| {
+            let text = src[d.primary.start..].chars().take(9).collect();
+            (d.code, d.severity, text)
+        })
+        .collect()
+}
+
+const CIRCLE: &str =
+    "reference x = 2*cos(0.2*t), y = 2*sin(0.2*t), theta = 0.2*t + 1.5707963267948966;";
 
 #[test]
-fn a_reference_is_refused_at_the_reference_item() {
-    let end = UNICYCLE.rfind('}').unwrap();
-    let src = format!(
-        "{}    reference x = cos(0.2*t), y = sin(0.2*t);\n{}",
-        &UNICYCLE[..end],
-        &UNICYCLE[end..]
+fn a_feasible_circle_is_refused_only_for_the_missing_tracking_law() {
+    let got = refusal(&with(UNICYCLE, CIRCLE));
+    assert_eq!(
+        got,
+        vec![(
+            codes::TRACKING_NOT_BUILT,
+            Severity::Error,
+            "reference".to_string()
+        )]
     );
-    let sys = nhpid_spec::load(&src).unwrap().system;
-    let errs = Model::new(&sys, &ModelOptions::default()).err().unwrap();
-    assert_eq!(errs.len(), 1);
-    assert_eq!(errs[0].code, nhpid_spec::codes::TRACKING_NOT_BUILT);
-    assert!(src[errs[0].primary.start..].starts_with("reference x = cos"));
+    // at rest anywhere is feasible too
+    let got = refusal(&with(UNICYCLE, "reference x = 1, y = 2, theta = 0.5;"));
+    assert_eq!(got.len(), 1);
     // the same system without the reference still builds
-    assert!(
-        Model::new(
-            &nhpid_spec::load(UNICYCLE).unwrap().system,
-            &ModelOptions::default()
-        )
-        .is_ok()
+    assert!(Model::new(&system(UNICYCLE), &ModelOptions::default()).is_ok());
+}
+
+#[test]
+fn a_sideways_reference_is_infeasible_at_the_reference_item() {
+    // heading 1 rad while moving along x: sin(1)·ẋ ≠ 0 from t = 0
+    let src = with(UNICYCLE, "reference x = 0.5*t, theta = 1;");
+    let errs = Model::new(&system(&src), &ModelOptions::default())
+        .err()
+        .unwrap();
+    let d = &errs[0];
+    assert_eq!(
+        (d.code, d.severity),
+        (codes::REFERENCE_INFEASIBLE, Severity::Error)
     );
+    assert!(src[d.primary.start..].starts_with("reference x = 0.5*t"));
+    // the secondary label points at the constraint, with the residual sin(1)·0.5 at t = 0
+    let (span, label) = &d.secondary[0];
+    assert!(src[span.start..].starts_with("sin(theta) * dx"));
+    let expected = format!("{:.6e}", f64::sin(1.0) * 0.5);
+    assert!(
+        label.contains(&expected) && label.contains("t = 0"),
+        "{label}"
+    );
+    assert_eq!(errs[1].code, codes::TRACKING_NOT_BUILT);
+    // accepted by the option: a warning
+    let ok = with(&src, "option reference = infeasible_ok;");
+    let got = refusal(&ok);
+    assert_eq!(got[0].0, codes::REFERENCE_INFEASIBLE_ACCEPTED);
+    assert_eq!(got[0].1, Severity::Warning);
+}
+
+#[test]
+fn a_reference_feasible_only_at_the_start_is_caught_where_it_is_worst() {
+    // heading 0 and ẏ = 0.003 t²: allowed at t = 0, violated after, worst at the window's end
+    let src = with(UNICYCLE, "reference x = 0.1*t, y = 0.001*t^3, theta = 0;");
+    let errs = Model::new(&system(&src), &ModelOptions::default())
+        .err()
+        .unwrap();
+    assert_eq!(errs[0].code, codes::REFERENCE_INFEASIBLE);
+    let label = &errs[0].secondary[0].1;
+    let expected = format!("{:.6e} at t = 20,", -0.003 * 400.0);
+    assert!(label.contains(&expected), "{label}");
+}
+
+#[test]
+fn rotation_references_are_refused_with_a_located_error() {
+    let src = with(SPHERE, "reference Q = rotvec(0, 0, 0.3*t);");
+    let got = refusal(&src);
+    assert_eq!(
+        got,
+        vec![(
+            codes::REFERENCE_KIND_UNSUPPORTED,
+            Severity::Error,
+            "reference".to_string()
+        )]
+    );
+}
+
+/// `ζ_r` and `ζ̇_r` from the symbolic core against central differences of the reference.
+#[test]
+fn the_reference_velocity_is_the_body_velocity_of_the_reference() {
+    let rate = 0.3;
+    let se2 = with(
+        &UNICYCLE_SE2.replace("param m = 1, J = 1;", "param m = 1, J = 1, rate = 0.3;"),
+        "reference P = se2(2*cos(rate*t), 2*sin(rate*t), rate*t + 1.5707963267948966 + 0.2*sin(t));",
+    );
+    let sys = system(&se2);
+    let mut ctx = Ctx::new();
+    let syms = StateSymbols::new(&mut ctx, &sys);
+    let frame = Frame::new(&mut ctx, &syms);
+    let motion = ReferenceMotion::new(&mut ctx, &sys, &syms, &frame)
+        .unwrap()
+        .unwrap();
+    let eval = |ctx: &Ctx, e, t: f64| {
+        ctx.eval(e, &|s| {
+            if s == syms.time[0] {
+                t
+            } else if s == syms.params[2] {
+                rate
+            } else {
+                1.0
+            }
+        })
+    };
+    let pose = |t: f64| {
+        let th = rate * t + std::f64::consts::FRAC_PI_2 + 0.2 * t.sin();
+        (2.0 * (rate * t).cos(), 2.0 * (rate * t).sin(), th)
+    };
+    // body velocity from differences: R(θ)ᵀ ṗ, θ̇
+    let body = |t: f64| {
+        let h = 1e-5;
+        let (a, b) = (pose(t - h), pose(t + h));
+        let (xd, yd, thd) = (
+            (b.0 - a.0) / (2.0 * h),
+            (b.1 - a.1) / (2.0 * h),
+            (b.2 - a.2) / (2.0 * h),
+        );
+        let th = pose(t).2;
+        [
+            th.cos() * xd + th.sin() * yd,
+            -th.sin() * xd + th.cos() * yd,
+            thd,
+        ]
+    };
+    for t in [0.0, 1.1, 4.7] {
+        let slots: Vec<f64> = motion.config[0].iter().map(|e| eval(&ctx, *e, t)).collect();
+        let p = pose(t);
+        assert!((slots[0] - p.0).abs() + (slots[1] - p.1).abs() + (slots[2] - p.2).abs() < 1e-14);
+        let fd = body(t);
+        for k in 0..3 {
+            let z = eval(&ctx, motion.velocity[k], t);
+            assert!(
+                (z - fd[k]).abs() < 1e-8,
+                "ζ_r[{k}] at {t}: {z} against {}",
+                fd[k]
+            );
+            let h = 1e-5;
+            let zd = (body(t + h)[k] - body(t - h)[k]) / (2.0 * h);
+            let a = eval(&ctx, motion.acceleration[k], t);
+            assert!((a - zd).abs() < 1e-4, "ζ̇_r[{k}] at {t}: {a} against {zd}");
+        }
+    }
+    // and the SE2 circle with its heading along the velocity is feasible (vy = 0)
+    let circle = with(
+        UNICYCLE_SE2,
+        "reference P = se2(2*cos(0.2*t), 2*sin(0.2*t), 0.2*t + 1.5707963267948966);",
+    );
+    assert_eq!(refusal(&circle)[0].0, codes::TRACKING_NOT_BUILT);
 }

@@ -139,6 +139,12 @@ pub const PARTIAL_ACTUATION: &str = "W0931";
 /// A spec with a `reference` item: the model does not derive the tracking blocks yet, and
 /// regulating instead would silently ignore the reference.
 pub const TRACKING_NOT_BUILT: &str = "E0940";
+/// A `reference` on a factor kind whose reference motion is not derived (rotations).
+pub const REFERENCE_KIND_UNSUPPORTED: &str = "E0941";
+/// The constraints forbid the reference: `A(g_r(t)) ζ_r(t) ≠ 0` at some checked time.
+pub const REFERENCE_INFEASIBLE: &str = "E0942";
+/// [`REFERENCE_INFEASIBLE`] under `option reference = infeasible_ok;` (warning).
+pub const REFERENCE_INFEASIBLE_ACCEPTED: &str = "W0943";
 
 /// The constraints leave no admissible velocity (`D = {0}`: as many constraints as frame
 /// directions), so there is nothing to control.
@@ -208,6 +214,9 @@ pub const ALL: &[&str] = &[
     UNDER_ACTUATED,
     PARTIAL_ACTUATION,
     TRACKING_NOT_BUILT,
+    REFERENCE_KIND_UNSUPPORTED,
+    REFERENCE_INFEASIBLE,
+    REFERENCE_INFEASIBLE_ACCEPTED,
 ];
 
 /// [`METRIC_NOT_PD_ON_D`], pointing at the metric (or kinetic) item.

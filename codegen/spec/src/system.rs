@@ -53,6 +53,9 @@ pub struct Options {
     pub actuation: Actuation,
     /// `option parameters = overridable | fixed;` (default `overridable`).
     pub parameters: Parameters,
+    /// `option reference = feasible | infeasible_ok;` (default `feasible`): whether a reference
+    /// the constraints forbid is an error (`false`) or a warning (`true`).
+    pub infeasible_reference_ok: bool,
 }
 
 impl Default for Options {
@@ -62,6 +65,7 @@ impl Default for Options {
             compensate_potential: true,
             actuation: Actuation::Full,
             parameters: Parameters::Overridable,
+            infeasible_reference_ok: false,
         }
     }
 }

@@ -143,6 +143,11 @@ pub const OPTIONS: &[OptionInfo] = &[
         values: &["overridable", "fixed"],
         description: "whether generated code keeps the `param`s as fields that `with_*` and `--set` change, or compiles their spec values in as constants (firmware, benchmarks; gains stay overridable)",
     },
+    OptionInfo {
+        name: "reference",
+        values: &["feasible", "infeasible_ok"],
+        description: "whether a `reference` the constraints forbid (A(g_r) ζ_r ≠ 0 somewhere in the checked window) is an error or only a warning",
+    },
 ];
 
 pub fn option(name: &str) -> Option<&'static OptionInfo> {

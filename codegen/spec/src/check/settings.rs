@@ -139,6 +139,7 @@ impl Cx {
                 options.projection = vocab::projection_route(&value.name).unwrap_or_default()
             }
             "compensate_potential" => options.compensate_potential = value.name == "true",
+            "reference" => options.infeasible_reference_ok = value.name == "infeasible_ok",
             "parameters" => {
                 options.parameters = if value.name == "fixed" {
                     Parameters::Fixed

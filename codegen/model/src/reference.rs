@@ -1,0 +1,93 @@
+//! The reference motion of a `reference` item: `g_r(t)` per factor, its body velocity
+//! `ζ_r = g_r⁻¹ ġ_r` and the rate `ζ̇_r`, as expressions of the time symbol `t:t` and the
+//! parameters, obtained by differentiating in `t` in the symbolic core (no finite differences).
+
+use crate::error::ModelError;
+use crate::frame::Frame;
+use crate::lower::Lowerer;
+use crate::symbols::StateSymbols;
+use nhpid_spec::{FactorKind, Reference, ReferenceValue, System};
+use nhpid_sym::{Ctx, Id};
+
+/// `g_r(t)`, `ζ_r(t)` and `ζ̇_r(t)`.
+#[derive(Clone, Debug)]
+pub struct ReferenceMotion {
+    /// Each factor's configuration slots, in the runtime's layout (the scalar of `R`/`S1`;
+    /// `(x, y, θ)` of `SE2`).
+    pub config: Vec<Vec<Id>>,
+    /// `ζ_r`, frame components (length `n`).
+    pub velocity: Vec<Id>,
+    /// `ζ̇_r = dζ_r/dt`, frame components.
+    pub acceleration: Vec<Id>,
+}
+
+impl ReferenceMotion {
+    /// The reference motion of `sys`, `None` without a `reference` item. Rotations (`SO3`, and
+    /// the rotation of `SE3`) are refused with a located error: `exp(hat w)` in closed form has
+    /// the removable singularity `sin|w|/|w|` at `w = 0`, which the symbolic core cannot express
+    /// without a `0/0` (a reference through the identity, `rotvec(0, 0, 0.3*t)` at `t = 0`,
+    /// would give NaN).
+    pub fn new(
+        ctx: &mut Ctx,
+        sys: &System,
+        syms: &StateSymbols,
+        frame: &Frame,
+    ) -> Result<Option<ReferenceMotion>, ModelError> {
+        let Some(reference) = &sys.reference else {
+            return Ok(None);
+        };
+        let t = syms.time[0];
+        let low = Lowerer {
+            syms,
+            frame,
+            what: "the reference",
+            span: reference.span,
+        };
+        let mut config = Vec::new();
+        let mut velocity = Vec::new();
+        for (f, value) in sys.factors.iter().zip(&reference.config) {
+            match (f.kind, value) {
+                (FactorKind::R | FactorKind::S1, ReferenceValue::Scalar(e)) => {
+                    let s = low.lower(ctx, e)?;
+                    velocity.push(ctx.diff(s, t));
+                    config.push(vec![s]);
+                }
+                (FactorKind::SE2, ReferenceValue::Form(args)) if args.len() == 3 => {
+                    let [x, y, th] = [0, 1, 2].map(|k| low.lower(ctx, &args[k]));
+                    let (x, y, th) = (x?, y?, th?);
+                    let (xd, yd, thd) = (ctx.diff(x, t), ctx.diff(y, t), ctx.diff(th, t));
+                    // body velocity: (vx, vy) = R(θ)ᵀ ṗ, w = θ̇
+                    let (c, s) = (ctx.cos(th), ctx.sin(th));
+                    let (cx, sy) = (ctx.mul2(c, xd), ctx.mul2(s, yd));
+                    let vx = ctx.add2(cx, sy);
+                    let (sx, cy) = (ctx.mul2(s, xd), ctx.mul2(c, yd));
+                    let vy = ctx.sub(cy, sx);
+                    velocity.extend([vx, vy, thd]);
+                    config.push(vec![x, y, th]);
+                }
+                _ => return Err(unsupported(reference, &f.name, f.kind)),
+            }
+        }
+        let acceleration = velocity.iter().map(|&v| ctx.diff(v, t)).collect();
+        if let Some(err) = ctx.take_error() {
+            return Err(ModelError::Symbolic {
+                what: "the reference".to_string(),
+                message: err.to_string(),
+                span: reference.span,
+            });
+        }
+        Ok(Some(ReferenceMotion {
+            config,
+            velocity,
+            acceleration,
+        }))
+    }
+}
+
+fn unsupported(reference: &Reference, name: &str, kind: FactorKind) -> ModelError {
+    ModelError::ReferenceKind {
+        factor: name.to_string(),
+        kind: kind.keyword().to_string(),
+        span: reference.span,
+    }
+}
