@@ -84,6 +84,53 @@ impl ReferenceMotion {
     }
 }
 
+impl ReferenceMotion {
+    /// The Morse function evaluated at the tracking error `E` and its differential at fixed
+    /// time, `(V(E), X_a(V∘E))`: `E` is `q − q_r` on `R`/`S1` factors and `g_r⁻¹ g` on `SE2`
+    /// (`(R(θ_r)ᵀ (p − p_r), θ − θ_r)`), so the spec's `morse` means "regulate" without a
+    /// reference and "track" with one. With the reference at the identity this is `V` itself.
+    pub fn error_morse(
+        &self,
+        ctx: &mut Ctx,
+        sys: &System,
+        syms: &StateSymbols,
+        frame: &Frame,
+    ) -> Result<(Id, Vec<Id>), ModelError> {
+        let mut error = syms.clone();
+        for (k, f) in sys.factors.iter().enumerate() {
+            let (g, r) = (&syms.factors[k].slots, &self.config[k]);
+            error.factors[k].slots = match f.kind {
+                FactorKind::SE2 => {
+                    let (dx, dy) = (ctx.sub(g[0], r[0]), ctx.sub(g[1], r[1]));
+                    let (c, s) = (ctx.cos(r[2]), ctx.sin(r[2]));
+                    let (cx, sy) = (ctx.mul2(c, dx), ctx.mul2(s, dy));
+                    let (sx, cy) = (ctx.mul2(s, dx), ctx.mul2(c, dy));
+                    vec![ctx.add2(cx, sy), ctx.sub(cy, sx), ctx.sub(g[2], r[2])]
+                }
+                _ => vec![ctx.sub(g[0], r[0])],
+            };
+        }
+        let low = Lowerer {
+            syms: &error,
+            frame,
+            what: "the Morse function",
+            span: sys.morse.span,
+        };
+        let v = low.lower(ctx, &sys.morse.value)?;
+        let dv = (0..syms.dim())
+            .map(|a| frame.derivative(ctx, v, a))
+            .collect();
+        match ctx.take_error() {
+            Some(err) => Err(ModelError::Symbolic {
+                what: "the Morse function at the tracking error".to_string(),
+                message: err.to_string(),
+                span: sys.morse.span,
+            }),
+            None => Ok((v, dv)),
+        }
+    }
+}
+
 fn unsupported(reference: &Reference, name: &str, kind: FactorKind) -> ModelError {
     ModelError::ReferenceKind {
         factor: name.to_string(),

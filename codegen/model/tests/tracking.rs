@@ -181,3 +181,107 @@ fn the_reference_velocity_is_the_body_velocity_of_the_reference() {
     );
     assert_eq!(refusal(&circle)[0].0, codes::TRACKING_NOT_BUILT);
 }
+
+/// A small deterministic generator for sample states.
+fn uniform(seed: &mut u64) -> f64 {
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    ((*seed >> 11) as f64 / (1u64 << 53) as f64) * 4.0 - 2.0
+}
+
+/// `V(E)` and its differential against the closed forms at the error configuration, on random
+/// states and times: the identity reference gives `V` itself, a constant offset the shifted `V`.
+#[test]
+fn the_morse_function_is_evaluated_at_the_tracking_error() {
+    for (src, shift) in [
+        (
+            with(UNICYCLE, "reference x = 0, theta = 0;"),
+            [0.0, 0.0, 0.0],
+        ),
+        (
+            with(UNICYCLE, "reference x = 0.7, y = -1.2, theta = 0.4;"),
+            [0.7, -1.2, 0.4],
+        ),
+    ] {
+        let sys = system(&src);
+        let mut ctx = Ctx::new();
+        let syms = StateSymbols::new(&mut ctx, &sys);
+        let frame = Frame::new(&mut ctx, &syms);
+        let motion = ReferenceMotion::new(&mut ctx, &sys, &syms, &frame)
+            .unwrap()
+            .unwrap();
+        let (ve, dve) = motion.error_morse(&mut ctx, &sys, &syms, &frame).unwrap();
+        let mut seed = 7;
+        for _ in 0..20 {
+            let q: Vec<f64> = (0..3).map(|_| uniform(&mut seed)).collect();
+            let t = uniform(&mut seed).abs() * 5.0;
+            let env = |s| {
+                if s == syms.time[0] {
+                    t
+                } else if let Some(k) = syms.config.iter().position(|c| *c == s) {
+                    q[k]
+                } else {
+                    1.0 // m = J = 1
+                }
+            };
+            // the unicycle's Morse function and its differential (x, y, sin θ) at q − shift
+            let e: Vec<f64> = (0..3).map(|k| q[k] - shift[k]).collect();
+            let ve_num = ctx.eval(ve, &env);
+            let (x, y, th) = (e[0], e[1], e[2]);
+            let v_ref = 0.5 * (x * x + y * y) + (1.0 - th.cos());
+            assert!((ve_num - v_ref).abs() < 1e-12, "{ve_num} against {v_ref}");
+            let dv_ref = [x, y, th.sin()];
+            for a in 0..3 {
+                assert!((ctx.eval(dve[a], &env) - dv_ref[a]).abs() < 1e-12);
+            }
+        }
+    }
+}
+
+/// On SE(2), `E = g_r⁻¹ g` (not the difference of the slots): `V(E)` against the closed form
+/// of the left-invariant error on random states and times.
+#[test]
+fn on_se2_the_error_is_the_left_invariant_one() {
+    let sys = system(&with(
+        UNICYCLE_SE2,
+        "reference P = se2(2*cos(0.2*t), 2*sin(0.2*t), 0.2*t + 1.5707963267948966);",
+    ));
+    let mut ctx = Ctx::new();
+    let syms = StateSymbols::new(&mut ctx, &sys);
+    let frame = Frame::new(&mut ctx, &syms);
+    let motion = ReferenceMotion::new(&mut ctx, &sys, &syms, &frame)
+        .unwrap()
+        .unwrap();
+    let (ve, _) = motion.error_morse(&mut ctx, &sys, &syms, &frame).unwrap();
+    let mut seed = 11;
+    for _ in 0..20 {
+        let g: Vec<f64> = (0..3).map(|_| uniform(&mut seed)).collect();
+        let t = uniform(&mut seed).abs() * 5.0;
+        let env = |s| {
+            if s == syms.time[0] {
+                t
+            } else if let Some(k) = syms.config.iter().position(|c| *c == s) {
+                g[k]
+            } else {
+                1.0
+            }
+        };
+        let (xr, yr, thr) = (
+            2.0 * (0.2 * t).cos(),
+            2.0 * (0.2 * t).sin(),
+            0.2 * t + std::f64::consts::FRAC_PI_2,
+        );
+        // E = g_r⁻¹ g: position R(θ_r)ᵀ (p − p_r), angle θ − θ_r
+        let (dx, dy) = (g[0] - xr, g[1] - yr);
+        let (ex, ey) = (
+            thr.cos() * dx + thr.sin() * dy,
+            -thr.sin() * dx + thr.cos() * dy,
+        );
+        let eth = g[2] - thr;
+        // the spec's morse: 0.5 (P[0,2]² + P[1,2]²) + (1 − P[0,0])
+        let expected = 0.5 * (ex * ex + ey * ey) + (1.0 - eth.cos());
+        let got = ctx.eval(ve, &env);
+        assert!((got - expected).abs() < 1e-12, "{got} against {expected}");
+    }
+}
