@@ -173,7 +173,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `Gamma_vv` (6-vector).
         ///
-        /// Cost: 30 add, 72 mul, 6 trig (222).
+        /// Cost: 25 add, 72 mul, 6 trig (217).
         pub fn coriolis(&self, q: &[f64; 6], v: &[f64; 6]) -> SVector<f64, 6> {
             let th1 = q[3];
             let th2 = q[4];
@@ -196,7 +196,6 @@ pub mod ntrailer3 {
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
             let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
             let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
-            let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
             SVector::from([
                 0.5 * d
                     * m
@@ -210,18 +209,20 @@ pub mod ntrailer3 {
                         + 6.0 * (dth1 * dth1) * s_th1),
                 0.0,
                 0.5 * m
-                    * (d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5)
-                        + dth1
-                            * (d * d * -(dth2 * (t_2e7c34 - t_43079d) + dth3 * t_efb0fa)
-                                - d * d * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d)))),
+                    * (d * d)
+                    * (2.0 * dth3 * t_93b47d
+                        + 2.0 * dth2 * t_99b0f5
+                        + dth1 * -(2.0 * dth2 * (t_2e7c34 - t_43079d) + 2.0 * dth3 * t_efb0fa)),
                 0.5 * m
-                    * (d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138)
-                        + dth2 * (d * d * -t_9cb5c6 - d * d * t_9cb5c6)),
+                    * (d * d)
+                    * (2.0 * dth1 * t_99b0f5
+                        + 2.0 * dth3 * t_09f138
+                        + dth2 * -(2.0 * dth3 * t_e7bb80 + 2.0 * dth1 * (t_43079d - t_2e7c34))),
                 0.5 * m
-                    * (dth3
-                        * (d * d * -(dth2 * t_963bea + dth1 * t_a5df52)
-                            - d * d * (dth1 * t_a5df52 + dth2 * t_963bea))
-                        + d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138)),
+                    * (d * d)
+                    * (2.0 * dth1 * t_93b47d
+                        + dth3 * -(2.0 * dth2 * t_963bea + 2.0 * dth1 * t_a5df52)
+                        + 2.0 * dth2 * t_09f138),
             ])
         }
 
@@ -1514,7 +1515,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (6-vector), `multiplier` (6-vector).
         ///
-        /// Cost: 238 add, 419 mul, 20 div, 8 trig (897); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 1994 flops.
+        /// Cost: 233 add, 419 mul, 20 div, 8 trig (892); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 1994 flops.
         ///
         /// # Errors
         ///
@@ -1606,10 +1607,11 @@ pub mod ntrailer3 {
             let rkkt_d3_0 =
                 -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
-            let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_2aaed9 =
                 dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
             let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
             let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
@@ -1619,64 +1621,64 @@ pub mod ntrailer3 {
             let t_700af9 =
                 d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
             let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
-            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
+            let t_52ad3f = 0.5
+                * m
+                * (d * d)
+                * (2.0 * dth1 * t_93b47d
+                    + dth3 * -(2.0 * dth2 * t_963bea + 2.0 * dth1 * t_a5df52)
+                    + 2.0 * dth2 * t_09f138);
+            let t_22f603 = gamma_dth3
+                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
+                    + t_6154fb * (t_44214e - t_700af9) * inv_d
+                    + t_52ad3f);
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_ef74fe = 0.5
+            let t_5aa51b = 0.5
                 * m
-                * (d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5)
-                    + dth1
-                        * (d * d * -(dth2 * (t_2e7c34 - t_43079d) + dth3 * t_efb0fa)
-                            - d * d * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d))));
-            let t_b61ffb = gamma_dth1
+                * (d * d)
+                * (2.0 * dth3 * t_93b47d
+                    + 2.0 * dth2 * t_99b0f5
+                    + dth1 * -(2.0 * dth2 * (t_2e7c34 - t_43079d) + 2.0 * dth3 * t_efb0fa));
+            let t_9743cb = gamma_dth1
                 - (d * m * (t_0cb26f * (t_44214e - t_700af9) + (t_8871a3 - t_6da001) * t_62d425)
                     - dth1 * t_7cac14 * t_7dea4c * inv_d
-                    + t_ef74fe);
-            let t_11bbdc = 0.5
+                    + t_5aa51b);
+            let t_e0a8ad = 0.5
                 * m
-                * (dth3
-                    * (d * d * -(dth2 * t_963bea + dth1 * t_a5df52)
-                        - d * d * (dth1 * t_a5df52 + dth2 * t_963bea))
-                    + d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138));
-            let t_ad431f = gamma_dth3
-                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
-                    + t_6154fb * (t_44214e - t_700af9) * inv_d
-                    + t_11bbdc);
-            let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
-            let t_be5abe = 0.5
-                * m
-                * (d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138)
-                    + dth2 * (d * d * -t_9cb5c6 - d * d * t_9cb5c6));
-            let t_393f0e = gamma_dth2
-                - (t_be5abe
-                    + (d * m * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
-                        + (t_8871a3 - t_6da001) * t_5a72ba * inv_d));
+                * (d * d)
+                * (2.0 * dth1 * t_99b0f5
+                    + 2.0 * dth3 * t_09f138
+                    + dth2 * -(2.0 * dth3 * t_e7bb80 + 2.0 * dth1 * (t_43079d - t_2e7c34)));
+            let t_a3b38f = gamma_dth2
+                - (d * m * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
+                    + (t_8871a3 - t_6da001) * t_5a72ba * inv_d
+                    + t_e0a8ad);
             let t_5b9ef5 = 4.0 * (dth2 * dth2) * c_th2
                 + 2.0 * (dth3 * dth3) * c_th3
                 + 6.0 * (dth1 * dth1) * c_th1;
-            let t_d8e1ad = gamma_dx
-                + -(s_th1 * t_b61ffb + t_ad431f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_393f0e)
+            let t_df2e21 = gamma_dx
+                + -(t_22f603 * t_f4c69f + s_th1 * t_9743cb + (s_th2 - s_th1 * t_dc7f48) * t_a3b38f)
                     * inv_d
                 + m * -(0.5 * d * t_5b9ef5
                     + (2.0 * s_th2 * (t_8871a3 - t_6da001) + s_th3 * (t_44214e - t_700af9)
                         - 3.0 * dth1 * s_th1 * t_7cac14));
-            let force_fwd_0 = t_d8e1ad;
+            let force_fwd_0 = t_df2e21;
             let t_e5c971 = 4.0 * (dth2 * dth2) * s_th2
                 + 2.0 * (dth3 * dth3) * s_th3
                 + 6.0 * (dth1 * dth1) * s_th1;
-            let t_a54c2f = gamma_dy
+            let t_afd2b8 = gamma_dy
                 + m * -(3.0 * dth1 * c_th1 * t_7cac14
                     - (c_th3 * (t_44214e - t_700af9) + 2.0 * c_th2 * (t_8871a3 - t_6da001))
                     + 0.5 * d * t_e5c971)
-                + (c_th1 * t_b61ffb
-                    - (t_393f0e * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_ad431f))
+                + (c_th1 * t_9743cb
+                    - (t_a3b38f * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_22f603))
                     * inv_d
-                - rkkt_l0_0 * t_d8e1ad;
-            let force_fwd_1 = t_a54c2f;
+                - rkkt_l0_0 * t_df2e21;
+            let force_fwd_1 = t_afd2b8;
             let force_fwd_2 = gamma_dth0;
             let force_fwd_3 =
-                -(rkkt_l0_1 * t_d8e1ad + dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l1_0 * t_a54c2f);
+                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l1_0 * t_afd2b8 + rkkt_l0_1 * t_df2e21);
             let t_010956 = force_fwd_1 * rkkt_dinv1_0 - force_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
             let force_0 = force_fwd_0 * rkkt_dinv0_0
                 - (force_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1 + rkkt_l0_0 * t_010956);
@@ -1983,17 +1985,17 @@ pub mod ntrailer3 {
                     * (t_6029b3 * t_62d425 + t_0cb26f * t_7c709b + 3.0 * force_0 * s_th1
                         - 3.0 * force_1 * c_th1)
                     + t_653fb4 * t_7dea4c * inv_d
-                    - (gamma_dth1 - t_ef74fe),
+                    - (gamma_dth1 - t_5aa51b),
                 t_5a72ba * t_6029b3 * inv_d
                     + d * m
                         * (t_653fb4 * t_62d425 + 2.0 * force_0 * s_th2 + t_77c205 * t_7c709b
                             - 2.0 * force_1 * c_th2)
-                    - (gamma_dth2 - t_be5abe),
+                    - (gamma_dth2 - t_e0a8ad),
                 t_6154fb * t_7c709b * inv_d
                     + d * m
                         * (t_0cb26f * t_653fb4 + force_0 * s_th3 + t_6029b3 * t_77c205
                             - force_1 * c_th3)
-                    - (gamma_dth3 - t_11bbdc),
+                    - (gamma_dth3 - t_52ad3f),
             ]);
             finite(
                 "constraint_force",
@@ -2184,7 +2186,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `z_dot` (6-vector).
         ///
-        /// Cost: 136 add, 244 mul, 20 div, 8 trig (620).
+        /// Cost: 135 add, 243 mul, 20 div, 8 trig (618).
         ///
         /// # Errors
         ///
@@ -2275,12 +2277,6 @@ pub mod ntrailer3 {
             let rkkt_d3_0 =
                 -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
-            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
-            let t_43079d = 2.0 * s_th1 * c_th2;
-            let t_2e7c34 = 2.0 * s_th2 * c_th1;
-            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
-            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_39fac9 = d
                 * z_dth1
@@ -2288,59 +2284,59 @@ pub mod ntrailer3 {
                 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
-            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
-            let t_3744d2 =
-                dth3 * (z_dy * s_th3 + z_dx * c_th3) + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
+            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
+            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
+            let t_3744d2 = dth3 * (z_dy * s_th3 + z_dx * c_th3)
+                + d * (z_dth1 * (dth3 * t_a5df52 + dth1 * t_efb0fa)
+                    + z_dth2 * (dth3 * t_963bea + dth2 * t_e7bb80));
             let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
             let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
-            let t_4ce094 = s_th2
+            let t_43079d = 2.0 * s_th1 * c_th2;
+            let t_2e7c34 = 2.0 * s_th2 * c_th1;
+            let t_3d1560 = s_th1
                 - (0.5
                     * m
-                    * (d * d
-                        * (dth3 * z_dth3 * t_963bea
-                            + z_dth1 * t_99b0f5
-                            + dth1 * z_dth1 * (t_2e7c34 - t_43079d)
-                            + z_dth3 * t_09f138)
-                        - dth2 * (d * d) * (z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34)))
-                    + (d * m * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
-                        + t_5a72ba * (t_510c5d - t_39fac9) * inv_d));
-            let t_4ba326 = s_th1
-                - (0.5
-                    * m
-                    * (d * d
-                        * (z_dth2 * t_99b0f5
-                            + dth2 * z_dth2 * (t_43079d - t_2e7c34)
-                            + dth3 * z_dth3 * t_a5df52
-                            + z_dth3 * t_93b47d)
-                        - dth1 * (d * d) * (z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d)))
+                    * (d * d)
+                    * (z_dth2
+                        * (dth1 * (t_2e7c34 - t_43079d) + 2.0 * dth2 * (t_43079d - t_2e7c34))
+                        + z_dth3 * (2.0 * dth3 * t_a5df52 + dth1 * t_efb0fa)
+                        - dth1 * (z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d)))
                     + (d * m
                         * (t_0cb26f * (t_de2304 - t_3744d2) + (t_510c5d - t_39fac9) * t_62d425)
                         - dth1 * t_7dea4c * t_6528ef * inv_d));
-            let t_da4782 = s_th3
+            let t_513093 = s_th2
+                - (d * m * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
+                    + t_5a72ba * (t_510c5d - t_39fac9) * inv_d
+                    + 0.5
+                        * m
+                        * (d * d)
+                        * (z_dth1
+                            * (dth2 * (t_43079d - t_2e7c34) + 2.0 * dth1 * (t_2e7c34 - t_43079d))
+                            + z_dth3 * (2.0 * dth3 * t_963bea + dth2 * t_e7bb80)
+                            - dth2 * (z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34))));
+            let t_f67f31 = s_th3
                 - (d * m * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
                     + t_6154fb * (t_de2304 - t_3744d2) * inv_d
                     + 0.5
                         * m
-                        * (d * d
-                            * (dth1 * z_dth1 * t_efb0fa
-                                + z_dth1 * t_93b47d
-                                + dth2 * z_dth2 * t_e7bb80
-                                + z_dth2 * t_09f138)
-                            - dth3 * (d * d) * (z_dth2 * t_963bea + z_dth1 * t_a5df52)));
-            let t_216f40 = x
-                + -((s_th2 - s_th1 * t_dc7f48) * t_4ce094 + s_th1 * t_4ba326 + t_f4c69f * t_da4782)
-                    * inv_d
+                        * (d * d)
+                        * (z_dth2 * (dth3 * t_963bea + 2.0 * dth2 * t_e7bb80)
+                            + z_dth1 * (dth3 * t_a5df52 + 2.0 * dth1 * t_efb0fa)
+                            - dth3 * (z_dth2 * t_963bea + z_dth1 * t_a5df52)));
+            let t_7cdd6f = x
                 + m * -(s_th3 * (t_de2304 - t_3744d2) + 2.0 * s_th2 * (t_510c5d - t_39fac9)
                     - 3.0 * dth1 * s_th1 * t_6528ef
                     + 0.5
                         * d
                         * (2.0 * dth3 * z_dth3 * c_th3
                             + 6.0 * dth1 * z_dth1 * c_th1
-                            + 4.0 * dth2 * z_dth2 * c_th2));
-            let zdot_fwd_0 = t_216f40;
-            let t_527462 = y
-                + (c_th1 * t_4ba326
-                    - ((c_th1 * t_dc7f48 - c_th2) * t_4ce094 + t_655514 * t_da4782))
+                            + 4.0 * dth2 * z_dth2 * c_th2))
+                + -(s_th1 * t_3d1560 + (s_th2 - s_th1 * t_dc7f48) * t_513093 + t_f4c69f * t_f67f31)
+                    * inv_d;
+            let zdot_fwd_0 = t_7cdd6f;
+            let t_7522b1 = y
+                + (c_th1 * t_3d1560
+                    - (t_655514 * t_f67f31 + t_513093 * (c_th1 * t_dc7f48 - c_th2)))
                     * inv_d
                 + m * -(3.0 * dth1 * c_th1 * t_6528ef
                     - (c_th3 * (t_de2304 - t_3744d2) + 2.0 * c_th2 * (t_510c5d - t_39fac9))
@@ -2349,11 +2345,11 @@ pub mod ntrailer3 {
                         * (2.0 * dth3 * z_dth3 * s_th3
                             + 6.0 * dth1 * z_dth1 * s_th1
                             + 4.0 * dth2 * z_dth2 * s_th2))
-                - rkkt_l0_0 * t_216f40;
-            let zdot_fwd_1 = t_527462;
+                - rkkt_l0_0 * t_7cdd6f;
+            let zdot_fwd_1 = t_7522b1;
             let zdot_fwd_2 = s_th0;
-            let zdot_fwd_3 = -(rkkt_l1_0 * t_527462
-                + rkkt_l0_1 * t_216f40
+            let zdot_fwd_3 = -(rkkt_l0_1 * t_7cdd6f
+                + rkkt_l1_0 * t_7522b1
                 + dth0 * (z_dy * s_th0 + z_dx * c_th0));
             let t_ac9df6 = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
             let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
@@ -3407,7 +3403,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `v_dot` (6-vector).
         ///
-        /// Cost: 144 add, 240 mul, 20 div, 8 trig (624).
+        /// Cost: 139 add, 240 mul, 20 div, 8 trig (619).
         ///
         /// # Errors
         ///
@@ -3505,12 +3501,11 @@ pub mod ntrailer3 {
             let rkkt_d3_0 =
                 -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2)
                 + d * dth1
                     * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
                         + dth1 * (s_th2 * c_th1 - s_th1 * c_th2));
-            let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
             let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
@@ -3520,38 +3515,42 @@ pub mod ntrailer3 {
             let t_700af9 =
                 d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
             let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
-            let t_950cf2 = d_dth3 + gamma_dth3
-                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
-                    + t_6154fb * (t_44214e - t_700af9) * inv_d
-                    + 0.5
-                        * m
-                        * (dth3
-                            * (d * d * -(dth2 * t_963bea + dth1 * t_a5df52)
-                                - d * d * (dth1 * t_a5df52 + dth2 * t_963bea))
-                            + d * d * (2.0 * dth1 * t_93b47d + 2.0 * dth2 * t_09f138)));
+            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_26b069 = d_dth1 + gamma_dth1
+            let t_526384 = d_dth1 + gamma_dth1
                 - (d * m * (t_0cb26f * (t_44214e - t_700af9) + (t_8871a3 - t_6da001) * t_62d425)
                     - dth1 * t_7cac14 * t_7dea4c * inv_d
                     + 0.5
                         * m
-                        * (d * d * (2.0 * dth3 * t_93b47d + 2.0 * dth2 * t_99b0f5)
+                        * (d * d)
+                        * (2.0 * dth3 * t_93b47d
+                            + 2.0 * dth2 * t_99b0f5
                             + dth1
-                                * (d * d * -(dth2 * (t_2e7c34 - t_43079d) + dth3 * t_efb0fa)
-                                    - d * d * (dth3 * t_efb0fa + dth2 * (t_2e7c34 - t_43079d)))));
-            let t_9cb5c6 = dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34);
-            let t_71c85e = d_dth2 + gamma_dth2
-                - (0.5
-                    * m
-                    * (d * d * (2.0 * dth1 * t_99b0f5 + 2.0 * dth3 * t_09f138)
-                        + dth2 * (d * d * -t_9cb5c6 - d * d * t_9cb5c6))
-                    + (d * m * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
-                        + (t_8871a3 - t_6da001) * t_5a72ba * inv_d));
-            let t_652a3d = d_dx
+                                * -(2.0 * dth2 * (t_2e7c34 - t_43079d) + 2.0 * dth3 * t_efb0fa)));
+            let t_fce172 = d_dth2 + gamma_dth2
+                - (d * m * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
+                    + (t_8871a3 - t_6da001) * t_5a72ba * inv_d
+                    + 0.5
+                        * m
+                        * (d * d)
+                        * (2.0 * dth1 * t_99b0f5
+                            + 2.0 * dth3 * t_09f138
+                            + dth2
+                                * -(2.0 * dth3 * t_e7bb80 + 2.0 * dth1 * (t_43079d - t_2e7c34))));
+            let t_c7675e = d_dth3 + gamma_dth3
+                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
+                    + t_6154fb * (t_44214e - t_700af9) * inv_d
+                    + 0.5
+                        * m
+                        * (d * d)
+                        * (2.0 * dth1 * t_93b47d
+                            + dth3 * -(2.0 * dth2 * t_963bea + 2.0 * dth1 * t_a5df52)
+                            + 2.0 * dth2 * t_09f138));
+            let t_17b9ae = d_dx
                 + gamma_dx
-                + -(t_950cf2 * t_f4c69f + s_th1 * t_26b069 + t_71c85e * (s_th2 - s_th1 * t_dc7f48))
+                + -(s_th1 * t_526384 + (s_th2 - s_th1 * t_dc7f48) * t_fce172 + t_f4c69f * t_c7675e)
                     * inv_d
                 + m * -(0.5
                     * d
@@ -3560,8 +3559,8 @@ pub mod ntrailer3 {
                         + 6.0 * (dth1 * dth1) * c_th1)
                     + (2.0 * s_th2 * (t_8871a3 - t_6da001) + s_th3 * (t_44214e - t_700af9)
                         - 3.0 * dth1 * s_th1 * t_7cac14));
-            let vdot_fwd_0 = t_652a3d;
-            let t_7c785b = d_dy
+            let vdot_fwd_0 = t_17b9ae;
+            let t_214972 = d_dy
                 + gamma_dy
                 + m * -(3.0 * dth1 * c_th1 * t_7cac14
                     - (c_th3 * (t_44214e - t_700af9) + 2.0 * c_th2 * (t_8871a3 - t_6da001))
@@ -3570,14 +3569,14 @@ pub mod ntrailer3 {
                         * (4.0 * (dth2 * dth2) * s_th2
                             + 2.0 * (dth3 * dth3) * s_th3
                             + 6.0 * (dth1 * dth1) * s_th1))
-                + (c_th1 * t_26b069
-                    - (t_71c85e * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_950cf2))
+                + (c_th1 * t_526384
+                    - (t_655514 * t_c7675e + (c_th1 * t_dc7f48 - c_th2) * t_fce172))
                     * inv_d
-                - rkkt_l0_0 * t_652a3d;
-            let vdot_fwd_1 = t_7c785b;
+                - rkkt_l0_0 * t_17b9ae;
+            let vdot_fwd_1 = t_214972;
             let vdot_fwd_2 = d_dth0 + gamma_dth0;
             let vdot_fwd_3 =
-                -(rkkt_l0_1 * t_652a3d + rkkt_l1_0 * t_7c785b + dth0 * (dy * s_th0 + dx * c_th0));
+                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l1_0 * t_214972 + rkkt_l0_1 * t_17b9ae);
             let t_98cc4d = rkkt_dinv1_0 * vdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
             let vdot_0 = rkkt_dinv0_0 * vdot_fwd_0
                 - (rkkt_l0_0 * t_98cc4d + rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3);
@@ -3604,7 +3603,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(gamma, z_next)`: `gamma` (6-vector), `z_next` (6-vector).
         ///
-        /// Cost: 283 add, 492 mul, 30 div, 8 trig (1055).
+        /// Cost: 283 add, 489 mul, 30 div, 8 trig (1052).
         ///
         /// # Errors
         ///
@@ -3776,48 +3775,48 @@ pub mod ntrailer3 {
             let t_3eb645 = dth1 * t_dc7f48 * t_19f6b8;
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
-            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_96a098 = z_p_3 * t_efb0fa + z_p_5 * t_a5df52;
             let t_b5f7d8 = z_p_3 * (t_2e7c34 - t_43079d) + z_p_4 * (t_43079d - t_2e7c34);
-            let t_64f75d = s_th1
+            let t_38cda6 = z_p_5 * t_963bea + z_p_4 * t_e7bb80;
+            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
+            let t_f7223f = s_th2
                 - (0.5
                     * m
-                    * (d * d
-                        * (z_p_5 * t_93b47d
-                            + z_p_4 * t_99b0f5
-                            + dth3 * t_96a098
-                            + z_p_3 * -(dth2 * (t_2e7c34 - t_43079d) + dth3 * t_efb0fa)
-                            + dth2 * t_b5f7d8)
-                        - dth1 * (d * d) * (z_p_4 * (t_2e7c34 - t_43079d) + z_p_5 * t_efb0fa))
-                    + (d * m
-                        * ((t_8f3f1e - t_020989) * t_0cb26f + (t_3eb645 - t_e72332) * t_62d425)
-                        - dth1 * t_7dea4c * t_19f6b8 * inv_d));
-            let t_38cda6 = z_p_5 * t_963bea + z_p_4 * t_e7bb80;
-            let t_43e755 = s_th2
-                - (d * m * ((t_8f3f1e - t_020989) * t_77c205 - dth1 * t_62d425 * t_19f6b8)
-                    + (t_3eb645 - t_e72332) * t_5a72ba * inv_d
-                    + 0.5
-                        * m
-                        * (d * d
-                            * (z_p_4 * -(dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34))
-                                + dth1 * t_b5f7d8
-                                + dth3 * t_38cda6
-                                + z_p_5 * t_09f138
-                                + z_p_3 * t_99b0f5)
-                            - dth2 * (d * d) * (z_p_5 * t_e7bb80 + z_p_3 * (t_43079d - t_2e7c34))));
-            let t_e95b96 = s_th3
+                    * (d * d)
+                    * (z_p_4 * -(dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34))
+                        + dth1 * t_b5f7d8
+                        + dth3 * t_38cda6
+                        + z_p_5 * t_09f138
+                        + z_p_3 * t_99b0f5
+                        - dth2 * (z_p_5 * t_e7bb80 + z_p_3 * (t_43079d - t_2e7c34)))
+                    + (d * m * ((t_8f3f1e - t_020989) * t_77c205 - dth1 * t_62d425 * t_19f6b8)
+                        + (t_3eb645 - t_e72332) * t_5a72ba * inv_d));
+            let t_96a098 = z_p_3 * t_efb0fa + z_p_5 * t_a5df52;
+            let t_3e6e6d = s_th3
                 - ((t_8f3f1e - t_020989) * t_6154fb * inv_d
                     + d * m * ((t_3eb645 - t_e72332) * t_77c205 - dth1 * t_0cb26f * t_19f6b8)
                     + 0.5
                         * m
-                        * (d * d
-                            * (dth2 * t_38cda6
-                                + z_p_5 * -(dth2 * t_963bea + dth1 * t_a5df52)
-                                + z_p_4 * t_09f138
-                                + z_p_3 * t_93b47d
-                                + dth1 * t_96a098)
-                            - dth3 * (d * d) * (z_p_3 * t_a5df52 + z_p_4 * t_963bea)));
-            let t_ff6588 = x
+                        * (d * d)
+                        * (dth2 * t_38cda6
+                            + z_p_5 * -(dth2 * t_963bea + dth1 * t_a5df52)
+                            + z_p_4 * t_09f138
+                            + z_p_3 * t_93b47d
+                            + dth1 * t_96a098
+                            - dth3 * (z_p_3 * t_a5df52 + z_p_4 * t_963bea)));
+            let t_ded630 = s_th1
+                - (0.5
+                    * m
+                    * (d * d)
+                    * (z_p_5 * t_93b47d
+                        + z_p_4 * t_99b0f5
+                        + dth3 * t_96a098
+                        + z_p_3 * -(dth2 * (t_2e7c34 - t_43079d) + dth3 * t_efb0fa)
+                        + dth2 * t_b5f7d8
+                        - dth1 * (z_p_4 * (t_2e7c34 - t_43079d) + z_p_5 * t_efb0fa))
+                    + (d * m
+                        * ((t_8f3f1e - t_020989) * t_0cb26f + (t_3eb645 - t_e72332) * t_62d425)
+                        - dth1 * t_7dea4c * t_19f6b8 * inv_d));
+            let t_52f579 = x
                 + m * -(0.5
                     * d
                     * (6.0 * z_p_3 * dth1 * c_th1
@@ -3825,10 +3824,13 @@ pub mod ntrailer3 {
                         + 4.0 * z_p_4 * dth2 * c_th2)
                     + (s_th3 * (t_8f3f1e - t_020989) + 2.0 * s_th2 * (t_3eb645 - t_e72332)
                         - 3.0 * dth1 * s_th1 * t_19f6b8))
-                + -(s_th1 * t_64f75d + (s_th2 - s_th1 * t_dc7f48) * t_43e755 + t_f4c69f * t_e95b96)
+                + -((s_th2 - s_th1 * t_dc7f48) * t_f7223f + t_f4c69f * t_3e6e6d + s_th1 * t_ded630)
                     * inv_d;
-            let zdot_fwd_0 = t_ff6588;
-            let t_b7c5f0 = y
+            let zdot_fwd_0 = t_52f579;
+            let t_146b6f = y
+                + (c_th1 * t_ded630
+                    - (t_655514 * t_3e6e6d + (c_th1 * t_dc7f48 - c_th2) * t_f7223f))
+                    * inv_d
                 + m * -(0.5
                     * d
                     * (2.0 * z_p_5 * dth3 * s_th3
@@ -3836,15 +3838,12 @@ pub mod ntrailer3 {
                         + 4.0 * z_p_4 * dth2 * s_th2)
                     + (3.0 * dth1 * c_th1 * t_19f6b8
                         - (2.0 * c_th2 * (t_3eb645 - t_e72332) + c_th3 * (t_8f3f1e - t_020989))))
-                + (c_th1 * t_64f75d
-                    - (t_655514 * t_e95b96 + (c_th1 * t_dc7f48 - c_th2) * t_43e755))
-                    * inv_d
-                - rkkt_l0_0 * t_ff6588;
-            let zdot_fwd_1 = t_b7c5f0;
+                - rkkt_l0_0 * t_52f579;
+            let zdot_fwd_1 = t_146b6f;
             let zdot_fwd_2 = s_th0;
             let zdot_fwd_3 = -(dth0 * (z_p_0 * c_th0 + z_p_1 * s_th0)
-                + rkkt_l1_0 * t_b7c5f0
-                + rkkt_l0_1 * t_ff6588);
+                + rkkt_l1_0 * t_146b6f
+                + rkkt_l0_1 * t_52f579);
             let t_a52d1e = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
             let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
                 - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_a52d1e);

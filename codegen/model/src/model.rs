@@ -179,11 +179,9 @@ impl Model {
                 syms: &syms,
             }
             .rhs();
-            // Factored twice, as every block was before the route choice kept its `rhs`:
-            // `factor_common` is not idempotent on every sum (a second pass can still pull a
-            // factor out), and the emitted right-hand side must be the one costed here.
-            let once = factored(&mut ctx, rhs, !options.keep_flat_sums);
-            let rhs = factored(&mut ctx, once, !options.keep_flat_sums);
+            // Factored here (`factor_common` is idempotent, so the final pass over the blocks
+            // leaves it as costed): the emitted right-hand side is the one costed.
+            let rhs = factored(&mut ctx, rhs, !options.keep_flat_sums);
             // One CSE per candidate: both costs read it, and the chosen one is kept for the
             // emitter (`Model::program`).
             let program = block_program(&ctx, &syms, &rhs);

@@ -80,3 +80,33 @@ fn the_unicycle_multiplier_factors_out_the_turn_rate() {
         "{all}"
     );
 }
+
+/// Factoring is idempotent: a second `factor_common` over every emitted expression changes
+/// nothing (one bottom-up pass used to leave sums rebuilt from factored children unvisited, so
+/// a second pass still changed the N = 3 trailer's right-hand side).
+#[test]
+fn factoring_is_idempotent_on_every_block() {
+    for spec in SPECS {
+        let mut m = model(&load(spec), None);
+        let exprs: Vec<nhpid_sym::Id> = m
+            .blocks
+            .iter()
+            .flat_map(|b| {
+                let steps = b.plan.steps.iter().flat_map(|s| match s {
+                    nhpid_model::Step::Compute { exprs, .. } => exprs.clone(),
+                    _ => Vec::new(),
+                });
+                steps.chain(b.output_exprs()).collect::<Vec<_>>()
+            })
+            .collect();
+        for e in exprs {
+            let again = m.ctx.factor_common(e);
+            assert_eq!(
+                again,
+                e,
+                "{spec}: a second pass changes {}",
+                m.ctx.display(e)
+            );
+        }
+    }
+}

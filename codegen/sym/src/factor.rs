@@ -8,6 +8,10 @@
 //! construction never expands products of sums, so the factored form survives.
 
 use crate::hash::HashMap;
+
+/// A bound on [`Ctx::factor_common`]'s passes (each saves a multiplication, so it ends anyway;
+/// the shipped systems reach the fixed point in two or three).
+const MAX_PASSES: usize = 8;
 use crate::node::NodeData;
 use crate::{Ctx, Id};
 
@@ -23,15 +27,34 @@ impl Ctx {
     /// let e = cx.add(&[t1, t2, s]);
     /// let f = cx.factor_common(e);
     /// assert_eq!(cx.display(f), "s + w*(s*y + c*x)");
+    /// assert_eq!(cx.factor_common(f), f, "idempotent");
     /// ```
     pub fn factor_common(&mut self, e: Id) -> Id {
+        // One bottom-up pass can leave work for the next: a sum rebuilt from factored children
+        // (a cofactor sum that now shares a factor with its siblings) is not revisited in the
+        // same pass. Repeat to the fixed point, so the result is idempotent; each round that
+        // changes anything saves a multiplication, and passes over unchanged nodes are memoised.
+        let mut r = self.factor_pass(e);
+        for _ in 0..MAX_PASSES {
+            let again = self.factor_pass(r);
+            if again == r {
+                break;
+            }
+            r = again;
+        }
+        self.factor_memo.insert(e, r);
+        r
+    }
+
+    /// One bottom-up pass of [`Ctx::factor_common`].
+    fn factor_pass(&mut self, e: Id) -> Id {
         if let Some(&r) = self.factor_memo.get(&e) {
             return r;
         }
         let r = match self.data(e).clone() {
             NodeData::Num(_) | NodeData::Sym(..) => e,
             NodeData::Add(ts) => {
-                let new: Vec<Id> = ts.iter().map(|&t| self.factor_common(t)).collect();
+                let new: Vec<Id> = ts.iter().map(|&t| self.factor_pass(t)).collect();
                 let mut r = self.factor_sum(new);
                 // Grouping can make a factor common that was not (`x·C + y·C` once `C` is
                 // collected from `x·c₁ + x·c₂ + y·c₁ + y·c₂`): again until nothing changes, so
@@ -46,15 +69,15 @@ impl Ctx {
                 r
             }
             NodeData::Mul(fs) => {
-                let new: Vec<Id> = fs.iter().map(|&f| self.factor_common(f)).collect();
+                let new: Vec<Id> = fs.iter().map(|&f| self.factor_pass(f)).collect();
                 if new[..] == fs[..] { e } else { self.mul(&new) }
             }
             NodeData::Pow(b, ex) => {
-                let nb = self.factor_common(b);
+                let nb = self.factor_pass(b);
                 if nb == b { e } else { self.pow(nb, ex) }
             }
             NodeData::Func(f, a) => {
-                let na = self.factor_common(a);
+                let na = self.factor_pass(a);
                 if na == a { e } else { self.func(f, na) }
             }
         };
