@@ -221,3 +221,12 @@ fn certify_refuses_undefined_constants_and_flags_a_loop_outside_the_theorem() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// A rotation's range is a ball about the identity: `Q=0:ANGLE`. A nonzero lower end used to be
+/// dropped without a word (`Q=1:2` sampled the 2-rad ball); now it is refused.
+#[test]
+fn a_rotation_range_must_start_at_zero() {
+    let (code, _, err) = nhpid(&["critical", "specs/spherical_robot.nhpid", "--box", "Q=1:2"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("Q=0:ANGLE"), "{err}");
+}

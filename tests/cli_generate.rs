@@ -141,3 +141,33 @@ fn check_of_a_missing_file_says_it_does_not_exist() {
     assert!(err.contains("does not exist"), "{err}");
     assert!(!err.contains("stale"), "{err}");
 }
+
+/// The command `--check` suggests regenerates the same file: it repeats the flags that shape
+/// the output (`--controller`, `--float f32`, `--fixed-params`).
+#[test]
+fn check_suggests_the_command_with_the_same_flags() {
+    let missing = scratch("controller-f32-missing.rs");
+    let _ = std::fs::remove_file(&missing);
+    let o = Command::new(env!("CARGO_BIN_EXE_nhpid"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "generate",
+            "specs/diffdrive.nhpid",
+            "--controller",
+            "--float",
+            "f32",
+            "--fixed-params",
+            "-o",
+            missing.to_str().unwrap(),
+            "--check",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(
+            "nhpid generate specs/diffdrive.nhpid --controller --float f32 --fixed-params -o"
+        ),
+        "{err}"
+    );
+}

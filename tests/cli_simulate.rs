@@ -320,3 +320,28 @@ fn generate_names_the_spec_the_same_way_from_any_directory() {
         assert_eq!(text(&o).0, first);
     }
 }
+
+/// `--set` of a parameter that zeroes the chosen route's symbolic pivot is refused before the
+/// run (E0916, suggesting kkt), and runs on `--route kkt`, where it is a valid value.
+#[test]
+fn a_set_that_zeroes_a_route_pivot_is_refused_and_kkt_runs_it() {
+    let spec = scratch("param_pivot.nhpid");
+    std::fs::write(
+        &spec,
+        "system ParamPivot {\n    space x: R, y: R, theta: S1, z: R;\n    param k = 1;\n    metric [[1, 0.1, 0, 0], [0.1, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]];\n    constraint k * dz + sin(theta) * dx - cos(theta) * dy;\n    morse 0.5 * (x^2 + y^2 + z^2) + (1 - cos(theta));\n    gains kp = 20, kd = 2, ki = 0.5;\n    initial x = 1, y = 0.5, theta = 0.3, z = 0.2;\n}\n",
+    )
+    .unwrap();
+    let spec = spec.to_str().unwrap();
+    let refused = nhpid(&["simulate", spec, "--t-end", "1", "--set", "k=0"]);
+    let (_, err) = text(&refused);
+    assert!(!refused.status.success());
+    assert!(
+        err.contains("E0916") && err.contains("--route kkt"),
+        "{err}"
+    );
+    let ran = nhpid(&[
+        "simulate", spec, "--t-end", "1", "--set", "k=0", "--route", "kkt",
+    ]);
+    let (out, err) = text(&ran);
+    assert!(ran.status.success(), "{out}\n{err}");
+}

@@ -130,7 +130,16 @@ impl Domain {
             if let Some(axis) = d.axes.iter_mut().find(|a| a.name() == name) {
                 match axis {
                     Axis::Scalar { range, .. } | Axis::Velocity { range, .. } => *range = *r,
-                    Axis::Rotation { max_angle, .. } => *max_angle = Some(r.hi.abs()),
+                    Axis::Rotation { max_angle, .. } => {
+                        // A ball of rotations about the identity: its radius is the only bound.
+                        if r.lo != 0.0 || !(r.hi > 0.0) {
+                            return Err(AnalysisError::Invalid(format!(
+                                "`{name}={}:{}`: a rotation range is a ball about the identity, written `{name}=0:ANGLE` with ANGLE > 0",
+                                r.lo, r.hi
+                            )));
+                        }
+                        *max_angle = Some(r.hi)
+                    }
                 }
                 continue;
             }

@@ -34,6 +34,21 @@ pub struct Args {
     pub fixed_params: bool,
 }
 
+/// The flags that shape the output, as the command that regenerates the file must repeat them.
+fn flags(args: &Args) -> String {
+    let mut f = String::new();
+    if args.controller {
+        f.push_str(" --controller");
+        if args.float == nhpid_emit::Float::F32 {
+            f.push_str(" --float f32");
+        }
+    }
+    if args.fixed_params {
+        f.push_str(" --fixed-params");
+    }
+    f
+}
+
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let label = stable_label(&args.spec);
     let source = std::fs::read_to_string(&args.spec)
@@ -66,7 +81,11 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
                 .map_err(|e| CliError::new(e.to_string()))?;
         }
         (Some(path), true) => {
-            let regenerate = format!("nhpid generate {label} -o {}", path.display());
+            let regenerate = format!(
+                "nhpid generate {label}{} -o {}",
+                flags(&args),
+                path.display()
+            );
             if !path.exists() {
                 return Err(CliError::new(format!(
                     "{} does not exist: generate it with `{regenerate}`",

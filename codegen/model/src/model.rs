@@ -71,9 +71,17 @@ pub struct Model {
     pub warnings: Vec<Diagnostic>,
     /// Each block's straight-line program, built once ([`Model::program`]).
     programs: Programs,
+    /// The chosen route's parameter-only divisors ([`crate::route::Route::divisors`]).
+    divisors: Vec<Id>,
 }
 
 impl Model {
+    /// The parameter-only expressions the chosen route divides by (empty on the closed and kkt
+    /// routes): nonzero at the defaults, re-checked by [`Model::check_parameters`].
+    pub fn divisors(&self) -> &[Id] {
+        &self.divisors
+    }
+
     /// Derive the model of a checked system. Errors are spec diagnostics.
     ///
     /// ```
@@ -149,7 +157,7 @@ impl Model {
         if requested == Some(RouteKind::NullSpace) && basis.is_none() {
             let d = Diagnostic::error(nhpid_spec::codes::NULL_SPACE_ROUTE_UNAVAILABLE, "the null-space projection route needs a symbolic basis of the distribution", system.name_span)
                 .with_note("every constraint must be solvable for a velocity through a constant (or parameter) pivot, or have exactly two coefficients (a, b) with a² + b² constant, like sin θ·dx − cos θ·dy")
-                .with_help("choose the `reduced`, `kkt` or `auto` route (`option projection` in the spec, `--route` on the command line)");
+                .with_help(&format!("choose {} (`option projection` in the spec, `--route` on the command line)", available_routes(closed.is_some(), elimination.is_some())));
             return Err(vec![d]);
         }
         let allowed = |r: RouteKind| requested.is_none() || requested == Some(r);
@@ -202,6 +210,7 @@ impl Model {
             })
             .expect("the KKT route is always a candidate unless another was forced");
         let chosen = candidates.swap_remove(best);
+        let divisors = chosen.divisors();
         let rhs = rhs_blocks.swap_remove(best);
         let rhs_program = rhs_programs.swap_remove(best);
         let route = chosen.kind();
@@ -247,6 +256,7 @@ impl Model {
             .collect();
         let programs = Programs::new(&blocks, seeds);
         Ok(Model {
+            divisors,
             system: system.clone(),
             ctx,
             syms,
@@ -384,6 +394,20 @@ fn factored(ctx: &mut Ctx, mut block: Block, factor: bool) -> Block {
         }
     }
     block
+}
+
+/// The routes a system has besides the null-space one, as the help of E0915 lists them.
+fn available_routes(closed: bool, reduced: bool) -> String {
+    let mut routes = Vec::new();
+    if closed {
+        routes.push("`closed`");
+    }
+    if reduced {
+        routes.push("`reduced`");
+    }
+    routes.extend(["`kkt`", "`auto`"]);
+    let last = routes.pop().expect("two at least");
+    format!("the {} or {last} route", routes.join(", "))
 }
 
 /// A block's cost under `model` (program and numeric parts weighed by class), from its program

@@ -68,6 +68,7 @@ fn identity(ctx: &mut Ctx, m: usize, n: usize) -> Elimination {
         f: Mat::new(n, 0, Vec::new()),
         eliminated: Vec::new(),
         remaining: (0..m).collect(),
+        divisors: Vec::new(),
     }
 }
 
@@ -165,6 +166,7 @@ fn apply(ctx: &mut Ctx, elim: &mut Elimination, i: usize, finish: Finish) {
     // as `t r`); `keep`: the free columns after the step, as expressions.
     let (t, d, keep): (Vec<Id>, Vec<Id>, Vec<Vec<Id>>) = match finish {
         Finish::Pivot { p, c, d } => {
+            elim.divisors.push(c[p]);
             let one = ctx.one();
             let inv = ctx.div(one, c[p]);
             let sp = col(&elim.e, p);
@@ -184,6 +186,7 @@ fn apply(ctx: &mut Ctx, elim: &mut Elimination, i: usize, finish: Finish) {
             (t, d, keep)
         }
         Finish::Pair { p, q, rho, d, ab } => {
+            elim.divisors.push(rho);
             let (a, b) = ab;
             let one = ctx.one();
             let rinv = ctx.div(one, rho);

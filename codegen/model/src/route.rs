@@ -89,6 +89,16 @@ pub enum Route {
 }
 
 impl Route {
+    /// The parameter-only expressions the route divides by symbolically (see
+    /// [`Elimination::divisors`]; the closed route's `G⁻¹` is covered by the metric checks).
+    pub fn divisors(&self) -> Vec<Id> {
+        match self {
+            Route::Closed(_) | Route::Kkt => Vec::new(),
+            Route::Reduced(e) => e.divisors.clone(),
+            Route::NullSpace(b) => [&b.outer.divisors[..], &b.inner.divisors[..]].concat(),
+        }
+    }
+
     pub fn kind(&self) -> RouteKind {
         match self {
             Route::Closed(_) => RouteKind::Closed,
@@ -325,6 +335,10 @@ pub struct Elimination {
     pub eliminated: Vec<usize>,
     /// Remaining rows `S`.
     pub remaining: Vec<usize>,
+    /// The parameter-only expressions the elimination divides by (its pivots, and the
+    /// null-space route's `a² + b²`): nonzero at the defaults, checked again when parameters
+    /// change at run time ([`crate::Model::check_parameters`]).
+    pub divisors: Vec<Id>,
 }
 
 impl Elimination {
@@ -346,6 +360,7 @@ impl Elimination {
         let mut free = vec![true; n];
         let mut touched = vec![false; n];
         let mut eliminated = Vec::new();
+        let mut divisors = Vec::new();
         let mut remaining: Vec<usize> = (0..m).collect();
         loop {
             let mut progress = false;
@@ -365,6 +380,7 @@ impl Elimination {
                     (param_only && nonzero(ctx, c)).then_some((p, c))
                 });
                 let Some((p, c)) = pivot else { continue };
+                divisors.push(c);
                 let inv = ctx.div(one, c);
                 let minv = ctx.neg(inv);
                 let mut row_e = vec![zero; n];
@@ -416,6 +432,7 @@ impl Elimination {
             f,
             eliminated,
             remaining,
+            divisors,
         })
     }
 

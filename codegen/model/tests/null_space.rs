@@ -116,4 +116,43 @@ fn no_basis_means_no_null_space_route() {
     .expect("no basis: an error");
     assert_eq!(err[0].code, nhpid_spec::codes::NULL_SPACE_ROUTE_UNAVAILABLE);
     assert!(err[0].message.contains("null-space"), "{}", err[0].message);
+    // The help suggests exactly the routes this system has (the ones `auto` weighed).
+    let help = err[0].help.clone().unwrap_or_default();
+    for r in RouteKind::ALL {
+        let offered = auto.route_costs.iter().any(|c| c.route == r);
+        assert_eq!(
+            help.contains(&format!("`{}`", r.name())),
+            offered,
+            "{r:?} in {help}"
+        );
+    }
+}
+
+/// A pivot that depends on a parameter is chosen because it is nonzero at the defaults; a
+/// run-time value that makes it zero is E0916 before any division happens (the metric and the
+/// constraints stay fine: only the elimination breaks).
+pub const PARAM_PIVOT: &str = "system ParamPivot {\n    space x: R, y: R, theta: S1, z: R;\n    param k = 1;\n    metric [[1, 0.1, 0, 0], [0.1, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]];\n    constraint k * dz + sin(theta) * dx - cos(theta) * dy;\n    morse 0.5 * (x^2 + y^2 + z^2) + (1 - cos(theta));\n    gains kp = 20, kd = 2, ki = 0.5;\n}\n";
+
+#[test]
+fn a_parameter_that_zeroes_a_pivot_is_refused_at_run_time() {
+    let sys = load_src(PARAM_PIVOT);
+    for route in [None, Some(RouteKind::Reduced), Some(RouteKind::NullSpace)] {
+        let m = model(&sys, route);
+        assert!(
+            matches!(m.route, RouteKind::Reduced | RouteKind::NullSpace),
+            "{:?}",
+            m.route_costs
+        );
+        assert!(!m.divisors().is_empty());
+        assert!(m.check_parameters(&[2.0]).is_ok());
+        let err = m
+            .check_parameters(&[0.0])
+            .expect_err("k = 0 zeroes the pivot");
+        assert_eq!(err[0].code, nhpid_spec::codes::ROUTE_PIVOT_VANISHES);
+        assert!(err[0].help.as_deref().unwrap_or("").contains("kkt"));
+    }
+    // The full KKT system divides by nothing symbolic: k = 0 is a valid value there.
+    let kkt = model(&sys, Some(RouteKind::Kkt));
+    assert!(kkt.divisors().is_empty());
+    assert!(kkt.check_parameters(&[0.0]).is_ok());
 }

@@ -124,6 +124,8 @@ pub const REDUCED_ROUTE_UNAVAILABLE: &str = "E0913";
 pub const MORSE_NOT_FINITE: &str = "E0914";
 /// The null-space projection route was forced where no symbolic basis of `D` is found.
 pub const NULL_SPACE_ROUTE_UNAVAILABLE: &str = "E0915";
+/// Run-time parameter values make a parameter-only pivot of the chosen elimination route zero.
+pub const ROUTE_PIVOT_VANISHES: &str = "E0916";
 /// (emitter) The system name would shadow a type name the generated Rust uses.
 pub const NAME_CLASH: &str = "E0920";
 /// The `input` items do not span `D*` at a sample configuration (under-actuated on `D`) and the
@@ -195,6 +197,7 @@ pub const ALL: &[&str] = &[
     REDUCED_ROUTE_UNAVAILABLE,
     MORSE_NOT_FINITE,
     NULL_SPACE_ROUTE_UNAVAILABLE,
+    ROUTE_PIVOT_VANISHES,
     NAME_CLASH,
     UNDER_ACTUATED,
     PARTIAL_ACTUATION,
