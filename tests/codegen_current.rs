@@ -214,3 +214,15 @@ fn ntrailers_to_12_are_exactly_what_rustfmt_prints() {
         .collect();
     assert_rustfmt_clean(&specs);
 }
+
+/// Long names: a 35-character angle makes `let (s_…, c_…) = ….sin_cos();` longer than
+/// `fn_call_width` (60), which rustfmt's tuple patterns do not use (they are bounded by
+/// `max_width`); the printer used to break the pattern where rustfmt breaks after `=`.
+#[test]
+fn long_coordinate_names_are_exactly_what_rustfmt_prints() {
+    let long = format!("t{}", "h".repeat(34));
+    let src = std::fs::read_to_string(root("specs/unicycle.nhpid"))
+        .unwrap()
+        .replace("theta", &long);
+    assert_rustfmt_clean(&[("unicycle_long_names.nhpid".to_string(), src)]);
+}

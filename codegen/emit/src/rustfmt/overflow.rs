@@ -90,12 +90,23 @@ pub struct List<'a> {
 
 /// `ident(items)`, as rustfmt's `rewrite_with_parens`.
 pub fn parens<'a>(ident: &'a str, items: Vec<Arg<'a>>, shape: Shape) -> Option<String> {
+    parens_within(ident, items, shape, FN_CALL_WIDTH)
+}
+
+/// `ident(items)` with items laid out on one line up to `item_max_width` (calls use
+/// `fn_call_width`; rustfmt's tuple patterns pass `max_width`).
+pub fn parens_within<'a>(
+    ident: &'a str,
+    items: Vec<Arg<'a>>,
+    shape: Shape,
+    item_max_width: usize,
+) -> Option<String> {
     List {
         ident,
         items,
         prefix: "(",
         suffix: ")",
-        item_max_width: FN_CALL_WIDTH,
+        item_max_width,
         force_trailing: None,
         kind: Kind::Call,
     }

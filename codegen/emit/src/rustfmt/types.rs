@@ -4,7 +4,7 @@
 use super::exprs::{self, flat};
 use super::overflow::{self, Arg};
 use super::shape::Shape;
-use super::wrap_str;
+use super::{MAX_WIDTH, wrap_str};
 use quote::ToTokens;
 use syn::{GenericArgument, Pat, PathArguments, Type};
 
@@ -278,12 +278,14 @@ pub fn pat(p: &Pat, shape: Shape) -> Option<String> {
             if items.is_empty() {
                 return Some("()".into());
             }
-            overflow::parens("", items, shape)
+            // rustfmt's `rewrite_tuple_pat` bounds the one-line form by `max_width`, not by
+            // `fn_call_width` as calls are.
+            overflow::parens_within("", items, shape, MAX_WIDTH)
         }
         Pat::TupleStruct(t) => {
             let name = path(&t.path, false);
             let items: Vec<Arg> = t.elems.iter().map(Arg::Pat).collect();
-            overflow::parens(&name, items, shape)
+            overflow::parens_within(&name, items, shape, MAX_WIDTH)
         }
         _ => wrap_str(pat_flat(p), shape),
     }
