@@ -4,7 +4,7 @@
 use super::exprs::{self, can_be_overflowed_expr, is_method_call, is_nested_call, is_simple_expr};
 use super::lists::{self, Definitive, Item, ListFormatting, ListTactic, Trailing};
 use super::shape::Shape;
-use super::{FN_CALL_WIDTH, TAB, count_newlines, first_line_width, last_line_width};
+use super::{TAB, count_newlines, first_line_width, last_line_width};
 use std::cell::Cell;
 
 thread_local! {
@@ -88,13 +88,8 @@ pub struct List<'a> {
     pub kind: Kind,
 }
 
-/// `ident(items)`, as rustfmt's `rewrite_with_parens`.
-pub fn parens<'a>(ident: &'a str, items: Vec<Arg<'a>>, shape: Shape) -> Option<String> {
-    parens_within(ident, items, shape, FN_CALL_WIDTH)
-}
-
-/// `ident(items)` with items laid out on one line up to `item_max_width` (calls use
-/// `fn_call_width`; rustfmt's tuple patterns pass `max_width`).
+/// `ident(items)`, as rustfmt's `rewrite_with_parens`, with items laid out on one line up to
+/// `item_max_width` (calls use `fn_call_width`; rustfmt's tuple patterns pass `max_width`).
 pub fn parens_within<'a>(
     ident: &'a str,
     items: Vec<Arg<'a>>,
