@@ -114,6 +114,7 @@ impl<'a> Builder<'a> {
                     basis,
                     g: &geo.g,
                     a: &geo.a,
+                    definite: geo.metric_invertible,
                     factor: None,
                 };
             }

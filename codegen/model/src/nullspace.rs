@@ -74,7 +74,7 @@ fn identity(ctx: &mut Ctx, m: usize, n: usize) -> Elimination {
 
 /// `u = T w + P h` with every row of `a` eliminated; `None` when some row cannot be finished.
 /// `nonzero` decides whether a parameter-only expression is safe to divide by (at the defaults).
-pub fn complete(ctx: &mut Ctx, a: &Mat, nonzero: &dyn Fn(&Ctx, Id) -> bool) -> Option<Elimination> {
+fn complete(ctx: &mut Ctx, a: &Mat, nonzero: &dyn Fn(&Ctx, Id) -> bool) -> Option<Elimination> {
     let mut elim = identity(ctx, a.rows, a.cols);
     while !elim.remaining.is_empty() {
         let step = elim

@@ -534,6 +534,9 @@ pub enum Solver<'a> {
         basis: &'a Basis,
         g: &'a Mat,
         a: &'a Mat,
+        /// Whether `G` itself is positive definite: only the full-system fallback for
+        /// multipliers reads it (`TᵀĜT` is definite either way).
+        definite: bool,
         factor: Option<(Factorisation, Mat, Mat)>,
     },
 }
@@ -553,6 +556,7 @@ impl Solver<'_> {
             g: gm,
             a,
             factor,
+            ..
         } = self
         {
             return basis_primal(ctx, pb, label, basis, gm, a, factor, g, h);
@@ -660,18 +664,10 @@ impl Solver<'_> {
                     .collect();
                 (u, mu)
             }
-            Solver::Basis { g: gm, a, .. } => {
-                // Multipliers need the full system; G may be degenerate here.
-                let definite = false;
-                let mut full = Solver::Kkt {
-                    g: gm,
-                    a,
-                    definite,
-                    factor: None,
-                };
-                full.kkt(ctx, pb, label, g, h)
-            }
             Solver::Reduced {
+                g: gm, a, definite, ..
+            }
+            | Solver::Basis {
                 g: gm, a, definite, ..
             } => {
                 // Multipliers are not available from the reduced system: solve the full one
