@@ -208,6 +208,23 @@ impl System for TapeSystem {
         &self.layout
     }
 
+    fn reference(&self, t: f64) -> Option<Result<Vec<f64>, SystemError>> {
+        if !self.eval.has_block(BlockKind::Reference) {
+            return None;
+        }
+        let nq = self.layout.config_len();
+        let time = [t];
+        let inputs = BlockInputs {
+            time: &time,
+            ..self.inputs(&[], &[], &[])
+        };
+        let mut g = Vec::new();
+        Some(
+            self.run(BlockKind::Reference, &inputs, |out| g = out[..nq].to_vec())
+                .map(|()| g),
+        )
+    }
+
     fn name(&self) -> &str {
         &self.name
     }
@@ -265,27 +282,59 @@ impl System for TapeSystem {
         v_dot: &mut [f64],
         z_dot: &mut [f64],
     ) -> Result<(), SystemError> {
+        self.rhs_at(0.0, q, v, z, v_dot, z_dot)
+    }
+
+    fn rhs_at(
+        &self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        z: &[f64],
+        v_dot: &mut [f64],
+        z_dot: &mut [f64],
+    ) -> Result<(), SystemError> {
         let n = v.len();
+        let time = [t];
+        let inputs = BlockInputs {
+            time: &time,
+            ..self.inputs(q, v, z)
+        };
         if self.through_inputs {
             // Under-actuated: the plant gets what the inputs can apply, not γ itself.
-            let u = self.actuator_commands(q, v, z)?;
+            let u = self.actuator_commands_at(t, q, v, z)?;
             let zero = vec![0.0; n];
             SampledSystem::plant(self, q, v, &zero, &u, v_dot)?;
-            return self.run(BlockKind::Integral, &self.inputs(q, v, z), |out| {
+            return self.run(BlockKind::Integral, &inputs, |out| {
                 z_dot.copy_from_slice(out)
             });
         }
-        self.run(BlockKind::Rhs, &self.inputs(q, v, z), |out| {
+        self.run(BlockKind::Rhs, &inputs, |out| {
             v_dot.copy_from_slice(&out[..n]);
             z_dot.copy_from_slice(&out[n..2 * n]);
         })
     }
 
     fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
+        self.observe_at(0.0, q, v, z)
+    }
+
+    fn observe_at(
+        &self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        z: &[f64],
+    ) -> Result<Observation, SystemError> {
         let n = v.len();
         let m = self.layout.constraints();
         let mut obs = None;
-        self.run(BlockKind::Observe, &self.inputs(q, v, z), |out| {
+        let time = [t];
+        let inputs = BlockInputs {
+            time: &time,
+            ..self.inputs(q, v, z)
+        };
+        self.run(BlockKind::Observe, &inputs, |out| {
             obs = Some(Observation {
                 morse: out[0],
                 kinetic_energy: out[1],
@@ -304,9 +353,22 @@ impl System for TapeSystem {
         z: &[f64],
         c: &LyapunovConstants,
     ) -> Result<f64, SystemError> {
+        self.lyapunov_at(0.0, q, v, z, c)
+    }
+
+    fn lyapunov_at(
+        &self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        z: &[f64],
+        c: &LyapunovConstants,
+    ) -> Result<f64, SystemError> {
         let l = [c.alpha, c.beta, c.gamma, c.sigma];
+        let time = [t];
         let inputs = BlockInputs {
             lyapunov: &l,
+            time: &time,
             ..self.inputs(q, v, z)
         };
         let mut w = 0.0;
@@ -334,13 +396,26 @@ impl System for TapeSystem {
     }
 
     fn actuator_commands(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Vec<f64>, SystemError> {
+        self.actuator_commands_at(0.0, q, v, z)
+    }
+
+    fn actuator_commands_at(
+        &self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        z: &[f64],
+    ) -> Result<Vec<f64>, SystemError> {
         if self.input_names.is_empty() {
             return Ok(Vec::new());
         }
         let mut gamma = Vec::new();
-        self.run(BlockKind::Pid, &self.inputs(q, v, z), |out| {
-            gamma = out.to_vec()
-        })?;
+        let time = [t];
+        let at = BlockInputs {
+            time: &time,
+            ..self.inputs(q, v, z)
+        };
+        self.run(BlockKind::Pid, &at, |out| gamma = out.to_vec())?;
         let inputs = BlockInputs {
             covector: &gamma,
             ..self.inputs(q, v, z)

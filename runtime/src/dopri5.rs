@@ -100,15 +100,17 @@ impl Dopri5 {
     pub fn start<S: System + ?Sized>(
         &mut self,
         rhs: &mut Rhs<'_, S>,
+        t: f64,
         y: &[f64],
     ) -> Result<(), SystemError> {
-        rhs.embedded(y, &mut self.k[0])
+        rhs.embedded(t, y, &mut self.k[0])
     }
 
     /// Hairer's starting step heuristic (needs [`Self::start`] first).
     pub fn initial_step<S: System + ?Sized>(
         &mut self,
         rhs: &mut Rhs<'_, S>,
+        t: f64,
         y: &[f64],
         h_max: f64,
     ) -> Result<f64, SystemError> {
@@ -131,7 +133,7 @@ impl Dopri5 {
             self.tmp[i] = y[i] + h0 * self.k[0][i];
         }
         let (tmp, k1) = (&self.tmp, &mut self.k[1]);
-        rhs.embedded(tmp, k1)?;
+        rhs.embedded(t + h0, tmp, k1)?;
         let d2 =
             rms(&mut (0..y.len()).map(|i| (self.k[1][i] - self.k[0][i]) / self.weight(y[i], y[i])))
                 / h0;
@@ -149,10 +151,13 @@ impl Dopri5 {
     pub fn attempt<S: System + ?Sized>(
         &mut self,
         rhs: &mut Rhs<'_, S>,
+        t: f64,
         y: &[f64],
         h: f64,
     ) -> Result<f64, SystemError> {
         let rows: [&[f64]; 5] = [&A2, &A3, &A4, &A5, &A6];
+        // the nodes c₂…c₆ of the stages (c₇ = 1: the FSAL stage at the new point)
+        const C: [f64; 5] = [0.2, 0.3, 0.8, 8.0 / 9.0, 1.0];
         for (s, row) in rows.iter().enumerate() {
             for i in 0..y.len() {
                 let mut acc = 0.0;
@@ -162,7 +167,7 @@ impl Dopri5 {
                 self.tmp[i] = y[i] + h * acc;
             }
             let (tmp, k) = (&self.tmp, &mut self.k[s + 1]);
-            rhs.embedded(tmp, k)?;
+            rhs.embedded(t + C[s] * h, tmp, k)?;
         }
         for i in 0..y.len() {
             let mut acc = 0.0;
@@ -172,7 +177,7 @@ impl Dopri5 {
             self.y_new[i] = y[i] + h * acc;
         }
         let (y_new, k6) = (&self.y_new, &mut self.k[6]);
-        rhs.embedded(y_new, k6)?;
+        rhs.embedded(t + h, y_new, k6)?;
         let mut sum = 0.0;
         for i in 0..y.len() {
             let mut e = 0.0;

@@ -43,7 +43,13 @@ impl Lie4 {
 }
 
 impl Stepper for Lie4 {
-    fn step(&mut self, rhs: &mut dyn Field, y: &mut [f64], h: f64) -> Result<(), SystemError> {
+    fn step(
+        &mut self,
+        rhs: &mut dyn Field,
+        t: f64,
+        y: &mut [f64],
+        h: f64,
+    ) -> Result<(), SystemError> {
         let Lie4 {
             layout,
             f,
@@ -62,16 +68,17 @@ impl Stepper for Lie4 {
                 *o += a * g;
             }
         };
-        rhs.tangent(y, f1)?;
+        // stage times 0, h/2, h/2, h (the nodes of the commutator-free scheme)
+        rhs.tangent(t, y, f1)?;
         act(y2, y, 0.5 * h, f1);
-        rhs.tangent(y2, f2)?;
+        rhs.tangent(t + 0.5 * h, y2, f2)?;
         act(stage, y, 0.5 * h, f2);
-        rhs.tangent(stage, f3)?;
+        rhs.tangent(t + 0.5 * h, stage, f3)?;
         for i in 0..comb.len() {
             comb[i] = 2.0 * f3[i] - f1[i];
         }
         act(stage, y2, 0.5 * h, comb);
-        rhs.tangent(stage, f4)?;
+        rhs.tangent(t + h, stage, f4)?;
         for i in 0..comb.len() {
             comb[i] = 3.0 * f1[i] + 2.0 * (f2[i] + f3[i]) - f4[i];
         }

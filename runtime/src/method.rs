@@ -43,7 +43,13 @@ pub enum Method {
 /// A fixed-step method: advance the flat state `y = [q | v | z]` by one step of size `h`.
 /// A new fixed-step integrator is a file implementing this and one row of [`METHODS`].
 pub(crate) trait Stepper {
-    fn step(&mut self, field: &mut dyn Field, y: &mut [f64], h: f64) -> Result<(), SystemError>;
+    fn step(
+        &mut self,
+        field: &mut dyn Field,
+        t: f64,
+        y: &mut [f64],
+        h: f64,
+    ) -> Result<(), SystemError>;
 }
 
 /// How a method steps.

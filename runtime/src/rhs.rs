@@ -8,17 +8,17 @@ use crate::system::{Layout, System, SystemError};
 /// can hold constructors of boxed [`crate::method::Stepper`]s; one virtual call per stage).
 pub(crate) trait Field {
     /// See [`Rhs::tangent`].
-    fn tangent(&mut self, y: &[f64], out: &mut [f64]) -> Result<(), SystemError>;
+    fn tangent(&mut self, t: f64, y: &[f64], out: &mut [f64]) -> Result<(), SystemError>;
     /// See [`Rhs::embedded`].
-    fn embedded(&mut self, y: &[f64], out: &mut [f64]) -> Result<(), SystemError>;
+    fn embedded(&mut self, t: f64, y: &[f64], out: &mut [f64]) -> Result<(), SystemError>;
 }
 
 impl<S: System + ?Sized> Field for Rhs<'_, S> {
-    fn tangent(&mut self, y: &[f64], out: &mut [f64]) -> Result<(), SystemError> {
-        Rhs::tangent(self, y, out)
+    fn tangent(&mut self, t: f64, y: &[f64], out: &mut [f64]) -> Result<(), SystemError> {
+        Rhs::tangent(self, t, y, out)
     }
-    fn embedded(&mut self, y: &[f64], out: &mut [f64]) -> Result<(), SystemError> {
-        Rhs::embedded(self, y, out)
+    fn embedded(&mut self, t: f64, y: &[f64], out: &mut [f64]) -> Result<(), SystemError> {
+        Rhs::embedded(self, t, y, out)
     }
 }
 
@@ -48,8 +48,8 @@ impl<'s, S: System + ?Sized> Rhs<'s, S> {
         self.nq + 2 * self.n
     }
 
-    /// The Lie-algebra (frame) form `F(y) = [v | v̇ | ż]`, length `3n`.
-    pub fn tangent(&mut self, y: &[f64], out: &mut [f64]) -> Result<(), SystemError> {
+    /// The Lie-algebra (frame) form `F(t, y) = [v | v̇ | ż]`, length `3n`.
+    pub fn tangent(&mut self, t: f64, y: &[f64], out: &mut [f64]) -> Result<(), SystemError> {
         let (n, nq) = (self.n, self.nq);
         let (q, rest) = y.split_at(nq);
         let (v, z) = rest.split_at(n);
@@ -57,11 +57,12 @@ impl<'s, S: System + ?Sized> Rhs<'s, S> {
         let (v_dot, z_dot) = rest.split_at_mut(n);
         xi.copy_from_slice(v);
         self.evals += 1;
-        self.sys.rhs(q, v, z, v_dot, z_dot)
+        self.sys.rhs_at(t, q, v, z, v_dot, z_dot)
     }
 
-    /// The embedding form `ẏ = [q̇ | v̇ | ż]`, length `nq + 2n` (rotations as `Q̇ = Q·hat(ω)`).
-    pub fn embedded(&mut self, y: &[f64], out: &mut [f64]) -> Result<(), SystemError> {
+    /// The embedding form `ẏ = [q̇ | v̇ | ż]` at time `t`, length `nq + 2n` (rotations as
+    /// `Q̇ = Q·hat(ω)`).
+    pub fn embedded(&mut self, t: f64, y: &[f64], out: &mut [f64]) -> Result<(), SystemError> {
         let (n, nq) = (self.n, self.nq);
         let (q, rest) = y.split_at(nq);
         let (v, z) = rest.split_at(n);
@@ -69,7 +70,7 @@ impl<'s, S: System + ?Sized> Rhs<'s, S> {
         let (v_dot, z_dot) = rest.split_at_mut(n);
         config_rate(self.layout, q, v, q_dot);
         self.evals += 1;
-        self.sys.rhs(q, v, z, v_dot, z_dot)
+        self.sys.rhs_at(t, q, v, z, v_dot, z_dot)
     }
 
     /// The state in `y`, boxed for an error.

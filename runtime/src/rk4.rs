@@ -25,16 +25,22 @@ impl Rk4 {
 }
 
 impl Stepper for Rk4 {
-    fn step(&mut self, rhs: &mut dyn Field, y: &mut [f64], h: f64) -> Result<(), SystemError> {
+    fn step(
+        &mut self,
+        rhs: &mut dyn Field,
+        t: f64,
+        y: &mut [f64],
+        h: f64,
+    ) -> Result<(), SystemError> {
         let [k1, k2, k3, k4] = &mut self.k;
         let tmp = &mut self.tmp;
-        rhs.embedded(y, k1)?;
+        rhs.embedded(t, y, k1)?;
         axpy(tmp, y, 0.5 * h, k1);
-        rhs.embedded(tmp, k2)?;
+        rhs.embedded(t + 0.5 * h, tmp, k2)?;
         axpy(tmp, y, 0.5 * h, k2);
-        rhs.embedded(tmp, k3)?;
+        rhs.embedded(t + 0.5 * h, tmp, k3)?;
         axpy(tmp, y, h, k3);
-        rhs.embedded(tmp, k4)?;
+        rhs.embedded(t + h, tmp, k4)?;
         let h6 = h / 6.0;
         for i in 0..y.len() {
             y[i] += h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);

@@ -167,6 +167,12 @@ pub fn simulate_sampled<S: SampledSystem + ?Sized>(
             sampled.rate
         )));
     }
+    if sys.reference(0.0).is_some() {
+        // the controller step has no time input yet: it would hold the reference at t = 0
+        return Err(SimError::Invalid(
+            "the sampled-data loop regulates only; this system tracks a reference (simulate it in continuous time)".into(),
+        ));
+    }
     let h = 1.0 / sampled.rate;
     let layout = sys.layout();
     let n = layout.dim();

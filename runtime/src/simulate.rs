@@ -174,11 +174,11 @@ impl<S: System + ?Sized> Run<'_, '_, S> {
         let state = self.rhs.state(y);
         let sys = self.rhs.sys;
         let obs = sys
-            .observe(&state.q, &state.v, &state.z)
+            .observe_at(t, &state.q, &state.v, &state.z)
             .map_err(|e| self.sys_err(e, t, y))?;
         let lyapunov = match &self.opts.lyapunov {
             Some(c) => Some(
-                sys.lyapunov(&state.q, &state.v, &state.z, c)
+                sys.lyapunov_at(t, &state.q, &state.v, &state.z, c)
                     .map_err(|e| self.sys_err(e, t, y))?,
             ),
             None => None,
@@ -187,7 +187,7 @@ impl<S: System + ?Sized> Run<'_, '_, S> {
             .potential_energy(&state.q)
             .map_err(|e| self.sys_err(e, t, y))?;
         let inputs = sys
-            .actuator_commands(&state.q, &state.v, &state.z)
+            .actuator_commands_at(t, &state.q, &state.v, &state.z)
             .map_err(|e| self.sys_err(e, t, y))?;
         let sample = Sample {
             t,
@@ -267,7 +267,7 @@ impl<S: System + ?Sized> Run<'_, '_, S> {
             for i in 0..n {
                 self.budget(t, y)?;
                 prev.copy_from_slice(y);
-                let r = stepper.step(&mut self.rhs, y, h);
+                let r = stepper.step(&mut self.rhs, t, y, h);
                 r.map_err(|e| self.sys_err(e, t, &prev))?;
                 self.stats.steps += 1;
                 if !y.iter().all(|x| x.is_finite()) {
@@ -292,10 +292,10 @@ impl<S: System + ?Sized> Run<'_, '_, S> {
         let len = self.rhs.len();
         let t_end = self.opts.t_end;
         let mut dp = Dopri5::new(len, self.opts.rtol, self.opts.atol);
-        dp.start(&mut self.rhs, y)
+        dp.start(&mut self.rhs, 0.0, y)
             .map_err(|e| self.sys_err(e, 0.0, y))?;
         let mut h = dp
-            .initial_step(&mut self.rhs, y, t_end)
+            .initial_step(&mut self.rhs, 0.0, y, t_end)
             .map_err(|e| self.sys_err(e, 0.0, y))?;
         let mut buf = vec![0.0; len];
         let mut next = 0;
@@ -314,7 +314,7 @@ impl<S: System + ?Sized> Run<'_, '_, S> {
                 });
             }
             let err = dp
-                .attempt(&mut self.rhs, y, h)
+                .attempt(&mut self.rhs, t, y, h)
                 .map_err(|e| self.sys_err(e, t, y))?;
             if err <= 1.0 {
                 dp.accept(y, h, err);

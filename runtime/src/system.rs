@@ -320,4 +320,62 @@ pub trait System {
     ) -> Result<Vec<f64>, SystemError> {
         Ok(Vec::new())
     }
+
+    /// The reference configuration `g_r(t)` of a tracking system (a spec with a `reference`
+    /// item), in the state's configuration layout; `None` for a regulating system, whose
+    /// closed loop does not depend on time.
+    ///
+    /// Provided: `None`. A tracking system overrides it together with the `*_at` methods below,
+    /// and its time-free methods (`rhs`, `observe`, …) are those at `t = 0`.
+    fn reference(&self, _t: f64) -> Option<Result<Vec<f64>, SystemError>> {
+        None
+    }
+
+    /// [`System::rhs`] at time `t` (the integrators call this one). Provided: `rhs`.
+    fn rhs_at(
+        &self,
+        _t: f64,
+        q: &[f64],
+        v: &[f64],
+        z: &[f64],
+        v_dot: &mut [f64],
+        z_dot: &mut [f64],
+    ) -> Result<(), SystemError> {
+        self.rhs(q, v, z, v_dot, z_dot)
+    }
+
+    /// [`System::observe`] at time `t` (`V` is then `V(E)`, the Morse function at the tracking
+    /// error). Provided: `observe`.
+    fn observe_at(
+        &self,
+        _t: f64,
+        q: &[f64],
+        v: &[f64],
+        z: &[f64],
+    ) -> Result<Observation, SystemError> {
+        self.observe(q, v, z)
+    }
+
+    /// [`System::lyapunov`] at time `t`. Provided: `lyapunov`.
+    fn lyapunov_at(
+        &self,
+        _t: f64,
+        q: &[f64],
+        v: &[f64],
+        z: &[f64],
+        c: &LyapunovConstants,
+    ) -> Result<f64, SystemError> {
+        self.lyapunov(q, v, z, c)
+    }
+
+    /// [`System::actuator_commands`] at time `t`. Provided: `actuator_commands`.
+    fn actuator_commands_at(
+        &self,
+        _t: f64,
+        q: &[f64],
+        v: &[f64],
+        z: &[f64],
+    ) -> Result<Vec<f64>, SystemError> {
+        self.actuator_commands(q, v, z)
+    }
 }

@@ -7,6 +7,7 @@ use crate::plan::{Block, BlockKind, InputGroup, MatrixId, Output, Plan};
 use crate::route::{ClosedForms, PlanBuilder, Route, Solver, metric_inverse};
 use crate::symbols::StateSymbols;
 use crate::tangent;
+use crate::tracking::Tracking;
 use nhpid_sym::{Ctx, Id, Program};
 
 /// The geometric data of a system, as expressions over the configuration and parameters.
@@ -51,6 +52,9 @@ pub struct Builder<'a> {
     pub route: &'a Route,
     pub frame: &'a Frame,
     pub syms: &'a StateSymbols,
+    /// The tracking law's ingredients of a system with a `reference` (its `geo` then holds
+    /// `V(E)` and `dV(E)`).
+    pub tracking: Option<&'a Tracking>,
 }
 
 use InputGroup::*;
@@ -81,6 +85,24 @@ fn unit(ctx: &mut Ctx, n: usize, k: usize) -> Vec<Id> {
 }
 
 impl<'a> Builder<'a> {
+    /// `inputs`, with the time of the reference for a tracking system (the blocks that read
+    /// `V(E)`, `ζ_E` or `F_r`).
+    fn timed(&self, mut inputs: Vec<InputGroup>) -> Vec<InputGroup> {
+        if self.tracking.is_some() {
+            inputs.push(Time);
+        }
+        inputs
+    }
+
+    /// The velocity in the damping term: `v`, or `ζ_E = v − η_r` when tracking.
+    fn damped_velocity(&mut self) -> Vec<Id> {
+        let v = self.syms.velocity.clone();
+        match self.tracking {
+            Some(tr) => tr.velocity_error(self.ctx, &v),
+            None => v,
+        }
+    }
+
     fn n(&self) -> usize {
         self.geo.g.rows
     }
@@ -200,7 +222,25 @@ impl<'a> Builder<'a> {
             blocks.push(self.actuation());
         }
         blocks.push(self.controller_step());
+        if let Some(tr) = self.tracking {
+            blocks.push(Self::reference(tr));
+        }
         blocks
+    }
+
+    /// `g_r(t)` in the state's configuration layout and `ζ_r(t)`, for output and plots.
+    pub fn reference(tr: &Tracking) -> Block {
+        let config: Vec<Id> = tr.motion.config.iter().flatten().copied().collect();
+        let velocity = tr.motion.velocity.clone();
+        Self::block(
+            BlockKind::Reference,
+            vec![Params, Time],
+            PlanBuilder::new("reference"),
+            vec![
+                out("g_r", config.len(), 1, config),
+                out("zeta_r", velocity.len(), 1, velocity),
+            ],
+        )
     }
 
     pub fn metric(&mut self) -> Block {
@@ -267,7 +307,7 @@ impl<'a> Builder<'a> {
         let n = self.n();
         Self::block(
             BlockKind::MorseDifferential,
-            vec![Config, Params],
+            self.timed(vec![Config, Params]),
             PlanBuilder::new("morse_differential"),
             vec![out("dV", n, 1, self.geo.dv.clone())],
         )
@@ -347,7 +387,7 @@ impl<'a> Builder<'a> {
         let (u, gu) = self.projected(&mut pb, &mut solver, &dv, "grad");
         Self::block(
             BlockKind::ProjectedGradient,
-            vec![Config, Params],
+            self.timed(vec![Config, Params]),
             pb,
             vec![out("P_D_grad_V", n, 1, u), out("P_Dstar_dV", n, 1, gu)],
         )
@@ -511,6 +551,20 @@ impl<'a> Builder<'a> {
             let (_, pdu) = self.projected(pb, solver, &du, "gradu");
             gamma = vsub(self.ctx, &gamma, &pdu);
         }
+        if let Some(tr) = self.tracking {
+            // γ = −k_p P_{D*} dV(E) − k_i G z + P_{D*}(G F_r − k_d G ζ_E): `G z` is in D* (z is
+            // kept in D), `G ζ_E` and `G F_r` are not once `η_r ∉ D`, so they are projected.
+            let gz = self.geo.g.mul_vec(self.ctx, z);
+            let kgz = vscale(self.ctx, ki, &gz);
+            let ze = tr.velocity_error(self.ctx, &v);
+            let gze = self.geo.g.mul_vec(self.ctx, &ze);
+            let kgze = vscale(self.ctx, kd, &gze);
+            let w = vsub(self.ctx, &tr.feedforward, &kgze);
+            let (_, pw) = self.projected(pb, solver, &w, "feedforward");
+            let s = vadd(self.ctx, &gamma, &kgz);
+            let s: Vec<Id> = s.iter().map(|&e| self.ctx.neg(e)).collect();
+            return (vadd(self.ctx, &s, &pw), pdv);
+        }
         let gv = self.geo.g.mul_vec(self.ctx, &v);
         let gz = self.geo.g.mul_vec(self.ctx, z);
         let kgv = vscale(self.ctx, kd, &gv);
@@ -528,7 +582,7 @@ impl<'a> Builder<'a> {
         let (gamma, _) = self.pid_law(&mut pb, &mut solver);
         Self::block(
             BlockKind::Pid,
-            vec![Config, Velocity, Integral, Params, Gains],
+            self.timed(vec![Config, Velocity, Integral, Params, Gains]),
             pb,
             vec![out("gamma", n, 1, gamma)],
         )
@@ -567,7 +621,7 @@ impl<'a> Builder<'a> {
         let zdot = self.integral_rate(&mut pb, &mut solver, &dv);
         Self::block(
             BlockKind::Integral,
-            vec![Config, Velocity, Integral, Params],
+            self.timed(vec![Config, Velocity, Integral, Params]),
             pb,
             vec![out("z_dot", n, 1, zdot)],
         )
@@ -594,10 +648,10 @@ impl<'a> Builder<'a> {
     /// (`+ dU` back when the controller compensates the potential), the integrator `dV`.
     fn closed_loop(&mut self, pb: &mut PlanBuilder, solver: &mut Solver) -> (Vec<Id>, Vec<Id>) {
         let [kp, kd, ki] = self.syms.gains;
-        let v = self.syms.velocity.clone();
         let z = self.syms.integral.clone();
         let dv = self.geo.dv.clone();
-        let gv = self.geo.g.mul_vec(self.ctx, &v);
+        let ve = self.damped_velocity();
+        let gv = self.geo.g.mul_vec(self.ctx, &ve);
         let gz = self.geo.g.mul_vec(self.ctx, &z);
         let mut f: Vec<Id> = (0..self.n())
             .map(|k| {
@@ -615,6 +669,10 @@ impl<'a> Builder<'a> {
         if let (Some(du), false) = (self.geo.du.clone(), self.geo.compensate_potential) {
             f = vsub(self.ctx, &f, &du);
         }
+        if let Some(tr) = self.tracking {
+            // the feedforward `𝕀 F_r`; its projection is absorbed like the others'
+            f = vadd(self.ctx, &f, &tr.feedforward);
+        }
         let vdot = self.plant_rate(pb, solver, &f);
         let zdot = self.integral_rate(pb, solver, &dv);
         (vdot, zdot)
@@ -631,7 +689,7 @@ impl<'a> Builder<'a> {
         let (vdot, zdot) = if pb.steps.is_empty() {
             // A purely symbolic right-hand side (closed route): keep the simplified normal form
             // when it costs fewer flops (it cancels the `m·(…/m)` the closed forms leave).
-            let inputs = [Config, Velocity, Integral, Params, Gains, Disturbance];
+            let inputs = self.timed(vec![Config, Velocity, Integral, Params, Gains, Disturbance]);
             let syms: Vec<Id> = inputs
                 .iter()
                 .flat_map(|g| crate::model::input_symbols(self.syms, *g).iter().copied())
@@ -655,7 +713,7 @@ impl<'a> Builder<'a> {
         };
         Self::block(
             BlockKind::Rhs,
-            vec![Config, Velocity, Integral, Params, Gains, Disturbance],
+            self.timed(vec![Config, Velocity, Integral, Params, Gains, Disturbance]),
             pb,
             vec![out("v_dot", n, 1, vdot), out("z_dot", n, 1, zdot)],
         )
@@ -683,7 +741,7 @@ impl<'a> Builder<'a> {
     pub fn morse(&mut self) -> Block {
         Self::block(
             BlockKind::Morse,
-            vec![Config, Params],
+            self.timed(vec![Config, Params]),
             PlanBuilder::new("morse"),
             vec![scalar("V", self.geo.morse)],
         )
@@ -691,7 +749,7 @@ impl<'a> Builder<'a> {
 
     /// `W` (eq. `Wdef`) from `P_{D*} dV`.
     fn lyapunov_from(&mut self, pdv: &[Id]) -> Id {
-        let v = self.syms.velocity.clone();
+        let v = self.damped_velocity();
         let z = self.syms.integral.clone();
         let [kp, _, _] = self.syms.gains;
         let [alpha, beta, gamma, sigma] = self.syms.lyapunov;
@@ -721,7 +779,7 @@ impl<'a> Builder<'a> {
         let w = self.lyapunov_from(&pg[n..]);
         Self::block(
             BlockKind::Lyapunov,
-            vec![Config, Velocity, Integral, Params, Gains, Lyapunov],
+            self.timed(vec![Config, Velocity, Integral, Params, Gains, Lyapunov]),
             pb,
             vec![scalar("W", w)],
         )
@@ -742,10 +800,13 @@ impl<'a> Builder<'a> {
         let mut field = self.frame.field_of(self.ctx, &v);
         field.extend(v.iter().copied().zip(vdot));
         field.extend(self.syms.integral.iter().copied().zip(zdot));
+        if let Some(tr) = self.tracking {
+            field.push((tr.time, self.ctx.one()));
+        }
         let wdot = tangent::time_derivative(self.ctx, &mut pb, w, &field);
         Self::block(
             BlockKind::LyapunovRate,
-            vec![
+            self.timed(vec![
                 Config,
                 Velocity,
                 Integral,
@@ -753,7 +814,7 @@ impl<'a> Builder<'a> {
                 Gains,
                 Disturbance,
                 Lyapunov,
-            ],
+            ]),
             pb,
             vec![scalar("W_dot", wdot), scalar("W", w)],
         )
@@ -770,7 +831,7 @@ impl<'a> Builder<'a> {
         let az = a.mul_vec(self.ctx, &self.syms.integral);
         Self::block(
             BlockKind::Observe,
-            vec![Config, Velocity, Integral, Params, Gains],
+            self.timed(vec![Config, Velocity, Integral, Params, Gains]),
             pb,
             vec![
                 scalar("V", self.geo.morse),
@@ -920,7 +981,14 @@ impl<'a> Builder<'a> {
         outputs.push(out("z_next", n, 1, z_next));
         Self::block(
             BlockKind::ControllerStep,
-            vec![Config, Velocity, Integral, Params, Gains, SamplePeriod],
+            self.timed(vec![
+                Config,
+                Velocity,
+                Integral,
+                Params,
+                Gains,
+                SamplePeriod,
+            ]),
             pb,
             outputs,
         )

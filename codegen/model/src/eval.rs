@@ -34,6 +34,8 @@ pub struct BlockInputs<'a> {
     pub sample_period: &'a [f64],
     /// Actuator commands `u`, one per `input` item.
     pub actuators: &'a [f64],
+    /// `[t]`, the time of a tracking system's reference.
+    pub time: &'a [f64],
 }
 
 impl<'a> BlockInputs<'a> {
@@ -49,6 +51,7 @@ impl<'a> BlockInputs<'a> {
             InputGroup::Lyapunov => self.lyapunov,
             InputGroup::SamplePeriod => self.sample_period,
             InputGroup::Actuators => self.actuators,
+            InputGroup::Time => self.time,
         }
     }
 }

@@ -32,6 +32,7 @@ mod reference;
 mod route;
 mod symbols;
 mod tangent;
+mod tracking;
 
 pub use blocks::Geometry;
 pub use cost::CostModel;
@@ -45,3 +46,4 @@ pub use plan::{Block, BlockKind, FactorId, InputGroup, MatrixId, Output, Plan, S
 pub use reference::ReferenceMotion;
 pub use route::RouteKind;
 pub use symbols::StateSymbols;
+pub use tracking::Tracking;

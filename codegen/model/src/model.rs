@@ -9,9 +9,11 @@ use crate::lower::Lowerer;
 use crate::matrix::Mat;
 use crate::plan::{Block, BlockKind, Step};
 use crate::programs::{Programs, block_program};
+use crate::reference::ReferenceMotion;
 use crate::route::{ClosedForms, Elimination, Route, RouteKind};
 use crate::symbols::StateSymbols;
-use nhpid_spec::{Diagnostic, Metric, System};
+use crate::tracking::Tracking;
+use nhpid_spec::{Diagnostic, Metric, Severity, System};
 use nhpid_sym::{Ctx, Id, Program};
 
 /// Options that override the spec's.
@@ -73,9 +75,18 @@ pub struct Model {
     programs: Programs,
     /// The chosen route's parameter-only divisors ([`crate::route::Route::divisors`]).
     divisors: Vec<Id>,
+    /// The tracking law's ingredients, for a system with a `reference`.
+    tracking: Option<Tracking>,
 }
 
 impl Model {
+    /// The tracking ingredients (`V(E)`, `η_r`, the reference motion) of a system with a
+    /// `reference` item; `None` for regulation. With a reference the geometry's `morse` and `dv`
+    /// are those at the tracking error, and the blocks that read them take the time `t`.
+    pub fn tracking(&self) -> Option<&Tracking> {
+        self.tracking.as_ref()
+    }
+
     /// The parameter-only expressions the chosen route divides by (empty on the closed and kkt
     /// routes): nonzero at the defaults, re-checked by [`Model::check_parameters`].
     pub fn divisors(&self) -> &[Id] {
@@ -106,30 +117,6 @@ impl Model {
         let mut geometry =
             lower_geometry(&mut ctx, system, &syms, &frame).map_err(|e| vec![e.to_diagnostic()])?;
         let mut warnings = Vec::new();
-        if let Some(reference) = &system.reference {
-            // the reference is checked (its motion derived, its feasibility measured) before
-            // the refusal, so `check` reports what is wrong with it
-            let motion = crate::reference::ReferenceMotion::new(&mut ctx, system, &syms, &frame)
-                .map_err(|e| vec![e.to_diagnostic()])?;
-            let mut diags: Vec<Diagnostic> = motion
-                .and_then(|motion| {
-                    crate::feasibility::worst_violation(&ctx, system, &syms, &geometry.a, &motion)
-                })
-                .and_then(|v| crate::feasibility::diagnostic(system, v))
-                .into_iter()
-                .collect();
-            diags.push(
-                Diagnostic::error(
-                    nhpid_spec::codes::TRACKING_NOT_BUILT,
-                    "the model does not derive tracking blocks yet",
-                    reference.span,
-                )
-                .with_label("a reference to track")
-                .with_note("`check` accepts the reference; simulation and generation need the tracking law")
-                .with_help("remove the `reference` item to regulate to the identity / origin"),
-            );
-            return Err(diags);
-        }
         if !options.skip_checks {
             let report = checks::run(&mut ctx, system, &syms, &geometry)?;
             geometry.metric_invertible = report.metric_invertible;
@@ -137,6 +124,12 @@ impl Model {
             let actuated = crate::actuation::check(&mut ctx, system, &syms, &geometry)?;
             geometry.fully_actuated = actuated.full;
             warnings.extend(actuated.warnings);
+        }
+        let tracking = tracking(&mut ctx, system, &syms, &frame, &geometry, &mut warnings)?;
+        if let Some(tr) = &tracking {
+            // every block reads the Morse function at the tracking error
+            geometry.morse = tr.morse;
+            geometry.dv = tr.dv.clone();
         }
         let requested = options
             .route
@@ -209,6 +202,7 @@ impl Model {
                 route,
                 frame: &frame,
                 syms: &syms,
+                tracking: tracking.as_ref(),
             }
             .rhs();
             // Factored here (`factor_common` is idempotent, so the final pass over the blocks
@@ -244,6 +238,7 @@ impl Model {
             route: &chosen,
             frame: &frame,
             syms: &syms,
+            tracking: tracking.as_ref(),
         }
         .all(rhs)
         .into_iter()
@@ -291,6 +286,7 @@ impl Model {
             blocks,
             warnings,
             programs,
+            tracking,
         })
     }
 
@@ -365,6 +361,33 @@ impl Model {
     }
 }
 
+/// The tracking ingredients of a system with a `reference`: its motion derived (E0941 where it
+/// cannot be), its feasibility measured (E0942, or W0943 into `warnings`).
+fn tracking(
+    ctx: &mut Ctx,
+    system: &System,
+    syms: &StateSymbols,
+    frame: &Frame,
+    geometry: &Geometry,
+    warnings: &mut Vec<Diagnostic>,
+) -> Result<Option<Tracking>, Vec<Diagnostic>> {
+    let Some(motion) =
+        ReferenceMotion::new(ctx, system, syms, frame).map_err(|e| vec![e.to_diagnostic()])?
+    else {
+        return Ok(None);
+    };
+    let violation = crate::feasibility::worst_violation(ctx, system, syms, &geometry.a, &motion);
+    if let Some(d) = violation.and_then(|v| crate::feasibility::diagnostic(system, v)) {
+        if d.severity == Severity::Error {
+            return Err(vec![d]);
+        }
+        warnings.push(d);
+    }
+    Tracking::new(ctx, system, syms, frame, motion, &geometry.g)
+        .map(Some)
+        .map_err(|e| vec![e.to_diagnostic()])
+}
+
 pub(crate) fn input_symbols(syms: &StateSymbols, group: crate::plan::InputGroup) -> &[Id] {
     use crate::plan::InputGroup::*;
     match group {
@@ -378,6 +401,7 @@ pub(crate) fn input_symbols(syms: &StateSymbols, group: crate::plan::InputGroup)
         Lyapunov => &syms.lyapunov,
         SamplePeriod => &syms.sample_period,
         Actuators => &syms.actuators,
+        Time => &syms.time,
     }
 }
 

@@ -30,6 +30,8 @@ pub enum InputGroup {
     SamplePeriod,
     /// Actuator commands `u`, one per `input` item.
     Actuators,
+    /// The time `t` of a tracking system's reference (one scalar).
+    Time,
 }
 
 /// Names a factorisation within one plan.
@@ -198,11 +200,14 @@ pub enum BlockKind {
     Actuation,
     /// `controller_step`: one sample of the sampled-data controller.
     ControllerStep,
+    /// `reference`: the reference configuration `g_r(t)` and velocity `ζ_r(t)` of a tracking
+    /// system.
+    Reference,
 }
 
 impl BlockKind {
     /// All kinds, in the fixed order blocks appear in generated code.
-    pub const ALL: [BlockKind; 21] = [
+    pub const ALL: [BlockKind; 22] = [
         BlockKind::Metric,
         BlockKind::Christoffel,
         BlockKind::Coriolis,
@@ -224,6 +229,7 @@ impl BlockKind {
         BlockKind::Plant,
         BlockKind::Actuation,
         BlockKind::ControllerStep,
+        BlockKind::Reference,
     ];
 
     /// The method name emitters use.
@@ -250,6 +256,7 @@ impl BlockKind {
             BlockKind::Plant => "plant",
             BlockKind::Actuation => "actuation",
             BlockKind::ControllerStep => "controller_step",
+            BlockKind::Reference => "reference",
         }
     }
 
@@ -285,7 +292,7 @@ impl BlockKind {
                 "The constraint force for an applied covector `γ`: the paper's form `γ_λ = −P_{D*⊥}γ − (∇_v P_{D*⊥}) G v` (eq. `cf`) and the multiplier form `Aᵀλ` that enforces `A v̇ + (X_v A) v = 0`."
             }
             BlockKind::Pid => {
-                "The PID law `γ = −k_p P_{D*} dV − k_d G v − k_i G z` (eq. `PID`, regulation to a constant set point)."
+                "The PID law `γ = −k_p P_{D*} dV − k_d G v − k_i G z` (eq. `PID`); with a `reference`, `V` is evaluated at the tracking error `E = g_r⁻¹ g`, `v` becomes the velocity error `ζ_E = v − η_r` and the feedforward enters: `γ = −k_p P_{D*} dV(E) − k_i G z + P_{D*}(G F_r − k_d G ζ_E)`."
             }
             BlockKind::Integral => {
                 "The integral-error dynamics `G∇_v z = P_{D*} dV − (∇_v P_{D*⊥}) G z` (eq. `interrorcons`), keeping `z` in D."
@@ -314,6 +321,9 @@ impl BlockKind {
             }
             BlockKind::ControllerStep => {
                 "One sample of the sampled-data controller: `z_p = P_D z` at the measured `q`, `γ = PID(q, v, z_p)`, the actuator commands, and `z_next = z_p + h·ż(q, v, z_p)` (explicit Euler)."
+            }
+            BlockKind::Reference => {
+                "The reference motion of a tracking system: the configuration `g_r(t)` (in the state's layout) and its body velocity `ζ_r = g_r⁻¹ ġ_r`, derived in `t` by the symbolic core."
             }
         }
     }

@@ -6,7 +6,7 @@ use crate::error::ModelError;
 use crate::frame::Frame;
 use crate::lower::Lowerer;
 use crate::symbols::StateSymbols;
-use nhpid_spec::{FactorKind, Reference, ReferenceValue, System};
+use nhpid_spec::{Expr, FactorKind, Reference, ReferenceValue, System};
 use nhpid_sym::{Ctx, Id};
 
 /// `g_r(t)`, `ζ_r(t)` and `ζ̇_r(t)`.
@@ -65,6 +65,17 @@ impl ReferenceMotion {
                     velocity.extend([vx, vy, thd]);
                     config.push(vec![x, y, th]);
                 }
+                (FactorKind::SO3 | FactorKind::SE3, ReferenceValue::Form(args))
+                    if args
+                        .iter()
+                        .all(|a| matches!(a, Expr::Num(x) if x.is_zero())) =>
+                {
+                    // a rotation left at the identity (the unset default): constant, so its
+                    // motion needs no exponential
+                    let identity = f.kind.desc().identity();
+                    config.push(identity.iter().map(|&x| ctx.int(x as i64)).collect()); // entries 0 and 1
+                    velocity.extend((0..f.kind.frame_dim()).map(|_| ctx.zero()));
+                }
                 _ => return Err(unsupported(reference, &f.name, f.kind)),
             }
         }
@@ -107,7 +118,9 @@ impl ReferenceMotion {
                     let (sx, cy) = (ctx.mul2(s, dx), ctx.mul2(c, dy));
                     vec![ctx.add2(cx, sy), ctx.sub(cy, sx), ctx.sub(g[2], r[2])]
                 }
-                _ => vec![ctx.sub(g[0], r[0])],
+                // a rotation reference is the identity (the only one derived): E = g
+                FactorKind::SO3 | FactorKind::SE3 => g.clone(),
+                FactorKind::R | FactorKind::S1 => vec![ctx.sub(g[0], r[0])],
             };
         }
         let low = Lowerer {
@@ -128,6 +141,43 @@ impl ReferenceMotion {
             }),
             None => Ok((v, dv)),
         }
+    }
+}
+
+impl ReferenceMotion {
+    /// `η_r = Ad_{E⁻¹} ζ_r` at the configuration `g`, frame components: the body velocity `g`
+    /// would have if the tracking error `E = g_r⁻¹ g` were frozen (`g(t) = g_r(t) E`, so
+    /// `g⁻¹ ġ = E⁻¹ ζ_r E`). On `R`/`S1` factors (an additive group, `Ad` the identity) it is
+    /// `ṡ_r`; on `SE2`, `ġ = ġ_r g_r⁻¹ g` gives `ṗ = ṗ_r + θ̇_r J (p − p_r)` (`J` the rotation by
+    /// π/2), so `η = (R(θ)ᵀ ṗ, θ̇_r)`.
+    pub fn frozen_error_velocity(
+        &self,
+        ctx: &mut Ctx,
+        sys: &System,
+        syms: &StateSymbols,
+    ) -> Vec<Id> {
+        let t = syms.time[0];
+        let mut eta = Vec::new();
+        for (k, f) in sys.factors.iter().enumerate() {
+            let (g, r) = (&syms.factors[k].slots, &self.config[k]);
+            match f.kind {
+                FactorKind::SE2 => {
+                    let (dx, dy) = (ctx.sub(g[0], r[0]), ctx.sub(g[1], r[1]));
+                    let (xd, yd, wr) = (ctx.diff(r[0], t), ctx.diff(r[1], t), ctx.diff(r[2], t));
+                    let (wdy, wdx) = (ctx.mul2(wr, dy), ctx.mul2(wr, dx));
+                    let (sx, sy) = (ctx.sub(xd, wdy), ctx.add2(yd, wdx));
+                    let (c, s) = (ctx.cos(g[2]), ctx.sin(g[2]));
+                    let (cx, ssy) = (ctx.mul2(c, sx), ctx.mul2(s, sy));
+                    let (ssx, cy) = (ctx.mul2(s, sx), ctx.mul2(c, sy));
+                    eta.extend([ctx.add2(cx, ssy), ctx.sub(cy, ssx), wr]);
+                }
+                FactorKind::SO3 | FactorKind::SE3 => {
+                    eta.extend((0..f.kind.frame_dim()).map(|_| ctx.zero()));
+                }
+                FactorKind::R | FactorKind::S1 => eta.push(ctx.diff(r[0], t)),
+            }
+        }
+        eta
     }
 }
 

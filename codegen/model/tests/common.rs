@@ -131,6 +131,7 @@ pub fn assert_blocks_agree(what: &str, a: &Model, b: &Model, count: usize, tol: 
         let gam = rng.vec(n);
         let l = [0.1, 0.2, 0.3, 0.4];
         let u = rng.vec(a.syms.actuators.len());
+        let t = [4.0 * rng.vec(1)[0]];
         let inputs = BlockInputs {
             config: &q,
             velocity: &v,
@@ -142,6 +143,7 @@ pub fn assert_blocks_agree(what: &str, a: &Model, b: &Model, count: usize, tol: 
             lyapunov: &l,
             sample_period: &[0.01],
             actuators: &u,
+            time: &t,
         };
         for kind in BlockKind::ALL {
             if !ea.has_block(kind) || !eb.has_block(kind) {

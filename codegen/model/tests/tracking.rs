@@ -1,8 +1,10 @@
 //! Specs with a `reference` item: the reference motion `ζ_r`, `ζ̇_r` derived in `t`, the
-//! feasibility check `A(g_r) ζ_r = 0` on a window, and, until the tracking blocks are derived, a
-//! located refusal instead of silent regulation.
+//! feasibility check `A(g_r) ζ_r = 0` on a window, the Morse function at the tracking error, and
+//! the tracking law's blocks.
 
-use nhpid_model::{Frame, Model, ModelOptions, ReferenceMotion, StateSymbols};
+use nhpid_model::{
+    BlockKind, Frame, InputGroup, Model, ModelOptions, ReferenceMotion, StateSymbols,
+};
 use nhpid_spec::{Severity, System, codes};
 use nhpid_sym::Ctx;
 
@@ -37,21 +39,39 @@ const CIRCLE: &str =
     "reference x = 2*cos(0.2*t), y = 2*sin(0.2*t), theta = 0.2*t + 1.5707963267948966;";
 
 #[test]
-fn a_feasible_circle_is_refused_only_for_the_missing_tracking_law() {
-    let got = refusal(&with(UNICYCLE, CIRCLE));
-    assert_eq!(
-        got,
-        vec![(
-            codes::TRACKING_NOT_BUILT,
-            Severity::Error,
-            "reference".to_string()
-        )]
+fn a_feasible_circle_builds_a_tracking_model_whose_law_reads_the_time() {
+    let model = Model::new(&system(&with(UNICYCLE, CIRCLE)), &ModelOptions::default()).unwrap();
+    assert!(model.tracking().is_some());
+    assert!(model.warnings.is_empty(), "{:?}", model.warnings);
+    for kind in [
+        BlockKind::Rhs,
+        BlockKind::Pid,
+        BlockKind::Integral,
+        BlockKind::Observe,
+    ] {
+        let b = model.block(kind).unwrap();
+        assert!(b.inputs.contains(&InputGroup::Time), "{kind:?}");
+    }
+    // the plant, the metric and the constraints do not depend on the reference
+    for kind in [BlockKind::Plant, BlockKind::Metric, BlockKind::Constraints] {
+        assert!(
+            !model
+                .block(kind)
+                .unwrap()
+                .inputs
+                .contains(&InputGroup::Time)
+        );
+    }
+    let r = model.block(BlockKind::Reference).unwrap();
+    assert_eq!(r.inputs, vec![InputGroup::Params, InputGroup::Time]);
+    // at rest anywhere is feasible too; without a reference there is no reference block
+    let rest = Model::new(
+        &system(&with(UNICYCLE, "reference x = 1, y = 2, theta = 0.5;")),
+        &ModelOptions::default(),
     );
-    // at rest anywhere is feasible too
-    let got = refusal(&with(UNICYCLE, "reference x = 1, y = 2, theta = 0.5;"));
-    assert_eq!(got.len(), 1);
-    // the same system without the reference still builds
-    assert!(Model::new(&system(UNICYCLE), &ModelOptions::default()).is_ok());
+    assert!(rest.unwrap().tracking().is_some());
+    let plain = Model::new(&system(UNICYCLE), &ModelOptions::default()).unwrap();
+    assert!(plain.tracking().is_none() && plain.block(BlockKind::Reference).is_none());
 }
 
 #[test]
@@ -75,12 +95,15 @@ fn a_sideways_reference_is_infeasible_at_the_reference_item() {
         label.contains(&expected) && label.contains("t = 0"),
         "{label}"
     );
-    assert_eq!(errs[1].code, codes::TRACKING_NOT_BUILT);
-    // accepted by the option: a warning
+    assert_eq!(errs.len(), 1);
+    // accepted by the option: a warning, and the model is built
     let ok = with(&src, "option reference = infeasible_ok;");
-    let got = refusal(&ok);
-    assert_eq!(got[0].0, codes::REFERENCE_INFEASIBLE_ACCEPTED);
-    assert_eq!(got[0].1, Severity::Warning);
+    let model = Model::new(&system(&ok), &ModelOptions::default()).unwrap();
+    let w = &model.warnings[0];
+    assert_eq!(
+        (w.code, w.severity),
+        (codes::REFERENCE_INFEASIBLE_ACCEPTED, Severity::Warning)
+    );
 }
 
 #[test]
@@ -179,7 +202,7 @@ fn the_reference_velocity_is_the_body_velocity_of_the_reference() {
         UNICYCLE_SE2,
         "reference P = se2(2*cos(0.2*t), 2*sin(0.2*t), 0.2*t + 1.5707963267948966);",
     );
-    assert_eq!(refusal(&circle)[0].0, codes::TRACKING_NOT_BUILT);
+    assert!(Model::new(&system(&circle), &ModelOptions::default()).is_ok());
 }
 
 /// A small deterministic generator for sample states.

@@ -138,9 +138,6 @@ pub const UNDER_ACTUATED: &str = "E0930";
 /// `option actuation = partial;` on a system its inputs do not fully actuate: the paper's theorem
 /// does not cover the least-squares law (warning).
 pub const PARTIAL_ACTUATION: &str = "W0931";
-/// A spec with a `reference` item: the model does not derive the tracking blocks yet, and
-/// regulating instead would silently ignore the reference.
-pub const TRACKING_NOT_BUILT: &str = "E0940";
 /// A `reference` on a factor kind whose reference motion is not derived (rotations).
 pub const REFERENCE_KIND_UNSUPPORTED: &str = "E0941";
 /// The constraints forbid the reference: `A(g_r(t)) ζ_r(t) ≠ 0` at some checked time.
@@ -216,7 +213,6 @@ pub const ALL: &[&str] = &[
     NAME_CLASH,
     UNDER_ACTUATED,
     PARTIAL_ACTUATION,
-    TRACKING_NOT_BUILT,
     REFERENCE_KIND_UNSUPPORTED,
     REFERENCE_INFEASIBLE,
     REFERENCE_INFEASIBLE_ACCEPTED,

@@ -161,6 +161,7 @@ fn param_name(g: InputGroup) -> Option<&'static str> {
         InputGroup::Covector => Some("gamma"),
         InputGroup::Lyapunov => Some("c"),
         InputGroup::SamplePeriod => Some("h"),
+        InputGroup::Time => Some("t"),
         InputGroup::Actuators => Some("u"),
         InputGroup::Params | InputGroup::Gains | InputGroup::Disturbance => None,
     }

@@ -173,6 +173,7 @@ pub fn input_source(names: &SystemNames, g: InputGroup, i: usize) -> (String, To
             (format!("w_{c}"), quote!(c.#f))
         }
         InputGroup::SamplePeriod => ("period".to_string(), quote!(h)),
+        InputGroup::Time => ("time".to_string(), quote!(t)),
         InputGroup::Actuators => (names.inputs[i].clone(), quote!(u[#idx])),
     }
 }

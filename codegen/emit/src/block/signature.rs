@@ -27,7 +27,7 @@ pub fn parameters(model: &Model, block: &Block, naming: &Naming) -> Vec<TokenStr
             let ty = match g {
                 InputGroup::Config => array(model.syms.config.len()),
                 InputGroup::Lyapunov => quote!(&LyapunovConstants),
-                InputGroup::SamplePeriod => quote!(f64),
+                InputGroup::SamplePeriod | InputGroup::Time => quote!(f64),
                 InputGroup::Actuators => array(model.syms.actuators.len()),
                 _ => array(n),
             };
