@@ -60,6 +60,21 @@ pub trait KindOps: Sync {
     /// How the analyses sample, compare and print the factor `name`: one [`Axis`] per scalar
     /// slot (`x`; `P.x`, `P.theta`) and per rotation block (`Q`; `P.rot`).
     fn axes(&self, name: &str) -> Vec<Axis>;
+    /// The size of the tracking error `E = r⁻¹ q` of the factor `name` against the reference's
+    /// slots `r`, as named components in their natural norms: `|q − r|` (`R`), the wrapped angle
+    /// `|θ − θ_r|` (`S1`), the rotation angle of `R_rᵀ R` in radians (`SO3`, `name.rot` of the
+    /// rigid motions) and the distance `|p − p_r|` (`name.pos`).
+    fn tracking_error(&self, name: &str, q: &[f64], r: &[f64]) -> Vec<(String, f64)>;
+}
+
+/// The rotation angle of `R_rᵀ R` for two row-major rotation blocks, in `[0, π]` (`atan2` of
+/// the skew and symmetric parts, accurate near 0 and π where `acos` of the trace is not).
+pub fn rotation_distance(q: &[f64], r: &[f64]) -> f64 {
+    let m = crate::so3::from_row_slice(r).transpose() * crate::so3::from_row_slice(q);
+    let skew = m - m.transpose();
+    let sin = 0.5 * crate::so3::vee(&skew).norm();
+    let cos = 0.5 * (m.trace() - 1.0);
+    sin.atan2(cos)
 }
 
 /// One sampled dimension of a factor, for the analyses (`--box NAME=LO:HI`).
@@ -160,6 +175,12 @@ macro_rules! scalar_ops {
             }
             fn axes(&self, name: &str) -> Vec<Axis> {
                 vec![$axis(name.to_string(), 0)]
+            }
+            fn tracking_error(&self, name: &str, q: &[f64], r: &[f64]) -> Vec<(String, f64)> {
+                let mut e = q[0] - r[0];
+                let f: fn(&mut f64) = $reduce;
+                f(&mut e);
+                vec![(name.to_string(), e.abs())]
             }
         }
     };

@@ -13,7 +13,7 @@
 //!              "Q": [[1,0,0],[0,1,0],[0,0,1]] },  // SO3 factors: 3×3, row-major
 //!       "v": [0.0, 0.0, 0.0],                  // frame velocity, in "frame" order
 //!       "z": [0.0, 0.0, 0.0],                  // integral error, in "frame" order
-//!       "V": 0.67,                             // Morse function
+//!       "V": 0.67,                             // Morse function (at the tracking error E when tracking)
 //!       "W": 13.4,                             // Lyapunov function (only when monitored)
 //!       "control": [-20.0, 2.0, -11.3],        // PID control covector γ
 //!       "constraint_residual": 0.0,            // |A v|
@@ -22,7 +22,10 @@
 //!       "potential_energy": 0.0,               // U(q) (0 without `potential`)
 //!       "total_energy": 0.0,                   // kinetic + potential
 //!       "inputs": [1.2, -0.4],                 // actuator commands u (only with `input` items)
-//!       "orthogonality_error": 0.0             // max |QᵀQ − I|_F over SO3 factors
+//!       "orthogonality_error": 0.0,            // max |QᵀQ − I|_F over SO3 factors
+//!       "reference": { "x": 2.0, "theta": 1.57 },  // g_r(t), like "q" (only when tracking)
+//!       "tracking_error": { "x": 0.1, "theta": 0.02 } // |E − e| per factor (only when tracking):
+//!                                              // |q − q_r|, wrapped angle, rotation angle, P.pos/P.rot
 //!     }
 //!   ],
 //!   "stats": { "steps": 1718, "rhs_evals": 10544 }
@@ -35,7 +38,7 @@
 use serde::Serialize;
 use serde::ser::SerializeMap;
 
-use crate::trajectory::{Sample, Trajectory};
+use crate::trajectory::Trajectory;
 
 #[derive(Serialize)]
 struct Doc<'a> {
@@ -70,17 +73,35 @@ struct SampleDoc<'a> {
     #[serde(skip_serializing_if = "<[f64]>::is_empty")]
     inputs: &'a [f64],
     orthogonality_error: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    reference: Option<QDoc<'a>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    tracking_error: Option<ErrorDoc<'a>>,
 }
 
+/// A configuration as JSON: scalars as numbers, group factors as matrices.
 struct QDoc<'a> {
     traj: &'a Trajectory,
-    sample: &'a Sample,
+    q: &'a [f64],
+}
+
+/// The tracking error's named sizes as a JSON object.
+struct ErrorDoc<'a>(&'a [(String, f64)]);
+
+impl Serialize for ErrorDoc<'_> {
+    fn serialize<S: serde::Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+        let mut map = ser.serialize_map(Some(self.0.len()))?;
+        for (name, x) in self.0 {
+            map.serialize_entry(name, x)?;
+        }
+        map.end()
+    }
 }
 
 impl Serialize for QDoc<'_> {
     fn serialize<S: serde::Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
         let layout = &self.traj.layout;
-        let q = &self.sample.state.q;
+        let q = self.q;
         let mut map = ser.serialize_map(Some(layout.factors().len()))?;
         for (c, _, f) in layout.offsets() {
             let slots = &q[c..c + f.kind.config_len()];
@@ -102,7 +123,10 @@ fn doc(traj: &Trajectory) -> Doc<'_> {
             .iter()
             .map(|s| SampleDoc {
                 t: s.t,
-                q: QDoc { traj, sample: s },
+                q: QDoc {
+                    traj,
+                    q: &s.state.q,
+                },
                 v: &s.state.v,
                 z: &s.state.z,
                 morse: s.morse,
@@ -115,6 +139,8 @@ fn doc(traj: &Trajectory) -> Doc<'_> {
                 total_energy: s.total_energy(),
                 inputs: &s.inputs,
                 orthogonality_error: s.orthogonality_error,
+                reference: s.reference.as_deref().map(|q| QDoc { traj, q }),
+                tracking_error: s.reference.is_some().then_some(ErrorDoc(&s.tracking_error)),
             })
             .collect(),
         stats: StatsDoc {

@@ -137,4 +137,12 @@ impl KindOps for Se2 {
             Axis::angle(format!("{name}.theta"), 2),
         ]
     }
+    fn tracking_error(&self, name: &str, q: &[f64], r: &[f64]) -> Vec<(String, f64)> {
+        let mut turn = q[2] - r[2];
+        wrap_angle(&mut turn);
+        vec![
+            (format!("{name}.pos"), (q[0] - r[0]).hypot(q[1] - r[1])),
+            (format!("{name}.rot"), turn.abs()),
+        ]
+    }
 }

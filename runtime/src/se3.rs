@@ -136,4 +136,14 @@ impl KindOps for Se3 {
             Axis::position(format!("{name}.z"), 11),
         ]
     }
+    fn tracking_error(&self, name: &str, q: &[f64], r: &[f64]) -> Vec<(String, f64)> {
+        let d: f64 = (9..12).map(|k| (q[k] - r[k]).powi(2)).sum();
+        vec![
+            (format!("{name}.pos"), d.sqrt()),
+            (
+                format!("{name}.rot"),
+                crate::factor::rotation_distance(q, r),
+            ),
+        ]
+    }
 }

@@ -137,6 +137,19 @@ fn check_input<S: System + ?Sized>(
     Ok(())
 }
 
+/// The tracking error of `q` against the reference slots `r`, factor by factor.
+pub fn tracking_error(layout: &crate::system::Layout, q: &[f64], r: &[f64]) -> Vec<(String, f64)> {
+    layout
+        .offsets()
+        .flat_map(|(c, _, f)| {
+            let len = f.kind.config_len();
+            f.kind
+                .ops()
+                .tracking_error(&f.name, &q[c..c + len], &r[c..c + len])
+        })
+        .collect()
+}
+
 /// Euclidean norm.
 pub(crate) fn norm(x: &[f64]) -> f64 {
     x.iter().map(|a| a * a).sum::<f64>().sqrt()
@@ -189,8 +202,18 @@ impl<S: System + ?Sized> Run<'_, '_, S> {
         let inputs = sys
             .actuator_commands_at(t, &state.q, &state.v, &state.z)
             .map_err(|e| self.sys_err(e, t, y))?;
+        let reference = match sys.reference(t) {
+            Some(r) => Some(r.map_err(|e| self.sys_err(e, t, y))?),
+            None => None,
+        };
+        let tracking_error = match &reference {
+            Some(r) => tracking_error(self.rhs.layout, &state.q, r),
+            None => Vec::new(),
+        };
         let sample = Sample {
             t,
+            reference,
+            tracking_error,
             morse: obs.morse,
             lyapunov,
             kinetic_energy: obs.kinetic_energy,
@@ -228,6 +251,13 @@ impl<S: System + ?Sized> Run<'_, '_, S> {
             (
                 "orthogonality error",
                 sample.orthogonality_error.is_finite(),
+            ),
+            (
+                "reference g_r(t)",
+                sample
+                    .reference
+                    .as_ref()
+                    .is_none_or(|r| r.iter().all(|x| x.is_finite())),
             ),
         ];
         if let Some((what, _)) = checks.iter().find(|(_, ok)| !ok) {

@@ -193,4 +193,7 @@ impl crate::factor::KindOps for So3 {
     fn axes(&self, name: &str) -> Vec<crate::factor::Axis> {
         vec![crate::factor::Axis::rotation(name.to_string(), 0)]
     }
+    fn tracking_error(&self, name: &str, q: &[f64], r: &[f64]) -> Vec<(String, f64)> {
+        vec![(name.to_string(), crate::factor::rotation_distance(q, r))]
+    }
 }

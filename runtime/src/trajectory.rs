@@ -28,6 +28,11 @@ pub struct Sample {
     pub integral_residual: f64,
     /// Largest `|QᵀQ − I|_F` over the SO(3) factors (0 without rotations).
     pub orthogonality_error: f64,
+    /// The reference configuration `g_r(t)` of a tracking system (`None` when regulating).
+    pub reference: Option<Vec<f64>>,
+    /// The tracking error `E = g_r⁻¹ g` per factor, as named sizes
+    /// ([`crate::factor::KindOps::tracking_error`]; empty when regulating).
+    pub tracking_error: Vec<(String, f64)>,
 }
 
 /// Counters of one run.

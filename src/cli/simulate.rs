@@ -440,7 +440,12 @@ pub fn report(sys: &TapeSystem, traj: &Trajectory, elapsed: std::time::Duration)
     let vn = last.state.v.iter().map(|x| x * x).sum::<f64>().sqrt();
     let zn = last.state.z.iter().map(|x| x * x).sum::<f64>().sqrt();
     let _ = writeln!(out, "  final |v|    {vn:.3e}   |z| {zn:.3e}");
-    let _ = writeln!(out, "  final V      {:.6e}", last.morse);
+    let v_name = if last.reference.is_some() {
+        "final V(E)"
+    } else {
+        "final V   "
+    };
+    let _ = writeln!(out, "  {v_name}   {:.6e}", last.morse);
     let _ = writeln!(
         out,
         "  max |A v|    {:.3e}   max |A z| {:.3e}",
@@ -479,6 +484,10 @@ pub fn report(sys: &TapeSystem, traj: &Trajectory, elapsed: std::time::Duration)
             .collect();
         let _ = writeln!(out, "  final inputs {}", u.join(", "));
     }
+    if last.reference.is_some() {
+        out.push_str(&tracking_lines(traj));
+        return out;
+    }
     let inputs = BlockInputs {
         config: &last.state.q,
         ..Default::default()
@@ -493,6 +502,36 @@ pub fn report(sys: &TapeSystem, traj: &Trajectory, elapsed: std::time::Duration)
     }
     out.push_str(&rest_line(sys, &last.state.q));
     out
+}
+
+/// The tracking summary: the error `|E − e|` per factor at the end and its largest value over
+/// the last quarter of the run (a bounded error shows as both staying apart from zero).
+fn tracking_lines(traj: &Trajectory) -> String {
+    let last = traj.last();
+    let t_end = last.t;
+    let tail: Vec<&nhpid_runtime::Sample> = traj
+        .samples
+        .iter()
+        .filter(|s| s.t >= 0.75 * t_end)
+        .collect();
+    let parts: Vec<String> = last
+        .tracking_error
+        .iter()
+        .enumerate()
+        .map(|(k, (name, e))| {
+            let worst = tail
+                .iter()
+                .map(|s| s.tracking_error[k].1)
+                .fold(0.0, f64::max);
+            format!("{name} {e:.3e} (last quarter ≤ {worst:.3e})")
+        })
+        .collect();
+    let worst_v = tail.iter().map(|s| s.morse).fold(0.0, f64::max);
+    format!(
+        "  tracking     |E − e| at t = {t_end}: {}\n  V(E)         {:.3e} at the end, ≤ {worst_v:.3e} over the last quarter\n",
+        parts.join(", "),
+        last.morse
+    )
 }
 
 /// Where the run comes to rest: the nearest D-critical point and whether `V` has a minimum
