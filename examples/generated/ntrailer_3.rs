@@ -2004,7 +2004,7 @@ pub mod ntrailer3 {
             Ok((paper, multiplier))
         }
 
-        /// The PID law `γ = −k_p P_{D*} dV − k_d G v − k_i G z` (eq. `PID`, regulation to a constant set point).
+        /// The PID law `γ = −k_p P_{D*} dV − k_d G v − k_i G z` (eq. `PID`); with a `reference`, `V` is evaluated at the tracking error `E = g_r⁻¹ g`, `v` becomes the velocity error `ζ_E = v − η_r` and the feedforward enters: `γ = −k_p P_{D*} dV(E) − k_i G z + P_{D*}(G F_r − k_d G ζ_E)`.
         ///
         /// Returns `gamma` (6-vector).
         ///

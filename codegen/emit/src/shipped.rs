@@ -1,4 +1,5 @@
-//! The generated files committed for review: the paper's two examples and two small N-trailers.
+//! The generated files committed for review: the paper's two examples, two small N-trailers and
+//! the unicycle tracking a circle.
 //!
 //! Only files a reviewer reads are committed (a generator change shows up in them as a diff of a
 //! few thousand lines at most); the larger N-trailers are generated from their specs wherever they
@@ -21,5 +22,9 @@ pub const SHIPPED: &[(&str, &str)] = &[
     (
         "specs/ntrailer/ntrailer_3.nhpid",
         "examples/generated/ntrailer_3.rs",
+    ),
+    (
+        "specs/tracking/unicycle_circle.nhpid",
+        "examples/generated/unicycle_circle.rs",
     ),
 ];

@@ -321,26 +321,73 @@ impl<'a> SystemEmitter<'a> {
             quote!(set_param(&Self::PARAMS, [#(&mut #fields),*], &[], name, value))
         };
         let (q_, v_, z_) = (quote!(fixed(q)?), quote!(fixed(v)?), quote!(fixed(z)?));
+        let tracking = self.model.tracking().is_some();
+        // a tracking system's blocks take the time last
+        let t_ = if tracking { quote!(, t) } else { quote!() };
         let rhs = if self.fallible(BlockKind::Rhs) {
             // The block checked its results.
             quote! {
-                let (v_dot_, z_dot_) = Self::rhs(self, #q_, #v_, #z_)?;
+                let (v_dot_, z_dot_) = Self::rhs(self, #q_, #v_, #z_ #t_)?;
                 v_dot.copy_from_slice(v_dot_.as_slice());
                 z_dot.copy_from_slice(z_dot_.as_slice());
                 Ok(())
             }
         } else {
             quote! {
-                let (v_dot_, z_dot_) = Self::rhs(self, #q_, #v_, #z_);
+                let (v_dot_, z_dot_) = Self::rhs(self, #q_, #v_, #z_ #t_);
                 copy_checked(v_dot_.as_slice(), z_dot_.as_slice(), v_dot, z_dot)
             }
         };
-        let observe = self.observe_method();
+        let observe = self.observe_method(&t_);
         let lyap_try = self.try_(BlockKind::Lyapunov);
         let lyap_check = if self.fallible(BlockKind::Lyapunov) {
             quote!()
         } else {
             quote!(finite("lyapunov", &[&[w]])?;)
+        };
+        let lyapunov = quote! {
+            let w = Self::lyapunov(self, #q_, #v_, #z_, c #t_) #lyap_try;
+            #lyap_check
+            Ok(w)
+        };
+        let (rhs_methods, lyapunov_methods) = if tracking {
+            // the time-free methods are those at t = 0 (the trait's documented convention)
+            let r = self.reference_method();
+            (
+                quote! {
+                    fn rhs(&self, q: &[f64], v: &[f64], z: &[f64], v_dot: &mut [f64], z_dot: &mut [f64]) -> Result<(), SystemError> {
+                        self.rhs_at(0.0, q, v, z, v_dot, z_dot)
+                    }
+
+                    fn rhs_at(&self, t: f64, q: &[f64], v: &[f64], z: &[f64], v_dot: &mut [f64], z_dot: &mut [f64]) -> Result<(), SystemError> {
+                        #rhs
+                    }
+
+                    #r
+                },
+                quote! {
+                    fn lyapunov(&self, q: &[f64], v: &[f64], z: &[f64], c: &LyapunovConstants) -> Result<f64, SystemError> {
+                        self.lyapunov_at(0.0, q, v, z, c)
+                    }
+
+                    fn lyapunov_at(&self, t: f64, q: &[f64], v: &[f64], z: &[f64], c: &LyapunovConstants) -> Result<f64, SystemError> {
+                        #lyapunov
+                    }
+                },
+            )
+        } else {
+            (
+                quote! {
+                    fn rhs(&self, q: &[f64], v: &[f64], z: &[f64], v_dot: &mut [f64], z_dot: &mut [f64]) -> Result<(), SystemError> {
+                        #rhs
+                    }
+                },
+                quote! {
+                    fn lyapunov(&self, q: &[f64], v: &[f64], z: &[f64], c: &LyapunovConstants) -> Result<f64, SystemError> {
+                        #lyapunov
+                    }
+                },
+            )
         };
         let constraint_apply = self.constraint_apply();
         let potential = if self.model.system.potential.is_some() {
@@ -381,17 +428,11 @@ impl<'a> SystemEmitter<'a> {
                     self.disturbance[frame_index] = value;
                 }
 
-                fn rhs(&self, q: &[f64], v: &[f64], z: &[f64], v_dot: &mut [f64], z_dot: &mut [f64]) -> Result<(), SystemError> {
-                    #rhs
-                }
+                #rhs_methods
 
                 #observe
 
-                fn lyapunov(&self, q: &[f64], v: &[f64], z: &[f64], c: &LyapunovConstants) -> Result<f64, SystemError> {
-                    let w = Self::lyapunov(self, #q_, #v_, #z_, c) #lyap_try;
-                    #lyap_check
-                    Ok(w)
-                }
+                #lyapunov_methods
 
                 #constraint_apply
 
@@ -402,7 +443,7 @@ impl<'a> SystemEmitter<'a> {
 
     /// `System::observe`: `V`, kinetic energy, `γ` and `A v`, `A z` (the runtime takes the
     /// residuals' norms and checks the values).
-    fn observe_method(&self) -> TokenStream {
+    fn observe_method(&self, t_: &TokenStream) -> TokenStream {
         let slice = |id: TokenStream, output: &str| {
             if self.scalar(BlockKind::Observe, output) {
                 quote!(&[#id])
@@ -414,10 +455,34 @@ impl<'a> SystemEmitter<'a> {
         let av = slice(quote!(av), "Av");
         let az = slice(quote!(az), "Az");
         let obs_try = self.try_(BlockKind::Observe);
+        let body = quote! {
+            let (morse, kinetic, gamma, av, az) = Self::observe(self, fixed(q)?, fixed(v)?, fixed(z)? #t_) #obs_try;
+            observation(morse, kinetic, #gamma, #av, #az)
+        };
+        if t_.is_empty() {
+            return quote! {
+                fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
+                    #body
+                }
+            };
+        }
         quote! {
             fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
-                let (morse, kinetic, gamma, av, az) = Self::observe(self, fixed(q)?, fixed(v)?, fixed(z)?) #obs_try;
-                observation(morse, kinetic, #gamma, #av, #az)
+                self.observe_at(0.0, q, v, z)
+            }
+
+            fn observe_at(&self, t: f64, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
+                #body
+            }
+        }
+    }
+
+    /// `System::reference`: `g_r(t)` from the `reference` block, checked finite.
+    fn reference_method(&self) -> TokenStream {
+        quote! {
+            fn reference(&self, t: f64) -> Option<Result<Vec<f64>, SystemError>> {
+                let (g_r, _) = Self::reference(self, t);
+                Some(finite("reference", &[g_r.as_slice()]).map(|()| g_r.as_slice().to_vec()))
             }
         }
     }
@@ -479,6 +544,13 @@ impl<'a> SystemEmitter<'a> {
         } else {
             quote!(finite("plant", &[v_dot_.as_slice()])?;)
         };
+        // The sampled-data loop regulates only (`simulate_sampled` refuses a tracking system):
+        // a tracking controller's step is the one at t = 0.
+        let t_ = if self.model.tracking().is_some() {
+            quote!(, 0.0)
+        } else {
+            quote!()
+        };
         quote! {
             impl SampledSystem for #ty {
                 fn input_names(&self) -> Vec<String> {
@@ -486,7 +558,7 @@ impl<'a> SystemEmitter<'a> {
                 }
 
                 fn controller_step(&self, q: &[f64], v: &[f64], z: &[f64], h: f64, gamma: &mut [f64], #u_param: &mut [f64], z_next: &mut [f64]) -> Result<(), SystemError> {
-                    let (gamma_, #u_pat z_next_) = Self::controller_step(self, fixed(q)?, fixed(v)?, fixed(z)?, h) #step_try;
+                    let (gamma_, #u_pat z_next_) = Self::controller_step(self, fixed(q)?, fixed(v)?, fixed(z)?, h #t_) #step_try;
                     #step_check
                     gamma.copy_from_slice(gamma_.as_slice());
                     #u_copy
