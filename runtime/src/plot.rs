@@ -5,7 +5,9 @@
 //!   factor `Q` as its rotation vector `log Q`), `|γ|` in the lower one;
 //! - [`path`]: the path of the point `(x, y)` in the plane, for mobile robots (layouts with
 //!   scalar factors named `x` and `y`, or an `SE2`/`SE3` factor's position);
-//! - [`residuals`]: `|A v|`, `|A z|` and `|QᵀQ − I|` on a logarithmic scale.
+//! - [`residuals`]: `|A v|`, `|A z|` and `|QᵀQ − I|` on a logarithmic scale;
+//! - [`tracking`]: a tracking run's `V(E)` and `|E − e|` per factor on a logarithmic scale (the
+//!   path plot then draws the reference's path too).
 //!
 //! Each returns the SVG document as a `String`; [`write_all`] saves them next to each other.
 
@@ -243,29 +245,17 @@ pub fn time_response(traj: &Trajectory) -> Result<String, PlotError> {
 /// The path `(x(t), y(t))` in the plane, with start and end marked. Needs scalar factors named
 /// `x` and `y`, or a factor with a position in the plane (`SE2`, `SE3`).
 pub fn path(traj: &Trajectory) -> Result<String, PlotError> {
-    let pts: Vec<(f64, f64)> = match (traj.scalar_series("x"), traj.scalar_series("y")) {
-        (Some(xs), Some(ys)) => xs.iter().zip(&ys).map(|(a, b)| (a.1, b.1)).collect(),
-        _ => {
-            let missing = PlotError::Missing("scalar factors `x`, `y` or a rigid motion");
-            let first = traj.samples.first().ok_or(PlotError::Missing("samples"))?;
-            let slots = |q: &[f64], c: usize, n: usize| q[c..c + n].to_vec();
-            let (c, _, f) = traj
-                .layout
-                .offsets()
-                .find(|(c, _, f)| {
-                    let q = slots(&first.state.q, *c, f.kind.config_len());
-                    f.kind.ops().plane_position(&q).is_some()
-                })
-                .ok_or(missing)?;
-            let ops = f.kind.ops();
-            traj.samples
-                .iter()
-                .filter_map(|s| ops.plane_position(&slots(&s.state.q, c, ops.config_len())))
-                .collect()
-        }
-    };
-    let (mut x0, mut x1) = range(pts.iter().map(|p| p.0));
-    let (mut y0, mut y1) = range(pts.iter().map(|p| p.1));
+    let plane = plane_of(traj)?;
+    let pts: Vec<(f64, f64)> = traj.samples.iter().map(|s| plane(&s.state.q)).collect();
+    // a tracking run's reference path, dashed
+    let reference: Vec<(f64, f64)> = traj
+        .samples
+        .iter()
+        .filter_map(|s| s.reference.as_deref().map(&plane))
+        .collect();
+    let all = || pts.iter().chain(&reference);
+    let (mut x0, mut x1) = range(all().map(|p| p.0));
+    let (mut y0, mut y1) = range(all().map(|p| p.1));
     // Equal scales on both axes: widen the narrower range.
     let (w, h) = (x1 - x0, y1 - y0);
     if w > h {
@@ -307,6 +297,21 @@ pub fn path(traj: &Trajectory) -> Result<String, PlotError> {
             .map_err(draw_err)?
             .label("path")
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        if !reference.is_empty() {
+            let cr = colour(3);
+            chart
+                .draw_series(DashedLineSeries::new(
+                    reference.iter().copied(),
+                    6,
+                    4,
+                    cr.stroke_width(2),
+                ))
+                .map_err(draw_err)?
+                .label("reference")
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], cr.stroke_width(2))
+                });
+        }
         let (start, end) = (pts[0], pts[pts.len() - 1]);
         let cs = colour(2);
         chart
@@ -331,6 +336,41 @@ pub fn path(traj: &Trajectory) -> Result<String, PlotError> {
         root.present().map_err(draw_err)?;
     }
     Ok(svg)
+}
+
+/// The plane position `(x, y)` of a configuration: scalar factors named `x` and `y`, or the
+/// first factor with a position in the plane (`SE2`, `SE3`).
+fn plane_of(traj: &Trajectory) -> Result<impl Fn(&[f64]) -> (f64, f64) + '_, PlotError> {
+    let scalar = |name: &str| {
+        traj.layout
+            .offsets()
+            .find(|(_, _, f)| f.name == name && f.kind.config_len() == 1)
+            .map(|(c, _, _)| c)
+    };
+    let first = traj.samples.first().ok_or(PlotError::Missing("samples"))?;
+    enum Plane {
+        Scalars(usize, usize),
+        Group(usize, &'static dyn crate::factor::KindOps),
+    }
+    let plane = match (scalar("x"), scalar("y")) {
+        (Some(x), Some(y)) => Plane::Scalars(x, y),
+        _ => {
+            let found = traj.layout.offsets().find(|(c, _, f)| {
+                let q = &first.state.q[*c..*c + f.kind.config_len()];
+                f.kind.ops().plane_position(q).is_some()
+            });
+            let (c, _, f) = found.ok_or(PlotError::Missing(
+                "scalar factors `x`, `y` or a rigid motion",
+            ))?;
+            Plane::Group(c, f.kind.ops())
+        }
+    };
+    Ok(move |q: &[f64]| match plane {
+        Plane::Scalars(x, y) => (q[x], q[y]),
+        Plane::Group(c, ops) => ops
+            .plane_position(&q[c..c + ops.config_len()])
+            .unwrap_or((f64::NAN, f64::NAN)),
+    })
 }
 
 /// Residuals below this count as zero: they are drawn on the bottom of the logarithmic axis.
@@ -360,6 +400,50 @@ pub fn residuals(traj: &Trajectory) -> Result<String, PlotError> {
             get(|s| s.orthogonality_error),
         ));
     }
+    log_chart(
+        traj,
+        &format!("Constraint and group residuals ({})", traj.system),
+        "residual (log scale)",
+        series,
+    )
+}
+
+/// The tracking error of a run with a reference: `V(E)` and `|E − e|` per factor against time,
+/// on a logarithmic scale (exponential convergence is a straight line, a bounded error levels
+/// off).
+pub fn tracking(traj: &Trajectory) -> Result<String, PlotError> {
+    let first = traj.samples.first().ok_or(PlotError::Missing("samples"))?;
+    if first.reference.is_none() {
+        return Err(PlotError::Missing("reference (it regulates)"));
+    }
+    let mut series: Vec<Series> = vec![(
+        "V(E)".into(),
+        traj.samples.iter().map(|s| (s.t, s.morse)).collect(),
+    )];
+    for (k, (name, _)) in first.tracking_error.iter().enumerate() {
+        series.push((
+            format!("|E − e|  {name}"),
+            traj.samples
+                .iter()
+                .map(|s| (s.t, s.tracking_error[k].1))
+                .collect(),
+        ));
+    }
+    log_chart(
+        traj,
+        &format!("Tracking error ({})", traj.system),
+        "error (log scale)",
+        series,
+    )
+}
+
+/// Time series on a logarithmic axis.
+fn log_chart(
+    traj: &Trajectory,
+    title: &str,
+    y_desc: &str,
+    mut series: Vec<Series>,
+) -> Result<String, PlotError> {
     // The axis spans the positive values; zeros (exact at t = 0, say) sit on its bottom edge.
     let positive: Vec<f64> = series
         .iter()
@@ -380,10 +464,7 @@ pub fn residuals(traj: &Trajectory) -> Result<String, PlotError> {
         let root = SVGBackend::with_string(&mut svg, (900, 500)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!("Constraint and group residuals ({})", traj.system),
-                ("sans-serif", 24),
-            )
+            .caption(title, ("sans-serif", 24))
             .margin(15)
             .x_label_area_size(40)
             .y_label_area_size(80)
@@ -392,7 +473,7 @@ pub fn residuals(traj: &Trajectory) -> Result<String, PlotError> {
         chart
             .configure_mesh()
             .x_desc("time t")
-            .y_desc("residual (log scale)")
+            .y_desc(y_desc)
             .y_label_formatter(&|y| format!("{y:.0e}"))
             .light_line_style(GRID)
             .max_light_lines(1)
@@ -431,8 +512,11 @@ pub fn write_all(traj: &Trajectory, dir: &Path, stem: &str) -> Result<Vec<PathBu
         ("response", time_response(traj)?),
         ("residuals", residuals(traj)?),
     ];
-    if traj.scalar_series("x").is_some() && traj.scalar_series("y").is_some() {
+    if plane_of(traj).is_ok() {
         plots.push(("path", path(traj)?));
+    }
+    if traj.samples.first().is_some_and(|s| s.reference.is_some()) {
+        plots.push(("tracking", tracking(traj)?));
     }
     plots
         .into_iter()

@@ -97,10 +97,16 @@ impl Shard {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
-    /// On the D-critical set (within `tol`) and at rest at `t_end`.
+    /// On the D-critical set (within `tol`) and at rest at `t_end`; for a tracking system:
+    /// tracked, `V(E)` at most `tol` over the last quarter of the run.
     Converged,
     /// Not there by `t_end`.
     NotConverged,
+    /// Tracking: `V(E)` stays within `V(E(0)) + tol` over the last quarter but above `tol` —
+    /// tracked to a bounded error.
+    Bounded,
+    /// Tracking: `V(E)` over the last quarter exceeds `V(E(0)) + tol`.
+    Lost,
     /// The integrator or the system failed.
     Failed,
 }
@@ -114,8 +120,16 @@ pub struct SampleResult {
     /// The sampled gains/parameters, in `gain_box` order.
     pub gains: Vec<f64>,
     pub outcome: Outcome,
-    /// `|P_{D*} dV|` at `t_end`.
+    /// `|P_{D*} dV|` at `t_end`; for a tracking system the largest `V(E)` over the last quarter
+    /// of the run.
     pub residual: Option<f64>,
+    /// Tracking: `V(E)` at `t = 0`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_error: Option<f64>,
+    /// Tracking: the largest `|E − e|` (Euclidean norm of the per-factor sizes) over the last
+    /// quarter of the run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tracking_error: Option<f64>,
     /// `|v|` at `t_end`.
     pub speed: Option<f64>,
     /// Whether `W` decreased monotonically over the report times.
@@ -129,6 +143,12 @@ pub struct Summary {
     pub total: usize,
     pub converged: usize,
     pub not_converged: usize,
+    /// Tracking runs that stayed within a bounded error.
+    #[serde(default)]
+    pub bounded: usize,
+    /// Tracking runs that lost the reference.
+    #[serde(default)]
+    pub lost: usize,
     pub failed: usize,
     /// Runs (not failed) along which `W` decreased monotonically.
     pub w_monotone: usize,
@@ -172,6 +192,8 @@ fn summarize(results: &[SampleResult]) -> Summary {
         match r.outcome {
             Outcome::Converged => s.converged += 1,
             Outcome::NotConverged => s.not_converged += 1,
+            Outcome::Bounded => s.bounded += 1,
+            Outcome::Lost => s.lost += 1,
             Outcome::Failed => s.failed += 1,
         }
         if r.w_monotone == Some(true) {
@@ -290,6 +312,8 @@ pub fn run_sample<S: System>(
         gains: gains.clone(),
         outcome: Outcome::Failed,
         residual: None,
+        initial_error: None,
+        tracking_error: None,
         speed: None,
         w_monotone: None,
         error: None,
@@ -350,6 +374,10 @@ pub fn run_sample<S: System>(
         }
     };
     let last = traj.last();
+    if last.reference.is_some() {
+        classify_tracking(&traj, opts.tol, &mut result);
+        return result;
+    }
     let residual = match probe.projected_gradient(&last.state.q) {
         Ok((_, p)) => norm(&p),
         Err(e) => {
@@ -371,6 +399,41 @@ pub fn run_sample<S: System>(
         Outcome::NotConverged
     };
     result
+}
+
+/// `|E − e|` of a sample: the Euclidean norm of the per-factor sizes.
+fn tracking_norm(s: &nhpid_runtime::Sample) -> f64 {
+    s.tracking_error
+        .iter()
+        .map(|(_, e)| e * e)
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// Tracked (`V(E) ≤ tol` over the last quarter), bounded (within `V(E(0)) + tol`) or lost: the
+/// three answers to "which references can be tracked" a sweep measures. `V` is the spec's error
+/// function, so factors it ignores (the sphere's rotation) do not count, as in regulation.
+fn classify_tracking(traj: &nhpid_runtime::Trajectory, tol: f64, result: &mut SampleResult) {
+    let t_end = traj.last().t;
+    let e0 = traj.samples[0].morse;
+    let quarter = || traj.samples.iter().filter(|s| s.t >= 0.75 * t_end);
+    let tail = quarter().map(|s| s.morse).fold(0.0, f64::max);
+    result.tracking_error = Some(quarter().map(tracking_norm).fold(0.0, f64::max));
+    let ws: Vec<f64> = traj.samples.iter().filter_map(|s| s.lyapunov).collect();
+    result.w_monotone = Some(
+        ws.windows(2)
+            .all(|p| p[1] <= p[0] + 1e-9 * (1.0 + p[0].abs())),
+    );
+    result.residual = Some(tail);
+    result.initial_error = Some(e0);
+    result.speed = Some(norm(&traj.last().state.v));
+    result.outcome = if tail <= tol {
+        Outcome::Converged
+    } else if tail <= e0 + tol {
+        Outcome::Bounded
+    } else {
+        Outcome::Lost
+    };
 }
 
 /// Merge shard reports of one sweep into the report of the whole sweep. Fails unless they agree
@@ -466,20 +529,42 @@ pub fn report(r: &SweepReport, elapsed: Option<std::time::Duration>) -> String {
     for (name, g) in &r.options.gain_box {
         let _ = writeln!(out, "  gain box: {name} ∈ [{}, {}]", g.lo, g.hi);
     }
-    let _ = writeln!(
-        out,
-        "  converged      {:>8}  ({:.1}%)   |P_D* dV| ≤ {} and |v| ≤ {} at t_end",
-        s.converged,
-        pct(s.converged),
-        r.options.tol,
-        r.options.tol
-    );
-    let _ = writeln!(
-        out,
-        "  not converged  {:>8}  ({:.1}%)",
-        s.not_converged,
-        pct(s.not_converged)
-    );
+    if s.bounded + s.lost > 0 || r.results.iter().any(|x| x.initial_error.is_some()) {
+        let _ = writeln!(
+            out,
+            "  tracked        {:>8}  ({:.1}%)   V(E) ≤ {} over the last quarter",
+            s.converged,
+            pct(s.converged),
+            r.options.tol
+        );
+        let _ = writeln!(
+            out,
+            "  bounded        {:>8}  ({:.1}%)   V(E) above that, within V(E(0)) + tol",
+            s.bounded,
+            pct(s.bounded)
+        );
+        let _ = writeln!(
+            out,
+            "  lost           {:>8}  ({:.1}%)   V(E) above V(E(0)) + tol",
+            s.lost,
+            pct(s.lost)
+        );
+    } else {
+        let _ = writeln!(
+            out,
+            "  converged      {:>8}  ({:.1}%)   |P_D* dV| ≤ {} and |v| ≤ {} at t_end",
+            s.converged,
+            pct(s.converged),
+            r.options.tol,
+            r.options.tol
+        );
+        let _ = writeln!(
+            out,
+            "  not converged  {:>8}  ({:.1}%)",
+            s.not_converged,
+            pct(s.not_converged)
+        );
+    }
     let _ = writeln!(
         out,
         "  failed         {:>8}  ({:.1}%)",
@@ -508,11 +593,20 @@ pub fn report(r: &SweepReport, elapsed: Option<std::time::Duration>) -> String {
 /// An SVG scatter plot of the sampled initial values of two dimensions, coloured by outcome.
 pub fn svg(r: &SweepReport, x: usize, y: usize) -> String {
     let (w, h, m) = (560.0, 520.0, 60.0);
+    // the plotted dimensions: the sampled coordinates, then the gain box's parameters
+    let value = |s: &SampleResult, d: usize| -> Option<f64> {
+        s.coords
+            .get(d)
+            .or_else(|| s.gains.get(d.wrapping_sub(s.coords.len())))
+            .copied()
+    };
     let range = |d: usize| {
         let (lo, hi) = r
             .results
             .iter()
-            .filter_map(|s| s.coords.get(d))
+            .filter_map(|s| value(s, d))
+            .collect::<Vec<f64>>()
+            .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
                 (a.min(*v), b.max(*v))
             });
@@ -526,7 +620,9 @@ pub fn svg(r: &SweepReport, x: usize, y: usize) -> String {
     let (y0, y1) = range(y);
     let px = |v: f64| m + (v - x0) / (x1 - x0) * (w - 2.0 * m);
     let py = |v: f64| h - m - (v - y0) / (y1 - y0) * (h - 2.0 * m);
-    let name = |d: usize| r.dims.get(d).cloned().unwrap_or_else(|| format!("dim {d}"));
+    let names = plot_dims(r);
+    let name = |d: usize| names.get(d).cloned().unwrap_or_else(|| format!("dim {d}"));
+    let tracking = r.results.iter().any(|x| x.initial_error.is_some());
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -576,32 +672,40 @@ pub fn svg(r: &SweepReport, x: usize, y: usize) -> String {
     );
     let colour = |o: Outcome| match o {
         Outcome::Converged => "#2a9d3a",
-        Outcome::NotConverged => "#e08a00",
+        Outcome::NotConverged | Outcome::Bounded => "#e08a00",
+        Outcome::Lost => "#6a3d9a",
         Outcome::Failed => "#c0202a",
     };
     for res in &r.results {
-        if let (Some(a), Some(b)) = (res.coords.get(x), res.coords.get(y)) {
+        if let (Some(a), Some(b)) = (value(res, x), value(res, y)) {
             let _ = writeln!(
                 s,
                 r#"<circle cx="{:.2}" cy="{:.2}" r="2.5" fill="{}" fill-opacity="0.8"/>"#,
-                px(*a),
-                py(*b),
+                px(a),
+                py(b),
                 colour(res.outcome)
             );
         }
     }
     let sm = &r.summary;
-    for (k, (o, label)) in [
-        (Outcome::Converged, format!("converged ({})", sm.converged)),
-        (
-            Outcome::NotConverged,
-            format!("not converged ({})", sm.not_converged),
-        ),
-        (Outcome::Failed, format!("failed ({})", sm.failed)),
-    ]
-    .into_iter()
-    .enumerate()
-    {
+    let legend = if tracking {
+        vec![
+            (Outcome::Converged, format!("tracked ({})", sm.converged)),
+            (Outcome::Bounded, format!("bounded ({})", sm.bounded)),
+            (Outcome::Lost, format!("lost ({})", sm.lost)),
+            (Outcome::Failed, format!("failed ({})", sm.failed)),
+        ]
+    } else {
+        vec![
+            (Outcome::Converged, format!("converged ({})", sm.converged)),
+            (
+                Outcome::NotConverged,
+                format!("not converged ({})", sm.not_converged),
+            ),
+            (Outcome::Failed, format!("failed ({})", sm.failed)),
+        ]
+    };
+    for (k, (o, label)) in legend.into_iter().enumerate() {
         let xx = m + 10.0 + 160.0 * k as f64;
         let _ = writeln!(
             s,
@@ -612,6 +716,15 @@ pub fn svg(r: &SweepReport, x: usize, y: usize) -> String {
     }
     s.push_str("</svg>\n");
     s
+}
+
+/// The names of the dimensions a plot can show: the sampled coordinates, then the gain box.
+pub fn plot_dims(r: &SweepReport) -> Vec<String> {
+    r.dims
+        .iter()
+        .cloned()
+        .chain(r.options.gain_box.iter().map(|(n, _)| n.clone()))
+        .collect()
 }
 
 fn escape(s: &str) -> String {

@@ -390,6 +390,11 @@ fn write_outputs(args: &Args, traj: &Trajectory) -> Result<(), CliError> {
         let svg = plot::residuals(traj).map_err(|e| io(&r, &e))?;
         std::fs::write(&r, svg).map_err(|e| io(&r, &e))?;
         written.push(r);
+        if let Ok(svg) = plot::tracking(traj) {
+            let q = PathBuf::from(format!("{}-tracking.svg", stem.display()));
+            std::fs::write(&q, svg).map_err(|e| io(&q, &e))?;
+            written.push(q);
+        }
         for w in written {
             eprintln!("plot: {}", w.display());
         }

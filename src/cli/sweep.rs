@@ -153,17 +153,18 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         write(p, &(s + "\n"))?;
     }
     if let Some(p) = &args.svg {
+        let dims = sweep::plot_dims(&report);
         let index = |name: &str| {
-            report.dims.iter().position(|d| d == name).ok_or_else(|| {
+            dims.iter().position(|d| d == name).ok_or_else(|| {
                 CliError::new(format!(
                     "--axes {name}: not a sampled dimension; have {}",
-                    report.dims.join(", ")
+                    dims.join(", ")
                 ))
             })
         };
         let (x, y) = match &args.axes[..] {
             [a, b] => (index(a)?, index(b)?),
-            _ => (0, 1.min(report.dims.len().saturating_sub(1))),
+            _ => (0, 1.min(dims.len().saturating_sub(1))),
         };
         write(p, &sweep::svg(&report, x, y))?;
     }
