@@ -163,8 +163,9 @@ pub struct SweepReport {
     pub spec_hash: String,
     pub system: String,
     pub options: SweepOptions,
-    /// `λ` and `μ` (operator norm) over the configuration box, used for the derived `W`.
-    pub lambda_mu: (f64, f64),
+    /// `λ` and `μ` (operator norm) over the configuration box, used for the derived `W` (`None`
+    /// for a tracking system, whose `W` is monitored only with `--lyapunov` constants).
+    pub lambda_mu: Option<(f64, f64)>,
     /// Names of the sampled dimensions.
     pub dims: Vec<String>,
     /// `None` for a complete sweep.
@@ -241,7 +242,10 @@ pub fn sweep_with<S: System + Clone + Send>(
     shard: Option<Shard>,
     progress: Option<&(dyn Fn() + Sync)>,
 ) -> Result<SweepReport, AnalysisError> {
-    let lambda_mu = quick_constants(&probe, &opts.domain);
+    // The constants of the paper's W need λ, μ of the regulation problem; a tracking sweep
+    // monitors W only with constants given (`--lyapunov`).
+    let tracking = system.reference(0.0).is_some();
+    let lambda_mu = (!tracking).then(|| quick_constants(&probe, &opts.domain));
     let name = probe.system().name().to_string();
     for (p, r) in &opts.gain_box {
         system
@@ -294,7 +298,7 @@ pub fn run_sample<S: System>(
     sys: &mut S,
     probe: &Probe,
     opts: &SweepOptions,
-    lambda_mu: (f64, f64),
+    lambda_mu: Option<(f64, f64)>,
     index: usize,
 ) -> SampleResult {
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
@@ -350,19 +354,18 @@ pub fn run_sample<S: System>(
             .map_or(0.0, |(_, v)| *v)
     };
     let (kp, kd, ki) = (gain("kp"), gain("kd"), gain("ki"));
-    let c = opts.lyapunov.unwrap_or_else(|| {
-        default_constants(
-            super::certify::Gains { kp, kd, ki },
-            lambda_mu.0,
-            lambda_mu.1,
-        )
+    let c = opts.lyapunov.or_else(|| {
+        lambda_mu
+            .map(|(lambda, mu)| default_constants(super::certify::Gains { kp, kd, ki }, lambda, mu))
     });
     let mut sim = SimOptions::new(opts.t_end)
         .with_samples(opts.report_points.max(2))
         .with_dt(opts.dt)
         .with_tolerances(opts.rtol, opts.atol)
-        .with_max_steps(2_000_000)
-        .with_lyapunov(c);
+        .with_max_steps(2_000_000);
+    if let Some(c) = c {
+        sim = sim.with_lyapunov(c);
+    }
     if let Some(m) = opts.method {
         sim = sim.with_method(m);
     }
@@ -420,10 +423,10 @@ fn classify_tracking(traj: &nhpid_runtime::Trajectory, tol: f64, result: &mut Sa
     let tail = quarter().map(|s| s.morse).fold(0.0, f64::max);
     result.tracking_error = Some(quarter().map(tracking_norm).fold(0.0, f64::max));
     let ws: Vec<f64> = traj.samples.iter().filter_map(|s| s.lyapunov).collect();
-    result.w_monotone = Some(
+    result.w_monotone = (!ws.is_empty()).then(|| {
         ws.windows(2)
-            .all(|p| p[1] <= p[0] + 1e-9 * (1.0 + p[0].abs())),
-    );
+            .all(|p| p[1] <= p[0] + 1e-9 * (1.0 + p[0].abs()))
+    });
     result.residual = Some(tail);
     result.initial_error = Some(e0);
     result.speed = Some(norm(&traj.last().state.v));
@@ -572,13 +575,16 @@ pub fn report(r: &SweepReport, elapsed: Option<std::time::Duration>) -> String {
         pct(s.failed)
     );
     let runs = s.total - s.failed;
-    let _ = writeln!(
-        out,
-        "  W monotonically decreasing along {} of {} runs ({:.1}%)",
-        s.w_monotone,
-        runs,
-        100.0 * s.w_monotone as f64 / runs.max(1) as f64
-    );
+    let monitored = r.results.iter().filter(|x| x.w_monotone.is_some()).count();
+    if monitored > 0 {
+        let _ = writeln!(
+            out,
+            "  W monotonically decreasing along {} of {} runs ({:.1}%)",
+            s.w_monotone,
+            runs,
+            100.0 * s.w_monotone as f64 / runs.max(1) as f64
+        );
+    }
     if let Some(e) = elapsed {
         let _ = writeln!(
             out,

@@ -1,0 +1,253 @@
+//! Tracking as a user runs it: the shipped tracking specs simulated from their tapes, with the
+//! bounds measured (and explained) in docs/tracking.md; the CLI's outputs for a tracking run; a
+//! tracking sweep; and the refusals that keep a tracking spec from being regulated by mistake.
+//!
+//! Measured with the default method (dopri5, rtol 1e-6, atol 1e-9); the bounds leave a factor of
+//! about two (or ten for values near zero) for method and platform differences.
+
+use nhpid::interp::TapeSystem;
+use nhpid::runtime::{SimOptions, System, Trajectory, simulate};
+use std::process::Command;
+
+fn tape(path: &std::path::Path, sets: &[(&str, f64)]) -> (TapeSystem, nhpid::runtime::State) {
+    let loaded = nhpid::load::model_from_path(path).unwrap();
+    let mut sys = TapeSystem::new(&loaded.model).unwrap();
+    for (name, value) in sets {
+        sys.set_param(name, *value).unwrap();
+    }
+    (sys, nhpid::interp::initial_state(&loaded.model.system))
+}
+
+fn run(spec: &str, sets: &[(&str, f64)], t_end: f64) -> Trajectory {
+    let path = format!("{}/specs/tracking/{spec}", env!("CARGO_MANIFEST_DIR"));
+    let (sys, x0) = tape(std::path::Path::new(&path), sets);
+    simulate(&sys, &x0, &SimOptions::new(t_end).with_samples(201)).unwrap()
+}
+
+fn at(traj: &Trajectory, t: f64) -> &nhpid::runtime::Sample {
+    traj.nearest(t)
+}
+
+/// The paper's Morse function, the coordinate unicycle, a circle: the error settles on the
+/// tracking error's D-critical set — heading and along-track errors vanish, a lateral offset
+/// stays (the closed loop runs on a concentric circle; measured 0.0921 at t = 200).
+#[test]
+fn with_the_regulation_morse_function_a_circle_keeps_a_lateral_offset() {
+    let traj = run("unicycle_circle.nhpid", &[], 200.0);
+    let s = traj.last();
+    let (q, r) = (&s.state.q, s.reference.as_ref().unwrap());
+    let (ex, ey, th) = (q[0] - r[0], q[1] - r[1], q[2]);
+    let along = ex * th.cos() + ey * th.sin();
+    let lateral = -ex * th.sin() + ey * th.cos();
+    let heading = s.tracking_error[2].1;
+    assert!(along.abs() < 1e-3, "along-track error {along}");
+    assert!(heading < 1e-3, "heading error {heading}");
+    assert!((0.05..0.15).contains(&lateral.abs()), "lateral {lateral}");
+    // and it is the limit: V(E) changes by less than 1 % over the last 50 s
+    let v150 = at(&traj, 150.0).morse;
+    assert!(
+        (s.morse - v150).abs() < 0.01 * s.morse,
+        "{v150} → {}",
+        s.morse
+    );
+}
+
+/// The steering Morse function: the error decays exponentially on a circle and on a line.
+/// Measured: V(E) 6.1e-8 (circle) and 1.9e-8 (line) at t = 100, and V(E) shrinking by a factor
+/// of about 2.7 every 20 s on the circle.
+#[test]
+fn with_a_steering_morse_function_circles_and_lines_are_tracked() {
+    let circle = run("unicycle_se2_circle.nhpid", &[], 200.0);
+    let (v100, v200) = (at(&circle, 100.0).morse, circle.last().morse);
+    assert!(v100 < 1e-6, "circle V(E) at 100: {v100}");
+    let rate = (v200 / v100).ln() / 100.0;
+    assert!(
+        rate < -0.03,
+        "circle decay rate {rate} (measured about −0.05)"
+    );
+    let line = run("unicycle_se2_line.nhpid", &[], 100.0);
+    assert!(line.last().morse < 1e-6, "line V(E): {}", line.last().morse);
+    // reversing along the line works with the steering reversed (steer = +1 reversing turns
+    // away from the line: measured V(E) 5.6 at t = 100)
+    let back = run(
+        "unicycle_se2_line.nhpid",
+        &[("speed", -0.5), ("steer", -1.0)],
+        100.0,
+    );
+    assert!(
+        back.last().morse < 1e-6,
+        "reversing V(E): {}",
+        back.last().morse
+    );
+    // with steer = 0 (the paper's V) a start beside the line is already D-critical: it never
+    // closes the 1 m gap
+    let paper = run("unicycle_se2_line.nhpid", &[("steer", 0.0)], 100.0);
+    let gap = paper.last().tracking_error[0].1;
+    assert!((gap - 1.0).abs() < 1e-6, "gap {gap}");
+}
+
+/// A reference that comes to rest: tracking turns back into regulation, and the loop stops on
+/// the D-critical curve of V, not at the reference (measured V(E) 7.839e-4 from t = 100 to 800).
+#[test]
+fn a_reference_that_stops_is_not_reached() {
+    let traj = run("unicycle_se2_stop.nhpid", &[], 400.0);
+    let (v100, v400) = (at(&traj, 100.0).morse, traj.last().morse);
+    assert!(v400 > 1e-4, "V(E) {v400}");
+    assert!((v400 - v100).abs() < 1e-3 * v100, "{v100} → {v400}");
+}
+
+/// A free particle on a line tracking sin(ωt): classical PID with acceleration feedforward,
+/// whose error dynamics ë + k_d ė + k_p e + k_i ∫… is linear and stable: the error decays.
+#[test]
+fn an_unconstrained_point_tracks_exactly() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("tracking");
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec = dir.join("line.nhpid");
+    std::fs::write(
+        &spec,
+        "system Line {
+            space x: R;
+            param w = 0.7;
+            metric diag(1);
+            morse 0.5 * x^2;
+            gains kp = 3, kd = 2, ki = 0.5;
+            initial x = 1;
+            reference x = sin(w*t);
+        }",
+    )
+    .unwrap();
+    let (sys, x0) = tape(&spec, &[]);
+    // the slowest root of s³ + k_d s² + k_p s + k_i is −0.18: |e| ≈ e^{−0.18 t}
+    let traj = simulate(&sys, &x0, &SimOptions::new(80.0)).unwrap();
+    let e = traj.last().tracking_error[0].1;
+    assert!(e < 1e-5, "{e}");
+}
+
+fn nhpid(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_nhpid"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn simulate_reports_and_writes_the_tracking_error() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("tracking");
+    std::fs::create_dir_all(&dir).unwrap();
+    let json = dir.join("circle.json");
+    let plot = dir.join("circle.svg");
+    let o = nhpid(&[
+        "simulate",
+        "specs/tracking/unicycle_circle.nhpid",
+        "--t-end",
+        "20",
+        "--json",
+        json.to_str().unwrap(),
+        "--plot",
+        plot.to_str().unwrap(),
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        out.contains("final V(E)") && out.contains("tracking     |E − e|"),
+        "{out}"
+    );
+    assert!(!out.contains("comes to rest"), "{out}");
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let s = &doc["samples"][0];
+    // at t = 0 the reference is (radius, 0, π/2) and the error is q − q_r
+    assert!((s["reference"]["x"].as_f64().unwrap() - 2.0).abs() < 1e-15);
+    assert!((s["tracking_error"]["x"].as_f64().unwrap() - 1.0).abs() < 1e-15);
+    let tracking = dir.join("circle-tracking.svg");
+    assert!(
+        std::fs::read_to_string(tracking)
+            .unwrap()
+            .contains("Tracking error")
+    );
+    assert!(
+        std::fs::read_to_string(dir.join("circle-path.svg"))
+            .unwrap()
+            .contains("reference")
+    );
+    // the sampled-data loop does not pretend to track
+    let o = nhpid(&[
+        "simulate",
+        "specs/tracking/unicycle_circle.nhpid",
+        "--sample-rate",
+        "50",
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("regulates only"));
+}
+
+#[test]
+fn a_sweep_over_circles_classifies_and_shards_reproducibly() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("tracking");
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = [
+        "sweep",
+        "specs/tracking/unicycle_se2_circle.nhpid",
+        "--samples",
+        "12",
+        "--box",
+        "P.x=1:3",
+        "--gain-box",
+        "radius=1:3",
+        "--gain-box",
+        "steer=0:1",
+        "--t-end",
+        "60",
+        "--tol",
+        "1e-4",
+    ];
+    let whole = dir.join("whole.json");
+    let svg = dir.join("whole.svg");
+    let mut args = base.to_vec();
+    args.extend([
+        "--json",
+        whole.to_str().unwrap(),
+        "--svg",
+        svg.to_str().unwrap(),
+    ]);
+    args.extend(["--axes", "radius,steer"]);
+    let o = nhpid(&args);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        out.contains("tracked") && out.contains("bounded") && out.contains("lost"),
+        "{out}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&whole).unwrap()).unwrap();
+    let results = report["results"].as_array().unwrap();
+    assert!(results.iter().all(|r| r["initial_error"].is_f64()));
+    // steering helps: every tracked run has steer above zero
+    for r in results.iter().filter(|r| r["outcome"] == "converged") {
+        assert!(r["gains"][1].as_f64().unwrap() > 0.0, "{r}");
+    }
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("tracked ("));
+    // two shards merge into the whole
+    let mut parts = Vec::new();
+    for shard in ["0/2", "1/2"] {
+        let p = dir.join(format!("part{}.json", &shard[..1]));
+        let mut a = base.to_vec();
+        a.extend(["--shard", shard, "--json", p.to_str().unwrap()]);
+        assert!(nhpid(&a).status.success());
+        parts.push(p);
+    }
+    let merged = dir.join("merged.json");
+    let o = nhpid(&[
+        "sweep",
+        "--merge",
+        parts[0].to_str().unwrap(),
+        parts[1].to_str().unwrap(),
+        "--json",
+        merged.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&merged).unwrap()).unwrap();
+    assert_eq!(m["results"], report["results"]);
+}
