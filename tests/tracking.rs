@@ -43,6 +43,8 @@ fn with_the_regulation_morse_function_a_circle_keeps_a_lateral_offset() {
     assert!(along.abs() < 1e-3, "along-track error {along}");
     assert!(heading < 1e-3, "heading error {heading}");
     assert!((0.05..0.15).contains(&lateral.abs()), "lateral {lateral}");
+    // z stays in D along the motion (the integral law differentiates the projector along v)
+    assert!(traj.max_integral_residual() < 1e-9, "{}", traj.max_integral_residual());
     // and it is the limit: V(E) changes by less than 1 % over the last 50 s
     let v150 = at(&traj, 150.0).morse;
     assert!(

@@ -637,9 +637,14 @@ pub fn svg(r: &SweepReport, x: usize, y: usize) -> String {
     let _ = writeln!(s, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
     let _ = writeln!(
         s,
-        r#"<text x="{}" y="24" text-anchor="middle" font-size="14">{}: outcome by initial condition ({} samples)</text>"#,
+        r#"<text x="{}" y="24" text-anchor="middle" font-size="14">{}: outcome by {} ({} samples)</text>"#,
         w / 2.0,
         escape(&r.system),
+        if x < r.dims.len() && y < r.dims.len() {
+            "initial condition"
+        } else {
+            "sampled value"
+        },
         r.results.len()
     );
     let _ = writeln!(
