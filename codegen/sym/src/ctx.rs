@@ -514,15 +514,35 @@ impl Ctx {
         }
     }
 
-    /// `f(a)`, with `sqrt(x) = x^(1/2)`, exact values at 0 (and `ln 1 = 0`), odd/even symmetry
-    /// for sin, tan, cos of negated arguments, and `exp∘ln`, `ln∘exp` cancelled.
+    /// `f(a)`, with `sqrt(x) = x^(1/2)`, exact values at 0 (and `ln 1 = 0`, `c_k(0) = 1/k!`),
+    /// odd/even symmetry for sin, tan, cos of negated arguments, and `exp∘ln`, `ln∘exp`
+    /// cancelled. A Stumpff order above [`STUMPFF_MAX_ORDER`](crate::STUMPFF_MAX_ORDER) records
+    /// [`SymError::StumpffOrder`].
     pub fn func(&mut self, f: Func, a: Id) -> Id {
         if f == Func::Sqrt {
             return self.pow(a, Rational::new(1, 2).expect("1/2"));
         }
+        if let Func::Stumpff(k) = f {
+            if k > crate::STUMPFF_MAX_ORDER {
+                return self.fail(SymError::StumpffOrder(k));
+            }
+        }
         if let NodeData::Num(r) = self.data(a) {
             let r = *r;
             match f {
+                Func::Stumpff(k) if r.is_zero() => {
+                    let mut fact = Rational::ONE;
+                    for i in 2..=i128::from(k) {
+                        fact = match fact.checked_mul(Rational::from_int(i)) {
+                            Ok(x) => x,
+                            Err(e) => return self.fail(e),
+                        };
+                    }
+                    return match fact.checked_recip() {
+                        Ok(x) => self.num(x),
+                        Err(e) => self.fail(e),
+                    };
+                }
                 Func::Sin | Func::Tan if r.is_zero() => return self.zero(),
                 Func::Cos | Func::Exp if r.is_zero() => return self.one(),
                 Func::Ln if r.is_one() => return self.zero(),
@@ -562,6 +582,21 @@ impl Ctx {
     /// `ln(a)`.
     pub fn ln(&mut self, a: Id) -> Id {
         self.func(Func::Ln, a)
+    }
+    /// The Stumpff function `c_k(a)` ([`Func::Stumpff`]).
+    ///
+    /// ```
+    /// use nhpid_sym::{Ctx, SymbolKind};
+    /// let mut cx = Ctx::new();
+    /// let s = cx.symbol("s", SymbolKind::Auxiliary);
+    /// let c = cx.stumpff(2, s);
+    /// assert_eq!(cx.display(c), "stumpff(2, s)");
+    /// let zero = cx.zero();
+    /// let c3 = cx.stumpff(3, zero);
+    /// assert_eq!(cx.display(c3), "1/6");
+    /// ```
+    pub fn stumpff(&mut self, k: u8, a: Id) -> Id {
+        self.func(Func::Stumpff(k), a)
     }
     /// `sqrt(a)`, stored as `a^(1/2)`.
     pub fn sqrt(&mut self, a: Id) -> Id {

@@ -94,6 +94,16 @@ impl Ctx {
                         }
                         Func::Exp => e,
                         Func::Ln => self.powi(a, -1),
+                        // c_k' = (k c_{k+2} − c_{k+1})/2 (for k = 0: −c_1/2)
+                        Func::Stumpff(k) => {
+                            let next = self.stumpff(k.saturating_add(1), a);
+                            let next2 = self.stumpff(k.saturating_add(2), a);
+                            let kk = self.int(i64::from(k));
+                            let kc = self.mul2(kk, next2);
+                            let d = self.sub(kc, next);
+                            let half = self.num(Rational::new(1, 2).expect("1/2"));
+                            self.mul2(half, d)
+                        }
                         Func::Sqrt => {
                             // Never stored (sqrt is a power), kept for completeness.
                             let h = Rational::new(-1, 2).expect("-1/2");

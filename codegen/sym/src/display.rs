@@ -1,7 +1,7 @@
 //! Readable infix printing, for diagnostics and docs.
 
 use crate::node::NodeData;
-use crate::{Ctx, Id, Rational};
+use crate::{Ctx, Func, Id, Rational};
 
 /// Binding strength of the printed form, to decide on parentheses.
 const P_SUM: u8 = 1;
@@ -53,6 +53,9 @@ impl Ctx {
             NodeData::Func(f, a) => {
                 out.push_str(f.name());
                 out.push('(');
+                if let Func::Stumpff(k) = f {
+                    out.push_str(&format!("{k}, "));
+                }
                 self.fmt_expr(*a, 0, out);
                 out.push(')');
             }

@@ -26,4 +26,11 @@ pub enum SymError {
     /// An operation that needs a symbol was given another expression.
     #[error("expected a symbol, got `{0}`")]
     NotASymbol(String),
+    /// A Stumpff function `c_k` above the supported order (a derivative of too high an order
+    /// of `exp(hat w)`).
+    #[error(
+        "Stumpff function c_{0} is above the supported order {max}",
+        max = crate::STUMPFF_MAX_ORDER
+    )]
+    StumpffOrder(u8),
 }

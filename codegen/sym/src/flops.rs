@@ -7,7 +7,9 @@ use std::ops::Add;
 /// Counting rules: an n-ary sum is `n-1` adds, `Sub` and `Neg` one add each; an n-ary product
 /// `n-1` muls; `Powi(x, n)` the muls of binary exponentiation (`x^2`: 1, `x^3`: 2, `x^4`: 2);
 /// `Div` one div; `Sqrt` one sqrt; `sin cos tan` one trig; `exp ln` one exp_ln; a non-integer
-/// `Pow` one pow.
+/// `Pow` one pow; a Stumpff function `c_k` its closed form, one sqrt, one trig and one div, plus
+/// one add and one div per step of its recurrence (`⌊(k−1)/2⌋` steps; the series it uses near
+/// 0 costs about as much).
 ///
 /// Cost model of [`FlopCount::total`] (rough latencies of a modern x86-64 core, in units of one
 /// add): add 1, mul 1, div 4, sqrt 4, trig 20, exp_ln 20, pow 40.

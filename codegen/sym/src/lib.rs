@@ -55,6 +55,7 @@ mod poly;
 mod program;
 mod rational;
 mod simplify;
+mod stumpff;
 mod tape;
 
 pub use ctx::Ctx;
@@ -67,4 +68,5 @@ pub use hash::{HashMap, HashSet};
 pub use node::{Func, Id, Node, SymbolKind};
 pub use program::{Op, Operand, Program, Temp};
 pub use rational::Rational;
+pub use stumpff::{STUMPFF_MAX_ORDER, stumpff};
 pub use tape::Tape;

@@ -50,6 +50,11 @@ pub enum Func {
     /// Square root. [`Ctx::func`](crate::Ctx::func) stores it as `x^(1/2)`, so it never
     /// appears in a [`Node`].
     Sqrt,
+    /// The Stumpff function `c_k(s) = Σ_j (−s)^j/(2j + k)!` of order `k ≤`
+    /// [`STUMPFF_MAX_ORDER`](crate::STUMPFF_MAX_ORDER) ([`stumpff`](crate::stumpff)): entire in
+    /// `s`, so `exp(hat w)` of a rotation vector is `c_0 I + c_1 W + c_2 w wᵀ` at `s = w·w`
+    /// with no square root and no `0/0` at `w = 0`.
+    Stumpff(u8),
 }
 
 impl Func {
@@ -62,6 +67,22 @@ impl Func {
             Func::Exp => "exp",
             Func::Ln => "ln",
             Func::Sqrt => "sqrt",
+            Func::Stumpff(_) => "stumpff",
+        }
+    }
+
+    /// A byte identifying the function in content hashes: the declaration index (the hashes of
+    /// the first six, and so every temp name they give, are what they were before `Stumpff`).
+    /// `Stumpff(k)` hashes this tag and then `k`.
+    pub(crate) fn tag(self) -> u8 {
+        match self {
+            Func::Sin => 0,
+            Func::Cos => 1,
+            Func::Tan => 2,
+            Func::Exp => 3,
+            Func::Ln => 4,
+            Func::Sqrt => 5,
+            Func::Stumpff(_) => 6,
         }
     }
 
@@ -74,6 +95,7 @@ impl Func {
             Func::Exp => x.exp(),
             Func::Ln => x.ln(),
             Func::Sqrt => x.sqrt(),
+            Func::Stumpff(k) => crate::stumpff(u32::from(k), x),
         }
     }
 }

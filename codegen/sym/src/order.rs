@@ -7,7 +7,7 @@
 use std::cmp::Ordering;
 
 use crate::node::NodeData;
-use crate::{Ctx, Id, Node, Rational};
+use crate::{Ctx, Func, Id, Node, Rational};
 
 /// 64-bit FNV-1a: tiny, fixed and seedless, which is all a structural key needs.
 #[derive(Clone, Copy)]
@@ -70,7 +70,10 @@ impl Ctx {
                 h.rational(*e);
             }
             NodeData::Func(f, a) => {
-                h.bytes(&[*f as u8]);
+                h.bytes(&[f.tag()]);
+                if let Func::Stumpff(k) = f {
+                    h.bytes(&[*k]);
+                }
                 h.u64(self.hashes[a.index()]);
             }
         }

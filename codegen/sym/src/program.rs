@@ -113,6 +113,15 @@ impl Op {
             Op::Pow(..) => f.pow = 1,
             Op::Func(Func::Exp | Func::Ln, _) => f.exp_ln = 1,
             Op::Func(Func::Sqrt, _) => f.sqrt = 1,
+            // Its closed form: a square root, a sine or cosine and a division, then one
+            // subtraction and division per step of the recurrence up to order k.
+            Op::Func(Func::Stumpff(k), _) => {
+                let steps = u32::from(*k).saturating_sub(1) / 2;
+                f.sqrt = 1;
+                f.trig = 1;
+                f.div = 1 + steps;
+                f.add = steps;
+            }
             Op::Func(..) => f.trig = 1,
         }
         f
@@ -206,6 +215,7 @@ impl Program {
                 Op::Powi(a, n) => format!("{}^{n}", name(a)),
                 Op::Sqrt(a) => format!("sqrt({})", name(a)),
                 Op::Pow(a, e) => format!("{}^{e:?}", name(a)),
+                Op::Func(Func::Stumpff(k), a) => format!("stumpff({k}, {})", name(a)),
                 Op::Func(f, a) => format!("{}({})", f.name(), name(a)),
             };
             let _ = writeln!(s, "t{i} = {rhs}  # {:016x}", t.key);
@@ -292,7 +302,12 @@ impl Builder<'_> {
                 h.u64(e.to_bits());
                 b"pow"
             }
-            Op::Func(f, _) => f.name().as_bytes(),
+            Op::Func(f, _) => {
+                if let Func::Stumpff(k) = f {
+                    h.u64(u64::from(*k));
+                }
+                f.name().as_bytes()
+            }
         };
         h.bytes(tag);
         for o in op.operands() {
