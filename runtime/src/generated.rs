@@ -15,6 +15,7 @@
 //! | [`copy_checked`] | `System::rhs`: the results copied out, then checked |
 //! | [`observation`] | `System::observe`: an [`Observation`] from the block's values |
 //! | [`params`], [`set_param`] | `System::params` and `System::set_param` |
+//! | [`stumpff`] | methods of a system whose reference motion rotates: `exp(hat w)` from `c_1`, `c_2` of `w·w` |
 //!
 //! The API is small and stable on purpose: generated files committed in a user's repository call
 //! it, so a change here is a change to every generated file. Everything is generic or
@@ -22,7 +23,7 @@
 //! the helpers were written out in the module.
 //!
 //! The standalone controller (`nhpid generate --controller`) depends on `nalgebra` only and
-//! carries its own copies of `rows`, `finite`, `lu` and `solve`.
+//! carries its own copies of `rows`, `finite`, `lu`, `solve` and `stumpff`.
 
 use crate::system::{Observation, SystemError};
 use nalgebra::{Const, DVectorView, DimMin, SMatrix, SVector, linalg::LU};
@@ -289,4 +290,88 @@ mod tests {
         let m = rows([[1.0, 1.0], [1.0, 1.0 + 1e-12]]);
         assert!(lu(m, "M").is_ok());
     }
+}
+
+/// The Stumpff function `c_k(s) = Σ_{j≥0} (−s)^j / (2j + k)!` (`c_0 = cos √s`,
+/// `c_1 = sin √s / √s`, `c_2 = (1 − cos √s)/s`, …; the hyperbolic continuation for `s < 0`).
+/// Generated code writes the exponential of a rotation vector as
+/// `exp(hat w) = c_0 I + c_1 hat(w) + c_2 w wᵀ` at `s = w·w`, and its derivatives with higher
+/// orders, so a reference through the identity (`w = 0`) needs no `0/0`.
+///
+/// The evaluation is the symbolic core's (`nhpid_sym::stumpff`), operation for operation, so a
+/// generated module and the tape interpreter agree bit for bit: the series near 0 (`|s| ≤ 1`
+/// for `k ≤ 2`, `[−2(k+1)², 1.5(k+1)²]` above), else `cos √s`, `sin √s / √s` (`cosh`, `sinh`),
+/// `c_2(s) = c_1(s/4)²/2` and the recurrence `c_k = (1/(k−2)! − c_{k−2})/s`. A few ulp for
+/// `k ≤ 32`; a NaN gives NaN.
+///
+/// ```
+/// use nhpid_runtime::generated::stumpff;
+/// assert_eq!(stumpff(1, 0.0), 1.0);
+/// assert_eq!(stumpff(2, 0.0), 0.5);
+/// let x = 0.3f64;
+/// assert!((stumpff(1, x * x) - x.sin() / x).abs() < 4e-16);
+/// assert!((stumpff(2, x * x) - (1.0 - x.cos()) / (x * x)).abs() < 1e-15);
+/// assert!((stumpff(0, -x * x) - x.cosh()).abs() < 4e-16);
+/// ```
+pub fn stumpff(k: u32, s: f64) -> f64 {
+    if s.is_nan() {
+        return s;
+    }
+    let kf = (k + 1) as f64;
+    let (lo, hi) = if k <= 2 {
+        (-1.0, 1.0)
+    } else {
+        (-2.0 * kf * kf, 1.5 * kf * kf)
+    };
+    if s >= lo && s <= hi {
+        let mut inv_fact = 1.0;
+        for i in 2..=k {
+            inv_fact /= i as f64;
+        }
+        let mut term = inv_fact;
+        let mut sum = term;
+        let mut j = 0;
+        while j < 200 {
+            j += 1;
+            let a = (2 * j + k - 1) as f64 * (2 * j + k) as f64;
+            term = term * -s / a;
+            sum += term;
+            if term.abs() <= 0.125 * f64::EPSILON * sum.abs() {
+                break;
+            }
+        }
+        return sum;
+    }
+    let (mut c, mut order) = if k == 0 {
+        return if s > 0.0 {
+            s.sqrt().cos()
+        } else {
+            (-s).sqrt().cosh()
+        };
+    } else if k % 2 == 1 {
+        let v = if s > 0.0 {
+            let x = s.sqrt();
+            x.sin() / x
+        } else {
+            let y = (-s).sqrt();
+            y.sinh() / y
+        };
+        (v, 1)
+    } else {
+        let h = if s > 0.0 {
+            let x = 0.5 * s.sqrt();
+            x.sin() / x
+        } else {
+            let y = 0.5 * (-s).sqrt();
+            y.sinh() / y
+        };
+        (0.5 * h * h, 2)
+    };
+    let mut inv_fact = if order == 1 { 1.0 } else { 0.5 };
+    while order < k {
+        c = (inv_fact - c) / s;
+        inv_fact /= ((order + 1) * (order + 2)) as f64;
+        order += 2;
+    }
+    c
 }

@@ -283,6 +283,14 @@ fn module_tokens(
     } else {
         quote!()
     };
+    // Only where a block calls it, so controllers without rotating references stay as they were.
+    let stumpff_helper = if blocks.iter().any(|(_, c)| c.text.contains("stumpff(")) {
+        crate::helpers::STUMPFF
+            .parse::<TokenStream>()
+            .expect("the helper's source is valid tokens")
+    } else {
+        quote!()
+    };
     let lu_use = if any_factor {
         quote!(
             use nalgebra::{Const, DimMin, linalg::LU};
@@ -493,6 +501,8 @@ fn module_tokens(
         }
 
         #lu_helpers
+
+        #stumpff_helper
     };
     // The simulator's threshold in double precision (about 450 ulp); the same margin in single.
     let tol = match float {
@@ -528,5 +538,35 @@ fn module_tokens(
         }
 
         pub use #module::{#(#exports),*};
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::block::tests::model;
+
+    fn tokens(m: &Model, blocks: &[(BlockKind, BlockCode)]) -> String {
+        let names = SystemNames::new(m);
+        module_tokens(m, Float::F64, &names, "s.nhpid", blocks).to_string()
+    }
+
+    #[test]
+    fn the_stumpff_helper_is_carried_only_where_a_block_calls_it() {
+        let m = model("unicycle");
+        let names = SystemNames::new(&m);
+        let mut blocks: Vec<(BlockKind, BlockCode)> = CONTROLLER_BLOCKS
+            .iter()
+            .filter_map(|&k| m.block(k))
+            .map(|b| (b.kind, emit_block(&m, &names, b).unwrap()))
+            .collect();
+        assert!(!tokens(&m, &blocks).contains("stumpff"));
+        blocks[0].1.text.push_str("let c2 = stumpff(2, s);");
+        let with = tokens(&m, &blocks);
+        assert!(
+            with.contains("fn stumpff (k : u32 , s : f64) -> f64"),
+            "{with}"
+        );
+        assert_eq!(with.matches("fn stumpff").count(), 1);
     }
 }

@@ -5,6 +5,7 @@ use crate::names::Scope;
 use nhpid_sym::{Ctx, Func, Op, Operand, Program, Rational};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::quote;
+use std::borrow::Cow;
 
 /// Binding strength of a printed expression.
 #[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Debug)]
@@ -157,32 +158,34 @@ impl<'a> Printer<'a> {
             };
             let want = match &t.op {
                 Op::Func(f, a) => {
-                    let p = match f {
-                        Func::Sin => "s",
-                        Func::Cos => "c",
-                        Func::Tan => "tan",
-                        Func::Exp => "exp",
-                        Func::Ln => "ln",
-                        Func::Sqrt => "sqrt",
+                    let p: Cow<'static, str> = match f {
+                        Func::Sin => "s".into(),
+                        Func::Cos => "c".into(),
+                        Func::Tan => "tan".into(),
+                        Func::Exp => "exp".into(),
+                        Func::Ln => "ln".into(),
+                        Func::Sqrt => "sqrt".into(),
+                        // The Stumpff function's usual name: `c2_s` for `c_2(s)`.
+                        Func::Stumpff(k) => format!("c{k}").into(),
                     };
                     meaning(a, &bound).map(|m| format!("{p}_{m}")).ok_or(p)
                 }
                 Op::Sqrt(a) => meaning(a, &bound)
                     .map(|m| format!("sqrt_{m}"))
-                    .ok_or("sqrt"),
+                    .ok_or("sqrt".into()),
                 Op::Powi(a, k) => meaning(a, &bound)
                     .map(|m| match k {
                         2 => format!("{m}_sq"),
                         3 => format!("{m}_cu"),
                         k => format!("{m}_pow{k}"),
                     })
-                    .ok_or("t"),
-                _ => Err("t"),
+                    .ok_or("t".into()),
+                _ => Err("t".into()),
             };
             bound[i] = Some(match want {
                 Ok(name) if !scope.is_taken(&name) => scope.claim(&name),
                 Ok(_) => scope.claim_hashed("t", t.key),
-                Err(prefix) => scope.claim_hashed(prefix, t.key),
+                Err(prefix) => scope.claim_hashed(&prefix, t.key),
             });
         }
         Printer {
@@ -394,11 +397,67 @@ impl<'a> Printer<'a> {
                 let e = float_lit(*e);
                 (quote!(#a.powf(#e)), Prec::Atom)
             }
+            // A free function (`nhpid_runtime::generated::stumpff`, or the controller's copy).
+            Op::Func(Func::Stumpff(k), a) => {
+                let (a, _) = self.operand(a);
+                let k = Literal::u8_unsuffixed(*k);
+                (quote!(stumpff(#k, #a)), Prec::Atom)
+            }
             Op::Func(f, a) => {
                 let a = self.receiver(a);
                 let m = ident(f.name());
                 (quote!(#a.#m()), Prec::Atom)
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nhpid_sym::SymbolKind;
+
+    /// The `let`s and outputs of `outputs` over the inputs `names`, as one string.
+    fn printed(
+        cx: &Ctx,
+        inputs: &[nhpid_sym::Id],
+        names: &[&str],
+        outputs: &[nhpid_sym::Id],
+    ) -> String {
+        let prog = Program::new(cx, inputs, outputs).unwrap();
+        let refs = names
+            .iter()
+            .map(|n| InputRef::Local(n.to_string()))
+            .collect();
+        let mut scope = Scope::new(crate::block::RESERVED);
+        let mut p = Printer::new(cx, &prog, refs, &mut scope);
+        let mut out = Vec::new();
+        p.emit_needed(&prog.outputs, &mut out);
+        for o in &prog.outputs {
+            out.push(p.operand(o).0);
+        }
+        out.iter()
+            .map(|t| t.to_string())
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+
+    #[test]
+    fn a_stumpff_function_prints_as_a_call_of_the_helper_with_its_order() {
+        let mut cx = Ctx::new();
+        let s = cx.symbol("s", SymbolKind::Auxiliary);
+        let x = cx.symbol("x", SymbolKind::Coordinate);
+        let c2 = cx.stumpff(2, s);
+        let e = cx.mul2(x, c2);
+        let text = printed(&cx, &[s, x], &["s", "x"], &[e, c2]);
+        assert!(text.contains("let c2_s = stumpff (2 , s) ;"), "{text}");
+        assert!(text.contains("x * c2_s"), "{text}");
+        // Of an expression: the argument printed whole inside the call, the name hashed.
+        let x2 = cx.powi(x, 2);
+        let arg = cx.add2(s, x2);
+        let c1 = cx.stumpff(1, arg);
+        let text = printed(&cx, &[s, x], &["s", "x"], &[c1]);
+        assert!(text.contains("stumpff (1 , s + x * x)"), "{text}");
+        assert!(text.contains("let c1_"), "{text}");
     }
 }

@@ -31,6 +31,7 @@ mod controller;
 mod expr;
 mod file;
 mod generate;
+mod helpers;
 mod layout;
 mod names;
 mod parallel;

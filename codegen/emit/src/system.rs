@@ -575,6 +575,9 @@ impl<'a> SystemEmitter<'a> {
         if factorises {
             helpers.push(quote!(solve));
         }
+        if self.methods_contain("stumpff(") {
+            helpers.push(quote!(stumpff));
+        }
         if skeleton.contains("copy_checked") {
             helpers.insert(0, quote!(copy_checked));
         }
@@ -607,6 +610,21 @@ mod tests {
 
     fn emitter(m: &Model) -> SystemEmitter<'_> {
         SystemEmitter::collect(m, "s.nhpid", Threads::One).unwrap()
+    }
+
+    #[test]
+    fn the_stumpff_helper_is_imported_only_where_a_method_calls_it() {
+        let m = model("unicycle");
+        let mut e = emitter(&m);
+        let without = e.module(quote!()).to_string();
+        assert!(!without.contains("stumpff"), "{without}");
+        e.blocks[0].1.text.push_str("let c1 = stumpff(1, s);");
+        let with = e.module(quote!()).to_string();
+        assert!(
+            with.contains("set_param , solve , stumpff }")
+                || with.contains("set_param , stumpff }"),
+            "{with}"
+        );
     }
 
     #[test]

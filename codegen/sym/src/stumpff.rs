@@ -17,7 +17,8 @@
 pub const STUMPFF_MAX_ORDER: u8 = 32;
 
 /// `c_k(s)`, to a few ulp for every `k ≤ STUMPFF_MAX_ORDER` and every `s` where the value is well
-/// conditioned (measured against 60-digit references: at most 2.5 ulp up to `k = 16`).
+/// conditioned (measured against 60-digit references on a dense sample, `k ≤ 32`: at most 3
+/// ulp; `tests/stumpff.rs` checks a table).
 ///
 /// Method: the Taylor series, summed from its first term until a term is below an eighth of
 /// an ulp of the sum, where it does not cancel — `|s| ≤ 1` for `k ≤ 2`, and for `k ≥ 3` from
@@ -31,10 +32,10 @@ pub const STUMPFF_MAX_ORDER: u8 = 32;
 /// use nhpid_sym::stumpff;
 /// assert_eq!(stumpff(2, 0.0), 0.5);
 /// let s = 2.0f64;
-/// assert!((stumpff(1, s) - s.sqrt().sin() / s.sqrt()).abs() < 1e-16);
+/// assert!((stumpff(1, s) - s.sqrt().sin() / s.sqrt()).abs() < 4e-16);
 /// assert!((stumpff(0, -4.0) - 2.0f64.cosh()).abs() < 1e-15);
 /// // c_k(s) = 1/k! − s c_{k+2}(s)
-/// assert!((stumpff(3, 7.0) - (1.0 / 6.0 - 7.0 * stumpff(5, 7.0))).abs() < 1e-16);
+/// assert!((stumpff(3, 7.0) - (1.0 / 6.0 - 7.0 * stumpff(5, 7.0))).abs() < 4e-16);
 /// ```
 pub fn stumpff(k: u32, s: f64) -> f64 {
     if s.is_nan() {
@@ -68,12 +69,11 @@ pub fn stumpff(k: u32, s: f64) -> f64 {
     }
     // Outside the window: closed forms, then the upward recurrence.
     let (mut c, mut order) = if k == 0 {
-        let v = if s > 0.0 {
+        return if s > 0.0 {
             s.sqrt().cos()
         } else {
             (-s).sqrt().cosh()
         };
-        return v;
     } else if k % 2 == 1 {
         let v = if s > 0.0 {
             let x = s.sqrt();

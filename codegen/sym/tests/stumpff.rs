@@ -390,7 +390,8 @@ fn values_agree_with_high_precision_references_to_a_few_ulp() {
             worst = (e, k, s);
         }
     }
-    // Measured worst: about 1.6 (units of ε·scale, i.e. ulp where the value is well conditioned).
+    // Measured worst: 2.05 (c_32(1000)), in units of ε·scale, i.e. ulp where the value is well
+    // conditioned.
     assert!(
         worst.0 <= 3.0,
         "worst {:.2} at c_{}({})",

@@ -52,7 +52,7 @@ pub struct BlockCode {
 /// Parameter names of the generated methods (and helper functions), reserved in every body.
 pub const RESERVED: &[&str] = &[
     "q", "v", "z", "gamma", "c", "h", "u", "lu", "solve", "finite", "fixed", "rows", "SMatrix",
-    "SVector",
+    "SVector", "stumpff",
 ];
 
 /// Doc attributes, one per line.

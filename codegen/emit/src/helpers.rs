@@ -1,0 +1,147 @@
+//! Helpers the standalone controller carries as source (it depends on `nalgebra` only, so it
+//! cannot call `nhpid_runtime::generated`), written once: each is compiled here under test and
+//! printed from the same tokens, so what the tests check is what a controller contains.
+
+/// Defines `$name` twice from one text: `pub(crate) const $source: &str` (the item's source,
+/// printed into a controller) and, under test, the function itself in `compiled`.
+macro_rules! helper_source {
+    ($source:ident, $(#[$meta:meta])* fn $name:ident ($($args:tt)*) -> $ret:ty $body:block) => {
+        /// The source of the helper, as a controller prints it.
+        pub(crate) const $source: &str = stringify!($(#[$meta])* fn $name ($($args)*) -> $ret $body);
+
+        #[cfg(test)]
+        pub(crate) mod compiled {
+            pub(crate) fn $name ($($args)*) -> $ret $body
+        }
+    };
+}
+
+// The operations are `nhpid_sym::stumpff`'s, in order (a test checks the two agree bit for bit).
+// In the controller `sqrt`, `sin`, `sinh`, … resolve to `nalgebra::ComplexField` (libm), and
+// the `f32` retyping turns `f64` and `f64::EPSILON` into `f32`'s.
+helper_source! {
+    STUMPFF,
+    /// The Stumpff function `c_k(s) = Σ_j (−s)^j/(2j + k)!`: `c_1(w·w) = sin|w|/|w|`,
+    /// `c_2(w·w) = (1 − cos|w|)/|w|²` and their derivatives, without `0/0` at `w = 0`.
+    fn stumpff(k: u32, s: f64) -> f64 {
+        if s.is_nan() {
+            return s;
+        }
+        let kf = (k + 1) as f64;
+        let (lo, hi) = if k <= 2 {
+            (-1.0, 1.0)
+        } else {
+            (-2.0 * kf * kf, 1.5 * kf * kf)
+        };
+        if s >= lo && s <= hi {
+            let mut inv_fact = 1.0;
+            for i in 2..=k {
+                inv_fact /= i as f64;
+            }
+            let mut term = inv_fact;
+            let mut sum = term;
+            let mut j = 0;
+            while j < 200 {
+                j += 1;
+                let a = (2 * j + k - 1) as f64 * (2 * j + k) as f64;
+                term = term * -s / a;
+                sum += term;
+                if term.abs() <= 0.125 * f64::EPSILON * sum.abs() {
+                    break;
+                }
+            }
+            return sum;
+        }
+        let (mut c, mut order) = if k == 0 {
+            return if s > 0.0 {
+                s.sqrt().cos()
+            } else {
+                (-s).sqrt().cosh()
+            };
+        } else if k % 2 == 1 {
+            let v = if s > 0.0 {
+                let x = s.sqrt();
+                x.sin() / x
+            } else {
+                let y = (-s).sqrt();
+                y.sinh() / y
+            };
+            (v, 1)
+        } else {
+            let h = if s > 0.0 {
+                let x = 0.5 * s.sqrt();
+                x.sin() / x
+            } else {
+                let y = 0.5 * (-s).sqrt();
+                y.sinh() / y
+            };
+            (0.5 * h * h, 2)
+        };
+        let mut inv_fact = if order == 1 { 1.0 } else { 0.5 };
+        while order < k {
+            c = (inv_fact - c) / s;
+            inv_fact /= ((order + 1) * (order + 2)) as f64;
+            order += 2;
+        }
+        c
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Arguments on both sides of 0 and of every switch between series and closed form.
+    fn arguments() -> Vec<f64> {
+        let mut v = vec![0.0, -0.0, 1e-300, 1e-12, 1e-6];
+        for i in 1..=400 {
+            let x = f64::from(i) * 0.173;
+            v.push(x * x * 0.37);
+        }
+        for k in 0..=34u32 {
+            let kf = f64::from(k + 1);
+            for edge in [1.0, 1.5 * kf * kf, 2.0 * kf * kf] {
+                v.extend([
+                    edge,
+                    edge * (1.0 + f64::EPSILON),
+                    edge * (1.0 - f64::EPSILON),
+                ]);
+            }
+        }
+        let neg: Vec<f64> = v.iter().map(|x| -x).collect();
+        v.extend(neg);
+        v.push(f64::NAN);
+        v
+    }
+
+    #[test]
+    fn the_controller_copy_the_runtime_and_the_symbolic_core_agree_bit_for_bit() {
+        for k in 0..=u32::from(nhpid_sym::STUMPFF_MAX_ORDER) {
+            for s in arguments() {
+                let core = nhpid_sym::stumpff(k, s);
+                let runtime = nhpid_runtime::generated::stumpff(k, s);
+                let controller = compiled::stumpff(k, s);
+                assert_eq!(core.to_bits(), runtime.to_bits(), "runtime c_{k}({s})");
+                assert_eq!(
+                    core.to_bits(),
+                    controller.to_bits(),
+                    "controller c_{k}({s})"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_printed_source_is_the_function_and_retypes_to_single_precision() {
+        let tokens: proc_macro2::TokenStream = STUMPFF.parse().expect("valid tokens");
+        let item: syn::ItemFn = syn::parse2(tokens).expect("one function");
+        assert_eq!(item.sig.ident, "stumpff");
+        let single = crate::retype::Retype {
+            single_precision: true,
+            control_error: true,
+        }
+        .apply(STUMPFF);
+        assert!(!single.contains("f64"), "{single}");
+        assert!(single.contains("f32::EPSILON"), "{single}");
+    }
+}
