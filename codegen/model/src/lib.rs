@@ -29,6 +29,7 @@ mod nullspace;
 mod plan;
 mod programs;
 mod reference;
+mod rotation;
 mod route;
 mod symbols;
 mod tangent;
