@@ -330,9 +330,8 @@ pub fn stumpff(k: u32, s: f64) -> f64 {
         }
         let mut term = inv_fact;
         let mut sum = term;
-        let mut j = 0;
-        while j < 200 {
-            j += 1;
+        // At most 42 terms (at s = −2·33², k = 32); the bound only guards the loop.
+        for j in 1..=200 {
             let a = (2 * j + k - 1) as f64 * (2 * j + k) as f64;
             term = term * -s / a;
             sum += term;
@@ -368,7 +367,7 @@ pub fn stumpff(k: u32, s: f64) -> f64 {
         (0.5 * h * h, 2)
     };
     let mut inv_fact = if order == 1 { 1.0 } else { 0.5 };
-    while order < k {
+    for _ in 0..(k - order) / 2 {
         c = (inv_fact - c) / s;
         inv_fact /= ((order + 1) * (order + 2)) as f64;
         order += 2;

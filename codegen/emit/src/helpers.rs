@@ -40,9 +40,8 @@ helper_source! {
             }
             let mut term = inv_fact;
             let mut sum = term;
-            let mut j = 0;
-            while j < 200 {
-                j += 1;
+            // At most 42 terms (at s = −2·33², k = 32); the bound only guards the loop.
+            for j in 1..=200 {
                 let a = (2 * j + k - 1) as f64 * (2 * j + k) as f64;
                 term = term * -s / a;
                 sum += term;
@@ -78,7 +77,7 @@ helper_source! {
             (0.5 * h * h, 2)
         };
         let mut inv_fact = if order == 1 { 1.0 } else { 0.5 };
-        while order < k {
+        for _ in 0..(k - order) / 2 {
             c = (inv_fact - c) / s;
             inv_fact /= ((order + 1) * (order + 2)) as f64;
             order += 2;
@@ -142,6 +141,15 @@ mod tests {
         }
         .apply(STUMPFF);
         assert!(!single.contains("f64"), "{single}");
+        // Laid out by the printer like the rest of a controller (it prints some statements,
+        // `while` loops for one, as raw tokens).
+        let tokens: proc_macro2::TokenStream = STUMPFF.parse().unwrap();
+        let printed = crate::print::to_source(tokens, &[], "s.nhpid");
+        assert!(
+            !printed.contains(" ; ") && !printed.contains(" . "),
+            "{printed}"
+        );
+        assert!(printed.lines().all(|l| l.len() <= 100), "{printed}");
         assert!(single.contains("f32::EPSILON"), "{single}");
     }
 }
