@@ -271,27 +271,6 @@ pub fn set_param<const K: usize>(
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn norms_as_nalgebra_computes_them() {
-        let x = [0.1, -0.2, 0.30000000000000004, 1e-3];
-        assert_eq!(norm(&x), SVector::<f64, 4>::from(x).norm());
-        assert_eq!(norm(&[-0.5]), 0.5);
-        assert_eq!(norm(&[]), 0.0);
-    }
-
-    #[test]
-    fn a_nearly_singular_matrix_is_singular() {
-        let m = rows([[1.0, 1.0], [1.0, 1.0 + 1e-14]]);
-        assert!(lu(m, "M").is_err());
-        let m = rows([[1.0, 1.0], [1.0, 1.0 + 1e-12]]);
-        assert!(lu(m, "M").is_ok());
-    }
-}
-
 /// The Stumpff function `c_k(s) = Σ_{j≥0} (−s)^j / (2j + k)!` (`c_0 = cos √s`,
 /// `c_1 = sin √s / √s`, `c_2 = (1 − cos √s)/s`, …; the hyperbolic continuation for `s < 0`).
 /// Generated code writes the exponential of a rotation vector as
@@ -373,4 +352,25 @@ pub fn stumpff(k: u32, s: f64) -> f64 {
         order += 2;
     }
     c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn norms_as_nalgebra_computes_them() {
+        let x = [0.1, -0.2, 0.30000000000000004, 1e-3];
+        assert_eq!(norm(&x), SVector::<f64, 4>::from(x).norm());
+        assert_eq!(norm(&[-0.5]), 0.5);
+        assert_eq!(norm(&[]), 0.0);
+    }
+
+    #[test]
+    fn a_nearly_singular_matrix_is_singular() {
+        let m = rows([[1.0, 1.0], [1.0, 1.0 + 1e-14]]);
+        assert!(lu(m, "M").is_err());
+        let m = rows([[1.0, 1.0], [1.0, 1.0 + 1e-12]]);
+        assert!(lu(m, "M").is_ok());
+    }
 }

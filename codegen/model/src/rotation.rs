@@ -199,7 +199,8 @@ mod tests {
     /// axis, and the issue's `(0.3 sin t, 0.2 t, 0)`.
     fn paths() -> Vec<Path> {
         type Build = fn(&mut Ctx, Id) -> [Id; 3];
-        let cases: [(Build, fn(f64) -> Vector3<f64>); 3] = [
+        type Numeric = fn(f64) -> Vector3<f64>;
+        let cases: [(Build, Numeric); 3] = [
             (
                 |cx, t| {
                     let z = cx.zero();
@@ -275,6 +276,35 @@ mod tests {
                 let scale = 1.0 + fd2.amax();
                 assert!(e1 < 1e-10 * scale, "dR/dt at t = {at}: {e1:e}");
                 assert!(e2 < 1e-7 * scale, "d²R/dt² at t = {at}: {e2:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn simplifying_and_factoring_keep_the_values() {
+        // The model's pipeline may pass reference expressions through both; the Stumpff
+        // functions are atoms to them, their argument `w·w` is rewritten like any other.
+        for mut path in paths() {
+            let (cx, t) = (&mut path.cx, path.t);
+            let r = rotvec_matrix(cx, path.w);
+            let d: Vec<Id> = r.iter().map(|&e| cx.diff(e, t)).collect();
+            let all: Vec<Id> = r.iter().copied().chain(d).collect();
+            let simplified: Vec<Id> = all.iter().map(|&e| cx.simplify(e)).collect();
+            let factored: Vec<Id> = all.iter().map(|&e| cx.factor_common(e)).collect();
+            assert!(cx.take_error().is_none());
+            for at in TIMES {
+                let want = eval_all(cx, t, &all, at);
+                for got in [
+                    eval_all(cx, t, &simplified, at),
+                    eval_all(cx, t, &factored, at),
+                ] {
+                    for (a, b) in want.iter().zip(&got) {
+                        assert!(
+                            (a - b).abs() < 1e-13 * (1.0 + a.abs()),
+                            "t = {at}: {a} vs {b}"
+                        );
+                    }
+                }
             }
         }
     }

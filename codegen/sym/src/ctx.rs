@@ -522,10 +522,10 @@ impl Ctx {
         if f == Func::Sqrt {
             return self.pow(a, Rational::new(1, 2).expect("1/2"));
         }
-        if let Func::Stumpff(k) = f {
-            if k > crate::STUMPFF_MAX_ORDER {
-                return self.fail(SymError::StumpffOrder(k));
-            }
+        if let Func::Stumpff(k) = f
+            && k > crate::STUMPFF_MAX_ORDER
+        {
+            return self.fail(SymError::StumpffOrder(k));
         }
         if let NodeData::Num(r) = self.data(a) {
             let r = *r;

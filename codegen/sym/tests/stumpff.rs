@@ -434,7 +434,14 @@ fn the_family_satisfies_its_identities() {
     // c_k(s) = 1/k! − s c_{k+2}(s) and c_0² + s c_1² = 1, on both sides of 0 and of each window.
     let points: Vec<f64> = (-60..=60)
         .map(|i| f64::from(i) * 0.37)
-        .chain([1e-9, -1e-9, 9.8696044010893586, 400.0, -400.0, 3e3])
+        .chain([
+            1e-9,
+            -1e-9,
+            std::f64::consts::PI.powi(2),
+            400.0,
+            -400.0,
+            3e3,
+        ])
         .collect();
     for &s in &points {
         let (c0, c1) = (stumpff(0, s), stumpff(1, s));
