@@ -19,6 +19,7 @@ enum T {
     Sin(Box<T>),
     Cos(Box<T>),
     Exp(Box<T>),
+    Stumpff(u8, Box<T>),
 }
 
 const NAMES: [(&str, SymbolKind); 5] = [
@@ -43,7 +44,8 @@ fn tree() -> impl Strategy<Value = T> {
             (inner.clone(), -2i8..=3).prop_map(|(a, k)| T::Pow(a.into(), k)),
             inner.clone().prop_map(|a| T::Sin(a.into())),
             inner.clone().prop_map(|a| T::Cos(a.into())),
-            inner.prop_map(|a| T::Exp(a.into())),
+            inner.clone().prop_map(|a| T::Exp(a.into())),
+            (0u8..5, inner).prop_map(|(k, a)| T::Stumpff(k, a.into())),
         ]
     })
 }
@@ -78,6 +80,14 @@ fn build(cx: &mut Ctx, t: &T) -> Id {
             // Keep magnitudes tame: exp of a bounded argument.
             let s = cx.sin(x);
             cx.exp(s)
+        }
+        T::Stumpff(k, a) => {
+            // An argument in [−12, 12]: both sides of 0 and of the series window.
+            let x = build(cx, a);
+            let s = cx.sin(x);
+            let twelve = cx.int(12);
+            let arg = cx.mul2(twelve, s);
+            cx.stumpff(*k, arg)
         }
     }
 }
