@@ -3,8 +3,8 @@
 //!
 //! Rodrigues' formula `exp(hat w) = cos θ I + (sin θ/θ) W + ((1 − cos θ)/θ²) w wᵀ`, `θ = |w|`,
 //! has removable `0/0`s at `w = 0`, and derivatives of `θ = √(w·w)` are singular there. Written
-//! with the Stumpff functions of `s = θ² = w·w` (`c_0 = cos θ`, `c_1 = sin θ/θ`,
-//! `c_2 = (1 − cos θ)/θ²`, entire in `s`; [`nhpid_sym::Func::Stumpff`]) it has neither, and its
+//! with the Stumpff functions of `s = θ² = w·w` (`c_1 = sin θ/θ`, `c_2 = (1 − cos θ)/θ²`, …,
+//! entire in `s`; [`nhpid_sym::Func::Stumpff`]) it has neither, and its
 //! derivatives in `t` stay in the family (`c_k' = (k c_{k+2} − c_{k+1})/2`), so `ctx.diff` is
 //! exact to any order and finite through the identity.
 //!
@@ -23,27 +23,30 @@ fn hat(ctx: &mut Ctx, w: [Id; 3]) -> [Id; 9] {
     [z, n[2], w[1], w[2], z, n[0], n[1], w[0], z]
 }
 
-/// `exp(hat w)`, row-major, as `c_0(s) I + c_1(s) hat(w) + c_2(s) w wᵀ` with `s = w·w`.
-///
-/// This is `I + c_1 W + c_2 W²` (`W² = w wᵀ − s I` and `c_0 = 1 − s c_2`) with the diagonal
-/// written through `c_0` = `cos θ`: no cancellation `1 − c_2 (w_j² + w_k²)` near `θ = π`, and
-/// the derivative of `c_0` (`−c_1/2`) is a function the entries already use.
+/// `exp(hat w)`, row-major, as `I + c_1(s) W + c_2(s) W²` with `W = hat(w)`, `s = w·w`:
+/// `R_ij = δ_ij + c_1 W_ij + c_2 (w_i w_j − δ_ij s)`, the diagonal written
+/// `1 − c_2 (w_j² + w_k²)` over the other two components. Two functions, `c_1` and `c_2`; the
+/// body velocity ([`rotvec_body_velocity`]) shares `c_2`.
 pub(crate) fn rotvec_matrix(ctx: &mut Ctx, w: [Id; 3]) -> [Id; 9] {
     let s = dot(ctx, w, w);
-    let c0 = ctx.stumpff(0, s);
     let c1 = ctx.stumpff(1, s);
     let c2 = ctx.stumpff(2, s);
     let k = hat(ctx, w);
-    let mut r = [c0; 9];
+    let one = ctx.one();
+    let mut r = [one; 9];
     for i in 0..3 {
         for j in 0..3 {
-            let skew = ctx.mul2(c1, k[3 * i + j]);
-            let sym = ctx.mul(&[c2, w[i], w[j]]);
-            let mut terms = vec![skew, sym];
-            if i == j {
-                terms.push(c0);
-            }
-            r[3 * i + j] = ctx.add(&terms);
+            r[3 * i + j] = if i == j {
+                let (a, b) = ((i + 1) % 3, (i + 2) % 3);
+                let (a2, b2) = (ctx.powi(w[a], 2), ctx.powi(w[b], 2));
+                let rest = ctx.add2(a2, b2);
+                let t = ctx.mul2(c2, rest);
+                ctx.sub(one, t)
+            } else {
+                let skew = ctx.mul2(c1, k[3 * i + j]);
+                let sym = ctx.mul(&[c2, w[i], w[j]]);
+                ctx.add2(skew, sym)
+            };
         }
     }
     r
@@ -182,7 +185,7 @@ mod tests {
         }
         assert!(worst_orth < 1e-13, "RᵀR − I: {worst_orth:e}");
         assert!(worst_det < 1e-13, "det R − 1: {worst_det:e}");
-        // Measured: about 7e-16 (a few ulp of entries of size one).
+        // Measured: 1.1e-15 (a few ulp of entries of size one); orthogonality 1.8e-15, det 1.6e-15.
         assert!(worst_runtime < 1e-13, "against so3::exp: {worst_runtime:e}");
         assert_eq!(exp.eval(&Vector3::zeros()), Matrix3::identity());
     }
