@@ -158,7 +158,7 @@ impl<'a> Printer<'a> {
             };
             let want = match &t.op {
                 Op::Func(f, a) => {
-                    let p: Cow<'static, str> = match f {
+                    let p: std::borrow::Cow<'static, str> = match f {
                         Func::Sin => "s".into(),
                         Func::Cos => "c".into(),
                         Func::Tan => "tan".into(),
