@@ -44,7 +44,11 @@ fn with_the_regulation_morse_function_a_circle_keeps_a_lateral_offset() {
     assert!(heading < 1e-3, "heading error {heading}");
     assert!((0.05..0.15).contains(&lateral.abs()), "lateral {lateral}");
     // z stays in D along the motion (the integral law differentiates the projector along v)
-    assert!(traj.max_integral_residual() < 1e-9, "{}", traj.max_integral_residual());
+    assert!(
+        traj.max_integral_residual() < 1e-9,
+        "{}",
+        traj.max_integral_residual()
+    );
     // and it is the limit: V(E) changes by less than 1 % over the last 50 s
     let v150 = at(&traj, 150.0).morse;
     assert!(
@@ -123,6 +127,19 @@ fn an_unconstrained_point_tracks_exactly() {
     let traj = simulate(&sys, &x0, &SimOptions::new(80.0)).unwrap();
     let e = traj.last().tracking_error[0].1;
     assert!(e < 1e-5, "{e}");
+}
+
+/// The unconstrained sanity check of the issue: a free rigid body tracking
+/// `Q_r = rotvec(0.3 sin t, 0.2 t, 0)` converges exponentially. Measured: |E − e| 0.0277 at
+/// t = 4 and 1.55e-4 at t = 40 (a rate of about 0.14/s), V(E) 4.6e-8 at t = 40.
+#[test]
+fn a_free_rigid_body_tracks_a_rotation_exponentially() {
+    let traj = run("free_body.nhpid", &[], 40.0);
+    let e = |t: f64| at(&traj, t).tracking_error[0].1;
+    let rate = (e(40.0) / e(4.0)).ln() / 36.0;
+    assert!(rate < -0.1, "decay rate {rate}");
+    assert!(e(40.0) < 1e-3 && traj.last().morse < 1e-6, "{}", e(40.0));
+    assert!(traj.max_orthogonality_error() < 1e-12);
 }
 
 fn nhpid(args: &[&str]) -> std::process::Output {

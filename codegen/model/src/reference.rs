@@ -5,6 +5,7 @@
 use crate::error::ModelError;
 use crate::frame::Frame;
 use crate::lower::Lowerer;
+use crate::rotation;
 use crate::symbols::StateSymbols;
 use nhpid_spec::{Expr, FactorKind, Reference, ReferenceValue, System};
 use nhpid_sym::{Ctx, Id};
@@ -22,11 +23,10 @@ pub struct ReferenceMotion {
 }
 
 impl ReferenceMotion {
-    /// The reference motion of `sys`, `None` without a `reference` item. Rotations (`SO3`, and
-    /// the rotation of `SE3`) are refused with a located error: `exp(hat w)` in closed form has
-    /// the removable singularity `sin|w|/|w|` at `w = 0`, which the symbolic core cannot express
-    /// without a `0/0` (a reference through the identity, `rotvec(0, 0, 0.3*t)` at `t = 0`,
-    /// would give NaN).
+    /// The reference motion of `sys`, `None` without a `reference` item. A rotation
+    /// `rotvec(w(t))` is `exp(hat w)` written with the Stumpff functions of `w·w`
+    /// ([`rotation::rotvec_matrix`]), finite with all its derivatives through `w = 0`, and its
+    /// body velocity is the right Jacobian applied to `ẇ`.
     pub fn new(
         ctx: &mut Ctx,
         sys: &System,
@@ -76,6 +76,23 @@ impl ReferenceMotion {
                     config.push(identity.iter().map(|&x| ctx.int(x as i64)).collect()); // entries 0 and 1
                     velocity.extend((0..f.kind.frame_dim()).map(|_| ctx.zero()));
                 }
+                (FactorKind::SO3, ReferenceValue::Form(args)) if args.len() == 3 => {
+                    let w = lowered3(ctx, &low, &args[..3])?;
+                    let wdot = w.map(|x| ctx.diff(x, t));
+                    config.push(rotation::rotvec_matrix(ctx, w).to_vec());
+                    velocity.extend(rotation::rotvec_body_velocity(ctx, w, wdot));
+                }
+                (FactorKind::SE3, ReferenceValue::Form(args)) if args.len() == 6 => {
+                    // rotation vector then position; body velocity (ω, Rᵀ ṗ)
+                    let w = lowered3(ctx, &low, &args[..3])?;
+                    let p = lowered3(ctx, &low, &args[3..])?;
+                    let wdot = w.map(|x| ctx.diff(x, t));
+                    let pdot = p.map(|x| ctx.diff(x, t));
+                    let r = rotation::rotvec_matrix(ctx, w);
+                    velocity.extend(rotation::rotvec_body_velocity(ctx, w, wdot));
+                    velocity.extend(transpose_apply(ctx, &r, pdot));
+                    config.push(r.iter().chain(&p).copied().collect());
+                }
                 _ => return Err(unsupported(reference, &f.name, f.kind)),
             }
         }
@@ -118,8 +135,15 @@ impl ReferenceMotion {
                     let (sx, cy) = (ctx.mul2(s, dx), ctx.mul2(c, dy));
                     vec![ctx.add2(cx, sy), ctx.sub(cy, sx), ctx.sub(g[2], r[2])]
                 }
-                // a rotation reference is the identity (the only one derived): E = g
-                FactorKind::SO3 | FactorKind::SE3 => g.clone(),
+                // R_rᵀ R (and R_rᵀ (p − p_r))
+                FactorKind::SO3 => transpose_mul(ctx, r, g).to_vec(),
+                FactorKind::SE3 => {
+                    let d = [0, 1, 2].map(|k| ctx.sub(g[9 + k], r[9 + k]));
+                    let (rr, rg) = (rot(r), rot(g));
+                    let mut e = transpose_mul(ctx, &rr, &rg).to_vec();
+                    e.extend(transpose_apply(ctx, &rr, d));
+                    e
+                }
                 FactorKind::R | FactorKind::S1 => vec![ctx.sub(g[0], r[0])],
             };
         }
@@ -158,8 +182,11 @@ impl ReferenceMotion {
     ) -> Vec<Id> {
         let t = syms.time[0];
         let mut eta = Vec::new();
+        let mut next = 0; // the next factor's first frame velocity
         for (k, f) in sys.factors.iter().enumerate() {
             let (g, r) = (&syms.factors[k].slots, &self.config[k]);
+            let at = next;
+            next += f.kind.frame_dim();
             match f.kind {
                 FactorKind::SE2 => {
                     let (dx, dy) = (ctx.sub(g[0], r[0]), ctx.sub(g[1], r[1]));
@@ -172,13 +199,75 @@ impl ReferenceMotion {
                     eta.extend([ctx.add2(cx, ssy), ctx.sub(cy, ssx), wr]);
                 }
                 FactorKind::SO3 | FactorKind::SE3 => {
-                    eta.extend((0..f.kind.frame_dim()).map(|_| ctx.zero()));
+                    // ġ = ġ_r g_r⁻¹ g: the reference's spatial angular velocity ω_s = R_r ω_r
+                    // turns g too, so ω = Rᵀ ω_s, and ṗ = ṗ_r + ω_s × (p − p_r)
+                    let (rr, rg) = (rot(r), rot(g));
+                    let wr = [0, 1, 2].map(|k| self.velocity[at + k]);
+                    let ws = apply(ctx, &rr, wr);
+                    eta.extend(transpose_apply(ctx, &rg, ws));
+                    if f.kind == FactorKind::SE3 {
+                        let d = [0, 1, 2].map(|k| ctx.sub(g[9 + k], r[9 + k]));
+                        let pdot = [0, 1, 2].map(|k| ctx.diff(r[9 + k], t));
+                        let turn = cross(ctx, ws, d);
+                        let pd = [0, 1, 2].map(|k| ctx.add2(pdot[k], turn[k]));
+                        eta.extend(transpose_apply(ctx, &rg, pd));
+                    }
                 }
                 FactorKind::R | FactorKind::S1 => eta.push(ctx.diff(r[0], t)),
             }
         }
         eta
     }
+}
+
+/// Three lowered arguments.
+fn lowered3(ctx: &mut Ctx, low: &Lowerer, args: &[Expr]) -> Result<[Id; 3], ModelError> {
+    Ok([
+        low.lower(ctx, &args[0])?,
+        low.lower(ctx, &args[1])?,
+        low.lower(ctx, &args[2])?,
+    ])
+}
+
+/// The rotation block (first nine slots, row-major) of an `SO3` or `SE3` factor.
+fn rot(slots: &[Id]) -> [Id; 9] {
+    std::array::from_fn(|k| slots[k])
+}
+
+/// `Aᵀ B` for row-major 3×3 blocks.
+fn transpose_mul(ctx: &mut Ctx, a: &[Id], b: &[Id]) -> [Id; 9] {
+    std::array::from_fn(|ij| {
+        let (i, j) = (ij / 3, ij % 3);
+        let terms: Vec<Id> = (0..3)
+            .map(|k| ctx.mul2(a[3 * k + i], b[3 * k + j]))
+            .collect();
+        ctx.add(&terms)
+    })
+}
+
+/// `A x` for a row-major 3×3 block.
+fn apply(ctx: &mut Ctx, a: &[Id; 9], x: [Id; 3]) -> [Id; 3] {
+    [0, 1, 2].map(|i| {
+        let terms: Vec<Id> = (0..3).map(|k| ctx.mul2(a[3 * i + k], x[k])).collect();
+        ctx.add(&terms)
+    })
+}
+
+/// `Aᵀ x` for a row-major 3×3 block.
+fn transpose_apply(ctx: &mut Ctx, a: &[Id; 9], x: [Id; 3]) -> [Id; 3] {
+    [0, 1, 2].map(|i| {
+        let terms: Vec<Id> = (0..3).map(|k| ctx.mul2(a[3 * k + i], x[k])).collect();
+        ctx.add(&terms)
+    })
+}
+
+/// `a × b`.
+fn cross(ctx: &mut Ctx, a: [Id; 3], b: [Id; 3]) -> [Id; 3] {
+    [(1, 2), (2, 0), (0, 1)].map(|(i, j)| {
+        let p = ctx.mul2(a[i], b[j]);
+        let m = ctx.mul2(a[j], b[i]);
+        ctx.sub(p, m)
+    })
 }
 
 fn unsupported(reference: &Reference, name: &str, kind: FactorKind) -> ModelError {

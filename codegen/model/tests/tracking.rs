@@ -119,18 +119,53 @@ fn a_reference_feasible_only_at_the_start_is_caught_where_it_is_worst() {
     assert!(label.contains(&expected), "{label}");
 }
 
+const FREE_BODY: &str = include_str!("../../../specs/tracking/free_body.nhpid");
+
+/// `Q_r = rotvec(0.3 sin t, 0.2 t, 0)` passes through the identity at `t = 0`: its entries, `ζ_r`
+/// and `ζ̇_r` are finite there and match the runtime's exponential and central differences of
+/// `vee(R_rᵀ Ṙ_r)`; and spinning the sphere in place is a feasible reference.
 #[test]
-fn rotation_references_are_refused_with_a_located_error() {
-    let src = with(SPHERE, "reference Q = rotvec(0, 0, 0.3*t);");
-    let got = refusal(&src);
-    assert_eq!(
-        got,
-        vec![(
-            codes::REFERENCE_KIND_UNSUPPORTED,
-            Severity::Error,
-            "reference".to_string()
-        )]
-    );
+fn rotation_references_are_exact_through_the_identity() {
+    use nhpid_runtime::nalgebra::Vector3;
+    use nhpid_runtime::so3;
+    let sys = system(FREE_BODY);
+    let mut ctx = Ctx::new();
+    let syms = StateSymbols::new(&mut ctx, &sys);
+    let frame = Frame::new(&mut ctx, &syms);
+    let motion = ReferenceMotion::new(&mut ctx, &sys, &syms, &frame)
+        .unwrap()
+        .unwrap();
+    let eval = |e, t: f64| ctx.eval(e, &|s| if s == syms.time[0] { t } else { 1.0 });
+    let rot = |t: f64| so3::exp(&Vector3::new(0.3 * t.sin(), 0.2 * t, 0.0));
+    let omega = |t: f64| {
+        let h = 1e-5;
+        let rdot = (rot(t + h) - rot(t - h)) / (2.0 * h);
+        so3::vee(&(rot(t).transpose() * rdot))
+    };
+    for t in [0.0, 1e-9, 0.7, 3.1, 12.0] {
+        let r = rot(t);
+        for k in 0..9 {
+            let got = eval(motion.config[0][k], t);
+            assert!(
+                (got - r[(k / 3, k % 3)]).abs() < 1e-15,
+                "R_r[{k}] at {t}: {got}"
+            );
+        }
+        let w = omega(t);
+        for k in 0..3 {
+            let z = eval(motion.velocity[k], t);
+            assert!((z - w[k]).abs() < 1e-8, "ζ_r[{k}] at {t}: {z} vs {}", w[k]);
+            let h = 1e-4;
+            let fd = (omega(t + h)[k] - omega(t - h)[k]) / (2.0 * h);
+            let a = eval(motion.acceleration[k], t);
+            assert!(
+                a.is_finite() && (a - fd).abs() < 1e-5,
+                "ζ̇_r[{k}] at {t}: {a} vs {fd}"
+            );
+        }
+    }
+    let spin = with(SPHERE, "reference Q = rotvec(0, 0, 0.3*t);");
+    assert!(Model::new(&system(&spin), &ModelOptions::default()).is_ok());
 }
 
 /// `ζ_r` and `ζ̇_r` from the symbolic core against central differences of the reference.

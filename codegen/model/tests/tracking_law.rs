@@ -13,6 +13,14 @@ use std::collections::HashMap;
 const UNICYCLE: &str = include_str!("../../../specs/unicycle.nhpid");
 const UNICYCLE_SE2: &str = include_str!("../../../specs/unicycle_se2.nhpid");
 const SPHERE: &str = include_str!("../../../specs/spherical_robot.nhpid");
+/// The free body without its reference line (a `reference` is appended per test).
+const FREE_BODY: &str = "system FreeBody {
+    space Q: SO3(w0, w1, w2);
+    param J0 = 1, J1 = 2, J2 = 3;
+    metric diag(J0, J1, J2);
+    morse (1 - Q[0,0]) + 2 * (1 - Q[1,1]) + 3 * (1 - Q[2,2]);
+    gains kp = 4, kd = 3, ki = 0.5;
+}";
 
 /// `base` with `line` inserted before the closing `}`.
 fn with(base: &str, line: &str) -> String {
@@ -81,6 +89,7 @@ fn the_feedforward_vanishes_for_a_constant_reference() {
     for (base, line) in [
         (UNICYCLE, "reference x = 1, y = 2, theta = 0.5;"),
         (UNICYCLE_SE2, "reference P = se2(1, -2, 0.7);"),
+        (FREE_BODY, "reference Q = rotvec(0.1, -0.2, 0.3);"),
     ] {
         let model = model(&load_src(&with(base, line)), None);
         let ctx = &model.ctx;
@@ -89,7 +98,7 @@ fn the_feedforward_vanishes_for_a_constant_reference() {
         let mut rng = Lcg(5);
         for _ in 0..20 {
             let q = random_config(&model, &mut rng);
-            let (v, z) = (rng.vec(3), rng.vec(3));
+            let (v, z) = (rng.vec(model.dim()), rng.vec(model.dim()));
             let e = env(&model, &q, &v, &z, 3.0 * rng.vec(1)[0]);
             for (k, f) in ff.iter().enumerate() {
                 let x = ctx.eval(*f, &|s| env_get(&e, s));
