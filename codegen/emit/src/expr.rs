@@ -162,6 +162,7 @@ impl<'a> Printer<'a> {
                         Func::Sin => "s".into(),
                         Func::Cos => "c".into(),
                         Func::Tan => "tan".into(),
+                        Func::Atan => "atan".into(),
                         Func::Exp => "exp".into(),
                         Func::Ln => "ln".into(),
                         Func::Sqrt => "sqrt".into(),

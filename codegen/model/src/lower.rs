@@ -70,6 +70,7 @@ impl Lowerer<'_> {
                     Func::Sin => SymFunc::Sin,
                     Func::Cos => SymFunc::Cos,
                     Func::Tan => SymFunc::Tan,
+                    Func::Atan => SymFunc::Atan,
                     Func::Exp => SymFunc::Exp,
                     Func::Ln => SymFunc::Ln,
                     Func::Sqrt => SymFunc::Sqrt,

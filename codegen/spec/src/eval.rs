@@ -159,6 +159,7 @@ impl Expr {
                     Func::Exp => a.exp(),
                     Func::Ln => 1.0 / a,
                     Func::Sqrt => 0.5 / a.sqrt(),
+                    Func::Atan => 1.0 / (1.0 + a * a),
                 };
                 (apply(*f, a), d * da)
             }
@@ -184,5 +185,6 @@ fn apply(f: Func, a: f64) -> f64 {
         Func::Exp => a.exp(),
         Func::Ln => a.ln(),
         Func::Sqrt => a.sqrt(),
+        Func::Atan => a.atan(),
     }
 }

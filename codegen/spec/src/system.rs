@@ -358,6 +358,7 @@ pub enum Func {
     Exp,
     Ln,
     Sqrt,
+    Atan,
 }
 
 impl System {

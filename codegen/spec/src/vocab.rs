@@ -66,6 +66,12 @@ pub const FUNCTIONS: &[FunctionInfo] = &[
         description: "tangent",
     },
     FunctionInfo {
+        name: "atan",
+        arity: Some(1),
+        kind: FuncKind::Math(Func::Atan),
+        description: "arctangent, in (−π/2, π/2)",
+    },
+    FunctionInfo {
         name: "exp",
         arity: Some(1),
         kind: FuncKind::Math(Func::Exp),

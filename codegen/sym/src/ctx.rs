@@ -543,7 +543,7 @@ impl Ctx {
                         Err(e) => self.fail(e),
                     };
                 }
-                Func::Sin | Func::Tan if r.is_zero() => return self.zero(),
+                Func::Sin | Func::Tan | Func::Atan if r.is_zero() => return self.zero(),
                 Func::Cos | Func::Exp if r.is_zero() => return self.one(),
                 Func::Ln if r.is_one() => return self.zero(),
                 _ => {}
@@ -555,7 +555,7 @@ impl Ctx {
             }
             _ => {}
         }
-        if matches!(f, Func::Sin | Func::Tan | Func::Cos) && self.is_negative_form(a) {
+        if matches!(f, Func::Sin | Func::Tan | Func::Atan | Func::Cos) && self.is_negative_form(a) {
             let na = self.neg(a);
             let v = self.func(f, na);
             return if f == Func::Cos { v } else { self.neg(v) };
@@ -574,6 +574,10 @@ impl Ctx {
     /// `tan(a)`.
     pub fn tan(&mut self, a: Id) -> Id {
         self.func(Func::Tan, a)
+    }
+    /// `atan(a)`.
+    pub fn atan(&mut self, a: Id) -> Id {
+        self.func(Func::Atan, a)
     }
     /// `exp(a)`.
     pub fn exp(&mut self, a: Id) -> Id {

@@ -94,6 +94,13 @@ impl Ctx {
                         }
                         Func::Exp => e,
                         Func::Ln => self.powi(a, -1),
+                        // atan' = 1/(1 + a²)
+                        Func::Atan => {
+                            let a2 = self.powi(a, 2);
+                            let one = self.one();
+                            let s = self.add2(one, a2);
+                            self.powi(s, -1)
+                        }
                         // c_k' = (k c_{k+2} − c_{k+1})/2 (for k = 0: −c_1/2)
                         Func::Stumpff(k) => {
                             let next = self.stumpff(k.saturating_add(1), a);

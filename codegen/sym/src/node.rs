@@ -47,6 +47,8 @@ pub enum Func {
     Exp,
     /// Natural logarithm.
     Ln,
+    /// Arctangent, in `(−π/2, π/2)` (smooth everywhere: `atan' = 1/(1 + x²)`).
+    Atan,
     /// Square root. [`Ctx::func`](crate::Ctx::func) stores it as `x^(1/2)`, so it never
     /// appears in a [`Node`].
     Sqrt,
@@ -68,6 +70,7 @@ impl Func {
             Func::Ln => "ln",
             Func::Sqrt => "sqrt",
             Func::Stumpff(_) => "stumpff",
+            Func::Atan => "atan",
         }
     }
 
@@ -83,6 +86,7 @@ impl Func {
             Func::Ln => 4,
             Func::Sqrt => 5,
             Func::Stumpff(_) => 6,
+            Func::Atan => 7,
         }
     }
 
@@ -96,6 +100,7 @@ impl Func {
             Func::Ln => x.ln(),
             Func::Sqrt => x.sqrt(),
             Func::Stumpff(k) => crate::stumpff(u32::from(k), x),
+            Func::Atan => x.atan(),
         }
     }
 }
