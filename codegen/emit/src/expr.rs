@@ -5,7 +5,6 @@ use crate::names::Scope;
 use nhpid_sym::{Ctx, Func, Op, Operand, Program, Rational};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::quote;
-use std::borrow::Cow;
 
 /// Binding strength of a printed expression.
 #[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Debug)]
