@@ -92,6 +92,32 @@ fn with_a_steering_morse_function_circles_and_lines_are_tracked() {
     assert!((gap - 1.0).abs() < 1e-6, "gap {gap}");
 }
 
+/// The figure-eight, heading through `atan`: tracked with the steering Morse function (measured
+/// V(E) 3.6e-8 at t = 100), a lateral offset with the paper's (measured 0.41).
+#[test]
+fn a_figure_eight_is_tracked_with_steering_and_offset_without() {
+    let steer = run("unicycle_se2_eight.nhpid", &[], 100.0);
+    assert!(steer.last().morse < 1e-6, "{}", steer.last().morse);
+    let paper = run("unicycle_se2_eight.nhpid", &[("steer", 0.0)], 100.0);
+    let (pos, rot) = (
+        paper.last().tracking_error[0].1,
+        paper.last().tracking_error[1].1,
+    );
+    assert!((0.2..0.8).contains(&pos) && rot < 1e-3, "{pos} {rot}");
+}
+
+/// The spherical robot rolling along a line and to a stop: its Morse function measures the
+/// position only, whose D-critical set is the origin of the error alone, so both are tracked
+/// (measured V(E) 8.7e-7 and 3.7e-9 at t = 100; the rotation error stays, V ignores it).
+#[test]
+fn the_sphere_tracks_a_rolling_line_and_a_stop() {
+    let line = run("sphere_line.nhpid", &[], 100.0);
+    assert!(line.last().morse < 1e-5, "{}", line.last().morse);
+    let stop = run("sphere_stop.nhpid", &[], 100.0);
+    assert!(stop.last().morse < 1e-7, "{}", stop.last().morse);
+    assert!(stop.max_constraint_residual() < 1e-9);
+}
+
 /// A reference that comes to rest: tracking turns back into regulation, and the loop stops on
 /// the D-critical curve of V, not at the reference (measured V(E) 7.839e-4 from t = 100 to 800).
 #[test]

@@ -67,7 +67,7 @@ impl ModelError {
             }
             ModelError::Symbolic { .. } => d,
             ModelError::ReferenceKind { .. } => d.with_note(
-                "a rotation reference needs `exp(hat w)` without the 0/0 of `sin|w|/|w|` at w = 0; references on R, S1 and SE2 factors are derived",
+                "the model derives reference motions for R, S1, SO3, SE2 and SE3 factors; a new kind adds its arms in reference.rs (docs/adding-a-factor.md)",
             ),
         }
     }

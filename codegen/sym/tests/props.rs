@@ -20,6 +20,7 @@ enum T {
     Cos(Box<T>),
     Exp(Box<T>),
     Stumpff(u8, Box<T>),
+    Atan(Box<T>),
 }
 
 const NAMES: [(&str, SymbolKind); 5] = [
@@ -45,6 +46,7 @@ fn tree() -> impl Strategy<Value = T> {
             inner.clone().prop_map(|a| T::Sin(a.into())),
             inner.clone().prop_map(|a| T::Cos(a.into())),
             inner.clone().prop_map(|a| T::Exp(a.into())),
+            inner.clone().prop_map(|a| T::Atan(a.into())),
             (0u8..5, inner).prop_map(|(k, a)| T::Stumpff(k, a.into())),
         ]
     })
@@ -80,6 +82,10 @@ fn build(cx: &mut Ctx, t: &T) -> Id {
             // Keep magnitudes tame: exp of a bounded argument.
             let s = cx.sin(x);
             cx.exp(s)
+        }
+        T::Atan(a) => {
+            let x = build(cx, a);
+            cx.atan(x)
         }
         T::Stumpff(k, a) => {
             // An argument in [−12, 12]: both sides of 0 and of the series window.
