@@ -8,16 +8,26 @@ mod unicycle_circle {
     include!("../examples/generated/unicycle_circle.rs");
 }
 
+mod ctl {
+    pub mod circle {
+        nhpid::controller!("specs/tracking/unicycle_circle.nhpid");
+    }
+    pub mod free_body {
+        nhpid::controller!("specs/tracking/free_body.nhpid");
+    }
+}
+
 use nhpid::interp::TapeSystem;
 use nhpid::runtime::{SimOptions, System, simulate};
 use nhpid_model::{BlockInputs, BlockKind, Evaluator, Model, ModelOptions};
 use unicycle_circle::UnicycleCircle;
 
 fn model() -> Model {
-    let path = format!(
-        "{}/specs/tracking/unicycle_circle.nhpid",
-        env!("CARGO_MANIFEST_DIR")
-    );
+    model_of("unicycle_circle.nhpid")
+}
+
+fn model_of(spec: &str) -> Model {
+    let path = format!("{}/specs/tracking/{spec}", env!("CARGO_MANIFEST_DIR"));
     let src = std::fs::read_to_string(path).expect("spec");
     let checked = nhpid_spec::load(&src).expect("shipped spec");
     Model::new(&checked.system, &ModelOptions::default()).expect("model")
@@ -146,4 +156,73 @@ fn the_generated_tracking_loop_follows_the_tape_loop() {
         first.morse,
         last.morse
     );
+}
+
+/// The standalone tracking controllers (the unicycle's, and the free body's with the Stumpff
+/// helper in its `no_std` copy): `update(q, v, t, dt)` from `z = 0` returns the tapes' PID law at
+/// that time, and `pid` equals the tapes at random states.
+#[test]
+fn the_standalone_tracking_controllers_follow_the_reference_clock() {
+    let mut seed = 11u64;
+    let mut next = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    // the unicycle on the circle
+    let model = model();
+    let ev = Evaluator::new(&model).unwrap();
+    let mut ws = ev.workspace();
+    let mut c = ctl::circle::unicycle_circle_controller::UnicycleCircleController::default();
+    for _ in 0..50 {
+        let q = [2.0 * next(), 2.0 * next(), 3.0 * next()];
+        let (a, b) = (next(), next());
+        let v = [a * q[2].cos(), a * q[2].sin(), b];
+        let t = 20.0 * next().abs();
+        let (p, g) = ([1.0, 1.0, 2.0, 0.2], [20.0, 2.0, 0.5]);
+        let inp = BlockInputs {
+            config: &q,
+            velocity: &v,
+            integral: &[0.0; 3],
+            params: &p,
+            gains: &g,
+            time: &[t],
+            ..Default::default()
+        };
+        let mut want = vec![0.0; 3];
+        ev.eval(BlockKind::Pid, &inp, &mut ws, &mut want).unwrap();
+        c.reset();
+        let out = c.update(&q, &v, t, 0.01).unwrap();
+        close("controller γ", &out.gamma, &want);
+    }
+    assert!(c.update(&[0.0; 3], &[0.0; 3], f64::NAN, 0.01).is_err());
+    // the free body: rotations through the identity, Stumpff functions in the controller
+    let model = model_of("free_body.nhpid");
+    let ev = Evaluator::new(&model).unwrap();
+    let mut ws = ev.workspace();
+    let c = ctl::free_body::free_body_controller::FreeBodyController::default();
+    for k in 0..20 {
+        let w = nhpid::runtime::nalgebra::Vector3::new(next(), next(), next());
+        let r = nhpid::runtime::so3::exp(&w);
+        let q: [f64; 9] = std::array::from_fn(|i| r[(i / 3, i % 3)]);
+        let (v, z) = ([next(), next(), next()], [next(), next(), next()]);
+        let t = if k == 0 { 0.0 } else { 10.0 * next().abs() };
+        let inp = BlockInputs {
+            config: &q,
+            velocity: &v,
+            integral: &z,
+            params: &[1.0, 2.0, 3.0],
+            gains: &[4.0, 3.0, 0.5],
+            time: &[t],
+            ..Default::default()
+        };
+        let mut want = vec![0.0; 3];
+        ev.eval(BlockKind::Pid, &inp, &mut ws, &mut want).unwrap();
+        close(
+            "free body pid",
+            c.pid(&q, &v, &z, t).unwrap().as_slice(),
+            &want,
+        );
+    }
 }

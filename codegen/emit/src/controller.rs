@@ -215,6 +215,37 @@ fn module_tokens(
 
     let metric_try = try_(BlockKind::Metric);
     let step_try = try_(BlockKind::ControllerStep);
+    // A tracking controller reads the reference's clock `t` (seconds) at every sample.
+    let tracking = model.tracking().is_some();
+    let (t_param, t_arg, t_check, update_doc) = if tracking {
+        (
+            quote!(t: f64,),
+            quote!(, t),
+            quote! {
+                if !t.is_finite() {
+                    return Err(ControlError::InvalidInput { what: "t" });
+                }
+            },
+            doc_lines(&[
+                "One sample: the control for the measured configuration `q` and frame velocities"
+                    .into(),
+                "`v` at the time `t` of the reference `g_r(t)` (seconds, the spec's clock), then `z`"
+                    .into(),
+                "advanced over the sample period `dt` (seconds).".into(),
+            ]),
+        )
+    } else {
+        (
+            quote!(),
+            quote!(),
+            quote!(),
+            doc_lines(&[
+                "One sample: the control for the measured configuration `q` and frame velocities"
+                    .into(),
+                "`v`, then `z` advanced over the sample period `dt` (seconds).".into(),
+            ]),
+        )
+    };
     let k = model.syms.actuators.len();
     let kl = Literal::usize_unsuffixed(k);
     let (step_pattern, output_fields, output_u) = if k > 0 {
@@ -379,8 +410,7 @@ fn module_tokens(
                 Self::default()
             }
 
-            /// One sample: the control for the measured configuration `q` and frame velocities
-            /// `v`, then `z` advanced over the sample period `dt` (seconds).
+            #update_doc
             ///
             /// Scheme (the `controller_step` block): `z_p = P_D(q) z` (the held `z` was advanced
             /// at the previous configuration; the G-orthogonal projection puts it back in `D(q)`),
@@ -392,17 +422,18 @@ fn module_tokens(
             ///
             /// [`ControlError`] for non-finite inputs, `dt ≤ 0`, a singular matrix or a
             /// non-finite result; `z` is then unchanged.
-            pub fn update(&mut self, q: &[f64; #cll], v: &[f64; #nl], dt: f64) -> Result<Output, ControlError> {
+            pub fn update(&mut self, q: &[f64; #cll], v: &[f64; #nl], #t_param dt: f64) -> Result<Output, ControlError> {
                 if !q.iter().all(|x| x.is_finite()) {
                     return Err(ControlError::InvalidInput { what: "q" });
                 }
                 if !v.iter().all(|x| x.is_finite()) {
                     return Err(ControlError::InvalidInput { what: "v" });
                 }
+                #t_check
                 if !(dt.is_finite() && dt > 0.0) {
                     return Err(ControlError::InvalidInput { what: "dt" });
                 }
-                let #step_pattern = self.controller_step(q, v, &self.z, dt) #step_try;
+                let #step_pattern = self.controller_step(q, v, &self.z, dt #t_arg) #step_try;
                 #step_check
                 self.z = self.clamp(q, z_next.into())?;
                 Ok(Output { #output_fields })
