@@ -4,7 +4,9 @@
 use crate::names::Scope;
 use nhpid_sym::{Ctx, Func, Op, Operand, Program, Rational};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
-use quote::quote;
+use quote::{ToTokens, quote};
+use std::cell::RefCell;
+use syn::Expr;
 
 /// Binding strength of a printed expression.
 #[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Debug)]
@@ -44,10 +46,20 @@ pub fn float_lit(x: f64) -> TokenStream {
     }
 }
 
-fn const_expr(r: Rational) -> (TokenStream, Prec) {
+/// [`float_lit`] as the tree syn parses from it.
+fn float_expr(x: f64) -> Expr {
+    let lit = tree::lit(Literal::f64_unsuffixed(x.abs()));
+    if x.is_sign_negative() {
+        tree::neg(lit)
+    } else {
+        lit
+    }
+}
+
+fn const_expr(r: Rational) -> (Expr, Prec) {
     let x = r.to_f64();
     let p = if x < 0.0 { Prec::Unary } else { Prec::Atom };
-    (float_lit(x), p)
+    (float_expr(x), p)
 }
 
 /// The temporaries of one program and how each is printed.
@@ -60,6 +72,18 @@ pub struct Printer<'a> {
     /// Inputs divided by more than once, with the name of their hoisted reciprocal
     /// (`let inv_m = 1.0 / m;` then `x * inv_m`: one division instead of several).
     pub recip: Vec<(usize, String)>,
+    /// The trees behind the expression placeholders handed out so far (see
+    /// [`Printer::take_spliced`]).
+    exprs: RefCell<Vec<Expr>>,
+    /// The statement runs handed out so far (their `exprs` unused: those are in `exprs`).
+    spliced: Spliced,
+}
+
+/// What stands behind a method's placeholders (see [`Printer::take_spliced`]).
+#[derive(Default)]
+pub struct Spliced {
+    pub exprs: Vec<Expr>,
+    pub stmts: Vec<Vec<syn::Stmt>>,
 }
 
 impl<'a> Printer<'a> {
@@ -191,6 +215,8 @@ impl<'a> Printer<'a> {
             bound,
             emitted: vec![false; n],
             recip,
+            exprs: RefCell::new(Vec::new()),
+            spliced: Spliced::default(),
         }
     }
 
@@ -234,31 +260,36 @@ impl<'a> Printer<'a> {
                 push(&o, &mut stack, &self.inputs);
             }
         }
+        let mut lets = Vec::new();
         for i in 0..need.len() {
             if need[i] && !self.emitted[i] {
                 if let Some(name) = &self.bound[i] {
-                    let name = ident(name);
                     match self.sin_cos_partner(i) {
                         // `sin` and `cos` of one argument: one `sin_cos` call, both names.
                         Some((j, arg, sin_first)) => {
-                            let other = ident(self.bound[j].as_deref().expect("partner is bound"));
+                            let other = self.bound[j].as_deref().expect("partner is bound");
                             let a = self.receiver(&arg);
                             let (s, c) = if sin_first {
-                                (&name, &other)
+                                (name.as_str(), other)
                             } else {
-                                (&other, &name)
+                                (other, name.as_str())
                             };
-                            out.push(quote!(let (#s, #c) = #a.sin_cos();));
+                            lets.push(tree::let_pair(s, c, tree::call(a, "sin_cos", None)));
                             self.emitted[j] = true;
                         }
                         None => {
                             let (e, _) = self.op(i);
-                            out.push(quote!(let #name = #e;));
+                            lets.push(tree::let_one(name, e));
                         }
                     }
                 }
                 self.emitted[i] = true;
             }
+        }
+        if !lets.is_empty() {
+            let k = Literal::usize_unsuffixed(self.spliced.stmts.len());
+            self.spliced.stmts.push(lets);
+            out.push(quote!(__nhpid_stmts!(#k);));
         }
     }
 
@@ -282,27 +313,50 @@ impl<'a> Printer<'a> {
         Some((j, *a, *f == Func::Sin))
     }
 
-    /// An operand as an expression.
+    /// An operand as an expression, in tokens: a placeholder for the tree when it is more than
+    /// a name (see [`Printer::take_exprs`]).
     pub fn operand(&self, o: &Operand) -> (TokenStream, Prec) {
+        let (e, p) = self.operand_expr(o);
+        (self.placed(e), p)
+    }
+
+    /// The trees the placeholders in the tokens handed out stand for (`__nhpid_expr!(k)` for
+    /// expression `k`, `__nhpid_stmts!(k);` for run `k` of `let` statements): the layout printer
+    /// is given the trees directly, so the bulk of a method (its arithmetic) is never turned
+    /// into tokens and parsed back.
+    pub fn take_spliced(&mut self) -> Spliced {
+        let mut s = std::mem::take(&mut self.spliced);
+        s.exprs = std::mem::take(self.exprs.get_mut());
+        s
+    }
+
+    /// `e` as tokens: a name as itself, anything larger as a placeholder for the tree.
+    fn placed(&self, e: Expr) -> TokenStream {
+        if let Expr::Path(p) = &e {
+            return p.to_token_stream();
+        }
+        let mut exprs = self.exprs.borrow_mut();
+        let k = Literal::usize_unsuffixed(exprs.len());
+        exprs.push(e);
+        quote!(__nhpid_expr!(#k))
+    }
+
+    /// An operand as an expression tree.
+    fn operand_expr(&self, o: &Operand) -> (Expr, Prec) {
         match o {
             Operand::Const(r) => const_expr(*r),
             Operand::Input(k) => match &self.inputs[*k] {
                 InputRef::Local(s) | InputRef::ComputedLocal(s) | InputRef::CalledScalar(s) => {
-                    let s = ident(s);
-                    (quote!(#s), Prec::Atom)
+                    (tree::name(s), Prec::Atom)
                 }
-                InputRef::Solved(s, j) => {
-                    let s = ident(s);
-                    let j = Literal::usize_unsuffixed(*j);
-                    (quote!(#s[#j]), Prec::Atom)
-                }
-                InputRef::Computed(j) => self.operand(&self.prog.outputs[*j]),
+                InputRef::Solved(s, j) => (
+                    tree::index(tree::name(s), Literal::usize_unsuffixed(*j)),
+                    Prec::Atom,
+                ),
+                InputRef::Computed(j) => self.operand_expr(&self.prog.outputs[*j]),
             },
             Operand::Temp(i) => match &self.bound[*i] {
-                Some(name) => {
-                    let name = ident(name);
-                    (quote!(#name), Prec::Atom)
-                }
+                Some(name) => (tree::name(name), Prec::Atom),
                 None => self.op(*i),
             },
         }
@@ -321,84 +375,216 @@ impl<'a> Printer<'a> {
     }
 
     /// An operand printed with at least binding strength `min` (parenthesised otherwise).
-    fn at(&self, o: &Operand, min: Prec) -> TokenStream {
-        let (e, p) = self.operand(o);
-        if p >= min { e } else { quote!((#e)) }
+    fn at(&self, o: &Operand, min: Prec) -> Expr {
+        let (e, p) = self.operand_expr(o);
+        if p >= min { e } else { tree::paren(e) }
     }
 
     /// A method receiver: an atom, with constants typed so the call resolves.
-    fn receiver(&self, o: &Operand) -> TokenStream {
+    fn receiver(&self, o: &Operand) -> Expr {
         if let Operand::Const(r) = o {
-            let lit = Literal::f64_suffixed(r.to_f64().abs());
+            let lit = tree::lit(Literal::f64_suffixed(r.to_f64().abs()));
             return if r.is_negative() {
-                quote!((-#lit))
+                tree::paren(tree::neg(lit))
             } else {
-                quote!(#lit)
+                lit
             };
         }
         self.at(o, Prec::Atom)
     }
 
-    /// The expression of temp `i` (its operation, operands printed by reference).
-    pub fn op(&self, i: usize) -> (TokenStream, Prec) {
+    /// The expression of temp `i` (its operation, operands printed by reference), as the tree
+    /// syn would parse from its tokens (binary operators associate to the left).
+    fn op(&self, i: usize) -> (Expr, Prec) {
+        use tree::{Bin, binary, call};
         match &self.prog.temps[i].op {
             Op::Add(v) => {
                 let first = self.at(&v[0], Prec::Sum);
-                let rest = v[1..].iter().map(|o| self.at(o, Prec::Prod));
-                (quote!(#first #(+ #rest)*), Prec::Sum)
+                let e = v[1..].iter().fold(first, |acc, o| {
+                    binary(acc, Bin::Add, self.at(o, Prec::Prod))
+                });
+                (e, Prec::Sum)
             }
             Op::Sub(a, b) => {
                 let a = self.at(a, Prec::Sum);
                 let b = self.at(b, Prec::Prod);
-                (quote!(#a - #b), Prec::Sum)
+                (binary(a, Bin::Sub, b), Prec::Sum)
             }
             Op::Mul(v) => {
                 let first = self.at(&v[0], Prec::Prod);
-                let rest = v[1..].iter().map(|o| self.at(o, Prec::Unary));
-                (quote!(#first #(* #rest)*), Prec::Prod)
+                let e = v[1..].iter().fold(first, |acc, o| {
+                    binary(acc, Bin::Mul, self.at(o, Prec::Unary))
+                });
+                (e, Prec::Prod)
             }
             Op::Div(a, b) => {
                 if let Some((_, inv)) = self.recip.iter().find(|(k, _)| Operand::Input(*k) == *b) {
-                    let inv = ident(inv);
+                    let inv = tree::name(inv);
                     if *a == Operand::Const(nhpid_sym::Rational::ONE) {
-                        return (quote!(#inv), Prec::Atom);
+                        return (inv, Prec::Atom);
                     }
                     let a = self.at(a, Prec::Prod);
-                    return (quote!(#a * #inv), Prec::Prod);
+                    return (binary(a, Bin::Mul, inv), Prec::Prod);
                 }
                 let a = self.at(a, Prec::Prod);
                 let b = self.at(b, Prec::Unary);
-                (quote!(#a / #b), Prec::Prod)
+                (binary(a, Bin::Div, b), Prec::Prod)
             }
-            Op::Neg(a) => {
-                let a = self.at(a, Prec::Unary);
-                (quote!(-#a), Prec::Unary)
-            }
+            Op::Neg(a) => (tree::neg(self.at(a, Prec::Unary)), Prec::Unary),
             Op::Powi(a, n) => {
                 let a = self.receiver(a);
                 match n {
-                    2 => (quote!(#a * #a), Prec::Prod),
-                    3 => (quote!(#a * #a * #a), Prec::Prod),
+                    2 => (binary(a.clone(), Bin::Mul, a), Prec::Prod),
+                    3 => {
+                        let sq = binary(a.clone(), Bin::Mul, a.clone());
+                        (binary(sq, Bin::Mul, a), Prec::Prod)
+                    }
                     n => {
-                        let n = Literal::i32_unsuffixed(*n);
-                        (quote!(#a.powi(#n)), Prec::Atom)
+                        let n = tree::lit(Literal::i32_unsuffixed(*n));
+                        (call(a, "powi", Some(n)), Prec::Atom)
                     }
                 }
             }
-            Op::Sqrt(a) => {
-                let a = self.receiver(a);
-                (quote!(#a.sqrt()), Prec::Atom)
-            }
+            Op::Sqrt(a) => (call(self.receiver(a), "sqrt", None), Prec::Atom),
             Op::Pow(a, e) => {
                 let a = self.receiver(a);
-                let e = float_lit(*e);
-                (quote!(#a.powf(#e)), Prec::Atom)
+                (call(a, "powf", Some(float_expr(*e))), Prec::Atom)
             }
-            Op::Func(f, a) => {
-                let a = self.receiver(a);
-                let m = ident(f.name());
-                (quote!(#a.#m()), Prec::Atom)
-            }
+            Op::Func(f, a) => (call(self.receiver(a), f.name(), None), Prec::Atom),
         }
+    }
+}
+
+/// Constructors of the syn trees the printer emits: the nodes syn's parser would build from the
+/// same tokens, without the tokens.
+mod tree {
+    use proc_macro2::Literal;
+    use syn::punctuated::Punctuated;
+    use syn::{
+        BinOp, Expr, ExprBinary, ExprIndex, ExprLit, ExprMethodCall, ExprParen, ExprUnary, Pat,
+        Stmt,
+    };
+
+    #[derive(Clone, Copy)]
+    pub enum Bin {
+        Add,
+        Sub,
+        Mul,
+        Div,
+    }
+
+    pub fn name(s: &str) -> Expr {
+        Expr::Path(syn::ExprPath {
+            attrs: Vec::new(),
+            qself: None,
+            path: super::ident(s).into(),
+        })
+    }
+
+    pub fn lit(l: Literal) -> Expr {
+        Expr::Lit(ExprLit {
+            attrs: Vec::new(),
+            lit: syn::Lit::new(l),
+        })
+    }
+
+    pub fn neg(e: Expr) -> Expr {
+        Expr::Unary(ExprUnary {
+            attrs: Vec::new(),
+            op: syn::UnOp::Neg(Default::default()),
+            expr: Box::new(e),
+        })
+    }
+
+    pub fn paren(e: Expr) -> Expr {
+        Expr::Paren(ExprParen {
+            attrs: Vec::new(),
+            paren_token: Default::default(),
+            expr: Box::new(e),
+        })
+    }
+
+    pub fn index(e: Expr, i: Literal) -> Expr {
+        Expr::Index(ExprIndex {
+            attrs: Vec::new(),
+            expr: Box::new(e),
+            bracket_token: Default::default(),
+            index: Box::new(lit(i)),
+        })
+    }
+
+    pub fn binary(left: Expr, op: Bin, right: Expr) -> Expr {
+        let op = match op {
+            Bin::Add => BinOp::Add(Default::default()),
+            Bin::Sub => BinOp::Sub(Default::default()),
+            Bin::Mul => BinOp::Mul(Default::default()),
+            Bin::Div => BinOp::Div(Default::default()),
+        };
+        Expr::Binary(ExprBinary {
+            attrs: Vec::new(),
+            left: Box::new(left),
+            op,
+            right: Box::new(right),
+        })
+    }
+
+    fn pat(name: &str) -> Pat {
+        Pat::Ident(syn::PatIdent {
+            attrs: Vec::new(),
+            by_ref: None,
+            mutability: None,
+            ident: super::ident(name),
+            subpat: None,
+        })
+    }
+
+    fn local(pat: Pat, init: Expr) -> Stmt {
+        Stmt::Local(syn::Local {
+            attrs: Vec::new(),
+            let_token: Default::default(),
+            modifiers: Default::default(),
+            pat,
+            init: Some(syn::LocalInit {
+                eq_token: Default::default(),
+                expr: Box::new(init),
+                diverge: None,
+            }),
+            semi_token: Default::default(),
+        })
+    }
+
+    /// `let name = init;`
+    pub fn let_one(name: &str, init: Expr) -> Stmt {
+        local(pat(name), init)
+    }
+
+    /// `let (a, b) = init;`
+    pub fn let_pair(a: &str, b: &str, init: Expr) -> Stmt {
+        let mut elems = Punctuated::new();
+        elems.push(pat(a));
+        elems.push(pat(b));
+        let tuple = Pat::Tuple(syn::PatTuple {
+            attrs: Vec::new(),
+            paren_token: Default::default(),
+            elems,
+        });
+        local(tuple, init)
+    }
+
+    /// `receiver.method(arg)` (no argument when `arg` is `None`).
+    pub fn call(receiver: Expr, method: &str, arg: Option<Expr>) -> Expr {
+        let mut args = Punctuated::new();
+        if let Some(a) = arg {
+            args.push(a);
+        }
+        Expr::MethodCall(ExprMethodCall {
+            attrs: Vec::new(),
+            receiver: Box::new(receiver),
+            dot_token: Default::default(),
+            method: super::ident(method),
+            turbofish: None,
+            paren_token: Default::default(),
+            args,
+        })
     }
 }

@@ -38,6 +38,7 @@ mod print;
 mod retype;
 mod rustfmt;
 mod shipped;
+mod splice;
 mod system;
 
 pub use controller::{

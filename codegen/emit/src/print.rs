@@ -12,12 +12,14 @@ pub fn header(spec_label: &str) -> String {
 }
 
 /// One method, printed exactly as it prints inside the file (`pub mod m { impl T { … } }`, so
-/// at block indent 8), each line indented, ending in a newline.
-pub fn method_text(method: TokenStream) -> String {
+/// at block indent 8), each line indented, ending in a newline. `spliced` holds the trees of
+/// the placeholders in `method`'s tokens ([`crate::expr::Printer::take_spliced`]).
+pub fn method_text(method: TokenStream, spliced: crate::expr::Spliced) -> String {
+    let mut f: syn::ImplItemFn = syn::parse2(method).expect("the emitter produces valid Rust");
+    crate::splice::fill(&mut f.block, spliced);
     if cfg!(feature = "bench-unformatted") {
-        return format!("{method}\n");
+        return format!("{}\n", quote::ToTokens::to_token_stream(&f));
     }
-    let f: syn::ImplItemFn = syn::parse2(method).expect("the emitter produces valid Rust");
     let mut text = String::from("        ");
     text.push_str(&crate::rustfmt::impl_fn(&f, 8));
     text.push('\n');
@@ -208,7 +210,7 @@ mod tests {
                 Err(SystemError::Singular { what: "kkt" })
             }
         };
-        let printed = super::method_text(method);
+        let printed = super::method_text(method, Default::default());
         assert_eq!(printed.lines().next().unwrap().len(), 100);
         let old = CONTROLLER.apply(&printed);
         assert_eq!(old.lines().next().unwrap().len(), 101);

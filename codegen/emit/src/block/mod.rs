@@ -145,7 +145,7 @@ pub fn emit_block(
         &body.statements,
     );
     Ok(BlockCode {
-        text: crate::print::method_text(tokens),
+        text: crate::print::method_text(tokens, body.printer.take_spliced()),
         fallible,
         flops,
         solve,

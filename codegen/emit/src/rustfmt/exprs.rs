@@ -83,12 +83,32 @@ fn innermost(mut e: &Expr) -> &Expr {
     e
 }
 
+/// The width of `x`'s `Display` text when it is ASCII, counted without building the text.
+fn ascii_width(x: &dyn std::fmt::Display) -> Option<usize> {
+    struct Count(usize, bool);
+    impl std::fmt::Write for Count {
+        fn write_str(&mut self, s: &str) -> std::fmt::Result {
+            self.0 += s.len();
+            self.1 &= s.is_ascii();
+            Ok(())
+        }
+    }
+    let mut c = Count(0, true);
+    std::fmt::write(&mut c, format_args!("{x}")).ok()?;
+    c.1.then_some(c.0)
+}
+
 fn plain_width_uncached(e: &Expr) -> Option<usize> {
     Some(match e {
         Expr::Lit(l) => match &l.lit {
             syn::Lit::Str(_) => return None,
+            syn::Lit::Int(i) => ascii_width(&i.token())?,
+            syn::Lit::Float(f) => ascii_width(&f.token())?,
             other => lit_text(other).len(),
         },
+        Expr::Path(p) if p.qself.is_none() && types::simple_ident(&p.path).is_some() => {
+            ascii_width(types::simple_ident(&p.path)?)?
+        }
         Expr::Path(p) => {
             let s = types::expr_path(p);
             if !s.is_ascii() {
@@ -174,9 +194,24 @@ pub fn flat_lower_bound(e: &Expr) -> usize {
 
 /// Writes the one-line text of a plain expression.
 fn write_plain(e: &Expr, out: &mut String) {
+    use std::fmt::Write;
     match e {
-        Expr::Lit(l) => out.push_str(&lit_text(&l.lit)),
-        Expr::Path(p) => out.push_str(&types::expr_path(p)),
+        // Straight into `out` (a `String` never fails to take text).
+        Expr::Lit(l) => match &l.lit {
+            syn::Lit::Int(i) => {
+                let _ = write!(out, "{}", i.token());
+            }
+            syn::Lit::Float(f) => {
+                let _ = write!(out, "{}", f.token());
+            }
+            other => out.push_str(&lit_text(other)),
+        },
+        Expr::Path(p) => match types::simple_ident(&p.path) {
+            Some(i) if p.qself.is_none() => {
+                let _ = write!(out, "{i}");
+            }
+            _ => out.push_str(&types::expr_path(p)),
+        },
         Expr::Paren(p) => {
             out.push('(');
             write_plain(innermost(&p.expr), out);

@@ -97,8 +97,18 @@ fn rewrite_all_pairs(e: &syn::ExprBinary, shape: Shape) -> Option<String> {
     rewrite_pairs_one_line(&list, shape).or_else(|| rewrite_pairs_multiline(&list, shape))
 }
 
+/// An upper bound on the text of `list` on one line, to allocate it once.
+fn one_line_capacity(list: &PairList) -> usize {
+    let operands: usize = list
+        .list
+        .iter()
+        .map(|(_, r)| r.as_ref().map_or(0, String::len))
+        .sum();
+    operands + 4 * list.separators.len()
+}
+
 fn rewrite_pairs_one_line(list: &PairList, shape: Shape) -> Option<String> {
-    let mut result = String::new();
+    let mut result = String::with_capacity(one_line_capacity(list));
     let base_shape = shape.block();
     for ((_, rewrite), s) in list.list.iter().zip(&list.separators) {
         let rewrite = rewrite.as_deref()?;
@@ -148,7 +158,8 @@ fn rewrite_pairs_multiline(list: &PairList, shape: Shape) -> Option<String> {
         .with_max_width()
         .sub_width(rhs_offset)?;
     let indent_str = nested_shape.indent.newline();
-    let mut result = String::new();
+    let mut result =
+        String::with_capacity(one_line_capacity(list) + indent_str.len() * list.separators.len());
     result.push_str(list.list[0].1.as_deref()?);
     for ((e, default_rw), s) in list.list[1..].iter().zip(&list.separators) {
         let offset = if result.contains('\n') {

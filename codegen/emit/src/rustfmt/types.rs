@@ -38,8 +38,20 @@ fn qualified(q: &syn::QSelf, p: &syn::Path, expr: bool) -> String {
     out
 }
 
+/// The identifier of a path that is only one (`x`, `theta`): most paths the generator prints,
+/// written without building the path's text piece by piece.
+pub fn simple_ident(p: &syn::Path) -> Option<&syn::Ident> {
+    match (p.leading_colon, p.segments.first()) {
+        (None, Some(s)) if p.segments.len() == 1 && s.arguments.is_none() => Some(&s.ident),
+        _ => None,
+    }
+}
+
 /// A path; `expr`: in expression position (generic arguments with `::<`).
 pub fn path(p: &syn::Path, expr: bool) -> String {
+    if let Some(i) = simple_ident(p) {
+        return i.to_string();
+    }
     let mut out = String::new();
     if p.leading_colon.is_some() {
         out.push_str("::");
