@@ -226,3 +226,26 @@ fn long_coordinate_names_are_exactly_what_rustfmt_prints() {
         .replace("theta", &long);
     assert_rustfmt_clean(&[("unicycle_long_names.nhpid".to_string(), src)]);
 }
+
+/// Long system names: rustfmt puts the self type of `impl Trait for Name {` on its own line once
+/// it passes the budget counted from the header (the threshold depends on the trait's length),
+/// keeps the item as written when even that line overflows, and moves a struct's `{` to its own
+/// line once `pub struct Name {` passes 100 columns without its indentation. The lengths bracket
+/// each threshold (for `SampledSystem`, `Default`, `System`, the struct, and the controller's
+/// `…Controller` struct), then pass them all.
+#[test]
+fn long_system_names_are_exactly_what_rustfmt_prints() {
+    let src = std::fs::read_to_string(root("specs/unicycle.nhpid")).unwrap();
+    let specs: Vec<_> = [75, 76, 81, 82, 83, 87, 88, 89, 93, 94, 120]
+        .into_iter()
+        .map(|len| {
+            let name = format!("U{}", "n".repeat(len - 1));
+            let label = format!("unicycle_name_{len}.nhpid");
+            (
+                label,
+                src.replace("system Unicycle", &format!("system {name}")),
+            )
+        })
+        .collect();
+    assert_rustfmt_clean(&specs);
+}

@@ -439,6 +439,19 @@ fn fields_named(fields: &syn::FieldsNamed, indent: Indent) -> Vec<String> {
         .collect()
 }
 
+/// The opening brace after a struct's or enum's header (`pub struct Name`), as rustfmt's
+/// `format_generics` places it: on the header's line unless `overhead` (` {`, or ` {}` for an
+/// empty body) would pass `max_width` counted from the header's start — the header's width
+/// without its indentation, so a header a little past the margin still keeps its brace.
+/// Only for headers without generics or `where` (the generator's), whose brace rule is this one.
+fn brace_after_header(head: &str, overhead: usize, indent: Indent) -> String {
+    if MAX_WIDTH < str_width(head) + overhead {
+        format!("{}{{", indent.newline())
+    } else {
+        " {".to_string()
+    }
+}
+
 fn struct_text(s: &syn::ItemStruct, indent: Indent) -> String {
     let head = format!("{}struct {}{}", vis(&s.vis), s.ident, generics(&s.generics));
     match &s.fields {
@@ -453,10 +466,10 @@ fn struct_text(s: &syn::ItemStruct, indent: Indent) -> String {
         }
         syn::Fields::Named(n) => {
             if n.named.is_empty() {
-                return format!("{head} {{}}");
+                return format!("{head}{}}}", brace_after_header(&head, 3, indent));
             }
             let inner = indent.block_indent();
-            let mut out = format!("{head} {{");
+            let mut out = format!("{head}{}", brace_after_header(&head, 2, indent));
             for f in fields_named(n, inner) {
                 out.push_str(&inner.newline());
                 out.push_str(&f);
@@ -472,10 +485,10 @@ fn struct_text(s: &syn::ItemStruct, indent: Indent) -> String {
 fn enum_text(e: &syn::ItemEnum, indent: Indent) -> String {
     let head = format!("{}enum {}{}", vis(&e.vis), e.ident, generics(&e.generics));
     if e.variants.is_empty() {
-        return format!("{head} {{}}");
+        return format!("{head}{}}}", brace_after_header(&head, 3, indent));
     }
     let inner = indent.block_indent();
-    let mut out = format!("{head} {{");
+    let mut out = format!("{head}{}", brace_after_header(&head, 2, indent));
     for v in &e.variants {
         out.push_str(&inner.newline());
         out.push_str(&attrs_text(&v.attrs, inner));
@@ -526,20 +539,12 @@ fn enum_text(e: &syn::ItemEnum, indent: Indent) -> String {
 }
 
 fn impl_text(i: &syn::ItemImpl, indent: Indent) -> String {
-    let mut head = String::from("impl");
-    head.push_str(&generics(&i.generics));
-    head.push(' ');
-    if let Some((path, _)) = &i.trait_ {
-        head.push_str(&types::path(path, false));
-        head.push_str(" for ");
-    }
-    head.push_str(&ty_flat(&i.self_ty));
-    head.push_str(&where_clause(&i.generics, indent));
+    let (head, brace) = impl_header(i, indent);
     if i.items.is_empty() {
         return format!("{head} {{}}");
     }
     let inner = indent.block_indent();
-    let mut out = format!("{head} {{");
+    let mut out = format!("{head}{brace}");
     for item in &i.items {
         out.push_str(&inner.newline());
         out.push_str(&impl_item(item, inner));
@@ -547,6 +552,41 @@ fn impl_text(i: &syn::ItemImpl, indent: Indent) -> String {
     out.push_str(&indent.newline());
     out.push('}');
     out
+}
+
+/// An impl's header and the text that opens its body, as rustfmt's `format_impl_ref_and_type`
+/// lays them out (edition 2024): `impl Trait for Type {` when the type fits the budget left
+/// after `impl Trait for ` and ` {` (measured from the header's start, not the margin), else the
+/// type on its own line, one level deeper, after `for `, with the brace on a line of its own.
+/// When the type does not fit there either, rustfmt keeps the item as written: one line.
+fn impl_header(i: &syn::ItemImpl, indent: Indent) -> (String, String) {
+    let mut head = String::from("impl");
+    head.push_str(&generics(&i.generics));
+    if let Some((path, _)) = &i.trait_ {
+        head.push(' ');
+        head.push_str(&types::path(path, false));
+    }
+    let ty = ty_flat(&i.self_ty);
+    let for_ = if i.trait_.is_some() { "for " } else { "" };
+    let where_ = where_clause(&i.generics, indent);
+    let one_line = format!("{head} {for_}{ty}{where_}");
+    if !where_.is_empty() {
+        return (one_line, " {".to_string());
+    }
+    // `used_space + 1` of rustfmt: the header, ` for`, ` {` and the space before the type.
+    let used = str_width(&head) + for_.len() + 2 + 1;
+    if str_width(&ty) <= MAX_WIDTH.saturating_sub(used) {
+        return (one_line, " {".to_string());
+    }
+    let deeper = indent.block_indent();
+    let line_start = deeper.width() + for_.len();
+    if str_width(&ty) > MAX_WIDTH.saturating_sub(line_start) {
+        return (one_line, " {".to_string());
+    }
+    (
+        format!("{head}{}{for_}{ty}", deeper.newline()),
+        format!("{}{{", indent.newline()),
+    )
 }
 
 fn impl_item(item: &syn::ImplItem, indent: Indent) -> String {

@@ -143,3 +143,56 @@ fn use_lists_fill_lines() {
 "#;
     assert_eq!(print(input), rustfmt);
 }
+
+/// Long type names in item headers (golden from rustfmt): a struct's brace moves to its own line
+/// once `pub struct Name {` passes 100 columns counted without its indentation; an impl's self
+/// type moves to its own line, after `for `, once it passes the budget left after the header.
+#[test]
+fn long_names_in_item_headers_break_as_rustfmt_breaks_them() {
+    let l = |k: usize| format!("L{}", "o".repeat(k - 1));
+    let input = format!(
+        "mod m {{ pub struct {} {{ pub a: f64, }} pub struct {} {{ pub a: f64, }} \
+         impl Default for {} {{ fn f() {{}} }} impl Default for {} {{ fn f() {{}} }} \
+         impl Default for {} {{ fn f() {{}} }} impl {} {{ fn f() {{}} }} }} \
+         impl {} {{ fn f() {{}} }}",
+        l(87),
+        l(88),
+        l(81),
+        l(82),
+        l(88),
+        l(93),
+        l(95)
+    );
+    let rustfmt = r#"mod m {
+    pub struct Loooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooo {
+        pub a: f64,
+    }
+    pub struct Looooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooo
+    {
+        pub a: f64,
+    }
+    impl Default for Loooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooo {
+        fn f() {}
+    }
+    impl Default
+        for Looooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooo
+    {
+        fn f() {}
+    }
+    impl Default
+        for Looooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooo
+    {
+        fn f() {}
+    }
+    impl Loooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooo {
+        fn f() {}
+    }
+}
+impl
+    Loooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooooo
+{
+    fn f() {}
+}
+"#;
+    assert_eq!(print(&input), rustfmt);
+}
