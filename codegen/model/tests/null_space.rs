@@ -44,6 +44,23 @@ fn the_null_space_route_agrees_on_the_larger_trailers_too() {
     assert_agrees_with_kkt("N = 8", &sys, 10, 1e-9);
 }
 
+/// The scale issue's sizes: the null-space and reduced routes against the full KKT system on
+/// every block at N = 16 and N = 32. Slow in a debug build (a few minutes), so on demand:
+/// `cargo test --release -p nhpid-model --test null_space -- --ignored`.
+#[test]
+#[ignore]
+fn the_routes_agree_on_the_16_and_32_trailers() {
+    for n in [16, 32] {
+        let sys = load_src(&nhpid_spec::ntrailer::spec(n));
+        let kkt = model(&sys, Some(RouteKind::Kkt));
+        for route in [RouteKind::NullSpace, RouteKind::Reduced] {
+            let m = model(&sys, Some(route));
+            assert_eq!(m.route, route);
+            assert_blocks_agree(&format!("N = {n} {route:?} vs kkt"), &m, &kkt, 3, 1e-8);
+        }
+    }
+}
+
 /// The reduced metric `SᵀGS` is positive definite when `G` is only positive definite on `D`.
 const SLIDER: &str = "system Slider {\n    space x: R, y: R, theta: S1, s: R;\n    metric diag(1, 1, 1, 0);\n    constraint sin(theta) * dx - cos(theta) * dy;\n    constraint ds;\n    morse 0.5 * (x^2 + y^2) + (1 - cos(theta)) + 0.5 * s^2;\n    gains kp = 20, kd = 2, ki = 0.5;\n}\n";
 

@@ -73,6 +73,38 @@ fn ns_per_rhs(
 
 mod scratch;
 
+/// The least-squares slope of `ln y` against `ln x`: the exponent `p` of `y ∝ xᵖ`.
+fn fitted_exponent(points: &[(f64, f64)]) -> f64 {
+    let n = points.len() as f64;
+    let (lx, ly): (Vec<f64>, Vec<f64>) = points.iter().map(|&(x, y)| (x.ln(), y.ln())).unzip();
+    let (mx, my) = (lx.iter().sum::<f64>() / n, ly.iter().sum::<f64>() / n);
+    let sxy: f64 = lx.iter().zip(&ly).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = lx.iter().map(|x| (x - mx) * (x - mx)).sum();
+    sxy / sxx
+}
+
+/// How the N-trailer's rhs grows with N (the scale issue's target is at most N^1.2).
+fn print_growth(growth: &[(f64, f64, Option<f64>)]) {
+    if growth.len() < 2 {
+        return;
+    }
+    let flops: Vec<(f64, f64)> = growth.iter().map(|&(n, f, _)| (n, f)).collect();
+    let ns: Vec<String> = growth.iter().map(|g| g.0.to_string()).collect();
+    println!();
+    println!(
+        "N-trailer rhs growth over N = {}: counted flops ∝ N^{:.2}",
+        ns.join(", "),
+        fitted_exponent(&flops)
+    );
+    let instr: Option<Vec<(f64, f64)>> = growth.iter().map(|&(n, _, i)| Some((n, i?))).collect();
+    if let Some(instr) = instr {
+        println!(
+            "  callgrind instructions per rhs ∝ N^{:.2}",
+            fitted_exponent(&instr)
+        );
+    }
+}
+
 /// Instructions per evaluation of CasADi 3.x (`SX`, symbolic LDL of the KKT matrix,
 /// `cse=True`, gcc -O3) measured in the performance issue, for the target column.
 fn casadi_instructions(name: &str) -> Option<u32> {
@@ -128,6 +160,9 @@ fn main() {
             src.insert_str(end, "    option parameters = fixed;\n");
         }
     }
+    // (N, counted rhs flops, instructions per rhs) of the N-trailers on their chosen route, for
+    // the fitted growth exponents.
+    let mut growth: Vec<(f64, f64, Option<f64>)> = Vec::new();
     for (name, src, hand) in &cases {
         let auto = nhpid_emit::generate(src, name).unwrap();
         // The chosen route first; the others too for the two reference systems (or `--routes`).
@@ -171,6 +206,10 @@ fn main() {
                 Some(s) => {
                     let ty = nhpid_spec::load(src).unwrap().system.name;
                     let r = s.run(&g.code, &ty, if route.is_none() { *hand } else { None });
+                    if let (None, Some(n)) = (route, name.strip_prefix("ntrailer_")) {
+                        let n: f64 = n.parse().expect("ntrailer_N");
+                        growth.push((n, cost.total() as f64, r.instr_per_rhs));
+                    }
                     let f = |x: Option<f64>| x.map_or("–".into(), |x| format!("{x:.0}"));
                     (
                         format!("{:.1}", r.build_s),
@@ -179,7 +218,13 @@ fn main() {
                         f(r.hand_instr_per_rhs),
                     )
                 }
-                None => ("–".into(), "–".into(), "–".into(), "–".into()),
+                None => {
+                    if let (None, Some(n)) = (route, name.strip_prefix("ntrailer_")) {
+                        let n: f64 = n.parse().expect("ntrailer_N");
+                        growth.push((n, cost.total() as f64, None));
+                    }
+                    ("–".into(), "–".into(), "–".into(), "–".into())
+                }
             };
             let casadi = casadi_instructions(name).map_or("–".into(), |c| c.to_string());
             println!(
@@ -190,6 +235,7 @@ fn main() {
             );
         }
     }
+    print_growth(&growth);
     // Where the time goes for the largest system: the model (symbolic derivation, route choice)
     // versus emission (CSE programs, tokens, pretty-printing).
     let src = nhpid_spec::ntrailer::spec(12);
