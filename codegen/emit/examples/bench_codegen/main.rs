@@ -73,6 +73,63 @@ fn ns_per_rhs(
 
 mod scratch;
 
+/// The largest relative difference between the compiled generated rhs (`values`, at the
+/// benchmark states) and the model's tapes (`nhpid_model::Evaluator`) for the same route.
+fn rhs_vs_tapes(
+    src: &str,
+    options: &nhpid_model::ModelOptions,
+    values: &[scratch::RhsValue],
+) -> f64 {
+    let sys = nhpid_spec::load(src).unwrap().system;
+    let model = nhpid_model::Model::new(&sys, options).unwrap();
+    let ev = nhpid_model::Evaluator::new(&model).unwrap();
+    let params: Vec<f64> = sys.params.iter().map(|p| p.default.to_f64()).collect();
+    let g = &sys.gains;
+    let gains = [g.kp.to_f64(), g.kd.to_f64(), g.ki.to_f64()];
+    let mut ws = ev.workspace();
+    let kind = nhpid_model::BlockKind::Rhs;
+    let mut out = vec![0.0; ev.output_len(kind).expect("an rhs block")];
+    let mut worst = 0.0f64;
+    for x in values {
+        let disturbance = vec![0.0; x.v.len()];
+        let inputs = nhpid_model::BlockInputs {
+            config: &x.q,
+            velocity: &x.v,
+            integral: &x.z,
+            params: &params,
+            gains: &gains,
+            disturbance: &disturbance,
+            ..Default::default()
+        };
+        ev.eval(kind, &inputs, &mut ws, &mut out)
+            .expect("the tapes evaluate");
+        let generated: Vec<f64> = x.v_dot.iter().chain(&x.z_dot).copied().collect();
+        let scale = out
+            .iter()
+            .chain(&generated)
+            .fold(1.0f64, |m, a| m.max(a.abs()));
+        for (a, b) in out.iter().zip(&generated) {
+            worst = worst.max((a - b).abs() / scale);
+        }
+    }
+    worst
+}
+
+/// The differential check: every compiled rhs against the tapes (relative to the largest entry).
+fn print_differential(rows: &[(String, f64)]) {
+    if rows.is_empty() {
+        return;
+    }
+    println!();
+    println!(
+        "Generated rhs against the model's tapes, 8 benchmark states each (max relative difference):"
+    );
+    for (what, worst) in rows {
+        let verdict = if *worst <= 1e-9 { "agree" } else { "DIFFER" };
+        println!("  {what}: {worst:.1e} ({verdict})");
+    }
+}
+
 /// The least-squares slope of `ln y` against `ln x`: the exponent `p` of `y ∝ xᵖ`.
 fn fitted_exponent(points: &[(f64, f64)]) -> f64 {
     let n = points.len() as f64;
@@ -163,6 +220,9 @@ fn main() {
     // (N, counted rhs flops, instructions per rhs) of the N-trailers on their chosen route, for
     // the fitted growth exponents.
     let mut growth: Vec<(f64, f64, Option<f64>)> = Vec::new();
+    // Per compiled system and route: the generated rhs's largest relative difference from the
+    // model's tapes.
+    let mut differential: Vec<(String, f64)> = Vec::new();
     for (name, src, hand) in &cases {
         let auto = nhpid_emit::generate(src, name).unwrap();
         // The chosen route first; the others too for the two reference systems (or `--routes`).
@@ -210,6 +270,10 @@ fn main() {
                         let n: f64 = n.parse().expect("ntrailer_N");
                         growth.push((n, cost.total() as f64, r.instr_per_rhs));
                     }
+                    differential.push((
+                        format!("{name} {label}"),
+                        rhs_vs_tapes(src, &options, &s.values()),
+                    ));
                     let f = |x: Option<f64>| x.map_or("–".into(), |x| format!("{x:.0}"));
                     (
                         format!("{:.1}", r.build_s),
@@ -236,6 +300,7 @@ fn main() {
         }
     }
     print_growth(&growth);
+    print_differential(&differential);
     // Where the time goes for the largest system: the model (symbolic derivation, route choice)
     // versus emission (CSE programs, tokens, pretty-printing).
     let src = nhpid_spec::ntrailer::spec(12);

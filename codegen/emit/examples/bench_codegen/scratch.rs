@@ -59,6 +59,16 @@ fn main() {
         .collect();
     let n = s0.v.len();
     let (mut vd, mut zd) = (vec![0.0; n], vec![0.0; n]);
+    // `bench values`: the rhs at the first eight states, one line each (`q | v | z | v̇ | ż`),
+    // for the differential check against the model's tapes.
+    if args.get(1).map(String::as_str) == Some("values") {
+        let show = |x: &[f64]| x.iter().map(|a| format!("{a:?}")).collect::<Vec<_>>().join(" ");
+        for (q, v, z) in &states[..8] {
+            sys.rhs(q, v, z, &mut vd, &mut zd).expect("rhs at a benchmark state");
+            println!("{} | {} | {} | {} | {}", show(q), show(v), show(z), show(&vd), show(&zd));
+        }
+        return;
+    }
     if args.get(1).map(String::as_str) == Some("calls") {
         let k: usize = args[2].parse().expect("a pass count");
         for _ in 0..k {
@@ -176,6 +186,48 @@ impl Scratch {
             instr_per_rhs: instructions_per_rhs(&bin, false),
             hand_instr_per_rhs: hand.and_then(|_| instructions_per_rhs(&bin, true)),
         }
+    }
+}
+
+/// One line of the timing program's `values` mode: the state and the generated rhs there.
+pub struct RhsValue {
+    pub q: Vec<f64>,
+    pub v: Vec<f64>,
+    pub z: Vec<f64>,
+    pub v_dot: Vec<f64>,
+    pub z_dot: Vec<f64>,
+}
+
+impl Scratch {
+    /// The generated rhs of the last built system at the first eight benchmark states.
+    pub fn values(&self) -> Vec<RhsValue> {
+        let bin = self.dir.join("target/release/bench");
+        let out = Command::new(&bin)
+            .arg("values")
+            .output()
+            .expect("the scratch binary runs");
+        String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .map(|l| {
+                let parts: Vec<Vec<f64>> = l
+                    .split('|')
+                    .map(|p| {
+                        p.split_whitespace()
+                            .map(|x| x.parse().expect("a float"))
+                            .collect()
+                    })
+                    .collect();
+                let [q, v, z, v_dot, z_dot]: [Vec<f64>; 5] =
+                    parts.try_into().expect("five parts per line");
+                RhsValue {
+                    q,
+                    v,
+                    z,
+                    v_dot,
+                    z_dot,
+                }
+            })
+            .collect()
     }
 }
 
