@@ -1,6 +1,6 @@
 //! Code-generation benchmark (not in CI): `cargo run --release -p nhpid-emit --example bench_codegen`
 //! (`-- --no-build` skips the compile-and-run columns, which take several minutes; `--n 12,16,24`
-//! picks the N-trailer sizes, default 1…12; `--only NAME,...` the systems; `--routes` measures
+//! picks the N-trailer sizes, default 1…12, 16, 24, 32; `--only NAME,...` the systems; `--routes` measures
 //! every candidate route, not only the chosen one; `--fixed-params` generates every system with
 //! `option parameters = fixed;`, its parameters compiled in as constants;
 //! `BENCH_RUSTFLAGS="-C target-cpu=x86-64-v3"` builds the measured crates for that CPU level).
@@ -12,7 +12,9 @@
 //! that crate (dependencies prebuilt), the median ns per closed-loop RHS call over a fixed
 //! batch of 64 states, and instructions per RHS call by callgrind (the difference of 11 and 1
 //! passes over the states, so start-up cancels; needs `valgrind`), for the hand-written
-//! references too. The unicycle and the sphere are measured on every route. The committed generated unicycle and sphere are also compiled in here
+//! references too. It fits the N-trailer rhs's growth exponents (counted flops, instructions per
+//! rhs) over N ≥ 12, and checks every compiled rhs against the model's tapes at eight of the
+//! benchmark states (the differential check for sizes whose generated code is not committed). The unicycle and the sphere are measured on every route. The committed generated unicycle and sphere are also compiled in here
 //! (`include!`) and timed against the hand-written references of `nhpid_runtime::reference`,
 //! interleaved round by round (the ratio is the median of the per-round ratios).
 
@@ -140,8 +142,11 @@ fn fitted_exponent(points: &[(f64, f64)]) -> f64 {
     sxy / sxx
 }
 
-/// How the N-trailer's rhs grows with N (the scale issue's target is at most N^1.2).
+/// How the N-trailer's rhs grows with N (the scale issue's target is at most N^1.2), fitted over
+/// N ≥ 12 (the small trailers are far from the asymptote) when there are two such sizes.
 fn print_growth(growth: &[(f64, f64, Option<f64>)]) {
+    let large: Vec<_> = growth.iter().copied().filter(|g| g.0 >= 12.0).collect();
+    let growth = if large.len() >= 2 { &large[..] } else { growth };
     if growth.len() < 2 {
         return;
     }
@@ -203,7 +208,7 @@ fn main() {
     ];
     let sizes: Vec<usize> = list_arg("--n")
         .map(|v| v.iter().map(|n| n.parse().expect("--n N,N,...")).collect())
-        .unwrap_or_else(|| (1..=12).collect());
+        .unwrap_or_else(|| (1..=12).chain([16, 24, 32]).collect());
     for n in sizes {
         cases.push((format!("ntrailer_{n}"), nhpid_spec::ntrailer::spec(n), None));
     }
