@@ -14,7 +14,9 @@
 //! passes over the states, so start-up cancels; needs `valgrind`), for the hand-written
 //! references too. It fits the N-trailer rhs's growth exponents (counted flops, instructions per
 //! rhs) over N ≥ 12, and checks every compiled rhs against the model's tapes at eight of the
-//! benchmark states (the differential check for sizes whose generated code is not committed). The unicycle and the sphere are measured on every route. The committed generated unicycle and sphere are also compiled in here
+//! benchmark states (the differential check for sizes whose generated code is not committed).
+//! The unicycle and the sphere are measured on every route. The committed generated unicycle and
+//! sphere are also compiled in here
 //! (`include!`) and timed against the hand-written references of `nhpid_runtime::reference`,
 //! interleaved round by round (the ratio is the median of the per-round ratios).
 
