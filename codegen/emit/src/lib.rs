@@ -39,6 +39,7 @@ mod print;
 mod retype;
 mod rustfmt;
 mod shipped;
+mod splice;
 mod system;
 
 pub use controller::{

@@ -1,6 +1,6 @@
 //! Code-generation benchmark (not in CI): `cargo run --release -p nhpid-emit --example bench_codegen`
 //! (`-- --no-build` skips the compile-and-run columns, which take several minutes; `--n 12,16,24`
-//! picks the N-trailer sizes, default 1…12; `--only NAME,...` the systems; `--routes` measures
+//! picks the N-trailer sizes, default 1…12, 16, 24, 32; `--only NAME,...` the systems; `--routes` measures
 //! every candidate route, not only the chosen one; `--fixed-params` generates every system with
 //! `option parameters = fixed;`, its parameters compiled in as constants;
 //! `BENCH_RUSTFLAGS="-C target-cpu=x86-64-v3"` builds the measured crates for that CPU level).
@@ -12,7 +12,11 @@
 //! that crate (dependencies prebuilt), the median ns per closed-loop RHS call over a fixed
 //! batch of 64 states, and instructions per RHS call by callgrind (the difference of 11 and 1
 //! passes over the states, so start-up cancels; needs `valgrind`), for the hand-written
-//! references too. The unicycle and the sphere are measured on every route. The committed generated unicycle and sphere are also compiled in here
+//! references too. It fits the N-trailer rhs's growth exponents (counted flops, instructions per
+//! rhs) over N ≥ 12, and checks every compiled rhs against the model's tapes at eight of the
+//! benchmark states (the differential check for sizes whose generated code is not committed).
+//! The unicycle and the sphere are measured on every route. The committed generated unicycle and
+//! sphere are also compiled in here
 //! (`include!`) and timed against the hand-written references of `nhpid_runtime::reference`,
 //! interleaved round by round (the ratio is the median of the per-round ratios).
 
@@ -73,6 +77,98 @@ fn ns_per_rhs(
 
 mod scratch;
 
+/// The largest relative difference between the compiled generated rhs (`values`, at the
+/// benchmark states) and the model's tapes (`nhpid_model::Evaluator`) for the same route.
+fn rhs_vs_tapes(
+    src: &str,
+    options: &nhpid_model::ModelOptions,
+    values: &[scratch::RhsValue],
+) -> f64 {
+    let sys = nhpid_spec::load(src).unwrap().system;
+    let model = nhpid_model::Model::new(&sys, options).unwrap();
+    let ev = nhpid_model::Evaluator::new(&model).unwrap();
+    let params: Vec<f64> = sys.params.iter().map(|p| p.default.to_f64()).collect();
+    let g = &sys.gains;
+    let gains = [g.kp.to_f64(), g.kd.to_f64(), g.ki.to_f64()];
+    let mut ws = ev.workspace();
+    let kind = nhpid_model::BlockKind::Rhs;
+    let mut out = vec![0.0; ev.output_len(kind).expect("an rhs block")];
+    let mut worst = 0.0f64;
+    for x in values {
+        let disturbance = vec![0.0; x.v.len()];
+        let inputs = nhpid_model::BlockInputs {
+            config: &x.q,
+            velocity: &x.v,
+            integral: &x.z,
+            params: &params,
+            gains: &gains,
+            disturbance: &disturbance,
+            ..Default::default()
+        };
+        ev.eval(kind, &inputs, &mut ws, &mut out)
+            .expect("the tapes evaluate");
+        let generated: Vec<f64> = x.v_dot.iter().chain(&x.z_dot).copied().collect();
+        let scale = out
+            .iter()
+            .chain(&generated)
+            .fold(1.0f64, |m, a| m.max(a.abs()));
+        for (a, b) in out.iter().zip(&generated) {
+            worst = worst.max((a - b).abs() / scale);
+        }
+    }
+    worst
+}
+
+/// The differential check: every compiled rhs against the tapes (relative to the largest entry).
+fn print_differential(rows: &[(String, f64)]) {
+    if rows.is_empty() {
+        return;
+    }
+    println!();
+    println!(
+        "Generated rhs against the model's tapes, 8 benchmark states each (max relative difference):"
+    );
+    for (what, worst) in rows {
+        let verdict = if *worst <= 1e-9 { "agree" } else { "DIFFER" };
+        println!("  {what}: {worst:.1e} ({verdict})");
+    }
+}
+
+/// The least-squares slope of `ln y` against `ln x`: the exponent `p` of `y ∝ xᵖ`.
+fn fitted_exponent(points: &[(f64, f64)]) -> f64 {
+    let n = points.len() as f64;
+    let (lx, ly): (Vec<f64>, Vec<f64>) = points.iter().map(|&(x, y)| (x.ln(), y.ln())).unzip();
+    let (mx, my) = (lx.iter().sum::<f64>() / n, ly.iter().sum::<f64>() / n);
+    let sxy: f64 = lx.iter().zip(&ly).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = lx.iter().map(|x| (x - mx) * (x - mx)).sum();
+    sxy / sxx
+}
+
+/// How the N-trailer's rhs grows with N (the scale issue's target is at most N^1.2), fitted over
+/// N ≥ 12 (the small trailers are far from the asymptote) when there are two such sizes.
+fn print_growth(growth: &[(f64, f64, Option<f64>)]) {
+    let large: Vec<_> = growth.iter().copied().filter(|g| g.0 >= 12.0).collect();
+    let growth = if large.len() >= 2 { &large[..] } else { growth };
+    if growth.len() < 2 {
+        return;
+    }
+    let flops: Vec<(f64, f64)> = growth.iter().map(|&(n, f, _)| (n, f)).collect();
+    let ns: Vec<String> = growth.iter().map(|g| g.0.to_string()).collect();
+    println!();
+    println!(
+        "N-trailer rhs growth over N = {}: counted flops ∝ N^{:.2}",
+        ns.join(", "),
+        fitted_exponent(&flops)
+    );
+    let instr: Option<Vec<(f64, f64)>> = growth.iter().map(|&(n, _, i)| Some((n, i?))).collect();
+    if let Some(instr) = instr {
+        println!(
+            "  callgrind instructions per rhs ∝ N^{:.2}",
+            fitted_exponent(&instr)
+        );
+    }
+}
+
 /// Instructions per evaluation of CasADi 3.x (`SX`, symbolic LDL of the KKT matrix,
 /// `cse=True`, gcc -O3) measured in the performance issue, for the target column.
 fn casadi_instructions(name: &str) -> Option<u32> {
@@ -114,7 +210,7 @@ fn main() {
     ];
     let sizes: Vec<usize> = list_arg("--n")
         .map(|v| v.iter().map(|n| n.parse().expect("--n N,N,...")).collect())
-        .unwrap_or_else(|| (1..=12).collect());
+        .unwrap_or_else(|| (1..=12).chain([16, 24, 32]).collect());
     for n in sizes {
         cases.push((format!("ntrailer_{n}"), nhpid_spec::ntrailer::spec(n), None));
     }
@@ -128,6 +224,12 @@ fn main() {
             src.insert_str(end, "    option parameters = fixed;\n");
         }
     }
+    // (N, counted rhs flops, instructions per rhs) of the N-trailers on their chosen route, for
+    // the fitted growth exponents.
+    let mut growth: Vec<(f64, f64, Option<f64>)> = Vec::new();
+    // Per compiled system and route: the generated rhs's largest relative difference from the
+    // model's tapes.
+    let mut differential: Vec<(String, f64)> = Vec::new();
     for (name, src, hand) in &cases {
         let auto = nhpid_emit::generate(src, name).unwrap();
         // The chosen route first; the others too for the two reference systems (or `--routes`).
@@ -171,6 +273,14 @@ fn main() {
                 Some(s) => {
                     let ty = nhpid_spec::load(src).unwrap().system.name;
                     let r = s.run(&g.code, &ty, if route.is_none() { *hand } else { None });
+                    if let (None, Some(n)) = (route, name.strip_prefix("ntrailer_")) {
+                        let n: f64 = n.parse().expect("ntrailer_N");
+                        growth.push((n, cost.total() as f64, r.instr_per_rhs));
+                    }
+                    differential.push((
+                        format!("{name} {label}"),
+                        rhs_vs_tapes(src, &options, &s.values()),
+                    ));
                     let f = |x: Option<f64>| x.map_or("–".into(), |x| format!("{x:.0}"));
                     (
                         format!("{:.1}", r.build_s),
@@ -179,7 +289,13 @@ fn main() {
                         f(r.hand_instr_per_rhs),
                     )
                 }
-                None => ("–".into(), "–".into(), "–".into(), "–".into()),
+                None => {
+                    if let (None, Some(n)) = (route, name.strip_prefix("ntrailer_")) {
+                        let n: f64 = n.parse().expect("ntrailer_N");
+                        growth.push((n, cost.total() as f64, None));
+                    }
+                    ("–".into(), "–".into(), "–".into(), "–".into())
+                }
             };
             let casadi = casadi_instructions(name).map_or("–".into(), |c| c.to_string());
             println!(
@@ -190,6 +306,8 @@ fn main() {
             );
         }
     }
+    print_growth(&growth);
+    print_differential(&differential);
     // Where the time goes for the largest system: the model (symbolic derivation, route choice)
     // versus emission (CSE programs, tokens, pretty-printing).
     let src = nhpid_spec::ntrailer::spec(12);
