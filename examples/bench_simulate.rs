@@ -57,7 +57,7 @@ fn load(path: &str) -> (TapeSystem, State) {
     let loaded = nhpid::load::model_from_path(path).expect("spec");
     (
         TapeSystem::new(&loaded.model).expect("tapes"),
-        initial_state(&loaded.model.system),
+        initial_state(loaded.model.system()),
     )
 }
 

@@ -16,7 +16,7 @@ fn tape(path: &str) -> (TapeSystem, State) {
         .expect("spec");
     (
         TapeSystem::new(&loaded.model).expect("tapes"),
-        initial_state(&loaded.model.system),
+        initial_state(loaded.model.system()),
     )
 }
 

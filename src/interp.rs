@@ -95,7 +95,7 @@ impl TapeSystem {
     /// Compile a model's tapes. Fails only on a symbolic error the model did not catch.
     pub fn new(model: &Model) -> Result<TapeSystem, nhpid_sym::SymError> {
         let eval = Evaluator::new(model)?;
-        let sys = &model.system;
+        let sys = model.system();
         let n = model.dim();
         let longest = nhpid_model::BlockKind::ALL
             .iter()
@@ -112,7 +112,7 @@ impl TapeSystem {
             layout: layout_of(sys),
             param_names: sys.params.iter().map(|p| p.name.clone()).collect(),
             input_names: sys.inputs.iter().map(|i| i.name.clone()).collect(),
-            through_inputs: !sys.inputs.is_empty() && !model.geometry.fully_actuated,
+            through_inputs: !sys.inputs.is_empty() && !model.geometry().fully_actuated,
             params_fixed: sys.options.parameters == nhpid_spec::Parameters::Fixed,
             params: sys.params.iter().map(|p| p.default.to_f64()).collect(),
             gains,

@@ -17,7 +17,7 @@
 //! use nhpid::runtime::{simulate, SimOptions, System};
 //! let model = nhpid::load::model_from_path("specs/unicycle.nhpid").unwrap();
 //! let sys = nhpid::interp::TapeSystem::new(&model.model).unwrap();
-//! let x0 = nhpid::interp::initial_state(&model.model.system);
+//! let x0 = nhpid::interp::initial_state(model.model.system());
 //! let run = simulate(&sys, &x0, &SimOptions::new(1.0)).unwrap();
 //! assert!(run.max_constraint_residual() < 1e-9); // Dopri5 at rtol 1e-10 holds A v = 0 to about its tolerance
 //! # }

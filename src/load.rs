@@ -36,7 +36,7 @@ pub fn model_from_source(
     let checked = nhpid_spec::load(source).map_err(fail)?;
     let model = Model::new(&checked.system, options).map_err(fail)?;
     let mut warnings: Vec<Diagnostic> = checked.warnings;
-    warnings.extend(model.warnings.iter().cloned());
+    warnings.extend(model.warnings().iter().cloned());
     let warnings = if warnings.is_empty() {
         String::new()
     } else {

@@ -10,7 +10,7 @@ fn spec(text: &str) -> (Probe, nhpid::runtime::State) {
     let loaded =
         nhpid::load::model_from_source("<test>", text, &Default::default()).expect("spec loads");
     let probe = Probe::new(&loaded.model).expect("tapes");
-    (probe, initial_state(&loaded.model.system))
+    (probe, initial_state(loaded.model.system()))
 }
 
 fn unicycle() -> String {

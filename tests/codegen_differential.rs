@@ -55,7 +55,7 @@ fn model(spec: &str) -> Model {
 
 fn config(m: &Model, rng: &mut Lcg) -> Vec<f64> {
     let mut q = Vec::new();
-    for f in &m.system.factors {
+    for f in &m.system().factors {
         match f.kind {
             nhpid_spec::FactorKind::SO3 => {
                 let r = nhpid_spec::rotvec([2.0 * rng.next(), 2.0 * rng.next(), 2.0 * rng.next()]);
@@ -151,7 +151,7 @@ macro_rules! differential {
                 let v: [f64; N] = (p_d * SVector::<f64, N>::from_column_slice(&rng.vec(N))).into();
                 let z: [f64; N] = (p_d * SVector::<f64, N>::from_column_slice(&rng.vec(N))).into();
                 let gamma: [f64; N] = rng.vec(N).try_into().unwrap();
-                let u = rng.vec(model.syms.actuators.len());
+                let u = rng.vec(model.syms().actuators.len());
                 let h = [0.01 * (1.0 + rng.next().abs())];
                 let inp = BlockInputs {
                     velocity: &v,

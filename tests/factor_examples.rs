@@ -19,7 +19,7 @@ fn tape(rel: &str) -> (TapeSystem, State) {
     let loaded = nhpid::load::model_from_path(path(rel)).expect("spec");
     (
         TapeSystem::new(&loaded.model).expect("tapes"),
-        initial_state(&loaded.model.system),
+        initial_state(loaded.model.system()),
     )
 }
 

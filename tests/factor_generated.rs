@@ -17,7 +17,7 @@ fn tape(rel: &str) -> (TapeSystem, State) {
             .expect("spec");
     (
         TapeSystem::new(&loaded.model).expect("tapes"),
-        initial_state(&loaded.model.system),
+        initial_state(loaded.model.system()),
     )
 }
 

@@ -9,7 +9,7 @@ fn load_source(label: &str, src: &str) -> (TapeSystem, State) {
     let loaded = nhpid::load::model_from_source(label, src, &Default::default()).expect("spec");
     (
         TapeSystem::new(&loaded.model).expect("tapes"),
-        initial_state(&loaded.model.system),
+        initial_state(loaded.model.system()),
     )
 }
 

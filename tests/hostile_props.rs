@@ -190,7 +190,7 @@ proptest! {
     ) {
         let loaded = nhpid::load::model_from_path(concat!(env!("CARGO_MANIFEST_DIR"), "/specs/unicycle.nhpid")).unwrap();
         let mut sys = TapeSystem::new(&loaded.model).unwrap();
-        let mut x0 = initial_state(&loaded.model.system);
+        let mut x0 = initial_state(loaded.model.system());
         let parsed: Result<Vec<_>, String> = sets.iter().map(|(n, v)| parse_override(&format!("{n}={v}"))).collect();
         let Ok(parsed) = parsed else { return Ok(()) };
         if apply_overrides(&mut sys, &mut x0, &parsed).is_err() || check_run_values(&loaded, &sys).is_err() {

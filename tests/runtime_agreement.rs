@@ -15,7 +15,7 @@ fn tape(path: &str) -> (TapeSystem, nhpid::runtime::State) {
         .expect("spec");
     (
         TapeSystem::new(&loaded.model).expect("tapes"),
-        initial_state(&loaded.model.system),
+        initial_state(loaded.model.system()),
     )
 }
 

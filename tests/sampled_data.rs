@@ -19,7 +19,7 @@ fn tape(path: &str) -> (TapeSystem, State) {
         .expect("spec");
     (
         TapeSystem::new(&loaded.model).expect("tapes"),
-        initial_state(&loaded.model.system),
+        initial_state(loaded.model.system()),
     )
 }
 
@@ -227,9 +227,9 @@ fn an_under_actuated_closed_loop_applies_only_what_its_inputs_reach() {
     );
     let checked = nhpid_spec::load(&src).unwrap();
     let model = nhpid_model::Model::new(&checked.system, &Default::default()).unwrap();
-    assert!(!model.warnings.is_empty(), "W0931 expected");
+    assert!(!model.warnings().is_empty(), "W0931 expected");
     let sys = TapeSystem::new(&model).unwrap();
-    let x0 = initial_state(&model.system);
+    let x0 = initial_state(model.system());
     let traj = simulate(&sys, &x0, &SimOptions::new(2.0).with_samples(5)).unwrap();
     let n = 3;
     let (mut vd, mut zd) = (vec![0.0; n], vec![0.0; n]);

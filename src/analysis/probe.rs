@@ -66,8 +66,8 @@ impl Probe {
     pub fn from_model_system(model: &Model, sys: TapeSystem) -> Probe {
         let mut p = Probe::from_system(sys);
         p.uncompensated_potential =
-            model.geometry.potential.is_some() && !model.geometry.compensate_potential;
-        p.under_actuated = model.geometry.b.rows > 0 && !model.geometry.fully_actuated;
+            model.geometry().potential.is_some() && !model.geometry().compensate_potential;
+        p.under_actuated = model.geometry().b.rows > 0 && !model.geometry().fully_actuated;
         p
     }
 

@@ -94,7 +94,7 @@ pub(super) fn setup(
     print_warnings(&loaded);
     let mut sys = TapeSystem::new(&loaded.model)
         .map_err(|e| CliError::new(format!("cannot compile the model's tapes: {e}")))?;
-    let mut x0 = initial_state(&loaded.model.system);
+    let mut x0 = initial_state(loaded.model.system());
     apply_overrides(&mut sys, &mut x0, set).map_err(CliError::new)?;
     super::overrides::check_run_values(&loaded, &sys).map_err(CliError::new)?;
     let probe = Probe::from_model_system(&loaded.model, sys);

@@ -31,7 +31,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
 /// The summary `nhpid check` prints.
 pub fn summary(loaded: &crate::load::Loaded) -> String {
     let m = &loaded.model;
-    let s = &m.system;
+    let s = m.system();
     let mut out = String::new();
     let factors: Vec<String> = s
         .factors
@@ -67,7 +67,7 @@ pub fn summary(loaded: &crate::load::Loaded) -> String {
     );
     if !s.inputs.is_empty() {
         let names: Vec<&str> = s.inputs.iter().map(|i| i.name.as_str()).collect();
-        let how = if m.geometry.fully_actuated {
+        let how = if m.geometry().fully_actuated {
             "fully actuated on D: u solves P_D*(Σ u_i b_i) = P_D* γ exactly"
         } else {
             "under-actuated on D (option actuation = partial): least-squares actuation map"
@@ -89,14 +89,14 @@ pub fn summary(loaded: &crate::load::Loaded) -> String {
         s.gains.kp, s.gains.kd, s.gains.ki
     );
     let costs: Vec<String> = m
-        .route_costs
+        .route_costs()
         .iter()
         .map(|c| format!("{} {} flops", c.route.name(), c.total()))
         .collect();
     let _ = writeln!(
         out,
         "  projections  {} route (closed-loop rhs: {})",
-        m.route.name(),
+        m.route().name(),
         costs.join(", ")
     );
     let _ = writeln!(
@@ -108,7 +108,7 @@ pub fn summary(loaded: &crate::load::Loaded) -> String {
         } else {
             ""
         },
-        if m.geometry.metric_invertible {
+        if m.geometry().metric_invertible {
             "positive definite"
         } else {
             "degenerate (positive on D)"
@@ -123,14 +123,14 @@ const METRIC_TEXT: usize = 240;
 /// The metric `G` the model uses, compactly: `diag(…)` when diagonal, else its nonzero entries
 /// on and above the diagonal by frame velocity, cut at [`METRIC_TEXT`] characters.
 fn metric_text(m: &nhpid_model::Model) -> String {
-    let g = &m.geometry.g;
-    let names = m.system.frame_names();
+    let g = &m.geometry().g;
+    let names = m.system().frame_names();
     let n = g.rows;
-    let zero = |e| m.ctx.as_rational(e).is_some_and(|r| r.is_zero());
+    let zero = |e| m.ctx().as_rational(e).is_some_and(|r| r.is_zero());
     let diagonal = (0..n).all(|i| (0..n).all(|j| i == j || zero(g.get(i, j))));
     // the model's symbols are named `q:x`, `p:m`, `Q:Q[0,1]`: print them as the spec writes them
     let show = |e| {
-        let text = m.ctx.display(e);
+        let text = m.ctx().display(e);
         let mut out = String::with_capacity(text.len());
         let mut rest = text.as_str();
         while let Some(k) = rest.find(':') {

@@ -126,7 +126,7 @@ fn generate_fixed(
     checked.system.options.parameters = nhpid_spec::Parameters::Fixed;
     let model = nhpid_model::Model::new(&checked.system, &Default::default())?;
     let mut warnings = checked.warnings;
-    warnings.extend(model.warnings.iter().cloned());
+    warnings.extend(model.warnings().iter().cloned());
     let (code, stats) = if args.controller {
         nhpid_emit::generate_controller_model(&model, label, args.float)?
     } else {

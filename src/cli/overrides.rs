@@ -136,7 +136,7 @@ pub fn check_gain_box<S: System + ?Sized>(
 }
 
 fn check_param_values(loaded: &Loaded, current: &[(String, f64)]) -> Result<(), String> {
-    let spec = &loaded.model.system.params;
+    let spec = &loaded.model.system().params;
     let values: Vec<f64> = spec
         .iter()
         .map(|p| {

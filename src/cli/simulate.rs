@@ -115,7 +115,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let model = &loaded.model;
     let mut sys = TapeSystem::new(model)
         .map_err(|e| CliError::new(format!("cannot compile the model's tapes: {e}")))?;
-    let mut x0 = initial_state(&model.system);
+    let mut x0 = initial_state(model.system());
     let usage = |e: String| {
         // A gain outside the rule usually means "no control": say how to get that.
         let e = if e.contains(nhpid_spec::codes::BAD_GAINS) {

@@ -102,7 +102,7 @@ pub fn generate_controller(
     let checked = nhpid_spec::load(src)?;
     let model = Model::new(&checked.system, &options.model)?;
     let mut warnings = checked.warnings;
-    warnings.extend(model.warnings.iter().cloned());
+    warnings.extend(model.warnings().iter().cloned());
     let (code, stats) = generate_controller_model(&model, spec_label, options.float)?;
     Ok(crate::Generated {
         code,
@@ -123,7 +123,7 @@ pub fn generate_controller_model(
             ModelError::Symbolic {
                 what: "the generated controller".into(),
                 message: e.to_string(),
-                span: model.system.name_span,
+                span: model.system().name_span,
             }
             .to_diagnostic(),
         ]
@@ -163,9 +163,9 @@ fn module_tokens(
     spec_label: &str,
     blocks: &[(BlockKind, BlockCode)],
 ) -> TokenStream {
-    let sys = &model.system;
+    let sys = model.system();
     let n = model.dim();
-    let cl = model.syms.config.len();
+    let cl = model.syms().config.len();
     let nl = Literal::usize_unsuffixed(n);
     let cll = Literal::usize_unsuffixed(cl);
     let ty = ident(&format!("{}Controller", names.type_name));
@@ -215,7 +215,7 @@ fn module_tokens(
 
     let metric_try = try_(BlockKind::Metric);
     let step_try = try_(BlockKind::ControllerStep);
-    let k = model.syms.actuators.len();
+    let k = model.syms().actuators.len();
     let kl = Literal::usize_unsuffixed(k);
     let (step_pattern, output_fields, output_u) = if k > 0 {
         (

@@ -49,8 +49,8 @@ impl Stats {
     pub(crate) fn new(model: &Model, code: &str, blocks: &[(BlockKind, BlockCode)]) -> Stats {
         Stats {
             lines: code.lines().count(),
-            route: model.route,
-            route_costs: model.route_costs.clone(),
+            route: model.route(),
+            route_costs: model.route_costs().to_vec(),
             blocks: blocks
                 .iter()
                 .map(|(kind, c)| BlockStats {
@@ -116,7 +116,7 @@ fn generate_on(
     let checked = nhpid_spec::load(src)?;
     let model = Model::new(&checked.system, options)?;
     let mut warnings = checked.warnings;
-    warnings.extend(model.warnings.iter().cloned());
+    warnings.extend(model.warnings().iter().cloned());
     let (code, stats) = generate_model_on(&model, spec_label, threads)?;
     Ok(Generated {
         code,
@@ -143,7 +143,7 @@ fn generate_model_on(
             ModelError::Symbolic {
                 what: "the generated code".into(),
                 message: e.to_string(),
-                span: model.system.name_span,
+                span: model.system().name_span,
             }
             .to_diagnostic(),
         ]
@@ -191,12 +191,12 @@ const TYPE_NAMES_IN_USE: &[&str] = &[
 
 /// The spec's system name as a diagnostic when generated code could not use it as a type name.
 fn name_clash(model: &Model) -> Option<Diagnostic> {
-    let name = &model.system.name;
+    let name = &model.system().name;
     TYPE_NAMES_IN_USE.contains(&name.as_str()).then(|| {
         Diagnostic::error(
             nhpid_spec::codes::NAME_CLASH,
             format!("the system name `{name}` clashes with a name the generated Rust uses"),
-            model.system.name_span,
+            model.system().name_span,
         )
         .with_label("the generated struct would shadow it")
         .with_help(&format!("rename the system, e.g. `{name}Model`"))

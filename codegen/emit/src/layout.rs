@@ -28,7 +28,7 @@ pub struct SystemNames {
 
 impl SystemNames {
     pub fn new(model: &Model) -> SystemNames {
-        let sys = &model.system;
+        let sys = model.system();
         let mut config_locals = Vec::new();
         let mut scope = Scope::new(crate::block::RESERVED);
         for f in &sys.factors {

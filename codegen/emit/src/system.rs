@@ -124,7 +124,7 @@ impl<'a> SystemEmitter<'a> {
                 each.join(", ")
             )
         });
-        let (model, sys) = (self.model, &self.model.system);
+        let (model, sys) = (self.model, self.model.system());
         let (n, m) = (model.dim(), model.constraint_count());
         let space = sys
             .factors
@@ -142,7 +142,7 @@ impl<'a> SystemEmitter<'a> {
             format!(
                 "Configuration space {space}; {n} frame velocities, {m} constraint{}; projections by the {} route.",
                 if m == 1 { "" } else { "s" },
-                model.route.name()
+                model.route().name()
             ),
             "`Default` takes the spec's values; the `with_*` methods change one.".to_string(),
         ];
@@ -154,7 +154,7 @@ impl<'a> SystemEmitter<'a> {
     /// the `with_*` setters and the block methods, whose placeholders `__nhpid_block!(i)` the
     /// printer replaces with their separately printed text).
     pub fn struct_items(&self) -> TokenStream {
-        let (sys, names) = (&self.model.system, &self.names);
+        let (sys, names) = (self.model.system(), &self.names);
         let ty = self.ty();
         let nl = self.dim();
         let StructParts {
@@ -166,7 +166,7 @@ impl<'a> SystemEmitter<'a> {
         let dist_default = self.disturbance_default();
         let struct_doc = self.struct_doc();
         let ml = Literal::usize_unsuffixed(self.model.constraint_count());
-        let cll = Literal::usize_unsuffixed(self.model.syms.config.len());
+        let cll = Literal::usize_unsuffixed(self.model.syms().config.len());
         let (all_names, _) = names.all_params();
         let np = Literal::usize_unsuffixed(all_names.len());
         let fixed_const = if names.params_fixed() {
@@ -254,7 +254,7 @@ impl<'a> SystemEmitter<'a> {
     /// The spec's disturbance (`[0.0; n]` when it sets none).
     fn disturbance_default(&self) -> TokenStream {
         let n = self.model.dim();
-        let dist = &self.model.system.disturbance;
+        let dist = &self.model.system().disturbance;
         if dist.len() != n || dist.iter().all(|&x| x == 0.0) {
             let nl = self.dim();
             quote!([0.0; #nl])
@@ -272,7 +272,7 @@ impl<'a> SystemEmitter<'a> {
             .names
             .param_struct_fields()
             .iter()
-            .zip(&self.model.system.params)
+            .zip(&self.model.system().params)
             .map(|(f, p)| {
                 (
                     f.as_str(),
@@ -343,7 +343,7 @@ impl<'a> SystemEmitter<'a> {
             quote!(finite("lyapunov", &[&[w]])?;)
         };
         let constraint_apply = self.constraint_apply();
-        let potential = if self.model.system.potential.is_some() {
+        let potential = if self.model.system().potential.is_some() {
             quote! {
                 fn potential_energy(&self, q: &[f64]) -> Result<f64, SystemError> {
                     let (_, potential) = Self::energy(self, fixed(q)?, &[0.0; #nl]);
@@ -455,10 +455,10 @@ impl<'a> SystemEmitter<'a> {
     /// runtime's sampled-data loop).
     pub fn sampled_impl(&self) -> TokenStream {
         let ty = self.ty();
-        let input_names = self.model.system.inputs.iter().map(|i| i.name.as_str());
+        let input_names = self.model.system().inputs.iter().map(|i| i.name.as_str());
         let step_try = self.try_(BlockKind::ControllerStep);
         let plant_try = self.try_(BlockKind::Plant);
-        let (u_pat, u_copy, u_arg, u_param) = if self.model.syms.actuators.is_empty() {
+        let (u_pat, u_copy, u_arg, u_param) = if self.model.syms().actuators.is_empty() {
             // No inputs: the slice is empty and unused.
             (quote!(), quote!(), quote!(), quote!(_u))
         } else {
@@ -533,7 +533,7 @@ impl<'a> SystemEmitter<'a> {
     /// runtime's, `nhpid::runtime::generated`).
     pub fn helpers(&self) -> TokenStream {
         let ml = Literal::usize_unsuffixed(self.model.constraint_count());
-        let factor_layouts = self.model.system.factors.iter().map(|f| {
+        let factor_layouts = self.model.system().factors.iter().map(|f| {
             let name = &f.name;
             let kind = ident(f.kind.keyword());
             let vels = f.velocities.iter();
@@ -615,7 +615,7 @@ mod tests {
         let e = emitter(&m);
         let kinds: Vec<BlockKind> = e.blocks.iter().map(|(k, _)| *k).collect();
         assert!(!kinds.contains(&BlockKind::Christoffel));
-        assert_eq!(kinds.len(), m.blocks.len() - 1);
+        assert_eq!(kinds.len(), m.blocks().len() - 1);
         // In file order.
         let mut sorted = kinds.clone();
         sorted.sort();

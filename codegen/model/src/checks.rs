@@ -98,9 +98,15 @@ impl crate::Model {
     /// (`--set`, sampled parameters) must pass the same rules as the spec's defaults. Returns the
     /// errors, pointing at the spec items the values break.
     pub fn check_parameters(&self, values: &[f64]) -> Result<(), Vec<Diagnostic>> {
-        run_with(&self.ctx, &self.system, &self.syms, &self.geometry, values)?;
+        run_with(
+            self.ctx(),
+            self.system(),
+            self.syms(),
+            self.geometry(),
+            values,
+        )?;
         let vals: HashMap<Id, f64> = self
-            .syms
+            .syms()
             .params
             .iter()
             .copied()
@@ -108,17 +114,17 @@ impl crate::Model {
             .collect();
         let env = |s: Id| vals.get(&s).copied().unwrap_or(f64::NAN);
         for &d in self.divisors() {
-            let x = self.ctx.eval(d, &env);
+            let x = self.ctx().eval(d, &env);
             if !(x.is_finite() && x != 0.0) {
-                let route = self.route.name();
+                let route = self.route().name();
                 let diag = Diagnostic::error(
                     codes::ROUTE_PIVOT_VANISHES,
                     format!("with these parameter values the {route} route divides by zero"),
-                    self.system.name_span,
+                    self.system().name_span,
                 )
                 .with_note(&format!(
                     "its symbolic elimination divides by `{}`, which is {x} here (nonzero at the defaults, where the route was chosen)",
-                    self.ctx.display(d)
+                    self.ctx().display(d)
                 ))
                 .with_help("force the `kkt` route (`--route kkt`, or `option projection = kkt;`), which divides by nothing symbolic");
                 return Err(vec![diag]);

@@ -169,7 +169,7 @@ fn source(ctx: &Ctx, slot_of: &HashMap<Id, usize>, e: Id) -> Source {
 }
 
 fn compile(ctx: &Ctx, model: &Model, block: &Block) -> Result<Compiled, SymError> {
-    let symbols = block_symbols(&model.syms, block);
+    let symbols = block_symbols(model.syms(), block);
     let slot_of: HashMap<Id, usize> = symbols.iter().enumerate().map(|(i, &s)| (s, i)).collect();
     let inputs = block
         .inputs
@@ -366,9 +366,9 @@ impl Evaluator {
     /// ```
     pub fn new(model: &Model) -> Result<Evaluator, SymError> {
         let blocks: Vec<Compiled> = model
-            .blocks
+            .blocks()
             .iter()
-            .map(|b| compile(&model.ctx, model, b))
+            .map(|b| compile(model.ctx(), model, b))
             .collect::<Result<_, _>>()?;
         let max_slots = blocks.iter().map(|b| b.slots).max().unwrap_or(0);
         let max_scratch = blocks
@@ -409,7 +409,7 @@ impl Evaluator {
             .max()
             .unwrap_or(0);
         let call_depth = model
-            .blocks
+            .blocks()
             .iter()
             .map(|b| call_depth(model, b))
             .max()

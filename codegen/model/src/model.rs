@@ -51,24 +51,15 @@ impl RouteCost {
 
 /// The closed-loop model of one system.
 pub struct Model {
-    /// The checked system the model was built from.
-    pub system: System,
-    /// The expression arena every block's expressions live in.
-    pub ctx: Ctx,
-    /// The symbols of the state, parameters and inputs (the blocks' input groups).
-    pub syms: StateSymbols,
-    /// The frame `X_a` of the configuration space.
-    pub frame: Frame,
-    /// The lowered geometry: metric, constraints, inputs, Morse function and potential.
-    pub geometry: Geometry,
-    /// The projection route the blocks are built with.
-    pub route: RouteKind,
-    /// The right-hand side's cost under each route that was built (the chosen one included).
-    pub route_costs: Vec<RouteCost>,
-    /// Every block of the model, in [`BlockKind::ALL`] order (the Christoffel symbols included).
-    pub blocks: Vec<Block>,
-    /// Warnings from the numeric checks (errors abort construction).
-    pub warnings: Vec<Diagnostic>,
+    system: System,
+    ctx: Ctx,
+    syms: StateSymbols,
+    frame: Frame,
+    geometry: Geometry,
+    route: RouteKind,
+    route_costs: Vec<RouteCost>,
+    blocks: Vec<Block>,
+    warnings: Vec<Diagnostic>,
     /// Each block's straight-line program, built once ([`Model::program`]).
     programs: Programs,
     /// The chosen route's parameter-only divisors ([`crate::route::Route::divisors`]).
@@ -76,6 +67,62 @@ pub struct Model {
 }
 
 impl Model {
+    /// The checked system the model was built from.
+    pub fn system(&self) -> &System {
+        &self.system
+    }
+
+    /// The expression arena every block's expressions live in (the blocks' ids are only
+    /// meaningful in it; [`Model::ctx_mut`] adds expressions to it).
+    pub fn ctx(&self) -> &Ctx {
+        &self.ctx
+    }
+
+    /// The expression arena, to build expressions in it (a test's expected closed form, which
+    /// must live in the blocks' arena to compare by id). Safe for the model: the arena is
+    /// append-only and hash-consed, so the blocks' ids and the cached programs stay valid.
+    pub fn ctx_mut(&mut self) -> &mut Ctx {
+        &mut self.ctx
+    }
+
+    /// The symbols of the state, parameters and inputs (the blocks' input groups).
+    pub fn syms(&self) -> &StateSymbols {
+        &self.syms
+    }
+
+    /// The frame `X_a` of the configuration space.
+    pub fn frame(&self) -> &Frame {
+        &self.frame
+    }
+
+    /// The lowered geometry: metric, constraints, inputs, Morse function and potential.
+    pub fn geometry(&self) -> &Geometry {
+        &self.geometry
+    }
+
+    /// The projection route the blocks are built with (the forced one, or the cheapest under
+    /// [`ModelOptions::cost`]).
+    pub fn route(&self) -> RouteKind {
+        self.route
+    }
+
+    /// The right-hand side's cost under each route that was built (the chosen one included), in
+    /// candidate order: closed, kkt, reduced, null-space.
+    pub fn route_costs(&self) -> &[RouteCost] {
+        &self.route_costs
+    }
+
+    /// Every block of the model, in [`BlockKind::ALL`] order (the Christoffel symbols included);
+    /// [`Model::block`] finds one by kind.
+    pub fn blocks(&self) -> &[Block] {
+        &self.blocks
+    }
+
+    /// Warnings from the numeric checks (errors abort construction).
+    pub fn warnings(&self) -> &[Diagnostic] {
+        &self.warnings
+    }
+
     /// The parameter-only expressions the chosen route divides by (empty on the closed and kkt
     /// routes): nonzero at the defaults, re-checked by [`Model::check_parameters`].
     pub fn divisors(&self) -> &[Id] {
@@ -90,10 +137,10 @@ impl Model {
     /// let sys = nhpid_spec::load(&src).unwrap().system;
     /// let model = Model::new(&sys, &ModelOptions::default()).unwrap();
     /// assert_eq!((model.dim(), model.constraint_count()), (3, 1));
-    /// assert_eq!(model.route, RouteKind::Closed);
+    /// assert_eq!(model.route(), RouteKind::Closed);
     /// // A forced route is honoured, or refused with a diagnostic.
     /// let kkt = ModelOptions { route: Some(RouteKind::Kkt), ..Default::default() };
-    /// assert_eq!(Model::new(&sys, &kkt).unwrap().route, RouteKind::Kkt);
+    /// assert_eq!(Model::new(&sys, &kkt).unwrap().route(), RouteKind::Kkt);
     /// ```
     pub fn new(system: &System, options: &ModelOptions) -> Result<Model, Vec<Diagnostic>> {
         Self::build(system, options)
@@ -330,7 +377,7 @@ impl Model {
     /// let model = Model::new(&nhpid_spec::load(&src).unwrap().system, &Default::default()).unwrap();
     /// let p = model.program(BlockKind::Rhs).unwrap().unwrap();
     /// // The program the route choice costed.
-    /// let cost = model.route_costs.iter().find(|c| c.route == model.route).unwrap();
+    /// let cost = model.route_costs().iter().find(|c| c.route == model.route()).unwrap();
     /// assert_eq!(p.flops().total() as u64, cost.program_flops);
     /// // Built once: asked again, the same program.
     /// assert!(std::ptr::eq(p, model.program(BlockKind::Rhs).unwrap().unwrap()));

@@ -31,7 +31,12 @@ impl Eval {
     fn new(m: &Model) -> Eval {
         Eval {
             ev: Evaluator::new(m).expect("tapes"),
-            params: m.system.params.iter().map(|p| p.default.to_f64()).collect(),
+            params: m
+                .system()
+                .params
+                .iter()
+                .map(|p| p.default.to_f64())
+                .collect(),
             gains: vec![20.0, 2.0, 0.5],
             n: m.dim(),
         }
@@ -94,7 +99,7 @@ fn wheel_torques_reproduce_the_projected_force_on_every_route() {
     let sys = load("diffdrive.nhpid");
     for route in [RouteKind::Closed, RouteKind::Kkt] {
         let m = model(&sys, Some(route));
-        assert!(m.warnings.is_empty(), "{:?}", m.warnings);
+        assert!(m.warnings().is_empty(), "{:?}", m.warnings());
         let e = Eval::new(&m);
         let mut rng = Lcg(7);
         for _ in 0..200 {
@@ -175,7 +180,7 @@ fn partial_actuation_warns_and_maps_by_least_squares_in_the_metric_norm() {
     );
     let sys = load_src(&src);
     let m = model(&sys, None);
-    let text = nhpid_spec::render(&m.warnings, "one_wheel.nhpid", &src);
+    let text = nhpid_spec::render(m.warnings(), "one_wheel.nhpid", &src);
     assert!(text.contains("warning[W0931]"), "{text}");
     assert!(text.contains("paper's theorem does not cover"), "{text}");
     let e = Eval::new(&m);

@@ -61,7 +61,7 @@ pub fn rotvec(w: [f64; 3]) -> Vec<f64> {
 /// A random configuration in the model's layout.
 pub fn random_config(m: &Model, rng: &mut Lcg) -> Vec<f64> {
     let mut q = Vec::new();
-    for f in &m.system.factors {
+    for f in &m.system().factors {
         match f.kind {
             nhpid_spec::FactorKind::SO3 => q.extend(rotvec([
                 2.0 * rng.next(),
@@ -80,8 +80,13 @@ pub fn random_config(m: &Model, rng: &mut Lcg) -> Vec<f64> {
 }
 
 pub fn defaults(m: &Model) -> (Vec<f64>, Vec<f64>) {
-    let p = m.system.params.iter().map(|p| p.default.to_f64()).collect();
-    let g = &m.system.gains;
+    let p = m
+        .system()
+        .params
+        .iter()
+        .map(|p| p.default.to_f64())
+        .collect();
+    let g = &m.system().gains;
     (p, vec![g.kp.to_f64(), g.kd.to_f64(), g.ki.to_f64()])
 }
 
@@ -130,7 +135,7 @@ pub fn assert_blocks_agree(what: &str, a: &Model, b: &Model, count: usize, tol: 
         let d = rng.vec(n);
         let gam = rng.vec(n);
         let l = [0.1, 0.2, 0.3, 0.4];
-        let u = rng.vec(a.syms.actuators.len());
+        let u = rng.vec(a.syms().actuators.len());
         let inputs = BlockInputs {
             config: &q,
             velocity: &v,

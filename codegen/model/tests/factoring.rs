@@ -13,7 +13,7 @@ fn both(spec: &str) -> (Model, Model) {
         &sys,
         &ModelOptions {
             keep_flat_sums: true,
-            route: Some(factored.route),
+            route: Some(factored.route()),
             ..Default::default()
         },
     )
@@ -32,7 +32,7 @@ const SPECS: [&str; 4] = [
 fn factoring_never_costs_more_flops_and_saves_on_every_rhs() {
     for spec in SPECS {
         let (factored, flat) = both(spec);
-        for (a, b) in factored.blocks.iter().zip(&flat.blocks) {
+        for (a, b) in factored.blocks().iter().zip(flat.blocks()) {
             let (ca, cb) = (factored.block_cost(a), flat.block_cost(b));
             assert!(
                 ca.0 <= cb.0,
@@ -72,7 +72,7 @@ fn the_unicycle_multiplier_factors_out_the_turn_rate() {
     let shown: Vec<String> = rhs
         .output_exprs()
         .iter()
-        .map(|&e| m.ctx.display(e))
+        .map(|&e| m.ctx().display(e))
         .collect();
     let all = shown.join("\n");
     assert!(
@@ -89,7 +89,7 @@ fn factoring_is_idempotent_on_every_block() {
     for spec in SPECS {
         let mut m = model(&load(spec), None);
         let exprs: Vec<nhpid_sym::Id> = m
-            .blocks
+            .blocks()
             .iter()
             .flat_map(|b| {
                 let steps = b.plan.steps.iter().flat_map(|s| match s {
@@ -100,12 +100,12 @@ fn factoring_is_idempotent_on_every_block() {
             })
             .collect();
         for e in exprs {
-            let again = m.ctx.factor_common(e);
+            let again = m.ctx_mut().factor_common(e);
             assert_eq!(
                 again,
                 e,
                 "{spec}: a second pass changes {}",
-                m.ctx.display(e)
+                m.ctx().display(e)
             );
         }
     }

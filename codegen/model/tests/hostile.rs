@@ -15,7 +15,7 @@ fn errors(src: &str) -> Vec<Diagnostic> {
 }
 
 fn warnings(src: &str) -> Vec<Diagnostic> {
-    model(&load_src(src), None).warnings
+    model(&load_src(src), None).warnings().to_vec()
 }
 
 const UNICYCLE: &str = "system U {\n    space x: R, y: R, theta: S1;\n    param J = 1, xr = 1, yr = 2;\n    metric diag(1, 1, J);\n    constraint sin(theta) * dx - cos(theta) * dy;\n    morse MORSE;\n    gains kp = 1, kd = 1, ki = 0;\n}\n";

@@ -9,7 +9,7 @@ use nhpid_model::{BlockInputs, BlockKind, Evaluator, RouteKind};
 fn retract(m: &nhpid_model::Model, q: &[f64], w: &[f64], h: f64) -> Vec<f64> {
     let mut out = Vec::new();
     let (mut c, mut f) = (0, 0);
-    for fac in &m.system.factors {
+    for fac in &m.system().factors {
         match fac.kind {
             nhpid_spec::FactorKind::SO3 => {
                 let e = rotvec([h * w[f], h * w[f + 1], h * w[f + 2]]);

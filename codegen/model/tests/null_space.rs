@@ -12,7 +12,7 @@ fn assert_agrees_with_kkt(spec_label: &str, sys: &nhpid_spec::System, count: usi
         model(sys, Some(RouteKind::NullSpace)),
         model(sys, Some(RouteKind::Kkt)),
     );
-    assert_eq!(ns.route, RouteKind::NullSpace);
+    assert_eq!(ns.route(), RouteKind::NullSpace);
     assert_blocks_agree(
         &format!("{spec_label} nullspace vs kkt"),
         &ns,
@@ -51,7 +51,7 @@ const SLIDER: &str = "system Slider {\n    space x: R, y: R, theta: S1, s: R;\n 
 fn a_degenerate_metric_positive_on_d_works_through_the_basis() {
     let sys = load_src(SLIDER);
     let m = model(&sys, Some(RouteKind::NullSpace));
-    assert!(!m.geometry.metric_invertible);
+    assert!(!m.geometry().metric_invertible);
     let ev = Evaluator::new(&m).unwrap();
     let p = defaults(&m).0;
     let mut rng = Lcg(3);
@@ -99,11 +99,11 @@ fn no_basis_means_no_null_space_route() {
     let sys = load_src(&src);
     let auto = model(&sys, None);
     assert!(
-        auto.route_costs
+        auto.route_costs()
             .iter()
             .all(|c| c.route != RouteKind::NullSpace),
         "{:?}",
-        auto.route_costs
+        auto.route_costs()
     );
     let err = Model::new(
         &sys,
@@ -119,7 +119,7 @@ fn no_basis_means_no_null_space_route() {
     // The help suggests exactly the routes this system has (the ones `auto` weighed).
     let help = err[0].help.clone().unwrap_or_default();
     for r in RouteKind::ALL {
-        let offered = auto.route_costs.iter().any(|c| c.route == r);
+        let offered = auto.route_costs().iter().any(|c| c.route == r);
         assert_eq!(
             help.contains(&format!("`{}`", r.name())),
             offered,
@@ -139,9 +139,9 @@ fn a_parameter_that_zeroes_a_pivot_is_refused_at_run_time() {
     for route in [None, Some(RouteKind::Reduced), Some(RouteKind::NullSpace)] {
         let m = model(&sys, route);
         assert!(
-            matches!(m.route, RouteKind::Reduced | RouteKind::NullSpace),
+            matches!(m.route(), RouteKind::Reduced | RouteKind::NullSpace),
             "{:?}",
-            m.route_costs
+            m.route_costs()
         );
         assert!(!m.divisors().is_empty());
         assert!(m.check_parameters(&[2.0]).is_ok());

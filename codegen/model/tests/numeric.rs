@@ -80,22 +80,28 @@ fn an_elimination_route_is_chosen_for_trailers_and_is_cheaper() {
     for n in [1, 3, 12] {
         let m = model(&load(&format!("ntrailer/ntrailer_{n}.nhpid")), None);
         assert!(
-            matches!(m.route, RouteKind::Reduced | RouteKind::NullSpace),
+            matches!(m.route(), RouteKind::Reduced | RouteKind::NullSpace),
             "N = {n}: {:?}",
-            m.route_costs
+            m.route_costs()
         );
-        let cost = |r| m.route_costs.iter().find(|c| c.route == r).unwrap().total();
+        let cost = |r| {
+            m.route_costs()
+                .iter()
+                .find(|c| c.route == r)
+                .unwrap()
+                .total()
+        };
         assert!(
-            cost(m.route) < cost(RouteKind::Kkt),
+            cost(m.route()) < cost(RouteKind::Kkt),
             "N = {n}: {:?}",
-            m.route_costs
+            m.route_costs()
         );
         assert!(
-            m.route_costs
+            m.route_costs()
                 .iter()
                 .any(|c| c.route == RouteKind::NullSpace),
             "N = {n}: every trailer has a basis of D: {:?}",
-            m.route_costs
+            m.route_costs()
         );
     }
 }
@@ -301,12 +307,14 @@ fn degenerate_metric_positive_on_d_works_through_kkt() {
     let sys = load_src(DEGENERATE);
     for route in [None, Some(RouteKind::Kkt), Some(RouteKind::Reduced)] {
         let m = model(&sys, route);
-        assert_ne!(m.route, RouteKind::Closed, "the closed form needs G⁻¹");
-        assert!(!m.geometry.metric_invertible);
+        assert_ne!(m.route(), RouteKind::Closed, "the closed form needs G⁻¹");
+        assert!(!m.geometry().metric_invertible);
         assert!(
-            m.warnings.iter().any(|w| w.message.contains("degenerate")),
+            m.warnings()
+                .iter()
+                .any(|w| w.message.contains("degenerate")),
             "{:?}",
-            m.warnings
+            m.warnings()
         );
         assert!(m.block(BlockKind::NablaProjection).is_none(), "needs G⁻¹");
         let ev = Evaluator::new(&m).unwrap();
@@ -371,11 +379,11 @@ fn morse_not_critical_at_the_origin_warns() {
     let src = "system Offset {\n    space x: R, y: R, theta: S1;\n    metric diag(1, 1, 1);\n    constraint sin(theta) * dx - cos(theta) * dy;\n    morse 0.5 * ((x - 1)^2 + y^2);\n    gains kp = 1, kd = 1, ki = 0;\n}\n";
     let m = model(&load_src(src), None);
     assert!(
-        m.warnings
+        m.warnings()
             .iter()
             .any(|w| w.code == "W0903" && w.notes.iter().any(|n| n.contains("|dV| = 1.000e0"))),
         "{:?}",
-        m.warnings
+        m.warnings()
     );
 }
 
@@ -401,11 +409,11 @@ fn a_morse_function_not_zero_or_not_smooth_at_the_origin_is_reported() {
         None,
     );
     assert!(
-        m.warnings
+        m.warnings()
             .iter()
             .any(|w| w.code == "W0903" && w.notes.iter().any(|n| n.contains("V = -1.000000e-1"))),
         "{:?}",
-        m.warnings
+        m.warnings()
     );
     let src = base.replace("MORSE", "sqrt(x^2 + y^2) + (1 - cos(theta))");
     let err = nhpid_model::Model::new(&load_src(&src), &Default::default())

@@ -8,7 +8,7 @@ use nhpid_model::{CostModel, Model, ModelOptions, RouteKind, Step};
 /// Labels of every step of every block (factorisations, computed entries, ...).
 fn labels(m: &Model) -> Vec<String> {
     let mut out = Vec::new();
-    for b in &m.blocks {
+    for b in m.blocks() {
         for s in &b.plan.steps {
             match s {
                 Step::Compute { label, .. }
@@ -51,11 +51,13 @@ fn auto_choosing_kkt_builds_no_block_on_the_reduced_elimination() {
     )
     .unwrap();
     assert!(
-        m.route_costs.iter().any(|c| c.route == RouteKind::Reduced),
+        m.route_costs()
+            .iter()
+            .any(|c| c.route == RouteKind::Reduced),
         "the reduced route is a candidate: {:?}",
-        m.route_costs
+        m.route_costs()
     );
-    assert_eq!(m.route, RouteKind::Kkt, "{:?}", m.route_costs);
+    assert_eq!(m.route(), RouteKind::Kkt, "{:?}", m.route_costs());
     assert!(
         !uses_reduced(&m),
         "the header says kkt but blocks use the reduced solver: {:?}",
@@ -68,7 +70,7 @@ fn every_forced_route_is_the_route_of_every_block() {
     let sys = load("spherical_robot.nhpid");
     for route in [RouteKind::Closed, RouteKind::Kkt, RouteKind::Reduced] {
         let m = model(&sys, Some(route));
-        assert_eq!(m.route, route);
+        assert_eq!(m.route(), route);
         assert_eq!(uses_reduced(&m), route == RouteKind::Reduced, "{route:?}");
     }
 }

@@ -8,7 +8,7 @@ use nhpid_model::{Model, RouteKind, Step};
 use nhpid_sym::{Id, Program};
 
 fn assert_clean(m: &Model, what: &str) {
-    for b in &m.blocks {
+    for b in m.blocks() {
         let mut inputs: Vec<Id> = b
             .inputs
             .iter()
@@ -28,12 +28,12 @@ fn assert_clean(m: &Model, what: &str) {
             }
         }
         outs.extend(b.output_exprs());
-        let p = Program::new(&m.ctx, &inputs, &outs).expect("schedules");
+        let p = Program::new(m.ctx(), &inputs, &outs).expect("schedules");
         if let Some(i) = p.self_cancelling() {
             panic!(
                 "{what} {:?}: temp t{i} cancels itself\n{}",
                 b.kind,
-                p.to_text(&m.ctx)
+                p.to_text(m.ctx())
             );
         }
     }

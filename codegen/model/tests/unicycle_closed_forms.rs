@@ -18,7 +18,7 @@ struct Syms {
 }
 
 fn syms(model: &mut Model) -> Syms {
-    let ctx = &mut model.ctx;
+    let ctx = model.ctx_mut();
     let th = ctx.symbol("q:theta", SymbolKind::Angle);
     Syms {
         x: ctx.symbol("q:x", SymbolKind::Coordinate),
@@ -44,7 +44,7 @@ fn assert_exact(model: &mut Model, kind: BlockKind, output: &str, want: &[Id]) {
         .exprs
         .clone();
     assert_eq!(got.len(), want.len());
-    let ctx = &mut model.ctx;
+    let ctx = model.ctx_mut();
     let m = ctx.symbol("p:m", SymbolKind::Parameter);
     let j = ctx.symbol("p:J", SymbolKind::Parameter);
     let one = ctx.one();
@@ -67,14 +67,14 @@ fn unicycle() -> Model {
 #[test]
 fn auto_route_is_closed_for_the_unicycle() {
     let m = model(&load("unicycle.nhpid"), None);
-    assert_eq!(m.route, RouteKind::Closed, "costs: {:?}", m.route_costs);
+    assert_eq!(m.route(), RouteKind::Closed, "costs: {:?}", m.route_costs());
 }
 
 #[test]
 fn projection_onto_the_annihilator_is_the_papers_matrix() {
     let mut model = unicycle();
     let Syms { s, c, .. } = syms(&mut model);
-    let ctx = &mut model.ctx;
+    let ctx = model.ctx_mut();
     let z = ctx.zero();
     let ss = ctx.mul2(s, s);
     let sc = ctx.mul2(s, c);
@@ -96,7 +96,7 @@ fn projection_reads_like_the_paper_without_simplification() {
         .unwrap()
         .exprs
         .clone();
-    let shown: Vec<String> = perp.iter().map(|&e| model.ctx.display(e)).collect();
+    let shown: Vec<String> = perp.iter().map(|&e| model.ctx().display(e)).collect();
     assert_eq!(shown[0], "sin(q:theta)^2", "{shown:?}");
     assert_eq!(shown[1], "-sin(q:theta)*cos(q:theta)", "{shown:?}");
     assert_eq!(shown[4], "cos(q:theta)^2", "{shown:?}");
@@ -107,7 +107,7 @@ fn projection_reads_like_the_paper_without_simplification() {
 fn covariant_derivative_of_the_projection_is_the_papers() {
     let mut model = unicycle();
     let Syms { s, c, dth, .. } = syms(&mut model);
-    let ctx = &mut model.ctx;
+    let ctx = model.ctx_mut();
     let z = ctx.zero();
     let two = ctx.int(2);
     let a = ctx.mul(&[two, dth, s, c]);
@@ -132,8 +132,8 @@ fn constraint_force_is_the_papers_for_zero_control() {
         s, c, dx, dy, dth, ..
     } = syms(&mut model);
     // γ_λ = (−2θ̇ẋsc + θ̇ẏ(c² − s²), θ̇ẋ(c² − s²) + 2θ̇ẏsc, 0) at γ = 0.
-    let gam: Vec<Id> = model.syms.covector.clone();
-    let ctx = &mut model.ctx;
+    let gam: Vec<Id> = model.syms().covector.clone();
+    let ctx = model.ctx_mut();
     let z = ctx.zero();
     let m2 = ctx.int(-2);
     let two = ctx.int(2);
@@ -154,7 +154,7 @@ fn constraint_force_is_the_papers_for_zero_control() {
         .unwrap()
         .exprs
         .clone();
-    let ctx = &mut model.ctx;
+    let ctx = model.ctx_mut();
     let one = ctx.one();
     let mut zeros: Vec<(Id, Id)> = gam.iter().map(|&g| (g, z)).collect();
     let (pm, pj) = (
@@ -178,7 +178,7 @@ fn constraint_force_is_the_papers_for_zero_control() {
 fn projected_gradient_is_the_papers() {
     let mut model = unicycle();
     let Syms { x, y, s, c, .. } = syms(&mut model);
-    let ctx = &mut model.ctx;
+    let ctx = model.ctx_mut();
     let xc = ctx.mul2(x, c);
     let ys = ctx.mul2(y, s);
     let k = ctx.add2(xc, ys);
@@ -210,7 +210,7 @@ fn d_critical_set_is_the_line_x_zero_sin_theta_zero() {
         .unwrap()
         .exprs
         .clone();
-    let ctx = &mut model.ctx;
+    let ctx = model.ctx_mut();
     let th = ctx.symbol("q:theta", SymbolKind::Angle);
     let zero = ctx.zero();
     let pi = ctx.symbol("pi_placeholder", SymbolKind::Parameter);
@@ -260,7 +260,7 @@ fn metric_christoffel_and_rate_of_the_unicycle() {
         .unwrap()
         .exprs
         .clone();
-    let ctx = &mut model.ctx;
+    let ctx = model.ctx_mut();
     let z = ctx.zero();
     assert_eq!(g, vec![m, z, z, z, m, z, z, z, j]);
     let gam = model
@@ -278,7 +278,7 @@ fn metric_christoffel_and_rate_of_the_unicycle() {
         .unwrap()
         .exprs
         .clone();
-    let ctx = &mut model.ctx;
+    let ctx = model.ctx_mut();
     let want = [ctx.mul2(c, dth), ctx.mul2(s, dth), z];
     for (k, (&g, &w)) in rate.iter().zip(&want).enumerate() {
         let d = ctx.sub(g, w);

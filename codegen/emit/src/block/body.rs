@@ -97,7 +97,7 @@ impl<'p, 'a> Body<'p, 'a> {
             Some(&k) => Operand::Input(k),
             None => Operand::Const(
                 self.model
-                    .ctx
+                    .ctx()
                     .as_rational(id)
                     .expect("plan operands are symbols or constants"),
             ),
@@ -394,7 +394,7 @@ mod tests {
         let prog = m.program(kind).unwrap().unwrap();
         let c = Collected::new(&m, b, prog);
         let mut naming = Naming::new(&m, &names, b, &c);
-        let printer = Printer::new(&m.ctx, prog, naming.refs.clone(), &mut naming.scope);
+        let printer = Printer::new(m.ctx(), prog, naming.refs.clone(), &mut naming.scope);
         let mut body = Body::new(&m, b, printer, &naming);
         body.steps(&naming);
         let r = body.outputs(&mut naming);
@@ -441,7 +441,7 @@ mod tests {
         let prog = m.program(BlockKind::Rhs).unwrap().unwrap();
         let c = Collected::new(&m, b, prog);
         let mut naming = Naming::new(&m, &names, b, &c);
-        let printer = Printer::new(&m.ctx, prog, naming.refs.clone(), &mut naming.scope);
+        let printer = Printer::new(m.ctx(), prog, naming.refs.clone(), &mut naming.scope);
         let mut body = Body::new(&m, b, printer, &naming);
         body.steps(&naming);
         let text: Vec<String> = body.statements.iter().map(|s| s.to_string()).collect();

@@ -137,7 +137,7 @@ mod tests {
     #[test]
     fn sources_follow_the_program_inputs() {
         let m = model("unicycle");
-        for b in &m.blocks {
+        for b in m.blocks() {
             let prog = m.program(b.kind).unwrap().unwrap();
             let c = Collected::new(&m, b, prog);
             let symbols: Vec<Id> = c.inputs.iter().map(|(s, _)| *s).collect();

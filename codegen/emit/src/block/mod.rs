@@ -127,7 +127,7 @@ pub fn emit_block(
     );
     let collected = collect::Collected::new(model, block, prog);
     let mut naming = naming::Naming::new(model, names, block, &collected);
-    let printer = Printer::new(&model.ctx, prog, naming.refs.clone(), &mut naming.scope);
+    let printer = Printer::new(model.ctx(), prog, naming.refs.clone(), &mut naming.scope);
     let mut body = body::Body::new(model, block, printer, &naming);
     body.steps(&naming);
     let returned = body.outputs(&mut naming);
@@ -199,7 +199,7 @@ pub(crate) mod tests {
             }
         }
         outs.extend(rhs.output_exprs());
-        let fresh = Program::new(&m.ctx, &cached.inputs, &outs).unwrap();
+        let fresh = Program::new(m.ctx(), &cached.inputs, &outs).unwrap();
         assert_eq!(*cached, fresh);
         // Asked again, the model hands out the same program (not a second build).
         assert!(std::ptr::eq(

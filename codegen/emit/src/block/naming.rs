@@ -65,7 +65,7 @@ impl Naming {
             let want = match s {
                 Step::Factor { label, .. } | Step::Matrix { label, .. } => snake_case(label),
                 Step::Solve { results, .. } | Step::Apply { results, .. } => {
-                    snake_case(&aux_label(&model.ctx, results[0]))
+                    snake_case(&aux_label(model.ctx(), results[0]))
                 }
                 Step::Compute { .. } | Step::Call { .. } => continue,
             };

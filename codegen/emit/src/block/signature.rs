@@ -25,10 +25,10 @@ pub fn parameters(model: &Model, block: &Block, naming: &Naming) -> Vec<TokenStr
         .filter_map(|&g| {
             let name = param_name(g)?;
             let ty = match g {
-                InputGroup::Config => array(model.syms.config.len()),
+                InputGroup::Config => array(model.syms().config.len()),
                 InputGroup::Lyapunov => quote!(&LyapunovConstants),
                 InputGroup::SamplePeriod => quote!(f64),
-                InputGroup::Actuators => array(model.syms.actuators.len()),
+                InputGroup::Actuators => array(model.syms().actuators.len()),
                 _ => array(n),
             };
             let name = if used.get(&g).copied().unwrap_or(false) {
