@@ -341,11 +341,42 @@ pub mod ntrailer1 {
             Ok((p_d, p_dstar, p_dstar_perp))
         }
 
+        /// The entries of the factorisation the projections solve with on this route (the reduced KKT system's or the reduced metric's), computed once for the blocks that call it.
+        ///
+        /// Returns `basis_inv` (2-vector).
+        ///
+        /// Cost: 13 add, 18 mul, 5 div, 4 trig (131).
+        #[inline(always)]
+        fn projection_factor(&self, q: &[f64; 4]) -> SVector<f64, 2> {
+            let th0 = q[2];
+            let th1 = q[3];
+            let d = self.d;
+            let m = self.m;
+            let j = self.j;
+            let inv_d = 1.0 / d;
+
+            let (s_th0, c_th0) = th0.sin_cos();
+            let (s_th1, c_th1) = th1.sin_cos();
+            let t_e36a7e = (j + m * (d * d)) * inv_d;
+            let t_6d10d5 = (d * m - t_e36a7e) * inv_d;
+            let t_10b0d3 = (t_e36a7e - d * m) * inv_d;
+            let basis_0 = s_th0
+                * (c_th0 * s_th1 * c_th1 * (m + t_6d10d5)
+                    + s_th0 * (c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m))
+                + c_th0
+                    * (c_th0 * (s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m)
+                        + s_th0 * s_th1 * c_th1 * (m - t_10b0d3));
+            let basis_1 = j;
+            let basis_inv_0 = 1.0 / basis_0;
+            let basis_inv_1 = 1.0 / basis_1;
+            SVector::from([basis_inv_0, basis_inv_1])
+        }
+
         /// `P_D grad V` (tangent) and `P_{D*} dV` (cotangent); the D-critical set is where the residual `P_{D*} dV` vanishes.
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (4-vector), `P_Dstar_dV` (4-vector).
         ///
-        /// Cost: 21 add, 41 mul, 9 div, 4 trig (178).
+        /// Cost: 9 add, 26 mul, 4 div, 4 trig (131); calls `projection_factor` (131 flops).
         ///
         /// # Errors
         ///
@@ -363,23 +394,13 @@ pub mod ntrailer1 {
             let j = self.j;
             let inv_d = 1.0 / d;
 
+            // The factorisation of the projections: the `projection_factor` block.
+            let basis_inv = self.projection_factor(q);
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_6154fb = j + m * (d * d);
-            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
-            let basis_0 = s_th0
-                * (c_th0 * s_th1 * c_th1 * (m + t_6d10d5)
-                    + s_th0 * (c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m))
-                + c_th0
-                    * (c_th0 * (s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m)
-                        + s_th0 * s_th1 * c_th1 * (m - t_10b0d3));
-            let basis_1 = j;
-            let basis_inv_0 = 1.0 / basis_0;
-            let basis_inv_1 = 1.0 / basis_1;
-            let grad_0 = basis_inv_0
+            let grad_0 = basis_inv[0]
                 * (s_th0 * (y + s_th1 * c_th1 * inv_d) + c_th0 * (x - s_th1 * s_th1 * inv_d));
-            let grad_1 = basis_inv_1 * s_th0;
+            let grad_1 = basis_inv[1] * s_th0;
 
             let t_84471c = s_th0 * c_th1 - c_th0 * s_th1;
             let p_d_grad_v = SVector::from([
@@ -392,7 +413,9 @@ pub mod ntrailer1 {
                 grad_0 * m * (2.0 * c_th0 + s_th1 * t_84471c),
                 grad_0 * m * (2.0 * s_th0 - c_th1 * t_84471c),
                 grad_1 * j,
-                grad_0 * (t_84471c * t_6154fb * inv_d + d * m * (c_th0 * s_th1 - s_th0 * c_th1)),
+                grad_0
+                    * (t_84471c * (j + m * (d * d)) * inv_d
+                        + d * m * (c_th0 * s_th1 - s_th0 * c_th1)),
             ]);
             finite(
                 "projected_gradient",
@@ -814,7 +837,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `gamma` (4-vector).
         ///
-        /// Cost: 41 add, 72 mul, 8 div, 4 trig (225).
+        /// Cost: 29 add, 57 mul, 3 div, 4 trig (178); calls `projection_factor` (131 flops).
         ///
         /// # Errors
         ///
@@ -845,25 +868,16 @@ pub mod ntrailer1 {
             let ki = self.ki;
             let inv_d = 1.0 / d;
 
+            // The factorisation of the projections: the `projection_factor` block.
+            let basis_inv = self.projection_factor(q);
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_6154fb = j + m * (d * d);
-            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
-            let basis_0 = s_th0
-                * (c_th0 * s_th1 * c_th1 * (m + t_6d10d5)
-                    + s_th0 * (c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m))
-                + c_th0
-                    * (c_th0 * (s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m)
-                        + s_th0 * s_th1 * c_th1 * (m - t_10b0d3));
-            let basis_1 = j;
-            let basis_inv_0 = 1.0 / basis_0;
-            let basis_inv_1 = 1.0 / basis_1;
-            let grad_0 = basis_inv_0
+            let grad_0 = basis_inv[0]
                 * (s_th0 * (y + s_th1 * c_th1 * inv_d) + c_th0 * (x - s_th1 * s_th1 * inv_d));
-            let grad_1 = basis_inv_1 * s_th0;
+            let grad_1 = basis_inv[1] * s_th0;
 
             let t_84471c = s_th0 * c_th1 - c_th0 * s_th1;
+            let t_6154fb = j + m * (d * d);
             let gamma_2 = SVector::from([
                 -(m * (kd * (2.0 * dx + d * dth1 * s_th1)
                     + grad_0 * kp * (2.0 * c_th0 + s_th1 * t_84471c)
@@ -886,7 +900,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `z_dot` (4-vector).
         ///
-        /// Cost: 32 add, 61 mul, 9 div, 4 trig (209).
+        /// Cost: 29 add, 51 mul, 7 div, 4 trig (188); calls `projection_factor` (131 flops).
         ///
         /// # Errors
         ///
@@ -911,35 +925,32 @@ pub mod ntrailer1 {
             let j = self.j;
             let inv_d = 1.0 / d;
 
+            // The factorisation of the projections: the `projection_factor` block.
+            let basis_inv = self.projection_factor(q);
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
+            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_6154fb = j + m * (d * d);
+            let t_4c73a2 = dth1 * t_6154fb * t_6528ef * inv_d + s_th1;
             let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
             let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
-            let t_9ae479 = c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m;
-            let t_9866a8 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
-            let basis_0 = s_th0 * (c_th0 * s_th1 * c_th1 * (m + t_6d10d5) + s_th0 * t_9ae479)
-                + c_th0 * (c_th0 * t_9866a8 + s_th0 * s_th1 * c_th1 * (m - t_10b0d3));
-            let basis_1 = j;
-            let basis_inv_0 = 1.0 / basis_0;
-            let basis_inv_1 = 1.0 / basis_1;
-            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
-            let t_4c73a2 = dth1 * t_6154fb * t_6528ef * inv_d + s_th1;
             let t_75582b = z_dy * s_th0 + z_dx * c_th0;
-            let zdot_0 = basis_inv_0
+            let zdot_0 = basis_inv[0]
                 * (s_th0
                     * (y + m * dth1 * -(c_th1 * t_6528ef + d * z_dth1 * s_th1)
                         + c_th1 * t_4c73a2 * inv_d
                         - dth0
-                            * (c_th0 * t_9ae479 - s_th0 * s_th1 * c_th1 * (m + t_6d10d5))
+                            * (c_th0 * (c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m)
+                                - s_th0 * s_th1 * c_th1 * (m + t_6d10d5))
                             * t_75582b)
                     + c_th0
                         * (x + m * dth1 * (s_th1 * t_6528ef - d * z_dth1 * c_th1)
                             - (dth0
-                                * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3) - s_th0 * t_9866a8)
+                                * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3)
+                                    - s_th0 * (s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m))
                                 * t_75582b
                                 + s_th1 * t_4c73a2 * inv_d)));
-            let zdot_1 = basis_inv_1 * s_th0;
+            let zdot_1 = basis_inv[1] * s_th0;
 
             let t_98063b = zdot_0 * c_th0 - dth0 * s_th0 * t_75582b;
             let t_163b65 = zdot_0 * s_th0 + dth0 * c_th0 * t_75582b;
@@ -1108,7 +1119,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 33 add, 60 mul, 3 trig (153); calls `projected_gradient` (178 flops).
+        /// Cost: 33 add, 60 mul, 3 trig (153); calls `projected_gradient` (262 flops).
         ///
         /// # Errors
         ///
@@ -1332,7 +1343,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (4-vector), `Av` (2-vector), `Az` (2-vector).
         ///
-        /// Cost: 19 add, 35 mul, 4 trig (134); calls `pid` (225 flops).
+        /// Cost: 19 add, 35 mul, 4 trig (134); calls `pid` (309 flops).
         ///
         /// # Errors
         ///

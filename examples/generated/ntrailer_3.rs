@@ -692,21 +692,13 @@ pub mod ntrailer3 {
             Ok((p_d, p_dstar, p_dstar_perp))
         }
 
-        /// `P_D grad V` (tangent) and `P_{D*} dV` (cotangent); the D-critical set is where the residual `P_{D*} dV` vanishes.
+        /// The entries of the factorisation the projections solve with on this route (the reduced KKT system's or the reduced metric's), computed once for the blocks that call it.
         ///
-        /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (6-vector), `P_Dstar_dV` (6-vector).
+        /// Returns `rkkt_ldl` (7-vector).
         ///
-        /// Cost: 86 add, 150 mul, 20 div, 8 trig (476).
-        ///
-        /// # Errors
-        ///
-        /// `SystemError::Singular` when a factorised matrix is singular, `SystemError::NonFinite` when a result is not finite.
-        pub fn projected_gradient(
-            &self,
-            q: &[f64; 6],
-        ) -> Result<(SVector<f64, 6>, SVector<f64, 6>), SystemError> {
-            let x = q[0];
-            let y = q[1];
+        /// Cost: 50 add, 88 mul, 12 div, 8 trig (346).
+        #[inline(always)]
+        fn projection_factor(&self, q: &[f64; 6]) -> SVector<f64, 7> {
             let th0 = q[2];
             let th1 = q[3];
             let th2 = q[4];
@@ -729,8 +721,7 @@ pub mod ntrailer3 {
                 * m
                 * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
                 - s_th1 * t_7dea4c * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_bce9b1 = d * m - t_6154fb * inv_d;
+            let t_bce9b1 = d * m - (j + m * (d * d)) * inv_d;
             let t_5a72ba = j + 2.0 * m * (d * d);
             let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
                 - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
@@ -774,28 +765,75 @@ pub mod ntrailer3 {
             let rkkt_d2_0 = j;
             let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
             let rkkt_d3_0 =
-                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
+                -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            SVector::from([
+                rkkt_l0_0,
+                rkkt_l0_1,
+                rkkt_l1_0,
+                rkkt_dinv0_0,
+                rkkt_dinv1_0,
+                rkkt_dinv2_0,
+                rkkt_dinv3_0,
+            ])
+        }
+
+        /// `P_D grad V` (tangent) and `P_{D*} dV` (cotangent); the D-critical set is where the residual `P_{D*} dV` vanishes.
+        ///
+        /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (6-vector), `P_Dstar_dV` (6-vector).
+        ///
+        /// Cost: 49 add, 86 mul, 8 div, 7 trig (307); calls `projection_factor` (346 flops).
+        ///
+        /// # Errors
+        ///
+        /// `SystemError::Singular` when a factorised matrix is singular, `SystemError::NonFinite` when a result is not finite.
+        pub fn projected_gradient(
+            &self,
+            q: &[f64; 6],
+        ) -> Result<(SVector<f64, 6>, SVector<f64, 6>), SystemError> {
+            let x = q[0];
+            let y = q[1];
+            let th0 = q[2];
+            let th1 = q[3];
+            let th2 = q[4];
+            let th3 = q[5];
+            let d = self.d;
+            let m = self.m;
+            let j = self.j;
+            let inv_d = 1.0 / d;
+
+            // The factorisation of the projections: the `projection_factor` block.
+            let rkkt_ldl = self.projection_factor(q);
+            let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th3, c_th3) = th3.sin_cos();
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
             let t_fd9232 =
                 x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
                     * inv_d;
             let grad_fwd_0 = t_fd9232;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_03b435 = y
                 + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514)) * inv_d
-                - rkkt_l0_0 * t_fd9232;
+                - rkkt_ldl[0] * t_fd9232;
             let grad_fwd_1 = t_03b435;
+            let s_th0 = th0.sin();
             let grad_fwd_2 = s_th0;
-            let grad_fwd_3 = -(rkkt_l0_1 * t_fd9232 + rkkt_l1_0 * t_03b435);
-            let t_b53e81 = grad_fwd_1 * rkkt_dinv1_0 - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
-            let grad_0 = grad_fwd_0 * rkkt_dinv0_0
-                - (rkkt_l0_0 * t_b53e81 + grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1);
+            let grad_fwd_3 = -(rkkt_ldl[1] * t_fd9232 + rkkt_ldl[2] * t_03b435);
+            let t_b53e81 = grad_fwd_1 * rkkt_ldl[4] - grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[2];
+            let grad_0 = grad_fwd_0 * rkkt_ldl[3]
+                - (rkkt_ldl[0] * t_b53e81 + grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1]);
             let grad_1 = t_b53e81;
-            let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
+            let grad_2 = grad_fwd_2 * rkkt_ldl[5];
 
             let t_46dbeb = grad_1 * c_th1 - grad_0 * s_th1;
             let t_97deb2 =
                 -(grad_0 * (s_th2 - s_th1 * t_dc7f48) + grad_1 * (c_th1 * t_dc7f48 - c_th2));
             let t_c12e6a = -(grad_0 * t_f4c69f + grad_1 * t_655514);
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let p_d_grad_v = SVector::from([
                 grad_0,
                 grad_1,
@@ -812,17 +850,17 @@ pub mod ntrailer3 {
                 m * (4.0 * grad_1
                     - (2.0 * c_th2 * t_97deb2 + 3.0 * c_th1 * t_46dbeb + c_th3 * t_c12e6a)),
                 grad_2 * j,
-                t_7dea4c * t_46dbeb * inv_d
+                (j + 3.0 * m * (d * d)) * t_46dbeb * inv_d
                     + d * m
                         * (t_0cb26f * t_c12e6a + t_62d425 * t_97deb2 + 3.0 * grad_0 * s_th1
                             - 3.0 * grad_1 * c_th1),
                 d * m
                     * (t_c12e6a * t_77c205 + 2.0 * grad_0 * s_th2 + t_62d425 * t_46dbeb
                         - 2.0 * grad_1 * c_th2)
-                    + t_5a72ba * t_97deb2 * inv_d,
+                    + (j + 2.0 * m * (d * d)) * t_97deb2 * inv_d,
                 d * m
                     * (t_97deb2 * t_77c205 + grad_0 * s_th3 + t_0cb26f * t_46dbeb - grad_1 * c_th3)
-                    + t_6154fb * t_c12e6a * inv_d,
+                    + (j + m * (d * d)) * t_c12e6a * inv_d,
             ]);
             finite(
                 "projected_gradient",
@@ -2008,7 +2046,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `gamma` (6-vector).
         ///
-        /// Cost: 142 add, 252 mul, 17 div, 8 trig (622).
+        /// Cost: 105 add, 188 mul, 5 div, 7 trig (453); calls `projection_factor` (346 flops).
         ///
         /// # Errors
         ///
@@ -2045,86 +2083,41 @@ pub mod ntrailer3 {
             let ki = self.ki;
             let inv_d = 1.0 / d;
 
-            let (s_th3, c_th3) = th3.sin_cos();
+            // The factorisation of the projections: the `projection_factor` block.
+            let rkkt_ldl = self.projection_factor(q);
             let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d
-                * m
-                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
-                - s_th1 * t_7dea4c * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_bce9b1 = d * m - t_6154fb * inv_d;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
-                - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let rkkt_d0_0 = m
-                * (4.0
-                    - (s_th3 * t_f4c69f
-                        + 3.0 * (s_th1 * s_th1)
-                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                + -(s_th1 * t_8a449e
-                    + t_f4c69f * t_f4c69f * t_bce9b1
-                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
-                    * inv_d;
-            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let rkkt_l0_0 = rkkt_dinv0_0
-                * (m * (c_th3 * t_f4c69f
-                    + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                    + 3.0 * s_th1 * c_th1)
-                    + (c_th1 * t_8a449e
-                        - (t_655514 * t_f4c69f * t_bce9b1
-                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
-                        * inv_d);
-            let (s_th0, c_th0) = th0.sin_cos();
-            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = (c_th1
-                * (c_th1 * t_7dea4c * inv_d
-                    + d * m
-                        * -(3.0 * c_th1
-                            + t_655514 * t_0cb26f
-                            + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
-                - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                    - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
-                    * (c_th1 * t_dc7f48 - c_th2)
-                    + t_655514 * t_655514 * t_bce9b1))
-                * inv_d
-                + m * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                    - 3.0 * (c_th1 * c_th1))
-                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
-            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
-            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
-            let rkkt_d2_0 = j;
-            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 =
-                -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
-            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_fd9232 =
                 x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
                     * inv_d;
             let grad_fwd_0 = t_fd9232;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_901005 = y
                 + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514)) * inv_d
-                - rkkt_l0_0 * t_fd9232;
+                - rkkt_ldl[0] * t_fd9232;
             let grad_fwd_1 = t_901005;
+            let s_th0 = th0.sin();
             let grad_fwd_2 = s_th0;
-            let grad_fwd_3 = -(rkkt_l0_1 * t_fd9232 + rkkt_l1_0 * t_901005);
-            let t_489e99 = grad_fwd_1 * rkkt_dinv1_0 - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
-            let grad_0 = grad_fwd_0 * rkkt_dinv0_0
-                - (rkkt_l0_0 * t_489e99 + grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1);
+            let grad_fwd_3 = -(rkkt_ldl[1] * t_fd9232 + rkkt_ldl[2] * t_901005);
+            let t_489e99 = grad_fwd_1 * rkkt_ldl[4] - grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[2];
+            let grad_0 = grad_fwd_0 * rkkt_ldl[3]
+                - (rkkt_ldl[0] * t_489e99 + grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1]);
             let grad_1 = t_489e99;
-            let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
+            let grad_2 = grad_fwd_2 * rkkt_ldl[5];
 
             let t_fbca58 =
                 -(grad_1 * (c_th1 * t_dc7f48 - c_th2) + grad_0 * (s_th2 - s_th1 * t_dc7f48));
             let t_e1ddd3 = -(grad_0 * t_f4c69f + grad_1 * t_655514);
             let t_dafe39 = grad_1 * c_th1 - grad_0 * s_th1;
+            let t_7dea4c = j + 3.0 * m * (d * d);
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_6154fb = j + m * (d * d);
             let gamma_2 = SVector::from([
                 -(m * (ki
                     * (4.0 * z_dx
@@ -2186,7 +2179,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `z_dot` (6-vector).
         ///
-        /// Cost: 135 add, 243 mul, 20 div, 8 trig (618).
+        /// Cost: 98 add, 177 mul, 8 div, 8 trig (467); calls `projection_factor` (346 flops).
         ///
         /// # Errors
         ///
@@ -2217,67 +2210,13 @@ pub mod ntrailer3 {
             let j = self.j;
             let inv_d = 1.0 / d;
 
-            let (s_th3, c_th3) = th3.sin_cos();
+            // The factorisation of the projections: the `projection_factor` block.
+            let rkkt_ldl = self.projection_factor(q);
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
-            let (s_th2, c_th2) = th2.sin_cos();
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d
-                * m
-                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
-                - s_th1 * t_7dea4c * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_bce9b1 = d * m - t_6154fb * inv_d;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
-                - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let rkkt_d0_0 = m
-                * (4.0
-                    - (s_th3 * t_f4c69f
-                        + 3.0 * (s_th1 * s_th1)
-                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                + -(s_th1 * t_8a449e
-                    + t_f4c69f * t_f4c69f * t_bce9b1
-                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
-                    * inv_d;
-            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let rkkt_l0_0 = rkkt_dinv0_0
-                * (m * (c_th3 * t_f4c69f
-                    + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                    + 3.0 * s_th1 * c_th1)
-                    + (c_th1 * t_8a449e
-                        - (t_655514 * t_f4c69f * t_bce9b1
-                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
-                        * inv_d);
-            let (s_th0, c_th0) = th0.sin_cos();
-            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = (c_th1
-                * (c_th1 * t_7dea4c * inv_d
-                    + d * m
-                        * -(3.0 * c_th1
-                            + t_655514 * t_0cb26f
-                            + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
-                - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                    - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
-                    * (c_th1 * t_dc7f48 - c_th2)
-                    + t_655514 * t_655514 * t_bce9b1))
-                * inv_d
-                + m * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                    - 3.0 * (c_th1 * c_th1))
-                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
-            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
-            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
-            let rkkt_d2_0 = j;
-            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 =
-                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
-            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
+            let (s_th3, c_th3) = th3.sin_cos();
+            let (s_th2, c_th2) = th2.sin_cos();
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_39fac9 = d
                 * z_dth1
                 * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2))
@@ -2289,10 +2228,13 @@ pub mod ntrailer3 {
             let t_3744d2 = dth3 * (z_dy * s_th3 + z_dx * c_th3)
                 + d * (z_dth1 * (dth3 * t_a5df52 + dth1 * t_efb0fa)
                     + z_dth2 * (dth3 * t_963bea + dth2 * t_e7bb80));
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
             let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_3d1560 = s_th1
                 - (0.5
                     * m
@@ -2303,10 +2245,10 @@ pub mod ntrailer3 {
                         - dth1 * (z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d)))
                     + (d * m
                         * (t_0cb26f * (t_de2304 - t_3744d2) + (t_510c5d - t_39fac9) * t_62d425)
-                        - dth1 * t_7dea4c * t_6528ef * inv_d));
+                        - dth1 * (j + 3.0 * m * (d * d)) * t_6528ef * inv_d));
             let t_513093 = s_th2
                 - (d * m * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
-                    + t_5a72ba * (t_510c5d - t_39fac9) * inv_d
+                    + (j + 2.0 * m * (d * d)) * (t_510c5d - t_39fac9) * inv_d
                     + 0.5
                         * m
                         * (d * d)
@@ -2314,9 +2256,10 @@ pub mod ntrailer3 {
                             * (dth2 * (t_43079d - t_2e7c34) + 2.0 * dth1 * (t_2e7c34 - t_43079d))
                             + z_dth3 * (2.0 * dth3 * t_963bea + dth2 * t_e7bb80)
                             - dth2 * (z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34))));
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
             let t_f67f31 = s_th3
                 - (d * m * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
-                    + t_6154fb * (t_de2304 - t_3744d2) * inv_d
+                    + (j + m * (d * d)) * (t_de2304 - t_3744d2) * inv_d
                     + 0.5
                         * m
                         * (d * d)
@@ -2334,6 +2277,7 @@ pub mod ntrailer3 {
                 + -(s_th1 * t_3d1560 + (s_th2 - s_th1 * t_dc7f48) * t_513093 + t_f4c69f * t_f67f31)
                     * inv_d;
             let zdot_fwd_0 = t_7cdd6f;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_7522b1 = y
                 + (c_th1 * t_3d1560
                     - (t_655514 * t_f67f31 + t_513093 * (c_th1 * t_dc7f48 - c_th2)))
@@ -2345,17 +2289,18 @@ pub mod ntrailer3 {
                         * (2.0 * dth3 * z_dth3 * s_th3
                             + 6.0 * dth1 * z_dth1 * s_th1
                             + 4.0 * dth2 * z_dth2 * s_th2))
-                - rkkt_l0_0 * t_7cdd6f;
+                - rkkt_ldl[0] * t_7cdd6f;
             let zdot_fwd_1 = t_7522b1;
+            let (s_th0, c_th0) = th0.sin_cos();
             let zdot_fwd_2 = s_th0;
-            let zdot_fwd_3 = -(rkkt_l0_1 * t_7cdd6f
-                + rkkt_l1_0 * t_7522b1
+            let zdot_fwd_3 = -(rkkt_ldl[1] * t_7cdd6f
+                + rkkt_ldl[2] * t_7522b1
                 + dth0 * (z_dy * s_th0 + z_dx * c_th0));
-            let t_ac9df6 = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
-            let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
-                - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_ac9df6);
+            let t_ac9df6 = rkkt_ldl[4] * zdot_fwd_1 - rkkt_ldl[6] * rkkt_ldl[2] * zdot_fwd_3;
+            let zdot_0 = rkkt_ldl[3] * zdot_fwd_0
+                - (rkkt_ldl[6] * rkkt_ldl[1] * zdot_fwd_3 + rkkt_ldl[0] * t_ac9df6);
             let zdot_1 = t_ac9df6;
-            let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
+            let zdot_2 = rkkt_ldl[5] * zdot_fwd_2;
 
             let z_dot = SVector::from([
                 zdot_0,
@@ -2760,7 +2705,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 80 add, 144 mul, 7 trig (364); calls `projected_gradient` (476 flops).
+        /// Cost: 80 add, 144 mul, 7 trig (364); calls `projected_gradient` (653 flops).
         ///
         /// # Errors
         ///
@@ -3304,7 +3249,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (6-vector), `Av` (4-vector), `Az` (4-vector).
         ///
-        /// Cost: 60 add, 106 mul, 8 trig (326); calls `pid` (622 flops).
+        /// Cost: 60 add, 106 mul, 8 trig (326); calls `pid` (799 flops).
         ///
         /// # Errors
         ///

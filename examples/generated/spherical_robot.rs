@@ -431,11 +431,61 @@ pub mod spherical_robot {
             Ok((p_d, p_dstar, p_dstar_perp))
         }
 
+        /// The entries of the factorisation the projections solve with on this route (the reduced KKT system's or the reduced metric's), computed once for the blocks that call it.
+        ///
+        /// Returns `rkkt_inv` (9-vector).
+        ///
+        /// Cost: 20 add, 46 mul, 9 div (102).
+        #[inline(always)]
+        fn projection_factor(&self, q: &[f64; 11]) -> SVector<f64, 9> {
+            let q00 = q[0];
+            let q01 = q[1];
+            let q02 = q[2];
+            let q10 = q[3];
+            let q11 = q[4];
+            let q12 = q[5];
+            let j0 = self.j0;
+            let j1 = self.j1;
+            let j2 = self.j2;
+            let m = self.m;
+            let r = self.r;
+
+            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
+            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
+            let rkkt_1 = t_978413;
+            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
+            let rkkt_2 = t_ce77f1;
+            let rkkt_3 = t_978413;
+            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
+            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
+            let rkkt_5 = t_087900;
+            let rkkt_6 = t_ce77f1;
+            let rkkt_7 = t_087900;
+            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
+            let t_0a340b = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
+            let t_79ed33 = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
+            let t_687e3d = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
+            let t_d86a20 = rkkt_0 * t_0a340b + rkkt_2 * t_79ed33 + rkkt_1 * t_687e3d;
+            let rkkt_inv_0 = t_0a340b / t_d86a20;
+            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_d86a20;
+            let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_d86a20;
+            let rkkt_inv_3 = t_687e3d / t_d86a20;
+            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_d86a20;
+            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_d86a20;
+            let rkkt_inv_6 = t_79ed33 / t_d86a20;
+            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_d86a20;
+            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_d86a20;
+            SVector::from([
+                rkkt_inv_0, rkkt_inv_1, rkkt_inv_2, rkkt_inv_3, rkkt_inv_4, rkkt_inv_5, rkkt_inv_6,
+                rkkt_inv_7, rkkt_inv_8,
+            ])
+        }
+
         /// `P_D grad V` (tangent) and `P_{D*} dV` (cotangent); the D-critical set is where the residual `P_{D*} dV` vanishes.
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (5-vector), `P_Dstar_dV` (5-vector).
         ///
-        /// Cost: 34 add, 82 mul, 9 div (152).
+        /// Cost: 14 add, 36 mul (50); calls `projection_factor` (102 flops).
         ///
         /// # Errors
         ///
@@ -459,40 +509,17 @@ pub mod spherical_robot {
             let r = self.r;
             let kx = self.kx;
 
-            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
-            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
-            let rkkt_1 = t_978413;
-            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
-            let rkkt_2 = t_ce77f1;
-            let rkkt_3 = t_978413;
-            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
-            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
-            let rkkt_5 = t_087900;
-            let rkkt_6 = t_ce77f1;
-            let rkkt_7 = t_087900;
-            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
-            let t_4dc6ac = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
-            let t_ff84ca = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
-            let t_0af69b = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
-            let t_f45d1a = rkkt_2 * t_4dc6ac + rkkt_1 * t_ff84ca + rkkt_0 * t_0af69b;
-            let rkkt_inv_0 = t_0af69b / t_f45d1a;
-            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_f45d1a;
-            let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_f45d1a;
-            let rkkt_inv_3 = t_ff84ca / t_f45d1a;
-            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_f45d1a;
-            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_f45d1a;
-            let rkkt_inv_6 = t_4dc6ac / t_f45d1a;
-            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_f45d1a;
-            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_f45d1a;
+            // The factorisation of the projections: the `projection_factor` block.
+            let rkkt_inv = self.projection_factor(q);
             let t_4c03b5 = q10 * x - q00 * y;
             let t_44a0fb = q11 * x - q01 * y;
             let t_e5b2ae = q12 * x - q02 * y;
             let grad_0 =
-                kx * r * (rkkt_inv_0 * t_4c03b5 + rkkt_inv_1 * t_44a0fb + rkkt_inv_2 * t_e5b2ae);
+                kx * r * (rkkt_inv[0] * t_4c03b5 + rkkt_inv[1] * t_44a0fb + rkkt_inv[2] * t_e5b2ae);
             let grad_1 =
-                kx * r * (rkkt_inv_3 * t_4c03b5 + rkkt_inv_5 * t_e5b2ae + rkkt_inv_4 * t_44a0fb);
+                kx * r * (rkkt_inv[3] * t_4c03b5 + rkkt_inv[5] * t_e5b2ae + rkkt_inv[4] * t_44a0fb);
             let grad_2 =
-                kx * r * (rkkt_inv_7 * t_44a0fb + rkkt_inv_8 * t_e5b2ae + rkkt_inv_6 * t_4c03b5);
+                kx * r * (rkkt_inv[7] * t_44a0fb + rkkt_inv[8] * t_e5b2ae + rkkt_inv[6] * t_4c03b5);
 
             let t_0828d4 = q11 * grad_1 + q12 * grad_2 + q10 * grad_0;
             let t_98289e = -(q01 * grad_1 + q02 * grad_2 + q00 * grad_0);
@@ -1048,7 +1075,7 @@ pub mod spherical_robot {
         ///
         /// Returns `gamma` (5-vector).
         ///
-        /// Cost: 49 add, 95 mul, 9 div (180).
+        /// Cost: 29 add, 49 mul (78); calls `projection_factor` (102 flops).
         ///
         /// # Errors
         ///
@@ -1087,40 +1114,17 @@ pub mod spherical_robot {
             let kd = self.kd;
             let ki = self.ki;
 
-            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
-            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
-            let rkkt_1 = t_978413;
-            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
-            let rkkt_2 = t_ce77f1;
-            let rkkt_3 = t_978413;
-            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
-            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
-            let rkkt_5 = t_087900;
-            let rkkt_6 = t_ce77f1;
-            let rkkt_7 = t_087900;
-            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
-            let t_6963bc = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
-            let t_f95ec0 = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
-            let t_ecc39a = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
-            let t_d51a43 = rkkt_1 * t_6963bc + rkkt_0 * t_f95ec0 + rkkt_2 * t_ecc39a;
-            let rkkt_inv_0 = t_f95ec0 / t_d51a43;
-            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_d51a43;
-            let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_d51a43;
-            let rkkt_inv_3 = t_6963bc / t_d51a43;
-            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_d51a43;
-            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_d51a43;
-            let rkkt_inv_6 = t_ecc39a / t_d51a43;
-            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_d51a43;
-            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_d51a43;
+            // The factorisation of the projections: the `projection_factor` block.
+            let rkkt_inv = self.projection_factor(q);
             let t_e5b2ae = q12 * x - q02 * y;
             let t_44a0fb = q11 * x - q01 * y;
             let t_4c03b5 = q10 * x - q00 * y;
             let grad_0 =
-                kx * r * (rkkt_inv_2 * t_e5b2ae + rkkt_inv_1 * t_44a0fb + rkkt_inv_0 * t_4c03b5);
+                kx * r * (rkkt_inv[2] * t_e5b2ae + rkkt_inv[1] * t_44a0fb + rkkt_inv[0] * t_4c03b5);
             let grad_1 =
-                kx * r * (rkkt_inv_4 * t_44a0fb + rkkt_inv_5 * t_e5b2ae + rkkt_inv_3 * t_4c03b5);
+                kx * r * (rkkt_inv[4] * t_44a0fb + rkkt_inv[5] * t_e5b2ae + rkkt_inv[3] * t_4c03b5);
             let grad_2 =
-                kx * r * (rkkt_inv_7 * t_44a0fb + rkkt_inv_8 * t_e5b2ae + rkkt_inv_6 * t_4c03b5);
+                kx * r * (rkkt_inv[7] * t_44a0fb + rkkt_inv[8] * t_e5b2ae + rkkt_inv[6] * t_4c03b5);
 
             let gamma_2 = SVector::from([
                 -(j0 * (grad_0 * kp + ki * z_w0 + kd * w0)),
@@ -1141,7 +1145,7 @@ pub mod spherical_robot {
         ///
         /// Returns `z_dot` (5-vector).
         ///
-        /// Cost: 69 add, 114 mul, 9 div (219).
+        /// Cost: 49 add, 68 mul (117); calls `projection_factor` (102 flops).
         ///
         /// # Errors
         ///
@@ -1173,31 +1177,8 @@ pub mod spherical_robot {
             let r = self.r;
             let kx = self.kx;
 
-            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
-            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
-            let rkkt_1 = t_978413;
-            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
-            let rkkt_2 = t_ce77f1;
-            let rkkt_3 = t_978413;
-            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
-            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
-            let rkkt_5 = t_087900;
-            let rkkt_6 = t_ce77f1;
-            let rkkt_7 = t_087900;
-            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
-            let t_7c64ec = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
-            let t_a176e4 = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
-            let t_2ece23 = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
-            let t_d706b5 = rkkt_2 * t_7c64ec + rkkt_0 * t_a176e4 + rkkt_1 * t_2ece23;
-            let rkkt_inv_0 = t_a176e4 / t_d706b5;
-            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_d706b5;
-            let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_d706b5;
-            let rkkt_inv_3 = t_2ece23 / t_d706b5;
-            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_d706b5;
-            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_d706b5;
-            let rkkt_inv_6 = t_7c64ec / t_d706b5;
-            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_d706b5;
-            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_d706b5;
+            // The factorisation of the projections: the `projection_factor` block.
+            let rkkt_inv = self.projection_factor(q);
             let t_1a62d6 = -(z_w1 * (q12 * w0 - q10 * w2)
                 + z_w0 * (q11 * w2 - q12 * w1)
                 + z_w2 * (q10 * w1 - q11 * w0));
@@ -1219,9 +1200,9 @@ pub mod spherical_robot {
                     * (j0 * (w1 * z_w2 - w2 * z_w1)
                         + j1 * -(w2 * z_w1 + w1 * z_w2)
                         + j2 * (w1 * z_w2 + w2 * z_w1));
-            let zdot_0 = rkkt_inv_2 * t_fbc11c + rkkt_inv_1 * t_95741a + rkkt_inv_0 * t_03e678;
-            let zdot_1 = rkkt_inv_3 * t_03e678 + rkkt_inv_4 * t_95741a + rkkt_inv_5 * t_fbc11c;
-            let zdot_2 = rkkt_inv_7 * t_95741a + rkkt_inv_8 * t_fbc11c + rkkt_inv_6 * t_03e678;
+            let zdot_0 = rkkt_inv[2] * t_fbc11c + rkkt_inv[1] * t_95741a + rkkt_inv[0] * t_03e678;
+            let zdot_1 = rkkt_inv[3] * t_03e678 + rkkt_inv[4] * t_95741a + rkkt_inv[5] * t_fbc11c;
+            let zdot_2 = rkkt_inv[7] * t_95741a + rkkt_inv[8] * t_fbc11c + rkkt_inv[6] * t_03e678;
 
             let z_dot = SVector::from([
                 zdot_0,

@@ -76,9 +76,10 @@ pub const SHIPPED_CONTROLLERS: &[(&str, &str)] = &[
 ];
 
 /// The blocks a controller carries, in file order.
-const CONTROLLER_BLOCKS: [BlockKind; 6] = [
+const CONTROLLER_BLOCKS: [BlockKind; 7] = [
     BlockKind::Metric,
     BlockKind::Constraints,
+    BlockKind::ProjectionFactor,
     BlockKind::Pid,
     BlockKind::Actuation,
     BlockKind::Morse,

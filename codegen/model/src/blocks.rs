@@ -4,7 +4,7 @@ use crate::christoffel;
 use crate::frame::Frame;
 use crate::matrix::{self, Mat, vadd, vscale, vsub};
 use crate::plan::{Block, BlockKind, InputGroup, MatrixId, Output, Plan};
-use crate::route::{ClosedForms, PlanBuilder, Route, Solver, metric_inverse};
+use crate::route::{ClosedForms, PlanBuilder, Route, SharedFactor, Solver, metric_inverse};
 use crate::symbols::StateSymbols;
 use crate::tangent;
 use nhpid_sym::{Ctx, Id, Program};
@@ -107,6 +107,7 @@ impl<'a> Builder<'a> {
                     a: &geo.a,
                     definite: geo.metric_invertible,
                     factor: None,
+                    shared: None,
                 };
             }
             Route::NullSpace(basis) => {
@@ -116,11 +117,25 @@ impl<'a> Builder<'a> {
                     a: &geo.a,
                     definite: geo.metric_invertible,
                     factor: None,
+                    shared: None,
                 };
             }
             Route::Closed(_) | Route::Kkt => {}
         }
         self.full_solver()
+    }
+
+    /// [`Self::solver`], factorising by a call of the `projection_factor` block when the
+    /// model has one (`shared`) instead of in the block.
+    fn sharing_solver<'s>(&self, shared: Option<&'s SharedFactor>) -> Solver<'s>
+    where
+        'a: 's,
+    {
+        let mut solver = self.solver();
+        if let Solver::Reduced { shared: s, .. } | Solver::Basis { shared: s, .. } = &mut solver {
+            *s = shared;
+        }
+        solver
     }
 
     /// A solver that also returns multipliers (closed forms or the full KKT system).
@@ -160,8 +175,20 @@ impl<'a> Builder<'a> {
 
     /// Build every block this system supports, in [`BlockKind::ALL`] order, around the `rhs`
     /// block already built on this route (the route choice builds it to cost it).
+    ///
+    /// On the reduced and null-space routes `projected_gradient`, `pid` and `integral` call one
+    /// `projection_factor` block for their factorisation; `rhs` keeps its own, solved with
+    /// twice (the route choice costs it alone, and it is the simulator's inner loop).
     pub fn all(&mut self, rhs: Block) -> Vec<Block> {
         debug_assert_eq!(rhs.kind, BlockKind::Rhs);
+        let shared = SharedFactor::new(
+            self.ctx,
+            self.route,
+            &self.geo.g,
+            &self.geo.a,
+            self.geo.metric_invertible,
+        );
+        let shared = shared.as_ref();
         let mut blocks = vec![
             self.metric(),
             self.christoffel(),
@@ -170,12 +197,13 @@ impl<'a> Builder<'a> {
             self.constraint_rate(),
             self.morse_differential(),
             self.projections(),
-            self.projected_gradient(),
         ];
+        blocks.extend(shared.map(|s| s.block.clone()));
+        blocks.push(self.projected_gradient(shared));
         if self.geo.metric_invertible {
             blocks.push(self.nabla_projection());
         }
-        let pid = self.pid();
+        let pid = self.pid(shared);
         let projected = blocks
             .iter()
             .find(|b| b.kind == BlockKind::ProjectedGradient)
@@ -187,7 +215,7 @@ impl<'a> Builder<'a> {
         let observe = self.observe(&pid);
         blocks.extend([
             pid,
-            self.integral(),
+            self.integral(shared),
             rhs,
             self.energy(),
             self.morse(),
@@ -339,10 +367,10 @@ impl<'a> Builder<'a> {
         (u, gu)
     }
 
-    pub fn projected_gradient(&mut self) -> Block {
+    pub fn projected_gradient(&mut self, shared: Option<&SharedFactor>) -> Block {
         let n = self.n();
         let mut pb = PlanBuilder::new("projected_gradient");
-        let mut solver = self.solver();
+        let mut solver = self.sharing_solver(shared);
         let dv = self.geo.dv.clone();
         let (u, gu) = self.projected(&mut pb, &mut solver, &dv, "grad");
         Self::block(
@@ -521,10 +549,10 @@ impl<'a> Builder<'a> {
         (gamma, pdv)
     }
 
-    pub fn pid(&mut self) -> Block {
+    pub fn pid(&mut self, shared: Option<&SharedFactor>) -> Block {
         let n = self.n();
         let mut pb = PlanBuilder::new("pid");
-        let mut solver = self.solver();
+        let mut solver = self.sharing_solver(shared);
         let (gamma, _) = self.pid_law(&mut pb, &mut solver);
         Self::block(
             BlockKind::Pid,
@@ -558,10 +586,10 @@ impl<'a> Builder<'a> {
         zdot
     }
 
-    pub fn integral(&mut self) -> Block {
+    pub fn integral(&mut self, shared: Option<&SharedFactor>) -> Block {
         let n = self.n();
         let mut pb = PlanBuilder::new("integral");
-        let mut solver = self.solver();
+        let mut solver = self.sharing_solver(shared);
         // P_{D*} dV and dV differ by a covector in D*⊥, which the multiplier absorbs.
         let dv = self.geo.dv.clone();
         let zdot = self.integral_rate(&mut pb, &mut solver, &dv);

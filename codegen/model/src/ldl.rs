@@ -46,6 +46,19 @@ impl SmallInverse {
         })
     }
 
+    /// The inverse's entries (row-major; constants included), what a block sharing the
+    /// factorisation returns ([`crate::route::SharedFactor`]).
+    pub(crate) fn entries(&self) -> Vec<Id> {
+        self.inv.data.clone()
+    }
+
+    /// The same inverse with each entry `e` replaced by `f(e)` (a caller's call results).
+    pub(crate) fn map(&self, f: impl Fn(Id) -> Id) -> SmallInverse {
+        SmallInverse {
+            inv: self.inv.map(f),
+        }
+    }
+
     /// `M⁻¹ b`, bound to auxiliaries `LABEL_i`.
     pub fn solve(&self, ctx: &mut Ctx, pb: &mut PlanBuilder, label: &str, b: &[Id]) -> Vec<Id> {
         let x = self.inv.mul_vec(ctx, b);
@@ -113,6 +126,21 @@ impl Ldl {
             }
         }
         Ldl { dim, l, dinv }
+    }
+
+    /// `L`'s entries (row-major, constants included) then the reciprocal pivots: what a block
+    /// sharing the factorisation returns ([`crate::route::SharedFactor`]).
+    pub(crate) fn entries(&self) -> Vec<Id> {
+        [&self.l[..], &self.dinv[..]].concat()
+    }
+
+    /// The same factorisation with each entry `e` replaced by `f(e)` (a caller's call results).
+    pub(crate) fn map(&self, f: impl Fn(Id) -> Id) -> Ldl {
+        Ldl {
+            dim: self.dim,
+            l: self.l.iter().map(|&e| f(e)).collect(),
+            dinv: self.dinv.iter().map(|&e| f(e)).collect(),
+        }
     }
 
     /// `M⁻¹ b` by forward substitution, scaling and back substitution; the result is bound to

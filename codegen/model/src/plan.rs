@@ -170,6 +170,9 @@ pub enum BlockKind {
     MorseDifferential,
     /// `projections`: `P_D`, `P_{D*}`, `P_{D*⊥}`.
     Projections,
+    /// `projection_factor`: the factorisation a numeric route's primal solves share (a private
+    /// helper of `projected_gradient`, `pid` and `integral`; see [`BlockKind::is_helper`]).
+    ProjectionFactor,
     /// `projected_gradient`: `P_D grad V`, `P_{D*} dV`.
     ProjectedGradient,
     /// `nabla_projection`: `∇_v P_{D*⊥}` (needs `G⁻¹`).
@@ -202,7 +205,7 @@ pub enum BlockKind {
 
 impl BlockKind {
     /// All kinds, in the fixed order blocks appear in generated code.
-    pub const ALL: [BlockKind; 21] = [
+    pub const ALL: [BlockKind; 22] = [
         BlockKind::Metric,
         BlockKind::Christoffel,
         BlockKind::Coriolis,
@@ -210,6 +213,7 @@ impl BlockKind {
         BlockKind::ConstraintRate,
         BlockKind::MorseDifferential,
         BlockKind::Projections,
+        BlockKind::ProjectionFactor,
         BlockKind::ProjectedGradient,
         BlockKind::NablaProjection,
         BlockKind::ConstraintForce,
@@ -236,6 +240,7 @@ impl BlockKind {
             BlockKind::ConstraintRate => "constraint_rate",
             BlockKind::MorseDifferential => "morse_differential",
             BlockKind::Projections => "projections",
+            BlockKind::ProjectionFactor => "projection_factor",
             BlockKind::ProjectedGradient => "projected_gradient",
             BlockKind::NablaProjection => "nabla_projection",
             BlockKind::ConstraintForce => "constraint_force",
@@ -251,6 +256,12 @@ impl BlockKind {
             BlockKind::Actuation => "actuation",
             BlockKind::ControllerStep => "controller_step",
         }
+    }
+
+    /// Whether the block is a private helper of other blocks rather than a paper quantity:
+    /// generated code emits it as a private method, and adapters never call it.
+    pub fn is_helper(self) -> bool {
+        self == BlockKind::ProjectionFactor
     }
 
     /// The paper quantity, with the equation label of the paper's source where it has one.
@@ -274,6 +285,9 @@ impl BlockKind {
             }
             BlockKind::Projections => {
                 "The projections `P_D` (vectors), `P_{D*}` and `P_{D*⊥}` (covectors) at `q` (eqs. `eqnmechD`, `eqnmechDperp`)."
+            }
+            BlockKind::ProjectionFactor => {
+                "The entries of the factorisation the projections solve with on this route (the reduced KKT system's or the reduced metric's), computed once for the blocks that call it."
             }
             BlockKind::ProjectedGradient => {
                 "`P_D grad V` (tangent) and `P_{D*} dV` (cotangent); the D-critical set is where the residual `P_{D*} dV` vanishes."

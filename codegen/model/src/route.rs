@@ -9,7 +9,7 @@
 use crate::ldl::{ADJUGATE_MAX, Ldl, STRAIGHT_LINE_MAX, SmallInverse};
 use crate::matrix::Mat;
 use crate::nullspace::{self, Basis};
-use crate::plan::{FactorId, MatrixId, Step};
+use crate::plan::{Block, BlockKind, FactorId, InputGroup, MatrixId, Output, Plan, Step};
 use nhpid_sym::{Ctx, Id, SymbolKind};
 
 /// Which projection route a model uses.
@@ -274,12 +274,51 @@ impl PlanBuilder {
     /// auxiliaries of its outputs, flattened. The caller must read every input group the callee
     /// reads.
     pub fn call(&mut self, ctx: &mut Ctx, callee: &crate::plan::Block) -> Vec<Id> {
+        let results = self.result_symbols(ctx, callee.name(), callee.output_len());
+        self.push_call(callee, results)
+    }
+
+    /// [`Self::call`] of a block whose outputs are auxiliaries of its own plan (a helper's
+    /// entries), each result named in this block as the auxiliary it stands for: the helper's
+    /// `aux:projection_factor:rkkt_inv_3` is `aux:pid:rkkt_inv_3` here, the name `pid`'s own
+    /// factorisation gave it. Symbols order the canonical sums, so the solves keep their
+    /// operand order (and their instruction count).
+    fn call_renamed(&mut self, ctx: &mut Ctx, callee: &Block) -> Vec<Id> {
+        let mut labels: Vec<(String, String)> = Vec::new();
+        let results = callee
+            .output_exprs()
+            .into_iter()
+            .map(|e| {
+                let name = match ctx.node(e) {
+                    nhpid_sym::Node::Sym { name, .. } => name.to_string(),
+                    _ => unreachable!("a helper's outputs are auxiliaries of its plan"),
+                };
+                let last = name.rsplit(':').next().unwrap_or(&name);
+                let (label, index) = last.rsplit_once('_').expect("aux:BLOCK:LABEL_i");
+                let label = match labels.iter().find(|(l, _)| l == label) {
+                    Some((_, unique)) => unique.clone(),
+                    None => {
+                        let unique = self.unique_label(label);
+                        labels.push((label.to_string(), unique.clone()));
+                        unique
+                    }
+                };
+                ctx.symbol(
+                    &format!("aux:{}:{label}_{index}", self.block),
+                    SymbolKind::Auxiliary,
+                )
+            })
+            .collect();
+        self.push_call(callee, results)
+    }
+
+    fn push_call(&mut self, callee: &Block, results: Vec<Id>) -> Vec<Id> {
         // Callers read results entry by entry; matrices would need a layout convention.
         assert!(
             callee.outputs.iter().all(|o| o.cols == 1),
             "a called block returns scalars and vectors"
         );
-        let results = self.result_symbols(ctx, callee.name(), callee.output_len());
+        assert_eq!(results.len(), callee.output_len());
         self.steps.push(Step::Call {
             block: callee.kind,
             results: results.clone(),
@@ -520,13 +559,15 @@ pub enum Solver<'a> {
         definite: bool,
         factor: Option<Factorisation>,
     },
-    /// Reduced after symbolic elimination; the reduced factorisation is created lazily.
+    /// Reduced after symbolic elimination; the reduced factorisation is created lazily (or
+    /// taken from `shared`, the model's `projection_factor` block).
     Reduced {
         elim: &'a Elimination,
         g: &'a Mat,
         a: &'a Mat,
         definite: bool,
         factor: Option<(Factorisation, Mat)>,
+        shared: Option<&'a SharedFactor>,
     },
     /// A basis `S = E T` of `D` (the null-space route); the `k × k` reduced metric `TᵀĜT` is
     /// factorised lazily, kept with `Ĝ = EᵀGE` and `A_S`.
@@ -538,6 +579,7 @@ pub enum Solver<'a> {
         /// multipliers reads it (`TᵀĜT` is definite either way).
         definite: bool,
         factor: Option<(Factorisation, Mat, Mat)>,
+        shared: Option<&'a SharedFactor>,
     },
 }
 
@@ -556,10 +598,19 @@ impl Solver<'_> {
             g: gm,
             a,
             factor,
+            shared,
             ..
         } = self
         {
-            return basis_primal(ctx, pb, label, basis, gm, a, factor, g, h);
+            if factor.is_none() {
+                let system = BasisSystem::new(ctx, basis, gm, a);
+                let f = match shared {
+                    Some(shared) => shared.factorisation(ctx, pb),
+                    None => system.factorise(ctx, pb),
+                };
+                *factor = Some((f, system.ghat, system.a_s));
+            }
+            return basis_primal(ctx, pb, label, basis, gm, factor, g, h);
         }
         let Solver::Reduced {
             elim,
@@ -567,31 +618,28 @@ impl Solver<'_> {
             a,
             definite,
             factor,
+            shared,
         } = self
         else {
             return self.kkt(ctx, pb, label, g, h).0;
         };
         let k = elim.free();
         if factor.is_none() {
-            // Ĝ = EᵀGE, Â = A_S E, reduced K = [[Ĝ, Âᵀ], [Â, 0]].
-            let ge = gm.mul(ctx, &elim.e);
-            let ghat = elim.e.transpose().mul(ctx, &ge);
-            let s = elim.remaining.len();
-            let a_s = Mat::from_fn(s, a.cols, |i, j| a.get(elim.remaining[i], j));
-            let ahat = a_s.mul(ctx, &elim.e);
-            let entries = kkt_entries(ctx, &ghat, &ahat);
-            let dim = k + s;
-            let f = Factorisation::new(
-                ctx,
-                pb,
-                "rkkt",
-                "reduced KKT",
-                dim,
-                &entries,
-                *definite,
-                STRAIGHT_LINE_MAX,
-            );
-            *factor = Some((f, a_s));
+            let system = ReducedSystem::new(ctx, elim, gm, a);
+            let f = match shared {
+                Some(shared) => shared.factorisation(ctx, pb),
+                None => Factorisation::new(
+                    ctx,
+                    pb,
+                    "rkkt",
+                    "reduced KKT",
+                    system.dim,
+                    &system.entries,
+                    *definite,
+                    STRAIGHT_LINE_MAX,
+                ),
+            };
+            *factor = Some((f, system.a_s));
         }
         let (f, a_s) = factor.as_ref().expect("just set");
         let ehat = &elim.e;
@@ -721,7 +769,7 @@ impl Solver<'_> {
 
 /// The primal part of a KKT solve through a basis `S = E T` of `D`:
 /// `e0 = F h_R`, `r_S = h_S − A_S e0`, `w0 = P r_S`, then `TᵀĜT y = Tᵀ(Eᵀ(g − G e0) − Ĝ w0)`,
-/// `u = E (T y + w0) + e0`.
+/// `u = E (T y + w0) + e0`, with `factor` the factorisation of `TᵀĜT`, `Ĝ` and `A_S`.
 #[allow(clippy::too_many_arguments)]
 fn basis_primal(
     ctx: &mut Ctx,
@@ -729,53 +777,11 @@ fn basis_primal(
     label: &str,
     basis: &Basis,
     gm: &Mat,
-    a: &Mat,
-    factor: &mut Option<(Factorisation, Mat, Mat)>,
+    factor: &Option<(Factorisation, Mat, Mat)>,
     g: &[Id],
     h: Option<&[Id]>,
 ) -> Vec<Id> {
     let (outer, inner) = (&basis.outer, &basis.inner);
-    if factor.is_none() {
-        let ge = gm.mul(ctx, &outer.e);
-        let ghat = outer.e.transpose().mul(ctx, &ge);
-        let gt = ghat.mul(ctx, &inner.e);
-        // Small, and its entries often simplify (the unicycle's `m cos²θ + m sin²θ = m`). The
-        // trig normal form expands products, which for long entries (the N-trailer's, 400
-        // flops at N = 3) costs more time than it saves, and flops: keep the cheaper, and try
-        // only short entries.
-        let m = inner.e.transpose().mul(ctx, &gt);
-        let plain = flops(ctx, &m.data);
-        let m = if plain <= SIMPLIFY_MAX_FLOPS {
-            let simple = m.map(|e| ctx.simplify(e));
-            if flops(ctx, &simple.data) < plain {
-                simple
-            } else {
-                m
-            }
-        } else {
-            m
-        };
-        let s = outer.remaining.len();
-        let a_s = Mat::from_fn(s, a.cols, |i, j| a.get(outer.remaining[i], j));
-        let k = m.rows;
-        let diagonal_params =
-            m.is_diagonal(ctx) && (0..k).all(|i| nullspace::param_only(ctx, m.get(i, i)));
-        let f = if diagonal_params {
-            Factorisation::Diagonal((0..k).map(|i| m.get(i, i)).collect())
-        } else {
-            Factorisation::new(
-                ctx,
-                pb,
-                "basis",
-                "reduced metric",
-                k,
-                &m.data,
-                true,
-                STRAIGHT_LINE_MAX,
-            )
-        };
-        *factor = Some((f, ghat, a_s));
-    }
     let (f, ghat, a_s) = factor.as_ref().expect("just set");
     let n = gm.rows;
     let zero = ctx.zero();
@@ -804,6 +810,237 @@ fn basis_primal(
     let w = crate::matrix::vadd(ctx, &ty, &w0);
     let ew = outer.e.mul_vec(ctx, &w);
     crate::matrix::vadd(ctx, &ew, &e0)
+}
+
+/// The reduced KKT system of an elimination, `[[Ĝ, Âᵀ], [Â, 0]]` with `Ĝ = EᵀGE` and
+/// `Â = A_S E` (row-major `entries`), and the remaining rows `A_S` its right-hand side reads.
+struct ReducedSystem {
+    dim: usize,
+    entries: Vec<Id>,
+    a_s: Mat,
+}
+
+impl ReducedSystem {
+    fn new(ctx: &mut Ctx, elim: &Elimination, gm: &Mat, a: &Mat) -> ReducedSystem {
+        let ge = gm.mul(ctx, &elim.e);
+        let ghat = elim.e.transpose().mul(ctx, &ge);
+        let s = elim.remaining.len();
+        let a_s = Mat::from_fn(s, a.cols, |i, j| a.get(elim.remaining[i], j));
+        let ahat = a_s.mul(ctx, &elim.e);
+        ReducedSystem {
+            dim: elim.free() + s,
+            entries: kkt_entries(ctx, &ghat, &ahat),
+            a_s,
+        }
+    }
+}
+
+/// The null-space route's reduced metric `TᵀĜT` (`m`), with `Ĝ = EᵀGE` and `A_S`, which the
+/// right-hand side reads.
+struct BasisSystem {
+    m: Mat,
+    ghat: Mat,
+    a_s: Mat,
+    /// `m` is diagonal with parameter-only entries: solved by division, no plan step.
+    diagonal_params: bool,
+}
+
+impl BasisSystem {
+    fn new(ctx: &mut Ctx, basis: &Basis, gm: &Mat, a: &Mat) -> BasisSystem {
+        let (outer, inner) = (&basis.outer, &basis.inner);
+        let ge = gm.mul(ctx, &outer.e);
+        let ghat = outer.e.transpose().mul(ctx, &ge);
+        let gt = ghat.mul(ctx, &inner.e);
+        // Small, and its entries often simplify (the unicycle's `m cos²θ + m sin²θ = m`). The
+        // trig normal form expands products, which for long entries (the N-trailer's, 400
+        // flops at N = 3) costs more time than it saves, and flops: keep the cheaper, and try
+        // only short entries.
+        let m = inner.e.transpose().mul(ctx, &gt);
+        let plain = flops(ctx, &m.data);
+        let m = if plain <= SIMPLIFY_MAX_FLOPS {
+            let simple = m.map(|e| ctx.simplify(e));
+            if flops(ctx, &simple.data) < plain {
+                simple
+            } else {
+                m
+            }
+        } else {
+            m
+        };
+        let s = outer.remaining.len();
+        let a_s = Mat::from_fn(s, a.cols, |i, j| a.get(outer.remaining[i], j));
+        let k = m.rows;
+        let diagonal_params =
+            m.is_diagonal(ctx) && (0..k).all(|i| nullspace::param_only(ctx, m.get(i, i)));
+        BasisSystem {
+            m,
+            ghat,
+            a_s,
+            diagonal_params,
+        }
+    }
+
+    /// The factorisation of `TᵀĜT` in `pb` (positive definite whatever `G` is).
+    fn factorise(&self, ctx: &mut Ctx, pb: &mut PlanBuilder) -> Factorisation {
+        let k = self.m.rows;
+        if self.diagonal_params {
+            Factorisation::Diagonal((0..k).map(|i| self.m.get(i, i)).collect())
+        } else {
+            Factorisation::new(
+                ctx,
+                pb,
+                "basis",
+                "reduced metric",
+                k,
+                &self.m.data,
+                true,
+                STRAIGHT_LINE_MAX,
+            )
+        }
+    }
+}
+
+/// The factorisation a numeric route's primal solves use, computed once by the model's
+/// `projection_factor` block and called by the blocks that solve with it (`pid`, `integral`,
+/// `projected_gradient`), so generated code holds one copy of the reduced system instead of
+/// one per block. The block returns the factorisation's entries (a called block returns
+/// vectors, not a factorisation): a straight-line one's (the adjugate's inverse, or `LDLᵀ`'s
+/// `L` and reciprocal pivots), each caller solving with them; or, for a numeric LU, the
+/// matrix, each caller factorising it. Both stay straight-line arithmetic, so the block itself
+/// cannot fail: a vanishing pivot shows in the callers' checked results.
+#[derive(Clone, Debug)]
+pub struct SharedFactor {
+    /// The `projection_factor` block.
+    pub block: Block,
+    /// The factorisation over the block's auxiliaries.
+    shape: Shape,
+    /// The block's output: the non-constant entries of `shape`, in order.
+    entries: Vec<Id>,
+}
+
+#[derive(Clone, Debug)]
+enum Shape {
+    Inverse(SmallInverse),
+    Ldl(Ldl),
+    /// The matrix, for a pivoted LU in each caller (its factors are run-time values).
+    Numeric {
+        label: &'static str,
+        what: &'static str,
+        dim: usize,
+        matrix: Vec<Id>,
+    },
+}
+
+impl SharedFactor {
+    /// The shared factorisation of `route`'s primal solves (`g`, `a`: the metric and the
+    /// constraints; `definite`: `G` is positive definite); `None` on routes whose solves have
+    /// nothing to share (closed forms, the full KKT system, or a diagonal reduced metric of
+    /// parameters, which is divided by in place).
+    pub fn new(
+        ctx: &mut Ctx,
+        route: &Route,
+        g: &Mat,
+        a: &Mat,
+        definite: bool,
+    ) -> Option<SharedFactor> {
+        let mut pb = PlanBuilder::new(BlockKind::ProjectionFactor.name());
+        let (label, what, dim, entries, definite) = match route {
+            Route::Reduced(elim) => {
+                let system = ReducedSystem::new(ctx, elim, g, a);
+                ("rkkt", "reduced KKT", system.dim, system.entries, definite)
+            }
+            Route::NullSpace(basis) => {
+                let system = BasisSystem::new(ctx, basis, g, a);
+                if system.diagonal_params {
+                    return None;
+                }
+                let k = system.m.rows;
+                ("basis", "reduced metric", k, system.m.data, true)
+            }
+            Route::Closed(_) | Route::Kkt => return None,
+        };
+        // The choice `Factorisation::new` makes, without the LU step.
+        let small = (definite && dim <= ADJUGATE_MAX)
+            .then(|| SmallInverse::new(ctx, &mut pb, label, dim, &entries))
+            .flatten();
+        let (shape, name) = match small {
+            Some(inv) => (Shape::Inverse(inv), format!("{label}_inv")),
+            None if definite && dim <= STRAIGHT_LINE_MAX => (
+                Shape::Ldl(Ldl::new(ctx, &mut pb, label, dim, &entries)),
+                format!("{label}_ldl"),
+            ),
+            None => {
+                let matrix = pb.compute(ctx, label, &entries);
+                let shape = Shape::Numeric {
+                    label,
+                    what,
+                    dim,
+                    matrix,
+                };
+                (shape, label.to_string())
+            }
+        };
+        let entries: Vec<Id> = match &shape {
+            Shape::Inverse(inv) => inv.entries(),
+            Shape::Ldl(ldl) => ldl.entries(),
+            Shape::Numeric { matrix, .. } => matrix.clone(),
+        }
+        .into_iter()
+        .filter(|&e| !ctx.is_const(e))
+        .collect();
+        if entries.is_empty() {
+            return None; // a constant system: nothing computed, nothing to share
+        }
+        let block = Block {
+            kind: BlockKind::ProjectionFactor,
+            inputs: vec![InputGroup::Config, InputGroup::Params],
+            plan: Plan {
+                steps: pb.steps,
+                straight_solves: 0,
+            },
+            outputs: vec![Output {
+                scalar: false,
+                name,
+                rows: entries.len(),
+                cols: 1,
+                exprs: entries.clone(),
+            }],
+        };
+        Some(SharedFactor {
+            block,
+            shape,
+            entries,
+        })
+    }
+
+    /// The factorisation inside a calling block: one [`Step::Call`] of the block, its results
+    /// in place of the block's entries.
+    fn factorisation(&self, ctx: &mut Ctx, pb: &mut PlanBuilder) -> Factorisation {
+        let results = pb.call_renamed(ctx, &self.block);
+        let map: std::collections::HashMap<Id, Id> =
+            self.entries.iter().copied().zip(results).collect();
+        let at = |e: Id| map.get(&e).copied().unwrap_or(e);
+        match &self.shape {
+            Shape::Inverse(inv) => {
+                // Its pivots can vanish: the caller's results are checked.
+                pb.straight_solves += 1;
+                Factorisation::Inverse(inv.map(at))
+            }
+            Shape::Ldl(ldl) => {
+                pb.straight_solves += 1;
+                Factorisation::Straight(ldl.map(at))
+            }
+            Shape::Numeric {
+                label,
+                what,
+                dim,
+                matrix,
+            } => {
+                let m: Vec<Id> = matrix.iter().map(|&e| at(e)).collect();
+                Factorisation::Numeric(pb.factor(ctx, label, what, *dim, &m))
+            }
+        }
+    }
 }
 
 /// Reduced metrics up to this many flops are simplified (see [`basis_primal`]).

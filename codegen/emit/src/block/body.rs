@@ -374,6 +374,7 @@ fn callee_what(kind: BlockKind) -> String {
         BlockKind::Rhs => "The closed loop `(v̇, ż)`".into(),
         BlockKind::Pid => "The control `γ`".into(),
         BlockKind::ProjectedGradient => "`P_{D*} dV`".into(),
+        BlockKind::ProjectionFactor => "The factorisation of the projections".into(),
         other => format!("The values of `{}`", other.name()),
     }
 }

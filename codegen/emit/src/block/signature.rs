@@ -96,9 +96,18 @@ pub fn method(
         ty
     };
     let method = ident(block.kind.name());
+    // A helper serves the other methods only (its entries mean nothing on their own), and is
+    // inlined into each: its callers evaluate the same sines and cosines, which the compiler
+    // then computes once (called instead, the N = 3 trailer's `pid` took 1533 instructions
+    // where the inline copy took 1043).
+    let vis = if block.kind.is_helper() {
+        quote!(#[inline(always)])
+    } else {
+        quote!(pub)
+    };
     quote! {
         #docs
-        pub fn #method(&self, #(#params),*) -> #ty {
+        #vis fn #method(&self, #(#params),*) -> #ty {
             #(#body)*
         }
     }
