@@ -668,7 +668,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (4-vector), `multiplier` (4-vector).
         ///
-        /// Cost: 78 add, 107 mul, 9 div, 4 trig (301); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 656 flops.
+        /// Cost: 75 add, 97 mul, 7 div, 4 trig (280); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 656 flops; calls `projection_factor` (131 flops).
         ///
         /// # Errors
         ///
@@ -694,26 +694,22 @@ pub mod ntrailer1 {
             let gamma_dth1 = gamma[3];
             let inv_d = 1.0 / d;
 
+            // The factorisation of the projections: the `projection_factor` block.
+            let basis_inv = self.projection_factor(q);
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_6154fb = j + m * (d * d);
-            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
-            let t_9ae479 = c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m;
-            let t_9866a8 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
-            let basis_0 = s_th0 * (c_th0 * s_th1 * c_th1 * (m + t_6d10d5) + s_th0 * t_9ae479)
-                + c_th0 * (c_th0 * t_9866a8 + s_th0 * s_th1 * c_th1 * (m - t_10b0d3));
-            let basis_1 = j;
-            let basis_inv_0 = 1.0 / basis_0;
-            let basis_inv_1 = 1.0 / basis_1;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let t_6154fb = j + m * (d * d);
+            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
+            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
             let t_44d8dd = dy * s_th0 + dx * c_th0;
             let t_aa2e9d = gamma_dth1 + dth1 * t_6154fb * t_7cac14 * inv_d;
-            let force_0 = basis_inv_0
+            let force_0 = basis_inv[0]
                 * (c_th0
                     * (gamma_dx + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
                         - (dth0
-                            * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3) - s_th0 * t_9866a8)
+                            * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3)
+                                - s_th0 * (s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m))
                             * t_44d8dd
                             + s_th1 * t_aa2e9d * inv_d))
                     + s_th0
@@ -721,9 +717,10 @@ pub mod ntrailer1 {
                             + c_th1 * t_aa2e9d * inv_d
                             + m * -(dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1)
                             - dth0
-                                * (c_th0 * t_9ae479 - s_th0 * s_th1 * c_th1 * (m + t_6d10d5))
+                                * (c_th0 * (c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m)
+                                    - s_th0 * s_th1 * c_th1 * (m + t_6d10d5))
                                 * t_44d8dd));
-            let force_1 = basis_inv_1 * gamma_dth0;
+            let force_1 = basis_inv[1] * gamma_dth0;
             let t_53ac8b = d * m * s_th1;
             let metric_matrix = rows([
                 [2.0 * m, 0.0, 0.0, t_53ac8b],
@@ -1408,7 +1405,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `v_dot` (4-vector).
         ///
-        /// Cost: 36 add, 62 mul, 9 div, 4 trig (214).
+        /// Cost: 33 add, 52 mul, 7 div, 4 trig (193); calls `projection_factor` (131 flops).
         ///
         /// # Errors
         ///
@@ -1438,39 +1435,36 @@ pub mod ntrailer1 {
             let gamma_dth1 = gamma[3];
             let inv_d = 1.0 / d;
 
+            // The factorisation of the projections: the `projection_factor` block.
+            let basis_inv = self.projection_factor(q);
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
-            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
-            let t_9ae479 = c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m;
-            let t_9866a8 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
-            let basis_0 = s_th0 * (c_th0 * s_th1 * c_th1 * (m + t_6d10d5) + s_th0 * t_9ae479)
-                + c_th0 * (c_th0 * t_9866a8 + s_th0 * s_th1 * c_th1 * (m - t_10b0d3));
-            let basis_1 = j;
-            let basis_inv_0 = 1.0 / basis_0;
-            let basis_inv_1 = 1.0 / basis_1;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_bd1ff8 = d_dth1 + gamma_dth1 + dth1 * t_6154fb * t_7cac14 * inv_d;
+            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
+            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
             let t_44d8dd = dy * s_th0 + dx * c_th0;
-            let vdot_0 = basis_inv_0
+            let vdot_0 = basis_inv[0]
                 * (s_th0
                     * (d_dy
                         + gamma_dy
                         + c_th1 * t_bd1ff8 * inv_d
                         + m * -(dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1)
                         - dth0
-                            * (c_th0 * t_9ae479 - s_th0 * s_th1 * c_th1 * (m + t_6d10d5))
+                            * (c_th0 * (c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m)
+                                - s_th0 * s_th1 * c_th1 * (m + t_6d10d5))
                             * t_44d8dd)
                     + c_th0
                         * (d_dx
                             + gamma_dx
                             + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
                             - (dth0
-                                * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3) - s_th0 * t_9866a8)
+                                * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3)
+                                    - s_th0 * (s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m))
                                 * t_44d8dd
                                 + s_th1 * t_bd1ff8 * inv_d)));
-            let vdot_1 = basis_inv_1 * (d_dth0 + gamma_dth0);
+            let vdot_1 = basis_inv[1] * (d_dth0 + gamma_dth0);
 
             let t_942bc5 = vdot_0 * c_th0 - dth0 * s_th0 * t_44d8dd;
             let t_2ed7d5 = vdot_0 * s_th0 + dth0 * c_th0 * t_44d8dd;
@@ -1488,7 +1482,7 @@ pub mod ntrailer1 {
         ///
         /// Returns `(gamma, z_next)`: `gamma` (4-vector), `z_next` (4-vector).
         ///
-        /// Cost: 71 add, 137 mul, 15 div, 4 trig (348).
+        /// Cost: 68 add, 127 mul, 13 div, 4 trig (327); calls `projection_factor` (131 flops).
         ///
         /// # Errors
         ///
@@ -1521,49 +1515,46 @@ pub mod ntrailer1 {
             let period = h;
             let inv_d = 1.0 / d;
 
+            // The factorisation of the projections: the `projection_factor` block.
+            let basis_inv = self.projection_factor(q);
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
             let t_6154fb = j + m * (d * d);
-            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
-            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
-            let t_9ae479 = c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m;
-            let t_9866a8 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
-            let basis_0 = s_th0 * (c_th0 * s_th1 * c_th1 * (m + t_6d10d5) + s_th0 * t_9ae479)
-                + c_th0 * (c_th0 * t_9866a8 + s_th0 * s_th1 * c_th1 * (m - t_10b0d3));
-            let basis_1 = j;
-            let basis_inv_0 = 1.0 / basis_0;
-            let basis_inv_1 = 1.0 / basis_1;
             let t_06a694 = d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb;
-            let z_projected_0 = basis_inv_0
+            let z_projected_0 = basis_inv[0]
                 * (c_th0 * (m * (2.0 * z_dx + d * z_dth1 * s_th1) - s_th1 * t_06a694 * inv_d)
                     + s_th0 * (m * (2.0 * z_dy - d * z_dth1 * c_th1) + c_th1 * t_06a694 * inv_d));
-            let z_projected_1 = basis_inv_1 * j * z_dth0;
+            let z_projected_1 = basis_inv[1] * j * z_dth0;
             let z_p_0 = z_projected_0 * c_th0;
             let z_p_1 = z_projected_0 * s_th0;
             let z_p_2 = z_projected_1;
             let t_84471c = s_th0 * c_th1 - c_th0 * s_th1;
             let z_p_3 = z_projected_0 * t_84471c * inv_d;
-            let grad_0 = basis_inv_0
+            let grad_0 = basis_inv[0]
                 * (s_th0 * (y + s_th1 * c_th1 * inv_d) + c_th0 * (x - s_th1 * s_th1 * inv_d));
-            let grad_1 = basis_inv_1 * s_th0;
+            let grad_1 = basis_inv[1] * s_th0;
             let t_19f6b8 = z_p_0 * c_th1 + z_p_1 * s_th1;
             let t_2fe808 = dth1 * t_6154fb * t_19f6b8 * inv_d + s_th1;
             let t_86e75d = z_p_3 * d * s_th1;
+            let t_6d10d5 = (d * m - t_6154fb * inv_d) * inv_d;
+            let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
             let t_82095b = z_p_0 * c_th0 + z_p_1 * s_th0;
             let t_93ee00 = z_p_3 * d * c_th1;
-            let zdot_0 = basis_inv_0
+            let zdot_0 = basis_inv[0]
                 * (s_th0
                     * (y + c_th1 * t_2fe808 * inv_d + m * dth1 * -(t_86e75d + c_th1 * t_19f6b8)
                         - dth0
-                            * (c_th0 * t_9ae479 - s_th0 * s_th1 * c_th1 * (m + t_6d10d5))
+                            * (c_th0 * (c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m)
+                                - s_th0 * s_th1 * c_th1 * (m + t_6d10d5))
                             * t_82095b)
                     + c_th0
                         * (x + m * dth1 * (s_th1 * t_19f6b8 - t_93ee00)
                             - (dth0
                                 * t_82095b
-                                * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3) - s_th0 * t_9866a8)
+                                * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3)
+                                    - s_th0 * (s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m))
                                 + s_th1 * t_2fe808 * inv_d)));
-            let zdot_1 = basis_inv_1 * s_th0;
+            let zdot_1 = basis_inv[1] * s_th0;
 
             let t_2fec57 = zdot_0 * c_th0 - dth0 * s_th0 * t_82095b;
             let t_4533c4 = zdot_0 * s_th0 + dth0 * c_th0 * t_82095b;

@@ -1553,7 +1553,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (6-vector), `multiplier` (6-vector).
         ///
-        /// Cost: 233 add, 419 mul, 20 div, 8 trig (892); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 1994 flops.
+        /// Cost: 196 add, 355 mul, 8 div, 8 trig (743); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 1994 flops; calls `projection_factor` (346 flops).
         ///
         /// # Errors
         ///
@@ -1585,71 +1585,20 @@ pub mod ntrailer3 {
             let gamma_dth3 = gamma[5];
             let inv_d = 1.0 / d;
 
-            let (s_th3, c_th3) = th3.sin_cos();
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            // The factorisation of the projections: the `projection_factor` block.
+            let rkkt_ldl = self.projection_factor(q);
             let (s_th2, c_th2) = th2.sin_cos();
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d
-                * m
-                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
-                - s_th1 * t_7dea4c * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_bce9b1 = d * m - t_6154fb * inv_d;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
-                - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let rkkt_d0_0 = m
-                * (4.0
-                    - (s_th3 * t_f4c69f
-                        + 3.0 * (s_th1 * s_th1)
-                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                + -(s_th1 * t_8a449e
-                    + t_f4c69f * t_f4c69f * t_bce9b1
-                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
-                    * inv_d;
-            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let rkkt_l0_0 = rkkt_dinv0_0
-                * (m * (c_th3 * t_f4c69f
-                    + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                    + 3.0 * s_th1 * c_th1)
-                    + (c_th1 * t_8a449e
-                        - (t_655514 * t_f4c69f * t_bce9b1
-                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
-                        * inv_d);
-            let (s_th0, c_th0) = th0.sin_cos();
-            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = (c_th1
-                * (c_th1 * t_7dea4c * inv_d
-                    + d * m
-                        * -(3.0 * c_th1
-                            + t_655514 * t_0cb26f
-                            + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
-                - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                    - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
-                    * (c_th1 * t_dc7f48 - c_th2)
-                    + t_655514 * t_655514 * t_bce9b1))
-                * inv_d
-                + m * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                    - 3.0 * (c_th1 * c_th1))
-                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
-            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
-            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
-            let rkkt_d2_0 = j;
-            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 =
-                -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
-            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
+            let (s_th1, c_th1) = th1.sin_cos();
             let t_2aaed9 =
                 dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
             let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
+            let (s_th3, c_th3) = th3.sin_cos();
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let t_6154fb = j + m * (d * d);
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
             let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
@@ -1669,6 +1618,9 @@ pub mod ntrailer3 {
                 - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
                     + t_6154fb * (t_44214e - t_700af9) * inv_d
                     + t_52ad3f);
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
+            let t_7dea4c = j + 3.0 * m * (d * d);
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
@@ -1682,6 +1634,7 @@ pub mod ntrailer3 {
                 - (d * m * (t_0cb26f * (t_44214e - t_700af9) + (t_8871a3 - t_6da001) * t_62d425)
                     - dth1 * t_7cac14 * t_7dea4c * inv_d
                     + t_5aa51b);
+            let t_5a72ba = j + 2.0 * m * (d * d);
             let t_e0a8ad = 0.5
                 * m
                 * (d * d)
@@ -1705,6 +1658,7 @@ pub mod ntrailer3 {
             let t_e5c971 = 4.0 * (dth2 * dth2) * s_th2
                 + 2.0 * (dth3 * dth3) * s_th3
                 + 6.0 * (dth1 * dth1) * s_th1;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_afd2b8 = gamma_dy
                 + m * -(3.0 * dth1 * c_th1 * t_7cac14
                     - (c_th3 * (t_44214e - t_700af9) + 2.0 * c_th2 * (t_8871a3 - t_6da001))
@@ -1712,16 +1666,18 @@ pub mod ntrailer3 {
                 + (c_th1 * t_9743cb
                     - (t_a3b38f * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_22f603))
                     * inv_d
-                - rkkt_l0_0 * t_df2e21;
+                - rkkt_ldl[0] * t_df2e21;
             let force_fwd_1 = t_afd2b8;
             let force_fwd_2 = gamma_dth0;
-            let force_fwd_3 =
-                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l1_0 * t_afd2b8 + rkkt_l0_1 * t_df2e21);
-            let t_010956 = force_fwd_1 * rkkt_dinv1_0 - force_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
-            let force_0 = force_fwd_0 * rkkt_dinv0_0
-                - (force_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1 + rkkt_l0_0 * t_010956);
+            let (s_th0, c_th0) = th0.sin_cos();
+            let force_fwd_3 = -(dth0 * (dy * s_th0 + dx * c_th0)
+                + rkkt_ldl[2] * t_afd2b8
+                + rkkt_ldl[1] * t_df2e21);
+            let t_010956 = force_fwd_1 * rkkt_ldl[4] - force_fwd_3 * rkkt_ldl[6] * rkkt_ldl[2];
+            let force_0 = force_fwd_0 * rkkt_ldl[3]
+                - (force_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1] + rkkt_ldl[0] * t_010956);
             let force_1 = t_010956;
-            let force_2 = force_fwd_2 * rkkt_dinv2_0;
+            let force_2 = force_fwd_2 * rkkt_ldl[5];
             let t_008ae4 = 3.0 * d * m * s_th1;
             let t_83c073 = 2.0 * d * m * s_th2;
             let t_f4bf88 = d * m * s_th3;
@@ -3348,7 +3304,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `v_dot` (6-vector).
         ///
-        /// Cost: 139 add, 240 mul, 20 div, 8 trig (619).
+        /// Cost: 102 add, 174 mul, 8 div, 8 trig (468); calls `projection_factor` (346 flops).
         ///
         /// # Errors
         ///
@@ -3386,71 +3342,19 @@ pub mod ntrailer3 {
             let gamma_dth3 = gamma[5];
             let inv_d = 1.0 / d;
 
-            let (s_th3, c_th3) = th3.sin_cos();
+            // The factorisation of the projections: the `projection_factor` block.
+            let rkkt_ldl = self.projection_factor(q);
             let (s_th1, c_th1) = th1.sin_cos();
+            let t_7cac14 = dx * c_th1 + dy * s_th1;
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let (s_th2, c_th2) = th2.sin_cos();
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d
-                * m
-                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
-                - s_th1 * t_7dea4c * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_bce9b1 = d * m - t_6154fb * inv_d;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
-                - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let rkkt_d0_0 = m
-                * (4.0
-                    - (s_th3 * t_f4c69f
-                        + 3.0 * (s_th1 * s_th1)
-                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                + -(s_th1 * t_8a449e
-                    + t_f4c69f * t_f4c69f * t_bce9b1
-                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
-                    * inv_d;
-            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let rkkt_l0_0 = rkkt_dinv0_0
-                * (m * (c_th3 * t_f4c69f
-                    + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                    + 3.0 * s_th1 * c_th1)
-                    + (c_th1 * t_8a449e
-                        - (t_655514 * t_f4c69f * t_bce9b1
-                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
-                        * inv_d);
-            let (s_th0, c_th0) = th0.sin_cos();
-            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = (c_th1
-                * (c_th1 * t_7dea4c * inv_d
-                    + d * m
-                        * -(3.0 * c_th1
-                            + t_655514 * t_0cb26f
-                            + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
-                - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                    - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
-                    * (c_th1 * t_dc7f48 - c_th2)
-                    + t_655514 * t_655514 * t_bce9b1))
-                * inv_d
-                + m * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                    - 3.0 * (c_th1 * c_th1))
-                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
-            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
-            let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
-            let rkkt_d2_0 = j;
-            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 =
-                -(rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1) + rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0));
-            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
-            let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2)
                 + d * dth1
                     * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
                         + dth1 * (s_th2 * c_th1 - s_th1 * c_th2));
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
             let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
@@ -3461,12 +3365,13 @@ pub mod ntrailer3 {
                 d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
             let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
             let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
             let t_526384 = d_dth1 + gamma_dth1
                 - (d * m * (t_0cb26f * (t_44214e - t_700af9) + (t_8871a3 - t_6da001) * t_62d425)
-                    - dth1 * t_7cac14 * t_7dea4c * inv_d
+                    - dth1 * t_7cac14 * (j + 3.0 * m * (d * d)) * inv_d
                     + 0.5
                         * m
                         * (d * d)
@@ -3476,7 +3381,7 @@ pub mod ntrailer3 {
                                 * -(2.0 * dth2 * (t_2e7c34 - t_43079d) + 2.0 * dth3 * t_efb0fa)));
             let t_fce172 = d_dth2 + gamma_dth2
                 - (d * m * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
-                    + (t_8871a3 - t_6da001) * t_5a72ba * inv_d
+                    + (t_8871a3 - t_6da001) * (j + 2.0 * m * (d * d)) * inv_d
                     + 0.5
                         * m
                         * (d * d)
@@ -3484,9 +3389,10 @@ pub mod ntrailer3 {
                             + 2.0 * dth3 * t_09f138
                             + dth2
                                 * -(2.0 * dth3 * t_e7bb80 + 2.0 * dth1 * (t_43079d - t_2e7c34))));
+            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
             let t_c7675e = d_dth3 + gamma_dth3
                 - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
-                    + t_6154fb * (t_44214e - t_700af9) * inv_d
+                    + (j + m * (d * d)) * (t_44214e - t_700af9) * inv_d
                     + 0.5
                         * m
                         * (d * d)
@@ -3505,6 +3411,7 @@ pub mod ntrailer3 {
                     + (2.0 * s_th2 * (t_8871a3 - t_6da001) + s_th3 * (t_44214e - t_700af9)
                         - 3.0 * dth1 * s_th1 * t_7cac14));
             let vdot_fwd_0 = t_17b9ae;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_214972 = d_dy
                 + gamma_dy
                 + m * -(3.0 * dth1 * c_th1 * t_7cac14
@@ -3517,16 +3424,18 @@ pub mod ntrailer3 {
                 + (c_th1 * t_526384
                     - (t_655514 * t_c7675e + (c_th1 * t_dc7f48 - c_th2) * t_fce172))
                     * inv_d
-                - rkkt_l0_0 * t_17b9ae;
+                - rkkt_ldl[0] * t_17b9ae;
             let vdot_fwd_1 = t_214972;
             let vdot_fwd_2 = d_dth0 + gamma_dth0;
-            let vdot_fwd_3 =
-                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l1_0 * t_214972 + rkkt_l0_1 * t_17b9ae);
-            let t_98cc4d = rkkt_dinv1_0 * vdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
-            let vdot_0 = rkkt_dinv0_0 * vdot_fwd_0
-                - (rkkt_l0_0 * t_98cc4d + rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3);
+            let (s_th0, c_th0) = th0.sin_cos();
+            let vdot_fwd_3 = -(dth0 * (dy * s_th0 + dx * c_th0)
+                + rkkt_ldl[2] * t_214972
+                + rkkt_ldl[1] * t_17b9ae);
+            let t_98cc4d = rkkt_ldl[4] * vdot_fwd_1 - rkkt_ldl[6] * rkkt_ldl[2] * vdot_fwd_3;
+            let vdot_0 = rkkt_ldl[3] * vdot_fwd_0
+                - (rkkt_ldl[0] * t_98cc4d + rkkt_ldl[6] * rkkt_ldl[1] * vdot_fwd_3);
             let vdot_1 = t_98cc4d;
-            let vdot_2 = rkkt_dinv2_0 * vdot_fwd_2;
+            let vdot_2 = rkkt_ldl[5] * vdot_fwd_2;
 
             let v_dot = SVector::from([
                 vdot_0,
@@ -3548,7 +3457,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(gamma, z_next)`: `gamma` (6-vector), `z_next` (6-vector).
         ///
-        /// Cost: 283 add, 489 mul, 30 div, 8 trig (1052).
+        /// Cost: 246 add, 425 mul, 18 div, 8 trig (903); calls `projection_factor` (346 flops).
         ///
         /// # Errors
         ///
@@ -3587,73 +3496,26 @@ pub mod ntrailer3 {
             let period = h;
             let inv_d = 1.0 / d;
 
-            let (s_th3, c_th3) = th3.sin_cos();
+            // The factorisation of the projections: the `projection_factor` block.
+            let rkkt_ldl = self.projection_factor(q);
             let (s_th1, c_th1) = th1.sin_cos();
+            let (s_th3, c_th3) = th3.sin_cos();
             let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let (s_th2, c_th2) = th2.sin_cos();
             let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
             let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d
-                * m
-                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
-                - s_th1 * t_7dea4c * inv_d;
             let t_6154fb = j + m * (d * d);
-            let t_bce9b1 = d * m - t_6154fb * inv_d;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
-                - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let rkkt_d0_0 = m
-                * (4.0
-                    - (s_th3 * t_f4c69f
-                        + 3.0 * (s_th1 * s_th1)
-                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                + -(s_th1 * t_8a449e
-                    + t_f4c69f * t_f4c69f * t_bce9b1
-                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
-                    * inv_d;
-            let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let rkkt_l0_0 = rkkt_dinv0_0
-                * (m * (c_th3 * t_f4c69f
-                    + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                    + 3.0 * s_th1 * c_th1)
-                    + (c_th1 * t_8a449e
-                        - (t_655514 * t_f4c69f * t_bce9b1
-                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
-                        * inv_d);
-            let (s_th0, c_th0) = th0.sin_cos();
-            let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = (c_th1
-                * (c_th1 * t_7dea4c * inv_d
-                    + d * m
-                        * -(3.0 * c_th1
-                            + t_655514 * t_0cb26f
-                            + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
-                - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                    - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
-                    * (c_th1 * t_dc7f48 - c_th2)
-                    + t_655514 * t_655514 * t_bce9b1))
-                * inv_d
-                + m * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                    - 3.0 * (c_th1 * c_th1))
-                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
-            let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
-            let rkkt_l1_0 = rkkt_dinv1_0 * -(rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1 + c_th0);
-            let rkkt_d2_0 = j;
-            let rkkt_dinv2_0 = 1.0 / rkkt_d2_0;
-            let rkkt_d3_0 =
-                -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
-            let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
             let t_b5bf35 = z_dth3 * t_6154fb
                 + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
                     + d * (z_dx * s_th3 - z_dy * c_th3));
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
+            let t_7dea4c = j + 3.0 * m * (d * d);
             let t_952dda = m
                 * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
                     + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
                 + z_dth1 * t_7dea4c;
+            let t_5a72ba = j + 2.0 * m * (d * d);
             let t_1e3b3a = m
                 * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
                     + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
@@ -3664,22 +3526,23 @@ pub mod ntrailer3 {
                     + m * (4.0 * z_dx
                         + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2));
             let z_projected_fwd_0 = t_15bd4d;
+            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let t_78ceb1 = m
                 * (d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
                     + 4.0 * z_dy)
                 + (c_th1 * t_952dda
                     - (t_655514 * t_b5bf35 + t_1e3b3a * (c_th1 * t_dc7f48 - c_th2)))
                     * inv_d
-                - rkkt_l0_0 * t_15bd4d;
+                - rkkt_ldl[0] * t_15bd4d;
             let z_projected_fwd_1 = t_78ceb1;
             let z_projected_fwd_2 = j * z_dth0;
-            let z_projected_fwd_3 = -(rkkt_l1_0 * t_78ceb1 + rkkt_l0_1 * t_15bd4d);
+            let z_projected_fwd_3 = -(rkkt_ldl[2] * t_78ceb1 + rkkt_ldl[1] * t_15bd4d);
             let t_3b5c01 =
-                rkkt_dinv1_0 * z_projected_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * z_projected_fwd_3;
-            let z_projected_0 = rkkt_dinv0_0 * z_projected_fwd_0
-                - (rkkt_l0_0 * t_3b5c01 + rkkt_dinv3_0 * rkkt_l0_1 * z_projected_fwd_3);
+                rkkt_ldl[4] * z_projected_fwd_1 - rkkt_ldl[6] * rkkt_ldl[2] * z_projected_fwd_3;
+            let z_projected_0 = rkkt_ldl[3] * z_projected_fwd_0
+                - (rkkt_ldl[0] * t_3b5c01 + rkkt_ldl[6] * rkkt_ldl[1] * z_projected_fwd_3);
             let z_projected_1 = t_3b5c01;
-            let z_projected_2 = rkkt_dinv2_0 * z_projected_fwd_2;
+            let z_projected_2 = rkkt_ldl[5] * z_projected_fwd_2;
             let z_p_0 = z_projected_0;
             let z_p_1 = z_projected_1;
             let z_p_2 = z_projected_2;
@@ -3694,15 +3557,16 @@ pub mod ntrailer3 {
             let grad_fwd_0 = t_fd9232;
             let t_9ad3a0 = y
                 + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514)) * inv_d
-                - rkkt_l0_0 * t_fd9232;
+                - rkkt_ldl[0] * t_fd9232;
             let grad_fwd_1 = t_9ad3a0;
+            let (s_th0, c_th0) = th0.sin_cos();
             let grad_fwd_2 = s_th0;
-            let grad_fwd_3 = -(rkkt_l0_1 * t_fd9232 + rkkt_l1_0 * t_9ad3a0);
-            let t_b3dedb = grad_fwd_1 * rkkt_dinv1_0 - grad_fwd_3 * rkkt_dinv3_0 * rkkt_l1_0;
-            let grad_0 = grad_fwd_0 * rkkt_dinv0_0
-                - (grad_fwd_3 * rkkt_dinv3_0 * rkkt_l0_1 + rkkt_l0_0 * t_b3dedb);
+            let grad_fwd_3 = -(rkkt_ldl[1] * t_fd9232 + rkkt_ldl[2] * t_9ad3a0);
+            let t_b3dedb = grad_fwd_1 * rkkt_ldl[4] - grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[2];
+            let grad_0 = grad_fwd_0 * rkkt_ldl[3]
+                - (grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1] + rkkt_ldl[0] * t_b3dedb);
             let grad_1 = t_b3dedb;
-            let grad_2 = grad_fwd_2 * rkkt_dinv2_0;
+            let grad_2 = grad_fwd_2 * rkkt_ldl[5];
             let t_19f6b8 = z_p_0 * c_th1 + z_p_1 * s_th1;
             let t_e72332 = z_p_3
                 * d
@@ -3783,17 +3647,17 @@ pub mod ntrailer3 {
                         + 4.0 * z_p_4 * dth2 * s_th2)
                     + (3.0 * dth1 * c_th1 * t_19f6b8
                         - (2.0 * c_th2 * (t_3eb645 - t_e72332) + c_th3 * (t_8f3f1e - t_020989))))
-                - rkkt_l0_0 * t_52f579;
+                - rkkt_ldl[0] * t_52f579;
             let zdot_fwd_1 = t_146b6f;
             let zdot_fwd_2 = s_th0;
             let zdot_fwd_3 = -(dth0 * (z_p_0 * c_th0 + z_p_1 * s_th0)
-                + rkkt_l1_0 * t_146b6f
-                + rkkt_l0_1 * t_52f579);
-            let t_a52d1e = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
-            let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
-                - (rkkt_dinv3_0 * rkkt_l0_1 * zdot_fwd_3 + rkkt_l0_0 * t_a52d1e);
+                + rkkt_ldl[2] * t_146b6f
+                + rkkt_ldl[1] * t_52f579);
+            let t_a52d1e = rkkt_ldl[4] * zdot_fwd_1 - rkkt_ldl[6] * rkkt_ldl[2] * zdot_fwd_3;
+            let zdot_0 = rkkt_ldl[3] * zdot_fwd_0
+                - (rkkt_ldl[6] * rkkt_ldl[1] * zdot_fwd_3 + rkkt_ldl[0] * t_a52d1e);
             let zdot_1 = t_a52d1e;
-            let zdot_2 = rkkt_dinv2_0 * zdot_fwd_2;
+            let zdot_2 = rkkt_ldl[5] * zdot_fwd_2;
 
             let t_631f77 = grad_1 * c_th1 - grad_0 * s_th1;
             let t_319be9 =

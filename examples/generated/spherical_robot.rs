@@ -867,7 +867,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(paper, multiplier)`: `paper` (5-vector), `multiplier` (5-vector).
         ///
-        /// Cost: 117 add, 140 mul, 9 div (293); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 960 flops.
+        /// Cost: 97 add, 94 mul (191); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 960 flops; calls `projection_factor` (102 flops).
         ///
         /// # Errors
         ///
@@ -900,31 +900,8 @@ pub mod spherical_robot {
             let gamma_dx = gamma[3];
             let gamma_dy = gamma[4];
 
-            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
-            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
-            let rkkt_1 = t_978413;
-            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
-            let rkkt_2 = t_ce77f1;
-            let rkkt_3 = t_978413;
-            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
-            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
-            let rkkt_5 = t_087900;
-            let rkkt_6 = t_ce77f1;
-            let rkkt_7 = t_087900;
-            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
-            let t_d501c1 = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
-            let t_32e29a = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
-            let t_2e7d30 = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
-            let t_80d3d3 = rkkt_1 * t_d501c1 + rkkt_2 * t_32e29a + rkkt_0 * t_2e7d30;
-            let rkkt_inv_0 = t_2e7d30 / t_80d3d3;
-            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_80d3d3;
-            let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_80d3d3;
-            let rkkt_inv_3 = t_d501c1 / t_80d3d3;
-            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_80d3d3;
-            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_80d3d3;
-            let rkkt_inv_6 = t_32e29a / t_80d3d3;
-            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_80d3d3;
-            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_80d3d3;
+            // The factorisation of the projections: the `projection_factor` block.
+            let rkkt_inv = self.projection_factor(q);
             let t_93e43a = 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2);
             let t_5bf46d = q01 * w2 - q02 * w1;
             let t_3aaf39 = q02 * w0 - q00 * w2;
@@ -945,9 +922,9 @@ pub mod spherical_robot {
             let t_65791a = gamma_w2
                 + r * (q12 * (gamma_dx + m * r * t_7ac695) - q02 * (gamma_dy + m * r * t_ef10b8))
                 - t_827457;
-            let force_0 = rkkt_inv_1 * t_da68b8 + rkkt_inv_0 * t_121ec0 + rkkt_inv_2 * t_65791a;
-            let force_1 = rkkt_inv_3 * t_121ec0 + rkkt_inv_4 * t_da68b8 + rkkt_inv_5 * t_65791a;
-            let force_2 = rkkt_inv_8 * t_65791a + rkkt_inv_6 * t_121ec0 + rkkt_inv_7 * t_da68b8;
+            let force_0 = rkkt_inv[1] * t_da68b8 + rkkt_inv[0] * t_121ec0 + rkkt_inv[2] * t_65791a;
+            let force_1 = rkkt_inv[3] * t_121ec0 + rkkt_inv[4] * t_da68b8 + rkkt_inv[5] * t_65791a;
+            let force_2 = rkkt_inv[8] * t_65791a + rkkt_inv[6] * t_121ec0 + rkkt_inv[7] * t_da68b8;
             let metric_matrix = rows([
                 [j0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, j1, 0.0, 0.0, 0.0],
@@ -1658,7 +1635,7 @@ pub mod spherical_robot {
         ///
         /// Returns `v_dot` (5-vector).
         ///
-        /// Cost: 63 add, 106 mul, 9 div (205).
+        /// Cost: 43 add, 60 mul (103); calls `projection_factor` (102 flops).
         ///
         /// # Errors
         ///
@@ -1694,31 +1671,8 @@ pub mod spherical_robot {
             let gamma_dx = gamma[3];
             let gamma_dy = gamma[4];
 
-            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
-            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
-            let rkkt_1 = t_978413;
-            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
-            let rkkt_2 = t_ce77f1;
-            let rkkt_3 = t_978413;
-            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
-            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
-            let rkkt_5 = t_087900;
-            let rkkt_6 = t_ce77f1;
-            let rkkt_7 = t_087900;
-            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
-            let t_b670b7 = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
-            let t_057d0f = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
-            let t_6bbad2 = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
-            let t_429c6b = rkkt_0 * t_b670b7 + rkkt_2 * t_057d0f + rkkt_1 * t_6bbad2;
-            let rkkt_inv_0 = t_b670b7 / t_429c6b;
-            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_429c6b;
-            let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_429c6b;
-            let rkkt_inv_3 = t_6bbad2 / t_429c6b;
-            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_429c6b;
-            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_429c6b;
-            let rkkt_inv_6 = t_057d0f / t_429c6b;
-            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_429c6b;
-            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_429c6b;
+            // The factorisation of the projections: the `projection_factor` block.
+            let rkkt_inv = self.projection_factor(q);
             let t_7ac695 = -(w2 * (q10 * w1 - q11 * w0)
                 + w0 * (q11 * w2 - q12 * w1)
                 + w1 * (q12 * w0 - q10 * w2));
@@ -1733,9 +1687,9 @@ pub mod spherical_robot {
                 - 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2);
             let t_ba69d4 = d_w2 + gamma_w2 + r * (q12 * t_947545 - q02 * t_fd573a)
                 - 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0);
-            let vdot_0 = rkkt_inv_0 * t_1945d4 + rkkt_inv_1 * t_444eff + rkkt_inv_2 * t_ba69d4;
-            let vdot_1 = rkkt_inv_3 * t_1945d4 + rkkt_inv_4 * t_444eff + rkkt_inv_5 * t_ba69d4;
-            let vdot_2 = rkkt_inv_8 * t_ba69d4 + rkkt_inv_6 * t_1945d4 + rkkt_inv_7 * t_444eff;
+            let vdot_0 = rkkt_inv[0] * t_1945d4 + rkkt_inv[1] * t_444eff + rkkt_inv[2] * t_ba69d4;
+            let vdot_1 = rkkt_inv[3] * t_1945d4 + rkkt_inv[4] * t_444eff + rkkt_inv[5] * t_ba69d4;
+            let vdot_2 = rkkt_inv[8] * t_ba69d4 + rkkt_inv[6] * t_1945d4 + rkkt_inv[7] * t_444eff;
 
             let v_dot = SVector::from([
                 vdot_0,
@@ -1752,7 +1706,7 @@ pub mod spherical_robot {
         ///
         /// Returns `(gamma, z_next)`: `gamma` (5-vector), `z_next` (5-vector).
         ///
-        /// Cost: 115 add, 197 mul, 9 div (348).
+        /// Cost: 95 add, 151 mul (246); calls `projection_factor` (102 flops).
         ///
         /// # Errors
         ///
@@ -1793,40 +1747,17 @@ pub mod spherical_robot {
             let ki = self.ki;
             let period = h;
 
-            let rkkt_0 = j0 + m * (r * r) * (q00 * q00 + q10 * q10);
-            let t_978413 = m * (r * r) * (q10 * q11 + q00 * q01);
-            let rkkt_1 = t_978413;
-            let t_ce77f1 = m * (r * r) * (q00 * q02 + q10 * q12);
-            let rkkt_2 = t_ce77f1;
-            let rkkt_3 = t_978413;
-            let rkkt_4 = j1 + m * (r * r) * (q01 * q01 + q11 * q11);
-            let t_087900 = m * (r * r) * (q01 * q02 + q11 * q12);
-            let rkkt_5 = t_087900;
-            let rkkt_6 = t_ce77f1;
-            let rkkt_7 = t_087900;
-            let rkkt_8 = j2 + m * (r * r) * (q02 * q02 + q12 * q12);
-            let t_d31dff = rkkt_3 * rkkt_7 - rkkt_4 * rkkt_6;
-            let t_37ecd0 = rkkt_5 * rkkt_6 - rkkt_3 * rkkt_8;
-            let t_274ede = rkkt_4 * rkkt_8 - rkkt_5 * rkkt_7;
-            let t_226315 = rkkt_2 * t_d31dff + rkkt_1 * t_37ecd0 + rkkt_0 * t_274ede;
-            let rkkt_inv_0 = t_274ede / t_226315;
-            let rkkt_inv_1 = (rkkt_2 * rkkt_7 - rkkt_1 * rkkt_8) / t_226315;
-            let rkkt_inv_2 = (rkkt_1 * rkkt_5 - rkkt_2 * rkkt_4) / t_226315;
-            let rkkt_inv_3 = t_37ecd0 / t_226315;
-            let rkkt_inv_4 = (rkkt_0 * rkkt_8 - rkkt_2 * rkkt_6) / t_226315;
-            let rkkt_inv_5 = (rkkt_2 * rkkt_3 - rkkt_0 * rkkt_5) / t_226315;
-            let rkkt_inv_6 = t_d31dff / t_226315;
-            let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_226315;
-            let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_226315;
+            // The factorisation of the projections: the `projection_factor` block.
+            let rkkt_inv = self.projection_factor(q);
             let t_a090dc = m * r * (q10 * z_dx - q00 * z_dy) + j0 * z_w0;
             let t_9e6610 = m * r * (q12 * z_dx - q02 * z_dy) + j2 * z_w2;
             let t_a5310b = m * r * (q11 * z_dx - q01 * z_dy) + j1 * z_w1;
             let z_projected_0 =
-                rkkt_inv_0 * t_a090dc + rkkt_inv_2 * t_9e6610 + rkkt_inv_1 * t_a5310b;
+                rkkt_inv[0] * t_a090dc + rkkt_inv[2] * t_9e6610 + rkkt_inv[1] * t_a5310b;
             let z_projected_1 =
-                rkkt_inv_3 * t_a090dc + rkkt_inv_5 * t_9e6610 + rkkt_inv_4 * t_a5310b;
+                rkkt_inv[3] * t_a090dc + rkkt_inv[5] * t_9e6610 + rkkt_inv[4] * t_a5310b;
             let z_projected_2 =
-                rkkt_inv_6 * t_a090dc + rkkt_inv_7 * t_a5310b + rkkt_inv_8 * t_9e6610;
+                rkkt_inv[6] * t_a090dc + rkkt_inv[7] * t_a5310b + rkkt_inv[8] * t_9e6610;
             let z_p_0 = z_projected_0;
             let z_p_1 = z_projected_1;
             let z_p_2 = z_projected_2;
@@ -1836,11 +1767,11 @@ pub mod spherical_robot {
             let t_e5b2ae = q12 * x - q02 * y;
             let t_44a0fb = q11 * x - q01 * y;
             let grad_0 =
-                kx * r * (rkkt_inv_0 * t_4c03b5 + rkkt_inv_2 * t_e5b2ae + rkkt_inv_1 * t_44a0fb);
+                kx * r * (rkkt_inv[0] * t_4c03b5 + rkkt_inv[2] * t_e5b2ae + rkkt_inv[1] * t_44a0fb);
             let grad_1 =
-                kx * r * (rkkt_inv_3 * t_4c03b5 + rkkt_inv_5 * t_e5b2ae + rkkt_inv_4 * t_44a0fb);
+                kx * r * (rkkt_inv[3] * t_4c03b5 + rkkt_inv[5] * t_e5b2ae + rkkt_inv[4] * t_44a0fb);
             let grad_2 =
-                kx * r * (rkkt_inv_6 * t_4c03b5 + rkkt_inv_7 * t_44a0fb + rkkt_inv_8 * t_e5b2ae);
+                kx * r * (rkkt_inv[6] * t_4c03b5 + rkkt_inv[7] * t_44a0fb + rkkt_inv[8] * t_e5b2ae);
             let t_76569b = z_p_0 * (q01 * w2 - q02 * w1)
                 + z_p_1 * (q02 * w0 - q00 * w2)
                 + z_p_2 * (q00 * w1 - q01 * w0);
@@ -1855,9 +1786,9 @@ pub mod spherical_robot {
                 - 0.5 * ((j0 - j2) * (z_p_0 * w2 + z_p_2 * w0) + j1 * (z_p_0 * w2 - z_p_2 * w0));
             let t_974405 = r * (q12 * t_084c7b - q02 * t_c0245c)
                 - 0.5 * ((z_p_1 * w0 + z_p_0 * w1) * (j1 - j0) + j2 * (z_p_1 * w0 - z_p_0 * w1));
-            let zdot_0 = rkkt_inv_0 * t_6ec9a6 + rkkt_inv_1 * t_acd20d + rkkt_inv_2 * t_974405;
-            let zdot_1 = rkkt_inv_5 * t_974405 + rkkt_inv_3 * t_6ec9a6 + rkkt_inv_4 * t_acd20d;
-            let zdot_2 = rkkt_inv_8 * t_974405 + rkkt_inv_7 * t_acd20d + rkkt_inv_6 * t_6ec9a6;
+            let zdot_0 = rkkt_inv[0] * t_6ec9a6 + rkkt_inv[1] * t_acd20d + rkkt_inv[2] * t_974405;
+            let zdot_1 = rkkt_inv[5] * t_974405 + rkkt_inv[3] * t_6ec9a6 + rkkt_inv[4] * t_acd20d;
+            let zdot_2 = rkkt_inv[8] * t_974405 + rkkt_inv[7] * t_acd20d + rkkt_inv[6] * t_6ec9a6;
 
             let gamma_2 = SVector::from([
                 -(j0 * (z_p_0 * ki + kd * w0 + grad_0 * kp)),

@@ -51,6 +51,10 @@ pub struct Builder<'a> {
     pub route: &'a Route,
     pub frame: &'a Frame,
     pub syms: &'a StateSymbols,
+    /// The route's factorisation, computed once by the `projection_factor` block
+    /// ([`SharedFactor::new`]): every primal solver factorises by a call of it. `None` builds
+    /// each block's own (the route choice's `rhs`, costed alone).
+    pub shared: Option<&'a SharedFactor>,
 }
 
 use InputGroup::*;
@@ -107,7 +111,7 @@ impl<'a> Builder<'a> {
                     a: &geo.a,
                     definite: geo.metric_invertible,
                     factor: None,
-                    shared: None,
+                    shared: self.shared,
                 };
             }
             Route::NullSpace(basis) => {
@@ -117,25 +121,12 @@ impl<'a> Builder<'a> {
                     a: &geo.a,
                     definite: geo.metric_invertible,
                     factor: None,
-                    shared: None,
+                    shared: self.shared,
                 };
             }
             Route::Closed(_) | Route::Kkt => {}
         }
         self.full_solver()
-    }
-
-    /// [`Self::solver`], factorising by a call of the `projection_factor` block when the
-    /// model has one (`shared`) instead of in the block.
-    fn sharing_solver<'s>(&self, shared: Option<&'s SharedFactor>) -> Solver<'s>
-    where
-        'a: 's,
-    {
-        let mut solver = self.solver();
-        if let Solver::Reduced { shared: s, .. } | Solver::Basis { shared: s, .. } = &mut solver {
-            *s = shared;
-        }
-        solver
     }
 
     /// A solver that also returns multipliers (closed forms or the full KKT system).
@@ -176,19 +167,11 @@ impl<'a> Builder<'a> {
     /// Build every block this system supports, in [`BlockKind::ALL`] order, around the `rhs`
     /// block already built on this route (the route choice builds it to cost it).
     ///
-    /// On the reduced and null-space routes `projected_gradient`, `pid` and `integral` call one
-    /// `projection_factor` block for their factorisation; `rhs` keeps its own, solved with
-    /// twice (the route choice costs it alone, and it is the simulator's inner loop).
+    /// With [`Self::shared`], the blocks that solve on the route's primal solver call one
+    /// `projection_factor` block for their factorisation; `rhs` keeps its own, solved with twice
+    /// (the route choice costs it alone, and it is the simulator's inner loop).
     pub fn all(&mut self, rhs: Block) -> Vec<Block> {
         debug_assert_eq!(rhs.kind, BlockKind::Rhs);
-        let shared = SharedFactor::new(
-            self.ctx,
-            self.route,
-            &self.geo.g,
-            &self.geo.a,
-            self.geo.metric_invertible,
-        );
-        let shared = shared.as_ref();
         let mut blocks = vec![
             self.metric(),
             self.christoffel(),
@@ -198,12 +181,12 @@ impl<'a> Builder<'a> {
             self.morse_differential(),
             self.projections(),
         ];
-        blocks.extend(shared.map(|s| s.block.clone()));
-        blocks.push(self.projected_gradient(shared));
+        blocks.extend(self.shared.map(|s| s.block.clone()));
+        blocks.push(self.projected_gradient());
         if self.geo.metric_invertible {
             blocks.push(self.nabla_projection());
         }
-        let pid = self.pid(shared);
+        let pid = self.pid();
         let projected = blocks
             .iter()
             .find(|b| b.kind == BlockKind::ProjectedGradient)
@@ -215,7 +198,7 @@ impl<'a> Builder<'a> {
         let observe = self.observe(&pid);
         blocks.extend([
             pid,
-            self.integral(shared),
+            self.integral(),
             rhs,
             self.energy(),
             self.morse(),
@@ -367,10 +350,10 @@ impl<'a> Builder<'a> {
         (u, gu)
     }
 
-    pub fn projected_gradient(&mut self, shared: Option<&SharedFactor>) -> Block {
+    pub fn projected_gradient(&mut self) -> Block {
         let n = self.n();
         let mut pb = PlanBuilder::new("projected_gradient");
-        let mut solver = self.sharing_solver(shared);
+        let mut solver = self.solver();
         let dv = self.geo.dv.clone();
         let (u, gu) = self.projected(&mut pb, &mut solver, &dv, "grad");
         Self::block(
@@ -549,10 +532,10 @@ impl<'a> Builder<'a> {
         (gamma, pdv)
     }
 
-    pub fn pid(&mut self, shared: Option<&SharedFactor>) -> Block {
+    pub fn pid(&mut self) -> Block {
         let n = self.n();
         let mut pb = PlanBuilder::new("pid");
-        let mut solver = self.sharing_solver(shared);
+        let mut solver = self.solver();
         let (gamma, _) = self.pid_law(&mut pb, &mut solver);
         Self::block(
             BlockKind::Pid,
@@ -586,10 +569,10 @@ impl<'a> Builder<'a> {
         zdot
     }
 
-    pub fn integral(&mut self, shared: Option<&SharedFactor>) -> Block {
+    pub fn integral(&mut self) -> Block {
         let n = self.n();
         let mut pb = PlanBuilder::new("integral");
-        let mut solver = self.sharing_solver(shared);
+        let mut solver = self.solver();
         // P_{D*} dV and dV differ by a covector in D*⊥, which the multiplier absorbs.
         let dv = self.geo.dv.clone();
         let zdot = self.integral_rate(&mut pb, &mut solver, &dv);

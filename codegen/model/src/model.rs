@@ -9,7 +9,7 @@ use crate::lower::Lowerer;
 use crate::matrix::Mat;
 use crate::plan::{Block, BlockKind, Step};
 use crate::programs::{Programs, block_program};
-use crate::route::{ClosedForms, Elimination, Route, RouteKind};
+use crate::route::{ClosedForms, Elimination, Route, RouteKind, SharedFactor};
 use crate::symbols::StateSymbols;
 use nhpid_spec::{Diagnostic, Metric, System};
 use nhpid_sym::{Ctx, Id, Program};
@@ -232,6 +232,7 @@ impl Model {
                 route,
                 frame: &frame,
                 syms: &syms,
+                shared: None,
             }
             .rhs();
             // Factored here (`factor_common` is idempotent, so the final pass over the blocks
@@ -261,12 +262,21 @@ impl Model {
         let rhs = rhs_blocks.swap_remove(best);
         let rhs_program = rhs_programs.swap_remove(best);
         let route = chosen.kind();
+        // One factorisation for every block but `rhs`, which keeps the one it was costed with.
+        let shared = SharedFactor::new(
+            &mut ctx,
+            &chosen,
+            &geometry.g,
+            &geometry.a,
+            geometry.metric_invertible,
+        );
         let blocks = Builder {
             ctx: &mut ctx,
             geo: &geometry,
             route: &chosen,
             frame: &frame,
             syms: &syms,
+            shared: shared.as_ref(),
         }
         .all(rhs)
         .into_iter()

@@ -171,7 +171,7 @@ pub enum BlockKind {
     /// `projections`: `P_D`, `P_{D*}`, `P_{D*⊥}`.
     Projections,
     /// `projection_factor`: the factorisation a numeric route's primal solves share (a private
-    /// helper of `projected_gradient`, `pid` and `integral`; see [`BlockKind::is_helper`]).
+    /// helper of every block but `rhs` that solves with it; see [`BlockKind::is_helper`]).
     ProjectionFactor,
     /// `projected_gradient`: `P_D grad V`, `P_{D*} dV`.
     ProjectedGradient,

@@ -901,9 +901,10 @@ impl BasisSystem {
 }
 
 /// The factorisation a numeric route's primal solves use, computed once by the model's
-/// `projection_factor` block and called by the blocks that solve with it (`pid`, `integral`,
-/// `projected_gradient`), so generated code holds one copy of the reduced system instead of
-/// one per block. The block returns the factorisation's entries (a called block returns
+/// `projection_factor` block and called by the blocks that solve with it (`projected_gradient`,
+/// `pid`, `integral`, `constraint_force`, `plant`, `controller_step`, a partial `actuation`;
+/// `rhs` keeps its own), so generated code holds one copy of the reduced system instead of one
+/// per block. The block returns the factorisation's entries (a called block returns
 /// vectors, not a factorisation): a straight-line one's (the adjugate's inverse, or `LDLᵀ`'s
 /// `L` and reciprocal pivots), each caller solving with them; or, for a numeric LU, the
 /// matrix, each caller factorising it. Both stay straight-line arithmetic, so the block itself

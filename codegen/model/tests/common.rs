@@ -157,3 +157,7 @@ pub fn assert_blocks_agree(what: &str, a: &Model, b: &Model, count: usize, tol: 
         }
     }
 }
+
+/// A degenerate metric (so every KKT system is solved numerically) with a constraint, `ds`,
+/// that the reduced route eliminates.
+pub const SLIDER: &str = "system Slider {\n    space x: R, y: R, theta: S1, s: R;\n    metric diag(1, 1, 1, 0);\n    constraint sin(theta) * dx - cos(theta) * dy;\n    constraint ds + x * dx + y * dy + theta * dtheta;\n    morse 0.5 * (x^2 + y^2) + (1 - cos(theta)) + 0.5 * s^2;\n    gains kp = 20, kd = 2, ki = 0.5;\n}\n";

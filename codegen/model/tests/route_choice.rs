@@ -32,10 +32,6 @@ const FREE_SOLVES: CostModel = CostModel {
     ..CostModel::COUNTED
 };
 
-/// A degenerate metric (so every KKT system is solved numerically) with a constraint, `ds`,
-/// that the reduced route eliminates.
-const SLIDER: &str = "system Slider {\n    space x: R, y: R, theta: S1, s: R;\n    metric diag(1, 1, 1, 0);\n    constraint sin(theta) * dx - cos(theta) * dy;\n    constraint ds + x * dx + y * dy + theta * dtheta;\n    morse 0.5 * (x^2 + y^2) + (1 - cos(theta)) + 0.5 * s^2;\n    gains kp = 20, kd = 2, ki = 0.5;\n}\n";
-
 /// With free solves `auto` prefers the full KKT system (fewer straight-line flops than forming
 /// the reduced one) although a reduced candidate exists; the old builder then built every
 /// block on the leftover elimination while the header said kkt.

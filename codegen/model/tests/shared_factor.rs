@@ -63,8 +63,11 @@ fn assert_shared(what: &str, m: &Model) {
     );
     for kind in [
         BlockKind::ProjectedGradient,
+        BlockKind::ConstraintForce,
         BlockKind::Pid,
         BlockKind::Integral,
+        BlockKind::Plant,
+        BlockKind::ControllerStep,
     ] {
         let b = m.block(kind).unwrap();
         assert_eq!(
@@ -89,7 +92,7 @@ fn assert_shared(what: &str, m: &Model) {
 }
 
 #[test]
-fn the_numeric_routes_factorise_once_for_the_projected_gradient_pid_and_integral() {
+fn the_numeric_routes_factorise_once_for_every_block_but_rhs() {
     for (spec, route) in [
         ("spherical_robot.nhpid", RouteKind::Reduced),
         ("ntrailer/ntrailer_3.nhpid", RouteKind::Reduced),
@@ -126,10 +129,8 @@ fn routes_without_a_factorisation_to_share_have_no_helper() {
     }
 }
 
-/// A degenerate metric: the reduced KKT system is factorised by a pivoted LU, which a called
-/// block cannot return, so the helper returns the matrix and each caller factorises it.
-const SLIDER: &str = "system Slider {\n    space x: R, y: R, theta: S1, s: R;\n    metric diag(1, 1, 1, 0);\n    constraint sin(theta) * dx - cos(theta) * dy;\n    constraint ds + x * dx + y * dy + theta * dtheta;\n    morse 0.5 * (x^2 + y^2) + (1 - cos(theta)) + 0.5 * s^2;\n    gains kp = 20, kd = 2, ki = 0.5;\n}\n";
-
+/// The reduced KKT system of the degenerate-metric slider is factorised by a pivoted LU, which
+/// a called block cannot return: the helper returns the matrix and each caller factorises it.
 #[test]
 fn a_numeric_factorisation_is_shared_as_its_matrix() {
     let sys = load_src(SLIDER);
