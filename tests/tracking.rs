@@ -15,7 +15,7 @@ fn tape(path: &std::path::Path, sets: &[(&str, f64)]) -> (TapeSystem, nhpid::run
     for (name, value) in sets {
         sys.set_param(name, *value).unwrap();
     }
-    (sys, nhpid::interp::initial_state(&loaded.model.system))
+    (sys, nhpid::interp::initial_state(&loaded.model.system()))
 }
 
 fn run(spec: &str, sets: &[(&str, f64)], t_end: f64) -> Trajectory {

@@ -4,7 +4,7 @@ use crate::christoffel;
 use crate::frame::Frame;
 use crate::matrix::{self, Mat, vadd, vscale, vsub};
 use crate::plan::{Block, BlockKind, InputGroup, MatrixId, Output, Plan};
-use crate::route::{ClosedForms, PlanBuilder, Route, Solver, metric_inverse};
+use crate::route::{ClosedForms, PlanBuilder, Route, SharedFactor, Solver, metric_inverse};
 use crate::symbols::StateSymbols;
 use crate::tangent;
 use crate::tracking::Tracking;
@@ -55,6 +55,10 @@ pub struct Builder<'a> {
     /// The tracking law's ingredients of a system with a `reference` (its `geo` then holds
     /// `V(E)` and `dV(E)`).
     pub tracking: Option<&'a Tracking>,
+    /// The route's factorisation, computed once by the `projection_factor` block
+    /// ([`SharedFactor::new`]): every primal solver factorises by a call of it. `None` builds
+    /// each block's own (the route choice's `rhs`, costed alone).
+    pub shared: Option<&'a SharedFactor>,
 }
 
 use InputGroup::*;
@@ -129,6 +133,7 @@ impl<'a> Builder<'a> {
                     a: &geo.a,
                     definite: geo.metric_invertible,
                     factor: None,
+                    shared: self.shared,
                 };
             }
             Route::NullSpace(basis) => {
@@ -138,6 +143,7 @@ impl<'a> Builder<'a> {
                     a: &geo.a,
                     definite: geo.metric_invertible,
                     factor: None,
+                    shared: self.shared,
                 };
             }
             Route::Closed(_) | Route::Kkt => {}
@@ -182,6 +188,10 @@ impl<'a> Builder<'a> {
 
     /// Build every block this system supports, in [`BlockKind::ALL`] order, around the `rhs`
     /// block already built on this route (the route choice builds it to cost it).
+    ///
+    /// With [`Self::shared`], the blocks that solve on the route's primal solver call one
+    /// `projection_factor` block for their factorisation; `rhs` keeps its own, solved with twice
+    /// (the route choice costs it alone, and it is the simulator's inner loop).
     pub fn all(&mut self, rhs: Block) -> Vec<Block> {
         debug_assert_eq!(rhs.kind, BlockKind::Rhs);
         let mut blocks = vec![
@@ -192,8 +202,9 @@ impl<'a> Builder<'a> {
             self.constraint_rate(),
             self.morse_differential(),
             self.projections(),
-            self.projected_gradient(),
         ];
+        blocks.extend(self.shared.map(|s| s.block.clone()));
+        blocks.push(self.projected_gradient());
         if self.geo.metric_invertible {
             blocks.push(self.nabla_projection());
         }

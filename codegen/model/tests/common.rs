@@ -61,7 +61,7 @@ pub fn rotvec(w: [f64; 3]) -> Vec<f64> {
 /// A random configuration in the model's layout.
 pub fn random_config(m: &Model, rng: &mut Lcg) -> Vec<f64> {
     let mut q = Vec::new();
-    for f in &m.system.factors {
+    for f in &m.system().factors {
         match f.kind {
             nhpid_spec::FactorKind::SO3 => q.extend(rotvec([
                 2.0 * rng.next(),
@@ -80,8 +80,13 @@ pub fn random_config(m: &Model, rng: &mut Lcg) -> Vec<f64> {
 }
 
 pub fn defaults(m: &Model) -> (Vec<f64>, Vec<f64>) {
-    let p = m.system.params.iter().map(|p| p.default.to_f64()).collect();
-    let g = &m.system.gains;
+    let p = m
+        .system()
+        .params
+        .iter()
+        .map(|p| p.default.to_f64())
+        .collect();
+    let g = &m.system().gains;
     (p, vec![g.kp.to_f64(), g.kd.to_f64(), g.ki.to_f64()])
 }
 
@@ -130,7 +135,7 @@ pub fn assert_blocks_agree(what: &str, a: &Model, b: &Model, count: usize, tol: 
         let d = rng.vec(n);
         let gam = rng.vec(n);
         let l = [0.1, 0.2, 0.3, 0.4];
-        let u = rng.vec(a.syms.actuators.len());
+        let u = rng.vec(a.syms().actuators.len());
         let t = [4.0 * rng.vec(1)[0]];
         let inputs = BlockInputs {
             config: &q,
@@ -154,3 +159,7 @@ pub fn assert_blocks_agree(what: &str, a: &Model, b: &Model, count: usize, tol: 
         }
     }
 }
+
+/// A degenerate metric (so every KKT system is solved numerically) with a constraint, `ds`,
+/// that the reduced route eliminates.
+pub const SLIDER: &str = "system Slider {\n    space x: R, y: R, theta: S1, s: R;\n    metric diag(1, 1, 1, 0);\n    constraint sin(theta) * dx - cos(theta) * dy;\n    constraint ds + x * dx + y * dy + theta * dtheta;\n    morse 0.5 * (x^2 + y^2) + (1 - cos(theta)) + 0.5 * s^2;\n    gains kp = 20, kd = 2, ki = 0.5;\n}\n";

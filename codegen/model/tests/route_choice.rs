@@ -8,7 +8,7 @@ use nhpid_model::{CostModel, Model, ModelOptions, RouteKind, Step};
 /// Labels of every step of every block (factorisations, computed entries, ...).
 fn labels(m: &Model) -> Vec<String> {
     let mut out = Vec::new();
-    for b in &m.blocks {
+    for b in m.blocks() {
         for s in &b.plan.steps {
             match s {
                 Step::Compute { label, .. }
@@ -32,10 +32,6 @@ const FREE_SOLVES: CostModel = CostModel {
     ..CostModel::COUNTED
 };
 
-/// A degenerate metric (so every KKT system is solved numerically) with a constraint, `ds`,
-/// that the reduced route eliminates.
-const SLIDER: &str = "system Slider {\n    space x: R, y: R, theta: S1, s: R;\n    metric diag(1, 1, 1, 0);\n    constraint sin(theta) * dx - cos(theta) * dy;\n    constraint ds + x * dx + y * dy + theta * dtheta;\n    morse 0.5 * (x^2 + y^2) + (1 - cos(theta)) + 0.5 * s^2;\n    gains kp = 20, kd = 2, ki = 0.5;\n}\n";
-
 /// With free solves `auto` prefers the full KKT system (fewer straight-line flops than forming
 /// the reduced one) although a reduced candidate exists; the old builder then built every
 /// block on the leftover elimination while the header said kkt.
@@ -51,11 +47,13 @@ fn auto_choosing_kkt_builds_no_block_on_the_reduced_elimination() {
     )
     .unwrap();
     assert!(
-        m.route_costs.iter().any(|c| c.route == RouteKind::Reduced),
+        m.route_costs()
+            .iter()
+            .any(|c| c.route == RouteKind::Reduced),
         "the reduced route is a candidate: {:?}",
-        m.route_costs
+        m.route_costs()
     );
-    assert_eq!(m.route, RouteKind::Kkt, "{:?}", m.route_costs);
+    assert_eq!(m.route(), RouteKind::Kkt, "{:?}", m.route_costs());
     assert!(
         !uses_reduced(&m),
         "the header says kkt but blocks use the reduced solver: {:?}",
@@ -68,7 +66,7 @@ fn every_forced_route_is_the_route_of_every_block() {
     let sys = load("spherical_robot.nhpid");
     for route in [RouteKind::Closed, RouteKind::Kkt, RouteKind::Reduced] {
         let m = model(&sys, Some(route));
-        assert_eq!(m.route, route);
+        assert_eq!(m.route(), route);
         assert_eq!(uses_reduced(&m), route == RouteKind::Reduced, "{route:?}");
     }
 }

@@ -42,7 +42,7 @@ const CIRCLE: &str =
 fn a_feasible_circle_builds_a_tracking_model_whose_law_reads_the_time() {
     let model = Model::new(&system(&with(UNICYCLE, CIRCLE)), &ModelOptions::default()).unwrap();
     assert!(model.tracking().is_some());
-    assert!(model.warnings.is_empty(), "{:?}", model.warnings);
+    assert!(model.warnings().is_empty(), "{:?}", model.warnings());
     for kind in [
         BlockKind::Rhs,
         BlockKind::Pid,
@@ -99,7 +99,7 @@ fn a_sideways_reference_is_infeasible_at_the_reference_item() {
     // accepted by the option: a warning, and the model is built
     let ok = with(&src, "option reference = infeasible_ok;");
     let model = Model::new(&system(&ok), &ModelOptions::default()).unwrap();
-    let w = &model.warnings[0];
+    let w = &model.warnings()[0];
     assert_eq!(
         (w.code, w.severity),
         (codes::REFERENCE_INFEASIBLE_ACCEPTED, Severity::Warning)

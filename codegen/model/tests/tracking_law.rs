@@ -62,7 +62,7 @@ fn a_constant_reference_at_the_identity_is_regulation_on_every_route() {
 
 /// The symbols of a model's state, parameters, gains and time bound to values.
 fn env(model: &Model, q: &[f64], v: &[f64], z: &[f64], t: f64) -> HashMap<Id, f64> {
-    let s = &model.syms;
+    let s = &model.syms();
     let (p, g) = defaults(model);
     let mut env = HashMap::new();
     for (sym, x) in s.config.iter().zip(q) {
@@ -92,7 +92,7 @@ fn the_feedforward_vanishes_for_a_constant_reference() {
         (FREE_BODY, "reference Q = rotvec(0.1, -0.2, 0.3);"),
     ] {
         let model = model(&load_src(&with(base, line)), None);
-        let ctx = &model.ctx;
+        let ctx = &model.ctx();
         let tr = model.tracking().unwrap();
         let ff = &tr.feedforward;
         let mut rng = Lcg(5);

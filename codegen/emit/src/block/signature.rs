@@ -25,10 +25,10 @@ pub fn parameters(model: &Model, block: &Block, naming: &Naming) -> Vec<TokenStr
         .filter_map(|&g| {
             let name = param_name(g)?;
             let ty = match g {
-                InputGroup::Config => array(model.syms.config.len()),
+                InputGroup::Config => array(model.syms().config.len()),
                 InputGroup::Lyapunov => quote!(&LyapunovConstants),
                 InputGroup::SamplePeriod | InputGroup::Time => quote!(f64),
-                InputGroup::Actuators => array(model.syms.actuators.len()),
+                InputGroup::Actuators => array(model.syms().actuators.len()),
                 _ => array(n),
             };
             let name = if used.get(&g).copied().unwrap_or(false) {
@@ -96,9 +96,18 @@ pub fn method(
         ty
     };
     let method = ident(block.kind.name());
+    // A helper serves the other methods only (its entries mean nothing on their own), and is
+    // inlined into each: its callers evaluate the same sines and cosines, which the compiler
+    // then computes once (called instead, the N = 3 trailer's `pid` took 1533 instructions
+    // where the inline copy took 1043).
+    let vis = if block.kind.is_helper() {
+        quote!(#[inline(always)])
+    } else {
+        quote!(pub)
+    };
     quote! {
         #docs
-        pub fn #method(&self, #(#params),*) -> #ty {
+        #vis fn #method(&self, #(#params),*) -> #ty {
             #(#body)*
         }
     }
