@@ -225,6 +225,15 @@ fn simulate_reports_and_writes_the_tracking_error() {
     ]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("regulates only"));
+    // nor do the regulation analyses
+    for command in ["certify", "critical"] {
+        let o = nhpid(&[command, "specs/tracking/unicycle_circle.nhpid"]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && err.contains("tracks a reference"),
+            "{command}: {err}"
+        );
+    }
 }
 
 #[test]
