@@ -208,7 +208,7 @@ impl ReferenceMotion {
                     if f.kind == FactorKind::SE3 {
                         let d = [0, 1, 2].map(|k| ctx.sub(g[9 + k], r[9 + k]));
                         let pdot = [0, 1, 2].map(|k| ctx.diff(r[9 + k], t));
-                        let turn = cross(ctx, ws, d);
+                        let turn = rotation::cross(ctx, ws, d);
                         let pd = [0, 1, 2].map(|k| ctx.add2(pdot[k], turn[k]));
                         eta.extend(transpose_apply(ctx, &rg, pd));
                     }
@@ -258,15 +258,6 @@ fn transpose_apply(ctx: &mut Ctx, a: &[Id; 9], x: [Id; 3]) -> [Id; 3] {
     [0, 1, 2].map(|i| {
         let terms: Vec<Id> = (0..3).map(|k| ctx.mul2(a[3 * k + i], x[k])).collect();
         ctx.add(&terms)
-    })
-}
-
-/// `a × b`.
-fn cross(ctx: &mut Ctx, a: [Id; 3], b: [Id; 3]) -> [Id; 3] {
-    [(1, 2), (2, 0), (0, 1)].map(|(i, j)| {
-        let p = ctx.mul2(a[i], b[j]);
-        let m = ctx.mul2(a[j], b[i]);
-        ctx.sub(p, m)
     })
 }
 

@@ -100,7 +100,8 @@ fn dot(ctx: &mut Ctx, a: [Id; 3], b: [Id; 3]) -> Id {
     ctx.add(&terms)
 }
 
-fn cross(ctx: &mut Ctx, a: [Id; 3], b: [Id; 3]) -> [Id; 3] {
+/// `a × b`.
+pub(crate) fn cross(ctx: &mut Ctx, a: [Id; 3], b: [Id; 3]) -> [Id; 3] {
     [(1, 2), (2, 0), (0, 1)].map(|(i, j)| {
         let p = ctx.mul2(a[i], b[j]);
         let m = ctx.mul2(a[j], b[i]);

@@ -113,20 +113,12 @@ impl Cx {
         let mut seen: HashMap<&str, Span> = HashMap::new();
         let mut ok = true;
         for a in assigns {
-            if let Some(&first) = seen.get(a.name.name.as_str()) {
+            if !self.first_time(&mut seen, &a.name, |n| {
+                format!("`{n}` is given an initial value twice")
+            }) {
                 ok = false;
-                self.err(
-                    Diagnostic::error(
-                        codes::DUPLICATE_VALUE,
-                        format!("`{}` is given an initial value twice", a.name.name),
-                        a.name.span,
-                    )
-                    .with_label("set again here")
-                    .with_secondary(first, "first set here"),
-                );
                 continue;
             }
-            seen.insert(&a.name.name, a.name.span);
             let binding = self.names.get(&a.name.name).map(|d| d.binding);
             match binding {
                 Some(Binding::Coord(k)) => match self.constant(&a.value) {
@@ -186,19 +178,11 @@ impl Cx {
         let mut out = vec![0.0; self.n()];
         let mut seen: HashMap<&str, Span> = HashMap::new();
         for a in assigns {
-            if let Some(&first) = seen.get(a.name.name.as_str()) {
-                self.err(
-                    Diagnostic::error(
-                        codes::DUPLICATE_VALUE,
-                        format!("the disturbance on `{}` is set twice", a.name.name),
-                        a.name.span,
-                    )
-                    .with_label("set again here")
-                    .with_secondary(first, "first set here"),
-                );
+            if !self.first_time(&mut seen, &a.name, |n| {
+                format!("the disturbance on `{n}` is set twice")
+            }) {
                 continue;
             }
-            seen.insert(&a.name.name, a.name.span);
             match self.names.get(&a.name.name).map(|d| d.binding) {
                 Some(Binding::Vel(k)) if k < out.len() => out[k] = a.value.to_f64(),
                 None if self.space_broken => {}

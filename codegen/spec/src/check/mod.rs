@@ -121,6 +121,26 @@ struct Cx {
 }
 
 impl Cx {
+    /// Whether `name` is given for the first time in one item (`seen` remembers the names so
+    /// far); a repeat is DUPLICATE_VALUE at the repeat, with the first as a secondary label.
+    fn first_time<'a>(
+        &mut self,
+        seen: &mut HashMap<&'a str, Span>,
+        name: &'a ast::Ident,
+        message: impl FnOnce(&str) -> String,
+    ) -> bool {
+        if let Some(&first) = seen.get(name.name.as_str()) {
+            self.err(
+                Diagnostic::error(codes::DUPLICATE_VALUE, message(&name.name), name.span)
+                    .with_label("set again here")
+                    .with_secondary(first, "first set here"),
+            );
+            return false;
+        }
+        seen.insert(&name.name, name.span);
+        true
+    }
+
     fn err(&mut self, d: Diagnostic) {
         self.diags.push(d);
     }

@@ -83,20 +83,12 @@ impl Cx {
         let mut seen: HashMap<&str, Span> = HashMap::new();
         let mut ok = true;
         for a in assigns {
-            if let Some(&first) = seen.get(a.name.name.as_str()) {
+            if !self.first_time(&mut seen, &a.name, |n| {
+                format!("`{n}` is given a reference twice")
+            }) {
                 ok = false;
-                self.err(
-                    Diagnostic::error(
-                        codes::DUPLICATE_VALUE,
-                        format!("`{}` is given a reference twice", a.name.name),
-                        a.name.span,
-                    )
-                    .with_label("set again here")
-                    .with_secondary(first, "first set here"),
-                );
                 continue;
             }
-            seen.insert(&a.name.name, a.name.span);
             match self.names.get(&a.name.name).map(|d| d.binding) {
                 Some(Binding::Coord(k)) => match self.of_time(&a.value) {
                     Some(v) if k < config.len() => config[k] = ReferenceValue::Scalar(v),
