@@ -22,19 +22,6 @@ fn system(src: &str) -> System {
     nhpid_spec::load(src).unwrap().system
 }
 
-/// The model's diagnostics for `src`, as (code, severity, text under the primary span).
-fn refusal(src: &str) -> Vec<(&'static str, Severity, String)> {
-    let errs = Model::new(&system(src), &ModelOptions::default())
-        .err()
-        .expect("a reference is refused");
-    errs.iter()
-        .map(|d| {
-            let text = src[d.primary.start..].chars().take(9).collect();
-            (d.code, d.severity, text)
-        })
-        .collect()
-}
-
 const CIRCLE: &str =
     "reference x = 2*cos(0.2*t), y = 2*sin(0.2*t), theta = 0.2*t + 1.5707963267948966;";
 
