@@ -225,6 +225,19 @@ fn simulate_reports_and_writes_the_tracking_error() {
     ]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("regulates only"));
+    // the open loop follows the reference's clock in its diagnostics
+    let o = nhpid(&[
+        "simulate",
+        "specs/tracking/unicycle_circle.nhpid",
+        "--open-loop",
+        "--t-end",
+        "5",
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && out.contains("tracking     |E − e|"),
+        "{out}"
+    );
     // nor do the regulation analyses
     for command in ["certify", "critical"] {
         let o = nhpid(&[command, "specs/tracking/unicycle_circle.nhpid"]);
@@ -250,7 +263,7 @@ fn a_sweep_over_circles_classifies_and_shards_reproducibly() {
         "--gain-box",
         "radius=1:3",
         "--gain-box",
-        "steer=0:1",
+        "steer=-1:1",
         "--t-end",
         "60",
         "--tol",
@@ -269,19 +282,23 @@ fn a_sweep_over_circles_classifies_and_shards_reproducibly() {
     let o = nhpid(&args);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(
-        out.contains("tracked") && out.contains("bounded") && out.contains("lost"),
-        "{out}"
-    );
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&whole).unwrap()).unwrap();
     let results = report["results"].as_array().unwrap();
     assert!(results.iter().all(|r| r["initial_error"].is_f64()));
-    // steering helps: every tracked run has steer above zero
+    // steering toward the path (steer > 0, forward) tracks, steering away loses it
+    let n = |o: &str| results.iter().filter(|r| r["outcome"] == o).count();
+    assert!(n("converged") >= 1 && n("lost") >= 1, "{out}");
     for r in results.iter().filter(|r| r["outcome"] == "converged") {
         assert!(r["gains"][1].as_f64().unwrap() > 0.0, "{r}");
     }
-    assert!(std::fs::read_to_string(&svg).unwrap().contains("tracked ("));
+    assert!(
+        out.contains(&format!("tracked        {:>8}", n("converged"))),
+        "{out}"
+    );
+    let picture = std::fs::read_to_string(&svg).unwrap();
+    assert!(picture.contains(&format!("tracked ({})", n("converged"))));
+    assert!(picture.contains(&format!("lost ({})", n("lost"))));
     // two shards merge into the whole
     let mut parts = Vec::new();
     for shard in ["0/2", "1/2"] {
@@ -304,4 +321,114 @@ fn a_sweep_over_circles_classifies_and_shards_reproducibly() {
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&merged).unwrap()).unwrap();
     assert_eq!(m["results"], report["results"]);
+}
+
+/// A reference feasible at the parameter defaults but not at the run-time values: `--set` and a
+/// sweep's sampled parameter are refused with E0942, like the spec's own values.
+#[test]
+fn run_time_parameters_that_make_the_reference_infeasible_are_refused() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("tracking");
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec = dir.join("heading.nhpid");
+    std::fs::write(
+        &spec,
+        "system Heading {
+            space x: R, y: R, theta: S1;
+            param phi = 0, speed = 0.5;
+            metric diag(1, 1, 1);
+            constraint sin(theta) * dx - cos(theta) * dy;
+            morse 0.5 * (x^2 + y^2) + (1 - cos(theta));
+            gains kp = 2, kd = 1, ki = 0.1;
+            reference x = speed * t, theta = phi;
+        }",
+    )
+    .unwrap();
+    let spec = spec.to_str().unwrap();
+    assert!(nhpid(&["simulate", spec, "--t-end", "1"]).status.success());
+    for args in [
+        vec!["simulate", spec, "--set", "phi=1"],
+        vec!["sweep", spec, "--samples", "2", "--gain-box", "phi=0.5:1.5"],
+    ] {
+        let o = nhpid(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && err.contains("E0942"),
+            "{args:?}: {err}"
+        );
+        assert!(err.contains("these parameter values"), "{err}");
+    }
+}
+
+/// The integrators evaluate a time-dependent closed loop at each stage's time: on the free point
+/// tracking `sin(2t)`, rk4 and lie4 converge at order 4 (halving the step divides the error by
+/// about 16; a stage evaluated at the step's start would leave order 1).
+#[test]
+fn fixed_step_methods_keep_order_four_on_a_moving_reference() {
+    use nhpid::runtime::Method;
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("tracking");
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec = dir.join("order.nhpid");
+    std::fs::write(
+        &spec,
+        "system Line {
+            space x: R;
+            metric diag(1);
+            morse 0.5 * x^2;
+            gains kp = 3, kd = 2, ki = 0.5;
+            initial x = 1;
+            reference x = sin(2*t);
+        }",
+    )
+    .unwrap();
+    let (sys, x0) = tape(&spec, &[]);
+    let end = |m: Option<Method>, dt: f64| {
+        let mut o = SimOptions::new(2.0).with_samples(2).with_dt(dt);
+        o = match m {
+            Some(m) => o.with_method(m),
+            None => o.with_tolerances(1e-13, 1e-14),
+        };
+        simulate(&sys, &x0, &o).unwrap().last().state.q[0]
+    };
+    let exact = end(None, 0.01);
+    for m in [Method::Rk4, Method::Lie4] {
+        let (e1, e2) = (
+            (end(Some(m), 0.1) - exact).abs(),
+            (end(Some(m), 0.05) - exact).abs(),
+        );
+        let order = (e1 / e2).log2();
+        assert!(
+            (3.6..4.6).contains(&order),
+            "{m:?}: errors {e1:e} {e2:e}, order {order}"
+        );
+    }
+}
+
+/// A free rigid body on SE(3) tracking a screw motion (rotation through the identity, a moving
+/// position): the SE3 arms of the reference motion, the error and the frozen-error velocity in a
+/// closed loop.
+#[test]
+fn a_free_body_on_se3_tracks_a_screw_motion() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("tracking");
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec = dir.join("se3.nhpid");
+    std::fs::write(
+        &spec,
+        "system FreeSE3 {
+            space P: SE3(w0, w1, w2, v0, v1, v2);
+            metric diag(1, 2, 3, 1, 1, 1);
+            morse (1 - P[0,0]) + 2 * (1 - P[1,1]) + 3 * (1 - P[2,2])
+                + 0.5 * (P[0,3]^2 + P[1,3]^2 + P[2,3]^2);
+            gains kp = 4, kd = 3, ki = 0.5;
+            initial P = se3(0.3, -0.2, 0.1, 0.5, -0.5, 0.2);
+            reference P = se3(0.3 * sin(t), 0.2 * t, 0, cos(t), sin(0.5 * t), 0.1 * t);
+        }",
+    )
+    .unwrap();
+    let (sys, x0) = tape(&spec, &[]);
+    let traj = simulate(&sys, &x0, &SimOptions::new(60.0).with_samples(61)).unwrap();
+    let (v0, v60) = (traj.samples[0].morse, traj.last().morse);
+    assert!(v0 > 0.1 && v60 < 1e-6, "{v0} → {v60}");
+    let e = &traj.last().tracking_error;
+    assert!(e[0].1 < 1e-3 && e[1].1 < 1e-3, "{e:?}");
+    assert!(traj.max_orthogonality_error() < 1e-12);
 }

@@ -107,9 +107,32 @@ impl<S: SampledSystem + ?Sized> System for Held<'_, S> {
         self.sys.plant(q, v, &self.gamma, &self.u, v_dot)
     }
     fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
-        let mut obs = self.sys.observe(q, v, z)?;
+        self.observe_at(0.0, q, v, z)
+    }
+    // A tracking system's diagnostics (V(E), the reference) follow its clock in the open loop too.
+    fn observe_at(
+        &self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        z: &[f64],
+    ) -> Result<Observation, SystemError> {
+        let mut obs = self.sys.observe_at(t, q, v, z)?;
         obs.control = self.gamma.clone();
         Ok(obs)
+    }
+    fn reference(&self, t: f64) -> Option<Result<Vec<f64>, SystemError>> {
+        self.sys.reference(t)
+    }
+    fn lyapunov_at(
+        &self,
+        t: f64,
+        q: &[f64],
+        v: &[f64],
+        z: &[f64],
+        c: &LyapunovConstants,
+    ) -> Result<f64, SystemError> {
+        self.sys.lyapunov_at(t, q, v, z, c)
     }
     fn lyapunov(
         &self,

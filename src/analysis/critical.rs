@@ -217,6 +217,7 @@ fn inside(domain: &Domain, q: &[f64]) -> bool {
 
 /// Characterise the D-critical set over a domain.
 pub fn critical_set(probe: &Probe, opts: &CriticalOptions) -> Result<CriticalSet, AnalysisError> {
+    probe.regulating("the D-critical set")?;
     if opts.starts == 0 {
         return Err(AnalysisError::Invalid("--starts must be at least 1".into()));
     }

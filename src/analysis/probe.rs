@@ -1,6 +1,7 @@
 //! Numeric access to one model for the analyses: blocks at a point, frame derivatives by central
 //! differences along the frame flows, `G`-orthonormal bases of `D`, `W` and `Ẇ`.
 
+use super::AnalysisError;
 use crate::interp::TapeSystem;
 use nalgebra::DMatrix;
 use nhpid_model::{BlockInputs, BlockKind, Model};
@@ -80,6 +81,21 @@ impl Probe {
             uncompensated_potential: false,
             under_actuated: false,
         }
+    }
+
+    /// `Ok` for a regulating system; a tracking system (a spec with a `reference`) has a
+    /// time-varying closed loop and `V` at the tracking error, so the regulation analyses
+    /// (`what`) do not apply to it.
+    pub fn regulating(&self, what: &str) -> Result<(), AnalysisError> {
+        if self.system().reference(0.0).is_none() {
+            return Ok(());
+        }
+        Err(AnalysisError::Invalid(format!(
+            "{what} is a regulation analysis, and this system tracks a reference: its closed loop \
+             is time-varying and V is read at the tracking error (remove the `reference` item to \
+             analyse the regulator; `nhpid sweep` measures what a tracking spec tracks, \
+             docs/tracking.md)"
+        )))
     }
 
     pub fn system(&self) -> &TapeSystem {

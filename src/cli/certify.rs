@@ -80,21 +80,6 @@ pub struct Args {
     pub route: Option<Route>,
 }
 
-/// Refuse a tracking spec in a regulation analysis: the certificate's constants and the D-critical
-/// set are those of `V(q)`, and with a `reference` the closed loop reads `V(E(t))`.
-pub(super) fn regulation_only(loaded: &Loaded, command: &str) -> Result<(), CliError> {
-    if loaded.model.tracking().is_none() {
-        return Ok(());
-    }
-    Err(CliError::new(format!(
-        "`nhpid {command}` analyses regulation, and {} tracks a reference: its closed loop is \
-         time-varying and V is read at the tracking error (remove the `reference` item to \
-         analyse the regulator; `nhpid sweep` measures what a tracking spec tracks, \
-         docs/tracking.md)",
-        loaded.label
-    )))
-}
-
 /// Load a spec, compile its tapes and apply `--set` overrides (shared by the analysis commands).
 pub(super) fn setup(
     spec: &Path,
@@ -225,8 +210,7 @@ pub(super) fn count<T>(what: &str, xs: &[T], k: usize) -> Result<(), CliError> {
 }
 
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
-    let (loaded, probe, x0) = setup(&args.spec, args.route, &args.set)?;
-    regulation_only(&loaded, "certify")?;
+    let (_, probe, x0) = setup(&args.spec, args.route, &args.set)?;
     let opts = options(&args, &probe)?;
     let cert = certify::certify(&probe, &x0, &opts).map_err(|e| CliError::new(e.to_string()))?;
     if args.json {

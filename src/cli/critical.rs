@@ -36,8 +36,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
-    let (loaded, probe, _) = setup(&args.spec, args.route, &args.set)?;
-    super::certify::regulation_only(&loaded, "critical")?;
+    let (_, probe, _) = setup(&args.spec, args.route, &args.set)?;
     let mut opts = CriticalOptions::new(domain(&probe, &args.boxes, false)?);
     opts.starts = args.starts;
     opts.seed = args.seed;

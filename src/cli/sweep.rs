@@ -36,7 +36,8 @@ pub struct Args {
     /// Run only the samples with index ≡ I (mod N).
     #[arg(long, value_name = "I/N", value_parser = Shard::parse)]
     pub shard: Option<Shard>,
-    /// Converged: |P_D* dV| ≤ TOL and |v| ≤ TOL at t_end.
+    /// Converged: |P_D* dV| ≤ TOL and |v| ≤ TOL at t_end; for a tracking spec, tracked: V(E) ≤ TOL
+    /// over the last quarter (V is quadratic in the error: 1e-4 is an error of about 0.014).
     #[arg(long, default_value_t = 1e-2, value_parser = ranges::positive)]
     pub tol: f64,
     /// Integrator (default: dopri5 on vector spaces, lie4 with a rotation factor).

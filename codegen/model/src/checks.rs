@@ -113,6 +113,22 @@ impl crate::Model {
             .zip(values.iter().copied())
             .collect();
         let env = |s: Id| vals.get(&s).copied().unwrap_or(f64::NAN);
+        if let Some(tr) = self.tracking() {
+            let a = &self.geometry().a;
+            let v = crate::feasibility::worst_violation_at(
+                self.ctx(),
+                self.syms(),
+                a,
+                &tr.motion,
+                values,
+            );
+            let d = v.and_then(|v| {
+                crate::feasibility::diagnostic_for(self.system(), v, "these parameter values")
+            });
+            if let Some(d) = d.filter(|d| d.severity == nhpid_spec::Severity::Error) {
+                return Err(vec![d]);
+            }
+        }
         for &d in self.divisors() {
             let x = self.ctx().eval(d, &env);
             if !(x.is_finite() && x != 0.0) {

@@ -37,13 +37,26 @@ pub fn worst_violation(
     a: &Mat,
     motion: &ReferenceMotion,
 ) -> Option<Violation> {
+    let defaults: Vec<f64> = sys.params.iter().map(|p| p.default.to_f64()).collect();
+    worst_violation_at(ctx, syms, a, motion, &defaults)
+}
+
+/// [`worst_violation`] with other parameter values (in the order of `System::params`): a
+/// reference feasible at the defaults need not be at the values `--set` or a sweep gives.
+pub fn worst_violation_at(
+    ctx: &Ctx,
+    syms: &StateSymbols,
+    a: &Mat,
+    motion: &ReferenceMotion,
+    params: &[f64],
+) -> Option<Violation> {
     let mut worst: Option<Violation> = None;
     for step in 0..=SAMPLES {
         let time = WINDOW * step as f64 / SAMPLES as f64;
         let mut env: HashMap<Id, f64> = HashMap::new();
         env.insert(syms.time[0], time);
-        for (s, p) in syms.params.iter().zip(&sys.params) {
-            env.insert(*s, p.default.to_f64());
+        for (s, p) in syms.params.iter().zip(params) {
+            env.insert(*s, *p);
         }
         let base = env.clone();
         let at = |e: Id, env: &HashMap<Id, f64>| {
@@ -87,6 +100,11 @@ pub fn worst_violation(
 /// The diagnostic for a violation, at the `reference` item: an error, or a warning under
 /// `option reference = infeasible_ok;`.
 pub fn diagnostic(sys: &System, v: Violation) -> Option<Diagnostic> {
+    diagnostic_for(sys, v, "the parameter defaults")
+}
+
+/// [`diagnostic`], saying which parameter values were checked.
+pub fn diagnostic_for(sys: &System, v: Violation, values: &str) -> Option<Diagnostic> {
     let reference = sys.reference.as_ref()?;
     let constraint = sys.constraints.get(v.constraint)?;
     let (severity, code) = if sys.options.infeasible_reference_ok {
@@ -111,7 +129,7 @@ pub fn diagnostic(sys: &System, v: Violation) -> Option<Diagnostic> {
         &format!("A(g_r) ζ_r for this constraint {what}"),
     )
     .with_note(&format!(
-        "checked on t ∈ [0, {WINDOW}] at {} times with the parameter defaults",
+        "checked on t ∈ [0, {WINDOW}] at {} times with {values}",
         SAMPLES + 1
     ));
     if !sys.options.infeasible_reference_ok {

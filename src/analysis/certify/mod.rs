@@ -240,6 +240,7 @@ pub fn certify(
     initial: &State,
     opts: &CertifyOptions,
 ) -> Result<Certificate, AnalysisError> {
+    probe.regulating("a certificate")?;
     let [kp, kd, ki] = probe.gains();
     let gains = Gains { kp, kd, ki };
     let lambda = sup_of(probe, opts, 1, &|q| lambda_at(probe, q));
