@@ -158,3 +158,100 @@ fn on_a_free_particle_the_law_is_pid_with_acceleration_feedforward() {
         assert!((r[0] - xr).abs() < 1e-15 && (r[1] - vr).abs() < 1e-15);
     }
 }
+
+/// The homogeneous matrix of one group factor's slots (SE2 `(x, y, θ)`, SO3 row-major, SE3
+/// rotation then position).
+fn homogeneous(kind: nhpid_spec::FactorKind, s: &[f64]) -> nalgebra::DMatrix<f64> {
+    use nhpid_spec::FactorKind::*;
+    match kind {
+        SE2 => {
+            let (sn, c) = s[2].sin_cos();
+            nalgebra::DMatrix::from_row_slice(3, 3, &[c, -sn, s[0], sn, c, s[1], 0.0, 0.0, 1.0])
+        }
+        SO3 => nalgebra::DMatrix::from_row_slice(3, 3, &s[..9]),
+        SE3 => {
+            let mut m = nalgebra::DMatrix::identity(4, 4);
+            for i in 0..3 {
+                for j in 0..3 {
+                    m[(i, j)] = s[3 * i + j];
+                }
+                m[(i, 3)] = s[9 + i];
+            }
+            m
+        }
+        _ => unreachable!("group factors only"),
+    }
+}
+
+/// Frame components of a body velocity `g⁻¹ ġ` (SE2 `(vx, vy, w)`, SO3 `ω`, SE3 `(ω, v)`).
+fn body(kind: nhpid_spec::FactorKind, m: &nalgebra::DMatrix<f64>) -> Vec<f64> {
+    use nhpid_spec::FactorKind::*;
+    let w = |m: &nalgebra::DMatrix<f64>| {
+        vec![
+            0.5 * (m[(2, 1)] - m[(1, 2)]),
+            0.5 * (m[(0, 2)] - m[(2, 0)]),
+            0.5 * (m[(1, 0)] - m[(0, 1)]),
+        ]
+    };
+    match kind {
+        SE2 => vec![m[(0, 2)], m[(1, 2)], 0.5 * (m[(1, 0)] - m[(0, 1)])],
+        SO3 => w(m),
+        SE3 => {
+            let mut out = w(m);
+            out.extend([m[(0, 3)], m[(1, 3)], m[(2, 3)]]);
+            out
+        }
+        _ => unreachable!("group factors only"),
+    }
+}
+
+/// `η_r = Ad_{E⁻¹} ζ_r` against its definition, independently of the formulas in the model: the
+/// body velocity of `g(t) = g_r(t) E` with `E = g_r(t₀)⁻¹ g` frozen, by central differences of
+/// the reference's matrices, at random states and times, on SE2, SO3 and SE3.
+#[test]
+fn the_frozen_error_velocity_is_the_body_velocity_of_the_frozen_error_motion() {
+    let cases = [
+        (
+            UNICYCLE_SE2,
+            "reference P = se2(2*cos(0.3*t), sin(0.7*t), 0.3*t + 0.5*sin(t)); option reference = infeasible_ok;",
+        ),
+        (FREE_BODY, "reference Q = rotvec(0.3*sin(t), 0.2*t, 0.1);"),
+        (
+            "system B { space P: SE3(w0, w1, w2, v0, v1, v2); metric diag(1, 1, 1, 1, 1, 1);
+              morse 0.5 * (P[0,3]^2 + P[1,3]^2 + P[2,3]^2); gains kp = 1, kd = 1, ki = 0; }",
+            "reference P = se3(0.3*sin(t), 0.2*t, 0, cos(t), sin(0.5*t), 0.1*t);",
+        ),
+    ];
+    for (base, line) in cases {
+        let model = model(&load_src(&with(base, line)), None);
+        let tr = model.tracking().unwrap();
+        let kind = model.system().factors[0].kind;
+        let mut rng = Lcg(21);
+        for _ in 0..10 {
+            let q = random_config(&model, &mut rng);
+            let t = 5.0 * rng.vec(1)[0];
+            let reference = |t: f64| -> Vec<f64> {
+                let e = env(&model, &q, &[], &[], t);
+                tr.motion.config[0]
+                    .iter()
+                    .map(|x| model.ctx().eval(*x, &|s| env_get(&e, s)))
+                    .collect()
+            };
+            let g = homogeneous(kind, &q);
+            let frozen = homogeneous(kind, &reference(t)).try_inverse().unwrap() * &g;
+            let h = 1e-5;
+            let at = |t: f64| homogeneous(kind, &reference(t)) * &frozen;
+            let gdot = (at(t + h) - at(t - h)) / (2.0 * h);
+            let want = body(kind, &(g.clone().try_inverse().unwrap() * gdot));
+            let e = env(&model, &q, &[], &[], t);
+            for (k, eta) in tr.eta.iter().enumerate() {
+                let got = model.ctx().eval(*eta, &|s| env_get(&e, s));
+                assert!(
+                    (got - want[k]).abs() < 1e-8,
+                    "{line}: η[{k}] = {got}, want {}",
+                    want[k]
+                );
+            }
+        }
+    }
+}
