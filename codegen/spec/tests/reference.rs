@@ -107,12 +107,18 @@ fn bad_references_get_located_errors() {
             "cos(theta)",
         ),
         (
-            UNICYCLE.replace("morse 0.5 * (x^2", "morse 0.5 * (t*x^2"),
+            with(
+                &UNICYCLE.replace("morse 0.5 * (x^2", "morse 0.5 * (t*x^2"),
+                "reference x = 0;",
+            ),
             codes::TIME_OUTSIDE_REFERENCE,
             "t",
         ),
         (
-            UNICYCLE.replace("param m = 1, J = 1;", "param m = 1, J = 1, t = 2;"),
+            with(
+                &UNICYCLE.replace("param m = 1, J = 1;", "param m = 1, J = 1, t = 2;"),
+                "reference x = 0;",
+            ),
             codes::RESERVED_NAME,
             "t",
         ),
@@ -142,4 +148,16 @@ fn bad_references_get_located_errors() {
             "expected {code} under `{under}`, got {errs:?}\n{src}"
         );
     }
+}
+
+/// `t` is the time only in a spec with a `reference`: a regulating spec may still use it as a
+/// name (a coordinate or parameter called `t`), as before references existed.
+#[test]
+fn without_a_reference_t_is_an_ordinary_name() {
+    let src = UNICYCLE
+        .replace("param m = 1, J = 1;", "param m = 1, J = 1, t = 2;")
+        .replace("morse 0.5 * (x^2", "morse 0.5 * (t*x^2");
+    let sys = system(&src);
+    assert!(sys.reference.is_none());
+    assert!(sys.params.iter().any(|p| p.name == "t"));
 }

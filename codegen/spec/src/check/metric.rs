@@ -144,7 +144,7 @@ impl Cx {
     /// `input NAME = EXPR;`: the same linear-in-velocities form as a constraint (the covector
     /// `b_i` is read off the coefficients), with a name unique among the inputs.
     pub(super) fn input(&mut self, name: &Ident, e: &ast::Expr, seen: &[Input]) -> Option<Input> {
-        if let Some(why) = vocab::reserved(&name.name) {
+        if let Some(why) = self.reserved(&name.name) {
             self.err(
                 Diagnostic::error(
                     codes::RESERVED_NAME,

@@ -41,7 +41,15 @@ pub struct Checked {
 /// assert_eq!(c.system.frame_names(), ["dx"]);
 /// ```
 pub fn check(file: &SpecFile) -> Result<Checked, Vec<Diagnostic>> {
-    let mut cx = Cx::default();
+    let mut cx = Cx {
+        // `t` is the reference's time only in a spec that has a `reference`; elsewhere it is
+        // an ordinary name (an older spec may call a coordinate `t`)
+        time_reserved: file
+            .items
+            .iter()
+            .any(|i| matches!(i.kind, ItemKind::Reference(_))),
+        ..Cx::default()
+    };
     let system = cx.run(file);
     let (errors, warnings): (Vec<_>, Vec<_>) = cx.diags.into_iter().partition(Diagnostic::is_error);
     match system {
@@ -118,6 +126,8 @@ struct Cx {
     /// Set when `space` is missing or has an error: then unknown names and the metric size are
     /// not reported, since they would only echo the broken declaration.
     space_broken: bool,
+    /// Whether `t` is the time (the spec has a `reference` item).
+    time_reserved: bool,
 }
 
 impl Cx {
@@ -145,8 +155,17 @@ impl Cx {
         self.diags.push(d);
     }
 
+    /// Whether a name is reserved, and why: [`vocab::reserved`], except the time `t` in a spec
+    /// without a `reference`.
+    fn reserved(&self, name: &str) -> Option<&'static str> {
+        if name == vocab::TIME && !self.time_reserved {
+            return None;
+        }
+        vocab::reserved(name)
+    }
+
     fn define(&mut self, id: &Ident, binding: Binding, label: &str) {
-        if let Some(why) = vocab::reserved(&id.name) {
+        if let Some(why) = self.reserved(&id.name) {
             self.err(
                 Diagnostic::error(
                     codes::RESERVED_NAME,

@@ -70,7 +70,7 @@ impl Cx {
     pub(super) fn resolve(&mut self, e: &ast::Expr, ctx: Ctx) -> Option<Expr> {
         match &e.kind {
             ExprKind::Num(n) => Some(Expr::Num(*n)),
-            ExprKind::Name(id) if id.name == vocab::TIME => {
+            ExprKind::Name(id) if id.name == vocab::TIME && self.time_reserved => {
                 if ctx.time {
                     return Some(Expr::Time);
                 }
