@@ -205,6 +205,29 @@ fn simulate_reports_and_writes_the_tracking_error() {
     // at t = 0 the reference is (radius, 0, π/2) and the error is q − q_r
     assert!((s["reference"]["x"].as_f64().unwrap() - 2.0).abs() < 1e-15);
     assert!((s["tracking_error"]["x"].as_f64().unwrap() - 1.0).abs() < 1e-15);
+    // CSV: the reference's columns and the tracking error after the diagnostics
+    let csv = dir.join("circle.csv");
+    let o = nhpid(&[
+        "simulate",
+        "specs/tracking/unicycle_circle.nhpid",
+        "--t-end",
+        "1",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    assert!(header.ends_with(&["ref_x", "ref_y", "ref_theta", "err_x", "err_y", "err_theta"]));
+    let first: Vec<f64> = text
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    let col = |n: &str| first[header.iter().position(|h| *h == n).unwrap()];
+    assert!((col("ref_x") - 2.0).abs() < 1e-15 && (col("err_x") - 1.0).abs() < 1e-15);
     let tracking = dir.join("circle-tracking.svg");
     assert!(
         std::fs::read_to_string(tracking)

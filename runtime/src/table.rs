@@ -3,7 +3,9 @@
 //! Columns, in order: `t`; each scalar factor by name; each SO3 factor `Q` as `Q_00 … Q_22`
 //! (row-major); `v` by frame name; `z` as `z_<frame name>`; `V`; `W` (only when monitored);
 //! `control_norm` (`|γ|`); `constraint_residual` (`|A v|`); `integral_residual` (`|A z|`);
-//! `orthogonality_error`; `kinetic_energy`.
+//! `orthogonality_error`; `kinetic_energy`; for a tracking run (a spec with a `reference`) then
+//! the reference's columns as `ref_<column>` and the tracking error as `err_<name>` (`V` is then
+//! `V(E)`).
 
 use crate::trajectory::Trajectory;
 
@@ -39,7 +41,27 @@ pub fn header(traj: &Trajectory) -> Vec<String> {
     ] {
         h.push(c.into());
     }
+    if let Some(s) = traj.samples.first().filter(|s| s.reference.is_some()) {
+        for f in layout.factors() {
+            h.extend(
+                f.kind
+                    .ops()
+                    .columns(&f.name)
+                    .iter()
+                    .map(|c| format!("ref_{c}")),
+            );
+        }
+        h.extend(s.tracking_error.iter().map(|(n, _)| format!("err_{n}")));
+    }
     h
+}
+
+/// The CSV values of each factor of a configuration, in layout order.
+fn columns(traj: &Trajectory, q: &[f64]) -> Vec<f64> {
+    traj.layout
+        .offsets()
+        .flat_map(|(c, _, f)| f.kind.ops().column_values(&q[c..c + f.kind.config_len()]))
+        .collect()
 }
 
 /// Write the trajectory as CSV.
@@ -49,15 +71,12 @@ pub fn write<W: std::io::Write>(traj: &Trajectory, w: W) -> csv::Result<()> {
     let mut row: Vec<String> = Vec::new();
     for s in &traj.samples {
         row.clear();
-        let q: Vec<f64> = traj
-            .layout
-            .offsets()
-            .flat_map(|(c, _, f)| {
-                f.kind
-                    .ops()
-                    .column_values(&s.state.q[c..c + f.kind.config_len()])
-            })
-            .collect();
+        let q = columns(traj, &s.state.q);
+        let reference = s
+            .reference
+            .as_deref()
+            .map(|r| columns(traj, r))
+            .unwrap_or_default();
         let nums = std::iter::once(s.t)
             .chain(q)
             .chain(s.state.v.iter().copied())
@@ -70,7 +89,9 @@ pub fn write<W: std::io::Write>(traj: &Trajectory, w: W) -> csv::Result<()> {
                 s.integral_residual,
                 s.orthogonality_error,
                 s.kinetic_energy,
-            ]);
+            ])
+            .chain(reference)
+            .chain(s.tracking_error.iter().map(|(_, e)| *e));
         row.extend(nums.map(|x| x.to_string()));
         out.write_record(&row)?;
     }
