@@ -433,6 +433,7 @@ impl SampledSystem for TapeSystem {
 
     fn controller_step(
         &self,
+        t: f64,
         q: &[f64],
         v: &[f64],
         z: &[f64],
@@ -442,8 +443,10 @@ impl SampledSystem for TapeSystem {
         z_next: &mut [f64],
     ) -> Result<(), SystemError> {
         let (n, k) = (v.len(), u.len());
+        let time = [t];
         let inputs = BlockInputs {
             sample_period: &[h],
+            time: &time,
             ..self.inputs(q, v, z)
         };
         self.run(BlockKind::ControllerStep, &inputs, |out| {

@@ -239,15 +239,6 @@ fn simulate_reports_and_writes_the_tracking_error() {
             .unwrap()
             .contains("reference")
     );
-    // the sampled-data loop does not pretend to track
-    let o = nhpid(&[
-        "simulate",
-        "specs/tracking/unicycle_circle.nhpid",
-        "--sample-rate",
-        "50",
-    ]);
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("regulates only"));
     // the open loop follows the reference's clock in its diagnostics
     let o = nhpid(&[
         "simulate",
@@ -454,4 +445,34 @@ fn a_free_body_on_se3_tracks_a_screw_motion() {
     let e = &traj.last().tracking_error;
     assert!(e[0].1 < 1e-3 && e[1].1 < 1e-3, "{e:?}");
     assert!(traj.max_orthogonality_error() < 1e-12);
+}
+
+/// The sampled-data loop tracks on the reference's clock: the controller runs at each sample's
+/// time, the held plant's diagnostics at theirs, and the result approaches the continuous loop
+/// at first order in the period (measured V(E) at t = 60: 4.529e-7 at 100 Hz, 4.539e-7 at 1 kHz,
+/// 4.540e-7 continuous).
+#[test]
+fn the_sampled_loop_tracks_and_approaches_the_continuous_loop() {
+    use nhpid::runtime::{SampledOptions, simulate_sampled};
+    let path = format!(
+        "{}/specs/tracking/unicycle_se2_circle.nhpid",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let (sys, x0) = tape(std::path::Path::new(&path), &[]);
+    let opts = SimOptions::new(60.0).with_samples(61);
+    let continuous = simulate(&sys, &x0, &opts).unwrap().last().morse;
+    let sampled = |rate: f64| {
+        let traj = simulate_sampled(&sys, &x0, &opts, &SampledOptions::new(rate)).unwrap();
+        assert!(traj.last().reference.is_some());
+        traj.last().morse
+    };
+    let (d100, d1000) = (
+        (sampled(100.0) - continuous).abs(),
+        (sampled(1000.0) - continuous).abs(),
+    );
+    assert!(continuous < 1e-5, "{continuous}");
+    assert!(
+        d1000 < 0.3 * d100 && d100 < 0.05 * continuous,
+        "{d100:e} {d1000:e}"
+    );
 }

@@ -852,6 +852,7 @@ pub mod diff_drive {
 
         fn controller_step(
             &self,
+            _t: f64,
             q: &[f64],
             v: &[f64],
             z: &[f64],

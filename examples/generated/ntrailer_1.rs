@@ -1678,6 +1678,7 @@ pub mod ntrailer1 {
 
         fn controller_step(
             &self,
+            _t: f64,
             q: &[f64],
             v: &[f64],
             z: &[f64],

@@ -3832,6 +3832,7 @@ pub mod ntrailer3 {
 
         fn controller_step(
             &self,
+            _t: f64,
             q: &[f64],
             v: &[f64],
             z: &[f64],

@@ -1913,6 +1913,7 @@ pub mod spherical_robot {
 
         fn controller_step(
             &self,
+            _t: f64,
             q: &[f64],
             v: &[f64],
             z: &[f64],

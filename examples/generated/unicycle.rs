@@ -734,6 +734,7 @@ pub mod unicycle {
 
         fn controller_step(
             &self,
+            _t: f64,
             q: &[f64],
             v: &[f64],
             z: &[f64],

@@ -938,6 +938,7 @@ pub mod unicycle_circle {
 
         fn controller_step(
             &self,
+            t: f64,
             q: &[f64],
             v: &[f64],
             z: &[f64],
@@ -947,7 +948,7 @@ pub mod unicycle_circle {
             z_next: &mut [f64],
         ) -> Result<(), SystemError> {
             let (gamma_, z_next_) =
-                Self::controller_step(self, fixed(q)?, fixed(v)?, fixed(z)?, h, 0.0);
+                Self::controller_step(self, fixed(q)?, fixed(v)?, fixed(z)?, h, t);
             finite("controller_step", &[gamma_.as_slice(), z_next_.as_slice()])?;
             gamma.copy_from_slice(gamma_.as_slice());
             z_next.copy_from_slice(z_next_.as_slice());

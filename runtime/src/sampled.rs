@@ -27,11 +27,14 @@ pub trait SampledSystem: System {
     /// force covector itself.
     fn input_names(&self) -> Vec<String>;
 
-    /// One controller sample at the measured `(q, v)` with its integral state `z` and period
-    /// `h`: writes the control covector `γ`, the commands `u` (length [`Self::input_names`]) and
-    /// the integral state for the next sample.
+    /// One controller sample at time `t` (the reference's clock of a tracking system; unused by
+    /// a regulating one) at the measured `(q, v)` with its integral state `z` and period `h`:
+    /// writes the control covector `γ`, the commands `u` (length [`Self::input_names`]) and the
+    /// integral state for the next sample.
+    #[allow(clippy::too_many_arguments)]
     fn controller_step(
         &self,
+        t: f64,
         q: &[f64],
         v: &[f64],
         z: &[f64],
@@ -72,6 +75,8 @@ struct Held<'s, S: SampledSystem + ?Sized> {
     sys: &'s S,
     gamma: Vec<f64>,
     u: Vec<f64>,
+    /// The time the held run starts at on the system's clock.
+    t0: f64,
 }
 
 impl<S: SampledSystem + ?Sized> System for Held<'_, S> {
@@ -109,7 +114,8 @@ impl<S: SampledSystem + ?Sized> System for Held<'_, S> {
     fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
         self.observe_at(0.0, q, v, z)
     }
-    // A tracking system's diagnostics (V(E), the reference) follow its clock in the open loop too.
+    // A tracking system's diagnostics (V(E), the reference) follow its clock, offset by the
+    // period's start (each period is integrated from its own t = 0).
     fn observe_at(
         &self,
         t: f64,
@@ -117,12 +123,12 @@ impl<S: SampledSystem + ?Sized> System for Held<'_, S> {
         v: &[f64],
         z: &[f64],
     ) -> Result<Observation, SystemError> {
-        let mut obs = self.sys.observe_at(t, q, v, z)?;
+        let mut obs = self.sys.observe_at(self.t0 + t, q, v, z)?;
         obs.control = self.gamma.clone();
         Ok(obs)
     }
     fn reference(&self, t: f64) -> Option<Result<Vec<f64>, SystemError>> {
-        self.sys.reference(t)
+        self.sys.reference(self.t0 + t)
     }
     fn lyapunov_at(
         &self,
@@ -132,7 +138,7 @@ impl<S: SampledSystem + ?Sized> System for Held<'_, S> {
         z: &[f64],
         c: &LyapunovConstants,
     ) -> Result<f64, SystemError> {
-        self.sys.lyapunov_at(t, q, v, z, c)
+        self.sys.lyapunov_at(self.t0 + t, q, v, z, c)
     }
     fn lyapunov(
         &self,
@@ -190,12 +196,6 @@ pub fn simulate_sampled<S: SampledSystem + ?Sized>(
             sampled.rate
         )));
     }
-    if sys.reference(0.0).is_some() {
-        // the controller step has no time input yet: it would hold the reference at t = 0
-        return Err(SimError::Invalid(
-            "the sampled-data loop regulates only; this system tracks a reference (simulate it in continuous time)".into(),
-        ));
-    }
     let h = 1.0 / sampled.rate;
     let layout = sys.layout();
     let n = layout.dim();
@@ -232,6 +232,7 @@ pub fn simulate_sampled<S: SampledSystem + ?Sized>(
             cause,
         };
         sys.controller_step(
+            t0,
             &state.q,
             &state.v,
             &state.z,
@@ -254,6 +255,7 @@ pub fn simulate_sampled<S: SampledSystem + ?Sized>(
             sys,
             gamma: gamma.clone(),
             u: u.clone(),
+            t0,
         };
         // Report times in (t0, t1] (and 0 itself in the first period), relative to t0.
         let mut inner_at = Vec::new();
@@ -331,6 +333,7 @@ pub fn simulate_open_loop<S: SampledSystem + ?Sized>(
         sys,
         gamma: gamma.to_vec(),
         u: u.to_vec(),
+        t0: 0.0,
     };
     simulate(&held, initial, opts)
 }

@@ -544,12 +544,11 @@ impl<'a> SystemEmitter<'a> {
         } else {
             quote!(finite("plant", &[v_dot_.as_slice()])?;)
         };
-        // The sampled-data loop regulates only (`simulate_sampled` refuses a tracking system):
-        // a tracking controller's step is the one at t = 0.
-        let t_ = if self.model.tracking().is_some() {
-            quote!(, 0.0)
+        // A tracking controller's step reads the reference's clock; a regulating one ignores it.
+        let (t_param, t_) = if self.model.tracking().is_some() {
+            (quote!(t), quote!(, t))
         } else {
-            quote!()
+            (quote!(_t), quote!())
         };
         quote! {
             impl SampledSystem for #ty {
@@ -557,7 +556,7 @@ impl<'a> SystemEmitter<'a> {
                     vec![#(#input_names.to_string()),*]
                 }
 
-                fn controller_step(&self, q: &[f64], v: &[f64], z: &[f64], h: f64, gamma: &mut [f64], #u_param: &mut [f64], z_next: &mut [f64]) -> Result<(), SystemError> {
+                fn controller_step(&self, #t_param: f64, q: &[f64], v: &[f64], z: &[f64], h: f64, gamma: &mut [f64], #u_param: &mut [f64], z_next: &mut [f64]) -> Result<(), SystemError> {
                     let (gamma_, #u_pat z_next_) = Self::controller_step(self, fixed(q)?, fixed(v)?, fixed(z)?, h #t_) #step_try;
                     #step_check
                     gamma.copy_from_slice(gamma_.as_slice());
