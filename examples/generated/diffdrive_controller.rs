@@ -4,6 +4,7 @@
 //     nalgebra = { version = "0.35", default-features = false, features = ["libm"] }
 
 /// The standalone controller of `DiffDrive` (`specs/diffdrive.nhpid`).
+#[allow(clippy::approx_constant)]
 pub mod diff_drive_controller {
     use nalgebra::{Const, DimMin, linalg::LU};
 

@@ -4,6 +4,7 @@
 //     nalgebra = { version = "0.35", default-features = false, features = ["libm"] }
 
 /// The standalone controller of `Unicycle` (`specs/unicycle.nhpid`).
+#[allow(clippy::approx_constant)]
 pub mod unicycle_controller {
     #[allow(unused_imports)]
     use nalgebra::{ComplexField, SMatrix, SVector};

@@ -557,8 +557,10 @@ fn module_tokens(
     let mut exports = [ty.to_string(), "ControlError".into(), "Output".into()];
     exports.sort();
     let exports = exports.iter().map(|e| ident(e));
+    // The spec's numbers are exact values, not approximations of π (`approx_constant`).
     quote! {
         #[doc = #mod_doc]
+        #[allow(clippy::approx_constant)]
         pub mod #module {
             #lu_use
             #[allow(unused_imports)]

@@ -658,8 +658,11 @@ impl<'a> SystemEmitter<'a> {
             " The `{}` system of `{}`.",
             self.names.type_name, self.spec_label
         );
+        // The spec's numbers are exact values (a decimal π/2 in a reference is the user's
+        // number), so clippy's deny-by-default `approx_constant` does not apply to them.
         quote! {
             #[doc = #mod_doc]
+            #[allow(clippy::approx_constant)]
             pub mod #module {
                 use ::nhpid::runtime::generated::{#(#helpers),*};
                 use ::nhpid::runtime::nalgebra::{#smatrix SVector};

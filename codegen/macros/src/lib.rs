@@ -138,7 +138,11 @@ fn finish(
             const _: &str = include_str!(#p);
         )
     });
-    quote!(#code #track)
+    // Every token of the expansion carries the call site's span, so clippy's source-text check
+    // for a missing comma (`possible_missing_comma`, deny by default) reads the invocation's
+    // text for each multi-line array of the module and misfires; the module is one item, the
+    // lint is silenced on it alone.
+    quote!(#[allow(clippy::possible_missing_comma)] #code #track)
 }
 
 #[cfg(test)]
