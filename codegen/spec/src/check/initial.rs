@@ -78,19 +78,34 @@ impl Cx {
         name: &str,
         value: &ast::Expr,
     ) -> Option<Vec<f64>> {
+        let w = self.form_args(kind, name, value, "the initial value", "", Self::constant)?;
+        Some(kind.desc().form_slots(&w))
+    }
+
+    /// The arguments of a group factor's value written as its kind's form, each read by `arg`
+    /// (every argument is read, so each reports its own errors); `what` names the value and
+    /// `hint` is added to the help when the form is missing.
+    pub(super) fn form_args<T>(
+        &mut self,
+        kind: FactorKind,
+        name: &str,
+        value: &ast::Expr,
+        what: &str,
+        hint: &str,
+        mut arg: impl FnMut(&mut Self, &ast::Expr) -> Option<T>,
+    ) -> Option<Vec<T>> {
         let form = kind.desc().form()?;
         match &value.kind {
             ExprKind::Call(f, args) if f.name == form.name && args.len() == form.args.len() => {
-                let w: Vec<Option<f64>> = args.iter().map(|x| self.constant(x)).collect();
-                let w: Option<Vec<f64>> = w.into_iter().collect();
-                Some(kind.desc().form_slots(&w?))
+                let w: Vec<Option<T>> = args.iter().map(|x| arg(self, x)).collect();
+                w.into_iter().collect()
             }
             _ => {
                 self.err(
                     Diagnostic::error(
                         codes::MISPLACED_FORM,
                         format!(
-                            "the initial value of the {} `{name}` must be `{}({})`",
+                            "{what} of the {} `{name}` must be `{}({})`",
                             form.noun,
                             form.name,
                             form.args.join(", ")
@@ -99,7 +114,7 @@ impl Cx {
                     )
                     .with_label(&format!("not a {}", form.noun))
                     .with_help(&format!(
-                        "write e.g. `{name} = {}` ({})",
+                        "write e.g. `{name} = {}`{hint} ({})",
                         form.example, form.meaning
                     )),
                 );

@@ -49,33 +49,8 @@ impl Cx {
         name: &str,
         value: &ast::Expr,
     ) -> Option<Vec<Expr>> {
-        let form = kind.desc().form()?;
-        match &value.kind {
-            ExprKind::Call(f, args) if f.name == form.name && args.len() == form.args.len() => {
-                let w: Vec<Option<Expr>> = args.iter().map(|x| self.of_time(x)).collect();
-                w.into_iter().collect()
-            }
-            _ => {
-                self.err(
-                    Diagnostic::error(
-                        codes::MISPLACED_FORM,
-                        format!(
-                            "the reference of the {} `{name}` must be `{}({})`",
-                            form.noun,
-                            form.name,
-                            form.args.join(", ")
-                        ),
-                        value.span,
-                    )
-                    .with_label(&format!("not a {}", form.noun))
-                    .with_help(&format!(
-                        "write e.g. `{name} = {}` with arguments in `t` ({})",
-                        form.example, form.meaning
-                    )),
-                );
-                None
-            }
-        }
+        let hint = " with arguments in `t`";
+        self.form_args(kind, name, value, "the reference", hint, Self::of_time)
     }
 
     pub(super) fn reference(&mut self, assigns: &[ast::Assign], span: Span) -> Option<Reference> {
