@@ -51,6 +51,9 @@ pub enum Route {
     Reduced,
     /// Every constraint eliminated: a symbolic basis of D and the small metric on it.
     Nullspace,
+    /// The reduced elimination with the metric and constraints applied through the spec's
+    /// `let`s by recursion (chains of bodies: time linear in their length).
+    Recursive,
 }
 
 impl Route {

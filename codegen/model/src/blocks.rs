@@ -34,6 +34,9 @@ pub struct Geometry {
     pub compensate_potential: bool,
     /// Whether `G` itself is invertible (blocks that need `G⁻¹` exist only then).
     pub metric_invertible: bool,
+    /// The kinetic energy and constraints over the rates of the spec's `let`s, when they
+    /// structure it (the recursive route).
+    pub lets: Option<crate::let_rates::LetRates>,
 }
 
 /// Matrices bound in a plan for the vector form of `∇_v P_{D*⊥}`.
@@ -119,14 +122,14 @@ impl<'a> Builder<'a> {
     fn closed(&self) -> Option<&'a ClosedForms> {
         match self.route {
             Route::Closed(forms) => Some(forms),
-            Route::Kkt | Route::Reduced(_) | Route::NullSpace(_) => None,
+            Route::Kkt | Route::Reduced(_) | Route::NullSpace(_) | Route::Recursive(_) => None,
         }
     }
 
     fn solver(&self) -> Solver<'a> {
         let geo: &'a Geometry = self.geo;
         match self.route {
-            Route::Reduced(elim) => {
+            Route::Reduced(elim) | Route::Recursive(elim) => {
                 return Solver::Reduced {
                     elim,
                     g: &geo.g,
@@ -692,6 +695,15 @@ impl<'a> Builder<'a> {
     pub fn rhs(&mut self) -> Block {
         let n = self.n();
         let mut pb = PlanBuilder::new("rhs");
+        if let Route::Recursive(elim) = self.route {
+            let (vdot, zdot) = crate::recursion::closed_loop(self.ctx, &mut pb, self.geo, self.syms, elim);
+            return Self::block(
+                BlockKind::Rhs,
+                vec![Config, Velocity, Integral, Params, Gains, Disturbance],
+                pb,
+                vec![out("v_dot", n, 1, vdot), out("z_dot", n, 1, zdot)],
+            );
+        }
         let mut solver = self.solver();
         if let Solver::Closed { name_terms, .. } = &mut solver {
             *name_terms = true;

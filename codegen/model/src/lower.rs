@@ -29,6 +29,7 @@ impl Lowerer<'_> {
             Expr::Vel(a) => self.syms.velocity[*a],
             Expr::Param(p) => self.syms.params[*p],
             Expr::Time => self.syms.time[0],
+            Expr::Let(_, body) => return self.lower(ctx, body),
             Expr::Neg(a) => {
                 let a = self.lower(ctx, a)?;
                 ctx.neg(a)

@@ -225,6 +225,29 @@ impl Model {
             return Err(vec![d]);
         }
         let allowed = |r: RouteKind| requested.is_none() || requested == Some(r);
+        // The recursive route: the reduced elimination, the right-hand side through the rates
+        // of the spec's `let`s (built last, so the other routes' symbols keep their numbers).
+        let recursive = match (&elimination, &tracking) {
+            (Some(e), None) if allowed(RouteKind::Recursive) => {
+                geometry.lets = crate::let_rates::LetRates::try_new(&mut ctx, system, &syms, &frame)
+                    .map_err(|e| vec![e.to_diagnostic()])?;
+                geometry.lets.as_ref().map(|_| e.clone())
+            }
+            _ => None,
+        };
+        if requested == Some(RouteKind::Recursive) && recursive.is_none() {
+            let why = if tracking.is_some() {
+                "a system with a `reference` (the tracking law is built on the other routes)"
+            } else if elimination.is_none() {
+                "no constraint has a coefficient that is a nonzero constant (or a parameter) on a velocity"
+            } else {
+                "its `let`s give the kinetic energy no structure to recurse through: the route needs a `kinetic` energy on `R`/`S1` factors that takes the rate `dot(L)` of a `let` `L`"
+            };
+            let d = Diagnostic::error(nhpid_spec::codes::RECURSIVE_ROUTE_UNAVAILABLE, "the recursive projection route is not available for this system", system.name_span)
+                .with_note(why)
+                .with_help("choose another route (`option projection` in the spec, `--route` on the command line)");
+            return Err(vec![d]);
+        }
         let mut candidates = Vec::new();
         if let (true, Some(c)) = (allowed(RouteKind::Closed), closed) {
             candidates.push(Route::Closed(c));
@@ -237,6 +260,9 @@ impl Model {
         }
         if let (true, Some(b)) = (allowed(RouteKind::NullSpace), basis) {
             candidates.push(Route::NullSpace(b));
+        }
+        if let Some(e) = recursive {
+            candidates.push(Route::Recursive(e));
         }
         // Each candidate's right-hand side, built once: the chosen one is the model's `rhs`.
         let mut route_costs = Vec::new();
@@ -617,6 +643,7 @@ fn lower_geometry(
         du,
         compensate_potential: sys.options.compensate_potential,
         metric_invertible: true,
+        lets: None,
     })
 }
 

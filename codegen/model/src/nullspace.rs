@@ -67,6 +67,9 @@ fn identity(ctx: &mut Ctx, m: usize, n: usize) -> Elimination {
         e: Mat::identity(ctx, n),
         f: Mat::new(n, 0, Vec::new()),
         eliminated: Vec::new(),
+        // finished by pairs too: no single pivot per row (only the recursive route reads these)
+        pivots: Vec::new(),
+        free_vars: Vec::new(),
         remaining: (0..m).collect(),
         divisors: Vec::new(),
     }

@@ -25,6 +25,9 @@ pub enum RouteKind {
     /// Every constraint eliminated: a symbolic basis `S` of `D` (`u = S w + F h`), and the
     /// `k × k` reduced metric `SᵀGS` solved in closed form ([`crate::nullspace`]).
     NullSpace,
+    /// The reduced route's elimination with `G`, `A` and their derivatives applied through the
+    /// rates of the spec's `let`s ([`crate::recursion`]) in the right-hand side.
+    Recursive,
 }
 
 impl RouteKind {
@@ -38,11 +41,12 @@ impl RouteKind {
     /// assert!("fastest".parse::<RouteKind>().is_err());
     /// assert_eq!(RouteKind::requested(nhpid_spec::ProjectionRoute::Auto), None);
     /// ```
-    pub const ALL: [RouteKind; 4] = [
+    pub const ALL: [RouteKind; 5] = [
         RouteKind::Closed,
         RouteKind::Kkt,
         RouteKind::Reduced,
         RouteKind::NullSpace,
+        RouteKind::Recursive,
     ];
 
     /// The spec language's word for the route (`option projection = …`, `--route`).
@@ -52,6 +56,7 @@ impl RouteKind {
             RouteKind::Kkt => "kkt",
             RouteKind::Reduced => "reduced",
             RouteKind::NullSpace => "nullspace",
+            RouteKind::Recursive => "recursive",
         }
     }
 
@@ -73,7 +78,9 @@ impl std::str::FromStr for RouteKind {
             .into_iter()
             .find(|r| r.name() == s)
             .ok_or_else(|| {
-                format!("unknown projection route `{s}` (closed, kkt, reduced, nullspace)")
+                format!(
+                    "unknown projection route `{s}` (closed, kkt, reduced, nullspace, recursive)"
+                )
             })
     }
 }
@@ -86,6 +93,9 @@ pub enum Route {
     Kkt,
     Reduced(Elimination),
     NullSpace(Basis),
+    /// The reduced elimination; the right-hand side applies the operators by recursion, every
+    /// other block is built as on [`Route::Reduced`].
+    Recursive(Elimination),
 }
 
 impl Route {
@@ -94,7 +104,7 @@ impl Route {
     pub fn divisors(&self) -> Vec<Id> {
         match self {
             Route::Closed(_) | Route::Kkt => Vec::new(),
-            Route::Reduced(e) => e.divisors.clone(),
+            Route::Reduced(e) | Route::Recursive(e) => e.divisors.clone(),
             Route::NullSpace(b) => [&b.outer.divisors[..], &b.inner.divisors[..]].concat(),
         }
     }
@@ -105,6 +115,7 @@ impl Route {
             Route::Kkt => RouteKind::Kkt,
             Route::Reduced(_) => RouteKind::Reduced,
             Route::NullSpace(_) => RouteKind::NullSpace,
+            Route::Recursive(_) => RouteKind::Recursive,
         }
     }
 }
@@ -113,7 +124,8 @@ impl Route {
 pub struct PlanBuilder {
     block: &'static str,
     pub steps: Vec<Step>,
-    labels: Vec<String>,
+    /// Labels taken (a set: the recursive route makes thousands of auxiliaries per plan).
+    labels: nhpid_sym::HashSet<String>,
     factors: usize,
     /// `(rows, cols)` of each bound matrix.
     matrices: Vec<(usize, usize)>,
@@ -126,7 +138,7 @@ impl PlanBuilder {
         PlanBuilder {
             block,
             steps: Vec::new(),
-            labels: Vec::new(),
+            labels: Default::default(),
             factors: 0,
             matrices: Vec::new(),
             straight_solves: 0,
@@ -140,7 +152,7 @@ impl PlanBuilder {
             k += 1;
             l = format!("{label}{k}");
         }
-        self.labels.push(l.clone());
+        self.labels.insert(l.clone());
         l
     }
 
@@ -372,6 +384,11 @@ pub struct Elimination {
     pub f: Mat,
     /// Eliminated rows `R`, in the order of `f`'s columns.
     pub eliminated: Vec<usize>,
+    /// The velocity each eliminated row is solved for (its pivot), in the same order (empty
+    /// on the null-space route's inner elimination, which also finishes rows by pairs).
+    pub pivots: Vec<usize>,
+    /// The free velocities `w`, in the order of `e`'s columns (empty there too).
+    pub free_vars: Vec<usize>,
     /// Remaining rows `S`.
     pub remaining: Vec<usize>,
     /// The parameter-only expressions the elimination divides by (its pivots, and the
@@ -399,6 +416,7 @@ impl Elimination {
         let mut free = vec![true; n];
         let mut touched = vec![false; n];
         let mut eliminated = Vec::new();
+        let mut pivots = Vec::new();
         let mut divisors = Vec::new();
         let mut remaining: Vec<usize> = (0..m).collect();
         loop {
@@ -451,6 +469,7 @@ impl Elimination {
                     }
                 }
                 eliminated.push(i);
+                pivots.push(p);
                 remaining.remove(idx);
                 progress = true;
                 break;
@@ -470,6 +489,8 @@ impl Elimination {
             e,
             f,
             eliminated,
+            pivots,
+            free_vars: cols,
             remaining,
             divisors,
         })
@@ -946,7 +967,7 @@ impl SharedFactor {
     ) -> Option<SharedFactor> {
         let mut pb = PlanBuilder::new(BlockKind::ProjectionFactor.name());
         let (label, what, dim, entries, definite) = match route {
-            Route::Reduced(elim) => {
+            Route::Reduced(elim) | Route::Recursive(elim) => {
                 let system = ReducedSystem::new(ctx, elim, g, a);
                 ("rkkt", "reduced KKT", system.dim, system.entries, definite)
             }
@@ -1106,7 +1127,7 @@ fn distribute(ctx: &mut Ctx, s: Id, e: Id) -> Id {
 }
 
 /// The row-major entries of `[[G, Aᵀ], [A, 0]]`.
-fn kkt_entries(ctx: &mut Ctx, g: &Mat, a: &Mat) -> Vec<Id> {
+pub(crate) fn kkt_entries(ctx: &mut Ctx, g: &Mat, a: &Mat) -> Vec<Id> {
     let (n, k) = (g.rows, g.rows + a.rows);
     let zero = ctx.zero();
     let mut entries = Vec::with_capacity(k * k);

@@ -128,6 +128,9 @@ pub const REDUCED_ROUTE_UNAVAILABLE: &str = "E0913";
 pub const MORSE_NOT_FINITE: &str = "E0914";
 /// The null-space projection route was forced where no symbolic basis of `D` is found.
 pub const NULL_SPACE_ROUTE_UNAVAILABLE: &str = "E0915";
+/// The recursive projection route was forced where the spec's `let`s give no structure to
+/// recurse through, or no constraint has a constant pivot.
+pub const RECURSIVE_ROUTE_UNAVAILABLE: &str = "E0917";
 /// Run-time parameter values make a parameter-only pivot of the chosen elimination route zero.
 pub const ROUTE_PIVOT_VANISHES: &str = "E0916";
 /// (emitter) The system name would shadow a type name the generated Rust uses.
@@ -210,6 +213,7 @@ pub const ALL: &[&str] = &[
     MORSE_NOT_FINITE,
     NULL_SPACE_ROUTE_UNAVAILABLE,
     ROUTE_PIVOT_VANISHES,
+    RECURSIVE_ROUTE_UNAVAILABLE,
     NAME_CLASH,
     UNDER_ACTUATED,
     PARTIAL_ACTUATION,

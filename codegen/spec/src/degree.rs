@@ -29,7 +29,7 @@ pub fn degree(e: &Expr) -> Deg {
             Deg::Poly(0, 0)
         }
         Expr::Vel(_) | Expr::Dot(_) => Deg::Poly(1, 1),
-        Expr::Neg(a) => degree(a),
+        Expr::Neg(a) | Expr::Let(_, a) => degree(a),
         Expr::Call(_, a) => match degree(a) {
             d if d.has_velocity() => Deg::NonPoly("a velocity inside a function"),
             _ => Deg::Poly(0, 0),

@@ -105,6 +105,7 @@ impl Expr {
             Expr::Vel(a) => env.vel(*a),
             Expr::Param(p) => env.params.get(*p).copied().unwrap_or(f64::NAN),
             Expr::Neg(e) => -e.eval(env),
+            Expr::Let(_, e) => e.eval(env),
             Expr::Binary(op, a, b) => {
                 let (a, b) = (a.eval(env), b.eval(env));
                 match op {
@@ -132,6 +133,7 @@ impl Expr {
             Expr::Entry { factor, i, j } => env.entry(*factor, *i, *j),
             // `dot` differentiates along the frame at fixed time
             Expr::Vel(_) | Expr::Param(_) | Expr::Time => (self.eval(env), 0.0),
+            Expr::Let(_, e) => e.dual(env),
             Expr::Neg(e) => {
                 let (a, da) = e.dual(env);
                 (-a, -da)

@@ -1,6 +1,6 @@
 //! The validated system: the checker's output and the geometry layer's only input.
 //!
-//! Everything here has been resolved and checked: names are indices, `let`s are inlined, the metric
+//! Everything here has been resolved and checked: names are indices, `let`s are inlined (and named), the metric
 //! is square and symmetric, constraints are linear in the frame velocities, and so on. Spans are kept
 //! so that later stages (the geometry's numeric checks) can point diagnostics at the spec text.
 
@@ -39,6 +39,8 @@ pub struct System {
     pub reference: Option<Reference>,
     /// `option` items, with defaults for those not set.
     pub options: Options,
+    /// The `let` items in definition order ([`Expr::Let`] indexes them).
+    pub lets: Vec<Let>,
 }
 
 /// Choices the spec makes for later stages (`option NAME = VALUE;`).
@@ -121,6 +123,12 @@ pub enum ProjectionRoute {
     /// `a² + b²` constant): a basis `S` of `D` and the small positive definite `SᵀGS` solved in
     /// closed form.
     NullSpace,
+    /// The reduced route's elimination, with the metric, the constraints and their derivatives
+    /// applied through the rates of the spec's `let`s by recursion instead of as matrices: for
+    /// a chain of bodies written as a chain of `let`s, time linear in its length. Needs a
+    /// `kinetic` energy on `R`/`S1` factors that takes the rate of a `let`, a constant pivot, and
+    /// no `reference`.
+    Recursive,
 }
 
 /// A value with the span of the spec text it came from.
@@ -315,7 +323,8 @@ pub enum ReferenceValue {
     Form(Vec<Expr>),
 }
 
-/// A resolved expression: names are indices into the [`System`]'s tables, `let`s are inlined.
+/// A resolved expression: names are indices into the [`System`]'s tables, `let`s are inlined
+/// (each inside an [`Expr::Let`] that names it).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Expr {
     Num(Number),
@@ -339,6 +348,32 @@ pub enum Expr {
     Dot(Box<Expr>),
     /// The time `t`; only in [`Reference`] values.
     Time,
+    /// A `let`'s value: index into [`System::lets`], with its body inlined. Evaluating it is
+    /// evaluating the body; the index keeps the spec's structure (`p1x = p0x - d*cos(th1)`
+    /// refers to `p0x`, not to a copy of its expansion) for the geometry layer, which computes
+    /// quantities along such chains by recursion instead of multiplying them out.
+    Let(usize, Box<Expr>),
+}
+
+impl Expr {
+    /// The expression with every [`Expr::Let`] replaced by its body.
+    pub fn inlined(&self) -> Expr {
+        match self {
+            Expr::Let(_, body) => body.inlined(),
+            Expr::Neg(a) => Expr::Neg(Box::new(a.inlined())),
+            Expr::Call(f, a) => Expr::Call(*f, Box::new(a.inlined())),
+            Expr::Dot(a) => Expr::Dot(Box::new(a.inlined())),
+            Expr::Binary(op, a, b) => Expr::Binary(*op, Box::new(a.inlined()), Box::new(b.inlined())),
+            leaf => leaf.clone(),
+        }
+    }
+}
+
+/// A `let` item: its name, where it is defined (its value is in each [`Expr::Let`] that uses it).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Let {
+    pub name: String,
+    pub span: Span,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

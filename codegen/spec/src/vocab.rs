@@ -168,6 +168,7 @@ pub fn projection_route(value: &str) -> Option<ProjectionRoute> {
         "kkt" => Some(ProjectionRoute::Kkt),
         "reduced" => Some(ProjectionRoute::Reduced),
         "nullspace" => Some(ProjectionRoute::NullSpace),
+        "recursive" => Some(ProjectionRoute::Recursive),
         _ => None,
     }
 }

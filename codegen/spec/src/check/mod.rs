@@ -83,6 +83,7 @@ struct Def {
 }
 
 struct LetInfo {
+    name: String,
     expr: Expr,
     span: Span,
     used: bool,
@@ -296,6 +297,7 @@ impl Cx {
                     let value = self.resolve(e, WITH_VELOCITIES("a `let`"));
                     let idx = self.lets.len();
                     self.lets.push(LetInfo {
+                        name: name.name.clone(),
                         expr: value.unwrap_or(Expr::Num(Number::ZERO)),
                         span: name.span,
                         used: false,
@@ -458,6 +460,14 @@ impl Cx {
             disturbance: dist,
             reference: reference?,
             options,
+            lets: self
+                .lets
+                .iter()
+                .map(|l| crate::system::Let {
+                    name: l.name.clone(),
+                    span: l.span,
+                })
+                .collect(),
         };
         if let Some(item) = init_item {
             self.admissible(&system, item);

@@ -137,7 +137,7 @@ impl Cx {
                             );
                             return None;
                         }
-                        Some(value)
+                        Some(Expr::Let(l, Box::new(value)))
                     }
                 }
             }
@@ -329,7 +329,7 @@ pub(super) fn is_literal_zero(e: &ast::Expr) -> bool {
 
 pub(super) fn any_leaf(e: &Expr, f: &impl Fn(&Expr) -> bool) -> bool {
     f(e) || match e {
-        Expr::Neg(a) | Expr::Call(_, a) | Expr::Dot(a) => any_leaf(a, f),
+        Expr::Neg(a) | Expr::Call(_, a) | Expr::Dot(a) | Expr::Let(_, a) => any_leaf(a, f),
         Expr::Binary(_, a, b) => any_leaf(a, f) || any_leaf(b, f),
         _ => false,
     }

@@ -1,0 +1,561 @@
+//! The recursive route: `G`, `A`, `Γ` and `X_v A` applied through the rates of the spec's
+//! `let`s ([`LetRates`]) instead of as matrices, so the closed loop of a chain of bodies costs
+//! time linear in its length.
+//!
+//! In coordinates `G` and `A` of a chain are dense (`(N + 3)²` entries for the N-trailer) and
+//! every product with them is `O(N²)`. Through the rates `y = (v, W)` they are short recursions:
+//!
+//! - `G u = Jᵀ H J u` with `J u = (u, W^u)`: a forward pass for the rates at `u`
+//!   (`W^u_l = Σ c u + Σ b W^u`), the Hessian `H` of `T₀` (a few terms per body), and a reverse
+//!   pass accumulating the adjoints `W̄_l` (suffix sums along the chain);
+//! - `A u`: each one-form is a short linear form in `y`;
+//! - derivatives along the configuration (`(D_v G) w`, `(X_v A) w`) by forward mode through the
+//!   plan's auxiliaries (each auxiliary's tangent is one more auxiliary), and `∇_q(vᵀ G w)` by
+//!   reverse mode (adjoints accumulated over the auxiliaries in reverse order); then
+//!   `Γ(v, w) = ½((D_v G) w + (D_w G) v − ∇_q(vᵀ G w))` (the coordinate frame's lowered
+//!   Christoffel symbols contracted, never formed);
+//! - the elimination of the constant-pivot rows ([`Elimination`]) as forward substitution with
+//!   these operators: the basis columns `E` and the particular solution `F h` in `O(N)` each.
+//!
+//! Every quantity is an auxiliary of the plan ([`PlanBuilder::compute`]) named after the `let`
+//! and the vector it is taken at (`dp3x_v`: `dot(p3x)` at the velocity), so generated code reads
+//! as the recursion it is.
+
+use crate::let_rates::LetRates;
+use crate::route::{Elimination, Factorisation, PlanBuilder, kkt_entries};
+use crate::ldl::STRAIGHT_LINE_MAX;
+use crate::matrix::Mat;
+use nhpid_sym::{Ctx, HashMap, Id};
+
+/// The operators of one plan (auxiliaries are the plan's).
+pub struct Recursion<'a> {
+    lr: &'a LetRates,
+    /// The frame velocities each rate reads (through earlier rates too).
+    deps: Vec<Vec<bool>>,
+    /// The coordinate of each frame index (the frame is the coordinate frame).
+    coord_index: HashMap<Id, usize>,
+    /// The frame velocities' names, for the eliminated velocities' labels.
+    names: &'a [String],
+    /// The auxiliaries made here: symbol → (value, label), and their creation order.
+    defs: HashMap<Id, (Id, String)>,
+    order: Vec<Id>,
+    /// `W^u_l` by `(l, u restricted to what W_l reads)`.
+    instances: HashMap<(usize, Vec<Id>), Id>,
+    /// Directions `q̇` of the tangents, with their tags.
+    directions: Vec<(Vec<Id>, String)>,
+    tangents: HashMap<(Id, usize), Id>,
+}
+
+impl<'a> Recursion<'a> {
+    pub fn new(lr: &'a LetRates) -> Recursion<'a> {
+        Recursion {
+            lr,
+            deps: lr.dependencies(),
+            coord_index: lr.coords.iter().enumerate().map(|(k, &s)| (s, k)).collect(),
+            names: &lr.names,
+            defs: HashMap::default(),
+            order: Vec::new(),
+            instances: HashMap::default(),
+            directions: Vec::new(),
+            tangents: HashMap::default(),
+        }
+    }
+
+    /// `e` as an auxiliary of the plan (a constant or a lone symbol stays as it is).
+    fn name(&mut self, ctx: &mut Ctx, pb: &mut PlanBuilder, label: &str, e: Id) -> Id {
+        if ctx.is_const(e) || matches!(ctx.node(e), nhpid_sym::Node::Sym { .. }) {
+            return e;
+        }
+        let s = pb.compute(ctx, label, &[e])[0];
+        self.defs.insert(s, (e, label.to_string()));
+        self.order.push(s);
+        s
+    }
+
+    fn is_zero(ctx: &Ctx, e: Id) -> bool {
+        ctx.as_rational(e).is_some_and(|r| r.is_zero())
+    }
+
+    /// `Σ c_b y_b` of a linear form at the stacked `y`.
+    fn form_at(ctx: &mut Ctx, form: &[(usize, Id)], y: &dyn Fn(usize) -> Id) -> Id {
+        let terms: Vec<Id> = form
+            .iter()
+            .filter_map(|&(b, c)| {
+                let yb = y(b);
+                (!Self::is_zero(ctx, yb)).then(|| ctx.mul2(c, yb))
+            })
+            .collect();
+        ctx.add(&terms)
+    }
+
+    /// The rate `W_l` at the frame vector `u` (memoised on the part of `u` it reads).
+    fn rate_at(
+        &mut self,
+        ctx: &mut Ctx,
+        pb: &mut PlanBuilder,
+        l: usize,
+        u: &[Id],
+        tag: &str,
+    ) -> Id {
+        let zero = ctx.zero();
+        let key: Vec<Id> = u
+            .iter()
+            .zip(&self.deps[l])
+            .map(|(&x, &d)| if d { x } else { zero })
+            .collect();
+        if let Some(&w) = self.instances.get(&(l, key.clone())) {
+            return w;
+        }
+        let n = self.lr.n;
+        let form = self.lr.rates[l].form.clone();
+        let mut y = Vec::with_capacity(form.len());
+        for &(b, _) in &form {
+            y.push(if b < n {
+                u[b]
+            } else {
+                self.rate_at(ctx, pb, b - n, u, tag)
+            });
+        }
+        let mut terms = Vec::with_capacity(form.len());
+        for (&(_, c), &yb) in form.iter().zip(&y) {
+            if !Self::is_zero(ctx, yb) {
+                terms.push(ctx.mul2(c, yb));
+            }
+        }
+        let e = ctx.add(&terms);
+        let label = format!("d{}_{tag}", self.lr.rates[l].name);
+        let w = self.name(ctx, pb, &label, e);
+        self.instances.insert((l, key), w);
+        w
+    }
+
+    /// `y = (u, W^u)`.
+    fn stacked(&mut self, ctx: &mut Ctx, pb: &mut PlanBuilder, u: &[Id], tag: &str) -> Vec<Id> {
+        let mut y = u.to_vec();
+        for l in 0..self.lr.rates.len() {
+            y.push(self.rate_at(ctx, pb, l, u, tag));
+        }
+        y
+    }
+
+    /// `G u`.
+    pub fn metric(&mut self, ctx: &mut Ctx, pb: &mut PlanBuilder, u: &[Id], tag: &str) -> Vec<Id> {
+        let lr = self.lr;
+        let n = lr.n;
+        let y = self.stacked(ctx, pb, u, tag);
+        // ȳ = H y, then the adjoints of the rates in reverse order, then Jᵀ ȳ.
+        let ybar: Vec<Id> = (0..y.len())
+            .map(|a| Self::form_at(ctx, &lr.hessian[a], &|b| y[b]))
+            .collect();
+        let k = lr.rates.len();
+        let mut acc: Vec<Vec<Id>> = (0..n + k).map(|a| vec![ybar[a]]).collect();
+        for l in (0..k).rev() {
+            let total = ctx.add(&acc[n + l]);
+            if Self::is_zero(ctx, total) {
+                continue;
+            }
+            let label = format!("adj{}_{tag}", lr.rates[l].name);
+            let adj = self.name(ctx, pb, &label, total);
+            for &(b, c) in &lr.rates[l].form {
+                let t = ctx.mul2(c, adj);
+                acc[b].push(t);
+            }
+        }
+        acc[..n].iter().map(|ts| ctx.add(ts)).collect()
+    }
+
+    /// `A_i u`, one-form `i` at `u`.
+    pub fn constraint(
+        &mut self,
+        ctx: &mut Ctx,
+        pb: &mut PlanBuilder,
+        i: usize,
+        u: &[Id],
+        tag: &str,
+    ) -> Id {
+        let n = self.lr.n;
+        let form = self.lr.constraints[i].clone();
+        let mut terms = Vec::with_capacity(form.len());
+        for (b, c) in form {
+            let yb = if b < n {
+                u[b]
+            } else {
+                self.rate_at(ctx, pb, b - n, u, tag)
+            };
+            if !Self::is_zero(ctx, yb) {
+                terms.push(ctx.mul2(c, yb));
+            }
+        }
+        ctx.add(&terms)
+    }
+
+    /// Registers the direction `q̇ = dq` of later tangents (`tag` names them).
+    pub fn direction(&mut self, dq: &[Id], tag: &str) -> usize {
+        self.directions.push((dq.to_vec(), tag.to_string()));
+        self.directions.len() - 1
+    }
+
+    /// The derivative of `e` along the configuration direction `dir` (inputs other than the
+    /// configuration held fixed), through the auxiliaries made here.
+    pub fn tangent(&mut self, ctx: &mut Ctx, pb: &mut PlanBuilder, e: Id, dir: usize) -> Id {
+        let mut terms = Vec::new();
+        for s in ctx.symbols_in(e) {
+            let ds = if let Some(&k) = self.coord_index.get(&s) {
+                self.directions[dir].0[k]
+            } else if self.defs.contains_key(&s) {
+                self.tangent_aux(ctx, pb, s, dir)
+            } else {
+                continue;
+            };
+            if Self::is_zero(ctx, ds) {
+                continue;
+            }
+            let d = ctx.diff(e, s);
+            if !Self::is_zero(ctx, d) {
+                terms.push(ctx.mul2(d, ds));
+            }
+        }
+        ctx.add(&terms)
+    }
+
+    fn tangent_aux(&mut self, ctx: &mut Ctx, pb: &mut PlanBuilder, s: Id, dir: usize) -> Id {
+        if let Some(&t) = self.tangents.get(&(s, dir)) {
+            return t;
+        }
+        let (def, label) = self.defs[&s].clone();
+        let t = self.tangent(ctx, pb, def, dir);
+        let label = format!("{label}_t{}", self.directions[dir].1);
+        let t = self.name(ctx, pb, &label, t);
+        self.tangents.insert((s, dir), t);
+        t
+    }
+
+    /// `∂s/∂q_k` for every coordinate, through the auxiliaries made here (reverse mode).
+    pub fn gradient(&mut self, ctx: &mut Ctx, pb: &mut PlanBuilder, s: Id) -> Vec<Id> {
+        let n = self.lr.n;
+        let mut grad: Vec<Vec<Id>> = vec![Vec::new(); n];
+        let mut adjoints: HashMap<Id, Vec<Id>> = HashMap::default();
+        let one = ctx.one();
+        self.seed(ctx, s, one, &mut grad, &mut adjoints);
+        for idx in (0..self.order.len()).rev() {
+            let a = self.order[idx];
+            let Some(ts) = adjoints.remove(&a) else {
+                continue;
+            };
+            let total = ctx.add(&ts);
+            if Self::is_zero(ctx, total) {
+                continue;
+            }
+            let (def, label) = self.defs[&a].clone();
+            let adj = self.name(ctx, pb, &format!("{label}_bar"), total);
+            self.seed(ctx, def, adj, &mut grad, &mut adjoints);
+        }
+        grad.iter().map(|ts| ctx.add(ts)).collect()
+    }
+
+    /// Adds `weight · ∂e/∂x` to the gradient (coordinates `x`) or the adjoints (auxiliaries).
+    fn seed(
+        &self,
+        ctx: &mut Ctx,
+        e: Id,
+        weight: Id,
+        grad: &mut [Vec<Id>],
+        adjoints: &mut HashMap<Id, Vec<Id>>,
+    ) {
+        for x in ctx.symbols_in(e) {
+            let coord = self.coord_index.get(&x).copied();
+            if coord.is_none() && !self.defs.contains_key(&x) {
+                continue;
+            }
+            let d = ctx.diff(e, x);
+            if Self::is_zero(ctx, d) {
+                continue;
+            }
+            let t = ctx.mul2(weight, d);
+            match coord {
+                Some(k) => grad[k].push(t),
+                None => adjoints.entry(x).or_default().push(t),
+            }
+        }
+    }
+
+    /// `vᵀ G w` as `(Jv)ᵀ H (Jw)`.
+    fn bilinear(&self, ctx: &mut Ctx, yv: &[Id], yw: &[Id]) -> Id {
+        let mut terms = Vec::new();
+        for (a, row) in self.lr.hessian.iter().enumerate() {
+            if Self::is_zero(ctx, yv[a]) {
+                continue;
+            }
+            let hw = Self::form_at(ctx, row, &|b| yw[b]);
+            if !Self::is_zero(ctx, hw) {
+                terms.push(ctx.mul2(yv[a], hw));
+            }
+        }
+        ctx.add(&terms)
+    }
+
+    /// `Γ(v, w)` with `G v`, `G w` (from [`Self::metric`] at the same tags) and the directions
+    /// of `v` and `w` (from [`Self::direction`]): `½((D_v G) w + (D_w G) v − ∇_q(vᵀ G w))`,
+    /// or `(D_v G) v − ½ ∇_q(vᵀ G v)` when they are the same direction.
+    #[allow(clippy::too_many_arguments)]
+    pub fn christoffel(
+        &mut self,
+        ctx: &mut Ctx,
+        pb: &mut PlanBuilder,
+        (v, gv, dv, tv): (&[Id], &[Id], usize, &str),
+        (w, gw, dw, tw): (&[Id], &[Id], usize, &str),
+    ) -> Vec<Id> {
+        let yv = self.stacked(ctx, pb, v, tv);
+        let yw = self.stacked(ctx, pb, w, tw);
+        let s = self.bilinear(ctx, &yv, &yw);
+        let grad = self.gradient(ctx, pb, s);
+        let half = ctx.num(nhpid_sym::Rational::new(1, 2).expect("nonzero denominator"));
+        let n = self.lr.n;
+        (0..n)
+            .map(|k| {
+                if dv == dw {
+                    let d = self.tangent(ctx, pb, gv[k], dv);
+                    let g = ctx.mul2(half, grad[k]);
+                    ctx.sub(d, g)
+                } else {
+                    let a = self.tangent(ctx, pb, gw[k], dv);
+                    let b = self.tangent(ctx, pb, gv[k], dw);
+                    let sum = ctx.add2(a, b);
+                    let diff = ctx.sub(sum, grad[k]);
+                    ctx.mul2(half, diff)
+                }
+            })
+            .collect()
+    }
+
+    /// `(X_v A) w`: the one-forms at `w` differentiated along the direction `dir`.
+    pub fn constraint_rate(
+        &mut self,
+        ctx: &mut Ctx,
+        pb: &mut PlanBuilder,
+        w: &[Id],
+        tag: &str,
+        dir: usize,
+    ) -> Vec<Id> {
+        (0..self.lr.constraints.len())
+            .map(|i| {
+                let a = self.constraint(ctx, pb, i, w, tag);
+                self.tangent(ctx, pb, a, dir)
+            })
+            .collect()
+    }
+
+    /// The solution `u` of the eliminated rows `A_R u = h_R` (one `h` per eliminated row, in
+    /// order) with the free velocities set to `free` (`(index, value)`, the rest zero), by
+    /// forward substitution through the constant pivots.
+    fn substitute(
+        &mut self,
+        ctx: &mut Ctx,
+        pb: &mut PlanBuilder,
+        elim: &Elimination,
+        free: &[(usize, Id)],
+        h: Option<&[Id]>,
+        tag: &str,
+    ) -> Vec<Id> {
+        let mut u = vec![ctx.zero(); self.lr.n];
+        for &(k, x) in free {
+            u[k] = x;
+        }
+        for (r, (&i, &p)) in elim.eliminated.iter().zip(&elim.pivots).enumerate() {
+            // u_p is still zero: `rest` is row i without its pivot's term.
+            let rest = self.constraint(ctx, pb, i, &u, tag);
+            let hi = h.map_or(ctx.zero(), |h| h[r]);
+            let num = ctx.sub(hi, rest);
+            let value = ctx.div(num, elim.divisors[r]);
+            let label = format!("{tag}_{}", self.names[p]);
+            u[p] = self.name(ctx, pb, &label, value);
+        }
+        u
+    }
+}
+
+/// The reduced KKT solves of one plan on the recursive route: the basis columns `E` (one per
+/// free velocity) and the factorisation of `[[EᵀGE, (A_S E)ᵀ], [A_S E, 0]]`, made once.
+pub struct RecursiveSolver<'a> {
+    pub elim: &'a Elimination,
+    /// `G` is positive definite (small systems are factorised straight-line).
+    pub definite: bool,
+    columns: Option<Vec<Vec<Id>>>,
+    factor: Option<Factorisation>,
+}
+
+impl<'a> RecursiveSolver<'a> {
+    pub fn new(elim: &'a Elimination, definite: bool) -> RecursiveSolver<'a> {
+        RecursiveSolver {
+            elim,
+            definite,
+            columns: None,
+            factor: None,
+        }
+    }
+
+    /// The primal part `u` of `[[G, Aᵀ], [A, 0]] [u; μ] = [g; h]` (`tag` names the particular
+    /// solution's auxiliaries).
+    pub fn primal(
+        &mut self,
+        ctx: &mut Ctx,
+        pb: &mut PlanBuilder,
+        rec: &mut Recursion,
+        label: &str,
+        g: &[Id],
+        h: &[Id],
+    ) -> Vec<Id> {
+        let elim = self.elim;
+        let n = g.len();
+        if self.columns.is_none() {
+            let cols: Vec<Vec<Id>> = elim
+                .free_vars
+                .iter()
+                .map(|&j| {
+                    let one = ctx.one();
+                    let tag = format!("e{}", rec.names[j]);
+                    rec.substitute(ctx, pb, elim, &[(j, one)], None, &tag)
+                })
+                .collect();
+            let k = cols.len();
+            let gcols: Vec<Vec<Id>> = cols
+                .iter()
+                .zip(&elim.free_vars)
+                .map(|(c, &j)| {
+                    let tag = format!("e{}", rec.names[j]);
+                    rec.metric(ctx, pb, c, &tag)
+                })
+                .collect();
+            let mut ghat = Mat::zeros(ctx, k, k);
+            for a in 0..k {
+                for b in a..k {
+                    let e = dot(ctx, &cols[a], &gcols[b]);
+                    ghat.data[a * k + b] = e;
+                    ghat.data[b * k + a] = e;
+                }
+            }
+            let s = elim.remaining.len();
+            let mut ahat = Mat::zeros(ctx, s, k);
+            for (r, &i) in elim.remaining.iter().enumerate() {
+                for (b, (c, &j)) in cols.iter().zip(&elim.free_vars).enumerate() {
+                    let tag = format!("e{}", rec.names[j]);
+                    ahat.data[r * k + b] = rec.constraint(ctx, pb, i, c, &tag);
+                }
+            }
+            let entries = kkt_entries(ctx, &ghat, &ahat);
+            self.factor = Some(Factorisation::new(
+                ctx,
+                pb,
+                "rkkt",
+                "reduced KKT",
+                k + s,
+                &entries,
+                self.definite,
+                STRAIGHT_LINE_MAX,
+            ));
+            self.columns = Some(cols);
+        }
+        let cols = self.columns.clone().expect("just set");
+        let hr: Vec<Id> = elim.eliminated.iter().map(|&i| h[i]).collect();
+        let e0 = rec.substitute(ctx, pb, elim, &[], Some(&hr), label);
+        let ge0 = rec.metric(ctx, pb, &e0, label);
+        let gr = crate::matrix::vsub(ctx, g, &ge0);
+        let mut rhs: Vec<Id> = cols.iter().map(|c| dot(ctx, c, &gr)).collect();
+        for &i in &elim.remaining {
+            let a = rec.constraint(ctx, pb, i, &e0, label);
+            rhs.push(ctx.sub(h[i], a));
+        }
+        let x = self
+            .factor
+            .as_ref()
+            .expect("just set")
+            .solve(ctx, pb, label, &rhs);
+        (0..n)
+            .map(|r| {
+                let mut terms = vec![e0[r]];
+                for (c, &xj) in cols.iter().zip(&x) {
+                    if !Recursion::is_zero(ctx, c[r]) {
+                        terms.push(ctx.mul2(c[r], xj));
+                    }
+                }
+                ctx.add(&terms)
+            })
+            .collect()
+    }
+}
+
+/// `Σ a_i b_i`, skipping structural zeros.
+fn dot(ctx: &mut Ctx, a: &[Id], b: &[Id]) -> Id {
+    let mut terms = Vec::with_capacity(a.len());
+    for (&x, &y) in a.iter().zip(b) {
+        if !Recursion::is_zero(ctx, x) && !Recursion::is_zero(ctx, y) {
+            terms.push(ctx.mul2(x, y));
+        }
+    }
+    ctx.add(&terms)
+}
+
+/// The closed loop `(v̇, ż)` on the recursive route, in `pb` (the same equations as
+/// `Builder::closed_loop` on the other routes: the projections of the PID and integral laws
+/// are absorbed by the multipliers).
+pub fn closed_loop(
+    ctx: &mut Ctx,
+    pb: &mut PlanBuilder,
+    geo: &crate::blocks::Geometry,
+    syms: &crate::symbols::StateSymbols,
+    elim: &Elimination,
+) -> (Vec<Id>, Vec<Id>) {
+    let lr = geo.lets.as_ref().expect("the recursive route has the let rates");
+    let mut rec = Recursion::new(lr);
+    let mut solver = RecursiveSolver::new(elim, geo.metric_invertible);
+    let [kp, kd, ki] = syms.gains;
+    let (v, z) = (syms.velocity.clone(), syms.integral.clone());
+    let n = v.len();
+    let along_v = rec.direction(&v, "v");
+    let along_z = rec.direction(&z, "z");
+    let gv = rec.metric(ctx, pb, &v, "v");
+    let gz = rec.metric(ctx, pb, &z, "z");
+    let gv = named(ctx, pb, &mut rec, "gv", &gv);
+    let gz = named(ctx, pb, &mut rec, "gz", &gz);
+    let cor_vv = rec.christoffel(ctx, pb, (&v, &gv, along_v, "v"), (&v, &gv, along_v, "v"));
+    let m1 = ctx.int(-1);
+    let mut f: Vec<Id> = (0..n)
+        .map(|k| {
+            let t = [
+                syms.disturbance[k],
+                ctx.mul(&[m1, kp, geo.dv[k]]),
+                ctx.mul(&[m1, kd, gv[k]]),
+                ctx.mul(&[m1, ki, gz[k]]),
+                ctx.neg(cor_vv[k]),
+            ];
+            ctx.add(&t)
+        })
+        .collect();
+    if let (Some(du), false) = (&geo.du, geo.compensate_potential) {
+        f = crate::matrix::vsub(ctx, &f, du);
+    }
+    let av = rec.constraint_rate(ctx, pb, &v, "v", along_v);
+    let hv: Vec<Id> = av.iter().map(|&e| ctx.neg(e)).collect();
+    let vdot = solver.primal(ctx, pb, &mut rec, "vdot", &f, &hv);
+    // ż from K [ż; μ] = [dV − Γ(v, z); −(X_v A) z]
+    let cor_vz = rec.christoffel(ctx, pb, (&v, &gv, along_v, "v"), (&z, &gz, along_z, "z"));
+    let rz = crate::matrix::vsub(ctx, &geo.dv, &cor_vz);
+    let az = rec.constraint_rate(ctx, pb, &z, "z", along_v);
+    let hz: Vec<Id> = az.iter().map(|&e| ctx.neg(e)).collect();
+    let zdot = solver.primal(ctx, pb, &mut rec, "zdot", &rz, &hz);
+    (vdot, zdot)
+}
+
+/// Each non-trivial entry of `xs` as an auxiliary `LABEL_k`.
+fn named(
+    ctx: &mut Ctx,
+    pb: &mut PlanBuilder,
+    rec: &mut Recursion,
+    label: &str,
+    xs: &[Id],
+) -> Vec<Id> {
+    xs.iter()
+        .enumerate()
+        .map(|(k, &x)| rec.name(ctx, pb, &format!("{label}{k}"), x))
+        .collect()
+}
