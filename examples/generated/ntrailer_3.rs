@@ -15,7 +15,7 @@ pub mod ntrailer3 {
 
     /// The `Ntrailer3` closed loop of `specs/ntrailer/ntrailer_3.nhpid`: a geometric PID controller for a nonholonomic system, with its parameters, gains and constant disturbance.
     ///
-    /// Configuration space `x: R` × `y: R` × `th0: S1` × `th1: S1` × `th2: S1` × `th3: S1`; 6 frame velocities, 4 constraints; projections by the reduced route.
+    /// Configuration space `x: R` × `y: R` × `th0: S1` × `th1: S1` × `th2: S1` × `th3: S1`; 6 frame velocities, 4 constraints; projections by the recursive route.
     /// `Default` takes the spec's values; the `with_*` methods change one.
     #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Ntrailer3 {
@@ -2279,7 +2279,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (6-vector), `z_dot` (6-vector).
         ///
-        /// Cost: 263 add, 479 mul, 28 div, 8 trig (1014).
+        /// Cost: 315 add, 476 mul, 16 div, 8 trig (1015).
         ///
         /// # Errors
         ///
@@ -2322,58 +2322,120 @@ pub mod ntrailer3 {
             let d_dth3 = self.disturbance[5];
             let inv_d = 1.0 / d;
 
-            let (s_th3, c_th3) = th3.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let dp1x_v_0 = dx + d * dth1 * s_th1;
+            let dp1y_v_0 = dy - d * dth1 * c_th1;
             let (s_th2, c_th2) = th2.sin_cos();
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d
-                * m
-                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
-                - s_th1 * t_7dea4c * inv_d;
-            let t_6154fb = j + m * (d * d);
-            let t_bce9b1 = d * m - t_6154fb * inv_d;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
-                - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let rkkt_d0_0 = m
-                * (4.0
-                    - (s_th3 * t_f4c69f
-                        + 3.0 * (s_th1 * s_th1)
-                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                + -(s_th1 * t_8a449e
-                    + t_f4c69f * t_f4c69f * t_bce9b1
-                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
-                    * inv_d;
+            let dp2x_v_0 = dp1x_v_0 + d * dth2 * s_th2;
+            let dp2y_v_0 = dp1y_v_0 - d * dth2 * c_th2;
+            let (s_th3, c_th3) = th3.sin_cos();
+            let dp3x_v_0 = dp2x_v_0 + d * dth3 * s_th3;
+            let dp3y_v_0 = dp2y_v_0 - d * dth3 * c_th3;
+            let adjp3y_v_0 = dp3y_v_0 * m;
+            let adjp3x_v_0 = dp3x_v_0 * m;
+            let adjp2y_v_0 = adjp3y_v_0 + dp2y_v_0 * m;
+            let adjp2x_v_0 = adjp3x_v_0 + dp2x_v_0 * m;
+            let adjp1y_v_0 = adjp2y_v_0 + dp1y_v_0 * m;
+            let adjp1x_v_0 = adjp2x_v_0 + dp1x_v_0 * m;
+            let adjp0y_v_0 = adjp1y_v_0 + m * dy;
+            let adjp0x_v_0 = adjp1x_v_0 + m * dx;
+            let dp1x_z_0 = z_dx + d * z_dth1 * s_th1;
+            let dp1y_z_0 = z_dy - d * z_dth1 * c_th1;
+            let dp2x_z_0 = dp1x_z_0 + d * z_dth2 * s_th2;
+            let dp2y_z_0 = dp1y_z_0 - d * z_dth2 * c_th2;
+            let dp3x_z_0 = dp2x_z_0 + d * z_dth3 * s_th3;
+            let dp3y_z_0 = dp2y_z_0 - d * z_dth3 * c_th3;
+            let adjp3y_z_0 = dp3y_z_0 * m;
+            let adjp3x_z_0 = dp3x_z_0 * m;
+            let adjp2y_z_0 = adjp3y_z_0 + dp2y_z_0 * m;
+            let adjp2x_z_0 = adjp3x_z_0 + dp2x_z_0 * m;
+            let adjp1y_z_0 = adjp2y_z_0 + dp1y_z_0 * m;
+            let adjp1x_z_0 = adjp2x_z_0 + dp1x_z_0 * m;
+            let adjp0y_z_0 = adjp1y_z_0 + m * z_dy;
+            let adjp0x_z_0 = adjp1x_z_0 + m * z_dx;
+            let gv2_0 = j * dth0;
+            let gv3_0 = j * dth1 + d * (adjp1x_v_0 * s_th1 - adjp1y_v_0 * c_th1);
+            let gv4_0 = d * (adjp2x_v_0 * s_th2 - adjp2y_v_0 * c_th2) + j * dth2;
+            let gv5_0 = j * dth3 + d * (adjp3x_v_0 * s_th3 - adjp3y_v_0 * c_th3);
+            let gz2_0 = j * z_dth0;
+            let gz3_0 = d * (adjp1x_z_0 * s_th1 - adjp1y_z_0 * c_th1) + j * z_dth1;
+            let gz4_0 = j * z_dth2 + d * (adjp2x_z_0 * s_th2 - adjp2y_z_0 * c_th2);
+            let gz5_0 = j * z_dth3 + d * (adjp3x_z_0 * s_th3 - adjp3y_z_0 * c_th3);
+            let dp3y_v_bar_0 = 2.0 * dp3y_v_0 * m;
+            let dp3x_v_bar_0 = 2.0 * dp3x_v_0 * m;
+            let dp2y_v_bar_0 = dp3y_v_bar_0 + 2.0 * dp2y_v_0 * m;
+            let dp2x_v_bar_0 = dp3x_v_bar_0 + 2.0 * dp2x_v_0 * m;
+            let dp1y_v_bar_0 = dp2y_v_bar_0 + 2.0 * dp1y_v_0 * m;
+            let dp1x_v_bar_0 = dp2x_v_bar_0 + 2.0 * dp1x_v_0 * m;
+            let dp1x_v_tv_0 = d * (dth1 * dth1) * c_th1;
+            let dp2x_v_tv_0 = dp1x_v_tv_0 + d * (dth2 * dth2) * c_th2;
+            let dp3x_v_tv_0 = dp2x_v_tv_0 + d * (dth3 * dth3) * c_th3;
+            let adjp3x_v_tv_0 = dp3x_v_tv_0 * m;
+            let adjp2x_v_tv_0 = adjp3x_v_tv_0 + dp2x_v_tv_0 * m;
+            let adjp1x_v_tv_0 = adjp2x_v_tv_0 + dp1x_v_tv_0 * m;
+            let dp1y_v_tv_0 = d * (dth1 * dth1) * s_th1;
+            let dp2y_v_tv_0 = dp1y_v_tv_0 + d * (dth2 * dth2) * s_th2;
+            let dp3y_v_tv_0 = dp2y_v_tv_0 + d * (dth3 * dth3) * s_th3;
+            let adjp3y_v_tv_0 = dp3y_v_tv_0 * m;
+            let adjp2y_v_tv_0 = adjp3y_v_tv_0 + dp2y_v_tv_0 * m;
+            let adjp1y_v_tv_0 = adjp2y_v_tv_0 + dp1y_v_tv_0 * m;
+            let t_a1b1f5 = adjp1y_v_0 * s_th1 + adjp1x_v_0 * c_th1;
+            let gv3_tv_0 = d * (adjp1x_v_tv_0 * s_th1 + dth1 * t_a1b1f5 - adjp1y_v_tv_0 * c_th1);
+            let t_41905e = adjp2x_v_0 * c_th2 + adjp2y_v_0 * s_th2;
+            let gv4_tv_0 = d * (dth2 * t_41905e + adjp2x_v_tv_0 * s_th2 - adjp2y_v_tv_0 * c_th2);
+            let t_285f59 = adjp3x_v_0 * c_th3 + adjp3y_v_0 * s_th3;
+            let gv5_tv_0 = d * (adjp3x_v_tv_0 * s_th3 + dth3 * t_285f59 - adjp3y_v_tv_0 * c_th3);
+            let edx_dth1_0 = -(s_th1 * inv_d);
+            let dp1x_edx_0 = 1.0 + edx_dth1_0 * d * s_th1;
+            let dp1y_edx_0 = -(edx_dth1_0 * d * c_th1);
+            let edx_dth2_0 = -((dp1x_edx_0 * s_th2 - dp1y_edx_0 * c_th2) * inv_d);
+            let dp2x_edx_0 = dp1x_edx_0 + edx_dth2_0 * d * s_th2;
+            let dp2y_edx_0 = dp1y_edx_0 - edx_dth2_0 * d * c_th2;
+            let edx_dth3_0 = -((dp2x_edx_0 * s_th3 - dp2y_edx_0 * c_th3) * inv_d);
+            let edy_dth1_0 = c_th1 * inv_d;
+            let dp1x_edy_0 = edy_dth1_0 * d * s_th1;
+            let dp1y_edy_0 = 1.0 - edy_dth1_0 * d * c_th1;
+            let edy_dth2_0 = -((dp1x_edy_0 * s_th2 - dp1y_edy_0 * c_th2) * inv_d);
+            let dp2x_edy_0 = dp1x_edy_0 + edy_dth2_0 * d * s_th2;
+            let dp2y_edy_0 = dp1y_edy_0 - edy_dth2_0 * d * c_th2;
+            let edy_dth3_0 = -((dp2x_edy_0 * s_th3 - dp2y_edy_0 * c_th3) * inv_d);
+            let dp3x_edx_0 = dp2x_edx_0 + edx_dth3_0 * d * s_th3;
+            let dp3y_edx_0 = dp2y_edx_0 - edx_dth3_0 * d * c_th3;
+            let adjp3y_edx_0 = dp3y_edx_0 * m;
+            let adjp3x_edx_0 = dp3x_edx_0 * m;
+            let adjp2y_edx_0 = adjp3y_edx_0 + dp2y_edx_0 * m;
+            let adjp2x_edx_0 = adjp3x_edx_0 + dp2x_edx_0 * m;
+            let adjp1y_edx_0 = adjp2y_edx_0 + dp1y_edx_0 * m;
+            let adjp1x_edx_0 = adjp2x_edx_0 + dp1x_edx_0 * m;
+            let adjp0x_edx_0 = adjp1x_edx_0 + m;
+            let dp3x_edy_0 = dp2x_edy_0 + edy_dth3_0 * d * s_th3;
+            let dp3y_edy_0 = dp2y_edy_0 - edy_dth3_0 * d * c_th3;
+            let adjp3y_edy_0 = dp3y_edy_0 * m;
+            let adjp3x_edy_0 = dp3x_edy_0 * m;
+            let adjp2y_edy_0 = adjp3y_edy_0 + dp2y_edy_0 * m;
+            let adjp2x_edy_0 = adjp3x_edy_0 + dp2x_edy_0 * m;
+            let adjp1y_edy_0 = adjp2y_edy_0 + dp1y_edy_0 * m;
+            let adjp1x_edy_0 = adjp2x_edy_0 + dp1x_edy_0 * m;
+            let adjp0y_edy_0 = adjp1y_edy_0 + m;
+            let rkkt_d0_0 = adjp0x_edx_0
+                + edx_dth2_0 * (edx_dth2_0 * j + d * (adjp2x_edx_0 * s_th2 - adjp2y_edx_0 * c_th2))
+                + edx_dth3_0 * (d * (adjp3x_edx_0 * s_th3 - adjp3y_edx_0 * c_th3) + edx_dth3_0 * j)
+                + edx_dth1_0 * (edx_dth1_0 * j + d * (adjp1x_edx_0 * s_th1 - adjp1y_edx_0 * c_th1));
             let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
+            let t_a8ca14 = d * (adjp2x_edy_0 * s_th2 - adjp2y_edy_0 * c_th2) + edy_dth2_0 * j;
+            let t_b69d0c = edy_dth1_0 * j + d * (adjp1x_edy_0 * s_th1 - adjp1y_edy_0 * c_th1);
+            let t_8691db = edy_dth3_0 * j + d * (adjp3x_edy_0 * s_th3 - adjp3y_edy_0 * c_th3);
             let rkkt_l0_0 = rkkt_dinv0_0
-                * (m * (c_th3 * t_f4c69f
-                    + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                    + 3.0 * s_th1 * c_th1)
-                    + (c_th1 * t_8a449e
-                        - (t_655514 * t_f4c69f * t_bce9b1
-                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
-                        * inv_d);
+                * (adjp1x_edy_0
+                    + edx_dth2_0 * t_a8ca14
+                    + edx_dth1_0 * t_b69d0c
+                    + edx_dth3_0 * t_8691db);
             let (s_th0, c_th0) = th0.sin_cos();
             let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = (c_th1
-                * (c_th1 * t_7dea4c * inv_d
-                    + d * m
-                        * -(3.0 * c_th1
-                            + t_655514 * t_0cb26f
-                            + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
-                - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                    - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
-                    * (c_th1 * t_dc7f48 - c_th2)
-                    + t_655514 * t_655514 * t_bce9b1))
-                * inv_d
-                + m * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                    - 3.0 * (c_th1 * c_th1))
+            let rkkt_d1_0 = adjp0y_edy_0
+                + edy_dth1_0 * t_b69d0c
+                + edy_dth3_0 * t_8691db
+                + edy_dth2_0 * t_a8ca14
                 - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
             let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
@@ -2382,180 +2444,180 @@ pub mod ntrailer3 {
             let rkkt_d3_0 =
                 -(rkkt_d1_0 * (rkkt_l1_0 * rkkt_l1_0) + rkkt_d0_0 * (rkkt_l0_1 * rkkt_l0_1));
             let rkkt_dinv3_0 = 1.0 / rkkt_d3_0;
-            let t_2aaed9 =
-                dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
-            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
-            let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
-            let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
-            let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
-            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
-            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
-            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
-            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
-            let t_700af9 =
-                d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
-            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
-            let t_6d2931 = d_dth3
-                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
-                    + t_6154fb * (t_44214e - t_700af9) * inv_d
-                    + 0.5
-                        * m
-                        * (d * d)
-                        * (2.0 * dth1 * t_93b47d
-                            + dth3 * -(2.0 * dth2 * t_963bea + 2.0 * dth1 * t_a5df52)
-                            + 2.0 * dth2 * t_09f138)
-                    + kp * s_th3
-                    + ki * (z_dth3 * t_6154fb
-                        + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
-                            + d * (z_dx * s_th3 - z_dy * c_th3)))
-                    + kd * (m
-                        * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                            + d * (dx * s_th3 - dy * c_th3))
-                        + dth3 * t_6154fb));
-            let t_43079d = 2.0 * s_th1 * c_th2;
-            let t_2e7c34 = 2.0 * s_th2 * c_th1;
-            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_179b8f = d_dth1
-                - (d * m * (t_0cb26f * (t_44214e - t_700af9) + (t_8871a3 - t_6da001) * t_62d425)
-                    - dth1 * t_7cac14 * t_7dea4c * inv_d
-                    + kd * (dth1 * t_7dea4c
-                        + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                            + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
-                    + 0.5
-                        * m
-                        * (d * d)
-                        * (2.0 * dth3 * t_93b47d
-                            + 2.0 * dth2 * t_99b0f5
-                            + dth1
-                                * -(2.0 * dth2 * (t_2e7c34 - t_43079d) + 2.0 * dth3 * t_efb0fa))
-                    + ki * (m
-                        * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
-                            + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
-                        + z_dth1 * t_7dea4c)
+            let vdot_dth1_0 = -((dp1x_v_tv_0 * s_th1
+                + dth1 * (dp1x_v_0 * c_th1 + dp1y_v_0 * s_th1)
+                - dp1y_v_tv_0 * c_th1)
+                * inv_d);
+            let dp1x_vdot_0 = vdot_dth1_0 * d * s_th1;
+            let dp1y_vdot_0 = -(vdot_dth1_0 * d * c_th1);
+            let vdot_dth2_0 = -(dp2x_v_tv_0 * s_th2 + dth2 * (dp2y_v_0 * s_th2 + dp2x_v_0 * c_th2)
+                - dp2y_v_tv_0 * c_th2
+                + (dp1x_vdot_0 * s_th2 - dp1y_vdot_0 * c_th2))
+                * inv_d;
+            let dp2x_vdot_0 = dp1x_vdot_0 + vdot_dth2_0 * d * s_th2;
+            let dp2y_vdot_0 = dp1y_vdot_0 - vdot_dth2_0 * d * c_th2;
+            let vdot_dth3_0 = -(dp2x_vdot_0 * s_th3 - dp2y_vdot_0 * c_th3
+                + (dp3x_v_tv_0 * s_th3 + dth3 * (dp3y_v_0 * s_th3 + dp3x_v_0 * c_th3)
+                    - dp3y_v_tv_0 * c_th3))
+                * inv_d;
+            let dp3x_vdot_0 = dp2x_vdot_0 + vdot_dth3_0 * d * s_th3;
+            let dp3y_vdot_0 = dp2y_vdot_0 - vdot_dth3_0 * d * c_th3;
+            let adjp3y_vdot_0 = dp3y_vdot_0 * m;
+            let adjp3x_vdot_0 = dp3x_vdot_0 * m;
+            let adjp2y_vdot_0 = adjp3y_vdot_0 + dp2y_vdot_0 * m;
+            let adjp2x_vdot_0 = adjp3x_vdot_0 + dp2x_vdot_0 * m;
+            let adjp1y_vdot_0 = adjp2y_vdot_0 + dp1y_vdot_0 * m;
+            let adjp1x_vdot_0 = adjp2x_vdot_0 + dp1x_vdot_0 * m;
+            let t_fa9147 = d_dth2
+                - (gv4_tv_0 - 0.5 * d * dth2 * (dp2y_v_bar_0 * s_th2 + dp2x_v_bar_0 * c_th2)
+                    + gz4_0 * ki
+                    + gv4_0 * kd
+                    + kp * s_th2
+                    + (d * (adjp2x_vdot_0 * s_th2 - adjp2y_vdot_0 * c_th2) + vdot_dth2_0 * j));
+            let t_d155a2 = d_dth3
+                - (kp * s_th3
+                    + gv5_0 * kd
+                    + gz5_0 * ki
+                    + (vdot_dth3_0 * j + d * (adjp3x_vdot_0 * s_th3 - adjp3y_vdot_0 * c_th3))
+                    + (gv5_tv_0 - 0.5 * d * dth3 * (dp3y_v_bar_0 * s_th3 + dp3x_v_bar_0 * c_th3)));
+            let t_522e04 = d_dth1
+                - (vdot_dth1_0 * j
+                    + d * (adjp1x_vdot_0 * s_th1 - adjp1y_vdot_0 * c_th1)
+                    + gz3_0 * ki
+                    + gv3_0 * kd
+                    + (gv3_tv_0 - 0.5 * d * dth1 * (dp1y_v_bar_0 * s_th1 + dp1x_v_bar_0 * c_th1))
                     + kp * s_th1);
-            let t_a176a0 = d_dth2
-                - (kp * s_th2
-                    + ki * (m
-                        * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
-                            + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
-                        + z_dth2 * t_5a72ba)
-                    + (d * m * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
-                        + (t_8871a3 - t_6da001) * t_5a72ba * inv_d)
-                    + kd * (dth2 * t_5a72ba
-                        + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                            + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
-                    + 0.5
-                        * m
-                        * (d * d)
-                        * (2.0 * dth1 * t_99b0f5
-                            + 2.0 * dth3 * t_09f138
-                            + dth2
-                                * -(2.0 * dth3 * t_e7bb80 + 2.0 * dth1 * (t_43079d - t_2e7c34))));
-            let t_d3a3bd = d_dx
-                + -(t_f4c69f * t_6d2931 + s_th1 * t_179b8f + (s_th2 - s_th1 * t_dc7f48) * t_a176a0)
-                    * inv_d
-                + m * -(kd
-                    * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx)
-                    + 0.5
-                        * d
-                        * (4.0 * (dth2 * dth2) * c_th2
-                            + 2.0 * (dth3 * dth3) * c_th3
-                            + 6.0 * (dth1 * dth1) * c_th1)
-                    + ki * (4.0 * z_dx
-                        + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2))
-                    + (2.0 * s_th2 * (t_8871a3 - t_6da001) + s_th3 * (t_44214e - t_700af9)
-                        - 3.0 * dth1 * s_th1 * t_7cac14))
-                - kp * x;
-            let vdot_fwd_0 = t_d3a3bd;
-            let t_0fe5b7 = d_dy
-                + (c_th1 * t_179b8f
-                    - (t_a176a0 * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_6d2931))
-                    * inv_d
-                + m * -(3.0 * dth1 * c_th1 * t_7cac14
-                    - (c_th3 * (t_44214e - t_700af9) + 2.0 * c_th2 * (t_8871a3 - t_6da001))
-                    + ki * (d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
-                        + 4.0 * z_dy)
-                    + kd * (4.0 * dy
-                        + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1))
-                    + 0.5
-                        * d
-                        * (4.0 * (dth2 * dth2) * s_th2
-                            + 2.0 * (dth3 * dth3) * s_th3
-                            + 6.0 * (dth1 * dth1) * s_th1))
-                - (kp * y + rkkt_l0_0 * t_d3a3bd);
-            let vdot_fwd_1 = t_0fe5b7;
-            let vdot_fwd_2 = d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0;
+            let t_338522 =
+                d_dx + edx_dth2_0 * t_fa9147 + edx_dth3_0 * t_d155a2 + edx_dth1_0 * t_522e04
+                    - (adjp1x_v_tv_0 + adjp0x_v_0 * kd + adjp1x_vdot_0 + adjp0x_z_0 * ki + kp * x);
+            let vdot_fwd_0 = t_338522;
+            let t_96ce6c =
+                d_dy + edy_dth1_0 * t_522e04 + edy_dth2_0 * t_fa9147 + edy_dth3_0 * t_d155a2
+                    - (rkkt_l0_0 * t_338522
+                        + adjp1y_vdot_0
+                        + adjp0y_z_0 * ki
+                        + adjp0y_v_0 * kd
+                        + adjp1y_v_tv_0
+                        + kp * y);
+            let vdot_fwd_1 = t_96ce6c;
+            let vdot_fwd_2 = d_dth0 - (kp * s_th0 + gv2_0 * kd + gz2_0 * ki);
             let vdot_fwd_3 =
-                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l0_1 * t_d3a3bd + rkkt_l1_0 * t_0fe5b7);
+                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l0_1 * t_338522 + rkkt_l1_0 * t_96ce6c);
             let t_2589d8 = rkkt_dinv1_0 * vdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
             let vdot_0 = rkkt_dinv0_0 * vdot_fwd_0
                 - (rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3 + rkkt_l0_0 * t_2589d8);
             let vdot_1 = t_2589d8;
             let vdot_2 = rkkt_dinv2_0 * vdot_fwd_2;
-            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
-            let t_39fac9 = d * z_dth1 * t_2aaed9 + dth2 * (z_dy * s_th2 + z_dx * c_th2);
-            let t_3744d2 =
-                dth3 * (z_dy * s_th3 + z_dx * c_th3) + d * (z_dth1 * t_93b47d + z_dth2 * t_09f138);
-            let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
-            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
-            let t_3d1560 = s_th1
+            let dp3y_z_bar_0 = dp3y_v_0 * m;
+            let dp3x_z_bar_0 = dp3x_v_0 * m;
+            let dp2y_z_bar_0 = dp3y_z_bar_0 + dp2y_v_0 * m;
+            let dp2x_z_bar_0 = dp3x_z_bar_0 + dp2x_v_0 * m;
+            let dp1y_z_bar_0 = dp2y_z_bar_0 + dp1y_v_0 * m;
+            let dp1x_z_bar_0 = dp2x_z_bar_0 + dp1x_v_0 * m;
+            let dp3y_v_bar2_0 = dp3y_z_0 * m;
+            let dp3x_v_bar2_0 = dp3x_z_0 * m;
+            let dp2y_v_bar2_0 = dp3y_v_bar2_0 + dp2y_z_0 * m;
+            let dp2x_v_bar2_0 = dp3x_v_bar2_0 + dp2x_z_0 * m;
+            let dp1y_v_bar2_0 = dp2y_v_bar2_0 + dp1y_z_0 * m;
+            let dp1x_v_bar2_0 = dp2x_v_bar2_0 + dp1x_z_0 * m;
+            let t_b9fea9 = d * dth1 * z_dth1 * c_th1;
+            let dp1x_z_tv_0 = t_b9fea9;
+            let t_2ec04d = d * dth2 * z_dth2 * c_th2;
+            let dp2x_z_tv_0 = dp1x_z_tv_0 + t_2ec04d;
+            let t_d9becd = d * dth3 * z_dth3 * c_th3;
+            let dp3x_z_tv_0 = dp2x_z_tv_0 + t_d9becd;
+            let adjp3x_z_tv_0 = dp3x_z_tv_0 * m;
+            let adjp2x_z_tv_0 = adjp3x_z_tv_0 + dp2x_z_tv_0 * m;
+            let adjp1x_z_tv_0 = adjp2x_z_tv_0 + dp1x_z_tv_0 * m;
+            let dp1x_v_tz_0 = t_b9fea9;
+            let dp2x_v_tz_0 = dp1x_v_tz_0 + t_2ec04d;
+            let dp3x_v_tz_0 = dp2x_v_tz_0 + t_d9becd;
+            let adjp3x_v_tz_0 = dp3x_v_tz_0 * m;
+            let adjp2x_v_tz_0 = adjp3x_v_tz_0 + dp2x_v_tz_0 * m;
+            let adjp1x_v_tz_0 = adjp2x_v_tz_0 + dp1x_v_tz_0 * m;
+            let t_b8c891 = d * dth1 * z_dth1 * s_th1;
+            let dp1y_z_tv_0 = t_b8c891;
+            let t_58c92d = d * dth2 * z_dth2 * s_th2;
+            let dp2y_z_tv_0 = dp1y_z_tv_0 + t_58c92d;
+            let t_336598 = d * dth3 * z_dth3 * s_th3;
+            let dp3y_z_tv_0 = dp2y_z_tv_0 + t_336598;
+            let adjp3y_z_tv_0 = dp3y_z_tv_0 * m;
+            let adjp2y_z_tv_0 = adjp3y_z_tv_0 + dp2y_z_tv_0 * m;
+            let adjp1y_z_tv_0 = adjp2y_z_tv_0 + dp1y_z_tv_0 * m;
+            let dp1y_v_tz_0 = t_b8c891;
+            let dp2y_v_tz_0 = dp1y_v_tz_0 + t_58c92d;
+            let dp3y_v_tz_0 = dp2y_v_tz_0 + t_336598;
+            let adjp3y_v_tz_0 = dp3y_v_tz_0 * m;
+            let adjp2y_v_tz_0 = adjp3y_v_tz_0 + dp2y_v_tz_0 * m;
+            let adjp1y_v_tz_0 = adjp2y_v_tz_0 + dp1y_v_tz_0 * m;
+            let gz3_tv_0 = d
+                * (dth1 * (adjp1y_z_0 * s_th1 + adjp1x_z_0 * c_th1) + adjp1x_z_tv_0 * s_th1
+                    - adjp1y_z_tv_0 * c_th1);
+            let gv3_tz_0 = d * (adjp1x_v_tz_0 * s_th1 + z_dth1 * t_a1b1f5 - adjp1y_v_tz_0 * c_th1);
+            let gz4_tv_0 = d
+                * (dth2 * (adjp2y_z_0 * s_th2 + adjp2x_z_0 * c_th2) + adjp2x_z_tv_0 * s_th2
+                    - adjp2y_z_tv_0 * c_th2);
+            let gv4_tz_0 = d * (adjp2x_v_tz_0 * s_th2 + z_dth2 * t_41905e - adjp2y_v_tz_0 * c_th2);
+            let gz5_tv_0 = d
+                * (adjp3x_z_tv_0 * s_th3 + dth3 * (adjp3y_z_0 * s_th3 + adjp3x_z_0 * c_th3)
+                    - adjp3y_z_tv_0 * c_th3);
+            let gv5_tz_0 = d * (adjp3x_v_tz_0 * s_th3 + z_dth3 * t_285f59 - adjp3y_v_tz_0 * c_th3);
+            let zdot_dth1_0 = -((dth1 * (dp1y_z_0 * s_th1 + dp1x_z_0 * c_th1)
+                + dp1x_z_tv_0 * s_th1
+                - dp1y_z_tv_0 * c_th1)
+                * inv_d);
+            let dp1x_zdot_0 = zdot_dth1_0 * d * s_th1;
+            let dp1y_zdot_0 = -(zdot_dth1_0 * d * c_th1);
+            let zdot_dth2_0 = -(dp2x_z_tv_0 * s_th2 + dth2 * (dp2x_z_0 * c_th2 + dp2y_z_0 * s_th2)
+                - dp2y_z_tv_0 * c_th2
+                + (dp1x_zdot_0 * s_th2 - dp1y_zdot_0 * c_th2))
+                * inv_d;
+            let dp2x_zdot_0 = dp1x_zdot_0 + zdot_dth2_0 * d * s_th2;
+            let dp2y_zdot_0 = dp1y_zdot_0 - zdot_dth2_0 * d * c_th2;
+            let zdot_dth3_0 = -(dp2x_zdot_0 * s_th3 - dp2y_zdot_0 * c_th3
+                + (dth3 * (dp3x_z_0 * c_th3 + dp3y_z_0 * s_th3) + dp3x_z_tv_0 * s_th3
+                    - dp3y_z_tv_0 * c_th3))
+                * inv_d;
+            let dp3x_zdot_0 = dp2x_zdot_0 + zdot_dth3_0 * d * s_th3;
+            let dp3y_zdot_0 = dp2y_zdot_0 - zdot_dth3_0 * d * c_th3;
+            let adjp3y_zdot_0 = dp3y_zdot_0 * m;
+            let adjp3x_zdot_0 = dp3x_zdot_0 * m;
+            let adjp2y_zdot_0 = adjp3y_zdot_0 + dp2y_zdot_0 * m;
+            let adjp2x_zdot_0 = adjp3x_zdot_0 + dp2x_zdot_0 * m;
+            let adjp1y_zdot_0 = adjp2y_zdot_0 + dp1y_zdot_0 * m;
+            let adjp1x_zdot_0 = adjp2x_zdot_0 + dp1x_zdot_0 * m;
+            let t_f5516c = s_th2
+                - (zdot_dth2_0 * j
+                    + d * (adjp2x_zdot_0 * s_th2 - adjp2y_zdot_0 * c_th2)
+                    + 0.5
+                        * (gv4_tz_0 + gz4_tv_0
+                            - d * (z_dth2 * (dp2x_z_bar_0 * c_th2 + dp2y_z_bar_0 * s_th2)
+                                + dth2 * (dp2y_v_bar2_0 * s_th2 + dp2x_v_bar2_0 * c_th2))));
+            let t_16ff46 = s_th3
                 - (0.5
-                    * m
-                    * (d * d)
-                    * (z_dth2
-                        * (dth1 * (t_2e7c34 - t_43079d) + 2.0 * dth2 * (t_43079d - t_2e7c34))
-                        + z_dth3 * (2.0 * dth3 * t_a5df52 + dth1 * t_efb0fa)
-                        - dth1 * (z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d)))
-                    + (d * m
-                        * (t_0cb26f * (t_de2304 - t_3744d2) + (t_510c5d - t_39fac9) * t_62d425)
-                        - dth1 * t_7dea4c * t_6528ef * inv_d));
-            let t_513093 = s_th2
-                - (d * m * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
-                    + t_5a72ba * (t_510c5d - t_39fac9) * inv_d
-                    + 0.5
-                        * m
-                        * (d * d)
-                        * (z_dth1
-                            * (dth2 * (t_43079d - t_2e7c34) + 2.0 * dth1 * (t_2e7c34 - t_43079d))
-                            + z_dth3 * (2.0 * dth3 * t_963bea + dth2 * t_e7bb80)
-                            - dth2 * (z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34))));
-            let t_f67f31 = s_th3
-                - (d * m * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
-                    + t_6154fb * (t_de2304 - t_3744d2) * inv_d
-                    + 0.5
-                        * m
-                        * (d * d)
-                        * (z_dth2 * (dth3 * t_963bea + 2.0 * dth2 * t_e7bb80)
-                            + z_dth1 * (dth3 * t_a5df52 + 2.0 * dth1 * t_efb0fa)
-                            - dth3 * (z_dth2 * t_963bea + z_dth1 * t_a5df52)));
-            let t_7cdd6f = x
-                + m * -(s_th3 * (t_de2304 - t_3744d2) + 2.0 * s_th2 * (t_510c5d - t_39fac9)
-                    - 3.0 * dth1 * s_th1 * t_6528ef
-                    + 0.5
-                        * d
-                        * (2.0 * dth3 * z_dth3 * c_th3
-                            + 6.0 * dth1 * z_dth1 * c_th1
-                            + 4.0 * dth2 * z_dth2 * c_th2))
-                + -(s_th1 * t_3d1560 + (s_th2 - s_th1 * t_dc7f48) * t_513093 + t_f4c69f * t_f67f31)
-                    * inv_d;
-            let zdot_fwd_0 = t_7cdd6f;
-            let t_c8afba = y
-                + (c_th1 * t_3d1560
-                    - (t_655514 * t_f67f31 + t_513093 * (c_th1 * t_dc7f48 - c_th2)))
-                    * inv_d
-                + m * -(3.0 * dth1 * c_th1 * t_6528ef
-                    - (c_th3 * (t_de2304 - t_3744d2) + 2.0 * c_th2 * (t_510c5d - t_39fac9))
-                    + 0.5
-                        * d
-                        * (2.0 * dth3 * z_dth3 * s_th3
-                            + 6.0 * dth1 * z_dth1 * s_th1
-                            + 4.0 * dth2 * z_dth2 * s_th2))
-                - rkkt_l0_0 * t_7cdd6f;
-            let zdot_fwd_1 = t_c8afba;
+                    * (gv5_tz_0 + gz5_tv_0
+                        - d * (z_dth3 * (dp3y_z_bar_0 * s_th3 + dp3x_z_bar_0 * c_th3)
+                            + dth3 * (dp3x_v_bar2_0 * c_th3 + dp3y_v_bar2_0 * s_th3)))
+                    + (zdot_dth3_0 * j + d * (adjp3x_zdot_0 * s_th3 - adjp3y_zdot_0 * c_th3)));
+            let t_30473d = s_th1
+                - (0.5
+                    * (gv3_tz_0 + gz3_tv_0
+                        - d * (z_dth1 * (dp1x_z_bar_0 * c_th1 + dp1y_z_bar_0 * s_th1)
+                            + dth1 * (dp1x_v_bar2_0 * c_th1 + dp1y_v_bar2_0 * s_th1)))
+                    + (d * (adjp1x_zdot_0 * s_th1 - adjp1y_zdot_0 * c_th1) + zdot_dth1_0 * j));
+            let t_a43906 =
+                x + edx_dth2_0 * t_f5516c + edx_dth3_0 * t_16ff46 + edx_dth1_0 * t_30473d
+                    - (0.5 * (adjp1x_v_tz_0 + adjp1x_z_tv_0) + adjp1x_zdot_0);
+            let zdot_fwd_0 = t_a43906;
+            let t_9857e6 = y
+                + edy_dth3_0 * t_16ff46
+                + edy_dth2_0 * t_f5516c
+                + edy_dth1_0 * t_30473d
+                - (rkkt_l0_0 * t_a43906 + 0.5 * (adjp1y_v_tz_0 + adjp1y_z_tv_0) + adjp1y_zdot_0);
+            let zdot_fwd_1 = t_9857e6;
             let zdot_fwd_2 = s_th0;
-            let zdot_fwd_3 = -(rkkt_l1_0 * t_c8afba
-                + rkkt_l0_1 * t_7cdd6f
+            let zdot_fwd_3 = -(rkkt_l1_0 * t_9857e6
+                + rkkt_l0_1 * t_a43906
                 + dth0 * (z_dy * s_th0 + z_dx * c_th0));
             let t_84e563 = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
             let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
@@ -2567,25 +2629,17 @@ pub mod ntrailer3 {
                 vdot_0,
                 vdot_1,
                 vdot_2,
-                (vdot_1 * c_th1 - (vdot_0 * s_th1 + dth1 * t_7cac14)) * inv_d,
-                (t_8871a3
-                    - (vdot_0 * (s_th2 - s_th1 * t_dc7f48)
-                        + t_6da001
-                        + vdot_1 * (c_th1 * t_dc7f48 - c_th2)))
-                    * inv_d,
-                (t_44214e - (vdot_0 * t_f4c69f + vdot_1 * t_655514 + t_700af9)) * inv_d,
+                vdot_dth1_0 + edy_dth1_0 * vdot_1 + edx_dth1_0 * vdot_0,
+                vdot_dth2_0 + edy_dth2_0 * vdot_1 + edx_dth2_0 * vdot_0,
+                vdot_dth3_0 + edx_dth3_0 * vdot_0 + edy_dth3_0 * vdot_1,
             ]);
             let z_dot = SVector::from([
                 zdot_0,
                 zdot_1,
                 zdot_2,
-                (zdot_1 * c_th1 - (dth1 * t_6528ef + zdot_0 * s_th1)) * inv_d,
-                (t_510c5d
-                    - (zdot_1 * (c_th1 * t_dc7f48 - c_th2)
-                        + t_39fac9
-                        + zdot_0 * (s_th2 - s_th1 * t_dc7f48)))
-                    * inv_d,
-                (t_de2304 - (t_3744d2 + zdot_0 * t_f4c69f + zdot_1 * t_655514)) * inv_d,
+                zdot_dth1_0 + edy_dth1_0 * zdot_1 + edx_dth1_0 * zdot_0,
+                zdot_dth2_0 + edx_dth2_0 * zdot_0 + edy_dth2_0 * zdot_1,
+                zdot_dth3_0 + edx_dth3_0 * zdot_0 + edy_dth3_0 * zdot_1,
             ]);
             finite("rhs", &[v_dot.as_slice(), z_dot.as_slice()])?;
             Ok((v_dot, z_dot))
@@ -2781,7 +2835,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 314 add, 647 mul, 8 trig (1121); 1 LU factorisation(s) and 2 solve(s), 1066 flops; calls `rhs` (1014 flops).
+        /// Cost: 314 add, 647 mul, 8 trig (1121); 1 LU factorisation(s) and 2 solve(s), 1066 flops; calls `rhs` (1015 flops).
         ///
         /// # Errors
         ///

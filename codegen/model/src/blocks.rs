@@ -696,7 +696,8 @@ impl<'a> Builder<'a> {
         let n = self.n();
         let mut pb = PlanBuilder::new("rhs");
         if let Route::Recursive(elim) = self.route {
-            let (vdot, zdot) = crate::recursion::closed_loop(self.ctx, &mut pb, self.geo, self.syms, elim);
+            let (vdot, zdot) =
+                crate::recursion::closed_loop(self.ctx, &mut pb, self.geo, self.syms, elim);
             return Self::block(
                 BlockKind::Rhs,
                 vec![Config, Velocity, Integral, Params, Gains, Disturbance],

@@ -204,10 +204,13 @@ impl RateBuilder<'_> {
                     BinOp::Sub => ctx.sub(a, b),
                     BinOp::Mul => ctx.mul2(a, b),
                     BinOp::Div => ctx.div(a, b),
-                    BinOp::Pow => ctx.pow_expr(a, b).map_err(|_| ModelError::NonConstantExponent {
-                        what: low.what.to_string(),
-                        span: low.span,
-                    })?,
+                    BinOp::Pow => {
+                        ctx.pow_expr(a, b)
+                            .map_err(|_| ModelError::NonConstantExponent {
+                                what: low.what.to_string(),
+                                span: low.span,
+                            })?
+                    }
                 }
             }
             // velocities inside a function are rejected by the checker for these items

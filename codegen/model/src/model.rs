@@ -229,8 +229,9 @@ impl Model {
         // of the spec's `let`s (built last, so the other routes' symbols keep their numbers).
         let recursive = match (&elimination, &tracking) {
             (Some(e), None) if allowed(RouteKind::Recursive) => {
-                geometry.lets = crate::let_rates::LetRates::try_new(&mut ctx, system, &syms, &frame)
-                    .map_err(|e| vec![e.to_diagnostic()])?;
+                geometry.lets =
+                    crate::let_rates::LetRates::try_new(&mut ctx, system, &syms, &frame)
+                        .map_err(|e| vec![e.to_diagnostic()])?;
                 geometry.lets.as_ref().map(|_| e.clone())
             }
             _ => None,

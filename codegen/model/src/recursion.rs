@@ -21,10 +21,10 @@
 //! and the vector it is taken at (`dp3x_v`: `dot(p3x)` at the velocity), so generated code reads
 //! as the recursion it is.
 
-use crate::let_rates::LetRates;
-use crate::route::{Elimination, Factorisation, PlanBuilder, kkt_entries};
 use crate::ldl::STRAIGHT_LINE_MAX;
+use crate::let_rates::LetRates;
 use crate::matrix::Mat;
+use crate::route::{Elimination, Factorisation, PlanBuilder, kkt_entries};
 use nhpid_sym::{Ctx, HashMap, Id};
 
 /// The operators of one plan (auxiliaries are the plan's).
@@ -505,7 +505,10 @@ pub fn closed_loop(
     syms: &crate::symbols::StateSymbols,
     elim: &Elimination,
 ) -> (Vec<Id>, Vec<Id>) {
-    let lr = geo.lets.as_ref().expect("the recursive route has the let rates");
+    let lr = geo
+        .lets
+        .as_ref()
+        .expect("the recursive route has the let rates");
     let mut rec = Recursion::new(lr);
     let mut solver = RecursiveSolver::new(elim, geo.metric_invertible);
     let [kp, kd, ki] = syms.gains;

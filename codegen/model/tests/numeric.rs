@@ -80,7 +80,10 @@ fn an_elimination_route_is_chosen_for_trailers_and_is_cheaper() {
     for n in [1, 3, 12] {
         let m = model(&load(&format!("ntrailer/ntrailer_{n}.nhpid")), None);
         assert!(
-            matches!(m.route(), RouteKind::Reduced | RouteKind::NullSpace),
+            matches!(
+                m.route(),
+                RouteKind::Reduced | RouteKind::NullSpace | RouteKind::Recursive
+            ),
             "N = {n}: {:?}",
             m.route_costs()
         );

@@ -21,3 +21,108 @@ fn recursive_and_reduced_routes_give_the_same_numbers() {
         assert_blocks_agree(&format!("{spec} recursive vs reduced"), &a, &b, 50, 1e-10);
     }
 }
+
+/// A chain the trailers do not cover: a coefficient that depends on another body's angle
+/// (`qx` reads `a`), a metric term that depends on the configuration (`J(1 + sin²b)/2`), a cross
+/// term between two rates, a rate of a product, a `let` that uses velocities, an uncompensated
+/// potential, and one constant-pivot row (`dy`) next to one that stays in the reduced system.
+const CHAIN: &str = "system Chain {
+    space x: R, y: R, a: S1, b: S1;
+    param l = 0.7, m = 1.3, J = 0.2, g = 9.8;
+    let px = x + l * cos(a);
+    let py = y + l * sin(a);
+    let qx = px + l * cos(b) * (1 + 0.1 * sin(a));
+    let qy = py + l * sin(b);
+    let r = px * qy;
+    let spin = 0.5 * J * (1 + sin(b)^2) * db^2;
+    kinetic 0.5 * m * (dot(px)^2 + dot(py)^2) + spin + 0.5 * m * (dot(qx)^2 + dot(qy)^2)
+        + 0.1 * dot(px) * dot(qy) + 0.05 * dot(r)^2 + 0.5 * dx^2 + 0.1 * da^2;
+    constraint dot(qx) * sin(b) - dot(qy) * cos(b);
+    constraint dy - 0.5 * dot(px);
+    potential m * g * 0.01 * qy;
+    option compensate_potential = false;
+    morse 0.5 * (x^2 + y^2) + (1 - cos(a)) + (1 - cos(b));
+    gains kp = 4, kd = 2, ki = 0.3;
+}";
+
+#[test]
+fn a_general_chain_of_lets_gives_the_matrix_routes_numbers() {
+    let sys = load_src(CHAIN);
+    let rec = model(&sys, Some(RouteKind::Recursive));
+    for other in [RouteKind::Reduced, RouteKind::Kkt] {
+        let m = model(&sys, Some(other));
+        assert_blocks_agree(
+            &format!("chain recursive vs {other:?}"),
+            &rec,
+            &m,
+            50,
+            1e-10,
+        );
+    }
+}
+
+/// Forcing the route where it does not exist is E0917 at the system's name, with the reason.
+#[test]
+fn forcing_the_recursive_route_without_a_structure_is_an_error() {
+    for (spec, why) in [
+        ("unicycle.nhpid", "constant"),
+        ("chaplygin_sleigh.nhpid", "`let`"),
+        ("spherical_robot.nhpid", "`let`"),
+        ("tracking/unicycle_circle.nhpid", "reference"),
+    ] {
+        let sys = load(spec);
+        let err = nhpid_model::Model::new(
+            &sys,
+            &nhpid_model::ModelOptions {
+                route: Some(RouteKind::Recursive),
+                ..Default::default()
+            },
+        )
+        .err()
+        .unwrap_or_else(|| panic!("{spec}: the recursive route should be unavailable"));
+        assert_eq!(
+            err[0].code,
+            nhpid_spec::codes::RECURSIVE_ROUTE_UNAVAILABLE,
+            "{spec}"
+        );
+        assert_eq!(err[0].primary, sys.name_span, "{spec}");
+        let text = format!("{:?}", err[0]);
+        assert!(text.contains(why), "{spec}: {text}");
+    }
+}
+
+/// The closed loop's counted flops on the recursive route grow linearly in the number of
+/// trailers (the matrix routes grow as N²): doubling N from 6 to 12 at most doubles the cost
+/// plus a constant, and `auto` takes the route from N = 5 on.
+#[test]
+fn the_recursive_right_hand_side_grows_linearly_and_is_chosen_for_long_chains() {
+    let flops = |n: usize| {
+        let sys = load_src(&nhpid_spec::ntrailer::spec(n));
+        let m = model(&sys, None);
+        let cost = |r: RouteKind| {
+            m.route_costs()
+                .iter()
+                .find(|c| c.route == r)
+                .map(|c| c.program_flops)
+                .unwrap_or_else(|| panic!("N = {n}: no {r:?} candidate: {:?}", m.route_costs()))
+        };
+        if n >= 5 {
+            assert_eq!(
+                m.route(),
+                RouteKind::Recursive,
+                "N = {n}: {:?}",
+                m.route_costs()
+            );
+        }
+        (cost(RouteKind::Recursive), cost(RouteKind::Reduced))
+    };
+    let (r6, m6) = flops(6);
+    let (r12, m12) = flops(12);
+    // linear: r12 − r6 = 6 trailers' worth, and r6 itself holds 6 of them plus the car
+    assert!(r12 - r6 <= r6, "recursive 6 → 12: {r6} → {r12}");
+    assert!(
+        m12 - m6 > m6,
+        "the reduced route grows faster than linearly: {m6} → {m12}"
+    );
+    assert!(r12 < m12, "N = 12: recursive {r12}, reduced {m12}");
+}

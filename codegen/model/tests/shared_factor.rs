@@ -43,7 +43,7 @@ fn rebuilds(b: &Block, label: &str) -> bool {
 /// reduced metric).
 fn factor_label(route: RouteKind) -> &'static str {
     match route {
-        RouteKind::Reduced => "rkkt",
+        RouteKind::Reduced | RouteKind::Recursive => "rkkt",
         RouteKind::NullSpace => "basis",
         other => panic!("no shared factorisation on {other:?}"),
     }
@@ -96,9 +96,10 @@ fn the_numeric_routes_factorise_once_for_every_block_but_rhs() {
     for (spec, route) in [
         ("spherical_robot.nhpid", RouteKind::Reduced),
         ("ntrailer/ntrailer_3.nhpid", RouteKind::Reduced),
+        ("ntrailer/ntrailer_3.nhpid", RouteKind::Recursive),
         ("ntrailer/ntrailer_1.nhpid", RouteKind::NullSpace),
     ] {
-        let m = model(&load(spec), None);
+        let m = model(&load(spec), Some(route));
         assert_eq!(m.route(), route, "{spec}");
         assert_shared(spec, &m);
         // Straight-line entries only: the helper cannot fail (its callers check their results).

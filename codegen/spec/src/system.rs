@@ -363,7 +363,9 @@ impl Expr {
             Expr::Neg(a) => Expr::Neg(Box::new(a.inlined())),
             Expr::Call(f, a) => Expr::Call(*f, Box::new(a.inlined())),
             Expr::Dot(a) => Expr::Dot(Box::new(a.inlined())),
-            Expr::Binary(op, a, b) => Expr::Binary(*op, Box::new(a.inlined()), Box::new(b.inlined())),
+            Expr::Binary(op, a, b) => {
+                Expr::Binary(*op, Box::new(a.inlined()), Box::new(b.inlined()))
+            }
             leaf => leaf.clone(),
         }
     }
