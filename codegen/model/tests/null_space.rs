@@ -44,7 +44,7 @@ fn the_null_space_route_agrees_on_the_larger_trailers_too() {
     assert_agrees_with_kkt("N = 8", &sys, 10, 1e-9);
 }
 
-/// The scale issue's sizes: the null-space and reduced routes against the full KKT system on
+/// The scale issue's sizes: the null-space, reduced and recursive routes against the full KKT system on
 /// every block at N = 16 and N = 32. Slow in a debug build (a few minutes), so on demand:
 /// `cargo test --release -p nhpid-model --test null_space -- --ignored`.
 #[test]
@@ -53,7 +53,7 @@ fn the_routes_agree_on_the_16_and_32_trailers() {
     for n in [16, 32] {
         let sys = load_src(&nhpid_spec::ntrailer::spec(n));
         let kkt = model(&sys, Some(RouteKind::Kkt));
-        for route in [RouteKind::NullSpace, RouteKind::Reduced] {
+        for route in [RouteKind::NullSpace, RouteKind::Reduced, RouteKind::Recursive] {
             let m = model(&sys, Some(route));
             assert_eq!(m.route(), route);
             assert_blocks_agree(&format!("N = {n} {route:?} vs kkt"), &m, &kkt, 3, 1e-8);
