@@ -22,6 +22,16 @@ fn recursive_and_reduced_routes_give_the_same_numbers() {
     }
 }
 
+/// The shipped N = 12 trailer, where `auto` takes the recursive route: every block against the
+/// reduced route's (fewer states: its tapes are long).
+#[test]
+fn the_twelve_trailer_takes_the_recursive_route_and_agrees_with_reduced() {
+    let sys = load("ntrailer/ntrailer_12.nhpid");
+    let (a, b) = (model(&sys, None), model(&sys, Some(RouteKind::Reduced)));
+    assert_eq!(a.route(), RouteKind::Recursive, "{:?}", a.route_costs());
+    assert_blocks_agree("N = 12 recursive vs reduced", &a, &b, 8, 1e-10);
+}
+
 /// A chain the trailers do not cover: a coefficient that depends on another body's angle
 /// (`qx` reads `a`), a metric term that depends on the configuration (`J(1 + sin²b)/2`), a cross
 /// term between two rates, a rate of a product, a `let` that uses velocities, an uncompensated
