@@ -697,7 +697,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `rkkt_ldl` (7-vector).
         ///
-        /// Cost: 50 add, 88 mul, 12 div, 8 trig (346).
+        /// Cost: 56 add, 88 mul, 10 div, 8 trig (344).
         #[inline(always)]
         fn projection_factor(&self, q: &[f64; 6]) -> SVector<f64, 7> {
             let th0 = q[2];
@@ -709,58 +709,60 @@ pub mod ntrailer3 {
             let j = self.j;
             let inv_d = 1.0 / d;
 
-            let (s_th3, c_th3) = th3.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let edx_dth1_0 = -(s_th1 * inv_d);
+            let dp1x_edx_0 = 1.0 + edx_dth1_0 * d * s_th1;
+            let dp1y_edx_0 = -(edx_dth1_0 * d * c_th1);
             let (s_th2, c_th2) = th2.sin_cos();
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_8a449e = d
-                * m
-                * (3.0 * s_th1 - (t_0cb26f * t_f4c69f + (s_th2 - s_th1 * t_dc7f48) * t_62d425))
-                - s_th1 * t_7dea4c * inv_d;
-            let t_bce9b1 = d * m - (j + m * (d * d)) * inv_d;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_fb5247 = d * m * (2.0 * s_th2 - (s_th1 * t_62d425 + t_f4c69f * t_77c205))
-                - (s_th2 - s_th1 * t_dc7f48) * t_5a72ba * inv_d;
-            let rkkt_d0_0 = m
-                * (4.0
-                    - (s_th3 * t_f4c69f
-                        + 3.0 * (s_th1 * s_th1)
-                        + 2.0 * s_th2 * (s_th2 - s_th1 * t_dc7f48)))
-                + -(s_th1 * t_8a449e
-                    + t_f4c69f * t_f4c69f * t_bce9b1
-                    + (s_th2 - s_th1 * t_dc7f48) * t_fb5247)
-                    * inv_d;
+            let edx_dth2_0 = -((dp1x_edx_0 * s_th2 - dp1y_edx_0 * c_th2) * inv_d);
+            let dp2x_edx_0 = dp1x_edx_0 + edx_dth2_0 * d * s_th2;
+            let dp2y_edx_0 = dp1y_edx_0 - edx_dth2_0 * d * c_th2;
+            let (s_th3, c_th3) = th3.sin_cos();
+            let edx_dth3_0 = -((dp2x_edx_0 * s_th3 - dp2y_edx_0 * c_th3) * inv_d);
+            let edy_dth1_0 = c_th1 * inv_d;
+            let dp1x_edy_0 = edy_dth1_0 * d * s_th1;
+            let dp1y_edy_0 = 1.0 - edy_dth1_0 * d * c_th1;
+            let edy_dth2_0 = -((dp1x_edy_0 * s_th2 - dp1y_edy_0 * c_th2) * inv_d);
+            let dp2x_edy_0 = dp1x_edy_0 + edy_dth2_0 * d * s_th2;
+            let dp2y_edy_0 = dp1y_edy_0 - edy_dth2_0 * d * c_th2;
+            let edy_dth3_0 = -((dp2x_edy_0 * s_th3 - dp2y_edy_0 * c_th3) * inv_d);
+            let dp3x_edx_0 = dp2x_edx_0 + edx_dth3_0 * d * s_th3;
+            let dp3y_edx_0 = dp2y_edx_0 - edx_dth3_0 * d * c_th3;
+            let adjp3y_edx_0 = dp3y_edx_0 * m;
+            let adjp3x_edx_0 = dp3x_edx_0 * m;
+            let adjp2y_edx_0 = adjp3y_edx_0 + dp2y_edx_0 * m;
+            let adjp2x_edx_0 = adjp3x_edx_0 + dp2x_edx_0 * m;
+            let adjp1y_edx_0 = adjp2y_edx_0 + dp1y_edx_0 * m;
+            let adjp1x_edx_0 = adjp2x_edx_0 + dp1x_edx_0 * m;
+            let adjp0x_edx_0 = adjp1x_edx_0 + m;
+            let gedx3_0 = d * (adjp1x_edx_0 * s_th1 - adjp1y_edx_0 * c_th1) + edx_dth1_0 * j;
+            let gedx4_0 = d * (adjp2x_edx_0 * s_th2 - adjp2y_edx_0 * c_th2) + edx_dth2_0 * j;
+            let gedx5_0 = d * (adjp3x_edx_0 * s_th3 - adjp3y_edx_0 * c_th3) + edx_dth3_0 * j;
+            let dp3x_edy_0 = dp2x_edy_0 + edy_dth3_0 * d * s_th3;
+            let dp3y_edy_0 = dp2y_edy_0 - edy_dth3_0 * d * c_th3;
+            let adjp3y_edy_0 = dp3y_edy_0 * m;
+            let adjp3x_edy_0 = dp3x_edy_0 * m;
+            let adjp2y_edy_0 = adjp3y_edy_0 + dp2y_edy_0 * m;
+            let adjp2x_edy_0 = adjp3x_edy_0 + dp2x_edy_0 * m;
+            let adjp1y_edy_0 = adjp2y_edy_0 + dp1y_edy_0 * m;
+            let adjp1x_edy_0 = adjp2x_edy_0 + dp1x_edy_0 * m;
+            let adjp0y_edy_0 = adjp1y_edy_0 + m;
+            let gedy3_0 = d * (adjp1x_edy_0 * s_th1 - adjp1y_edy_0 * c_th1) + edy_dth1_0 * j;
+            let gedy4_0 = edy_dth2_0 * j + d * (adjp2x_edy_0 * s_th2 - adjp2y_edy_0 * c_th2);
+            let gedy5_0 = d * (adjp3x_edy_0 * s_th3 - adjp3y_edy_0 * c_th3) + edy_dth3_0 * j;
+            let rkkt_d0_0 =
+                adjp0x_edx_0 + edx_dth2_0 * gedx4_0 + edx_dth3_0 * gedx5_0 + edx_dth1_0 * gedx3_0;
             let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
             let rkkt_l0_0 = rkkt_dinv0_0
-                * (m * (c_th3 * t_f4c69f
-                    + 2.0 * c_th2 * (s_th2 - s_th1 * t_dc7f48)
-                    + 3.0 * s_th1 * c_th1)
-                    + (c_th1 * t_8a449e
-                        - (t_655514 * t_f4c69f * t_bce9b1
-                            + (c_th1 * t_dc7f48 - c_th2) * t_fb5247))
-                        * inv_d);
+                * (adjp1x_edy_0
+                    + edx_dth3_0 * gedy5_0
+                    + edx_dth1_0 * gedy3_0
+                    + edx_dth2_0 * gedy4_0);
             let (s_th0, c_th0) = th0.sin_cos();
             let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = (c_th1
-                * (c_th1 * t_7dea4c * inv_d
-                    + d * m
-                        * -(3.0 * c_th1
-                            + t_655514 * t_0cb26f
-                            + t_62d425 * (c_th1 * t_dc7f48 - c_th2)))
-                - ((d * m * (c_th1 * t_62d425 - (2.0 * c_th2 + t_655514 * t_77c205))
-                    - t_5a72ba * (c_th1 * t_dc7f48 - c_th2) * inv_d)
-                    * (c_th1 * t_dc7f48 - c_th2)
-                    + t_655514 * t_655514 * t_bce9b1))
-                * inv_d
-                + m * (4.0 + c_th3 * t_655514 + 2.0 * c_th2 * (c_th1 * t_dc7f48 - c_th2)
-                    - 3.0 * (c_th1 * c_th1))
-                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_d1_0 =
+                adjp0y_edy_0 + edy_dth2_0 * gedy4_0 + edy_dth1_0 * gedy3_0 + edy_dth3_0 * gedy5_0
+                    - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
             let rkkt_l1_0 = rkkt_dinv1_0 * -(rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1 + c_th0);
             let rkkt_d2_0 = j;
@@ -783,7 +785,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (6-vector), `P_Dstar_dV` (6-vector).
         ///
-        /// Cost: 49 add, 86 mul, 8 div, 7 trig (307); calls `projection_factor` (346 flops).
+        /// Cost: 56 add, 107 mul, 6 div, 7 trig (327); calls `projection_factor` (344 flops).
         ///
         /// # Errors
         ///
@@ -803,65 +805,61 @@ pub mod ntrailer3 {
             let j = self.j;
             let inv_d = 1.0 / d;
 
+            let (s_th1, c_th1) = th1.sin_cos();
+            let edx_dth1_0 = -(s_th1 * inv_d);
+            let dp1x_edx_0 = 1.0 + edx_dth1_0 * d * s_th1;
+            let dp1y_edx_0 = -(edx_dth1_0 * d * c_th1);
+            let (s_th2, c_th2) = th2.sin_cos();
+            let edx_dth2_0 = -((dp1x_edx_0 * s_th2 - dp1y_edx_0 * c_th2) * inv_d);
+            let dp2x_edx_0 = dp1x_edx_0 + edx_dth2_0 * d * s_th2;
+            let dp2y_edx_0 = dp1y_edx_0 - edx_dth2_0 * d * c_th2;
+            let (s_th3, c_th3) = th3.sin_cos();
+            let edx_dth3_0 = -((dp2x_edx_0 * s_th3 - dp2y_edx_0 * c_th3) * inv_d);
+            let edy_dth1_0 = c_th1 * inv_d;
+            let dp1x_edy_0 = edy_dth1_0 * d * s_th1;
+            let dp1y_edy_0 = 1.0 - edy_dth1_0 * d * c_th1;
+            let edy_dth2_0 = -((dp1x_edy_0 * s_th2 - dp1y_edy_0 * c_th2) * inv_d);
+            let dp2x_edy_0 = dp1x_edy_0 + edy_dth2_0 * d * s_th2;
+            let dp2y_edy_0 = dp1y_edy_0 - edy_dth2_0 * d * c_th2;
+            let edy_dth3_0 = -((dp2x_edy_0 * s_th3 - dp2y_edy_0 * c_th3) * inv_d);
             // The factorisation of the projections: the `projection_factor` block.
             let rkkt_ldl = self.projection_factor(q);
-            let (s_th1, c_th1) = th1.sin_cos();
-            let (s_th3, c_th3) = th3.sin_cos();
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
-            let (s_th2, c_th2) = th2.sin_cos();
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_fd9232 =
-                x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
-                    * inv_d;
-            let grad_fwd_0 = t_fd9232;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_03b435 = y
-                + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514)) * inv_d
-                - rkkt_ldl[0] * t_fd9232;
-            let grad_fwd_1 = t_03b435;
+            let t_4d0693 = x + edx_dth2_0 * s_th2 + edx_dth1_0 * s_th1 + edx_dth3_0 * s_th3;
+            let grad_fwd_0 = t_4d0693;
+            let t_f46be1 = y + edy_dth3_0 * s_th3 + edy_dth1_0 * s_th1 + edy_dth2_0 * s_th2
+                - rkkt_ldl[0] * t_4d0693;
+            let grad_fwd_1 = t_f46be1;
             let s_th0 = th0.sin();
             let grad_fwd_2 = s_th0;
-            let grad_fwd_3 = -(rkkt_ldl[1] * t_fd9232 + rkkt_ldl[2] * t_03b435);
+            let grad_fwd_3 = -(rkkt_ldl[1] * t_4d0693 + rkkt_ldl[2] * t_f46be1);
             let t_b53e81 = grad_fwd_1 * rkkt_ldl[4] - grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[2];
             let grad_0 = grad_fwd_0 * rkkt_ldl[3]
                 - (rkkt_ldl[0] * t_b53e81 + grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1]);
             let grad_1 = t_b53e81;
             let grad_2 = grad_fwd_2 * rkkt_ldl[5];
 
-            let t_46dbeb = grad_1 * c_th1 - grad_0 * s_th1;
-            let t_97deb2 =
-                -(grad_0 * (s_th2 - s_th1 * t_dc7f48) + grad_1 * (c_th1 * t_dc7f48 - c_th2));
-            let t_c12e6a = -(grad_0 * t_f4c69f + grad_1 * t_655514);
+            let t_585138 = edy_dth1_0 * grad_1 + edx_dth1_0 * grad_0;
+            let t_c07670 = edy_dth2_0 * grad_1 + edx_dth2_0 * grad_0;
+            let t_f1a709 = edy_dth3_0 * grad_1 + edx_dth3_0 * grad_0;
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let p_d_grad_v = SVector::from([
-                grad_0,
-                grad_1,
-                grad_2,
-                t_46dbeb * inv_d,
-                t_97deb2 * inv_d,
-                t_c12e6a * inv_d,
-            ]);
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let p_d_grad_v = SVector::from([grad_0, grad_1, grad_2, t_585138, t_c07670, t_f1a709]);
             let p_dstar_d_v = SVector::from([
-                m * (2.0 * s_th2 * t_97deb2
-                    + 3.0 * s_th1 * t_46dbeb
-                    + s_th3 * t_c12e6a
+                m * (d * (2.0 * s_th2 * t_c07670 + s_th3 * t_f1a709 + 3.0 * s_th1 * t_585138)
                     + 4.0 * grad_0),
-                m * (4.0 * grad_1
-                    - (2.0 * c_th2 * t_97deb2 + 3.0 * c_th1 * t_46dbeb + c_th3 * t_c12e6a)),
+                m * (d * -(3.0 * c_th1 * t_585138 + 2.0 * c_th2 * t_c07670 + c_th3 * t_f1a709)
+                    + 4.0 * grad_1),
                 grad_2 * j,
-                (j + 3.0 * m * (d * d)) * t_46dbeb * inv_d
-                    + d * m
-                        * (t_0cb26f * t_c12e6a + t_62d425 * t_97deb2 + 3.0 * grad_0 * s_th1
-                            - 3.0 * grad_1 * c_th1),
-                d * m
-                    * (t_c12e6a * t_77c205 + 2.0 * grad_0 * s_th2 + t_62d425 * t_46dbeb
-                        - 2.0 * grad_1 * c_th2)
-                    + (j + 2.0 * m * (d * d)) * t_97deb2 * inv_d,
-                d * m
-                    * (t_97deb2 * t_77c205 + grad_0 * s_th3 + t_0cb26f * t_46dbeb - grad_1 * c_th3)
-                    + (j + m * (d * d)) * t_c12e6a * inv_d,
+                t_585138 * (j + 3.0 * m * (d * d))
+                    + m * (d * (3.0 * grad_0 * s_th1 - 3.0 * grad_1 * c_th1)
+                        + d * d * (t_c07670 * t_62d425 + t_0cb26f * t_f1a709)),
+                (j + 2.0 * m * (d * d)) * t_c07670
+                    + m * (d * (2.0 * grad_0 * s_th2 - 2.0 * grad_1 * c_th2)
+                        + d * d * (t_585138 * t_62d425 + t_77c205 * t_f1a709)),
+                m * (d * d * (t_0cb26f * t_585138 + t_c07670 * t_77c205)
+                    + d * (grad_0 * s_th3 - grad_1 * c_th3))
+                    + (j + m * (d * d)) * t_f1a709,
             ]);
             finite(
                 "projected_gradient",
@@ -1554,7 +1552,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (6-vector), `multiplier` (6-vector).
         ///
-        /// Cost: 196 add, 355 mul, 8 div, 8 trig (743); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 1994 flops; calls `projection_factor` (346 flops).
+        /// Cost: 210 add, 370 mul, 9 div, 8 trig (776); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 1994 flops; calls `projection_factor` (344 flops).
         ///
         /// # Errors
         ///
@@ -1586,94 +1584,109 @@ pub mod ntrailer3 {
             let gamma_dth3 = gamma[5];
             let inv_d = 1.0 / d;
 
+            let (s_th1, c_th1) = th1.sin_cos();
+            let edx_dth1_0 = -(s_th1 * inv_d);
+            let dp1x_edx_0 = 1.0 + edx_dth1_0 * d * s_th1;
+            let dp1y_edx_0 = -(edx_dth1_0 * d * c_th1);
+            let (s_th2, c_th2) = th2.sin_cos();
+            let edx_dth2_0 = -((dp1x_edx_0 * s_th2 - dp1y_edx_0 * c_th2) * inv_d);
+            let dp2x_edx_0 = dp1x_edx_0 + edx_dth2_0 * d * s_th2;
+            let dp2y_edx_0 = dp1y_edx_0 - edx_dth2_0 * d * c_th2;
+            let (s_th3, c_th3) = th3.sin_cos();
+            let edx_dth3_0 = -((dp2x_edx_0 * s_th3 - dp2y_edx_0 * c_th3) * inv_d);
+            let edy_dth1_0 = c_th1 * inv_d;
+            let dp1x_edy_0 = edy_dth1_0 * d * s_th1;
+            let dp1y_edy_0 = 1.0 - edy_dth1_0 * d * c_th1;
+            let edy_dth2_0 = -((dp1x_edy_0 * s_th2 - dp1y_edy_0 * c_th2) * inv_d);
+            let dp2x_edy_0 = dp1x_edy_0 + edy_dth2_0 * d * s_th2;
+            let dp2y_edy_0 = dp1y_edy_0 - edy_dth2_0 * d * c_th2;
+            let edy_dth3_0 = -((dp2x_edy_0 * s_th3 - dp2y_edy_0 * c_th3) * inv_d);
             // The factorisation of the projections: the `projection_factor` block.
             let rkkt_ldl = self.projection_factor(q);
-            let (s_th2, c_th2) = th2.sin_cos();
-            let (s_th1, c_th1) = th1.sin_cos();
+            let force_dth1_0 = -(dth1 * (dx * c_th1 + dy * s_th1) * inv_d);
+            let dp1x_force_0 = force_dth1_0 * d * s_th1;
+            let dp1y_force_0 = -(force_dth1_0 * d * c_th1);
             let t_2aaed9 =
                 dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2);
-            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2) + d * dth1 * t_2aaed9;
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
-            let (s_th3, c_th3) = th3.sin_cos();
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
-            let t_6154fb = j + m * (d * d);
+            let force_dth2_0 = -(dth2 * (dy * s_th2 + dx * c_th2)
+                + d * dth1 * t_2aaed9
+                + (dp1x_force_0 * s_th2 - dp1y_force_0 * c_th2))
+                * inv_d;
+            let dp2x_force_0 = dp1x_force_0 + force_dth2_0 * d * s_th2;
+            let dp2y_force_0 = dp1y_force_0 - force_dth2_0 * d * c_th2;
             let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
             let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
             let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
             let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
             let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
             let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
-            let t_700af9 =
-                d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
-            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
-            let t_52ad3f = 0.5
-                * m
-                * (d * d)
-                * (2.0 * dth1 * t_93b47d
-                    + dth3 * -(2.0 * dth2 * t_963bea + 2.0 * dth1 * t_a5df52)
-                    + 2.0 * dth2 * t_09f138);
-            let t_22f603 = gamma_dth3
-                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
-                    + t_6154fb * (t_44214e - t_700af9) * inv_d
-                    + t_52ad3f);
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
+            let force_dth3_0 = -(dp2x_force_0 * s_th3 - dp2y_force_0 * c_th3
+                + (d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3)))
+                * inv_d;
+            let dp3x_force_0 = dp2x_force_0 + force_dth3_0 * d * s_th3;
+            let dp3y_force_0 = dp2y_force_0 - force_dth3_0 * d * c_th3;
+            let adjp3y_force_0 = dp3y_force_0 * m;
+            let adjp3x_force_0 = dp3x_force_0 * m;
+            let adjp2y_force_0 = adjp3y_force_0 + dp2y_force_0 * m;
+            let adjp2x_force_0 = adjp3x_force_0 + dp2x_force_0 * m;
+            let adjp1y_force_0 = adjp2y_force_0 + dp1y_force_0 * m;
+            let adjp1x_force_0 = adjp2x_force_0 + dp1x_force_0 * m;
+            let gforce3_0 =
+                force_dth1_0 * j + d * (adjp1x_force_0 * s_th1 - adjp1y_force_0 * c_th1);
+            let gforce4_0 =
+                d * (adjp2x_force_0 * s_th2 - adjp2y_force_0 * c_th2) + force_dth2_0 * j;
+            let gforce5_0 =
+                d * (adjp3x_force_0 * s_th3 - adjp3y_force_0 * c_th3) + force_dth3_0 * j;
             let t_43079d = 2.0 * s_th1 * c_th2;
             let t_2e7c34 = 2.0 * s_th2 * c_th1;
             let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_5aa51b = 0.5
-                * m
-                * (d * d)
-                * (2.0 * dth3 * t_93b47d
-                    + 2.0 * dth2 * t_99b0f5
-                    + dth1 * -(2.0 * dth2 * (t_2e7c34 - t_43079d) + 2.0 * dth3 * t_efb0fa));
-            let t_9743cb = gamma_dth1
-                - (d * m * (t_0cb26f * (t_44214e - t_700af9) + (t_8871a3 - t_6da001) * t_62d425)
-                    - dth1 * t_7cac14 * t_7dea4c * inv_d
-                    + t_5aa51b);
-            let t_5a72ba = j + 2.0 * m * (d * d);
             let t_e0a8ad = 0.5
                 * m
                 * (d * d)
                 * (2.0 * dth1 * t_99b0f5
                     + 2.0 * dth3 * t_09f138
                     + dth2 * -(2.0 * dth3 * t_e7bb80 + 2.0 * dth1 * (t_43079d - t_2e7c34)));
-            let t_a3b38f = gamma_dth2
-                - (d * m * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
-                    + (t_8871a3 - t_6da001) * t_5a72ba * inv_d
-                    + t_e0a8ad);
-            let t_5b9ef5 = 4.0 * (dth2 * dth2) * c_th2
-                + 2.0 * (dth3 * dth3) * c_th3
-                + 6.0 * (dth1 * dth1) * c_th1;
-            let t_df2e21 = gamma_dx
-                + -(t_22f603 * t_f4c69f + s_th1 * t_9743cb + (s_th2 - s_th1 * t_dc7f48) * t_a3b38f)
-                    * inv_d
-                + m * -(0.5 * d * t_5b9ef5
-                    + (2.0 * s_th2 * (t_8871a3 - t_6da001) + s_th3 * (t_44214e - t_700af9)
-                        - 3.0 * dth1 * s_th1 * t_7cac14));
-            let force_fwd_0 = t_df2e21;
-            let t_e5c971 = 4.0 * (dth2 * dth2) * s_th2
-                + 2.0 * (dth3 * dth3) * s_th3
-                + 6.0 * (dth1 * dth1) * s_th1;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_afd2b8 = gamma_dy
-                + m * -(3.0 * dth1 * c_th1 * t_7cac14
-                    - (c_th3 * (t_44214e - t_700af9) + 2.0 * c_th2 * (t_8871a3 - t_6da001))
-                    + 0.5 * d * t_e5c971)
-                + (c_th1 * t_9743cb
-                    - (t_a3b38f * (c_th1 * t_dc7f48 - c_th2) + t_655514 * t_22f603))
-                    * inv_d
-                - rkkt_ldl[0] * t_df2e21;
-            let force_fwd_1 = t_afd2b8;
+            let t_bdebc7 = 0.5
+                * d
+                * m
+                * (4.0 * (dth2 * dth2) * c_th2
+                    + 2.0 * (dth3 * dth3) * c_th3
+                    + 6.0 * (dth1 * dth1) * c_th1);
+            let t_5aa51b = 0.5
+                * m
+                * (d * d)
+                * (2.0 * dth3 * t_93b47d
+                    + 2.0 * dth2 * t_99b0f5
+                    + dth1 * -(2.0 * dth2 * (t_2e7c34 - t_43079d) + 2.0 * dth3 * t_efb0fa));
+            let t_52ad3f = 0.5
+                * m
+                * (d * d)
+                * (2.0 * dth1 * t_93b47d
+                    + dth3 * -(2.0 * dth2 * t_963bea + 2.0 * dth1 * t_a5df52)
+                    + 2.0 * dth2 * t_09f138);
+            let t_2a4d68 = gamma_dx
+                + edx_dth2_0 * (gamma_dth2 - (gforce4_0 + t_e0a8ad))
+                + edx_dth1_0 * (gamma_dth1 - (gforce3_0 + t_5aa51b))
+                + edx_dth3_0 * (gamma_dth3 - (t_52ad3f + gforce5_0))
+                - (adjp1x_force_0 + t_bdebc7);
+            let force_fwd_0 = t_2a4d68;
+            let t_b2395e = 0.5
+                * d
+                * m
+                * (4.0 * (dth2 * dth2) * s_th2
+                    + 2.0 * (dth3 * dth3) * s_th3
+                    + 6.0 * (dth1 * dth1) * s_th1);
+            let t_3772f8 = gamma_dy
+                + edy_dth1_0 * (gamma_dth1 - (gforce3_0 + t_5aa51b))
+                + edy_dth2_0 * (gamma_dth2 - (gforce4_0 + t_e0a8ad))
+                + edy_dth3_0 * (gamma_dth3 - (t_52ad3f + gforce5_0))
+                - (t_b2395e + adjp1y_force_0 + rkkt_ldl[0] * t_2a4d68);
+            let force_fwd_1 = t_3772f8;
             let force_fwd_2 = gamma_dth0;
             let (s_th0, c_th0) = th0.sin_cos();
             let force_fwd_3 = -(dth0 * (dy * s_th0 + dx * c_th0)
-                + rkkt_ldl[2] * t_afd2b8
-                + rkkt_ldl[1] * t_df2e21);
+                + rkkt_ldl[1] * t_2a4d68
+                + rkkt_ldl[2] * t_3772f8);
             let t_010956 = force_fwd_1 * rkkt_ldl[4] - force_fwd_3 * rkkt_ldl[6] * rkkt_ldl[2];
             let force_0 = force_fwd_0 * rkkt_ldl[3]
                 - (force_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1] + rkkt_ldl[0] * t_010956);
@@ -1682,9 +1695,15 @@ pub mod ntrailer3 {
             let t_008ae4 = 3.0 * d * m * s_th1;
             let t_83c073 = 2.0 * d * m * s_th2;
             let t_f4bf88 = d * m * s_th3;
+            let t_7dea4c = j + 3.0 * m * (d * d);
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
             let t_b8bdfb = m * (d * d) * t_62d425;
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let t_e76efe = m * (d * d) * t_0cb26f;
+            let t_5a72ba = j + 2.0 * m * (d * d);
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let t_13e182 = m * (d * d) * t_77c205;
+            let t_6154fb = j + m * (d * d);
             let metric_matrix = rows([
                 [4.0 * m, 0.0, 0.0, t_008ae4, t_83c073, t_f4bf88],
                 [
@@ -1781,6 +1800,7 @@ pub mod ntrailer3 {
                 ],
             ]);
             let t_a041c0 = d * (c_th1 * c_th1 + s_th1 * s_th1);
+            let t_c3e2ee = d * (s_th2 * s_th1 + c_th2 * c_th1);
             let t_c2ea81 = d * (c_th2 * c_th2 + s_th2 * s_th2);
             let t_150bd4 = d * (c_th3 * c_th3 + s_th3 * s_th3);
 
@@ -1821,7 +1841,7 @@ pub mod ntrailer3 {
                         t_e76efe,
                         0.0,
                         t_a041c0,
-                        d * t_dc7f48,
+                        t_c3e2ee,
                         d * t_0cb26f,
                     ],
                     [
@@ -1851,16 +1871,7 @@ pub mod ntrailer3 {
                     [s_th0, -c_th0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [s_th1, -c_th1, 0.0, t_a041c0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                     [
-                        s_th2,
-                        -c_th2,
-                        0.0,
-                        d * t_dc7f48,
-                        t_c2ea81,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
-                        0.0,
+                        s_th2, -c_th2, 0.0, t_c3e2ee, t_c2ea81, 0.0, 0.0, 0.0, 0.0, 0.0,
                     ],
                     [
                         s_th3,
@@ -1948,12 +1959,9 @@ pub mod ntrailer3 {
             )?;
             let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<6>(0);
 
-            let t_6029b3 = t_8871a3
-                - (force_0 * (s_th2 - s_th1 * t_dc7f48)
-                    + force_1 * (c_th1 * t_dc7f48 - c_th2)
-                    + t_6da001);
-            let t_653fb4 = force_1 * c_th1 - (force_0 * s_th1 + dth1 * t_7cac14);
-            let t_7c709b = t_44214e - (force_0 * t_f4c69f + force_1 * t_655514 + t_700af9);
+            let t_ee2a79 = force_dth1_0 + edy_dth1_0 * force_1 + edx_dth1_0 * force_0;
+            let t_e847f6 = force_dth3_0 + edx_dth3_0 * force_0 + edy_dth3_0 * force_1;
+            let t_36c4d4 = force_dth2_0 + edy_dth2_0 * force_1 + edx_dth2_0 * force_0;
             let paper = SVector::from([
                 -(c_uy[0] + g_udot_y[0] + gamma_dx - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
                 -(c_uy[1] + g_udot_y[1] + gamma_dy - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
@@ -1967,29 +1975,24 @@ pub mod ntrailer3 {
                     - (g_u_gamma[5] + gdot_uy[5] + g_u_c_ginv_y[5])),
             ]);
             let multiplier = SVector::from([
-                m * (2.0 * s_th2 * t_6029b3
-                    + 3.0 * s_th1 * t_653fb4
-                    + s_th3 * t_7c709b
+                m * (d * (3.0 * s_th1 * t_ee2a79 + s_th3 * t_e847f6 + 2.0 * s_th2 * t_36c4d4)
                     + 4.0 * force_0)
-                    - (gamma_dx - 0.5 * d * m * t_5b9ef5),
-                m * (4.0 * force_1
-                    - (2.0 * c_th2 * t_6029b3 + c_th3 * t_7c709b + 3.0 * c_th1 * t_653fb4))
-                    - (gamma_dy - 0.5 * d * m * t_e5c971),
+                    - (gamma_dx - t_bdebc7),
+                m * (d * -(3.0 * c_th1 * t_ee2a79 + 2.0 * c_th2 * t_36c4d4 + c_th3 * t_e847f6)
+                    + 4.0 * force_1)
+                    - (gamma_dy - t_b2395e),
                 force_2 * j - gamma_dth0,
-                d * m
-                    * (t_6029b3 * t_62d425 + t_0cb26f * t_7c709b + 3.0 * force_0 * s_th1
-                        - 3.0 * force_1 * c_th1)
-                    + t_653fb4 * t_7dea4c * inv_d
+                m * (d * (3.0 * force_0 * s_th1 - 3.0 * force_1 * c_th1)
+                    + d * d * (t_62d425 * t_36c4d4 + t_0cb26f * t_e847f6))
+                    + t_7dea4c * t_ee2a79
                     - (gamma_dth1 - t_5aa51b),
-                t_5a72ba * t_6029b3 * inv_d
-                    + d * m
-                        * (t_653fb4 * t_62d425 + 2.0 * force_0 * s_th2 + t_77c205 * t_7c709b
-                            - 2.0 * force_1 * c_th2)
+                t_5a72ba * t_36c4d4
+                    + m * (d * (2.0 * force_0 * s_th2 - 2.0 * force_1 * c_th2)
+                        + d * d * (t_62d425 * t_ee2a79 + t_e847f6 * t_77c205))
                     - (gamma_dth2 - t_e0a8ad),
-                t_6154fb * t_7c709b * inv_d
-                    + d * m
-                        * (t_0cb26f * t_653fb4 + force_0 * s_th3 + t_6029b3 * t_77c205
-                            - force_1 * c_th3)
+                m * (d * (force_0 * s_th3 - force_1 * c_th3)
+                    + d * d * (t_0cb26f * t_ee2a79 + t_36c4d4 * t_77c205))
+                    + t_6154fb * t_e847f6
                     - (gamma_dth3 - t_52ad3f),
             ]);
             finite(
@@ -2003,7 +2006,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `gamma` (6-vector).
         ///
-        /// Cost: 105 add, 188 mul, 5 div, 7 trig (453); calls `projection_factor` (346 flops).
+        /// Cost: 110 add, 191 mul, 6 div, 7 trig (465); calls `projection_factor` (344 flops).
         ///
         /// # Errors
         ///
@@ -2040,93 +2043,111 @@ pub mod ntrailer3 {
             let ki = self.ki;
             let inv_d = 1.0 / d;
 
+            let (s_th1, c_th1) = th1.sin_cos();
+            let edx_dth1_0 = -(s_th1 * inv_d);
+            let dp1x_edx_0 = 1.0 + edx_dth1_0 * d * s_th1;
+            let dp1y_edx_0 = -(edx_dth1_0 * d * c_th1);
+            let (s_th2, c_th2) = th2.sin_cos();
+            let edx_dth2_0 = -((dp1x_edx_0 * s_th2 - dp1y_edx_0 * c_th2) * inv_d);
+            let dp2x_edx_0 = dp1x_edx_0 + edx_dth2_0 * d * s_th2;
+            let dp2y_edx_0 = dp1y_edx_0 - edx_dth2_0 * d * c_th2;
+            let (s_th3, c_th3) = th3.sin_cos();
+            let edx_dth3_0 = -((dp2x_edx_0 * s_th3 - dp2y_edx_0 * c_th3) * inv_d);
+            let edy_dth1_0 = c_th1 * inv_d;
+            let dp1x_edy_0 = edy_dth1_0 * d * s_th1;
+            let dp1y_edy_0 = 1.0 - edy_dth1_0 * d * c_th1;
+            let edy_dth2_0 = -((dp1x_edy_0 * s_th2 - dp1y_edy_0 * c_th2) * inv_d);
+            let dp2x_edy_0 = dp1x_edy_0 + edy_dth2_0 * d * s_th2;
+            let dp2y_edy_0 = dp1y_edy_0 - edy_dth2_0 * d * c_th2;
+            let edy_dth3_0 = -((dp2x_edy_0 * s_th3 - dp2y_edy_0 * c_th3) * inv_d);
             // The factorisation of the projections: the `projection_factor` block.
             let rkkt_ldl = self.projection_factor(q);
-            let (s_th1, c_th1) = th1.sin_cos();
-            let (s_th3, c_th3) = th3.sin_cos();
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
-            let (s_th2, c_th2) = th2.sin_cos();
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_fd9232 =
-                x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
-                    * inv_d;
-            let grad_fwd_0 = t_fd9232;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_901005 = y
-                + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514)) * inv_d
-                - rkkt_ldl[0] * t_fd9232;
-            let grad_fwd_1 = t_901005;
+            let t_a2ca4e = x + edx_dth1_0 * s_th1 + edx_dth2_0 * s_th2 + edx_dth3_0 * s_th3;
+            let grad_fwd_0 = t_a2ca4e;
+            let t_42d028 = y + edy_dth3_0 * s_th3 + edy_dth1_0 * s_th1 + edy_dth2_0 * s_th2
+                - rkkt_ldl[0] * t_a2ca4e;
+            let grad_fwd_1 = t_42d028;
             let s_th0 = th0.sin();
             let grad_fwd_2 = s_th0;
-            let grad_fwd_3 = -(rkkt_ldl[1] * t_fd9232 + rkkt_ldl[2] * t_901005);
+            let grad_fwd_3 = -(rkkt_ldl[2] * t_42d028 + rkkt_ldl[1] * t_a2ca4e);
             let t_489e99 = grad_fwd_1 * rkkt_ldl[4] - grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[2];
             let grad_0 = grad_fwd_0 * rkkt_ldl[3]
                 - (rkkt_ldl[0] * t_489e99 + grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1]);
             let grad_1 = t_489e99;
             let grad_2 = grad_fwd_2 * rkkt_ldl[5];
+            let dp1x_v_0 = dx + d * dth1 * s_th1;
+            let dp1y_v_0 = dy - d * dth1 * c_th1;
+            let dp2x_v_0 = dp1x_v_0 + d * dth2 * s_th2;
+            let dp2y_v_0 = dp1y_v_0 - d * dth2 * c_th2;
+            let dp3x_v_0 = dp2x_v_0 + d * dth3 * s_th3;
+            let dp3y_v_0 = dp2y_v_0 - d * dth3 * c_th3;
+            let adjp3y_v_0 = dp3y_v_0 * m;
+            let adjp3x_v_0 = dp3x_v_0 * m;
+            let adjp2y_v_0 = adjp3y_v_0 + dp2y_v_0 * m;
+            let adjp2x_v_0 = adjp3x_v_0 + dp2x_v_0 * m;
+            let adjp1y_v_0 = adjp2y_v_0 + dp1y_v_0 * m;
+            let adjp1x_v_0 = adjp2x_v_0 + dp1x_v_0 * m;
+            let adjp0y_v_0 = adjp1y_v_0 + m * dy;
+            let adjp0x_v_0 = adjp1x_v_0 + m * dx;
+            let gv2_0 = j * dth0;
+            let gv3_0 = j * dth1 + d * (adjp1x_v_0 * s_th1 - adjp1y_v_0 * c_th1);
+            let gv4_0 = d * (adjp2x_v_0 * s_th2 - adjp2y_v_0 * c_th2) + j * dth2;
+            let gv5_0 = j * dth3 + d * (adjp3x_v_0 * s_th3 - adjp3y_v_0 * c_th3);
+            let dp1x_z_0 = z_dx + d * z_dth1 * s_th1;
+            let dp1y_z_0 = z_dy - d * z_dth1 * c_th1;
+            let dp2x_z_0 = dp1x_z_0 + d * z_dth2 * s_th2;
+            let dp2y_z_0 = dp1y_z_0 - d * z_dth2 * c_th2;
+            let dp3x_z_0 = dp2x_z_0 + d * z_dth3 * s_th3;
+            let dp3y_z_0 = dp2y_z_0 - d * z_dth3 * c_th3;
+            let adjp3y_z_0 = dp3y_z_0 * m;
+            let adjp3x_z_0 = dp3x_z_0 * m;
+            let adjp2y_z_0 = adjp3y_z_0 + dp2y_z_0 * m;
+            let adjp2x_z_0 = adjp3x_z_0 + dp2x_z_0 * m;
+            let adjp1y_z_0 = adjp2y_z_0 + dp1y_z_0 * m;
+            let adjp1x_z_0 = adjp2x_z_0 + dp1x_z_0 * m;
+            let adjp0y_z_0 = adjp1y_z_0 + m * z_dy;
+            let adjp0x_z_0 = adjp1x_z_0 + m * z_dx;
+            let gz2_0 = j * z_dth0;
+            let gz3_0 = j * z_dth1 + d * (adjp1x_z_0 * s_th1 - adjp1y_z_0 * c_th1);
+            let gz4_0 = j * z_dth2 + d * (adjp2x_z_0 * s_th2 - adjp2y_z_0 * c_th2);
+            let gz5_0 = j * z_dth3 + d * (adjp3x_z_0 * s_th3 - adjp3y_z_0 * c_th3);
 
-            let t_fbca58 =
-                -(grad_1 * (c_th1 * t_dc7f48 - c_th2) + grad_0 * (s_th2 - s_th1 * t_dc7f48));
-            let t_e1ddd3 = -(grad_0 * t_f4c69f + grad_1 * t_655514);
-            let t_dafe39 = grad_1 * c_th1 - grad_0 * s_th1;
-            let t_7dea4c = j + 3.0 * m * (d * d);
+            let t_38465c = edy_dth3_0 * grad_1 + edx_dth3_0 * grad_0;
+            let t_3eb205 = edy_dth1_0 * grad_1 + edx_dth1_0 * grad_0;
+            let t_798c10 = edx_dth2_0 * grad_0 + edy_dth2_0 * grad_1;
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
             let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_6154fb = j + m * (d * d);
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let gamma_2 = SVector::from([
-                -(m * (ki
-                    * (4.0 * z_dx
-                        + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2))
-                    + kp * (4.0 * grad_0
-                        + 2.0 * s_th2 * t_fbca58
-                        + s_th3 * t_e1ddd3
-                        + 3.0 * s_th1 * t_dafe39)
-                    + kd * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
-                        + 4.0 * dx))),
-                -(m * (kp
-                    * (4.0 * grad_1
-                        - (3.0 * c_th1 * t_dafe39 + c_th3 * t_e1ddd3 + 2.0 * c_th2 * t_fbca58))
-                    + kd * (4.0 * dy
-                        + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1))
-                    + ki * (d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
-                        + 4.0 * z_dy))),
-                -(j * (grad_2 * kp + kd * dth0 + ki * z_dth0)),
-                -(kp * (t_dafe39 * t_7dea4c * inv_d
-                    + d * m
-                        * (t_62d425 * t_fbca58 + 3.0 * grad_0 * s_th1 + t_e1ddd3 * t_0cb26f
-                            - 3.0 * grad_1 * c_th1))
-                    + kd * (dth1 * t_7dea4c
-                        + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                            + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
-                    + ki * (m
-                        * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
-                            + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
-                        + z_dth1 * t_7dea4c)),
-                -(kd * (dth2 * t_5a72ba
-                    + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                        + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
-                    + kp * (t_5a72ba * t_fbca58 * inv_d
-                        + d * m
-                            * (t_dafe39 * t_62d425 + t_e1ddd3 * t_77c205 + 2.0 * grad_0 * s_th2
-                                - 2.0 * grad_1 * c_th2))
-                    + ki * (m
-                        * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
-                            + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
-                        + z_dth2 * t_5a72ba)),
-                -(kp * (d
-                    * m
-                    * (t_0cb26f * t_dafe39 + grad_0 * s_th3 + t_77c205 * t_fbca58
-                        - grad_1 * c_th3)
-                    + t_e1ddd3 * t_6154fb * inv_d)
-                    + kd * (m
-                        * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                            + d * (dx * s_th3 - dy * c_th3))
-                        + dth3 * t_6154fb)
-                    + ki * (z_dth3 * t_6154fb
-                        + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
-                            + d * (z_dx * s_th3 - z_dy * c_th3)))),
+                -(kp * m
+                    * (4.0 * grad_0
+                        + d * (s_th3 * t_38465c
+                            + 3.0 * s_th1 * t_3eb205
+                            + 2.0 * s_th2 * t_798c10))
+                    + adjp0x_z_0 * ki
+                    + adjp0x_v_0 * kd),
+                -(kp * m
+                    * (d * -(2.0 * c_th2 * t_798c10 + 3.0 * c_th1 * t_3eb205 + c_th3 * t_38465c)
+                        + 4.0 * grad_1)
+                    + adjp0y_z_0 * ki
+                    + adjp0y_v_0 * kd),
+                -(gv2_0 * kd + gz2_0 * ki + grad_2 * kp * j),
+                -(kp * (m
+                    * (d * d * (t_0cb26f * t_38465c + t_798c10 * t_62d425)
+                        + d * (3.0 * grad_0 * s_th1 - 3.0 * grad_1 * c_th1))
+                    + (j + 3.0 * m * (d * d)) * t_3eb205)
+                    + gv3_0 * kd
+                    + gz3_0 * ki),
+                -(kp * (t_798c10 * (j + 2.0 * m * (d * d))
+                    + m * (d * d * (t_62d425 * t_3eb205 + t_38465c * t_77c205)
+                        + d * (2.0 * grad_0 * s_th2 - 2.0 * grad_1 * c_th2)))
+                    + gv4_0 * kd
+                    + gz4_0 * ki),
+                -(kp * ((j + m * (d * d)) * t_38465c
+                    + m * (d * (grad_0 * s_th3 - grad_1 * c_th3)
+                        + d * d * (t_798c10 * t_77c205 + t_0cb26f * t_3eb205)))
+                    + gv5_0 * kd
+                    + gz5_0 * ki),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
             Ok(gamma_2)
@@ -2136,7 +2157,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `z_dot` (6-vector).
         ///
-        /// Cost: 98 add, 177 mul, 8 div, 8 trig (467); calls `projection_factor` (346 flops).
+        /// Cost: 172 add, 258 mul, 9 div, 8 trig (626); calls `projection_factor` (344 flops).
         ///
         /// # Errors
         ///
@@ -2153,12 +2174,15 @@ pub mod ntrailer3 {
             let th1 = q[3];
             let th2 = q[4];
             let th3 = q[5];
+            let dx = v[0];
+            let dy = v[1];
             let dth0 = v[2];
             let dth1 = v[3];
             let dth2 = v[4];
             let dth3 = v[5];
             let z_dx = z[0];
             let z_dy = z[1];
+            let z_dth0 = z[2];
             let z_dth1 = z[3];
             let z_dth2 = z[4];
             let z_dth3 = z[5];
@@ -2167,91 +2191,168 @@ pub mod ntrailer3 {
             let j = self.j;
             let inv_d = 1.0 / d;
 
+            let (s_th1, c_th1) = th1.sin_cos();
+            let dp1x_v_0 = dx + d * dth1 * s_th1;
+            let dp1y_v_0 = dy - d * dth1 * c_th1;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let dp2x_v_0 = dp1x_v_0 + d * dth2 * s_th2;
+            let dp2y_v_0 = dp1y_v_0 - d * dth2 * c_th2;
+            let (s_th3, c_th3) = th3.sin_cos();
+            let dp3x_v_0 = dp2x_v_0 + d * dth3 * s_th3;
+            let dp3y_v_0 = dp2y_v_0 - d * dth3 * c_th3;
+            let adjp3y_v_0 = dp3y_v_0 * m;
+            let adjp3x_v_0 = dp3x_v_0 * m;
+            let adjp2y_v_0 = adjp3y_v_0 + dp2y_v_0 * m;
+            let adjp2x_v_0 = adjp3x_v_0 + dp2x_v_0 * m;
+            let adjp1y_v_0 = adjp2y_v_0 + dp1y_v_0 * m;
+            let adjp1x_v_0 = adjp2x_v_0 + dp1x_v_0 * m;
+            let dp1x_z_0 = z_dx + d * z_dth1 * s_th1;
+            let dp1y_z_0 = z_dy - d * z_dth1 * c_th1;
+            let dp2x_z_0 = dp1x_z_0 + d * z_dth2 * s_th2;
+            let dp2y_z_0 = dp1y_z_0 - d * z_dth2 * c_th2;
+            let dp3x_z_0 = dp2x_z_0 + d * z_dth3 * s_th3;
+            let dp3y_z_0 = dp2y_z_0 - d * z_dth3 * c_th3;
+            let adjp3y_z_0 = dp3y_z_0 * m;
+            let adjp3x_z_0 = dp3x_z_0 * m;
+            let adjp2y_z_0 = adjp3y_z_0 + dp2y_z_0 * m;
+            let adjp2x_z_0 = adjp3x_z_0 + dp2x_z_0 * m;
+            let adjp1y_z_0 = adjp2y_z_0 + dp1y_z_0 * m;
+            let adjp1x_z_0 = adjp2x_z_0 + dp1x_z_0 * m;
+            let dp3y_z_bar_0 = dp3y_v_0 * m;
+            let dp3x_z_bar_0 = dp3x_v_0 * m;
+            let dp2y_z_bar_0 = dp3y_z_bar_0 + dp2y_v_0 * m;
+            let dp2x_z_bar_0 = dp3x_z_bar_0 + dp2x_v_0 * m;
+            let dp1y_z_bar_0 = dp2y_z_bar_0 + dp1y_v_0 * m;
+            let dp1x_z_bar_0 = dp2x_z_bar_0 + dp1x_v_0 * m;
+            let dp3y_v_bar_0 = dp3y_z_0 * m;
+            let dp3x_v_bar_0 = dp3x_z_0 * m;
+            let dp2y_v_bar_0 = dp3y_v_bar_0 + dp2y_z_0 * m;
+            let dp2x_v_bar_0 = dp3x_v_bar_0 + dp2x_z_0 * m;
+            let dp1y_v_bar_0 = dp2y_v_bar_0 + dp1y_z_0 * m;
+            let dp1x_v_bar_0 = dp2x_v_bar_0 + dp1x_z_0 * m;
+            let t_b9fea9 = d * dth1 * z_dth1 * c_th1;
+            let dp1x_z_tv_0 = t_b9fea9;
+            let t_2ec04d = d * dth2 * z_dth2 * c_th2;
+            let dp2x_z_tv_0 = dp1x_z_tv_0 + t_2ec04d;
+            let t_d9becd = d * dth3 * z_dth3 * c_th3;
+            let dp3x_z_tv_0 = dp2x_z_tv_0 + t_d9becd;
+            let adjp3x_z_tv_0 = dp3x_z_tv_0 * m;
+            let adjp2x_z_tv_0 = adjp3x_z_tv_0 + dp2x_z_tv_0 * m;
+            let adjp1x_z_tv_0 = adjp2x_z_tv_0 + dp1x_z_tv_0 * m;
+            let dp1x_v_tz_0 = t_b9fea9;
+            let dp2x_v_tz_0 = dp1x_v_tz_0 + t_2ec04d;
+            let dp3x_v_tz_0 = dp2x_v_tz_0 + t_d9becd;
+            let adjp3x_v_tz_0 = dp3x_v_tz_0 * m;
+            let adjp2x_v_tz_0 = adjp3x_v_tz_0 + dp2x_v_tz_0 * m;
+            let adjp1x_v_tz_0 = adjp2x_v_tz_0 + dp1x_v_tz_0 * m;
+            let t_b8c891 = d * dth1 * z_dth1 * s_th1;
+            let dp1y_z_tv_0 = t_b8c891;
+            let t_58c92d = d * dth2 * z_dth2 * s_th2;
+            let dp2y_z_tv_0 = dp1y_z_tv_0 + t_58c92d;
+            let t_336598 = d * dth3 * z_dth3 * s_th3;
+            let dp3y_z_tv_0 = dp2y_z_tv_0 + t_336598;
+            let adjp3y_z_tv_0 = dp3y_z_tv_0 * m;
+            let adjp2y_z_tv_0 = adjp3y_z_tv_0 + dp2y_z_tv_0 * m;
+            let adjp1y_z_tv_0 = adjp2y_z_tv_0 + dp1y_z_tv_0 * m;
+            let dp1y_v_tz_0 = t_b8c891;
+            let dp2y_v_tz_0 = dp1y_v_tz_0 + t_58c92d;
+            let dp3y_v_tz_0 = dp2y_v_tz_0 + t_336598;
+            let adjp3y_v_tz_0 = dp3y_v_tz_0 * m;
+            let adjp2y_v_tz_0 = adjp3y_v_tz_0 + dp2y_v_tz_0 * m;
+            let adjp1y_v_tz_0 = adjp2y_v_tz_0 + dp1y_v_tz_0 * m;
+            let gz3_tv_0 = d
+                * (adjp1x_z_tv_0 * s_th1 + dth1 * (adjp1y_z_0 * s_th1 + adjp1x_z_0 * c_th1)
+                    - adjp1y_z_tv_0 * c_th1);
+            let gv3_tz_0 = d
+                * (z_dth1 * (adjp1y_v_0 * s_th1 + adjp1x_v_0 * c_th1) + adjp1x_v_tz_0 * s_th1
+                    - adjp1y_v_tz_0 * c_th1);
+            let gz4_tv_0 = d
+                * (adjp2x_z_tv_0 * s_th2 + dth2 * (adjp2y_z_0 * s_th2 + adjp2x_z_0 * c_th2)
+                    - adjp2y_z_tv_0 * c_th2);
+            let gv4_tz_0 = d
+                * (adjp2x_v_tz_0 * s_th2 + z_dth2 * (adjp2y_v_0 * s_th2 + adjp2x_v_0 * c_th2)
+                    - adjp2y_v_tz_0 * c_th2);
+            let gz5_tv_0 = d
+                * (adjp3x_z_tv_0 * s_th3 + dth3 * (adjp3x_z_0 * c_th3 + adjp3y_z_0 * s_th3)
+                    - adjp3y_z_tv_0 * c_th3);
+            let gv5_tz_0 = d
+                * (adjp3x_v_tz_0 * s_th3 + z_dth3 * (adjp3x_v_0 * c_th3 + adjp3y_v_0 * s_th3)
+                    - adjp3y_v_tz_0 * c_th3);
+            let edx_dth1_0 = -(s_th1 * inv_d);
+            let dp1x_edx_0 = 1.0 + edx_dth1_0 * d * s_th1;
+            let dp1y_edx_0 = -(edx_dth1_0 * d * c_th1);
+            let edx_dth2_0 = -((dp1x_edx_0 * s_th2 - dp1y_edx_0 * c_th2) * inv_d);
+            let dp2x_edx_0 = dp1x_edx_0 + edx_dth2_0 * d * s_th2;
+            let dp2y_edx_0 = dp1y_edx_0 - edx_dth2_0 * d * c_th2;
+            let edx_dth3_0 = -((dp2x_edx_0 * s_th3 - dp2y_edx_0 * c_th3) * inv_d);
+            let edy_dth1_0 = c_th1 * inv_d;
+            let dp1x_edy_0 = edy_dth1_0 * d * s_th1;
+            let dp1y_edy_0 = 1.0 - edy_dth1_0 * d * c_th1;
+            let edy_dth2_0 = -((dp1x_edy_0 * s_th2 - dp1y_edy_0 * c_th2) * inv_d);
+            let dp2x_edy_0 = dp1x_edy_0 + edy_dth2_0 * d * s_th2;
+            let dp2y_edy_0 = dp1y_edy_0 - edy_dth2_0 * d * c_th2;
+            let edy_dth3_0 = -((dp2x_edy_0 * s_th3 - dp2y_edy_0 * c_th3) * inv_d);
             // The factorisation of the projections: the `projection_factor` block.
             let rkkt_ldl = self.projection_factor(q);
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
-            let (s_th3, c_th3) = th3.sin_cos();
-            let (s_th2, c_th2) = th2.sin_cos();
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_39fac9 = d
-                * z_dth1
-                * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2))
-                + dth2 * (z_dy * s_th2 + z_dx * c_th2);
-            let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
-            let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
-            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
-            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
-            let t_3744d2 = dth3 * (z_dy * s_th3 + z_dx * c_th3)
-                + d * (z_dth1 * (dth3 * t_a5df52 + dth1 * t_efb0fa)
-                    + z_dth2 * (dth3 * t_963bea + dth2 * t_e7bb80));
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
-            let t_de2304 = t_77c205 * t_39fac9 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_6528ef;
-            let t_510c5d = dth1 * t_dc7f48 * t_6528ef;
-            let t_43079d = 2.0 * s_th1 * c_th2;
-            let t_2e7c34 = 2.0 * s_th2 * c_th1;
-            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_3d1560 = s_th1
+            let zdot_dth1_0 = -((dth1 * (dp1x_z_0 * c_th1 + dp1y_z_0 * s_th1)
+                + dp1x_z_tv_0 * s_th1
+                - dp1y_z_tv_0 * c_th1)
+                * inv_d);
+            let dp1x_zdot_0 = zdot_dth1_0 * d * s_th1;
+            let dp1y_zdot_0 = -(zdot_dth1_0 * d * c_th1);
+            let zdot_dth2_0 = -(dp1x_zdot_0 * s_th2 - dp1y_zdot_0 * c_th2
+                + (dp2x_z_tv_0 * s_th2 + dth2 * (dp2y_z_0 * s_th2 + dp2x_z_0 * c_th2)
+                    - dp2y_z_tv_0 * c_th2))
+                * inv_d;
+            let dp2x_zdot_0 = dp1x_zdot_0 + zdot_dth2_0 * d * s_th2;
+            let dp2y_zdot_0 = dp1y_zdot_0 - zdot_dth2_0 * d * c_th2;
+            let zdot_dth3_0 = -(dp2x_zdot_0 * s_th3 - dp2y_zdot_0 * c_th3
+                + (dth3 * (dp3y_z_0 * s_th3 + dp3x_z_0 * c_th3) + dp3x_z_tv_0 * s_th3
+                    - dp3y_z_tv_0 * c_th3))
+                * inv_d;
+            let dp3x_zdot_0 = dp2x_zdot_0 + zdot_dth3_0 * d * s_th3;
+            let dp3y_zdot_0 = dp2y_zdot_0 - zdot_dth3_0 * d * c_th3;
+            let adjp3y_zdot_0 = dp3y_zdot_0 * m;
+            let adjp3x_zdot_0 = dp3x_zdot_0 * m;
+            let adjp2y_zdot_0 = adjp3y_zdot_0 + dp2y_zdot_0 * m;
+            let adjp2x_zdot_0 = adjp3x_zdot_0 + dp2x_zdot_0 * m;
+            let adjp1y_zdot_0 = adjp2y_zdot_0 + dp1y_zdot_0 * m;
+            let adjp1x_zdot_0 = adjp2x_zdot_0 + dp1x_zdot_0 * m;
+            let gzdot3_0 = zdot_dth1_0 * j + d * (adjp1x_zdot_0 * s_th1 - adjp1y_zdot_0 * c_th1);
+            let gzdot4_0 = d * (adjp2x_zdot_0 * s_th2 - adjp2y_zdot_0 * c_th2) + zdot_dth2_0 * j;
+            let gzdot5_0 = zdot_dth3_0 * j + d * (adjp3x_zdot_0 * s_th3 - adjp3y_zdot_0 * c_th3);
+            let t_959812 = s_th3
                 - (0.5
-                    * m
-                    * (d * d)
-                    * (z_dth2
-                        * (dth1 * (t_2e7c34 - t_43079d) + 2.0 * dth2 * (t_43079d - t_2e7c34))
-                        + z_dth3 * (2.0 * dth3 * t_a5df52 + dth1 * t_efb0fa)
-                        - dth1 * (z_dth3 * t_efb0fa + z_dth2 * (t_2e7c34 - t_43079d)))
-                    + (d * m
-                        * (t_0cb26f * (t_de2304 - t_3744d2) + (t_510c5d - t_39fac9) * t_62d425)
-                        - dth1 * (j + 3.0 * m * (d * d)) * t_6528ef * inv_d));
-            let t_513093 = s_th2
-                - (d * m * (t_77c205 * (t_de2304 - t_3744d2) - dth1 * t_62d425 * t_6528ef)
-                    + (j + 2.0 * m * (d * d)) * (t_510c5d - t_39fac9) * inv_d
+                    * (gv5_tz_0 + gz5_tv_0
+                        - d * (z_dth3 * (dp3y_z_bar_0 * s_th3 + dp3x_z_bar_0 * c_th3)
+                            + dth3 * (dp3x_v_bar_0 * c_th3 + dp3y_v_bar_0 * s_th3)))
+                    + gzdot5_0);
+            let t_515fe1 = s_th2
+                - (gzdot4_0
                     + 0.5
-                        * m
-                        * (d * d)
-                        * (z_dth1
-                            * (dth2 * (t_43079d - t_2e7c34) + 2.0 * dth1 * (t_2e7c34 - t_43079d))
-                            + z_dth3 * (2.0 * dth3 * t_963bea + dth2 * t_e7bb80)
-                            - dth2 * (z_dth3 * t_e7bb80 + z_dth1 * (t_43079d - t_2e7c34))));
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_f67f31 = s_th3
-                - (d * m * ((t_510c5d - t_39fac9) * t_77c205 - dth1 * t_0cb26f * t_6528ef)
-                    + (j + m * (d * d)) * (t_de2304 - t_3744d2) * inv_d
+                        * (gv4_tz_0 + gz4_tv_0
+                            - d * (z_dth2 * (dp2y_z_bar_0 * s_th2 + dp2x_z_bar_0 * c_th2)
+                                + dth2 * (dp2x_v_bar_0 * c_th2 + dp2y_v_bar_0 * s_th2))));
+            let t_4d3d6e = s_th1
+                - (gzdot3_0
                     + 0.5
-                        * m
-                        * (d * d)
-                        * (z_dth2 * (dth3 * t_963bea + 2.0 * dth2 * t_e7bb80)
-                            + z_dth1 * (dth3 * t_a5df52 + 2.0 * dth1 * t_efb0fa)
-                            - dth3 * (z_dth2 * t_963bea + z_dth1 * t_a5df52)));
-            let t_7cdd6f = x
-                + m * -(s_th3 * (t_de2304 - t_3744d2) + 2.0 * s_th2 * (t_510c5d - t_39fac9)
-                    - 3.0 * dth1 * s_th1 * t_6528ef
-                    + 0.5
-                        * d
-                        * (2.0 * dth3 * z_dth3 * c_th3
-                            + 6.0 * dth1 * z_dth1 * c_th1
-                            + 4.0 * dth2 * z_dth2 * c_th2))
-                + -(s_th1 * t_3d1560 + (s_th2 - s_th1 * t_dc7f48) * t_513093 + t_f4c69f * t_f67f31)
-                    * inv_d;
-            let zdot_fwd_0 = t_7cdd6f;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_7522b1 = y
-                + (c_th1 * t_3d1560
-                    - (t_655514 * t_f67f31 + t_513093 * (c_th1 * t_dc7f48 - c_th2)))
-                    * inv_d
-                + m * -(3.0 * dth1 * c_th1 * t_6528ef
-                    - (c_th3 * (t_de2304 - t_3744d2) + 2.0 * c_th2 * (t_510c5d - t_39fac9))
-                    + 0.5
-                        * d
-                        * (2.0 * dth3 * z_dth3 * s_th3
-                            + 6.0 * dth1 * z_dth1 * s_th1
-                            + 4.0 * dth2 * z_dth2 * s_th2))
-                - rkkt_ldl[0] * t_7cdd6f;
-            let zdot_fwd_1 = t_7522b1;
+                        * (gv3_tz_0 + gz3_tv_0
+                            - d * (z_dth1 * (dp1x_z_bar_0 * c_th1 + dp1y_z_bar_0 * s_th1)
+                                + dth1 * (dp1y_v_bar_0 * s_th1 + dp1x_v_bar_0 * c_th1))));
+            let t_dad2c1 =
+                x + edx_dth3_0 * t_959812 + edx_dth2_0 * t_515fe1 + edx_dth1_0 * t_4d3d6e
+                    - (adjp1x_zdot_0 + 0.5 * (adjp1x_v_tz_0 + adjp1x_z_tv_0));
+            let zdot_fwd_0 = t_dad2c1;
+            let t_46ad63 = y
+                + edy_dth3_0 * t_959812
+                + edy_dth1_0 * t_4d3d6e
+                + edy_dth2_0 * t_515fe1
+                - (0.5 * (adjp1y_v_tz_0 + adjp1y_z_tv_0) + rkkt_ldl[0] * t_dad2c1 + adjp1y_zdot_0);
+            let zdot_fwd_1 = t_46ad63;
             let (s_th0, c_th0) = th0.sin_cos();
             let zdot_fwd_2 = s_th0;
-            let zdot_fwd_3 = -(rkkt_ldl[1] * t_7cdd6f
-                + rkkt_ldl[2] * t_7522b1
+            let zdot_fwd_3 = -(rkkt_ldl[1] * t_dad2c1
+                + rkkt_ldl[2] * t_46ad63
                 + dth0 * (z_dy * s_th0 + z_dx * c_th0));
             let t_ac9df6 = rkkt_ldl[4] * zdot_fwd_1 - rkkt_ldl[6] * rkkt_ldl[2] * zdot_fwd_3;
             let zdot_0 = rkkt_ldl[3] * zdot_fwd_0
@@ -2263,13 +2364,9 @@ pub mod ntrailer3 {
                 zdot_0,
                 zdot_1,
                 zdot_2,
-                (zdot_1 * c_th1 - (dth1 * t_6528ef + zdot_0 * s_th1)) * inv_d,
-                (t_510c5d
-                    - (zdot_1 * (c_th1 * t_dc7f48 - c_th2)
-                        + t_39fac9
-                        + zdot_0 * (s_th2 - s_th1 * t_dc7f48)))
-                    * inv_d,
-                (t_de2304 - (t_3744d2 + zdot_0 * t_f4c69f + zdot_1 * t_655514)) * inv_d,
+                zdot_dth1_0 + edy_dth1_0 * zdot_1 + edx_dth1_0 * zdot_0,
+                zdot_dth2_0 + edy_dth2_0 * zdot_1 + edx_dth2_0 * zdot_0,
+                zdot_dth3_0 + edy_dth3_0 * zdot_1 + edx_dth3_0 * zdot_0,
             ]);
             finite("integral", &[z_dot.as_slice()])?;
             Ok(z_dot)
@@ -2339,6 +2436,10 @@ pub mod ntrailer3 {
             let adjp1x_v_0 = adjp2x_v_0 + dp1x_v_0 * m;
             let adjp0y_v_0 = adjp1y_v_0 + m * dy;
             let adjp0x_v_0 = adjp1x_v_0 + m * dx;
+            let gv2_0 = j * dth0;
+            let gv3_0 = j * dth1 + d * (adjp1x_v_0 * s_th1 - adjp1y_v_0 * c_th1);
+            let gv4_0 = d * (adjp2x_v_0 * s_th2 - adjp2y_v_0 * c_th2) + j * dth2;
+            let gv5_0 = j * dth3 + d * (adjp3x_v_0 * s_th3 - adjp3y_v_0 * c_th3);
             let dp1x_z_0 = z_dx + d * z_dth1 * s_th1;
             let dp1y_z_0 = z_dy - d * z_dth1 * c_th1;
             let dp2x_z_0 = dp1x_z_0 + d * z_dth2 * s_th2;
@@ -2353,10 +2454,6 @@ pub mod ntrailer3 {
             let adjp1x_z_0 = adjp2x_z_0 + dp1x_z_0 * m;
             let adjp0y_z_0 = adjp1y_z_0 + m * z_dy;
             let adjp0x_z_0 = adjp1x_z_0 + m * z_dx;
-            let gv2_0 = j * dth0;
-            let gv3_0 = j * dth1 + d * (adjp1x_v_0 * s_th1 - adjp1y_v_0 * c_th1);
-            let gv4_0 = d * (adjp2x_v_0 * s_th2 - adjp2y_v_0 * c_th2) + j * dth2;
-            let gv5_0 = j * dth3 + d * (adjp3x_v_0 * s_th3 - adjp3y_v_0 * c_th3);
             let gz2_0 = j * z_dth0;
             let gz3_0 = d * (adjp1x_z_0 * s_th1 - adjp1y_z_0 * c_th1) + j * z_dth1;
             let gz4_0 = j * z_dth2 + d * (adjp2x_z_0 * s_th2 - adjp2y_z_0 * c_th2);
@@ -2408,6 +2505,9 @@ pub mod ntrailer3 {
             let adjp1y_edx_0 = adjp2y_edx_0 + dp1y_edx_0 * m;
             let adjp1x_edx_0 = adjp2x_edx_0 + dp1x_edx_0 * m;
             let adjp0x_edx_0 = adjp1x_edx_0 + m;
+            let gedx3_0 = edx_dth1_0 * j + d * (adjp1x_edx_0 * s_th1 - adjp1y_edx_0 * c_th1);
+            let gedx4_0 = edx_dth2_0 * j + d * (adjp2x_edx_0 * s_th2 - adjp2y_edx_0 * c_th2);
+            let gedx5_0 = d * (adjp3x_edx_0 * s_th3 - adjp3y_edx_0 * c_th3) + edx_dth3_0 * j;
             let dp3x_edy_0 = dp2x_edy_0 + edy_dth3_0 * d * s_th3;
             let dp3y_edy_0 = dp2y_edy_0 - edy_dth3_0 * d * c_th3;
             let adjp3y_edy_0 = dp3y_edy_0 * m;
@@ -2417,26 +2517,22 @@ pub mod ntrailer3 {
             let adjp1y_edy_0 = adjp2y_edy_0 + dp1y_edy_0 * m;
             let adjp1x_edy_0 = adjp2x_edy_0 + dp1x_edy_0 * m;
             let adjp0y_edy_0 = adjp1y_edy_0 + m;
-            let rkkt_d0_0 = adjp0x_edx_0
-                + edx_dth2_0 * (edx_dth2_0 * j + d * (adjp2x_edx_0 * s_th2 - adjp2y_edx_0 * c_th2))
-                + edx_dth3_0 * (d * (adjp3x_edx_0 * s_th3 - adjp3y_edx_0 * c_th3) + edx_dth3_0 * j)
-                + edx_dth1_0 * (edx_dth1_0 * j + d * (adjp1x_edx_0 * s_th1 - adjp1y_edx_0 * c_th1));
+            let gedy3_0 = edy_dth1_0 * j + d * (adjp1x_edy_0 * s_th1 - adjp1y_edy_0 * c_th1);
+            let gedy4_0 = d * (adjp2x_edy_0 * s_th2 - adjp2y_edy_0 * c_th2) + edy_dth2_0 * j;
+            let gedy5_0 = edy_dth3_0 * j + d * (adjp3x_edy_0 * s_th3 - adjp3y_edy_0 * c_th3);
+            let rkkt_d0_0 =
+                adjp0x_edx_0 + edx_dth1_0 * gedx3_0 + edx_dth3_0 * gedx5_0 + edx_dth2_0 * gedx4_0;
             let rkkt_dinv0_0 = 1.0 / rkkt_d0_0;
-            let t_a8ca14 = d * (adjp2x_edy_0 * s_th2 - adjp2y_edy_0 * c_th2) + edy_dth2_0 * j;
-            let t_b69d0c = edy_dth1_0 * j + d * (adjp1x_edy_0 * s_th1 - adjp1y_edy_0 * c_th1);
-            let t_8691db = edy_dth3_0 * j + d * (adjp3x_edy_0 * s_th3 - adjp3y_edy_0 * c_th3);
             let rkkt_l0_0 = rkkt_dinv0_0
                 * (adjp1x_edy_0
-                    + edx_dth2_0 * t_a8ca14
-                    + edx_dth1_0 * t_b69d0c
-                    + edx_dth3_0 * t_8691db);
+                    + edx_dth3_0 * gedy5_0
+                    + edx_dth2_0 * gedy4_0
+                    + edx_dth1_0 * gedy3_0);
             let (s_th0, c_th0) = th0.sin_cos();
             let rkkt_l0_1 = rkkt_dinv0_0 * s_th0;
-            let rkkt_d1_0 = adjp0y_edy_0
-                + edy_dth1_0 * t_b69d0c
-                + edy_dth3_0 * t_8691db
-                + edy_dth2_0 * t_a8ca14
-                - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
+            let rkkt_d1_0 =
+                adjp0y_edy_0 + edy_dth1_0 * gedy3_0 + edy_dth2_0 * gedy4_0 + edy_dth3_0 * gedy5_0
+                    - rkkt_d0_0 * (rkkt_l0_0 * rkkt_l0_0);
             let rkkt_dinv1_0 = 1.0 / rkkt_d1_0;
             let rkkt_l1_0 = rkkt_dinv1_0 * -(c_th0 + rkkt_d0_0 * rkkt_l0_0 * rkkt_l0_1);
             let rkkt_d2_0 = j;
@@ -2468,41 +2564,43 @@ pub mod ntrailer3 {
             let adjp2x_vdot_0 = adjp3x_vdot_0 + dp2x_vdot_0 * m;
             let adjp1y_vdot_0 = adjp2y_vdot_0 + dp1y_vdot_0 * m;
             let adjp1x_vdot_0 = adjp2x_vdot_0 + dp1x_vdot_0 * m;
-            let t_fa9147 = d_dth2
+            let gvdot3_0 = vdot_dth1_0 * j + d * (adjp1x_vdot_0 * s_th1 - adjp1y_vdot_0 * c_th1);
+            let gvdot4_0 = d * (adjp2x_vdot_0 * s_th2 - adjp2y_vdot_0 * c_th2) + vdot_dth2_0 * j;
+            let gvdot5_0 = vdot_dth3_0 * j + d * (adjp3x_vdot_0 * s_th3 - adjp3y_vdot_0 * c_th3);
+            let t_d065f3 = d_dth1
+                - (gz3_0 * ki
+                    + gv3_0 * kd
+                    + (gv3_tv_0 - 0.5 * d * dth1 * (dp1y_v_bar_0 * s_th1 + dp1x_v_bar_0 * c_th1))
+                    + gvdot3_0
+                    + kp * s_th1);
+            let t_b3c5b6 = d_dth2
                 - (gv4_tv_0 - 0.5 * d * dth2 * (dp2y_v_bar_0 * s_th2 + dp2x_v_bar_0 * c_th2)
                     + gz4_0 * ki
                     + gv4_0 * kd
                     + kp * s_th2
-                    + (d * (adjp2x_vdot_0 * s_th2 - adjp2y_vdot_0 * c_th2) + vdot_dth2_0 * j));
-            let t_d155a2 = d_dth3
+                    + gvdot4_0);
+            let t_3d2191 = d_dth3
                 - (kp * s_th3
                     + gv5_0 * kd
                     + gz5_0 * ki
-                    + (vdot_dth3_0 * j + d * (adjp3x_vdot_0 * s_th3 - adjp3y_vdot_0 * c_th3))
+                    + gvdot5_0
                     + (gv5_tv_0 - 0.5 * d * dth3 * (dp3y_v_bar_0 * s_th3 + dp3x_v_bar_0 * c_th3)));
-            let t_522e04 = d_dth1
-                - (vdot_dth1_0 * j
-                    + d * (adjp1x_vdot_0 * s_th1 - adjp1y_vdot_0 * c_th1)
-                    + gz3_0 * ki
-                    + gv3_0 * kd
-                    + (gv3_tv_0 - 0.5 * d * dth1 * (dp1y_v_bar_0 * s_th1 + dp1x_v_bar_0 * c_th1))
-                    + kp * s_th1);
-            let t_338522 =
-                d_dx + edx_dth2_0 * t_fa9147 + edx_dth3_0 * t_d155a2 + edx_dth1_0 * t_522e04
+            let t_c4f152 =
+                d_dx + edx_dth1_0 * t_d065f3 + edx_dth2_0 * t_b3c5b6 + edx_dth3_0 * t_3d2191
                     - (adjp1x_v_tv_0 + adjp0x_v_0 * kd + adjp1x_vdot_0 + adjp0x_z_0 * ki + kp * x);
-            let vdot_fwd_0 = t_338522;
-            let t_96ce6c =
-                d_dy + edy_dth1_0 * t_522e04 + edy_dth2_0 * t_fa9147 + edy_dth3_0 * t_d155a2
-                    - (rkkt_l0_0 * t_338522
-                        + adjp1y_vdot_0
+            let vdot_fwd_0 = t_c4f152;
+            let t_de09ef =
+                d_dy + edy_dth2_0 * t_b3c5b6 + edy_dth1_0 * t_d065f3 + edy_dth3_0 * t_3d2191
+                    - (adjp1y_vdot_0
+                        + rkkt_l0_0 * t_c4f152
                         + adjp0y_z_0 * ki
                         + adjp0y_v_0 * kd
                         + adjp1y_v_tv_0
                         + kp * y);
-            let vdot_fwd_1 = t_96ce6c;
+            let vdot_fwd_1 = t_de09ef;
             let vdot_fwd_2 = d_dth0 - (kp * s_th0 + gv2_0 * kd + gz2_0 * ki);
             let vdot_fwd_3 =
-                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l0_1 * t_338522 + rkkt_l1_0 * t_96ce6c);
+                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l0_1 * t_c4f152 + rkkt_l1_0 * t_de09ef);
             let t_2589d8 = rkkt_dinv1_0 * vdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
             let vdot_0 = rkkt_dinv0_0 * vdot_fwd_0
                 - (rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3 + rkkt_l0_0 * t_2589d8);
@@ -2586,38 +2684,40 @@ pub mod ntrailer3 {
             let adjp2x_zdot_0 = adjp3x_zdot_0 + dp2x_zdot_0 * m;
             let adjp1y_zdot_0 = adjp2y_zdot_0 + dp1y_zdot_0 * m;
             let adjp1x_zdot_0 = adjp2x_zdot_0 + dp1x_zdot_0 * m;
-            let t_f5516c = s_th2
-                - (zdot_dth2_0 * j
-                    + d * (adjp2x_zdot_0 * s_th2 - adjp2y_zdot_0 * c_th2)
-                    + 0.5
-                        * (gv4_tz_0 + gz4_tv_0
-                            - d * (z_dth2 * (dp2x_z_bar_0 * c_th2 + dp2y_z_bar_0 * s_th2)
-                                + dth2 * (dp2y_v_bar2_0 * s_th2 + dp2x_v_bar2_0 * c_th2))));
-            let t_16ff46 = s_th3
+            let gzdot3_0 = d * (adjp1x_zdot_0 * s_th1 - adjp1y_zdot_0 * c_th1) + zdot_dth1_0 * j;
+            let gzdot4_0 = zdot_dth2_0 * j + d * (adjp2x_zdot_0 * s_th2 - adjp2y_zdot_0 * c_th2);
+            let gzdot5_0 = zdot_dth3_0 * j + d * (adjp3x_zdot_0 * s_th3 - adjp3y_zdot_0 * c_th3);
+            let t_26e532 = s_th3
                 - (0.5
                     * (gv5_tz_0 + gz5_tv_0
                         - d * (z_dth3 * (dp3y_z_bar_0 * s_th3 + dp3x_z_bar_0 * c_th3)
                             + dth3 * (dp3x_v_bar2_0 * c_th3 + dp3y_v_bar2_0 * s_th3)))
-                    + (zdot_dth3_0 * j + d * (adjp3x_zdot_0 * s_th3 - adjp3y_zdot_0 * c_th3)));
-            let t_30473d = s_th1
-                - (0.5
-                    * (gv3_tz_0 + gz3_tv_0
-                        - d * (z_dth1 * (dp1x_z_bar_0 * c_th1 + dp1y_z_bar_0 * s_th1)
-                            + dth1 * (dp1x_v_bar2_0 * c_th1 + dp1y_v_bar2_0 * s_th1)))
-                    + (d * (adjp1x_zdot_0 * s_th1 - adjp1y_zdot_0 * c_th1) + zdot_dth1_0 * j));
-            let t_a43906 =
-                x + edx_dth2_0 * t_f5516c + edx_dth3_0 * t_16ff46 + edx_dth1_0 * t_30473d
+                    + gzdot5_0);
+            let t_c35d91 = s_th1
+                - (gzdot3_0
+                    + 0.5
+                        * (gv3_tz_0 + gz3_tv_0
+                            - d * (z_dth1 * (dp1x_z_bar_0 * c_th1 + dp1y_z_bar_0 * s_th1)
+                                + dth1 * (dp1x_v_bar2_0 * c_th1 + dp1y_v_bar2_0 * s_th1))));
+            let t_d5f4c8 = s_th2
+                - (gzdot4_0
+                    + 0.5
+                        * (gv4_tz_0 + gz4_tv_0
+                            - d * (z_dth2 * (dp2x_z_bar_0 * c_th2 + dp2y_z_bar_0 * s_th2)
+                                + dth2 * (dp2y_v_bar2_0 * s_th2 + dp2x_v_bar2_0 * c_th2))));
+            let t_aa44a9 =
+                x + edx_dth3_0 * t_26e532 + edx_dth1_0 * t_c35d91 + edx_dth2_0 * t_d5f4c8
                     - (0.5 * (adjp1x_v_tz_0 + adjp1x_z_tv_0) + adjp1x_zdot_0);
-            let zdot_fwd_0 = t_a43906;
-            let t_9857e6 = y
-                + edy_dth3_0 * t_16ff46
-                + edy_dth2_0 * t_f5516c
-                + edy_dth1_0 * t_30473d
-                - (rkkt_l0_0 * t_a43906 + 0.5 * (adjp1y_v_tz_0 + adjp1y_z_tv_0) + adjp1y_zdot_0);
-            let zdot_fwd_1 = t_9857e6;
+            let zdot_fwd_0 = t_aa44a9;
+            let t_8ab634 = y
+                + edy_dth2_0 * t_d5f4c8
+                + edy_dth3_0 * t_26e532
+                + edy_dth1_0 * t_c35d91
+                - (rkkt_l0_0 * t_aa44a9 + 0.5 * (adjp1y_v_tz_0 + adjp1y_z_tv_0) + adjp1y_zdot_0);
+            let zdot_fwd_1 = t_8ab634;
             let zdot_fwd_2 = s_th0;
-            let zdot_fwd_3 = -(rkkt_l1_0 * t_9857e6
-                + rkkt_l0_1 * t_a43906
+            let zdot_fwd_3 = -(rkkt_l1_0 * t_8ab634
+                + rkkt_l0_1 * t_aa44a9
                 + dth0 * (z_dy * s_th0 + z_dx * c_th0));
             let t_84e563 = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
             let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
@@ -2716,7 +2816,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 80 add, 144 mul, 7 trig (364); calls `projected_gradient` (653 flops).
+        /// Cost: 80 add, 144 mul, 7 trig (364); calls `projected_gradient` (671 flops).
         ///
         /// # Errors
         ///
@@ -3260,7 +3360,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (6-vector), `Av` (4-vector), `Az` (4-vector).
         ///
-        /// Cost: 60 add, 106 mul, 8 trig (326); calls `pid` (799 flops).
+        /// Cost: 60 add, 106 mul, 8 trig (326); calls `pid` (809 flops).
         ///
         /// # Errors
         ///
@@ -3359,7 +3459,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `v_dot` (6-vector).
         ///
-        /// Cost: 102 add, 174 mul, 8 div, 8 trig (468); calls `projection_factor` (346 flops).
+        /// Cost: 128 add, 199 mul, 9 div, 8 trig (523); calls `projection_factor` (344 flops).
         ///
         /// # Errors
         ///
@@ -3397,95 +3497,119 @@ pub mod ntrailer3 {
             let gamma_dth3 = gamma[5];
             let inv_d = 1.0 / d;
 
+            let (s_th1, c_th1) = th1.sin_cos();
+            let dp1x_v_0 = dx + d * dth1 * s_th1;
+            let dp1y_v_0 = dy - d * dth1 * c_th1;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let dp2x_v_0 = dp1x_v_0 + d * dth2 * s_th2;
+            let dp2y_v_0 = dp1y_v_0 - d * dth2 * c_th2;
+            let (s_th3, c_th3) = th3.sin_cos();
+            let dp3x_v_0 = dp2x_v_0 + d * dth3 * s_th3;
+            let dp3y_v_0 = dp2y_v_0 - d * dth3 * c_th3;
+            let adjp3y_v_0 = dp3y_v_0 * m;
+            let adjp3x_v_0 = dp3x_v_0 * m;
+            let adjp2y_v_0 = adjp3y_v_0 + dp2y_v_0 * m;
+            let adjp2x_v_0 = adjp3x_v_0 + dp2x_v_0 * m;
+            let adjp1y_v_0 = adjp2y_v_0 + dp1y_v_0 * m;
+            let adjp1x_v_0 = adjp2x_v_0 + dp1x_v_0 * m;
+            let dp3y_v_bar_0 = 2.0 * dp3y_v_0 * m;
+            let dp3x_v_bar_0 = 2.0 * dp3x_v_0 * m;
+            let dp2y_v_bar_0 = dp3y_v_bar_0 + 2.0 * dp2y_v_0 * m;
+            let dp2x_v_bar_0 = dp3x_v_bar_0 + 2.0 * dp2x_v_0 * m;
+            let dp1y_v_bar_0 = dp2y_v_bar_0 + 2.0 * dp1y_v_0 * m;
+            let dp1x_v_bar_0 = dp2x_v_bar_0 + 2.0 * dp1x_v_0 * m;
+            let dp1x_v_tv_0 = d * (dth1 * dth1) * c_th1;
+            let dp2x_v_tv_0 = dp1x_v_tv_0 + d * (dth2 * dth2) * c_th2;
+            let dp3x_v_tv_0 = dp2x_v_tv_0 + d * (dth3 * dth3) * c_th3;
+            let adjp3x_v_tv_0 = dp3x_v_tv_0 * m;
+            let adjp2x_v_tv_0 = adjp3x_v_tv_0 + dp2x_v_tv_0 * m;
+            let adjp1x_v_tv_0 = adjp2x_v_tv_0 + dp1x_v_tv_0 * m;
+            let dp1y_v_tv_0 = d * (dth1 * dth1) * s_th1;
+            let dp2y_v_tv_0 = dp1y_v_tv_0 + d * (dth2 * dth2) * s_th2;
+            let dp3y_v_tv_0 = dp2y_v_tv_0 + d * (dth3 * dth3) * s_th3;
+            let adjp3y_v_tv_0 = dp3y_v_tv_0 * m;
+            let adjp2y_v_tv_0 = adjp3y_v_tv_0 + dp2y_v_tv_0 * m;
+            let adjp1y_v_tv_0 = adjp2y_v_tv_0 + dp1y_v_tv_0 * m;
+            let gv3_tv_0 = d
+                * (adjp1x_v_tv_0 * s_th1 + dth1 * (adjp1x_v_0 * c_th1 + adjp1y_v_0 * s_th1)
+                    - adjp1y_v_tv_0 * c_th1);
+            let gv4_tv_0 = d
+                * (dth2 * (adjp2y_v_0 * s_th2 + adjp2x_v_0 * c_th2) + adjp2x_v_tv_0 * s_th2
+                    - adjp2y_v_tv_0 * c_th2);
+            let gv5_tv_0 = d
+                * (adjp3x_v_tv_0 * s_th3 + dth3 * (adjp3y_v_0 * s_th3 + adjp3x_v_0 * c_th3)
+                    - adjp3y_v_tv_0 * c_th3);
+            let edx_dth1_0 = -(s_th1 * inv_d);
+            let dp1x_edx_0 = 1.0 + edx_dth1_0 * d * s_th1;
+            let dp1y_edx_0 = -(edx_dth1_0 * d * c_th1);
+            let edx_dth2_0 = -((dp1x_edx_0 * s_th2 - dp1y_edx_0 * c_th2) * inv_d);
+            let dp2x_edx_0 = dp1x_edx_0 + edx_dth2_0 * d * s_th2;
+            let dp2y_edx_0 = dp1y_edx_0 - edx_dth2_0 * d * c_th2;
+            let edx_dth3_0 = -((dp2x_edx_0 * s_th3 - dp2y_edx_0 * c_th3) * inv_d);
+            let edy_dth1_0 = c_th1 * inv_d;
+            let dp1x_edy_0 = edy_dth1_0 * d * s_th1;
+            let dp1y_edy_0 = 1.0 - edy_dth1_0 * d * c_th1;
+            let edy_dth2_0 = -((dp1x_edy_0 * s_th2 - dp1y_edy_0 * c_th2) * inv_d);
+            let dp2x_edy_0 = dp1x_edy_0 + edy_dth2_0 * d * s_th2;
+            let dp2y_edy_0 = dp1y_edy_0 - edy_dth2_0 * d * c_th2;
+            let edy_dth3_0 = -((dp2x_edy_0 * s_th3 - dp2y_edy_0 * c_th3) * inv_d);
             // The factorisation of the projections: the `projection_factor` block.
             let rkkt_ldl = self.projection_factor(q);
-            let (s_th1, c_th1) = th1.sin_cos();
-            let t_7cac14 = dx * c_th1 + dy * s_th1;
-            let (s_th3, c_th3) = th3.sin_cos();
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
-            let (s_th2, c_th2) = th2.sin_cos();
-            let t_6da001 = dth2 * (dy * s_th2 + dx * c_th2)
-                + d * dth1
-                    * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1)
-                        + dth1 * (s_th2 * c_th1 - s_th1 * c_th2));
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
-            let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
-            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
-            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
-            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
-            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
-            let t_700af9 =
-                d * (dth1 * t_93b47d + dth2 * t_09f138) + dth3 * (dy * s_th3 + dx * c_th3);
-            let t_44214e = t_6da001 * t_77c205 + dth1 * t_7cac14 * (t_0cb26f - t_dc7f48 * t_77c205);
-            let t_8871a3 = dth1 * t_dc7f48 * t_7cac14;
-            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_43079d = 2.0 * s_th1 * c_th2;
-            let t_2e7c34 = 2.0 * s_th2 * c_th1;
-            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_526384 = d_dth1 + gamma_dth1
-                - (d * m * (t_0cb26f * (t_44214e - t_700af9) + (t_8871a3 - t_6da001) * t_62d425)
-                    - dth1 * t_7cac14 * (j + 3.0 * m * (d * d)) * inv_d
-                    + 0.5
-                        * m
-                        * (d * d)
-                        * (2.0 * dth3 * t_93b47d
-                            + 2.0 * dth2 * t_99b0f5
-                            + dth1
-                                * -(2.0 * dth2 * (t_2e7c34 - t_43079d) + 2.0 * dth3 * t_efb0fa)));
-            let t_fce172 = d_dth2 + gamma_dth2
-                - (d * m * (t_77c205 * (t_44214e - t_700af9) - dth1 * t_7cac14 * t_62d425)
-                    + (t_8871a3 - t_6da001) * (j + 2.0 * m * (d * d)) * inv_d
-                    + 0.5
-                        * m
-                        * (d * d)
-                        * (2.0 * dth1 * t_99b0f5
-                            + 2.0 * dth3 * t_09f138
-                            + dth2
-                                * -(2.0 * dth3 * t_e7bb80 + 2.0 * dth1 * (t_43079d - t_2e7c34))));
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_c7675e = d_dth3 + gamma_dth3
-                - (d * m * ((t_8871a3 - t_6da001) * t_77c205 - dth1 * t_0cb26f * t_7cac14)
-                    + (j + m * (d * d)) * (t_44214e - t_700af9) * inv_d
-                    + 0.5
-                        * m
-                        * (d * d)
-                        * (2.0 * dth1 * t_93b47d
-                            + dth3 * -(2.0 * dth2 * t_963bea + 2.0 * dth1 * t_a5df52)
-                            + 2.0 * dth2 * t_09f138));
-            let t_17b9ae = d_dx
+            let vdot_dth1_0 = -((dp1x_v_tv_0 * s_th1
+                + dth1 * (dp1x_v_0 * c_th1 + dp1y_v_0 * s_th1)
+                - dp1y_v_tv_0 * c_th1)
+                * inv_d);
+            let dp1x_vdot_0 = vdot_dth1_0 * d * s_th1;
+            let dp1y_vdot_0 = -(vdot_dth1_0 * d * c_th1);
+            let vdot_dth2_0 = -(dp1x_vdot_0 * s_th2 - dp1y_vdot_0 * c_th2
+                + (dp2x_v_tv_0 * s_th2 + dth2 * (dp2x_v_0 * c_th2 + dp2y_v_0 * s_th2)
+                    - dp2y_v_tv_0 * c_th2))
+                * inv_d;
+            let dp2x_vdot_0 = dp1x_vdot_0 + vdot_dth2_0 * d * s_th2;
+            let dp2y_vdot_0 = dp1y_vdot_0 - vdot_dth2_0 * d * c_th2;
+            let vdot_dth3_0 = -(dp2x_vdot_0 * s_th3 - dp2y_vdot_0 * c_th3
+                + (dp3x_v_tv_0 * s_th3 + dth3 * (dp3x_v_0 * c_th3 + dp3y_v_0 * s_th3)
+                    - dp3y_v_tv_0 * c_th3))
+                * inv_d;
+            let dp3x_vdot_0 = dp2x_vdot_0 + vdot_dth3_0 * d * s_th3;
+            let dp3y_vdot_0 = dp2y_vdot_0 - vdot_dth3_0 * d * c_th3;
+            let adjp3y_vdot_0 = dp3y_vdot_0 * m;
+            let adjp3x_vdot_0 = dp3x_vdot_0 * m;
+            let adjp2y_vdot_0 = adjp3y_vdot_0 + dp2y_vdot_0 * m;
+            let adjp2x_vdot_0 = adjp3x_vdot_0 + dp2x_vdot_0 * m;
+            let adjp1y_vdot_0 = adjp2y_vdot_0 + dp1y_vdot_0 * m;
+            let adjp1x_vdot_0 = adjp2x_vdot_0 + dp1x_vdot_0 * m;
+            let gvdot3_0 = vdot_dth1_0 * j + d * (adjp1x_vdot_0 * s_th1 - adjp1y_vdot_0 * c_th1);
+            let gvdot4_0 = d * (adjp2x_vdot_0 * s_th2 - adjp2y_vdot_0 * c_th2) + vdot_dth2_0 * j;
+            let gvdot5_0 = d * (adjp3x_vdot_0 * s_th3 - adjp3y_vdot_0 * c_th3) + vdot_dth3_0 * j;
+            let t_37cb79 = d_dth3 + gamma_dth3
+                - (gv5_tv_0 - 0.5 * d * dth3 * (dp3x_v_bar_0 * c_th3 + dp3y_v_bar_0 * s_th3)
+                    + gvdot5_0);
+            let t_872c25 = d_dth2 + gamma_dth2
+                - (gvdot4_0
+                    + (gv4_tv_0 - 0.5 * d * dth2 * (dp2y_v_bar_0 * s_th2 + dp2x_v_bar_0 * c_th2)));
+            let t_b0c900 = d_dth1 + gamma_dth1
+                - (gvdot3_0
+                    + (gv3_tv_0 - 0.5 * d * dth1 * (dp1y_v_bar_0 * s_th1 + dp1x_v_bar_0 * c_th1)));
+            let t_6ddfb2 = d_dx
                 + gamma_dx
-                + -(s_th1 * t_526384 + (s_th2 - s_th1 * t_dc7f48) * t_fce172 + t_f4c69f * t_c7675e)
-                    * inv_d
-                + m * -(0.5
-                    * d
-                    * (4.0 * (dth2 * dth2) * c_th2
-                        + 2.0 * (dth3 * dth3) * c_th3
-                        + 6.0 * (dth1 * dth1) * c_th1)
-                    + (2.0 * s_th2 * (t_8871a3 - t_6da001) + s_th3 * (t_44214e - t_700af9)
-                        - 3.0 * dth1 * s_th1 * t_7cac14));
-            let vdot_fwd_0 = t_17b9ae;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_214972 = d_dy
+                + edx_dth3_0 * t_37cb79
+                + edx_dth2_0 * t_872c25
+                + edx_dth1_0 * t_b0c900
+                - (adjp1x_vdot_0 + adjp1x_v_tv_0);
+            let vdot_fwd_0 = t_6ddfb2;
+            let t_baaae1 = d_dy
                 + gamma_dy
-                + m * -(3.0 * dth1 * c_th1 * t_7cac14
-                    - (c_th3 * (t_44214e - t_700af9) + 2.0 * c_th2 * (t_8871a3 - t_6da001))
-                    + 0.5
-                        * d
-                        * (4.0 * (dth2 * dth2) * s_th2
-                            + 2.0 * (dth3 * dth3) * s_th3
-                            + 6.0 * (dth1 * dth1) * s_th1))
-                + (c_th1 * t_526384
-                    - (t_655514 * t_c7675e + (c_th1 * t_dc7f48 - c_th2) * t_fce172))
-                    * inv_d
-                - rkkt_ldl[0] * t_17b9ae;
-            let vdot_fwd_1 = t_214972;
+                + edy_dth1_0 * t_b0c900
+                + edy_dth3_0 * t_37cb79
+                + edy_dth2_0 * t_872c25
+                - (adjp1y_vdot_0 + rkkt_ldl[0] * t_6ddfb2 + adjp1y_v_tv_0);
+            let vdot_fwd_1 = t_baaae1;
             let vdot_fwd_2 = d_dth0 + gamma_dth0;
             let (s_th0, c_th0) = th0.sin_cos();
             let vdot_fwd_3 = -(dth0 * (dy * s_th0 + dx * c_th0)
-                + rkkt_ldl[2] * t_214972
-                + rkkt_ldl[1] * t_17b9ae);
+                + rkkt_ldl[1] * t_6ddfb2
+                + rkkt_ldl[2] * t_baaae1);
             let t_98cc4d = rkkt_ldl[4] * vdot_fwd_1 - rkkt_ldl[6] * rkkt_ldl[2] * vdot_fwd_3;
             let vdot_0 = rkkt_ldl[3] * vdot_fwd_0
                 - (rkkt_ldl[0] * t_98cc4d + rkkt_ldl[6] * rkkt_ldl[1] * vdot_fwd_3);
@@ -3496,13 +3620,9 @@ pub mod ntrailer3 {
                 vdot_0,
                 vdot_1,
                 vdot_2,
-                (vdot_1 * c_th1 - (vdot_0 * s_th1 + dth1 * t_7cac14)) * inv_d,
-                (t_8871a3
-                    - (vdot_0 * (s_th2 - s_th1 * t_dc7f48)
-                        + vdot_1 * (c_th1 * t_dc7f48 - c_th2)
-                        + t_6da001))
-                    * inv_d,
-                (t_44214e - (vdot_0 * t_f4c69f + vdot_1 * t_655514 + t_700af9)) * inv_d,
+                vdot_dth1_0 + edx_dth1_0 * vdot_0 + edy_dth1_0 * vdot_1,
+                vdot_dth2_0 + edx_dth2_0 * vdot_0 + edy_dth2_0 * vdot_1,
+                vdot_dth3_0 + edy_dth3_0 * vdot_1 + edx_dth3_0 * vdot_0,
             ]);
             finite("plant", &[v_dot.as_slice()])?;
             Ok(v_dot)
@@ -3512,7 +3632,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(gamma, z_next)`: `gamma` (6-vector), `z_next` (6-vector).
         ///
-        /// Cost: 246 add, 425 mul, 18 div, 8 trig (903); calls `projection_factor` (346 flops).
+        /// Cost: 269 add, 422 mul, 9 div, 8 trig (887); calls `projection_factor` (344 flops).
         ///
         /// # Errors
         ///
@@ -3551,47 +3671,52 @@ pub mod ntrailer3 {
             let period = h;
             let inv_d = 1.0 / d;
 
+            let (s_th1, c_th1) = th1.sin_cos();
+            let dp1x_z_0 = z_dx + d * z_dth1 * s_th1;
+            let dp1y_z_0 = z_dy - d * z_dth1 * c_th1;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let dp2x_z_0 = dp1x_z_0 + d * z_dth2 * s_th2;
+            let dp2y_z_0 = dp1y_z_0 - d * z_dth2 * c_th2;
+            let (s_th3, c_th3) = th3.sin_cos();
+            let dp3x_z_0 = dp2x_z_0 + d * z_dth3 * s_th3;
+            let dp3y_z_0 = dp2y_z_0 - d * z_dth3 * c_th3;
+            let adjp3y_z_0 = dp3y_z_0 * m;
+            let adjp3x_z_0 = dp3x_z_0 * m;
+            let adjp2y_z_0 = adjp3y_z_0 + dp2y_z_0 * m;
+            let adjp2x_z_0 = adjp3x_z_0 + dp2x_z_0 * m;
+            let adjp1y_z_0 = adjp2y_z_0 + dp1y_z_0 * m;
+            let adjp1x_z_0 = adjp2x_z_0 + dp1x_z_0 * m;
+            let adjp0y_z_0 = adjp1y_z_0 + m * z_dy;
+            let adjp0x_z_0 = adjp1x_z_0 + m * z_dx;
+            let gz2_0 = j * z_dth0;
+            let gz3_0 = d * (adjp1x_z_0 * s_th1 - adjp1y_z_0 * c_th1) + j * z_dth1;
+            let gz4_0 = j * z_dth2 + d * (adjp2x_z_0 * s_th2 - adjp2y_z_0 * c_th2);
+            let gz5_0 = d * (adjp3x_z_0 * s_th3 - adjp3y_z_0 * c_th3) + j * z_dth3;
+            let edx_dth1_0 = -(s_th1 * inv_d);
+            let dp1x_edx_0 = 1.0 + edx_dth1_0 * d * s_th1;
+            let dp1y_edx_0 = -(edx_dth1_0 * d * c_th1);
+            let edx_dth2_0 = -((dp1x_edx_0 * s_th2 - dp1y_edx_0 * c_th2) * inv_d);
+            let dp2x_edx_0 = dp1x_edx_0 + edx_dth2_0 * d * s_th2;
+            let dp2y_edx_0 = dp1y_edx_0 - edx_dth2_0 * d * c_th2;
+            let edx_dth3_0 = -((dp2x_edx_0 * s_th3 - dp2y_edx_0 * c_th3) * inv_d);
+            let edy_dth1_0 = c_th1 * inv_d;
+            let dp1x_edy_0 = edy_dth1_0 * d * s_th1;
+            let dp1y_edy_0 = 1.0 - edy_dth1_0 * d * c_th1;
+            let edy_dth2_0 = -((dp1x_edy_0 * s_th2 - dp1y_edy_0 * c_th2) * inv_d);
+            let dp2x_edy_0 = dp1x_edy_0 + edy_dth2_0 * d * s_th2;
+            let dp2y_edy_0 = dp1y_edy_0 - edy_dth2_0 * d * c_th2;
+            let edy_dth3_0 = -((dp2x_edy_0 * s_th3 - dp2y_edy_0 * c_th3) * inv_d);
             // The factorisation of the projections: the `projection_factor` block.
             let rkkt_ldl = self.projection_factor(q);
-            let (s_th1, c_th1) = th1.sin_cos();
-            let (s_th3, c_th3) = th3.sin_cos();
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
-            let (s_th2, c_th2) = th2.sin_cos();
-            let t_dc7f48 = s_th2 * s_th1 + c_th2 * c_th1;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_f4c69f = s_th3 - (s_th1 * t_0cb26f + (s_th2 - s_th1 * t_dc7f48) * t_77c205);
-            let t_6154fb = j + m * (d * d);
-            let t_b5bf35 = z_dth3 * t_6154fb
-                + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
-                    + d * (z_dx * s_th3 - z_dy * c_th3));
-            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_952dda = m
-                * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
-                    + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
-                + z_dth1 * t_7dea4c;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_1e3b3a = m
-                * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
-                    + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
-                + z_dth2 * t_5a72ba;
-            let t_15bd4d =
-                -(t_f4c69f * t_b5bf35 + s_th1 * t_952dda + (s_th2 - s_th1 * t_dc7f48) * t_1e3b3a)
-                    * inv_d
-                    + m * (4.0 * z_dx
-                        + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2));
-            let z_projected_fwd_0 = t_15bd4d;
-            let t_655514 = c_th1 * t_0cb26f - (c_th3 + (c_th1 * t_dc7f48 - c_th2) * t_77c205);
-            let t_78ceb1 = m
-                * (d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
-                    + 4.0 * z_dy)
-                + (c_th1 * t_952dda
-                    - (t_655514 * t_b5bf35 + t_1e3b3a * (c_th1 * t_dc7f48 - c_th2)))
-                    * inv_d
-                - rkkt_ldl[0] * t_15bd4d;
-            let z_projected_fwd_1 = t_78ceb1;
-            let z_projected_fwd_2 = j * z_dth0;
-            let z_projected_fwd_3 = -(rkkt_ldl[2] * t_78ceb1 + rkkt_ldl[1] * t_15bd4d);
+            let t_8cff16 =
+                adjp0x_z_0 + edx_dth1_0 * gz3_0 + edx_dth3_0 * gz5_0 + edx_dth2_0 * gz4_0;
+            let z_projected_fwd_0 = t_8cff16;
+            let t_33c3d5 =
+                adjp0y_z_0 + edy_dth2_0 * gz4_0 + edy_dth1_0 * gz3_0 + edy_dth3_0 * gz5_0
+                    - rkkt_ldl[0] * t_8cff16;
+            let z_projected_fwd_1 = t_33c3d5;
+            let z_projected_fwd_2 = gz2_0;
+            let z_projected_fwd_3 = -(rkkt_ldl[2] * t_33c3d5 + rkkt_ldl[1] * t_8cff16);
             let t_3b5c01 =
                 rkkt_ldl[4] * z_projected_fwd_1 - rkkt_ldl[6] * rkkt_ldl[2] * z_projected_fwd_3;
             let z_projected_0 = rkkt_ldl[3] * z_projected_fwd_0
@@ -3601,191 +3726,227 @@ pub mod ntrailer3 {
             let z_p_0 = z_projected_0;
             let z_p_1 = z_projected_1;
             let z_p_2 = z_projected_2;
-            let z_p_3 = (z_projected_1 * c_th1 - z_projected_0 * s_th1) * inv_d;
-            let z_p_4 = -(z_projected_0 * (s_th2 - s_th1 * t_dc7f48)
-                + z_projected_1 * (c_th1 * t_dc7f48 - c_th2))
-                * inv_d;
-            let z_p_5 = -(z_projected_0 * t_f4c69f + z_projected_1 * t_655514) * inv_d;
-            let t_fd9232 =
-                x + -(s_th1 * s_th1 + s_th3 * t_f4c69f + s_th2 * (s_th2 - s_th1 * t_dc7f48))
-                    * inv_d;
-            let grad_fwd_0 = t_fd9232;
-            let t_9ad3a0 = y
-                + (s_th1 * c_th1 - (s_th2 * (c_th1 * t_dc7f48 - c_th2) + s_th3 * t_655514)) * inv_d
-                - rkkt_ldl[0] * t_fd9232;
-            let grad_fwd_1 = t_9ad3a0;
+            let z_p_3 = edy_dth1_0 * z_projected_1 + edx_dth1_0 * z_projected_0;
+            let z_p_4 = edx_dth2_0 * z_projected_0 + edy_dth2_0 * z_projected_1;
+            let z_p_5 = edx_dth3_0 * z_projected_0 + edy_dth3_0 * z_projected_1;
+            let t_f0a5a2 = x + edx_dth1_0 * s_th1 + edx_dth3_0 * s_th3 + edx_dth2_0 * s_th2;
+            let grad_fwd_0 = t_f0a5a2;
+            let t_0bf8b0 = y + edy_dth2_0 * s_th2 + edy_dth1_0 * s_th1 + edy_dth3_0 * s_th3
+                - rkkt_ldl[0] * t_f0a5a2;
+            let grad_fwd_1 = t_0bf8b0;
             let (s_th0, c_th0) = th0.sin_cos();
             let grad_fwd_2 = s_th0;
-            let grad_fwd_3 = -(rkkt_ldl[1] * t_fd9232 + rkkt_ldl[2] * t_9ad3a0);
+            let grad_fwd_3 = -(rkkt_ldl[2] * t_0bf8b0 + rkkt_ldl[1] * t_f0a5a2);
             let t_b3dedb = grad_fwd_1 * rkkt_ldl[4] - grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[2];
             let grad_0 = grad_fwd_0 * rkkt_ldl[3]
                 - (grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1] + rkkt_ldl[0] * t_b3dedb);
             let grad_1 = t_b3dedb;
             let grad_2 = grad_fwd_2 * rkkt_ldl[5];
-            let t_19f6b8 = z_p_0 * c_th1 + z_p_1 * s_th1;
-            let t_e72332 = z_p_3
-                * d
-                * (dth2 * (s_th1 * c_th2 - s_th2 * c_th1) + dth1 * (s_th2 * c_th1 - s_th1 * c_th2))
-                + dth2 * (z_p_0 * c_th2 + z_p_1 * s_th2);
-            let t_963bea = s_th2 * c_th3 - s_th3 * c_th2;
-            let t_e7bb80 = s_th3 * c_th2 - s_th2 * c_th3;
-            let t_09f138 = dth3 * t_963bea + dth2 * t_e7bb80;
-            let t_a5df52 = c_th3 * s_th1 - s_th3 * c_th1;
-            let t_efb0fa = s_th3 * c_th1 - c_th3 * s_th1;
-            let t_93b47d = dth3 * t_a5df52 + dth1 * t_efb0fa;
-            let t_020989 =
-                d * (z_p_4 * t_09f138 + z_p_3 * t_93b47d) + dth3 * (z_p_1 * s_th3 + z_p_0 * c_th3);
-            let t_8f3f1e = t_e72332 * t_77c205 + dth1 * (t_0cb26f - t_dc7f48 * t_77c205) * t_19f6b8;
-            let t_3eb645 = dth1 * t_dc7f48 * t_19f6b8;
-            let t_43079d = 2.0 * s_th1 * c_th2;
-            let t_2e7c34 = 2.0 * s_th2 * c_th1;
-            let t_b5f7d8 = z_p_3 * (t_2e7c34 - t_43079d) + z_p_4 * (t_43079d - t_2e7c34);
-            let t_38cda6 = z_p_5 * t_963bea + z_p_4 * t_e7bb80;
-            let t_99b0f5 = dth1 * (t_2e7c34 - t_43079d) + dth2 * (t_43079d - t_2e7c34);
-            let t_f7223f = s_th2
+            let dp1x_v_0 = dx + d * dth1 * s_th1;
+            let dp1y_v_0 = dy - d * dth1 * c_th1;
+            let dp2x_v_0 = dp1x_v_0 + d * dth2 * s_th2;
+            let dp2y_v_0 = dp1y_v_0 - d * dth2 * c_th2;
+            let dp3x_v_0 = dp2x_v_0 + d * dth3 * s_th3;
+            let dp3y_v_0 = dp2y_v_0 - d * dth3 * c_th3;
+            let adjp3y_v_0 = dp3y_v_0 * m;
+            let adjp3x_v_0 = dp3x_v_0 * m;
+            let adjp2y_v_0 = adjp3y_v_0 + dp2y_v_0 * m;
+            let adjp2x_v_0 = adjp3x_v_0 + dp2x_v_0 * m;
+            let adjp1y_v_0 = adjp2y_v_0 + dp1y_v_0 * m;
+            let adjp1x_v_0 = adjp2x_v_0 + dp1x_v_0 * m;
+            let adjp0y_v_0 = adjp1y_v_0 + m * dy;
+            let adjp0x_v_0 = adjp1x_v_0 + m * dx;
+            let gv2_0 = j * dth0;
+            let gv3_0 = j * dth1 + d * (adjp1x_v_0 * s_th1 - adjp1y_v_0 * c_th1);
+            let gv4_0 = d * (adjp2x_v_0 * s_th2 - adjp2y_v_0 * c_th2) + j * dth2;
+            let gv5_0 = j * dth3 + d * (adjp3x_v_0 * s_th3 - adjp3y_v_0 * c_th3);
+            let dp1x_zp_0 = z_p_0 + z_p_3 * d * s_th1;
+            let dp1y_zp_0 = z_p_1 - z_p_3 * d * c_th1;
+            let dp2x_zp_0 = dp1x_zp_0 + z_p_4 * d * s_th2;
+            let dp2y_zp_0 = dp1y_zp_0 - z_p_4 * d * c_th2;
+            let dp3x_zp_0 = dp2x_zp_0 + z_p_5 * d * s_th3;
+            let dp3y_zp_0 = dp2y_zp_0 - z_p_5 * d * c_th3;
+            let adjp3y_zp_0 = dp3y_zp_0 * m;
+            let adjp3x_zp_0 = dp3x_zp_0 * m;
+            let adjp2y_zp_0 = adjp3y_zp_0 + dp2y_zp_0 * m;
+            let adjp2x_zp_0 = adjp3x_zp_0 + dp2x_zp_0 * m;
+            let adjp1y_zp_0 = adjp2y_zp_0 + dp1y_zp_0 * m;
+            let adjp1x_zp_0 = adjp2x_zp_0 + dp1x_zp_0 * m;
+            let adjp0y_zp_0 = adjp1y_zp_0 + z_p_1 * m;
+            let adjp0x_zp_0 = adjp1x_zp_0 + z_p_0 * m;
+            let gzp2_0 = z_p_2 * j;
+            let gzp3_0 = z_p_3 * j + d * (adjp1x_zp_0 * s_th1 - adjp1y_zp_0 * c_th1);
+            let gzp4_0 = z_p_4 * j + d * (adjp2x_zp_0 * s_th2 - adjp2y_zp_0 * c_th2);
+            let gzp5_0 = d * (adjp3x_zp_0 * s_th3 - adjp3y_zp_0 * c_th3) + z_p_5 * j;
+            let dp3y_zp_bar_0 = dp3y_v_0 * m;
+            let dp3x_zp_bar_0 = dp3x_v_0 * m;
+            let dp2y_zp_bar_0 = dp3y_zp_bar_0 + dp2y_v_0 * m;
+            let dp2x_zp_bar_0 = dp3x_zp_bar_0 + dp2x_v_0 * m;
+            let dp1y_zp_bar_0 = dp2y_zp_bar_0 + dp1y_v_0 * m;
+            let dp1x_zp_bar_0 = dp2x_zp_bar_0 + dp1x_v_0 * m;
+            let dp3y_v_bar_0 = dp3y_zp_0 * m;
+            let dp3x_v_bar_0 = dp3x_zp_0 * m;
+            let dp2y_v_bar_0 = dp3y_v_bar_0 + dp2y_zp_0 * m;
+            let dp2x_v_bar_0 = dp3x_v_bar_0 + dp2x_zp_0 * m;
+            let dp1y_v_bar_0 = dp2y_v_bar_0 + dp1y_zp_0 * m;
+            let dp1x_v_bar_0 = dp2x_v_bar_0 + dp1x_zp_0 * m;
+            let t_814119 = z_p_3 * d * dth1 * c_th1;
+            let dp1x_zp_tv_0 = t_814119;
+            let t_0865d4 = z_p_4 * d * dth2 * c_th2;
+            let dp2x_zp_tv_0 = dp1x_zp_tv_0 + t_0865d4;
+            let t_4527cd = z_p_5 * d * dth3 * c_th3;
+            let dp3x_zp_tv_0 = dp2x_zp_tv_0 + t_4527cd;
+            let adjp3x_zp_tv_0 = dp3x_zp_tv_0 * m;
+            let adjp2x_zp_tv_0 = adjp3x_zp_tv_0 + dp2x_zp_tv_0 * m;
+            let adjp1x_zp_tv_0 = adjp2x_zp_tv_0 + dp1x_zp_tv_0 * m;
+            let dp1x_v_tzp_0 = t_814119;
+            let dp2x_v_tzp_0 = dp1x_v_tzp_0 + t_0865d4;
+            let dp3x_v_tzp_0 = dp2x_v_tzp_0 + t_4527cd;
+            let adjp3x_v_tzp_0 = dp3x_v_tzp_0 * m;
+            let adjp2x_v_tzp_0 = adjp3x_v_tzp_0 + dp2x_v_tzp_0 * m;
+            let adjp1x_v_tzp_0 = adjp2x_v_tzp_0 + dp1x_v_tzp_0 * m;
+            let t_86eca7 = z_p_3 * d * dth1 * s_th1;
+            let dp1y_zp_tv_0 = t_86eca7;
+            let t_028e7a = z_p_4 * d * dth2 * s_th2;
+            let dp2y_zp_tv_0 = dp1y_zp_tv_0 + t_028e7a;
+            let t_05557b = z_p_5 * d * dth3 * s_th3;
+            let dp3y_zp_tv_0 = dp2y_zp_tv_0 + t_05557b;
+            let adjp3y_zp_tv_0 = dp3y_zp_tv_0 * m;
+            let adjp2y_zp_tv_0 = adjp3y_zp_tv_0 + dp2y_zp_tv_0 * m;
+            let adjp1y_zp_tv_0 = adjp2y_zp_tv_0 + dp1y_zp_tv_0 * m;
+            let dp1y_v_tzp_0 = t_86eca7;
+            let dp2y_v_tzp_0 = dp1y_v_tzp_0 + t_028e7a;
+            let dp3y_v_tzp_0 = dp2y_v_tzp_0 + t_05557b;
+            let adjp3y_v_tzp_0 = dp3y_v_tzp_0 * m;
+            let adjp2y_v_tzp_0 = adjp3y_v_tzp_0 + dp2y_v_tzp_0 * m;
+            let adjp1y_v_tzp_0 = adjp2y_v_tzp_0 + dp1y_v_tzp_0 * m;
+            let gzp3_tv_0 = d
+                * (dth1 * (adjp1y_zp_0 * s_th1 + adjp1x_zp_0 * c_th1) + adjp1x_zp_tv_0 * s_th1
+                    - adjp1y_zp_tv_0 * c_th1);
+            let gv3_tzp_0 = d
+                * (z_p_3 * (adjp1x_v_0 * c_th1 + adjp1y_v_0 * s_th1) + adjp1x_v_tzp_0 * s_th1
+                    - adjp1y_v_tzp_0 * c_th1);
+            let gzp4_tv_0 = d
+                * (dth2 * (adjp2x_zp_0 * c_th2 + adjp2y_zp_0 * s_th2) + adjp2x_zp_tv_0 * s_th2
+                    - adjp2y_zp_tv_0 * c_th2);
+            let gv4_tzp_0 = d
+                * (adjp2x_v_tzp_0 * s_th2 + z_p_4 * (adjp2y_v_0 * s_th2 + adjp2x_v_0 * c_th2)
+                    - adjp2y_v_tzp_0 * c_th2);
+            let gzp5_tv_0 = d
+                * (adjp3x_zp_tv_0 * s_th3 + dth3 * (adjp3x_zp_0 * c_th3 + adjp3y_zp_0 * s_th3)
+                    - adjp3y_zp_tv_0 * c_th3);
+            let gv5_tzp_0 = d
+                * (z_p_5 * (adjp3x_v_0 * c_th3 + adjp3y_v_0 * s_th3) + adjp3x_v_tzp_0 * s_th3
+                    - adjp3y_v_tzp_0 * c_th3);
+            let zdot_dth1_0 = -((dth1 * (dp1x_zp_0 * c_th1 + dp1y_zp_0 * s_th1)
+                + dp1x_zp_tv_0 * s_th1
+                - dp1y_zp_tv_0 * c_th1)
+                * inv_d);
+            let dp1x_zdot_0 = zdot_dth1_0 * d * s_th1;
+            let dp1y_zdot_0 = -(zdot_dth1_0 * d * c_th1);
+            let zdot_dth2_0 = -(dp2x_zp_tv_0 * s_th2
+                + dth2 * (dp2x_zp_0 * c_th2 + dp2y_zp_0 * s_th2)
+                - dp2y_zp_tv_0 * c_th2
+                + (dp1x_zdot_0 * s_th2 - dp1y_zdot_0 * c_th2))
+                * inv_d;
+            let dp2x_zdot_0 = dp1x_zdot_0 + zdot_dth2_0 * d * s_th2;
+            let dp2y_zdot_0 = dp1y_zdot_0 - zdot_dth2_0 * d * c_th2;
+            let zdot_dth3_0 = -(dp2x_zdot_0 * s_th3 - dp2y_zdot_0 * c_th3
+                + (dth3 * (dp3y_zp_0 * s_th3 + dp3x_zp_0 * c_th3) + dp3x_zp_tv_0 * s_th3
+                    - dp3y_zp_tv_0 * c_th3))
+                * inv_d;
+            let dp3x_zdot_0 = dp2x_zdot_0 + zdot_dth3_0 * d * s_th3;
+            let dp3y_zdot_0 = dp2y_zdot_0 - zdot_dth3_0 * d * c_th3;
+            let adjp3y_zdot_0 = dp3y_zdot_0 * m;
+            let adjp3x_zdot_0 = dp3x_zdot_0 * m;
+            let adjp2y_zdot_0 = adjp3y_zdot_0 + dp2y_zdot_0 * m;
+            let adjp2x_zdot_0 = adjp3x_zdot_0 + dp2x_zdot_0 * m;
+            let adjp1y_zdot_0 = adjp2y_zdot_0 + dp1y_zdot_0 * m;
+            let adjp1x_zdot_0 = adjp2x_zdot_0 + dp1x_zdot_0 * m;
+            let gzdot3_0 = zdot_dth1_0 * j + d * (adjp1x_zdot_0 * s_th1 - adjp1y_zdot_0 * c_th1);
+            let gzdot4_0 = zdot_dth2_0 * j + d * (adjp2x_zdot_0 * s_th2 - adjp2y_zdot_0 * c_th2);
+            let gzdot5_0 = d * (adjp3x_zdot_0 * s_th3 - adjp3y_zdot_0 * c_th3) + zdot_dth3_0 * j;
+            let t_3475b4 = s_th2
                 - (0.5
-                    * m
-                    * (d * d)
-                    * (z_p_4 * -(dth3 * t_e7bb80 + dth1 * (t_43079d - t_2e7c34))
-                        + dth1 * t_b5f7d8
-                        + dth3 * t_38cda6
-                        + z_p_5 * t_09f138
-                        + z_p_3 * t_99b0f5
-                        - dth2 * (z_p_5 * t_e7bb80 + z_p_3 * (t_43079d - t_2e7c34)))
-                    + (d * m * ((t_8f3f1e - t_020989) * t_77c205 - dth1 * t_62d425 * t_19f6b8)
-                        + (t_3eb645 - t_e72332) * t_5a72ba * inv_d));
-            let t_96a098 = z_p_3 * t_efb0fa + z_p_5 * t_a5df52;
-            let t_3e6e6d = s_th3
-                - ((t_8f3f1e - t_020989) * t_6154fb * inv_d
-                    + d * m * ((t_3eb645 - t_e72332) * t_77c205 - dth1 * t_0cb26f * t_19f6b8)
+                    * (gv4_tzp_0 + gzp4_tv_0
+                        - d * (dth2 * (dp2y_v_bar_0 * s_th2 + dp2x_v_bar_0 * c_th2)
+                            + z_p_4 * (dp2x_zp_bar_0 * c_th2 + dp2y_zp_bar_0 * s_th2)))
+                    + gzdot4_0);
+            let t_6aecde = s_th3
+                - (gzdot5_0
                     + 0.5
-                        * m
-                        * (d * d)
-                        * (dth2 * t_38cda6
-                            + z_p_5 * -(dth2 * t_963bea + dth1 * t_a5df52)
-                            + z_p_4 * t_09f138
-                            + z_p_3 * t_93b47d
-                            + dth1 * t_96a098
-                            - dth3 * (z_p_3 * t_a5df52 + z_p_4 * t_963bea)));
-            let t_ded630 = s_th1
-                - (0.5
-                    * m
-                    * (d * d)
-                    * (z_p_5 * t_93b47d
-                        + z_p_4 * t_99b0f5
-                        + dth3 * t_96a098
-                        + z_p_3 * -(dth2 * (t_2e7c34 - t_43079d) + dth3 * t_efb0fa)
-                        + dth2 * t_b5f7d8
-                        - dth1 * (z_p_4 * (t_2e7c34 - t_43079d) + z_p_5 * t_efb0fa))
-                    + (d * m
-                        * ((t_8f3f1e - t_020989) * t_0cb26f + (t_3eb645 - t_e72332) * t_62d425)
-                        - dth1 * t_7dea4c * t_19f6b8 * inv_d));
-            let t_52f579 = x
-                + m * -(0.5
-                    * d
-                    * (6.0 * z_p_3 * dth1 * c_th1
-                        + 2.0 * z_p_5 * dth3 * c_th3
-                        + 4.0 * z_p_4 * dth2 * c_th2)
-                    + (s_th3 * (t_8f3f1e - t_020989) + 2.0 * s_th2 * (t_3eb645 - t_e72332)
-                        - 3.0 * dth1 * s_th1 * t_19f6b8))
-                + -((s_th2 - s_th1 * t_dc7f48) * t_f7223f + t_f4c69f * t_3e6e6d + s_th1 * t_ded630)
-                    * inv_d;
-            let zdot_fwd_0 = t_52f579;
-            let t_146b6f = y
-                + (c_th1 * t_ded630
-                    - (t_655514 * t_3e6e6d + (c_th1 * t_dc7f48 - c_th2) * t_f7223f))
-                    * inv_d
-                + m * -(0.5
-                    * d
-                    * (2.0 * z_p_5 * dth3 * s_th3
-                        + 6.0 * z_p_3 * dth1 * s_th1
-                        + 4.0 * z_p_4 * dth2 * s_th2)
-                    + (3.0 * dth1 * c_th1 * t_19f6b8
-                        - (2.0 * c_th2 * (t_3eb645 - t_e72332) + c_th3 * (t_8f3f1e - t_020989))))
-                - rkkt_ldl[0] * t_52f579;
-            let zdot_fwd_1 = t_146b6f;
+                        * (gv5_tzp_0 + gzp5_tv_0
+                            - d * (z_p_5 * (dp3y_zp_bar_0 * s_th3 + dp3x_zp_bar_0 * c_th3)
+                                + dth3 * (dp3y_v_bar_0 * s_th3 + dp3x_v_bar_0 * c_th3))));
+            let t_772d36 = s_th1
+                - (gzdot3_0
+                    + 0.5
+                        * (gv3_tzp_0 + gzp3_tv_0
+                            - d * (dth1 * (dp1x_v_bar_0 * c_th1 + dp1y_v_bar_0 * s_th1)
+                                + z_p_3 * (dp1x_zp_bar_0 * c_th1 + dp1y_zp_bar_0 * s_th1))));
+            let t_9490b2 =
+                x + edx_dth2_0 * t_3475b4 + edx_dth3_0 * t_6aecde + edx_dth1_0 * t_772d36
+                    - (0.5 * (adjp1x_v_tzp_0 + adjp1x_zp_tv_0) + adjp1x_zdot_0);
+            let zdot_fwd_0 = t_9490b2;
+            let t_f5cc89 =
+                y + edy_dth2_0 * t_3475b4 + edy_dth3_0 * t_6aecde + edy_dth1_0 * t_772d36
+                    - (0.5 * (adjp1y_v_tzp_0 + adjp1y_zp_tv_0)
+                        + rkkt_ldl[0] * t_9490b2
+                        + adjp1y_zdot_0);
+            let zdot_fwd_1 = t_f5cc89;
             let zdot_fwd_2 = s_th0;
             let zdot_fwd_3 = -(dth0 * (z_p_0 * c_th0 + z_p_1 * s_th0)
-                + rkkt_ldl[2] * t_146b6f
-                + rkkt_ldl[1] * t_52f579);
+                + rkkt_ldl[2] * t_f5cc89
+                + rkkt_ldl[1] * t_9490b2);
             let t_a52d1e = rkkt_ldl[4] * zdot_fwd_1 - rkkt_ldl[6] * rkkt_ldl[2] * zdot_fwd_3;
             let zdot_0 = rkkt_ldl[3] * zdot_fwd_0
                 - (rkkt_ldl[6] * rkkt_ldl[1] * zdot_fwd_3 + rkkt_ldl[0] * t_a52d1e);
             let zdot_1 = t_a52d1e;
             let zdot_2 = rkkt_ldl[5] * zdot_fwd_2;
 
-            let t_631f77 = grad_1 * c_th1 - grad_0 * s_th1;
-            let t_319be9 =
-                -(grad_1 * (c_th1 * t_dc7f48 - c_th2) + grad_0 * (s_th2 - s_th1 * t_dc7f48));
-            let t_ba1a56 = -(grad_1 * t_655514 + grad_0 * t_f4c69f);
+            let t_562053 = edy_dth1_0 * grad_1 + edx_dth1_0 * grad_0;
+            let t_32e867 = edy_dth3_0 * grad_1 + edx_dth3_0 * grad_0;
+            let t_451975 = edx_dth2_0 * grad_0 + edy_dth2_0 * grad_1;
+            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
+            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
+            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let gamma_2 = SVector::from([
-                -(m * (ki
-                    * (d * (3.0 * z_p_3 * s_th1 + z_p_5 * s_th3 + 2.0 * z_p_4 * s_th2)
-                        + 4.0 * z_p_0)
-                    + kp * (3.0 * s_th1 * t_631f77
-                        + 4.0 * grad_0
-                        + 2.0 * s_th2 * t_319be9
-                        + s_th3 * t_ba1a56)
-                    + kd * (d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3)
-                        + 4.0 * dx))),
-                -(m * (ki
-                    * (4.0 * z_p_1
-                        + d * -(z_p_5 * c_th3 + 3.0 * z_p_3 * c_th1 + 2.0 * z_p_4 * c_th2))
-                    + kp * (4.0 * grad_1
-                        - (3.0 * c_th1 * t_631f77 + 2.0 * c_th2 * t_319be9 + c_th3 * t_ba1a56))
-                    + kd * (4.0 * dy
-                        + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1)))),
-                -(j * (kd * dth0 + z_p_2 * ki + grad_2 * kp)),
-                -(ki * (m
-                    * (d * (3.0 * z_p_0 * s_th1 - 3.0 * z_p_1 * c_th1)
-                        + d * d * (z_p_4 * t_62d425 + z_p_5 * t_0cb26f))
-                    + z_p_3 * t_7dea4c)
-                    + kd * (dth1 * t_7dea4c
-                        + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                            + d * d * (dth3 * t_0cb26f + dth2 * t_62d425)))
-                    + kp * (t_631f77 * t_7dea4c * inv_d
-                        + d * m
-                            * (3.0 * grad_0 * s_th1 + t_62d425 * t_319be9 + t_0cb26f * t_ba1a56
-                                - 3.0 * grad_1 * c_th1))),
-                -(kp * (d
-                    * m
-                    * (t_77c205 * t_ba1a56 + t_631f77 * t_62d425 + 2.0 * grad_0 * s_th2
-                        - 2.0 * grad_1 * c_th2)
-                    + t_5a72ba * t_319be9 * inv_d)
-                    + kd * (dth2 * t_5a72ba
-                        + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                            + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2)))
-                    + ki * (z_p_4 * t_5a72ba
-                        + m * (d * d * (z_p_5 * t_77c205 + z_p_3 * t_62d425)
-                            + d * (2.0 * z_p_0 * s_th2 - 2.0 * z_p_1 * c_th2)))),
-                -(ki * (z_p_5 * t_6154fb
-                    + m * (d * d * (z_p_4 * t_77c205 + z_p_3 * t_0cb26f)
-                        + d * (z_p_0 * s_th3 - z_p_1 * c_th3)))
-                    + kd * (m
-                        * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205)
-                            + d * (dx * s_th3 - dy * c_th3))
-                        + dth3 * t_6154fb)
-                    + kp * (t_6154fb * t_ba1a56 * inv_d
-                        + d * m
-                            * (grad_0 * s_th3 + t_0cb26f * t_631f77 + t_77c205 * t_319be9
-                                - grad_1 * c_th3))),
+                -(adjp0x_zp_0 * ki
+                    + adjp0x_v_0 * kd
+                    + kp * m
+                        * (d * (3.0 * s_th1 * t_562053
+                            + s_th3 * t_32e867
+                            + 2.0 * s_th2 * t_451975)
+                            + 4.0 * grad_0)),
+                -(kp * m
+                    * (d * -(3.0 * c_th1 * t_562053 + 2.0 * c_th2 * t_451975 + c_th3 * t_32e867)
+                        + 4.0 * grad_1)
+                    + adjp0y_zp_0 * ki
+                    + adjp0y_v_0 * kd),
+                -(gv2_0 * kd + grad_2 * kp * j + gzp2_0 * ki),
+                -(kp * ((j + 3.0 * m * (d * d)) * t_562053
+                    + m * (d * (3.0 * grad_0 * s_th1 - 3.0 * grad_1 * c_th1)
+                        + d * d * (t_0cb26f * t_32e867 + t_62d425 * t_451975)))
+                    + gv3_0 * kd
+                    + gzp3_0 * ki),
+                -(gv4_0 * kd
+                    + gzp4_0 * ki
+                    + kp * ((j + 2.0 * m * (d * d)) * t_451975
+                        + m * (d * (2.0 * grad_0 * s_th2 - 2.0 * grad_1 * c_th2)
+                            + d * d * (t_62d425 * t_562053 + t_32e867 * t_77c205)))),
+                -(gv5_0 * kd
+                    + gzp5_0 * ki
+                    + kp * ((j + m * (d * d)) * t_32e867
+                        + m * (d * (grad_0 * s_th3 - grad_1 * c_th3)
+                            + d * d * (t_451975 * t_77c205 + t_0cb26f * t_562053)))),
             ]);
             let z_next = SVector::from([
                 z_p_0 + zdot_0 * period,
                 z_p_1 + zdot_1 * period,
                 z_p_2 + zdot_2 * period,
-                z_p_3 + period * (zdot_1 * c_th1 - (dth1 * t_19f6b8 + zdot_0 * s_th1)) * inv_d,
-                z_p_4
-                    + period
-                        * (t_3eb645
-                            - (zdot_1 * (c_th1 * t_dc7f48 - c_th2)
-                                + zdot_0 * (s_th2 - s_th1 * t_dc7f48)
-                                + t_e72332))
-                        * inv_d,
-                z_p_5
-                    + period
-                        * (t_8f3f1e - (t_020989 + zdot_1 * t_655514 + zdot_0 * t_f4c69f))
-                        * inv_d,
+                z_p_3 + period * (zdot_dth1_0 + edx_dth1_0 * zdot_0 + edy_dth1_0 * zdot_1),
+                z_p_4 + period * (zdot_dth2_0 + edy_dth2_0 * zdot_1 + edx_dth2_0 * zdot_0),
+                z_p_5 + period * (zdot_dth3_0 + edy_dth3_0 * zdot_1 + edx_dth3_0 * zdot_0),
             ]);
             finite("controller_step", &[gamma_2.as_slice(), z_next.as_slice()])?;
             Ok((gamma_2, z_next))

@@ -129,7 +129,24 @@ impl<'a> Builder<'a> {
     fn solver(&self) -> Solver<'a> {
         let geo: &'a Geometry = self.geo;
         match self.route {
-            Route::Reduced(elim) | Route::Recursive(elim) => {
+            Route::Recursive(elim) => {
+                let lets = geo
+                    .lets
+                    .as_ref()
+                    .expect("the recursive route has the let rates");
+                return Solver::Recursive {
+                    ops: crate::recursion::Recursion::new(lets),
+                    solver: crate::recursion::RecursiveSolver::new(
+                        elim,
+                        geo.metric_invertible,
+                        self.shared,
+                    ),
+                    g: &geo.g,
+                    a: &geo.a,
+                    definite: geo.metric_invertible,
+                };
+            }
+            Route::Reduced(elim) => {
                 return Solver::Reduced {
                     elim,
                     g: &geo.g,
@@ -152,6 +169,49 @@ impl<'a> Builder<'a> {
             Route::Closed(_) | Route::Kkt => {}
         }
         self.full_solver()
+    }
+
+    /// `G u`: by recursion through the spec's `let`s on the recursive route (`tag` names the
+    /// auxiliaries), the metric otherwise.
+    fn metric_of(
+        &mut self,
+        pb: &mut PlanBuilder,
+        solver: &mut Solver,
+        u: &[Id],
+        tag: &str,
+    ) -> Vec<Id> {
+        match solver {
+            Solver::Recursive { ops, .. } => ops.metric(self.ctx, pb, u, tag),
+            _ => self.geo.g.mul_vec(self.ctx, u),
+        }
+    }
+
+    /// `Γ(v, w)`, as [`Self::metric_of`].
+    fn coriolis_of(
+        &mut self,
+        pb: &mut PlanBuilder,
+        solver: &mut Solver,
+        v: (&[Id], &str),
+        w: (&[Id], &str),
+    ) -> Vec<Id> {
+        match solver {
+            Solver::Recursive { ops, .. } => ops.christoffel(self.ctx, pb, v, w),
+            _ => christoffel::contraction(self.ctx, self.frame, &self.geo.g, v.0, w.0),
+        }
+    }
+
+    /// `(X_v A) w` at the velocity `v`, as [`Self::metric_of`].
+    fn rate_of(&mut self, pb: &mut PlanBuilder, solver: &mut Solver, w: (&[Id], &str)) -> Vec<Id> {
+        match solver {
+            Solver::Recursive { ops, .. } => {
+                let v = self.syms.velocity.clone();
+                ops.constraint_rate(self.ctx, pb, (&v, "v"), w)
+            }
+            _ => {
+                let rate = self.rate();
+                rate.mul_vec(self.ctx, w.0)
+            }
+        }
     }
 
     /// A solver that also returns multipliers (closed forms or the full KKT system).
@@ -546,15 +606,16 @@ impl<'a> Builder<'a> {
     /// The PID covector `γ` (with potential compensation), given `P_{D*}(k_p dV − dU)` solved in `pb`.
     fn pid_law(&mut self, pb: &mut PlanBuilder, solver: &mut Solver) -> (Vec<Id>, Vec<Id>) {
         let z = self.syms.integral.clone();
-        self.pid_law_at(pb, solver, &z)
+        self.pid_law_at(pb, solver, (&z, "z"))
     }
 
-    /// The PID covector with the integral error `z` given as expressions.
+    /// The PID covector with the integral error `z` given as expressions (`tag` names them on
+    /// the recursive route).
     fn pid_law_at(
         &mut self,
         pb: &mut PlanBuilder,
         solver: &mut Solver,
-        z: &[Id],
+        (z, tag): (&[Id], &str),
     ) -> (Vec<Id>, Vec<Id>) {
         let [kp, kd, ki] = self.syms.gains;
         let v = self.syms.velocity.clone();
@@ -568,7 +629,7 @@ impl<'a> Builder<'a> {
         if let Some(tr) = self.tracking {
             // γ = −k_p P_{D*} dV(E) − k_i G z + P_{D*}(G F_r − k_d G ζ_E): `G z` is in D* (z is
             // kept in D), `G ζ_E` and `G F_r` are not once `η_r ∉ D`, so they are projected.
-            let gz = self.geo.g.mul_vec(self.ctx, z);
+            let gz = self.metric_of(pb, solver, z, tag);
             let kgz = vscale(self.ctx, ki, &gz);
             let ze = tr.velocity_error(self.ctx, &v);
             let gze = self.geo.g.mul_vec(self.ctx, &ze);
@@ -579,8 +640,8 @@ impl<'a> Builder<'a> {
             let s: Vec<Id> = s.iter().map(|&e| self.ctx.neg(e)).collect();
             return (vadd(self.ctx, &s, &pw), pdv);
         }
-        let gv = self.geo.g.mul_vec(self.ctx, &v);
-        let gz = self.geo.g.mul_vec(self.ctx, z);
+        let gv = self.metric_of(pb, solver, &v, "v");
+        let gz = self.metric_of(pb, solver, z, tag);
         let kgv = vscale(self.ctx, kd, &gv);
         let kgz = vscale(self.ctx, ki, &gz);
         let s = vadd(self.ctx, &gamma, &kgv);
@@ -605,7 +666,7 @@ impl<'a> Builder<'a> {
     /// `ż` from `K [ż; μ] = [P_{D*}dV − Γ(v, z); −(X_v A) z]`.
     fn integral_rate(&mut self, pb: &mut PlanBuilder, solver: &mut Solver, pdv: &[Id]) -> Vec<Id> {
         let z = self.syms.integral.clone();
-        self.integral_rate_at(pb, solver, pdv, &z)
+        self.integral_rate_at(pb, solver, pdv, (&z, "z"))
     }
 
     /// `ż` with the integral error `z` given as expressions.
@@ -614,13 +675,12 @@ impl<'a> Builder<'a> {
         pb: &mut PlanBuilder,
         solver: &mut Solver,
         pdv: &[Id],
-        z: &[Id],
+        z: (&[Id], &str),
     ) -> Vec<Id> {
         let v = self.syms.velocity.clone();
-        let cor = christoffel::contraction(self.ctx, self.frame, &self.geo.g, &v, z);
+        let cor = self.coriolis_of(pb, solver, (&v, "v"), z);
         let rhs = vsub(self.ctx, pdv, &cor);
-        let rate = self.rate();
-        let az = rate.mul_vec(self.ctx, z);
+        let az = self.rate_of(pb, solver, z);
         let h: Vec<Id> = az.iter().map(|&e| self.ctx.neg(e)).collect();
         let zdot = solver.primal(self.ctx, pb, "zdot", &rhs, Some(&h));
         zdot
@@ -645,10 +705,9 @@ impl<'a> Builder<'a> {
     /// `A v̇ + (X_v A) v = 0` (one KKT solve; shared by the closed loop and the plant alone).
     fn plant_rate(&mut self, pb: &mut PlanBuilder, solver: &mut Solver, f: &[Id]) -> Vec<Id> {
         let v = self.syms.velocity.clone();
-        let cor = christoffel::contraction(self.ctx, self.frame, &self.geo.g, &v, &v);
+        let cor = self.coriolis_of(pb, solver, (&v, "v"), (&v, "v"));
         let f = vsub(self.ctx, f, &cor);
-        let rate = self.rate();
-        let av = rate.mul_vec(self.ctx, &v);
+        let av = self.rate_of(pb, solver, (&v, "v"));
         let h: Vec<Id> = av.iter().map(|&e| self.ctx.neg(e)).collect();
         solver.primal(self.ctx, pb, "vdot", &f, Some(&h))
     }
@@ -665,8 +724,8 @@ impl<'a> Builder<'a> {
         let z = self.syms.integral.clone();
         let dv = self.geo.dv.clone();
         let ve = self.damped_velocity();
-        let gv = self.geo.g.mul_vec(self.ctx, &ve);
-        let gz = self.geo.g.mul_vec(self.ctx, &z);
+        let gv = self.metric_of(pb, solver, &ve, "v");
+        let gz = self.metric_of(pb, solver, &z, "z");
         let mut f: Vec<Id> = (0..self.n())
             .map(|k| {
                 // One flat sum, so a diagonal G⁻¹ distributes over its terms.
@@ -695,16 +754,6 @@ impl<'a> Builder<'a> {
     pub fn rhs(&mut self) -> Block {
         let n = self.n();
         let mut pb = PlanBuilder::new("rhs");
-        if let Route::Recursive(elim) = self.route {
-            let (vdot, zdot) =
-                crate::recursion::closed_loop(self.ctx, &mut pb, self.geo, self.syms, elim);
-            return Self::block(
-                BlockKind::Rhs,
-                vec![Config, Velocity, Integral, Params, Gains, Disturbance],
-                pb,
-                vec![out("v_dot", n, 1, vdot), out("z_dot", n, 1, zdot)],
-            );
-        }
         let mut solver = self.solver();
         if let Solver::Closed { name_terms, .. } = &mut solver {
             *name_terms = true;
@@ -987,12 +1036,12 @@ impl<'a> Builder<'a> {
         let mut pb = PlanBuilder::new("controller_step");
         let mut solver = self.solver();
         let z = self.syms.integral.clone();
-        let gz = self.geo.g.mul_vec(self.ctx, &z);
+        let gz = self.metric_of(&mut pb, &mut solver, &z, "z");
         let zp = solver.primal(self.ctx, &mut pb, "z_projected", &gz, None);
         let zp = pb.compute(self.ctx, "z_p", &zp);
-        let (gamma, _) = self.pid_law_at(&mut pb, &mut solver, &zp);
+        let (gamma, _) = self.pid_law_at(&mut pb, &mut solver, (&zp, "zp"));
         let dv = self.geo.dv.clone();
-        let zdot = self.integral_rate_at(&mut pb, &mut solver, &dv, &zp);
+        let zdot = self.integral_rate_at(&mut pb, &mut solver, &dv, (&zp, "zp"));
         let h = self.syms.sample_period[0];
         let hz = vscale(self.ctx, h, &zdot);
         let z_next = vadd(self.ctx, &zp, &hz);

@@ -314,6 +314,7 @@ impl Model {
             &geometry.g,
             &geometry.a,
             geometry.metric_invertible,
+            geometry.lets.as_ref(),
         );
         let blocks = Builder {
             ctx: &mut ctx,

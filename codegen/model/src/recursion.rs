@@ -24,7 +24,7 @@
 use crate::ldl::STRAIGHT_LINE_MAX;
 use crate::let_rates::LetRates;
 use crate::matrix::Mat;
-use crate::route::{Elimination, Factorisation, PlanBuilder, kkt_entries};
+use crate::route::{Elimination, Factorisation, PlanBuilder, SharedFactor, kkt_entries};
 use nhpid_sym::{Ctx, HashMap, Id};
 
 /// The operators of one plan (auxiliaries are the plan's).
@@ -44,6 +44,8 @@ pub struct Recursion<'a> {
     /// Directions `q̇` of the tangents, with their tags.
     directions: Vec<(Vec<Id>, String)>,
     tangents: HashMap<(Id, usize), Id>,
+    /// `G u` by `u`, made once per plan.
+    metrics: HashMap<Vec<Id>, Vec<Id>>,
 }
 
 impl<'a> Recursion<'a> {
@@ -58,6 +60,7 @@ impl<'a> Recursion<'a> {
             instances: HashMap::default(),
             directions: Vec::new(),
             tangents: HashMap::default(),
+            metrics: HashMap::default(),
         }
     }
 
@@ -138,8 +141,22 @@ impl<'a> Recursion<'a> {
         y
     }
 
-    /// `G u`.
+    /// `G u` (made once per `u`; `tag` names its auxiliaries).
     pub fn metric(&mut self, ctx: &mut Ctx, pb: &mut PlanBuilder, u: &[Id], tag: &str) -> Vec<Id> {
+        if let Some(gu) = self.metrics.get(u) {
+            return gu.clone();
+        }
+        let gu = self.metric_new(ctx, pb, u, tag);
+        let gu: Vec<Id> = gu
+            .iter()
+            .enumerate()
+            .map(|(k, &e)| self.name(ctx, pb, &format!("g{tag}{k}"), e))
+            .collect();
+        self.metrics.insert(u.to_vec(), gu.clone());
+        gu
+    }
+
+    fn metric_new(&mut self, ctx: &mut Ctx, pb: &mut PlanBuilder, u: &[Id], tag: &str) -> Vec<Id> {
         let lr = self.lr;
         let n = lr.n;
         let y = self.stacked(ctx, pb, u, tag);
@@ -189,8 +206,11 @@ impl<'a> Recursion<'a> {
         ctx.add(&terms)
     }
 
-    /// Registers the direction `q̇ = dq` of later tangents (`tag` names them).
-    pub fn direction(&mut self, dq: &[Id], tag: &str) -> usize {
+    /// The index of the direction `q̇ = dq` of tangents (`tag` names them), registered once.
+    fn direction(&mut self, dq: &[Id], tag: &str) -> usize {
+        if let Some(d) = self.directions.iter().position(|(x, _)| x == dq) {
+            return d;
+        }
         self.directions.push((dq.to_vec(), tag.to_string()));
         self.directions.len() - 1
     }
@@ -294,17 +314,19 @@ impl<'a> Recursion<'a> {
         ctx.add(&terms)
     }
 
-    /// `Γ(v, w)` with `G v`, `G w` (from [`Self::metric`] at the same tags) and the directions
-    /// of `v` and `w` (from [`Self::direction`]): `½((D_v G) w + (D_w G) v − ∇_q(vᵀ G w))`,
-    /// or `(D_v G) v − ½ ∇_q(vᵀ G v)` when they are the same direction.
-    #[allow(clippy::too_many_arguments)]
+    /// `Γ(v, w) = ½((D_v G) w + (D_w G) v − ∇_q(vᵀ G w))`, or `(D_v G) v − ½ ∇_q(vᵀ G v)` when
+    /// `v` and `w` are the same vector (`tv`, `tw` name their auxiliaries).
     pub fn christoffel(
         &mut self,
         ctx: &mut Ctx,
         pb: &mut PlanBuilder,
-        (v, gv, dv, tv): (&[Id], &[Id], usize, &str),
-        (w, gw, dw, tw): (&[Id], &[Id], usize, &str),
+        (v, tv): (&[Id], &str),
+        (w, tw): (&[Id], &str),
     ) -> Vec<Id> {
+        let gv = self.metric(ctx, pb, v, tv);
+        let gw = self.metric(ctx, pb, w, tw);
+        let dv = self.direction(v, tv);
+        let dw = self.direction(w, tw);
         let yv = self.stacked(ctx, pb, v, tv);
         let yw = self.stacked(ctx, pb, w, tw);
         let s = self.bilinear(ctx, &yv, &yw);
@@ -328,15 +350,16 @@ impl<'a> Recursion<'a> {
             .collect()
     }
 
-    /// `(X_v A) w`: the one-forms at `w` differentiated along the direction `dir`.
+    /// `(X_v A) w`: the one-forms at `w` differentiated along `v` (`tv`, `tw` name the
+    /// auxiliaries).
     pub fn constraint_rate(
         &mut self,
         ctx: &mut Ctx,
         pb: &mut PlanBuilder,
-        w: &[Id],
-        tag: &str,
-        dir: usize,
+        (v, tv): (&[Id], &str),
+        (w, tag): (&[Id], &str),
     ) -> Vec<Id> {
+        let dir = self.direction(v, tv);
         (0..self.lr.constraints.len())
             .map(|i| {
                 let a = self.constraint(ctx, pb, i, w, tag);
@@ -380,15 +403,70 @@ pub struct RecursiveSolver<'a> {
     pub elim: &'a Elimination,
     /// `G` is positive definite (small systems are factorised straight-line).
     pub definite: bool,
+    /// The model's `projection_factor` block, whose factorisation the solves use (`None`: made
+    /// in this plan).
+    shared: Option<&'a SharedFactor>,
     columns: Option<Vec<Vec<Id>>>,
     factor: Option<Factorisation>,
 }
 
+/// The basis columns `E` of the eliminated rows (one per free velocity, by forward
+/// substitution) and the row-major entries of the reduced KKT matrix
+/// `[[EᵀGE, (A_S E)ᵀ], [A_S E, 0]]`.
+pub fn reduced_system(
+    ctx: &mut Ctx,
+    pb: &mut PlanBuilder,
+    rec: &mut Recursion,
+    elim: &Elimination,
+) -> (Vec<Vec<Id>>, Vec<Id>) {
+    let cols: Vec<Vec<Id>> = elim
+        .free_vars
+        .iter()
+        .map(|&j| {
+            let one = ctx.one();
+            let tag = format!("e{}", rec.names[j]);
+            rec.substitute(ctx, pb, elim, &[(j, one)], None, &tag)
+        })
+        .collect();
+    let k = cols.len();
+    let gcols: Vec<Vec<Id>> = cols
+        .iter()
+        .zip(&elim.free_vars)
+        .map(|(c, &j)| {
+            let tag = format!("e{}", rec.names[j]);
+            rec.metric(ctx, pb, c, &tag)
+        })
+        .collect();
+    let mut ghat = Mat::zeros(ctx, k, k);
+    for a in 0..k {
+        for b in a..k {
+            let e = dot(ctx, &cols[a], &gcols[b]);
+            ghat.data[a * k + b] = e;
+            ghat.data[b * k + a] = e;
+        }
+    }
+    let s = elim.remaining.len();
+    let mut ahat = Mat::zeros(ctx, s, k);
+    for (r, &i) in elim.remaining.iter().enumerate() {
+        for (b, (c, &j)) in cols.iter().zip(&elim.free_vars).enumerate() {
+            let tag = format!("e{}", rec.names[j]);
+            ahat.data[r * k + b] = rec.constraint(ctx, pb, i, c, &tag);
+        }
+    }
+    let entries = kkt_entries(ctx, &ghat, &ahat);
+    (cols, entries)
+}
+
 impl<'a> RecursiveSolver<'a> {
-    pub fn new(elim: &'a Elimination, definite: bool) -> RecursiveSolver<'a> {
+    pub fn new(
+        elim: &'a Elimination,
+        definite: bool,
+        shared: Option<&'a SharedFactor>,
+    ) -> RecursiveSolver<'a> {
         RecursiveSolver {
             elim,
             definite,
+            shared,
             columns: None,
             factor: None,
         }
@@ -403,56 +481,44 @@ impl<'a> RecursiveSolver<'a> {
         rec: &mut Recursion,
         label: &str,
         g: &[Id],
-        h: &[Id],
+        h: Option<&[Id]>,
     ) -> Vec<Id> {
+        let zeros = vec![ctx.zero(); self.elim.eliminated.len() + self.elim.remaining.len()];
+        let h = h.unwrap_or(&zeros);
         let elim = self.elim;
         let n = g.len();
         if self.columns.is_none() {
-            let cols: Vec<Vec<Id>> = elim
-                .free_vars
-                .iter()
-                .map(|&j| {
-                    let one = ctx.one();
-                    let tag = format!("e{}", rec.names[j]);
-                    rec.substitute(ctx, pb, elim, &[(j, one)], None, &tag)
-                })
-                .collect();
-            let k = cols.len();
-            let gcols: Vec<Vec<Id>> = cols
-                .iter()
-                .zip(&elim.free_vars)
-                .map(|(c, &j)| {
-                    let tag = format!("e{}", rec.names[j]);
-                    rec.metric(ctx, pb, c, &tag)
-                })
-                .collect();
-            let mut ghat = Mat::zeros(ctx, k, k);
-            for a in 0..k {
-                for b in a..k {
-                    let e = dot(ctx, &cols[a], &gcols[b]);
-                    ghat.data[a * k + b] = e;
-                    ghat.data[b * k + a] = e;
+            let dim = elim.free_vars.len() + elim.remaining.len();
+            let (cols, factor) = match self.shared {
+                // the columns only: the helper holds the factorisation
+                Some(shared) => {
+                    let cols = elim
+                        .free_vars
+                        .iter()
+                        .map(|&j| {
+                            let one = ctx.one();
+                            let tag = format!("e{}", rec.names[j]);
+                            rec.substitute(ctx, pb, elim, &[(j, one)], None, &tag)
+                        })
+                        .collect();
+                    (cols, shared.factorisation(ctx, pb))
                 }
-            }
-            let s = elim.remaining.len();
-            let mut ahat = Mat::zeros(ctx, s, k);
-            for (r, &i) in elim.remaining.iter().enumerate() {
-                for (b, (c, &j)) in cols.iter().zip(&elim.free_vars).enumerate() {
-                    let tag = format!("e{}", rec.names[j]);
-                    ahat.data[r * k + b] = rec.constraint(ctx, pb, i, c, &tag);
+                None => {
+                    let (cols, entries) = reduced_system(ctx, pb, rec, elim);
+                    let f = Factorisation::new(
+                        ctx,
+                        pb,
+                        "rkkt",
+                        "reduced KKT",
+                        dim,
+                        &entries,
+                        self.definite,
+                        STRAIGHT_LINE_MAX,
+                    );
+                    (cols, f)
                 }
-            }
-            let entries = kkt_entries(ctx, &ghat, &ahat);
-            self.factor = Some(Factorisation::new(
-                ctx,
-                pb,
-                "rkkt",
-                "reduced KKT",
-                k + s,
-                &entries,
-                self.definite,
-                STRAIGHT_LINE_MAX,
-            ));
+            };
+            self.factor = Some(factor);
             self.columns = Some(cols);
         }
         let cols = self.columns.clone().expect("just set");
@@ -493,72 +559,4 @@ fn dot(ctx: &mut Ctx, a: &[Id], b: &[Id]) -> Id {
         }
     }
     ctx.add(&terms)
-}
-
-/// The closed loop `(v̇, ż)` on the recursive route, in `pb` (the same equations as
-/// `Builder::closed_loop` on the other routes: the projections of the PID and integral laws
-/// are absorbed by the multipliers).
-pub fn closed_loop(
-    ctx: &mut Ctx,
-    pb: &mut PlanBuilder,
-    geo: &crate::blocks::Geometry,
-    syms: &crate::symbols::StateSymbols,
-    elim: &Elimination,
-) -> (Vec<Id>, Vec<Id>) {
-    let lr = geo
-        .lets
-        .as_ref()
-        .expect("the recursive route has the let rates");
-    let mut rec = Recursion::new(lr);
-    let mut solver = RecursiveSolver::new(elim, geo.metric_invertible);
-    let [kp, kd, ki] = syms.gains;
-    let (v, z) = (syms.velocity.clone(), syms.integral.clone());
-    let n = v.len();
-    let along_v = rec.direction(&v, "v");
-    let along_z = rec.direction(&z, "z");
-    let gv = rec.metric(ctx, pb, &v, "v");
-    let gz = rec.metric(ctx, pb, &z, "z");
-    let gv = named(ctx, pb, &mut rec, "gv", &gv);
-    let gz = named(ctx, pb, &mut rec, "gz", &gz);
-    let cor_vv = rec.christoffel(ctx, pb, (&v, &gv, along_v, "v"), (&v, &gv, along_v, "v"));
-    let m1 = ctx.int(-1);
-    let mut f: Vec<Id> = (0..n)
-        .map(|k| {
-            let t = [
-                syms.disturbance[k],
-                ctx.mul(&[m1, kp, geo.dv[k]]),
-                ctx.mul(&[m1, kd, gv[k]]),
-                ctx.mul(&[m1, ki, gz[k]]),
-                ctx.neg(cor_vv[k]),
-            ];
-            ctx.add(&t)
-        })
-        .collect();
-    if let (Some(du), false) = (&geo.du, geo.compensate_potential) {
-        f = crate::matrix::vsub(ctx, &f, du);
-    }
-    let av = rec.constraint_rate(ctx, pb, &v, "v", along_v);
-    let hv: Vec<Id> = av.iter().map(|&e| ctx.neg(e)).collect();
-    let vdot = solver.primal(ctx, pb, &mut rec, "vdot", &f, &hv);
-    // ż from K [ż; μ] = [dV − Γ(v, z); −(X_v A) z]
-    let cor_vz = rec.christoffel(ctx, pb, (&v, &gv, along_v, "v"), (&z, &gz, along_z, "z"));
-    let rz = crate::matrix::vsub(ctx, &geo.dv, &cor_vz);
-    let az = rec.constraint_rate(ctx, pb, &z, "z", along_v);
-    let hz: Vec<Id> = az.iter().map(|&e| ctx.neg(e)).collect();
-    let zdot = solver.primal(ctx, pb, &mut rec, "zdot", &rz, &hz);
-    (vdot, zdot)
-}
-
-/// Each non-trivial entry of `xs` as an auxiliary `LABEL_k`.
-fn named(
-    ctx: &mut Ctx,
-    pb: &mut PlanBuilder,
-    rec: &mut Recursion,
-    label: &str,
-    xs: &[Id],
-) -> Vec<Id> {
-    xs.iter()
-        .enumerate()
-        .map(|(k, &x)| rec.name(ctx, pb, &format!("{label}{k}"), x))
-        .collect()
 }

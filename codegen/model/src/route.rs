@@ -602,6 +602,16 @@ pub enum Solver<'a> {
         factor: Option<(Factorisation, Mat, Mat)>,
         shared: Option<&'a SharedFactor>,
     },
+    /// The reduced elimination by forward substitution with the operators of the recursive
+    /// route (`ops`: `G`, `A`, `Γ`, `X_v A` through the rates of the spec's `let`s), which the
+    /// blocks solving with it use for those products too (so `G v` is made once per plan).
+    Recursive {
+        ops: crate::recursion::Recursion<'a>,
+        solver: crate::recursion::RecursiveSolver<'a>,
+        g: &'a Mat,
+        a: &'a Mat,
+        definite: bool,
+    },
 }
 
 impl Solver<'_> {
@@ -614,6 +624,9 @@ impl Solver<'_> {
         g: &[Id],
         h: Option<&[Id]>,
     ) -> Vec<Id> {
+        if let Solver::Recursive { ops, solver, .. } = self {
+            return solver.primal(ctx, pb, ops, label, g, h);
+        }
         if let Solver::Basis {
             basis,
             g: gm,
@@ -737,6 +750,9 @@ impl Solver<'_> {
                 g: gm, a, definite, ..
             }
             | Solver::Basis {
+                g: gm, a, definite, ..
+            }
+            | Solver::Recursive {
                 g: gm, a, definite, ..
             } => {
                 // Multipliers are not available from the reduced system: solve the full one
@@ -964,10 +980,18 @@ impl SharedFactor {
         g: &Mat,
         a: &Mat,
         definite: bool,
+        lets: Option<&crate::let_rates::LetRates>,
     ) -> Option<SharedFactor> {
         let mut pb = PlanBuilder::new(BlockKind::ProjectionFactor.name());
         let (label, what, dim, entries, definite) = match route {
-            Route::Reduced(elim) | Route::Recursive(elim) => {
+            Route::Recursive(elim) => {
+                let lets = lets.expect("the recursive route has the let rates");
+                let mut rec = crate::recursion::Recursion::new(lets);
+                let (_, entries) = crate::recursion::reduced_system(ctx, &mut pb, &mut rec, elim);
+                let dim = elim.free_vars.len() + elim.remaining.len();
+                ("rkkt", "reduced KKT", dim, entries, definite)
+            }
+            Route::Reduced(elim) => {
                 let system = ReducedSystem::new(ctx, elim, g, a);
                 ("rkkt", "reduced KKT", system.dim, system.entries, definite)
             }
@@ -1037,7 +1061,7 @@ impl SharedFactor {
 
     /// The factorisation inside a calling block: one [`Step::Call`] of the block, its results
     /// in place of the block's entries.
-    fn factorisation(&self, ctx: &mut Ctx, pb: &mut PlanBuilder) -> Factorisation {
+    pub(crate) fn factorisation(&self, ctx: &mut Ctx, pb: &mut PlanBuilder) -> Factorisation {
         let results = pb.call_renamed(ctx, &self.block);
         let map: std::collections::HashMap<Id, Id> =
             self.entries.iter().copied().zip(results).collect();

@@ -53,7 +53,11 @@ fn the_routes_agree_on_the_16_and_32_trailers() {
     for n in [16, 32] {
         let sys = load_src(&nhpid_spec::ntrailer::spec(n));
         let kkt = model(&sys, Some(RouteKind::Kkt));
-        for route in [RouteKind::NullSpace, RouteKind::Reduced, RouteKind::Recursive] {
+        for route in [
+            RouteKind::NullSpace,
+            RouteKind::Reduced,
+            RouteKind::Recursive,
+        ] {
             let m = model(&sys, Some(route));
             assert_eq!(m.route(), route);
             assert_blocks_agree(&format!("N = {n} {route:?} vs kkt"), &m, &kkt, 3, 1e-8);
