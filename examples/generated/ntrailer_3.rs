@@ -785,7 +785,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (6-vector), `P_Dstar_dV` (6-vector).
         ///
-        /// Cost: 56 add, 107 mul, 6 div, 7 trig (327); calls `projection_factor` (344 flops).
+        /// Cost: 49 add, 81 mul, 6 div, 7 trig (294); calls `projection_factor` (344 flops).
         ///
         /// # Errors
         ///
@@ -837,29 +837,36 @@ pub mod ntrailer3 {
                 - (rkkt_ldl[0] * t_b53e81 + grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1]);
             let grad_1 = t_b53e81;
             let grad_2 = grad_fwd_2 * rkkt_ldl[5];
-
             let t_585138 = edy_dth1_0 * grad_1 + edx_dth1_0 * grad_0;
+            let dp1x_grad_0 = grad_0 + d * s_th1 * t_585138;
+            let dp1y_grad_0 = grad_1 - d * c_th1 * t_585138;
             let t_c07670 = edy_dth2_0 * grad_1 + edx_dth2_0 * grad_0;
+            let dp2x_grad_0 = dp1x_grad_0 + d * s_th2 * t_c07670;
+            let dp2y_grad_0 = dp1y_grad_0 - d * c_th2 * t_c07670;
             let t_f1a709 = edy_dth3_0 * grad_1 + edx_dth3_0 * grad_0;
-            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
+            let dp3x_grad_0 = dp2x_grad_0 + d * s_th3 * t_f1a709;
+            let dp3y_grad_0 = dp2y_grad_0 - d * c_th3 * t_f1a709;
+            let adjp3y_grad_0 = dp3y_grad_0 * m;
+            let adjp3x_grad_0 = dp3x_grad_0 * m;
+            let adjp2y_grad_0 = adjp3y_grad_0 + dp2y_grad_0 * m;
+            let adjp2x_grad_0 = adjp3x_grad_0 + dp2x_grad_0 * m;
+            let adjp1y_grad_0 = adjp2y_grad_0 + dp1y_grad_0 * m;
+            let adjp1x_grad_0 = adjp2x_grad_0 + dp1x_grad_0 * m;
+            let adjp0y_grad_0 = adjp1y_grad_0 + grad_1 * m;
+            let adjp0x_grad_0 = adjp1x_grad_0 + grad_0 * m;
+            let ggrad2_0 = grad_2 * j;
+            let ggrad3_0 = j * t_585138 + d * (adjp1x_grad_0 * s_th1 - adjp1y_grad_0 * c_th1);
+            let ggrad4_0 = j * t_c07670 + d * (adjp2x_grad_0 * s_th2 - adjp2y_grad_0 * c_th2);
+            let ggrad5_0 = d * (adjp3x_grad_0 * s_th3 - adjp3y_grad_0 * c_th3) + j * t_f1a709;
+
             let p_d_grad_v = SVector::from([grad_0, grad_1, grad_2, t_585138, t_c07670, t_f1a709]);
             let p_dstar_d_v = SVector::from([
-                m * (d * (2.0 * s_th2 * t_c07670 + s_th3 * t_f1a709 + 3.0 * s_th1 * t_585138)
-                    + 4.0 * grad_0),
-                m * (d * -(3.0 * c_th1 * t_585138 + 2.0 * c_th2 * t_c07670 + c_th3 * t_f1a709)
-                    + 4.0 * grad_1),
-                grad_2 * j,
-                t_585138 * (j + 3.0 * m * (d * d))
-                    + m * (d * (3.0 * grad_0 * s_th1 - 3.0 * grad_1 * c_th1)
-                        + d * d * (t_c07670 * t_62d425 + t_0cb26f * t_f1a709)),
-                (j + 2.0 * m * (d * d)) * t_c07670
-                    + m * (d * (2.0 * grad_0 * s_th2 - 2.0 * grad_1 * c_th2)
-                        + d * d * (t_585138 * t_62d425 + t_77c205 * t_f1a709)),
-                m * (d * d * (t_0cb26f * t_585138 + t_c07670 * t_77c205)
-                    + d * (grad_0 * s_th3 - grad_1 * c_th3))
-                    + (j + m * (d * d)) * t_f1a709,
+                adjp0x_grad_0,
+                adjp0y_grad_0,
+                ggrad2_0,
+                ggrad3_0,
+                ggrad4_0,
+                ggrad5_0,
             ]);
             finite(
                 "projected_gradient",
@@ -2006,7 +2013,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `gamma` (6-vector).
         ///
-        /// Cost: 110 add, 191 mul, 6 div, 7 trig (465); calls `projection_factor` (344 flops).
+        /// Cost: 103 add, 165 mul, 6 div, 7 trig (432); calls `projection_factor` (344 flops).
         ///
         /// # Errors
         ///
@@ -2075,6 +2082,27 @@ pub mod ntrailer3 {
                 - (rkkt_ldl[0] * t_489e99 + grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1]);
             let grad_1 = t_489e99;
             let grad_2 = grad_fwd_2 * rkkt_ldl[5];
+            let t_3eb205 = edy_dth1_0 * grad_1 + edx_dth1_0 * grad_0;
+            let dp1x_grad_0 = grad_0 + d * s_th1 * t_3eb205;
+            let dp1y_grad_0 = grad_1 - d * c_th1 * t_3eb205;
+            let t_798c10 = edx_dth2_0 * grad_0 + edy_dth2_0 * grad_1;
+            let dp2x_grad_0 = dp1x_grad_0 + d * s_th2 * t_798c10;
+            let dp2y_grad_0 = dp1y_grad_0 - d * c_th2 * t_798c10;
+            let t_38465c = edy_dth3_0 * grad_1 + edx_dth3_0 * grad_0;
+            let dp3x_grad_0 = dp2x_grad_0 + d * s_th3 * t_38465c;
+            let dp3y_grad_0 = dp2y_grad_0 - d * c_th3 * t_38465c;
+            let adjp3y_grad_0 = dp3y_grad_0 * m;
+            let adjp3x_grad_0 = dp3x_grad_0 * m;
+            let adjp2y_grad_0 = adjp3y_grad_0 + dp2y_grad_0 * m;
+            let adjp2x_grad_0 = adjp3x_grad_0 + dp2x_grad_0 * m;
+            let adjp1y_grad_0 = adjp2y_grad_0 + dp1y_grad_0 * m;
+            let adjp1x_grad_0 = adjp2x_grad_0 + dp1x_grad_0 * m;
+            let adjp0y_grad_0 = adjp1y_grad_0 + grad_1 * m;
+            let adjp0x_grad_0 = adjp1x_grad_0 + grad_0 * m;
+            let ggrad2_0 = grad_2 * j;
+            let ggrad3_0 = d * (adjp1x_grad_0 * s_th1 - adjp1y_grad_0 * c_th1) + j * t_3eb205;
+            let ggrad4_0 = d * (adjp2x_grad_0 * s_th2 - adjp2y_grad_0 * c_th2) + j * t_798c10;
+            let ggrad5_0 = j * t_38465c + d * (adjp3x_grad_0 * s_th3 - adjp3y_grad_0 * c_th3);
             let dp1x_v_0 = dx + d * dth1 * s_th1;
             let dp1y_v_0 = dy - d * dth1 * c_th1;
             let dp2x_v_0 = dp1x_v_0 + d * dth2 * s_th2;
@@ -2112,42 +2140,13 @@ pub mod ntrailer3 {
             let gz4_0 = j * z_dth2 + d * (adjp2x_z_0 * s_th2 - adjp2y_z_0 * c_th2);
             let gz5_0 = j * z_dth3 + d * (adjp3x_z_0 * s_th3 - adjp3y_z_0 * c_th3);
 
-            let t_38465c = edy_dth3_0 * grad_1 + edx_dth3_0 * grad_0;
-            let t_3eb205 = edy_dth1_0 * grad_1 + edx_dth1_0 * grad_0;
-            let t_798c10 = edx_dth2_0 * grad_0 + edy_dth2_0 * grad_1;
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
-            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let gamma_2 = SVector::from([
-                -(kp * m
-                    * (4.0 * grad_0
-                        + d * (s_th3 * t_38465c
-                            + 3.0 * s_th1 * t_3eb205
-                            + 2.0 * s_th2 * t_798c10))
-                    + adjp0x_z_0 * ki
-                    + adjp0x_v_0 * kd),
-                -(kp * m
-                    * (d * -(2.0 * c_th2 * t_798c10 + 3.0 * c_th1 * t_3eb205 + c_th3 * t_38465c)
-                        + 4.0 * grad_1)
-                    + adjp0y_z_0 * ki
-                    + adjp0y_v_0 * kd),
-                -(gv2_0 * kd + gz2_0 * ki + grad_2 * kp * j),
-                -(kp * (m
-                    * (d * d * (t_0cb26f * t_38465c + t_798c10 * t_62d425)
-                        + d * (3.0 * grad_0 * s_th1 - 3.0 * grad_1 * c_th1))
-                    + (j + 3.0 * m * (d * d)) * t_3eb205)
-                    + gv3_0 * kd
-                    + gz3_0 * ki),
-                -(kp * (t_798c10 * (j + 2.0 * m * (d * d))
-                    + m * (d * d * (t_62d425 * t_3eb205 + t_38465c * t_77c205)
-                        + d * (2.0 * grad_0 * s_th2 - 2.0 * grad_1 * c_th2)))
-                    + gv4_0 * kd
-                    + gz4_0 * ki),
-                -(kp * ((j + m * (d * d)) * t_38465c
-                    + m * (d * (grad_0 * s_th3 - grad_1 * c_th3)
-                        + d * d * (t_798c10 * t_77c205 + t_0cb26f * t_3eb205)))
-                    + gv5_0 * kd
-                    + gz5_0 * ki),
+                -(adjp0x_z_0 * ki + adjp0x_grad_0 * kp + adjp0x_v_0 * kd),
+                -(adjp0y_grad_0 * kp + adjp0y_z_0 * ki + adjp0y_v_0 * kd),
+                -(gv2_0 * kd + ggrad2_0 * kp + gz2_0 * ki),
+                -(gv3_0 * kd + gz3_0 * ki + ggrad3_0 * kp),
+                -(ggrad4_0 * kp + gv4_0 * kd + gz4_0 * ki),
+                -(gv5_0 * kd + gz5_0 * ki + ggrad5_0 * kp),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
             Ok(gamma_2)
@@ -2816,7 +2815,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 80 add, 144 mul, 7 trig (364); calls `projected_gradient` (671 flops).
+        /// Cost: 72 add, 106 mul, 7 trig (318); calls `projected_gradient` (638 flops).
         ///
         /// # Errors
         ///
@@ -2857,55 +2856,55 @@ pub mod ntrailer3 {
 
             // `P_{D*} dV`: the `projected_gradient` block.
             let (_, p_dstar_d_v) = self.projected_gradient(q)?;
-
-            let (s_th2, c_th2) = th2.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
+            let dp1x_v_0 = dx + d * dth1 * s_th1;
+            let dp1y_v_0 = dy - d * dth1 * c_th1;
+            let (s_th2, c_th2) = th2.sin_cos();
+            let dp2x_v_0 = dp1x_v_0 + d * dth2 * s_th2;
+            let dp2y_v_0 = dp1y_v_0 - d * dth2 * c_th2;
             let (s_th3, c_th3) = th3.sin_cos();
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
-            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_7dea4c = j + 3.0 * m * (d * d);
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
-            let t_5a72ba = j + 2.0 * m * (d * d);
-            let t_6154fb = j + m * (d * d);
-            let t_d4f74f = d * (3.0 * dth1 * s_th1 + 2.0 * dth2 * s_th2 + dth3 * s_th3) + 4.0 * dx;
-            let t_84ebc4 = 4.0 * dy + d * -(2.0 * dth2 * c_th2 + dth3 * c_th3 + 3.0 * dth1 * c_th1);
-            let t_5c0458 = dth1 * t_7dea4c
-                + m * (d * (3.0 * dx * s_th1 - 3.0 * dy * c_th1)
-                    + d * d * (dth3 * t_0cb26f + dth2 * t_62d425));
-            let t_9b1de1 = dth2 * t_5a72ba
-                + m * (d * d * (dth1 * t_62d425 + dth3 * t_77c205)
-                    + d * (2.0 * dx * s_th2 - 2.0 * dy * c_th2));
-            let t_292889 = m
-                * (d * d * (dth1 * t_0cb26f + dth2 * t_77c205) + d * (dx * s_th3 - dy * c_th3))
-                + dth3 * t_6154fb;
+            let dp3x_v_0 = dp2x_v_0 + d * dth3 * s_th3;
+            let dp3y_v_0 = dp2y_v_0 - d * dth3 * c_th3;
+            let adjp3y_v_0 = dp3y_v_0 * m;
+            let adjp3x_v_0 = dp3x_v_0 * m;
+            let adjp2y_v_0 = adjp3y_v_0 + dp2y_v_0 * m;
+            let adjp2x_v_0 = adjp3x_v_0 + dp2x_v_0 * m;
+            let adjp1y_v_0 = adjp2y_v_0 + dp1y_v_0 * m;
+            let adjp1x_v_0 = adjp2x_v_0 + dp1x_v_0 * m;
+            let adjp0y_v_0 = adjp1y_v_0 + m * dy;
+            let adjp0x_v_0 = adjp1x_v_0 + m * dx;
+            let gv2_0 = j * dth0;
+            let gv3_0 = j * dth1 + d * (adjp1x_v_0 * s_th1 - adjp1y_v_0 * c_th1);
+            let gv4_0 = j * dth2 + d * (adjp2x_v_0 * s_th2 - adjp2y_v_0 * c_th2);
+            let gv5_0 = j * dth3 + d * (adjp3x_v_0 * s_th3 - adjp3y_v_0 * c_th3);
+            let dp1x_z_0 = z_dx + d * z_dth1 * s_th1;
+            let dp1y_z_0 = z_dy - d * z_dth1 * c_th1;
+            let dp2x_z_0 = dp1x_z_0 + d * z_dth2 * s_th2;
+            let dp2y_z_0 = dp1y_z_0 - d * z_dth2 * c_th2;
+            let dp3x_z_0 = dp2x_z_0 + d * z_dth3 * s_th3;
+            let dp3y_z_0 = dp2y_z_0 - d * z_dth3 * c_th3;
+            let adjp3y_z_0 = dp3y_z_0 * m;
+            let adjp3x_z_0 = dp3x_z_0 * m;
+            let adjp2y_z_0 = adjp3y_z_0 + dp2y_z_0 * m;
+            let adjp2x_z_0 = adjp3x_z_0 + dp2x_z_0 * m;
+            let adjp1y_z_0 = adjp2y_z_0 + dp1y_z_0 * m;
+            let adjp1x_z_0 = adjp2x_z_0 + dp1x_z_0 * m;
+            let adjp0y_z_0 = adjp1y_z_0 + m * z_dy;
+            let adjp0x_z_0 = adjp1x_z_0 + m * z_dx;
+            let gz2_0 = j * z_dth0;
+            let gz3_0 = j * z_dth1 + d * (adjp1x_z_0 * s_th1 - adjp1y_z_0 * c_th1);
+            let gz4_0 = d * (adjp2x_z_0 * s_th2 - adjp2y_z_0 * c_th2) + j * z_dth2;
+            let gz5_0 = j * z_dth3 + d * (adjp3x_z_0 * s_th3 - adjp3y_z_0 * c_th3);
+
             let c_th0 = th0.cos();
             let w = 0.5
                 * w_gamma
-                * (m * (z_dy
-                    * (d * -(2.0 * z_dth2 * c_th2 + 3.0 * z_dth1 * c_th1 + z_dth3 * c_th3)
-                        + 4.0 * z_dy)
-                    + z_dx
-                        * (4.0 * z_dx
-                            + d * (z_dth3 * s_th3 + 3.0 * z_dth1 * s_th1 + 2.0 * z_dth2 * s_th2)))
-                    + z_dth1
-                        * (m * (d * (3.0 * z_dx * s_th1 - 3.0 * z_dy * c_th1)
-                            + d * d * (z_dth3 * t_0cb26f + z_dth2 * t_62d425))
-                            + z_dth1 * t_7dea4c)
-                    + j * (z_dth0 * z_dth0)
-                    + z_dth2
-                        * (m * (d * (2.0 * z_dx * s_th2 - 2.0 * z_dy * c_th2)
-                            + d * d * (z_dth3 * t_77c205 + z_dth1 * t_62d425))
-                            + z_dth2 * t_5a72ba)
-                    + z_dth3
-                        * (z_dth3 * t_6154fb
-                            + m * (d * d * (z_dth2 * t_77c205 + z_dth1 * t_0cb26f)
-                                + d * (z_dx * s_th3 - z_dy * c_th3))))
-                + 0.5
-                    * (m * (dx * t_d4f74f + dy * t_84ebc4)
-                        + dth1 * t_5c0458
-                        + j * (dth0 * dth0)
-                        + dth2 * t_9b1de1
-                        + dth3 * t_292889)
+                * (gz5_0 * z_dth3
+                    + gz2_0 * z_dth0
+                    + gz3_0 * z_dth1
+                    + adjp0x_z_0 * z_dx
+                    + gz4_0 * z_dth2
+                    + adjp0y_z_0 * z_dy)
                 + w_sigma
                     * (p_dstar_d_v[3] * z_dth1
                         + p_dstar_d_v[2] * z_dth0
@@ -2914,11 +2913,12 @@ pub mod ntrailer3 {
                         + p_dstar_d_v[4] * z_dth2
                         + p_dstar_d_v[0] * z_dx)
                 + w_beta
-                    * (z_dth1 * t_5c0458
-                        + z_dth2 * t_9b1de1
-                        + z_dth3 * t_292889
-                        + m * (z_dx * t_d4f74f + z_dy * t_84ebc4)
-                        + j * dth0 * z_dth0)
+                    * (gv4_0 * z_dth2
+                        + adjp0x_v_0 * z_dx
+                        + adjp0y_v_0 * z_dy
+                        + gv3_0 * z_dth1
+                        + gv2_0 * z_dth0
+                        + gv5_0 * z_dth3)
                 + w_alpha
                     * (p_dstar_d_v[2] * dth0
                         + p_dstar_d_v[4] * dth2
@@ -2926,6 +2926,13 @@ pub mod ntrailer3 {
                         + p_dstar_d_v[3] * dth1
                         + p_dstar_d_v[1] * dy
                         + p_dstar_d_v[5] * dth3)
+                + 0.5
+                    * (gv2_0 * dth0
+                        + gv5_0 * dth3
+                        + adjp0y_v_0 * dy
+                        + adjp0x_v_0 * dx
+                        + gv3_0 * dth1
+                        + gv4_0 * dth2)
                 + kp * (4.0 + 0.5 * (x * x + y * y) - (c_th3 + c_th2 + c_th0 + c_th1));
             finite("lyapunov", &[&[w]])?;
             Ok(w)
@@ -3360,7 +3367,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (6-vector), `Av` (4-vector), `Az` (4-vector).
         ///
-        /// Cost: 60 add, 106 mul, 8 trig (326); calls `pid` (809 flops).
+        /// Cost: 60 add, 106 mul, 8 trig (326); calls `pid` (776 flops).
         ///
         /// # Errors
         ///
@@ -3632,7 +3639,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(gamma, z_next)`: `gamma` (6-vector), `z_next` (6-vector).
         ///
-        /// Cost: 269 add, 422 mul, 9 div, 8 trig (887); calls `projection_factor` (344 flops).
+        /// Cost: 262 add, 396 mul, 9 div, 8 trig (854); calls `projection_factor` (344 flops).
         ///
         /// # Errors
         ///
@@ -3742,6 +3749,27 @@ pub mod ntrailer3 {
                 - (grad_fwd_3 * rkkt_ldl[6] * rkkt_ldl[1] + rkkt_ldl[0] * t_b3dedb);
             let grad_1 = t_b3dedb;
             let grad_2 = grad_fwd_2 * rkkt_ldl[5];
+            let t_562053 = edy_dth1_0 * grad_1 + edx_dth1_0 * grad_0;
+            let dp1x_grad_0 = grad_0 + d * s_th1 * t_562053;
+            let dp1y_grad_0 = grad_1 - d * c_th1 * t_562053;
+            let t_451975 = edx_dth2_0 * grad_0 + edy_dth2_0 * grad_1;
+            let dp2x_grad_0 = dp1x_grad_0 + d * s_th2 * t_451975;
+            let dp2y_grad_0 = dp1y_grad_0 - d * c_th2 * t_451975;
+            let t_32e867 = edy_dth3_0 * grad_1 + edx_dth3_0 * grad_0;
+            let dp3x_grad_0 = dp2x_grad_0 + d * s_th3 * t_32e867;
+            let dp3y_grad_0 = dp2y_grad_0 - d * c_th3 * t_32e867;
+            let adjp3y_grad_0 = dp3y_grad_0 * m;
+            let adjp3x_grad_0 = dp3x_grad_0 * m;
+            let adjp2y_grad_0 = adjp3y_grad_0 + dp2y_grad_0 * m;
+            let adjp2x_grad_0 = adjp3x_grad_0 + dp2x_grad_0 * m;
+            let adjp1y_grad_0 = adjp2y_grad_0 + dp1y_grad_0 * m;
+            let adjp1x_grad_0 = adjp2x_grad_0 + dp1x_grad_0 * m;
+            let adjp0y_grad_0 = adjp1y_grad_0 + grad_1 * m;
+            let adjp0x_grad_0 = adjp1x_grad_0 + grad_0 * m;
+            let ggrad2_0 = grad_2 * j;
+            let ggrad3_0 = j * t_562053 + d * (adjp1x_grad_0 * s_th1 - adjp1y_grad_0 * c_th1);
+            let ggrad4_0 = j * t_451975 + d * (adjp2x_grad_0 * s_th2 - adjp2y_grad_0 * c_th2);
+            let ggrad5_0 = d * (adjp3x_grad_0 * s_th3 - adjp3y_grad_0 * c_th3) + j * t_32e867;
             let dp1x_v_0 = dx + d * dth1 * s_th1;
             let dp1y_v_0 = dy - d * dth1 * c_th1;
             let dp2x_v_0 = dp1x_v_0 + d * dth2 * s_th2;
@@ -3904,41 +3932,13 @@ pub mod ntrailer3 {
             let zdot_1 = t_a52d1e;
             let zdot_2 = rkkt_ldl[5] * zdot_fwd_2;
 
-            let t_562053 = edy_dth1_0 * grad_1 + edx_dth1_0 * grad_0;
-            let t_32e867 = edy_dth3_0 * grad_1 + edx_dth3_0 * grad_0;
-            let t_451975 = edx_dth2_0 * grad_0 + edy_dth2_0 * grad_1;
-            let t_0cb26f = c_th3 * c_th1 + s_th1 * s_th3;
-            let t_62d425 = 2.0 * s_th2 * s_th1 + 2.0 * c_th2 * c_th1;
-            let t_77c205 = s_th2 * s_th3 + c_th3 * c_th2;
             let gamma_2 = SVector::from([
-                -(adjp0x_zp_0 * ki
-                    + adjp0x_v_0 * kd
-                    + kp * m
-                        * (d * (3.0 * s_th1 * t_562053
-                            + s_th3 * t_32e867
-                            + 2.0 * s_th2 * t_451975)
-                            + 4.0 * grad_0)),
-                -(kp * m
-                    * (d * -(3.0 * c_th1 * t_562053 + 2.0 * c_th2 * t_451975 + c_th3 * t_32e867)
-                        + 4.0 * grad_1)
-                    + adjp0y_zp_0 * ki
-                    + adjp0y_v_0 * kd),
-                -(gv2_0 * kd + grad_2 * kp * j + gzp2_0 * ki),
-                -(kp * ((j + 3.0 * m * (d * d)) * t_562053
-                    + m * (d * (3.0 * grad_0 * s_th1 - 3.0 * grad_1 * c_th1)
-                        + d * d * (t_0cb26f * t_32e867 + t_62d425 * t_451975)))
-                    + gv3_0 * kd
-                    + gzp3_0 * ki),
-                -(gv4_0 * kd
-                    + gzp4_0 * ki
-                    + kp * ((j + 2.0 * m * (d * d)) * t_451975
-                        + m * (d * (2.0 * grad_0 * s_th2 - 2.0 * grad_1 * c_th2)
-                            + d * d * (t_62d425 * t_562053 + t_32e867 * t_77c205)))),
-                -(gv5_0 * kd
-                    + gzp5_0 * ki
-                    + kp * ((j + m * (d * d)) * t_32e867
-                        + m * (d * (grad_0 * s_th3 - grad_1 * c_th3)
-                            + d * d * (t_451975 * t_77c205 + t_0cb26f * t_562053)))),
+                -(adjp0x_zp_0 * ki + adjp0x_v_0 * kd + adjp0x_grad_0 * kp),
+                -(adjp0y_grad_0 * kp + adjp0y_zp_0 * ki + adjp0y_v_0 * kd),
+                -(gv2_0 * kd + gzp2_0 * ki + ggrad2_0 * kp),
+                -(ggrad3_0 * kp + gv3_0 * kd + gzp3_0 * ki),
+                -(gv4_0 * kd + gzp4_0 * ki + ggrad4_0 * kp),
+                -(gv5_0 * kd + ggrad5_0 * kp + gzp5_0 * ki),
             ]);
             let z_next = SVector::from([
                 z_p_0 + zdot_0 * period,

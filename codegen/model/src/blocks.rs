@@ -449,7 +449,7 @@ impl<'a> Builder<'a> {
         label: &str,
     ) -> (Vec<Id>, Vec<Id>) {
         let u = solver.primal(self.ctx, pb, label, g, None);
-        let gu = self.geo.g.mul_vec(self.ctx, &u);
+        let gu = self.metric_of(pb, solver, &u, label);
         (u, gu)
     }
 
@@ -821,14 +821,13 @@ impl<'a> Builder<'a> {
     }
 
     /// `W` (eq. `Wdef`) from `P_{D*} dV`.
-    fn lyapunov_from(&mut self, pdv: &[Id]) -> Id {
+    fn lyapunov_from(&mut self, pb: &mut PlanBuilder, solver: &mut Solver, pdv: &[Id]) -> Id {
         let v = self.damped_velocity();
         let z = self.syms.integral.clone();
         let [kp, _, _] = self.syms.gains;
         let [alpha, beta, gamma, sigma] = self.syms.lyapunov;
-        let g = self.geo.g.clone();
-        let gv = g.mul_vec(self.ctx, &v);
-        let gz = g.mul_vec(self.ctx, &z);
+        let gv = self.metric_of(pb, solver, &v, "v");
+        let gz = self.metric_of(pb, solver, &z, "z");
         let vv = matrix::dot(self.ctx, &v, &gv);
         let zz = matrix::dot(self.ctx, &z, &gz);
         let gradv = matrix::dot(self.ctx, pdv, &v); // ⟨P_D grad V, v⟩ = (P_{D*} dV)·v
@@ -849,7 +848,8 @@ impl<'a> Builder<'a> {
         let n = self.n();
         let mut pb = PlanBuilder::new("lyapunov");
         let pg = pb.call(self.ctx, projected_gradient);
-        let w = self.lyapunov_from(&pg[n..]);
+        let mut solver = self.solver();
+        let w = self.lyapunov_from(&mut pb, &mut solver, &pg[n..]);
         Self::block(
             BlockKind::Lyapunov,
             self.timed(vec![Config, Velocity, Integral, Params, Gains, Lyapunov]),
@@ -866,9 +866,13 @@ impl<'a> Builder<'a> {
         let closed_loop = pb.call(self.ctx, rhs);
         let (vdot, zdot) = (closed_loop[..n].to_vec(), closed_loop[n..].to_vec());
         let dv = self.geo.dv.clone();
+        // The full KKT system even on the elimination routes: forward mode through its one
+        // numeric solve is one more solve, through the reduced route's straight-line solves
+        // (or the recursive route's substitutions) it is the derivative of every entry, which
+        // measured larger (N = 12 trailers: 6328 lines against 3373).
         let mut full = self.full_solver();
         let (_, pdv) = self.projected(&mut pb, &mut full, &dv, "grad");
-        let w = self.lyapunov_from(&pdv);
+        let w = self.lyapunov_from(&mut pb, &mut full, &pdv);
         let v = self.syms.velocity.clone();
         let mut field = self.frame.field_of(self.ctx, &v);
         field.extend(v.iter().copied().zip(vdot));
