@@ -2156,7 +2156,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `z_dot` (6-vector).
         ///
-        /// Cost: 172 add, 258 mul, 9 div, 8 trig (626); calls `projection_factor` (344 flops).
+        /// Cost: 158 add, 240 mul, 9 div, 8 trig (594); calls `projection_factor` (344 flops).
         ///
         /// # Errors
         ///
@@ -2217,18 +2217,6 @@ pub mod ntrailer3 {
             let adjp2x_z_0 = adjp3x_z_0 + dp2x_z_0 * m;
             let adjp1y_z_0 = adjp2y_z_0 + dp1y_z_0 * m;
             let adjp1x_z_0 = adjp2x_z_0 + dp1x_z_0 * m;
-            let dp3y_z_bar_0 = dp3y_v_0 * m;
-            let dp3x_z_bar_0 = dp3x_v_0 * m;
-            let dp2y_z_bar_0 = dp3y_z_bar_0 + dp2y_v_0 * m;
-            let dp2x_z_bar_0 = dp3x_z_bar_0 + dp2x_v_0 * m;
-            let dp1y_z_bar_0 = dp2y_z_bar_0 + dp1y_v_0 * m;
-            let dp1x_z_bar_0 = dp2x_z_bar_0 + dp1x_v_0 * m;
-            let dp3y_v_bar_0 = dp3y_z_0 * m;
-            let dp3x_v_bar_0 = dp3x_z_0 * m;
-            let dp2y_v_bar_0 = dp3y_v_bar_0 + dp2y_z_0 * m;
-            let dp2x_v_bar_0 = dp3x_v_bar_0 + dp2x_z_0 * m;
-            let dp1y_v_bar_0 = dp2y_v_bar_0 + dp1y_z_0 * m;
-            let dp1x_v_bar_0 = dp2x_v_bar_0 + dp1x_z_0 * m;
             let t_b9fea9 = d * dth1 * z_dth1 * c_th1;
             let dp1x_z_tv_0 = t_b9fea9;
             let t_2ec04d = d * dth2 * z_dth2 * c_th2;
@@ -2259,24 +2247,18 @@ pub mod ntrailer3 {
             let adjp3y_v_tz_0 = dp3y_v_tz_0 * m;
             let adjp2y_v_tz_0 = adjp3y_v_tz_0 + dp2y_v_tz_0 * m;
             let adjp1y_v_tz_0 = adjp2y_v_tz_0 + dp1y_v_tz_0 * m;
-            let gz3_tv_0 = d
-                * (adjp1x_z_tv_0 * s_th1 + dth1 * (adjp1y_z_0 * s_th1 + adjp1x_z_0 * c_th1)
-                    - adjp1y_z_tv_0 * c_th1);
-            let gv3_tz_0 = d
-                * (z_dth1 * (adjp1y_v_0 * s_th1 + adjp1x_v_0 * c_th1) + adjp1x_v_tz_0 * s_th1
-                    - adjp1y_v_tz_0 * c_th1);
-            let gz4_tv_0 = d
-                * (adjp2x_z_tv_0 * s_th2 + dth2 * (adjp2y_z_0 * s_th2 + adjp2x_z_0 * c_th2)
-                    - adjp2y_z_tv_0 * c_th2);
-            let gv4_tz_0 = d
-                * (adjp2x_v_tz_0 * s_th2 + z_dth2 * (adjp2y_v_0 * s_th2 + adjp2x_v_0 * c_th2)
-                    - adjp2y_v_tz_0 * c_th2);
-            let gz5_tv_0 = d
-                * (adjp3x_z_tv_0 * s_th3 + dth3 * (adjp3x_z_0 * c_th3 + adjp3y_z_0 * s_th3)
-                    - adjp3y_z_tv_0 * c_th3);
-            let gv5_tz_0 = d
-                * (adjp3x_v_tz_0 * s_th3 + z_dth3 * (adjp3x_v_0 * c_th3 + adjp3y_v_0 * s_th3)
-                    - adjp3y_v_tz_0 * c_th3);
+            let t_7ffec6 = dth1 * (adjp1y_z_0 * s_th1 + adjp1x_z_0 * c_th1);
+            let gz3_tv_0 = d * (adjp1x_z_tv_0 * s_th1 + t_7ffec6 - adjp1y_z_tv_0 * c_th1);
+            let t_521e39 = z_dth1 * (adjp1y_v_0 * s_th1 + adjp1x_v_0 * c_th1);
+            let gv3_tz_0 = d * (t_521e39 + adjp1x_v_tz_0 * s_th1 - adjp1y_v_tz_0 * c_th1);
+            let t_95a840 = dth2 * (adjp2y_z_0 * s_th2 + adjp2x_z_0 * c_th2);
+            let gz4_tv_0 = d * (adjp2x_z_tv_0 * s_th2 + t_95a840 - adjp2y_z_tv_0 * c_th2);
+            let t_92d688 = z_dth2 * (adjp2y_v_0 * s_th2 + adjp2x_v_0 * c_th2);
+            let gv4_tz_0 = d * (adjp2x_v_tz_0 * s_th2 + t_92d688 - adjp2y_v_tz_0 * c_th2);
+            let t_3182e9 = dth3 * (adjp3x_z_0 * c_th3 + adjp3y_z_0 * s_th3);
+            let gz5_tv_0 = d * (adjp3x_z_tv_0 * s_th3 + t_3182e9 - adjp3y_z_tv_0 * c_th3);
+            let t_a9b276 = z_dth3 * (adjp3x_v_0 * c_th3 + adjp3y_v_0 * s_th3);
+            let gv5_tz_0 = d * (adjp3x_v_tz_0 * s_th3 + t_a9b276 - adjp3y_v_tz_0 * c_th3);
             let edx_dth1_0 = -(s_th1 * inv_d);
             let dp1x_edx_0 = 1.0 + edx_dth1_0 * d * s_th1;
             let dp1y_edx_0 = -(edx_dth1_0 * d * c_th1);
@@ -2320,38 +2302,26 @@ pub mod ntrailer3 {
             let gzdot3_0 = zdot_dth1_0 * j + d * (adjp1x_zdot_0 * s_th1 - adjp1y_zdot_0 * c_th1);
             let gzdot4_0 = d * (adjp2x_zdot_0 * s_th2 - adjp2y_zdot_0 * c_th2) + zdot_dth2_0 * j;
             let gzdot5_0 = zdot_dth3_0 * j + d * (adjp3x_zdot_0 * s_th3 - adjp3y_zdot_0 * c_th3);
-            let t_959812 = s_th3
-                - (0.5
-                    * (gv5_tz_0 + gz5_tv_0
-                        - d * (z_dth3 * (dp3y_z_bar_0 * s_th3 + dp3x_z_bar_0 * c_th3)
-                            + dth3 * (dp3x_v_bar_0 * c_th3 + dp3y_v_bar_0 * s_th3)))
-                    + gzdot5_0);
-            let t_515fe1 = s_th2
-                - (gzdot4_0
-                    + 0.5
-                        * (gv4_tz_0 + gz4_tv_0
-                            - d * (z_dth2 * (dp2y_z_bar_0 * s_th2 + dp2x_z_bar_0 * c_th2)
-                                + dth2 * (dp2x_v_bar_0 * c_th2 + dp2y_v_bar_0 * s_th2))));
-            let t_4d3d6e = s_th1
-                - (gzdot3_0
-                    + 0.5
-                        * (gv3_tz_0 + gz3_tv_0
-                            - d * (z_dth1 * (dp1x_z_bar_0 * c_th1 + dp1y_z_bar_0 * s_th1)
-                                + dth1 * (dp1y_v_bar_0 * s_th1 + dp1x_v_bar_0 * c_th1))));
-            let t_dad2c1 =
-                x + edx_dth3_0 * t_959812 + edx_dth2_0 * t_515fe1 + edx_dth1_0 * t_4d3d6e
+            let t_048c13 =
+                s_th1 - (gzdot3_0 + 0.5 * (gv3_tz_0 + gz3_tv_0 - d * (t_521e39 + t_7ffec6)));
+            let t_6e85bf =
+                s_th2 - (gzdot4_0 + 0.5 * (gv4_tz_0 + gz4_tv_0 - d * (t_95a840 + t_92d688)));
+            let t_48b798 =
+                s_th3 - (0.5 * (gv5_tz_0 + gz5_tv_0 - d * (t_a9b276 + t_3182e9)) + gzdot5_0);
+            let t_bd145d =
+                x + edx_dth1_0 * t_048c13 + edx_dth2_0 * t_6e85bf + edx_dth3_0 * t_48b798
                     - (adjp1x_zdot_0 + 0.5 * (adjp1x_v_tz_0 + adjp1x_z_tv_0));
-            let zdot_fwd_0 = t_dad2c1;
-            let t_46ad63 = y
-                + edy_dth3_0 * t_959812
-                + edy_dth1_0 * t_4d3d6e
-                + edy_dth2_0 * t_515fe1
-                - (0.5 * (adjp1y_v_tz_0 + adjp1y_z_tv_0) + rkkt_ldl[0] * t_dad2c1 + adjp1y_zdot_0);
-            let zdot_fwd_1 = t_46ad63;
+            let zdot_fwd_0 = t_bd145d;
+            let t_d3a770 = y
+                + edy_dth1_0 * t_048c13
+                + edy_dth3_0 * t_48b798
+                + edy_dth2_0 * t_6e85bf
+                - (rkkt_ldl[0] * t_bd145d + 0.5 * (adjp1y_v_tz_0 + adjp1y_z_tv_0) + adjp1y_zdot_0);
+            let zdot_fwd_1 = t_d3a770;
             let (s_th0, c_th0) = th0.sin_cos();
             let zdot_fwd_2 = s_th0;
-            let zdot_fwd_3 = -(rkkt_ldl[1] * t_dad2c1
-                + rkkt_ldl[2] * t_46ad63
+            let zdot_fwd_3 = -(rkkt_ldl[1] * t_bd145d
+                + rkkt_ldl[2] * t_d3a770
                 + dth0 * (z_dy * s_th0 + z_dx * c_th0));
             let t_ac9df6 = rkkt_ldl[4] * zdot_fwd_1 - rkkt_ldl[6] * rkkt_ldl[2] * zdot_fwd_3;
             let zdot_0 = rkkt_ldl[3] * zdot_fwd_0
@@ -2375,7 +2345,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (6-vector), `z_dot` (6-vector).
         ///
-        /// Cost: 315 add, 476 mul, 16 div, 8 trig (1015).
+        /// Cost: 297 add, 452 mul, 16 div, 8 trig (973).
         ///
         /// # Errors
         ///
@@ -2457,12 +2427,6 @@ pub mod ntrailer3 {
             let gz3_0 = d * (adjp1x_z_0 * s_th1 - adjp1y_z_0 * c_th1) + j * z_dth1;
             let gz4_0 = j * z_dth2 + d * (adjp2x_z_0 * s_th2 - adjp2y_z_0 * c_th2);
             let gz5_0 = j * z_dth3 + d * (adjp3x_z_0 * s_th3 - adjp3y_z_0 * c_th3);
-            let dp3y_v_bar_0 = 2.0 * dp3y_v_0 * m;
-            let dp3x_v_bar_0 = 2.0 * dp3x_v_0 * m;
-            let dp2y_v_bar_0 = dp3y_v_bar_0 + 2.0 * dp2y_v_0 * m;
-            let dp2x_v_bar_0 = dp3x_v_bar_0 + 2.0 * dp2x_v_0 * m;
-            let dp1y_v_bar_0 = dp2y_v_bar_0 + 2.0 * dp1y_v_0 * m;
-            let dp1x_v_bar_0 = dp2x_v_bar_0 + 2.0 * dp1x_v_0 * m;
             let dp1x_v_tv_0 = d * (dth1 * dth1) * c_th1;
             let dp2x_v_tv_0 = dp1x_v_tv_0 + d * (dth2 * dth2) * c_th2;
             let dp3x_v_tv_0 = dp2x_v_tv_0 + d * (dth3 * dth3) * c_th3;
@@ -2566,57 +2530,48 @@ pub mod ntrailer3 {
             let gvdot3_0 = vdot_dth1_0 * j + d * (adjp1x_vdot_0 * s_th1 - adjp1y_vdot_0 * c_th1);
             let gvdot4_0 = d * (adjp2x_vdot_0 * s_th2 - adjp2y_vdot_0 * c_th2) + vdot_dth2_0 * j;
             let gvdot5_0 = vdot_dth3_0 * j + d * (adjp3x_vdot_0 * s_th3 - adjp3y_vdot_0 * c_th3);
-            let t_d065f3 = d_dth1
+            let t_c85cce = d_dth3
+                - (gv5_tv_0
+                    - 0.5 * d * dth3 * (2.0 * adjp3x_v_0 * c_th3 + 2.0 * adjp3y_v_0 * s_th3)
+                    + kp * s_th3
+                    + gv5_0 * kd
+                    + gz5_0 * ki
+                    + gvdot5_0);
+            let t_9e39d4 = d_dth1
                 - (gz3_0 * ki
                     + gv3_0 * kd
-                    + (gv3_tv_0 - 0.5 * d * dth1 * (dp1y_v_bar_0 * s_th1 + dp1x_v_bar_0 * c_th1))
+                    + (gv3_tv_0
+                        - 0.5 * d * dth1 * (2.0 * adjp1y_v_0 * s_th1 + 2.0 * adjp1x_v_0 * c_th1))
                     + gvdot3_0
                     + kp * s_th1);
-            let t_b3c5b6 = d_dth2
-                - (gv4_tv_0 - 0.5 * d * dth2 * (dp2y_v_bar_0 * s_th2 + dp2x_v_bar_0 * c_th2)
+            let t_0b44db = d_dth2
+                - (gv4_tv_0
+                    - 0.5 * d * dth2 * (2.0 * adjp2x_v_0 * c_th2 + 2.0 * adjp2y_v_0 * s_th2)
                     + gz4_0 * ki
                     + gv4_0 * kd
                     + kp * s_th2
                     + gvdot4_0);
-            let t_3d2191 = d_dth3
-                - (kp * s_th3
-                    + gv5_0 * kd
-                    + gz5_0 * ki
-                    + gvdot5_0
-                    + (gv5_tv_0 - 0.5 * d * dth3 * (dp3y_v_bar_0 * s_th3 + dp3x_v_bar_0 * c_th3)));
-            let t_c4f152 =
-                d_dx + edx_dth1_0 * t_d065f3 + edx_dth2_0 * t_b3c5b6 + edx_dth3_0 * t_3d2191
+            let t_3d59b7 =
+                d_dx + edx_dth3_0 * t_c85cce + edx_dth1_0 * t_9e39d4 + edx_dth2_0 * t_0b44db
                     - (adjp1x_v_tv_0 + adjp0x_v_0 * kd + adjp1x_vdot_0 + adjp0x_z_0 * ki + kp * x);
-            let vdot_fwd_0 = t_c4f152;
-            let t_de09ef =
-                d_dy + edy_dth2_0 * t_b3c5b6 + edy_dth1_0 * t_d065f3 + edy_dth3_0 * t_3d2191
+            let vdot_fwd_0 = t_3d59b7;
+            let t_a1b997 =
+                d_dy + edy_dth2_0 * t_0b44db + edy_dth3_0 * t_c85cce + edy_dth1_0 * t_9e39d4
                     - (adjp1y_vdot_0
-                        + rkkt_l0_0 * t_c4f152
                         + adjp0y_z_0 * ki
                         + adjp0y_v_0 * kd
+                        + rkkt_l0_0 * t_3d59b7
                         + adjp1y_v_tv_0
                         + kp * y);
-            let vdot_fwd_1 = t_de09ef;
+            let vdot_fwd_1 = t_a1b997;
             let vdot_fwd_2 = d_dth0 - (kp * s_th0 + gv2_0 * kd + gz2_0 * ki);
             let vdot_fwd_3 =
-                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l0_1 * t_c4f152 + rkkt_l1_0 * t_de09ef);
+                -(dth0 * (dy * s_th0 + dx * c_th0) + rkkt_l1_0 * t_a1b997 + rkkt_l0_1 * t_3d59b7);
             let t_2589d8 = rkkt_dinv1_0 * vdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * vdot_fwd_3;
             let vdot_0 = rkkt_dinv0_0 * vdot_fwd_0
                 - (rkkt_dinv3_0 * rkkt_l0_1 * vdot_fwd_3 + rkkt_l0_0 * t_2589d8);
             let vdot_1 = t_2589d8;
             let vdot_2 = rkkt_dinv2_0 * vdot_fwd_2;
-            let dp3y_z_bar_0 = dp3y_v_0 * m;
-            let dp3x_z_bar_0 = dp3x_v_0 * m;
-            let dp2y_z_bar_0 = dp3y_z_bar_0 + dp2y_v_0 * m;
-            let dp2x_z_bar_0 = dp3x_z_bar_0 + dp2x_v_0 * m;
-            let dp1y_z_bar_0 = dp2y_z_bar_0 + dp1y_v_0 * m;
-            let dp1x_z_bar_0 = dp2x_z_bar_0 + dp1x_v_0 * m;
-            let dp3y_v_bar2_0 = dp3y_z_0 * m;
-            let dp3x_v_bar2_0 = dp3x_z_0 * m;
-            let dp2y_v_bar2_0 = dp3y_v_bar2_0 + dp2y_z_0 * m;
-            let dp2x_v_bar2_0 = dp3x_v_bar2_0 + dp2x_z_0 * m;
-            let dp1y_v_bar2_0 = dp2y_v_bar2_0 + dp1y_z_0 * m;
-            let dp1x_v_bar2_0 = dp2x_v_bar2_0 + dp1x_z_0 * m;
             let t_b9fea9 = d * dth1 * z_dth1 * c_th1;
             let dp1x_z_tv_0 = t_b9fea9;
             let t_2ec04d = d * dth2 * z_dth2 * c_th2;
@@ -2647,17 +2602,14 @@ pub mod ntrailer3 {
             let adjp3y_v_tz_0 = dp3y_v_tz_0 * m;
             let adjp2y_v_tz_0 = adjp3y_v_tz_0 + dp2y_v_tz_0 * m;
             let adjp1y_v_tz_0 = adjp2y_v_tz_0 + dp1y_v_tz_0 * m;
-            let gz3_tv_0 = d
-                * (dth1 * (adjp1y_z_0 * s_th1 + adjp1x_z_0 * c_th1) + adjp1x_z_tv_0 * s_th1
-                    - adjp1y_z_tv_0 * c_th1);
+            let t_a2ca4d = dth1 * (adjp1y_z_0 * s_th1 + adjp1x_z_0 * c_th1);
+            let gz3_tv_0 = d * (t_a2ca4d + adjp1x_z_tv_0 * s_th1 - adjp1y_z_tv_0 * c_th1);
             let gv3_tz_0 = d * (adjp1x_v_tz_0 * s_th1 + z_dth1 * t_a1b1f5 - adjp1y_v_tz_0 * c_th1);
-            let gz4_tv_0 = d
-                * (dth2 * (adjp2y_z_0 * s_th2 + adjp2x_z_0 * c_th2) + adjp2x_z_tv_0 * s_th2
-                    - adjp2y_z_tv_0 * c_th2);
+            let t_e14fa9 = dth2 * (adjp2y_z_0 * s_th2 + adjp2x_z_0 * c_th2);
+            let gz4_tv_0 = d * (t_e14fa9 + adjp2x_z_tv_0 * s_th2 - adjp2y_z_tv_0 * c_th2);
             let gv4_tz_0 = d * (adjp2x_v_tz_0 * s_th2 + z_dth2 * t_41905e - adjp2y_v_tz_0 * c_th2);
-            let gz5_tv_0 = d
-                * (adjp3x_z_tv_0 * s_th3 + dth3 * (adjp3y_z_0 * s_th3 + adjp3x_z_0 * c_th3)
-                    - adjp3y_z_tv_0 * c_th3);
+            let t_7f27f6 = dth3 * (adjp3y_z_0 * s_th3 + adjp3x_z_0 * c_th3);
+            let gz5_tv_0 = d * (adjp3x_z_tv_0 * s_th3 + t_7f27f6 - adjp3y_z_tv_0 * c_th3);
             let gv5_tz_0 = d * (adjp3x_v_tz_0 * s_th3 + z_dth3 * t_285f59 - adjp3y_v_tz_0 * c_th3);
             let zdot_dth1_0 = -((dth1 * (dp1y_z_0 * s_th1 + dp1x_z_0 * c_th1)
                 + dp1x_z_tv_0 * s_th1
@@ -2686,37 +2638,25 @@ pub mod ntrailer3 {
             let gzdot3_0 = d * (adjp1x_zdot_0 * s_th1 - adjp1y_zdot_0 * c_th1) + zdot_dth1_0 * j;
             let gzdot4_0 = zdot_dth2_0 * j + d * (adjp2x_zdot_0 * s_th2 - adjp2y_zdot_0 * c_th2);
             let gzdot5_0 = zdot_dth3_0 * j + d * (adjp3x_zdot_0 * s_th3 - adjp3y_zdot_0 * c_th3);
-            let t_26e532 = s_th3
-                - (0.5
-                    * (gv5_tz_0 + gz5_tv_0
-                        - d * (z_dth3 * (dp3y_z_bar_0 * s_th3 + dp3x_z_bar_0 * c_th3)
-                            + dth3 * (dp3x_v_bar2_0 * c_th3 + dp3y_v_bar2_0 * s_th3)))
-                    + gzdot5_0);
-            let t_c35d91 = s_th1
-                - (gzdot3_0
-                    + 0.5
-                        * (gv3_tz_0 + gz3_tv_0
-                            - d * (z_dth1 * (dp1x_z_bar_0 * c_th1 + dp1y_z_bar_0 * s_th1)
-                                + dth1 * (dp1x_v_bar2_0 * c_th1 + dp1y_v_bar2_0 * s_th1))));
-            let t_d5f4c8 = s_th2
-                - (gzdot4_0
-                    + 0.5
-                        * (gv4_tz_0 + gz4_tv_0
-                            - d * (z_dth2 * (dp2x_z_bar_0 * c_th2 + dp2y_z_bar_0 * s_th2)
-                                + dth2 * (dp2y_v_bar2_0 * s_th2 + dp2x_v_bar2_0 * c_th2))));
-            let t_aa44a9 =
-                x + edx_dth3_0 * t_26e532 + edx_dth1_0 * t_c35d91 + edx_dth2_0 * t_d5f4c8
+            let t_7bed64 = s_th1
+                - (gzdot3_0 + 0.5 * (gv3_tz_0 + gz3_tv_0 - d * (z_dth1 * t_a1b1f5 + t_a2ca4d)));
+            let t_f80f54 = s_th3
+                - (gzdot5_0 + 0.5 * (gv5_tz_0 + gz5_tv_0 - d * (t_7f27f6 + z_dth3 * t_285f59)));
+            let t_9cb96b = s_th2
+                - (0.5 * (gv4_tz_0 + gz4_tv_0 - d * (t_e14fa9 + z_dth2 * t_41905e)) + gzdot4_0);
+            let t_eba25d =
+                x + edx_dth1_0 * t_7bed64 + edx_dth3_0 * t_f80f54 + edx_dth2_0 * t_9cb96b
                     - (0.5 * (adjp1x_v_tz_0 + adjp1x_z_tv_0) + adjp1x_zdot_0);
-            let zdot_fwd_0 = t_aa44a9;
-            let t_8ab634 = y
-                + edy_dth2_0 * t_d5f4c8
-                + edy_dth3_0 * t_26e532
-                + edy_dth1_0 * t_c35d91
-                - (rkkt_l0_0 * t_aa44a9 + 0.5 * (adjp1y_v_tz_0 + adjp1y_z_tv_0) + adjp1y_zdot_0);
-            let zdot_fwd_1 = t_8ab634;
+            let zdot_fwd_0 = t_eba25d;
+            let t_2dd96d = y
+                + edy_dth3_0 * t_f80f54
+                + edy_dth1_0 * t_7bed64
+                + edy_dth2_0 * t_9cb96b
+                - (0.5 * (adjp1y_v_tz_0 + adjp1y_z_tv_0) + rkkt_l0_0 * t_eba25d + adjp1y_zdot_0);
+            let zdot_fwd_1 = t_2dd96d;
             let zdot_fwd_2 = s_th0;
-            let zdot_fwd_3 = -(rkkt_l1_0 * t_8ab634
-                + rkkt_l0_1 * t_aa44a9
+            let zdot_fwd_3 = -(rkkt_l0_1 * t_eba25d
+                + rkkt_l1_0 * t_2dd96d
                 + dth0 * (z_dy * s_th0 + z_dx * c_th0));
             let t_84e563 = rkkt_dinv1_0 * zdot_fwd_1 - rkkt_dinv3_0 * rkkt_l1_0 * zdot_fwd_3;
             let zdot_0 = rkkt_dinv0_0 * zdot_fwd_0
@@ -2942,7 +2882,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 314 add, 647 mul, 8 trig (1121); 1 LU factorisation(s) and 2 solve(s), 1066 flops; calls `rhs` (1015 flops).
+        /// Cost: 314 add, 647 mul, 8 trig (1121); 1 LU factorisation(s) and 2 solve(s), 1066 flops; calls `rhs` (973 flops).
         ///
         /// # Errors
         ///
@@ -3466,7 +3406,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `v_dot` (6-vector).
         ///
-        /// Cost: 128 add, 199 mul, 9 div, 8 trig (523); calls `projection_factor` (344 flops).
+        /// Cost: 124 add, 193 mul, 9 div, 8 trig (513); calls `projection_factor` (344 flops).
         ///
         /// # Errors
         ///
@@ -3519,12 +3459,6 @@ pub mod ntrailer3 {
             let adjp2x_v_0 = adjp3x_v_0 + dp2x_v_0 * m;
             let adjp1y_v_0 = adjp2y_v_0 + dp1y_v_0 * m;
             let adjp1x_v_0 = adjp2x_v_0 + dp1x_v_0 * m;
-            let dp3y_v_bar_0 = 2.0 * dp3y_v_0 * m;
-            let dp3x_v_bar_0 = 2.0 * dp3x_v_0 * m;
-            let dp2y_v_bar_0 = dp3y_v_bar_0 + 2.0 * dp2y_v_0 * m;
-            let dp2x_v_bar_0 = dp3x_v_bar_0 + 2.0 * dp2x_v_0 * m;
-            let dp1y_v_bar_0 = dp2y_v_bar_0 + 2.0 * dp1y_v_0 * m;
-            let dp1x_v_bar_0 = dp2x_v_bar_0 + 2.0 * dp1x_v_0 * m;
             let dp1x_v_tv_0 = d * (dth1 * dth1) * c_th1;
             let dp2x_v_tv_0 = dp1x_v_tv_0 + d * (dth2 * dth2) * c_th2;
             let dp3x_v_tv_0 = dp2x_v_tv_0 + d * (dth3 * dth3) * c_th3;
@@ -3589,34 +3523,37 @@ pub mod ntrailer3 {
             let gvdot3_0 = vdot_dth1_0 * j + d * (adjp1x_vdot_0 * s_th1 - adjp1y_vdot_0 * c_th1);
             let gvdot4_0 = d * (adjp2x_vdot_0 * s_th2 - adjp2y_vdot_0 * c_th2) + vdot_dth2_0 * j;
             let gvdot5_0 = d * (adjp3x_vdot_0 * s_th3 - adjp3y_vdot_0 * c_th3) + vdot_dth3_0 * j;
-            let t_37cb79 = d_dth3 + gamma_dth3
-                - (gv5_tv_0 - 0.5 * d * dth3 * (dp3x_v_bar_0 * c_th3 + dp3y_v_bar_0 * s_th3)
-                    + gvdot5_0);
-            let t_872c25 = d_dth2 + gamma_dth2
-                - (gvdot4_0
-                    + (gv4_tv_0 - 0.5 * d * dth2 * (dp2y_v_bar_0 * s_th2 + dp2x_v_bar_0 * c_th2)));
-            let t_b0c900 = d_dth1 + gamma_dth1
+            let t_ea137f = d_dth1 + gamma_dth1
                 - (gvdot3_0
-                    + (gv3_tv_0 - 0.5 * d * dth1 * (dp1y_v_bar_0 * s_th1 + dp1x_v_bar_0 * c_th1)));
-            let t_6ddfb2 = d_dx
+                    + (gv3_tv_0
+                        - 0.5 * d * dth1 * (2.0 * adjp1x_v_0 * c_th1 + 2.0 * adjp1y_v_0 * s_th1)));
+            let t_91789f = d_dth3 + gamma_dth3
+                - (gvdot5_0
+                    + (gv5_tv_0
+                        - 0.5 * d * dth3 * (2.0 * adjp3x_v_0 * c_th3 + 2.0 * adjp3y_v_0 * s_th3)));
+            let t_7b76ec = d_dth2 + gamma_dth2
+                - (gvdot4_0
+                    + (gv4_tv_0
+                        - 0.5 * d * dth2 * (2.0 * adjp2y_v_0 * s_th2 + 2.0 * adjp2x_v_0 * c_th2)));
+            let t_15a130 = d_dx
                 + gamma_dx
-                + edx_dth3_0 * t_37cb79
-                + edx_dth2_0 * t_872c25
-                + edx_dth1_0 * t_b0c900
+                + edx_dth1_0 * t_ea137f
+                + edx_dth3_0 * t_91789f
+                + edx_dth2_0 * t_7b76ec
                 - (adjp1x_vdot_0 + adjp1x_v_tv_0);
-            let vdot_fwd_0 = t_6ddfb2;
-            let t_baaae1 = d_dy
+            let vdot_fwd_0 = t_15a130;
+            let t_353e1e = d_dy
                 + gamma_dy
-                + edy_dth1_0 * t_b0c900
-                + edy_dth3_0 * t_37cb79
-                + edy_dth2_0 * t_872c25
-                - (adjp1y_vdot_0 + rkkt_ldl[0] * t_6ddfb2 + adjp1y_v_tv_0);
-            let vdot_fwd_1 = t_baaae1;
+                + edy_dth3_0 * t_91789f
+                + edy_dth2_0 * t_7b76ec
+                + edy_dth1_0 * t_ea137f
+                - (rkkt_ldl[0] * t_15a130 + adjp1y_vdot_0 + adjp1y_v_tv_0);
+            let vdot_fwd_1 = t_353e1e;
             let vdot_fwd_2 = d_dth0 + gamma_dth0;
             let (s_th0, c_th0) = th0.sin_cos();
-            let vdot_fwd_3 = -(dth0 * (dy * s_th0 + dx * c_th0)
-                + rkkt_ldl[1] * t_6ddfb2
-                + rkkt_ldl[2] * t_baaae1);
+            let vdot_fwd_3 = -(rkkt_ldl[1] * t_15a130
+                + rkkt_ldl[2] * t_353e1e
+                + dth0 * (dy * s_th0 + dx * c_th0));
             let t_98cc4d = rkkt_ldl[4] * vdot_fwd_1 - rkkt_ldl[6] * rkkt_ldl[2] * vdot_fwd_3;
             let vdot_0 = rkkt_ldl[3] * vdot_fwd_0
                 - (rkkt_ldl[0] * t_98cc4d + rkkt_ldl[6] * rkkt_ldl[1] * vdot_fwd_3);
@@ -3639,7 +3576,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(gamma, z_next)`: `gamma` (6-vector), `z_next` (6-vector).
         ///
-        /// Cost: 262 add, 396 mul, 9 div, 8 trig (854); calls `projection_factor` (344 flops).
+        /// Cost: 248 add, 378 mul, 9 div, 8 trig (822); calls `projection_factor` (344 flops).
         ///
         /// # Errors
         ///
@@ -3806,18 +3743,6 @@ pub mod ntrailer3 {
             let gzp3_0 = z_p_3 * j + d * (adjp1x_zp_0 * s_th1 - adjp1y_zp_0 * c_th1);
             let gzp4_0 = z_p_4 * j + d * (adjp2x_zp_0 * s_th2 - adjp2y_zp_0 * c_th2);
             let gzp5_0 = d * (adjp3x_zp_0 * s_th3 - adjp3y_zp_0 * c_th3) + z_p_5 * j;
-            let dp3y_zp_bar_0 = dp3y_v_0 * m;
-            let dp3x_zp_bar_0 = dp3x_v_0 * m;
-            let dp2y_zp_bar_0 = dp3y_zp_bar_0 + dp2y_v_0 * m;
-            let dp2x_zp_bar_0 = dp3x_zp_bar_0 + dp2x_v_0 * m;
-            let dp1y_zp_bar_0 = dp2y_zp_bar_0 + dp1y_v_0 * m;
-            let dp1x_zp_bar_0 = dp2x_zp_bar_0 + dp1x_v_0 * m;
-            let dp3y_v_bar_0 = dp3y_zp_0 * m;
-            let dp3x_v_bar_0 = dp3x_zp_0 * m;
-            let dp2y_v_bar_0 = dp3y_v_bar_0 + dp2y_zp_0 * m;
-            let dp2x_v_bar_0 = dp3x_v_bar_0 + dp2x_zp_0 * m;
-            let dp1y_v_bar_0 = dp2y_v_bar_0 + dp1y_zp_0 * m;
-            let dp1x_v_bar_0 = dp2x_v_bar_0 + dp1x_zp_0 * m;
             let t_814119 = z_p_3 * d * dth1 * c_th1;
             let dp1x_zp_tv_0 = t_814119;
             let t_0865d4 = z_p_4 * d * dth2 * c_th2;
@@ -3848,24 +3773,18 @@ pub mod ntrailer3 {
             let adjp3y_v_tzp_0 = dp3y_v_tzp_0 * m;
             let adjp2y_v_tzp_0 = adjp3y_v_tzp_0 + dp2y_v_tzp_0 * m;
             let adjp1y_v_tzp_0 = adjp2y_v_tzp_0 + dp1y_v_tzp_0 * m;
-            let gzp3_tv_0 = d
-                * (dth1 * (adjp1y_zp_0 * s_th1 + adjp1x_zp_0 * c_th1) + adjp1x_zp_tv_0 * s_th1
-                    - adjp1y_zp_tv_0 * c_th1);
-            let gv3_tzp_0 = d
-                * (z_p_3 * (adjp1x_v_0 * c_th1 + adjp1y_v_0 * s_th1) + adjp1x_v_tzp_0 * s_th1
-                    - adjp1y_v_tzp_0 * c_th1);
-            let gzp4_tv_0 = d
-                * (dth2 * (adjp2x_zp_0 * c_th2 + adjp2y_zp_0 * s_th2) + adjp2x_zp_tv_0 * s_th2
-                    - adjp2y_zp_tv_0 * c_th2);
-            let gv4_tzp_0 = d
-                * (adjp2x_v_tzp_0 * s_th2 + z_p_4 * (adjp2y_v_0 * s_th2 + adjp2x_v_0 * c_th2)
-                    - adjp2y_v_tzp_0 * c_th2);
-            let gzp5_tv_0 = d
-                * (adjp3x_zp_tv_0 * s_th3 + dth3 * (adjp3x_zp_0 * c_th3 + adjp3y_zp_0 * s_th3)
-                    - adjp3y_zp_tv_0 * c_th3);
-            let gv5_tzp_0 = d
-                * (z_p_5 * (adjp3x_v_0 * c_th3 + adjp3y_v_0 * s_th3) + adjp3x_v_tzp_0 * s_th3
-                    - adjp3y_v_tzp_0 * c_th3);
+            let t_e9f60c = dth1 * (adjp1y_zp_0 * s_th1 + adjp1x_zp_0 * c_th1);
+            let gzp3_tv_0 = d * (t_e9f60c + adjp1x_zp_tv_0 * s_th1 - adjp1y_zp_tv_0 * c_th1);
+            let t_ad141d = z_p_3 * (adjp1x_v_0 * c_th1 + adjp1y_v_0 * s_th1);
+            let gv3_tzp_0 = d * (t_ad141d + adjp1x_v_tzp_0 * s_th1 - adjp1y_v_tzp_0 * c_th1);
+            let t_ae8654 = dth2 * (adjp2x_zp_0 * c_th2 + adjp2y_zp_0 * s_th2);
+            let gzp4_tv_0 = d * (t_ae8654 + adjp2x_zp_tv_0 * s_th2 - adjp2y_zp_tv_0 * c_th2);
+            let t_d39d71 = z_p_4 * (adjp2y_v_0 * s_th2 + adjp2x_v_0 * c_th2);
+            let gv4_tzp_0 = d * (adjp2x_v_tzp_0 * s_th2 + t_d39d71 - adjp2y_v_tzp_0 * c_th2);
+            let t_e87032 = dth3 * (adjp3x_zp_0 * c_th3 + adjp3y_zp_0 * s_th3);
+            let gzp5_tv_0 = d * (adjp3x_zp_tv_0 * s_th3 + t_e87032 - adjp3y_zp_tv_0 * c_th3);
+            let t_2d8608 = z_p_5 * (adjp3x_v_0 * c_th3 + adjp3y_v_0 * s_th3);
+            let gv5_tzp_0 = d * (t_2d8608 + adjp3x_v_tzp_0 * s_th3 - adjp3y_v_tzp_0 * c_th3);
             let zdot_dth1_0 = -((dth1 * (dp1x_zp_0 * c_th1 + dp1y_zp_0 * s_th1)
                 + dp1x_zp_tv_0 * s_th1
                 - dp1y_zp_tv_0 * c_th1)
@@ -3894,38 +3813,26 @@ pub mod ntrailer3 {
             let gzdot3_0 = zdot_dth1_0 * j + d * (adjp1x_zdot_0 * s_th1 - adjp1y_zdot_0 * c_th1);
             let gzdot4_0 = zdot_dth2_0 * j + d * (adjp2x_zdot_0 * s_th2 - adjp2y_zdot_0 * c_th2);
             let gzdot5_0 = d * (adjp3x_zdot_0 * s_th3 - adjp3y_zdot_0 * c_th3) + zdot_dth3_0 * j;
-            let t_3475b4 = s_th2
-                - (0.5
-                    * (gv4_tzp_0 + gzp4_tv_0
-                        - d * (dth2 * (dp2y_v_bar_0 * s_th2 + dp2x_v_bar_0 * c_th2)
-                            + z_p_4 * (dp2x_zp_bar_0 * c_th2 + dp2y_zp_bar_0 * s_th2)))
-                    + gzdot4_0);
-            let t_6aecde = s_th3
-                - (gzdot5_0
-                    + 0.5
-                        * (gv5_tzp_0 + gzp5_tv_0
-                            - d * (z_p_5 * (dp3y_zp_bar_0 * s_th3 + dp3x_zp_bar_0 * c_th3)
-                                + dth3 * (dp3y_v_bar_0 * s_th3 + dp3x_v_bar_0 * c_th3))));
-            let t_772d36 = s_th1
-                - (gzdot3_0
-                    + 0.5
-                        * (gv3_tzp_0 + gzp3_tv_0
-                            - d * (dth1 * (dp1x_v_bar_0 * c_th1 + dp1y_v_bar_0 * s_th1)
-                                + z_p_3 * (dp1x_zp_bar_0 * c_th1 + dp1y_zp_bar_0 * s_th1))));
-            let t_9490b2 =
-                x + edx_dth2_0 * t_3475b4 + edx_dth3_0 * t_6aecde + edx_dth1_0 * t_772d36
+            let t_265414 =
+                s_th2 - (0.5 * (gv4_tzp_0 + gzp4_tv_0 - d * (t_ae8654 + t_d39d71)) + gzdot4_0);
+            let t_11ab57 =
+                s_th1 - (gzdot3_0 + 0.5 * (gv3_tzp_0 + gzp3_tv_0 - d * (t_ad141d + t_e9f60c)));
+            let t_8f6e80 =
+                s_th3 - (gzdot5_0 + 0.5 * (gv5_tzp_0 + gzp5_tv_0 - d * (t_2d8608 + t_e87032)));
+            let t_062ac0 =
+                x + edx_dth2_0 * t_265414 + edx_dth1_0 * t_11ab57 + edx_dth3_0 * t_8f6e80
                     - (0.5 * (adjp1x_v_tzp_0 + adjp1x_zp_tv_0) + adjp1x_zdot_0);
-            let zdot_fwd_0 = t_9490b2;
-            let t_f5cc89 =
-                y + edy_dth2_0 * t_3475b4 + edy_dth3_0 * t_6aecde + edy_dth1_0 * t_772d36
-                    - (0.5 * (adjp1y_v_tzp_0 + adjp1y_zp_tv_0)
-                        + rkkt_ldl[0] * t_9490b2
+            let zdot_fwd_0 = t_062ac0;
+            let t_bc4b84 =
+                y + edy_dth2_0 * t_265414 + edy_dth1_0 * t_11ab57 + edy_dth3_0 * t_8f6e80
+                    - (rkkt_ldl[0] * t_062ac0
+                        + 0.5 * (adjp1y_v_tzp_0 + adjp1y_zp_tv_0)
                         + adjp1y_zdot_0);
-            let zdot_fwd_1 = t_f5cc89;
+            let zdot_fwd_1 = t_bc4b84;
             let zdot_fwd_2 = s_th0;
             let zdot_fwd_3 = -(dth0 * (z_p_0 * c_th0 + z_p_1 * s_th0)
-                + rkkt_ldl[2] * t_f5cc89
-                + rkkt_ldl[1] * t_9490b2);
+                + rkkt_ldl[1] * t_062ac0
+                + rkkt_ldl[2] * t_bc4b84);
             let t_a52d1e = rkkt_ldl[4] * zdot_fwd_1 - rkkt_ldl[6] * rkkt_ldl[2] * zdot_fwd_3;
             let zdot_0 = rkkt_ldl[3] * zdot_fwd_0
                 - (rkkt_ldl[6] * rkkt_ldl[1] * zdot_fwd_3 + rkkt_ldl[0] * t_a52d1e);

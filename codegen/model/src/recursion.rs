@@ -44,8 +44,8 @@ pub struct Recursion<'a> {
     /// Directions `q̇` of the tangents, with their tags.
     directions: Vec<(Vec<Id>, String)>,
     tangents: HashMap<(Id, usize), Id>,
-    /// `G u` by `u`, made once per plan.
-    metrics: HashMap<Vec<Id>, Vec<Id>>,
+    /// `G u` by `u`, made once per plan, with the rates' adjoints `W̄` of its reverse pass.
+    metrics: HashMap<Vec<Id>, (Vec<Id>, Vec<Id>)>,
 }
 
 impl<'a> Recursion<'a> {
@@ -143,20 +143,38 @@ impl<'a> Recursion<'a> {
 
     /// `G u` (made once per `u`; `tag` names its auxiliaries).
     pub fn metric(&mut self, ctx: &mut Ctx, pb: &mut PlanBuilder, u: &[Id], tag: &str) -> Vec<Id> {
-        if let Some(gu) = self.metrics.get(u) {
-            return gu.clone();
+        self.metric_with_adjoints(ctx, pb, u, tag).0
+    }
+
+    /// `G u` and the adjoints `W̄` of the rates (zero where the reverse pass had nothing).
+    fn metric_with_adjoints(
+        &mut self,
+        ctx: &mut Ctx,
+        pb: &mut PlanBuilder,
+        u: &[Id],
+        tag: &str,
+    ) -> (Vec<Id>, Vec<Id>) {
+        if let Some(found) = self.metrics.get(u) {
+            return found.clone();
         }
-        let gu = self.metric_new(ctx, pb, u, tag);
+        let (gu, adjoints) = self.metric_new(ctx, pb, u, tag);
         let gu: Vec<Id> = gu
             .iter()
             .enumerate()
             .map(|(k, &e)| self.name(ctx, pb, &format!("g{tag}{k}"), e))
             .collect();
-        self.metrics.insert(u.to_vec(), gu.clone());
-        gu
+        self.metrics
+            .insert(u.to_vec(), (gu.clone(), adjoints.clone()));
+        (gu, adjoints)
     }
 
-    fn metric_new(&mut self, ctx: &mut Ctx, pb: &mut PlanBuilder, u: &[Id], tag: &str) -> Vec<Id> {
+    fn metric_new(
+        &mut self,
+        ctx: &mut Ctx,
+        pb: &mut PlanBuilder,
+        u: &[Id],
+        tag: &str,
+    ) -> (Vec<Id>, Vec<Id>) {
         let lr = self.lr;
         let n = lr.n;
         let y = self.stacked(ctx, pb, u, tag);
@@ -166,6 +184,7 @@ impl<'a> Recursion<'a> {
             .collect();
         let k = lr.rates.len();
         let mut acc: Vec<Vec<Id>> = (0..n + k).map(|a| vec![ybar[a]]).collect();
+        let mut adjoints = vec![ctx.zero(); k];
         for l in (0..k).rev() {
             let total = ctx.add(&acc[n + l]);
             if Self::is_zero(ctx, total) {
@@ -173,12 +192,14 @@ impl<'a> Recursion<'a> {
             }
             let label = format!("adj{}_{tag}", lr.rates[l].name);
             let adj = self.name(ctx, pb, &label, total);
+            adjoints[l] = adj;
             for &(b, c) in &lr.rates[l].form {
                 let t = ctx.mul2(c, adj);
                 acc[b].push(t);
             }
         }
-        acc[..n].iter().map(|ts| ctx.add(ts)).collect()
+        let gu = acc[..n].iter().map(|ts| ctx.add(ts)).collect();
+        (gu, adjoints)
     }
 
     /// `A_i u`, one-form `i` at `u`.
@@ -250,68 +271,58 @@ impl<'a> Recursion<'a> {
         t
     }
 
-    /// `∂s/∂q_k` for every coordinate, through the auxiliaries made here (reverse mode).
-    pub fn gradient(&mut self, ctx: &mut Ctx, pb: &mut PlanBuilder, s: Id) -> Vec<Id> {
-        let n = self.lr.n;
-        let mut grad: Vec<Vec<Id>> = vec![Vec::new(); n];
-        let mut adjoints: HashMap<Id, Vec<Id>> = HashMap::default();
-        let one = ctx.one();
-        self.seed(ctx, s, one, &mut grad, &mut adjoints);
-        for idx in (0..self.order.len()).rev() {
-            let a = self.order[idx];
-            let Some(ts) = adjoints.remove(&a) else {
-                continue;
-            };
-            let total = ctx.add(&ts);
-            if Self::is_zero(ctx, total) {
-                continue;
-            }
-            let (def, label) = self.defs[&a].clone();
-            let adj = self.name(ctx, pb, &format!("{label}_bar"), total);
-            self.seed(ctx, def, adj, &mut grad, &mut adjoints);
-        }
-        grad.iter().map(|ts| ctx.add(ts)).collect()
-    }
-
-    /// Adds `weight · ∂e/∂x` to the gradient (coordinates `x`) or the adjoints (auxiliaries).
-    fn seed(
+    /// `∇_q(vᵀ G w)` with `v`, `w` held fixed, from `vᵀGw = (y^v)ᵀ H y^w` (`y^u = (u, W^u)`).
+    ///
+    /// Reverse mode through the rates needs the adjoint of each `W^v_l`, which is
+    /// `(H y^w)_l + Σ_k W̄_k c_kl` — exactly the adjoint `W̄^w_l` of the reverse pass of `G w`
+    /// (and `W̄^v` for `W^w`), already made. So the gradient is the derivative of `H` and of
+    /// the rates' coefficients only: `Σ ∂H_ab y^v_a y^w_b + Σ_l W̄^w_l Σ_b ∂c_lb y^v_b + Σ_l
+    /// W̄^v_l Σ_b ∂c_lb y^w_b`, no new pass.
+    fn bilinear_gradient(
         &self,
         ctx: &mut Ctx,
-        e: Id,
-        weight: Id,
-        grad: &mut [Vec<Id>],
-        adjoints: &mut HashMap<Id, Vec<Id>>,
-    ) {
-        for x in ctx.symbols_in(e) {
-            let coord = self.coord_index.get(&x).copied();
-            if coord.is_none() && !self.defs.contains_key(&x) {
-                continue;
+        (yv, adj_v): (&[Id], &[Id]),
+        (yw, adj_w): (&[Id], &[Id]),
+    ) -> Vec<Id> {
+        let lr = self.lr;
+        let n = lr.n;
+        let mut grad: Vec<Vec<Id>> = vec![Vec::new(); n];
+        let add = |ctx: &mut Ctx, coef: Id, weight: &[Id], grad: &mut Vec<Vec<Id>>| {
+            for x in ctx.symbols_in(coef) {
+                let Some(&k) = self.coord_index.get(&x) else {
+                    continue;
+                };
+                let d = ctx.diff(coef, x);
+                if !Self::is_zero(ctx, d) {
+                    let mut f = weight.to_vec();
+                    f.push(d);
+                    grad[k].push(ctx.mul(&f));
+                }
             }
-            let d = ctx.diff(e, x);
-            if Self::is_zero(ctx, d) {
-                continue;
-            }
-            let t = ctx.mul2(weight, d);
-            match coord {
-                Some(k) => grad[k].push(t),
-                None => adjoints.entry(x).or_default().push(t),
-            }
-        }
-    }
-
-    /// `vᵀ G w` as `(Jv)ᵀ H (Jw)`.
-    fn bilinear(&self, ctx: &mut Ctx, yv: &[Id], yw: &[Id]) -> Id {
-        let mut terms = Vec::new();
-        for (a, row) in self.lr.hessian.iter().enumerate() {
+        };
+        for (a, row) in lr.hessian.iter().enumerate() {
             if Self::is_zero(ctx, yv[a]) {
                 continue;
             }
-            let hw = Self::form_at(ctx, row, &|b| yw[b]);
-            if !Self::is_zero(ctx, hw) {
-                terms.push(ctx.mul2(yv[a], hw));
+            for &(b, h) in row {
+                if !Self::is_zero(ctx, yw[b]) && !ctx.is_const(h) {
+                    add(ctx, h, &[yv[a], yw[b]], &mut grad);
+                }
             }
         }
-        ctx.add(&terms)
+        for (l, rate) in lr.rates.iter().enumerate() {
+            for &(b, c) in &rate.form {
+                if ctx.is_const(c) {
+                    continue;
+                }
+                for (adj, y) in [(adj_w[l], yv[b]), (adj_v[l], yw[b])] {
+                    if !Self::is_zero(ctx, adj) && !Self::is_zero(ctx, y) {
+                        add(ctx, c, &[adj, y], &mut grad);
+                    }
+                }
+            }
+        }
+        grad.iter().map(|ts| ctx.add(ts)).collect()
     }
 
     /// `Γ(v, w) = ½((D_v G) w + (D_w G) v − ∇_q(vᵀ G w))`, or `(D_v G) v − ½ ∇_q(vᵀ G v)` when
@@ -323,14 +334,13 @@ impl<'a> Recursion<'a> {
         (v, tv): (&[Id], &str),
         (w, tw): (&[Id], &str),
     ) -> Vec<Id> {
-        let gv = self.metric(ctx, pb, v, tv);
-        let gw = self.metric(ctx, pb, w, tw);
+        let (gv, adj_v) = self.metric_with_adjoints(ctx, pb, v, tv);
+        let (gw, adj_w) = self.metric_with_adjoints(ctx, pb, w, tw);
         let dv = self.direction(v, tv);
         let dw = self.direction(w, tw);
         let yv = self.stacked(ctx, pb, v, tv);
         let yw = self.stacked(ctx, pb, w, tw);
-        let s = self.bilinear(ctx, &yv, &yw);
-        let grad = self.gradient(ctx, pb, s);
+        let grad = self.bilinear_gradient(ctx, (&yv, &adj_v), (&yw, &adj_w));
         let half = ctx.num(nhpid_sym::Rational::new(1, 2).expect("nonzero denominator"));
         let n = self.lr.n;
         (0..n)
