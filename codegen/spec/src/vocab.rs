@@ -131,7 +131,7 @@ pub struct OptionInfo {
 pub const OPTIONS: &[OptionInfo] = &[
     OptionInfo {
         name: "projection",
-        values: &["auto", "closed", "kkt", "reduced", "nullspace"],
+        values: &["auto", "closed", "kkt", "reduced", "nullspace", "recursive"],
         description: "how the geometry computes projections: closed-form symbolic, a numeric KKT solve, symbolic elimination of constant-pivot constraints then a small KKT solve, a symbolic basis of D with the small metric on it, or its own choice",
     },
     OptionInfo {
