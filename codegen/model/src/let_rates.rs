@@ -199,19 +199,7 @@ impl RateBuilder<'_> {
             Expr::Binary(op, a, b) => {
                 let a = self.structured(ctx, low, a)?;
                 let b = self.structured(ctx, low, b)?;
-                match op {
-                    BinOp::Add => ctx.add2(a, b),
-                    BinOp::Sub => ctx.sub(a, b),
-                    BinOp::Mul => ctx.mul2(a, b),
-                    BinOp::Div => ctx.div(a, b),
-                    BinOp::Pow => {
-                        ctx.pow_expr(a, b)
-                            .map_err(|_| ModelError::NonConstantExponent {
-                                what: low.what.to_string(),
-                                span: low.span,
-                            })?
-                    }
-                }
+                low.binary(ctx, *op, a, b)?
             }
             // velocities inside a function are rejected by the checker for these items
             _ => low.lower(ctx, e)?,

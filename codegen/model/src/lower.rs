@@ -51,19 +51,7 @@ impl Lowerer<'_> {
             Expr::Binary(op, a, b) => {
                 let a = self.lower(ctx, a)?;
                 let b = self.lower(ctx, b)?;
-                match op {
-                    BinOp::Add => ctx.add2(a, b),
-                    BinOp::Sub => ctx.sub(a, b),
-                    BinOp::Mul => ctx.mul2(a, b),
-                    BinOp::Div => ctx.div(a, b),
-                    BinOp::Pow => {
-                        ctx.pow_expr(a, b)
-                            .map_err(|_| ModelError::NonConstantExponent {
-                                what: self.what.to_string(),
-                                span: self.span,
-                            })?
-                    }
-                }
+                self.binary(ctx, *op, a, b)?
             }
             Expr::Call(f, a) => {
                 let a = self.lower(ctx, a)?;
@@ -86,6 +74,22 @@ impl Lowerer<'_> {
         .and_then(|id| match ctx.take_error() {
             Some(err) => Err(self.sym_err(err)),
             None => Ok(id),
+        })
+    }
+
+    /// `a op b` of lowered operands.
+    pub fn binary(&self, ctx: &mut Ctx, op: BinOp, a: Id, b: Id) -> Result<Id, ModelError> {
+        Ok(match op {
+            BinOp::Add => ctx.add2(a, b),
+            BinOp::Sub => ctx.sub(a, b),
+            BinOp::Mul => ctx.mul2(a, b),
+            BinOp::Div => ctx.div(a, b),
+            BinOp::Pow => ctx
+                .pow_expr(a, b)
+                .map_err(|_| ModelError::NonConstantExponent {
+                    what: self.what.to_string(),
+                    span: self.span,
+                })?,
         })
     }
 

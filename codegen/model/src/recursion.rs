@@ -420,6 +420,24 @@ pub struct RecursiveSolver<'a> {
     factor: Option<Factorisation>,
 }
 
+/// The columns of `E`, one per free velocity (`1` there, `0` at the other free velocities, the
+/// eliminated ones by forward substitution).
+fn basis_columns(
+    ctx: &mut Ctx,
+    pb: &mut PlanBuilder,
+    rec: &mut Recursion,
+    elim: &Elimination,
+) -> Vec<Vec<Id>> {
+    elim.free_vars
+        .iter()
+        .map(|&j| {
+            let one = ctx.one();
+            let tag = format!("e{}", rec.names[j]);
+            rec.substitute(ctx, pb, elim, &[(j, one)], None, &tag)
+        })
+        .collect()
+}
+
 /// The basis columns `E` of the eliminated rows (one per free velocity, by forward
 /// substitution) and the row-major entries of the reduced KKT matrix
 /// `[[EᵀGE, (A_S E)ᵀ], [A_S E, 0]]`.
@@ -429,15 +447,7 @@ pub fn reduced_system(
     rec: &mut Recursion,
     elim: &Elimination,
 ) -> (Vec<Vec<Id>>, Vec<Id>) {
-    let cols: Vec<Vec<Id>> = elim
-        .free_vars
-        .iter()
-        .map(|&j| {
-            let one = ctx.one();
-            let tag = format!("e{}", rec.names[j]);
-            rec.substitute(ctx, pb, elim, &[(j, one)], None, &tag)
-        })
-        .collect();
+    let cols = basis_columns(ctx, pb, rec, elim);
     let k = cols.len();
     let gcols: Vec<Vec<Id>> = cols
         .iter()
@@ -501,18 +511,10 @@ impl<'a> RecursiveSolver<'a> {
             let dim = elim.free_vars.len() + elim.remaining.len();
             let (cols, factor) = match self.shared {
                 // the columns only: the helper holds the factorisation
-                Some(shared) => {
-                    let cols = elim
-                        .free_vars
-                        .iter()
-                        .map(|&j| {
-                            let one = ctx.one();
-                            let tag = format!("e{}", rec.names[j]);
-                            rec.substitute(ctx, pb, elim, &[(j, one)], None, &tag)
-                        })
-                        .collect();
-                    (cols, shared.factorisation(ctx, pb))
-                }
+                Some(shared) => (
+                    basis_columns(ctx, pb, rec, elim),
+                    shared.factorisation(ctx, pb),
+                ),
                 None => {
                     let (cols, entries) = reduced_system(ctx, pb, rec, elim);
                     let f = Factorisation::new(

@@ -140,10 +140,8 @@ fn the_recursive_right_hand_side_grows_linearly_and_is_chosen_for_long_chains() 
 /// `option projection = recursive;` in the spec language asks for the route.
 #[test]
 fn the_spec_option_asks_for_the_recursive_route() {
-    let src = nhpid_spec::ntrailer::spec(2).replace(
-        "    gains",
-        "    option projection = recursive;\n    gains",
-    );
+    let src = nhpid_spec::ntrailer::spec(2)
+        .replace("    gains", "    option projection = recursive;\n    gains");
     assert!(src.contains("option projection = recursive;"));
     let m = model(&load_src(&src), None);
     assert_eq!(m.route(), RouteKind::Recursive);
