@@ -21,17 +21,40 @@ pub struct ActuationReport {
     pub warnings: Vec<Diagnostic>,
 }
 
-/// Relative size below which a singular value counts as zero.
-const RANK_TOL: f64 = 1e-9;
+/// Relative size below which an eigenvalue of a Gram matrix `MᵀM` counts as zero: a singular
+/// value of `M` below `10⁻⁶` of the largest. (The Gram matrix resolves singular values only to
+/// about `√ε ≈ 10⁻⁸` of the largest: its null eigenvalues come out as round-off near
+/// `ε·λ_max`, so a threshold below that would call an unreached direction reached.)
+const GRAM_TOL: f64 = 1e-12;
 
-/// Orthonormal basis (columns) of the eigenvectors of the symmetric `s` whose eigenvalues are
-/// at most `tol`, and the count of the others.
-fn small_eigenspace(s: DMatrix<f64>, tol: f64) -> (DMatrix<f64>, usize) {
+/// Orthonormal basis (columns) of the eigenvectors of the symmetric positive semi-definite `s`
+/// whose eigenvalues are at most `rel` times the largest, and the count of the others. The
+/// tolerance is relative: the computed null eigenvalues of a Gram matrix are round-off of the
+/// size of `ε·λ_max`, not zero.
+fn small_eigenspace(s: DMatrix<f64>, rel: f64) -> (DMatrix<f64>, usize) {
     let n = s.nrows();
+    if n == 0 {
+        return (DMatrix::zeros(0, 0), 0);
+    }
     let eig = SymmetricEigen::new((&s + s.transpose()) * 0.5);
-    let small: Vec<usize> = (0..n).filter(|&i| eig.eigenvalues[i] <= tol).collect();
+    let top = eig.eigenvalues.iter().fold(0.0f64, |m, &x| m.max(x));
+    let small: Vec<usize> = (0..n)
+        .filter(|&i| eig.eigenvalues[i] <= rel * top || top == 0.0)
+        .collect();
     let basis = DMatrix::from_fn(n, small.len(), |r, c| eig.eigenvectors[(r, small[c])]);
     (basis, n - small.len())
+}
+
+/// The eigenvectors of the `count` smallest eigenvalues of the symmetric `s`, as columns.
+fn smallest_eigenvectors(s: DMatrix<f64>, count: usize) -> DMatrix<f64> {
+    let n = s.nrows();
+    if n == 0 || count == 0 {
+        return DMatrix::zeros(n, 0);
+    }
+    let eig = SymmetricEigen::new((&s + s.transpose()) * 0.5);
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
+    DMatrix::from_fn(n, count, |r, c| eig.eigenvectors[(r, order[c])])
 }
 
 /// `(dx: 0.707, dy: -0.707, ...)`, the largest entry made positive.
@@ -98,14 +121,14 @@ pub fn check(
             .with_note(&format!("at {at}"));
             return Err(vec![located(d)]);
         }
-        // D = ker A: the null eigenspace of AᵀA (all of R^n without constraints).
-        let ascale = a.amax().max(1.0);
-        let (w, _) = small_eigenspace(a.transpose() * &a, 1e-20 * ascale * ascale);
+        // D = ker A: the eigenvectors of the n − m smallest eigenvalues of AᵀA (all of R^n
+        // without constraints). The rank check before this one established rank A = m; a
+        // threshold on the null eigenvalues would have to beat their round-off.
+        let n = a.ncols();
+        let w = smallest_eigenvectors(a.transpose() * &a, n - a.nrows().min(n));
         let dim_d = w.ncols();
         let bw = &b * &w;
-        let bscale = b.amax().max(1e-300);
-        let tol = (RANK_TOL * bscale).powi(2);
-        let (unreached, rank) = small_eigenspace(bw.transpose() * &bw, tol);
+        let (unreached, rank) = small_eigenspace(bw.transpose() * &bw, GRAM_TOL);
         let dirs: Vec<String> = (0..unreached.ncols())
             .map(|c| {
                 let wv = &w * unreached.column(c);

@@ -229,9 +229,16 @@ impl Model {
         // of the spec's `let`s (built last, so the other routes' symbols keep their numbers).
         let recursive = match (&elimination, &tracking) {
             (Some(e), None) if allowed(RouteKind::Recursive) => {
-                geometry.lets =
-                    crate::let_rates::LetRates::try_new(&mut ctx, system, &syms, &frame)
-                        .map_err(|e| vec![e.to_diagnostic()])?;
+                let lets = crate::let_rates::LetRates::try_new(&mut ctx, system, &syms, &frame);
+                // the same items were lowered for the matrices already, so a lowering error
+                // here is unexpected; it is reported only when the route is asked for
+                geometry.lets = match lets {
+                    Ok(lets) => lets,
+                    Err(err) if requested == Some(RouteKind::Recursive) => {
+                        return Err(vec![err.to_diagnostic()]);
+                    }
+                    Err(_) => None,
+                };
                 geometry.lets.as_ref().map(|_| e.clone())
             }
             _ => None,
@@ -242,7 +249,7 @@ impl Model {
             } else if elimination.is_none() {
                 "no constraint has a coefficient that is a nonzero constant (or a parameter) on a velocity"
             } else {
-                "its `let`s give the kinetic energy no structure to recurse through: the route needs a `kinetic` energy on `R`/`S1` factors that takes the rate `dot(L)` of a `let` `L`"
+                "its `let`s give the system no structure to recurse through: the route needs a `kinetic` energy on `R`/`S1` factors, quadratic over the rates of the spec's `let`s, with the rate `dot(L)` of a `let` `L` in it or in a constraint"
             };
             let d = Diagnostic::error(nhpid_spec::codes::RECURSIVE_ROUTE_UNAVAILABLE, "the recursive projection route is not available for this system", system.name_span)
                 .with_note(why)

@@ -11,9 +11,10 @@
 //! - `A u`: each one-form is a short linear form in `y`;
 //! - derivatives along the configuration (`(D_v G) w`, `(X_v A) w`) by forward mode through the
 //!   plan's auxiliaries (each auxiliary's tangent is one more auxiliary), and `∇_q(vᵀ G w)` by
-//!   reverse mode (adjoints accumulated over the auxiliaries in reverse order); then
-//!   `Γ(v, w) = ½((D_v G) w + (D_w G) v − ∇_q(vᵀ G w))` (the coordinate frame's lowered
-//!   Christoffel symbols contracted, never formed);
+//!   reverse mode through the rates, whose adjoints are those the reverse passes of `G v` and
+//!   `G w` already made; then `Γ(v, w) = ½((D_v G) w + (D_w G) v − ∇_q(vᵀ G w))` (the
+//!   coordinate frame's lowered Christoffel symbols contracted, never formed). `v`, `w` are held
+//!   fixed along the configuration: inputs, or values the plan made opaque (`z_p`);
 //! - the elimination of the constant-pivot rows ([`Elimination`]) as forward substitution with
 //!   these operators: the basis columns `E` and the particular solution `F h` in `O(N)` each.
 //!
@@ -36,9 +37,8 @@ pub struct Recursion<'a> {
     coord_index: HashMap<Id, usize>,
     /// The frame velocities' names, for the eliminated velocities' labels.
     names: &'a [String],
-    /// The auxiliaries made here: symbol → (value, label), and their creation order.
+    /// The auxiliaries made here: symbol → (value, label).
     defs: HashMap<Id, (Id, String)>,
-    order: Vec<Id>,
     /// `W^u_l` by `(l, u restricted to what W_l reads)`.
     instances: HashMap<(usize, Vec<Id>), Id>,
     /// Directions `q̇` of the tangents, with their tags.
@@ -56,7 +56,6 @@ impl<'a> Recursion<'a> {
             coord_index: lr.coords.iter().enumerate().map(|(k, &s)| (s, k)).collect(),
             names: &lr.names,
             defs: HashMap::default(),
-            order: Vec::new(),
             instances: HashMap::default(),
             directions: Vec::new(),
             tangents: HashMap::default(),
@@ -71,7 +70,6 @@ impl<'a> Recursion<'a> {
         }
         let s = pb.compute(ctx, label, &[e])[0];
         self.defs.insert(s, (e, label.to_string()));
-        self.order.push(s);
         s
     }
 
@@ -227,6 +225,19 @@ impl<'a> Recursion<'a> {
         ctx.add(&terms)
     }
 
+    /// The vectors of `Γ` and `X_v A` are held fixed along the configuration (the formulas
+    /// differentiate `G` and `A` only): none of their entries may read an auxiliary made here
+    /// (a basis column or a particular solution depends on `q`). A caller with such a vector
+    /// binds it first (`PlanBuilder::compute`, as the controller step does with `z_p`).
+    fn assert_held_fixed(&self, ctx: &Ctx, vectors: &[&[Id]]) {
+        for &e in vectors.iter().flat_map(|v| v.iter()) {
+            assert!(
+                ctx.symbols_in(e).iter().all(|s| !self.defs.contains_key(s)),
+                "the vectors of Γ and X_v A are held fixed along the configuration"
+            );
+        }
+    }
+
     /// The index of the direction `q̇ = dq` of tangents (`tag` names them), registered once.
     fn direction(&mut self, dq: &[Id], tag: &str) -> usize {
         if let Some(d) = self.directions.iter().position(|(x, _)| x == dq) {
@@ -334,6 +345,7 @@ impl<'a> Recursion<'a> {
         (v, tv): (&[Id], &str),
         (w, tw): (&[Id], &str),
     ) -> Vec<Id> {
+        self.assert_held_fixed(ctx, &[v, w]);
         let (gv, adj_v) = self.metric_with_adjoints(ctx, pb, v, tv);
         let (gw, adj_w) = self.metric_with_adjoints(ctx, pb, w, tw);
         let dv = self.direction(v, tv);
@@ -369,6 +381,7 @@ impl<'a> Recursion<'a> {
         (v, tv): (&[Id], &str),
         (w, tag): (&[Id], &str),
     ) -> Vec<Id> {
+        self.assert_held_fixed(ctx, &[v, w]);
         let dir = self.direction(v, tv);
         (0..self.lr.constraints.len())
             .map(|i| {

@@ -68,7 +68,7 @@ impl ReferenceMotion {
                 (FactorKind::SO3 | FactorKind::SE3, ReferenceValue::Form(args))
                     if args
                         .iter()
-                        .all(|a| matches!(a, Expr::Num(x) if x.is_zero())) =>
+                        .all(|a| matches!(a.without_lets(), Expr::Num(x) if x.is_zero())) =>
                 {
                     // a rotation left at the identity (the unset default): constant, so its
                     // motion needs no exponential

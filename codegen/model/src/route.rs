@@ -26,7 +26,7 @@ pub enum RouteKind {
     /// `k × k` reduced metric `SᵀGS` solved in closed form ([`crate::nullspace`]).
     NullSpace,
     /// The reduced route's elimination with `G`, `A` and their derivatives applied through the
-    /// rates of the spec's `let`s ([`crate::recursion`]) in the right-hand side.
+    /// rates of the spec's `let`s ([`crate::recursion`]) wherever a block solves on the route.
     Recursive,
 }
 
@@ -72,7 +72,7 @@ impl RouteKind {
 impl std::str::FromStr for RouteKind {
     type Err = String;
 
-    /// `closed`, `kkt`, `reduced` or `nullspace`.
+    /// `closed`, `kkt`, `reduced`, `nullspace` or `recursive`.
     fn from_str(s: &str) -> Result<RouteKind, String> {
         RouteKind::ALL
             .into_iter()
@@ -93,8 +93,9 @@ pub enum Route {
     Kkt,
     Reduced(Elimination),
     NullSpace(Basis),
-    /// The reduced elimination; the right-hand side applies the operators by recursion, every
-    /// other block is built as on [`Route::Reduced`].
+    /// The reduced elimination; the blocks that solve on the route's solver apply the operators
+    /// by recursion ([`Solver::Recursive`]), those that need multipliers or whole matrices are
+    /// built as on [`Route::Reduced`].
     Recursive(Elimination),
 }
 

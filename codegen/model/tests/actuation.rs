@@ -279,3 +279,30 @@ fn the_controller_step_projects_z_and_keeps_z_next_in_d_to_first_order() {
         }
     }
 }
+
+/// A system whose constraint matrix is far from unit scale in places (round-off in `AᵀA`'s null
+/// eigenvalues above an absolute tolerance) used to find `D = {0}` and panic in the eigen
+/// decomposition of an empty matrix; `D` has the dimension `n − m` the rank check established.
+#[test]
+fn the_actuation_check_finds_d_whatever_the_round_off() {
+    let src = "system Chain {
+    space x: R, y: R, a: S1, b: S1;
+    param l = 0.7, m = 1.3, J = 0.2;
+    let px = x + l * cos(a);
+    let py = y + l * sin(a);
+    let qx = px + l * cos(b) * (1 + 0.1 * sin(a));
+    let qy = py + l * sin(b);
+    kinetic 0.5 * m * (dot(px)^2 + dot(py)^2) + 0.5 * J * db^2 + 0.5 * m * (dot(qx)^2 + dot(qy)^2) + 0.5 * dx^2 + 0.1 * da^2;
+    constraint dot(qx) * sin(b) - dot(qy) * cos(b);
+    constraint dy - 0.5 * dot(px);
+    input u2 = da;
+    input u3 = db;
+    morse 0.5 * (x^2 + y^2) + (1 - cos(a)) + (1 - cos(b));
+    gains kp = 4, kd = 2, ki = 0.3;
+}";
+    let sys = nhpid_spec::load(src).unwrap().system;
+    match nhpid_model::Model::new(&sys, &Default::default()) {
+        Ok(m) => assert_eq!(m.dim(), 4),
+        Err(d) => panic!("{d:?}"),
+    }
+}

@@ -102,39 +102,39 @@ fn forcing_the_recursive_route_without_a_structure_is_an_error() {
 }
 
 /// The closed loop's counted flops on the recursive route grow linearly in the number of
-/// trailers (the matrix routes grow as N²): doubling N from 6 to 12 at most doubles the cost
-/// plus a constant, and `auto` takes the route from N = 5 on.
+/// trailers: from N = 6 to 12 to 24 the increments are in the ratio 2 of the trailers added
+/// (a quadratic cost gives 4; the reduced route's is near 4).
 #[test]
-fn the_recursive_right_hand_side_grows_linearly_and_is_chosen_for_long_chains() {
-    let flops = |n: usize| {
-        let sys = load_src(&nhpid_spec::ntrailer::spec(n));
-        let m = model(&sys, None);
-        let cost = |r: RouteKind| {
-            m.route_costs()
-                .iter()
-                .find(|c| c.route == r)
-                .map(|c| c.program_flops)
-                .unwrap_or_else(|| panic!("N = {n}: no {r:?} candidate: {:?}", m.route_costs()))
-        };
-        if n >= 5 {
-            assert_eq!(
-                m.route(),
-                RouteKind::Recursive,
-                "N = {n}: {:?}",
-                m.route_costs()
-            );
-        }
-        (cost(RouteKind::Recursive), cost(RouteKind::Reduced))
+fn the_recursive_right_hand_side_grows_linearly() {
+    let flops = |n: usize, route: RouteKind| {
+        let m = model(&load_src(&nhpid_spec::ntrailer::spec(n)), Some(route));
+        m.route_costs()[0].program_flops as f64
     };
-    let (r6, m6) = flops(6);
-    let (r12, m12) = flops(12);
-    // linear: r12 − r6 = 6 trailers' worth, and r6 itself holds 6 of them plus the car
-    assert!(r12 - r6 <= r6, "recursive 6 → 12: {r6} → {r12}");
+    let ratio = |route| {
+        let (a, b, c) = (flops(6, route), flops(12, route), flops(24, route));
+        (c - b) / (b - a)
+    };
+    let (rec, red) = (ratio(RouteKind::Recursive), ratio(RouteKind::Reduced));
     assert!(
-        m12 - m6 > m6,
-        "the reduced route grows faster than linearly: {m6} → {m12}"
+        (1.8..2.3).contains(&rec),
+        "recursive: increments ratio {rec}"
     );
-    assert!(r12 < m12, "N = 12: recursive {r12}, reduced {m12}");
+    assert!(red > 3.0, "reduced: increments ratio {red}");
+}
+
+/// `auto` takes the recursive route from N = 3 trailers on; N = 1 and 2 keep the null-space
+/// route, whose basis is cheaper for a chain that short.
+#[test]
+fn auto_takes_the_recursive_route_from_three_trailers_on() {
+    for n in 1..=6 {
+        let m = model(&load_src(&nhpid_spec::ntrailer::spec(n)), None);
+        let want = if n >= 3 {
+            RouteKind::Recursive
+        } else {
+            RouteKind::NullSpace
+        };
+        assert_eq!(m.route(), want, "N = {n}: {:?}", m.route_costs());
+    }
 }
 
 /// `option projection = recursive;` in the spec language asks for the route.

@@ -93,13 +93,14 @@ fn assert_shared(what: &str, m: &Model) {
 
 #[test]
 fn the_numeric_routes_factorise_once_for_every_block_but_rhs() {
-    for (spec, route) in [
-        ("spherical_robot.nhpid", RouteKind::Reduced),
-        ("ntrailer/ntrailer_3.nhpid", RouteKind::Reduced),
-        ("ntrailer/ntrailer_3.nhpid", RouteKind::Recursive),
-        ("ntrailer/ntrailer_1.nhpid", RouteKind::NullSpace),
+    // (spec, route, whether `auto` picks it; else it is forced)
+    for (spec, route, auto) in [
+        ("spherical_robot.nhpid", RouteKind::Reduced, true),
+        ("ntrailer/ntrailer_3.nhpid", RouteKind::Reduced, false),
+        ("ntrailer/ntrailer_3.nhpid", RouteKind::Recursive, true),
+        ("ntrailer/ntrailer_1.nhpid", RouteKind::NullSpace, true),
     ] {
-        let m = model(&load(spec), Some(route));
+        let m = model(&load(spec), (!auto).then_some(route));
         assert_eq!(m.route(), route, "{spec}");
         assert_shared(spec, &m);
         // Straight-line entries only: the helper cannot fail (its callers check their results).

@@ -50,7 +50,7 @@ pub fn degree(e: &Expr) -> Deg {
                 BinOp::Div if db.has_velocity() => Deg::NonPoly("a velocity in a denominator"),
                 BinOp::Div => da,
                 BinOp::Pow if db.has_velocity() => Deg::NonPoly("a velocity in an exponent"),
-                BinOp::Pow => match (da, &**b) {
+                BinOp::Pow => match (da, b.without_lets()) {
                     (Deg::NonPoly(w), _) => Deg::NonPoly(w),
                     (d, _) if !d.has_velocity() => Deg::Poly(0, 0),
                     (Deg::Poly(a0, a1), Expr::Num(k))

@@ -356,6 +356,14 @@ pub enum Expr {
 }
 
 impl Expr {
+    /// The expression under any [`Expr::Let`] wrappers (a `let` of a `let` of `2` is `2`).
+    pub fn without_lets(&self) -> &Expr {
+        match self {
+            Expr::Let(_, body) => body.without_lets(),
+            e => e,
+        }
+    }
+
     /// The expression with every [`Expr::Let`] replaced by its body.
     pub fn inlined(&self) -> Expr {
         match self {

@@ -132,7 +132,7 @@ pub const OPTIONS: &[OptionInfo] = &[
     OptionInfo {
         name: "projection",
         values: &["auto", "closed", "kkt", "reduced", "nullspace", "recursive"],
-        description: "how the geometry computes projections: closed-form symbolic, a numeric KKT solve, symbolic elimination of constant-pivot constraints then a small KKT solve, a symbolic basis of D with the small metric on it, or its own choice",
+        description: "how the geometry computes projections: closed-form symbolic, a numeric KKT solve, symbolic elimination of constant-pivot constraints then a small KKT solve, a symbolic basis of D with the small metric on it, the constant-pivot elimination applied through the rates of the spec's lets by recursion (time linear in a chain's length), or its own choice",
     },
     OptionInfo {
         name: "compensate_potential",

@@ -152,6 +152,7 @@ fn options_reach_the_system() {
         ("kkt", nhpid_spec::ProjectionRoute::Kkt),
         ("reduced", nhpid_spec::ProjectionRoute::Reduced),
         ("nullspace", nhpid_spec::ProjectionRoute::NullSpace),
+        ("recursive", nhpid_spec::ProjectionRoute::Recursive),
     ] {
         let src = base.replace(
             "    gains",

@@ -89,7 +89,8 @@ impl Cx {
                     .collect::<Option<_>>()?;
                 for i in 0..n {
                     for j in i + 1..n {
-                        if entries[i][j] != entries[j][i] {
+                        // structurally, with `let`s seen through (`let c = …; [[1, c], [c', 1]]`)
+                        if entries[i][j].inlined() != entries[j][i].inlined() {
                             self.err(
                                 Diagnostic::error(codes::METRIC_ASYMMETRIC, "the metric is not symmetric", rows[i].0[j].span)
                                     .with_label(&format!("entry [{i}][{j}]"))
