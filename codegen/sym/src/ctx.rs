@@ -1,7 +1,8 @@
 //! The arena, hash-consing and construction-time canonicalisation.
 
+use crate::collect::Collect;
 use crate::hash::HashMap;
-
+use crate::intern::{Interner, Key};
 use crate::node::NodeData;
 use crate::{Func, Id, Node, Rational, SymError, SymbolKind};
 
@@ -34,8 +35,13 @@ pub struct Ctx {
     pub(crate) nodes: Vec<NodeData>,
     pub(crate) hashes: Vec<u64>,
     pub(crate) has_sym: Vec<bool>,
-    intern: HashMap<NodeData, Id>,
+    intern: Interner,
     symbols: HashMap<Box<str>, Id>,
+    /// Scratch accumulators of [`Ctx::add`] and [`Ctx::mul`], reused so that building a node
+    /// allocates nothing but the node (a pool, since `mul` can recurse through `pow`).
+    scratch: Vec<Collect>,
+    /// Scratch id buffers, pooled likewise.
+    id_scratch: Vec<Vec<Id>>,
     pub(crate) diff_memo: HashMap<(Id, Id), Id>,
     pub(crate) simp_memo: HashMap<Id, Id>,
     /// [`Ctx::factor_common`] results (nodes are immutable, so they never go stale).
@@ -57,8 +63,10 @@ impl Ctx {
             nodes: Vec::new(),
             hashes: Vec::new(),
             has_sym: Vec::new(),
-            intern: HashMap::default(),
+            intern: Interner::default(),
             symbols: HashMap::default(),
+            scratch: Vec::new(),
+            id_scratch: Vec::new(),
             diff_memo: HashMap::default(),
             simp_memo: HashMap::default(),
             factor_memo: HashMap::default(),
@@ -72,9 +80,25 @@ impl Ctx {
     }
 
     fn intern(&mut self, d: NodeData) -> Id {
-        if let Some(&id) = self.intern.get(&d) {
-            return id;
+        let key = Key::of(&d);
+        let h = key.hash();
+        match self.intern.find(&self.nodes, key, h) {
+            Some(id) => id,
+            None => self.push(d, h),
         }
+    }
+
+    /// [`Ctx::intern`] of a borrowed key: allocates only when the node is new.
+    fn intern_key(&mut self, key: Key<'_>) -> Id {
+        let h = key.hash();
+        match self.intern.find(&self.nodes, key, h) {
+            Some(id) => id,
+            None => self.push(key.to_data(), h),
+        }
+    }
+
+    /// Appends a node known not to be interned (`h` its table hash).
+    fn push(&mut self, d: NodeData, h: u64) -> Id {
         let hash = self.hash_data(&d);
         let has_sym = match &d {
             NodeData::Num(_) => false,
@@ -84,11 +108,32 @@ impl Ctx {
             NodeData::Func(_, a) => self.has_sym[a.index()],
         };
         let id = Id(u32::try_from(self.nodes.len()).expect("more than 2^32 nodes"));
-        self.nodes.push(d.clone());
+        self.nodes.push(d);
         self.hashes.push(hash);
         self.has_sym.push(has_sym);
-        self.intern.insert(d, id);
+        self.intern.insert(id, h);
         id
+    }
+
+    /// The canonical sum or product of `items` (already sorted, flat, at most a leading number):
+    /// interned without building an owned node when it exists.
+    fn intern_children(&mut self, sum: bool, items: &[Id]) -> Id {
+        self.intern_key(if sum {
+            Key::Add(items)
+        } else {
+            Key::Mul(items)
+        })
+    }
+
+    /// A scratch accumulator from the pool (empty).
+    fn take_collect(&mut self) -> Collect {
+        self.scratch.pop().unwrap_or_default()
+    }
+
+    /// Returns a scratch accumulator to the pool.
+    fn give_collect(&mut self, mut c: Collect) {
+        c.clear();
+        self.scratch.push(c);
     }
 
     /// Records `e` in the sticky slot (the first error wins) and returns the poison symbol.
@@ -154,14 +199,17 @@ impl Ctx {
             && let NodeData::Num(c) = self.data(f[0])
         {
             let c = *c;
-            let rest: Vec<Id> = f[1..].to_vec();
-            let r = if rest.len() == 1 {
-                rest[0]
-            } else {
-                // Already canonical: sorted, flat, no number.
-                self.intern(NodeData::Mul(rest.into()))
-            };
-            return (c, r);
+            if f.len() == 2 {
+                return (c, f[1]);
+            }
+            // Already canonical: sorted, flat, no number.
+            let key = Key::Mul(&f[1..]);
+            let h = key.hash();
+            if let Some(r) = self.intern.find(&self.nodes, key, h) {
+                return (c, r);
+            }
+            let data = key.to_data();
+            return (c, self.push(data, h));
         }
         (Rational::ONE, e)
     }
@@ -172,61 +220,89 @@ impl Ctx {
             return rest;
         }
         let c_id = self.num(c);
-        let mut f = vec![c_id];
+        let mut f = self.take_ids();
+        f.push(c_id);
         match self.data(rest) {
             NodeData::Mul(r) => f.extend_from_slice(r),
             _ => f.push(rest),
         }
-        self.intern(NodeData::Mul(f.into()))
+        let id = self.intern_children(false, &f);
+        self.give_ids(f);
+        id
+    }
+
+    /// A scratch id buffer from the pool (empty).
+    fn take_ids(&mut self) -> Vec<Id> {
+        self.id_scratch.pop().unwrap_or_default()
+    }
+
+    /// Returns a scratch id buffer to the pool.
+    fn give_ids(&mut self, mut v: Vec<Id>) {
+        v.clear();
+        self.id_scratch.push(v);
     }
 
     /// The canonical sum of `terms` (like terms collected; empty sum is 0).
     pub fn add(&mut self, terms: &[Id]) -> Id {
+        let mut acc = self.take_collect();
+        let r = self.add_into(terms, &mut acc);
+        self.give_collect(acc);
+        r
+    }
+
+    fn add_into(&mut self, terms: &[Id], acc: &mut Collect) -> Id {
         let mut constant = Rational::ZERO;
-        let mut coeffs: HashMap<Id, Rational> = HashMap::default();
-        let mut order: Vec<Id> = Vec::new();
-        let mut stack: Vec<Id> = terms.iter().rev().copied().collect();
-        while let Some(t) = stack.pop() {
-            match self.data(t) {
-                NodeData::Num(r) => match constant.checked_add(*r) {
-                    Ok(s) => constant = s,
-                    Err(e) => return self.fail(e),
-                },
-                NodeData::Add(c) => stack.extend(c.iter().rev()),
-                _ => {
-                    let (c, rest) = self.split_coeff(t);
-                    match coeffs.get_mut(&rest) {
-                        Some(acc) => match acc.checked_add(c) {
-                            Ok(s) => *acc = s,
-                            Err(e) => return self.fail(e),
-                        },
-                        None => {
-                            coeffs.insert(rest, c);
-                            order.push(rest);
-                        }
-                    }
-                }
-            }
-        }
-        if let Err(e) = self.distribute_overlapping(&mut coeffs, &mut order, &mut constant) {
+        let collected = terms
+            .iter()
+            .try_for_each(|&t| self.collect_term(t, &mut constant, acc))
+            .and_then(|()| self.distribute_overlapping(acc, &mut constant));
+        if let Err(e) = collected {
             return self.fail(e);
         }
-        let mut out: Vec<Id> = Vec::with_capacity(order.len() + 1);
-        for rest in order {
-            let c = coeffs[&rest];
+        let mut out = self.take_ids();
+        for &(rest, c) in &acc.items {
             if !c.is_zero() {
-                out.push(self.scale_term(c, rest));
+                let t = self.scale_term(c, rest);
+                out.push(t);
             }
         }
         self.sort_canonical(&mut out);
         if !constant.is_zero() {
-            out.insert(0, self.num(constant));
+            let k = self.num(constant);
+            out.insert(0, k);
         }
-        match out.len() {
+        let id = match out.len() {
             0 => self.zero(),
             1 => out[0],
-            _ => self.intern(NodeData::Add(out.into())),
+            _ => self.intern_children(true, &out),
+        };
+        self.give_ids(out);
+        id
+    }
+
+    /// One term of a sum into `acc` (numbers into `constant`; nested sums flattened, in order).
+    fn collect_term(
+        &mut self,
+        t: Id,
+        constant: &mut Rational,
+        acc: &mut Collect,
+    ) -> Result<(), SymError> {
+        match self.data(t) {
+            NodeData::Num(r) => *constant = constant.checked_add(*r)?,
+            NodeData::Add(c) => {
+                for i in 0..c.len() {
+                    let NodeData::Add(c) = self.data(t) else {
+                        unreachable!("a sum")
+                    };
+                    self.collect_term(c[i], constant, acc)?;
+                }
+            }
+            _ => {
+                let (c, rest) = self.split_coeff(t);
+                acc.add(rest, c)?;
+            }
         }
+        Ok(())
     }
 
     /// Distributes the coefficient of a nested sum (`c·(x + y)`, a term of the sum being built)
@@ -236,16 +312,15 @@ impl Ctx {
     /// than `2x + 2y`).
     fn distribute_overlapping(
         &mut self,
-        coeffs: &mut HashMap<Id, Rational>,
-        order: &mut Vec<Id>,
+        acc: &mut Collect,
         constant: &mut Rational,
     ) -> Result<(), SymError> {
         loop {
-            let live = |coeffs: &HashMap<Id, Rational>, r: &Id| !coeffs[r].is_zero();
-            let nested: Vec<Id> = order
+            let nested: Vec<Id> = acc
+                .items
                 .iter()
-                .copied()
-                .filter(|r| live(coeffs, r) && matches!(self.data(*r), NodeData::Add(_)))
+                .filter(|(r, c)| !c.is_zero() && matches!(self.data(*r), NodeData::Add(_)))
+                .map(|&(r, _)| r)
                 .collect();
             if nested.is_empty() {
                 return Ok(());
@@ -254,7 +329,7 @@ impl Ctx {
             // sums among them, or terms of nested sums) mention each rest.
             let mut parts: Vec<Vec<(Rational, Id)>> = Vec::with_capacity(nested.len());
             let mut seen: HashMap<Id, usize> = HashMap::default();
-            for r in order.iter().filter(|r| live(coeffs, r)) {
+            for (r, _) in acc.items.iter().filter(|(_, c)| !c.is_zero()) {
                 *seen.entry(*r).or_default() += 1;
             }
             for &s in &nested {
@@ -279,26 +354,17 @@ impl Ctx {
                 return Ok(());
             };
             let s = nested[k];
-            let c = coeffs[&s];
-            coeffs.insert(s, Rational::ZERO);
-            let NodeData::Add(ts) = self.data(s).clone() else {
-                unreachable!("filtered to sums")
-            };
-            if let Some(&first) = ts.first()
+            let at = acc.position(s).expect("a nested sum is an entry");
+            let c = std::mem::replace(&mut acc.items[at].1, Rational::ZERO);
+            if let NodeData::Add(ts) = self.data(s)
+                && let Some(&first) = ts.first()
                 && let NodeData::Num(k0) = self.data(first)
             {
                 // The nested sum's constant joins the outer one.
                 *constant = constant.checked_add(c.checked_mul(*k0)?)?;
             }
             for (ci, r) in std::mem::take(&mut parts[k]) {
-                let add = c.checked_mul(ci)?;
-                match coeffs.get_mut(&r) {
-                    Some(acc) => *acc = acc.checked_add(add)?,
-                    None => {
-                        coeffs.insert(r, add);
-                        order.push(r);
-                    }
-                }
+                acc.add(r, c.checked_mul(ci)?)?;
             }
         }
     }
@@ -322,44 +388,25 @@ impl Ctx {
 
     /// The canonical product of `factors` (powers of equal bases merged; empty product is 1).
     pub fn mul(&mut self, factors: &[Id]) -> Id {
+        let mut acc = self.take_collect();
+        let r = self.mul_into(factors, &mut acc);
+        self.give_collect(acc);
+        r
+    }
+
+    fn mul_into(&mut self, factors: &[Id], acc: &mut Collect) -> Id {
         let mut coeff = Rational::ONE;
-        let mut exps: HashMap<Id, Rational> = HashMap::default();
-        let mut order: Vec<Id> = Vec::new();
-        let mut stack: Vec<Id> = factors.iter().rev().copied().collect();
-        while let Some(f) = stack.pop() {
-            let (base, e) = match self.data(f) {
-                NodeData::Num(r) => {
-                    if r.is_zero() {
-                        return self.zero();
-                    }
-                    match coeff.checked_mul(*r) {
-                        Ok(p) => coeff = p,
-                        Err(e) => return self.fail(e),
-                    }
-                    continue;
-                }
-                NodeData::Mul(c) => {
-                    stack.extend(c.iter().rev());
-                    continue;
-                }
-                NodeData::Pow(b, e) => (*b, *e),
-                _ => (f, Rational::ONE),
-            };
-            match exps.get_mut(&base) {
-                Some(acc) => match acc.checked_add(e) {
-                    Ok(s) => *acc = s,
-                    Err(e) => return self.fail(e),
-                },
-                None => {
-                    exps.insert(base, e);
-                    order.push(base);
-                }
-            }
+        match factors
+            .iter()
+            .try_for_each(|&f| self.collect_factor(f, &mut coeff, acc))
+        {
+            Ok(()) => {}
+            Err(None) => return self.zero(),
+            Err(Some(e)) => return self.fail(e),
         }
-        let mut out: Vec<Id> = Vec::with_capacity(order.len() + 1);
+        let mut out = self.take_ids();
         let mut again = false;
-        for base in order {
-            let e = exps[&base];
+        for &(base, e) in &acc.items {
             if e.is_zero() {
                 continue;
             }
@@ -367,7 +414,10 @@ impl Ctx {
             match self.data(p) {
                 NodeData::Num(r) => match coeff.checked_mul(*r) {
                     Ok(c) => coeff = c,
-                    Err(e) => return self.fail(e),
+                    Err(e) => {
+                        self.give_ids(out);
+                        return self.fail(e);
+                    }
                 },
                 // A power that distributed or split (e.g. `(x^(1/2)*y)^2`) may now merge with
                 // other factors: go round once more.
@@ -378,23 +428,53 @@ impl Ctx {
                 _ => out.push(p),
             }
         }
-        if coeff.is_zero() {
-            return self.zero();
-        }
-        if again {
+        let id = if coeff.is_zero() {
+            self.zero()
+        } else if again {
             let c = self.num(coeff);
             out.push(c);
-            return self.mul(&out);
-        }
-        self.sort_canonical(&mut out);
-        if !coeff.is_one() {
-            out.insert(0, self.num(coeff));
-        }
-        match out.len() {
-            0 => self.one(),
-            1 => out[0],
-            _ => self.intern(NodeData::Mul(out.into())),
-        }
+            self.mul(&out)
+        } else {
+            self.sort_canonical(&mut out);
+            if !coeff.is_one() {
+                let c = self.num(coeff);
+                out.insert(0, c);
+            }
+            match out.len() {
+                0 => self.one(),
+                1 => out[0],
+                _ => self.intern_children(false, &out),
+            }
+        };
+        self.give_ids(out);
+        id
+    }
+
+    /// One factor of a product into `acc` (numbers into `coeff`; nested products flattened, in
+    /// order). `Err(None)`: a zero factor, the product is 0.
+    fn collect_factor(
+        &self,
+        f: Id,
+        coeff: &mut Rational,
+        acc: &mut Collect,
+    ) -> Result<(), Option<SymError>> {
+        let (base, e) = match self.data(f) {
+            NodeData::Num(r) => {
+                if r.is_zero() {
+                    return Err(None);
+                }
+                *coeff = coeff.checked_mul(*r).map_err(Some)?;
+                return Ok(());
+            }
+            NodeData::Mul(c) => {
+                return c
+                    .iter()
+                    .try_for_each(|&g| self.collect_factor(g, coeff, acc));
+            }
+            NodeData::Pow(b, e) => (*b, *e),
+            _ => (f, Rational::ONE),
+        };
+        acc.add(base, e).map_err(Some)
     }
 
     /// `a * b`.
@@ -423,17 +503,26 @@ impl Ctx {
         if exp.is_one() {
             return base;
         }
-        match self.data(base).clone() {
-            NodeData::Num(r) => self.pow_num(r, exp),
-            NodeData::Pow(b, a) if exp.is_integer() || !a.is_integer() => {
+        match self.data(base) {
+            &NodeData::Num(r) => self.pow_num(r, exp),
+            &NodeData::Pow(b, a) if exp.is_integer() || !a.is_integer() => {
                 match a.checked_mul(exp) {
                     Ok(e) => self.pow(b, e),
                     Err(e) => self.fail(e),
                 }
             }
             NodeData::Mul(f) if exp.is_integer() => {
-                let parts: Vec<Id> = f.iter().map(|&x| self.pow(x, exp)).collect();
-                self.mul(&parts)
+                let mut parts = self.id_scratch.pop().unwrap_or_default();
+                let NodeData::Mul(f) = &self.nodes[base.index()] else {
+                    unreachable!("a product")
+                };
+                parts.extend_from_slice(f);
+                for p in parts.iter_mut() {
+                    *p = self.pow(*p, exp);
+                }
+                let r = self.mul(&parts);
+                self.give_ids(parts);
+                r
             }
             _ => self.intern(NodeData::Pow(base, exp)),
         }
@@ -493,7 +582,7 @@ impl Ctx {
         {
             return f;
         }
-        self.intern(NodeData::Mul(vec![c, f].into()))
+        self.intern_children(false, &[c, f])
     }
 
     /// `base^exp` where `exp` must be a constant expression, else

@@ -42,6 +42,7 @@
 //! assert!((out[1] + 4.0 * 0.6f64.sin()).abs() < 1e-12);
 //! ```
 
+mod collect;
 mod ctx;
 mod diff;
 mod display;
@@ -49,6 +50,7 @@ mod error;
 mod factor;
 mod flops;
 mod hash;
+mod intern;
 mod node;
 mod order;
 mod poly;
