@@ -46,6 +46,8 @@ pub struct Ctx {
     pub(crate) simp_memo: HashMap<Id, Id>,
     /// [`Ctx::factor_common`] results (nodes are immutable, so they never go stale).
     pub(crate) factor_memo: HashMap<Id, Id>,
+    /// The factored form of each sum's terms ([`Ctx::factor_common`]'s inner step).
+    pub(crate) factor_sum_memo: HashMap<Id, Id>,
     pub(crate) simp_state: crate::simplify::SimpState,
     error: Option<SymError>,
 }
@@ -70,6 +72,7 @@ impl Ctx {
             diff_memo: HashMap::default(),
             simp_memo: HashMap::default(),
             factor_memo: HashMap::default(),
+            factor_sum_memo: HashMap::default(),
             simp_state: Default::default(),
             error: None,
         }
@@ -126,12 +129,12 @@ impl Ctx {
     }
 
     /// A scratch accumulator from the pool (empty).
-    fn take_collect(&mut self) -> Collect {
+    pub(crate) fn take_collect(&mut self) -> Collect {
         self.scratch.pop().unwrap_or_default()
     }
 
     /// Returns a scratch accumulator to the pool.
-    fn give_collect(&mut self, mut c: Collect) {
+    pub(crate) fn give_collect(&mut self, mut c: Collect) {
         c.clear();
         self.scratch.push(c);
     }
@@ -232,12 +235,12 @@ impl Ctx {
     }
 
     /// A scratch id buffer from the pool (empty).
-    fn take_ids(&mut self) -> Vec<Id> {
+    pub(crate) fn take_ids(&mut self) -> Vec<Id> {
         self.id_scratch.pop().unwrap_or_default()
     }
 
     /// Returns a scratch id buffer to the pool.
-    fn give_ids(&mut self, mut v: Vec<Id>) {
+    pub(crate) fn give_ids(&mut self, mut v: Vec<Id>) {
         v.clear();
         self.id_scratch.push(v);
     }

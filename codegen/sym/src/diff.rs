@@ -39,26 +39,44 @@ impl Ctx {
         if let Some(&d) = self.diff_memo.get(&(e, s)) {
             return d;
         }
-        let d = match self.data(e).clone() {
+        let d = match *self.data(e) {
             NodeData::Num(_) | NodeData::Sym(..) => self.zero(),
-            NodeData::Add(t) => {
-                let ds: Vec<Id> = t.iter().map(|&x| self.diff_rec(x, s)).collect();
-                self.add(&ds)
+            NodeData::Add(_) => {
+                let mut ds = self.take_ids();
+                if let NodeData::Add(t) = self.data(e) {
+                    ds.extend_from_slice(t);
+                }
+                for x in ds.iter_mut() {
+                    *x = self.diff_rec(*x, s);
+                }
+                let r = self.add(&ds);
+                self.give_ids(ds);
+                r
             }
-            NodeData::Mul(f) => {
-                let mut terms = Vec::new();
+            NodeData::Mul(_) => {
+                let mut f = self.take_ids();
+                if let NodeData::Mul(c) = self.data(e) {
+                    f.extend_from_slice(c);
+                }
+                let mut terms = self.take_ids();
+                let mut parts = self.take_ids();
                 for i in 0..f.len() {
                     let di = self.diff_rec(f[i], s);
                     if self.is_zero_num(di) {
                         continue;
                     }
-                    let mut parts: Vec<Id> = Vec::with_capacity(f.len());
+                    parts.clear();
                     parts.extend(f[..i].iter().copied());
                     parts.extend(f[i + 1..].iter().copied());
                     parts.push(di);
-                    terms.push(self.mul(&parts));
+                    let t = self.mul(&parts);
+                    terms.push(t);
                 }
-                self.add(&terms)
+                let r = self.add(&terms);
+                self.give_ids(parts);
+                self.give_ids(terms);
+                self.give_ids(f);
+                r
             }
             NodeData::Pow(b, ex) => {
                 let db = self.diff_rec(b, s);

@@ -7,13 +7,11 @@
 //! sum and the rest are factored again. Each extraction saves one multiplication per extra term;
 //! construction never expands products of sums, so the factored form survives.
 
-use crate::hash::HashMap;
-
 /// A bound on [`Ctx::factor_common`]'s passes (each saves a multiplication, so it ends anyway;
 /// the shipped systems reach the fixed point in two or three).
 const MAX_PASSES: usize = 8;
 use crate::node::NodeData;
-use crate::{Ctx, Id};
+use crate::{Ctx, Id, Rational};
 
 impl Ctx {
     /// `e` with common factors pulled out of every sum (see the module docs).
@@ -51,16 +49,22 @@ impl Ctx {
         if let Some(&r) = self.factor_memo.get(&e) {
             return r;
         }
-        let r = match self.data(e).clone() {
+        let r = match self.data(e) {
             NodeData::Num(_) | NodeData::Sym(..) => e,
-            NodeData::Add(ts) => {
-                let new: Vec<Id> = ts.iter().map(|&t| self.factor_pass(t)).collect();
-                let mut r = self.factor_sum(new);
+            NodeData::Add(_) => {
+                let new = self.factor_children(e);
+                let same = matches!(self.data(e), NodeData::Add(ts) if ts[..] == new[..]);
+                let mut r = if same {
+                    self.factor_sum_of(e)
+                } else {
+                    self.factor_sum(&new)
+                };
+                self.give_ids(new);
                 // Grouping can make a factor common that was not (`x·C + y·C` once `C` is
                 // collected from `x·c₁ + x·c₂ + y·c₁ + y·c₂`): again until nothing changes, so
                 // factoring is idempotent. Each round saves a multiplication, so this ends.
-                while let NodeData::Add(ts) = self.data(r).clone() {
-                    let again = self.factor_sum(ts.to_vec());
+                while let NodeData::Add(_) = self.data(r) {
+                    let again = self.factor_sum_of(r);
                     if again == r {
                         break;
                     }
@@ -68,15 +72,18 @@ impl Ctx {
                 }
                 r
             }
-            NodeData::Mul(fs) => {
-                let new: Vec<Id> = fs.iter().map(|&f| self.factor_pass(f)).collect();
-                if new[..] == fs[..] { e } else { self.mul(&new) }
+            NodeData::Mul(_) => {
+                let new = self.factor_children(e);
+                let same = matches!(self.data(e), NodeData::Mul(fs) if fs[..] == new[..]);
+                let r = if same { e } else { self.mul(&new) };
+                self.give_ids(new);
+                r
             }
-            NodeData::Pow(b, ex) => {
+            &NodeData::Pow(b, ex) => {
                 let nb = self.factor_pass(b);
                 if nb == b { e } else { self.pow(nb, ex) }
             }
-            NodeData::Func(f, a) => {
+            &NodeData::Func(f, a) => {
                 let na = self.factor_pass(a);
                 if na == a { e } else { self.func(f, na) }
             }
@@ -85,74 +92,114 @@ impl Ctx {
         r
     }
 
-    /// The non-numeric factors of a term (the term itself when it is not a product).
-    fn term_factors(&self, t: Id) -> Vec<Id> {
-        match self.data(t) {
-            NodeData::Mul(fs) => fs
-                .iter()
-                .copied()
-                .filter(|&f| !matches!(self.data(f), NodeData::Num(_)))
-                .collect(),
-            NodeData::Num(_) => Vec::new(),
-            _ => vec![t],
+    /// One pass over each child of the sum or product `e`, in a pooled buffer.
+    fn factor_children(&mut self, e: Id) -> Vec<Id> {
+        let mut new = self.take_ids();
+        if let NodeData::Add(c) | NodeData::Mul(c) = self.data(e) {
+            new.extend_from_slice(c);
         }
+        for x in new.iter_mut() {
+            *x = self.factor_pass(*x);
+        }
+        new
     }
 
-    fn factor_sum(&mut self, terms: Vec<Id>) -> Id {
-        let factors: Vec<Vec<Id>> = terms.iter().map(|&t| self.term_factors(t)).collect();
-        let mut count: HashMap<Id, usize> = HashMap::default();
+    /// [`Ctx::factor_sum`] of the terms of the sum `s`, memoised: it is a function of the terms
+    /// alone, and the passes of [`Ctx::factor_common`] ask for the same sums again (the fixed
+    /// point check of each rebuilt sum, and every later pass over it).
+    fn factor_sum_of(&mut self, s: Id) -> Id {
+        if let Some(&r) = self.factor_sum_memo.get(&s) {
+            return r;
+        }
+        let mut terms = self.take_ids();
+        if let NodeData::Add(ts) = self.data(s) {
+            terms.extend_from_slice(ts);
+        }
+        let r = self.factor_sum(&terms);
+        self.give_ids(terms);
+        self.factor_sum_memo.insert(s, r);
+        r
+    }
+
+    fn factor_sum(&mut self, terms: &[Id]) -> Id {
+        let is_num = |cx: &Ctx, f: Id| matches!(cx.data(f), NodeData::Num(_));
         // A term that is just `f` (times a number) keeps its cost when `f` is taken out, so only
         // terms with other symbolic factors count: taking `f` out of `k` of them saves `k − 1`.
-        for fs in factors.iter().filter(|fs| fs.len() >= 2) {
-            let mut seen: Vec<Id> = Vec::with_capacity(fs.len());
-            for &f in fs {
-                if !seen.contains(&f) {
-                    seen.push(f);
-                    *count.entry(f).or_default() += 1;
+        // (Only products have two factors or more; a product's factors are distinct, the
+        // `contains` is a guard.)
+        let mut count = self.take_collect();
+        for &t in terms {
+            let NodeData::Mul(fs) = self.data(t) else {
+                continue;
+            };
+            if fs.iter().filter(|&&f| !is_num(self, f)).count() < 2 {
+                continue;
+            }
+            for (j, &f) in fs.iter().enumerate() {
+                if !is_num(self, f) && !fs[..j].contains(&f) {
+                    count.add(f, Rational::ONE).expect("a count of terms fits");
                 }
             }
         }
-        // Most terms first; among equals, the first factor in canonical order.
+        // Most terms first; among equals, the first factor in canonical order (a total order,
+        // so the choice does not depend on the order the factors were met).
         let best = count
+            .items
             .iter()
-            .filter(|&(_, &k)| k >= 2)
-            .max_by(|a, b| a.1.cmp(b.1).then_with(|| self.canonical_cmp(*b.0, *a.0)))
-            .map(|(&f, _)| f);
+            .filter(|&&(_, k)| k.num() >= 2)
+            .max_by(|a, b| {
+                a.1.num()
+                    .cmp(&b.1.num())
+                    .then_with(|| self.canonical_cmp(b.0, a.0))
+            })
+            .map(|&(f, _)| f);
+        self.give_collect(count);
         let Some(f) = best else {
-            return self.add(&terms);
+            return self.add(terms);
         };
-        let mut with = Vec::new();
-        let mut rest = Vec::new();
-        for (&t, fs) in terms.iter().zip(&factors) {
-            if !fs.contains(&f) {
+        let mut with = self.take_ids();
+        let mut rest = self.take_ids();
+        let mut others = self.take_ids();
+        for &t in terms {
+            let has = match self.data(t) {
+                NodeData::Mul(fs) => fs.contains(&f),
+                NodeData::Num(_) => false,
+                _ => t == f,
+            };
+            if !has {
                 rest.push(t);
                 continue;
             }
-            let cofactor = match self.data(t).clone() {
+            let cofactor = match self.data(t) {
                 NodeData::Mul(all) => {
                     let at = all
                         .iter()
                         .position(|&g| g == f)
                         .expect("factor of the term");
-                    let others: Vec<Id> = all
-                        .iter()
-                        .enumerate()
-                        .filter(|&(i, _)| i != at)
-                        .map(|(_, &g)| g)
-                        .collect();
+                    others.clear();
+                    others.extend(
+                        all.iter()
+                            .enumerate()
+                            .filter(|&(i, _)| i != at)
+                            .map(|(_, &g)| g),
+                    );
                     self.mul(&others)
                 }
                 _ => self.one(),
             };
             with.push(cofactor);
         }
-        let inner = self.factor_sum(with);
+        self.give_ids(others);
+        let inner = self.factor_sum(&with);
+        self.give_ids(with);
         let product = self.mul2(f, inner);
-        if rest.is_empty() {
+        let r = if rest.is_empty() {
             product
         } else {
-            let rest = self.factor_sum(rest);
+            let rest = self.factor_sum(&rest);
             self.add2(product, rest)
-        }
+        };
+        self.give_ids(rest);
+        r
     }
 }

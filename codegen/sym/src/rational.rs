@@ -28,6 +28,13 @@ fn gcd(a: i128, b: i128) -> i128 {
     // not fit is 2^127 (both arguments i128::MIN); clamping it to a power of two below keeps
     // the division exact.
     let (mut x, mut y) = (a.unsigned_abs(), b.unsigned_abs());
+    // Most operands are small: 64-bit remainders are several times cheaper than 128-bit ones.
+    if let (Ok(mut x), Ok(mut y)) = (u64::try_from(x), u64::try_from(y)) {
+        while y != 0 {
+            (x, y) = (y, x % y);
+        }
+        return i128::from(x);
+    }
     while y != 0 {
         (x, y) = (y, x % y);
     }
@@ -49,8 +56,15 @@ impl Rational {
         if den == 0 {
             return Err(SymError::DivisionByZero);
         }
+        if den == 1 {
+            return Ok(Rational { num, den });
+        }
         let g = gcd(num, den);
-        let (mut n, mut d) = (num / g, den / g);
+        let (mut n, mut d) = if g == 1 {
+            (num, den)
+        } else {
+            (num / g, den / g)
+        };
         if d < 0 {
             n = n.checked_neg().ok_or(SymError::Overflow)?;
             d = d.checked_neg().ok_or(SymError::Overflow)?;
@@ -100,6 +114,10 @@ impl Rational {
 
     /// Checked sum.
     pub fn checked_add(self, o: Rational) -> Result<Rational, SymError> {
+        if self.den == 1 && o.den == 1 {
+            let n = self.num.checked_add(o.num).ok_or(SymError::Overflow)?;
+            return Ok(Rational { num: n, den: 1 });
+        }
         if self.den == o.den {
             let n = self.num.checked_add(o.num).ok_or(SymError::Overflow)?;
             return Rational::new(n, self.den);
@@ -120,6 +138,10 @@ impl Rational {
 
     /// Checked product (cross-reduces first, so only true overflows are reported).
     pub fn checked_mul(self, o: Rational) -> Result<Rational, SymError> {
+        if self.den == 1 && o.den == 1 {
+            let n = self.num.checked_mul(o.num).ok_or(SymError::Overflow)?;
+            return Ok(Rational { num: n, den: 1 });
+        }
         let g1 = gcd(self.num, o.den);
         let g2 = gcd(o.num, self.den);
         let n = (self.num / g1)
