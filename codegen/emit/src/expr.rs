@@ -323,6 +323,18 @@ impl<'a> Printer<'a> {
         (self.placed(e), p)
     }
 
+    /// An operand as an expression tree (the arrays and matrices of a method are built as one
+    /// tree each and [`Printer::place`]d, so the skeleton parsed holds one placeholder for
+    /// them, not one per entry).
+    pub fn operand_tree(&self, o: &Operand) -> Expr {
+        self.operand_expr(o).0
+    }
+
+    /// A tree as tokens: a name as itself, anything larger as a placeholder for the tree.
+    pub fn place(&self, e: Expr) -> TokenStream {
+        self.placed(e)
+    }
+
     /// The trees the placeholders in the tokens handed out stand for (`__nhpid_expr!(k)` for
     /// expression `k`, `__nhpid_stmts!(k);` for run `k` of `let` statements): the layout printer
     /// is given the trees directly, so the bulk of a method (its arithmetic) is never turned
@@ -466,7 +478,7 @@ impl<'a> Printer<'a> {
 
 /// Constructors of the syn trees the printer emits: the nodes syn's parser would build from the
 /// same tokens, without the tokens.
-mod tree {
+pub(crate) mod tree {
     use proc_macro2::Literal;
     use syn::punctuated::Punctuated;
     use syn::{
@@ -580,6 +592,42 @@ mod tree {
         local(tuple, init)
     }
 
+    /// `[elems…]`.
+    pub fn array(elems: Vec<Expr>) -> Expr {
+        Expr::Array(syn::ExprArray {
+            attrs: Vec::new(),
+            bracket_token: Default::default(),
+            elems: elems.into_iter().collect(),
+        })
+    }
+
+    /// `rows([[…], …])`: a matrix by rows of `cols` entries.
+    pub fn rows(entries: Vec<Expr>, cols: usize) -> Expr {
+        let mut rows = Vec::with_capacity(entries.len() / cols.max(1));
+        let mut it = entries.into_iter().peekable();
+        while it.peek().is_some() {
+            rows.push(array(it.by_ref().take(cols).collect()));
+        }
+        call_fn("rows", vec![array(rows)])
+    }
+
+    /// `SVector::from([elems…])`.
+    pub fn svector(elems: Vec<Expr>) -> Expr {
+        let mut path = syn::Path::from(super::ident("SVector"));
+        path.segments
+            .push(syn::PathSegment::from(super::ident("from")));
+        Expr::Call(syn::ExprCall {
+            attrs: Vec::new(),
+            func: Box::new(Expr::Path(syn::ExprPath {
+                attrs: Vec::new(),
+                qself: None,
+                path,
+            })),
+            paren_token: Default::default(),
+            args: std::iter::once(array(elems)).collect(),
+        })
+    }
+
     /// `function(args…)`, a free function by name.
     pub fn call_fn(function: &str, args: Vec<Expr>) -> Expr {
         Expr::Call(syn::ExprCall {
@@ -611,6 +659,27 @@ mod tree {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The arrays and matrices built as trees are the trees syn parses from their tokens (the
+    /// printer lays them out the same).
+    #[test]
+    fn built_arrays_are_the_parsed_ones() {
+        let e = |s: &str| syn::parse_str::<Expr>(s).unwrap();
+        let text = |x: Expr| x.to_token_stream().to_string();
+        let entries = || vec![e("a"), e("-(1.5 * b)"), e("c"), e("0.0")];
+        assert_eq!(
+            text(tree::rows(entries(), 2)),
+            text(e("rows([[a, -(1.5 * b)], [c, 0.0]])"))
+        );
+        assert_eq!(
+            text(tree::svector(entries())),
+            text(e("SVector::from([a, -(1.5 * b), c, 0.0])"))
+        );
+        assert_eq!(
+            text(tree::array(entries())),
+            text(e("[a, -(1.5 * b), c, 0.0]"))
+        );
+    }
     use nhpid_sym::SymbolKind;
 
     /// The `let`s and outputs of `outputs` over the inputs `names`, as one string.

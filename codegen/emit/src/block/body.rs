@@ -7,11 +7,12 @@
 use super::collect::callee_of;
 use super::naming::Naming;
 use super::{blank, comment, param_name};
-use crate::expr::{Printer, ident};
+use crate::expr::{Printer, ident, tree};
 use nhpid_model::{Block, BlockKind, FactorId, MatrixId, Model, Output, Step};
 use nhpid_sym::{HashMap, Id, Operand};
 use proc_macro2::{Literal, TokenStream};
 use quote::quote;
+use syn::Expr;
 
 /// The statements of a body as the phases append them.
 pub struct Body<'p, 'a> {
@@ -104,12 +105,11 @@ impl<'p, 'a> Body<'p, 'a> {
         }
     }
 
-    /// The printed entries of `ids`, after the temporaries they need.
-    fn entries(&mut self, ids: &[Id]) -> (Vec<Operand>, Vec<TokenStream>) {
+    /// The entries of `ids` as trees, after the temporaries they need.
+    fn entries(&mut self, ids: &[Id]) -> Vec<Expr> {
         let ops: Vec<Operand> = ids.iter().map(|&e| self.entry(e)).collect();
         self.printer.emit_needed(&ops, &mut self.statements);
-        let printed = ops.iter().map(|o| self.printer.operand(o).0).collect();
-        (ops, printed)
+        ops.iter().map(|o| self.printer.operand_tree(o)).collect()
     }
 
     /// The local of the first plan step `f` accepts, with what `f` returns for it.
@@ -158,30 +158,29 @@ impl<'p, 'a> Body<'p, 'a> {
 
     fn factor(&mut self, name: &str, what: &str, dim: usize, matrix: &[Id]) {
         self.fallible = true;
-        let (_, entries) = self.entries(matrix);
+        let entries = self.entries(matrix);
         let name = ident(name);
         self.statements.push(blank());
         self.statements.push(comment(&format!(
             "The {what} matrix, LU-factorised (singular: `SystemError::Singular`)."
         )));
-        let rows = entries.chunks(dim).map(|r| quote!([#(#r),*]));
-        self.statements
-            .push(quote!(let #name = lu(rows([#(#rows),*]), #what)?;));
+        let m = self.printer.place(tree::rows(entries, dim));
+        self.statements.push(quote!(let #name = lu(#m, #what)?;));
     }
 
     fn solve(&mut self, name: &str, factor: &str, what: &str, rhs: &[Id]) {
-        let (_, entries) = self.entries(rhs);
+        let entries = self.entries(rhs);
         let (name, f) = (ident(name), ident(factor));
+        let b = self.printer.place(tree::array(entries));
         self.statements
-            .push(quote!(let #name = solve(&#f, [#(#entries),*], #what)?;));
+            .push(quote!(let #name = solve(&#f, #b, #what)?;));
     }
 
     fn matrix(&mut self, name: &str, cols: usize, entries: &[Id]) {
-        let (_, entries) = self.entries(entries);
-        let rows = entries.chunks(cols).map(|r| quote!([#(#r),*]));
+        let entries = self.entries(entries);
+        let m = self.printer.place(tree::rows(entries, cols));
         let name = ident(name);
-        self.statements
-            .push(quote!(let #name = rows([#(#rows),*]);));
+        self.statements.push(quote!(let #name = #m;));
     }
 
     fn apply(&mut self, name: &str, matrix: &str, transpose: bool, vector: &[Id], naming: &Naming) {
@@ -247,8 +246,8 @@ impl<'p, 'a> Body<'p, 'a> {
         for o in &self.block.outputs {
             let ops = &out_ops[at..at + o.exprs.len()];
             at += o.exprs.len();
-            let es: Vec<TokenStream> = ops.iter().map(|op| self.printer.operand(op).0).collect();
-            values.push(output_value(o, &es));
+            let es: Vec<Expr> = ops.iter().map(|op| self.printer.operand_tree(op)).collect();
+            values.push(self.printer.place(output_value(o, es)));
             let id = ident(&naming.scope.claim(&crate::names::snake_case(&o.name)));
             slices.push(if o.scalar {
                 quote!(&[#id])
@@ -290,15 +289,12 @@ impl<'p, 'a> Body<'p, 'a> {
     }
 }
 
-/// One output's value from its printed entries: a scalar, an `SVector` or a matrix by rows.
-fn output_value(o: &Output, es: &[TokenStream]) -> TokenStream {
+/// One output's value from its entries: a scalar, an `SVector` or a matrix by rows.
+fn output_value(o: &Output, mut es: Vec<Expr>) -> Expr {
     match (o.rows, o.cols) {
-        _ if o.scalar => es[0].clone(),
-        (_, 1) => quote!(SVector::from([#(#es),*])),
-        _ => {
-            let rows = es.chunks(o.cols).map(|r| quote!([#(#r),*]));
-            quote!(rows([#(#rows),*]))
-        }
+        _ if o.scalar => es.swap_remove(0),
+        (_, 1) => tree::svector(es),
+        _ => tree::rows(es, o.cols),
     }
 }
 
@@ -353,8 +349,8 @@ fn vector_arg(printer: &Printer, ops: &[Operand], lens: &HashMap<String, usize>)
             return quote!(#id.fixed_rows::<#len>(#first));
         }
     }
-    let es = ops.iter().map(|o| printer.operand(o).0);
-    quote!(SVector::from([#(#es),*]))
+    let es = ops.iter().map(|o| printer.operand_tree(o)).collect();
+    printer.place(tree::svector(es))
 }
 
 /// Whether a block's method returns `Result`: it factorises (numerically or straight-line), or
@@ -447,7 +443,8 @@ mod tests {
         body.steps(&naming);
         let text: Vec<String> = body.statements.iter().map(|s| s.to_string()).collect();
         let text = text.join("\n");
-        let lu = text.find("= lu (rows").expect("a factorisation");
+        // The matrix is one spliced tree (`lu(__nhpid_expr!(k), …)` in the tokens).
+        let lu = text.find("= lu (__nhpid_expr !").expect("a factorisation");
         let solve = text.find("= solve (&").expect("a solve");
         assert!(lu < solve, "{text}");
         assert!(body.fallible);
