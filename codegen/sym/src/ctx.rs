@@ -34,7 +34,12 @@ pub(crate) const POISON: &str = "<error>";
 pub struct Ctx {
     pub(crate) nodes: Vec<NodeData>,
     pub(crate) hashes: Vec<u64>,
-    pub(crate) has_sym: Vec<bool>,
+    /// Per node, a bit per symbol it contains (symbol `k` has bit `k mod 64`): 0 for constants,
+    /// and no common bit with a symbol it does not contain, so derivatives and substitutions
+    /// skip such subtrees without walking them.
+    pub(crate) sym_mask: Vec<u64>,
+    /// Symbols created so far (the next one's bit).
+    symbol_count: u32,
     intern: Interner,
     symbols: HashMap<Box<str>, Id>,
     /// Scratch accumulators of [`Ctx::add`] and [`Ctx::mul`], reused so that building a node
@@ -64,7 +69,8 @@ impl Ctx {
         Ctx {
             nodes: Vec::new(),
             hashes: Vec::new(),
-            has_sym: Vec::new(),
+            sym_mask: Vec::new(),
+            symbol_count: 0,
             intern: Interner::default(),
             symbols: HashMap::default(),
             scratch: Vec::new(),
@@ -103,17 +109,23 @@ impl Ctx {
     /// Appends a node known not to be interned (`h` its table hash).
     fn push(&mut self, d: NodeData, h: u64) -> Id {
         let hash = self.hash_data(&d);
-        let has_sym = match &d {
-            NodeData::Num(_) => false,
-            NodeData::Sym(..) => true,
-            NodeData::Add(c) | NodeData::Mul(c) => c.iter().any(|x| self.has_sym[x.index()]),
-            NodeData::Pow(b, _) => self.has_sym[b.index()],
-            NodeData::Func(_, a) => self.has_sym[a.index()],
+        let mask = match &d {
+            NodeData::Num(_) => 0,
+            NodeData::Sym(..) => {
+                let bit = 1u64 << (self.symbol_count % 64);
+                self.symbol_count += 1;
+                bit
+            }
+            NodeData::Add(c) | NodeData::Mul(c) => {
+                c.iter().fold(0, |m, x| m | self.sym_mask[x.index()])
+            }
+            NodeData::Pow(b, _) => self.sym_mask[b.index()],
+            NodeData::Func(_, a) => self.sym_mask[a.index()],
         };
         let id = Id(u32::try_from(self.nodes.len()).expect("more than 2^32 nodes"));
         self.nodes.push(d);
         self.hashes.push(hash);
-        self.has_sym.push(has_sym);
+        self.sym_mask.push(mask);
         self.intern.insert(id, h);
         id
     }
@@ -714,7 +726,7 @@ impl Ctx {
 
     /// No symbols inside (`sin(1/2)` is constant but not a number).
     pub fn is_const(&self, id: Id) -> bool {
-        !self.has_sym[id.index()]
+        self.sym_mask[id.index()] == 0
     }
 
     /// Whether the symbol `sym` occurs in `e`.
@@ -728,7 +740,7 @@ impl Ctx {
         let mut out = Vec::new();
         let mut stack = vec![e];
         while let Some(x) = stack.pop() {
-            if !self.has_sym[x.index()] || !seen.insert(x) {
+            if self.sym_mask[x.index()] == 0 || !seen.insert(x) {
                 continue;
             }
             match self.data(x) {

@@ -33,7 +33,9 @@ impl Ctx {
         if e == s {
             return self.one();
         }
-        if !self.has_sym[e.index()] {
+        // No symbol of `e` shares a bit with `s`: `e` does not contain it (the walk would build
+        // nothing but zeros).
+        if self.sym_mask[e.index()] & self.sym_mask[s.index()] == 0 {
             return self.zero();
         }
         if let Some(&d) = self.diff_memo.get(&(e, s)) {
@@ -191,11 +193,13 @@ impl Ctx {
     /// ```
     pub fn substitute(&mut self, e: Id, map: &[(Id, Id)]) -> Id {
         let mut memo: HashMap<Id, Id> = map.iter().copied().collect();
-        self.subst_rec(e, &mut memo)
+        let keys = map.iter().fold(0, |m, (k, _)| m | self.sym_mask[k.index()]);
+        self.subst_rec(e, keys, &mut memo)
     }
 
-    fn subst_rec(&mut self, e: Id, memo: &mut HashMap<Id, Id>) -> Id {
-        if !self.has_sym[e.index()] {
+    /// `keys`: the symbol bits of the replaced nodes; a subtree with none of them is unchanged.
+    fn subst_rec(&mut self, e: Id, keys: u64, memo: &mut HashMap<Id, Id>) -> Id {
+        if self.sym_mask[e.index()] & keys == 0 {
             return e;
         }
         if let Some(&r) = memo.get(&e) {
@@ -204,7 +208,7 @@ impl Ctx {
         let r = match self.data(e).clone() {
             NodeData::Num(_) | NodeData::Sym(..) => e,
             NodeData::Add(c) | NodeData::Mul(c) => {
-                let n: Vec<Id> = c.iter().map(|&x| self.subst_rec(x, memo)).collect();
+                let n: Vec<Id> = c.iter().map(|&x| self.subst_rec(x, keys, memo)).collect();
                 if n[..] == c[..] {
                     e
                 } else if matches!(self.data(e), NodeData::Add(_)) {
@@ -214,11 +218,11 @@ impl Ctx {
                 }
             }
             NodeData::Pow(b, ex) => {
-                let nb = self.subst_rec(b, memo);
+                let nb = self.subst_rec(b, keys, memo);
                 if nb == b { e } else { self.pow(nb, ex) }
             }
             NodeData::Func(f, a) => {
-                let na = self.subst_rec(a, memo);
+                let na = self.subst_rec(a, keys, memo);
                 if na == a { e } else { self.func(f, na) }
             }
         };

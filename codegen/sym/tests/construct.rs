@@ -109,3 +109,28 @@ fn rational_basics() {
         Some(Rational::new(8, 27).unwrap())
     );
 }
+
+/// Derivatives and substitutions skip subtrees by a 64-bit mask of their symbols; symbols 64
+/// apart share a bit, which must never make a dependent subtree look independent or the other
+/// way round.
+#[test]
+fn symbols_sharing_a_mask_bit_differentiate_and_substitute_exactly() {
+    let mut cx = Ctx::new();
+    let xs: Vec<_> = (0..130)
+        .map(|i| cx.symbol(&format!("x{i}"), SymbolKind::Coordinate))
+        .collect();
+    let (a, b, c) = (xs[0], xs[64], xs[128]); // one bit
+    let y = xs[1];
+    let ab = cx.mul2(a, b);
+    let e = cx.sin(ab);
+    let by = cx.mul2(b, y);
+    let (da, dc) = (cx.diff(by, a), cx.diff(by, c));
+    assert_eq!((cx.display(da), cx.display(dc)), ("0".into(), "0".into()));
+    let d = cx.diff(e, b);
+    assert_eq!(cx.display(d), "x0*cos(x0*x64)");
+    let two = cx.int(2);
+    let s = cx.substitute(by, &[(c, two)]);
+    assert_eq!(s, by, "x128 does not occur");
+    let s = cx.substitute(by, &[(b, two)]);
+    assert_eq!(cx.display(s), "2*x1");
+}
