@@ -68,7 +68,7 @@ pub use flops::FlopCount;
 #[doc(hidden)]
 pub use hash::{HashMap, HashSet};
 pub use node::{Func, Id, Node, SymbolKind};
-pub use program::{Op, Operand, Program, Temp};
+pub use program::{Op, Operand, Operands, OperandsIter, Program, Temp};
 pub use rational::Rational;
 pub use stumpff::{STUMPFF_MAX_ORDER, stumpff};
 pub use tape::Tape;

@@ -88,14 +88,57 @@ pub enum Op {
     Func(Func, Operand),
 }
 
+/// The operands of an [`Op`], in order, without allocating: a slice of the op's own list or
+/// up to two copied operands. Dereferences to `[Operand]` and iterates by value.
+#[derive(Clone, Copy, Debug)]
+pub enum Operands<'a> {
+    /// An n-ary op's list.
+    List(&'a [Operand]),
+    /// A unary or binary op's operands (the first `n`).
+    Inline([Operand; 2], usize),
+}
+
+impl std::ops::Deref for Operands<'_> {
+    type Target = [Operand];
+    fn deref(&self) -> &[Operand] {
+        match self {
+            Operands::List(v) => v,
+            Operands::Inline(a, n) => &a[..*n],
+        }
+    }
+}
+
+/// By-value iterator over [`Operands`].
+pub struct OperandsIter<'a> {
+    ops: Operands<'a>,
+    at: usize,
+}
+
+impl Iterator for OperandsIter<'_> {
+    type Item = Operand;
+    fn next(&mut self) -> Option<Operand> {
+        let o = self.ops.get(self.at).copied();
+        self.at += 1;
+        o
+    }
+}
+
+impl<'a> IntoIterator for Operands<'a> {
+    type Item = Operand;
+    type IntoIter = OperandsIter<'a>;
+    fn into_iter(self) -> OperandsIter<'a> {
+        OperandsIter { ops: self, at: 0 }
+    }
+}
+
 impl Op {
     /// The operands, in order.
-    pub fn operands(&self) -> Vec<Operand> {
+    pub fn operands(&self) -> Operands<'_> {
         match self {
-            Op::Add(v) | Op::Mul(v) => v.clone(),
-            Op::Sub(a, b) | Op::Div(a, b) => vec![*a, *b],
+            Op::Add(v) | Op::Mul(v) => Operands::List(v),
+            Op::Sub(a, b) | Op::Div(a, b) => Operands::Inline([*a, *b], 2),
             Op::Neg(a) | Op::Powi(a, _) | Op::Sqrt(a) | Op::Pow(a, _) | Op::Func(_, a) => {
-                vec![*a]
+                Operands::Inline([*a, *a], 1)
             }
         }
     }
@@ -131,15 +174,14 @@ impl Op {
 /// Hash-consing key for ops (exponents compared by bits; they are never NaN).
 struct OpKey(Op);
 
-impl PartialEq for OpKey {
-    fn eq(&self, o: &OpKey) -> bool {
-        match (&self.0, &o.0) {
+impl OpKey {
+    fn same(a: &Op, b: &Op) -> bool {
+        match (a, b) {
             (Op::Pow(a, x), Op::Pow(b, y)) => a == b && x.to_bits() == y.to_bits(),
             (a, b) => a == b,
         }
     }
 }
-impl Eq for OpKey {}
 impl Hash for OpKey {
     fn hash<H: Hasher>(&self, h: &mut H) {
         std::mem::discriminant(&self.0).hash(h);
@@ -160,7 +202,10 @@ struct Builder<'c> {
     input_keys: Vec<u64>,
     memo: HashMap<Id, Operand>,
     temps: Vec<Temp>,
-    interned: HashMap<OpKey, usize>,
+    /// Hash-consing of ops: hash → the last temp with it, and per temp the previous one with
+    /// the same hash (the ops themselves are stored once, in `temps`).
+    interned: HashMap<u64, usize>,
+    chain: Vec<usize>,
 }
 
 impl Program {
@@ -175,6 +220,7 @@ impl Program {
             memo: HashMap::default(),
             temps: Vec::new(),
             interned: HashMap::default(),
+            chain: Vec::new(),
         };
         let outs = outputs
             .iter()
@@ -282,8 +328,17 @@ impl Builder<'_> {
 
     fn emit(&mut self, op: Op) -> Operand {
         let key = OpKey(op);
-        if let Some(&i) = self.interned.get(&key) {
-            return Operand::Temp(i);
+        let table_hash = {
+            let mut h = crate::hash::FxHasher::default();
+            key.hash(&mut h);
+            h.finish()
+        };
+        let mut at = self.interned.get(&table_hash).copied();
+        while let Some(i) = at {
+            if OpKey::same(&self.temps[i].op, &key.0) {
+                return Operand::Temp(i);
+            }
+            at = (self.chain[i] != usize::MAX).then(|| self.chain[i]);
         }
         let op = key.0;
         let mut h = Fnv::new();
@@ -316,9 +371,10 @@ impl Builder<'_> {
         let i = self.temps.len();
         self.temps.push(Temp {
             key: h.finish(),
-            op: op.clone(),
+            op,
         });
-        self.interned.insert(OpKey(op), i);
+        let prev = self.interned.insert(table_hash, i).unwrap_or(usize::MAX);
+        self.chain.push(prev);
         Operand::Temp(i)
     }
 

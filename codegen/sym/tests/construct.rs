@@ -134,3 +134,35 @@ fn symbols_sharing_a_mask_bit_differentiate_and_substitute_exactly() {
     let s = cx.substitute(by, &[(b, two)]);
     assert_eq!(cx.display(s), "2*x1");
 }
+
+/// `Op::operands` borrows an n-ary op's list and copies a unary or binary op's operands: the
+/// same operands, in order, either way; equal ops are scheduled once.
+#[test]
+fn operands_of_every_arity_and_shared_ops() {
+    use nhpid_sym::{Op, Operand, Program};
+    let mut cx = Ctx::new();
+    let [x, y, z] = ["x", "y", "z"].map(|n| cx.symbol(n, SymbolKind::Coordinate));
+    let q = cx.div(y, z);
+    let d = cx.sub(x, q);
+    let s = cx.sin(d);
+    let p3 = cx.mul(&[x, y, z]);
+    let e = cx.add(&[s, p3]);
+    let e2 = cx.mul2(e, s);
+    let p = Program::new(&cx, &[x, y, z], &[e, e2, s]).unwrap();
+    for t in &p.temps {
+        let by_value: Vec<Operand> = t.op.operands().into_iter().collect();
+        assert_eq!(&by_value[..], &t.op.operands()[..]);
+        let n = match &t.op {
+            Op::Add(v) | Op::Mul(v) => v.len(),
+            Op::Sub(..) | Op::Div(..) => 2,
+            _ => 1,
+        };
+        assert_eq!(by_value.len(), n, "{:?}", t.op);
+    }
+    let sines = p
+        .temps
+        .iter()
+        .filter(|t| matches!(t.op, Op::Func(..)))
+        .count();
+    assert_eq!(sines, 1, "sin(x - y/z) is one temp");
+}
