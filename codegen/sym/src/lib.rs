@@ -42,6 +42,7 @@
 //! assert!((out[1] + 4.0 * 0.6f64.sin()).abs() < 1e-12);
 //! ```
 
+mod collect;
 mod ctx;
 mod diff;
 mod display;
@@ -49,6 +50,7 @@ mod error;
 mod factor;
 mod flops;
 mod hash;
+mod intern;
 mod node;
 mod order;
 mod poly;
@@ -66,7 +68,7 @@ pub use flops::FlopCount;
 #[doc(hidden)]
 pub use hash::{HashMap, HashSet};
 pub use node::{Func, Id, Node, SymbolKind};
-pub use program::{Op, Operand, Program, Temp};
+pub use program::{Op, Operand, Operands, OperandsIter, Program, Temp};
 pub use rational::Rational;
 pub use stumpff::{STUMPFF_MAX_ORDER, stumpff};
 pub use tape::Tape;
