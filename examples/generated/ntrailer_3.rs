@@ -785,7 +785,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (6-vector), `P_Dstar_dV` (6-vector).
         ///
-        /// Cost: 49 add, 81 mul, 6 div, 7 trig (294); calls `projection_factor` (344 flops).
+        /// Cost: 49 add, 80 mul, 6 div, 7 trig (293); calls `projection_factor` (344 flops).
         ///
         /// # Errors
         ///
@@ -1559,7 +1559,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(paper, multiplier)`: `paper` (6-vector), `multiplier` (6-vector).
         ///
-        /// Cost: 210 add, 370 mul, 9 div, 8 trig (776); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 1994 flops; calls `projection_factor` (344 flops).
+        /// Cost: 210 add, 369 mul, 9 div, 8 trig (775); 1 LU factorisation(s) and 4 solve(s), 8 matrix–vector product(s), 1994 flops; calls `projection_factor` (344 flops).
         ///
         /// # Errors
         ///
@@ -2013,7 +2013,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `gamma` (6-vector).
         ///
-        /// Cost: 103 add, 165 mul, 6 div, 7 trig (432); calls `projection_factor` (344 flops).
+        /// Cost: 103 add, 164 mul, 6 div, 7 trig (431); calls `projection_factor` (344 flops).
         ///
         /// # Errors
         ///
@@ -2156,7 +2156,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `z_dot` (6-vector).
         ///
-        /// Cost: 158 add, 240 mul, 9 div, 8 trig (594); calls `projection_factor` (344 flops).
+        /// Cost: 142 add, 209 mul, 9 div, 8 trig (547); calls `projection_factor` (344 flops).
         ///
         /// # Errors
         ///
@@ -2181,7 +2181,6 @@ pub mod ntrailer3 {
             let dth3 = v[5];
             let z_dx = z[0];
             let z_dy = z[1];
-            let z_dth0 = z[2];
             let z_dth1 = z[3];
             let z_dth2 = z[4];
             let z_dth3 = z[5];
@@ -2345,7 +2344,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (6-vector), `z_dot` (6-vector).
         ///
-        /// Cost: 297 add, 452 mul, 16 div, 8 trig (973).
+        /// Cost: 297 add, 450 mul, 16 div, 8 trig (971).
         ///
         /// # Errors
         ///
@@ -2755,7 +2754,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `W` (scalar).
         ///
-        /// Cost: 72 add, 106 mul, 7 trig (318); calls `projected_gradient` (638 flops).
+        /// Cost: 72 add, 106 mul, 7 trig (318); calls `projected_gradient` (637 flops).
         ///
         /// # Errors
         ///
@@ -2882,7 +2881,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(W_dot, W)`: `W_dot` (scalar), `W` (scalar).
         ///
-        /// Cost: 314 add, 647 mul, 8 trig (1121); 1 LU factorisation(s) and 2 solve(s), 1066 flops; calls `rhs` (973 flops).
+        /// Cost: 314 add, 647 mul, 8 trig (1121); 1 LU factorisation(s) and 2 solve(s), 1066 flops; calls `rhs` (971 flops).
         ///
         /// # Errors
         ///
@@ -3307,7 +3306,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(V, kinetic, gamma, Av, Az)`: `V` (scalar), `kinetic` (scalar), `gamma` (6-vector), `Av` (4-vector), `Az` (4-vector).
         ///
-        /// Cost: 60 add, 106 mul, 8 trig (326); calls `pid` (776 flops).
+        /// Cost: 60 add, 106 mul, 8 trig (326); calls `pid` (775 flops).
         ///
         /// # Errors
         ///
@@ -3406,7 +3405,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `v_dot` (6-vector).
         ///
-        /// Cost: 124 add, 193 mul, 9 div, 8 trig (513); calls `projection_factor` (344 flops).
+        /// Cost: 116 add, 177 mul, 9 div, 8 trig (489); calls `projection_factor` (344 flops).
         ///
         /// # Errors
         ///
@@ -3576,7 +3575,7 @@ pub mod ntrailer3 {
         ///
         /// Returns `(gamma, z_next)`: `gamma` (6-vector), `z_next` (6-vector).
         ///
-        /// Cost: 248 add, 378 mul, 9 div, 8 trig (822); calls `projection_factor` (344 flops).
+        /// Cost: 248 add, 375 mul, 9 div, 8 trig (819); calls `projection_factor` (344 flops).
         ///
         /// # Errors
         ///

@@ -289,7 +289,7 @@ impl Model {
             .rhs();
             // Factored here (`factor_common` is idempotent, so the final pass over the blocks
             // leaves it as costed): the emitted right-hand side is the one costed.
-            let rhs = factored(&mut ctx, rhs, !options.keep_flat_sums);
+            let rhs = factored(&mut ctx, rhs, !options.keep_flat_sums).without_dead_values(&ctx);
             // One CSE per candidate: both costs read it, and the chosen one is kept for the
             // emitter (`Model::program`).
             let program = block_program(&ctx, &syms, &rhs);
@@ -336,7 +336,7 @@ impl Model {
         .into_iter()
         .map(|b| match b.kind {
             BlockKind::Rhs => b,
-            _ => factored(&mut ctx, b, !options.keep_flat_sums),
+            _ => factored(&mut ctx, b, !options.keep_flat_sums).without_dead_values(&ctx),
         })
         .collect::<Vec<Block>>();
         for b in &blocks {

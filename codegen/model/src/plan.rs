@@ -132,6 +132,47 @@ pub struct Plan {
     pub straight_solves: usize,
 }
 
+impl Block {
+    /// The block without the computed values nothing reads (no output, no later step): an
+    /// operator may make a value its caller never needs (`G z`'s entry for a velocity whose
+    /// metric row holds no configuration, when only the derivative of `G z` is read), and its
+    /// inputs would otherwise be bound and unused in generated code. Steps other than
+    /// computations are kept with everything they read.
+    pub fn without_dead_values(mut self, ctx: &nhpid_sym::Ctx) -> Block {
+        let mut live: nhpid_sym::HashSet<Id> = Default::default();
+        let mark = |live: &mut nhpid_sym::HashSet<Id>, e: Id| {
+            live.insert(e);
+            live.extend(ctx.symbols_in(e));
+        };
+        for e in self.output_exprs() {
+            mark(&mut live, e);
+        }
+        for step in self.plan.steps.iter_mut().rev() {
+            match step {
+                Step::Compute { targets, exprs, .. } => {
+                    let keep: Vec<bool> = targets.iter().map(|t| live.contains(t)).collect();
+                    let mut k = keep.iter();
+                    targets.retain(|_| *k.next().expect("one flag per target"));
+                    let mut k = keep.iter();
+                    exprs.retain(|_| *k.next().expect("one flag per value"));
+                    for &e in exprs.iter() {
+                        mark(&mut live, e);
+                    }
+                }
+                Step::Factor { matrix, .. } => matrix.iter().for_each(|&e| mark(&mut live, e)),
+                Step::Solve { rhs, .. } => rhs.iter().for_each(|&e| mark(&mut live, e)),
+                Step::Matrix { entries, .. } => entries.iter().for_each(|&e| mark(&mut live, e)),
+                Step::Apply { vector, .. } => vector.iter().for_each(|&e| mark(&mut live, e)),
+                Step::Call { .. } => {}
+            }
+        }
+        self.plan
+            .steps
+            .retain(|s| !matches!(s, Step::Compute { targets, .. } if targets.is_empty()));
+        self
+    }
+}
+
 impl Plan {
     /// Whether evaluating the plan can fail: a numeric factorisation, or a straight-line one.
     pub fn solves(&self) -> bool {
