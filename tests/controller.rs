@@ -12,6 +12,9 @@ mod sim {
     pub mod diffdrive {
         include!("../examples/generated/diffdrive.rs");
     }
+    pub mod ntrailer_3 {
+        include!("../examples/generated/ntrailer_3.rs");
+    }
 }
 mod ctl {
     pub mod unicycle {
@@ -28,6 +31,9 @@ mod ctl {
     }
     pub mod diffdrive {
         nhpid::controller!("specs/diffdrive.nhpid");
+    }
+    pub mod ntrailer_3 {
+        nhpid::controller!("specs/ntrailer/ntrailer_3.nhpid");
     }
 }
 mod from_file {
@@ -115,6 +121,25 @@ fn update_is_the_simulation_modules_pid_and_integral_step() {
         let zdot = sys.integral(&q, &v, &z);
         let want: Vec<f64> = (0..3).map(|k| z[k] + dt * zdot[k]).collect();
         close("unicycle z", c.z(), &want, 1e-12);
+    }
+}
+
+/// The three-trailer controller (its law on the recursive route: `G`, `Γ` and the elimination
+/// by recursion through the spec's `let`s) is the simulation module's controller step, at
+/// random states with `z` anywhere (the step first projects it onto `D`).
+#[test]
+fn the_recursive_routes_controller_is_the_simulation_modules_step() {
+    let mut rng = Lcg(11);
+    let dt = 0.01;
+    let sys = sim::ntrailer_3::Ntrailer3::default();
+    for _ in 0..100 {
+        let (q, v, z) = (rng.array::<6>(), rng.array::<6>(), rng.array::<6>());
+        let mut c = ctl::ntrailer_3::Ntrailer3Controller::default();
+        c.set_z(z).unwrap();
+        let out = c.update(&q, &v, dt).unwrap();
+        let (gamma, z_next) = sys.controller_step(&q, &v, &z, dt).unwrap();
+        close("N = 3 γ", &out.gamma, gamma.as_slice(), 1e-12);
+        close("N = 3 z", c.z(), z_next.as_slice(), 1e-12);
     }
 }
 
