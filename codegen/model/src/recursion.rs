@@ -470,10 +470,11 @@ pub fn reduced_system(
             rec.metric(ctx, pb, c, &tag)
         })
         .collect();
+    // symmetric: each entry once
     let mut ghat = Mat::zeros(ctx, k, k);
-    for a in 0..k {
-        for b in a..k {
-            let e = dot(ctx, &cols[a], &gcols[b]);
+    for (a, col) in cols.iter().enumerate() {
+        for (b, gcol) in gcols.iter().enumerate().skip(a) {
+            let e = dot(ctx, col, gcol);
             ghat.data[a * k + b] = e;
             ghat.data[b * k + a] = e;
         }
