@@ -91,15 +91,7 @@ pub fn summary(loaded: &crate::load::Loaded) -> String {
     let costs: Vec<String> = m
         .route_costs()
         .iter()
-        .map(|c| match c.built {
-            true => format!("{} {} flops", c.route.name(), c.total()),
-            // its numeric LU alone costs more than the chosen route: not built
-            false => format!(
-                "{} ≥ {} flops (its LU alone, not built)",
-                c.route.name(),
-                c.total()
-            ),
-        })
+        .map(|c| format!("{} {} flops", c.route.name(), c.total()))
         .collect();
     let _ = writeln!(
         out,

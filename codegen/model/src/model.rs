@@ -42,10 +42,6 @@ pub struct RouteCost {
     pub solve_flops: u64,
     /// The estimate `auto` minimises: both parts weighed by the cost model, rounded.
     pub estimate: u64,
-    /// Whether the candidate was built. The full KKT system is not when its numeric
-    /// factorisation and solves alone already cost more than a route built before it: then
-    /// `program_flops` is 0 and the other figures are that lower bound.
-    pub built: bool,
 }
 
 impl RouteCost {
@@ -276,31 +272,11 @@ impl Model {
         if let Some(e) = recursive {
             candidates.push(Route::Recursive(e));
         }
-        // Each candidate's right-hand side, built once: the chosen one is the model's `rhs`. The
-        // full KKT system goes last and is built only if its numeric LU and the closed loop's
-        // two solves (a lower bound of its estimate) do not already exceed the best so far: at
-        // N = 32 trailers its right-hand side is 266k flops, 15 % of `generate`'s time.
-        candidates.sort_by_key(|r| r.kind() == RouteKind::Kkt);
-        let kkt_bound = kkt_lower_bound(&geometry, &options.cost);
+        // Each candidate's right-hand side, built once: the chosen one is the model's `rhs`.
         let mut route_costs = Vec::new();
         let mut rhs_blocks = Vec::new();
         let mut rhs_programs = Vec::new();
-        let mut skipped = None;
-        for (i, route) in candidates.iter().enumerate() {
-            if let (Route::Kkt, Some((solve_flops, bound))) = (route, kkt_bound) {
-                let best = route_costs.iter().map(|c: &RouteCost| c.estimate).min();
-                if best.is_some_and(|b| bound > b) {
-                    route_costs.push(RouteCost {
-                        route: RouteKind::Kkt,
-                        program_flops: 0,
-                        solve_flops,
-                        estimate: bound,
-                        built: false,
-                    });
-                    skipped = Some(i);
-                    continue;
-                }
-            }
+        for route in &candidates {
             let rhs = Builder {
                 ctx: &mut ctx,
                 geo: &geometry,
@@ -323,14 +299,9 @@ impl Model {
                 program_flops: cost.0,
                 solve_flops: cost.1,
                 estimate: weighed(program.as_ref().ok(), &rhs, &options.cost),
-                built: true,
             });
             rhs_blocks.push(rhs);
             rhs_programs.push(program);
-        }
-        // the skipped candidate (last) has no right-hand side; its cost stays in the report
-        if let Some(i) = skipped {
-            candidates.remove(i);
         }
         let best = (0..candidates.len())
             .min_by_key(|&i| {
@@ -338,8 +309,6 @@ impl Model {
                 (c.estimate, c.route != RouteKind::Closed)
             })
             .expect("the KKT route is always a candidate unless another was forced");
-        // reported in the routes' usual order
-        route_costs.sort_by_key(|c| RouteKind::ALL.iter().position(|&r| r == c.route));
         let chosen = candidates.swap_remove(best);
         let divisors = chosen.divisors();
         let rhs = rhs_blocks.swap_remove(best);
@@ -588,24 +557,6 @@ fn weighed(program: Option<&Program>, block: &Block, model: &CostModel) -> u64 {
         .map(|p| model.program(&p.flops()))
         .unwrap_or(f64::MAX / 4.0);
     (program + model.numeric(&block.solve_cost())).round() as u64
-}
-
-/// The counted numeric flops and the weighed estimate of the full KKT route's right-hand side's
-/// factorisation and two solves (`v̇`, `ż`): a lower bound of that route's estimate, `None` where
-/// the system is small enough to be solved straight-line (no numeric LU to bound by).
-fn kkt_lower_bound(geo: &Geometry, cost: &CostModel) -> Option<(u64, u64)> {
-    let dim = (geo.g.rows + geo.a.rows) as u64;
-    if geo.metric_invertible && dim as usize <= crate::ldl::ADJUGATE_MAX {
-        return None;
-    }
-    let solve = crate::plan::SolveCost {
-        factors: 1,
-        solves: 2,
-        factor_flops: 2 * dim * dim * dim / 3,
-        solve_flops: 2 * 2 * dim * dim,
-        ..Default::default()
-    };
-    Some((solve.total(), cost.numeric(&solve).round() as u64))
 }
 
 /// A block's counted flops `(program, numeric)` from its program (`None`: not buildable).

@@ -87,13 +87,12 @@ fn an_elimination_route_is_chosen_for_trailers_and_is_cheaper() {
             "N = {n}: {:?}",
             m.route_costs()
         );
-        // the estimates `auto` compares (the full KKT system's may be its lower bound)
         let cost = |r| {
             m.route_costs()
                 .iter()
                 .find(|c| c.route == r)
                 .unwrap()
-                .estimate
+                .total()
         };
         assert!(
             cost(m.route()) < cost(RouteKind::Kkt),

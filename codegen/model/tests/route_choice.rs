@@ -84,36 +84,3 @@ fn route_names_are_the_spec_vocabulary() {
     assert_eq!(RouteKind::requested(ProjectionRoute::Auto), None);
     assert!("auto".parse::<RouteKind>().is_err());
 }
-
-/// The full KKT route is costed by a lower bound (its numeric LU and the closed loop's two
-/// solves) before it is built, and left unbuilt when that bound already exceeds a route built
-/// before it. The bound is one: never above the estimate of the route built in full.
-#[test]
-fn the_kkt_routes_bound_is_below_its_estimate_and_skips_only_losers() {
-    for spec in [
-        "unicycle.nhpid",
-        "spherical_robot.nhpid",
-        "segway.nhpid",
-        "ntrailer/ntrailer_1.nhpid",
-        "ntrailer/ntrailer_3.nhpid",
-    ] {
-        let sys = load(spec);
-        let auto = model(&sys, None);
-        let forced = model(&sys, Some(RouteKind::Kkt));
-        let full = forced.route_costs()[0];
-        assert!(full.built, "{spec}: a forced route is built");
-        let kkt = auto
-            .route_costs()
-            .iter()
-            .find(|c| c.route == RouteKind::Kkt)
-            .copied()
-            .unwrap_or_else(|| panic!("{spec}: the kkt route is reported"));
-        if kkt.built {
-            assert_eq!(kkt, full, "{spec}");
-        } else {
-            assert!(kkt.estimate <= full.estimate, "{spec}: bound {kkt:?} vs {full:?}");
-            let chosen = auto.route_costs().iter().find(|c| c.route == auto.route()).unwrap();
-            assert!(chosen.estimate < kkt.estimate, "{spec}: {:?}", auto.route_costs());
-        }
-    }
-}
