@@ -79,14 +79,41 @@ impl<'a> Recursion<'a> {
 
     /// `Σ c_b y_b` of a linear form at the stacked `y`.
     fn form_at(ctx: &mut Ctx, form: &[(usize, Id)], y: &dyn Fn(usize) -> Id) -> Id {
-        let terms: Vec<Id> = form
+        let pairs: Vec<(Id, Id)> = form.iter().map(|&(b, c)| (c, y(b))).collect();
+        weighted_sum(ctx, &pairs)
+    }
+
+    /// Entry `b` of `y = (u, W^u)`: a frame component, or a rate at `u`.
+    fn stacked_entry(
+        &mut self,
+        ctx: &mut Ctx,
+        pb: &mut PlanBuilder,
+        b: usize,
+        u: &[Id],
+        tag: &str,
+    ) -> Id {
+        let n = self.lr.n;
+        if b < n {
+            u[b]
+        } else {
+            self.rate_at(ctx, pb, b - n, u, tag)
+        }
+    }
+
+    /// A linear form of the rates at `u`.
+    fn linear_at(
+        &mut self,
+        ctx: &mut Ctx,
+        pb: &mut PlanBuilder,
+        form: &[(usize, Id)],
+        u: &[Id],
+        tag: &str,
+    ) -> Id {
+        let pairs: Vec<(Id, Id)> = form
             .iter()
-            .filter_map(|&(b, c)| {
-                let yb = y(b);
-                (!Self::is_zero(ctx, yb)).then(|| ctx.mul2(c, yb))
-            })
+            .map(|&(b, c)| (c, self.stacked_entry(ctx, pb, b, u, tag)))
             .collect();
-        ctx.add(&terms)
+        weighted_sum(ctx, &pairs)
     }
 
     /// The rate `W_l` at the frame vector `u` (memoised on the part of `u` it reads).
@@ -107,23 +134,8 @@ impl<'a> Recursion<'a> {
         if let Some(&w) = self.instances.get(&(l, key.clone())) {
             return w;
         }
-        let n = self.lr.n;
-        let form = self.lr.rates[l].form.clone();
-        let mut y = Vec::with_capacity(form.len());
-        for &(b, _) in &form {
-            y.push(if b < n {
-                u[b]
-            } else {
-                self.rate_at(ctx, pb, b - n, u, tag)
-            });
-        }
-        let mut terms = Vec::with_capacity(form.len());
-        for (&(_, c), &yb) in form.iter().zip(&y) {
-            if !Self::is_zero(ctx, yb) {
-                terms.push(ctx.mul2(c, yb));
-            }
-        }
-        let e = ctx.add(&terms);
+        let lr = self.lr;
+        let e = self.linear_at(ctx, pb, &lr.rates[l].form, u, tag);
         let label = format!("d{}_{tag}", self.lr.rates[l].name);
         let w = self.name(ctx, pb, &label, e);
         self.instances.insert((l, key), w);
@@ -209,20 +221,8 @@ impl<'a> Recursion<'a> {
         u: &[Id],
         tag: &str,
     ) -> Id {
-        let n = self.lr.n;
-        let form = self.lr.constraints[i].clone();
-        let mut terms = Vec::with_capacity(form.len());
-        for (b, c) in form {
-            let yb = if b < n {
-                u[b]
-            } else {
-                self.rate_at(ctx, pb, b - n, u, tag)
-            };
-            if !Self::is_zero(ctx, yb) {
-                terms.push(ctx.mul2(c, yb));
-            }
-        }
-        ctx.add(&terms)
+        let lr = self.lr;
+        self.linear_at(ctx, pb, &lr.constraints[i], u, tag)
     }
 
     /// The vectors of `Γ` and `X_v A` are held fixed along the configuration (the formulas
@@ -578,10 +578,16 @@ impl<'a> RecursiveSolver<'a> {
 
 /// `Σ a_i b_i`, skipping structural zeros.
 fn dot(ctx: &mut Ctx, a: &[Id], b: &[Id]) -> Id {
-    let mut terms = Vec::with_capacity(a.len());
-    for (&x, &y) in a.iter().zip(b) {
-        if !Recursion::is_zero(ctx, x) && !Recursion::is_zero(ctx, y) {
-            terms.push(ctx.mul2(x, y));
+    let pairs: Vec<(Id, Id)> = a.iter().copied().zip(b.iter().copied()).collect();
+    weighted_sum(ctx, &pairs)
+}
+
+/// `Σ c y` over `(c, y)` pairs, a pair with a structural zero left out (no `0·y` node).
+fn weighted_sum(ctx: &mut Ctx, pairs: &[(Id, Id)]) -> Id {
+    let mut terms = Vec::with_capacity(pairs.len());
+    for &(c, y) in pairs {
+        if !Recursion::is_zero(ctx, c) && !Recursion::is_zero(ctx, y) {
+            terms.push(ctx.mul2(c, y));
         }
     }
     ctx.add(&terms)
