@@ -18,6 +18,7 @@ pub mod domain;
 mod optimize;
 pub mod probe;
 pub mod sweep;
+pub mod tune;
 
 pub use certify::{Certificate, CertifyOptions, GainCheck, Gains, certify, check_gains};
 pub use critical::{CriticalOptions, CriticalSet, critical_set};

@@ -293,6 +293,37 @@ fn norm(x: &[f64]) -> f64 {
     x.iter().map(|a| a * a).sum::<f64>().sqrt()
 }
 
+/// The generator of sample `index` of a seeded run: `ChaCha8Rng` seeded with `seed`, on stream
+/// `index` (independent of the thread count and of the other samples).
+pub fn sample_rng(seed: u64, index: usize) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(index as u64);
+    rng
+}
+
+/// Draw an initial state from `domain` (`z = 0`), with the sampled values by dimension: a
+/// sampled velocity is projected onto `D` (G-orthogonally), a state at rest is left at rest.
+pub fn draw_state(
+    probe: &Probe,
+    domain: &Domain,
+    rng: &mut ChaCha8Rng,
+) -> (Result<State, nhpid_runtime::SystemError>, Vec<f64>) {
+    let layout = probe.layout();
+    let (q, vraw, coords) = domain.sample(layout, rng);
+    let v = if vraw.iter().any(|x| *x != 0.0) {
+        probe.project(&q, &vraw)
+    } else {
+        Ok(vraw)
+    };
+    let n = layout.dim();
+    let state = v.map(|v| State {
+        q,
+        v,
+        z: vec![0.0; n],
+    });
+    (state, coords)
+}
+
 /// Simulate sample `index` of a sweep.
 pub fn run_sample<S: System>(
     sys: &mut S,
@@ -301,10 +332,8 @@ pub fn run_sample<S: System>(
     lambda_mu: Option<(f64, f64)>,
     index: usize,
 ) -> SampleResult {
-    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
-    rng.set_stream(index as u64);
-    let layout = probe.layout().clone();
-    let (q, vraw, coords) = opts.domain.sample(&layout, &mut rng);
+    let mut rng = sample_rng(opts.seed, index);
+    let (x0, coords) = draw_state(probe, &opts.domain, &mut rng);
     let gains: Vec<f64> = opts
         .gain_box
         .iter()
@@ -328,22 +357,12 @@ pub fn run_sample<S: System>(
             return result;
         }
     }
-    let v = if vraw.iter().any(|x| *x != 0.0) {
-        match probe.project(&q, &vraw) {
-            Ok(v) => v,
-            Err(e) => {
-                result.error = Some(e.to_string());
-                return result;
-            }
+    let x0 = match x0 {
+        Ok(x0) => x0,
+        Err(e) => {
+            result.error = Some(e.to_string());
+            return result;
         }
-    } else {
-        vraw
-    };
-    let n = layout.dim();
-    let x0 = State {
-        q,
-        v,
-        z: vec![0.0; n],
     };
     let params = sys.params();
     let gain = |g: &str| {

@@ -8,6 +8,7 @@ mod overrides;
 mod ranges;
 mod simulate;
 mod sweep;
+mod tune;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;
@@ -36,6 +37,8 @@ pub enum Command {
     Critical(critical::Args),
     /// Monte Carlo sweep of initial conditions (and gains): basin of attraction, in shards.
     Sweep(sweep::Args),
+    /// Tune the gains under actuator limits: fastest settling over a box of initial states.
+    Tune(tune::Args),
 }
 
 /// How projections are computed (overrides the spec's `option projection`).
@@ -100,6 +103,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Certify(a) => certify::run(a),
         Command::Critical(a) => critical::run(a),
         Command::Sweep(a) => sweep::run(a),
+        Command::Tune(a) => tune::run(a),
     };
     match result {
         Ok(code) => code,

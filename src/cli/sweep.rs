@@ -180,7 +180,7 @@ fn read_report(p: &Path) -> Result<SweepReport, CliError> {
         .map_err(|e| CliError::new(format!("{}: not a sweep report: {e}", p.display())))
 }
 
-fn write(p: &Path, s: &str) -> Result<(), CliError> {
+pub(super) fn write(p: &Path, s: &str) -> Result<(), CliError> {
     if let Some(dir) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
             .map_err(|e| CliError::new(format!("cannot create {}: {e}", dir.display())))?;
@@ -188,8 +188,28 @@ fn write(p: &Path, s: &str) -> Result<(), CliError> {
     std::fs::write(p, s).map_err(|e| CliError::new(format!("cannot write {}: {e}", p.display())))
 }
 
+/// Whether progress is shown: on a terminal, outside CI.
+fn show_progress() -> bool {
+    std::io::stderr().is_terminal() && std::env::var_os("CI").is_none()
+}
+
+/// A spinner counting `what` (for work whose total is not known in advance).
+pub(super) fn progress_spinner(what: &str) -> Option<indicatif::ProgressBar> {
+    if !show_progress() {
+        return None;
+    }
+    let b = indicatif::ProgressBar::new_spinner();
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template(&format!("{{spinner}} {{pos}} {what} {{elapsed}}"))
+    {
+        b.set_style(style);
+    }
+    b.enable_steady_tick(std::time::Duration::from_millis(200));
+    Some(b)
+}
+
 fn progress_bar(n: u64) -> Option<indicatif::ProgressBar> {
-    if !std::io::stderr().is_terminal() || std::env::var_os("CI").is_some() {
+    if !show_progress() {
         return None;
     }
     let b = indicatif::ProgressBar::new(n);
