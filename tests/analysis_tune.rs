@@ -238,3 +238,117 @@ fn limits_name_commands_and_must_be_positive() {
     assert!(e.to_string().contains("tau_r, tau_l"), "{e}");
     assert!(tune::resolve_limits(&commands, &[], &[("tau_l".into(), 0.0)]).is_err());
 }
+
+/// Run the `nhpid` binary: exit code, stdout, stderr.
+fn nhpid(args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_nhpid"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("CI", "1")
+        .output()
+        .expect("run nhpid");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("nhpid-tune-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+const SMALL: &[&str] = &[
+    "tune",
+    "tests/data/double_integrator.nhpid",
+    "--box",
+    "x=0.5:1",
+    "--samples",
+    "2",
+    "--t-end",
+    "8",
+    "--gain-box",
+    "kp=0.1:10",
+    "--gain-box",
+    "kd=0.1:10",
+    "--screen",
+    "4",
+    "--starts",
+    "1",
+    "--iterations",
+    "8",
+];
+
+#[test]
+fn cli_writes_the_spec_with_the_tuned_gains_the_json_and_the_svg() {
+    let dir = scratch("write");
+    let (json, svg, out) = (
+        dir.join("r.json"),
+        dir.join("r.svg"),
+        dir.join("tuned.nhpid"),
+    );
+    let mut args = SMALL.to_vec();
+    let (j, s, o) = (
+        json.to_str().unwrap(),
+        svg.to_str().unwrap(),
+        out.to_str().unwrap(),
+    );
+    args.extend(["--limit", "F=2", "--json", j, "--svg", s, "--write", o]);
+    let (code, stdout, stderr) = nhpid(&args);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    assert!(stdout.contains("tuned gains") && stdout.contains("certify at the tuned gains:"));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(report["format"], "nhpid-tune/1");
+    let best: Vec<f64> = report["best"]["gains"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| g.as_f64().unwrap())
+        .collect();
+    // Only the gains' numbers changed, and the written spec holds exactly the reported gains.
+    let source = std::fs::read_to_string(spec("tests/data/double_integrator.nhpid")).unwrap();
+    let written = std::fs::read_to_string(&out).unwrap();
+    let changed: Vec<(&str, &str)> = source
+        .lines()
+        .zip(written.lines())
+        .filter(|(a, b)| a != b)
+        .collect();
+    assert_eq!(source.lines().count(), written.lines().count());
+    assert_eq!(changed.len(), 1, "{changed:?}");
+    assert!(changed[0].1.trim_start().starts_with("gains kp = "));
+    let checked = nhpid_spec::load(&written).expect("the written spec loads");
+    assert_eq!(checked.system.gains.kp.to_f64(), best[0]);
+    assert_eq!(checked.system.gains.kd.to_f64(), best[1]);
+    assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn cli_refuses_when_no_gains_meet_the_limits() {
+    let dir = scratch("none");
+    let out = dir.join("tuned.nhpid");
+    let mut args = SMALL.to_vec();
+    args.extend(["--limit", "F=0.01", "--write", out.to_str().unwrap()]);
+    let (code, _, stderr) = nhpid(&args);
+    assert_eq!(code, 1);
+    assert!(
+        stderr.contains("no gains in the box meet the limits")
+            && stderr.contains("the binding limit is |F| ≤ 0.01")
+            && stderr.contains("from the initial state x = "),
+        "{stderr}"
+    );
+    assert!(
+        !out.exists(),
+        "nothing is written for gains that do not meet the limits"
+    );
+    // A limit on a name that is not a command lists the commands.
+    let mut args = SMALL.to_vec();
+    args.extend(["--limit", "G=1"]);
+    let (code, _, stderr) = nhpid(&args);
+    assert_eq!(code, 1);
+    assert!(stderr.contains("its commands are: F"), "{stderr}");
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -13,6 +13,8 @@ pub struct CommandLog {
     pub peak: Vec<(f64, f64)>,
     /// Controller samples at which some limited command exceeded its limit.
     pub saturated_samples: usize,
+    /// The time of the last sample recorded.
+    last: Option<f64>,
 }
 
 impl CommandLog {
@@ -20,11 +22,19 @@ impl CommandLog {
         CommandLog {
             peak: vec![(0.0, 0.0); width],
             saturated_samples: 0,
+            last: None,
         }
     }
 
     /// Record the commands `c` sampled at time `t` against `limits` (command index, limit).
+    /// Only the first commands of a sample count: the loop may evaluate the controller again at
+    /// the same instant (anti-windup asks what the advanced integral state would command), and
+    /// those commands are never issued.
     pub fn record(&mut self, t: f64, c: &[f64], limits: &[(usize, f64)]) {
+        if self.last == Some(t) {
+            return;
+        }
+        self.last = Some(t);
         for (p, x) in self.peak.iter_mut().zip(c) {
             if x.abs() > p.0 {
                 *p = (x.abs(), t);
@@ -132,6 +142,7 @@ impl<S: SampledSystem> SampledSystem for Recorded<'_, S> {
         z_next: &mut [f64],
     ) -> Result<(), SystemError> {
         self.sys.controller_step(t, q, v, z, h, gamma, u, z_next)?;
+        // Before the loop clips them: what an ideal actuator would be asked.
         let commands: &[f64] = if u.is_empty() { gamma } else { u };
         self.log.borrow_mut().record(t, commands, self.limits);
         Ok(())
@@ -146,5 +157,22 @@ impl<S: SampledSystem> SampledSystem for Recorded<'_, S> {
         v_dot: &mut [f64],
     ) -> Result<(), SystemError> {
         self.sys.plant(q, v, gamma, u, v_dot)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::CommandLog;
+
+    #[test]
+    fn peaks_and_saturated_samples_count_each_sample_once() {
+        let mut log = CommandLog::new(2);
+        let limits = [(1, 1.0)];
+        log.record(0.0, &[0.5, -2.0], &limits);
+        // A second evaluation at the same instant is not a command issued.
+        log.record(0.0, &[9.0, -9.0], &limits);
+        log.record(0.1, &[-0.7, 0.5], &limits);
+        assert_eq!(log.peak, vec![(0.7, 0.1), (2.0, 0.0)]);
+        assert_eq!(log.saturated_samples, 1);
     }
 }

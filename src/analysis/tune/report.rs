@@ -146,25 +146,46 @@ pub fn report(r: &TuneReport, elapsed: Option<std::time::Duration>) -> String {
     out
 }
 
-/// The trade-off as a table: the Pareto front, fastest last.
+/// At most this many rows of the front are printed (the JSON has all of it).
+pub const TABLE_ROWS: usize = 12;
+
+/// `TABLE_ROWS` indices spread evenly over `0..n`, the first and the last among them.
+fn spread(n: usize) -> Vec<usize> {
+    if n <= TABLE_ROWS {
+        return (0..n).collect();
+    }
+    let mut out: Vec<usize> = (0..TABLE_ROWS)
+        .map(|k| (k * (n - 1) + (TABLE_ROWS - 1) / 2) / (TABLE_ROWS - 1))
+        .collect();
+    out.dedup();
+    out
+}
+
+/// The trade-off as a table: the Pareto front, fastest last (at most [`TABLE_ROWS`] rows,
+/// spread evenly along it).
 pub fn pareto_table(r: &TuneReport) -> String {
     let mut out = String::new();
+    let rows_shown = spread(r.pareto.len());
     let _ = writeln!(
         out,
-        "trade-off (Pareto front of {} against the peak command, {} of {} candidates):",
+        "trade-off (Pareto front of {} against the peak command: {} of {} candidates{}):",
         objective_name(r),
         r.pareto.len(),
-        r.candidates.len()
+        r.candidates.len(),
+        if rows_shown.len() < r.pareto.len() {
+            format!(", {} shown, all in --json", rows_shown.len())
+        } else {
+            String::new()
+        }
     );
     let mut header: Vec<String> = r.options.gain_box.iter().map(|(n, _)| n.clone()).collect();
     header.push("settle (s)".into());
     header.extend(r.limits.iter().map(|l| format!("peak |{}|", l.name)));
     header.push("use".into());
-    let rows: Vec<Vec<String>> = r
-        .pareto
+    let rows: Vec<Vec<String>> = rows_shown
         .iter()
-        .map(|&i| {
-            let c = &r.candidates[i];
+        .map(|&k| {
+            let c = &r.candidates[r.pareto[k]];
             let mut row: Vec<String> = c.gains.iter().map(|g| format!("{g}")).collect();
             row.push(format!("{:.3}", c.objective));
             row.extend(c.usage.iter().map(|b| format!("{:.4}", b.peak)));
@@ -194,4 +215,15 @@ pub fn pareto_table(r: &TuneReport) -> String {
         out.push_str(&line(row));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn long_fronts_are_shown_evenly_with_both_ends() {
+        assert_eq!(super::spread(3), vec![0, 1, 2]);
+        let s = super::spread(30);
+        assert_eq!((s.len(), s[0], s[s.len() - 1]), (super::TABLE_ROWS, 0, 29));
+        assert!(s.windows(2).all(|w| w[0] < w[1]));
+    }
 }

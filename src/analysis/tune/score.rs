@@ -241,6 +241,7 @@ pub fn run(plan: &Plan<'_>, gains: &[f64], index: usize) -> RunScore {
             if opts.max_saturated.is_some() {
                 so.saturation = Saturation {
                     limits: limits.clone(),
+                    ..Default::default()
                 };
             }
             let traj = simulate_sampled(&recorded, x0, &sim, &so);
