@@ -43,4 +43,25 @@ tune spherical "Spherical robot, three body torques of ±0.5 N·m at 100 Hz" \
     tests/data/spherical_robot_torques.nhpid --limit tau_0=0.5 --limit tau_1=0.5 \
     --limit tau_2=0.5 --sample-rate 100 --t-end 40 --samples 8 --screen 8 --starts 2 \
     --iterations 15
+check() { # name title args...: score the gains of a spec, without searching
+    local name=$1 title=$2
+    shift 2
+    echo "== $name"
+    {
+        echo
+        echo "## $title"
+        echo
+        echo '```'
+        echo "\$ nhpid tune $* --screen 0 --starts 0"
+        "$nhpid" tune "$@" --screen 0 --starts 0 2>&1 || echo "(exit status $?)"
+        echo '```'
+    } >> "$results"
+}
+# The tuned specs as written, each scored on four times as many fresh initial states (seed 1).
+check diffdrive-check "Check: the tuned diffdrive spec on 64 fresh initial states (seed 1)" \
+    "$out/diffdrive_tuned.nhpid" --limit tau_r=1.5 --limit tau_l=1.5 --sample-rate 100 \
+    --samples 64 --seed 1
+check spherical-check "Check: the tuned spherical robot on 32 fresh initial states (seed 1)" \
+    "$out/spherical_tuned.nhpid" --limit tau_0=0.5 --limit tau_1=0.5 --limit tau_2=0.5 \
+    --sample-rate 100 --t-end 40 --samples 32 --seed 1
 echo "wrote $results"

@@ -4,6 +4,7 @@ mod certify;
 mod check;
 mod critical;
 mod generate;
+mod integrator;
 mod overrides;
 mod ranges;
 mod simulate;

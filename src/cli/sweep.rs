@@ -2,11 +2,12 @@
 //! reproducible from the seed, in mergeable shards (`--shard I/N`, then `--merge FILES...`).
 
 use super::certify::{count, domain, setup};
+use super::integrator::IntegratorArgs;
 use super::overrides::parse_override;
 use super::{CliError, Override, Route, ranges};
 use crate::analysis::domain::{Range, parse_range};
 use crate::analysis::sweep::{self, Shard, SweepOptions, SweepReport};
-use nhpid_runtime::{LyapunovConstants, Method};
+use nhpid_runtime::LyapunovConstants;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -40,15 +41,8 @@ pub struct Args {
     /// over the last quarter (V is quadratic in the error: 1e-4 is an error of about 0.014).
     #[arg(long, default_value_t = 1e-2, value_parser = ranges::positive)]
     pub tol: f64,
-    /// Integrator (default: dopri5 on vector spaces, lie4 with a rotation factor).
-    #[arg(long, value_enum)]
-    pub method: Option<Method>,
-    #[arg(long, default_value_t = 1e-2, value_parser = ranges::positive)]
-    pub dt: f64,
-    #[arg(long, default_value_t = 1e-6, value_parser = ranges::positive)]
-    pub rtol: f64,
-    #[arg(long, default_value_t = 1e-9, value_parser = ranges::positive)]
-    pub atol: f64,
+    #[command(flatten)]
+    pub integrator: IntegratorArgs,
     /// Constants of the monitored W (default: derived from λ, μ and each sample's gains).
     #[arg(long, value_delimiter = ',', value_name = "A,B,G,S", value_parser = ranges::positive)]
     pub lyapunov: Vec<f64>,
@@ -78,10 +72,10 @@ pub fn options(args: &Args, probe: &crate::analysis::Probe) -> Result<SweepOptio
     o.seed = args.seed;
     o.t_end = args.t_end;
     o.tol = args.tol;
-    o.method = args.method;
-    o.dt = args.dt;
-    o.rtol = args.rtol;
-    o.atol = args.atol;
+    o.method = args.integrator.method;
+    o.dt = args.integrator.dt;
+    o.rtol = args.integrator.rtol;
+    o.atol = args.integrator.atol;
     if let [alpha, beta, gamma, sigma] = args.lyapunov[..] {
         o.lyapunov = Some(LyapunovConstants {
             alpha,

@@ -2,12 +2,12 @@
 //! command within its actuator limit (docs/tuning.md).
 
 use super::certify::{domain, setup};
+use super::integrator::IntegratorArgs;
 use super::overrides::{check_gain_box, parse_override};
 use super::sweep::{progress_spinner, write};
 use super::{CliError, Override, Route, ranges};
 use crate::analysis::domain::{Range, parse_range};
 use crate::analysis::tune::{self, Budget, TuneOptions, report, write as spec_write};
-use nhpid_runtime::Method;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -59,15 +59,8 @@ pub struct Args {
     /// Nelder–Mead iterations per start.
     #[arg(long, default_value_t = 30)]
     pub iterations: usize,
-    /// Integrator (default: dopri5 on vector spaces, lie4 with a rotation factor).
-    #[arg(long, value_enum)]
-    pub method: Option<Method>,
-    #[arg(long, default_value_t = 1e-2, value_parser = ranges::positive)]
-    pub dt: f64,
-    #[arg(long, default_value_t = 1e-6, value_parser = ranges::positive)]
-    pub rtol: f64,
-    #[arg(long, default_value_t = 1e-9, value_parser = ranges::positive)]
-    pub atol: f64,
+    #[command(flatten)]
+    pub integrator: IntegratorArgs,
     /// Worker threads (default: all cores); the result does not depend on it.
     #[arg(long, value_parser = ranges::count)]
     pub threads: Option<usize>,
@@ -121,10 +114,10 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         starts: args.starts,
         iterations: args.iterations,
     };
-    opts.method = args.method;
-    opts.dt = args.dt;
-    opts.rtol = args.rtol;
-    opts.atol = args.atol;
+    opts.method = args.integrator.method;
+    opts.dt = args.integrator.dt;
+    opts.rtol = args.integrator.rtol;
+    opts.atol = args.integrator.atol;
     let spec_limits = tune::spec_limits(loaded.model.system());
     let bar = progress_spinner("candidates");
     let tick = || {
