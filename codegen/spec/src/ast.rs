@@ -63,6 +63,9 @@ pub enum ItemKind {
     /// `reference x = cos(0.2*t), Q = rotvec(0, 0, 0.3*t);`: the reference configuration as
     /// functions of the time `t`.
     Reference(Vec<Assign>),
+    /// `limit tau_r = 3, tau_l = 3;`: actuator limits `|u_NAME| ≤ EXPR` (constant expressions
+    /// that may use parameters).
+    Limit(Vec<Assign>),
     /// `option projection = kkt;`
     Option(Ident, Ident),
 }
@@ -84,6 +87,7 @@ impl ItemKind {
             ItemKind::Initial(_) => "initial",
             ItemKind::Disturbance(_) => "disturbance",
             ItemKind::Reference(_) => "reference",
+            ItemKind::Limit(_) => "limit",
             ItemKind::Option(..) => "option",
         }
     }
@@ -268,6 +272,15 @@ impl SpecFile {
                             .collect(),
                     ),
                     ItemKind::Reference(v) => ItemKind::Reference(
+                        v.iter()
+                            .map(|a| Assign {
+                                name: zi(&a.name),
+                                value: a.value.without_spans(),
+                                span: z,
+                            })
+                            .collect(),
+                    ),
+                    ItemKind::Limit(v) => ItemKind::Limit(
                         v.iter()
                             .map(|a| Assign {
                                 name: zi(&a.name),

@@ -66,6 +66,8 @@ pub const UNKNOWN_OPTION: &str = "E0204";
 pub const BAD_OPTION_VALUE: &str = "E0205";
 /// `gains` with an unknown, missing or non-positive gain.
 pub const BAD_GAINS: &str = "E0206";
+/// A `limit` that is not positive.
+pub const BAD_LIMIT: &str = "E0207";
 
 // ---- velocity structure ----
 /// A metric that is not `n × n`, `n` the frame dimension.
@@ -147,6 +149,9 @@ pub const REFERENCE_KIND_UNSUPPORTED: &str = "E0941";
 pub const REFERENCE_INFEASIBLE: &str = "E0942";
 /// [`REFERENCE_INFEASIBLE`] under `option reference = infeasible_ok;` (warning).
 pub const REFERENCE_INFEASIBLE_ACCEPTED: &str = "W0943";
+/// The commands at the spec's initial state exceed the `limit`s (the controller starts
+/// saturated).
+pub const LIMIT_EXCEEDED_AT_INITIAL: &str = "W0950";
 
 /// The constraints leave no admissible velocity (`D = {0}`: as many constraints as frame
 /// directions), so there is nothing to control.
@@ -184,6 +189,7 @@ pub const ALL: &[&str] = &[
     UNKNOWN_OPTION,
     BAD_OPTION_VALUE,
     BAD_GAINS,
+    BAD_LIMIT,
     METRIC_SIZE,
     METRIC_ASYMMETRIC,
     NOT_LINEAR,
@@ -220,6 +226,7 @@ pub const ALL: &[&str] = &[
     REFERENCE_KIND_UNSUPPORTED,
     REFERENCE_INFEASIBLE,
     REFERENCE_INFEASIBLE_ACCEPTED,
+    LIMIT_EXCEEDED_AT_INITIAL,
 ];
 
 /// [`METRIC_NOT_PD_ON_D`], pointing at the metric (or kinetic) item.

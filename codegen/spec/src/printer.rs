@@ -61,7 +61,7 @@ fn item_text(kind: &ItemKind) -> String {
         | ItemKind::Constraint(e)
         | ItemKind::Morse(e)
         | ItemKind::Potential(e) => expr(e),
-        ItemKind::Initial(v) | ItemKind::Reference(v) => v
+        ItemKind::Initial(v) | ItemKind::Reference(v) | ItemKind::Limit(v) => v
             .iter()
             .map(|a| format!("{} = {}", a.name.name, expr(&a.value)))
             .collect::<Vec<_>>()

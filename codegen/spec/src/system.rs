@@ -103,6 +103,17 @@ pub struct Input {
     /// The name as written.
     pub name_span: Span,
     pub form: Spanned<Expr>,
+    /// The actuator limit of a `limit` item (`|u| ≤ L`), `None` when the input is unlimited.
+    pub limit: Option<Limit>,
+}
+
+/// An actuator limit: `|u_i| ≤ L`, `L` a constant expression that may use parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Limit {
+    /// The expression as written (configuration-free; parameters allowed).
+    pub expr: Spanned<Expr>,
+    /// Its value with the spec's parameter values (positive and finite, checked).
+    pub value: f64,
 }
 
 /// How the geometry layer computes the projections `P_D`, `P_{D*}`, `P_{D*⊥}`.

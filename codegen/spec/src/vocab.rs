@@ -19,6 +19,7 @@ pub const ITEM_KEYWORDS: &[&str] = &[
     "initial",
     "disturbance",
     "reference",
+    "limit",
     "option",
 ];
 

@@ -20,20 +20,32 @@ impl Cx {
 
     /// Resolves and evaluates a constant expression (numbers, parameters, functions).
     pub(super) fn constant(&mut self, e: &ast::Expr) -> Option<f64> {
+        self.constant_expr(e, "an initial value", "initial values")
+            .map(|(_, v)| v)
+    }
+
+    /// A constant expression resolved (`what` names it in messages: "an initial value" and,
+    /// in the plural, "initial values") and its value with the parameter defaults.
+    pub(super) fn constant_expr(
+        &mut self,
+        e: &ast::Expr,
+        what: &'static str,
+        plural: &str,
+    ) -> Option<(Expr, f64)> {
         let value = self.resolve(
             e,
             Ctx {
                 velocities: false,
                 dot: false,
                 time: false,
-                what: "an initial value",
+                what,
             },
         )?;
         if mentions_configuration(&value) {
             self.err(
                 Diagnostic::error(
                     codes::NOT_CONSTANT,
-                    "initial values must be constant",
+                    format!("{plural} must be constant"),
                     e.span,
                 )
                 .with_label("this depends on the configuration")
@@ -41,25 +53,12 @@ impl Cx {
             );
             return None;
         }
-        let params: Vec<f64> = self
-            .params
-            .iter()
-            .map(|(p, _)| p.default.to_f64())
-            .collect();
-        let env = EvalEnv {
-            config: Vec::new(),
-            velocity: Vec::new(),
-            params,
-            offsets: Vec::new(),
-            kinds: Vec::new(),
-            time: 0.0,
-        };
-        let v = value.eval(&env);
+        let v = value.eval(&self.constant_env());
         if !v.is_finite() {
             self.err(
                 Diagnostic::error(
                     codes::NOT_FINITE,
-                    "the initial value is not a finite number",
+                    format!("{what} is not a finite number").replacen("an ", "the ", 1),
                     e.span,
                 )
                 .with_label(&format!("evaluates to {v}"))
@@ -67,7 +66,19 @@ impl Cx {
             );
             return None;
         }
-        Some(v)
+        Some((value, v))
+    }
+
+    /// Where constant expressions are evaluated: the parameter defaults, nothing else.
+    fn constant_env(&self) -> EvalEnv {
+        EvalEnv {
+            config: Vec::new(),
+            velocity: Vec::new(),
+            params: self.params.iter().map(|(p, _)| p.default.to_f64()).collect(),
+            offsets: Vec::new(),
+            kinds: Vec::new(),
+            time: 0.0,
+        }
     }
 
     /// The slots of a group factor's initial value, written as the kind's form

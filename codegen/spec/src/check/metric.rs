@@ -183,6 +183,7 @@ impl Cx {
                 value,
                 span: e.span,
             },
+            limit: None,
         })
     }
 

@@ -18,6 +18,7 @@ use crate::vocab::{self, FuncKind, GAIN_NAMES};
 use std::collections::HashMap;
 
 mod initial;
+mod limits;
 mod metric;
 mod reference;
 mod resolve;
@@ -288,6 +289,7 @@ impl Cx {
         let mut initial: Option<&Item> = None;
         let mut disturbance: Option<&Item> = None;
         let mut reference: Option<&Item> = None;
+        let mut limit_items: Vec<&Item> = Vec::new();
         let mut options = Options::default();
         let mut option_spans: HashMap<String, Span> = HashMap::new();
         for item in &file.items {
@@ -366,8 +368,11 @@ impl Cx {
                 ItemKind::Option(name, value) => {
                     self.option(name, value, &mut options, &mut option_spans)
                 }
+                ItemKind::Limit(_) => limit_items.push(item),
             }
         }
+        // Inputs may follow the `limit` item that names them.
+        self.limits(&limit_items, &mut inputs);
         if options.parameters == Parameters::Fixed && self.params.is_empty() {
             if let Some(&span) = option_spans.get("parameters") {
                 self.diags.push(

@@ -97,6 +97,7 @@ fn item_body(i: Tokens) -> PResult<ItemKind> {
         kw("disturbance", map(list(num_assign), ItemKind::Disturbance)),
         kw("initial", map(list(assign), ItemKind::Initial)),
         kw("reference", map(list(assign), ItemKind::Reference)),
+        kw("limit", map(list(assign), ItemKind::Limit)),
         kw(
             "let",
             map((ident("a name"), punct('='), expr), |(n, _, e)| {
