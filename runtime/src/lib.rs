@@ -38,6 +38,7 @@ pub mod options;
 pub mod plot;
 pub mod reference;
 pub mod sampled;
+pub mod saturation;
 pub mod se2;
 pub mod se3;
 pub mod simulate;
@@ -59,7 +60,8 @@ pub use error::SimError;
 pub use method::Method;
 pub use options::SimOptions;
 pub use sampled::{
-    SampledOptions, SampledSystem, Saturation, simulate_open_loop, simulate_sampled,
+    SampleOutput, SampledOptions, SampledSystem, Saturation, controller_sample, simulate_open_loop,
+    simulate_sampled,
 };
 pub use simulate::simulate;
 pub use state::State;

@@ -56,18 +56,106 @@ pub trait SampledSystem: System {
 }
 
 /// Symmetric limits `|c| ≤ limit` on commands: actuator inputs by index, or (without inputs)
-/// force covector components by frame index.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// force covector components by frame index; with conditional integration (anti-windup, see
+/// [`crate::saturation`]) unless `anti_windup` is off.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Saturation {
     pub limits: Vec<(usize, f64)>,
+    /// Hold the integral state while a saturated command would be driven further (default on;
+    /// off only to show what wind-up does).
+    pub anti_windup: bool,
+}
+
+impl Default for Saturation {
+    fn default() -> Self {
+        Saturation {
+            limits: Vec::new(),
+            anti_windup: true,
+        }
+    }
 }
 
 impl Saturation {
-    fn apply(&self, c: &mut [f64]) {
-        for &(i, l) in &self.limits {
-            c[i] = c[i].clamp(-l, l);
+    /// One limit per command (`width` of them), infinite where none is set.
+    fn per_command(&self, width: usize) -> Vec<f64> {
+        let mut l = vec![f64::INFINITY; width];
+        for &(i, x) in &self.limits {
+            l[i] = l[i].min(x);
         }
+        l
     }
+}
+
+/// What one controller sample issues: the control covector `γ` (zero when the commands are
+/// actuator inputs, which the plant applies), the commands `u`, the integral state for the next
+/// sample and which commands saturated.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SampleOutput {
+    pub gamma: Vec<f64>,
+    pub u: Vec<f64>,
+    pub z_next: Vec<f64>,
+    /// One flag per command (`u` with inputs, else `γ`): clipped at this sample.
+    pub saturated: Vec<bool>,
+}
+
+/// One sample of the sampled-data controller: the model's `controller_step` at `(q, v, z)`,
+/// then saturation with conditional integration ([`crate::saturation`]) — the generated
+/// controller's `update`, step for step. `limits` has one entry per command (infinite: none).
+#[allow(clippy::too_many_arguments)]
+pub fn controller_sample<S: SampledSystem + ?Sized>(
+    sys: &S,
+    t: f64,
+    q: &[f64],
+    v: &[f64],
+    z: &[f64],
+    h: f64,
+    limits: &[f64],
+    anti_windup: bool,
+    out: &mut SampleOutput,
+) -> Result<(), SystemError> {
+    let n = z.len();
+    let k = sys.input_names().len();
+    out.gamma.resize(n, 0.0);
+    out.u.resize(k, 0.0);
+    out.z_next.resize(n, 0.0);
+    out.saturated.resize(if k > 0 { k } else { n }, false);
+    sys.controller_step(t, q, v, z, h, &mut out.gamma, &mut out.u, &mut out.z_next)?;
+    let commands = |o: &SampleOutput| if k > 0 { o.u.clone() } else { o.gamma.clone() };
+    let c = commands(out);
+    if crate::saturation::saturated(&c, limits, &mut out.saturated) {
+        if anti_windup {
+            let mut next = SampleOutput::default();
+            next.gamma.resize(n, 0.0);
+            next.u.resize(k, 0.0);
+            next.z_next.resize(n, 0.0);
+            sys.controller_step(
+                t,
+                q,
+                v,
+                &out.z_next,
+                h,
+                &mut next.gamma,
+                &mut next.u,
+                &mut next.z_next,
+            )?;
+            if crate::saturation::winds_up(&c, &commands(&next), &out.saturated) {
+                // `z_p = P_D(q) z`: the step with a zero period.
+                sys.controller_step(
+                    t,
+                    q,
+                    v,
+                    z,
+                    0.0,
+                    &mut next.gamma,
+                    &mut next.u,
+                    &mut out.z_next,
+                )?;
+            }
+        }
+        let commands = if k > 0 { &mut out.u } else { &mut out.gamma };
+        crate::saturation::clip(commands, limits);
+    }
+    Ok(())
 }
 
 /// The plant with a force held constant: what the integrators see between two samples.
@@ -218,7 +306,8 @@ pub fn simulate_sampled<S: SampledSystem + ?Sized>(
     let mut samples = Vec::with_capacity(at.len());
     let mut stats = Stats::default();
     let mut next = 0;
-    let (mut gamma, mut u, mut z_next) = (vec![0.0; n], vec![0.0; k], vec![0.0; n]);
+    let limits = sampled.saturation.per_command(width);
+    let mut out = SampleOutput::default();
     for p in 0..periods {
         let t0 = p as f64 * h;
         let t1 = if p + 1 == periods {
@@ -231,25 +320,26 @@ pub fn simulate_sampled<S: SampledSystem + ?Sized>(
             t: t0,
             cause,
         };
-        sys.controller_step(
+        controller_sample(
+            sys,
             t0,
             &state.q,
             &state.v,
             &state.z,
             h,
-            &mut gamma,
-            &mut u,
-            &mut z_next,
+            &limits,
+            sampled.saturation.anti_windup,
+            &mut out,
         )
         .map_err(|e| diverged(format!("the controller failed: {e}")))?;
-        if !gamma.iter().chain(&u).chain(&z_next).all(|x| x.is_finite()) {
+        if !out.gamma.iter().chain(&out.u).chain(&out.z_next).all(|x| x.is_finite()) {
             return Err(diverged("the controller's output is not finite".into()));
         }
+        let SampleOutput {
+            gamma, u, z_next, ..
+        } = &mut out;
         if k > 0 {
-            sampled.saturation.apply(&mut u);
             gamma.fill(0.0);
-        } else {
-            sampled.saturation.apply(&mut gamma);
         }
         let held = Held {
             sys,

@@ -24,8 +24,60 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     };
     let loaded = model_from_path_with(&args.spec, &options)?;
     print_warnings(&loaded);
+    let limits = initial_limit_warnings(&loaded);
+    if !limits.is_empty() {
+        eprint!(
+            "{}",
+            nhpid_spec::render(&limits, &loaded.label, &loaded.source)
+        );
+    }
     print!("{}", summary(&loaded));
     Ok(ExitCode::SUCCESS)
+}
+
+/// W0950 for each `limit` the commands at the spec's initial state exceed (the controller's
+/// first sample, `z = 0`), with the command and the limit, at the limit's expression.
+pub fn initial_limit_warnings(loaded: &crate::load::Loaded) -> Vec<nhpid_spec::Diagnostic> {
+    use nhpid_runtime::{SampledSystem, System as _};
+    let s = loaded.model.system();
+    if s.inputs.iter().all(|i| i.limit.is_none()) {
+        return Vec::new();
+    }
+    let Ok(sys) = crate::interp::TapeSystem::new(&loaded.model) else {
+        return Vec::new();
+    };
+    let x0 = crate::interp::initial_state(s);
+    let n = sys.layout().dim();
+    let (mut gamma, mut u, mut z) = (vec![0.0; n], vec![0.0; s.inputs.len()], vec![0.0; n]);
+    if sys
+        .controller_step(0.0, &x0.q, &x0.v, &x0.z, 0.0, &mut gamma, &mut u, &mut z)
+        .is_err()
+    {
+        return Vec::new();
+    }
+    s.inputs
+        .iter()
+        .zip(&u)
+        .filter_map(|(input, &c)| {
+            let limit = input.limit.as_ref()?;
+            (c.abs() > limit.value).then(|| {
+                nhpid_spec::Diagnostic::warning(
+                    nhpid_spec::codes::LIMIT_EXCEEDED_AT_INITIAL,
+                    format!(
+                        "the command `{}` at the initial state is {c:.4}, over its limit {}",
+                        input.name, limit.value
+                    ),
+                    limit.expr.span,
+                )
+                .with_label(&format!("|{}| ≤ {}", input.name, limit.value))
+                .with_note(&format!(
+                    "the controller starts saturated ({:.1}× the limit); the integral state is held while it is",
+                    c.abs() / limit.value
+                ))
+                .with_help("lower kp, start closer to the set point, or check that the actuator can deliver it")
+            })
+        })
+        .collect()
 }
 
 /// The summary `nhpid check` prints.
@@ -73,6 +125,10 @@ pub fn summary(loaded: &crate::load::Loaded) -> String {
             "under-actuated on D (option actuation = partial): least-squares actuation map"
         };
         let _ = writeln!(out, "  inputs       {} ({how})", names.join(", "));
+    }
+    let _ = writeln!(out, "  layout       (q: configuration array, v: frame velocities, u: commands)");
+    for line in s.slot_layout().lines() {
+        let _ = writeln!(out, "    {line}");
     }
     let _ = writeln!(
         out,

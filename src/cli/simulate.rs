@@ -4,7 +4,7 @@ use super::overrides::{apply_disturbances, apply_overrides, check_run_values, pa
 use super::{CliError, Override, Route, print_warnings, ranges};
 use crate::interp::{TapeSystem, initial_state};
 use crate::load::model_from_path_with;
-use nhpid_model::{BlockInputs, BlockKind, ModelOptions};
+use nhpid_model::{BlockInputs, BlockKind, Model, ModelOptions};
 use nhpid_runtime::{
     LyapunovConstants, Method, SampledOptions, SampledSystem, Saturation, SimOptions, System,
     Trajectory, json, plot, table,
@@ -70,10 +70,15 @@ pub struct Args {
     /// (zero-order hold) while the plant is integrated continuously.
     #[arg(long, value_name = "HZ")]
     pub sample_rate: Option<f64>,
-    /// Clip an actuator command (an `input` name; without inputs, a force component by frame
-    /// velocity name) to |c| ≤ LIMIT; needs --sample-rate.
-    #[arg(long = "saturate", value_name = "NAME=LIMIT", value_parser = parse_override)]
+    /// Limit an actuator command (an `input` name; without inputs, a force component by frame
+    /// velocity name) to |c| ≤ LIMIT, over the spec's `limit` item; needs --sample-rate.
+    /// `--saturate` is the same flag.
+    #[arg(long = "limit", visible_alias = "saturate", value_name = "NAME=LIMIT", value_parser = parse_override)]
     pub saturate: Vec<Override>,
+    /// Integrate z even while a command is saturated (to show what wind-up does; the default,
+    /// like the generated controller, holds it: conditional integration).
+    #[arg(long)]
+    pub no_anti_windup: bool,
     /// The plant alone: no controller, no compensation, no z (potential forces act).
     #[arg(long)]
     pub open_loop: bool,
@@ -150,7 +155,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         sys.set_param("ki", 0.0)
             .map_err(|e| CliError::new(e.to_string()))?;
     }
-    let mode = mode(&args, &sys).map_err(usage)?;
+    let mode = mode(&args, model, &sys).map_err(usage)?;
     if matches!(mode, Mode::OpenLoop { .. }) {
         x0.z.iter_mut().for_each(|z| *z = 0.0);
     }
@@ -223,7 +228,7 @@ enum Mode {
     OpenLoop { gamma: Vec<f64>, u: Vec<f64> },
 }
 
-fn mode(args: &Args, sys: &TapeSystem) -> Result<Mode, String> {
+fn mode(args: &Args, model: &Model, sys: &TapeSystem) -> Result<Mode, String> {
     let inputs = sys.input_names();
     if args.open_loop && args.sample_rate.is_some() {
         return Err(
@@ -237,7 +242,8 @@ fn mode(args: &Args, sys: &TapeSystem) -> Result<Mode, String> {
     }
     if !args.saturate.is_empty() && args.sample_rate.is_none() {
         return Err(
-            "--saturate clips the sampled controller's commands: add --sample-rate HZ".into(),
+            "--limit (--saturate) clips the sampled controller's commands: add --sample-rate HZ"
+                .into(),
         );
     }
     if args.open_loop {
@@ -272,22 +278,43 @@ fn mode(args: &Args, sys: &TapeSystem) -> Result<Mode, String> {
     } else {
         (inputs, "an input")
     };
-    let mut saturation = Saturation::default();
+    let mut saturation = Saturation {
+        limits: spec_limits(model, sys),
+        anti_windup: !args.no_anti_windup,
+    };
     for o in &args.saturate {
-        let limit = number(o, "--saturate")?;
+        let limit = number(o, "--limit")?;
         if !(limit >= 0.0 && limit.is_finite()) {
             return Err(format!(
-                "--saturate {}={limit}: the limit must be a non-negative number",
+                "--limit {}={limit}: the limit must be a non-negative number",
                 o.name
             ));
         }
-        saturation
-            .limits
-            .push((index_of(&names, &o.name, "--saturate", what)?, limit));
+        let i = index_of(&names, &o.name, "--limit", what)?;
+        // The command line replaces the spec's limit of that command.
+        saturation.limits.retain(|(j, _)| *j != i);
+        saturation.limits.push((i, limit));
     }
     let mut s = SampledOptions::new(rate);
     s.saturation = saturation;
     Ok(Mode::Sampled(s))
+}
+
+/// The spec's `limit`s by input index, evaluated with the run's parameter values (`--set`).
+pub fn spec_limits<S: System + ?Sized>(model: &Model, sys: &S) -> Vec<(usize, f64)> {
+    let spec = model.system();
+    let current = sys.params();
+    let mut env = nhpid_spec::EvalEnv::initial(spec);
+    for (p, value) in spec.params.iter().zip(env.params.iter_mut()) {
+        if let Some((_, x)) = current.iter().find(|(n, _)| *n == p.name) {
+            *value = *x;
+        }
+    }
+    spec.inputs
+        .iter()
+        .enumerate()
+        .filter_map(|(i, input)| Some((i, input.limit.as_ref()?.expr.value.eval(&env))))
+        .collect()
 }
 
 /// Fails a run that left `D` (see [`RESIDUAL_TOL`]), naming the first time it did.

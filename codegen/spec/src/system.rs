@@ -283,6 +283,48 @@ impl Metric {
     }
 }
 
+/// One slot of the state's arrays: its name and what it holds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LayoutSlot {
+    /// The name as the spec and the outputs write it (`x`, `Q[0,1]`, `P.theta`, `w0`).
+    pub name: String,
+    /// What it is and in which frame (`coordinate rate d/dt (not a body velocity), `x: R``).
+    pub meaning: String,
+}
+
+/// The layout of `q`, `v` and the actuator commands `u` ([`System::slot_layout`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SlotLayout {
+    pub q: Vec<LayoutSlot>,
+    pub v: Vec<LayoutSlot>,
+    pub inputs: Vec<LayoutSlot>,
+}
+
+impl SlotLayout {
+    /// The table as text lines, one per slot: `q[0]  x  coordinate, `x: R``.
+    pub fn lines(&self) -> Vec<String> {
+        let width = self
+            .q
+            .iter()
+            .chain(&self.v)
+            .chain(&self.inputs)
+            .map(|s| s.name.chars().count())
+            .max()
+            .unwrap_or(0);
+        let mut out = Vec::new();
+        for (array, slots) in [("q", &self.q), ("v", &self.v), ("u", &self.inputs)] {
+            for (i, s) in slots.iter().enumerate() {
+                let index = format!("{array}[{i}]");
+                out.push(format!(
+                    "{index:<6} {:<width$}  {}",
+                    s.name, s.meaning
+                ));
+            }
+        }
+        out
+    }
+}
+
 /// Controller gains.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gains {
@@ -426,6 +468,42 @@ impl System {
     /// Number `m` of constraint one-forms.
     pub fn constraint_count(&self) -> usize {
         self.constraints.len()
+    }
+
+    /// The state's layout: each slot of the configuration array `q` and of the frame velocity
+    /// array `v` by index, name and meaning, from the factor descriptions (what generated code
+    /// documents and `nhpid check` prints).
+    pub fn slot_layout(&self) -> SlotLayout {
+        let mut q = Vec::new();
+        let mut v = Vec::new();
+        for f in &self.factors {
+            let d = f.kind.desc();
+            let decl = format!("`{}: {}`", f.name, d.keyword());
+            for slot in d.slots() {
+                q.push(LayoutSlot {
+                    name: format!("{}{}", f.name, slot.suffix),
+                    meaning: format!("{}, {decl}", d.slot_role()),
+                });
+            }
+            for (a, name) in f.velocities.iter().enumerate() {
+                v.push(LayoutSlot {
+                    name: name.clone(),
+                    meaning: format!("{}, {decl}", d.frame_role(a)),
+                });
+            }
+        }
+        let inputs = self
+            .inputs
+            .iter()
+            .map(|i| LayoutSlot {
+                name: i.name.clone(),
+                meaning: match &i.limit {
+                    Some(l) => format!("actuator command, |u| ≤ {}", l.value),
+                    None => "actuator command".into(),
+                },
+            })
+            .collect();
+        SlotLayout { q, v, inputs }
     }
 
     /// Frame velocity names in frame order.

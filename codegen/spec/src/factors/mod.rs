@@ -225,6 +225,11 @@ pub trait KindDesc: Sync {
     fn description(&self) -> &'static str;
     /// How its frame velocities are named.
     fn velocities(&self) -> VelocityNames;
+    /// What frame velocity `a` is physically (`"coordinate rate"`, `"body angular velocity
+    /// about body axis 0"`): the layout tables of generated code and `nhpid check` print it.
+    fn frame_role(&self, a: usize) -> &'static str;
+    /// What the configuration slots hold, in a few words (`"rotation matrix, row-major"`).
+    fn slot_role(&self) -> &'static str;
     /// Example velocity names for help texts (`vx, vy, w`); empty for prefixed kinds.
     fn velocity_example(&self) -> &'static [&'static str] {
         &[]

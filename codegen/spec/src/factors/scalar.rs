@@ -17,7 +17,7 @@ const ANGLE: &[Slot] = &[Slot {
 }];
 
 macro_rules! scalar_kind {
-    ($t:ty, $kw:literal, $desc:literal, $slots:expr, $lo:expr, $hi:expr) => {
+    ($t:ty, $kw:literal, $desc:literal, $role:literal, $slot:literal, $slots:expr, $lo:expr, $hi:expr) => {
         impl KindDesc for $t {
             fn keyword(&self) -> &'static str {
                 $kw
@@ -27,6 +27,12 @@ macro_rules! scalar_kind {
             }
             fn velocities(&self) -> VelocityNames {
                 VelocityNames::Prefixed
+            }
+            fn frame_role(&self, _a: usize) -> &'static str {
+                $role
+            }
+            fn slot_role(&self) -> &'static str {
+                $slot
             }
             fn symbol(&self) -> SymbolKind {
                 SymbolKind::Scalar
@@ -51,6 +57,8 @@ scalar_kind!(
     Real,
     "R",
     "the real line; a scalar coordinate",
+    "coordinate rate d/dt (not a body velocity)",
+    "coordinate",
     REAL,
     -2.0,
     2.0
@@ -59,6 +67,8 @@ scalar_kind!(
     Circle,
     "S1",
     "the circle; a scalar angle",
+    "angle rate d/dt, rad/s (not a body velocity)",
+    "angle, rad",
     ANGLE,
     -std::f64::consts::PI,
     std::f64::consts::PI

@@ -60,6 +60,12 @@ impl KindDesc for Se3 {
     fn velocities(&self) -> VelocityNames {
         VelocityNames::Listed(6)
     }
+    fn frame_role(&self, a: usize) -> &'static str {
+        ["body angular velocity about body axis 0", "body angular velocity about body axis 1", "body angular velocity about body axis 2", "body linear velocity along body axis 0", "body linear velocity along body axis 1", "body linear velocity along body axis 2"][a]
+    }
+    fn slot_role(&self) -> &'static str {
+        "rigid motion: rotation entries (body to world, row-major), then position x, y, z (world)"
+    }
     fn velocity_example(&self) -> &'static [&'static str] {
         &["w0", "w1", "w2", "v0", "v1", "v2"]
     }

@@ -125,6 +125,12 @@ impl KindDesc for So3 {
     fn velocities(&self) -> VelocityNames {
         VelocityNames::Listed(3)
     }
+    fn frame_role(&self, a: usize) -> &'static str {
+        ["body angular velocity about body axis 0", "body angular velocity about body axis 1", "body angular velocity about body axis 2"][a]
+    }
+    fn slot_role(&self) -> &'static str {
+        "rotation matrix entry (body to world), row-major"
+    }
     fn velocity_example(&self) -> &'static [&'static str] {
         &["w0", "w1", "w2"]
     }
