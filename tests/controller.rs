@@ -256,7 +256,9 @@ fn anti_windup_clamps_the_metric_norm_of_z() {
     let q = [1.0, -0.1, 0.6];
     let v = [0.0; 3];
     let mut free = ctl::unicycle::UnicycleController::default();
-    let mut held = ctl::unicycle::UnicycleController::default().with_z_limit(0.05);
+    let mut held = ctl::unicycle::UnicycleController::default()
+        .with_z_limit(0.05)
+        .unwrap();
     let norm = |z: &[f64; 3]| {
         let g = sys.metric(&q);
         let z = SVector::from(*z);
@@ -301,7 +303,7 @@ fn wheel_torques_at_100_hz_drive_the_robot_to_the_critical_line() {
     let plant = sim::diffdrive::DiffDrive::default();
     let mut ctl = ctl::diffdrive::DiffDriveController::default();
     assert_eq!(
-        ctl::diffdrive::DiffDriveController::INPUTS,
+        ctl::diffdrive::DiffDriveController::INPUT_NAMES,
         ["tau_r", "tau_l"]
     );
     let (mut q, mut v) = ([1.0, -0.1, 0.6], [0.0; 3]);

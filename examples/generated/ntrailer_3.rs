@@ -57,8 +57,17 @@ pub mod ntrailer3 {
         /// Number `m` of constraint one-forms.
         pub const CONSTRAINTS: usize = 4;
 
-        /// Length of the configuration array: scalars, then 9 row-major entries per rotation.
+        /// Length of the configuration array `q` (its slots: [`Q_NAMES`](Self::Q_NAMES)).
         pub const CONFIG_LEN: usize = 6;
+
+        /// The slots of `q`, in factor order (see `rhs` for their frames).
+        pub const Q_NAMES: [&'static str; 6] = ["x", "y", "th0", "th1", "th2", "th3"];
+
+        /// The frame velocities, the slots of `v` and `z` (see `rhs`).
+        pub const V_NAMES: [&'static str; 6] = ["dx", "dy", "dth0", "dth1", "dth2", "dth3"];
+
+        /// The spec's actuator inputs (`input` items), in order.
+        pub const INPUT_NAMES: [&'static str; 0] = [];
 
         /// Parameter names as `System::set_param` knows them: the spec's, then the gains.
         pub const PARAMS: [&'static str; 6] = ["d", "m", "J", "kp", "kd", "ki"];
@@ -2343,6 +2352,24 @@ pub mod ntrailer3 {
         /// The closed-loop right-hand side `(v̇, ż)`: the plant `G∇_v v = γ + γ_λ (+ disturbance)` under the PID law (eqs. `clrest`, `clrestt`).
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (6-vector), `z_dot` (6-vector).
+        ///
+        /// # Layout
+        ///
+        /// `q`, the configuration (`Q_NAMES`), and `v`, the frame velocities (`V_NAMES`; `z` has
+        /// the same frame):
+        ///
+        /// - `q[0]` `x`: coordinate, `x: R`
+        /// - `q[1]` `y`: coordinate, `y: R`
+        /// - `q[2]` `th0`: angle, rad, `th0: S1`
+        /// - `q[3]` `th1`: angle, rad, `th1: S1`
+        /// - `q[4]` `th2`: angle, rad, `th2: S1`
+        /// - `q[5]` `th3`: angle, rad, `th3: S1`
+        /// - `v[0]` `dx`: coordinate rate d/dt (not a body velocity), `x: R`
+        /// - `v[1]` `dy`: coordinate rate d/dt (not a body velocity), `y: R`
+        /// - `v[2]` `dth0`: angle rate d/dt, rad/s (not a body velocity), `th0: S1`
+        /// - `v[3]` `dth1`: angle rate d/dt, rad/s (not a body velocity), `th1: S1`
+        /// - `v[4]` `dth2`: angle rate d/dt, rad/s (not a body velocity), `th2: S1`
+        /// - `v[5]` `dth3`: angle rate d/dt, rad/s (not a body velocity), `th3: S1`
         ///
         /// Cost: 297 add, 450 mul, 16 div, 8 trig (971).
         ///

@@ -66,8 +66,20 @@ pub mod spherical_robot {
         /// Number `m` of constraint one-forms.
         pub const CONSTRAINTS: usize = 2;
 
-        /// Length of the configuration array: scalars, then 9 row-major entries per rotation.
+        /// Length of the configuration array `q` (its slots: [`Q_NAMES`](Self::Q_NAMES)).
         pub const CONFIG_LEN: usize = 11;
+
+        /// The slots of `q`, in factor order (see `rhs` for their frames).
+        pub const Q_NAMES: [&'static str; 11] = [
+            "Q[0,0]", "Q[0,1]", "Q[0,2]", "Q[1,0]", "Q[1,1]", "Q[1,2]", "Q[2,0]", "Q[2,1]",
+            "Q[2,2]", "x", "y",
+        ];
+
+        /// The frame velocities, the slots of `v` and `z` (see `rhs`).
+        pub const V_NAMES: [&'static str; 5] = ["w0", "w1", "w2", "dx", "dy"];
+
+        /// The spec's actuator inputs (`input` items), in order.
+        pub const INPUT_NAMES: [&'static str; 0] = [];
 
         /// Parameter names as `System::set_param` knows them: the spec's, then the gains.
         pub const PARAMS: [&'static str; 9] = ["J0", "J1", "J2", "m", "r", "kx", "kp", "kd", "ki"];
@@ -1196,6 +1208,28 @@ pub mod spherical_robot {
         /// The closed-loop right-hand side `(v̇, ż)`: the plant `G∇_v v = γ + γ_λ (+ disturbance)` under the PID law (eqs. `clrest`, `clrestt`).
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (5-vector), `z_dot` (5-vector).
+        ///
+        /// # Layout
+        ///
+        /// `q`, the configuration (`Q_NAMES`), and `v`, the frame velocities (`V_NAMES`; `z` has
+        /// the same frame):
+        ///
+        /// - `q[0]` `Q[0,0]`: rotation matrix entry (body to world), row-major, `Q: SO3`
+        /// - `q[1]` `Q[0,1]`: rotation matrix entry (body to world), row-major, `Q: SO3`
+        /// - `q[2]` `Q[0,2]`: rotation matrix entry (body to world), row-major, `Q: SO3`
+        /// - `q[3]` `Q[1,0]`: rotation matrix entry (body to world), row-major, `Q: SO3`
+        /// - `q[4]` `Q[1,1]`: rotation matrix entry (body to world), row-major, `Q: SO3`
+        /// - `q[5]` `Q[1,2]`: rotation matrix entry (body to world), row-major, `Q: SO3`
+        /// - `q[6]` `Q[2,0]`: rotation matrix entry (body to world), row-major, `Q: SO3`
+        /// - `q[7]` `Q[2,1]`: rotation matrix entry (body to world), row-major, `Q: SO3`
+        /// - `q[8]` `Q[2,2]`: rotation matrix entry (body to world), row-major, `Q: SO3`
+        /// - `q[9]` `x`: coordinate, `x: R`
+        /// - `q[10]` `y`: coordinate, `y: R`
+        /// - `v[0]` `w0`: body angular velocity about body axis 0, `Q: SO3`
+        /// - `v[1]` `w1`: body angular velocity about body axis 1, `Q: SO3`
+        /// - `v[2]` `w2`: body angular velocity about body axis 2, `Q: SO3`
+        /// - `v[3]` `dx`: coordinate rate d/dt (not a body velocity), `x: R`
+        /// - `v[4]` `dy`: coordinate rate d/dt (not a body velocity), `y: R`
         ///
         /// Cost: 116 add, 179 mul, 9 div (331).
         ///

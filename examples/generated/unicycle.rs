@@ -54,8 +54,17 @@ pub mod unicycle {
         /// Number `m` of constraint one-forms.
         pub const CONSTRAINTS: usize = 1;
 
-        /// Length of the configuration array: scalars, then 9 row-major entries per rotation.
+        /// Length of the configuration array `q` (its slots: [`Q_NAMES`](Self::Q_NAMES)).
         pub const CONFIG_LEN: usize = 3;
+
+        /// The slots of `q`, in factor order (see `rhs` for their frames).
+        pub const Q_NAMES: [&'static str; 3] = ["x", "y", "theta"];
+
+        /// The frame velocities, the slots of `v` and `z` (see `rhs`).
+        pub const V_NAMES: [&'static str; 3] = ["dx", "dy", "dtheta"];
+
+        /// The spec's actuator inputs (`input` items), in order.
+        pub const INPUT_NAMES: [&'static str; 0] = [];
 
         /// Parameter names as `System::set_param` knows them: the spec's, then the gains.
         pub const PARAMS: [&'static str; 5] = ["m", "J", "kp", "kd", "ki"];
@@ -336,6 +345,18 @@ pub mod unicycle {
         /// The closed-loop right-hand side `(v̇, ż)`: the plant `G∇_v v = γ + γ_λ (+ disturbance)` under the PID law (eqs. `clrest`, `clrestt`).
         ///
         /// Returns `(v_dot, z_dot)`: `v_dot` (3-vector), `z_dot` (3-vector).
+        ///
+        /// # Layout
+        ///
+        /// `q`, the configuration (`Q_NAMES`), and `v`, the frame velocities (`V_NAMES`; `z` has
+        /// the same frame):
+        ///
+        /// - `q[0]` `x`: coordinate, `x: R`
+        /// - `q[1]` `y`: coordinate, `y: R`
+        /// - `q[2]` `theta`: angle, rad, `theta: S1`
+        /// - `v[0]` `dx`: coordinate rate d/dt (not a body velocity), `x: R`
+        /// - `v[1]` `dy`: coordinate rate d/dt (not a body velocity), `y: R`
+        /// - `v[2]` `dtheta`: angle rate d/dt, rad/s (not a body velocity), `theta: S1`
         ///
         /// Cost: 19 add, 23 mul, 6 div, 2 trig (106).
         pub fn rhs(

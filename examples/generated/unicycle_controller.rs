@@ -21,6 +21,9 @@ pub mod unicycle_controller {
         InvalidInput { what: &'static str },
         /// `set_param` was given a name the controller does not have.
         UnknownParam,
+        /// A setter was given a value the law cannot use (a gain outside the spec's rule
+        /// `kp > 0, kd > 0, ki ≥ 0`, a limit that is not positive, a non-finite value).
+        InvalidParam { name: &'static str },
     }
 
     impl core::fmt::Display for ControlError {
@@ -30,6 +33,7 @@ pub mod unicycle_controller {
                 ControlError::NonFinite { what } => write!(f, "{what}: a result is not finite"),
                 ControlError::InvalidInput { what } => write!(f, "invalid input `{what}`"),
                 ControlError::UnknownParam => write!(f, "unknown parameter name"),
+                ControlError::InvalidParam { name } => write!(f, "invalid value for `{name}`"),
             }
         }
     }
@@ -39,6 +43,9 @@ pub mod unicycle_controller {
     pub struct Output {
         /// The control force `γ` (frame components of a covector).
         pub gamma: [f64; 3],
+        /// Which commands were clipped at their limits this sample (in the order of
+        /// `LIMITS`); while one is and the integral step would drive it further, `z` is held.
+        pub saturated: [bool; 3],
     }
 
     /// The geometric PID controller of `Unicycle` (`specs/unicycle.nhpid`), for a fixed-rate loop.
@@ -48,24 +55,26 @@ pub mod unicycle_controller {
     #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct UnicycleController {
         /// Parameter `m` (spec default `1`).
-        pub m: f64,
+        m: f64,
         /// Parameter `J` (spec default `1`).
-        pub j: f64,
+        j: f64,
         /// Proportional gain `k_p`.
-        pub kp: f64,
+        kp: f64,
         /// Derivative gain `k_d`.
-        pub kd: f64,
+        kd: f64,
         /// Integral gain `k_i`.
-        pub ki: f64,
-        /// Anti-windup: the largest metric norm `|z|_G = √(zᵀ G z)` the integral state may
-        /// reach (`None`, the default: no limit).
-        pub z_limit: Option<f64>,
+        ki: f64,
+        /// The largest metric norm `|z|_G = √(zᵀ G z)` the integral state may reach
+        /// (`None`, the default: no bound).
+        z_limit: Option<f64>,
+        /// Actuator limits `|c_i| ≤ limits[i]` (infinite: none).
+        limits: [f64; 3],
         /// The integral state `z` (frame components, in D).
         z: [f64; 3],
     }
 
     impl Default for UnicycleController {
-        /// The spec's parameters and gains, `z = 0`, no anti-windup limit.
+        /// The spec's parameters, gains and limits, `z = 0`, no bound on `|z|_G`.
         fn default() -> Self {
             UnicycleController {
                 m: 1.0,
@@ -74,6 +83,7 @@ pub mod unicycle_controller {
                 kd: 2.0,
                 ki: 0.5,
                 z_limit: None,
+                limits: Self::LIMITS,
                 z: [0.0; 3],
             }
         }
@@ -83,14 +93,24 @@ pub mod unicycle_controller {
         /// Dimension `n` of the configuration space (length of `v` and `z`).
         pub const DIM: usize = 3;
 
-        /// Length of the configuration array: scalars, then 9 row-major entries per rotation.
+        /// Length of the configuration array `q` (its slots: [`Q_NAMES`](Self::Q_NAMES)).
         pub const CONFIG_LEN: usize = 3;
+
+        /// The slots of `q`, in factor order (see [`update`](Self::update) for their frames).
+        pub const Q_NAMES: [&'static str; 3] = ["x", "y", "theta"];
+
+        /// The frame velocities, the slots of `v` and `z` (see [`update`](Self::update)).
+        pub const V_NAMES: [&'static str; 3] = ["dx", "dy", "dtheta"];
+
+        /// The spec's actuator inputs, in the order of `Output::u`.
+        pub const INPUT_NAMES: [&'static str; 0] = [];
+
+        /// The spec's limits of the commands (`limit` item; infinite: none), one per input,
+        /// or per force component without inputs.
+        pub const LIMITS: [f64; 3] = [f64::INFINITY, f64::INFINITY, f64::INFINITY];
 
         /// Parameter names as [`set_param`](Self::set_param) knows them: the spec's, then the gains.
         pub const PARAMS: [&'static str; 5] = ["m", "J", "kp", "kd", "ki"];
-
-        /// The spec's actuator inputs, in the order of `Output::u`.
-        pub const INPUTS: [&'static str; 0] = [];
 
         /// The controller with the spec's values (as `Default`).
         pub fn new() -> Self {
@@ -100,16 +120,34 @@ pub mod unicycle_controller {
         /// One sample: the control for the measured configuration `q` and frame velocities
         /// `v`, then `z` advanced over the sample period `dt` (seconds).
         ///
+        /// # Layout
+        ///
+        /// `q`, the configuration (`Q_NAMES`), and `v`, the frame velocities (`V_NAMES`; `z` has
+        /// the same frame):
+        ///
+        /// - `q[0]` `x`: coordinate, `x: R`
+        /// - `q[1]` `y`: coordinate, `y: R`
+        /// - `q[2]` `theta`: angle, rad, `theta: S1`
+        /// - `v[0]` `dx`: coordinate rate d/dt (not a body velocity), `x: R`
+        /// - `v[1]` `dy`: coordinate rate d/dt (not a body velocity), `y: R`
+        /// - `v[2]` `dtheta`: angle rate d/dt, rad/s (not a body velocity), `theta: S1`
+        ///
         /// Scheme (the `controller_step` block): `z_p = P_D(q) z` (the held `z` was advanced
         /// at the previous configuration; the G-orthogonal projection puts it back in `D(q)`),
         /// `γ = PID(q, v, z_p)`, then `z ← z_p + dt·ż(q, v, z_p)` (explicit Euler, first order
         /// like the zero-order hold that applies `γ`), clamped to `z_limit` in the metric norm
         /// when one is set.
         ///
+        /// Saturation (conditional integration): each of the commands is clipped to its
+        /// limit; when a clipped command would be driven further by the integral step (the
+        /// commands with the advanced `z` at the same `(q, v)` are further out), `z` is held at
+        /// `z_p`, which lies in `D(q)`, so `A(q) z = 0` holds as after a full step.
+        ///
         /// # Errors
         ///
         /// [`ControlError`] for non-finite inputs, `dt ≤ 0`, a singular matrix or a
-        /// non-finite result; `z` is then unchanged.
+        /// non-finite result (`z` included: an `Ok` update never leaves a non-finite `z`),
+        /// and `z` is then unchanged.
         pub fn update(
             &mut self,
             q: &[f64; 3],
@@ -127,18 +165,70 @@ pub mod unicycle_controller {
             }
             let (gamma, z_next) = self.controller_step(q, v, &self.z, dt);
             finite("controller_step", &[gamma.as_slice(), z_next.as_slice()])?;
-            self.z = self.clamp(q, z_next.into())?;
+            let mut commands: [f64; 3] = gamma.into();
+            let mut z_next: [f64; 3] = z_next.into();
+            let mut saturated_now = [false; 3];
+            if saturated(&commands, &self.limits, &mut saturated_now) {
+                let (c_next, _) = self.controller_step(q, v, &z_next, dt);
+                if winds_up(&commands, c_next.as_slice(), &saturated_now) {
+                    let (_, z_p) = self.controller_step(q, v, &self.z, 0.0);
+                    z_next = z_p.into();
+                }
+                clip(&mut commands, &self.limits);
+            }
+            let z_next = self.clamp(q, z_next)?;
+            if !z_next.iter().all(|x| x.is_finite()) {
+                return Err(ControlError::NonFinite { what: "z" });
+            }
+            self.z = z_next;
             Ok(Output {
-                gamma: gamma.into(),
+                gamma: commands,
+                saturated: saturated_now,
             })
         }
 
-        /// With anti-windup: `|z|_G` held at most `limit`.
-        pub fn with_z_limit(self, limit: f64) -> Self {
-            UnicycleController {
+        /// With `|z|_G` held at most `limit` (positive; infinite: no bound).
+        ///
+        /// # Errors
+        ///
+        /// `InvalidParam` for a limit that is not positive (zero, negative, NaN).
+        pub fn with_z_limit(self, limit: f64) -> Result<Self, ControlError> {
+            if !(limit > 0.0) {
+                return Err(ControlError::InvalidParam { name: "z_limit" });
+            }
+            Ok(UnicycleController {
                 z_limit: Some(limit),
                 ..self
+            })
+        }
+
+        /// With actuator limits `|c_i| ≤ limits[i]` on the force components `γ` (the spec has no `input` items) (in the order of `LIMITS`, and
+        /// `f64::INFINITY`: none), replacing the spec's.
+        ///
+        /// # Errors
+        ///
+        /// `InvalidParam` for a limit that is not positive (zero, negative, NaN).
+        pub fn with_limits(mut self, limits: [f64; 3]) -> Result<Self, ControlError> {
+            self.set_limits(limits)?;
+            Ok(self)
+        }
+
+        /// Sets the actuator limits (see [`with_limits`](Self::with_limits)).
+        ///
+        /// # Errors
+        ///
+        /// `InvalidParam` for a limit that is not positive; the limits are then unchanged.
+        pub fn set_limits(&mut self, limits: [f64; 3]) -> Result<(), ControlError> {
+            if !limits.iter().all(|l| *l > 0.0) {
+                return Err(ControlError::InvalidParam { name: "limits" });
             }
+            self.limits = limits;
+            Ok(())
+        }
+
+        /// The actuator limits in force.
+        pub fn limits(&self) -> &[f64; 3] {
+            &self.limits
         }
 
         /// Forgets the integral state (`z = 0`).
@@ -181,7 +271,10 @@ pub mod unicycle_controller {
         /// # Errors
         ///
         /// `UnknownParam` for a name not in [`PARAMS`](Self::PARAMS), `InvalidInput` for a
-        /// value that is not finite.
+        /// value that is not finite, `InvalidParam` for a gain outside the spec's rule
+        /// (`kp > 0`, `kd > 0`, `ki ≥ 0`, as for `nhpid simulate --set`). A parameter that
+        /// makes the metric indefinite is refused by the next `update` (an error, `z`
+        /// unchanged), never turned into a non-finite `z`.
         pub fn set_param(&mut self, name: &str, value: f64) -> Result<(), ControlError> {
             if !value.is_finite() {
                 return Err(ControlError::InvalidInput {
@@ -191,9 +284,12 @@ pub mod unicycle_controller {
             let slot = match name {
                 "m" => &mut self.m,
                 "J" => &mut self.j,
-                "kp" => &mut self.kp,
-                "kd" => &mut self.kd,
-                "ki" => &mut self.ki,
+                "kp" if value > 0.0 => &mut self.kp,
+                "kp" => return Err(ControlError::InvalidParam { name: "kp" }),
+                "kd" if value > 0.0 => &mut self.kd,
+                "kd" => return Err(ControlError::InvalidParam { name: "kd" }),
+                "ki" if value >= 0.0 => &mut self.ki,
+                "ki" => return Err(ControlError::InvalidParam { name: "ki" }),
                 _ => return Err(ControlError::UnknownParam),
             };
             *slot = value;
@@ -208,10 +304,8 @@ pub mod unicycle_controller {
             let g = self.metric(q);
             let zv = SVector::from(z);
             let norm2 = zv.dot(&(g * zv));
-            if !norm2.is_finite() {
-                return Err(ControlError::NonFinite {
-                    what: "anti-windup",
-                });
+            if !(norm2.is_finite() && norm2 >= 0.0) {
+                return Err(ControlError::NonFinite { what: "|z|_G" });
             }
             let norm = norm2.sqrt();
             if norm <= limit {
@@ -351,6 +445,34 @@ pub mod unicycle_controller {
             Ok(())
         } else {
             Err(ControlError::NonFinite { what })
+        }
+    }
+
+    /// Marks the commands over their limits (`|c_i| > L_i`; an infinite limit never
+    /// saturates) and returns whether any is.
+    fn saturated(c: &[f64], limits: &[f64], out: &mut [bool]) -> bool {
+        let mut any = false;
+        for i in 0..c.len() {
+            out[i] = c[i].abs() > limits[i];
+            any |= out[i];
+        }
+        any
+    }
+
+    /// Whether the integral step drives a saturated command further out:
+    /// `c_i·(c'_i − c_i) > 0` for a saturated `i`, `c'` the commands with the advanced `z`.
+    fn winds_up(c: &[f64], c_next: &[f64], saturated: &[bool]) -> bool {
+        let mut winds = false;
+        for i in 0..c.len() {
+            winds |= saturated[i] && c[i] * (c_next[i] - c[i]) > 0.0;
+        }
+        winds
+    }
+
+    /// Clips each command to `±L_i`.
+    fn clip(c: &mut [f64], limits: &[f64]) {
+        for i in 0..c.len() {
+            c[i] = c[i].clamp(-limits[i], limits[i]);
         }
     }
 }

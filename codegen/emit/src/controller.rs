@@ -73,6 +73,10 @@ pub const SHIPPED_CONTROLLERS: &[(&str, &str)] = &[
         "specs/diffdrive.nhpid",
         "examples/generated/diffdrive_controller.rs",
     ),
+    (
+        "specs/diffdrive_wheels.nhpid",
+        "examples/generated/diffdrive_wheels_controller.rs",
+    ),
 ];
 
 /// The blocks a controller carries, in file order.
@@ -184,10 +188,20 @@ fn module_tokens(
     } = names.struct_parts(sys);
     let (all_names, all_fields) = names.settable();
     let np = Literal::usize_unsuffixed(all_names.len());
-    let set_arms = all_names
-        .iter()
-        .zip(&all_fields)
-        .map(|(n, f)| quote!(#n => &mut #f,));
+    // The spec's rules, one definition: a gain obeys `nhpid_spec::rules` (as `--set` does).
+    let set_arms = all_names.iter().zip(&all_fields).map(|(n, f)| {
+        match nhpid_spec::rules::gain_bound(n) {
+            Some(nhpid_spec::rules::GainBound::Positive) => quote! {
+                #n if value > 0.0 => &mut #f,
+                #n => return Err(ControlError::InvalidParam { name: #n }),
+            },
+            Some(nhpid_spec::rules::GainBound::NonNegative) => quote! {
+                #n if value >= 0.0 => &mut #f,
+                #n => return Err(ControlError::InvalidParam { name: #n }),
+            },
+            None => quote!(#n => &mut #f,),
+        }
+    });
     let (every_name, every_value) = names.all_params();
     let get_arms = every_name
         .iter()
@@ -214,6 +228,10 @@ fn module_tokens(
             .into(),
     ]);
 
+    let layout = sys.slot_layout();
+    let layout_doc = doc_lines(&crate::layout::slot_doc_lines(&layout));
+    let q_names = layout.q.iter().map(|s| s.name.as_str());
+    let v_names = layout.v.iter().map(|s| s.name.as_str());
     let metric_try = try_(BlockKind::Metric);
     let step_try = try_(BlockKind::ControllerStep);
     // A tracking controller reads the reference's clock `t` (seconds) at every sample.
@@ -249,22 +267,17 @@ fn module_tokens(
     };
     let k = model.syms().actuators.len();
     let kl = Literal::usize_unsuffixed(k);
-    let (step_pattern, output_fields, output_u) = if k > 0 {
+    let (step_pattern, output_u) = if k > 0 {
         (
             quote!((gamma, u, z_next)),
-            quote!(gamma: gamma.into(), u: u.into()),
             quote! {
-                /// The actuator commands `u` (in the order of [`INPUTS`](#ty::INPUTS)), with
-                /// `P_{D*}(Σ u_i b_i) = P_{D*} γ`.
+                /// The actuator commands `u` (in the order of `INPUT_NAMES`), with
+                /// `P_{D*}(Σ u_i b_i) = P_{D*} γ` before saturation, clipped to the limits.
                 pub u: [f64; #kl],
             },
         )
     } else {
-        (
-            quote!((gamma, z_next)),
-            quote!(gamma: gamma.into()),
-            quote!(),
-        )
+        (quote!((gamma, z_next)), quote!())
     };
     // A fallible block checks its outputs itself; otherwise check them here.
     let step_check = if fallible(BlockKind::ControllerStep) {
@@ -278,6 +291,46 @@ fn module_tokens(
         quote!(finite("controller_step", &[gamma.as_slice(), #u_part z_next.as_slice()])?;)
     };
     let input_names = sys.inputs.iter().map(|i| i.name.as_str());
+    // The commands the limits bound: the inputs, or without them the force components.
+    let kc = if k > 0 { k } else { n };
+    let kcl = Literal::usize_unsuffixed(kc);
+    let spec_limits: Vec<TokenStream> = if k > 0 {
+        sys.inputs
+            .iter()
+            .map(|i| match &i.limit {
+                Some(l) => crate::expr::float_lit(l.value),
+                None => quote!(f64::INFINITY),
+            })
+            .collect()
+    } else {
+        vec![quote!(f64::INFINITY); n]
+    };
+    let (commands, step_next, step_held, output_commands) = if k > 0 {
+        (
+            quote!(u),
+            quote!((_, c_next, _)),
+            quote!((_, _, z_p)),
+            quote!(gamma: gamma.into(), u: commands),
+        )
+    } else {
+        (
+            quote!(gamma),
+            quote!((c_next, _)),
+            quote!((_, z_p)),
+            quote!(gamma: commands),
+        )
+    };
+    let with_limits_doc = doc_lines(&[
+        format!(
+            "With actuator limits `|c_i| ≤ limits[i]` on {} (in the order of `LIMITS`, and",
+            if k > 0 {
+                "the actuator commands `u`"
+            } else {
+                "the force components `γ` (the spec has no `input` items)"
+            }
+        ),
+        "`f64::INFINITY`: none), replacing the spec's.".into(),
+    ]);
 
     let lu_helpers = if any_factor {
         quote! {
@@ -323,6 +376,9 @@ fn module_tokens(
     } else {
         quote!()
     };
+    let saturation_helpers = crate::helpers::SATURATION
+        .parse::<TokenStream>()
+        .expect("the helpers' source is valid tokens");
     let lu_use = if any_factor {
         quote!(
             use nalgebra::{Const, DimMin, linalg::LU};
@@ -344,6 +400,9 @@ fn module_tokens(
             InvalidInput { what: &'static str },
             /// `set_param` was given a name the controller does not have.
             UnknownParam,
+            /// A setter was given a value the law cannot use (a gain outside the spec's rule
+            /// `kp > 0, kd > 0, ki ≥ 0`, a limit that is not positive, a non-finite value).
+            InvalidParam { name: &'static str },
         }
 
         impl core::fmt::Display for ControlError {
@@ -353,6 +412,7 @@ fn module_tokens(
                     ControlError::NonFinite { what } => write!(f, "{what}: a result is not finite"),
                     ControlError::InvalidInput { what } => write!(f, "invalid input `{what}`"),
                     ControlError::UnknownParam => write!(f, "unknown parameter name"),
+                    ControlError::InvalidParam { name } => write!(f, "invalid value for `{name}`"),
                 }
             }
         }
@@ -363,27 +423,32 @@ fn module_tokens(
             /// The control force `γ` (frame components of a covector).
             pub gamma: [f64; #nl],
             #output_u
+            /// Which commands were clipped at their limits this sample (in the order of
+            /// `LIMITS`); while one is and the integral step would drive it further, `z` is held.
+            pub saturated: [bool; #kcl],
         }
 
         #struct_doc
         #[derive(Clone, Copy, Debug, PartialEq)]
         pub struct #ty {
-            #(#field_docs pub #fields: f64,)*
+            #(#field_docs #fields: f64,)*
             /// Proportional gain `k_p`.
-            pub kp: f64,
+            kp: f64,
             /// Derivative gain `k_d`.
-            pub kd: f64,
+            kd: f64,
             /// Integral gain `k_i`.
-            pub ki: f64,
-            /// Anti-windup: the largest metric norm `|z|_G = √(zᵀ G z)` the integral state may
-            /// reach (`None`, the default: no limit).
-            pub z_limit: Option<f64>,
+            ki: f64,
+            /// The largest metric norm `|z|_G = √(zᵀ G z)` the integral state may reach
+            /// (`None`, the default: no bound).
+            z_limit: Option<f64>,
+            /// Actuator limits `|c_i| ≤ limits[i]` (infinite: none).
+            limits: [f64; #kcl],
             /// The integral state `z` (frame components, in D).
             z: [f64; #nl],
         }
 
         impl Default for #ty {
-            /// The spec's parameters and gains, `z = 0`, no anti-windup limit.
+            /// The spec's parameters, gains and limits, `z = 0`, no bound on `|z|_G`.
             fn default() -> Self {
                 #ty {
                     #(#fields: #defaults,)*
@@ -391,6 +456,7 @@ fn module_tokens(
                     kd: #kd,
                     ki: #ki,
                     z_limit: None,
+                    limits: Self::LIMITS,
                     z: [0.0; #nl],
                 }
             }
@@ -399,12 +465,19 @@ fn module_tokens(
         impl #ty {
             /// Dimension `n` of the configuration space (length of `v` and `z`).
             pub const DIM: usize = #nl;
-            /// Length of the configuration array: scalars, then 9 row-major entries per rotation.
+            /// Length of the configuration array `q` (its slots: [`Q_NAMES`](Self::Q_NAMES)).
             pub const CONFIG_LEN: usize = #cll;
+            /// The slots of `q`, in factor order (see [`update`](Self::update) for their frames).
+            pub const Q_NAMES: [&'static str; #cll] = [#(#q_names),*];
+            /// The frame velocities, the slots of `v` and `z` (see [`update`](Self::update)).
+            pub const V_NAMES: [&'static str; #nl] = [#(#v_names),*];
+            /// The spec's actuator inputs, in the order of `Output::u`.
+            pub const INPUT_NAMES: [&'static str; #kl] = [#(#input_names),*];
+            /// The spec's limits of the commands (`limit` item; infinite: none), one per input,
+            /// or per force component without inputs.
+            pub const LIMITS: [f64; #kcl] = [#(#spec_limits),*];
             /// Parameter names as [`set_param`](Self::set_param) knows them: the spec's, then the gains.
             pub const PARAMS: [&'static str; #np] = [#(#all_names),*];
-            /// The spec's actuator inputs, in the order of `Output::u`.
-            pub const INPUTS: [&'static str; #kl] = [#(#input_names),*];
 
             /// The controller with the spec's values (as `Default`).
             pub fn new() -> Self {
@@ -413,16 +486,24 @@ fn module_tokens(
 
             #update_doc
             ///
+            #layout_doc
+            ///
             /// Scheme (the `controller_step` block): `z_p = P_D(q) z` (the held `z` was advanced
             /// at the previous configuration; the G-orthogonal projection puts it back in `D(q)`),
             /// `γ = PID(q, v, z_p)`, then `z ← z_p + dt·ż(q, v, z_p)` (explicit Euler, first order
             /// like the zero-order hold that applies `γ`), clamped to `z_limit` in the metric norm
             /// when one is set.
             ///
+            /// Saturation (conditional integration): each of the commands is clipped to its
+            /// limit; when a clipped command would be driven further by the integral step (the
+            /// commands with the advanced `z` at the same `(q, v)` are further out), `z` is held at
+            /// `z_p`, which lies in `D(q)`, so `A(q) z = 0` holds as after a full step.
+            ///
             /// # Errors
             ///
             /// [`ControlError`] for non-finite inputs, `dt ≤ 0`, a singular matrix or a
-            /// non-finite result; `z` is then unchanged.
+            /// non-finite result (`z` included: an `Ok` update never leaves a non-finite `z`),
+            /// and `z` is then unchanged.
             pub fn update(&mut self, q: &[f64; #cll], v: &[f64; #nl], #t_param dt: f64) -> Result<Output, ControlError> {
                 if !q.iter().all(|x| x.is_finite()) {
                     return Err(ControlError::InvalidInput { what: "q" });
@@ -436,13 +517,63 @@ fn module_tokens(
                 }
                 let #step_pattern = self.controller_step(q, v, &self.z, dt #t_arg) #step_try;
                 #step_check
-                self.z = self.clamp(q, z_next.into())?;
-                Ok(Output { #output_fields })
+                let mut commands: [f64; #kcl] = #commands.into();
+                let mut z_next: [f64; #nl] = z_next.into();
+                let mut saturated_now = [false; #kcl];
+                if saturated(&commands, &self.limits, &mut saturated_now) {
+                    let #step_next = self.controller_step(q, v, &z_next, dt #t_arg) #step_try;
+                    if winds_up(&commands, c_next.as_slice(), &saturated_now) {
+                        let #step_held = self.controller_step(q, v, &self.z, 0.0 #t_arg) #step_try;
+                        z_next = z_p.into();
+                    }
+                    clip(&mut commands, &self.limits);
+                }
+                let z_next = self.clamp(q, z_next)?;
+                if !z_next.iter().all(|x| x.is_finite()) {
+                    return Err(ControlError::NonFinite { what: "z" });
+                }
+                self.z = z_next;
+                Ok(Output { #output_commands, saturated: saturated_now })
             }
 
-            /// With anti-windup: `|z|_G` held at most `limit`.
-            pub fn with_z_limit(self, limit: f64) -> Self {
-                #ty { z_limit: Some(limit), ..self }
+            /// With `|z|_G` held at most `limit` (positive; infinite: no bound).
+            ///
+            /// # Errors
+            ///
+            /// `InvalidParam` for a limit that is not positive (zero, negative, NaN).
+            pub fn with_z_limit(self, limit: f64) -> Result<Self, ControlError> {
+                if !(limit > 0.0) {
+                    return Err(ControlError::InvalidParam { name: "z_limit" });
+                }
+                Ok(#ty { z_limit: Some(limit), ..self })
+            }
+
+            #with_limits_doc
+            ///
+            /// # Errors
+            ///
+            /// `InvalidParam` for a limit that is not positive (zero, negative, NaN).
+            pub fn with_limits(mut self, limits: [f64; #kcl]) -> Result<Self, ControlError> {
+                self.set_limits(limits)?;
+                Ok(self)
+            }
+
+            /// Sets the actuator limits (see [`with_limits`](Self::with_limits)).
+            ///
+            /// # Errors
+            ///
+            /// `InvalidParam` for a limit that is not positive; the limits are then unchanged.
+            pub fn set_limits(&mut self, limits: [f64; #kcl]) -> Result<(), ControlError> {
+                if !limits.iter().all(|l| *l > 0.0) {
+                    return Err(ControlError::InvalidParam { name: "limits" });
+                }
+                self.limits = limits;
+                Ok(())
+            }
+
+            /// The actuator limits in force.
+            pub fn limits(&self) -> &[f64; #kcl] {
+                &self.limits
             }
 
             /// Forgets the integral state (`z = 0`).
@@ -481,7 +612,10 @@ fn module_tokens(
             /// # Errors
             ///
             /// `UnknownParam` for a name not in [`PARAMS`](Self::PARAMS), `InvalidInput` for a
-            /// value that is not finite.
+            /// value that is not finite, `InvalidParam` for a gain outside the spec's rule
+            /// (`kp > 0`, `kd > 0`, `ki ≥ 0`, as for `nhpid simulate --set`). A parameter that
+            /// makes the metric indefinite is refused by the next `update` (an error, `z`
+            /// unchanged), never turned into a non-finite `z`.
             pub fn set_param(&mut self, name: &str, value: f64) -> Result<(), ControlError> {
                 if !value.is_finite() {
                     return Err(ControlError::InvalidInput { what: "parameter value" });
@@ -503,8 +637,9 @@ fn module_tokens(
                 let zv = SVector::from(z);
                 // `G` is a 1-vector for a one-dimensional system; `g * zv` is the product either way.
                 let norm2 = zv.dot(&(g * zv));
-                if !norm2.is_finite() {
-                    return Err(ControlError::NonFinite { what: "anti-windup" });
+                // Negative only when the parameters make the metric indefinite.
+                if !(norm2.is_finite() && norm2 >= 0.0) {
+                    return Err(ControlError::NonFinite { what: "|z|_G" });
                 }
                 let norm = norm2.sqrt();
                 if norm <= limit {
@@ -535,6 +670,8 @@ fn module_tokens(
         #lu_helpers
 
         #stumpff_helper
+
+        #saturation_helpers
     };
     // The simulator's threshold in double precision (about 450 ulp); the same margin in single.
     let tol = match float {

@@ -2,16 +2,16 @@
 //! cannot call `nhpid_runtime::generated`), written once: each is compiled here under test and
 //! printed from the same tokens, so what the tests check is what a controller contains.
 
-/// Defines `$name` twice from one text: `pub(crate) const $source: &str` (the item's source,
-/// printed into a controller) and, under test, the function itself in `compiled`.
+/// Defines the functions twice from one text: `pub(crate) const $source: &str` (their source,
+/// printed into a controller) and, under test, the functions themselves in `$module`.
 macro_rules! helper_source {
-    ($source:ident, $(#[$meta:meta])* fn $name:ident ($($args:tt)*) -> $ret:ty $body:block) => {
-        /// The source of the helper, as a controller prints it.
-        pub(crate) const $source: &str = stringify!($(#[$meta])* fn $name ($($args)*) -> $ret $body);
+    ($source:ident in $module:ident, $($(#[$meta:meta])* fn $name:ident ($($args:tt)*) $(-> $ret:ty)? $body:block)*) => {
+        /// The source of the helpers, as a controller prints it.
+        pub(crate) const $source: &str = stringify!($($(#[$meta])* fn $name ($($args)*) $(-> $ret)? $body)*);
 
         #[cfg(test)]
-        pub(crate) mod compiled {
-            pub(crate) fn $name ($($args)*) -> $ret $body
+        pub(crate) mod $module {
+            $(pub(crate) fn $name ($($args)*) $(-> $ret)? $body)*
         }
     };
 }
@@ -20,7 +20,7 @@ macro_rules! helper_source {
 // In the controller `sqrt`, `sin`, `sinh`, … resolve to `nalgebra::ComplexField` (libm), and
 // the `f32` retyping turns `f64` and `f64::EPSILON` into `f32`'s.
 helper_source! {
-    STUMPFF,
+    STUMPFF in compiled,
     /// The Stumpff function `c_k(s) = Σ_j (−s)^j/(2j + k)!`: `c_1(w·w) = sin|w|/|w|`,
     /// `c_2(w·w) = (1 − cos|w|)/|w|²` and their derivatives, without `0/0` at `w = 0`.
     fn stumpff(k: u32, s: f64) -> f64 {
@@ -86,9 +86,79 @@ helper_source! {
     }
 }
 
+// The rule of `nhpid_runtime::saturation`, operation for operation (a test checks the two agree
+// bit for bit): which commands saturate, whether the integral step winds them up, the clip.
+helper_source! {
+    SATURATION in saturation,
+    /// Marks the commands over their limits (`|c_i| > L_i`; an infinite limit never
+    /// saturates) and returns whether any is.
+    fn saturated(c: &[f64], limits: &[f64], out: &mut [bool]) -> bool {
+        let mut any = false;
+        for i in 0..c.len() {
+            out[i] = c[i].abs() > limits[i];
+            any |= out[i];
+        }
+        any
+    }
+    /// Whether the integral step drives a saturated command further out:
+    /// `c_i·(c'_i − c_i) > 0` for a saturated `i`, `c'` the commands with the advanced `z`.
+    fn winds_up(c: &[f64], c_next: &[f64], saturated: &[bool]) -> bool {
+        let mut winds = false;
+        for i in 0..c.len() {
+            winds |= saturated[i] && c[i] * (c_next[i] - c[i]) > 0.0;
+        }
+        winds
+    }
+    /// Clips each command to `±L_i`.
+    fn clip(c: &mut [f64], limits: &[f64]) {
+        for i in 0..c.len() {
+            c[i] = c[i].clamp(-limits[i], limits[i]);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_controller_saturation_and_the_runtime_agree_bit_for_bit() {
+        use nhpid_runtime::saturation as rt;
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 8.0 - 4.0
+        };
+        for _ in 0..2000 {
+            let c: Vec<f64> = (0..3).map(|_| next()).collect();
+            let c_next: Vec<f64> = c.iter().map(|x| x + 0.5 * next()).collect();
+            let limits: Vec<f64> = (0..3)
+                .map(|_| {
+                    let l = next().abs();
+                    if l > 3.5 { f64::INFINITY } else { l }
+                })
+                .collect();
+            let (mut a, mut b) = ([false; 3], [false; 3]);
+            assert_eq!(
+                saturation::saturated(&c, &limits, &mut a),
+                rt::saturated(&c, &limits, &mut b)
+            );
+            assert_eq!(a, b);
+            assert_eq!(
+                saturation::winds_up(&c, &c_next, &a),
+                rt::winds_up(&c, &c_next, &b)
+            );
+            let (mut x, mut y) = (c.clone(), c.clone());
+            saturation::clip(&mut x, &limits);
+            rt::clip(&mut y, &limits);
+            assert_eq!(
+                x.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                y.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+            );
+        }
+    }
 
     /// Arguments on both sides of 0 and of every switch between series and closed form.
     fn arguments() -> Vec<f64> {

@@ -181,6 +181,25 @@ impl SystemNames {
     }
 }
 
+/// The doc lines that list each slot of `q` and `v` by index, name and frame (the `update` of a
+/// controller and the `rhs` of a simulation module carry them).
+pub fn slot_doc_lines(layout: &nhpid_spec::SlotLayout) -> Vec<String> {
+    let mut lines = vec![
+        "# Layout".to_string(),
+        String::new(),
+        "`q`, the configuration (`Q_NAMES`), and `v`, the frame velocities (`V_NAMES`; `z` has"
+            .into(),
+        "the same frame):".into(),
+        String::new(),
+    ];
+    for (array, slots) in [("q", &layout.q), ("v", &layout.v)] {
+        for (i, slot) in slots.iter().enumerate() {
+            lines.push(format!("- `{array}[{i}]` `{}`: {}", slot.name, slot.meaning));
+        }
+    }
+    lines
+}
+
 /// See [`SystemNames::struct_parts`].
 pub struct StructParts {
     /// The parameters' fields (none when they are fixed).

@@ -196,6 +196,11 @@ impl<'a> SystemEmitter<'a> {
             let i = Literal::usize_unsuffixed(i);
             quote!(__nhpid_block!(#i);)
         });
+        let layout = self.model.system().slot_layout();
+        let q_names = layout.q.iter().map(|s| s.name.as_str());
+        let v_names = layout.v.iter().map(|s| s.name.as_str());
+        let input_names = layout.inputs.iter().map(|s| s.name.as_str());
+        let kl = Literal::usize_unsuffixed(layout.inputs.len());
         quote! {
             #struct_doc
             #[derive(Clone, Copy, Debug, PartialEq)]
@@ -229,8 +234,14 @@ impl<'a> SystemEmitter<'a> {
                 pub const DIM: usize = #nl;
                 /// Number `m` of constraint one-forms.
                 pub const CONSTRAINTS: usize = #ml;
-                /// Length of the configuration array: scalars, then 9 row-major entries per rotation.
+                /// Length of the configuration array `q` (its slots: [`Q_NAMES`](Self::Q_NAMES)).
                 pub const CONFIG_LEN: usize = #cll;
+                /// The slots of `q`, in factor order (see `rhs` for their frames).
+                pub const Q_NAMES: [&'static str; #cll] = [#(#q_names),*];
+                /// The frame velocities, the slots of `v` and `z` (see `rhs`).
+                pub const V_NAMES: [&'static str; #nl] = [#(#v_names),*];
+                /// The spec's actuator inputs (`input` items), in order.
+                pub const INPUT_NAMES: [&'static str; #kl] = [#(#input_names),*];
                 /// Parameter names as `System::set_param` knows them: the spec's, then the gains.
                 pub const PARAMS: [&'static str; #np] = [#(#all_names),*];
                 #fixed_const

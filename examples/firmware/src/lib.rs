@@ -12,12 +12,14 @@
 //!
 //! ```
 //! use nhpid_firmware_example::diffdrive::DiffDriveController;
-//! let mut ctl = DiffDriveController::default().with_z_limit(1.0);
-//! // Each sample (here 100 Hz): measured x, y, θ and body-frame velocities in, torques out.
+//! let mut ctl = DiffDriveController::default().with_limits([1.5, 1.5]).unwrap();
+//! // Each sample (here 100 Hz): measured x, y, θ and their rates dx/dt, dy/dt, dθ/dt (world
+//! // frame, `DiffDriveController::V_NAMES`) in, torques out (clipped to ±1.5 N·m).
 //! let (q, v) = ([1.0, -0.1, 0.6], [0.0; 3]);
 //! let out = ctl.update(&q, &v, 0.01).unwrap();
 //! let [tau_r, tau_l] = out.u;
-//! assert!(tau_r.is_finite() && tau_l.is_finite());
+//! assert!(tau_r.abs() <= 1.5 && tau_l.abs() <= 1.5);
+//! assert!(out.saturated[0], "the first command asks for more than 1.5 N·m");
 //! ```
 
 #![no_std]

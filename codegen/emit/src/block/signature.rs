@@ -62,6 +62,10 @@ pub fn doc(
         format!("Returns `({})`: {}.", names.join(", "), outs.join(", "))
     });
     doc.push(String::new());
+    if block.kind == nhpid_model::BlockKind::Rhs {
+        doc.extend(crate::layout::slot_doc_lines(&model.system().slot_layout()));
+        doc.push(String::new());
+    }
     let mut cost = flops_text(flops, solve);
     for kind in block.callees() {
         let (p, q) = model.block_cost(callee_of(model, kind));
