@@ -72,6 +72,9 @@ fn expand_controller(input: TokenStream2, manifest_dir: &std::path::Path) -> Tok
         Ok(a) => a,
         Err(e) => return e.to_compile_error(),
     };
+    if let Some(error) = missing_nalgebra(manifest_dir) {
+        return syn::Error::new(args.path.span(), error).to_compile_error();
+    }
     let label = args.path.value();
     let path = manifest_dir.join(&label);
     let src = match std::fs::read_to_string(&path) {
@@ -84,6 +87,24 @@ fn expand_controller(input: TokenStream2, manifest_dir: &std::path::Path) -> Tok
     };
     let generated = nhpid_emit::generate_controller(&src, &label, &options);
     finish(generated, &src, &label, Some(path))
+}
+
+/// The error for a calling crate whose manifest names no `nalgebra` dependency (the expansion's
+/// paths are `nalgebra::…`; without it the compiler's hint, `cargo add nalgebra`, pulls in `std`).
+/// `None` when the manifest lists it or cannot be read (then the compiler has the last word).
+fn missing_nalgebra(manifest_dir: &std::path::Path) -> Option<String> {
+    let manifest = std::fs::read_to_string(manifest_dir.join("Cargo.toml")).ok()?;
+    let listed = manifest.lines().any(|l| {
+        let l = l.trim_start();
+        l.starts_with("nalgebra") && l["nalgebra".len()..].trim_start().starts_with(['=', '.'])
+            || l.starts_with("[dependencies.nalgebra]")
+    });
+    (!listed).then(|| {
+        format!(
+            "`controller!` expands to code that uses `nalgebra`, which this crate's Cargo.toml does not list: add\n\n    {}\n\nto its [dependencies] (no `std`; `cargo add nalgebra` would pull `std` in)",
+            nhpid_emit::NALGEBRA_REQUIREMENT
+        )
+    })
 }
 
 fn unreadable(lit: &syn::LitStr, e: &std::io::Error) -> TokenStream2 {
@@ -170,5 +191,35 @@ mod tests {
         let out = expand(quote!("../../../../specs/unicycle.nhpid"), &data_dir()).to_string();
         assert!(out.contains("pub struct Unicycle"), "{}", &out[..200]);
         assert!(out.contains("include_str !"), "tracks the spec file");
+    }
+}
+
+#[cfg(test)]
+mod manifest_tests {
+    use super::missing_nalgebra;
+
+    fn dir_with(manifest: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!(
+            "nhpid-macros-{}-{}",
+            std::process::id(),
+            manifest.len()
+        ));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("Cargo.toml"), manifest).unwrap();
+        dir
+    }
+
+    #[test]
+    fn a_crate_without_nalgebra_is_told_which_line_to_add() {
+        let dir = dir_with("[package]\nname = \"fw\"\n\n[dependencies]\nnhpid = { version = \"0.1\", default-features = false }\n");
+        let e = missing_nalgebra(&dir).expect("an error");
+        assert!(e.contains(nhpid_emit::NALGEBRA_REQUIREMENT), "{e}");
+        for listed in [
+            "[dependencies]\nnalgebra = { version = \"0.35\", default-features = false }\n",
+            "[dependencies]\nnalgebra.workspace = true\n",
+            "[dependencies.nalgebra]\nversion = \"0.35\"\n",
+        ] {
+            assert_eq!(missing_nalgebra(&dir_with(listed)), None, "{listed}");
+        }
     }
 }

@@ -10,7 +10,7 @@ use nhpid_sym::Id;
 /// The groups of inputs a block may read, in the order evaluators pass them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum InputGroup {
-    /// The configuration, in the runtime's layout (scalars, then 9 entries per rotation).
+    /// The configuration, in the runtime's layout (each factor's slots, in factor order).
     Config,
     /// Frame velocities `v`.
     Velocity,
