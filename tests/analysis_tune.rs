@@ -239,6 +239,25 @@ fn limits_name_commands_and_must_be_positive() {
     assert!(tune::resolve_limits(&commands, &[], &[("tau_l".into(), 0.0)]).is_err());
 }
 
+#[test]
+fn the_spec_s_limits_are_read_and_an_override_replaces_one() {
+    let loaded = nhpid::load::model_from_path(spec("specs/diffdrive_wheels.nhpid")).expect("spec");
+    let from_spec = tune::spec_limits(loaded.model.system());
+    assert_eq!(
+        from_spec,
+        vec![("tau_r".to_string(), 1.5), ("tau_l".to_string(), 1.5)]
+    );
+    let commands = vec!["tau_r".to_string(), "tau_l".to_string()];
+    let l = tune::resolve_limits(&commands, &from_spec, &[("tau_l".into(), 0.75)]).unwrap();
+    assert_eq!(
+        l.iter().map(|l| (l.command, l.value)).collect::<Vec<_>>(),
+        vec![(0, 1.5), (1, 0.75)]
+    );
+    // A spec without limits states none.
+    let plain = nhpid::load::model_from_path(spec("specs/diffdrive.nhpid")).expect("spec");
+    assert!(tune::spec_limits(plain.model.system()).is_empty());
+}
+
 /// Run the `nhpid` binary: exit code, stdout, stderr.
 fn nhpid(args: &[&str]) -> (i32, String, String) {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_nhpid"))

@@ -161,9 +161,14 @@ pub fn command_names<S: SampledSystem>(sys: &S) -> Vec<String> {
     }
 }
 
-/// The limits the spec itself states, by command name.
-pub fn spec_limits(_system: &nhpid_spec::System) -> Vec<(String, f64)> {
-    Vec::new()
+/// The limits the spec itself states (`limit NAME = EXPR;`), by command name, at the spec's
+/// parameter values.
+pub fn spec_limits(system: &nhpid_spec::System) -> Vec<(String, f64)> {
+    system
+        .inputs
+        .iter()
+        .filter_map(|i| i.limit.as_ref().map(|l| (i.name.clone(), l.value)))
+        .collect()
 }
 
 /// The limits in effect: the spec's, each replaced by an override of the same name, then the
