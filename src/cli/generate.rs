@@ -1,4 +1,4 @@
-//! `nhpid generate SPEC [-o FILE] [--check] [--controller [--float f32]] [--fixed-params]`: the generated Rust of
+//! `nhpid generate SPEC [-o FILE] [--check] [--controller [--float f32] [--c-api]] [--fixed-params]`: the generated Rust of
 //! a spec (the simulation module, or the standalone controller).
 
 use super::CliError;
@@ -28,6 +28,16 @@ pub struct Args {
         requires = "controller"
     )]
     pub float: nhpid_emit::Float,
+    /// With the controller's C ABI: `extern "C"` functions over caller-provided storage, and a C
+    /// header declaring them written next to FILE (`ctl.rs` → `ctl.h`) or to `--header`.
+    #[arg(long, requires_all = ["controller", "output"])]
+    pub c_api: bool,
+    /// Where `--c-api` writes the C header.
+    #[arg(long, value_name = "FILE", requires = "c_api")]
+    pub header: Option<PathBuf>,
+    /// The C symbols' prefix (`NAME_update`; default: the system name in lower case).
+    #[arg(long, value_name = "NAME", requires = "c_api", value_parser = c_identifier)]
+    pub c_prefix: Option<String>,
     /// Compile the spec's parameters in as constants, as `option parameters = fixed;` does
     /// (the compiler folds them; `set_param` of one is then an error; gains stay settable).
     #[arg(long)]
@@ -43,17 +53,46 @@ fn flags(args: &Args) -> String {
             f.push_str(" --float f32");
         }
     }
+    if args.c_api {
+        f.push_str(" --c-api");
+        if let Some(h) = &args.header {
+            f.push_str(&format!(" --header {}", h.display()));
+        }
+        if let Some(p) = &args.c_prefix {
+            f.push_str(&format!(" --c-prefix {p}"));
+        }
+    }
     if args.fixed_params {
         f.push_str(" --fixed-params");
     }
     f
 }
 
+/// A C identifier (the symbols' prefix).
+fn c_identifier(s: &str) -> Result<String, String> {
+    let mut chars = s.chars();
+    let ok = chars
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if ok {
+        Ok(s.to_string())
+    } else {
+        Err(format!("`{s}` is not a C identifier"))
+    }
+}
+
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let label = stable_label(&args.spec);
     let source = std::fs::read_to_string(&args.spec)
         .map_err(|e| CliError::new(format!("cannot read `{label}`: {e}")))?;
-    let generated = if args.fixed_params {
+    let mut header = None;
+    let generated = if args.c_api {
+        generate_c_api(&source, &label, &args).map(|(g, h)| {
+            header = Some(h);
+            g
+        })
+    } else if args.fixed_params {
         generate_fixed(&source, &label, &args)
     } else if args.controller {
         let options = nhpid_emit::ControllerOptions {
@@ -73,8 +112,23 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     }
     // The generator's printer makes the layout: no external formatter runs, so `generate` cannot
     // hang in one and `--check` is a byte comparison.
-    let code = &generated.code;
-    match (&args.output, args.check) {
+    let mut files = vec![(args.output.clone(), generated.code.clone())];
+    if let (Some(h), Some(out)) = (header, &args.output) {
+        let path = args
+            .header
+            .clone()
+            .unwrap_or_else(|| out.with_extension("h"));
+        files.push((Some(path), h));
+    }
+    for (output, code) in &files {
+        emit(&args, &label, output.as_ref(), code)?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Writes, checks or prints one generated file.
+fn emit(args: &Args, label: &str, output: Option<&PathBuf>, code: &str) -> Result<(), CliError> {
+    match (output, args.check) {
         (None, _) => {
             std::io::stdout()
                 .write_all(code.as_bytes())
@@ -83,8 +137,8 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         (Some(path), true) => {
             let regenerate = format!(
                 "nhpid generate {label}{} -o {}",
-                flags(&args),
-                path.display()
+                flags(args),
+                args.output.as_ref().unwrap_or(path).display()
             );
             if !path.exists() {
                 return Err(CliError::new(format!(
@@ -112,7 +166,30 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             );
         }
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(())
+}
+
+/// `--c-api`: the controller with its C ABI, and the C header.
+fn generate_c_api(
+    source: &str,
+    label: &str,
+    args: &Args,
+) -> Result<(nhpid_emit::Generated, String), Vec<nhpid_spec::Diagnostic>> {
+    let mut checked = nhpid_spec::load(source)?;
+    if args.fixed_params {
+        checked.system.options.parameters = nhpid_spec::Parameters::Fixed;
+    }
+    let model = nhpid_model::Model::new(&checked.system, &Default::default())?;
+    let mut warnings = checked.warnings;
+    warnings.extend(model.warnings().iter().cloned());
+    let (code, header, stats) =
+        nhpid_emit::generate_controller_c_api(&model, label, args.float, args.c_prefix.as_deref())?;
+    let generated = nhpid_emit::Generated {
+        code,
+        warnings,
+        stats,
+    };
+    Ok((generated, header))
 }
 
 /// `--fixed-params`: the spec checked, its `option parameters` set to `fixed`, then generated

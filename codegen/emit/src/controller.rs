@@ -122,6 +122,29 @@ pub fn generate_controller_model(
     spec_label: &str,
     float: Float,
 ) -> Result<(String, crate::Stats), Vec<Diagnostic>> {
+    controller_source(model, spec_label, float, TokenStream::new())
+}
+
+/// The controller with its C ABI (`extern "C"` functions, symbols `prefix_*`; `prefix` defaults
+/// to the system name in lower case) and the C header declaring them.
+pub fn generate_controller_c_api(
+    model: &Model,
+    spec_label: &str,
+    float: Float,
+    prefix: Option<&str>,
+) -> Result<(String, String, crate::Stats), Vec<Diagnostic>> {
+    let api = crate::c_api::CApi::new(model, float, prefix);
+    let (code, stats) = controller_source(model, spec_label, float, api.rust_tokens())?;
+    Ok((code, api.header(spec_label), stats))
+}
+
+/// The controller's file, `extra` items after its module.
+fn controller_source(
+    model: &Model,
+    spec_label: &str,
+    float: Float,
+    extra: TokenStream,
+) -> Result<(String, crate::Stats), Vec<Diagnostic>> {
     let names = SystemNames::new(model);
     let symbolic = |e: nhpid_sym::SymError| {
         vec![
@@ -145,7 +168,8 @@ pub fn generate_controller_model(
         let code = emit_block(model, &names, block).map_err(symbolic)?;
         blocks.push((kind, code));
     }
-    let tokens = module_tokens(model, float, &names, spec_label, &blocks);
+    let mut tokens = module_tokens(model, float, &names, spec_label, &blocks);
+    tokens.extend(extra);
     let methods: Vec<&str> = blocks.iter().map(|(_, c)| c.text.as_str()).collect();
     let skeleton = crate::print::to_source_retyped(tokens, &methods, spec_label, retype);
     let code = with_requirements(&skeleton);

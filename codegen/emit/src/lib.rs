@@ -27,6 +27,7 @@
 //! ```
 
 mod block;
+mod c_api;
 mod controller;
 mod expr;
 mod file;
@@ -44,7 +45,7 @@ mod system;
 
 pub use controller::{
     ControllerOptions, Float, NALGEBRA_REQUIREMENT, SHIPPED_CONTROLLERS, generate_controller,
-    generate_controller_model,
+    generate_controller_c_api, generate_controller_model,
 };
 pub use file::{is_current, same_code, write_if_changed};
 pub use generate::{

@@ -322,6 +322,15 @@ fn fn_text(
     if sig.constness.is_some() {
         head.push_str("const ");
     }
+    if matches!(sig.safety, syn::Safety::Unsafe(_)) {
+        head.push_str("unsafe ");
+    }
+    if let Some(abi) = &sig.abi {
+        head.push_str("extern ");
+        if let Some(name) = &abi.name {
+            head.push_str(&format!("\"{}\" ", name.value()));
+        }
+    }
     head.push_str("fn ");
     head.push_str(&sig.ident.to_string());
     head.push_str(&generics(&sig.generics));
