@@ -365,3 +365,49 @@ fn c_and_cxx_callers_match_the_rust_update_bit_for_bit() {
         );
     }
 }
+
+#[test]
+fn the_header_is_written_next_to_the_code_or_to_header_and_checked_with_it() {
+    let dir = scratch_dir().join("cli");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let nhpid = || {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_nhpid"));
+        c.current_dir(root()).args([
+            "generate",
+            "specs/diffdrive.nhpid",
+            "--controller",
+            "--c-api",
+            "-o",
+        ]);
+        c.arg(dir.join("ctl.rs"));
+        c
+    };
+    run(&mut nhpid());
+    let header = std::fs::read_to_string(dir.join("ctl.h")).expect("ctl.h next to ctl.rs");
+    assert!(header.contains("#define DIFFDRIVE_DIM 3"), "{header}");
+    assert!(header.contains("typedef struct { double _opaque["), "{header}");
+    run(nhpid().arg("--check"));
+    std::fs::write(dir.join("ctl.h"), header.replace("DIM 3", "DIM 4")).unwrap();
+    let stale = nhpid().arg("--check").output().unwrap();
+    let err = String::from_utf8_lossy(&stale.stderr);
+    assert!(!stale.status.success(), "a stale header fails --check");
+    assert!(
+        err.contains("ctl.h is stale") && err.contains("--c-api -o"),
+        "{err}"
+    );
+    run(nhpid().args(["--header"]).arg(dir.join("include/api.h")));
+    assert!(dir.join("include/api.h").is_file(), "--header FILE");
+    let no_output = Command::new(env!("CARGO_BIN_EXE_nhpid"))
+        .current_dir(root())
+        .args(["generate", "specs/diffdrive.nhpid", "--controller", "--c-api"])
+        .output()
+        .unwrap();
+    assert!(!no_output.status.success(), "--c-api needs -o");
+    let bad_prefix = nhpid().args(["--c-prefix", "1x"]).output().unwrap();
+    assert!(
+        String::from_utf8_lossy(&bad_prefix.stderr).contains("not a C identifier"),
+        "{}",
+        String::from_utf8_lossy(&bad_prefix.stderr)
+    );
+}
