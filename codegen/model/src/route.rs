@@ -157,7 +157,9 @@ impl PlanBuilder {
         l
     }
 
-    /// Materialise `exprs` into auxiliary symbols (constants stay constants).
+    /// Materialise `exprs` into auxiliary symbols. Rational constants stay constants; an
+    /// irrational one (`sqrt(2)`, `sin(1)`) is bound like any other value, since a plan operand
+    /// is a symbol or a number that evaluators and emitters can write without evaluating.
     pub fn compute(&mut self, ctx: &mut Ctx, label: &str, exprs: &[Id]) -> Vec<Id> {
         let label = self.unique_label(label);
         let mut targets = Vec::new();
@@ -166,7 +168,7 @@ impl PlanBuilder {
             .iter()
             .enumerate()
             .map(|(i, &e)| {
-                if ctx.is_const(e) {
+                if ctx.as_rational(e).is_some() {
                     e
                 } else {
                     let s = ctx.symbol(
