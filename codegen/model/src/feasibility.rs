@@ -28,6 +28,90 @@ pub struct Violation {
     pub residual: f64,
 }
 
+/// Where the reference motion stops being finite: the first checked time, the factor, and
+/// what is not finite there (`g_r`, `ζ_r` or `ζ̇_r`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct NotFinite {
+    /// The first time of the window where a value is not finite.
+    pub time: f64,
+    /// The factor's name.
+    pub factor: String,
+    /// `"the reference"`, `"its velocity"` or `"its acceleration"`.
+    pub what: &'static str,
+}
+
+/// The first time on the window (parameter defaults) where `g_r`, `ζ_r` or `ζ̇_r` is not
+/// finite, `None` when all three are finite at every checked time. Checked before the
+/// constraints: a residual that is not finite says nothing about feasibility.
+pub fn first_non_finite(
+    ctx: &Ctx,
+    sys: &System,
+    syms: &StateSymbols,
+    motion: &ReferenceMotion,
+) -> Option<NotFinite> {
+    let mut env: HashMap<Id, f64> = HashMap::new();
+    for (s, p) in syms.params.iter().zip(&sys.params) {
+        env.insert(*s, p.default.to_f64());
+    }
+    // the factor of each frame component
+    let owner: Vec<usize> = sys
+        .factors
+        .iter()
+        .enumerate()
+        .flat_map(|(i, f)| std::iter::repeat_n(i, f.kind.frame_dim()))
+        .collect();
+    for step in 0..=SAMPLES {
+        let time = WINDOW * step as f64 / SAMPLES as f64;
+        env.insert(syms.time[0], time);
+        let finite = |e: &Id| {
+            ctx.eval(*e, &|s| env.get(&s).copied().unwrap_or(f64::NAN))
+                .is_finite()
+        };
+        let found = |factor: usize, what| NotFinite {
+            time,
+            factor: sys.factors[factor].name.clone(),
+            what,
+        };
+        if let Some(f) = motion.config.iter().position(|c| !c.iter().all(finite)) {
+            return Some(found(f, "the reference"));
+        }
+        for (values, what) in [
+            (&motion.velocity, "its velocity"),
+            (&motion.acceleration, "its acceleration"),
+        ] {
+            if let Some(k) = values.iter().position(|e| !finite(e)) {
+                return Some(found(owner[k], what));
+            }
+        }
+    }
+    None
+}
+
+/// [`codes::REFERENCE_NOT_FINITE`] at the `reference` item (an error under every
+/// `option reference`: the run would fail there).
+pub fn not_finite_diagnostic(sys: &System, n: &NotFinite) -> Option<Diagnostic> {
+    let reference = sys.reference.as_ref()?;
+    let at = if n.time == 0.0 {
+        "at t = 0, where every run starts".to_string()
+    } else {
+        format!("at t = {}", n.time)
+    };
+    let what = if n.what == "the reference" {
+        format!("the reference of `{}` is not finite {at}", n.factor)
+    } else {
+        format!("the reference of `{}`: {} is not finite {at}", n.factor, n.what)
+    };
+    Some(
+        Diagnostic::error(codes::REFERENCE_NOT_FINITE, what, reference.span)
+            .with_label("reference set here")
+            .with_note(&format!(
+                "checked on t ∈ [0, {WINDOW}] at {} times with the parameter defaults (a division by t, ln(t) or sqrt(t - 1) is not finite at t = 0)",
+                SAMPLES + 1
+            ))
+            .with_help("choose a reference that is finite, with its first two time derivatives, from t = 0 on (shift the time: 1/(1 + t), ln(1 + t))"),
+    )
+}
+
 /// The largest violation of the constraints by the reference on the window (parameter
 /// defaults), `None` when the reference is feasible there.
 pub fn worst_violation(

@@ -454,7 +454,8 @@ impl Model {
 }
 
 /// The tracking ingredients of a system with a `reference`: its motion derived (E0941 where it
-/// cannot be), its feasibility measured (E0942, or W0943 into `warnings`).
+/// cannot be), finite on the checked window (E0944), its feasibility measured (E0942, or W0943
+/// into `warnings`).
 fn tracking(
     ctx: &mut Ctx,
     system: &System,
@@ -468,6 +469,10 @@ fn tracking(
     else {
         return Ok(None);
     };
+    let not_finite = crate::feasibility::first_non_finite(ctx, system, syms, &motion);
+    if let Some(d) = not_finite.and_then(|n| crate::feasibility::not_finite_diagnostic(system, &n)) {
+        return Err(vec![d]);
+    }
     let violation = crate::feasibility::worst_violation(ctx, system, syms, &geometry.a, &motion);
     if let Some(d) = violation.and_then(|v| crate::feasibility::diagnostic(system, v)) {
         if d.severity == Severity::Error {

@@ -147,6 +147,9 @@ pub const REFERENCE_KIND_UNSUPPORTED: &str = "E0941";
 pub const REFERENCE_INFEASIBLE: &str = "E0942";
 /// [`REFERENCE_INFEASIBLE`] under `option reference = infeasible_ok;` (warning).
 pub const REFERENCE_INFEASIBLE_ACCEPTED: &str = "W0943";
+/// The reference, its velocity or its acceleration is not finite at a checked time (`1/t`,
+/// `ln(t)` at `t = 0`): no run can start or go on there, whatever `option reference` says.
+pub const REFERENCE_NOT_FINITE: &str = "E0944";
 
 /// The constraints leave no admissible velocity (`D = {0}`: as many constraints as frame
 /// directions), so there is nothing to control.
@@ -220,6 +223,7 @@ pub const ALL: &[&str] = &[
     REFERENCE_KIND_UNSUPPORTED,
     REFERENCE_INFEASIBLE,
     REFERENCE_INFEASIBLE_ACCEPTED,
+    REFERENCE_NOT_FINITE,
 ];
 
 /// [`METRIC_NOT_PD_ON_D`], pointing at the metric (or kinetic) item.
