@@ -768,16 +768,17 @@ impl<'a> Builder<'a> {
                 .flat_map(|g| crate::model::input_symbols(self.syms, *g).iter().copied())
                 .collect();
             let both: Vec<Id> = vdot.iter().chain(&zdot).copied().collect();
-            let simple: Vec<Id> = both.iter().map(|&e| self.ctx.simplify(e)).collect();
+            // Bounded: a normal form that swells past the budget (a tracking reference's
+            // derivatives, a long let chain) is not cheaper, and must not cost minutes.
+            let simple = self.ctx.simplify_within(&both, crate::route::SIMPLIFY_BUDGET);
             let cost = |ctx: &Ctx, e: &[Id]| {
                 Program::new(ctx, &syms, e)
                     .map(|p| p.flops().total())
                     .unwrap_or(u32::MAX)
             };
-            let chosen = if cost(self.ctx, &simple) < cost(self.ctx, &both) {
-                simple
-            } else {
-                both
+            let chosen = match simple {
+                Some(simple) if cost(self.ctx, &simple) < cost(self.ctx, &both) => simple,
+                _ => both,
             };
             let n = vdot.len();
             (chosen[..n].to_vec(), chosen[n..].to_vec())

@@ -216,8 +216,20 @@ impl Model {
                 .with_help("choose the `kkt` or `auto` route (`option projection` in the spec, `--route` on the command line)");
             return Err(vec![d]);
         }
+        // Errors so far are the spec's; the basis search's own (a simplification overflowing)
+        // only mean there is no null-space candidate.
+        if let Some(err) = ctx.take_error() {
+            return Err(vec![symbolic_error(system, &err)]);
+        }
         let basis =
             crate::nullspace::Basis::try_new(&mut ctx, &geometry.a, elimination.as_ref(), &nonzero);
+        let basis = match ctx.take_error() {
+            None => basis,
+            Some(err) if requested == Some(RouteKind::NullSpace) => {
+                return Err(vec![symbolic_error(system, &err)]);
+            }
+            Some(_) => None,
+        };
         if requested == Some(RouteKind::NullSpace) && basis.is_none() {
             let d = Diagnostic::error(nhpid_spec::codes::NULL_SPACE_ROUTE_UNAVAILABLE, "the null-space projection route needs a symbolic basis of the distribution", system.name_span)
                 .with_note("every constraint must be solvable for a velocity through a constant (or parameter) pivot, or have exactly two coefficients (a, b) with a² + b² constant, like sin θ·dx − cos θ·dy")
@@ -272,21 +284,37 @@ impl Model {
         if let Some(e) = recursive {
             candidates.push(Route::Recursive(e));
         }
-        // Each candidate's right-hand side, built once: the chosen one is the model's `rhs`.
+        // An arithmetic error before any route is built is the spec's, located at its item.
+        if let Some(err) = ctx.take_error() {
+            return Err(vec![symbolic_error(system, &err)]);
+        }
+        // Each candidate's right-hand side, built once: the chosen one is the model's `rhs`. A
+        // candidate whose derivation fails (exact arithmetic overflowed) is dropped: a route
+        // nobody asked for never refuses the spec. Only a forced route's failure is an error.
+        let forced = candidates.len() == 1;
         let mut route_costs = Vec::new();
         let mut rhs_blocks = Vec::new();
         let mut rhs_programs = Vec::new();
-        for route in &candidates {
+        let mut built = Vec::new();
+        for route in candidates {
             let rhs = Builder {
                 ctx: &mut ctx,
                 geo: &geometry,
-                route,
+                route: &route,
                 frame: &frame,
                 syms: &syms,
                 tracking: tracking.as_ref(),
                 shared: None,
             }
             .rhs();
+            if let Some(err) = ctx.take_error() {
+                if forced {
+                    let d = symbolic_error(system, &err)
+                        .with_note(&format!("while deriving the closed loop on the {} route", route.kind().name()));
+                    return Err(vec![d]);
+                }
+                continue;
+            }
             // Factored here (`factor_common` is idempotent, so the final pass over the blocks
             // leaves it as costed): the emitted right-hand side is the one costed.
             let rhs = factored(&mut ctx, rhs, !options.keep_flat_sums).without_dead_values(&ctx);
@@ -302,6 +330,17 @@ impl Model {
             });
             rhs_blocks.push(rhs);
             rhs_programs.push(program);
+            built.push(route);
+        }
+        let mut candidates = built;
+        if candidates.is_empty() {
+            // every unforced candidate failed (the KKT route among them): report why
+            let d = Diagnostic::error(
+                nhpid_spec::codes::SYMBOLIC,
+                "exact arithmetic failed on every projection route",
+                system.name_span,
+            );
+            return Err(vec![d]);
         }
         let best = (0..candidates.len())
             .min_by_key(|&i| {
@@ -350,14 +389,7 @@ impl Model {
             }
         }
         if let Some(err) = ctx.take_error() {
-            let (what, span) = locate_overflow(system)
-                .unwrap_or_else(|| ("the model".to_string(), system.name_span));
-            let d = ModelError::Symbolic {
-                what,
-                message: err.to_string(),
-                span,
-            };
-            return Err(vec![d.to_diagnostic()]);
+            return Err(vec![symbolic_error(system, &err)]);
         }
         // The chosen `rhs` is the block its program was built from (a test checks the cached
         // program against a fresh one).
@@ -677,6 +709,23 @@ fn derivative_error(ctx: &mut Ctx, what: &str, span: nhpid_spec::Span) -> Result
 /// On an exact-arithmetic failure somewhere in the model, find the item that causes it: each
 /// scalar item is lowered alone and differentiated twice along the frame (the order the model
 /// needs), in a fresh context. Runs only on the failure path, so its cost does not matter.
+/// E0910 at the item whose derivation overflows ([`locate_overflow`]), or at the `reference`
+/// of a tracking system (whose derivatives enter every block), or at the system's name.
+fn symbolic_error(system: &System, err: &nhpid_sym::SymError) -> Diagnostic {
+    let (what, span) = locate_overflow(system)
+        .or_else(|| {
+            let r = system.reference.as_ref()?;
+            Some(("the tracking law of the reference".to_string(), r.span))
+        })
+        .unwrap_or_else(|| ("the model".to_string(), system.name_span));
+    ModelError::Symbolic {
+        what,
+        message: err.to_string(),
+        span,
+    }
+    .to_diagnostic()
+}
+
 fn locate_overflow(sys: &System) -> Option<(String, nhpid_spec::Span)> {
     let mut items: Vec<(&str, &nhpid_spec::Expr, nhpid_spec::Span)> = Vec::new();
     items.push(("the Morse function", &sys.morse.value, sys.morse.span));

@@ -1095,6 +1095,12 @@ impl SharedFactor {
 /// Reduced metrics up to this many flops are simplified (see [`basis_primal`]).
 const SIMPLIFY_MAX_FLOPS: u32 = 64;
 
+/// Term products an opportunistic simplification may form ([`Ctx::simplify_within`]) before
+/// the unsimplified form is kept: far above what the shipped specs' normal forms need, far
+/// below the minutes a swelling expansion (a tracking reference's second derivative through
+/// `atan` and `sqrt`) would take.
+pub(crate) const SIMPLIFY_BUDGET: u64 = 200_000;
+
 /// Counted flops of straight-line code computing `exprs` (CSE over them together).
 fn flops(ctx: &Ctx, exprs: &[Id]) -> u32 {
     let mut inputs: Vec<Id> = Vec::new();

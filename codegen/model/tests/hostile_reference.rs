@@ -52,3 +52,48 @@ fn a_reference_not_finite_at_the_start_is_its_own_located_error() {
     let shifted = spec_with("tracking/unicycle_circle.nhpid", "reference x = ln(1 + t)", "    option reference = infeasible_ok;\n");
     assert!(model_errors(&shifted).is_empty());
 }
+
+/// `Model::new` on a spec file under `tests/data/`, on its own thread: `Err` names a hang (far
+/// above any real spec's time: these took 0.3 s once fixed, minutes before).
+fn model_within(rel: &str, route: Option<nhpid_model::RouteKind>) -> Result<Result<(nhpid_model::RouteKind, usize), Vec<Diagnostic>>, String> {
+    let path = format!("{}/../../tests/data/{rel}", env!("CARGO_MANIFEST_DIR"));
+    let src = std::fs::read_to_string(&path).expect("spec file");
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let system = nhpid_spec::load(&src).expect("checks").system;
+        let options = ModelOptions { route, ..Default::default() };
+        let _ = tx.send(Model::new(&system, &options).map(|m| (m.route(), m.route_costs().len())));
+    });
+    rx.recv_timeout(std::time::Duration::from_secs(120))
+        .map_err(|_| format!("{rel} on {route:?}: no model within 120 s, a hang"))
+}
+
+/// An offset centre of mass (a metric with off-diagonal entries) tracking the shipped figure
+/// eight: `check` never finished (the null-space candidate's normal form swelled), and with the
+/// metric in decimals it refused the spec with E0910 at the system name after a minute, through
+/// a route nobody chose. Every candidate is now bounded, and one that fails is dropped.
+#[test]
+fn an_offset_centre_of_mass_tracking_the_figure_eight_checks_on_every_route() {
+    for rel in ["offset_com_se2_eight.nhpid", "offset_com_se2_eight_decimal.nhpid"] {
+        let (route, built) = model_within(rel, None).unwrap().unwrap_or_else(|d| panic!("{rel}: {d:?}"));
+        assert_ne!(route, nhpid_model::RouteKind::Closed, "{rel}: the metric is not diagonal");
+        assert!(built >= 3, "{rel}: kkt, reduced and null-space are all costed ({built})");
+        for forced in [nhpid_model::RouteKind::Kkt, nhpid_model::RouteKind::Reduced, nhpid_model::RouteKind::NullSpace] {
+            let (r, _) = model_within(rel, Some(forced)).unwrap().unwrap_or_else(|d| panic!("{rel} on {forced:?}: {d:?}"));
+            assert_eq!(r, forced);
+        }
+    }
+}
+
+/// A rotation reference with an irrational constant and a rational function of time, on SO(3):
+/// `auto` ran for minutes in the null-space candidate (`--route kkt`: 0.03 s).
+#[test]
+fn a_rotation_reference_with_irrational_constants_checks_on_auto() {
+    let src = spec_with("tracking/free_body.nhpid", "reference Q = rotvec(t, sin(1), 1/(1 + t))", "");
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(model_errors(&src));
+    });
+    let errors = rx.recv_timeout(std::time::Duration::from_secs(120)).expect("no hang");
+    assert!(errors.is_empty(), "{errors:?}");
+}

@@ -33,4 +33,8 @@ pub enum SymError {
         max = crate::STUMPFF_MAX_ORDER
     )]
     StumpffOrder(u8),
+    /// A bounded computation ([`Ctx::simplify_within`](crate::Ctx::simplify_within)) would
+    /// have done more work than its budget allowed.
+    #[error("the expression is too large for the bounded computation")]
+    TooLarge,
 }

@@ -50,6 +50,9 @@ pub(crate) struct SimpState {
 struct Simp<'c> {
     cx: &'c mut Ctx,
     st: SimpState,
+    /// Term products the conversion may still form ([`Ctx::simplify_within`]); `u64::MAX`
+    /// for the unbounded [`Ctx::simplify`].
+    budget: u64,
 }
 
 impl Ctx {
@@ -78,21 +81,72 @@ impl Ctx {
         if let Some(&r) = self.simp_memo.get(&e) {
             return r;
         }
-        let st = std::mem::take(&mut self.simp_state);
-        let mut s = Simp { cx: self, st };
-        let r = s.expr_of(e);
-        let st = std::mem::take(&mut s.st);
-        self.simp_state = st;
-        match r {
-            Ok(r) => {
-                self.simp_memo.insert(e, r);
-                r
-            }
+        match self.simplify_budgeted(&[e], u64::MAX) {
+            Ok(r) => r[0],
             Err(err) => {
                 self.fail(err);
                 e
             }
         }
+    }
+
+    /// [`Ctx::simplify`] of every entry of `exprs` with a bound on the work: `None` when the
+    /// normal forms would need more than `budget` products of polynomial terms (an expansion
+    /// that swells: the trig normal form of a long product grows as the product of its
+    /// factors' lengths), or on an arithmetic error. Nothing is recorded in the sticky error
+    /// slot: for a caller that simplifies only to save flops, a form too large to find is one
+    /// not worth having, not a failure of the model.
+    ///
+    /// ```
+    /// use nhpid_sym::{Ctx, SymbolKind};
+    /// let mut cx = Ctx::new();
+    /// let x = cx.symbol("x", SymbolKind::Angle);
+    /// let mut terms = Vec::new();
+    /// for k in 1..=12 {
+    ///     let y = cx.symbol(&format!("y{k}"), SymbolKind::Coordinate);
+    ///     terms.push(cx.add2(x, y));
+    /// }
+    /// let product = cx.mul(&terms); // 2¹² terms when expanded
+    /// assert_eq!(cx.simplify_within(&[product], 1_000), None);
+    /// assert_eq!(cx.simplify_within(&[product], 1_000), None);
+    /// assert_eq!(cx.take_error(), None);
+    /// let s = cx.sin(x);
+    /// let s2 = cx.powi(s, 2);
+    /// let simple = cx.simplify_within(&[s2], 1_000).unwrap();
+    /// assert_eq!(cx.display(simple[0]), "1 - cos(x)^2");
+    /// ```
+    pub fn simplify_within(&mut self, exprs: &[Id], budget: u64) -> Option<Vec<Id>> {
+        self.simplify_budgeted(exprs, budget).ok()
+    }
+
+    fn simplify_budgeted(&mut self, exprs: &[Id], budget: u64) -> Result<Vec<Id>, SymError> {
+        let st = std::mem::take(&mut self.simp_state);
+        let mut s = Simp {
+            cx: self,
+            st,
+            budget,
+        };
+        let mut out = Vec::with_capacity(exprs.len());
+        let mut result = Ok(());
+        for &e in exprs {
+            if let Some(&r) = s.cx.simp_memo.get(&e) {
+                out.push(r);
+                continue;
+            }
+            match s.expr_of(e) {
+                Ok(r) => {
+                    s.cx.simp_memo.insert(e, r);
+                    out.push(r);
+                }
+                Err(err) => {
+                    result = Err(err);
+                    break;
+                }
+            }
+        }
+        let st = std::mem::take(&mut s.st);
+        self.simp_state = st;
+        result.map(|()| out)
     }
 
     /// Whether `e` is zero; exact for the supported normal forms (rational functions of
@@ -322,7 +376,22 @@ impl Simp<'_> {
         Ok(out)
     }
 
+    /// Charges `work` term products against the budget.
+    fn spend(&mut self, work: usize) -> Result<(), SymError> {
+        let work = work as u64;
+        if work > self.budget {
+            return Err(SymError::TooLarge);
+        }
+        if self.budget != u64::MAX {
+            self.budget -= work;
+        }
+        Ok(())
+    }
+
     fn f_add(&mut self, a: &Frac, b: &Frac) -> Result<Frac, SymError> {
+        self.spend(
+            a.num.len() + b.num.len() + a.num.len() * b.den.len() + b.num.len() * a.den.len(),
+        )?;
         match (a.den.is_one(), b.den.is_one()) {
             (true, true) => Ok(Frac::poly(a.num.add(&b.num)?)),
             _ if a.den == b.den => self.f_normalize(a.num.add(&b.num)?, a.den.clone()),
@@ -344,6 +413,7 @@ impl Simp<'_> {
     }
 
     fn f_mul(&mut self, a: &Frac, b: &Frac) -> Result<Frac, SymError> {
+        self.spend(a.num.len() * b.num.len() + a.den.len() * b.den.len())?;
         if a.den.is_one() && b.den.is_one() {
             return Ok(Frac::poly(self.reduce(a.num.mul(&b.num)?)?));
         }
