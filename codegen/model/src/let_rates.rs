@@ -263,9 +263,5 @@ fn has_let(e: &Expr) -> bool {
 }
 
 fn any(e: &Expr, f: &impl Fn(&Expr) -> bool) -> bool {
-    f(e) || match e {
-        Expr::Neg(a) | Expr::Call(_, a) | Expr::Dot(a) | Expr::Let(_, a) => any(a, f),
-        Expr::Binary(_, a, b) => any(a, f) || any(b, f),
-        _ => false,
-    }
+    e.any_node(f)
 }

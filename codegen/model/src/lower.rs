@@ -15,7 +15,18 @@ pub struct Lowerer<'a> {
 }
 
 impl Lowerer<'_> {
+    /// `e` in the symbolic core. Each `let` body is lowered once per call (a chain of `let`s
+    /// is a DAG: lowering it as the tree it stands for would take exponential time).
     pub fn lower(&self, ctx: &mut Ctx, e: &Expr) -> Result<Id, ModelError> {
+        self.lower_in(ctx, e, &mut nhpid_sym::HashMap::default())
+    }
+
+    fn lower_in(
+        &self,
+        ctx: &mut Ctx,
+        e: &Expr,
+        lets: &mut nhpid_sym::HashMap<usize, Id>,
+    ) -> Result<Id, ModelError> {
         Ok(match e {
             Expr::Num(n) => {
                 let r = Rational::new(n.num, n.den).map_err(|err| self.sym_err(err))?;
@@ -29,15 +40,22 @@ impl Lowerer<'_> {
             Expr::Vel(a) => self.syms.velocity[*a],
             Expr::Param(p) => self.syms.params[*p],
             Expr::Time => self.syms.time[0],
-            Expr::Let(_, body) => return self.lower(ctx, body),
+            Expr::Let(k, body) => {
+                if let Some(&id) = lets.get(k) {
+                    return Ok(id);
+                }
+                let id = self.lower_in(ctx, body, lets)?;
+                lets.insert(*k, id);
+                return Ok(id);
+            }
             Expr::Neg(a) => {
-                let a = self.lower(ctx, a)?;
+                let a = self.lower_in(ctx, a, lets)?;
                 ctx.neg(a)
             }
             Expr::Binary(BinOp::Mul, a, b) => {
                 // A product with an exact zero factor is zero even when the other factor's
                 // exact value overflows (`0*1e38^5`): the overflow is no error of the product.
-                match (self.lower(ctx, a), self.lower(ctx, b)) {
+                match (self.lower_in(ctx, a, lets), self.lower_in(ctx, b, lets)) {
                     (Ok(a), Ok(b)) => ctx.mul2(a, b),
                     (Ok(z), Err(ModelError::Symbolic { .. }))
                     | (Err(ModelError::Symbolic { .. }), Ok(z))
@@ -49,12 +67,12 @@ impl Lowerer<'_> {
                 }
             }
             Expr::Binary(op, a, b) => {
-                let a = self.lower(ctx, a)?;
-                let b = self.lower(ctx, b)?;
+                let a = self.lower_in(ctx, a, lets)?;
+                let b = self.lower_in(ctx, b, lets)?;
                 self.binary(ctx, *op, a, b)?
             }
             Expr::Call(f, a) => {
-                let a = self.lower(ctx, a)?;
+                let a = self.lower_in(ctx, a, lets)?;
                 let f = match f {
                     Func::Sin => SymFunc::Sin,
                     Func::Cos => SymFunc::Cos,
@@ -67,7 +85,7 @@ impl Lowerer<'_> {
                 ctx.func(f, a)
             }
             Expr::Dot(a) => {
-                let a = self.lower(ctx, a)?;
+                let a = self.lower_in(ctx, a, lets)?;
                 self.frame.along(ctx, a, &self.syms.velocity)
             }
         })

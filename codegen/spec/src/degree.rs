@@ -23,19 +23,32 @@ impl Deg {
 /// The velocity degree of `e`. `dot(e)` is linear (its argument has no velocities, checked).
 /// Cancellation is not detected: `dx - dx` has degree 1.
 pub fn degree(e: &Expr) -> Deg {
+    degree_in(e, &mut std::collections::HashMap::new())
+}
+
+/// [`degree`] with each `let` analysed once (a chain of `let`s is a DAG).
+fn degree_in(e: &Expr, lets: &mut std::collections::HashMap<usize, Deg>) -> Deg {
     match e {
         Expr::Num(n) if n.is_zero() => Deg::Zero,
         Expr::Num(_) | Expr::Coord(_) | Expr::Entry { .. } | Expr::Param(_) | Expr::Time => {
             Deg::Poly(0, 0)
         }
         Expr::Vel(_) | Expr::Dot(_) => Deg::Poly(1, 1),
-        Expr::Neg(a) | Expr::Let(_, a) => degree(a),
-        Expr::Call(_, a) => match degree(a) {
+        Expr::Let(k, a) => match lets.get(k) {
+            Some(&d) => d,
+            None => {
+                let d = degree_in(a, lets);
+                lets.insert(*k, d);
+                d
+            }
+        },
+        Expr::Neg(a) => degree_in(a, lets),
+        Expr::Call(_, a) => match degree_in(a, lets) {
             d if d.has_velocity() => Deg::NonPoly("a velocity inside a function"),
             _ => Deg::Poly(0, 0),
         },
         Expr::Binary(op, a, b) => {
-            let (da, db) = (degree(a), degree(b));
+            let (da, db) = (degree_in(a, lets), degree_in(b, lets));
             match op {
                 BinOp::Add | BinOp::Sub => match (da, db) {
                     (Deg::NonPoly(w), _) | (_, Deg::NonPoly(w)) => Deg::NonPoly(w),

@@ -89,6 +89,11 @@ impl Expr {
     /// assert_eq!(e.eval(&env), 2.0); // d/dt sin(x) = cos(x)·ẋ
     /// ```
     pub fn eval(&self, env: &EvalEnv) -> f64 {
+        self.eval_in(env, &mut Lets::default())
+    }
+
+    /// [`Expr::eval`] with each `let` evaluated once (a chain of `let`s is a DAG).
+    fn eval_in(&self, env: &EvalEnv, lets: &mut Lets) -> f64 {
         match self {
             Expr::Num(n) => n.to_f64(),
             Expr::Coord(k) => env.scalar(*k),
@@ -104,10 +109,17 @@ impl Expr {
             },
             Expr::Vel(a) => env.vel(*a),
             Expr::Param(p) => env.params.get(*p).copied().unwrap_or(f64::NAN),
-            Expr::Neg(e) => -e.eval(env),
-            Expr::Let(_, e) => e.eval(env),
+            Expr::Neg(e) => -e.eval_in(env, lets),
+            Expr::Let(k, e) => match lets.values.get(k) {
+                Some(&x) => x,
+                None => {
+                    let x = e.eval_in(env, lets);
+                    lets.values.insert(*k, x);
+                    x
+                }
+            },
             Expr::Binary(op, a, b) => {
-                let (a, b) = (a.eval(env), b.eval(env));
+                let (a, b) = (a.eval_in(env, lets), b.eval_in(env, lets));
                 match op {
                     BinOp::Add => a + b,
                     BinOp::Sub => a - b,
@@ -116,14 +128,14 @@ impl Expr {
                     BinOp::Pow => pow(a, b),
                 }
             }
-            Expr::Call(f, e) => apply(*f, e.eval(env)),
-            Expr::Dot(e) => e.dual(env).1,
+            Expr::Call(f, e) => apply(*f, e.eval_in(env, lets)),
+            Expr::Dot(e) => e.dual(env, lets).1,
             Expr::Time => env.time,
         }
     }
 
     /// Value and time derivative along the frame.
-    fn dual(&self, env: &EvalEnv) -> (f64, f64) {
+    fn dual(&self, env: &EvalEnv, lets: &mut Lets) -> (f64, f64) {
         match self {
             Expr::Num(n) => (n.to_f64(), 0.0),
             Expr::Coord(k) => (
@@ -132,14 +144,21 @@ impl Expr {
             ),
             Expr::Entry { factor, i, j } => env.entry(*factor, *i, *j),
             // `dot` differentiates along the frame at fixed time
-            Expr::Vel(_) | Expr::Param(_) | Expr::Time => (self.eval(env), 0.0),
-            Expr::Let(_, e) => e.dual(env),
+            Expr::Vel(_) | Expr::Param(_) | Expr::Time => (self.eval_in(env, lets), 0.0),
+            Expr::Let(k, e) => match lets.duals.get(k) {
+                Some(&x) => x,
+                None => {
+                    let x = e.dual(env, lets);
+                    lets.duals.insert(*k, x);
+                    x
+                }
+            },
             Expr::Neg(e) => {
-                let (a, da) = e.dual(env);
+                let (a, da) = e.dual(env, lets);
                 (-a, -da)
             }
             Expr::Binary(op, a, b) => {
-                let ((a, da), (b, db)) = (a.dual(env), b.dual(env));
+                let ((a, da), (b, db)) = (a.dual(env, lets), b.dual(env, lets));
                 match op {
                     BinOp::Add => (a + b, da + db),
                     BinOp::Sub => (a - b, da - db),
@@ -153,7 +172,7 @@ impl Expr {
                 }
             }
             Expr::Call(f, e) => {
-                let (a, da) = e.dual(env);
+                let (a, da) = e.dual(env, lets);
                 let d = match f {
                     Func::Sin => a.cos(),
                     Func::Cos => -a.sin(),
@@ -166,9 +185,16 @@ impl Expr {
                 (apply(*f, a), d * da)
             }
             // the checker rejects velocities (and so `dot`) inside `dot`
-            Expr::Dot(_) => (self.eval(env), f64::NAN),
+            Expr::Dot(_) => (self.eval_in(env, lets), f64::NAN),
         }
     }
+}
+
+/// The values of the `let`s met so far in one evaluation, by index.
+#[derive(Default)]
+struct Lets {
+    values: std::collections::HashMap<usize, f64>,
+    duals: std::collections::HashMap<usize, (f64, f64)>,
 }
 
 fn pow(a: f64, b: f64) -> f64 {

@@ -351,8 +351,10 @@ pub enum Expr {
     /// A `let`'s value: index into [`System::lets`], with its body inlined. Evaluating it is
     /// evaluating the body; the index keeps the spec's structure (`p1x = p0x - d*cos(th1)`
     /// refers to `p0x`, not to a copy of its expansion) for the geometry layer, which computes
-    /// quantities along such chains by recursion instead of multiplying them out.
-    Let(usize, Box<Expr>),
+    /// quantities along such chains by recursion instead of multiplying them out. The body is
+    /// shared, never copied: a chain of `let`s that each use the previous two is a DAG of
+    /// linear size, and walks over it memoise by the index ([`Expr::any_node`]).
+    Let(usize, std::sync::Arc<Expr>),
 }
 
 impl Expr {
@@ -364,7 +366,33 @@ impl Expr {
         }
     }
 
-    /// The expression with every [`Expr::Let`] replaced by its body.
+    /// Whether `f` holds at a node of `e`, every `let` body looked into once (a walk of the
+    /// DAG, not of the tree it stands for, which can be exponentially larger).
+    pub fn any_node(&self, f: &impl Fn(&Expr) -> bool) -> bool {
+        fn walk(e: &Expr, f: &impl Fn(&Expr) -> bool, seen: &mut Vec<bool>) -> bool {
+            if f(e) {
+                return true;
+            }
+            match e {
+                Expr::Let(k, body) => {
+                    if seen.len() <= *k {
+                        seen.resize(k + 1, false);
+                    }
+                    if std::mem::replace(&mut seen[*k], true) {
+                        return false; // already looked into: it holds nowhere there
+                    }
+                    walk(body, f, seen)
+                }
+                Expr::Neg(a) | Expr::Call(_, a) | Expr::Dot(a) => walk(a, f, seen),
+                Expr::Binary(_, a, b) => walk(a, f, seen) || walk(b, f, seen),
+                _ => false,
+            }
+        }
+        walk(self, f, &mut Vec::new())
+    }
+
+    /// The expression with every [`Expr::Let`] replaced by its body (a tree: exponentially
+    /// larger than the expression for a chain of `let`s that each use the previous two).
     pub fn inlined(&self) -> Expr {
         match self {
             Expr::Let(_, body) => body.inlined(),

@@ -84,7 +84,8 @@ struct Def {
 
 struct LetInfo {
     name: String,
-    expr: Expr,
+    /// Shared by every use (an [`Expr::Let`] holds this body, not a copy).
+    expr: std::sync::Arc<Expr>,
     span: Span,
     used: bool,
 }
@@ -298,7 +299,7 @@ impl Cx {
                     let idx = self.lets.len();
                     self.lets.push(LetInfo {
                         name: name.name.clone(),
-                        expr: value.unwrap_or(Expr::Num(Number::ZERO)),
+                        expr: std::sync::Arc::new(value.unwrap_or(Expr::Num(Number::ZERO))),
                         span: name.span,
                         used: false,
                     });

@@ -137,7 +137,7 @@ impl Cx {
                             );
                             return None;
                         }
-                        Some(Expr::Let(l, Box::new(value)))
+                        Some(Expr::Let(l, value))
                     }
                 }
             }
@@ -328,11 +328,7 @@ pub(super) fn is_literal_zero(e: &ast::Expr) -> bool {
 }
 
 pub(super) fn any_leaf(e: &Expr, f: &impl Fn(&Expr) -> bool) -> bool {
-    f(e) || match e {
-        Expr::Neg(a) | Expr::Call(_, a) | Expr::Dot(a) | Expr::Let(_, a) => any_leaf(a, f),
-        Expr::Binary(_, a, b) => any_leaf(a, f) || any_leaf(b, f),
-        _ => false,
-    }
+    e.any_node(f)
 }
 
 pub(super) fn mentions_velocity(e: &Expr) -> bool {
