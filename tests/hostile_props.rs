@@ -3,6 +3,10 @@
 //! and every error they report carries a location in the text; and whatever the `--set`
 //! overrides, `simulate` either refuses them or produces only finite numbers.
 //!
+//! Issue 27 adds generators for irrational constant coefficients, `let` DAGs with sharing and
+//! references on every factor kind, each through check, the model, the generator, the tapes
+//! and a short run.
+//!
 //! CI runs a small number of cases; set `NHPID_PROPTEST_CASES` for a longer local run (the
 //! README states how many cases one tried).
 
@@ -206,5 +210,159 @@ proptest! {
                 prop_assert!(x.is_finite(), "{x} in the output at t = {} with {sets:?}", s.t);
             }
         }
+    }
+}
+
+// ---- issue 27: irrational constants, let DAGs with sharing, references on every factor kind ----
+
+/// Constant expressions that are not rational: every model consumer must take them as numbers.
+const IRRATIONAL: &[&str] = &[
+    "sqrt(2)", "2^0.5", "3^(1/3)", "sin(1)", "cos(2)", "tan(0.5)", "atan(3)", "exp(1)", "ln(3)",
+    "sqrt(2)*sin(1)", "(1 + sqrt(5))/2", "exp(-0.5)*cos(1)",
+];
+
+/// Where a coefficient goes in the differential drive (its constraint, metric, inputs): a
+/// template with `K` for the constant.
+const COEFFICIENT_SITES: &[(&str, &str)] = &[
+    ("constraint sin(theta) * dx", "constraint K * sin(theta) * dx"),
+    ("metric diag(m, m, J);", "metric diag(K * m, m, J);"),
+    ("metric diag(m, m, J);", "metric diag(m, m, K * J);"),
+    ("input tau_r = (cos(theta)*dx", "input tau_r = (K * cos(theta)*dx"),
+    ("- b*dtheta) / r;", "- K*b*dtheta) / r;"),
+    ("morse 0.5 * (x^2", "morse 0.5 * K * (x^2"),
+];
+
+/// Check, the model, the tapes and the generator on `src`, on a thread with the hang bound;
+/// then a short run. `Ok(None)`: refused with located errors; `Ok(Some(finite))`: built.
+fn through_every_consumer(src: String) -> Result<Option<bool>, String> {
+    let (tx, rx) = mpsc::channel();
+    let text = src.clone();
+    std::thread::Builder::new()
+        .stack_size(8 << 20)
+        .spawn(move || {
+            let result = std::panic::catch_unwind(|| -> Result<Option<bool>, String> {
+                let located = |d: &[nhpid_spec::Diagnostic]| {
+                    let rendered = nhpid_spec::render(d, "p.nhpid", &text);
+                    if d.iter().filter(|d| d.is_error()).all(|d| d.primary.end <= text.len())
+                        && rendered.contains("--> p.nhpid:")
+                    {
+                        Ok(None)
+                    } else {
+                        Err(format!("an error without a location:\n{rendered}"))
+                    }
+                };
+                let checked = match nhpid_spec::load(&text) {
+                    Ok(c) => c,
+                    Err(d) => return located(&d),
+                };
+                let model = match nhpid_model::Model::new(&checked.system, &Default::default()) {
+                    Ok(m) => m,
+                    Err(d) => return located(&d),
+                };
+                nhpid_emit::generate_model(&model, "p.nhpid").map_err(|d| format!("{d:?}"))?;
+                let sys = TapeSystem::new(&model).map_err(|e| format!("tapes: {e}"))?;
+                let x0 = initial_state(model.system());
+                let opts = SimOptions::new(0.2).with_samples(3).with_dt(1e-2).with_max_steps(2_000);
+                Ok(Some(match simulate(&sys, &x0, &opts) {
+                    Ok(traj) => traj.samples.iter().all(|s| {
+                        s.state.q.iter().chain(&s.state.v).chain(&s.state.z).all(|x| x.is_finite())
+                    }),
+                    Err(_) => true, // a refused run is reported, not a NaN
+                }))
+            });
+            let _ = tx.send(result.unwrap_or_else(|p| {
+                Err(format!(
+                    "panic: {}",
+                    p.downcast_ref::<String>()
+                        .cloned()
+                        .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                        .unwrap_or_default()
+                ))
+            }));
+        })
+        .expect("spawn");
+    rx.recv_timeout(HANG)
+        .unwrap_or_else(|_| Err(format!("no answer within {HANG:?}: a hang")))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(cases(12)))]
+
+    #[test]
+    fn irrational_constant_coefficients_reach_every_consumer(
+        sites in prop::collection::vec((prop::sample::select(COEFFICIENT_SITES), prop::sample::select(IRRATIONAL)), 1..4),
+    ) {
+        let mut src = include_str!("../specs/diffdrive.nhpid").to_string();
+        for ((from, to), k) in &sites {
+            src = src.replacen(from, &to.replace('K', &format!("({k})")), 1);
+        }
+        let built = through_every_consumer(src.clone()).map_err(|e| TestCaseError::fail(format!("{e}\n--- spec:\n{src}")))?;
+        prop_assert!(built != Some(false), "a non-finite run\n{src}");
+    }
+
+    /// A random DAG of `let`s, each of one or two earlier ones (so shared many times over),
+    /// used or not in the Morse function: linear work, whatever the depth.
+    #[test]
+    fn let_dags_with_sharing_end_without_panic(
+        steps in prop::collection::vec((0usize..4, any::<usize>(), any::<usize>()), 4..48),
+        used in any::<bool>(),
+    ) {
+        let mut lets = String::from("    let a0 = x;\n    let a1 = y + 0.5 * cos(theta);\n");
+        for (i, (op, j, k)) in steps.iter().enumerate() {
+            let i = i + 2;
+            let (j, k) = (j % i, k % i);
+            let body = match op {
+                0 => format!("(a{j} + a{k}) * 0.5"),
+                1 => format!("sin(a{j}) + a{k}"),
+                2 => format!("a{j} * a{k} * 0.25"),
+                _ => format!("sqrt(2) * a{j} - a{k}"),
+            };
+            lets.push_str(&format!("    let a{i} = {body};\n"));
+        }
+        let last = steps.len() + 1;
+        let morse = if used { format!(" + 0.001 * sin(a{last})^2") } else { String::new() };
+        let src = include_str!("../specs/unicycle.nhpid")
+            .replacen("    metric", &format!("{lets}    metric"), 1)
+            .replacen("(1 - cos(theta));", &format!("(1 - cos(theta)){morse};"), 1);
+        through_every_consumer(src.clone()).map_err(|e| TestCaseError::fail(format!("{e}\n--- spec:\n{src}")))?;
+    }
+}
+
+/// Reference values of time: smooth, with irrational constants, growing, and singular at
+/// t = 0 (E0944) or before t = 1.
+const OF_TIME: &[&str] = &[
+    "0", "0.3 * sin(t)", "0.2 * t", "sin(1) * t", "1/(1 + t)", "exp(-t)", "atan(t)",
+    "sqrt(2) * cos(0.5 * t)", "1/t", "ln(t)", "sqrt(t - 1)", "t^2", "0.1 * sin(t)^3",
+];
+
+/// A spec of each factor kind with a `reference` whose values come from [`OF_TIME`].
+fn reference_spec(kind: usize, v: &[&str]) -> String {
+    let with = |spec: &str, line: String| {
+        let start = spec.find("    reference ").map_or(spec.rfind('}').unwrap(), |s| s);
+        let end = spec[start..].find(";\n").map_or(start, |e| start + e + 2);
+        format!("{}    {line};\n{}", &spec[..start], &spec[end..])
+    };
+    match kind {
+        0 => with(include_str!("../specs/tracking/unicycle_circle.nhpid"), format!("reference x = {}, y = {}, theta = {}", v[0], v[1], v[2])),
+        1 => with(include_str!("../specs/tracking/unicycle_se2_circle.nhpid"), format!("reference P = se2({}, {}, {})", v[0], v[1], v[2])),
+        2 => with(include_str!("../specs/tracking/free_body.nhpid"), format!("reference Q = rotvec({}, {}, {})", v[0], v[1], v[2])),
+        _ => with(include_str!("../specs/spherical_robot_se3.nhpid"), format!("reference P = se3({}, {}, {}, {}, {}, {})", v[0], v[1], v[2], v[3], v[4], v[5])),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(cases(16)))]
+
+    /// References on R × R × S1, SE(2), SO(3) and SE(3): check ends, bounded, with located
+    /// errors (E0944 for a reference not finite at t = 0, E0942 for one the constraints
+    /// forbid), and a built model runs or refuses the run, never NaN.
+    #[test]
+    fn references_on_every_factor_kind_end_bounded_and_located(
+        kind in 0usize..4,
+        values in prop::collection::vec(prop::sample::select(OF_TIME), 6),
+    ) {
+        let src = reference_spec(kind, &values);
+        let built = through_every_consumer(src.clone()).map_err(|e| TestCaseError::fail(format!("{e}\n--- spec:\n{src}")))?;
+        prop_assert!(built != Some(false), "a non-finite run\n{src}");
     }
 }
