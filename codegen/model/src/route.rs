@@ -157,7 +157,9 @@ impl PlanBuilder {
         l
     }
 
-    /// Materialise `exprs` into auxiliary symbols (constants stay constants).
+    /// Materialise `exprs` into auxiliary symbols. Rational constants stay constants; an
+    /// irrational one (`sqrt(2)`, `sin(1)`) is bound like any other value, since a plan operand
+    /// is a symbol or a number that evaluators and emitters can write without evaluating.
     pub fn compute(&mut self, ctx: &mut Ctx, label: &str, exprs: &[Id]) -> Vec<Id> {
         let label = self.unique_label(label);
         let mut targets = Vec::new();
@@ -166,7 +168,7 @@ impl PlanBuilder {
             .iter()
             .enumerate()
             .map(|(i, &e)| {
-                if ctx.is_const(e) {
+                if ctx.as_rational(e).is_some() {
                     e
                 } else {
                     let s = ctx.symbol(
@@ -1092,6 +1094,12 @@ impl SharedFactor {
 
 /// Reduced metrics up to this many flops are simplified (see [`basis_primal`]).
 const SIMPLIFY_MAX_FLOPS: u32 = 64;
+
+/// Term products an opportunistic simplification may form ([`Ctx::simplify_within`]) before
+/// the unsimplified form is kept: far above what the shipped specs' normal forms need, far
+/// below the minutes a swelling expansion (a tracking reference's second derivative through
+/// `atan` and `sqrt`) would take.
+pub(crate) const SIMPLIFY_BUDGET: u64 = 200_000;
 
 /// Counted flops of straight-line code computing `exprs` (CSE over them together).
 fn flops(ctx: &Ctx, exprs: &[Id]) -> u32 {
