@@ -2,18 +2,21 @@
 # Reproduces the sweeps of docs/tracking.md: the JSON reports go to out/tracking/, the plots to
 # docs/img/. Every sweep is seeded (seed 0) and shardable (add --shard I/N and merge with
 # `nhpid sweep --merge`); a run takes a few minutes on two cores.
+# NHPID=path/to/nhpid runs another build (no cargo build), OUT and IMG redirect the reports and
+# the plots (docs/tracking-compare.py compares two such runs).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release --quiet
-nhpid=target/release/nhpid
-out=out/tracking
-mkdir -p "$out"
+if [ -z "${NHPID:-}" ]; then cargo build --release --quiet; fi
+nhpid=${NHPID:-target/release/nhpid}
+out=${OUT:-out/tracking}
+img=${IMG:-docs/img}
+mkdir -p "$out" "$img"
 sweep() { # name spec axes args...
     local name=$1 spec=$2 axes=$3
     shift 3
     echo "== $name"
     "$nhpid" sweep "specs/tracking/$spec" --tol 1e-4 --json "$out/$name.json" \
-        --svg "docs/img/tracking-$name.svg" --axes "$axes" "$@"
+        --svg "$img/tracking-$name.svg" --axes "$axes" "$@"
 }
 # the unicycle: circles with the paper's Morse function, then with the steering one
 sweep circle-paper unicycle_circle.nhpid radius,rate --samples 400 --box x=1:3 \
@@ -52,7 +55,7 @@ run() { # name spec t_end args...
     echo "== $name"
     "$nhpid" simulate "specs/tracking/$spec" --t-end "$t" --plot "$out/$name.svg" "$@" >/dev/null
     for kind in path tracking; do
-        [ -f "$out/$name-$kind.svg" ] && cp "$out/$name-$kind.svg" "docs/img/tracking-$name-$kind.svg"
+        [ -f "$out/$name-$kind.svg" ] && cp "$out/$name-$kind.svg" "$img/tracking-$name-$kind.svg"
     done
     return 0
 }

@@ -60,12 +60,17 @@ impl Tracking {
     }
 
     /// The lowered feedforward `𝕀 F_r` along a motion with velocity `v`:
-    /// `G η̇_r + Γ(ζ_E, η_r) + Γ(η_r, ζ_E) + Γ(η_r, η_r)`, where `η̇_r = ∂_t η_r + X_v(η_r)` is the
-    /// rate of the components of `η_r` along the motion and `Γ(a, b)` the lowered connection
-    /// (`G∇_a b = G X_a(b) + Γ(a, b)`). It is exactly what makes
-    /// `G∇_{ζ_E} ζ_E = G∇_v v − 𝕀 F_r` with `G∇_{ζ_E}ζ_E = G ζ̇_E + Γ(ζ_E, ζ_E)` (expand
-    /// `v = ζ_E + η_r` in `G v̇ + Γ(v, v)`), in any frame, so it needs neither a group nor a
-    /// left-invariant metric.
+    /// `G η̇_r + Γ(v, v) − Γ(ζ_E, ζ_E)`, where `η̇_r = ∂_t η_r + X_v(η_r)` is the rate of the
+    /// components of `η_r` along the motion and `Γ(a, b)` the lowered connection, a tensor
+    /// (`G∇_a b = G X_a(b) + Γ(a, b)`). It is what makes `G∇_v v = G∇_{ζ_E} ζ_E + 𝕀 F_r` with
+    /// `G∇_{ζ_E} ζ_E := G ζ̇_E + Γ(ζ_E, ζ_E)`, in any frame (docs/model.md, "Tracking"); by
+    /// bilinearity it is the paper's `G η̇_r + Γ(ζ_E, η_r) + Γ(η_r, ζ_E) + Γ(η_r, η_r)`.
+    ///
+    /// `Γ(ζ_E, ζ_E)` is `Γ(v, v)` with `ζ_E` substituted for the velocity symbols: `Γ` is a
+    /// tensor, so its arguments' components are held fixed when the frame differentiates the
+    /// metric. Contracting the configuration-dependent `η_r` directly
+    /// ([`christoffel::contraction`] differentiates `vᵀ G w` as an expression) would add
+    /// `−(X_k η_r)ᵀ G ζ_E`, on a group `−ad*_{η_r}(G ζ_E)`, to the law.
     pub fn feedforward(&self, ctx: &mut Ctx, frame: &Frame, g: &Mat, v: &[Id]) -> Vec<Id> {
         let eta_rate: Vec<Id> = self
             .eta
@@ -78,11 +83,10 @@ impl Tracking {
             .collect();
         let ge = g.mul_vec(ctx, &eta_rate);
         let ze = self.velocity_error(ctx, v);
-        let c1 = christoffel::contraction(ctx, frame, g, &ze, &self.eta);
-        let c2 = christoffel::contraction(ctx, frame, g, &self.eta, &ze);
-        let c3 = christoffel::contraction(ctx, frame, g, &self.eta, &self.eta);
-        let s = vadd(ctx, &ge, &c1);
-        let s = vadd(ctx, &s, &c2);
-        vadd(ctx, &s, &c3)
+        let gamma_v = christoffel::contraction(ctx, frame, g, v, v);
+        let at_ze: Vec<(Id, Id)> = v.iter().copied().zip(ze.iter().copied()).collect();
+        let gamma_ze: Vec<Id> = gamma_v.iter().map(|&c| ctx.substitute(c, &at_ze)).collect();
+        let s = vadd(ctx, &ge, &gamma_v);
+        vsub(ctx, &s, &gamma_ze)
     }
 }
