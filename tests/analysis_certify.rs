@@ -343,9 +343,9 @@ fn where_a_run_comes_to_rest() {
     // Near the saddle (0, 0, π): dV = 0 but V has no minimum there.
     let r = certify::rest_point(&probe, &[1e-3, 1e-3, 3.1]);
     assert!(!r.minimum_of_v && r.hessian_min < 0.0, "{r:?}");
-    // simulate says it too.
+    // simulate says it too (at t = 30, where the run is at rest).
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_nhpid"))
-        .args(["simulate", "specs/unicycle.nhpid", "--t-end", "5"])
+        .args(["simulate", "specs/unicycle.nhpid", "--t-end", "30"])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .unwrap();

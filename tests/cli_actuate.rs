@@ -125,7 +125,7 @@ fn misused_flags_are_refused_with_a_hint() {
         ),
         (
             vec!["--sample-rate", "0"],
-            "--sample-rate must be a positive",
+            "'--sample-rate <HZ>': must be a positive number",
         ),
         (
             vec!["--sample-rate", "10", "--saturate", "tau_r=-1"],

@@ -45,10 +45,18 @@ pub enum SimError {
     /// every physical scale. The period is usually too long for the loop's bandwidth.
     #[error(
         "the sampled-data loop diverged at t = {t} with sample period h = {period} s \
-         ({rate:.4} Hz): {cause}; the loop is unstable at this rate — try a higher --sample-rate",
-        rate = 1.0 / period
+         ({rate} Hz): {cause}; {advice}",
+        t = crate::number::compact(*t),
+        period = crate::number::compact(*period),
+        rate = crate::number::compact(1.0 / period)
     )]
-    SampledDiverged { period: f64, t: f64, cause: String },
+    SampledDiverged {
+        period: f64,
+        t: f64,
+        cause: String,
+        /// What to change: the rate, or (when commands were clipped) the limits.
+        advice: String,
+    },
     /// The system could not evaluate its right-hand side or diagnostics.
     #[error("system error at t = {t}: {source}; state {state}")]
     System {

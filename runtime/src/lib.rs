@@ -33,6 +33,7 @@ pub mod factor;
 pub mod generated;
 pub mod json;
 pub mod method;
+pub mod number;
 pub mod options;
 #[cfg(feature = "plot")]
 pub mod plot;
@@ -59,7 +60,8 @@ pub use error::SimError;
 pub use method::Method;
 pub use options::SimOptions;
 pub use sampled::{
-    SampledOptions, SampledSystem, Saturation, simulate_open_loop, simulate_sampled,
+    GROWTH, SampledOptions, SampledReport, SampledSystem, Saturation, closed_loop_energy,
+    proportional_gain, simulate_open_loop, simulate_sampled, simulate_sampled_report,
 };
 pub use simulate::simulate;
 pub use state::State;

@@ -75,6 +75,9 @@ struct Held<'s, S: SampledSystem + ?Sized> {
     sys: &'s S,
     gamma: Vec<f64>,
     u: Vec<f64>,
+    /// The controller's `γ` of this period, reported as `control` (with inputs the plant is
+    /// driven by the held `u` and `gamma` is zero).
+    control: Vec<f64>,
     /// The time the held run starts at on the system's clock.
     t0: f64,
 }
@@ -124,7 +127,7 @@ impl<S: SampledSystem + ?Sized> System for Held<'_, S> {
         z: &[f64],
     ) -> Result<Observation, SystemError> {
         let mut obs = self.sys.observe_at(self.t0 + t, q, v, z)?;
-        obs.control = self.gamma.clone();
+        obs.control = self.control.clone();
         Ok(obs)
     }
     fn reference(&self, t: f64) -> Option<Result<Vec<f64>, SystemError>> {
@@ -169,6 +172,32 @@ pub struct SampledOptions {
     /// The loop counts as diverged when the kinetic energy exceeds this (a finite state that
     /// has left every physical scale; default 1e12).
     pub energy_limit: f64,
+    /// The largest [`closed_loop_energy`] the continuous loop reaches from the same start over
+    /// the same horizon, when known: the sampled loop counts as diverged as soon as its own
+    /// exceeds [`GROWTH`] times this (plus [`GROWTH`] times the energy scale at the start), at
+    /// the end of the first period where it does, instead of running on until `energy_limit`.
+    pub energy_bound: Option<f64>,
+}
+
+/// How far above the continuous loop's bound the sampled loop's [`closed_loop_energy`] may
+/// rise before it counts as diverged. A sampled loop that converges stays near the continuous
+/// one (first order in the period); one that diverges grows geometrically, so the factor only
+/// decides how early it is caught.
+pub const GROWTH: f64 = 4.0;
+
+/// `T + k_p V`: the kinetic energy plus the proportional gain times the Morse function (at the
+/// tracking error when tracking) — the energy of the paper's PD loop, non-increasing along the
+/// continuous regulation loop without integral action and bounded along the others.
+pub fn closed_loop_energy(sample: &crate::trajectory::Sample, kp: f64) -> f64 {
+    sample.kinetic_energy + kp * sample.morse
+}
+
+/// The proportional gain among a system's parameters (0 when it has none).
+pub fn proportional_gain<S: System + ?Sized>(sys: &S) -> f64 {
+    sys.params()
+        .into_iter()
+        .find(|(n, _)| n == "kp")
+        .map_or(0.0, |(_, v)| v)
 }
 
 impl SampledOptions {
@@ -177,8 +206,33 @@ impl SampledOptions {
             rate,
             saturation: Saturation::default(),
             energy_limit: 1e12,
+            energy_bound: None,
         }
     }
+
+    /// Bound the run by a continuous run of the same system from the same start (see
+    /// [`SampledOptions::energy_bound`]).
+    pub fn bounded_by(mut self, continuous: &Trajectory, kp: f64) -> Self {
+        let largest = continuous
+            .samples
+            .iter()
+            .map(|s| closed_loop_energy(s, kp))
+            .fold(0.0, f64::max);
+        self.energy_bound = Some(largest);
+        self
+    }
+}
+
+/// What a sampled run reports beyond its trajectory.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SampledReport {
+    /// Controller samples taken.
+    pub periods: u64,
+    /// The sample period `h` in seconds.
+    pub period: f64,
+    /// Time during which each command was clipped, in seconds, in command order (actuator
+    /// inputs, or force components without inputs); all zero without saturation limits.
+    pub saturated_time: Vec<f64>,
 }
 
 /// Simulate the plant under the sampled-data controller (module docs). The report times of
@@ -190,6 +244,21 @@ pub fn simulate_sampled<S: SampledSystem + ?Sized>(
     opts: &SimOptions<'_>,
     sampled: &SampledOptions,
 ) -> Result<Trajectory, SimError> {
+    simulate_sampled_report(sys, initial, opts, sampled).map(|(t, _)| t)
+}
+
+/// [`simulate_sampled`], with the counts of the run ([`SampledReport`]).
+///
+/// Each reported sample at a sample instant `t_k` carries the commands issued at `t_k` (held
+/// over `[t_k, t_{k+1})`) as `inputs` and the controller's `γ` of that sample as `control`; a
+/// sample between instants carries those of the last instant before it. The final sample, when
+/// `t_end` is a sample instant, carries the commands the controller would issue there.
+pub fn simulate_sampled_report<S: SampledSystem + ?Sized>(
+    sys: &S,
+    initial: &State,
+    opts: &SimOptions<'_>,
+    sampled: &SampledOptions,
+) -> Result<(Trajectory, SampledReport), SimError> {
     if !(sampled.rate.is_finite() && sampled.rate > 0.0) {
         return Err(SimError::Invalid(format!(
             "the sample rate must be positive and finite, got {}",
@@ -219,6 +288,11 @@ pub fn simulate_sampled<S: SampledSystem + ?Sized>(
     let mut stats = Stats::default();
     let mut next = 0;
     let (mut gamma, mut u, mut z_next) = (vec![0.0; n], vec![0.0; k], vec![0.0; n]);
+    let mut saturated_time = vec![0.0; width];
+    let kp = proportional_gain(sys);
+    // The energy scale the bound is measured against: the continuous loop's largest energy, or
+    // at least the start's (a start at rest on V = 0 has none).
+    let ceiling = sampled.energy_bound.map(|b| GROWTH * b.max(1e-9));
     for p in 0..periods {
         let t0 = p as f64 * h;
         let t1 = if p + 1 == periods {
@@ -226,10 +300,11 @@ pub fn simulate_sampled<S: SampledSystem + ?Sized>(
         } else {
             (p + 1) as f64 * h
         };
-        let diverged = |cause: String| SimError::SampledDiverged {
+        let diverged = |cause: String, saturated: &[f64]| SimError::SampledDiverged {
             period: h,
             t: t0,
             cause,
+            advice: advice(saturated),
         };
         sys.controller_step(
             t0,
@@ -241,31 +316,42 @@ pub fn simulate_sampled<S: SampledSystem + ?Sized>(
             &mut u,
             &mut z_next,
         )
-        .map_err(|e| diverged(format!("the controller failed: {e}")))?;
+        .map_err(|e| diverged(format!("the controller failed: {e}"), &saturated_time))?;
         if !gamma.iter().chain(&u).chain(&z_next).all(|x| x.is_finite()) {
-            return Err(diverged("the controller's output is not finite".into()));
+            return Err(diverged(
+                "the controller's output is not finite".into(),
+                &saturated_time,
+            ));
         }
-        if k > 0 {
+        let control = gamma.clone();
+        let clipped = if k > 0 {
+            let before = u.clone();
             sampled.saturation.apply(&mut u);
             gamma.fill(0.0);
+            changed(&before, &u)
         } else {
+            let before = gamma.clone();
             sampled.saturation.apply(&mut gamma);
+            changed(&before, &gamma)
+        };
+        for i in clipped {
+            saturated_time[i] += t1 - t0;
         }
         let held = Held {
             sys,
             gamma: gamma.clone(),
             u: u.clone(),
+            control,
             t0,
         };
-        // Report times in (t0, t1] (and 0 itself in the first period), relative to t0.
+        // Report times in [t0, t1) (and t1 itself in the last period), relative to t0: a sample
+        // at an instant carries the command issued there.
+        let last_period = p + 1 == periods;
         let mut inner_at = Vec::new();
         let mut reported = Vec::new();
-        while next < at.len() && at[next] <= t1 {
-            let r = (at[next] - t0).clamp(0.0, t1 - t0);
-            if p == 0 || r > 0.0 {
-                inner_at.push(r);
-                reported.push(at[next]);
-            }
+        while next < at.len() && (at[next] < t1 || (last_period && at[next] <= t1)) {
+            inner_at.push((at[next] - t0).clamp(0.0, t1 - t0));
+            reported.push(at[next]);
             next += 1;
         }
         let end_reported = inner_at.last() == Some(&(t1 - t0));
@@ -291,7 +377,12 @@ pub fn simulate_sampled<S: SampledSystem + ?Sized>(
             Err(e @ (SimError::Invalid(_) | SimError::NotAdmissible { .. })) if p == 0 => {
                 return Err(e);
             }
-            Err(e) => return Err(diverged(format!("the plant's integration failed: {e}"))),
+            Err(e) => {
+                return Err(diverged(
+                    format!("the plant's integration failed: {e}"),
+                    &saturated_time,
+                ));
+            }
         };
         stats.steps += traj.stats.steps;
         stats.rhs_evals += traj.stats.rhs_evals;
@@ -301,10 +392,25 @@ pub fn simulate_sampled<S: SampledSystem + ?Sized>(
             samples.push(crate::trajectory::Sample { t, ..s });
         }
         if last.kinetic_energy > sampled.energy_limit {
-            return Err(diverged(format!(
-                "the kinetic energy reached {:.3e}",
-                last.kinetic_energy
-            )));
+            return Err(diverged(
+                format!("the kinetic energy reached {:.3e}", last.kinetic_energy),
+                &saturated_time,
+            ));
+        }
+        let energy = closed_loop_energy(&last, kp);
+        if let Some(ceiling) = ceiling.filter(|c| !(energy <= *c)) {
+            return Err(SimError::SampledDiverged {
+                period: h,
+                t: t1,
+                advice: advice(&saturated_time),
+                cause: format!(
+                    "its energy T + k_p·V reached {energy:.3e}, more than {GROWTH} times the \
+                     continuous loop's largest ({:.3e}; V = {:.3e}, |v| = {:.3e})",
+                    ceiling / GROWTH,
+                    last.morse,
+                    norm(&last.state.v)
+                ),
+            });
         }
         state.q = last.state.q;
         state.v = last.state.v;
@@ -312,12 +418,64 @@ pub fn simulate_sampled<S: SampledSystem + ?Sized>(
             f(t1);
         }
     }
-    Ok(Trajectory {
+    // A final sample at a sample instant carries the command the controller issues there.
+    let on_instant = (periods as f64 * h - t_end).abs() <= 1e-9 * t_end;
+    if let Some(last) = samples.last_mut().filter(|s| s.t == t_end && on_instant) {
+        let mut z_after = vec![0.0; n];
+        let ok = sys.controller_step(
+            t_end,
+            &last.state.q,
+            &last.state.v,
+            &last.state.z,
+            h,
+            &mut gamma,
+            &mut u,
+            &mut z_after,
+        );
+        if ok.is_ok() && gamma.iter().chain(&u).all(|x| x.is_finite()) {
+            last.control_norm = norm(&gamma);
+            last.control = gamma.clone();
+            if k > 0 {
+                sampled.saturation.apply(&mut u);
+                last.inputs = u.clone();
+            }
+        }
+    }
+    let traj = Trajectory {
         system: sys.name().to_string(),
         layout: layout.clone(),
         samples,
         stats,
-    })
+    };
+    let report = SampledReport {
+        periods,
+        period: h,
+        saturated_time,
+    };
+    Ok((traj, report))
+}
+
+/// What to change when the loop diverged: with commands clipped, the limits hold the loop
+/// back whatever the rate; otherwise the period is too long for the loop's bandwidth.
+fn advice(saturated_time: &[f64]) -> String {
+    if saturated_time.iter().any(|t| *t > 0.0) {
+        "commands were saturated: the limits cannot hold this loop from this start — raise \
+         them, lower the gains or start closer"
+            .into()
+    } else {
+        "the loop is unstable at this rate — try a higher --sample-rate".into()
+    }
+}
+
+/// The indices where `after` differs from `before` (the commands a limit clipped).
+fn changed(before: &[f64], after: &[f64]) -> Vec<usize> {
+    (0..before.len())
+        .filter(|&i| before[i] != after[i])
+        .collect()
+}
+
+fn norm(x: &[f64]) -> f64 {
+    x.iter().map(|a| a * a).sum::<f64>().sqrt()
 }
 
 /// Integrate the plant alone with the applied covector `gamma` and constant commands `u`
@@ -333,6 +491,7 @@ pub fn simulate_open_loop<S: SampledSystem + ?Sized>(
         sys,
         gamma: gamma.to_vec(),
         u: u.to_vec(),
+        control: gamma.to_vec(),
         t0: 0.0,
     };
     simulate(&held, initial, opts)

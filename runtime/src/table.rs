@@ -5,7 +5,7 @@
 //! `control_norm` (`|γ|`); `constraint_residual` (`|A v|`); `integral_residual` (`|A z|`);
 //! `orthogonality_error`; `kinetic_energy`; for a tracking run (a spec with a `reference`) then
 //! the reference's columns as `ref_<column>` and the tracking error as `err_<name>` (`V` is then
-//! `V(E)`).
+//! `V(E)`); with [`write_with_inputs`], the actuator commands as `u_<input name>` last.
 
 use crate::trajectory::Trajectory;
 
@@ -66,8 +66,30 @@ fn columns(traj: &Trajectory, q: &[f64]) -> Vec<f64> {
 
 /// Write the trajectory as CSV.
 pub fn write<W: std::io::Write>(traj: &Trajectory, w: W) -> csv::Result<()> {
+    write_with_inputs(traj, &[], w)
+}
+
+/// Write the trajectory as CSV with the actuator commands (`Sample::inputs`) as columns
+/// `u_<name>` after the others, one per name of `inputs` (the system's `input` items; none when
+/// empty).
+///
+/// ```
+/// use nhpid_runtime::{simulate, table, SimOptions, State, System, reference::HandSphere};
+/// let sys = HandSphere::default();
+/// let traj = simulate(&sys, &State::zeros(sys.layout()), &SimOptions::new(0.1).with_samples(2)).unwrap();
+/// let mut buf = Vec::new();
+/// table::write_with_inputs(&traj, &[], &mut buf).unwrap();
+/// assert_eq!(String::from_utf8(buf).unwrap(), table::to_string(&traj));
+/// ```
+pub fn write_with_inputs<W: std::io::Write>(
+    traj: &Trajectory,
+    inputs: &[String],
+    w: W,
+) -> csv::Result<()> {
     let mut out = csv::Writer::from_writer(w);
-    out.write_record(header(traj))?;
+    let mut head = header(traj);
+    head.extend(inputs.iter().map(|n| format!("u_{n}")));
+    out.write_record(head)?;
     let mut row: Vec<String> = Vec::new();
     for s in &traj.samples {
         row.clear();
@@ -91,7 +113,8 @@ pub fn write<W: std::io::Write>(traj: &Trajectory, w: W) -> csv::Result<()> {
                 s.kinetic_energy,
             ])
             .chain(reference)
-            .chain(s.tracking_error.iter().map(|(_, e)| *e));
+            .chain(s.tracking_error.iter().map(|(_, e)| *e))
+            .chain((0..inputs.len()).map(|i| s.inputs.get(i).copied().unwrap_or(f64::NAN)));
         row.extend(nums.map(|x| x.to_string()));
         out.write_record(&row)?;
     }

@@ -6,6 +6,7 @@ mod critical;
 mod generate;
 mod overrides;
 mod ranges;
+mod sampled_report;
 mod simulate;
 mod sweep;
 

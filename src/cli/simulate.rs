@@ -5,6 +5,7 @@ use super::{CliError, Override, Route, print_warnings, ranges};
 use crate::interp::{TapeSystem, initial_state};
 use crate::load::model_from_path_with;
 use nhpid_model::{BlockInputs, BlockKind, ModelOptions};
+use nhpid_runtime::number::compact;
 use nhpid_runtime::{
     LyapunovConstants, Method, SampledOptions, SampledSystem, Saturation, SimOptions, System,
     Trajectory, json, plot, table,
@@ -53,7 +54,7 @@ pub struct Args {
     /// Write the trajectory as JSON to FILE (`-` for stdout).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
-    /// Write the trajectory as CSV to FILE.
+    /// Write the trajectory as CSV to FILE (`-` for stdout).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
     /// Write the time-response plot to FILE.svg (and the path and residual plots beside it).
@@ -68,7 +69,7 @@ pub struct Args {
     pub project_initial: bool,
     /// Run the controller as firmware does: sampled at HZ, its output held between samples
     /// (zero-order hold) while the plant is integrated continuously.
-    #[arg(long, value_name = "HZ")]
+    #[arg(long, value_name = "HZ", value_parser = ranges::positive)]
     pub sample_rate: Option<f64>,
     /// Clip an actuator command (an `input` name; without inputs, a force component by frame
     /// velocity name) to |c| ≤ LIMIT; needs --sample-rate.
@@ -105,6 +106,19 @@ fn index_of(names: &[String], name: &str, flag: &str, what: &str) -> Result<usiz
 /// The shipped specs stay below `1e-9` with the default tolerances.
 pub const RESIDUAL_TOL: f64 = 1e-6;
 
+/// A sampled run whose held integral state leaves `D` by more than this times `1 + |z|` between
+/// samples (`|A z|`: `z` is advanced at one sample's configuration and projected at the next)
+/// has a period too long for its motion, and fails. Converging runs stay orders below it
+/// (`tests/cli_sampled_runs.rs`).
+pub const SAMPLED_RESIDUAL_TOL: f64 = 0.25;
+
+/// At most this many controller samples in one run (`t_end · rate`): each is a restart of the
+/// integrator, so a typo such as `--sample-rate 1e300` is refused instead of running forever.
+pub const MAX_SAMPLES: f64 = 1e7;
+
+/// A run counts as at rest when its final `|v|` is at most this times `1 + max |v|`.
+pub const REST_TOL: f64 = 1e-3;
+
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let options = ModelOptions {
         route: args.route.and_then(Route::to_model),
@@ -132,7 +146,20 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             CliError::new(format!("error: {e}"))
         }
     };
-    apply_overrides(&mut sys, &mut x0, &args.set).map_err(usage)?;
+    // The plant alone uses no gains: `--set` of one is ignored there (and need not pass the
+    // gain rule), said on stderr.
+    let (gains, sets): (Vec<Override>, Vec<Override>) = args
+        .set
+        .iter()
+        .cloned()
+        .partition(|o| args.open_loop && nhpid_spec::rules::gain_bound(&o.name).is_some());
+    for g in &gains {
+        eprintln!(
+            "note: --set {}=… is ignored: --open-loop runs no controller, so no gains",
+            g.name
+        );
+    }
+    apply_overrides(&mut sys, &mut x0, &sets).map_err(usage)?;
     apply_disturbances(&mut sys, &args.disturbance).map_err(usage)?;
     check_run_values(&loaded, &sys).map_err(usage)?;
     if args.project_initial {
@@ -150,7 +177,10 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         sys.set_param("ki", 0.0)
             .map_err(|e| CliError::new(e.to_string()))?;
     }
-    let mode = mode(&args, &sys).map_err(usage)?;
+    let mode = mode(&args, &sys).map_err(|e| CliError {
+        code: 2,
+        ..usage(e)
+    })?;
     if matches!(mode, Mode::OpenLoop { .. }) {
         x0.z.iter_mut().for_each(|z| *z = 0.0);
     }
@@ -191,26 +221,81 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         opts = opts.with_progress(&tick);
     }
     let started = std::time::Instant::now();
-    let traj = match &mode {
-        Mode::Continuous => nhpid_runtime::simulate(&sys, &x0, &opts),
-        Mode::Sampled(s) => nhpid_runtime::simulate_sampled(&sys, &x0, &opts, s),
-        Mode::OpenLoop { gamma, u } => {
-            nhpid_runtime::simulate_open_loop(&sys, &x0, &opts, gamma, u)
+    let failed = |e: nhpid_runtime::SimError| {
+        if let Some(b) = &bar {
+            b.finish_and_clear();
         }
-    }
-    .map_err(|e| CliError::new(format!("error: the simulation failed: {e}")))?;
+        CliError::new(format!("error: the simulation failed: {e}"))
+    };
+    let mut sampled_report = None;
+    let traj = match &mode {
+        Mode::Continuous => nhpid_runtime::simulate(&sys, &x0, &opts).map_err(failed)?,
+        Mode::Sampled(s) => {
+            // The continuous loop from the same start bounds the sampled one's energy, so a
+            // diverging rate is caught within a few periods (when the continuous loop itself
+            // fails, the sampled run goes on unbounded and reports its own failure).
+            let mut quiet = opts.clone();
+            quiet.progress = None;
+            let s = match nhpid_runtime::simulate(&sys, &x0, &quiet) {
+                Ok(c) => s
+                    .clone()
+                    .bounded_by(&c, nhpid_runtime::proportional_gain(&sys)),
+                Err(_) => s.clone(),
+            };
+            let (t, r) =
+                nhpid_runtime::simulate_sampled_report(&sys, &x0, &opts, &s).map_err(failed)?;
+            sampled_report = Some((r, s.saturation.clone()));
+            t
+        }
+        Mode::OpenLoop { gamma, u } => {
+            nhpid_runtime::simulate_open_loop(&sys, &x0, &opts, gamma, u).map_err(failed)?
+        }
+    };
     let elapsed = started.elapsed();
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    write_outputs(&args, &traj)?;
-    if args.json.as_deref() != Some(Path::new("-")) {
-        print!("{}", report(&sys, &traj, elapsed));
+    write_outputs(&args, &sys, &traj)?;
+    let to_stdout = |p: &Option<PathBuf>| p.as_deref() == Some(Path::new("-"));
+    let mut text = report(&sys, &traj, elapsed);
+    if let Some((r, limits)) = &sampled_report {
+        text.push_str(&super::sampled_report::lines(&sys, &traj, r, limits));
+    }
+    if !to_stdout(&args.json) && !to_stdout(&args.csv) {
+        print!("{text}");
+    }
+    if sampled_report.is_some() {
+        if let Some(w) = super::sampled_report::growth_warning(&traj) {
+            eprintln!("{w}");
+        }
     }
     // The sampled controller holds `z` between samples while `q` moves (it is projected back
-    // onto D at the next sample), so only the continuous loop keeps `A z = 0` at every instant.
+    // onto D at the next sample), so the continuous loop is held to `A z = 0` at every instant
+    // and the sampled one to a looser bound.
     residual_check(&traj, matches!(mode, Mode::Continuous))?;
+    if sampled_report.is_some() {
+        sampled_residual_check(&traj)?;
+    }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Fails a sampled run whose held `z` left `D` by more than [`SAMPLED_RESIDUAL_TOL`].
+fn sampled_residual_check(traj: &Trajectory) -> Result<(), CliError> {
+    let norm = |x: &[f64]| x.iter().map(|a| a * a).sum::<f64>().sqrt();
+    for s in &traj.samples {
+        let (r, w) = (s.integral_residual, norm(&s.state.z));
+        if r > SAMPLED_RESIDUAL_TOL * (1.0 + w) {
+            return Err(CliError::new(format!(
+                "error: the sampled controller's integral state left the constraint distribution: \
+                 |A z| = {} at t = {} (tolerance {SAMPLED_RESIDUAL_TOL}·(1 + |z| = {})): the sample \
+                 period is too long for the motion\n  = help: try a higher --sample-rate",
+                compact(r),
+                compact(s.t),
+                compact(w)
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// How the run drives the plant.
@@ -256,10 +341,27 @@ fn mode(args: &Args, sys: &TapeSystem) -> Result<Mode, String> {
     let Some(rate) = args.sample_rate else {
         return Ok(Mode::Continuous);
     };
-    if !(rate.is_finite() && rate > 0.0) {
+    let samples = rate * args.t_end;
+    if !(samples <= MAX_SAMPLES) {
         return Err(format!(
-            "--sample-rate must be a positive number of Hz, got {rate}"
+            "--sample-rate {} Hz over --t-end {} s is {} controller samples, more than the {} a \
+             run takes; give a rate of at most {} Hz for this --t-end",
+            compact(rate),
+            compact(args.t_end),
+            compact(samples.ceil()),
+            compact(MAX_SAMPLES),
+            compact(MAX_SAMPLES / args.t_end)
         ));
+    }
+    if samples < 1.0 {
+        eprintln!(
+            "warning: the sample period h = {} s is longer than --t-end {} s: the controller \
+             samples once, at t = 0, and its first command is held for the whole run; give \
+             --sample-rate of at least {} Hz for a second sample",
+            compact(1.0 / rate),
+            compact(args.t_end),
+            compact(1.0 / args.t_end)
+        );
     }
     let (names, what) = if inputs.is_empty() {
         let frame = sys
@@ -277,8 +379,9 @@ fn mode(args: &Args, sys: &TapeSystem) -> Result<Mode, String> {
         let limit = number(o, "--saturate")?;
         if !(limit >= 0.0 && limit.is_finite()) {
             return Err(format!(
-                "--saturate {}={limit}: the limit must be a non-negative number",
-                o.name
+                "--saturate {}={}: the limit must be a non-negative number",
+                o.name,
+                compact(limit)
             ));
         }
         saturation
@@ -355,7 +458,7 @@ fn progress_bar(t_end: f64) -> Option<indicatif::ProgressBar> {
     Some(b)
 }
 
-fn write_outputs(args: &Args, traj: &Trajectory) -> Result<(), CliError> {
+fn write_outputs(args: &Args, sys: &TapeSystem, traj: &Trajectory) -> Result<(), CliError> {
     let io = |p: &Path, e: &dyn std::fmt::Display| {
         CliError::new(format!("cannot write {}: {e}", p.display()))
     };
@@ -371,9 +474,16 @@ fn write_outputs(args: &Args, traj: &Trajectory) -> Result<(), CliError> {
         }
     }
     if let Some(p) = &args.csv {
-        create_parent(p)?;
-        let f = std::fs::File::create(p).map_err(|e| io(p, &e))?;
-        table::write(traj, std::io::BufWriter::new(f)).map_err(|e| io(p, &e))?;
+        let inputs = sys.input_names();
+        if p == Path::new("-") {
+            let out = std::io::stdout().lock();
+            table::write_with_inputs(traj, &inputs, out).map_err(|e| io(p, &e))?;
+        } else {
+            create_parent(p)?;
+            let f = std::fs::File::create(p).map_err(|e| io(p, &e))?;
+            table::write_with_inputs(traj, &inputs, std::io::BufWriter::new(f))
+                .map_err(|e| io(p, &e))?;
+        }
     }
     if let Some(p) = &args.plot {
         create_parent(p)?;
@@ -505,7 +615,7 @@ pub fn report(sys: &TapeSystem, traj: &Trajectory, elapsed: std::time::Duration)
             "  |P_D* dV|    {res:.3e}   (the D-critical residual: 0 on the set the closed loop converges to)"
         );
     }
-    out.push_str(&rest_line(sys, &last.state.q));
+    out.push_str(&rest_line(sys, traj));
     out
 }
 
@@ -539,10 +649,30 @@ fn tracking_lines(traj: &Trajectory) -> String {
     )
 }
 
-/// Where the run comes to rest: the nearest D-critical point and whether `V` has a minimum
-/// there (the theorem promises convergence to the D-critical set, not to the minimum of `V`).
-fn rest_line(sys: &TapeSystem, q: &[f64]) -> String {
+/// Where the run comes to rest — the nearest D-critical point and whether `V` has a minimum
+/// there (the theorem promises convergence to the D-critical set, not to the minimum of `V`) —
+/// when its final velocity is at rest ([`REST_TOL`]); otherwise that it is still moving, and
+/// the D-critical point nearest to where it is.
+fn rest_line(sys: &TapeSystem, traj: &Trajectory) -> String {
+    let norm = |x: &[f64]| x.iter().map(|a| a * a).sum::<f64>().sqrt();
+    let last = traj.last();
+    let fastest = traj
+        .samples
+        .iter()
+        .map(|s| norm(&s.state.v))
+        .fold(0.0, f64::max);
+    let speed = norm(&last.state.v);
     let probe = crate::analysis::Probe::from_system(sys.clone());
-    let rest = crate::analysis::certify::rest_point(&probe, q);
-    format!("  comes to rest: {}\n", rest.describe())
+    let rest = crate::analysis::certify::rest_point(&probe, &last.state.q);
+    if speed <= REST_TOL * (1.0 + fastest) {
+        format!("  comes to rest: {}\n", rest.describe())
+    } else {
+        format!(
+            "  still moving at t = {}: |v| = {:.3e} (at rest below {:.1e}); where it is now: {}\n",
+            compact(last.t),
+            speed,
+            REST_TOL * (1.0 + fastest),
+            rest.describe()
+        )
+    }
 }

@@ -196,7 +196,10 @@ fn write_direct(out: &mut String, d: &DirectCheck, radius_note: &str) {
 fn write_search(out: &mut String, s: &SearchReport) {
     let decay = match s.decay {
         Decay::Norm => "W ≥ εN and Ẇ ≤ −εN, N = |P_D grad V|² + |v|² + |z|²".to_string(),
-        Decay::W(e) => format!("W ≥ εN and Ẇ ≤ −{e}·W − εN"),
+        Decay::W(e) => format!(
+            "W ≥ εN and Ẇ ≤ −{}·W − εN",
+            nhpid_runtime::number::compact(e)
+        ),
     };
     let _ = writeln!(
         out,
