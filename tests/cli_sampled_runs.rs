@@ -10,28 +10,15 @@ mod generated {
 }
 
 use generated::diff_drive_controller::DiffDriveController;
-use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Output;
+use std::time::Duration;
 
-/// Runs `nhpid ARGS` in the repository, killed after `limit` (a hang is a failure, not a stuck
-/// test).
+#[path = "support/deadline.rs"]
+mod deadline;
+
 fn nhpid_within(args: &[&str], limit: Duration) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_nhpid"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run nhpid");
-    let started = Instant::now();
-    while child.try_wait().expect("wait").is_none() {
-        if started.elapsed() > limit {
-            let _ = child.kill();
-            panic!("nhpid {args:?} still running after {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().expect("output")
+    deadline::nhpid_within(args, limit)
+        .unwrap_or_else(|| panic!("nhpid {args:?} still running after {limit:?}"))
 }
 
 fn nhpid(args: &[&str]) -> Output {
@@ -194,7 +181,8 @@ fn saturated_runs_report_the_time_each_input_spent_saturated() {
 
 #[test]
 fn a_saturated_run_whose_v_grows_warns() {
-    let o = nhpid(&[
+    // tiny torque limits against a push: the wheels cannot hold the robot
+    let pushed = [
         "simulate",
         "specs/diffdrive.nhpid",
         "--sample-rate",
@@ -205,25 +193,13 @@ fn a_saturated_run_whose_v_grows_warns() {
         "tau_l=0.05",
         "--disturbance",
         "dx=1",
-        "--t-end",
-        "1",
-    ]);
+    ];
+    let o = nhpid(&[&pushed[..], &["--t-end", "1"]].concat());
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
     assert!(err.contains("warning: V grew from"), "{out}\n{err}");
     // and run on, it diverges, with advice about the limits rather than the rate
-    let o = nhpid(&[
-        "simulate",
-        "specs/diffdrive.nhpid",
-        "--sample-rate",
-        "20",
-        "--saturate",
-        "tau_r=0.05",
-        "--saturate",
-        "tau_l=0.05",
-        "--disturbance",
-        "dx=1",
-    ]);
+    let o = nhpid(&pushed);
     let (_, err) = text(&o);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(

@@ -349,44 +349,24 @@ fn tape_of(case: &Case) -> TapeSystem {
 }
 
 fn generated_pid(case: &Case, q: &[f64], v: &[f64], z: &[f64], t: f64) -> Vec<f64> {
-    use generated::*;
+    macro_rules! pid_of {
+        ($sys:ty) => {
+            <$sys>::default()
+                .pid(
+                    q.try_into().unwrap(),
+                    v.try_into().unwrap(),
+                    z.try_into().unwrap(),
+                    t,
+                )
+                .unwrap()
+                .as_slice()
+                .to_vec()
+        };
+    }
     match case.spec {
-        s if s.ends_with("se2.nhpid") => {
-            let sys = sleigh::SleighTrack::default();
-            sys.pid(
-                q.try_into().unwrap(),
-                v.try_into().unwrap(),
-                z.try_into().unwrap(),
-                t,
-            )
-            .unwrap()
-            .as_slice()
-            .to_vec()
-        }
-        s if s.ends_with("so3.nhpid") => {
-            let sys = body::BodyTrack::default();
-            sys.pid(
-                q.try_into().unwrap(),
-                v.try_into().unwrap(),
-                z.try_into().unwrap(),
-                t,
-            )
-            .unwrap()
-            .as_slice()
-            .to_vec()
-        }
-        _ => {
-            let sys = space::SpaceTrack::default();
-            sys.pid(
-                q.try_into().unwrap(),
-                v.try_into().unwrap(),
-                z.try_into().unwrap(),
-                t,
-            )
-            .unwrap()
-            .as_slice()
-            .to_vec()
-        }
+        s if s.ends_with("se2.nhpid") => pid_of!(generated::sleigh::SleighTrack),
+        s if s.ends_with("so3.nhpid") => pid_of!(generated::body::BodyTrack),
+        _ => pid_of!(generated::space::SpaceTrack),
     }
 }
 

@@ -114,7 +114,7 @@ pub const SAMPLED_RESIDUAL_TOL: f64 = 0.25;
 
 /// At most this many controller samples in one run (`t_end · rate`): each is a restart of the
 /// integrator, so a typo such as `--sample-rate 1e300` is refused instead of running forever.
-pub const MAX_SAMPLES: f64 = 1e7;
+pub const MAX_SAMPLES: f64 = 1e6;
 
 /// A run counts as at rest when its final `|v|` is at most this times `1 + max |v|`.
 pub const REST_TOL: f64 = 1e-3;
