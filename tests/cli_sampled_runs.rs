@@ -5,7 +5,7 @@
 //! range errors exit 2.
 
 mod generated {
-    #![allow(dead_code)]
+    #![allow(dead_code, unused_imports)]
     include!("../examples/generated/diffdrive_controller.rs");
 }
 
