@@ -7,6 +7,7 @@ mod generate;
 mod integrator;
 mod overrides;
 mod ranges;
+mod sampled_report;
 mod simulate;
 mod sweep;
 mod tune;
