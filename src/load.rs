@@ -21,9 +21,39 @@ pub enum LoadError {
         path: String,
         source: std::io::Error,
     },
-    /// The spec has errors; the text is the rendered diagnostics (file:line:col, carets).
-    #[error("{0}")]
-    Spec(String),
+    /// The spec has errors: the rendered diagnostics (file:line:col, carets) and where the
+    /// first one points.
+    #[error("{rendered}")]
+    Spec {
+        rendered: String,
+        first: Option<SpecLocation>,
+    },
+}
+
+/// Where a diagnostic points: its code and the 1-based line and column (in characters) of its
+/// primary span's start, as the rendered `--> file:LINE:COLUMN` shows them.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SpecLocation {
+    pub code: &'static str,
+    pub line: usize,
+    pub column: usize,
+}
+
+impl SpecLocation {
+    /// The location of `d` in `source`.
+    pub fn of(d: &Diagnostic, source: &str) -> SpecLocation {
+        let mut start = d.primary.start.min(source.len());
+        while !source.is_char_boundary(start) {
+            start -= 1;
+        }
+        let before = &source[..start];
+        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+        SpecLocation {
+            code: d.code,
+            line: before.matches('\n').count() + 1,
+            column: source[line_start..start].chars().count() + 1,
+        }
+    }
 }
 
 /// Parse, check and derive the model of a spec's text.
@@ -32,7 +62,10 @@ pub fn model_from_source(
     source: &str,
     options: &ModelOptions,
 ) -> Result<Loaded, LoadError> {
-    let fail = |d: Vec<Diagnostic>| LoadError::Spec(render(&d, label, source));
+    let fail = |d: Vec<Diagnostic>| LoadError::Spec {
+        rendered: render(&d, label, source),
+        first: d.first().map(|d| SpecLocation::of(d, source)),
+    };
     let checked = nhpid_spec::load(source).map_err(fail)?;
     let model = Model::new(&checked.system, options).map_err(fail)?;
     let mut warnings: Vec<Diagnostic> = checked.warnings;

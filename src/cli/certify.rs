@@ -209,10 +209,20 @@ pub(super) fn count<T>(what: &str, xs: &[T], k: usize) -> Result<(), CliError> {
     }
 }
 
+/// The certificate `run` prints, for a probe of the spec with its overrides applied and the
+/// initial state (`args.spec`, `args.set` and `args.route` are not read: the caller loaded).
+pub fn certificate(
+    args: &Args,
+    probe: &Probe,
+    x0: &State,
+) -> Result<certify::Certificate, CliError> {
+    let opts = options(args, probe)?;
+    certify::certify(probe, x0, &opts).map_err(|e| CliError::new(e.to_string()))
+}
+
 pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let (_, probe, x0) = setup(&args.spec, args.route, &args.set)?;
-    let opts = options(&args, &probe)?;
-    let cert = certify::certify(&probe, &x0, &opts).map_err(|e| CliError::new(e.to_string()))?;
+    let cert = certificate(&args, &probe, &x0)?;
     if args.json {
         let s = serde_json::to_string_pretty(&cert).map_err(|e| CliError::new(e.to_string()))?;
         println!("{s}");

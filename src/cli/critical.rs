@@ -35,13 +35,22 @@ pub struct Args {
     pub route: Option<Route>,
 }
 
-pub fn run(args: Args) -> Result<ExitCode, CliError> {
-    let (_, probe, _) = setup(&args.spec, args.route, &args.set)?;
-    let mut opts = CriticalOptions::new(domain(&probe, &args.boxes, false)?);
+/// The D-critical set `run` prints, for a probe of the spec with its overrides applied
+/// (`args.spec`, `args.set` and `args.route` are not read: the caller loaded).
+pub fn critical_set(
+    args: &Args,
+    probe: &crate::analysis::Probe,
+) -> Result<critical::CriticalSet, CliError> {
+    let mut opts = CriticalOptions::new(domain(probe, &args.boxes, false)?);
     opts.starts = args.starts;
     opts.seed = args.seed;
     opts.tol = args.tol;
-    let c = critical::critical_set(&probe, &opts).map_err(|e| CliError::new(e.to_string()))?;
+    critical::critical_set(probe, &opts).map_err(|e| CliError::new(e.to_string()))
+}
+
+pub fn run(args: Args) -> Result<ExitCode, CliError> {
+    let (_, probe, _) = setup(&args.spec, args.route, &args.set)?;
+    let c = critical_set(&args, &probe)?;
     if args.json {
         let s = serde_json::to_string_pretty(&c).map_err(|e| CliError::new(e.to_string()))?;
         println!("{s}");

@@ -53,18 +53,8 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let label = stable_label(&args.spec);
     let source = std::fs::read_to_string(&args.spec)
         .map_err(|e| CliError::new(format!("cannot read `{label}`: {e}")))?;
-    let generated = if args.fixed_params {
-        generate_fixed(&source, &label, &args)
-    } else if args.controller {
-        let options = nhpid_emit::ControllerOptions {
-            float: args.float,
-            ..Default::default()
-        };
-        nhpid_emit::generate_controller(&source, &label, &options)
-    } else {
-        nhpid_emit::generate(&source, &label)
-    }
-    .map_err(|d| CliError::new(nhpid_spec::render(&d, &label, &source)))?;
+    let generated = generated(&args, &source, &label)
+        .map_err(|d| CliError::new(nhpid_spec::render(&d, &label, &source)))?;
     if !generated.warnings.is_empty() {
         eprint!(
             "{}",
@@ -115,6 +105,27 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The code `run` writes for the spec text `source` (named `label` in its header and
+/// diagnostics; [`stable_label`] for a file), as `args` shape it (`args.spec` and the output
+/// flags are not read).
+pub fn generated(
+    args: &Args,
+    source: &str,
+    label: &str,
+) -> Result<nhpid_emit::Generated, Vec<nhpid_spec::Diagnostic>> {
+    if args.fixed_params {
+        generate_fixed(source, label, args)
+    } else if args.controller {
+        let options = nhpid_emit::ControllerOptions {
+            float: args.float,
+            ..Default::default()
+        };
+        nhpid_emit::generate_controller(source, label, &options)
+    } else {
+        nhpid_emit::generate(source, label)
+    }
+}
+
 /// `--fixed-params`: the spec checked, its `option parameters` set to `fixed`, then generated
 /// from the model (the same code as the option in the spec gives).
 fn generate_fixed(
@@ -142,7 +153,7 @@ fn generate_fixed(
 /// The spec's name in the generated header and docs, independent of how the path was typed and
 /// of the working directory: relative to the nearest enclosing directory with a `Cargo.toml`
 /// (the crate or workspace the file belongs to), else the path without a leading `./`.
-fn stable_label(spec: &std::path::Path) -> String {
+pub fn stable_label(spec: &std::path::Path) -> String {
     let fallback = || {
         spec.display()
             .to_string()

@@ -1,13 +1,15 @@
 //! The `nhpid` command line: one module per subcommand, each a thin layer over the library.
 
-mod certify;
+// Public (like this module) for the Python package, which runs the same commands from keyword
+// arguments: each command's `Args` and its library function that returns what `run` prints.
+pub mod certify;
 mod check;
-mod critical;
-mod generate;
+pub mod critical;
+pub mod generate;
 mod overrides;
 mod ranges;
-mod simulate;
-mod sweep;
+pub mod simulate;
+pub mod sweep;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;

@@ -116,28 +116,8 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let mut sys = TapeSystem::new(model)
         .map_err(|e| CliError::new(format!("cannot compile the model's tapes: {e}")))?;
     let mut x0 = initial_state(model.system());
-    let usage = |e: String| {
-        // A gain outside the rule usually means "no control": say how to get that.
-        let e = if e.contains(nhpid_spec::codes::BAD_GAINS) {
-            format!(
-                "{}\n  = help: to run the plant without control, use --open-loop",
-                e.trim_end()
-            )
-        } else {
-            e
-        };
-        if e.starts_with("error") {
-            CliError::new(e)
-        } else {
-            CliError::new(format!("error: {e}"))
-        }
-    };
     apply_overrides(&mut sys, &mut x0, &args.set).map_err(usage)?;
-    apply_disturbances(&mut sys, &args.disturbance).map_err(usage)?;
     check_run_values(&loaded, &sys).map_err(usage)?;
-    if args.project_initial {
-        project_initial(&sys, &mut x0)?;
-    }
     if let Some(p) = &args.plot {
         if p.extension().and_then(|e| e.to_str()) != Some("svg") {
             return Err(usage(format!(
@@ -146,11 +126,73 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             )));
         }
     }
+    let bar = progress_bar(args.t_end);
+    let tick = |t: f64| {
+        if let Some(b) = &bar {
+            b.set_position((t / args.t_end * 1000.0) as u64);
+        }
+    };
+    let run = closed_loop(&args, sys, x0, bar.as_ref().map(|_| &tick as &dyn Fn(f64)))?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    write_outputs(&args, &run.traj)?;
+    if args.json.as_deref() != Some(Path::new("-")) {
+        print!("{}", report(&run.sys, &run.traj, run.elapsed));
+    }
+    // The sampled controller holds `z` between samples while `q` moves (it is projected back
+    // onto D at the next sample), so only the continuous loop keeps `A z = 0` at every instant.
+    residual_check(&run.traj, run.continuous)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A usage error; a gain outside the rule usually means "no control": say how to get that.
+fn usage(e: String) -> CliError {
+    let e = if e.contains(nhpid_spec::codes::BAD_GAINS) {
+        format!(
+            "{}\n  = help: to run the plant without control, use --open-loop",
+            e.trim_end()
+        )
+    } else {
+        e
+    };
+    if e.starts_with("error") {
+        CliError::new(e)
+    } else {
+        CliError::new(format!("error: {e}"))
+    }
+}
+
+/// What [`closed_loop`] ran.
+pub struct Run {
+    /// The system as it ran (`--disturbance`, `--no-integral` applied).
+    pub sys: TapeSystem,
+    pub traj: Trajectory,
+    /// The continuous closed loop (not sampled, not open-loop): `A z = 0` holds throughout.
+    pub continuous: bool,
+    /// Wall-clock time of the integration.
+    pub elapsed: std::time::Duration,
+}
+
+/// The run of `simulate` from a system with its `--set` overrides applied and its initial
+/// state: `--disturbance`, `--project-initial`, `--no-integral`, the mode (continuous, sampled,
+/// open loop), the integrator options and the integration (`args.spec`, `args.set`,
+/// `args.route` and the output files are not read). `progress` is called at report times.
+pub fn closed_loop(
+    args: &Args,
+    mut sys: TapeSystem,
+    mut x0: nhpid_runtime::State,
+    progress: Option<&dyn Fn(f64)>,
+) -> Result<Run, CliError> {
+    apply_disturbances(&mut sys, &args.disturbance).map_err(usage)?;
+    if args.project_initial {
+        project_initial(&sys, &mut x0)?;
+    }
     if args.no_integral {
         sys.set_param("ki", 0.0)
             .map_err(|e| CliError::new(e.to_string()))?;
     }
-    let mode = mode(&args, &sys).map_err(usage)?;
+    let mode = mode(args, &sys).map_err(usage)?;
     if matches!(mode, Mode::OpenLoop { .. }) {
         x0.z.iter_mut().for_each(|z| *z = 0.0);
     }
@@ -181,14 +223,8 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             return Err(CliError { message, code: 2 });
         }
     }
-    let bar = progress_bar(args.t_end);
-    let tick = |t: f64| {
-        if let Some(b) = &bar {
-            b.set_position((t / args.t_end * 1000.0) as u64);
-        }
-    };
-    if bar.is_some() {
-        opts = opts.with_progress(&tick);
+    if let Some(p) = progress {
+        opts = opts.with_progress(p);
     }
     let started = std::time::Instant::now();
     let traj = match &mode {
@@ -199,18 +235,12 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         }
     }
     .map_err(|e| CliError::new(format!("error: the simulation failed: {e}")))?;
-    let elapsed = started.elapsed();
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
-    write_outputs(&args, &traj)?;
-    if args.json.as_deref() != Some(Path::new("-")) {
-        print!("{}", report(&sys, &traj, elapsed));
-    }
-    // The sampled controller holds `z` between samples while `q` moves (it is projected back
-    // onto D at the next sample), so only the continuous loop keeps `A z = 0` at every instant.
-    residual_check(&traj, matches!(mode, Mode::Continuous))?;
-    Ok(ExitCode::SUCCESS)
+    Ok(Run {
+        elapsed: started.elapsed(),
+        continuous: matches!(mode, Mode::Continuous),
+        sys,
+        traj,
+    })
 }
 
 /// How the run drives the plant.
@@ -542,7 +572,12 @@ fn tracking_lines(traj: &Trajectory) -> String {
 /// Where the run comes to rest: the nearest D-critical point and whether `V` has a minimum
 /// there (the theorem promises convergence to the D-critical set, not to the minimum of `V`).
 fn rest_line(sys: &TapeSystem, q: &[f64]) -> String {
+    format!("  comes to rest: {}\n", rest_point(sys, q).describe())
+}
+
+/// The point of the D-critical set a run that ended at `q` comes to rest at (the report's
+/// "comes to rest" line).
+pub fn rest_point(sys: &TapeSystem, q: &[f64]) -> crate::analysis::certify::RestPoint {
     let probe = crate::analysis::Probe::from_system(sys.clone());
-    let rest = crate::analysis::certify::rest_point(&probe, q);
-    format!("  comes to rest: {}\n", rest.describe())
+    crate::analysis::certify::rest_point(&probe, q)
 }

@@ -112,12 +112,9 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             .as_deref()
             .expect("clap requires SPEC without --merge");
         let (loaded, probe, _) = setup(spec, None::<Route>, &args.set)?;
-        let opts = options(&args, &probe)?;
-        super::overrides::check_gain_box(&loaded, probe.system(), &args.gain_box)
-            .map_err(CliError::new)?;
         let count = match args.shard {
-            Some(s) => (s.index..opts.samples).step_by(s.count).count(),
-            None => opts.samples,
+            Some(s) => (s.index..args.samples).step_by(s.count).count(),
+            None => args.samples,
         };
         let bar = progress_bar(count as u64);
         let tick = || {
@@ -125,25 +122,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
                 b.inc(1);
             }
         };
-        let run = move || {
-            sweep::sweep(
-                probe,
-                &loaded.label,
-                &loaded.source,
-                &opts,
-                args.shard,
-                Some(&tick),
-            )
-        };
-        let report = match args.threads {
-            Some(n) => rayon::ThreadPoolBuilder::new()
-                .num_threads(n.max(1))
-                .build()
-                .map_err(|e| CliError::new(format!("cannot start {n} threads: {e}")))?
-                .install(run),
-            None => run(),
-        }
-        .map_err(|e| CliError::new(e.to_string()))?;
+        let report = sweep_report(&args, &loaded, probe, Some(&tick))?;
         if let Some(b) = &bar {
             b.finish_and_clear();
         }
@@ -171,6 +150,39 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     }
     print!("{}", sweep::report(&report, elapsed));
     Ok(ExitCode::SUCCESS)
+}
+
+/// The sweep `run` reports, for a probe of the loaded spec with its overrides applied
+/// (`args.spec` and `args.set` are not read: the caller loaded), on `args.threads` threads;
+/// `progress` is called once per finished sample.
+pub fn sweep_report(
+    args: &Args,
+    loaded: &crate::load::Loaded,
+    probe: crate::analysis::Probe,
+    progress: Option<&(dyn Fn() + Sync)>,
+) -> Result<SweepReport, CliError> {
+    let opts = options(args, &probe)?;
+    super::overrides::check_gain_box(loaded, probe.system(), &args.gain_box)
+        .map_err(CliError::new)?;
+    let run = move || {
+        sweep::sweep(
+            probe,
+            &loaded.label,
+            &loaded.source,
+            &opts,
+            args.shard,
+            progress,
+        )
+    };
+    match args.threads {
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build()
+            .map_err(|e| CliError::new(format!("cannot start {n} threads: {e}")))?
+            .install(run),
+        None => run(),
+    }
+    .map_err(|e| CliError::new(e.to_string()))
 }
 
 fn read_report(p: &Path) -> Result<SweepReport, CliError> {

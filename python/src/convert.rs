@@ -1,0 +1,67 @@
+//! numpy arrays in and out, and JSON documents as Python objects.
+
+use numpy::ndarray::Array2;
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// A 1-d array-like of `len` numbers (a list, a tuple or a numpy array of any real dtype);
+/// a wrong length is a `ValueError` naming the argument.
+pub fn vector(name: &str, x: &Bound<'_, PyAny>, len: usize) -> PyResult<Vec<f64>> {
+    let arr: PyArrayLike1<'_, f64, AllowTypeChange> = x.extract().map_err(|_| {
+        PyValueError::new_err(format!("{name} must be a 1-d array of {len} numbers"))
+    })?;
+    let v = arr.as_array().to_vec();
+    if v.len() != len {
+        return Err(PyValueError::new_err(format!(
+            "{name} has {} entries; the system has {len}",
+            v.len()
+        )));
+    }
+    Ok(v)
+}
+
+/// The index of the first entry that is not finite.
+pub fn first_non_finite(v: &[f64]) -> Option<usize> {
+    v.iter().position(|x| !x.is_finite())
+}
+
+/// [`vector`], refusing entries that are not finite (`ValueError`).
+pub fn finite_vector(name: &str, x: &Bound<'_, PyAny>, len: usize) -> PyResult<Vec<f64>> {
+    let v = vector(name, x, len)?;
+    if let Some(i) = first_non_finite(&v) {
+        return Err(PyValueError::new_err(format!(
+            "{name}[{i}] = {}: every entry must be finite",
+            v[i]
+        )));
+    }
+    Ok(v)
+}
+
+/// A numpy vector.
+pub fn array1<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_vec(py, v)
+}
+
+/// A numpy matrix of `rows` rows from its row-major entries.
+pub fn array2<'py>(
+    py: Python<'py>,
+    rows: usize,
+    cols: usize,
+    flat: Vec<f64>,
+) -> Bound<'py, PyArray2<f64>> {
+    let a = Array2::from_shape_vec((rows, cols), flat).expect("rows × cols entries");
+    PyArray2::from_owned_array(py, a)
+}
+
+/// A JSON document as Python objects (`json.loads`: dicts, lists, floats, strings).
+pub fn from_json<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+/// A serialisable value as Python objects.
+pub fn to_py<'py, T: serde::Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(value)
+        .map_err(|e| PyValueError::new_err(format!("cannot serialise: {e}")))?;
+    from_json(py, &text)
+}
