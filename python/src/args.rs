@@ -157,6 +157,9 @@ pub fn defaults(command: &str) -> PyResult<Vec<(String, Option<String>)>> {
     Ok(keyword_args(command)?
         .into_iter()
         .map(|(k, a)| {
+            if matches!(a.get_action(), ArgAction::SetTrue) {
+                return (k, Some("false".to_string()));
+            }
             let d: Vec<String> = a
                 .get_default_values()
                 .iter()

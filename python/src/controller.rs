@@ -138,6 +138,28 @@ impl Controller {
         Ok((array1(py, gamma), array1(py, u)))
     }
 
+    /// Benchmark hook: `count` updates at `(q, v, dt)` from Rust, without Python in the loop;
+    /// returns the wall-clock nanoseconds they took (`z` is restored afterwards).
+    fn _time_rust_updates(
+        &self,
+        q: &Bound<'_, PyAny>,
+        v: &Bound<'_, PyAny>,
+        dt: f64,
+        count: usize,
+    ) -> PyResult<u128> {
+        let q = vector("q", q, self.config_len)?;
+        let v = vector("v", v, self.dim)?;
+        let saved = (self.lock().z.clone(), self.lock().t);
+        let started = std::time::Instant::now();
+        for _ in 0..count {
+            std::hint::black_box(self.step(std::hint::black_box(&q), &v, dt)?);
+        }
+        let elapsed = started.elapsed().as_nanos();
+        let mut s = self.lock();
+        (s.z, s.t) = saved;
+        Ok(elapsed)
+    }
+
     /// Forget the integral state (``z = 0``) and restart the clock.
     fn reset(&self) {
         let mut s = self.lock();

@@ -94,8 +94,8 @@ pub fn load(
         SimulationError::new_err(format!("cannot compile the model's tapes: {e}"))
     })?;
     let mut x0 = initial_state(loaded.model.system());
+    let mut overrides = Vec::new();
     if let Some(set) = set {
-        let mut overrides = Vec::new();
         for (name, value) in set.iter() {
             let value = if value.is_instance_of::<PyString>() {
                 value.str()?.to_string()
@@ -117,6 +117,7 @@ pub fn load(
         loaded: Arc::new(loaded),
         sys: Mutex::new(sys),
         x0,
+        overrides,
     })
 }
 
@@ -130,6 +131,8 @@ pub struct System {
     loaded: Arc<Loaded>,
     sys: Mutex<TapeSystem>,
     x0: State,
+    /// The `set` values, as `--set` arguments (a sweep's report records them).
+    overrides: Vec<nhpid::cli::Override>,
 }
 
 /// The names of a factor's configuration slots.
@@ -571,9 +574,10 @@ impl System {
         if let Some(n) = samples {
             all.set_item("samples", n)?;
         }
-        let Command::Sweep(a) = self.command("sweep", Some(&all))? else {
+        let Command::Sweep(mut a) = self.command("sweep", Some(&all))? else {
             unreachable!("argv names the sweep command")
         };
+        a.set = self.overrides.clone();
         let (loaded, sys) = (self.loaded.clone(), self.sys().clone());
         let report = py
             .detach(move || {

@@ -1,0 +1,153 @@
+"""What a Python user pays on top of the Rust code: prints figures, not part of the tests.
+
+1. One `ctl.update(q, v, dt)` from Python against the same update called from Rust in a loop
+   (`Controller._time_rust_updates`, the same `controller_step` and clamp): nanoseconds per call,
+   medians over interleaved rounds (each round times both, so machine load hits both alike).
+   With `--callgrind`, also instructions per call: this script under
+   `valgrind --tool=callgrind` for two call counts, the difference over the extra calls.
+2. The unicycle's 30 s run: `nhpid.load` + `s.simulate()` against the `nhpid simulate` process,
+   and `s.simulate()` alone against the integration time the command reports, medians of
+   interleaved rounds.
+
+    python python/bench/bench_python.py [--rounds 15] [--cli target/release/nhpid]
+        [--callgrind] [--markdown docs/perf/python.md]
+"""
+
+import argparse
+import datetime
+import os
+import pathlib
+import platform
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+import nhpid
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+UNICYCLE = str(ROOT / "specs" / "unicycle.nhpid")
+CALLS = 2000
+
+
+def controller_rounds(rounds):
+    s = nhpid.load(UNICYCLE)
+    ctl = s.controller()
+    q, v = np.array([0.3, -0.2, 0.5]), np.array([0.1, 0.2, -0.3])
+    py, rust = [], []
+    for _ in range(rounds):
+        rust.append(ctl._time_rust_updates(q, v, 0.01, CALLS) / CALLS)
+        ctl.reset()
+        update = ctl.update
+        started = time.perf_counter_ns()
+        for _ in range(CALLS):
+            update(q, v, 0.01)
+        py.append((time.perf_counter_ns() - started) / CALLS)
+        ctl.reset()
+    return statistics.median(py), statistics.median(rust)
+
+
+def simulate_rounds(rounds, cli):
+    py_total, py_sim, cli_total, cli_integration = [], [], [], []
+    for _ in range(rounds):
+        started = time.perf_counter()
+        s = nhpid.load(UNICYCLE)
+        loaded = time.perf_counter()
+        s.simulate(t_end=30)
+        done = time.perf_counter()
+        py_total.append(done - started)
+        py_sim.append(done - loaded)
+        started = time.perf_counter()
+        out = subprocess.run([cli, "simulate", UNICYCLE, "--t-end", "30"], capture_output=True,
+                             text=True, check=True, env={**os.environ, "CI": "1"}).stdout
+        cli_total.append(time.perf_counter() - started)
+        cli_integration.append(float(re.search(r"\(([\d.]+) ms\)", out).group(1)) / 1e3)
+    return [statistics.median(x) * 1e3 for x in (py_total, py_sim, cli_total, cli_integration)]
+
+
+def callgrind_per_call():
+    """Instructions per ctl.update from Python and per update from Rust (valgrind)."""
+
+    def instructions(mode, count):
+        with tempfile.TemporaryDirectory() as d:
+            out = pathlib.Path(d) / "cg.out"
+            subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
+                            sys.executable, __file__, "--count", mode, str(count)],
+                           capture_output=True, check=True)
+            text = out.read_text(errors="replace")
+            return int(re.search(r"^summary: (\d+)", text, re.M).group(1))
+
+    return {mode: (instructions(mode, 2 * CALLS) - instructions(mode, CALLS)) / CALLS
+            for mode in ("python", "rust")}
+
+
+def count_mode(mode, count):
+    s = nhpid.load(UNICYCLE)
+    ctl = s.controller()
+    q, v = np.array([0.3, -0.2, 0.5]), np.array([0.1, 0.2, -0.3])
+    if mode == "rust":
+        ctl._time_rust_updates(q, v, 0.01, count)
+    else:
+        for _ in range(count):
+            ctl.update(q, v, 0.01)
+
+
+def main():
+    a = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    a.add_argument("--rounds", type=int, default=15)
+    a.add_argument("--cli", default=str(ROOT / "target" / "release" / "nhpid"))
+    a.add_argument("--callgrind", action="store_true")
+    a.add_argument("--markdown")
+    a.add_argument("--count", nargs=2, help=argparse.SUPPRESS)
+    args = a.parse_args()
+    if args.count:
+        return count_mode(args.count[0], int(args.count[1]))
+    py, rust = controller_rounds(args.rounds)
+    lines = [
+        "| measure | Python | Rust | Python − Rust |",
+        "|---|---|---|---|",
+        f"| `ctl.update` (unicycle), ns per call, median of {args.rounds} rounds × {CALLS} | "
+        f"{py:.0f} | {rust:.0f} | {py - rust:.0f} |",
+    ]
+    if args.callgrind:
+        ir = callgrind_per_call()
+        lines.append(f"| `ctl.update`, instructions per call (callgrind) | {ir['python']:.0f} | "
+                     f"{ir['rust']:.0f} | {ir['python'] - ir['rust']:.0f} |")
+    total, sim, cli_total, cli_integration = simulate_rounds(args.rounds, args.cli)
+    lines += [
+        "",
+        "| unicycle, 30 s run (dopri5, 201 samples), ms, median of "
+        f"{args.rounds} interleaved rounds | Python | CLI | ratio |",
+        "|---|---|---|---|",
+        f"| `nhpid.load` + `s.simulate()` vs the `nhpid simulate` process | {total:.1f} | "
+        f"{cli_total:.1f} | {total / cli_total:.2f} |",
+        f"| `s.simulate()` vs the integration time the command reports | {sim:.1f} | "
+        f"{cli_integration:.1f} | {sim / cli_integration:.2f} |",
+    ]
+    table = "\n".join(lines)
+    print(table)
+    if args.markdown:
+        machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+        doc = (
+            "# Python package: what a Python user pays\n\n"
+            "Written by `python python/bench/bench_python.py"
+            f"{' --callgrind' if args.callgrind else ''} --markdown {args.markdown}` "
+            f"on {datetime.date.today()} ({machine}); do not edit by hand.\n\n"
+            f"{table}\n\n"
+            "Method: the Rust column of `ctl.update` is the same update (`controller_step` and "
+            "the anti-windup clamp) run in a loop from Rust inside the extension; the Python "
+            "column adds the call from Python, argument conversion and the two numpy results. "
+            "`s.simulate()` also computes where the run comes to rest and builds the arrays; the "
+            "command prints its report instead.\n"
+        )
+        pathlib.Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
+        pathlib.Path(args.markdown).write_text(doc)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
