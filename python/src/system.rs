@@ -19,15 +19,23 @@ use pyo3::types::{PyDict, PyString, PyTuple};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 /// The label and text of a spec given as a path or as its text: text when it contains a line
-/// break or a `{` (a spec always does), else a path (read as `nhpid generate` labels it).
-pub fn spec_text(spec: &str) -> PyResult<(String, String)> {
+/// break or a `{` (a spec always does), else a path, labelled by `label`.
+fn spec_source(
+    spec: &str,
+    label: impl FnOnce(&std::path::Path) -> String,
+) -> PyResult<(String, String)> {
     if spec.contains('\n') || spec.contains('{') {
         return Ok(("<string>".to_string(), spec.to_string()));
     }
     let path = std::path::Path::new(spec);
     let source = std::fs::read_to_string(path)
         .map_err(|e| PyOSError::new_err(format!("cannot read `{spec}`: {e}")))?;
-    Ok((nhpid::cli::generate::stable_label(path), source))
+    Ok((label(path), source))
+}
+
+/// [`spec_source`] labelled as `nhpid generate` labels a file (relative to its crate).
+pub fn spec_text(spec: &str) -> PyResult<(String, String)> {
+    spec_source(spec, nhpid::cli::generate::stable_label)
 }
 
 /// Load a spec: a path to a ``.nhpid`` file, or the spec text itself (anything containing a line
@@ -57,13 +65,8 @@ pub fn load(
             .call_method1("fspath", (path_or_text,))?
             .extract()?
     };
-    let (label, source) = if spec.contains('\n') || spec.contains('{') {
-        ("<string>".to_string(), spec)
-    } else {
-        let source = std::fs::read_to_string(&spec)
-            .map_err(|e| PyOSError::new_err(format!("cannot read `{spec}`: {e}")))?;
-        (spec, source)
-    };
+    // Labelled as the command line labels a file: the path as given.
+    let (label, source) = spec_source(&spec, |p| p.display().to_string())?;
     let route = match route {
         None => None,
         Some(r) => Route::from_str(r, true)

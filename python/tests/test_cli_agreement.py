@@ -14,7 +14,9 @@ from conftest import ROOT, assert_close, cli_json, run_cli, spec
 SPECS = sorted(
     str(p.relative_to(ROOT / "specs"))
     for p in (ROOT / "specs").rglob("*.nhpid")
-    if "ntrailer_12" not in p.name  # its run alone takes longer than the rest together
+    # Deriving these two models takes longer than all the others together; the other trailers
+    # and SE2 tracking specs take the same paths.
+    if p.name not in ("ntrailer_12.nhpid", "unicycle_se2_eight.nhpid")
 )
 
 
