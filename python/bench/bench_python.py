@@ -117,6 +117,7 @@ def main():
         ir = callgrind_per_call()
         lines.append(f"| `ctl.update`, instructions per call (callgrind) | {ir['python']:.0f} | "
                      f"{ir['rust']:.0f} | {ir['python'] - ir['rust']:.0f} |")
+    print("\n".join(lines), flush=True)
     total, sim, cli_total, cli_integration = simulate_rounds(args.rounds, args.cli)
     lines += [
         "",
@@ -129,7 +130,7 @@ def main():
         f"{cli_integration:.1f} | {sim / cli_integration:.2f} |",
     ]
     table = "\n".join(lines)
-    print(table)
+    print("\n".join(lines[len(lines) - 4:]))
     if args.markdown:
         machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
         doc = (
