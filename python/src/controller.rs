@@ -149,7 +149,10 @@ impl Controller {
     ) -> PyResult<u128> {
         let q = vector("q", q, self.config_len)?;
         let v = vector("v", v, self.dim)?;
-        let saved = (self.lock().z.clone(), self.lock().t);
+        let saved = {
+            let s = self.lock();
+            (s.z.clone(), s.t)
+        };
         let started = std::time::Instant::now();
         for _ in 0..count {
             std::hint::black_box(self.step(std::hint::black_box(&q), &v, dt)?);
