@@ -92,3 +92,13 @@ def rk4(s, q, v, u, dt):
     k4 = f(q + dt * k3[0], v + dt * k3[1])
     return (q + dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]),
             v + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]))
+
+
+def test_the_benchmark_hook_runs_and_restores_z():
+    s = nhpid.load(spec("unicycle.nhpid"))
+    ctl = s.controller()
+    q, v, _ = s.initial_state()
+    ctl.update(q, v, 0.01)
+    z = ctl.z.copy()
+    assert ctl._time_rust_updates(q, v, 0.01, 10) > 0
+    np.testing.assert_array_equal(ctl.z, z)
