@@ -135,22 +135,6 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let mut sys = TapeSystem::new(model)
         .map_err(|e| CliError::new(format!("cannot compile the model's tapes: {e}")))?;
     let mut x0 = initial_state(model.system());
-    let usage = |e: String| {
-        // A gain outside the rule usually means "no control": say how to get that.
-        let e = if e.contains(nhpid_spec::codes::BAD_GAINS) {
-            format!(
-                "{}\n  = help: to run the plant without control, use --open-loop",
-                e.trim_end()
-            )
-        } else {
-            e
-        };
-        if e.starts_with("error") {
-            CliError::new(e)
-        } else {
-            CliError::new(format!("error: {e}"))
-        }
-    };
     // The plant alone uses no gains: `--set` of one is ignored there (and need not pass the
     // gain rule), said on stderr.
     let (gains, sets): (Vec<Override>, Vec<Override>) = args
@@ -165,11 +149,7 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
         );
     }
     apply_overrides(&mut sys, &mut x0, &sets).map_err(usage)?;
-    apply_disturbances(&mut sys, &args.disturbance).map_err(usage)?;
     check_run_values(&loaded, &sys).map_err(usage)?;
-    if args.project_initial {
-        project_initial(&sys, &mut x0)?;
-    }
     if let Some(p) = &args.plot {
         if p.extension().and_then(|e| e.to_str()) != Some("svg") {
             return Err(usage(format!(
@@ -178,11 +158,104 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             )));
         }
     }
+    let bar = progress_bar(args.t_end);
+    let tick = |t: f64| {
+        if let Some(b) = &bar {
+            b.set_position((t / args.t_end * 1000.0) as u64);
+        }
+    };
+    let run = closed_loop(
+        &args,
+        model,
+        sys,
+        x0,
+        bar.as_ref().map(|_| &tick as &dyn Fn(f64)),
+    );
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let run = run?;
+    write_outputs(&args, &run.sys, &run.traj)?;
+    let to_stdout = |p: &Option<PathBuf>| p.as_deref() == Some(Path::new("-"));
+    let mut text = report(&run.sys, &run.traj, run.elapsed);
+    if let Some((r, limits)) = &run.sampled {
+        text.push_str(&super::sampled_report::lines(&run.sys, &run.traj, r, limits));
+    }
+    if !to_stdout(&args.json) && !to_stdout(&args.csv) {
+        print!("{text}");
+    }
+    if run.sampled.is_some() {
+        if let Some(w) = super::sampled_report::growth_warning(&run.traj) {
+            eprintln!("{w}");
+        }
+    }
+    run.check()?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A usage error; a gain outside the rule usually means "no control": say how to get that.
+fn usage(e: String) -> CliError {
+    let e = if e.contains(nhpid_spec::codes::BAD_GAINS) {
+        format!(
+            "{}\n  = help: to run the plant without control, use --open-loop",
+            e.trim_end()
+        )
+    } else {
+        e
+    };
+    if e.starts_with("error") {
+        CliError::new(e)
+    } else {
+        CliError::new(format!("error: {e}"))
+    }
+}
+
+/// What [`closed_loop`] ran.
+pub struct Run {
+    /// The system as it ran (`--disturbance`, `--no-integral` applied).
+    pub sys: TapeSystem,
+    pub traj: Trajectory,
+    /// The continuous closed loop (not sampled, not open-loop): `A z = 0` holds throughout.
+    pub continuous: bool,
+    /// A sampled run's counts (saturated time per command) and the limits it ran under.
+    pub sampled: Option<(nhpid_runtime::SampledReport, Saturation)>,
+    /// Wall-clock time of the integration.
+    pub elapsed: std::time::Duration,
+}
+
+impl Run {
+    /// Fails a run that left `D`. The sampled controller holds `z` between samples while `q`
+    /// moves (it is projected back onto D at the next sample), so the continuous loop is held to
+    /// `A z = 0` at every instant and the sampled one to a looser bound.
+    pub fn check(&self) -> Result<(), CliError> {
+        residual_check(&self.traj, self.continuous)?;
+        if self.sampled.is_some() {
+            sampled_residual_check(&self.traj)?;
+        }
+        Ok(())
+    }
+}
+
+/// The run of `simulate` from a system with its `--set` overrides applied and its initial
+/// state: `--disturbance`, `--project-initial`, `--no-integral`, the mode (continuous, sampled,
+/// open loop), the integrator options and the integration (`args.spec`, `args.set`,
+/// `args.route` and the output files are not read). `progress` is called at report times.
+pub fn closed_loop(
+    args: &Args,
+    model: &Model,
+    mut sys: TapeSystem,
+    mut x0: nhpid_runtime::State,
+    progress: Option<&dyn Fn(f64)>,
+) -> Result<Run, CliError> {
+    apply_disturbances(&mut sys, &args.disturbance).map_err(usage)?;
+    if args.project_initial {
+        project_initial(&sys, &mut x0)?;
+    }
     if args.no_integral {
         sys.set_param("ki", 0.0)
             .map_err(|e| CliError::new(e.to_string()))?;
     }
-    let mode = mode(&args, model, &sys).map_err(|e| CliError {
+    let mode = mode(args, model, &sys).map_err(|e| CliError {
         code: 2,
         ..usage(e)
     })?;
@@ -216,23 +289,13 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             return Err(CliError { message, code: 2 });
         }
     }
-    let bar = progress_bar(args.t_end);
-    let tick = |t: f64| {
-        if let Some(b) = &bar {
-            b.set_position((t / args.t_end * 1000.0) as u64);
-        }
-    };
-    if bar.is_some() {
-        opts = opts.with_progress(&tick);
+    if let Some(p) = progress {
+        opts = opts.with_progress(p);
     }
     let started = std::time::Instant::now();
-    let failed = |e: nhpid_runtime::SimError| {
-        if let Some(b) = &bar {
-            b.finish_and_clear();
-        }
-        CliError::new(format!("error: the simulation failed: {e}"))
-    };
-    let mut sampled_report = None;
+    let failed =
+        |e: nhpid_runtime::SimError| CliError::new(format!("error: the simulation failed: {e}"));
+    let mut sampled = None;
     let traj = match &mode {
         Mode::Continuous => nhpid_runtime::simulate(&sys, &x0, &opts).map_err(failed)?,
         Mode::Sampled(s) => {
@@ -249,39 +312,20 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             };
             let (t, r) =
                 nhpid_runtime::simulate_sampled_report(&sys, &x0, &opts, &s).map_err(failed)?;
-            sampled_report = Some((r, s.saturation.clone()));
+            sampled = Some((r, s.saturation.clone()));
             t
         }
         Mode::OpenLoop { gamma, u } => {
             nhpid_runtime::simulate_open_loop(&sys, &x0, &opts, gamma, u).map_err(failed)?
         }
     };
-    let elapsed = started.elapsed();
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
-    write_outputs(&args, &sys, &traj)?;
-    let to_stdout = |p: &Option<PathBuf>| p.as_deref() == Some(Path::new("-"));
-    let mut text = report(&sys, &traj, elapsed);
-    if let Some((r, limits)) = &sampled_report {
-        text.push_str(&super::sampled_report::lines(&sys, &traj, r, limits));
-    }
-    if !to_stdout(&args.json) && !to_stdout(&args.csv) {
-        print!("{text}");
-    }
-    if sampled_report.is_some() {
-        if let Some(w) = super::sampled_report::growth_warning(&traj) {
-            eprintln!("{w}");
-        }
-    }
-    // The sampled controller holds `z` between samples while `q` moves (it is projected back
-    // onto D at the next sample), so the continuous loop is held to `A z = 0` at every instant
-    // and the sampled one to a looser bound.
-    residual_check(&traj, matches!(mode, Mode::Continuous))?;
-    if sampled_report.is_some() {
-        sampled_residual_check(&traj)?;
-    }
-    Ok(ExitCode::SUCCESS)
+    Ok(Run {
+        elapsed: started.elapsed(),
+        continuous: matches!(mode, Mode::Continuous),
+        sampled,
+        sys,
+        traj,
+    })
 }
 
 /// Fails a sampled run whose held `z` left `D` by more than [`SAMPLED_RESIDUAL_TOL`].
@@ -689,8 +733,7 @@ fn rest_line(sys: &TapeSystem, traj: &Trajectory) -> String {
         .map(|s| norm(&s.state.v))
         .fold(0.0, f64::max);
     let speed = norm(&last.state.v);
-    let probe = crate::analysis::Probe::from_system(sys.clone());
-    let rest = crate::analysis::certify::rest_point(&probe, &last.state.q);
+    let rest = rest_point(sys, &last.state.q);
     if speed <= REST_TOL * (1.0 + fastest) {
         format!("  comes to rest: {}\n", rest.describe())
     } else {
@@ -702,4 +745,11 @@ fn rest_line(sys: &TapeSystem, traj: &Trajectory) -> String {
             rest.describe()
         )
     }
+}
+
+/// The point of the D-critical set nearest to where a run that ended at `q` is (the report's
+/// "comes to rest" line).
+pub fn rest_point(sys: &TapeSystem, q: &[f64]) -> crate::analysis::certify::RestPoint {
+    let probe = crate::analysis::Probe::from_system(sys.clone());
+    crate::analysis::certify::rest_point(&probe, q)
 }
