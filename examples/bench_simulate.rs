@@ -1,50 +1,96 @@
-//! Closed-loop throughput of the three implementations of the same systems: the generated code
-//! (`examples/generated/`), the tape-backed interpreter (`nhpid simulate`) and the hand-written
-//! reference systems. Prints a table; not part of the test suite.
+//! Closed-loop throughput of the implementations of the same systems side by side: the
+//! generated code (`examples/generated/`), the tapes compiled to native code at run time (the
+//! CLI's default), the tape interpreter (`--no-jit`) and the hand-written reference systems.
+//! Prints tables; not part of the test suite.
 //!
-//! `cargo run --release --example bench_simulate`
+//! ```text
+//! cargo run --release --example bench_simulate                 # wall clock and callgrind
+//! cargo run --release --example bench_simulate -- --markdown docs/perf/bench_simulate.md
+//! ```
+//!
+//! Instructions per rhs are callgrind's count for this program's `--rhs` mode at two pass
+//! counts, differenced, so model building and start-up cancel; JIT compile instructions are
+//! the `--build` mode's count with the JIT minus without. Without valgrind those columns say so.
 
 include!("generated/unicycle.rs");
 include!("generated/spherical_robot.rs");
+include!("generated/ntrailer_3.rs");
 
-use nhpid::interp::{TapeSystem, initial_state};
+#[path = "bench_support/mod.rs"]
+mod bench_support;
+
+use bench_support::{Report, callgrind_instructions, median};
+use nhpid::interp::{Backend, TapeSystem, initial_state};
 use nhpid::runtime::reference::{HandSphere, HandUnicycle};
 use nhpid::runtime::{Method, SimOptions, State, System, simulate};
 use std::time::Instant;
 
-fn median(mut xs: Vec<f64>) -> f64 {
-    xs.sort_by(f64::total_cmp);
-    xs[xs.len() / 2]
+/// The benchmarked systems: name, spec, integrator of the steps/s column.
+const SYSTEMS: [(&str, &str, Method); 4] = [
+    ("unicycle", "specs/unicycle.nhpid", Method::Rk4),
+    ("spherical robot", "specs/spherical_robot.nhpid", Method::Lie4),
+    ("N = 3 trailer", "specs/ntrailer/ntrailer_3.nhpid", Method::Rk4),
+    ("N = 12 trailer", "specs/ntrailer/ntrailer_12.nhpid", Method::Rk4),
+];
+
+const IMPLS: [&str; 4] = ["generated", "jit", "interpreter", "hand-written"];
+
+fn spec_path(rel: &str) -> String {
+    format!("{}/{rel}", env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Median ns per right-hand-side call over a fixed batch of states along a run.
-fn rhs_ns(sys: &dyn System, x0: &State) -> f64 {
-    let traj = simulate(sys, x0, &SimOptions::new(5.0).with_samples(64)).expect("run");
-    let n = sys.layout().dim();
-    let (mut vd, mut zd) = (vec![0.0; n], vec![0.0; n]);
-    let mut samples = Vec::new();
-    for _ in 0..15 {
-        let reps = 2000;
-        let t = Instant::now();
-        for _ in 0..reps {
-            for s in &traj.samples {
-                sys.rhs(&s.state.q, &s.state.v, &s.state.z, &mut vd, &mut zd)
-                    .expect("rhs");
-            }
+fn model(sys: usize) -> nhpid::load::Loaded {
+    nhpid::load::model_from_path(spec_path(SYSTEMS[sys].1)).expect("spec")
+}
+
+/// The implementation `imp` of system `sys`, if there is one (no generated N = 12 file is
+/// committed; hand-written references exist for the unicycle and the sphere).
+fn system(sys: usize, imp: &str, loaded: &nhpid::load::Loaded) -> Option<Box<dyn System>> {
+    let tape = |b| -> Box<dyn System> {
+        let s = TapeSystem::with_backend(&loaded.model, b).expect("tapes");
+        assert_eq!(s.backend(), b, "back end available");
+        Box::new(s)
+    };
+    Some(match (sys, imp) {
+        (_, "jit") => tape(Backend::Jit),
+        (_, "interpreter") => tape(Backend::Interpreter),
+        (0, "generated") => Box::new(unicycle::Unicycle::default()),
+        (1, "generated") => Box::new(spherical_robot::SphericalRobot::default()),
+        (2, "generated") => Box::new(ntrailer3::Ntrailer3::default()),
+        (0, "hand-written") => Box::new(HandUnicycle::default()),
+        (1, "hand-written") => Box::new(HandSphere::default()),
+        _ => return None,
+    })
+}
+
+/// A fixed batch of states along a cheap run of the closed loop.
+fn states(sys: &dyn System, x0: &State) -> Vec<State> {
+    let opts = SimOptions::new(2.0)
+        .with_method(Method::Rk4)
+        .with_dt(0.02)
+        .with_samples(16);
+    let traj = simulate(sys, x0, &opts).expect("run");
+    traj.samples.into_iter().map(|s| s.state).collect()
+}
+
+fn passes(sys: &dyn System, batch: &[State], n: usize) {
+    let dim = sys.layout().dim();
+    let (mut vd, mut zd) = (vec![0.0; dim], vec![0.0; dim]);
+    for _ in 0..n {
+        for s in batch {
+            sys.rhs(&s.q, &s.v, &s.z, &mut vd, &mut zd).expect("rhs");
         }
-        samples.push(t.elapsed().as_secs_f64() * 1e9 / (reps * traj.samples.len()) as f64);
         std::hint::black_box(&vd);
     }
-    median(samples)
 }
 
-/// Steps per second of a fixed-step method over `t` seconds at `dt = 1e-3`, best of 5.
-fn steps_per_second(sys: &dyn System, x0: &State, method: Method, t: f64) -> f64 {
-    let opts = SimOptions::new(t)
+/// Steps per second of a fixed-step method over 10 s at `dt = 1e-3`, best of 3.
+fn steps_per_second(sys: &dyn System, x0: &State, method: Method) -> f64 {
+    let opts = SimOptions::new(10.0)
         .with_method(method)
         .with_dt(1e-3)
         .with_samples(11);
-    (0..5)
+    (0..3)
         .map(|_| {
             let start = Instant::now();
             let run = simulate(sys, x0, &opts).expect("run");
@@ -53,64 +99,153 @@ fn steps_per_second(sys: &dyn System, x0: &State, method: Method, t: f64) -> f64
         .fold(0.0, f64::max)
 }
 
-fn load(path: &str) -> (TapeSystem, State) {
-    let loaded = nhpid::load::model_from_path(path).expect("spec");
-    (
-        TapeSystem::new(&loaded.model).expect("tapes"),
-        initial_state(loaded.model.system()),
-    )
+/// Instructions per rhs call: callgrind at two pass counts, differenced.
+fn rhs_instructions(sys: usize, imp: &str, batch: usize) -> Option<f64> {
+    let (small, large) = (2usize, 6usize);
+    let count = |p: usize| {
+        callgrind_instructions(&[
+            "--rhs".into(),
+            sys.to_string(),
+            imp.into(),
+            p.to_string(),
+        ])
+    };
+    let (a, b) = (count(small)?, count(large)?);
+    Some((b as f64 - a as f64) / ((large - small) * batch) as f64)
+}
+
+fn fmt_opt(x: Option<f64>, f: impl Fn(f64) -> String) -> String {
+    x.map_or("—".to_string(), f)
 }
 
 fn main() {
-    let (tape_u, x0u) = load("specs/unicycle.nhpid");
-    let (tape_s, x0s) = load("specs/spherical_robot.nhpid");
-    let gen_u = unicycle::Unicycle::default();
-    let gen_s = spherical_robot::SphericalRobot::default();
-    let hand_u = HandUnicycle::default();
-    let hand_s = HandSphere::default();
-    let rows: [(&str, &str, &dyn System, &State, Method); 6] = [
-        ("unicycle", "generated", &gen_u, &x0u, Method::Rk4),
-        ("unicycle", "tape", &tape_u, &x0u, Method::Rk4),
-        ("unicycle", "hand-written", &hand_u, &x0u, Method::Rk4),
-        ("spherical robot", "generated", &gen_s, &x0s, Method::Lie4),
-        ("spherical robot", "tape", &tape_s, &x0s, Method::Lie4),
-        (
-            "spherical robot",
-            "hand-written",
-            &hand_s,
-            &x0s,
-            Method::Lie4,
-        ),
-    ];
-    println!(
-        "| system | implementation | rhs ns/call | steps/s ({}) |",
-        "rk4 / lie4, dt = 1e-3"
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(at) = args.iter().position(|a| a == "--rhs") {
+        let sys: usize = args[at + 1].parse().expect("system index");
+        let n: usize = args[at + 3].parse().expect("pass count");
+        let loaded = model(sys);
+        let s = system(sys, &args[at + 2], &loaded).expect("implementation");
+        let batch = states(s.as_ref(), &initial_state(loaded.model.system()));
+        passes(s.as_ref(), &batch, n);
+        return;
+    }
+    if let Some(at) = args.iter().position(|a| a == "--build") {
+        let sys: usize = args[at + 1].parse().expect("system index");
+        let loaded = model(sys);
+        std::hint::black_box(system(sys, &args[at + 2], &loaded));
+        return;
+    }
+    let mut report = Report::new(
+        "Closed-loop rhs: generated code, JIT, interpreter",
+        "`cargo run --release --example bench_simulate -- --markdown docs/perf/bench_simulate.md`. \
+         ns per closed-loop rhs: median over 15 interleaved rounds (each round times every \
+         implementation once over a fixed batch of states along a run); instructions per rhs: \
+         callgrind, the difference of 6 and 2 passes over the batch; steps/s: best of 3 runs of \
+         10 s at dt = 1e-3 (rk4, lie4 on the sphere). JIT compile: median of 5 builds of the \
+         tape-backed system with the JIT minus without, and callgrind's count of the same \
+         difference.",
     );
-    println!("|---|---|---|---|");
-    for (name, kind, sys, x0, method) in rows {
-        let ns = rhs_ns(sys, x0);
-        let sps = steps_per_second(sys, x0, method, 10.0);
-        println!(
-            "| {name} | {kind} | {ns:.1} | {sps:.3e} ({}) |",
-            method.name()
-        );
-    }
-    println!();
-    for (kind, sys) in [
-        ("generated", &gen_u as &dyn System),
-        ("tape", &tape_u),
-        ("hand-written", &hand_u),
-    ] {
-        let walls: Vec<f64> = (0..9)
-            .map(|_| {
-                let t = Instant::now();
-                simulate(sys, &x0u, &SimOptions::new(30.0)).expect("run");
-                t.elapsed().as_secs_f64() * 1e3
-            })
+    report.line(
+        "| system | implementation | rhs ns/call | instructions/rhs | vs generated | steps/s |",
+    );
+    report.line("|---|---|---:|---:|---:|---:|");
+    for (si, &(name, _, method)) in SYSTEMS.iter().enumerate() {
+        let loaded = model(si);
+        let x0 = initial_state(loaded.model.system());
+        let impls: Vec<(&str, Box<dyn System>)> = IMPLS
+            .iter()
+            .filter_map(|&i| system(si, i, &loaded).map(|s| (i, s)))
             .collect();
-        println!(
-            "30 s unicycle run, default tolerance (dopri5, rtol 1e-10), {kind}: {:.3} ms median",
-            median(walls)
-        );
+        let batch = states(impls[0].1.as_ref(), &x0);
+        let mut ns: Vec<Vec<f64>> = vec![Vec::new(); impls.len()];
+        for _ in 0..15 {
+            for (k, (_, s)) in impls.iter().enumerate() {
+                let reps = 200;
+                let t = Instant::now();
+                passes(s.as_ref(), &batch, reps);
+                ns[k].push(t.elapsed().as_secs_f64() * 1e9 / (reps * batch.len()) as f64);
+            }
+        }
+        let instr: Vec<Option<f64>> = impls
+            .iter()
+            .map(|(i, _)| rhs_instructions(si, i, batch.len()))
+            .collect();
+        let generated = impls
+            .iter()
+            .position(|(i, _)| *i == "generated")
+            .and_then(|k| instr[k]);
+        for (k, (imp, s)) in impls.iter().enumerate() {
+            let sps = steps_per_second(s.as_ref(), &x0, method);
+            let ratio = match (instr[k], generated) {
+                (Some(a), Some(g)) => format!("{:.2}×", a / g),
+                _ => "—".to_string(),
+            };
+            report.line(&format!(
+                "| {name} | {imp} | {:.1} | {} | {ratio} | {sps:.3e} ({}) |",
+                median(ns[k].clone()),
+                fmt_opt(instr[k], |x| format!("{x:.0}")),
+                method.name()
+            ));
+        }
     }
+    report.line("");
+    report.line("| system | JIT compile ms | JIT compile instructions |");
+    report.line("|---|---:|---:|");
+    for (si, &(name, ..)) in SYSTEMS.iter().enumerate() {
+        let loaded = model(si);
+        let build = |b| {
+            let t = Instant::now();
+            std::hint::black_box(TapeSystem::with_backend(&loaded.model, b).expect("tapes"));
+            t.elapsed().as_secs_f64() * 1e3
+        };
+        let (mut jit, mut interp) = (Vec::new(), Vec::new());
+        for _ in 0..5 {
+            jit.push(build(Backend::Jit));
+            interp.push(build(Backend::Interpreter));
+        }
+        let count = |imp: &str| callgrind_instructions(&["--build".into(), si.to_string(), imp.into()]);
+        let instr = match (count("jit"), count("interpreter")) {
+            (Some(j), Some(i)) => format!("{:.3e}", j as f64 - i as f64),
+            _ => "—".to_string(),
+        };
+        report.line(&format!(
+            "| {name} | {:.2} | {instr} |",
+            median(jit) - median(interp)
+        ));
+    }
+    report.line("");
+    startup(&mut report);
+    report.finish();
+}
+
+/// Wall time of `nhpid simulate specs/unicycle.nhpid --t-end 1` through the CLI, with and
+/// without the JIT: median of 9 interleaved runs (start-up, model, compile, 1 s of dopri5).
+fn startup(report: &mut Report) {
+    let exe = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/release/nhpid");
+    if !exe.exists() {
+        report.line("CLI start-up: `target/release/nhpid` not built (`cargo build --release`).");
+        return;
+    }
+    let spec = spec_path("specs/unicycle.nhpid");
+    let run = |extra: &[&str]| {
+        let t = Instant::now();
+        let out = std::process::Command::new(&exe)
+            .args(["simulate", &spec, "--t-end", "1"])
+            .args(extra)
+            .output()
+            .expect("run nhpid");
+        assert!(out.status.success(), "nhpid simulate failed");
+        t.elapsed().as_secs_f64() * 1e3
+    };
+    let (mut jit, mut interp) = (Vec::new(), Vec::new());
+    for _ in 0..9 {
+        jit.push(run(&[]));
+        interp.push(run(&["--no-jit"]));
+    }
+    report.line(&format!(
+        "CLI start-up, `nhpid simulate specs/unicycle.nhpid --t-end 1` (median of 9 interleaved runs): \
+         JIT {:.1} ms, interpreter (`--no-jit`) {:.1} ms.",
+        median(jit),
+        median(interp)
+    ));
 }

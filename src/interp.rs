@@ -12,10 +12,14 @@ use nhpid_spec::InitialValue;
 use std::cell::RefCell;
 use std::sync::Arc;
 
+mod backend;
+pub use backend::{Backend, NO_JIT_ENV};
+
 /// The tape-backed closed loop of one spec.
 pub struct TapeSystem {
     name: String,
     eval: Arc<Evaluator>,
+    backend: Backend,
     layout: Layout,
     param_names: Vec<String>,
     input_names: Vec<String>,
@@ -36,6 +40,7 @@ impl Clone for TapeSystem {
         TapeSystem {
             name: self.name.clone(),
             eval: self.eval.clone(),
+            backend: self.backend,
             layout: self.layout.clone(),
             param_names: self.param_names.clone(),
             input_names: self.input_names.clone(),
@@ -92,9 +97,23 @@ pub fn initial_state(sys: &nhpid_spec::System) -> State {
 }
 
 impl TapeSystem {
-    /// Compile a model's tapes. Fails only on a symbolic error the model did not catch.
+    /// Compile a model's tapes, to native code unless [`Backend::default_choice`] says
+    /// otherwise. Fails only on a symbolic error the model did not catch.
     pub fn new(model: &Model) -> Result<TapeSystem, nhpid_sym::SymError> {
-        let eval = Evaluator::new(model)?;
+        TapeSystem::with_backend(model, Backend::default_choice())
+    }
+
+    /// [`TapeSystem::new`] with an explicit back end. [`Backend::Jit`] falls back to the
+    /// interpreter where Cranelift does not support the host ([`TapeSystem::backend`] tells).
+    pub fn with_backend(
+        model: &Model,
+        backend: Backend,
+    ) -> Result<TapeSystem, nhpid_sym::SymError> {
+        let mut eval = Evaluator::new(model)?;
+        let backend = match backend {
+            Backend::Jit if backend::compile(&mut eval).is_ok() => Backend::Jit,
+            _ => Backend::Interpreter,
+        };
         let sys = model.system();
         let n = model.dim();
         let longest = nhpid_model::BlockKind::ALL
@@ -123,7 +142,13 @@ impl TapeSystem {
             },
             scratch: RefCell::new((eval.workspace(), vec![0.0; longest])),
             eval: Arc::new(eval),
+            backend,
         })
+    }
+
+    /// The back end that evaluates the tapes.
+    pub fn backend(&self) -> Backend {
+        self.backend
     }
 
     /// The shared evaluator (for analysis tools that need other blocks).

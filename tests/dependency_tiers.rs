@@ -1,6 +1,7 @@
 //! What each tier of the facade puts on a user's dependency graph: the firmware crate has no
-//! `std` anywhere (proved by a build that defines a panic handler), and a simulation user does not
-//! compile the command line's dependencies.
+//! `std` anywhere (proved by a build that defines a panic handler), a simulation user does not
+//! compile the command line's dependencies, and the run-time compiler (Cranelift) is on the
+//! command line's tier only.
 
 use std::process::Command;
 
@@ -52,6 +53,10 @@ fn the_firmware_crate_has_no_std_on_its_graph() {
             "a crate with std or alloc enabled on the firmware graph: {l}"
         );
         assert!(!l.starts_with("nhpid-runtime "), "{l}");
+        assert!(
+            !l.starts_with("nhpid-jit ") && !l.starts_with("cranelift"),
+            "the run-time compiler on the firmware graph: {l}"
+        );
     }
 }
 
@@ -90,6 +95,9 @@ fn a_simulation_user_does_not_compile_the_cli() {
         "plotters",
         "csv",
         "nhpid-emit",
+        "nhpid-jit",
+        "cranelift-codegen",
+        "cranelift-jit",
     ] {
         // nhpid-emit is a proc-macro dependency (through nhpid-macros), never linked.
         assert!(
@@ -97,4 +105,20 @@ fn a_simulation_user_does_not_compile_the_cli() {
             "{banned} on a runtime-only graph: {lines:?}"
         );
     }
+}
+
+#[test]
+fn the_command_line_tier_has_the_run_time_compiler_and_the_controller_tier_does_not() {
+    let cli = tree(&["-p", "nhpid"]);
+    assert!(
+        cli.iter().any(|l| l.starts_with("nhpid-jit ")),
+        "the cli tier evaluates tapes through the JIT: {cli:?}"
+    );
+    let controller = tree(&["-p", "nhpid", "--no-default-features"]);
+    assert!(
+        !controller
+            .iter()
+            .any(|l| l.starts_with("nhpid-jit ") || l.starts_with("cranelift")),
+        "the run-time compiler on the controller tier: {controller:?}"
+    );
 }

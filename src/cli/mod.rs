@@ -20,6 +20,10 @@ pub use overrides::{Override, apply_overrides, check_gain_box, check_run_values,
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    /// Evaluate the model through the tape interpreter instead of native code compiled at run
+    /// time (also: NHPID_NO_JIT=1). Same results; slower, no compile step.
+    #[arg(long, global = true)]
+    pub no_jit: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -93,6 +97,9 @@ pub fn main() -> ExitCode {
 
 /// Run a parsed command line; prints errors and returns the exit code.
 pub fn run(cli: Cli) -> ExitCode {
+    if cli.no_jit {
+        crate::interp::Backend::set_default(crate::interp::Backend::Interpreter);
+    }
     let result = match cli.command {
         Command::Check(a) => check::run(a),
         Command::Generate(a) => generate::run(a),

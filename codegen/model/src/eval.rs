@@ -11,6 +11,9 @@ use crate::plan::{Block, BlockKind, FactorId, InputGroup, MatrixId, Step};
 use nhpid_sym::HashMap;
 use nhpid_sym::{Ctx, Id, Program, SymError, Tape};
 
+mod kernel;
+pub use kernel::TapeKernel;
+
 /// Numeric inputs of a block; groups a block does not read may be empty.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct BlockInputs<'a> {
@@ -88,6 +91,8 @@ enum Op {
         tape: Tape,
         avail: usize,
         first: usize,
+        /// Native code for `tape`, when a back end compiled it ([`Evaluator::set_kernels`]).
+        kernel: Option<Box<dyn TapeKernel>>,
     },
     Factor {
         id: usize,
@@ -133,6 +138,7 @@ struct Compiled {
     /// `(rows, cols)` of each bound matrix.
     matrix_shapes: Vec<(usize, usize)>,
     outputs: Tape,
+    outputs_kernel: Option<Box<dyn TapeKernel>>,
     output_len: usize,
 }
 
@@ -195,6 +201,7 @@ fn compile(ctx: &Ctx, model: &Model, block: &Block) -> Result<Compiled, SymError
                     tape: Tape::from_program(&p),
                     avail,
                     first: avail,
+                    kernel: None,
                 });
                 avail += targets.len();
             }
@@ -279,6 +286,7 @@ fn compile(ctx: &Ctx, model: &Model, block: &Block) -> Result<Compiled, SymError
         factor_dims,
         matrix_shapes,
         outputs: Tape::from_program(&p),
+        outputs_kernel: None,
         output_len: outs.len(),
     })
 }
@@ -503,10 +511,18 @@ impl Evaluator {
         };
         for op in &b.ops {
             match op {
-                Op::Tape { tape, avail, first } => {
+                Op::Tape {
+                    tape,
+                    avail,
+                    first,
+                    kernel,
+                } => {
                     let n = tape.output_len();
                     let (head, tail) = slots.split_at_mut(*first);
-                    tape.eval(&head[..*avail], &mut tail[..n], scratch);
+                    match kernel {
+                        Some(k) => k.eval(&head[..*avail], &mut tail[..n]),
+                        None => tape.eval(&head[..*avail], &mut tail[..n], scratch),
+                    }
                 }
                 Op::Factor {
                     id,
@@ -569,8 +585,12 @@ impl Evaluator {
                 }
             }
         }
-        b.outputs
-            .eval(&slots[..b.slots], &mut out[..b.output_len], scratch);
+        match &b.outputs_kernel {
+            Some(k) => k.eval(&slots[..b.slots], &mut out[..b.output_len]),
+            None => b
+                .outputs
+                .eval(&slots[..b.slots], &mut out[..b.output_len], scratch),
+        }
         Ok(())
     }
 }

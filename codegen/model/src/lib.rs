@@ -40,7 +40,7 @@ mod tracking;
 pub use blocks::Geometry;
 pub use cost::CostModel;
 pub use error::ModelError;
-pub use eval::{BlockInputs, EvalError, Evaluator, Workspace};
+pub use eval::{BlockInputs, EvalError, Evaluator, TapeKernel, Workspace};
 pub use feasibility::{SAMPLES, TOLERANCE, Violation, WINDOW, worst_violation};
 pub use frame::Frame;
 pub use matrix::Mat;

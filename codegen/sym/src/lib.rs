@@ -71,4 +71,4 @@ pub use node::{Func, Id, Node, SymbolKind};
 pub use program::{Op, Operand, Operands, OperandsIter, Program, Temp};
 pub use rational::Rational;
 pub use stumpff::{STUMPFF_MAX_ORDER, stumpff};
-pub use tape::Tape;
+pub use tape::{Instr, Tape};

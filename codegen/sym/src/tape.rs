@@ -2,20 +2,36 @@
 
 use crate::{Func, Op, Operand, Program};
 
-/// Register layout: inputs, then constants, then one register per temp.
-#[derive(Clone, Debug)]
-enum Instr {
+/// One instruction of a [`Tape`], over register numbers: the destination first, then the
+/// operands. Registers hold the inputs, then the constants, then one value per temp.
+///
+/// Public (read-only, through [`Tape::instrs`]) so that other back ends — the native-code
+/// compiler — lower exactly the sequence [`Tape::eval`] interprets.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Instr {
+    /// `r[d] = r[a] + r[b]`.
     Add2(u32, u32, u32),
-    AddN(u32, u32, u32), // dst, start, len in `args`
+    /// `r[d] = Σ r[args[start..start + len]]`, summed left to right.
+    AddN(u32, u32, u32),
+    /// `r[d] = r[a] * r[b]`.
     Mul2(u32, u32, u32),
+    /// `r[d] = Π r[args[start..start + len]]`, multiplied left to right.
     MulN(u32, u32, u32),
+    /// `r[d] = r[a] - r[b]`.
     Sub(u32, u32, u32),
+    /// `r[d] = -r[a]`.
     Neg(u32, u32),
+    /// `r[d] = r[a] / r[b]`.
     Div(u32, u32, u32),
+    /// `r[d] = r[a] * r[a]`.
     Sq(u32, u32),
+    /// `r[d] = r[a].powi(n)`.
     Powi(u32, u32, i32),
+    /// `r[d] = r[a].sqrt()`.
     Sqrt(u32, u32),
+    /// `r[d] = r[a].powf(e)`.
     Powf(u32, u32, f64),
+    /// `r[d] = f(r[a])` ([`Func::apply`]).
     Func(Func, u32, u32),
 }
 
@@ -120,6 +136,26 @@ impl Tape {
     /// Number of outputs written by [`Tape::eval`].
     pub fn output_len(&self) -> usize {
         self.outputs.len()
+    }
+
+    /// The constants: `(register, value)`, loaded before the first instruction.
+    pub fn consts(&self) -> &[(u32, f64)] {
+        &self.consts
+    }
+
+    /// The instructions, in evaluation order.
+    pub fn instrs(&self) -> &[Instr] {
+        &self.instrs
+    }
+
+    /// The operand registers of the n-ary instructions ([`Instr::AddN`], [`Instr::MulN`]).
+    pub fn args(&self) -> &[u32] {
+        &self.args
+    }
+
+    /// The register of each output, in order.
+    pub fn output_regs(&self) -> &[u32] {
+        &self.outputs
     }
 
     /// A register file of the right size; allocate once and reuse.

@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod trailer;
+pub mod tree;
 
 use nhpid_sym::{Ctx, Id, Node, SymbolKind};
 

@@ -1,0 +1,244 @@
+//! The native back end of the tape-backed system against the interpreter on every shipped spec:
+//! every block at random states (bitwise: the kernels perform the interpreter's operations in its
+//! order, and the factorisations are the same code), the same error values on non-finite states
+//! and singular matrices, and the CLI's outputs (`simulate`'s CSV, `sweep`'s JSON) unchanged by
+//! `--no-jit` and by `NHPID_NO_JIT=1`.
+
+use nhpid::interp::{Backend, TapeSystem, initial_state};
+use nhpid_model::{BlockInputs, BlockKind, InputGroup, Model};
+use nhpid_runtime::System;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+/// Every spec under `specs/`, sorted.
+fn shipped_specs() -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    let mut dirs = vec![Path::new(ROOT).join("specs")];
+    while let Some(d) = dirs.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                dirs.push(p);
+            } else if p.extension().is_some_and(|x| x == "nhpid") {
+                found.push(p);
+            }
+        }
+    }
+    found.sort();
+    found
+}
+
+/// The N-trailer specs above N = 3 take long to derive in a test build; their tapes are the same
+/// ops at a larger size.
+fn small(p: &Path) -> bool {
+    let name = p.file_name().unwrap().to_string_lossy();
+    !["ntrailer_5", "ntrailer_8", "ntrailer_12"]
+        .iter()
+        .any(|n| name.starts_with(n))
+}
+
+fn model(p: &Path) -> Model {
+    nhpid::load::model_from_path(p)
+        .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+        .model
+}
+
+/// A small deterministic generator (SplitMix64), values in [-1.5, 1.5].
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        3.0 * ((z >> 11) as f64 / (1u64 << 53) as f64) - 1.5
+    }
+}
+
+const GROUPS: [InputGroup; 11] = [
+    InputGroup::Config,
+    InputGroup::Velocity,
+    InputGroup::Integral,
+    InputGroup::Params,
+    InputGroup::Gains,
+    InputGroup::Disturbance,
+    InputGroup::Covector,
+    InputGroup::Lyapunov,
+    InputGroup::SamplePeriod,
+    InputGroup::Actuators,
+    InputGroup::Time,
+];
+
+fn same(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+}
+
+#[test]
+fn every_block_of_every_shipped_spec_agrees_bitwise_at_random_states() {
+    let mut checked = 0;
+    for path in shipped_specs().into_iter().filter(|p| small(p)) {
+        let m = model(&path);
+        let jit = TapeSystem::with_backend(&m, Backend::Jit).unwrap();
+        let interp = TapeSystem::with_backend(&m, Backend::Interpreter).unwrap();
+        assert_eq!(jit.backend(), Backend::Jit, "{}", path.display());
+        assert!(jit.evaluator().has_kernels() && !interp.evaluator().has_kernels());
+        let (mut ws_j, mut ws_i) = (jit.evaluator().workspace(), interp.evaluator().workspace());
+        let mut rng = Rng(7);
+        for _ in 0..6 {
+            let values: Vec<Vec<f64>> = GROUPS
+                .iter()
+                .map(|&g| (0..m.input_symbols(g).len()).map(|_| rng.next()).collect())
+                .collect();
+            let inputs = BlockInputs {
+                config: &values[0],
+                velocity: &values[1],
+                integral: &values[2],
+                params: &values[3],
+                gains: &values[4],
+                disturbance: &values[5],
+                covector: &values[6],
+                lyapunov: &values[7],
+                sample_period: &values[8],
+                actuators: &values[9],
+                time: &values[10],
+            };
+            for kind in BlockKind::ALL {
+                let Some(len) = jit.evaluator().output_len(kind) else {
+                    continue;
+                };
+                let (mut a, mut b) = (vec![0.0; len], vec![0.0; len]);
+                let ra = jit.evaluator().eval(kind, &inputs, &mut ws_j, &mut a);
+                let rb = interp.evaluator().eval(kind, &inputs, &mut ws_i, &mut b);
+                assert_eq!(ra, rb, "{} {kind:?}: results", path.display());
+                assert!(
+                    same(&a, &b),
+                    "{} {kind:?}: jit {a:?} vs interpreter {b:?}",
+                    path.display()
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 100, "only {checked} block evaluations");
+}
+
+#[test]
+fn non_finite_states_and_singular_matrices_give_the_interpreters_errors() {
+    for spec in ["specs/unicycle.nhpid", "specs/spherical_robot.nhpid", "specs/segway.nhpid"] {
+        let m = model(&Path::new(ROOT).join(spec));
+        let x0 = initial_state(m.system());
+        let mut systems = [
+            TapeSystem::with_backend(&m, Backend::Jit).unwrap(),
+            TapeSystem::with_backend(&m, Backend::Interpreter).unwrap(),
+        ];
+        let n = x0.v.len();
+        let rhs = |s: &TapeSystem, q: &[f64], v: &[f64]| {
+            let (mut vd, mut zd) = (vec![0.0; n], vec![0.0; n]);
+            s.rhs(q, v, &x0.z, &mut vd, &mut zd).map(|()| (vd, zd))
+        };
+        let mut nan_q = x0.q.clone();
+        nan_q[0] = f64::NAN;
+        let inf_v = vec![f64::INFINITY; n];
+        let outcomes = |s: &TapeSystem| {
+            [
+                format!("{:?}", rhs(s, &nan_q, &x0.v)),
+                format!("{:?}", rhs(s, &x0.q, &inf_v)),
+                format!("{:?}", s.observe(&nan_q, &x0.v, &x0.z).map(|o| o.morse)),
+            ]
+        };
+        let (a, b) = (outcomes(&systems[0]), outcomes(&systems[1]));
+        assert_eq!(a, b, "{spec}");
+        assert!(a.iter().all(|o| o.starts_with("Err")), "{spec}: {a:?}");
+        // Zero inertia: the metric (and every KKT matrix built on it) is singular.
+        let zero: Vec<String> = m.system().params.iter().map(|p| p.name.clone()).collect();
+        for s in &mut systems {
+            for name in &zero {
+                let _ = s.set_param(name, 0.0);
+            }
+        }
+        let (a, b) = (outcomes(&systems[0]), outcomes(&systems[1]));
+        assert_eq!(a, b, "{spec} with zero parameters");
+        assert_eq!(
+            format!("{:?}", rhs(&systems[0], &x0.q, &x0.v)),
+            format!("{:?}", rhs(&systems[1], &x0.q, &x0.v)),
+            "{spec} with zero parameters"
+        );
+    }
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("jit_agreement");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn nhpid(args: &[&str], no_jit_env: bool) -> std::process::Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_nhpid"));
+    c.current_dir(ROOT).args(args);
+    if no_jit_env {
+        c.env("NHPID_NO_JIT", "1");
+    } else {
+        c.env_remove("NHPID_NO_JIT");
+    }
+    c.output().expect("nhpid runs")
+}
+
+#[test]
+fn cli_outputs_on_shipped_specs_do_not_depend_on_the_back_end() {
+    for spec in ["specs/unicycle.nhpid", "specs/spherical_robot.nhpid", "specs/segway.nhpid"] {
+        let stem = Path::new(spec).file_stem().unwrap().to_string_lossy().to_string();
+        let mut csvs = Vec::new();
+        for (tag, extra, env) in [
+            ("jit", &[][..], false),
+            ("flag", &["--no-jit"][..], false),
+            ("env", &[][..], true),
+        ] {
+            let csv = scratch(&format!("{stem}_{tag}.csv"));
+            let mut args = vec!["simulate", spec, "--t-end", "3", "--csv", csv.to_str().unwrap()];
+            args.extend(extra);
+            let o = nhpid(&args, env);
+            assert!(o.status.success(), "{spec} {tag}: {}", String::from_utf8_lossy(&o.stderr));
+            csvs.push(std::fs::read_to_string(&csv).unwrap());
+        }
+        assert_eq!(csvs[0], csvs[1], "{spec}: --no-jit changed the trajectory");
+        assert_eq!(csvs[0], csvs[2], "{spec}: NHPID_NO_JIT=1 changed the trajectory");
+    }
+    let mut reports = Vec::new();
+    for extra in [&[][..], &["--no-jit"][..]] {
+        let json = scratch(&format!("sweep{}.json", extra.len()));
+        let mut args = vec![
+            "sweep",
+            "specs/unicycle.nhpid",
+            "--samples",
+            "12",
+            "--t-end",
+            "5",
+            "--threads",
+            "2",
+            "--json",
+            json.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let o = nhpid(&args, false);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        reports.push(v["samples"].clone());
+    }
+    assert_eq!(reports[0], reports[1], "sweep samples depend on the back end");
+}
+
+#[test]
+fn the_environment_variable_and_the_default() {
+    assert_eq!(Backend::from_env_value(None), Backend::Jit);
+    assert_eq!(Backend::from_env_value(Some("")), Backend::Jit);
+    assert_eq!(Backend::from_env_value(Some("0")), Backend::Jit);
+    assert_eq!(Backend::from_env_value(Some("1")), Backend::Interpreter);
+    assert_eq!(Backend::from_env_value(Some("yes")), Backend::Interpreter);
+}
