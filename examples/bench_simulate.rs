@@ -6,6 +6,7 @@
 //! ```text
 //! cargo run --release --example bench_simulate                 # wall clock and callgrind
 //! cargo run --release --example bench_simulate -- --markdown docs/perf/bench_simulate.md
+//! cargo run --release --example bench_simulate -- --n12     # callgrind on N = 12 too (slow)
 //! ```
 //!
 //! Instructions per rhs are callgrind's count for this program's `--rhs` mode at two pass
@@ -114,6 +115,12 @@ fn rhs_instructions(sys: usize, imp: &str, batch: usize) -> Option<f64> {
     Some((b as f64 - a as f64) / ((large - small) * batch) as f64)
 }
 
+/// Whether callgrind runs on system `sys`: the N = 12 model takes minutes to build under
+/// valgrind, so only with `--n12`.
+fn callgrind_this(sys: usize) -> bool {
+    sys < 3 || std::env::args().any(|a| a == "--n12")
+}
+
 fn fmt_opt(x: Option<f64>, f: impl Fn(f64) -> String) -> String {
     x.map_or("—".to_string(), f)
 }
@@ -140,8 +147,8 @@ fn main() {
         "`cargo run --release --example bench_simulate -- --markdown docs/perf/bench_simulate.md`. \
          ns per closed-loop rhs: median over 15 interleaved rounds (each round times every \
          implementation once over a fixed batch of states along a run); instructions per rhs: \
-         callgrind, the difference of 6 and 2 passes over the batch; steps/s: best of 3 runs of \
-         10 s at dt = 1e-3 (rk4, lie4 on the sphere). JIT compile: median of 5 builds of the \
+         callgrind, the difference of 6 and 2 passes over the batch (N = 12 only with `--n12`); steps/s: best of 3 runs of \
+         10 s at dt = 1e-3 (rk4, lie4 on the sphere). JIT compile: median of 3 builds of the \
          tape-backed system with the JIT minus without, and callgrind's count of the same \
          difference.",
     );
@@ -160,7 +167,7 @@ fn main() {
         let mut ns: Vec<Vec<f64>> = vec![Vec::new(); impls.len()];
         for _ in 0..15 {
             for (k, (_, s)) in impls.iter().enumerate() {
-                let reps = 200;
+                let reps = if si == 3 { 20 } else { 200 };
                 let t = Instant::now();
                 passes(s.as_ref(), &batch, reps);
                 ns[k].push(t.elapsed().as_secs_f64() * 1e9 / (reps * batch.len()) as f64);
@@ -168,7 +175,11 @@ fn main() {
         }
         let instr: Vec<Option<f64>> = impls
             .iter()
-            .map(|(i, _)| rhs_instructions(si, i, batch.len()))
+            .map(|(i, _)| {
+                (callgrind_this(si) && *i != "hand-written")
+                    .then(|| rhs_instructions(si, i, batch.len()))
+                    .flatten()
+            })
             .collect();
         let generated = impls
             .iter()
@@ -199,14 +210,18 @@ fn main() {
             t.elapsed().as_secs_f64() * 1e3
         };
         let (mut jit, mut interp) = (Vec::new(), Vec::new());
-        for _ in 0..5 {
+        for _ in 0..3 {
             jit.push(build(Backend::Jit));
             interp.push(build(Backend::Interpreter));
         }
         let count = |imp: &str| callgrind_instructions(&["--build".into(), si.to_string(), imp.into()]);
-        let instr = match (count("jit"), count("interpreter")) {
-            (Some(j), Some(i)) => format!("{:.3e}", j as f64 - i as f64),
-            _ => "—".to_string(),
+        let instr = if callgrind_this(si) {
+            match (count("jit"), count("interpreter")) {
+                (Some(j), Some(i)) => format!("{:.3e}", j as f64 - i as f64),
+                _ => "—".to_string(),
+            }
+        } else {
+            "— (`--n12`)".to_string()
         };
         report.line(&format!(
             "| {name} | {:.2} | {instr} |",

@@ -108,7 +108,9 @@ fn cli(report: &mut Report) {
         let secs = t.elapsed().as_secs_f64();
         let v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("json");
-        (secs, v["samples"].clone())
+        let results = v["results"].clone();
+        assert!(results.as_array().is_some_and(|r| r.len() == 1000), "1000 results");
+        (secs, results)
     };
     let (mut jit, mut interp) = (Vec::new(), Vec::new());
     let mut same = true;

@@ -32,6 +32,9 @@ pub struct TapeSystem {
     params: Vec<f64>,
     gains: [f64; 3],
     disturbance: Vec<f64>,
+    /// Output length of each block, by `BlockKind as usize` (0: absent): looked up on every
+    /// evaluation, so an index rather than the evaluator's search.
+    output_lens: [usize; BlockKind::ALL.len()],
     scratch: RefCell<(nhpid_model::Workspace, Vec<f64>)>,
 }
 
@@ -49,6 +52,7 @@ impl Clone for TapeSystem {
             params: self.params.clone(),
             gains: self.gains,
             disturbance: self.disturbance.clone(),
+            output_lens: self.output_lens,
             scratch: RefCell::new((
                 self.eval.workspace(),
                 vec![0.0; self.scratch.borrow().1.len()],
@@ -140,6 +144,13 @@ impl TapeSystem {
             } else {
                 vec![0.0; n]
             },
+            output_lens: {
+                let mut lens = [0; BlockKind::ALL.len()];
+                for k in BlockKind::ALL {
+                    lens[k as usize] = eval.output_len(k).unwrap_or(0);
+                }
+                lens
+            },
             scratch: RefCell::new((eval.workspace(), vec![0.0; longest])),
             eval: Arc::new(eval),
             backend,
@@ -203,7 +214,7 @@ impl TapeSystem {
         self.eval
             .eval(kind, inputs, ws, out)
             .map_err(to_system_error)?;
-        let len = self.eval.output_len(kind).unwrap_or(0);
+        let len = self.output_lens[kind as usize];
         if !out[..len].iter().all(|x| x.is_finite()) {
             return Err(SystemError::NonFinite { what: kind.name() });
         }

@@ -229,7 +229,9 @@ fn cli_outputs_on_shipped_specs_do_not_depend_on_the_back_end() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-        reports.push(v["samples"].clone());
+        let results = v["results"].clone();
+        assert!(results.as_array().is_some_and(|r| r.len() == 12), "{v}");
+        reports.push(results);
     }
     assert_eq!(reports[0], reports[1], "sweep samples depend on the back end");
 }
