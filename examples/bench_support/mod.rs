@@ -1,5 +1,6 @@
-//! What the benchmarks that write `docs/perf/<bench>.md` share: medians, callgrind counts of
-//! the benchmark's own inner modes, the machine and date lines, and the `--markdown` writer.
+//! What the benchmarks that write their tables (docs/perf/bench_simulate.md, docs/perf/bench_sweep.md) share:
+//! medians, callgrind counts of the benchmark's own inner modes, the machine and date lines, and the
+//! `--markdown` writer.
 #![allow(dead_code)]
 
 use std::time::{SystemTime, UNIX_EPOCH};
