@@ -12,10 +12,14 @@ use nhpid_spec::InitialValue;
 use std::cell::RefCell;
 use std::sync::Arc;
 
+mod backend;
+pub use backend::{Backend, NO_JIT_ENV};
+
 /// The tape-backed closed loop of one spec.
 pub struct TapeSystem {
     name: String,
     eval: Arc<Evaluator>,
+    backend: Backend,
     layout: Layout,
     param_names: Vec<String>,
     input_names: Vec<String>,
@@ -28,6 +32,9 @@ pub struct TapeSystem {
     params: Vec<f64>,
     gains: [f64; 3],
     disturbance: Vec<f64>,
+    /// Output length of each block, by `BlockKind as usize` (0: absent): looked up on every
+    /// evaluation, so an index rather than the evaluator's search.
+    output_lens: [usize; BlockKind::ALL.len()],
     scratch: RefCell<(nhpid_model::Workspace, Vec<f64>)>,
 }
 
@@ -36,6 +43,7 @@ impl Clone for TapeSystem {
         TapeSystem {
             name: self.name.clone(),
             eval: self.eval.clone(),
+            backend: self.backend,
             layout: self.layout.clone(),
             param_names: self.param_names.clone(),
             input_names: self.input_names.clone(),
@@ -44,6 +52,7 @@ impl Clone for TapeSystem {
             params: self.params.clone(),
             gains: self.gains,
             disturbance: self.disturbance.clone(),
+            output_lens: self.output_lens,
             scratch: RefCell::new((
                 self.eval.workspace(),
                 vec![0.0; self.scratch.borrow().1.len()],
@@ -92,9 +101,23 @@ pub fn initial_state(sys: &nhpid_spec::System) -> State {
 }
 
 impl TapeSystem {
-    /// Compile a model's tapes. Fails only on a symbolic error the model did not catch.
+    /// Compile a model's tapes, to native code unless [`Backend::default_choice`] says
+    /// otherwise. Fails only on a symbolic error the model did not catch.
     pub fn new(model: &Model) -> Result<TapeSystem, nhpid_sym::SymError> {
-        let eval = Evaluator::new(model)?;
+        TapeSystem::with_backend(model, Backend::default_choice())
+    }
+
+    /// [`TapeSystem::new`] with an explicit back end. [`Backend::Jit`] falls back to the
+    /// interpreter where Cranelift does not support the host ([`TapeSystem::backend`] tells).
+    pub fn with_backend(
+        model: &Model,
+        backend: Backend,
+    ) -> Result<TapeSystem, nhpid_sym::SymError> {
+        let mut eval = Evaluator::new(model)?;
+        let backend = match backend {
+            Backend::Jit if backend::compile(&mut eval).is_ok() => Backend::Jit,
+            _ => Backend::Interpreter,
+        };
         let sys = model.system();
         let n = model.dim();
         let longest = nhpid_model::BlockKind::ALL
@@ -121,9 +144,22 @@ impl TapeSystem {
             } else {
                 vec![0.0; n]
             },
+            output_lens: {
+                let mut lens = [0; BlockKind::ALL.len()];
+                for k in BlockKind::ALL {
+                    lens[k as usize] = eval.output_len(k).unwrap_or(0);
+                }
+                lens
+            },
             scratch: RefCell::new((eval.workspace(), vec![0.0; longest])),
             eval: Arc::new(eval),
+            backend,
         })
+    }
+
+    /// The back end that evaluates the tapes.
+    pub fn backend(&self) -> Backend {
+        self.backend
     }
 
     /// The shared evaluator (for analysis tools that need other blocks).
@@ -178,7 +214,7 @@ impl TapeSystem {
         self.eval
             .eval(kind, inputs, ws, out)
             .map_err(to_system_error)?;
-        let len = self.eval.output_len(kind).unwrap_or(0);
+        let len = self.output_lens[kind as usize];
         if !out[..len].iter().all(|x| x.is_finite()) {
             return Err(SystemError::NonFinite { what: kind.name() });
         }
