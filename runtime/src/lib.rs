@@ -33,6 +33,7 @@ pub mod factor;
 pub mod generated;
 pub mod json;
 pub mod method;
+pub mod number;
 pub mod options;
 #[cfg(feature = "plot")]
 pub mod plot;
@@ -60,8 +61,9 @@ pub use error::SimError;
 pub use method::Method;
 pub use options::SimOptions;
 pub use sampled::{
-    SampleOutput, SampledOptions, SampledSystem, Saturation, controller_sample, simulate_open_loop,
-    simulate_sampled,
+    GROWTH, SampleOutput, SampledOptions, SampledReport, SampledSystem, Saturation,
+    closed_loop_energy, controller_sample, proportional_gain, simulate_open_loop, simulate_sampled,
+    simulate_sampled_report,
 };
 pub use simulate::simulate;
 pub use state::State;

@@ -92,16 +92,8 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
             header = Some(h);
             g
         })
-    } else if args.fixed_params {
-        generate_fixed(&source, &label, &args)
-    } else if args.controller {
-        let options = nhpid_emit::ControllerOptions {
-            float: args.float,
-            ..Default::default()
-        };
-        nhpid_emit::generate_controller(&source, &label, &options)
     } else {
-        nhpid_emit::generate(&source, &label)
+        generated(&args, &source, &label)
     }
     .map_err(|d| CliError::new(nhpid_spec::render(&d, &label, &source)))?;
     if !generated.warnings.is_empty() {
@@ -170,7 +162,7 @@ fn emit(args: &Args, label: &str, output: Option<&PathBuf>, code: &str) -> Resul
 }
 
 /// `--c-api`: the controller with its C ABI, and the C header.
-fn generate_c_api(
+pub fn generate_c_api(
     source: &str,
     label: &str,
     args: &Args,
@@ -190,6 +182,29 @@ fn generate_c_api(
         stats,
     };
     Ok((generated, header))
+}
+
+/// The code `run` writes for the spec text `source` (named `label` in its header and
+/// diagnostics; [`stable_label`] for a file), as `args` shape it (`args.spec` and the output
+/// flags are not read; with `--c-api`, the Rust file, the header being [`generate_c_api`]'s).
+pub fn generated(
+    args: &Args,
+    source: &str,
+    label: &str,
+) -> Result<nhpid_emit::Generated, Vec<nhpid_spec::Diagnostic>> {
+    if args.c_api {
+        generate_c_api(source, label, args).map(|(code, _header)| code)
+    } else if args.fixed_params {
+        generate_fixed(source, label, args)
+    } else if args.controller {
+        let options = nhpid_emit::ControllerOptions {
+            float: args.float,
+            ..Default::default()
+        };
+        nhpid_emit::generate_controller(source, label, &options)
+    } else {
+        nhpid_emit::generate(source, label)
+    }
 }
 
 /// `--fixed-params`: the spec checked, its `option parameters` set to `fixed`, then generated
@@ -219,7 +234,7 @@ fn generate_fixed(
 /// The spec's name in the generated header and docs, independent of how the path was typed and
 /// of the working directory: relative to the nearest enclosing directory with a `Cargo.toml`
 /// (the crate or workspace the file belongs to), else the path without a leading `./`.
-fn stable_label(spec: &std::path::Path) -> String {
+pub fn stable_label(spec: &std::path::Path) -> String {
     let fallback = || {
         spec.display()
             .to_string()

@@ -1,14 +1,17 @@
 //! The `nhpid` command line: one module per subcommand, each a thin layer over the library.
 
-mod certify;
+// Public (like this module) for the Python package, which runs the same commands from keyword
+// arguments: each command's `Args` and its library function that returns what `run` prints.
+pub mod certify;
 mod check;
-mod critical;
-mod generate;
+pub mod critical;
+pub mod generate;
 mod integrator;
 mod overrides;
 mod ranges;
-mod simulate;
-mod sweep;
+mod sampled_report;
+pub mod simulate;
+pub mod sweep;
 mod tune;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -22,6 +25,10 @@ pub use overrides::{Override, apply_overrides, check_gain_box, check_run_values,
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    /// Evaluate the model through the tape interpreter instead of native code compiled at run
+    /// time (also: NHPID_NO_JIT=1). Same results; slower, no compile step.
+    #[arg(long, global = true)]
+    pub no_jit: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -97,6 +104,9 @@ pub fn main() -> ExitCode {
 
 /// Run a parsed command line; prints errors and returns the exit code.
 pub fn run(cli: Cli) -> ExitCode {
+    if cli.no_jit {
+        crate::interp::Backend::set_default(crate::interp::Backend::Interpreter);
+    }
     let result = match cli.command {
         Command::Check(a) => check::run(a),
         Command::Generate(a) => generate::run(a),

@@ -149,6 +149,9 @@ pub const REFERENCE_KIND_UNSUPPORTED: &str = "E0941";
 pub const REFERENCE_INFEASIBLE: &str = "E0942";
 /// [`REFERENCE_INFEASIBLE`] under `option reference = infeasible_ok;` (warning).
 pub const REFERENCE_INFEASIBLE_ACCEPTED: &str = "W0943";
+/// The reference, its velocity or its acceleration is not finite at a checked time (`1/t`,
+/// `ln(t)` at `t = 0`): no run can start or go on there, whatever `option reference` says.
+pub const REFERENCE_NOT_FINITE: &str = "E0944";
 /// The commands at the spec's initial state exceed the `limit`s (the controller starts
 /// saturated).
 pub const LIMIT_EXCEEDED_AT_INITIAL: &str = "W0950";
@@ -226,6 +229,7 @@ pub const ALL: &[&str] = &[
     REFERENCE_KIND_UNSUPPORTED,
     REFERENCE_INFEASIBLE,
     REFERENCE_INFEASIBLE_ACCEPTED,
+    REFERENCE_NOT_FINITE,
     LIMIT_EXCEEDED_AT_INITIAL,
 ];
 
