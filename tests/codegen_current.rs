@@ -1,8 +1,9 @@
 //! The committed generated files (`nhpid_emit::SHIPPED`) are the one golden of the generated
 //! artefact: each holds exactly, byte for byte, what the generator prints for its spec now.
-//! Where rustfmt is installed, everything the generator prints (every spec in `specs/`, the
-//! standalone controllers in f64 and f32, the N-trailers) is exactly what rustfmt would print:
-//! the generator's own printer reproduces rustfmt's layout, so no formatter is ever run.
+//! Where rustfmt is installed, rustfmt leaves everything the generator prints (every spec in
+//! `specs/`, the standalone controllers in f64 and f32) byte for byte as it is: the layout is
+//! prettyplease's, and the emitted module carries `#[rustfmt::skip]`, so a user's `cargo fmt`
+//! never fights `nhpid generate --check`.
 
 const REGENERATE: &str = "cargo run -p nhpid-emit --example regenerate";
 
@@ -164,7 +165,7 @@ fn outputs(label: &str, src: &str) -> Vec<(String, String)> {
 
 /// Asserts rustfmt leaves every output of `specs` unchanged, byte for byte; the first differing
 /// line is reported. Skips (with a note) where rustfmt is not installed.
-fn assert_rustfmt_clean(specs: &[(String, String)]) {
+fn assert_rustfmt_leaves_alone(specs: &[(String, String)]) {
     for (label, src) in specs {
         for (name, code) in outputs(label, src) {
             let Some(formatted) = rustfmt(&code, Duration::from_secs(300)) else {
@@ -174,14 +175,9 @@ fn assert_rustfmt_clean(specs: &[(String, String)]) {
                 return;
             };
             let formatted = formatted.unwrap_or_else(|e| panic!("{name}: {e}"));
-            if formatted != code {
-                let line = code
-                    .lines()
-                    .zip(formatted.lines())
-                    .position(|(a, b)| a != b)
-                    .unwrap_or(code.lines().count().min(formatted.lines().count()));
+            if let Some(line) = first_difference(&code, &formatted) {
                 panic!(
-                    "{name}: rustfmt would change the layout from line {}:\n  printed: {:?}\n  rustfmt: {:?}",
+                    "{name}: rustfmt would change the file from line {}:\n  printed: {:?}\n  rustfmt: {:?}",
                     line + 1,
                     code.lines().nth(line),
                     formatted.lines().nth(line)
@@ -191,61 +187,33 @@ fn assert_rustfmt_clean(specs: &[(String, String)]) {
     }
 }
 
-#[test]
-fn every_spec_and_controller_is_exactly_what_rustfmt_prints() {
-    assert_rustfmt_clean(&shipped_specs());
+/// The index of the first line where `a` and `b` differ, if they differ.
+fn first_difference(a: &str, b: &str) -> Option<usize> {
+    (a != b).then(|| {
+        a.lines()
+            .zip(b.lines())
+            .position(|(x, y)| x != y)
+            .unwrap_or(a.lines().count().min(b.lines().count()))
+    })
 }
 
 #[test]
-fn small_ntrailers_are_exactly_what_rustfmt_prints() {
-    let specs: Vec<_> = (1..=4)
-        .map(|n| (format!("ntrailer_{n}.nhpid"), nhpid_spec::ntrailer::spec(n)))
-        .collect();
-    assert_rustfmt_clean(&specs);
+fn rustfmt_leaves_every_spec_and_controller_alone() {
+    assert_rustfmt_leaves_alone(&shipped_specs());
 }
 
-/// The larger N-trailers (long return types, arrays and sums that break differently): slow in a
-/// debug build, so run on demand (`cargo test --test codegen_current -- --ignored`).
+/// The attribute is what keeps rustfmt out: without it, rustfmt relayouts the module
+/// (prettyplease and rustfmt break long lines differently).
 #[test]
-#[ignore]
-fn ntrailers_to_12_are_exactly_what_rustfmt_prints() {
-    let specs: Vec<_> = (5..=12)
-        .map(|n| (format!("ntrailer_{n}.nhpid"), nhpid_spec::ntrailer::spec(n)))
-        .collect();
-    assert_rustfmt_clean(&specs);
-}
-
-/// Long names: a 35-character angle makes `let (s_…, c_…) = ….sin_cos();` longer than
-/// `fn_call_width` (60), which rustfmt's tuple patterns do not use (they are bounded by
-/// `max_width`); the printer used to break the pattern where rustfmt breaks after `=`.
-#[test]
-fn long_coordinate_names_are_exactly_what_rustfmt_prints() {
-    let long = format!("t{}", "h".repeat(34));
-    let src = std::fs::read_to_string(root("specs/unicycle.nhpid"))
-        .unwrap()
-        .replace("theta", &long);
-    assert_rustfmt_clean(&[("unicycle_long_names.nhpid".to_string(), src)]);
-}
-
-/// Long system names: rustfmt puts the self type of `impl Trait for Name {` on its own line once
-/// it passes the budget counted from the header (the threshold depends on the trait's length),
-/// keeps the item as written when even that line overflows, and moves a struct's `{` to its own
-/// line once `pub struct Name {` passes 100 columns without its indentation. The lengths bracket
-/// each threshold (for `SampledSystem`, `Default`, `System`, the struct, and the controller's
-/// `…Controller` struct), then pass them all.
-#[test]
-fn long_system_names_are_exactly_what_rustfmt_prints() {
-    let src = std::fs::read_to_string(root("specs/unicycle.nhpid")).unwrap();
-    let specs: Vec<_> = [75, 76, 81, 82, 83, 87, 88, 89, 93, 94, 120]
-        .into_iter()
-        .map(|len| {
-            let name = format!("U{}", "n".repeat(len - 1));
-            let label = format!("unicycle_name_{len}.nhpid");
-            (
-                label,
-                src.replace("system Unicycle", &format!("system {name}")),
-            )
-        })
-        .collect();
-    assert_rustfmt_clean(&specs);
+fn without_the_skip_attribute_rustfmt_would_relayout() {
+    let code = generated(index_of("specs/unicycle.nhpid"));
+    assert_eq!(code.matches("#[rustfmt::skip]\n").count(), 2, "{code}");
+    let bare = code.replace("#[rustfmt::skip]\n", "");
+    let Some(formatted) = rustfmt(&bare, Duration::from_secs(300)) else {
+        eprintln!("rustfmt is not installed: skipped");
+        return;
+    };
+    let formatted = formatted.expect("rustfmt");
+    assert!(first_difference(&bare, &formatted).is_some());
+    assert!(nhpid_emit::same_code(&bare, &formatted));
 }

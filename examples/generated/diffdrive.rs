@@ -2,14 +2,15 @@
 
 /// The `DiffDrive` system of `specs/diffdrive.nhpid`.
 #[allow(clippy::approx_constant)]
+#[rustfmt::skip]
 pub mod diff_drive {
     use ::nhpid::runtime::generated::{
         copy_checked, finite, fixed, lu, observation, params, rows, set_param, solve,
     };
     use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::{
-        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem, System,
-        SystemError,
+        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem,
+        System, SystemError,
     };
     use std::sync::LazyLock;
 
@@ -112,10 +113,7 @@ pub mod diff_drive {
 
         /// With the constant disturbance covector (frame components) set to `disturbance`.
         pub fn with_disturbance(self, disturbance: [f64; 3]) -> Self {
-            DiffDrive {
-                disturbance,
-                ..self
-            }
+            DiffDrive { disturbance, ..self }
         }
 
         /// The metric `G(q)` (the inertia tensor 𝕀) in the frame.
@@ -213,7 +211,10 @@ pub mod diff_drive {
         /// Returns `(P_D_grad_V, P_Dstar_dV)`: `P_D_grad_V` (3-vector), `P_Dstar_dV` (3-vector).
         ///
         /// Cost: 3 add, 4 mul, 3 div, 2 trig (59).
-        pub fn projected_gradient(&self, q: &[f64; 3]) -> (SVector<f64, 3>, SVector<f64, 3>) {
+        pub fn projected_gradient(
+            &self,
+            q: &[f64; 3],
+        ) -> (SVector<f64, 3>, SVector<f64, 3>) {
             let x = q[0];
             let y = q[1];
             let theta = q[2];
@@ -228,8 +229,11 @@ pub mod diff_drive {
                 (y + c_theta * t_869ca7) * inv_m,
                 s_theta / j,
             ]);
-            let p_dstar_d_v =
-                SVector::from([x - s_theta * t_869ca7, y + c_theta * t_869ca7, s_theta]);
+            let p_dstar_d_v = SVector::from([
+                x - s_theta * t_869ca7,
+                y + c_theta * t_869ca7,
+                s_theta,
+            ]);
             (p_d_grad_v, p_dstar_d_v)
         }
 
@@ -238,7 +242,11 @@ pub mod diff_drive {
         /// Returns `nabla_P_Dstar_perp` (3×3).
         ///
         /// Cost: 2 add, 6 mul, 2 trig (48).
-        pub fn nabla_projection(&self, q: &[f64; 3], v: &[f64; 3]) -> SMatrix<f64, 3, 3> {
+        pub fn nabla_projection(
+            &self,
+            q: &[f64; 3],
+            v: &[f64; 3],
+        ) -> SMatrix<f64, 3, 3> {
             let theta = q[2];
             let dtheta = v[2];
 
@@ -278,11 +286,9 @@ pub mod diff_drive {
                 + (gamma_dx * s_theta - gamma_dy * c_theta) * inv_m;
             let paper = SVector::from([
                 -(m * dtheta * (2.0 * dx * s_theta * c_theta + dy * t_0a87b3)
-                    + gamma_dx * (s_theta * s_theta)
-                    - gamma_dy * s_theta * c_theta),
+                    + gamma_dx * (s_theta * s_theta) - gamma_dy * s_theta * c_theta),
                 -(m * dtheta * (dx * t_0a87b3 - 2.0 * dy * s_theta * c_theta)
-                    + gamma_dy * (c_theta * c_theta)
-                    - gamma_dx * s_theta * c_theta),
+                    + gamma_dy * (c_theta * c_theta) - gamma_dx * s_theta * c_theta),
                 0.0,
             ]);
             let multiplier = SVector::from([
@@ -328,7 +334,12 @@ pub mod diff_drive {
         /// Returns `z_dot` (3-vector).
         ///
         /// Cost: 5 add, 7 mul, 4 div, 2 trig (68).
-        pub fn integral(&self, q: &[f64; 3], v: &[f64; 3], z: &[f64; 3]) -> SVector<f64, 3> {
+        pub fn integral(
+            &self,
+            q: &[f64; 3],
+            v: &[f64; 3],
+            z: &[f64; 3],
+        ) -> SVector<f64, 3> {
             let x = q[0];
             let y = q[1];
             let theta = q[2];
@@ -340,8 +351,8 @@ pub mod diff_drive {
             let inv_m = 1.0 / m;
 
             let (s_theta, c_theta) = theta.sin_cos();
-            let t_e21559 =
-                (x * s_theta - y * c_theta) * inv_m + dtheta * (z_dy * s_theta + z_dx * c_theta);
+            let t_e21559 = (x * s_theta - y * c_theta) * inv_m
+                + dtheta * (z_dy * s_theta + z_dx * c_theta);
             SVector::from([
                 x * inv_m - s_theta * t_e21559,
                 c_theta * t_e21559 + y * inv_m,
@@ -383,14 +394,15 @@ pub mod diff_drive {
             let vdot_g_0 = (d_dx - kp * x) * inv_m - (kd * dx + ki * z_dx);
             let vdot_g_1 = (d_dy - kp * y) * inv_m - (ki * z_dy + kd * dy);
             let (s_theta, c_theta) = theta.sin_cos();
-            let vdot_g_2 = (d_dtheta - kp * s_theta) * inv_j - (kd * dtheta + ki * z_dtheta);
+            let vdot_g_2 = (d_dtheta - kp * s_theta) * inv_j
+                - (kd * dtheta + ki * z_dtheta);
             let zdot_g_0 = x * inv_m;
             let zdot_g_1 = y * inv_m;
             let zdot_g_2 = s_theta * inv_j;
-            let t_2274db =
-                vdot_g_0 * s_theta + dtheta * (dx * c_theta + dy * s_theta) - vdot_g_1 * c_theta;
-            let t_48157d = zdot_g_0 * s_theta + dtheta * (z_dy * s_theta + z_dx * c_theta)
-                - zdot_g_1 * c_theta;
+            let t_2274db = vdot_g_0 * s_theta + dtheta * (dx * c_theta + dy * s_theta)
+                - vdot_g_1 * c_theta;
+            let t_48157d = zdot_g_0 * s_theta
+                + dtheta * (z_dy * s_theta + z_dx * c_theta) - zdot_g_1 * c_theta;
             let v_dot = SVector::from([
                 vdot_g_0 - s_theta * t_2274db,
                 vdot_g_1 + c_theta * t_2274db,
@@ -469,11 +481,15 @@ pub mod diff_drive {
             let c_theta = theta.cos();
             kp * (1.0 + 0.5 * (x * x + y * y) - c_theta)
                 + w_sigma
-                    * (p_dstar_d_v[2] * z_dtheta + p_dstar_d_v[1] * z_dy + p_dstar_d_v[0] * z_dx)
-                + w_alpha * (p_dstar_d_v[2] * dtheta + p_dstar_d_v[1] * dy + p_dstar_d_v[0] * dx)
+                    * (p_dstar_d_v[2] * z_dtheta + p_dstar_d_v[1] * z_dy
+                        + p_dstar_d_v[0] * z_dx)
+                + w_alpha
+                    * (p_dstar_d_v[2] * dtheta + p_dstar_d_v[1] * dy
+                        + p_dstar_d_v[0] * dx)
                 + 0.5 * (m * (dy * dy + dx * dx) + j * (dtheta * dtheta))
                 + w_beta * (j * dtheta * z_dtheta + m * (dy * z_dy + dx * z_dx))
-                + 0.5 * w_gamma * (m * (z_dx * z_dx + z_dy * z_dy) + j * (z_dtheta * z_dtheta))
+                + 0.5 * w_gamma
+                    * (m * (z_dx * z_dx + z_dy * z_dy) + j * (z_dtheta * z_dtheta))
         }
 
         /// The exact time derivative `dW/dt` of the Lyapunov function along the closed loop (eq. `wdot`), with `W` itself.
@@ -517,34 +533,40 @@ pub mod diff_drive {
             let t_b1c123 = inv_m - c_theta * c_theta * inv_m;
             let w_dot = v_dot[2] * (j * (dtheta + w_beta * z_dtheta) + w_alpha * s_theta)
                 + z_dot[0]
-                    * (w_sigma * (x - s_theta * t_869ca7) + m * (dx * w_beta + w_gamma * z_dx))
-                + z_dot[2] * (j * (w_gamma * z_dtheta + dtheta * w_beta) + w_sigma * s_theta)
-                + v_dot[1] * (w_alpha * (y + c_theta * t_869ca7) + m * (dy + w_beta * z_dy))
-                + v_dot[0] * (w_alpha * (x - s_theta * t_869ca7) + m * (dx + w_beta * z_dx))
+                    * (w_sigma * (x - s_theta * t_869ca7)
+                        + m * (dx * w_beta + w_gamma * z_dx))
+                + z_dot[2]
+                    * (j * (w_gamma * z_dtheta + dtheta * w_beta) + w_sigma * s_theta)
+                + v_dot[1]
+                    * (w_alpha * (y + c_theta * t_869ca7) + m * (dy + w_beta * z_dy))
+                + v_dot[0]
+                    * (w_alpha * (x - s_theta * t_869ca7) + m * (dx + w_beta * z_dx))
                 + dtheta
                     * (w_sigma * (z_dx * t_8ac7ef + z_dy * t_8ec03b + z_dtheta * c_theta)
                         + w_alpha * (dy * t_8ec03b + dx * t_8ac7ef + dtheta * c_theta)
                         + kp * s_theta)
                 + z_dot[1]
-                    * (m * (dy * w_beta + w_gamma * z_dy) + w_sigma * (y + c_theta * t_869ca7))
-                + dx * (w_sigma * (z_dy * s_theta * c_theta + m * z_dx * t_d481e3)
-                    + w_alpha * (m * dx * t_d481e3 + dy * s_theta * c_theta)
-                    + kp * x)
-                + dy * (kp * y
-                    + w_sigma * (m * z_dy * t_b1c123 + z_dx * s_theta * c_theta)
-                    + w_alpha * (m * dy * t_b1c123 + dx * s_theta * c_theta));
+                    * (m * (dy * w_beta + w_gamma * z_dy)
+                        + w_sigma * (y + c_theta * t_869ca7))
+                + dx
+                    * (w_sigma * (z_dy * s_theta * c_theta + m * z_dx * t_d481e3)
+                        + w_alpha * (m * dx * t_d481e3 + dy * s_theta * c_theta)
+                        + kp * x)
+                + dy
+                    * (kp * y
+                        + w_sigma * (m * z_dy * t_b1c123 + z_dx * s_theta * c_theta)
+                        + w_alpha * (m * dy * t_b1c123 + dx * s_theta * c_theta));
             let w = kp * (1.0 + 0.5 * (x * x + y * y) - c_theta)
                 + w_alpha
-                    * (dtheta * s_theta
-                        + dx * (x - s_theta * t_869ca7)
+                    * (dtheta * s_theta + dx * (x - s_theta * t_869ca7)
                         + dy * (y + c_theta * t_869ca7))
                 + 0.5 * (m * (dy * dy + dx * dx) + j * (dtheta * dtheta))
                 + w_beta * (j * dtheta * z_dtheta + m * (dy * z_dy + dx * z_dx))
                 + w_sigma
-                    * (z_dx * (x - s_theta * t_869ca7)
-                        + z_dtheta * s_theta
+                    * (z_dx * (x - s_theta * t_869ca7) + z_dtheta * s_theta
                         + z_dy * (y + c_theta * t_869ca7))
-                + 0.5 * w_gamma * (m * (z_dx * z_dx + z_dy * z_dy) + j * (z_dtheta * z_dtheta));
+                + 0.5 * w_gamma
+                    * (m * (z_dx * z_dx + z_dy * z_dy) + j * (z_dtheta * z_dtheta));
             (w_dot, w)
         }
 
@@ -666,8 +688,10 @@ pub mod diff_drive {
             )?;
 
             let u_2 = SVector::from([
-                (actuation_y[2] * b + actuation_y[1] * s_theta + actuation_y[0] * c_theta) * inv_r,
-                (actuation_y[1] * s_theta + actuation_y[0] * c_theta - actuation_y[2] * b) * inv_r,
+                (actuation_y[2] * b + actuation_y[1] * s_theta
+                    + actuation_y[0] * c_theta) * inv_r,
+                (actuation_y[1] * s_theta + actuation_y[0] * c_theta
+                    - actuation_y[2] * b) * inv_r,
             ]);
             finite("actuation", &[u_2.as_slice()])?;
             Ok(u_2)
@@ -739,11 +763,14 @@ pub mod diff_drive {
                 "actuation KKT",
             )?;
 
-            let t_c52061 = t_869ca7 * inv_m + dtheta * (z_p_0 * c_theta + z_p_1 * s_theta);
+            let t_c52061 = t_869ca7 * inv_m
+                + dtheta * (z_p_0 * c_theta + z_p_1 * s_theta);
             let gamma_3 = SVector::from([t_bd1540, t_73be5e, t_0c334c]);
             let u_2 = SVector::from([
-                (actuation_y[1] * s_theta + actuation_y[0] * c_theta + actuation_y[2] * b) * inv_r,
-                (actuation_y[1] * s_theta + actuation_y[0] * c_theta - actuation_y[2] * b) * inv_r,
+                (actuation_y[1] * s_theta + actuation_y[0] * c_theta
+                    + actuation_y[2] * b) * inv_r,
+                (actuation_y[1] * s_theta + actuation_y[0] * c_theta
+                    - actuation_y[2] * b) * inv_r,
             ]);
             let z_next = SVector::from([
                 z_p_0 + period * (x * inv_m - s_theta * t_c52061),
@@ -813,16 +840,19 @@ pub mod diff_drive {
             copy_checked(v_dot_.as_slice(), z_dot_.as_slice(), v_dot, z_dot)
         }
 
-        fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
-            let (morse, kinetic, gamma, av, az) =
-                Self::observe(self, fixed(q)?, fixed(v)?, fixed(z)?);
-            observation(
-                morse,
-                kinetic,
-                gamma.as_slice(),
-                av.as_slice(),
-                az.as_slice(),
-            )
+        fn observe(
+            &self,
+            q: &[f64],
+            v: &[f64],
+            z: &[f64],
+        ) -> Result<Observation, SystemError> {
+            let (morse, kinetic, gamma, av, az) = Self::observe(
+                self,
+                fixed(q)?,
+                fixed(v)?,
+                fixed(z)?,
+            );
+            observation(morse, kinetic, gamma.as_slice(), av.as_slice(), az.as_slice())
         }
 
         fn lyapunov(
@@ -862,8 +892,13 @@ pub mod diff_drive {
             u: &mut [f64],
             z_next: &mut [f64],
         ) -> Result<(), SystemError> {
-            let (gamma_, u_, z_next_) =
-                Self::controller_step(self, fixed(q)?, fixed(v)?, fixed(z)?, h)?;
+            let (gamma_, u_, z_next_) = Self::controller_step(
+                self,
+                fixed(q)?,
+                fixed(v)?,
+                fixed(z)?,
+                h,
+            )?;
             gamma.copy_from_slice(gamma_.as_slice());
             u.copy_from_slice(u_.as_slice());
             z_next.copy_from_slice(z_next_.as_slice());
@@ -879,7 +914,13 @@ pub mod diff_drive {
             v_dot: &mut [f64],
         ) -> Result<(), SystemError> {
             let _ = u;
-            let v_dot_ = Self::plant(self, fixed(q)?, fixed(v)?, fixed(gamma)?, fixed(u)?);
+            let v_dot_ = Self::plant(
+                self,
+                fixed(q)?,
+                fixed(v)?,
+                fixed(gamma)?,
+                fixed(u)?,
+            );
             finite("plant", &[v_dot_.as_slice()])?;
             v_dot.copy_from_slice(v_dot_.as_slice());
             Ok(())
@@ -911,4 +952,5 @@ pub mod diff_drive {
     }
 }
 
+#[rustfmt::skip]
 pub use diff_drive::DiffDrive;

@@ -2,14 +2,15 @@
 
 /// The `Ntrailer1` system of `specs/ntrailer/ntrailer_1.nhpid`.
 #[allow(clippy::approx_constant)]
+#[rustfmt::skip]
 pub mod ntrailer1 {
     use ::nhpid::runtime::generated::{
         finite, fixed, lu, observation, params, rows, set_param, solve,
     };
     use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::{
-        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem, System,
-        SystemError,
+        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem,
+        System, SystemError,
     };
     use std::sync::LazyLock;
 
@@ -104,10 +105,7 @@ pub mod ntrailer1 {
 
         /// With the constant disturbance covector (frame components) set to `disturbance`.
         pub fn with_disturbance(self, disturbance: [f64; 4]) -> Self {
-            Ntrailer1 {
-                disturbance,
-                ..self
-            }
+            Ntrailer1 { disturbance, ..self }
         }
 
         /// The metric `G(q)` (the inertia tensor 𝕀) in the frame.
@@ -216,8 +214,10 @@ pub mod ntrailer1 {
         pub fn projections(
             &self,
             q: &[f64; 4],
-        ) -> Result<(SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>), SystemError>
-        {
+        ) -> Result<
+            (SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>),
+            SystemError,
+        > {
             let th0 = q[2];
             let th1 = q[3];
             let d = self.d;
@@ -258,56 +258,16 @@ pub mod ntrailer1 {
             let p_dstar_col4 = metric_matrix * kinv4.fixed_rows::<4>(0);
 
             let p_d = rows([
-                [
-                    p_dstar_col[0],
-                    p_dstar_col[1],
-                    p_dstar_col[2],
-                    p_dstar_col[3],
-                ],
-                [
-                    p_dstar_col2[0],
-                    p_dstar_col2[1],
-                    p_dstar_col2[2],
-                    p_dstar_col2[3],
-                ],
-                [
-                    p_dstar_col3[0],
-                    p_dstar_col3[1],
-                    p_dstar_col3[2],
-                    p_dstar_col3[3],
-                ],
-                [
-                    p_dstar_col4[0],
-                    p_dstar_col4[1],
-                    p_dstar_col4[2],
-                    p_dstar_col4[3],
-                ],
+                [p_dstar_col[0], p_dstar_col[1], p_dstar_col[2], p_dstar_col[3]],
+                [p_dstar_col2[0], p_dstar_col2[1], p_dstar_col2[2], p_dstar_col2[3]],
+                [p_dstar_col3[0], p_dstar_col3[1], p_dstar_col3[2], p_dstar_col3[3]],
+                [p_dstar_col4[0], p_dstar_col4[1], p_dstar_col4[2], p_dstar_col4[3]],
             ]);
             let p_dstar = rows([
-                [
-                    p_dstar_col[0],
-                    p_dstar_col2[0],
-                    p_dstar_col3[0],
-                    p_dstar_col4[0],
-                ],
-                [
-                    p_dstar_col[1],
-                    p_dstar_col2[1],
-                    p_dstar_col3[1],
-                    p_dstar_col4[1],
-                ],
-                [
-                    p_dstar_col[2],
-                    p_dstar_col2[2],
-                    p_dstar_col3[2],
-                    p_dstar_col4[2],
-                ],
-                [
-                    p_dstar_col[3],
-                    p_dstar_col2[3],
-                    p_dstar_col3[3],
-                    p_dstar_col4[3],
-                ],
+                [p_dstar_col[0], p_dstar_col2[0], p_dstar_col3[0], p_dstar_col4[0]],
+                [p_dstar_col[1], p_dstar_col2[1], p_dstar_col3[1], p_dstar_col4[1]],
+                [p_dstar_col[2], p_dstar_col2[2], p_dstar_col3[2], p_dstar_col4[2]],
+                [p_dstar_col[3], p_dstar_col2[3], p_dstar_col3[3], p_dstar_col4[3]],
             ]);
             let p_dstar_perp = rows([
                 [
@@ -400,7 +360,8 @@ pub mod ntrailer1 {
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
             let grad_0 = basis_inv[0]
-                * (s_th0 * (y + s_th1 * c_th1 * inv_d) + c_th0 * (x - s_th1 * s_th1 * inv_d));
+                * (s_th0 * (y + s_th1 * c_th1 * inv_d)
+                    + c_th0 * (x - s_th1 * s_th1 * inv_d));
             let grad_1 = basis_inv[1] * s_th0;
 
             let t_84471c = s_th0 * c_th1 - c_th0 * s_th1;
@@ -556,17 +517,11 @@ pub mod ntrailer1 {
             )?;
             let g_udot_y2 = metric_matrix * udot_y2.fixed_rows::<4>(0);
             let c_uy2 = contraction * kinv_y2.fixed_rows::<4>(0);
-            let c_ginv_y2 = contraction * SVector::from([ginv2_0, ginv2_1, 0.0, ginv2_2]);
+            let c_ginv_y2 = contraction
+                * SVector::from([ginv2_0, ginv2_1, 0.0, ginv2_2]);
             let u_c_ginv_y2 = solve(
                 &kkt_lu,
-                [
-                    c_ginv_y2[0],
-                    c_ginv_y2[1],
-                    c_ginv_y2[2],
-                    c_ginv_y2[3],
-                    0.0,
-                    0.0,
-                ],
+                [c_ginv_y2[0], c_ginv_y2[1], c_ginv_y2[2], c_ginv_y2[3], 0.0, 0.0],
                 "KKT",
             )?;
             let g_u_c_ginv_y2 = metric_matrix * u_c_ginv_y2.fixed_rows::<4>(0);
@@ -591,14 +546,7 @@ pub mod ntrailer1 {
             let c_ginv_y3 = contraction * SVector::from([0.0, 0.0, ginv3_0, 0.0]);
             let u_c_ginv_y3 = solve(
                 &kkt_lu,
-                [
-                    c_ginv_y3[0],
-                    c_ginv_y3[1],
-                    c_ginv_y3[2],
-                    c_ginv_y3[3],
-                    0.0,
-                    0.0,
-                ],
+                [c_ginv_y3[0], c_ginv_y3[1], c_ginv_y3[2], c_ginv_y3[3], 0.0, 0.0],
                 "KKT",
             )?;
             let g_u_c_ginv_y3 = metric_matrix * u_c_ginv_y3.fixed_rows::<4>(0);
@@ -620,17 +568,11 @@ pub mod ntrailer1 {
             )?;
             let g_udot_y4 = metric_matrix * udot_y4.fixed_rows::<4>(0);
             let c_uy4 = contraction * kinv_y4.fixed_rows::<4>(0);
-            let c_ginv_y4 = contraction * SVector::from([ginv4_0, ginv4_1, 0.0, ginv4_2]);
+            let c_ginv_y4 = contraction
+                * SVector::from([ginv4_0, ginv4_1, 0.0, ginv4_2]);
             let u_c_ginv_y4 = solve(
                 &kkt_lu,
-                [
-                    c_ginv_y4[0],
-                    c_ginv_y4[1],
-                    c_ginv_y4[2],
-                    c_ginv_y4[3],
-                    0.0,
-                    0.0,
-                ],
+                [c_ginv_y4[0], c_ginv_y4[1], c_ginv_y4[2], c_ginv_y4[3], 0.0, 0.0],
                 "KKT",
             )?;
             let g_u_c_ginv_y4 = metric_matrix * u_c_ginv_y4.fixed_rows::<4>(0);
@@ -707,20 +649,18 @@ pub mod ntrailer1 {
             let t_aa2e9d = gamma_dth1 + dth1 * t_6154fb * t_7cac14 * inv_d;
             let force_0 = basis_inv[0]
                 * (c_th0
-                    * (gamma_dx + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
+                    * (gamma_dx
+                        + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
                         - (dth0
                             * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3)
                                 - s_th0 * (s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m))
-                            * t_44d8dd
-                            + s_th1 * t_aa2e9d * inv_d))
+                            * t_44d8dd + s_th1 * t_aa2e9d * inv_d))
                     + s_th0
-                        * (gamma_dy
-                            + c_th1 * t_aa2e9d * inv_d
+                        * (gamma_dy + c_th1 * t_aa2e9d * inv_d
                             + m * -(dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1)
                             - dth0
                                 * (c_th0 * (c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m)
-                                    - s_th0 * s_th1 * c_th1 * (m + t_6d10d5))
-                                * t_44d8dd));
+                                    - s_th0 * s_th1 * c_th1 * (m + t_6d10d5)) * t_44d8dd));
             let force_1 = basis_inv[1] * gamma_dth0;
             let t_53ac8b = d * m * s_th1;
             let metric_matrix = rows([
@@ -808,8 +748,10 @@ pub mod ntrailer1 {
             let t_5de85a = force_0 * s_th0 + dth0 * c_th0 * t_44d8dd;
             let t_753e51 = c_th1 * t_5de85a - (s_th1 * t_e509db + dth1 * t_7cac14);
             let paper = SVector::from([
-                -(c_uy[0] + g_udot_y[0] + gamma_dx - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
-                -(c_uy[1] + g_udot_y[1] + gamma_dy - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
+                -(c_uy[0] + g_udot_y[0] + gamma_dx
+                    - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
+                -(c_uy[1] + g_udot_y[1] + gamma_dy
+                    - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
                 -(c_uy[2] + g_udot_y[2] + gamma_dth0
                     - (g_u_c_ginv_y[2] + g_u_gamma[2] + gdot_uy[2])),
                 -(c_uy[3] + g_udot_y[3] + gamma_dth1
@@ -821,13 +763,10 @@ pub mod ntrailer1 {
                 m * (2.0 * t_5de85a - c_th1 * t_753e51)
                     - (gamma_dy - d * m * (dth1 * dth1) * s_th1),
                 force_1 * j - gamma_dth0,
-                t_6154fb * t_753e51 * inv_d + d * m * (s_th1 * t_e509db - c_th1 * t_5de85a)
-                    - gamma_dth1,
+                t_6154fb * t_753e51 * inv_d
+                    + d * m * (s_th1 * t_e509db - c_th1 * t_5de85a) - gamma_dth1,
             ]);
-            finite(
-                "constraint_force",
-                &[paper.as_slice(), multiplier.as_slice()],
-            )?;
+            finite("constraint_force", &[paper.as_slice(), multiplier.as_slice()])?;
             Ok((paper, multiplier))
         }
 
@@ -871,23 +810,26 @@ pub mod ntrailer1 {
             let (s_th0, c_th0) = th0.sin_cos();
             let (s_th1, c_th1) = th1.sin_cos();
             let grad_0 = basis_inv[0]
-                * (s_th0 * (y + s_th1 * c_th1 * inv_d) + c_th0 * (x - s_th1 * s_th1 * inv_d));
+                * (s_th0 * (y + s_th1 * c_th1 * inv_d)
+                    + c_th0 * (x - s_th1 * s_th1 * inv_d));
             let grad_1 = basis_inv[1] * s_th0;
 
             let t_84471c = s_th0 * c_th1 - c_th0 * s_th1;
             let t_6154fb = j + m * (d * d);
             let gamma_2 = SVector::from([
-                -(m * (kd * (2.0 * dx + d * dth1 * s_th1)
-                    + grad_0 * kp * (2.0 * c_th0 + s_th1 * t_84471c)
-                    + ki * (2.0 * z_dx + d * z_dth1 * s_th1))),
-                -(m * (kd * (2.0 * dy - d * dth1 * c_th1)
-                    + ki * (2.0 * z_dy - d * z_dth1 * c_th1)
-                    + grad_0 * kp * (2.0 * s_th0 - c_th1 * t_84471c))),
+                -(m
+                    * (kd * (2.0 * dx + d * dth1 * s_th1)
+                        + grad_0 * kp * (2.0 * c_th0 + s_th1 * t_84471c)
+                        + ki * (2.0 * z_dx + d * z_dth1 * s_th1))),
+                -(m
+                    * (kd * (2.0 * dy - d * dth1 * c_th1)
+                        + ki * (2.0 * z_dy - d * z_dth1 * c_th1)
+                        + grad_0 * kp * (2.0 * s_th0 - c_th1 * t_84471c))),
                 -(j * (kd * dth0 + ki * z_dth0 + grad_1 * kp)),
                 -(ki * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
-                    + grad_0
-                        * kp
-                        * (t_84471c * t_6154fb * inv_d + d * m * (c_th0 * s_th1 - s_th0 * c_th1))
+                    + grad_0 * kp
+                        * (t_84471c * t_6154fb * inv_d
+                            + d * m * (c_th0 * s_th1 - s_th0 * c_th1))
                     + kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
@@ -939,15 +881,13 @@ pub mod ntrailer1 {
                         + c_th1 * t_4c73a2 * inv_d
                         - dth0
                             * (c_th0 * (c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m)
-                                - s_th0 * s_th1 * c_th1 * (m + t_6d10d5))
-                            * t_75582b)
+                                - s_th0 * s_th1 * c_th1 * (m + t_6d10d5)) * t_75582b)
                     + c_th0
                         * (x + m * dth1 * (s_th1 * t_6528ef - d * z_dth1 * c_th1)
                             - (dth0
                                 * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3)
                                     - s_th0 * (s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m))
-                                * t_75582b
-                                + s_th1 * t_4c73a2 * inv_d)));
+                                * t_75582b + s_th1 * t_4c73a2 * inv_d)));
             let zdot_1 = basis_inv[1] * s_th0;
 
             let t_98063b = zdot_0 * c_th0 - dth0 * s_th0 * t_75582b;
@@ -1008,7 +948,8 @@ pub mod ntrailer1 {
             let t_10b0d3 = (t_6154fb * inv_d - d * m) * inv_d;
             let t_9ae479 = c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m;
             let t_9866a8 = s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m;
-            let basis_0 = s_th0 * (c_th0 * s_th1 * c_th1 * (m + t_6d10d5) + s_th0 * t_9ae479)
+            let basis_0 = s_th0
+                * (c_th0 * s_th1 * c_th1 * (m + t_6d10d5) + s_th0 * t_9ae479)
                 + c_th0 * (c_th0 * t_9866a8 + s_th0 * s_th1 * c_th1 * (m - t_10b0d3));
             let basis_1 = j;
             let basis_inv_0 = 1.0 / basis_0;
@@ -1026,27 +967,28 @@ pub mod ntrailer1 {
             let vdot_0 = basis_inv_0
                 * (c_th0
                     * (d_dx
-                        + m * (dth1 * s_th1 * t_7cac14
-                            - (ki * (2.0 * z_dx + t_003982)
-                                + d * (dth1 * dth1) * c_th1
-                                + kd * (2.0 * dx + d * dth1 * s_th1)))
-                        - (dth0 * t_9d4179 * t_44d8dd + kp * x + s_th1 * t_edeef5 * inv_d))
+                        + m
+                            * (dth1 * s_th1 * t_7cac14
+                                - (ki * (2.0 * z_dx + t_003982) + d * (dth1 * dth1) * c_th1
+                                    + kd * (2.0 * dx + d * dth1 * s_th1)))
+                        - (dth0 * t_9d4179 * t_44d8dd + kp * x
+                            + s_th1 * t_edeef5 * inv_d))
                     + s_th0
-                        * (d_dy
-                            + c_th1 * t_edeef5 * inv_d
-                            + m * -(ki * (2.0 * z_dy - t_08888f)
-                                + kd * (2.0 * dy - d * dth1 * c_th1)
-                                + dth1 * c_th1 * t_7cac14
-                                + d * (dth1 * dth1) * s_th1)
+                        * (d_dy + c_th1 * t_edeef5 * inv_d
+                            + m
+                                * -(ki * (2.0 * z_dy - t_08888f)
+                                    + kd * (2.0 * dy - d * dth1 * c_th1)
+                                    + dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1)
                             - (dth0 * t_efbe85 * t_44d8dd + kp * y)));
-            let vdot_1 = basis_inv_1 * (d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0);
+            let vdot_1 = basis_inv_1
+                * (d_dth0 + j * -(ki * z_dth0 + kd * dth0) - kp * s_th0);
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_4c73a2 = dth1 * t_6154fb * t_6528ef * inv_d + s_th1;
             let t_75582b = z_dy * s_th0 + z_dx * c_th0;
             let zdot_0 = basis_inv_0
                 * (s_th0
-                    * (y + m * dth1 * -(c_th1 * t_6528ef + t_003982) + c_th1 * t_4c73a2 * inv_d
-                        - dth0 * t_efbe85 * t_75582b)
+                    * (y + m * dth1 * -(c_th1 * t_6528ef + t_003982)
+                        + c_th1 * t_4c73a2 * inv_d - dth0 * t_efbe85 * t_75582b)
                     + c_th0
                         * (x + m * dth1 * (s_th1 * t_6528ef - t_08888f)
                             - (dth0 * t_9d4179 * t_75582b + s_th1 * t_4c73a2 * inv_d)));
@@ -1091,8 +1033,9 @@ pub mod ntrailer1 {
             let kinetic = 0.5
                 * (dth1 * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * (j + m * (d * d)))
                     + j * (dth0 * dth0)
-                    + m * (dx * (2.0 * dx + d * dth1 * s_th1)
-                        + dy * (2.0 * dy - d * dth1 * c_th1)));
+                    + m
+                        * (dx * (2.0 * dx + d * dth1 * s_th1)
+                            + dy * (2.0 * dy - d * dth1 * c_th1)));
             let potential = 0.0;
             (kinetic, potential)
         }
@@ -1159,28 +1102,26 @@ pub mod ntrailer1 {
             let t_e0116f = d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb;
             let t_c4fb4b = 2.0 * dy - d * dth1 * c_th1;
             let t_4e8aee = 2.0 * dx + d * dth1 * s_th1;
-            let w = 0.5
-                * w_gamma
+            let w = 0.5 * w_gamma
                 * (j * (z_dth0 * z_dth0)
-                    + z_dth1 * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
-                    + m * (z_dx * (2.0 * z_dx + d * z_dth1 * s_th1)
-                        + z_dy * (2.0 * z_dy - d * z_dth1 * c_th1)))
+                    + z_dth1
+                        * (d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb)
+                    + m
+                        * (z_dx * (2.0 * z_dx + d * z_dth1 * s_th1)
+                            + z_dy * (2.0 * z_dy - d * z_dth1 * c_th1)))
                 + w_alpha
-                    * (p_dstar_d_v[1] * dy
-                        + p_dstar_d_v[2] * dth0
-                        + p_dstar_d_v[3] * dth1
-                        + p_dstar_d_v[0] * dx)
+                    * (p_dstar_d_v[1] * dy + p_dstar_d_v[2] * dth0
+                        + p_dstar_d_v[3] * dth1 + p_dstar_d_v[0] * dx)
                 + kp * (2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1))
                 + w_beta
-                    * (z_dth1 * t_e0116f
-                        + m * (z_dy * t_c4fb4b + z_dx * t_4e8aee)
+                    * (z_dth1 * t_e0116f + m * (z_dy * t_c4fb4b + z_dx * t_4e8aee)
                         + j * dth0 * z_dth0)
                 + w_sigma
-                    * (p_dstar_d_v[0] * z_dx
-                        + p_dstar_d_v[2] * z_dth0
-                        + p_dstar_d_v[3] * z_dth1
-                        + p_dstar_d_v[1] * z_dy)
-                + 0.5 * (dth1 * t_e0116f + j * (dth0 * dth0) + m * (dx * t_4e8aee + dy * t_c4fb4b));
+                    * (p_dstar_d_v[0] * z_dx + p_dstar_d_v[2] * z_dth0
+                        + p_dstar_d_v[3] * z_dth1 + p_dstar_d_v[1] * z_dy)
+                + 0.5
+                    * (dth1 * t_e0116f + j * (dth0 * dth0)
+                        + m * (dx * t_4e8aee + dy * t_c4fb4b));
             finite("lyapunov", &[&[w]])?;
             Ok(w)
         }
@@ -1263,7 +1204,8 @@ pub mod ntrailer1 {
             let t_7cac14 = dx * c_th1 + dy * s_th1;
             let t_6528ef = z_dx * c_th1 + z_dy * s_th1;
             let t_b8a2c2 = grad[0] * c_th1 + grad[1] * s_th1;
-            let t_cfcf4e = d * m * (grad[0] * s_th1 - grad[1] * c_th1) + grad[3] * t_6154fb;
+            let t_cfcf4e = d * m * (grad[0] * s_th1 - grad[1] * c_th1)
+                + grad[3] * t_6154fb;
             let t_4e8aee = 2.0 * dx + d * dth1 * s_th1;
             let t_1567cb = grad[3] * d * s_th1 + 2.0 * grad[0];
             let t_9ab50a = 2.0 * z_dy - d * z_dth1 * c_th1;
@@ -1277,62 +1219,56 @@ pub mod ntrailer1 {
                         + d * m
                             * (w_beta * (z_dth1 * t_7cac14 + dth1 * t_6528ef)
                                 + w_sigma * (grad[3] * t_6528ef + z_dth1 * t_b8a2c2)
-                                + 0.5
-                                    * w_gamma
-                                    * z_dth1
+                                + 0.5 * w_gamma * z_dth1
                                     * (2.0 * z_dy * s_th1 + 2.0 * z_dx * c_th1)
                                 + w_alpha * (dth1 * t_b8a2c2 + grad[3] * t_7cac14)
                                 + 0.5 * dth1 * (2.0 * dy * s_th1 + 2.0 * dx * c_th1)))
                 + z_dot[3]
-                    * (w_sigma * t_cfcf4e
-                        + w_beta * t_e0116f
-                        + 0.5
-                            * w_gamma
+                    * (w_sigma * t_cfcf4e + w_beta * t_e0116f
+                        + 0.5 * w_gamma
                             * (d * m * (2.0 * z_dx * s_th1 - 2.0 * z_dy * c_th1)
                                 + 2.0 * z_dth1 * t_6154fb))
-                + j * (v_dot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
-                    + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha)
-                    + z_dot[2] * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0))
+                + j
+                    * (v_dot[2] * (dth0 + w_beta * z_dth0 + grad[2] * w_alpha)
+                        + tangent[2] * (w_sigma * z_dth0 + dth0 * w_alpha)
+                        + z_dot[2]
+                            * (dth0 * w_beta + grad[2] * w_sigma + w_gamma * z_dth0))
                 + v_dot[3]
                     * (0.5
-                        * (d * m * (2.0 * dx * s_th1 - 2.0 * dy * c_th1) + 2.0 * dth1 * t_6154fb)
-                        + w_beta * t_06a694
+                        * (d * m * (2.0 * dx * s_th1 - 2.0 * dy * c_th1)
+                            + 2.0 * dth1 * t_6154fb) + w_beta * t_06a694
                         + w_alpha * t_cfcf4e)
-                + m * (z_dot[0]
-                    * (0.5 * w_gamma * (4.0 * z_dx + 2.0 * d * z_dth1 * s_th1)
-                        + w_beta * t_4e8aee
-                        + w_sigma * t_1567cb)
-                    + tangent[1] * (w_sigma * t_9ab50a + w_alpha * t_c4fb4b)
-                    + v_dot[1]
-                        * (0.5 * (4.0 * dy - 2.0 * d * dth1 * c_th1)
-                            + w_alpha * t_43a214
-                            + w_beta * t_9ab50a)
-                    + tangent[0] * (w_alpha * t_4e8aee + w_sigma * t_b72c7f)
-                    + v_dot[0]
-                        * (w_alpha * t_1567cb
-                            + w_beta * t_b72c7f
-                            + 0.5 * (4.0 * dx + 2.0 * d * dth1 * s_th1))
-                    + z_dot[1]
-                        * (0.5 * w_gamma * (4.0 * z_dy - 2.0 * d * z_dth1 * c_th1)
-                            + w_sigma * t_43a214
-                            + w_beta * t_c4fb4b));
+                + m
+                    * (z_dot[0]
+                        * (0.5 * w_gamma * (4.0 * z_dx + 2.0 * d * z_dth1 * s_th1)
+                            + w_beta * t_4e8aee + w_sigma * t_1567cb)
+                        + tangent[1] * (w_sigma * t_9ab50a + w_alpha * t_c4fb4b)
+                        + v_dot[1]
+                            * (0.5 * (4.0 * dy - 2.0 * d * dth1 * c_th1)
+                                + w_alpha * t_43a214 + w_beta * t_9ab50a)
+                        + tangent[0] * (w_alpha * t_4e8aee + w_sigma * t_b72c7f)
+                        + v_dot[0]
+                            * (w_alpha * t_1567cb + w_beta * t_b72c7f
+                                + 0.5 * (4.0 * dx + 2.0 * d * dth1 * s_th1))
+                        + z_dot[1]
+                            * (0.5 * w_gamma * (4.0 * z_dy - 2.0 * d * z_dth1 * c_th1)
+                                + w_sigma * t_43a214 + w_beta * t_c4fb4b));
             let w = w_sigma
-                * (z_dth1 * t_cfcf4e
-                    + grad[2] * j * z_dth0
+                * (z_dth1 * t_cfcf4e + grad[2] * j * z_dth0
                     + m * (z_dy * t_43a214 + z_dx * t_1567cb))
-                + 0.5
-                    * w_gamma
-                    * (j * (z_dth0 * z_dth0)
-                        + z_dth1 * t_06a694
+                + 0.5 * w_gamma
+                    * (j * (z_dth0 * z_dth0) + z_dth1 * t_06a694
                         + m * (z_dx * t_b72c7f + z_dy * t_9ab50a))
                 + kp * (2.0 + 0.5 * (x * x + y * y) - (c_th0 + c_th1))
                 + w_beta
-                    * (z_dth1 * t_e0116f
-                        + m * (z_dy * t_c4fb4b + z_dx * t_4e8aee)
+                    * (z_dth1 * t_e0116f + m * (z_dy * t_c4fb4b + z_dx * t_4e8aee)
                         + j * dth0 * z_dth0)
                 + w_alpha
-                    * (m * (dx * t_1567cb + dy * t_43a214) + grad[2] * j * dth0 + dth1 * t_cfcf4e)
-                + 0.5 * (dth1 * t_e0116f + j * (dth0 * dth0) + m * (dx * t_4e8aee + dy * t_c4fb4b));
+                    * (m * (dx * t_1567cb + dy * t_43a214) + grad[2] * j * dth0
+                        + dth1 * t_cfcf4e)
+                + 0.5
+                    * (dth1 * t_e0116f + j * (dth0 * dth0)
+                        + m * (dx * t_4e8aee + dy * t_c4fb4b));
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
             Ok((w_dot, w))
         }
@@ -1351,8 +1287,10 @@ pub mod ntrailer1 {
             q: &[f64; 4],
             v: &[f64; 4],
             z: &[f64; 4],
-        ) -> Result<(f64, f64, SVector<f64, 4>, SVector<f64, 2>, SVector<f64, 2>), SystemError>
-        {
+        ) -> Result<
+            (f64, f64, SVector<f64, 4>, SVector<f64, 2>, SVector<f64, 2>),
+            SystemError,
+        > {
             let x = q[0];
             let y = q[1];
             let th0 = q[2];
@@ -1378,9 +1316,15 @@ pub mod ntrailer1 {
             let kinetic = 0.5
                 * (dth1 * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * (j + m * (d * d)))
                     + j * (dth0 * dth0)
-                    + m * (dx * (2.0 * dx + d * dth1 * s_th1)
-                        + dy * (2.0 * dy - d * dth1 * c_th1)));
-            let gamma_3 = SVector::from([gamma_2[0], gamma_2[1], gamma_2[2], gamma_2[3]]);
+                    + m
+                        * (dx * (2.0 * dx + d * dth1 * s_th1)
+                            + dy * (2.0 * dy - d * dth1 * c_th1)));
+            let gamma_3 = SVector::from([
+                gamma_2[0],
+                gamma_2[1],
+                gamma_2[2],
+                gamma_2[3],
+            ]);
             let av = SVector::from([
                 dx * s_th0 - dy * c_th0,
                 dx * s_th1 + d * dth1 * t_a03f8a - dy * c_th1,
@@ -1391,13 +1335,7 @@ pub mod ntrailer1 {
             ]);
             finite(
                 "observe",
-                &[
-                    &[v_2],
-                    &[kinetic],
-                    gamma_3.as_slice(),
-                    av.as_slice(),
-                    az.as_slice(),
-                ],
+                &[&[v_2], &[kinetic], gamma_3.as_slice(), av.as_slice(), az.as_slice()],
             )?;
             Ok((v_2, kinetic, gamma_3, av, az))
         }
@@ -1448,23 +1386,18 @@ pub mod ntrailer1 {
             let t_44d8dd = dy * s_th0 + dx * c_th0;
             let vdot_0 = basis_inv[0]
                 * (s_th0
-                    * (d_dy
-                        + gamma_dy
-                        + c_th1 * t_bd1ff8 * inv_d
+                    * (d_dy + gamma_dy + c_th1 * t_bd1ff8 * inv_d
                         + m * -(dth1 * c_th1 * t_7cac14 + d * (dth1 * dth1) * s_th1)
                         - dth0
                             * (c_th0 * (c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m)
-                                - s_th0 * s_th1 * c_th1 * (m + t_6d10d5))
-                            * t_44d8dd)
+                                - s_th0 * s_th1 * c_th1 * (m + t_6d10d5)) * t_44d8dd)
                     + c_th0
-                        * (d_dx
-                            + gamma_dx
+                        * (d_dx + gamma_dx
                             + m * (dth1 * s_th1 * t_7cac14 - d * (dth1 * dth1) * c_th1)
                             - (dth0
                                 * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3)
                                     - s_th0 * (s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m))
-                                * t_44d8dd
-                                + s_th1 * t_bd1ff8 * inv_d)));
+                                * t_44d8dd + s_th1 * t_bd1ff8 * inv_d)));
             let vdot_1 = basis_inv[1] * (d_dth0 + gamma_dth0);
 
             let t_942bc5 = vdot_0 * c_th0 - dth0 * s_th0 * t_44d8dd;
@@ -1523,8 +1456,11 @@ pub mod ntrailer1 {
             let t_6154fb = j + m * (d * d);
             let t_06a694 = d * m * (z_dx * s_th1 - z_dy * c_th1) + z_dth1 * t_6154fb;
             let z_projected_0 = basis_inv[0]
-                * (c_th0 * (m * (2.0 * z_dx + d * z_dth1 * s_th1) - s_th1 * t_06a694 * inv_d)
-                    + s_th0 * (m * (2.0 * z_dy - d * z_dth1 * c_th1) + c_th1 * t_06a694 * inv_d));
+                * (c_th0
+                    * (m * (2.0 * z_dx + d * z_dth1 * s_th1) - s_th1 * t_06a694 * inv_d)
+                    + s_th0
+                        * (m * (2.0 * z_dy - d * z_dth1 * c_th1)
+                            + c_th1 * t_06a694 * inv_d));
             let z_projected_1 = basis_inv[1] * j * z_dth0;
             let z_p_0 = z_projected_0 * c_th0;
             let z_p_1 = z_projected_0 * s_th0;
@@ -1532,7 +1468,8 @@ pub mod ntrailer1 {
             let t_84471c = s_th0 * c_th1 - c_th0 * s_th1;
             let z_p_3 = z_projected_0 * t_84471c * inv_d;
             let grad_0 = basis_inv[0]
-                * (s_th0 * (y + s_th1 * c_th1 * inv_d) + c_th0 * (x - s_th1 * s_th1 * inv_d));
+                * (s_th0 * (y + s_th1 * c_th1 * inv_d)
+                    + c_th0 * (x - s_th1 * s_th1 * inv_d));
             let grad_1 = basis_inv[1] * s_th0;
             let t_19f6b8 = z_p_0 * c_th1 + z_p_1 * s_th1;
             let t_2fe808 = dth1 * t_6154fb * t_19f6b8 * inv_d + s_th1;
@@ -1543,15 +1480,14 @@ pub mod ntrailer1 {
             let t_93ee00 = z_p_3 * d * c_th1;
             let zdot_0 = basis_inv[0]
                 * (s_th0
-                    * (y + c_th1 * t_2fe808 * inv_d + m * dth1 * -(t_86e75d + c_th1 * t_19f6b8)
+                    * (y + c_th1 * t_2fe808 * inv_d
+                        + m * dth1 * -(t_86e75d + c_th1 * t_19f6b8)
                         - dth0
                             * (c_th0 * (c_th1 * c_th1 * (t_10b0d3 - m) + 2.0 * m)
-                                - s_th0 * s_th1 * c_th1 * (m + t_6d10d5))
-                            * t_82095b)
+                                - s_th0 * s_th1 * c_th1 * (m + t_6d10d5)) * t_82095b)
                     + c_th0
                         * (x + m * dth1 * (s_th1 * t_19f6b8 - t_93ee00)
-                            - (dth0
-                                * t_82095b
+                            - (dth0 * t_82095b
                                 * (c_th0 * s_th1 * c_th1 * (m - t_10b0d3)
                                     - s_th0 * (s_th1 * s_th1 * -(t_6d10d5 + m) + 2.0 * m))
                                 + s_th1 * t_2fe808 * inv_d)));
@@ -1560,24 +1496,27 @@ pub mod ntrailer1 {
             let t_2fec57 = zdot_0 * c_th0 - dth0 * s_th0 * t_82095b;
             let t_4533c4 = zdot_0 * s_th0 + dth0 * c_th0 * t_82095b;
             let gamma_2 = SVector::from([
-                -(m * (kd * (2.0 * dx + d * dth1 * s_th1)
-                    + ki * (2.0 * z_p_0 + t_86e75d)
-                    + grad_0 * kp * (2.0 * c_th0 + s_th1 * t_84471c))),
-                -(m * (kd * (2.0 * dy - d * dth1 * c_th1)
-                    + grad_0 * kp * (2.0 * s_th0 - c_th1 * t_84471c)
-                    + ki * (2.0 * z_p_1 - t_93ee00))),
+                -(m
+                    * (kd * (2.0 * dx + d * dth1 * s_th1) + ki * (2.0 * z_p_0 + t_86e75d)
+                        + grad_0 * kp * (2.0 * c_th0 + s_th1 * t_84471c))),
+                -(m
+                    * (kd * (2.0 * dy - d * dth1 * c_th1)
+                        + grad_0 * kp * (2.0 * s_th0 - c_th1 * t_84471c)
+                        + ki * (2.0 * z_p_1 - t_93ee00))),
                 -(j * (kd * dth0 + grad_1 * kp + z_p_2 * ki)),
                 -(ki * (d * m * (z_p_0 * s_th1 - z_p_1 * c_th1) + z_p_3 * t_6154fb)
-                    + grad_0
-                        * kp
-                        * (t_84471c * t_6154fb * inv_d + d * m * (c_th0 * s_th1 - s_th0 * c_th1))
+                    + grad_0 * kp
+                        * (t_84471c * t_6154fb * inv_d
+                            + d * m * (c_th0 * s_th1 - s_th0 * c_th1))
                     + kd * (d * m * (dx * s_th1 - dy * c_th1) + dth1 * t_6154fb)),
             ]);
             let z_next = SVector::from([
                 z_p_0 + period * t_2fec57,
                 z_p_1 + period * t_4533c4,
                 z_p_2 + zdot_1 * period,
-                z_p_3 + period * (c_th1 * t_4533c4 - (s_th1 * t_2fec57 + dth1 * t_19f6b8)) * inv_d,
+                z_p_3
+                    + period * (c_th1 * t_4533c4 - (s_th1 * t_2fec57 + dth1 * t_19f6b8))
+                        * inv_d,
             ]);
             finite("controller_step", &[gamma_2.as_slice(), z_next.as_slice()])?;
             Ok((gamma_2, z_next))
@@ -1595,10 +1534,7 @@ pub mod ntrailer1 {
         }
 
         fn params(&self) -> Vec<(String, f64)> {
-            params(
-                &Self::PARAMS,
-                [self.d, self.m, self.j, self.kp, self.kd, self.ki],
-            )
+            params(&Self::PARAMS, [self.d, self.m, self.j, self.kp, self.kd, self.ki])
         }
 
         fn set_param(&mut self, name: &str, value: f64) -> Result<(), SystemError> {
@@ -1640,16 +1576,19 @@ pub mod ntrailer1 {
             Ok(())
         }
 
-        fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
-            let (morse, kinetic, gamma, av, az) =
-                Self::observe(self, fixed(q)?, fixed(v)?, fixed(z)?)?;
-            observation(
-                morse,
-                kinetic,
-                gamma.as_slice(),
-                av.as_slice(),
-                az.as_slice(),
-            )
+        fn observe(
+            &self,
+            q: &[f64],
+            v: &[f64],
+            z: &[f64],
+        ) -> Result<Observation, SystemError> {
+            let (morse, kinetic, gamma, av, az) = Self::observe(
+                self,
+                fixed(q)?,
+                fixed(v)?,
+                fixed(z)?,
+            )?;
+            observation(morse, kinetic, gamma.as_slice(), av.as_slice(), az.as_slice())
         }
 
         fn lyapunov(
@@ -1688,8 +1627,13 @@ pub mod ntrailer1 {
             _u: &mut [f64],
             z_next: &mut [f64],
         ) -> Result<(), SystemError> {
-            let (gamma_, z_next_) =
-                Self::controller_step(self, fixed(q)?, fixed(v)?, fixed(z)?, h)?;
+            let (gamma_, z_next_) = Self::controller_step(
+                self,
+                fixed(q)?,
+                fixed(v)?,
+                fixed(z)?,
+                h,
+            )?;
             gamma.copy_from_slice(gamma_.as_slice());
             z_next.copy_from_slice(z_next_.as_slice());
             Ok(())
@@ -1740,4 +1684,5 @@ pub mod ntrailer1 {
     }
 }
 
+#[rustfmt::skip]
 pub use ntrailer1::Ntrailer1;

@@ -2,14 +2,15 @@
 
 /// The `SphericalRobot` system of `specs/spherical_robot.nhpid`.
 #[allow(clippy::approx_constant)]
+#[rustfmt::skip]
 pub mod spherical_robot {
     use ::nhpid::runtime::generated::{
         finite, fixed, lu, observation, params, rows, set_param, solve,
     };
     use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::{
-        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem, System,
-        SystemError,
+        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem,
+        System, SystemError,
     };
     use std::sync::LazyLock;
 
@@ -70,7 +71,17 @@ pub mod spherical_robot {
         pub const CONFIG_LEN: usize = 11;
 
         /// Parameter names as `System::set_param` knows them: the spec's, then the gains.
-        pub const PARAMS: [&'static str; 9] = ["J0", "J1", "J2", "m", "r", "kx", "kp", "kd", "ki"];
+        pub const PARAMS: [&'static str; 9] = [
+            "J0",
+            "J1",
+            "J2",
+            "m",
+            "r",
+            "kx",
+            "kp",
+            "kd",
+            "ki",
+        ];
 
         /// The spec's `initial` state: configuration, frame velocities, and `z = 0`.
         pub fn initial_state() -> ::nhpid::runtime::State {
@@ -213,7 +224,11 @@ pub mod spherical_robot {
         /// Returns `XvA` (2×5).
         ///
         /// Cost: 9 add, 18 mul (27).
-        pub fn constraint_rate(&self, q: &[f64; 11], v: &[f64; 5]) -> SMatrix<f64, 2, 5> {
+        pub fn constraint_rate(
+            &self,
+            q: &[f64; 11],
+            v: &[f64; 5],
+        ) -> SMatrix<f64, 2, 5> {
             let q00 = q[0];
             let q01 = q[1];
             let q02 = q[2];
@@ -268,8 +283,10 @@ pub mod spherical_robot {
         pub fn projections(
             &self,
             q: &[f64; 11],
-        ) -> Result<(SMatrix<f64, 5, 5>, SMatrix<f64, 5, 5>, SMatrix<f64, 5, 5>), SystemError>
-        {
+        ) -> Result<
+            (SMatrix<f64, 5, 5>, SMatrix<f64, 5, 5>, SMatrix<f64, 5, 5>),
+            SystemError,
+        > {
             let q00 = q[0];
             let q01 = q[1];
             let q02 = q[2];
@@ -477,8 +494,15 @@ pub mod spherical_robot {
             let rkkt_inv_7 = (rkkt_1 * rkkt_6 - rkkt_0 * rkkt_7) / t_d86a20;
             let rkkt_inv_8 = (rkkt_0 * rkkt_4 - rkkt_1 * rkkt_3) / t_d86a20;
             SVector::from([
-                rkkt_inv_0, rkkt_inv_1, rkkt_inv_2, rkkt_inv_3, rkkt_inv_4, rkkt_inv_5, rkkt_inv_6,
-                rkkt_inv_7, rkkt_inv_8,
+                rkkt_inv_0,
+                rkkt_inv_1,
+                rkkt_inv_2,
+                rkkt_inv_3,
+                rkkt_inv_4,
+                rkkt_inv_5,
+                rkkt_inv_6,
+                rkkt_inv_7,
+                rkkt_inv_8,
             ])
         }
 
@@ -515,16 +539,25 @@ pub mod spherical_robot {
             let t_4c03b5 = q10 * x - q00 * y;
             let t_44a0fb = q11 * x - q01 * y;
             let t_e5b2ae = q12 * x - q02 * y;
-            let grad_0 =
-                kx * r * (rkkt_inv[0] * t_4c03b5 + rkkt_inv[1] * t_44a0fb + rkkt_inv[2] * t_e5b2ae);
-            let grad_1 =
-                kx * r * (rkkt_inv[3] * t_4c03b5 + rkkt_inv[5] * t_e5b2ae + rkkt_inv[4] * t_44a0fb);
-            let grad_2 =
-                kx * r * (rkkt_inv[7] * t_44a0fb + rkkt_inv[8] * t_e5b2ae + rkkt_inv[6] * t_4c03b5);
+            let grad_0 = kx * r
+                * (rkkt_inv[0] * t_4c03b5 + rkkt_inv[1] * t_44a0fb
+                    + rkkt_inv[2] * t_e5b2ae);
+            let grad_1 = kx * r
+                * (rkkt_inv[3] * t_4c03b5 + rkkt_inv[5] * t_e5b2ae
+                    + rkkt_inv[4] * t_44a0fb);
+            let grad_2 = kx * r
+                * (rkkt_inv[7] * t_44a0fb + rkkt_inv[8] * t_e5b2ae
+                    + rkkt_inv[6] * t_4c03b5);
 
             let t_0828d4 = q11 * grad_1 + q12 * grad_2 + q10 * grad_0;
             let t_98289e = -(q01 * grad_1 + q02 * grad_2 + q00 * grad_0);
-            let p_d_grad_v = SVector::from([grad_0, grad_1, grad_2, r * t_0828d4, r * t_98289e]);
+            let p_d_grad_v = SVector::from([
+                grad_0,
+                grad_1,
+                grad_2,
+                r * t_0828d4,
+                r * t_98289e,
+            ]);
             let p_dstar_d_v = SVector::from([
                 grad_0 * j0,
                 grad_1 * j1,
@@ -614,27 +647,9 @@ pub mod spherical_robot {
                 ],
             ]);
             let contraction = rows([
-                [
-                    0.0,
-                    0.5 * w2 * (j0 + j1 - j2),
-                    0.5 * w1 * (j1 - (j0 + j2)),
-                    0.0,
-                    0.0,
-                ],
-                [
-                    0.5 * w2 * (j2 - (j1 + j0)),
-                    0.0,
-                    0.5 * w0 * (j1 + j2 - j0),
-                    0.0,
-                    0.0,
-                ],
-                [
-                    0.5 * w1 * (j0 + j2 - j1),
-                    0.5 * w0 * (j0 - (j1 + j2)),
-                    0.0,
-                    0.0,
-                    0.0,
-                ],
+                [0.0, 0.5 * w2 * (j0 + j1 - j2), 0.5 * w1 * (j1 - (j0 + j2)), 0.0, 0.0],
+                [0.5 * w2 * (j2 - (j1 + j0)), 0.0, 0.5 * w0 * (j1 + j2 - j0), 0.0, 0.0],
+                [0.5 * w1 * (j0 + j2 - j1), 0.5 * w0 * (j0 - (j1 + j2)), 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0],
             ]);
@@ -913,19 +928,25 @@ pub mod spherical_robot {
             let t_9517ba = q12 * w0 - q10 * w2;
             let t_7ac695 = -(w2 * t_3212e7 + w0 * t_ac2b43 + w1 * t_9517ba);
             let t_da68b8 = gamma_w1
-                + r * (q11 * (gamma_dx + m * r * t_7ac695) - q01 * (gamma_dy + m * r * t_ef10b8))
-                - t_93e43a;
+                + r
+                    * (q11 * (gamma_dx + m * r * t_7ac695)
+                        - q01 * (gamma_dy + m * r * t_ef10b8)) - t_93e43a;
             let t_5202f8 = 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1);
             let t_121ec0 = gamma_w0
-                + r * (q10 * (gamma_dx + m * r * t_7ac695) - q00 * (gamma_dy + m * r * t_ef10b8))
-                - t_5202f8;
+                + r
+                    * (q10 * (gamma_dx + m * r * t_7ac695)
+                        - q00 * (gamma_dy + m * r * t_ef10b8)) - t_5202f8;
             let t_827457 = 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0);
             let t_65791a = gamma_w2
-                + r * (q12 * (gamma_dx + m * r * t_7ac695) - q02 * (gamma_dy + m * r * t_ef10b8))
-                - t_827457;
-            let force_0 = rkkt_inv[1] * t_da68b8 + rkkt_inv[0] * t_121ec0 + rkkt_inv[2] * t_65791a;
-            let force_1 = rkkt_inv[3] * t_121ec0 + rkkt_inv[4] * t_da68b8 + rkkt_inv[5] * t_65791a;
-            let force_2 = rkkt_inv[8] * t_65791a + rkkt_inv[6] * t_121ec0 + rkkt_inv[7] * t_da68b8;
+                + r
+                    * (q12 * (gamma_dx + m * r * t_7ac695)
+                        - q02 * (gamma_dy + m * r * t_ef10b8)) - t_827457;
+            let force_0 = rkkt_inv[1] * t_da68b8 + rkkt_inv[0] * t_121ec0
+                + rkkt_inv[2] * t_65791a;
+            let force_1 = rkkt_inv[3] * t_121ec0 + rkkt_inv[4] * t_da68b8
+                + rkkt_inv[5] * t_65791a;
+            let force_2 = rkkt_inv[8] * t_65791a + rkkt_inv[6] * t_121ec0
+                + rkkt_inv[7] * t_da68b8;
             let metric_matrix = rows([
                 [j0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, j1, 0.0, 0.0, 0.0],
@@ -945,27 +966,9 @@ pub mod spherical_robot {
                 [r * t_5bf46d, r * t_3aaf39, r * t_93cf2f, 0.0, 0.0],
             ]);
             let contraction = rows([
-                [
-                    0.0,
-                    0.5 * w2 * (j0 + j1 - j2),
-                    0.5 * w1 * (j1 - (j0 + j2)),
-                    0.0,
-                    0.0,
-                ],
-                [
-                    0.5 * w2 * (j2 - (j1 + j0)),
-                    0.0,
-                    0.5 * w0 * (j1 + j2 - j0),
-                    0.0,
-                    0.0,
-                ],
-                [
-                    0.5 * w1 * (j0 + j2 - j1),
-                    0.5 * w0 * (j0 - (j1 + j2)),
-                    0.0,
-                    0.0,
-                    0.0,
-                ],
+                [0.0, 0.5 * w2 * (j0 + j1 - j2), 0.5 * w1 * (j1 - (j0 + j2)), 0.0, 0.0],
+                [0.5 * w2 * (j2 - (j1 + j0)), 0.0, 0.5 * w0 * (j1 + j2 - j0), 0.0, 0.0],
+                [0.5 * w1 * (j0 + j2 - j1), 0.5 * w0 * (j0 - (j1 + j2)), 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0],
             ]);
@@ -1029,23 +1032,27 @@ pub mod spherical_robot {
             let g_u_c_ginv_y = metric_matrix * u_c_ginv_y.fixed_rows::<5>(0);
 
             let paper = SVector::from([
-                -(c_uy[0] + g_udot_y[0] + gamma_w0 - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
-                -(c_uy[1] + g_udot_y[1] + gamma_w1 - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
-                -(c_uy[2] + g_udot_y[2] + gamma_w2 - (g_u_c_ginv_y[2] + g_u_gamma[2] + gdot_uy[2])),
-                -(c_uy[3] + g_udot_y[3] + gamma_dx - (gdot_uy[3] + g_u_gamma[3] + g_u_c_ginv_y[3])),
-                -(c_uy[4] + g_udot_y[4] + gamma_dy - (g_u_c_ginv_y[4] + gdot_uy[4] + g_u_gamma[4])),
+                -(c_uy[0] + g_udot_y[0] + gamma_w0
+                    - (g_u_gamma[0] + gdot_uy[0] + g_u_c_ginv_y[0])),
+                -(c_uy[1] + g_udot_y[1] + gamma_w1
+                    - (gdot_uy[1] + g_u_gamma[1] + g_u_c_ginv_y[1])),
+                -(c_uy[2] + g_udot_y[2] + gamma_w2
+                    - (g_u_c_ginv_y[2] + g_u_gamma[2] + gdot_uy[2])),
+                -(c_uy[3] + g_udot_y[3] + gamma_dx
+                    - (gdot_uy[3] + g_u_gamma[3] + g_u_c_ginv_y[3])),
+                -(c_uy[4] + g_udot_y[4] + gamma_dy
+                    - (g_u_c_ginv_y[4] + gdot_uy[4] + g_u_gamma[4])),
             ]);
             let multiplier = SVector::from([
                 force_0 * j0 - (gamma_w0 - t_5202f8),
                 force_1 * j1 - (gamma_w1 - t_93e43a),
                 force_2 * j2 - (gamma_w2 - t_827457),
-                m * r * (q11 * force_1 + q10 * force_0 + q12 * force_2 - t_7ac695) - gamma_dx,
-                m * r * -(t_ef10b8 + q02 * force_2 + q01 * force_1 + q00 * force_0) - gamma_dy,
+                m * r * (q11 * force_1 + q10 * force_0 + q12 * force_2 - t_7ac695)
+                    - gamma_dx,
+                m * r * -(t_ef10b8 + q02 * force_2 + q01 * force_1 + q00 * force_0)
+                    - gamma_dy,
             ]);
-            finite(
-                "constraint_force",
-                &[paper.as_slice(), multiplier.as_slice()],
-            )?;
+            finite("constraint_force", &[paper.as_slice(), multiplier.as_slice()])?;
             Ok((paper, multiplier))
         }
 
@@ -1097,23 +1104,26 @@ pub mod spherical_robot {
             let t_e5b2ae = q12 * x - q02 * y;
             let t_44a0fb = q11 * x - q01 * y;
             let t_4c03b5 = q10 * x - q00 * y;
-            let grad_0 =
-                kx * r * (rkkt_inv[2] * t_e5b2ae + rkkt_inv[1] * t_44a0fb + rkkt_inv[0] * t_4c03b5);
-            let grad_1 =
-                kx * r * (rkkt_inv[4] * t_44a0fb + rkkt_inv[5] * t_e5b2ae + rkkt_inv[3] * t_4c03b5);
-            let grad_2 =
-                kx * r * (rkkt_inv[7] * t_44a0fb + rkkt_inv[8] * t_e5b2ae + rkkt_inv[6] * t_4c03b5);
+            let grad_0 = kx * r
+                * (rkkt_inv[2] * t_e5b2ae + rkkt_inv[1] * t_44a0fb
+                    + rkkt_inv[0] * t_4c03b5);
+            let grad_1 = kx * r
+                * (rkkt_inv[4] * t_44a0fb + rkkt_inv[5] * t_e5b2ae
+                    + rkkt_inv[3] * t_4c03b5);
+            let grad_2 = kx * r
+                * (rkkt_inv[7] * t_44a0fb + rkkt_inv[8] * t_e5b2ae
+                    + rkkt_inv[6] * t_4c03b5);
 
             let gamma_2 = SVector::from([
                 -(j0 * (grad_0 * kp + ki * z_w0 + kd * w0)),
                 -(j1 * (ki * z_w1 + kd * w1 + grad_1 * kp)),
                 -(j2 * (grad_2 * kp + kd * w2 + ki * z_w2)),
-                -(m * (kp * r * (q12 * grad_2 + q11 * grad_1 + q10 * grad_0)
-                    + ki * z_dx
-                    + kd * dx)),
-                -(m * (kd * dy
-                    + kp * r * -(q01 * grad_1 + q00 * grad_0 + q02 * grad_2)
-                    + ki * z_dy)),
+                -(m
+                    * (kp * r * (q12 * grad_2 + q11 * grad_1 + q10 * grad_0) + ki * z_dx
+                        + kd * dx)),
+                -(m
+                    * (kd * dy + kp * r * -(q01 * grad_1 + q00 * grad_0 + q02 * grad_2)
+                        + ki * z_dy)),
             ]);
             finite("pid", &[gamma_2.as_slice()])?;
             Ok(gamma_2)
@@ -1157,30 +1167,29 @@ pub mod spherical_robot {
 
             // The factorisation of the projections: the `projection_factor` block.
             let rkkt_inv = self.projection_factor(q);
-            let t_1a62d6 = -(z_w1 * (q12 * w0 - q10 * w2)
-                + z_w0 * (q11 * w2 - q12 * w1)
+            let t_1a62d6 = -(z_w1 * (q12 * w0 - q10 * w2) + z_w0 * (q11 * w2 - q12 * w1)
                 + z_w2 * (q10 * w1 - q11 * w0));
             let t_df86a2 = m * r * t_1a62d6 + kx * x;
-            let t_14d191 = z_w1 * (q02 * w0 - q00 * w2)
-                + z_w2 * (q00 * w1 - q01 * w0)
+            let t_14d191 = z_w1 * (q02 * w0 - q00 * w2) + z_w2 * (q00 * w1 - q01 * w0)
                 + z_w0 * (q01 * w2 - q02 * w1);
             let t_6f3775 = m * r * t_14d191 + kx * y;
             let t_fbc11c = r * (q12 * t_df86a2 - q02 * t_6f3775)
                 - 0.5
-                    * (j0 * -(w1 * z_w0 + w0 * z_w1)
-                        + j1 * (w0 * z_w1 + w1 * z_w0)
+                    * (j0 * -(w1 * z_w0 + w0 * z_w1) + j1 * (w0 * z_w1 + w1 * z_w0)
                         + j2 * (w0 * z_w1 - w1 * z_w0));
             let t_738446 = w2 * z_w0 + w0 * z_w2;
             let t_95741a = r * (q11 * t_df86a2 - q01 * t_6f3775)
                 - 0.5 * (j0 * t_738446 + j1 * (w2 * z_w0 - w0 * z_w2) + j2 * -t_738446);
             let t_03e678 = r * (q10 * t_df86a2 - q00 * t_6f3775)
                 - 0.5
-                    * (j0 * (w1 * z_w2 - w2 * z_w1)
-                        + j1 * -(w2 * z_w1 + w1 * z_w2)
+                    * (j0 * (w1 * z_w2 - w2 * z_w1) + j1 * -(w2 * z_w1 + w1 * z_w2)
                         + j2 * (w1 * z_w2 + w2 * z_w1));
-            let zdot_0 = rkkt_inv[2] * t_fbc11c + rkkt_inv[1] * t_95741a + rkkt_inv[0] * t_03e678;
-            let zdot_1 = rkkt_inv[3] * t_03e678 + rkkt_inv[4] * t_95741a + rkkt_inv[5] * t_fbc11c;
-            let zdot_2 = rkkt_inv[7] * t_95741a + rkkt_inv[8] * t_fbc11c + rkkt_inv[6] * t_03e678;
+            let zdot_0 = rkkt_inv[2] * t_fbc11c + rkkt_inv[1] * t_95741a
+                + rkkt_inv[0] * t_03e678;
+            let zdot_1 = rkkt_inv[3] * t_03e678 + rkkt_inv[4] * t_95741a
+                + rkkt_inv[5] * t_fbc11c;
+            let zdot_2 = rkkt_inv[7] * t_95741a + rkkt_inv[8] * t_fbc11c
+                + rkkt_inv[6] * t_03e678;
 
             let z_dot = SVector::from([
                 zdot_0,
@@ -1270,44 +1279,49 @@ pub mod spherical_robot {
             let t_ac2b43 = q11 * w2 - q12 * w1;
             let t_9517ba = q12 * w0 - q10 * w2;
             let t_7ac695 = -(w2 * t_3212e7 + w0 * t_ac2b43 + w1 * t_9517ba);
-            let t_e67b93 = d_dx + m * (r * t_7ac695 - (kd * dx + ki * z_dx)) - kp * kx * x;
+            let t_e67b93 = d_dx + m * (r * t_7ac695 - (kd * dx + ki * z_dx))
+                - kp * kx * x;
             let t_5bf46d = q01 * w2 - q02 * w1;
             let t_3aaf39 = q02 * w0 - q00 * w2;
             let t_93cf2f = q00 * w1 - q01 * w0;
             let t_ef10b8 = w0 * t_5bf46d + w1 * t_3aaf39 + w2 * t_93cf2f;
-            let t_227368 = d_dy + m * (r * t_ef10b8 - (ki * z_dy + kd * dy)) - kp * kx * y;
-            let t_cbbdd2 =
-                d_w2 + j2 * -(ki * z_w2 + kd * w2) + r * (q12 * t_e67b93 - q02 * t_227368)
-                    - 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0);
-            let t_f47e20 =
-                d_w1 + j1 * -(ki * z_w1 + kd * w1) + r * (q11 * t_e67b93 - q01 * t_227368)
-                    - 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2);
-            let t_988aae =
-                d_w0 + r * (q10 * t_e67b93 - q00 * t_227368) + j0 * -(ki * z_w0 + kd * w0)
-                    - 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1);
-            let vdot_0 = rkkt_inv_2 * t_cbbdd2 + rkkt_inv_1 * t_f47e20 + rkkt_inv_0 * t_988aae;
-            let vdot_1 = rkkt_inv_4 * t_f47e20 + rkkt_inv_3 * t_988aae + rkkt_inv_5 * t_cbbdd2;
-            let vdot_2 = rkkt_inv_7 * t_f47e20 + rkkt_inv_6 * t_988aae + rkkt_inv_8 * t_cbbdd2;
+            let t_227368 = d_dy + m * (r * t_ef10b8 - (ki * z_dy + kd * dy))
+                - kp * kx * y;
+            let t_cbbdd2 = d_w2 + j2 * -(ki * z_w2 + kd * w2)
+                + r * (q12 * t_e67b93 - q02 * t_227368)
+                - 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0);
+            let t_f47e20 = d_w1 + j1 * -(ki * z_w1 + kd * w1)
+                + r * (q11 * t_e67b93 - q01 * t_227368)
+                - 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2);
+            let t_988aae = d_w0 + r * (q10 * t_e67b93 - q00 * t_227368)
+                + j0 * -(ki * z_w0 + kd * w0) - 0.5 * w1 * w2 * (2.0 * j2 - 2.0 * j1);
+            let vdot_0 = rkkt_inv_2 * t_cbbdd2 + rkkt_inv_1 * t_f47e20
+                + rkkt_inv_0 * t_988aae;
+            let vdot_1 = rkkt_inv_4 * t_f47e20 + rkkt_inv_3 * t_988aae
+                + rkkt_inv_5 * t_cbbdd2;
+            let vdot_2 = rkkt_inv_7 * t_f47e20 + rkkt_inv_6 * t_988aae
+                + rkkt_inv_8 * t_cbbdd2;
             let t_14d191 = z_w1 * t_3aaf39 + z_w2 * t_93cf2f + z_w0 * t_5bf46d;
             let t_6f3775 = m * r * t_14d191 + kx * y;
             let t_1a62d6 = -(z_w1 * t_9517ba + z_w0 * t_ac2b43 + z_w2 * t_3212e7);
             let t_df86a2 = m * r * t_1a62d6 + kx * x;
             let t_03e678 = r * (q10 * t_df86a2 - q00 * t_6f3775)
                 - 0.5
-                    * (j0 * (w1 * z_w2 - w2 * z_w1)
-                        + j1 * -(w2 * z_w1 + w1 * z_w2)
+                    * (j0 * (w1 * z_w2 - w2 * z_w1) + j1 * -(w2 * z_w1 + w1 * z_w2)
                         + j2 * (w1 * z_w2 + w2 * z_w1));
             let t_fbc11c = r * (q12 * t_df86a2 - q02 * t_6f3775)
                 - 0.5
-                    * (j0 * -(w1 * z_w0 + w0 * z_w1)
-                        + j1 * (w0 * z_w1 + w1 * z_w0)
+                    * (j0 * -(w1 * z_w0 + w0 * z_w1) + j1 * (w0 * z_w1 + w1 * z_w0)
                         + j2 * (w0 * z_w1 - w1 * z_w0));
             let t_738446 = w2 * z_w0 + w0 * z_w2;
             let t_95741a = r * (q11 * t_df86a2 - q01 * t_6f3775)
                 - 0.5 * (j0 * t_738446 + j1 * (w2 * z_w0 - w0 * z_w2) + j2 * -t_738446);
-            let zdot_0 = rkkt_inv_0 * t_03e678 + rkkt_inv_2 * t_fbc11c + rkkt_inv_1 * t_95741a;
-            let zdot_1 = rkkt_inv_5 * t_fbc11c + rkkt_inv_4 * t_95741a + rkkt_inv_3 * t_03e678;
-            let zdot_2 = rkkt_inv_8 * t_fbc11c + rkkt_inv_6 * t_03e678 + rkkt_inv_7 * t_95741a;
+            let zdot_0 = rkkt_inv_0 * t_03e678 + rkkt_inv_2 * t_fbc11c
+                + rkkt_inv_1 * t_95741a;
+            let zdot_1 = rkkt_inv_5 * t_fbc11c + rkkt_inv_4 * t_95741a
+                + rkkt_inv_3 * t_03e678;
+            let zdot_2 = rkkt_inv_8 * t_fbc11c + rkkt_inv_6 * t_03e678
+                + rkkt_inv_7 * t_95741a;
 
             let v_dot = SVector::from([
                 vdot_0,
@@ -1343,8 +1357,9 @@ pub mod spherical_robot {
             let j2 = self.j2;
             let m = self.m;
 
-            let kinetic =
-                0.5 * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0) + j2 * (w2 * w2));
+            let kinetic = 0.5
+                * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0)
+                    + j2 * (w2 * w2));
             let potential = 0.0;
             (kinetic, potential)
         }
@@ -1405,30 +1420,21 @@ pub mod spherical_robot {
             let (_, p_dstar_d_v) = self.projected_gradient(q)?;
 
             let w = 0.5
-                * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0) + j2 * (w2 * w2))
+                * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0)
+                    + j2 * (w2 * w2))
                 + w_sigma
-                    * (p_dstar_d_v[3] * z_dx
-                        + p_dstar_d_v[1] * z_w1
-                        + p_dstar_d_v[0] * z_w0
-                        + p_dstar_d_v[2] * z_w2
+                    * (p_dstar_d_v[3] * z_dx + p_dstar_d_v[1] * z_w1
+                        + p_dstar_d_v[0] * z_w0 + p_dstar_d_v[2] * z_w2
                         + p_dstar_d_v[4] * z_dy)
-                + 0.5
-                    * w_gamma
-                    * (m * (z_dx * z_dx + z_dy * z_dy)
-                        + j2 * (z_w2 * z_w2)
-                        + j0 * (z_w0 * z_w0)
-                        + j1 * (z_w1 * z_w1))
+                + 0.5 * w_gamma
+                    * (m * (z_dx * z_dx + z_dy * z_dy) + j2 * (z_w2 * z_w2)
+                        + j0 * (z_w0 * z_w0) + j1 * (z_w1 * z_w1))
                 + w_beta
-                    * (j2 * w2 * z_w2
-                        + j0 * w0 * z_w0
-                        + m * (dy * z_dy + dx * z_dx)
+                    * (j2 * w2 * z_w2 + j0 * w0 * z_w0 + m * (dy * z_dy + dx * z_dx)
                         + j1 * w1 * z_w1)
                 + w_alpha
-                    * (p_dstar_d_v[3] * dx
-                        + p_dstar_d_v[2] * w2
-                        + p_dstar_d_v[0] * w0
-                        + p_dstar_d_v[1] * w1
-                        + p_dstar_d_v[4] * dy)
+                    * (p_dstar_d_v[3] * dx + p_dstar_d_v[2] * w2 + p_dstar_d_v[0] * w0
+                        + p_dstar_d_v[1] * w1 + p_dstar_d_v[4] * dy)
                 + 0.5 * kp * kx * (x * x + y * y);
             finite("lyapunov", &[&[w]])?;
             Ok(w)
@@ -1521,43 +1527,37 @@ pub mod spherical_robot {
                 * (tangent[0] * (w_sigma * z_w0 + w0 * w_alpha)
                     + z_dot[0] * (w0 * w_beta + grad[0] * w_sigma + w_gamma * z_w0)
                     + v_dot[0] * (w0 + grad[0] * w_alpha + w_beta * z_w0))
-                + m * (v_dot[3] * (dx + w_beta * z_dx + grad[3] * w_alpha)
-                    + tangent[3] * (dx * w_alpha + w_sigma * z_dx)
-                    + z_dot[4] * (dy * w_beta + grad[4] * w_sigma + w_gamma * z_dy)
-                    + tangent[4] * (dy * w_alpha + w_sigma * z_dy)
-                    + z_dot[3] * (grad[3] * w_sigma + dx * w_beta + w_gamma * z_dx)
-                    + v_dot[4] * (dy + w_beta * z_dy + grad[4] * w_alpha))
+                + m
+                    * (v_dot[3] * (dx + w_beta * z_dx + grad[3] * w_alpha)
+                        + tangent[3] * (dx * w_alpha + w_sigma * z_dx)
+                        + z_dot[4] * (dy * w_beta + grad[4] * w_sigma + w_gamma * z_dy)
+                        + tangent[4] * (dy * w_alpha + w_sigma * z_dy)
+                        + z_dot[3] * (grad[3] * w_sigma + dx * w_beta + w_gamma * z_dx)
+                        + v_dot[4] * (dy + w_beta * z_dy + grad[4] * w_alpha))
                 + kp * kx * (x * dx + y * dy)
-                + j1 * (tangent[1] * (w_sigma * z_w1 + w1 * w_alpha)
-                    + v_dot[1] * (w1 + grad[1] * w_alpha + w_beta * z_w1)
-                    + z_dot[1] * (w_gamma * z_w1 + grad[1] * w_sigma + w1 * w_beta))
-                + j2 * (z_dot[2] * (grad[2] * w_sigma + w2 * w_beta + w_gamma * z_w2)
-                    + v_dot[2] * (w2 + w_beta * z_w2 + grad[2] * w_alpha)
-                    + tangent[2] * (w_sigma * z_w2 + w2 * w_alpha));
+                + j1
+                    * (tangent[1] * (w_sigma * z_w1 + w1 * w_alpha)
+                        + v_dot[1] * (w1 + grad[1] * w_alpha + w_beta * z_w1)
+                        + z_dot[1] * (w_gamma * z_w1 + grad[1] * w_sigma + w1 * w_beta))
+                + j2
+                    * (z_dot[2] * (grad[2] * w_sigma + w2 * w_beta + w_gamma * z_w2)
+                        + v_dot[2] * (w2 + w_beta * z_w2 + grad[2] * w_alpha)
+                        + tangent[2] * (w_sigma * z_w2 + w2 * w_alpha));
             let w = 0.5
-                * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0) + j2 * (w2 * w2))
-                + 0.5
-                    * w_gamma
-                    * (m * (z_dx * z_dx + z_dy * z_dy)
-                        + j2 * (z_w2 * z_w2)
-                        + j0 * (z_w0 * z_w0)
-                        + j1 * (z_w1 * z_w1))
+                * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0)
+                    + j2 * (w2 * w2))
+                + 0.5 * w_gamma
+                    * (m * (z_dx * z_dx + z_dy * z_dy) + j2 * (z_w2 * z_w2)
+                        + j0 * (z_w0 * z_w0) + j1 * (z_w1 * z_w1))
                 + w_beta
-                    * (j2 * w2 * z_w2
-                        + j0 * w0 * z_w0
-                        + m * (dy * z_dy + dx * z_dx)
-                        + j1 * w1 * z_w1)
-                + 0.5 * kp * kx * (x * x + y * y)
+                    * (j2 * w2 * z_w2 + j0 * w0 * z_w0 + m * (dy * z_dy + dx * z_dx)
+                        + j1 * w1 * z_w1) + 0.5 * kp * kx * (x * x + y * y)
                 + w_alpha
-                    * (grad[1] * j1 * w1
-                        + grad[0] * j0 * w0
-                        + grad[2] * j2 * w2
+                    * (grad[1] * j1 * w1 + grad[0] * j0 * w0 + grad[2] * j2 * w2
                         + m * (grad[3] * dx + grad[4] * dy))
                 + w_sigma
-                    * (grad[2] * j2 * z_w2
-                        + grad[1] * j1 * z_w1
-                        + m * (grad[4] * z_dy + grad[3] * z_dx)
-                        + grad[0] * j0 * z_w0);
+                    * (grad[2] * j2 * z_w2 + grad[1] * j1 * z_w1
+                        + m * (grad[4] * z_dy + grad[3] * z_dx) + grad[0] * j0 * z_w0);
             finite("lyapunov_rate", &[&[w_dot], &[w]])?;
             Ok((w_dot, w))
         }
@@ -1576,8 +1576,10 @@ pub mod spherical_robot {
             q: &[f64; 11],
             v: &[f64; 5],
             z: &[f64; 5],
-        ) -> Result<(f64, f64, SVector<f64, 5>, SVector<f64, 2>, SVector<f64, 2>), SystemError>
-        {
+        ) -> Result<
+            (f64, f64, SVector<f64, 5>, SVector<f64, 2>, SVector<f64, 2>),
+            SystemError,
+        > {
             let q00 = q[0];
             let q01 = q[1];
             let q02 = q[2];
@@ -1607,10 +1609,16 @@ pub mod spherical_robot {
             let gamma_2 = self.pid(q, v, z)?;
 
             let v_2 = 0.5 * kx * (x * x + y * y);
-            let kinetic =
-                0.5 * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0) + j2 * (w2 * w2));
-            let gamma_3 =
-                SVector::from([gamma_2[0], gamma_2[1], gamma_2[2], gamma_2[3], gamma_2[4]]);
+            let kinetic = 0.5
+                * (j1 * (w1 * w1) + m * (dy * dy + dx * dx) + j0 * (w0 * w0)
+                    + j2 * (w2 * w2));
+            let gamma_3 = SVector::from([
+                gamma_2[0],
+                gamma_2[1],
+                gamma_2[2],
+                gamma_2[3],
+                gamma_2[4],
+            ]);
             let av = SVector::from([
                 dx + r * -(q10 * w0 + q12 * w2 + q11 * w1),
                 dy + r * (q00 * w0 + q01 * w1 + q02 * w2),
@@ -1621,13 +1629,7 @@ pub mod spherical_robot {
             ]);
             finite(
                 "observe",
-                &[
-                    &[v_2],
-                    &[kinetic],
-                    gamma_3.as_slice(),
-                    av.as_slice(),
-                    az.as_slice(),
-                ],
+                &[&[v_2], &[kinetic], gamma_3.as_slice(), av.as_slice(), az.as_slice()],
             )?;
             Ok((v_2, kinetic, gamma_3, av, az))
         }
@@ -1674,12 +1676,10 @@ pub mod spherical_robot {
 
             // The factorisation of the projections: the `projection_factor` block.
             let rkkt_inv = self.projection_factor(q);
-            let t_7ac695 = -(w2 * (q10 * w1 - q11 * w0)
-                + w0 * (q11 * w2 - q12 * w1)
+            let t_7ac695 = -(w2 * (q10 * w1 - q11 * w0) + w0 * (q11 * w2 - q12 * w1)
                 + w1 * (q12 * w0 - q10 * w2));
             let t_947545 = d_dx + gamma_dx + m * r * t_7ac695;
-            let t_ef10b8 = w0 * (q01 * w2 - q02 * w1)
-                + w1 * (q02 * w0 - q00 * w2)
+            let t_ef10b8 = w0 * (q01 * w2 - q02 * w1) + w1 * (q02 * w0 - q00 * w2)
                 + w2 * (q00 * w1 - q01 * w0);
             let t_fd573a = d_dy + gamma_dy + m * r * t_ef10b8;
             let t_1945d4 = d_w0 + gamma_w0 + r * (q10 * t_947545 - q00 * t_fd573a)
@@ -1688,9 +1688,12 @@ pub mod spherical_robot {
                 - 0.5 * w0 * w2 * (2.0 * j0 - 2.0 * j2);
             let t_ba69d4 = d_w2 + gamma_w2 + r * (q12 * t_947545 - q02 * t_fd573a)
                 - 0.5 * w0 * w1 * (2.0 * j1 - 2.0 * j0);
-            let vdot_0 = rkkt_inv[0] * t_1945d4 + rkkt_inv[1] * t_444eff + rkkt_inv[2] * t_ba69d4;
-            let vdot_1 = rkkt_inv[3] * t_1945d4 + rkkt_inv[4] * t_444eff + rkkt_inv[5] * t_ba69d4;
-            let vdot_2 = rkkt_inv[8] * t_ba69d4 + rkkt_inv[6] * t_1945d4 + rkkt_inv[7] * t_444eff;
+            let vdot_0 = rkkt_inv[0] * t_1945d4 + rkkt_inv[1] * t_444eff
+                + rkkt_inv[2] * t_ba69d4;
+            let vdot_1 = rkkt_inv[3] * t_1945d4 + rkkt_inv[4] * t_444eff
+                + rkkt_inv[5] * t_ba69d4;
+            let vdot_2 = rkkt_inv[8] * t_ba69d4 + rkkt_inv[6] * t_1945d4
+                + rkkt_inv[7] * t_444eff;
 
             let v_dot = SVector::from([
                 vdot_0,
@@ -1753,61 +1756,77 @@ pub mod spherical_robot {
             let t_a090dc = m * r * (q10 * z_dx - q00 * z_dy) + j0 * z_w0;
             let t_9e6610 = m * r * (q12 * z_dx - q02 * z_dy) + j2 * z_w2;
             let t_a5310b = m * r * (q11 * z_dx - q01 * z_dy) + j1 * z_w1;
-            let z_projected_0 =
-                rkkt_inv[0] * t_a090dc + rkkt_inv[2] * t_9e6610 + rkkt_inv[1] * t_a5310b;
-            let z_projected_1 =
-                rkkt_inv[3] * t_a090dc + rkkt_inv[5] * t_9e6610 + rkkt_inv[4] * t_a5310b;
-            let z_projected_2 =
-                rkkt_inv[6] * t_a090dc + rkkt_inv[7] * t_a5310b + rkkt_inv[8] * t_9e6610;
+            let z_projected_0 = rkkt_inv[0] * t_a090dc + rkkt_inv[2] * t_9e6610
+                + rkkt_inv[1] * t_a5310b;
+            let z_projected_1 = rkkt_inv[3] * t_a090dc + rkkt_inv[5] * t_9e6610
+                + rkkt_inv[4] * t_a5310b;
+            let z_projected_2 = rkkt_inv[6] * t_a090dc + rkkt_inv[7] * t_a5310b
+                + rkkt_inv[8] * t_9e6610;
             let z_p_0 = z_projected_0;
             let z_p_1 = z_projected_1;
             let z_p_2 = z_projected_2;
-            let z_p_3 = r * (q11 * z_projected_1 + q12 * z_projected_2 + q10 * z_projected_0);
-            let z_p_4 = r * -(q01 * z_projected_1 + q02 * z_projected_2 + q00 * z_projected_0);
+            let z_p_3 = r
+                * (q11 * z_projected_1 + q12 * z_projected_2 + q10 * z_projected_0);
+            let z_p_4 = r
+                * -(q01 * z_projected_1 + q02 * z_projected_2 + q00 * z_projected_0);
             let t_4c03b5 = q10 * x - q00 * y;
             let t_e5b2ae = q12 * x - q02 * y;
             let t_44a0fb = q11 * x - q01 * y;
-            let grad_0 =
-                kx * r * (rkkt_inv[0] * t_4c03b5 + rkkt_inv[2] * t_e5b2ae + rkkt_inv[1] * t_44a0fb);
-            let grad_1 =
-                kx * r * (rkkt_inv[3] * t_4c03b5 + rkkt_inv[5] * t_e5b2ae + rkkt_inv[4] * t_44a0fb);
-            let grad_2 =
-                kx * r * (rkkt_inv[6] * t_4c03b5 + rkkt_inv[7] * t_44a0fb + rkkt_inv[8] * t_e5b2ae);
-            let t_76569b = z_p_0 * (q01 * w2 - q02 * w1)
-                + z_p_1 * (q02 * w0 - q00 * w2)
+            let grad_0 = kx * r
+                * (rkkt_inv[0] * t_4c03b5 + rkkt_inv[2] * t_e5b2ae
+                    + rkkt_inv[1] * t_44a0fb);
+            let grad_1 = kx * r
+                * (rkkt_inv[3] * t_4c03b5 + rkkt_inv[5] * t_e5b2ae
+                    + rkkt_inv[4] * t_44a0fb);
+            let grad_2 = kx * r
+                * (rkkt_inv[6] * t_4c03b5 + rkkt_inv[7] * t_44a0fb
+                    + rkkt_inv[8] * t_e5b2ae);
+            let t_76569b = z_p_0 * (q01 * w2 - q02 * w1) + z_p_1 * (q02 * w0 - q00 * w2)
                 + z_p_2 * (q00 * w1 - q01 * w0);
             let t_c0245c = kx * y + m * r * t_76569b;
             let t_57d6dd = -(z_p_0 * (q11 * w2 - q12 * w1)
-                + z_p_1 * (q12 * w0 - q10 * w2)
-                + z_p_2 * (q10 * w1 - q11 * w0));
+                + z_p_1 * (q12 * w0 - q10 * w2) + z_p_2 * (q10 * w1 - q11 * w0));
             let t_084c7b = m * r * t_57d6dd + kx * x;
             let t_6ec9a6 = r * (q10 * t_084c7b - q00 * t_c0245c)
-                - 0.5 * ((z_p_1 * w2 + z_p_2 * w1) * (j2 - j1) + j0 * (z_p_2 * w1 - z_p_1 * w2));
+                - 0.5
+                    * ((z_p_1 * w2 + z_p_2 * w1) * (j2 - j1)
+                        + j0 * (z_p_2 * w1 - z_p_1 * w2));
             let t_acd20d = r * (q11 * t_084c7b - q01 * t_c0245c)
-                - 0.5 * ((j0 - j2) * (z_p_0 * w2 + z_p_2 * w0) + j1 * (z_p_0 * w2 - z_p_2 * w0));
+                - 0.5
+                    * ((j0 - j2) * (z_p_0 * w2 + z_p_2 * w0)
+                        + j1 * (z_p_0 * w2 - z_p_2 * w0));
             let t_974405 = r * (q12 * t_084c7b - q02 * t_c0245c)
-                - 0.5 * ((z_p_1 * w0 + z_p_0 * w1) * (j1 - j0) + j2 * (z_p_1 * w0 - z_p_0 * w1));
-            let zdot_0 = rkkt_inv[0] * t_6ec9a6 + rkkt_inv[1] * t_acd20d + rkkt_inv[2] * t_974405;
-            let zdot_1 = rkkt_inv[5] * t_974405 + rkkt_inv[3] * t_6ec9a6 + rkkt_inv[4] * t_acd20d;
-            let zdot_2 = rkkt_inv[8] * t_974405 + rkkt_inv[7] * t_acd20d + rkkt_inv[6] * t_6ec9a6;
+                - 0.5
+                    * ((z_p_1 * w0 + z_p_0 * w1) * (j1 - j0)
+                        + j2 * (z_p_1 * w0 - z_p_0 * w1));
+            let zdot_0 = rkkt_inv[0] * t_6ec9a6 + rkkt_inv[1] * t_acd20d
+                + rkkt_inv[2] * t_974405;
+            let zdot_1 = rkkt_inv[5] * t_974405 + rkkt_inv[3] * t_6ec9a6
+                + rkkt_inv[4] * t_acd20d;
+            let zdot_2 = rkkt_inv[8] * t_974405 + rkkt_inv[7] * t_acd20d
+                + rkkt_inv[6] * t_6ec9a6;
 
             let gamma_2 = SVector::from([
                 -(j0 * (z_p_0 * ki + kd * w0 + grad_0 * kp)),
                 -(j1 * (z_p_1 * ki + kd * w1 + grad_1 * kp)),
                 -(j2 * (kd * w2 + z_p_2 * ki + grad_2 * kp)),
-                -(m * (kp * r * (q11 * grad_1 + q10 * grad_0 + q12 * grad_2)
-                    + z_p_3 * ki
-                    + kd * dx)),
-                -(m * (kd * dy
-                    + z_p_4 * ki
-                    + kp * r * -(q00 * grad_0 + q01 * grad_1 + q02 * grad_2))),
+                -(m
+                    * (kp * r * (q11 * grad_1 + q10 * grad_0 + q12 * grad_2) + z_p_3 * ki
+                        + kd * dx)),
+                -(m
+                    * (kd * dy + z_p_4 * ki
+                        + kp * r * -(q00 * grad_0 + q01 * grad_1 + q02 * grad_2))),
             ]);
             let z_next = SVector::from([
                 z_p_0 + zdot_0 * period,
                 z_p_1 + zdot_1 * period,
                 z_p_2 + zdot_2 * period,
-                z_p_3 + r * period * (q12 * zdot_2 + q11 * zdot_1 + q10 * zdot_0 - t_57d6dd),
-                z_p_4 + r * period * -(t_76569b + q00 * zdot_0 + q02 * zdot_2 + q01 * zdot_1),
+                z_p_3
+                    + r * period
+                        * (q12 * zdot_2 + q11 * zdot_1 + q10 * zdot_0 - t_57d6dd),
+                z_p_4
+                    + r * period
+                        * -(t_76569b + q00 * zdot_0 + q02 * zdot_2 + q01 * zdot_1),
             ]);
             finite("controller_step", &[gamma_2.as_slice(), z_next.as_slice()])?;
             Ok((gamma_2, z_next))
@@ -1828,7 +1847,15 @@ pub mod spherical_robot {
             params(
                 &Self::PARAMS,
                 [
-                    self.j0, self.j1, self.j2, self.m, self.r, self.kx, self.kp, self.kd, self.ki,
+                    self.j0,
+                    self.j1,
+                    self.j2,
+                    self.m,
+                    self.r,
+                    self.kx,
+                    self.kp,
+                    self.kd,
+                    self.ki,
                 ],
             )
         }
@@ -1875,16 +1902,19 @@ pub mod spherical_robot {
             Ok(())
         }
 
-        fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
-            let (morse, kinetic, gamma, av, az) =
-                Self::observe(self, fixed(q)?, fixed(v)?, fixed(z)?)?;
-            observation(
-                morse,
-                kinetic,
-                gamma.as_slice(),
-                av.as_slice(),
-                az.as_slice(),
-            )
+        fn observe(
+            &self,
+            q: &[f64],
+            v: &[f64],
+            z: &[f64],
+        ) -> Result<Observation, SystemError> {
+            let (morse, kinetic, gamma, av, az) = Self::observe(
+                self,
+                fixed(q)?,
+                fixed(v)?,
+                fixed(z)?,
+            )?;
+            observation(morse, kinetic, gamma.as_slice(), av.as_slice(), az.as_slice())
         }
 
         fn lyapunov(
@@ -1923,8 +1953,13 @@ pub mod spherical_robot {
             _u: &mut [f64],
             z_next: &mut [f64],
         ) -> Result<(), SystemError> {
-            let (gamma_, z_next_) =
-                Self::controller_step(self, fixed(q)?, fixed(v)?, fixed(z)?, h)?;
+            let (gamma_, z_next_) = Self::controller_step(
+                self,
+                fixed(q)?,
+                fixed(v)?,
+                fixed(z)?,
+                h,
+            )?;
             gamma.copy_from_slice(gamma_.as_slice());
             z_next.copy_from_slice(z_next_.as_slice());
             Ok(())
@@ -1970,4 +2005,5 @@ pub mod spherical_robot {
     }
 }
 
+#[rustfmt::skip]
 pub use spherical_robot::SphericalRobot;

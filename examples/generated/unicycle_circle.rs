@@ -2,14 +2,15 @@
 
 /// The `UnicycleCircle` system of `specs/tracking/unicycle_circle.nhpid`.
 #[allow(clippy::approx_constant)]
+#[rustfmt::skip]
 pub mod unicycle_circle {
     use ::nhpid::runtime::generated::{
         copy_checked, finite, fixed, observation, params, rows, set_param,
     };
     use ::nhpid::runtime::nalgebra::{SMatrix, SVector};
     use ::nhpid::runtime::{
-        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem, System,
-        SystemError,
+        FactorKind, FactorLayout, Layout, LyapunovConstants, Observation, SampledSystem,
+        System, SystemError,
     };
     use std::sync::LazyLock;
 
@@ -64,7 +65,15 @@ pub mod unicycle_circle {
         pub const CONFIG_LEN: usize = 3;
 
         /// Parameter names as `System::set_param` knows them: the spec's, then the gains.
-        pub const PARAMS: [&'static str; 7] = ["m", "J", "radius", "rate", "kp", "kd", "ki"];
+        pub const PARAMS: [&'static str; 7] = [
+            "m",
+            "J",
+            "radius",
+            "rate",
+            "kp",
+            "kd",
+            "ki",
+        ];
 
         /// The spec's `initial` state: configuration, frame velocities, and `z = 0`.
         pub fn initial_state() -> ::nhpid::runtime::State {
@@ -234,11 +243,16 @@ pub mod unicycle_circle {
 
             let (s_theta, c_theta) = theta.sin_cos();
             let (s_8a265d, c_1dfd12) = (rate * time).sin_cos();
-            let t_325242 = s_theta * (x - radius * c_1dfd12) - c_theta * (y - radius * s_8a265d);
+            let t_325242 = s_theta * (x - radius * c_1dfd12)
+                - c_theta * (y - radius * s_8a265d);
             let t_518bbe = x - (s_theta * t_325242 + radius * c_1dfd12);
             let t_2ea7cb = y + c_theta * t_325242 - radius * s_8a265d;
             let s_ac1f5e = (theta - (1.5707963267948966 + rate * time)).sin();
-            let p_d_grad_v = SVector::from([t_518bbe * inv_m, t_2ea7cb * inv_m, s_ac1f5e / j]);
+            let p_d_grad_v = SVector::from([
+                t_518bbe * inv_m,
+                t_2ea7cb * inv_m,
+                s_ac1f5e / j,
+            ]);
             let p_dstar_d_v = SVector::from([t_518bbe, t_2ea7cb, s_ac1f5e]);
             (p_d_grad_v, p_dstar_d_v)
         }
@@ -248,7 +262,11 @@ pub mod unicycle_circle {
         /// Returns `nabla_P_Dstar_perp` (3×3).
         ///
         /// Cost: 2 add, 6 mul, 2 trig (48).
-        pub fn nabla_projection(&self, q: &[f64; 3], v: &[f64; 3]) -> SMatrix<f64, 3, 3> {
+        pub fn nabla_projection(
+            &self,
+            q: &[f64; 3],
+            v: &[f64; 3],
+        ) -> SMatrix<f64, 3, 3> {
             let theta = q[2];
             let dtheta = v[2];
 
@@ -288,11 +306,9 @@ pub mod unicycle_circle {
                 + (gamma_dx * s_theta - gamma_dy * c_theta) * inv_m;
             let paper = SVector::from([
                 -(m * dtheta * (2.0 * dx * s_theta * c_theta + dy * t_0a87b3)
-                    + gamma_dx * (s_theta * s_theta)
-                    - gamma_dy * s_theta * c_theta),
+                    + gamma_dx * (s_theta * s_theta) - gamma_dy * s_theta * c_theta),
                 -(m * dtheta * (dx * t_0a87b3 - 2.0 * dy * s_theta * c_theta)
-                    + gamma_dy * (c_theta * c_theta)
-                    - gamma_dx * s_theta * c_theta),
+                    + gamma_dy * (c_theta * c_theta) - gamma_dx * s_theta * c_theta),
                 0.0,
             ]);
             let multiplier = SVector::from([
@@ -308,7 +324,13 @@ pub mod unicycle_circle {
         /// Returns `gamma` (3-vector).
         ///
         /// Cost: 28 add, 35 mul, 5 trig (163).
-        pub fn pid(&self, q: &[f64; 3], v: &[f64; 3], z: &[f64; 3], t: f64) -> SVector<f64, 3> {
+        pub fn pid(
+            &self,
+            q: &[f64; 3],
+            v: &[f64; 3],
+            z: &[f64; 3],
+            t: f64,
+        ) -> SVector<f64, 3> {
             let x = q[0];
             let y = q[1];
             let theta = q[2];
@@ -329,17 +351,21 @@ pub mod unicycle_circle {
 
             let (s_theta, c_theta) = theta.sin_cos();
             let (s_8a265d, c_1dfd12) = (rate * time).sin_cos();
-            let t_325242 = s_theta * (x - radius * c_1dfd12) - c_theta * (y - radius * s_8a265d);
-            let t_1f8fbe = radius * (rate * rate) * s_8a265d + kd * (dy - radius * rate * c_1dfd12);
+            let t_325242 = s_theta * (x - radius * c_1dfd12)
+                - c_theta * (y - radius * s_8a265d);
+            let t_1f8fbe = radius * (rate * rate) * s_8a265d
+                + kd * (dy - radius * rate * c_1dfd12);
             let t_b27bd8 = kd * (dx + radius * rate * s_8a265d);
             let t_9fb8f5 = radius * (rate * rate) * c_1dfd12;
             let t_1b3837 = s_theta * -(t_b27bd8 + t_9fb8f5) - c_theta * -t_1f8fbe;
             let s_ac1f5e = (theta - (1.5707963267948966 + rate * time)).sin();
             SVector::from([
                 m * -(s_theta * t_1b3837 + t_b27bd8 + t_9fb8f5)
-                    - (kp * (x - (s_theta * t_325242 + radius * c_1dfd12)) + ki * m * z_dx),
+                    - (kp * (x - (s_theta * t_325242 + radius * c_1dfd12))
+                        + ki * m * z_dx),
                 m * (c_theta * t_1b3837 - t_1f8fbe)
-                    - (ki * m * z_dy + kp * (y + c_theta * t_325242 - radius * s_8a265d)),
+                    - (ki * m * z_dy
+                        + kp * (y + c_theta * t_325242 - radius * s_8a265d)),
                 -(kd * j * (dtheta - rate) + (ki * j * z_dtheta + kp * s_ac1f5e)),
             ])
         }
@@ -371,8 +397,8 @@ pub mod unicycle_circle {
 
             let (s_theta, c_theta) = theta.sin_cos();
             let (s_8a265d, c_1dfd12) = (rate * time).sin_cos();
-            let t_190cde = (s_theta * (x - radius * c_1dfd12) - c_theta * (y - radius * s_8a265d))
-                * inv_m
+            let t_190cde = (s_theta * (x - radius * c_1dfd12)
+                - c_theta * (y - radius * s_8a265d)) * inv_m
                 + dtheta * (z_dy * s_theta + z_dx * c_theta);
             let s_ac1f5e = (theta - (1.5707963267948966 + rate * time)).sin();
             SVector::from([
@@ -419,24 +445,22 @@ pub mod unicycle_circle {
 
             let (s_8a265d, c_1dfd12) = (rate * time).sin_cos();
             let vdot_g_0 = (d_dx - kp * (x - radius * c_1dfd12)) * inv_m
-                - (kd * (dx + radius * rate * s_8a265d)
-                    + ki * z_dx
+                - (kd * (dx + radius * rate * s_8a265d) + ki * z_dx
                     + radius * (rate * rate) * c_1dfd12);
             let vdot_g_1 = (d_dy - kp * (y - radius * s_8a265d)) * inv_m
-                - (radius * (rate * rate) * s_8a265d
-                    + ki * z_dy
+                - (radius * (rate * rate) * s_8a265d + ki * z_dy
                     + kd * (dy - radius * rate * c_1dfd12));
             let s_ac1f5e = (theta - (1.5707963267948966 + rate * time)).sin();
-            let vdot_g_2 =
-                (d_dtheta - kp * s_ac1f5e) * inv_j - (kd * (dtheta - rate) + ki * z_dtheta);
+            let vdot_g_2 = (d_dtheta - kp * s_ac1f5e) * inv_j
+                - (kd * (dtheta - rate) + ki * z_dtheta);
             let zdot_g_0 = (x - radius * c_1dfd12) * inv_m;
             let zdot_g_1 = (y - radius * s_8a265d) * inv_m;
             let zdot_g_2 = s_ac1f5e * inv_j;
             let (s_theta, c_theta) = theta.sin_cos();
-            let t_2274db =
-                vdot_g_0 * s_theta + dtheta * (dx * c_theta + dy * s_theta) - vdot_g_1 * c_theta;
-            let t_48157d = zdot_g_0 * s_theta + dtheta * (z_dy * s_theta + z_dx * c_theta)
-                - zdot_g_1 * c_theta;
+            let t_2274db = vdot_g_0 * s_theta + dtheta * (dx * c_theta + dy * s_theta)
+                - vdot_g_1 * c_theta;
+            let t_48157d = zdot_g_0 * s_theta
+                + dtheta * (z_dy * s_theta + z_dx * c_theta) - zdot_g_1 * c_theta;
             let v_dot = SVector::from([
                 vdot_g_0 - s_theta * t_2274db,
                 vdot_g_1 + c_theta * t_2274db,
@@ -529,16 +553,22 @@ pub mod unicycle_circle {
             let t_6ef203 = dy - radius * rate * c_1dfd12;
             let t_9cc746 = dx + radius * rate * s_8a265d;
             let t_f23349 = dtheta - rate;
-            w_sigma * (p_dstar_d_v[2] * z_dtheta + p_dstar_d_v[1] * z_dy + p_dstar_d_v[0] * z_dx)
-                + kp * (1.0 + 0.5 * (t_134469 * t_134469 + t_857ca4 * t_857ca4) - c_3944cf)
+            w_sigma
+                * (p_dstar_d_v[2] * z_dtheta + p_dstar_d_v[1] * z_dy
+                    + p_dstar_d_v[0] * z_dx)
+                + kp
+                    * (1.0 + 0.5 * (t_134469 * t_134469 + t_857ca4 * t_857ca4)
+                        - c_3944cf)
                 + 0.5
-                    * (m * (t_6ef203 * t_6ef203 + t_9cc746 * t_9cc746) + j * (t_f23349 * t_f23349))
+                    * (m * (t_6ef203 * t_6ef203 + t_9cc746 * t_9cc746)
+                        + j * (t_f23349 * t_f23349))
                 + w_alpha
-                    * (p_dstar_d_v[0] * t_9cc746
-                        + p_dstar_d_v[2] * t_f23349
+                    * (p_dstar_d_v[0] * t_9cc746 + p_dstar_d_v[2] * t_f23349
                         + p_dstar_d_v[1] * t_6ef203)
-                + w_beta * (j * z_dtheta * t_f23349 + m * (z_dx * t_9cc746 + z_dy * t_6ef203))
-                + 0.5 * w_gamma * (m * (z_dx * z_dx + z_dy * z_dy) + j * (z_dtheta * z_dtheta))
+                + w_beta
+                    * (j * z_dtheta * t_f23349 + m * (z_dx * t_9cc746 + z_dy * t_6ef203))
+                + 0.5 * w_gamma
+                    * (m * (z_dx * z_dx + z_dy * z_dy) + j * (z_dtheta * z_dtheta))
         }
 
         /// The exact time derivative `dW/dt` of the Lyapunov function along the closed loop (eq. `wdot`), with `W` itself.
@@ -597,10 +627,11 @@ pub mod unicycle_circle {
             let t_41aa18 = -(c_theta * t_325242 + s_theta * t_badb5c);
             let t_61dfff = c_theta * t_badb5c - s_theta * t_325242;
             let t_b1c123 = inv_m - c_theta * c_theta * inv_m;
-            let w_dot = v_dot[1] * (m * (dy + w_beta * z_dy - t_879cad) + w_alpha * t_2ea7cb)
-                + z_dot[2] * (j * (w_beta * t_f23349 + w_gamma * z_dtheta) + w_sigma * s_ac1f5e)
-                + m * radius
-                    * (rate * rate)
+            let w_dot = v_dot[1]
+                * (m * (dy + w_beta * z_dy - t_879cad) + w_alpha * t_2ea7cb)
+                + z_dot[2]
+                    * (j * (w_beta * t_f23349 + w_gamma * z_dtheta) + w_sigma * s_ac1f5e)
+                + m * radius * (rate * rate)
                     * (0.5 * (2.0 * c_1dfd12 * t_9cc746 + 2.0 * s_8a265d * t_6ef203)
                         + w_beta * (z_dy * s_8a265d + z_dx * c_1dfd12))
                 + w_alpha
@@ -610,10 +641,12 @@ pub mod unicycle_circle {
                                 + t_6ef203 * (c_theta * t_ed8870 - c_1dfd12))
                             + rate * rate * (s_8a265d * t_2ea7cb + c_1dfd12 * t_518bbe))
                         - rate * c_3944cf * t_f23349)
-                + v_dot[2] * (j * (dtheta + w_beta * z_dtheta - rate) + w_alpha * s_ac1f5e)
+                + v_dot[2]
+                    * (j * (dtheta + w_beta * z_dtheta - rate) + w_alpha * s_ac1f5e)
                 + rate
                     * (kp
-                        * (0.5 * radius * (2.0 * s_8a265d * t_857ca4 - 2.0 * c_1dfd12 * t_134469)
+                        * (0.5 * radius
+                            * (2.0 * s_8a265d * t_857ca4 - 2.0 * c_1dfd12 * t_134469)
                             - s_ac1f5e)
                         + w_sigma
                             * (radius
@@ -621,26 +654,39 @@ pub mod unicycle_circle {
                                     + z_dy * (c_theta * t_ed8870 - c_1dfd12))
                                 - z_dtheta * c_3944cf))
                 + v_dot[0] * (w_alpha * t_518bbe + m * (dx + t_dc4f38 + w_beta * z_dx))
-                + z_dot[1] * (m * (w_beta * t_6ef203 + w_gamma * z_dy) + w_sigma * t_2ea7cb)
-                + dx * (w_alpha * (m * t_9cc746 * t_d481e3 + s_theta * c_theta * t_6ef203)
-                    + w_sigma * (z_dy * s_theta * c_theta + m * z_dx * t_d481e3)
-                    + kp * t_857ca4)
-                + z_dot[0] * (w_sigma * t_518bbe + m * (w_gamma * z_dx + w_beta * t_9cc746))
+                + z_dot[1]
+                    * (m * (w_beta * t_6ef203 + w_gamma * z_dy) + w_sigma * t_2ea7cb)
+                + dx
+                    * (w_alpha * (m * t_9cc746 * t_d481e3 + s_theta * c_theta * t_6ef203)
+                        + w_sigma * (z_dy * s_theta * c_theta + m * z_dx * t_d481e3)
+                        + kp * t_857ca4)
+                + z_dot[0]
+                    * (w_sigma * t_518bbe + m * (w_gamma * z_dx + w_beta * t_9cc746))
                 + dtheta
-                    * (w_sigma * (z_dx * t_41aa18 + z_dtheta * c_3944cf + z_dy * t_61dfff)
+                    * (w_sigma
+                        * (z_dx * t_41aa18 + z_dtheta * c_3944cf + z_dy * t_61dfff)
                         + kp * s_ac1f5e
                         + w_alpha
-                            * (t_9cc746 * t_41aa18 + c_3944cf * t_f23349 + t_61dfff * t_6ef203))
-                + dy * (kp * t_134469
-                    + w_alpha * (s_theta * c_theta * t_9cc746 + m * t_b1c123 * t_6ef203)
-                    + w_sigma * (m * z_dy * t_b1c123 + z_dx * s_theta * c_theta));
+                            * (t_9cc746 * t_41aa18 + c_3944cf * t_f23349
+                                + t_61dfff * t_6ef203))
+                + dy
+                    * (kp * t_134469
+                        + w_alpha
+                            * (s_theta * c_theta * t_9cc746 + m * t_b1c123 * t_6ef203)
+                        + w_sigma * (m * z_dy * t_b1c123 + z_dx * s_theta * c_theta));
             let w = w_sigma * (z_dx * t_518bbe + z_dy * t_2ea7cb + z_dtheta * s_ac1f5e)
-                + kp * (1.0 + 0.5 * (t_134469 * t_134469 + t_857ca4 * t_857ca4) - c_3944cf)
+                + kp
+                    * (1.0 + 0.5 * (t_134469 * t_134469 + t_857ca4 * t_857ca4)
+                        - c_3944cf)
                 + 0.5
-                    * (m * (t_6ef203 * t_6ef203 + t_9cc746 * t_9cc746) + j * (t_f23349 * t_f23349))
-                + w_alpha * (t_9cc746 * t_518bbe + s_ac1f5e * t_f23349 + t_2ea7cb * t_6ef203)
-                + w_beta * (j * z_dtheta * t_f23349 + m * (z_dx * t_9cc746 + z_dy * t_6ef203))
-                + 0.5 * w_gamma * (m * (z_dx * z_dx + z_dy * z_dy) + j * (z_dtheta * z_dtheta));
+                    * (m * (t_6ef203 * t_6ef203 + t_9cc746 * t_9cc746)
+                        + j * (t_f23349 * t_f23349))
+                + w_alpha
+                    * (t_9cc746 * t_518bbe + s_ac1f5e * t_f23349 + t_2ea7cb * t_6ef203)
+                + w_beta
+                    * (j * z_dtheta * t_f23349 + m * (z_dx * t_9cc746 + z_dy * t_6ef203))
+                + 0.5 * w_gamma
+                    * (m * (z_dx * z_dx + z_dy * z_dy) + j * (z_dtheta * z_dtheta));
             (w_dot, w)
         }
 
@@ -690,7 +736,12 @@ pub mod unicycle_circle {
         /// Returns `v_dot` (3-vector).
         ///
         /// Cost: 8 add, 7 mul, 4 div, 2 trig (71).
-        pub fn plant(&self, q: &[f64; 3], v: &[f64; 3], gamma: &[f64; 3]) -> SVector<f64, 3> {
+        pub fn plant(
+            &self,
+            q: &[f64; 3],
+            v: &[f64; 3],
+            gamma: &[f64; 3],
+        ) -> SVector<f64, 3> {
             let theta = q[2];
             let dx = v[0];
             let dy = v[1];
@@ -706,8 +757,8 @@ pub mod unicycle_circle {
             let inv_m = 1.0 / m;
 
             let (s_theta, c_theta) = theta.sin_cos();
-            let t_f3f299 = (s_theta * (d_dx + gamma_dx) - c_theta * (d_dy + gamma_dy)) * inv_m
-                + dtheta * (dx * c_theta + dy * s_theta);
+            let t_f3f299 = (s_theta * (d_dx + gamma_dx) - c_theta * (d_dy + gamma_dy))
+                * inv_m + dtheta * (dx * c_theta + dy * s_theta);
             SVector::from([
                 (d_dx + gamma_dx) * inv_m - s_theta * t_f3f299,
                 c_theta * t_f3f299 + (d_dy + gamma_dy) * inv_m,
@@ -754,18 +805,23 @@ pub mod unicycle_circle {
             let z_p_1 = z_dy + c_theta * t_8f53b9;
             let z_p_2 = z_dtheta;
             let (s_8a265d, c_1dfd12) = (rate * time).sin_cos();
-            let t_325242 = s_theta * (x - radius * c_1dfd12) - c_theta * (y - radius * s_8a265d);
-            let t_1f8fbe = radius * (rate * rate) * s_8a265d + kd * (dy - radius * rate * c_1dfd12);
+            let t_325242 = s_theta * (x - radius * c_1dfd12)
+                - c_theta * (y - radius * s_8a265d);
+            let t_1f8fbe = radius * (rate * rate) * s_8a265d
+                + kd * (dy - radius * rate * c_1dfd12);
             let t_b27bd8 = kd * (dx + radius * rate * s_8a265d);
             let t_9fb8f5 = radius * (rate * rate) * c_1dfd12;
             let t_1b3837 = s_theta * -(t_b27bd8 + t_9fb8f5) - c_theta * -t_1f8fbe;
             let s_ac1f5e = (theta - (1.5707963267948966 + rate * time)).sin();
-            let t_9f146a = t_325242 * inv_m + dtheta * (z_p_0 * c_theta + z_p_1 * s_theta);
+            let t_9f146a = t_325242 * inv_m
+                + dtheta * (z_p_0 * c_theta + z_p_1 * s_theta);
             let gamma_2 = SVector::from([
                 m * -(s_theta * t_1b3837 + t_b27bd8 + t_9fb8f5)
-                    - (kp * (x - (s_theta * t_325242 + radius * c_1dfd12)) + z_p_0 * ki * m),
+                    - (kp * (x - (s_theta * t_325242 + radius * c_1dfd12))
+                        + z_p_0 * ki * m),
                 m * (c_theta * t_1b3837 - t_1f8fbe)
-                    - (z_p_1 * ki * m + kp * (y + c_theta * t_325242 - radius * s_8a265d)),
+                    - (z_p_1 * ki * m
+                        + kp * (y + c_theta * t_325242 - radius * s_8a265d)),
                 -(kd * j * (dtheta - rate) + (kp * s_ac1f5e + z_p_2 * ki * j)),
             ]);
             let z_next = SVector::from([
@@ -792,8 +848,11 @@ pub mod unicycle_circle {
                 radius * s_8a265d,
                 1.5707963267948966 + rate * time,
             ]);
-            let zeta_r =
-                SVector::from([-(radius * rate * s_8a265d), radius * rate * c_1dfd12, rate]);
+            let zeta_r = SVector::from([
+                -(radius * rate * s_8a265d),
+                radius * rate * c_1dfd12,
+                rate,
+            ]);
             (g_r, zeta_r)
         }
     }
@@ -811,15 +870,7 @@ pub mod unicycle_circle {
         fn params(&self) -> Vec<(String, f64)> {
             params(
                 &Self::PARAMS,
-                [
-                    self.m,
-                    self.j,
-                    self.radius,
-                    self.rate,
-                    self.kp,
-                    self.kd,
-                    self.ki,
-                ],
+                [self.m, self.j, self.radius, self.rate, self.kp, self.kd, self.ki],
             )
         }
 
@@ -875,10 +926,17 @@ pub mod unicycle_circle {
 
         fn reference(&self, t: f64) -> Option<Result<Vec<f64>, SystemError>> {
             let (g_r, _) = Self::reference(self, t);
-            Some(finite("reference", &[g_r.as_slice()]).map(|()| g_r.as_slice().to_vec()))
+            Some(
+                finite("reference", &[g_r.as_slice()]).map(|()| g_r.as_slice().to_vec()),
+            )
         }
 
-        fn observe(&self, q: &[f64], v: &[f64], z: &[f64]) -> Result<Observation, SystemError> {
+        fn observe(
+            &self,
+            q: &[f64],
+            v: &[f64],
+            z: &[f64],
+        ) -> Result<Observation, SystemError> {
             self.observe_at(0.0, q, v, z)
         }
 
@@ -889,15 +947,14 @@ pub mod unicycle_circle {
             v: &[f64],
             z: &[f64],
         ) -> Result<Observation, SystemError> {
-            let (morse, kinetic, gamma, av, az) =
-                Self::observe(self, fixed(q)?, fixed(v)?, fixed(z)?, t);
-            observation(
-                morse,
-                kinetic,
-                gamma.as_slice(),
-                av.as_slice(),
-                az.as_slice(),
-            )
+            let (morse, kinetic, gamma, av, az) = Self::observe(
+                self,
+                fixed(q)?,
+                fixed(v)?,
+                fixed(z)?,
+                t,
+            );
+            observation(morse, kinetic, gamma.as_slice(), av.as_slice(), az.as_slice())
         }
 
         fn lyapunov(
@@ -948,8 +1005,14 @@ pub mod unicycle_circle {
             _u: &mut [f64],
             z_next: &mut [f64],
         ) -> Result<(), SystemError> {
-            let (gamma_, z_next_) =
-                Self::controller_step(self, fixed(q)?, fixed(v)?, fixed(z)?, h, t);
+            let (gamma_, z_next_) = Self::controller_step(
+                self,
+                fixed(q)?,
+                fixed(v)?,
+                fixed(z)?,
+                h,
+                t,
+            );
             finite("controller_step", &[gamma_.as_slice(), z_next_.as_slice()])?;
             gamma.copy_from_slice(gamma_.as_slice());
             z_next.copy_from_slice(z_next_.as_slice());
@@ -997,4 +1060,5 @@ pub mod unicycle_circle {
     }
 }
 
+#[rustfmt::skip]
 pub use unicycle_circle::UnicycleCircle;

@@ -1,7 +1,7 @@
 //! Writes what the generator prints for every spec in `specs/` (simulation module and the
 //! standalone controller in f64 and f32) and for the N-trailers `1..=N`, into a directory:
 //! `cargo run -p nhpid-emit --example write_generated -- DIR [N]` (N defaults to 12). Used to
-//! compare the printer's layout with `rustfmt` by hand (`rustfmt --check DIR/*.rs`).
+//! review the printed layout of sizes whose files are not committed.
 
 use nhpid_emit::{ControllerOptions, Float};
 use std::path::{Path, PathBuf};

@@ -561,6 +561,7 @@ fn module_tokens(
     quote! {
         #[doc = #mod_doc]
         #[allow(clippy::approx_constant)]
+        #[rustfmt::skip]
         pub mod #module {
             #lu_use
             #[allow(unused_imports)]
@@ -571,6 +572,7 @@ fn module_tokens(
             #body
         }
 
+        #[rustfmt::skip]
         pub use #module::{#(#exports),*};
     }
 }

@@ -2,7 +2,7 @@
 //! timestamps (and rebuilds) stay quiet, and check whether a committed file is current.
 //!
 //! No external process is involved: a file is current when it holds exactly the generator's
-//! bytes, and the generator's own printer makes the layout (no `rustfmt` pass, which took most of
+//! bytes, and prettyplease, in process, makes the layout (no `rustfmt` pass, which took most of
 //! the time on large systems and could run for minutes on deeply nested expressions).
 
 use std::io;

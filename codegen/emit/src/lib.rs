@@ -37,7 +37,6 @@ mod names;
 mod parallel;
 mod print;
 mod retype;
-mod rustfmt;
 mod shipped;
 mod splice;
 mod system;

@@ -659,10 +659,13 @@ impl<'a> SystemEmitter<'a> {
             self.names.type_name, self.spec_label
         );
         // The spec's numbers are exact values (a decimal π/2 in a reference is the user's
-        // number), so clippy's deny-by-default `approx_constant` does not apply to them.
+        // number), so clippy's deny-by-default `approx_constant` does not apply to them. The
+        // layout is prettyplease's: `rustfmt::skip` keeps a user's `cargo fmt` from relaying
+        // out a module that `nhpid generate --check` compares byte for byte.
         quote! {
             #[doc = #mod_doc]
             #[allow(clippy::approx_constant)]
+            #[rustfmt::skip]
             pub mod #module {
                 use ::nhpid::runtime::generated::{#(#helpers),*};
                 use ::nhpid::runtime::nalgebra::{#smatrix SVector};
@@ -672,6 +675,7 @@ impl<'a> SystemEmitter<'a> {
                 #body
             }
 
+            #[rustfmt::skip]
             pub use #module::#ty;
         }
     }
