@@ -9,6 +9,9 @@
 //! runs itself under `valgrind --tool=callgrind` with `--count CASE K` for two call counts and
 //! prints the difference divided by the extra calls (set-up and exit cancel out), so the figure
 //! is repeatable whatever the machine's load.
+//!
+//! `cargo run --release --example bench_controller -- --markdown docs/perf/bench_controller.md`
+//! — both tables, written as that page (method, machine, date).
 
 mod sim {
     #![allow(dead_code)]
@@ -236,7 +239,7 @@ fn median(mut xs: Vec<f64>) -> f64 {
     xs[xs.len() / 2]
 }
 
-fn wall_clock(cases: &[Case]) {
+fn wall_clock(cases: &[Case]) -> String {
     let calls = 64 * 500;
     let mut times = vec![Vec::new(); cases.len()];
     for round in 0..15 {
@@ -252,18 +255,19 @@ fn wall_clock(cases: &[Case]) {
             times[i].push(t.elapsed().as_secs_f64() * 1e9 / calls as f64);
         }
     }
-    println!("| case | ns per call (median of 15 interleaved rounds) |");
-    println!("|---|---|");
+    let mut table = String::from("| case | ns per call (median of 15 interleaved rounds) |\n|---|---|\n");
     for (c, t) in cases.iter().zip(times) {
-        println!("| {} | {:.1} |", c.name, median(t));
+        table.push_str(&format!("| {} | {:.1} |\n", c.name, median(t)));
     }
+    table
 }
 
-fn callgrind(cases: &[Case]) {
+fn callgrind(cases: &[Case]) -> String {
     let exe = std::env::current_exe().expect("own path");
     let (small, large) = (6400usize, 12800usize);
-    println!("| case | instructions per call (callgrind, ({large} − {small} calls) difference) |");
-    println!("|---|---|");
+    let mut table = format!(
+        "| case | instructions per call (callgrind, ({large} − {small} calls) difference) |\n|---|---|\n"
+    );
     for (i, c) in cases.iter().enumerate() {
         let count = |calls: usize| -> Option<u64> {
             let out = std::process::Command::new("valgrind")
@@ -279,12 +283,22 @@ fn callgrind(cases: &[Case]) {
         match (count(small), count(large)) {
             (Some(a), Some(b)) => {
                 let per = (b as f64 - a as f64) / (large - small) as f64;
-                println!("| {} | {per:.0} |", c.name);
+                table.push_str(&format!("| {} | {per:.0} |\n", c.name));
             }
-            _ => println!("| {} | (valgrind not available) |", c.name),
+            _ => table.push_str(&format!("| {} | (valgrind not available) |\n", c.name)),
         }
     }
+    table
 }
+
+#[path = "support/perf_doc.rs"]
+mod perf_doc;
+
+const METHOD: &str = "One `Controller::update` of each standalone controller (f64 and f32) and, beside it, one
+closed-loop `rhs` of the simulation module of the same spec, over 64 fixed states. Instructions:
+the program runs itself under `valgrind --tool=callgrind` for two call counts and divides the
+difference by the extra calls, so set-up and exit cancel. Wall clock: every case once per round,
+15 rounds, the order reversed every other round; the median ns per call.";
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -293,14 +307,21 @@ fn main() {
         let i: usize = args[at + 1].parse().expect("case index");
         let calls: usize = args[at + 2].parse().expect("call count");
         (cases[i].run)(calls);
+    } else if let Some(path) = perf_doc::markdown_path() {
+        let tables = [callgrind(&cases), wall_clock(&cases)];
+        for t in &tables {
+            println!("{t}");
+        }
+        perf_doc::Page {
+            title: "One controller update against one simulation rhs",
+            command: "cargo run --release --example bench_controller -- --markdown docs/perf/bench_controller.md",
+            method: METHOD,
+            tables: &tables,
+        }
+        .write(&path);
     } else if args.iter().any(|a| a == "--callgrind") {
-        callgrind(&cases);
+        print!("{}", callgrind(&cases));
     } else {
-        wall_clock(&cases);
+        print!("{}", wall_clock(&cases));
     }
-}
-#[allow(dead_code)]
-fn debug_errors() {
-    let cs = cases();
-    let _ = cs;
 }

@@ -2,7 +2,8 @@
 //! unicycle, its wheel-torque version and the spherical robot; and how far the sampled runs stay
 //! from the continuous loop. Prints a table; not part of the test suite.
 //!
-//! `cargo run --release --example sampled_rates`
+//! `cargo run --release --example sampled_rates` (add `-- --markdown docs/perf/sampled_rates.md`
+//! to write the table as that page: method, machine, date).
 //!
 //! "Converges" here: the run reaches t_end without diverging, its final kinetic energy is at most
 //! ten times the continuous run's (or 1e-6), and its final Morse value is within 0.05·V(0) of the
@@ -20,6 +21,16 @@ fn tape(path: &str) -> (TapeSystem, State) {
     )
 }
 
+#[path = "support/perf_doc.rs"]
+mod perf_doc;
+
+const METHOD: &str = "Each system's sampled-data loop (`simulate_sampled`, the controller at a fixed rate, zero-order
+hold) against its continuous closed loop, from the spec's initial state to t = 30. The gap is the
+largest difference of a configuration coordinate between the two runs at the report times.
+\"Converges\": the sampled run reaches t = 30 without diverging, its final kinetic energy is at
+most ten times the continuous run's (or 1e-6), and its final Morse value is within 0.05·V(0) of
+the continuous run's. The lowest converging rate: a scan down from 1000 Hz, then bisection to 1 %.";
+
 fn gap(a: &Trajectory, b: &Trajectory) -> f64 {
     a.samples
         .iter()
@@ -31,10 +42,10 @@ fn gap(a: &Trajectory, b: &Trajectory) -> f64 {
 fn main() {
     let t_end = 30.0;
     let opts = SimOptions::new(t_end);
-    println!(
-        "| system | continuous final V | gap at 100 Hz | gap at 1000 Hz | lowest converging rate |"
+    let mut table = String::from(
+        "| system | continuous final V | gap at 100 Hz | gap at 1000 Hz | lowest converging rate |\n|---|---|---|---|---|\n",
     );
-    println!("|---|---|---|---|---|");
+    print!("{table}");
     for spec in [
         "specs/unicycle.nhpid",
         "specs/diffdrive.nhpid",
@@ -88,6 +99,17 @@ fn main() {
                 format!("{hi:.2} Hz (h = {:.4} s)", 1.0 / hi)
             }
         };
-        println!("| {spec} | {v_end:.4e} | {g100:.3e} | {g1000:.3e} | {lowest} |");
+        let row = format!("| {spec} | {v_end:.4e} | {g100:.3e} | {g1000:.3e} | {lowest} |\n");
+        print!("{row}");
+        table.push_str(&row);
+    }
+    if let Some(path) = perf_doc::markdown_path() {
+        perf_doc::Page {
+            title: "The sampled-data loop: lowest converging rate and distance from the continuous loop",
+            command: "cargo run --release --example sampled_rates -- --markdown docs/perf/sampled_rates.md",
+            method: METHOD,
+            tables: &[table],
+        }
+        .write(&path);
     }
 }

@@ -157,3 +157,58 @@ fn every_document_a_comment_cites_exists() {
         missing.join("\n")
     );
 }
+
+/// The Markdown documents: the README and everything under `docs/` (the benchmark pages too).
+fn markdown_files() -> Vec<PathBuf> {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "md") {
+                out.push(p);
+            }
+        }
+    }
+    let mut out = vec![root().join("README.md")];
+    walk(&root().join("docs"), &mut out);
+    out
+}
+
+/// The targets of the inline links `[text](target)` of a Markdown text.
+fn link_targets(doc: &str) -> Vec<String> {
+    doc.split("](")
+        .skip(1)
+        .filter_map(|rest| rest.split(')').next())
+        .map(|t| t.split_whitespace().next().unwrap_or("").to_string())
+        .collect()
+}
+
+#[test]
+fn every_relative_link_in_the_docs_resolves() {
+    let mut broken = Vec::new();
+    let mut checked = 0;
+    for doc in markdown_files() {
+        let text = std::fs::read_to_string(&doc).unwrap();
+        for target in link_targets(&text) {
+            if target.is_empty() || target.starts_with('#') || target.contains("://") {
+                continue;
+            }
+            let file = target.split('#').next().unwrap();
+            checked += 1;
+            if !doc.parent().unwrap().join(file).exists() {
+                broken.push(format!("{}: {target}", rel(&doc)));
+            }
+        }
+    }
+    assert!(checked > 20, "found only {checked} links");
+    assert!(broken.is_empty(), "links to missing files:\n{}", broken.join("\n"));
+}
+
+#[test]
+fn link_targets_are_read_from_inline_links() {
+    assert_eq!(
+        link_targets("see [a](docs/a.md) and ![p](img/p.svg \"t\"), [b](#x)."),
+        ["docs/a.md", "img/p.svg", "#x"]
+    );
+}

@@ -596,9 +596,10 @@ pub fn report(r: &SweepReport, elapsed: Option<std::time::Duration>) -> String {
     out
 }
 
-/// An SVG scatter plot of the sampled initial values of two dimensions, coloured by outcome.
+/// An SVG scatter plot of the sampled initial values of two dimensions, coloured by outcome,
+/// drawn with plotters (one series per outcome colour, with its count in the legend).
 pub fn svg(r: &SweepReport, x: usize, y: usize) -> String {
-    let (w, h, m) = (560.0, 520.0, 60.0);
+    use plotters::prelude::*;
     // the plotted dimensions: the sampled coordinates, then the gain box's parameters
     let value = |s: &SampleResult, d: usize| -> Option<f64> {
         s.coords
@@ -611,10 +612,8 @@ pub fn svg(r: &SweepReport, x: usize, y: usize) -> String {
             .results
             .iter()
             .filter_map(|s| value(s, d))
-            .collect::<Vec<f64>>()
-            .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                (a.min(*v), b.max(*v))
+                (a.min(v), b.max(v))
             });
         if lo.is_finite() && hi > lo {
             (lo, hi)
@@ -622,84 +621,16 @@ pub fn svg(r: &SweepReport, x: usize, y: usize) -> String {
             (lo.min(0.0) - 1.0, hi.max(0.0) + 1.0)
         }
     };
-    let (x0, x1) = range(x);
-    let (y0, y1) = range(y);
-    let px = |v: f64| m + (v - x0) / (x1 - x0) * (w - 2.0 * m);
-    let py = |v: f64| h - m - (v - y0) / (y1 - y0) * (h - 2.0 * m);
     let names = plot_dims(r);
     let name = |d: usize| names.get(d).cloned().unwrap_or_else(|| format!("dim {d}"));
-    let tracking = r.results.iter().any(|x| x.initial_error.is_some());
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">"#
-    );
-    let _ = writeln!(s, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
-    let _ = writeln!(
-        s,
-        r#"<text x="{}" y="24" text-anchor="middle" font-size="14">{}: outcome by {} ({} samples)</text>"#,
-        w / 2.0,
-        escape(&r.system),
-        if x < r.dims.len() && y < r.dims.len() {
-            "initial condition"
-        } else {
-            "sampled value"
-        },
-        r.results.len()
-    );
-    let _ = writeln!(
-        s,
-        r#"<rect x="{m}" y="{m}" width="{}" height="{}" fill="none" stroke="black"/>"#,
-        w - 2.0 * m,
-        h - 2.0 * m
-    );
-    for (v, anchor, xx) in [(x0, "start", m), (x1, "end", w - m)] {
-        let _ = writeln!(
-            s,
-            r#"<text x="{xx}" y="{}" text-anchor="{anchor}">{v:.3}</text>"#,
-            h - m + 16.0
-        );
-    }
-    for (v, yy) in [(y0, h - m), (y1, m + 10.0)] {
-        let _ = writeln!(
-            s,
-            r#"<text x="{}" y="{yy}" text-anchor="end">{v:.3}</text>"#,
-            m - 4.0
-        );
-    }
-    let _ = writeln!(
-        s,
-        r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
-        w / 2.0,
-        h - m + 34.0,
-        escape(&name(x))
-    );
-    let _ = writeln!(
-        s,
-        r#"<text x="18" y="{}" text-anchor="middle" transform="rotate(-90 18 {})">{}</text>"#,
-        h / 2.0,
-        h / 2.0,
-        escape(&name(y))
-    );
     let colour = |o: Outcome| match o {
-        Outcome::Converged => "#2a9d3a",
-        Outcome::NotConverged | Outcome::Bounded => "#e08a00",
-        Outcome::Lost => "#6a3d9a",
-        Outcome::Failed => "#c0202a",
+        Outcome::Converged => RGBColor(0x2a, 0x9d, 0x3a),
+        Outcome::NotConverged | Outcome::Bounded => RGBColor(0xe0, 0x8a, 0x00),
+        Outcome::Lost => RGBColor(0x6a, 0x3d, 0x9a),
+        Outcome::Failed => RGBColor(0xc0, 0x20, 0x2a),
     };
-    for res in &r.results {
-        if let (Some(a), Some(b)) = (value(res, x), value(res, y)) {
-            let _ = writeln!(
-                s,
-                r#"<circle cx="{:.2}" cy="{:.2}" r="2.5" fill="{}" fill-opacity="0.8"/>"#,
-                px(a),
-                py(b),
-                colour(res.outcome)
-            );
-        }
-    }
     let sm = &r.summary;
-    let legend = if tracking {
+    let legend = if r.results.iter().any(|x| x.initial_error.is_some()) {
         vec![
             (Outcome::Converged, format!("tracked ({})", sm.converged)),
             (Outcome::Bounded, format!("bounded ({})", sm.bounded)),
@@ -716,17 +647,56 @@ pub fn svg(r: &SweepReport, x: usize, y: usize) -> String {
             (Outcome::Failed, format!("failed ({})", sm.failed)),
         ]
     };
-    for (k, (o, label)) in legend.into_iter().enumerate() {
-        let xx = m + 10.0 + 160.0 * k as f64;
-        let _ = writeln!(
-            s,
-            r#"<circle cx="{xx}" cy="44" r="4" fill="{}"/>"#,
-            colour(o)
-        );
-        let _ = writeln!(s, r#"<text x="{}" y="48">{}</text>"#, xx + 8.0, label);
-    }
-    s.push_str("</svg>\n");
-    s
+    let caption = format!(
+        "{}: outcome by {} ({} samples)",
+        r.system,
+        if x < r.dims.len() && y < r.dims.len() {
+            "initial condition"
+        } else {
+            "sampled value"
+        },
+        r.results.len()
+    );
+    let ((x0, x1), (y0, y1)) = (range(x), range(y));
+    let mut out = String::new();
+    let drawn = (|| -> Result<(), Box<dyn std::error::Error + '_>> {
+        let root = SVGBackend::with_string(&mut out, (560, 520)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(caption, ("sans-serif", 14))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(56)
+            .build_cartesian_2d(x0..x1, y0..y1)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(name(x))
+            .y_desc(name(y))
+            .draw()?;
+        for (o, label) in legend {
+            let c = colour(o);
+            let points = r
+                .results
+                .iter()
+                .filter(|s| colour(s.outcome) == c)
+                .filter_map(|s| Some((value(s, x)?, value(s, y)?)));
+            chart
+                .draw_series(points.map(|p| Circle::new(p, 2.5, c.mix(0.8).filled())))?
+                .label(label)
+                .legend(move |p| Circle::new(p, 4, c.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        root.present()?;
+        Ok(())
+    })();
+    drawn.expect("drawing into a string does not fail");
+    out
 }
 
 /// The names of the dimensions a plot can show: the sampled coordinates, then the gain box.
@@ -736,10 +706,4 @@ pub fn plot_dims(r: &SweepReport) -> Vec<String> {
         .cloned()
         .chain(r.options.gain_box.iter().map(|(n, _)| n.clone()))
         .collect()
-}
-
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
 }

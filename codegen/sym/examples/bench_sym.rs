@@ -1,28 +1,30 @@
 //! Benchmark of the symbolic core on the N-trailer (prints a table; not run in CI).
 //!
-//! `cargo run --release -p nhpid-sym --example bench_sym`
+//! `cargo run --release -p nhpid-sym --example bench_sym` (add
+//! `-- --markdown docs/perf/bench_sym.md` to write the table as that page: method, machine, date).
 
 #[path = "../tests/common/trailer.rs"]
 mod trailer;
 
 use std::time::Instant;
 
+#[path = "../../../examples/support/perf_doc.rs"]
+mod perf_doc;
+
+const METHOD: &str = "The N-trailer's kinetic energy built in the symbolic core, its metric `g_ab = ∂²T/∂v_a∂v_b`
+(upper triangle) and every entry's derivative by every coordinate: the time to build and to
+simplify them (one run each), the DAG's size before and after, the CSE program's temporaries and
+counted flops (add, mul, div, sqrt, trig, exp/ln, pow each 1; \"weighted\" is the generator's
+count, `FlopCount::WEIGHTS`: div and sqrt 4, trig and exp/ln 20, pow 40), and one tape evaluation of all outputs (mean ns over 20,000
+calls).";
+
 use nhpid_sym::{Ctx, Id, Program, Tape};
 
 fn main() {
-    println!(
-        "{:>3} {:>9} {:>9} {:>10} {:>9} {:>9} {:>7} {:>8} {:>8} {:>9}",
-        "N",
-        "build ms",
-        "simp ms",
-        "outputs",
-        "raw nodes",
-        "simp nodes",
-        "temps",
-        "flops",
-        "weighted",
-        "tape ns"
+    let mut table = String::from(
+        "| N | build ms | simplify ms | outputs | raw nodes | simplified nodes | temps | flops | weighted | tape ns |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
+    print!("{table}");
     let t_all = Instant::now();
     for n in 1..=12 {
         let t0 = Instant::now();
@@ -68,8 +70,8 @@ fn main() {
             std::hint::black_box(&out);
         }
         let ns = t2.elapsed().as_nanos() as f64 / reps as f64;
-        println!(
-            "{:>3} {:>9.2} {:>9.2} {:>10} {:>9} {:>10} {:>7} {:>8} {:>8} {:>9.0}",
+        let row = format!(
+            "| {} | {:.2} | {:.2} | {} | {} | {} | {} | {} | {} | {:.0} |\n",
             n,
             build.as_secs_f64() * 1e3,
             simp_time.as_secs_f64() * 1e3,
@@ -81,9 +83,20 @@ fn main() {
             flops.total(),
             ns
         );
+        print!("{row}");
+        table.push_str(&row);
     }
     println!(
         "total wall time (all N, incl. tape timing loops): {:.2?}",
         t_all.elapsed()
     );
+    if let Some(path) = perf_doc::markdown_path() {
+        perf_doc::Page {
+            title: "The symbolic core on the N-trailer",
+            command: "cargo run --release -p nhpid-sym --example bench_sym -- --markdown docs/perf/bench_sym.md",
+            method: METHOD,
+            tables: &[table],
+        }
+        .write(&path);
+    }
 }

@@ -19,6 +19,9 @@
 //! sphere are also compiled in here
 //! (`include!`) and timed against the hand-written references of `nhpid_runtime::reference`,
 //! interleaved round by round (the ratio is the median of the per-round ratios).
+//!
+//! `-- --markdown docs/perf/bench_codegen.md` also writes everything it prints as that page
+//! (with the command line, method, machine and date).
 
 mod unicycle {
     #![allow(dead_code)]
@@ -77,6 +80,36 @@ fn ns_per_rhs(
 
 mod scratch;
 
+#[path = "../../../../examples/support/perf_doc.rs"]
+mod perf_doc;
+
+/// Everything the benchmark printed, for `--markdown`.
+static REPORT: std::sync::Mutex<String> = std::sync::Mutex::new(String::new());
+
+/// `println!` that also keeps the line for the `--markdown` page.
+macro_rules! out {
+    () => {
+        out!("")
+    };
+    ($($arg:tt)*) => {{
+        let line = format!($($arg)*);
+        println!("{line}");
+        let mut report = REPORT.lock().expect("no panic while printing");
+        report.push_str(&line);
+        report.push('\n');
+    }};
+}
+
+const METHOD: &str = "For the unicycle, the spherical robot and the N-trailer (`nhpid_spec::ntrailer::spec`): generation
+time in process (median and minimum of five), generated lines, counted flops of the closed-loop
+rhs (add, mul 1; div, sqrt 4; trig 20; numeric LU flops as counted) and the cost model's estimate
+(what `auto` minimises). Unless run with `--no-build`, each generated file is compiled on its own
+in a scratch crate (`cargo build --release`, dependencies prebuilt) and its closed-loop rhs is
+timed (median ns per call over 64 fixed states, through `&dyn System`) and counted by callgrind
+(instructions per call: the difference of 11 and 1 passes over the states, so start-up cancels),
+for the hand-written references of `nhpid_runtime::reference` too. The CasADi column is the
+figure the project's issue quotes (a C harness at `x86-64-v3`).";
+
 /// The largest relative difference between the compiled generated rhs (`values`, at the
 /// benchmark states) and the model's tapes (`nhpid_model::Evaluator`) for the same route.
 fn rhs_vs_tapes(
@@ -124,13 +157,13 @@ fn print_differential(rows: &[(String, f64)]) {
     if rows.is_empty() {
         return;
     }
-    println!();
-    println!(
+    out!();
+    out!(
         "Generated rhs against the model's tapes, 8 benchmark states each (max relative difference):"
     );
     for (what, worst) in rows {
         let verdict = if *worst <= 1e-9 { "agree" } else { "DIFFER" };
-        println!("  {what}: {worst:.1e} ({verdict})");
+        out!("  {what}: {worst:.1e} ({verdict})");
     }
 }
 
@@ -154,15 +187,15 @@ fn print_growth(growth: &[(f64, f64, Option<f64>)]) {
     }
     let flops: Vec<(f64, f64)> = growth.iter().map(|&(n, f, _)| (n, f)).collect();
     let ns: Vec<String> = growth.iter().map(|g| g.0.to_string()).collect();
-    println!();
-    println!(
+    out!();
+    out!(
         "N-trailer rhs growth over N = {}: counted flops ∝ N^{:.2}",
         ns.join(", "),
         fitted_exponent(&flops)
     );
     let instr: Option<Vec<(f64, f64)>> = growth.iter().map(|&(n, _, i)| Some((n, i?))).collect();
     if let Some(instr) = instr {
-        println!(
+        out!(
             "  callgrind instructions per rhs ∝ N^{:.2}",
             fitted_exponent(&instr)
         );
@@ -192,10 +225,10 @@ fn main() {
     let compile = !std::env::args().any(|a| a == "--no-build");
     let every_route = std::env::args().any(|a| a == "--routes");
     let scratch = compile.then(scratch::Scratch::new);
-    println!(
+    out!(
         "| system | route | gen ms (median / min of 5) | lines | rhs flops (counted) | estimate | build s | ns/rhs | instr/rhs | hand instr/rhs | CasADi instr/rhs (issue) |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    out!("|---|---|---|---|---|---|---|---|---|---|---|");
     let mut cases = vec![
         (
             "unicycle".to_string(),
@@ -218,7 +251,7 @@ fn main() {
         cases.retain(|(name, _, _)| only.contains(name));
     }
     if std::env::args().any(|a| a == "--fixed-params") {
-        println!("(every system generated with `option parameters = fixed;`)");
+        out!("(every system generated with `option parameters = fixed;`)");
         for (_, src, _) in &mut cases {
             let end = src.rfind('}').expect("a spec ends with `}`");
             src.insert_str(end, "    option parameters = fixed;\n");
@@ -298,7 +331,7 @@ fn main() {
                 }
             };
             let casadi = casadi_instructions(name).map_or("–".into(), |c| c.to_string());
-            println!(
+            out!(
                 "| {name} | {label} | {ms:.1} / {min_ms:.1} | {} | {} | {} | {build_s} | {ns} | {instr} | {hand_instr} | {casadi} |",
                 g.stats.lines,
                 cost.total(),
@@ -318,8 +351,8 @@ fn main() {
     let t = Instant::now();
     let _ = nhpid_emit::generate_model(&model, "ntrailer_12").unwrap();
     let emit_ms = t.elapsed().as_secs_f64() * 1e3;
-    println!();
-    println!("ntrailer_12: model {model_ms:.0} ms, emission {emit_ms:.0} ms");
+    out!();
+    out!("ntrailer_12: model {model_ms:.0} ms, emission {emit_ms:.0} ms");
     // Closed-loop RHS timing.
     let mut s = 0x1234_5678u64;
     let mut r = move || {
@@ -339,10 +372,10 @@ fn main() {
     let generated = unicycle::Unicycle::default();
     let hand = nhpid_runtime::reference::HandUnicycle::default();
     let ([gen_u, hand_u], ratio) = ns_per_rhs([&generated, &hand], &uni);
-    println!();
-    println!("| system | generated ns/rhs | hand-written ns/rhs | ratio (median of rounds) |");
-    println!("|---|---|---|---|");
-    println!("| unicycle | {gen_u:.1} | {hand_u:.1} | {ratio:.2} |");
+    out!();
+    out!("| system | generated ns/rhs | hand-written ns/rhs | ratio (median of rounds) |");
+    out!("|---|---|---|---|");
+    out!("| unicycle | {gen_u:.1} | {hand_u:.1} | {ratio:.2} |");
     // The sphere: q = (Q row-major, x, y), frame (ω, ẋ, ẏ).
     let ball: Vec<_> = (0..64)
         .map(|_| {
@@ -359,5 +392,19 @@ fn main() {
     let generated = sphere::SphericalRobot::default();
     let hand = nhpid_runtime::reference::HandSphere::default();
     let ([gen_s, hand_s], ratio) = ns_per_rhs([&generated, &hand], &ball);
-    println!("| spherical_robot | {gen_s:.1} | {hand_s:.1} | {ratio:.2} |");
+    out!("| spherical_robot | {gen_s:.1} | {hand_s:.1} | {ratio:.2} |");
+    if let Some(path) = perf_doc::markdown_path() {
+        let command = std::iter::once("cargo run --release -p nhpid-emit --example bench_codegen --".to_string())
+            .chain(std::env::args().skip(1))
+            .collect::<Vec<_>>()
+            .join(" ");
+        let report = REPORT.lock().expect("no panic while printing").clone();
+        perf_doc::Page {
+            title: "Code generation: size, cost and speed of the generated rhs",
+            command: &command,
+            method: METHOD,
+            tables: &[report],
+        }
+        .write(&path);
+    }
 }
