@@ -2,8 +2,8 @@
 //! unicycle, its wheel-torque version and the spherical robot; and how far the sampled runs stay
 //! from the continuous loop. Prints a table; not part of the test suite.
 //!
-//! `cargo run --release --example sampled_rates` (add `-- --markdown docs/perf/sampled_rates.md`
-//! to write the table as that page: method, machine, date).
+//! `cargo run --release --example sampled_rates` (add `-- --markdown PATH` to write the table as
+//! a page of `docs/perf/`: method, machine, date).
 //!
 //! "Converges" here: the run reaches t_end without diverging, its final kinetic energy is at most
 //! ten times the continuous run's (or 1e-6), and its final Morse value is within 0.05·V(0) of the

@@ -1,5 +1,5 @@
-//! `--markdown PATH` for the benchmarks: each writes its own whole page `docs/perf/<bench>.md`
-//! (what it measures, how, on which machine, when, and its table), so no figure in the docs is
+//! `--markdown PATH` for the benchmarks: each writes its own whole page under `docs/perf/`, named
+//! after the benchmark (what it measures, how, on which machine, when, and its table), so no figure in the docs is
 //! typed by hand. Shared by the benchmarks of several packages (`#[path]`).
 
 use std::path::PathBuf;
@@ -9,7 +9,7 @@ pub fn markdown_path() -> Option<PathBuf> {
     let args: Vec<String> = std::env::args().collect();
     let at = args.iter().position(|a| a == "--markdown")?;
     Some(PathBuf::from(
-        args.get(at + 1).expect("--markdown takes a path (docs/perf/<bench>.md)"),
+        args.get(at + 1).expect("--markdown takes the path of the page to write"),
     ))
 }
 
