@@ -698,6 +698,7 @@ fn module_tokens(
     quote! {
         #[doc = #mod_doc]
         #[allow(clippy::approx_constant)]
+        #[rustfmt::skip]
         pub mod #module {
             #lu_use
             #[allow(unused_imports)]
@@ -708,6 +709,7 @@ fn module_tokens(
             #body
         }
 
+        #[rustfmt::skip]
         pub use #module::{#(#exports),*};
     }
 }
