@@ -44,7 +44,7 @@ macro_rules! sequence {
     ($ctl:expr, $rng:expr, $config:expr, $dim:literal, $z_limit:expr, $out:ident => $u:expr) => {{
         let mut c = $ctl;
         if let Some(l) = $z_limit {
-            c = c.with_z_limit(l);
+            c = c.with_z_limit(l).expect("a positive z limit");
         }
         let mut steps = Vec::new();
         for k in 0..STEPS {
