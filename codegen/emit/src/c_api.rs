@@ -449,7 +449,12 @@ impl CApi {
         };
         let mut h = String::new();
         let w = &mut h;
-        let _ = writeln!(w, "{}", crate::print::header(spec_label).trim_end());
+        let command = if self.real == "float" {
+            "nhpid generate --controller --float f32 --c-api"
+        } else {
+            "nhpid generate --controller --c-api"
+        };
+        let _ = writeln!(w, "{}", crate::print::header(spec_label, command).trim_end());
         let _ = writeln!(
             w,
             "//\n// The C ABI of the standalone controller `{}`: link the staticlib built from the\n// Rust file generated next to this header (its one dependency:\n//     {}\n// ).",
