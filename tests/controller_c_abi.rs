@@ -387,6 +387,13 @@ fn the_header_is_written_next_to_the_code_or_to_header_and_checked_with_it() {
     let header = std::fs::read_to_string(dir.join("ctl.h")).expect("ctl.h next to ctl.rs");
     assert!(header.contains("#define DIFFDRIVE_DIM 3"), "{header}");
     assert!(header.contains("typedef struct { double _opaque["), "{header}");
+    let code = std::fs::read_to_string(dir.join("ctl.rs")).unwrap();
+    for first in [code.lines().next(), header.lines().next()] {
+        assert!(
+            first.unwrap().ends_with("regenerate with `nhpid generate --controller --c-api`."),
+            "{first:?}"
+        );
+    }
     run(nhpid().arg("--check"));
     std::fs::write(dir.join("ctl.h"), header.replace("DIM 3", "DIM 4")).unwrap();
     let stale = nhpid().arg("--check").output().unwrap();

@@ -135,7 +135,10 @@ pub fn generate_controller_c_api(
 ) -> Result<(String, String, crate::Stats), Vec<Diagnostic>> {
     let api = crate::c_api::CApi::new(model, float, prefix);
     let (code, stats) = controller_source(model, spec_label, float, api.rust_tokens())?;
-    Ok((code, api.header(spec_label), stats))
+    // The `@generated` line names the command that regenerates the file: add the flag.
+    let (first, rest) = code.split_once('\n').unwrap_or((&code, ""));
+    let first = first.replacen("`.", " --c-api`.", 1);
+    Ok((format!("{first}\n{rest}"), api.header(spec_label), stats))
 }
 
 /// The controller's file, `extra` items after its module.
