@@ -11,9 +11,11 @@ use pyo3::types::{PyBool, PyDict, PyInt, PyString};
 
 /// Flags no method takes as a keyword: `--set` and `--route` belong to `load` (the System is
 /// built with them), output files are the caller's business in Python (`to_json()`), and
-/// `sweep`'s plot and merge options act on files.
+/// `sweep`'s plot and merge options act on files, and `generate`'s C ABI (`--c-api`, its
+/// `--header` and `--c-prefix`) writes a header next to an output file.
 const NOT_KEYWORDS: &[&str] = &[
-    "set", "route", "json", "csv", "plot", "svg", "axes", "merge", "output", "check",
+    "set", "route", "json", "csv", "plot", "svg", "axes", "merge", "output", "check", "c-api",
+    "header", "c-prefix",
 ];
 
 /// The keyword of a long flag: `--t-end` is `t_end`; `--input` (repeated, one per input) is
