@@ -458,7 +458,8 @@ impl System {
     ///   lie4 with a rotation factor); ``dt=1e-3`` (fixed-step methods), ``rtol=1e-10``,
     ///   ``atol=1e-12`` (dopri5);
     /// - ``sample_rate``: run the sampled-data controller at that many Hz with a zero-order
-    ///   hold; ``saturate={"tau_r": 2.0}`` clips its commands;
+    ///   hold; ``limit={"tau_r": 2.0}`` clips its commands (over the spec's ``limit`` items, with
+    ///   conditional integration; ``no_anti_windup=True`` to compare);
     /// - ``open_loop=True``: the plant alone, ``inputs={"tau_r": 0.1}`` constant commands;
     /// - ``disturbance={"dx": 0.1}``: a constant covector on the plant by frame velocity;
     /// - ``no_integral=True``: PD only; ``lyapunov=(alpha, beta, gamma, sigma)``: monitor W;
@@ -467,7 +468,7 @@ impl System {
     /// The GIL is released while the run integrates. Raises ``ValueError`` for a bad argument
     /// (the command line's text), ``SimulationError`` when the run fails or leaves the
     /// constraint distribution.
-    #[pyo3(signature = (**kwargs), text_signature = "(self, *, t_end=30.0, at=None, method=None, dt=0.001, rtol=1e-10, atol=1e-12, sample_rate=None, saturate=None, open_loop=False, inputs=None, disturbance=None, no_integral=False, lyapunov=None, project_initial=False)")]
+    #[pyo3(signature = (**kwargs), text_signature = "(self, *, t_end=30.0, at=None, method=None, dt=0.001, rtol=1e-10, atol=1e-12, sample_rate=None, limit=None, no_anti_windup=False, open_loop=False, inputs=None, disturbance=None, no_integral=False, lyapunov=None, project_initial=False)")]
     fn simulate(
         &self,
         py: Python<'_>,

@@ -60,7 +60,8 @@ def test_simulate_is_the_clis_json_and_the_methods_are_its_numbers(name, tmp_pat
             assert_close(list(s.actuators(q, v, z, t=t)), samples[k]["inputs"])
     # The rest point is the one the command line's report names.
     if not tracking:
-        line = re.search(r"comes to rest: (.*)", report).group(1)
+        # A run still moving at its end names the D-critical point nearest to where it is.
+        line = re.search(r"(?:comes to rest|where it is now): (.*)", report).group(1)
         assert run.rest["text"] == line
 
 
@@ -90,7 +91,7 @@ def test_sampled_and_open_loop_runs_are_the_clis(tmp_path):
         "simulate", path, "--set", "kd=3", "--sample-rate", 100, "--saturate", "tau_r=1.5",
         "--t-end", 10, tmp_path=tmp_path,
     )
-    got = s.simulate(sample_rate=100, saturate={"tau_r": 1.5}, t_end=10)
+    got = s.simulate(sample_rate=100, limit={"tau_r": 1.5}, t_end=10)
     assert_close(json.loads(got.to_json()), want)
     want = cli_json(
         "simulate", path, "--open-loop", "--input", "tau_r=0.1", "--t-end", 2,

@@ -84,7 +84,7 @@ def test_bad_keyword_arguments_raise():
     with pytest.raises(ValueError, match="must be finite"):
         s.simulate(rtol=math.nan)
     with pytest.raises(ValueError, match="add --sample-rate"):
-        s.simulate(saturate={"dx": 1})
+        s.simulate(limit={"dx": 1})
     with pytest.raises(ValueError, match="--radius"):
         s.certify(radius=math.nan)
     with pytest.raises(ValueError, match="bounds must be finite"):
