@@ -255,7 +255,8 @@ fn wall_clock(cases: &[Case]) -> String {
             times[i].push(t.elapsed().as_secs_f64() * 1e9 / calls as f64);
         }
     }
-    let mut table = String::from("| case | ns per call (median of 15 interleaved rounds) |\n|---|---|\n");
+    let mut table =
+        String::from("| case | ns per call (median of 15 interleaved rounds) |\n|---|---|\n");
     for (c, t) in cases.iter().zip(times) {
         table.push_str(&format!("| {} | {:.1} |\n", c.name, median(t)));
     }
@@ -294,7 +295,8 @@ fn callgrind(cases: &[Case]) -> String {
 #[path = "support/perf_doc.rs"]
 mod perf_doc;
 
-const METHOD: &str = "One `Controller::update` of each standalone controller (f64 and f32) and, beside it, one
+const METHOD: &str =
+    "One `Controller::update` of each standalone controller (f64 and f32) and, beside it, one
 closed-loop `rhs` of the simulation module of the same spec, over 64 fixed states. Instructions:
 the program runs itself under `valgrind --tool=callgrind` for two call counts and divides the
 difference by the extra calls, so set-up and exit cancel. Wall clock: every case once per round,

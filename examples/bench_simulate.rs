@@ -29,9 +29,21 @@ use std::time::Instant;
 /// The benchmarked systems: name, spec, integrator of the steps/s column.
 const SYSTEMS: [(&str, &str, Method); 4] = [
     ("unicycle", "specs/unicycle.nhpid", Method::Rk4),
-    ("spherical robot", "specs/spherical_robot.nhpid", Method::Lie4),
-    ("N = 3 trailer", "specs/ntrailer/ntrailer_3.nhpid", Method::Rk4),
-    ("N = 12 trailer", "specs/ntrailer/ntrailer_12.nhpid", Method::Rk4),
+    (
+        "spherical robot",
+        "specs/spherical_robot.nhpid",
+        Method::Lie4,
+    ),
+    (
+        "N = 3 trailer",
+        "specs/ntrailer/ntrailer_3.nhpid",
+        Method::Rk4,
+    ),
+    (
+        "N = 12 trailer",
+        "specs/ntrailer/ntrailer_12.nhpid",
+        Method::Rk4,
+    ),
 ];
 
 const IMPLS: [&str; 4] = ["generated", "jit", "interpreter", "hand-written"];
@@ -104,12 +116,7 @@ fn steps_per_second(sys: &dyn System, x0: &State, method: Method) -> f64 {
 fn rhs_instructions(sys: usize, imp: &str, batch: usize) -> Option<f64> {
     let (small, large) = (2usize, 6usize);
     let count = |p: usize| {
-        callgrind_instructions(&[
-            "--rhs".into(),
-            sys.to_string(),
-            imp.into(),
-            p.to_string(),
-        ])
+        callgrind_instructions(&["--rhs".into(), sys.to_string(), imp.into(), p.to_string()])
     };
     let (a, b) = (count(small)?, count(large)?);
     Some((b as f64 - a as f64) / ((large - small) * batch) as f64)
@@ -214,7 +221,8 @@ fn main() {
             jit.push(build(Backend::Jit));
             interp.push(build(Backend::Interpreter));
         }
-        let count = |imp: &str| callgrind_instructions(&["--build".into(), si.to_string(), imp.into()]);
+        let count =
+            |imp: &str| callgrind_instructions(&["--build".into(), si.to_string(), imp.into()]);
         let instr = if callgrind_this(si) {
             match (count("jit"), count("interpreter")) {
                 (Some(j), Some(i)) => format!("{:.3e}", j as f64 - i as f64),

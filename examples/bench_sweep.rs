@@ -61,8 +61,16 @@ fn compare<G: System + Clone + Send + Sync + 'static>(
     let mut outcomes: [String; 3] = Default::default();
     for _ in 0..rounds {
         let t = Instant::now();
-        let r = sweep_with(generated.clone(), jit.clone(), name, &src, &opts, None, None)
-            .expect("sweep");
+        let r = sweep_with(
+            generated.clone(),
+            jit.clone(),
+            name,
+            &src,
+            &opts,
+            None,
+            None,
+        )
+        .expect("sweep");
         rates[0].push(samples as f64 / t.elapsed().as_secs_f64());
         outcomes[0] = outcome(&r);
         for (k, p) in [(1, &jit), (2, &interp)] {
@@ -109,7 +117,10 @@ fn cli(report: &mut Report) {
         let v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("json");
         let results = v["results"].clone();
-        assert!(results.as_array().is_some_and(|r| r.len() == 1000), "1000 results");
+        assert!(
+            results.as_array().is_some_and(|r| r.len() == 1000),
+            "1000 results"
+        );
         (secs, results)
     };
     let (mut jit, mut interp) = (Vec::new(), Vec::new());

@@ -386,11 +386,16 @@ fn the_header_is_written_next_to_the_code_or_to_header_and_checked_with_it() {
     run(&mut nhpid());
     let header = std::fs::read_to_string(dir.join("ctl.h")).expect("ctl.h next to ctl.rs");
     assert!(header.contains("#define DIFFDRIVE_DIM 3"), "{header}");
-    assert!(header.contains("typedef struct { double _opaque["), "{header}");
+    assert!(
+        header.contains("typedef struct { double _opaque["),
+        "{header}"
+    );
     let code = std::fs::read_to_string(dir.join("ctl.rs")).unwrap();
     for first in [code.lines().next(), header.lines().next()] {
         assert!(
-            first.unwrap().ends_with("regenerate with `nhpid generate --controller --c-api`."),
+            first
+                .unwrap()
+                .ends_with("regenerate with `nhpid generate --controller --c-api`."),
             "{first:?}"
         );
     }
@@ -407,7 +412,12 @@ fn the_header_is_written_next_to_the_code_or_to_header_and_checked_with_it() {
     assert!(dir.join("include/api.h").is_file(), "--header FILE");
     let no_output = Command::new(env!("CARGO_BIN_EXE_nhpid"))
         .current_dir(root())
-        .args(["generate", "specs/diffdrive.nhpid", "--controller", "--c-api"])
+        .args([
+            "generate",
+            "specs/diffdrive.nhpid",
+            "--controller",
+            "--c-api",
+        ])
         .output()
         .unwrap();
     assert!(!no_output.status.success(), "--c-api needs -o");

@@ -82,7 +82,10 @@ fn check_prints_the_layout_table_and_the_limits_warning() {
         out.contains("v[0]   dx      coordinate rate d/dt (not a body velocity), `x: R`"),
         "{out}"
     );
-    assert!(out.contains("u[1]   tau_l   actuator command, |u| ≤ 1.5"), "{out}");
+    assert!(
+        out.contains("u[1]   tau_l   actuator command, |u| ≤ 1.5"),
+        "{out}"
+    );
     assert!(
         err.contains("warning[W0950]: the command `tau_r` at the initial state is -3.5921, over its limit 1.5"),
         "{err}"
@@ -113,14 +116,23 @@ fn the_generated_update_and_the_sampled_loop_saturate_alike() {
             .update(&q[..].try_into().unwrap(), &v[..].try_into().unwrap(), h)
             .unwrap();
         for (a, b) in got.u.iter().zip(&out.u) {
-            assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "t = {}: {a} vs {b}", s.t);
+            assert!(
+                (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
+                "t = {}: {a} vs {b}",
+                s.t
+            );
         }
         assert_eq!(got.saturated[..], out.saturated[..], "t = {}", s.t);
         for (a, b) in c.z().iter().zip(&out.z_next) {
             assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "t = {}", s.t);
         }
         saturated += usize::from(got.saturated.iter().any(|&x| x));
-        let step = c.z().iter().zip(&z).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let step = c
+            .z()
+            .iter()
+            .zip(&z)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         held += usize::from(got.saturated.iter().any(|&x| x) && step < 1e-3 * h);
     }
     assert!(saturated > 20, "saturated at {saturated} samples");
@@ -129,7 +141,10 @@ fn the_generated_update_and_the_sampled_loop_saturate_alike() {
 
 fn final_x_v(traj: &Trajectory) -> (f64, f64) {
     let last = traj.last();
-    (last.state.scalar(&traj.layout, "x").unwrap().abs(), last.morse)
+    (
+        last.state.scalar(&traj.layout, "x").unwrap().abs(),
+        last.morse,
+    )
 }
 
 #[test]
@@ -147,8 +162,14 @@ fn anti_windup_converges_closer_than_wind_up() {
     let ((xa, va), (xb, vb)) = (final_x_v(&a), final_x_v(&b));
     // Measured: |x| 8.9e-4, V 5.51e-3 with; 2.6e-3, 6.67e-3 without (the wound-up z, 0.41
     // against 0.16 at most, is unwound only slowly through ki).
-    assert!(xa < 1.5e-3 && va < 6e-3, "with anti-windup: |x| = {xa:e}, V = {va:e}");
-    assert!(xb > 2.0 * xa && vb > va, "without: |x| = {xb:e}, V = {vb:e}");
+    assert!(
+        xa < 1.5e-3 && va < 6e-3,
+        "with anti-windup: |x| = {xa:e}, V = {va:e}"
+    );
+    assert!(
+        xb > 2.0 * xa && vb > va,
+        "without: |x| = {xb:e}, V = {vb:e}"
+    );
 }
 
 #[test]
@@ -196,9 +217,16 @@ fn an_ok_update_never_leaves_a_non_finite_z() {
             }
             Err(_) => refused += 1,
         }
-        assert!(c.z().iter().all(|x| x.is_finite()), "sample {k}: {:?}", c.z());
+        assert!(
+            c.z().iter().all(|x| x.is_finite()),
+            "sample {k}: {:?}",
+            c.z()
+        );
     }
-    assert!(refused > 0 && ok + refused == 200, "{ok} ok, {refused} refused");
+    assert!(
+        refused > 0 && ok + refused == 200,
+        "{ok} ok, {refused} refused"
+    );
 }
 
 /// The wheels' spin inertia against a derivation that never reads the spec: the metric in closed

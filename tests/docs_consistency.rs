@@ -202,7 +202,11 @@ fn every_relative_link_in_the_docs_resolves() {
         }
     }
     assert!(checked > 20, "found only {checked} links");
-    assert!(broken.is_empty(), "links to missing files:\n{}", broken.join("\n"));
+    assert!(
+        broken.is_empty(),
+        "links to missing files:\n{}",
+        broken.join("\n")
+    );
 }
 
 #[test]

@@ -49,8 +49,17 @@ fn assert_agree(a: &Trajectory, b: &Trajectory) {
     assert_eq!(a.samples.len(), b.samples.len());
     for (x, y) in a.samples.iter().zip(&b.samples) {
         let (sx, sy) = (&x.state, &y.state);
-        for (u, w) in sx.q.iter().chain(&sx.v).chain(&sx.z).zip(sy.q.iter().chain(&sy.v).chain(&sy.z)) {
-            assert!((u - w).abs() <= 1e-9 * (1.0 + u.abs()), "t = {}: {u} vs {w}", x.t);
+        for (u, w) in
+            sx.q.iter()
+                .chain(&sx.v)
+                .chain(&sx.z)
+                .zip(sy.q.iter().chain(&sy.v).chain(&sy.z))
+        {
+            assert!(
+                (u - w).abs() <= 1e-9 * (1.0 + u.abs()),
+                "t = {}: {u} vs {w}",
+                x.t
+            );
         }
     }
 }
@@ -58,11 +67,17 @@ fn assert_agree(a: &Trajectory, b: &Trajectory) {
 #[test]
 fn the_generated_code_compiles_and_runs_as_the_tapes_do() {
     let (t, x) = tape(SPECS[0]);
-    assert_agree(&run(&diffdrive::IrrationalDiffDrive::default(), &x), &run(&t, &x));
+    assert_agree(
+        &run(&diffdrive::IrrationalDiffDrive::default(), &x),
+        &run(&t, &x),
+    );
     let (t, x) = tape(SPECS[1]);
     assert_agree(&run(&se2::IrrationalSE2::default(), &x), &run(&t, &x));
     let (t, x) = tape(SPECS[2]);
-    assert_agree(&run(&trailer::IrrationalTrailer::default(), &x), &run(&t, &x));
+    assert_agree(
+        &run(&trailer::IrrationalTrailer::default(), &x),
+        &run(&t, &x),
+    );
 }
 
 /// Every route a spec admits gives tapes, generated code and a finite run; the routes agree.
@@ -73,8 +88,13 @@ fn every_available_route_takes_irrational_constants() {
         let system = nhpid_spec::load(&text).expect("checks").system;
         let mut runs: Vec<(RouteKind, Trajectory)> = Vec::new();
         for route in RouteKind::ALL {
-            let options = ModelOptions { route: Some(route), ..Default::default() };
-            let Ok(model) = Model::new(&system, &options) else { continue };
+            let options = ModelOptions {
+                route: Some(route),
+                ..Default::default()
+            };
+            let Ok(model) = Model::new(&system, &options) else {
+                continue;
+            };
             let tapes = TapeSystem::new(&model).expect("tapes");
             let x0 = initial_state(model.system());
             runs.push((route, run(&tapes, &x0)));
@@ -85,9 +105,15 @@ fn every_available_route_takes_irrational_constants() {
         assert!(runs.len() >= 2, "{rel}: {} routes", runs.len());
         let (first, reference) = &runs[0];
         for (route, r) in &runs[1..] {
-            let (a, b) = (&reference.samples.last().unwrap().state, &r.samples.last().unwrap().state);
+            let (a, b) = (
+                &reference.samples.last().unwrap().state,
+                &r.samples.last().unwrap().state,
+            );
             for (u, w) in a.q.iter().chain(&a.v).zip(b.q.iter().chain(&b.v)) {
-                assert!((u - w).abs() <= 1e-6 * (1.0 + u.abs()), "{rel}: {first:?} {u} vs {route:?} {w}");
+                assert!(
+                    (u - w).abs() <= 1e-6 * (1.0 + u.abs()),
+                    "{rel}: {first:?} {u} vs {route:?} {w}"
+                );
             }
         }
     }
@@ -114,7 +140,11 @@ fn every_command_ends_without_a_panic() {
                 .expect("run nhpid");
             let err = String::from_utf8_lossy(&o.stderr);
             assert!(!err.contains("panicked"), "{args:?} {rel}:\n{err}");
-            assert!(matches!(o.status.code(), Some(0 | 1)), "{args:?} {rel}: {:?}\n{err}", o.status);
+            assert!(
+                matches!(o.status.code(), Some(0 | 1)),
+                "{args:?} {rel}: {:?}\n{err}",
+                o.status
+            );
         }
     }
 }

@@ -217,17 +217,33 @@ proptest! {
 
 /// Constant expressions that are not rational: every model consumer must take them as numbers.
 const IRRATIONAL: &[&str] = &[
-    "sqrt(2)", "2^0.5", "3^(1/3)", "sin(1)", "cos(2)", "tan(0.5)", "atan(3)", "exp(1)", "ln(3)",
-    "sqrt(2)*sin(1)", "(1 + sqrt(5))/2", "exp(-0.5)*cos(1)",
+    "sqrt(2)",
+    "2^0.5",
+    "3^(1/3)",
+    "sin(1)",
+    "cos(2)",
+    "tan(0.5)",
+    "atan(3)",
+    "exp(1)",
+    "ln(3)",
+    "sqrt(2)*sin(1)",
+    "(1 + sqrt(5))/2",
+    "exp(-0.5)*cos(1)",
 ];
 
 /// Where a coefficient goes in the differential drive (its constraint, metric, inputs): a
 /// template with `K` for the constant.
 const COEFFICIENT_SITES: &[(&str, &str)] = &[
-    ("constraint sin(theta) * dx", "constraint K * sin(theta) * dx"),
+    (
+        "constraint sin(theta) * dx",
+        "constraint K * sin(theta) * dx",
+    ),
     ("metric diag(m, m, J);", "metric diag(K * m, m, J);"),
     ("metric diag(m, m, J);", "metric diag(m, m, K * J);"),
-    ("input tau_r = (cos(theta)*dx", "input tau_r = (K * cos(theta)*dx"),
+    (
+        "input tau_r = (cos(theta)*dx",
+        "input tau_r = (K * cos(theta)*dx",
+    ),
     ("- b*dtheta) / r;", "- K*b*dtheta) / r;"),
     ("morse 0.5 * (x^2", "morse 0.5 * K * (x^2"),
 ];
@@ -243,7 +259,9 @@ fn through_every_consumer(src: String) -> Result<Option<bool>, String> {
             let result = std::panic::catch_unwind(|| -> Result<Option<bool>, String> {
                 let located = |d: &[nhpid_spec::Diagnostic]| {
                     let rendered = nhpid_spec::render(d, "p.nhpid", &text);
-                    if d.iter().filter(|d| d.is_error()).all(|d| d.primary.end <= text.len())
+                    if d.iter()
+                        .filter(|d| d.is_error())
+                        .all(|d| d.primary.end <= text.len())
                         && rendered.contains("--> p.nhpid:")
                     {
                         Ok(None)
@@ -262,10 +280,18 @@ fn through_every_consumer(src: String) -> Result<Option<bool>, String> {
                 nhpid_emit::generate_model(&model, "p.nhpid").map_err(|d| format!("{d:?}"))?;
                 let sys = TapeSystem::new(&model).map_err(|e| format!("tapes: {e}"))?;
                 let x0 = initial_state(model.system());
-                let opts = SimOptions::new(0.2).with_samples(3).with_dt(1e-2).with_max_steps(2_000);
+                let opts = SimOptions::new(0.2)
+                    .with_samples(3)
+                    .with_dt(1e-2)
+                    .with_max_steps(2_000);
                 Ok(Some(match simulate(&sys, &x0, &opts) {
                     Ok(traj) => traj.samples.iter().all(|s| {
-                        s.state.q.iter().chain(&s.state.v).chain(&s.state.z).all(|x| x.is_finite())
+                        s.state
+                            .q
+                            .iter()
+                            .chain(&s.state.v)
+                            .chain(&s.state.z)
+                            .all(|x| x.is_finite())
                     }),
                     Err(_) => true, // a refused run is reported, not a NaN
                 }))
@@ -331,22 +357,50 @@ proptest! {
 /// Reference values of time: smooth, with irrational constants, growing, and singular at
 /// t = 0 (E0944) or before t = 1.
 const OF_TIME: &[&str] = &[
-    "0", "0.3 * sin(t)", "0.2 * t", "sin(1) * t", "1/(1 + t)", "exp(-t)", "atan(t)",
-    "sqrt(2) * cos(0.5 * t)", "1/t", "ln(t)", "sqrt(t - 1)", "t^2", "0.1 * sin(t)^3",
+    "0",
+    "0.3 * sin(t)",
+    "0.2 * t",
+    "sin(1) * t",
+    "1/(1 + t)",
+    "exp(-t)",
+    "atan(t)",
+    "sqrt(2) * cos(0.5 * t)",
+    "1/t",
+    "ln(t)",
+    "sqrt(t - 1)",
+    "t^2",
+    "0.1 * sin(t)^3",
 ];
 
 /// A spec of each factor kind with a `reference` whose values come from [`OF_TIME`].
 fn reference_spec(kind: usize, v: &[&str]) -> String {
     let with = |spec: &str, line: String| {
-        let start = spec.find("    reference ").map_or(spec.rfind('}').unwrap(), |s| s);
+        let start = spec
+            .find("    reference ")
+            .map_or(spec.rfind('}').unwrap(), |s| s);
         let end = spec[start..].find(";\n").map_or(start, |e| start + e + 2);
         format!("{}    {line};\n{}", &spec[..start], &spec[end..])
     };
     match kind {
-        0 => with(include_str!("../specs/tracking/unicycle_circle.nhpid"), format!("reference x = {}, y = {}, theta = {}", v[0], v[1], v[2])),
-        1 => with(include_str!("../specs/tracking/unicycle_se2_circle.nhpid"), format!("reference P = se2({}, {}, {})", v[0], v[1], v[2])),
-        2 => with(include_str!("../specs/tracking/free_body.nhpid"), format!("reference Q = rotvec({}, {}, {})", v[0], v[1], v[2])),
-        _ => with(include_str!("../specs/spherical_robot_se3.nhpid"), format!("reference P = se3({}, {}, {}, {}, {}, {})", v[0], v[1], v[2], v[3], v[4], v[5])),
+        0 => with(
+            include_str!("../specs/tracking/unicycle_circle.nhpid"),
+            format!("reference x = {}, y = {}, theta = {}", v[0], v[1], v[2]),
+        ),
+        1 => with(
+            include_str!("../specs/tracking/unicycle_se2_circle.nhpid"),
+            format!("reference P = se2({}, {}, {})", v[0], v[1], v[2]),
+        ),
+        2 => with(
+            include_str!("../specs/tracking/free_body.nhpid"),
+            format!("reference Q = rotvec({}, {}, {})", v[0], v[1], v[2]),
+        ),
+        _ => with(
+            include_str!("../specs/spherical_robot_se3.nhpid"),
+            format!(
+                "reference P = se3({}, {}, {}, {}, {}, {})",
+                v[0], v[1], v[2], v[3], v[4], v[5]
+            ),
+        ),
     }
 }
 

@@ -130,7 +130,11 @@ fn every_block_of_every_shipped_spec_agrees_bitwise_at_random_states() {
 
 #[test]
 fn non_finite_states_and_singular_matrices_give_the_interpreters_errors() {
-    for spec in ["specs/unicycle.nhpid", "specs/spherical_robot.nhpid", "specs/segway.nhpid"] {
+    for spec in [
+        "specs/unicycle.nhpid",
+        "specs/spherical_robot.nhpid",
+        "specs/segway.nhpid",
+    ] {
         let m = model(&Path::new(ROOT).join(spec));
         let x0 = initial_state(m.system());
         let mut systems = [
@@ -191,8 +195,16 @@ fn nhpid(args: &[&str], no_jit_env: bool) -> std::process::Output {
 
 #[test]
 fn cli_outputs_on_shipped_specs_do_not_depend_on_the_back_end() {
-    for spec in ["specs/unicycle.nhpid", "specs/spherical_robot.nhpid", "specs/segway.nhpid"] {
-        let stem = Path::new(spec).file_stem().unwrap().to_string_lossy().to_string();
+    for spec in [
+        "specs/unicycle.nhpid",
+        "specs/spherical_robot.nhpid",
+        "specs/segway.nhpid",
+    ] {
+        let stem = Path::new(spec)
+            .file_stem()
+            .unwrap()
+            .to_string_lossy()
+            .to_string();
         let mut csvs = Vec::new();
         for (tag, extra, env) in [
             ("jit", &[][..], false),
@@ -200,14 +212,28 @@ fn cli_outputs_on_shipped_specs_do_not_depend_on_the_back_end() {
             ("env", &[][..], true),
         ] {
             let csv = scratch(&format!("{stem}_{tag}.csv"));
-            let mut args = vec!["simulate", spec, "--t-end", "3", "--csv", csv.to_str().unwrap()];
+            let mut args = vec![
+                "simulate",
+                spec,
+                "--t-end",
+                "3",
+                "--csv",
+                csv.to_str().unwrap(),
+            ];
             args.extend(extra);
             let o = nhpid(&args, env);
-            assert!(o.status.success(), "{spec} {tag}: {}", String::from_utf8_lossy(&o.stderr));
+            assert!(
+                o.status.success(),
+                "{spec} {tag}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
             csvs.push(std::fs::read_to_string(&csv).unwrap());
         }
         assert_eq!(csvs[0], csvs[1], "{spec}: --no-jit changed the trajectory");
-        assert_eq!(csvs[0], csvs[2], "{spec}: NHPID_NO_JIT=1 changed the trajectory");
+        assert_eq!(
+            csvs[0], csvs[2],
+            "{spec}: NHPID_NO_JIT=1 changed the trajectory"
+        );
     }
     let mut reports = Vec::new();
     for extra in [&[][..], &["--no-jit"][..]] {
@@ -233,7 +259,10 @@ fn cli_outputs_on_shipped_specs_do_not_depend_on_the_back_end() {
         assert!(results.as_array().is_some_and(|r| r.len() == 12), "{v}");
         reports.push(results);
     }
-    assert_eq!(reports[0], reports[1], "sweep samples depend on the back end");
+    assert_eq!(
+        reports[0], reports[1],
+        "sweep samples depend on the back end"
+    );
 }
 
 #[test]

@@ -38,7 +38,10 @@ pub fn machine() -> String {
         .unwrap_or("unknown CPU")
         .to_string();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    format!("{model}, {cores} cores available, {}", std::env::consts::ARCH)
+    format!(
+        "{model}, {cores} cores available, {}",
+        std::env::consts::ARCH
+    )
 }
 
 /// Today's date (UTC), `YYYY-MM-DD`.

@@ -9,7 +9,8 @@ pub fn markdown_path() -> Option<PathBuf> {
     let args: Vec<String> = std::env::args().collect();
     let at = args.iter().position(|a| a == "--markdown")?;
     Some(PathBuf::from(
-        args.get(at + 1).expect("--markdown takes the path of the page to write"),
+        args.get(at + 1)
+            .expect("--markdown takes the path of the page to write"),
     ))
 }
 
@@ -65,7 +66,10 @@ fn machine() -> String {
         })
         .unwrap_or_else(|| std::env::consts::ARCH.to_string());
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    format!("{cpu}, {threads} hardware threads, {}", std::env::consts::OS)
+    format!(
+        "{cpu}, {threads} hardware threads, {}",
+        std::env::consts::OS
+    )
 }
 
 /// Today's UTC date, `YYYY-MM-DD` (the civil calendar from days since 1970-01-01).

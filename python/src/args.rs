@@ -52,7 +52,11 @@ pub fn argv(
     method: &str,
 ) -> PyResult<Vec<String>> {
     let args = keyword_args(command)?;
-    let mut out = vec!["nhpid".to_string(), command.to_string(), "<python>".to_string()];
+    let mut out = vec![
+        "nhpid".to_string(),
+        command.to_string(),
+        "<python>".to_string(),
+    ];
     let Some(kwargs) = kwargs else {
         return Ok(out);
     };
@@ -84,9 +88,7 @@ pub fn argv(
         } else if value.is_instance_of::<PyString>() {
             out.push(format!("{flag}={}", scalar(&value)?));
         } else if let Ok(items) = value.try_iter() {
-            let items: Vec<String> = items
-                .map(|x| scalar(&x?))
-                .collect::<PyResult<_>>()?;
+            let items: Vec<String> = items.map(|x| scalar(&x?)).collect::<PyResult<_>>()?;
             out.push(format!("{flag}={}", items.join(",")));
         } else {
             out.push(format!("{flag}={}", scalar(&value)?));
@@ -131,7 +133,8 @@ fn scalar(v: &Bound<'_, PyAny>) -> PyResult<String> {
     let x: f64 = v.extract().map_err(|_| {
         PyTypeError::new_err(format!(
             "expected a number or a string, got {}",
-            v.repr().map_or_else(|_| "a value".to_string(), |r| r.to_string())
+            v.repr()
+                .map_or_else(|_| "a value".to_string(), |r| r.to_string())
         ))
     })?;
     Ok(format!("{x}"))

@@ -49,7 +49,8 @@ impl Controller {
             return Err(invalid("z_limit"));
         }
         let layout = sys.layout();
-        let (config_len, dim, inputs) = (layout.config_len(), layout.dim(), sys.input_names().len());
+        let (config_len, dim, inputs) =
+            (layout.config_len(), layout.dim(), sys.input_names().len());
         Ok(Controller {
             state: Mutex::new(State {
                 z: vec![0.0; dim],
@@ -79,8 +80,11 @@ impl Controller {
             return Err(invalid("dt"));
         }
         let mut s = self.lock();
-        let (mut gamma, mut u, mut z_next) =
-            (vec![0.0; self.dim], vec![0.0; self.inputs], vec![0.0; self.dim]);
+        let (mut gamma, mut u, mut z_next) = (
+            vec![0.0; self.dim],
+            vec![0.0; self.inputs],
+            vec![0.0; self.dim],
+        );
         s.sys
             .controller_step(s.t, q, v, &s.z, dt, &mut gamma, &mut u, &mut z_next)
             .map_err(|e| ControlError::new_err(e.to_string()))?;

@@ -93,9 +93,8 @@ pub fn load(
         let warn = py.import("warnings")?;
         warn.call_method1("warn", (loaded.warnings.trim_end(),))?;
     }
-    let mut sys = TapeSystem::new(&loaded.model).map_err(|e| {
-        SimulationError::new_err(format!("cannot compile the model's tapes: {e}"))
-    })?;
+    let mut sys = TapeSystem::new(&loaded.model)
+        .map_err(|e| SimulationError::new_err(format!("cannot compile the model's tapes: {e}")))?;
     let mut x0 = initial_state(loaded.model.system());
     let mut overrides = Vec::new();
     if let Some(set) = set {
@@ -111,7 +110,8 @@ pub fn load(
                 })?;
                 format!("{x}")
             };
-            overrides.push(parse_override(&format!("{name}={value}")).map_err(PyValueError::new_err)?);
+            overrides
+                .push(parse_override(&format!("{name}={value}")).map_err(PyValueError::new_err)?);
         }
         apply_overrides(&mut sys, &mut x0, &overrides).map_err(PyValueError::new_err)?;
         check_run_values(&loaded, &sys).map_err(PyValueError::new_err)?;
@@ -236,14 +236,23 @@ impl System {
     /// Names of the configuration slots, the columns of ``q`` (see the class docstring).
     #[getter]
     fn q_names(&self) -> Vec<String> {
-        self.sys().layout().factors().iter().flat_map(slot_names).collect()
+        self.sys()
+            .layout()
+            .factors()
+            .iter()
+            .flat_map(slot_names)
+            .collect()
     }
 
     /// Names of the frame velocities, the components of ``v``, ``z`` and the control ``γ``.
     #[getter]
     fn v_names(&self) -> Vec<String> {
         let sys = self.sys();
-        sys.layout().frame_names().iter().map(|s| s.to_string()).collect()
+        sys.layout()
+            .frame_names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
     }
 
     /// The frame each velocity is taken in, in ``v_names`` order: ``"coordinate rate of x"`` for
@@ -469,11 +478,7 @@ impl System {
     /// (the command line's text), ``SimulationError`` when the run fails or leaves the
     /// constraint distribution.
     #[pyo3(signature = (**kwargs), text_signature = "(self, *, t_end=30.0, at=None, method=None, dt=0.001, rtol=1e-10, atol=1e-12, sample_rate=None, limit=None, no_anti_windup=False, open_loop=False, inputs=None, disturbance=None, no_integral=False, lyapunov=None, project_initial=False)")]
-    fn simulate(
-        &self,
-        py: Python<'_>,
-        kwargs: Option<&Bound<'_, PyDict>>,
-    ) -> PyResult<Trajectory> {
+    fn simulate(&self, py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Trajectory> {
         let Command::Simulate(a) = self.command("simulate", kwargs)? else {
             unreachable!("argv names the simulate command")
         };
@@ -618,6 +623,8 @@ fn finite(x: f64, what: &str) -> PyResult<f64> {
     if x.is_finite() {
         Ok(x)
     } else {
-        Err(SimulationError::new_err(format!("{what}: a result is not finite")))
+        Err(SimulationError::new_err(format!(
+            "{what}: a result is not finite"
+        )))
     }
 }

@@ -3,7 +3,7 @@
 use crate::convert::{array1, array2, to_py};
 use nhpid::analysis::certify::RestPoint;
 use nhpid::interp::TapeSystem;
-use nhpid_runtime::{SampledSystem, Sample, System, json};
+use nhpid_runtime::{Sample, SampledSystem, System, json};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -95,7 +95,8 @@ impl Trajectory {
     ) -> PyResult<Trajectory> {
         let s = &traj.samples;
         let nt = s.len();
-        let series = |f: &dyn Fn(&Sample) -> f64| array1(py, s.iter().map(f).collect()).into_any().unbind();
+        let series =
+            |f: &dyn Fn(&Sample) -> f64| array1(py, s.iter().map(f).collect()).into_any().unbind();
         let rows = |f: &dyn Fn(&Sample) -> &[f64], cols: usize| {
             let flat: Vec<f64> = s.iter().flat_map(|x| f(x).iter().copied()).collect();
             array2(py, nt, cols, flat).into_any().unbind()

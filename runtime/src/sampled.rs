@@ -407,19 +407,33 @@ pub fn simulate_sampled_report<S: SampledSystem + ?Sized>(
             &mut out,
         )
         .map_err(|e| diverged(format!("the controller failed: {e}"), &saturated_time))?;
-        if !out.gamma.iter().chain(&out.u).chain(&out.z_next).all(|x| x.is_finite()) {
+        if !out
+            .gamma
+            .iter()
+            .chain(&out.u)
+            .chain(&out.z_next)
+            .all(|x| x.is_finite())
+        {
             return Err(diverged(
                 "the controller's output is not finite".into(),
                 &saturated_time,
             ));
         }
-        for (time, _) in saturated_time.iter_mut().zip(&out.saturated).filter(|(_, s)| **s) {
+        for (time, _) in saturated_time
+            .iter_mut()
+            .zip(&out.saturated)
+            .filter(|(_, s)| **s)
+        {
             *time += t1 - t0;
         }
         // With inputs the plant is driven by the commands `u`, so the applied covector is zero;
         // `control` reports the controller's `γ` either way.
         let control = out.gamma.clone();
-        let applied = if k > 0 { vec![0.0; n] } else { out.gamma.clone() };
+        let applied = if k > 0 {
+            vec![0.0; n]
+        } else {
+            out.gamma.clone()
+        };
         let held = Held {
             sys,
             gamma: applied,

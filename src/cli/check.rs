@@ -126,7 +126,10 @@ pub fn summary(loaded: &crate::load::Loaded) -> String {
         };
         let _ = writeln!(out, "  inputs       {} ({how})", names.join(", "));
     }
-    let _ = writeln!(out, "  layout       (q: configuration array, v: frame velocities, u: commands)");
+    let _ = writeln!(
+        out,
+        "  layout       (q: configuration array, v: frame velocities, u: commands)"
+    );
     for line in s.slot_layout().lines() {
         let _ = writeln!(out, "    {line}");
     }

@@ -179,7 +179,9 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     let to_stdout = |p: &Option<PathBuf>| p.as_deref() == Some(Path::new("-"));
     let mut text = report(&run.sys, &run.traj, run.elapsed);
     if let Some((r, limits)) = &run.sampled {
-        text.push_str(&super::sampled_report::lines(&run.sys, &run.traj, r, limits));
+        text.push_str(&super::sampled_report::lines(
+            &run.sys, &run.traj, r, limits,
+        ));
     }
     if !to_stdout(&args.json) && !to_stdout(&args.csv) {
         print!("{text}");

@@ -454,7 +454,11 @@ impl CApi {
         } else {
             "nhpid generate --controller --c-api"
         };
-        let _ = writeln!(w, "{}", crate::print::header(spec_label, command).trim_end());
+        let _ = writeln!(
+            w,
+            "{}",
+            crate::print::header(spec_label, command).trim_end()
+        );
         let _ = writeln!(
             w,
             "//\n// The C ABI of the standalone controller `{}`: link the staticlib built from the\n// Rust file generated next to this header (its one dependency:\n//     {}\n// ).",

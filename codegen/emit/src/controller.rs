@@ -216,19 +216,21 @@ fn module_tokens(
     let (all_names, all_fields) = names.settable();
     let np = Literal::usize_unsuffixed(all_names.len());
     // The spec's rules, one definition: a gain obeys `nhpid_spec::rules` (as `--set` does).
-    let set_arms = all_names.iter().zip(&all_fields).map(|(n, f)| {
-        match nhpid_spec::rules::gain_bound(n) {
-            Some(nhpid_spec::rules::GainBound::Positive) => quote! {
-                #n if value > 0.0 => &mut #f,
-                #n => return Err(ControlError::InvalidParam { name: #n }),
-            },
-            Some(nhpid_spec::rules::GainBound::NonNegative) => quote! {
-                #n if value >= 0.0 => &mut #f,
-                #n => return Err(ControlError::InvalidParam { name: #n }),
-            },
-            None => quote!(#n => &mut #f,),
-        }
-    });
+    let set_arms =
+        all_names
+            .iter()
+            .zip(&all_fields)
+            .map(|(n, f)| match nhpid_spec::rules::gain_bound(n) {
+                Some(nhpid_spec::rules::GainBound::Positive) => quote! {
+                    #n if value > 0.0 => &mut #f,
+                    #n => return Err(ControlError::InvalidParam { name: #n }),
+                },
+                Some(nhpid_spec::rules::GainBound::NonNegative) => quote! {
+                    #n if value >= 0.0 => &mut #f,
+                    #n => return Err(ControlError::InvalidParam { name: #n }),
+                },
+                None => quote!(#n => &mut #f,),
+            });
     let (every_name, every_value) = names.all_params();
     let get_arms = every_name
         .iter()

@@ -194,7 +194,10 @@ pub fn slot_doc_lines(layout: &nhpid_spec::SlotLayout) -> Vec<String> {
     ];
     for (array, slots) in [("q", &layout.q), ("v", &layout.v)] {
         for (i, slot) in slots.iter().enumerate() {
-            lines.push(format!("- `{array}[{i}]` `{}`: {}", slot.name, slot.meaning));
+            lines.push(format!(
+                "- `{array}[{i}]` `{}`: {}",
+                slot.name, slot.meaning
+            ));
         }
     }
     lines

@@ -265,7 +265,10 @@ mod tests {
             assert_eq!(retyped, direct, "pad {pad}");
             crossed_the_margin |= CONTROLLER.apply(&printed) != retyped;
         }
-        assert!(crossed_the_margin, "no width where the longer name relayouts");
+        assert!(
+            crossed_the_margin,
+            "no width where the longer name relayouts"
+        );
     }
 
     /// Standard macros are laid out as the expressions they hold (prettyplease's `verbatim`):

@@ -134,7 +134,14 @@ impl TapeJit {
         // would cost about a fifth of the compile time (callgrind) to re-check it every time.
         // The tests build with the verifier on (debug assertions).
         flags
-            .set("enable_verifier", if cfg!(debug_assertions) { "true" } else { "false" })
+            .set(
+                "enable_verifier",
+                if cfg!(debug_assertions) {
+                    "true"
+                } else {
+                    "false"
+                },
+            )
             .map_err(err)?;
         flags.set("use_colocated_libcalls", "false").map_err(err)?;
         flags.set("is_pic", "false").map_err(err)?;
@@ -175,8 +182,7 @@ impl TapeJit {
         let defined = self.module.define_function(id, &mut self.ctx);
         self.module.clear_context(&mut self.ctx);
         defined.map_err(|e| JitError(format!("{e:?}")))?;
-        self.funcs
-            .push((id, tape.input_len(), tape.output_len()));
+        self.funcs.push((id, tape.input_len(), tape.output_len()));
         Ok(self.funcs.len() - 1)
     }
 

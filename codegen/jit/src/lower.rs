@@ -5,9 +5,7 @@
 //! [`Tape::eval`] performs, so the results are identical bit for bit.
 
 use crate::libcalls::Imports;
-use cranelift_codegen::ir::{
-    FuncRef, Function, InstBuilder, MemFlagsData, Value, types,
-};
+use cranelift_codegen::ir::{FuncRef, Function, InstBuilder, MemFlagsData, Value, types};
 use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
 use cranelift_jit::JITModule;
 use cranelift_module::{FuncId, Module};

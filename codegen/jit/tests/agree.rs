@@ -75,7 +75,14 @@ fn every_function_agrees_at_edge_values() {
     let mut cx = Ctx::new();
     let x = cx.symbol("x", SymbolKind::Coordinate);
     let mut outs = Vec::new();
-    for f in [Func::Sin, Func::Cos, Func::Tan, Func::Exp, Func::Ln, Func::Atan] {
+    for f in [
+        Func::Sin,
+        Func::Cos,
+        Func::Tan,
+        Func::Exp,
+        Func::Ln,
+        Func::Atan,
+    ] {
         outs.push(cx.func(f, x));
     }
     for k in [0u8, 1, 2, 3, 5, 8, 32] {
@@ -111,7 +118,10 @@ fn every_function_agrees_at_edge_values() {
         let mut got = vec![0.0; tape.output_len()];
         kernels[0].eval(&[v], &mut got);
         for (i, (w, g)) in want.iter().zip(&got).enumerate() {
-            assert!(same(*w, *g), "output {i} at x = {v:e}: interpreter {w:e} vs jit {g:e}");
+            assert!(
+                same(*w, *g),
+                "output {i} at x = {v:e}: interpreter {w:e} vs jit {g:e}"
+            );
         }
     }
 }

@@ -211,7 +211,9 @@ mod manifest_tests {
 
     #[test]
     fn a_crate_without_nalgebra_is_told_which_line_to_add() {
-        let dir = dir_with("[package]\nname = \"fw\"\n\n[dependencies]\nnhpid = { version = \"0.1\", default-features = false }\n");
+        let dir = dir_with(
+            "[package]\nname = \"fw\"\n\n[dependencies]\nnhpid = { version = \"0.1\", default-features = false }\n",
+        );
         let e = missing_nalgebra(&dir).expect("an error");
         assert!(e.contains(nhpid_emit::NALGEBRA_REQUIREMENT), "{e}");
         for listed in [

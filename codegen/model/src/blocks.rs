@@ -770,7 +770,9 @@ impl<'a> Builder<'a> {
             let both: Vec<Id> = vdot.iter().chain(&zdot).copied().collect();
             // Bounded: a normal form that swells past the budget (a tracking reference's
             // derivatives, a long let chain) is not cheaper, and must not cost minutes.
-            let simple = self.ctx.simplify_within(&both, crate::route::SIMPLIFY_BUDGET);
+            let simple = self
+                .ctx
+                .simplify_within(&both, crate::route::SIMPLIFY_BUDGET);
             let cost = |ctx: &Ctx, e: &[Id]| {
                 Program::new(ctx, &syms, e)
                     .map(|p| p.flops().total())

@@ -99,7 +99,10 @@ pub fn not_finite_diagnostic(sys: &System, n: &NotFinite) -> Option<Diagnostic> 
     let what = if n.what == "the reference" {
         format!("the reference of `{}` is not finite {at}", n.factor)
     } else {
-        format!("the reference of `{}`: {} is not finite {at}", n.factor, n.what)
+        format!(
+            "the reference of `{}`: {} is not finite {at}",
+            n.factor, n.what
+        )
     };
     Some(
         Diagnostic::error(codes::REFERENCE_NOT_FINITE, what, reference.span)

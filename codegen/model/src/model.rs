@@ -309,8 +309,10 @@ impl Model {
             .rhs();
             if let Some(err) = ctx.take_error() {
                 if forced {
-                    let d = symbolic_error(system, &err)
-                        .with_note(&format!("while deriving the closed loop on the {} route", route.kind().name()));
+                    let d = symbolic_error(system, &err).with_note(&format!(
+                        "while deriving the closed loop on the {} route",
+                        route.kind().name()
+                    ));
                     return Err(vec![d]);
                 }
                 continue;
@@ -502,7 +504,8 @@ fn tracking(
         return Ok(None);
     };
     let not_finite = crate::feasibility::first_non_finite(ctx, system, syms, &motion);
-    if let Some(d) = not_finite.and_then(|n| crate::feasibility::not_finite_diagnostic(system, &n)) {
+    if let Some(d) = not_finite.and_then(|n| crate::feasibility::not_finite_diagnostic(system, &n))
+    {
         return Err(vec![d]);
     }
     let violation = crate::feasibility::worst_violation(ctx, system, syms, &geometry.a, &motion);

@@ -13,7 +13,11 @@ fn chain(n: usize, step: impl Fn(usize) -> String, used: bool) -> String {
     for i in 2..n {
         lets.push_str(&format!("    let a{i} = {};\n", step(i)));
     }
-    let use_it = if used { format!(" + 0.001 * a{}^2", n - 1) } else { String::new() };
+    let use_it = if used {
+        format!(" + 0.001 * a{}^2", n - 1)
+    } else {
+        String::new()
+    };
     format!(
         "system Chain {{\n    space x: R, y: R, theta: S1;\n    param m = 1, J = 1;\n{lets}    metric diag(m, m, J);\n    constraint sin(theta) * dx - cos(theta) * dy;\n    morse 0.5 * (x^2 + y^2) + (1 - cos(theta)){use_it};\n    gains kp = 20, kd = 2, ki = 0.5;\n    initial x = 1, y = -0.1, theta = 0.6;\n}}\n"
     )
@@ -72,9 +76,15 @@ fn every_use_of_a_let_shares_its_body() {
     }
     let morse = &system.morse.value;
     let a7 = let_of(morse, 7).expect("a7 in the Morse function");
-    let Expr::Binary(_, sum, _) = &**a7 else { panic!("{a7:?}") };
-    let Expr::Binary(_, a6, a5) = &**sum else { panic!("{sum:?}") };
-    let (Expr::Let(6, a6), Expr::Let(5, a5_direct)) = (&**a6, &**a5) else { panic!("{sum:?}") };
+    let Expr::Binary(_, sum, _) = &**a7 else {
+        panic!("{a7:?}")
+    };
+    let Expr::Binary(_, a6, a5) = &**sum else {
+        panic!("{sum:?}")
+    };
+    let (Expr::Let(6, a6), Expr::Let(5, a5_direct)) = (&**a6, &**a5) else {
+        panic!("{sum:?}")
+    };
     let a5_in_a6 = let_of(a6, 5).expect("a5 in a6");
     assert!(Arc::ptr_eq(a5_direct, a5_in_a6));
 }

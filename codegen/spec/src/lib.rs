@@ -40,9 +40,9 @@ pub use parser::{MAX_NESTING, parse, parse_expr};
 pub use printer::print;
 pub use span::Span;
 pub use system::{
-    Actuation, BinOp, Expr, Factor, FactorKind, Func, Gains, Initial, InitialValue, Input, LayoutSlot, Let, Limit, SlotLayout,
-    Metric, Number, Options, Param, Parameters, ProjectionRoute, Reference, ReferenceValue,
-    Spanned, System,
+    Actuation, BinOp, Expr, Factor, FactorKind, Func, Gains, Initial, InitialValue, Input,
+    LayoutSlot, Let, Limit, Metric, Number, Options, Param, Parameters, ProjectionRoute, Reference,
+    ReferenceValue, SlotLayout, Spanned, System,
 };
 
 /// Parses and checks: the usual entry point.

@@ -315,10 +315,7 @@ impl SlotLayout {
         for (array, slots) in [("q", &self.q), ("v", &self.v), ("u", &self.inputs)] {
             for (i, s) in slots.iter().enumerate() {
                 let index = format!("{array}[{i}]");
-                out.push(format!(
-                    "{index:<6} {:<width$}  {}",
-                    s.name, s.meaning
-                ));
+                out.push(format!("{index:<6} {:<width$}  {}", s.name, s.meaning));
             }
         }
         out

@@ -16,7 +16,9 @@ fn errors(src: &str) -> String {
 
 #[test]
 fn limits_attach_to_their_inputs_with_parameters_evaluated() {
-    let sys = load(&with("limit tau_r = 1.5, tau_l = 15 * r;")).unwrap().system;
+    let sys = load(&with("limit tau_r = 1.5, tau_l = 15 * r;"))
+        .unwrap()
+        .system;
     let limits: Vec<Option<f64>> = sys
         .inputs
         .iter()
@@ -31,7 +33,11 @@ fn limits_attach_to_their_inputs_with_parameters_evaluated() {
 
 #[test]
 fn a_limit_may_come_before_the_input_it_names() {
-    let src = DIFFDRIVE.replacen("    input tau_r", "    limit tau_r = 3;\n    input tau_r", 1);
+    let src = DIFFDRIVE.replacen(
+        "    input tau_r",
+        "    limit tau_r = 3;\n    input tau_r",
+        1,
+    );
     let sys = load(&src).unwrap().system;
     assert_eq!(sys.inputs[0].limit.as_ref().unwrap().value, 3.0);
 }
@@ -39,7 +45,10 @@ fn a_limit_may_come_before_the_input_it_names() {
 #[test]
 fn bad_limits_are_located_errors() {
     let e = errors(&with("limit tau_r = -1;"));
-    assert!(e.contains("error[E0207]: the limit of `tau_r` must be positive, got -1"), "{e}");
+    assert!(
+        e.contains("error[E0207]: the limit of `tau_r` must be positive, got -1"),
+        "{e}"
+    );
     assert!(e.contains("d.nhpid:12:19"), "{e}");
     let e = errors(&with("limit tau_r = 0;"));
     assert!(e.contains("E0207"), "{e}");
@@ -49,9 +58,15 @@ fn bad_limits_are_located_errors() {
     let e = errors(&with("limit tau_r = 1, tau_r = 2;"));
     assert!(e.contains("the input `tau_r` is limited twice"), "{e}");
     let e = errors(&with("limit tau_r = x;"));
-    assert!(e.contains("E0402") && e.contains("limits must be constant"), "{e}");
+    assert!(
+        e.contains("E0402") && e.contains("limits must be constant"),
+        "{e}"
+    );
     let e = errors(&with("limit tau_r = ln(0);"));
-    assert!(e.contains("E0403") && e.contains("a limit is not a finite number"), "{e}");
+    assert!(
+        e.contains("E0403") && e.contains("a limit is not a finite number"),
+        "{e}"
+    );
     let e = errors(&with("limit tau_r = dx;"));
     assert!(e.contains("E0306"), "{e}");
 }
@@ -72,5 +87,8 @@ fn a_spec_without_inputs_has_nothing_to_limit() {
 fn the_printer_keeps_the_limit_item() {
     let src = with("limit tau_r = 1.5, tau_l = 2 * b;");
     let printed = nhpid_spec::print(&nhpid_spec::parse(&src).unwrap());
-    assert!(printed.contains("limit tau_r = 1.5, tau_l = 2 * b;"), "{printed}");
+    assert!(
+        printed.contains("limit tau_r = 1.5, tau_l = 2 * b;"),
+        "{printed}"
+    );
 }

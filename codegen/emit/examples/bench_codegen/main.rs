@@ -394,10 +394,12 @@ fn main() {
     let ([gen_s, hand_s], ratio) = ns_per_rhs([&generated, &hand], &ball);
     out!("| spherical_robot | {gen_s:.1} | {hand_s:.1} | {ratio:.2} |");
     if let Some(path) = perf_doc::markdown_path() {
-        let command = std::iter::once("cargo run --release -p nhpid-emit --example bench_codegen --".to_string())
-            .chain(std::env::args().skip(1))
-            .collect::<Vec<_>>()
-            .join(" ");
+        let command = std::iter::once(
+            "cargo run --release -p nhpid-emit --example bench_codegen --".to_string(),
+        )
+        .chain(std::env::args().skip(1))
+        .collect::<Vec<_>>()
+        .join(" ");
         let report = REPORT.lock().expect("no panic while printing").clone();
         perf_doc::Page {
             title: "Code generation: size, cost and speed of the generated rhs",

@@ -74,7 +74,11 @@ impl Cx {
         EvalEnv {
             config: Vec::new(),
             velocity: Vec::new(),
-            params: self.params.iter().map(|(p, _)| p.default.to_f64()).collect(),
+            params: self
+                .params
+                .iter()
+                .map(|(p, _)| p.default.to_f64())
+                .collect(),
             offsets: Vec::new(),
             kinds: Vec::new(),
             time: 0.0,

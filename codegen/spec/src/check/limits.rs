@@ -37,11 +37,16 @@ impl Cx {
                     self.err(
                         Diagnostic::error(
                             codes::BAD_LIMIT,
-                            format!("the limit of `{}` must be positive, got {value}", a.name.name),
+                            format!(
+                                "the limit of `{}` must be positive, got {value}",
+                                a.name.name
+                            ),
                             a.value.span,
                         )
                         .with_label("not positive")
-                        .with_note("a limit L means |u| ≤ L; leave an input out of `limit` for no limit"),
+                        .with_note(
+                            "a limit L means |u| ≤ L; leave an input out of `limit` for no limit",
+                        ),
                     );
                     continue;
                 }
@@ -71,7 +76,11 @@ impl Cx {
                 Some(s) => d.with_help(&format!("did you mean `{s}`?")),
                 None => d.with_note(&format!(
                     "the inputs are: {}",
-                    inputs.iter().map(|i| i.name.as_str()).collect::<Vec<_>>().join(", ")
+                    inputs
+                        .iter()
+                        .map(|i| i.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 )),
             }
         };

@@ -41,7 +41,11 @@ impl KindDesc for Se2 {
         VelocityNames::Listed(3)
     }
     fn frame_role(&self, a: usize) -> &'static str {
-        ["body velocity: forward (body x axis)", "body velocity: lateral (body y axis)", "turning rate (body angular velocity)"][a]
+        [
+            "body velocity: forward (body x axis)",
+            "body velocity: lateral (body y axis)",
+            "turning rate (body angular velocity)",
+        ][a]
     }
     fn slot_role(&self) -> &'static str {
         "planar pose: x, y (world), heading theta (rad)"

@@ -61,7 +61,14 @@ impl KindDesc for Se3 {
         VelocityNames::Listed(6)
     }
     fn frame_role(&self, a: usize) -> &'static str {
-        ["body angular velocity about body axis 0", "body angular velocity about body axis 1", "body angular velocity about body axis 2", "body linear velocity along body axis 0", "body linear velocity along body axis 1", "body linear velocity along body axis 2"][a]
+        [
+            "body angular velocity about body axis 0",
+            "body angular velocity about body axis 1",
+            "body angular velocity about body axis 2",
+            "body linear velocity along body axis 0",
+            "body linear velocity along body axis 1",
+            "body linear velocity along body axis 2",
+        ][a]
     }
     fn slot_role(&self) -> &'static str {
         "rigid motion: rotation entries (body to world, row-major), then position x, y, z (world)"

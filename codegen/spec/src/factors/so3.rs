@@ -126,7 +126,11 @@ impl KindDesc for So3 {
         VelocityNames::Listed(3)
     }
     fn frame_role(&self, a: usize) -> &'static str {
-        ["body angular velocity about body axis 0", "body angular velocity about body axis 1", "body angular velocity about body axis 2"][a]
+        [
+            "body angular velocity about body axis 0",
+            "body angular velocity about body axis 1",
+            "body angular velocity about body axis 2",
+        ][a]
     }
     fn slot_role(&self) -> &'static str {
         "rotation matrix entry (body to world), row-major"

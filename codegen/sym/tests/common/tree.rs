@@ -144,5 +144,3 @@ pub fn tree_all_ops() -> impl Strategy<Value = T> {
         ]
     })
 }
-
-
