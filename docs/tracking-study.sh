@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Reproduces the sweeps of docs/tracking.md: the JSON reports go to out/tracking/, the plots to
-# docs/img/. Every sweep is seeded (seed 0) and shardable (add --shard I/N and merge with
-# `nhpid sweep --merge`); a run takes a few minutes on two cores.
+# docs/img/, and docs/tracking-tables.py writes the page's tables from them. Every sweep is
+# seeded (seed 0) and shardable (add --shard I/N and merge with `nhpid sweep --merge`); a run
+# takes a few minutes on two cores.
 # NHPID=path/to/nhpid runs another build (no cargo build), OUT and IMG redirect the reports and
 # the plots (docs/tracking-compare.py compares two such runs).
 set -euo pipefail
@@ -64,3 +65,18 @@ run circle-steer unicycle_se2_circle.nhpid 100
 run eight-steer unicycle_se2_eight.nhpid 100
 run eight-paper unicycle_se2_eight.nhpid 100 --set steer=0
 run free-body free_body.nhpid 40
+# single runs for the tables of docs/tracking.md (docs/tracking-tables.py reads them)
+probe() { # name spec t_end args...
+    local name=$1 spec=$2 t=$3
+    shift 3
+    echo "== run-$name"
+    "$nhpid" simulate "specs/tracking/$spec" --t-end "$t" --json "$out/run-$name.json" "$@" >/dev/null
+}
+probe circle-paper unicycle_circle.nhpid 200
+probe circle-steer unicycle_se2_circle.nhpid 300
+probe stop unicycle_se2_stop.nhpid 800
+probe free-body free_body.nhpid 40
+for speed in 0.1 0.25 0.5 1 2; do
+    probe "sphere-$speed" sphere_line.nhpid 400 --set "speed=$speed"
+done
+OUT="$out" python3 docs/tracking-tables.py --out "$out"

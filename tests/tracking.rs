@@ -108,7 +108,7 @@ fn a_figure_eight_is_tracked_with_steering_and_offset_without() {
 
 /// The spherical robot rolling along a line and to a stop: its Morse function measures the
 /// position only, whose D-critical set is the origin of the error alone, so both are tracked
-/// (measured V(E) 8.7e-7 and 3.7e-9 at t = 100; the rotation error stays, V ignores it).
+/// (measured V(E) 3.9e-6 and 2.0e-8 at t = 100; the rotation error stays, V ignores it).
 #[test]
 fn the_sphere_tracks_a_rolling_line_and_a_stop() {
     let line = run("sphere_line.nhpid", &[], 100.0);
@@ -449,8 +449,8 @@ fn a_free_body_on_se3_tracks_a_screw_motion() {
 
 /// The sampled-data loop tracks on the reference's clock: the controller runs at each sample's
 /// time, the held plant's diagnostics at theirs, and the result approaches the continuous loop
-/// at first order in the period (measured V(E) at t = 60: 4.529e-7 at 100 Hz, 4.539e-7 at 1 kHz,
-/// 4.540e-7 continuous).
+/// at first order in the period (measured V(E) at t = 60: 3.576e-7 at 100 Hz, 3.581e-7 at 1 kHz,
+/// 3.582e-7 continuous).
 #[test]
 fn the_sampled_loop_tracks_and_approaches_the_continuous_loop() {
     use nhpid::runtime::{SampledOptions, simulate_sampled};
