@@ -186,6 +186,9 @@ pub fn run(args: Args) -> Result<ExitCode, CliError> {
     if !to_stdout(&args.json) && !to_stdout(&args.csv) {
         print!("{text}");
     }
+    if let Some(note) = run.ignored_limits(model) {
+        eprintln!("{note}");
+    }
     if run.sampled.is_some() {
         if let Some(w) = super::sampled_report::growth_warning(&run.traj) {
             eprintln!("{w}");
@@ -226,6 +229,37 @@ pub struct Run {
 }
 
 impl Run {
+    /// For a continuous closed loop under a spec with `limit` items: a note that the limits
+    /// act on the sampled controller only, with the largest share of its limit any command
+    /// asked for along the run — so a user never reads an unsaturated run as a limited one.
+    pub fn ignored_limits(&self, model: &Model) -> Option<String> {
+        if !self.continuous {
+            return None;
+        }
+        let limits = spec_limits(model, &self.sys);
+        let names = self.sys.input_names();
+        let (i, limit, peak) = limits
+            .iter()
+            .map(|&(i, limit)| {
+                let peak = self
+                    .traj
+                    .samples
+                    .iter()
+                    .filter_map(|s| s.inputs.get(i))
+                    .fold(0.0_f64, |m, u| m.max(u.abs()));
+                (i, limit, peak)
+            })
+            .max_by(|a, b| (a.2 / a.1).total_cmp(&(b.2 / b.1)))?;
+        Some(format!(
+            "note: the spec's `limit`s act on the sampled controller only (add --sample-rate HZ); \
+             this continuous run ignores them: {} asks up to {:.3e} ({:.0} % of its limit {})",
+            names[i],
+            peak,
+            100.0 * peak / limit,
+            compact(limit)
+        ))
+    }
+
     /// Fails a run that left `D`. The sampled controller holds `z` between samples while `q`
     /// moves (it is projected back onto D at the next sample), so the continuous loop is held to
     /// `A z = 0` at every instant and the sampled one to a looser bound.
